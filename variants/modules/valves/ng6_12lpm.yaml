@@ -1,0 +1,5 @@
+# NG6 servo solenoid valve for the slew, 12 l/min at 3.5 MPa per notch (thesis rigs).
+nominal_flow: 2.0e-4
+nominal_pressure_drop: 3.5e6
+natural_frequency: 30.0
+damping: 0.707

@@ -1,0 +1,82 @@
+"""Walk the SOG and ask each subsystem for its equations (pipeline stage 3).
+
+Velocities are propagated root to leaf (forward kernels), forces leaf to root
+(backward kernels with the children's contributions summed in between), then every
+actuator maps its joint's required torque to a valve command. The result is a plain
+ordered plan; nothing here depends on a particular subsystem kind.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from vdc_compose.sog.graph import SOG
+from vdc_compose.subsystems import cylinder_actuator, fixed_base, rigid_link
+from vdc_compose.subsystems.protocol import Kernel, Ref, Signal, SubsystemModel
+from vdc_compose.variant.loader import variant_error
+
+
+@dataclass(frozen=True)
+class Accumulate:
+    """``target += source`` between backward kernels (a child's force into its parent)."""
+
+    target: Ref
+    source: Ref
+
+
+@dataclass(frozen=True)
+class Derivation:
+    sog: SOG
+    prefix: str
+    sample_time: float
+    subsystems: tuple[SubsystemModel, ...]
+    plan: tuple[Kernel | Accumulate, ...]  # in execution order
+    sensors: tuple[Signal, ...]
+    references: tuple[Signal, ...]
+
+    def subsystem(self, name: str) -> SubsystemModel:
+        return next(s for s in self.subsystems if s.name == name)
+
+    @property
+    def kernels(self) -> tuple[Kernel, ...]:
+        return tuple(step for step in self.plan if isinstance(step, Kernel))
+
+
+def derive(sog: SOG) -> Derivation:
+    variant = sog.variant
+    prefix = variant.name
+    dt = 1.0 / variant.control.rate_hz
+    for i, link in enumerate(variant.links):
+        if link.joint.passive:
+            raise variant_error(
+                variant, ("links", i, "joint", "passive"),
+                "passive joints need the passive-joint chain subsystem, which this version "
+                "does not provide yet; remove 'passive: true' or the link",
+            )  # fmt: skip
+    base = fixed_base.build(variant.base, prefix)
+    links = sog.links_root_to_leaf()
+    link_models = [rigid_link.build(link, link.parent, prefix, dt) for link in links]
+    actuator_models = [
+        cylinder_actuator.build(
+            actuator, sog.link_of_joint(actuator.joint), variant.hydraulics, prefix, dt,
+            variant.control.force_derivative_filter_hz,
+        )
+        for actuator in variant.actuators
+    ]  # fmt: skip
+
+    plan: list[Kernel | Accumulate] = [*base.kernels]
+    plan += [k for m in link_models for k in m.kernels if k.role == "forward"]
+    for link, model in reversed(list(zip(links, link_models))):
+        plan += [k for k in model.kernels if k.role == "backward"]
+        if link.parent != variant.base.name:
+            plan.append(
+                Accumulate(Ref("buffer", link.parent, "child_sum", 6),
+                           Ref("buffer", link.name, "to_parent", 6))
+            )  # fmt: skip
+    plan += [k for m in actuator_models for k in m.kernels]
+
+    models = (base, *link_models, *actuator_models)
+    sensors = [s for m in models for s in m.sensors]
+    sensors += [Signal(name, "Pa", text) for name, text in cylinder_actuator.SHARED_SENSORS]
+    references = [s for m in models for s in m.references]
+    return Derivation(sog, prefix, dt, models, tuple(plan), tuple(sensors), tuple(references))

@@ -1,0 +1,237 @@
+"""Decompose a Variant into its SOG and validate it as a directed tree rooted at the base.
+
+Nodes are subsystems (the base, one rigid body per link, one actuator per actuated
+joint); edges are cuts: a virtual cutting point (VCP) between a parent body and a child
+body at the child's joint frame, or an actuator power port at a joint. Every cut has
+exactly one driving and one driven side (VDC_NOTES section 4).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+from vdc_compose.variant.loader import variant_error
+from vdc_compose.variant.schema import (
+    Link,
+    RackAndPinionActuator,
+    TriangleCylinderActuator,
+    LinearCylinderActuator,
+    Variant,
+)
+
+NodeKind = Literal["fixed_base", "rigid_link", "actuator"]
+
+
+@dataclass(frozen=True)
+class Node:
+    name: str
+    kind: NodeKind
+    model: object  # the schema object the subsystem is built from
+
+
+@dataclass(frozen=True)
+class Cut:
+    """A directed edge: power flows are counted + at ``driven`` and - at ``driving``."""
+
+    name: str
+    kind: Literal["vcp", "port"]
+    driving: str
+    driven: str
+    frame: str  # the frame the VPF is expressed in, e.g. "B_lift"
+    joint: str
+
+
+@dataclass(frozen=True)
+class SOG:
+    variant: Variant
+    nodes: tuple[Node, ...]
+    cuts: tuple[Cut, ...]
+    root: str
+
+    def node(self, name: str) -> Node:
+        return next(n for n in self.nodes if n.name == name)
+
+    def links_root_to_leaf(self) -> tuple[Link, ...]:
+        """Links in an order where every parent comes before its children."""
+        order: list[Link] = []
+        frontier = [self.root]
+        while frontier:
+            parent = frontier.pop(0)
+            for cut in self.cuts:
+                if cut.kind == "vcp" and cut.driving == parent:
+                    order.append(self.node(cut.driven).model)
+                    frontier.append(cut.driven)
+        return tuple(order)
+
+    def actuator_of(self, joint: str):
+        for node in self.nodes:
+            if node.kind == "actuator" and node.model.joint == joint:
+                return node.model
+        return None
+
+    def link_of_joint(self, joint: str) -> Link:
+        return next(link for link in self.variant.links if link.joint.name == joint)
+
+
+def build_sog(variant: Variant) -> SOG:
+    """Build and validate the SOG; raise VariantError naming the offending field."""
+    _check_unique_names(variant)
+    links = {link.name: link for link in variant.links}
+    base = variant.base.name
+    for i, link in enumerate(variant.links):
+        if link.parent != base and link.parent not in links:
+            known = ", ".join([base, *links])
+            raise variant_error(
+                variant, ("links", i, "parent"),
+                f"'{link.parent}' is neither the base nor a link (known: {known}); "
+                "every link must hang from an existing frame",
+            )  # fmt: skip
+    _check_tree(variant, links, base)
+
+    nodes = [Node(base, "fixed_base", variant.base)]
+    cuts: list[Cut] = []
+    for link in variant.links:
+        nodes.append(Node(link.name, "rigid_link", link))
+        cuts.append(
+            Cut(f"vcp_{link.joint.name}", "vcp", link.parent, link.name, f"B_{link.joint.name}",
+                link.joint.name)
+        )  # fmt: skip
+    joints = {link.joint.name: (i, link) for i, link in enumerate(variant.links)}
+    driven_by: dict[str, str] = {}
+    for k, actuator in enumerate(variant.actuators):
+        if actuator.joint not in joints:
+            raise variant_error(
+                variant, ("actuators", k, "joint"),
+                f"'{actuator.joint}' is not a joint of this variant "
+                f"(joints: {', '.join(joints)})",
+            )  # fmt: skip
+        i, link = joints[actuator.joint]
+        if link.joint.passive:
+            raise variant_error(
+                variant, ("actuators", k, "joint"),
+                f"joint '{actuator.joint}' is declared passive and cannot have an actuator",
+            )  # fmt: skip
+        if actuator.joint in driven_by:
+            raise variant_error(
+                variant, ("actuators", k, "joint"),
+                f"joint '{actuator.joint}' is already driven by '{driven_by[actuator.joint]}'; "
+                "a joint has exactly one actuator (a cut with two drivers)",
+            )  # fmt: skip
+        driven_by[actuator.joint] = actuator.name
+        _check_transmission(variant, k, actuator, link)
+        nodes.append(Node(actuator.name, "actuator", actuator))
+        cuts.append(
+            Cut(f"port_{actuator.joint}", "port", actuator.name, link.name,
+                f"joint_{actuator.joint}", actuator.joint)
+        )  # fmt: skip
+    for name, (i, link) in joints.items():
+        if not link.joint.passive and name not in driven_by:
+            raise variant_error(
+                variant, ("links", i, "joint"),
+                f"joint '{name}' has no actuator; add one under 'actuators' or set passive: true",
+            )  # fmt: skip
+    return SOG(variant, tuple(nodes), tuple(cuts), base)
+
+
+def _check_unique_names(variant: Variant) -> None:
+    seen: dict[str, tuple] = {variant.base.name: ("base", "name")}
+    entries = [(("links", i, "name"), link.name) for i, link in enumerate(variant.links)]
+    entries += [(("links", i, "joint", "name"), l.joint.name) for i, l in enumerate(variant.links)]
+    entries += [(("actuators", k, "name"), a.name) for k, a in enumerate(variant.actuators)]
+    joint_names: set[str] = set()
+    for path, name in entries:
+        is_joint = "joint" in path
+        if is_joint:
+            if name in joint_names:
+                raise variant_error(variant, path, f"joint name '{name}' is used twice")
+            joint_names.add(name)
+            continue
+        if name in seen:
+            raise variant_error(
+                variant, path, f"name '{name}' is already used at {_fmt(seen[name])}; "
+                "subsystem names must be unique",
+            )  # fmt: skip
+        seen[name] = path
+
+
+def _fmt(path: tuple) -> str:
+    from vdc_compose.variant.loader import format_path
+
+    return format_path(path)
+
+
+def _check_tree(variant: Variant, links: dict[str, Link], base: str) -> None:
+    """Every link must reach the base through its parents: no loop, nothing dangling."""
+    index = {link.name: i for i, link in enumerate(variant.links)}
+    for link in variant.links:
+        seen = [link.name]
+        current = link
+        while current.parent != base:
+            if current.parent in seen:
+                cycle = " -> ".join([*seen[seen.index(current.parent):], current.parent])
+                raise variant_error(
+                    variant, ("links", index[current.name], "parent"),
+                    f"the links form a loop ({cycle}); the SOG must be a tree rooted at "
+                    f"'{base}' (cut closed chains first)",
+                )  # fmt: skip
+            seen.append(current.parent)
+            current = links[current.parent]
+
+
+def _check_transmission(variant: Variant, k: int, actuator, link: Link) -> None:
+    """The piston position must stay strictly inside the stroke over the joint range."""
+    limits = link.joint.limits
+    stroke = actuator.cylinder.stroke
+    expected_type = "prismatic" if isinstance(actuator, LinearCylinderActuator) else "revolute"
+    if link.joint.type != expected_type:
+        raise variant_error(
+            variant, ("actuators", k, "kind"),
+            f"a {actuator.kind} actuator drives a {expected_type} joint, but joint "
+            f"'{link.joint.name}' is {link.joint.type}",
+        )  # fmt: skip
+    if isinstance(actuator, TriangleCylinderActuator):
+        m = actuator.mount
+        lo_len, hi_len = abs(m.a - m.b), m.a + m.b
+        closed = actuator.cylinder.closed_length
+        for bound in (limits.lower, limits.upper):
+            angle = bound + m.phi0
+            length = math.sqrt(max(m.a**2 + m.b**2 - 2 * m.a * m.b * math.cos(angle), 0.0))
+            x = length - closed
+            if not 0.0 <= x <= stroke:
+                raise variant_error(
+                    variant, ("actuators", k, "mount"),
+                    f"triangle cannot close over the joint range: at {link.joint.name} = "
+                    f"{bound:g} rad the pin distance is {length:.4g} m, but the cylinder spans "
+                    f"[{closed:.4g}, {closed + stroke:.4g}] m (triangle sides a = {m.a}, "
+                    f"b = {m.b} allow [{lo_len:.4g}, {hi_len:.4g}] m)",
+                )  # fmt: skip
+        s_lo = math.sin(limits.lower + m.phi0)
+        s_hi = math.sin(limits.upper + m.phi0)
+        span = limits.upper - limits.lower
+        crosses = s_lo * s_hi <= 0 or span + 1e-12 >= math.pi
+        if crosses:
+            raise variant_error(
+                variant, ("actuators", k, "mount"),
+                "the triangle passes a dead point (dL/dq = 0) inside the joint range; "
+                "choose phi0 so that q + phi0 stays within (0, pi) or (-pi, 0)",
+            )  # fmt: skip
+    elif isinstance(actuator, RackAndPinionActuator):
+        for bound in (limits.lower, limits.upper):
+            x = stroke / 2 + actuator.gear_ratio * bound
+            if not 0.0 < x < stroke:
+                raise variant_error(
+                    variant, ("actuators", k, "gear_ratio"),
+                    f"at {link.joint.name} = {bound:g} rad the rack is at x = {x:.4g} m, "
+                    f"outside the stroke (0, {stroke:g}) m; reduce the gear ratio or the limits",
+                )  # fmt: skip
+    elif isinstance(actuator, LinearCylinderActuator):
+        for bound in (limits.lower, limits.upper):
+            x = actuator.offset + bound
+            if not 0.0 <= x <= stroke:
+                raise variant_error(
+                    variant, ("actuators", k, "offset"),
+                    f"at {link.joint.name} = {bound:g} m the piston is at x = {x:.4g} m, "
+                    f"outside the stroke [0, {stroke:g}] m",
+                )  # fmt: skip

@@ -1,0 +1,1 @@
+"""One module per subsystem kind, all implementing the protocol in ``protocol.py``."""

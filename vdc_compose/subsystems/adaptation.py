@@ -1,0 +1,43 @@
+"""Parameter adaptation with projection (Zhu Def. 2.11, VDC_NOTES section 8).
+
+Discretised at the control rate: ``theta+ = clamp(theta + Ts rho s, lower, upper)``.
+Clamping after the Euler step is the discrete form of the projection: an element at a
+bound whose update would push it outward stays at the bound, so
+``(theta - theta_hat)(s - kappa) <= 0`` holds for any theta inside the bounds.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from vdc_compose.subsystems.protocol import Param, StateVar
+from vdc_compose.variant.schema import Adaptation
+
+
+def projected_update(theta_hat: ca.SX, s: ca.SX, rate_dt: ca.SX, lower: ca.SX, upper: ca.SX):
+    """One projected adaptation step; ``rate_dt = rho * Ts`` (0 disables the update)."""
+    return ca.fmin(ca.fmax(theta_hat + rate_dt * s, lower), upper)
+
+
+def adaptation_params(group: str, nominal, settings: Adaptation, dt: float, unit: str,
+                      what: str) -> list[Param]:
+    """Nominal values, switch, rate and ordered bounds of one parameter group."""
+    nominal = tuple(float(v) for v in nominal)
+    span = tuple(abs(v) * settings.bound_fraction for v in nominal)
+    # An element whose nominal is zero still gets a band so that it can adapt.
+    span = tuple(s if s > 0 else settings.bound_fraction for s in span)
+    return [
+        Param(group, nominal, unit, f"nominal {what}"),
+        Param(f"{group}_adapt", (1.0 if settings.enabled else 0.0,), "1",
+              f"1 = use and adapt the estimate of the {what}, 0 = use the nominal value"),
+        Param(f"{group}_rate_dt", (settings.rate * dt,), "1",
+              f"adaptation gain rho times the sample time for the {what}"),
+        Param(f"{group}_lower", tuple(v - s for v, s in zip(nominal, span)), unit,
+              f"projection lower bound of the {what}"),
+        Param(f"{group}_upper", tuple(v + s for v, s in zip(nominal, span)), unit,
+              f"projection upper bound of the {what}"),
+    ]  # fmt: skip
+
+
+def adaptation_state(group: str, size: int, what: str) -> StateVar:
+    return StateVar(f"{group}_hat", size, group, f"adapted estimate of the {what}")

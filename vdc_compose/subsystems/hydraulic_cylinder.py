@@ -1,0 +1,151 @@
+"""Hydraulic cylinder with servo valve: control law, valve inverse, adaptation, guards.
+
+Equations (VDC_NOTES section 5; P-II eqs. 15-22, 37-45; dead volumes after Petrovic and
+Mattila): ``f_p = A_a p_a - A_b p_b``, ``fdot_p = beta [u_f - (A_a/x_a + A_b/x_b) xdot]``
+with ``x_a = V0a/A_a + x`` and ``x_b = V0b/A_b + l0 - x``, the control law
+``u_fd = Y_c theta_c + k_f (f_pr - f_p) + k_x (xdot_r - xdot)`` (P-II eq. 38) and the
+inverse of the orifice model (P-II eq. 37).
+
+The required piston force derivative ``fdot_pr`` is a filtered numerical derivative
+(first-order low pass, default 8 Hz as in the published implementations): an analytic
+one would need the derivative of the measured accelerations and the reference jerk,
+which a 1 kHz loop on encoder signals does not have.
+
+Guards: pressures are clamped into [p_t, p_s], every square-root argument is kept at or
+above ``pressure_margin``, the piston position at least ``stroke_margin`` inside the
+stroke, and the valve command saturated to [-1, 1]; each clamp raises a flag.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import casadi as ca
+
+from vdc_compose.subsystems import adaptation
+from vdc_compose.subsystems.protocol import Param
+from vdc_compose.variant.schema import Cylinder, HydraulicControl, Hydraulics, Valve
+
+FLAG_NAMES = ("pressure_range", "end_stop", "denominator", "saturated")
+FRICTION_NAMES = ("coulomb_positive", "coulomb_negative", "viscous_positive", "viscous_negative")
+CYLINDER_NAMES = ("inverse_bulk_modulus", "area_a", "area_b")
+
+
+@dataclass(frozen=True)
+class PistonMotion:
+    """What the transmission hands the cylinder: piston position, velocities, force."""
+
+    x: ca.SX
+    dx: ca.SX
+    dx_r: ca.SX
+    f_cr: ca.SX
+    singular: ca.SX  # 1 when the transmission had to floor a Jacobian
+
+
+def parameters(cylinder: Cylinder, valve: Valve, control: HydraulicControl,
+               hydraulics: Hydraulics, dt: float, filter_hz: float) -> list[Param]:
+    c = valve.coefficient
+    f = cylinder.friction
+    return [
+        Param("area_a", (cylinder.area_a,), "m^2", "piston-side area A_a"),
+        Param("area_b", (cylinder.area_b,), "m^2", "rod-side area A_b"),
+        Param("stroke", (cylinder.stroke,), "m", "maximum stroke l0"),
+        Param("dead_volume_a", (cylinder.dead_volume_a,), "m^3", "dead volume, side A"),
+        Param("dead_volume_b", (cylinder.dead_volume_b,), "m^3", "dead volume, side B"),
+        Param("valve_coefficients", (c, c, c, c), "m^3/(s Pa^0.5)",
+              "orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N))"),
+        Param("force_gain", (control.force_gain,), "m^2/(N s)", "k_f of P-II eq. 38"),
+        Param("velocity_gain", (control.velocity_gain,), "m", "k_x of P-II eq. 38"),
+        Param("friction_smoothing", (f.smoothing_velocity,), "m/s", "v_s of the tanh switch"),
+        *adaptation.adaptation_params(
+            "friction", (f.coulomb_positive, f.coulomb_negative, f.viscous_positive,
+                         f.viscous_negative), control.friction_adaptation, dt,
+            "N, N s/m", "piston friction parameters [F_Cp, F_Cn, b_p, b_n]"),
+        *adaptation.adaptation_params(
+            "cylinder", (1.0 / cylinder.bulk_modulus, cylinder.area_a, cylinder.area_b),
+            control.cylinder_adaptation, dt, "1/Pa, m^2",
+            "cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41"),
+        Param("sample_time", (dt,), "s", "control period Ts"),
+        Param("derivative_filter", (math.exp(-2 * math.pi * filter_hz * dt),), "1",
+              "pole of the first-order filter on the numerical derivative of f_pr"),
+        Param("pressure_margin", (0.2e6,), "Pa", "smallest pressure drop used in the valve inverse"),
+        Param("stroke_margin", (1.0e-3,), "m", "closest approach to an end stop in the model"),
+    ]  # fmt: skip
+
+
+def friction_regressor(velocity: ca.SX, smoothing: ca.SX) -> ca.SX:
+    """``Y_f`` of the smooth Coulomb + viscous model (schema ``Friction``)."""
+    s_pos = (1 + ca.tanh(velocity / smoothing)) / 2
+    s_neg = 1 - s_pos
+    return ca.horzcat(s_pos, -s_neg, velocity * s_pos, velocity * s_neg)
+
+
+def _signed_root(drop: ca.SX, margin: ca.SX) -> ca.SX:
+    return ca.sqrt(ca.fmax(drop, margin))
+
+
+def control_law(motion: PistonMotion, sym: dict[str, ca.SX]) -> dict[str, ca.SX]:
+    """Valve command and adaptation step from piston motion, pressures and state."""
+    p_s, p_t = sym["p_s"], sym["p_t"]
+    p_a = ca.fmin(ca.fmax(sym["p_a"], p_t), p_s)
+    p_b = ca.fmin(ca.fmax(sym["p_b"], p_t), p_s)
+    pressure_range = ca.logic_or(
+        ca.logic_or(sym["p_a"] < p_t, sym["p_a"] > p_s),
+        ca.logic_or(ca.logic_or(sym["p_b"] < p_t, sym["p_b"] > p_s), p_s <= p_t),
+    )
+    stroke, margin = sym["stroke"], sym["stroke_margin"]
+    x = ca.fmin(ca.fmax(motion.x, margin), stroke - margin)
+    end_stop = ca.logic_or(motion.x <= margin, motion.x >= stroke - margin)
+    area_a, area_b = sym["area_a"], sym["area_b"]
+    x_a = sym["dead_volume_a"] / area_a + x  # effective chamber lengths with dead volume
+    x_b = sym["dead_volume_b"] / area_b + stroke - x
+    f_p = area_a * p_a - area_b * p_b
+
+    y_f = friction_regressor(motion.dx_r, sym["friction_smoothing"])
+    f_pr = motion.f_cr + y_f @ sym["friction"]  # P-II eq. 39
+    ts = sym["sample_time"]
+    raw_derivative = ca.if_else(sym["primed"] > 0.5, (f_pr - sym["f_pr_previous"]) / ts, 0)
+    alpha = sym["derivative_filter"]
+    df_pr = alpha * sym["df_pr_previous"] + (1 - alpha) * raw_derivative
+
+    y_c = ca.horzcat(df_pr, motion.dx / x_a, motion.dx / x_b)  # P-II eq. 40 with dead volumes
+    force_error = f_pr - f_p
+    velocity_error = motion.dx_r - motion.dx
+    u_fd = y_c @ sym["cylinder"] + sym["force_gain"] * force_error + sym["velocity_gain"] * velocity_error
+
+    c = sym["valve_coefficients"]
+    pm = sym["pressure_margin"]
+    drops = (p_s - p_a, p_a - p_t, p_s - p_b, p_b - p_t)
+    denominator = ca.logic_or(
+        ca.logic_or(drops[0] < pm, drops[1] < pm), ca.logic_or(drops[2] < pm, drops[3] < pm)
+    )
+    # Inverse of the orifice model, P-II eq. 37 (x replaced by the effective lengths).
+    den_extend = c[0] * _signed_root(drops[0], pm) / x_a + c[3] * _signed_root(drops[3], pm) / x_b
+    den_retract = c[1] * _signed_root(drops[1], pm) / x_a + c[2] * _signed_root(drops[2], pm) / x_b
+    u_raw = ca.if_else(u_fd > 0, u_fd / den_extend, u_fd / den_retract)
+    u = ca.fmin(ca.fmax(u_raw, -1), 1)
+    saturated = ca.fabs(u_raw) > 1
+
+    s_f = y_f.T @ velocity_error  # P-II eq. 43
+    s_c = y_c.T @ force_error
+    return {
+        "u": u,
+        "f_pr": f_pr,
+        "f_p": f_p,
+        "x": x,
+        "dx_r": motion.dx_r,
+        "flags": ca.vertcat(pressure_range, end_stop, ca.logic_or(denominator, motion.singular), saturated),
+        "f_pr_next": f_pr,
+        "df_pr_next": df_pr,
+        "friction_next": _adapt(sym, "friction", s_f),
+        "cylinder_next": _adapt(sym, "cylinder", s_c),
+    }
+
+
+def _adapt(sym: dict[str, ca.SX], group: str, s: ca.SX) -> ca.SX:
+    theta = sym[group]
+    update = adaptation.projected_update(
+        theta, s, sym[f"{group}_rate_dt"], sym[f"{group}_lower"], sym[f"{group}_upper"]
+    )
+    return ca.if_else(sym[f"{group}_adapt"] > 0.5, update, theta)

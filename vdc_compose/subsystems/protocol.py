@@ -1,0 +1,145 @@
+"""The small protocol every subsystem kind implements, as plain data.
+
+A subsystem declares its run-time parameters, persistent state, signals and CasADi
+kernels; each kernel argument names where its value lives (a parameter, a sensor, a
+state element, or a buffer written by another kernel). ``derive.py`` only orders the
+kernels; ``codegen`` turns the references into C expressions. Nothing here knows about
+a particular kind.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal, Protocol
+
+import casadi as ca
+
+# "adaptive" reads the adapted estimate ``state.<field>_hat`` when the 0/1 parameter
+# ``<field>_adapt`` is set, else the nominal ``param.<field>`` (adaptation switch per group).
+Source = Literal["param", "sensor", "reference", "state", "buffer", "adaptive", "base"]
+
+
+@dataclass(frozen=True)
+class Param:
+    """A run-time tunable parameter (array of ``size`` reals) with its default value."""
+
+    name: str
+    default: tuple[float, ...]
+    unit: str
+    description: str
+
+    @property
+    def size(self) -> int:
+        return len(self.default)
+
+
+@dataclass(frozen=True)
+class StateVar:
+    """Persistent controller state, set by init() from a parameter or to zero."""
+
+    name: str
+    size: int
+    init_from_param: str | None
+    description: str
+
+
+@dataclass(frozen=True)
+class Signal:
+    """An input or output signal named as in DESIGN.md (``q.lift``, ``u.lift_cylinder``)."""
+
+    name: str
+    unit: str
+    description: str
+
+    @property
+    def c_name(self) -> str:
+        return self.name.replace(".", "_")
+
+
+@dataclass(frozen=True)
+class Ref:
+    """Where a kernel argument or result lives: ``source`` + owning subsystem + field."""
+
+    source: Source
+    owner: str
+    field: str
+    size: int = 1
+
+
+@dataclass(frozen=True)
+class Kernel:
+    """A CasADi function and where each of its inputs comes from / outputs go to."""
+
+    role: str  # "forward", "backward", "control"
+    function: ca.Function
+    args: tuple[Ref, ...]
+    results: tuple[Ref, ...]
+
+
+@dataclass(frozen=True)
+class OutputCopy:
+    """An output signal taken from one element of a buffer or state array."""
+
+    signal: Signal
+    ref: Ref
+    index: int = 0
+
+
+@dataclass(frozen=True)
+class StatusFlag:
+    """A kernel flag (a 0/1 real in a buffer) that sets a status bit when raised."""
+
+    ref: Ref
+    index: int
+    bit: str
+
+
+@dataclass(frozen=True)
+class StateCommit:
+    """After a valid step, ``state <- buffer`` (adaptation, filters)."""
+
+    state: Ref
+    buffer: Ref
+
+
+@dataclass
+class SubsystemModel:
+    """Everything one subsystem contributes to the generated controller."""
+
+    name: str
+    kind: str
+    params: list[Param] = field(default_factory=list)
+    state: list[StateVar] = field(default_factory=list)
+    sensors: list[Signal] = field(default_factory=list)
+    references: list[Signal] = field(default_factory=list)
+    outputs: list[OutputCopy] = field(default_factory=list)
+    kernels: list[Kernel] = field(default_factory=list)
+    flags: list[StatusFlag] = field(default_factory=list)
+    commits: list[StateCommit] = field(default_factory=list)
+
+    def param(self, name: str) -> Param:
+        return next(p for p in self.params if p.name == name)
+
+
+class SubsystemKind(Protocol):
+    def build(self, context: object) -> SubsystemModel: ...
+
+
+def ref_param(owner: str, name: str, size: int = 1) -> Ref:
+    return Ref("param", owner, name, size)
+
+
+def ref_buffer(owner: str, name: str, size: int = 1) -> Ref:
+    return Ref("buffer", owner, name, size)
+
+
+def ref_state(owner: str, name: str, size: int = 1) -> Ref:
+    return Ref("state", owner, name, size)
+
+
+def ref_signal(source: Source, signal: str) -> Ref:
+    return Ref(source, "", signal, 1)
+
+
+def symbols(names_sizes: list[tuple[str, int]]) -> dict[str, ca.SX]:
+    return {name: ca.SX.sym(name, size) for name, size in names_sizes}

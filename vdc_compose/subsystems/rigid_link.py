@@ -1,0 +1,219 @@
+"""Rigid link hung on a revolute or prismatic joint (P-I eqs. 1-4, 12-26; VDC_NOTES 1-3).
+
+Forward kernel (root to leaf): velocity, required velocity, analytic dV_r/dt, gravity
+in the body frame, required net force ``F*_r = Y theta_hat + K (V_r - V)`` and the
+projected adaptation step. Backward kernel (leaf to root): ``F_r = F*_r + sum U F_r``
+of the children, the joint's required torque or force, and the contribution to the
+parent's force sum. Both depend only on this link's own quantities, so a link's
+kernels are the same in every variant that uses it.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from vdc_compose.subsystems import adaptation
+from vdc_compose.subsystems.fixed_base import KINEMATIC_BUFFERS
+from vdc_compose.subsystems.protocol import (
+    Kernel,
+    OutputCopy,
+    Param,
+    Ref,
+    Signal,
+    StateCommit,
+    SubsystemModel,
+    ref_buffer,
+    ref_param,
+    ref_signal,
+    ref_state,
+)
+from vdc_compose.symbolic.rigid_body import (
+    INERTIAL_PARAMETER_NAMES,
+    N_INERTIAL,
+    inertial_parameters,
+    regressor,
+)
+from vdc_compose.symbolic.spatial import rot_axis_angle, rot_rpy, rot_x, rot_y, rot_z, u_matrix
+from vdc_compose.variant.schema import Link
+
+
+def joint_units(link: Link) -> tuple[str, str, str, str]:
+    if link.joint.type == "revolute":
+        return "rad", "rad/s", "rad/s^2", "N m"
+    return "m", "m/s", "m/s^2", "N"
+
+
+def _joint_rotation(axis: tuple[float, float, float], angle: ca.SX) -> ca.SX:
+    for unit, rot in (((1, 0, 0), rot_x), ((0, 1, 0), rot_y), ((0, 0, 1), rot_z)):
+        if tuple(axis) == unit:
+            return rot(angle)
+    return rot_axis_angle(axis, angle)
+
+
+def joint_transform(link: Link, q: ca.SX, origin_rotation: ca.SX, origin_translation: ca.SX):
+    """``^P R_B`` and ``^P r_PB`` of the link frame B in its parent frame P (URDF joint)."""
+    axis = np.array(link.joint.axis, dtype=float)
+    if link.joint.type == "revolute":
+        return origin_rotation @ _joint_rotation(link.joint.axis, q), origin_translation
+    return origin_rotation, origin_translation + origin_rotation @ ca.DM(axis) * q
+
+
+def joint_twist(link: Link) -> ca.DM:
+    """``z`` with ``^B V = ^P U_B^T ^P V + z qdot`` (VDC_NOTES section 1)."""
+    axis = list(link.joint.axis)
+    return ca.DM([0, 0, 0, *axis] if link.joint.type == "revolute" else [*axis, 0, 0, 0])
+
+
+def build(link: Link, parent: str, prefix: str, dt: float) -> SubsystemModel:
+    name, joint = link.name, link.joint.name
+    if link.joint.passive:
+        raise NotImplementedError("passive joints")  # rejected with a located error in derive
+    q_unit, dq_unit, ddq_unit, effort_unit = joint_units(link)
+    model = SubsystemModel(name, "rigid_link")
+
+    theta_nominal = inertial_parameters(link.inertial.mass, link.inertial.com, link.inertial.inertia)
+    rotation0 = np.array(rot_rpy(ca.DM(link.joint.origin.rpy)).full())  # fixed placement
+    model.params += [
+        Param("origin_rotation", tuple(rotation0.flatten(order="F")), "1",
+              "rotation of the joint frame in the parent frame at q = 0, column-major"),
+        Param("origin_translation", tuple(link.joint.origin.xyz), "m",
+              "joint frame origin in the parent frame"),
+        Param("required_velocity_gain", (link.joint.required_velocity_gain,), "1/s",
+              "lambda of qdot_r = qdot_d + lambda (q_d - q)"),
+        Param("velocity_gain", (link.control.velocity_gain,) * 6, "N s/m, N m s/rad",
+              "diagonal of K_A in F*_r = Y theta + K_A (V_r - V)"),
+        *adaptation.adaptation_params("theta", theta_nominal, link.control.adaptation, dt,
+                                      "kg, kg m, kg m^2", "13 inertial parameters"),
+    ]  # fmt: skip
+    model.state.append(adaptation.adaptation_state("theta", N_INERTIAL, "13 inertial parameters"))
+    model.sensors += [
+        Signal(f"q.{joint}", q_unit, f"measured position of joint {joint}"),
+        Signal(f"dq.{joint}", dq_unit, f"measured velocity of joint {joint}"),
+    ]
+    model.references += [
+        Signal(f"q_d.{joint}", q_unit, f"desired position of joint {joint}"),
+        Signal(f"dq_d.{joint}", dq_unit, f"desired velocity of joint {joint}"),
+        Signal(f"ddq_d.{joint}", ddq_unit, f"desired acceleration of joint {joint}"),
+    ]
+
+    model.kernels.append(_forward_kernel(link, parent, prefix))
+    model.kernels.append(_backward_kernel(link, prefix))
+    model.commits.append(StateCommit(ref_state(name, "theta_hat", 13), ref_buffer(name, "theta_next", 13)))
+    model.outputs.append(
+        OutputCopy(Signal(f"tau_r.{joint}", effort_unit, f"required torque/force of joint {joint}"),
+                   ref_buffer(name, "tau_r"))
+    )  # fmt: skip
+    for i, pname in enumerate(INERTIAL_PARAMETER_NAMES):
+        model.outputs.append(
+            OutputCopy(Signal(f"theta_hat.{name}.{pname}", "SI", f"adapted {pname} of {name}"),
+                       ref_buffer(name, "theta_next", 13), i)
+        )  # fmt: skip
+    return model
+
+
+def _forward_kernel(link: Link, parent: str, prefix: str) -> Kernel:
+    name, joint = link.name, link.joint.name
+    v_p, vr_p, dvr_p = ca.SX.sym("V_parent", 6), ca.SX.sym("V_r_parent", 6), ca.SX.sym("dV_r_parent", 6)
+    g_p = ca.SX.sym("g_up_parent", 3)
+    q, dq = ca.SX.sym("q"), ca.SX.sym("dq")
+    q_d, dq_d, ddq_d = ca.SX.sym("q_d"), ca.SX.sym("dq_d"), ca.SX.sym("ddq_d")
+    rot0 = ca.SX.sym("origin_rotation", 9)
+    pos0 = ca.SX.sym("origin_translation", 3)
+    lam = ca.SX.sym("required_velocity_gain")
+    gain = ca.SX.sym("velocity_gain", 6)
+    theta = ca.SX.sym("theta", N_INERTIAL)
+    adapt = ca.SX.sym("theta_adapt")
+    rate_dt = ca.SX.sym("theta_rate_dt")
+    lower, upper = ca.SX.sym("theta_lower", N_INERTIAL), ca.SX.sym("theta_upper", N_INERTIAL)
+
+    rotation, offset = joint_transform(link, q, ca.reshape(rot0, 3, 3), pos0)
+    u = u_matrix(rotation, offset)  # ^P U_B
+    z = joint_twist(link)
+    velocity = u.T @ v_p + z * dq
+    # Joint-space required velocity with position feedback (VDC_NOTES sec. 3).
+    dq_r = dq_d + lam * (q_d - q)
+    ddq_r = ddq_d + lam * (dq_d - dq)
+    dq_r_sym = ca.SX.sym("dq_r")
+    required = u.T @ vr_p + z * dq_r_sym
+    # Analytic dV_r/dt: differentiate along the measured joint velocity, the parent's
+    # required acceleration and the required joint acceleration.
+    d_required = ca.jtimes(
+        required, ca.vertcat(q, vr_p, dq_r_sym), ca.vertcat(dq, dvr_p, ddq_r)
+    )
+    required = ca.substitute(required, dq_r_sym, dq_r)
+    d_required = ca.substitute(d_required, dq_r_sym, dq_r)
+    g_up = rotation.T @ g_p
+    y = regressor(required, d_required, velocity[3:6], g_up)
+    error = required - velocity
+    f_star_r = y @ theta + gain * error  # P-I eq. 4 / P-II eq. 27
+    s = y.T @ error  # P-II eq. 30
+    theta_next = ca.if_else(
+        adapt > 0.5, adaptation.projected_update(theta, s, rate_dt, lower, upper), theta
+    )
+
+    inputs = [
+        ("V_parent", v_p, Ref("buffer", parent, "V", 6)),
+        ("V_r_parent", vr_p, Ref("buffer", parent, "V_r", 6)),
+        ("dV_r_parent", dvr_p, Ref("buffer", parent, "dV_r", 6)),
+        ("g_up_parent", g_p, Ref("buffer", parent, "g_up", 3)),
+        ("q", q, ref_signal("sensor", f"q.{joint}")),
+        ("dq", dq, ref_signal("sensor", f"dq.{joint}")),
+        ("q_d", q_d, ref_signal("reference", f"q_d.{joint}")),
+        ("dq_d", dq_d, ref_signal("reference", f"dq_d.{joint}")),
+        ("ddq_d", ddq_d, ref_signal("reference", f"ddq_d.{joint}")),
+        ("origin_rotation", rot0, ref_param(name, "origin_rotation", 9)),
+        ("origin_translation", pos0, ref_param(name, "origin_translation", 3)),
+        ("required_velocity_gain", lam, ref_param(name, "required_velocity_gain")),
+        ("velocity_gain", gain, ref_param(name, "velocity_gain", 6)),
+        ("theta", theta, Ref("adaptive", name, "theta", N_INERTIAL)),
+        ("theta_adapt", adapt, ref_param(name, "theta_adapt")),
+        ("theta_rate_dt", rate_dt, ref_param(name, "theta_rate_dt")),
+        ("theta_lower", lower, ref_param(name, "theta_lower", N_INERTIAL)),
+        ("theta_upper", upper, ref_param(name, "theta_upper", N_INERTIAL)),
+    ]
+    outputs = [
+        *[(buf, expr, ref_buffer(name, buf, size))
+          for (buf, size), expr in zip(KINEMATIC_BUFFERS, (velocity, required, d_required, g_up))],
+        ("F_star_r", f_star_r, ref_buffer(name, "F_star_r", 6)),
+        ("dq_r", dq_r, ref_buffer(name, "dq_r")),
+        ("ddq_r", ddq_r, ref_buffer(name, "ddq_r")),
+        ("theta_next", theta_next, ref_buffer(name, "theta_next", N_INERTIAL)),
+    ]  # fmt: skip
+    return _kernel(f"{prefix}_{name}_forward", "forward", inputs, outputs)
+
+
+def _backward_kernel(link: Link, prefix: str) -> Kernel:
+    name = link.name
+    q = ca.SX.sym("q")
+    f_star_r, child_sum = ca.SX.sym("F_star_r", 6), ca.SX.sym("child_sum", 6)
+    rot0, pos0 = ca.SX.sym("origin_rotation", 9), ca.SX.sym("origin_translation", 3)
+    rotation, offset = joint_transform(link, q, ca.reshape(rot0, 3, 3), pos0)
+    force = f_star_r + child_sum  # P-I eq. 24: ^A F_r = ^A F*_r + sum ^A U_C ^C F_r
+    tau_r = joint_twist(link).T @ force  # joint axis component (P-I eq. 26)
+    to_parent = u_matrix(rotation, offset) @ force  # ^P U_B ^B F_r
+    inputs = [
+        ("q", q, ref_signal("sensor", f"q.{link.joint.name}")),
+        ("F_star_r", f_star_r, ref_buffer(name, "F_star_r", 6)),
+        ("child_sum", child_sum, ref_buffer(name, "child_sum", 6)),
+        ("origin_rotation", rot0, ref_param(name, "origin_rotation", 9)),
+        ("origin_translation", pos0, ref_param(name, "origin_translation", 3)),
+    ]
+    outputs = [
+        ("F_r", force, ref_buffer(name, "F_r", 6)),
+        ("tau_r", tau_r, ref_buffer(name, "tau_r")),
+        ("to_parent", to_parent, ref_buffer(name, "to_parent", 6)),
+    ]
+    return _kernel(f"{prefix}_{name}_backward", "backward", inputs, outputs)
+
+
+def _kernel(fname: str, role: str, inputs, outputs) -> Kernel:
+    function = ca.Function(
+        fname,
+        [sym for _, sym, _ in inputs],
+        [expr for _, expr, _ in outputs],
+        [n for n, _, _ in inputs],
+        [n for n, _, _ in outputs],
+        {"cse": True},
+    )
+    return Kernel(role, function, tuple(r for _, _, r in inputs), tuple(r for _, _, r in outputs))

@@ -1,0 +1,1 @@
+"""Symbolic building blocks in CasADi SX: spatial algebra and the rigid-body regressor."""

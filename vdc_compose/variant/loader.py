@@ -1,0 +1,212 @@
+"""Load a variant YAML file: includes with overrides, line tracking, located errors.
+
+Any mapping may hold ``include: relative/path.yaml``; the included mapping is loaded and
+the other keys of the including mapping are merged over it (mappings merge key by key,
+everything else replaces). Every value remembers the file and line it came from, so an
+error names ``file:line``, the field path and what was expected.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+from pydantic import ValidationError
+
+from vdc_compose.variant.schema import Variant
+
+INCLUDE_KEY = "include"
+_SCALARS = yaml.SafeLoader("")  # constructs scalar values from composed nodes
+FieldPath = tuple[str | int, ...]
+
+
+@dataclass(frozen=True)
+class Location:
+    file: Path
+    line: int  # 1-based
+
+    def __str__(self) -> str:
+        return f"{_display(self.file)}:{self.line}"
+
+
+def _display(path: Path) -> str:
+    try:
+        return str(path.resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path)
+
+
+@dataclass
+class SourceMap:
+    """Field path -> location of the YAML node that set it."""
+
+    root_file: Path
+    locations: dict[FieldPath, Location] = field(default_factory=dict)
+
+    def locate(self, path: Iterable[str | int]) -> Location:
+        """The location of ``path``, or of its nearest ancestor that has one."""
+        path = tuple(path)
+        while path:
+            if path in self.locations:
+                return self.locations[path]
+            path = path[:-1]
+        return self.locations.get((), Location(self.root_file, 1))
+
+
+class VariantError(Exception):
+    """A user mistake in a variant: carries the location, the field path and the reason."""
+
+    def __init__(self, location: Location, field_path: str, message: str):
+        self.location = location
+        self.field_path = field_path
+        self.message = message
+        where = f"{location}: {field_path}: " if field_path else f"{location}: "
+        super().__init__(where + message)
+
+
+def format_path(path: Iterable[str | int]) -> str:
+    out = ""
+    for part in path:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out
+
+
+class _Builder:
+    """Turns YAML nodes into plain Python values while recording locations."""
+
+    def __init__(self, source: SourceMap):
+        self.source = source
+
+    def load_file(self, file: Path, at: FieldPath, stack: tuple[Path, ...], origin: Location):
+        file = file.resolve()
+        if file in stack:
+            chain = " -> ".join(_display(f) for f in (*stack, file))
+            raise VariantError(origin, format_path(at), f"include cycle: {chain}")
+        if not file.is_file():
+            raise VariantError(
+                origin, format_path(at), f"referenced file '{_display(file)}' does not exist"
+            )
+        try:
+            text = file.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise VariantError(origin, format_path(at), f"cannot read '{file}': {exc}") from None
+        try:
+            node = yaml.compose(text, Loader=yaml.SafeLoader)
+        except yaml.YAMLError as exc:
+            mark = getattr(exc, "problem_mark", None)
+            line = mark.line + 1 if mark is not None else 1
+            problem = getattr(exc, "problem", None) or str(exc)
+            raise VariantError(
+                Location(file, line), "", f"YAML syntax error: {problem}; expected valid YAML"
+            ) from None
+        if node is None:
+            raise VariantError(Location(file, 1), format_path(at), "file is empty; expected a mapping")
+        return self.value(node, file, at, (*stack, file))
+
+    def value(self, node: yaml.Node, file: Path, at: FieldPath, stack: tuple[Path, ...]):
+        loc = Location(file, node.start_mark.line + 1)
+        self.source.locations[at] = loc
+        if isinstance(node, yaml.MappingNode):
+            return self.mapping(node, file, at, stack, loc)
+        if isinstance(node, yaml.SequenceNode):
+            return [self.value(item, file, (*at, i), stack) for i, item in enumerate(node.value)]
+        return _SCALARS.construct_object(node, deep=True)
+
+    def mapping(self, node, file, at, stack, loc):
+        own: dict = {}
+        include_node = None
+        for key_node, value_node in node.value:
+            key = key_node.value
+            if not isinstance(key_node, yaml.ScalarNode) or not isinstance(key, str):
+                raise VariantError(loc, format_path(at), "mapping keys must be plain names")
+            if key in own or (key == INCLUDE_KEY and include_node is not None):
+                raise VariantError(
+                    Location(file, key_node.start_mark.line + 1),
+                    format_path((*at, key)),
+                    "duplicate key",
+                )
+            if key == INCLUDE_KEY:
+                include_node = value_node
+                continue
+            own[key] = value_node
+        base: dict = {}
+        if include_node is not None:
+            inc_loc = Location(file, include_node.start_mark.line + 1)
+            if not isinstance(include_node, yaml.ScalarNode) or not include_node.value:
+                raise VariantError(inc_loc, format_path((*at, INCLUDE_KEY)), "expected a file path")
+            included = self.load_file(file.parent / include_node.value, at, stack, inc_loc)
+            if not isinstance(included, dict):
+                raise VariantError(
+                    inc_loc, format_path(at), f"included file '{include_node.value}' must hold a mapping"
+                )
+            base = included
+            self.source.locations[at] = loc
+        for key, value_node in own.items():
+            value = self.value(value_node, file, (*at, key), stack)
+            base[key] = _merge(base.get(key), value)
+        return base
+
+
+def _merge(base, override):
+    if isinstance(base, dict) and isinstance(override, dict):
+        merged = dict(base)
+        for key, value in override.items():
+            merged[key] = _merge(merged.get(key), value)
+        return merged
+    return override
+
+
+def _describe_pydantic_error(err: dict) -> str:
+    kind = err["type"]
+    msg = err["msg"]
+    if kind == "extra_forbidden":
+        return "unknown key; check the spelling against `vdc-compose schema`"
+    if kind == "missing":
+        return "required field is missing"
+    if msg.startswith("Value error, "):
+        msg = msg[len("Value error, ") :]
+    given = err.get("input")
+    if kind not in ("missing",) and not isinstance(given, dict | list) and given is not None:
+        msg += f" (got {given!r})"
+    return msg
+
+
+def _clean_loc(loc: tuple) -> tuple:
+    """Drop pydantic's union-tag entries (e.g. 'triangle_cylinder') from a location."""
+    out = []
+    for part in loc:
+        if isinstance(part, str) and part in ("triangle_cylinder", "rack_and_pinion", "linear_cylinder"):
+            continue
+        out.append(part)
+    return tuple(out)
+
+
+def load_variant(path: str | Path) -> Variant:
+    """Load, merge and validate a variant; raise VariantError naming file, line and field."""
+    file = Path(path)
+    source = SourceMap(root_file=file)
+    builder = _Builder(source)
+    data = builder.load_file(file, (), (), Location(file, 1))
+    if not isinstance(data, dict):
+        raise VariantError(Location(file, 1), "", "a variant file must hold a mapping at top level")
+    try:
+        variant = Variant.model_validate(data)
+    except ValidationError as exc:
+        errors = exc.errors()
+        first = errors[0]
+        loc = _clean_loc(first["loc"])
+        text = _describe_pydantic_error(first)
+        more = f" ({len(errors) - 1} more problem(s) after this one)" if len(errors) > 1 else ""
+        raise VariantError(source.locate(loc), format_path(loc), text + more) from None
+    variant._source = source
+    return variant
+
+
+def variant_error(variant: Variant, path: FieldPath, message: str) -> VariantError:
+    """A VariantError located at ``path`` of a loaded variant (used by later stages)."""
+    source: SourceMap | None = variant.source
+    if source is None:
+        return VariantError(Location(Path("<memory>"), 1), format_path(path), message)
+    return VariantError(source.locate(path), format_path(path), message)

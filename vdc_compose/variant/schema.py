@@ -1,0 +1,295 @@
+"""The variant format: immutable pydantic models, SI units throughout.
+
+A variant is a base, a tree of links (each a rigid body hung on a joint), and the
+actuators that drive the joints. Field descriptions carry the unit in brackets; they
+end up in the JSON Schema printed by ``vdc-compose schema``.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from typing import Annotated, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, field_validator, model_validator
+
+NAME_PATTERN = r"^[a-z][a-z0-9_]*$"
+Name = Annotated[
+    str,
+    Field(
+        pattern=NAME_PATTERN,
+        max_length=40,
+        description="identifier: lower case letters, digits and '_', starting with a letter; "
+        "used verbatim in signal names and C identifiers",
+    ),
+]
+Vec3 = Annotated[tuple[float, float, float], Field(description="3-vector")]
+Positive = Annotated[float, Field(gt=0)]
+NonNegative = Annotated[float, Field(ge=0)]
+
+
+class Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+def _finite_vector(values: tuple[float, ...], what: str) -> tuple[float, ...]:
+    if not all(math.isfinite(v) for v in values):
+        raise ValueError(f"{what} must be finite")
+    return values
+
+
+class Origin(Model):
+    """Fixed placement of a joint frame in its parent's frame (URDF convention)."""
+
+    xyz: Vec3 = Field((0.0, 0.0, 0.0), description="translation in the parent frame [m]")
+    rpy: Vec3 = Field((0.0, 0.0, 0.0), description="roll, pitch, yaw about fixed x, y, z [rad]")
+
+
+class Limits(Model):
+    lower: float = Field(description="lower joint limit [rad or m]")
+    upper: float = Field(description="upper joint limit [rad or m]")
+    velocity: Positive = Field(1.0, description="velocity limit [rad/s or m/s]")
+    effort: Positive = Field(1.0e6, description="effort limit [N m or N]")
+
+    @model_validator(mode="after")
+    def _ordered(self) -> Limits:
+        if not self.lower < self.upper:
+            raise ValueError(f"lower ({self.lower}) must be below upper ({self.upper})")
+        return self
+
+
+class Joint(Model):
+    """The joint that connects a link to its parent; its frame is the link's body frame."""
+
+    name: Name
+    type: Literal["revolute", "prismatic"]
+    axis: Vec3 = Field((0.0, 0.0, 1.0), description="unit axis in the joint frame")
+    origin: Origin = Origin()
+    limits: Limits
+    passive: bool = Field(False, description="unactuated joint (no actuator may drive it)")
+    required_velocity_gain: Positive = Field(
+        3.0, description="lambda of qdot_r = qdot_d + lambda (q_d - q) [1/s]"
+    )
+
+    @field_validator("axis")
+    @classmethod
+    def _unit_axis(cls, axis: Vec3) -> Vec3:
+        norm = math.sqrt(sum(a * a for a in axis))
+        if abs(norm - 1.0) > 1e-9:
+            raise ValueError(f"axis must be a unit vector (its norm is {norm:.6g})")
+        return axis
+
+
+class Inertial(Model):
+    """Rigid-body parameters in the link's body frame (the joint frame)."""
+
+    mass: Positive = Field(description="mass [kg]")
+    com: Vec3 = Field(description="centre of mass in the body frame [m]")
+    inertia: tuple[Vec3, Vec3, Vec3] = Field(
+        description="inertia tensor about the centre of mass, body axes [kg m^2]"
+    )
+
+    @field_validator("inertia")
+    @classmethod
+    def _physical_inertia(cls, inertia: tuple[Vec3, Vec3, Vec3]) -> tuple[Vec3, Vec3, Vec3]:
+        i = np.array(inertia, dtype=float)
+        if not np.allclose(i, i.T, rtol=0, atol=1e-9 * max(1.0, np.abs(i).max())):
+            raise ValueError("inertia must be symmetric")
+        eig = np.linalg.eigvalsh(i)
+        if eig[0] <= 0:
+            raise ValueError(
+                f"inertia must be positive definite (smallest eigenvalue {eig[0]:.4g} kg m^2)"
+            )
+        if eig[0] + eig[1] < eig[2] * (1 - 1e-9):
+            raise ValueError("inertia violates the triangle inequality of principal moments")
+        return inertia
+
+
+class Adaptation(Model):
+    """Parameter adaptation with projection (Zhu Def. 2.11) for one parameter group."""
+
+    enabled: bool = Field(False, description="adapt this group on line")
+    rate: Positive = Field(1.0e-3, description="update gain rho (same for every element)")
+    bound_fraction: Annotated[float, Field(gt=0, lt=1)] = Field(
+        0.5, description="projection bounds at nominal*(1 -/+ fraction), ordered per element"
+    )
+
+
+class LinkControl(Model):
+    velocity_gain: Positive = Field(
+        5.0, description="K_A = velocity_gain * I in F*_r = Y theta + K_A (V_r - V) [N s/m]"
+    )
+    adaptation: Adaptation = Adaptation()
+
+
+class Link(Model):
+    """A rigid body hung on a joint from its parent (the base or another link)."""
+
+    name: Name
+    parent: Name = Field(description="name of the parent link, or of the base")
+    joint: Joint
+    inertial: Inertial
+    control: LinkControl = LinkControl()
+
+
+class Friction(Model):
+    """Smooth Coulomb + viscous piston friction, linear in its four parameters.
+
+    ``f_fric = F_Cp s+(v) - F_Cn s-(v) + b_p v s+(v) + b_n v s-(v)``, with
+    ``s+(v) = (1 + tanh(v / v_s)) / 2`` and ``s- = 1 - s+`` (VDC_NOTES sec. 7 alternative).
+    """
+
+    coulomb_positive: NonNegative = Field(4000.0, description="F_Cp [N]")
+    coulomb_negative: NonNegative = Field(4000.0, description="F_Cn [N]")
+    viscous_positive: NonNegative = Field(3000.0, description="b_p [N s/m]")
+    viscous_negative: NonNegative = Field(3000.0, description="b_n [N s/m]")
+    smoothing_velocity: Positive = Field(0.0005, description="v_s of the tanh switch [m/s]")
+
+
+class Cylinder(Model):
+    """Double-acting hydraulic cylinder."""
+
+    bore: Positive = Field(description="piston diameter [m]")
+    rod: NonNegative = Field(description="rod diameter [m]; 0 for a symmetric rack cylinder")
+    stroke: Positive = Field(description="maximum stroke l0 [m]")
+    closed_length: Positive = Field(1.0, description="pin-to-pin length at x = 0 [m]")
+    dead_volume_a: NonNegative = Field(0.0, description="hose + chamber dead volume, side A [m^3]")
+    dead_volume_b: NonNegative = Field(0.0, description="hose + chamber dead volume, side B [m^3]")
+    bulk_modulus: Positive = Field(9.0e8, description="effective bulk modulus beta [Pa]")
+    leakage: NonNegative = Field(0.0, description="internal leakage c_l [m^5/(N s)] (plant)")
+    friction: Friction = Friction()
+
+    @model_validator(mode="after")
+    def _rod_fits(self) -> Cylinder:
+        if self.rod >= self.bore:
+            raise ValueError(f"rod ({self.rod} m) must be thinner than the bore ({self.bore} m)")
+        return self
+
+    @property
+    def area_a(self) -> float:
+        return math.pi / 4 * self.bore**2
+
+    @property
+    def area_b(self) -> float:
+        # A rack cylinder with rod 0 has pistons of equal area on both sides.
+        return math.pi / 4 * (self.bore**2 - self.rod**2)
+
+
+class Valve(Model):
+    """Servo valve, critically centred, four orifices with c = Q_N / sqrt(dp_N)."""
+
+    nominal_flow: Positive = Field(description="Q_N at full command per notch [m^3/s]")
+    nominal_pressure_drop: Positive = Field(3.5e6, description="dp_N per notch [Pa]")
+    natural_frequency: Positive = Field(30.0, description="spool dynamics (plant) [Hz]")
+    damping: Positive = Field(0.707, description="spool damping ratio (plant)")
+
+    @property
+    def coefficient(self) -> float:
+        return self.nominal_flow / math.sqrt(self.nominal_pressure_drop)
+
+
+class HydraulicControl(Model):
+    """Gains of the cylinder control law (P-II eq. 38) and its adaptation groups."""
+
+    force_gain: Positive = Field(description="k_f on the piston force error [m^2/(N s)]")
+    velocity_gain: Positive = Field(description="k_x on the piston velocity error [m]")
+    friction_adaptation: Adaptation = Adaptation()
+    cylinder_adaptation: Adaptation = Adaptation()
+
+
+class TriangleMount(Model):
+    """Cylinder between two pins at distances a and b from the joint axis.
+
+    ``L(q) = sqrt(a^2 + b^2 - 2 a b cos(q + phi0))`` (VDC_NOTES section 6).
+    """
+
+    a: Positive = Field(description="joint axis to the cylinder's base pin [m]")
+    b: Positive = Field(description="joint axis to the cylinder's rod pin [m]")
+    phi0: float = Field(description="angle between the two pin arms at q = 0 [rad]")
+
+
+class _ActuatorBase(Model):
+    name: Name
+    joint: Name = Field(description="the joint this actuator drives")
+    cylinder: Cylinder
+    valve: Valve
+    control: HydraulicControl
+
+
+class TriangleCylinderActuator(_ActuatorBase):
+    """Revolute joint driven by a cylinder through a triangle mechanism (lift, tilt)."""
+
+    kind: Literal["triangle_cylinder"]
+    mount: TriangleMount
+
+
+class RackAndPinionActuator(_ActuatorBase):
+    """Revolute joint driven by a rack-and-pinion with a hydraulic rack (P-II)."""
+
+    kind: Literal["rack_and_pinion"]
+    gear_ratio: Positive = Field(description="u_p: rack travel per pinion angle [m/rad]")
+    rack_mass: NonNegative = Field(0.0, description="moving rack + piston mass [kg]")
+
+
+class LinearCylinderActuator(_ActuatorBase):
+    """Prismatic joint driven directly by a cylinder (x = joint coordinate + offset)."""
+
+    kind: Literal["linear_cylinder"]
+    offset: float = Field(0.0, description="piston position x at joint coordinate 0 [m]")
+
+
+Actuator = Annotated[
+    TriangleCylinderActuator | RackAndPinionActuator | LinearCylinderActuator,
+    Field(discriminator="kind"),
+]
+
+
+class FixedBase(Model):
+    kind: Literal["fixed"] = "fixed"
+    name: Name = "base"
+    gravity: Vec3 = Field((0.0, 0.0, -9.81), description="gravitational acceleration, base frame [m/s^2]")
+
+
+class Hydraulics(Model):
+    supply_pressure: Positive = Field(20.0e6, description="p_s nominal [Pa]")
+    tank_pressure: NonNegative = Field(0.0, description="p_t nominal [Pa]")
+
+    @model_validator(mode="after")
+    def _ordered(self) -> Hydraulics:
+        if self.tank_pressure >= self.supply_pressure:
+            raise ValueError("tank_pressure must be below supply_pressure")
+        return self
+
+
+class ControlLoop(Model):
+    rate_hz: Positive = Field(1000.0, description="control rate [Hz]")
+    force_derivative_filter_hz: Positive = Field(
+        8.0, description="cut-off of the filtered numerical derivative of f_pr [Hz]"
+    )
+
+
+class Variant(Model):
+    """One product variant: base + links + actuators."""
+
+    name: Name
+    description: str = ""
+    base: FixedBase = FixedBase()
+    hydraulics: Hydraulics = Hydraulics()
+    control: ControlLoop = ControlLoop()
+    links: tuple[Link, ...] = Field(min_length=1)
+    actuators: tuple[Actuator, ...] = ()
+
+    _source: object = PrivateAttr(default=None)
+
+    @field_validator("name")
+    @classmethod
+    def _c_prefix_safe(cls, name: str) -> str:
+        if re.fullmatch(r"[a-z][a-z0-9_]*", name) is None:  # pragma: no cover - pattern
+            raise ValueError("name must be a C identifier")
+        return name
+
+    @property
+    def source(self):
+        """Where each field came from (file, line), for error messages."""
+        return self._source
