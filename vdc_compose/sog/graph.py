@@ -14,10 +14,10 @@ from typing import Literal
 
 from vdc_compose.variant.loader import variant_error
 from vdc_compose.variant.schema import (
+    LinearCylinderActuator,
     Link,
     RackAndPinionActuator,
     TriangleCylinderActuator,
-    LinearCylinderActuator,
     Variant,
 )
 

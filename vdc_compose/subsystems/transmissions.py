@@ -8,11 +8,11 @@ preserving: ``(qdot_r - qdot)(tau_r - tau) == (xdot_r - xdot)(f_cr - f_c)``
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import casadi as ca
-import math
 
 from vdc_compose.subsystems.hydraulic_cylinder import PistonMotion
 from vdc_compose.subsystems.protocol import Param

@@ -1,0 +1,3 @@
+from vdc_compose.cli import main
+
+main()

@@ -1,0 +1,226 @@
+"""The ``vdc-compose`` command line: thin; parses, calls the library, prints.
+
+Exit codes (DESIGN.md): 0 success, 1 a verification failed, 2 bad input (the message
+names file, line and field). Nothing is written on exit 1 or 2.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from vdc_compose import __version__
+
+EXIT_OK, EXIT_VERIFICATION, EXIT_BAD_INPUT = 0, 1, 2
+
+app = typer.Typer(
+    name="vdc-compose",
+    help="Compose verified Virtual Decomposition Control (VDC) controllers for hydraulic "
+    "manipulators: YAML variant in, drop-in C99 for a 1 kHz PLC task out.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+VariantArg = Annotated[Path, typer.Argument(help="variant file, e.g. variants/hiab033_arm.yaml",
+                                            show_default=False)]  # fmt: skip
+
+
+def _fail(code: int, message: str) -> None:
+    typer.echo(f"error: {message}", err=True)
+    raise typer.Exit(code)
+
+
+def _guarded(action: Callable[[], None]) -> None:
+    """Run ``action``; turn user mistakes into one-paragraph messages and exit codes."""
+    from vdc_compose.runtime.build import CompileError
+    from vdc_compose.runtime.controller import GeneratedFolderError
+    from vdc_compose.runtime.replay import ReplayInputError
+    from vdc_compose.variant.loader import VariantError
+
+    try:
+        action()
+    except VariantError as exc:
+        _fail(EXIT_BAD_INPUT, str(exc))
+    except (GeneratedFolderError, ReplayInputError) as exc:
+        _fail(EXIT_BAD_INPUT, str(exc))
+    except CompileError as exc:
+        _fail(EXIT_VERIFICATION, str(exc))
+    except OSError as exc:
+        _fail(EXIT_BAD_INPUT, f"{exc.filename or ''}: {exc.strerror or exc}")
+
+
+def _write_text_atomically(path: Path, text: str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as handle:
+            handle.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+@app.command()
+def compose(
+    variant: VariantArg,
+    out: Annotated[Path, typer.Option("-o", "--out", help="output root; writes OUT/<variant name>/")] = Path("generated"),
+    force: Annotated[bool, typer.Option(help="regenerate even if the input hash is unchanged")] = False,
+) -> None:
+    """Derive the controller and write C kernels, glue, wrapper and manifest.
+
+    Example: vdc-compose compose variants/hiab033_arm.yaml -o generated
+    """
+
+    def run() -> None:
+        from vdc_compose.pipeline import compose as compose_variant
+
+        start = time.perf_counter()
+        result = compose_variant(variant, out, force=force)
+        elapsed = time.perf_counter() - start
+        if result.written:
+            typer.echo(f"wrote {result.files} files to {result.target}/ in {elapsed:.2f} s")
+        else:
+            typer.echo(f"{result.target}/ is up to date (input hash {result.input_hash[:12]})")
+
+    _guarded(run)
+
+
+@app.command()
+def graph(
+    variant: VariantArg,
+    output: Annotated[Path, typer.Option("-o", "--output", help="FILE.dot or FILE.svg")],
+) -> None:
+    """Draw the simple oriented graph (SOG) of subsystems and cutting points.
+
+    Example: vdc-compose graph variants/hiab033_arm.yaml -o arm.svg
+    """
+
+    def run() -> None:
+        from vdc_compose.sog import build_sog
+        from vdc_compose.sog.picture import to_dot, to_svg
+        from vdc_compose.variant import load_variant
+
+        writers = {".dot": to_dot, ".svg": to_svg}
+        if output.suffix not in writers:
+            _fail(EXIT_BAD_INPUT, f"{output}: the picture must end in .dot or .svg")
+        sog = build_sog(load_variant(variant))
+        _write_text_atomically(output, writers[output.suffix](sog))
+        typer.echo(f"wrote {output}")
+
+    _guarded(run)
+
+
+@app.command()
+def urdf(
+    variant: VariantArg,
+    output: Annotated[Path, typer.Option("-o", "--output", help="FILE.urdf")],
+) -> None:
+    """Export the rigid-body model as URDF (joint and link names as in the YAML).
+
+    Example: vdc-compose urdf variants/hiab033_arm.yaml -o arm.urdf
+    """
+
+    def run() -> None:
+        from vdc_compose.sog import build_sog
+        from vdc_compose.urdf import to_urdf
+        from vdc_compose.variant import load_variant
+
+        model = load_variant(variant)
+        build_sog(model)  # refuse graphs that are not trees before exporting them
+        _write_text_atomically(output, to_urdf(model))
+        typer.echo(f"wrote {output}")
+
+    _guarded(run)
+
+
+@app.command()
+def replay(
+    generated_dir: Annotated[Path, typer.Argument(help="a generated folder, e.g. generated/hiab033_arm")],
+    csv_in: Annotated[Path, typer.Argument(help="CSV, one row per 1 ms tick, columns = input signal names")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="output CSV: output signals per tick")],
+    real: Annotated[str, typer.Option(help="double or float build of the C code")] = "double",
+) -> None:
+    """Run a logged CSV of sensor samples through the generated C controller.
+
+    Example: vdc-compose replay generated/hiab033_arm log.csv -o commands.csv
+    """
+
+    def run() -> None:
+        from vdc_compose.runtime.replay import replay as replay_csv
+
+        if real not in ("double", "float"):
+            _fail(EXIT_BAD_INPUT, f"--real must be 'double' or 'float', not '{real}'")
+        summary = replay_csv(generated_dir, csv_in, output, real=real)
+        typer.echo(f"replayed {summary['ticks']} ticks into {output} "
+                   f"({summary['flagged']} with a non-zero status)")  # fmt: skip
+
+    _guarded(run)
+
+
+@app.command()
+def bench(
+    generated_dir: Annotated[Path, typer.Argument(help="a generated folder")],
+    as_json: Annotated[bool, typer.Option("--json", help="print the figures as JSON")] = False,
+    steps: Annotated[int, typer.Option(min=1000, help="steps to time")] = 100_000,
+) -> None:
+    """Time the generated step beside a generated RNEA of the same arm (same binary).
+
+    Example: vdc-compose bench generated/hiab033_arm --json
+    """
+
+    def run() -> None:
+        from vdc_compose.runtime.bench import run_bench
+
+        result = run_bench(generated_dir, steps)
+        if as_json:
+            typer.echo(json.dumps(result))
+            return
+        s, r = result["step_ns"], result["rnea_ns"]
+        typer.echo(f"{result['steps']} steps, flags {result['compiler_flags']}, "
+                   f"timer overhead {result['timer_overhead_ns']:.0f} ns subtracted")  # fmt: skip
+        typer.echo(f"{'':18}{'median':>10}{'p99':>10}{'max':>10}  [ns]")
+        typer.echo(f"{'controller step':18}{s['median']:10.0f}{s['p99']:10.0f}{s['max']:10.0f}")
+        for key, label in (("rnea_param_ns", "RNEA (params)"), ("rnea_ns", "RNEA (constants)")):
+            if key in result:
+                v = result[key]
+                typer.echo(f"{label:18}{v['median']:10.0f}{v['p99']:10.0f}{v['max']:10.0f}")
+        typer.echo(f"ratio of medians (step / RNEA): {result['ratio_median']:.2f}")
+
+    _guarded(run)
+
+
+@app.command()
+def schema() -> None:
+    """Print the JSON Schema of the variant format.
+
+    Example: vdc-compose schema > variant.schema.json
+    """
+    from vdc_compose.variant.schema import Variant
+
+    typer.echo(json.dumps(Variant.model_json_schema(), indent=2))
+
+
+@app.command()
+def version() -> None:
+    """Print the vdc-compose and CasADi versions."""
+    import casadi
+
+    typer.echo(f"vdc-compose {__version__} (CasADi {casadi.__version__})")
+
+
+def main() -> None:
+    app(prog_name="vdc-compose")
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

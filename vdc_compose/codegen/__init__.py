@@ -1,0 +1,1 @@
+"""Emit the generated folder: CasADi kernels, rendered glue, manifest, atomic write."""

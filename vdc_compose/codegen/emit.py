@@ -1,0 +1,167 @@
+"""Assemble every file of ``generated/<variant>/`` in memory (pipeline stage 5).
+
+Same input, same bytes: the CasADi version is pinned, floats are printed with repr, and
+nothing depends on time, paths or dictionary order beyond the derivation's own order.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+import casadi as ca
+import jinja2
+
+from vdc_compose import __version__
+from vdc_compose.codegen import rnea
+from vdc_compose.codegen.kernels import generate_subsystem_source
+from vdc_compose.codegen.layout import SAFE_BITS, CLayout, build_layout
+from vdc_compose.derive import Derivation
+from vdc_compose.sog.picture import to_dot, to_svg
+
+PACKAGE_ROOT = Path(__file__).resolve().parents[1]
+TEMPLATES = PACKAGE_ROOT.parent / "templates"
+
+
+def _environment() -> jinja2.Environment:
+    return jinja2.Environment(
+        loader=jinja2.FileSystemLoader(str(TEMPLATES)),
+        undefined=jinja2.StrictUndefined,
+        trim_blocks=True,
+        lstrip_blocks=True,
+        keep_trailing_newline=True,
+        autoescape=False,
+    )
+
+
+def source_fingerprint() -> str:
+    """Hash of the code and templates that turn a variant into files."""
+    digest = hashlib.sha256()
+    for root, pattern in ((PACKAGE_ROOT, "**/*.py"), (TEMPLATES, "*.j2")):
+        for path in sorted(root.glob(pattern)):
+            digest.update(path.relative_to(root.parent).as_posix().encode())
+            digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+def input_hash(derivation: Derivation) -> str:
+    """Hash of everything the output depends on: variant, tool versions, our sources."""
+    canonical = json.dumps(derivation.sog.variant.model_dump(mode="json"), sort_keys=True)
+    canonical += derivation.sog.variant.source.root_file.name if derivation.sog.variant.source else ""
+    digest = hashlib.sha256()
+    for part in (canonical, __version__, ca.__version__, source_fingerprint()):
+        digest.update(part.encode())
+        digest.update(b"\0")
+    return digest.hexdigest()
+
+
+def _variant_file_label(derivation: Derivation) -> str:
+    source = derivation.sog.variant.source
+    if source is None:
+        return derivation.prefix
+    return f"variants/{Path(source.root_file).name}"
+
+
+def emit(derivation: Derivation, proof_markdown: str | None = None) -> dict[str, bytes]:
+    """All files of the generated folder, keyed by path relative to it."""
+    prefix = derivation.prefix
+    layout = build_layout(derivation)
+    env = _environment()
+    variant = derivation.sog.variant
+    context = {
+        **layout.__dict__,
+        "defaults": dict(layout.defaults),
+        "version": __version__,
+        "variant_file": _variant_file_label(derivation),
+        "description": variant.description,
+        "rate_hz": f"{variant.control.rate_hz:g}",
+        "safe_bits_text": ", ".join(SAFE_BITS),
+        "outputs_first_actuator": next(
+            (o.c_name[2:] for o in layout.outputs if o.name.startswith("u.")), ""
+        ),
+    }
+    files: dict[str, str] = {}
+    files[f"{prefix}_config.h"] = env.get_template("config.h.j2").render(context)
+    files[f"{prefix}.h"] = env.get_template("controller.h.j2").render(context)
+    files[f"{prefix}.c"] = env.get_template("controller.c.j2").render(context)
+    kernel_files: dict[str, list[str]] = {}
+    for model in derivation.subsystems:
+        base = f"{prefix}_{model.name}"
+        source, header = generate_subsystem_source(
+            base, [k.function for k in model.kernels], f"{prefix}_config.h"
+        )
+        files[f"{base}.c"], files[f"{base}.h"] = source, header
+        kernel_files[model.name] = [f"{base}.c", f"{base}.h"]
+    sources = sorted([f"{prefix}.c", *(f"{prefix}_{m.name}.c" for m in derivation.subsystems)])
+    files["Makefile"] = env.get_template("Makefile.j2").render({**context, "sources": sources})
+    files[f"{prefix}.py"] = env.get_template("wrapper.py.j2").render(context)
+    files["proof.md"] = proof_markdown or env.get_template("proof.md.j2").render(
+        {**context, "cuts": derivation.sog.cuts}
+    )
+    files["sog.dot"] = to_dot(derivation.sog)
+    files["sog.svg"] = to_svg(derivation.sog)
+    files.update(rnea.bench_files(derivation, env, context))
+    files["manifest.json"] = _manifest(derivation, layout, kernel_files, sources)
+    return {name: text.encode("utf-8") for name, text in files.items()}
+
+
+def _manifest(derivation: Derivation, layout: CLayout, kernel_files, sources) -> str:
+    variant = derivation.sog.variant
+
+    def signals(items, kind):
+        return [
+            {"name": s.name, "unit": s.unit, "kind": kind, "c_field": s.c_name,
+             "description": s.description}
+            for s in items
+        ]  # fmt: skip
+
+    manifest = {
+        "variant": variant.name,
+        "description": variant.description,
+        "prefix": derivation.prefix,
+        "input_hash": input_hash(derivation),
+        "tools": {"vdc_compose": __version__, "casadi": ca.__version__},
+        "sample_time_s": derivation.sample_time,
+        "header": f"{derivation.prefix}.h",
+        "sources": sources,
+        "real_type_macro": "VDC_REAL",
+        "inputs": signals(layout.sensors, "sensor") + signals(layout.references, "reference"),
+        "outputs": signals(layout.outputs, "output")
+        + [{"name": "status", "unit": "bits", "kind": "status", "c_field": "status",
+            "description": "status word, 0 = all well"}],  # fmt: skip
+        "status_bits": [
+            {"name": name.lower(), "bit": bit, "safe_state": name.lower() in SAFE_BITS,
+             "description": text}
+            for name, bit, text in layout.status_bits
+        ],  # fmt: skip
+        "parameters": [
+            {"name": f"{m.name}.{p.name}", "subsystem": m.name, "field": p.name, "size": p.size,
+             "unit": p.unit, "default": list(p.default), "description": p.description}
+            for m in derivation.subsystems for p in m.params
+        ],  # fmt: skip
+        "subsystems": [
+            {"name": m.name, "kind": m.kind,
+             "kernels": [k.function.name() for k in m.kernels],
+             "kernel_files": kernel_files[m.name]}
+            for m in derivation.subsystems
+        ],  # fmt: skip
+        "sog": {
+            "root": derivation.sog.root,
+            "nodes": [{"name": n.name, "kind": n.kind} for n in derivation.sog.nodes],
+            "cuts": [
+                {"name": c.name, "kind": c.kind, "driving": c.driving, "driven": c.driven,
+                 "frame": c.frame}
+                for c in derivation.sog.cuts
+            ],
+        },  # fmt: skip
+        "notes": {
+            "required_velocity_derivative": "analytic (CasADi jtimes along measured joint "
+            "velocities and required joint accelerations)",
+            "required_force_derivative": f"filtered numerical derivative, first order, "
+            f"{variant.control.force_derivative_filter_hz:g} Hz",
+        },
+        "work_sizes": {"sz_arg": layout.sz_arg, "sz_res": layout.sz_res, "sz_iw": layout.sz_iw,
+                       "sz_w": layout.sz_w},  # fmt: skip
+    }
+    return json.dumps(manifest, indent=2) + "\n"

@@ -1,0 +1,74 @@
+"""CasADi C code for one subsystem's kernels, made to compile clean and strict.
+
+CasADi's calling convention passes work pointers (``iw``, ``w``) and a memory index
+that small kernels do not use; under ``-Wall -Wextra -Werror`` those are errors. We
+mark them used with ``(void)`` statements inserted at the top of each function body
+instead of silencing the warning, and refuse to emit if the generated text no longer
+has the shape this was written for (the CasADi version is pinned in pyproject.toml).
+"""
+
+from __future__ import annotations
+
+import re
+import tempfile
+from pathlib import Path
+
+import casadi as ca
+
+CODEGEN_OPTIONS = {
+    "with_header": True,
+    "with_export": False,
+    "with_mem": False,
+    "include_math": False,
+    "casadi_real": "VDC_REAL",
+    "casadi_int": "int",
+}
+_SIGNATURE = re.compile(r"^((?:static )?(?:int|void|casadi_int|casadi_real|const char\*|const casadi_int\*) "
+                        r"\w+\((?P<params>[^)]*)\)) ?\{$", re.M)  # fmt: skip
+
+
+def generate_subsystem_source(basename: str, functions: list[ca.Function], config_header: str
+                              ) -> tuple[str, str]:
+    """Return (C source, header) text for ``functions`` as file ``basename``.c/.h."""
+    generator = ca.CodeGenerator(f"{basename}.c", CODEGEN_OPTIONS)
+    for function in functions:
+        generator.add(function)
+    with tempfile.TemporaryDirectory() as tmp:
+        generator.generate(str(Path(tmp)) + "/")
+        source = (Path(tmp) / f"{basename}.c").read_text()
+        header = (Path(tmp) / f"{basename}.h").read_text()
+    return _strict(source, config_header), _header(header, config_header)
+
+
+def _used(params: str) -> list[str]:
+    names = []
+    for part in params.split(","):
+        part = part.strip()
+        if not part or part == "void":
+            continue
+        names.append(re.split(r"[\s*]+", part)[-1])
+    return names
+
+
+def _strict(source: str, config_header: str) -> str:
+    count = 0
+
+    def mark_used(match: re.Match) -> str:
+        nonlocal count
+        count += 1
+        names = _used(match.group("params"))
+        voids = "".join(f"\n  (void){name};" for name in names)
+        return match.group(0) + voids
+
+    source, _ = _SIGNATURE.subn(mark_used, source)
+    if count == 0 or "casadi_f0" not in source:
+        raise RuntimeError("unexpected CasADi code layout; check the pinned CasADi version")
+    marker = "#ifndef casadi_real"
+    if marker not in source:
+        raise RuntimeError("unexpected CasADi code layout (no casadi_real switch)")
+    return source.replace(marker, f'#include "{config_header}"\n\n{marker}', 1)
+
+
+def _header(header: str, config_header: str) -> str:
+    marker = "#ifndef casadi_real"
+    return header.replace(marker, f'#include "{config_header}"\n\n{marker}', 1)

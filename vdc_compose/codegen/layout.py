@@ -1,0 +1,194 @@
+"""C layout of a derivation: structs, C expressions for kernel arguments, the step plan.
+
+All decisions are made here in Python; the templates only print what this computes
+(STYLE.md: keep templates dumb).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from vdc_compose.derive import Derivation
+from vdc_compose.subsystems.protocol import Kernel, Ref, Signal
+
+STATUS_BITS = (
+    ("not_initialized", "step called before a successful init (or with a NULL pointer)"),
+    ("input_nonfinite", "a sensor or reference value is NaN or infinite"),
+    ("pressure_range", "a chamber pressure is outside [p_t, p_s] (clamped)"),
+    ("end_stop", "a piston is at or beyond an end stop (position clamped in the model)"),
+    ("denominator", "a valve-inverse pressure drop or a transmission Jacobian was floored"),
+    ("saturated", "a valve command was saturated to [-1, 1]"),
+    ("output_nonfinite", "the computed command was not finite"),
+)
+SAFE_BITS = ("not_initialized", "input_nonfinite", "output_nonfinite")
+STATE_MAGIC = 0x56444331  # "VDC1"
+
+
+@dataclass(frozen=True)
+class Field:
+    name: str
+    size: int
+    unit: str
+    description: str
+
+    @property
+    def decl(self) -> str:
+        return f"VDC_REAL {self.name}[{self.size}];" if self.size > 1 else f"VDC_REAL {self.name};"
+
+
+@dataclass(frozen=True)
+class Struct:
+    c_type: str
+    member: str  # name of the member in the enclosing struct
+    fields: tuple[Field, ...]
+
+
+@dataclass(frozen=True)
+class Call:
+    function: str
+    comment: str
+    args: tuple[str, ...]
+    results: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class Add:
+    target: str
+    source: str
+    size: int
+
+
+@dataclass
+class CLayout:
+    prefix: str
+    upper: str
+    param_structs: list[Struct] = field(default_factory=list)
+    state_structs: list[Struct] = field(default_factory=list)
+    buffer_structs: list[Struct] = field(default_factory=list)
+    sensors: list[Signal] = field(default_factory=list)
+    references: list[Signal] = field(default_factory=list)
+    outputs: list[Signal] = field(default_factory=list)
+    steps: list[Call | Add] = field(default_factory=list)
+    zero_buffers: list[tuple[str, int]] = field(default_factory=list)
+    output_copies: list[tuple[str, str]] = field(default_factory=list)
+    flag_checks: list[tuple[str, str]] = field(default_factory=list)
+    finite_checks: list[tuple[str, int]] = field(default_factory=list)
+    commits: list[tuple[str, str, int]] = field(default_factory=list)
+    state_inits: list[tuple[str, str | None, int]] = field(default_factory=list)
+    param_checks: list[tuple[str, int]] = field(default_factory=list)
+    subsystem_files: list[str] = field(default_factory=list)
+    defaults: list[tuple[str, list[str]]] = field(default_factory=list)
+    sz_arg: int = 0
+    sz_res: int = 0
+    sz_iw: int = 0
+    sz_w: int = 0
+    status_bits: list[tuple[str, int, str]] = field(default_factory=list)
+    safe_mask_names: tuple[str, ...] = SAFE_BITS
+    magic: int = STATE_MAGIC
+
+
+def c_real(value: float) -> str:
+    """Exact, deterministic C literal for a double (17 significant digits)."""
+    text = repr(float(value))
+    if "e" not in text and "." not in text and "inf" not in text and "nan" not in text:
+        text += ".0"
+    return text
+
+
+def _expr(ref: Ref, derivation: Derivation) -> str:
+    """C pointer expression for a kernel argument or result."""
+    if ref.source == "sensor":
+        return f"&in->{ref.field.replace('.', '_')}"
+    if ref.source == "reference":
+        return f"&ref->{ref.field.replace('.', '_')}"
+    if ref.source == "param":
+        return _pointer(f"p->{ref.owner}.{ref.field}", ref.size)
+    if ref.source == "state":
+        return _pointer(f"s->{ref.owner + '.' if ref.owner else ''}{ref.field}", ref.size)
+    if ref.source == "buffer":
+        return _pointer(f"s->buffers.{ref.owner}.{ref.field}", ref.size)
+    if ref.source == "adaptive":
+        nominal = _pointer(f"p->{ref.owner}.{ref.field}", ref.size)
+        estimate = _pointer(f"s->{ref.owner}.{ref.field}_hat", ref.size)
+        return f"(p->{ref.owner}.{ref.field}_adapt > 0.5 ? {estimate} : {nominal})"
+    raise ValueError(f"unknown source {ref.source}")
+
+
+def _pointer(lvalue: str, size: int) -> str:
+    return lvalue if size > 1 else f"&{lvalue}"
+
+
+def build_layout(derivation: Derivation) -> CLayout:
+    prefix = derivation.prefix
+    layout = CLayout(prefix=prefix, upper=prefix.upper())
+    layout.status_bits = [(name.upper(), i, text) for i, (name, text) in enumerate(STATUS_BITS)]
+    buffers: dict[str, dict[str, int]] = {}
+    written: set[tuple[str, str]] = set()
+
+    for model in derivation.subsystems:
+        layout.subsystem_files.append(f"{prefix}_{model.name}")
+        if model.params:
+            layout.param_structs.append(Struct(
+                f"{prefix}_{model.name}_params_t", model.name,
+                tuple(Field(p.name, p.size, p.unit, p.description) for p in model.params)))  # fmt: skip
+            for p in model.params:
+                layout.param_checks.append((f"p->{model.name}.{p.name}", p.size))
+                layout.defaults.append((f"{model.name}.{p.name}", [c_real(v) for v in p.default]))
+        if model.state:
+            layout.state_structs.append(Struct(
+                f"{prefix}_{model.name}_state_t", model.name,
+                tuple(Field(s.name, s.size, "", s.description) for s in model.state)))  # fmt: skip
+            for s in model.state:
+                source = f"p->{model.name}.{s.init_from_param}" if s.init_from_param else None
+                layout.state_inits.append((f"s->{model.name}.{s.name}", source, s.size))
+        for kernel in model.kernels:
+            for ref in (*kernel.args, *kernel.results):
+                if ref.source == "buffer":
+                    buffers.setdefault(ref.owner, {})[ref.field] = ref.size
+            written.update((r.owner, r.field) for r in kernel.results)
+        for out in model.outputs:
+            layout.outputs.append(out.signal)
+            src = f"s->buffers.{out.ref.owner}.{out.ref.field}"
+            if out.ref.size > 1:
+                src += f"[{out.index}]"
+            layout.output_copies.append((out.signal.c_name, src))
+        for flag in model.flags:
+            layout.flag_checks.append(
+                (f"s->buffers.{flag.ref.owner}.{flag.ref.field}[{flag.index}]", flag.bit.upper())
+            )
+        for commit in model.commits:
+            state = f"s->{commit.state.owner}.{commit.state.field}"
+            buf = f"s->buffers.{commit.buffer.owner}.{commit.buffer.field}"
+            layout.commits.append((state, buf, commit.state.size))
+
+    # Sums (a child's force into its parent) and buffers no kernel writes start at zero.
+    for owner, fields in buffers.items():
+        layout.buffer_structs.append(Struct(
+            f"{prefix}_{owner}_buffers_t", owner,
+            tuple(Field(name, size, "", "") for name, size in fields.items())))  # fmt: skip
+        for name, size in fields.items():
+            if (owner, name) not in written:
+                layout.zero_buffers.append((f"s->buffers.{owner}.{name}", size))
+
+    for step in derivation.plan:
+        if isinstance(step, Kernel):
+            f = step.function
+            layout.steps.append(Call(
+                f.name(), f"{step.role} kernel of {f.name()[len(prefix) + 1:]}",
+                tuple(_expr(r, derivation) for r in step.args),
+                tuple(_expr(r, derivation) for r in step.results)))  # fmt: skip
+            layout.sz_arg = max(layout.sz_arg, f.sz_arg())
+            layout.sz_res = max(layout.sz_res, f.sz_res())
+            layout.sz_iw = max(layout.sz_iw, f.sz_iw())
+            layout.sz_w = max(layout.sz_w, f.sz_w())
+        else:
+            layout.steps.append(Add(
+                f"s->buffers.{step.target.owner}.{step.target.field}",
+                f"s->buffers.{step.source.owner}.{step.source.field}", step.target.size))  # fmt: skip
+
+    layout.sensors = list(derivation.sensors)
+    layout.references = list(derivation.references)
+    # Everything the commit or the outputs read must be finite before it is used.
+    layout.finite_checks = [(buf, size) for _, buf, size in layout.commits]
+    layout.finite_checks += [(src, 1) for _, src in layout.output_copies]
+    return layout
