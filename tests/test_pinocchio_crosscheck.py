@@ -103,3 +103,19 @@ def test_float_build_tracks_double(arm_generated, arm_variant):
     single = Controller(arm_generated, real="float")
     model_text = to_urdf(arm_variant)
     assert worst_relative_error(single, arm_variant, model_text, n=30) < 1e-3
+
+
+def test_parametric_bench_rnea_matches_pinocchio(arm_derivation, arm_variant):
+    f = rnea_function(arm_derivation, parametric=True)
+    links = arm_derivation.sog.links_root_to_leaf()
+    params = {m.name: {p.name: p.default for p in m.params} for m in arm_derivation.subsystems}
+    theta = np.concatenate([params[link.name]["theta"] for link in links])
+    rotation = np.concatenate([params[link.name]["origin_rotation"] for link in links])
+    translation = np.concatenate([params[link.name]["origin_translation"] for link in links])
+    gravity = np.array(params[arm_variant.base.name]["gravity"])
+    model, data = pinocchio_model(to_urdf(arm_variant))
+    rng = np.random.default_rng(8)
+    for q, dq, ddq in random_states(arm_variant, rng, 30):
+        ours = np.array(f(q, dq, ddq, theta, rotation, translation, gravity)).ravel()
+        np.testing.assert_allclose(ours, pinocchio_torques(model, data, arm_variant, q, dq, ddq),
+                                   rtol=1e-10, atol=1e-8)  # fmt: skip

@@ -66,6 +66,7 @@ def derive(sog: SOG) -> Derivation:
 
     plan: list[Kernel | Accumulate] = [*base.kernels]
     plan += [k for m in link_models for k in m.kernels if k.role == "forward"]
+    plan += [k for m in link_models for k in m.kernels if k.role == "adapt"]
     for link, model in reversed(list(zip(links, link_models))):
         plan += [k for k in model.kernels if k.role == "backward"]
         if link.parent != variant.base.name:

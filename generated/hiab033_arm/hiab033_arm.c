@@ -439,10 +439,6 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   s->arg[11] = &p->column.required_velocity_gain;
   s->arg[12] = p->column.velocity_gain;
   s->arg[13] = (p->column.theta_adapt > 0.5 ? s->column.theta_hat : p->column.theta);
-  s->arg[14] = &p->column.theta_adapt;
-  s->arg[15] = &p->column.theta_rate_dt;
-  s->arg[16] = p->column.theta_lower;
-  s->arg[17] = p->column.theta_upper;
   s->res[0] = s->buffers.column.V;
   s->res[1] = s->buffers.column.V_r;
   s->res[2] = s->buffers.column.dV_r;
@@ -450,7 +446,7 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   s->res[4] = s->buffers.column.F_star_r;
   s->res[5] = &s->buffers.column.dq_r;
   s->res[6] = &s->buffers.column.ddq_r;
-  s->res[7] = s->buffers.column.theta_next;
+  s->res[7] = s->buffers.column.joint_rotation;
   hiab033_arm_column_forward(s->arg, s->res, s->iw, s->w, 0);
   /* forward kernel of lift_boom_forward */
   s->arg[0] = s->buffers.column.V;
@@ -467,10 +463,6 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   s->arg[11] = &p->lift_boom.required_velocity_gain;
   s->arg[12] = p->lift_boom.velocity_gain;
   s->arg[13] = (p->lift_boom.theta_adapt > 0.5 ? s->lift_boom.theta_hat : p->lift_boom.theta);
-  s->arg[14] = &p->lift_boom.theta_adapt;
-  s->arg[15] = &p->lift_boom.theta_rate_dt;
-  s->arg[16] = p->lift_boom.theta_lower;
-  s->arg[17] = p->lift_boom.theta_upper;
   s->res[0] = s->buffers.lift_boom.V;
   s->res[1] = s->buffers.lift_boom.V_r;
   s->res[2] = s->buffers.lift_boom.dV_r;
@@ -478,7 +470,7 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   s->res[4] = s->buffers.lift_boom.F_star_r;
   s->res[5] = &s->buffers.lift_boom.dq_r;
   s->res[6] = &s->buffers.lift_boom.ddq_r;
-  s->res[7] = s->buffers.lift_boom.theta_next;
+  s->res[7] = s->buffers.lift_boom.joint_rotation;
   hiab033_arm_lift_boom_forward(s->arg, s->res, s->iw, s->w, 0);
   /* forward kernel of tilt_boom_forward */
   s->arg[0] = s->buffers.lift_boom.V;
@@ -495,10 +487,6 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   s->arg[11] = &p->tilt_boom.required_velocity_gain;
   s->arg[12] = p->tilt_boom.velocity_gain;
   s->arg[13] = (p->tilt_boom.theta_adapt > 0.5 ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
-  s->arg[14] = &p->tilt_boom.theta_adapt;
-  s->arg[15] = &p->tilt_boom.theta_rate_dt;
-  s->arg[16] = p->tilt_boom.theta_lower;
-  s->arg[17] = p->tilt_boom.theta_upper;
   s->res[0] = s->buffers.tilt_boom.V;
   s->res[1] = s->buffers.tilt_boom.V_r;
   s->res[2] = s->buffers.tilt_boom.dV_r;
@@ -506,10 +494,55 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   s->res[4] = s->buffers.tilt_boom.F_star_r;
   s->res[5] = &s->buffers.tilt_boom.dq_r;
   s->res[6] = &s->buffers.tilt_boom.ddq_r;
-  s->res[7] = s->buffers.tilt_boom.theta_next;
+  s->res[7] = s->buffers.tilt_boom.joint_rotation;
   hiab033_arm_tilt_boom_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* adapt kernel of column_adapt */
+  if (p->column.theta_adapt > 0.5) {
+  s->arg[0] = s->buffers.column.V;
+  s->arg[1] = s->buffers.column.V_r;
+  s->arg[2] = s->buffers.column.dV_r;
+  s->arg[3] = s->buffers.column.g_up;
+  s->arg[4] = (p->column.theta_adapt > 0.5 ? s->column.theta_hat : p->column.theta);
+  s->arg[5] = &p->column.theta_rate_dt;
+  s->arg[6] = p->column.theta_lower;
+  s->arg[7] = p->column.theta_upper;
+  s->res[0] = s->buffers.column.theta_next;
+  hiab033_arm_column_adapt(s->arg, s->res, s->iw, s->w, 0);
+  } else {
+    copy_values(s->buffers.column.theta_next, (p->column.theta_adapt > 0.5 ? s->column.theta_hat : p->column.theta), 13);
+  }
+  /* adapt kernel of lift_boom_adapt */
+  if (p->lift_boom.theta_adapt > 0.5) {
+  s->arg[0] = s->buffers.lift_boom.V;
+  s->arg[1] = s->buffers.lift_boom.V_r;
+  s->arg[2] = s->buffers.lift_boom.dV_r;
+  s->arg[3] = s->buffers.lift_boom.g_up;
+  s->arg[4] = (p->lift_boom.theta_adapt > 0.5 ? s->lift_boom.theta_hat : p->lift_boom.theta);
+  s->arg[5] = &p->lift_boom.theta_rate_dt;
+  s->arg[6] = p->lift_boom.theta_lower;
+  s->arg[7] = p->lift_boom.theta_upper;
+  s->res[0] = s->buffers.lift_boom.theta_next;
+  hiab033_arm_lift_boom_adapt(s->arg, s->res, s->iw, s->w, 0);
+  } else {
+    copy_values(s->buffers.lift_boom.theta_next, (p->lift_boom.theta_adapt > 0.5 ? s->lift_boom.theta_hat : p->lift_boom.theta), 13);
+  }
+  /* adapt kernel of tilt_boom_adapt */
+  if (p->tilt_boom.theta_adapt > 0.5) {
+  s->arg[0] = s->buffers.tilt_boom.V;
+  s->arg[1] = s->buffers.tilt_boom.V_r;
+  s->arg[2] = s->buffers.tilt_boom.dV_r;
+  s->arg[3] = s->buffers.tilt_boom.g_up;
+  s->arg[4] = (p->tilt_boom.theta_adapt > 0.5 ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
+  s->arg[5] = &p->tilt_boom.theta_rate_dt;
+  s->arg[6] = p->tilt_boom.theta_lower;
+  s->arg[7] = p->tilt_boom.theta_upper;
+  s->res[0] = s->buffers.tilt_boom.theta_next;
+  hiab033_arm_tilt_boom_adapt(s->arg, s->res, s->iw, s->w, 0);
+  } else {
+    copy_values(s->buffers.tilt_boom.theta_next, (p->tilt_boom.theta_adapt > 0.5 ? s->tilt_boom.theta_hat : p->tilt_boom.theta), 13);
+  }
   /* backward kernel of tilt_boom_backward */
-  s->arg[0] = &in->q_tilt;
+  s->arg[0] = s->buffers.tilt_boom.joint_rotation;
   s->arg[1] = s->buffers.tilt_boom.F_star_r;
   s->arg[2] = s->buffers.tilt_boom.child_sum;
   s->arg[3] = p->tilt_boom.origin_rotation;
@@ -520,7 +553,7 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   hiab033_arm_tilt_boom_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.lift_boom.child_sum[i] += s->buffers.tilt_boom.to_parent[i]; }
   /* backward kernel of lift_boom_backward */
-  s->arg[0] = &in->q_lift;
+  s->arg[0] = s->buffers.lift_boom.joint_rotation;
   s->arg[1] = s->buffers.lift_boom.F_star_r;
   s->arg[2] = s->buffers.lift_boom.child_sum;
   s->arg[3] = p->lift_boom.origin_rotation;
@@ -531,7 +564,7 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   hiab033_arm_lift_boom_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.column.child_sum[i] += s->buffers.lift_boom.to_parent[i]; }
   /* backward kernel of column_backward */
-  s->arg[0] = &in->q_slew;
+  s->arg[0] = s->buffers.column.joint_rotation;
   s->arg[1] = s->buffers.column.F_star_r;
   s->arg[2] = s->buffers.column.child_sum;
   s->arg[3] = p->column.origin_rotation;
@@ -726,77 +759,17 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
       !all_finite(&s->buffers.tilt_cylinder.f_pr_next, 1) ||
       !all_finite(&s->buffers.tilt_cylinder.df_pr_next, 1) ||
       !all_finite(&s->buffers.column.tau_r, 1) ||
-      !all_finite(&s->buffers.column.theta_next[0], 1) ||
-      !all_finite(&s->buffers.column.theta_next[1], 1) ||
-      !all_finite(&s->buffers.column.theta_next[2], 1) ||
-      !all_finite(&s->buffers.column.theta_next[3], 1) ||
-      !all_finite(&s->buffers.column.theta_next[4], 1) ||
-      !all_finite(&s->buffers.column.theta_next[5], 1) ||
-      !all_finite(&s->buffers.column.theta_next[6], 1) ||
-      !all_finite(&s->buffers.column.theta_next[7], 1) ||
-      !all_finite(&s->buffers.column.theta_next[8], 1) ||
-      !all_finite(&s->buffers.column.theta_next[9], 1) ||
-      !all_finite(&s->buffers.column.theta_next[10], 1) ||
-      !all_finite(&s->buffers.column.theta_next[11], 1) ||
-      !all_finite(&s->buffers.column.theta_next[12], 1) ||
       !all_finite(&s->buffers.lift_boom.tau_r, 1) ||
-      !all_finite(&s->buffers.lift_boom.theta_next[0], 1) ||
-      !all_finite(&s->buffers.lift_boom.theta_next[1], 1) ||
-      !all_finite(&s->buffers.lift_boom.theta_next[2], 1) ||
-      !all_finite(&s->buffers.lift_boom.theta_next[3], 1) ||
-      !all_finite(&s->buffers.lift_boom.theta_next[4], 1) ||
-      !all_finite(&s->buffers.lift_boom.theta_next[5], 1) ||
-      !all_finite(&s->buffers.lift_boom.theta_next[6], 1) ||
-      !all_finite(&s->buffers.lift_boom.theta_next[7], 1) ||
-      !all_finite(&s->buffers.lift_boom.theta_next[8], 1) ||
-      !all_finite(&s->buffers.lift_boom.theta_next[9], 1) ||
-      !all_finite(&s->buffers.lift_boom.theta_next[10], 1) ||
-      !all_finite(&s->buffers.lift_boom.theta_next[11], 1) ||
-      !all_finite(&s->buffers.lift_boom.theta_next[12], 1) ||
       !all_finite(&s->buffers.tilt_boom.tau_r, 1) ||
-      !all_finite(&s->buffers.tilt_boom.theta_next[0], 1) ||
-      !all_finite(&s->buffers.tilt_boom.theta_next[1], 1) ||
-      !all_finite(&s->buffers.tilt_boom.theta_next[2], 1) ||
-      !all_finite(&s->buffers.tilt_boom.theta_next[3], 1) ||
-      !all_finite(&s->buffers.tilt_boom.theta_next[4], 1) ||
-      !all_finite(&s->buffers.tilt_boom.theta_next[5], 1) ||
-      !all_finite(&s->buffers.tilt_boom.theta_next[6], 1) ||
-      !all_finite(&s->buffers.tilt_boom.theta_next[7], 1) ||
-      !all_finite(&s->buffers.tilt_boom.theta_next[8], 1) ||
-      !all_finite(&s->buffers.tilt_boom.theta_next[9], 1) ||
-      !all_finite(&s->buffers.tilt_boom.theta_next[10], 1) ||
-      !all_finite(&s->buffers.tilt_boom.theta_next[11], 1) ||
-      !all_finite(&s->buffers.tilt_boom.theta_next[12], 1) ||
       !all_finite(&s->buffers.slew_actuator.u, 1) ||
       !all_finite(&s->buffers.slew_actuator.f_pr, 1) ||
       !all_finite(&s->buffers.slew_actuator.f_p, 1) ||
-      !all_finite(&s->buffers.slew_actuator.friction_next[0], 1) ||
-      !all_finite(&s->buffers.slew_actuator.friction_next[1], 1) ||
-      !all_finite(&s->buffers.slew_actuator.friction_next[2], 1) ||
-      !all_finite(&s->buffers.slew_actuator.friction_next[3], 1) ||
-      !all_finite(&s->buffers.slew_actuator.cylinder_next[0], 1) ||
-      !all_finite(&s->buffers.slew_actuator.cylinder_next[1], 1) ||
-      !all_finite(&s->buffers.slew_actuator.cylinder_next[2], 1) ||
       !all_finite(&s->buffers.lift_cylinder.u, 1) ||
       !all_finite(&s->buffers.lift_cylinder.f_pr, 1) ||
       !all_finite(&s->buffers.lift_cylinder.f_p, 1) ||
-      !all_finite(&s->buffers.lift_cylinder.friction_next[0], 1) ||
-      !all_finite(&s->buffers.lift_cylinder.friction_next[1], 1) ||
-      !all_finite(&s->buffers.lift_cylinder.friction_next[2], 1) ||
-      !all_finite(&s->buffers.lift_cylinder.friction_next[3], 1) ||
-      !all_finite(&s->buffers.lift_cylinder.cylinder_next[0], 1) ||
-      !all_finite(&s->buffers.lift_cylinder.cylinder_next[1], 1) ||
-      !all_finite(&s->buffers.lift_cylinder.cylinder_next[2], 1) ||
       !all_finite(&s->buffers.tilt_cylinder.u, 1) ||
       !all_finite(&s->buffers.tilt_cylinder.f_pr, 1) ||
-      !all_finite(&s->buffers.tilt_cylinder.f_p, 1) ||
-      !all_finite(&s->buffers.tilt_cylinder.friction_next[0], 1) ||
-      !all_finite(&s->buffers.tilt_cylinder.friction_next[1], 1) ||
-      !all_finite(&s->buffers.tilt_cylinder.friction_next[2], 1) ||
-      !all_finite(&s->buffers.tilt_cylinder.friction_next[3], 1) ||
-      !all_finite(&s->buffers.tilt_cylinder.cylinder_next[0], 1) ||
-      !all_finite(&s->buffers.tilt_cylinder.cylinder_next[1], 1) ||
-      !all_finite(&s->buffers.tilt_cylinder.cylinder_next[2], 1)
+      !all_finite(&s->buffers.tilt_cylinder.f_p, 1)
   ) {
     safe_outputs(out, status | HIAB033_ARM_STATUS_OUTPUT_NONFINITE);
     return out->status;

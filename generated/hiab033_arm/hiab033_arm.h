@@ -341,6 +341,7 @@ typedef struct {
   VDC_REAL F_star_r[6];
   VDC_REAL dq_r;
   VDC_REAL ddq_r;
+  VDC_REAL joint_rotation[9];
   VDC_REAL theta_next[13];
   VDC_REAL child_sum[6];
   VDC_REAL F_r[6];
@@ -356,6 +357,7 @@ typedef struct {
   VDC_REAL F_star_r[6];
   VDC_REAL dq_r;
   VDC_REAL ddq_r;
+  VDC_REAL joint_rotation[9];
   VDC_REAL theta_next[13];
   VDC_REAL child_sum[6];
   VDC_REAL F_r[6];
@@ -371,6 +373,7 @@ typedef struct {
   VDC_REAL F_star_r[6];
   VDC_REAL dq_r;
   VDC_REAL ddq_r;
+  VDC_REAL joint_rotation[9];
   VDC_REAL theta_next[13];
   VDC_REAL child_sum[6];
   VDC_REAL F_r[6];
@@ -442,7 +445,7 @@ typedef struct {
   const VDC_REAL *arg[41];
   VDC_REAL *res[10];
   int iw[1];
-  VDC_REAL w[66];
+  VDC_REAL w[50];
 } hiab033_arm_state_t;
 
 /* Default parameters, from the variant file (constant data). */

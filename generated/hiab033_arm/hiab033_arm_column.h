@@ -36,10 +36,31 @@ const casadi_int* hiab033_arm_column_forward_sparsity_in(casadi_int i);
 const casadi_int* hiab033_arm_column_forward_sparsity_out(casadi_int i);
 int hiab033_arm_column_forward_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int hiab033_arm_column_forward_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hiab033_arm_column_forward_SZ_ARG 18
+#define hiab033_arm_column_forward_SZ_ARG 14
 #define hiab033_arm_column_forward_SZ_RES 8
 #define hiab033_arm_column_forward_SZ_IW 0
 #define hiab033_arm_column_forward_SZ_W 0
+int hiab033_arm_column_adapt(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int hiab033_arm_column_adapt_alloc_mem(void);
+int hiab033_arm_column_adapt_init_mem(int mem);
+void hiab033_arm_column_adapt_free_mem(int mem);
+int hiab033_arm_column_adapt_checkout(void);
+void hiab033_arm_column_adapt_release(int mem);
+void hiab033_arm_column_adapt_incref(void);
+void hiab033_arm_column_adapt_decref(void);
+casadi_int hiab033_arm_column_adapt_n_in(void);
+casadi_int hiab033_arm_column_adapt_n_out(void);
+casadi_real hiab033_arm_column_adapt_default_in(casadi_int i);
+const char* hiab033_arm_column_adapt_name_in(casadi_int i);
+const char* hiab033_arm_column_adapt_name_out(casadi_int i);
+const casadi_int* hiab033_arm_column_adapt_sparsity_in(casadi_int i);
+const casadi_int* hiab033_arm_column_adapt_sparsity_out(casadi_int i);
+int hiab033_arm_column_adapt_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int hiab033_arm_column_adapt_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define hiab033_arm_column_adapt_SZ_ARG 8
+#define hiab033_arm_column_adapt_SZ_RES 1
+#define hiab033_arm_column_adapt_SZ_IW 0
+#define hiab033_arm_column_adapt_SZ_W 0
 int hiab033_arm_column_backward(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int hiab033_arm_column_backward_alloc_mem(void);
 int hiab033_arm_column_backward_init_mem(int mem);

@@ -49,6 +49,8 @@ class Call:
     comment: str
     args: tuple[str, ...]
     results: tuple[str, ...]
+    condition: str | None = None  # run only when true, else copy ``otherwise``
+    otherwise: tuple[str, str, int] | None = None
 
 
 @dataclass(frozen=True)
@@ -173,10 +175,15 @@ def build_layout(derivation: Derivation) -> CLayout:
     for step in derivation.plan:
         if isinstance(step, Kernel):
             f = step.function
+            condition = otherwise = None
+            if step.enabled_by is not None:
+                condition = f"p->{step.enabled_by.owner}.{step.enabled_by.field} > 0.5"
+                target, source = step.otherwise
+                otherwise = (_expr(target, derivation), _expr(source, derivation), target.size)
             layout.steps.append(Call(
                 f.name(), f"{step.role} kernel of {f.name()[len(prefix) + 1:]}",
                 tuple(_expr(r, derivation) for r in step.args),
-                tuple(_expr(r, derivation) for r in step.results)))  # fmt: skip
+                tuple(_expr(r, derivation) for r in step.results), condition, otherwise))  # fmt: skip
             layout.sz_arg = max(layout.sz_arg, f.sz_arg())
             layout.sz_res = max(layout.sz_res, f.sz_res())
             layout.sz_iw = max(layout.sz_iw, f.sz_iw())
@@ -188,7 +195,11 @@ def build_layout(derivation: Derivation) -> CLayout:
 
     layout.sensors = list(derivation.sensors)
     layout.references = list(derivation.references)
-    # Everything the commit or the outputs read must be finite before it is used.
-    layout.finite_checks = [(buf, size) for _, buf, size in layout.commits]
-    layout.finite_checks += [(src, 1) for _, src in layout.output_copies]
+    # Everything the commit or the outputs read must be finite before it is used; each
+    # buffer is checked once, whole.
+    checked: dict[str, int] = {buf: size for _, buf, size in layout.commits}
+    for model in derivation.subsystems:
+        for out in model.outputs:
+            checked.setdefault(f"s->buffers.{out.ref.owner}.{out.ref.field}", out.ref.size)
+    layout.finite_checks = list(checked.items())
     return layout

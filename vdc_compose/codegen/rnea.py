@@ -15,23 +15,38 @@ import numpy as np
 from vdc_compose.codegen.kernels import generate_subsystem_source
 from vdc_compose.derive import Derivation
 from vdc_compose.subsystems.rigid_link import joint_transform
+from vdc_compose.symbolic.rigid_body import SpatialInertia
 from vdc_compose.symbolic.spatial import rot_rpy, skew
 
 
-def rnea_function(derivation: Derivation) -> ca.Function:
-    """``tau = RNEA(q, dq, ddq)`` with gravity, joints in the variant's link order."""
+def rnea_function(derivation: Derivation, parametric: bool = False) -> ca.Function:
+    """``tau = RNEA(q, dq, ddq)`` with gravity, joints in the variant's link order.
+
+    With ``parametric`` the inertial parameters (13 per link, as in the controller), the
+    joint placements and gravity are run-time inputs, like the controller's parameters;
+    otherwise they are baked in as constants.
+    """
     variant = derivation.sog.variant
     links = derivation.sog.links_root_to_leaf()
     n = len(links)
     q, dq, ddq = ca.SX.sym("q", n), ca.SX.sym("dq", n), ca.SX.sym("ddq", n)
+    theta = ca.SX.sym("theta", 13 * n)
+    rotations, translations = ca.SX.sym("origin_rotation", 9 * n), ca.SX.sym("origin_translation", 3 * n)
+    gravity = ca.SX.sym("gravity", 3)
     base = variant.base.name
     omega = {base: ca.DM.zeros(3)}
     alpha = {base: ca.DM.zeros(3)}
-    accel = {base: -ca.DM(variant.base.gravity)}  # gravity as an upward base acceleration
+    # gravity as an upward base acceleration
+    accel = {base: -gravity if parametric else -ca.DM(variant.base.gravity)}
     rot, pos, force, moment = {}, {}, {}, {}
     for i, link in enumerate(links):
-        rotation0 = rot_rpy(ca.DM(link.joint.origin.rpy))
-        r, p = joint_transform(link, q[i], ca.SX(rotation0), ca.SX(ca.DM(link.joint.origin.xyz)))
+        if parametric:
+            rotation0 = ca.reshape(rotations[9 * i : 9 * i + 9], 3, 3)
+            origin = translations[3 * i : 3 * i + 3]
+        else:
+            rotation0 = ca.SX(rot_rpy(ca.DM(link.joint.origin.rpy)))
+            origin = ca.SX(ca.DM(link.joint.origin.xyz))
+        r, p = joint_transform(link, q[i], rotation0, origin)
         axis = ca.DM(link.joint.axis)
         w_p, a_p, al_p = omega[link.parent], accel[link.parent], alpha[link.parent]
         w = r.T @ w_p
@@ -44,11 +59,16 @@ def rnea_function(derivation: Derivation) -> ca.Function:
             a = a + 2 * ca.cross(w, axis * dq[i]) + axis * ddq[i]
         omega[link.name], alpha[link.name], accel[link.name] = w, al, a
         rot[link.name], pos[link.name] = r, p
-        m = link.inertial.mass
-        c = ca.DM(link.inertial.com)
-        inertia_origin = ca.DM(np.array(link.inertial.inertia)) - m * (skew(c) @ skew(c))
-        force[link.name] = m * (a + ca.cross(al, c) + ca.cross(w, ca.cross(w, c)))
-        moment[link.name] = inertia_origin @ al + ca.cross(w, inertia_origin @ w) + m * ca.cross(c, a)
+        if parametric:
+            body = SpatialInertia.from_theta(theta[13 * i : 13 * i + 13])
+            m, mc, inertia_origin = body.mass, body.first_moment, body.inertia_origin
+        else:
+            m = link.inertial.mass
+            c = ca.DM(link.inertial.com)
+            mc = m * c
+            inertia_origin = ca.DM(np.array(link.inertial.inertia)) - m * (skew(c) @ skew(c))
+        force[link.name] = m * a + ca.cross(al, mc) + ca.cross(w, ca.cross(w, mc))
+        moment[link.name] = inertia_origin @ al + ca.cross(w, inertia_origin @ w) + ca.cross(mc, a)
     tau = [None] * n
     for i in reversed(range(n)):
         link = links[i]
@@ -59,6 +79,13 @@ def rnea_function(derivation: Derivation) -> ca.Function:
             r, p = rot[link.name], pos[link.name]
             force[link.parent] = force[link.parent] + r @ f
             moment[link.parent] = moment[link.parent] + r @ nm + ca.cross(p, r @ f)
+    if parametric:
+        return ca.Function(
+            f"{derivation.prefix}_rnea_param", [q, dq, ddq, theta, rotations, translations, gravity],
+            [ca.vertcat(*tau)],
+            ["q", "dq", "ddq", "theta", "origin_rotation", "origin_translation", "gravity"],
+            ["tau"], {"cse": True},
+        )  # fmt: skip
     return ca.Function(
         f"{derivation.prefix}_rnea", [q, dq, ddq], [ca.vertcat(*tau)], ["q", "dq", "ddq"],
         ["tau"], {"cse": True},
@@ -69,7 +96,8 @@ def bench_files(derivation: Derivation, env: jinja2.Environment, context: dict) 
     """``bench/``: the RNEA kernel and the timing harness (not needed on a PLC)."""
     prefix = derivation.prefix
     source, header = generate_subsystem_source(
-        f"{prefix}_rnea", [rnea_function(derivation)], f"{prefix}_config.h"
+        f"{prefix}_rnea", [rnea_function(derivation), rnea_function(derivation, parametric=True)],
+        f"{prefix}_config.h",
     )
     links = derivation.sog.links_root_to_leaf()
     joints = []
@@ -80,6 +108,7 @@ def bench_files(derivation: Derivation, env: jinja2.Environment, context: dict) 
     pressures = [s.c_name for s in derivation.sensors if s.name.startswith(("p_a.", "p_b."))]
     bench = env.get_template("bench_main.c.j2").render(
         {**context, "joints": joints, "pressure_fields": pressures,
+         "links": [link.name for link in links], "base": derivation.sog.variant.base.name,
          "supply": derivation.sog.variant.hydraulics.supply_pressure,
          "tank": derivation.sog.variant.hydraulics.tank_pressure}
     )  # fmt: skip

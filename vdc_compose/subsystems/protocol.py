@@ -70,10 +70,14 @@ class Ref:
 class Kernel:
     """A CasADi function and where each of its inputs comes from / outputs go to."""
 
-    role: str  # "forward", "backward", "control"
+    role: str  # "forward", "adapt", "backward", "control"
     function: ca.Function
     args: tuple[Ref, ...]
     results: tuple[Ref, ...]
+    # Optional switch: the kernel runs only when this 0/1 parameter is set; otherwise
+    # ``otherwise = (target, source)`` is copied (e.g. theta_next <- theta).
+    enabled_by: Ref | None = None
+    otherwise: tuple[Ref, Ref] | None = None
 
 
 @dataclass(frozen=True)

@@ -34,7 +34,15 @@ from vdc_compose.symbolic.rigid_body import (
     inertial_parameters,
     regressor,
 )
-from vdc_compose.symbolic.spatial import rot_axis_angle, rot_rpy, rot_x, rot_y, rot_z, u_matrix
+from vdc_compose.symbolic.spatial import (
+    force_to_parent,
+    rot_axis_angle,
+    rot_rpy,
+    rot_x,
+    rot_y,
+    rot_z,
+    velocity_to_child,
+)
 from vdc_compose.variant.schema import Link
 
 
@@ -53,10 +61,16 @@ def _joint_rotation(axis: tuple[float, float, float], angle: ca.SX) -> ca.SX:
 
 def joint_transform(link: Link, q: ca.SX, origin_rotation: ca.SX, origin_translation: ca.SX):
     """``^P R_B`` and ``^P r_PB`` of the link frame B in its parent frame P (URDF joint)."""
-    axis = np.array(link.joint.axis, dtype=float)
+    motion_rotation, motion_offset = joint_motion(link, q)
+    return origin_rotation @ motion_rotation, origin_translation + origin_rotation @ motion_offset
+
+
+def joint_motion(link: Link, q: ca.SX):
+    """Rotation and offset of B in the fixed joint frame J (B = J at q = 0)."""
+    axis = ca.DM(link.joint.axis)
     if link.joint.type == "revolute":
-        return origin_rotation @ _joint_rotation(link.joint.axis, q), origin_translation
-    return origin_rotation, origin_translation + origin_rotation @ ca.DM(axis) * q
+        return _joint_rotation(link.joint.axis, q), ca.DM.zeros(3)
+    return ca.DM.eye(3), axis * q
 
 
 def joint_twist(link: Link) -> ca.DM:
@@ -98,6 +112,7 @@ def build(link: Link, parent: str, prefix: str, dt: float) -> SubsystemModel:
     ]
 
     model.kernels.append(_forward_kernel(link, parent, prefix))
+    model.kernels.append(_adapt_kernel(link, prefix))
     model.kernels.append(_backward_kernel(link, prefix))
     model.commits.append(StateCommit(ref_state(name, "theta_hat", 13), ref_buffer(name, "theta_next", 13)))
     model.outputs.append(
@@ -114,8 +129,8 @@ def build(link: Link, parent: str, prefix: str, dt: float) -> SubsystemModel:
 
 def _forward_kernel(link: Link, parent: str, prefix: str) -> Kernel:
     name, joint = link.name, link.joint.name
-    v_p, vr_p, dvr_p = ca.SX.sym("V_parent", 6), ca.SX.sym("V_r_parent", 6), ca.SX.sym("dV_r_parent", 6)
-    g_p = ca.SX.sym("g_up_parent", 3)
+    v_p, vr_p = ca.SX.sym("V_parent", 6), ca.SX.sym("V_r_parent", 6)
+    dvr_p, g_p = ca.SX.sym("dV_r_parent", 6), ca.SX.sym("g_up_parent", 3)
     q, dq = ca.SX.sym("q"), ca.SX.sym("dq")
     q_d, dq_d, ddq_d = ca.SX.sym("q_d"), ca.SX.sym("dq_d"), ca.SX.sym("ddq_d")
     rot0 = ca.SX.sym("origin_rotation", 9)
@@ -123,34 +138,30 @@ def _forward_kernel(link: Link, parent: str, prefix: str) -> Kernel:
     lam = ca.SX.sym("required_velocity_gain")
     gain = ca.SX.sym("velocity_gain", 6)
     theta = ca.SX.sym("theta", N_INERTIAL)
-    adapt = ca.SX.sym("theta_adapt")
-    rate_dt = ca.SX.sym("theta_rate_dt")
-    lower, upper = ca.SX.sym("theta_lower", N_INERTIAL), ca.SX.sym("theta_upper", N_INERTIAL)
 
-    rotation, offset = joint_transform(link, q, ca.reshape(rot0, 3, 3), pos0)
-    u = u_matrix(rotation, offset)  # ^P U_B
+    # ^P U_B = ^P U_J ^J U_B: the fixed placement J, then the joint's own motion, applied
+    # one after the other so neither 6x6 product is formed (same result as U^T V).
+    placement = ca.reshape(rot0, 3, 3)
+    motion_rotation, motion_offset = joint_motion(link, q)
     z = joint_twist(link)
-    velocity = u.T @ v_p + z * dq
+
+    def to_body(vector_j):
+        return velocity_to_child(motion_rotation, motion_offset, vector_j)
+
+    velocity = to_body(velocity_to_child(placement, pos0, v_p)) + z * dq
     # Joint-space required velocity with position feedback (VDC_NOTES sec. 3).
     dq_r = dq_d + lam * (q_d - q)
     ddq_r = ddq_d + lam * (dq_d - dq)
-    dq_r_sym = ca.SX.sym("dq_r")
-    required = u.T @ vr_p + z * dq_r_sym
-    # Analytic dV_r/dt: differentiate along the measured joint velocity, the parent's
-    # required acceleration and the required joint acceleration.
-    d_required = ca.jtimes(
-        required, ca.vertcat(q, vr_p, dq_r_sym), ca.vertcat(dq, dvr_p, ddq_r)
-    )
-    required = ca.substitute(required, dq_r_sym, dq_r)
-    d_required = ca.substitute(d_required, dq_r_sym, dq_r)
-    g_up = rotation.T @ g_p
+    required_j = velocity_to_child(placement, pos0, vr_p)
+    required = to_body(required_j) + z * dq_r
+    # Analytic dV_r/dt: the fixed placement commutes with d/dt; the joint motion is
+    # differentiated along the measured joint velocity (CasADi jtimes).
+    rj = ca.SX.sym("rj", 6)
+    motion_rate = ca.substitute(ca.jtimes(to_body(rj), q, dq), rj, required_j)
+    d_required = motion_rate + to_body(velocity_to_child(placement, pos0, dvr_p)) + z * ddq_r
+    g_up = motion_rotation.T @ (placement.T @ g_p)
     y = regressor(required, d_required, velocity[3:6], g_up)
-    error = required - velocity
-    f_star_r = y @ theta + gain * error  # P-I eq. 4 / P-II eq. 27
-    s = y.T @ error  # P-II eq. 30
-    theta_next = ca.if_else(
-        adapt > 0.5, adaptation.projected_update(theta, s, rate_dt, lower, upper), theta
-    )
+    f_star_r = y @ theta + gain * (required - velocity)  # P-I eq. 4 / P-II eq. 27
 
     inputs = [
         ("V_parent", v_p, Ref("buffer", parent, "V", 6)),
@@ -167,10 +178,6 @@ def _forward_kernel(link: Link, parent: str, prefix: str) -> Kernel:
         ("required_velocity_gain", lam, ref_param(name, "required_velocity_gain")),
         ("velocity_gain", gain, ref_param(name, "velocity_gain", 6)),
         ("theta", theta, Ref("adaptive", name, "theta", N_INERTIAL)),
-        ("theta_adapt", adapt, ref_param(name, "theta_adapt")),
-        ("theta_rate_dt", rate_dt, ref_param(name, "theta_rate_dt")),
-        ("theta_lower", lower, ref_param(name, "theta_lower", N_INERTIAL)),
-        ("theta_upper", upper, ref_param(name, "theta_upper", N_INERTIAL)),
     ]
     outputs = [
         *[(buf, expr, ref_buffer(name, buf, size))
@@ -178,27 +185,63 @@ def _forward_kernel(link: Link, parent: str, prefix: str) -> Kernel:
         ("F_star_r", f_star_r, ref_buffer(name, "F_star_r", 6)),
         ("dq_r", dq_r, ref_buffer(name, "dq_r")),
         ("ddq_r", ddq_r, ref_buffer(name, "ddq_r")),
-        ("theta_next", theta_next, ref_buffer(name, "theta_next", N_INERTIAL)),
+        ("joint_rotation", ca.vec(ca.SX(motion_rotation)), ref_buffer(name, "joint_rotation", 9)),
     ]  # fmt: skip
     return _kernel(f"{prefix}_{name}_forward", "forward", inputs, outputs)
 
 
+def _adapt_kernel(link: Link, prefix: str) -> Kernel:
+    """Projected update of theta from ``s = Y^T (V_r - V)`` (P-II eqs. 30, 33).
+
+    A kernel of its own so that the step skips it when the group's adaptation is off.
+    """
+    name = link.name
+    velocity, required = ca.SX.sym("V", 6), ca.SX.sym("V_r", 6)
+    d_required, g_up = ca.SX.sym("dV_r", 6), ca.SX.sym("g_up", 3)
+    theta = ca.SX.sym("theta", N_INERTIAL)
+    rate_dt = ca.SX.sym("theta_rate_dt")
+    lower, upper = ca.SX.sym("theta_lower", N_INERTIAL), ca.SX.sym("theta_upper", N_INERTIAL)
+    y = regressor(required, d_required, velocity[3:6], g_up)
+    s = y.T @ (required - velocity)
+    inputs = [
+        ("V", velocity, ref_buffer(name, "V", 6)),
+        ("V_r", required, ref_buffer(name, "V_r", 6)),
+        ("dV_r", d_required, ref_buffer(name, "dV_r", 6)),
+        ("g_up", g_up, ref_buffer(name, "g_up", 3)),
+        ("theta", theta, Ref("adaptive", name, "theta", N_INERTIAL)),
+        ("theta_rate_dt", rate_dt, ref_param(name, "theta_rate_dt")),
+        ("theta_lower", lower, ref_param(name, "theta_lower", N_INERTIAL)),
+        ("theta_upper", upper, ref_param(name, "theta_upper", N_INERTIAL)),
+    ]
+    theta_next = adaptation.projected_update(theta, s, rate_dt, lower, upper)
+    outputs = [("theta_next", theta_next, ref_buffer(name, "theta_next", N_INERTIAL))]
+    kernel = _kernel(f"{prefix}_{name}_adapt", "adapt", inputs, outputs)
+    return Kernel("adapt", kernel.function, kernel.args, kernel.results,
+                  enabled_by=ref_param(name, "theta_adapt"),
+                  otherwise=(ref_buffer(name, "theta_next", N_INERTIAL),
+                             Ref("adaptive", name, "theta", N_INERTIAL)))  # fmt: skip
+
+
 def _backward_kernel(link: Link, prefix: str) -> Kernel:
     name = link.name
-    q = ca.SX.sym("q")
+    joint_rotation = ca.SX.sym("joint_rotation", 9)
     f_star_r, child_sum = ca.SX.sym("F_star_r", 6), ca.SX.sym("child_sum", 6)
     rot0, pos0 = ca.SX.sym("origin_rotation", 9), ca.SX.sym("origin_translation", 3)
-    rotation, offset = joint_transform(link, q, ca.reshape(rot0, 3, 3), pos0)
+    q = ca.SX.sym("q")
+    _, motion_offset = joint_motion(link, q)
     force = f_star_r + child_sum  # P-I eq. 24: ^A F_r = ^A F*_r + sum ^A U_C ^C F_r
     tau_r = joint_twist(link).T @ force  # joint axis component (P-I eq. 26)
-    to_parent = u_matrix(rotation, offset) @ force  # ^P U_B ^B F_r
+    in_joint_frame = force_to_parent(ca.reshape(joint_rotation, 3, 3), motion_offset, force)
+    to_parent = force_to_parent(ca.reshape(rot0, 3, 3), pos0, in_joint_frame)  # ^P U_B ^B F_r
     inputs = [
-        ("q", q, ref_signal("sensor", f"q.{link.joint.name}")),
+        ("joint_rotation", joint_rotation, ref_buffer(name, "joint_rotation", 9)),
         ("F_star_r", f_star_r, ref_buffer(name, "F_star_r", 6)),
         ("child_sum", child_sum, ref_buffer(name, "child_sum", 6)),
         ("origin_rotation", rot0, ref_param(name, "origin_rotation", 9)),
         ("origin_translation", pos0, ref_param(name, "origin_translation", 3)),
     ]
+    if link.joint.type == "prismatic":
+        inputs.insert(0, ("q", q, ref_signal("sensor", f"q.{link.joint.name}")))
     outputs = [
         ("F_r", force, ref_buffer(name, "F_r", 6)),
         ("tau_r", tau_r, ref_buffer(name, "tau_r")),

@@ -55,3 +55,15 @@ def u_matrix(rotation: ca.SX, offset: ca.SX) -> ca.SX:
         ca.horzcat(rotation, zero),
         ca.horzcat(skew(offset) @ rotation, rotation),
     )
+
+
+def velocity_to_child(rotation, offset, velocity):
+    """``U^T V`` without forming U: ``[R^T (v + w x r); R^T w]`` (P-I eq. 1)."""
+    v, w = velocity[0:3], velocity[3:6]
+    return ca.vertcat(rotation.T @ (v + ca.cross(w, offset)), rotation.T @ w)
+
+
+def force_to_parent(rotation, offset, force):
+    """``U F`` without forming U: ``[R f; r x (R f) + R m]`` (P-I eq. 1)."""
+    f = rotation @ force[0:3]
+    return ca.vertcat(f, ca.cross(offset, f) + rotation @ force[3:6])

@@ -40,6 +40,27 @@ int hiab033_arm_rnea_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_i
 #define hiab033_arm_rnea_SZ_RES 1
 #define hiab033_arm_rnea_SZ_IW 0
 #define hiab033_arm_rnea_SZ_W 0
+int hiab033_arm_rnea_param(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int hiab033_arm_rnea_param_alloc_mem(void);
+int hiab033_arm_rnea_param_init_mem(int mem);
+void hiab033_arm_rnea_param_free_mem(int mem);
+int hiab033_arm_rnea_param_checkout(void);
+void hiab033_arm_rnea_param_release(int mem);
+void hiab033_arm_rnea_param_incref(void);
+void hiab033_arm_rnea_param_decref(void);
+casadi_int hiab033_arm_rnea_param_n_in(void);
+casadi_int hiab033_arm_rnea_param_n_out(void);
+casadi_real hiab033_arm_rnea_param_default_in(casadi_int i);
+const char* hiab033_arm_rnea_param_name_in(casadi_int i);
+const char* hiab033_arm_rnea_param_name_out(casadi_int i);
+const casadi_int* hiab033_arm_rnea_param_sparsity_in(casadi_int i);
+const casadi_int* hiab033_arm_rnea_param_sparsity_out(casadi_int i);
+int hiab033_arm_rnea_param_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int hiab033_arm_rnea_param_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define hiab033_arm_rnea_param_SZ_ARG 7
+#define hiab033_arm_rnea_param_SZ_RES 1
+#define hiab033_arm_rnea_param_SZ_IW 0
+#define hiab033_arm_rnea_param_SZ_W 0
 #ifdef __cplusplus
 } /* extern "C" */
 #endif
