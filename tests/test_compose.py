@@ -8,8 +8,8 @@ import subprocess
 import sys
 
 import pytest
-
 from conftest import FLAGSHIP, REPO
+
 from vdc_compose import pipeline
 from vdc_compose.codegen import writer
 

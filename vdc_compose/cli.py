@@ -73,7 +73,9 @@ def _write_text_atomically(path: Path, text: str) -> None:
 @app.command()
 def compose(
     variant: VariantArg,
-    out: Annotated[Path, typer.Option("-o", "--out", help="output root; writes OUT/<variant name>/")] = Path("generated"),
+    out: Annotated[
+        Path, typer.Option("-o", "--out", help="output root; writes OUT/<variant name>/")
+    ] = Path("generated"),
     force: Annotated[bool, typer.Option(help="regenerate even if the input hash is unchanged")] = False,
 ) -> None:
     """Derive the controller and write C kernels, glue, wrapper and manifest.
@@ -185,7 +187,7 @@ def bench(
         if as_json:
             typer.echo(json.dumps(result))
             return
-        s, r = result["step_ns"], result["rnea_ns"]
+        s = result["step_ns"]
         typer.echo(f"{result['steps']} steps, flags {result['compiler_flags']}, "
                    f"timer overhead {result['timer_overhead_ns']:.0f} ns subtracted")  # fmt: skip
         typer.echo(f"{'':18}{'median':>10}{'p99':>10}{'max':>10}  [ns]")

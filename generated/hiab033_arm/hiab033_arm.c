@@ -17,6 +17,7 @@
 #include "hiab033_arm_tilt_cylinder.h"
 
 #define HIAB033_ARM_STATE_MAGIC 1447314225u
+#define HIAB033_ARM_HALF ((VDC_REAL)0.5) /* threshold of 0/1 switches and flags */
 #define HIAB033_ARM_SAFE_MASK (HIAB033_ARM_STATUS_NOT_INITIALIZED | HIAB033_ARM_STATUS_INPUT_NONFINITE | HIAB033_ARM_STATUS_OUTPUT_NONFINITE)
 
 const hiab033_arm_params_t hiab033_arm_default_params = {
@@ -438,7 +439,7 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   s->arg[10] = p->column.origin_translation;
   s->arg[11] = &p->column.required_velocity_gain;
   s->arg[12] = p->column.velocity_gain;
-  s->arg[13] = (p->column.theta_adapt > 0.5 ? s->column.theta_hat : p->column.theta);
+  s->arg[13] = (p->column.theta_adapt > HIAB033_ARM_HALF ? s->column.theta_hat : p->column.theta);
   s->res[0] = s->buffers.column.V;
   s->res[1] = s->buffers.column.V_r;
   s->res[2] = s->buffers.column.dV_r;
@@ -462,7 +463,7 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   s->arg[10] = p->lift_boom.origin_translation;
   s->arg[11] = &p->lift_boom.required_velocity_gain;
   s->arg[12] = p->lift_boom.velocity_gain;
-  s->arg[13] = (p->lift_boom.theta_adapt > 0.5 ? s->lift_boom.theta_hat : p->lift_boom.theta);
+  s->arg[13] = (p->lift_boom.theta_adapt > HIAB033_ARM_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
   s->res[0] = s->buffers.lift_boom.V;
   s->res[1] = s->buffers.lift_boom.V_r;
   s->res[2] = s->buffers.lift_boom.dV_r;
@@ -486,7 +487,7 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   s->arg[10] = p->tilt_boom.origin_translation;
   s->arg[11] = &p->tilt_boom.required_velocity_gain;
   s->arg[12] = p->tilt_boom.velocity_gain;
-  s->arg[13] = (p->tilt_boom.theta_adapt > 0.5 ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
+  s->arg[13] = (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
   s->res[0] = s->buffers.tilt_boom.V;
   s->res[1] = s->buffers.tilt_boom.V_r;
   s->res[2] = s->buffers.tilt_boom.dV_r;
@@ -497,49 +498,49 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   s->res[7] = s->buffers.tilt_boom.joint_rotation;
   hiab033_arm_tilt_boom_forward(s->arg, s->res, s->iw, s->w, 0);
   /* adapt kernel of column_adapt */
-  if (p->column.theta_adapt > 0.5) {
+  if (p->column.theta_adapt > HIAB033_ARM_HALF) {
   s->arg[0] = s->buffers.column.V;
   s->arg[1] = s->buffers.column.V_r;
   s->arg[2] = s->buffers.column.dV_r;
   s->arg[3] = s->buffers.column.g_up;
-  s->arg[4] = (p->column.theta_adapt > 0.5 ? s->column.theta_hat : p->column.theta);
+  s->arg[4] = (p->column.theta_adapt > HIAB033_ARM_HALF ? s->column.theta_hat : p->column.theta);
   s->arg[5] = &p->column.theta_rate_dt;
   s->arg[6] = p->column.theta_lower;
   s->arg[7] = p->column.theta_upper;
   s->res[0] = s->buffers.column.theta_next;
   hiab033_arm_column_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.column.theta_next, (p->column.theta_adapt > 0.5 ? s->column.theta_hat : p->column.theta), 13);
+    copy_values(s->buffers.column.theta_next, (p->column.theta_adapt > HIAB033_ARM_HALF ? s->column.theta_hat : p->column.theta), 13);
   }
   /* adapt kernel of lift_boom_adapt */
-  if (p->lift_boom.theta_adapt > 0.5) {
+  if (p->lift_boom.theta_adapt > HIAB033_ARM_HALF) {
   s->arg[0] = s->buffers.lift_boom.V;
   s->arg[1] = s->buffers.lift_boom.V_r;
   s->arg[2] = s->buffers.lift_boom.dV_r;
   s->arg[3] = s->buffers.lift_boom.g_up;
-  s->arg[4] = (p->lift_boom.theta_adapt > 0.5 ? s->lift_boom.theta_hat : p->lift_boom.theta);
+  s->arg[4] = (p->lift_boom.theta_adapt > HIAB033_ARM_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
   s->arg[5] = &p->lift_boom.theta_rate_dt;
   s->arg[6] = p->lift_boom.theta_lower;
   s->arg[7] = p->lift_boom.theta_upper;
   s->res[0] = s->buffers.lift_boom.theta_next;
   hiab033_arm_lift_boom_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.lift_boom.theta_next, (p->lift_boom.theta_adapt > 0.5 ? s->lift_boom.theta_hat : p->lift_boom.theta), 13);
+    copy_values(s->buffers.lift_boom.theta_next, (p->lift_boom.theta_adapt > HIAB033_ARM_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta), 13);
   }
   /* adapt kernel of tilt_boom_adapt */
-  if (p->tilt_boom.theta_adapt > 0.5) {
+  if (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF) {
   s->arg[0] = s->buffers.tilt_boom.V;
   s->arg[1] = s->buffers.tilt_boom.V_r;
   s->arg[2] = s->buffers.tilt_boom.dV_r;
   s->arg[3] = s->buffers.tilt_boom.g_up;
-  s->arg[4] = (p->tilt_boom.theta_adapt > 0.5 ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
+  s->arg[4] = (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
   s->arg[5] = &p->tilt_boom.theta_rate_dt;
   s->arg[6] = p->tilt_boom.theta_lower;
   s->arg[7] = p->tilt_boom.theta_upper;
   s->res[0] = s->buffers.tilt_boom.theta_next;
   hiab033_arm_tilt_boom_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.tilt_boom.theta_next, (p->tilt_boom.theta_adapt > 0.5 ? s->tilt_boom.theta_hat : p->tilt_boom.theta), 13);
+    copy_values(s->buffers.tilt_boom.theta_next, (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta), 13);
   }
   /* backward kernel of tilt_boom_backward */
   s->arg[0] = s->buffers.tilt_boom.joint_rotation;
@@ -598,12 +599,12 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   s->arg[21] = &p->slew_actuator.force_gain;
   s->arg[22] = &p->slew_actuator.velocity_gain;
   s->arg[23] = &p->slew_actuator.friction_smoothing;
-  s->arg[24] = (p->slew_actuator.friction_adapt > 0.5 ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
+  s->arg[24] = (p->slew_actuator.friction_adapt > HIAB033_ARM_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
   s->arg[25] = &p->slew_actuator.friction_adapt;
   s->arg[26] = &p->slew_actuator.friction_rate_dt;
   s->arg[27] = p->slew_actuator.friction_lower;
   s->arg[28] = p->slew_actuator.friction_upper;
-  s->arg[29] = (p->slew_actuator.cylinder_adapt > 0.5 ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[29] = (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
   s->arg[30] = &p->slew_actuator.cylinder_adapt;
   s->arg[31] = &p->slew_actuator.cylinder_rate_dt;
   s->arg[32] = p->slew_actuator.cylinder_lower;
@@ -651,12 +652,12 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   s->arg[24] = &p->lift_cylinder.force_gain;
   s->arg[25] = &p->lift_cylinder.velocity_gain;
   s->arg[26] = &p->lift_cylinder.friction_smoothing;
-  s->arg[27] = (p->lift_cylinder.friction_adapt > 0.5 ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
+  s->arg[27] = (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
   s->arg[28] = &p->lift_cylinder.friction_adapt;
   s->arg[29] = &p->lift_cylinder.friction_rate_dt;
   s->arg[30] = p->lift_cylinder.friction_lower;
   s->arg[31] = p->lift_cylinder.friction_upper;
-  s->arg[32] = (p->lift_cylinder.cylinder_adapt > 0.5 ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  s->arg[32] = (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
   s->arg[33] = &p->lift_cylinder.cylinder_adapt;
   s->arg[34] = &p->lift_cylinder.cylinder_rate_dt;
   s->arg[35] = p->lift_cylinder.cylinder_lower;
@@ -704,12 +705,12 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   s->arg[24] = &p->tilt_cylinder.force_gain;
   s->arg[25] = &p->tilt_cylinder.velocity_gain;
   s->arg[26] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[27] = (p->tilt_cylinder.friction_adapt > 0.5 ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
+  s->arg[27] = (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
   s->arg[28] = &p->tilt_cylinder.friction_adapt;
   s->arg[29] = &p->tilt_cylinder.friction_rate_dt;
   s->arg[30] = p->tilt_cylinder.friction_lower;
   s->arg[31] = p->tilt_cylinder.friction_upper;
-  s->arg[32] = (p->tilt_cylinder.cylinder_adapt > 0.5 ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  s->arg[32] = (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
   s->arg[33] = &p->tilt_cylinder.cylinder_adapt;
   s->arg[34] = &p->tilt_cylinder.cylinder_rate_dt;
   s->arg[35] = p->tilt_cylinder.cylinder_lower;
@@ -730,18 +731,18 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   s->res[9] = s->buffers.tilt_cylinder.cylinder_next;
   hiab033_arm_tilt_cylinder_control(s->arg, s->res, s->iw, s->w, 0);
 
-  if (s->buffers.slew_actuator.flags[0] > 0.5) status |= HIAB033_ARM_STATUS_PRESSURE_RANGE;
-  if (s->buffers.slew_actuator.flags[1] > 0.5) status |= HIAB033_ARM_STATUS_END_STOP;
-  if (s->buffers.slew_actuator.flags[2] > 0.5) status |= HIAB033_ARM_STATUS_DENOMINATOR;
-  if (s->buffers.slew_actuator.flags[3] > 0.5) status |= HIAB033_ARM_STATUS_SATURATED;
-  if (s->buffers.lift_cylinder.flags[0] > 0.5) status |= HIAB033_ARM_STATUS_PRESSURE_RANGE;
-  if (s->buffers.lift_cylinder.flags[1] > 0.5) status |= HIAB033_ARM_STATUS_END_STOP;
-  if (s->buffers.lift_cylinder.flags[2] > 0.5) status |= HIAB033_ARM_STATUS_DENOMINATOR;
-  if (s->buffers.lift_cylinder.flags[3] > 0.5) status |= HIAB033_ARM_STATUS_SATURATED;
-  if (s->buffers.tilt_cylinder.flags[0] > 0.5) status |= HIAB033_ARM_STATUS_PRESSURE_RANGE;
-  if (s->buffers.tilt_cylinder.flags[1] > 0.5) status |= HIAB033_ARM_STATUS_END_STOP;
-  if (s->buffers.tilt_cylinder.flags[2] > 0.5) status |= HIAB033_ARM_STATUS_DENOMINATOR;
-  if (s->buffers.tilt_cylinder.flags[3] > 0.5) status |= HIAB033_ARM_STATUS_SATURATED;
+  if (s->buffers.slew_actuator.flags[0] > HIAB033_ARM_HALF) status |= HIAB033_ARM_STATUS_PRESSURE_RANGE;
+  if (s->buffers.slew_actuator.flags[1] > HIAB033_ARM_HALF) status |= HIAB033_ARM_STATUS_END_STOP;
+  if (s->buffers.slew_actuator.flags[2] > HIAB033_ARM_HALF) status |= HIAB033_ARM_STATUS_DENOMINATOR;
+  if (s->buffers.slew_actuator.flags[3] > HIAB033_ARM_HALF) status |= HIAB033_ARM_STATUS_SATURATED;
+  if (s->buffers.lift_cylinder.flags[0] > HIAB033_ARM_HALF) status |= HIAB033_ARM_STATUS_PRESSURE_RANGE;
+  if (s->buffers.lift_cylinder.flags[1] > HIAB033_ARM_HALF) status |= HIAB033_ARM_STATUS_END_STOP;
+  if (s->buffers.lift_cylinder.flags[2] > HIAB033_ARM_HALF) status |= HIAB033_ARM_STATUS_DENOMINATOR;
+  if (s->buffers.lift_cylinder.flags[3] > HIAB033_ARM_HALF) status |= HIAB033_ARM_STATUS_SATURATED;
+  if (s->buffers.tilt_cylinder.flags[0] > HIAB033_ARM_HALF) status |= HIAB033_ARM_STATUS_PRESSURE_RANGE;
+  if (s->buffers.tilt_cylinder.flags[1] > HIAB033_ARM_HALF) status |= HIAB033_ARM_STATUS_END_STOP;
+  if (s->buffers.tilt_cylinder.flags[2] > HIAB033_ARM_HALF) status |= HIAB033_ARM_STATUS_DENOMINATOR;
+  if (s->buffers.tilt_cylinder.flags[3] > HIAB033_ARM_HALF) status |= HIAB033_ARM_STATUS_SATURATED;
   if (
       !all_finite(s->buffers.column.theta_next, 13) ||
       !all_finite(s->buffers.lift_boom.theta_next, 13) ||

@@ -112,7 +112,7 @@ def _expr(ref: Ref, derivation: Derivation) -> str:
     if ref.source == "adaptive":
         nominal = _pointer(f"p->{ref.owner}.{ref.field}", ref.size)
         estimate = _pointer(f"s->{ref.owner}.{ref.field}_hat", ref.size)
-        return f"(p->{ref.owner}.{ref.field}_adapt > 0.5 ? {estimate} : {nominal})"
+        return f"(p->{ref.owner}.{ref.field}_adapt > {derivation.prefix.upper()}_HALF ? {estimate} : {nominal})"
     raise ValueError(f"unknown source {ref.source}")
 
 
@@ -177,7 +177,7 @@ def build_layout(derivation: Derivation) -> CLayout:
             f = step.function
             condition = otherwise = None
             if step.enabled_by is not None:
-                condition = f"p->{step.enabled_by.owner}.{step.enabled_by.field} > 0.5"
+                condition = f"p->{step.enabled_by.owner}.{step.enabled_by.field} > {layout.upper}_HALF"
                 target, source = step.otherwise
                 otherwise = (_expr(target, derivation), _expr(source, derivation), target.size)
             layout.steps.append(Call(

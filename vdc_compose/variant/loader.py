@@ -8,6 +8,7 @@ error names ``file:line``, the field path and what was expected.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -18,7 +19,20 @@ from pydantic import ValidationError
 from vdc_compose.variant.schema import Variant
 
 INCLUDE_KEY = "include"
-_SCALARS = yaml.SafeLoader("")  # constructs scalar values from composed nodes
+
+
+class _Loader(yaml.SafeLoader):
+    """PyYAML's safe loader with YAML 1.2 floats: ``20.0e6`` and ``1e-16`` are numbers
+    (YAML 1.1 reads them as strings because the exponent has no sign)."""
+
+
+_Loader.yaml_implicit_resolvers = {k: list(v) for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"),
+)
+_SCALARS = _Loader("")  # constructs scalar values from composed nodes
 FieldPath = tuple[str | int, ...]
 
 
@@ -93,14 +107,9 @@ class _Builder:
         except (OSError, UnicodeDecodeError) as exc:
             raise VariantError(origin, format_path(at), f"cannot read '{file}': {exc}") from None
         try:
-            node = yaml.compose(text, Loader=yaml.SafeLoader)
+            node = yaml.compose(text, Loader=_Loader)
         except yaml.YAMLError as exc:
-            mark = getattr(exc, "problem_mark", None)
-            line = mark.line + 1 if mark is not None else 1
-            problem = getattr(exc, "problem", None) or str(exc)
-            raise VariantError(
-                Location(file, line), "", f"YAML syntax error: {problem}; expected valid YAML"
-            ) from None
+            raise VariantError(*_syntax_error(file, exc)) from None
         if node is None:
             raise VariantError(Location(file, 1), format_path(at), "file is empty; expected a mapping")
         return self.value(node, file, at, (*stack, file))
@@ -149,6 +158,21 @@ class _Builder:
         return base
 
 
+def _syntax_error(file: Path, exc: yaml.YAMLError) -> tuple[Location, str, str]:
+    """Locate a YAML syntax error where the broken construct opens, if the parser says."""
+    problem_mark = getattr(exc, "problem_mark", None)
+    context_mark = getattr(exc, "context_mark", None)
+    problem = getattr(exc, "problem", None) or str(exc)
+    context = getattr(exc, "context", None)
+    mark = context_mark or problem_mark
+    line = mark.line + 1 if mark is not None else 1
+    text = f"YAML syntax error: {problem}"
+    if context and context_mark is not None and problem_mark is not None:
+        text = (f"YAML syntax error {context} opened on line {context_mark.line + 1}: {problem} "
+                f"(noticed on line {problem_mark.line + 1})")  # fmt: skip
+    return Location(file, line), "", text + "; expected valid YAML"
+
+
 def _merge(base, override):
     if isinstance(base, dict) and isinstance(override, dict):
         merged = dict(base)
@@ -173,6 +197,18 @@ def _describe_pydantic_error(err: dict) -> str:
     return msg
 
 
+def _independent_errors(errors: list[dict]) -> list[dict]:
+    """Drop follow-on errors: a list reported too short because one of its items failed."""
+    failed = [_clean_loc(e["loc"]) for e in errors]
+    kept = []
+    for err, loc in zip(errors, failed):
+        inner = any(other[: len(loc)] == loc and len(other) > len(loc) for other in failed)
+        if err["type"] == "too_short" and inner:
+            continue
+        kept.append(err)
+    return kept or errors
+
+
 def _clean_loc(loc: tuple) -> tuple:
     """Drop pydantic's union-tag entries (e.g. 'triangle_cylinder') from a location."""
     out = []
@@ -190,13 +226,15 @@ def load_variant(path: str | Path) -> Variant:
     builder = _Builder(source)
     data = builder.load_file(file, (), (), Location(file, 1))
     if not isinstance(data, dict):
-        raise VariantError(Location(file, 1), "", "a variant file must hold a mapping at top level")
+        raise VariantError(source.locate(()), "", "a variant file must hold a mapping at top level")
     try:
         variant = Variant.model_validate(data)
     except ValidationError as exc:
-        errors = exc.errors()
+        errors = _independent_errors(exc.errors())
         first = errors[0]
         loc = _clean_loc(first["loc"])
+        if first["type"] in ("union_tag_invalid", "union_tag_not_found"):
+            loc = (*loc, "kind")  # the discriminator field itself is what is wrong
         text = _describe_pydantic_error(first)
         more = f" ({len(errors) - 1} more problem(s) after this one)" if len(errors) > 1 else ""
         raise VariantError(source.locate(loc), format_path(loc), text + more) from None

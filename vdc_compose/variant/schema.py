@@ -12,7 +12,7 @@ import re
 from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, Strict, field_validator, model_validator
 
 NAME_PATTERN = r"^[a-z][a-z0-9_]*$"
 Name = Annotated[
@@ -24,9 +24,12 @@ Name = Annotated[
         "used verbatim in signal names and C identifiers",
     ),
 ]
-Vec3 = Annotated[tuple[float, float, float], Field(description="3-vector")]
-Positive = Annotated[float, Field(gt=0)]
-NonNegative = Annotated[float, Field(ge=0)]
+# Numbers are strict: YAML `true` or "180" is refused instead of read as 1.0 or 180.0.
+Real = Annotated[float, Strict()]
+Flag = Annotated[bool, Strict()]
+Vec3 = Annotated[tuple[Real, Real, Real], Field(description="3-vector")]
+Positive = Annotated[float, Strict(), Field(gt=0)]
+NonNegative = Annotated[float, Strict(), Field(ge=0)]
 
 
 class Model(BaseModel):
@@ -47,8 +50,8 @@ class Origin(Model):
 
 
 class Limits(Model):
-    lower: float = Field(description="lower joint limit [rad or m]")
-    upper: float = Field(description="upper joint limit [rad or m]")
+    lower: Real = Field(description="lower joint limit [rad or m]")
+    upper: Real = Field(description="upper joint limit [rad or m]")
     velocity: Positive = Field(1.0, description="velocity limit [rad/s or m/s]")
     effort: Positive = Field(1.0e6, description="effort limit [N m or N]")
 
@@ -67,7 +70,7 @@ class Joint(Model):
     axis: Vec3 = Field((0.0, 0.0, 1.0), description="unit axis in the joint frame")
     origin: Origin = Origin()
     limits: Limits
-    passive: bool = Field(False, description="unactuated joint (no actuator may drive it)")
+    passive: Flag = Field(False, description="unactuated joint (no actuator may drive it)")
     required_velocity_gain: Positive = Field(
         3.0, description="lambda of qdot_r = qdot_d + lambda (q_d - q) [1/s]"
     )
@@ -109,9 +112,9 @@ class Inertial(Model):
 class Adaptation(Model):
     """Parameter adaptation with projection (Zhu Def. 2.11) for one parameter group."""
 
-    enabled: bool = Field(False, description="adapt this group on line")
+    enabled: Flag = Field(False, description="adapt this group on line")
     rate: Positive = Field(1.0e-3, description="update gain rho (same for every element)")
-    bound_fraction: Annotated[float, Field(gt=0, lt=1)] = Field(
+    bound_fraction: Annotated[float, Strict(), Field(gt=0, lt=1)] = Field(
         0.5, description="projection bounds at nominal*(1 -/+ fraction), ordered per element"
     )
 
@@ -206,7 +209,7 @@ class TriangleMount(Model):
 
     a: Positive = Field(description="joint axis to the cylinder's base pin [m]")
     b: Positive = Field(description="joint axis to the cylinder's rod pin [m]")
-    phi0: float = Field(description="angle between the two pin arms at q = 0 [rad]")
+    phi0: Real = Field(description="angle between the two pin arms at q = 0 [rad]")
 
 
 class _ActuatorBase(Model):
@@ -236,7 +239,7 @@ class LinearCylinderActuator(_ActuatorBase):
     """Prismatic joint driven directly by a cylinder (x = joint coordinate + offset)."""
 
     kind: Literal["linear_cylinder"]
-    offset: float = Field(0.0, description="piston position x at joint coordinate 0 [m]")
+    offset: Real = Field(0.0, description="piston position x at joint coordinate 0 [m]")
 
 
 Actuator = Annotated[

@@ -1,0 +1,1 @@
+# MISTAKE: empty file (nothing but this comment).

@@ -1,0 +1,1 @@
+# Helper for empty_include.yaml: an empty file (nothing but this comment).
