@@ -41,6 +41,8 @@ def _fail(code: int, message: str) -> None:
 
 def _guarded(action: Callable[[], None]) -> None:
     """Run ``action``; turn user mistakes into one-paragraph messages and exit codes."""
+    from vdc_compose.pipeline import ProofRefuted
+    from vdc_compose.prove import summary
     from vdc_compose.runtime.build import CompileError
     from vdc_compose.runtime.controller import GeneratedFolderError
     from vdc_compose.runtime.replay import ReplayInputError
@@ -52,6 +54,9 @@ def _guarded(action: Callable[[], None]) -> None:
         _fail(EXIT_BAD_INPUT, str(exc))
     except (GeneratedFolderError, ReplayInputError) as exc:
         _fail(EXIT_BAD_INPUT, str(exc))
+    except ProofRefuted as exc:
+        typer.echo(summary(exc.certificate), err=True)
+        _fail(EXIT_VERIFICATION, "the stability certificate is refuted; no code was written")
     except CompileError as exc:
         _fail(EXIT_VERIFICATION, str(exc))
     except OSError as exc:
@@ -93,6 +98,26 @@ def compose(
             typer.echo(f"wrote {result.files} files to {result.target}/ in {elapsed:.2f} s")
         else:
             typer.echo(f"{result.target}/ is up to date (input hash {result.input_hash[:12]})")
+
+    _guarded(run)
+
+
+@app.command()
+def prove(variant: VariantArg) -> None:
+    """Check the virtual-power-flow cancellation and print the certificate.
+
+    Exit 0 proven, 1 refuted, 2 bad input. Example: vdc-compose prove variants/hiab033_arm.yaml
+    """
+
+    def run() -> None:
+        from vdc_compose.pipeline import derive_variant
+        from vdc_compose.prove import prove as prove_derivation
+        from vdc_compose.prove import summary
+
+        certificate = prove_derivation(derive_variant(variant))
+        typer.echo(summary(certificate))
+        if not certificate.proven:
+            raise typer.Exit(EXIT_VERIFICATION)
 
     _guarded(run)
 

@@ -9,6 +9,7 @@ from pathlib import Path
 from vdc_compose.codegen.emit import emit, input_hash
 from vdc_compose.codegen.writer import write_folder_atomically
 from vdc_compose.derive import Derivation, derive
+from vdc_compose.prove import Certificate, prove, render_certificate
 from vdc_compose.sog import build_sog
 from vdc_compose.variant import load_variant
 
@@ -19,6 +20,15 @@ class ComposeResult:
     written: bool  # False when the existing folder was already up to date
     files: int
     input_hash: str
+    certificate: Certificate | None = None
+
+
+class ProofRefuted(Exception):
+    """The variant's stability certificate fails: no code is written."""
+
+    def __init__(self, certificate: Certificate):
+        self.certificate = certificate
+        super().__init__("; ".join(certificate.failures))
 
 
 def derive_variant(path: str | Path) -> Derivation:
@@ -40,6 +50,9 @@ def compose(variant_path: str | Path, out_dir: str | Path = "generated", force: 
     digest = input_hash(derivation)
     if not force and _existing_hash(target) == digest:
         return ComposeResult(target, False, 0, digest)
-    files = emit(derivation)
+    certificate = prove(derivation)
+    if not certificate.proven:
+        raise ProofRefuted(certificate)
+    files = emit(derivation, render_certificate(certificate))
     write_folder_atomically(target, files)
-    return ComposeResult(target, True, len(files), digest)
+    return ComposeResult(target, True, len(files), digest, certificate)

@@ -117,3 +117,114 @@ def build(actuator, link: Link, hydraulics: Hydraulics, prefix: str, dt: float,
             Signal(f"theta_hat.{name}.{pname}", "1/Pa, m^2", f"adapted cylinder {pname}"),
             ref_buffer(name, "cylinder_next", 3), i))  # fmt: skip
     return model
+
+
+# -- stability ledger (P-II eqs. 74-75; VDC_NOTES sections 5, 6) -----------------------
+
+
+def ledger(ctx, node):
+    """The actuator closes its joint's port: ``nudot <= -(k_f/k_x) e_f^2 - port``.
+
+    Identities: the transmission is power preserving, the valve inverse realises the
+    control law's u_fd (the precondition of the cylinder lemma), f_p is the piston force,
+    and the projections keep both adaptation groups within their bounds.
+    """
+    from vdc_compose.proof_terms import Ledger, Term, condition_bounds, condition_positive
+
+    actuator = node.model
+    model = ctx.model(actuator.name)
+    book = Ledger(actuator.name, actuator.kind)
+    book.terms.append(Term("port", f"port_{actuator.joint}", -1))
+    book.dissipation.append(f"-(k_f/k_x) (f_pr - f_p)^2 at {actuator.name}")
+    book.identities += [
+        _power_preserving_identity(ctx, actuator),
+        _valve_inverse_identity(ctx, actuator),
+        ctx.projection_identity(actuator.name, "control", "friction", "friction_next"),
+        ctx.projection_identity(actuator.name, "control", "cylinder", "cylinder_next"),
+    ]
+    d = {p.name: p.default for p in model.params}
+    book.conditions += [
+        condition_positive(f"{actuator.name}: k_f > 0", d["force_gain"], "force_gain"),
+        condition_positive(f"{actuator.name}: k_x > 0", d["velocity_gain"], "velocity_gain"),
+        condition_positive(f"{actuator.name}: valve coefficients > 0", d["valve_coefficients"],
+                           "valve_coefficients"),
+        condition_bounds(f"{actuator.name}: friction projection bounds", d["friction"],
+                         d["friction_lower"], d["friction_upper"]),
+        condition_bounds(f"{actuator.name}: cylinder projection bounds", d["cylinder"],
+                         d["cylinder_lower"], d["cylinder_upper"]),
+    ]  # fmt: skip
+    return book
+
+
+def _power_preserving_identity(ctx, actuator):
+    """(xdot_r - xdot)(f_cr - f_c) == (qdot_r - qdot)(tau_r - tau) (VDC_NOTES sec. 6)."""
+    from vdc_compose.proof_terms import Identity, call, identity_function, symbols_for
+
+    control = ctx.kernel(actuator.name, "control")
+    sym = symbols_for(control, actuator.name)
+    tau_other = ca.SX.sym(f"{actuator.name}.tau", 1)
+    with_required = call(control, sym)
+    with_actual = call(control, {**sym, "tau_r": tau_other})
+    velocity = call(control, {**sym, "dq_r": sym["dq"]})["dx_r"]  # xdot = J qdot
+    force_difference = with_required["f_pr"] - with_actual["f_pr"]  # friction terms cancel
+    piston_power = (with_required["dx_r"] - velocity) * force_difference
+    joint_power = (sym["dq_r"] - sym["dq"]) * (sym["tau_r"] - tau_other)
+    free = [*sym.values(), tau_other]
+    fn = identity_function(f"{actuator.name}_port", free, piston_power - joint_power,
+                           ca.fabs(piston_power) + ca.fabs(joint_power))  # fmt: skip
+    sampler = ctx.sampler(free, actuator.name,
+                          overrides={"tau": lambda rng, v: rng.uniform(-1e4, 1e4, 1)})  # fmt: skip
+    return Identity(f"{actuator.name}: transmission is power preserving, port[port_{actuator.joint}] "
+                    "= (xdot_r - xdot)(f_cr - f_c)", fn, sampler)  # fmt: skip
+
+
+def _orifice_virtual_flow(u, sym, x):
+    """u_f = Q_a/x_a - Q_b/x_b of the orifice model (VDC_NOTES sec. 5), written anew here."""
+    c = sym["valve_coefficients"]
+    p_a, p_b, p_s, p_t = sym["p_a"], sym["p_b"], sym["p_s"], sym["p_t"]
+
+    def nu(dp):
+        return ca.sign(dp) * ca.sqrt(ca.fabs(dp))
+
+    opening, closing = ca.if_else(u > 0, 1, 0), ca.if_else(u < 0, 1, 0)
+    q_a = c[0] * nu(p_s - p_a) * u * opening + c[1] * nu(p_a - p_t) * u * closing
+    q_b = -c[3] * nu(p_b - p_t) * u * opening - c[2] * nu(p_s - p_b) * u * closing
+    x_a = sym["dead_volume_a"] / sym["area_a"] + x
+    x_b = sym["dead_volume_b"] / sym["area_b"] + sym["stroke"] - x
+    return q_a / x_a - q_b / x_b, x_a, x_b
+
+
+def _valve_inverse_identity(ctx, actuator):
+    """Unsaturated: the orifice model driven by u gives u_fd of P-II eq. 38."""
+    from vdc_compose.proof_terms import Identity, call, identity_function, symbols_for
+
+    control = ctx.kernel(actuator.name, "control")
+    sym = symbols_for(control, actuator.name)
+    out = call(control, sym)
+    velocity = call(control, {**sym, "dq_r": sym["dq"]})["dx_r"]
+    u_f, x_a, x_b = _orifice_virtual_flow(out["u"], sym, out["x"])
+    y_c = ca.horzcat(out["df_pr_next"], velocity / x_a, velocity / x_b)
+    u_fd = (y_c @ sym["cylinder"] + sym["force_gain"] * (out["f_pr"] - out["f_p"])
+            + sym["velocity_gain"] * (out["dx_r"] - velocity))  # fmt: skip
+    piston_force = sym["area_a"] * sym["p_a"] - sym["area_b"] * sym["p_b"]
+    unsaturated = ca.fabs(out["u"]) < 1 - 1e-9
+    # A saturated sample does not exercise the identity: it counts as a failure, and the
+    # sampler keeps velocities and gains small so that the command stays inside (-1, 1).
+    residual = ca.vertcat(ca.if_else(unsaturated, u_f - u_fd, 1), out["f_p"] - piston_force)
+    magnitude = ca.vertcat(ca.if_else(unsaturated, ca.fabs(u_f) + ca.fabs(u_fd), 1),
+                           ca.fabs(piston_force))  # fmt: skip
+    free = list(sym.values())
+
+    def small_gains(name, factor):
+        return lambda rng, v: v[name] * factor
+
+    sampler = ctx.sampler(free, actuator.name, overrides={
+        "force_gain": small_gains("force_gain", 1e-3), "velocity_gain": small_gains("velocity_gain", 1e-3),
+        "f_pr_previous": lambda rng, v: rng.uniform(-10, 10, 1),
+        "df_pr_previous": lambda rng, v: rng.uniform(-10, 10, 1),
+        "tau_r": lambda rng, v: rng.uniform(-10, 10, 1),
+        "dq": lambda rng, v: rng.uniform(-0.02, 0.02, 1),
+        "dq_r": lambda rng, v: rng.uniform(-0.02, 0.02, 1)})  # fmt: skip
+    fn = identity_function(f"{actuator.name}_valve_inverse", free, residual, magnitude)
+    return Identity(f"{actuator.name}: valve inverse realises u_fd (P-II eqs. 37-38), "
+                    "precondition of the cylinder lemma", fn, sampler)  # fmt: skip

@@ -260,3 +260,97 @@ def _kernel(fname: str, role: str, inputs, outputs) -> Kernel:
         {"cse": True},
     )
     return Kernel(role, function, tuple(r for _, _, r in inputs), tuple(r for _, _, r in outputs))
+
+
+# -- stability ledger (VDC_NOTES section 4; P-I section 5) ------------------------------
+
+
+def ledger(ctx, node):
+    """Port ledger of a rigid link and the identities that justify it.
+
+    ``nudot <= -(V_r - V)^T K (V_r - V) + (V_r - V)^T (F*_r - F*)`` with
+    ``(V_r - V)^T (F*_r - F*) = p[own cut] - sum over children (p[child cut] - port[child])``.
+    """
+    from vdc_compose.proof_terms import (
+        Ledger,
+        Term,
+        condition_bounds,
+        condition_positive,
+    )
+
+    link: Link = node.model
+    model = ctx.model(link.name)
+    book = Ledger(link.name, "rigid_link")
+    book.terms.append(Term("vpf", ctx.driven_cut(link.name).name, +1))
+    book.dissipation.append(f"-(V_r - V)^T K (V_r - V) at {link.name}, K = diag(velocity_gain)")
+    for cut in ctx.child_cuts(link.name):
+        book.terms += ctx.driving_terms(cut)
+        book.identities.append(ctx.cut_identity(cut))
+    book.identities += [
+        _force_pass_identity(ctx, link),
+        _required_force_identity(ctx, link),
+        _adaptation_law_identity(ctx, link),
+        ctx.projection_identity(link.name, "adapt", "theta", "theta_next"),
+    ]
+    defaults = {p.name: p.default for p in model.params}
+    book.conditions += [
+        condition_positive(f"{link.name}: K_A positive definite", defaults["velocity_gain"], "velocity_gain"),
+        condition_positive(f"{link.name}: lambda > 0", defaults["required_velocity_gain"], "lambda"),
+        condition_bounds(f"{link.name}: theta projection bounds", defaults["theta"],
+                         defaults["theta_lower"], defaults["theta_upper"]),
+    ]  # fmt: skip
+    return book
+
+
+def _force_pass_identity(ctx, link: Link):
+    """e^T (F*_r - F*) = e^T (F_r - F) - e^T (sum of children's U F): P-I eq. 24, linear."""
+    from vdc_compose.proof_terms import Identity, call, identity_function, symbols_for
+
+    backward = ctx.kernel(link.name, "backward")
+    sym = symbols_for(backward, link.name)
+    error = ca.SX.sym("e", 6)
+    out = call(backward, sym)
+    lhs = error.T @ sym["F_star_r"]
+    rhs = error.T @ out["F_r"] - error.T @ sym["child_sum"]
+    free = [error, *sym.values()]
+    fn = identity_function(f"{link.name}_force_pass", free, lhs - rhs, ca.fabs(lhs) + ca.fabs(rhs))
+    return Identity(f"{link.name}: e^T (F*_r - F*) = p[{ctx.driven_cut(link.name).name}] - "
+                    "sum e^T U (F_r - F) of the children (force pass, P-I eq. 24)",
+                    fn, ctx.sampler(free, link.name))  # fmt: skip
+
+
+def _required_force_identity(ctx, link: Link):
+    """F*_r = M dV_r/dt + C(w) V_r + G (theta_hat) + K (V_r - V): P-I eq. 4, P-II eq. 27."""
+    from vdc_compose.proof_terms import Identity, call, identity_function, symbols_for
+    from vdc_compose.symbolic.rigid_body import dynamics_rhs
+
+    forward = ctx.kernel(link.name, "forward")
+    sym = symbols_for(forward, link.name)
+    out = call(forward, sym)
+    model_force = dynamics_rhs(sym["theta"], out["V_r"], out["dV_r"], out["V"][3:6], out["g_up"])
+    expected = model_force + sym["velocity_gain"] * (out["V_r"] - out["V"])
+    residual = out["F_star_r"] - expected
+    free = list(sym.values())
+    fn = identity_function(f"{link.name}_required_force", free, residual, ca.fabs(expected) + 1)
+    return Identity(f"{link.name}: F*_r = Y theta_hat + K (V_r - V) (P-II eq. 27)", fn,
+                    ctx.sampler(free, link.name))  # fmt: skip
+
+
+def _adaptation_law_identity(ctx, link: Link):
+    """theta+ - theta = rho Ts Y^T (V_r - V) away from the bounds (P-II eqs. 30, 33)."""
+    from vdc_compose.proof_terms import Identity, call, identity_function, symbols_for
+    from vdc_compose.symbolic.rigid_body import dynamics_rhs
+
+    adapt = ctx.kernel(link.name, "adapt")
+    sym = symbols_for(adapt, link.name)
+    wide = {**sym, "theta_lower": sym["theta"] - 1e9, "theta_upper": sym["theta"] + 1e9}
+    out = call(adapt, wide)
+    y = ca.jacobian(dynamics_rhs(sym["theta"], sym["V_r"], sym["dV_r"], sym["V"][3:6], sym["g_up"]),
+                    sym["theta"])  # fmt: skip
+    step = sym["theta_rate_dt"] * (y.T @ (sym["V_r"] - sym["V"]))
+    residual = (out["theta_next"] - sym["theta"]) - step
+    free = list(sym.values())
+    fn = identity_function(f"{link.name}_adaptation_law", free, residual,
+                           ca.fabs(step) + 1e-7 * (ca.fabs(sym["theta"]) + 1))  # fmt: skip
+    return Identity(f"{link.name}: adaptation s = Y^T (V_r - V) (P-II eq. 30)", fn,
+                    ctx.sampler(free, link.name), tolerance=1e-6)  # fmt: skip

@@ -1,0 +1,239 @@
+"""The stability certificate: shipped variants are proven, and seeded faults are refuted.
+
+Each mutation injects one fault into a derivation (a kernel output rewritten) or into the
+graph, and the checker must refute it, naming the right term.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import subprocess
+import sys
+from pathlib import Path
+
+import casadi as ca
+import pytest
+from conftest import FLAGSHIP, REPO, VARIANTS
+
+from vdc_compose.pipeline import ProofRefuted, compose, derive_variant
+from vdc_compose.proof_terms import call, symbols_for
+from vdc_compose.prove import prove, render_certificate
+from vdc_compose.sog.graph import Cut, Node
+from vdc_compose.subsystems.protocol import Param
+
+
+@pytest.fixture
+def derivation():
+    return derive_variant(FLAGSHIP)  # fresh per test: mutations edit it in place
+
+
+def rewrite_output(derivation, subsystem, role, output, change):
+    """Replace ``output`` of a kernel by ``change(outputs, inputs)`` (a seeded fault)."""
+    model = derivation.subsystem(subsystem)
+    index = next(i for i, k in enumerate(model.kernels) if k.role == role)
+    kernel = model.kernels[index]
+    f = kernel.function
+    sym = symbols_for(f, "mutant")
+    out = call(f, sym)
+    out[output] = change(out, sym)
+    names_in = [f.name_in(i) for i in range(f.n_in())]
+    names_out = [f.name_out(i) for i in range(f.n_out())]
+    mutant = ca.Function(f.name(), [sym[n] for n in names_in], [out[n] for n in names_out], names_in, names_out)
+    model.kernels[index] = dataclasses.replace(kernel, function=mutant)
+
+
+def set_default(derivation, subsystem, name, value):
+    model = derivation.subsystem(subsystem)
+    i = next(i for i, p in enumerate(model.params) if p.name == name)
+    model.params[i] = Param(name, tuple(value), model.params[i].unit, model.params[i].description)
+
+
+def failures(certificate):
+    assert not certificate.proven
+    return "\n".join(certificate.failures)
+
+
+@pytest.mark.parametrize("variant", sorted(VARIANTS.glob("*.yaml")), ids=lambda p: p.stem)
+def test_every_shipped_variant_is_proven(variant):
+    certificate = prove(derive_variant(variant))
+    assert certificate.proven, certificate.failures
+    assert certificate.identities and all(r.passed for r in certificate.identities)
+    assert all(c.passed and len(c.partners) == 2 for c in certificate.cuts)
+
+
+def test_proof_md_names_every_cut_with_two_partners(arm_generated):
+    text = (arm_generated / "proof.md").read_text()
+    assert "PROVEN" in text
+    for cut in ("vcp_slew", "vcp_lift", "vcp_tilt", "port_slew", "port_lift", "port_tilt"):
+        line = next(line for line in text.splitlines() if line.startswith(f"| {cut} |"))
+        assert line.count("p[") == 2 or line.count("port[") == 2
+        assert "cancels" in line
+
+
+# -- seeded faults in the derivation -------------------------------------------------
+
+
+def test_refutes_flipped_sign_in_force_propagation(derivation):
+    rewrite_output(derivation, "lift_boom", "backward", "to_parent", lambda o, s: -o["to_parent"])
+    text = failures(prove(derivation))
+    assert "cut vcp_lift" in text and "p[vcp_lift]" in text
+    assert "vcp_tilt" not in text
+
+
+def test_refutes_dropped_u_transform(derivation):
+    rewrite_output(derivation, "tilt_boom", "backward", "to_parent", lambda o, s: o["F_r"])
+    assert "cut vcp_tilt" in failures(prove(derivation))
+
+
+def test_refutes_wrong_frame_at_one_cut(derivation):
+    from vdc_compose.symbolic.spatial import force_to_parent
+
+    def shifted(o, s):
+        in_joint_frame = force_to_parent(ca.reshape(s["joint_rotation"], 3, 3), ca.DM.zeros(3), o["F_r"])
+        wrong_origin = s["origin_translation"] + ca.DM([0.2, 0.0, 0.0])
+        return force_to_parent(ca.reshape(s["origin_rotation"], 3, 3), wrong_origin, in_joint_frame)
+
+    rewrite_output(derivation, "tilt_boom", "backward", "to_parent", shifted)
+    text = failures(prove(derivation))
+    assert "cut vcp_tilt" in text and "vcp_lift" not in text
+
+
+def test_refutes_negative_gain_on_one_body(derivation):
+    set_default(derivation, "lift_boom", "velocity_gain", (5.0, 5.0, -5.0, 5.0, 5.0, 5.0))
+    assert "lift_boom: K_A positive definite" in failures(prove(derivation))
+
+
+def test_refutes_inverted_adaptation_bounds(derivation):
+    model = derivation.subsystem("tilt_boom")
+    lower, upper = model.param("theta_lower").default, model.param("theta_upper").default
+    set_default(derivation, "tilt_boom", "theta_lower", upper)
+    set_default(derivation, "tilt_boom", "theta_upper", lower)
+    assert "tilt_boom: theta projection bounds" in failures(prove(derivation))
+
+
+def test_refutes_inverted_friction_bounds(derivation):
+    model = derivation.subsystem("lift_cylinder")
+    lower, upper = model.param("friction_lower").default, model.param("friction_upper").default
+    set_default(derivation, "lift_cylinder", "friction_lower", upper)
+    set_default(derivation, "lift_cylinder", "friction_upper", lower)
+    assert "lift_cylinder: friction projection bounds" in failures(prove(derivation))
+
+
+def test_refutes_missing_velocity_feedback_in_required_force(derivation):
+    rewrite_output(derivation, "column", "forward", "F_star_r",
+                   lambda o, s: o["F_star_r"] - s["velocity_gain"] * (o["V_r"] - o["V"]))  # fmt: skip
+    assert "column: F*_r = Y theta_hat + K (V_r - V)" in failures(prove(derivation))
+
+
+def test_refutes_wrong_sign_of_adaptation_law(derivation):
+    rewrite_output(derivation, "lift_boom", "adapt", "theta_next",
+                   lambda o, s: 2 * s["theta"] - o["theta_next"])  # fmt: skip
+    assert "lift_boom: adaptation s = Y^T (V_r - V)" in failures(prove(derivation))
+
+
+def test_refutes_adaptation_without_projection(derivation):
+    rewrite_output(derivation, "lift_cylinder", "control", "cylinder_next",
+                   lambda o, s: s["cylinder"] + s["cylinder_rate_dt"] * 1e3)  # fmt: skip
+    assert "lift_cylinder: projection keeps cylinder within its bounds" in failures(prove(derivation))
+
+
+def test_refutes_transmission_that_is_not_power_preserving(derivation):
+    # f_cr = tau J instead of tau / J: the port no longer equals the piston power
+    rewrite_output(derivation, "lift_cylinder", "control", "f_pr",
+                   lambda o, s: o["f_pr"] * 1.05)  # fmt: skip
+    assert "lift_cylinder: transmission is power preserving" in failures(prove(derivation))
+
+
+def test_refutes_wrong_valve_inverse(derivation):
+    rewrite_output(derivation, "tilt_cylinder", "control", "u", lambda o, s: 0.8 * o["u"])
+    assert "tilt_cylinder: valve inverse realises u_fd" in failures(prove(derivation))
+
+
+# -- seeded faults in the graph ------------------------------------------------------
+
+
+def test_refutes_missing_actuator_lemma(derivation):
+    sog = derivation.sog
+    broken = dataclasses.replace(
+        sog,
+        nodes=tuple(n for n in sog.nodes if n.name != "lift_cylinder"),
+        cuts=tuple(c for c in sog.cuts if c.name != "port_lift"),
+    )
+    text = failures(prove(derivation, broken))
+    assert "port_lift" in text and "no actuator lemma closes it" in text
+
+
+def test_refutes_cut_with_two_drivers(derivation):
+    sog = derivation.sog
+    twin = Node("lift_cylinder_twin", "actuator", sog.node("lift_cylinder").model)
+    extra = Cut("port_lift", "port", "lift_cylinder_twin", "lift_boom", "joint_lift", "lift")
+    broken = dataclasses.replace(sog, nodes=(*sog.nodes, twin), cuts=(*sog.cuts, extra))
+    assert "port_lift: two drivers" in failures(prove(derivation, broken))
+
+
+def test_refutes_loop_in_the_sog(derivation):
+    sog = derivation.sog
+    cuts = [c for c in sog.cuts if c.name != "vcp_lift"]
+    cuts.append(Cut("vcp_lift", "vcp", "tilt_boom", "lift_boom", "B_lift", "lift"))
+    text = failures(prove(derivation, dataclasses.replace(sog, cuts=tuple(cuts))))
+    assert "loop in the SOG" in text and "lift_boom" in text and "tilt_boom" in text
+
+
+def test_refutes_a_subsystem_with_two_driven_cuts(derivation):
+    sog = derivation.sog
+    extra = Cut("vcp_extra", "vcp", "base", "tilt_boom", "B_extra", "tilt")
+    text = failures(prove(derivation, dataclasses.replace(sog, cuts=(*sog.cuts, extra))))
+    assert "tilt_boom: driven by 2 cuts" in text
+
+
+def test_refutes_a_dangling_cut(derivation):
+    sog = derivation.sog
+    extra = Cut("vcp_ghost", "vcp", "tilt_boom", "ghost_link", "B_ghost", "ghost")
+    assert "vcp_ghost: dangling cut" in failures(prove(derivation, dataclasses.replace(sog, cuts=(*sog.cuts, extra))))
+
+
+# -- compose refuses a refuted variant --------------------------------------------------
+
+
+def test_compose_refuses_refuted_variant_and_writes_nothing(tmp_path, monkeypatch):
+    import vdc_compose.subsystems.rigid_link as rigid_link
+
+    # kinematics that forget the lever arm of the joint placement (w x r)
+    original = rigid_link.velocity_to_child
+    monkeypatch.setattr(rigid_link, "velocity_to_child", lambda r, p, v: original(r, 0 * p, v))
+    with pytest.raises(ProofRefuted) as refused:
+        compose(FLAGSHIP, tmp_path)
+    assert "cut vcp_" in str(refused.value)
+    assert list(Path(tmp_path).iterdir()) == []
+
+
+def test_cli_compose_refuted_exits_1_naming_the_term(tmp_path):
+    script = (
+        "import sys, vdc_compose.subsystems.rigid_link as r\n"
+        "o = r.velocity_to_child\n"
+        "r.velocity_to_child = lambda R, p, V: o(R, 0 * p, V)\n"
+        "from vdc_compose.cli import main\n"
+        "sys.argv = ['vdc-compose'] + sys.argv[1:]\n"
+        "main()\n"
+    )
+    result = subprocess.run([sys.executable, "-c", script, "compose", str(FLAGSHIP), "-o", str(tmp_path / "out")],
+                            cwd=REPO, capture_output=True, text=True)  # fmt: skip
+    assert result.returncode == 1
+    assert "REFUTED" in result.stderr and "cut vcp_lift" in result.stderr
+    assert "Traceback" not in result.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_cli_prove_exit_codes(tmp_path):
+    ok = subprocess.run([sys.executable, "-m", "vdc_compose", "prove", str(FLAGSHIP)], cwd=REPO,
+                        capture_output=True, text=True)  # fmt: skip
+    assert ok.returncode == 0 and "PROVEN" in ok.stdout
+    bad = subprocess.run([sys.executable, "-m", "vdc_compose", "prove", str(tmp_path / "none.yaml")], cwd=REPO,
+                         capture_output=True, text=True)  # fmt: skip
+    assert bad.returncode == 2 and "does not exist" in bad.stderr
+
+
+def test_refuted_certificate_renders_its_failures(derivation):
+    set_default(derivation, "lift_boom", "velocity_gain", (-1.0,) * 6)
+    text = render_certificate(prove(derivation))
+    assert "REFUTED" in text and "## Failures" in text and "K_A positive definite" in text

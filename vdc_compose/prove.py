@@ -1,0 +1,372 @@
+"""Prove the virtual-power-flow cancellation of a derivation (pipeline stage 4).
+
+Local: every subsystem's ledger identities are checked against its own generated
+kernels (CasADi functions called symbolically), by randomized identity testing on many
+random points with a relative tolerance, or exactly where the residual is a structural
+zero; its sufficient conditions (gains positive, bounds ordered) on the nominal
+parameters. Global: the SOG is a directed tree rooted at the base, every VPF term
+appears exactly twice with opposite signs, every actuator port is closed by exactly one
+actuator lemma, and boundary cuts are provably zero (thesis eq. 3.1, VDC_NOTES sec. 4).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import defaultdict
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from vdc_compose.derive import Derivation
+from vdc_compose.proof_terms import Identity, Ledger, Term, call, identity_function, symbols_for
+from vdc_compose.sog.graph import SOG, Cut
+
+SAMPLES = 200
+
+
+@dataclass(frozen=True)
+class IdentityResult:
+    subsystem: str
+    name: str
+    method: str
+    worst: float
+    passed: bool
+
+
+@dataclass(frozen=True)
+class CutResult:
+    cut: Cut
+    kind: str
+    partners: tuple[str, ...]  # "subsystem: +p[cut]"
+    passed: bool
+    detail: str
+
+
+@dataclass
+class Certificate:
+    variant: str
+    ledgers: list[Ledger] = field(default_factory=list)
+    identities: list[IdentityResult] = field(default_factory=list)
+    cuts: list[CutResult] = field(default_factory=list)
+    graph_failures: list[str] = field(default_factory=list)
+    assumptions: list[str] = field(default_factory=list)
+    seconds: float = 0.0
+
+    @property
+    def failures(self) -> list[str]:
+        out = list(self.graph_failures)
+        out += [f"{r.subsystem}: identity refuted: {r.name} (worst relative residual {r.worst:.3g})"
+                for r in self.identities if not r.passed]  # fmt: skip
+        out += [f"{b.subsystem}: condition fails: {c.name}: {c.detail}"
+                for b in self.ledgers for c in b.conditions if not c.holds]  # fmt: skip
+        out += [f"{c.cut.name}: {c.detail}" for c in self.cuts if not c.passed]
+        return out
+
+    @property
+    def proven(self) -> bool:
+        return not self.failures
+
+
+class LedgerContext:
+    """What a subsystem's ledger function may ask about the derivation and the graph."""
+
+    def __init__(self, derivation: Derivation, sog: SOG, rng_seed: int = 0):
+        self.derivation = derivation
+        self.sog = sog
+        self.variant = derivation.sog.variant
+
+    def model(self, name: str):
+        return self.derivation.subsystem(name)
+
+    def kernel(self, name: str, role: str) -> ca.Function:
+        return next(k.function for k in self.model(name).kernels if k.role == role)
+
+    def driven_cut(self, name: str) -> Cut:
+        return next(c for c in self.sog.cuts if c.kind == "vcp" and c.driven == name)
+
+    def child_cuts(self, name: str) -> list[Cut]:
+        return [c for c in self.sog.cuts if c.kind == "vcp" and c.driving == name]
+
+    def port_cut(self, joint: str) -> Cut | None:
+        return next((c for c in self.sog.cuts if c.kind == "port" and c.joint == joint), None)
+
+    def driving_terms(self, cut: Cut) -> list[Term]:
+        """``-p[cut] + port[joint]``: the driving side's VPF rewritten by the cut identity."""
+        terms = [Term("vpf", cut.name, -1)]
+        child = self.sog.node(cut.driven).model
+        if not child.joint.passive:
+            terms.append(Term("port", f"port_{cut.joint}", +1))
+        return terms
+
+    # -- identities shared by several kinds ------------------------------------------
+    def cut_identity(self, cut: Cut) -> Identity:
+        """At the joint of ``cut``: ``e_P^T U (F_r - F) = p[cut] - (qdot_r - qdot)(tau_r - tau)``.
+
+        Uses the child's own forward kinematics (V = U^T V_P + z qdot) and backward force
+        map (to_parent = U F_r, tau_r = z^T F_r), so the VPF at the cut seen from the parent
+        equals the child's VPF minus the actuator port (VDC_NOTES sec. 4).
+        """
+        child = cut.driven
+        forward, backward = self.kernel(child, "forward"), self.kernel(child, "backward")
+        fsym = symbols_for(forward, child)
+        fout = call(forward, fsym)
+        bsym = symbols_for(backward, child)
+        force_error = ca.SX.sym(f"{child}.force_error", 6)
+        shared = {k: fsym[k] for k in ("origin_rotation", "origin_translation", "q") if k in bsym}
+        bout = call(backward, {**bsym, **shared, "joint_rotation": fout["joint_rotation"],
+                               "F_star_r": force_error, "child_sum": ca.SX.zeros(6)})  # fmt: skip
+        parent_error = fsym["V_r_parent"] - fsym["V_parent"]
+        child_error = fout["V_r"] - fout["V"]
+        joint_rate_error = fout["dq_r"] - fsym["dq"]
+        lhs = parent_error.T @ bout["to_parent"]
+        p_cut = child_error.T @ force_error
+        port = joint_rate_error * bout["tau_r"]
+        free = [*fsym.values(), *(bsym[k] for k in bsym if k not in shared and k not in
+                                  ("joint_rotation", "F_star_r", "child_sum")), force_error]  # fmt: skip
+        fn = identity_function(f"cut_{cut.name}", free, lhs - (p_cut - port),
+                               ca.fabs(lhs) + ca.fabs(p_cut) + ca.fabs(port))  # fmt: skip
+        port_name = f"port[port_{cut.joint}]"
+        return Identity(f"cut {cut.name}: e^T U (F_r - F) = p[{cut.name}] - {port_name}", fn,
+                        self.sampler(free, child))  # fmt: skip
+
+    def projection_identity(self, owner: str, role: str, group: str, output: str) -> Identity:
+        """The projected update never leaves [lower, upper], whatever s (Zhu Def. 2.11)."""
+        kernel = self.kernel(owner, role)
+        sym = symbols_for(kernel, owner)
+        out = call(kernel, sym)
+        lower, upper = sym[f"{group}_lower"], sym[f"{group}_upper"]
+        inside = ca.fmax(lower - out[output], 0) + ca.fmax(out[output] - upper, 0)
+        free = list(sym.values())
+        fn = identity_function(f"{owner}_{group}_projection", free, inside, ca.fabs(upper - lower))
+        return Identity(f"{owner}: projection keeps {group} within its bounds", fn,
+                        self.sampler(free, owner, extreme=True, adapt=True), tolerance=0.0)  # fmt: skip
+
+    # -- random samples -----------------------------------------------------------------
+    def sampler(self, free: list[ca.SX], owner: str, extreme: bool = False, adapt: bool = False,
+                overrides: dict | None = None):
+        """Random values for ``free`` symbols, drawn by input name (see ``_draw``)."""
+        specs = [(_symbol_name(s).split(".", 1)[-1], s.numel()) for s in free]
+        owner_params = {p.name: np.array(p.default) for p in self.model(owner).params}
+        limits = self._joint_limits(owner)
+        hyd = self.variant.hydraulics
+        overrides = overrides or {}
+
+        def draw(rng: np.random.Generator) -> list[np.ndarray]:
+            values = {}
+            for name, size in specs:
+                values[name] = _draw(name, size, rng, owner_params, limits, hyd, extreme, adapt)
+            for name, fn in overrides.items():
+                if name in values:
+                    values[name] = fn(rng, values)
+            return [values[name] for name, _ in specs]
+
+        return draw
+
+    def _joint_limits(self, owner: str):
+        node = self.sog.node(owner)
+        joint = getattr(node.model, "joint", None)
+        if isinstance(joint, str):
+            joint = self.sog.link_of_joint(joint).joint
+        return (joint.limits.lower, joint.limits.upper) if joint is not None else (-1.0, 1.0)
+
+
+def _symbol_name(symbol: ca.SX) -> str:
+    if symbol.numel() == 1:
+        return symbol.name()
+    return symbol[0].name().rsplit("_", 1)[0]  # CasADi names vector elements "<name>_<i>"
+
+
+def _draw(name, size, rng, params, limits, hyd, extreme, adapt) -> np.ndarray:
+    """Physically plausible random values, by the name of the kernel input."""
+    if name.endswith("_adapt"):
+        return np.ones(size) if adapt else np.zeros(size)
+    if name.endswith("_rate_dt"):
+        return np.full(size, 1e3 if extreme else rng.uniform(1e-3, 1e-2))
+    if name in params:
+        return np.array(params[name], dtype=float).reshape(size)
+    if name in ("q", "q_d"):
+        lo, hi = limits
+        return rng.uniform(lo + 0.02 * (hi - lo), hi - 0.02 * (hi - lo), size)
+    if name in ("p_a", "p_b"):
+        return rng.uniform(hyd.tank_pressure + 1.0e6, hyd.supply_pressure - 1.0e6, size)
+    if name == "p_s":
+        return np.full(size, hyd.supply_pressure)
+    if name == "p_t":
+        return np.full(size, hyd.tank_pressure)
+    if name == "primed":
+        return np.ones(size)
+    scale = {"tau_r": 1e4, "f_pr_previous": 1e4, "df_pr_previous": 1e4, "F_star_r": 1e3,
+             "child_sum": 1e3, "force_error": 1e3}.get(name, 1.0)  # fmt: skip
+    if extreme:
+        scale *= 1e6
+    return rng.uniform(-scale, scale, size)
+
+
+def _check_identity(identity: Identity, subsystem: str, rng: np.random.Generator) -> IdentityResult:
+    if _structurally_zero(identity.function):
+        return IdentityResult(subsystem, identity.name, "exact (structural zero)", 0.0, True)
+    samples = [identity.sample(rng) for _ in range(SAMPLES)]
+    stacked = [np.column_stack([np.atleast_1d(sample[i]) for sample in samples])
+               for i in range(identity.function.n_in())]  # fmt: skip
+    residual, magnitude = identity.function.map(SAMPLES)(*stacked)
+    residual, magnitude = np.abs(np.array(residual)), np.abs(np.array(magnitude))
+    if not np.all(np.isfinite(residual)):
+        worst = math.inf
+    else:
+        denominator = np.maximum(magnitude, 1e-300) if identity.tolerance > 0 else np.ones_like(magnitude)
+        worst = float(np.max(residual / denominator))
+    method = f"randomized, {SAMPLES} points, relative tolerance {identity.tolerance:g}"
+    return IdentityResult(subsystem, identity.name, method, worst, worst <= identity.tolerance)
+
+
+def _structurally_zero(function: ca.Function) -> bool:
+    """True when CasADi reduces the residual to a structural zero (an exact proof)."""
+    residual = function.call(function.sx_in())[0]
+    return bool(ca.simplify(residual).is_zero())
+
+
+def check_graph(sog: SOG) -> list[str]:
+    """The SOG must be a directed tree rooted at the base; each port has one driver."""
+    failures: list[str] = []
+    names = [n.name for n in sog.nodes]
+    kinds = {n.name: n.kind for n in sog.nodes}
+    bodies = [n for n in names if kinds[n] != "actuator"]
+    incoming: dict[str, list[Cut]] = defaultdict(list)
+    for cut in sog.cuts:
+        if cut.driving not in kinds or cut.driven not in kinds:
+            failures.append(f"{cut.name}: dangling cut ({cut.driving} -> {cut.driven})")
+            continue
+        if cut.kind == "vcp":
+            incoming[cut.driven].append(cut)
+    for name in bodies:
+        count = len(incoming[name])
+        if name == sog.root and count:
+            failures.append(f"{name}: the root (base) must not be driven by a cut")
+        if name != sog.root and count != 1:
+            failures.append(f"{name}: driven by {count} cuts; a subsystem of a tree has exactly one")
+    # Walk up from every body: reaching the root without revisiting means no loop.
+    for name in bodies:
+        seen, current = [name], name
+        while current != sog.root and incoming[current]:
+            current = incoming[current][0].driving
+            if current in seen:
+                failures.append(f"loop in the SOG: {' -> '.join([*seen[seen.index(current):], current])}")
+                break
+            seen.append(current)
+    ports: dict[str, list[Cut]] = defaultdict(list)
+    for cut in sog.cuts:
+        if cut.kind == "port":
+            ports[cut.name].append(cut)
+            if kinds.get(cut.driving) != "actuator":
+                failures.append(f"{cut.name}: driven by {cut.driving}, which is not an actuator")
+    for name, cuts in ports.items():
+        if len(cuts) > 1:
+            failures.append(f"{name}: two drivers ({', '.join(c.driving for c in cuts)}); "
+                            "a cut has exactly one driving side")  # fmt: skip
+    for node in sog.nodes:
+        if node.kind == "actuator" and not any(c.driving == node.name for c in sog.cuts):
+            failures.append(f"{node.name}: actuator drives no joint")
+    return sorted(set(failures), key=failures.index)
+
+
+def _check_cancellation(ledgers: list[Ledger], sog: SOG) -> list[CutResult]:
+    by_cut: dict[tuple[str, str], list[tuple[str, Term]]] = defaultdict(list)
+    for book in ledgers:
+        for term in book.terms:
+            by_cut[(term.kind, term.cut)].append((book.subsystem, term))
+    results = []
+    cut_names = {c.name: c for c in sog.cuts}
+    expected = [("vpf", c.name) for c in sog.cuts if c.kind == "vcp"]
+    expected += [("port", c.name) for c in sog.cuts if c.kind == "port"]
+    expected += [key for key in by_cut if key not in expected]
+    for kind, name in dict.fromkeys(expected):
+        entries = by_cut.get((kind, name), [])
+        partners = tuple(f"{s}: {t.label}" for s, t in entries)
+        signs = sorted(t.sign for _, t in entries)
+        cut = cut_names.get(name, Cut(name, "port" if kind == "port" else "vcp", "?", "?", "?", "?"))
+        if signs == [-1, 1]:
+            results.append(CutResult(cut, kind, partners, True, "cancels"))
+            continue
+        if not entries:
+            detail = f"{'p' if kind == 'vpf' else 'port'}[{name}] appears in no ledger"
+        elif len(entries) == 1:
+            closer = "actuator lemma" if kind == "port" else "partner subsystem"
+            detail = f"{partners[0]} has no partner: no {closer} closes it"
+        else:
+            detail = f"appears {len(entries)} times with signs {signs}: {'; '.join(partners)}"
+        results.append(CutResult(cut, kind, partners, False, detail))
+    return results
+
+
+def prove(derivation: Derivation, sog: SOG | None = None, seed: int = 20261214) -> Certificate:
+    """Check every ledger and the graph-level cancellation; never raises on a refutation."""
+    from vdc_compose.subsystems import cylinder_actuator, fixed_base, rigid_link
+
+    start = time.perf_counter()
+    sog = sog or derivation.sog
+    certificate = Certificate(derivation.prefix)
+    certificate.graph_failures = check_graph(sog)
+    if certificate.graph_failures:
+        certificate.seconds = time.perf_counter() - start
+        return certificate
+    ledger_of = {"fixed_base": fixed_base.ledger, "rigid_link": rigid_link.ledger,
+                 "actuator": cylinder_actuator.ledger}  # fmt: skip
+    ctx = LedgerContext(derivation, sog)
+    rng = np.random.default_rng(seed)
+    for node in sog.nodes:
+        book = ledger_of[node.kind](ctx, node)
+        certificate.ledgers.append(book)
+        for identity in book.identities:
+            certificate.identities.append(_check_identity(identity, book.subsystem, rng))
+    certificate.cuts = _check_cancellation(certificate.ledgers, sog)
+    certificate.assumptions = [
+        "Hydraulic cylinder lemma (P-II eqs. 74-75): with u_f = u_fd the pressure dynamics "
+        "fdot_p = beta [u_f - (A_a/x_a + A_b/x_b) xdot] give nudot <= -k_f e_f^2 - k_x (xdot_r - xdot) e_f; "
+        "taken from the reference, its precondition u_f = u_fd is checked above",
+        "Cylinders are massless links of their triangle (VDC_NOTES sec. 6); the rack body is part "
+        "of the rack-and-pinion actuator",
+        "Valve spool dynamics neglected (high-bandwidth servo valves, P-II eq. 17)",
+        "The guards (pressure clamps, stroke margins, Jacobian floor, saturation) are inactive: "
+        "the proof holds while no status bit other than 0 is raised",
+    ]
+    certificate.seconds = time.perf_counter() - start
+    return certificate
+
+
+def render_certificate(certificate: Certificate, env=None) -> str:
+    """The certificate as Markdown (``proof.md``): one line per cut and port, then ledgers."""
+    from vdc_compose import __version__
+    from vdc_compose.codegen.emit import _environment
+
+    env = env or _environment()
+    env.filters["decade"] = _decade
+    boundaries = [b for book in certificate.ledgers for b in book.boundary]
+    return env.get_template("proof.md.j2").render(
+        variant=certificate.variant, proven=certificate.proven, failures=certificate.failures,
+        cuts=certificate.cuts, ledgers=certificate.ledgers, identities=certificate.identities,
+        assumptions=certificate.assumptions, boundaries=boundaries, version=__version__,
+    )  # fmt: skip
+
+
+def _decade(value: float) -> str:
+    """``< 1e-15`` style bound of a residual, stable against last-bit differences."""
+    if value == 0:
+        return "0"
+    if not math.isfinite(value):
+        return "not finite"
+    return f"< 1e{math.floor(math.log10(value)) + 1}"
+
+
+def summary(certificate: Certificate) -> str:
+    """Short text for the terminal."""
+    lines = [f"{certificate.variant}: {'PROVEN' if certificate.proven else 'REFUTED'} "
+             f"({len(certificate.identities)} identities, "
+             f"{sum(len(b.conditions) for b in certificate.ledgers)} conditions, "
+             f"{len(certificate.cuts)} cuts and ports, {certificate.seconds:.2f} s)"]  # fmt: skip
+    for c in certificate.cuts:
+        lines.append(f"  {c.cut.name:14} {' | '.join(c.partners):60} {c.detail}")
+    for failure in certificate.failures:
+        lines.append(f"  FAILED: {failure}")
+    return "\n".join(lines)
