@@ -121,7 +121,8 @@ def test_adaptation_stays_within_projection_bounds(controller):
         if p["field"].endswith("_adapt"):
             group = p["field"][: -len("_adapt")]
             controller.set_param(p["name"], 1.0)
-            controller.set_param(f"{p['subsystem']}.{group}_rate_dt", 1e3)
+            rate = f"{p['subsystem']}.{group}_rate_dt"
+            controller.set_param(rate, np.full(controller.get_param(rate).size, 1e3))
             groups.append((p["subsystem"], group))
     assert len(groups) == 9  # 3 links x theta, 3 actuators x (friction, cylinder)
     controller.reset()

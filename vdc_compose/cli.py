@@ -227,6 +227,72 @@ def bench(
 
 
 @app.command()
+def simulate(
+    variant: VariantArg,
+    scenario: Annotated[str, typer.Option("--scenario", help="scenario name, e.g. arm_tracking")],
+    out: Annotated[Path, typer.Option("-o", "--out", help="folder for summary.json, trace.csv, *.png")] = Path(
+        "sim_out"
+    ),
+    check: Annotated[bool, typer.Option(help="compare with tests/golden/<scenario>; exit 1 on regression")] = False,
+    update_golden: Annotated[bool, typer.Option(help="rewrite tests/golden/<scenario> deliberately")] = False,
+    golden: Annotated[Path, typer.Option(help="golden root folder")] = Path("tests/golden"),
+) -> None:
+    """Close the loop around the generated controller on an independent plant.
+
+    Example: vdc-compose simulate variants/hiab033_arm.yaml --scenario arm_tracking -o out
+    """
+
+    def run() -> None:
+        from vdc_compose.codegen.writer import write_folder_atomically
+        from vdc_compose.pipeline import compose as compose_variant
+        from vdc_compose.runtime.build import cache_dir
+        from vdc_compose.sim import golden as golden_files
+        from vdc_compose.sim import report
+        from vdc_compose.sim.scenarios import SCENARIOS
+        from vdc_compose.variant import load_variant
+
+        if scenario not in SCENARIOS:
+            _fail(EXIT_BAD_INPUT, f"unknown scenario '{scenario}'; available: {', '.join(SCENARIOS)}")
+        spec = SCENARIOS[scenario]
+        model = load_variant(variant)
+        if model.name != spec.variant:
+            _fail(EXIT_BAD_INPUT, f"scenario '{scenario}' is written for variant '{spec.variant}', "
+                                  f"not '{model.name}'")  # fmt: skip
+        generated = compose_variant(variant, cache_dir() / "generated").target
+        start = time.perf_counter()
+        with typer.progressbar(length=1000, label=f"{scenario}", file=sys.stderr) as bar:
+            done = [0]
+
+            def progress(fraction: float) -> None:
+                step = int(fraction * 1000) - done[0]
+                if step > 0:
+                    bar.update(step)
+                    done[0] += step
+
+            result = spec.run(generated, model, progress)
+        elapsed = time.perf_counter() - start
+        write_folder_atomically(out, report.files(result))
+        simulated = sum(trace.time[-1] + trace.time[1] for trace in result.runs.values())
+        typer.echo(f"wrote {out}/ ({simulated:.1f} s simulated in {elapsed:.1f} s, "
+                   f"{simulated / elapsed:.2f}x real time)")  # fmt: skip
+        for name, value in sorted(result.metrics.items()):
+            typer.echo(f"  {name:45} {value:.6g}")
+        if update_golden:
+            write_folder_atomically(golden / scenario, golden_files.golden_files(result))
+            typer.echo(f"rewrote {golden / scenario}/")
+        elif check:
+            problems = golden_files.compare(result, golden / scenario)
+            if problems:
+                typer.echo("regression against the golden traces:", err=True)
+                for line in problems:
+                    typer.echo(f"  {line}", err=True)
+                raise typer.Exit(EXIT_VERIFICATION)
+            typer.echo(f"matches {golden / scenario}/")
+
+    _guarded(run)
+
+
+@app.command()
 def schema() -> None:
     """Print the JSON Schema of the variant format.
 

@@ -183,7 +183,7 @@ def _draw(name, size, rng, params, limits, hyd, extreme, adapt) -> np.ndarray:
     if name.endswith("_adapt"):
         return np.ones(size) if adapt else np.zeros(size)
     if name.endswith("_rate_dt"):
-        return np.full(size, 1e3 if extreme else rng.uniform(1e-3, 1e-2))
+        return np.full(size, 1e3) if extreme else rng.uniform(1e-3, 1e-2, size)
     if name in params:
         return np.array(params[name], dtype=float).reshape(size)
     if name in ("q", "q_d"):

@@ -31,29 +31,29 @@ const hiab033_arm_params_t hiab033_arm_default_params = {
     {5.0, 5.0, 5.0, 5.0, 5.0, 5.0}, /* velocity_gain */
     {180.0, 9.0, 0.0, 99.00000000000001, 0.45000000000000007, 0.0, 54.45000000000001, 0.0, 4.95, 0.0, 12.0, 12.0, 4.5}, /* theta */
     0.0, /* theta_adapt */
-    1e-06, /* theta_rate_dt */
+    {0.081, 0.0002025, 2.5e-06, 0.02450250000000001, 5.062500000000001e-07, 2.5e-06, 0.007412006250000003, 2.5e-06, 6.125625e-05, 2.5e-06, 0.00035999999999999997, 0.00035999999999999997, 5.0625e-05}, /* theta_rate_dt */
     {90.0, 4.5, -0.5, 49.50000000000001, 0.22500000000000003, -0.5, 27.225000000000005, -0.5, 2.475, -0.5, 6.0, 6.0, 2.25}, /* theta_lower */
     {270.0, 13.5, 0.5, 148.50000000000003, 0.675, 0.5, 81.67500000000001, 0.5, 7.425000000000001, 0.5, 18.0, 18.0, 6.75}, /* theta_upper */
   },
   { /* lift_boom */
     {1.0, 0.0, 0.0, 0.0, 6.123233995736766e-17, 1.0, 0.0, -1.0, 6.123233995736766e-17}, /* origin_rotation */
     {0.25, 0.0, 1.3}, /* origin_translation */
-    27.49, /* required_velocity_gain */
+    10.0, /* required_velocity_gain */
     {5.0, 5.0, 5.0, 5.0, 5.0, 5.0}, /* velocity_gain */
     {307.3, 43.575140000000005, 50.88888, 0.0, 6.178954852, 8.427198528, 0.0, 1.740043184000001, 0.0, 0.0, 5.892, 28.67, 29.79}, /* theta */
     0.0, /* theta_adapt */
-    1e-06, /* theta_rate_dt */
+    {0.23608322500000004, 0.004746982065049001, 0.006474195269136, 2.5e-06, 9.544870765763587e-05, 0.0001775441875758134, 2.5e-06, 7.569375705462154e-06, 2.5e-06, 2.5e-06, 8.678916000000002e-05, 0.00205492225, 0.0022186102499999996}, /* theta_rate_dt */
     {153.65, 21.787570000000002, 25.44444, -0.5, 3.089477426, 4.213599264, -0.5, 0.8700215920000005, -0.5, -0.5, 2.946, 14.335, 14.895}, /* theta_lower */
     {460.95000000000005, 65.36271, 76.33332, 0.5, 9.268432278, 12.640797792, 0.5, 2.6100647760000015, 0.5, 0.5, 8.838000000000001, 43.005, 44.685}, /* theta_upper */
   },
   { /* tilt_boom */
     {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0}, /* origin_rotation */
     {1.95, 0.0, 0.0}, /* origin_translation */
-    31.5, /* required_velocity_gain */
+    10.0, /* required_velocity_gain */
     {5.0, 5.0, 5.0, 5.0, 5.0, 5.0}, /* velocity_gain */
     {54.59, 29.653288000000003, 5.753786, 0.0, 16.1076660416, 0.6064490443999999, 0.0, 2.5962565552, 0.0, 0.0, 0.4807, 5.809, 5.973}, /* theta */
     0.0, /* theta_adapt */
-    1e-06, /* theta_rate_dt */
+    {0.0074501702500000015, 0.0021982937230273607, 8.276513333449e-05, 2.5e-06, 0.0006486422632692847, 9.194511086341828e-07, 2.5e-06, 1.6851370251047427e-05, 2.5e-06, 2.5e-06, 5.776812250000001e-07, 8.43612025e-05, 8.919182249999999e-05}, /* theta_rate_dt */
     {27.295, 14.826644000000002, 2.876893, -0.5, 8.0538330208, 0.30322452219999996, -0.5, 1.2981282776, -0.5, -0.5, 0.24035, 2.9045, 2.9865}, /* theta_lower */
     {81.885, 44.479932000000005, 8.630679, 0.5, 24.161499062400004, 0.9096735665999999, 0.5, 3.8943848328, 0.5, 0.5, 0.72105, 8.7135, 8.9595}, /* theta_upper */
   },
@@ -72,12 +72,12 @@ const hiab033_arm_params_t hiab033_arm_default_params = {
     0.0005, /* friction_smoothing */
     {1500.0, 1500.0, 2000.0, 2000.0}, /* friction */
     0.0, /* friction_adapt */
-    1e-06, /* friction_rate_dt */
+    {5.625, 5.625, 10.0, 10.0}, /* friction_rate_dt */
     {750.0, 750.0, 1000.0, 1000.0}, /* friction_lower */
     {2250.0, 2250.0, 3000.0, 3000.0}, /* friction_upper */
     {1.111111111111111e-09, 0.005026548245743669, 0.005026548245743669}, /* cylinder */
     0.0, /* cylinder_adapt */
-    1e-06, /* cylinder_rate_dt */
+    {3.0864197530864197e-24, 6.316546816697191e-11, 6.316546816697191e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0025132741228718345}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.007539822368615503}, /* cylinder_upper */
     0.001, /* sample_time */
@@ -98,17 +98,17 @@ const hiab033_arm_params_t hiab033_arm_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
-    3e-06, /* force_gain */
-    0.03, /* velocity_gain */
+    2e-08, /* force_gain */
+    0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
     {4000.0, 4000.0, 3000.0, 3000.0}, /* friction */
     0.0, /* friction_adapt */
-    1e-06, /* friction_rate_dt */
+    {40.0, 40.0, 22.5, 22.5}, /* friction_rate_dt */
     {2000.0, 2000.0, 1500.0, 1500.0}, /* friction_lower */
     {6000.0, 6000.0, 4500.0, 4500.0}, /* friction_upper */
     {1.111111111111111e-09, 0.005026548245743669, 0.0021991148575128557}, /* cylinder */
     0.0, /* cylinder_adapt */
-    1e-06, /* cylinder_rate_dt */
+    {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
     0.001, /* sample_time */
@@ -129,17 +129,17 @@ const hiab033_arm_params_t hiab033_arm_default_params = {
     0.004, /* dead_volume_a */
     0.004, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
-    1.3e-06, /* force_gain */
-    0.043, /* velocity_gain */
+    2e-08, /* force_gain */
+    0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
     {4000.0, 4000.0, 3000.0, 3000.0}, /* friction */
     0.0, /* friction_adapt */
-    1e-06, /* friction_rate_dt */
+    {40.0, 40.0, 22.5, 22.5}, /* friction_rate_dt */
     {2000.0, 2000.0, 1500.0, 1500.0}, /* friction_lower */
     {6000.0, 6000.0, 4500.0, 4500.0}, /* friction_upper */
     {1.111111111111111e-09, 0.005026548245743669, 0.0021991148575128557}, /* cylinder */
     0.0, /* cylinder_adapt */
-    1e-06, /* cylinder_rate_dt */
+    {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
     0.001, /* sample_time */
@@ -252,7 +252,7 @@ int hiab033_arm_init(const hiab033_arm_params_t *p, hiab033_arm_state_t *s) {
   if (!all_finite(p->column.velocity_gain, 6)) return 5;
   if (!all_finite(p->column.theta, 13)) return 6;
   if (!all_finite(&p->column.theta_adapt, 1)) return 7;
-  if (!all_finite(&p->column.theta_rate_dt, 1)) return 8;
+  if (!all_finite(p->column.theta_rate_dt, 13)) return 8;
   if (!all_finite(p->column.theta_lower, 13)) return 9;
   if (!all_finite(p->column.theta_upper, 13)) return 10;
   if (!all_finite(p->lift_boom.origin_rotation, 9)) return 11;
@@ -261,7 +261,7 @@ int hiab033_arm_init(const hiab033_arm_params_t *p, hiab033_arm_state_t *s) {
   if (!all_finite(p->lift_boom.velocity_gain, 6)) return 14;
   if (!all_finite(p->lift_boom.theta, 13)) return 15;
   if (!all_finite(&p->lift_boom.theta_adapt, 1)) return 16;
-  if (!all_finite(&p->lift_boom.theta_rate_dt, 1)) return 17;
+  if (!all_finite(p->lift_boom.theta_rate_dt, 13)) return 17;
   if (!all_finite(p->lift_boom.theta_lower, 13)) return 18;
   if (!all_finite(p->lift_boom.theta_upper, 13)) return 19;
   if (!all_finite(p->tilt_boom.origin_rotation, 9)) return 20;
@@ -270,7 +270,7 @@ int hiab033_arm_init(const hiab033_arm_params_t *p, hiab033_arm_state_t *s) {
   if (!all_finite(p->tilt_boom.velocity_gain, 6)) return 23;
   if (!all_finite(p->tilt_boom.theta, 13)) return 24;
   if (!all_finite(&p->tilt_boom.theta_adapt, 1)) return 25;
-  if (!all_finite(&p->tilt_boom.theta_rate_dt, 1)) return 26;
+  if (!all_finite(p->tilt_boom.theta_rate_dt, 13)) return 26;
   if (!all_finite(p->tilt_boom.theta_lower, 13)) return 27;
   if (!all_finite(p->tilt_boom.theta_upper, 13)) return 28;
   if (!all_finite(&p->slew_actuator.gear_ratio, 1)) return 29;
@@ -287,12 +287,12 @@ int hiab033_arm_init(const hiab033_arm_params_t *p, hiab033_arm_state_t *s) {
   if (!all_finite(&p->slew_actuator.friction_smoothing, 1)) return 40;
   if (!all_finite(p->slew_actuator.friction, 4)) return 41;
   if (!all_finite(&p->slew_actuator.friction_adapt, 1)) return 42;
-  if (!all_finite(&p->slew_actuator.friction_rate_dt, 1)) return 43;
+  if (!all_finite(p->slew_actuator.friction_rate_dt, 4)) return 43;
   if (!all_finite(p->slew_actuator.friction_lower, 4)) return 44;
   if (!all_finite(p->slew_actuator.friction_upper, 4)) return 45;
   if (!all_finite(p->slew_actuator.cylinder, 3)) return 46;
   if (!all_finite(&p->slew_actuator.cylinder_adapt, 1)) return 47;
-  if (!all_finite(&p->slew_actuator.cylinder_rate_dt, 1)) return 48;
+  if (!all_finite(p->slew_actuator.cylinder_rate_dt, 3)) return 48;
   if (!all_finite(p->slew_actuator.cylinder_lower, 3)) return 49;
   if (!all_finite(p->slew_actuator.cylinder_upper, 3)) return 50;
   if (!all_finite(&p->slew_actuator.sample_time, 1)) return 51;
@@ -316,12 +316,12 @@ int hiab033_arm_init(const hiab033_arm_params_t *p, hiab033_arm_state_t *s) {
   if (!all_finite(&p->lift_cylinder.friction_smoothing, 1)) return 69;
   if (!all_finite(p->lift_cylinder.friction, 4)) return 70;
   if (!all_finite(&p->lift_cylinder.friction_adapt, 1)) return 71;
-  if (!all_finite(&p->lift_cylinder.friction_rate_dt, 1)) return 72;
+  if (!all_finite(p->lift_cylinder.friction_rate_dt, 4)) return 72;
   if (!all_finite(p->lift_cylinder.friction_lower, 4)) return 73;
   if (!all_finite(p->lift_cylinder.friction_upper, 4)) return 74;
   if (!all_finite(p->lift_cylinder.cylinder, 3)) return 75;
   if (!all_finite(&p->lift_cylinder.cylinder_adapt, 1)) return 76;
-  if (!all_finite(&p->lift_cylinder.cylinder_rate_dt, 1)) return 77;
+  if (!all_finite(p->lift_cylinder.cylinder_rate_dt, 3)) return 77;
   if (!all_finite(p->lift_cylinder.cylinder_lower, 3)) return 78;
   if (!all_finite(p->lift_cylinder.cylinder_upper, 3)) return 79;
   if (!all_finite(&p->lift_cylinder.sample_time, 1)) return 80;
@@ -345,12 +345,12 @@ int hiab033_arm_init(const hiab033_arm_params_t *p, hiab033_arm_state_t *s) {
   if (!all_finite(&p->tilt_cylinder.friction_smoothing, 1)) return 98;
   if (!all_finite(p->tilt_cylinder.friction, 4)) return 99;
   if (!all_finite(&p->tilt_cylinder.friction_adapt, 1)) return 100;
-  if (!all_finite(&p->tilt_cylinder.friction_rate_dt, 1)) return 101;
+  if (!all_finite(p->tilt_cylinder.friction_rate_dt, 4)) return 101;
   if (!all_finite(p->tilt_cylinder.friction_lower, 4)) return 102;
   if (!all_finite(p->tilt_cylinder.friction_upper, 4)) return 103;
   if (!all_finite(p->tilt_cylinder.cylinder, 3)) return 104;
   if (!all_finite(&p->tilt_cylinder.cylinder_adapt, 1)) return 105;
-  if (!all_finite(&p->tilt_cylinder.cylinder_rate_dt, 1)) return 106;
+  if (!all_finite(p->tilt_cylinder.cylinder_rate_dt, 3)) return 106;
   if (!all_finite(p->tilt_cylinder.cylinder_lower, 3)) return 107;
   if (!all_finite(p->tilt_cylinder.cylinder_upper, 3)) return 108;
   if (!all_finite(&p->tilt_cylinder.sample_time, 1)) return 109;
@@ -504,7 +504,7 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   s->arg[2] = s->buffers.column.dV_r;
   s->arg[3] = s->buffers.column.g_up;
   s->arg[4] = (p->column.theta_adapt > HIAB033_ARM_HALF ? s->column.theta_hat : p->column.theta);
-  s->arg[5] = &p->column.theta_rate_dt;
+  s->arg[5] = p->column.theta_rate_dt;
   s->arg[6] = p->column.theta_lower;
   s->arg[7] = p->column.theta_upper;
   s->res[0] = s->buffers.column.theta_next;
@@ -519,7 +519,7 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   s->arg[2] = s->buffers.lift_boom.dV_r;
   s->arg[3] = s->buffers.lift_boom.g_up;
   s->arg[4] = (p->lift_boom.theta_adapt > HIAB033_ARM_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
-  s->arg[5] = &p->lift_boom.theta_rate_dt;
+  s->arg[5] = p->lift_boom.theta_rate_dt;
   s->arg[6] = p->lift_boom.theta_lower;
   s->arg[7] = p->lift_boom.theta_upper;
   s->res[0] = s->buffers.lift_boom.theta_next;
@@ -534,7 +534,7 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   s->arg[2] = s->buffers.tilt_boom.dV_r;
   s->arg[3] = s->buffers.tilt_boom.g_up;
   s->arg[4] = (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
-  s->arg[5] = &p->tilt_boom.theta_rate_dt;
+  s->arg[5] = p->tilt_boom.theta_rate_dt;
   s->arg[6] = p->tilt_boom.theta_lower;
   s->arg[7] = p->tilt_boom.theta_upper;
   s->res[0] = s->buffers.tilt_boom.theta_next;
@@ -601,12 +601,12 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   s->arg[23] = &p->slew_actuator.friction_smoothing;
   s->arg[24] = (p->slew_actuator.friction_adapt > HIAB033_ARM_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
   s->arg[25] = &p->slew_actuator.friction_adapt;
-  s->arg[26] = &p->slew_actuator.friction_rate_dt;
+  s->arg[26] = p->slew_actuator.friction_rate_dt;
   s->arg[27] = p->slew_actuator.friction_lower;
   s->arg[28] = p->slew_actuator.friction_upper;
   s->arg[29] = (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
   s->arg[30] = &p->slew_actuator.cylinder_adapt;
-  s->arg[31] = &p->slew_actuator.cylinder_rate_dt;
+  s->arg[31] = p->slew_actuator.cylinder_rate_dt;
   s->arg[32] = p->slew_actuator.cylinder_lower;
   s->arg[33] = p->slew_actuator.cylinder_upper;
   s->arg[34] = &p->slew_actuator.sample_time;
@@ -654,12 +654,12 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   s->arg[26] = &p->lift_cylinder.friction_smoothing;
   s->arg[27] = (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
   s->arg[28] = &p->lift_cylinder.friction_adapt;
-  s->arg[29] = &p->lift_cylinder.friction_rate_dt;
+  s->arg[29] = p->lift_cylinder.friction_rate_dt;
   s->arg[30] = p->lift_cylinder.friction_lower;
   s->arg[31] = p->lift_cylinder.friction_upper;
   s->arg[32] = (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
   s->arg[33] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[34] = &p->lift_cylinder.cylinder_rate_dt;
+  s->arg[34] = p->lift_cylinder.cylinder_rate_dt;
   s->arg[35] = p->lift_cylinder.cylinder_lower;
   s->arg[36] = p->lift_cylinder.cylinder_upper;
   s->arg[37] = &p->lift_cylinder.sample_time;
@@ -707,12 +707,12 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   s->arg[26] = &p->tilt_cylinder.friction_smoothing;
   s->arg[27] = (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
   s->arg[28] = &p->tilt_cylinder.friction_adapt;
-  s->arg[29] = &p->tilt_cylinder.friction_rate_dt;
+  s->arg[29] = p->tilt_cylinder.friction_rate_dt;
   s->arg[30] = p->tilt_cylinder.friction_lower;
   s->arg[31] = p->tilt_cylinder.friction_upper;
   s->arg[32] = (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
   s->arg[33] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[34] = &p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[34] = p->tilt_cylinder.cylinder_rate_dt;
   s->arg[35] = p->tilt_cylinder.cylinder_lower;
   s->arg[36] = p->tilt_cylinder.cylinder_upper;
   s->arg[37] = &p->tilt_cylinder.sample_time;

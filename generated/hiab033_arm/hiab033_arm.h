@@ -47,7 +47,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt; /* [1] adaptation gain rho times the sample time for the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } hiab033_arm_column_params_t;
@@ -60,7 +60,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt; /* [1] adaptation gain rho times the sample time for the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } hiab033_arm_lift_boom_params_t;
@@ -73,7 +73,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt; /* [1] adaptation gain rho times the sample time for the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } hiab033_arm_tilt_boom_params_t;
@@ -94,12 +94,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt; /* [1] adaptation gain rho times the sample time for the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^2] nominal cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41, 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt; /* [1] adaptation gain rho times the sample time for the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL sample_time; /* [s] control period Ts */
@@ -127,12 +127,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt; /* [1] adaptation gain rho times the sample time for the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^2] nominal cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41, 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt; /* [1] adaptation gain rho times the sample time for the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL sample_time; /* [s] control period Ts */
@@ -160,12 +160,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt; /* [1] adaptation gain rho times the sample time for the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^2] nominal cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41, 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt; /* [1] adaptation gain rho times the sample time for the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL sample_time; /* [s] control period Ts */

@@ -21,7 +21,12 @@ def projected_update(theta_hat: ca.SX, s: ca.SX, rate_dt: ca.SX, lower: ca.SX, u
 
 def adaptation_params(group: str, nominal, settings: Adaptation, dt: float, unit: str,
                       what: str) -> list[Param]:
-    """Nominal values, switch, rate and ordered bounds of one parameter group."""
+    """Nominal values, switch, per-element rate and ordered bounds of one parameter group.
+
+    The update gain is normalised per element, ``rho_i = rate * w_i^2`` with ``w_i`` the
+    half-width of the projection band, so one ``rate`` suits elements of very different
+    scales (kg next to kg m^2, 1/beta ~ 1e-9 next to areas ~ 1e-3).
+    """
     nominal = tuple(float(v) for v in nominal)
     span = tuple(abs(v) * settings.bound_fraction for v in nominal)
     # An element whose nominal is zero still gets a band so that it can adapt.
@@ -30,8 +35,8 @@ def adaptation_params(group: str, nominal, settings: Adaptation, dt: float, unit
         Param(group, nominal, unit, f"nominal {what}"),
         Param(f"{group}_adapt", (1.0 if settings.enabled else 0.0,), "1",
               f"1 = use and adapt the estimate of the {what}, 0 = use the nominal value"),
-        Param(f"{group}_rate_dt", (settings.rate * dt,), "1",
-              f"adaptation gain rho times the sample time for the {what}"),
+        Param(f"{group}_rate_dt", tuple(settings.rate * w * w * dt for w in span), "SI",
+              f"adaptation gain rho_i times the sample time, per element of the {what}"),
         Param(f"{group}_lower", tuple(v - s for v, s in zip(nominal, span)), unit,
               f"projection lower bound of the {what}"),
         Param(f"{group}_upper", tuple(v + s for v, s in zip(nominal, span)), unit,

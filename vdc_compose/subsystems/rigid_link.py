@@ -199,7 +199,7 @@ def _adapt_kernel(link: Link, prefix: str) -> Kernel:
     velocity, required = ca.SX.sym("V", 6), ca.SX.sym("V_r", 6)
     d_required, g_up = ca.SX.sym("dV_r", 6), ca.SX.sym("g_up", 3)
     theta = ca.SX.sym("theta", N_INERTIAL)
-    rate_dt = ca.SX.sym("theta_rate_dt")
+    rate_dt = ca.SX.sym("theta_rate_dt", N_INERTIAL)
     lower, upper = ca.SX.sym("theta_lower", N_INERTIAL), ca.SX.sym("theta_upper", N_INERTIAL)
     y = regressor(required, d_required, velocity[3:6], g_up)
     s = y.T @ (required - velocity)
@@ -209,7 +209,7 @@ def _adapt_kernel(link: Link, prefix: str) -> Kernel:
         ("dV_r", d_required, ref_buffer(name, "dV_r", 6)),
         ("g_up", g_up, ref_buffer(name, "g_up", 3)),
         ("theta", theta, Ref("adaptive", name, "theta", N_INERTIAL)),
-        ("theta_rate_dt", rate_dt, ref_param(name, "theta_rate_dt")),
+        ("theta_rate_dt", rate_dt, ref_param(name, "theta_rate_dt", N_INERTIAL)),
         ("theta_lower", lower, ref_param(name, "theta_lower", N_INERTIAL)),
         ("theta_upper", upper, ref_param(name, "theta_upper", N_INERTIAL)),
     ]

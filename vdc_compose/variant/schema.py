@@ -113,7 +113,9 @@ class Adaptation(Model):
     """Parameter adaptation with projection (Zhu Def. 2.11) for one parameter group."""
 
     enabled: Flag = Field(False, description="adapt this group on line")
-    rate: Positive = Field(1.0e-3, description="update gain rho (same for every element)")
+    rate: Positive = Field(
+        1.0e-2, description="normalised update gain: rho_i = rate * (half-width of element i's band)^2"
+    )
     bound_fraction: Annotated[float, Strict(), Field(gt=0, lt=1)] = Field(
         0.5, description="projection bounds at nominal*(1 -/+ fraction), ordered per element"
     )

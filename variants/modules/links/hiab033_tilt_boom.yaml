@@ -7,7 +7,10 @@ joint:
   axis: [0.0, 0.0, 1.0]
   origin: {xyz: [1.95, 0.0, 0.0], rpy: [0.0, 0.0, 0.0]}
   limits: {lower: -2.0, upper: -0.45, velocity: 0.6, effort: 120000.0}
-  required_velocity_gain: 31.5         # P-I Table 1 (lambda_x2)
+  # P-I Table 1 gives lambda_x = 31.5; with the 24 Hz second-order sensor filters of the
+  # XS 031 study that gain makes a 6 Hz limit cycle in closed-loop simulation
+  # (arm_tracking); 10 tracks within 0.02 deg RMS.
+  required_velocity_gain: 10.0
 inertial:
   mass: 54.59
   com: [0.5432, 0.1054, 0.0]

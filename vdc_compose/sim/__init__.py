@@ -1,0 +1,1 @@
+"""Closed-loop simulation: an independent plant around the generated controller."""

@@ -1,0 +1,211 @@
+"""The plant: rigid-body dynamics from Pinocchio, hydraulics and valves of our own.
+
+Independent of the controller's derivation: the arm's forward dynamics is Pinocchio's
+ABA on the URDF export; each actuator is a valve-controlled cylinder with chamber
+pressure dynamics (bulk modulus, dead volumes, leakage), square-root orifice flows,
+second-order spool dynamics with saturation, Stribeck + Coulomb + viscous friction and
+stiff end stops, mapped to the joint through its transmission. Integrated with
+fixed-step classical Runge-Kutta (RK4) substeps inside each 1 ms control period.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from vdc_compose.urdf import to_urdf
+from vdc_compose.variant.schema import (
+    LinearCylinderActuator,
+    RackAndPinionActuator,
+    TriangleCylinderActuator,
+    Variant,
+)
+
+
+@dataclass(frozen=True)
+class PlantOptions:
+    """Plant-only properties the variant does not describe (and mismatch factors)."""
+
+    stribeck_ratio: float = 1.3  # static / Coulomb friction
+    stribeck_velocity: float = 0.01  # m/s
+    friction_smoothing: float = 0.002  # m/s, tanh zero-speed band of the plant model
+    end_stop_stiffness: float = 2.0e8  # N/m
+    end_stop_damping: float = 2.0e5  # N s/m
+    substeps: int = 10  # RK4 steps per control period (0.1 ms; see tests/test_sim.py convergence)
+    mass_scale: float = 1.0  # payload / inertia mismatch of the plant against the model
+    friction_scale: float = 1.0
+    valve_scale: float = 1.0
+    bulk_modulus_scale: float = 1.0
+
+
+@dataclass
+class ActuatorPlant:
+    name: str
+    joint_index: int
+    area_a: float
+    area_b: float
+    stroke: float
+    dead_volume_a: float
+    dead_volume_b: float
+    bulk_modulus: float
+    leakage: float
+    valve_coefficient: float
+    spool_omega: float
+    spool_zeta: float
+    coulomb: float
+    viscous: float
+    position: callable  # q -> (x, dx/dq)
+
+
+def _transmission(actuator):
+    if isinstance(actuator, TriangleCylinderActuator):
+        m, closed = actuator.mount, actuator.cylinder.closed_length
+
+        def position(q):
+            angle = q + m.phi0
+            length = math.sqrt(m.a**2 + m.b**2 - 2 * m.a * m.b * math.cos(angle))
+            return length - closed, m.a * m.b * math.sin(angle) / length
+
+        return position
+    if isinstance(actuator, RackAndPinionActuator):
+        mid, up = actuator.cylinder.stroke / 2, actuator.gear_ratio
+        return lambda q: (mid + up * q, up)
+    if isinstance(actuator, LinearCylinderActuator):
+        return lambda q: (actuator.offset + q, 1.0)
+    raise TypeError(f"no plant model for actuator kind {actuator.kind}")
+
+
+@dataclass
+class ArmPlant:
+    """State ``[q, dq, (p_a, p_b, spool, spool_rate) per actuator]``."""
+
+    variant: Variant
+    options: PlantOptions = field(default_factory=PlantOptions)
+
+    def __post_init__(self):
+        import pinocchio as pin
+
+        self._pin = pin
+        self.model = pin.buildModelFromXML(to_urdf(self.variant))
+        for inertia in self.model.inertias:
+            inertia.mass = inertia.mass * self.options.mass_scale
+            inertia.inertia = inertia.inertia * self.options.mass_scale
+        self.model.gravity.linear = np.array(self.variant.base.gravity, dtype=float)
+        self.data = self.model.createData()
+        names = [link.joint.name for link in self.variant.links]
+        self.joint_names = names
+        self._index = [self.model.joints[self.model.getJointId(n)].idx_q for n in names]
+        o = self.options
+        self.actuators = []
+        for a in self.variant.actuators:
+            c, v = a.cylinder, a.valve
+            self.actuators.append(ActuatorPlant(
+                a.name, names.index(a.joint), c.area_a, c.area_b, c.stroke, c.dead_volume_a,
+                c.dead_volume_b, c.bulk_modulus * o.bulk_modulus_scale, c.leakage,
+                v.coefficient * o.valve_scale, 2 * math.pi * v.natural_frequency, v.damping,
+                0.5 * (c.friction.coulomb_positive + c.friction.coulomb_negative) * o.friction_scale,
+                0.5 * (c.friction.viscous_positive + c.friction.viscous_negative) * o.friction_scale,
+                _transmission(a)))  # fmt: skip
+        self.supply = self.variant.hydraulics.supply_pressure
+        self.tank = self.variant.hydraulics.tank_pressure
+        self.n = len(names)
+
+    # -- state ----------------------------------------------------------------------
+    def initial_state(self, q0) -> np.ndarray:
+        """At rest at ``q0`` with chamber pressures that hold the arm against gravity."""
+        q0 = np.asarray(q0, dtype=float)
+        gravity = self._gravity_torque(q0)
+        state = [*q0, *np.zeros(self.n)]
+        for a in self.actuators:
+            _, jac = a.position(q0[a.joint_index])
+            force = gravity[a.joint_index] / jac
+            # p_a A_a - p_b A_b = force with p_b at a third of the supply
+            p_b = self.supply / 3
+            p_a = min(max((force + p_b * a.area_b) / a.area_a, self.tank + 1e5), self.supply - 1e5)
+            state += [p_a, p_b, 0.0, 0.0]
+        return np.array(state)
+
+    def _gravity_torque(self, q):
+        qq = np.zeros(self.model.nq)
+        qq[self._index] = q
+        return self._pin.computeGeneralizedGravity(self.model, self.data, qq)[self._index]
+
+    # -- dynamics -------------------------------------------------------------------
+    def piston_state(self, state):
+        q, dq = state[: self.n], state[self.n : 2 * self.n]
+        out = []
+        for a in self.actuators:
+            x, jac = a.position(q[a.joint_index])
+            out.append((x, jac * dq[a.joint_index], jac))
+        return out
+
+    def derivatives(self, state: np.ndarray, command: np.ndarray) -> np.ndarray:
+        n = self.n
+        q, dq = state[:n], state[n : 2 * n]
+        tau = np.zeros(n)
+        d_hyd = []
+        o = self.options
+        for k, a in enumerate(self.actuators):
+            p_a, p_b, spool, spool_rate = state[2 * n + 4 * k : 2 * n + 4 * k + 4]
+            x, jac = a.position(q[a.joint_index])
+            v = jac * dq[a.joint_index]
+            # valve: second-order spool with saturation (VDC_NOTES sec. 5 orifices)
+            spool_acc = a.spool_omega**2 * (command[k] - spool) - 2 * a.spool_zeta * a.spool_omega * spool_rate
+            if (spool >= 1 and spool_acc > 0) or (spool <= -1 and spool_acc < 0):
+                spool_acc, spool_rate = 0.0, 0.0
+            u = min(max(spool, -1.0), 1.0)
+            c = a.valve_coefficient
+            if u >= 0:
+                q_a = c * u * _root(self.supply - p_a)
+                q_b = -c * u * _root(p_b - self.tank)
+            else:
+                q_a = c * u * _root(p_a - self.tank)
+                q_b = -c * u * _root(self.supply - p_b)
+            leak = a.leakage * (p_a - p_b)
+            volume_a = a.dead_volume_a + a.area_a * min(max(x, 0.0), a.stroke)
+            volume_b = a.dead_volume_b + a.area_b * (a.stroke - min(max(x, 0.0), a.stroke))
+            dp_a = a.bulk_modulus / volume_a * (q_a - a.area_a * v - leak)
+            dp_b = a.bulk_modulus / volume_b * (q_b + a.area_b * v + leak)
+            friction = self._friction(a, v)
+            stop = 0.0
+            if x < 0:
+                stop = o.end_stop_stiffness * (-x) - o.end_stop_damping * min(v, 0.0)
+            elif x > a.stroke:
+                stop = -o.end_stop_stiffness * (x - a.stroke) - o.end_stop_damping * max(v, 0.0)
+            force = a.area_a * p_a - a.area_b * p_b - friction + stop
+            tau[a.joint_index] += jac * force
+            d_hyd += [dp_a, dp_b, spool_rate, spool_acc]
+        qq, vv, tt = (np.zeros(self.model.nv) for _ in range(3))
+        qq[self._index], vv[self._index], tt[self._index] = q, dq, tau
+        ddq = self._pin.aba(self.model, self.data, qq, vv, tt)[self._index]
+        return np.concatenate([dq, ddq, d_hyd])
+
+    def _friction(self, a: ActuatorPlant, v: float) -> float:
+        o = self.options
+        stribeck = a.coulomb * (1 + (o.stribeck_ratio - 1) * math.exp(-((v / o.stribeck_velocity) ** 2)))
+        return stribeck * math.tanh(v / o.friction_smoothing) + a.viscous * v
+
+    def step(self, state: np.ndarray, command: np.ndarray, period: float) -> np.ndarray:
+        """Advance one control period with ``substeps`` RK4 steps (command held)."""
+        h = period / self.options.substeps
+        for _ in range(self.options.substeps):
+            k1 = self.derivatives(state, command)
+            k2 = self.derivatives(state + 0.5 * h * k1, command)
+            k3 = self.derivatives(state + 0.5 * h * k2, command)
+            k4 = self.derivatives(state + h * k3, command)
+            state = state + (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4)
+            self._clamp_pressures(state)
+        return state
+
+    def _clamp_pressures(self, state):
+        n = self.n
+        for k in range(len(self.actuators)):
+            for j in (0, 1):
+                i = 2 * n + 4 * k + j
+                state[i] = min(max(state[i], 1.0e4), 1.2 * self.supply)
+
+
+def _root(dp: float) -> float:
+    return math.copysign(math.sqrt(abs(dp)), dp)

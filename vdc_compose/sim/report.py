@@ -1,0 +1,80 @@
+"""Scenario outputs: ``summary.json``, ``trace.csv`` and PNG plots, written atomically."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+
+import numpy as np
+
+from vdc_compose.sim.scenarios import ScenarioResult
+
+TRACE_EVERY = 10  # ms between rows of trace.csv
+
+
+def summary(result: ScenarioResult) -> dict:
+    return {"scenario": result.scenario, "variant": result.variant,
+            "metrics": {k: _round(v) for k, v in sorted(result.metrics.items())}}  # fmt: skip
+
+
+def _round(value: float) -> float:
+    return float(f"{value:.6g}") if math.isfinite(value) else value
+
+
+def trace_csv(result: ScenarioResult, every: int = TRACE_EVERY) -> str:
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    first = next(iter(result.runs.values()))
+    header = ["time"]
+    for name, trace in result.runs.items():
+        header += [f"{name}.q.{j}" for j in trace.joint_names]
+        header += [f"{name}.u.{a}" for a in trace.actuator_names]
+    header += [f"q_d.{j}" for j in first.joint_names]
+    writer.writerow(header)
+    for k in range(0, len(first.time), every):
+        row = [f"{first.time[k]:.3f}"]
+        for trace in result.runs.values():
+            row += [f"{v:.7g}" for v in trace.q[k]] + [f"{v:.5g}" for v in trace.u[k]]
+        row += [f"{v:.7g}" for v in first.q_d[k]]
+        writer.writerow(row)
+    return buffer.getvalue()
+
+
+def plots(result: ScenarioResult) -> dict[str, bytes]:
+    """One PNG per joint: tracking error of every run, in degrees (or mm), same axes."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    images = {}
+    first = next(iter(result.runs.values()))
+    for j, joint in enumerate(first.joint_names):
+        fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+        top.plot(first.time, np.degrees(first.q_d[:, j]), "k--", label="reference")
+        for name, trace in result.runs.items():
+            top.plot(trace.time, np.degrees(trace.q[:, j]), label=name)
+            bottom.plot(trace.time, np.degrees(trace.q_d[:, j] - trace.q[:, j]), label=name)
+        top.set_ylabel(f"{joint} [deg]")
+        top.legend(loc="best", fontsize=8)
+        top.set_title(f"{result.scenario} ({result.variant}): joint {joint}")
+        bottom.set_ylabel("tracking error [deg]")
+        bottom.set_xlabel("time [s]")
+        bottom.legend(loc="best", fontsize=8)
+        for ax in (top, bottom):
+            ax.grid(True, alpha=0.3)
+        fig.tight_layout()
+        buffer = io.BytesIO()
+        fig.savefig(buffer, format="png", dpi=100, metadata={"Software": None})
+        plt.close(fig)
+        images[f"error_{joint}.png"] = buffer.getvalue()
+    return images
+
+
+def files(result: ScenarioResult) -> dict[str, bytes]:
+    out = {"summary.json": (json.dumps(summary(result), indent=2) + "\n").encode(),
+           "trace.csv": trace_csv(result).encode()}  # fmt: skip
+    out.update(plots(result))
+    return out
