@@ -35,11 +35,17 @@ def _environment() -> jinja2.Environment:
     )
 
 
+# Code that cannot change what compose writes (running, simulating, the command line).
+NOT_IN_FINGERPRINT = ("sim/", "runtime/", "cli.py", "__main__.py")
+
+
 def source_fingerprint() -> str:
     """Hash of the code and templates that turn a variant into files."""
     digest = hashlib.sha256()
     for root, pattern in ((PACKAGE_ROOT, "**/*.py"), (TEMPLATES, "*.j2")):
         for path in sorted(root.glob(pattern)):
+            if path.relative_to(root).as_posix().startswith(NOT_IN_FINGERPRINT):
+                continue
             digest.update(path.relative_to(root.parent).as_posix().encode())
             digest.update(path.read_bytes())
     return digest.hexdigest()
