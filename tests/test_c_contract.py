@@ -591,7 +591,7 @@ def _parse_summary(stdout: str) -> dict[str, int]:
 
 
 @reals
-@pytest.mark.parametrize("mode", SCENARIOS.values(), ids=SCENARIOS.keys())
+@pytest.mark.parametrize("mode", list(SCENARIOS.values()), ids=list(SCENARIOS))
 def test_two_instances_interleaved_equal_alone_in_c(two_instances_exe, real, mode):
     exe = two_instances_exe(real)
     result = subprocess.run([str(exe), str(mode)], capture_output=True, text=True, timeout=30)
@@ -638,7 +638,7 @@ def _run(controller, plan, inst: int, ts: float, ticks: int):
     return np.array(outs)
 
 
-@pytest.mark.parametrize("mode", SCENARIOS.values(), ids=SCENARIOS.keys())
+@pytest.mark.parametrize("mode", list(SCENARIOS.values()), ids=list(SCENARIOS))
 def test_two_python_controllers_interleaved_equal_alone(arm_generated, arm_variant, mode):
     from vdc_compose import Controller
 
