@@ -37,7 +37,8 @@ def driver_source(manifest) -> str:
         lines.append(f"    ref.{name} = row[{len(sensors) + i}];")
     lines.append(f"    {prefix}_step(&s, &p, &in, &ref, &out);")
     for name in valves:
-        lines.append(f"    if (!(out.{name} >= -1.0 && out.{name} <= 1.0)) {{ printf(\"bad {name} row %ld\\n\", rows); return 4; }}")
+        check = f"!(out.{name} >= -1.0 && out.{name} <= 1.0)"
+        lines.append(f'    if ({check}) {{ printf("bad {name} row %ld\\n", rows); return 4; }}')
     for name in outputs:
         lines.append(f"    if (!isfinite(out.{name})) {{ printf(\"nonfinite {name} row %ld\\n\", rows); return 5; }}")
     lines += ["    ++rows;", "  }", '  printf("%ld rows\\n", rows);', "  return 0;", "}"]
