@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 from vdc_compose.sog.graph import SOG
 from vdc_compose.subsystems import cylinder_actuator, fixed_base, rigid_link
+from vdc_compose.subsystems import references as reference_laws
 from vdc_compose.subsystems.protocol import Kernel, Ref, Signal, SubsystemModel
 from vdc_compose.variant.loader import variant_error
 
@@ -55,6 +56,7 @@ def derive(sog: SOG) -> Derivation:
             )  # fmt: skip
     base = fixed_base.build(variant.base, prefix)
     links = sog.links_root_to_leaf()
+    reference_model = reference_laws.build(links, prefix)
     link_models = [rigid_link.build(link, link.parent, prefix, dt) for link in links]
     actuator_models = [
         cylinder_actuator.build(
@@ -64,7 +66,7 @@ def derive(sog: SOG) -> Derivation:
         for actuator in variant.actuators
     ]  # fmt: skip
 
-    plan: list[Kernel | Accumulate] = [*base.kernels]
+    plan: list[Kernel | Accumulate] = [*base.kernels, *reference_model.kernels]
     plan += [k for m in link_models for k in m.kernels if k.role == "forward"]
     plan += [k for m in link_models for k in m.kernels if k.role == "adapt"]
     for link, model in reversed(list(zip(links, link_models))):
@@ -76,7 +78,7 @@ def derive(sog: SOG) -> Derivation:
             )  # fmt: skip
     plan += [k for m in actuator_models for k in m.kernels]
 
-    models = (base, *link_models, *actuator_models)
+    models = (base, reference_model, *link_models, *actuator_models)
     sensors = [s for m in models for s in m.sensors]
     sensors += [Signal(name, "Pa", text) for name, text in cylinder_actuator.SHARED_SENSORS]
     references = [s for m in models for s in m.references]

@@ -119,7 +119,7 @@ class LedgerContext:
                                "F_star_r": force_error, "child_sum": ca.SX.zeros(6)})  # fmt: skip
         parent_error = fsym["V_r_parent"] - fsym["V_parent"]
         child_error = fout["V_r"] - fout["V"]
-        joint_rate_error = fout["dq_r"] - fsym["dq"]
+        joint_rate_error = fsym["dq_r"] - fsym["dq"]
         lhs = parent_error.T @ bout["to_parent"]
         p_cut = child_error.T @ force_error
         port = joint_rate_error * bout["tau_r"]
@@ -302,7 +302,7 @@ def _check_cancellation(ledgers: list[Ledger], sog: SOG) -> list[CutResult]:
 
 def prove(derivation: Derivation, sog: SOG | None = None, seed: int = 20261214) -> Certificate:
     """Check every ledger and the graph-level cancellation; never raises on a refutation."""
-    from vdc_compose.subsystems import cylinder_actuator, fixed_base, rigid_link
+    from vdc_compose.subsystems import cylinder_actuator, fixed_base, references, rigid_link
 
     start = time.perf_counter()
     sog = sog or derivation.sog
@@ -320,6 +320,10 @@ def prove(derivation: Derivation, sog: SOG | None = None, seed: int = 20261214) 
         certificate.ledgers.append(book)
         for identity in book.identities:
             certificate.identities.append(_check_identity(identity, book.subsystem, rng))
+    sog_names = {n.name for n in sog.nodes}
+    for model in derivation.subsystems:  # reference laws: conditions, no power terms
+        if model.name not in sog_names and model.kind.endswith("_reference"):
+            certificate.ledgers.append(references.ledger(ctx, model))
     certificate.cuts = _check_cancellation(certificate.ledgers, sog)
     certificate.assumptions = [
         "Hydraulic cylinder lemma (P-II eqs. 74-75): with u_f = u_fd the pressure dynamics "

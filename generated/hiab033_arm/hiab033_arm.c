@@ -9,6 +9,7 @@
 #include "hiab033_arm.h"
 
 #include "hiab033_arm_base.h"
+#include "hiab033_arm_references.h"
 #include "hiab033_arm_column.h"
 #include "hiab033_arm_lift_boom.h"
 #include "hiab033_arm_tilt_boom.h"
@@ -24,10 +25,14 @@ const hiab033_arm_params_t hiab033_arm_default_params = {
   { /* base */
     {0.0, 0.0, -9.81}, /* gravity */
   },
+  { /* references */
+    5.259, /* lambda_slew */
+    10.0, /* lambda_lift */
+    10.0, /* lambda_tilt */
+  },
   { /* column */
     {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0}, /* origin_rotation */
     {0.0, 0.0, 0.0}, /* origin_translation */
-    5.259, /* required_velocity_gain */
     {5.0, 5.0, 5.0, 5.0, 5.0, 5.0}, /* velocity_gain */
     {180.0, 9.0, 0.0, 99.00000000000001, 0.45000000000000007, 0.0, 54.45000000000001, 0.0, 4.95, 0.0, 12.0, 12.0, 4.5}, /* theta */
     0.0, /* theta_adapt */
@@ -38,7 +43,6 @@ const hiab033_arm_params_t hiab033_arm_default_params = {
   { /* lift_boom */
     {1.0, 0.0, 0.0, 0.0, 6.123233995736766e-17, 1.0, 0.0, -1.0, 6.123233995736766e-17}, /* origin_rotation */
     {0.25, 0.0, 1.3}, /* origin_translation */
-    10.0, /* required_velocity_gain */
     {5.0, 5.0, 5.0, 5.0, 5.0, 5.0}, /* velocity_gain */
     {307.3, 43.575140000000005, 50.88888, 0.0, 6.178954852, 8.427198528, 0.0, 1.740043184000001, 0.0, 0.0, 5.892, 28.67, 29.79}, /* theta */
     0.0, /* theta_adapt */
@@ -49,7 +53,6 @@ const hiab033_arm_params_t hiab033_arm_default_params = {
   { /* tilt_boom */
     {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0}, /* origin_rotation */
     {1.95, 0.0, 0.0}, /* origin_translation */
-    10.0, /* required_velocity_gain */
     {5.0, 5.0, 5.0, 5.0, 5.0, 5.0}, /* velocity_gain */
     {54.59, 29.653288000000003, 5.753786, 0.0, 16.1076660416, 0.6064490443999999, 0.0, 2.5962565552, 0.0, 0.0, 0.4807, 5.809, 5.973}, /* theta */
     0.0, /* theta_adapt */
@@ -246,27 +249,27 @@ int hiab033_arm_init(const hiab033_arm_params_t *p, hiab033_arm_state_t *s) {
   s->initialized = 0;
   if (p == 0) return -1;
   if (!all_finite(p->base.gravity, 3)) return 1;
-  if (!all_finite(p->column.origin_rotation, 9)) return 2;
-  if (!all_finite(p->column.origin_translation, 3)) return 3;
-  if (!all_finite(&p->column.required_velocity_gain, 1)) return 4;
-  if (!all_finite(p->column.velocity_gain, 6)) return 5;
-  if (!all_finite(p->column.theta, 13)) return 6;
-  if (!all_finite(&p->column.theta_adapt, 1)) return 7;
-  if (!all_finite(p->column.theta_rate_dt, 13)) return 8;
-  if (!all_finite(p->column.theta_lower, 13)) return 9;
-  if (!all_finite(p->column.theta_upper, 13)) return 10;
-  if (!all_finite(p->lift_boom.origin_rotation, 9)) return 11;
-  if (!all_finite(p->lift_boom.origin_translation, 3)) return 12;
-  if (!all_finite(&p->lift_boom.required_velocity_gain, 1)) return 13;
-  if (!all_finite(p->lift_boom.velocity_gain, 6)) return 14;
-  if (!all_finite(p->lift_boom.theta, 13)) return 15;
-  if (!all_finite(&p->lift_boom.theta_adapt, 1)) return 16;
-  if (!all_finite(p->lift_boom.theta_rate_dt, 13)) return 17;
-  if (!all_finite(p->lift_boom.theta_lower, 13)) return 18;
-  if (!all_finite(p->lift_boom.theta_upper, 13)) return 19;
-  if (!all_finite(p->tilt_boom.origin_rotation, 9)) return 20;
-  if (!all_finite(p->tilt_boom.origin_translation, 3)) return 21;
-  if (!all_finite(&p->tilt_boom.required_velocity_gain, 1)) return 22;
+  if (!all_finite(&p->references.lambda_slew, 1)) return 2;
+  if (!all_finite(&p->references.lambda_lift, 1)) return 3;
+  if (!all_finite(&p->references.lambda_tilt, 1)) return 4;
+  if (!all_finite(p->column.origin_rotation, 9)) return 5;
+  if (!all_finite(p->column.origin_translation, 3)) return 6;
+  if (!all_finite(p->column.velocity_gain, 6)) return 7;
+  if (!all_finite(p->column.theta, 13)) return 8;
+  if (!all_finite(&p->column.theta_adapt, 1)) return 9;
+  if (!all_finite(p->column.theta_rate_dt, 13)) return 10;
+  if (!all_finite(p->column.theta_lower, 13)) return 11;
+  if (!all_finite(p->column.theta_upper, 13)) return 12;
+  if (!all_finite(p->lift_boom.origin_rotation, 9)) return 13;
+  if (!all_finite(p->lift_boom.origin_translation, 3)) return 14;
+  if (!all_finite(p->lift_boom.velocity_gain, 6)) return 15;
+  if (!all_finite(p->lift_boom.theta, 13)) return 16;
+  if (!all_finite(&p->lift_boom.theta_adapt, 1)) return 17;
+  if (!all_finite(p->lift_boom.theta_rate_dt, 13)) return 18;
+  if (!all_finite(p->lift_boom.theta_lower, 13)) return 19;
+  if (!all_finite(p->lift_boom.theta_upper, 13)) return 20;
+  if (!all_finite(p->tilt_boom.origin_rotation, 9)) return 21;
+  if (!all_finite(p->tilt_boom.origin_translation, 3)) return 22;
   if (!all_finite(p->tilt_boom.velocity_gain, 6)) return 23;
   if (!all_finite(p->tilt_boom.theta, 13)) return 24;
   if (!all_finite(&p->tilt_boom.theta_adapt, 1)) return 25;
@@ -425,6 +428,36 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   s->res[2] = s->buffers.base.dV_r;
   s->res[3] = s->buffers.base.g_up;
   hiab033_arm_base_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_slew */
+  s->arg[0] = &in->q_slew;
+  s->arg[1] = &in->dq_slew;
+  s->arg[2] = &ref->q_d_slew;
+  s->arg[3] = &ref->dq_d_slew;
+  s->arg[4] = &ref->ddq_d_slew;
+  s->arg[5] = &p->references.lambda_slew;
+  s->res[0] = &s->buffers.references.dq_r_slew;
+  s->res[1] = &s->buffers.references.ddq_r_slew;
+  hiab033_arm_references_slew(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_lift */
+  s->arg[0] = &in->q_lift;
+  s->arg[1] = &in->dq_lift;
+  s->arg[2] = &ref->q_d_lift;
+  s->arg[3] = &ref->dq_d_lift;
+  s->arg[4] = &ref->ddq_d_lift;
+  s->arg[5] = &p->references.lambda_lift;
+  s->res[0] = &s->buffers.references.dq_r_lift;
+  s->res[1] = &s->buffers.references.ddq_r_lift;
+  hiab033_arm_references_lift(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_tilt */
+  s->arg[0] = &in->q_tilt;
+  s->arg[1] = &in->dq_tilt;
+  s->arg[2] = &ref->q_d_tilt;
+  s->arg[3] = &ref->dq_d_tilt;
+  s->arg[4] = &ref->ddq_d_tilt;
+  s->arg[5] = &p->references.lambda_tilt;
+  s->res[0] = &s->buffers.references.dq_r_tilt;
+  s->res[1] = &s->buffers.references.ddq_r_tilt;
+  hiab033_arm_references_tilt(s->arg, s->res, s->iw, s->w, 0);
   /* forward kernel of column_forward */
   s->arg[0] = s->buffers.base.V;
   s->arg[1] = s->buffers.base.V_r;
@@ -432,22 +465,18 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   s->arg[3] = s->buffers.base.g_up;
   s->arg[4] = &in->q_slew;
   s->arg[5] = &in->dq_slew;
-  s->arg[6] = &ref->q_d_slew;
-  s->arg[7] = &ref->dq_d_slew;
-  s->arg[8] = &ref->ddq_d_slew;
-  s->arg[9] = p->column.origin_rotation;
-  s->arg[10] = p->column.origin_translation;
-  s->arg[11] = &p->column.required_velocity_gain;
-  s->arg[12] = p->column.velocity_gain;
-  s->arg[13] = (p->column.theta_adapt > HIAB033_ARM_HALF ? s->column.theta_hat : p->column.theta);
+  s->arg[6] = &s->buffers.references.dq_r_slew;
+  s->arg[7] = &s->buffers.references.ddq_r_slew;
+  s->arg[8] = p->column.origin_rotation;
+  s->arg[9] = p->column.origin_translation;
+  s->arg[10] = p->column.velocity_gain;
+  s->arg[11] = (p->column.theta_adapt > HIAB033_ARM_HALF ? s->column.theta_hat : p->column.theta);
   s->res[0] = s->buffers.column.V;
   s->res[1] = s->buffers.column.V_r;
   s->res[2] = s->buffers.column.dV_r;
   s->res[3] = s->buffers.column.g_up;
   s->res[4] = s->buffers.column.F_star_r;
-  s->res[5] = &s->buffers.column.dq_r;
-  s->res[6] = &s->buffers.column.ddq_r;
-  s->res[7] = s->buffers.column.joint_rotation;
+  s->res[5] = s->buffers.column.joint_rotation;
   hiab033_arm_column_forward(s->arg, s->res, s->iw, s->w, 0);
   /* forward kernel of lift_boom_forward */
   s->arg[0] = s->buffers.column.V;
@@ -456,22 +485,18 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   s->arg[3] = s->buffers.column.g_up;
   s->arg[4] = &in->q_lift;
   s->arg[5] = &in->dq_lift;
-  s->arg[6] = &ref->q_d_lift;
-  s->arg[7] = &ref->dq_d_lift;
-  s->arg[8] = &ref->ddq_d_lift;
-  s->arg[9] = p->lift_boom.origin_rotation;
-  s->arg[10] = p->lift_boom.origin_translation;
-  s->arg[11] = &p->lift_boom.required_velocity_gain;
-  s->arg[12] = p->lift_boom.velocity_gain;
-  s->arg[13] = (p->lift_boom.theta_adapt > HIAB033_ARM_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
+  s->arg[6] = &s->buffers.references.dq_r_lift;
+  s->arg[7] = &s->buffers.references.ddq_r_lift;
+  s->arg[8] = p->lift_boom.origin_rotation;
+  s->arg[9] = p->lift_boom.origin_translation;
+  s->arg[10] = p->lift_boom.velocity_gain;
+  s->arg[11] = (p->lift_boom.theta_adapt > HIAB033_ARM_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
   s->res[0] = s->buffers.lift_boom.V;
   s->res[1] = s->buffers.lift_boom.V_r;
   s->res[2] = s->buffers.lift_boom.dV_r;
   s->res[3] = s->buffers.lift_boom.g_up;
   s->res[4] = s->buffers.lift_boom.F_star_r;
-  s->res[5] = &s->buffers.lift_boom.dq_r;
-  s->res[6] = &s->buffers.lift_boom.ddq_r;
-  s->res[7] = s->buffers.lift_boom.joint_rotation;
+  s->res[5] = s->buffers.lift_boom.joint_rotation;
   hiab033_arm_lift_boom_forward(s->arg, s->res, s->iw, s->w, 0);
   /* forward kernel of tilt_boom_forward */
   s->arg[0] = s->buffers.lift_boom.V;
@@ -480,22 +505,18 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   s->arg[3] = s->buffers.lift_boom.g_up;
   s->arg[4] = &in->q_tilt;
   s->arg[5] = &in->dq_tilt;
-  s->arg[6] = &ref->q_d_tilt;
-  s->arg[7] = &ref->dq_d_tilt;
-  s->arg[8] = &ref->ddq_d_tilt;
-  s->arg[9] = p->tilt_boom.origin_rotation;
-  s->arg[10] = p->tilt_boom.origin_translation;
-  s->arg[11] = &p->tilt_boom.required_velocity_gain;
-  s->arg[12] = p->tilt_boom.velocity_gain;
-  s->arg[13] = (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
+  s->arg[6] = &s->buffers.references.dq_r_tilt;
+  s->arg[7] = &s->buffers.references.ddq_r_tilt;
+  s->arg[8] = p->tilt_boom.origin_rotation;
+  s->arg[9] = p->tilt_boom.origin_translation;
+  s->arg[10] = p->tilt_boom.velocity_gain;
+  s->arg[11] = (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
   s->res[0] = s->buffers.tilt_boom.V;
   s->res[1] = s->buffers.tilt_boom.V_r;
   s->res[2] = s->buffers.tilt_boom.dV_r;
   s->res[3] = s->buffers.tilt_boom.g_up;
   s->res[4] = s->buffers.tilt_boom.F_star_r;
-  s->res[5] = &s->buffers.tilt_boom.dq_r;
-  s->res[6] = &s->buffers.tilt_boom.ddq_r;
-  s->res[7] = s->buffers.tilt_boom.joint_rotation;
+  s->res[5] = s->buffers.tilt_boom.joint_rotation;
   hiab033_arm_tilt_boom_forward(s->arg, s->res, s->iw, s->w, 0);
   /* adapt kernel of column_adapt */
   if (p->column.theta_adapt > HIAB033_ARM_HALF) {
@@ -577,8 +598,8 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   /* control kernel of slew_actuator_control */
   s->arg[0] = &in->q_slew;
   s->arg[1] = &in->dq_slew;
-  s->arg[2] = &s->buffers.column.dq_r;
-  s->arg[3] = &s->buffers.column.ddq_r;
+  s->arg[2] = &s->buffers.references.dq_r_slew;
+  s->arg[3] = &s->buffers.references.ddq_r_slew;
   s->arg[4] = &s->buffers.column.tau_r;
   s->arg[5] = &in->p_a_slew_actuator;
   s->arg[6] = &in->p_b_slew_actuator;
@@ -627,8 +648,8 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   /* control kernel of lift_cylinder_control */
   s->arg[0] = &in->q_lift;
   s->arg[1] = &in->dq_lift;
-  s->arg[2] = &s->buffers.lift_boom.dq_r;
-  s->arg[3] = &s->buffers.lift_boom.ddq_r;
+  s->arg[2] = &s->buffers.references.dq_r_lift;
+  s->arg[3] = &s->buffers.references.ddq_r_lift;
   s->arg[4] = &s->buffers.lift_boom.tau_r;
   s->arg[5] = &in->p_a_lift_cylinder;
   s->arg[6] = &in->p_b_lift_cylinder;
@@ -680,8 +701,8 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   /* control kernel of tilt_cylinder_control */
   s->arg[0] = &in->q_tilt;
   s->arg[1] = &in->dq_tilt;
-  s->arg[2] = &s->buffers.tilt_boom.dq_r;
-  s->arg[3] = &s->buffers.tilt_boom.ddq_r;
+  s->arg[2] = &s->buffers.references.dq_r_tilt;
+  s->arg[3] = &s->buffers.references.ddq_r_tilt;
   s->arg[4] = &s->buffers.tilt_boom.tau_r;
   s->arg[5] = &in->p_a_tilt_cylinder;
   s->arg[6] = &in->p_b_tilt_cylinder;

@@ -39,11 +39,17 @@ typedef struct {
   VDC_REAL gravity[3]; /* [m/s^2] gravitational acceleration, base frame */
 } hiab033_arm_base_params_t;
 
+/* Parameters of subsystem references. */
+typedef struct {
+  VDC_REAL lambda_slew; /* [1/s] lambda of joint slew: qdot_r = qdot_d + lambda (q_d - q) */
+  VDC_REAL lambda_lift; /* [1/s] lambda of joint lift: qdot_r = qdot_d + lambda (q_d - q) */
+  VDC_REAL lambda_tilt; /* [1/s] lambda of joint tilt: qdot_r = qdot_d + lambda (q_d - q) */
+} hiab033_arm_references_params_t;
+
 /* Parameters of subsystem column. */
 typedef struct {
   VDC_REAL origin_rotation[9]; /* [1] rotation of the joint frame in the parent frame at q = 0, column-major */
   VDC_REAL origin_translation[3]; /* [m] joint frame origin in the parent frame */
-  VDC_REAL required_velocity_gain; /* [1/s] lambda of qdot_r = qdot_d + lambda (q_d - q) */
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
@@ -56,7 +62,6 @@ typedef struct {
 typedef struct {
   VDC_REAL origin_rotation[9]; /* [1] rotation of the joint frame in the parent frame at q = 0, column-major */
   VDC_REAL origin_translation[3]; /* [m] joint frame origin in the parent frame */
-  VDC_REAL required_velocity_gain; /* [1/s] lambda of qdot_r = qdot_d + lambda (q_d - q) */
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
@@ -69,7 +74,6 @@ typedef struct {
 typedef struct {
   VDC_REAL origin_rotation[9]; /* [1] rotation of the joint frame in the parent frame at q = 0, column-major */
   VDC_REAL origin_translation[3]; /* [m] joint frame origin in the parent frame */
-  VDC_REAL required_velocity_gain; /* [1/s] lambda of qdot_r = qdot_d + lambda (q_d - q) */
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
@@ -177,6 +181,7 @@ typedef struct {
 /* All run-time tunable parameters (gains, model parameters, adaptation switches). */
 typedef struct {
   hiab033_arm_base_params_t base;
+  hiab033_arm_references_params_t references;
   hiab033_arm_column_params_t column;
   hiab033_arm_lift_boom_params_t lift_boom;
   hiab033_arm_tilt_boom_params_t tilt_boom;
@@ -334,13 +339,20 @@ typedef struct {
 } hiab033_arm_base_buffers_t;
 
 typedef struct {
+  VDC_REAL dq_r_slew;
+  VDC_REAL ddq_r_slew;
+  VDC_REAL dq_r_lift;
+  VDC_REAL ddq_r_lift;
+  VDC_REAL dq_r_tilt;
+  VDC_REAL ddq_r_tilt;
+} hiab033_arm_references_buffers_t;
+
+typedef struct {
   VDC_REAL V[6];
   VDC_REAL V_r[6];
   VDC_REAL dV_r[6];
   VDC_REAL g_up[3];
   VDC_REAL F_star_r[6];
-  VDC_REAL dq_r;
-  VDC_REAL ddq_r;
   VDC_REAL joint_rotation[9];
   VDC_REAL theta_next[13];
   VDC_REAL child_sum[6];
@@ -355,8 +367,6 @@ typedef struct {
   VDC_REAL dV_r[6];
   VDC_REAL g_up[3];
   VDC_REAL F_star_r[6];
-  VDC_REAL dq_r;
-  VDC_REAL ddq_r;
   VDC_REAL joint_rotation[9];
   VDC_REAL theta_next[13];
   VDC_REAL child_sum[6];
@@ -371,8 +381,6 @@ typedef struct {
   VDC_REAL dV_r[6];
   VDC_REAL g_up[3];
   VDC_REAL F_star_r[6];
-  VDC_REAL dq_r;
-  VDC_REAL ddq_r;
   VDC_REAL joint_rotation[9];
   VDC_REAL theta_next[13];
   VDC_REAL child_sum[6];
@@ -422,6 +430,7 @@ typedef struct {
 
 typedef struct {
   hiab033_arm_base_buffers_t base;
+  hiab033_arm_references_buffers_t references;
   hiab033_arm_column_buffers_t column;
   hiab033_arm_lift_boom_buffers_t lift_boom;
   hiab033_arm_tilt_boom_buffers_t tilt_boom;
@@ -445,7 +454,7 @@ typedef struct {
   const VDC_REAL *arg[41];
   VDC_REAL *res[10];
   int iw[1];
-  VDC_REAL w[50];
+  VDC_REAL w[48];
 } hiab033_arm_state_t;
 
 /* Default parameters, from the variant file (constant data). */

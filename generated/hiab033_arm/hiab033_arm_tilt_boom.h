@@ -36,8 +36,8 @@ const casadi_int* hiab033_arm_tilt_boom_forward_sparsity_in(casadi_int i);
 const casadi_int* hiab033_arm_tilt_boom_forward_sparsity_out(casadi_int i);
 int hiab033_arm_tilt_boom_forward_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int hiab033_arm_tilt_boom_forward_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hiab033_arm_tilt_boom_forward_SZ_ARG 14
-#define hiab033_arm_tilt_boom_forward_SZ_RES 8
+#define hiab033_arm_tilt_boom_forward_SZ_ARG 12
+#define hiab033_arm_tilt_boom_forward_SZ_RES 6
 #define hiab033_arm_tilt_boom_forward_SZ_IW 0
 #define hiab033_arm_tilt_boom_forward_SZ_W 0
 int hiab033_arm_tilt_boom_adapt(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);

@@ -24,6 +24,7 @@ from vdc_compose.subsystems.protocol import (
     ref_signal,
     ref_state,
 )
+from vdc_compose.subsystems.rigid_link import REFERENCES
 from vdc_compose.subsystems.transmissions import TRANSMISSIONS
 from vdc_compose.variant.schema import Hydraulics, Link
 
@@ -59,8 +60,8 @@ def build(actuator, link: Link, hydraulics: Hydraulics, prefix: str, dt: float,
 
     arg("q", ref_signal("sensor", f"q.{joint}"))
     arg("dq", ref_signal("sensor", f"dq.{joint}"))
-    arg("dq_r", ref_buffer(link.name, "dq_r"))
-    arg("ddq_r", ref_buffer(link.name, "ddq_r"))
+    arg("dq_r", ref_buffer(REFERENCES, f"dq_r_{joint}"))
+    arg("ddq_r", ref_buffer(REFERENCES, f"ddq_r_{joint}"))
     arg("tau_r", ref_buffer(link.name, "tau_r"))
     arg("p_a", ref_signal("sensor", f"p_a.{name}"))
     arg("p_b", ref_signal("sensor", f"p_b.{name}"))

@@ -45,6 +45,8 @@ from vdc_compose.symbolic.spatial import (
 )
 from vdc_compose.variant.schema import Link
 
+REFERENCES = "references"  # owner of the required joint velocities (references.py)
+
 
 def joint_units(link: Link) -> tuple[str, str, str, str]:
     if link.joint.type == "revolute":
@@ -93,8 +95,6 @@ def build(link: Link, parent: str, prefix: str, dt: float) -> SubsystemModel:
               "rotation of the joint frame in the parent frame at q = 0, column-major"),
         Param("origin_translation", tuple(link.joint.origin.xyz), "m",
               "joint frame origin in the parent frame"),
-        Param("required_velocity_gain", (link.joint.required_velocity_gain,), "1/s",
-              "lambda of qdot_r = qdot_d + lambda (q_d - q)"),
         Param("velocity_gain", (link.control.velocity_gain,) * 6, "N s/m, N m s/rad",
               "diagonal of K_A in F*_r = Y theta + K_A (V_r - V)"),
         *adaptation.adaptation_params("theta", theta_nominal, link.control.adaptation, dt,
@@ -104,11 +104,6 @@ def build(link: Link, parent: str, prefix: str, dt: float) -> SubsystemModel:
     model.sensors += [
         Signal(f"q.{joint}", q_unit, f"measured position of joint {joint}"),
         Signal(f"dq.{joint}", dq_unit, f"measured velocity of joint {joint}"),
-    ]
-    model.references += [
-        Signal(f"q_d.{joint}", q_unit, f"desired position of joint {joint}"),
-        Signal(f"dq_d.{joint}", dq_unit, f"desired velocity of joint {joint}"),
-        Signal(f"ddq_d.{joint}", ddq_unit, f"desired acceleration of joint {joint}"),
     ]
 
     model.kernels.append(_forward_kernel(link, parent, prefix))
@@ -132,10 +127,9 @@ def _forward_kernel(link: Link, parent: str, prefix: str) -> Kernel:
     v_p, vr_p = ca.SX.sym("V_parent", 6), ca.SX.sym("V_r_parent", 6)
     dvr_p, g_p = ca.SX.sym("dV_r_parent", 6), ca.SX.sym("g_up_parent", 3)
     q, dq = ca.SX.sym("q"), ca.SX.sym("dq")
-    q_d, dq_d, ddq_d = ca.SX.sym("q_d"), ca.SX.sym("dq_d"), ca.SX.sym("ddq_d")
+    dq_r, ddq_r = ca.SX.sym("dq_r"), ca.SX.sym("ddq_r")
     rot0 = ca.SX.sym("origin_rotation", 9)
     pos0 = ca.SX.sym("origin_translation", 3)
-    lam = ca.SX.sym("required_velocity_gain")
     gain = ca.SX.sym("velocity_gain", 6)
     theta = ca.SX.sym("theta", N_INERTIAL)
 
@@ -149,9 +143,8 @@ def _forward_kernel(link: Link, parent: str, prefix: str) -> Kernel:
         return velocity_to_child(motion_rotation, motion_offset, vector_j)
 
     velocity = to_body(velocity_to_child(placement, pos0, v_p)) + z * dq
-    # Joint-space required velocity with position feedback (VDC_NOTES sec. 3).
-    dq_r = dq_d + lam * (q_d - q)
-    ddq_r = ddq_d + lam * (dq_d - dq)
+    # dq_r, ddq_r: the joint's required velocity and its derivative, from the variant's
+    # reference law (references.py), so that this kernel is the same whatever commands it.
     required_j = velocity_to_child(placement, pos0, vr_p)
     required = to_body(required_j) + z * dq_r
     # Analytic dV_r/dt: the fixed placement commutes with d/dt; the joint motion is
@@ -170,12 +163,10 @@ def _forward_kernel(link: Link, parent: str, prefix: str) -> Kernel:
         ("g_up_parent", g_p, Ref("buffer", parent, "g_up", 3)),
         ("q", q, ref_signal("sensor", f"q.{joint}")),
         ("dq", dq, ref_signal("sensor", f"dq.{joint}")),
-        ("q_d", q_d, ref_signal("reference", f"q_d.{joint}")),
-        ("dq_d", dq_d, ref_signal("reference", f"dq_d.{joint}")),
-        ("ddq_d", ddq_d, ref_signal("reference", f"ddq_d.{joint}")),
+        ("dq_r", dq_r, Ref("buffer", REFERENCES, f"dq_r_{joint}")),
+        ("ddq_r", ddq_r, Ref("buffer", REFERENCES, f"ddq_r_{joint}")),
         ("origin_rotation", rot0, ref_param(name, "origin_rotation", 9)),
         ("origin_translation", pos0, ref_param(name, "origin_translation", 3)),
-        ("required_velocity_gain", lam, ref_param(name, "required_velocity_gain")),
         ("velocity_gain", gain, ref_param(name, "velocity_gain", 6)),
         ("theta", theta, Ref("adaptive", name, "theta", N_INERTIAL)),
     ]
@@ -183,8 +174,6 @@ def _forward_kernel(link: Link, parent: str, prefix: str) -> Kernel:
         *[(buf, expr, ref_buffer(name, buf, size))
           for (buf, size), expr in zip(KINEMATIC_BUFFERS, (velocity, required, d_required, g_up))],
         ("F_star_r", f_star_r, ref_buffer(name, "F_star_r", 6)),
-        ("dq_r", dq_r, ref_buffer(name, "dq_r")),
-        ("ddq_r", ddq_r, ref_buffer(name, "ddq_r")),
         ("joint_rotation", ca.vec(ca.SX(motion_rotation)), ref_buffer(name, "joint_rotation", 9)),
     ]  # fmt: skip
     return _kernel(f"{prefix}_{name}_forward", "forward", inputs, outputs)
@@ -295,7 +284,6 @@ def ledger(ctx, node):
     defaults = {p.name: p.default for p in model.params}
     book.conditions += [
         condition_positive(f"{link.name}: K_A positive definite", defaults["velocity_gain"], "velocity_gain"),
-        condition_positive(f"{link.name}: lambda > 0", defaults["required_velocity_gain"], "lambda"),
         condition_bounds(f"{link.name}: theta projection bounds", defaults["theta"],
                          defaults["theta_lower"], defaults["theta_upper"]),
     ]  # fmt: skip
