@@ -46,3 +46,15 @@ def arm_controller(arm_generated):
     from vdc_compose import Controller
 
     return Controller(arm_generated)
+
+
+SHIPPED = sorted(VARIANTS.glob("*.yaml"))
+
+
+@pytest.fixture(scope="session")
+def composed_variants(tmp_path_factory) -> dict[str, Path]:
+    """Every shipped variant composed once: name -> generated folder."""
+    from vdc_compose.pipeline import compose
+
+    out = tmp_path_factory.mktemp("all-generated")
+    return {path.stem: compose(path, out).target for path in SHIPPED}

@@ -8,7 +8,7 @@ import subprocess
 import sys
 
 import pytest
-from conftest import FLAGSHIP, REPO
+from conftest import FLAGSHIP, REPO, SHIPPED
 
 from vdc_compose import pipeline
 from vdc_compose.codegen import writer
@@ -30,11 +30,12 @@ def test_compose_twice_is_byte_identical(tmp_path):
     assert len(tree(a)) >= 20
 
 
-def test_committed_generated_folder_is_current(arm_generated):
-    committed = REPO / "generated" / "hiab033_arm"
-    assert committed.is_dir(), "generated/hiab033_arm is not committed"
-    comparison = filecmp.dircmp(committed, arm_generated)
-    assert tree(committed) == tree(arm_generated), comparison.report()
+@pytest.mark.parametrize("variant", SHIPPED, ids=lambda p: p.stem)
+def test_committed_generated_folder_is_current(variant, composed_variants):
+    committed = REPO / "generated" / variant.stem
+    assert committed.is_dir(), f"generated/{variant.stem} is not committed"
+    fresh = composed_variants[variant.stem]
+    assert tree(committed) == tree(fresh), filecmp.dircmp(committed, fresh).report()
 
 
 def test_layout_of_the_generated_folder(arm_generated):

@@ -12,6 +12,7 @@ import subprocess
 import casadi as ca
 import numpy as np
 import pytest
+from conftest import SHIPPED
 
 from vdc_compose.runtime.build import STRICT_FLAGS, compiler
 
@@ -54,12 +55,18 @@ def manifest(arm_generated):
     return json.loads((arm_generated / "manifest.json").read_text())
 
 
-def test_every_kernel_matches(arm_generated, arm_derivation, manifest, tmp_path):
+@pytest.mark.parametrize("variant_path", SHIPPED, ids=lambda p: p.stem)
+def test_every_kernel_matches(variant_path, composed_variants, tmp_path):
+    from vdc_compose.pipeline import derive_variant
+
+    derivation = derive_variant(variant_path)
+    folder = composed_variants[variant_path.stem]
+    manifest = json.loads((folder / "manifest.json").read_text())
     rng = np.random.default_rng(3)
     checked = 0
-    for model in arm_derivation.subsystems:
+    for model in derivation.subsystems:
         defaults = {p.name: list(p.default) for p in model.params}
-        library = compiled_functions(arm_generated, model.name, tmp_path, manifest)
+        library = compiled_functions(folder, model.name, tmp_path, manifest)
         for kernel in model.kernels:
             reference = kernel.function
             external = ca.external(reference.name(), str(library))
@@ -73,7 +80,7 @@ def test_every_kernel_matches(arm_generated, arm_derivation, manifest, tmp_path)
                     w, g = np.array(w).ravel(), np.array(g).ravel()
                     assert np.all(np.abs(w - g) <= RELATIVE * np.maximum(1.0, np.abs(w))), reference.name()
             checked += 1
-    assert checked == len(arm_derivation.kernels)
+    assert checked == len(derivation.kernels)
 
 
 def test_comparison_detects_a_changed_kernel(arm_generated, arm_derivation, manifest, tmp_path):

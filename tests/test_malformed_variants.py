@@ -147,6 +147,9 @@ CASES = [
     Case("parent_does_not_exist.yaml", 6, "links[1].parent", ("'mast'", "neither the base nor a link")),
     Case("joint_two_actuators.yaml", 9, "actuators[1].joint", ("already driven", "'slew_actuator'")),
     Case("undefined_joint.yaml", 9, "actuators[1].joint", ("'luft'", "is not a joint of this variant")),
+    Case("tcp_link_unknown.yaml", 13, "reference.tcp_link", ("'jib'", "is not a link")),
+    Case("tcp_weight_off_path.yaml", 14, "reference.weights.telescope", ("'telescope'", "base and the TCP")),
+    Case("tcp_too_few_joints.yaml", 11, "reference.tcp_link", ("at least 3 joints",)),
     # The two below blame a field that the fixture takes unchanged from a module, so the
     # message names that module file and line (where the field was set). For a block
     # mapping such as the lift boom's 'joint:' (line 5) the loader locates the value, i.e.

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from vdc_compose.sog.graph import SOG
 from vdc_compose.subsystems import cylinder_actuator, fixed_base, rigid_link
 from vdc_compose.subsystems import references as reference_laws
-from vdc_compose.subsystems.protocol import Kernel, Ref, Signal, SubsystemModel
+from vdc_compose.subsystems.protocol import Copy, Kernel, Ref, Signal, SubsystemModel
 from vdc_compose.variant.loader import variant_error
 
 
@@ -31,7 +31,7 @@ class Derivation:
     prefix: str
     sample_time: float
     subsystems: tuple[SubsystemModel, ...]
-    plan: tuple[Kernel | Accumulate, ...]  # in execution order
+    plan: tuple[Kernel | Accumulate | Copy, ...]  # in execution order
     sensors: tuple[Signal, ...]
     references: tuple[Signal, ...]
 
@@ -56,7 +56,7 @@ def derive(sog: SOG) -> Derivation:
             )  # fmt: skip
     base = fixed_base.build(variant.base, prefix)
     links = sog.links_root_to_leaf()
-    reference_model = reference_laws.build(links, prefix)
+    reference_model = reference_laws.build(variant, links, prefix)
     link_models = [rigid_link.build(link, link.parent, prefix, dt) for link in links]
     actuator_models = [
         cylinder_actuator.build(
@@ -66,7 +66,11 @@ def derive(sog: SOG) -> Derivation:
         for actuator in variant.actuators
     ]  # fmt: skip
 
-    plan: list[Kernel | Accumulate] = [*base.kernels, *reference_model.kernels]
+    plan: list[Kernel | Accumulate | Copy] = [*base.kernels]
+    plan += [Copy(target, source, i) for target, sources in reference_model.gathers
+             for i, source in enumerate(sources)]  # fmt: skip
+    plan += reference_model.kernels
+    plan += [Copy(target, source, 0, i) for target, source, i in reference_model.scatters]
     plan += [k for m in link_models for k in m.kernels if k.role == "forward"]
     plan += [k for m in link_models for k in m.kernels if k.role == "adapt"]
     for link, model in reversed(list(zip(links, link_models))):

@@ -69,8 +69,9 @@ def _variant_file_label(derivation: Derivation) -> str:
     return f"variants/{Path(source.root_file).name}"
 
 
-def emit(derivation: Derivation, proof_markdown: str | None = None) -> dict[str, bytes]:
-    """All files of the generated folder, keyed by path relative to it."""
+def emit(derivation: Derivation, proof_markdown: str) -> dict[str, bytes]:
+    """All files of the generated folder, keyed by path relative to it; ``proof_markdown``
+    is the rendered certificate (prove.render_certificate)."""
     prefix = derivation.prefix
     layout = build_layout(derivation)
     env = _environment()
@@ -102,9 +103,7 @@ def emit(derivation: Derivation, proof_markdown: str | None = None) -> dict[str,
     sources = sorted([f"{prefix}.c", *(f"{prefix}_{m.name}.c" for m in derivation.subsystems)])
     files["Makefile"] = env.get_template("Makefile.j2").render({**context, "sources": sources})
     files[f"{prefix}.py"] = env.get_template("wrapper.py.j2").render(context)
-    files["proof.md"] = proof_markdown or env.get_template("proof.md.j2").render(
-        {**context, "cuts": derivation.sog.cuts}
-    )
+    files["proof.md"] = proof_markdown
     files["sog.dot"] = to_dot(derivation.sog)
     files["sog.svg"] = to_svg(derivation.sog)
     files.update(rnea.bench_files(derivation, env, context))

@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from vdc_compose.derive import Derivation
-from vdc_compose.subsystems.protocol import Kernel, Ref, Signal
+from vdc_compose.subsystems.protocol import Copy, Kernel, Ref, Signal
 
 STATUS_BITS = (
     ("not_initialized", "step called before a successful init (or with a NULL pointer)"),
@@ -54,6 +54,12 @@ class Call:
 
 
 @dataclass(frozen=True)
+class Assign:
+    target: str
+    source: str
+
+
+@dataclass(frozen=True)
 class Add:
     target: str
     source: str
@@ -70,7 +76,7 @@ class CLayout:
     sensors: list[Signal] = field(default_factory=list)
     references: list[Signal] = field(default_factory=list)
     outputs: list[Signal] = field(default_factory=list)
-    steps: list[Call | Add] = field(default_factory=list)
+    steps: list[Call | Add | Assign] = field(default_factory=list)
     zero_buffers: list[tuple[str, int]] = field(default_factory=list)
     output_copies: list[tuple[str, str]] = field(default_factory=list)
     flag_checks: list[tuple[str, str]] = field(default_factory=list)
@@ -116,6 +122,16 @@ def _expr(ref: Ref, derivation: Derivation) -> str:
     raise ValueError(f"unknown source {ref.source}")
 
 
+def _lvalue(ref: Ref, index: int) -> str:
+    """C lvalue of one element of a signal or buffer."""
+    if ref.source in ("sensor", "reference"):
+        return f"{'in' if ref.source == 'sensor' else 'ref'}->{ref.field.replace('.', '_')}"
+    if ref.source == "buffer":
+        base = f"s->buffers.{ref.owner}.{ref.field}"
+        return f"{base}[{index}]" if ref.size > 1 else base
+    raise ValueError(f"cannot copy {ref.source} values")
+
+
 def _pointer(lvalue: str, size: int) -> str:
     return lvalue if size > 1 else f"&{lvalue}"
 
@@ -155,14 +171,18 @@ def build_layout(derivation: Derivation) -> CLayout:
                 src += f"[{out.index}]"
             layout.output_copies.append((out.signal.c_name, src))
         for flag in model.flags:
-            layout.flag_checks.append(
-                (f"s->buffers.{flag.ref.owner}.{flag.ref.field}[{flag.index}]", flag.bit.upper())
-            )
+            layout.flag_checks.append((_lvalue(flag.ref, flag.index), flag.bit.upper()))
         for commit in model.commits:
             state = f"s->{commit.state.owner}.{commit.state.field}"
             buf = f"s->buffers.{commit.buffer.owner}.{commit.buffer.field}"
             layout.commits.append((state, buf, commit.state.size))
 
+    for step in derivation.plan:
+        if isinstance(step, Copy):
+            for ref in (step.target, step.source):
+                if ref.source == "buffer":
+                    buffers.setdefault(ref.owner, {})[ref.field] = ref.size
+            written.add((step.target.owner, step.target.field))
     # Sums (a child's force into its parent) and buffers no kernel writes start at zero.
     for owner, fields in buffers.items():
         layout.buffer_structs.append(Struct(
@@ -175,6 +195,9 @@ def build_layout(derivation: Derivation) -> CLayout:
     for step in derivation.plan:
         if isinstance(step, Kernel):
             f = step.function
+            for i in range(f.n_out()):  # the glue copies whole buffers: no compressed outputs
+                if not f.sparsity_out(i).is_dense():
+                    raise ValueError(f"{f.name()}: output {f.name_out(i)} is sparse; use kernel_function")
             condition = otherwise = None
             if step.enabled_by is not None:
                 condition = f"p->{step.enabled_by.owner}.{step.enabled_by.field} > {layout.upper}_HALF"
@@ -188,6 +211,9 @@ def build_layout(derivation: Derivation) -> CLayout:
             layout.sz_res = max(layout.sz_res, f.sz_res())
             layout.sz_iw = max(layout.sz_iw, f.sz_iw())
             layout.sz_w = max(layout.sz_w, f.sz_w())
+        elif isinstance(step, Copy):
+            layout.steps.append(Assign(_lvalue(step.target, step.target_index),
+                                       _lvalue(step.source, step.source_index)))  # fmt: skip
         else:
             layout.steps.append(Add(
                 f"s->buffers.{step.target.owner}.{step.target.field}",

@@ -19,6 +19,7 @@ from vdc_compose.subsystems.protocol import (
     StateVar,
     StatusFlag,
     SubsystemModel,
+    kernel_function,
     ref_buffer,
     ref_param,
     ref_signal,
@@ -81,14 +82,8 @@ def build(actuator, link: Link, hydraulics: Hydraulics, prefix: str, dt: float,
     out = hydraulic_cylinder.control_law(motion, sym)
     result_sizes = {"flags": 4, "friction_next": 4, "cylinder_next": 3}
     results = [(key, ref_buffer(name, key, result_sizes.get(key, 1))) for key in out]
-    function = ca.Function(
-        f"{prefix}_{name}_control",
-        [sym[k] for k, _ in args],
-        [out[k] for k, _ in results],
-        [k for k, _ in args],
-        [k for k, _ in results],
-        {"cse": True},
-    )
+    function = kernel_function(f"{prefix}_{name}_control", [sym[k] for k, _ in args],
+                               [out[k] for k, _ in results], [k for k, _ in args], [k for k, _ in results])
     model.kernels.append(Kernel("control", function, tuple(r for _, r in args),
                                 tuple(r for _, r in results)))  # fmt: skip
     model.commits += [

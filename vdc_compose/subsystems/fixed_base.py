@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-from vdc_compose.subsystems.protocol import Kernel, Param, SubsystemModel, ref_buffer, ref_param
+from vdc_compose.subsystems.protocol import Kernel, Param, SubsystemModel, kernel_function, ref_buffer, ref_param
 from vdc_compose.variant.schema import FixedBase
 
 KINEMATIC_BUFFERS = (("V", 6), ("V_r", 6), ("dV_r", 6), ("g_up", 3))
@@ -13,7 +13,7 @@ KINEMATIC_BUFFERS = (("V", 6), ("V_r", 6), ("dV_r", 6), ("g_up", 3))
 def build(base: FixedBase, prefix: str) -> SubsystemModel:
     gravity = ca.SX.sym("gravity", 3)
     zero = ca.SX.zeros(6)
-    function = ca.Function(
+    function = kernel_function(
         f"{prefix}_{base.name}_forward",
         [gravity],
         [zero, zero, zero, -gravity],  # VDC_NOTES sec. 2: gravity enters with g pointing up

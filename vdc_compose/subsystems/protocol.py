@@ -106,6 +106,16 @@ class StateCommit:
     buffer: Ref
 
 
+@dataclass(frozen=True)
+class Copy:
+    """``target[target_index] = source[source_index]`` in the glue (gather or scatter)."""
+
+    target: Ref
+    source: Ref
+    target_index: int = 0
+    source_index: int = 0
+
+
 @dataclass
 class SubsystemModel:
     """Everything one subsystem contributes to the generated controller."""
@@ -120,6 +130,8 @@ class SubsystemModel:
     kernels: list[Kernel] = field(default_factory=list)
     flags: list[StatusFlag] = field(default_factory=list)
     commits: list[StateCommit] = field(default_factory=list)
+    gathers: list[tuple[Ref, list[Ref]]] = field(default_factory=list)  # before its kernels
+    scatters: list[tuple[Ref, Ref, int]] = field(default_factory=list)  # after its kernels
 
     def param(self, name: str) -> Param:
         return next(p for p in self.params if p.name == name)
@@ -147,3 +159,10 @@ def ref_signal(source: Source, signal: str) -> Ref:
 
 def symbols(names_sizes: list[tuple[str, int]]) -> dict[str, ca.SX]:
     return {name: ca.SX.sym(name, size) for name, size in names_sizes}
+
+
+def kernel_function(name: str, inputs: list[ca.SX], outputs: list[ca.SX], input_names: list[str],
+                    output_names: list[str]) -> ca.Function:
+    """A CasADi function with dense outputs (the glue reads every element of a buffer;
+    CasADi's C writes only structural nonzeros, so a sparse output would be compressed)."""
+    return ca.Function(name, inputs, [ca.densify(o) for o in outputs], input_names, output_names, {"cse": True})

@@ -23,6 +23,7 @@ from vdc_compose.subsystems.protocol import (
     Signal,
     StateCommit,
     SubsystemModel,
+    kernel_function,
     ref_buffer,
     ref_param,
     ref_signal,
@@ -240,14 +241,8 @@ def _backward_kernel(link: Link, prefix: str) -> Kernel:
 
 
 def _kernel(fname: str, role: str, inputs, outputs) -> Kernel:
-    function = ca.Function(
-        fname,
-        [sym for _, sym, _ in inputs],
-        [expr for _, expr, _ in outputs],
-        [n for n, _, _ in inputs],
-        [n for n, _, _ in outputs],
-        {"cse": True},
-    )
+    function = kernel_function(fname, [sym for _, sym, _ in inputs], [expr for _, expr, _ in outputs],
+                               [n for n, _, _ in inputs], [n for n, _, _ in outputs])
     return Kernel(role, function, tuple(r for _, _, r in inputs), tuple(r for _, _, r in outputs))
 
 

@@ -274,6 +274,32 @@ class ControlLoop(Model):
     )
 
 
+class JointSpaceReference(Model):
+    """Every joint follows its own reference ``q_d.<joint>`` (VDC_NOTES section 3)."""
+
+    kind: Literal["joint_space"] = "joint_space"
+
+
+class CartesianTcpReference(Model):
+    """The tool-centre point follows ``x_d.tcp.*``; the joints on its path get
+    ``qdot_r = J_W^+ (xdot_d + Lambda (x_d - x))``, ``J_W^+ = W^-1 J^T (J W^-1 J^T)^-1``
+    (P-I eqs. 27-29). Joints off the path keep joint-space references."""
+
+    kind: Literal["cartesian_tcp"]
+    tcp_link: Name = Field(description="link that carries the tool-centre point")
+    tcp_offset: Vec3 = Field((0.0, 0.0, 0.0), description="TCP in the frame of tcp_link [m]")
+    gain: Positive = Field(6.0, description="Lambda of the Cartesian position feedback [1/s]")
+    weights: dict[Name, Positive] = Field(
+        default_factory=dict, description="joint name -> weight in W (default 1); heavier moves less"
+    )
+    singularity_floor: Positive = Field(
+        1.0e-8, description="smallest det(J W^-1 J^T) used in the inverse [m^6]"
+    )
+
+
+Reference = Annotated[JointSpaceReference | CartesianTcpReference, Field(discriminator="kind")]
+
+
 class Variant(Model):
     """One product variant: base + links + actuators."""
 
@@ -284,6 +310,7 @@ class Variant(Model):
     control: ControlLoop = ControlLoop()
     links: tuple[Link, ...] = Field(min_length=1)
     actuators: tuple[Actuator, ...] = ()
+    reference: Reference = JointSpaceReference()
 
     _source: object = PrivateAttr(default=None)
 
