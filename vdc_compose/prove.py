@@ -133,22 +133,30 @@ class LedgerContext:
 
     def projection_identity(self, owner: str, role: str, group: str, output: str) -> Identity:
         """The projected update never leaves [lower, upper], whatever s (Zhu Def. 2.11)."""
-        kernel = self.kernel(owner, role)
+        return self.projection_identity_of(self.kernel(owner, role), owner, group, output,
+                                           f"{group}_lower", f"{group}_upper")  # fmt: skip
+
+    def projection_identity_of(self, kernel: ca.Function, owner: str, group: str, output: str,
+                               lower_name: str, upper_name: str, aliases: dict | None = None) -> Identity:
+        """As projection_identity, for any kernel; ``aliases`` maps its input names to the
+        owner's parameter names (for the sampler)."""
         sym = symbols_for(kernel, owner)
         out = call(kernel, sym)
-        lower, upper = sym[f"{group}_lower"], sym[f"{group}_upper"]
+        lower, upper = sym[lower_name], sym[upper_name]
         inside = ca.fmax(lower - out[output], 0) + ca.fmax(out[output] - upper, 0)
         free = list(sym.values())
         fn = identity_function(f"{owner}_{group}_projection", free, inside, ca.fabs(upper - lower))
-        return Identity(f"{owner}: projection keeps {group} within its bounds", fn,
-                        self.sampler(free, owner, extreme=True, adapt=True), tolerance=0.0)  # fmt: skip
+        sampler = self.sampler(free, owner, extreme=True, adapt=True, aliases=aliases)
+        return Identity(f"{owner}: projection keeps {group} within its bounds", fn, sampler, tolerance=0.0)
 
     # -- random samples -----------------------------------------------------------------
     def sampler(self, free: list[ca.SX], owner: str, extreme: bool = False, adapt: bool = False,
-                overrides: dict | None = None):
+                overrides: dict | None = None, aliases: dict | None = None):
         """Random values for ``free`` symbols, drawn by input name (see ``_draw``)."""
         specs = [(_symbol_name(s).split(".", 1)[-1], s.numel()) for s in free]
         owner_params = {p.name: np.array(p.default) for p in self.model(owner).params}
+        for name, param in (aliases or {}).items():
+            owner_params[name] = owner_params[param]
         limits = self._joint_limits(owner)
         hyd = self.variant.hydraulics
         overrides = overrides or {}
@@ -165,6 +173,8 @@ class LedgerContext:
         return draw
 
     def _joint_limits(self, owner: str):
+        if owner not in {n.name for n in self.sog.nodes}:
+            return (-1.0, 1.0)
         node = self.sog.node(owner)
         joint = getattr(node.model, "joint", None)
         if isinstance(joint, str):
@@ -180,9 +190,9 @@ def _symbol_name(symbol: ca.SX) -> str:
 
 def _draw(name, size, rng, params, limits, hyd, extreme, adapt) -> np.ndarray:
     """Physically plausible random values, by the name of the kernel input."""
-    if name.endswith("_adapt"):
+    if name == "adapt" or name.endswith("_adapt"):
         return np.ones(size) if adapt else np.zeros(size)
-    if name.endswith("_rate_dt"):
+    if name == "rate_dt" or name.endswith("_rate_dt"):
         return np.full(size, 1e3) if extreme else rng.uniform(1e-3, 1e-2, size)
     if name in params:
         return np.array(params[name], dtype=float).reshape(size)
@@ -323,7 +333,10 @@ def prove(derivation: Derivation, sog: SOG | None = None, seed: int = 20261214) 
     sog_names = {n.name for n in sog.nodes}
     for model in derivation.subsystems:  # reference laws: conditions, no power terms
         if model.name not in sog_names and model.kind.endswith("_reference"):
-            certificate.ledgers.append(references.ledger(ctx, model))
+            book = references.ledger(ctx, model)
+            certificate.ledgers.append(book)
+            for identity in book.identities:
+                certificate.identities.append(_check_identity(identity, book.subsystem, rng))
     certificate.cuts = _check_cancellation(certificate.ledgers, sog)
     certificate.assumptions = [
         "Hydraulic cylinder lemma (P-II eqs. 74-75): with u_f = u_fd the pressure dynamics "

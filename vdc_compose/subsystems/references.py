@@ -14,7 +14,10 @@ from vdc_compose.subsystems.protocol import (
     Kernel,
     OutputCopy,
     Param,
+    Ref,
     Signal,
+    StateCommit,
+    StateVar,
     StatusFlag,
     SubsystemModel,
     kernel_function,
@@ -40,6 +43,7 @@ def build(variant: Variant, links: tuple[Link, ...], prefix: str) -> SubsystemMo
     else:
         model = SubsystemModel(REFERENCES, "joint_space_reference")
         joint_space = list(links)
+    backlash = {a.joint: a.backlash for a in variant.actuators if getattr(a, "backlash", None) is not None}
     for link in joint_space:
         joint = link.joint.name
         q_unit, dq_unit, ddq_unit, _ = joint_units(link)
@@ -50,7 +54,10 @@ def build(variant: Variant, links: tuple[Link, ...], prefix: str) -> SubsystemMo
         ]
         model.params.append(Param(f"lambda_{joint}", (link.joint.required_velocity_gain,), "1/s",
                                   f"lambda of joint {joint}: qdot_r = qdot_d + lambda (q_d - q)"))  # fmt: skip
-        model.kernels.append(_joint_space_kernel(joint, prefix))
+        if joint in backlash:
+            _add_backlash(model, joint, backlash[joint], prefix, 1.0 / variant.control.rate_hz)
+        else:
+            model.kernels.append(_joint_space_kernel(joint, prefix))
     return model
 
 
@@ -71,6 +78,80 @@ def _joint_space_kernel(joint: str, prefix: str) -> Kernel:
     )  # fmt: skip
     results = (ref_buffer(REFERENCES, f"dq_r_{joint}"), ref_buffer(REFERENCES, f"ddq_r_{joint}"))
     return Kernel("reference", function, args, results)
+
+
+def _eta_c(x, width, offset):
+    """Smooth step (P-II eq. 52)."""
+    return (ca.tanh((x - offset) / width) + 1) / 2
+
+
+def _eta_s(x, gain):
+    """Smooth selector, 1 at x = 0 (P-II eq. 54)."""
+    return 1 - ca.tanh(gain * ca.fabs(x))
+
+
+def backlash_inverse(u_tr, du_tr, theta, width, offset):
+    """``v_bc = Y_bc(udot_tr) theta_bc`` and ``Y_bc`` (P-II eq. 55)."""
+    y_bc = ca.horzcat(u_tr, _eta_c(du_tr, width, offset), _eta_c(-du_tr, width, offset))
+    return y_bc @ theta, y_bc
+
+
+def _add_backlash(model: SubsystemModel, joint: str, spec, prefix: str, dt: float) -> None:
+    """Required velocity through the adaptive backlash inverse (P-II eqs. 55-62)."""
+    group = f"backlash_{joint}"
+    nominal = (spec.inverse_slope, spec.right_offset, spec.left_offset)
+    half = [(u - lo) / 2 for lo, u in zip(spec.lower, spec.upper)]
+    model.params += [
+        Param(group, nominal, "1, rad, rad", f"backlash inverse [1/m, c_r, c_l] of joint {joint}"),
+        Param(f"{group}_adapt", (1.0 if spec.adaptation.enabled else 0.0,), "1", "1 = adapt theta_bc"),
+        Param(f"{group}_rate_dt", tuple(spec.adaptation.rate * w * w * dt for w in half), "SI",
+              "adaptation gain rho_i times the sample time, per element"),
+        Param(f"{group}_lower", tuple(spec.lower), "1, rad, rad", "projection lower bounds"),
+        Param(f"{group}_upper", tuple(spec.upper), "1, rad, rad", "projection upper bounds"),
+        Param(f"{group}_switch", (spec.switch_width, spec.switch_offset, spec.selective_gain, spec.jump_gain),
+              "rad/s, rad/s, 1/rad, rad/s", "c_eta_c, x_o, c_eta_s, c_k (P-II eqs. 52, 54, 60)"),
+    ]  # fmt: skip
+    model.state.append(StateVar(f"{group}_hat", 3, group, f"adapted backlash inverse of joint {joint}"))
+    q, dq = ca.SX.sym("q"), ca.SX.sym("dq")
+    u_tr, du_tr, ddu_tr = ca.SX.sym("q_d"), ca.SX.sym("dq_d"), ca.SX.sym("ddq_d")
+    lam, theta = ca.SX.sym("lambda"), ca.SX.sym("theta", 3)
+    switch = ca.SX.sym("switch", 4)
+    adapt, rate_dt = ca.SX.sym("adapt"), ca.SX.sym("rate_dt", 3)
+    lower, upper = ca.SX.sym("lower", 3), ca.SX.sym("upper", 3)
+    width, offset, selective, jump = switch[0], switch[1], switch[2], switch[3]
+    v_bc, y_bc = backlash_inverse(u_tr, du_tr, theta, width, offset)
+    on_line = v_bc - u_tr * theta[0]
+    theta_bv = ca.vertcat(theta[0] * _eta_s(on_line - theta[1], selective),
+                          theta[0] * _eta_s(on_line - theta[2], selective),
+                          _eta_s(on_line - theta[2], selective), _eta_s(on_line - theta[1], selective))  # eq. 61
+    y_bv = ca.horzcat(du_tr * _eta_c(du_tr, width, offset), du_tr * _eta_c(-du_tr, width, offset),
+                      jump * _eta_c(du_tr, width, offset), -jump * _eta_c(-du_tr, width, offset))  # eq. 60
+    dq_r = y_bv @ theta_bv + lam * (v_bc - q)  # P-II eq. 62
+    ddq_r = ca.jtimes(dq_r, ca.vertcat(q, u_tr, du_tr), ca.vertcat(dq, du_tr, ddu_tr))
+    s_bc = y_bc.T @ (du_tr - dq)  # P-II eq. 57
+    theta_next = ca.if_else(adapt > 0.5, ca.fmin(ca.fmax(theta + rate_dt * s_bc, lower), upper), theta)
+    names = ["q", "dq", "q_d", "dq_d", "ddq_d", "lambda", "theta", "switch", "adapt", "rate_dt", "lower", "upper"]
+    function = kernel_function(f"{prefix}_{REFERENCES}_{joint}_backlash",
+                               [q, dq, u_tr, du_tr, ddu_tr, lam, theta, switch, adapt, rate_dt, lower, upper],
+                               [dq_r, ddq_r, theta_next, v_bc], names,
+                               ["dq_r", "ddq_r", "theta_next", "v_bc"])  # fmt: skip
+    args = (
+        ref_signal("sensor", f"q.{joint}"), ref_signal("sensor", f"dq.{joint}"),
+        ref_signal("reference", f"q_d.{joint}"), ref_signal("reference", f"dq_d.{joint}"),
+        ref_signal("reference", f"ddq_d.{joint}"), ref_param(REFERENCES, f"lambda_{joint}"),
+        Ref("adaptive", REFERENCES, group, 3), ref_param(REFERENCES, f"{group}_switch", 4),
+        ref_param(REFERENCES, f"{group}_adapt"), ref_param(REFERENCES, f"{group}_rate_dt", 3),
+        ref_param(REFERENCES, f"{group}_lower", 3), ref_param(REFERENCES, f"{group}_upper", 3),
+    )  # fmt: skip
+    results = (ref_buffer(REFERENCES, f"dq_r_{joint}"), ref_buffer(REFERENCES, f"ddq_r_{joint}"),
+               ref_buffer(REFERENCES, f"{group}_next", 3), ref_buffer(REFERENCES, f"{group}_v_bc"))  # fmt: skip
+    model.kernels.append(Kernel("reference", function, args, results))
+    model.commits.append(StateCommit(Ref("state", REFERENCES, f"{group}_hat", 3),
+                                     ref_buffer(REFERENCES, f"{group}_next", 3)))  # fmt: skip
+    for i, name in enumerate(("inverse_slope", "right_offset", "left_offset")):
+        model.outputs.append(OutputCopy(Signal(f"theta_hat.{group}.{name}", "1" if i == 0 else "rad",
+                                               f"adapted backlash {name} of joint {joint}"),
+                                        ref_buffer(REFERENCES, f"{group}_next", 3), i))  # fmt: skip
 
 
 def _tcp_path(variant: Variant, links: tuple[Link, ...]) -> list[Link]:
@@ -194,10 +275,22 @@ def _adjugate3(a: ca.SX) -> ca.SX:
 
 def ledger(ctx, model):
     """Not a subsystem of the SOG (no VPF): its sufficient conditions only."""
-    from vdc_compose.proof_terms import Ledger, condition_positive
+    from vdc_compose.proof_terms import Ledger, condition_bounds, condition_positive
 
     book = Ledger(model.name, model.kind)
     for p in model.params:
         if p.name.startswith("lambda_"):
             book.conditions.append(condition_positive(f"{model.name}: {p.name} > 0", p.default, p.name))
+    defaults = {p.name: p.default for p in model.params}
+    for kernel in model.kernels:
+        name = kernel.function.name()
+        if name.endswith("_backlash"):
+            group = "backlash_" + name[: -len("_backlash")].rsplit(f"{REFERENCES}_", 1)[1]
+            book.conditions.append(condition_bounds(
+                f"{model.name}: {group} projection bounds", defaults[group], defaults[f"{group}_lower"],
+                defaults[f"{group}_upper"]))  # fmt: skip
+            aliases = {"theta": group, "lower": f"{group}_lower", "upper": f"{group}_upper",
+                       "switch": f"{group}_switch", "lambda": f"lambda_{group[len('backlash_'):]}"}
+            book.identities.append(ctx.projection_identity_of(kernel.function, model.name, group, "theta_next",
+                                                             "lower", "upper", aliases))  # fmt: skip
     return book
