@@ -151,6 +151,7 @@ CASES = [
     Case("tcp_weight_off_path.yaml", 14, "reference.weights.telescope", ("'telescope'", "base and the TCP")),
     Case("tcp_too_few_joints.yaml", 11, "reference.tcp_link", ("at least 3 joints",)),
     Case("backlash_bounds_inverted.yaml", 9, "actuators[0].backlash", ("bounds inverted for c_r",)),
+    Case("floating_base_without_signals.yaml", 5, "base.signals", ("needs its pose estimate signals",)),
     # The two below blame a field that the fixture takes unchanged from a module, so the
     # message names that module file and line (where the field was set). For a block
     # mapping such as the lift boom's 'joint:' (line 5) the loader locates the value, i.e.

@@ -61,6 +61,8 @@ def random_inputs(controller, variant, rng):
         sensors[f"dq.{link.joint.name}"] = rng.normal(0, 0.1)
     for a in variant.actuators:
         sensors[f"p_a.{a.name}"], sensors[f"p_b.{a.name}"] = rng.uniform(2e6, 18e6, 2)
+    for name in controller.sensor_names:  # platform estimates and anything else: small motion
+        sensors.setdefault(name, rng.normal(0, 0.05))
     references = {name: rng.normal(0, 0.05) for name in controller.reference_names}
     for name in controller.reference_names:
         joint = name.split(".", 1)[1]

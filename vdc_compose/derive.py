@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from vdc_compose.sog.graph import SOG
-from vdc_compose.subsystems import cylinder_actuator, fixed_base, rigid_link
+from vdc_compose.subsystems import cylinder_actuator, fixed_base, floating_base, rigid_link
 from vdc_compose.subsystems import references as reference_laws
 from vdc_compose.subsystems.protocol import Copy, Kernel, Ref, Signal, SubsystemModel
 from vdc_compose.variant.loader import variant_error
@@ -43,6 +43,9 @@ class Derivation:
         return tuple(step for step in self.plan if isinstance(step, Kernel))
 
 
+BASES = {"fixed": fixed_base.build, "floating": floating_base.build}
+
+
 def derive(sog: SOG) -> Derivation:
     variant = sog.variant
     prefix = variant.name
@@ -54,7 +57,7 @@ def derive(sog: SOG) -> Derivation:
                 "passive joints need the passive-joint chain subsystem, which this version "
                 "does not provide yet; remove 'passive: true' or the link",
             )  # fmt: skip
-    base = fixed_base.build(variant.base, prefix)
+    base = BASES[variant.base.kind](variant.base, prefix)
     links = sog.links_root_to_leaf()
     reference_model = reference_laws.build(variant, links, prefix)
     link_models = [rigid_link.build(link, link.parent, prefix, dt) for link in links]
@@ -66,7 +69,10 @@ def derive(sog: SOG) -> Derivation:
         for actuator in variant.actuators
     ]  # fmt: skip
 
-    plan: list[Kernel | Accumulate | Copy] = [*base.kernels]
+    plan: list[Kernel | Accumulate | Copy] = [
+        Copy(target, source, i) for target, sources in base.gathers for i, source in enumerate(sources)
+    ]
+    plan += base.kernels
     plan += [Copy(target, source, i) for target, sources in reference_model.gathers
              for i, source in enumerate(sources)]  # fmt: skip
     plan += reference_model.kernels

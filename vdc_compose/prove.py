@@ -312,7 +312,7 @@ def _check_cancellation(ledgers: list[Ledger], sog: SOG) -> list[CutResult]:
 
 def prove(derivation: Derivation, sog: SOG | None = None, seed: int = 20261214) -> Certificate:
     """Check every ledger and the graph-level cancellation; never raises on a refutation."""
-    from vdc_compose.subsystems import cylinder_actuator, fixed_base, references, rigid_link
+    from vdc_compose.subsystems import cylinder_actuator, fixed_base, floating_base, references, rigid_link
 
     start = time.perf_counter()
     sog = sog or derivation.sog
@@ -321,7 +321,8 @@ def prove(derivation: Derivation, sog: SOG | None = None, seed: int = 20261214) 
     if certificate.graph_failures:
         certificate.seconds = time.perf_counter() - start
         return certificate
-    ledger_of = {"fixed_base": fixed_base.ledger, "rigid_link": rigid_link.ledger,
+    ledger_of = {"fixed_base": fixed_base.ledger, "floating_base": floating_base.ledger,
+                 "rigid_link": rigid_link.ledger,
                  "actuator": cylinder_actuator.ledger}  # fmt: skip
     ctx = LedgerContext(derivation, sog)
     rng = np.random.default_rng(seed)

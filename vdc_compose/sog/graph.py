@@ -21,7 +21,7 @@ from vdc_compose.variant.schema import (
     Variant,
 )
 
-NodeKind = Literal["fixed_base", "rigid_link", "actuator"]
+NodeKind = Literal["fixed_base", "floating_base", "rigid_link", "actuator"]
 
 
 @dataclass(frozen=True)
@@ -90,7 +90,7 @@ def build_sog(variant: Variant) -> SOG:
             )  # fmt: skip
     _check_tree(variant, links, base)
 
-    nodes = [Node(base, "fixed_base", variant.base)]
+    nodes = [Node(base, f"{variant.base.kind}_base", variant.base)]
     cuts: list[Cut] = []
     for link in variant.links:
         nodes.append(Node(link.name, "rigid_link", link))

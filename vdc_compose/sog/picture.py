@@ -12,6 +12,7 @@ from vdc_compose.sog.graph import SOG
 
 NODE_STYLE = {
     "fixed_base": ("#d9d9d9", "box3d"),
+    "floating_base": ("#d9ead3", "box3d"),
     "rigid_link": ("#cfe2f3", "box"),
     "actuator": ("#fce5cd", "ellipse"),
 }

@@ -26,6 +26,7 @@ from vdc_compose.subsystems.protocol import (
     ref_signal,
 )
 from vdc_compose.subsystems.rigid_link import REFERENCES, joint_transform, joint_units
+from vdc_compose.symbolic.spatial import rot_rpy
 from vdc_compose.variant.loader import variant_error
 from vdc_compose.variant.schema import CartesianTcpReference, Link, Variant
 
@@ -196,11 +197,12 @@ def _add_tcp(model: SubsystemModel, variant: Variant, reference: CartesianTcpRef
              path: list[Link], prefix: str) -> None:
     n = len(path)
     joints = [link.joint.name for link in path]
+    frame = "inertial" if variant.base.kind == "floating" else "base"
     for axis in AXES:
         model.references += [
-            Signal(f"x_d.tcp.{axis}", "m", f"desired TCP position, base {axis}"),
-            Signal(f"dx_d.tcp.{axis}", "m/s", f"desired TCP velocity, base {axis}"),
-            Signal(f"ddx_d.tcp.{axis}", "m/s^2", f"desired TCP acceleration, base {axis}"),
+            Signal(f"x_d.tcp.{axis}", "m", f"desired TCP position, {frame} {axis}"),
+            Signal(f"dx_d.tcp.{axis}", "m/s", f"desired TCP velocity, {frame} {axis}"),
+            Signal(f"ddx_d.tcp.{axis}", "m/s^2", f"desired TCP acceleration, {frame} {axis}"),
         ]
     model.params += [
         Param("tcp_gain", (reference.gain,), "1/s", "Lambda of xdot_r = xdot_d + Lambda (x_d - x)"),
@@ -216,23 +218,44 @@ def _add_tcp(model: SubsystemModel, variant: Variant, reference: CartesianTcpRef
     translations = [ca.SX.sym(f"origin_translation_{j}", 3) for j in joints]
     gain, weights = ca.SX.sym("tcp_gain"), ca.SX.sym("tcp_weights", n)
     offset, floor = ca.SX.sym("tcp_offset", 3), ca.SX.sym("tcp_singularity_floor")
-    x = tcp_position(path, q, rotations, translations, offset)
+    x = tcp_position(path, q, rotations, translations, offset)  # base frame
     jac = ca.jacobian(x, q)
     w_inv = ca.diag(1 / weights)
     a = jac @ w_inv @ jac.T
     det = ca.det(a)
     singular = det < floor
     a_inv = _adjugate3(a) / ca.fmax(det, floor)
-    dx_r = dx_d + gain * (x_d - x)  # P-I: Cartesian required velocity
-    dq_r = w_inv @ jac.T @ a_inv @ dx_r  # P-I eqs. 28-29
-    # Analytic derivative along the measured joint velocities and the reference motion.
-    ddq_r = ca.jtimes(dq_r, ca.vertcat(q, x_d, dx_d), ca.vertcat(dq, dx_d, ddx_d))
+    pseudo_inverse = w_inv @ jac.T @ a_inv  # P-I eq. 29
+    floating = variant.base.kind == "floating"
+    base_inputs = []
+    if floating:
+        # Thesis eqs. 3.3-3.4: references in the inertial frame; the joints supply the TCP
+        # velocity relative to the moving base, qdot_r = J^+ (R^T xdot_r - (v_b + w_b x x)).
+        base_velocity, base_acceleration = ca.SX.sym("base_velocity", 6), ca.SX.sym("base_acceleration", 6)
+        pose = ca.SX.sym("base_pose", 6)
+        orientation = ca.SX.sym("orientation", 3, 3)  # ^I R_B, replaced by R(rpy) below
+        x_inertial = pose[0:3] + orientation @ x
+        dx_r = dx_d + gain * (x_d - x_inertial)
+        base_induced = base_velocity[0:3] + ca.cross(base_velocity[3:6], x)
+        dq_r = pseudo_inverse @ (orientation.T @ dx_r - base_induced)
+        rates = ca.vertcat(dq, dx_d, ddx_d, orientation @ base_velocity[0:3],
+                           ca.vec(orientation @ _skew(base_velocity[3:6])), base_acceleration)  # fmt: skip
+        ddq_r = ca.jtimes(dq_r, ca.vertcat(q, x_d, dx_d, pose[0:3], ca.vec(orientation), base_velocity), rates)
+        actual = rot_rpy(pose[3:6])
+        dq_r, ddq_r, x_out = (ca.substitute(e, ca.vec(orientation), ca.vec(actual)) for e in (dq_r, ddq_r, x_inertial))
+        base_inputs = [("base_velocity", base_velocity), ("base_acceleration", base_acceleration), ("base_pose", pose)]
+    else:
+        dx_r = dx_d + gain * (x_d - x)  # P-I: Cartesian required velocity
+        dq_r = pseudo_inverse @ dx_r  # P-I eq. 28
+        # Analytic derivative along the measured joint velocities and the reference motion.
+        ddq_r = ca.jtimes(dq_r, ca.vertcat(q, x_d, dx_d), ca.vertcat(dq, dx_d, ddx_d))
+        x_out = x
     inputs = [("q", q), ("dq", dq), ("x_d", x_d), ("dx_d", dx_d), ("ddx_d", ddx_d),
               *[(f"origin_rotation_{j}", r) for j, r in zip(joints, rotations)],
               *[(f"origin_translation_{j}", t) for j, t in zip(joints, translations)],
               ("tcp_gain", gain), ("tcp_weights", weights), ("tcp_offset", offset),
-              ("tcp_singularity_floor", floor)]  # fmt: skip
-    outputs = [("dq_r", dq_r), ("ddq_r", ddq_r), ("tcp_position", x), ("singular", singular)]
+              ("tcp_singularity_floor", floor), *base_inputs]  # fmt: skip
+    outputs = [("dq_r", dq_r), ("ddq_r", ddq_r), ("tcp_position", x_out), ("singular", singular)]
     function = kernel_function(f"{prefix}_{REFERENCES}_tcp", [v for _, v in inputs], [v for _, v in outputs],
                                [k for k, _ in inputs], [k for k, _ in outputs])  # fmt: skip
     # Vector arguments are gathered by the glue from scalar signals into buffers first.
@@ -250,6 +273,8 @@ def _add_tcp(model: SubsystemModel, variant: Variant, reference: CartesianTcpRef
         *[ref_param(link.name, "origin_translation", 3) for link in path],
         ref_param(REFERENCES, "tcp_gain"), ref_param(REFERENCES, "tcp_weights", n),
         ref_param(REFERENCES, "tcp_offset", 3), ref_param(REFERENCES, "tcp_singularity_floor"),
+        *([ref_buffer(variant.base.name, "velocity", 6), ref_buffer(variant.base.name, "acceleration", 6),
+           ref_buffer(variant.base.name, "pose", 6)] if floating else []),
     )  # fmt: skip
     results = (ref_buffer(REFERENCES, "tcp_dq_r", n), ref_buffer(REFERENCES, "tcp_ddq_r", n),
                ref_buffer(REFERENCES, "tcp_position", 3), ref_buffer(REFERENCES, "tcp_singular"))  # fmt: skip
@@ -262,8 +287,12 @@ def _add_tcp(model: SubsystemModel, variant: Variant, reference: CartesianTcpRef
     ]  # fmt: skip
     model.flags.append(StatusFlag(ref_buffer(REFERENCES, "tcp_singular"), 0, "denominator"))
     for i, axis in enumerate(AXES):
-        model.outputs.append(OutputCopy(Signal(f"x.tcp.{axis}", "m", f"TCP position (model), base {axis}"),
+        model.outputs.append(OutputCopy(Signal(f"x.tcp.{axis}", "m", f"TCP position (model), {frame} {axis}"),
                                         ref_buffer(REFERENCES, "tcp_position", 3), i))  # fmt: skip
+
+
+def _skew(w):
+    return ca.vertcat(ca.horzcat(0, -w[2], w[1]), ca.horzcat(w[2], 0, -w[0]), ca.horzcat(-w[1], w[0], 0))
 
 
 def _adjugate3(a: ca.SX) -> ca.SX:

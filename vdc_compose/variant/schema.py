@@ -288,6 +288,34 @@ class FixedBase(Model):
     gravity: Vec3 = Field((0.0, 0.0, -9.81), description="gravitational acceleration, base frame [m/s^2]")
 
 
+BASE_SIGNAL_GROUPS = ("velocity", "acceleration", "pose")
+
+
+class FloatingBase(Model):
+    """A 6-DOF moving platform whose motion comes in as sensor estimates (IMU), thesis
+    section 3.2.1 / P-III: ``v_base.*``, ``dv_base.*`` in the base frame and ``pose_base.*``
+    (position and roll-pitch-yaw in the inertial frame). The base cut has ``V_r = V``."""
+
+    kind: Literal["floating"]
+    name: Name = "base"
+    gravity: Vec3 = Field((0.0, 0.0, -9.81), description="gravitational acceleration, inertial frame [m/s^2]")
+    signals: tuple[Literal["velocity", "acceleration", "pose"], ...] = Field(
+        description="estimate groups the platform provides: velocity, acceleration and pose (all needed)"
+    )
+
+    @field_validator("signals")
+    @classmethod
+    def _all_groups(cls, signals):
+        missing = [g for g in BASE_SIGNAL_GROUPS if g not in signals]
+        if missing:
+            raise ValueError(f"a floating base needs its {', '.join(missing)} estimate signals "
+                             f"(v_base.*, dv_base.*, pose_base.*); add them to 'signals'")  # fmt: skip
+        return signals
+
+
+Base = Annotated[FixedBase | FloatingBase, Field(discriminator="kind")]
+
+
 class Hydraulics(Model):
     supply_pressure: Positive = Field(20.0e6, description="p_s nominal [Pa]")
     tank_pressure: NonNegative = Field(0.0, description="p_t nominal [Pa]")
@@ -337,7 +365,7 @@ class Variant(Model):
 
     name: Name
     description: str = ""
-    base: FixedBase = FixedBase()
+    base: Base = FixedBase()
     hydraulics: Hydraulics = Hydraulics()
     control: ControlLoop = ControlLoop()
     links: tuple[Link, ...] = Field(min_length=1)

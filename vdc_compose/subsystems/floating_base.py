@@ -1,0 +1,82 @@
+"""Floating base: the SOG root on a moving platform (thesis section 3.2.1, P-III).
+
+Its velocity and acceleration (base frame) and pose (inertial frame) are sensor
+estimates; ``V_r = V`` at the base cut (thesis eq. 3.3), so the VPF it drives is zero
+exactly as for a fixed base. Gravity is rotated into the base frame with the pose.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from vdc_compose.subsystems.fixed_base import KINEMATIC_BUFFERS
+from vdc_compose.subsystems.protocol import (
+    Kernel,
+    Param,
+    Signal,
+    SubsystemModel,
+    kernel_function,
+    ref_buffer,
+    ref_param,
+    ref_signal,
+)
+from vdc_compose.symbolic.spatial import rot_rpy
+from vdc_compose.variant.schema import FloatingBase
+
+VELOCITY = ("vx", "vy", "vz", "wx", "wy", "wz")
+POSE = ("x", "y", "z", "roll", "pitch", "yaw")
+
+
+def build(base: FloatingBase, prefix: str) -> SubsystemModel:
+    name = base.name
+    model = SubsystemModel(name, "floating_base")
+    model.params.append(Param("gravity", tuple(base.gravity), "m/s^2", "gravitational acceleration, inertial frame"))
+    units_v = ("m/s",) * 3 + ("rad/s",) * 3
+    units_a = ("m/s^2",) * 3 + ("rad/s^2",) * 3
+    units_p = ("m",) * 3 + ("rad",) * 3
+    for axis, unit in zip(VELOCITY, units_v):
+        model.sensors.append(Signal(f"v_base.{axis}", unit, f"platform velocity {axis}, base frame (estimate)"))
+    for axis, unit in zip(VELOCITY, units_a):
+        model.sensors.append(Signal(f"dv_base.{axis}", unit, f"d/dt of v_base.{axis} (estimate)"))
+    for axis, unit in zip(POSE, units_p):
+        model.sensors.append(Signal(f"pose_base.{axis}", unit, f"platform pose {axis}, inertial frame"))
+    model.gathers = [
+        (ref_buffer(name, "velocity", 6), [ref_signal("sensor", f"v_base.{a}") for a in VELOCITY]),
+        (ref_buffer(name, "acceleration", 6), [ref_signal("sensor", f"dv_base.{a}") for a in VELOCITY]),
+        (ref_buffer(name, "pose", 6), [ref_signal("sensor", f"pose_base.{a}") for a in POSE]),
+    ]
+    velocity, acceleration = ca.SX.sym("velocity", 6), ca.SX.sym("acceleration", 6)
+    pose, gravity = ca.SX.sym("pose", 6), ca.SX.sym("gravity", 3)
+    orientation = rot_rpy(pose[3:6])  # ^I R_B
+    g_up = orientation.T @ (-gravity)
+    function = kernel_function(
+        f"{prefix}_{name}_forward", [velocity, acceleration, pose, gravity],
+        [velocity, velocity, acceleration, g_up], ["velocity", "acceleration", "pose", "gravity"],
+        [n for n, _ in KINEMATIC_BUFFERS],
+    )  # fmt: skip
+    model.kernels.append(Kernel(
+        "forward", function,
+        (ref_buffer(name, "velocity", 6), ref_buffer(name, "acceleration", 6), ref_buffer(name, "pose", 6),
+         ref_param(name, "gravity", 3)),
+        tuple(ref_buffer(name, n, size) for n, size in KINEMATIC_BUFFERS)))  # fmt: skip
+    return model
+
+
+def ledger(ctx, node):
+    """Boundary: V_r = V at the base (thesis eq. 3.3), so e = 0 and p = 0 at its cuts."""
+    from vdc_compose.proof_terms import Identity, Ledger, call, identity_function, symbols_for
+
+    book = Ledger(node.name, "floating_base")
+    forward = ctx.kernel(node.name, "forward")
+    sym = symbols_for(forward, node.name)
+    out = call(forward, sym)
+    book.identities.append(Identity(
+        f"{node.name}: floating base V_r = V, so p = e^T (F_r - F) = 0 at its cuts",
+        identity_function(f"{node.name}_boundary", list(sym.values()), out["V_r"] - out["V"], ca.DM.ones(6)),
+        ctx.sampler(list(sym.values()), node.name)))  # fmt: skip
+    for cut in ctx.child_cuts(node.name):
+        book.terms += ctx.driving_terms(cut)
+        book.identities.append(ctx.cut_identity(cut))
+        book.boundary.append(f"{cut.name}: driving side is the floating base (V_r = V): "
+                             f"p[{cut.name}] - port[port_{cut.joint}] = 0")  # fmt: skip
+    return book
