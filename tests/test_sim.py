@@ -172,3 +172,24 @@ def test_simulate_bad_input(tmp_path, args, message):
                              str(tmp_path / "out")], cwd=REPO, capture_output=True, text=True)  # fmt: skip
     assert result.returncode == 2 and message in result.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_floating_base_compensation_holds_the_tcp(composed_variants):
+    """Short floating_base_waves: the compensated TCP error is far below the baseline's."""
+    from vdc_compose.sim.scenarios import floating_base_waves
+    from vdc_compose.variant import load_variant
+
+    variant = load_variant(REPO / "variants" / "hiab033_floating.yaml")
+    result = floating_base_waves(composed_variants["hiab033_floating"], variant, duration=1.5)
+    assert result.metrics["ratio.compensated_over_baseline"] <= 0.2
+    assert result.metrics["tcp_error_rms_mm.baseline"] > 5.0  # the platform really moved the TCP
+
+
+@pytest.mark.slow
+def test_floating_base_waves_matches_golden(tmp_path):
+    result = subprocess.run(
+        [sys.executable, "-m", "vdc_compose", "simulate", str(REPO / "variants" / "hiab033_floating.yaml"),
+         "--scenario", "floating_base_waves", "-o", str(tmp_path / "out"), "--check"],
+        cwd=REPO, capture_output=True, text=True, timeout=1800,
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr

@@ -108,6 +108,7 @@ class ArmPlant:
                 0.5 * (c.friction.coulomb_positive + c.friction.coulomb_negative) * o.friction_scale,
                 0.5 * (c.friction.viscous_positive + c.friction.viscous_negative) * o.friction_scale,
                 _transmission(a)))  # fmt: skip
+        self.time = 0.0  # s; read by plants with prescribed motion
         self.supply = self.variant.hydraulics.supply_pressure
         self.tank = self.variant.hydraulics.tank_pressure
         self.n = len(names)
@@ -177,10 +178,14 @@ class ArmPlant:
             force = a.area_a * p_a - a.area_b * p_b - friction + stop
             tau[a.joint_index] += jac * force
             d_hyd += [dp_a, dp_b, spool_rate, spool_acc]
+        ddq = self.joint_acceleration(q, dq, tau)
+        return np.concatenate([dq, ddq, d_hyd])
+
+    def joint_acceleration(self, q, dq, tau) -> np.ndarray:
+        """Forward dynamics of the arm (Pinocchio ABA, fixed base)."""
         qq, vv, tt = (np.zeros(self.model.nv) for _ in range(3))
         qq[self._index], vv[self._index], tt[self._index] = q, dq, tau
-        ddq = self._pin.aba(self.model, self.data, qq, vv, tt)[self._index]
-        return np.concatenate([dq, ddq, d_hyd])
+        return self._pin.aba(self.model, self.data, qq, vv, tt)[self._index]
 
     def _friction(self, a: ActuatorPlant, v: float) -> float:
         o = self.options
@@ -190,13 +195,19 @@ class ArmPlant:
     def step(self, state: np.ndarray, command: np.ndarray, period: float) -> np.ndarray:
         """Advance one control period with ``substeps`` RK4 steps (command held)."""
         h = period / self.options.substeps
-        for _ in range(self.options.substeps):
+        start = self.time
+        for i in range(self.options.substeps):
+            t = start + i * h
+            self.time = t  # stage times, for plants with prescribed motion
             k1 = self.derivatives(state, command)
+            self.time = t + 0.5 * h
             k2 = self.derivatives(state + 0.5 * h * k1, command)
             k3 = self.derivatives(state + 0.5 * h * k2, command)
+            self.time = t + h
             k4 = self.derivatives(state + h * k3, command)
             state = state + (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4)
             self._clamp_pressures(state)
+        self.time = start + period
         return state
 
     def _clamp_pressures(self, state):

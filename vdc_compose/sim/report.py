@@ -70,6 +70,20 @@ def plots(result: ScenarioResult) -> dict[str, bytes]:
         fig.savefig(buffer, format="png", dpi=100, metadata={"Software": None})
         plt.close(fig)
         images[f"error_{joint}.png"] = buffer.getvalue()
+    for stem, (label, runs) in result.series.items():
+        fig, ax = plt.subplots(figsize=(8, 4))
+        for name, (time, values) in runs.items():
+            ax.plot(time, values, label=name)
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel(label)
+        ax.set_title(f"{result.scenario} ({result.variant})")
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="best", fontsize=8)
+        fig.tight_layout()
+        buffer = io.BytesIO()
+        fig.savefig(buffer, format="png", dpi=100, metadata={"Software": None})
+        plt.close(fig)
+        images[f"{stem}.png"] = buffer.getvalue()
     return images
 
 

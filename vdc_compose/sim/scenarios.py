@@ -30,6 +30,8 @@ class ScenarioResult:
     runs: dict[str, Trace] = field(default_factory=dict)
     metrics: dict[str, float] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
+    # extra plots: file stem -> (y label, {run: (time, values)})
+    series: dict[str, tuple[str, dict[str, tuple[np.ndarray, np.ndarray]]]] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -100,3 +102,76 @@ SCENARIOS: dict[str, Scenario] = {
         Scenario("arm_tracking", "hiab033_arm", arm_tracking.__doc__.split("\n")[0], arm_tracking),
     )
 }
+
+
+def floating_base_waves(generated: Path, variant: Variant, progress=None, duration: float = 10.0) -> ScenarioResult:
+    """Platform roll, pitch and heave (3 deg at 0.3 Hz, 2 deg at 0.2 Hz, 5 cm at 0.5 Hz),
+    TCP held in the inertial frame; baseline = the same controller told the base is still."""
+    from vdc_compose.sim.platform import PlatformArmPlant, PlatformMotion
+    from vdc_compose.sim.sensors import SensorModel, SensorOptions
+
+    q0 = np.array([0.0, 0.3, -1.2])
+    motion = PlatformMotion()
+    reference = variant.reference
+    result = ScenarioResult("floating_base_waves", variant.name)
+    runs = {"compensated": True, "baseline": False}
+    for i, (name, compensate) in enumerate(runs.items()):
+        plant = PlatformArmPlant(variant, PlantOptions(), motion=motion)
+        loop = _vdc(generated, variant, adapt=False)
+        state = plant.initial_state(q0)
+        n, m = plant.n, len(plant.actuators)
+        x_hold = plant.tcp_inertial(q0, 0.0, reference.tcp_link, reference.tcp_offset)
+        period = 1.0 / variant.control.rate_hz
+        sensors = SensorModel([l.joint.type for l in variant.links], m, period, SensorOptions(), 1 + i, q0,
+                              state[2 * n :].reshape(m, 4)[:, :2].ravel())  # fmt: skip
+        times, qs, errors, commands = [], [], [], []
+        for k in range(int(round(duration / period))):
+            t = k * period
+            q, dq = state[:n], state[n : 2 * n]
+            pressures = state[2 * n :].reshape(m, 4)[:, :2].ravel()
+            q_m, dq_m, p_m = sensors.measure(q, dq, pressures)
+            twist, twist_rate = plant.base_twist(t)
+            pose = motion.pose(t)
+            signals = {"p_s": loop.supply, "p_t": loop.tank}
+            for j, joint in enumerate(loop.joints):
+                signals[f"q.{joint}"], signals[f"dq.{joint}"] = q_m[j], dq_m[j]
+            for a, actuator in enumerate(loop.actuators):
+                signals[f"p_a.{actuator}"], signals[f"p_b.{actuator}"] = p_m[2 * a], p_m[2 * a + 1]
+            for axis, v, dv in zip(("vx", "vy", "vz", "wx", "wy", "wz"), twist, twist_rate):
+                signals[f"v_base.{axis}"] = v if compensate else 0.0
+                signals[f"dv_base.{axis}"] = dv if compensate else 0.0
+            for axis, p in zip(("x", "y", "z", "roll", "pitch", "yaw"), pose):
+                signals[f"pose_base.{axis}"] = p if compensate else 0.0
+            refs = {}
+            for c, axis in enumerate("xyz"):
+                refs.update({f"x_d.tcp.{axis}": x_hold[c], f"dx_d.tcp.{axis}": 0.0, f"ddx_d.tcp.{axis}": 0.0})
+            out = loop.controller.step(signals, refs)
+            command = np.array([out[f"u.{a}"] for a in loop.actuators])
+            times.append(t)
+            qs.append(q.copy())
+            errors.append(plant.tcp_inertial(q, t, reference.tcp_link, reference.tcp_offset) - x_hold)
+            commands.append(command)
+            state = plant.step(state, command, period)
+            if not np.all(np.isfinite(state)):
+                raise FloatingPointError(f"the plant state became non-finite at t = {t:.3f} s")
+            if progress and k % 100 == 0:
+                progress((i * duration + t) / (len(runs) * duration))
+        errors = np.array(errors)
+        trace = Trace(np.array(times), np.array(qs), np.tile(q0, (len(times), 1)), np.array(commands),
+                      np.zeros((len(times), 2 * m)), np.zeros(len(times)), plant.joint_names,
+                      [a.name for a in plant.actuators])  # fmt: skip
+        result.runs[name] = trace
+        norm_mm = 1e3 * np.sqrt(np.sum(errors**2, axis=1))
+        result.series.setdefault("tcp_error", ("TCP position error, inertial frame [mm]", {}))[1][name] = (
+            trace.time, norm_mm)
+        result.metrics[f"tcp_error_rms_mm.{name}"] = float(1e3 * np.sqrt(np.mean(np.sum(errors**2, axis=1))))
+        result.metrics[f"tcp_error_max_mm.{name}"] = float(1e3 * np.sqrt(np.sum(errors**2, axis=1)).max())
+    result.metrics["ratio.compensated_over_baseline"] = (
+        result.metrics["tcp_error_rms_mm.compensated"] / result.metrics["tcp_error_rms_mm.baseline"]
+    )
+    return result
+
+
+SCENARIOS["floating_base_waves"] = Scenario(
+    "floating_base_waves", "hiab033_floating", floating_base_waves.__doc__.split("\n")[0], floating_base_waves
+)
