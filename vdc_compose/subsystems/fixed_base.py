@@ -36,25 +36,29 @@ def build(base: FixedBase, prefix: str) -> SubsystemModel:
 
 
 def ledger(ctx, node):
-    """The fixed base is the SOG root: ``V_r = V = 0``, so the VPF it drives is zero.
+    """The fixed base is the SOG root: ``V_r = V = 0``, so the VPF it drives is zero."""
+    return root_ledger(ctx, node, "fixed_base", "fixed base V_r - V = 0")
 
-    Its terms are the driving side of each cut to its children (``-p + port``), and they
-    vanish because the velocity error at the base is identically zero (boundary).
+
+def root_ledger(ctx, node, kind: str, boundary: str):
+    """Ledger of an SOG root whose velocity error is identically zero (a boundary).
+
+    Its terms are the driving side of each cut to its children (``-p + port``); they
+    vanish because ``V_r - V`` at the root is a structural zero of its own kernel.
     """
     from vdc_compose.proof_terms import Identity, Ledger, call, identity_function, symbols_for
 
-    book = Ledger(node.name, "fixed_base")
+    book = Ledger(node.name, kind)
     forward = ctx.kernel(node.name, "forward")
     sym = symbols_for(forward, node.name)
     out = call(forward, sym)
-    error = out["V_r"] - out["V"]
     book.identities.append(Identity(
-        f"{node.name}: fixed base V_r - V = 0, so p = e^T (F_r - F) = 0 at its cuts",
-        identity_function(f"{node.name}_boundary", list(sym.values()), error, ca.DM.ones(6)),
+        f"{node.name}: {boundary}, so p = e^T (F_r - F) = 0 at its cuts",
+        identity_function(f"{node.name}_boundary", list(sym.values()), out["V_r"] - out["V"], ca.DM.ones(6)),
         ctx.sampler(list(sym.values()), node.name)))  # fmt: skip
     for cut in ctx.child_cuts(node.name):
         book.terms += ctx.driving_terms(cut)
         book.identities.append(ctx.cut_identity(cut))
-        book.boundary.append(f"{cut.name}: driving side is the fixed base (V_r = V = 0): "
+        book.boundary.append(f"{cut.name}: driving side is the {kind.replace('_', ' ')} ({boundary}): "
                              f"p[{cut.name}] - port[port_{cut.joint}] = 0")  # fmt: skip
     return book

@@ -64,19 +64,6 @@ def build(base: FloatingBase, prefix: str) -> SubsystemModel:
 
 def ledger(ctx, node):
     """Boundary: V_r = V at the base (thesis eq. 3.3), so e = 0 and p = 0 at its cuts."""
-    from vdc_compose.proof_terms import Identity, Ledger, call, identity_function, symbols_for
+    from vdc_compose.subsystems.fixed_base import root_ledger
 
-    book = Ledger(node.name, "floating_base")
-    forward = ctx.kernel(node.name, "forward")
-    sym = symbols_for(forward, node.name)
-    out = call(forward, sym)
-    book.identities.append(Identity(
-        f"{node.name}: floating base V_r = V, so p = e^T (F_r - F) = 0 at its cuts",
-        identity_function(f"{node.name}_boundary", list(sym.values()), out["V_r"] - out["V"], ca.DM.ones(6)),
-        ctx.sampler(list(sym.values()), node.name)))  # fmt: skip
-    for cut in ctx.child_cuts(node.name):
-        book.terms += ctx.driving_terms(cut)
-        book.identities.append(ctx.cut_identity(cut))
-        book.boundary.append(f"{cut.name}: driving side is the floating base (V_r = V): "
-                             f"p[{cut.name}] - port[port_{cut.joint}] = 0")  # fmt: skip
-    return book
+    return root_ledger(ctx, node, "floating_base", "floating base V_r = V")
