@@ -96,8 +96,6 @@ def test_inertial_position_error_is_fed_back(derivation):
 
 def test_required_acceleration_is_the_time_derivative(derivation):
     """ddq_r along joint motion, reference motion and base motion (pose, velocity)."""
-    from scipy.spatial.transform import Rotation
-
     rng = np.random.default_rng(10)
     h = 1e-6
     q, dq = np.array([0.1, 0.4, -1.1]), rng.normal(0, 0.1, 3)
@@ -106,11 +104,11 @@ def test_required_acceleration_is_the_time_derivative(derivation):
     velocity, acceleration = rng.normal(0, 0.1, 6), rng.normal(0, 0.2, 6)
 
     def state(t):
-        rotation = Rotation.from_euler("xyz", pose[3:])  # URDF rpy = extrinsic x, y, z
-        moved = rotation * Rotation.from_rotvec(velocity[3:] * t)  # body-frame angular velocity
-        position = pose[:3] + rotation.apply(velocity[:3]) * t
+        rotation = pin.rpy.rpyToMatrix(*pose[3:])  # URDF roll-pitch-yaw
+        moved = rotation @ pin.exp3(velocity[3:] * t)  # body-frame angular velocity
+        position = pose[:3] + rotation @ velocity[:3] * t
         return (q + dq * t, x_d + dx_d * t, dx_d + ddx_d * t, velocity + acceleration * t,
-                np.r_[position, moved.as_euler("xyz")])
+                np.r_[position, pin.rpy.matrixToRpy(moved)])
 
     def dq_r(t):
         qq, xd, dxd, vel, ps = state(t)

@@ -193,7 +193,7 @@ def _assert_nothing_written(out: Path) -> None:
     assert not out.exists() or not any(out.iterdir()), f"files were written: {list(out.rglob('*'))}"
 
 
-@pytest.mark.parametrize("case", _params())
+@pytest.mark.parametrize("case", list(_params()))
 def test_cli_refuses_malformed_variant(case: Case, tmp_path: Path) -> None:
     assert case.source.is_file(), case.source
     out = tmp_path / "out"

@@ -132,8 +132,8 @@ def test_refutes_wrong_sign_of_adaptation_law(derivation):
 
 
 def test_refutes_adaptation_without_projection(derivation):
-    rewrite_output(derivation, "lift_cylinder", "control", "cylinder_next",
-                   lambda o, s: s["cylinder"] + s["cylinder_rate_dt"] * 1e3)  # fmt: skip
+    rewrite_output(derivation, "lift_cylinder", "adapt_cylinder", "theta_next",
+                   lambda o, s: s["theta"] + s["rate_dt"] * 1e3)  # fmt: skip
     assert "lift_cylinder: projection keeps cylinder within its bounds" in failures(prove(derivation))
 
 

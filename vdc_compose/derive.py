@@ -86,7 +86,8 @@ def derive(sog: SOG) -> Derivation:
                 Accumulate(Ref("buffer", link.parent, "child_sum", 6),
                            Ref("buffer", link.name, "to_parent", 6))
             )  # fmt: skip
-    plan += [k for m in actuator_models for k in m.kernels]
+    plan += [k for m in actuator_models for k in m.kernels if k.role == "control"]
+    plan += [k for m in actuator_models for k in m.kernels if k.role != "control"]
 
     models = (base, reference_model, *link_models, *actuator_models)
     sensors = [s for m in models for s in m.sensors]

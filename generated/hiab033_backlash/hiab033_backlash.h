@@ -413,6 +413,8 @@ typedef struct {
   VDC_REAL flags[4];
   VDC_REAL f_pr_next;
   VDC_REAL df_pr_next;
+  VDC_REAL s_friction[4];
+  VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
 } hiab033_backlash_slew_actuator_buffers_t;
@@ -426,6 +428,8 @@ typedef struct {
   VDC_REAL flags[4];
   VDC_REAL f_pr_next;
   VDC_REAL df_pr_next;
+  VDC_REAL s_friction[4];
+  VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
 } hiab033_backlash_lift_cylinder_buffers_t;
@@ -439,6 +443,8 @@ typedef struct {
   VDC_REAL flags[4];
   VDC_REAL f_pr_next;
   VDC_REAL df_pr_next;
+  VDC_REAL s_friction[4];
+  VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
 } hiab033_backlash_tilt_cylinder_buffers_t;

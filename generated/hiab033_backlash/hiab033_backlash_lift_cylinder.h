@@ -40,6 +40,48 @@ int hiab033_backlash_lift_cylinder_control_work_bytes(casadi_int *sz_arg, casadi
 #define hiab033_backlash_lift_cylinder_control_SZ_RES 10
 #define hiab033_backlash_lift_cylinder_control_SZ_IW 0
 #define hiab033_backlash_lift_cylinder_control_SZ_W 0
+int hiab033_backlash_lift_cylinder_adapt_friction(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int hiab033_backlash_lift_cylinder_adapt_friction_alloc_mem(void);
+int hiab033_backlash_lift_cylinder_adapt_friction_init_mem(int mem);
+void hiab033_backlash_lift_cylinder_adapt_friction_free_mem(int mem);
+int hiab033_backlash_lift_cylinder_adapt_friction_checkout(void);
+void hiab033_backlash_lift_cylinder_adapt_friction_release(int mem);
+void hiab033_backlash_lift_cylinder_adapt_friction_incref(void);
+void hiab033_backlash_lift_cylinder_adapt_friction_decref(void);
+casadi_int hiab033_backlash_lift_cylinder_adapt_friction_n_in(void);
+casadi_int hiab033_backlash_lift_cylinder_adapt_friction_n_out(void);
+casadi_real hiab033_backlash_lift_cylinder_adapt_friction_default_in(casadi_int i);
+const char* hiab033_backlash_lift_cylinder_adapt_friction_name_in(casadi_int i);
+const char* hiab033_backlash_lift_cylinder_adapt_friction_name_out(casadi_int i);
+const casadi_int* hiab033_backlash_lift_cylinder_adapt_friction_sparsity_in(casadi_int i);
+const casadi_int* hiab033_backlash_lift_cylinder_adapt_friction_sparsity_out(casadi_int i);
+int hiab033_backlash_lift_cylinder_adapt_friction_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int hiab033_backlash_lift_cylinder_adapt_friction_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define hiab033_backlash_lift_cylinder_adapt_friction_SZ_ARG 5
+#define hiab033_backlash_lift_cylinder_adapt_friction_SZ_RES 1
+#define hiab033_backlash_lift_cylinder_adapt_friction_SZ_IW 0
+#define hiab033_backlash_lift_cylinder_adapt_friction_SZ_W 0
+int hiab033_backlash_lift_cylinder_adapt_cylinder(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int hiab033_backlash_lift_cylinder_adapt_cylinder_alloc_mem(void);
+int hiab033_backlash_lift_cylinder_adapt_cylinder_init_mem(int mem);
+void hiab033_backlash_lift_cylinder_adapt_cylinder_free_mem(int mem);
+int hiab033_backlash_lift_cylinder_adapt_cylinder_checkout(void);
+void hiab033_backlash_lift_cylinder_adapt_cylinder_release(int mem);
+void hiab033_backlash_lift_cylinder_adapt_cylinder_incref(void);
+void hiab033_backlash_lift_cylinder_adapt_cylinder_decref(void);
+casadi_int hiab033_backlash_lift_cylinder_adapt_cylinder_n_in(void);
+casadi_int hiab033_backlash_lift_cylinder_adapt_cylinder_n_out(void);
+casadi_real hiab033_backlash_lift_cylinder_adapt_cylinder_default_in(casadi_int i);
+const char* hiab033_backlash_lift_cylinder_adapt_cylinder_name_in(casadi_int i);
+const char* hiab033_backlash_lift_cylinder_adapt_cylinder_name_out(casadi_int i);
+const casadi_int* hiab033_backlash_lift_cylinder_adapt_cylinder_sparsity_in(casadi_int i);
+const casadi_int* hiab033_backlash_lift_cylinder_adapt_cylinder_sparsity_out(casadi_int i);
+int hiab033_backlash_lift_cylinder_adapt_cylinder_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int hiab033_backlash_lift_cylinder_adapt_cylinder_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define hiab033_backlash_lift_cylinder_adapt_cylinder_SZ_ARG 5
+#define hiab033_backlash_lift_cylinder_adapt_cylinder_SZ_RES 1
+#define hiab033_backlash_lift_cylinder_adapt_cylinder_SZ_IW 0
+#define hiab033_backlash_lift_cylinder_adapt_cylinder_SZ_W 0
 #ifdef __cplusplus
 } /* extern "C" */
 #endif

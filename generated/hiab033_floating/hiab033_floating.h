@@ -432,6 +432,8 @@ typedef struct {
   VDC_REAL flags[4];
   VDC_REAL f_pr_next;
   VDC_REAL df_pr_next;
+  VDC_REAL s_friction[4];
+  VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
 } hiab033_floating_slew_actuator_buffers_t;
@@ -445,6 +447,8 @@ typedef struct {
   VDC_REAL flags[4];
   VDC_REAL f_pr_next;
   VDC_REAL df_pr_next;
+  VDC_REAL s_friction[4];
+  VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
 } hiab033_floating_lift_cylinder_buffers_t;
@@ -458,6 +462,8 @@ typedef struct {
   VDC_REAL flags[4];
   VDC_REAL f_pr_next;
   VDC_REAL df_pr_next;
+  VDC_REAL s_friction[4];
+  VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
 } hiab033_floating_tilt_cylinder_buffers_t;

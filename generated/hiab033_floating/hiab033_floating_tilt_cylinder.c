@@ -31,6 +31,8 @@ extern "C" {
 
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
+#define casadi_f1 CASADI_PREFIX(f1)
+#define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_fabs CASADI_PREFIX(fabs)
 #define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_fmin CASADI_PREFIX(fmin)
@@ -77,7 +79,7 @@ static const casadi_int casadi_s0[3] = {1, 1, 1};
 static const casadi_int casadi_s1[3] = {4, 1, 1};
 static const casadi_int casadi_s2[3] = {3, 1, 1};
 
-/* hiab033_floating_tilt_cylinder_control:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,friction_next[4],cylinder_next[3]) */
+/* hiab033_floating_tilt_cylinder_control:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
@@ -86,282 +88,206 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
-  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
-  casadi_real a36, a37, a38, a39, a40, a41, a42;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34;
   a00=0.;
   a01=arg[38]? arg[38][0] : 0;
   a02=arg[11]? arg[11][0] : 0;
   a02=(a01*a02);
   a03=5.0000000000000000e-01;
   a04=arg[9]? arg[9][0] : 0;
-  a04=(a03<a04);
-  a05=1.;
-  a01=(a05-a01);
-  a06=arg[4]? arg[4][0] : 0;
-  a07=arg[16]? arg[16][0] : 0;
-  a08=arg[12]? arg[12][0] : 0;
-  a09=arg[13]? arg[13][0] : 0;
-  a10=(a08*a09);
-  a11=arg[0]? arg[0][0] : 0;
-  a12=arg[14]? arg[14][0] : 0;
-  a11=(a11+a12);
-  a12=sin(a11);
-  a10=(a10*a12);
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4]? arg[4][0] : 0;
+  a06=arg[16]? arg[16][0] : 0;
+  a07=arg[12]? arg[12][0] : 0;
+  a08=arg[13]? arg[13][0] : 0;
+  a09=(a07*a08);
+  a10=arg[0]? arg[0][0] : 0;
+  a11=arg[14]? arg[14][0] : 0;
+  a10=(a10+a11);
+  a11=sin(a10);
+  a09=(a09*a11);
+  a11=casadi_sq(a07);
   a12=casadi_sq(a08);
-  a13=casadi_sq(a09);
-  a12=(a12+a13);
-  a13=2.;
-  a08=(a13*a08);
-  a08=(a08*a09);
-  a11=cos(a11);
-  a08=(a08*a11);
-  a12=(a12-a08);
-  a08=9.9999999999999998e-13;
-  a12=casadi_fmax(a12,a08);
-  a12=sqrt(a12);
-  a10=(a10/a12);
-  a08=(a07*a10);
-  a11=arg[17]? arg[17][0] : 0;
-  a09=casadi_fmax(a08,a11);
-  a07=(a07*a09);
-  a06=(a06/a07);
-  a07=arg[2]? arg[2][0] : 0;
-  a07=(a10*a07);
-  a09=arg[26]? arg[26][0] : 0;
-  a09=(a07/a09);
-  a09=tanh(a09);
-  a09=(a05+a09);
-  a09=(a09/a13);
-  a13=arg[27]? arg[27][0] : 0;
-  a14=(a09*a13);
-  a15=(a05-a09);
-  a16=arg[27]? arg[27][1] : 0;
-  a17=(a15*a16);
-  a14=(a14-a17);
-  a17=(a07*a09);
-  a18=arg[27]? arg[27][2] : 0;
-  a19=(a17*a18);
-  a14=(a14+a19);
-  a19=(a07*a15);
-  a20=arg[27]? arg[27][3] : 0;
-  a21=(a19*a20);
-  a14=(a14+a21);
-  a06=(a06+a14);
-  a14=arg[10]? arg[10][0] : 0;
-  a14=(a06-a14);
-  a21=arg[37]? arg[37][0] : 0;
-  a14=(a14/a21);
-  a01=(a01*a14);
-  a04=(a04?a01:0);
-  a02=(a02+a04);
-  a04=arg[32]? arg[32][0] : 0;
-  a01=(a02*a04);
-  a14=arg[1]? arg[1][0] : 0;
-  a10=(a10*a14);
-  a14=arg[21]? arg[21][0] : 0;
-  a21=arg[18]? arg[18][0] : 0;
-  a14=(a14/a21);
-  a22=arg[15]? arg[15][0] : 0;
+  a11=(a11+a12);
+  a12=2.;
+  a07=(a12*a07);
+  a07=(a07*a08);
+  a10=cos(a10);
+  a07=(a07*a10);
+  a11=(a11-a07);
+  a07=9.9999999999999998e-13;
+  a11=casadi_fmax(a11,a07);
+  a11=sqrt(a11);
+  a09=(a09/a11);
+  a07=(a06*a09);
+  a10=arg[17]? arg[17][0] : 0;
+  a08=casadi_fmax(a07,a10);
+  a06=(a06*a08);
+  a05=(a05/a06);
+  a06=arg[2]? arg[2][0] : 0;
+  a06=(a09*a06);
+  a08=arg[26]? arg[26][0] : 0;
+  a08=(a06/a08);
+  a08=tanh(a08);
+  a08=(a04+a08);
+  a08=(a08/a12);
+  a12=arg[27]? arg[27][0] : 0;
+  a12=(a08*a12);
+  a13=(a04-a08);
+  a14=arg[27]? arg[27][1] : 0;
+  a14=(a13*a14);
+  a12=(a12-a14);
+  a14=(a06*a08);
+  a15=arg[27]? arg[27][2] : 0;
+  a15=(a14*a15);
+  a12=(a12+a15);
+  a15=(a06*a13);
+  a16=arg[27]? arg[27][3] : 0;
+  a16=(a15*a16);
+  a12=(a12+a16);
+  a05=(a05+a12);
+  a12=arg[10]? arg[10][0] : 0;
+  a12=(a05-a12);
+  a16=arg[37]? arg[37][0] : 0;
+  a12=(a12/a16);
+  a01=(a01*a12);
+  a03=(a03?a01:0);
+  a02=(a02+a03);
+  a03=arg[32]? arg[32][0] : 0;
+  a03=(a02*a03);
+  a01=arg[1]? arg[1][0] : 0;
+  a09=(a09*a01);
+  a01=arg[21]? arg[21][0] : 0;
+  a12=arg[18]? arg[18][0] : 0;
+  a01=(a01/a12);
+  a16=arg[15]? arg[15][0] : 0;
+  a11=(a11-a16);
+  a16=arg[40]? arg[40][0] : 0;
+  a17=casadi_fmax(a11,a16);
+  a18=arg[20]? arg[20][0] : 0;
+  a19=(a18-a16);
+  a17=casadi_fmin(a17,a19);
+  a01=(a01+a17);
+  a20=(a09/a01);
+  a21=arg[32]? arg[32][1] : 0;
+  a21=(a20*a21);
+  a03=(a03+a21);
+  a21=arg[22]? arg[22][0] : 0;
+  a22=arg[19]? arg[19][0] : 0;
+  a21=(a21/a22);
+  a21=(a21+a18);
+  a21=(a21-a17);
+  a18=(a09/a21);
+  a23=arg[32]? arg[32][2] : 0;
+  a23=(a18*a23);
+  a03=(a03+a23);
+  a23=arg[24]? arg[24][0] : 0;
+  a24=arg[5]? arg[5][0] : 0;
+  a25=arg[8]? arg[8][0] : 0;
+  a26=casadi_fmax(a24,a25);
+  a27=arg[7]? arg[7][0] : 0;
+  a26=casadi_fmin(a26,a27);
+  a12=(a12*a26);
+  a28=arg[6]? arg[6][0] : 0;
+  a29=casadi_fmax(a28,a25);
+  a29=casadi_fmin(a29,a27);
+  a22=(a22*a29);
   a12=(a12-a22);
-  a22=arg[40]? arg[40][0] : 0;
-  a23=casadi_fmax(a12,a22);
-  a24=arg[20]? arg[20][0] : 0;
-  a25=(a24-a22);
-  a23=casadi_fmin(a23,a25);
-  a14=(a14+a23);
-  a26=(a10/a14);
-  a27=arg[32]? arg[32][1] : 0;
-  a28=(a26*a27);
-  a01=(a01+a28);
-  a28=arg[22]? arg[22][0] : 0;
-  a29=arg[19]? arg[19][0] : 0;
-  a28=(a28/a29);
-  a28=(a28+a24);
-  a28=(a28-a23);
-  a24=(a10/a28);
-  a30=arg[32]? arg[32][2] : 0;
-  a31=(a24*a30);
-  a01=(a01+a31);
-  a31=arg[24]? arg[24][0] : 0;
-  a32=arg[5]? arg[5][0] : 0;
-  a33=arg[8]? arg[8][0] : 0;
-  a34=casadi_fmax(a32,a33);
-  a35=arg[7]? arg[7][0] : 0;
-  a34=casadi_fmin(a34,a35);
-  a21=(a21*a34);
-  a36=arg[6]? arg[6][0] : 0;
-  a37=casadi_fmax(a36,a33);
-  a37=casadi_fmin(a37,a35);
-  a29=(a29*a37);
-  a21=(a21-a29);
-  a29=(a06-a21);
-  a31=(a31*a29);
-  a01=(a01+a31);
-  a31=arg[25]? arg[25][0] : 0;
-  a10=(a07-a10);
-  a31=(a31*a10);
-  a01=(a01+a31);
-  a00=(a00<a01);
-  a31=arg[23]? arg[23][0] : 0;
-  a38=(a35-a34);
-  a39=arg[39]? arg[39][0] : 0;
-  a40=casadi_fmax(a38,a39);
-  a40=sqrt(a40);
-  a31=(a31*a40);
-  a31=(a31/a14);
-  a40=arg[23]? arg[23][3] : 0;
-  a41=(a37-a33);
-  a42=casadi_fmax(a41,a39);
-  a42=sqrt(a42);
-  a40=(a40*a42);
-  a40=(a40/a28);
-  a31=(a31+a40);
-  a31=(a01/a31);
-  a31=(a00?a31:0);
+  a22=(a05-a12);
+  a23=(a23*a22);
+  a03=(a03+a23);
+  a23=arg[25]? arg[25][0] : 0;
+  a09=(a06-a09);
+  a23=(a23*a09);
+  a03=(a03+a23);
+  a00=(a00<a03);
+  a23=arg[23]? arg[23][0] : 0;
+  a30=(a27-a26);
+  a31=arg[39]? arg[39][0] : 0;
+  a32=casadi_fmax(a30,a31);
+  a32=sqrt(a32);
+  a23=(a23*a32);
+  a23=(a23/a01);
+  a32=arg[23]? arg[23][3] : 0;
+  a33=(a29-a25);
+  a34=casadi_fmax(a33,a31);
+  a34=sqrt(a34);
+  a32=(a32*a34);
+  a32=(a32/a21);
+  a23=(a23+a32);
+  a23=(a03/a23);
+  a23=(a00?a23:0);
   a00=(!a00);
-  a40=arg[23]? arg[23][1] : 0;
-  a34=(a34-a33);
-  a42=casadi_fmax(a34,a39);
-  a42=sqrt(a42);
-  a40=(a40*a42);
-  a40=(a40/a14);
-  a14=arg[23]? arg[23][2] : 0;
-  a37=(a35-a37);
-  a42=casadi_fmax(a37,a39);
-  a42=sqrt(a42);
-  a14=(a14*a42);
-  a14=(a14/a28);
-  a40=(a40+a14);
-  a01=(a01/a40);
-  a00=(a00?a01:0);
-  a31=(a31+a00);
+  a32=arg[23]? arg[23][1] : 0;
+  a26=(a26-a25);
+  a34=casadi_fmax(a26,a31);
+  a34=sqrt(a34);
+  a32=(a32*a34);
+  a32=(a32/a01);
+  a01=arg[23]? arg[23][2] : 0;
+  a29=(a27-a29);
+  a34=casadi_fmax(a29,a31);
+  a34=sqrt(a34);
+  a01=(a01*a34);
+  a01=(a01/a21);
+  a32=(a32+a01);
+  a03=(a03/a32);
+  a00=(a00?a03:0);
+  a23=(a23+a00);
   a00=-1.;
-  a00=casadi_fmax(a31,a00);
-  a00=casadi_fmin(a00,a05);
+  a00=casadi_fmax(a23,a00);
+  a00=casadi_fmin(a00,a04);
   if (res[0]!=0) res[0][0]=a00;
-  if (res[1]!=0) res[1][0]=a06;
-  if (res[2]!=0) res[2][0]=a21;
-  if (res[3]!=0) res[3][0]=a23;
-  if (res[4]!=0) res[4][0]=a07;
-  a07=(a32<a33);
-  a32=(a35<a32);
-  a07=(a07||a32);
-  a32=(a36<a33);
-  a36=(a35<a36);
-  a32=(a32||a36);
-  a35=(a35<=a33);
-  a32=(a32||a35);
-  a07=(a07||a32);
-  if (res[5]!=0) res[5][0]=a07;
-  a22=(a12<=a22);
-  a25=(a25<=a12);
-  a22=(a22||a25);
-  if (res[5]!=0) res[5][1]=a22;
-  a38=(a38<a39);
-  a34=(a34<a39);
-  a38=(a38||a34);
-  a37=(a37<a39);
-  a41=(a41<a39);
-  a37=(a37||a41);
-  a38=(a38||a37);
-  a08=(a08<a11);
-  a38=(a38||a08);
-  if (res[5]!=0) res[5][2]=a38;
-  a31=casadi_fabs(a31);
-  a05=(a05<a31);
-  if (res[5]!=0) res[5][3]=a05;
-  if (res[6]!=0) res[6][0]=a06;
+  if (res[1]!=0) res[1][0]=a05;
+  if (res[2]!=0) res[2][0]=a12;
+  if (res[3]!=0) res[3][0]=a17;
+  if (res[4]!=0) res[4][0]=a06;
+  a06=(a24<a25);
+  a24=(a27<a24);
+  a06=(a06||a24);
+  a24=(a28<a25);
+  a28=(a27<a28);
+  a24=(a24||a28);
+  a27=(a27<=a25);
+  a24=(a24||a27);
+  a06=(a06||a24);
+  if (res[5]!=0) res[5][0]=a06;
+  a16=(a11<=a16);
+  a19=(a19<=a11);
+  a16=(a16||a19);
+  if (res[5]!=0) res[5][1]=a16;
+  a30=(a30<a31);
+  a26=(a26<a31);
+  a30=(a30||a26);
+  a29=(a29<a31);
+  a33=(a33<a31);
+  a29=(a29||a33);
+  a30=(a30||a29);
+  a07=(a07<a10);
+  a30=(a30||a07);
+  if (res[5]!=0) res[5][2]=a30;
+  a23=casadi_fabs(a23);
+  a04=(a04<a23);
+  if (res[5]!=0) res[5][3]=a04;
+  if (res[6]!=0) res[6][0]=a05;
   if (res[7]!=0) res[7][0]=a02;
-  a06=arg[28]? arg[28][0] : 0;
-  a06=(a03<a06);
-  a05=arg[29]? arg[29][0] : 0;
-  a09=(a09*a10);
-  a05=(a05*a09);
-  a05=(a13+a05);
-  a09=arg[30]? arg[30][0] : 0;
-  a05=casadi_fmax(a05,a09);
-  a09=arg[31]? arg[31][0] : 0;
-  a05=casadi_fmin(a05,a09);
-  a05=(a06?a05:0);
-  a09=(!a06);
-  a13=(a09?a13:0);
-  a05=(a05+a13);
-  if (res[8]!=0) res[8][0]=a05;
-  a05=arg[29]? arg[29][1] : 0;
-  a15=(a15*a10);
-  a05=(a05*a15);
-  a05=(a16-a05);
-  a15=arg[30]? arg[30][1] : 0;
-  a05=casadi_fmax(a05,a15);
-  a15=arg[31]? arg[31][1] : 0;
-  a05=casadi_fmin(a05,a15);
-  a05=(a06?a05:0);
-  a16=(a09?a16:0);
-  a05=(a05+a16);
-  if (res[8]!=0) res[8][1]=a05;
-  a05=arg[29]? arg[29][2] : 0;
-  a17=(a17*a10);
-  a05=(a05*a17);
-  a05=(a18+a05);
-  a17=arg[30]? arg[30][2] : 0;
-  a05=casadi_fmax(a05,a17);
-  a17=arg[31]? arg[31][2] : 0;
-  a05=casadi_fmin(a05,a17);
-  a05=(a06?a05:0);
-  a18=(a09?a18:0);
-  a05=(a05+a18);
-  if (res[8]!=0) res[8][2]=a05;
-  a05=arg[29]? arg[29][3] : 0;
-  a19=(a19*a10);
-  a05=(a05*a19);
-  a05=(a20+a05);
-  a19=arg[30]? arg[30][3] : 0;
-  a05=casadi_fmax(a05,a19);
-  a19=arg[31]? arg[31][3] : 0;
-  a05=casadi_fmin(a05,a19);
-  a06=(a06?a05:0);
-  a09=(a09?a20:0);
-  a06=(a06+a09);
-  if (res[8]!=0) res[8][3]=a06;
-  a06=arg[33]? arg[33][0] : 0;
-  a03=(a03<a06);
-  a06=arg[34]? arg[34][0] : 0;
-  a02=(a02*a29);
-  a06=(a06*a02);
-  a06=(a04+a06);
-  a02=arg[35]? arg[35][0] : 0;
-  a06=casadi_fmax(a06,a02);
-  a02=arg[36]? arg[36][0] : 0;
-  a06=casadi_fmin(a06,a02);
-  a06=(a03?a06:0);
-  a02=(!a03);
-  a04=(a02?a04:0);
-  a06=(a06+a04);
-  if (res[9]!=0) res[9][0]=a06;
-  a06=arg[34]? arg[34][1] : 0;
-  a26=(a26*a29);
-  a06=(a06*a26);
-  a06=(a27+a06);
-  a26=arg[35]? arg[35][1] : 0;
-  a06=casadi_fmax(a06,a26);
-  a26=arg[36]? arg[36][1] : 0;
-  a06=casadi_fmin(a06,a26);
-  a06=(a03?a06:0);
-  a27=(a02?a27:0);
-  a06=(a06+a27);
-  if (res[9]!=0) res[9][1]=a06;
-  a06=arg[34]? arg[34][2] : 0;
-  a24=(a24*a29);
-  a06=(a06*a24);
-  a06=(a30+a06);
-  a24=arg[35]? arg[35][2] : 0;
-  a06=casadi_fmax(a06,a24);
-  a24=arg[36]? arg[36][2] : 0;
-  a06=casadi_fmin(a06,a24);
-  a03=(a03?a06:0);
-  a02=(a02?a30:0);
-  a03=(a03+a02);
-  if (res[9]!=0) res[9][2]=a03;
+  a08=(a08*a09);
+  if (res[8]!=0) res[8][0]=a08;
+  a13=(a13*a09);
+  a13=(-a13);
+  if (res[8]!=0) res[8][1]=a13;
+  a14=(a14*a09);
+  if (res[8]!=0) res[8][2]=a14;
+  a15=(a15*a09);
+  if (res[8]!=0) res[8][3]=a15;
+  a02=(a02*a22);
+  if (res[9]!=0) res[9][0]=a02;
+  a20=(a20*a22);
+  if (res[9]!=0) res[9][1]=a20;
+  a18=(a18*a22);
+  if (res[9]!=0) res[9][2]=a18;
   return 0;
 }
 
@@ -471,8 +397,8 @@ const char* hiab033_floating_tilt_cylinder_control_name_out(casadi_int i) {
     case 5: return "flags";
     case 6: return "f_pr_next";
     case 7: return "df_pr_next";
-    case 8: return "friction_next";
-    case 9: return "cylinder_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
     default: return 0;
   }
 }
@@ -561,6 +487,320 @@ int hiab033_floating_tilt_cylinder_control_work_bytes(casadi_int *sz_arg, casadi
   (void)sz_w;
   if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 10*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* hiab033_floating_tilt_cylinder_adapt_friction:(theta[4],s[4],rate_dt[4],lower[4],upper[4])->(theta_next[4]) */
+static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a0, a1, a2;
+  a0=arg[0]? arg[0][0] : 0;
+  a1=arg[2]? arg[2][0] : 0;
+  a2=arg[1]? arg[1][0] : 0;
+  a1=(a1*a2);
+  a0=(a0+a1);
+  a1=arg[3]? arg[3][0] : 0;
+  a0=casadi_fmax(a0,a1);
+  a1=arg[4]? arg[4][0] : 0;
+  a0=casadi_fmin(a0,a1);
+  if (res[0]!=0) res[0][0]=a0;
+  a0=arg[0]? arg[0][1] : 0;
+  a1=arg[2]? arg[2][1] : 0;
+  a2=arg[1]? arg[1][1] : 0;
+  a1=(a1*a2);
+  a0=(a0+a1);
+  a1=arg[3]? arg[3][1] : 0;
+  a0=casadi_fmax(a0,a1);
+  a1=arg[4]? arg[4][1] : 0;
+  a0=casadi_fmin(a0,a1);
+  if (res[0]!=0) res[0][1]=a0;
+  a0=arg[0]? arg[0][2] : 0;
+  a1=arg[2]? arg[2][2] : 0;
+  a2=arg[1]? arg[1][2] : 0;
+  a1=(a1*a2);
+  a0=(a0+a1);
+  a1=arg[3]? arg[3][2] : 0;
+  a0=casadi_fmax(a0,a1);
+  a1=arg[4]? arg[4][2] : 0;
+  a0=casadi_fmin(a0,a1);
+  if (res[0]!=0) res[0][2]=a0;
+  a0=arg[0]? arg[0][3] : 0;
+  a1=arg[2]? arg[2][3] : 0;
+  a2=arg[1]? arg[1][3] : 0;
+  a1=(a1*a2);
+  a0=(a0+a1);
+  a1=arg[3]? arg[3][3] : 0;
+  a0=casadi_fmax(a0,a1);
+  a1=arg[4]? arg[4][3] : 0;
+  a0=casadi_fmin(a0,a1);
+  if (res[0]!=0) res[0][3]=a0;
+  return 0;
+}
+
+int hiab033_floating_tilt_cylinder_adapt_friction(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f1(arg, res, iw, w, mem);
+}
+
+int hiab033_floating_tilt_cylinder_adapt_friction_alloc_mem(void) {
+  return 0;
+}
+
+int hiab033_floating_tilt_cylinder_adapt_friction_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void hiab033_floating_tilt_cylinder_adapt_friction_free_mem(int mem) {
+  (void)mem;
+}
+
+int hiab033_floating_tilt_cylinder_adapt_friction_checkout(void) {
+  return 0;
+}
+
+void hiab033_floating_tilt_cylinder_adapt_friction_release(int mem) {
+  (void)mem;
+}
+
+void hiab033_floating_tilt_cylinder_adapt_friction_incref(void) {
+}
+
+void hiab033_floating_tilt_cylinder_adapt_friction_decref(void) {
+}
+
+casadi_int hiab033_floating_tilt_cylinder_adapt_friction_n_in(void) { return 5;}
+
+casadi_int hiab033_floating_tilt_cylinder_adapt_friction_n_out(void) { return 1;}
+
+casadi_real hiab033_floating_tilt_cylinder_adapt_friction_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* hiab033_floating_tilt_cylinder_adapt_friction_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "theta";
+    case 1: return "s";
+    case 2: return "rate_dt";
+    case 3: return "lower";
+    case 4: return "upper";
+    default: return 0;
+  }
+}
+
+const char* hiab033_floating_tilt_cylinder_adapt_friction_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "theta_next";
+    default: return 0;
+  }
+}
+
+const casadi_int* hiab033_floating_tilt_cylinder_adapt_friction_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s1;
+    case 1: return casadi_s1;
+    case 2: return casadi_s1;
+    case 3: return casadi_s1;
+    case 4: return casadi_s1;
+    default: return 0;
+  }
+}
+
+const casadi_int* hiab033_floating_tilt_cylinder_adapt_friction_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int hiab033_floating_tilt_cylinder_adapt_friction_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 5;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int hiab033_floating_tilt_cylinder_adapt_friction_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 5*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* hiab033_floating_tilt_cylinder_adapt_cylinder:(theta[3],s[3],rate_dt[3],lower[3],upper[3])->(theta_next[3]) */
+static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a0, a1, a2;
+  a0=arg[0]? arg[0][0] : 0;
+  a1=arg[2]? arg[2][0] : 0;
+  a2=arg[1]? arg[1][0] : 0;
+  a1=(a1*a2);
+  a0=(a0+a1);
+  a1=arg[3]? arg[3][0] : 0;
+  a0=casadi_fmax(a0,a1);
+  a1=arg[4]? arg[4][0] : 0;
+  a0=casadi_fmin(a0,a1);
+  if (res[0]!=0) res[0][0]=a0;
+  a0=arg[0]? arg[0][1] : 0;
+  a1=arg[2]? arg[2][1] : 0;
+  a2=arg[1]? arg[1][1] : 0;
+  a1=(a1*a2);
+  a0=(a0+a1);
+  a1=arg[3]? arg[3][1] : 0;
+  a0=casadi_fmax(a0,a1);
+  a1=arg[4]? arg[4][1] : 0;
+  a0=casadi_fmin(a0,a1);
+  if (res[0]!=0) res[0][1]=a0;
+  a0=arg[0]? arg[0][2] : 0;
+  a1=arg[2]? arg[2][2] : 0;
+  a2=arg[1]? arg[1][2] : 0;
+  a1=(a1*a2);
+  a0=(a0+a1);
+  a1=arg[3]? arg[3][2] : 0;
+  a0=casadi_fmax(a0,a1);
+  a1=arg[4]? arg[4][2] : 0;
+  a0=casadi_fmin(a0,a1);
+  if (res[0]!=0) res[0][2]=a0;
+  return 0;
+}
+
+int hiab033_floating_tilt_cylinder_adapt_cylinder(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f2(arg, res, iw, w, mem);
+}
+
+int hiab033_floating_tilt_cylinder_adapt_cylinder_alloc_mem(void) {
+  return 0;
+}
+
+int hiab033_floating_tilt_cylinder_adapt_cylinder_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void hiab033_floating_tilt_cylinder_adapt_cylinder_free_mem(int mem) {
+  (void)mem;
+}
+
+int hiab033_floating_tilt_cylinder_adapt_cylinder_checkout(void) {
+  return 0;
+}
+
+void hiab033_floating_tilt_cylinder_adapt_cylinder_release(int mem) {
+  (void)mem;
+}
+
+void hiab033_floating_tilt_cylinder_adapt_cylinder_incref(void) {
+}
+
+void hiab033_floating_tilt_cylinder_adapt_cylinder_decref(void) {
+}
+
+casadi_int hiab033_floating_tilt_cylinder_adapt_cylinder_n_in(void) { return 5;}
+
+casadi_int hiab033_floating_tilt_cylinder_adapt_cylinder_n_out(void) { return 1;}
+
+casadi_real hiab033_floating_tilt_cylinder_adapt_cylinder_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* hiab033_floating_tilt_cylinder_adapt_cylinder_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "theta";
+    case 1: return "s";
+    case 2: return "rate_dt";
+    case 3: return "lower";
+    case 4: return "upper";
+    default: return 0;
+  }
+}
+
+const char* hiab033_floating_tilt_cylinder_adapt_cylinder_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "theta_next";
+    default: return 0;
+  }
+}
+
+const casadi_int* hiab033_floating_tilt_cylinder_adapt_cylinder_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    default: return 0;
+  }
+}
+
+const casadi_int* hiab033_floating_tilt_cylinder_adapt_cylinder_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    default: return 0;
+  }
+}
+
+int hiab033_floating_tilt_cylinder_adapt_cylinder_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 5;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int hiab033_floating_tilt_cylinder_adapt_cylinder_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 5*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;

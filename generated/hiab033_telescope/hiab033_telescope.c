@@ -816,8 +816,8 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   s->res[5] = s->buffers.slew_actuator.flags;
   s->res[6] = &s->buffers.slew_actuator.f_pr_next;
   s->res[7] = &s->buffers.slew_actuator.df_pr_next;
-  s->res[8] = s->buffers.slew_actuator.friction_next;
-  s->res[9] = s->buffers.slew_actuator.cylinder_next;
+  s->res[8] = s->buffers.slew_actuator.s_friction;
+  s->res[9] = s->buffers.slew_actuator.s_cylinder;
   hiab033_telescope_slew_actuator_control(s->arg, s->res, s->iw, s->w, 0);
   /* control kernel of lift_cylinder_control */
   s->arg[0] = &in->q_lift;
@@ -869,8 +869,8 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   s->res[5] = s->buffers.lift_cylinder.flags;
   s->res[6] = &s->buffers.lift_cylinder.f_pr_next;
   s->res[7] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[8] = s->buffers.lift_cylinder.friction_next;
-  s->res[9] = s->buffers.lift_cylinder.cylinder_next;
+  s->res[8] = s->buffers.lift_cylinder.s_friction;
+  s->res[9] = s->buffers.lift_cylinder.s_cylinder;
   hiab033_telescope_lift_cylinder_control(s->arg, s->res, s->iw, s->w, 0);
   /* control kernel of tilt_cylinder_control */
   s->arg[0] = &in->q_tilt;
@@ -922,8 +922,8 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   s->res[5] = s->buffers.tilt_cylinder.flags;
   s->res[6] = &s->buffers.tilt_cylinder.f_pr_next;
   s->res[7] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[8] = s->buffers.tilt_cylinder.friction_next;
-  s->res[9] = s->buffers.tilt_cylinder.cylinder_next;
+  s->res[8] = s->buffers.tilt_cylinder.s_friction;
+  s->res[9] = s->buffers.tilt_cylinder.s_cylinder;
   hiab033_telescope_tilt_cylinder_control(s->arg, s->res, s->iw, s->w, 0);
   /* control kernel of extension_cylinder_control */
   s->arg[0] = &in->q_telescope;
@@ -970,9 +970,105 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   s->res[5] = s->buffers.extension_cylinder.flags;
   s->res[6] = &s->buffers.extension_cylinder.f_pr_next;
   s->res[7] = &s->buffers.extension_cylinder.df_pr_next;
-  s->res[8] = s->buffers.extension_cylinder.friction_next;
-  s->res[9] = s->buffers.extension_cylinder.cylinder_next;
+  s->res[8] = s->buffers.extension_cylinder.s_friction;
+  s->res[9] = s->buffers.extension_cylinder.s_cylinder;
   hiab033_telescope_extension_cylinder_control(s->arg, s->res, s->iw, s->w, 0);
+  /* adapt_friction kernel of slew_actuator_adapt_friction */
+  if (p->slew_actuator.friction_adapt > HIAB033_TELESCOPE_HALF) {
+  s->arg[0] = (p->slew_actuator.friction_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
+  s->arg[1] = s->buffers.slew_actuator.s_friction;
+  s->arg[2] = p->slew_actuator.friction_rate_dt;
+  s->arg[3] = p->slew_actuator.friction_lower;
+  s->arg[4] = p->slew_actuator.friction_upper;
+  s->res[0] = s->buffers.slew_actuator.friction_next;
+  hiab033_telescope_slew_actuator_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  } else {
+    copy_values(s->buffers.slew_actuator.friction_next, (p->slew_actuator.friction_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction), 4);
+  }
+  /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
+  if (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
+  s->arg[0] = (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[1] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[2] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[3] = p->slew_actuator.cylinder_lower;
+  s->arg[4] = p->slew_actuator.cylinder_upper;
+  s->res[0] = s->buffers.slew_actuator.cylinder_next;
+  hiab033_telescope_slew_actuator_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  } else {
+    copy_values(s->buffers.slew_actuator.cylinder_next, (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder), 3);
+  }
+  /* adapt_friction kernel of lift_cylinder_adapt_friction */
+  if (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
+  s->arg[0] = (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
+  s->arg[1] = s->buffers.lift_cylinder.s_friction;
+  s->arg[2] = p->lift_cylinder.friction_rate_dt;
+  s->arg[3] = p->lift_cylinder.friction_lower;
+  s->arg[4] = p->lift_cylinder.friction_upper;
+  s->res[0] = s->buffers.lift_cylinder.friction_next;
+  hiab033_telescope_lift_cylinder_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  } else {
+    copy_values(s->buffers.lift_cylinder.friction_next, (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction), 4);
+  }
+  /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder */
+  if (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
+  s->arg[0] = (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  s->arg[1] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[2] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[3] = p->lift_cylinder.cylinder_lower;
+  s->arg[4] = p->lift_cylinder.cylinder_upper;
+  s->res[0] = s->buffers.lift_cylinder.cylinder_next;
+  hiab033_telescope_lift_cylinder_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  } else {
+    copy_values(s->buffers.lift_cylinder.cylinder_next, (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder), 3);
+  }
+  /* adapt_friction kernel of tilt_cylinder_adapt_friction */
+  if (p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
+  s->arg[0] = (p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
+  s->arg[1] = s->buffers.tilt_cylinder.s_friction;
+  s->arg[2] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[3] = p->tilt_cylinder.friction_lower;
+  s->arg[4] = p->tilt_cylinder.friction_upper;
+  s->res[0] = s->buffers.tilt_cylinder.friction_next;
+  hiab033_telescope_tilt_cylinder_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  } else {
+    copy_values(s->buffers.tilt_cylinder.friction_next, (p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction), 4);
+  }
+  /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder */
+  if (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
+  s->arg[0] = (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  s->arg[1] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[2] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[3] = p->tilt_cylinder.cylinder_lower;
+  s->arg[4] = p->tilt_cylinder.cylinder_upper;
+  s->res[0] = s->buffers.tilt_cylinder.cylinder_next;
+  hiab033_telescope_tilt_cylinder_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  } else {
+    copy_values(s->buffers.tilt_cylinder.cylinder_next, (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder), 3);
+  }
+  /* adapt_friction kernel of extension_cylinder_adapt_friction */
+  if (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
+  s->arg[0] = (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.friction_hat : p->extension_cylinder.friction);
+  s->arg[1] = s->buffers.extension_cylinder.s_friction;
+  s->arg[2] = p->extension_cylinder.friction_rate_dt;
+  s->arg[3] = p->extension_cylinder.friction_lower;
+  s->arg[4] = p->extension_cylinder.friction_upper;
+  s->res[0] = s->buffers.extension_cylinder.friction_next;
+  hiab033_telescope_extension_cylinder_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  } else {
+    copy_values(s->buffers.extension_cylinder.friction_next, (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.friction_hat : p->extension_cylinder.friction), 4);
+  }
+  /* adapt_cylinder kernel of extension_cylinder_adapt_cylinder */
+  if (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
+  s->arg[0] = (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
+  s->arg[1] = s->buffers.extension_cylinder.s_cylinder;
+  s->arg[2] = p->extension_cylinder.cylinder_rate_dt;
+  s->arg[3] = p->extension_cylinder.cylinder_lower;
+  s->arg[4] = p->extension_cylinder.cylinder_upper;
+  s->res[0] = s->buffers.extension_cylinder.cylinder_next;
+  hiab033_telescope_extension_cylinder_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  } else {
+    copy_values(s->buffers.extension_cylinder.cylinder_next, (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder), 3);
+  }
 
   if (s->buffers.references.tcp_singular > HIAB033_TELESCOPE_HALF) status |= HIAB033_TELESCOPE_STATUS_DENOMINATOR;
   if (s->buffers.slew_actuator.flags[0] > HIAB033_TELESCOPE_HALF) status |= HIAB033_TELESCOPE_STATUS_PRESSURE_RANGE;

@@ -508,6 +508,8 @@ typedef struct {
   VDC_REAL flags[4];
   VDC_REAL f_pr_next;
   VDC_REAL df_pr_next;
+  VDC_REAL s_friction[4];
+  VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
 } hiab033_telescope_slew_actuator_buffers_t;
@@ -521,6 +523,8 @@ typedef struct {
   VDC_REAL flags[4];
   VDC_REAL f_pr_next;
   VDC_REAL df_pr_next;
+  VDC_REAL s_friction[4];
+  VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
 } hiab033_telescope_lift_cylinder_buffers_t;
@@ -534,6 +538,8 @@ typedef struct {
   VDC_REAL flags[4];
   VDC_REAL f_pr_next;
   VDC_REAL df_pr_next;
+  VDC_REAL s_friction[4];
+  VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
 } hiab033_telescope_tilt_cylinder_buffers_t;
@@ -547,6 +553,8 @@ typedef struct {
   VDC_REAL flags[4];
   VDC_REAL f_pr_next;
   VDC_REAL df_pr_next;
+  VDC_REAL s_friction[4];
+  VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
 } hiab033_telescope_extension_cylinder_buffers_t;

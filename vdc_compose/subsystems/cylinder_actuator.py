@@ -32,6 +32,22 @@ from vdc_compose.variant.schema import Hydraulics, Link
 SHARED_SENSORS = (("p_s", "supply pressure"), ("p_t", "tank pressure"))
 
 
+def _adapt_kernel(name: str, group: str, size: int, prefix: str) -> Kernel:
+    """Projected update of one parameter group (P-II eqs. 43-48); its own kernel so that
+    the step skips it while the group's adaptation is switched off."""
+    theta, s = ca.SX.sym("theta", size), ca.SX.sym("s", size)
+    rate_dt, lower, upper = ca.SX.sym("rate_dt", size), ca.SX.sym("lower", size), ca.SX.sym("upper", size)
+    function = kernel_function(f"{prefix}_{name}_adapt_{group}", [theta, s, rate_dt, lower, upper],
+                               [adaptation.projected_update(theta, s, rate_dt, lower, upper)],
+                               ["theta", "s", "rate_dt", "lower", "upper"], ["theta_next"])  # fmt: skip
+    args = (Ref("adaptive", name, group, size), ref_buffer(name, f"s_{group}", size),
+            ref_param(name, f"{group}_rate_dt", size), ref_param(name, f"{group}_lower", size),
+            ref_param(name, f"{group}_upper", size))  # fmt: skip
+    target = ref_buffer(name, f"{group}_next", size)
+    return Kernel(f"adapt_{group}", function, args, (target,), enabled_by=ref_param(name, f"{group}_adapt"),
+                  otherwise=(target, Ref("adaptive", name, group, size)))
+
+
 def build(actuator, link: Link, hydraulics: Hydraulics, prefix: str, dt: float,
           filter_hz: float) -> SubsystemModel:
     name, joint = actuator.name, actuator.joint
@@ -80,12 +96,14 @@ def build(actuator, link: Link, hydraulics: Hydraulics, prefix: str, dt: float,
 
     motion = transmission.motion(sym)
     out = hydraulic_cylinder.control_law(motion, sym)
-    result_sizes = {"flags": 4, "friction_next": 4, "cylinder_next": 3}
+    result_sizes = {"flags": 4, "s_friction": 4, "s_cylinder": 3}
     results = [(key, ref_buffer(name, key, result_sizes.get(key, 1))) for key in out]
     function = kernel_function(f"{prefix}_{name}_control", [sym[k] for k, _ in args],
                                [out[k] for k, _ in results], [k for k, _ in args], [k for k, _ in results])
     model.kernels.append(Kernel("control", function, tuple(r for _, r in args),
                                 tuple(r for _, r in results)))  # fmt: skip
+    model.kernels += [_adapt_kernel(name, group, size, prefix)
+                      for group, size in (("friction", 4), ("cylinder", 3))]  # fmt: skip
     model.commits += [
         StateCommit(ref_state(name, "friction_hat", 4), ref_buffer(name, "friction_next", 4)),
         StateCommit(ref_state(name, "cylinder_hat", 3), ref_buffer(name, "cylinder_next", 3)),
@@ -135,8 +153,10 @@ def ledger(ctx, node):
     book.identities += [
         _power_preserving_identity(ctx, actuator),
         _valve_inverse_identity(ctx, actuator),
-        ctx.projection_identity(actuator.name, "control", "friction", "friction_next"),
-        ctx.projection_identity(actuator.name, "control", "cylinder", "cylinder_next"),
+        *[ctx.projection_identity_of(ctx.kernel(actuator.name, f"adapt_{group}"), actuator.name, group,
+                                     "theta_next", "lower", "upper",
+                                     {"theta": group, "lower": f"{group}_lower", "upper": f"{group}_upper"})
+          for group in ("friction", "cylinder")],
     ]
     d = {p.name: p.default for p in model.params}
     book.conditions += [

@@ -138,14 +138,6 @@ def control_law(motion: PistonMotion, sym: dict[str, ca.SX]) -> dict[str, ca.SX]
         "flags": ca.vertcat(pressure_range, end_stop, ca.logic_or(denominator, motion.singular), saturated),
         "f_pr_next": f_pr,
         "df_pr_next": df_pr,
-        "friction_next": _adapt(sym, "friction", s_f),
-        "cylinder_next": _adapt(sym, "cylinder", s_c),
+        "s_friction": s_f,
+        "s_cylinder": s_c,
     }
-
-
-def _adapt(sym: dict[str, ca.SX], group: str, s: ca.SX) -> ca.SX:
-    theta = sym[group]
-    update = adaptation.projected_update(
-        theta, s, sym[f"{group}_rate_dt"], sym[f"{group}_lower"], sym[f"{group}_upper"]
-    )
-    return ca.if_else(sym[f"{group}_adapt"] > 0.5, update, theta)
