@@ -155,7 +155,7 @@ const hiab033_arm_params_t hiab033_arm_default_params = {
 static int all_finite(const VDC_REAL *values, int count) {
   int i;
   for (i = 0; i < count; ++i) {
-    if (!isfinite(values[i])) return 0;
+    if (!VDC_ISFINITE(values[i])) return 0;
   }
   return 1;
 }
@@ -390,29 +390,29 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
     return out->status;
   }
   if (
-      !isfinite(in->q_slew) ||
-      !isfinite(in->dq_slew) ||
-      !isfinite(in->q_lift) ||
-      !isfinite(in->dq_lift) ||
-      !isfinite(in->q_tilt) ||
-      !isfinite(in->dq_tilt) ||
-      !isfinite(in->p_a_slew_actuator) ||
-      !isfinite(in->p_b_slew_actuator) ||
-      !isfinite(in->p_a_lift_cylinder) ||
-      !isfinite(in->p_b_lift_cylinder) ||
-      !isfinite(in->p_a_tilt_cylinder) ||
-      !isfinite(in->p_b_tilt_cylinder) ||
-      !isfinite(in->p_s) ||
-      !isfinite(in->p_t) ||
-      !isfinite(ref->q_d_slew) ||
-      !isfinite(ref->dq_d_slew) ||
-      !isfinite(ref->ddq_d_slew) ||
-      !isfinite(ref->q_d_lift) ||
-      !isfinite(ref->dq_d_lift) ||
-      !isfinite(ref->ddq_d_lift) ||
-      !isfinite(ref->q_d_tilt) ||
-      !isfinite(ref->dq_d_tilt) ||
-      !isfinite(ref->ddq_d_tilt)
+      !VDC_ISFINITE(in->q_slew) ||
+      !VDC_ISFINITE(in->dq_slew) ||
+      !VDC_ISFINITE(in->q_lift) ||
+      !VDC_ISFINITE(in->dq_lift) ||
+      !VDC_ISFINITE(in->q_tilt) ||
+      !VDC_ISFINITE(in->dq_tilt) ||
+      !VDC_ISFINITE(in->p_a_slew_actuator) ||
+      !VDC_ISFINITE(in->p_b_slew_actuator) ||
+      !VDC_ISFINITE(in->p_a_lift_cylinder) ||
+      !VDC_ISFINITE(in->p_b_lift_cylinder) ||
+      !VDC_ISFINITE(in->p_a_tilt_cylinder) ||
+      !VDC_ISFINITE(in->p_b_tilt_cylinder) ||
+      !VDC_ISFINITE(in->p_s) ||
+      !VDC_ISFINITE(in->p_t) ||
+      !VDC_ISFINITE(ref->q_d_slew) ||
+      !VDC_ISFINITE(ref->dq_d_slew) ||
+      !VDC_ISFINITE(ref->ddq_d_slew) ||
+      !VDC_ISFINITE(ref->q_d_lift) ||
+      !VDC_ISFINITE(ref->dq_d_lift) ||
+      !VDC_ISFINITE(ref->ddq_d_lift) ||
+      !VDC_ISFINITE(ref->q_d_tilt) ||
+      !VDC_ISFINITE(ref->dq_d_tilt) ||
+      !VDC_ISFINITE(ref->ddq_d_tilt)
   ) {
     safe_outputs(out, HIAB033_ARM_STATUS_INPUT_NONFINITE);
     return out->status;

@@ -48,7 +48,7 @@ casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 #if __STDC_VERSION__ < 199901L
   return x>y ? x : y;
 #else
-  return fmax(x, y);
+  return VDC_FMAX(x, y);
 #endif
 }
 
@@ -59,7 +59,7 @@ casadi_real casadi_fmin(casadi_real x, casadi_real y) {
 #if __STDC_VERSION__ < 199901L
   return x<y ? x : y;
 #else
-  return fmin(x, y);
+  return VDC_FMIN(x, y);
 #endif
 }
 
@@ -81,7 +81,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
   casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
   a00=arg[4]? arg[4][0] : 0;
-  a01=cos(a00);
+  a01=VDC_COS(a00);
   a02=arg[8]? arg[8][0] : 0;
   a03=arg[0]? arg[0][0] : 0;
   a04=arg[0]? arg[0][4] : 0;
@@ -112,7 +112,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a15=(a12*a14);
   a06=(a06+a15);
   a15=(a01*a06);
-  a00=sin(a00);
+  a00=VDC_SIN(a00);
   a16=arg[8]? arg[8][3] : 0;
   a17=(a16*a03);
   a18=arg[8]? arg[8][4] : 0;

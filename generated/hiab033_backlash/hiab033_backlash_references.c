@@ -48,7 +48,7 @@ casadi_real casadi_fabs(casadi_real x) {
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
-  return fabs(x);
+  return VDC_FABS(x);
 #endif
 }
 
@@ -63,7 +63,7 @@ casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 #if __STDC_VERSION__ < 199901L
   return x>y ? x : y;
 #else
-  return fmax(x, y);
+  return VDC_FMAX(x, y);
 #endif
 }
 
@@ -74,7 +74,7 @@ casadi_real casadi_fmin(casadi_real x, casadi_real y) {
 #if __STDC_VERSION__ < 199901L
   return x<y ? x : y;
 #else
-  return fmin(x, y);
+  return VDC_FMIN(x, y);
 #endif
 }
 
@@ -97,7 +97,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a02=(a00-a01);
   a03=arg[7]? arg[7][0] : 0;
   a02=(a02/a03);
-  a02=tanh(a02);
+  a02=VDC_TANH(a02);
   a04=1.;
   a05=(a02+a04);
   a06=2.;
@@ -113,7 +113,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a01=(a00+a01);
   a01=(a01/a03);
   a01=(-a01);
-  a01=tanh(a01);
+  a01=VDC_TANH(a01);
   a14=(a01+a04);
   a14=(a14/a06);
   a06=arg[6]? arg[6][2] : 0;
@@ -123,7 +123,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a15=(a11-a12);
   a16=casadi_fabs(a15);
   a16=(a09*a16);
-  a16=tanh(a16);
+  a16=VDC_TANH(a16);
   a17=(a04-a16);
   a18=(a08*a17);
   a19=(a07*a18);
@@ -131,7 +131,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a11=(a11-a06);
   a21=casadi_fabs(a11);
   a21=(a09*a21);
-  a21=tanh(a21);
+  a21=VDC_TANH(a21);
   a22=(a04-a21);
   a23=(a08*a22);
   a24=(a20*a23);

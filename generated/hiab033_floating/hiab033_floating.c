@@ -156,7 +156,7 @@ const hiab033_floating_params_t hiab033_floating_default_params = {
 static int all_finite(const VDC_REAL *values, int count) {
   int i;
   for (i = 0; i < count; ++i) {
-    if (!isfinite(values[i])) return 0;
+    if (!VDC_ISFINITE(values[i])) return 0;
   }
   return 1;
 }
@@ -395,47 +395,47 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
     return out->status;
   }
   if (
-      !isfinite(in->v_base_vx) ||
-      !isfinite(in->v_base_vy) ||
-      !isfinite(in->v_base_vz) ||
-      !isfinite(in->v_base_wx) ||
-      !isfinite(in->v_base_wy) ||
-      !isfinite(in->v_base_wz) ||
-      !isfinite(in->dv_base_vx) ||
-      !isfinite(in->dv_base_vy) ||
-      !isfinite(in->dv_base_vz) ||
-      !isfinite(in->dv_base_wx) ||
-      !isfinite(in->dv_base_wy) ||
-      !isfinite(in->dv_base_wz) ||
-      !isfinite(in->pose_base_x) ||
-      !isfinite(in->pose_base_y) ||
-      !isfinite(in->pose_base_z) ||
-      !isfinite(in->pose_base_roll) ||
-      !isfinite(in->pose_base_pitch) ||
-      !isfinite(in->pose_base_yaw) ||
-      !isfinite(in->q_slew) ||
-      !isfinite(in->dq_slew) ||
-      !isfinite(in->q_lift) ||
-      !isfinite(in->dq_lift) ||
-      !isfinite(in->q_tilt) ||
-      !isfinite(in->dq_tilt) ||
-      !isfinite(in->p_a_slew_actuator) ||
-      !isfinite(in->p_b_slew_actuator) ||
-      !isfinite(in->p_a_lift_cylinder) ||
-      !isfinite(in->p_b_lift_cylinder) ||
-      !isfinite(in->p_a_tilt_cylinder) ||
-      !isfinite(in->p_b_tilt_cylinder) ||
-      !isfinite(in->p_s) ||
-      !isfinite(in->p_t) ||
-      !isfinite(ref->x_d_tcp_x) ||
-      !isfinite(ref->dx_d_tcp_x) ||
-      !isfinite(ref->ddx_d_tcp_x) ||
-      !isfinite(ref->x_d_tcp_y) ||
-      !isfinite(ref->dx_d_tcp_y) ||
-      !isfinite(ref->ddx_d_tcp_y) ||
-      !isfinite(ref->x_d_tcp_z) ||
-      !isfinite(ref->dx_d_tcp_z) ||
-      !isfinite(ref->ddx_d_tcp_z)
+      !VDC_ISFINITE(in->v_base_vx) ||
+      !VDC_ISFINITE(in->v_base_vy) ||
+      !VDC_ISFINITE(in->v_base_vz) ||
+      !VDC_ISFINITE(in->v_base_wx) ||
+      !VDC_ISFINITE(in->v_base_wy) ||
+      !VDC_ISFINITE(in->v_base_wz) ||
+      !VDC_ISFINITE(in->dv_base_vx) ||
+      !VDC_ISFINITE(in->dv_base_vy) ||
+      !VDC_ISFINITE(in->dv_base_vz) ||
+      !VDC_ISFINITE(in->dv_base_wx) ||
+      !VDC_ISFINITE(in->dv_base_wy) ||
+      !VDC_ISFINITE(in->dv_base_wz) ||
+      !VDC_ISFINITE(in->pose_base_x) ||
+      !VDC_ISFINITE(in->pose_base_y) ||
+      !VDC_ISFINITE(in->pose_base_z) ||
+      !VDC_ISFINITE(in->pose_base_roll) ||
+      !VDC_ISFINITE(in->pose_base_pitch) ||
+      !VDC_ISFINITE(in->pose_base_yaw) ||
+      !VDC_ISFINITE(in->q_slew) ||
+      !VDC_ISFINITE(in->dq_slew) ||
+      !VDC_ISFINITE(in->q_lift) ||
+      !VDC_ISFINITE(in->dq_lift) ||
+      !VDC_ISFINITE(in->q_tilt) ||
+      !VDC_ISFINITE(in->dq_tilt) ||
+      !VDC_ISFINITE(in->p_a_slew_actuator) ||
+      !VDC_ISFINITE(in->p_b_slew_actuator) ||
+      !VDC_ISFINITE(in->p_a_lift_cylinder) ||
+      !VDC_ISFINITE(in->p_b_lift_cylinder) ||
+      !VDC_ISFINITE(in->p_a_tilt_cylinder) ||
+      !VDC_ISFINITE(in->p_b_tilt_cylinder) ||
+      !VDC_ISFINITE(in->p_s) ||
+      !VDC_ISFINITE(in->p_t) ||
+      !VDC_ISFINITE(ref->x_d_tcp_x) ||
+      !VDC_ISFINITE(ref->dx_d_tcp_x) ||
+      !VDC_ISFINITE(ref->ddx_d_tcp_x) ||
+      !VDC_ISFINITE(ref->x_d_tcp_y) ||
+      !VDC_ISFINITE(ref->dx_d_tcp_y) ||
+      !VDC_ISFINITE(ref->ddx_d_tcp_y) ||
+      !VDC_ISFINITE(ref->x_d_tcp_z) ||
+      !VDC_ISFINITE(ref->dx_d_tcp_z) ||
+      !VDC_ISFINITE(ref->ddx_d_tcp_z)
   ) {
     safe_outputs(out, HIAB033_FLOATING_STATUS_INPUT_NONFINITE);
     return out->status;

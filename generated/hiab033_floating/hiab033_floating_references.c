@@ -44,7 +44,7 @@ casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 #if __STDC_VERSION__ < 199901L
   return x>y ? x : y;
 #else
-  return fmax(x, y);
+  return VDC_FMAX(x, y);
 #endif
 }
 
@@ -78,10 +78,10 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a000=arg[9]? arg[9][0] : 0;
   a001=arg[5]? arg[5][3] : 0;
   a002=arg[0]? arg[0][0] : 0;
-  a003=cos(a002);
+  a003=VDC_COS(a002);
   a004=(a001*a003);
   a005=arg[5]? arg[5][0] : 0;
-  a002=sin(a002);
+  a002=VDC_SIN(a002);
   a006=(a005*a002);
   a004=(a004-a006);
   a006=(a000*a004);
@@ -94,10 +94,10 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a011=arg[10]? arg[10][0] : 0;
   a012=arg[6]? arg[6][0] : 0;
   a013=arg[0]? arg[0][1] : 0;
-  a014=cos(a013);
+  a014=VDC_COS(a013);
   a015=(a012*a014);
   a016=arg[6]? arg[6][3] : 0;
-  a013=sin(a013);
+  a013=VDC_SIN(a013);
   a017=(a016*a013);
   a018=(a015+a017);
   a019=(a018*a004);
@@ -133,10 +133,10 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a025=arg[13]? arg[13][0] : 0;
   a034=arg[7]? arg[7][0] : 0;
   a035=arg[0]? arg[0][2] : 0;
-  a036=cos(a035);
+  a036=VDC_COS(a035);
   a037=(a034*a036);
   a038=arg[7]? arg[7][3] : 0;
-  a035=sin(a035);
+  a035=VDC_SIN(a035);
   a039=(a038*a035);
   a040=(a037+a039);
   a041=(a040*a019);
@@ -535,9 +535,9 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a128=(a093*a118);
   a127=(a127+a128);
   a128=arg[17]? arg[17][5] : 0;
-  a129=cos(a128);
+  a129=VDC_COS(a128);
   a130=arg[17]? arg[17][4] : 0;
-  a131=cos(a130);
+  a131=VDC_COS(a130);
   a132=(a129*a131);
   a133=arg[3]? arg[3][0] : 0;
   a134=arg[11]? arg[11][0] : 0;
@@ -574,13 +574,13 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a138=(a138+a078);
   a137=(a137+a138);
   a138=(a132*a137);
-  a130=sin(a130);
+  a130=VDC_SIN(a130);
   a078=(a129*a130);
   a140=arg[17]? arg[17][3] : 0;
-  a141=sin(a140);
+  a141=VDC_SIN(a140);
   a142=(a078*a141);
-  a128=sin(a128);
-  a140=cos(a140);
+  a128=VDC_SIN(a128);
+  a140=VDC_COS(a140);
   a143=(a128*a140);
   a142=(a142-a143);
   a143=arg[8]? arg[8][1] : 0;

@@ -10,8 +10,11 @@ OBJECTS = $(SOURCES:.c=.o)
 
 all: libhiab033_telescope.a libhiab033_telescope.so
 
+# single precision calls the single-precision math functions too (see *_config.h)
+MATHFLAGS = $(if $(filter float,$(VDC_REAL)),-DVDC_FLOAT_MATH)
+
 %.o: %.c
-	$(CC) $(CFLAGS) -fPIC -DVDC_REAL=$(VDC_REAL) -c $< -o $@
+	$(CC) $(CFLAGS) -fPIC -DVDC_REAL=$(VDC_REAL) $(MATHFLAGS) -c $< -o $@
 
 libhiab033_telescope.a: $(OBJECTS)
 	$(AR) rcs $@ $(OBJECTS)

@@ -194,7 +194,7 @@ const hiab033_telescope_params_t hiab033_telescope_default_params = {
 static int all_finite(const VDC_REAL *values, int count) {
   int i;
   for (i = 0; i < count; ++i) {
-    if (!isfinite(values[i])) return 0;
+    if (!VDC_ISFINITE(values[i])) return 0;
   }
   return 1;
 }
@@ -494,33 +494,33 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
     return out->status;
   }
   if (
-      !isfinite(in->q_slew) ||
-      !isfinite(in->dq_slew) ||
-      !isfinite(in->q_lift) ||
-      !isfinite(in->dq_lift) ||
-      !isfinite(in->q_tilt) ||
-      !isfinite(in->dq_tilt) ||
-      !isfinite(in->q_telescope) ||
-      !isfinite(in->dq_telescope) ||
-      !isfinite(in->p_a_slew_actuator) ||
-      !isfinite(in->p_b_slew_actuator) ||
-      !isfinite(in->p_a_lift_cylinder) ||
-      !isfinite(in->p_b_lift_cylinder) ||
-      !isfinite(in->p_a_tilt_cylinder) ||
-      !isfinite(in->p_b_tilt_cylinder) ||
-      !isfinite(in->p_a_extension_cylinder) ||
-      !isfinite(in->p_b_extension_cylinder) ||
-      !isfinite(in->p_s) ||
-      !isfinite(in->p_t) ||
-      !isfinite(ref->x_d_tcp_x) ||
-      !isfinite(ref->dx_d_tcp_x) ||
-      !isfinite(ref->ddx_d_tcp_x) ||
-      !isfinite(ref->x_d_tcp_y) ||
-      !isfinite(ref->dx_d_tcp_y) ||
-      !isfinite(ref->ddx_d_tcp_y) ||
-      !isfinite(ref->x_d_tcp_z) ||
-      !isfinite(ref->dx_d_tcp_z) ||
-      !isfinite(ref->ddx_d_tcp_z)
+      !VDC_ISFINITE(in->q_slew) ||
+      !VDC_ISFINITE(in->dq_slew) ||
+      !VDC_ISFINITE(in->q_lift) ||
+      !VDC_ISFINITE(in->dq_lift) ||
+      !VDC_ISFINITE(in->q_tilt) ||
+      !VDC_ISFINITE(in->dq_tilt) ||
+      !VDC_ISFINITE(in->q_telescope) ||
+      !VDC_ISFINITE(in->dq_telescope) ||
+      !VDC_ISFINITE(in->p_a_slew_actuator) ||
+      !VDC_ISFINITE(in->p_b_slew_actuator) ||
+      !VDC_ISFINITE(in->p_a_lift_cylinder) ||
+      !VDC_ISFINITE(in->p_b_lift_cylinder) ||
+      !VDC_ISFINITE(in->p_a_tilt_cylinder) ||
+      !VDC_ISFINITE(in->p_b_tilt_cylinder) ||
+      !VDC_ISFINITE(in->p_a_extension_cylinder) ||
+      !VDC_ISFINITE(in->p_b_extension_cylinder) ||
+      !VDC_ISFINITE(in->p_s) ||
+      !VDC_ISFINITE(in->p_t) ||
+      !VDC_ISFINITE(ref->x_d_tcp_x) ||
+      !VDC_ISFINITE(ref->dx_d_tcp_x) ||
+      !VDC_ISFINITE(ref->ddx_d_tcp_x) ||
+      !VDC_ISFINITE(ref->x_d_tcp_y) ||
+      !VDC_ISFINITE(ref->dx_d_tcp_y) ||
+      !VDC_ISFINITE(ref->ddx_d_tcp_y) ||
+      !VDC_ISFINITE(ref->x_d_tcp_z) ||
+      !VDC_ISFINITE(ref->dx_d_tcp_z) ||
+      !VDC_ISFINITE(ref->ddx_d_tcp_z)
   ) {
     safe_outputs(out, HIAB033_TELESCOPE_STATUS_INPUT_NONFINITE);
     return out->status;

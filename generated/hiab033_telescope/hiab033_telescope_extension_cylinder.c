@@ -47,7 +47,7 @@ casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 #if __STDC_VERSION__ < 199901L
   return x>y ? x : y;
 #else
-  return fmax(x, y);
+  return VDC_FMAX(x, y);
 #endif
 }
 
@@ -58,7 +58,7 @@ casadi_real casadi_fmin(casadi_real x, casadi_real y) {
 #if __STDC_VERSION__ < 199901L
   return x<y ? x : y;
 #else
-  return fmin(x, y);
+  return VDC_FMIN(x, y);
 #endif
 }
 
@@ -68,7 +68,7 @@ casadi_real casadi_fabs(casadi_real x) {
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
-  return fabs(x);
+  return VDC_FABS(x);
 #endif
 }
 
@@ -99,7 +99,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a06=arg[2]? arg[2][0] : 0;
   a07=arg[21]? arg[21][0] : 0;
   a07=(a06/a07);
-  a07=tanh(a07);
+  a07=VDC_TANH(a07);
   a07=(a04+a07);
   a08=2.;
   a07=(a07/a08);
@@ -177,13 +177,13 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a29=(a25-a24);
   a30=arg[34]? arg[34][0] : 0;
   a31=casadi_fmax(a29,a30);
-  a31=sqrt(a31);
+  a31=VDC_SQRT(a31);
   a28=(a28*a31);
   a28=(a28/a08);
   a31=arg[18]? arg[18][3] : 0;
   a32=(a27-a23);
   a33=casadi_fmax(a32,a30);
-  a33=sqrt(a33);
+  a33=VDC_SQRT(a33);
   a31=(a31*a33);
   a31=(a31/a19);
   a28=(a28+a31);
@@ -193,13 +193,13 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a31=arg[18]? arg[18][1] : 0;
   a24=(a24-a23);
   a33=casadi_fmax(a24,a30);
-  a33=sqrt(a33);
+  a33=VDC_SQRT(a33);
   a31=(a31*a33);
   a31=(a31/a08);
   a08=arg[18]? arg[18][2] : 0;
   a27=(a25-a27);
   a33=casadi_fmax(a27,a30);
-  a33=sqrt(a33);
+  a33=VDC_SQRT(a33);
   a08=(a08*a33);
   a08=(a08/a19);
   a31=(a31+a08);

@@ -44,7 +44,7 @@ casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 #if __STDC_VERSION__ < 199901L
   return x>y ? x : y;
 #else
-  return fmax(x, y);
+  return VDC_FMAX(x, y);
 #endif
 }
 
@@ -81,10 +81,10 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a000=arg[10]? arg[10][0] : 0;
   a001=arg[5]? arg[5][3] : 0;
   a002=arg[0]? arg[0][0] : 0;
-  a003=cos(a002);
+  a003=VDC_COS(a002);
   a004=(a001*a003);
   a005=arg[5]? arg[5][0] : 0;
-  a002=sin(a002);
+  a002=VDC_SIN(a002);
   a006=(a005*a002);
   a004=(a004-a006);
   a006=(a000*a004);
@@ -97,10 +97,10 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a011=arg[11]? arg[11][0] : 0;
   a012=arg[6]? arg[6][0] : 0;
   a013=arg[0]? arg[0][1] : 0;
-  a014=cos(a013);
+  a014=VDC_COS(a013);
   a015=(a012*a014);
   a016=arg[6]? arg[6][3] : 0;
-  a013=sin(a013);
+  a013=VDC_SIN(a013);
   a017=(a016*a013);
   a018=(a015+a017);
   a019=(a018*a004);
@@ -140,10 +140,10 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a025=(a025+a036);
   a036=arg[7]? arg[7][0] : 0;
   a037=arg[0]? arg[0][2] : 0;
-  a038=cos(a037);
+  a038=VDC_COS(a037);
   a039=(a036*a038);
   a040=arg[7]? arg[7][3] : 0;
-  a037=sin(a037);
+  a037=VDC_SIN(a037);
   a041=(a040*a037);
   a042=(a039+a041);
   a043=(a042*a019);

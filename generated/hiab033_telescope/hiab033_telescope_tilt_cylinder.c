@@ -50,7 +50,7 @@ casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 #if __STDC_VERSION__ < 199901L
   return x>y ? x : y;
 #else
-  return fmax(x, y);
+  return VDC_FMAX(x, y);
 #endif
 }
 
@@ -61,7 +61,7 @@ casadi_real casadi_fmin(casadi_real x, casadi_real y) {
 #if __STDC_VERSION__ < 199901L
   return x<y ? x : y;
 #else
-  return fmin(x, y);
+  return VDC_FMIN(x, y);
 #endif
 }
 
@@ -71,7 +71,7 @@ casadi_real casadi_fabs(casadi_real x) {
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
-  return fabs(x);
+  return VDC_FABS(x);
 #endif
 }
 
@@ -106,7 +106,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a10=arg[0]? arg[0][0] : 0;
   a11=arg[14]? arg[14][0] : 0;
   a10=(a10+a11);
-  a11=sin(a10);
+  a11=VDC_SIN(a10);
   a09=(a09*a11);
   a11=casadi_sq(a07);
   a12=casadi_sq(a08);
@@ -114,12 +114,12 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a12=2.;
   a07=(a12*a07);
   a07=(a07*a08);
-  a10=cos(a10);
+  a10=VDC_COS(a10);
   a07=(a07*a10);
   a11=(a11-a07);
   a07=9.9999999999999998e-13;
   a11=casadi_fmax(a11,a07);
-  a11=sqrt(a11);
+  a11=VDC_SQRT(a11);
   a09=(a09/a11);
   a07=(a06*a09);
   a10=arg[17]? arg[17][0] : 0;
@@ -130,7 +130,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a06=(a09*a06);
   a08=arg[26]? arg[26][0] : 0;
   a08=(a06/a08);
-  a08=tanh(a08);
+  a08=VDC_TANH(a08);
   a08=(a04+a08);
   a08=(a08/a12);
   a12=arg[27]? arg[27][0] : 0;
@@ -207,13 +207,13 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a30=(a27-a26);
   a31=arg[39]? arg[39][0] : 0;
   a32=casadi_fmax(a30,a31);
-  a32=sqrt(a32);
+  a32=VDC_SQRT(a32);
   a23=(a23*a32);
   a23=(a23/a01);
   a32=arg[23]? arg[23][3] : 0;
   a33=(a29-a25);
   a34=casadi_fmax(a33,a31);
-  a34=sqrt(a34);
+  a34=VDC_SQRT(a34);
   a32=(a32*a34);
   a32=(a32/a21);
   a23=(a23+a32);
@@ -223,13 +223,13 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a32=arg[23]? arg[23][1] : 0;
   a26=(a26-a25);
   a34=casadi_fmax(a26,a31);
-  a34=sqrt(a34);
+  a34=VDC_SQRT(a34);
   a32=(a32*a34);
   a32=(a32/a01);
   a01=arg[23]? arg[23][2] : 0;
   a29=(a27-a29);
   a34=casadi_fmax(a29,a31);
-  a34=sqrt(a34);
+  a34=VDC_SQRT(a34);
   a01=(a01*a34);
   a01=(a01/a21);
   a32=(a32+a01);

@@ -15,7 +15,7 @@ import jinja2
 
 from vdc_compose import __version__
 from vdc_compose.codegen import rnea
-from vdc_compose.codegen.kernels import generate_subsystem_source
+from vdc_compose.codegen.kernels import MATH_FUNCTIONS, generate_subsystem_source
 from vdc_compose.codegen.layout import SAFE_BITS, CLayout, build_layout
 from vdc_compose.derive import Derivation
 from vdc_compose.sog.picture import to_dot, to_svg
@@ -84,6 +84,7 @@ def emit(derivation: Derivation, proof_markdown: str) -> dict[str, bytes]:
         "description": variant.description,
         "rate_hz": f"{variant.control.rate_hz:g}",
         "safe_bits_text": ", ".join(SAFE_BITS),
+        "math_functions": MATH_FUNCTIONS,
         "outputs_first_actuator": next(
             (o.c_name[2:] for o in layout.outputs if o.name.startswith("u.")), ""
         ),

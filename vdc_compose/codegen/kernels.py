@@ -23,6 +23,11 @@ CODEGEN_OPTIONS = {
     "casadi_real": "VDC_REAL",
     "casadi_int": "int",
 }
+# Every math call goes through a VDC_* macro of <prefix>_config.h, so that a PLC runtime
+# without math.h (or a float build) can map it.
+MATH_FUNCTIONS = ("sqrt", "sin", "cos", "tan", "tanh", "fabs", "fmax", "fmin", "exp", "log", "pow",
+                  "atan2", "asin", "acos", "atan", "floor", "ceil", "sinh", "cosh")
+_MATH_CALL = re.compile(r"(?<![\w.])(" + "|".join(MATH_FUNCTIONS) + r")\(")
 _SIGNATURE = re.compile(r"^((?:static )?(?:int|void|casadi_int|casadi_real|const char\*|const casadi_int\*) "
                         r"\w+\((?P<params>[^)]*)\)) ?\{$", re.M)  # fmt: skip
 
@@ -61,6 +66,7 @@ def _strict(source: str, config_header: str) -> str:
         return match.group(0) + voids
 
     source, _ = _SIGNATURE.subn(mark_used, source)
+    source = _MATH_CALL.sub(lambda m: f"VDC_{m.group(1).upper()}(", source)
     if count == 0 or "casadi_f0" not in source:
         raise RuntimeError("unexpected CasADi code layout; check the pinned CasADi version")
     marker = "#ifndef casadi_real"

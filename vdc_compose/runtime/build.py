@@ -38,7 +38,8 @@ def build_shared_library(folder: Path, sources: list[str], real: str = "double",
     if real not in ("double", "float"):
         raise ValueError("real must be 'double' or 'float'")
     cc = compiler()
-    flags = ("-O2", *STRICT_FLAGS, "-fPIC", "-shared", f"-DVDC_REAL={real}", *extra_flags)
+    precision = ("-DVDC_FLOAT_MATH",) if real == "float" else ()
+    flags = ("-O2", *STRICT_FLAGS, "-fPIC", "-shared", f"-DVDC_REAL={real}", *precision, *extra_flags)
     digest = hashlib.sha256()
     digest.update(cc.encode())
     digest.update(" ".join(flags).encode())
