@@ -19,8 +19,8 @@ LIBM = set(MATH_FUNCTIONS) | {f + "f" for f in MATH_FUNCTIONS} | {"sincos", "sin
 
 
 def plc_math_header() -> str:
-    lines = ["#define VDC_NO_MATH_H", "double plc_math(int which, double x, double y);"]
-    for i, name in enumerate(MATH_FUNCTIONS):
+    lines = ["#define VDC_NO_MATH_H"]
+    for name in MATH_FUNCTIONS:
         lines.append(f"#define VDC_{name.upper()}(...) plc_{name}(__VA_ARGS__)")
         two = name in ("fmax", "fmin", "pow", "atan2")
         params = "double x, double y" if two else "double x"
