@@ -63,7 +63,7 @@ def derive(sog: SOG) -> Derivation:
     link_models = [rigid_link.build(link, link.parent, prefix, dt) for link in links]
     actuator_models = [
         cylinder_actuator.build(
-            actuator, sog.link_of_joint(actuator.joint), variant.hydraulics, prefix, dt,
+            actuator, sog.link_of_joint(actuator.joint), prefix, dt,
             variant.control.force_derivative_filter_hz,
         )
         for actuator in variant.actuators

@@ -72,7 +72,7 @@ class Certificate:
 class LedgerContext:
     """What a subsystem's ledger function may ask about the derivation and the graph."""
 
-    def __init__(self, derivation: Derivation, sog: SOG, rng_seed: int = 0):
+    def __init__(self, derivation: Derivation, sog: SOG):
         self.derivation = derivation
         self.sog = sog
         self.variant = derivation.sog.variant

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import ctypes
 import json
-import math
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -161,7 +160,3 @@ class Controller:
                    ctypes.byref(out))  # fmt: skip
         values = np.array([getattr(out, self._cname[n]) for n in self.output_names])
         return values, int(out.status)
-
-    @staticmethod
-    def is_finite(outputs: Mapping[str, float]) -> bool:
-        return all(math.isfinite(v) for k, v in outputs.items() if k != "status")

@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass
 from typing import Literal
 
-from vdc_compose.variant.loader import variant_error
+from vdc_compose.variant.loader import format_path, variant_error
 from vdc_compose.variant.schema import (
     LinearCylinderActuator,
     Link,
@@ -150,16 +150,10 @@ def _check_unique_names(variant: Variant) -> None:
             continue
         if name in seen:
             raise variant_error(
-                variant, path, f"name '{name}' is already used at {_fmt(seen[name])}; "
+                variant, path, f"name '{name}' is already used at {format_path(seen[name])}; "
                 "subsystem names must be unique",
             )  # fmt: skip
         seen[name] = path
-
-
-def _fmt(path: tuple) -> str:
-    from vdc_compose.variant.loader import format_path
-
-    return format_path(path)
 
 
 def _check_tree(variant: Variant, links: dict[str, Link], base: str) -> None:

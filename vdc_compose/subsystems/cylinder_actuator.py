@@ -27,7 +27,7 @@ from vdc_compose.subsystems.protocol import (
 )
 from vdc_compose.subsystems.rigid_link import REFERENCES
 from vdc_compose.subsystems.transmissions import TRANSMISSIONS
-from vdc_compose.variant.schema import Hydraulics, Link
+from vdc_compose.variant.schema import Link
 
 SHARED_SENSORS = (("p_s", "supply pressure"), ("p_t", "tank pressure"))
 
@@ -48,15 +48,13 @@ def _adapt_kernel(name: str, group: str, size: int, prefix: str) -> Kernel:
                   otherwise=(target, Ref("adaptive", name, group, size)))
 
 
-def build(actuator, link: Link, hydraulics: Hydraulics, prefix: str, dt: float,
+def build(actuator, link: Link, prefix: str, dt: float,
           filter_hz: float) -> SubsystemModel:
     name, joint = actuator.name, actuator.joint
     transmission = TRANSMISSIONS[actuator.kind]
     model = SubsystemModel(name, actuator.kind)
     model.params += transmission.params(actuator)
-    model.params += hydraulic_cylinder.parameters(
-        actuator.cylinder, actuator.valve, actuator.control, hydraulics, dt, filter_hz
-    )
+    model.params += hydraulic_cylinder.parameters(actuator.cylinder, actuator.valve, actuator.control, dt, filter_hz)
     model.state += [
         adaptation.adaptation_state("friction", 4, "piston friction parameters"),
         adaptation.adaptation_state("cylinder", 3, "cylinder parameters [1/beta, A_a, A_b]"),

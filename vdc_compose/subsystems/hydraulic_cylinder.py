@@ -25,7 +25,7 @@ import casadi as ca
 
 from vdc_compose.subsystems import adaptation
 from vdc_compose.subsystems.protocol import Param
-from vdc_compose.variant.schema import Cylinder, HydraulicControl, Hydraulics, Valve
+from vdc_compose.variant.schema import Cylinder, HydraulicControl, Valve
 
 FLAG_NAMES = ("pressure_range", "end_stop", "denominator", "saturated")
 FRICTION_NAMES = ("coulomb_positive", "coulomb_negative", "viscous_positive", "viscous_negative")
@@ -43,8 +43,8 @@ class PistonMotion:
     singular: ca.SX  # 1 when the transmission had to floor a Jacobian
 
 
-def parameters(cylinder: Cylinder, valve: Valve, control: HydraulicControl,
-               hydraulics: Hydraulics, dt: float, filter_hz: float) -> list[Param]:
+def parameters(cylinder: Cylinder, valve: Valve, control: HydraulicControl, dt: float,
+               filter_hz: float) -> list[Param]:
     c = valve.coefficient
     f = cylinder.friction
     return [

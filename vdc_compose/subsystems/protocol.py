@@ -10,7 +10,7 @@ a particular kind.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal, Protocol
+from typing import Literal
 
 import casadi as ca
 
@@ -137,10 +137,6 @@ class SubsystemModel:
         return next(p for p in self.params if p.name == name)
 
 
-class SubsystemKind(Protocol):
-    def build(self, context: object) -> SubsystemModel: ...
-
-
 def ref_param(owner: str, name: str, size: int = 1) -> Ref:
     return Ref("param", owner, name, size)
 
@@ -155,10 +151,6 @@ def ref_state(owner: str, name: str, size: int = 1) -> Ref:
 
 def ref_signal(source: Source, signal: str) -> Ref:
     return Ref(source, "", signal, 1)
-
-
-def symbols(names_sizes: list[tuple[str, int]]) -> dict[str, ca.SX]:
-    return {name: ca.SX.sym(name, size) for name, size in names_sizes}
 
 
 def kernel_function(name: str, inputs: list[ca.SX], outputs: list[ca.SX], input_names: list[str],

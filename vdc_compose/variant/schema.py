@@ -8,7 +8,6 @@ end up in the JSON Schema printed by ``vdc-compose schema``.
 from __future__ import annotations
 
 import math
-import re
 from typing import Annotated, Literal
 
 import numpy as np
@@ -373,13 +372,6 @@ class Variant(Model):
     reference: Reference = JointSpaceReference()
 
     _source: object = PrivateAttr(default=None)
-
-    @field_validator("name")
-    @classmethod
-    def _c_prefix_safe(cls, name: str) -> str:
-        if re.fullmatch(r"[a-z][a-z0-9_]*", name) is None:  # pragma: no cover - pattern
-            raise ValueError("name must be a C identifier")
-        return name
 
     @property
     def source(self):
