@@ -237,3 +237,10 @@ def test_refuted_certificate_renders_its_failures(derivation):
     set_default(derivation, "lift_boom", "velocity_gain", (-1.0,) * 6)
     text = render_certificate(prove(derivation))
     assert "REFUTED" in text and "## Failures" in text and "K_A positive definite" in text
+
+
+def test_synthetic_chain_is_proven():
+    """The smallest scaling chain composes and proves (the larger ones run in CI's regeneration)."""
+    certificate = prove(derive_variant(REPO / "variants" / "synthetic" / "chain_06.yaml"))
+    assert certificate.proven, certificate.failures
+    assert sum(1 for c in certificate.cuts if c.kind == "port") == 6
