@@ -193,3 +193,17 @@ def test_floating_base_waves_matches_golden(tmp_path):
         cwd=REPO, capture_output=True, text=True, timeout=1800,
     )  # fmt: skip
     assert result.returncode == 0, result.stderr
+
+
+def test_float_build_tracks_the_double_build_in_closed_loop(arm_variant, arm_generated):
+    """Same plant, sensors and reference: the VDC_REAL=float controller stays within 0.05 deg
+    of the double one and its RMSE within 10 % (issue 6 precision check)."""
+    from vdc_compose.sim.scenarios import _vdc, rmse_deg
+
+    q0 = np.array(Q0)
+    reference = PointToPoint.through([q0, np.array([0.4, 0.7, -0.7])], [(0.5, 2.5)])
+    traces = {real: run(ArmPlant(arm_variant), _vdc(arm_generated, arm_variant, False, real), reference, 3.0, q0,
+                        seed=2) for real in ("double", "float")}  # fmt: skip
+    deviation = np.degrees(np.abs(traces["double"].q - traces["float"].q).max())
+    assert deviation < 0.05
+    np.testing.assert_allclose(rmse_deg(traces["float"]), rmse_deg(traces["double"]), rtol=0.1)

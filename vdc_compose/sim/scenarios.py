@@ -47,10 +47,10 @@ def rmse_deg(trace: Trace) -> np.ndarray:
     return np.degrees(np.sqrt(np.mean(error**2, axis=0)))
 
 
-def _vdc(generated: Path, variant: Variant, adapt: bool):
+def _vdc(generated: Path, variant: Variant, adapt: bool, real: str = "double"):
     from vdc_compose import Controller
 
-    controller = Controller(generated)
+    controller = Controller(generated, real=real)
     if adapt:
         for p in controller.manifest["parameters"]:
             if p["field"].endswith("_adapt"):
