@@ -21,17 +21,16 @@ def chain(n: int) -> str:
         "base: {include: ../modules/base/fixed_z_up.yaml}",
         "links:",
     ]
+    first_joint = "origin: {xyz: [0.0, 0.0, 0.5], rpy: [1.5707963267948966, 0.0, 0.0]}"  # horizontal axis
     for i in range(1, n + 1):
         parent = "base" if i == 1 else f"link_{i - 1:02d}"
+        placement = f", {first_joint}" if i == 1 else ""
         lines += [
             "  - include: ../modules/links/synthetic_link.yaml",
             f"    name: link_{i:02d}",
             f"    parent: {parent}",
-            f"    joint: {{name: joint_{i:02d}}}",
+            f"    joint: {{name: joint_{i:02d}{placement}}}",
         ]
-        if i == 1:  # the first joint horizontal, like a lift joint
-            lines.append("    joint: {name: joint_01, origin: {xyz: [0.0, 0.0, 0.5], rpy: [1.5707963267948966, 0.0, 0.0]}}")
-            lines.pop(-2)
     lines.append("actuators:")
     for i in range(1, n + 1):
         lines += [
