@@ -32,13 +32,11 @@ def valves(out):
 
 @pytest.fixture
 def controller(arm_controller):
-    arm_controller.params = type(arm_controller.params)()
-    ctypes.memmove(ctypes.byref(arm_controller.params),
-                   ctypes.addressof(type(arm_controller.params).in_dll(
-                       arm_controller._lib, f"{arm_controller.prefix}_default_params")),
-                   ctypes.sizeof(arm_controller.params))  # fmt: skip
+    arm_controller.params = arm_controller.default_params()
     arm_controller.reset()
-    return arm_controller
+    yield arm_controller
+    arm_controller.params = arm_controller.default_params()  # leave the shared instance as found
+    arm_controller.reset()
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])

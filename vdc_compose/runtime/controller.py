@@ -71,10 +71,7 @@ class Controller:
         self._init = getattr(self._lib, f"{self.prefix}_init")
         self._init.restype = ctypes.c_int
         self.status_bits = {b["name"]: 1 << b["bit"] for b in self.manifest["status_bits"]}
-        self.params = self._Params.in_dll(self._lib, f"{self.prefix}_default_params").__class__()
-        ctypes.memmove(ctypes.byref(self.params),
-                       ctypes.addressof(self._Params.in_dll(self._lib, f"{self.prefix}_default_params")),
-                       ctypes.sizeof(self._Params))  # fmt: skip
+        self.params = self.default_params()
         self._state = ctypes.create_string_buffer(self._sizeof("state"))
         self.reset()
 
@@ -99,6 +96,10 @@ class Controller:
             raise GeneratedFolderError(f"{self.folder}: manifest and C parameter layout disagree")
 
     # -- parameters -----------------------------------------------------------------
+    def default_params(self):
+        """A copy of the generated ``<prefix>_default_params``."""
+        return self._Params.from_buffer_copy(self._Params.in_dll(self._lib, f"{self.prefix}_default_params"))
+
     def get_param(self, name: str):
         subsystem, field = name.split(".", 1)
         value = getattr(getattr(self.params, subsystem), field)
