@@ -58,3 +58,40 @@ def composed_variants(tmp_path_factory) -> dict[str, Path]:
 
     out = tmp_path_factory.mktemp("all-generated")
     return {path.stem: compose(path, out).target for path in SHIPPED}
+
+
+def tcp_kernel_arguments(derivation, given: dict):
+    """The TCP reference kernel and its arguments: ``given`` by input name, joint
+    placements from the links' defaults, the rest from the reference law's defaults."""
+    import numpy as np
+
+    f = next(k.function for k in derivation.subsystem("references").kernels if k.function.name().endswith("_tcp"))
+    owner = {link.joint.name: link.name for link in derivation.sog.variant.links}
+    params = {(m.name, p.name): np.array(p.default) for m in derivation.subsystems for p in m.params}
+    args = []
+    for i in range(f.n_in()):
+        name = f.name_in(i)
+        if name in given:
+            args.append(given[name])
+        elif name.startswith(("origin_rotation_", "origin_translation_")):
+            field, joint = name.rsplit("_", 1)
+            args.append(params[(owner[joint], field)])
+        else:
+            args.append(params[("references", name)])
+    return f, args
+
+
+def tcp_of_joint(variant, q, joint: str):
+    """TCP position from Pinocchio's forward kinematics of the URDF export (base frame)."""
+    import numpy as np
+    import pinocchio as pin
+
+    from vdc_compose.urdf import to_urdf
+
+    model = pin.buildModelFromXML(to_urdf(variant))
+    data = model.createData()
+    qq = np.zeros(model.nq)
+    for link, value in zip(variant.links, q):
+        qq[model.joints[model.getJointId(link.joint.name)].idx_q] = value
+    pin.forwardKinematics(model, data, qq)
+    return data.oMi[model.getJointId(joint)].act(np.array(variant.reference.tcp_offset))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import VARIANTS
+from conftest import VARIANTS, tcp_kernel_arguments, tcp_of_joint
 
 from vdc_compose.pipeline import derive_variant
 
@@ -18,39 +18,12 @@ def derivation():
     return derive_variant(TELESCOPE)
 
 
-def tcp_function(derivation):
-    return next(k.function for k in derivation.subsystem("references").kernels if k.function.name().endswith("_tcp"))
-
-
 def kernel_arguments(derivation, q, dq, x_d, dx_d, ddx_d):
-    f = tcp_function(derivation)
-    links = {link.name: link for link in derivation.sog.variant.links}
-    params = {(m.name, p.name): np.array(p.default) for m in derivation.subsystems for p in m.params}
-    joint_owner = {link.joint.name: link.name for link in links.values()}
-    values = []
-    for i in range(f.n_in()):
-        name = f.name_in(i)
-        if name in ("q", "dq", "x_d", "dx_d", "ddx_d"):
-            values.append({"q": q, "dq": dq, "x_d": x_d, "dx_d": dx_d, "ddx_d": ddx_d}[name])
-        elif name.startswith(("origin_rotation_", "origin_translation_")):
-            field, joint = name.rsplit("_", 1)
-            values.append(params[(joint_owner[joint], field)])
-        else:
-            values.append(params[("references", name)])
-    return f, values
+    return tcp_kernel_arguments(derivation, {"q": q, "dq": dq, "x_d": x_d, "dx_d": dx_d, "ddx_d": ddx_d})
 
 
 def pinocchio_tcp(variant, q):
-    from vdc_compose.urdf import to_urdf
-
-    model = pin.buildModelFromXML(to_urdf(variant))
-    data = model.createData()
-    qq = np.zeros(model.nq)
-    for link, value in zip(variant.links, q):
-        qq[model.joints[model.getJointId(link.joint.name)].idx_q] = value
-    pin.forwardKinematics(model, data, qq)
-    placement = data.oMi[model.getJointId("telescope")]
-    return placement.act(np.array(variant.reference.tcp_offset))
+    return tcp_of_joint(variant, q, "telescope")
 
 
 def random_q(variant, rng):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import VARIANTS
+from conftest import VARIANTS, tcp_kernel_arguments, tcp_of_joint
 
 from vdc_compose.pipeline import derive_variant
 
@@ -19,35 +19,14 @@ def derivation():
 
 
 def tcp_call(derivation, q, dq, x_d, dx_d, ddx_d, velocity, acceleration, pose):
-    refs = derivation.subsystem("references")
-    f = next(k.function for k in refs.kernels if k.function.name().endswith("_tcp"))
-    links = {link.joint.name: link.name for link in derivation.sog.variant.links}
-    params = {(m.name, p.name): np.array(p.default) for m in derivation.subsystems for p in m.params}
-    given = {"q": q, "dq": dq, "x_d": x_d, "dx_d": dx_d, "ddx_d": ddx_d, "base_velocity": velocity,
-             "base_acceleration": acceleration, "base_pose": pose}  # fmt: skip
-    args = []
-    for i in range(f.n_in()):
-        name = f.name_in(i)
-        if name in given:
-            args.append(given[name])
-        elif name.startswith(("origin_rotation_", "origin_translation_")):
-            field, joint = name.rsplit("_", 1)
-            args.append(params[(links[joint], field)])
-        else:
-            args.append(params[("references", name)])
+    f, args = tcp_kernel_arguments(derivation, {
+        "q": q, "dq": dq, "x_d": x_d, "dx_d": dx_d, "ddx_d": ddx_d, "base_velocity": velocity,
+        "base_acceleration": acceleration, "base_pose": pose})  # fmt: skip
     return [np.array(o).ravel() for o in f(*args)]
 
 
 def base_frame_tcp(variant, q):
-    from vdc_compose.urdf import to_urdf
-
-    model = pin.buildModelFromXML(to_urdf(variant))
-    data = model.createData()
-    qq = np.zeros(model.nq)
-    for link, value in zip(variant.links, q):
-        qq[model.joints[model.getJointId(link.joint.name)].idx_q] = value
-    pin.forwardKinematics(model, data, qq)
-    return data.oMi[model.getJointId("tilt")].act(np.array(variant.reference.tcp_offset))
+    return tcp_of_joint(variant, q, "tilt")
 
 
 def rpy_matrix(rpy):
