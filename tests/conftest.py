@@ -74,8 +74,14 @@ def tcp_kernel_arguments(derivation, given: dict):
         if name in given:
             args.append(given[name])
         elif name.startswith(("origin_rotation_", "origin_translation_")):
-            field, joint = name.rsplit("_", 1)
+            field = "origin_rotation" if name.startswith("origin_rotation_") else "origin_translation"
+            joint = name[len(field) + 1 :]
             args.append(params[(owner[joint], field)])
+        elif name in ("tool_rotation", "tool_translation"):
+            tool = derivation.sog.variant.tool.name
+            args.append(params[(tool, "origin_" + name.split("_", 1)[1])])
+        elif name == "gravity":
+            args.append(params[(derivation.sog.variant.base.name, "gravity")])
         else:
             args.append(params[("references", name)])
     return f, args

@@ -11,10 +11,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from vdc_compose.sog.graph import SOG
-from vdc_compose.subsystems import cylinder_actuator, fixed_base, floating_base, rigid_link
+from vdc_compose.subsystems import cylinder_actuator, fixed_base, floating_base, rigid_link, tool_object
 from vdc_compose.subsystems import references as reference_laws
 from vdc_compose.subsystems.protocol import Copy, Kernel, Ref, Signal, SubsystemModel
-from vdc_compose.variant.loader import variant_error
 
 
 @dataclass(frozen=True)
@@ -50,17 +49,12 @@ def derive(sog: SOG) -> Derivation:
     variant = sog.variant
     prefix = variant.name
     dt = 1.0 / variant.control.rate_hz
-    for i, link in enumerate(variant.links):
-        if link.joint.passive:
-            raise variant_error(
-                variant, ("links", i, "joint", "passive"),
-                "passive joints need the passive-joint chain subsystem, which this version "
-                "does not provide yet; remove 'passive: true' or the link",
-            )  # fmt: skip
     base = BASES[variant.base.kind](variant.base, prefix)
     links = sog.links_root_to_leaf()
     reference_model = reference_laws.build(variant, links, prefix)
     link_models = [rigid_link.build(link, link.parent, prefix, dt) for link in links]
+    # The tool object hangs at a leaf: forward after the links, backward before them.
+    tool_models = [tool_object.build(variant.tool, prefix, dt)] if variant.tool is not None else []
     actuator_models = [
         cylinder_actuator.build(
             actuator, sog.link_of_joint(actuator.joint), prefix, dt,
@@ -77,8 +71,12 @@ def derive(sog: SOG) -> Derivation:
              for i, source in enumerate(sources)]  # fmt: skip
     plan += reference_model.kernels
     plan += [Copy(target, source, 0, i) for target, source, i in reference_model.scatters]
-    plan += [k for m in link_models for k in m.kernels if k.role == "forward"]
-    plan += [k for m in link_models for k in m.kernels if k.role == "adapt"]
+    plan += [k for m in (*link_models, *tool_models) for k in m.kernels if k.role == "forward"]
+    plan += [k for m in (*link_models, *tool_models) for k in m.kernels if k.role == "adapt"]
+    for model in tool_models:
+        plan += [k for k in model.kernels if k.role == "backward"]
+        plan.append(Accumulate(Ref("buffer", variant.tool.parent, "child_sum", 6),
+                               Ref("buffer", model.name, "to_parent", 6)))  # fmt: skip
     for link, model in reversed(list(zip(links, link_models))):
         plan += [k for k in model.kernels if k.role == "backward"]
         if link.parent != variant.base.name:
@@ -89,7 +87,7 @@ def derive(sog: SOG) -> Derivation:
     plan += [k for m in actuator_models for k in m.kernels if k.role == "control"]
     plan += [k for m in actuator_models for k in m.kernels if k.role != "control"]
 
-    models = (base, reference_model, *link_models, *actuator_models)
+    models = (base, reference_model, *link_models, *tool_models, *actuator_models)
     sensors = [s for m in models for s in m.sensors]
     sensors += [Signal(name, "Pa", text) for name, text in cylinder_actuator.SHARED_SENSORS]
     references = [s for m in models for s in m.references]

@@ -95,8 +95,8 @@ class LedgerContext:
     def driving_terms(self, cut: Cut) -> list[Term]:
         """``-p[cut] + port[joint]``: the driving side's VPF rewritten by the cut identity."""
         terms = [Term("vpf", cut.name, -1)]
-        child = self.sog.node(cut.driven).model
-        if not child.joint.passive:
+        node = self.sog.node(cut.driven)
+        if node.kind == "rigid_link" and not node.model.joint.passive:
             terms.append(Term("port", f"port_{cut.joint}", +1))
         return terms
 
@@ -109,9 +109,22 @@ class LedgerContext:
         equals the child's VPF minus the actuator port (VDC_NOTES sec. 4).
         """
         child = cut.driven
+        node = self.sog.node(child)
+        if node.kind == "tool_object":
+            from vdc_compose.subsystems import tool_object
+
+            return tool_object.cut_identity(self, cut)
         forward, backward = self.kernel(child, "forward"), self.kernel(child, "backward")
         fsym = symbols_for(forward, child)
-        fout = call(forward, fsym)
+        passive = node.model.joint.passive
+        inputs = dict(fsym)
+        if passive and self._wired_to_measured_velocity(child):
+            # A passive joint has no actuator lemma to close its port: the port must vanish,
+            # which it does exactly when the link's required joint velocity is wired to the
+            # measured one (qdot_r = qdot, rigid_link.required_joint_motion).
+            inputs["dq_r"] = fsym["dq"]
+            del fsym["dq_r"]
+        fout = call(forward, inputs)
         bsym = symbols_for(backward, child)
         force_error = ca.SX.sym(f"{child}.force_error", 6)
         shared = {k: fsym[k] for k in ("origin_rotation", "origin_translation", "q") if k in bsym}
@@ -119,17 +132,25 @@ class LedgerContext:
                                "F_star_r": force_error, "child_sum": ca.SX.zeros(6)})  # fmt: skip
         parent_error = fsym["V_r_parent"] - fsym["V_parent"]
         child_error = fout["V_r"] - fout["V"]
-        joint_rate_error = fsym["dq_r"] - fsym["dq"]
+        joint_rate_error = inputs["dq_r"] - inputs["dq"]
         lhs = parent_error.T @ bout["to_parent"]
         p_cut = child_error.T @ force_error
-        port = joint_rate_error * bout["tau_r"]
+        port = 0 if passive else joint_rate_error * bout["tau_r"]
         free = [*fsym.values(), *(bsym[k] for k in bsym if k not in shared and k not in
                                   ("joint_rotation", "F_star_r", "child_sum")), force_error]  # fmt: skip
         fn = identity_function(f"cut_{cut.name}", free, lhs - (p_cut - port),
                                ca.fabs(lhs) + ca.fabs(p_cut) + ca.fabs(port))  # fmt: skip
-        port_name = f"port[port_{cut.joint}]"
-        return Identity(f"cut {cut.name}: e^T U (F_r - F) = p[{cut.name}] - {port_name}", fn,
-                        self.sampler(free, child))  # fmt: skip
+        if passive:
+            name = (f"cut {cut.name}: e^T U (F_r - F) = p[{cut.name}]; passive joint {cut.joint} has no port, "
+                    "so its (qdot_r - qdot)(tau_r - tau) must vanish (qdot_r = qdot)")
+        else:
+            name = f"cut {cut.name}: e^T U (F_r - F) = p[{cut.name}] - port[port_{cut.joint}]"
+        return Identity(name, fn, self.sampler(free, child))
+
+    def _wired_to_measured_velocity(self, link: str) -> bool:
+        kernel = next(k for k in self.model(link).kernels if k.role == "forward")
+        names = [kernel.function.name_in(i) for i in range(kernel.function.n_in())]
+        return kernel.args[names.index("dq_r")] == kernel.args[names.index("dq")]
 
     def projection_identity(self, owner: str, role: str, group: str, output: str) -> Identity:
         """The projected update never leaves [lower, upper], whatever s (Zhu Def. 2.11)."""
@@ -313,6 +334,7 @@ def _check_cancellation(ledgers: list[Ledger], sog: SOG) -> list[CutResult]:
 def prove(derivation: Derivation, sog: SOG | None = None, seed: int = 20261214) -> Certificate:
     """Check every ledger and the graph-level cancellation; never raises on a refutation."""
     from vdc_compose.subsystems import cylinder_actuator, fixed_base, floating_base, references, rigid_link
+    from vdc_compose.subsystems import tool_object
 
     start = time.perf_counter()
     sog = sog or derivation.sog
@@ -322,7 +344,7 @@ def prove(derivation: Derivation, sog: SOG | None = None, seed: int = 20261214) 
         certificate.seconds = time.perf_counter() - start
         return certificate
     ledger_of = {"fixed_base": fixed_base.ledger, "floating_base": floating_base.ledger,
-                 "rigid_link": rigid_link.ledger,
+                 "rigid_link": rigid_link.ledger, "tool_object": tool_object.ledger,
                  "actuator": cylinder_actuator.ledger}  # fmt: skip
     ctx = LedgerContext(derivation, sog)
     rng = np.random.default_rng(seed)

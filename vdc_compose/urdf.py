@@ -44,5 +44,23 @@ def to_urdf(variant: Variant) -> str:
             f'velocity="{lim.velocity!r}"/>',
             "  </joint>",
         ]
+    if variant.tool is not None:
+        tool = variant.tool
+        mass, com, i = tool.total_inertial()  # tool + payload as one rigid body
+        lines += [
+            f"  <link name={quoteattr(tool.name)}>",
+            "    <inertial>",
+            f'      <origin xyz="{_vec(com)}" rpy="0 0 0"/>',
+            f'      <mass value="{float(mass)!r}"/>',
+            f'      <inertia ixx="{i[0][0]!r}" ixy="{i[0][1]!r}" ixz="{i[0][2]!r}" '
+            f'iyy="{i[1][1]!r}" iyz="{i[1][2]!r}" izz="{i[2][2]!r}"/>',
+            "    </inertial>",
+            "  </link>",
+            f"  <joint name={quoteattr(tool.name + '_mount')} type=\"fixed\">",
+            f"    <parent link={quoteattr(tool.parent)}/>",
+            f"    <child link={quoteattr(tool.name)}/>",
+            f'    <origin xyz="{_vec(tool.origin.xyz)}" rpy="{_vec(tool.origin.rpy)}"/>',
+            "  </joint>",
+        ]
     lines.append("</robot>")
     return "\n".join(lines) + "\n"

@@ -108,6 +108,8 @@ class ArmPlant:
                 0.5 * (c.friction.coulomb_positive + c.friction.coulomb_negative) * o.friction_scale,
                 0.5 * (c.friction.viscous_positive + c.friction.viscous_negative) * o.friction_scale,
                 _transmission(a)))  # fmt: skip
+        self._passive_friction = [(j, link.joint.friction) for j, link in enumerate(self.variant.links)
+                                  if link.joint.passive and link.joint.friction > 0]  # fmt: skip
         self.time = 0.0  # s; read by plants with prescribed motion
         self.supply = self.variant.hydraulics.supply_pressure
         self.tank = self.variant.hydraulics.tank_pressure
@@ -178,6 +180,8 @@ class ArmPlant:
             force = a.area_a * p_a - a.area_b * p_b - friction + stop
             tau[a.joint_index] += jac * force
             d_hyd += [dp_a, dp_b, spool_rate, spool_acc]
+        for j, damping in self._passive_friction:
+            tau[j] -= damping * dq[j]  # passive joints: viscous pin friction
         ddq = self.joint_acceleration(q, dq, tau)
         return np.concatenate([dq, ddq, d_hyd])
 

@@ -6,6 +6,7 @@ the README. Metrics compare runs of the same reference on the same plant.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -175,3 +176,156 @@ def floating_base_waves(generated: Path, variant: Variant, progress=None, durati
 SCENARIOS["floating_base_waves"] = Scenario(
     "floating_base_waves", "hiab033_floating", floating_base_waves.__doc__.split("\n")[0], floating_base_waves
 )
+
+
+def _hanging_state(variant: Variant, q_arm) -> np.ndarray:
+    """Arm joints ``q_arm`` with the passive joints at their hanging rest (sway_1 levels the
+    chain against the boom plane angle, sway_2 = 0), found by Newton on Pinocchio's gravity."""
+    import pinocchio as pin
+
+    from vdc_compose.urdf import to_urdf
+
+    model = pin.buildModelFromXML(to_urdf(variant))
+    data = model.createData()
+    passive = [i for i, link in enumerate(variant.links) if link.joint.passive]
+    active = [i for i, link in enumerate(variant.links) if not link.joint.passive]
+    index = [model.joints[model.getJointId(link.joint.name)].idx_q for link in variant.links]
+    q = np.zeros(len(variant.links))
+    q[active] = q_arm
+    for _ in range(30):
+        qq = np.zeros(model.nq)
+        qq[index] = q
+        g = pin.computeGeneralizedGravity(model, data, qq)[index][passive]
+        if np.max(np.abs(g)) < 1e-10:
+            break
+        jac = pin.computeGeneralizedGravityDerivatives(model, data, qq)[np.ix_(index, index)][np.ix_(passive, passive)]
+        q[passive] -= np.linalg.solve(jac, g)
+    return q
+
+
+def _tcp_positions(variant: Variant, qs: np.ndarray) -> np.ndarray:
+    """Centre of mass of gripper + payload (the TCP) along a trace, from Pinocchio."""
+    import pinocchio as pin
+
+    from vdc_compose.urdf import to_urdf
+
+    model = pin.buildModelFromXML(to_urdf(variant))
+    data = model.createData()
+    frame = model.getFrameId(variant.reference.tcp_link)
+    index = [model.joints[model.getJointId(link.joint.name)].idx_q for link in variant.links]
+    offset = np.array(variant.reference.tcp_offset)
+    out = np.zeros((len(qs), 3))
+    for k, q in enumerate(qs):
+        qq = np.zeros(model.nq)
+        qq[index] = q
+        pin.forwardKinematics(model, data, qq)
+        pin.updateFramePlacements(model, data)
+        out[k] = data.oMf[frame].act(offset)
+    return out
+
+
+def settling_time(time: np.ndarray, value: np.ndarray, final: float, band: float, start: float) -> float:
+    """Time from ``start`` after which ``value`` stays within ``final +- band``."""
+    outside = np.flatnonzero(np.abs(value - final) > band)
+    if outside.size == 0:
+        return 0.0
+    last = outside[-1]
+    if last == len(time) - 1:
+        return math.inf
+    return float(time[last + 1] - start)
+
+
+def anti_sway(generated: Path, variant: Variant, progress=None, ramp: float = 1.8,
+              duration: float = 14.0) -> ScenarioResult:  # fmt: skip
+    """Gripper centre of mass driven 0.4 m outwards by a quintic ramp, held (P-I); anti-sway
+    vs the same controller blind to the sway (sway gain = TCP gain, i.e. boom-tip control)."""
+    from vdc_compose.sim.sensors import SecondOrderLowPass, SensorModel, SensorOptions
+
+    # P-I moves its gripper from 2.4 m to 2.8 m in its crane's coordinates; our arm model
+    # reaches 3.4 m at this height with lift and tilt inside their limits. Same 0.4 m stroke.
+    start_x, stroke, height, t0 = 3.4, 0.4, -0.3, 1.0
+    reference = variant.reference
+    q_arm0 = np.array([0.0, 0.8658, -1.7566, 0.3])  # TCP at (3.4, 0, -0.3) m, see tests
+    q0 = _hanging_state(variant, q_arm0)
+    x0 = _tcp_positions(variant, q0[None, :])[0]
+    goal = x0 + np.array([stroke, 0.0, 0.0])
+    move = PointToPoint.through([x0, goal], [(t0, t0 + ramp)])
+    passive = [i for i, link in enumerate(variant.links) if link.joint.passive]
+    runs = {"anti_sway": reference.sway_gain, "baseline": reference.gain}
+    result = ScenarioResult(f"anti_sway_{str(ramp).replace('.', '_')}s", variant.name)
+    period = 1.0 / variant.control.rate_hz
+    for i, (name, sway_gain) in enumerate(runs.items()):
+        plant = ArmPlant(variant, PlantOptions())
+        loop = _vdc(generated, variant, adapt=False)
+        loop.controller.set_param("references.tcp_sway_gain", sway_gain)
+        if loop.controller.reset() != 0:
+            raise RuntimeError("the generated controller refused its parameters")
+        state = plant.initial_state(q0)
+        n, m = plant.n, len(plant.actuators)
+        sensors = SensorModel([link.joint.type for link in variant.links], m, period, SensorOptions(), 1 + i, q0,
+                              state[2 * n :].reshape(m, 4)[:, :2].ravel())  # fmt: skip
+        # Passive accelerations: derivative of the filtered encoder velocity, filtered again.
+        acceleration_filter = SecondOrderLowPass(len(passive), 24.0, period)
+        previous_dq = np.zeros(len(passive))
+        times, qs, commands, statuses = [], [], [], []
+        for k in range(int(round(duration / period))):
+            t = k * period
+            q, dq = state[:n], state[n : 2 * n]
+            pressures = state[2 * n :].reshape(m, 4)[:, :2].ravel()
+            q_m, dq_m, p_m = sensors.measure(q, dq, pressures)
+            ddq_passive = acceleration_filter((dq_m[passive] - previous_dq) / period)
+            previous_dq = dq_m[passive].copy()
+            signals = {"p_s": loop.supply, "p_t": loop.tank}
+            for j, joint in enumerate(loop.joints):
+                signals[f"q.{joint}"], signals[f"dq.{joint}"] = q_m[j], dq_m[j]
+            for c, j in enumerate(passive):
+                signals[f"ddq.{loop.joints[j]}"] = ddq_passive[c]
+            for a, actuator in enumerate(loop.actuators):
+                signals[f"p_a.{actuator}"], signals[f"p_b.{actuator}"] = p_m[2 * a], p_m[2 * a + 1]
+            x_d, dx_d, ddx_d = move(t)
+            refs = {}
+            for c, axis in enumerate("xyz"):
+                refs.update({f"x_d.tcp.{axis}": x_d[c], f"dx_d.tcp.{axis}": dx_d[c], f"ddx_d.tcp.{axis}": ddx_d[c]})
+            out = loop.controller.step(signals, refs)
+            command = np.array([out[f"u.{a}"] for a in loop.actuators])
+            times.append(t)
+            qs.append(q.copy())
+            commands.append(command)
+            statuses.append(out["status"])
+            state = plant.step(state, command, period)
+            if not np.all(np.isfinite(state)):
+                raise FloatingPointError(f"the plant state became non-finite at t = {t:.3f} s")
+            if progress and k % 100 == 0:
+                progress((i * duration + t) / (len(runs) * duration))
+        qs, times = np.array(qs), np.array(times)
+        tcp = _tcp_positions(variant, qs)
+        desired = np.array([move(t)[0] for t in times])
+        trace = Trace(times, qs, np.tile(q0, (len(times), 1)), np.array(commands), np.zeros((len(times), 2 * m)),
+                      np.array(statuses), plant.joint_names, [a.name for a in plant.actuators])  # fmt: skip
+        result.runs[name] = trace
+        result.series.setdefault("gripper_reach", ("gripper centre of mass, reach x [m]", {}))[1][name] = (
+            times, tcp[:, 0])
+        result.series.setdefault("sway", ("sway angles [deg]", {}))[1].update(
+            {f"{name}.{variant.links[j].joint.name}": (times, np.degrees(qs[:, j] - q0[j])) for j in passive})
+        result.series["gripper_reach"][1]["reference"] = (times, desired[:, 0])
+        band = 0.02 * stroke
+        result.metrics[f"settling_time_s.{name}"] = settling_time(times, tcp[:, 0], goal[0], band, t0)
+        result.metrics[f"overshoot_m.{name}"] = float(max(tcp[:, 0].max() - goal[0], 0.0))
+        result.metrics[f"sway_peak_deg.{name}"] = float(np.degrees(np.abs(qs[:, passive] - q0[passive]).max()))
+    result.metrics["speedup"] = result.metrics["settling_time_s.baseline"] / result.metrics["settling_time_s.anti_sway"]
+    result.notes.append(f"2 % band = {0.02 * stroke * 1e3:.0f} mm around the goal; settling time counted from the "
+                        f"start of the ramp at t = {t0:g} s")  # fmt: skip
+    return result
+
+
+def _anti_sway_1_8s(generated, variant, progress=None):
+    return anti_sway(generated, variant, progress, ramp=1.8)
+
+
+def _anti_sway_1_6s(generated, variant, progress=None):
+    return anti_sway(generated, variant, progress, ramp=1.6)
+
+
+for _name, _fn, _ramp in (("anti_sway_1_8s", _anti_sway_1_8s, 1.8), ("anti_sway_1_6s", _anti_sway_1_6s, 1.6)):
+    SCENARIOS[_name] = Scenario(_name, "hiab033_grapple",
+                                f"gripper 0.4 m outwards in {_ramp} s, anti-sway vs sway-blind (P-I)", _fn)  # fmt: skip

@@ -21,7 +21,7 @@ from vdc_compose.variant.schema import (
     Variant,
 )
 
-NodeKind = Literal["fixed_base", "floating_base", "rigid_link", "actuator"]
+NodeKind = Literal["fixed_base", "floating_base", "rigid_link", "tool_object", "actuator"]
 
 
 @dataclass(frozen=True)
@@ -60,7 +60,7 @@ class SOG:
         while frontier:
             parent = frontier.pop(0)
             for cut in self.cuts:
-                if cut.kind == "vcp" and cut.driving == parent:
+                if cut.kind == "vcp" and cut.driving == parent and self.node(cut.driven).kind == "rigid_link":
                     order.append(self.node(cut.driven).model)
                     frontier.append(cut.driven)
         return tuple(order)
@@ -126,6 +126,14 @@ def build_sog(variant: Variant) -> SOG:
             Cut(f"port_{actuator.joint}", "port", actuator.name, link.name,
                 f"joint_{actuator.joint}", actuator.joint)
         )  # fmt: skip
+    if variant.tool is not None:
+        tool = variant.tool
+        if tool.parent not in links:
+            raise variant_error(variant, ("tool", "parent"),
+                                f"'{tool.parent}' is not a link (links: {', '.join(links)}); "
+                                "the tool hangs from a link")  # fmt: skip
+        nodes.append(Node(tool.name, "tool_object", tool))
+        cuts.append(Cut(f"vcp_{tool.name}", "vcp", tool.parent, tool.name, f"T_{tool.name}", ""))
     for name, (i, link) in joints.items():
         if not link.joint.passive and name not in driven_by:
             raise variant_error(
@@ -140,6 +148,8 @@ def _check_unique_names(variant: Variant) -> None:
     entries = [(("links", i, "name"), link.name) for i, link in enumerate(variant.links)]
     entries += [(("links", i, "joint", "name"), l.joint.name) for i, l in enumerate(variant.links)]
     entries += [(("actuators", k, "name"), a.name) for k, a in enumerate(variant.actuators)]
+    if variant.tool is not None:
+        entries.append((("tool", "name"), variant.tool.name))
     joint_names: set[str] = set()
     for path, name in entries:
         is_joint = "joint" in path

@@ -14,6 +14,7 @@ NODE_STYLE = {
     "fixed_base": ("#d9d9d9", "box3d"),
     "floating_base": ("#d9ead3", "box3d"),
     "rigid_link": ("#cfe2f3", "box"),
+    "tool_object": ("#ead1dc", "box"),
     "actuator": ("#fce5cd", "ellipse"),
 }
 
@@ -35,6 +36,9 @@ def _layout(sog: SOG) -> dict[str, tuple[float, float]]:
     depth = {sog.root: 0}
     for link in sog.links_root_to_leaf():
         depth[link.name] = depth[link.parent] + 1
+    tool = sog.variant.tool
+    if tool is not None:
+        depth[tool.name] = depth[tool.parent] + 1
     rows: dict[int, list[str]] = {}
     for name, d in depth.items():
         rows.setdefault(d, []).append(name)

@@ -46,6 +46,8 @@ def build(variant: Variant, links: tuple[Link, ...], prefix: str) -> SubsystemMo
         joint_space = list(links)
     backlash = {a.joint: a.backlash for a in variant.actuators if getattr(a, "backlash", None) is not None}
     for link in joint_space:
+        if link.joint.passive:
+            continue  # no reference: its required velocity is its measured one (rigid_link)
         joint = link.joint.name
         q_unit, dq_unit, ddq_unit, _ = joint_units(link)
         model.references += [
@@ -156,40 +158,48 @@ def _add_backlash(model: SubsystemModel, joint: str, spec, prefix: str, dt: floa
 
 
 def _tcp_path(variant: Variant, links: tuple[Link, ...]) -> list[Link]:
-    """Links from the base to the TCP link, root first; validated for a 3-D task."""
+    """Links from the base to the TCP link (or the tool's parent), root first; validated for
+    a 3-D task: at least three actuated joints on the path."""
     reference = variant.reference
     by_name = {link.name: link for link in links}
-    if reference.tcp_link not in by_name:
+    tool = variant.tool
+    carrier = tool.parent if tool is not None and reference.tcp_link == tool.name else reference.tcp_link
+    if carrier not in by_name:
+        known = [*by_name, *([tool.name] if tool is not None else [])]
         raise variant_error(variant, ("reference", "tcp_link"),
-                            f"'{reference.tcp_link}' is not a link (links: {', '.join(by_name)})")  # fmt: skip
-    path, current = [], by_name[reference.tcp_link]
+                            f"'{reference.tcp_link}' is not a link or the tool (known: {', '.join(known)})")  # fmt: skip
+    path, current = [], by_name[carrier]
     while True:
         path.insert(0, current)
         if current.parent not in by_name:
             break
         current = by_name[current.parent]
     joints = [link.joint.name for link in path]
+    active = [link.joint.name for link in path if not link.joint.passive]
     for joint in reference.weights:
-        if joint not in joints:
+        if joint not in active:
             raise variant_error(variant, ("reference", "weights", joint),
-                                f"'{joint}' is not a joint between the base and the TCP "
-                                f"({', '.join(joints)})")  # fmt: skip
-    if any(link.joint.passive for link in path):
-        raise variant_error(variant, ("reference", "tcp_link"), "the TCP path contains a passive joint")
-    if len(path) < 3:
+                                f"'{joint}' is not an actuated joint between the base and the TCP "
+                                f"({', '.join(active)})")  # fmt: skip
+    if len(active) < 3:
         raise variant_error(variant, ("reference", "tcp_link"),
-                            f"a 3-D TCP position needs at least 3 joints on its path, found {len(path)}")  # fmt: skip
+                            f"a 3-D TCP position needs at least 3 actuated joints on its path, found "
+                            f"{len(active)} ({', '.join(joints)})")  # fmt: skip
     return path
 
 
 def tcp_position(path: list[Link], q: ca.SX, rotations: list[ca.SX], translations: list[ca.SX],
-                 offset: ca.SX) -> ca.SX:
-    """TCP position in the base frame by chaining the joint transforms (URDF convention)."""
+                 offset: ca.SX, tail: tuple[ca.SX, ca.SX] | None = None) -> ca.SX:
+    """TCP position in the base frame by chaining the joint transforms (URDF convention);
+    ``tail`` is a fixed placement (rotation, translation) after the last joint (the tool)."""
     rotation, position = ca.SX.eye(3), ca.SX.zeros(3)
     for i, link in enumerate(path):
         r, p = joint_transform(link, q[i], ca.reshape(rotations[i], 3, 3), translations[i])
         position = position + rotation @ p
         rotation = rotation @ r
+    if tail is not None:
+        position = position + rotation @ tail[1]
+        rotation = rotation @ ca.reshape(tail[0], 3, 3)
     return position + rotation @ offset
 
 
@@ -197,6 +207,10 @@ def _add_tcp(model: SubsystemModel, variant: Variant, reference: CartesianTcpRef
              path: list[Link], prefix: str) -> None:
     n = len(path)
     joints = [link.joint.name for link in path]
+    active = [i for i, link in enumerate(path) if not link.joint.passive]
+    passive = [i for i, link in enumerate(path) if link.joint.passive]
+    active_joints = [joints[i] for i in active]
+    tool = variant.tool if variant.tool is not None and reference.tcp_link == variant.tool.name else None
     frame = "inertial" if variant.base.kind == "floating" else "base"
     for axis in AXES:
         model.references += [
@@ -206,26 +220,50 @@ def _add_tcp(model: SubsystemModel, variant: Variant, reference: CartesianTcpRef
         ]
     model.params += [
         Param("tcp_gain", (reference.gain,), "1/s", "Lambda of xdot_r = xdot_d + Lambda (x_d - x)"),
-        Param("tcp_weights", tuple(float(reference.weights.get(j, 1.0)) for j in joints), "1",
-              f"diagonal of W over joints {', '.join(joints)}"),
+        Param("tcp_weights", tuple(float(reference.weights.get(j, 1.0)) for j in active_joints), "1",
+              f"diagonal of W over joints {', '.join(active_joints)}"),
         Param("tcp_offset", tuple(reference.tcp_offset), "m", f"TCP in the frame of {reference.tcp_link}"),
         Param("tcp_singularity_floor", (reference.singularity_floor,), "m^6",
               "smallest det(J W^-1 J^T) used in the inverse"),
     ]  # fmt: skip
+    if passive:
+        if variant.base.kind != "fixed":
+            raise variant_error(variant, ("base", "kind"),
+                                "anti-sway through passive joints is implemented for a fixed base only")  # fmt: skip
+        model.params.append(Param("tcp_sway_gain", (reference.sway_gain,), "1/s",
+                                  "anti-sway gain lambda of P-I eq. 30, on the tool's horizontal offset"))  # fmt: skip
     q, dq = ca.SX.sym("q", n), ca.SX.sym("dq", n)
     x_d, dx_d, ddx_d = ca.SX.sym("x_d", 3), ca.SX.sym("dx_d", 3), ca.SX.sym("ddx_d", 3)
     rotations = [ca.SX.sym(f"origin_rotation_{j}", 9) for j in joints]
     translations = [ca.SX.sym(f"origin_translation_{j}", 3) for j in joints]
-    gain, weights = ca.SX.sym("tcp_gain"), ca.SX.sym("tcp_weights", n)
+    gain, weights = ca.SX.sym("tcp_gain"), ca.SX.sym("tcp_weights", len(active))
     offset, floor = ca.SX.sym("tcp_offset", 3), ca.SX.sym("tcp_singularity_floor")
-    x = tcp_position(path, q, rotations, translations, offset)  # base frame
-    jac = ca.jacobian(x, q)
+    tail = (ca.SX.sym("tool_rotation", 9), ca.SX.sym("tool_translation", 3)) if tool is not None else None
+    sway_gain, gravity = ca.SX.sym("tcp_sway_gain"), ca.SX.sym("gravity", 3)
+    x = tcp_position(path, q, rotations, translations, offset, tail)  # base frame
+    q_active = ca.vertcat(*[q[i] for i in active])
+    jac = ca.jacobian(x, q_active)
     w_inv = ca.diag(1 / weights)
     a = jac @ w_inv @ jac.T
     det = ca.det(a)
     singular = det < floor
     a_inv = _adjugate3(a) / ca.fmax(det, floor)
     pseudo_inverse = w_inv @ jac.T @ a_inv  # P-I eq. 29
+    # Anti-sway (P-I eq. 30): the passive joints should move with qdot_pr = lambda (q_eq - q_p)
+    # towards the hanging rest q_eq; the actuated joints supply the rest of the TCP's
+    # required velocity, J_a qdot_ar = xdot_r - J_p qdot_pr (P-I eqs. 27-28 with the passive
+    # joints at their anti-sway rates). To first order in the sway J_p (q_p - q_eq) is the
+    # tool's horizontal offset s from the vertical through the first passive joint, so
+    # J_p qdot_pr = -lambda s, which holds for any pose of the arm tip (P-I's q_eq = 0 is
+    # the case of a tip frame aligned with gravity). This acts in the arm's required
+    # velocities, not in the passive links' own V_r, so no port is touched (rigid_link).
+    if passive:
+        pivot = tcp_position(path[: passive[0] + 1], q, rotations, translations, ca.SX.zeros(3))
+        down = gravity / ca.norm_2(gravity)
+        offset_from_vertical = (ca.SX.eye(3) - down @ down.T) @ (x - pivot)
+        passive_rate = -sway_gain * offset_from_vertical
+    else:
+        passive_rate = ca.SX.zeros(3)
     floating = variant.base.kind == "floating"
     base_inputs = []
     if floating:
@@ -237,7 +275,7 @@ def _add_tcp(model: SubsystemModel, variant: Variant, reference: CartesianTcpRef
         x_inertial = pose[0:3] + orientation @ x
         dx_r = dx_d + gain * (x_d - x_inertial)
         base_induced = base_velocity[0:3] + ca.cross(base_velocity[3:6], x)
-        dq_r = pseudo_inverse @ (orientation.T @ dx_r - base_induced)
+        dq_r = pseudo_inverse @ (orientation.T @ dx_r - base_induced - passive_rate)
         rates = ca.vertcat(dq, dx_d, ddx_d, orientation @ base_velocity[0:3],
                            ca.vec(orientation @ _skew(base_velocity[3:6])), base_acceleration)  # fmt: skip
         ddq_r = ca.jtimes(dq_r, ca.vertcat(q, x_d, dx_d, pose[0:3], ca.vec(orientation), base_velocity), rates)
@@ -246,7 +284,7 @@ def _add_tcp(model: SubsystemModel, variant: Variant, reference: CartesianTcpRef
         base_inputs = [("base_velocity", base_velocity), ("base_acceleration", base_acceleration), ("base_pose", pose)]
     else:
         dx_r = dx_d + gain * (x_d - x)  # P-I: Cartesian required velocity
-        dq_r = pseudo_inverse @ dx_r  # P-I eq. 28
+        dq_r = pseudo_inverse @ (dx_r - passive_rate)  # P-I eq. 28
         # Analytic derivative along the measured joint velocities and the reference motion.
         ddq_r = ca.jtimes(dq_r, ca.vertcat(q, x_d, dx_d), ca.vertcat(dq, dx_d, ddx_d))
         x_out = x
@@ -255,6 +293,10 @@ def _add_tcp(model: SubsystemModel, variant: Variant, reference: CartesianTcpRef
               *[(f"origin_translation_{j}", t) for j, t in zip(joints, translations)],
               ("tcp_gain", gain), ("tcp_weights", weights), ("tcp_offset", offset),
               ("tcp_singularity_floor", floor), *base_inputs]  # fmt: skip
+    if tool is not None:
+        inputs += [("tool_rotation", tail[0]), ("tool_translation", tail[1])]
+    if passive:
+        inputs += [("tcp_sway_gain", sway_gain), ("gravity", gravity)]
     outputs = [("dq_r", dq_r), ("ddq_r", ddq_r), ("tcp_position", x_out), ("singular", singular)]
     function = kernel_function(f"{prefix}_{REFERENCES}_tcp", [v for _, v in inputs], [v for _, v in outputs],
                                [k for k, _ in inputs], [k for k, _ in outputs])  # fmt: skip
@@ -271,19 +313,23 @@ def _add_tcp(model: SubsystemModel, variant: Variant, reference: CartesianTcpRef
         ref_buffer(REFERENCES, "tcp_ddx_d", 3),
         *[ref_param(link.name, "origin_rotation", 9) for link in path],
         *[ref_param(link.name, "origin_translation", 3) for link in path],
-        ref_param(REFERENCES, "tcp_gain"), ref_param(REFERENCES, "tcp_weights", n),
+        ref_param(REFERENCES, "tcp_gain"), ref_param(REFERENCES, "tcp_weights", len(active)),
         ref_param(REFERENCES, "tcp_offset", 3), ref_param(REFERENCES, "tcp_singularity_floor"),
         *([ref_buffer(variant.base.name, "velocity", 6), ref_buffer(variant.base.name, "acceleration", 6),
            ref_buffer(variant.base.name, "pose", 6)] if floating else []),
+        *([ref_param(tool.name, "origin_rotation", 9), ref_param(tool.name, "origin_translation", 3)]
+          if tool is not None else []),
+        *([ref_param(REFERENCES, "tcp_sway_gain"), ref_param(variant.base.name, "gravity", 3)] if passive else []),
     )  # fmt: skip
-    results = (ref_buffer(REFERENCES, "tcp_dq_r", n), ref_buffer(REFERENCES, "tcp_ddq_r", n),
+    m = len(active)
+    results = (ref_buffer(REFERENCES, "tcp_dq_r", m), ref_buffer(REFERENCES, "tcp_ddq_r", m),
                ref_buffer(REFERENCES, "tcp_position", 3), ref_buffer(REFERENCES, "tcp_singular"))  # fmt: skip
     model.kernels.append(Kernel("reference", function, args, results))
     model.scatters = [
-        *[(ref_buffer(REFERENCES, f"dq_r_{j}"), ref_buffer(REFERENCES, "tcp_dq_r", n), i)
-          for i, j in enumerate(joints)],
-        *[(ref_buffer(REFERENCES, f"ddq_r_{j}"), ref_buffer(REFERENCES, "tcp_ddq_r", n), i)
-          for i, j in enumerate(joints)],
+        *[(ref_buffer(REFERENCES, f"dq_r_{j}"), ref_buffer(REFERENCES, "tcp_dq_r", m), i)
+          for i, j in enumerate(active_joints)],
+        *[(ref_buffer(REFERENCES, f"ddq_r_{j}"), ref_buffer(REFERENCES, "tcp_ddq_r", m), i)
+          for i, j in enumerate(active_joints)],
     ]  # fmt: skip
     model.flags.append(StatusFlag(ref_buffer(REFERENCES, "tcp_singular"), 0, "denominator"))
     for i, axis in enumerate(AXES):

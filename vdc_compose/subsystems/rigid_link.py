@@ -84,8 +84,6 @@ def joint_twist(link: Link) -> ca.DM:
 
 def build(link: Link, parent: str, prefix: str, dt: float) -> SubsystemModel:
     name, joint = link.name, link.joint.name
-    if link.joint.passive:
-        raise NotImplementedError("passive joints")  # rejected with a located error in derive
     q_unit, dq_unit, ddq_unit, effort_unit = joint_units(link)
     model = SubsystemModel(name, "rigid_link")
 
@@ -106,15 +104,17 @@ def build(link: Link, parent: str, prefix: str, dt: float) -> SubsystemModel:
         Signal(f"q.{joint}", q_unit, f"measured position of joint {joint}"),
         Signal(f"dq.{joint}", dq_unit, f"measured velocity of joint {joint}"),
     ]
+    if link.joint.passive:
+        model.sensors.append(Signal(f"ddq.{joint}", ddq_unit, f"estimated acceleration of passive joint {joint} "
+                                    "(IMU or filtered derivative)"))  # fmt: skip
 
     model.kernels.append(_forward_kernel(link, parent, prefix))
     model.kernels.append(_adapt_kernel(link, prefix))
     model.kernels.append(_backward_kernel(link, prefix))
     model.commits.append(StateCommit(ref_state(name, "theta_hat", 13), ref_buffer(name, "theta_next", 13)))
-    model.outputs.append(
-        OutputCopy(Signal(f"tau_r.{joint}", effort_unit, f"required torque/force of joint {joint}"),
-                   ref_buffer(name, "tau_r"))
-    )  # fmt: skip
+    what = (f"model torque/force at passive joint {joint} (z^T F_r; no actuator acts on it, ~0 when the "
+            "model matches)" if link.joint.passive else f"required torque/force of joint {joint}")
+    model.outputs.append(OutputCopy(Signal(f"tau_r.{joint}", effort_unit, what), ref_buffer(name, "tau_r")))
     for i, pname in enumerate(INERTIAL_PARAMETER_NAMES):
         model.outputs.append(
             OutputCopy(Signal(f"theta_hat.{name}.{pname}", "SI", f"adapted {pname} of {name}"),
@@ -164,8 +164,7 @@ def _forward_kernel(link: Link, parent: str, prefix: str) -> Kernel:
         ("g_up_parent", g_p, Ref("buffer", parent, "g_up", 3)),
         ("q", q, ref_signal("sensor", f"q.{joint}")),
         ("dq", dq, ref_signal("sensor", f"dq.{joint}")),
-        ("dq_r", dq_r, Ref("buffer", REFERENCES, f"dq_r_{joint}")),
-        ("ddq_r", ddq_r, Ref("buffer", REFERENCES, f"ddq_r_{joint}")),
+        *required_joint_motion(link, dq_r, ddq_r),
         ("origin_rotation", rot0, ref_param(name, "origin_rotation", 9)),
         ("origin_translation", pos0, ref_param(name, "origin_translation", 3)),
         ("velocity_gain", gain, ref_param(name, "velocity_gain", 6)),
@@ -178,6 +177,24 @@ def _forward_kernel(link: Link, parent: str, prefix: str) -> Kernel:
         ("joint_rotation", ca.vec(ca.SX(motion_rotation)), ref_buffer(name, "joint_rotation", 9)),
     ]  # fmt: skip
     return _kernel(f"{prefix}_{name}_forward", "forward", inputs, outputs)
+
+
+def required_joint_motion(link: Link, dq_r: ca.SX, ddq_r: ca.SX):
+    """Where the forward kernel's ``dq_r`` and ``ddq_r`` come from.
+
+    An actuated joint takes them from the reference law. A passive joint has no actuator
+    to close its port ``(qdot_r - qdot)(tau_r - tau)``, so its required velocity is its
+    measured one, ``qdot_r = qdot`` (and ``qddot_r`` the estimated acceleration): the port
+    is then zero whatever ``tau_r``, and the chain passes the tip's velocity error through
+    to the tool. The anti-sway law of P-I eq. 30 acts in the arm's required velocities
+    instead (references.py), where it cannot break a port.
+    """
+    joint = link.joint.name
+    if link.joint.passive:
+        return [("dq_r", dq_r, ref_signal("sensor", f"dq.{joint}")),
+                ("ddq_r", ddq_r, ref_signal("sensor", f"ddq.{joint}"))]  # fmt: skip
+    return [("dq_r", dq_r, Ref("buffer", REFERENCES, f"dq_r_{joint}")),
+            ("ddq_r", ddq_r, Ref("buffer", REFERENCES, f"ddq_r_{joint}"))]  # fmt: skip
 
 
 def _adapt_kernel(link: Link, prefix: str) -> Kernel:

@@ -70,6 +70,9 @@ class Joint(Model):
     origin: Origin = Origin()
     limits: Limits
     passive: Flag = Field(False, description="unactuated joint (no actuator may drive it)")
+    friction: NonNegative = Field(
+        0.0, description="viscous friction of a passive joint [N m s/rad or N s/m] (plant only)"
+    )
     required_velocity_gain: Positive = Field(
         3.0, description="lambda of qdot_r = qdot_d + lambda (q_d - q) [1/s]"
     )
@@ -135,6 +138,40 @@ class Link(Model):
     joint: Joint
     inertial: Inertial
     control: LinkControl = LinkControl()
+
+
+class Payload(Model):
+    """A load carried by the tool object, rigidly: a point mass by default."""
+
+    mass: NonNegative = Field(0.0, description="payload mass [kg]")
+    com: Vec3 = Field((0.0, 0.0, 0.0), description="payload centre of mass in the tool frame [m]")
+
+
+class Tool(Model):
+    """The tool object at the end of a chain (P-I object 4): a rigid body fixed to its parent
+    link, with an environment cut {G}. In free space ``^G F_r = ^G F = 0`` (P-I eqs. 19, 39)."""
+
+    name: Name
+    parent: Name = Field(description="the link the tool hangs from")
+    origin: Origin = Field(Origin(), description="fixed placement of the tool frame in the parent frame")
+    inertial: Inertial
+    payload: Payload = Payload()
+    environment: Literal["free_space"] = Field(
+        "free_space", description="the environment cut {G}: free_space (no contact, ^G F = 0)"
+    )
+    control: LinkControl = LinkControl()
+
+    def total_inertial(self) -> tuple[float, tuple[float, float, float], tuple]:
+        """Mass, centre of mass and inertia about it of tool + payload (parallel axes)."""
+        m1, m2 = self.inertial.mass, self.payload.mass
+        c1, c2 = np.array(self.inertial.com), np.array(self.payload.com)
+        mass = m1 + m2
+        com = (m1 * c1 + m2 * c2) / mass
+        inertia = np.array(self.inertial.inertia, dtype=float)
+        for m, c in ((m1, c1), (m2, c2)):
+            d = c - com
+            inertia = inertia + m * (d @ d * np.eye(3) - np.outer(d, d))
+        return mass, tuple(float(v) for v in com), tuple(tuple(float(v) for v in row) for row in inertia)
 
 
 class Friction(Model):
@@ -345,7 +382,10 @@ class CartesianTcpReference(Model):
     (P-I eqs. 27-29). Joints off the path keep joint-space references."""
 
     kind: Literal["cartesian_tcp"]
-    tcp_link: Name = Field(description="link that carries the tool-centre point")
+    tcp_link: Name = Field(
+        description="link (or the tool object) that carries the tool-centre point; passive joints on "
+        "its path get the anti-sway required velocity qdot_r = lambda (0 - q) of P-I eq. 30"
+    )
     tcp_offset: Vec3 = Field((0.0, 0.0, 0.0), description="TCP in the frame of tcp_link [m]")
     gain: Positive = Field(6.0, description="Lambda of the Cartesian position feedback [1/s]")
     weights: dict[Name, Positive] = Field(
@@ -353,6 +393,10 @@ class CartesianTcpReference(Model):
     )
     singularity_floor: Positive = Field(
         1.0e-8, description="smallest det(J W^-1 J^T) used in the inverse [m^6]"
+    )
+    sway_gain: Positive = Field(
+        13.0, description="anti-sway lambda of P-I eq. 30 (lambda_61 = lambda_63 = 13) for passive joints "
+        "on the TCP path, on the tool's horizontal offset from the vertical through the first one [1/s]"
     )
 
 
@@ -369,6 +413,7 @@ class Variant(Model):
     control: ControlLoop = ControlLoop()
     links: tuple[Link, ...] = Field(min_length=1)
     actuators: tuple[Actuator, ...] = ()
+    tool: Tool | None = Field(None, description="tool object at the end of a chain (grapple, gripper)")
     reference: Reference = JointSpaceReference()
 
     _source: object = PrivateAttr(default=None)

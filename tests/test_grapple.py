@@ -1,0 +1,240 @@
+"""The passive-joint chain and tool object (P-I): grapple on the telescopic arm.
+
+Checks the chain against Pinocchio (passive links and the tool with its payload), the
+anti-sway reference law, the certificate's treatment of the passive ports and the
+environment cut, and the refusals of broken grapple descriptions.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+
+import casadi as ca
+import numpy as np
+import pytest
+from conftest import VARIANTS, tcp_kernel_arguments
+from test_prove import failures, rewrite_output
+
+from vdc_compose.pipeline import compose, derive_variant
+from vdc_compose.prove import prove
+from vdc_compose.subsystems.protocol import Ref
+from vdc_compose.variant import load_variant
+from vdc_compose.variant.loader import VariantError
+
+GRAPPLE = VARIANTS / "hiab033_grapple.yaml"
+PASSIVE = ("sway_1", "sway_2")
+
+
+@pytest.fixture
+def derivation():
+    return derive_variant(GRAPPLE)
+
+
+def _variant_text(tmp_path, reference_block: str | None = None, edit=None) -> str:
+    """The grapple variant as a file in ``tmp_path`` (includes made absolute)."""
+    text = GRAPPLE.read_text().replace("include: modules/", f"include: {VARIANTS}/modules/")
+    if reference_block is not None:
+        text = text[: text.index("reference:")] + reference_block
+    if edit is not None:
+        text = edit(text)
+    path = tmp_path / "hiab033_grapple.yaml"
+    path.write_text(text)
+    return path
+
+
+# -- rigid-body dynamics of the chain against Pinocchio ------------------------------------
+
+
+def test_passive_chain_and_tool_match_pinocchio_rnea(tmp_path):
+    """Joint-space references with q_d = q, dq_d = dq, ddq_d = ddq on the arm and the
+    passive accelerations as their estimates give V_r = V, dV_r/dt = dV/dt everywhere, so
+    every joint's tau_r (passive ones included) is the inverse dynamics of arm + grapple +
+    gripper + payload."""
+    pin = pytest.importorskip("pinocchio")
+    from vdc_compose import Controller
+    from vdc_compose.urdf import to_urdf
+
+    path = _variant_text(tmp_path, "reference: {kind: joint_space}\n")
+    target = compose(path, tmp_path / "out").target
+    variant = load_variant(path)
+    controller = Controller(target)
+    model = pin.buildModelFromXML(to_urdf(variant))
+    data = model.createData()
+    joints = [link.joint for link in variant.links]
+    index = [model.joints[model.getJointId(j.name)].idx_q for j in joints]
+    rng = np.random.default_rng(7)
+    worst = 0.0
+    for _ in range(60):
+        q = np.array([rng.uniform(j.limits.lower, j.limits.upper) for j in joints])
+        dq, ddq = rng.uniform(-1, 1, len(joints)), rng.uniform(-3, 3, len(joints))
+        sensors = {name: 5.0e6 for name in controller.sensor_names}
+        sensors.update({"p_s": 20.0e6, "p_t": 0.0})
+        references = {}
+        for j, qi, dqi, ddqi in zip(joints, q, dq, ddq):
+            sensors[f"q.{j.name}"], sensors[f"dq.{j.name}"] = qi, dqi
+            if j.passive:
+                sensors[f"ddq.{j.name}"] = ddqi
+            else:
+                references.update({f"q_d.{j.name}": qi, f"dq_d.{j.name}": dqi, f"ddq_d.{j.name}": ddqi})
+        out = controller.step(sensors, references)
+        ours = np.array([out[f"tau_r.{j.name}"] for j in joints])
+        qq, vv, aa = (np.zeros(model.nq) for _ in range(3))
+        qq[index], vv[index], aa[index] = q, dq, ddq
+        ref = pin.rnea(model, data, qq, vv, aa)[index]
+        scale = np.maximum(np.abs(ref), 1e-6 * np.abs(ref).max())
+        worst = max(worst, float(np.max(np.abs(ours - ref) / scale)))
+    assert worst < 1e-8
+    # The tool's mass is in the URDF as gripper + payload (fixed joint).
+    total = sum(inertia.mass for inertia in model.inertias)
+    expected = sum(link.inertial.mass for link in variant.links) + 90.0 + 150.0
+    assert total == pytest.approx(expected)
+
+
+# -- anti-sway reference law ---------------------------------------------------------------
+
+
+def _tcp_call(derivation, q, dq, x_d, dx_d):
+    f, args = tcp_kernel_arguments(derivation, {"q": q, "dq": dq, "x_d": x_d, "dx_d": dx_d, "ddx_d": np.zeros(3)})
+    return {f.name_out(i): np.array(v).ravel() for i, v in enumerate(f.call(args))}
+
+
+def _joint_positions(derivation):
+    variant = derivation.sog.variant
+    names = [link.joint.name for link in variant.links]
+    q = np.array([0.3, 0.4, -1.1, 0.6, 0.0, 0.0])
+    return names, q
+
+
+def _hanging(q):
+    """sway_1 that hangs the chain vertically for these arm angles (boom plane angle)."""
+    q = q.copy()
+    q[4] = -(q[1] + q[2])
+    return q
+
+
+def test_anti_sway_is_zero_when_the_grapple_hangs_still(derivation):
+    names, q = _joint_positions(derivation)
+    q = _hanging(q)
+    at_rest = _tcp_call(derivation, q, np.zeros(6), np.zeros(3), np.zeros(3))
+    # Reference at the model's own TCP, no desired motion: no required motion at all.
+    still = _tcp_call(derivation, q, np.zeros(6), at_rest["tcp_position"], np.zeros(3))
+    np.testing.assert_allclose(still["dq_r"], 0.0, atol=1e-12)
+
+
+def test_anti_sway_moves_the_tip_towards_the_swinging_load(derivation):
+    """Load swung ahead in the boom plane: the arm's required motion carries the tip after
+    it (tip velocity along the load's horizontal offset), at the gain of P-I eq. 30."""
+    from vdc_compose.subsystems.references import tcp_position  # noqa: F401  (documented helper)
+
+    names, q = _joint_positions(derivation)
+    q = _hanging(q)
+    rest = _tcp_call(derivation, q, np.zeros(6), np.zeros(3), np.zeros(3))["tcp_position"]
+    swung = q.copy()
+    swung[4] += 0.05  # about 2.9 deg of sway
+    out = _tcp_call(derivation, swung, np.zeros(6), rest, np.zeros(3))
+    offset = out["tcp_position"] - rest
+    # Tip velocity from the arm's required joint velocities (finite-difference Jacobian of
+    # the TCP over the actuated joints, passive ones frozen).
+    eps = 1e-6
+    tip_velocity = np.zeros(3)
+    for k, i in enumerate([0, 1, 2, 3]):
+        dq = np.zeros(6)
+        q_plus = swung.copy()
+        q_plus[i] += eps
+        moved = _tcp_call(derivation, q_plus, dq, rest, np.zeros(3))["tcp_position"]
+        tip_velocity += (moved - out["tcp_position"]) / eps * out["dq_r"][k]
+    horizontal = offset.copy()
+    horizontal[2] = 0.0
+    gain, sway = 6.0, 13.0
+    # xdot_tip = Lambda (x_d - x) + lambda s; x - x_d = offset, s = horizontal offset.
+    expected = -gain * offset + sway * horizontal
+    np.testing.assert_allclose(tip_velocity, expected, rtol=1e-4, atol=1e-6)
+    assert np.dot(tip_velocity, horizontal) > 0  # the tip follows the load
+
+
+# -- the certificate -------------------------------------------------------------------------
+
+
+def test_grapple_certificate_names_passive_cuts_and_the_environment(derivation):
+    certificate = prove(derivation)
+    assert certificate.proven, certificate.failures
+    names = [r.name for r in certificate.identities]
+    for joint in PASSIVE:
+        assert any(f"cut vcp_{joint}" in n and "passive joint" in n for n in names)
+    assert any("environment cut G_gripper is free space" in n for n in names)
+    boundaries = [b for book in certificate.ledgers for b in book.boundary]
+    assert any(b.startswith("G_gripper") for b in boundaries)
+    assert certificate.seconds < 10.0
+
+
+def _rewire(derivation, subsystem, role, argument, ref):
+    model = derivation.subsystem(subsystem)
+    index = next(i for i, k in enumerate(model.kernels) if k.role == role)
+    kernel = model.kernels[index]
+    names = [kernel.function.name_in(i) for i in range(kernel.function.n_in())]
+    args = list(kernel.args)
+    args[names.index(argument)] = ref
+    model.kernels[index] = dataclasses.replace(kernel, args=tuple(args))
+
+
+def test_refutes_passive_joint_with_non_zero_required_torque(derivation):
+    """P-I eq. 31 as printed: the passive link's own V_r takes the anti-sway rate, so its
+    port (qdot_r - qdot)(tau_r - 0) carries the required torque z^T F_r, which no actuator
+    can deliver. The checker must refuse, naming the passive cut."""
+    _rewire(derivation, "grapple_link1", "forward", "dq_r", Ref("buffer", "references", "dq_r_sway_1"))
+    text = failures(prove(derivation))
+    assert "cut vcp_sway_1" in text and "passive joint sway_1" in text
+    assert "vcp_sway_2" not in text
+
+
+def test_refutes_tool_with_environment_force_in_free_space(derivation):
+    """A non-zero ^G F_r on a tool declared free-space has no assumption to stand on."""
+    push = ca.DM([0.0, -200.0, 0.0, 0.0, 0.0, 0.0])
+    rewrite_output(derivation, "gripper", "backward", "F_r", lambda o, s: o["F_r"] + push)
+    text = failures(prove(derivation))
+    assert "gripper: identity refuted: gripper: environment cut G_gripper is free space" in text
+
+
+def test_refutes_dropped_placement_of_the_tool(derivation):
+    rewrite_output(derivation, "gripper", "backward", "to_parent", lambda o, s: o["F_r"])
+    assert "cut vcp_gripper" in failures(prove(derivation))
+
+
+# -- refusals of broken descriptions ----------------------------------------------------------
+
+
+def _refusal(tmp_path, edit) -> str:
+    path = _variant_text(tmp_path, edit=edit)
+    with pytest.raises(VariantError) as info:
+        derive_variant(path)
+    return str(info.value)
+
+
+def test_tool_on_unknown_parent_is_refused(tmp_path):
+    text = _refusal(tmp_path, lambda t: t.replace("tool: {include:", "tool: {parent: boom_tip, include:"))
+    assert "tool.parent" in text and "boom_tip" in text
+
+
+def test_actuator_on_passive_joint_is_refused(tmp_path):
+    extra = ("  - include: " + str(VARIANTS) + "/modules/actuators/hiab033_tilt_cylinder.yaml\n"
+             "    name: sway_cylinder\n    joint: sway_1\n")  # fmt: skip
+
+    def edit(t):
+        return t.replace("tool: {include:", extra + "tool: {include:")
+
+    assert "declared passive" in _refusal(tmp_path, edit)
+
+
+def test_weight_on_a_passive_joint_is_refused(tmp_path):
+    text = _refusal(tmp_path, lambda t: re.sub(r"telescope: 4.0}", "telescope: 4.0, sway_1: 1.0}", t))
+    assert "reference.weights.sway_1" in text and "not an actuated joint" in text
+
+
+def test_payload_mass_must_not_be_negative(tmp_path):
+    from vdc_compose.variant.loader import VariantError as Error
+
+    path = _variant_text(tmp_path, edit=lambda t: t.replace("tool: {include: ", "tool: {payload: {mass: -1.0}, include: "))
+    with pytest.raises(Error) as info:
+        load_variant(path)
+    assert "tool.payload.mass" in str(info.value)
