@@ -149,7 +149,7 @@ CASES = [
     Case("undefined_joint.yaml", 9, "actuators[1].joint", ("'luft'", "is not a joint of this variant")),
     Case("tcp_link_unknown.yaml", 13, "reference.tcp_link", ("'jib'", "is not a link")),
     Case("tcp_weight_off_path.yaml", 14, "reference.weights.telescope", ("'telescope'", "base and the TCP")),
-    Case("tcp_too_few_joints.yaml", 11, "reference.tcp_link", ("at least 3 joints",)),
+    Case("tcp_too_few_joints.yaml", 11, "reference.tcp_link", ("at least 3 actuated joints",)),
     Case("backlash_bounds_inverted.yaml", 9, "actuators[0].backlash", ("bounds inverted for c_r",)),
     Case("floating_base_without_signals.yaml", 5, "base.signals", ("needs its pose estimate signals",)),
     # The two below blame a field that the fixture takes unchanged from a module, so the

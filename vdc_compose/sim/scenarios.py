@@ -192,7 +192,7 @@ def _hanging_state(variant: Variant, q_arm) -> np.ndarray:
     index = [model.joints[model.getJointId(link.joint.name)].idx_q for link in variant.links]
     q = np.zeros(len(variant.links))
     q[active] = q_arm
-    for _ in range(30):
+    for _ in range(30 if passive else 0):
         qq = np.zeros(model.nq)
         qq[index] = q
         g = pin.computeGeneralizedGravity(model, data, qq)[index][passive]
@@ -257,15 +257,17 @@ def anti_sway(generated: Path, variant: Variant, progress=None, ramp: float = 1.
     for i, (name, sway_gain) in enumerate(runs.items()):
         plant = ArmPlant(variant, PlantOptions())
         loop = _vdc(generated, variant, adapt=False)
-        loop.controller.set_param("references.tcp_sway_gain", sway_gain)
+        if passive:
+            loop.controller.set_param("references.tcp_sway_gain", sway_gain)
         if loop.controller.reset() != 0:
             raise RuntimeError("the generated controller refused its parameters")
         state = plant.initial_state(q0)
         n, m = plant.n, len(plant.actuators)
         sensors = SensorModel([link.joint.type for link in variant.links], m, period, SensorOptions(), 1 + i, q0,
                               state[2 * n :].reshape(m, 4)[:, :2].ravel())  # fmt: skip
-        # Passive accelerations: derivative of the filtered encoder velocity, filtered again.
-        acceleration_filter = SecondOrderLowPass(len(passive), 24.0, period)
+        # Passive accelerations: derivative of the filtered encoder velocity, filtered again
+        # at 5 Hz (the sway is at about 0.7 Hz; the estimate only feeds the load's inertia).
+        acceleration_filter = SecondOrderLowPass(len(passive), 5.0, period)
         previous_dq = np.zeros(len(passive))
         times, qs, commands, statuses = [], [], [], []
         for k in range(int(round(duration / period))):
@@ -311,7 +313,8 @@ def anti_sway(generated: Path, variant: Variant, progress=None, ramp: float = 1.
         band = 0.02 * stroke
         result.metrics[f"settling_time_s.{name}"] = settling_time(times, tcp[:, 0], goal[0], band, t0)
         result.metrics[f"overshoot_m.{name}"] = float(max(tcp[:, 0].max() - goal[0], 0.0))
-        result.metrics[f"sway_peak_deg.{name}"] = float(np.degrees(np.abs(qs[:, passive] - q0[passive]).max()))
+        if passive:
+            result.metrics[f"sway_peak_deg.{name}"] = float(np.degrees(np.abs(qs[:, passive] - q0[passive]).max()))
     result.metrics["speedup"] = result.metrics["settling_time_s.baseline"] / result.metrics["settling_time_s.anti_sway"]
     result.notes.append(f"2 % band = {0.02 * stroke * 1e3:.0f} mm around the goal; settling time counted from the "
                         f"start of the ramp at t = {t0:g} s")  # fmt: skip

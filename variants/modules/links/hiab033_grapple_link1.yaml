@@ -11,7 +11,8 @@ joint:
   origin: {xyz: [1.50, 0.0, 0.0], rpy: [0.0, 0.0, 0.0]}
   limits: {lower: -3.1, upper: 3.1, velocity: 3.0, effort: 1.0}
   passive: true
-  friction: 2.0            # N m s/rad, greased pin (plant only)
+  friction: 30.0           # N m s/rad (plant only): ~5 % damping of the hanging load, so a free sway
+                           # decays in about 10 s, as the uncompensated runs of P-I do
 inertial:
   mass: 6.0
   com: [0.0, -0.065, 0.0]

@@ -9,7 +9,7 @@ joint:
   origin: {xyz: [0.0, -0.13, 0.0], rpy: [0.0, 0.0, 0.0]}
   limits: {lower: -1.5, upper: 1.5, velocity: 3.0, effort: 1.0}
   passive: true
-  friction: 2.0            # N m s/rad (plant only)
+  friction: 30.0           # N m s/rad (plant only), see grapple_link1
 inertial:
   mass: 15.0
   com: [0.0, -0.105, 0.0]
