@@ -238,3 +238,33 @@ def test_payload_mass_must_not_be_negative(tmp_path):
     with pytest.raises(Error) as info:
         load_variant(path)
     assert "tool.payload.mass" in str(info.value)
+
+
+# -- the anti-sway scenario --------------------------------------------------------------------
+
+
+def test_anti_sway_scenario_holds_still_before_the_move(tmp_path):
+    """Short run: the hanging rest is an equilibrium of plant and controller (nothing moves
+    before the ramp starts at 1 s), and the metrics are all there."""
+    from vdc_compose.sim.scenarios import anti_sway
+
+    variant = load_variant(GRAPPLE)
+    target = compose(GRAPPLE, tmp_path).target
+    result = anti_sway(target, variant, duration=0.6)
+    for name in ("anti_sway", "baseline"):
+        trace = result.runs[name]
+        assert np.max(np.abs(trace.q - trace.q[0])) < 2e-3
+        assert np.all(np.isfinite(trace.u)) and np.max(np.abs(trace.u)) <= 1.0
+        for metric in ("settling_time_s", "overshoot_m", "sway_peak_deg"):
+            assert f"{metric}.{name}" in result.metrics
+    assert "speedup" in result.metrics
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="known open problem (issue 5): with the simulated encoders both runs chatter "
+                   "at the valve limits and neither settles within 2 % in 13 s; see the closing note")
+def test_anti_sway_settles_at_least_twice_as_fast(tmp_path):
+    from vdc_compose.sim.scenarios import anti_sway
+
+    result = anti_sway(compose(GRAPPLE, tmp_path).target, load_variant(GRAPPLE), ramp=1.8)
+    assert result.metrics["speedup"] >= 2.0

@@ -19,8 +19,9 @@ def summary(result: ScenarioResult) -> dict:
             "metrics": {k: _round(v) for k, v in sorted(result.metrics.items())}}  # fmt: skip
 
 
-def _round(value: float) -> float:
-    return float(f"{value:.6g}") if math.isfinite(value) else value
+def _round(value: float) -> float | None:
+    """Six significant digits; a non-finite metric (e.g. a run that never settles) is null."""
+    return float(f"{value:.6g}") if math.isfinite(value) else None
 
 
 def trace_csv(result: ScenarioResult, every: int = TRACE_EVERY) -> str:
