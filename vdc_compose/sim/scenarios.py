@@ -235,8 +235,8 @@ def settling_time(time: np.ndarray, value: np.ndarray, final: float, band: float
     return float(time[last + 1] - start)
 
 
-def anti_sway(generated: Path, variant: Variant, progress=None, ramp: float = 1.8,
-              duration: float = 14.0) -> ScenarioResult:  # fmt: skip
+def anti_sway(generated: Path, variant: Variant, progress=None, ramp: float = 1.8, duration: float = 14.0,
+              acceleration_cutoff_hz: float = 5.0) -> ScenarioResult:  # fmt: skip
     """Gripper centre of mass driven 0.4 m outwards by a quintic ramp, held (P-I); anti-sway
     vs the same controller blind to the sway (sway gain = TCP gain, i.e. boom-tip control)."""
     from vdc_compose.sim.sensors import SecondOrderLowPass, SensorModel, SensorOptions
@@ -267,7 +267,7 @@ def anti_sway(generated: Path, variant: Variant, progress=None, ramp: float = 1.
                               state[2 * n :].reshape(m, 4)[:, :2].ravel())  # fmt: skip
         # Passive accelerations: derivative of the filtered encoder velocity, filtered again
         # at 5 Hz (the sway is at about 0.7 Hz; the estimate only feeds the load's inertia).
-        acceleration_filter = SecondOrderLowPass(len(passive), 5.0, period)
+        acceleration_filter = SecondOrderLowPass(len(passive), max(acceleration_cutoff_hz, 1e-9), period)
         previous_dq = np.zeros(len(passive))
         times, qs, commands, statuses = [], [], [], []
         for k in range(int(round(duration / period))):
@@ -276,6 +276,8 @@ def anti_sway(generated: Path, variant: Variant, progress=None, ramp: float = 1.
             pressures = state[2 * n :].reshape(m, 4)[:, :2].ravel()
             q_m, dq_m, p_m = sensors.measure(q, dq, pressures)
             ddq_passive = acceleration_filter((dq_m[passive] - previous_dq) / period)
+            if acceleration_cutoff_hz <= 0:
+                ddq_passive = np.zeros(len(passive))  # no estimate: the load's acceleration left out
             previous_dq = dq_m[passive].copy()
             signals = {"p_s": loop.supply, "p_t": loop.tank}
             for j, joint in enumerate(loop.joints):
