@@ -146,7 +146,7 @@ def test_anti_sway_moves_the_tip_towards_the_swinging_load(derivation):
         tip_velocity += (moved - out["tcp_position"]) / eps * out["dq_r"][k]
     horizontal = offset.copy()
     horizontal[2] = 0.0
-    gain, sway = 6.0, 13.0
+    gain, sway = derivation.sog.variant.reference.gain, derivation.sog.variant.reference.sway_gain
     # xdot_tip = Lambda (x_d - x) + lambda s; x - x_d = offset, s = horizontal offset.
     expected = -gain * offset + sway * horizontal
     np.testing.assert_allclose(tip_velocity, expected, rtol=1e-4, atol=1e-6)
@@ -234,7 +234,7 @@ def test_weight_on_a_passive_joint_is_refused(tmp_path):
 def test_payload_mass_must_not_be_negative(tmp_path):
     from vdc_compose.variant.loader import VariantError as Error
 
-    path = _variant_text(tmp_path, edit=lambda t: t.replace("tool: {include: ", "tool: {payload: {mass: -1.0}, include: "))
+    path = _variant_text(tmp_path, edit=lambda t: t.replace("tool: {include: ", "tool: {payload: {mass: -1.0}, include: "))  # noqa: E501
     with pytest.raises(Error) as info:
         load_variant(path)
     assert "tool.payload.mass" in str(info.value)

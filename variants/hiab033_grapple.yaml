@@ -28,6 +28,13 @@ reference:
   kind: cartesian_tcp
   tcp_link: gripper
   tcp_offset: [0.0, -0.4125, 0.0]   # centre of mass of gripper (90 kg at -0.35) + payload (150 kg at -0.45)
-  gain: 6.0
-  sway_gain: 13.0                   # P-I: lambda_61 = lambda_63 = 13
+  # Gains from a linear model of the swinging load (pendulum 0.75 m, 0.57 Hz) hung from a
+  # tip that follows its required velocity with a 0.15 s lag: tip velocity
+  # xdot_d + gain (x_d - x_tip) + (sway_gain - gain) s, s the load's horizontal offset.
+  # A grid over gain in {1, 1.5, 2, 3, 4, 6} and sway_gain - gain in 1..29 gives the best
+  # worst-case damping ratio, 0.43, at gain 2, sway_gain 4; with the arm's gain 6 no
+  # sway gain damps the sway better than 0.12 (P-I's lambda = 13 acts through the passive
+  # links' own required velocities, where our proof cannot take it; see rigid_link.py).
+  gain: 2.0
+  sway_gain: 4.0
   weights: {slew: 1.0, lift: 2.0, tilt: 1.0, telescope: 4.0}

@@ -31,11 +31,11 @@ const hiab033_grapple_params_t hiab033_grapple_default_params = {
     {0.0, 0.0, -9.81}, /* gravity */
   },
   { /* references */
-    6.0, /* tcp_gain */
+    2.0, /* tcp_gain */
     {1.0, 2.0, 1.0, 4.0}, /* tcp_weights */
     {0.0, -0.4125, 0.0}, /* tcp_offset */
     1e-08, /* tcp_singularity_floor */
-    13.0, /* tcp_sway_gain */
+    4.0, /* tcp_sway_gain */
   },
   { /* column */
     {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0}, /* origin_rotation */

@@ -224,6 +224,25 @@ def _tcp_positions(variant: Variant, qs: np.ndarray) -> np.ndarray:
     return out
 
 
+def _start_pose(variant: Variant, reach: float, height: float) -> np.ndarray:
+    """Hanging rest with the TCP at (reach, 0, height): slew 0, telescope 0.3 m, lift and
+    tilt by Newton's method on the TCP position (finite-difference Jacobian)."""
+    q_arm = np.array([0.0, 0.8, -1.7, 0.3])
+    for _ in range(40):
+        q = _hanging_state(variant, q_arm)
+        residual = _tcp_positions(variant, q[None, :])[0][[0, 2]] - np.array([reach, height])
+        if np.max(np.abs(residual)) < 1e-10:
+            break
+        jac = np.zeros((2, 2))
+        for k, i in enumerate((1, 2)):
+            step = q_arm.copy()
+            step[i] += 1e-7
+            moved = _tcp_positions(variant, _hanging_state(variant, step)[None, :])[0][[0, 2]]
+            jac[:, k] = (moved - residual - np.array([reach, height])) / 1e-7
+        q_arm[[1, 2]] -= np.linalg.solve(jac, residual)
+    return _hanging_state(variant, q_arm)
+
+
 def settling_time(time: np.ndarray, value: np.ndarray, final: float, band: float, start: float) -> float:
     """Time from ``start`` after which ``value`` stays within ``final +- band``."""
     outside = np.flatnonzero(np.abs(value - final) > band)
@@ -235,8 +254,8 @@ def settling_time(time: np.ndarray, value: np.ndarray, final: float, band: float
     return float(time[last + 1] - start)
 
 
-def anti_sway(generated: Path, variant: Variant, progress=None, ramp: float = 1.8, duration: float = 14.0,
-              acceleration_cutoff_hz: float = 5.0) -> ScenarioResult:  # fmt: skip
+def anti_sway(generated: Path, variant: Variant, progress=None, ramp: float = 1.8, duration: float = 24.0,
+              acceleration_cutoff_hz: float = 2.0) -> ScenarioResult:  # fmt: skip
     """Gripper centre of mass driven 0.4 m outwards by a quintic ramp, held (P-I); anti-sway
     vs the same controller blind to the sway (sway gain = TCP gain, i.e. boom-tip control)."""
     from vdc_compose.sim.sensors import SecondOrderLowPass, SensorModel, SensorOptions
@@ -245,8 +264,7 @@ def anti_sway(generated: Path, variant: Variant, progress=None, ramp: float = 1.
     # reaches 3.4 m at this height with lift and tilt inside their limits. Same 0.4 m stroke.
     start_x, stroke, height, t0 = 3.4, 0.4, -0.3, 1.0
     reference = variant.reference
-    q_arm0 = np.array([0.0, 0.8658, -1.7566, 0.3])  # TCP at (3.4, 0, -0.3) m, see tests
-    q0 = _hanging_state(variant, q_arm0)
+    q0 = _start_pose(variant, start_x, height)
     x0 = _tcp_positions(variant, q0[None, :])[0]
     goal = x0 + np.array([stroke, 0.0, 0.0])
     move = PointToPoint.through([x0, goal], [(t0, t0 + ramp)])
@@ -266,7 +284,8 @@ def anti_sway(generated: Path, variant: Variant, progress=None, ramp: float = 1.
         sensors = SensorModel([link.joint.type for link in variant.links], m, period, SensorOptions(), 1 + i, q0,
                               state[2 * n :].reshape(m, 4)[:, :2].ravel())  # fmt: skip
         # Passive accelerations: derivative of the filtered encoder velocity, filtered again
-        # at 5 Hz (the sway is at about 0.7 Hz; the estimate only feeds the load's inertia).
+        # (2 Hz by default: the sway is at 0.57 Hz; at 5 Hz the encoder noise in the estimate
+        # fed through the load's inertia made the valves chatter at their limits).
         acceleration_filter = SecondOrderLowPass(len(passive), max(acceleration_cutoff_hz, 1e-9), period)
         previous_dq = np.zeros(len(passive))
         times, qs, commands, statuses = [], [], [], []

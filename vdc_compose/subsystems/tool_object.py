@@ -115,8 +115,16 @@ def _backward_kernel(tool: Tool, prefix: str) -> Kernel:
 
 def ledger(ctx, node):
     """``nudot_O = -e^T K_O e + p[T_O]``: one driven cut, the environment cut a boundary."""
-    from vdc_compose.proof_terms import Identity, Ledger, Term, call, condition_bounds, condition_positive
-    from vdc_compose.proof_terms import identity_function, symbols_for
+    from vdc_compose.proof_terms import (
+        Identity,
+        Ledger,
+        Term,
+        call,
+        condition_bounds,
+        condition_positive,
+        identity_function,
+        symbols_for,
+    )
     from vdc_compose.subsystems.rigid_link import _adaptation_law_identity, _required_force_identity
 
     tool: Tool = node.model
