@@ -261,10 +261,12 @@ def test_anti_sway_scenario_holds_still_before_the_move(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="known open problem (issue 5): with the simulated encoders both runs chatter "
-                   "at the valve limits and neither settles within 2 % in 13 s; see the closing note")
-def test_anti_sway_settles_at_least_twice_as_fast(tmp_path):
+@pytest.mark.parametrize("ramp", [1.8, 1.6])
+def test_anti_sway_settles_at_least_twice_as_fast(tmp_path, ramp):
+    """P-I: 2 % settling 3 s vs 7.5 s (1.8 s ramp), 4 s vs 10.5 s (1.6 s): about 2.5x."""
     from vdc_compose.sim.scenarios import anti_sway
 
-    result = anti_sway(compose(GRAPPLE, tmp_path).target, load_variant(GRAPPLE), ramp=1.8)
+    result = anti_sway(compose(GRAPPLE, tmp_path).target, load_variant(GRAPPLE), ramp=ramp)
+    assert np.isfinite(result.metrics["settling_time_s.anti_sway"])
     assert result.metrics["speedup"] >= 2.0
+    assert result.metrics["sway_peak_deg.anti_sway"] < result.metrics["sway_peak_deg.baseline"]

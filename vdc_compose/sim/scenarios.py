@@ -336,7 +336,14 @@ def anti_sway(generated: Path, variant: Variant, progress=None, ramp: float = 1.
         result.metrics[f"overshoot_m.{name}"] = float(max(tcp[:, 0].max() - goal[0], 0.0))
         if passive:
             result.metrics[f"sway_peak_deg.{name}"] = float(np.degrees(np.abs(qs[:, passive] - q0[passive]).max()))
-    result.metrics["speedup"] = result.metrics["settling_time_s.baseline"] / result.metrics["settling_time_s.anti_sway"]
+    # A run that never enters its band for good has settling time null; the speedup is then
+    # a lower bound, taken with the time the run had (duration - t0), and flagged.
+    anti, base = result.metrics["settling_time_s.anti_sway"], result.metrics["settling_time_s.baseline"]
+    bound = not math.isfinite(base)
+    result.metrics["speedup"] = ((duration - t0) if bound else base) / anti if math.isfinite(anti) else 0.0
+    result.metrics["speedup_is_lower_bound"] = 1.0 if bound else 0.0
+    if bound:
+        result.notes.append(f"the baseline did not settle within {duration - t0:g} s; speedup is a lower bound")
     result.notes.append(f"2 % band = {0.02 * stroke * 1e3:.0f} mm around the goal; settling time counted from the "
                         f"start of the ramp at t = {t0:g} s")  # fmt: skip
     return result

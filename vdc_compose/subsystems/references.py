@@ -166,7 +166,7 @@ def _tcp_path(variant: Variant, links: tuple[Link, ...]) -> list[Link]:
     carrier = tool.parent if tool is not None and reference.tcp_link == tool.name else reference.tcp_link
     if carrier not in by_name:
         known = [*by_name, *([tool.name] if tool is not None else [])]
-        raise variant_error(variant, ("reference", "tcp_link"), f"'{reference.tcp_link}' is neither a link nor "
+        raise variant_error(variant, ("reference", "tcp_link"), f"'{reference.tcp_link}' is not a link or "
                             f"the tool (known: {', '.join(known)})")  # fmt: skip
     path, current = [], by_name[carrier]
     while True:
