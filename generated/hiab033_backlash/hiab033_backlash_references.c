@@ -34,8 +34,6 @@ extern "C" {
 #define casadi_f1 CASADI_PREFIX(f1)
 #define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
-#define casadi_fmin CASADI_PREFIX(fmin)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -55,28 +53,6 @@ casadi_real casadi_fabs(casadi_real x) {
 casadi_real casadi_sq(casadi_real x) { return x*x;}
 
 casadi_real casadi_sign(casadi_real x) { return x<0 ? -1 : x>0 ? 1 : x;}
-
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-  (void)x;
-  (void)y;
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return VDC_FMAX(x, y);
-#endif
-}
-
-casadi_real casadi_fmin(casadi_real x, casadi_real y) {
-  (void)x;
-  (void)y;
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x<y ? x : y;
-#else
-  return VDC_FMIN(x, y);
-#endif
-}
 
 static const casadi_int casadi_s0[3] = {1, 1, 1};
 static const casadi_int casadi_s1[3] = {3, 1, 1};
@@ -216,37 +192,61 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a18=(a18*a10);
   a18=(a08+a18);
   a10=arg[10]? arg[10][0] : 0;
-  a18=casadi_fmax(a18,a10);
-  a10=arg[11]? arg[11][0] : 0;
-  a18=casadi_fmin(a18,a10);
-  a18=(a29?a18:0);
-  a10=(!a29);
-  a08=(a10?a08:0);
-  a18=(a18+a08);
-  if (res[2]!=0) res[2][0]=a18;
-  a18=arg[9]? arg[9][1] : 0;
+  a17=(a18<a10);
+  a10=(a17?a10:0);
+  a17=(!a17);
+  a27=arg[11]? arg[11][0] : 0;
+  a30=(a27<a18);
+  a27=(a30?a27:0);
+  a30=(!a30);
+  a30=(a30?a18:0);
+  a27=(a27+a30);
+  a17=(a17?a27:0);
+  a10=(a10+a17);
+  a10=(a29?a10:0);
+  a17=(!a29);
+  a08=(a17?a08:0);
+  a10=(a10+a08);
+  if (res[2]!=0) res[2][0]=a10;
+  a10=arg[9]? arg[9][1] : 0;
   a05=(a05*a00);
-  a18=(a18*a05);
-  a18=(a12+a18);
+  a10=(a10*a05);
+  a10=(a12+a10);
   a05=arg[10]? arg[10][1] : 0;
-  a18=casadi_fmax(a18,a05);
-  a05=arg[11]? arg[11][1] : 0;
-  a18=casadi_fmin(a18,a05);
-  a18=(a29?a18:0);
-  a12=(a10?a12:0);
-  a18=(a18+a12);
-  if (res[2]!=0) res[2][1]=a18;
-  a18=arg[9]? arg[9][2] : 0;
+  a08=(a10<a05);
+  a05=(a08?a05:0);
+  a08=(!a08);
+  a27=arg[11]? arg[11][1] : 0;
+  a30=(a27<a10);
+  a27=(a30?a27:0);
+  a30=(!a30);
+  a30=(a30?a10:0);
+  a27=(a27+a30);
+  a08=(a08?a27:0);
+  a05=(a05+a08);
+  a05=(a29?a05:0);
+  a12=(a17?a12:0);
+  a05=(a05+a12);
+  if (res[2]!=0) res[2][1]=a05;
+  a05=arg[9]? arg[9][2] : 0;
   a14=(a14*a00);
-  a18=(a18*a14);
-  a18=(a06+a18);
+  a05=(a05*a14);
+  a05=(a06+a05);
   a14=arg[10]? arg[10][2] : 0;
-  a18=casadi_fmax(a18,a14);
-  a14=arg[11]? arg[11][2] : 0;
-  a18=casadi_fmin(a18,a14);
-  a29=(a29?a18:0);
-  a10=(a10?a06:0);
-  a29=(a29+a10);
+  a00=(a05<a14);
+  a14=(a00?a14:0);
+  a00=(!a00);
+  a12=arg[11]? arg[11][2] : 0;
+  a08=(a12<a05);
+  a12=(a08?a12:0);
+  a08=(!a08);
+  a08=(a08?a05:0);
+  a12=(a12+a08);
+  a00=(a00?a12:0);
+  a14=(a14+a00);
+  a29=(a29?a14:0);
+  a17=(a17?a06:0);
+  a29=(a29+a17);
   if (res[2]!=0) res[2][2]=a29;
   if (res[3]!=0) res[3][0]=a13;
   return 0;

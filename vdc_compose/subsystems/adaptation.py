@@ -14,9 +14,20 @@ from vdc_compose.subsystems.protocol import Param, StateVar
 from vdc_compose.variant.schema import Adaptation
 
 
+def clamp(x: ca.SX, lower, upper) -> ca.SX:
+    """``x`` limited to [lower, upper], elementwise, with a NaN passed through.
+
+    ``fmin(fmax(x, lower), upper)`` would turn a NaN into ``lower`` (C's fmax returns the
+    other argument), hiding a broken computation behind a plausible value; a NaN kept
+    as NaN reaches the step's finite check, which commands the safe state and sets the
+    output-non-finite status bit (fuzz finding, README).
+    """
+    return ca.if_else(x < lower, lower, ca.if_else(x > upper, upper, x))
+
+
 def projected_update(theta_hat: ca.SX, s: ca.SX, rate_dt: ca.SX, lower: ca.SX, upper: ca.SX):
     """One projected adaptation step; ``rate_dt = rho * Ts`` (0 disables the update)."""
-    return ca.fmin(ca.fmax(theta_hat + rate_dt * s, lower), upper)
+    return clamp(theta_hat + rate_dt * s, lower, upper)
 
 
 def adaptation_params(group: str, nominal, settings: Adaptation, dt: float, unit: str,

@@ -124,7 +124,7 @@ def control_law(motion: PistonMotion, sym: dict[str, ca.SX]) -> dict[str, ca.SX]
     den_extend = c[0] * _signed_root(drops[0], pm) / x_a + c[3] * _signed_root(drops[3], pm) / x_b
     den_retract = c[1] * _signed_root(drops[1], pm) / x_a + c[2] * _signed_root(drops[2], pm) / x_b
     u_raw = ca.if_else(u_fd > 0, u_fd / den_extend, u_fd / den_retract)
-    u = ca.fmin(ca.fmax(u_raw, -1), 1)
+    u = adaptation.clamp(u_raw, -1, 1)  # a NaN stays NaN: the output guard then commands the safe state
     saturated = ca.fabs(u_raw) > 1
 
     s_f = y_f.T @ velocity_error  # P-II eq. 43

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import casadi as ca
 
+from vdc_compose.subsystems import adaptation
 from vdc_compose.subsystems.protocol import (
     Kernel,
     OutputCopy,
@@ -132,7 +133,7 @@ def _add_backlash(model: SubsystemModel, joint: str, spec, prefix: str, dt: floa
     dq_r = y_bv @ theta_bv + lam * (v_bc - q)  # P-II eq. 62
     ddq_r = ca.jtimes(dq_r, ca.vertcat(q, u_tr, du_tr), ca.vertcat(dq, du_tr, ddu_tr))
     s_bc = y_bc.T @ (du_tr - dq)  # P-II eq. 57
-    theta_next = ca.if_else(adapt > 0.5, ca.fmin(ca.fmax(theta + rate_dt * s_bc, lower), upper), theta)
+    theta_next = ca.if_else(adapt > 0.5, adaptation.clamp(theta + rate_dt * s_bc, lower, upper), theta)
     names = ["q", "dq", "q_d", "dq_d", "ddq_d", "lambda", "theta", "switch", "adapt", "rate_dt", "lower", "upper"]
     function = kernel_function(f"{prefix}_{REFERENCES}_{joint}_backlash",
                                [q, dq, u_tr, du_tr, ddu_tr, lam, theta, switch, adapt, rate_dt, lower, upper],
