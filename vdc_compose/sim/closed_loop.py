@@ -40,6 +40,7 @@ class VdcLoopController:
         for k, name in enumerate(self.actuators):
             sensors[f"p_a.{name}"], sensors[f"p_b.{name}"] = pressures[2 * k], pressures[2 * k + 1]
         out = self.controller.step(sensors, references)
+        self.last_outputs = out  # diagnostics (adapted parameters) of the latest step
         return np.array([out[f"u.{name}"] for name in self.actuators]), out["status"]
 
 
@@ -63,7 +64,7 @@ def run(plant: ArmPlant, controller: Callable, reference: Callable, duration: fl
     steps = int(round(duration / period))
     state = plant.initial_state(q0)
     n, m = plant.n, len(plant.actuators)
-    pressures0 = state[2 * n :].reshape(m, 4)[:, :2].ravel()
+    pressures0 = state[2 * n : 2 * n + 4 * m].reshape(m, 4)[:, :2].ravel()
     joint_types = [link.joint.type for link in plant.variant.links]
     sensors = SensorModel(joint_types, m, period, sensor_options, seed, state[:n], pressures0)
     out = {key: [] for key in ("t", "q", "q_d", "u", "p", "status")}
@@ -71,7 +72,7 @@ def run(plant: ArmPlant, controller: Callable, reference: Callable, duration: fl
         t = k * period
         q_d, dq_d, ddq_d = reference(t)
         q, dq = state[:n], state[n : 2 * n]
-        pressures = state[2 * n :].reshape(m, 4)[:, :2].ravel()
+        pressures = state[2 * n : 2 * n + 4 * m].reshape(m, 4)[:, :2].ravel()
         q_m, dq_m, p_m = sensors.measure(q, dq, pressures)
         command, status = controller(q_m, dq_m, p_m, q_d, dq_d, ddq_d)
         out["t"].append(t)

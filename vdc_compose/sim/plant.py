@@ -38,6 +38,10 @@ class PlantOptions:
     friction_scale: float = 1.0
     valve_scale: float = 1.0
     bulk_modulus_scale: float = 1.0
+    # True gear backlash of geared actuators (GearBacklashPlant, sim/gear_backlash.py only).
+    backlash_true: float = 0.0027  # rad at the joint, whole gap (P-II Fig. 5: c_r - c_l = 0.0013 + 0.0014)
+    backlash_stiffness: float = 1.5e6  # N m/rad at the joint, tooth mesh (1.85e8 N/m at a 0.09 m/rad rack)
+    backlash_damping: float = 170.0  # N m s/rad at the joint (damping ratio 0.2 of the rack on the mesh)
 
 
 @dataclass
@@ -147,39 +151,45 @@ class ArmPlant:
         q, dq = state[:n], state[n : 2 * n]
         tau = np.zeros(n)
         d_hyd = []
-        o = self.options
         for k, a in enumerate(self.actuators):
-            p_a, p_b, spool, spool_rate = state[2 * n + 4 * k : 2 * n + 4 * k + 4]
             x, jac = a.position(q[a.joint_index])
             v = jac * dq[a.joint_index]
-            # valve: second-order spool with saturation (VDC_NOTES sec. 5 orifices)
-            spool_acc = a.spool_omega**2 * (command[k] - spool) - 2 * a.spool_zeta * a.spool_omega * spool_rate
-            if (spool >= 1 and spool_acc > 0) or (spool <= -1 and spool_acc < 0):
-                spool_acc, spool_rate = 0.0, 0.0
-            u = min(max(spool, -1.0), 1.0)
-            c = a.valve_coefficient
-            if u >= 0:
-                q_a = c * u * _root(self.supply - p_a)
-                q_b = -c * u * _root(p_b - self.tank)
-            else:
-                q_a = c * u * _root(p_a - self.tank)
-                q_b = -c * u * _root(self.supply - p_b)
-            leak = a.leakage * (p_a - p_b)
-            volume_a = a.dead_volume_a + a.area_a * min(max(x, 0.0), a.stroke)
-            volume_b = a.dead_volume_b + a.area_b * (a.stroke - min(max(x, 0.0), a.stroke))
-            dp_a = a.bulk_modulus / volume_a * (q_a - a.area_a * v - leak)
-            dp_b = a.bulk_modulus / volume_b * (q_b + a.area_b * v + leak)
-            friction = self._friction(a, v)
-            stop = 0.0
-            if x < 0:
-                stop = o.end_stop_stiffness * (-x) - o.end_stop_damping * min(v, 0.0)
-            elif x > a.stroke:
-                stop = -o.end_stop_stiffness * (x - a.stroke) - o.end_stop_damping * max(v, 0.0)
-            force = a.area_a * p_a - a.area_b * p_b - friction + stop
+            force, rates = self.cylinder(k, state, command[k], x, v)
             tau[a.joint_index] += jac * force
-            d_hyd += [dp_a, dp_b, spool_rate, spool_acc]
+            d_hyd += rates
         ddq = self.joint_acceleration(q, dq, tau)
         return np.concatenate([dq, ddq, d_hyd])
+
+    def cylinder(self, k: int, state: np.ndarray, command: float, x: float, v: float):
+        """Piston force and ``[dp_a, dp_b, spool rate, spool acceleration]`` of actuator
+        ``k`` at piston position ``x`` and velocity ``v``."""
+        a, o = self.actuators[k], self.options
+        p_a, p_b, spool, spool_rate = state[2 * self.n + 4 * k : 2 * self.n + 4 * k + 4]
+        # valve: second-order spool with saturation (VDC_NOTES sec. 5 orifices)
+        spool_acc = a.spool_omega**2 * (command - spool) - 2 * a.spool_zeta * a.spool_omega * spool_rate
+        if (spool >= 1 and spool_acc > 0) or (spool <= -1 and spool_acc < 0):
+            spool_acc, spool_rate = 0.0, 0.0
+        u = min(max(spool, -1.0), 1.0)
+        c = a.valve_coefficient
+        if u >= 0:
+            q_a = c * u * _root(self.supply - p_a)
+            q_b = -c * u * _root(p_b - self.tank)
+        else:
+            q_a = c * u * _root(p_a - self.tank)
+            q_b = -c * u * _root(self.supply - p_b)
+        leak = a.leakage * (p_a - p_b)
+        volume_a = a.dead_volume_a + a.area_a * min(max(x, 0.0), a.stroke)
+        volume_b = a.dead_volume_b + a.area_b * (a.stroke - min(max(x, 0.0), a.stroke))
+        dp_a = a.bulk_modulus / volume_a * (q_a - a.area_a * v - leak)
+        dp_b = a.bulk_modulus / volume_b * (q_b + a.area_b * v + leak)
+        friction = self._friction(a, v)
+        stop = 0.0
+        if x < 0:
+            stop = o.end_stop_stiffness * (-x) - o.end_stop_damping * min(v, 0.0)
+        elif x > a.stroke:
+            stop = -o.end_stop_stiffness * (x - a.stroke) - o.end_stop_damping * max(v, 0.0)
+        force = a.area_a * p_a - a.area_b * p_b - friction + stop
+        return force, [dp_a, dp_b, spool_rate, spool_acc]
 
     def joint_acceleration(self, q, dq, tau) -> np.ndarray:
         """Forward dynamics of the arm (Pinocchio ABA, fixed base)."""

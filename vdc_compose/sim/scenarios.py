@@ -6,6 +6,7 @@ the README. Metrics compare runs of the same reference on the same plant.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -175,3 +176,107 @@ def floating_base_waves(generated: Path, variant: Variant, progress=None, durati
 SCENARIOS["floating_base_waves"] = Scenario(
     "floating_base_waves", "hiab033_floating", floating_base_waves.__doc__.split("\n")[0], floating_base_waves
 )
+
+
+# -- backlash (P-II section 7) --------------------------------------------------------
+
+BACKLASH_SUBSTEPS = 20  # RK4 substeps for the geared plant (0.05 ms; tests/test_backlash_sim.py)
+BACKLASH_HOLD = 2.0  # s at each waypoint after its ramp
+BACKLASH_WINDOW = 1.0  # s: the steady-state window is the last second of every hold
+THETA_BC = ("inverse_slope", "right_offset", "left_offset")  # [1/m, c_r, c_l]
+
+
+def backlash_reference(ramp: float, cycles: int, hold: float = BACKLASH_HOLD, start: float = 0.5):
+    """Slew 0 -> 10 -> 0 -> -10 -> 0 deg (quintic ramps of ``ramp`` s, each followed by a
+    ``hold``), ``cycles`` times; lift and tilt held. Returns the reference, its duration
+    and the steady-state windows ``(t0, t1)``."""
+    q0 = np.array([0.0, 0.3, -1.2])
+    slew = [0.0] + [math.radians(d) for _ in range(cycles) for d in (10.0, 0.0, -10.0, 0.0)]
+    points = [np.array([s, q0[1], q0[2]]) for s in slew]
+    times, windows, t = [], [], start
+    for _ in slew[1:]:
+        times.append((t, t + ramp))
+        t += ramp + hold
+        windows.append((t - BACKLASH_WINDOW, t))
+    return PointToPoint.through(points, times), t, windows, q0
+
+
+def _backlash_off(loop: VdcLoopController) -> VdcLoopController:
+    """Baseline: the same generated controller with the backlash inverse switched off:
+    theta_bc fixed at [1, 0, 0] (no adaptation) and no jump gain c_k, which reduces the
+    law to ``qdot_r = qdot_d + lambda (q_d - q)`` away from ``qdot_d = 0`` (test_backlash.py)."""
+    c = loop.controller
+    c.set_param("references.backlash_slew", [1.0, 0.0, 0.0])
+    c.set_param("references.backlash_slew_adapt", 0.0)
+    switch = c.get_param("references.backlash_slew_switch")
+    switch[3] = 0.0
+    c.set_param("references.backlash_slew_switch", switch)
+    if c.reset() != 0:
+        raise RuntimeError("the generated controller refused its parameters")
+    return loop
+
+
+def backlash_cycles(generated: Path, variant: Variant, ramp: float, name: str, cycles: int = 4,
+                    progress=None, options: PlantOptions | None = None) -> ScenarioResult:  # fmt: skip
+    """Slew 0 -> 10 -> 0 -> -10 -> 0 deg, four cycles, on a plant with a true gear gap;
+    VDC with the adaptive backlash inverse vs the same controller with it switched off."""
+    from vdc_compose.sim.gear_backlash import GearBacklashPlant
+
+    options = options or PlantOptions(substeps=BACKLASH_SUBSTEPS)
+    reference, duration, windows, q0 = backlash_reference(ramp, cycles)
+    joint = next(a.joint for a in variant.actuators if getattr(a, "backlash", None) is not None)
+    j = [link.joint.name for link in variant.links].index(joint)
+    group = f"theta_hat.backlash_{joint}"
+    result = ScenarioResult(name, variant.name)
+    loops = {"compensated": _vdc(generated, variant, adapt=False),
+             "baseline": _backlash_off(_vdc(generated, variant, adapt=False))}  # fmt: skip
+    for i, (run_name, loop) in enumerate(loops.items()):
+        estimates = []
+
+        def controller(*signals, loop=loop, estimates=estimates):
+            command = loop(*signals)
+            estimates.append([loop.last_outputs[f"{group}.{p}"] for p in THETA_BC])
+            return command
+
+        def report(t, i=i):
+            if progress:
+                progress((i * duration + t) / (len(loops) * duration))
+
+        trace = run(GearBacklashPlant(variant, options), controller, reference, duration, q0, seed=1 + i,
+                    progress=report)  # fmt: skip
+        result.runs[run_name] = trace
+        estimates = np.array(estimates)
+        error = np.degrees(np.abs(trace.q_d[:, j] - trace.q[:, j]))
+        held = [error[(trace.time >= t0) & (trace.time < t1)].mean() for t0, t1 in windows]
+        result.metrics[f"steady_state_error_deg.{run_name}"] = float(np.mean(held))
+        result.metrics[f"steady_state_error_deg_last_cycle.{run_name}"] = float(np.mean(held[-4:]))
+        result.metrics[f"steady_state_error_max_deg.{run_name}"] = float(np.max(held))
+        result.metrics[f"rmse_deg.{run_name}.{joint}"] = float(rmse_deg(trace)[j])
+        if run_name == "compensated":
+            for k, p in enumerate(THETA_BC):
+                result.metrics[f"theta_bc_final.{p}"] = float(estimates[-1, k])
+            result.series["theta_bc"] = ("adapted backlash offsets c_r, c_l [mrad]", {
+                "c_r": (trace.time, 1e3 * estimates[:, 1]), "c_l": (trace.time, 1e3 * estimates[:, 2])})  # fmt: skip
+    result.metrics["backlash_true"] = options.backlash_true
+    result.metrics["ratio.compensated_over_baseline"] = (
+        result.metrics["steady_state_error_deg.compensated"] / result.metrics["steady_state_error_deg.baseline"]
+    )
+    return result
+
+
+def backlash_6s(generated: Path, variant: Variant, progress=None) -> ScenarioResult:
+    """Slew 0 -> 10 -> 0 -> -10 -> 0 deg, 6 s ramps, four cycles, true gear gap;
+    adaptive backlash inverse vs none."""
+    return backlash_cycles(generated, variant, 6.0, "backlash_6s", progress=progress)
+
+
+def backlash_3s(generated: Path, variant: Variant, progress=None) -> ScenarioResult:
+    """Slew 0 -> 10 -> 0 -> -10 -> 0 deg, 3 s ramps, four cycles, true gear gap;
+    adaptive backlash inverse vs none."""
+    return backlash_cycles(generated, variant, 3.0, "backlash_3s", progress=progress)
+
+
+for _scenario in (backlash_6s, backlash_3s):
+    SCENARIOS[_scenario.__name__] = Scenario(
+        _scenario.__name__, "hiab033_backlash", _scenario.__doc__.split("\n")[0], _scenario
+    )

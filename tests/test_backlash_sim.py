@@ -1,0 +1,112 @@
+"""The geared plant with a true backlash gap (sim/gear_backlash.py): the dead zone, the
+coasting joint inside an open gap, the rigid limit, RK4 convergence, and the
+backlash scenarios against the baseline without compensation."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pinocchio")
+
+from conftest import REPO, VARIANTS  # noqa: E402
+
+from vdc_compose.sim.gear_backlash import GearBacklashPlant  # noqa: E402
+from vdc_compose.sim.plant import ArmPlant, PlantOptions  # noqa: E402
+from vdc_compose.sim.scenarios import BACKLASH_SUBSTEPS  # noqa: E402
+
+BACKLASH = VARIANTS / "hiab033_backlash.yaml"
+Q0 = [0.0, 0.3, -1.2]
+SLEW = 0  # joint and actuator index of the slew
+
+
+@pytest.fixture(scope="module")
+def variant():
+    from vdc_compose.variant import load_variant
+
+    return load_variant(BACKLASH)
+
+
+def sine_commands(t):
+    return np.array([0.3 * math.sin(2 * math.pi * t), 0.2 * math.sin(3 * t), -0.2 * math.sin(5 * t)])
+
+
+def open_loop(plant, seconds=1.0, commands=sine_commands):
+    state = plant.initial_state(Q0)
+    for k in range(int(round(seconds * 1000))):
+        state = plant.step(state, commands(k * 1e-3), 1e-3)
+    return state
+
+
+def test_mesh_torque_is_a_dead_zone(variant):
+    o = PlantOptions()
+    plant = GearBacklashPlant(variant, o)
+    half = o.backlash_true / 2
+    for delta in np.linspace(-0.999 * half, 0.999 * half, 11):
+        assert plant.mesh_torque(delta, 5.0) == 0.0  # inside the gap: nothing, whatever the rate
+    assert plant.mesh_torque(half + 1e-4, 0.0) == pytest.approx(o.backlash_stiffness * 1e-4)
+    assert plant.mesh_torque(-half - 1e-4, 0.0) == pytest.approx(-o.backlash_stiffness * 1e-4)
+    assert plant.mesh_torque(half + 1e-4, 0.01) == pytest.approx(o.backlash_stiffness * 1e-4 + o.backlash_damping * 0.01)
+    # separating fast: the damper would pull, the mesh does not
+    assert plant.mesh_torque(half + 1e-6, -10.0) == 0.0
+    assert plant.mesh_torque(-half - 1e-6, 10.0) == 0.0
+
+
+def test_open_gap_joint_coasts_while_the_rack_moves_freely(variant):
+    """Gap open, no gravity about the vertical slew axis: the slew has no acceleration
+    (it coasts at its velocity), and the rack accelerates by its own piston force alone,
+    u_p f / (m u_p^2); integrated over 0.2 s the slew angle is q0 + w0 t."""
+    plant = GearBacklashPlant(variant, PlantOptions(backlash_true=0.2, substeps=BACKLASH_SUBSTEPS))
+    state = plant.initial_state(Q0)
+    n = plant.n
+    i, inertia = plant.racks[SLEW]
+    w0 = 0.02
+    state[n + SLEW] = w0
+    state[i + 1] = -0.05  # rack moving the other way inside the gap
+    state[2 * n + 0], state[2 * n + 1] = 8.0e6, 5.0e6  # chamber pressures push the rack
+    d = plant.derivatives(state, np.zeros(3))
+    assert abs(d[n + SLEW]) < 1e-9
+    a = plant.actuators[SLEW]
+    x, jac = a.position(state[i])
+    force, _ = plant.cylinder(SLEW, state, 0.0, x, jac * state[i + 1])
+    assert d[i + 1] == pytest.approx(jac * force / inertia, rel=1e-12)
+    assert d[i] == state[i + 1]
+    # coasting over 0.2 s with the valve driving the rack to and fro
+    state = plant.initial_state(Q0)
+    state[n + SLEW] = w0
+    racks = []
+    for k in range(200):
+        state = plant.step(state, np.array([0.5 * math.sin(20 * k * 1e-3), 0.0, 0.0]), 1e-3)
+        racks.append(state[i] - state[SLEW])
+        assert abs(state[i] - state[SLEW]) < 0.1  # still inside the gap
+    assert state[SLEW] == pytest.approx(Q0[SLEW] + w0 * 0.2, abs=1e-9)
+    assert state[n + SLEW] == pytest.approx(w0, abs=1e-9)
+    assert np.ptp(racks) > 0.01  # the rack really moved relative to the joint
+
+
+def test_closed_gap_tends_to_the_rigid_transmission(variant):
+    """With no gap the geared plant is the rigid ArmPlant plus a stiff mesh and the rack's
+    small inertia (0.12 kg m^2 against 422 kg m^2 of the slew): same motion to 1e-3 rad."""
+    options = PlantOptions(backlash_true=0.0, substeps=BACKLASH_SUBSTEPS)
+    geared = open_loop(GearBacklashPlant(variant, options))
+    rigid = open_loop(ArmPlant(variant, options))
+    assert abs(geared[SLEW] - rigid[SLEW]) < 1e-3
+    assert abs(geared[SLEW] - rigid[SLEW]) < 0.05 * abs(rigid[SLEW] - Q0[SLEW])
+
+
+def test_rk4_substeps_converge_with_backlash(variant):
+    """Open-loop valve excitation through the gap for 1 s: the scenarios' step (20 RK4
+    substeps, 0.05 ms) is within 1e-5 rad of an 80-substep reference, and halving the step
+    shrinks the error by more than 4x. (10 substeps were 1e-4 rad off: the rack alone,
+    15 kg in its stiff zero-speed friction band, needs the finer step.)"""
+    results = {s: open_loop(GearBacklashPlant(variant, PlantOptions(substeps=s))) for s in (BACKLASH_SUBSTEPS, 40, 80)}
+    reference = results[80]
+    n = results[80].size
+    errors = {s: np.abs(results[s][[0, 1, 2, n - 2]] - reference[[0, 1, 2, n - 2]]).max() for s in results}
+    assert errors[BACKLASH_SUBSTEPS] < 1e-5
+    assert errors[40] < errors[BACKLASH_SUBSTEPS] / 4

@@ -1,0 +1,94 @@
+"""True gear backlash: the rack is a body of its own, coupled to the joint through a gap.
+
+For every rack-and-pinion actuator the rack (rack + piston) gets its own state, written
+as the pinion angle it would impose, ``theta_m = (x - stroke / 2) / u_p`` (rad at the
+joint), with inertia ``rack_mass u_p^2``. The tooth mesh transmits a torque only when
+the deflection ``delta = theta_m - q`` is outside the gap ``[-b/2, b/2]`` (a dead zone
+of width ``b = backlash_true``), as a stiff spring-damper on the penetration that can push
+but never pull. Inside the gap the joint and the rack move independently: the joint
+coasts, the rack is driven by its chamber pressures against its own friction. This is
+the plant's backlash, not the controller's smooth model (P-II eq. 49 is its ideal
+limit). Integrated by the same RK4 substeps as ``ArmPlant``; the substep count that
+converges is set in the scenarios (tests/test_backlash_sim.py).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from vdc_compose.sim.plant import ArmPlant
+from vdc_compose.variant.schema import RackAndPinionActuator
+
+
+@dataclass
+class GearBacklashPlant(ArmPlant):
+    """State ``[q, dq, (p_a, p_b, spool, spool_rate) per actuator, (theta_m, dtheta_m) per
+    rack-and-pinion actuator]``; the joint encoder still measures ``q`` (load side)."""
+
+    def __post_init__(self):
+        super().__post_init__()
+        self.racks: dict[int, tuple[int, float]] = {}  # actuator -> (state index, inertia at the joint)
+        slot = 2 * self.n + 4 * len(self.actuators)
+        for k, spec in enumerate(self.variant.actuators):
+            if isinstance(spec, RackAndPinionActuator):
+                if spec.rack_mass <= 0:
+                    raise ValueError(f"{spec.name}: a gear with backlash needs rack_mass > 0")
+                self.racks[k] = (slot, spec.rack_mass * spec.gear_ratio**2)
+                slot += 2
+
+    def initial_state(self, q0) -> np.ndarray:
+        """At rest, every rack centred in its gap."""
+        state = super().initial_state(q0)
+        extra = []
+        for k in self.racks:
+            extra += [float(np.asarray(q0, dtype=float)[self.actuators[k].joint_index]), 0.0]
+        return np.concatenate([state, extra])
+
+    def rack_state(self, state: np.ndarray, k: int) -> tuple[float, float]:
+        """``(theta_m, dtheta_m)`` of rack-and-pinion actuator ``k`` (rad, rad/s at the joint)."""
+        i, _ = self.racks[k]
+        return float(state[i]), float(state[i + 1])
+
+    def mesh_torque(self, delta: float, rate: float) -> float:
+        """Torque on the joint from the rack at deflection ``delta`` and its rate: zero in
+        the gap, a spring-damper on the penetration outside it, never pulling."""
+        o = self.options
+        half = 0.5 * o.backlash_true
+        if delta > half:
+            return max(o.backlash_stiffness * (delta - half) + o.backlash_damping * rate, 0.0)
+        if delta < -half:
+            return min(o.backlash_stiffness * (delta + half) + o.backlash_damping * rate, 0.0)
+        return 0.0
+
+    def piston_state(self, state):
+        out = super().piston_state(state)
+        for k in self.racks:
+            theta, omega = self.rack_state(state, k)
+            x, jac = self.actuators[k].position(theta)
+            out[k] = (x, jac * omega, jac)
+        return out
+
+    def derivatives(self, state: np.ndarray, command: np.ndarray) -> np.ndarray:
+        n = self.n
+        q, dq = state[:n], state[n : 2 * n]
+        tau = np.zeros(n)
+        d_hyd, d_rack = [], []
+        for k, a in enumerate(self.actuators):
+            j = a.joint_index
+            if k in self.racks:
+                i, inertia = self.racks[k]
+                theta, omega = state[i], state[i + 1]
+                x, jac = a.position(theta)
+                force, rates = self.cylinder(k, state, command[k], x, jac * omega)
+                torque = self.mesh_torque(theta - q[j], omega - dq[j])
+                tau[j] += torque
+                d_rack += [omega, (jac * force - torque) / inertia]
+            else:
+                x, jac = a.position(q[j])
+                force, rates = self.cylinder(k, state, command[k], x, jac * dq[j])
+                tau[j] += jac * force
+            d_hyd += rates
+        ddq = self.joint_acceleration(q, dq, tau)
+        return np.concatenate([dq, ddq, d_hyd, d_rack])
