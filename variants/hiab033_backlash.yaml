@@ -22,6 +22,16 @@ actuators:
       left_offset: 0.0
       lower: [0.9, 0.0, -0.01]
       upper: [1.1, 0.01, 0.0]
+      # c_k, the boundary gain of the jump (P-II eq. 60; the paper gives no value). The
+      # schema default 0.05 rad/s adds about c_k sign(qdot_d) to the required velocity as long
+      # as the gap estimate c_r - c_l is below 1/c_s = 1 mrad (eq. 61), i.e. from the start
+      # at [1, 0, 0]: in simulation the slew then ran 0.5 deg ahead during every ramp.
+      # Sweep (vdc-compose simulate, one backlash_3s cycle, true gap 2.7 mrad, sim/gear_backlash.py):
+      #   c_k [rad/s]             0.05    0.005   0.0005
+      #   slew RMSE [deg]         0.363   0.038   0.033    (0.034 without compensation)
+      #   steady state [deg]      0.0335  0.0349  0.0348   (0.0339 without compensation)
+      # The steady state does not depend on c_k (README, Simulation: backlash).
+      jump_gain: 0.0005
       adaptation: {enabled: true, rate: 1.0e-2}
   - include: modules/actuators/hiab033_lift_cylinder.yaml
   - include: modules/actuators/hiab033_tilt_cylinder.yaml

@@ -32,7 +32,7 @@ const hiab033_backlash_params_t hiab033_backlash_default_params = {
     {1.0000000000000007e-07, 2.5000000000000007e-10, 2.5000000000000007e-10}, /* backlash_slew_rate_dt */
     {0.9, 0.0, -0.01}, /* backlash_slew_lower */
     {1.1, 0.01, 0.0}, /* backlash_slew_upper */
-    {0.005, 0.0005, 1000.0, 0.05}, /* backlash_slew_switch */
+    {0.005, 0.0005, 1000.0, 0.0005}, /* backlash_slew_switch */
     10.0, /* lambda_lift */
     10.0, /* lambda_tilt */
   },

@@ -14,7 +14,7 @@ converges is set in the scenarios (tests/test_backlash_sim.py).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -26,6 +26,8 @@ from vdc_compose.variant.schema import RackAndPinionActuator
 class GearBacklashPlant(ArmPlant):
     """State ``[q, dq, (p_a, p_b, spool, spool_rate) per actuator, (theta_m, dtheta_m) per
     rack-and-pinion actuator]``; the joint encoder still measures ``q`` (load side)."""
+
+    deflections: list | None = field(default=None)  # when a list: theta_m - q per rack, every period
 
     def __post_init__(self):
         super().__post_init__()
@@ -61,6 +63,13 @@ class GearBacklashPlant(ArmPlant):
         if delta < -half:
             return min(o.backlash_stiffness * (delta + half) + o.backlash_damping * rate, 0.0)
         return 0.0
+
+    def step(self, state: np.ndarray, command: np.ndarray, period: float) -> np.ndarray:
+        state = super().step(state, command, period)
+        if self.deflections is not None:
+            joints = [(i, self.actuators[k].joint_index) for k, (i, _) in self.racks.items()]
+            self.deflections.append([state[i] - state[j] for i, j in joints])
+        return state
 
     def piston_state(self, state):
         out = super().piston_state(state)

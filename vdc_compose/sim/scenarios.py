@@ -186,18 +186,22 @@ BACKLASH_WINDOW = 1.0  # s: the steady-state window is the last second of every 
 THETA_BC = ("inverse_slope", "right_offset", "left_offset")  # [1/m, c_r, c_l]
 
 
-def backlash_reference(ramp: float, cycles: int, hold: float = BACKLASH_HOLD, start: float = 0.5):
+BACKLASH_CYCLE = (10.0, 0.0, -10.0, 0.0)  # deg, slew waypoints of one cycle (P-II Fig. 5)
+
+
+def backlash_reference(ramp: float, cycles: int, hold: float = BACKLASH_HOLD, start: float = 0.5,
+                       cycle: tuple[float, ...] = BACKLASH_CYCLE):  # fmt: skip
     """Slew 0 -> 10 -> 0 -> -10 -> 0 deg (quintic ramps of ``ramp`` s, each followed by a
-    ``hold``), ``cycles`` times; lift and tilt held. Returns the reference, its duration
-    and the steady-state windows ``(t0, t1)``."""
+    ``hold``), ``cycles`` times; lift and tilt held. Returns the reference, its duration,
+    the steady-state windows ``(t0, t1)`` (the last ``BACKLASH_WINDOW`` of every hold) and q0."""
     q0 = np.array([0.0, 0.3, -1.2])
-    slew = [0.0] + [math.radians(d) for _ in range(cycles) for d in (10.0, 0.0, -10.0, 0.0)]
+    slew = [0.0] + [math.radians(d) for _ in range(cycles) for d in cycle]
     points = [np.array([s, q0[1], q0[2]]) for s in slew]
     times, windows, t = [], [], start
     for _ in slew[1:]:
         times.append((t, t + ramp))
         t += ramp + hold
-        windows.append((t - BACKLASH_WINDOW, t))
+        windows.append((t - min(BACKLASH_WINDOW, hold), t))
     return PointToPoint.through(points, times), t, windows, q0
 
 
@@ -217,13 +221,14 @@ def _backlash_off(loop: VdcLoopController) -> VdcLoopController:
 
 
 def backlash_cycles(generated: Path, variant: Variant, ramp: float, name: str, cycles: int = 4,
-                    progress=None, options: PlantOptions | None = None) -> ScenarioResult:  # fmt: skip
+                    progress=None, options: PlantOptions | None = None, hold: float = BACKLASH_HOLD,
+                    cycle: tuple[float, ...] = BACKLASH_CYCLE) -> ScenarioResult:  # fmt: skip
     """Slew 0 -> 10 -> 0 -> -10 -> 0 deg, four cycles, on a plant with a true gear gap;
     VDC with the adaptive backlash inverse vs the same controller with it switched off."""
     from vdc_compose.sim.gear_backlash import GearBacklashPlant
 
     options = options or PlantOptions(substeps=BACKLASH_SUBSTEPS)
-    reference, duration, windows, q0 = backlash_reference(ramp, cycles)
+    reference, duration, windows, q0 = backlash_reference(ramp, cycles, hold, cycle=cycle)
     joint = next(a.joint for a in variant.actuators if getattr(a, "backlash", None) is not None)
     j = [link.joint.name for link in variant.links].index(joint)
     group = f"theta_hat.backlash_{joint}"
@@ -242,14 +247,20 @@ def backlash_cycles(generated: Path, variant: Variant, ramp: float, name: str, c
             if progress:
                 progress((i * duration + t) / (len(loops) * duration))
 
-        trace = run(GearBacklashPlant(variant, options), controller, reference, duration, q0, seed=1 + i,
-                    progress=report)  # fmt: skip
+        plant = GearBacklashPlant(variant, options, deflections=[])
+        trace = run(plant, controller, reference, duration, q0, seed=1 + i, progress=report)
         result.runs[run_name] = trace
+        # deflection after each period, aligned with the trace's samples (taken before the period)
+        deflection = np.concatenate([[0.0], np.array(plant.deflections)[:-1, 0]])
+        result.series.setdefault("gear_deflection", ("rack minus joint angle, theta_m - q [mrad]", {
+            "gap edge +b/2": (trace.time, np.full(trace.time.size, 500 * options.backlash_true)),
+            "gap edge -b/2": (trace.time, np.full(trace.time.size, -500 * options.backlash_true))}))[1][run_name] = (
+            trace.time, 1e3 * deflection)  # fmt: skip
         estimates = np.array(estimates)
         error = np.degrees(np.abs(trace.q_d[:, j] - trace.q[:, j]))
         held = [error[(trace.time >= t0) & (trace.time < t1)].mean() for t0, t1 in windows]
         result.metrics[f"steady_state_error_deg.{run_name}"] = float(np.mean(held))
-        result.metrics[f"steady_state_error_deg_last_cycle.{run_name}"] = float(np.mean(held[-4:]))
+        result.metrics[f"steady_state_error_deg_last_cycle.{run_name}"] = float(np.mean(held[-len(cycle) :]))
         result.metrics[f"steady_state_error_max_deg.{run_name}"] = float(np.max(held))
         result.metrics[f"rmse_deg.{run_name}.{joint}"] = float(rmse_deg(trace)[j])
         if run_name == "compensated":
