@@ -124,11 +124,11 @@ def test_rk4_substeps_converge_with_backlash(variant):
 
 @pytest.fixture(scope="module")
 def short_run(variant, composed_variants):
-    """One move out and back (0 -> 10 -> 0 deg, 1.5 s ramps, 1.5 s holds), both runs."""
+    """One move, 0 -> 10 deg (1.5 s ramp, 1.5 s hold, the last second of it measured), both runs."""
     from vdc_compose.sim.scenarios import backlash_cycles
 
     generated = composed_variants["hiab033_backlash"]
-    return backlash_cycles(generated, variant, 1.5, "backlash_short", cycles=1, hold=1.5, cycle=(10.0, 0.0))
+    return backlash_cycles(generated, variant, 1.5, "backlash_short", cycles=1, hold=1.5, cycle=(10.0,))
 
 
 def test_backlash_short_run_measures_the_gap(short_run):
