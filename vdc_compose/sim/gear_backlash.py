@@ -81,23 +81,23 @@ class GearBacklashPlant(ArmPlant):
 
     def derivatives(self, state: np.ndarray, command: np.ndarray) -> np.ndarray:
         n = self.n
-        q, dq = state[:n], state[n : 2 * n]
+        q, dq = state[:n].tolist(), state[n : 2 * n].tolist()
         tau = np.zeros(n)
         d_hyd, d_rack = [], []
         for k, a in enumerate(self.actuators):
             j = a.joint_index
             if k in self.racks:
                 i, inertia = self.racks[k]
-                theta, omega = state[i], state[i + 1]
+                theta, omega = state[i].item(), state[i + 1].item()
                 x, jac = a.position(theta)
-                force, rates = self.cylinder(k, state, command[k], x, jac * omega)
+                force, rates = self.cylinder(k, state, command[k].item(), x, jac * omega)
                 torque = self.mesh_torque(theta - q[j], omega - dq[j])
                 tau[j] += torque
                 d_rack += [omega, (jac * force - torque) / inertia]
             else:
                 x, jac = a.position(q[j])
-                force, rates = self.cylinder(k, state, command[k], x, jac * dq[j])
+                force, rates = self.cylinder(k, state, command[k].item(), x, jac * dq[j])
                 tau[j] += jac * force
             d_hyd += rates
-        ddq = self.joint_acceleration(q, dq, tau)
+        ddq = self.joint_acceleration(state[:n], state[n : 2 * n], tau)
         return np.concatenate([dq, ddq, d_hyd, d_rack])

@@ -164,7 +164,7 @@ class ArmPlant:
         """Piston force and ``[dp_a, dp_b, spool rate, spool acceleration]`` of actuator
         ``k`` at piston position ``x`` and velocity ``v``."""
         a, o = self.actuators[k], self.options
-        p_a, p_b, spool, spool_rate = state[2 * self.n + 4 * k : 2 * self.n + 4 * k + 4]
+        p_a, p_b, spool, spool_rate = state[2 * self.n + 4 * k : 2 * self.n + 4 * k + 4].tolist()  # floats: faster
         # valve: second-order spool with saturation (VDC_NOTES sec. 5 orifices)
         spool_acc = a.spool_omega**2 * (command - spool) - 2 * a.spool_zeta * a.spool_omega * spool_rate
         if (spool >= 1 and spool_acc > 0) or (spool <= -1 and spool_acc < 0):
