@@ -41,6 +41,8 @@ def _fail(code: int, message: str) -> None:
 
 def _guarded(action: Callable[[], None]) -> None:
     """Run ``action``; turn user mistakes into one-paragraph messages and exit codes."""
+    from vdc_compose.codegen.stack_usage import StackUsageError
+    from vdc_compose.codegen.testbench import TestbenchError
     from vdc_compose.pipeline import ProofRefuted
     from vdc_compose.prove import summary
     from vdc_compose.runtime.build import CompileError
@@ -52,12 +54,12 @@ def _guarded(action: Callable[[], None]) -> None:
         action()
     except VariantError as exc:
         _fail(EXIT_BAD_INPUT, str(exc))
-    except (GeneratedFolderError, ReplayInputError) as exc:
+    except (GeneratedFolderError, ReplayInputError, TestbenchError) as exc:
         _fail(EXIT_BAD_INPUT, str(exc))
     except ProofRefuted as exc:
         typer.echo(summary(exc.certificate), err=True)
         _fail(EXIT_VERIFICATION, "the stability certificate is refuted; no code was written")
-    except CompileError as exc:
+    except (CompileError, StackUsageError) as exc:
         _fail(EXIT_VERIFICATION, str(exc))
     except OSError as exc:
         _fail(EXIT_BAD_INPUT, f"{exc.filename or ''}: {exc.strerror or exc}")
@@ -82,17 +84,29 @@ def compose(
         Path, typer.Option("-o", "--out", help="output root; writes OUT/<variant name>/")
     ] = Path("generated"),
     force: Annotated[bool, typer.Option(help="regenerate even if the input hash is unchanged")] = False,
+    testbench: Annotated[
+        str | None,
+        typer.Option("--testbench", metavar="SCENARIO", show_default=False,
+                     help="also write a C test bench recorded from this scenario "
+                     "(`make testbench`), e.g. arm_tracking"),
+    ] = None,  # fmt: skip
+    testbench_ticks: Annotated[
+        int, typer.Option(min=1, help="ticks (1 ms each) of the scenario the test bench records")
+    ] = 2000,  # codegen.testbench.DEFAULT_TICKS (not imported here: the CLI stays light)
 ) -> None:
     """Derive the controller and write C kernels, glue, wrapper and manifest.
 
     Example: vdc-compose compose variants/hiab033_arm.yaml -o generated
+    Example: vdc-compose compose variants/hiab033_arm.yaml --testbench arm_tracking
     """
 
     def run() -> None:
+        from vdc_compose.pipeline import TestbenchRequest
         from vdc_compose.pipeline import compose as compose_variant
 
+        request = TestbenchRequest(testbench, testbench_ticks) if testbench is not None else None
         start = time.perf_counter()
-        result = compose_variant(variant, out, force=force)
+        result = compose_variant(variant, out, force=force, testbench=request)
         elapsed = time.perf_counter() - start
         if result.written:
             typer.echo(f"wrote {result.files} files to {result.target}/ in {elapsed:.2f} s")

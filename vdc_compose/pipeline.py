@@ -3,10 +3,14 @@
 from __future__ import annotations
 
 import json
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from vdc_compose.codegen.emit import emit, input_hash
+from vdc_compose.codegen import stack_usage
+from vdc_compose.codegen import testbench as bench
+from vdc_compose.codegen.emit import Emission, finish, input_hash, render
+from vdc_compose.codegen.testbench import TestbenchError, TestbenchRequest
 from vdc_compose.codegen.writer import write_folder_atomically
 from vdc_compose.derive import Derivation, derive
 from vdc_compose.prove import Certificate, prove, render_certificate
@@ -42,17 +46,45 @@ def _existing_hash(target: Path) -> str | None:
         return None
 
 
-def compose(variant_path: str | Path, out_dir: str | Path = "generated", force: bool = False
-            ) -> ComposeResult:
-    """Write ``out_dir/<variant>/``; skip when its input hash is unchanged."""
+def compose(variant_path: str | Path, out_dir: str | Path = "generated", force: bool = False,
+            testbench: TestbenchRequest | None = None) -> ComposeResult:  # fmt: skip
+    """Write ``out_dir/<variant>/``; skip when its input hash is unchanged. With
+    ``testbench``, also the C test bench of that scenario (recorded by simulating it)."""
     derivation = derive_variant(variant_path)
+    if testbench is not None:
+        bench.check_request(testbench, derivation.sog.variant.name)
     target = Path(out_dir) / derivation.prefix
-    digest = input_hash(derivation)
+    digest = input_hash(derivation, testbench)
     if not force and _existing_hash(target) == digest:
         return ComposeResult(target, False, 0, digest)
-    certificate = prove(derivation)
-    if not certificate.proven:
-        raise ProofRefuted(certificate)
-    files = emit(derivation, render_certificate(certificate))
+    emission = render(derivation)
+    # gcc measures the stack usage of the sources in the background while we prove
+    pending = stack_usage.start(emission.files, emission.sources)
+    try:
+        certificate = prove(derivation)
+        if not certificate.proven:
+            raise ProofRefuted(certificate)
+        stack = pending.result()
+    finally:
+        pending.close()
+    proof = render_certificate(certificate)
+    files = finish(emission, proof, stack)
+    if testbench is not None:
+        files = finish(emission, proof, stack, _testbench(emission, files, testbench))
     write_folder_atomically(target, files)
     return ComposeResult(target, True, len(files), digest, certificate)
+
+
+def _testbench(emission: Emission, files: dict[str, bytes], request: TestbenchRequest) -> bench.TestbenchFiles:
+    """Simulate the scenario on the composed files (in a scratch folder) and render the bench."""
+    from vdc_compose.codegen.emit import _environment
+
+    with tempfile.TemporaryDirectory(prefix="vdc-testbench-") as scratch:
+        folder = Path(scratch) / emission.derivation.prefix
+        write_folder_atomically(folder, files)
+        recording = bench.record(request, emission.derivation.sog.variant, folder)
+        parameters = json.loads(files["manifest.json"])["parameters"]
+    return bench.render(request, recording, emission.layout, _environment(), emission.context, parameters)
+
+
+__all__ = ["ComposeResult", "ProofRefuted", "TestbenchError", "TestbenchRequest", "compose", "derive_variant"]

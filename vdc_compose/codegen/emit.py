@@ -8,15 +8,19 @@ from __future__ import annotations
 
 import hashlib
 import json
+import re
+from dataclasses import dataclass
 from pathlib import Path
 
 import casadi as ca
 import jinja2
 
 from vdc_compose import __version__
-from vdc_compose.codegen import rnea
+from vdc_compose.codegen import rnea, sizes, stack_usage
 from vdc_compose.codegen.kernels import MATH_FUNCTIONS, generate_subsystem_source
 from vdc_compose.codegen.layout import SAFE_BITS, CLayout, build_layout
+from vdc_compose.codegen.stack_usage import MAKEFILE_CFLAGS, StackReport
+from vdc_compose.codegen.testbench import TestbenchFiles, TestbenchRequest
 from vdc_compose.derive import Derivation
 from vdc_compose.sog.picture import to_dot, to_svg
 
@@ -51,12 +55,28 @@ def source_fingerprint() -> str:
     return digest.hexdigest()
 
 
-def input_hash(derivation: Derivation) -> str:
-    """Hash of everything the output depends on: variant, tool versions, our sources."""
+def source_fingerprint_of(*folders: str) -> str:
+    """Hash of the package's code under ``folders`` (``sim/``): what a test bench recording runs."""
+    digest = hashlib.sha256()
+    for folder in folders:
+        for path in sorted((PACKAGE_ROOT / folder).glob("**/*.py")):
+            digest.update(path.relative_to(PACKAGE_ROOT).as_posix().encode())
+            digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+def input_hash(derivation: Derivation, testbench: TestbenchRequest | None = None) -> str:
+    """Hash of everything the output depends on: variant, tool versions (the gcc that
+    measures the stack included), our sources, and the test bench asked for, if any."""
     canonical = json.dumps(derivation.sog.variant.model_dump(mode="json"), sort_keys=True)
     canonical += derivation.sog.variant.source.root_file.name if derivation.sog.variant.source else ""
+    gcc = stack_usage.compiler()
+    parts = [canonical, __version__, ca.__version__, source_fingerprint(),
+             f"gcc {gcc.version} {gcc.target}" if gcc else "no gcc"]  # fmt: skip
+    if testbench is not None:
+        parts += [f"testbench {testbench.scenario} {testbench.ticks}", source_fingerprint_of("sim", "runtime")]
     digest = hashlib.sha256()
-    for part in (canonical, __version__, ca.__version__, source_fingerprint()):
+    for part in parts:
         digest.update(part.encode())
         digest.update(b"\0")
     return digest.hexdigest()
@@ -69,9 +89,21 @@ def _variant_file_label(derivation: Derivation) -> str:
     return f"variants/{Path(source.root_file).name}"
 
 
-def emit(derivation: Derivation, proof_markdown: str) -> dict[str, bytes]:
-    """All files of the generated folder, keyed by path relative to it; ``proof_markdown``
-    is the rendered certificate (prove.render_certificate)."""
+@dataclass
+class Emission:
+    """Every file of the folder except the ones that need the proof, the stack report or a
+    test bench (``proof.md``, ``manifest.json``, ``Makefile``), and what those need."""
+
+    derivation: Derivation
+    layout: CLayout
+    context: dict
+    files: dict[str, str]
+    kernel_files: dict[str, list[str]]
+    sources: list[str]  # the .c files of the controller, as compiled by the Makefile
+
+
+def render(derivation: Derivation) -> Emission:
+    """Render the C sources, wrapper, pictures and bench harness (pure, in memory)."""
     prefix = derivation.prefix
     layout = build_layout(derivation)
     env = _environment()
@@ -102,17 +134,37 @@ def emit(derivation: Derivation, proof_markdown: str) -> dict[str, bytes]:
         files[f"{base}.c"], files[f"{base}.h"] = source, header
         kernel_files[model.name] = [f"{base}.c", f"{base}.h"]
     sources = sorted([f"{prefix}.c", *(f"{prefix}_{m.name}.c" for m in derivation.subsystems)])
-    files["Makefile"] = env.get_template("Makefile.j2").render({**context, "sources": sources})
     files[f"{prefix}.py"] = env.get_template("wrapper.py.j2").render(context)
-    files["proof.md"] = proof_markdown
     files["sog.dot"] = to_dot(derivation.sog)
     files["sog.svg"] = to_svg(derivation.sog)
     files.update(rnea.bench_files(derivation, env, context))
-    files["manifest.json"] = _manifest(derivation, layout, kernel_files, sources)
+    return Emission(derivation, layout, context, files, kernel_files, sources)
+
+
+def finish(emission: Emission, proof_markdown: str, stack: StackReport,
+           testbench: TestbenchFiles | None = None) -> dict[str, bytes]:
+    """All files of the folder, keyed by path relative to it, as bytes."""
+    files = dict(emission.files)
+    makefile = {**emission.context, "sources": emission.sources, "cflags": " ".join(MAKEFILE_CFLAGS),
+                "testbench": testbench}  # fmt: skip
+    files["Makefile"] = _environment().get_template("Makefile.j2").render(makefile)
+    files["proof.md"] = proof_markdown
+    if testbench is not None:
+        files.update(testbench.files)
+    files["manifest.json"] = _manifest(emission, stack, testbench)
     return {name: text.encode("utf-8") for name, text in files.items()}
 
 
-def _manifest(derivation: Derivation, layout: CLayout, kernel_files, sources) -> str:
+def emit(derivation: Derivation, proof_markdown: str) -> dict[str, bytes]:
+    """All files of the generated folder, keyed by path relative to it; ``proof_markdown``
+    is the rendered certificate (prove.render_certificate). Measures the stack usage here;
+    the pipeline overlaps that measurement with the proof instead."""
+    emission = render(derivation)
+    return finish(emission, proof_markdown, stack_usage.measure(emission.files, emission.sources))
+
+
+def _manifest(emission: Emission, stack: StackReport, testbench: TestbenchFiles | None) -> str:
+    derivation, layout, kernel_files = emission.derivation, emission.layout, emission.kernel_files
     variant = derivation.sog.variant
 
     def signals(items, kind):
@@ -126,11 +178,12 @@ def _manifest(derivation: Derivation, layout: CLayout, kernel_files, sources) ->
         "variant": variant.name,
         "description": variant.description,
         "prefix": derivation.prefix,
-        "input_hash": input_hash(derivation),
-        "tools": {"vdc_compose": __version__, "casadi": ca.__version__},
+        "input_hash": input_hash(derivation, testbench.request if testbench else None),
+        "tools": {"vdc_compose": __version__, "casadi": ca.__version__,
+                  "gcc": stack.compiler.version if stack.compiler else None},  # fmt: skip
         "sample_time_s": derivation.sample_time,
         "header": f"{derivation.prefix}.h",
-        "sources": sources,
+        "sources": emission.sources,
         "real_type_macro": "VDC_REAL",
         "inputs": signals(layout.sensors, "sensor") + signals(layout.references, "reference"),
         "outputs": signals(layout.outputs, "output")
@@ -169,5 +222,55 @@ def _manifest(derivation: Derivation, layout: CLayout, kernel_files, sources) ->
         },
         "work_sizes": {"sz_arg": layout.sz_arg, "sz_res": layout.sz_res, "sz_iw": layout.sz_iw,
                        "sz_w": layout.sz_w},  # fmt: skip
+        "sizes_bytes": {
+            "abi": sizes.abi(),
+            "note": "struct sizes of one instance; the CasADi work arrays (arg, res, iw, w) are members "
+            "of the state struct, sized by the largest kernel's sz_* (work_sizes)",
+            "double": sizes.struct_sizes(layout, "double"),
+            "float": sizes.struct_sizes(layout, "float"),
+        },
+        "stack_usage": _stack_section(stack, derivation.prefix),
     }
-    return json.dumps(manifest, indent=2) + "\n"
+    if testbench is not None:
+        manifest["testbench"] = testbench.manifest
+    return _dump(manifest)
+
+
+# Per-function stack entries are many (one per CasADi helper): one line each keeps the
+# manifest readable; everything else is printed by json.dumps as before.
+_ONE_LINE = re.compile(r'"@one-line:(\d+)@"')
+
+
+def _dump(manifest: dict) -> str:
+    functions = manifest["stack_usage"].get("functions", [])
+    if functions:
+        manifest = {**manifest, "stack_usage": {**manifest["stack_usage"],
+                    "functions": [f"@one-line:{i}@" for i in range(len(functions))]}}  # fmt: skip
+    text = json.dumps(manifest, indent=2)
+    if functions:
+        text = _ONE_LINE.sub(lambda m: json.dumps(functions[int(m.group(1))]), text)
+    return text + "\n"
+
+
+def _stack_section(stack: StackReport, prefix: str) -> dict:
+    if stack.compiler is None:
+        return {"note": stack_usage.NO_COMPILER}
+    entries = {}
+    for name in (f"{prefix}_step", f"{prefix}_init"):
+        entry = stack.entry_point(name)
+        entries[name] = {
+            "frame_bytes": entry.frame_bytes,
+            "worst_case_bytes": entry.worst_case_bytes,
+            "bounded": entry.bounded,
+            "deepest_chain": list(entry.deepest_chain),
+            "external_calls_not_counted": list(entry.external_calls),
+        }
+    return {
+        "method": stack_usage.METHOD,
+        "compiler": f"gcc {stack.compiler.version}",
+        "target": stack.compiler.target,
+        "flags": stack.flags,
+        "entry_points": entries,
+        "functions": [{"file": f.file, "function": f.function, "bytes": f.bytes, "qualifier": f.qualifier}
+                      for f in stack.functions],  # fmt: skip
+    }

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from vdc_compose.sim.plant import ArmPlant
+from vdc_compose.sim.recording import recorded
 from vdc_compose.sim.sensors import SensorModel, SensorOptions
 
 
@@ -27,7 +28,7 @@ class VdcLoopController:
     """The generated controller behind the loop's array interface."""
 
     def __init__(self, controller, joint_names, actuator_names, supply, tank):
-        self.controller = controller
+        self.controller = recorded(controller)  # itself, unless a test-bench recording is active
         self.joints, self.actuators = joint_names, actuator_names
         self.supply, self.tank = supply, tank
 
