@@ -34,15 +34,21 @@ ABSOLUTE_FLOOR = 1e-15  # SI units: below every physical signal's 1e-5 (1/beta ~
 class TestbenchError(ValueError):
     """The test bench asked for does not fit the variant (unknown scenario, other variant)."""
 
+    __test__ = False  # not a pytest class
+
 
 @dataclass(frozen=True)
 class TestbenchRequest:
+    __test__ = False
+
     scenario: str
     ticks: int = DEFAULT_TICKS
 
 
 @dataclass(frozen=True)
 class TestbenchFiles:
+    __test__ = False
+
     request: TestbenchRequest
     files: dict[str, str]
     manifest: dict

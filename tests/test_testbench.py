@@ -1,0 +1,218 @@
+"""``compose --testbench SCENARIO``: the self-contained C test bench replays a recorded
+closed-loop run through the generated C and compares every output; it must pass in double
+and float, and fail (exit 1, naming tick and signal) on a sabotaged recording or controller."""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from conftest import FLAGSHIP, REPO, VARIANTS
+
+from vdc_compose import pipeline
+from vdc_compose.codegen import testbench
+from vdc_compose.codegen.testbench import TestbenchError, TestbenchRequest
+
+pytest.importorskip("pinocchio")
+needs_make = pytest.mark.skipif(shutil.which("make") is None or shutil.which("cc") is None,
+                                reason="make and a C compiler are needed")  # fmt: skip
+
+TICKS = 1500  # the hold (1 s) and the start of the move
+STRICT = ("-O2", "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
+
+
+@pytest.fixture(scope="module")
+def arm_bench(tmp_path_factory):
+    out = tmp_path_factory.mktemp("bench")
+    return pipeline.compose(FLAGSHIP, out, testbench=TestbenchRequest("arm_tracking", TICKS)).target
+
+
+def build(folder, real="double", extra=()):
+    """Compile the bench and the controller sources with the strict flags; path of the binary."""
+    manifest = json.loads((folder / "manifest.json").read_text())
+    stem = manifest["testbench"]["files"][0][: -len(".c")]
+    precision = ["-DVDC_REAL=float", "-DVDC_FLOAT_MATH"] if real == "float" else ["-DVDC_REAL=double"]
+    exe = folder / f"bench_{real}"
+    cmd = ["cc", *STRICT, *precision, *extra, "-I", str(folder), str(folder / f"{stem}.c"),
+           *[str(folder / s) for s in manifest["sources"]], "-o", str(exe), "-lm"]  # fmt: skip
+    subprocess.run(cmd, check=True, capture_output=True, text=True)
+    return exe
+
+
+def run(exe):
+    return subprocess.run([str(exe)], capture_output=True, text=True, timeout=120)
+
+
+def copy_of(folder, tmp_path):
+    target = tmp_path / folder.name
+    shutil.copytree(folder, target)
+    return target
+
+
+def test_bench_files_makefile_and_manifest(arm_bench):
+    manifest = json.loads((arm_bench / "manifest.json").read_text())
+    entry = manifest["testbench"]
+    assert entry["scenario"] == "arm_tracking" and entry["ticks"] == TICKS
+    assert entry["files"] == ["testbench_arm_tracking.c", "testbench_arm_tracking.h", "testbench_arm_tracking_data.h"]
+    assert entry["tolerance"]["relative"] == 1e-5
+    assert entry["parameters_changed_from_defaults"] == []  # the vdc run uses the defaults
+    for name in entry["files"]:
+        assert (arm_bench / name).is_file()
+    assert "\ntestbench: $(TESTBENCH_BIN)\n" in (arm_bench / "Makefile").read_text()
+    data = (arm_bench / "testbench_arm_tracking_data.h").read_text()
+    assert f"#define TB_TICKS {TICKS}L" in data
+    assert "malloc" not in (arm_bench / "testbench_arm_tracking.c").read_text()
+
+
+def test_bench_without_testbench_is_the_plain_folder(arm_bench, arm_generated):
+    """Only the bench files, the Makefile target and the manifest entry are added."""
+    plain = {p.relative_to(arm_generated).as_posix() for p in arm_generated.rglob("*") if p.is_file()}
+    with_bench = {p.relative_to(arm_bench).as_posix() for p in arm_bench.rglob("*") if p.is_file()}
+    assert with_bench - plain == {"testbench_arm_tracking.c", "testbench_arm_tracking.h",
+                                  "testbench_arm_tracking_data.h"}  # fmt: skip
+    for name in plain - {"Makefile", "manifest.json"}:
+        assert (arm_bench / name).read_bytes() == (arm_generated / name).read_bytes(), name
+    plain_manifest = json.loads((arm_generated / "manifest.json").read_text())
+    bench_manifest = json.loads((arm_bench / "manifest.json").read_text())
+    bench_manifest.pop("testbench")
+    assert bench_manifest.pop("input_hash") != plain_manifest.pop("input_hash")
+    assert bench_manifest == plain_manifest
+
+
+@needs_make
+@pytest.mark.parametrize("real", ["double", "float"])
+def test_make_testbench_passes(arm_bench, tmp_path, real):
+    folder = copy_of(arm_bench, tmp_path)
+    result = subprocess.run(["make", "-s", "testbench", f"VDC_REAL={real}"], cwd=folder, capture_output=True,
+                            text=True, timeout=300)  # fmt: skip
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert f"(hiab033_arm, {real}): {TICKS} recorded ticks" in result.stdout
+    assert "\nPASS: " in result.stdout
+
+
+def expected_table(folder):
+    """(lines of the data header, index of tick 0's row of tb_expected, column -> signal)."""
+    lines = (folder / "testbench_arm_tracking_data.h").read_text().split("\n")
+    start = next(i for i, line in enumerate(lines) if line.startswith("static const VDC_REAL tb_expected")) + 1
+    column_lines = lines[next(i for i, line in enumerate(lines) if "tb_column[TB_OUTPUTS]" in line) + 1 :]
+    columns = {}
+    for line in column_lines:
+        match = re.match(r"\s+(-?\d+), /\* (\S+) \*/", line)
+        if not match:
+            break
+        if int(match[1]) >= 0:
+            columns[int(match[1])] = match[2]
+    return lines, start, columns
+
+
+def sabotage_expected(folder, tick: int, signal: str, factor: float) -> None:
+    lines, start, columns = expected_table(folder)
+    column = next(c for c, name in columns.items() if name == signal)
+    values = lines[start + tick].strip().rstrip(",").strip("{}").split(", ")
+    values[column] = repr(float(values[column]) * factor)
+    lines[start + tick] = "  {" + ", ".join(values) + "},"
+    (folder / "testbench_arm_tracking_data.h").write_text("\n".join(lines))
+
+
+def test_sabotaged_expected_output_fails_at_that_tick_and_signal(arm_bench, tmp_path):
+    folder = copy_of(arm_bench, tmp_path)
+    sabotage_expected(folder, 1200, "f_pr.lift_cylinder", 1 + 2e-5)  # twice the relative tolerance
+    result = run(build(folder))
+    assert result.returncode == 1, result.stdout
+    assert "FAIL at tick 1200: f_pr.lift_cylinder expected" in result.stdout
+
+
+def test_a_change_within_the_tolerance_passes(arm_bench, tmp_path):
+    """The other side of the bound: half the relative tolerance on the same value passes."""
+    folder = copy_of(arm_bench, tmp_path)
+    sabotage_expected(folder, 1200, "f_pr.lift_cylinder", 1 + 0.5e-5)
+    result = run(build(folder))
+    assert result.returncode == 0 and "PASS" in result.stdout, result.stdout
+
+
+def test_sabotaged_controller_fails(arm_bench, tmp_path):
+    """A 5e-5 change of one constant of the lift cylinder's triangle (law of cosines)."""
+    folder = copy_of(arm_bench, tmp_path)
+    kernel = folder / "hiab033_arm_lift_cylinder.c"
+    text = kernel.read_text()
+    assert "=2.;" in text
+    kernel.write_text(text.replace("=2.;", "=2.0001;", 1))
+    result = run(build(folder))
+    assert result.returncode == 1, result.stdout
+    assert re.search(r"FAIL at tick \d+: \S+ expected", result.stdout)
+
+
+def test_bench_api_builds_without_stdio(arm_bench, tmp_path):
+    """On a target: -D..._NO_MAIN drops main and printf; only the replay API remains."""
+    obj = tmp_path / "bench.o"
+    subprocess.run(["cc", *STRICT, "-DHIAB033_ARM_TESTBENCH_ARM_TRACKING_NO_MAIN", "-I", str(arm_bench), "-c",
+                    str(arm_bench / "testbench_arm_tracking.c"), "-o", str(obj)], check=True)  # fmt: skip
+    symbols = subprocess.run(["nm", str(obj)], capture_output=True, text=True, check=True).stdout
+    assert " T hiab033_arm_testbench_tick" in symbols and " T hiab033_arm_testbench_run" in symbols
+    assert "main" not in symbols.split() and "printf" not in symbols
+
+
+def test_floating_base_bench_passes_in_double_and_float(tmp_path):
+    target = pipeline.compose(VARIANTS / "hiab033_floating.yaml", tmp_path,
+                              testbench=TestbenchRequest("floating_base_waves", 150)).target  # fmt: skip
+    assert json.loads((target / "manifest.json").read_text())["testbench"]["ticks"] == 150
+    for real in ("double", "float"):
+        result = run(build(target, real))
+        assert result.returncode == 0 and "\nPASS" in result.stdout, result.stdout
+
+
+def test_recording_is_the_scenarios_first_vdc_run(arm_generated, arm_variant):
+    """The recorder sees exactly the commands the loop applied in the scenario's 'vdc' run."""
+    from vdc_compose.sim.recording import record_first_controller
+    from vdc_compose.sim.scenarios import arm_tracking
+
+    with record_first_controller(10_000) as recording:
+        result = arm_tracking(arm_generated, arm_variant, duration=0.05)
+    assert recording.recorded == 50
+    u = np.array(recording.outputs)[:, [recording.output_names.index(f"u.{a}") for a in result.runs["vdc"].actuator_names]]
+    assert np.array_equal(u, result.runs["vdc"].u)
+    assert not np.array_equal(u, result.runs["vdc_mismatch"].u)
+
+
+def run_cli(*args):
+    return subprocess.run([sys.executable, "-m", "vdc_compose", *map(str, args)], cwd=REPO,
+                          capture_output=True, text=True)  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("scenario", "message"),
+    [("no_such_scenario", "unknown scenario 'no_such_scenario'; scenarios for hiab033_arm: arm_tracking"),
+     ("floating_base_waves", "is written for variant 'hiab033_floating', not 'hiab033_arm'; "
+                             "scenarios for hiab033_arm: arm_tracking")],
+)  # fmt: skip
+def test_bad_scenario_is_bad_input_and_writes_nothing(tmp_path, scenario, message):
+    result = run_cli("compose", FLAGSHIP, "-o", tmp_path / "out", "--testbench", scenario)
+    assert result.returncode == 2, result.stderr
+    assert message in result.stderr and "Traceback" not in result.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_check_request_names_every_scenario():
+    with pytest.raises(TestbenchError, match=r"floating_base_waves \(hiab033_floating\)"):
+        testbench.check_request(TestbenchRequest("x"), "hiab033_arm")
+    with pytest.raises(TestbenchError, match="no scenario is written for chain_06"):
+        testbench.check_request(TestbenchRequest("arm_tracking"), "chain_06")
+    with pytest.raises(TestbenchError, match="at least 1"):
+        testbench.check_request(TestbenchRequest("arm_tracking", 0), "hiab033_arm")
+
+
+@pytest.mark.skipif(shutil.which("aarch64-linux-gnu-gcc") is None or shutil.which("qemu-aarch64-static") is None
+                    or shutil.which("make") is None, reason="no aarch64 cross compiler or qemu-user")  # fmt: skip
+def test_bench_passes_on_aarch64_under_qemu(arm_bench, tmp_path):
+    """The target case: cross-compiled through the Makefile, run by qemu-user, other libm."""
+    folder = copy_of(arm_bench, tmp_path)
+    result = subprocess.run(["make", "-s", "testbench", "CC=aarch64-linux-gnu-gcc",
+                             "TESTBENCH_RUN=qemu-aarch64-static -L /usr/aarch64-linux-gnu"],
+                            cwd=folder, capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "\nPASS" in result.stdout
