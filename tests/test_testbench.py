@@ -174,7 +174,8 @@ def test_recording_is_the_scenarios_first_vdc_run(arm_generated, arm_variant):
     with record_first_controller(10_000) as recording:
         result = arm_tracking(arm_generated, arm_variant, duration=0.05)
     assert recording.recorded == 50
-    u = np.array(recording.outputs)[:, [recording.output_names.index(f"u.{a}") for a in result.runs["vdc"].actuator_names]]
+    columns = [recording.output_names.index(f"u.{a}") for a in result.runs["vdc"].actuator_names]
+    u = np.array(recording.outputs)[:, columns]
     assert np.array_equal(u, result.runs["vdc"].u)
     assert not np.array_equal(u, result.runs["vdc_mismatch"].u)
 
@@ -216,3 +217,13 @@ def test_bench_passes_on_aarch64_under_qemu(arm_bench, tmp_path):
                             cwd=folder, capture_output=True, text=True, timeout=300)  # fmt: skip
     assert result.returncode == 0, result.stdout + result.stderr
     assert "\nPASS" in result.stdout
+
+
+def test_recompose_keeps_or_drops_the_bench_by_its_request(arm_bench, tmp_path):
+    """The request is part of the input hash: the same request is up to date, none removes the bench."""
+    folder = copy_of(arm_bench, tmp_path)
+    again = pipeline.compose(FLAGSHIP, tmp_path, testbench=TestbenchRequest("arm_tracking", TICKS))
+    assert not again.written
+    plain = pipeline.compose(FLAGSHIP, tmp_path)
+    assert plain.written and not list(folder.glob("testbench_*"))
+    assert "testbench" not in (folder / "Makefile").read_text()

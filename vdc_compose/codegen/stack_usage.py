@@ -36,7 +36,9 @@ METHOD = (
     "largest sum of frames along a call chain from it through the call graph of all sources; "
     "calls that leave the folder (the math library) are listed and not counted"
 )
-NO_COMPILER = "gcc was not found when this folder was composed: stack figures omitted (install gcc and compose again)"
+NO_COMPILER = ("no gcc (10 or newer) was found when this folder was composed: stack figures omitted "
+               "(install gcc and compose again)")  # fmt: skip
+OLDEST_GCC = 10  # -fcallgraph-info appeared in gcc 10
 
 
 class StackUsageError(RuntimeError):
@@ -104,9 +106,11 @@ def compiler() -> Compiler | None:
     if path is None:
         return None
     try:
-        return _describe(path)
+        found = _describe(path)
     except (OSError, subprocess.CalledProcessError):
         return None
+    major = found.version.split(".")[0]
+    return found if major.isdigit() and int(major) >= OLDEST_GCC else None
 
 
 class PendingReport:

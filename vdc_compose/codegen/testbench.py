@@ -85,8 +85,12 @@ def record(request: TestbenchRequest, variant, generated_folder):
     from vdc_compose.sim.recording import record_first_controller
     from vdc_compose.sim.scenarios import SCENARIOS
 
-    with record_first_controller(request.ticks) as recording:
-        SCENARIOS[request.scenario].run(generated_folder, variant, None)
+    try:
+        with record_first_controller(request.ticks) as recording:
+            SCENARIOS[request.scenario].run(generated_folder, variant, None)
+    except ImportError as exc:
+        raise TestbenchError(f"the test bench records a simulation, which needs {exc.name or 'the simulator'}: "
+                             "pip install 'vdc-compose[sim]'") from None  # fmt: skip
     if recording.recorded == 0:
         raise TestbenchError(f"scenario '{request.scenario}' ran no generated controller to record")
     return recording
