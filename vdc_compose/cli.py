@@ -86,10 +86,13 @@ def compose(
     force: Annotated[bool, typer.Option(help="regenerate even if the input hash is unchanged")] = False,
     testbench: Annotated[
         str | None,
-        typer.Option("--testbench", metavar="SCENARIO", show_default=False,
-                     help="also write a C test bench recorded from this scenario "
-                     "(`make testbench`), e.g. arm_tracking"),
-    ] = None,  # fmt: skip
+        typer.Option(
+            "--testbench",
+            metavar="SCENARIO",
+            show_default=False,
+            help="also write a C test bench recorded from this scenario (`make testbench`), e.g. arm_tracking",
+        ),
+    ] = None,
     testbench_ticks: Annotated[
         int, typer.Option(min=1, help="ticks (1 ms each) of the scenario the test bench records")
     ] = 2000,  # codegen.testbench.DEFAULT_TICKS (not imported here: the CLI stays light)

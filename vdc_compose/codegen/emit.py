@@ -141,8 +141,9 @@ def render(derivation: Derivation) -> Emission:
     return Emission(derivation, layout, context, files, kernel_files, sources)
 
 
-def finish(emission: Emission, proof_markdown: str, stack: StackReport,
-           testbench: TestbenchFiles | None = None) -> dict[str, bytes]:
+def finish(
+    emission: Emission, proof_markdown: str, stack: StackReport, testbench: TestbenchFiles | None = None
+) -> dict[str, bytes]:
     """All files of the folder, keyed by path relative to it, as bytes."""
     files = dict(emission.files)
     makefile = {**emission.context, "sources": emission.sources, "cflags": " ".join(MAKEFILE_CFLAGS),
@@ -179,8 +180,11 @@ def _manifest(emission: Emission, stack: StackReport, testbench: TestbenchFiles 
         "description": variant.description,
         "prefix": derivation.prefix,
         "input_hash": input_hash(derivation, testbench.request if testbench else None),
-        "tools": {"vdc_compose": __version__, "casadi": ca.__version__,
-                  "gcc": stack.compiler.version if stack.compiler else None},  # fmt: skip
+        "tools": {
+            "vdc_compose": __version__,
+            "casadi": ca.__version__,
+            "gcc": stack.compiler.version if stack.compiler else None,
+        },
         "sample_time_s": derivation.sample_time,
         "header": f"{derivation.prefix}.h",
         "sources": emission.sources,
