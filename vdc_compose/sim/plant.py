@@ -17,6 +17,7 @@ import numpy as np
 
 from vdc_compose.urdf import to_urdf
 from vdc_compose.variant.schema import (
+    HelicalRotaryActuator,
     LinearCylinderActuator,
     RackAndPinionActuator,
     TriangleCylinderActuator,
@@ -74,6 +75,9 @@ def _transmission(actuator):
         return lambda q: (mid + up * q, up)
     if isinstance(actuator, LinearCylinderActuator):
         return lambda q: (actuator.offset + q, 1.0)
+    if isinstance(actuator, HelicalRotaryActuator):  # helical gear, ideal (P-IV eqs. 12-14, 27-29)
+        mid, lead = actuator.cylinder.stroke / 2, actuator.gear_ratio
+        return lambda q: (mid + lead * q, lead)
     raise TypeError(f"no plant model for actuator kind {actuator.kind}")
 
 

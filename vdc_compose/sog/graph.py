@@ -14,6 +14,7 @@ from typing import Literal
 
 from vdc_compose.variant.loader import format_path, variant_error
 from vdc_compose.variant.schema import (
+    HelicalRotaryActuator,
     LinearCylinderActuator,
     Link,
     RackAndPinionActuator,
@@ -221,14 +222,15 @@ def _check_transmission(variant: Variant, k: int, actuator, link: Link) -> None:
                 "the triangle passes a dead point (dL/dq = 0) inside the joint range; "
                 "choose phi0 so that q + phi0 stays within (0, pi) or (-pi, 0)",
             )  # fmt: skip
-    elif isinstance(actuator, RackAndPinionActuator):
+    elif isinstance(actuator, (RackAndPinionActuator, HelicalRotaryActuator)):
         for bound in (limits.lower, limits.upper):
             x = stroke / 2 + actuator.gear_ratio * bound
             if not 0.0 < x < stroke:
                 raise variant_error(
                     variant, ("actuators", k, "gear_ratio"),
                     f"at {link.joint.name} = {bound:g} rad the rack is at x = {x:.4g} m, "
-                    f"outside the stroke (0, {stroke:g}) m; reduce the gear ratio or the limits",
+                    f"outside the stroke (0, {stroke:g}) m; reduce the gear ratio or the limits "
+                    f"(zero angle at mid-stroke)",
                 )  # fmt: skip
     elif isinstance(actuator, LinearCylinderActuator):
         for bound in (limits.lower, limits.upper):

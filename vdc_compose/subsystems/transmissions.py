@@ -1,4 +1,4 @@
-"""Transmissions from a joint to a piston: triangle, rack and pinion, direct.
+"""Transmissions from a joint to a piston: triangle, rack and pinion, direct, helical gear.
 
 Each maps the joint position, velocity, required velocity and required torque to the
 piston position, velocities and required force so that the actuator port is power
@@ -17,6 +17,7 @@ import casadi as ca
 from vdc_compose.subsystems.hydraulic_cylinder import PistonMotion
 from vdc_compose.subsystems.protocol import Param
 from vdc_compose.variant.schema import (
+    HelicalRotaryActuator,
     LinearCylinderActuator,
     RackAndPinionActuator,
     TriangleCylinderActuator,
@@ -90,8 +91,23 @@ def _linear_motion(sym: dict[str, ca.SX]) -> PistonMotion:
     )  # fmt: skip
 
 
+def _helical_params(act: HelicalRotaryActuator) -> list[Param]:
+    return [Param("gear_ratio", (act.gear_ratio,), "m/rad", "u_i = helix lead / (2 pi): piston travel per angle")]
+
+
+def _helical_motion(sym: dict[str, ca.SX]) -> PistonMotion:
+    """Helical gear (P-IV): ``xdot_c = u qdot`` (eqs. 12-14, 34-36), ``f_cr = tau_r / u``
+    (eqs. 55-57; no piston-mass term there), zero angle at mid-stroke."""
+    u = sym["gear_ratio"]
+    return PistonMotion(
+        x=sym["stroke"] / 2 + u * sym["q"], dx=u * sym["dq"], dx_r=u * sym["dq_r"], f_cr=sym["tau_r"] / u,
+        singular=ca.SX(0),
+    )  # fmt: skip
+
+
 TRANSMISSIONS: dict[str, Transmission] = {
     "triangle_cylinder": Transmission(_triangle_params, _triangle_motion),
     "rack_and_pinion": Transmission(_rack_params, _rack_motion),
     "linear_cylinder": Transmission(_linear_params, _linear_motion),
+    "helical_rotary": Transmission(_helical_params, _helical_motion),
 }

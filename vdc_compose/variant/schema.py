@@ -305,6 +305,20 @@ class RackAndPinionActuator(_ActuatorBase):
     backlash: BacklashInverse | None = Field(None, description="adaptive backlash inverse (P-II)")
 
 
+class HelicalRotaryActuator(_ActuatorBase):
+    """Revolute joint driven by a helical-gear hydraulic rotary actuator (P-IV): a symmetric
+    piston whose axial travel a helical spline turns into shaft rotation.
+
+    ``xdot_c = u qdot`` (P-IV eqs. 12-14, 34-36) and ``f_cr = tau_r / u`` (eqs. 27-29,
+    55-57), i.e. output torque = piston force x u with ``u = lead / (2 pi)``; zero angle
+    at mid-stroke. Gear friction is carried by the piston friction model (adapted).
+    """
+
+    kind: Literal["helical_rotary"]
+    gear_ratio: Positive = Field(description="u_i = helix lead / (2 pi): piston travel per output angle [m/rad]")
+    backlash: BacklashInverse | None = Field(None, description="adaptive backlash inverse (P-IV sec. 4.5)")
+
+
 class LinearCylinderActuator(_ActuatorBase):
     """Prismatic joint driven directly by a cylinder (x = joint coordinate + offset)."""
 
@@ -313,7 +327,7 @@ class LinearCylinderActuator(_ActuatorBase):
 
 
 Actuator = Annotated[
-    TriangleCylinderActuator | RackAndPinionActuator | LinearCylinderActuator,
+    TriangleCylinderActuator | RackAndPinionActuator | LinearCylinderActuator | HelicalRotaryActuator,
     Field(discriminator="kind"),
 ]
 

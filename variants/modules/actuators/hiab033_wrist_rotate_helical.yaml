@@ -1,0 +1,11 @@
+# Helical rotary actuator of wrist joint 3 (P-IV open chain 3): piston travel u q
+# (eqs. 12-14), piston force tau / u (eqs. 55-57), zero angle at mid-stroke.
+name: wrist_rotate_actuator
+kind: helical_rotary
+joint: wrist_rotate
+gear_ratio: 0.0477          # u_3 = lead / (2 pi) = 0.30 m / (2 pi) [m/rad]
+cylinder: {include: ../cylinders/helical_wrist_360.yaml}
+valve: {include: ../valves/ng6_40lpm.yaml}   # P-IV: NG6, 40 l/min at 3.5 MPa, all wrist joints
+control:
+  force_gain: 2.0e-8        # [m^2/(N s)], the arm's XS 031 value as a start
+  velocity_gain: 5.0e-3     # [m]
