@@ -334,3 +334,69 @@ def _anti_sway_1_6s(generated, variant, progress=None):
 for _name, _fn, _ramp in (("anti_sway_1_8s", _anti_sway_1_8s, 1.8), ("anti_sway_1_6s", _anti_sway_1_6s, 1.6)):
     SCENARIOS[_name] = Scenario(_name, "hiab033_grapple",
                                 f"gripper 0.4 m outwards in {_ramp} s, anti-sway vs sway-blind (P-I)", _fn)  # fmt: skip
+
+
+# -- spherical wrist (P-IV) -------------------------------------------------------------
+
+# Wrist-joint baseline gains: the best of a sweep of k_p in {1, 2, 3, 4, 6, 8, 10, 15} per
+# wrist joint on the nominal plant, wrist_fixed_tip (see README); the arm keeps arm_tracking's.
+WRIST_BASELINE_GAINS = (5.0, 10.0, 12.0, 4.0, 4.0, 4.0)
+
+
+def _wrist_reference(peak_deg_s, arm_target, hold: float = 1.0, move: float = 3.0, rest: float = 1.0):
+    """Quintic out and back: each wrist joint peaks at ``peak_deg_s`` (a quintic's peak
+    speed is 1.875 x its mean), the arm moves to ``arm_target`` and back at the same times."""
+    q0 = np.array([0.0, 0.3, -1.2, 0.0, 0.0, 0.0])
+    stroke = np.radians(np.asarray(peak_deg_s, dtype=float)) * move / 1.875
+    q1 = np.concatenate([arm_target, stroke])
+    times = [(hold, hold + move), (hold + move + rest, hold + 2 * move + rest)]
+    return q0, PointToPoint.through([q0, q1, q0], times), hold + 2 * move + 2 * rest
+
+
+def wrist_tracking(generated: Path, variant: Variant, name: str, peak_deg_s, arm_target, progress=None,
+                   duration: float | None = None, baseline_gains=WRIST_BASELINE_GAINS) -> ScenarioResult:  # fmt: skip
+    """VDC against joint P control on one plant and one reference (P-IV sec. 6)."""
+    q0, reference, full = _wrist_reference(peak_deg_s, np.asarray(arm_target, dtype=float))
+    duration = full if duration is None else duration
+    joints = [link.joint.name for link in variant.links]
+    actuator_joint = [joints.index(a.joint) for a in variant.actuators]
+    runs = {
+        "vdc": _vdc(generated, variant, adapt=False),
+        "baseline": ProportionalController(list(baseline_gains), actuator_joint),
+    }
+    result = ScenarioResult(name, variant.name)
+    for i, (run_name, controller) in enumerate(runs.items()):
+        def report(t, i=i):
+            if progress:
+                progress((i * duration + t) / (len(runs) * duration))
+
+        plant = ArmPlant(variant, PlantOptions())
+        result.runs[run_name] = run(plant, controller, reference, duration, q0, seed=1 + i, progress=report)
+    for run_name, trace in result.runs.items():
+        for joint, value in zip(joints, rmse_deg(trace)):
+            result.metrics[f"rmse_deg.{run_name}.{joint}"] = float(value)
+    for joint in joints:
+        ratio = result.metrics[f"rmse_deg.vdc.{joint}"] / result.metrics[f"rmse_deg.baseline.{joint}"]
+        result.metrics[f"ratio.vdc_over_baseline.{joint}"] = float(ratio)
+    wrist = [joints[j] for a, j in zip(variant.actuators, actuator_joint) if a.kind == "helical_rotary"]
+    result.metrics["ratio.vdc_over_baseline.worst_wrist"] = max(
+        result.metrics[f"ratio.vdc_over_baseline.{j}"] for j in wrist)
+    result.notes.append(f"wrist peak speeds {', '.join(f'{v:g}' for v in peak_deg_s)} deg/s; "
+                        f"baseline k_p {', '.join(f'{g:g}' for g in baseline_gains)}")  # fmt: skip
+    return result
+
+
+def wrist_fixed_tip(generated: Path, variant: Variant, progress=None, duration: float | None = None) -> ScenarioResult:
+    """Quintic wrist orientation moves at up to 60, 20, 60 deg/s with the arm tip held (P-IV Fig. 5)."""
+    return wrist_tracking(generated, variant, "wrist_fixed_tip", (60.0, 20.0, 60.0), (0.0, 0.3, -1.2),
+                          progress, duration)  # fmt: skip
+
+
+def wrist_moving_tip(generated: Path, variant: Variant, progress=None, duration: float | None = None) -> ScenarioResult:
+    """Quintic wrist moves at up to 40, 20, 30 deg/s while the arm moves as in arm_tracking (P-IV Fig. 6)."""
+    return wrist_tracking(generated, variant, "wrist_moving_tip", (40.0, 20.0, 30.0), (0.4, 0.7, -0.7),
+                          progress, duration)  # fmt: skip
+
+
+for _fn in (wrist_fixed_tip, wrist_moving_tip):
+    SCENARIOS[_fn.__name__] = Scenario(_fn.__name__, "hiab033_wrist", _fn.__doc__.split("\n")[0], _fn)

@@ -228,7 +228,7 @@ def _check_transmission(variant: Variant, k: int, actuator, link: Link) -> None:
             if not 0.0 < x < stroke:
                 raise variant_error(
                     variant, ("actuators", k, "gear_ratio"),
-                    f"at {link.joint.name} = {bound:g} rad the rack is at x = {x:.4g} m, "
+                    f"at {link.joint.name} = {bound:g} rad the {_moving_part(actuator)} is at x = {x:.4g} m, "
                     f"outside the stroke (0, {stroke:g}) m; reduce the gear ratio or the limits "
                     f"(zero angle at mid-stroke)",
                 )  # fmt: skip
@@ -241,3 +241,7 @@ def _check_transmission(variant: Variant, k: int, actuator, link: Link) -> None:
                     f"at {link.joint.name} = {bound:g} m the piston is at x = {x:.4g} m, "
                     f"outside the stroke [0, {stroke:g}] m",
                 )  # fmt: skip
+
+
+def _moving_part(actuator) -> str:
+    return "piston" if isinstance(actuator, HelicalRotaryActuator) else "rack"

@@ -213,8 +213,8 @@ def _clean_loc(loc: tuple) -> tuple:
     """Drop pydantic's union-tag entries (e.g. 'triangle_cylinder') from a location."""
     out = []
     for part in loc:
-        if isinstance(part, str) and part in ("triangle_cylinder", "rack_and_pinion", "linear_cylinder", "helical_rotary",
-                                              "joint_space", "cartesian_tcp", "fixed", "floating"):
+        if isinstance(part, str) and part in ("triangle_cylinder", "rack_and_pinion", "linear_cylinder",
+                                              "helical_rotary", "joint_space", "cartesian_tcp", "fixed", "floating"):
             continue
         out.append(part)
     return tuple(out)

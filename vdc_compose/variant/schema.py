@@ -432,6 +432,14 @@ class Variant(Model):
 
     _source: object = PrivateAttr(default=None)
 
+    @field_validator("tool", mode="before")
+    @classmethod
+    def _one_tool(cls, tool):
+        if isinstance(tool, (list, tuple)):
+            raise ValueError(f"a variant carries one tool object (a mapping), not a list of {len(tool)}; "
+                             "a second gripper is a second variant")  # fmt: skip
+        return tool
+
     @property
     def source(self):
         """Where each field came from (file, line), for error messages."""

@@ -1,0 +1,310 @@
+"""The helical rotary actuator and the 3-DOF spherical wrist (P-IV): hiab033_wrist.
+
+Checks the wrist chain against Pinocchio, the helical transmission against P-IV eqs.
+12-14 / 55-57 (in the controller and in the plant), the certificate (proven, quickly, and
+refuting a helical transmission that is not power preserving, naming the port), the
+backlash inverse reused on a helical joint, refusals of broken wrist descriptions, the
+generated step's stack, and the closed loop against the P baseline.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import REPO, VARIANTS
+from test_prove import failures, rewrite_output
+
+from vdc_compose.pipeline import compose, derive_variant
+from vdc_compose.prove import prove
+from vdc_compose.variant import load_variant
+
+WRIST = VARIANTS / "hiab033_wrist.yaml"
+WRIST_JOINTS = ("wrist_roll", "wrist_pitch", "wrist_rotate")
+HELICAL = ("wrist_roll_actuator", "wrist_pitch_actuator", "wrist_rotate_actuator")
+
+
+@pytest.fixture(scope="module")
+def wrist_generated(tmp_path_factory) -> Path:
+    return compose(WRIST, tmp_path_factory.mktemp("wrist")).target
+
+
+@pytest.fixture
+def derivation():
+    return derive_variant(WRIST)  # fresh per test: mutations edit it in place
+
+
+def _variant_file(tmp_path, edit) -> Path:
+    text = WRIST.read_text().replace("include: modules/", f"include: {VARIANTS}/modules/")
+    path = tmp_path / "hiab033_wrist.yaml"
+    path.write_text(edit(text))
+    return path
+
+
+# -- the wrist chain against Pinocchio ----------------------------------------------------
+
+
+def test_wrist_chain_and_gripper_match_pinocchio_rnea(wrist_generated):
+    """Joint-space references with q_d = q, dq_d = dq, ddq_d = ddq give V_r = V and
+    dV_r/dt = dV/dt, so tau_r of all six joints is the inverse dynamics of arm + wrist +
+    gripper (Pinocchio RNEA on the URDF export, gravity included)."""
+    pin = pytest.importorskip("pinocchio")
+    from vdc_compose import Controller
+    from vdc_compose.urdf import to_urdf
+
+    variant = load_variant(WRIST)
+    controller = Controller(wrist_generated)
+    model = pin.buildModelFromXML(to_urdf(variant))
+    data = model.createData()
+    joints = [link.joint for link in variant.links]
+    index = [model.joints[model.getJointId(j.name)].idx_q for j in joints]
+    rng = np.random.default_rng(11)
+    worst = 0.0
+    for _ in range(80):
+        q = np.array([rng.uniform(j.limits.lower, j.limits.upper) for j in joints])
+        dq, ddq = rng.uniform(-1, 1, len(joints)), rng.uniform(-3, 3, len(joints))
+        sensors = {name: 5.0e6 for name in controller.sensor_names}
+        sensors.update({"p_s": 20.0e6, "p_t": 0.0})
+        references = {}
+        for j, qi, dqi, ddqi in zip(joints, q, dq, ddq):
+            sensors[f"q.{j.name}"], sensors[f"dq.{j.name}"] = qi, dqi
+            references.update({f"q_d.{j.name}": qi, f"dq_d.{j.name}": dqi, f"ddq_d.{j.name}": ddqi})
+        out = controller.step(sensors, references)
+        ours = np.array([out[f"tau_r.{j.name}"] for j in joints])
+        qq, vv, aa = (np.zeros(model.nq) for _ in range(3))
+        qq[index], vv[index], aa[index] = q, dq, ddq
+        ref = pin.rnea(model, data, qq, vv, aa)[index]
+        scale = np.maximum(np.abs(ref), 1e-6 * np.abs(ref).max())
+        worst = max(worst, float(np.max(np.abs(ours - ref) / scale)))
+    assert worst < 1e-8
+    total = sum(inertia.mass for inertia in model.inertias)
+    wrist = sum(link.inertial.mass for link in variant.links if link.joint.name in WRIST_JOINTS)
+    assert wrist == pytest.approx(200.0)  # P-IV sec. 6: wrist mass 200 kg
+    assert total == pytest.approx(sum(link.inertial.mass for link in variant.links) + 90.0)
+
+
+def test_wrist_axes_meet_in_one_point():
+    """A spherical wrist: the three joint axes intersect (Pinocchio forward kinematics)."""
+    pin = pytest.importorskip("pinocchio")
+    from vdc_compose.urdf import to_urdf
+
+    variant = load_variant(WRIST)
+    model = pin.buildModelFromXML(to_urdf(variant))
+    data = model.createData()
+    rng = np.random.default_rng(3)
+    for _ in range(10):
+        q = np.array([rng.uniform(j.limits.lower, j.limits.upper) for j in (l.joint for l in variant.links)])
+        pin.forwardKinematics(model, data, q)
+        lines = []
+        for link in variant.links[3:]:
+            placement = data.oMi[model.getJointId(link.joint.name)]
+            lines.append((placement.translation, placement.rotation @ np.array(link.joint.axis)))
+        centre = lines[1][0]  # the pitch joint's origin: the wrist centre
+        for point, axis in lines:
+            offset = centre - point
+            assert np.linalg.norm(offset - axis * (axis @ offset)) < 1e-12
+
+
+# -- the helical transmission -----------------------------------------------------------
+
+
+def _numeric_call(function, values):
+    rng = np.random.default_rng(5)
+    args = {}
+    for i in range(function.n_in()):
+        name = function.name_in(i)
+        args[name] = values.get(name, rng.uniform(0.1, 1.0, function.size1_in(i)))
+    return {k: np.array(v).ravel() for k, v in function.call(args).items()}, args
+
+
+def test_helical_transmission_is_p_iv_eqs_12_to_14_and_55_to_57(derivation):
+    """x = s/2 + u q, xdot_r = u qdot_r, and f_cr = tau_r / u: a torque step dtau moves the
+    required piston force by exactly dtau / u (friction and the filter see the same step)."""
+    variant = derivation.sog.variant
+    for name in HELICAL:
+        actuator = next(a for a in variant.actuators if a.name == name)
+        kernel = next(k for k in derivation.subsystem(name).kernels if k.role == "control").function
+        u, stroke = actuator.gear_ratio, actuator.cylinder.stroke
+        defaults = {p.name: p.default for p in derivation.subsystem(name).params}
+        fixed = {**defaults, "q": 0.7, "dq": 0.2, "dq_r": 0.5, "primed": 1.0, "p_s": 20e6, "p_t": 0.0,
+                 "p_a": 8e6, "p_b": 6e6}  # fmt: skip
+        base, args = _numeric_call(kernel, {**fixed, "tau_r": 800.0})
+        moved, _ = _numeric_call(kernel, {**args, "tau_r": 1300.0})
+        assert base["x"][0] == pytest.approx(stroke / 2 + u * 0.7, rel=1e-14)
+        assert base["dx_r"][0] == pytest.approx(u * 0.5, rel=1e-14)
+        assert moved["f_pr"][0] - base["f_pr"][0] == pytest.approx(500.0 / u, rel=1e-9)
+
+
+def test_plant_helical_actuator_holds_the_wrist_against_gravity():
+    """The plant maps piston force to torque through the same helix (tau = u f): started with
+    the chamber pressures that balance Pinocchio's gravity torque, the wrist does not move."""
+    pytest.importorskip("pinocchio")
+    from vdc_compose.sim.plant import ArmPlant
+
+    variant = load_variant(WRIST)
+    plant = ArmPlant(variant)
+    q0 = np.array([0.2, 0.4, -1.0, 0.5, 0.6, -0.4])
+    state = plant.initial_state(q0)
+    n = plant.n
+    for actuator, (x, _, jac) in zip(variant.actuators, plant.piston_state(state)):
+        if actuator.kind == "helical_rotary":
+            q = q0[plant.joint_names.index(actuator.joint)]
+            assert x == pytest.approx(actuator.cylinder.stroke / 2 + actuator.gear_ratio * q)
+            assert jac == actuator.gear_ratio
+    ddq = plant.derivatives(state, np.zeros(len(plant.actuators)))[n : 2 * n]
+    assert np.abs(ddq[3:]).max() < 1e-6  # rad/s^2
+    # and a chamber pressure step turns the joint the right way: +A dp u of torque
+    k = next(i for i, a in enumerate(variant.actuators) if a.name == "wrist_roll_actuator")
+    pushed = state.copy()
+    pushed[2 * n + 4 * k] += 1.0e5
+    assert plant.derivatives(pushed, np.zeros(len(plant.actuators)))[n + 3] > 1e-3
+
+
+# -- the certificate ----------------------------------------------------------------------
+
+
+def test_wrist_variant_is_proven_in_under_ten_seconds(derivation):
+    certificate = prove(derivation)
+    assert certificate.proven, certificate.failures
+    assert certificate.seconds < 10.0  # issue 4
+    ports = {c.cut.name: c for c in certificate.cuts if c.kind == "port"}
+    for joint, actuator in zip(WRIST_JOINTS, HELICAL):
+        assert ports[f"port_{joint}"].passed
+        assert any(actuator in partner for partner in ports[f"port_{joint}"].partners)
+    names = [r.name for r in certificate.identities]
+    for actuator in HELICAL:
+        assert any(n.startswith(f"{actuator}: transmission is power preserving") for n in names)
+        assert any(n.startswith(f"{actuator}: valve inverse realises u_fd") for n in names)
+    assert any("gripper" in n for n in names)
+
+
+def test_refutes_helical_transmission_that_is_not_power_preserving(derivation):
+    # torque to piston force as tau u instead of tau / u (the helix read the wrong way round)
+    rewrite_output(derivation, "wrist_pitch_actuator", "control", "f_pr",
+                   lambda o, s: o["f_pr"] + s["tau_r"] * (s["gear_ratio"] - 1 / s["gear_ratio"]))  # fmt: skip
+    text = failures(prove(derivation))
+    assert "wrist_pitch_actuator: transmission is power preserving, port[port_wrist_pitch]" in text
+    assert "wrist_roll_actuator" not in text and "wrist_rotate_actuator" not in text
+
+
+def test_refutes_helical_velocity_map_that_disagrees_with_the_force_map(derivation):
+    # xdot_r = 2 u qdot_r with f_cr = tau_r / u: the port is no longer the piston power
+    rewrite_output(derivation, "wrist_roll_actuator", "control", "dx_r", lambda o, s: 2 * o["dx_r"])
+    assert "wrist_roll_actuator: transmission is power preserving, port[port_wrist_roll]" in failures(prove(derivation))
+
+
+def test_helical_actuator_with_backlash_inverse_reuses_p_ii_law(tmp_path):
+    """P-IV sec. 4.5 (eqs. 58-64): the backlash inverse of the rack and pinion, on a helical
+    joint, through the same reference kernel; still proven."""
+    block = ("  - include: " + f"{VARIANTS}/modules/actuators/hiab033_wrist_pitch_helical.yaml\n"
+             "    backlash: {lower: [0.9, 0.0, -0.01], upper: [1.1, 0.01, 0.0]}\n")  # fmt: skip
+
+    def edit(text):
+        line = f"  - include: {VARIANTS}/modules/actuators/hiab033_wrist_pitch_helical.yaml\n"
+        return text.replace(line, block)
+
+    derivation = derive_variant(_variant_file(tmp_path, edit))
+    references = derivation.subsystem("references")
+    names = [k.function.name() for k in references.kernels]
+    assert "hiab033_wrist_references_wrist_pitch_backlash" in names
+    assert "hiab033_wrist_references_wrist_roll" in names
+    certificate = prove(derivation)
+    assert certificate.proven, certificate.failures
+    assert any("backlash_wrist_pitch" in r.name for r in certificate.identities)
+
+
+# -- malformed wrist descriptions -----------------------------------------------------------
+
+MALFORMED = [
+    ("helical_range_beyond_stroke.yaml", "tests/malformed/helical_range_beyond_stroke.yaml", 10,
+     "actuators[1].gear_ratio", "outside the stroke"),
+    ("helical_on_prismatic_joint.yaml", "variants/modules/actuators/hiab033_wrist_pitch_helical.yaml", 4,
+     "actuators[1].kind", "drives a revolute joint"),
+    ("wrist_two_grippers.yaml", "tests/malformed/wrist_two_grippers.yaml", 11, "tool", "one tool object"),
+    ("helical_gear_ratio_negative.yaml", "tests/malformed/helical_gear_ratio_negative.yaml", 10,
+     "actuators[1].gear_ratio", "greater than 0"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("fixture", "file", "line", "field", "phrase"), MALFORMED, ids=lambda v: str(v)[:30])
+def test_malformed_wrist_exits_2_with_a_located_message(tmp_path, fixture, file, line, field, phrase):
+    out = tmp_path / "out"
+    result = subprocess.run([sys.executable, "-m", "vdc_compose", "compose", f"tests/malformed/{fixture}",
+                             "-o", str(out)], cwd=REPO, capture_output=True, text=True)  # fmt: skip
+    assert result.returncode == 2, result.stderr
+    assert "Traceback" not in result.stderr
+    assert result.stderr.startswith(f"error: {file}:{line}: {field}: "), result.stderr
+    assert phrase in result.stderr
+    assert not out.exists() or not any(out.iterdir())
+
+
+# -- stack of the generated step (issue 6) --------------------------------------------------
+
+
+def _worst_stack(folder: Path, build: Path) -> tuple[int, list[str]]:
+    """Deepest call path of ``<prefix>_step`` from gcc's -fcallgraph-info=su (bytes)."""
+    for source in folder.glob("*.c"):
+        subprocess.run(["gcc", "-std=c99", "-O2", "-fcallgraph-info=su", "-c", str(source), "-o",
+                        str(build / (source.stem + ".o"))], cwd=build, check=True)  # fmt: skip
+    frame, calls = {}, {}
+    node = re.compile(r'node: \{ title: "([^"]+)" label: "[^"]*\\n(\d+) bytes')
+    edge = re.compile(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"')
+    for ci in build.glob("*.ci"):
+        text = ci.read_text()
+        frame.update({name: int(size) for name, size in node.findall(text)})
+        for source, target in edge.findall(text):
+            calls.setdefault(source, []).append(target)
+
+    def deepest(name, seen=()):
+        if name in seen:
+            raise AssertionError(f"recursion through {name}")
+        best = (0, [])
+        for callee in calls.get(name, []):
+            best = max(best, deepest(callee, (*seen, name)))
+        return frame.get(name, 0) + best[0], [name, *best[1]]
+
+    return deepest(f"{folder.name}_step")
+
+
+def test_wrist_step_stack_fits_in_8_kib(wrist_generated, tmp_path):
+    if shutil.which("gcc") is None:
+        pytest.skip("gcc not installed")
+    total, path = _worst_stack(wrist_generated, tmp_path)
+    assert len(path) >= 2  # the step calls its kernels: the call graph was read
+    assert total <= 8192, f"{total} bytes along {' -> '.join(path)}"
+
+
+# -- closed loop --------------------------------------------------------------------------
+
+
+def _wrist_ratios(result):
+    return {j: result.metrics[f"ratio.vdc_over_baseline.{j}"] for j in WRIST_JOINTS}
+
+
+def test_wrist_fixed_tip_short_run_beats_the_p_baseline(wrist_generated):
+    """The first 2.5 s of wrist_fixed_tip (the outward move at full speed): VDC's error on
+    every wrist joint is below the tuned P baseline's."""
+    pytest.importorskip("pinocchio")
+    from vdc_compose.sim.scenarios import wrist_fixed_tip
+
+    result = wrist_fixed_tip(wrist_generated, load_variant(WRIST), duration=2.5)
+    ratios = _wrist_ratios(result)
+    assert all(np.isfinite(list(result.metrics.values())))
+    assert all(r < 1.0 for r in ratios.values()), ratios
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scenario", ["wrist_fixed_tip", "wrist_moving_tip"])
+def test_wrist_scenarios_meet_half_the_baseline_error(wrist_generated, scenario):
+    """Issue 5 acceptance: rmse_deg.vdc < 0.5 x rmse_deg.baseline on every wrist joint."""
+    pytest.importorskip("pinocchio")
+    from vdc_compose.sim.scenarios import SCENARIOS
+
+    result = SCENARIOS[scenario].run(wrist_generated, load_variant(WRIST))
+    ratios = _wrist_ratios(result)
+    assert all(r < 0.5 for r in ratios.values()), ratios
