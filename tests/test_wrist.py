@@ -248,7 +248,7 @@ def test_malformed_wrist_exits_2_with_a_located_message(tmp_path, fixture, file,
 
 def _worst_stack(folder: Path, build: Path) -> tuple[int, list[str]]:
     """Deepest call path of ``<prefix>_step`` from gcc's -fcallgraph-info=su (bytes)."""
-    for source in folder.glob("*.c"):
+    for source in folder.resolve().glob("*.c"):
         subprocess.run(["gcc", "-std=c99", "-O2", "-fcallgraph-info=su", "-c", str(source), "-o",
                         str(build / (source.stem + ".o"))], cwd=build, check=True)  # fmt: skip
     frame, calls = {}, {}
@@ -308,3 +308,176 @@ def test_wrist_scenarios_meet_half_the_baseline_error(wrist_generated, scenario)
     result = SCENARIOS[scenario].run(wrist_generated, load_variant(WRIST))
     ratios = _wrist_ratios(result)
     assert all(r < 0.5 for r in ratios.values()), ratios
+
+
+# -- 6-DOF pose reference (cartesian_pose) -------------------------------------------------
+
+POSE_BLOCK = "reference: {kind: cartesian_pose, tcp_link: gripper, tcp_offset: [0.3, 0.0, 0.0]}"
+
+
+@pytest.fixture(scope="module")
+def pose_derivation(tmp_path_factory):
+    text = WRIST.read_text().replace("include: modules/", f"include: {VARIANTS}/modules/")
+    path = tmp_path_factory.mktemp("pose") / "hiab033_wrist.yaml"
+    path.write_text(text.replace("reference: {kind: joint_space}", POSE_BLOCK))
+    return derive_variant(path)
+
+
+def _skew(w):
+    return np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
+
+
+def _expm(w):
+    angle = np.linalg.norm(w)
+    if angle < 1e-15:
+        return np.eye(3)
+    k = _skew(w / angle)
+    return np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * k @ k
+
+
+def _rpy(r):
+    """Fixed-axis roll, pitch, yaw of ``R = Rz(yaw) Ry(pitch) Rx(roll)``."""
+    return np.array([np.arctan2(r[2, 1], r[2, 2]), -np.arcsin(r[2, 0]), np.arctan2(r[1, 0], r[0, 0])])
+
+
+def _pose_call(derivation, given):
+    f = next(k.function for k in derivation.subsystem("references").kernels if k.function.name().endswith("_pose"))
+    owner = {link.joint.name: link.name for link in derivation.sog.variant.links}
+    params = {(m.name, p.name): np.array(p.default) for m in derivation.subsystems for p in m.params}
+    args = {}
+    for i in range(f.n_in()):
+        name = f.name_in(i)
+        if name in given:
+            args[name] = given[name]
+        elif name.startswith(("origin_rotation_", "origin_translation_")):
+            field = "origin_rotation" if name.startswith("origin_rotation_") else "origin_translation"
+            args[name] = params[(owner[name[len(field) + 1 :]], field)]
+        elif name in ("tool_rotation", "tool_translation"):
+            args[name] = params[("gripper", "origin_" + name.split("_", 1)[1])]
+        else:
+            args[name] = params[("references", name)]
+    return {k: np.array(v).ravel() for k, v in f.call(args).items()}
+
+
+def _pinocchio_pose(variant, q):
+    """TCP rotation, position and 6x6 Jacobian ([v; w] of the TCP point, base axes)."""
+    import pinocchio as pin
+
+    from vdc_compose.urdf import to_urdf
+
+    model = pin.buildModelFromXML(to_urdf(variant))
+    data = model.createData()
+    frame = model.getFrameId("gripper")
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    placement = data.oMf[frame]
+    offset = placement.rotation @ np.array([0.3, 0.0, 0.0])
+    jac = pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)
+    jac_tcp = np.vstack([jac[:3] - _skew(offset) @ jac[3:], jac[3:]])
+    return placement.rotation, placement.translation + offset, jac_tcp
+
+
+def _random_pose_state(rng):
+    # wrist_pitch away from 0, where the roll and rotate axes line up (singular)
+    return np.array([rng.uniform(-1, 1), rng.uniform(0.1, 0.8), rng.uniform(-1.6, -0.8),
+                     rng.uniform(-2, 2), rng.uniform(0.4, 1.2) * rng.choice([-1, 1]), rng.uniform(-2, 2)])  # fmt: skip
+
+
+def test_pose_law_zero_error_gives_the_feedforward_through_the_true_jacobian(pose_derivation):
+    """At x_d = x and R_d = R (Pinocchio's forward kinematics): e_o = 0 and J qdot_r =
+    [xdot_d; w_d] with J the Jacobian of the TCP from Pinocchio (independent)."""
+    pytest.importorskip("pinocchio")
+    variant = pose_derivation.sog.variant
+    rng = np.random.default_rng(21)
+    for _ in range(20):
+        q = _random_pose_state(rng)
+        rotation, position, jac = _pinocchio_pose(variant, q)
+        dx_d, w_d = rng.uniform(-0.3, 0.3, 3), rng.uniform(-0.5, 0.5, 3)
+        out = _pose_call(pose_derivation, {"q": q, "dq": rng.uniform(-1, 1, 6), "x_d": position, "dx_d": dx_d,
+                                           "ddx_d": np.zeros(3), "rpy_d": _rpy(rotation), "w_d": w_d,
+                                           "dw_d": np.zeros(3)})  # fmt: skip
+        assert np.allclose(out["tcp_position"], position, atol=1e-12)
+        assert np.abs(out["orientation_error"]).max() < 1e-12
+        assert out["singular"][0] == 0
+        assert np.allclose(jac @ out["dq_r"], np.concatenate([dx_d, w_d]), atol=1e-9)
+
+
+def test_pose_law_orientation_feedback_turns_towards_the_desired_attitude(pose_derivation):
+    """R_d = exp(delta x) R: e_o = delta to first order, and the required angular velocity
+    J_w qdot_r = Lambda_o e_o points along delta (position error zero)."""
+    pytest.importorskip("pinocchio")
+    variant = pose_derivation.sog.variant
+    gain = variant.reference.orientation_gain
+    rng = np.random.default_rng(4)
+    for _ in range(10):
+        q = _random_pose_state(rng)
+        rotation, position, jac = _pinocchio_pose(variant, q)
+        delta = rng.normal(size=3) * 1e-4
+        zero = np.zeros(3)
+        out = _pose_call(pose_derivation, {"q": q, "dq": zero.repeat(2), "x_d": position, "dx_d": zero,
+                                           "ddx_d": zero, "rpy_d": _rpy(_expm(delta) @ rotation), "w_d": zero,
+                                           "dw_d": zero})  # fmt: skip
+        assert np.allclose(out["orientation_error"], delta, rtol=0, atol=1e-7)
+        twist = jac @ out["dq_r"]
+        assert np.allclose(twist[:3], 0, atol=1e-9)
+        assert np.allclose(twist[3:], gain * out["orientation_error"], atol=1e-9)
+        assert twist[3:] @ delta > 0
+
+
+def test_pose_law_analytic_derivative_matches_finite_differences(pose_derivation):
+    """ddq_r (CasADi jtimes, dR_d/dt = (w_d x) R_d) against a central difference of qdot_r
+    along q + dq t, x_d(t), R_d(t) = exp((w_d t + dw_d t^2 / 2) x) R_d, w_d + dw_d t."""
+    rng = np.random.default_rng(8)
+    for _ in range(10):
+        q, dq = _random_pose_state(rng), rng.uniform(-0.5, 0.5, 6)
+        x_d, dx_d, ddx_d = rng.uniform(1.5, 2.5, 3), rng.uniform(-0.3, 0.3, 3), rng.uniform(-1, 1, 3)
+        r_d = _expm(rng.normal(size=3))
+        w_d, dw_d = rng.uniform(-0.5, 0.5, 3), rng.uniform(-1, 1, 3)
+
+        def at(t):
+            return _pose_call(pose_derivation, {
+                "q": q + dq * t, "dq": dq, "x_d": x_d + dx_d * t + 0.5 * ddx_d * t**2, "dx_d": dx_d + ddx_d * t,
+                "ddx_d": ddx_d, "rpy_d": _rpy(_expm(w_d * t + 0.5 * dw_d * t**2) @ r_d), "w_d": w_d + dw_d * t,
+                "dw_d": dw_d})  # fmt: skip
+
+        h = 1e-5
+        numeric = (at(h)["dq_r"] - at(-h)["dq_r"]) / (2 * h)
+        analytic = at(0.0)["ddq_r"]
+        assert np.allclose(analytic, numeric, rtol=1e-5, atol=1e-6 * max(1.0, np.abs(numeric).max()))
+
+
+def test_pose_law_at_the_wrist_singularity_is_finite_and_flagged(pose_derivation):
+    """wrist_pitch = 0 lines the roll and rotate axes up: det J = 0, the damped inverse keeps
+    qdot_r finite and the status bit (denominator) is raised."""
+    q = np.array([0.2, 0.4, -1.1, 0.5, 0.0, -0.3])
+    zero = np.zeros(3)
+    out = _pose_call(pose_derivation, {"q": q, "dq": np.zeros(6), "x_d": np.array([2.0, 0.5, 1.0]), "dx_d": zero,
+                                       "ddx_d": zero, "rpy_d": np.array([0.1, 0.2, 0.3]), "w_d": zero,
+                                       "dw_d": zero})  # fmt: skip
+    assert out["singular"][0] == 1
+    assert np.all(np.isfinite(out["dq_r"])) and np.all(np.isfinite(out["ddq_r"]))
+    away = _pose_call(pose_derivation, {"q": q + np.array([0, 0, 0, 0, 0.6, 0]), "dq": np.zeros(6),
+                                        "x_d": np.array([2.0, 0.5, 1.0]), "dx_d": zero, "ddx_d": zero,
+                                        "rpy_d": np.array([0.1, 0.2, 0.3]), "w_d": zero, "dw_d": zero})  # fmt: skip
+    assert away["singular"][0] == 0
+
+
+def test_pose_variant_is_proven_and_composes(pose_derivation):
+    certificate = prove(pose_derivation)
+    assert certificate.proven, certificate.failures
+    names = {s.name for s in pose_derivation.references}
+    assert {"rpy_d.tcp.roll", "w_d.tcp.z", "dw_d.tcp.x", "x_d.tcp.y"} <= names
+    assert not any(n.startswith("q_d.") for n in names)  # all six joints follow the pose
+
+
+def test_pose_reference_needs_six_joints(tmp_path):
+    from vdc_compose.variant.loader import VariantError
+
+    text = (VARIANTS / "hiab033_arm.yaml").read_text().replace("include: modules/", f"include: {VARIANTS}/modules/")
+    path = tmp_path / "arm_pose.yaml"
+    path.write_text(text + "reference: {kind: cartesian_pose, tcp_link: tilt_boom}\n")
+    with pytest.raises(VariantError) as info:
+        derive_variant(path)
+    assert info.value.field_path == "reference.tcp_link"
+    assert "exactly 6 actuated joints" in info.value.message
+    assert info.value.location.line == text.count("\n") + 1

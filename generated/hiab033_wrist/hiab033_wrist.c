@@ -209,7 +209,7 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     0.001, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
-    0.005, /* velocity_gain */
+    0.05, /* velocity_gain */
     0.0005, /* friction_smoothing */
     {6000.0, 6000.0, 8000.0, 8000.0}, /* friction */
     0.0, /* friction_adapt */
@@ -235,7 +235,7 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     0.001, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
-    0.005, /* velocity_gain */
+    0.05, /* velocity_gain */
     0.0005, /* friction_smoothing */
     {6000.0, 6000.0, 8000.0, 8000.0}, /* friction */
     0.0, /* friction_adapt */
@@ -261,7 +261,7 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     0.001, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
-    0.005, /* velocity_gain */
+    0.05, /* velocity_gain */
     0.0005, /* friction_smoothing */
     {6000.0, 6000.0, 8000.0, 8000.0}, /* friction */
     0.0, /* friction_adapt */

@@ -28,7 +28,7 @@ from vdc_compose.subsystems.protocol import (
 from vdc_compose.subsystems.rigid_link import REFERENCES, joint_transform, joint_units
 from vdc_compose.symbolic.spatial import rot_rpy
 from vdc_compose.variant.loader import variant_error
-from vdc_compose.variant.schema import CartesianTcpReference, Link, Variant
+from vdc_compose.variant.schema import CartesianPoseReference, CartesianTcpReference, Link, Variant
 
 AXES = ("x", "y", "z")
 
@@ -40,6 +40,11 @@ def build(variant: Variant, links: tuple[Link, ...], prefix: str) -> SubsystemMo
         path = _tcp_path(variant, links)
         model = SubsystemModel(REFERENCES, "cartesian_tcp_reference")
         _add_tcp(model, variant, reference, path, prefix)
+        joint_space = [link for link in links if link not in path]
+    elif isinstance(reference, CartesianPoseReference):
+        path = _pose_path(variant, links)
+        model = SubsystemModel(REFERENCES, "cartesian_pose_reference")
+        _add_pose(model, variant, reference, path, prefix)
         joint_space = [link for link in links if link not in path]
     else:
         model = SubsystemModel(REFERENCES, "joint_space_reference")
@@ -335,6 +340,164 @@ def _add_tcp(model: SubsystemModel, variant: Variant, reference: CartesianTcpRef
     for i, axis in enumerate(AXES):
         model.outputs.append(OutputCopy(Signal(f"x.tcp.{axis}", "m", f"TCP position (model), {frame} {axis}"),
                                         ref_buffer(REFERENCES, "tcp_position", 3), i))  # fmt: skip
+
+
+# -- 6-DOF pose of the tool (arm 3 + spherical wrist 3) --------------------------------
+
+RPY = ("roll", "pitch", "yaw")
+POSE_JOINTS = 6
+
+
+def _pose_path(variant: Variant, links: tuple[Link, ...]) -> list[Link]:
+    """Links from the base to the TCP carrier; exactly six actuated joints, none passive."""
+    reference = variant.reference
+    by_name = {link.name: link for link in links}
+    tool = variant.tool
+    carrier = tool.parent if tool is not None and reference.tcp_link == tool.name else reference.tcp_link
+    if carrier not in by_name:
+        known = [*by_name, *([tool.name] if tool is not None else [])]
+        raise variant_error(variant, ("reference", "tcp_link"),
+                            f"'{reference.tcp_link}' is not a link or the tool (known: {', '.join(known)})")  # fmt: skip
+    path, current = [], by_name[carrier]
+    while True:
+        path.insert(0, current)
+        if current.parent not in by_name:
+            break
+        current = by_name[current.parent]
+    joints = [link.joint.name for link in path]
+    if any(link.joint.passive for link in path) or len(path) != POSE_JOINTS:
+        raise variant_error(variant, ("reference", "tcp_link"),
+                            f"a 6-DOF pose needs exactly {POSE_JOINTS} actuated joints and no passive one "
+                            f"between the base and the TCP, found {len(path)} ({', '.join(joints)})")  # fmt: skip
+    if variant.base.kind != "fixed":
+        raise variant_error(variant, ("base", "kind"), "the 6-DOF pose reference is implemented for a fixed base")
+    return path
+
+
+def tcp_pose(path: list[Link], q: ca.SX, rotations: list[ca.SX], translations: list[ca.SX],
+             offset: ca.SX, tail: tuple[ca.SX, ca.SX] | None = None) -> tuple[ca.SX, ca.SX]:
+    """TCP rotation and position in the base frame (URDF convention, as ``tcp_position``)."""
+    rotation, position = ca.SX.eye(3), ca.SX.zeros(3)
+    for i, link in enumerate(path):
+        r, p = joint_transform(link, q[i], ca.reshape(rotations[i], 3, 3), translations[i])
+        position = position + rotation @ p
+        rotation = rotation @ r
+    if tail is not None:
+        position = position + rotation @ tail[1]
+        rotation = rotation @ ca.reshape(tail[0], 3, 3)
+    return rotation, position + rotation @ offset
+
+
+def _vee(m: ca.SX) -> ca.SX:
+    """The vector of the skew-symmetric part of a 3x3 matrix."""
+    return ca.vertcat(m[2, 1] - m[1, 2], m[0, 2] - m[2, 0], m[1, 0] - m[0, 1]) / 2
+
+
+def orientation_error(rotation: ca.SX, desired: ca.SX) -> ca.SX:
+    """``e_o = vee(R_d R^T - R R_d^T) / 2 = sin(angle) axis`` of the error rotation R_d R^T
+    (base frame); zero when R = R_d, and ``e_o = delta`` to first order for R_d = exp(delta x) R."""
+    return _vee(desired @ rotation.T)
+
+
+def _add_pose(model: SubsystemModel, variant: Variant, reference: CartesianPoseReference,
+              path: list[Link], prefix: str) -> None:
+    n = len(path)
+    joints = [link.joint.name for link in path]
+    tool = variant.tool if variant.tool is not None and reference.tcp_link == variant.tool.name else None
+    for axis in AXES:
+        model.references += [
+            Signal(f"x_d.tcp.{axis}", "m", f"desired TCP position, base {axis}"),
+            Signal(f"dx_d.tcp.{axis}", "m/s", f"desired TCP velocity, base {axis}"),
+            Signal(f"ddx_d.tcp.{axis}", "m/s^2", f"desired TCP acceleration, base {axis}"),
+        ]
+    model.references += [Signal(f"rpy_d.tcp.{a}", "rad", f"desired TCP orientation, {a} about fixed base axes "
+                                "(R_d = Rz(yaw) Ry(pitch) Rx(roll))") for a in RPY]  # fmt: skip
+    model.references += [Signal(f"w_d.tcp.{a}", "rad/s", f"desired TCP angular velocity, base {a}") for a in AXES]
+    model.references += [Signal(f"dw_d.tcp.{a}", "rad/s^2", f"desired TCP angular acceleration, base {a}")
+                         for a in AXES]  # fmt: skip
+    model.params += [
+        Param("tcp_gain", (reference.gain,), "1/s", "Lambda of xdot_r = xdot_d + Lambda (x_d - x)"),
+        Param("tcp_orientation_gain", (reference.orientation_gain,), "1/s", "Lambda_o of w_r = w_d + Lambda_o e_o"),
+        Param("tcp_offset", tuple(reference.tcp_offset), "m", f"TCP in the frame of {reference.tcp_link}"),
+        Param("tcp_singularity_floor", (reference.singularity_floor,), "m^3",
+              "|det J| below which the inverse is damped (status bit denominator)"),
+    ]  # fmt: skip
+    q, dq = ca.SX.sym("q", n), ca.SX.sym("dq", n)
+    x_d, dx_d, ddx_d = ca.SX.sym("x_d", 3), ca.SX.sym("dx_d", 3), ca.SX.sym("ddx_d", 3)
+    rpy_d, w_d, dw_d = ca.SX.sym("rpy_d", 3), ca.SX.sym("w_d", 3), ca.SX.sym("dw_d", 3)
+    rotations = [ca.SX.sym(f"origin_rotation_{j}", 9) for j in joints]
+    translations = [ca.SX.sym(f"origin_translation_{j}", 3) for j in joints]
+    gain, orientation_gain = ca.SX.sym("tcp_gain"), ca.SX.sym("tcp_orientation_gain")
+    offset, floor = ca.SX.sym("tcp_offset", 3), ca.SX.sym("tcp_singularity_floor")
+    tail = (ca.SX.sym("tool_rotation", 9), ca.SX.sym("tool_translation", 3)) if tool is not None else None
+    rotation, x = tcp_pose(path, q, rotations, translations, offset, tail)
+    desired = ca.SX.sym("desired_rotation", 3, 3)  # R_d, replaced by R(rpy_d) below
+    # Geometric Jacobian: linear rows d x / d q, angular rows vee(dR/dq_i R^T).
+    jac_v = ca.jacobian(x, q)
+    d_rotation = ca.jacobian(ca.vec(rotation), q)
+    jac_w = ca.horzcat(*[_vee(ca.reshape(d_rotation[:, i], 3, 3) @ rotation.T) for i in range(n)])
+    jac = ca.vertcat(jac_v, jac_w)
+    twist_r = ca.vertcat(dx_d + gain * (x_d - x), w_d + orientation_gain * orientation_error(rotation, desired))
+    det = ca.det(jac)
+    singular = ca.fabs(det) < floor
+    # Square inverse; near a singularity (|det J| < floor) damped least squares instead, so the
+    # required velocity stays finite (and the status bit says so).
+    damping = ca.if_else(singular, floor, 0)
+    dq_r = ca.if_else(singular, ca.solve(jac.T @ jac + damping * ca.SX.eye(n), jac.T @ twist_r),
+                      ca.solve(jac, twist_r))  # fmt: skip
+    # Analytic derivative along the measured joint velocities and the reference motion,
+    # with dR_d/dt = (w_d x) R_d.
+    ddq_r = ca.jtimes(dq_r, ca.vertcat(q, x_d, dx_d, ca.vec(desired), w_d),
+                      ca.vertcat(dq, dx_d, ddx_d, ca.vec(_skew(w_d) @ desired), dw_d))  # fmt: skip
+    actual = rot_rpy(rpy_d)
+    dq_r, ddq_r = (ca.substitute(e, ca.vec(desired), ca.vec(actual)) for e in (dq_r, ddq_r))
+    error = ca.substitute(orientation_error(rotation, desired), ca.vec(desired), ca.vec(actual))
+    inputs = [("q", q), ("dq", dq), ("x_d", x_d), ("dx_d", dx_d), ("ddx_d", ddx_d), ("rpy_d", rpy_d),
+              ("w_d", w_d), ("dw_d", dw_d),
+              *[(f"origin_rotation_{j}", r) for j, r in zip(joints, rotations)],
+              *[(f"origin_translation_{j}", t) for j, t in zip(joints, translations)],
+              ("tcp_gain", gain), ("tcp_orientation_gain", orientation_gain), ("tcp_offset", offset),
+              ("tcp_singularity_floor", floor)]  # fmt: skip
+    if tool is not None:
+        inputs += [("tool_rotation", tail[0]), ("tool_translation", tail[1])]
+    outputs = [("dq_r", dq_r), ("ddq_r", ddq_r), ("tcp_position", x), ("orientation_error", error),
+               ("singular", singular)]  # fmt: skip
+    function = kernel_function(f"{prefix}_{REFERENCES}_pose", [v for _, v in inputs], [v for _, v in outputs],
+                               [k for k, _ in inputs], [k for k, _ in outputs])  # fmt: skip
+    model.gathers = [
+        (ref_buffer(REFERENCES, "tcp_q", n), [ref_signal("sensor", f"q.{j}") for j in joints]),
+        (ref_buffer(REFERENCES, "tcp_dq", n), [ref_signal("sensor", f"dq.{j}") for j in joints]),
+        *[(ref_buffer(REFERENCES, f"tcp_{name}", 3), [ref_signal("reference", f"{name}.tcp.{a}") for a in AXES])
+          for name in ("x_d", "dx_d", "ddx_d", "w_d", "dw_d")],
+        (ref_buffer(REFERENCES, "tcp_rpy_d", 3), [ref_signal("reference", f"rpy_d.tcp.{a}") for a in RPY]),
+    ]  # fmt: skip
+    args = (
+        ref_buffer(REFERENCES, "tcp_q", n), ref_buffer(REFERENCES, "tcp_dq", n),
+        ref_buffer(REFERENCES, "tcp_x_d", 3), ref_buffer(REFERENCES, "tcp_dx_d", 3),
+        ref_buffer(REFERENCES, "tcp_ddx_d", 3), ref_buffer(REFERENCES, "tcp_rpy_d", 3),
+        ref_buffer(REFERENCES, "tcp_w_d", 3), ref_buffer(REFERENCES, "tcp_dw_d", 3),
+        *[ref_param(link.name, "origin_rotation", 9) for link in path],
+        *[ref_param(link.name, "origin_translation", 3) for link in path],
+        ref_param(REFERENCES, "tcp_gain"), ref_param(REFERENCES, "tcp_orientation_gain"),
+        ref_param(REFERENCES, "tcp_offset", 3), ref_param(REFERENCES, "tcp_singularity_floor"),
+        *([ref_param(tool.name, "origin_rotation", 9), ref_param(tool.name, "origin_translation", 3)]
+          if tool is not None else []),
+    )  # fmt: skip
+    results = (ref_buffer(REFERENCES, "tcp_dq_r", n), ref_buffer(REFERENCES, "tcp_ddq_r", n),
+               ref_buffer(REFERENCES, "tcp_position", 3), ref_buffer(REFERENCES, "tcp_orientation_error", 3),
+               ref_buffer(REFERENCES, "tcp_singular"))  # fmt: skip
+    model.kernels.append(Kernel("reference", function, args, results))
+    model.scatters = [
+        *[(ref_buffer(REFERENCES, f"dq_r_{j}"), ref_buffer(REFERENCES, "tcp_dq_r", n), i) for i, j in enumerate(joints)],
+        *[(ref_buffer(REFERENCES, f"ddq_r_{j}"), ref_buffer(REFERENCES, "tcp_ddq_r", n), i)
+          for i, j in enumerate(joints)],
+    ]  # fmt: skip
+    model.flags.append(StatusFlag(ref_buffer(REFERENCES, "tcp_singular"), 0, "denominator"))
+    for i, axis in enumerate(AXES):
+        model.outputs.append(OutputCopy(Signal(f"x.tcp.{axis}", "m", f"TCP position (model), base {axis}"),
+                                        ref_buffer(REFERENCES, "tcp_position", 3), i))  # fmt: skip
+        model.outputs.append(OutputCopy(Signal(f"e_o.tcp.{axis}", "1", f"orientation error e_o (sin angle x axis), "
+                                               f"base {axis}"), ref_buffer(REFERENCES, "tcp_orientation_error", 3), i))  # fmt: skip
 
 
 def _skew(w):

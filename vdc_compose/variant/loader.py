@@ -214,7 +214,8 @@ def _clean_loc(loc: tuple) -> tuple:
     out = []
     for part in loc:
         if isinstance(part, str) and part in ("triangle_cylinder", "rack_and_pinion", "linear_cylinder",
-                                              "helical_rotary", "joint_space", "cartesian_tcp", "fixed", "floating"):
+                                              "helical_rotary", "joint_space", "cartesian_tcp", "cartesian_pose",
+                                              "fixed", "floating"):
             continue
         out.append(part)
     return tuple(out)

@@ -414,7 +414,27 @@ class CartesianTcpReference(Model):
     )
 
 
-Reference = Annotated[JointSpaceReference | CartesianTcpReference, Field(discriminator="kind")]
+class CartesianPoseReference(Model):
+    """6-DOF tool pose: position ``x_d.tcp.*`` and orientation ``rpy_d.tcp.*`` with the desired
+    angular velocity ``w_d.tcp.*`` (base frame). ``xdot_r = xdot_d + Lambda (x_d - x)``,
+    ``w_r = w_d + Lambda_o e_o`` with ``e_o = vee(R_d R^T - R R_d^T) / 2`` (sin of the error
+    angle times its axis), and ``qdot_r = J^-1 [xdot_r; w_r]`` over exactly six actuated
+    joints (arm 3 + wrist 3: square). An extension of P-I eqs. 27-29 to orientation; P-IV
+    itself commands the wrist in joint space."""
+
+    kind: Literal["cartesian_pose"]
+    tcp_link: Name = Field(description="link (or the tool object) that carries the TCP frame")
+    tcp_offset: Vec3 = Field((0.0, 0.0, 0.0), description="TCP in the frame of tcp_link [m]")
+    gain: Positive = Field(6.0, description="Lambda of the position feedback [1/s]")
+    orientation_gain: Positive = Field(6.0, description="Lambda_o of the orientation feedback [1/s]")
+    singularity_floor: Positive = Field(
+        1.0e-4, description="|det J| below which the inverse is damped and the status bit set [m^3]"
+    )
+
+
+Reference = Annotated[
+    JointSpaceReference | CartesianTcpReference | CartesianPoseReference, Field(discriminator="kind")
+]
 
 
 class Variant(Model):

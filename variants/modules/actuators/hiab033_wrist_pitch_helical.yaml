@@ -7,5 +7,8 @@ gear_ratio: 0.0477          # u_2 = lead / (2 pi) = 0.30 m / (2 pi) [m/rad]
 cylinder: {include: ../cylinders/helical_wrist_180.yaml}
 valve: {include: ../valves/ng6_40lpm.yaml}   # P-IV: NG6, 40 l/min at 3.5 MPa, all wrist joints
 control:
-  force_gain: 2.0e-8        # [m^2/(N s)], the arm's XS 031 value as a start
-  velocity_gain: 5.0e-3     # [m]
+  # Tuned in closed loop on wrist_fixed_tip (README): the arm's XS 031 k_x = 5e-3 leaves
+  # 0.72 deg RMS on the roll joint; k_x = 0.02 / 0.05 / 0.1 give 0.15 / 0.04 deg / a limit
+  # cycle. k_f = 1e-8 and 2e-8 track alike, 1e-7 saturates the valve in a limit cycle.
+  force_gain: 2.0e-8        # [m^2/(N s)]
+  velocity_gain: 0.05       # [m]
