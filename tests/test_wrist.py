@@ -424,6 +424,14 @@ def test_pose_law_orientation_feedback_turns_towards_the_desired_attitude(pose_d
         assert twist[3:] @ delta > 0
 
 
+def _pose_at(derivation, state, t):
+    q, dq, x_d, dx_d, ddx_d, r_d, w_d, dw_d = state
+    return _pose_call(derivation, {
+        "q": q + dq * t, "dq": dq, "x_d": x_d + dx_d * t + 0.5 * ddx_d * t**2, "dx_d": dx_d + ddx_d * t,
+        "ddx_d": ddx_d, "rpy_d": _rpy(_expm(w_d * t + 0.5 * dw_d * t**2) @ r_d), "w_d": w_d + dw_d * t,
+        "dw_d": dw_d})  # fmt: skip
+
+
 def test_pose_law_analytic_derivative_matches_finite_differences(pose_derivation):
     """ddq_r (CasADi jtimes, dR_d/dt = (w_d x) R_d) against a central difference of qdot_r
     along q + dq t, x_d(t), R_d(t) = exp((w_d t + dw_d t^2 / 2) x) R_d, w_d + dw_d t."""
@@ -434,15 +442,10 @@ def test_pose_law_analytic_derivative_matches_finite_differences(pose_derivation
         r_d = _expm(rng.normal(size=3))
         w_d, dw_d = rng.uniform(-0.5, 0.5, 3), rng.uniform(-1, 1, 3)
 
-        def at(t):
-            return _pose_call(pose_derivation, {
-                "q": q + dq * t, "dq": dq, "x_d": x_d + dx_d * t + 0.5 * ddx_d * t**2, "dx_d": dx_d + ddx_d * t,
-                "ddx_d": ddx_d, "rpy_d": _rpy(_expm(w_d * t + 0.5 * dw_d * t**2) @ r_d), "w_d": w_d + dw_d * t,
-                "dw_d": dw_d})  # fmt: skip
-
+        state = (q, dq, x_d, dx_d, ddx_d, r_d, w_d, dw_d)
         h = 1e-5
-        numeric = (at(h)["dq_r"] - at(-h)["dq_r"]) / (2 * h)
-        analytic = at(0.0)["ddq_r"]
+        numeric = (_pose_at(pose_derivation, state, h)["dq_r"] - _pose_at(pose_derivation, state, -h)["dq_r"]) / (2 * h)
+        analytic = _pose_at(pose_derivation, state, 0.0)["ddq_r"]
         assert np.allclose(analytic, numeric, rtol=1e-5, atol=1e-6 * max(1.0, np.abs(numeric).max()))
 
 

@@ -338,9 +338,11 @@ for _name, _fn, _ramp in (("anti_sway_1_8s", _anti_sway_1_8s, 1.8), ("anti_sway_
 
 # -- spherical wrist (P-IV) -------------------------------------------------------------
 
-# Wrist-joint baseline gains: the best of a sweep of k_p in {1, 2, 3, 4, 6, 8, 10, 15} per
-# wrist joint on the nominal plant, wrist_fixed_tip (see README); the arm keeps arm_tracking's.
-WRIST_BASELINE_GAINS = (5.0, 10.0, 12.0, 4.0, 4.0, 4.0)
+# Wrist-joint baseline gains: the best of a sweep of k_p in {1, 2, 3, 4, 6, 8, 10, 12, 15, 20}
+# per wrist joint on the nominal plant, wrist_fixed_tip (lowest RMSE without a limit cycle at
+# rest; pitch oscillates from 10, roll and rotate from 20; table in the README); the arm
+# keeps arm_tracking's gains.
+WRIST_BASELINE_GAINS = (5.0, 10.0, 12.0, 15.0, 8.0, 15.0)
 
 
 def _wrist_reference(peak_deg_s, arm_target, hold: float = 1.0, move: float = 3.0, rest: float = 1.0):

@@ -357,7 +357,7 @@ def _pose_path(variant: Variant, links: tuple[Link, ...]) -> list[Link]:
     if carrier not in by_name:
         known = [*by_name, *([tool.name] if tool is not None else [])]
         raise variant_error(variant, ("reference", "tcp_link"),
-                            f"'{reference.tcp_link}' is not a link or the tool (known: {', '.join(known)})")  # fmt: skip
+                            f"'{reference.tcp_link}' is not a link or the tool (known: {', '.join(known)})")
     path, current = [], by_name[carrier]
     while True:
         path.insert(0, current)
@@ -488,7 +488,8 @@ def _add_pose(model: SubsystemModel, variant: Variant, reference: CartesianPoseR
                ref_buffer(REFERENCES, "tcp_singular"))  # fmt: skip
     model.kernels.append(Kernel("reference", function, args, results))
     model.scatters = [
-        *[(ref_buffer(REFERENCES, f"dq_r_{j}"), ref_buffer(REFERENCES, "tcp_dq_r", n), i) for i, j in enumerate(joints)],
+        *[(ref_buffer(REFERENCES, f"dq_r_{j}"), ref_buffer(REFERENCES, "tcp_dq_r", n), i)
+          for i, j in enumerate(joints)],
         *[(ref_buffer(REFERENCES, f"ddq_r_{j}"), ref_buffer(REFERENCES, "tcp_ddq_r", n), i)
           for i, j in enumerate(joints)],
     ]  # fmt: skip
@@ -496,8 +497,8 @@ def _add_pose(model: SubsystemModel, variant: Variant, reference: CartesianPoseR
     for i, axis in enumerate(AXES):
         model.outputs.append(OutputCopy(Signal(f"x.tcp.{axis}", "m", f"TCP position (model), base {axis}"),
                                         ref_buffer(REFERENCES, "tcp_position", 3), i))  # fmt: skip
-        model.outputs.append(OutputCopy(Signal(f"e_o.tcp.{axis}", "1", f"orientation error e_o (sin angle x axis), "
-                                               f"base {axis}"), ref_buffer(REFERENCES, "tcp_orientation_error", 3), i))  # fmt: skip
+        error = Signal(f"e_o.tcp.{axis}", "1", f"orientation error e_o (sin angle x axis), base {axis}")
+        model.outputs.append(OutputCopy(error, ref_buffer(REFERENCES, "tcp_orientation_error", 3), i))
 
 
 def _skew(w):
