@@ -484,3 +484,34 @@ def test_pose_reference_needs_six_joints(tmp_path):
     assert info.value.field_path == "reference.tcp_link"
     assert "exactly 6 actuated joints" in info.value.message
     assert info.value.location.line == text.count("\n") + 1
+
+
+def test_pose_controller_compiles_and_flags_the_singularity_in_c(tmp_path):
+    """The generated C of the pose law (gathers of x_d, rpy_d, w_d, dw_d, the 6x6 solve): at
+    wrist_pitch = 0 the step raises the denominator bit and stays finite; away from it not."""
+    from vdc_compose import Controller
+
+    text = WRIST.read_text().replace("include: modules/", f"include: {VARIANTS}/modules/")
+    path = tmp_path / "hiab033_wrist.yaml"
+    path.write_text(text.replace("reference: {kind: joint_space}", POSE_BLOCK))
+    controller = Controller(compose(path, tmp_path / "out").target)
+    variant = load_variant(path)
+    joints = [link.joint.name for link in variant.links]
+    sensors = {"p_s": 20.0e6, "p_t": 0.0}
+    sensors.update({f"p_{s}.{a.name}": 6.0e6 for a in variant.actuators for s in "ab"})
+
+    def step(q):
+        signals = dict(sensors)
+        signals.update({f"q.{j}": v for j, v in zip(joints, q)})
+        signals.update({f"dq.{j}": 0.0 for j in joints})
+        references = {f"{k}.tcp.{a}": 0.0 for k in ("dx_d", "ddx_d", "w_d", "dw_d") for a in "xyz"}
+        references.update({"x_d.tcp.x": 2.0, "x_d.tcp.y": 0.5, "x_d.tcp.z": 1.0})
+        references.update({"rpy_d.tcp.roll": 0.1, "rpy_d.tcp.pitch": 0.2, "rpy_d.tcp.yaw": 0.3})
+        return controller.step(signals, references)
+
+    singular = step([0.2, 0.4, -1.1, 0.5, 0.0, -0.3])
+    assert "denominator" in controller.status_names(singular["status"])
+    assert all(np.isfinite(v) for k, v in singular.items() if k != "status")
+    regular = step([0.2, 0.4, -1.1, 0.5, 0.6, -0.3])
+    assert "denominator" not in controller.status_names(regular["status"])
+    assert all(-1.0 <= regular[f"u.{a.name}"] <= 1.0 for a in variant.actuators)
