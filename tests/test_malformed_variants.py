@@ -170,6 +170,17 @@ CASES = [
         ("declared passive",),
         file=f"{MODULES}/actuators/hiab033_slew_rack_and_pinion.yaml",
     ),
+    # Helical rotary actuator and spherical wrist (P-IV).
+    Case("helical_range_beyond_stroke.yaml", 10, "actuators[1].gear_ratio", ("piston", "outside the stroke")),
+    Case("helical_gear_ratio_negative.yaml", 10, "actuators[1].gear_ratio", ("greater than 0",)),
+    Case("wrist_two_grippers.yaml", 11, "tool", ("one tool object",)),
+    Case(
+        "helical_on_prismatic_joint.yaml",
+        4,
+        "actuators[1].kind",
+        ("helical_rotary actuator drives a revolute joint", "'wrist_pitch' is prismatic"),
+        file=f"{MODULES}/actuators/hiab033_wrist_pitch_helical.yaml",
+    ),
 ]
 
 

@@ -3,8 +3,9 @@
 Checks the wrist chain against Pinocchio, the helical transmission against P-IV eqs.
 12-14 / 55-57 (in the controller and in the plant), the certificate (proven, quickly, and
 refuting a helical transmission that is not power preserving, naming the port), the
-backlash inverse reused on a helical joint, refusals of broken wrist descriptions, the
-generated step's stack, and the closed loop against the P baseline.
+backlash inverse reused on a helical joint, the generated step's stack, the closed loop
+against the P baseline, and the 6-DOF pose reference law (cartesian_pose). The malformed
+wrist fixtures are cases of test_malformed_variants.py.
 """
 
 from __future__ import annotations
@@ -12,12 +13,11 @@ from __future__ import annotations
 import re
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import REPO, VARIANTS
+from conftest import VARIANTS
 from test_prove import failures, rewrite_output
 
 from vdc_compose.pipeline import compose, derive_variant
@@ -216,31 +216,6 @@ def test_helical_actuator_with_backlash_inverse_reuses_p_ii_law(tmp_path):
     certificate = prove(derivation)
     assert certificate.proven, certificate.failures
     assert any("backlash_wrist_pitch" in r.name for r in certificate.identities)
-
-
-# -- malformed wrist descriptions -----------------------------------------------------------
-
-MALFORMED = [
-    ("helical_range_beyond_stroke.yaml", "tests/malformed/helical_range_beyond_stroke.yaml", 10,
-     "actuators[1].gear_ratio", "outside the stroke"),
-    ("helical_on_prismatic_joint.yaml", "variants/modules/actuators/hiab033_wrist_pitch_helical.yaml", 4,
-     "actuators[1].kind", "drives a revolute joint"),
-    ("wrist_two_grippers.yaml", "tests/malformed/wrist_two_grippers.yaml", 11, "tool", "one tool object"),
-    ("helical_gear_ratio_negative.yaml", "tests/malformed/helical_gear_ratio_negative.yaml", 10,
-     "actuators[1].gear_ratio", "greater than 0"),
-]  # fmt: skip
-
-
-@pytest.mark.parametrize(("fixture", "file", "line", "field", "phrase"), MALFORMED, ids=lambda v: str(v)[:30])
-def test_malformed_wrist_exits_2_with_a_located_message(tmp_path, fixture, file, line, field, phrase):
-    out = tmp_path / "out"
-    result = subprocess.run([sys.executable, "-m", "vdc_compose", "compose", f"tests/malformed/{fixture}",
-                             "-o", str(out)], cwd=REPO, capture_output=True, text=True)  # fmt: skip
-    assert result.returncode == 2, result.stderr
-    assert "Traceback" not in result.stderr
-    assert result.stderr.startswith(f"error: {file}:{line}: {field}: "), result.stderr
-    assert phrase in result.stderr
-    assert not out.exists() or not any(out.iterdir())
 
 
 # -- stack of the generated step (issue 6) --------------------------------------------------
