@@ -13,6 +13,7 @@ from __future__ import annotations
 import re
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -275,14 +276,20 @@ def test_wrist_fixed_tip_short_run_beats_the_p_baseline(wrist_generated):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("scenario", ["wrist_fixed_tip", "wrist_moving_tip"])
-def test_wrist_scenarios_meet_half_the_baseline_error(wrist_generated, scenario):
-    """Issue 5 acceptance: rmse_deg.vdc < 0.5 x rmse_deg.baseline on every wrist joint."""
-    pytest.importorskip("pinocchio")
-    from vdc_compose.sim.scenarios import SCENARIOS
+def test_wrist_scenarios_match_golden_and_half_the_baseline_error(tmp_path, scenario):
+    """Issue 5 acceptance: rmse_deg.vdc < 0.5 x rmse_deg.baseline on every wrist joint, and
+    the run matches tests/golden/<scenario> (``simulate --check``)."""
+    import json
 
-    result = SCENARIOS[scenario].run(wrist_generated, load_variant(WRIST))
-    ratios = _wrist_ratios(result)
-    assert all(r < 0.5 for r in ratios.values()), ratios
+    result = subprocess.run(
+        [sys.executable, "-m", "vdc_compose", "simulate", str(WRIST), "--scenario", scenario,
+         "-o", str(tmp_path / "out"), "--check"],
+        cwd=VARIANTS.parent, capture_output=True, text=True, timeout=1800,
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    metrics = json.loads((tmp_path / "out" / "summary.json").read_text())["metrics"]
+    for joint in WRIST_JOINTS:
+        assert metrics[f"rmse_deg.vdc.{joint}"] < 0.5 * metrics[f"rmse_deg.baseline.{joint}"], joint
 
 
 # -- 6-DOF pose reference (cartesian_pose) -------------------------------------------------
