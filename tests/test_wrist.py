@@ -356,7 +356,7 @@ def _pinocchio_pose(variant, q):
     offset = placement.rotation @ np.array([0.3, 0.0, 0.0])
     jac = pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)
     jac_tcp = np.vstack([jac[:3] - _skew(offset) @ jac[3:], jac[3:]])
-    return placement.rotation, placement.translation + offset, jac_tcp
+    return placement.rotation.copy(), placement.translation + offset, jac_tcp  # copies: Pinocchio reuses data
 
 
 def _random_pose_state(rng):
@@ -468,15 +468,23 @@ def test_pose_reference_needs_six_joints(tmp_path):
     assert info.value.location.line == text.count("\n") + 1
 
 
-def test_pose_controller_compiles_and_flags_the_singularity_in_c(tmp_path):
+@pytest.fixture(scope="module")
+def pose_generated(tmp_path_factory):
+    """The wrist variant with the 6-DOF pose reference, composed: (variant file, folder)."""
+    folder = tmp_path_factory.mktemp("pose_c")
+    text = WRIST.read_text().replace("include: modules/", f"include: {VARIANTS}/modules/")
+    path = folder / "hiab033_wrist.yaml"
+    path.write_text(text.replace("reference: {kind: joint_space}", POSE_BLOCK))
+    return path, compose(path, folder / "out").target
+
+
+def test_pose_controller_compiles_and_flags_the_singularity_in_c(pose_generated):
     """The generated C of the pose law (gathers of x_d, rpy_d, w_d, dw_d, the 6x6 solve): at
     wrist_pitch = 0 the step raises the denominator bit and stays finite; away from it not."""
     from vdc_compose import Controller
 
-    text = WRIST.read_text().replace("include: modules/", f"include: {VARIANTS}/modules/")
-    path = tmp_path / "hiab033_wrist.yaml"
-    path.write_text(text.replace("reference: {kind: joint_space}", POSE_BLOCK))
-    controller = Controller(compose(path, tmp_path / "out").target)
+    path, target = pose_generated
+    controller = Controller(target)
     variant = load_variant(path)
     joints = [link.joint.name for link in variant.links]
     sensors = {"p_s": 20.0e6, "p_t": 0.0}
@@ -497,3 +505,65 @@ def test_pose_controller_compiles_and_flags_the_singularity_in_c(tmp_path):
     regular = step([0.2, 0.4, -1.1, 0.5, 0.6, -0.3])
     assert "denominator" not in controller.status_names(regular["status"])
     assert all(-1.0 <= regular[f"u.{a.name}"] <= 1.0 for a in variant.actuators)
+
+
+def test_pose_law_closes_the_loop_on_the_plant(pose_generated):
+    """Closed loop (generated C, Pinocchio plant, sensors): the tool turns 20 deg about the
+    base z axis in 2 s (quintic) with its TCP held; measured 3.9 mm / 0.18 deg at worst,
+    0.009 deg at the end. Bounds 10 mm, 0.5 deg, 0.05 deg."""
+    pin = pytest.importorskip("pinocchio")
+    from vdc_compose import Controller
+    from vdc_compose.sim.plant import ArmPlant
+    from vdc_compose.sim.sensors import SensorModel, SensorOptions
+    from vdc_compose.sim.trajectories import PointToPoint
+    from vdc_compose.urdf import to_urdf
+
+    path, target = pose_generated
+    variant = load_variant(path)
+    controller = Controller(target)
+    assert controller.reset() == 0
+    model = pin.buildModelFromXML(to_urdf(variant))
+    data = model.createData()
+    frame = model.getFrameId("gripper")
+
+    def pose(q):
+        pin.forwardKinematics(model, data, q)
+        pin.updateFramePlacements(model, data)
+        placement = data.oMf[frame]
+        return placement.rotation.copy(), placement.translation + placement.rotation @ np.array([0.3, 0.0, 0.0])
+
+    q0 = np.array([0.0, 0.3, -1.2, 0.3, 0.7, -0.2])
+    rotation0, x0 = pose(q0)
+    axis, move = np.array([0.0, 0.0, 1.0]), PointToPoint.through([np.zeros(1), np.radians([20.0])], [(0.5, 2.5)])
+    plant = ArmPlant(variant)
+    state, n, period = plant.initial_state(q0), 6, 1.0e-3
+    sensors = SensorModel(
+        ["revolute"] * n, n, period, SensorOptions(), 1, q0, state[2 * n :].reshape(n, 4)[:, :2].ravel()
+    )
+    joints, actuators = [link.joint.name for link in variant.links], [a.name for a in variant.actuators]
+    position_error, angle_error = [], []
+    for k in range(3500):
+        s, ds, dds = move(k * period)
+        desired = _expm(axis * s[0]) @ rotation0
+        q, dq = state[:n], state[n : 2 * n]
+        q_m, dq_m, p_m = sensors.measure(q, dq, state[2 * n :].reshape(n, 4)[:, :2].ravel())
+        signals = {"p_s": 20.0e6, "p_t": 0.0}
+        signals.update({f"q.{j}": v for j, v in zip(joints, q_m)})
+        signals.update({f"dq.{j}": v for j, v in zip(joints, dq_m)})
+        signals.update(
+            {f"p_{side}.{a}": p_m[2 * i + c] for i, a in enumerate(actuators) for c, side in enumerate("ab")}
+        )
+        references = {}
+        for i, a in enumerate("xyz"):
+            references.update({f"x_d.tcp.{a}": x0[i], f"dx_d.tcp.{a}": 0.0, f"ddx_d.tcp.{a}": 0.0,
+                               f"w_d.tcp.{a}": axis[i] * ds[0], f"dw_d.tcp.{a}": axis[i] * dds[0]})  # fmt: skip
+        references.update({f"rpy_d.tcp.{a}": v for a, v in zip(("roll", "pitch", "yaw"), _rpy(desired))})
+        out = controller.step(signals, references)
+        assert out["status"] == 0
+        rotation, x = pose(q)
+        position_error.append(np.linalg.norm(x - x0))
+        angle_error.append(np.degrees(np.arccos(np.clip((np.trace(desired @ rotation.T) - 1) / 2, -1, 1))))
+        state = plant.step(state, np.array([out[f"u.{a}"] for a in actuators]), period)
+    assert max(position_error) < 0.010
+    assert max(angle_error) < 0.5
+    assert angle_error[-1] < 0.05
