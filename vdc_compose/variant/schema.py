@@ -305,6 +305,20 @@ class RackAndPinionActuator(_ActuatorBase):
     backlash: BacklashInverse | None = Field(None, description="adaptive backlash inverse (P-II)")
 
 
+class HelicalRotaryActuator(_ActuatorBase):
+    """Revolute joint driven by a helical-gear hydraulic rotary actuator (P-IV): a symmetric
+    piston whose axial travel a helical spline turns into shaft rotation.
+
+    ``xdot_c = u qdot`` (P-IV eqs. 12-14, 34-36) and ``f_cr = tau_r / u`` (eqs. 27-29,
+    55-57), i.e. output torque = piston force x u with ``u = lead / (2 pi)``; zero angle
+    at mid-stroke. Gear friction is carried by the piston friction model (adapted).
+    """
+
+    kind: Literal["helical_rotary"]
+    gear_ratio: Positive = Field(description="u_i = helix lead / (2 pi): piston travel per output angle [m/rad]")
+    backlash: BacklashInverse | None = Field(None, description="adaptive backlash inverse (P-IV sec. 4.5)")
+
+
 class LinearCylinderActuator(_ActuatorBase):
     """Prismatic joint driven directly by a cylinder (x = joint coordinate + offset)."""
 
@@ -313,7 +327,7 @@ class LinearCylinderActuator(_ActuatorBase):
 
 
 Actuator = Annotated[
-    TriangleCylinderActuator | RackAndPinionActuator | LinearCylinderActuator,
+    TriangleCylinderActuator | RackAndPinionActuator | LinearCylinderActuator | HelicalRotaryActuator,
     Field(discriminator="kind"),
 ]
 
@@ -400,7 +414,27 @@ class CartesianTcpReference(Model):
     )
 
 
-Reference = Annotated[JointSpaceReference | CartesianTcpReference, Field(discriminator="kind")]
+class CartesianPoseReference(Model):
+    """6-DOF tool pose: position ``x_d.tcp.*`` and orientation ``rpy_d.tcp.*`` with the desired
+    angular velocity ``w_d.tcp.*`` (base frame). ``xdot_r = xdot_d + Lambda (x_d - x)``,
+    ``w_r = w_d + Lambda_o e_o`` with ``e_o = vee(R_d R^T - R R_d^T) / 2`` (sin of the error
+    angle times its axis), and ``qdot_r = J^-1 [xdot_r; w_r]`` over exactly six actuated
+    joints (arm 3 + wrist 3: square). An extension of P-I eqs. 27-29 to orientation; P-IV
+    itself commands the wrist in joint space."""
+
+    kind: Literal["cartesian_pose"]
+    tcp_link: Name = Field(description="link (or the tool object) that carries the TCP frame")
+    tcp_offset: Vec3 = Field((0.0, 0.0, 0.0), description="TCP in the frame of tcp_link [m]")
+    gain: Positive = Field(6.0, description="Lambda of the position feedback [1/s]")
+    orientation_gain: Positive = Field(6.0, description="Lambda_o of the orientation feedback [1/s]")
+    singularity_floor: Positive = Field(
+        1.0e-4, description="|det J| below which the inverse is damped and the status bit set [m^3]"
+    )
+
+
+Reference = Annotated[
+    JointSpaceReference | CartesianTcpReference | CartesianPoseReference, Field(discriminator="kind")
+]
 
 
 class Variant(Model):
@@ -417,6 +451,14 @@ class Variant(Model):
     reference: Reference = JointSpaceReference()
 
     _source: object = PrivateAttr(default=None)
+
+    @field_validator("tool", mode="before")
+    @classmethod
+    def _one_tool(cls, tool):
+        if isinstance(tool, (list, tuple)):
+            raise ValueError(f"a variant carries one tool object (a mapping), not a list of {len(tool)}; "
+                             "a second gripper is a second variant")  # fmt: skip
+        return tool
 
     @property
     def source(self):
