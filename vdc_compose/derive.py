@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from vdc_compose.sog.graph import SOG
-from vdc_compose.subsystems import cylinder_actuator, fixed_base, floating_base, rigid_link, tool_object
+from vdc_compose.subsystems import cylinder_actuator, fixed_base, floating_base, rigid_link, series_elastic, tool_object
 from vdc_compose.subsystems import references as reference_laws
 from vdc_compose.subsystems.protocol import Copy, Kernel, Ref, Signal, SubsystemModel
 
@@ -33,6 +33,7 @@ class Derivation:
     plan: tuple[Kernel | Accumulate | Copy, ...]  # in execution order
     sensors: tuple[Signal, ...]
     references: tuple[Signal, ...]
+    controller: str = "vdc"  # "linear": the P-V design of a series elastic actuator (no certificate)
 
     def subsystem(self, name: str) -> SubsystemModel:
         return next(s for s in self.subsystems if s.name == name)
@@ -45,23 +46,38 @@ class Derivation:
 BASES = {"fixed": fixed_base.build, "floating": floating_base.build}
 
 
+def _build_actuator(actuator, sog: SOG, prefix: str, dt: float):
+    link = sog.link_of_joint(actuator.joint)
+    filter_hz = sog.variant.control.force_derivative_filter_hz
+    if actuator.kind == "series_elastic_cylinder":
+        return series_elastic.build(actuator, link, prefix, dt, filter_hz)
+    return cylinder_actuator.build(actuator, link, prefix, dt, filter_hz)
+
+
+def _derive_linear(sog: SOG, prefix: str, dt: float) -> Derivation:
+    """The P-V linear controller of a series elastic actuator: one kernel, no VDC plan."""
+    actuator = next(a for a in sog.variant.actuators if a.kind == "series_elastic_cylinder")
+    model = series_elastic.build_linear(actuator, sog.link_of_joint(actuator.joint), prefix, dt)
+    sensors = [*model.sensors, *(Signal(name, "Pa", text) for name, text in cylinder_actuator.SHARED_SENSORS)]
+    return Derivation(sog, prefix, dt, (model,), tuple(model.kernels), tuple(sensors), tuple(model.references),
+                      controller="linear")
+
+
 def derive(sog: SOG) -> Derivation:
     variant = sog.variant
     prefix = variant.name
     dt = 1.0 / variant.control.rate_hz
+    if variant.controller == "linear":
+        return _derive_linear(sog, prefix, dt)
     base = BASES[variant.base.kind](variant.base, prefix)
     links = sog.links_root_to_leaf()
     reference_model = reference_laws.build(variant, links, prefix)
     link_models = [rigid_link.build(link, link.parent, prefix, dt) for link in links]
     # The tool object hangs at a leaf: forward after the links, backward before them.
     tool_models = [tool_object.build(variant.tool, prefix, dt)] if variant.tool is not None else []
-    actuator_models = [
-        cylinder_actuator.build(
-            actuator, sog.link_of_joint(actuator.joint), prefix, dt,
-            variant.control.force_derivative_filter_hz,
-        )
-        for actuator in variant.actuators
-    ]  # fmt: skip
+    actuator_models = [_build_actuator(actuator, sog, prefix, dt) for actuator in variant.actuators]
+    environment_models = [series_elastic.build_environment(a, sog.link_of_joint(a.joint), prefix)
+                          for a in variant.actuators if a.kind == "series_elastic_cylinder"]  # fmt: skip
 
     plan: list[Kernel | Accumulate | Copy] = [
         Copy(target, source, i) for target, sources in base.gathers for i, source in enumerate(sources)
@@ -77,6 +93,10 @@ def derive(sog: SOG) -> Derivation:
         plan += [k for k in model.kernels if k.role == "backward"]
         plan.append(Accumulate(Ref("buffer", variant.tool.parent, "child_sum", 6),
                                Ref("buffer", model.name, "to_parent", 6)))  # fmt: skip
+    for model in environment_models:  # the load's environment cut {G}: its ^G F_r into the load's sum
+        plan += model.kernels
+        load = next(c.driving for c in sog.cuts if c.driven == model.name)
+        plan.append(Accumulate(Ref("buffer", load, "child_sum", 6), Ref("buffer", model.name, "to_parent", 6)))
     for link, model in reversed(list(zip(links, link_models))):
         plan += [k for k in model.kernels if k.role == "backward"]
         if link.parent != variant.base.name:
@@ -87,7 +107,7 @@ def derive(sog: SOG) -> Derivation:
     plan += [k for m in actuator_models for k in m.kernels if k.role == "control"]
     plan += [k for m in actuator_models for k in m.kernels if k.role != "control"]
 
-    models = (base, reference_model, *link_models, *tool_models, *actuator_models)
+    models = (base, reference_model, *link_models, *tool_models, *environment_models, *actuator_models)
     sensors = [s for m in models for s in m.sensors]
     sensors += [Signal(name, "Pa", text) for name, text in cylinder_actuator.SHARED_SENSORS]
     references = [s for m in models for s in m.references]

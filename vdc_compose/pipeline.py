@@ -51,7 +51,9 @@ def compose(variant_path: str | Path, out_dir: str | Path = "generated", force: 
     if not force and _existing_hash(target) == digest:
         return ComposeResult(target, False, 0, digest)
     certificate = prove(derivation)
-    if not certificate.proven:
+    # A controller kind without a VDC proof (the linear P-V design) is written with a
+    # proof.md that says so; a refuted certificate never is.
+    if not certificate.proven and not certificate.uncertified:
         raise ProofRefuted(certificate)
     files = emit(derivation, render_certificate(certificate))
     write_folder_atomically(target, files)

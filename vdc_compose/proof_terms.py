@@ -62,6 +62,7 @@ class Ledger:
     identities: list[Identity] = field(default_factory=list)
     conditions: list[Condition] = field(default_factory=list)
     boundary: list[str] = field(default_factory=list)  # why boundary terms vanish
+    assumptions: list[str] = field(default_factory=list)  # taken from the reference, not proven here
 
 
 def symbols_for(function: ca.Function, tag: str) -> dict[str, ca.SX]:

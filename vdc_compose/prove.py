@@ -53,10 +53,12 @@ class Certificate:
     graph_failures: list[str] = field(default_factory=list)
     assumptions: list[str] = field(default_factory=list)
     seconds: float = 0.0
+    uncertified: str = ""  # why no certificate exists (a controller kind without a VDC proof)
 
     @property
     def failures(self) -> list[str]:
-        out = list(self.graph_failures)
+        out = [self.uncertified] if self.uncertified else []
+        out += list(self.graph_failures)
         out += [f"{r.subsystem}: identity refuted: {r.name} (worst relative residual {r.worst:.3g})"
                 for r in self.identities if not r.passed]  # fmt: skip
         out += [f"{b.subsystem}: condition fails: {c.name}: {c.detail}"
@@ -114,6 +116,10 @@ class LedgerContext:
             from vdc_compose.subsystems import tool_object
 
             return tool_object.cut_identity(self, cut)
+        if node.kind == "environment":
+            from vdc_compose.subsystems import series_elastic
+
+            return series_elastic.environment_cut_identity(self, cut)
         forward, backward = self.kernel(child, "forward"), self.kernel(child, "backward")
         fsym = symbols_for(forward, child)
         passive = node.model.joint.passive
@@ -334,22 +340,27 @@ def _check_cancellation(ledgers: list[Ledger], sog: SOG) -> list[CutResult]:
 def prove(derivation: Derivation, sog: SOG | None = None, seed: int = 20261214) -> Certificate:
     """Check every ledger and the graph-level cancellation; never raises on a refutation."""
     from vdc_compose.subsystems import cylinder_actuator, fixed_base, floating_base, references, rigid_link
-    from vdc_compose.subsystems import tool_object
+    from vdc_compose.subsystems import series_elastic, tool_object
 
     start = time.perf_counter()
     sog = sog or derivation.sog
     certificate = Certificate(derivation.prefix)
+    if derivation.controller == "linear":
+        certificate.uncertified = series_elastic.NO_CERTIFICATE
+        return certificate
     certificate.graph_failures = check_graph(sog)
     if certificate.graph_failures:
         certificate.seconds = time.perf_counter() - start
         return certificate
     ledger_of = {"fixed_base": fixed_base.ledger, "floating_base": floating_base.ledger,
                  "rigid_link": rigid_link.ledger, "tool_object": tool_object.ledger,
-                 "actuator": cylinder_actuator.ledger}  # fmt: skip
+                 "actuator": cylinder_actuator.ledger, "environment": series_elastic.environment_ledger}  # fmt: skip
+    actuator_ledger = {"series_elastic_cylinder": series_elastic.ledger}
     ctx = LedgerContext(derivation, sog)
     rng = np.random.default_rng(seed)
     for node in sog.nodes:
-        book = ledger_of[node.kind](ctx, node)
+        kind_ledger = actuator_ledger.get(getattr(node.model, "kind", ""), ledger_of[node.kind])
+        book = (kind_ledger if node.kind == "actuator" else ledger_of[node.kind])(ctx, node)
         certificate.ledgers.append(book)
         for identity in book.identities:
             certificate.identities.append(_check_identity(identity, book.subsystem, rng))
@@ -371,6 +382,7 @@ def prove(derivation: Derivation, sog: SOG | None = None, seed: int = 20261214) 
         "The guards (pressure clamps, stroke margins, Jacobian floor, saturation) are inactive: "
         "the proof holds while no status bit other than 0 is raised",
     ]
+    certificate.assumptions += list(dict.fromkeys(a for book in certificate.ledgers for a in book.assumptions))
     certificate.seconds = time.perf_counter() - start
     return certificate
 
@@ -387,6 +399,7 @@ def render_certificate(certificate: Certificate, env=None) -> str:
         variant=certificate.variant, proven=certificate.proven, failures=certificate.failures,
         cuts=certificate.cuts, ledgers=certificate.ledgers, identities=certificate.identities,
         assumptions=certificate.assumptions, boundaries=boundaries, version=__version__,
+        uncertified=certificate.uncertified,
     )  # fmt: skip
 
 
@@ -401,6 +414,8 @@ def _decade(value: float) -> str:
 
 def summary(certificate: Certificate) -> str:
     """Short text for the terminal."""
+    if certificate.uncertified:
+        return f"{certificate.variant}: NOT CERTIFIED: {certificate.uncertified}"
     lines = [f"{certificate.variant}: {'PROVEN' if certificate.proven else 'REFUTED'} "
              f"({len(certificate.identities)} identities, "
              f"{sum(len(b.conditions) for b in certificate.ledgers)} conditions, "

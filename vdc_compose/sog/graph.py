@@ -17,11 +17,12 @@ from vdc_compose.variant.schema import (
     LinearCylinderActuator,
     Link,
     RackAndPinionActuator,
+    SeriesElasticActuator,
     TriangleCylinderActuator,
     Variant,
 )
 
-NodeKind = Literal["fixed_base", "floating_base", "rigid_link", "tool_object", "actuator"]
+NodeKind = Literal["fixed_base", "floating_base", "rigid_link", "tool_object", "actuator", "environment"]
 
 
 @dataclass(frozen=True)
@@ -134,6 +135,15 @@ def build_sog(variant: Variant) -> SOG:
                                 "the tool hangs from a link")  # fmt: skip
         nodes.append(Node(tool.name, "tool_object", tool))
         cuts.append(Cut(f"vcp_{tool.name}", "vcp", tool.parent, tool.name, f"T_{tool.name}", ""))
+    for k, actuator in enumerate(variant.actuators):
+        if isinstance(actuator, SeriesElasticActuator):  # the load's environment cut {G} (P-VI eq. 12)
+            load = joints[actuator.joint][1]
+            name = environment_name(load.name)
+            nodes.append(Node(name, "environment", actuator))
+            cuts.append(Cut(f"vcp_{name}", "vcp", load.name, name, f"G_{load.name}", ""))
+    if variant.controller == "linear" and sum(isinstance(a, SeriesElasticActuator) for a in variant.actuators) != 1:
+        raise variant_error(variant, ("controller",), "controller 'linear' is the P-V design of one series elastic "
+                            "actuator; the variant needs exactly one actuator of kind series_elastic_cylinder")
     for name, (i, link) in joints.items():
         if not link.joint.passive and name not in driven_by:
             raise variant_error(
@@ -141,6 +151,11 @@ def build_sog(variant: Variant) -> SOG:
                 f"joint '{name}' has no actuator; add one under 'actuators' or set passive: true",
             )  # fmt: skip
     return SOG(variant, tuple(nodes), tuple(cuts), base)
+
+
+def environment_name(load: str) -> str:
+    """Name of the environment node at a series elastic actuator's load."""
+    return f"{load}_environment"
 
 
 def _check_unique_names(variant: Variant) -> None:
@@ -188,7 +203,8 @@ def _check_transmission(variant: Variant, k: int, actuator, link: Link) -> None:
     """The piston position must stay strictly inside the stroke over the joint range."""
     limits = link.joint.limits
     stroke = actuator.cylinder.stroke
-    expected_type = "prismatic" if isinstance(actuator, LinearCylinderActuator) else "revolute"
+    linear_kinds = (LinearCylinderActuator, SeriesElasticActuator)
+    expected_type = "prismatic" if isinstance(actuator, linear_kinds) else "revolute"
     if link.joint.type != expected_type:
         raise variant_error(
             variant, ("actuators", k, "kind"),
@@ -230,7 +246,7 @@ def _check_transmission(variant: Variant, k: int, actuator, link: Link) -> None:
                     f"at {link.joint.name} = {bound:g} rad the rack is at x = {x:.4g} m, "
                     f"outside the stroke (0, {stroke:g}) m; reduce the gear ratio or the limits",
                 )  # fmt: skip
-    elif isinstance(actuator, LinearCylinderActuator):
+    elif isinstance(actuator, linear_kinds):
         for bound in (limits.lower, limits.upper):
             x = actuator.offset + bound
             if not 0.0 <= x <= stroke:

@@ -16,6 +16,7 @@ NODE_STYLE = {
     "rigid_link": ("#cfe2f3", "box"),
     "tool_object": ("#ead1dc", "box"),
     "actuator": ("#fce5cd", "ellipse"),
+    "environment": ("#f4cccc", "octagon"),
 }
 
 
@@ -39,6 +40,9 @@ def _layout(sog: SOG) -> dict[str, tuple[float, float]]:
     tool = sog.variant.tool
     if tool is not None:
         depth[tool.name] = depth[tool.parent] + 1
+    for cut in sog.cuts:  # an environment sits below the body that drives it
+        if sog.node(cut.driven).kind == "environment":
+            depth[cut.driven] = depth[cut.driving] + 1
     rows: dict[int, list[str]] = {}
     for name, d in depth.items():
         rows.setdefault(d, []).append(name)

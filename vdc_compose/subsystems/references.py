@@ -45,10 +45,16 @@ def build(variant: Variant, links: tuple[Link, ...], prefix: str) -> SubsystemMo
         model = SubsystemModel(REFERENCES, "joint_space_reference")
         joint_space = list(links)
     backlash = {a.joint: a.backlash for a in variant.actuators if getattr(a, "backlash", None) is not None}
+    elastic = {a.joint: a for a in variant.actuators if a.kind == "series_elastic_cylinder"}
     for link in joint_space:
         if link.joint.passive:
             continue  # no reference: its required velocity is its measured one (rigid_link)
         joint = link.joint.name
+        if joint in elastic:  # the HSEA load: impedance law of P-VI eq. 37
+            from vdc_compose.subsystems import series_elastic
+
+            series_elastic.add_impedance_reference(model, link, elastic[joint], prefix)
+            continue
         q_unit, dq_unit, ddq_unit, _ = joint_units(link)
         model.references += [
             Signal(f"q_d.{joint}", q_unit, f"desired position of joint {joint}"),

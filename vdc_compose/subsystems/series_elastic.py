@@ -1,0 +1,580 @@
+"""Hydraulic series elastic actuator (HSEA): cylinder -> piston -> spring -> load (P-V, P-VI).
+
+The load is an ordinary rigid link on a prismatic joint (rigid_link.py); this module adds
+what is particular to the HSEA, following the decomposition of P-VI section III (object +
+open chain, Fig. 2):
+
+* the spring with a pretension zone (P-VI eqs. 33-34), whose force estimates the contact
+  force from the measured compression ``x_sp`` (positive when compressed, pushing the load
+  in +x and the piston in -x); piston position ``x_c = offset + x_l + x_sp`` (P-VI eq. 9);
+* the impedance law in required-velocity form, the load joint's reference law
+  (P-VI eq. 37): ``xdot_lr = xdot_dl + D_x (x_dl - x_l) + D_d (f_d - f_e)``;
+* the actuator's ``control`` kernel: the spring maps the load joint's required force
+  ``f_sr = tau_r`` to the piston's required velocity
+  ``xdot_cr = xdot_lr + (fdot_sr + lambda_s (f_sr - f_s)) / k(x_sp)``, the piston body
+  (mass m_p) adds ``F*_r = m_p xddot_cr + K_p (xdot_cr - xdot_c)`` (P-VI eqs. 27, 30, 32),
+  and the existing cylinder law and valve inverse of hydraulic_cylinder.py do the rest;
+* the environment cut {G} at the load (P-VI eqs. 12, 25, 40-41), with
+  ``^G F_r = z f_d``: a boundary of the SOG, free space or a passive contact;
+* the P-V linear full-state feedback + position-based impedance controller (eqs. 13,
+  17-23) as a second controller kind, without a stability certificate.
+
+Accompanying function of the spring: ``nu_s = (f_sr - f_s)^2 / (2 k(x_sp))``. With the
+required velocity above, ``fdot_sr - fdot_s = k [(xdot_cr - xdot_c) - (xdot_lr - xdot_l)]
+- lambda_s (f_sr - f_s)``, so ``nudot_s = -(lambda_s / k) e_s^2 + (xdot_cr - xdot_c) e_s -
+port[load]`` up to the term of the changing stiffness (listed as an assumption).
+"""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+
+from vdc_compose.subsystems import adaptation, hydraulic_cylinder
+from vdc_compose.subsystems.cylinder_actuator import _adapt_kernel
+from vdc_compose.subsystems.protocol import (
+    Kernel,
+    OutputCopy,
+    Param,
+    Ref,
+    Signal,
+    StateCommit,
+    StateVar,
+    StatusFlag,
+    SubsystemModel,
+    kernel_function,
+    ref_buffer,
+    ref_param,
+    ref_signal,
+    ref_state,
+)
+from vdc_compose.subsystems.rigid_link import REFERENCES
+from vdc_compose.variant.schema import Link, SeriesElasticActuator, SeriesSpring
+
+SPRING_NAMES = ("k_inner", "k_outer", "pretension", "switch_width", "switch_offset")
+ASSUMPTION_CONTACT = (
+    "Contact with a passive environment (P-VI section V): at the load's environment cut the VPF "
+    "p[G] = (xdot_lr - xdot_l)(f_d - f_e) is not zero in contact; the environment (a spring-damper, "
+    "pure damping and stiffness as P-VI assumes for eq. 36) is taken to be passive, so its driven-side "
+    "term closes the cut. Not proven here: an assumption of the certificate"
+)
+ASSUMPTION_SPRING = (
+    "Series spring with a pretension zone: nu_s = (f_sr - f_s)^2 / (2 k(x_sp)); the term "
+    "-(dk/dx_sp) xdot_sp (f_sr - f_s)^2 / (2 k^2) of the changing stiffness is neglected (it is zero "
+    "outside the smooth switches of P-VI eq. 34 at |x_sp| = x_pr); fdot_sr and xddot_cr are filtered "
+    "numerical derivatives, taken as the time derivatives"
+)
+
+
+# -- spring model (P-VI eqs. 33-34) ------------------------------------------------------
+
+
+def _eta(x, width, offset):
+    """Smooth switch of P-VI eq. 34."""
+    return (ca.tanh((x - offset) / width) + 1) / 2
+
+
+def spring_force(x_sp, spring) -> ca.SX:
+    """Force of the spring at compression ``x_sp`` (P-VI eq. 33, read as continuous piecewise
+    linear: slope k1 for |x| <= x_pr, k2 beyond, odd in x); ``spring`` = [k1, k2, x_pr, c, x_o]."""
+    k1, k2, x_pr, width, offset = (spring[i] for i in range(5))
+
+    def branch(x):  # one direction, x >= 0
+        inner = _eta(x_pr - x, width, offset) * k1 * x
+        outer = _eta(x - x_pr, width, offset) * (k1 * x_pr + k2 * (x - x_pr))
+        return inner + outer
+
+    return _eta(x_sp, width, offset) * branch(x_sp) - _eta(-x_sp, width, offset) * branch(-x_sp)
+
+
+def spring_stiffness(x_sp, spring) -> ca.SX:
+    """``k(x_sp) = d f_s / d x_sp`` of the smooth model, by CasADi."""
+    x = ca.SX.sym("x")
+    return ca.substitute(ca.jacobian(spring_force(x, spring), x), x, x_sp)
+
+
+def spring_values(spring: SeriesSpring) -> tuple[float, ...]:
+    return (spring.k_inner, spring.k_outer, spring.pretension, spring.switch_width, spring.switch_offset)
+
+
+# -- the impedance law: the load joint's required velocity (P-VI eq. 37) -----------------
+
+
+def add_impedance_reference(model: SubsystemModel, link: Link, actuator: SeriesElasticActuator,
+                            prefix: str) -> None:
+    """Reference law of the load joint: ``xdot_lr`` of P-VI eq. 37 and its time derivative."""
+    joint, spec = link.joint.name, actuator.impedance
+    model.references += [
+        Signal(f"q_d.{joint}", "m", f"desired load position x_dl of joint {joint}"),
+        Signal(f"dq_d.{joint}", "m/s", f"desired load velocity of joint {joint}"),
+        Signal(f"ddq_d.{joint}", "m/s^2", f"desired load acceleration of joint {joint}"),
+    ]
+    model.params += [
+        Param(f"lambda_{joint}", (spec.stiffness_gain,), "1/s", f"D_x of joint {joint} (P-VI eq. 37)"),
+        Param(f"impedance_{joint}", (spec.force_gain,), "m/(N s)", f"D_d of joint {joint} (P-VI eq. 37); 0 = "
+              "position control"),
+    ]  # fmt: skip
+    q, dq, x_sp, dx_sp = ca.SX.sym("q"), ca.SX.sym("dq"), ca.SX.sym("x_sp"), ca.SX.sym("dx_sp")
+    q_d, dq_d, ddq_d = ca.SX.sym("q_d"), ca.SX.sym("dq_d"), ca.SX.sym("ddq_d")
+    d_x, d_d = ca.SX.sym("lambda"), ca.SX.sym("impedance")
+    f_d, spring = ca.SX.sym("desired_force"), ca.SX.sym("spring", 5)
+    f_e = spring_force(x_sp, spring)  # contact force estimated from the compression (P-VI eq. 33)
+    dq_r = dq_d + d_x * (q_d - q) + d_d * (f_d - f_e)  # P-VI eq. 37
+    ddq_r = ddq_d + d_x * (dq_d - dq) - d_d * spring_stiffness(x_sp, spring) * dx_sp
+    names = ["q", "dq", "q_d", "dq_d", "ddq_d", "x_sp", "dx_sp", "lambda", "impedance", "desired_force", "spring"]
+    function = kernel_function(f"{prefix}_{REFERENCES}_{joint}_impedance",
+                               [q, dq, q_d, dq_d, ddq_d, x_sp, dx_sp, d_x, d_d, f_d, spring],
+                               [dq_r, ddq_r, f_e], names, ["dq_r", "ddq_r", "f_e"])  # fmt: skip
+    environment = f"{link.name}_environment"
+    args = (
+        ref_signal("sensor", f"q.{joint}"), ref_signal("sensor", f"dq.{joint}"),
+        ref_signal("reference", f"q_d.{joint}"), ref_signal("reference", f"dq_d.{joint}"),
+        ref_signal("reference", f"ddq_d.{joint}"), ref_signal("sensor", f"x_sp.{actuator.name}"),
+        ref_signal("sensor", f"dx_sp.{actuator.name}"), ref_param(REFERENCES, f"lambda_{joint}"),
+        ref_param(REFERENCES, f"impedance_{joint}"), ref_param(environment, "desired_force"),
+        ref_param(actuator.name, "spring", 5),
+    )  # fmt: skip
+    results = (ref_buffer(REFERENCES, f"dq_r_{joint}"), ref_buffer(REFERENCES, f"ddq_r_{joint}"),
+               ref_buffer(REFERENCES, f"f_e_{joint}"))  # fmt: skip
+    model.kernels.append(Kernel("reference", function, args, results))
+    model.outputs.append(OutputCopy(Signal(f"f_e.{joint}", "N", f"contact force of joint {joint} estimated "
+                                           "from the spring compression (P-VI eq. 33)"),
+                                    ref_buffer(REFERENCES, f"f_e_{joint}")))  # fmt: skip
+
+
+# -- the environment cut {G} at the load ------------------------------------------------
+
+
+def build_environment(actuator: SeriesElasticActuator, link: Link, prefix: str) -> SubsystemModel:
+    """``^G F_r = z f_d`` in contact, 0 in free space; {G} at the load frame (``^O U_G = I``)."""
+    name = f"{link.name}_environment"
+    model = SubsystemModel(name, "environment")
+    model.params.append(Param("desired_force", (actuator.impedance.desired_force,), "N",
+                              "f_d: force the load should exert on the environment (P-VI eq. 35)"))  # fmt: skip
+    f_d = ca.SX.sym("desired_force")
+    z = ca.DM([1, 0, 0, 0, 0, 0])
+    force = z * f_d if actuator.environment == "passive_contact" else ca.SX.zeros(6)  # P-VI eq. 41
+    function = kernel_function(f"{prefix}_{name}_backward", [f_d], [force, force], ["desired_force"],
+                               ["F_r", "to_parent"])  # fmt: skip
+    model.kernels.append(Kernel("backward", function, (ref_param(name, "desired_force"),),
+                                (ref_buffer(name, "F_r", 6), ref_buffer(name, "to_parent", 6))))  # fmt: skip
+    return model
+
+
+# -- the actuator: spring, piston body, cylinder (VDC inner loop) ----------------------
+
+
+def build(actuator: SeriesElasticActuator, link: Link, prefix: str, dt: float, filter_hz: float) -> SubsystemModel:
+    name, joint = actuator.name, actuator.joint
+    model = SubsystemModel(name, actuator.kind)
+    control = actuator.control
+    model.params += [
+        Param("offset", (actuator.offset,), "m", "piston position at load coordinate 0 and no compression"),
+        Param("spring", spring_values(actuator.spring), "N/m, N/m, m, m, m",
+              "spring [k1, k2, x_pr, c_eta, x_o] (P-VI eqs. 33-34)"),
+        Param("stiffness_floor", (0.5 * min(actuator.spring.k_inner, actuator.spring.k_outer),), "N/m",
+              "smallest spring stiffness used in the spring's required velocity"),
+        Param("spring_gain", (control.spring_gain,), "1/s", "lambda_s on the spring force error"),
+        Param("piston_mass", (actuator.piston_mass,), "kg", "piston + rod mass m_p"),
+        Param("piston_velocity_gain", (control.piston_velocity_gain,), "N s/m", "K_p of the piston body"),
+        *hydraulic_cylinder.parameters(actuator.cylinder, actuator.valve, control, dt, filter_hz),
+    ]  # fmt: skip
+    model.state += [
+        adaptation.adaptation_state("friction", 4, "piston friction parameters"),
+        adaptation.adaptation_state("cylinder", 3, "cylinder parameters [1/beta, A_a, A_b]"),
+        StateVar("f_pr_previous", 1, None, "required piston force of the previous step"),
+        StateVar("df_pr_previous", 1, None, "filtered derivative of the required piston force"),
+        StateVar("f_sr_previous", 1, None, "required spring force of the previous step"),
+        StateVar("df_sr_previous", 1, None, "filtered derivative of the required spring force"),
+        StateVar("dx_cr_previous", 1, None, "required piston velocity of the previous step"),
+        StateVar("ddx_cr_previous", 1, None, "filtered derivative of the required piston velocity"),
+    ]
+    model.sensors += [
+        Signal(f"x_sp.{name}", "m", f"spring compression of {name} (positive: compressed, load pushed +x)"),
+        Signal(f"dx_sp.{name}", "m/s", f"spring compression rate of {name}"),
+        Signal(f"p_a.{name}", "Pa", f"chamber A pressure of {name}"),
+        Signal(f"p_b.{name}", "Pa", f"chamber B pressure of {name}"),
+    ]
+    sym: dict[str, ca.SX] = {}
+    args: list[tuple[str, Ref]] = []
+
+    def arg(key: str, ref: Ref) -> None:
+        sym[key] = ca.SX.sym(key, ref.size)
+        args.append((key, ref))
+
+    arg("q", ref_signal("sensor", f"q.{joint}"))
+    arg("dq", ref_signal("sensor", f"dq.{joint}"))
+    arg("dq_r", ref_buffer(REFERENCES, f"dq_r_{joint}"))
+    arg("tau_r", ref_buffer(link.name, "tau_r"))
+    arg("x_sp", ref_signal("sensor", f"x_sp.{name}"))
+    arg("dx_sp", ref_signal("sensor", f"dx_sp.{name}"))
+    for key in ("p_a", "p_b"):
+        arg(key, ref_signal("sensor", f"{key}.{name}"))
+    arg("p_s", ref_signal("sensor", "p_s"))
+    arg("p_t", ref_signal("sensor", "p_t"))
+    arg("primed", Ref("state", "", "primed"))
+    for state in model.state:
+        if state.name.endswith("_previous"):
+            arg(state.name, ref_state(name, state.name))
+    for param in model.params:
+        source = "adaptive" if param.name in ("friction", "cylinder") else "param"
+        arg(param.name, Ref(source, name, param.name, param.size))
+
+    out = control_law(sym)
+    sizes = {"flags": 4, "s_friction": 4, "s_cylinder": 3}
+    results = [(key, ref_buffer(name, key, sizes.get(key, 1))) for key in out]
+    function = kernel_function(f"{prefix}_{name}_control", [sym[k] for k, _ in args],
+                               [out[k] for k, _ in results], [k for k, _ in args], [k for k, _ in results])
+    model.kernels.append(Kernel("control", function, tuple(r for _, r in args), tuple(r for _, r in results)))
+    model.kernels += [_adapt_kernel(name, group, size, prefix) for group, size in (("friction", 4), ("cylinder", 3))]
+    model.commits += [
+        StateCommit(ref_state(name, "friction_hat", 4), ref_buffer(name, "friction_next", 4)),
+        StateCommit(ref_state(name, "cylinder_hat", 3), ref_buffer(name, "cylinder_next", 3)),
+        *[StateCommit(ref_state(name, f"{key}_previous"), ref_buffer(name, f"{key}_next"))
+          for key in ("f_pr", "df_pr", "f_sr", "df_sr", "dx_cr", "ddx_cr")],
+    ]  # fmt: skip
+    model.flags += [StatusFlag(ref_buffer(name, "flags", 4), i, bit)
+                    for i, bit in enumerate(hydraulic_cylinder.FLAG_NAMES)]  # fmt: skip
+    model.outputs += [
+        OutputCopy(Signal(f"u.{name}", "1", f"valve command of {name}, normalised to [-1, 1]"), ref_buffer(name, "u")),
+        OutputCopy(Signal(f"f_pr.{name}", "N", f"required piston force of {name}"), ref_buffer(name, "f_pr")),
+        OutputCopy(Signal(f"f_p.{name}", "N", f"measured piston force A_a p_a - A_b p_b of {name}"),
+                   ref_buffer(name, "f_p")),
+        OutputCopy(Signal(f"f_s.{name}", "N", f"spring force of {name} from its compression (P-VI eq. 33)"),
+                   ref_buffer(name, "f_s")),
+        OutputCopy(Signal(f"dx_cr.{name}", "m/s", f"required piston velocity of {name}"), ref_buffer(name, "dx_r")),
+    ]  # fmt: skip
+    for group, names, unit in (("friction", hydraulic_cylinder.FRICTION_NAMES, "N, N s/m"),
+                               ("cylinder", hydraulic_cylinder.CYLINDER_NAMES, "1/Pa, m^2")):  # fmt: skip
+        for i, pname in enumerate(names):
+            model.outputs.append(OutputCopy(Signal(f"theta_hat.{name}.{pname}", unit, f"adapted {group} {pname}"),
+                                            ref_buffer(name, f"{group}_next", len(names)), i))  # fmt: skip
+    return model
+
+
+def _filtered_derivative(value, previous, previous_rate, sym):
+    """First-order filtered backward difference (as for fdot_pr, hydraulic_cylinder.py)."""
+    raw = ca.if_else(sym["primed"] > 0.5, (value - previous) / sym["sample_time"], 0)
+    alpha = sym["derivative_filter"]
+    return alpha * previous_rate + (1 - alpha) * raw
+
+
+def control_law(sym: dict[str, ca.SX]) -> dict[str, ca.SX]:
+    """Spring -> piston -> cylinder: the required piston motion and force, then P-II eq. 38."""
+    spring = sym["spring"]
+    f_s = spring_force(sym["x_sp"], spring)  # P-VI eq. 33
+    raw_stiffness = spring_stiffness(sym["x_sp"], spring)
+    stiffness = ca.fmax(raw_stiffness, sym["stiffness_floor"])
+    f_sr = sym["tau_r"]  # the spring delivers the load joint's required force (P-VI eqs. 25, 31)
+    df_sr = _filtered_derivative(f_sr, sym["f_sr_previous"], sym["df_sr_previous"], sym)
+    dx_c = sym["dq"] + sym["dx_sp"]  # P-VI eq. 9
+    dx_cr = sym["dq_r"] + (df_sr + sym["spring_gain"] * (f_sr - f_s)) / stiffness
+    ddx_cr = _filtered_derivative(dx_cr, sym["dx_cr_previous"], sym["ddx_cr_previous"], sym)
+    piston_force = sym["piston_mass"] * ddx_cr + sym["piston_velocity_gain"] * (dx_cr - dx_c)  # P-VI eq. 27
+    f_cr = piston_force + f_sr  # P-VI eqs. 30, 32: the piston's force pass with the spring as its child
+    motion = hydraulic_cylinder.PistonMotion(
+        x=sym["offset"] + sym["q"] + sym["x_sp"], dx=dx_c, dx_r=dx_cr, f_cr=f_cr,
+        singular=raw_stiffness < sym["stiffness_floor"],
+    )  # fmt: skip
+    out = hydraulic_cylinder.control_law(motion, sym)
+    out.update({"dx": dx_c, "f_s": f_s, "f_sr": f_sr, "f_sr_next": f_sr, "df_sr_next": df_sr,
+                "dx_cr_next": dx_cr, "ddx_cr_next": ddx_cr})  # fmt: skip
+    return out
+
+
+# -- stability ledgers ------------------------------------------------------------------
+
+
+def ledger(ctx, node):
+    """``nudot <= -(lambda_s/k) e_s^2 - K_p e_v^2 - (k_f/k_x) e_f^2 - port[load]``.
+
+    Identities: the spring's required velocity law, the spring delivering the load's
+    required force, the piston velocity ``xdot_c = xdot_l + xdot_sp``, the piston's force
+    pass (the spring acts on the piston with the opposite sign), the valve inverse and the
+    projections of both adaptation groups.
+    """
+    from vdc_compose.proof_terms import Ledger, Term, condition_bounds, condition_positive
+
+    actuator: SeriesElasticActuator = node.model
+    model = ctx.model(actuator.name)
+    book = Ledger(actuator.name, actuator.kind)
+    book.terms.append(Term("port", f"port_{actuator.joint}", -1))
+    book.dissipation += [f"-(lambda_s/k) (f_sr - f_s)^2 - K_p (xdot_cr - xdot_c)^2 - (k_f/k_x) (f_pr - f_p)^2 "
+                         f"at {actuator.name}"]  # fmt: skip
+    book.assumptions.append(ASSUMPTION_SPRING)
+    control = ctx.kernel(actuator.name, "control")
+    book.identities += [
+        _spring_law_identity(ctx, actuator, control),
+        _spring_port_identity(ctx, actuator, control),
+        _piston_force_pass_identity(ctx, actuator, control),
+        _valve_inverse_identity(ctx, actuator, control),
+        *[ctx.projection_identity_of(ctx.kernel(actuator.name, f"adapt_{group}"), actuator.name, group,
+                                     "theta_next", "lower", "upper",
+                                     {"theta": group, "lower": f"{group}_lower", "upper": f"{group}_upper"})
+          for group in ("friction", "cylinder")],
+    ]  # fmt: skip
+    d = {p.name: p.default for p in model.params}
+    impedance = ctx.model(REFERENCES).param(f"impedance_{actuator.joint}").default
+    book.conditions += [
+        condition_positive(f"{actuator.name}: spring stiffness k1, k2 > 0", d["spring"][:2], "spring[k1, k2]"),
+        condition_positive(f"{actuator.name}: lambda_s > 0", d["spring_gain"], "spring_gain"),
+        condition_positive(f"{actuator.name}: K_p > 0", d["piston_velocity_gain"], "piston_velocity_gain"),
+        condition_positive(f"{actuator.name}: stiffness floor > 0", d["stiffness_floor"], "stiffness_floor"),
+        condition_positive(f"{actuator.name}: k_f > 0", d["force_gain"], "force_gain"),
+        condition_positive(f"{actuator.name}: k_x > 0", d["velocity_gain"], "velocity_gain"),
+        condition_positive(f"{actuator.name}: valve coefficients > 0", d["valve_coefficients"], "valve_coefficients"),
+        condition_positive(f"{actuator.name}: D_d >= 0", (impedance[0] + 1e-300,), "impedance (D_d)"),
+        condition_bounds(f"{actuator.name}: friction projection bounds", d["friction"], d["friction_lower"],
+                         d["friction_upper"]),
+        condition_bounds(f"{actuator.name}: cylinder projection bounds", d["cylinder"], d["cylinder_lower"],
+                         d["cylinder_upper"]),
+    ]  # fmt: skip
+    return book
+
+
+def _sampler(ctx, actuator, free, extra=None):
+    """Compressions inside the sensor range, forces of a few kN, small velocities."""
+    r = actuator.spring.range
+    overrides = {
+        "x_sp": lambda rng, v: rng.uniform(-r, r, 1),
+        "dx_sp": lambda rng, v: rng.uniform(-0.05, 0.05, 1),
+        "q": lambda rng, v: rng.uniform(0.1, 0.3, 1),
+        "tau_r": lambda rng, v: rng.uniform(-3e3, 3e3, 1),
+        "f_pr_previous": lambda rng, v: rng.uniform(-3e3, 3e3, 1),
+        "f_sr_previous": lambda rng, v: rng.uniform(-3e3, 3e3, 1),
+        "df_pr_previous": lambda rng, v: rng.uniform(-1e3, 1e3, 1),
+        "df_sr_previous": lambda rng, v: rng.uniform(-1e3, 1e3, 1),
+        "dx_cr_previous": lambda rng, v: rng.uniform(-0.05, 0.05, 1),
+        "ddx_cr_previous": lambda rng, v: rng.uniform(-0.5, 0.5, 1),
+        **(extra or {}),
+    }
+    return ctx.sampler(free, actuator.name, overrides=overrides)
+
+
+def _spring_law_identity(ctx, actuator, control):
+    """``k(x_sp) (xdot_cr - xdot_lr) = fdot_sr + lambda_s (f_sr - f_s)``, f_s and k written anew."""
+    from vdc_compose.proof_terms import Identity, call, identity_function, symbols_for
+
+    sym = symbols_for(control, actuator.name)
+    out = call(control, sym)
+    x = sym["x_sp"]
+    k1, k2, x_pr = sym["spring"][0], sym["spring"][1], sym["spring"][2]
+    # outside the switches the smooth model is the piecewise-linear spring of P-VI Fig. 3
+    sharp = ca.if_else(ca.fabs(x) <= x_pr, k1 * x, ca.sign(x) * (k1 * x_pr + k2 * (ca.fabs(x) - x_pr)))
+    stiffness = ca.if_else(ca.fabs(x) <= x_pr, k1, k2)
+    far = ca.fabs(ca.fabs(x) - x_pr) > 20 * sym["spring"][3]
+    lhs = stiffness * (out["dx_r"] - sym["dq_r"])
+    rhs = out["df_sr_next"] + sym["spring_gain"] * (out["f_sr"] - sharp)
+    residual = ca.vertcat(ca.if_else(far, lhs - rhs, 0), ca.if_else(far, out["f_s"] - sharp, 0))
+    magnitude = ca.vertcat(ca.fabs(lhs) + ca.fabs(rhs), ca.fabs(sharp) + 1)
+    free = list(sym.values())
+    fn = identity_function(f"{actuator.name}_spring_law", free, residual, magnitude)
+    return Identity(f"{actuator.name}: spring required velocity k (xdot_cr - xdot_lr) = fdot_sr + lambda_s "
+                    "(f_sr - f_s), f_s of P-VI eq. 33 away from the switches", fn,
+                    _sampler(ctx, actuator, free))  # fmt: skip
+
+
+def _spring_port_identity(ctx, actuator, control):
+    """The spring's load side is the load joint: ``(xdot_lr - xdot_l)(f_sr - f_s) = port[joint]``
+    and its piston side moves with ``xdot_c = xdot_l + xdot_sp`` (P-VI eq. 9)."""
+    from vdc_compose.proof_terms import Identity, call, identity_function, symbols_for
+
+    sym = symbols_for(control, actuator.name)
+    out = call(control, sym)
+    tau = ca.SX.sym(f"{actuator.name}.tau", 1)
+    spring_power = (sym["dq_r"] - sym["dq"]) * (out["f_sr"] - tau)
+    port = (sym["dq_r"] - sym["dq"]) * (sym["tau_r"] - tau)
+    residual = ca.vertcat(spring_power - port, out["dx"] - (sym["dq"] + sym["dx_sp"]))
+    magnitude = ca.vertcat(ca.fabs(spring_power) + ca.fabs(port), ca.fabs(out["dx"]) + 1e-3)
+    free = [*sym.values(), tau]
+    fn = identity_function(f"{actuator.name}_spring_port", free, residual, magnitude)
+    sampler = _sampler(ctx, actuator, free, {"tau": lambda rng, v: rng.uniform(-3e3, 3e3, 1)})
+    return Identity(f"{actuator.name}: spring transmission closes port[port_{actuator.joint}] = "
+                    "(xdot_lr - xdot_l)(f_sr - f_s), xdot_c = xdot_l + xdot_sp", fn, sampler)  # fmt: skip
+
+
+def _piston_force_pass_identity(ctx, actuator, control):
+    """``f_pr - Y_f theta_f = f_sr + m_p xddot_cr + K_p (xdot_cr - xdot_c)``: the piston's force pass,
+    the spring pulling back on the piston (P-VI eqs. 27, 30, 32)."""
+    from vdc_compose.proof_terms import Identity, call, identity_function, symbols_for
+
+    sym = symbols_for(control, actuator.name)
+    out = call(control, sym)
+    friction = hydraulic_cylinder.friction_regressor(out["dx_r"], sym["friction_smoothing"]) @ sym["friction"]
+    delivered = out["f_pr"] - friction
+    expected = (sym["tau_r"] + sym["piston_mass"] * out["ddx_cr_next"]
+                + sym["piston_velocity_gain"] * (out["dx_r"] - out["dx"]))  # fmt: skip
+    free = list(sym.values())
+    fn = identity_function(f"{actuator.name}_piston_force_pass", free, delivered - expected,
+                           ca.fabs(delivered) + ca.fabs(expected))  # fmt: skip
+    return Identity(f"{actuator.name}: piston force pass f_cr = f_sr + m_p xddot_cr + K_p (xdot_cr - xdot_c) "
+                    "(spring force on the piston with opposite sign)", fn, _sampler(ctx, actuator, free))  # fmt: skip
+
+
+def _valve_inverse_identity(ctx, actuator, control):
+    """Unsaturated: the orifice model driven by u gives u_fd of P-II eq. 38."""
+    from vdc_compose.proof_terms import Identity, call, identity_function, symbols_for
+    from vdc_compose.subsystems.cylinder_actuator import _orifice_virtual_flow
+
+    sym = symbols_for(control, actuator.name)
+    out = call(control, sym)
+    u_f, x_a, x_b = _orifice_virtual_flow(out["u"], sym, out["x"])
+    y_c = ca.horzcat(out["df_pr_next"], out["dx"] / x_a, out["dx"] / x_b)
+    u_fd = (y_c @ sym["cylinder"] + sym["force_gain"] * (out["f_pr"] - out["f_p"])
+            + sym["velocity_gain"] * (out["dx_r"] - out["dx"]))  # fmt: skip
+    unsaturated = ca.fabs(out["u"]) < 1 - 1e-9
+    residual = ca.if_else(unsaturated, u_f - u_fd, 1)
+    magnitude = ca.if_else(unsaturated, ca.fabs(u_f) + ca.fabs(u_fd), 1)
+    free = list(sym.values())
+    small = {key: (lambda rng, v, key=key: v[key] * 1e-3) for key in ("force_gain", "velocity_gain", "spring_gain")}
+    sampler = _sampler(ctx, actuator, free, {
+        **small, "tau_r": lambda rng, v: rng.uniform(-10, 10, 1), "x_sp": lambda rng, v: rng.uniform(-1e-5, 1e-5, 1),
+        "f_pr_previous": lambda rng, v: rng.uniform(-10, 10, 1), "f_sr_previous": lambda rng, v: rng.uniform(-10, 10, 1),
+        "df_pr_previous": lambda rng, v: rng.uniform(-10, 10, 1), "df_sr_previous": lambda rng, v: rng.uniform(-10, 10, 1),
+        "dq": lambda rng, v: rng.uniform(-0.01, 0.01, 1), "dq_r": lambda rng, v: rng.uniform(-0.01, 0.01, 1),
+        "dx_sp": lambda rng, v: rng.uniform(-1e-3, 1e-3, 1),
+        "dx_cr_previous": lambda rng, v: rng.uniform(-0.01, 0.01, 1),
+        "ddx_cr_previous": lambda rng, v: rng.uniform(-0.01, 0.01, 1)})  # fmt: skip
+    fn = identity_function(f"{actuator.name}_valve_inverse", free, residual, magnitude)
+    return Identity(f"{actuator.name}: valve inverse realises u_fd (P-II eqs. 37-38), precondition of the "
+                    "cylinder lemma", fn, sampler)  # fmt: skip
+
+
+def environment_ledger(ctx, node):
+    """The environment is driven by the load at {G}: ``+p[G]``. Free space: ``^G F_r = ^G F = 0``
+    (checked on the kernel); passive contact: an assumption of the certificate (issue 4)."""
+    from vdc_compose.proof_terms import Identity, Ledger, Term, call, identity_function, symbols_for
+
+    actuator: SeriesElasticActuator = node.model
+    cut = ctx.driven_cut(node.name)
+    book = Ledger(node.name, "environment")
+    book.terms.append(Term("vpf", cut.name, +1))
+    if actuator.environment == "passive_contact":
+        book.boundary.append(f"{cut.name}: contact with a passive environment at {cut.frame} "
+                             "(assumption, not proven)")  # fmt: skip
+        book.assumptions.append(ASSUMPTION_CONTACT)
+        return book
+    backward = ctx.kernel(node.name, "backward")
+    sym = symbols_for(backward, node.name)
+    out = call(backward, sym)
+    book.identities.append(Identity(
+        f"{node.name}: environment cut {cut.frame} declared free space, ^G F_r = ^G F = 0",
+        identity_function(f"{node.name}_free_space", list(sym.values()), out["F_r"], ca.DM.ones(6)),
+        ctx.sampler(list(sym.values()), node.name), tolerance=0.0))  # fmt: skip
+    book.boundary.append(f"{cut.name}: environment in free space: ^G F_r = ^G F = 0, p = 0")
+    return book
+
+
+def environment_cut_identity(ctx, cut):
+    """At {G} (the load frame, ``^O U_G = I``): the environment's contribution to the load's force
+    sum is its ``^G F_r``, so ``e_O^T (to_parent - F) = e_G^T (F_r - F) = p[G]``."""
+    from vdc_compose.proof_terms import Identity, call, identity_function, symbols_for
+
+    backward = ctx.kernel(cut.driven, "backward")
+    sym = symbols_for(backward, cut.driven)
+    out = call(backward, sym)
+    error = ca.SX.sym(f"{cut.driven}.velocity_error", 6)
+    force = ca.SX.sym(f"{cut.driven}.F", 6)
+    lhs = error.T @ (out["to_parent"] - force)
+    p_cut = error.T @ (out["F_r"] - force)
+    free = [*sym.values(), error, force]
+    fn = identity_function(f"cut_{cut.name}", free, lhs - p_cut, ca.fabs(lhs) + ca.fabs(p_cut))
+    return Identity(f"cut {cut.name}: e^T U_G (F_r - F) = p[{cut.name}] ({cut.frame} at the load frame)", fn,
+                    ctx.sampler(free, cut.driven))  # fmt: skip
+
+
+# -- the P-V linear controller (no stability certificate) ------------------------------
+
+
+NO_CERTIFICATE = ("no stability certificate (linear P-V design): the linear full-state feedback of P-V "
+                  "eq. 13 with the position-based impedance controller of eqs. 17-23 is tuned on a "
+                  "linearised fifth-order model (P-V eqs. 1-12); it has no virtual-power-flow proof")  # fmt: skip
+
+
+def build_linear(actuator: SeriesElasticActuator, link: Link, prefix: str, dt: float) -> SubsystemModel:
+    """P-V eq. 13 with the PBIC of eqs. 17-23, in one kernel.
+
+    Signs: P-V prints ``u = K1 (x_lref - x1) - K2 (x_ref - x2) + K3 x3 - K4 x4 - K5 x5``; with
+    positive gains the K2 and K3 terms would feed back positively. We use stabilising signs
+    throughout (``+K2 (x_ref - x_c)``, ``-K3 xdot_l``), which is what tuning the gains "such
+    that the position error of the cylinder is minimized" requires. P-V eq. 20 as printed,
+    ``xddot_e = M_d^-1 (-B_d xdot_e + K_d (x_e - x_f))``, is read as the admittance
+    ``M_d xddot_e + B_d xdot_e + K_d x_e = f_e - f_r`` (x_f = (f_r - f_e)/K_d of eq. 19 in
+    metres), integrated semi-implicitly at the control rate. p_l = p_a - (A_b/A_a) p_b is
+    the load pressure of the asymmetric cylinder (P-V assumes a symmetric one).
+    """
+    name, joint, spec = actuator.name, actuator.joint, actuator.linear
+    model = SubsystemModel(name, "hsea_linear")
+    omega = 2 * math.pi * spec.contact_frequency_hz
+    mass_d = spec.contact_stiffness / omega**2  # P-V eq. 21
+    damping_d = spec.contact_damping * 2 * math.sqrt(spec.contact_stiffness * mass_d)  # P-V eq. 22
+    model.params += [
+        Param("gains", (spec.position_gain_load, spec.position_gain_cylinder, spec.velocity_gain_load,
+                        spec.velocity_gain_cylinder, spec.pressure_gain), "1/m, 1/m, s/m, s/m, 1/Pa",
+              "K1..K5 of P-V eq. 13"),
+        Param("contact", (mass_d, damping_d, spec.contact_stiffness), "kg, N s/m, N/m",
+              "M_d, B_d, K_d of P-V eqs. 20-22"),
+        Param("desired_force", (spec.desired_force,), "N", "f_r of P-V eq. 19"),
+        Param("impedance_on", (1.0 if spec.impedance else 0.0,), "1", "1 = position-based impedance on"),
+        Param("spring", spring_values(actuator.spring), "N/m, N/m, m, m, m", "spring of P-VI eq. 33"),
+        Param("area_ratio", (actuator.cylinder.area_b / actuator.cylinder.area_a,), "1", "A_b / A_a"),
+        Param("sample_time", (dt,), "s", "control period Ts"),
+    ]  # fmt: skip
+    model.state += [StateVar("x_e", 1, None, "contact compression x_e of P-V eq. 20"),
+                    StateVar("dx_e", 1, None, "its rate")]  # fmt: skip
+    model.sensors += [
+        Signal(f"q.{joint}", "m", f"measured load position of joint {joint}"),
+        Signal(f"dq.{joint}", "m/s", f"measured load velocity of joint {joint}"),
+        Signal(f"x_sp.{name}", "m", f"spring compression of {name} (positive: compressed, load pushed +x)"),
+        Signal(f"dx_sp.{name}", "m/s", f"spring compression rate of {name}"),
+        Signal(f"p_a.{name}", "Pa", f"chamber A pressure of {name}"),
+        Signal(f"p_b.{name}", "Pa", f"chamber B pressure of {name}"),
+    ]
+    model.references += [
+        Signal(f"q_d.{joint}", "m", f"desired load position x_r of joint {joint}"),
+        Signal(f"dq_d.{joint}", "m/s", f"desired load velocity of joint {joint} (unused by P-V eq. 13)"),
+        Signal(f"ddq_d.{joint}", "m/s^2", f"desired load acceleration of joint {joint} (unused)"),
+    ]
+    s = {key: ca.SX.sym(key, size) for key, size in (
+        ("q", 1), ("dq", 1), ("x_sp", 1), ("dx_sp", 1), ("p_a", 1), ("p_b", 1), ("q_d", 1), ("x_e", 1), ("dx_e", 1),
+        ("gains", 5), ("contact", 3), ("desired_force", 1), ("impedance_on", 1), ("spring", 5), ("area_ratio", 1),
+        ("sample_time", 1))}  # fmt: skip
+    k = s["gains"]
+    f_e = spring_force(s["x_sp"], s["spring"])  # contact force from the compression (P-VI eq. 33)
+    mass_d, damping_d, stiffness_d = s["contact"][0], s["contact"][1], s["contact"][2]
+    ddx_e = (f_e - s["desired_force"] - damping_d * s["dx_e"] - stiffness_d * s["x_e"]) / mass_d  # P-V eq. 20
+    dx_e_next = s["impedance_on"] * (s["dx_e"] + s["sample_time"] * ddx_e)
+    x_e_next = s["impedance_on"] * (s["x_e"] + s["sample_time"] * dx_e_next)
+    x_ref = s["q_d"] - x_e_next  # P-V eq. 23
+    x_c = s["q"] + s["x_sp"]  # cylinder position in load coordinates (P-V eq. 17)
+    p_l = s["p_a"] - s["area_ratio"] * s["p_b"]
+    u_raw = (k[0] * (s["q_d"] - s["q"]) + k[1] * (x_ref - x_c) - k[2] * s["dq"]
+             - k[3] * (s["dq"] + s["dx_sp"]) - k[4] * p_l)  # P-V eq. 13, stabilising signs
+    u = ca.fmin(ca.fmax(u_raw, -1), 1)
+    flags = ca.vertcat(0, 0, 0, ca.fabs(u_raw) > 1)
+    order = list(s)
+    function = kernel_function(f"{prefix}_{name}_linear", [s[key] for key in order],
+                               [u, x_e_next, dx_e_next, x_ref, f_e, flags], order,
+                               ["u", "x_e_next", "dx_e_next", "x_ref", "f_e", "flags"])  # fmt: skip
+    sources = {
+        "q": ref_signal("sensor", f"q.{joint}"), "dq": ref_signal("sensor", f"dq.{joint}"),
+        "x_sp": ref_signal("sensor", f"x_sp.{name}"), "dx_sp": ref_signal("sensor", f"dx_sp.{name}"),
+        "p_a": ref_signal("sensor", f"p_a.{name}"), "p_b": ref_signal("sensor", f"p_b.{name}"),
+        "q_d": ref_signal("reference", f"q_d.{joint}"), "x_e": ref_state(name, "x_e"), "dx_e": ref_state(name, "dx_e"),
+    }  # fmt: skip
+    args = tuple(sources.get(key) or ref_param(name, key, s[key].numel()) for key in order)
+    results = (ref_buffer(name, "u"), ref_buffer(name, "x_e_next"), ref_buffer(name, "dx_e_next"),
+               ref_buffer(name, "x_ref"), ref_buffer(name, "f_e"), ref_buffer(name, "flags", 4))  # fmt: skip
+    model.kernels.append(Kernel("control", function, args, results))
+    model.commits += [StateCommit(ref_state(name, "x_e"), ref_buffer(name, "x_e_next")),
+                      StateCommit(ref_state(name, "dx_e"), ref_buffer(name, "dx_e_next"))]  # fmt: skip
+    model.flags.append(StatusFlag(ref_buffer(name, "flags", 4), 3, "saturated"))
+    model.outputs += [
+        OutputCopy(Signal(f"u.{name}", "1", f"valve command of {name}, normalised to [-1, 1]"), ref_buffer(name, "u")),
+        OutputCopy(Signal(f"x_ref.{name}", "m", "cylinder position reference x_ref of P-V eq. 23"),
+                   ref_buffer(name, "x_ref")),
+        OutputCopy(Signal(f"f_e.{joint}", "N", f"contact force of joint {joint} estimated from the spring "
+                          "compression (P-VI eq. 33)"), ref_buffer(name, "f_e")),
+    ]  # fmt: skip
+    return model
