@@ -152,6 +152,9 @@ CASES = [
     Case("tcp_too_few_joints.yaml", 11, "reference.tcp_link", ("at least 3 actuated joints",)),
     Case("backlash_bounds_inverted.yaml", 9, "actuators[0].backlash", ("bounds inverted for c_r",)),
     Case("floating_base_without_signals.yaml", 5, "base.signals", ("needs its pose estimate signals",)),
+    Case("spring_negative_stiffness.yaml", 9, "actuators[0].spring.k_outer", ("greater than 0",)),
+    Case("spring_pretension_inverted.yaml", 8, "actuators[0].spring", ("pretension zone inverted",)),
+    Case("linear_controller_without_hsea.yaml", 7, "controller", ("series_elastic_cylinder",)),
     # The two below blame a field that the fixture takes unchanged from a module, so the
     # message names that module file and line (where the field was set). For a block
     # mapping such as the lift boom's 'joint:' (line 5) the loader locates the value, i.e.

@@ -339,8 +339,15 @@ def _check_cancellation(ledgers: list[Ledger], sog: SOG) -> list[CutResult]:
 
 def prove(derivation: Derivation, sog: SOG | None = None, seed: int = 20261214) -> Certificate:
     """Check every ledger and the graph-level cancellation; never raises on a refutation."""
-    from vdc_compose.subsystems import cylinder_actuator, fixed_base, floating_base, references, rigid_link
-    from vdc_compose.subsystems import series_elastic, tool_object
+    from vdc_compose.subsystems import (
+        cylinder_actuator,
+        fixed_base,
+        floating_base,
+        references,
+        rigid_link,
+        series_elastic,
+        tool_object,
+    )
 
     start = time.perf_counter()
     sog = sog or derivation.sog

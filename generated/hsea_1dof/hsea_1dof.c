@@ -29,7 +29,7 @@ const hsea_1dof_params_t hsea_1dof_default_params = {
   { /* load */
     {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0}, /* origin_rotation */
     {0.0, 0.0, 0.0}, /* origin_translation */
-    {20000.0, 20000.0, 20000.0, 20000.0, 20000.0, 20000.0}, /* velocity_gain */
+    {12000.0, 12000.0, 12000.0, 12000.0, 12000.0, 12000.0}, /* velocity_gain */
     {200.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 3.0, 4.17, 4.17}, /* theta */
     0.0, /* theta_adapt */
     {0.1, 2.5e-06, 2.5e-06, 2.5e-06, 2.5e-06, 2.5e-06, 2.5e-06, 2.5e-06, 2.5e-06, 2.5e-06, 2.2499999999999998e-05, 4.347225e-05, 4.347225e-05}, /* theta_rate_dt */
@@ -53,7 +53,7 @@ const hsea_1dof_params_t hsea_1dof_default_params = {
     2e-05, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     5e-08, /* force_gain */
-    0.002, /* velocity_gain */
+    0.0005, /* velocity_gain */
     0.0005, /* friction_smoothing */
     {100.0, 100.0, 500.0, 500.0}, /* friction */
     0.0, /* friction_adapt */

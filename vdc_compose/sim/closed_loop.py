@@ -21,6 +21,7 @@ class Trace:
     status: np.ndarray
     joint_names: list[str] = field(default_factory=list)
     actuator_names: list[str] = field(default_factory=list)
+    linear_joints: tuple[str, ...] = ()  # prismatic joints: plotted in mm instead of degrees
 
 
 class VdcLoopController:

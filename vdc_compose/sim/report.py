@@ -54,14 +54,16 @@ def plots(result: ScenarioResult) -> dict[str, bytes]:
     first = next(iter(result.runs.values()))
     for j, joint in enumerate(first.joint_names):
         fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-        top.plot(first.time, np.degrees(first.q_d[:, j]), "k--", label="reference")
+        linear = joint in first.linear_joints
+        scale, unit = (1e3, "mm") if linear else (180 / math.pi, "deg")
+        top.plot(first.time, scale * first.q_d[:, j], "k--", label="reference")
         for name, trace in result.runs.items():
-            top.plot(trace.time, np.degrees(trace.q[:, j]), label=name)
-            bottom.plot(trace.time, np.degrees(trace.q_d[:, j] - trace.q[:, j]), label=name)
-        top.set_ylabel(f"{joint} [deg]")
+            top.plot(trace.time, scale * trace.q[:, j], label=name)
+            bottom.plot(trace.time, scale * (trace.q_d[:, j] - trace.q[:, j]), label=name)
+        top.set_ylabel(f"{joint} [{unit}]")
         top.legend(loc="best", fontsize=8)
         top.set_title(f"{result.scenario} ({result.variant}): joint {joint}")
-        bottom.set_ylabel("tracking error [deg]")
+        bottom.set_ylabel(f"tracking error [{unit}]")
         bottom.set_xlabel("time [s]")
         bottom.legend(loc="best", fontsize=8)
         for ax in (top, bottom):

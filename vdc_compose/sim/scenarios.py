@@ -334,3 +334,163 @@ def _anti_sway_1_6s(generated, variant, progress=None):
 for _name, _fn, _ramp in (("anti_sway_1_8s", _anti_sway_1_8s, 1.8), ("anti_sway_1_6s", _anti_sway_1_6s, 1.6)):
     SCENARIOS[_name] = Scenario(_name, "hiab033_grapple",
                                 f"gripper 0.4 m outwards in {_ramp} s, anti-sway vs sway-blind (P-I)", _fn)  # fmt: skip
+
+
+# -- hydraulic series elastic actuator (P-V, P-VI): contact with stiff and soft obstacles --------
+
+
+HSEA_START, HSEA_GOAL = 0.10, 0.32  # m; the obstacle is at 0.30 m (hsea_plant.STIFF, SOFT)
+HSEA_MOVES = ((0.5, 4.5), (8.0, 12.0))  # quintic out (into the obstacle), hold, back
+HSEA_DURATION = 13.0
+HSEA_HOLD = (7.0, 8.0)  # s, window of the static metrics (the end of the hold)
+
+
+def _hsea_controller(generated: Path, **params):
+    from vdc_compose import Controller
+
+    controller = Controller(generated)
+    for name, value in params.items():
+        controller.set_param(name, value)
+    if controller.reset() != 0:
+        raise RuntimeError("the generated controller refused its parameters")
+    return controller
+
+
+def _compose_linear(variant: Variant) -> Path:
+    """The same rig with ``controller: linear`` (P-V), composed into the build cache."""
+    from vdc_compose.codegen.emit import emit
+    from vdc_compose.codegen.writer import write_folder_atomically
+    from vdc_compose.derive import derive
+    from vdc_compose.prove import prove, render_certificate
+    from vdc_compose.runtime.build import cache_dir
+    from vdc_compose.sog import build_sog
+
+    linear = variant.model_copy(update={"controller": "linear", "name": f"{variant.name}_linear"})
+    derivation = derive(build_sog(linear))
+    target = cache_dir() / "generated" / derivation.prefix
+    write_folder_atomically(target, emit(derivation, render_certificate(prove(derivation))))
+    return target
+
+
+HSEA_FILTER_HZ = 24.0  # rate filters of the HSEA sensors (second order)
+
+
+def hsea_run(plant, controller, reference, duration: float, seed: int = 1, progress=None,
+             filter_hz: float | None = None):
+    """Close the 1 kHz loop around a generated HSEA controller; returns the trace and the
+    true contact force, spring compression and estimated contact force per tick."""
+    from vdc_compose.sim.sensors import SensorModel, SensorOptions
+
+    actuator, joint = plant.actuator.name, plant.actuator.joint
+    period = 1.0 / plant.variant.control.rate_hz
+    x0 = reference(0.0)[0][0]
+    state = plant.initial_state(x0)
+    # Heidenhain load encoder and MTS compression sensor: 1 um; 24 Hz filters on the rates.
+    options = SensorOptions(prismatic_resolution=1e-6, filter_hz=filter_hz or HSEA_FILTER_HZ)
+    sensors = SensorModel(["prismatic", "prismatic"], 1, period, options, seed, [x0, 0.0], state[4:6])
+    out = {key: [] for key in ("t", "q", "q_d", "u", "p", "status", "f_env", "x_sp", "f_e")}
+    for k in range(int(round(duration / period))):
+        t = k * period
+        x_d, dx_d, ddx_d = reference(t)
+        x_sp = plant.compression(state)
+        positions, rates, pressures = sensors.measure(np.array([state[0], x_sp]),
+                                                      np.array([state[1], state[3] - state[1]]), state[4:6])
+        signals = {f"q.{joint}": positions[0], f"dq.{joint}": rates[0], f"x_sp.{actuator}": positions[1],
+                   f"dx_sp.{actuator}": rates[1], f"p_a.{actuator}": pressures[0], f"p_b.{actuator}": pressures[1],
+                   "p_s": plant.supply, "p_t": plant.tank}  # fmt: skip
+        result = controller.step(signals, {f"q_d.{joint}": x_d[0], f"dq_d.{joint}": dx_d[0],
+                                           f"ddq_d.{joint}": ddx_d[0]})  # fmt: skip
+        command = result[f"u.{actuator}"]
+        out["t"].append(t)
+        out["q"].append([state[0]])
+        out["q_d"].append([x_d[0]])
+        out["u"].append([command])
+        out["p"].append(state[4:6].copy())
+        out["status"].append(result["status"])
+        out["f_env"].append(plant.options.contact.force(state[0], state[1]))
+        out["x_sp"].append(x_sp)
+        out["f_e"].append(result[f"f_e.{joint}"])
+        state = plant.step(state, command, period)
+        if not np.all(np.isfinite(state)):
+            raise FloatingPointError(f"the plant state became non-finite at t = {t:.3f} s")
+        if progress is not None and k % 100 == 0:
+            progress(t)
+    trace = Trace(np.array(out["t"]), np.array(out["q"]), np.array(out["q_d"]), np.array(out["u"]),
+                  np.array(out["p"]), np.array(out["status"]), [joint], [actuator], (joint,))  # fmt: skip
+    return trace, {key: np.array(out[key]) for key in ("f_env", "x_sp", "f_e")}
+
+
+def hsea_contact(generated: Path, variant: Variant, contact, progress=None, duration: float = HSEA_DURATION,
+                 runs: tuple[str, ...] = ("impedance", "baseline", "linear")) -> ScenarioResult:  # fmt: skip
+    """Quintic load move 0.10 -> 0.32 m into an obstacle at 0.30 m, hold, back (P-VI Figs. 5-9);
+    VDC + impedance vs VDC without it (D_d = 0) vs the P-V linear controller with PBIC."""
+    from vdc_compose.sim.hsea_plant import HseaPlant, HseaPlantOptions
+
+    joint = variant.actuators[0].joint
+    reference = PointToPoint.through([[HSEA_START], [HSEA_GOAL], [HSEA_START]], list(HSEA_MOVES))
+    makers = {
+        "impedance": lambda: _hsea_controller(generated),
+        "baseline": lambda: _hsea_controller(generated, **{f"references.impedance_{joint}": 0.0}),
+        "linear": lambda: _hsea_controller(_compose_linear(variant)),
+    }
+    result = ScenarioResult("", variant.name)
+    for i, name in enumerate(runs):
+        plant = HseaPlant(variant, HseaPlantOptions(contact=contact))
+
+        def report(t, i=i):
+            if progress:
+                progress((i * duration + t) / (len(runs) * duration))
+
+        trace, extra = hsea_run(plant, makers[name](), reference, duration, seed=1 + i, progress=report)
+        result.runs[name] = trace
+        time, error = trace.time, (trace.q_d - trace.q)[:, 0]
+        touching = np.flatnonzero(extra["f_env"] > 0)
+        before = time < (time[touching[0]] if touching.size else HSEA_MOVES[0][1])
+        after = time > (time[touching[-1]] if touching.size else HSEA_MOVES[1][0])
+        after &= time <= HSEA_MOVES[1][1] + 0.5
+        hold = (time >= HSEA_HOLD[0]) & (time < HSEA_HOLD[1])
+        m = result.metrics
+        m[f"peak_contact_force_n.{name}"] = float(extra["f_env"].max())
+        m[f"static_contact_force_n.{name}"] = float(extra["f_env"][hold].mean())
+        m[f"free_space_error_mm.{name}.positive"] = float(1e3 * np.abs(error[before]).max())
+        m[f"free_space_error_mm.{name}.negative"] = float(1e3 * np.abs(error[after]).max()) if after.any() else math.nan
+        m[f"static_error_mm.{name}"] = float(1e3 * error[hold].mean())
+        m[f"force_estimate_error_n.{name}"] = float(np.abs(extra["f_e"][hold] - extra["f_env"][hold]).mean())
+        for stem, label, values in (("contact_force", "contact force on the obstacle [N]", extra["f_env"]),
+                                    ("load_position", "load position [mm]", 1e3 * trace.q[:, 0]),
+                                    ("spring_compression", "spring compression [mm]", 1e3 * extra["x_sp"])):
+            result.series.setdefault(stem, (label, {}))[1][name] = (time, values)
+    result.series["load_position"][1]["reference"] = (time, 1e3 * trace.q_d[:, 0])
+    result.series["load_position"][1]["obstacle"] = (time, np.full(time.shape, 1e3 * contact.position))
+    if "impedance" in runs and "baseline" in runs:
+        result.metrics["ratio.impedance_over_baseline"] = (
+            result.metrics["peak_contact_force_n.impedance"] / result.metrics["peak_contact_force_n.baseline"])
+    if "linear" in runs and "baseline" in runs:
+        result.metrics["ratio.linear_over_baseline"] = (
+            result.metrics["peak_contact_force_n.linear"] / result.metrics["peak_contact_force_n.baseline"])
+    result.notes.append(f"obstacle at {contact.position} m ({contact.stiffness:g} N/m, {contact.damping:g} N s/m); "
+                        f"static metrics over t in {HSEA_HOLD} s; free-space errors before the first and after "
+                        "the last contact")  # fmt: skip
+    return result
+
+
+def hsea_stiff_contact(generated: Path, variant: Variant, progress=None, **kwargs) -> ScenarioResult:
+    """HSEA load into a stiff obstacle (20 000 N/mm): impedance vs no impedance vs linear P-V."""
+    from vdc_compose.sim.hsea_plant import STIFF
+
+    result = hsea_contact(generated, variant, STIFF, progress, **kwargs)
+    result.scenario = "hsea_stiff_contact"
+    return result
+
+
+def hsea_soft_contact(generated: Path, variant: Variant, progress=None, **kwargs) -> ScenarioResult:
+    """HSEA load into a soft obstacle (200 N/mm): impedance vs no impedance vs linear P-V."""
+    from vdc_compose.sim.hsea_plant import SOFT
+
+    result = hsea_contact(generated, variant, SOFT, progress, **kwargs)
+    result.scenario = "hsea_soft_contact"
+    return result
+
+
+for _fn in (hsea_stiff_contact, hsea_soft_contact):
+    SCENARIOS[_fn.__name__] = Scenario(_fn.__name__, "hsea_1dof", _fn.__doc__.split("\n")[0], _fn)

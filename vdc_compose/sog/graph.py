@@ -135,7 +135,7 @@ def build_sog(variant: Variant) -> SOG:
                                 "the tool hangs from a link")  # fmt: skip
         nodes.append(Node(tool.name, "tool_object", tool))
         cuts.append(Cut(f"vcp_{tool.name}", "vcp", tool.parent, tool.name, f"T_{tool.name}", ""))
-    for k, actuator in enumerate(variant.actuators):
+    for actuator in variant.actuators:
         if isinstance(actuator, SeriesElasticActuator):  # the load's environment cut {G} (P-VI eq. 12)
             load = joints[actuator.joint][1]
             name = environment_name(load.name)

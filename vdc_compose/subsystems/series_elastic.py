@@ -428,14 +428,14 @@ def _valve_inverse_identity(ctx, actuator, control):
     magnitude = ca.if_else(unsaturated, ca.fabs(u_f) + ca.fabs(u_fd), 1)
     free = list(sym.values())
     small = {key: (lambda rng, v, key=key: v[key] * 1e-3) for key in ("force_gain", "velocity_gain", "spring_gain")}
-    sampler = _sampler(ctx, actuator, free, {
-        **small, "tau_r": lambda rng, v: rng.uniform(-10, 10, 1), "x_sp": lambda rng, v: rng.uniform(-1e-5, 1e-5, 1),
-        "f_pr_previous": lambda rng, v: rng.uniform(-10, 10, 1), "f_sr_previous": lambda rng, v: rng.uniform(-10, 10, 1),
-        "df_pr_previous": lambda rng, v: rng.uniform(-10, 10, 1), "df_sr_previous": lambda rng, v: rng.uniform(-10, 10, 1),
-        "dq": lambda rng, v: rng.uniform(-0.01, 0.01, 1), "dq_r": lambda rng, v: rng.uniform(-0.01, 0.01, 1),
-        "dx_sp": lambda rng, v: rng.uniform(-1e-3, 1e-3, 1),
-        "dx_cr_previous": lambda rng, v: rng.uniform(-0.01, 0.01, 1),
-        "ddx_cr_previous": lambda rng, v: rng.uniform(-0.01, 0.01, 1)})  # fmt: skip
+    def uniform(scale):
+        return lambda rng, v: rng.uniform(-scale, scale, 1)
+
+    small_states = {key: uniform(10.0) for key in ("tau_r", "f_pr_previous", "f_sr_previous", "df_pr_previous",
+                                                   "df_sr_previous")}  # fmt: skip
+    slow = {key: uniform(0.01) for key in ("dq", "dq_r", "dx_cr_previous", "ddx_cr_previous")}
+    sampler = _sampler(ctx, actuator, free, {**small, **small_states, **slow, "x_sp": uniform(1e-5),
+                                             "dx_sp": uniform(1e-3)})  # fmt: skip
     fn = identity_function(f"{actuator.name}_valve_inverse", free, residual, magnitude)
     return Identity(f"{actuator.name}: valve inverse realises u_fd (P-II eqs. 37-38), precondition of the "
                     "cylinder lemma", fn, sampler)  # fmt: skip

@@ -214,7 +214,8 @@ def _clean_loc(loc: tuple) -> tuple:
     out = []
     for part in loc:
         if isinstance(part, str) and part in ("triangle_cylinder", "rack_and_pinion", "linear_cylinder",
-                                              "joint_space", "cartesian_tcp", "fixed", "floating"):
+                                              "series_elastic_cylinder", "joint_space", "cartesian_tcp", "fixed",
+                                              "floating"):
             continue
         out.append(part)
     return tuple(out)

@@ -17,7 +17,7 @@ spring:
   range: 0.015
 control:
   force_gain: 5.0e-8
-  velocity_gain: 2.0e-3
+  velocity_gain: 5.0e-4     # k_x; 2e-3 limit-cycles with K_O = 12000 (sweep on the plant)
   spring_gain: 30.0
   piston_velocity_gain: 200.0
 impedance:

@@ -15,4 +15,5 @@ inertial:
   com: [0.0, 0.0, 0.0]
   inertia: [[3.0, 0.0, 0.0], [0.0, 4.17, 0.0], [0.0, 0.0, 4.17]]
 control:
-  velocity_gain: 20000.0    # K_O of the load object (P-VI eq. 24); see README, HSEA
+  velocity_gain: 12000.0    # K_O of the load object (P-VI eq. 24): the largest of a sweep that is
+                            # stable without impedance (2e4 limit-cycles); see README, HSEA
