@@ -101,7 +101,7 @@ def test_free_oscillation_matches_the_two_mass_model(variant):
     expected = two_mass_frequencies_hz(plant.load_mass, plant.piston_mass, plant.k1, hydraulic)[0]
     measured = _free_oscillation_hz(plant, state)
     assert measured == pytest.approx(expected, rel=5e-3)
-    # The oil column at mid-stroke is about 3.4x stiffer than the spring: the mode is below
+    # The oil column at mid-stroke is about 5x stiffer than the spring: the mode is below
     # sqrt(k1 / m_l) = 11.25 Hz, and far above P-V's 7.95 Hz (which is sqrt(k2 / m_l)).
     assert 9.0 < expected < 11.25
 
@@ -246,7 +246,7 @@ def test_linear_law_against_numpy(tmp_path):
     x_e = 1e-3 * dx_e
     x_ref = x_r - x_e
     p_l = p_a - a.cylinder.area_b / a.cylinder.area_a * p_b
-    u = (spec.position_gain_load * (x_r - x_l) + spec.position_gain_cylinder * (x_ref - x_l - x_sp)
+    u = (spec.position_gain_load * (x_ref - x_l) + spec.position_gain_cylinder * (x_ref - x_l - x_sp)
          - spec.velocity_gain_load * 0.01 - spec.velocity_gain_cylinder * 0.01 - spec.pressure_gain * p_l)  # fmt: skip
     assert out["x_ref.hsea"] == pytest.approx(x_ref, rel=1e-12)
     assert out["u.hsea"] == pytest.approx(max(min(u, 1.0), -1.0), rel=1e-9, abs=1e-12)
@@ -318,3 +318,18 @@ def test_generated_folder_is_listed(variant):
     assert (REPO / "generated" / variant.name / "proof.md").read_text().startswith(
         "# Stability certificate of hsea_1dof: PROVEN")
     assert Path(LINEAR).is_file()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["hsea_stiff_contact", "hsea_soft_contact"])
+def test_hsea_scenarios_match_golden(tmp_path, name):
+    """Regression: re-simulate through the CLI with --check against tests/golden/<name>."""
+    result = subprocess.run(
+        [sys.executable, "-m", "vdc_compose", "simulate", str(HSEA), "--scenario", name, "-o", str(tmp_path / "out"),
+         "--check"],
+        cwd=REPO, capture_output=True, text=True, timeout=900,
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert "matches" in result.stdout
+    for figure in ("summary.json", "trace.csv", "contact_force.png", "error_load.png"):
+        assert (tmp_path / "out" / figure).is_file()

@@ -70,6 +70,7 @@ typedef struct {
   VDC_REAL spring_gain; /* [1/s] lambda_s on the spring force error */
   VDC_REAL piston_mass; /* [kg] piston + rod mass m_p */
   VDC_REAL piston_velocity_gain; /* [N s/m] K_p of the piston body */
+  VDC_REAL leakage; /* [m^5/(N s)] internal leakage c_l compensated in u_fd */
   VDC_REAL area_a; /* [m^2] piston-side area A_a */
   VDC_REAL area_b; /* [m^2] rod-side area A_b */
   VDC_REAL stroke; /* [m] maximum stroke l0 */
@@ -240,7 +241,7 @@ typedef struct {
   hsea_1dof_load_state_t load;
   hsea_1dof_hsea_state_t hsea;
   hsea_1dof_buffers_t buffers;
-  const VDC_REAL *arg[46];
+  const VDC_REAL *arg[47];
   VDC_REAL *res[17];
   int iw[1];
   VDC_REAL w[46];

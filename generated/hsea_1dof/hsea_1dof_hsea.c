@@ -81,7 +81,7 @@ static const casadi_int casadi_s1[3] = {5, 1, 1};
 static const casadi_int casadi_s2[3] = {4, 1, 1};
 static const casadi_int casadi_s3[3] = {3, 1, 1};
 
-/* hsea_1dof_hsea_control:(q,dq,dq_r,tau_r,x_sp,dx_sp,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,f_sr_previous,df_sr_previous,dx_cr_previous,ddx_cr_previous,offset,spring[5],stiffness_floor,spring_gain,piston_mass,piston_velocity_gain,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],dx,f_s,f_sr,f_sr_next,df_sr_next,dx_cr_next,ddx_cr_next) */
+/* hsea_1dof_hsea_control:(q,dq,dq_r,tau_r,x_sp,dx_sp,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,f_sr_previous,df_sr_previous,dx_cr_previous,ddx_cr_previous,offset,spring[5],stiffness_floor,spring_gain,piston_mass,piston_velocity_gain,leakage,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],dx,f_s,f_sr,f_sr_next,df_sr_next,dx_cr_next,ddx_cr_next) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
@@ -93,7 +93,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
   casadi_real a36, a37, a38, a39;
   a00=0.;
-  a01=arg[43]? arg[43][0] : 0;
+  a01=arg[44]? arg[44][0] : 0;
   a02=arg[12]? arg[12][0] : 0;
   a02=(a01*a02);
   a03=5.0000000000000000e-01;
@@ -110,7 +110,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a10=arg[3]? arg[3][0] : 0;
   a11=arg[13]? arg[13][0] : 0;
   a11=(a10-a11);
-  a12=arg[42]? arg[42][0] : 0;
+  a12=arg[43]? arg[43][0] : 0;
   a11=(a11/a12);
   a11=(a06*a11);
   a11=(a04?a11:0);
@@ -242,23 +242,23 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a11=(a11*a27);
   a07=(a07+a11);
   a07=(a07+a10);
-  a11=arg[31]? arg[31][0] : 0;
+  a11=arg[32]? arg[32][0] : 0;
   a11=(a09/a11);
   a11=VDC_TANH(a11);
   a11=(a05+a11);
   a11=(a11/a18);
-  a18=arg[32]? arg[32][0] : 0;
+  a18=arg[33]? arg[33][0] : 0;
   a18=(a11*a18);
   a22=(a05-a11);
-  a14=arg[32]? arg[32][1] : 0;
+  a14=arg[33]? arg[33][1] : 0;
   a14=(a22*a14);
   a18=(a18-a14);
   a14=(a09*a11);
-  a03=arg[32]? arg[32][2] : 0;
+  a03=arg[33]? arg[33][2] : 0;
   a03=(a14*a03);
   a18=(a18+a03);
   a03=(a09*a22);
-  a19=arg[32]? arg[32][3] : 0;
+  a19=arg[33]? arg[33][3] : 0;
   a19=(a03*a19);
   a18=(a18+a19);
   a07=(a07+a18);
@@ -268,35 +268,35 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a06=(a06*a18);
   a04=(a04?a06:0);
   a02=(a02+a04);
-  a04=arg[37]? arg[37][0] : 0;
+  a04=arg[38]? arg[38][0] : 0;
   a04=(a02*a04);
-  a06=arg[26]? arg[26][0] : 0;
-  a18=arg[23]? arg[23][0] : 0;
+  a06=arg[27]? arg[27][0] : 0;
+  a18=arg[24]? arg[24][0] : 0;
   a06=(a06/a18);
   a12=arg[17]? arg[17][0] : 0;
   a19=arg[0]? arg[0][0] : 0;
   a12=(a12+a19);
   a12=(a12+a13);
-  a13=arg[45]? arg[45][0] : 0;
+  a13=arg[46]? arg[46][0] : 0;
   a19=casadi_fmax(a12,a13);
-  a16=arg[25]? arg[25][0] : 0;
+  a16=arg[26]? arg[26][0] : 0;
   a34=(a16-a13);
   a19=casadi_fmin(a19,a34);
   a06=(a06+a19);
   a28=(a31/a06);
-  a33=arg[37]? arg[37][1] : 0;
+  a33=arg[38]? arg[38][1] : 0;
   a33=(a28*a33);
   a04=(a04+a33);
-  a33=arg[27]? arg[27][0] : 0;
-  a30=arg[24]? arg[24][0] : 0;
+  a33=arg[28]? arg[28][0] : 0;
+  a30=arg[25]? arg[25][0] : 0;
   a33=(a33/a30);
   a33=(a33+a16);
   a33=(a33-a19);
   a16=(a31/a33);
-  a17=arg[37]? arg[37][2] : 0;
+  a17=arg[38]? arg[38][2] : 0;
   a17=(a16*a17);
   a04=(a04+a17);
-  a17=arg[29]? arg[29][0] : 0;
+  a17=arg[30]? arg[30][0] : 0;
   a21=arg[6]? arg[6][0] : 0;
   a24=arg[9]? arg[9][0] : 0;
   a26=casadi_fmax(a21,a24);
@@ -311,18 +311,26 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a30=(a07-a18);
   a17=(a17*a30);
   a04=(a04+a17);
-  a17=arg[30]? arg[30][0] : 0;
+  a17=arg[31]? arg[31][0] : 0;
   a17=(a17*a27);
   a04=(a04+a17);
+  a17=arg[23]? arg[23][0] : 0;
+  a35=(a26-a15);
+  a17=(a17*a35);
+  a35=(1./a06);
+  a36=(1./a33);
+  a35=(a35+a36);
+  a17=(a17*a35);
+  a04=(a04+a17);
   a00=(a00<a04);
-  a17=arg[28]? arg[28][0] : 0;
+  a17=arg[29]? arg[29][0] : 0;
   a35=(a25-a26);
-  a36=arg[44]? arg[44][0] : 0;
+  a36=arg[45]? arg[45][0] : 0;
   a37=casadi_fmax(a35,a36);
   a37=VDC_SQRT(a37);
   a17=(a17*a37);
   a17=(a17/a06);
-  a37=arg[28]? arg[28][3] : 0;
+  a37=arg[29]? arg[29][3] : 0;
   a38=(a15-a24);
   a39=casadi_fmax(a38,a36);
   a39=VDC_SQRT(a39);
@@ -332,13 +340,13 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a17=(a04/a17);
   a17=(a00?a17:0);
   a00=(!a00);
-  a37=arg[28]? arg[28][1] : 0;
+  a37=arg[29]? arg[29][1] : 0;
   a26=(a26-a24);
   a39=casadi_fmax(a26,a36);
   a39=VDC_SQRT(a39);
   a37=(a37*a39);
   a37=(a37/a06);
-  a06=arg[28]? arg[28][2] : 0;
+  a06=arg[29]? arg[29][2] : 0;
   a15=(a25-a15);
   a39=casadi_fmax(a15,a36);
   a39=VDC_SQRT(a39);
@@ -446,7 +454,7 @@ void hsea_1dof_hsea_control_incref(void) {
 void hsea_1dof_hsea_control_decref(void) {
 }
 
-casadi_int hsea_1dof_hsea_control_n_in(void) { return 46;}
+casadi_int hsea_1dof_hsea_control_n_in(void) { return 47;}
 
 casadi_int hsea_1dof_hsea_control_n_out(void) { return 17;}
 
@@ -483,29 +491,30 @@ const char* hsea_1dof_hsea_control_name_in(casadi_int i) {
     case 20: return "spring_gain";
     case 21: return "piston_mass";
     case 22: return "piston_velocity_gain";
-    case 23: return "area_a";
-    case 24: return "area_b";
-    case 25: return "stroke";
-    case 26: return "dead_volume_a";
-    case 27: return "dead_volume_b";
-    case 28: return "valve_coefficients";
-    case 29: return "force_gain";
-    case 30: return "velocity_gain";
-    case 31: return "friction_smoothing";
-    case 32: return "friction";
-    case 33: return "friction_adapt";
-    case 34: return "friction_rate_dt";
-    case 35: return "friction_lower";
-    case 36: return "friction_upper";
-    case 37: return "cylinder";
-    case 38: return "cylinder_adapt";
-    case 39: return "cylinder_rate_dt";
-    case 40: return "cylinder_lower";
-    case 41: return "cylinder_upper";
-    case 42: return "sample_time";
-    case 43: return "derivative_filter";
-    case 44: return "pressure_margin";
-    case 45: return "stroke_margin";
+    case 23: return "leakage";
+    case 24: return "area_a";
+    case 25: return "area_b";
+    case 26: return "stroke";
+    case 27: return "dead_volume_a";
+    case 28: return "dead_volume_b";
+    case 29: return "valve_coefficients";
+    case 30: return "force_gain";
+    case 31: return "velocity_gain";
+    case 32: return "friction_smoothing";
+    case 33: return "friction";
+    case 34: return "friction_adapt";
+    case 35: return "friction_rate_dt";
+    case 36: return "friction_lower";
+    case 37: return "friction_upper";
+    case 38: return "cylinder";
+    case 39: return "cylinder_adapt";
+    case 40: return "cylinder_rate_dt";
+    case 41: return "cylinder_lower";
+    case 42: return "cylinder_upper";
+    case 43: return "sample_time";
+    case 44: return "derivative_filter";
+    case 45: return "pressure_margin";
+    case 46: return "stroke_margin";
     default: return 0;
   }
 }
@@ -565,24 +574,25 @@ const casadi_int* hsea_1dof_hsea_control_sparsity_in(casadi_int i) {
     case 25: return casadi_s0;
     case 26: return casadi_s0;
     case 27: return casadi_s0;
-    case 28: return casadi_s2;
-    case 29: return casadi_s0;
+    case 28: return casadi_s0;
+    case 29: return casadi_s2;
     case 30: return casadi_s0;
     case 31: return casadi_s0;
-    case 32: return casadi_s2;
-    case 33: return casadi_s0;
-    case 34: return casadi_s2;
+    case 32: return casadi_s0;
+    case 33: return casadi_s2;
+    case 34: return casadi_s0;
     case 35: return casadi_s2;
     case 36: return casadi_s2;
-    case 37: return casadi_s3;
-    case 38: return casadi_s0;
-    case 39: return casadi_s3;
+    case 37: return casadi_s2;
+    case 38: return casadi_s3;
+    case 39: return casadi_s0;
     case 40: return casadi_s3;
     case 41: return casadi_s3;
-    case 42: return casadi_s0;
+    case 42: return casadi_s3;
     case 43: return casadi_s0;
     case 44: return casadi_s0;
     case 45: return casadi_s0;
+    case 46: return casadi_s0;
     default: return 0;
   }
 }
@@ -616,7 +626,7 @@ int hsea_1dof_hsea_control_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_i
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 46;
+  if (sz_arg) *sz_arg = 47;
   if (sz_res) *sz_res = 17;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
@@ -628,7 +638,7 @@ int hsea_1dof_hsea_control_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, ca
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 46*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 47*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 17*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);

@@ -36,7 +36,7 @@ const casadi_int* hsea_1dof_hsea_control_sparsity_in(casadi_int i);
 const casadi_int* hsea_1dof_hsea_control_sparsity_out(casadi_int i);
 int hsea_1dof_hsea_control_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int hsea_1dof_hsea_control_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hsea_1dof_hsea_control_SZ_ARG 46
+#define hsea_1dof_hsea_control_SZ_ARG 47
 #define hsea_1dof_hsea_control_SZ_RES 17
 #define hsea_1dof_hsea_control_SZ_IW 0
 #define hsea_1dof_hsea_control_SZ_W 0

@@ -105,7 +105,7 @@ typedef struct {
   const VDC_REAL *arg[16];
   VDC_REAL *res[6];
   int iw[1];
-  VDC_REAL w[21];
+  VDC_REAL w[19];
 } hsea_1dof_linear_state_t;
 
 /* Default parameters, from the variant file (constant data). */

@@ -41,6 +41,9 @@ class PistonMotion:
     dx_r: ca.SX
     f_cr: ca.SX
     singular: ca.SX  # 1 when the transmission had to floor a Jacobian
+    # Internal leakage coefficient c_l to compensate in u_fd (0: none, the law of P-II eq. 38):
+    # fdot_p = beta [u_f - (A_a/x_a + A_b/x_b) xdot - c_l (p_a - p_b)(1/x_a + 1/x_b)].
+    leakage: ca.SX | float = 0.0
 
 
 def parameters(cylinder: Cylinder, valve: Valve, control: HydraulicControl, dt: float,
@@ -113,6 +116,8 @@ def control_law(motion: PistonMotion, sym: dict[str, ca.SX]) -> dict[str, ca.SX]
     force_error = f_pr - f_p
     velocity_error = motion.dx_r - motion.dx
     u_fd = y_c @ sym["cylinder"] + sym["force_gain"] * force_error + sym["velocity_gain"] * velocity_error
+    if not (isinstance(motion.leakage, float) and motion.leakage == 0.0):
+        u_fd = u_fd + motion.leakage * (p_a - p_b) * (1 / x_a + 1 / x_b)  # leakage flow, VDC_NOTES sec. 5
 
     c = sym["valve_coefficients"]
     pm = sym["pressure_margin"]

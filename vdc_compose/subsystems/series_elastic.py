@@ -178,6 +178,7 @@ def build(actuator: SeriesElasticActuator, link: Link, prefix: str, dt: float, f
         Param("spring_gain", (control.spring_gain,), "1/s", "lambda_s on the spring force error"),
         Param("piston_mass", (actuator.piston_mass,), "kg", "piston + rod mass m_p"),
         Param("piston_velocity_gain", (control.piston_velocity_gain,), "N s/m", "K_p of the piston body"),
+        Param("leakage", (actuator.cylinder.leakage,), "m^5/(N s)", "internal leakage c_l compensated in u_fd"),
         *hydraulic_cylinder.parameters(actuator.cylinder, actuator.valve, control, dt, filter_hz),
     ]  # fmt: skip
     model.state += [
@@ -275,7 +276,7 @@ def control_law(sym: dict[str, ca.SX]) -> dict[str, ca.SX]:
     f_cr = piston_force + f_sr  # P-VI eqs. 30, 32: the piston's force pass with the spring as its child
     motion = hydraulic_cylinder.PistonMotion(
         x=sym["offset"] + sym["q"] + sym["x_sp"], dx=dx_c, dx_r=dx_cr, f_cr=f_cr,
-        singular=raw_stiffness < sym["stiffness_floor"],
+        singular=raw_stiffness < sym["stiffness_floor"], leakage=sym["leakage"],
     )  # fmt: skip
     out = hydraulic_cylinder.control_law(motion, sym)
     out.update({"dx": dx_c, "f_s": f_s, "f_sr": f_sr, "f_sr_next": f_sr, "df_sr_next": df_sr,
@@ -421,8 +422,9 @@ def _valve_inverse_identity(ctx, actuator, control):
     out = call(control, sym)
     u_f, x_a, x_b = _orifice_virtual_flow(out["u"], sym, out["x"])
     y_c = ca.horzcat(out["df_pr_next"], out["dx"] / x_a, out["dx"] / x_b)
+    leak = sym["leakage"] * (sym["p_a"] - sym["p_b"]) * (1 / x_a + 1 / x_b)  # Q_l (1/x_a + 1/x_b)
     u_fd = (y_c @ sym["cylinder"] + sym["force_gain"] * (out["f_pr"] - out["f_p"])
-            + sym["velocity_gain"] * (out["dx_r"] - out["dx"]))  # fmt: skip
+            + sym["velocity_gain"] * (out["dx_r"] - out["dx"]) + leak)  # fmt: skip
     unsaturated = ca.fabs(out["u"]) < 1 - 1e-9
     residual = ca.if_else(unsaturated, u_f - u_fd, 1)
     magnitude = ca.if_else(unsaturated, ca.fabs(u_f) + ca.fabs(u_fd), 1)
@@ -437,8 +439,8 @@ def _valve_inverse_identity(ctx, actuator, control):
     sampler = _sampler(ctx, actuator, free, {**small, **small_states, **slow, "x_sp": uniform(1e-5),
                                              "dx_sp": uniform(1e-3)})  # fmt: skip
     fn = identity_function(f"{actuator.name}_valve_inverse", free, residual, magnitude)
-    return Identity(f"{actuator.name}: valve inverse realises u_fd (P-II eqs. 37-38), precondition of the "
-                    "cylinder lemma", fn, sampler)  # fmt: skip
+    return Identity(f"{actuator.name}: valve inverse realises u_fd (P-II eqs. 37-38) with the leakage flow, "
+                    "precondition of the cylinder lemma", fn, sampler)  # fmt: skip
 
 
 def environment_ledger(ctx, node):
@@ -495,6 +497,9 @@ NO_CERTIFICATE = ("no stability certificate (linear P-V design): the linear full
 def build_linear(actuator: SeriesElasticActuator, link: Link, prefix: str, dt: float) -> SubsystemModel:
     """P-V eq. 13 with the PBIC of eqs. 17-23, in one kernel.
 
+    References: the PBIC's output ``x_ref = x_r - x_e`` (eq. 23) is the position reference of
+    the inner loop (P-V Fig. 4), so it replaces x_r in both position terms of eq. 13 (with
+    x_lref = x_r the K1 term would keep pushing into the obstacle whatever the PBIC does).
     Signs: P-V prints ``u = K1 (x_lref - x1) - K2 (x_ref - x2) + K3 x3 - K4 x4 - K5 x5``; with
     positive gains the K2 and K3 terms would feed back positively. We use stabilising signs
     throughout (``+K2 (x_ref - x_c)``, ``-K3 xdot_l``), which is what tuning the gains "such
@@ -549,7 +554,7 @@ def build_linear(actuator: SeriesElasticActuator, link: Link, prefix: str, dt: f
     x_ref = s["q_d"] - x_e_next  # P-V eq. 23
     x_c = s["q"] + s["x_sp"]  # cylinder position in load coordinates (P-V eq. 17)
     p_l = s["p_a"] - s["area_ratio"] * s["p_b"]
-    u_raw = (k[0] * (s["q_d"] - s["q"]) + k[1] * (x_ref - x_c) - k[2] * s["dq"]
+    u_raw = (k[0] * (x_ref - s["q"]) + k[1] * (x_ref - x_c) - k[2] * s["dq"]
              - k[3] * (s["dq"] + s["dx_sp"]) - k[4] * p_l)  # P-V eq. 13, stabilising signs
     u = ca.fmin(ca.fmax(u_raw, -1), 1)
     flags = ca.vertcat(0, 0, 0, ca.fabs(u_raw) > 1)

@@ -360,7 +360,7 @@ class SeriesElasticControl(HydraulicControl):
 
 class LinearHseaControl(Model):
     """P-V linear full-state feedback (eq. 13) with the position-based impedance controller
-    (eqs. 17-23): ``u = K1 (x_r - x_l) + K2 (x_ref - x_c) - K3 xdot_l - K4 xdot_c - K5 p_l``,
+    (eqs. 17-23): ``u = K1 (x_ref - x_l) + K2 (x_ref - x_c) - K3 xdot_l - K4 xdot_c - K5 p_l``,
     ``x_ref = x_r - x_e``, ``M_d xddot_e + B_d xdot_e + K_d x_e = f_e - f_r``."""
 
     position_gain_load: NonNegative = Field(4.0, description="K1 on the load position error [1/m]")
