@@ -294,17 +294,33 @@ def test_short_free_space_move_tracks(tmp_path, variant):
     assert trace.q[-1, 0] > 0.2
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("name", ["hsea_stiff_contact", "hsea_soft_contact"])
-@pytest.mark.xfail(strict=True, reason="peak contact force with impedance is 0.56x (stiff) and 0.62x (soft) "
-                   "the baseline's, not <= 0.5x: the peak is the impact of the 200 kg load (README, HSEA)")
-def test_acceptance_impedance_halves_the_peak_contact_force(tmp_path, name, variant):
+@pytest.fixture(scope="module")
+def scenario_results(tmp_path_factory, variant):
     from vdc_compose.sim.scenarios import SCENARIOS
 
-    result = SCENARIOS[name].run(compose(HSEA, tmp_path).target, variant)
-    m = result.metrics
-    assert m["static_contact_force_n.impedance"] < 0.6 * m["static_contact_force_n.baseline"]
+    generated = compose(HSEA, tmp_path_factory.mktemp("hsea")).target
+    return {name: SCENARIOS[name].run(generated, variant) for name in ("hsea_stiff_contact", "hsea_soft_contact")}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["hsea_stiff_contact", "hsea_soft_contact"])
+@pytest.mark.xfail(strict=True, reason="peak contact force with impedance is 1.06x (stiff) and 0.61x (soft) the "
+                   "baseline's, not <= 0.5x: the peak is the impact of the 200 kg load, which reaches the obstacle "
+                   "at the same speed under every controller (README, HSEA)")  # fmt: skip
+def test_acceptance_impedance_halves_the_peak_contact_force(scenario_results, name):
+    m = scenario_results[name].metrics
     assert m["peak_contact_force_n.impedance"] <= 0.5 * m["peak_contact_force_n.baseline"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["hsea_stiff_contact", "hsea_soft_contact"])
+def test_impedance_lowers_the_static_contact_force(scenario_results, name):
+    """Held against the obstacle, the impedance law roughly halves the force (1 / (1 + K_O D_d) = 0.63
+    in the ideal cascade; less thanks to the inner loop's own error)."""
+    m = scenario_results[name].metrics
+    assert m["static_contact_force_n.impedance"] < 0.6 * m["static_contact_force_n.baseline"]
+    assert m["force_estimate_error_n.impedance"] < 5.0  # N: the spring estimates the contact force
+    assert m["free_space_error_mm.impedance.positive"] < 10.0
 
 
 def test_scenarios_registered():

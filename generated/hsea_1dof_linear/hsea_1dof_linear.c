@@ -16,7 +16,7 @@
 
 const hsea_1dof_linear_params_t hsea_1dof_linear_default_params = {
   { /* hsea */
-    {4.0, 6.0, 0.0, 0.05, 1e-08}, /* gains */
+    {4.0, 3.0, 0.0, 0.05, 1e-08}, /* gains */
     {200.38998386602148, 20019.489697093755, 500000.0}, /* contact */
     0.0, /* desired_force */
     1.0, /* impedance_on */

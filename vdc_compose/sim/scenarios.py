@@ -446,8 +446,9 @@ def hsea_contact(generated: Path, variant: Variant, contact, progress=None, dura
         time, error = trace.time, (trace.q_d - trace.q)[:, 0]
         touching = np.flatnonzero(extra["f_env"] > 0)
         before = time < (time[touching[0]] if touching.size else HSEA_MOVES[0][1])
-        after = time > (time[touching[-1]] if touching.size else HSEA_MOVES[1][0])
-        after &= time <= HSEA_MOVES[1][1] + 0.5
+        # the return, once the reference is back in free space (left of the obstacle) and the load off it
+        after = (time > (time[touching[-1]] if touching.size else HSEA_MOVES[1][0])) & (time > HSEA_MOVES[1][0])
+        after &= (trace.q_d[:, 0] < contact.position) & (time <= HSEA_MOVES[1][1] + 0.5)
         hold = (time >= HSEA_HOLD[0]) & (time < HSEA_HOLD[1])
         m = result.metrics
         m[f"peak_contact_force_n.{name}"] = float(extra["f_env"].max())
@@ -469,8 +470,8 @@ def hsea_contact(generated: Path, variant: Variant, contact, progress=None, dura
         result.metrics["ratio.linear_over_baseline"] = (
             result.metrics["peak_contact_force_n.linear"] / result.metrics["peak_contact_force_n.baseline"])
     result.notes.append(f"obstacle at {contact.position} m ({contact.stiffness:g} N/m, {contact.damping:g} N s/m); "
-                        f"static metrics over t in {HSEA_HOLD} s; free-space errors before the first and after "
-                        "the last contact")  # fmt: skip
+                        f"static metrics over t in {HSEA_HOLD} s; free-space errors before the first contact and on "
+                        "the return once the reference is left of the obstacle")  # fmt: skip
     return result
 
 

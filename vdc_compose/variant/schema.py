@@ -364,7 +364,9 @@ class LinearHseaControl(Model):
     ``x_ref = x_r - x_e``, ``M_d xddot_e + B_d xdot_e + K_d x_e = f_e - f_r``."""
 
     position_gain_load: NonNegative = Field(4.0, description="K1 on the load position error [1/m]")
-    position_gain_cylinder: NonNegative = Field(6.0, description="K2 on the cylinder position error [1/m]")
+    position_gain_cylinder: NonNegative = Field(
+        3.0, description="K2 on the cylinder position error [1/m] (6 oscillates near the retracted end)"
+    )
     velocity_gain_load: NonNegative = Field(0.0, description="K3 on the load velocity [s/m]")
     velocity_gain_cylinder: NonNegative = Field(0.05, description="K4 on the cylinder velocity [s/m]")
     pressure_gain: NonNegative = Field(1.0e-8, description="K5 on the load pressure p_l [1/Pa]")
