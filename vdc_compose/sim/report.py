@@ -7,8 +7,6 @@ import io
 import json
 import math
 
-import numpy as np
-
 from vdc_compose.sim.scenarios import ScenarioResult
 
 TRACE_EVERY = 10  # ms between rows of trace.csv

@@ -31,6 +31,7 @@ import math
 
 import casadi as ca
 
+from vdc_compose.sog.graph import environment_name
 from vdc_compose.subsystems import adaptation, hydraulic_cylinder
 from vdc_compose.subsystems.cylinder_actuator import _adapt_kernel
 from vdc_compose.subsystems.protocol import (
@@ -126,7 +127,7 @@ def add_impedance_reference(model: SubsystemModel, link: Link, actuator: SeriesE
     function = kernel_function(f"{prefix}_{REFERENCES}_{joint}_impedance",
                                [q, dq, q_d, dq_d, ddq_d, x_sp, dx_sp, d_x, d_d, f_d, spring],
                                [dq_r, ddq_r, f_e], names, ["dq_r", "ddq_r", "f_e"])  # fmt: skip
-    environment = f"{link.name}_environment"
+    environment = environment_name(link.name)
     args = (
         ref_signal("sensor", f"q.{joint}"), ref_signal("sensor", f"dq.{joint}"),
         ref_signal("reference", f"q_d.{joint}"), ref_signal("reference", f"dq_d.{joint}"),
@@ -148,7 +149,7 @@ def add_impedance_reference(model: SubsystemModel, link: Link, actuator: SeriesE
 
 def build_environment(actuator: SeriesElasticActuator, link: Link, prefix: str) -> SubsystemModel:
     """``^G F_r = z f_d`` in contact, 0 in free space; {G} at the load frame (``^O U_G = I``)."""
-    name = f"{link.name}_environment"
+    name = environment_name(link.name)
     model = SubsystemModel(name, "environment")
     model.params.append(Param("desired_force", (actuator.impedance.desired_force,), "N",
                               "f_d: force the load should exert on the environment (P-VI eq. 35)"))  # fmt: skip
@@ -295,7 +296,7 @@ def ledger(ctx, node):
     pass (the spring acts on the piston with the opposite sign), the valve inverse and the
     projections of both adaptation groups.
     """
-    from vdc_compose.proof_terms import Ledger, Term, condition_bounds, condition_positive
+    from vdc_compose.proof_terms import Condition, Ledger, Term, condition_bounds, condition_positive
 
     actuator: SeriesElasticActuator = node.model
     model = ctx.model(actuator.name)
@@ -325,7 +326,7 @@ def ledger(ctx, node):
         condition_positive(f"{actuator.name}: k_f > 0", d["force_gain"], "force_gain"),
         condition_positive(f"{actuator.name}: k_x > 0", d["velocity_gain"], "velocity_gain"),
         condition_positive(f"{actuator.name}: valve coefficients > 0", d["valve_coefficients"], "valve_coefficients"),
-        condition_positive(f"{actuator.name}: D_d >= 0", (impedance[0] + 1e-300,), "impedance (D_d)"),
+        Condition(f"{actuator.name}: D_d >= 0", impedance[0] >= 0, f"impedance D_d = {impedance[0]:g} must be >= 0"),
         condition_bounds(f"{actuator.name}: friction projection bounds", d["friction"], d["friction_lower"],
                          d["friction_upper"]),
         condition_bounds(f"{actuator.name}: cylinder projection bounds", d["cylinder"], d["cylinder_lower"],
