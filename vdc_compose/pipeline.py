@@ -62,7 +62,9 @@ def compose(variant_path: str | Path, out_dir: str | Path = "generated", force: 
     pending = stack_usage.start(emission.files, emission.sources)
     try:
         certificate = prove(derivation)
-        if not certificate.proven:
+        # A controller kind without a VDC proof (the linear P-V design) is written with a
+        # proof.md that says so; a refuted certificate never is.
+        if not certificate.proven and not certificate.uncertified:
             raise ProofRefuted(certificate)
         stack = pending.result()
     finally:
