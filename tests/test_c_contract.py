@@ -92,7 +92,12 @@ LIBM_ALLOWED = frozenset(_LIBM_DOUBLE) | frozenset(f + "f" for f in _LIBM_DOUBLE
 # What gcc/clang insert for -fstack-protector* (glibc, musl, bare-metal newlib variants).
 STACK_PROTECTOR_ALLOWED = frozenset({"__stack_chk_fail", "__stack_chk_fail_local", "__stack_chk_guard"})
 
-ALLOWED_IMPORTS = LIBM_ALLOWED | STACK_PROTECTOR_ALLOWED
+# The four functions gcc and clang may call on their own, even in freestanding code (GCC manual,
+# "Standards": a freestanding environment must provide memcpy, memmove, memset and memcmp);
+# clang -O2 turns the glue's zeroing loops into memset. Every C runtime and PLC toolchain has them.
+COMPILER_IMPLIED_ALLOWED = frozenset({"memcpy", "memmove", "memset", "memcmp"})
+
+ALLOWED_IMPORTS = LIBM_ALLOWED | STACK_PROTECTOR_ALLOWED | COMPILER_IMPLIED_ALLOWED
 
 # nm symbol types that are acceptable in a controller object: code and read-only data
 # (global or local), and undefined references (checked separately against the allow-list).
@@ -112,6 +117,9 @@ WRITABLE_SYMBOL_TYPES = {
     "u": "unique global",
 }
 WRITABLE_SECTION_PREFIXES = (".data", ".bss", ".sdata", ".sbss", "COMMON", ".tdata", ".tbss")
+# Constant data that holds addresses (clang's pointer tables for the kernels' switch statements,
+# under PIE): relocated at load time, then read-only (RELRO); on a PLC link it goes with .rodata.
+READ_ONLY_AFTER_RELOCATION_PREFIXES = (".data.rel.ro",)
 
 
 # ---------------------------------------------------------------------------------------
@@ -162,6 +170,8 @@ def writable_sections(obj: Path) -> list[str]:
     bad = []
     for line in result.stdout.splitlines():
         parts = line.split()
+        if parts and parts[0].startswith(READ_ONLY_AFTER_RELOCATION_PREFIXES):
+            continue
         if len(parts) >= 2 and parts[0].startswith(WRITABLE_SECTION_PREFIXES) and parts[1].isdigit():
             if int(parts[1]) > 0:
                 bad.append(f"{obj.name}: section {parts[0]} has {parts[1]} bytes")
