@@ -1,0 +1,238 @@
+"""Coverage-guided fuzzing of a generated step with libFuzzer (clang, Debian's libclang-rt-14-dev).
+
+Renders ``fuzz_step.c.j2`` for one generated folder (from its manifest and its variant's
+joint ranges and supply pressure), builds it with ``-fsanitize=fuzzer,address,undefined``
+and runs it. The harness is a test artefact: nothing is written into ``generated/``.
+
+Long run (README, "Fuzzing")::
+
+    python tests/fuzz/harness.py generated/hiab033_arm --seconds 600 --workdir /tmp/fuzz-arm
+
+prints the executions, executions per second, coverage and findings; a finding leaves
+``crash-*`` in the work folder, replayable with ``<workdir>/fuzz_step <workdir>/crash-*``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import jinja2
+
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parents[1]
+if str(HERE.parent) not in sys.path:  # tests/ (manifest_signals) when run as a script
+    sys.path.insert(0, str(HERE.parent))
+
+from manifest_signals import adaptation_groups, variant_file  # noqa: E402
+
+FUZZ_FLAGS = ("-std=c99", "-g", "-O1", "-fsanitize=fuzzer,address,undefined", "-fno-sanitize-recover=all",
+              "-fno-omit-frame-pointer")  # fmt: skip
+SETUP_SWITCHES, SETUP_RATES, SETUP_LINEAR_VALVES = 1, 2, 4
+
+
+def operating_point(manifest: dict, variant) -> list[tuple[float, float]]:
+    """(nominal, span) per manifest input: mid joint range and half of it, chambers at half
+    supply, platform at rest; Cartesian references at the TCP of that pose (from the folder's
+    own controller). Unknown input names fail so that a new kind gets a deliberate rule."""
+    limits = {link.joint.name: link.joint.limits for link in variant.links if link.joint is not None}
+    p_s, p_t = variant.hydraulics.supply_pressure, variant.hydraulics.tank_pressure
+    point = []
+    for sig in manifest["inputs"]:
+        head, _, tail = sig["name"].partition(".")
+        lim = limits.get(tail)
+        if head in ("q", "q_d") and lim is not None:
+            point.append((0.5 * (lim.lower + lim.upper), 0.5 * (lim.upper - lim.lower)))
+        elif head in ("dq", "dq_d") and lim is not None:
+            point.append((0.0, lim.velocity))
+        elif head == "ddq_d" and lim is not None:
+            point.append((0.0, 4.0 * lim.velocity))
+        elif head in ("p_a", "p_b"):
+            point.append((0.5 * (p_s + p_t), 0.5 * (p_s - p_t)))
+        elif sig["name"] == "p_s":
+            point.append((p_s, 0.25 * p_s))
+        elif sig["name"] == "p_t":
+            point.append((p_t, 0.05 * p_s))
+        elif head in ("v_base", "pose_base"):
+            point.append((0.0, 0.5))
+        elif head == "dv_base":
+            point.append((0.0, 2.0))
+        elif head in ("x_d", "dx_d", "ddx_d") and tail.startswith("tcp."):
+            point.append((0.0, 1.0))  # x_d is set from the controller's TCP below
+        else:
+            raise ValueError(f"no operating-point rule for input '{sig['name']}': extend operating_point")
+    return point
+
+
+def tcp_at(folder: Path, manifest: dict, point: list[tuple[float, float]]) -> dict[str, float]:
+    """``x.tcp.*`` outputs of the folder's controller at the operating point (empty if none)."""
+    if not any(o["name"].startswith("x.tcp.") for o in manifest["outputs"]):
+        return {}
+    from vdc_compose import Controller
+
+    controller = Controller(folder)
+    values = {sig["name"]: nominal for sig, (nominal, _) in zip(manifest["inputs"], point)}
+    out = controller.step({n: values[n] for n in controller.sensor_names},
+                          {n: values[n] for n in controller.reference_names})  # fmt: skip
+    return {name: float(value) for name, value in out.items() if name.startswith("x.tcp.")}
+
+
+def render(folder: Path, variant_path: Path | None = None) -> str:
+    """The harness C source for the generated ``folder``."""
+    from vdc_compose.variant import load_variant
+
+    folder = Path(folder)
+    manifest = json.loads((folder / "manifest.json").read_text())
+    variant = load_variant(variant_path or variant_file(REPO, manifest["variant"]))
+    point = operating_point(manifest, variant)
+    tcp = tcp_at(folder, manifest, point)
+    inputs = []
+    for sig, (nominal, span) in zip(manifest["inputs"], point):
+        if sig["name"].startswith("x_d.tcp."):
+            nominal = tcp["x." + sig["name"].split(".", 1)[1]]
+        inputs.append({**sig, "nominal": repr(float(nominal)), "span": repr(float(span))})
+
+    params, first_scalar = [], {}
+    for array, p in enumerate(manifest["parameters"]):
+        first_scalar[(p["subsystem"], p["field"])] = len(params)
+        c = f"{p['subsystem']}.{p['field']}"
+        # a size-1 parameter is a scalar field in the struct, any other an array
+        params += [{"c": c if p["size"] == 1 else f"{c}[{k}]", "array": array} for k in range(p["size"])]
+
+    outputs = [o for o in manifest["outputs"] if o["kind"] != "status"]
+    out_index = {o["name"]: i for i, o in enumerate(outputs)}
+    for o in outputs:
+        o["valve"] = o["name"].startswith("u.")
+    estimates, switches, rates = [], [], []
+    for g in adaptation_groups(manifest):
+        switches.append(first_scalar[(g.subsystem, g.switch)])
+        rate = first_scalar[(g.subsystem, f"{g.field}_rate_dt")]
+        rates += range(rate, rate + g.size)
+        for k, name in enumerate(g.outputs):
+            estimates.append({"output": out_index[name], "switch": switches[-1],
+                              "lower": first_scalar[(g.subsystem, f"{g.field}_lower")] + k,
+                              "upper": first_scalar[(g.subsystem, f"{g.field}_upper")] + k})  # fmt: skip
+    valves = [first_scalar[(p["subsystem"], p["field"])] + k for p in manifest["parameters"]
+              if p["field"] == "valve_coefficients" for k in range(p["size"])]  # fmt: skip
+    assert any(o["valve"] for o in outputs) and estimates and valves, "nothing to check in this manifest"
+    bits = {b["name"]: b for b in manifest["status_bits"]}
+    template = jinja2.Environment(loader=jinja2.FileSystemLoader(HERE), undefined=jinja2.StrictUndefined,
+                                  keep_trailing_newline=True).get_template("fuzz_step.c.j2")  # fmt: skip
+    return template.render(
+        prefix=manifest["prefix"], header=manifest["header"], inputs=inputs, outputs=outputs, params=params,
+        n_arrays=len(manifest["parameters"]), estimates=estimates, rates=rates, switches=switches, valves=valves,
+        safe_mask=sum(1 << b["bit"] for b in manifest["status_bits"] if b["safe_state"]),
+        known_mask=sum(1 << b["bit"] for b in manifest["status_bits"]),
+        not_initialized=1 << bits["not_initialized"]["bit"],
+        input_nonfinite=1 << bits["input_nonfinite"]["bit"],
+    )  # fmt: skip
+
+
+def clang() -> str | None:
+    return shutil.which("clang")
+
+
+def build(folder: Path, workdir: Path, real: str = "double", variant_path: Path | None = None) -> Path:
+    """Render and build the fuzzer for ``folder`` into ``workdir/fuzz_step``."""
+    cc = clang()
+    if cc is None:
+        raise FileNotFoundError("clang not found (Debian packages clang and libclang-rt-14-dev)")
+    folder, workdir = Path(folder), Path(workdir)
+    workdir.mkdir(parents=True, exist_ok=True)
+    manifest = json.loads((folder / "manifest.json").read_text())
+    (workdir / "fuzz_step.c").write_text(render(folder, variant_path))
+    exe = workdir / "fuzz_step"
+    math = ["-DVDC_FLOAT_MATH"] if real == "float" else []
+    cmd = [cc, *FUZZ_FLAGS, f"-DVDC_REAL={real}", *math, "-I", str(folder), str(workdir / "fuzz_step.c"),
+           *[str(folder / s) for s in manifest["sources"]], "-lm", "-o", str(exe)]  # fmt: skip
+    result = subprocess.run(cmd, capture_output=True, text=True)
+    if result.returncode != 0:
+        raise RuntimeError(f"fuzzer build failed:\n$ {' '.join(cmd)}\n{result.stderr[-4000:]}")
+    return exe
+
+
+def write_seeds(corpus: Path) -> None:
+    """A few starting programs: nominal ticks in each setup, a retune, a hostile sample."""
+    corpus.mkdir(parents=True, exist_ok=True)
+    ticks = bytes([3, 15])
+    seeds = {
+        "nominal": bytes([0]) + ticks * 4,
+        "adapting": bytes([SETUP_SWITCHES | SETUP_RATES]) + ticks * 8,
+        "linear_valves": bytes([SETUP_SWITCHES | SETUP_LINEAR_VALVES]) + bytes([1, 0, 0x00, 0x10]) + ticks * 4,
+        "nan_then_valid": bytes([SETUP_SWITCHES]) + ticks + bytes([2, 0, 0, 3, 0, 1, 0, 0, 0]) + ticks,
+        "retune": bytes([SETUP_SWITCHES]) + ticks + bytes([5, 3, 0, 40, 7]) + ticks,
+    }
+    for name, data in seeds.items():
+        (corpus / name).write_bytes(data)
+
+
+@dataclass
+class FuzzRun:
+    executions: int
+    exec_per_second: int
+    coverage: int
+    features: int
+    corpus_size: int
+    findings: int
+    seconds: float
+    log: str
+
+
+def run(exe: Path, workdir: Path, seconds: int, seed: int = 1, extra: tuple[str, ...] = ()) -> FuzzRun:
+    """Fuzz for ``seconds`` from a seeded corpus in ``workdir/corpus``; findings go to ``workdir``."""
+    corpus = workdir / "corpus"
+    write_seeds(corpus)
+    env = dict(os.environ, ASAN_OPTIONS="detect_leaks=0:abort_on_error=1:symbolize=1",
+               UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1")  # fmt: skip
+    cmd = [str(exe), f"-max_total_time={seconds}", f"-seed={seed}", "-max_len=4096", "-timeout=10",
+           "-rss_limit_mb=2048", "-print_final_stats=1", f"-artifact_prefix={workdir}/", *extra,
+           str(corpus)]  # fmt: skip
+    start = time.monotonic()
+    result = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=seconds + 120)
+    elapsed = time.monotonic() - start
+    log = result.stdout + result.stderr
+
+    def stat(name: str) -> int:
+        found = re.findall(rf"stat::{name}:\s*(\d+)", log)
+        return int(found[-1]) if found else -1
+
+    progress = re.findall(r"#(\d+)\s+\w+\s+cov: (\d+) ft: (\d+) corp: (\d+)", log)
+    executions, coverage, features, corpus = (int(x) for x in progress[-1]) if progress else (-1, -1, -1, -1)
+    findings = (
+        len(list(workdir.glob("crash-*"))) + len(list(workdir.glob("timeout-*"))) + len(list(workdir.glob("oom-*")))
+    )
+    if result.returncode != 0 and findings == 0:
+        findings = 1  # the fuzzer stopped on something without leaving an artefact
+    return FuzzRun(max(executions, stat("number_of_executed_units")), stat("average_exec_per_sec"), coverage,
+                   features, corpus, findings, elapsed, log)  # fmt: skip
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("folder", type=Path, help="a generated folder, e.g. generated/hiab033_arm")
+    parser.add_argument("--seconds", type=int, default=600)
+    parser.add_argument("--real", choices=("double", "float"), default="double")
+    parser.add_argument("--workdir", type=Path, default=None, help="build and corpus folder (/tmp/fuzz-<variant>)")
+    parser.add_argument("--seed", type=int, default=1)
+    args = parser.parse_args(argv)
+    workdir = args.workdir or Path("/tmp") / f"fuzz-{args.folder.resolve().name}-{args.real}"
+    exe = build(args.folder, workdir, args.real)
+    outcome = run(exe, workdir, args.seconds, args.seed)
+    print(outcome.log[-3000:])
+    print(json.dumps({"variant": args.folder.resolve().name, "real": args.real, "seconds": round(outcome.seconds, 1),
+                      "executions": outcome.executions, "exec_per_second": outcome.exec_per_second,
+                      "coverage_edges": outcome.coverage, "features": outcome.features,
+                      "corpus": outcome.corpus_size, "findings": outcome.findings}))  # fmt: skip
+    return 0 if outcome.findings == 0 else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,122 @@
+"""Coverage-guided fuzzing of the generated step (libFuzzer + ASan + UBSan, tests/fuzz/).
+
+A short run per variant must end with zero findings; the harness must find planted faults
+in a sabotaged copy of the flagship folder (a valve command no longer clamped, an estimate
+no longer projected onto its upper bound), so a clean run means something. The long run
+and its figures are in the README ("Fuzzing").
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+from fuzz import harness
+from toolchains import missing, require_tool
+
+REPO = Path(__file__).resolve().parents[1]
+GENERATED = REPO / "generated"
+# (variant, precision, seconds): the flagship, the redundant Cartesian arm (pseudo-inverse,
+# prismatic joint) and the backlash inverse (its own adaptation inside a reference law).
+SHORT_RUNS = [("hiab033_arm", "double", 15), ("hiab033_telescope", "double", 10), ("hiab033_backlash", "double", 10)]
+SLOW_RUNS = [("hiab033_floating", "double", 30), ("hiab033_arm", "float", 30)]
+
+
+def _require_libfuzzer(tmp_path: Path) -> None:
+    """clang must be there and link -fsanitize=fuzzer (libclang-rt-14-dev on Debian 12)."""
+    cc = require_tool("clang", "clang")
+    probe = tmp_path / "probe.c"
+    probe.write_text("#include <stddef.h>\n#include <stdint.h>\nint LLVMFuzzerTestOneInput(const uint8_t *d, size_t n)"
+                     " { (void)d; (void)n; return 0; }\n")  # fmt: skip
+    built = subprocess.run([cc, "-fsanitize=fuzzer", str(probe), "-o", str(tmp_path / "probe")], capture_output=True)
+    if built.returncode != 0:
+        missing("libFuzzer runtime for clang", "Debian package libclang-rt-14-dev")
+
+
+def _fuzz(folder: Path, workdir: Path, real: str, seconds: int) -> harness.FuzzRun:
+    exe = harness.build(folder, workdir, real, harness.variant_file(REPO, folder.name))
+    return harness.run(exe, workdir, seconds)
+
+
+def _report(label: str, outcome: harness.FuzzRun) -> None:
+    print(f"\n{label}: {outcome.executions} executions in {outcome.seconds:.0f} s ({outcome.exec_per_second}/s), "
+          f"coverage {outcome.coverage} edges, {outcome.features} features, corpus {outcome.corpus_size}, "
+          f"findings {outcome.findings}")  # fmt: skip
+
+
+def _check_clean(variant: str, real: str, seconds: int, tmp_path: Path) -> None:
+    _require_libfuzzer(tmp_path)
+    outcome = _fuzz(GENERATED / variant, tmp_path / "work", real, seconds)
+    _report(f"{variant} ({real})", outcome)
+    assert outcome.findings == 0, f"fuzzer finding on {variant} ({real}):\n{outcome.log[-6000:]}"
+    assert outcome.executions >= 20 * seconds, f"only {outcome.executions} executions: did the fuzzer run?"
+    assert outcome.coverage > 500, f"coverage {outcome.coverage} edges: is the step reached at all?"
+
+
+@pytest.mark.parametrize(("variant", "real", "seconds"), SHORT_RUNS, ids=[f"{v}-{r}" for v, r, _ in SHORT_RUNS])
+def test_short_fuzz_run_has_no_findings(variant, real, seconds, tmp_path):
+    _check_clean(variant, real, seconds, tmp_path)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("variant", "real", "seconds"), SLOW_RUNS, ids=[f"{v}-{r}" for v, r, _ in SLOW_RUNS])
+def test_longer_fuzz_run_has_no_findings(variant, real, seconds, tmp_path):
+    _check_clean(variant, real, seconds, tmp_path)
+
+
+# ---------------------------------------------------------------------------------------
+# the harness is live: planted faults in a copy of the flagship folder are found
+# ---------------------------------------------------------------------------------------
+def _sabotaged_copy(tmp_path: Path, file: str, after: str, pattern: str, replacement: str) -> Path:
+    """A copy of the flagship folder with the first match of ``pattern`` after ``after`` replaced."""
+    folder = tmp_path / "hiab033_arm"
+    shutil.copytree(GENERATED / "hiab033_arm", folder, ignore=shutil.ignore_patterns("bench"))
+    path = folder / file
+    text = path.read_text()
+    at = text.index(after)
+    tail, count = re.subn(pattern, replacement, text[at:], count=1)
+    assert count == 1, f"the sabotage pattern is not in {file} after {after!r}: the generated code changed shape"
+    path.write_text(text[:at] + tail)
+    return folder
+
+
+def _expect_finding(folder: Path, tmp_path: Path, message: str) -> None:
+    _require_libfuzzer(tmp_path)
+    outcome = harness.run(harness.build(folder, tmp_path / "work", "double", harness.variant_file(REPO, folder.name)),
+                          tmp_path / "work", 60)  # fmt: skip
+    _report(f"sabotaged {folder.name}", outcome)
+    assert outcome.findings >= 1, f"the planted fault was not found in {outcome.executions} executions"
+    assert "CONTRACT VIOLATION" in outcome.log and message in outcome.log, outcome.log[-4000:]
+    assert list((tmp_path / "work").glob("crash-*")), "no reproducer written"
+
+
+def test_fuzzer_finds_an_unclamped_valve_command(tmp_path):
+    """The lift cylinder's control kernel returns its valve command without the [-1, 1] clamp."""
+    clamp = (
+        r"  (a\d+)=-1\.;\n  \1=casadi_fmax\((a\d+),\1\);\n  \1=casadi_fmin\(\1,a\d+\);\n"
+        r"  if \(res\[0\]!=0\) res\[0\]\[0\]=\1;"
+    )
+    folder = _sabotaged_copy(tmp_path, "hiab033_arm_lift_cylinder.c", "/* hiab033_arm_lift_cylinder_control:",
+                             clamp, r"  if (res[0]!=0) res[0][0]=\2;")  # fmt: skip
+    _expect_finding(folder, tmp_path, "valve command outside [-1, 1]")
+
+
+def test_fuzzer_finds_an_estimate_past_its_bound(tmp_path):
+    """The tilt cylinder's friction adaptation drops the upper projection bound of its first element."""
+    upper = r"  a0=casadi_fmin\(a0,a1\);\n  if \(res\[0\]!=0\) res\[0\]\[0\]=a0;"
+    folder = _sabotaged_copy(tmp_path, "hiab033_arm_tilt_cylinder.c", "/* hiab033_arm_tilt_cylinder_adapt_friction:",
+                             upper, "  if (res[0]!=0) res[0][0]=a0;")  # fmt: skip
+    _expect_finding(folder, tmp_path, "theta_hat.tilt_cylinder.coulomb_positive")
+
+
+def test_harness_renders_for_every_shipped_variant():
+    """Every generated folder has a harness: its inputs, valves and estimates are all known."""
+    for folder in sorted(p.parent for p in GENERATED.glob("*/manifest.json")):
+        manifest = json.loads((folder / "manifest.json").read_text())
+        source = harness.render(folder, harness.variant_file(REPO, folder.name))
+        assert f"#define N_INPUTS {len(manifest['inputs'])}" in source
+        assert source.count('"u.') == sum(o["name"].startswith("u.") for o in manifest["outputs"])
