@@ -215,6 +215,36 @@ def run(exe: Path, workdir: Path, seconds: int, seed: int = 1, extra: tuple[str,
                    features, corpus, findings, elapsed, log)  # fmt: skip
 
 
+def coverage(folder: Path, workdir: Path, real: str = "double") -> dict:
+    """Source coverage of the generated C by the corpus in ``workdir/corpus`` (llvm-cov)."""
+    folder, workdir = Path(folder), Path(workdir)
+    manifest = json.loads((folder / "manifest.json").read_text())
+    profdata, llvm_cov = shutil.which("llvm-profdata"), shutil.which("llvm-cov")
+    if profdata is None or llvm_cov is None:
+        raise FileNotFoundError("llvm-profdata/llvm-cov not found (Debian package llvm)")
+    exe = workdir / "fuzz_step_coverage"
+    math = ["-DVDC_FLOAT_MATH"] if real == "float" else []
+    cmd = [clang() or "clang", "-std=c99", "-O0", "-fsanitize=fuzzer", "-fprofile-instr-generate",
+           "-fcoverage-mapping", f"-DVDC_REAL={real}", *math, "-I", str(folder), str(workdir / "fuzz_step.c"),
+           *[str(folder / s) for s in manifest["sources"]], "-lm", "-o", str(exe)]  # fmt: skip
+    subprocess.run(cmd, check=True, capture_output=True)
+    raw = workdir / "coverage.profraw"
+    env = dict(os.environ, LLVM_PROFILE_FILE=str(raw))
+    subprocess.run([str(exe), "-runs=0", str(workdir / "corpus")], check=True, capture_output=True, env=env)
+    merged = workdir / "coverage.profdata"
+    subprocess.run([profdata, "merge", "-sparse", str(raw), "-o", str(merged)], check=True)
+    export = [llvm_cov, "export", "-summary-only", f"-instr-profile={merged}", str(exe),
+              "-ignore-filename-regex=fuzz_step"]  # fmt: skip
+    data = json.loads(subprocess.run(export, check=True, capture_output=True, text=True).stdout)["data"][0]
+    glue = next(f for f in data["files"] if Path(f["filename"]).name == f"{manifest['prefix']}.c")
+    total = data["totals"]
+    return {
+        "all_sources": {k: total[k]["percent"] for k in ("lines", "branches", "functions")},
+        "step_glue": {k: glue["summary"][k]["percent"] for k in ("lines", "branches")},
+        "glue_file": Path(glue["filename"]).name,
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("folder", type=Path, help="a generated folder, e.g. generated/hiab033_arm")
@@ -222,6 +252,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--real", choices=("double", "float"), default="double")
     parser.add_argument("--workdir", type=Path, default=None, help="build and corpus folder (/tmp/fuzz-<variant>)")
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--coverage", action="store_true", help="then report llvm-cov coverage of the corpus")
     args = parser.parse_args(argv)
     workdir = args.workdir or Path("/tmp") / f"fuzz-{args.folder.resolve().name}-{args.real}"
     exe = build(args.folder, workdir, args.real)
@@ -231,6 +262,8 @@ def main(argv: list[str] | None = None) -> int:
                       "executions": outcome.executions, "exec_per_second": outcome.exec_per_second,
                       "coverage_edges": outcome.coverage, "features": outcome.features,
                       "corpus": outcome.corpus_size, "findings": outcome.findings}))  # fmt: skip
+    if args.coverage:
+        print(json.dumps({"coverage_percent": coverage(args.folder, workdir, args.real)}))
     return 0 if outcome.findings == 0 else 1
 
 
