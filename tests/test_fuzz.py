@@ -9,11 +9,13 @@ and its figures are in the README ("Fuzzing").
 from __future__ import annotations
 
 import json
+import math
 import re
 import shutil
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import pytest
 from fuzz import harness
 from toolchains import missing, require_tool
@@ -120,3 +122,42 @@ def test_harness_renders_for_every_shipped_variant():
         source = harness.render(folder, harness.variant_file(REPO, folder.name))
         assert f"#define N_INPUTS {len(manifest['inputs'])}" in source
         assert source.count('"u.') == sum(o["name"].startswith("u.") for o in manifest["outputs"])
+
+
+# ---------------------------------------------------------------------------------------
+# known finding, kept as a reproducer until the generators change (README "Fuzzing")
+# ---------------------------------------------------------------------------------------
+@pytest.mark.xfail(
+    strict=True,
+    reason="known: the valve clamp fmin(fmax(u, -1), 1) maps a NaN command to -1 and the saturated flag "
+    "(1 < |u|) is false for NaN, so a NaN inside the valve inverse commands full -1 with neither the safe state "
+    "nor the saturated bit; reached by a non-finite gain set live (step does not check parameters) or by an "
+    "absurd finite parameter that init accepts (a stroke of -1e19); fix in the cylinder control kernel (codegen)",
+)
+@pytest.mark.parametrize(
+    ("name", "value", "reinit"),
+    [("force_gain", math.nan, False), ("valve_coefficients", math.nan, False), ("stroke", -1e19, True)],
+    ids=["live-nan-force-gain", "live-nan-valve-coefficients", "init-accepts-negative-stroke"],
+)
+def test_a_bad_cylinder_parameter_gives_the_safe_state_or_a_flag(name, value, reinit):
+    from vdc_compose import Controller
+
+    controller = Controller(GENERATED / "hiab033_arm")
+    valves = "lift_cylinder.valve_coefficients"
+    controller.set_param(valves, controller.get_param(valves) * 1e3)  # commands well inside (-1, 1)
+    assert controller.reset() == 0
+    sensors = {name: 0.0 for name in controller.sensor_names}
+    references = {name: 0.0 for name in controller.reference_names}
+    sensors.update({"q.slew": 0.1, "q.lift": 0.3, "q.tilt": -1.0, "p_s": 20e6, "p_t": 0.0})
+    for actuator in ("slew_actuator", "lift_cylinder", "tilt_cylinder"):
+        sensors[f"p_a.{actuator}"], sensors[f"p_b.{actuator}"] = 8e6, 9e6
+    references.update({"q_d.slew": 0.1, "q_d.lift": 0.3, "q_d.tilt": -1.0})
+    before = controller.step(sensors, references)
+    assert before["status"] == 0 and abs(before["u.lift_cylinder"]) < 0.5
+    size = np.size(controller.get_param(f"lift_cylinder.{name}"))
+    controller.set_param(f"lift_cylinder.{name}", [value] * size if size > 1 else value)
+    if reinit:
+        assert controller.reset() == 0, "init refused the parameter (then the safe state follows, fine)"
+    after = controller.step(sensors, references)
+    flagged = controller.status_bits["output_nonfinite"] | controller.status_bits["saturated"]
+    assert after["status"] & flagged, f"u = {after['u.lift_cylinder']} with status {after['status']}"

@@ -133,6 +133,7 @@ def render(folder: Path, variant_path: Path | None = None) -> str:
         known_mask=sum(1 << b["bit"] for b in manifest["status_bits"]),
         not_initialized=1 << bits["not_initialized"]["bit"],
         input_nonfinite=1 << bits["input_nonfinite"]["bit"],
+        saturated=1 << bits["saturated"]["bit"],
     )  # fmt: skip
 
 
@@ -140,8 +141,11 @@ def clang() -> str | None:
     return shutil.which("clang")
 
 
-def build(folder: Path, workdir: Path, real: str = "double", variant_path: Path | None = None) -> Path:
-    """Render and build the fuzzer for ``folder`` into ``workdir/fuzz_step``."""
+def build(
+    folder: Path, workdir: Path, real: str = "double", variant_path: Path | None = None, defines: tuple[str, ...] = ()
+) -> Path:
+    """Render and build the fuzzer for ``folder`` into ``workdir/fuzz_step`` (``defines``: the
+    template's opt-in checks, e.g. ``FUZZ_CHECK_SATURATION_FLAG``)."""
     cc = clang()
     if cc is None:
         raise FileNotFoundError("clang not found (Debian packages clang and libclang-rt-14-dev)")
@@ -151,7 +155,8 @@ def build(folder: Path, workdir: Path, real: str = "double", variant_path: Path 
     (workdir / "fuzz_step.c").write_text(render(folder, variant_path))
     exe = workdir / "fuzz_step"
     math = ["-DVDC_FLOAT_MATH"] if real == "float" else []
-    cmd = [cc, *FUZZ_FLAGS, f"-DVDC_REAL={real}", *math, "-I", str(folder), str(workdir / "fuzz_step.c"),
+    cmd = [cc, *FUZZ_FLAGS, f"-DVDC_REAL={real}", *math, *[f"-D{d}" for d in defines], "-I", str(folder),
+           str(workdir / "fuzz_step.c"),
            *[str(folder / s) for s in manifest["sources"]], "-lm", "-o", str(exe)]  # fmt: skip
     result = subprocess.run(cmd, capture_output=True, text=True)
     if result.returncode != 0:
@@ -253,9 +258,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--workdir", type=Path, default=None, help="build and corpus folder (/tmp/fuzz-<variant>)")
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--coverage", action="store_true", help="then report llvm-cov coverage of the corpus")
+    parser.add_argument("--define", action="append", default=[], help="opt-in check, e.g. FUZZ_CHECK_SATURATION_FLAG")
     args = parser.parse_args(argv)
     workdir = args.workdir or Path("/tmp") / f"fuzz-{args.folder.resolve().name}-{args.real}"
-    exe = build(args.folder, workdir, args.real)
+    exe = build(args.folder, workdir, args.real, defines=tuple(args.define))
     outcome = run(exe, workdir, args.seconds, args.seed)
     print(outcome.log[-3000:])
     print(json.dumps({"variant": args.folder.resolve().name, "real": args.real, "seconds": round(outcome.seconds, 1),
