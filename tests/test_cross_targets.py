@@ -71,8 +71,8 @@ TARGETS = (
     Target("armhf", "arm-linux-gnueabihf", "qemu-arm-static", "ARM", "gcc-arm-linux-gnueabihf"),
 )
 VARIANTS = sorted(p.parent.name for p in GENERATED.glob("*/manifest.json"))
-# The synthetic chains repeat the flagship's subsystem kinds (6, 12, 24 times) and take ~2.5 min
-# of compiling on 2 cores: marked slow here, and run by .ci/run in a step of their own.
+# The synthetic chains repeat the flagship's subsystem kinds (6, 12, 24 times) and take about
+# 3 CPU-minutes of compiling: marked slow here, and run by .ci/run in a step of their own.
 SLOW_VARIANTS = ("chain_06", "chain_12", "chain_24")
 
 
