@@ -125,19 +125,13 @@ def test_harness_renders_for_every_shipped_variant():
 
 
 # ---------------------------------------------------------------------------------------
-# known finding, kept as a reproducer until the generators change (README "Fuzzing")
+# the harness's finding, fixed in the generators (README "Fuzzing"): a NaN inside the valve
+# inverse used to be clamped to -1 with no status bit; a non-positive stroke passed init
 # ---------------------------------------------------------------------------------------
-@pytest.mark.xfail(
-    strict=True,
-    reason="known: the valve clamp fmin(fmax(u, -1), 1) maps a NaN command to -1 and the saturated flag "
-    "(1 < |u|) is false for NaN, so a NaN inside the valve inverse commands full -1 with neither the safe state "
-    "nor the saturated bit; reached by a non-finite gain set live (step does not check parameters) or by an "
-    "absurd finite parameter that init accepts (a stroke of -1e19); fix in the cylinder control kernel (codegen)",
-)
 @pytest.mark.parametrize(
     ("name", "value", "reinit"),
     [("force_gain", math.nan, False), ("valve_coefficients", math.nan, False), ("stroke", -1e19, True)],
-    ids=["live-nan-force-gain", "live-nan-valve-coefficients", "init-accepts-negative-stroke"],
+    ids=["live-nan-force-gain", "live-nan-valve-coefficients", "init-refuses-negative-stroke"],
 )
 def test_a_bad_cylinder_parameter_gives_the_safe_state_or_a_flag(name, value, reinit):
     from vdc_compose import Controller
@@ -157,7 +151,11 @@ def test_a_bad_cylinder_parameter_gives_the_safe_state_or_a_flag(name, value, re
     size = np.size(controller.get_param(f"lift_cylinder.{name}"))
     controller.set_param(f"lift_cylinder.{name}", [value] * size if size > 1 else value)
     if reinit:
-        assert controller.reset() == 0, "init refused the parameter (then the safe state follows, fine)"
+        assert controller.reset() != 0, "init must refuse a non-positive stroke"
+        after = controller.step(sensors, references)
+        assert after["status"] & controller.status_bits["not_initialized"]
+        assert all(after[f"u.{a}"] == 0.0 for a in ("slew_actuator", "lift_cylinder", "tilt_cylinder"))
+        return
     after = controller.step(sensors, references)
     flagged = controller.status_bits["output_nonfinite"] | controller.status_bits["saturated"]
     assert after["status"] & flagged, f"u = {after['u.lift_cylinder']} with status {after['status']}"

@@ -166,6 +166,14 @@ static int all_finite(const VDC_REAL *values, int count) {
   return 1;
 }
 
+static int all_positive(const VDC_REAL *values, int count) {
+  int i;
+  for (i = 0; i < count; ++i) {
+    if (!(values[i] > 0)) return 0;
+  }
+  return 1;
+}
+
 static void copy_values(VDC_REAL *target, const VDC_REAL *source, int count) {
   int i;
   for (i = 0; i < count; ++i) target[i] = source[i];
@@ -294,15 +302,15 @@ int hiab033_backlash_init(const hiab033_backlash_params_t *p, hiab033_backlash_s
   if (!all_finite(&p->slew_actuator.gear_ratio, 1)) return 35;
   if (!all_finite(&p->slew_actuator.rack_mass, 1)) return 36;
   if (!all_finite(&p->slew_actuator.rack_velocity_gain, 1)) return 37;
-  if (!all_finite(&p->slew_actuator.area_a, 1)) return 38;
-  if (!all_finite(&p->slew_actuator.area_b, 1)) return 39;
-  if (!all_finite(&p->slew_actuator.stroke, 1)) return 40;
+  if (!all_finite(&p->slew_actuator.area_a, 1) || !all_positive(&p->slew_actuator.area_a, 1)) return 38;
+  if (!all_finite(&p->slew_actuator.area_b, 1) || !all_positive(&p->slew_actuator.area_b, 1)) return 39;
+  if (!all_finite(&p->slew_actuator.stroke, 1) || !all_positive(&p->slew_actuator.stroke, 1)) return 40;
   if (!all_finite(&p->slew_actuator.dead_volume_a, 1)) return 41;
   if (!all_finite(&p->slew_actuator.dead_volume_b, 1)) return 42;
-  if (!all_finite(p->slew_actuator.valve_coefficients, 4)) return 43;
-  if (!all_finite(&p->slew_actuator.force_gain, 1)) return 44;
-  if (!all_finite(&p->slew_actuator.velocity_gain, 1)) return 45;
-  if (!all_finite(&p->slew_actuator.friction_smoothing, 1)) return 46;
+  if (!all_finite(p->slew_actuator.valve_coefficients, 4) || !all_positive(p->slew_actuator.valve_coefficients, 4)) return 43;
+  if (!all_finite(&p->slew_actuator.force_gain, 1) || !all_positive(&p->slew_actuator.force_gain, 1)) return 44;
+  if (!all_finite(&p->slew_actuator.velocity_gain, 1) || !all_positive(&p->slew_actuator.velocity_gain, 1)) return 45;
+  if (!all_finite(&p->slew_actuator.friction_smoothing, 1) || !all_positive(&p->slew_actuator.friction_smoothing, 1)) return 46;
   if (!all_finite(p->slew_actuator.friction, 4)) return 47;
   if (!all_finite(&p->slew_actuator.friction_adapt, 1)) return 48;
   if (!all_finite(p->slew_actuator.friction_rate_dt, 4)) return 49;
@@ -313,25 +321,25 @@ int hiab033_backlash_init(const hiab033_backlash_params_t *p, hiab033_backlash_s
   if (!all_finite(p->slew_actuator.cylinder_rate_dt, 3)) return 54;
   if (!all_finite(p->slew_actuator.cylinder_lower, 3)) return 55;
   if (!all_finite(p->slew_actuator.cylinder_upper, 3)) return 56;
-  if (!all_finite(&p->slew_actuator.sample_time, 1)) return 57;
+  if (!all_finite(&p->slew_actuator.sample_time, 1) || !all_positive(&p->slew_actuator.sample_time, 1)) return 57;
   if (!all_finite(&p->slew_actuator.derivative_filter, 1)) return 58;
-  if (!all_finite(&p->slew_actuator.pressure_margin, 1)) return 59;
-  if (!all_finite(&p->slew_actuator.stroke_margin, 1)) return 60;
+  if (!all_finite(&p->slew_actuator.pressure_margin, 1) || !all_positive(&p->slew_actuator.pressure_margin, 1)) return 59;
+  if (!all_finite(&p->slew_actuator.stroke_margin, 1) || !all_positive(&p->slew_actuator.stroke_margin, 1)) return 60;
   if (!all_finite(&p->lift_cylinder.mount_a, 1)) return 61;
   if (!all_finite(&p->lift_cylinder.mount_b, 1)) return 62;
   if (!all_finite(&p->lift_cylinder.mount_phi0, 1)) return 63;
   if (!all_finite(&p->lift_cylinder.closed_length, 1)) return 64;
   if (!all_finite(&p->lift_cylinder.jacobian_sign, 1)) return 65;
   if (!all_finite(&p->lift_cylinder.jacobian_min, 1)) return 66;
-  if (!all_finite(&p->lift_cylinder.area_a, 1)) return 67;
-  if (!all_finite(&p->lift_cylinder.area_b, 1)) return 68;
-  if (!all_finite(&p->lift_cylinder.stroke, 1)) return 69;
+  if (!all_finite(&p->lift_cylinder.area_a, 1) || !all_positive(&p->lift_cylinder.area_a, 1)) return 67;
+  if (!all_finite(&p->lift_cylinder.area_b, 1) || !all_positive(&p->lift_cylinder.area_b, 1)) return 68;
+  if (!all_finite(&p->lift_cylinder.stroke, 1) || !all_positive(&p->lift_cylinder.stroke, 1)) return 69;
   if (!all_finite(&p->lift_cylinder.dead_volume_a, 1)) return 70;
   if (!all_finite(&p->lift_cylinder.dead_volume_b, 1)) return 71;
-  if (!all_finite(p->lift_cylinder.valve_coefficients, 4)) return 72;
-  if (!all_finite(&p->lift_cylinder.force_gain, 1)) return 73;
-  if (!all_finite(&p->lift_cylinder.velocity_gain, 1)) return 74;
-  if (!all_finite(&p->lift_cylinder.friction_smoothing, 1)) return 75;
+  if (!all_finite(p->lift_cylinder.valve_coefficients, 4) || !all_positive(p->lift_cylinder.valve_coefficients, 4)) return 72;
+  if (!all_finite(&p->lift_cylinder.force_gain, 1) || !all_positive(&p->lift_cylinder.force_gain, 1)) return 73;
+  if (!all_finite(&p->lift_cylinder.velocity_gain, 1) || !all_positive(&p->lift_cylinder.velocity_gain, 1)) return 74;
+  if (!all_finite(&p->lift_cylinder.friction_smoothing, 1) || !all_positive(&p->lift_cylinder.friction_smoothing, 1)) return 75;
   if (!all_finite(p->lift_cylinder.friction, 4)) return 76;
   if (!all_finite(&p->lift_cylinder.friction_adapt, 1)) return 77;
   if (!all_finite(p->lift_cylinder.friction_rate_dt, 4)) return 78;
@@ -342,25 +350,25 @@ int hiab033_backlash_init(const hiab033_backlash_params_t *p, hiab033_backlash_s
   if (!all_finite(p->lift_cylinder.cylinder_rate_dt, 3)) return 83;
   if (!all_finite(p->lift_cylinder.cylinder_lower, 3)) return 84;
   if (!all_finite(p->lift_cylinder.cylinder_upper, 3)) return 85;
-  if (!all_finite(&p->lift_cylinder.sample_time, 1)) return 86;
+  if (!all_finite(&p->lift_cylinder.sample_time, 1) || !all_positive(&p->lift_cylinder.sample_time, 1)) return 86;
   if (!all_finite(&p->lift_cylinder.derivative_filter, 1)) return 87;
-  if (!all_finite(&p->lift_cylinder.pressure_margin, 1)) return 88;
-  if (!all_finite(&p->lift_cylinder.stroke_margin, 1)) return 89;
+  if (!all_finite(&p->lift_cylinder.pressure_margin, 1) || !all_positive(&p->lift_cylinder.pressure_margin, 1)) return 88;
+  if (!all_finite(&p->lift_cylinder.stroke_margin, 1) || !all_positive(&p->lift_cylinder.stroke_margin, 1)) return 89;
   if (!all_finite(&p->tilt_cylinder.mount_a, 1)) return 90;
   if (!all_finite(&p->tilt_cylinder.mount_b, 1)) return 91;
   if (!all_finite(&p->tilt_cylinder.mount_phi0, 1)) return 92;
   if (!all_finite(&p->tilt_cylinder.closed_length, 1)) return 93;
   if (!all_finite(&p->tilt_cylinder.jacobian_sign, 1)) return 94;
   if (!all_finite(&p->tilt_cylinder.jacobian_min, 1)) return 95;
-  if (!all_finite(&p->tilt_cylinder.area_a, 1)) return 96;
-  if (!all_finite(&p->tilt_cylinder.area_b, 1)) return 97;
-  if (!all_finite(&p->tilt_cylinder.stroke, 1)) return 98;
+  if (!all_finite(&p->tilt_cylinder.area_a, 1) || !all_positive(&p->tilt_cylinder.area_a, 1)) return 96;
+  if (!all_finite(&p->tilt_cylinder.area_b, 1) || !all_positive(&p->tilt_cylinder.area_b, 1)) return 97;
+  if (!all_finite(&p->tilt_cylinder.stroke, 1) || !all_positive(&p->tilt_cylinder.stroke, 1)) return 98;
   if (!all_finite(&p->tilt_cylinder.dead_volume_a, 1)) return 99;
   if (!all_finite(&p->tilt_cylinder.dead_volume_b, 1)) return 100;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients, 4)) return 101;
-  if (!all_finite(&p->tilt_cylinder.force_gain, 1)) return 102;
-  if (!all_finite(&p->tilt_cylinder.velocity_gain, 1)) return 103;
-  if (!all_finite(&p->tilt_cylinder.friction_smoothing, 1)) return 104;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients, 4) || !all_positive(p->tilt_cylinder.valve_coefficients, 4)) return 101;
+  if (!all_finite(&p->tilt_cylinder.force_gain, 1) || !all_positive(&p->tilt_cylinder.force_gain, 1)) return 102;
+  if (!all_finite(&p->tilt_cylinder.velocity_gain, 1) || !all_positive(&p->tilt_cylinder.velocity_gain, 1)) return 103;
+  if (!all_finite(&p->tilt_cylinder.friction_smoothing, 1) || !all_positive(&p->tilt_cylinder.friction_smoothing, 1)) return 104;
   if (!all_finite(p->tilt_cylinder.friction, 4)) return 105;
   if (!all_finite(&p->tilt_cylinder.friction_adapt, 1)) return 106;
   if (!all_finite(p->tilt_cylinder.friction_rate_dt, 4)) return 107;
@@ -371,10 +379,10 @@ int hiab033_backlash_init(const hiab033_backlash_params_t *p, hiab033_backlash_s
   if (!all_finite(p->tilt_cylinder.cylinder_rate_dt, 3)) return 112;
   if (!all_finite(p->tilt_cylinder.cylinder_lower, 3)) return 113;
   if (!all_finite(p->tilt_cylinder.cylinder_upper, 3)) return 114;
-  if (!all_finite(&p->tilt_cylinder.sample_time, 1)) return 115;
+  if (!all_finite(&p->tilt_cylinder.sample_time, 1) || !all_positive(&p->tilt_cylinder.sample_time, 1)) return 115;
   if (!all_finite(&p->tilt_cylinder.derivative_filter, 1)) return 116;
-  if (!all_finite(&p->tilt_cylinder.pressure_margin, 1)) return 117;
-  if (!all_finite(&p->tilt_cylinder.stroke_margin, 1)) return 118;
+  if (!all_finite(&p->tilt_cylinder.pressure_margin, 1) || !all_positive(&p->tilt_cylinder.pressure_margin, 1)) return 117;
+  if (!all_finite(&p->tilt_cylinder.stroke_margin, 1) || !all_positive(&p->tilt_cylinder.stroke_margin, 1)) return 118;
   copy_values(s->references.backlash_slew_hat, p->references.backlash_slew, 3);
   copy_values(s->column.theta_hat, p->column.theta, 13);
   copy_values(s->lift_boom.theta_hat, p->lift_boom.theta, 13);

@@ -81,6 +81,14 @@ static int all_finite(const VDC_REAL *values, int count) {
   return 1;
 }
 
+static int all_positive(const VDC_REAL *values, int count) {
+  int i;
+  for (i = 0; i < count; ++i) {
+    if (!(values[i] > 0)) return 0;
+  }
+  return 1;
+}
+
 static void copy_values(VDC_REAL *target, const VDC_REAL *source, int count) {
   int i;
   for (i = 0; i < count; ++i) target[i] = source[i];
@@ -143,15 +151,15 @@ int hsea_1dof_init(const hsea_1dof_params_t *p, hsea_1dof_state_t *s) {
   if (!all_finite(&p->hsea.piston_mass, 1)) return 17;
   if (!all_finite(&p->hsea.piston_velocity_gain, 1)) return 18;
   if (!all_finite(&p->hsea.leakage, 1)) return 19;
-  if (!all_finite(&p->hsea.area_a, 1)) return 20;
-  if (!all_finite(&p->hsea.area_b, 1)) return 21;
-  if (!all_finite(&p->hsea.stroke, 1)) return 22;
+  if (!all_finite(&p->hsea.area_a, 1) || !all_positive(&p->hsea.area_a, 1)) return 20;
+  if (!all_finite(&p->hsea.area_b, 1) || !all_positive(&p->hsea.area_b, 1)) return 21;
+  if (!all_finite(&p->hsea.stroke, 1) || !all_positive(&p->hsea.stroke, 1)) return 22;
   if (!all_finite(&p->hsea.dead_volume_a, 1)) return 23;
   if (!all_finite(&p->hsea.dead_volume_b, 1)) return 24;
-  if (!all_finite(p->hsea.valve_coefficients, 4)) return 25;
-  if (!all_finite(&p->hsea.force_gain, 1)) return 26;
-  if (!all_finite(&p->hsea.velocity_gain, 1)) return 27;
-  if (!all_finite(&p->hsea.friction_smoothing, 1)) return 28;
+  if (!all_finite(p->hsea.valve_coefficients, 4) || !all_positive(p->hsea.valve_coefficients, 4)) return 25;
+  if (!all_finite(&p->hsea.force_gain, 1) || !all_positive(&p->hsea.force_gain, 1)) return 26;
+  if (!all_finite(&p->hsea.velocity_gain, 1) || !all_positive(&p->hsea.velocity_gain, 1)) return 27;
+  if (!all_finite(&p->hsea.friction_smoothing, 1) || !all_positive(&p->hsea.friction_smoothing, 1)) return 28;
   if (!all_finite(p->hsea.friction, 4)) return 29;
   if (!all_finite(&p->hsea.friction_adapt, 1)) return 30;
   if (!all_finite(p->hsea.friction_rate_dt, 4)) return 31;
@@ -162,10 +170,10 @@ int hsea_1dof_init(const hsea_1dof_params_t *p, hsea_1dof_state_t *s) {
   if (!all_finite(p->hsea.cylinder_rate_dt, 3)) return 36;
   if (!all_finite(p->hsea.cylinder_lower, 3)) return 37;
   if (!all_finite(p->hsea.cylinder_upper, 3)) return 38;
-  if (!all_finite(&p->hsea.sample_time, 1)) return 39;
+  if (!all_finite(&p->hsea.sample_time, 1) || !all_positive(&p->hsea.sample_time, 1)) return 39;
   if (!all_finite(&p->hsea.derivative_filter, 1)) return 40;
-  if (!all_finite(&p->hsea.pressure_margin, 1)) return 41;
-  if (!all_finite(&p->hsea.stroke_margin, 1)) return 42;
+  if (!all_finite(&p->hsea.pressure_margin, 1) || !all_positive(&p->hsea.pressure_margin, 1)) return 41;
+  if (!all_finite(&p->hsea.stroke_margin, 1) || !all_positive(&p->hsea.stroke_margin, 1)) return 42;
   copy_values(s->load.theta_hat, p->load.theta, 13);
   copy_values(s->hsea.friction_hat, p->hsea.friction, 4);
   copy_values(s->hsea.cylinder_hat, p->hsea.cylinder, 3);

@@ -83,7 +83,7 @@ class CLayout:
     finite_checks: list[tuple[str, int]] = field(default_factory=list)
     commits: list[tuple[str, str, int]] = field(default_factory=list)
     state_inits: list[tuple[str, str | None, int]] = field(default_factory=list)
-    param_checks: list[tuple[str, int]] = field(default_factory=list)
+    param_checks: list[tuple[str, int, bool]] = field(default_factory=list)  # lvalue, size, must be > 0
     subsystem_files: list[str] = field(default_factory=list)
     defaults: list[tuple[str, list[str]]] = field(default_factory=list)
     sz_arg: int = 0
@@ -150,7 +150,7 @@ def build_layout(derivation: Derivation) -> CLayout:
                 f"{prefix}_{model.name}_params_t", model.name,
                 tuple(Field(p.name, p.size, p.unit, p.description) for p in model.params)))  # fmt: skip
             for p in model.params:
-                layout.param_checks.append((f"p->{model.name}.{p.name}", p.size))
+                layout.param_checks.append((f"p->{model.name}.{p.name}", p.size, p.positive))
                 layout.defaults.append((f"{model.name}.{p.name}", [c_real(v) for v in p.default]))
         if model.state:
             layout.state_structs.append(Struct(

@@ -51,16 +51,16 @@ def parameters(cylinder: Cylinder, valve: Valve, control: HydraulicControl, dt: 
     c = valve.coefficient
     f = cylinder.friction
     return [
-        Param("area_a", (cylinder.area_a,), "m^2", "piston-side area A_a"),
-        Param("area_b", (cylinder.area_b,), "m^2", "rod-side area A_b"),
-        Param("stroke", (cylinder.stroke,), "m", "maximum stroke l0"),
+        Param("area_a", (cylinder.area_a,), "m^2", "piston-side area A_a", positive=True),
+        Param("area_b", (cylinder.area_b,), "m^2", "rod-side area A_b", positive=True),
+        Param("stroke", (cylinder.stroke,), "m", "maximum stroke l0", positive=True),
         Param("dead_volume_a", (cylinder.dead_volume_a,), "m^3", "dead volume, side A"),
         Param("dead_volume_b", (cylinder.dead_volume_b,), "m^3", "dead volume, side B"),
         Param("valve_coefficients", (c, c, c, c), "m^3/(s Pa^0.5)",
-              "orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N))"),
-        Param("force_gain", (control.force_gain,), "m^2/(N s)", "k_f of P-II eq. 38"),
-        Param("velocity_gain", (control.velocity_gain,), "m", "k_x of P-II eq. 38"),
-        Param("friction_smoothing", (f.smoothing_velocity,), "m/s", "v_s of the tanh switch"),
+              "orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N))", positive=True),
+        Param("force_gain", (control.force_gain,), "m^2/(N s)", "k_f of P-II eq. 38", positive=True),
+        Param("velocity_gain", (control.velocity_gain,), "m", "k_x of P-II eq. 38", positive=True),
+        Param("friction_smoothing", (f.smoothing_velocity,), "m/s", "v_s of the tanh switch", positive=True),
         *adaptation.adaptation_params(
             "friction", (f.coulomb_positive, f.coulomb_negative, f.viscous_positive,
                          f.viscous_negative), control.friction_adaptation, dt,
@@ -69,11 +69,11 @@ def parameters(cylinder: Cylinder, valve: Valve, control: HydraulicControl, dt: 
             "cylinder", (1.0 / cylinder.bulk_modulus, cylinder.area_a, cylinder.area_b),
             control.cylinder_adaptation, dt, "1/Pa, m^2",
             "cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41"),
-        Param("sample_time", (dt,), "s", "control period Ts"),
+        Param("sample_time", (dt,), "s", "control period Ts", positive=True),
         Param("derivative_filter", (math.exp(-2 * math.pi * filter_hz * dt),), "1",
               "pole of the first-order filter on the numerical derivative of f_pr"),
-        Param("pressure_margin", (0.2e6,), "Pa", "smallest pressure drop used in the valve inverse"),
-        Param("stroke_margin", (1.0e-3,), "m", "closest approach to an end stop in the model"),
+        Param("pressure_margin", (0.2e6,), "Pa", "smallest pressure drop used in the valve inverse", positive=True),
+        Param("stroke_margin", (1.0e-3,), "m", "closest approach to an end stop in the model", positive=True),
     ]  # fmt: skip
 
 

@@ -27,6 +27,7 @@ class Param:
     default: tuple[float, ...]
     unit: str
     description: str
+    positive: bool = False  # init() refuses a value <= 0 (a stroke, an area, a gain)
 
     @property
     def size(self) -> int:
