@@ -47,10 +47,11 @@ def _variant_text(tmp_path, reference_block: str | None = None, edit=None) -> st
 
 
 def test_passive_chain_and_tool_match_pinocchio_rnea(tmp_path):
-    """Joint-space references with q_d = q, dq_d = dq, ddq_d = ddq on the arm and the
-    passive accelerations as their estimates give V_r = V, dV_r/dt = dV/dt everywhere, so
-    every joint's tau_r (passive ones included) is the inverse dynamics of arm + grapple +
-    gripper + payload."""
+    """Joint-space references with q_d = q, dq_d = dq, ddq_d = ddq on the arm give V_r = V
+    there; the passive joints' required accelerations come from their force constraint
+    (P-I eq. 46). Pinocchio, independently: the passive accelerations that make the passive
+    torques vanish for the given arm accelerations (from CRBA and RNEA), then RNEA. The
+    arm's tau_r must match, and the passive tau_r be zero."""
     pin = pytest.importorskip("pinocchio")
     from vdc_compose import Controller
     from vdc_compose.urdf import to_urdf
@@ -63,32 +64,65 @@ def test_passive_chain_and_tool_match_pinocchio_rnea(tmp_path):
     data = model.createData()
     joints = [link.joint for link in variant.links]
     index = [model.joints[model.getJointId(j.name)].idx_q for j in joints]
+    passive = [i for i, j in enumerate(joints) if j.passive]
+    active = [i for i, j in enumerate(joints) if not j.passive]
     rng = np.random.default_rng(7)
-    worst = 0.0
+    worst, worst_passive = 0.0, 0.0
     for _ in range(60):
         q = np.array([rng.uniform(j.limits.lower, j.limits.upper) for j in joints])
         dq, ddq = rng.uniform(-1, 1, len(joints)), rng.uniform(-3, 3, len(joints))
+        qq, vv = np.zeros(model.nq), np.zeros(model.nv)
+        qq[index], vv[index] = q, dq
+        mass = pin.crba(model, data, qq)[np.ix_(index, index)]
+        mass = np.triu(mass) + np.triu(mass, 1).T
+        aa = np.zeros(model.nv)
+        aa[[index[i] for i in active]] = ddq[active]
+        bias = pin.rnea(model, data, qq, vv, aa)[index]  # passive accelerations still zero
+        ddq[passive] = np.linalg.solve(mass[np.ix_(passive, passive)], -bias[passive])
         sensors = {name: 5.0e6 for name in controller.sensor_names}
         sensors.update({"p_s": 20.0e6, "p_t": 0.0})
         references = {}
         for j, qi, dqi, ddqi in zip(joints, q, dq, ddq):
             sensors[f"q.{j.name}"], sensors[f"dq.{j.name}"] = qi, dqi
-            if j.passive:
-                sensors[f"ddq.{j.name}"] = ddqi
-            else:
+            if not j.passive:
                 references.update({f"q_d.{j.name}": qi, f"dq_d.{j.name}": dqi, f"ddq_d.{j.name}": ddqi})
         out = controller.step(sensors, references)
         ours = np.array([out[f"tau_r.{j.name}"] for j in joints])
-        qq, vv, aa = (np.zeros(model.nq) for _ in range(3))
-        qq[index], vv[index], aa[index] = q, dq, ddq
+        aa[index] = ddq
         ref = pin.rnea(model, data, qq, vv, aa)[index]
-        scale = np.maximum(np.abs(ref), 1e-6 * np.abs(ref).max())
-        worst = max(worst, float(np.max(np.abs(ours - ref) / scale)))
+        assert np.max(np.abs(ref[passive])) < 1e-6 * np.max(np.abs(ref))  # Pinocchio's own constraint
+        scale = np.maximum(np.abs(ref[active]), 1e-6 * np.abs(ref).max())
+        worst = max(worst, float(np.max(np.abs(ours[active] - ref[active]) / scale)))
+        worst_passive = max(worst_passive, float(np.max(np.abs(ours[passive]))))
     assert worst < 1e-8
+    assert worst_passive < 1e-9  # N m: the passive joints' required torque vanishes (P-I eq. 46)
     # The tool's mass is in the URDF as gripper + payload (fixed joint).
     total = sum(inertia.mass for inertia in model.inertias)
     expected = sum(link.inertial.mass for link in variant.links) + 90.0 + 150.0
     assert total == pytest.approx(expected)
+
+
+def test_passive_required_torque_is_zero_at_random_states(tmp_path):
+    """Issue 3: the required force about each passive joint axis is zero to 1e-9 in the
+    generated code, at random sensor values, references and parameters-as-shipped."""
+    from vdc_compose import Controller
+
+    variant = load_variant(GRAPPLE)
+    controller = Controller(compose(GRAPPLE, tmp_path).target)
+    rng = np.random.default_rng(11)
+    worst = 0.0
+    for _ in range(200):
+        sensors = {n: rng.uniform(1e6, 19e6) for n in controller.sensor_names}
+        sensors.update({"p_s": 20e6, "p_t": 0.0})
+        for link in variant.links:
+            lim = link.joint.limits
+            sensors[f"q.{link.joint.name}"] = rng.uniform(lim.lower, lim.upper)
+            sensors[f"dq.{link.joint.name}"] = rng.uniform(-1.5, 1.5)
+        references = {n: rng.uniform(-2.0, 2.0) for n in controller.reference_names}
+        out = controller.step(sensors, references)
+        assert np.isfinite(out["tau_r.sway_1"]) and np.isfinite(out["tau_r.sway_2"])
+        worst = max(worst, abs(out["tau_r.sway_1"]), abs(out["tau_r.sway_2"]))
+    assert worst < 1e-9
 
 
 # -- anti-sway reference law ---------------------------------------------------------------

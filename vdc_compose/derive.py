@@ -11,7 +11,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from vdc_compose.sog.graph import SOG
-from vdc_compose.subsystems import cylinder_actuator, fixed_base, floating_base, rigid_link, series_elastic, tool_object
+from vdc_compose.subsystems import (
+    cylinder_actuator,
+    fixed_base,
+    floating_base,
+    passive_chain,
+    rigid_link,
+    series_elastic,
+    tool_object,
+)
 from vdc_compose.subsystems import references as reference_laws
 from vdc_compose.subsystems.protocol import Copy, Kernel, Ref, Signal, SubsystemModel
 
@@ -75,6 +83,7 @@ def derive(sog: SOG) -> Derivation:
     link_models = [rigid_link.build(link, link.parent, prefix, dt) for link in links]
     # The tool object hangs at a leaf: forward after the links, backward before them.
     tool_models = [tool_object.build(variant.tool, prefix, dt)] if variant.tool is not None else []
+    passive_chain.attach(variant, links, link_models, tool_models[0] if tool_models else None, prefix)
     actuator_models = [_build_actuator(actuator, sog, prefix, dt) for actuator in variant.actuators]
     environment_models = [series_elastic.build_environment(a, sog.link_of_joint(a.joint), prefix)
                           for a in variant.actuators if a.kind == "series_elastic_cylinder"]  # fmt: skip
@@ -87,7 +96,8 @@ def derive(sog: SOG) -> Derivation:
              for i, source in enumerate(sources)]  # fmt: skip
     plan += reference_model.kernels
     plan += [Copy(target, source, 0, i) for target, source, i in reference_model.scatters]
-    plan += [k for m in (*link_models, *tool_models) for k in m.kernels if k.role == "forward"]
+    # (a passive chain's constraint solve runs just before its first link's forward kernel)
+    plan += [k for m in (*link_models, *tool_models) for k in m.kernels if k.role in ("passive_chain", "forward")]
     plan += [k for m in (*link_models, *tool_models) for k in m.kernels if k.role == "adapt"]
     for model in tool_models:
         plan += [k for k in model.kernels if k.role == "backward"]

@@ -390,6 +390,14 @@ def prove(derivation: Derivation, sog: SOG | None = None, seed: int = 20261214) 
         "the proof holds while no status bit other than 0 is raised",
     ]
     certificate.assumptions += list(dict.fromkeys(a for book in certificate.ledgers for a in book.assumptions))
+    if any(link.joint.passive for link in sog.variant.links):
+        certificate.assumptions.append(
+            "Passive joints: the required velocity is the measured one (qdot_r = qdot, so the port "
+            "(qdot_r - qdot)(tau_r - tau) is zero, checked above) and the required acceleration is the "
+            "one that makes the required torque vanish (P-I eq. 46, passive_chain.py); the proof takes "
+            "it as the passive joints' true acceleration, which it is for frictionless pins (P-I "
+            "Assumption 1) and a matching model"
+        )
     certificate.seconds = time.perf_counter() - start
     return certificate
 

@@ -615,10 +615,8 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
       !VDC_ISFINITE(in->dq_telescope) ||
       !VDC_ISFINITE(in->q_sway_1) ||
       !VDC_ISFINITE(in->dq_sway_1) ||
-      !VDC_ISFINITE(in->ddq_sway_1) ||
       !VDC_ISFINITE(in->q_sway_2) ||
       !VDC_ISFINITE(in->dq_sway_2) ||
-      !VDC_ISFINITE(in->ddq_sway_2) ||
       !VDC_ISFINITE(in->p_a_slew_actuator) ||
       !VDC_ISFINITE(in->p_b_slew_actuator) ||
       !VDC_ISFINITE(in->p_a_lift_cylinder) ||
@@ -796,6 +794,30 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->res[4] = s->buffers.extension.F_star_r;
   s->res[5] = s->buffers.extension.joint_rotation;
   hiab033_grapple_extension_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* passive_chain kernel of grapple_link1_passive_chain */
+  s->arg[0] = s->buffers.extension.V;
+  s->arg[1] = s->buffers.extension.V_r;
+  s->arg[2] = s->buffers.extension.dV_r;
+  s->arg[3] = s->buffers.extension.g_up;
+  s->arg[4] = &in->q_sway_1;
+  s->arg[5] = &in->dq_sway_1;
+  s->arg[6] = p->grapple_link1.origin_rotation;
+  s->arg[7] = p->grapple_link1.origin_translation;
+  s->arg[8] = p->grapple_link1.velocity_gain;
+  s->arg[9] = (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link1.theta_hat : p->grapple_link1.theta);
+  s->arg[10] = &in->q_sway_2;
+  s->arg[11] = &in->dq_sway_2;
+  s->arg[12] = p->grapple_link2.origin_rotation;
+  s->arg[13] = p->grapple_link2.origin_translation;
+  s->arg[14] = p->grapple_link2.velocity_gain;
+  s->arg[15] = (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link2.theta_hat : p->grapple_link2.theta);
+  s->arg[16] = p->gripper.origin_rotation;
+  s->arg[17] = p->gripper.origin_translation;
+  s->arg[18] = p->gripper.velocity_gain;
+  s->arg[19] = (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF ? s->gripper.theta_hat : p->gripper.theta);
+  s->res[0] = &s->buffers.grapple_link1.ddq_r_sway_1;
+  s->res[1] = &s->buffers.grapple_link1.ddq_r_sway_2;
+  hiab033_grapple_grapple_link1_passive_chain(s->arg, s->res, s->iw, s->w, 0);
   /* forward kernel of grapple_link1_forward */
   s->arg[0] = s->buffers.extension.V;
   s->arg[1] = s->buffers.extension.V_r;
@@ -804,7 +826,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->arg[4] = &in->q_sway_1;
   s->arg[5] = &in->dq_sway_1;
   s->arg[6] = &in->dq_sway_1;
-  s->arg[7] = &in->ddq_sway_1;
+  s->arg[7] = &s->buffers.grapple_link1.ddq_r_sway_1;
   s->arg[8] = p->grapple_link1.origin_rotation;
   s->arg[9] = p->grapple_link1.origin_translation;
   s->arg[10] = p->grapple_link1.velocity_gain;
@@ -824,7 +846,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->arg[4] = &in->q_sway_2;
   s->arg[5] = &in->dq_sway_2;
   s->arg[6] = &in->dq_sway_2;
-  s->arg[7] = &in->ddq_sway_2;
+  s->arg[7] = &s->buffers.grapple_link1.ddq_r_sway_2;
   s->arg[8] = p->grapple_link2.origin_rotation;
   s->arg[9] = p->grapple_link2.origin_translation;
   s->arg[10] = p->grapple_link2.velocity_gain;

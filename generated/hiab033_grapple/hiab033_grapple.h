@@ -285,10 +285,8 @@ typedef struct {
   VDC_REAL dq_telescope; /* dq.telescope [m/s] measured velocity of joint telescope */
   VDC_REAL q_sway_1; /* q.sway_1 [rad] measured position of joint sway_1 */
   VDC_REAL dq_sway_1; /* dq.sway_1 [rad/s] measured velocity of joint sway_1 */
-  VDC_REAL ddq_sway_1; /* ddq.sway_1 [rad/s^2] estimated acceleration of passive joint sway_1 (IMU or filtered derivative) */
   VDC_REAL q_sway_2; /* q.sway_2 [rad] measured position of joint sway_2 */
   VDC_REAL dq_sway_2; /* dq.sway_2 [rad/s] measured velocity of joint sway_2 */
-  VDC_REAL ddq_sway_2; /* ddq.sway_2 [rad/s^2] estimated acceleration of passive joint sway_2 (IMU or filtered derivative) */
   VDC_REAL p_a_slew_actuator; /* p_a.slew_actuator [Pa] chamber A pressure of slew_actuator */
   VDC_REAL p_b_slew_actuator; /* p_b.slew_actuator [Pa] chamber B pressure of slew_actuator */
   VDC_REAL p_a_lift_cylinder; /* p_a.lift_cylinder [Pa] chamber A pressure of lift_cylinder */
@@ -599,6 +597,8 @@ typedef struct {
 } hiab033_grapple_extension_buffers_t;
 
 typedef struct {
+  VDC_REAL ddq_r_sway_1;
+  VDC_REAL ddq_r_sway_2;
   VDC_REAL V[6];
   VDC_REAL V_r[6];
   VDC_REAL dV_r[6];

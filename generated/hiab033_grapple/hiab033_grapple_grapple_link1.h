@@ -19,6 +19,27 @@ extern "C" {
 #define casadi_int int
 #endif
 
+int hiab033_grapple_grapple_link1_passive_chain(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int hiab033_grapple_grapple_link1_passive_chain_alloc_mem(void);
+int hiab033_grapple_grapple_link1_passive_chain_init_mem(int mem);
+void hiab033_grapple_grapple_link1_passive_chain_free_mem(int mem);
+int hiab033_grapple_grapple_link1_passive_chain_checkout(void);
+void hiab033_grapple_grapple_link1_passive_chain_release(int mem);
+void hiab033_grapple_grapple_link1_passive_chain_incref(void);
+void hiab033_grapple_grapple_link1_passive_chain_decref(void);
+casadi_int hiab033_grapple_grapple_link1_passive_chain_n_in(void);
+casadi_int hiab033_grapple_grapple_link1_passive_chain_n_out(void);
+casadi_real hiab033_grapple_grapple_link1_passive_chain_default_in(casadi_int i);
+const char* hiab033_grapple_grapple_link1_passive_chain_name_in(casadi_int i);
+const char* hiab033_grapple_grapple_link1_passive_chain_name_out(casadi_int i);
+const casadi_int* hiab033_grapple_grapple_link1_passive_chain_sparsity_in(casadi_int i);
+const casadi_int* hiab033_grapple_grapple_link1_passive_chain_sparsity_out(casadi_int i);
+int hiab033_grapple_grapple_link1_passive_chain_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int hiab033_grapple_grapple_link1_passive_chain_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define hiab033_grapple_grapple_link1_passive_chain_SZ_ARG 20
+#define hiab033_grapple_grapple_link1_passive_chain_SZ_RES 2
+#define hiab033_grapple_grapple_link1_passive_chain_SZ_IW 0
+#define hiab033_grapple_grapple_link1_passive_chain_SZ_W 0
 int hiab033_grapple_grapple_link1_forward(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int hiab033_grapple_grapple_link1_forward_alloc_mem(void);
 int hiab033_grapple_grapple_link1_forward_init_mem(int mem);

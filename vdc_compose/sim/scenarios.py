@@ -254,11 +254,11 @@ def settling_time(time: np.ndarray, value: np.ndarray, final: float, band: float
     return float(time[last + 1] - start)
 
 
-def anti_sway(generated: Path, variant: Variant, progress=None, ramp: float = 1.8, duration: float = 24.0,
-              acceleration_cutoff_hz: float = 2.0) -> ScenarioResult:  # fmt: skip
+def anti_sway(generated: Path, variant: Variant, progress=None, ramp: float = 1.8,
+              duration: float = 24.0) -> ScenarioResult:  # fmt: skip
     """Gripper centre of mass driven 0.4 m outwards by a quintic ramp, held (P-I); anti-sway
     vs the same controller blind to the sway (sway gain = TCP gain, i.e. boom-tip control)."""
-    from vdc_compose.sim.sensors import SecondOrderLowPass, SensorModel, SensorOptions
+    from vdc_compose.sim.sensors import SensorModel, SensorOptions
 
     # P-I moves its gripper from 2.4 m to 2.8 m in its crane's coordinates; our arm model
     # reaches 3.4 m at this height with lift and tilt inside their limits. Same 0.4 m stroke.
@@ -283,26 +283,15 @@ def anti_sway(generated: Path, variant: Variant, progress=None, ramp: float = 1.
         n, m = plant.n, len(plant.actuators)
         sensors = SensorModel([link.joint.type for link in variant.links], m, period, SensorOptions(), 1 + i, q0,
                               state[2 * n :].reshape(m, 4)[:, :2].ravel())  # fmt: skip
-        # Passive accelerations: derivative of the filtered encoder velocity, filtered again
-        # (2 Hz by default: the sway is at 0.57 Hz; at 5 Hz the encoder noise in the estimate
-        # fed through the load's inertia made the valves chatter at their limits).
-        acceleration_filter = SecondOrderLowPass(len(passive), max(acceleration_cutoff_hz, 1e-9), period)
-        previous_dq = np.zeros(len(passive))
         times, qs, commands, statuses = [], [], [], []
         for k in range(int(round(duration / period))):
             t = k * period
             q, dq = state[:n], state[n : 2 * n]
             pressures = state[2 * n :].reshape(m, 4)[:, :2].ravel()
             q_m, dq_m, p_m = sensors.measure(q, dq, pressures)
-            ddq_passive = acceleration_filter((dq_m[passive] - previous_dq) / period)
-            if acceleration_cutoff_hz <= 0:
-                ddq_passive = np.zeros(len(passive))  # no estimate: the load's acceleration left out
-            previous_dq = dq_m[passive].copy()
             signals = {"p_s": loop.supply, "p_t": loop.tank}
             for j, joint in enumerate(loop.joints):
                 signals[f"q.{joint}"], signals[f"dq.{joint}"] = q_m[j], dq_m[j]
-            for c, j in enumerate(passive):
-                signals[f"ddq.{loop.joints[j]}"] = ddq_passive[c]
             for a, actuator in enumerate(loop.actuators):
                 signals[f"p_a.{actuator}"], signals[f"p_b.{actuator}"] = p_m[2 * a], p_m[2 * a + 1]
             x_d, dx_d, ddx_d = move(t)

@@ -104,9 +104,6 @@ def build(link: Link, parent: str, prefix: str, dt: float) -> SubsystemModel:
         Signal(f"q.{joint}", q_unit, f"measured position of joint {joint}"),
         Signal(f"dq.{joint}", dq_unit, f"measured velocity of joint {joint}"),
     ]
-    if link.joint.passive:
-        model.sensors.append(Signal(f"ddq.{joint}", ddq_unit, f"estimated acceleration of passive joint {joint} "
-                                    "(IMU or filtered derivative)"))  # fmt: skip
 
     model.kernels.append(_forward_kernel(link, parent, prefix))
     model.kernels.append(_adapt_kernel(link, prefix))
@@ -184,15 +181,17 @@ def required_joint_motion(link: Link, dq_r: ca.SX, ddq_r: ca.SX):
 
     An actuated joint takes them from the reference law. A passive joint has no actuator
     to close its port ``(qdot_r - qdot)(tau_r - tau)``, so its required velocity is its
-    measured one, ``qdot_r = qdot`` (and ``qddot_r`` the estimated acceleration): the port
+    measured one, ``qdot_r = qdot`` (and ``qddot_r`` the acceleration that makes its required
+    torque vanish, P-I eq. 46, solved in passive_chain.py): the port
     is then zero whatever ``tau_r``, and the chain passes the tip's velocity error through
     to the tool. The anti-sway law of P-I eq. 30 acts in the arm's required velocities
     instead (references.py), where it cannot break a port.
     """
     joint = link.joint.name
     if link.joint.passive:
+        # ddq_r: the passive chain's constraint solve (passive_chain.py) rewires it.
         return [("dq_r", dq_r, ref_signal("sensor", f"dq.{joint}")),
-                ("ddq_r", ddq_r, ref_signal("sensor", f"ddq.{joint}"))]  # fmt: skip
+                ("ddq_r", ddq_r, Ref("buffer", link.name, f"ddq_r_{joint}"))]  # fmt: skip
     return [("dq_r", dq_r, Ref("buffer", REFERENCES, f"dq_r_{joint}")),
             ("ddq_r", ddq_r, Ref("buffer", REFERENCES, f"ddq_r_{joint}"))]  # fmt: skip
 
