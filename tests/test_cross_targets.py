@@ -295,9 +295,9 @@ variants = pytest.mark.parametrize(
 # tests
 # ---------------------------------------------------------------------------------------
 def test_every_shipped_variant_is_covered():
-    shipped = {p.stem for p in (REPO / "variants").glob("*.yaml")} | {
-        p.stem for p in (REPO / "variants" / "synthetic").glob("*.yaml")
-    }
+    shipped = {p.stem for p in (REPO / "variants").glob("*.yaml")}
+    for folder in ("synthetic", "linear"):  # the scaling chains; the uncertified linear HSEA twin
+        shipped |= {p.stem for p in (REPO / "variants" / folder).glob("*.yaml")}
     assert shipped and set(VARIANTS) == shipped, f"generated/ folders {VARIANTS} vs variant files {sorted(shipped)}"
 
 
