@@ -62,7 +62,7 @@ def band_of_estimates(manifest: dict) -> dict[str, float]:
 
 def variant_file(repo: Path, name: str) -> Path:
     """The variant file a shipped ``generated/<name>/`` folder was composed from."""
-    for folder in (repo / "variants", repo / "variants" / "synthetic"):
+    for folder in (repo / "variants", repo / "variants" / "synthetic", repo / "variants" / "linear"):
         if (folder / f"{name}.yaml").is_file():
             return folder / f"{name}.yaml"
     raise FileNotFoundError(f"no variant file for generated/{name} under {repo / 'variants'}")

@@ -65,6 +65,10 @@ def operating_point(manifest: dict, variant) -> list[tuple[float, float]]:
             point.append((0.0, 0.5))
         elif head == "dv_base":
             point.append((0.0, 2.0))
+        elif head == "x_sp":  # series elastic actuator: spring compression, pretension zone ~ 5 mm
+            point.append((0.0, 0.02))
+        elif head == "dx_sp":
+            point.append((0.0, 0.2))
         elif head in ("x_d", "dx_d", "ddx_d") and tail.startswith("tcp."):
             point.append((0.0, 1.0))  # x_d is set from the controller's TCP below
         else:
