@@ -172,6 +172,8 @@ def input_rows(manifest: dict, variant, tcp: dict[str, np.ndarray] | None = None
             columns.append(_wave(t, 0.0, 0.02, hz, phase, 0))
         elif head == "dv_base":
             columns.append(_wave(t, 0.0, 0.02, hz, phase, 1))
+        elif head in ("x_sp", "dx_sp"):  # series elastic actuator: spring compression inside its range
+            columns.append(_wave(t, 0.004, 0.003, hz, phase, 0 if head == "x_sp" else 1))
         elif head in ("x_d", "dx_d", "ddx_d") and tail.startswith("tcp."):
             order = ("x_d", "dx_d", "ddx_d").index(head)
             track = np.zeros(TICKS) if tcp is None else tcp["x." + tail]
