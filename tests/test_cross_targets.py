@@ -240,11 +240,16 @@ def compare(manifest: dict, expected: np.ndarray, got: np.ndarray) -> tuple[floa
     names = [o["name"] for o in manifest["outputs"]]
     status = names.index("status")
     band = band_of_estimates(manifest)  # an estimate is judged against its projection band
+    # A joint torque is judged against the largest joint torque: a passive joint's tau_r is
+    # zero by construction (P-I eq. 46), so its own size is rounding noise, 1e-13 N m.
+    torques = [j for j, n in enumerate(names) if n.startswith("tau_r.")]
+    torque_scale = float(np.max(np.abs(expected[:, torques]))) if torques else 0.0
     worst, worst_name = 0.0, None
     for j, name in enumerate(names):
         if j == status:
             continue
-        scale = max(np.max(np.abs(expected[:, j])), band.get(name, 0.0))
+        scale = max(np.max(np.abs(expected[:, j])), band.get(name, 0.0),
+                    torque_scale if name.startswith("tau_r.") else 0.0)  # fmt: skip
         err = np.max(np.abs(got[:, j] - expected[:, j]))
         relative = err / scale if scale > 0 else (0.0 if err == 0 else math.inf)
         if relative > worst:
