@@ -98,20 +98,23 @@ def _expect_finding(folder: Path, tmp_path: Path, message: str) -> None:
 
 def test_fuzzer_finds_an_unclamped_valve_command(tmp_path):
     """The lift cylinder's control kernel returns its valve command without the [-1, 1] clamp."""
+    # adaptation.clamp: x < -1 ? -1 : (x > 1 ? 1 : x), written by CasADi as if-else-zero sums;
+    # the sabotage returns the raw command x instead.
     clamp = (
-        r"  (a\d+)=-1\.;\n  \1=casadi_fmax\((a\d+),\1\);\n  \1=casadi_fmin\(\1,a\d+\);\n"
-        r"  if \(res\[0\]!=0\) res\[0\]\[0\]=\1;"
+        r"  (a\d+)=-1\.;\n  (a\d+)=\((a\d+)<\1\);\n(?:  .*\n)*?"
+        r"  if \(res\[0\]!=0\) res\[0\]\[0\]=a\d+;"
     )
     folder = _sabotaged_copy(tmp_path, "hiab033_arm_lift_cylinder.c", "/* hiab033_arm_lift_cylinder_control:",
-                             clamp, r"  if (res[0]!=0) res[0][0]=\2;")  # fmt: skip
+                             clamp, r"  if (res[0]!=0) res[0][0]=\3;")  # fmt: skip
     _expect_finding(folder, tmp_path, "valve command outside [-1, 1]")
 
 
 def test_fuzzer_finds_an_estimate_past_its_bound(tmp_path):
     """The tilt cylinder's friction adaptation drops the upper projection bound of its first element."""
-    upper = r"  a0=casadi_fmin\(a0,a1\);\n  if \(res\[0\]!=0\) res\[0\]\[0\]=a0;"
+    # the test "above the upper bound" of the first element's clamp, made never true
+    upper = r"  a4=\(a3<a0\);"
     folder = _sabotaged_copy(tmp_path, "hiab033_arm_tilt_cylinder.c", "/* hiab033_arm_tilt_cylinder_adapt_friction:",
-                             upper, "  if (res[0]!=0) res[0][0]=a0;")  # fmt: skip
+                             upper, "  a4=0;")  # fmt: skip
     _expect_finding(folder, tmp_path, "theta_hat.tilt_cylinder.coulomb_positive")
 
 

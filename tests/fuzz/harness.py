@@ -109,7 +109,8 @@ def render(folder: Path, variant_path: Path | None = None) -> str:
         first_scalar[(p["subsystem"], p["field"])] = len(params)
         c = f"{p['subsystem']}.{p['field']}"
         # a size-1 parameter is a scalar field in the struct, any other an array
-        params += [{"c": c if p["size"] == 1 else f"{c}[{k}]", "array": array} for k in range(p["size"])]
+        params += [{"c": c if p["size"] == 1 else f"{c}[{k}]", "array": array, "positive": p.get("positive", False)}
+                   for k in range(p["size"])]  # fmt: skip
 
     outputs = [o for o in manifest["outputs"] if o["kind"] != "status"]
     out_index = {o["name"]: i for i, o in enumerate(outputs)}

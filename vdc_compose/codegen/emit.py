@@ -200,7 +200,8 @@ def _manifest(emission: Emission, stack: StackReport, testbench: TestbenchFiles 
         ],  # fmt: skip
         "parameters": [
             {"name": f"{m.name}.{p.name}", "subsystem": m.name, "field": p.name, "size": p.size,
-             "unit": p.unit, "default": list(p.default), "description": p.description}
+             "unit": p.unit, "default": list(p.default), "description": p.description,
+             "positive": p.positive}
             for m in derivation.subsystems for p in m.params
         ],  # fmt: skip
         "subsystems": [
