@@ -1,0 +1,144 @@
+"""Symbolic forward dynamics of a fixed-base tree for the compiled plant (CasADi SX).
+
+Derived here, from the Pinocchio model the Python plant integrates (same URDF export,
+same mass scaling), and independently of the controller's VDC kernels: a recursive
+Newton-Euler pass (Featherstone, ch. 5, classical-acceleration form, body frames) gives
+the bias forces ``b = RNEA(q, dq, 0)``, the mass matrix column by column
+``M e_j = RNEA(q, 0, e_j)`` without gravity, and ``ddq = M^-1 (tau - b)`` by an explicit
+Cholesky factorisation (n <= 7, so unrolled in the expression). Tests compare the
+result with Pinocchio's ABA (tests/test_compiled_plant.py).
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+# Pinocchio joint kinds we can express: short name -> (revolute?, axis)
+_AXIS_JOINTS = {
+    "JointModelRX": (True, (1.0, 0.0, 0.0)),
+    "JointModelRY": (True, (0.0, 1.0, 0.0)),
+    "JointModelRZ": (True, (0.0, 0.0, 1.0)),
+    "JointModelPX": (False, (1.0, 0.0, 0.0)),
+    "JointModelPY": (False, (0.0, 1.0, 0.0)),
+    "JointModelPZ": (False, (0.0, 0.0, 1.0)),
+}
+
+
+def _joint_kind(joint) -> tuple[bool, np.ndarray]:
+    name = joint.shortname()
+    if name in _AXIS_JOINTS:
+        revolute, axis = _AXIS_JOINTS[name]
+        return revolute, np.array(axis)
+    if name in ("JointModelRevoluteUnaligned", "JointModelPrismaticUnaligned"):
+        return name.startswith("JointModelRevolute"), np.array(joint.extract().axis, dtype=float)
+    raise NotImplementedError(f"compiled plant: no symbolic model for Pinocchio joint {name}")
+
+
+def _skew(v) -> ca.SX:
+    return ca.vertcat(ca.horzcat(0, -v[2], v[1]), ca.horzcat(v[2], 0, -v[0]), ca.horzcat(-v[1], v[0], 0))
+
+
+def _axis_rotation(axis: np.ndarray, angle: ca.SX) -> ca.SX:
+    """Rodrigues: rotation by ``angle`` about the unit ``axis``."""
+    k = ca.DM(_skew(ca.DM(axis)))
+    return ca.DM.eye(3) + ca.sin(angle) * k + (1 - ca.cos(angle)) * (k @ k)
+
+
+class TreeDynamics:
+    """The tree of a Pinocchio ``Model`` (one-DOF joints only) as symbolic RNEA / ABA-equivalent."""
+
+    def __init__(self, model):
+        self.nv = model.nv
+        if model.nq != model.nv:
+            raise NotImplementedError("compiled plant: joints with nq != nv (free-flyer, spherical) are not modelled")
+        self.gravity = np.array(model.gravity.linear)
+        self.joints = []
+        for i in range(1, model.njoints):
+            joint = model.joints[i]
+            if joint.nv != 1:
+                raise NotImplementedError(f"compiled plant: joint {model.names[i]} has {joint.nv} DOF")
+            revolute, axis = _joint_kind(joint)
+            placement = model.jointPlacements[i]
+            inertia = model.inertias[i]
+            c = np.array(inertia.lever)
+            m = float(inertia.mass)
+            inertia_origin = np.array(inertia.inertia) - m * (np.array(_skew(ca.DM(c))) @ np.array(_skew(ca.DM(c))))
+            self.joints.append({
+                "parent": int(model.parents[i]) - 1, "index": joint.idx_v, "revolute": revolute, "axis": axis,
+                "rotation": np.array(placement.rotation), "translation": np.array(placement.translation),
+                "mass": m, "first_moment": m * c, "inertia_origin": inertia_origin,
+            })  # fmt: skip
+
+    def rnea(self, q, dq, ddq, gravity=True) -> ca.SX:
+        """Joint forces ``tau = M(q) ddq + C(q, dq) dq + g(q)`` (Pinocchio's ``rnea``)."""
+        zero = ca.SX.zeros(3)
+        base_accel = ca.SX(ca.DM(-self.gravity)) if gravity else zero  # gravity as an upward base acceleration
+        w_, al_, a_, rot, pos, f_, n_ = [], [], [], [], [], [], []
+        for body in self.joints:
+            p_id = body["parent"]
+            w_p, al_p, a_p = (zero, zero, base_accel) if p_id < 0 else (w_[p_id], al_[p_id], a_[p_id])
+            i = body["index"]
+            axis = ca.DM(body["axis"])
+            r0, p0 = ca.DM(body["rotation"]), ca.DM(body["translation"])
+            if body["revolute"]:
+                r, p = r0 @ _axis_rotation(body["axis"], q[i]), ca.SX(p0)
+            else:
+                r, p = ca.SX(r0), p0 + r0 @ axis * q[i]
+            w = r.T @ w_p
+            al = r.T @ al_p
+            a = r.T @ (a_p + ca.cross(al_p, p) + ca.cross(w_p, ca.cross(w_p, p)))
+            if body["revolute"]:
+                al = al + ca.cross(w, axis * dq[i]) + axis * ddq[i]
+                w = w + axis * dq[i]
+            else:
+                a = a + 2 * ca.cross(w, axis * dq[i]) + axis * ddq[i]
+            m, mc, io = body["mass"], ca.DM(body["first_moment"]), ca.DM(body["inertia_origin"])
+            w_.append(w)
+            al_.append(al)
+            a_.append(a)
+            rot.append(r)
+            pos.append(p)
+            f_.append(m * a + ca.cross(al, mc) + ca.cross(w, ca.cross(w, mc)))
+            n_.append(io @ al + ca.cross(w, io @ w) + ca.cross(mc, a))
+        tau = [None] * self.nv
+        for k in reversed(range(len(self.joints))):
+            body = self.joints[k]
+            axis = ca.DM(body["axis"])
+            tau[body["index"]] = ca.dot(axis, n_[k] if body["revolute"] else f_[k])
+            p_id = body["parent"]
+            if p_id >= 0:
+                rf = rot[k] @ f_[k]
+                f_[p_id] = f_[p_id] + rf
+                n_[p_id] = n_[p_id] + rot[k] @ n_[k] + ca.cross(pos[k], rf)
+        return ca.vertcat(*tau)
+
+    def mass_matrix(self, q) -> ca.SX:
+        zero = ca.SX.zeros(self.nv)
+        columns = [self.rnea(q, zero, ca.SX(ca.DM.eye(self.nv)[:, j]), gravity=False) for j in range(self.nv)]
+        m = ca.horzcat(*columns)
+        return 0.5 * (m + m.T)  # symmetric to rounding
+
+    def forward_dynamics(self, q, dq, tau) -> ca.SX:
+        """``ddq = M(q)^-1 (tau - b(q, dq))`` (what Pinocchio's ``aba`` returns)."""
+        bias = self.rnea(q, dq, ca.SX.zeros(self.nv))
+        return cholesky_solve(self.mass_matrix(q), tau - bias)
+
+
+def cholesky_solve(m: ca.SX, rhs: ca.SX) -> ca.SX:
+    """Solve ``m x = rhs`` for a symmetric positive definite ``m`` by ``L L^T``, unrolled."""
+    n = m.shape[0]
+    lower = [[None] * n for _ in range(n)]
+    for j in range(n):
+        diagonal = m[j, j] - sum((lower[j][k] ** 2 for k in range(j)), ca.SX(0))
+        lower[j][j] = ca.sqrt(diagonal)
+        for i in range(j + 1, n):
+            off = m[i, j] - sum((lower[i][k] * lower[j][k] for k in range(j)), ca.SX(0))
+            lower[i][j] = off / lower[j][j]
+    y = [None] * n
+    for i in range(n):
+        y[i] = (rhs[i] - sum((lower[i][k] * y[k] for k in range(i)), ca.SX(0))) / lower[i][i]
+    x = [None] * n
+    for i in reversed(range(n)):
+        x[i] = (y[i] - sum((lower[k][i] * x[k] for k in range(i + 1, n)), ca.SX(0))) / lower[i][i]
+    return ca.vertcat(*x)
