@@ -253,6 +253,7 @@ def simulate(
     check: Annotated[bool, typer.Option(help="compare with tests/golden/<scenario>; exit 1 on regression")] = False,
     update_golden: Annotated[bool, typer.Option(help="rewrite tests/golden/<scenario> deliberately")] = False,
     golden: Annotated[Path, typer.Option(help="golden root folder")] = Path("tests/golden"),
+    plant: Annotated[str, typer.Option(help="arm plant: 'compiled' (C, same equations) or 'python'")] = "compiled",
 ) -> None:
     """Close the loop around the generated controller on an independent plant.
 
@@ -265,9 +266,12 @@ def simulate(
         from vdc_compose.runtime.build import cache_dir
         from vdc_compose.sim import golden as golden_files
         from vdc_compose.sim import report
-        from vdc_compose.sim.scenarios import SCENARIOS
+        from vdc_compose.sim.scenarios import PLANT_KIND, SCENARIOS
         from vdc_compose.variant import load_variant
 
+        if plant not in ("compiled", "python"):
+            _fail(EXIT_BAD_INPUT, f"--plant must be 'compiled' or 'python', not '{plant}'")
+        PLANT_KIND.set(plant)
         if scenario not in SCENARIOS:
             _fail(EXIT_BAD_INPUT, f"unknown scenario '{scenario}'; available: {', '.join(SCENARIOS)}")
         spec = SCENARIOS[scenario]

@@ -178,8 +178,9 @@ class CompiledArmPlant(ArmPlant):
         state = np.ascontiguousarray(state, dtype=float)
         command = np.ascontiguousarray(command, dtype=float)
         if state.shape != (self.nx,):
-            raise ValueError(f"compiled plant {self.variant.name}: state has shape {state.shape}, expected "
-                             f"({self.nx},) = [q, dq, (p_a, p_b, spool, spool_rate) x {len(self.actuators)}]")  # fmt: skip
+            layout = f"[q, dq, (p_a, p_b, spool, spool_rate) x {len(self.actuators)}]"
+            raise ValueError(f"compiled plant {self.variant.name}: state has shape {state.shape}, "
+                             f"expected ({self.nx},) = {layout}")  # fmt: skip
         if command.shape != (len(self.actuators),):
             raise ValueError(f"compiled plant {self.variant.name}: command has shape {command.shape}, expected "
                              f"({len(self.actuators)},), one valve command per actuator")  # fmt: skip
@@ -296,7 +297,8 @@ def bench(variant_path: Path, seconds: float = 1.0) -> dict[str, float]:
 def main(argv: list[str] | None = None) -> int:
     import argparse
 
-    parser = argparse.ArgumentParser(prog="python -m vdc_compose.sim.compiled_plant", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m vdc_compose.sim.compiled_plant",
+                                     description=__doc__.split("\n")[0])  # fmt: skip
     parser.add_argument("--bench", type=Path, required=True, metavar="VARIANT.yaml")
     parser.add_argument("--seconds", type=float, default=2.0, help="simulated seconds for the compiled plant")
     args = parser.parse_args(argv)

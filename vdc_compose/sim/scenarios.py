@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from contextvars import ContextVar
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -22,6 +23,18 @@ from vdc_compose.variant.schema import Variant
 # of the XS 031 study, HYDRAULIC_CRANE_PARAMETERS.md): heavier, less friction, a faster
 # valve, a softer oil.
 MISMATCH = PlantOptions(mass_scale=1.1, friction_scale=0.9, valve_scale=1.05, bulk_modulus_scale=0.95)
+
+# Which implementation of ``ArmPlant`` the scenarios integrate: "compiled" (the same
+# equations as C, sim/compiled_plant.py; falls back to Python for a variant it cannot
+# compile) or "python". Plants with their own dynamics (platform, gear backlash) are
+# Python either way. Set by ``vdc-compose simulate --plant``.
+PLANT_KIND: ContextVar[str] = ContextVar("plant_kind", default="compiled")
+
+
+def arm_plant(variant: Variant, options: PlantOptions) -> ArmPlant:
+    from vdc_compose.sim.compiled_plant import make_arm_plant
+
+    return make_arm_plant(variant, options, PLANT_KIND.get())
 
 
 @dataclass
@@ -76,10 +89,10 @@ def arm_tracking(generated: Path, variant: Variant, progress=None, duration: flo
     baseline = ProportionalController([5.0, 10.0, 12.0], actuator_joint)
     nominal = PlantOptions()
     runs = {
-        "vdc": (ArmPlant(variant, nominal), _vdc(generated, variant, adapt=False)),
-        "baseline": (ArmPlant(variant, nominal), baseline),
-        "vdc_mismatch": (ArmPlant(variant, MISMATCH), _vdc(generated, variant, adapt=False)),
-        "vdc_mismatch_adapt": (ArmPlant(variant, MISMATCH), _vdc(generated, variant, adapt=True)),
+        "vdc": (arm_plant(variant, nominal), _vdc(generated, variant, adapt=False)),
+        "baseline": (arm_plant(variant, nominal), baseline),
+        "vdc_mismatch": (arm_plant(variant, MISMATCH), _vdc(generated, variant, adapt=False)),
+        "vdc_mismatch_adapt": (arm_plant(variant, MISMATCH), _vdc(generated, variant, adapt=True)),
     }
     result = ScenarioResult("arm_tracking", variant.name)
     for i, (name, (plant, controller)) in enumerate(runs.items()):
@@ -273,7 +286,7 @@ def anti_sway(generated: Path, variant: Variant, progress=None, ramp: float = 1.
     result = ScenarioResult(f"anti_sway_{str(ramp).replace('.', '_')}s", variant.name)
     period = 1.0 / variant.control.rate_hz
     for i, (name, sway_gain) in enumerate(runs.items()):
-        plant = ArmPlant(variant, PlantOptions())
+        plant = arm_plant(variant, PlantOptions())
         loop = _vdc(generated, variant, adapt=False)
         if passive:
             loop.controller.set_param("references.tcp_sway_gain", sway_gain)
