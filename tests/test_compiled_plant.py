@@ -1,6 +1,6 @@
-"""The compiled plant against the Python plant and Pinocchio: derivatives at random states,
+"""The compiled plants against the Python plants and Pinocchio: derivatives at random states,
 rigid-body accelerations against ABA, one period and 1 s open loop against ArmPlant.step,
-refusals, and a short closed loop with both plants.
+refusals, a short closed loop with both plants, and the same for the arm on a moving platform.
 
 Tolerances, and why:
 - derivatives: relative error <= 1e-9 per block (q rates, joint accelerations, and each
@@ -203,3 +203,38 @@ def test_short_arm_tracking_run_is_the_same_with_both_plants(arm_variant, arm_ge
     assert np.abs(traces[0].q - traces[1].q).max() <= 1e-9
     assert np.abs(traces[0].u - traces[1].u).max() <= 1e-9
     assert np.abs(traces[0].q[-1] - q0).max() > 1e-3  # the reference moved the arm
+
+
+@pytest.fixture(scope="module")
+def platform_plants():
+    from vdc_compose.sim.compiled_platform import CompiledPlatformArmPlant
+    from vdc_compose.sim.platform import PlatformArmPlant
+    from vdc_compose.variant import load_variant
+
+    variant = load_variant(VARIANTS / "hiab033_floating.yaml")
+    return PlatformArmPlant(variant), CompiledPlatformArmPlant(variant)
+
+
+def test_platform_derivatives_match_at_random_states_and_times(platform_plants):
+    """The prescribed base motion (same sinusoids and central differences, in C) enters the
+    arm as in PlatformArmPlant's M_aa qddot_a = tau_a - h_a - M_ab a_base."""
+    python, compiled = platform_plants
+    rng = np.random.default_rng(8)
+    worst = 0.0
+    for _ in range(100):
+        state, command = random_state(python, rng)
+        python.time = compiled.time = rng.uniform(0.0, 10.0)
+        expected = python.derivatives(state, command)
+        worst = max(worst, relative_block_error(expected, compiled.derivatives(state, command), python))
+    assert worst <= DERIVATIVE_RTOL
+
+
+def test_platform_periods_match_python_steps(platform_plants):
+    python, compiled = platform_plants
+    python.time = compiled.time = 0.25
+    a = b = python.initial_state(Q0)
+    for k in range(100):
+        a = python.step(a, sine_commands(k * 1e-3), 1e-3)
+        b = compiled.step(b, sine_commands(k * 1e-3), 1e-3)
+    assert_states_close(a, b, python.n)
+    assert compiled.time == python.time

@@ -78,13 +78,17 @@ class CompiledArmPlant(ArmPlant):
         lib = _LIBRARIES.get(self.library_path)
         if lib is None:
             lib = _LIBRARIES[self.library_path] = ctypes.CDLL(str(self.library_path))
-        self._step_call = _Call(lib, "plant_step", self._sizes["plant_step"], [self.nx, len(self.actuators), 1],
-                                [self.nx])  # fmt: skip
-        self._derivative_call = _Call(lib, "plant_derivatives", self._sizes["plant_derivatives"],
-                                      [self.nx, len(self.actuators)], [self.nx])  # fmt: skip
+        m = len(self.actuators)
+        self._step_call = _Call(lib, "plant_step", self._sizes["plant_step"], [self.nx, m, 1, 1], [self.nx])
+        self._derivative_call = _Call(lib, "plant_derivatives", self._sizes["plant_derivatives"], [self.nx, m, 1],
+                                      [self.nx])  # fmt: skip
 
     # -- symbolic model ---------------------------------------------------------------
-    def symbolic_derivatives(self, state: ca.SX, command: ca.SX) -> ca.SX:
+    def symbolic_base(self, time: ca.SX):
+        """Base motion at ``time`` as ``TreeDynamics.rnea`` takes it; None: fixed base."""
+        return None
+
+    def symbolic_derivatives(self, state: ca.SX, command: ca.SX, time: ca.SX) -> ca.SX:
         n = self.n
         q, dq = state[:n], state[n : 2 * n]
         tau = [ca.SX(0)] * n
@@ -102,7 +106,8 @@ class CompiledArmPlant(ArmPlant):
         q_p, dq_p, tau_p = ([None] * n for _ in range(3))
         for j, i in enumerate(order):
             q_p[i], dq_p[i], tau_p[i] = q[j], dq[j], tau[j]
-        ddq_p = TreeDynamics(self.model).forward_dynamics(ca.vertcat(*q_p), ca.vertcat(*dq_p), ca.vertcat(*tau_p))
+        ddq_p = TreeDynamics(self.model).forward_dynamics(ca.vertcat(*q_p), ca.vertcat(*dq_p), ca.vertcat(*tau_p),
+                                                          self.symbolic_base(time))  # fmt: skip
         ddq = ca.vertcat(*[ddq_p[i] for i in order])
         return ca.vertcat(dq, ddq, *rates)
 
@@ -146,23 +151,26 @@ class CompiledArmPlant(ArmPlant):
         return ca.vertcat(*out)
 
     def _functions(self) -> list[ca.Function]:
-        x, u = ca.SX.sym("state", self.nx), ca.SX.sym("command", len(self.actuators))
-        f = ca.Function("plant_derivatives", [x, u], [self.symbolic_derivatives(x, u)], ["state", "command"],
-                        ["rate"], {"cse": True})  # fmt: skip
+        x, u, t = ca.SX.sym("state", self.nx), ca.SX.sym("command", len(self.actuators)), ca.SX.sym("time")
+        f = ca.Function("plant_derivatives", [x, u, t], [self.symbolic_derivatives(x, u, t)],
+                        ["state", "command", "time"], ["rate"], {"cse": True})  # fmt: skip
         # one RK4 substep + clamp as an SX function; the period calls it `substeps` times
-        # (codegen emits it once: the C stays the size of one substep)
+        # (codegen emits it once: the C stays the size of one substep). Stage times as in
+        # ArmPlant.step, for plants with prescribed motion.
         h = ca.SX.sym("h")
-        k1 = f(x, u)
-        k2 = f(x + 0.5 * h * k1, u)
-        k3 = f(x + 0.5 * h * k2, u)
-        k4 = f(x + h * k3, u)
-        substep = ca.Function("plant_substep", [x, u, h], [self._clamped(x + (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4))],
-                              {"cse": True})  # fmt: skip
-        xm, um, pm = ca.MX.sym("state", self.nx), ca.MX.sym("command", len(self.actuators)), ca.MX.sym("period")
-        state = xm
-        for _ in range(self.options.substeps):
-            state = substep(state, um, pm / self.options.substeps)
-        step = ca.Function("plant_step", [xm, um, pm], [state], ["state", "command", "period"], ["next_state"])
+        k1 = f(x, u, t)
+        k2 = f(x + 0.5 * h * k1, u, t + 0.5 * h)
+        k3 = f(x + 0.5 * h * k2, u, t + 0.5 * h)
+        k4 = f(x + h * k3, u, t + h)
+        substep = ca.Function("plant_substep", [x, u, h, t],
+                              [self._clamped(x + (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4))], {"cse": True})  # fmt: skip
+        xm, um = ca.MX.sym("state", self.nx), ca.MX.sym("command", len(self.actuators))
+        pm, start = ca.MX.sym("period"), ca.MX.sym("start")
+        state, hm = xm, pm / self.options.substeps
+        for i in range(self.options.substeps):
+            state = substep(state, um, hm, start + i * hm)
+        step = ca.Function("plant_step", [xm, um, pm, start], [state], ["state", "command", "period", "start"],
+                           ["next_state"])  # fmt: skip
         return [f, step]
 
     def _generate_source(self) -> str:
@@ -188,13 +196,14 @@ class CompiledArmPlant(ArmPlant):
 
     def derivatives(self, state: np.ndarray, command: np.ndarray) -> np.ndarray:
         state, command = self._checked(state, command)
-        return self._derivative_call(state, command).copy()
+        return self._derivative_call(state, command, np.array([self.time])).copy()
 
     def step(self, state: np.ndarray, command: np.ndarray, period: float) -> np.ndarray:
         """Advance one control period: ``substeps`` RK4 steps with pressure clamps, in C."""
         state, command = self._checked(state, command)
-        out = self._step_call(state, command, np.array([float(period)])).copy()
-        self.time += period
+        start = self.time
+        out = self._step_call(state, command, np.array([float(period)]), np.array([start])).copy()
+        self.time = start + period
         return out
 
 
@@ -245,22 +254,30 @@ def _build(source: str, stem: str) -> tuple[Path, bool]:
     return target, True
 
 
-def make_arm_plant(variant, options=None, kind: str = "compiled") -> ArmPlant:
+def make_arm_plant(variant, options=None, kind: str = "compiled", motion=None) -> ArmPlant:
     """``CompiledArmPlant`` when ``kind`` is "compiled" and the variant can be compiled,
     else ``ArmPlant`` (a variant with an actuator kind the compiled plant does not know
-    falls back to the Python plant; so does a machine without a C compiler)."""
+    falls back to the Python plant; so does a machine without a C compiler). With a
+    platform ``motion``: ``CompiledPlatformArmPlant`` / ``PlatformArmPlant``."""
     from vdc_compose.sim.plant import PlantOptions
 
     options = options or PlantOptions()
-    if kind == "python":
-        return ArmPlant(variant, options)
-    if kind != "compiled":
+    if kind not in ("compiled", "python"):
         raise ValueError(f"plant kind must be 'compiled' or 'python', not '{kind}'")
+    if motion is None:
+        python, compiled, extra = ArmPlant, CompiledArmPlant, {}
+    else:
+        from vdc_compose.sim.compiled_platform import CompiledPlatformArmPlant
+        from vdc_compose.sim.platform import PlatformArmPlant
+
+        python, compiled, extra = PlatformArmPlant, CompiledPlatformArmPlant, {"motion": motion}
+    if kind == "python":
+        return python(variant, options, **extra)
     try:
-        return CompiledArmPlant(variant, options)
+        return compiled(variant, options, **extra)
     except (NotImplementedError, CompileError) as error:
         print(f"note: {error}; falling back to the Python plant", file=sys.stderr)
-        return ArmPlant(variant, options)
+        return python(variant, options, **extra)
 
 
 # -- benchmark --------------------------------------------------------------------------

@@ -70,14 +70,20 @@ class TreeDynamics:
                 "mass": m, "first_moment": m * c, "inertia_origin": inertia_origin,
             })  # fmt: skip
 
-    def rnea(self, q, dq, ddq, gravity=True) -> ca.SX:
-        """Joint forces ``tau = M(q) ddq + C(q, dq) dq + g(q)`` (Pinocchio's ``rnea``)."""
-        zero = ca.SX.zeros(3)
-        base_accel = ca.SX(ca.DM(-self.gravity)) if gravity else zero  # gravity as an upward base acceleration
+    def fixed_base(self) -> tuple[ca.SX, ca.SX, ca.SX]:
+        """Base angular velocity, angular and linear acceleration of a fixed base, with
+        gravity as an upward acceleration of the base."""
+        return ca.SX.zeros(3), ca.SX.zeros(3), ca.SX(ca.DM(-self.gravity))
+
+    def rnea(self, q, dq, ddq, base=None) -> ca.SX:
+        """Joint forces ``tau = M(q) ddq + C(q, dq) dq + g(q)`` (Pinocchio's ``rnea``) with
+        the base moving as ``base = (omega, alpha, classical linear acceleration incl. -g)``
+        in base coordinates; ``base=None``: fixed base."""
+        w_0, al_0, a_0 = self.fixed_base() if base is None else base
         w_, al_, a_, rot, pos, f_, n_ = [], [], [], [], [], [], []
         for body in self.joints:
             p_id = body["parent"]
-            w_p, al_p, a_p = (zero, zero, base_accel) if p_id < 0 else (w_[p_id], al_[p_id], a_[p_id])
+            w_p, al_p, a_p = (w_0, al_0, a_0) if p_id < 0 else (w_[p_id], al_[p_id], a_[p_id])
             i = body["index"]
             axis = ca.DM(body["axis"])
             r0, p0 = ca.DM(body["rotation"]), ca.DM(body["translation"])
@@ -115,13 +121,15 @@ class TreeDynamics:
 
     def mass_matrix(self, q) -> ca.SX:
         zero = ca.SX.zeros(self.nv)
-        columns = [self.rnea(q, zero, ca.SX(ca.DM.eye(self.nv)[:, j]), gravity=False) for j in range(self.nv)]
+        at_rest = (ca.SX.zeros(3), ca.SX.zeros(3), ca.SX.zeros(3))  # no gravity, no base motion
+        columns = [self.rnea(q, zero, ca.SX(ca.DM.eye(self.nv)[:, j]), at_rest) for j in range(self.nv)]
         m = ca.horzcat(*columns)
         return 0.5 * (m + m.T)  # symmetric to rounding
 
-    def forward_dynamics(self, q, dq, tau) -> ca.SX:
-        """``ddq = M(q)^-1 (tau - b(q, dq))`` (what Pinocchio's ``aba`` returns)."""
-        bias = self.rnea(q, dq, ca.SX.zeros(self.nv))
+    def forward_dynamics(self, q, dq, tau, base=None) -> ca.SX:
+        """``ddq = M(q)^-1 (tau - b(q, dq))`` (what Pinocchio's ``aba`` returns); with a
+        moving ``base`` (see ``rnea``), ``b`` includes the base's motion (``M_ab a_base``)."""
+        bias = self.rnea(q, dq, ca.SX.zeros(self.nv), base)
         return cholesky_solve(self.mass_matrix(q), tau - bias)
 
 

@@ -26,15 +26,16 @@ MISMATCH = PlantOptions(mass_scale=1.1, friction_scale=0.9, valve_scale=1.05, bu
 
 # Which implementation of ``ArmPlant`` the scenarios integrate: "compiled" (the same
 # equations as C, sim/compiled_plant.py; falls back to Python for a variant it cannot
-# compile) or "python". Plants with their own dynamics (platform, gear backlash) are
+# compile) or "python"; the same for the platform plant. The gear-backlash plant is
 # Python either way. Set by ``vdc-compose simulate --plant``.
 PLANT_KIND: ContextVar[str] = ContextVar("plant_kind", default="compiled")
 
 
-def arm_plant(variant: Variant, options: PlantOptions) -> ArmPlant:
+def arm_plant(variant: Variant, options: PlantOptions, motion=None) -> ArmPlant:
+    """The scenarios' plant (on a platform with ``motion``), compiled or Python by ``PLANT_KIND``."""
     from vdc_compose.sim.compiled_plant import make_arm_plant
 
-    return make_arm_plant(variant, options, PLANT_KIND.get())
+    return make_arm_plant(variant, options, PLANT_KIND.get(), motion)
 
 
 @dataclass
@@ -121,7 +122,7 @@ SCENARIOS: dict[str, Scenario] = {
 def floating_base_waves(generated: Path, variant: Variant, progress=None, duration: float = 10.0) -> ScenarioResult:
     """Platform roll, pitch and heave (3 deg at 0.3 Hz, 2 deg at 0.2 Hz, 5 cm at 0.5 Hz),
     TCP held in the inertial frame; baseline = the same controller told the base is still."""
-    from vdc_compose.sim.platform import PlatformArmPlant, PlatformMotion
+    from vdc_compose.sim.platform import PlatformMotion
     from vdc_compose.sim.sensors import SensorModel, SensorOptions
 
     q0 = np.array([0.0, 0.3, -1.2])
@@ -130,7 +131,7 @@ def floating_base_waves(generated: Path, variant: Variant, progress=None, durati
     result = ScenarioResult("floating_base_waves", variant.name)
     runs = {"compensated": True, "baseline": False}
     for i, (name, compensate) in enumerate(runs.items()):
-        plant = PlatformArmPlant(variant, PlantOptions(), motion=motion)
+        plant = arm_plant(variant, PlantOptions(), motion)
         loop = _vdc(generated, variant, adapt=False)
         state = plant.initial_state(q0)
         n, m = plant.n, len(plant.actuators)
