@@ -238,3 +238,19 @@ def test_platform_periods_match_python_steps(platform_plants):
         b = compiled.step(b, sine_commands(k * 1e-3), 1e-3)
     assert_states_close(a, b, python.n)
     assert compiled.time == python.time
+
+
+def test_platform_base_twist_matches(platform_plants):
+    """The IMU signals the scenario reads from the plant come from the C as well."""
+    python, compiled = platform_plants
+    for t in (0.0, 0.1234, 3.3, 9.999):
+        (v_py, a_py), (v_c, a_c) = python.base_twist(t), compiled.base_twist(t)
+        assert np.abs(v_c - v_py).max() <= 1e-12 and np.abs(a_c - a_py).max() <= 1e-9 * np.abs(a_py).max()
+
+
+def test_bench_prints_both_plants(capsys):
+    from vdc_compose.sim.compiled_plant import main
+
+    assert main(["--bench", str(VARIANTS / "hiab033_arm.yaml"), "--seconds", "0.05"]) == 0
+    out = capsys.readouterr().out
+    assert "python   plant:" in out and "compiled plant:" in out and "simulated s per wall s" in out

@@ -78,6 +78,7 @@ class CompiledArmPlant(ArmPlant):
         lib = _LIBRARIES.get(self.library_path)
         if lib is None:
             lib = _LIBRARIES[self.library_path] = ctypes.CDLL(str(self.library_path))
+        self._library = lib
         m = len(self.actuators)
         self._step_call = _Call(lib, "plant_step", self._sizes["plant_step"], [self.nx, m, 1, 1], [self.nx])
         self._derivative_call = _Call(lib, "plant_derivatives", self._sizes["plant_derivatives"], [self.nx, m, 1],
@@ -150,6 +151,10 @@ class CompiledArmPlant(ArmPlant):
                 out[i] = ca.fmin(ca.fmax(out[i], 1.0e4), 1.2 * self.supply)
         return ca.vertcat(*out)
 
+    def extra_functions(self) -> list[ca.Function]:
+        """More functions for the same library (subclasses: e.g. the platform's twist)."""
+        return []
+
     def _functions(self) -> list[ca.Function]:
         x, u, t = ca.SX.sym("state", self.nx), ca.SX.sym("command", len(self.actuators)), ca.SX.sym("time")
         f = ca.Function("plant_derivatives", [x, u, t], [self.symbolic_derivatives(x, u, t)],
@@ -171,7 +176,7 @@ class CompiledArmPlant(ArmPlant):
             state = substep(state, um, hm, start + i * hm)
         step = ca.Function("plant_step", [xm, um, pm, start], [state], ["state", "command", "period", "start"],
                            ["next_state"])  # fmt: skip
-        return [f, step]
+        return [f, step, *self.extra_functions()]
 
     def _generate_source(self) -> str:
         functions = self._functions()
@@ -293,12 +298,19 @@ def bench(variant_path: Path, seconds: float = 1.0) -> dict[str, float]:
     from vdc_compose.variant import load_variant
 
     variant = load_variant(variant_path)
-    compiled = CompiledArmPlant(variant)
-    python = ArmPlant(variant)
+    motion = None
+    if variant.base.kind == "floating":
+        from vdc_compose.sim.platform import PlatformMotion
+
+        motion = PlatformMotion()  # the floating_base_waves platform
+    compiled = make_arm_plant(variant, kind="compiled", motion=motion)
+    if not isinstance(compiled, CompiledArmPlant):
+        raise NotImplementedError(f"{variant.name}: no compiled plant for this variant")
+    python = make_arm_plant(variant, kind="python", motion=motion)
     q0 = np.zeros(python.n)
-    lower = [link.joint.limits.lower for link in variant.links]
-    upper = [link.joint.limits.upper for link in variant.links]
-    q0 = np.clip(q0, lower, upper) if variant.name != "hiab033_arm" else np.array([0.0, 0.3, -1.2])
+    q0[:3] = [0.0, 0.3, -1.2]  # slew, lift, tilt of the arm scenarios
+    q0 = np.clip(q0, [link.joint.limits.lower for link in variant.links],
+                 [link.joint.limits.upper for link in variant.links])  # fmt: skip
     figures = {"build_s": compiled.build_seconds, "compiled_now": float(compiled.compiled_now)}
     for name, plant, duration in (("python", python, min(seconds, 0.3)), ("compiled", compiled, seconds)):
         state = plant.initial_state(q0)
@@ -319,7 +331,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--bench", type=Path, required=True, metavar="VARIANT.yaml")
     parser.add_argument("--seconds", type=float, default=2.0, help="simulated seconds for the compiled plant")
     args = parser.parse_args(argv)
-    f = bench(args.bench, args.seconds)
+    from vdc_compose.sim import compiled_plant  # not __main__: one class identity with compiled_platform
+
+    f = compiled_plant.bench(args.bench, args.seconds)
     build = "compiled" if f["compiled_now"] else "cache hit"
     print(f"{args.bench.stem}: plant build {f['build_s']:.2f} s ({build})")
     print(f"  python   plant: {f['python_realtime']:8.2f} simulated s per wall s")

@@ -13,8 +13,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import casadi as ca
+import numpy as np
 
-from vdc_compose.sim.compiled_plant import CompiledArmPlant
+from vdc_compose.sim.compiled_plant import CompiledArmPlant, _Call
 from vdc_compose.sim.platform import PlatformArmPlant, PlatformMotion
 
 
@@ -51,10 +52,28 @@ def _twist(motion: PlatformMotion, t) -> ca.SX:
 class CompiledPlatformArmPlant(CompiledArmPlant, PlatformArmPlant):
     """``PlatformArmPlant`` (same state, ``base_twist``, ``tcp_inertial``) stepped in C."""
 
-    def symbolic_base(self, time):
+    def __post_init__(self):
+        super().__post_init__()
+        self._twist_call = _Call(self._library, "platform_base_twist", self._sizes["platform_base_twist"], [1], [12])
+
+    def base_twist(self, t: float):
+        """``PlatformArmPlant.base_twist`` from the C: twist [v; w] and its rate at ``t``."""
+        out = self._twist_call(np.array([t]))
+        return out[:6].copy(), out[6:].copy()
+
+    def extra_functions(self) -> list[ca.Function]:
+        t = ca.SX.sym("time")
+        twist, twist_rate = self.symbolic_twist(t)
+        return [ca.Function("platform_base_twist", [t], [ca.vertcat(twist, twist_rate)], {"cse": True})]
+
+    def symbolic_twist(self, time):
+        """``PlatformArmPlant._base_twist``: the twist and its rate by central differences."""
         h = 1e-4
-        twist = _twist(self.motion, time)
         twist_rate = (_twist(self.motion, time + h) - _twist(self.motion, time - h)) / (2 * h)
+        return _twist(self.motion, time), twist_rate
+
+    def symbolic_base(self, time):
+        twist, twist_rate = self.symbolic_twist(time)
         v, w = twist[:3], twist[3:]
         rotation = symbolic_rotation(symbolic_pose(self.motion, time)[3:])
         gravity = ca.DM(self.full.gravity.linear)
