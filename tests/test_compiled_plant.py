@@ -254,3 +254,16 @@ def test_bench_prints_both_plants(capsys):
     assert main(["--bench", str(VARIANTS / "hiab033_arm.yaml"), "--seconds", "0.05"]) == 0
     out = capsys.readouterr().out
     assert "python   plant:" in out and "compiled plant:" in out and "simulated s per wall s" in out
+
+
+def test_simulate_refuses_an_unknown_plant_kind(tmp_path):
+    import subprocess
+    import sys
+
+    from conftest import FLAGSHIP, REPO
+
+    result = subprocess.run([sys.executable, "-m", "vdc_compose", "simulate", str(FLAGSHIP), "--scenario",
+                             "arm_tracking", "-o", str(tmp_path / "out"), "--plant", "fortran"],
+                            cwd=REPO, capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert result.returncode == 2 and "--plant must be 'compiled' or 'python'" in result.stderr
+    assert not (tmp_path / "out").exists()
