@@ -267,3 +267,50 @@ def test_simulate_refuses_an_unknown_plant_kind(tmp_path):
                             cwd=REPO, capture_output=True, text=True, timeout=120)  # fmt: skip
     assert result.returncode == 2 and "--plant must be 'compiled' or 'python'" in result.stderr
     assert not (tmp_path / "out").exists()
+
+
+@pytest.fixture(scope="module")
+def gear_plants():
+    from vdc_compose.sim.compiled_gear_backlash import CompiledGearBacklashPlant
+    from vdc_compose.sim.gear_backlash import GearBacklashPlant
+    from vdc_compose.sim.scenarios import BACKLASH_SUBSTEPS
+    from vdc_compose.variant import load_variant
+
+    variant = load_variant(VARIANTS / "hiab033_backlash.yaml")
+    options = PlantOptions(substeps=BACKLASH_SUBSTEPS)
+    return GearBacklashPlant(variant, options, deflections=[]), CompiledGearBacklashPlant(variant, options,
+                                                                                          deflections=[])  # fmt: skip
+
+
+def test_gear_backlash_derivatives_match_at_random_states(gear_plants):
+    """Racks inside and outside their gap (deflections up to +-3 mrad, gap 2.7 mrad)."""
+    python, compiled = gear_plants
+    rng = np.random.default_rng(9)
+    worst = 0.0
+    n = python.n
+    for _ in range(200):
+        state, command = random_state(python, rng)
+        racks = []
+        for k in python.racks:
+            j = python.actuators[k].joint_index
+            racks += [state[j] + rng.uniform(-3e-3, 3e-3), state[n + j] + rng.uniform(-0.05, 0.05)]
+        state = np.concatenate([state, racks])
+        expected = python.derivatives(state, command)
+        actual = compiled.derivatives(state, command)
+        rack_blocks = [slice(i, i + 1) for i in range(2 * n + 4 * len(python.actuators), state.size)]
+        worst = max(worst, relative_block_error(expected, actual, python))
+        for block in rack_blocks:
+            scale = np.abs(expected[block]).max()
+            worst = max(worst, np.abs(expected[block] - actual[block]).max() / (scale or 1.0))
+    assert worst <= DERIVATIVE_RTOL
+
+
+def test_gear_backlash_open_loop_matches_and_records_deflections(gear_plants):
+    python, compiled = gear_plants
+    a = b = python.initial_state(Q0)
+    for k in range(300):
+        a = python.step(a, sine_commands(k * 1e-3), 1e-3)
+        b = compiled.step(b, sine_commands(k * 1e-3), 1e-3)
+    assert_states_close(a[:-2], b[:-2], python.n)
+    assert np.abs(a[-2:] - b[-2:]).max() <= 1e-8
+    assert np.allclose(python.deflections, compiled.deflections, rtol=0, atol=1e-10)

@@ -70,7 +70,7 @@ class CompiledArmPlant(ArmPlant):
     def __post_init__(self):
         super().__post_init__()
         self._transmissions = [transmission(a) for a in self.variant.actuators]
-        self.nx = 2 * self.n + 4 * len(self.actuators)
+        self.nx = self.state_size()
         start = time.perf_counter()
         source = self._generate_source()
         self.library_path, self.compiled_now = _build(source, self.variant.name)
@@ -83,6 +83,9 @@ class CompiledArmPlant(ArmPlant):
         self._step_call = _Call(lib, "plant_step", self._sizes["plant_step"], [self.nx, m, 1, 1], [self.nx])
         self._derivative_call = _Call(lib, "plant_derivatives", self._sizes["plant_derivatives"], [self.nx, m, 1],
                                       [self.nx])  # fmt: skip
+
+    def state_size(self) -> int:
+        return 2 * self.n + 4 * len(self.actuators)
 
     # -- symbolic model ---------------------------------------------------------------
     def symbolic_base(self, time: ca.SX):
@@ -259,30 +262,43 @@ def _build(source: str, stem: str) -> tuple[Path, bool]:
     return target, True
 
 
-def make_arm_plant(variant, options=None, kind: str = "compiled", motion=None) -> ArmPlant:
-    """``CompiledArmPlant`` when ``kind`` is "compiled" and the variant can be compiled,
-    else ``ArmPlant`` (a variant with an actuator kind the compiled plant does not know
-    falls back to the Python plant; so does a machine without a C compiler). With a
-    platform ``motion``: ``CompiledPlatformArmPlant`` / ``PlatformArmPlant``."""
+# plant model -> (Python class, compiled class), as "module:Class"
+PLANTS = {
+    "arm": ("vdc_compose.sim.plant:ArmPlant", "vdc_compose.sim.compiled_plant:CompiledArmPlant"),
+    "platform": ("vdc_compose.sim.platform:PlatformArmPlant",
+                 "vdc_compose.sim.compiled_platform:CompiledPlatformArmPlant"),
+    "gear_backlash": ("vdc_compose.sim.gear_backlash:GearBacklashPlant",
+                      "vdc_compose.sim.compiled_gear_backlash:CompiledGearBacklashPlant"),
+}  # fmt: skip
+
+
+def _load(path: str):
+    import importlib
+
+    module, name = path.split(":")
+    return getattr(importlib.import_module(module), name)
+
+
+def make_arm_plant(variant, options=None, kind: str = "compiled", model: str = "arm", **fields) -> ArmPlant:
+    """The plant ``model`` ("arm", "platform" with ``motion=``, "gear_backlash"), compiled
+    when ``kind`` is "compiled" and the variant can be compiled, else in Python: a variant
+    with an actuator kind the compiled plant does not know falls back to the Python plant,
+    and so does a machine without a C compiler (with a note on stderr)."""
     from vdc_compose.sim.plant import PlantOptions
 
     options = options or PlantOptions()
     if kind not in ("compiled", "python"):
         raise ValueError(f"plant kind must be 'compiled' or 'python', not '{kind}'")
-    if motion is None:
-        python, compiled, extra = ArmPlant, CompiledArmPlant, {}
-    else:
-        from vdc_compose.sim.compiled_platform import CompiledPlatformArmPlant
-        from vdc_compose.sim.platform import PlatformArmPlant
-
-        python, compiled, extra = PlatformArmPlant, CompiledPlatformArmPlant, {"motion": motion}
+    if model not in PLANTS:
+        raise ValueError(f"unknown plant model '{model}'; known: {', '.join(PLANTS)}")
+    python, compiled = (_load(path) for path in PLANTS[model])
     if kind == "python":
-        return python(variant, options, **extra)
+        return python(variant, options, **fields)
     try:
-        return compiled(variant, options, **extra)
+        return compiled(variant, options, **fields)
     except (NotImplementedError, CompileError) as error:
         print(f"note: {error}; falling back to the Python plant", file=sys.stderr)
-        return python(variant, options, **extra)
+        return python(variant, options, **fields)
 
 
 # -- benchmark --------------------------------------------------------------------------
@@ -292,7 +308,7 @@ def _excitation(t: float, m: int) -> np.ndarray:
     return np.resize(base, m)
 
 
-def bench(variant_path: Path, seconds: float = 1.0) -> dict[str, float]:
+def bench(variant_path: Path, seconds: float = 1.0) -> dict:
     """Open-loop valve excitation with both plants, one after the other in this run:
     simulated seconds per wall second, and the compiled plant's build time."""
     from vdc_compose.variant import load_variant
@@ -303,15 +319,21 @@ def bench(variant_path: Path, seconds: float = 1.0) -> dict[str, float]:
         from vdc_compose.sim.platform import PlatformMotion
 
         motion = PlatformMotion()  # the floating_base_waves platform
-    compiled = make_arm_plant(variant, kind="compiled", motion=motion)
+    model, fields, options = ("arm", {}, None) if motion is None else ("platform", {"motion": motion}, None)
+    if any(getattr(a, "backlash", None) is not None for a in variant.actuators):
+        from vdc_compose.sim.plant import PlantOptions
+        from vdc_compose.sim.scenarios import BACKLASH_SUBSTEPS
+
+        model, options = "gear_backlash", PlantOptions(substeps=BACKLASH_SUBSTEPS)  # as the backlash scenarios
+    compiled = make_arm_plant(variant, options, kind="compiled", model=model, **fields)
     if not isinstance(compiled, CompiledArmPlant):
         raise NotImplementedError(f"{variant.name}: no compiled plant for this variant")
-    python = make_arm_plant(variant, kind="python", motion=motion)
+    python = make_arm_plant(variant, options, kind="python", model=model, **fields)
     q0 = np.zeros(python.n)
     q0[:3] = [0.0, 0.3, -1.2]  # slew, lift, tilt of the arm scenarios
     q0 = np.clip(q0, [link.joint.limits.lower for link in variant.links],
                  [link.joint.limits.upper for link in variant.links])  # fmt: skip
-    figures = {"build_s": compiled.build_seconds, "compiled_now": float(compiled.compiled_now)}
+    figures = {"build_s": compiled.build_seconds, "compiled_now": float(compiled.compiled_now), "model": model}
     for name, plant, duration in (("python", python, min(seconds, 0.3)), ("compiled", compiled, seconds)):
         state = plant.initial_state(q0)
         steps = int(round(duration * 1000))
@@ -335,7 +357,7 @@ def main(argv: list[str] | None = None) -> int:
 
     f = compiled_plant.bench(args.bench, args.seconds)
     build = "compiled" if f["compiled_now"] else "cache hit"
-    print(f"{args.bench.stem}: plant build {f['build_s']:.2f} s ({build})")
+    print(f"{args.bench.stem} ({f['model']} plant): build {f['build_s']:.2f} s ({build})")
     print(f"  python   plant: {f['python_realtime']:8.2f} simulated s per wall s")
     print(f"  compiled plant: {f['compiled_realtime']:8.2f} simulated s per wall s  ({f['speedup']:.0f}x)")
     return 0

@@ -26,16 +26,16 @@ MISMATCH = PlantOptions(mass_scale=1.1, friction_scale=0.9, valve_scale=1.05, bu
 
 # Which implementation of ``ArmPlant`` the scenarios integrate: "compiled" (the same
 # equations as C, sim/compiled_plant.py; falls back to Python for a variant it cannot
-# compile) or "python"; the same for the platform plant. The gear-backlash plant is
-# Python either way. Set by ``vdc-compose simulate --plant``.
+# compile) or "python"; the same for the platform and gear-backlash plants. Set by
+# ``vdc-compose simulate --plant``.
 PLANT_KIND: ContextVar[str] = ContextVar("plant_kind", default="compiled")
 
 
-def arm_plant(variant: Variant, options: PlantOptions, motion=None) -> ArmPlant:
-    """The scenarios' plant (on a platform with ``motion``), compiled or Python by ``PLANT_KIND``."""
+def arm_plant(variant: Variant, options: PlantOptions, model: str = "arm", **fields) -> ArmPlant:
+    """The scenarios' plant ``model`` (arm, platform, gear_backlash), compiled or Python by ``PLANT_KIND``."""
     from vdc_compose.sim.compiled_plant import make_arm_plant
 
-    return make_arm_plant(variant, options, PLANT_KIND.get(), motion)
+    return make_arm_plant(variant, options, PLANT_KIND.get(), model, **fields)
 
 
 @dataclass
@@ -131,7 +131,7 @@ def floating_base_waves(generated: Path, variant: Variant, progress=None, durati
     result = ScenarioResult("floating_base_waves", variant.name)
     runs = {"compensated": True, "baseline": False}
     for i, (name, compensate) in enumerate(runs.items()):
-        plant = arm_plant(variant, PlantOptions(), motion)
+        plant = arm_plant(variant, PlantOptions(), "platform", motion=motion)
         loop = _vdc(generated, variant, adapt=False)
         state = plant.initial_state(q0)
         n, m = plant.n, len(plant.actuators)
@@ -423,8 +423,6 @@ def backlash_cycles(generated: Path, variant: Variant, ramp: float, name: str, c
                     cycle: tuple[float, ...] = BACKLASH_CYCLE) -> ScenarioResult:  # fmt: skip
     """Slew 0 -> 10 -> 0 -> -10 -> 0 deg, four cycles, on a plant with a true gear gap;
     VDC with the adaptive backlash inverse vs the same controller with it switched off."""
-    from vdc_compose.sim.gear_backlash import GearBacklashPlant
-
     options = options or PlantOptions(substeps=BACKLASH_SUBSTEPS)
     reference, duration, windows, q0 = backlash_reference(ramp, cycles, hold, cycle=cycle)
     joint = next(a.joint for a in variant.actuators if getattr(a, "backlash", None) is not None)
@@ -445,7 +443,7 @@ def backlash_cycles(generated: Path, variant: Variant, ramp: float, name: str, c
             if progress:
                 progress((i * duration + t) / (len(loops) * duration))
 
-        plant = GearBacklashPlant(variant, options, deflections=[])
+        plant = arm_plant(variant, options, "gear_backlash", deflections=[])
         trace = run(plant, controller, reference, duration, q0, seed=1 + i, progress=report)
         result.runs[run_name] = trace
         # deflection after each period, aligned with the trace's samples (taken before the period)
