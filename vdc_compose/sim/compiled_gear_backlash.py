@@ -25,6 +25,9 @@ class CompiledGearBacklashPlant(CompiledArmPlant, GearBacklashPlant):
     def state_size(self) -> int:
         return 2 * self.n + 4 * len(self.actuators) + 2 * len(self.racks)
 
+    def state_layout(self) -> str:
+        return f"{super().state_layout()[:-1]}, (theta_m, dtheta_m) x {len(self.racks)}]"
+
     def symbolic_mesh_torque(self, delta, rate):
         """``GearBacklashPlant.mesh_torque``: the dead zone of the tooth mesh."""
         o = self.options

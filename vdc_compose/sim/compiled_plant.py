@@ -87,6 +87,9 @@ class CompiledArmPlant(ArmPlant):
     def state_size(self) -> int:
         return 2 * self.n + 4 * len(self.actuators)
 
+    def state_layout(self) -> str:
+        return f"[q, dq, (p_a, p_b, spool, spool_rate) x {len(self.actuators)}]"
+
     # -- symbolic model ---------------------------------------------------------------
     def symbolic_base(self, time: ca.SX):
         """Base motion at ``time`` as ``TreeDynamics.rnea`` takes it; None: fixed base."""
@@ -194,9 +197,8 @@ class CompiledArmPlant(ArmPlant):
         state = np.ascontiguousarray(state, dtype=float)
         command = np.ascontiguousarray(command, dtype=float)
         if state.shape != (self.nx,):
-            layout = f"[q, dq, (p_a, p_b, spool, spool_rate) x {len(self.actuators)}]"
             raise ValueError(f"compiled plant {self.variant.name}: state has shape {state.shape}, "
-                             f"expected ({self.nx},) = {layout}")  # fmt: skip
+                             f"expected ({self.nx},) = {self.state_layout()}")  # fmt: skip
         if command.shape != (len(self.actuators),):
             raise ValueError(f"compiled plant {self.variant.name}: command has shape {command.shape}, expected "
                              f"({len(self.actuators)},), one valve command per actuator")  # fmt: skip
