@@ -177,7 +177,7 @@ def test_unknown_actuator_kind_is_refused_and_falls_back(arm_variant, monkeypatc
         CompiledArmPlant(arm_variant)
     assert type(make_arm_plant(arm_variant, PlantOptions(), "compiled")) is ArmPlant  # the fallback
     assert type(make_arm_plant(arm_variant, PlantOptions(), "python")) is ArmPlant
-    with pytest.raises(ValueError, match="'compiled' or 'python'"):
+    with pytest.raises(ValueError, match="auto, compiled, python"):
         make_arm_plant(arm_variant, PlantOptions(), "fortran")
 
 
@@ -265,7 +265,7 @@ def test_simulate_refuses_an_unknown_plant_kind(tmp_path):
     result = subprocess.run([sys.executable, "-m", "vdc_compose", "simulate", str(FLAGSHIP), "--scenario",
                              "arm_tracking", "-o", str(tmp_path / "out"), "--plant", "fortran"],
                             cwd=REPO, capture_output=True, text=True, timeout=120)  # fmt: skip
-    assert result.returncode == 2 and "--plant must be 'compiled' or 'python'" in result.stderr
+    assert result.returncode == 2 and "--plant must be 'auto', 'compiled' or 'python'" in result.stderr
     assert not (tmp_path / "out").exists()
 
 
@@ -314,3 +314,12 @@ def test_gear_backlash_open_loop_matches_and_records_deflections(gear_plants):
     assert_states_close(a[:-2], b[:-2], python.n)
     assert np.abs(a[-2:] - b[-2:]).max() <= 1e-8
     assert np.allclose(python.deflections, compiled.deflections, rtol=0, atol=1e-10)
+
+
+def test_auto_compiles_the_arm_and_keeps_the_gear_gap_in_python(arm_variant):
+    from vdc_compose.sim.gear_backlash import GearBacklashPlant
+    from vdc_compose.variant import load_variant
+
+    assert isinstance(make_arm_plant(arm_variant, PlantOptions(), "auto"), CompiledArmPlant)
+    geared = make_arm_plant(load_variant(VARIANTS / "hiab033_backlash.yaml"), PlantOptions(), "auto", "gear_backlash")
+    assert type(geared) is GearBacklashPlant

@@ -253,7 +253,8 @@ def simulate(
     check: Annotated[bool, typer.Option(help="compare with tests/golden/<scenario>; exit 1 on regression")] = False,
     update_golden: Annotated[bool, typer.Option(help="rewrite tests/golden/<scenario> deliberately")] = False,
     golden: Annotated[Path, typer.Option(help="golden root folder")] = Path("tests/golden"),
-    plant: Annotated[str, typer.Option(help="arm plant: 'compiled' (C, same equations) or 'python'")] = "compiled",
+    plant: Annotated[str, typer.Option(help="'auto' (compiled C where it reproduces the golden traces: arm, "
+                                            "platform; Python for the gear gap), 'compiled' or 'python'")] = "auto",
 ) -> None:
     """Close the loop around the generated controller on an independent plant.
 
@@ -269,8 +270,8 @@ def simulate(
         from vdc_compose.sim.scenarios import PLANT_KIND, SCENARIOS
         from vdc_compose.variant import load_variant
 
-        if plant not in ("compiled", "python"):
-            _fail(EXIT_BAD_INPUT, f"--plant must be 'compiled' or 'python', not '{plant}'")
+        if plant not in ("auto", "compiled", "python"):
+            _fail(EXIT_BAD_INPUT, f"--plant must be 'auto', 'compiled' or 'python', not '{plant}'")
         PLANT_KIND.set(plant)
         if scenario not in SCENARIOS:
             _fail(EXIT_BAD_INPUT, f"unknown scenario '{scenario}'; available: {', '.join(SCENARIOS)}")

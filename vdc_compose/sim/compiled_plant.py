@@ -264,14 +264,19 @@ def _build(source: str, stem: str) -> tuple[Path, bool]:
     return target, True
 
 
-# plant model -> (Python class, compiled class), as "module:Class"
+# plant model -> (Python class, compiled class) as "module:Class", and what "auto" picks:
+# compiled where the golden traces pass with it unchanged (arm_tracking and
+# floating_base_waves give byte-identical traces), Python for the gear gap: there a
+# rounding-level difference crosses an encoder count at 7.49 s of backlash_3s and the
+# hunting limit cycle in the gap grows it to 3.4e-4 rad, beyond the golden Q_ATOL.
 PLANTS = {
-    "arm": ("vdc_compose.sim.plant:ArmPlant", "vdc_compose.sim.compiled_plant:CompiledArmPlant"),
+    "arm": ("vdc_compose.sim.plant:ArmPlant", "vdc_compose.sim.compiled_plant:CompiledArmPlant", "compiled"),
     "platform": ("vdc_compose.sim.platform:PlatformArmPlant",
-                 "vdc_compose.sim.compiled_platform:CompiledPlatformArmPlant"),
+                 "vdc_compose.sim.compiled_platform:CompiledPlatformArmPlant", "compiled"),
     "gear_backlash": ("vdc_compose.sim.gear_backlash:GearBacklashPlant",
-                      "vdc_compose.sim.compiled_gear_backlash:CompiledGearBacklashPlant"),
+                      "vdc_compose.sim.compiled_gear_backlash:CompiledGearBacklashPlant", "python"),
 }  # fmt: skip
+PLANT_KINDS = ("auto", "compiled", "python")
 
 
 def _load(path: str):
@@ -283,17 +288,20 @@ def _load(path: str):
 
 def make_arm_plant(variant, options=None, kind: str = "compiled", model: str = "arm", **fields) -> ArmPlant:
     """The plant ``model`` ("arm", "platform" with ``motion=``, "gear_backlash"), compiled
-    when ``kind`` is "compiled" and the variant can be compiled, else in Python: a variant
-    with an actuator kind the compiled plant does not know falls back to the Python plant,
-    and so does a machine without a C compiler (with a note on stderr)."""
+    when ``kind`` is "compiled" (or "auto" and ``PLANTS`` says so) and the variant can be
+    compiled, else in Python: a variant with an actuator kind the compiled plant does not
+    know falls back to the Python plant, and so does a machine without a C compiler (with
+    a note on stderr)."""
     from vdc_compose.sim.plant import PlantOptions
 
     options = options or PlantOptions()
-    if kind not in ("compiled", "python"):
-        raise ValueError(f"plant kind must be 'compiled' or 'python', not '{kind}'")
+    if kind not in PLANT_KINDS:
+        raise ValueError(f"plant kind must be one of {', '.join(PLANT_KINDS)}, not '{kind}'")
     if model not in PLANTS:
         raise ValueError(f"unknown plant model '{model}'; known: {', '.join(PLANTS)}")
-    python, compiled = (_load(path) for path in PLANTS[model])
+    if kind == "auto":
+        kind = PLANTS[model][2]
+    python, compiled = (_load(path) for path in PLANTS[model][:2])
     if kind == "python":
         return python(variant, options, **fields)
     try:

@@ -24,11 +24,11 @@ from vdc_compose.variant.schema import Variant
 # valve, a softer oil.
 MISMATCH = PlantOptions(mass_scale=1.1, friction_scale=0.9, valve_scale=1.05, bulk_modulus_scale=0.95)
 
-# Which implementation of ``ArmPlant`` the scenarios integrate: "compiled" (the same
+# Which implementation of the plant the scenarios integrate: "compiled" (the same
 # equations as C, sim/compiled_plant.py; falls back to Python for a variant it cannot
-# compile) or "python"; the same for the platform and gear-backlash plants. Set by
-# ``vdc-compose simulate --plant``.
-PLANT_KIND: ContextVar[str] = ContextVar("plant_kind", default="compiled")
+# compile), "python", or "auto" (compiled for the arm and the platform, Python for the
+# gear gap; the reasons in compiled_plant.PLANTS). Set by ``vdc-compose simulate --plant``.
+PLANT_KIND: ContextVar[str] = ContextVar("plant_kind", default="auto")
 
 
 def arm_plant(variant: Variant, options: PlantOptions, model: str = "arm", **fields) -> ArmPlant:
