@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from contextvars import ContextVar
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -22,6 +23,19 @@ from vdc_compose.variant.schema import Variant
 # of the XS 031 study, HYDRAULIC_CRANE_PARAMETERS.md): heavier, less friction, a faster
 # valve, a softer oil.
 MISMATCH = PlantOptions(mass_scale=1.1, friction_scale=0.9, valve_scale=1.05, bulk_modulus_scale=0.95)
+
+# Which implementation of the plant the scenarios integrate: "compiled" (the same
+# equations as C, sim/compiled_plant.py; falls back to Python for a variant it cannot
+# compile), "python", or "auto" (compiled for the arm and the platform, Python for the
+# gear gap; the reasons in compiled_plant.PLANTS). Set by ``vdc-compose simulate --plant``.
+PLANT_KIND: ContextVar[str] = ContextVar("plant_kind", default="auto")
+
+
+def arm_plant(variant: Variant, options: PlantOptions, model: str = "arm", **fields) -> ArmPlant:
+    """The scenarios' plant ``model`` (arm, platform, gear_backlash), compiled or Python by ``PLANT_KIND``."""
+    from vdc_compose.sim.compiled_plant import make_arm_plant
+
+    return make_arm_plant(variant, options, PLANT_KIND.get(), model, **fields)
 
 
 @dataclass
@@ -76,10 +90,10 @@ def arm_tracking(generated: Path, variant: Variant, progress=None, duration: flo
     baseline = ProportionalController([5.0, 10.0, 12.0], actuator_joint)
     nominal = PlantOptions()
     runs = {
-        "vdc": (ArmPlant(variant, nominal), _vdc(generated, variant, adapt=False)),
-        "baseline": (ArmPlant(variant, nominal), baseline),
-        "vdc_mismatch": (ArmPlant(variant, MISMATCH), _vdc(generated, variant, adapt=False)),
-        "vdc_mismatch_adapt": (ArmPlant(variant, MISMATCH), _vdc(generated, variant, adapt=True)),
+        "vdc": (arm_plant(variant, nominal), _vdc(generated, variant, adapt=False)),
+        "baseline": (arm_plant(variant, nominal), baseline),
+        "vdc_mismatch": (arm_plant(variant, MISMATCH), _vdc(generated, variant, adapt=False)),
+        "vdc_mismatch_adapt": (arm_plant(variant, MISMATCH), _vdc(generated, variant, adapt=True)),
     }
     result = ScenarioResult("arm_tracking", variant.name)
     for i, (name, (plant, controller)) in enumerate(runs.items()):
@@ -108,7 +122,7 @@ SCENARIOS: dict[str, Scenario] = {
 def floating_base_waves(generated: Path, variant: Variant, progress=None, duration: float = 10.0) -> ScenarioResult:
     """Platform roll, pitch and heave (3 deg at 0.3 Hz, 2 deg at 0.2 Hz, 5 cm at 0.5 Hz),
     TCP held in the inertial frame; baseline = the same controller told the base is still."""
-    from vdc_compose.sim.platform import PlatformArmPlant, PlatformMotion
+    from vdc_compose.sim.platform import PlatformMotion
     from vdc_compose.sim.sensors import SensorModel, SensorOptions
 
     q0 = np.array([0.0, 0.3, -1.2])
@@ -117,7 +131,7 @@ def floating_base_waves(generated: Path, variant: Variant, progress=None, durati
     result = ScenarioResult("floating_base_waves", variant.name)
     runs = {"compensated": True, "baseline": False}
     for i, (name, compensate) in enumerate(runs.items()):
-        plant = PlatformArmPlant(variant, PlantOptions(), motion=motion)
+        plant = arm_plant(variant, PlantOptions(), "platform", motion=motion)
         loop = _vdc(generated, variant, adapt=False)
         state = plant.initial_state(q0)
         n, m = plant.n, len(plant.actuators)
@@ -273,7 +287,7 @@ def anti_sway(generated: Path, variant: Variant, progress=None, ramp: float = 1.
     result = ScenarioResult(f"anti_sway_{str(ramp).replace('.', '_')}s", variant.name)
     period = 1.0 / variant.control.rate_hz
     for i, (name, sway_gain) in enumerate(runs.items()):
-        plant = ArmPlant(variant, PlantOptions())
+        plant = arm_plant(variant, PlantOptions())
         loop = _vdc(generated, variant, adapt=False)
         if passive:
             loop.controller.set_param("references.tcp_sway_gain", sway_gain)
@@ -398,8 +412,6 @@ def backlash_cycles(generated: Path, variant: Variant, ramp: float, name: str, c
                     cycle: tuple[float, ...] = BACKLASH_CYCLE) -> ScenarioResult:  # fmt: skip
     """Slew 0 -> 10 -> 0 -> -10 -> 0 deg, four cycles, on a plant with a true gear gap;
     VDC with the adaptive backlash inverse vs the same controller with it switched off."""
-    from vdc_compose.sim.gear_backlash import GearBacklashPlant
-
     options = options or PlantOptions(substeps=BACKLASH_SUBSTEPS)
     reference, duration, windows, q0 = backlash_reference(ramp, cycles, hold, cycle=cycle)
     joint = next(a.joint for a in variant.actuators if getattr(a, "backlash", None) is not None)
@@ -420,7 +432,7 @@ def backlash_cycles(generated: Path, variant: Variant, ramp: float, name: str, c
             if progress:
                 progress((i * duration + t) / (len(loops) * duration))
 
-        plant = GearBacklashPlant(variant, options, deflections=[])
+        plant = arm_plant(variant, options, "gear_backlash", deflections=[])
         trace = run(plant, controller, reference, duration, q0, seed=1 + i, progress=report)
         result.runs[run_name] = trace
         # deflection after each period, aligned with the trace's samples (taken before the period)
@@ -502,7 +514,7 @@ def wrist_tracking(generated: Path, variant: Variant, name: str, peak_deg_s, arm
             if progress:
                 progress((i * duration + t) / (len(runs) * duration))
 
-        plant = ArmPlant(variant, PlantOptions())
+        plant = arm_plant(variant, PlantOptions())
         result.runs[run_name] = run(plant, controller, reference, duration, q0, seed=1 + i, progress=report)
     for run_name, trace in result.runs.items():
         for joint, value in zip(joints, rmse_deg(trace)):
