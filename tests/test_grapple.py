@@ -294,13 +294,34 @@ def test_anti_sway_scenario_holds_still_before_the_move(tmp_path):
     assert "speedup" in result.metrics
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("ramp", [1.8, 1.6])
-def test_anti_sway_settles_at_least_twice_as_fast(tmp_path, ramp):
-    """P-I: 2 % settling 3 s vs 7.5 s (1.8 s ramp), 4 s vs 10.5 s (1.6 s): about 2.5x."""
-    from vdc_compose.sim.scenarios import anti_sway
+@pytest.mark.parametrize("scenario", ["anti_sway_1_8s", "anti_sway_1_6s"])
+def test_anti_sway_matches_golden_and_settles_at_least_twice_as_fast(tmp_path, scenario):
+    """Issue 5 acceptance (P-I: 2 % settling 3 s vs 7.5 s for the 1.8 s ramp, 4 s vs 10.5 s
+    for 1.6 s, about 2.5x), and the run matches tests/golden/<scenario> (``simulate --check``;
+    about 10 s each with the compiled plant)."""
+    import json
+    import subprocess
+    import sys
 
-    result = anti_sway(compose(GRAPPLE, tmp_path).target, load_variant(GRAPPLE), ramp=ramp)
-    assert np.isfinite(result.metrics["settling_time_s.anti_sway"])
-    assert result.metrics["speedup"] >= 2.0
-    assert result.metrics["sway_peak_deg.anti_sway"] < result.metrics["sway_peak_deg.baseline"]
+    result = subprocess.run(
+        [sys.executable, "-m", "vdc_compose", "simulate", str(GRAPPLE), "--scenario", scenario,
+         "-o", str(tmp_path / "out"), "--check"],
+        cwd=VARIANTS.parent, capture_output=True, text=True, timeout=1800,
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    metrics = json.loads((tmp_path / "out" / "summary.json").read_text())["metrics"]
+    assert metrics["settling_time_s.anti_sway"] is not None
+    assert metrics["speedup"] >= 2.0
+    assert metrics["sway_peak_deg.anti_sway"] < metrics["sway_peak_deg.baseline"]
+
+
+def test_golden_comparison_of_a_metric_that_did_not_happen():
+    """A never-settled run has a null settling time: null against null agrees, null
+    against a number (either way) is a regression."""
+    from vdc_compose.sim.golden import compare_metrics
+
+    assert compare_metrics({"settling_time_s.baseline": None}, {"settling_time_s.baseline": None}) == []
+    assert compare_metrics({"settling_time_s.baseline": None}, {"settling_time_s.baseline": float("inf")}) == []
+    (problem,) = compare_metrics({"settling_time_s.baseline": None}, {"settling_time_s.baseline": 7.5})
+    assert "golden None, now 7.5" in problem
+    assert compare_metrics({"settling_time_s.anti_sway": 6.9}, {"settling_time_s.anti_sway": None})

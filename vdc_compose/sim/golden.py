@@ -10,6 +10,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 from pathlib import Path
 
 from vdc_compose.sim import report
@@ -39,6 +40,10 @@ def compare(result: ScenarioResult, golden_dir: Path) -> list[str]:
     return problems + compare_traces(golden_trace, report.trace_csv(result, every=GOLDEN_EVERY))
 
 
+def _finite(value) -> bool:
+    return value is not None and math.isfinite(value)
+
+
 def compare_metrics(expected: dict[str, float], actual: dict[str, float]) -> list[str]:
     problems = []
     for name in sorted(set(expected) | set(actual)):
@@ -46,6 +51,11 @@ def compare_metrics(expected: dict[str, float], actual: dict[str, float]) -> lis
             problems.append(f"metric {name}: {'missing now' if name not in actual else 'new'}")
             continue
         e, a = expected[name], actual[name]
+        e_set, a_set = _finite(e), _finite(a)
+        if not (e_set and a_set):  # a metric that did not happen (a run that never settled) is null
+            if e_set != a_set:
+                problems.append(f"metric {name}: golden {e}, now {a}")
+            continue
         if abs(a - e) > METRIC_RTOL * abs(e) + METRIC_ATOL:
             problems.append(f"metric {name}: golden {e:.6g}, now {a:.6g} ({(a - e) / (abs(e) or 1):+.2%})")
     return problems
