@@ -336,14 +336,7 @@ def _add_tcp(model: SubsystemModel, variant: Variant, reference: CartesianTcpRef
     m = len(active)
     results = (ref_buffer(REFERENCES, "tcp_dq_r", m), ref_buffer(REFERENCES, "tcp_ddq_r", m),
                ref_buffer(REFERENCES, "tcp_position", 3), ref_buffer(REFERENCES, "tcp_singular"))  # fmt: skip
-    model.kernels.append(Kernel("reference", function, args, results))
-    model.scatters = [
-        *[(ref_buffer(REFERENCES, f"dq_r_{j}"), ref_buffer(REFERENCES, "tcp_dq_r", m), i)
-          for i, j in enumerate(active_joints)],
-        *[(ref_buffer(REFERENCES, f"ddq_r_{j}"), ref_buffer(REFERENCES, "tcp_ddq_r", m), i)
-          for i, j in enumerate(active_joints)],
-    ]  # fmt: skip
-    model.flags.append(StatusFlag(ref_buffer(REFERENCES, "tcp_singular"), 0, "denominator"))
+    _add_tcp_kernel(model, Kernel("reference", function, args, results), active_joints)
     for i, axis in enumerate(AXES):
         model.outputs.append(OutputCopy(Signal(f"x.tcp.{axis}", "m", f"TCP position (model), {frame} {axis}"),
                                         ref_buffer(REFERENCES, "tcp_position", 3), i))  # fmt: skip
@@ -493,7 +486,19 @@ def _add_pose(model: SubsystemModel, variant: Variant, reference: CartesianPoseR
     results = (ref_buffer(REFERENCES, "tcp_dq_r", n), ref_buffer(REFERENCES, "tcp_ddq_r", n),
                ref_buffer(REFERENCES, "tcp_position", 3), ref_buffer(REFERENCES, "tcp_orientation_error", 3),
                ref_buffer(REFERENCES, "tcp_singular"))  # fmt: skip
-    model.kernels.append(Kernel("reference", function, args, results))
+    _add_tcp_kernel(model, Kernel("reference", function, args, results), joints)
+    for i, axis in enumerate(AXES):
+        model.outputs.append(OutputCopy(Signal(f"x.tcp.{axis}", "m", f"TCP position (model), base {axis}"),
+                                        ref_buffer(REFERENCES, "tcp_position", 3), i))  # fmt: skip
+        error = Signal(f"e_o.tcp.{axis}", "1", f"orientation error e_o (sin angle x axis), base {axis}")
+        model.outputs.append(OutputCopy(error, ref_buffer(REFERENCES, "tcp_orientation_error", 3), i))
+
+
+def _add_tcp_kernel(model: SubsystemModel, kernel: Kernel, joints: list[str]) -> None:
+    """A TCP law's kernel, the scatter of its ``tcp_dq_r``/``tcp_ddq_r`` to the per-joint
+    buffers the links read, and its singularity flag (Cartesian and pose laws alike)."""
+    n = len(joints)
+    model.kernels.append(kernel)
     model.scatters = [
         *[(ref_buffer(REFERENCES, f"dq_r_{j}"), ref_buffer(REFERENCES, "tcp_dq_r", n), i)
           for i, j in enumerate(joints)],
@@ -501,11 +506,6 @@ def _add_pose(model: SubsystemModel, variant: Variant, reference: CartesianPoseR
           for i, j in enumerate(joints)],
     ]  # fmt: skip
     model.flags.append(StatusFlag(ref_buffer(REFERENCES, "tcp_singular"), 0, "denominator"))
-    for i, axis in enumerate(AXES):
-        model.outputs.append(OutputCopy(Signal(f"x.tcp.{axis}", "m", f"TCP position (model), base {axis}"),
-                                        ref_buffer(REFERENCES, "tcp_position", 3), i))  # fmt: skip
-        error = Signal(f"e_o.tcp.{axis}", "1", f"orientation error e_o (sin angle x axis), base {axis}")
-        model.outputs.append(OutputCopy(error, ref_buffer(REFERENCES, "tcp_orientation_error", 3), i))
 
 
 def _skew(w):

@@ -274,8 +274,6 @@ def ledger(ctx, node):
     from vdc_compose.proof_terms import (
         Ledger,
         Term,
-        condition_bounds,
-        condition_positive,
     )
 
     link: Link = node.model
@@ -286,19 +284,28 @@ def ledger(ctx, node):
     for cut in ctx.child_cuts(link.name):
         book.terms += ctx.driving_terms(cut)
         book.identities.append(ctx.cut_identity(cut))
+    book.identities.append(_force_pass_identity(ctx, link))
+    add_rigid_body_checks(ctx, book, link, model, "K_A")
+    return book
+
+
+def add_rigid_body_checks(ctx, book, body, model, gain_label: str) -> None:
+    """What every rigid body's ledger checks (links and the tool object alike): the
+    required-force law, the adaptation law, the projection, ``K`` positive definite and
+    the theta bounds ordered."""
+    from vdc_compose.proof_terms import condition_bounds, condition_positive
+
     book.identities += [
-        _force_pass_identity(ctx, link),
-        _required_force_identity(ctx, link),
-        _adaptation_law_identity(ctx, link),
-        ctx.projection_identity(link.name, "adapt", "theta", "theta_next"),
+        _required_force_identity(ctx, body),
+        _adaptation_law_identity(ctx, body),
+        ctx.projection_identity(body.name, "adapt", "theta", "theta_next"),
     ]
     defaults = {p.name: p.default for p in model.params}
     book.conditions += [
-        condition_positive(f"{link.name}: K_A positive definite", defaults["velocity_gain"], "velocity_gain"),
-        condition_bounds(f"{link.name}: theta projection bounds", defaults["theta"],
+        condition_positive(f"{body.name}: {gain_label} positive definite", defaults["velocity_gain"], "velocity_gain"),
+        condition_bounds(f"{body.name}: theta projection bounds", defaults["theta"],
                          defaults["theta_lower"], defaults["theta_upper"]),
     ]  # fmt: skip
-    return book
 
 
 def _force_pass_identity(ctx, link: Link):

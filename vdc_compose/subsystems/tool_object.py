@@ -120,12 +120,10 @@ def ledger(ctx, node):
         Ledger,
         Term,
         call,
-        condition_bounds,
-        condition_positive,
         identity_function,
         symbols_for,
     )
-    from vdc_compose.subsystems.rigid_link import _adaptation_law_identity, _required_force_identity
+    from vdc_compose.subsystems.rigid_link import add_rigid_body_checks
 
     tool: Tool = node.model
     model = ctx.model(tool.name)
@@ -145,17 +143,7 @@ def ledger(ctx, node):
                           ca.fabs(sym["F_star_r"]) + 1),
         ctx.sampler(list(sym.values()), tool.name)))  # fmt: skip
     book.boundary.append(f"G_{tool.name}: environment of {tool.name} in free space: ^G F_r = ^G F = 0, p = 0")
-    book.identities += [
-        _required_force_identity(ctx, tool),
-        _adaptation_law_identity(ctx, tool),
-        ctx.projection_identity(tool.name, "adapt", "theta", "theta_next"),
-    ]
-    defaults = {p.name: p.default for p in model.params}
-    book.conditions += [
-        condition_positive(f"{tool.name}: K_O positive definite", defaults["velocity_gain"], "velocity_gain"),
-        condition_bounds(f"{tool.name}: theta projection bounds", defaults["theta"],
-                         defaults["theta_lower"], defaults["theta_upper"]),
-    ]  # fmt: skip
+    add_rigid_body_checks(ctx, book, tool, model, "K_O")
     return book
 
 
