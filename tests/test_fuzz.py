@@ -102,10 +102,10 @@ def test_fuzzer_finds_an_unclamped_valve_command(tmp_path):
     # the sabotage returns the raw command x instead.
     clamp = (
         r"  (a\d+)=-1\.;\n  (a\d+)=\((a\d+)<\1\);\n(?:  .*\n)*?"
-        r"  if \(res\[0\]!=0\) res\[0\]\[0\]=a\d+;"
+        r"  res\[0\]\[0\]=a\d+;"
     )
     folder = _sabotaged_copy(tmp_path, "hiab033_arm_lift_cylinder.c", "/* hiab033_arm_lift_cylinder_control:",
-                             clamp, r"  if (res[0]!=0) res[0][0]=\3;")  # fmt: skip
+                             clamp, r"  res[0][0]=\3;")  # fmt: skip
     _expect_finding(folder, tmp_path, "valve command outside [-1, 1]")
 
 

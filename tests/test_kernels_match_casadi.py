@@ -91,8 +91,8 @@ def test_comparison_detects_a_changed_kernel(arm_generated, arm_derivation, mani
     for path in arm_generated.glob("*.h"):
         (folder / path.name).write_bytes(path.read_bytes())
     source = (arm_generated / f"{manifest['prefix']}_lift_boom.c").read_text()
-    assert "=arg[0]? arg[0][0] : 0;" in source
-    tampered = source.replace("=arg[0]? arg[0][0] : 0;", "=arg[0]? 1.0001*arg[0][0] : 0;", 1)
+    assert "=arg[0][0];" in source
+    tampered = source.replace("=arg[0][0];", "=1.0001*arg[0][0];", 1)
     (folder / f"{manifest['prefix']}_lift_boom.c").write_text(tampered)
     library = compiled_functions(folder, "lift_boom", tmp_path, manifest)
     forward = next(k.function for k in model.kernels if k.role == "forward")

@@ -37,8 +37,10 @@ def test_stack_figures_are_present_and_consistent(arm_generated):
     assert step["worst_case_bytes"] > step["frame_bytes"] > 0
     # the worst case is the sum of the frames of its chain, and no kernel step calls is deeper
     assert step["worst_case_bytes"] == sum(frames[name]["bytes"] for name in step["deepest_chain"])
+    # the step calls the kernels, which may call CasADi's small helpers (casadi_fabs, ...)
     kernels = [k for s in manifest["subsystems"] for k in s["kernels"]]
-    assert max(frames[k]["bytes"] for k in kernels) == step["worst_case_bytes"] - step["frame_bytes"]
+    assert step["deepest_chain"][1] in kernels
+    assert max(frames[k]["bytes"] for k in kernels) <= step["worst_case_bytes"] - step["frame_bytes"]
     assert step["bounded"] and "sincos" in step["external_calls_not_counted"]
     assert step["worst_case_bytes"] <= 8 * 1024  # the aim (for a 6-DOF arm; this is 3-DOF)
 

@@ -90,3 +90,56 @@ def test_mapped_build_gives_the_same_outputs(arm_generated, arm_controller, tmp_
     references.update({"q_d.slew": 0.21, "q_d.lift": 0.39, "q_d.tilt": -1.09})
     for _ in range(5):
         assert twin.step(sensors, references) == arm_controller.step(sensors, references)
+
+
+SELECTION_CHECK = r"""
+#include <math.h>
+#include <stdio.h>
+#include "{header}"
+
+int main(void) {{
+  const double v[] = {{0.0, -0.0, 1.5, -2.25, 1e308, -1e308, INFINITY, -INFINITY, NAN, -NAN}};
+  const int n = (int)(sizeof v / sizeof v[0]);
+  int i, j, bad = 0;
+  for (i = 0; i < n; ++i) {{
+    for (j = 0; j < n; ++j) {{
+      double x = v[i], y = v[j];
+      double a = VDC_FMAX(x, y), b = fmax(x, y), c = VDC_FMIN(x, y), d = fmin(x, y);
+      /* equal magnitudes of opposite zero sign may come back either way, as in C */
+      if (!((a == b) || (isnan(a) && isnan(b)))) {{ printf("fmax %g %g: %g vs %g\n", x, y, a, b); ++bad; }}
+      if (!((c == d) || (isnan(c) && isnan(d)))) {{ printf("fmin %g %g: %g vs %g\n", x, y, c, d); ++bad; }}
+    }}
+  }}
+  return bad;
+}}
+"""
+
+
+def test_inline_fmax_fmin_follow_the_c_nan_rule(arm_generated, tmp_path):
+    """The default VDC_FMAX/VDC_FMIN are selections, not libm calls: same results as C's
+    fmax/fmin on signed zeros, huge values, infinities and NaN (a NaN yields the other)."""
+    cc = shutil.which("gcc") or shutil.which("cc")
+    if cc is None:
+        pytest.skip("no C compiler")
+    config = arm_generated / "hiab033_arm_config.h"
+    assert "#define VDC_FMAX(x, y) ((x) > (y) || (y) != (y) ? (x) : (y))" in config.read_text()
+    (tmp_path / "check.c").write_text(SELECTION_CHECK.format(header=config))
+    exe = tmp_path / "check"
+    subprocess.run([cc, "-std=c99", "-O2", "-Wall", "-Werror", str(tmp_path / "check.c"), "-o", str(exe), "-lm"],
+                   check=True, capture_output=True)  # fmt: skip
+    ran = subprocess.run([str(exe)], capture_output=True, text=True)
+    assert ran.returncode == 0, ran.stdout
+
+
+def test_selection_check_refuses_a_nan_swallowing_max(tmp_path):
+    """The check above fails for a max that gets NaN wrong (the plain ternary)."""
+    cc = shutil.which("gcc") or shutil.which("cc")
+    if cc is None:
+        pytest.skip("no C compiler")
+    header = tmp_path / "wrong_config.h"
+    header.write_text("#define VDC_FMAX(x, y) ((x) > (y) ? (x) : (y))\n#define VDC_FMIN(x, y) fmin(x, y)\n")
+    (tmp_path / "check.c").write_text(SELECTION_CHECK.format(header=header))
+    exe = tmp_path / "check"
+    subprocess.run([cc, "-std=c99", "-O2", str(tmp_path / "check.c"), "-o", str(exe), "-lm"], check=True,
+                   capture_output=True)  # fmt: skip
+    assert subprocess.run([str(exe)], capture_output=True, text=True).returncode != 0

@@ -992,7 +992,19 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->res[0] = s->buffers.link_01.theta_next;
   chain_06_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_01.theta_next, (p->link_01.theta_adapt > CHAIN_06_HALF ? s->link_01.theta_hat : p->link_01.theta), 13);
+    s->buffers.link_01.theta_next[0] = (p->link_01.theta_adapt > CHAIN_06_HALF ? s->link_01.theta_hat : p->link_01.theta)[0];
+    s->buffers.link_01.theta_next[1] = (p->link_01.theta_adapt > CHAIN_06_HALF ? s->link_01.theta_hat : p->link_01.theta)[1];
+    s->buffers.link_01.theta_next[2] = (p->link_01.theta_adapt > CHAIN_06_HALF ? s->link_01.theta_hat : p->link_01.theta)[2];
+    s->buffers.link_01.theta_next[3] = (p->link_01.theta_adapt > CHAIN_06_HALF ? s->link_01.theta_hat : p->link_01.theta)[3];
+    s->buffers.link_01.theta_next[4] = (p->link_01.theta_adapt > CHAIN_06_HALF ? s->link_01.theta_hat : p->link_01.theta)[4];
+    s->buffers.link_01.theta_next[5] = (p->link_01.theta_adapt > CHAIN_06_HALF ? s->link_01.theta_hat : p->link_01.theta)[5];
+    s->buffers.link_01.theta_next[6] = (p->link_01.theta_adapt > CHAIN_06_HALF ? s->link_01.theta_hat : p->link_01.theta)[6];
+    s->buffers.link_01.theta_next[7] = (p->link_01.theta_adapt > CHAIN_06_HALF ? s->link_01.theta_hat : p->link_01.theta)[7];
+    s->buffers.link_01.theta_next[8] = (p->link_01.theta_adapt > CHAIN_06_HALF ? s->link_01.theta_hat : p->link_01.theta)[8];
+    s->buffers.link_01.theta_next[9] = (p->link_01.theta_adapt > CHAIN_06_HALF ? s->link_01.theta_hat : p->link_01.theta)[9];
+    s->buffers.link_01.theta_next[10] = (p->link_01.theta_adapt > CHAIN_06_HALF ? s->link_01.theta_hat : p->link_01.theta)[10];
+    s->buffers.link_01.theta_next[11] = (p->link_01.theta_adapt > CHAIN_06_HALF ? s->link_01.theta_hat : p->link_01.theta)[11];
+    s->buffers.link_01.theta_next[12] = (p->link_01.theta_adapt > CHAIN_06_HALF ? s->link_01.theta_hat : p->link_01.theta)[12];
   }
   /* adapt kernel of link_02_adapt */
   if (p->link_02.theta_adapt > CHAIN_06_HALF) {
@@ -1007,7 +1019,19 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->res[0] = s->buffers.link_02.theta_next;
   chain_06_link_02_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_02.theta_next, (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta), 13);
+    s->buffers.link_02.theta_next[0] = (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta)[0];
+    s->buffers.link_02.theta_next[1] = (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta)[1];
+    s->buffers.link_02.theta_next[2] = (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta)[2];
+    s->buffers.link_02.theta_next[3] = (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta)[3];
+    s->buffers.link_02.theta_next[4] = (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta)[4];
+    s->buffers.link_02.theta_next[5] = (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta)[5];
+    s->buffers.link_02.theta_next[6] = (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta)[6];
+    s->buffers.link_02.theta_next[7] = (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta)[7];
+    s->buffers.link_02.theta_next[8] = (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta)[8];
+    s->buffers.link_02.theta_next[9] = (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta)[9];
+    s->buffers.link_02.theta_next[10] = (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta)[10];
+    s->buffers.link_02.theta_next[11] = (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta)[11];
+    s->buffers.link_02.theta_next[12] = (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta)[12];
   }
   /* adapt kernel of link_03_adapt */
   if (p->link_03.theta_adapt > CHAIN_06_HALF) {
@@ -1022,7 +1046,19 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->res[0] = s->buffers.link_03.theta_next;
   chain_06_link_03_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_03.theta_next, (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta), 13);
+    s->buffers.link_03.theta_next[0] = (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta)[0];
+    s->buffers.link_03.theta_next[1] = (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta)[1];
+    s->buffers.link_03.theta_next[2] = (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta)[2];
+    s->buffers.link_03.theta_next[3] = (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta)[3];
+    s->buffers.link_03.theta_next[4] = (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta)[4];
+    s->buffers.link_03.theta_next[5] = (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta)[5];
+    s->buffers.link_03.theta_next[6] = (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta)[6];
+    s->buffers.link_03.theta_next[7] = (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta)[7];
+    s->buffers.link_03.theta_next[8] = (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta)[8];
+    s->buffers.link_03.theta_next[9] = (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta)[9];
+    s->buffers.link_03.theta_next[10] = (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta)[10];
+    s->buffers.link_03.theta_next[11] = (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta)[11];
+    s->buffers.link_03.theta_next[12] = (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta)[12];
   }
   /* adapt kernel of link_04_adapt */
   if (p->link_04.theta_adapt > CHAIN_06_HALF) {
@@ -1037,7 +1073,19 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->res[0] = s->buffers.link_04.theta_next;
   chain_06_link_04_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_04.theta_next, (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta), 13);
+    s->buffers.link_04.theta_next[0] = (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta)[0];
+    s->buffers.link_04.theta_next[1] = (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta)[1];
+    s->buffers.link_04.theta_next[2] = (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta)[2];
+    s->buffers.link_04.theta_next[3] = (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta)[3];
+    s->buffers.link_04.theta_next[4] = (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta)[4];
+    s->buffers.link_04.theta_next[5] = (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta)[5];
+    s->buffers.link_04.theta_next[6] = (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta)[6];
+    s->buffers.link_04.theta_next[7] = (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta)[7];
+    s->buffers.link_04.theta_next[8] = (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta)[8];
+    s->buffers.link_04.theta_next[9] = (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta)[9];
+    s->buffers.link_04.theta_next[10] = (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta)[10];
+    s->buffers.link_04.theta_next[11] = (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta)[11];
+    s->buffers.link_04.theta_next[12] = (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta)[12];
   }
   /* adapt kernel of link_05_adapt */
   if (p->link_05.theta_adapt > CHAIN_06_HALF) {
@@ -1052,7 +1100,19 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->res[0] = s->buffers.link_05.theta_next;
   chain_06_link_05_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_05.theta_next, (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta), 13);
+    s->buffers.link_05.theta_next[0] = (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta)[0];
+    s->buffers.link_05.theta_next[1] = (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta)[1];
+    s->buffers.link_05.theta_next[2] = (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta)[2];
+    s->buffers.link_05.theta_next[3] = (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta)[3];
+    s->buffers.link_05.theta_next[4] = (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta)[4];
+    s->buffers.link_05.theta_next[5] = (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta)[5];
+    s->buffers.link_05.theta_next[6] = (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta)[6];
+    s->buffers.link_05.theta_next[7] = (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta)[7];
+    s->buffers.link_05.theta_next[8] = (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta)[8];
+    s->buffers.link_05.theta_next[9] = (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta)[9];
+    s->buffers.link_05.theta_next[10] = (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta)[10];
+    s->buffers.link_05.theta_next[11] = (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta)[11];
+    s->buffers.link_05.theta_next[12] = (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta)[12];
   }
   /* adapt kernel of link_06_adapt */
   if (p->link_06.theta_adapt > CHAIN_06_HALF) {
@@ -1067,7 +1127,19 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->res[0] = s->buffers.link_06.theta_next;
   chain_06_link_06_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_06.theta_next, (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta), 13);
+    s->buffers.link_06.theta_next[0] = (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta)[0];
+    s->buffers.link_06.theta_next[1] = (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta)[1];
+    s->buffers.link_06.theta_next[2] = (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta)[2];
+    s->buffers.link_06.theta_next[3] = (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta)[3];
+    s->buffers.link_06.theta_next[4] = (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta)[4];
+    s->buffers.link_06.theta_next[5] = (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta)[5];
+    s->buffers.link_06.theta_next[6] = (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta)[6];
+    s->buffers.link_06.theta_next[7] = (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta)[7];
+    s->buffers.link_06.theta_next[8] = (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta)[8];
+    s->buffers.link_06.theta_next[9] = (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta)[9];
+    s->buffers.link_06.theta_next[10] = (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta)[10];
+    s->buffers.link_06.theta_next[11] = (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta)[11];
+    s->buffers.link_06.theta_next[12] = (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta)[12];
   }
   /* backward kernel of link_06_backward */
   s->arg[0] = s->buffers.link_06.joint_rotation;
@@ -1462,7 +1534,10 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->res[0] = s->buffers.cylinder_01.friction_next;
   chain_06_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_01.friction_next, (p->cylinder_01.friction_adapt > CHAIN_06_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction), 4);
+    s->buffers.cylinder_01.friction_next[0] = (p->cylinder_01.friction_adapt > CHAIN_06_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction)[0];
+    s->buffers.cylinder_01.friction_next[1] = (p->cylinder_01.friction_adapt > CHAIN_06_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction)[1];
+    s->buffers.cylinder_01.friction_next[2] = (p->cylinder_01.friction_adapt > CHAIN_06_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction)[2];
+    s->buffers.cylinder_01.friction_next[3] = (p->cylinder_01.friction_adapt > CHAIN_06_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
   if (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF) {
@@ -1474,7 +1549,9 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->res[0] = s->buffers.cylinder_01.cylinder_next;
   chain_06_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_01.cylinder_next, (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder), 3);
+    s->buffers.cylinder_01.cylinder_next[0] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder)[0];
+    s->buffers.cylinder_01.cylinder_next[1] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder)[1];
+    s->buffers.cylinder_01.cylinder_next[2] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_02_adapt_friction */
   if (p->cylinder_02.friction_adapt > CHAIN_06_HALF) {
@@ -1486,7 +1563,10 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->res[0] = s->buffers.cylinder_02.friction_next;
   chain_06_cylinder_02_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_02.friction_next, (p->cylinder_02.friction_adapt > CHAIN_06_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction), 4);
+    s->buffers.cylinder_02.friction_next[0] = (p->cylinder_02.friction_adapt > CHAIN_06_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction)[0];
+    s->buffers.cylinder_02.friction_next[1] = (p->cylinder_02.friction_adapt > CHAIN_06_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction)[1];
+    s->buffers.cylinder_02.friction_next[2] = (p->cylinder_02.friction_adapt > CHAIN_06_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction)[2];
+    s->buffers.cylinder_02.friction_next[3] = (p->cylinder_02.friction_adapt > CHAIN_06_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_02_adapt_cylinder */
   if (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF) {
@@ -1498,7 +1578,9 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->res[0] = s->buffers.cylinder_02.cylinder_next;
   chain_06_cylinder_02_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_02.cylinder_next, (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder), 3);
+    s->buffers.cylinder_02.cylinder_next[0] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder)[0];
+    s->buffers.cylinder_02.cylinder_next[1] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder)[1];
+    s->buffers.cylinder_02.cylinder_next[2] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_03_adapt_friction */
   if (p->cylinder_03.friction_adapt > CHAIN_06_HALF) {
@@ -1510,7 +1592,10 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->res[0] = s->buffers.cylinder_03.friction_next;
   chain_06_cylinder_03_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_03.friction_next, (p->cylinder_03.friction_adapt > CHAIN_06_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction), 4);
+    s->buffers.cylinder_03.friction_next[0] = (p->cylinder_03.friction_adapt > CHAIN_06_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction)[0];
+    s->buffers.cylinder_03.friction_next[1] = (p->cylinder_03.friction_adapt > CHAIN_06_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction)[1];
+    s->buffers.cylinder_03.friction_next[2] = (p->cylinder_03.friction_adapt > CHAIN_06_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction)[2];
+    s->buffers.cylinder_03.friction_next[3] = (p->cylinder_03.friction_adapt > CHAIN_06_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_03_adapt_cylinder */
   if (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF) {
@@ -1522,7 +1607,9 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->res[0] = s->buffers.cylinder_03.cylinder_next;
   chain_06_cylinder_03_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_03.cylinder_next, (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder), 3);
+    s->buffers.cylinder_03.cylinder_next[0] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder)[0];
+    s->buffers.cylinder_03.cylinder_next[1] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder)[1];
+    s->buffers.cylinder_03.cylinder_next[2] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_04_adapt_friction */
   if (p->cylinder_04.friction_adapt > CHAIN_06_HALF) {
@@ -1534,7 +1621,10 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->res[0] = s->buffers.cylinder_04.friction_next;
   chain_06_cylinder_04_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_04.friction_next, (p->cylinder_04.friction_adapt > CHAIN_06_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction), 4);
+    s->buffers.cylinder_04.friction_next[0] = (p->cylinder_04.friction_adapt > CHAIN_06_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction)[0];
+    s->buffers.cylinder_04.friction_next[1] = (p->cylinder_04.friction_adapt > CHAIN_06_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction)[1];
+    s->buffers.cylinder_04.friction_next[2] = (p->cylinder_04.friction_adapt > CHAIN_06_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction)[2];
+    s->buffers.cylinder_04.friction_next[3] = (p->cylinder_04.friction_adapt > CHAIN_06_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_04_adapt_cylinder */
   if (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF) {
@@ -1546,7 +1636,9 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->res[0] = s->buffers.cylinder_04.cylinder_next;
   chain_06_cylinder_04_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_04.cylinder_next, (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder), 3);
+    s->buffers.cylinder_04.cylinder_next[0] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder)[0];
+    s->buffers.cylinder_04.cylinder_next[1] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder)[1];
+    s->buffers.cylinder_04.cylinder_next[2] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_05_adapt_friction */
   if (p->cylinder_05.friction_adapt > CHAIN_06_HALF) {
@@ -1558,7 +1650,10 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->res[0] = s->buffers.cylinder_05.friction_next;
   chain_06_cylinder_05_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_05.friction_next, (p->cylinder_05.friction_adapt > CHAIN_06_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction), 4);
+    s->buffers.cylinder_05.friction_next[0] = (p->cylinder_05.friction_adapt > CHAIN_06_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction)[0];
+    s->buffers.cylinder_05.friction_next[1] = (p->cylinder_05.friction_adapt > CHAIN_06_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction)[1];
+    s->buffers.cylinder_05.friction_next[2] = (p->cylinder_05.friction_adapt > CHAIN_06_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction)[2];
+    s->buffers.cylinder_05.friction_next[3] = (p->cylinder_05.friction_adapt > CHAIN_06_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_05_adapt_cylinder */
   if (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF) {
@@ -1570,7 +1665,9 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->res[0] = s->buffers.cylinder_05.cylinder_next;
   chain_06_cylinder_05_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_05.cylinder_next, (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder), 3);
+    s->buffers.cylinder_05.cylinder_next[0] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder)[0];
+    s->buffers.cylinder_05.cylinder_next[1] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder)[1];
+    s->buffers.cylinder_05.cylinder_next[2] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_06_adapt_friction */
   if (p->cylinder_06.friction_adapt > CHAIN_06_HALF) {
@@ -1582,7 +1679,10 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->res[0] = s->buffers.cylinder_06.friction_next;
   chain_06_cylinder_06_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_06.friction_next, (p->cylinder_06.friction_adapt > CHAIN_06_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction), 4);
+    s->buffers.cylinder_06.friction_next[0] = (p->cylinder_06.friction_adapt > CHAIN_06_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction)[0];
+    s->buffers.cylinder_06.friction_next[1] = (p->cylinder_06.friction_adapt > CHAIN_06_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction)[1];
+    s->buffers.cylinder_06.friction_next[2] = (p->cylinder_06.friction_adapt > CHAIN_06_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction)[2];
+    s->buffers.cylinder_06.friction_next[3] = (p->cylinder_06.friction_adapt > CHAIN_06_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_06_adapt_cylinder */
   if (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF) {
@@ -1594,7 +1694,9 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->res[0] = s->buffers.cylinder_06.cylinder_next;
   chain_06_cylinder_06_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_06.cylinder_next, (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder), 3);
+    s->buffers.cylinder_06.cylinder_next[0] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder)[0];
+    s->buffers.cylinder_06.cylinder_next[1] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder)[1];
+    s->buffers.cylinder_06.cylinder_next[2] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder)[2];
   }
 
   if (s->buffers.cylinder_01.flags[0] > CHAIN_06_HALF) status |= CHAIN_06_STATUS_PRESSURE_RANGE;
@@ -1622,60 +1724,162 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   if (s->buffers.cylinder_06.flags[2] > CHAIN_06_HALF) status |= CHAIN_06_STATUS_DENOMINATOR;
   if (s->buffers.cylinder_06.flags[3] > CHAIN_06_HALF) status |= CHAIN_06_STATUS_SATURATED;
   if (
-      !all_finite(s->buffers.link_01.theta_next, 13) ||
-      !all_finite(s->buffers.link_02.theta_next, 13) ||
-      !all_finite(s->buffers.link_03.theta_next, 13) ||
-      !all_finite(s->buffers.link_04.theta_next, 13) ||
-      !all_finite(s->buffers.link_05.theta_next, 13) ||
-      !all_finite(s->buffers.link_06.theta_next, 13) ||
-      !all_finite(s->buffers.cylinder_01.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_01.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_01.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_01.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_02.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_02.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_02.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_02.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_03.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_03.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_03.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_03.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_04.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_04.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_04.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_04.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_05.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_05.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_05.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_05.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_06.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_06.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_06.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_06.df_pr_next, 1) ||
-      !all_finite(&s->buffers.link_01.tau_r, 1) ||
-      !all_finite(&s->buffers.link_02.tau_r, 1) ||
-      !all_finite(&s->buffers.link_03.tau_r, 1) ||
-      !all_finite(&s->buffers.link_04.tau_r, 1) ||
-      !all_finite(&s->buffers.link_05.tau_r, 1) ||
-      !all_finite(&s->buffers.link_06.tau_r, 1) ||
-      !all_finite(&s->buffers.cylinder_01.u, 1) ||
-      !all_finite(&s->buffers.cylinder_01.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_01.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_02.u, 1) ||
-      !all_finite(&s->buffers.cylinder_02.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_02.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_03.u, 1) ||
-      !all_finite(&s->buffers.cylinder_03.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_03.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_04.u, 1) ||
-      !all_finite(&s->buffers.cylinder_04.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_04.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_05.u, 1) ||
-      !all_finite(&s->buffers.cylinder_05.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_05.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_06.u, 1) ||
-      !all_finite(&s->buffers.cylinder_06.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_06.f_p, 1)
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_01.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_01.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_01.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_01.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_01.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_01.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_01.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_01.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_01.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_02.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_02.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_02.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_02.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_02.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_02.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_02.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_02.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_02.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_03.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_03.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_03.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_03.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_03.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_03.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_03.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_03.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_03.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_04.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_04.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_04.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_04.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_04.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_04.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_04.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_04.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_04.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_05.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_05.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_05.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_05.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_05.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_05.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_05.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_05.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_05.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_06.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_06.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_06.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_06.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_06.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_06.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_06.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_06.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_06.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.link_01.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_02.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_03.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_04.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_05.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_06.tau_r) ||
+      !VDC_ISFINITE(s->buffers.cylinder_01.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_01.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_01.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_02.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_02.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_02.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_03.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_03.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_03.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_04.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_04.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_04.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_05.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_05.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_05.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_06.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_06.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_06.f_p)
   ) {
     safe_outputs(out, status | CHAIN_06_STATUS_OUTPUT_NONFINITE);
     return out->status;
@@ -1824,36 +2028,138 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   out->theta_hat_cylinder_06_inverse_bulk_modulus = s->buffers.cylinder_06.cylinder_next[0];
   out->theta_hat_cylinder_06_area_a = s->buffers.cylinder_06.cylinder_next[1];
   out->theta_hat_cylinder_06_area_b = s->buffers.cylinder_06.cylinder_next[2];
-  copy_values(s->link_01.theta_hat, s->buffers.link_01.theta_next, 13);
-  copy_values(s->link_02.theta_hat, s->buffers.link_02.theta_next, 13);
-  copy_values(s->link_03.theta_hat, s->buffers.link_03.theta_next, 13);
-  copy_values(s->link_04.theta_hat, s->buffers.link_04.theta_next, 13);
-  copy_values(s->link_05.theta_hat, s->buffers.link_05.theta_next, 13);
-  copy_values(s->link_06.theta_hat, s->buffers.link_06.theta_next, 13);
-  copy_values(s->cylinder_01.friction_hat, s->buffers.cylinder_01.friction_next, 4);
-  copy_values(s->cylinder_01.cylinder_hat, s->buffers.cylinder_01.cylinder_next, 3);
-  copy_values(&s->cylinder_01.f_pr_previous, &s->buffers.cylinder_01.f_pr_next, 1);
-  copy_values(&s->cylinder_01.df_pr_previous, &s->buffers.cylinder_01.df_pr_next, 1);
-  copy_values(s->cylinder_02.friction_hat, s->buffers.cylinder_02.friction_next, 4);
-  copy_values(s->cylinder_02.cylinder_hat, s->buffers.cylinder_02.cylinder_next, 3);
-  copy_values(&s->cylinder_02.f_pr_previous, &s->buffers.cylinder_02.f_pr_next, 1);
-  copy_values(&s->cylinder_02.df_pr_previous, &s->buffers.cylinder_02.df_pr_next, 1);
-  copy_values(s->cylinder_03.friction_hat, s->buffers.cylinder_03.friction_next, 4);
-  copy_values(s->cylinder_03.cylinder_hat, s->buffers.cylinder_03.cylinder_next, 3);
-  copy_values(&s->cylinder_03.f_pr_previous, &s->buffers.cylinder_03.f_pr_next, 1);
-  copy_values(&s->cylinder_03.df_pr_previous, &s->buffers.cylinder_03.df_pr_next, 1);
-  copy_values(s->cylinder_04.friction_hat, s->buffers.cylinder_04.friction_next, 4);
-  copy_values(s->cylinder_04.cylinder_hat, s->buffers.cylinder_04.cylinder_next, 3);
-  copy_values(&s->cylinder_04.f_pr_previous, &s->buffers.cylinder_04.f_pr_next, 1);
-  copy_values(&s->cylinder_04.df_pr_previous, &s->buffers.cylinder_04.df_pr_next, 1);
-  copy_values(s->cylinder_05.friction_hat, s->buffers.cylinder_05.friction_next, 4);
-  copy_values(s->cylinder_05.cylinder_hat, s->buffers.cylinder_05.cylinder_next, 3);
-  copy_values(&s->cylinder_05.f_pr_previous, &s->buffers.cylinder_05.f_pr_next, 1);
-  copy_values(&s->cylinder_05.df_pr_previous, &s->buffers.cylinder_05.df_pr_next, 1);
-  copy_values(s->cylinder_06.friction_hat, s->buffers.cylinder_06.friction_next, 4);
-  copy_values(s->cylinder_06.cylinder_hat, s->buffers.cylinder_06.cylinder_next, 3);
-  copy_values(&s->cylinder_06.f_pr_previous, &s->buffers.cylinder_06.f_pr_next, 1);
-  copy_values(&s->cylinder_06.df_pr_previous, &s->buffers.cylinder_06.df_pr_next, 1);
+  s->link_01.theta_hat[0] = s->buffers.link_01.theta_next[0];
+  s->link_01.theta_hat[1] = s->buffers.link_01.theta_next[1];
+  s->link_01.theta_hat[2] = s->buffers.link_01.theta_next[2];
+  s->link_01.theta_hat[3] = s->buffers.link_01.theta_next[3];
+  s->link_01.theta_hat[4] = s->buffers.link_01.theta_next[4];
+  s->link_01.theta_hat[5] = s->buffers.link_01.theta_next[5];
+  s->link_01.theta_hat[6] = s->buffers.link_01.theta_next[6];
+  s->link_01.theta_hat[7] = s->buffers.link_01.theta_next[7];
+  s->link_01.theta_hat[8] = s->buffers.link_01.theta_next[8];
+  s->link_01.theta_hat[9] = s->buffers.link_01.theta_next[9];
+  s->link_01.theta_hat[10] = s->buffers.link_01.theta_next[10];
+  s->link_01.theta_hat[11] = s->buffers.link_01.theta_next[11];
+  s->link_01.theta_hat[12] = s->buffers.link_01.theta_next[12];
+  s->link_02.theta_hat[0] = s->buffers.link_02.theta_next[0];
+  s->link_02.theta_hat[1] = s->buffers.link_02.theta_next[1];
+  s->link_02.theta_hat[2] = s->buffers.link_02.theta_next[2];
+  s->link_02.theta_hat[3] = s->buffers.link_02.theta_next[3];
+  s->link_02.theta_hat[4] = s->buffers.link_02.theta_next[4];
+  s->link_02.theta_hat[5] = s->buffers.link_02.theta_next[5];
+  s->link_02.theta_hat[6] = s->buffers.link_02.theta_next[6];
+  s->link_02.theta_hat[7] = s->buffers.link_02.theta_next[7];
+  s->link_02.theta_hat[8] = s->buffers.link_02.theta_next[8];
+  s->link_02.theta_hat[9] = s->buffers.link_02.theta_next[9];
+  s->link_02.theta_hat[10] = s->buffers.link_02.theta_next[10];
+  s->link_02.theta_hat[11] = s->buffers.link_02.theta_next[11];
+  s->link_02.theta_hat[12] = s->buffers.link_02.theta_next[12];
+  s->link_03.theta_hat[0] = s->buffers.link_03.theta_next[0];
+  s->link_03.theta_hat[1] = s->buffers.link_03.theta_next[1];
+  s->link_03.theta_hat[2] = s->buffers.link_03.theta_next[2];
+  s->link_03.theta_hat[3] = s->buffers.link_03.theta_next[3];
+  s->link_03.theta_hat[4] = s->buffers.link_03.theta_next[4];
+  s->link_03.theta_hat[5] = s->buffers.link_03.theta_next[5];
+  s->link_03.theta_hat[6] = s->buffers.link_03.theta_next[6];
+  s->link_03.theta_hat[7] = s->buffers.link_03.theta_next[7];
+  s->link_03.theta_hat[8] = s->buffers.link_03.theta_next[8];
+  s->link_03.theta_hat[9] = s->buffers.link_03.theta_next[9];
+  s->link_03.theta_hat[10] = s->buffers.link_03.theta_next[10];
+  s->link_03.theta_hat[11] = s->buffers.link_03.theta_next[11];
+  s->link_03.theta_hat[12] = s->buffers.link_03.theta_next[12];
+  s->link_04.theta_hat[0] = s->buffers.link_04.theta_next[0];
+  s->link_04.theta_hat[1] = s->buffers.link_04.theta_next[1];
+  s->link_04.theta_hat[2] = s->buffers.link_04.theta_next[2];
+  s->link_04.theta_hat[3] = s->buffers.link_04.theta_next[3];
+  s->link_04.theta_hat[4] = s->buffers.link_04.theta_next[4];
+  s->link_04.theta_hat[5] = s->buffers.link_04.theta_next[5];
+  s->link_04.theta_hat[6] = s->buffers.link_04.theta_next[6];
+  s->link_04.theta_hat[7] = s->buffers.link_04.theta_next[7];
+  s->link_04.theta_hat[8] = s->buffers.link_04.theta_next[8];
+  s->link_04.theta_hat[9] = s->buffers.link_04.theta_next[9];
+  s->link_04.theta_hat[10] = s->buffers.link_04.theta_next[10];
+  s->link_04.theta_hat[11] = s->buffers.link_04.theta_next[11];
+  s->link_04.theta_hat[12] = s->buffers.link_04.theta_next[12];
+  s->link_05.theta_hat[0] = s->buffers.link_05.theta_next[0];
+  s->link_05.theta_hat[1] = s->buffers.link_05.theta_next[1];
+  s->link_05.theta_hat[2] = s->buffers.link_05.theta_next[2];
+  s->link_05.theta_hat[3] = s->buffers.link_05.theta_next[3];
+  s->link_05.theta_hat[4] = s->buffers.link_05.theta_next[4];
+  s->link_05.theta_hat[5] = s->buffers.link_05.theta_next[5];
+  s->link_05.theta_hat[6] = s->buffers.link_05.theta_next[6];
+  s->link_05.theta_hat[7] = s->buffers.link_05.theta_next[7];
+  s->link_05.theta_hat[8] = s->buffers.link_05.theta_next[8];
+  s->link_05.theta_hat[9] = s->buffers.link_05.theta_next[9];
+  s->link_05.theta_hat[10] = s->buffers.link_05.theta_next[10];
+  s->link_05.theta_hat[11] = s->buffers.link_05.theta_next[11];
+  s->link_05.theta_hat[12] = s->buffers.link_05.theta_next[12];
+  s->link_06.theta_hat[0] = s->buffers.link_06.theta_next[0];
+  s->link_06.theta_hat[1] = s->buffers.link_06.theta_next[1];
+  s->link_06.theta_hat[2] = s->buffers.link_06.theta_next[2];
+  s->link_06.theta_hat[3] = s->buffers.link_06.theta_next[3];
+  s->link_06.theta_hat[4] = s->buffers.link_06.theta_next[4];
+  s->link_06.theta_hat[5] = s->buffers.link_06.theta_next[5];
+  s->link_06.theta_hat[6] = s->buffers.link_06.theta_next[6];
+  s->link_06.theta_hat[7] = s->buffers.link_06.theta_next[7];
+  s->link_06.theta_hat[8] = s->buffers.link_06.theta_next[8];
+  s->link_06.theta_hat[9] = s->buffers.link_06.theta_next[9];
+  s->link_06.theta_hat[10] = s->buffers.link_06.theta_next[10];
+  s->link_06.theta_hat[11] = s->buffers.link_06.theta_next[11];
+  s->link_06.theta_hat[12] = s->buffers.link_06.theta_next[12];
+  s->cylinder_01.friction_hat[0] = s->buffers.cylinder_01.friction_next[0];
+  s->cylinder_01.friction_hat[1] = s->buffers.cylinder_01.friction_next[1];
+  s->cylinder_01.friction_hat[2] = s->buffers.cylinder_01.friction_next[2];
+  s->cylinder_01.friction_hat[3] = s->buffers.cylinder_01.friction_next[3];
+  s->cylinder_01.cylinder_hat[0] = s->buffers.cylinder_01.cylinder_next[0];
+  s->cylinder_01.cylinder_hat[1] = s->buffers.cylinder_01.cylinder_next[1];
+  s->cylinder_01.cylinder_hat[2] = s->buffers.cylinder_01.cylinder_next[2];
+  s->cylinder_01.f_pr_previous = s->buffers.cylinder_01.f_pr_next;
+  s->cylinder_01.df_pr_previous = s->buffers.cylinder_01.df_pr_next;
+  s->cylinder_02.friction_hat[0] = s->buffers.cylinder_02.friction_next[0];
+  s->cylinder_02.friction_hat[1] = s->buffers.cylinder_02.friction_next[1];
+  s->cylinder_02.friction_hat[2] = s->buffers.cylinder_02.friction_next[2];
+  s->cylinder_02.friction_hat[3] = s->buffers.cylinder_02.friction_next[3];
+  s->cylinder_02.cylinder_hat[0] = s->buffers.cylinder_02.cylinder_next[0];
+  s->cylinder_02.cylinder_hat[1] = s->buffers.cylinder_02.cylinder_next[1];
+  s->cylinder_02.cylinder_hat[2] = s->buffers.cylinder_02.cylinder_next[2];
+  s->cylinder_02.f_pr_previous = s->buffers.cylinder_02.f_pr_next;
+  s->cylinder_02.df_pr_previous = s->buffers.cylinder_02.df_pr_next;
+  s->cylinder_03.friction_hat[0] = s->buffers.cylinder_03.friction_next[0];
+  s->cylinder_03.friction_hat[1] = s->buffers.cylinder_03.friction_next[1];
+  s->cylinder_03.friction_hat[2] = s->buffers.cylinder_03.friction_next[2];
+  s->cylinder_03.friction_hat[3] = s->buffers.cylinder_03.friction_next[3];
+  s->cylinder_03.cylinder_hat[0] = s->buffers.cylinder_03.cylinder_next[0];
+  s->cylinder_03.cylinder_hat[1] = s->buffers.cylinder_03.cylinder_next[1];
+  s->cylinder_03.cylinder_hat[2] = s->buffers.cylinder_03.cylinder_next[2];
+  s->cylinder_03.f_pr_previous = s->buffers.cylinder_03.f_pr_next;
+  s->cylinder_03.df_pr_previous = s->buffers.cylinder_03.df_pr_next;
+  s->cylinder_04.friction_hat[0] = s->buffers.cylinder_04.friction_next[0];
+  s->cylinder_04.friction_hat[1] = s->buffers.cylinder_04.friction_next[1];
+  s->cylinder_04.friction_hat[2] = s->buffers.cylinder_04.friction_next[2];
+  s->cylinder_04.friction_hat[3] = s->buffers.cylinder_04.friction_next[3];
+  s->cylinder_04.cylinder_hat[0] = s->buffers.cylinder_04.cylinder_next[0];
+  s->cylinder_04.cylinder_hat[1] = s->buffers.cylinder_04.cylinder_next[1];
+  s->cylinder_04.cylinder_hat[2] = s->buffers.cylinder_04.cylinder_next[2];
+  s->cylinder_04.f_pr_previous = s->buffers.cylinder_04.f_pr_next;
+  s->cylinder_04.df_pr_previous = s->buffers.cylinder_04.df_pr_next;
+  s->cylinder_05.friction_hat[0] = s->buffers.cylinder_05.friction_next[0];
+  s->cylinder_05.friction_hat[1] = s->buffers.cylinder_05.friction_next[1];
+  s->cylinder_05.friction_hat[2] = s->buffers.cylinder_05.friction_next[2];
+  s->cylinder_05.friction_hat[3] = s->buffers.cylinder_05.friction_next[3];
+  s->cylinder_05.cylinder_hat[0] = s->buffers.cylinder_05.cylinder_next[0];
+  s->cylinder_05.cylinder_hat[1] = s->buffers.cylinder_05.cylinder_next[1];
+  s->cylinder_05.cylinder_hat[2] = s->buffers.cylinder_05.cylinder_next[2];
+  s->cylinder_05.f_pr_previous = s->buffers.cylinder_05.f_pr_next;
+  s->cylinder_05.df_pr_previous = s->buffers.cylinder_05.df_pr_next;
+  s->cylinder_06.friction_hat[0] = s->buffers.cylinder_06.friction_next[0];
+  s->cylinder_06.friction_hat[1] = s->buffers.cylinder_06.friction_next[1];
+  s->cylinder_06.friction_hat[2] = s->buffers.cylinder_06.friction_next[2];
+  s->cylinder_06.friction_hat[3] = s->buffers.cylinder_06.friction_next[3];
+  s->cylinder_06.cylinder_hat[0] = s->buffers.cylinder_06.cylinder_next[0];
+  s->cylinder_06.cylinder_hat[1] = s->buffers.cylinder_06.cylinder_next[1];
+  s->cylinder_06.cylinder_hat[2] = s->buffers.cylinder_06.cylinder_next[2];
+  s->cylinder_06.f_pr_previous = s->buffers.cylinder_06.f_pr_next;
+  s->cylinder_06.df_pr_previous = s->buffers.cylinder_06.df_pr_next;
   s->primed = 1;
   out->status = status;
   return status;

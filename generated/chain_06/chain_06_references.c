@@ -21,6 +21,9 @@ extern "C" {
 
 #include "chain_06_config.h"
 
+/* Every kernel below reads all its arguments and writes all its results: each
+ * arg[i] and res[i] pointer must be valid (CasADi's optional null pointers are
+ * not supported; the step in the controller source passes them all). */
 #ifndef casadi_real
 #define casadi_real VDC_REAL
 #endif
@@ -48,20 +51,20 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)w;
   (void)mem;
   casadi_real a0, a1, a2, a3;
-  a0=arg[3]? arg[3][0] : 0;
-  a1=arg[5]? arg[5][0] : 0;
-  a2=arg[2]? arg[2][0] : 0;
-  a3=arg[0]? arg[0][0] : 0;
+  a0=arg[3][0];
+  a1=arg[5][0];
+  a2=arg[2][0];
+  a3=arg[0][0];
   a2=(a2-a3);
   a2=(a1*a2);
   a2=(a0+a2);
-  if (res[0]!=0) res[0][0]=a2;
-  a2=arg[4]? arg[4][0] : 0;
-  a3=arg[1]? arg[1][0] : 0;
+  res[0][0]=a2;
+  a2=arg[4][0];
+  a3=arg[1][0];
   a0=(a0-a3);
   a1=(a1*a0);
   a2=(a2+a1);
-  if (res[1]!=0) res[1][0]=a2;
+  res[1][0]=a2;
   return 0;
 }
 
@@ -188,20 +191,20 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)w;
   (void)mem;
   casadi_real a0, a1, a2, a3;
-  a0=arg[3]? arg[3][0] : 0;
-  a1=arg[5]? arg[5][0] : 0;
-  a2=arg[2]? arg[2][0] : 0;
-  a3=arg[0]? arg[0][0] : 0;
+  a0=arg[3][0];
+  a1=arg[5][0];
+  a2=arg[2][0];
+  a3=arg[0][0];
   a2=(a2-a3);
   a2=(a1*a2);
   a2=(a0+a2);
-  if (res[0]!=0) res[0][0]=a2;
-  a2=arg[4]? arg[4][0] : 0;
-  a3=arg[1]? arg[1][0] : 0;
+  res[0][0]=a2;
+  a2=arg[4][0];
+  a3=arg[1][0];
   a0=(a0-a3);
   a1=(a1*a0);
   a2=(a2+a1);
-  if (res[1]!=0) res[1][0]=a2;
+  res[1][0]=a2;
   return 0;
 }
 
@@ -328,20 +331,20 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)w;
   (void)mem;
   casadi_real a0, a1, a2, a3;
-  a0=arg[3]? arg[3][0] : 0;
-  a1=arg[5]? arg[5][0] : 0;
-  a2=arg[2]? arg[2][0] : 0;
-  a3=arg[0]? arg[0][0] : 0;
+  a0=arg[3][0];
+  a1=arg[5][0];
+  a2=arg[2][0];
+  a3=arg[0][0];
   a2=(a2-a3);
   a2=(a1*a2);
   a2=(a0+a2);
-  if (res[0]!=0) res[0][0]=a2;
-  a2=arg[4]? arg[4][0] : 0;
-  a3=arg[1]? arg[1][0] : 0;
+  res[0][0]=a2;
+  a2=arg[4][0];
+  a3=arg[1][0];
   a0=(a0-a3);
   a1=(a1*a0);
   a2=(a2+a1);
-  if (res[1]!=0) res[1][0]=a2;
+  res[1][0]=a2;
   return 0;
 }
 
@@ -468,20 +471,20 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)w;
   (void)mem;
   casadi_real a0, a1, a2, a3;
-  a0=arg[3]? arg[3][0] : 0;
-  a1=arg[5]? arg[5][0] : 0;
-  a2=arg[2]? arg[2][0] : 0;
-  a3=arg[0]? arg[0][0] : 0;
+  a0=arg[3][0];
+  a1=arg[5][0];
+  a2=arg[2][0];
+  a3=arg[0][0];
   a2=(a2-a3);
   a2=(a1*a2);
   a2=(a0+a2);
-  if (res[0]!=0) res[0][0]=a2;
-  a2=arg[4]? arg[4][0] : 0;
-  a3=arg[1]? arg[1][0] : 0;
+  res[0][0]=a2;
+  a2=arg[4][0];
+  a3=arg[1][0];
   a0=(a0-a3);
   a1=(a1*a0);
   a2=(a2+a1);
-  if (res[1]!=0) res[1][0]=a2;
+  res[1][0]=a2;
   return 0;
 }
 
@@ -608,20 +611,20 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)w;
   (void)mem;
   casadi_real a0, a1, a2, a3;
-  a0=arg[3]? arg[3][0] : 0;
-  a1=arg[5]? arg[5][0] : 0;
-  a2=arg[2]? arg[2][0] : 0;
-  a3=arg[0]? arg[0][0] : 0;
+  a0=arg[3][0];
+  a1=arg[5][0];
+  a2=arg[2][0];
+  a3=arg[0][0];
   a2=(a2-a3);
   a2=(a1*a2);
   a2=(a0+a2);
-  if (res[0]!=0) res[0][0]=a2;
-  a2=arg[4]? arg[4][0] : 0;
-  a3=arg[1]? arg[1][0] : 0;
+  res[0][0]=a2;
+  a2=arg[4][0];
+  a3=arg[1][0];
   a0=(a0-a3);
   a1=(a1*a0);
   a2=(a2+a1);
-  if (res[1]!=0) res[1][0]=a2;
+  res[1][0]=a2;
   return 0;
 }
 
@@ -748,20 +751,20 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)w;
   (void)mem;
   casadi_real a0, a1, a2, a3;
-  a0=arg[3]? arg[3][0] : 0;
-  a1=arg[5]? arg[5][0] : 0;
-  a2=arg[2]? arg[2][0] : 0;
-  a3=arg[0]? arg[0][0] : 0;
+  a0=arg[3][0];
+  a1=arg[5][0];
+  a2=arg[2][0];
+  a3=arg[0][0];
   a2=(a2-a3);
   a2=(a1*a2);
   a2=(a0+a2);
-  if (res[0]!=0) res[0][0]=a2;
-  a2=arg[4]? arg[4][0] : 0;
-  a3=arg[1]? arg[1][0] : 0;
+  res[0][0]=a2;
+  a2=arg[4][0];
+  a3=arg[1][0];
   a0=(a0-a3);
   a1=(a1*a0);
   a2=(a2+a1);
-  if (res[1]!=0) res[1][0]=a2;
+  res[1][0]=a2;
   return 0;
 }
 

@@ -1886,7 +1886,19 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.link_01.theta_next;
   chain_12_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_01.theta_next, (p->link_01.theta_adapt > CHAIN_12_HALF ? s->link_01.theta_hat : p->link_01.theta), 13);
+    s->buffers.link_01.theta_next[0] = (p->link_01.theta_adapt > CHAIN_12_HALF ? s->link_01.theta_hat : p->link_01.theta)[0];
+    s->buffers.link_01.theta_next[1] = (p->link_01.theta_adapt > CHAIN_12_HALF ? s->link_01.theta_hat : p->link_01.theta)[1];
+    s->buffers.link_01.theta_next[2] = (p->link_01.theta_adapt > CHAIN_12_HALF ? s->link_01.theta_hat : p->link_01.theta)[2];
+    s->buffers.link_01.theta_next[3] = (p->link_01.theta_adapt > CHAIN_12_HALF ? s->link_01.theta_hat : p->link_01.theta)[3];
+    s->buffers.link_01.theta_next[4] = (p->link_01.theta_adapt > CHAIN_12_HALF ? s->link_01.theta_hat : p->link_01.theta)[4];
+    s->buffers.link_01.theta_next[5] = (p->link_01.theta_adapt > CHAIN_12_HALF ? s->link_01.theta_hat : p->link_01.theta)[5];
+    s->buffers.link_01.theta_next[6] = (p->link_01.theta_adapt > CHAIN_12_HALF ? s->link_01.theta_hat : p->link_01.theta)[6];
+    s->buffers.link_01.theta_next[7] = (p->link_01.theta_adapt > CHAIN_12_HALF ? s->link_01.theta_hat : p->link_01.theta)[7];
+    s->buffers.link_01.theta_next[8] = (p->link_01.theta_adapt > CHAIN_12_HALF ? s->link_01.theta_hat : p->link_01.theta)[8];
+    s->buffers.link_01.theta_next[9] = (p->link_01.theta_adapt > CHAIN_12_HALF ? s->link_01.theta_hat : p->link_01.theta)[9];
+    s->buffers.link_01.theta_next[10] = (p->link_01.theta_adapt > CHAIN_12_HALF ? s->link_01.theta_hat : p->link_01.theta)[10];
+    s->buffers.link_01.theta_next[11] = (p->link_01.theta_adapt > CHAIN_12_HALF ? s->link_01.theta_hat : p->link_01.theta)[11];
+    s->buffers.link_01.theta_next[12] = (p->link_01.theta_adapt > CHAIN_12_HALF ? s->link_01.theta_hat : p->link_01.theta)[12];
   }
   /* adapt kernel of link_02_adapt */
   if (p->link_02.theta_adapt > CHAIN_12_HALF) {
@@ -1901,7 +1913,19 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.link_02.theta_next;
   chain_12_link_02_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_02.theta_next, (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta), 13);
+    s->buffers.link_02.theta_next[0] = (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta)[0];
+    s->buffers.link_02.theta_next[1] = (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta)[1];
+    s->buffers.link_02.theta_next[2] = (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta)[2];
+    s->buffers.link_02.theta_next[3] = (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta)[3];
+    s->buffers.link_02.theta_next[4] = (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta)[4];
+    s->buffers.link_02.theta_next[5] = (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta)[5];
+    s->buffers.link_02.theta_next[6] = (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta)[6];
+    s->buffers.link_02.theta_next[7] = (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta)[7];
+    s->buffers.link_02.theta_next[8] = (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta)[8];
+    s->buffers.link_02.theta_next[9] = (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta)[9];
+    s->buffers.link_02.theta_next[10] = (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta)[10];
+    s->buffers.link_02.theta_next[11] = (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta)[11];
+    s->buffers.link_02.theta_next[12] = (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta)[12];
   }
   /* adapt kernel of link_03_adapt */
   if (p->link_03.theta_adapt > CHAIN_12_HALF) {
@@ -1916,7 +1940,19 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.link_03.theta_next;
   chain_12_link_03_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_03.theta_next, (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta), 13);
+    s->buffers.link_03.theta_next[0] = (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta)[0];
+    s->buffers.link_03.theta_next[1] = (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta)[1];
+    s->buffers.link_03.theta_next[2] = (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta)[2];
+    s->buffers.link_03.theta_next[3] = (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta)[3];
+    s->buffers.link_03.theta_next[4] = (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta)[4];
+    s->buffers.link_03.theta_next[5] = (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta)[5];
+    s->buffers.link_03.theta_next[6] = (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta)[6];
+    s->buffers.link_03.theta_next[7] = (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta)[7];
+    s->buffers.link_03.theta_next[8] = (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta)[8];
+    s->buffers.link_03.theta_next[9] = (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta)[9];
+    s->buffers.link_03.theta_next[10] = (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta)[10];
+    s->buffers.link_03.theta_next[11] = (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta)[11];
+    s->buffers.link_03.theta_next[12] = (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta)[12];
   }
   /* adapt kernel of link_04_adapt */
   if (p->link_04.theta_adapt > CHAIN_12_HALF) {
@@ -1931,7 +1967,19 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.link_04.theta_next;
   chain_12_link_04_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_04.theta_next, (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta), 13);
+    s->buffers.link_04.theta_next[0] = (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta)[0];
+    s->buffers.link_04.theta_next[1] = (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta)[1];
+    s->buffers.link_04.theta_next[2] = (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta)[2];
+    s->buffers.link_04.theta_next[3] = (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta)[3];
+    s->buffers.link_04.theta_next[4] = (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta)[4];
+    s->buffers.link_04.theta_next[5] = (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta)[5];
+    s->buffers.link_04.theta_next[6] = (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta)[6];
+    s->buffers.link_04.theta_next[7] = (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta)[7];
+    s->buffers.link_04.theta_next[8] = (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta)[8];
+    s->buffers.link_04.theta_next[9] = (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta)[9];
+    s->buffers.link_04.theta_next[10] = (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta)[10];
+    s->buffers.link_04.theta_next[11] = (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta)[11];
+    s->buffers.link_04.theta_next[12] = (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta)[12];
   }
   /* adapt kernel of link_05_adapt */
   if (p->link_05.theta_adapt > CHAIN_12_HALF) {
@@ -1946,7 +1994,19 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.link_05.theta_next;
   chain_12_link_05_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_05.theta_next, (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta), 13);
+    s->buffers.link_05.theta_next[0] = (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta)[0];
+    s->buffers.link_05.theta_next[1] = (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta)[1];
+    s->buffers.link_05.theta_next[2] = (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta)[2];
+    s->buffers.link_05.theta_next[3] = (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta)[3];
+    s->buffers.link_05.theta_next[4] = (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta)[4];
+    s->buffers.link_05.theta_next[5] = (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta)[5];
+    s->buffers.link_05.theta_next[6] = (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta)[6];
+    s->buffers.link_05.theta_next[7] = (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta)[7];
+    s->buffers.link_05.theta_next[8] = (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta)[8];
+    s->buffers.link_05.theta_next[9] = (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta)[9];
+    s->buffers.link_05.theta_next[10] = (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta)[10];
+    s->buffers.link_05.theta_next[11] = (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta)[11];
+    s->buffers.link_05.theta_next[12] = (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta)[12];
   }
   /* adapt kernel of link_06_adapt */
   if (p->link_06.theta_adapt > CHAIN_12_HALF) {
@@ -1961,7 +2021,19 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.link_06.theta_next;
   chain_12_link_06_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_06.theta_next, (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta), 13);
+    s->buffers.link_06.theta_next[0] = (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta)[0];
+    s->buffers.link_06.theta_next[1] = (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta)[1];
+    s->buffers.link_06.theta_next[2] = (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta)[2];
+    s->buffers.link_06.theta_next[3] = (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta)[3];
+    s->buffers.link_06.theta_next[4] = (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta)[4];
+    s->buffers.link_06.theta_next[5] = (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta)[5];
+    s->buffers.link_06.theta_next[6] = (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta)[6];
+    s->buffers.link_06.theta_next[7] = (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta)[7];
+    s->buffers.link_06.theta_next[8] = (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta)[8];
+    s->buffers.link_06.theta_next[9] = (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta)[9];
+    s->buffers.link_06.theta_next[10] = (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta)[10];
+    s->buffers.link_06.theta_next[11] = (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta)[11];
+    s->buffers.link_06.theta_next[12] = (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta)[12];
   }
   /* adapt kernel of link_07_adapt */
   if (p->link_07.theta_adapt > CHAIN_12_HALF) {
@@ -1976,7 +2048,19 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.link_07.theta_next;
   chain_12_link_07_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_07.theta_next, (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta), 13);
+    s->buffers.link_07.theta_next[0] = (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta)[0];
+    s->buffers.link_07.theta_next[1] = (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta)[1];
+    s->buffers.link_07.theta_next[2] = (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta)[2];
+    s->buffers.link_07.theta_next[3] = (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta)[3];
+    s->buffers.link_07.theta_next[4] = (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta)[4];
+    s->buffers.link_07.theta_next[5] = (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta)[5];
+    s->buffers.link_07.theta_next[6] = (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta)[6];
+    s->buffers.link_07.theta_next[7] = (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta)[7];
+    s->buffers.link_07.theta_next[8] = (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta)[8];
+    s->buffers.link_07.theta_next[9] = (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta)[9];
+    s->buffers.link_07.theta_next[10] = (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta)[10];
+    s->buffers.link_07.theta_next[11] = (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta)[11];
+    s->buffers.link_07.theta_next[12] = (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta)[12];
   }
   /* adapt kernel of link_08_adapt */
   if (p->link_08.theta_adapt > CHAIN_12_HALF) {
@@ -1991,7 +2075,19 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.link_08.theta_next;
   chain_12_link_08_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_08.theta_next, (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta), 13);
+    s->buffers.link_08.theta_next[0] = (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta)[0];
+    s->buffers.link_08.theta_next[1] = (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta)[1];
+    s->buffers.link_08.theta_next[2] = (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta)[2];
+    s->buffers.link_08.theta_next[3] = (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta)[3];
+    s->buffers.link_08.theta_next[4] = (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta)[4];
+    s->buffers.link_08.theta_next[5] = (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta)[5];
+    s->buffers.link_08.theta_next[6] = (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta)[6];
+    s->buffers.link_08.theta_next[7] = (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta)[7];
+    s->buffers.link_08.theta_next[8] = (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta)[8];
+    s->buffers.link_08.theta_next[9] = (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta)[9];
+    s->buffers.link_08.theta_next[10] = (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta)[10];
+    s->buffers.link_08.theta_next[11] = (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta)[11];
+    s->buffers.link_08.theta_next[12] = (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta)[12];
   }
   /* adapt kernel of link_09_adapt */
   if (p->link_09.theta_adapt > CHAIN_12_HALF) {
@@ -2006,7 +2102,19 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.link_09.theta_next;
   chain_12_link_09_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_09.theta_next, (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta), 13);
+    s->buffers.link_09.theta_next[0] = (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta)[0];
+    s->buffers.link_09.theta_next[1] = (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta)[1];
+    s->buffers.link_09.theta_next[2] = (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta)[2];
+    s->buffers.link_09.theta_next[3] = (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta)[3];
+    s->buffers.link_09.theta_next[4] = (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta)[4];
+    s->buffers.link_09.theta_next[5] = (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta)[5];
+    s->buffers.link_09.theta_next[6] = (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta)[6];
+    s->buffers.link_09.theta_next[7] = (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta)[7];
+    s->buffers.link_09.theta_next[8] = (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta)[8];
+    s->buffers.link_09.theta_next[9] = (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta)[9];
+    s->buffers.link_09.theta_next[10] = (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta)[10];
+    s->buffers.link_09.theta_next[11] = (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta)[11];
+    s->buffers.link_09.theta_next[12] = (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta)[12];
   }
   /* adapt kernel of link_10_adapt */
   if (p->link_10.theta_adapt > CHAIN_12_HALF) {
@@ -2021,7 +2129,19 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.link_10.theta_next;
   chain_12_link_10_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_10.theta_next, (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta), 13);
+    s->buffers.link_10.theta_next[0] = (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta)[0];
+    s->buffers.link_10.theta_next[1] = (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta)[1];
+    s->buffers.link_10.theta_next[2] = (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta)[2];
+    s->buffers.link_10.theta_next[3] = (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta)[3];
+    s->buffers.link_10.theta_next[4] = (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta)[4];
+    s->buffers.link_10.theta_next[5] = (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta)[5];
+    s->buffers.link_10.theta_next[6] = (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta)[6];
+    s->buffers.link_10.theta_next[7] = (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta)[7];
+    s->buffers.link_10.theta_next[8] = (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta)[8];
+    s->buffers.link_10.theta_next[9] = (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta)[9];
+    s->buffers.link_10.theta_next[10] = (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta)[10];
+    s->buffers.link_10.theta_next[11] = (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta)[11];
+    s->buffers.link_10.theta_next[12] = (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta)[12];
   }
   /* adapt kernel of link_11_adapt */
   if (p->link_11.theta_adapt > CHAIN_12_HALF) {
@@ -2036,7 +2156,19 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.link_11.theta_next;
   chain_12_link_11_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_11.theta_next, (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta), 13);
+    s->buffers.link_11.theta_next[0] = (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta)[0];
+    s->buffers.link_11.theta_next[1] = (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta)[1];
+    s->buffers.link_11.theta_next[2] = (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta)[2];
+    s->buffers.link_11.theta_next[3] = (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta)[3];
+    s->buffers.link_11.theta_next[4] = (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta)[4];
+    s->buffers.link_11.theta_next[5] = (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta)[5];
+    s->buffers.link_11.theta_next[6] = (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta)[6];
+    s->buffers.link_11.theta_next[7] = (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta)[7];
+    s->buffers.link_11.theta_next[8] = (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta)[8];
+    s->buffers.link_11.theta_next[9] = (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta)[9];
+    s->buffers.link_11.theta_next[10] = (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta)[10];
+    s->buffers.link_11.theta_next[11] = (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta)[11];
+    s->buffers.link_11.theta_next[12] = (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta)[12];
   }
   /* adapt kernel of link_12_adapt */
   if (p->link_12.theta_adapt > CHAIN_12_HALF) {
@@ -2051,7 +2183,19 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.link_12.theta_next;
   chain_12_link_12_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_12.theta_next, (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta), 13);
+    s->buffers.link_12.theta_next[0] = (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta)[0];
+    s->buffers.link_12.theta_next[1] = (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta)[1];
+    s->buffers.link_12.theta_next[2] = (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta)[2];
+    s->buffers.link_12.theta_next[3] = (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta)[3];
+    s->buffers.link_12.theta_next[4] = (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta)[4];
+    s->buffers.link_12.theta_next[5] = (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta)[5];
+    s->buffers.link_12.theta_next[6] = (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta)[6];
+    s->buffers.link_12.theta_next[7] = (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta)[7];
+    s->buffers.link_12.theta_next[8] = (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta)[8];
+    s->buffers.link_12.theta_next[9] = (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta)[9];
+    s->buffers.link_12.theta_next[10] = (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta)[10];
+    s->buffers.link_12.theta_next[11] = (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta)[11];
+    s->buffers.link_12.theta_next[12] = (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta)[12];
   }
   /* backward kernel of link_12_backward */
   s->arg[0] = s->buffers.link_12.joint_rotation;
@@ -2830,7 +2974,10 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.cylinder_01.friction_next;
   chain_12_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_01.friction_next, (p->cylinder_01.friction_adapt > CHAIN_12_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction), 4);
+    s->buffers.cylinder_01.friction_next[0] = (p->cylinder_01.friction_adapt > CHAIN_12_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction)[0];
+    s->buffers.cylinder_01.friction_next[1] = (p->cylinder_01.friction_adapt > CHAIN_12_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction)[1];
+    s->buffers.cylinder_01.friction_next[2] = (p->cylinder_01.friction_adapt > CHAIN_12_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction)[2];
+    s->buffers.cylinder_01.friction_next[3] = (p->cylinder_01.friction_adapt > CHAIN_12_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
   if (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF) {
@@ -2842,7 +2989,9 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.cylinder_01.cylinder_next;
   chain_12_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_01.cylinder_next, (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder), 3);
+    s->buffers.cylinder_01.cylinder_next[0] = (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder)[0];
+    s->buffers.cylinder_01.cylinder_next[1] = (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder)[1];
+    s->buffers.cylinder_01.cylinder_next[2] = (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_02_adapt_friction */
   if (p->cylinder_02.friction_adapt > CHAIN_12_HALF) {
@@ -2854,7 +3003,10 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.cylinder_02.friction_next;
   chain_12_cylinder_02_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_02.friction_next, (p->cylinder_02.friction_adapt > CHAIN_12_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction), 4);
+    s->buffers.cylinder_02.friction_next[0] = (p->cylinder_02.friction_adapt > CHAIN_12_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction)[0];
+    s->buffers.cylinder_02.friction_next[1] = (p->cylinder_02.friction_adapt > CHAIN_12_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction)[1];
+    s->buffers.cylinder_02.friction_next[2] = (p->cylinder_02.friction_adapt > CHAIN_12_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction)[2];
+    s->buffers.cylinder_02.friction_next[3] = (p->cylinder_02.friction_adapt > CHAIN_12_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_02_adapt_cylinder */
   if (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF) {
@@ -2866,7 +3018,9 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.cylinder_02.cylinder_next;
   chain_12_cylinder_02_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_02.cylinder_next, (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder), 3);
+    s->buffers.cylinder_02.cylinder_next[0] = (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder)[0];
+    s->buffers.cylinder_02.cylinder_next[1] = (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder)[1];
+    s->buffers.cylinder_02.cylinder_next[2] = (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_03_adapt_friction */
   if (p->cylinder_03.friction_adapt > CHAIN_12_HALF) {
@@ -2878,7 +3032,10 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.cylinder_03.friction_next;
   chain_12_cylinder_03_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_03.friction_next, (p->cylinder_03.friction_adapt > CHAIN_12_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction), 4);
+    s->buffers.cylinder_03.friction_next[0] = (p->cylinder_03.friction_adapt > CHAIN_12_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction)[0];
+    s->buffers.cylinder_03.friction_next[1] = (p->cylinder_03.friction_adapt > CHAIN_12_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction)[1];
+    s->buffers.cylinder_03.friction_next[2] = (p->cylinder_03.friction_adapt > CHAIN_12_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction)[2];
+    s->buffers.cylinder_03.friction_next[3] = (p->cylinder_03.friction_adapt > CHAIN_12_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_03_adapt_cylinder */
   if (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF) {
@@ -2890,7 +3047,9 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.cylinder_03.cylinder_next;
   chain_12_cylinder_03_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_03.cylinder_next, (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder), 3);
+    s->buffers.cylinder_03.cylinder_next[0] = (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder)[0];
+    s->buffers.cylinder_03.cylinder_next[1] = (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder)[1];
+    s->buffers.cylinder_03.cylinder_next[2] = (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_04_adapt_friction */
   if (p->cylinder_04.friction_adapt > CHAIN_12_HALF) {
@@ -2902,7 +3061,10 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.cylinder_04.friction_next;
   chain_12_cylinder_04_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_04.friction_next, (p->cylinder_04.friction_adapt > CHAIN_12_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction), 4);
+    s->buffers.cylinder_04.friction_next[0] = (p->cylinder_04.friction_adapt > CHAIN_12_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction)[0];
+    s->buffers.cylinder_04.friction_next[1] = (p->cylinder_04.friction_adapt > CHAIN_12_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction)[1];
+    s->buffers.cylinder_04.friction_next[2] = (p->cylinder_04.friction_adapt > CHAIN_12_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction)[2];
+    s->buffers.cylinder_04.friction_next[3] = (p->cylinder_04.friction_adapt > CHAIN_12_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_04_adapt_cylinder */
   if (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF) {
@@ -2914,7 +3076,9 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.cylinder_04.cylinder_next;
   chain_12_cylinder_04_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_04.cylinder_next, (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder), 3);
+    s->buffers.cylinder_04.cylinder_next[0] = (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder)[0];
+    s->buffers.cylinder_04.cylinder_next[1] = (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder)[1];
+    s->buffers.cylinder_04.cylinder_next[2] = (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_05_adapt_friction */
   if (p->cylinder_05.friction_adapt > CHAIN_12_HALF) {
@@ -2926,7 +3090,10 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.cylinder_05.friction_next;
   chain_12_cylinder_05_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_05.friction_next, (p->cylinder_05.friction_adapt > CHAIN_12_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction), 4);
+    s->buffers.cylinder_05.friction_next[0] = (p->cylinder_05.friction_adapt > CHAIN_12_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction)[0];
+    s->buffers.cylinder_05.friction_next[1] = (p->cylinder_05.friction_adapt > CHAIN_12_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction)[1];
+    s->buffers.cylinder_05.friction_next[2] = (p->cylinder_05.friction_adapt > CHAIN_12_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction)[2];
+    s->buffers.cylinder_05.friction_next[3] = (p->cylinder_05.friction_adapt > CHAIN_12_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_05_adapt_cylinder */
   if (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF) {
@@ -2938,7 +3105,9 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.cylinder_05.cylinder_next;
   chain_12_cylinder_05_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_05.cylinder_next, (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder), 3);
+    s->buffers.cylinder_05.cylinder_next[0] = (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder)[0];
+    s->buffers.cylinder_05.cylinder_next[1] = (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder)[1];
+    s->buffers.cylinder_05.cylinder_next[2] = (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_06_adapt_friction */
   if (p->cylinder_06.friction_adapt > CHAIN_12_HALF) {
@@ -2950,7 +3119,10 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.cylinder_06.friction_next;
   chain_12_cylinder_06_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_06.friction_next, (p->cylinder_06.friction_adapt > CHAIN_12_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction), 4);
+    s->buffers.cylinder_06.friction_next[0] = (p->cylinder_06.friction_adapt > CHAIN_12_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction)[0];
+    s->buffers.cylinder_06.friction_next[1] = (p->cylinder_06.friction_adapt > CHAIN_12_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction)[1];
+    s->buffers.cylinder_06.friction_next[2] = (p->cylinder_06.friction_adapt > CHAIN_12_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction)[2];
+    s->buffers.cylinder_06.friction_next[3] = (p->cylinder_06.friction_adapt > CHAIN_12_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_06_adapt_cylinder */
   if (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF) {
@@ -2962,7 +3134,9 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.cylinder_06.cylinder_next;
   chain_12_cylinder_06_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_06.cylinder_next, (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder), 3);
+    s->buffers.cylinder_06.cylinder_next[0] = (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder)[0];
+    s->buffers.cylinder_06.cylinder_next[1] = (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder)[1];
+    s->buffers.cylinder_06.cylinder_next[2] = (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_07_adapt_friction */
   if (p->cylinder_07.friction_adapt > CHAIN_12_HALF) {
@@ -2974,7 +3148,10 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.cylinder_07.friction_next;
   chain_12_cylinder_07_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_07.friction_next, (p->cylinder_07.friction_adapt > CHAIN_12_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction), 4);
+    s->buffers.cylinder_07.friction_next[0] = (p->cylinder_07.friction_adapt > CHAIN_12_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction)[0];
+    s->buffers.cylinder_07.friction_next[1] = (p->cylinder_07.friction_adapt > CHAIN_12_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction)[1];
+    s->buffers.cylinder_07.friction_next[2] = (p->cylinder_07.friction_adapt > CHAIN_12_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction)[2];
+    s->buffers.cylinder_07.friction_next[3] = (p->cylinder_07.friction_adapt > CHAIN_12_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_07_adapt_cylinder */
   if (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF) {
@@ -2986,7 +3163,9 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.cylinder_07.cylinder_next;
   chain_12_cylinder_07_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_07.cylinder_next, (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder), 3);
+    s->buffers.cylinder_07.cylinder_next[0] = (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder)[0];
+    s->buffers.cylinder_07.cylinder_next[1] = (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder)[1];
+    s->buffers.cylinder_07.cylinder_next[2] = (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_08_adapt_friction */
   if (p->cylinder_08.friction_adapt > CHAIN_12_HALF) {
@@ -2998,7 +3177,10 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.cylinder_08.friction_next;
   chain_12_cylinder_08_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_08.friction_next, (p->cylinder_08.friction_adapt > CHAIN_12_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction), 4);
+    s->buffers.cylinder_08.friction_next[0] = (p->cylinder_08.friction_adapt > CHAIN_12_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction)[0];
+    s->buffers.cylinder_08.friction_next[1] = (p->cylinder_08.friction_adapt > CHAIN_12_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction)[1];
+    s->buffers.cylinder_08.friction_next[2] = (p->cylinder_08.friction_adapt > CHAIN_12_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction)[2];
+    s->buffers.cylinder_08.friction_next[3] = (p->cylinder_08.friction_adapt > CHAIN_12_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_08_adapt_cylinder */
   if (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF) {
@@ -3010,7 +3192,9 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.cylinder_08.cylinder_next;
   chain_12_cylinder_08_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_08.cylinder_next, (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder), 3);
+    s->buffers.cylinder_08.cylinder_next[0] = (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder)[0];
+    s->buffers.cylinder_08.cylinder_next[1] = (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder)[1];
+    s->buffers.cylinder_08.cylinder_next[2] = (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_09_adapt_friction */
   if (p->cylinder_09.friction_adapt > CHAIN_12_HALF) {
@@ -3022,7 +3206,10 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.cylinder_09.friction_next;
   chain_12_cylinder_09_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_09.friction_next, (p->cylinder_09.friction_adapt > CHAIN_12_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction), 4);
+    s->buffers.cylinder_09.friction_next[0] = (p->cylinder_09.friction_adapt > CHAIN_12_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction)[0];
+    s->buffers.cylinder_09.friction_next[1] = (p->cylinder_09.friction_adapt > CHAIN_12_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction)[1];
+    s->buffers.cylinder_09.friction_next[2] = (p->cylinder_09.friction_adapt > CHAIN_12_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction)[2];
+    s->buffers.cylinder_09.friction_next[3] = (p->cylinder_09.friction_adapt > CHAIN_12_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_09_adapt_cylinder */
   if (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF) {
@@ -3034,7 +3221,9 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.cylinder_09.cylinder_next;
   chain_12_cylinder_09_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_09.cylinder_next, (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder), 3);
+    s->buffers.cylinder_09.cylinder_next[0] = (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder)[0];
+    s->buffers.cylinder_09.cylinder_next[1] = (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder)[1];
+    s->buffers.cylinder_09.cylinder_next[2] = (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_10_adapt_friction */
   if (p->cylinder_10.friction_adapt > CHAIN_12_HALF) {
@@ -3046,7 +3235,10 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.cylinder_10.friction_next;
   chain_12_cylinder_10_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_10.friction_next, (p->cylinder_10.friction_adapt > CHAIN_12_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction), 4);
+    s->buffers.cylinder_10.friction_next[0] = (p->cylinder_10.friction_adapt > CHAIN_12_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction)[0];
+    s->buffers.cylinder_10.friction_next[1] = (p->cylinder_10.friction_adapt > CHAIN_12_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction)[1];
+    s->buffers.cylinder_10.friction_next[2] = (p->cylinder_10.friction_adapt > CHAIN_12_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction)[2];
+    s->buffers.cylinder_10.friction_next[3] = (p->cylinder_10.friction_adapt > CHAIN_12_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_10_adapt_cylinder */
   if (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF) {
@@ -3058,7 +3250,9 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.cylinder_10.cylinder_next;
   chain_12_cylinder_10_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_10.cylinder_next, (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder), 3);
+    s->buffers.cylinder_10.cylinder_next[0] = (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder)[0];
+    s->buffers.cylinder_10.cylinder_next[1] = (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder)[1];
+    s->buffers.cylinder_10.cylinder_next[2] = (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_11_adapt_friction */
   if (p->cylinder_11.friction_adapt > CHAIN_12_HALF) {
@@ -3070,7 +3264,10 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.cylinder_11.friction_next;
   chain_12_cylinder_11_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_11.friction_next, (p->cylinder_11.friction_adapt > CHAIN_12_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction), 4);
+    s->buffers.cylinder_11.friction_next[0] = (p->cylinder_11.friction_adapt > CHAIN_12_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction)[0];
+    s->buffers.cylinder_11.friction_next[1] = (p->cylinder_11.friction_adapt > CHAIN_12_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction)[1];
+    s->buffers.cylinder_11.friction_next[2] = (p->cylinder_11.friction_adapt > CHAIN_12_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction)[2];
+    s->buffers.cylinder_11.friction_next[3] = (p->cylinder_11.friction_adapt > CHAIN_12_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_11_adapt_cylinder */
   if (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF) {
@@ -3082,7 +3279,9 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.cylinder_11.cylinder_next;
   chain_12_cylinder_11_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_11.cylinder_next, (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder), 3);
+    s->buffers.cylinder_11.cylinder_next[0] = (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder)[0];
+    s->buffers.cylinder_11.cylinder_next[1] = (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder)[1];
+    s->buffers.cylinder_11.cylinder_next[2] = (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_12_adapt_friction */
   if (p->cylinder_12.friction_adapt > CHAIN_12_HALF) {
@@ -3094,7 +3293,10 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.cylinder_12.friction_next;
   chain_12_cylinder_12_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_12.friction_next, (p->cylinder_12.friction_adapt > CHAIN_12_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction), 4);
+    s->buffers.cylinder_12.friction_next[0] = (p->cylinder_12.friction_adapt > CHAIN_12_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction)[0];
+    s->buffers.cylinder_12.friction_next[1] = (p->cylinder_12.friction_adapt > CHAIN_12_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction)[1];
+    s->buffers.cylinder_12.friction_next[2] = (p->cylinder_12.friction_adapt > CHAIN_12_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction)[2];
+    s->buffers.cylinder_12.friction_next[3] = (p->cylinder_12.friction_adapt > CHAIN_12_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_12_adapt_cylinder */
   if (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF) {
@@ -3106,7 +3308,9 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.cylinder_12.cylinder_next;
   chain_12_cylinder_12_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_12.cylinder_next, (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder), 3);
+    s->buffers.cylinder_12.cylinder_next[0] = (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder)[0];
+    s->buffers.cylinder_12.cylinder_next[1] = (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder)[1];
+    s->buffers.cylinder_12.cylinder_next[2] = (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder)[2];
   }
 
   if (s->buffers.cylinder_01.flags[0] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_PRESSURE_RANGE;
@@ -3158,114 +3362,318 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   if (s->buffers.cylinder_12.flags[2] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_DENOMINATOR;
   if (s->buffers.cylinder_12.flags[3] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_SATURATED;
   if (
-      !all_finite(s->buffers.link_01.theta_next, 13) ||
-      !all_finite(s->buffers.link_02.theta_next, 13) ||
-      !all_finite(s->buffers.link_03.theta_next, 13) ||
-      !all_finite(s->buffers.link_04.theta_next, 13) ||
-      !all_finite(s->buffers.link_05.theta_next, 13) ||
-      !all_finite(s->buffers.link_06.theta_next, 13) ||
-      !all_finite(s->buffers.link_07.theta_next, 13) ||
-      !all_finite(s->buffers.link_08.theta_next, 13) ||
-      !all_finite(s->buffers.link_09.theta_next, 13) ||
-      !all_finite(s->buffers.link_10.theta_next, 13) ||
-      !all_finite(s->buffers.link_11.theta_next, 13) ||
-      !all_finite(s->buffers.link_12.theta_next, 13) ||
-      !all_finite(s->buffers.cylinder_01.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_01.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_01.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_01.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_02.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_02.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_02.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_02.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_03.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_03.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_03.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_03.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_04.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_04.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_04.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_04.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_05.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_05.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_05.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_05.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_06.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_06.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_06.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_06.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_07.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_07.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_07.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_07.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_08.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_08.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_08.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_08.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_09.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_09.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_09.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_09.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_10.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_10.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_10.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_10.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_11.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_11.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_11.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_11.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_12.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_12.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_12.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_12.df_pr_next, 1) ||
-      !all_finite(&s->buffers.link_01.tau_r, 1) ||
-      !all_finite(&s->buffers.link_02.tau_r, 1) ||
-      !all_finite(&s->buffers.link_03.tau_r, 1) ||
-      !all_finite(&s->buffers.link_04.tau_r, 1) ||
-      !all_finite(&s->buffers.link_05.tau_r, 1) ||
-      !all_finite(&s->buffers.link_06.tau_r, 1) ||
-      !all_finite(&s->buffers.link_07.tau_r, 1) ||
-      !all_finite(&s->buffers.link_08.tau_r, 1) ||
-      !all_finite(&s->buffers.link_09.tau_r, 1) ||
-      !all_finite(&s->buffers.link_10.tau_r, 1) ||
-      !all_finite(&s->buffers.link_11.tau_r, 1) ||
-      !all_finite(&s->buffers.link_12.tau_r, 1) ||
-      !all_finite(&s->buffers.cylinder_01.u, 1) ||
-      !all_finite(&s->buffers.cylinder_01.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_01.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_02.u, 1) ||
-      !all_finite(&s->buffers.cylinder_02.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_02.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_03.u, 1) ||
-      !all_finite(&s->buffers.cylinder_03.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_03.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_04.u, 1) ||
-      !all_finite(&s->buffers.cylinder_04.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_04.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_05.u, 1) ||
-      !all_finite(&s->buffers.cylinder_05.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_05.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_06.u, 1) ||
-      !all_finite(&s->buffers.cylinder_06.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_06.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_07.u, 1) ||
-      !all_finite(&s->buffers.cylinder_07.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_07.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_08.u, 1) ||
-      !all_finite(&s->buffers.cylinder_08.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_08.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_09.u, 1) ||
-      !all_finite(&s->buffers.cylinder_09.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_09.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_10.u, 1) ||
-      !all_finite(&s->buffers.cylinder_10.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_10.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_11.u, 1) ||
-      !all_finite(&s->buffers.cylinder_11.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_11.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_12.u, 1) ||
-      !all_finite(&s->buffers.cylinder_12.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_12.f_p, 1)
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_07.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_07.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_07.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_07.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_07.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_07.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_07.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_07.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_07.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_07.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_07.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_07.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_07.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_08.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_08.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_08.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_08.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_08.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_08.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_08.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_08.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_08.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_08.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_08.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_08.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_08.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_09.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_09.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_09.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_09.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_09.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_09.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_09.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_09.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_09.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_09.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_09.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_09.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_09.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_10.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_10.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_10.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_10.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_10.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_10.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_10.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_10.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_10.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_10.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_10.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_10.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_10.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_11.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_11.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_11.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_11.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_11.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_11.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_11.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_11.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_11.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_11.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_11.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_11.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_11.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_12.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_12.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_12.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_12.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_12.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_12.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_12.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_12.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_12.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_12.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_12.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_12.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_12.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_01.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_01.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_01.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_01.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_01.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_01.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_01.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_01.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_01.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_02.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_02.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_02.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_02.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_02.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_02.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_02.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_02.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_02.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_03.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_03.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_03.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_03.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_03.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_03.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_03.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_03.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_03.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_04.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_04.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_04.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_04.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_04.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_04.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_04.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_04.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_04.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_05.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_05.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_05.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_05.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_05.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_05.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_05.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_05.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_05.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_06.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_06.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_06.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_06.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_06.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_06.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_06.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_06.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_06.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_07.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_07.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_07.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_07.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_07.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_07.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_07.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_07.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_07.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_08.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_08.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_08.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_08.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_08.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_08.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_08.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_08.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_08.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_09.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_09.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_09.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_09.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_09.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_09.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_09.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_09.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_09.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_10.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_10.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_10.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_10.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_10.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_10.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_10.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_10.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_10.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_11.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_11.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_11.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_11.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_11.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_11.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_11.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_11.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_11.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_12.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_12.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_12.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_12.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_12.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_12.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_12.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_12.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_12.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.link_01.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_02.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_03.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_04.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_05.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_06.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_07.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_08.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_09.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_10.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_11.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_12.tau_r) ||
+      !VDC_ISFINITE(s->buffers.cylinder_01.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_01.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_01.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_02.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_02.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_02.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_03.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_03.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_03.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_04.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_04.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_04.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_05.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_05.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_05.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_06.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_06.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_06.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_07.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_07.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_07.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_08.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_08.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_08.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_09.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_09.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_09.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_10.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_10.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_10.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_11.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_11.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_11.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_12.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_12.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_12.f_p)
   ) {
     safe_outputs(out, status | CHAIN_12_STATUS_OUTPUT_NONFINITE);
     return out->status;
@@ -3558,66 +3966,270 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   out->theta_hat_cylinder_12_inverse_bulk_modulus = s->buffers.cylinder_12.cylinder_next[0];
   out->theta_hat_cylinder_12_area_a = s->buffers.cylinder_12.cylinder_next[1];
   out->theta_hat_cylinder_12_area_b = s->buffers.cylinder_12.cylinder_next[2];
-  copy_values(s->link_01.theta_hat, s->buffers.link_01.theta_next, 13);
-  copy_values(s->link_02.theta_hat, s->buffers.link_02.theta_next, 13);
-  copy_values(s->link_03.theta_hat, s->buffers.link_03.theta_next, 13);
-  copy_values(s->link_04.theta_hat, s->buffers.link_04.theta_next, 13);
-  copy_values(s->link_05.theta_hat, s->buffers.link_05.theta_next, 13);
-  copy_values(s->link_06.theta_hat, s->buffers.link_06.theta_next, 13);
-  copy_values(s->link_07.theta_hat, s->buffers.link_07.theta_next, 13);
-  copy_values(s->link_08.theta_hat, s->buffers.link_08.theta_next, 13);
-  copy_values(s->link_09.theta_hat, s->buffers.link_09.theta_next, 13);
-  copy_values(s->link_10.theta_hat, s->buffers.link_10.theta_next, 13);
-  copy_values(s->link_11.theta_hat, s->buffers.link_11.theta_next, 13);
-  copy_values(s->link_12.theta_hat, s->buffers.link_12.theta_next, 13);
-  copy_values(s->cylinder_01.friction_hat, s->buffers.cylinder_01.friction_next, 4);
-  copy_values(s->cylinder_01.cylinder_hat, s->buffers.cylinder_01.cylinder_next, 3);
-  copy_values(&s->cylinder_01.f_pr_previous, &s->buffers.cylinder_01.f_pr_next, 1);
-  copy_values(&s->cylinder_01.df_pr_previous, &s->buffers.cylinder_01.df_pr_next, 1);
-  copy_values(s->cylinder_02.friction_hat, s->buffers.cylinder_02.friction_next, 4);
-  copy_values(s->cylinder_02.cylinder_hat, s->buffers.cylinder_02.cylinder_next, 3);
-  copy_values(&s->cylinder_02.f_pr_previous, &s->buffers.cylinder_02.f_pr_next, 1);
-  copy_values(&s->cylinder_02.df_pr_previous, &s->buffers.cylinder_02.df_pr_next, 1);
-  copy_values(s->cylinder_03.friction_hat, s->buffers.cylinder_03.friction_next, 4);
-  copy_values(s->cylinder_03.cylinder_hat, s->buffers.cylinder_03.cylinder_next, 3);
-  copy_values(&s->cylinder_03.f_pr_previous, &s->buffers.cylinder_03.f_pr_next, 1);
-  copy_values(&s->cylinder_03.df_pr_previous, &s->buffers.cylinder_03.df_pr_next, 1);
-  copy_values(s->cylinder_04.friction_hat, s->buffers.cylinder_04.friction_next, 4);
-  copy_values(s->cylinder_04.cylinder_hat, s->buffers.cylinder_04.cylinder_next, 3);
-  copy_values(&s->cylinder_04.f_pr_previous, &s->buffers.cylinder_04.f_pr_next, 1);
-  copy_values(&s->cylinder_04.df_pr_previous, &s->buffers.cylinder_04.df_pr_next, 1);
-  copy_values(s->cylinder_05.friction_hat, s->buffers.cylinder_05.friction_next, 4);
-  copy_values(s->cylinder_05.cylinder_hat, s->buffers.cylinder_05.cylinder_next, 3);
-  copy_values(&s->cylinder_05.f_pr_previous, &s->buffers.cylinder_05.f_pr_next, 1);
-  copy_values(&s->cylinder_05.df_pr_previous, &s->buffers.cylinder_05.df_pr_next, 1);
-  copy_values(s->cylinder_06.friction_hat, s->buffers.cylinder_06.friction_next, 4);
-  copy_values(s->cylinder_06.cylinder_hat, s->buffers.cylinder_06.cylinder_next, 3);
-  copy_values(&s->cylinder_06.f_pr_previous, &s->buffers.cylinder_06.f_pr_next, 1);
-  copy_values(&s->cylinder_06.df_pr_previous, &s->buffers.cylinder_06.df_pr_next, 1);
-  copy_values(s->cylinder_07.friction_hat, s->buffers.cylinder_07.friction_next, 4);
-  copy_values(s->cylinder_07.cylinder_hat, s->buffers.cylinder_07.cylinder_next, 3);
-  copy_values(&s->cylinder_07.f_pr_previous, &s->buffers.cylinder_07.f_pr_next, 1);
-  copy_values(&s->cylinder_07.df_pr_previous, &s->buffers.cylinder_07.df_pr_next, 1);
-  copy_values(s->cylinder_08.friction_hat, s->buffers.cylinder_08.friction_next, 4);
-  copy_values(s->cylinder_08.cylinder_hat, s->buffers.cylinder_08.cylinder_next, 3);
-  copy_values(&s->cylinder_08.f_pr_previous, &s->buffers.cylinder_08.f_pr_next, 1);
-  copy_values(&s->cylinder_08.df_pr_previous, &s->buffers.cylinder_08.df_pr_next, 1);
-  copy_values(s->cylinder_09.friction_hat, s->buffers.cylinder_09.friction_next, 4);
-  copy_values(s->cylinder_09.cylinder_hat, s->buffers.cylinder_09.cylinder_next, 3);
-  copy_values(&s->cylinder_09.f_pr_previous, &s->buffers.cylinder_09.f_pr_next, 1);
-  copy_values(&s->cylinder_09.df_pr_previous, &s->buffers.cylinder_09.df_pr_next, 1);
-  copy_values(s->cylinder_10.friction_hat, s->buffers.cylinder_10.friction_next, 4);
-  copy_values(s->cylinder_10.cylinder_hat, s->buffers.cylinder_10.cylinder_next, 3);
-  copy_values(&s->cylinder_10.f_pr_previous, &s->buffers.cylinder_10.f_pr_next, 1);
-  copy_values(&s->cylinder_10.df_pr_previous, &s->buffers.cylinder_10.df_pr_next, 1);
-  copy_values(s->cylinder_11.friction_hat, s->buffers.cylinder_11.friction_next, 4);
-  copy_values(s->cylinder_11.cylinder_hat, s->buffers.cylinder_11.cylinder_next, 3);
-  copy_values(&s->cylinder_11.f_pr_previous, &s->buffers.cylinder_11.f_pr_next, 1);
-  copy_values(&s->cylinder_11.df_pr_previous, &s->buffers.cylinder_11.df_pr_next, 1);
-  copy_values(s->cylinder_12.friction_hat, s->buffers.cylinder_12.friction_next, 4);
-  copy_values(s->cylinder_12.cylinder_hat, s->buffers.cylinder_12.cylinder_next, 3);
-  copy_values(&s->cylinder_12.f_pr_previous, &s->buffers.cylinder_12.f_pr_next, 1);
-  copy_values(&s->cylinder_12.df_pr_previous, &s->buffers.cylinder_12.df_pr_next, 1);
+  s->link_01.theta_hat[0] = s->buffers.link_01.theta_next[0];
+  s->link_01.theta_hat[1] = s->buffers.link_01.theta_next[1];
+  s->link_01.theta_hat[2] = s->buffers.link_01.theta_next[2];
+  s->link_01.theta_hat[3] = s->buffers.link_01.theta_next[3];
+  s->link_01.theta_hat[4] = s->buffers.link_01.theta_next[4];
+  s->link_01.theta_hat[5] = s->buffers.link_01.theta_next[5];
+  s->link_01.theta_hat[6] = s->buffers.link_01.theta_next[6];
+  s->link_01.theta_hat[7] = s->buffers.link_01.theta_next[7];
+  s->link_01.theta_hat[8] = s->buffers.link_01.theta_next[8];
+  s->link_01.theta_hat[9] = s->buffers.link_01.theta_next[9];
+  s->link_01.theta_hat[10] = s->buffers.link_01.theta_next[10];
+  s->link_01.theta_hat[11] = s->buffers.link_01.theta_next[11];
+  s->link_01.theta_hat[12] = s->buffers.link_01.theta_next[12];
+  s->link_02.theta_hat[0] = s->buffers.link_02.theta_next[0];
+  s->link_02.theta_hat[1] = s->buffers.link_02.theta_next[1];
+  s->link_02.theta_hat[2] = s->buffers.link_02.theta_next[2];
+  s->link_02.theta_hat[3] = s->buffers.link_02.theta_next[3];
+  s->link_02.theta_hat[4] = s->buffers.link_02.theta_next[4];
+  s->link_02.theta_hat[5] = s->buffers.link_02.theta_next[5];
+  s->link_02.theta_hat[6] = s->buffers.link_02.theta_next[6];
+  s->link_02.theta_hat[7] = s->buffers.link_02.theta_next[7];
+  s->link_02.theta_hat[8] = s->buffers.link_02.theta_next[8];
+  s->link_02.theta_hat[9] = s->buffers.link_02.theta_next[9];
+  s->link_02.theta_hat[10] = s->buffers.link_02.theta_next[10];
+  s->link_02.theta_hat[11] = s->buffers.link_02.theta_next[11];
+  s->link_02.theta_hat[12] = s->buffers.link_02.theta_next[12];
+  s->link_03.theta_hat[0] = s->buffers.link_03.theta_next[0];
+  s->link_03.theta_hat[1] = s->buffers.link_03.theta_next[1];
+  s->link_03.theta_hat[2] = s->buffers.link_03.theta_next[2];
+  s->link_03.theta_hat[3] = s->buffers.link_03.theta_next[3];
+  s->link_03.theta_hat[4] = s->buffers.link_03.theta_next[4];
+  s->link_03.theta_hat[5] = s->buffers.link_03.theta_next[5];
+  s->link_03.theta_hat[6] = s->buffers.link_03.theta_next[6];
+  s->link_03.theta_hat[7] = s->buffers.link_03.theta_next[7];
+  s->link_03.theta_hat[8] = s->buffers.link_03.theta_next[8];
+  s->link_03.theta_hat[9] = s->buffers.link_03.theta_next[9];
+  s->link_03.theta_hat[10] = s->buffers.link_03.theta_next[10];
+  s->link_03.theta_hat[11] = s->buffers.link_03.theta_next[11];
+  s->link_03.theta_hat[12] = s->buffers.link_03.theta_next[12];
+  s->link_04.theta_hat[0] = s->buffers.link_04.theta_next[0];
+  s->link_04.theta_hat[1] = s->buffers.link_04.theta_next[1];
+  s->link_04.theta_hat[2] = s->buffers.link_04.theta_next[2];
+  s->link_04.theta_hat[3] = s->buffers.link_04.theta_next[3];
+  s->link_04.theta_hat[4] = s->buffers.link_04.theta_next[4];
+  s->link_04.theta_hat[5] = s->buffers.link_04.theta_next[5];
+  s->link_04.theta_hat[6] = s->buffers.link_04.theta_next[6];
+  s->link_04.theta_hat[7] = s->buffers.link_04.theta_next[7];
+  s->link_04.theta_hat[8] = s->buffers.link_04.theta_next[8];
+  s->link_04.theta_hat[9] = s->buffers.link_04.theta_next[9];
+  s->link_04.theta_hat[10] = s->buffers.link_04.theta_next[10];
+  s->link_04.theta_hat[11] = s->buffers.link_04.theta_next[11];
+  s->link_04.theta_hat[12] = s->buffers.link_04.theta_next[12];
+  s->link_05.theta_hat[0] = s->buffers.link_05.theta_next[0];
+  s->link_05.theta_hat[1] = s->buffers.link_05.theta_next[1];
+  s->link_05.theta_hat[2] = s->buffers.link_05.theta_next[2];
+  s->link_05.theta_hat[3] = s->buffers.link_05.theta_next[3];
+  s->link_05.theta_hat[4] = s->buffers.link_05.theta_next[4];
+  s->link_05.theta_hat[5] = s->buffers.link_05.theta_next[5];
+  s->link_05.theta_hat[6] = s->buffers.link_05.theta_next[6];
+  s->link_05.theta_hat[7] = s->buffers.link_05.theta_next[7];
+  s->link_05.theta_hat[8] = s->buffers.link_05.theta_next[8];
+  s->link_05.theta_hat[9] = s->buffers.link_05.theta_next[9];
+  s->link_05.theta_hat[10] = s->buffers.link_05.theta_next[10];
+  s->link_05.theta_hat[11] = s->buffers.link_05.theta_next[11];
+  s->link_05.theta_hat[12] = s->buffers.link_05.theta_next[12];
+  s->link_06.theta_hat[0] = s->buffers.link_06.theta_next[0];
+  s->link_06.theta_hat[1] = s->buffers.link_06.theta_next[1];
+  s->link_06.theta_hat[2] = s->buffers.link_06.theta_next[2];
+  s->link_06.theta_hat[3] = s->buffers.link_06.theta_next[3];
+  s->link_06.theta_hat[4] = s->buffers.link_06.theta_next[4];
+  s->link_06.theta_hat[5] = s->buffers.link_06.theta_next[5];
+  s->link_06.theta_hat[6] = s->buffers.link_06.theta_next[6];
+  s->link_06.theta_hat[7] = s->buffers.link_06.theta_next[7];
+  s->link_06.theta_hat[8] = s->buffers.link_06.theta_next[8];
+  s->link_06.theta_hat[9] = s->buffers.link_06.theta_next[9];
+  s->link_06.theta_hat[10] = s->buffers.link_06.theta_next[10];
+  s->link_06.theta_hat[11] = s->buffers.link_06.theta_next[11];
+  s->link_06.theta_hat[12] = s->buffers.link_06.theta_next[12];
+  s->link_07.theta_hat[0] = s->buffers.link_07.theta_next[0];
+  s->link_07.theta_hat[1] = s->buffers.link_07.theta_next[1];
+  s->link_07.theta_hat[2] = s->buffers.link_07.theta_next[2];
+  s->link_07.theta_hat[3] = s->buffers.link_07.theta_next[3];
+  s->link_07.theta_hat[4] = s->buffers.link_07.theta_next[4];
+  s->link_07.theta_hat[5] = s->buffers.link_07.theta_next[5];
+  s->link_07.theta_hat[6] = s->buffers.link_07.theta_next[6];
+  s->link_07.theta_hat[7] = s->buffers.link_07.theta_next[7];
+  s->link_07.theta_hat[8] = s->buffers.link_07.theta_next[8];
+  s->link_07.theta_hat[9] = s->buffers.link_07.theta_next[9];
+  s->link_07.theta_hat[10] = s->buffers.link_07.theta_next[10];
+  s->link_07.theta_hat[11] = s->buffers.link_07.theta_next[11];
+  s->link_07.theta_hat[12] = s->buffers.link_07.theta_next[12];
+  s->link_08.theta_hat[0] = s->buffers.link_08.theta_next[0];
+  s->link_08.theta_hat[1] = s->buffers.link_08.theta_next[1];
+  s->link_08.theta_hat[2] = s->buffers.link_08.theta_next[2];
+  s->link_08.theta_hat[3] = s->buffers.link_08.theta_next[3];
+  s->link_08.theta_hat[4] = s->buffers.link_08.theta_next[4];
+  s->link_08.theta_hat[5] = s->buffers.link_08.theta_next[5];
+  s->link_08.theta_hat[6] = s->buffers.link_08.theta_next[6];
+  s->link_08.theta_hat[7] = s->buffers.link_08.theta_next[7];
+  s->link_08.theta_hat[8] = s->buffers.link_08.theta_next[8];
+  s->link_08.theta_hat[9] = s->buffers.link_08.theta_next[9];
+  s->link_08.theta_hat[10] = s->buffers.link_08.theta_next[10];
+  s->link_08.theta_hat[11] = s->buffers.link_08.theta_next[11];
+  s->link_08.theta_hat[12] = s->buffers.link_08.theta_next[12];
+  s->link_09.theta_hat[0] = s->buffers.link_09.theta_next[0];
+  s->link_09.theta_hat[1] = s->buffers.link_09.theta_next[1];
+  s->link_09.theta_hat[2] = s->buffers.link_09.theta_next[2];
+  s->link_09.theta_hat[3] = s->buffers.link_09.theta_next[3];
+  s->link_09.theta_hat[4] = s->buffers.link_09.theta_next[4];
+  s->link_09.theta_hat[5] = s->buffers.link_09.theta_next[5];
+  s->link_09.theta_hat[6] = s->buffers.link_09.theta_next[6];
+  s->link_09.theta_hat[7] = s->buffers.link_09.theta_next[7];
+  s->link_09.theta_hat[8] = s->buffers.link_09.theta_next[8];
+  s->link_09.theta_hat[9] = s->buffers.link_09.theta_next[9];
+  s->link_09.theta_hat[10] = s->buffers.link_09.theta_next[10];
+  s->link_09.theta_hat[11] = s->buffers.link_09.theta_next[11];
+  s->link_09.theta_hat[12] = s->buffers.link_09.theta_next[12];
+  s->link_10.theta_hat[0] = s->buffers.link_10.theta_next[0];
+  s->link_10.theta_hat[1] = s->buffers.link_10.theta_next[1];
+  s->link_10.theta_hat[2] = s->buffers.link_10.theta_next[2];
+  s->link_10.theta_hat[3] = s->buffers.link_10.theta_next[3];
+  s->link_10.theta_hat[4] = s->buffers.link_10.theta_next[4];
+  s->link_10.theta_hat[5] = s->buffers.link_10.theta_next[5];
+  s->link_10.theta_hat[6] = s->buffers.link_10.theta_next[6];
+  s->link_10.theta_hat[7] = s->buffers.link_10.theta_next[7];
+  s->link_10.theta_hat[8] = s->buffers.link_10.theta_next[8];
+  s->link_10.theta_hat[9] = s->buffers.link_10.theta_next[9];
+  s->link_10.theta_hat[10] = s->buffers.link_10.theta_next[10];
+  s->link_10.theta_hat[11] = s->buffers.link_10.theta_next[11];
+  s->link_10.theta_hat[12] = s->buffers.link_10.theta_next[12];
+  s->link_11.theta_hat[0] = s->buffers.link_11.theta_next[0];
+  s->link_11.theta_hat[1] = s->buffers.link_11.theta_next[1];
+  s->link_11.theta_hat[2] = s->buffers.link_11.theta_next[2];
+  s->link_11.theta_hat[3] = s->buffers.link_11.theta_next[3];
+  s->link_11.theta_hat[4] = s->buffers.link_11.theta_next[4];
+  s->link_11.theta_hat[5] = s->buffers.link_11.theta_next[5];
+  s->link_11.theta_hat[6] = s->buffers.link_11.theta_next[6];
+  s->link_11.theta_hat[7] = s->buffers.link_11.theta_next[7];
+  s->link_11.theta_hat[8] = s->buffers.link_11.theta_next[8];
+  s->link_11.theta_hat[9] = s->buffers.link_11.theta_next[9];
+  s->link_11.theta_hat[10] = s->buffers.link_11.theta_next[10];
+  s->link_11.theta_hat[11] = s->buffers.link_11.theta_next[11];
+  s->link_11.theta_hat[12] = s->buffers.link_11.theta_next[12];
+  s->link_12.theta_hat[0] = s->buffers.link_12.theta_next[0];
+  s->link_12.theta_hat[1] = s->buffers.link_12.theta_next[1];
+  s->link_12.theta_hat[2] = s->buffers.link_12.theta_next[2];
+  s->link_12.theta_hat[3] = s->buffers.link_12.theta_next[3];
+  s->link_12.theta_hat[4] = s->buffers.link_12.theta_next[4];
+  s->link_12.theta_hat[5] = s->buffers.link_12.theta_next[5];
+  s->link_12.theta_hat[6] = s->buffers.link_12.theta_next[6];
+  s->link_12.theta_hat[7] = s->buffers.link_12.theta_next[7];
+  s->link_12.theta_hat[8] = s->buffers.link_12.theta_next[8];
+  s->link_12.theta_hat[9] = s->buffers.link_12.theta_next[9];
+  s->link_12.theta_hat[10] = s->buffers.link_12.theta_next[10];
+  s->link_12.theta_hat[11] = s->buffers.link_12.theta_next[11];
+  s->link_12.theta_hat[12] = s->buffers.link_12.theta_next[12];
+  s->cylinder_01.friction_hat[0] = s->buffers.cylinder_01.friction_next[0];
+  s->cylinder_01.friction_hat[1] = s->buffers.cylinder_01.friction_next[1];
+  s->cylinder_01.friction_hat[2] = s->buffers.cylinder_01.friction_next[2];
+  s->cylinder_01.friction_hat[3] = s->buffers.cylinder_01.friction_next[3];
+  s->cylinder_01.cylinder_hat[0] = s->buffers.cylinder_01.cylinder_next[0];
+  s->cylinder_01.cylinder_hat[1] = s->buffers.cylinder_01.cylinder_next[1];
+  s->cylinder_01.cylinder_hat[2] = s->buffers.cylinder_01.cylinder_next[2];
+  s->cylinder_01.f_pr_previous = s->buffers.cylinder_01.f_pr_next;
+  s->cylinder_01.df_pr_previous = s->buffers.cylinder_01.df_pr_next;
+  s->cylinder_02.friction_hat[0] = s->buffers.cylinder_02.friction_next[0];
+  s->cylinder_02.friction_hat[1] = s->buffers.cylinder_02.friction_next[1];
+  s->cylinder_02.friction_hat[2] = s->buffers.cylinder_02.friction_next[2];
+  s->cylinder_02.friction_hat[3] = s->buffers.cylinder_02.friction_next[3];
+  s->cylinder_02.cylinder_hat[0] = s->buffers.cylinder_02.cylinder_next[0];
+  s->cylinder_02.cylinder_hat[1] = s->buffers.cylinder_02.cylinder_next[1];
+  s->cylinder_02.cylinder_hat[2] = s->buffers.cylinder_02.cylinder_next[2];
+  s->cylinder_02.f_pr_previous = s->buffers.cylinder_02.f_pr_next;
+  s->cylinder_02.df_pr_previous = s->buffers.cylinder_02.df_pr_next;
+  s->cylinder_03.friction_hat[0] = s->buffers.cylinder_03.friction_next[0];
+  s->cylinder_03.friction_hat[1] = s->buffers.cylinder_03.friction_next[1];
+  s->cylinder_03.friction_hat[2] = s->buffers.cylinder_03.friction_next[2];
+  s->cylinder_03.friction_hat[3] = s->buffers.cylinder_03.friction_next[3];
+  s->cylinder_03.cylinder_hat[0] = s->buffers.cylinder_03.cylinder_next[0];
+  s->cylinder_03.cylinder_hat[1] = s->buffers.cylinder_03.cylinder_next[1];
+  s->cylinder_03.cylinder_hat[2] = s->buffers.cylinder_03.cylinder_next[2];
+  s->cylinder_03.f_pr_previous = s->buffers.cylinder_03.f_pr_next;
+  s->cylinder_03.df_pr_previous = s->buffers.cylinder_03.df_pr_next;
+  s->cylinder_04.friction_hat[0] = s->buffers.cylinder_04.friction_next[0];
+  s->cylinder_04.friction_hat[1] = s->buffers.cylinder_04.friction_next[1];
+  s->cylinder_04.friction_hat[2] = s->buffers.cylinder_04.friction_next[2];
+  s->cylinder_04.friction_hat[3] = s->buffers.cylinder_04.friction_next[3];
+  s->cylinder_04.cylinder_hat[0] = s->buffers.cylinder_04.cylinder_next[0];
+  s->cylinder_04.cylinder_hat[1] = s->buffers.cylinder_04.cylinder_next[1];
+  s->cylinder_04.cylinder_hat[2] = s->buffers.cylinder_04.cylinder_next[2];
+  s->cylinder_04.f_pr_previous = s->buffers.cylinder_04.f_pr_next;
+  s->cylinder_04.df_pr_previous = s->buffers.cylinder_04.df_pr_next;
+  s->cylinder_05.friction_hat[0] = s->buffers.cylinder_05.friction_next[0];
+  s->cylinder_05.friction_hat[1] = s->buffers.cylinder_05.friction_next[1];
+  s->cylinder_05.friction_hat[2] = s->buffers.cylinder_05.friction_next[2];
+  s->cylinder_05.friction_hat[3] = s->buffers.cylinder_05.friction_next[3];
+  s->cylinder_05.cylinder_hat[0] = s->buffers.cylinder_05.cylinder_next[0];
+  s->cylinder_05.cylinder_hat[1] = s->buffers.cylinder_05.cylinder_next[1];
+  s->cylinder_05.cylinder_hat[2] = s->buffers.cylinder_05.cylinder_next[2];
+  s->cylinder_05.f_pr_previous = s->buffers.cylinder_05.f_pr_next;
+  s->cylinder_05.df_pr_previous = s->buffers.cylinder_05.df_pr_next;
+  s->cylinder_06.friction_hat[0] = s->buffers.cylinder_06.friction_next[0];
+  s->cylinder_06.friction_hat[1] = s->buffers.cylinder_06.friction_next[1];
+  s->cylinder_06.friction_hat[2] = s->buffers.cylinder_06.friction_next[2];
+  s->cylinder_06.friction_hat[3] = s->buffers.cylinder_06.friction_next[3];
+  s->cylinder_06.cylinder_hat[0] = s->buffers.cylinder_06.cylinder_next[0];
+  s->cylinder_06.cylinder_hat[1] = s->buffers.cylinder_06.cylinder_next[1];
+  s->cylinder_06.cylinder_hat[2] = s->buffers.cylinder_06.cylinder_next[2];
+  s->cylinder_06.f_pr_previous = s->buffers.cylinder_06.f_pr_next;
+  s->cylinder_06.df_pr_previous = s->buffers.cylinder_06.df_pr_next;
+  s->cylinder_07.friction_hat[0] = s->buffers.cylinder_07.friction_next[0];
+  s->cylinder_07.friction_hat[1] = s->buffers.cylinder_07.friction_next[1];
+  s->cylinder_07.friction_hat[2] = s->buffers.cylinder_07.friction_next[2];
+  s->cylinder_07.friction_hat[3] = s->buffers.cylinder_07.friction_next[3];
+  s->cylinder_07.cylinder_hat[0] = s->buffers.cylinder_07.cylinder_next[0];
+  s->cylinder_07.cylinder_hat[1] = s->buffers.cylinder_07.cylinder_next[1];
+  s->cylinder_07.cylinder_hat[2] = s->buffers.cylinder_07.cylinder_next[2];
+  s->cylinder_07.f_pr_previous = s->buffers.cylinder_07.f_pr_next;
+  s->cylinder_07.df_pr_previous = s->buffers.cylinder_07.df_pr_next;
+  s->cylinder_08.friction_hat[0] = s->buffers.cylinder_08.friction_next[0];
+  s->cylinder_08.friction_hat[1] = s->buffers.cylinder_08.friction_next[1];
+  s->cylinder_08.friction_hat[2] = s->buffers.cylinder_08.friction_next[2];
+  s->cylinder_08.friction_hat[3] = s->buffers.cylinder_08.friction_next[3];
+  s->cylinder_08.cylinder_hat[0] = s->buffers.cylinder_08.cylinder_next[0];
+  s->cylinder_08.cylinder_hat[1] = s->buffers.cylinder_08.cylinder_next[1];
+  s->cylinder_08.cylinder_hat[2] = s->buffers.cylinder_08.cylinder_next[2];
+  s->cylinder_08.f_pr_previous = s->buffers.cylinder_08.f_pr_next;
+  s->cylinder_08.df_pr_previous = s->buffers.cylinder_08.df_pr_next;
+  s->cylinder_09.friction_hat[0] = s->buffers.cylinder_09.friction_next[0];
+  s->cylinder_09.friction_hat[1] = s->buffers.cylinder_09.friction_next[1];
+  s->cylinder_09.friction_hat[2] = s->buffers.cylinder_09.friction_next[2];
+  s->cylinder_09.friction_hat[3] = s->buffers.cylinder_09.friction_next[3];
+  s->cylinder_09.cylinder_hat[0] = s->buffers.cylinder_09.cylinder_next[0];
+  s->cylinder_09.cylinder_hat[1] = s->buffers.cylinder_09.cylinder_next[1];
+  s->cylinder_09.cylinder_hat[2] = s->buffers.cylinder_09.cylinder_next[2];
+  s->cylinder_09.f_pr_previous = s->buffers.cylinder_09.f_pr_next;
+  s->cylinder_09.df_pr_previous = s->buffers.cylinder_09.df_pr_next;
+  s->cylinder_10.friction_hat[0] = s->buffers.cylinder_10.friction_next[0];
+  s->cylinder_10.friction_hat[1] = s->buffers.cylinder_10.friction_next[1];
+  s->cylinder_10.friction_hat[2] = s->buffers.cylinder_10.friction_next[2];
+  s->cylinder_10.friction_hat[3] = s->buffers.cylinder_10.friction_next[3];
+  s->cylinder_10.cylinder_hat[0] = s->buffers.cylinder_10.cylinder_next[0];
+  s->cylinder_10.cylinder_hat[1] = s->buffers.cylinder_10.cylinder_next[1];
+  s->cylinder_10.cylinder_hat[2] = s->buffers.cylinder_10.cylinder_next[2];
+  s->cylinder_10.f_pr_previous = s->buffers.cylinder_10.f_pr_next;
+  s->cylinder_10.df_pr_previous = s->buffers.cylinder_10.df_pr_next;
+  s->cylinder_11.friction_hat[0] = s->buffers.cylinder_11.friction_next[0];
+  s->cylinder_11.friction_hat[1] = s->buffers.cylinder_11.friction_next[1];
+  s->cylinder_11.friction_hat[2] = s->buffers.cylinder_11.friction_next[2];
+  s->cylinder_11.friction_hat[3] = s->buffers.cylinder_11.friction_next[3];
+  s->cylinder_11.cylinder_hat[0] = s->buffers.cylinder_11.cylinder_next[0];
+  s->cylinder_11.cylinder_hat[1] = s->buffers.cylinder_11.cylinder_next[1];
+  s->cylinder_11.cylinder_hat[2] = s->buffers.cylinder_11.cylinder_next[2];
+  s->cylinder_11.f_pr_previous = s->buffers.cylinder_11.f_pr_next;
+  s->cylinder_11.df_pr_previous = s->buffers.cylinder_11.df_pr_next;
+  s->cylinder_12.friction_hat[0] = s->buffers.cylinder_12.friction_next[0];
+  s->cylinder_12.friction_hat[1] = s->buffers.cylinder_12.friction_next[1];
+  s->cylinder_12.friction_hat[2] = s->buffers.cylinder_12.friction_next[2];
+  s->cylinder_12.friction_hat[3] = s->buffers.cylinder_12.friction_next[3];
+  s->cylinder_12.cylinder_hat[0] = s->buffers.cylinder_12.cylinder_next[0];
+  s->cylinder_12.cylinder_hat[1] = s->buffers.cylinder_12.cylinder_next[1];
+  s->cylinder_12.cylinder_hat[2] = s->buffers.cylinder_12.cylinder_next[2];
+  s->cylinder_12.f_pr_previous = s->buffers.cylinder_12.f_pr_next;
+  s->cylinder_12.df_pr_previous = s->buffers.cylinder_12.df_pr_next;
   s->primed = 1;
   out->status = status;
   return status;

@@ -3674,7 +3674,19 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_01.theta_next;
   chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_01.theta_next, (p->link_01.theta_adapt > CHAIN_24_HALF ? s->link_01.theta_hat : p->link_01.theta), 13);
+    s->buffers.link_01.theta_next[0] = (p->link_01.theta_adapt > CHAIN_24_HALF ? s->link_01.theta_hat : p->link_01.theta)[0];
+    s->buffers.link_01.theta_next[1] = (p->link_01.theta_adapt > CHAIN_24_HALF ? s->link_01.theta_hat : p->link_01.theta)[1];
+    s->buffers.link_01.theta_next[2] = (p->link_01.theta_adapt > CHAIN_24_HALF ? s->link_01.theta_hat : p->link_01.theta)[2];
+    s->buffers.link_01.theta_next[3] = (p->link_01.theta_adapt > CHAIN_24_HALF ? s->link_01.theta_hat : p->link_01.theta)[3];
+    s->buffers.link_01.theta_next[4] = (p->link_01.theta_adapt > CHAIN_24_HALF ? s->link_01.theta_hat : p->link_01.theta)[4];
+    s->buffers.link_01.theta_next[5] = (p->link_01.theta_adapt > CHAIN_24_HALF ? s->link_01.theta_hat : p->link_01.theta)[5];
+    s->buffers.link_01.theta_next[6] = (p->link_01.theta_adapt > CHAIN_24_HALF ? s->link_01.theta_hat : p->link_01.theta)[6];
+    s->buffers.link_01.theta_next[7] = (p->link_01.theta_adapt > CHAIN_24_HALF ? s->link_01.theta_hat : p->link_01.theta)[7];
+    s->buffers.link_01.theta_next[8] = (p->link_01.theta_adapt > CHAIN_24_HALF ? s->link_01.theta_hat : p->link_01.theta)[8];
+    s->buffers.link_01.theta_next[9] = (p->link_01.theta_adapt > CHAIN_24_HALF ? s->link_01.theta_hat : p->link_01.theta)[9];
+    s->buffers.link_01.theta_next[10] = (p->link_01.theta_adapt > CHAIN_24_HALF ? s->link_01.theta_hat : p->link_01.theta)[10];
+    s->buffers.link_01.theta_next[11] = (p->link_01.theta_adapt > CHAIN_24_HALF ? s->link_01.theta_hat : p->link_01.theta)[11];
+    s->buffers.link_01.theta_next[12] = (p->link_01.theta_adapt > CHAIN_24_HALF ? s->link_01.theta_hat : p->link_01.theta)[12];
   }
   /* adapt kernel of link_02_adapt */
   if (p->link_02.theta_adapt > CHAIN_24_HALF) {
@@ -3689,7 +3701,19 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_02.theta_next;
   chain_24_link_02_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_02.theta_next, (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta), 13);
+    s->buffers.link_02.theta_next[0] = (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta)[0];
+    s->buffers.link_02.theta_next[1] = (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta)[1];
+    s->buffers.link_02.theta_next[2] = (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta)[2];
+    s->buffers.link_02.theta_next[3] = (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta)[3];
+    s->buffers.link_02.theta_next[4] = (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta)[4];
+    s->buffers.link_02.theta_next[5] = (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta)[5];
+    s->buffers.link_02.theta_next[6] = (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta)[6];
+    s->buffers.link_02.theta_next[7] = (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta)[7];
+    s->buffers.link_02.theta_next[8] = (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta)[8];
+    s->buffers.link_02.theta_next[9] = (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta)[9];
+    s->buffers.link_02.theta_next[10] = (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta)[10];
+    s->buffers.link_02.theta_next[11] = (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta)[11];
+    s->buffers.link_02.theta_next[12] = (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta)[12];
   }
   /* adapt kernel of link_03_adapt */
   if (p->link_03.theta_adapt > CHAIN_24_HALF) {
@@ -3704,7 +3728,19 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_03.theta_next;
   chain_24_link_03_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_03.theta_next, (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta), 13);
+    s->buffers.link_03.theta_next[0] = (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta)[0];
+    s->buffers.link_03.theta_next[1] = (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta)[1];
+    s->buffers.link_03.theta_next[2] = (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta)[2];
+    s->buffers.link_03.theta_next[3] = (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta)[3];
+    s->buffers.link_03.theta_next[4] = (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta)[4];
+    s->buffers.link_03.theta_next[5] = (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta)[5];
+    s->buffers.link_03.theta_next[6] = (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta)[6];
+    s->buffers.link_03.theta_next[7] = (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta)[7];
+    s->buffers.link_03.theta_next[8] = (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta)[8];
+    s->buffers.link_03.theta_next[9] = (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta)[9];
+    s->buffers.link_03.theta_next[10] = (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta)[10];
+    s->buffers.link_03.theta_next[11] = (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta)[11];
+    s->buffers.link_03.theta_next[12] = (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta)[12];
   }
   /* adapt kernel of link_04_adapt */
   if (p->link_04.theta_adapt > CHAIN_24_HALF) {
@@ -3719,7 +3755,19 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_04.theta_next;
   chain_24_link_04_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_04.theta_next, (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta), 13);
+    s->buffers.link_04.theta_next[0] = (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta)[0];
+    s->buffers.link_04.theta_next[1] = (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta)[1];
+    s->buffers.link_04.theta_next[2] = (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta)[2];
+    s->buffers.link_04.theta_next[3] = (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta)[3];
+    s->buffers.link_04.theta_next[4] = (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta)[4];
+    s->buffers.link_04.theta_next[5] = (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta)[5];
+    s->buffers.link_04.theta_next[6] = (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta)[6];
+    s->buffers.link_04.theta_next[7] = (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta)[7];
+    s->buffers.link_04.theta_next[8] = (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta)[8];
+    s->buffers.link_04.theta_next[9] = (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta)[9];
+    s->buffers.link_04.theta_next[10] = (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta)[10];
+    s->buffers.link_04.theta_next[11] = (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta)[11];
+    s->buffers.link_04.theta_next[12] = (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta)[12];
   }
   /* adapt kernel of link_05_adapt */
   if (p->link_05.theta_adapt > CHAIN_24_HALF) {
@@ -3734,7 +3782,19 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_05.theta_next;
   chain_24_link_05_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_05.theta_next, (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta), 13);
+    s->buffers.link_05.theta_next[0] = (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta)[0];
+    s->buffers.link_05.theta_next[1] = (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta)[1];
+    s->buffers.link_05.theta_next[2] = (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta)[2];
+    s->buffers.link_05.theta_next[3] = (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta)[3];
+    s->buffers.link_05.theta_next[4] = (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta)[4];
+    s->buffers.link_05.theta_next[5] = (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta)[5];
+    s->buffers.link_05.theta_next[6] = (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta)[6];
+    s->buffers.link_05.theta_next[7] = (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta)[7];
+    s->buffers.link_05.theta_next[8] = (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta)[8];
+    s->buffers.link_05.theta_next[9] = (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta)[9];
+    s->buffers.link_05.theta_next[10] = (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta)[10];
+    s->buffers.link_05.theta_next[11] = (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta)[11];
+    s->buffers.link_05.theta_next[12] = (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta)[12];
   }
   /* adapt kernel of link_06_adapt */
   if (p->link_06.theta_adapt > CHAIN_24_HALF) {
@@ -3749,7 +3809,19 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_06.theta_next;
   chain_24_link_06_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_06.theta_next, (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta), 13);
+    s->buffers.link_06.theta_next[0] = (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta)[0];
+    s->buffers.link_06.theta_next[1] = (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta)[1];
+    s->buffers.link_06.theta_next[2] = (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta)[2];
+    s->buffers.link_06.theta_next[3] = (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta)[3];
+    s->buffers.link_06.theta_next[4] = (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta)[4];
+    s->buffers.link_06.theta_next[5] = (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta)[5];
+    s->buffers.link_06.theta_next[6] = (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta)[6];
+    s->buffers.link_06.theta_next[7] = (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta)[7];
+    s->buffers.link_06.theta_next[8] = (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta)[8];
+    s->buffers.link_06.theta_next[9] = (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta)[9];
+    s->buffers.link_06.theta_next[10] = (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta)[10];
+    s->buffers.link_06.theta_next[11] = (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta)[11];
+    s->buffers.link_06.theta_next[12] = (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta)[12];
   }
   /* adapt kernel of link_07_adapt */
   if (p->link_07.theta_adapt > CHAIN_24_HALF) {
@@ -3764,7 +3836,19 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_07.theta_next;
   chain_24_link_07_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_07.theta_next, (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta), 13);
+    s->buffers.link_07.theta_next[0] = (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta)[0];
+    s->buffers.link_07.theta_next[1] = (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta)[1];
+    s->buffers.link_07.theta_next[2] = (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta)[2];
+    s->buffers.link_07.theta_next[3] = (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta)[3];
+    s->buffers.link_07.theta_next[4] = (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta)[4];
+    s->buffers.link_07.theta_next[5] = (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta)[5];
+    s->buffers.link_07.theta_next[6] = (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta)[6];
+    s->buffers.link_07.theta_next[7] = (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta)[7];
+    s->buffers.link_07.theta_next[8] = (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta)[8];
+    s->buffers.link_07.theta_next[9] = (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta)[9];
+    s->buffers.link_07.theta_next[10] = (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta)[10];
+    s->buffers.link_07.theta_next[11] = (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta)[11];
+    s->buffers.link_07.theta_next[12] = (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta)[12];
   }
   /* adapt kernel of link_08_adapt */
   if (p->link_08.theta_adapt > CHAIN_24_HALF) {
@@ -3779,7 +3863,19 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_08.theta_next;
   chain_24_link_08_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_08.theta_next, (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta), 13);
+    s->buffers.link_08.theta_next[0] = (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta)[0];
+    s->buffers.link_08.theta_next[1] = (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta)[1];
+    s->buffers.link_08.theta_next[2] = (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta)[2];
+    s->buffers.link_08.theta_next[3] = (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta)[3];
+    s->buffers.link_08.theta_next[4] = (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta)[4];
+    s->buffers.link_08.theta_next[5] = (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta)[5];
+    s->buffers.link_08.theta_next[6] = (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta)[6];
+    s->buffers.link_08.theta_next[7] = (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta)[7];
+    s->buffers.link_08.theta_next[8] = (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta)[8];
+    s->buffers.link_08.theta_next[9] = (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta)[9];
+    s->buffers.link_08.theta_next[10] = (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta)[10];
+    s->buffers.link_08.theta_next[11] = (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta)[11];
+    s->buffers.link_08.theta_next[12] = (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta)[12];
   }
   /* adapt kernel of link_09_adapt */
   if (p->link_09.theta_adapt > CHAIN_24_HALF) {
@@ -3794,7 +3890,19 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_09.theta_next;
   chain_24_link_09_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_09.theta_next, (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta), 13);
+    s->buffers.link_09.theta_next[0] = (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta)[0];
+    s->buffers.link_09.theta_next[1] = (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta)[1];
+    s->buffers.link_09.theta_next[2] = (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta)[2];
+    s->buffers.link_09.theta_next[3] = (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta)[3];
+    s->buffers.link_09.theta_next[4] = (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta)[4];
+    s->buffers.link_09.theta_next[5] = (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta)[5];
+    s->buffers.link_09.theta_next[6] = (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta)[6];
+    s->buffers.link_09.theta_next[7] = (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta)[7];
+    s->buffers.link_09.theta_next[8] = (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta)[8];
+    s->buffers.link_09.theta_next[9] = (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta)[9];
+    s->buffers.link_09.theta_next[10] = (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta)[10];
+    s->buffers.link_09.theta_next[11] = (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta)[11];
+    s->buffers.link_09.theta_next[12] = (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta)[12];
   }
   /* adapt kernel of link_10_adapt */
   if (p->link_10.theta_adapt > CHAIN_24_HALF) {
@@ -3809,7 +3917,19 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_10.theta_next;
   chain_24_link_10_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_10.theta_next, (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta), 13);
+    s->buffers.link_10.theta_next[0] = (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta)[0];
+    s->buffers.link_10.theta_next[1] = (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta)[1];
+    s->buffers.link_10.theta_next[2] = (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta)[2];
+    s->buffers.link_10.theta_next[3] = (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta)[3];
+    s->buffers.link_10.theta_next[4] = (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta)[4];
+    s->buffers.link_10.theta_next[5] = (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta)[5];
+    s->buffers.link_10.theta_next[6] = (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta)[6];
+    s->buffers.link_10.theta_next[7] = (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta)[7];
+    s->buffers.link_10.theta_next[8] = (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta)[8];
+    s->buffers.link_10.theta_next[9] = (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta)[9];
+    s->buffers.link_10.theta_next[10] = (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta)[10];
+    s->buffers.link_10.theta_next[11] = (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta)[11];
+    s->buffers.link_10.theta_next[12] = (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta)[12];
   }
   /* adapt kernel of link_11_adapt */
   if (p->link_11.theta_adapt > CHAIN_24_HALF) {
@@ -3824,7 +3944,19 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_11.theta_next;
   chain_24_link_11_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_11.theta_next, (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta), 13);
+    s->buffers.link_11.theta_next[0] = (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta)[0];
+    s->buffers.link_11.theta_next[1] = (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta)[1];
+    s->buffers.link_11.theta_next[2] = (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta)[2];
+    s->buffers.link_11.theta_next[3] = (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta)[3];
+    s->buffers.link_11.theta_next[4] = (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta)[4];
+    s->buffers.link_11.theta_next[5] = (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta)[5];
+    s->buffers.link_11.theta_next[6] = (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta)[6];
+    s->buffers.link_11.theta_next[7] = (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta)[7];
+    s->buffers.link_11.theta_next[8] = (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta)[8];
+    s->buffers.link_11.theta_next[9] = (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta)[9];
+    s->buffers.link_11.theta_next[10] = (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta)[10];
+    s->buffers.link_11.theta_next[11] = (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta)[11];
+    s->buffers.link_11.theta_next[12] = (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta)[12];
   }
   /* adapt kernel of link_12_adapt */
   if (p->link_12.theta_adapt > CHAIN_24_HALF) {
@@ -3839,7 +3971,19 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_12.theta_next;
   chain_24_link_12_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_12.theta_next, (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta), 13);
+    s->buffers.link_12.theta_next[0] = (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta)[0];
+    s->buffers.link_12.theta_next[1] = (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta)[1];
+    s->buffers.link_12.theta_next[2] = (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta)[2];
+    s->buffers.link_12.theta_next[3] = (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta)[3];
+    s->buffers.link_12.theta_next[4] = (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta)[4];
+    s->buffers.link_12.theta_next[5] = (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta)[5];
+    s->buffers.link_12.theta_next[6] = (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta)[6];
+    s->buffers.link_12.theta_next[7] = (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta)[7];
+    s->buffers.link_12.theta_next[8] = (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta)[8];
+    s->buffers.link_12.theta_next[9] = (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta)[9];
+    s->buffers.link_12.theta_next[10] = (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta)[10];
+    s->buffers.link_12.theta_next[11] = (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta)[11];
+    s->buffers.link_12.theta_next[12] = (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta)[12];
   }
   /* adapt kernel of link_13_adapt */
   if (p->link_13.theta_adapt > CHAIN_24_HALF) {
@@ -3854,7 +3998,19 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_13.theta_next;
   chain_24_link_13_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_13.theta_next, (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta), 13);
+    s->buffers.link_13.theta_next[0] = (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta)[0];
+    s->buffers.link_13.theta_next[1] = (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta)[1];
+    s->buffers.link_13.theta_next[2] = (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta)[2];
+    s->buffers.link_13.theta_next[3] = (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta)[3];
+    s->buffers.link_13.theta_next[4] = (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta)[4];
+    s->buffers.link_13.theta_next[5] = (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta)[5];
+    s->buffers.link_13.theta_next[6] = (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta)[6];
+    s->buffers.link_13.theta_next[7] = (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta)[7];
+    s->buffers.link_13.theta_next[8] = (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta)[8];
+    s->buffers.link_13.theta_next[9] = (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta)[9];
+    s->buffers.link_13.theta_next[10] = (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta)[10];
+    s->buffers.link_13.theta_next[11] = (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta)[11];
+    s->buffers.link_13.theta_next[12] = (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta)[12];
   }
   /* adapt kernel of link_14_adapt */
   if (p->link_14.theta_adapt > CHAIN_24_HALF) {
@@ -3869,7 +4025,19 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_14.theta_next;
   chain_24_link_14_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_14.theta_next, (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta), 13);
+    s->buffers.link_14.theta_next[0] = (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta)[0];
+    s->buffers.link_14.theta_next[1] = (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta)[1];
+    s->buffers.link_14.theta_next[2] = (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta)[2];
+    s->buffers.link_14.theta_next[3] = (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta)[3];
+    s->buffers.link_14.theta_next[4] = (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta)[4];
+    s->buffers.link_14.theta_next[5] = (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta)[5];
+    s->buffers.link_14.theta_next[6] = (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta)[6];
+    s->buffers.link_14.theta_next[7] = (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta)[7];
+    s->buffers.link_14.theta_next[8] = (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta)[8];
+    s->buffers.link_14.theta_next[9] = (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta)[9];
+    s->buffers.link_14.theta_next[10] = (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta)[10];
+    s->buffers.link_14.theta_next[11] = (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta)[11];
+    s->buffers.link_14.theta_next[12] = (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta)[12];
   }
   /* adapt kernel of link_15_adapt */
   if (p->link_15.theta_adapt > CHAIN_24_HALF) {
@@ -3884,7 +4052,19 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_15.theta_next;
   chain_24_link_15_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_15.theta_next, (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta), 13);
+    s->buffers.link_15.theta_next[0] = (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta)[0];
+    s->buffers.link_15.theta_next[1] = (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta)[1];
+    s->buffers.link_15.theta_next[2] = (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta)[2];
+    s->buffers.link_15.theta_next[3] = (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta)[3];
+    s->buffers.link_15.theta_next[4] = (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta)[4];
+    s->buffers.link_15.theta_next[5] = (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta)[5];
+    s->buffers.link_15.theta_next[6] = (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta)[6];
+    s->buffers.link_15.theta_next[7] = (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta)[7];
+    s->buffers.link_15.theta_next[8] = (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta)[8];
+    s->buffers.link_15.theta_next[9] = (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta)[9];
+    s->buffers.link_15.theta_next[10] = (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta)[10];
+    s->buffers.link_15.theta_next[11] = (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta)[11];
+    s->buffers.link_15.theta_next[12] = (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta)[12];
   }
   /* adapt kernel of link_16_adapt */
   if (p->link_16.theta_adapt > CHAIN_24_HALF) {
@@ -3899,7 +4079,19 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_16.theta_next;
   chain_24_link_16_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_16.theta_next, (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta), 13);
+    s->buffers.link_16.theta_next[0] = (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta)[0];
+    s->buffers.link_16.theta_next[1] = (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta)[1];
+    s->buffers.link_16.theta_next[2] = (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta)[2];
+    s->buffers.link_16.theta_next[3] = (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta)[3];
+    s->buffers.link_16.theta_next[4] = (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta)[4];
+    s->buffers.link_16.theta_next[5] = (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta)[5];
+    s->buffers.link_16.theta_next[6] = (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta)[6];
+    s->buffers.link_16.theta_next[7] = (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta)[7];
+    s->buffers.link_16.theta_next[8] = (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta)[8];
+    s->buffers.link_16.theta_next[9] = (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta)[9];
+    s->buffers.link_16.theta_next[10] = (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta)[10];
+    s->buffers.link_16.theta_next[11] = (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta)[11];
+    s->buffers.link_16.theta_next[12] = (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta)[12];
   }
   /* adapt kernel of link_17_adapt */
   if (p->link_17.theta_adapt > CHAIN_24_HALF) {
@@ -3914,7 +4106,19 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_17.theta_next;
   chain_24_link_17_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_17.theta_next, (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta), 13);
+    s->buffers.link_17.theta_next[0] = (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta)[0];
+    s->buffers.link_17.theta_next[1] = (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta)[1];
+    s->buffers.link_17.theta_next[2] = (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta)[2];
+    s->buffers.link_17.theta_next[3] = (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta)[3];
+    s->buffers.link_17.theta_next[4] = (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta)[4];
+    s->buffers.link_17.theta_next[5] = (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta)[5];
+    s->buffers.link_17.theta_next[6] = (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta)[6];
+    s->buffers.link_17.theta_next[7] = (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta)[7];
+    s->buffers.link_17.theta_next[8] = (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta)[8];
+    s->buffers.link_17.theta_next[9] = (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta)[9];
+    s->buffers.link_17.theta_next[10] = (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta)[10];
+    s->buffers.link_17.theta_next[11] = (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta)[11];
+    s->buffers.link_17.theta_next[12] = (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta)[12];
   }
   /* adapt kernel of link_18_adapt */
   if (p->link_18.theta_adapt > CHAIN_24_HALF) {
@@ -3929,7 +4133,19 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_18.theta_next;
   chain_24_link_18_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_18.theta_next, (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta), 13);
+    s->buffers.link_18.theta_next[0] = (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta)[0];
+    s->buffers.link_18.theta_next[1] = (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta)[1];
+    s->buffers.link_18.theta_next[2] = (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta)[2];
+    s->buffers.link_18.theta_next[3] = (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta)[3];
+    s->buffers.link_18.theta_next[4] = (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta)[4];
+    s->buffers.link_18.theta_next[5] = (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta)[5];
+    s->buffers.link_18.theta_next[6] = (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta)[6];
+    s->buffers.link_18.theta_next[7] = (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta)[7];
+    s->buffers.link_18.theta_next[8] = (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta)[8];
+    s->buffers.link_18.theta_next[9] = (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta)[9];
+    s->buffers.link_18.theta_next[10] = (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta)[10];
+    s->buffers.link_18.theta_next[11] = (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta)[11];
+    s->buffers.link_18.theta_next[12] = (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta)[12];
   }
   /* adapt kernel of link_19_adapt */
   if (p->link_19.theta_adapt > CHAIN_24_HALF) {
@@ -3944,7 +4160,19 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_19.theta_next;
   chain_24_link_19_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_19.theta_next, (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta), 13);
+    s->buffers.link_19.theta_next[0] = (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta)[0];
+    s->buffers.link_19.theta_next[1] = (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta)[1];
+    s->buffers.link_19.theta_next[2] = (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta)[2];
+    s->buffers.link_19.theta_next[3] = (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta)[3];
+    s->buffers.link_19.theta_next[4] = (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta)[4];
+    s->buffers.link_19.theta_next[5] = (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta)[5];
+    s->buffers.link_19.theta_next[6] = (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta)[6];
+    s->buffers.link_19.theta_next[7] = (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta)[7];
+    s->buffers.link_19.theta_next[8] = (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta)[8];
+    s->buffers.link_19.theta_next[9] = (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta)[9];
+    s->buffers.link_19.theta_next[10] = (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta)[10];
+    s->buffers.link_19.theta_next[11] = (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta)[11];
+    s->buffers.link_19.theta_next[12] = (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta)[12];
   }
   /* adapt kernel of link_20_adapt */
   if (p->link_20.theta_adapt > CHAIN_24_HALF) {
@@ -3959,7 +4187,19 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_20.theta_next;
   chain_24_link_20_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_20.theta_next, (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta), 13);
+    s->buffers.link_20.theta_next[0] = (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta)[0];
+    s->buffers.link_20.theta_next[1] = (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta)[1];
+    s->buffers.link_20.theta_next[2] = (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta)[2];
+    s->buffers.link_20.theta_next[3] = (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta)[3];
+    s->buffers.link_20.theta_next[4] = (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta)[4];
+    s->buffers.link_20.theta_next[5] = (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta)[5];
+    s->buffers.link_20.theta_next[6] = (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta)[6];
+    s->buffers.link_20.theta_next[7] = (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta)[7];
+    s->buffers.link_20.theta_next[8] = (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta)[8];
+    s->buffers.link_20.theta_next[9] = (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta)[9];
+    s->buffers.link_20.theta_next[10] = (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta)[10];
+    s->buffers.link_20.theta_next[11] = (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta)[11];
+    s->buffers.link_20.theta_next[12] = (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta)[12];
   }
   /* adapt kernel of link_21_adapt */
   if (p->link_21.theta_adapt > CHAIN_24_HALF) {
@@ -3974,7 +4214,19 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_21.theta_next;
   chain_24_link_21_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_21.theta_next, (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta), 13);
+    s->buffers.link_21.theta_next[0] = (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta)[0];
+    s->buffers.link_21.theta_next[1] = (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta)[1];
+    s->buffers.link_21.theta_next[2] = (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta)[2];
+    s->buffers.link_21.theta_next[3] = (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta)[3];
+    s->buffers.link_21.theta_next[4] = (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta)[4];
+    s->buffers.link_21.theta_next[5] = (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta)[5];
+    s->buffers.link_21.theta_next[6] = (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta)[6];
+    s->buffers.link_21.theta_next[7] = (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta)[7];
+    s->buffers.link_21.theta_next[8] = (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta)[8];
+    s->buffers.link_21.theta_next[9] = (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta)[9];
+    s->buffers.link_21.theta_next[10] = (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta)[10];
+    s->buffers.link_21.theta_next[11] = (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta)[11];
+    s->buffers.link_21.theta_next[12] = (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta)[12];
   }
   /* adapt kernel of link_22_adapt */
   if (p->link_22.theta_adapt > CHAIN_24_HALF) {
@@ -3989,7 +4241,19 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_22.theta_next;
   chain_24_link_22_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_22.theta_next, (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta), 13);
+    s->buffers.link_22.theta_next[0] = (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta)[0];
+    s->buffers.link_22.theta_next[1] = (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta)[1];
+    s->buffers.link_22.theta_next[2] = (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta)[2];
+    s->buffers.link_22.theta_next[3] = (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta)[3];
+    s->buffers.link_22.theta_next[4] = (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta)[4];
+    s->buffers.link_22.theta_next[5] = (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta)[5];
+    s->buffers.link_22.theta_next[6] = (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta)[6];
+    s->buffers.link_22.theta_next[7] = (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta)[7];
+    s->buffers.link_22.theta_next[8] = (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta)[8];
+    s->buffers.link_22.theta_next[9] = (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta)[9];
+    s->buffers.link_22.theta_next[10] = (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta)[10];
+    s->buffers.link_22.theta_next[11] = (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta)[11];
+    s->buffers.link_22.theta_next[12] = (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta)[12];
   }
   /* adapt kernel of link_23_adapt */
   if (p->link_23.theta_adapt > CHAIN_24_HALF) {
@@ -4004,7 +4268,19 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_23.theta_next;
   chain_24_link_23_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_23.theta_next, (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta), 13);
+    s->buffers.link_23.theta_next[0] = (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta)[0];
+    s->buffers.link_23.theta_next[1] = (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta)[1];
+    s->buffers.link_23.theta_next[2] = (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta)[2];
+    s->buffers.link_23.theta_next[3] = (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta)[3];
+    s->buffers.link_23.theta_next[4] = (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta)[4];
+    s->buffers.link_23.theta_next[5] = (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta)[5];
+    s->buffers.link_23.theta_next[6] = (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta)[6];
+    s->buffers.link_23.theta_next[7] = (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta)[7];
+    s->buffers.link_23.theta_next[8] = (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta)[8];
+    s->buffers.link_23.theta_next[9] = (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta)[9];
+    s->buffers.link_23.theta_next[10] = (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta)[10];
+    s->buffers.link_23.theta_next[11] = (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta)[11];
+    s->buffers.link_23.theta_next[12] = (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta)[12];
   }
   /* adapt kernel of link_24_adapt */
   if (p->link_24.theta_adapt > CHAIN_24_HALF) {
@@ -4019,7 +4295,19 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_24.theta_next;
   chain_24_link_24_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.link_24.theta_next, (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta), 13);
+    s->buffers.link_24.theta_next[0] = (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta)[0];
+    s->buffers.link_24.theta_next[1] = (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta)[1];
+    s->buffers.link_24.theta_next[2] = (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta)[2];
+    s->buffers.link_24.theta_next[3] = (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta)[3];
+    s->buffers.link_24.theta_next[4] = (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta)[4];
+    s->buffers.link_24.theta_next[5] = (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta)[5];
+    s->buffers.link_24.theta_next[6] = (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta)[6];
+    s->buffers.link_24.theta_next[7] = (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta)[7];
+    s->buffers.link_24.theta_next[8] = (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta)[8];
+    s->buffers.link_24.theta_next[9] = (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta)[9];
+    s->buffers.link_24.theta_next[10] = (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta)[10];
+    s->buffers.link_24.theta_next[11] = (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta)[11];
+    s->buffers.link_24.theta_next[12] = (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta)[12];
   }
   /* backward kernel of link_24_backward */
   s->arg[0] = s->buffers.link_24.joint_rotation;
@@ -5566,7 +5854,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_01.friction_next;
   chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_01.friction_next, (p->cylinder_01.friction_adapt > CHAIN_24_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction), 4);
+    s->buffers.cylinder_01.friction_next[0] = (p->cylinder_01.friction_adapt > CHAIN_24_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction)[0];
+    s->buffers.cylinder_01.friction_next[1] = (p->cylinder_01.friction_adapt > CHAIN_24_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction)[1];
+    s->buffers.cylinder_01.friction_next[2] = (p->cylinder_01.friction_adapt > CHAIN_24_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction)[2];
+    s->buffers.cylinder_01.friction_next[3] = (p->cylinder_01.friction_adapt > CHAIN_24_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
   if (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF) {
@@ -5578,7 +5869,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_01.cylinder_next;
   chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_01.cylinder_next, (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder), 3);
+    s->buffers.cylinder_01.cylinder_next[0] = (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder)[0];
+    s->buffers.cylinder_01.cylinder_next[1] = (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder)[1];
+    s->buffers.cylinder_01.cylinder_next[2] = (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_02_adapt_friction */
   if (p->cylinder_02.friction_adapt > CHAIN_24_HALF) {
@@ -5590,7 +5883,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_02.friction_next;
   chain_24_cylinder_02_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_02.friction_next, (p->cylinder_02.friction_adapt > CHAIN_24_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction), 4);
+    s->buffers.cylinder_02.friction_next[0] = (p->cylinder_02.friction_adapt > CHAIN_24_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction)[0];
+    s->buffers.cylinder_02.friction_next[1] = (p->cylinder_02.friction_adapt > CHAIN_24_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction)[1];
+    s->buffers.cylinder_02.friction_next[2] = (p->cylinder_02.friction_adapt > CHAIN_24_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction)[2];
+    s->buffers.cylinder_02.friction_next[3] = (p->cylinder_02.friction_adapt > CHAIN_24_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_02_adapt_cylinder */
   if (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF) {
@@ -5602,7 +5898,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_02.cylinder_next;
   chain_24_cylinder_02_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_02.cylinder_next, (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder), 3);
+    s->buffers.cylinder_02.cylinder_next[0] = (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder)[0];
+    s->buffers.cylinder_02.cylinder_next[1] = (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder)[1];
+    s->buffers.cylinder_02.cylinder_next[2] = (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_03_adapt_friction */
   if (p->cylinder_03.friction_adapt > CHAIN_24_HALF) {
@@ -5614,7 +5912,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_03.friction_next;
   chain_24_cylinder_03_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_03.friction_next, (p->cylinder_03.friction_adapt > CHAIN_24_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction), 4);
+    s->buffers.cylinder_03.friction_next[0] = (p->cylinder_03.friction_adapt > CHAIN_24_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction)[0];
+    s->buffers.cylinder_03.friction_next[1] = (p->cylinder_03.friction_adapt > CHAIN_24_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction)[1];
+    s->buffers.cylinder_03.friction_next[2] = (p->cylinder_03.friction_adapt > CHAIN_24_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction)[2];
+    s->buffers.cylinder_03.friction_next[3] = (p->cylinder_03.friction_adapt > CHAIN_24_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_03_adapt_cylinder */
   if (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF) {
@@ -5626,7 +5927,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_03.cylinder_next;
   chain_24_cylinder_03_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_03.cylinder_next, (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder), 3);
+    s->buffers.cylinder_03.cylinder_next[0] = (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder)[0];
+    s->buffers.cylinder_03.cylinder_next[1] = (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder)[1];
+    s->buffers.cylinder_03.cylinder_next[2] = (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_04_adapt_friction */
   if (p->cylinder_04.friction_adapt > CHAIN_24_HALF) {
@@ -5638,7 +5941,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_04.friction_next;
   chain_24_cylinder_04_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_04.friction_next, (p->cylinder_04.friction_adapt > CHAIN_24_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction), 4);
+    s->buffers.cylinder_04.friction_next[0] = (p->cylinder_04.friction_adapt > CHAIN_24_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction)[0];
+    s->buffers.cylinder_04.friction_next[1] = (p->cylinder_04.friction_adapt > CHAIN_24_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction)[1];
+    s->buffers.cylinder_04.friction_next[2] = (p->cylinder_04.friction_adapt > CHAIN_24_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction)[2];
+    s->buffers.cylinder_04.friction_next[3] = (p->cylinder_04.friction_adapt > CHAIN_24_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_04_adapt_cylinder */
   if (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF) {
@@ -5650,7 +5956,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_04.cylinder_next;
   chain_24_cylinder_04_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_04.cylinder_next, (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder), 3);
+    s->buffers.cylinder_04.cylinder_next[0] = (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder)[0];
+    s->buffers.cylinder_04.cylinder_next[1] = (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder)[1];
+    s->buffers.cylinder_04.cylinder_next[2] = (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_05_adapt_friction */
   if (p->cylinder_05.friction_adapt > CHAIN_24_HALF) {
@@ -5662,7 +5970,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_05.friction_next;
   chain_24_cylinder_05_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_05.friction_next, (p->cylinder_05.friction_adapt > CHAIN_24_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction), 4);
+    s->buffers.cylinder_05.friction_next[0] = (p->cylinder_05.friction_adapt > CHAIN_24_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction)[0];
+    s->buffers.cylinder_05.friction_next[1] = (p->cylinder_05.friction_adapt > CHAIN_24_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction)[1];
+    s->buffers.cylinder_05.friction_next[2] = (p->cylinder_05.friction_adapt > CHAIN_24_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction)[2];
+    s->buffers.cylinder_05.friction_next[3] = (p->cylinder_05.friction_adapt > CHAIN_24_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_05_adapt_cylinder */
   if (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF) {
@@ -5674,7 +5985,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_05.cylinder_next;
   chain_24_cylinder_05_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_05.cylinder_next, (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder), 3);
+    s->buffers.cylinder_05.cylinder_next[0] = (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder)[0];
+    s->buffers.cylinder_05.cylinder_next[1] = (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder)[1];
+    s->buffers.cylinder_05.cylinder_next[2] = (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_06_adapt_friction */
   if (p->cylinder_06.friction_adapt > CHAIN_24_HALF) {
@@ -5686,7 +5999,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_06.friction_next;
   chain_24_cylinder_06_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_06.friction_next, (p->cylinder_06.friction_adapt > CHAIN_24_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction), 4);
+    s->buffers.cylinder_06.friction_next[0] = (p->cylinder_06.friction_adapt > CHAIN_24_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction)[0];
+    s->buffers.cylinder_06.friction_next[1] = (p->cylinder_06.friction_adapt > CHAIN_24_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction)[1];
+    s->buffers.cylinder_06.friction_next[2] = (p->cylinder_06.friction_adapt > CHAIN_24_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction)[2];
+    s->buffers.cylinder_06.friction_next[3] = (p->cylinder_06.friction_adapt > CHAIN_24_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_06_adapt_cylinder */
   if (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF) {
@@ -5698,7 +6014,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_06.cylinder_next;
   chain_24_cylinder_06_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_06.cylinder_next, (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder), 3);
+    s->buffers.cylinder_06.cylinder_next[0] = (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder)[0];
+    s->buffers.cylinder_06.cylinder_next[1] = (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder)[1];
+    s->buffers.cylinder_06.cylinder_next[2] = (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_07_adapt_friction */
   if (p->cylinder_07.friction_adapt > CHAIN_24_HALF) {
@@ -5710,7 +6028,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_07.friction_next;
   chain_24_cylinder_07_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_07.friction_next, (p->cylinder_07.friction_adapt > CHAIN_24_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction), 4);
+    s->buffers.cylinder_07.friction_next[0] = (p->cylinder_07.friction_adapt > CHAIN_24_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction)[0];
+    s->buffers.cylinder_07.friction_next[1] = (p->cylinder_07.friction_adapt > CHAIN_24_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction)[1];
+    s->buffers.cylinder_07.friction_next[2] = (p->cylinder_07.friction_adapt > CHAIN_24_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction)[2];
+    s->buffers.cylinder_07.friction_next[3] = (p->cylinder_07.friction_adapt > CHAIN_24_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_07_adapt_cylinder */
   if (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF) {
@@ -5722,7 +6043,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_07.cylinder_next;
   chain_24_cylinder_07_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_07.cylinder_next, (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder), 3);
+    s->buffers.cylinder_07.cylinder_next[0] = (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder)[0];
+    s->buffers.cylinder_07.cylinder_next[1] = (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder)[1];
+    s->buffers.cylinder_07.cylinder_next[2] = (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_08_adapt_friction */
   if (p->cylinder_08.friction_adapt > CHAIN_24_HALF) {
@@ -5734,7 +6057,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_08.friction_next;
   chain_24_cylinder_08_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_08.friction_next, (p->cylinder_08.friction_adapt > CHAIN_24_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction), 4);
+    s->buffers.cylinder_08.friction_next[0] = (p->cylinder_08.friction_adapt > CHAIN_24_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction)[0];
+    s->buffers.cylinder_08.friction_next[1] = (p->cylinder_08.friction_adapt > CHAIN_24_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction)[1];
+    s->buffers.cylinder_08.friction_next[2] = (p->cylinder_08.friction_adapt > CHAIN_24_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction)[2];
+    s->buffers.cylinder_08.friction_next[3] = (p->cylinder_08.friction_adapt > CHAIN_24_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_08_adapt_cylinder */
   if (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF) {
@@ -5746,7 +6072,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_08.cylinder_next;
   chain_24_cylinder_08_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_08.cylinder_next, (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder), 3);
+    s->buffers.cylinder_08.cylinder_next[0] = (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder)[0];
+    s->buffers.cylinder_08.cylinder_next[1] = (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder)[1];
+    s->buffers.cylinder_08.cylinder_next[2] = (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_09_adapt_friction */
   if (p->cylinder_09.friction_adapt > CHAIN_24_HALF) {
@@ -5758,7 +6086,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_09.friction_next;
   chain_24_cylinder_09_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_09.friction_next, (p->cylinder_09.friction_adapt > CHAIN_24_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction), 4);
+    s->buffers.cylinder_09.friction_next[0] = (p->cylinder_09.friction_adapt > CHAIN_24_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction)[0];
+    s->buffers.cylinder_09.friction_next[1] = (p->cylinder_09.friction_adapt > CHAIN_24_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction)[1];
+    s->buffers.cylinder_09.friction_next[2] = (p->cylinder_09.friction_adapt > CHAIN_24_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction)[2];
+    s->buffers.cylinder_09.friction_next[3] = (p->cylinder_09.friction_adapt > CHAIN_24_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_09_adapt_cylinder */
   if (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF) {
@@ -5770,7 +6101,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_09.cylinder_next;
   chain_24_cylinder_09_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_09.cylinder_next, (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder), 3);
+    s->buffers.cylinder_09.cylinder_next[0] = (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder)[0];
+    s->buffers.cylinder_09.cylinder_next[1] = (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder)[1];
+    s->buffers.cylinder_09.cylinder_next[2] = (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_10_adapt_friction */
   if (p->cylinder_10.friction_adapt > CHAIN_24_HALF) {
@@ -5782,7 +6115,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_10.friction_next;
   chain_24_cylinder_10_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_10.friction_next, (p->cylinder_10.friction_adapt > CHAIN_24_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction), 4);
+    s->buffers.cylinder_10.friction_next[0] = (p->cylinder_10.friction_adapt > CHAIN_24_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction)[0];
+    s->buffers.cylinder_10.friction_next[1] = (p->cylinder_10.friction_adapt > CHAIN_24_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction)[1];
+    s->buffers.cylinder_10.friction_next[2] = (p->cylinder_10.friction_adapt > CHAIN_24_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction)[2];
+    s->buffers.cylinder_10.friction_next[3] = (p->cylinder_10.friction_adapt > CHAIN_24_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_10_adapt_cylinder */
   if (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF) {
@@ -5794,7 +6130,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_10.cylinder_next;
   chain_24_cylinder_10_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_10.cylinder_next, (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder), 3);
+    s->buffers.cylinder_10.cylinder_next[0] = (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder)[0];
+    s->buffers.cylinder_10.cylinder_next[1] = (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder)[1];
+    s->buffers.cylinder_10.cylinder_next[2] = (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_11_adapt_friction */
   if (p->cylinder_11.friction_adapt > CHAIN_24_HALF) {
@@ -5806,7 +6144,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_11.friction_next;
   chain_24_cylinder_11_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_11.friction_next, (p->cylinder_11.friction_adapt > CHAIN_24_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction), 4);
+    s->buffers.cylinder_11.friction_next[0] = (p->cylinder_11.friction_adapt > CHAIN_24_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction)[0];
+    s->buffers.cylinder_11.friction_next[1] = (p->cylinder_11.friction_adapt > CHAIN_24_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction)[1];
+    s->buffers.cylinder_11.friction_next[2] = (p->cylinder_11.friction_adapt > CHAIN_24_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction)[2];
+    s->buffers.cylinder_11.friction_next[3] = (p->cylinder_11.friction_adapt > CHAIN_24_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_11_adapt_cylinder */
   if (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF) {
@@ -5818,7 +6159,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_11.cylinder_next;
   chain_24_cylinder_11_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_11.cylinder_next, (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder), 3);
+    s->buffers.cylinder_11.cylinder_next[0] = (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder)[0];
+    s->buffers.cylinder_11.cylinder_next[1] = (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder)[1];
+    s->buffers.cylinder_11.cylinder_next[2] = (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_12_adapt_friction */
   if (p->cylinder_12.friction_adapt > CHAIN_24_HALF) {
@@ -5830,7 +6173,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_12.friction_next;
   chain_24_cylinder_12_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_12.friction_next, (p->cylinder_12.friction_adapt > CHAIN_24_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction), 4);
+    s->buffers.cylinder_12.friction_next[0] = (p->cylinder_12.friction_adapt > CHAIN_24_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction)[0];
+    s->buffers.cylinder_12.friction_next[1] = (p->cylinder_12.friction_adapt > CHAIN_24_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction)[1];
+    s->buffers.cylinder_12.friction_next[2] = (p->cylinder_12.friction_adapt > CHAIN_24_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction)[2];
+    s->buffers.cylinder_12.friction_next[3] = (p->cylinder_12.friction_adapt > CHAIN_24_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_12_adapt_cylinder */
   if (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF) {
@@ -5842,7 +6188,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_12.cylinder_next;
   chain_24_cylinder_12_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_12.cylinder_next, (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder), 3);
+    s->buffers.cylinder_12.cylinder_next[0] = (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder)[0];
+    s->buffers.cylinder_12.cylinder_next[1] = (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder)[1];
+    s->buffers.cylinder_12.cylinder_next[2] = (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_13_adapt_friction */
   if (p->cylinder_13.friction_adapt > CHAIN_24_HALF) {
@@ -5854,7 +6202,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_13.friction_next;
   chain_24_cylinder_13_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_13.friction_next, (p->cylinder_13.friction_adapt > CHAIN_24_HALF ? s->cylinder_13.friction_hat : p->cylinder_13.friction), 4);
+    s->buffers.cylinder_13.friction_next[0] = (p->cylinder_13.friction_adapt > CHAIN_24_HALF ? s->cylinder_13.friction_hat : p->cylinder_13.friction)[0];
+    s->buffers.cylinder_13.friction_next[1] = (p->cylinder_13.friction_adapt > CHAIN_24_HALF ? s->cylinder_13.friction_hat : p->cylinder_13.friction)[1];
+    s->buffers.cylinder_13.friction_next[2] = (p->cylinder_13.friction_adapt > CHAIN_24_HALF ? s->cylinder_13.friction_hat : p->cylinder_13.friction)[2];
+    s->buffers.cylinder_13.friction_next[3] = (p->cylinder_13.friction_adapt > CHAIN_24_HALF ? s->cylinder_13.friction_hat : p->cylinder_13.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_13_adapt_cylinder */
   if (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF) {
@@ -5866,7 +6217,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_13.cylinder_next;
   chain_24_cylinder_13_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_13.cylinder_next, (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_13.cylinder_hat : p->cylinder_13.cylinder), 3);
+    s->buffers.cylinder_13.cylinder_next[0] = (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_13.cylinder_hat : p->cylinder_13.cylinder)[0];
+    s->buffers.cylinder_13.cylinder_next[1] = (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_13.cylinder_hat : p->cylinder_13.cylinder)[1];
+    s->buffers.cylinder_13.cylinder_next[2] = (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_13.cylinder_hat : p->cylinder_13.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_14_adapt_friction */
   if (p->cylinder_14.friction_adapt > CHAIN_24_HALF) {
@@ -5878,7 +6231,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_14.friction_next;
   chain_24_cylinder_14_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_14.friction_next, (p->cylinder_14.friction_adapt > CHAIN_24_HALF ? s->cylinder_14.friction_hat : p->cylinder_14.friction), 4);
+    s->buffers.cylinder_14.friction_next[0] = (p->cylinder_14.friction_adapt > CHAIN_24_HALF ? s->cylinder_14.friction_hat : p->cylinder_14.friction)[0];
+    s->buffers.cylinder_14.friction_next[1] = (p->cylinder_14.friction_adapt > CHAIN_24_HALF ? s->cylinder_14.friction_hat : p->cylinder_14.friction)[1];
+    s->buffers.cylinder_14.friction_next[2] = (p->cylinder_14.friction_adapt > CHAIN_24_HALF ? s->cylinder_14.friction_hat : p->cylinder_14.friction)[2];
+    s->buffers.cylinder_14.friction_next[3] = (p->cylinder_14.friction_adapt > CHAIN_24_HALF ? s->cylinder_14.friction_hat : p->cylinder_14.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_14_adapt_cylinder */
   if (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF) {
@@ -5890,7 +6246,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_14.cylinder_next;
   chain_24_cylinder_14_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_14.cylinder_next, (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_14.cylinder_hat : p->cylinder_14.cylinder), 3);
+    s->buffers.cylinder_14.cylinder_next[0] = (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_14.cylinder_hat : p->cylinder_14.cylinder)[0];
+    s->buffers.cylinder_14.cylinder_next[1] = (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_14.cylinder_hat : p->cylinder_14.cylinder)[1];
+    s->buffers.cylinder_14.cylinder_next[2] = (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_14.cylinder_hat : p->cylinder_14.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_15_adapt_friction */
   if (p->cylinder_15.friction_adapt > CHAIN_24_HALF) {
@@ -5902,7 +6260,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_15.friction_next;
   chain_24_cylinder_15_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_15.friction_next, (p->cylinder_15.friction_adapt > CHAIN_24_HALF ? s->cylinder_15.friction_hat : p->cylinder_15.friction), 4);
+    s->buffers.cylinder_15.friction_next[0] = (p->cylinder_15.friction_adapt > CHAIN_24_HALF ? s->cylinder_15.friction_hat : p->cylinder_15.friction)[0];
+    s->buffers.cylinder_15.friction_next[1] = (p->cylinder_15.friction_adapt > CHAIN_24_HALF ? s->cylinder_15.friction_hat : p->cylinder_15.friction)[1];
+    s->buffers.cylinder_15.friction_next[2] = (p->cylinder_15.friction_adapt > CHAIN_24_HALF ? s->cylinder_15.friction_hat : p->cylinder_15.friction)[2];
+    s->buffers.cylinder_15.friction_next[3] = (p->cylinder_15.friction_adapt > CHAIN_24_HALF ? s->cylinder_15.friction_hat : p->cylinder_15.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_15_adapt_cylinder */
   if (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF) {
@@ -5914,7 +6275,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_15.cylinder_next;
   chain_24_cylinder_15_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_15.cylinder_next, (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_15.cylinder_hat : p->cylinder_15.cylinder), 3);
+    s->buffers.cylinder_15.cylinder_next[0] = (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_15.cylinder_hat : p->cylinder_15.cylinder)[0];
+    s->buffers.cylinder_15.cylinder_next[1] = (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_15.cylinder_hat : p->cylinder_15.cylinder)[1];
+    s->buffers.cylinder_15.cylinder_next[2] = (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_15.cylinder_hat : p->cylinder_15.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_16_adapt_friction */
   if (p->cylinder_16.friction_adapt > CHAIN_24_HALF) {
@@ -5926,7 +6289,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_16.friction_next;
   chain_24_cylinder_16_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_16.friction_next, (p->cylinder_16.friction_adapt > CHAIN_24_HALF ? s->cylinder_16.friction_hat : p->cylinder_16.friction), 4);
+    s->buffers.cylinder_16.friction_next[0] = (p->cylinder_16.friction_adapt > CHAIN_24_HALF ? s->cylinder_16.friction_hat : p->cylinder_16.friction)[0];
+    s->buffers.cylinder_16.friction_next[1] = (p->cylinder_16.friction_adapt > CHAIN_24_HALF ? s->cylinder_16.friction_hat : p->cylinder_16.friction)[1];
+    s->buffers.cylinder_16.friction_next[2] = (p->cylinder_16.friction_adapt > CHAIN_24_HALF ? s->cylinder_16.friction_hat : p->cylinder_16.friction)[2];
+    s->buffers.cylinder_16.friction_next[3] = (p->cylinder_16.friction_adapt > CHAIN_24_HALF ? s->cylinder_16.friction_hat : p->cylinder_16.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_16_adapt_cylinder */
   if (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF) {
@@ -5938,7 +6304,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_16.cylinder_next;
   chain_24_cylinder_16_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_16.cylinder_next, (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_16.cylinder_hat : p->cylinder_16.cylinder), 3);
+    s->buffers.cylinder_16.cylinder_next[0] = (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_16.cylinder_hat : p->cylinder_16.cylinder)[0];
+    s->buffers.cylinder_16.cylinder_next[1] = (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_16.cylinder_hat : p->cylinder_16.cylinder)[1];
+    s->buffers.cylinder_16.cylinder_next[2] = (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_16.cylinder_hat : p->cylinder_16.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_17_adapt_friction */
   if (p->cylinder_17.friction_adapt > CHAIN_24_HALF) {
@@ -5950,7 +6318,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_17.friction_next;
   chain_24_cylinder_17_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_17.friction_next, (p->cylinder_17.friction_adapt > CHAIN_24_HALF ? s->cylinder_17.friction_hat : p->cylinder_17.friction), 4);
+    s->buffers.cylinder_17.friction_next[0] = (p->cylinder_17.friction_adapt > CHAIN_24_HALF ? s->cylinder_17.friction_hat : p->cylinder_17.friction)[0];
+    s->buffers.cylinder_17.friction_next[1] = (p->cylinder_17.friction_adapt > CHAIN_24_HALF ? s->cylinder_17.friction_hat : p->cylinder_17.friction)[1];
+    s->buffers.cylinder_17.friction_next[2] = (p->cylinder_17.friction_adapt > CHAIN_24_HALF ? s->cylinder_17.friction_hat : p->cylinder_17.friction)[2];
+    s->buffers.cylinder_17.friction_next[3] = (p->cylinder_17.friction_adapt > CHAIN_24_HALF ? s->cylinder_17.friction_hat : p->cylinder_17.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_17_adapt_cylinder */
   if (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF) {
@@ -5962,7 +6333,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_17.cylinder_next;
   chain_24_cylinder_17_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_17.cylinder_next, (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_17.cylinder_hat : p->cylinder_17.cylinder), 3);
+    s->buffers.cylinder_17.cylinder_next[0] = (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_17.cylinder_hat : p->cylinder_17.cylinder)[0];
+    s->buffers.cylinder_17.cylinder_next[1] = (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_17.cylinder_hat : p->cylinder_17.cylinder)[1];
+    s->buffers.cylinder_17.cylinder_next[2] = (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_17.cylinder_hat : p->cylinder_17.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_18_adapt_friction */
   if (p->cylinder_18.friction_adapt > CHAIN_24_HALF) {
@@ -5974,7 +6347,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_18.friction_next;
   chain_24_cylinder_18_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_18.friction_next, (p->cylinder_18.friction_adapt > CHAIN_24_HALF ? s->cylinder_18.friction_hat : p->cylinder_18.friction), 4);
+    s->buffers.cylinder_18.friction_next[0] = (p->cylinder_18.friction_adapt > CHAIN_24_HALF ? s->cylinder_18.friction_hat : p->cylinder_18.friction)[0];
+    s->buffers.cylinder_18.friction_next[1] = (p->cylinder_18.friction_adapt > CHAIN_24_HALF ? s->cylinder_18.friction_hat : p->cylinder_18.friction)[1];
+    s->buffers.cylinder_18.friction_next[2] = (p->cylinder_18.friction_adapt > CHAIN_24_HALF ? s->cylinder_18.friction_hat : p->cylinder_18.friction)[2];
+    s->buffers.cylinder_18.friction_next[3] = (p->cylinder_18.friction_adapt > CHAIN_24_HALF ? s->cylinder_18.friction_hat : p->cylinder_18.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_18_adapt_cylinder */
   if (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF) {
@@ -5986,7 +6362,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_18.cylinder_next;
   chain_24_cylinder_18_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_18.cylinder_next, (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_18.cylinder_hat : p->cylinder_18.cylinder), 3);
+    s->buffers.cylinder_18.cylinder_next[0] = (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_18.cylinder_hat : p->cylinder_18.cylinder)[0];
+    s->buffers.cylinder_18.cylinder_next[1] = (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_18.cylinder_hat : p->cylinder_18.cylinder)[1];
+    s->buffers.cylinder_18.cylinder_next[2] = (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_18.cylinder_hat : p->cylinder_18.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_19_adapt_friction */
   if (p->cylinder_19.friction_adapt > CHAIN_24_HALF) {
@@ -5998,7 +6376,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_19.friction_next;
   chain_24_cylinder_19_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_19.friction_next, (p->cylinder_19.friction_adapt > CHAIN_24_HALF ? s->cylinder_19.friction_hat : p->cylinder_19.friction), 4);
+    s->buffers.cylinder_19.friction_next[0] = (p->cylinder_19.friction_adapt > CHAIN_24_HALF ? s->cylinder_19.friction_hat : p->cylinder_19.friction)[0];
+    s->buffers.cylinder_19.friction_next[1] = (p->cylinder_19.friction_adapt > CHAIN_24_HALF ? s->cylinder_19.friction_hat : p->cylinder_19.friction)[1];
+    s->buffers.cylinder_19.friction_next[2] = (p->cylinder_19.friction_adapt > CHAIN_24_HALF ? s->cylinder_19.friction_hat : p->cylinder_19.friction)[2];
+    s->buffers.cylinder_19.friction_next[3] = (p->cylinder_19.friction_adapt > CHAIN_24_HALF ? s->cylinder_19.friction_hat : p->cylinder_19.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_19_adapt_cylinder */
   if (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF) {
@@ -6010,7 +6391,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_19.cylinder_next;
   chain_24_cylinder_19_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_19.cylinder_next, (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_19.cylinder_hat : p->cylinder_19.cylinder), 3);
+    s->buffers.cylinder_19.cylinder_next[0] = (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_19.cylinder_hat : p->cylinder_19.cylinder)[0];
+    s->buffers.cylinder_19.cylinder_next[1] = (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_19.cylinder_hat : p->cylinder_19.cylinder)[1];
+    s->buffers.cylinder_19.cylinder_next[2] = (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_19.cylinder_hat : p->cylinder_19.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_20_adapt_friction */
   if (p->cylinder_20.friction_adapt > CHAIN_24_HALF) {
@@ -6022,7 +6405,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_20.friction_next;
   chain_24_cylinder_20_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_20.friction_next, (p->cylinder_20.friction_adapt > CHAIN_24_HALF ? s->cylinder_20.friction_hat : p->cylinder_20.friction), 4);
+    s->buffers.cylinder_20.friction_next[0] = (p->cylinder_20.friction_adapt > CHAIN_24_HALF ? s->cylinder_20.friction_hat : p->cylinder_20.friction)[0];
+    s->buffers.cylinder_20.friction_next[1] = (p->cylinder_20.friction_adapt > CHAIN_24_HALF ? s->cylinder_20.friction_hat : p->cylinder_20.friction)[1];
+    s->buffers.cylinder_20.friction_next[2] = (p->cylinder_20.friction_adapt > CHAIN_24_HALF ? s->cylinder_20.friction_hat : p->cylinder_20.friction)[2];
+    s->buffers.cylinder_20.friction_next[3] = (p->cylinder_20.friction_adapt > CHAIN_24_HALF ? s->cylinder_20.friction_hat : p->cylinder_20.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_20_adapt_cylinder */
   if (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF) {
@@ -6034,7 +6420,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_20.cylinder_next;
   chain_24_cylinder_20_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_20.cylinder_next, (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_20.cylinder_hat : p->cylinder_20.cylinder), 3);
+    s->buffers.cylinder_20.cylinder_next[0] = (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_20.cylinder_hat : p->cylinder_20.cylinder)[0];
+    s->buffers.cylinder_20.cylinder_next[1] = (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_20.cylinder_hat : p->cylinder_20.cylinder)[1];
+    s->buffers.cylinder_20.cylinder_next[2] = (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_20.cylinder_hat : p->cylinder_20.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_21_adapt_friction */
   if (p->cylinder_21.friction_adapt > CHAIN_24_HALF) {
@@ -6046,7 +6434,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_21.friction_next;
   chain_24_cylinder_21_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_21.friction_next, (p->cylinder_21.friction_adapt > CHAIN_24_HALF ? s->cylinder_21.friction_hat : p->cylinder_21.friction), 4);
+    s->buffers.cylinder_21.friction_next[0] = (p->cylinder_21.friction_adapt > CHAIN_24_HALF ? s->cylinder_21.friction_hat : p->cylinder_21.friction)[0];
+    s->buffers.cylinder_21.friction_next[1] = (p->cylinder_21.friction_adapt > CHAIN_24_HALF ? s->cylinder_21.friction_hat : p->cylinder_21.friction)[1];
+    s->buffers.cylinder_21.friction_next[2] = (p->cylinder_21.friction_adapt > CHAIN_24_HALF ? s->cylinder_21.friction_hat : p->cylinder_21.friction)[2];
+    s->buffers.cylinder_21.friction_next[3] = (p->cylinder_21.friction_adapt > CHAIN_24_HALF ? s->cylinder_21.friction_hat : p->cylinder_21.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_21_adapt_cylinder */
   if (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF) {
@@ -6058,7 +6449,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_21.cylinder_next;
   chain_24_cylinder_21_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_21.cylinder_next, (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_21.cylinder_hat : p->cylinder_21.cylinder), 3);
+    s->buffers.cylinder_21.cylinder_next[0] = (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_21.cylinder_hat : p->cylinder_21.cylinder)[0];
+    s->buffers.cylinder_21.cylinder_next[1] = (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_21.cylinder_hat : p->cylinder_21.cylinder)[1];
+    s->buffers.cylinder_21.cylinder_next[2] = (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_21.cylinder_hat : p->cylinder_21.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_22_adapt_friction */
   if (p->cylinder_22.friction_adapt > CHAIN_24_HALF) {
@@ -6070,7 +6463,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_22.friction_next;
   chain_24_cylinder_22_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_22.friction_next, (p->cylinder_22.friction_adapt > CHAIN_24_HALF ? s->cylinder_22.friction_hat : p->cylinder_22.friction), 4);
+    s->buffers.cylinder_22.friction_next[0] = (p->cylinder_22.friction_adapt > CHAIN_24_HALF ? s->cylinder_22.friction_hat : p->cylinder_22.friction)[0];
+    s->buffers.cylinder_22.friction_next[1] = (p->cylinder_22.friction_adapt > CHAIN_24_HALF ? s->cylinder_22.friction_hat : p->cylinder_22.friction)[1];
+    s->buffers.cylinder_22.friction_next[2] = (p->cylinder_22.friction_adapt > CHAIN_24_HALF ? s->cylinder_22.friction_hat : p->cylinder_22.friction)[2];
+    s->buffers.cylinder_22.friction_next[3] = (p->cylinder_22.friction_adapt > CHAIN_24_HALF ? s->cylinder_22.friction_hat : p->cylinder_22.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_22_adapt_cylinder */
   if (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF) {
@@ -6082,7 +6478,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_22.cylinder_next;
   chain_24_cylinder_22_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_22.cylinder_next, (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_22.cylinder_hat : p->cylinder_22.cylinder), 3);
+    s->buffers.cylinder_22.cylinder_next[0] = (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_22.cylinder_hat : p->cylinder_22.cylinder)[0];
+    s->buffers.cylinder_22.cylinder_next[1] = (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_22.cylinder_hat : p->cylinder_22.cylinder)[1];
+    s->buffers.cylinder_22.cylinder_next[2] = (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_22.cylinder_hat : p->cylinder_22.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_23_adapt_friction */
   if (p->cylinder_23.friction_adapt > CHAIN_24_HALF) {
@@ -6094,7 +6492,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_23.friction_next;
   chain_24_cylinder_23_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_23.friction_next, (p->cylinder_23.friction_adapt > CHAIN_24_HALF ? s->cylinder_23.friction_hat : p->cylinder_23.friction), 4);
+    s->buffers.cylinder_23.friction_next[0] = (p->cylinder_23.friction_adapt > CHAIN_24_HALF ? s->cylinder_23.friction_hat : p->cylinder_23.friction)[0];
+    s->buffers.cylinder_23.friction_next[1] = (p->cylinder_23.friction_adapt > CHAIN_24_HALF ? s->cylinder_23.friction_hat : p->cylinder_23.friction)[1];
+    s->buffers.cylinder_23.friction_next[2] = (p->cylinder_23.friction_adapt > CHAIN_24_HALF ? s->cylinder_23.friction_hat : p->cylinder_23.friction)[2];
+    s->buffers.cylinder_23.friction_next[3] = (p->cylinder_23.friction_adapt > CHAIN_24_HALF ? s->cylinder_23.friction_hat : p->cylinder_23.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_23_adapt_cylinder */
   if (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF) {
@@ -6106,7 +6507,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_23.cylinder_next;
   chain_24_cylinder_23_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_23.cylinder_next, (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_23.cylinder_hat : p->cylinder_23.cylinder), 3);
+    s->buffers.cylinder_23.cylinder_next[0] = (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_23.cylinder_hat : p->cylinder_23.cylinder)[0];
+    s->buffers.cylinder_23.cylinder_next[1] = (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_23.cylinder_hat : p->cylinder_23.cylinder)[1];
+    s->buffers.cylinder_23.cylinder_next[2] = (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_23.cylinder_hat : p->cylinder_23.cylinder)[2];
   }
   /* adapt_friction kernel of cylinder_24_adapt_friction */
   if (p->cylinder_24.friction_adapt > CHAIN_24_HALF) {
@@ -6118,7 +6521,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_24.friction_next;
   chain_24_cylinder_24_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_24.friction_next, (p->cylinder_24.friction_adapt > CHAIN_24_HALF ? s->cylinder_24.friction_hat : p->cylinder_24.friction), 4);
+    s->buffers.cylinder_24.friction_next[0] = (p->cylinder_24.friction_adapt > CHAIN_24_HALF ? s->cylinder_24.friction_hat : p->cylinder_24.friction)[0];
+    s->buffers.cylinder_24.friction_next[1] = (p->cylinder_24.friction_adapt > CHAIN_24_HALF ? s->cylinder_24.friction_hat : p->cylinder_24.friction)[1];
+    s->buffers.cylinder_24.friction_next[2] = (p->cylinder_24.friction_adapt > CHAIN_24_HALF ? s->cylinder_24.friction_hat : p->cylinder_24.friction)[2];
+    s->buffers.cylinder_24.friction_next[3] = (p->cylinder_24.friction_adapt > CHAIN_24_HALF ? s->cylinder_24.friction_hat : p->cylinder_24.friction)[3];
   }
   /* adapt_cylinder kernel of cylinder_24_adapt_cylinder */
   if (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF) {
@@ -6130,7 +6536,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.cylinder_24.cylinder_next;
   chain_24_cylinder_24_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.cylinder_24.cylinder_next, (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_24.cylinder_hat : p->cylinder_24.cylinder), 3);
+    s->buffers.cylinder_24.cylinder_next[0] = (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_24.cylinder_hat : p->cylinder_24.cylinder)[0];
+    s->buffers.cylinder_24.cylinder_next[1] = (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_24.cylinder_hat : p->cylinder_24.cylinder)[1];
+    s->buffers.cylinder_24.cylinder_next[2] = (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_24.cylinder_hat : p->cylinder_24.cylinder)[2];
   }
 
   if (s->buffers.cylinder_01.flags[0] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_PRESSURE_RANGE;
@@ -6230,222 +6638,630 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   if (s->buffers.cylinder_24.flags[2] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_DENOMINATOR;
   if (s->buffers.cylinder_24.flags[3] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_SATURATED;
   if (
-      !all_finite(s->buffers.link_01.theta_next, 13) ||
-      !all_finite(s->buffers.link_02.theta_next, 13) ||
-      !all_finite(s->buffers.link_03.theta_next, 13) ||
-      !all_finite(s->buffers.link_04.theta_next, 13) ||
-      !all_finite(s->buffers.link_05.theta_next, 13) ||
-      !all_finite(s->buffers.link_06.theta_next, 13) ||
-      !all_finite(s->buffers.link_07.theta_next, 13) ||
-      !all_finite(s->buffers.link_08.theta_next, 13) ||
-      !all_finite(s->buffers.link_09.theta_next, 13) ||
-      !all_finite(s->buffers.link_10.theta_next, 13) ||
-      !all_finite(s->buffers.link_11.theta_next, 13) ||
-      !all_finite(s->buffers.link_12.theta_next, 13) ||
-      !all_finite(s->buffers.link_13.theta_next, 13) ||
-      !all_finite(s->buffers.link_14.theta_next, 13) ||
-      !all_finite(s->buffers.link_15.theta_next, 13) ||
-      !all_finite(s->buffers.link_16.theta_next, 13) ||
-      !all_finite(s->buffers.link_17.theta_next, 13) ||
-      !all_finite(s->buffers.link_18.theta_next, 13) ||
-      !all_finite(s->buffers.link_19.theta_next, 13) ||
-      !all_finite(s->buffers.link_20.theta_next, 13) ||
-      !all_finite(s->buffers.link_21.theta_next, 13) ||
-      !all_finite(s->buffers.link_22.theta_next, 13) ||
-      !all_finite(s->buffers.link_23.theta_next, 13) ||
-      !all_finite(s->buffers.link_24.theta_next, 13) ||
-      !all_finite(s->buffers.cylinder_01.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_01.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_01.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_01.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_02.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_02.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_02.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_02.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_03.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_03.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_03.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_03.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_04.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_04.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_04.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_04.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_05.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_05.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_05.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_05.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_06.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_06.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_06.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_06.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_07.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_07.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_07.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_07.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_08.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_08.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_08.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_08.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_09.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_09.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_09.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_09.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_10.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_10.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_10.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_10.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_11.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_11.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_11.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_11.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_12.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_12.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_12.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_12.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_13.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_13.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_13.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_13.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_14.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_14.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_14.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_14.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_15.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_15.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_15.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_15.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_16.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_16.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_16.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_16.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_17.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_17.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_17.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_17.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_18.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_18.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_18.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_18.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_19.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_19.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_19.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_19.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_20.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_20.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_20.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_20.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_21.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_21.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_21.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_21.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_22.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_22.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_22.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_22.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_23.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_23.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_23.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_23.df_pr_next, 1) ||
-      !all_finite(s->buffers.cylinder_24.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_24.cylinder_next, 3) ||
-      !all_finite(&s->buffers.cylinder_24.f_pr_next, 1) ||
-      !all_finite(&s->buffers.cylinder_24.df_pr_next, 1) ||
-      !all_finite(&s->buffers.link_01.tau_r, 1) ||
-      !all_finite(&s->buffers.link_02.tau_r, 1) ||
-      !all_finite(&s->buffers.link_03.tau_r, 1) ||
-      !all_finite(&s->buffers.link_04.tau_r, 1) ||
-      !all_finite(&s->buffers.link_05.tau_r, 1) ||
-      !all_finite(&s->buffers.link_06.tau_r, 1) ||
-      !all_finite(&s->buffers.link_07.tau_r, 1) ||
-      !all_finite(&s->buffers.link_08.tau_r, 1) ||
-      !all_finite(&s->buffers.link_09.tau_r, 1) ||
-      !all_finite(&s->buffers.link_10.tau_r, 1) ||
-      !all_finite(&s->buffers.link_11.tau_r, 1) ||
-      !all_finite(&s->buffers.link_12.tau_r, 1) ||
-      !all_finite(&s->buffers.link_13.tau_r, 1) ||
-      !all_finite(&s->buffers.link_14.tau_r, 1) ||
-      !all_finite(&s->buffers.link_15.tau_r, 1) ||
-      !all_finite(&s->buffers.link_16.tau_r, 1) ||
-      !all_finite(&s->buffers.link_17.tau_r, 1) ||
-      !all_finite(&s->buffers.link_18.tau_r, 1) ||
-      !all_finite(&s->buffers.link_19.tau_r, 1) ||
-      !all_finite(&s->buffers.link_20.tau_r, 1) ||
-      !all_finite(&s->buffers.link_21.tau_r, 1) ||
-      !all_finite(&s->buffers.link_22.tau_r, 1) ||
-      !all_finite(&s->buffers.link_23.tau_r, 1) ||
-      !all_finite(&s->buffers.link_24.tau_r, 1) ||
-      !all_finite(&s->buffers.cylinder_01.u, 1) ||
-      !all_finite(&s->buffers.cylinder_01.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_01.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_02.u, 1) ||
-      !all_finite(&s->buffers.cylinder_02.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_02.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_03.u, 1) ||
-      !all_finite(&s->buffers.cylinder_03.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_03.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_04.u, 1) ||
-      !all_finite(&s->buffers.cylinder_04.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_04.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_05.u, 1) ||
-      !all_finite(&s->buffers.cylinder_05.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_05.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_06.u, 1) ||
-      !all_finite(&s->buffers.cylinder_06.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_06.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_07.u, 1) ||
-      !all_finite(&s->buffers.cylinder_07.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_07.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_08.u, 1) ||
-      !all_finite(&s->buffers.cylinder_08.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_08.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_09.u, 1) ||
-      !all_finite(&s->buffers.cylinder_09.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_09.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_10.u, 1) ||
-      !all_finite(&s->buffers.cylinder_10.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_10.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_11.u, 1) ||
-      !all_finite(&s->buffers.cylinder_11.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_11.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_12.u, 1) ||
-      !all_finite(&s->buffers.cylinder_12.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_12.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_13.u, 1) ||
-      !all_finite(&s->buffers.cylinder_13.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_13.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_14.u, 1) ||
-      !all_finite(&s->buffers.cylinder_14.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_14.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_15.u, 1) ||
-      !all_finite(&s->buffers.cylinder_15.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_15.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_16.u, 1) ||
-      !all_finite(&s->buffers.cylinder_16.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_16.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_17.u, 1) ||
-      !all_finite(&s->buffers.cylinder_17.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_17.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_18.u, 1) ||
-      !all_finite(&s->buffers.cylinder_18.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_18.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_19.u, 1) ||
-      !all_finite(&s->buffers.cylinder_19.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_19.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_20.u, 1) ||
-      !all_finite(&s->buffers.cylinder_20.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_20.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_21.u, 1) ||
-      !all_finite(&s->buffers.cylinder_21.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_21.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_22.u, 1) ||
-      !all_finite(&s->buffers.cylinder_22.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_22.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_23.u, 1) ||
-      !all_finite(&s->buffers.cylinder_23.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_23.f_p, 1) ||
-      !all_finite(&s->buffers.cylinder_24.u, 1) ||
-      !all_finite(&s->buffers.cylinder_24.f_pr, 1) ||
-      !all_finite(&s->buffers.cylinder_24.f_p, 1)
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_01.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_02.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_03.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_04.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_05.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_06.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_07.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_07.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_07.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_07.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_07.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_07.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_07.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_07.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_07.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_07.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_07.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_07.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_07.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_08.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_08.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_08.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_08.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_08.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_08.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_08.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_08.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_08.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_08.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_08.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_08.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_08.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_09.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_09.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_09.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_09.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_09.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_09.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_09.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_09.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_09.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_09.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_09.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_09.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_09.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_10.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_10.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_10.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_10.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_10.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_10.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_10.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_10.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_10.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_10.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_10.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_10.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_10.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_11.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_11.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_11.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_11.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_11.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_11.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_11.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_11.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_11.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_11.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_11.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_11.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_11.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_12.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_12.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_12.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_12.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_12.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_12.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_12.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_12.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_12.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_12.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_12.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_12.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_12.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_13.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_13.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_13.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_13.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_13.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_13.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_13.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_13.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_13.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_13.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_13.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_13.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_13.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_14.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_14.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_14.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_14.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_14.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_14.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_14.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_14.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_14.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_14.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_14.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_14.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_14.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_15.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_15.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_15.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_15.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_15.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_15.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_15.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_15.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_15.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_15.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_15.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_15.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_15.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_16.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_16.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_16.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_16.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_16.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_16.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_16.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_16.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_16.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_16.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_16.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_16.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_16.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_17.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_17.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_17.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_17.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_17.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_17.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_17.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_17.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_17.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_17.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_17.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_17.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_17.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_18.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_18.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_18.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_18.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_18.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_18.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_18.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_18.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_18.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_18.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_18.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_18.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_18.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_19.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_19.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_19.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_19.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_19.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_19.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_19.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_19.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_19.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_19.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_19.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_19.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_19.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_20.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_20.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_20.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_20.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_20.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_20.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_20.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_20.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_20.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_20.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_20.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_20.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_20.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_21.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_21.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_21.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_21.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_21.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_21.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_21.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_21.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_21.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_21.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_21.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_21.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_21.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_22.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_22.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_22.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_22.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_22.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_22.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_22.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_22.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_22.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_22.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_22.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_22.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_22.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_23.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_23.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_23.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_23.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_23.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_23.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_23.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_23.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_23.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_23.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_23.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_23.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_23.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.link_24.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.link_24.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.link_24.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.link_24.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.link_24.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.link_24.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.link_24.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.link_24.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.link_24.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.link_24.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.link_24.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.link_24.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.link_24.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_01.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_01.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_01.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_01.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_01.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_01.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_01.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_01.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_01.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_02.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_02.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_02.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_02.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_02.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_02.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_02.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_02.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_02.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_03.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_03.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_03.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_03.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_03.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_03.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_03.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_03.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_03.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_04.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_04.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_04.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_04.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_04.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_04.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_04.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_04.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_04.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_05.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_05.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_05.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_05.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_05.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_05.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_05.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_05.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_05.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_06.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_06.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_06.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_06.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_06.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_06.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_06.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_06.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_06.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_07.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_07.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_07.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_07.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_07.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_07.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_07.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_07.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_07.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_08.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_08.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_08.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_08.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_08.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_08.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_08.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_08.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_08.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_09.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_09.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_09.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_09.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_09.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_09.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_09.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_09.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_09.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_10.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_10.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_10.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_10.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_10.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_10.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_10.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_10.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_10.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_11.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_11.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_11.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_11.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_11.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_11.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_11.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_11.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_11.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_12.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_12.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_12.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_12.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_12.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_12.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_12.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_12.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_12.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_13.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_13.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_13.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_13.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_13.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_13.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_13.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_13.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_13.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_14.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_14.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_14.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_14.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_14.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_14.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_14.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_14.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_14.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_15.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_15.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_15.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_15.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_15.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_15.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_15.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_15.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_15.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_16.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_16.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_16.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_16.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_16.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_16.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_16.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_16.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_16.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_17.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_17.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_17.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_17.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_17.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_17.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_17.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_17.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_17.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_18.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_18.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_18.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_18.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_18.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_18.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_18.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_18.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_18.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_19.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_19.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_19.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_19.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_19.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_19.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_19.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_19.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_19.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_20.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_20.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_20.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_20.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_20.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_20.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_20.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_20.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_20.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_21.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_21.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_21.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_21.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_21.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_21.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_21.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_21.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_21.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_22.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_22.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_22.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_22.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_22.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_22.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_22.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_22.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_22.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_23.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_23.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_23.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_23.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_23.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_23.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_23.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_23.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_23.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_24.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_24.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_24.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_24.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_24.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_24.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_24.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.cylinder_24.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.cylinder_24.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.link_01.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_02.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_03.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_04.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_05.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_06.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_07.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_08.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_09.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_10.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_11.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_12.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_13.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_14.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_15.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_16.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_17.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_18.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_19.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_20.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_21.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_22.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_23.tau_r) ||
+      !VDC_ISFINITE(s->buffers.link_24.tau_r) ||
+      !VDC_ISFINITE(s->buffers.cylinder_01.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_01.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_01.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_02.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_02.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_02.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_03.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_03.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_03.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_04.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_04.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_04.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_05.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_05.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_05.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_06.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_06.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_06.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_07.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_07.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_07.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_08.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_08.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_08.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_09.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_09.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_09.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_10.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_10.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_10.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_11.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_11.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_11.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_12.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_12.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_12.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_13.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_13.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_13.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_14.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_14.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_14.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_15.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_15.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_15.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_16.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_16.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_16.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_17.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_17.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_17.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_18.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_18.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_18.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_19.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_19.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_19.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_20.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_20.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_20.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_21.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_21.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_21.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_22.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_22.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_22.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_23.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_23.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_23.f_p) ||
+      !VDC_ISFINITE(s->buffers.cylinder_24.u) ||
+      !VDC_ISFINITE(s->buffers.cylinder_24.f_pr) ||
+      !VDC_ISFINITE(s->buffers.cylinder_24.f_p)
   ) {
     safe_outputs(out, status | CHAIN_24_STATUS_OUTPUT_NONFINITE);
     return out->status;
@@ -7026,126 +7842,534 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   out->theta_hat_cylinder_24_inverse_bulk_modulus = s->buffers.cylinder_24.cylinder_next[0];
   out->theta_hat_cylinder_24_area_a = s->buffers.cylinder_24.cylinder_next[1];
   out->theta_hat_cylinder_24_area_b = s->buffers.cylinder_24.cylinder_next[2];
-  copy_values(s->link_01.theta_hat, s->buffers.link_01.theta_next, 13);
-  copy_values(s->link_02.theta_hat, s->buffers.link_02.theta_next, 13);
-  copy_values(s->link_03.theta_hat, s->buffers.link_03.theta_next, 13);
-  copy_values(s->link_04.theta_hat, s->buffers.link_04.theta_next, 13);
-  copy_values(s->link_05.theta_hat, s->buffers.link_05.theta_next, 13);
-  copy_values(s->link_06.theta_hat, s->buffers.link_06.theta_next, 13);
-  copy_values(s->link_07.theta_hat, s->buffers.link_07.theta_next, 13);
-  copy_values(s->link_08.theta_hat, s->buffers.link_08.theta_next, 13);
-  copy_values(s->link_09.theta_hat, s->buffers.link_09.theta_next, 13);
-  copy_values(s->link_10.theta_hat, s->buffers.link_10.theta_next, 13);
-  copy_values(s->link_11.theta_hat, s->buffers.link_11.theta_next, 13);
-  copy_values(s->link_12.theta_hat, s->buffers.link_12.theta_next, 13);
-  copy_values(s->link_13.theta_hat, s->buffers.link_13.theta_next, 13);
-  copy_values(s->link_14.theta_hat, s->buffers.link_14.theta_next, 13);
-  copy_values(s->link_15.theta_hat, s->buffers.link_15.theta_next, 13);
-  copy_values(s->link_16.theta_hat, s->buffers.link_16.theta_next, 13);
-  copy_values(s->link_17.theta_hat, s->buffers.link_17.theta_next, 13);
-  copy_values(s->link_18.theta_hat, s->buffers.link_18.theta_next, 13);
-  copy_values(s->link_19.theta_hat, s->buffers.link_19.theta_next, 13);
-  copy_values(s->link_20.theta_hat, s->buffers.link_20.theta_next, 13);
-  copy_values(s->link_21.theta_hat, s->buffers.link_21.theta_next, 13);
-  copy_values(s->link_22.theta_hat, s->buffers.link_22.theta_next, 13);
-  copy_values(s->link_23.theta_hat, s->buffers.link_23.theta_next, 13);
-  copy_values(s->link_24.theta_hat, s->buffers.link_24.theta_next, 13);
-  copy_values(s->cylinder_01.friction_hat, s->buffers.cylinder_01.friction_next, 4);
-  copy_values(s->cylinder_01.cylinder_hat, s->buffers.cylinder_01.cylinder_next, 3);
-  copy_values(&s->cylinder_01.f_pr_previous, &s->buffers.cylinder_01.f_pr_next, 1);
-  copy_values(&s->cylinder_01.df_pr_previous, &s->buffers.cylinder_01.df_pr_next, 1);
-  copy_values(s->cylinder_02.friction_hat, s->buffers.cylinder_02.friction_next, 4);
-  copy_values(s->cylinder_02.cylinder_hat, s->buffers.cylinder_02.cylinder_next, 3);
-  copy_values(&s->cylinder_02.f_pr_previous, &s->buffers.cylinder_02.f_pr_next, 1);
-  copy_values(&s->cylinder_02.df_pr_previous, &s->buffers.cylinder_02.df_pr_next, 1);
-  copy_values(s->cylinder_03.friction_hat, s->buffers.cylinder_03.friction_next, 4);
-  copy_values(s->cylinder_03.cylinder_hat, s->buffers.cylinder_03.cylinder_next, 3);
-  copy_values(&s->cylinder_03.f_pr_previous, &s->buffers.cylinder_03.f_pr_next, 1);
-  copy_values(&s->cylinder_03.df_pr_previous, &s->buffers.cylinder_03.df_pr_next, 1);
-  copy_values(s->cylinder_04.friction_hat, s->buffers.cylinder_04.friction_next, 4);
-  copy_values(s->cylinder_04.cylinder_hat, s->buffers.cylinder_04.cylinder_next, 3);
-  copy_values(&s->cylinder_04.f_pr_previous, &s->buffers.cylinder_04.f_pr_next, 1);
-  copy_values(&s->cylinder_04.df_pr_previous, &s->buffers.cylinder_04.df_pr_next, 1);
-  copy_values(s->cylinder_05.friction_hat, s->buffers.cylinder_05.friction_next, 4);
-  copy_values(s->cylinder_05.cylinder_hat, s->buffers.cylinder_05.cylinder_next, 3);
-  copy_values(&s->cylinder_05.f_pr_previous, &s->buffers.cylinder_05.f_pr_next, 1);
-  copy_values(&s->cylinder_05.df_pr_previous, &s->buffers.cylinder_05.df_pr_next, 1);
-  copy_values(s->cylinder_06.friction_hat, s->buffers.cylinder_06.friction_next, 4);
-  copy_values(s->cylinder_06.cylinder_hat, s->buffers.cylinder_06.cylinder_next, 3);
-  copy_values(&s->cylinder_06.f_pr_previous, &s->buffers.cylinder_06.f_pr_next, 1);
-  copy_values(&s->cylinder_06.df_pr_previous, &s->buffers.cylinder_06.df_pr_next, 1);
-  copy_values(s->cylinder_07.friction_hat, s->buffers.cylinder_07.friction_next, 4);
-  copy_values(s->cylinder_07.cylinder_hat, s->buffers.cylinder_07.cylinder_next, 3);
-  copy_values(&s->cylinder_07.f_pr_previous, &s->buffers.cylinder_07.f_pr_next, 1);
-  copy_values(&s->cylinder_07.df_pr_previous, &s->buffers.cylinder_07.df_pr_next, 1);
-  copy_values(s->cylinder_08.friction_hat, s->buffers.cylinder_08.friction_next, 4);
-  copy_values(s->cylinder_08.cylinder_hat, s->buffers.cylinder_08.cylinder_next, 3);
-  copy_values(&s->cylinder_08.f_pr_previous, &s->buffers.cylinder_08.f_pr_next, 1);
-  copy_values(&s->cylinder_08.df_pr_previous, &s->buffers.cylinder_08.df_pr_next, 1);
-  copy_values(s->cylinder_09.friction_hat, s->buffers.cylinder_09.friction_next, 4);
-  copy_values(s->cylinder_09.cylinder_hat, s->buffers.cylinder_09.cylinder_next, 3);
-  copy_values(&s->cylinder_09.f_pr_previous, &s->buffers.cylinder_09.f_pr_next, 1);
-  copy_values(&s->cylinder_09.df_pr_previous, &s->buffers.cylinder_09.df_pr_next, 1);
-  copy_values(s->cylinder_10.friction_hat, s->buffers.cylinder_10.friction_next, 4);
-  copy_values(s->cylinder_10.cylinder_hat, s->buffers.cylinder_10.cylinder_next, 3);
-  copy_values(&s->cylinder_10.f_pr_previous, &s->buffers.cylinder_10.f_pr_next, 1);
-  copy_values(&s->cylinder_10.df_pr_previous, &s->buffers.cylinder_10.df_pr_next, 1);
-  copy_values(s->cylinder_11.friction_hat, s->buffers.cylinder_11.friction_next, 4);
-  copy_values(s->cylinder_11.cylinder_hat, s->buffers.cylinder_11.cylinder_next, 3);
-  copy_values(&s->cylinder_11.f_pr_previous, &s->buffers.cylinder_11.f_pr_next, 1);
-  copy_values(&s->cylinder_11.df_pr_previous, &s->buffers.cylinder_11.df_pr_next, 1);
-  copy_values(s->cylinder_12.friction_hat, s->buffers.cylinder_12.friction_next, 4);
-  copy_values(s->cylinder_12.cylinder_hat, s->buffers.cylinder_12.cylinder_next, 3);
-  copy_values(&s->cylinder_12.f_pr_previous, &s->buffers.cylinder_12.f_pr_next, 1);
-  copy_values(&s->cylinder_12.df_pr_previous, &s->buffers.cylinder_12.df_pr_next, 1);
-  copy_values(s->cylinder_13.friction_hat, s->buffers.cylinder_13.friction_next, 4);
-  copy_values(s->cylinder_13.cylinder_hat, s->buffers.cylinder_13.cylinder_next, 3);
-  copy_values(&s->cylinder_13.f_pr_previous, &s->buffers.cylinder_13.f_pr_next, 1);
-  copy_values(&s->cylinder_13.df_pr_previous, &s->buffers.cylinder_13.df_pr_next, 1);
-  copy_values(s->cylinder_14.friction_hat, s->buffers.cylinder_14.friction_next, 4);
-  copy_values(s->cylinder_14.cylinder_hat, s->buffers.cylinder_14.cylinder_next, 3);
-  copy_values(&s->cylinder_14.f_pr_previous, &s->buffers.cylinder_14.f_pr_next, 1);
-  copy_values(&s->cylinder_14.df_pr_previous, &s->buffers.cylinder_14.df_pr_next, 1);
-  copy_values(s->cylinder_15.friction_hat, s->buffers.cylinder_15.friction_next, 4);
-  copy_values(s->cylinder_15.cylinder_hat, s->buffers.cylinder_15.cylinder_next, 3);
-  copy_values(&s->cylinder_15.f_pr_previous, &s->buffers.cylinder_15.f_pr_next, 1);
-  copy_values(&s->cylinder_15.df_pr_previous, &s->buffers.cylinder_15.df_pr_next, 1);
-  copy_values(s->cylinder_16.friction_hat, s->buffers.cylinder_16.friction_next, 4);
-  copy_values(s->cylinder_16.cylinder_hat, s->buffers.cylinder_16.cylinder_next, 3);
-  copy_values(&s->cylinder_16.f_pr_previous, &s->buffers.cylinder_16.f_pr_next, 1);
-  copy_values(&s->cylinder_16.df_pr_previous, &s->buffers.cylinder_16.df_pr_next, 1);
-  copy_values(s->cylinder_17.friction_hat, s->buffers.cylinder_17.friction_next, 4);
-  copy_values(s->cylinder_17.cylinder_hat, s->buffers.cylinder_17.cylinder_next, 3);
-  copy_values(&s->cylinder_17.f_pr_previous, &s->buffers.cylinder_17.f_pr_next, 1);
-  copy_values(&s->cylinder_17.df_pr_previous, &s->buffers.cylinder_17.df_pr_next, 1);
-  copy_values(s->cylinder_18.friction_hat, s->buffers.cylinder_18.friction_next, 4);
-  copy_values(s->cylinder_18.cylinder_hat, s->buffers.cylinder_18.cylinder_next, 3);
-  copy_values(&s->cylinder_18.f_pr_previous, &s->buffers.cylinder_18.f_pr_next, 1);
-  copy_values(&s->cylinder_18.df_pr_previous, &s->buffers.cylinder_18.df_pr_next, 1);
-  copy_values(s->cylinder_19.friction_hat, s->buffers.cylinder_19.friction_next, 4);
-  copy_values(s->cylinder_19.cylinder_hat, s->buffers.cylinder_19.cylinder_next, 3);
-  copy_values(&s->cylinder_19.f_pr_previous, &s->buffers.cylinder_19.f_pr_next, 1);
-  copy_values(&s->cylinder_19.df_pr_previous, &s->buffers.cylinder_19.df_pr_next, 1);
-  copy_values(s->cylinder_20.friction_hat, s->buffers.cylinder_20.friction_next, 4);
-  copy_values(s->cylinder_20.cylinder_hat, s->buffers.cylinder_20.cylinder_next, 3);
-  copy_values(&s->cylinder_20.f_pr_previous, &s->buffers.cylinder_20.f_pr_next, 1);
-  copy_values(&s->cylinder_20.df_pr_previous, &s->buffers.cylinder_20.df_pr_next, 1);
-  copy_values(s->cylinder_21.friction_hat, s->buffers.cylinder_21.friction_next, 4);
-  copy_values(s->cylinder_21.cylinder_hat, s->buffers.cylinder_21.cylinder_next, 3);
-  copy_values(&s->cylinder_21.f_pr_previous, &s->buffers.cylinder_21.f_pr_next, 1);
-  copy_values(&s->cylinder_21.df_pr_previous, &s->buffers.cylinder_21.df_pr_next, 1);
-  copy_values(s->cylinder_22.friction_hat, s->buffers.cylinder_22.friction_next, 4);
-  copy_values(s->cylinder_22.cylinder_hat, s->buffers.cylinder_22.cylinder_next, 3);
-  copy_values(&s->cylinder_22.f_pr_previous, &s->buffers.cylinder_22.f_pr_next, 1);
-  copy_values(&s->cylinder_22.df_pr_previous, &s->buffers.cylinder_22.df_pr_next, 1);
-  copy_values(s->cylinder_23.friction_hat, s->buffers.cylinder_23.friction_next, 4);
-  copy_values(s->cylinder_23.cylinder_hat, s->buffers.cylinder_23.cylinder_next, 3);
-  copy_values(&s->cylinder_23.f_pr_previous, &s->buffers.cylinder_23.f_pr_next, 1);
-  copy_values(&s->cylinder_23.df_pr_previous, &s->buffers.cylinder_23.df_pr_next, 1);
-  copy_values(s->cylinder_24.friction_hat, s->buffers.cylinder_24.friction_next, 4);
-  copy_values(s->cylinder_24.cylinder_hat, s->buffers.cylinder_24.cylinder_next, 3);
-  copy_values(&s->cylinder_24.f_pr_previous, &s->buffers.cylinder_24.f_pr_next, 1);
-  copy_values(&s->cylinder_24.df_pr_previous, &s->buffers.cylinder_24.df_pr_next, 1);
+  s->link_01.theta_hat[0] = s->buffers.link_01.theta_next[0];
+  s->link_01.theta_hat[1] = s->buffers.link_01.theta_next[1];
+  s->link_01.theta_hat[2] = s->buffers.link_01.theta_next[2];
+  s->link_01.theta_hat[3] = s->buffers.link_01.theta_next[3];
+  s->link_01.theta_hat[4] = s->buffers.link_01.theta_next[4];
+  s->link_01.theta_hat[5] = s->buffers.link_01.theta_next[5];
+  s->link_01.theta_hat[6] = s->buffers.link_01.theta_next[6];
+  s->link_01.theta_hat[7] = s->buffers.link_01.theta_next[7];
+  s->link_01.theta_hat[8] = s->buffers.link_01.theta_next[8];
+  s->link_01.theta_hat[9] = s->buffers.link_01.theta_next[9];
+  s->link_01.theta_hat[10] = s->buffers.link_01.theta_next[10];
+  s->link_01.theta_hat[11] = s->buffers.link_01.theta_next[11];
+  s->link_01.theta_hat[12] = s->buffers.link_01.theta_next[12];
+  s->link_02.theta_hat[0] = s->buffers.link_02.theta_next[0];
+  s->link_02.theta_hat[1] = s->buffers.link_02.theta_next[1];
+  s->link_02.theta_hat[2] = s->buffers.link_02.theta_next[2];
+  s->link_02.theta_hat[3] = s->buffers.link_02.theta_next[3];
+  s->link_02.theta_hat[4] = s->buffers.link_02.theta_next[4];
+  s->link_02.theta_hat[5] = s->buffers.link_02.theta_next[5];
+  s->link_02.theta_hat[6] = s->buffers.link_02.theta_next[6];
+  s->link_02.theta_hat[7] = s->buffers.link_02.theta_next[7];
+  s->link_02.theta_hat[8] = s->buffers.link_02.theta_next[8];
+  s->link_02.theta_hat[9] = s->buffers.link_02.theta_next[9];
+  s->link_02.theta_hat[10] = s->buffers.link_02.theta_next[10];
+  s->link_02.theta_hat[11] = s->buffers.link_02.theta_next[11];
+  s->link_02.theta_hat[12] = s->buffers.link_02.theta_next[12];
+  s->link_03.theta_hat[0] = s->buffers.link_03.theta_next[0];
+  s->link_03.theta_hat[1] = s->buffers.link_03.theta_next[1];
+  s->link_03.theta_hat[2] = s->buffers.link_03.theta_next[2];
+  s->link_03.theta_hat[3] = s->buffers.link_03.theta_next[3];
+  s->link_03.theta_hat[4] = s->buffers.link_03.theta_next[4];
+  s->link_03.theta_hat[5] = s->buffers.link_03.theta_next[5];
+  s->link_03.theta_hat[6] = s->buffers.link_03.theta_next[6];
+  s->link_03.theta_hat[7] = s->buffers.link_03.theta_next[7];
+  s->link_03.theta_hat[8] = s->buffers.link_03.theta_next[8];
+  s->link_03.theta_hat[9] = s->buffers.link_03.theta_next[9];
+  s->link_03.theta_hat[10] = s->buffers.link_03.theta_next[10];
+  s->link_03.theta_hat[11] = s->buffers.link_03.theta_next[11];
+  s->link_03.theta_hat[12] = s->buffers.link_03.theta_next[12];
+  s->link_04.theta_hat[0] = s->buffers.link_04.theta_next[0];
+  s->link_04.theta_hat[1] = s->buffers.link_04.theta_next[1];
+  s->link_04.theta_hat[2] = s->buffers.link_04.theta_next[2];
+  s->link_04.theta_hat[3] = s->buffers.link_04.theta_next[3];
+  s->link_04.theta_hat[4] = s->buffers.link_04.theta_next[4];
+  s->link_04.theta_hat[5] = s->buffers.link_04.theta_next[5];
+  s->link_04.theta_hat[6] = s->buffers.link_04.theta_next[6];
+  s->link_04.theta_hat[7] = s->buffers.link_04.theta_next[7];
+  s->link_04.theta_hat[8] = s->buffers.link_04.theta_next[8];
+  s->link_04.theta_hat[9] = s->buffers.link_04.theta_next[9];
+  s->link_04.theta_hat[10] = s->buffers.link_04.theta_next[10];
+  s->link_04.theta_hat[11] = s->buffers.link_04.theta_next[11];
+  s->link_04.theta_hat[12] = s->buffers.link_04.theta_next[12];
+  s->link_05.theta_hat[0] = s->buffers.link_05.theta_next[0];
+  s->link_05.theta_hat[1] = s->buffers.link_05.theta_next[1];
+  s->link_05.theta_hat[2] = s->buffers.link_05.theta_next[2];
+  s->link_05.theta_hat[3] = s->buffers.link_05.theta_next[3];
+  s->link_05.theta_hat[4] = s->buffers.link_05.theta_next[4];
+  s->link_05.theta_hat[5] = s->buffers.link_05.theta_next[5];
+  s->link_05.theta_hat[6] = s->buffers.link_05.theta_next[6];
+  s->link_05.theta_hat[7] = s->buffers.link_05.theta_next[7];
+  s->link_05.theta_hat[8] = s->buffers.link_05.theta_next[8];
+  s->link_05.theta_hat[9] = s->buffers.link_05.theta_next[9];
+  s->link_05.theta_hat[10] = s->buffers.link_05.theta_next[10];
+  s->link_05.theta_hat[11] = s->buffers.link_05.theta_next[11];
+  s->link_05.theta_hat[12] = s->buffers.link_05.theta_next[12];
+  s->link_06.theta_hat[0] = s->buffers.link_06.theta_next[0];
+  s->link_06.theta_hat[1] = s->buffers.link_06.theta_next[1];
+  s->link_06.theta_hat[2] = s->buffers.link_06.theta_next[2];
+  s->link_06.theta_hat[3] = s->buffers.link_06.theta_next[3];
+  s->link_06.theta_hat[4] = s->buffers.link_06.theta_next[4];
+  s->link_06.theta_hat[5] = s->buffers.link_06.theta_next[5];
+  s->link_06.theta_hat[6] = s->buffers.link_06.theta_next[6];
+  s->link_06.theta_hat[7] = s->buffers.link_06.theta_next[7];
+  s->link_06.theta_hat[8] = s->buffers.link_06.theta_next[8];
+  s->link_06.theta_hat[9] = s->buffers.link_06.theta_next[9];
+  s->link_06.theta_hat[10] = s->buffers.link_06.theta_next[10];
+  s->link_06.theta_hat[11] = s->buffers.link_06.theta_next[11];
+  s->link_06.theta_hat[12] = s->buffers.link_06.theta_next[12];
+  s->link_07.theta_hat[0] = s->buffers.link_07.theta_next[0];
+  s->link_07.theta_hat[1] = s->buffers.link_07.theta_next[1];
+  s->link_07.theta_hat[2] = s->buffers.link_07.theta_next[2];
+  s->link_07.theta_hat[3] = s->buffers.link_07.theta_next[3];
+  s->link_07.theta_hat[4] = s->buffers.link_07.theta_next[4];
+  s->link_07.theta_hat[5] = s->buffers.link_07.theta_next[5];
+  s->link_07.theta_hat[6] = s->buffers.link_07.theta_next[6];
+  s->link_07.theta_hat[7] = s->buffers.link_07.theta_next[7];
+  s->link_07.theta_hat[8] = s->buffers.link_07.theta_next[8];
+  s->link_07.theta_hat[9] = s->buffers.link_07.theta_next[9];
+  s->link_07.theta_hat[10] = s->buffers.link_07.theta_next[10];
+  s->link_07.theta_hat[11] = s->buffers.link_07.theta_next[11];
+  s->link_07.theta_hat[12] = s->buffers.link_07.theta_next[12];
+  s->link_08.theta_hat[0] = s->buffers.link_08.theta_next[0];
+  s->link_08.theta_hat[1] = s->buffers.link_08.theta_next[1];
+  s->link_08.theta_hat[2] = s->buffers.link_08.theta_next[2];
+  s->link_08.theta_hat[3] = s->buffers.link_08.theta_next[3];
+  s->link_08.theta_hat[4] = s->buffers.link_08.theta_next[4];
+  s->link_08.theta_hat[5] = s->buffers.link_08.theta_next[5];
+  s->link_08.theta_hat[6] = s->buffers.link_08.theta_next[6];
+  s->link_08.theta_hat[7] = s->buffers.link_08.theta_next[7];
+  s->link_08.theta_hat[8] = s->buffers.link_08.theta_next[8];
+  s->link_08.theta_hat[9] = s->buffers.link_08.theta_next[9];
+  s->link_08.theta_hat[10] = s->buffers.link_08.theta_next[10];
+  s->link_08.theta_hat[11] = s->buffers.link_08.theta_next[11];
+  s->link_08.theta_hat[12] = s->buffers.link_08.theta_next[12];
+  s->link_09.theta_hat[0] = s->buffers.link_09.theta_next[0];
+  s->link_09.theta_hat[1] = s->buffers.link_09.theta_next[1];
+  s->link_09.theta_hat[2] = s->buffers.link_09.theta_next[2];
+  s->link_09.theta_hat[3] = s->buffers.link_09.theta_next[3];
+  s->link_09.theta_hat[4] = s->buffers.link_09.theta_next[4];
+  s->link_09.theta_hat[5] = s->buffers.link_09.theta_next[5];
+  s->link_09.theta_hat[6] = s->buffers.link_09.theta_next[6];
+  s->link_09.theta_hat[7] = s->buffers.link_09.theta_next[7];
+  s->link_09.theta_hat[8] = s->buffers.link_09.theta_next[8];
+  s->link_09.theta_hat[9] = s->buffers.link_09.theta_next[9];
+  s->link_09.theta_hat[10] = s->buffers.link_09.theta_next[10];
+  s->link_09.theta_hat[11] = s->buffers.link_09.theta_next[11];
+  s->link_09.theta_hat[12] = s->buffers.link_09.theta_next[12];
+  s->link_10.theta_hat[0] = s->buffers.link_10.theta_next[0];
+  s->link_10.theta_hat[1] = s->buffers.link_10.theta_next[1];
+  s->link_10.theta_hat[2] = s->buffers.link_10.theta_next[2];
+  s->link_10.theta_hat[3] = s->buffers.link_10.theta_next[3];
+  s->link_10.theta_hat[4] = s->buffers.link_10.theta_next[4];
+  s->link_10.theta_hat[5] = s->buffers.link_10.theta_next[5];
+  s->link_10.theta_hat[6] = s->buffers.link_10.theta_next[6];
+  s->link_10.theta_hat[7] = s->buffers.link_10.theta_next[7];
+  s->link_10.theta_hat[8] = s->buffers.link_10.theta_next[8];
+  s->link_10.theta_hat[9] = s->buffers.link_10.theta_next[9];
+  s->link_10.theta_hat[10] = s->buffers.link_10.theta_next[10];
+  s->link_10.theta_hat[11] = s->buffers.link_10.theta_next[11];
+  s->link_10.theta_hat[12] = s->buffers.link_10.theta_next[12];
+  s->link_11.theta_hat[0] = s->buffers.link_11.theta_next[0];
+  s->link_11.theta_hat[1] = s->buffers.link_11.theta_next[1];
+  s->link_11.theta_hat[2] = s->buffers.link_11.theta_next[2];
+  s->link_11.theta_hat[3] = s->buffers.link_11.theta_next[3];
+  s->link_11.theta_hat[4] = s->buffers.link_11.theta_next[4];
+  s->link_11.theta_hat[5] = s->buffers.link_11.theta_next[5];
+  s->link_11.theta_hat[6] = s->buffers.link_11.theta_next[6];
+  s->link_11.theta_hat[7] = s->buffers.link_11.theta_next[7];
+  s->link_11.theta_hat[8] = s->buffers.link_11.theta_next[8];
+  s->link_11.theta_hat[9] = s->buffers.link_11.theta_next[9];
+  s->link_11.theta_hat[10] = s->buffers.link_11.theta_next[10];
+  s->link_11.theta_hat[11] = s->buffers.link_11.theta_next[11];
+  s->link_11.theta_hat[12] = s->buffers.link_11.theta_next[12];
+  s->link_12.theta_hat[0] = s->buffers.link_12.theta_next[0];
+  s->link_12.theta_hat[1] = s->buffers.link_12.theta_next[1];
+  s->link_12.theta_hat[2] = s->buffers.link_12.theta_next[2];
+  s->link_12.theta_hat[3] = s->buffers.link_12.theta_next[3];
+  s->link_12.theta_hat[4] = s->buffers.link_12.theta_next[4];
+  s->link_12.theta_hat[5] = s->buffers.link_12.theta_next[5];
+  s->link_12.theta_hat[6] = s->buffers.link_12.theta_next[6];
+  s->link_12.theta_hat[7] = s->buffers.link_12.theta_next[7];
+  s->link_12.theta_hat[8] = s->buffers.link_12.theta_next[8];
+  s->link_12.theta_hat[9] = s->buffers.link_12.theta_next[9];
+  s->link_12.theta_hat[10] = s->buffers.link_12.theta_next[10];
+  s->link_12.theta_hat[11] = s->buffers.link_12.theta_next[11];
+  s->link_12.theta_hat[12] = s->buffers.link_12.theta_next[12];
+  s->link_13.theta_hat[0] = s->buffers.link_13.theta_next[0];
+  s->link_13.theta_hat[1] = s->buffers.link_13.theta_next[1];
+  s->link_13.theta_hat[2] = s->buffers.link_13.theta_next[2];
+  s->link_13.theta_hat[3] = s->buffers.link_13.theta_next[3];
+  s->link_13.theta_hat[4] = s->buffers.link_13.theta_next[4];
+  s->link_13.theta_hat[5] = s->buffers.link_13.theta_next[5];
+  s->link_13.theta_hat[6] = s->buffers.link_13.theta_next[6];
+  s->link_13.theta_hat[7] = s->buffers.link_13.theta_next[7];
+  s->link_13.theta_hat[8] = s->buffers.link_13.theta_next[8];
+  s->link_13.theta_hat[9] = s->buffers.link_13.theta_next[9];
+  s->link_13.theta_hat[10] = s->buffers.link_13.theta_next[10];
+  s->link_13.theta_hat[11] = s->buffers.link_13.theta_next[11];
+  s->link_13.theta_hat[12] = s->buffers.link_13.theta_next[12];
+  s->link_14.theta_hat[0] = s->buffers.link_14.theta_next[0];
+  s->link_14.theta_hat[1] = s->buffers.link_14.theta_next[1];
+  s->link_14.theta_hat[2] = s->buffers.link_14.theta_next[2];
+  s->link_14.theta_hat[3] = s->buffers.link_14.theta_next[3];
+  s->link_14.theta_hat[4] = s->buffers.link_14.theta_next[4];
+  s->link_14.theta_hat[5] = s->buffers.link_14.theta_next[5];
+  s->link_14.theta_hat[6] = s->buffers.link_14.theta_next[6];
+  s->link_14.theta_hat[7] = s->buffers.link_14.theta_next[7];
+  s->link_14.theta_hat[8] = s->buffers.link_14.theta_next[8];
+  s->link_14.theta_hat[9] = s->buffers.link_14.theta_next[9];
+  s->link_14.theta_hat[10] = s->buffers.link_14.theta_next[10];
+  s->link_14.theta_hat[11] = s->buffers.link_14.theta_next[11];
+  s->link_14.theta_hat[12] = s->buffers.link_14.theta_next[12];
+  s->link_15.theta_hat[0] = s->buffers.link_15.theta_next[0];
+  s->link_15.theta_hat[1] = s->buffers.link_15.theta_next[1];
+  s->link_15.theta_hat[2] = s->buffers.link_15.theta_next[2];
+  s->link_15.theta_hat[3] = s->buffers.link_15.theta_next[3];
+  s->link_15.theta_hat[4] = s->buffers.link_15.theta_next[4];
+  s->link_15.theta_hat[5] = s->buffers.link_15.theta_next[5];
+  s->link_15.theta_hat[6] = s->buffers.link_15.theta_next[6];
+  s->link_15.theta_hat[7] = s->buffers.link_15.theta_next[7];
+  s->link_15.theta_hat[8] = s->buffers.link_15.theta_next[8];
+  s->link_15.theta_hat[9] = s->buffers.link_15.theta_next[9];
+  s->link_15.theta_hat[10] = s->buffers.link_15.theta_next[10];
+  s->link_15.theta_hat[11] = s->buffers.link_15.theta_next[11];
+  s->link_15.theta_hat[12] = s->buffers.link_15.theta_next[12];
+  s->link_16.theta_hat[0] = s->buffers.link_16.theta_next[0];
+  s->link_16.theta_hat[1] = s->buffers.link_16.theta_next[1];
+  s->link_16.theta_hat[2] = s->buffers.link_16.theta_next[2];
+  s->link_16.theta_hat[3] = s->buffers.link_16.theta_next[3];
+  s->link_16.theta_hat[4] = s->buffers.link_16.theta_next[4];
+  s->link_16.theta_hat[5] = s->buffers.link_16.theta_next[5];
+  s->link_16.theta_hat[6] = s->buffers.link_16.theta_next[6];
+  s->link_16.theta_hat[7] = s->buffers.link_16.theta_next[7];
+  s->link_16.theta_hat[8] = s->buffers.link_16.theta_next[8];
+  s->link_16.theta_hat[9] = s->buffers.link_16.theta_next[9];
+  s->link_16.theta_hat[10] = s->buffers.link_16.theta_next[10];
+  s->link_16.theta_hat[11] = s->buffers.link_16.theta_next[11];
+  s->link_16.theta_hat[12] = s->buffers.link_16.theta_next[12];
+  s->link_17.theta_hat[0] = s->buffers.link_17.theta_next[0];
+  s->link_17.theta_hat[1] = s->buffers.link_17.theta_next[1];
+  s->link_17.theta_hat[2] = s->buffers.link_17.theta_next[2];
+  s->link_17.theta_hat[3] = s->buffers.link_17.theta_next[3];
+  s->link_17.theta_hat[4] = s->buffers.link_17.theta_next[4];
+  s->link_17.theta_hat[5] = s->buffers.link_17.theta_next[5];
+  s->link_17.theta_hat[6] = s->buffers.link_17.theta_next[6];
+  s->link_17.theta_hat[7] = s->buffers.link_17.theta_next[7];
+  s->link_17.theta_hat[8] = s->buffers.link_17.theta_next[8];
+  s->link_17.theta_hat[9] = s->buffers.link_17.theta_next[9];
+  s->link_17.theta_hat[10] = s->buffers.link_17.theta_next[10];
+  s->link_17.theta_hat[11] = s->buffers.link_17.theta_next[11];
+  s->link_17.theta_hat[12] = s->buffers.link_17.theta_next[12];
+  s->link_18.theta_hat[0] = s->buffers.link_18.theta_next[0];
+  s->link_18.theta_hat[1] = s->buffers.link_18.theta_next[1];
+  s->link_18.theta_hat[2] = s->buffers.link_18.theta_next[2];
+  s->link_18.theta_hat[3] = s->buffers.link_18.theta_next[3];
+  s->link_18.theta_hat[4] = s->buffers.link_18.theta_next[4];
+  s->link_18.theta_hat[5] = s->buffers.link_18.theta_next[5];
+  s->link_18.theta_hat[6] = s->buffers.link_18.theta_next[6];
+  s->link_18.theta_hat[7] = s->buffers.link_18.theta_next[7];
+  s->link_18.theta_hat[8] = s->buffers.link_18.theta_next[8];
+  s->link_18.theta_hat[9] = s->buffers.link_18.theta_next[9];
+  s->link_18.theta_hat[10] = s->buffers.link_18.theta_next[10];
+  s->link_18.theta_hat[11] = s->buffers.link_18.theta_next[11];
+  s->link_18.theta_hat[12] = s->buffers.link_18.theta_next[12];
+  s->link_19.theta_hat[0] = s->buffers.link_19.theta_next[0];
+  s->link_19.theta_hat[1] = s->buffers.link_19.theta_next[1];
+  s->link_19.theta_hat[2] = s->buffers.link_19.theta_next[2];
+  s->link_19.theta_hat[3] = s->buffers.link_19.theta_next[3];
+  s->link_19.theta_hat[4] = s->buffers.link_19.theta_next[4];
+  s->link_19.theta_hat[5] = s->buffers.link_19.theta_next[5];
+  s->link_19.theta_hat[6] = s->buffers.link_19.theta_next[6];
+  s->link_19.theta_hat[7] = s->buffers.link_19.theta_next[7];
+  s->link_19.theta_hat[8] = s->buffers.link_19.theta_next[8];
+  s->link_19.theta_hat[9] = s->buffers.link_19.theta_next[9];
+  s->link_19.theta_hat[10] = s->buffers.link_19.theta_next[10];
+  s->link_19.theta_hat[11] = s->buffers.link_19.theta_next[11];
+  s->link_19.theta_hat[12] = s->buffers.link_19.theta_next[12];
+  s->link_20.theta_hat[0] = s->buffers.link_20.theta_next[0];
+  s->link_20.theta_hat[1] = s->buffers.link_20.theta_next[1];
+  s->link_20.theta_hat[2] = s->buffers.link_20.theta_next[2];
+  s->link_20.theta_hat[3] = s->buffers.link_20.theta_next[3];
+  s->link_20.theta_hat[4] = s->buffers.link_20.theta_next[4];
+  s->link_20.theta_hat[5] = s->buffers.link_20.theta_next[5];
+  s->link_20.theta_hat[6] = s->buffers.link_20.theta_next[6];
+  s->link_20.theta_hat[7] = s->buffers.link_20.theta_next[7];
+  s->link_20.theta_hat[8] = s->buffers.link_20.theta_next[8];
+  s->link_20.theta_hat[9] = s->buffers.link_20.theta_next[9];
+  s->link_20.theta_hat[10] = s->buffers.link_20.theta_next[10];
+  s->link_20.theta_hat[11] = s->buffers.link_20.theta_next[11];
+  s->link_20.theta_hat[12] = s->buffers.link_20.theta_next[12];
+  s->link_21.theta_hat[0] = s->buffers.link_21.theta_next[0];
+  s->link_21.theta_hat[1] = s->buffers.link_21.theta_next[1];
+  s->link_21.theta_hat[2] = s->buffers.link_21.theta_next[2];
+  s->link_21.theta_hat[3] = s->buffers.link_21.theta_next[3];
+  s->link_21.theta_hat[4] = s->buffers.link_21.theta_next[4];
+  s->link_21.theta_hat[5] = s->buffers.link_21.theta_next[5];
+  s->link_21.theta_hat[6] = s->buffers.link_21.theta_next[6];
+  s->link_21.theta_hat[7] = s->buffers.link_21.theta_next[7];
+  s->link_21.theta_hat[8] = s->buffers.link_21.theta_next[8];
+  s->link_21.theta_hat[9] = s->buffers.link_21.theta_next[9];
+  s->link_21.theta_hat[10] = s->buffers.link_21.theta_next[10];
+  s->link_21.theta_hat[11] = s->buffers.link_21.theta_next[11];
+  s->link_21.theta_hat[12] = s->buffers.link_21.theta_next[12];
+  s->link_22.theta_hat[0] = s->buffers.link_22.theta_next[0];
+  s->link_22.theta_hat[1] = s->buffers.link_22.theta_next[1];
+  s->link_22.theta_hat[2] = s->buffers.link_22.theta_next[2];
+  s->link_22.theta_hat[3] = s->buffers.link_22.theta_next[3];
+  s->link_22.theta_hat[4] = s->buffers.link_22.theta_next[4];
+  s->link_22.theta_hat[5] = s->buffers.link_22.theta_next[5];
+  s->link_22.theta_hat[6] = s->buffers.link_22.theta_next[6];
+  s->link_22.theta_hat[7] = s->buffers.link_22.theta_next[7];
+  s->link_22.theta_hat[8] = s->buffers.link_22.theta_next[8];
+  s->link_22.theta_hat[9] = s->buffers.link_22.theta_next[9];
+  s->link_22.theta_hat[10] = s->buffers.link_22.theta_next[10];
+  s->link_22.theta_hat[11] = s->buffers.link_22.theta_next[11];
+  s->link_22.theta_hat[12] = s->buffers.link_22.theta_next[12];
+  s->link_23.theta_hat[0] = s->buffers.link_23.theta_next[0];
+  s->link_23.theta_hat[1] = s->buffers.link_23.theta_next[1];
+  s->link_23.theta_hat[2] = s->buffers.link_23.theta_next[2];
+  s->link_23.theta_hat[3] = s->buffers.link_23.theta_next[3];
+  s->link_23.theta_hat[4] = s->buffers.link_23.theta_next[4];
+  s->link_23.theta_hat[5] = s->buffers.link_23.theta_next[5];
+  s->link_23.theta_hat[6] = s->buffers.link_23.theta_next[6];
+  s->link_23.theta_hat[7] = s->buffers.link_23.theta_next[7];
+  s->link_23.theta_hat[8] = s->buffers.link_23.theta_next[8];
+  s->link_23.theta_hat[9] = s->buffers.link_23.theta_next[9];
+  s->link_23.theta_hat[10] = s->buffers.link_23.theta_next[10];
+  s->link_23.theta_hat[11] = s->buffers.link_23.theta_next[11];
+  s->link_23.theta_hat[12] = s->buffers.link_23.theta_next[12];
+  s->link_24.theta_hat[0] = s->buffers.link_24.theta_next[0];
+  s->link_24.theta_hat[1] = s->buffers.link_24.theta_next[1];
+  s->link_24.theta_hat[2] = s->buffers.link_24.theta_next[2];
+  s->link_24.theta_hat[3] = s->buffers.link_24.theta_next[3];
+  s->link_24.theta_hat[4] = s->buffers.link_24.theta_next[4];
+  s->link_24.theta_hat[5] = s->buffers.link_24.theta_next[5];
+  s->link_24.theta_hat[6] = s->buffers.link_24.theta_next[6];
+  s->link_24.theta_hat[7] = s->buffers.link_24.theta_next[7];
+  s->link_24.theta_hat[8] = s->buffers.link_24.theta_next[8];
+  s->link_24.theta_hat[9] = s->buffers.link_24.theta_next[9];
+  s->link_24.theta_hat[10] = s->buffers.link_24.theta_next[10];
+  s->link_24.theta_hat[11] = s->buffers.link_24.theta_next[11];
+  s->link_24.theta_hat[12] = s->buffers.link_24.theta_next[12];
+  s->cylinder_01.friction_hat[0] = s->buffers.cylinder_01.friction_next[0];
+  s->cylinder_01.friction_hat[1] = s->buffers.cylinder_01.friction_next[1];
+  s->cylinder_01.friction_hat[2] = s->buffers.cylinder_01.friction_next[2];
+  s->cylinder_01.friction_hat[3] = s->buffers.cylinder_01.friction_next[3];
+  s->cylinder_01.cylinder_hat[0] = s->buffers.cylinder_01.cylinder_next[0];
+  s->cylinder_01.cylinder_hat[1] = s->buffers.cylinder_01.cylinder_next[1];
+  s->cylinder_01.cylinder_hat[2] = s->buffers.cylinder_01.cylinder_next[2];
+  s->cylinder_01.f_pr_previous = s->buffers.cylinder_01.f_pr_next;
+  s->cylinder_01.df_pr_previous = s->buffers.cylinder_01.df_pr_next;
+  s->cylinder_02.friction_hat[0] = s->buffers.cylinder_02.friction_next[0];
+  s->cylinder_02.friction_hat[1] = s->buffers.cylinder_02.friction_next[1];
+  s->cylinder_02.friction_hat[2] = s->buffers.cylinder_02.friction_next[2];
+  s->cylinder_02.friction_hat[3] = s->buffers.cylinder_02.friction_next[3];
+  s->cylinder_02.cylinder_hat[0] = s->buffers.cylinder_02.cylinder_next[0];
+  s->cylinder_02.cylinder_hat[1] = s->buffers.cylinder_02.cylinder_next[1];
+  s->cylinder_02.cylinder_hat[2] = s->buffers.cylinder_02.cylinder_next[2];
+  s->cylinder_02.f_pr_previous = s->buffers.cylinder_02.f_pr_next;
+  s->cylinder_02.df_pr_previous = s->buffers.cylinder_02.df_pr_next;
+  s->cylinder_03.friction_hat[0] = s->buffers.cylinder_03.friction_next[0];
+  s->cylinder_03.friction_hat[1] = s->buffers.cylinder_03.friction_next[1];
+  s->cylinder_03.friction_hat[2] = s->buffers.cylinder_03.friction_next[2];
+  s->cylinder_03.friction_hat[3] = s->buffers.cylinder_03.friction_next[3];
+  s->cylinder_03.cylinder_hat[0] = s->buffers.cylinder_03.cylinder_next[0];
+  s->cylinder_03.cylinder_hat[1] = s->buffers.cylinder_03.cylinder_next[1];
+  s->cylinder_03.cylinder_hat[2] = s->buffers.cylinder_03.cylinder_next[2];
+  s->cylinder_03.f_pr_previous = s->buffers.cylinder_03.f_pr_next;
+  s->cylinder_03.df_pr_previous = s->buffers.cylinder_03.df_pr_next;
+  s->cylinder_04.friction_hat[0] = s->buffers.cylinder_04.friction_next[0];
+  s->cylinder_04.friction_hat[1] = s->buffers.cylinder_04.friction_next[1];
+  s->cylinder_04.friction_hat[2] = s->buffers.cylinder_04.friction_next[2];
+  s->cylinder_04.friction_hat[3] = s->buffers.cylinder_04.friction_next[3];
+  s->cylinder_04.cylinder_hat[0] = s->buffers.cylinder_04.cylinder_next[0];
+  s->cylinder_04.cylinder_hat[1] = s->buffers.cylinder_04.cylinder_next[1];
+  s->cylinder_04.cylinder_hat[2] = s->buffers.cylinder_04.cylinder_next[2];
+  s->cylinder_04.f_pr_previous = s->buffers.cylinder_04.f_pr_next;
+  s->cylinder_04.df_pr_previous = s->buffers.cylinder_04.df_pr_next;
+  s->cylinder_05.friction_hat[0] = s->buffers.cylinder_05.friction_next[0];
+  s->cylinder_05.friction_hat[1] = s->buffers.cylinder_05.friction_next[1];
+  s->cylinder_05.friction_hat[2] = s->buffers.cylinder_05.friction_next[2];
+  s->cylinder_05.friction_hat[3] = s->buffers.cylinder_05.friction_next[3];
+  s->cylinder_05.cylinder_hat[0] = s->buffers.cylinder_05.cylinder_next[0];
+  s->cylinder_05.cylinder_hat[1] = s->buffers.cylinder_05.cylinder_next[1];
+  s->cylinder_05.cylinder_hat[2] = s->buffers.cylinder_05.cylinder_next[2];
+  s->cylinder_05.f_pr_previous = s->buffers.cylinder_05.f_pr_next;
+  s->cylinder_05.df_pr_previous = s->buffers.cylinder_05.df_pr_next;
+  s->cylinder_06.friction_hat[0] = s->buffers.cylinder_06.friction_next[0];
+  s->cylinder_06.friction_hat[1] = s->buffers.cylinder_06.friction_next[1];
+  s->cylinder_06.friction_hat[2] = s->buffers.cylinder_06.friction_next[2];
+  s->cylinder_06.friction_hat[3] = s->buffers.cylinder_06.friction_next[3];
+  s->cylinder_06.cylinder_hat[0] = s->buffers.cylinder_06.cylinder_next[0];
+  s->cylinder_06.cylinder_hat[1] = s->buffers.cylinder_06.cylinder_next[1];
+  s->cylinder_06.cylinder_hat[2] = s->buffers.cylinder_06.cylinder_next[2];
+  s->cylinder_06.f_pr_previous = s->buffers.cylinder_06.f_pr_next;
+  s->cylinder_06.df_pr_previous = s->buffers.cylinder_06.df_pr_next;
+  s->cylinder_07.friction_hat[0] = s->buffers.cylinder_07.friction_next[0];
+  s->cylinder_07.friction_hat[1] = s->buffers.cylinder_07.friction_next[1];
+  s->cylinder_07.friction_hat[2] = s->buffers.cylinder_07.friction_next[2];
+  s->cylinder_07.friction_hat[3] = s->buffers.cylinder_07.friction_next[3];
+  s->cylinder_07.cylinder_hat[0] = s->buffers.cylinder_07.cylinder_next[0];
+  s->cylinder_07.cylinder_hat[1] = s->buffers.cylinder_07.cylinder_next[1];
+  s->cylinder_07.cylinder_hat[2] = s->buffers.cylinder_07.cylinder_next[2];
+  s->cylinder_07.f_pr_previous = s->buffers.cylinder_07.f_pr_next;
+  s->cylinder_07.df_pr_previous = s->buffers.cylinder_07.df_pr_next;
+  s->cylinder_08.friction_hat[0] = s->buffers.cylinder_08.friction_next[0];
+  s->cylinder_08.friction_hat[1] = s->buffers.cylinder_08.friction_next[1];
+  s->cylinder_08.friction_hat[2] = s->buffers.cylinder_08.friction_next[2];
+  s->cylinder_08.friction_hat[3] = s->buffers.cylinder_08.friction_next[3];
+  s->cylinder_08.cylinder_hat[0] = s->buffers.cylinder_08.cylinder_next[0];
+  s->cylinder_08.cylinder_hat[1] = s->buffers.cylinder_08.cylinder_next[1];
+  s->cylinder_08.cylinder_hat[2] = s->buffers.cylinder_08.cylinder_next[2];
+  s->cylinder_08.f_pr_previous = s->buffers.cylinder_08.f_pr_next;
+  s->cylinder_08.df_pr_previous = s->buffers.cylinder_08.df_pr_next;
+  s->cylinder_09.friction_hat[0] = s->buffers.cylinder_09.friction_next[0];
+  s->cylinder_09.friction_hat[1] = s->buffers.cylinder_09.friction_next[1];
+  s->cylinder_09.friction_hat[2] = s->buffers.cylinder_09.friction_next[2];
+  s->cylinder_09.friction_hat[3] = s->buffers.cylinder_09.friction_next[3];
+  s->cylinder_09.cylinder_hat[0] = s->buffers.cylinder_09.cylinder_next[0];
+  s->cylinder_09.cylinder_hat[1] = s->buffers.cylinder_09.cylinder_next[1];
+  s->cylinder_09.cylinder_hat[2] = s->buffers.cylinder_09.cylinder_next[2];
+  s->cylinder_09.f_pr_previous = s->buffers.cylinder_09.f_pr_next;
+  s->cylinder_09.df_pr_previous = s->buffers.cylinder_09.df_pr_next;
+  s->cylinder_10.friction_hat[0] = s->buffers.cylinder_10.friction_next[0];
+  s->cylinder_10.friction_hat[1] = s->buffers.cylinder_10.friction_next[1];
+  s->cylinder_10.friction_hat[2] = s->buffers.cylinder_10.friction_next[2];
+  s->cylinder_10.friction_hat[3] = s->buffers.cylinder_10.friction_next[3];
+  s->cylinder_10.cylinder_hat[0] = s->buffers.cylinder_10.cylinder_next[0];
+  s->cylinder_10.cylinder_hat[1] = s->buffers.cylinder_10.cylinder_next[1];
+  s->cylinder_10.cylinder_hat[2] = s->buffers.cylinder_10.cylinder_next[2];
+  s->cylinder_10.f_pr_previous = s->buffers.cylinder_10.f_pr_next;
+  s->cylinder_10.df_pr_previous = s->buffers.cylinder_10.df_pr_next;
+  s->cylinder_11.friction_hat[0] = s->buffers.cylinder_11.friction_next[0];
+  s->cylinder_11.friction_hat[1] = s->buffers.cylinder_11.friction_next[1];
+  s->cylinder_11.friction_hat[2] = s->buffers.cylinder_11.friction_next[2];
+  s->cylinder_11.friction_hat[3] = s->buffers.cylinder_11.friction_next[3];
+  s->cylinder_11.cylinder_hat[0] = s->buffers.cylinder_11.cylinder_next[0];
+  s->cylinder_11.cylinder_hat[1] = s->buffers.cylinder_11.cylinder_next[1];
+  s->cylinder_11.cylinder_hat[2] = s->buffers.cylinder_11.cylinder_next[2];
+  s->cylinder_11.f_pr_previous = s->buffers.cylinder_11.f_pr_next;
+  s->cylinder_11.df_pr_previous = s->buffers.cylinder_11.df_pr_next;
+  s->cylinder_12.friction_hat[0] = s->buffers.cylinder_12.friction_next[0];
+  s->cylinder_12.friction_hat[1] = s->buffers.cylinder_12.friction_next[1];
+  s->cylinder_12.friction_hat[2] = s->buffers.cylinder_12.friction_next[2];
+  s->cylinder_12.friction_hat[3] = s->buffers.cylinder_12.friction_next[3];
+  s->cylinder_12.cylinder_hat[0] = s->buffers.cylinder_12.cylinder_next[0];
+  s->cylinder_12.cylinder_hat[1] = s->buffers.cylinder_12.cylinder_next[1];
+  s->cylinder_12.cylinder_hat[2] = s->buffers.cylinder_12.cylinder_next[2];
+  s->cylinder_12.f_pr_previous = s->buffers.cylinder_12.f_pr_next;
+  s->cylinder_12.df_pr_previous = s->buffers.cylinder_12.df_pr_next;
+  s->cylinder_13.friction_hat[0] = s->buffers.cylinder_13.friction_next[0];
+  s->cylinder_13.friction_hat[1] = s->buffers.cylinder_13.friction_next[1];
+  s->cylinder_13.friction_hat[2] = s->buffers.cylinder_13.friction_next[2];
+  s->cylinder_13.friction_hat[3] = s->buffers.cylinder_13.friction_next[3];
+  s->cylinder_13.cylinder_hat[0] = s->buffers.cylinder_13.cylinder_next[0];
+  s->cylinder_13.cylinder_hat[1] = s->buffers.cylinder_13.cylinder_next[1];
+  s->cylinder_13.cylinder_hat[2] = s->buffers.cylinder_13.cylinder_next[2];
+  s->cylinder_13.f_pr_previous = s->buffers.cylinder_13.f_pr_next;
+  s->cylinder_13.df_pr_previous = s->buffers.cylinder_13.df_pr_next;
+  s->cylinder_14.friction_hat[0] = s->buffers.cylinder_14.friction_next[0];
+  s->cylinder_14.friction_hat[1] = s->buffers.cylinder_14.friction_next[1];
+  s->cylinder_14.friction_hat[2] = s->buffers.cylinder_14.friction_next[2];
+  s->cylinder_14.friction_hat[3] = s->buffers.cylinder_14.friction_next[3];
+  s->cylinder_14.cylinder_hat[0] = s->buffers.cylinder_14.cylinder_next[0];
+  s->cylinder_14.cylinder_hat[1] = s->buffers.cylinder_14.cylinder_next[1];
+  s->cylinder_14.cylinder_hat[2] = s->buffers.cylinder_14.cylinder_next[2];
+  s->cylinder_14.f_pr_previous = s->buffers.cylinder_14.f_pr_next;
+  s->cylinder_14.df_pr_previous = s->buffers.cylinder_14.df_pr_next;
+  s->cylinder_15.friction_hat[0] = s->buffers.cylinder_15.friction_next[0];
+  s->cylinder_15.friction_hat[1] = s->buffers.cylinder_15.friction_next[1];
+  s->cylinder_15.friction_hat[2] = s->buffers.cylinder_15.friction_next[2];
+  s->cylinder_15.friction_hat[3] = s->buffers.cylinder_15.friction_next[3];
+  s->cylinder_15.cylinder_hat[0] = s->buffers.cylinder_15.cylinder_next[0];
+  s->cylinder_15.cylinder_hat[1] = s->buffers.cylinder_15.cylinder_next[1];
+  s->cylinder_15.cylinder_hat[2] = s->buffers.cylinder_15.cylinder_next[2];
+  s->cylinder_15.f_pr_previous = s->buffers.cylinder_15.f_pr_next;
+  s->cylinder_15.df_pr_previous = s->buffers.cylinder_15.df_pr_next;
+  s->cylinder_16.friction_hat[0] = s->buffers.cylinder_16.friction_next[0];
+  s->cylinder_16.friction_hat[1] = s->buffers.cylinder_16.friction_next[1];
+  s->cylinder_16.friction_hat[2] = s->buffers.cylinder_16.friction_next[2];
+  s->cylinder_16.friction_hat[3] = s->buffers.cylinder_16.friction_next[3];
+  s->cylinder_16.cylinder_hat[0] = s->buffers.cylinder_16.cylinder_next[0];
+  s->cylinder_16.cylinder_hat[1] = s->buffers.cylinder_16.cylinder_next[1];
+  s->cylinder_16.cylinder_hat[2] = s->buffers.cylinder_16.cylinder_next[2];
+  s->cylinder_16.f_pr_previous = s->buffers.cylinder_16.f_pr_next;
+  s->cylinder_16.df_pr_previous = s->buffers.cylinder_16.df_pr_next;
+  s->cylinder_17.friction_hat[0] = s->buffers.cylinder_17.friction_next[0];
+  s->cylinder_17.friction_hat[1] = s->buffers.cylinder_17.friction_next[1];
+  s->cylinder_17.friction_hat[2] = s->buffers.cylinder_17.friction_next[2];
+  s->cylinder_17.friction_hat[3] = s->buffers.cylinder_17.friction_next[3];
+  s->cylinder_17.cylinder_hat[0] = s->buffers.cylinder_17.cylinder_next[0];
+  s->cylinder_17.cylinder_hat[1] = s->buffers.cylinder_17.cylinder_next[1];
+  s->cylinder_17.cylinder_hat[2] = s->buffers.cylinder_17.cylinder_next[2];
+  s->cylinder_17.f_pr_previous = s->buffers.cylinder_17.f_pr_next;
+  s->cylinder_17.df_pr_previous = s->buffers.cylinder_17.df_pr_next;
+  s->cylinder_18.friction_hat[0] = s->buffers.cylinder_18.friction_next[0];
+  s->cylinder_18.friction_hat[1] = s->buffers.cylinder_18.friction_next[1];
+  s->cylinder_18.friction_hat[2] = s->buffers.cylinder_18.friction_next[2];
+  s->cylinder_18.friction_hat[3] = s->buffers.cylinder_18.friction_next[3];
+  s->cylinder_18.cylinder_hat[0] = s->buffers.cylinder_18.cylinder_next[0];
+  s->cylinder_18.cylinder_hat[1] = s->buffers.cylinder_18.cylinder_next[1];
+  s->cylinder_18.cylinder_hat[2] = s->buffers.cylinder_18.cylinder_next[2];
+  s->cylinder_18.f_pr_previous = s->buffers.cylinder_18.f_pr_next;
+  s->cylinder_18.df_pr_previous = s->buffers.cylinder_18.df_pr_next;
+  s->cylinder_19.friction_hat[0] = s->buffers.cylinder_19.friction_next[0];
+  s->cylinder_19.friction_hat[1] = s->buffers.cylinder_19.friction_next[1];
+  s->cylinder_19.friction_hat[2] = s->buffers.cylinder_19.friction_next[2];
+  s->cylinder_19.friction_hat[3] = s->buffers.cylinder_19.friction_next[3];
+  s->cylinder_19.cylinder_hat[0] = s->buffers.cylinder_19.cylinder_next[0];
+  s->cylinder_19.cylinder_hat[1] = s->buffers.cylinder_19.cylinder_next[1];
+  s->cylinder_19.cylinder_hat[2] = s->buffers.cylinder_19.cylinder_next[2];
+  s->cylinder_19.f_pr_previous = s->buffers.cylinder_19.f_pr_next;
+  s->cylinder_19.df_pr_previous = s->buffers.cylinder_19.df_pr_next;
+  s->cylinder_20.friction_hat[0] = s->buffers.cylinder_20.friction_next[0];
+  s->cylinder_20.friction_hat[1] = s->buffers.cylinder_20.friction_next[1];
+  s->cylinder_20.friction_hat[2] = s->buffers.cylinder_20.friction_next[2];
+  s->cylinder_20.friction_hat[3] = s->buffers.cylinder_20.friction_next[3];
+  s->cylinder_20.cylinder_hat[0] = s->buffers.cylinder_20.cylinder_next[0];
+  s->cylinder_20.cylinder_hat[1] = s->buffers.cylinder_20.cylinder_next[1];
+  s->cylinder_20.cylinder_hat[2] = s->buffers.cylinder_20.cylinder_next[2];
+  s->cylinder_20.f_pr_previous = s->buffers.cylinder_20.f_pr_next;
+  s->cylinder_20.df_pr_previous = s->buffers.cylinder_20.df_pr_next;
+  s->cylinder_21.friction_hat[0] = s->buffers.cylinder_21.friction_next[0];
+  s->cylinder_21.friction_hat[1] = s->buffers.cylinder_21.friction_next[1];
+  s->cylinder_21.friction_hat[2] = s->buffers.cylinder_21.friction_next[2];
+  s->cylinder_21.friction_hat[3] = s->buffers.cylinder_21.friction_next[3];
+  s->cylinder_21.cylinder_hat[0] = s->buffers.cylinder_21.cylinder_next[0];
+  s->cylinder_21.cylinder_hat[1] = s->buffers.cylinder_21.cylinder_next[1];
+  s->cylinder_21.cylinder_hat[2] = s->buffers.cylinder_21.cylinder_next[2];
+  s->cylinder_21.f_pr_previous = s->buffers.cylinder_21.f_pr_next;
+  s->cylinder_21.df_pr_previous = s->buffers.cylinder_21.df_pr_next;
+  s->cylinder_22.friction_hat[0] = s->buffers.cylinder_22.friction_next[0];
+  s->cylinder_22.friction_hat[1] = s->buffers.cylinder_22.friction_next[1];
+  s->cylinder_22.friction_hat[2] = s->buffers.cylinder_22.friction_next[2];
+  s->cylinder_22.friction_hat[3] = s->buffers.cylinder_22.friction_next[3];
+  s->cylinder_22.cylinder_hat[0] = s->buffers.cylinder_22.cylinder_next[0];
+  s->cylinder_22.cylinder_hat[1] = s->buffers.cylinder_22.cylinder_next[1];
+  s->cylinder_22.cylinder_hat[2] = s->buffers.cylinder_22.cylinder_next[2];
+  s->cylinder_22.f_pr_previous = s->buffers.cylinder_22.f_pr_next;
+  s->cylinder_22.df_pr_previous = s->buffers.cylinder_22.df_pr_next;
+  s->cylinder_23.friction_hat[0] = s->buffers.cylinder_23.friction_next[0];
+  s->cylinder_23.friction_hat[1] = s->buffers.cylinder_23.friction_next[1];
+  s->cylinder_23.friction_hat[2] = s->buffers.cylinder_23.friction_next[2];
+  s->cylinder_23.friction_hat[3] = s->buffers.cylinder_23.friction_next[3];
+  s->cylinder_23.cylinder_hat[0] = s->buffers.cylinder_23.cylinder_next[0];
+  s->cylinder_23.cylinder_hat[1] = s->buffers.cylinder_23.cylinder_next[1];
+  s->cylinder_23.cylinder_hat[2] = s->buffers.cylinder_23.cylinder_next[2];
+  s->cylinder_23.f_pr_previous = s->buffers.cylinder_23.f_pr_next;
+  s->cylinder_23.df_pr_previous = s->buffers.cylinder_23.df_pr_next;
+  s->cylinder_24.friction_hat[0] = s->buffers.cylinder_24.friction_next[0];
+  s->cylinder_24.friction_hat[1] = s->buffers.cylinder_24.friction_next[1];
+  s->cylinder_24.friction_hat[2] = s->buffers.cylinder_24.friction_next[2];
+  s->cylinder_24.friction_hat[3] = s->buffers.cylinder_24.friction_next[3];
+  s->cylinder_24.cylinder_hat[0] = s->buffers.cylinder_24.cylinder_next[0];
+  s->cylinder_24.cylinder_hat[1] = s->buffers.cylinder_24.cylinder_next[1];
+  s->cylinder_24.cylinder_hat[2] = s->buffers.cylinder_24.cylinder_next[2];
+  s->cylinder_24.f_pr_previous = s->buffers.cylinder_24.f_pr_next;
+  s->cylinder_24.df_pr_previous = s->buffers.cylinder_24.df_pr_next;
   s->primed = 1;
   out->status = status;
   return status;

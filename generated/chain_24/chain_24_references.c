@@ -21,6 +21,9 @@ extern "C" {
 
 #include "chain_24_config.h"
 
+/* Every kernel below reads all its arguments and writes all its results: each
+ * arg[i] and res[i] pointer must be valid (CasADi's optional null pointers are
+ * not supported; the step in the controller source passes them all). */
 #ifndef casadi_real
 #define casadi_real VDC_REAL
 #endif
@@ -66,20 +69,20 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)w;
   (void)mem;
   casadi_real a0, a1, a2, a3;
-  a0=arg[3]? arg[3][0] : 0;
-  a1=arg[5]? arg[5][0] : 0;
-  a2=arg[2]? arg[2][0] : 0;
-  a3=arg[0]? arg[0][0] : 0;
+  a0=arg[3][0];
+  a1=arg[5][0];
+  a2=arg[2][0];
+  a3=arg[0][0];
   a2=(a2-a3);
   a2=(a1*a2);
   a2=(a0+a2);
-  if (res[0]!=0) res[0][0]=a2;
-  a2=arg[4]? arg[4][0] : 0;
-  a3=arg[1]? arg[1][0] : 0;
+  res[0][0]=a2;
+  a2=arg[4][0];
+  a3=arg[1][0];
   a0=(a0-a3);
   a1=(a1*a0);
   a2=(a2+a1);
-  if (res[1]!=0) res[1][0]=a2;
+  res[1][0]=a2;
   return 0;
 }
 
@@ -206,20 +209,20 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)w;
   (void)mem;
   casadi_real a0, a1, a2, a3;
-  a0=arg[3]? arg[3][0] : 0;
-  a1=arg[5]? arg[5][0] : 0;
-  a2=arg[2]? arg[2][0] : 0;
-  a3=arg[0]? arg[0][0] : 0;
+  a0=arg[3][0];
+  a1=arg[5][0];
+  a2=arg[2][0];
+  a3=arg[0][0];
   a2=(a2-a3);
   a2=(a1*a2);
   a2=(a0+a2);
-  if (res[0]!=0) res[0][0]=a2;
-  a2=arg[4]? arg[4][0] : 0;
-  a3=arg[1]? arg[1][0] : 0;
+  res[0][0]=a2;
+  a2=arg[4][0];
+  a3=arg[1][0];
   a0=(a0-a3);
   a1=(a1*a0);
   a2=(a2+a1);
-  if (res[1]!=0) res[1][0]=a2;
+  res[1][0]=a2;
   return 0;
 }
 
@@ -346,20 +349,20 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)w;
   (void)mem;
   casadi_real a0, a1, a2, a3;
-  a0=arg[3]? arg[3][0] : 0;
-  a1=arg[5]? arg[5][0] : 0;
-  a2=arg[2]? arg[2][0] : 0;
-  a3=arg[0]? arg[0][0] : 0;
+  a0=arg[3][0];
+  a1=arg[5][0];
+  a2=arg[2][0];
+  a3=arg[0][0];
   a2=(a2-a3);
   a2=(a1*a2);
   a2=(a0+a2);
-  if (res[0]!=0) res[0][0]=a2;
-  a2=arg[4]? arg[4][0] : 0;
-  a3=arg[1]? arg[1][0] : 0;
+  res[0][0]=a2;
+  a2=arg[4][0];
+  a3=arg[1][0];
   a0=(a0-a3);
   a1=(a1*a0);
   a2=(a2+a1);
-  if (res[1]!=0) res[1][0]=a2;
+  res[1][0]=a2;
   return 0;
 }
 
@@ -486,20 +489,20 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)w;
   (void)mem;
   casadi_real a0, a1, a2, a3;
-  a0=arg[3]? arg[3][0] : 0;
-  a1=arg[5]? arg[5][0] : 0;
-  a2=arg[2]? arg[2][0] : 0;
-  a3=arg[0]? arg[0][0] : 0;
+  a0=arg[3][0];
+  a1=arg[5][0];
+  a2=arg[2][0];
+  a3=arg[0][0];
   a2=(a2-a3);
   a2=(a1*a2);
   a2=(a0+a2);
-  if (res[0]!=0) res[0][0]=a2;
-  a2=arg[4]? arg[4][0] : 0;
-  a3=arg[1]? arg[1][0] : 0;
+  res[0][0]=a2;
+  a2=arg[4][0];
+  a3=arg[1][0];
   a0=(a0-a3);
   a1=(a1*a0);
   a2=(a2+a1);
-  if (res[1]!=0) res[1][0]=a2;
+  res[1][0]=a2;
   return 0;
 }
 
@@ -626,20 +629,20 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)w;
   (void)mem;
   casadi_real a0, a1, a2, a3;
-  a0=arg[3]? arg[3][0] : 0;
-  a1=arg[5]? arg[5][0] : 0;
-  a2=arg[2]? arg[2][0] : 0;
-  a3=arg[0]? arg[0][0] : 0;
+  a0=arg[3][0];
+  a1=arg[5][0];
+  a2=arg[2][0];
+  a3=arg[0][0];
   a2=(a2-a3);
   a2=(a1*a2);
   a2=(a0+a2);
-  if (res[0]!=0) res[0][0]=a2;
-  a2=arg[4]? arg[4][0] : 0;
-  a3=arg[1]? arg[1][0] : 0;
+  res[0][0]=a2;
+  a2=arg[4][0];
+  a3=arg[1][0];
   a0=(a0-a3);
   a1=(a1*a0);
   a2=(a2+a1);
-  if (res[1]!=0) res[1][0]=a2;
+  res[1][0]=a2;
   return 0;
 }
 
@@ -766,20 +769,20 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)w;
   (void)mem;
   casadi_real a0, a1, a2, a3;
-  a0=arg[3]? arg[3][0] : 0;
-  a1=arg[5]? arg[5][0] : 0;
-  a2=arg[2]? arg[2][0] : 0;
-  a3=arg[0]? arg[0][0] : 0;
+  a0=arg[3][0];
+  a1=arg[5][0];
+  a2=arg[2][0];
+  a3=arg[0][0];
   a2=(a2-a3);
   a2=(a1*a2);
   a2=(a0+a2);
-  if (res[0]!=0) res[0][0]=a2;
-  a2=arg[4]? arg[4][0] : 0;
-  a3=arg[1]? arg[1][0] : 0;
+  res[0][0]=a2;
+  a2=arg[4][0];
+  a3=arg[1][0];
   a0=(a0-a3);
   a1=(a1*a0);
   a2=(a2+a1);
-  if (res[1]!=0) res[1][0]=a2;
+  res[1][0]=a2;
   return 0;
 }
 
@@ -906,20 +909,20 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)w;
   (void)mem;
   casadi_real a0, a1, a2, a3;
-  a0=arg[3]? arg[3][0] : 0;
-  a1=arg[5]? arg[5][0] : 0;
-  a2=arg[2]? arg[2][0] : 0;
-  a3=arg[0]? arg[0][0] : 0;
+  a0=arg[3][0];
+  a1=arg[5][0];
+  a2=arg[2][0];
+  a3=arg[0][0];
   a2=(a2-a3);
   a2=(a1*a2);
   a2=(a0+a2);
-  if (res[0]!=0) res[0][0]=a2;
-  a2=arg[4]? arg[4][0] : 0;
-  a3=arg[1]? arg[1][0] : 0;
+  res[0][0]=a2;
+  a2=arg[4][0];
+  a3=arg[1][0];
   a0=(a0-a3);
   a1=(a1*a0);
   a2=(a2+a1);
-  if (res[1]!=0) res[1][0]=a2;
+  res[1][0]=a2;
   return 0;
 }
 
@@ -1046,20 +1049,20 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)w;
   (void)mem;
   casadi_real a0, a1, a2, a3;
-  a0=arg[3]? arg[3][0] : 0;
-  a1=arg[5]? arg[5][0] : 0;
-  a2=arg[2]? arg[2][0] : 0;
-  a3=arg[0]? arg[0][0] : 0;
+  a0=arg[3][0];
+  a1=arg[5][0];
+  a2=arg[2][0];
+  a3=arg[0][0];
   a2=(a2-a3);
   a2=(a1*a2);
   a2=(a0+a2);
-  if (res[0]!=0) res[0][0]=a2;
-  a2=arg[4]? arg[4][0] : 0;
-  a3=arg[1]? arg[1][0] : 0;
+  res[0][0]=a2;
+  a2=arg[4][0];
+  a3=arg[1][0];
   a0=(a0-a3);
   a1=(a1*a0);
   a2=(a2+a1);
-  if (res[1]!=0) res[1][0]=a2;
+  res[1][0]=a2;
   return 0;
 }
 
@@ -1186,20 +1189,20 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)w;
   (void)mem;
   casadi_real a0, a1, a2, a3;
-  a0=arg[3]? arg[3][0] : 0;
-  a1=arg[5]? arg[5][0] : 0;
-  a2=arg[2]? arg[2][0] : 0;
-  a3=arg[0]? arg[0][0] : 0;
+  a0=arg[3][0];
+  a1=arg[5][0];
+  a2=arg[2][0];
+  a3=arg[0][0];
   a2=(a2-a3);
   a2=(a1*a2);
   a2=(a0+a2);
-  if (res[0]!=0) res[0][0]=a2;
-  a2=arg[4]? arg[4][0] : 0;
-  a3=arg[1]? arg[1][0] : 0;
+  res[0][0]=a2;
+  a2=arg[4][0];
+  a3=arg[1][0];
   a0=(a0-a3);
   a1=(a1*a0);
   a2=(a2+a1);
-  if (res[1]!=0) res[1][0]=a2;
+  res[1][0]=a2;
   return 0;
 }
 
@@ -1326,20 +1329,20 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)w;
   (void)mem;
   casadi_real a0, a1, a2, a3;
-  a0=arg[3]? arg[3][0] : 0;
-  a1=arg[5]? arg[5][0] : 0;
-  a2=arg[2]? arg[2][0] : 0;
-  a3=arg[0]? arg[0][0] : 0;
+  a0=arg[3][0];
+  a1=arg[5][0];
+  a2=arg[2][0];
+  a3=arg[0][0];
   a2=(a2-a3);
   a2=(a1*a2);
   a2=(a0+a2);
-  if (res[0]!=0) res[0][0]=a2;
-  a2=arg[4]? arg[4][0] : 0;
-  a3=arg[1]? arg[1][0] : 0;
+  res[0][0]=a2;
+  a2=arg[4][0];
+  a3=arg[1][0];
   a0=(a0-a3);
   a1=(a1*a0);
   a2=(a2+a1);
-  if (res[1]!=0) res[1][0]=a2;
+  res[1][0]=a2;
   return 0;
 }
 
@@ -1466,20 +1469,20 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   (void)w;
   (void)mem;
   casadi_real a0, a1, a2, a3;
-  a0=arg[3]? arg[3][0] : 0;
-  a1=arg[5]? arg[5][0] : 0;
-  a2=arg[2]? arg[2][0] : 0;
-  a3=arg[0]? arg[0][0] : 0;
+  a0=arg[3][0];
+  a1=arg[5][0];
+  a2=arg[2][0];
+  a3=arg[0][0];
   a2=(a2-a3);
   a2=(a1*a2);
   a2=(a0+a2);
-  if (res[0]!=0) res[0][0]=a2;
-  a2=arg[4]? arg[4][0] : 0;
-  a3=arg[1]? arg[1][0] : 0;
+  res[0][0]=a2;
+  a2=arg[4][0];
+  a3=arg[1][0];
   a0=(a0-a3);
   a1=(a1*a0);
   a2=(a2+a1);
-  if (res[1]!=0) res[1][0]=a2;
+  res[1][0]=a2;
   return 0;
 }
 
@@ -1606,20 +1609,20 @@ static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw
   (void)w;
   (void)mem;
   casadi_real a0, a1, a2, a3;
-  a0=arg[3]? arg[3][0] : 0;
-  a1=arg[5]? arg[5][0] : 0;
-  a2=arg[2]? arg[2][0] : 0;
-  a3=arg[0]? arg[0][0] : 0;
+  a0=arg[3][0];
+  a1=arg[5][0];
+  a2=arg[2][0];
+  a3=arg[0][0];
   a2=(a2-a3);
   a2=(a1*a2);
   a2=(a0+a2);
-  if (res[0]!=0) res[0][0]=a2;
-  a2=arg[4]? arg[4][0] : 0;
-  a3=arg[1]? arg[1][0] : 0;
+  res[0][0]=a2;
+  a2=arg[4][0];
+  a3=arg[1][0];
   a0=(a0-a3);
   a1=(a1*a0);
   a2=(a2+a1);
-  if (res[1]!=0) res[1][0]=a2;
+  res[1][0]=a2;
   return 0;
 }
 
@@ -1746,20 +1749,20 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
   (void)w;
   (void)mem;
   casadi_real a0, a1, a2, a3;
-  a0=arg[3]? arg[3][0] : 0;
-  a1=arg[5]? arg[5][0] : 0;
-  a2=arg[2]? arg[2][0] : 0;
-  a3=arg[0]? arg[0][0] : 0;
+  a0=arg[3][0];
+  a1=arg[5][0];
+  a2=arg[2][0];
+  a3=arg[0][0];
   a2=(a2-a3);
   a2=(a1*a2);
   a2=(a0+a2);
-  if (res[0]!=0) res[0][0]=a2;
-  a2=arg[4]? arg[4][0] : 0;
-  a3=arg[1]? arg[1][0] : 0;
+  res[0][0]=a2;
+  a2=arg[4][0];
+  a3=arg[1][0];
   a0=(a0-a3);
   a1=(a1*a0);
   a2=(a2+a1);
-  if (res[1]!=0) res[1][0]=a2;
+  res[1][0]=a2;
   return 0;
 }
 
@@ -1886,20 +1889,20 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   (void)w;
   (void)mem;
   casadi_real a0, a1, a2, a3;
-  a0=arg[3]? arg[3][0] : 0;
-  a1=arg[5]? arg[5][0] : 0;
-  a2=arg[2]? arg[2][0] : 0;
-  a3=arg[0]? arg[0][0] : 0;
+  a0=arg[3][0];
+  a1=arg[5][0];
+  a2=arg[2][0];
+  a3=arg[0][0];
   a2=(a2-a3);
   a2=(a1*a2);
   a2=(a0+a2);
-  if (res[0]!=0) res[0][0]=a2;
-  a2=arg[4]? arg[4][0] : 0;
-  a3=arg[1]? arg[1][0] : 0;
+  res[0][0]=a2;
+  a2=arg[4][0];
+  a3=arg[1][0];
   a0=(a0-a3);
   a1=(a1*a0);
   a2=(a2+a1);
-  if (res[1]!=0) res[1][0]=a2;
+  res[1][0]=a2;
   return 0;
 }
 
@@ -2026,20 +2029,20 @@ static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw
   (void)w;
   (void)mem;
   casadi_real a0, a1, a2, a3;
-  a0=arg[3]? arg[3][0] : 0;
-  a1=arg[5]? arg[5][0] : 0;
-  a2=arg[2]? arg[2][0] : 0;
-  a3=arg[0]? arg[0][0] : 0;
+  a0=arg[3][0];
+  a1=arg[5][0];
+  a2=arg[2][0];
+  a3=arg[0][0];
   a2=(a2-a3);
   a2=(a1*a2);
   a2=(a0+a2);
-  if (res[0]!=0) res[0][0]=a2;
-  a2=arg[4]? arg[4][0] : 0;
-  a3=arg[1]? arg[1][0] : 0;
+  res[0][0]=a2;
+  a2=arg[4][0];
+  a3=arg[1][0];
   a0=(a0-a3);
   a1=(a1*a0);
   a2=(a2+a1);
-  if (res[1]!=0) res[1][0]=a2;
+  res[1][0]=a2;
   return 0;
 }
 
@@ -2166,20 +2169,20 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   (void)w;
   (void)mem;
   casadi_real a0, a1, a2, a3;
-  a0=arg[3]? arg[3][0] : 0;
-  a1=arg[5]? arg[5][0] : 0;
-  a2=arg[2]? arg[2][0] : 0;
-  a3=arg[0]? arg[0][0] : 0;
+  a0=arg[3][0];
+  a1=arg[5][0];
+  a2=arg[2][0];
+  a3=arg[0][0];
   a2=(a2-a3);
   a2=(a1*a2);
   a2=(a0+a2);
-  if (res[0]!=0) res[0][0]=a2;
-  a2=arg[4]? arg[4][0] : 0;
-  a3=arg[1]? arg[1][0] : 0;
+  res[0][0]=a2;
+  a2=arg[4][0];
+  a3=arg[1][0];
   a0=(a0-a3);
   a1=(a1*a0);
   a2=(a2+a1);
-  if (res[1]!=0) res[1][0]=a2;
+  res[1][0]=a2;
   return 0;
 }
 
@@ -2306,20 +2309,20 @@ static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw
   (void)w;
   (void)mem;
   casadi_real a0, a1, a2, a3;
-  a0=arg[3]? arg[3][0] : 0;
-  a1=arg[5]? arg[5][0] : 0;
-  a2=arg[2]? arg[2][0] : 0;
-  a3=arg[0]? arg[0][0] : 0;
+  a0=arg[3][0];
+  a1=arg[5][0];
+  a2=arg[2][0];
+  a3=arg[0][0];
   a2=(a2-a3);
   a2=(a1*a2);
   a2=(a0+a2);
-  if (res[0]!=0) res[0][0]=a2;
-  a2=arg[4]? arg[4][0] : 0;
-  a3=arg[1]? arg[1][0] : 0;
+  res[0][0]=a2;
+  a2=arg[4][0];
+  a3=arg[1][0];
   a0=(a0-a3);
   a1=(a1*a0);
   a2=(a2+a1);
-  if (res[1]!=0) res[1][0]=a2;
+  res[1][0]=a2;
   return 0;
 }
 
@@ -2446,20 +2449,20 @@ static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw
   (void)w;
   (void)mem;
   casadi_real a0, a1, a2, a3;
-  a0=arg[3]? arg[3][0] : 0;
-  a1=arg[5]? arg[5][0] : 0;
-  a2=arg[2]? arg[2][0] : 0;
-  a3=arg[0]? arg[0][0] : 0;
+  a0=arg[3][0];
+  a1=arg[5][0];
+  a2=arg[2][0];
+  a3=arg[0][0];
   a2=(a2-a3);
   a2=(a1*a2);
   a2=(a0+a2);
-  if (res[0]!=0) res[0][0]=a2;
-  a2=arg[4]? arg[4][0] : 0;
-  a3=arg[1]? arg[1][0] : 0;
+  res[0][0]=a2;
+  a2=arg[4][0];
+  a3=arg[1][0];
   a0=(a0-a3);
   a1=(a1*a0);
   a2=(a2+a1);
-  if (res[1]!=0) res[1][0]=a2;
+  res[1][0]=a2;
   return 0;
 }
 
@@ -2586,20 +2589,20 @@ static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw
   (void)w;
   (void)mem;
   casadi_real a0, a1, a2, a3;
-  a0=arg[3]? arg[3][0] : 0;
-  a1=arg[5]? arg[5][0] : 0;
-  a2=arg[2]? arg[2][0] : 0;
-  a3=arg[0]? arg[0][0] : 0;
+  a0=arg[3][0];
+  a1=arg[5][0];
+  a2=arg[2][0];
+  a3=arg[0][0];
   a2=(a2-a3);
   a2=(a1*a2);
   a2=(a0+a2);
-  if (res[0]!=0) res[0][0]=a2;
-  a2=arg[4]? arg[4][0] : 0;
-  a3=arg[1]? arg[1][0] : 0;
+  res[0][0]=a2;
+  a2=arg[4][0];
+  a3=arg[1][0];
   a0=(a0-a3);
   a1=(a1*a0);
   a2=(a2+a1);
-  if (res[1]!=0) res[1][0]=a2;
+  res[1][0]=a2;
   return 0;
 }
 
@@ -2726,20 +2729,20 @@ static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw
   (void)w;
   (void)mem;
   casadi_real a0, a1, a2, a3;
-  a0=arg[3]? arg[3][0] : 0;
-  a1=arg[5]? arg[5][0] : 0;
-  a2=arg[2]? arg[2][0] : 0;
-  a3=arg[0]? arg[0][0] : 0;
+  a0=arg[3][0];
+  a1=arg[5][0];
+  a2=arg[2][0];
+  a3=arg[0][0];
   a2=(a2-a3);
   a2=(a1*a2);
   a2=(a0+a2);
-  if (res[0]!=0) res[0][0]=a2;
-  a2=arg[4]? arg[4][0] : 0;
-  a3=arg[1]? arg[1][0] : 0;
+  res[0][0]=a2;
+  a2=arg[4][0];
+  a3=arg[1][0];
   a0=(a0-a3);
   a1=(a1*a0);
   a2=(a2+a1);
-  if (res[1]!=0) res[1][0]=a2;
+  res[1][0]=a2;
   return 0;
 }
 
@@ -2866,20 +2869,20 @@ static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw
   (void)w;
   (void)mem;
   casadi_real a0, a1, a2, a3;
-  a0=arg[3]? arg[3][0] : 0;
-  a1=arg[5]? arg[5][0] : 0;
-  a2=arg[2]? arg[2][0] : 0;
-  a3=arg[0]? arg[0][0] : 0;
+  a0=arg[3][0];
+  a1=arg[5][0];
+  a2=arg[2][0];
+  a3=arg[0][0];
   a2=(a2-a3);
   a2=(a1*a2);
   a2=(a0+a2);
-  if (res[0]!=0) res[0][0]=a2;
-  a2=arg[4]? arg[4][0] : 0;
-  a3=arg[1]? arg[1][0] : 0;
+  res[0][0]=a2;
+  a2=arg[4][0];
+  a3=arg[1][0];
   a0=(a0-a3);
   a1=(a1*a0);
   a2=(a2+a1);
-  if (res[1]!=0) res[1][0]=a2;
+  res[1][0]=a2;
   return 0;
 }
 
@@ -3006,20 +3009,20 @@ static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw
   (void)w;
   (void)mem;
   casadi_real a0, a1, a2, a3;
-  a0=arg[3]? arg[3][0] : 0;
-  a1=arg[5]? arg[5][0] : 0;
-  a2=arg[2]? arg[2][0] : 0;
-  a3=arg[0]? arg[0][0] : 0;
+  a0=arg[3][0];
+  a1=arg[5][0];
+  a2=arg[2][0];
+  a3=arg[0][0];
   a2=(a2-a3);
   a2=(a1*a2);
   a2=(a0+a2);
-  if (res[0]!=0) res[0][0]=a2;
-  a2=arg[4]? arg[4][0] : 0;
-  a3=arg[1]? arg[1][0] : 0;
+  res[0][0]=a2;
+  a2=arg[4][0];
+  a3=arg[1][0];
   a0=(a0-a3);
   a1=(a1*a0);
   a2=(a2+a1);
-  if (res[1]!=0) res[1][0]=a2;
+  res[1][0]=a2;
   return 0;
 }
 
@@ -3146,20 +3149,20 @@ static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw
   (void)w;
   (void)mem;
   casadi_real a0, a1, a2, a3;
-  a0=arg[3]? arg[3][0] : 0;
-  a1=arg[5]? arg[5][0] : 0;
-  a2=arg[2]? arg[2][0] : 0;
-  a3=arg[0]? arg[0][0] : 0;
+  a0=arg[3][0];
+  a1=arg[5][0];
+  a2=arg[2][0];
+  a3=arg[0][0];
   a2=(a2-a3);
   a2=(a1*a2);
   a2=(a0+a2);
-  if (res[0]!=0) res[0][0]=a2;
-  a2=arg[4]? arg[4][0] : 0;
-  a3=arg[1]? arg[1][0] : 0;
+  res[0][0]=a2;
+  a2=arg[4][0];
+  a3=arg[1][0];
   a0=(a0-a3);
   a1=(a1*a0);
   a2=(a2+a1);
-  if (res[1]!=0) res[1][0]=a2;
+  res[1][0]=a2;
   return 0;
 }
 
@@ -3286,20 +3289,20 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
   (void)w;
   (void)mem;
   casadi_real a0, a1, a2, a3;
-  a0=arg[3]? arg[3][0] : 0;
-  a1=arg[5]? arg[5][0] : 0;
-  a2=arg[2]? arg[2][0] : 0;
-  a3=arg[0]? arg[0][0] : 0;
+  a0=arg[3][0];
+  a1=arg[5][0];
+  a2=arg[2][0];
+  a3=arg[0][0];
   a2=(a2-a3);
   a2=(a1*a2);
   a2=(a0+a2);
-  if (res[0]!=0) res[0][0]=a2;
-  a2=arg[4]? arg[4][0] : 0;
-  a3=arg[1]? arg[1][0] : 0;
+  res[0][0]=a2;
+  a2=arg[4][0];
+  a3=arg[1][0];
   a0=(a0-a3);
   a1=(a1*a0);
   a2=(a2+a1);
-  if (res[1]!=0) res[1][0]=a2;
+  res[1][0]=a2;
   return 0;
 }
 

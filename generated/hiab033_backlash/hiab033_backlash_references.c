@@ -21,6 +21,9 @@ extern "C" {
 
 #include "hiab033_backlash_config.h"
 
+/* Every kernel below reads all its arguments and writes all its results: each
+ * arg[i] and res[i] pointer must be valid (CasADi's optional null pointers are
+ * not supported; the step in the controller source passes them all). */
 #ifndef casadi_real
 #define casadi_real VDC_REAL
 #endif
@@ -68,10 +71,10 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30;
-  a00=arg[3]? arg[3][0] : 0;
-  a01=arg[7]? arg[7][1] : 0;
+  a00=arg[3][0];
+  a01=arg[7][1];
   a02=(a00-a01);
-  a03=arg[7]? arg[7][0] : 0;
+  a03=arg[7][0];
   a02=(a02/a03);
   a02=VDC_TANH(a02);
   a04=1.;
@@ -79,11 +82,11 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a06=2.;
   a05=(a05/a06);
   a07=(a00*a05);
-  a08=arg[6]? arg[6][0] : 0;
-  a09=arg[7]? arg[7][2] : 0;
-  a10=arg[2]? arg[2][0] : 0;
+  a08=arg[6][0];
+  a09=arg[7][2];
+  a10=arg[2][0];
   a11=(a10*a08);
-  a12=arg[6]? arg[6][1] : 0;
+  a12=arg[6][1];
   a13=(a05*a12);
   a13=(a11+a13);
   a01=(a00+a01);
@@ -92,7 +95,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a01=VDC_TANH(a01);
   a14=(a01+a04);
   a14=(a14/a06);
-  a06=arg[6]? arg[6][2] : 0;
+  a06=arg[6][2];
   a15=(a14*a06);
   a13=(a13+a15);
   a11=(a13-a11);
@@ -112,20 +115,20 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a23=(a08*a22);
   a24=(a20*a23);
   a19=(a19+a24);
-  a24=arg[7]? arg[7][3] : 0;
+  a24=arg[7][3];
   a25=(a24*a05);
   a26=(a25*a22);
   a19=(a19+a26);
   a26=(a24*a14);
   a27=(a26*a17);
   a19=(a19-a27);
-  a27=arg[5]? arg[5][0] : 0;
-  a28=arg[0]? arg[0][0] : 0;
+  a27=arg[5][0];
+  a28=arg[0][0];
   a28=(a13-a28);
   a28=(a27*a28);
   a19=(a19+a28);
-  if (res[0]!=0) res[0][0]=a19;
-  a19=arg[4]? arg[4][0] : 0;
+  res[0][0]=a19;
+  a19=arg[4][0];
   a28=(a05*a19);
   a29=5.0000000000000000e-01;
   a02=casadi_sq(a02);
@@ -179,23 +182,23 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a26=(a26*a16);
   a17=(a17+a26);
   a18=(a18+a17);
-  a17=arg[1]? arg[1][0] : 0;
+  a17=arg[1][0];
   a30=(a30-a17);
   a27=(a27*a30);
   a18=(a18+a27);
-  if (res[1]!=0) res[1][0]=a18;
-  a18=arg[8]? arg[8][0] : 0;
+  res[1][0]=a18;
+  a18=arg[8][0];
   a29=(a29<a18);
-  a18=arg[9]? arg[9][0] : 0;
+  a18=arg[9][0];
   a00=(a00-a17);
   a10=(a10*a00);
   a18=(a18*a10);
   a18=(a08+a18);
-  a10=arg[10]? arg[10][0] : 0;
+  a10=arg[10][0];
   a17=(a18<a10);
   a10=(a17?a10:0);
   a17=(!a17);
-  a27=arg[11]? arg[11][0] : 0;
+  a27=arg[11][0];
   a30=(a27<a18);
   a27=(a30?a27:0);
   a30=(!a30);
@@ -207,16 +210,16 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a17=(!a29);
   a08=(a17?a08:0);
   a10=(a10+a08);
-  if (res[2]!=0) res[2][0]=a10;
-  a10=arg[9]? arg[9][1] : 0;
+  res[2][0]=a10;
+  a10=arg[9][1];
   a05=(a05*a00);
   a10=(a10*a05);
   a10=(a12+a10);
-  a05=arg[10]? arg[10][1] : 0;
+  a05=arg[10][1];
   a08=(a10<a05);
   a05=(a08?a05:0);
   a08=(!a08);
-  a27=arg[11]? arg[11][1] : 0;
+  a27=arg[11][1];
   a30=(a27<a10);
   a27=(a30?a27:0);
   a30=(!a30);
@@ -227,16 +230,16 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a05=(a29?a05:0);
   a12=(a17?a12:0);
   a05=(a05+a12);
-  if (res[2]!=0) res[2][1]=a05;
-  a05=arg[9]? arg[9][2] : 0;
+  res[2][1]=a05;
+  a05=arg[9][2];
   a14=(a14*a00);
   a05=(a05*a14);
   a05=(a06+a05);
-  a14=arg[10]? arg[10][2] : 0;
+  a14=arg[10][2];
   a00=(a05<a14);
   a14=(a00?a14:0);
   a00=(!a00);
-  a12=arg[11]? arg[11][2] : 0;
+  a12=arg[11][2];
   a08=(a12<a05);
   a12=(a08?a12:0);
   a08=(!a08);
@@ -247,8 +250,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a29=(a29?a14:0);
   a17=(a17?a06:0);
   a29=(a29+a17);
-  if (res[2]!=0) res[2][2]=a29;
-  if (res[3]!=0) res[3][0]=a13;
+  res[2][2]=a29;
+  res[3][0]=a13;
   return 0;
 }
 
@@ -391,20 +394,20 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)w;
   (void)mem;
   casadi_real a0, a1, a2, a3;
-  a0=arg[3]? arg[3][0] : 0;
-  a1=arg[5]? arg[5][0] : 0;
-  a2=arg[2]? arg[2][0] : 0;
-  a3=arg[0]? arg[0][0] : 0;
+  a0=arg[3][0];
+  a1=arg[5][0];
+  a2=arg[2][0];
+  a3=arg[0][0];
   a2=(a2-a3);
   a2=(a1*a2);
   a2=(a0+a2);
-  if (res[0]!=0) res[0][0]=a2;
-  a2=arg[4]? arg[4][0] : 0;
-  a3=arg[1]? arg[1][0] : 0;
+  res[0][0]=a2;
+  a2=arg[4][0];
+  a3=arg[1][0];
   a0=(a0-a3);
   a1=(a1*a0);
   a2=(a2+a1);
-  if (res[1]!=0) res[1][0]=a2;
+  res[1][0]=a2;
   return 0;
 }
 
@@ -531,20 +534,20 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)w;
   (void)mem;
   casadi_real a0, a1, a2, a3;
-  a0=arg[3]? arg[3][0] : 0;
-  a1=arg[5]? arg[5][0] : 0;
-  a2=arg[2]? arg[2][0] : 0;
-  a3=arg[0]? arg[0][0] : 0;
+  a0=arg[3][0];
+  a1=arg[5][0];
+  a2=arg[2][0];
+  a3=arg[0][0];
   a2=(a2-a3);
   a2=(a1*a2);
   a2=(a0+a2);
-  if (res[0]!=0) res[0][0]=a2;
-  a2=arg[4]? arg[4][0] : 0;
-  a3=arg[1]? arg[1][0] : 0;
+  res[0][0]=a2;
+  a2=arg[4][0];
+  a3=arg[1][0];
   a0=(a0-a3);
   a1=(a1*a0);
   a2=(a2+a1);
-  if (res[1]!=0) res[1][0]=a2;
+  res[1][0]=a2;
   return 0;
 }
 

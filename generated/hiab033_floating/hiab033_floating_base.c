@@ -21,6 +21,9 @@ extern "C" {
 
 #include "hiab033_floating_config.h"
 
+/* Every kernel below reads all its arguments and writes all its results: each
+ * arg[i] and res[i] pointer must be valid (CasADi's optional null pointers are
+ * not supported; the step in the controller source passes them all). */
 #ifndef casadi_real
 #define casadi_real VDC_REAL
 #endif
@@ -46,55 +49,55 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12;
-  a00=arg[0]? arg[0][0] : 0;
-  if (res[0]!=0) res[0][0]=a00;
-  a01=arg[0]? arg[0][1] : 0;
-  if (res[0]!=0) res[0][1]=a01;
-  a02=arg[0]? arg[0][2] : 0;
-  if (res[0]!=0) res[0][2]=a02;
-  a03=arg[0]? arg[0][3] : 0;
-  if (res[0]!=0) res[0][3]=a03;
-  a04=arg[0]? arg[0][4] : 0;
-  if (res[0]!=0) res[0][4]=a04;
-  a05=arg[0]? arg[0][5] : 0;
-  if (res[0]!=0) res[0][5]=a05;
-  if (res[1]!=0) res[1][0]=a00;
-  if (res[1]!=0) res[1][1]=a01;
-  if (res[1]!=0) res[1][2]=a02;
-  if (res[1]!=0) res[1][3]=a03;
-  if (res[1]!=0) res[1][4]=a04;
-  if (res[1]!=0) res[1][5]=a05;
-  a05=arg[1]? arg[1][0] : 0;
-  if (res[2]!=0) res[2][0]=a05;
-  a05=arg[1]? arg[1][1] : 0;
-  if (res[2]!=0) res[2][1]=a05;
-  a05=arg[1]? arg[1][2] : 0;
-  if (res[2]!=0) res[2][2]=a05;
-  a05=arg[1]? arg[1][3] : 0;
-  if (res[2]!=0) res[2][3]=a05;
-  a05=arg[1]? arg[1][4] : 0;
-  if (res[2]!=0) res[2][4]=a05;
-  a05=arg[1]? arg[1][5] : 0;
-  if (res[2]!=0) res[2][5]=a05;
-  a05=arg[2]? arg[2][4] : 0;
+  a00=arg[0][0];
+  res[0][0]=a00;
+  a01=arg[0][1];
+  res[0][1]=a01;
+  a02=arg[0][2];
+  res[0][2]=a02;
+  a03=arg[0][3];
+  res[0][3]=a03;
+  a04=arg[0][4];
+  res[0][4]=a04;
+  a05=arg[0][5];
+  res[0][5]=a05;
+  res[1][0]=a00;
+  res[1][1]=a01;
+  res[1][2]=a02;
+  res[1][3]=a03;
+  res[1][4]=a04;
+  res[1][5]=a05;
+  a05=arg[1][0];
+  res[2][0]=a05;
+  a05=arg[1][1];
+  res[2][1]=a05;
+  a05=arg[1][2];
+  res[2][2]=a05;
+  a05=arg[1][3];
+  res[2][3]=a05;
+  a05=arg[1][4];
+  res[2][4]=a05;
+  a05=arg[1][5];
+  res[2][5]=a05;
+  a05=arg[2][4];
   a04=VDC_SIN(a05);
-  a03=arg[3]? arg[3][2] : 0;
+  a03=arg[3][2];
   a02=(a04*a03);
-  a01=arg[2]? arg[2][5] : 0;
+  a01=arg[2][5];
   a00=VDC_COS(a01);
   a05=VDC_COS(a05);
   a06=(a00*a05);
-  a07=arg[3]? arg[3][0] : 0;
+  a07=arg[3][0];
   a06=(a06*a07);
   a01=VDC_SIN(a01);
   a08=(a01*a05);
-  a09=arg[3]? arg[3][1] : 0;
+  a09=arg[3][1];
   a08=(a08*a09);
   a06=(a06+a08);
   a02=(a02-a06);
-  if (res[3]!=0) res[3][0]=a02;
+  res[3][0]=a02;
   a02=(a00*a04);
-  a06=arg[2]? arg[2][3] : 0;
+  a06=arg[2][3];
   a08=VDC_SIN(a06);
   a10=(a02*a08);
   a06=VDC_COS(a06);
@@ -111,7 +114,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a11=(a11*a03);
   a10=(a10+a11);
   a10=(-a10);
-  if (res[3]!=0) res[3][1]=a10;
+  res[3][1]=a10;
   a01=(a01*a08);
   a02=(a02*a06);
   a01=(a01+a02);
@@ -125,7 +128,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a05=(a05*a03);
   a01=(a01+a05);
   a01=(-a01);
-  if (res[3]!=0) res[3][2]=a01;
+  res[3][2]=a01;
   return 0;
 }
 

@@ -686,7 +686,19 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   s->res[0] = s->buffers.column.theta_next;
   hiab033_telescope_column_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.column.theta_next, (p->column.theta_adapt > HIAB033_TELESCOPE_HALF ? s->column.theta_hat : p->column.theta), 13);
+    s->buffers.column.theta_next[0] = (p->column.theta_adapt > HIAB033_TELESCOPE_HALF ? s->column.theta_hat : p->column.theta)[0];
+    s->buffers.column.theta_next[1] = (p->column.theta_adapt > HIAB033_TELESCOPE_HALF ? s->column.theta_hat : p->column.theta)[1];
+    s->buffers.column.theta_next[2] = (p->column.theta_adapt > HIAB033_TELESCOPE_HALF ? s->column.theta_hat : p->column.theta)[2];
+    s->buffers.column.theta_next[3] = (p->column.theta_adapt > HIAB033_TELESCOPE_HALF ? s->column.theta_hat : p->column.theta)[3];
+    s->buffers.column.theta_next[4] = (p->column.theta_adapt > HIAB033_TELESCOPE_HALF ? s->column.theta_hat : p->column.theta)[4];
+    s->buffers.column.theta_next[5] = (p->column.theta_adapt > HIAB033_TELESCOPE_HALF ? s->column.theta_hat : p->column.theta)[5];
+    s->buffers.column.theta_next[6] = (p->column.theta_adapt > HIAB033_TELESCOPE_HALF ? s->column.theta_hat : p->column.theta)[6];
+    s->buffers.column.theta_next[7] = (p->column.theta_adapt > HIAB033_TELESCOPE_HALF ? s->column.theta_hat : p->column.theta)[7];
+    s->buffers.column.theta_next[8] = (p->column.theta_adapt > HIAB033_TELESCOPE_HALF ? s->column.theta_hat : p->column.theta)[8];
+    s->buffers.column.theta_next[9] = (p->column.theta_adapt > HIAB033_TELESCOPE_HALF ? s->column.theta_hat : p->column.theta)[9];
+    s->buffers.column.theta_next[10] = (p->column.theta_adapt > HIAB033_TELESCOPE_HALF ? s->column.theta_hat : p->column.theta)[10];
+    s->buffers.column.theta_next[11] = (p->column.theta_adapt > HIAB033_TELESCOPE_HALF ? s->column.theta_hat : p->column.theta)[11];
+    s->buffers.column.theta_next[12] = (p->column.theta_adapt > HIAB033_TELESCOPE_HALF ? s->column.theta_hat : p->column.theta)[12];
   }
   /* adapt kernel of lift_boom_adapt */
   if (p->lift_boom.theta_adapt > HIAB033_TELESCOPE_HALF) {
@@ -701,7 +713,19 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   s->res[0] = s->buffers.lift_boom.theta_next;
   hiab033_telescope_lift_boom_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.lift_boom.theta_next, (p->lift_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta), 13);
+    s->buffers.lift_boom.theta_next[0] = (p->lift_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[0];
+    s->buffers.lift_boom.theta_next[1] = (p->lift_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[1];
+    s->buffers.lift_boom.theta_next[2] = (p->lift_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[2];
+    s->buffers.lift_boom.theta_next[3] = (p->lift_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[3];
+    s->buffers.lift_boom.theta_next[4] = (p->lift_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[4];
+    s->buffers.lift_boom.theta_next[5] = (p->lift_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[5];
+    s->buffers.lift_boom.theta_next[6] = (p->lift_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[6];
+    s->buffers.lift_boom.theta_next[7] = (p->lift_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[7];
+    s->buffers.lift_boom.theta_next[8] = (p->lift_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[8];
+    s->buffers.lift_boom.theta_next[9] = (p->lift_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[9];
+    s->buffers.lift_boom.theta_next[10] = (p->lift_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[10];
+    s->buffers.lift_boom.theta_next[11] = (p->lift_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[11];
+    s->buffers.lift_boom.theta_next[12] = (p->lift_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[12];
   }
   /* adapt kernel of tilt_boom_adapt */
   if (p->tilt_boom.theta_adapt > HIAB033_TELESCOPE_HALF) {
@@ -716,7 +740,19 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   s->res[0] = s->buffers.tilt_boom.theta_next;
   hiab033_telescope_tilt_boom_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.tilt_boom.theta_next, (p->tilt_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta), 13);
+    s->buffers.tilt_boom.theta_next[0] = (p->tilt_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[0];
+    s->buffers.tilt_boom.theta_next[1] = (p->tilt_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[1];
+    s->buffers.tilt_boom.theta_next[2] = (p->tilt_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[2];
+    s->buffers.tilt_boom.theta_next[3] = (p->tilt_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[3];
+    s->buffers.tilt_boom.theta_next[4] = (p->tilt_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[4];
+    s->buffers.tilt_boom.theta_next[5] = (p->tilt_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[5];
+    s->buffers.tilt_boom.theta_next[6] = (p->tilt_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[6];
+    s->buffers.tilt_boom.theta_next[7] = (p->tilt_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[7];
+    s->buffers.tilt_boom.theta_next[8] = (p->tilt_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[8];
+    s->buffers.tilt_boom.theta_next[9] = (p->tilt_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[9];
+    s->buffers.tilt_boom.theta_next[10] = (p->tilt_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[10];
+    s->buffers.tilt_boom.theta_next[11] = (p->tilt_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[11];
+    s->buffers.tilt_boom.theta_next[12] = (p->tilt_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[12];
   }
   /* adapt kernel of extension_adapt */
   if (p->extension.theta_adapt > HIAB033_TELESCOPE_HALF) {
@@ -731,7 +767,19 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   s->res[0] = s->buffers.extension.theta_next;
   hiab033_telescope_extension_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.extension.theta_next, (p->extension.theta_adapt > HIAB033_TELESCOPE_HALF ? s->extension.theta_hat : p->extension.theta), 13);
+    s->buffers.extension.theta_next[0] = (p->extension.theta_adapt > HIAB033_TELESCOPE_HALF ? s->extension.theta_hat : p->extension.theta)[0];
+    s->buffers.extension.theta_next[1] = (p->extension.theta_adapt > HIAB033_TELESCOPE_HALF ? s->extension.theta_hat : p->extension.theta)[1];
+    s->buffers.extension.theta_next[2] = (p->extension.theta_adapt > HIAB033_TELESCOPE_HALF ? s->extension.theta_hat : p->extension.theta)[2];
+    s->buffers.extension.theta_next[3] = (p->extension.theta_adapt > HIAB033_TELESCOPE_HALF ? s->extension.theta_hat : p->extension.theta)[3];
+    s->buffers.extension.theta_next[4] = (p->extension.theta_adapt > HIAB033_TELESCOPE_HALF ? s->extension.theta_hat : p->extension.theta)[4];
+    s->buffers.extension.theta_next[5] = (p->extension.theta_adapt > HIAB033_TELESCOPE_HALF ? s->extension.theta_hat : p->extension.theta)[5];
+    s->buffers.extension.theta_next[6] = (p->extension.theta_adapt > HIAB033_TELESCOPE_HALF ? s->extension.theta_hat : p->extension.theta)[6];
+    s->buffers.extension.theta_next[7] = (p->extension.theta_adapt > HIAB033_TELESCOPE_HALF ? s->extension.theta_hat : p->extension.theta)[7];
+    s->buffers.extension.theta_next[8] = (p->extension.theta_adapt > HIAB033_TELESCOPE_HALF ? s->extension.theta_hat : p->extension.theta)[8];
+    s->buffers.extension.theta_next[9] = (p->extension.theta_adapt > HIAB033_TELESCOPE_HALF ? s->extension.theta_hat : p->extension.theta)[9];
+    s->buffers.extension.theta_next[10] = (p->extension.theta_adapt > HIAB033_TELESCOPE_HALF ? s->extension.theta_hat : p->extension.theta)[10];
+    s->buffers.extension.theta_next[11] = (p->extension.theta_adapt > HIAB033_TELESCOPE_HALF ? s->extension.theta_hat : p->extension.theta)[11];
+    s->buffers.extension.theta_next[12] = (p->extension.theta_adapt > HIAB033_TELESCOPE_HALF ? s->extension.theta_hat : p->extension.theta)[12];
   }
   /* backward kernel of extension_backward */
   s->arg[0] = &in->q_telescope;
@@ -991,7 +1039,10 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   s->res[0] = s->buffers.slew_actuator.friction_next;
   hiab033_telescope_slew_actuator_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.slew_actuator.friction_next, (p->slew_actuator.friction_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction), 4);
+    s->buffers.slew_actuator.friction_next[0] = (p->slew_actuator.friction_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction)[0];
+    s->buffers.slew_actuator.friction_next[1] = (p->slew_actuator.friction_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction)[1];
+    s->buffers.slew_actuator.friction_next[2] = (p->slew_actuator.friction_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction)[2];
+    s->buffers.slew_actuator.friction_next[3] = (p->slew_actuator.friction_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction)[3];
   }
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
   if (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
@@ -1003,7 +1054,9 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   s->res[0] = s->buffers.slew_actuator.cylinder_next;
   hiab033_telescope_slew_actuator_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.slew_actuator.cylinder_next, (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder), 3);
+    s->buffers.slew_actuator.cylinder_next[0] = (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder)[0];
+    s->buffers.slew_actuator.cylinder_next[1] = (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder)[1];
+    s->buffers.slew_actuator.cylinder_next[2] = (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder)[2];
   }
   /* adapt_friction kernel of lift_cylinder_adapt_friction */
   if (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
@@ -1015,7 +1068,10 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   s->res[0] = s->buffers.lift_cylinder.friction_next;
   hiab033_telescope_lift_cylinder_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.lift_cylinder.friction_next, (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction), 4);
+    s->buffers.lift_cylinder.friction_next[0] = (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction)[0];
+    s->buffers.lift_cylinder.friction_next[1] = (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction)[1];
+    s->buffers.lift_cylinder.friction_next[2] = (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction)[2];
+    s->buffers.lift_cylinder.friction_next[3] = (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction)[3];
   }
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder */
   if (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
@@ -1027,7 +1083,9 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   s->res[0] = s->buffers.lift_cylinder.cylinder_next;
   hiab033_telescope_lift_cylinder_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.lift_cylinder.cylinder_next, (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder), 3);
+    s->buffers.lift_cylinder.cylinder_next[0] = (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder)[0];
+    s->buffers.lift_cylinder.cylinder_next[1] = (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder)[1];
+    s->buffers.lift_cylinder.cylinder_next[2] = (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder)[2];
   }
   /* adapt_friction kernel of tilt_cylinder_adapt_friction */
   if (p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
@@ -1039,7 +1097,10 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   s->res[0] = s->buffers.tilt_cylinder.friction_next;
   hiab033_telescope_tilt_cylinder_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.tilt_cylinder.friction_next, (p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction), 4);
+    s->buffers.tilt_cylinder.friction_next[0] = (p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction)[0];
+    s->buffers.tilt_cylinder.friction_next[1] = (p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction)[1];
+    s->buffers.tilt_cylinder.friction_next[2] = (p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction)[2];
+    s->buffers.tilt_cylinder.friction_next[3] = (p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction)[3];
   }
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder */
   if (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
@@ -1051,7 +1112,9 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   s->res[0] = s->buffers.tilt_cylinder.cylinder_next;
   hiab033_telescope_tilt_cylinder_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.tilt_cylinder.cylinder_next, (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder), 3);
+    s->buffers.tilt_cylinder.cylinder_next[0] = (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder)[0];
+    s->buffers.tilt_cylinder.cylinder_next[1] = (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder)[1];
+    s->buffers.tilt_cylinder.cylinder_next[2] = (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder)[2];
   }
   /* adapt_friction kernel of extension_cylinder_adapt_friction */
   if (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
@@ -1063,7 +1126,10 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   s->res[0] = s->buffers.extension_cylinder.friction_next;
   hiab033_telescope_extension_cylinder_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.extension_cylinder.friction_next, (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.friction_hat : p->extension_cylinder.friction), 4);
+    s->buffers.extension_cylinder.friction_next[0] = (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.friction_hat : p->extension_cylinder.friction)[0];
+    s->buffers.extension_cylinder.friction_next[1] = (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.friction_hat : p->extension_cylinder.friction)[1];
+    s->buffers.extension_cylinder.friction_next[2] = (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.friction_hat : p->extension_cylinder.friction)[2];
+    s->buffers.extension_cylinder.friction_next[3] = (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.friction_hat : p->extension_cylinder.friction)[3];
   }
   /* adapt_cylinder kernel of extension_cylinder_adapt_cylinder */
   if (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
@@ -1075,7 +1141,9 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   s->res[0] = s->buffers.extension_cylinder.cylinder_next;
   hiab033_telescope_extension_cylinder_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.extension_cylinder.cylinder_next, (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder), 3);
+    s->buffers.extension_cylinder.cylinder_next[0] = (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder)[0];
+    s->buffers.extension_cylinder.cylinder_next[1] = (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder)[1];
+    s->buffers.extension_cylinder.cylinder_next[2] = (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder)[2];
   }
 
   if (s->buffers.references.tcp_singular > HIAB033_TELESCOPE_HALF) status |= HIAB033_TELESCOPE_STATUS_DENOMINATOR;
@@ -1096,43 +1164,113 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   if (s->buffers.extension_cylinder.flags[2] > HIAB033_TELESCOPE_HALF) status |= HIAB033_TELESCOPE_STATUS_DENOMINATOR;
   if (s->buffers.extension_cylinder.flags[3] > HIAB033_TELESCOPE_HALF) status |= HIAB033_TELESCOPE_STATUS_SATURATED;
   if (
-      !all_finite(s->buffers.column.theta_next, 13) ||
-      !all_finite(s->buffers.lift_boom.theta_next, 13) ||
-      !all_finite(s->buffers.tilt_boom.theta_next, 13) ||
-      !all_finite(s->buffers.extension.theta_next, 13) ||
-      !all_finite(s->buffers.slew_actuator.friction_next, 4) ||
-      !all_finite(s->buffers.slew_actuator.cylinder_next, 3) ||
-      !all_finite(&s->buffers.slew_actuator.f_pr_next, 1) ||
-      !all_finite(&s->buffers.slew_actuator.df_pr_next, 1) ||
-      !all_finite(s->buffers.lift_cylinder.friction_next, 4) ||
-      !all_finite(s->buffers.lift_cylinder.cylinder_next, 3) ||
-      !all_finite(&s->buffers.lift_cylinder.f_pr_next, 1) ||
-      !all_finite(&s->buffers.lift_cylinder.df_pr_next, 1) ||
-      !all_finite(s->buffers.tilt_cylinder.friction_next, 4) ||
-      !all_finite(s->buffers.tilt_cylinder.cylinder_next, 3) ||
-      !all_finite(&s->buffers.tilt_cylinder.f_pr_next, 1) ||
-      !all_finite(&s->buffers.tilt_cylinder.df_pr_next, 1) ||
-      !all_finite(s->buffers.extension_cylinder.friction_next, 4) ||
-      !all_finite(s->buffers.extension_cylinder.cylinder_next, 3) ||
-      !all_finite(&s->buffers.extension_cylinder.f_pr_next, 1) ||
-      !all_finite(&s->buffers.extension_cylinder.df_pr_next, 1) ||
-      !all_finite(s->buffers.references.tcp_position, 3) ||
-      !all_finite(&s->buffers.column.tau_r, 1) ||
-      !all_finite(&s->buffers.lift_boom.tau_r, 1) ||
-      !all_finite(&s->buffers.tilt_boom.tau_r, 1) ||
-      !all_finite(&s->buffers.extension.tau_r, 1) ||
-      !all_finite(&s->buffers.slew_actuator.u, 1) ||
-      !all_finite(&s->buffers.slew_actuator.f_pr, 1) ||
-      !all_finite(&s->buffers.slew_actuator.f_p, 1) ||
-      !all_finite(&s->buffers.lift_cylinder.u, 1) ||
-      !all_finite(&s->buffers.lift_cylinder.f_pr, 1) ||
-      !all_finite(&s->buffers.lift_cylinder.f_p, 1) ||
-      !all_finite(&s->buffers.tilt_cylinder.u, 1) ||
-      !all_finite(&s->buffers.tilt_cylinder.f_pr, 1) ||
-      !all_finite(&s->buffers.tilt_cylinder.f_p, 1) ||
-      !all_finite(&s->buffers.extension_cylinder.u, 1) ||
-      !all_finite(&s->buffers.extension_cylinder.f_pr, 1) ||
-      !all_finite(&s->buffers.extension_cylinder.f_p, 1)
+      !VDC_ISFINITE(s->buffers.column.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.column.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.column.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.column.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.column.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.column.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.column.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.column.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.column.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.column.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.column.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.column.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.column.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.lift_boom.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.lift_boom.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.lift_boom.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.lift_boom.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.lift_boom.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.lift_boom.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.lift_boom.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.lift_boom.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.lift_boom.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.lift_boom.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.lift_boom.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.lift_boom.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.lift_boom.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.tilt_boom.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.tilt_boom.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.tilt_boom.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.tilt_boom.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.tilt_boom.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.tilt_boom.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.tilt_boom.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.tilt_boom.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.tilt_boom.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.tilt_boom.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.tilt_boom.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.tilt_boom.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.tilt_boom.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.extension.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.extension.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.extension.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.extension.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.extension.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.extension.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.extension.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.extension.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.extension.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.extension.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.extension.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.extension.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.extension.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.slew_actuator.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.slew_actuator.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.slew_actuator.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.slew_actuator.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.slew_actuator.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.slew_actuator.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.slew_actuator.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.slew_actuator.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.slew_actuator.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.lift_cylinder.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.lift_cylinder.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.lift_cylinder.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.lift_cylinder.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.lift_cylinder.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.lift_cylinder.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.lift_cylinder.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.lift_cylinder.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.lift_cylinder.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.tilt_cylinder.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.tilt_cylinder.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.tilt_cylinder.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.tilt_cylinder.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.tilt_cylinder.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.tilt_cylinder.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.tilt_cylinder.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.tilt_cylinder.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.tilt_cylinder.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.extension_cylinder.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.extension_cylinder.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.extension_cylinder.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.extension_cylinder.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.extension_cylinder.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.extension_cylinder.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.extension_cylinder.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.extension_cylinder.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.extension_cylinder.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.references.tcp_position[0]) ||
+      !VDC_ISFINITE(s->buffers.references.tcp_position[1]) ||
+      !VDC_ISFINITE(s->buffers.references.tcp_position[2]) ||
+      !VDC_ISFINITE(s->buffers.column.tau_r) ||
+      !VDC_ISFINITE(s->buffers.lift_boom.tau_r) ||
+      !VDC_ISFINITE(s->buffers.tilt_boom.tau_r) ||
+      !VDC_ISFINITE(s->buffers.extension.tau_r) ||
+      !VDC_ISFINITE(s->buffers.slew_actuator.u) ||
+      !VDC_ISFINITE(s->buffers.slew_actuator.f_pr) ||
+      !VDC_ISFINITE(s->buffers.slew_actuator.f_p) ||
+      !VDC_ISFINITE(s->buffers.lift_cylinder.u) ||
+      !VDC_ISFINITE(s->buffers.lift_cylinder.f_pr) ||
+      !VDC_ISFINITE(s->buffers.lift_cylinder.f_p) ||
+      !VDC_ISFINITE(s->buffers.tilt_cylinder.u) ||
+      !VDC_ISFINITE(s->buffers.tilt_cylinder.f_pr) ||
+      !VDC_ISFINITE(s->buffers.tilt_cylinder.f_p) ||
+      !VDC_ISFINITE(s->buffers.extension_cylinder.u) ||
+      !VDC_ISFINITE(s->buffers.extension_cylinder.f_pr) ||
+      !VDC_ISFINITE(s->buffers.extension_cylinder.f_p)
   ) {
     safe_outputs(out, status | HIAB033_TELESCOPE_STATUS_OUTPUT_NONFINITE);
     return out->status;
@@ -1236,26 +1374,94 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   out->theta_hat_extension_cylinder_inverse_bulk_modulus = s->buffers.extension_cylinder.cylinder_next[0];
   out->theta_hat_extension_cylinder_area_a = s->buffers.extension_cylinder.cylinder_next[1];
   out->theta_hat_extension_cylinder_area_b = s->buffers.extension_cylinder.cylinder_next[2];
-  copy_values(s->column.theta_hat, s->buffers.column.theta_next, 13);
-  copy_values(s->lift_boom.theta_hat, s->buffers.lift_boom.theta_next, 13);
-  copy_values(s->tilt_boom.theta_hat, s->buffers.tilt_boom.theta_next, 13);
-  copy_values(s->extension.theta_hat, s->buffers.extension.theta_next, 13);
-  copy_values(s->slew_actuator.friction_hat, s->buffers.slew_actuator.friction_next, 4);
-  copy_values(s->slew_actuator.cylinder_hat, s->buffers.slew_actuator.cylinder_next, 3);
-  copy_values(&s->slew_actuator.f_pr_previous, &s->buffers.slew_actuator.f_pr_next, 1);
-  copy_values(&s->slew_actuator.df_pr_previous, &s->buffers.slew_actuator.df_pr_next, 1);
-  copy_values(s->lift_cylinder.friction_hat, s->buffers.lift_cylinder.friction_next, 4);
-  copy_values(s->lift_cylinder.cylinder_hat, s->buffers.lift_cylinder.cylinder_next, 3);
-  copy_values(&s->lift_cylinder.f_pr_previous, &s->buffers.lift_cylinder.f_pr_next, 1);
-  copy_values(&s->lift_cylinder.df_pr_previous, &s->buffers.lift_cylinder.df_pr_next, 1);
-  copy_values(s->tilt_cylinder.friction_hat, s->buffers.tilt_cylinder.friction_next, 4);
-  copy_values(s->tilt_cylinder.cylinder_hat, s->buffers.tilt_cylinder.cylinder_next, 3);
-  copy_values(&s->tilt_cylinder.f_pr_previous, &s->buffers.tilt_cylinder.f_pr_next, 1);
-  copy_values(&s->tilt_cylinder.df_pr_previous, &s->buffers.tilt_cylinder.df_pr_next, 1);
-  copy_values(s->extension_cylinder.friction_hat, s->buffers.extension_cylinder.friction_next, 4);
-  copy_values(s->extension_cylinder.cylinder_hat, s->buffers.extension_cylinder.cylinder_next, 3);
-  copy_values(&s->extension_cylinder.f_pr_previous, &s->buffers.extension_cylinder.f_pr_next, 1);
-  copy_values(&s->extension_cylinder.df_pr_previous, &s->buffers.extension_cylinder.df_pr_next, 1);
+  s->column.theta_hat[0] = s->buffers.column.theta_next[0];
+  s->column.theta_hat[1] = s->buffers.column.theta_next[1];
+  s->column.theta_hat[2] = s->buffers.column.theta_next[2];
+  s->column.theta_hat[3] = s->buffers.column.theta_next[3];
+  s->column.theta_hat[4] = s->buffers.column.theta_next[4];
+  s->column.theta_hat[5] = s->buffers.column.theta_next[5];
+  s->column.theta_hat[6] = s->buffers.column.theta_next[6];
+  s->column.theta_hat[7] = s->buffers.column.theta_next[7];
+  s->column.theta_hat[8] = s->buffers.column.theta_next[8];
+  s->column.theta_hat[9] = s->buffers.column.theta_next[9];
+  s->column.theta_hat[10] = s->buffers.column.theta_next[10];
+  s->column.theta_hat[11] = s->buffers.column.theta_next[11];
+  s->column.theta_hat[12] = s->buffers.column.theta_next[12];
+  s->lift_boom.theta_hat[0] = s->buffers.lift_boom.theta_next[0];
+  s->lift_boom.theta_hat[1] = s->buffers.lift_boom.theta_next[1];
+  s->lift_boom.theta_hat[2] = s->buffers.lift_boom.theta_next[2];
+  s->lift_boom.theta_hat[3] = s->buffers.lift_boom.theta_next[3];
+  s->lift_boom.theta_hat[4] = s->buffers.lift_boom.theta_next[4];
+  s->lift_boom.theta_hat[5] = s->buffers.lift_boom.theta_next[5];
+  s->lift_boom.theta_hat[6] = s->buffers.lift_boom.theta_next[6];
+  s->lift_boom.theta_hat[7] = s->buffers.lift_boom.theta_next[7];
+  s->lift_boom.theta_hat[8] = s->buffers.lift_boom.theta_next[8];
+  s->lift_boom.theta_hat[9] = s->buffers.lift_boom.theta_next[9];
+  s->lift_boom.theta_hat[10] = s->buffers.lift_boom.theta_next[10];
+  s->lift_boom.theta_hat[11] = s->buffers.lift_boom.theta_next[11];
+  s->lift_boom.theta_hat[12] = s->buffers.lift_boom.theta_next[12];
+  s->tilt_boom.theta_hat[0] = s->buffers.tilt_boom.theta_next[0];
+  s->tilt_boom.theta_hat[1] = s->buffers.tilt_boom.theta_next[1];
+  s->tilt_boom.theta_hat[2] = s->buffers.tilt_boom.theta_next[2];
+  s->tilt_boom.theta_hat[3] = s->buffers.tilt_boom.theta_next[3];
+  s->tilt_boom.theta_hat[4] = s->buffers.tilt_boom.theta_next[4];
+  s->tilt_boom.theta_hat[5] = s->buffers.tilt_boom.theta_next[5];
+  s->tilt_boom.theta_hat[6] = s->buffers.tilt_boom.theta_next[6];
+  s->tilt_boom.theta_hat[7] = s->buffers.tilt_boom.theta_next[7];
+  s->tilt_boom.theta_hat[8] = s->buffers.tilt_boom.theta_next[8];
+  s->tilt_boom.theta_hat[9] = s->buffers.tilt_boom.theta_next[9];
+  s->tilt_boom.theta_hat[10] = s->buffers.tilt_boom.theta_next[10];
+  s->tilt_boom.theta_hat[11] = s->buffers.tilt_boom.theta_next[11];
+  s->tilt_boom.theta_hat[12] = s->buffers.tilt_boom.theta_next[12];
+  s->extension.theta_hat[0] = s->buffers.extension.theta_next[0];
+  s->extension.theta_hat[1] = s->buffers.extension.theta_next[1];
+  s->extension.theta_hat[2] = s->buffers.extension.theta_next[2];
+  s->extension.theta_hat[3] = s->buffers.extension.theta_next[3];
+  s->extension.theta_hat[4] = s->buffers.extension.theta_next[4];
+  s->extension.theta_hat[5] = s->buffers.extension.theta_next[5];
+  s->extension.theta_hat[6] = s->buffers.extension.theta_next[6];
+  s->extension.theta_hat[7] = s->buffers.extension.theta_next[7];
+  s->extension.theta_hat[8] = s->buffers.extension.theta_next[8];
+  s->extension.theta_hat[9] = s->buffers.extension.theta_next[9];
+  s->extension.theta_hat[10] = s->buffers.extension.theta_next[10];
+  s->extension.theta_hat[11] = s->buffers.extension.theta_next[11];
+  s->extension.theta_hat[12] = s->buffers.extension.theta_next[12];
+  s->slew_actuator.friction_hat[0] = s->buffers.slew_actuator.friction_next[0];
+  s->slew_actuator.friction_hat[1] = s->buffers.slew_actuator.friction_next[1];
+  s->slew_actuator.friction_hat[2] = s->buffers.slew_actuator.friction_next[2];
+  s->slew_actuator.friction_hat[3] = s->buffers.slew_actuator.friction_next[3];
+  s->slew_actuator.cylinder_hat[0] = s->buffers.slew_actuator.cylinder_next[0];
+  s->slew_actuator.cylinder_hat[1] = s->buffers.slew_actuator.cylinder_next[1];
+  s->slew_actuator.cylinder_hat[2] = s->buffers.slew_actuator.cylinder_next[2];
+  s->slew_actuator.f_pr_previous = s->buffers.slew_actuator.f_pr_next;
+  s->slew_actuator.df_pr_previous = s->buffers.slew_actuator.df_pr_next;
+  s->lift_cylinder.friction_hat[0] = s->buffers.lift_cylinder.friction_next[0];
+  s->lift_cylinder.friction_hat[1] = s->buffers.lift_cylinder.friction_next[1];
+  s->lift_cylinder.friction_hat[2] = s->buffers.lift_cylinder.friction_next[2];
+  s->lift_cylinder.friction_hat[3] = s->buffers.lift_cylinder.friction_next[3];
+  s->lift_cylinder.cylinder_hat[0] = s->buffers.lift_cylinder.cylinder_next[0];
+  s->lift_cylinder.cylinder_hat[1] = s->buffers.lift_cylinder.cylinder_next[1];
+  s->lift_cylinder.cylinder_hat[2] = s->buffers.lift_cylinder.cylinder_next[2];
+  s->lift_cylinder.f_pr_previous = s->buffers.lift_cylinder.f_pr_next;
+  s->lift_cylinder.df_pr_previous = s->buffers.lift_cylinder.df_pr_next;
+  s->tilt_cylinder.friction_hat[0] = s->buffers.tilt_cylinder.friction_next[0];
+  s->tilt_cylinder.friction_hat[1] = s->buffers.tilt_cylinder.friction_next[1];
+  s->tilt_cylinder.friction_hat[2] = s->buffers.tilt_cylinder.friction_next[2];
+  s->tilt_cylinder.friction_hat[3] = s->buffers.tilt_cylinder.friction_next[3];
+  s->tilt_cylinder.cylinder_hat[0] = s->buffers.tilt_cylinder.cylinder_next[0];
+  s->tilt_cylinder.cylinder_hat[1] = s->buffers.tilt_cylinder.cylinder_next[1];
+  s->tilt_cylinder.cylinder_hat[2] = s->buffers.tilt_cylinder.cylinder_next[2];
+  s->tilt_cylinder.f_pr_previous = s->buffers.tilt_cylinder.f_pr_next;
+  s->tilt_cylinder.df_pr_previous = s->buffers.tilt_cylinder.df_pr_next;
+  s->extension_cylinder.friction_hat[0] = s->buffers.extension_cylinder.friction_next[0];
+  s->extension_cylinder.friction_hat[1] = s->buffers.extension_cylinder.friction_next[1];
+  s->extension_cylinder.friction_hat[2] = s->buffers.extension_cylinder.friction_next[2];
+  s->extension_cylinder.friction_hat[3] = s->buffers.extension_cylinder.friction_next[3];
+  s->extension_cylinder.cylinder_hat[0] = s->buffers.extension_cylinder.cylinder_next[0];
+  s->extension_cylinder.cylinder_hat[1] = s->buffers.extension_cylinder.cylinder_next[1];
+  s->extension_cylinder.cylinder_hat[2] = s->buffers.extension_cylinder.cylinder_next[2];
+  s->extension_cylinder.f_pr_previous = s->buffers.extension_cylinder.f_pr_next;
+  s->extension_cylinder.df_pr_previous = s->buffers.extension_cylinder.df_pr_next;
   s->primed = 1;
   out->status = status;
   return status;

@@ -21,6 +21,9 @@ extern "C" {
 
 #include "hiab033_wrist_config.h"
 
+/* Every kernel below reads all its arguments and writes all its results: each
+ * arg[i] and res[i] pointer must be valid (CasADi's optional null pointers are
+ * not supported; the step in the controller source passes them all). */
 #ifndef casadi_real
 #define casadi_real VDC_REAL
 #endif
@@ -46,33 +49,33 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)mem;
   casadi_real a0;
   a0=0.;
-  if (res[0]!=0) res[0][0]=a0;
-  if (res[0]!=0) res[0][1]=a0;
-  if (res[0]!=0) res[0][2]=a0;
-  if (res[0]!=0) res[0][3]=a0;
-  if (res[0]!=0) res[0][4]=a0;
-  if (res[0]!=0) res[0][5]=a0;
-  if (res[1]!=0) res[1][0]=a0;
-  if (res[1]!=0) res[1][1]=a0;
-  if (res[1]!=0) res[1][2]=a0;
-  if (res[1]!=0) res[1][3]=a0;
-  if (res[1]!=0) res[1][4]=a0;
-  if (res[1]!=0) res[1][5]=a0;
-  if (res[2]!=0) res[2][0]=a0;
-  if (res[2]!=0) res[2][1]=a0;
-  if (res[2]!=0) res[2][2]=a0;
-  if (res[2]!=0) res[2][3]=a0;
-  if (res[2]!=0) res[2][4]=a0;
-  if (res[2]!=0) res[2][5]=a0;
-  a0=arg[0]? arg[0][0] : 0;
+  res[0][0]=a0;
+  res[0][1]=a0;
+  res[0][2]=a0;
+  res[0][3]=a0;
+  res[0][4]=a0;
+  res[0][5]=a0;
+  res[1][0]=a0;
+  res[1][1]=a0;
+  res[1][2]=a0;
+  res[1][3]=a0;
+  res[1][4]=a0;
+  res[1][5]=a0;
+  res[2][0]=a0;
+  res[2][1]=a0;
+  res[2][2]=a0;
+  res[2][3]=a0;
+  res[2][4]=a0;
+  res[2][5]=a0;
+  a0=arg[0][0];
   a0=(-a0);
-  if (res[3]!=0) res[3][0]=a0;
-  a0=arg[0]? arg[0][1] : 0;
+  res[3][0]=a0;
+  a0=arg[0][1];
   a0=(-a0);
-  if (res[3]!=0) res[3][1]=a0;
-  a0=arg[0]? arg[0][2] : 0;
+  res[3][1]=a0;
+  a0=arg[0][2];
   a0=(-a0);
-  if (res[3]!=0) res[3][2]=a0;
+  res[3][2]=a0;
   return 0;
 }
 

@@ -271,7 +271,19 @@ uint32_t hsea_1dof_step(hsea_1dof_state_t *s, const hsea_1dof_params_t *p,
   s->res[0] = s->buffers.load.theta_next;
   hsea_1dof_load_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.load.theta_next, (p->load.theta_adapt > HSEA_1DOF_HALF ? s->load.theta_hat : p->load.theta), 13);
+    s->buffers.load.theta_next[0] = (p->load.theta_adapt > HSEA_1DOF_HALF ? s->load.theta_hat : p->load.theta)[0];
+    s->buffers.load.theta_next[1] = (p->load.theta_adapt > HSEA_1DOF_HALF ? s->load.theta_hat : p->load.theta)[1];
+    s->buffers.load.theta_next[2] = (p->load.theta_adapt > HSEA_1DOF_HALF ? s->load.theta_hat : p->load.theta)[2];
+    s->buffers.load.theta_next[3] = (p->load.theta_adapt > HSEA_1DOF_HALF ? s->load.theta_hat : p->load.theta)[3];
+    s->buffers.load.theta_next[4] = (p->load.theta_adapt > HSEA_1DOF_HALF ? s->load.theta_hat : p->load.theta)[4];
+    s->buffers.load.theta_next[5] = (p->load.theta_adapt > HSEA_1DOF_HALF ? s->load.theta_hat : p->load.theta)[5];
+    s->buffers.load.theta_next[6] = (p->load.theta_adapt > HSEA_1DOF_HALF ? s->load.theta_hat : p->load.theta)[6];
+    s->buffers.load.theta_next[7] = (p->load.theta_adapt > HSEA_1DOF_HALF ? s->load.theta_hat : p->load.theta)[7];
+    s->buffers.load.theta_next[8] = (p->load.theta_adapt > HSEA_1DOF_HALF ? s->load.theta_hat : p->load.theta)[8];
+    s->buffers.load.theta_next[9] = (p->load.theta_adapt > HSEA_1DOF_HALF ? s->load.theta_hat : p->load.theta)[9];
+    s->buffers.load.theta_next[10] = (p->load.theta_adapt > HSEA_1DOF_HALF ? s->load.theta_hat : p->load.theta)[10];
+    s->buffers.load.theta_next[11] = (p->load.theta_adapt > HSEA_1DOF_HALF ? s->load.theta_hat : p->load.theta)[11];
+    s->buffers.load.theta_next[12] = (p->load.theta_adapt > HSEA_1DOF_HALF ? s->load.theta_hat : p->load.theta)[12];
   }
   /* backward kernel of load_environment_backward */
   s->arg[0] = &p->load_environment.desired_force;
@@ -366,7 +378,10 @@ uint32_t hsea_1dof_step(hsea_1dof_state_t *s, const hsea_1dof_params_t *p,
   s->res[0] = s->buffers.hsea.friction_next;
   hsea_1dof_hsea_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.hsea.friction_next, (p->hsea.friction_adapt > HSEA_1DOF_HALF ? s->hsea.friction_hat : p->hsea.friction), 4);
+    s->buffers.hsea.friction_next[0] = (p->hsea.friction_adapt > HSEA_1DOF_HALF ? s->hsea.friction_hat : p->hsea.friction)[0];
+    s->buffers.hsea.friction_next[1] = (p->hsea.friction_adapt > HSEA_1DOF_HALF ? s->hsea.friction_hat : p->hsea.friction)[1];
+    s->buffers.hsea.friction_next[2] = (p->hsea.friction_adapt > HSEA_1DOF_HALF ? s->hsea.friction_hat : p->hsea.friction)[2];
+    s->buffers.hsea.friction_next[3] = (p->hsea.friction_adapt > HSEA_1DOF_HALF ? s->hsea.friction_hat : p->hsea.friction)[3];
   }
   /* adapt_cylinder kernel of hsea_adapt_cylinder */
   if (p->hsea.cylinder_adapt > HSEA_1DOF_HALF) {
@@ -378,7 +393,9 @@ uint32_t hsea_1dof_step(hsea_1dof_state_t *s, const hsea_1dof_params_t *p,
   s->res[0] = s->buffers.hsea.cylinder_next;
   hsea_1dof_hsea_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
-    copy_values(s->buffers.hsea.cylinder_next, (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? s->hsea.cylinder_hat : p->hsea.cylinder), 3);
+    s->buffers.hsea.cylinder_next[0] = (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? s->hsea.cylinder_hat : p->hsea.cylinder)[0];
+    s->buffers.hsea.cylinder_next[1] = (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? s->hsea.cylinder_hat : p->hsea.cylinder)[1];
+    s->buffers.hsea.cylinder_next[2] = (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? s->hsea.cylinder_hat : p->hsea.cylinder)[2];
   }
 
   if (s->buffers.hsea.flags[0] > HSEA_1DOF_HALF) status |= HSEA_1DOF_STATUS_PRESSURE_RANGE;
@@ -386,22 +403,39 @@ uint32_t hsea_1dof_step(hsea_1dof_state_t *s, const hsea_1dof_params_t *p,
   if (s->buffers.hsea.flags[2] > HSEA_1DOF_HALF) status |= HSEA_1DOF_STATUS_DENOMINATOR;
   if (s->buffers.hsea.flags[3] > HSEA_1DOF_HALF) status |= HSEA_1DOF_STATUS_SATURATED;
   if (
-      !all_finite(s->buffers.load.theta_next, 13) ||
-      !all_finite(s->buffers.hsea.friction_next, 4) ||
-      !all_finite(s->buffers.hsea.cylinder_next, 3) ||
-      !all_finite(&s->buffers.hsea.f_pr_next, 1) ||
-      !all_finite(&s->buffers.hsea.df_pr_next, 1) ||
-      !all_finite(&s->buffers.hsea.f_sr_next, 1) ||
-      !all_finite(&s->buffers.hsea.df_sr_next, 1) ||
-      !all_finite(&s->buffers.hsea.dx_cr_next, 1) ||
-      !all_finite(&s->buffers.hsea.ddx_cr_next, 1) ||
-      !all_finite(&s->buffers.references.f_e_load, 1) ||
-      !all_finite(&s->buffers.load.tau_r, 1) ||
-      !all_finite(&s->buffers.hsea.u, 1) ||
-      !all_finite(&s->buffers.hsea.f_pr, 1) ||
-      !all_finite(&s->buffers.hsea.f_p, 1) ||
-      !all_finite(&s->buffers.hsea.f_s, 1) ||
-      !all_finite(&s->buffers.hsea.dx_r, 1)
+      !VDC_ISFINITE(s->buffers.load.theta_next[0]) ||
+      !VDC_ISFINITE(s->buffers.load.theta_next[1]) ||
+      !VDC_ISFINITE(s->buffers.load.theta_next[2]) ||
+      !VDC_ISFINITE(s->buffers.load.theta_next[3]) ||
+      !VDC_ISFINITE(s->buffers.load.theta_next[4]) ||
+      !VDC_ISFINITE(s->buffers.load.theta_next[5]) ||
+      !VDC_ISFINITE(s->buffers.load.theta_next[6]) ||
+      !VDC_ISFINITE(s->buffers.load.theta_next[7]) ||
+      !VDC_ISFINITE(s->buffers.load.theta_next[8]) ||
+      !VDC_ISFINITE(s->buffers.load.theta_next[9]) ||
+      !VDC_ISFINITE(s->buffers.load.theta_next[10]) ||
+      !VDC_ISFINITE(s->buffers.load.theta_next[11]) ||
+      !VDC_ISFINITE(s->buffers.load.theta_next[12]) ||
+      !VDC_ISFINITE(s->buffers.hsea.friction_next[0]) ||
+      !VDC_ISFINITE(s->buffers.hsea.friction_next[1]) ||
+      !VDC_ISFINITE(s->buffers.hsea.friction_next[2]) ||
+      !VDC_ISFINITE(s->buffers.hsea.friction_next[3]) ||
+      !VDC_ISFINITE(s->buffers.hsea.cylinder_next[0]) ||
+      !VDC_ISFINITE(s->buffers.hsea.cylinder_next[1]) ||
+      !VDC_ISFINITE(s->buffers.hsea.cylinder_next[2]) ||
+      !VDC_ISFINITE(s->buffers.hsea.f_pr_next) ||
+      !VDC_ISFINITE(s->buffers.hsea.df_pr_next) ||
+      !VDC_ISFINITE(s->buffers.hsea.f_sr_next) ||
+      !VDC_ISFINITE(s->buffers.hsea.df_sr_next) ||
+      !VDC_ISFINITE(s->buffers.hsea.dx_cr_next) ||
+      !VDC_ISFINITE(s->buffers.hsea.ddx_cr_next) ||
+      !VDC_ISFINITE(s->buffers.references.f_e_load) ||
+      !VDC_ISFINITE(s->buffers.load.tau_r) ||
+      !VDC_ISFINITE(s->buffers.hsea.u) ||
+      !VDC_ISFINITE(s->buffers.hsea.f_pr) ||
+      !VDC_ISFINITE(s->buffers.hsea.f_p) ||
+      !VDC_ISFINITE(s->buffers.hsea.f_s) ||
+      !VDC_ISFINITE(s->buffers.hsea.dx_r)
   ) {
     safe_outputs(out, status | HSEA_1DOF_STATUS_OUTPUT_NONFINITE);
     return out->status;
@@ -433,15 +467,32 @@ uint32_t hsea_1dof_step(hsea_1dof_state_t *s, const hsea_1dof_params_t *p,
   out->theta_hat_hsea_inverse_bulk_modulus = s->buffers.hsea.cylinder_next[0];
   out->theta_hat_hsea_area_a = s->buffers.hsea.cylinder_next[1];
   out->theta_hat_hsea_area_b = s->buffers.hsea.cylinder_next[2];
-  copy_values(s->load.theta_hat, s->buffers.load.theta_next, 13);
-  copy_values(s->hsea.friction_hat, s->buffers.hsea.friction_next, 4);
-  copy_values(s->hsea.cylinder_hat, s->buffers.hsea.cylinder_next, 3);
-  copy_values(&s->hsea.f_pr_previous, &s->buffers.hsea.f_pr_next, 1);
-  copy_values(&s->hsea.df_pr_previous, &s->buffers.hsea.df_pr_next, 1);
-  copy_values(&s->hsea.f_sr_previous, &s->buffers.hsea.f_sr_next, 1);
-  copy_values(&s->hsea.df_sr_previous, &s->buffers.hsea.df_sr_next, 1);
-  copy_values(&s->hsea.dx_cr_previous, &s->buffers.hsea.dx_cr_next, 1);
-  copy_values(&s->hsea.ddx_cr_previous, &s->buffers.hsea.ddx_cr_next, 1);
+  s->load.theta_hat[0] = s->buffers.load.theta_next[0];
+  s->load.theta_hat[1] = s->buffers.load.theta_next[1];
+  s->load.theta_hat[2] = s->buffers.load.theta_next[2];
+  s->load.theta_hat[3] = s->buffers.load.theta_next[3];
+  s->load.theta_hat[4] = s->buffers.load.theta_next[4];
+  s->load.theta_hat[5] = s->buffers.load.theta_next[5];
+  s->load.theta_hat[6] = s->buffers.load.theta_next[6];
+  s->load.theta_hat[7] = s->buffers.load.theta_next[7];
+  s->load.theta_hat[8] = s->buffers.load.theta_next[8];
+  s->load.theta_hat[9] = s->buffers.load.theta_next[9];
+  s->load.theta_hat[10] = s->buffers.load.theta_next[10];
+  s->load.theta_hat[11] = s->buffers.load.theta_next[11];
+  s->load.theta_hat[12] = s->buffers.load.theta_next[12];
+  s->hsea.friction_hat[0] = s->buffers.hsea.friction_next[0];
+  s->hsea.friction_hat[1] = s->buffers.hsea.friction_next[1];
+  s->hsea.friction_hat[2] = s->buffers.hsea.friction_next[2];
+  s->hsea.friction_hat[3] = s->buffers.hsea.friction_next[3];
+  s->hsea.cylinder_hat[0] = s->buffers.hsea.cylinder_next[0];
+  s->hsea.cylinder_hat[1] = s->buffers.hsea.cylinder_next[1];
+  s->hsea.cylinder_hat[2] = s->buffers.hsea.cylinder_next[2];
+  s->hsea.f_pr_previous = s->buffers.hsea.f_pr_next;
+  s->hsea.df_pr_previous = s->buffers.hsea.df_pr_next;
+  s->hsea.f_sr_previous = s->buffers.hsea.f_sr_next;
+  s->hsea.df_sr_previous = s->buffers.hsea.df_sr_next;
+  s->hsea.dx_cr_previous = s->buffers.hsea.dx_cr_next;
+  s->hsea.ddx_cr_previous = s->buffers.hsea.ddx_cr_next;
   s->primed = 1;
   out->status = status;
   return status;

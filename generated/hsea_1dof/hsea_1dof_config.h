@@ -25,6 +25,17 @@
 #define VDC_MATH_FUNCTION(name) name
 #endif
 
+/* fmax and fmin: compilers do not inline the library calls without fast-math (x86 has no
+ * instruction with their NaN rule), and one call per clamp costs a tenth of the step.
+ * These selections follow C's rule exactly (a NaN argument yields the other argument)
+ * and compile to a compare and a select. They evaluate an argument twice; the generated
+ * code passes only plain variables (through CasADi's casadi_fmax/casadi_fmin). */
+#ifndef VDC_FMAX
+#define VDC_FMAX(x, y) ((x) > (y) || (y) != (y) ? (x) : (y))
+#endif
+#ifndef VDC_FMIN
+#define VDC_FMIN(x, y) ((x) < (y) || (y) != (y) ? (x) : (y))
+#endif
 #ifndef VDC_SQRT
 #define VDC_SQRT(...) VDC_MATH_FUNCTION(sqrt)(__VA_ARGS__)
 #endif
@@ -42,12 +53,6 @@
 #endif
 #ifndef VDC_FABS
 #define VDC_FABS(...) VDC_MATH_FUNCTION(fabs)(__VA_ARGS__)
-#endif
-#ifndef VDC_FMAX
-#define VDC_FMAX(...) VDC_MATH_FUNCTION(fmax)(__VA_ARGS__)
-#endif
-#ifndef VDC_FMIN
-#define VDC_FMIN(...) VDC_MATH_FUNCTION(fmin)(__VA_ARGS__)
 #endif
 #ifndef VDC_EXP
 #define VDC_EXP(...) VDC_MATH_FUNCTION(exp)(__VA_ARGS__)

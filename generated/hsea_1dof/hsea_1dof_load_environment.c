@@ -21,6 +21,9 @@ extern "C" {
 
 #include "hsea_1dof_config.h"
 
+/* Every kernel below reads all its arguments and writes all its results: each
+ * arg[i] and res[i] pointer must be valid (CasADi's optional null pointers are
+ * not supported; the step in the controller source passes them all). */
 #ifndef casadi_real
 #define casadi_real VDC_REAL
 #endif
@@ -45,20 +48,20 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)w;
   (void)mem;
   casadi_real a0, a1;
-  a0=arg[0]? arg[0][0] : 0;
-  if (res[0]!=0) res[0][0]=a0;
+  a0=arg[0][0];
+  res[0][0]=a0;
   a1=0.;
-  if (res[0]!=0) res[0][1]=a1;
-  if (res[0]!=0) res[0][2]=a1;
-  if (res[0]!=0) res[0][3]=a1;
-  if (res[0]!=0) res[0][4]=a1;
-  if (res[0]!=0) res[0][5]=a1;
-  if (res[1]!=0) res[1][0]=a0;
-  if (res[1]!=0) res[1][1]=a1;
-  if (res[1]!=0) res[1][2]=a1;
-  if (res[1]!=0) res[1][3]=a1;
-  if (res[1]!=0) res[1][4]=a1;
-  if (res[1]!=0) res[1][5]=a1;
+  res[0][1]=a1;
+  res[0][2]=a1;
+  res[0][3]=a1;
+  res[0][4]=a1;
+  res[0][5]=a1;
+  res[1][0]=a0;
+  res[1][1]=a1;
+  res[1][2]=a1;
+  res[1][3]=a1;
+  res[1][4]=a1;
+  res[1][5]=a1;
   return 0;
 }
 

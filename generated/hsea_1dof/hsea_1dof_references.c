@@ -21,6 +21,9 @@ extern "C" {
 
 #include "hsea_1dof_config.h"
 
+/* Every kernel below reads all its arguments and writes all its results: each
+ * arg[i] and res[i] pointer must be valid (CasADi's optional null pointers are
+ * not supported; the step in the controller source passes them all). */
 #ifndef casadi_real
 #define casadi_real VDC_REAL
 #endif
@@ -50,33 +53,33 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27;
-  a00=arg[3]? arg[3][0] : 0;
-  a01=arg[7]? arg[7][0] : 0;
-  a02=arg[2]? arg[2][0] : 0;
-  a03=arg[0]? arg[0][0] : 0;
+  a00=arg[3][0];
+  a01=arg[7][0];
+  a02=arg[2][0];
+  a03=arg[0][0];
   a02=(a02-a03);
   a02=(a01*a02);
   a02=(a00+a02);
-  a03=arg[8]? arg[8][0] : 0;
-  a04=arg[9]? arg[9][0] : 0;
-  a05=arg[5]? arg[5][0] : 0;
-  a06=arg[10]? arg[10][4] : 0;
+  a03=arg[8][0];
+  a04=arg[9][0];
+  a05=arg[5][0];
+  a06=arg[10][4];
   a07=(a05-a06);
-  a08=arg[10]? arg[10][3] : 0;
+  a08=arg[10][3];
   a07=(a07/a08);
   a07=VDC_TANH(a07);
   a09=1.;
   a10=(a07+a09);
   a11=2.;
   a10=(a10/a11);
-  a12=arg[10]? arg[10][2] : 0;
+  a12=arg[10][2];
   a13=(a12-a05);
   a13=(a13-a06);
   a13=(a13/a08);
   a13=VDC_TANH(a13);
   a14=(a13+a09);
   a14=(a14/a11);
-  a15=arg[10]? arg[10][0] : 0;
+  a15=arg[10][0];
   a14=(a14*a15);
   a16=(a14*a05);
   a17=(a05-a12);
@@ -86,7 +89,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a19=(a18+a09);
   a19=(a19/a11);
   a20=(a15*a12);
-  a21=arg[10]? arg[10][1] : 0;
+  a21=arg[10][1];
   a17=(a21*a17);
   a17=(a20+a17);
   a22=(a19*a17);
@@ -122,9 +125,9 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a04=(a04-a22);
   a04=(a03*a04);
   a02=(a02+a04);
-  if (res[0]!=0) res[0][0]=a02;
-  a02=arg[4]? arg[4][0] : 0;
-  a04=arg[1]? arg[1][0] : 0;
+  res[0][0]=a02;
+  a02=arg[4][0];
+  a04=arg[1][0];
   a00=(a00-a04);
   a01=(a01*a00);
   a02=(a02+a01);
@@ -175,11 +178,11 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a25=(a25+a24);
   a16=(a16+a25);
   a03=(a03*a16);
-  a16=arg[6]? arg[6][0] : 0;
+  a16=arg[6][0];
   a03=(a03*a16);
   a02=(a02-a03);
-  if (res[1]!=0) res[1][0]=a02;
-  if (res[2]!=0) res[2][0]=a22;
+  res[1][0]=a02;
+  res[2][0]=a22;
   return 0;
 }
 

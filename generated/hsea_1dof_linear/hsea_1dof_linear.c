@@ -34,10 +34,6 @@ static int all_finite(const VDC_REAL *values, int count) {
   return 1;
 }
 
-static void copy_values(VDC_REAL *target, const VDC_REAL *source, int count) {
-  int i;
-  for (i = 0; i < count; ++i) target[i] = source[i];
-}
 
 static void safe_outputs(hsea_1dof_linear_outputs_t *out, uint32_t status) {
   out->u_hsea = 0;
@@ -120,11 +116,11 @@ uint32_t hsea_1dof_linear_step(hsea_1dof_linear_state_t *s, const hsea_1dof_line
 
   if (s->buffers.hsea.flags[3] > HSEA_1DOF_LINEAR_HALF) status |= HSEA_1DOF_LINEAR_STATUS_SATURATED;
   if (
-      !all_finite(&s->buffers.hsea.x_e_next, 1) ||
-      !all_finite(&s->buffers.hsea.dx_e_next, 1) ||
-      !all_finite(&s->buffers.hsea.u, 1) ||
-      !all_finite(&s->buffers.hsea.x_ref, 1) ||
-      !all_finite(&s->buffers.hsea.f_e, 1)
+      !VDC_ISFINITE(s->buffers.hsea.x_e_next) ||
+      !VDC_ISFINITE(s->buffers.hsea.dx_e_next) ||
+      !VDC_ISFINITE(s->buffers.hsea.u) ||
+      !VDC_ISFINITE(s->buffers.hsea.x_ref) ||
+      !VDC_ISFINITE(s->buffers.hsea.f_e)
   ) {
     safe_outputs(out, status | HSEA_1DOF_LINEAR_STATUS_OUTPUT_NONFINITE);
     return out->status;
@@ -132,8 +128,8 @@ uint32_t hsea_1dof_linear_step(hsea_1dof_linear_state_t *s, const hsea_1dof_line
   out->u_hsea = s->buffers.hsea.u;
   out->x_ref_hsea = s->buffers.hsea.x_ref;
   out->f_e_load = s->buffers.hsea.f_e;
-  copy_values(&s->hsea.x_e, &s->buffers.hsea.x_e_next, 1);
-  copy_values(&s->hsea.dx_e, &s->buffers.hsea.dx_e_next, 1);
+  s->hsea.x_e = s->buffers.hsea.x_e_next;
+  s->hsea.dx_e = s->buffers.hsea.dx_e_next;
   s->primed = 1;
   out->status = status;
   return status;

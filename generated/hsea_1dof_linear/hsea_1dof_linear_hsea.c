@@ -21,6 +21,9 @@ extern "C" {
 
 #include "hsea_1dof_linear_config.h"
 
+/* Every kernel below reads all its arguments and writes all its results: each
+ * arg[i] and res[i] pointer must be valid (CasADi's optional null pointers are
+ * not supported; the step in the controller source passes them all). */
 #ifndef casadi_real
 #define casadi_real VDC_REAL
 #endif
@@ -85,30 +88,30 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18;
-  a00=arg[9]? arg[9][0] : 0;
-  a01=arg[6]? arg[6][0] : 0;
-  a02=arg[12]? arg[12][0] : 0;
-  a03=arg[7]? arg[7][0] : 0;
-  a04=arg[15]? arg[15][0] : 0;
-  a05=arg[8]? arg[8][0] : 0;
-  a06=arg[2]? arg[2][0] : 0;
-  a07=arg[13]? arg[13][4] : 0;
+  a00=arg[9][0];
+  a01=arg[6][0];
+  a02=arg[12][0];
+  a03=arg[7][0];
+  a04=arg[15][0];
+  a05=arg[8][0];
+  a06=arg[2][0];
+  a07=arg[13][4];
   a08=(a06-a07);
-  a09=arg[13]? arg[13][3] : 0;
+  a09=arg[13][3];
   a08=(a08/a09);
   a08=VDC_TANH(a08);
   a10=1.;
   a08=(a08+a10);
   a11=2.;
   a08=(a08/a11);
-  a12=arg[13]? arg[13][2] : 0;
+  a12=arg[13][2];
   a13=(a12-a06);
   a13=(a13-a07);
   a13=(a13/a09);
   a13=VDC_TANH(a13);
   a13=(a13+a10);
   a13=(a13/a11);
-  a14=arg[13]? arg[13][0] : 0;
+  a14=arg[13][0];
   a13=(a13*a14);
   a13=(a13*a06);
   a15=(a06-a12);
@@ -118,7 +121,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a16=(a16+a10);
   a16=(a16/a11);
   a17=(a14*a12);
-  a18=arg[13]? arg[13][1] : 0;
+  a18=arg[13][1];
   a15=(a18*a15);
   a15=(a17+a15);
   a16=(a16*a15);
@@ -151,15 +154,15 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a15=(a15-a12);
   a13=(a13*a15);
   a08=(a08-a13);
-  a13=arg[11]? arg[11][0] : 0;
+  a13=arg[11][0];
   a13=(a08-a13);
-  a15=arg[10]? arg[10][1] : 0;
+  a15=arg[10][1];
   a15=(a15*a05);
   a13=(a13-a15);
-  a15=arg[10]? arg[10][2] : 0;
+  a15=arg[10][2];
   a15=(a15*a03);
   a13=(a13-a15);
-  a15=arg[10]? arg[10][0] : 0;
+  a15=arg[10][0];
   a13=(a13/a15);
   a13=(a04*a13);
   a05=(a05+a13);
@@ -168,27 +171,27 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a03=(a03+a04);
   a02=(a02*a03);
   a01=(a01-a02);
-  a03=arg[0]? arg[0][0] : 0;
+  a03=arg[0][0];
   a04=(a01-a03);
   a00=(a00*a04);
-  a04=arg[9]? arg[9][1] : 0;
+  a04=arg[9][1];
   a03=(a03+a06);
   a03=(a01-a03);
   a04=(a04*a03);
   a00=(a00+a04);
-  a04=arg[9]? arg[9][2] : 0;
-  a03=arg[1]? arg[1][0] : 0;
+  a04=arg[9][2];
+  a03=arg[1][0];
   a04=(a04*a03);
   a00=(a00-a04);
-  a04=arg[9]? arg[9][3] : 0;
-  a06=arg[3]? arg[3][0] : 0;
+  a04=arg[9][3];
+  a06=arg[3][0];
   a03=(a03+a06);
   a04=(a04*a03);
   a00=(a00-a04);
-  a04=arg[9]? arg[9][4] : 0;
-  a03=arg[4]? arg[4][0] : 0;
-  a06=arg[14]? arg[14][0] : 0;
-  a13=arg[5]? arg[5][0] : 0;
+  a04=arg[9][4];
+  a03=arg[4][0];
+  a06=arg[14][0];
+  a13=arg[5][0];
   a06=(a06*a13);
   a03=(a03-a06);
   a04=(a04*a03);
@@ -196,18 +199,18 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a04=-1.;
   a04=casadi_fmax(a00,a04);
   a04=casadi_fmin(a04,a10);
-  if (res[0]!=0) res[0][0]=a04;
-  if (res[1]!=0) res[1][0]=a02;
-  if (res[2]!=0) res[2][0]=a05;
-  if (res[3]!=0) res[3][0]=a01;
-  if (res[4]!=0) res[4][0]=a08;
+  res[0][0]=a04;
+  res[1][0]=a02;
+  res[2][0]=a05;
+  res[3][0]=a01;
+  res[4][0]=a08;
   a08=0.;
-  if (res[5]!=0) res[5][0]=a08;
-  if (res[5]!=0) res[5][1]=a08;
-  if (res[5]!=0) res[5][2]=a08;
+  res[5][0]=a08;
+  res[5][1]=a08;
+  res[5][2]=a08;
   a00=casadi_fabs(a00);
   a10=(a10<a00);
-  if (res[5]!=0) res[5][3]=a10;
+  res[5][3]=a10;
   return 0;
 }
 

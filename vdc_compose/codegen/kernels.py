@@ -28,6 +28,13 @@ CODEGEN_OPTIONS = {
 MATH_FUNCTIONS = ("sqrt", "sin", "cos", "tan", "tanh", "fabs", "fmax", "fmin", "exp", "log", "pow",
                   "atan2", "asin", "acos", "atan", "floor", "ceil", "sinh", "cosh")
 _MATH_CALL = re.compile(r"(?<![\w.])(" + "|".join(MATH_FUNCTIONS) + r")\(")
+# CasADi guards every argument read and result write against a null pointer, so that a
+# caller may skip optional inputs and unwanted outputs. The glue in <prefix>.c always
+# passes every argument and result (and so do casadi.external and the bench harness),
+# so the guards are dead branches on the 1 kHz path: about a quarter of a kernel's
+# instructions. They are removed; a kernel's contract is that every pointer is valid.
+_ARG_READ = re.compile(r"arg\[(\d+)\]\? arg\[\1\]\[(\d+)\] : 0")
+_RES_GUARD = re.compile(r"if \(res\[(\d+)\]!=0\) (?=res\[\1\]\[\d+\]=)")
 _SIGNATURE = re.compile(r"^((?:static )?(?:int|void|casadi_int|casadi_real|const char\*|const casadi_int\*) "
                         r"\w+\((?P<params>[^)]*)\)) ?\{$", re.M)  # fmt: skip
 
@@ -66,13 +73,18 @@ def _strict(source: str, config_header: str) -> str:
         return match.group(0) + voids
 
     source, _ = _SIGNATURE.subn(mark_used, source)
+    source = _ARG_READ.sub(r"arg[\1][\2]", source)
+    source = _RES_GUARD.sub("", source)
     source = _MATH_CALL.sub(lambda m: f"VDC_{m.group(1).upper()}(", source)
     if count == 0 or "casadi_f0" not in source:
         raise RuntimeError("unexpected CasADi code layout; check the pinned CasADi version")
     marker = "#ifndef casadi_real"
     if marker not in source:
         raise RuntimeError("unexpected CasADi code layout (no casadi_real switch)")
-    return source.replace(marker, f'#include "{config_header}"\n\n{marker}', 1)
+    note = ("/* Every kernel below reads all its arguments and writes all its results: each\n"
+            " * arg[i] and res[i] pointer must be valid (CasADi's optional null pointers are\n"
+            " * not supported; the step in the controller source passes them all). */\n")
+    return source.replace(marker, f'#include "{config_header}"\n\n{note}{marker}', 1)
 
 
 def _header(header: str, config_header: str) -> str:

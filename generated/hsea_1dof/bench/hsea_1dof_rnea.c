@@ -21,6 +21,9 @@ extern "C" {
 
 #include "hsea_1dof_config.h"
 
+/* Every kernel below reads all its arguments and writes all its results: each
+ * arg[i] and res[i] pointer must be valid (CasADi's optional null pointers are
+ * not supported; the step in the controller source passes them all). */
 #ifndef casadi_real
 #define casadi_real VDC_REAL
 #endif
@@ -51,9 +54,9 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)mem;
   casadi_real a0, a1;
   a0=200.;
-  a1=arg[2]? arg[2][0] : 0;
+  a1=arg[2][0];
   a0=(a0*a1);
-  if (res[0]!=0) res[0][0]=a0;
+  res[0][0]=a0;
   return 0;
 }
 
@@ -172,22 +175,22 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)w;
   (void)mem;
   casadi_real a0, a1, a2, a3, a4;
-  a0=arg[3]? arg[3][0] : 0;
-  a1=arg[2]? arg[2][0] : 0;
-  a2=arg[4]? arg[4][0] : 0;
-  a3=arg[6]? arg[6][0] : 0;
+  a0=arg[3][0];
+  a1=arg[2][0];
+  a2=arg[4][0];
+  a3=arg[6][0];
   a2=(a2*a3);
-  a3=arg[4]? arg[4][1] : 0;
-  a4=arg[6]? arg[6][1] : 0;
+  a3=arg[4][1];
+  a4=arg[6][1];
   a3=(a3*a4);
   a2=(a2+a3);
-  a3=arg[4]? arg[4][2] : 0;
-  a4=arg[6]? arg[6][2] : 0;
+  a3=arg[4][2];
+  a4=arg[6][2];
   a3=(a3*a4);
   a2=(a2+a3);
   a1=(a1-a2);
   a0=(a0*a1);
-  if (res[0]!=0) res[0][0]=a0;
+  res[0][0]=a0;
   return 0;
 }
 
