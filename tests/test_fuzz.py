@@ -110,12 +110,17 @@ def test_fuzzer_finds_an_unclamped_valve_command(tmp_path):
 
 
 def test_fuzzer_finds_an_estimate_past_its_bound(tmp_path):
-    """The tilt cylinder's friction adaptation drops the upper projection bound of its first element."""
+    """The actuators' friction adaptation drops the upper projection bound of its first element."""
+    # The three actuators' friction updates are the same C, so the step runs the first
+    # one's code for all (manifest: step_runs_code_of); the fault goes where the step runs.
+    manifest = json.loads((GENERATED / "hiab033_arm" / "manifest.json").read_text())
+    runs = {k: v for s in manifest["subsystems"] for k, v in s["step_runs_code_of"].items()}
+    kernel = runs.get("hiab033_arm_tilt_cylinder_adapt_friction", "hiab033_arm_tilt_cylinder_adapt_friction")
+    owner = next(s for s in manifest["subsystems"] if kernel in s["kernels"])
     # the test "above the upper bound" of the first element's clamp, made never true
     upper = r"  a4=\(a3<a0\);"
-    folder = _sabotaged_copy(tmp_path, "hiab033_arm_tilt_cylinder.c", "/* hiab033_arm_tilt_cylinder_adapt_friction:",
-                             upper, "  a4=0;")  # fmt: skip
-    _expect_finding(folder, tmp_path, "theta_hat.tilt_cylinder.coulomb_positive")
+    folder = _sabotaged_copy(tmp_path, owner["kernel_files"][0], f"/* {kernel}:", upper, "  a4=0;")
+    _expect_finding(folder, tmp_path, ".coulomb_positive")
 
 
 def test_harness_renders_for_every_shipped_variant():

@@ -809,7 +809,7 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->res[0] = &s->buffers.references.dq_r_joint_01;
   s->res[1] = &s->buffers.references.ddq_r_joint_01;
   chain_06_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_02 */
+  /* reference kernel of references_joint_02, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_02;
   s->arg[1] = &in->dq_joint_02;
   s->arg[2] = &ref->q_d_joint_02;
@@ -818,8 +818,8 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->arg[5] = &p->references.lambda_joint_02;
   s->res[0] = &s->buffers.references.dq_r_joint_02;
   s->res[1] = &s->buffers.references.ddq_r_joint_02;
-  chain_06_references_joint_02(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_03 */
+  chain_06_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_joint_03, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_03;
   s->arg[1] = &in->dq_joint_03;
   s->arg[2] = &ref->q_d_joint_03;
@@ -828,8 +828,8 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->arg[5] = &p->references.lambda_joint_03;
   s->res[0] = &s->buffers.references.dq_r_joint_03;
   s->res[1] = &s->buffers.references.ddq_r_joint_03;
-  chain_06_references_joint_03(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_04 */
+  chain_06_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_joint_04, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_04;
   s->arg[1] = &in->dq_joint_04;
   s->arg[2] = &ref->q_d_joint_04;
@@ -838,8 +838,8 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->arg[5] = &p->references.lambda_joint_04;
   s->res[0] = &s->buffers.references.dq_r_joint_04;
   s->res[1] = &s->buffers.references.ddq_r_joint_04;
-  chain_06_references_joint_04(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_05 */
+  chain_06_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_joint_05, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_05;
   s->arg[1] = &in->dq_joint_05;
   s->arg[2] = &ref->q_d_joint_05;
@@ -848,8 +848,8 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->arg[5] = &p->references.lambda_joint_05;
   s->res[0] = &s->buffers.references.dq_r_joint_05;
   s->res[1] = &s->buffers.references.ddq_r_joint_05;
-  chain_06_references_joint_05(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_06 */
+  chain_06_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_joint_06, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_06;
   s->arg[1] = &in->dq_joint_06;
   s->arg[2] = &ref->q_d_joint_06;
@@ -858,7 +858,7 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->arg[5] = &p->references.lambda_joint_06;
   s->res[0] = &s->buffers.references.dq_r_joint_06;
   s->res[1] = &s->buffers.references.ddq_r_joint_06;
-  chain_06_references_joint_06(s->arg, s->res, s->iw, s->w, 0);
+  chain_06_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
   /* forward kernel of link_01_forward */
   s->arg[0] = s->buffers.base.V;
   s->arg[1] = s->buffers.base.V_r;
@@ -879,7 +879,7 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->res[4] = s->buffers.link_01.F_star_r;
   s->res[5] = s->buffers.link_01.joint_rotation;
   chain_06_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_02_forward */
+  /* forward kernel of link_02_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_01.V;
   s->arg[1] = s->buffers.link_01.V_r;
   s->arg[2] = s->buffers.link_01.dV_r;
@@ -898,8 +898,8 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->res[3] = s->buffers.link_02.g_up;
   s->res[4] = s->buffers.link_02.F_star_r;
   s->res[5] = s->buffers.link_02.joint_rotation;
-  chain_06_link_02_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_03_forward */
+  chain_06_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of link_03_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_02.V;
   s->arg[1] = s->buffers.link_02.V_r;
   s->arg[2] = s->buffers.link_02.dV_r;
@@ -918,8 +918,8 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->res[3] = s->buffers.link_03.g_up;
   s->res[4] = s->buffers.link_03.F_star_r;
   s->res[5] = s->buffers.link_03.joint_rotation;
-  chain_06_link_03_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_04_forward */
+  chain_06_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of link_04_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_03.V;
   s->arg[1] = s->buffers.link_03.V_r;
   s->arg[2] = s->buffers.link_03.dV_r;
@@ -938,8 +938,8 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->res[3] = s->buffers.link_04.g_up;
   s->res[4] = s->buffers.link_04.F_star_r;
   s->res[5] = s->buffers.link_04.joint_rotation;
-  chain_06_link_04_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_05_forward */
+  chain_06_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of link_05_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_04.V;
   s->arg[1] = s->buffers.link_04.V_r;
   s->arg[2] = s->buffers.link_04.dV_r;
@@ -958,8 +958,8 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->res[3] = s->buffers.link_05.g_up;
   s->res[4] = s->buffers.link_05.F_star_r;
   s->res[5] = s->buffers.link_05.joint_rotation;
-  chain_06_link_05_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_06_forward */
+  chain_06_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of link_06_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_05.V;
   s->arg[1] = s->buffers.link_05.V_r;
   s->arg[2] = s->buffers.link_05.dV_r;
@@ -978,7 +978,7 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->res[3] = s->buffers.link_06.g_up;
   s->res[4] = s->buffers.link_06.F_star_r;
   s->res[5] = s->buffers.link_06.joint_rotation;
-  chain_06_link_06_forward(s->arg, s->res, s->iw, s->w, 0);
+  chain_06_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
   /* adapt kernel of link_01_adapt */
   if (p->link_01.theta_adapt > CHAIN_06_HALF) {
   s->arg[0] = s->buffers.link_01.V;
@@ -1006,7 +1006,7 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
     s->buffers.link_01.theta_next[11] = (p->link_01.theta_adapt > CHAIN_06_HALF ? s->link_01.theta_hat : p->link_01.theta)[11];
     s->buffers.link_01.theta_next[12] = (p->link_01.theta_adapt > CHAIN_06_HALF ? s->link_01.theta_hat : p->link_01.theta)[12];
   }
-  /* adapt kernel of link_02_adapt */
+  /* adapt kernel of link_02_adapt, running link_01_adapt's code (identical C) */
   if (p->link_02.theta_adapt > CHAIN_06_HALF) {
   s->arg[0] = s->buffers.link_02.V;
   s->arg[1] = s->buffers.link_02.V_r;
@@ -1017,7 +1017,7 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->arg[6] = p->link_02.theta_lower;
   s->arg[7] = p->link_02.theta_upper;
   s->res[0] = s->buffers.link_02.theta_next;
-  chain_06_link_02_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_06_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_02.theta_next[0] = (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta)[0];
     s->buffers.link_02.theta_next[1] = (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta)[1];
@@ -1033,7 +1033,7 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
     s->buffers.link_02.theta_next[11] = (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta)[11];
     s->buffers.link_02.theta_next[12] = (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta)[12];
   }
-  /* adapt kernel of link_03_adapt */
+  /* adapt kernel of link_03_adapt, running link_01_adapt's code (identical C) */
   if (p->link_03.theta_adapt > CHAIN_06_HALF) {
   s->arg[0] = s->buffers.link_03.V;
   s->arg[1] = s->buffers.link_03.V_r;
@@ -1044,7 +1044,7 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->arg[6] = p->link_03.theta_lower;
   s->arg[7] = p->link_03.theta_upper;
   s->res[0] = s->buffers.link_03.theta_next;
-  chain_06_link_03_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_06_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_03.theta_next[0] = (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta)[0];
     s->buffers.link_03.theta_next[1] = (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta)[1];
@@ -1060,7 +1060,7 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
     s->buffers.link_03.theta_next[11] = (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta)[11];
     s->buffers.link_03.theta_next[12] = (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta)[12];
   }
-  /* adapt kernel of link_04_adapt */
+  /* adapt kernel of link_04_adapt, running link_01_adapt's code (identical C) */
   if (p->link_04.theta_adapt > CHAIN_06_HALF) {
   s->arg[0] = s->buffers.link_04.V;
   s->arg[1] = s->buffers.link_04.V_r;
@@ -1071,7 +1071,7 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->arg[6] = p->link_04.theta_lower;
   s->arg[7] = p->link_04.theta_upper;
   s->res[0] = s->buffers.link_04.theta_next;
-  chain_06_link_04_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_06_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_04.theta_next[0] = (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta)[0];
     s->buffers.link_04.theta_next[1] = (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta)[1];
@@ -1087,7 +1087,7 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
     s->buffers.link_04.theta_next[11] = (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta)[11];
     s->buffers.link_04.theta_next[12] = (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta)[12];
   }
-  /* adapt kernel of link_05_adapt */
+  /* adapt kernel of link_05_adapt, running link_01_adapt's code (identical C) */
   if (p->link_05.theta_adapt > CHAIN_06_HALF) {
   s->arg[0] = s->buffers.link_05.V;
   s->arg[1] = s->buffers.link_05.V_r;
@@ -1098,7 +1098,7 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->arg[6] = p->link_05.theta_lower;
   s->arg[7] = p->link_05.theta_upper;
   s->res[0] = s->buffers.link_05.theta_next;
-  chain_06_link_05_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_06_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_05.theta_next[0] = (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta)[0];
     s->buffers.link_05.theta_next[1] = (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta)[1];
@@ -1114,7 +1114,7 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
     s->buffers.link_05.theta_next[11] = (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta)[11];
     s->buffers.link_05.theta_next[12] = (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta)[12];
   }
-  /* adapt kernel of link_06_adapt */
+  /* adapt kernel of link_06_adapt, running link_01_adapt's code (identical C) */
   if (p->link_06.theta_adapt > CHAIN_06_HALF) {
   s->arg[0] = s->buffers.link_06.V;
   s->arg[1] = s->buffers.link_06.V_r;
@@ -1125,7 +1125,7 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->arg[6] = p->link_06.theta_lower;
   s->arg[7] = p->link_06.theta_upper;
   s->res[0] = s->buffers.link_06.theta_next;
-  chain_06_link_06_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_06_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_06.theta_next[0] = (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta)[0];
     s->buffers.link_06.theta_next[1] = (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta)[1];
@@ -1141,7 +1141,7 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
     s->buffers.link_06.theta_next[11] = (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta)[11];
     s->buffers.link_06.theta_next[12] = (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta)[12];
   }
-  /* backward kernel of link_06_backward */
+  /* backward kernel of link_06_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_06.joint_rotation;
   s->arg[1] = s->buffers.link_06.F_star_r;
   s->arg[2] = s->buffers.link_06.child_sum;
@@ -1150,9 +1150,9 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->res[0] = s->buffers.link_06.F_r;
   s->res[1] = &s->buffers.link_06.tau_r;
   s->res[2] = s->buffers.link_06.to_parent;
-  chain_06_link_06_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_06_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_05.child_sum[i] += s->buffers.link_06.to_parent[i]; }
-  /* backward kernel of link_05_backward */
+  /* backward kernel of link_05_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_05.joint_rotation;
   s->arg[1] = s->buffers.link_05.F_star_r;
   s->arg[2] = s->buffers.link_05.child_sum;
@@ -1161,9 +1161,9 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->res[0] = s->buffers.link_05.F_r;
   s->res[1] = &s->buffers.link_05.tau_r;
   s->res[2] = s->buffers.link_05.to_parent;
-  chain_06_link_05_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_06_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_04.child_sum[i] += s->buffers.link_05.to_parent[i]; }
-  /* backward kernel of link_04_backward */
+  /* backward kernel of link_04_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_04.joint_rotation;
   s->arg[1] = s->buffers.link_04.F_star_r;
   s->arg[2] = s->buffers.link_04.child_sum;
@@ -1172,9 +1172,9 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->res[0] = s->buffers.link_04.F_r;
   s->res[1] = &s->buffers.link_04.tau_r;
   s->res[2] = s->buffers.link_04.to_parent;
-  chain_06_link_04_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_06_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_03.child_sum[i] += s->buffers.link_04.to_parent[i]; }
-  /* backward kernel of link_03_backward */
+  /* backward kernel of link_03_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_03.joint_rotation;
   s->arg[1] = s->buffers.link_03.F_star_r;
   s->arg[2] = s->buffers.link_03.child_sum;
@@ -1183,9 +1183,9 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->res[0] = s->buffers.link_03.F_r;
   s->res[1] = &s->buffers.link_03.tau_r;
   s->res[2] = s->buffers.link_03.to_parent;
-  chain_06_link_03_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_06_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_02.child_sum[i] += s->buffers.link_03.to_parent[i]; }
-  /* backward kernel of link_02_backward */
+  /* backward kernel of link_02_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_02.joint_rotation;
   s->arg[1] = s->buffers.link_02.F_star_r;
   s->arg[2] = s->buffers.link_02.child_sum;
@@ -1194,7 +1194,7 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->res[0] = s->buffers.link_02.F_r;
   s->res[1] = &s->buffers.link_02.tau_r;
   s->res[2] = s->buffers.link_02.to_parent;
-  chain_06_link_02_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_06_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_01.child_sum[i] += s->buffers.link_02.to_parent[i]; }
   /* backward kernel of link_01_backward */
   s->arg[0] = s->buffers.link_01.joint_rotation;
@@ -1259,7 +1259,7 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->res[8] = s->buffers.cylinder_01.s_friction;
   s->res[9] = s->buffers.cylinder_01.s_cylinder;
   chain_06_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_02_control */
+  /* control kernel of cylinder_02_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_02;
   s->arg[1] = &in->dq_joint_02;
   s->arg[2] = &s->buffers.references.dq_r_joint_02;
@@ -1311,8 +1311,8 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->res[7] = &s->buffers.cylinder_02.df_pr_next;
   s->res[8] = s->buffers.cylinder_02.s_friction;
   s->res[9] = s->buffers.cylinder_02.s_cylinder;
-  chain_06_cylinder_02_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_03_control */
+  chain_06_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of cylinder_03_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_03;
   s->arg[1] = &in->dq_joint_03;
   s->arg[2] = &s->buffers.references.dq_r_joint_03;
@@ -1364,8 +1364,8 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->res[7] = &s->buffers.cylinder_03.df_pr_next;
   s->res[8] = s->buffers.cylinder_03.s_friction;
   s->res[9] = s->buffers.cylinder_03.s_cylinder;
-  chain_06_cylinder_03_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_04_control */
+  chain_06_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of cylinder_04_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_04;
   s->arg[1] = &in->dq_joint_04;
   s->arg[2] = &s->buffers.references.dq_r_joint_04;
@@ -1417,8 +1417,8 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->res[7] = &s->buffers.cylinder_04.df_pr_next;
   s->res[8] = s->buffers.cylinder_04.s_friction;
   s->res[9] = s->buffers.cylinder_04.s_cylinder;
-  chain_06_cylinder_04_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_05_control */
+  chain_06_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of cylinder_05_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_05;
   s->arg[1] = &in->dq_joint_05;
   s->arg[2] = &s->buffers.references.dq_r_joint_05;
@@ -1470,8 +1470,8 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->res[7] = &s->buffers.cylinder_05.df_pr_next;
   s->res[8] = s->buffers.cylinder_05.s_friction;
   s->res[9] = s->buffers.cylinder_05.s_cylinder;
-  chain_06_cylinder_05_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_06_control */
+  chain_06_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of cylinder_06_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_06;
   s->arg[1] = &in->dq_joint_06;
   s->arg[2] = &s->buffers.references.dq_r_joint_06;
@@ -1523,7 +1523,7 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->res[7] = &s->buffers.cylinder_06.df_pr_next;
   s->res[8] = s->buffers.cylinder_06.s_friction;
   s->res[9] = s->buffers.cylinder_06.s_cylinder;
-  chain_06_cylinder_06_control(s->arg, s->res, s->iw, s->w, 0);
+  chain_06_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
   /* adapt_friction kernel of cylinder_01_adapt_friction */
   if (p->cylinder_01.friction_adapt > CHAIN_06_HALF) {
   s->arg[0] = (p->cylinder_01.friction_adapt > CHAIN_06_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
@@ -1553,7 +1553,7 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
     s->buffers.cylinder_01.cylinder_next[1] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder)[1];
     s->buffers.cylinder_01.cylinder_next[2] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_02_adapt_friction */
+  /* adapt_friction kernel of cylinder_02_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_02.friction_adapt > CHAIN_06_HALF) {
   s->arg[0] = (p->cylinder_02.friction_adapt > CHAIN_06_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
   s->arg[1] = s->buffers.cylinder_02.s_friction;
@@ -1561,14 +1561,14 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->arg[3] = p->cylinder_02.friction_lower;
   s->arg[4] = p->cylinder_02.friction_upper;
   s->res[0] = s->buffers.cylinder_02.friction_next;
-  chain_06_cylinder_02_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_06_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_02.friction_next[0] = (p->cylinder_02.friction_adapt > CHAIN_06_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction)[0];
     s->buffers.cylinder_02.friction_next[1] = (p->cylinder_02.friction_adapt > CHAIN_06_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction)[1];
     s->buffers.cylinder_02.friction_next[2] = (p->cylinder_02.friction_adapt > CHAIN_06_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction)[2];
     s->buffers.cylinder_02.friction_next[3] = (p->cylinder_02.friction_adapt > CHAIN_06_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_02_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF) {
   s->arg[0] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
   s->arg[1] = s->buffers.cylinder_02.s_cylinder;
@@ -1576,13 +1576,13 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->arg[3] = p->cylinder_02.cylinder_lower;
   s->arg[4] = p->cylinder_02.cylinder_upper;
   s->res[0] = s->buffers.cylinder_02.cylinder_next;
-  chain_06_cylinder_02_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_06_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_02.cylinder_next[0] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder)[0];
     s->buffers.cylinder_02.cylinder_next[1] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder)[1];
     s->buffers.cylinder_02.cylinder_next[2] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_03_adapt_friction */
+  /* adapt_friction kernel of cylinder_03_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_03.friction_adapt > CHAIN_06_HALF) {
   s->arg[0] = (p->cylinder_03.friction_adapt > CHAIN_06_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
   s->arg[1] = s->buffers.cylinder_03.s_friction;
@@ -1590,14 +1590,14 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->arg[3] = p->cylinder_03.friction_lower;
   s->arg[4] = p->cylinder_03.friction_upper;
   s->res[0] = s->buffers.cylinder_03.friction_next;
-  chain_06_cylinder_03_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_06_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_03.friction_next[0] = (p->cylinder_03.friction_adapt > CHAIN_06_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction)[0];
     s->buffers.cylinder_03.friction_next[1] = (p->cylinder_03.friction_adapt > CHAIN_06_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction)[1];
     s->buffers.cylinder_03.friction_next[2] = (p->cylinder_03.friction_adapt > CHAIN_06_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction)[2];
     s->buffers.cylinder_03.friction_next[3] = (p->cylinder_03.friction_adapt > CHAIN_06_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_03_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF) {
   s->arg[0] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
   s->arg[1] = s->buffers.cylinder_03.s_cylinder;
@@ -1605,13 +1605,13 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->arg[3] = p->cylinder_03.cylinder_lower;
   s->arg[4] = p->cylinder_03.cylinder_upper;
   s->res[0] = s->buffers.cylinder_03.cylinder_next;
-  chain_06_cylinder_03_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_06_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_03.cylinder_next[0] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder)[0];
     s->buffers.cylinder_03.cylinder_next[1] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder)[1];
     s->buffers.cylinder_03.cylinder_next[2] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_04_adapt_friction */
+  /* adapt_friction kernel of cylinder_04_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_04.friction_adapt > CHAIN_06_HALF) {
   s->arg[0] = (p->cylinder_04.friction_adapt > CHAIN_06_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
   s->arg[1] = s->buffers.cylinder_04.s_friction;
@@ -1619,14 +1619,14 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->arg[3] = p->cylinder_04.friction_lower;
   s->arg[4] = p->cylinder_04.friction_upper;
   s->res[0] = s->buffers.cylinder_04.friction_next;
-  chain_06_cylinder_04_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_06_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_04.friction_next[0] = (p->cylinder_04.friction_adapt > CHAIN_06_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction)[0];
     s->buffers.cylinder_04.friction_next[1] = (p->cylinder_04.friction_adapt > CHAIN_06_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction)[1];
     s->buffers.cylinder_04.friction_next[2] = (p->cylinder_04.friction_adapt > CHAIN_06_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction)[2];
     s->buffers.cylinder_04.friction_next[3] = (p->cylinder_04.friction_adapt > CHAIN_06_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_04_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF) {
   s->arg[0] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
   s->arg[1] = s->buffers.cylinder_04.s_cylinder;
@@ -1634,13 +1634,13 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->arg[3] = p->cylinder_04.cylinder_lower;
   s->arg[4] = p->cylinder_04.cylinder_upper;
   s->res[0] = s->buffers.cylinder_04.cylinder_next;
-  chain_06_cylinder_04_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_06_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_04.cylinder_next[0] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder)[0];
     s->buffers.cylinder_04.cylinder_next[1] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder)[1];
     s->buffers.cylinder_04.cylinder_next[2] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_05_adapt_friction */
+  /* adapt_friction kernel of cylinder_05_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_05.friction_adapt > CHAIN_06_HALF) {
   s->arg[0] = (p->cylinder_05.friction_adapt > CHAIN_06_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
   s->arg[1] = s->buffers.cylinder_05.s_friction;
@@ -1648,14 +1648,14 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->arg[3] = p->cylinder_05.friction_lower;
   s->arg[4] = p->cylinder_05.friction_upper;
   s->res[0] = s->buffers.cylinder_05.friction_next;
-  chain_06_cylinder_05_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_06_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_05.friction_next[0] = (p->cylinder_05.friction_adapt > CHAIN_06_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction)[0];
     s->buffers.cylinder_05.friction_next[1] = (p->cylinder_05.friction_adapt > CHAIN_06_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction)[1];
     s->buffers.cylinder_05.friction_next[2] = (p->cylinder_05.friction_adapt > CHAIN_06_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction)[2];
     s->buffers.cylinder_05.friction_next[3] = (p->cylinder_05.friction_adapt > CHAIN_06_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_05_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF) {
   s->arg[0] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
   s->arg[1] = s->buffers.cylinder_05.s_cylinder;
@@ -1663,13 +1663,13 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->arg[3] = p->cylinder_05.cylinder_lower;
   s->arg[4] = p->cylinder_05.cylinder_upper;
   s->res[0] = s->buffers.cylinder_05.cylinder_next;
-  chain_06_cylinder_05_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_06_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_05.cylinder_next[0] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder)[0];
     s->buffers.cylinder_05.cylinder_next[1] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder)[1];
     s->buffers.cylinder_05.cylinder_next[2] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_06_adapt_friction */
+  /* adapt_friction kernel of cylinder_06_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_06.friction_adapt > CHAIN_06_HALF) {
   s->arg[0] = (p->cylinder_06.friction_adapt > CHAIN_06_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
   s->arg[1] = s->buffers.cylinder_06.s_friction;
@@ -1677,14 +1677,14 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->arg[3] = p->cylinder_06.friction_lower;
   s->arg[4] = p->cylinder_06.friction_upper;
   s->res[0] = s->buffers.cylinder_06.friction_next;
-  chain_06_cylinder_06_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_06_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_06.friction_next[0] = (p->cylinder_06.friction_adapt > CHAIN_06_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction)[0];
     s->buffers.cylinder_06.friction_next[1] = (p->cylinder_06.friction_adapt > CHAIN_06_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction)[1];
     s->buffers.cylinder_06.friction_next[2] = (p->cylinder_06.friction_adapt > CHAIN_06_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction)[2];
     s->buffers.cylinder_06.friction_next[3] = (p->cylinder_06.friction_adapt > CHAIN_06_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_06_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF) {
   s->arg[0] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
   s->arg[1] = s->buffers.cylinder_06.s_cylinder;
@@ -1692,7 +1692,7 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->arg[3] = p->cylinder_06.cylinder_lower;
   s->arg[4] = p->cylinder_06.cylinder_upper;
   s->res[0] = s->buffers.cylinder_06.cylinder_next;
-  chain_06_cylinder_06_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_06_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_06.cylinder_next[0] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder)[0];
     s->buffers.cylinder_06.cylinder_next[1] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder)[1];

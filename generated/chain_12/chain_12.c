@@ -1523,7 +1523,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = &s->buffers.references.dq_r_joint_01;
   s->res[1] = &s->buffers.references.ddq_r_joint_01;
   chain_12_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_02 */
+  /* reference kernel of references_joint_02, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_02;
   s->arg[1] = &in->dq_joint_02;
   s->arg[2] = &ref->q_d_joint_02;
@@ -1532,8 +1532,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[5] = &p->references.lambda_joint_02;
   s->res[0] = &s->buffers.references.dq_r_joint_02;
   s->res[1] = &s->buffers.references.ddq_r_joint_02;
-  chain_12_references_joint_02(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_03 */
+  chain_12_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_joint_03, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_03;
   s->arg[1] = &in->dq_joint_03;
   s->arg[2] = &ref->q_d_joint_03;
@@ -1542,8 +1542,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[5] = &p->references.lambda_joint_03;
   s->res[0] = &s->buffers.references.dq_r_joint_03;
   s->res[1] = &s->buffers.references.ddq_r_joint_03;
-  chain_12_references_joint_03(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_04 */
+  chain_12_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_joint_04, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_04;
   s->arg[1] = &in->dq_joint_04;
   s->arg[2] = &ref->q_d_joint_04;
@@ -1552,8 +1552,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[5] = &p->references.lambda_joint_04;
   s->res[0] = &s->buffers.references.dq_r_joint_04;
   s->res[1] = &s->buffers.references.ddq_r_joint_04;
-  chain_12_references_joint_04(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_05 */
+  chain_12_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_joint_05, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_05;
   s->arg[1] = &in->dq_joint_05;
   s->arg[2] = &ref->q_d_joint_05;
@@ -1562,8 +1562,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[5] = &p->references.lambda_joint_05;
   s->res[0] = &s->buffers.references.dq_r_joint_05;
   s->res[1] = &s->buffers.references.ddq_r_joint_05;
-  chain_12_references_joint_05(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_06 */
+  chain_12_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_joint_06, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_06;
   s->arg[1] = &in->dq_joint_06;
   s->arg[2] = &ref->q_d_joint_06;
@@ -1572,8 +1572,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[5] = &p->references.lambda_joint_06;
   s->res[0] = &s->buffers.references.dq_r_joint_06;
   s->res[1] = &s->buffers.references.ddq_r_joint_06;
-  chain_12_references_joint_06(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_07 */
+  chain_12_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_joint_07, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_07;
   s->arg[1] = &in->dq_joint_07;
   s->arg[2] = &ref->q_d_joint_07;
@@ -1582,8 +1582,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[5] = &p->references.lambda_joint_07;
   s->res[0] = &s->buffers.references.dq_r_joint_07;
   s->res[1] = &s->buffers.references.ddq_r_joint_07;
-  chain_12_references_joint_07(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_08 */
+  chain_12_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_joint_08, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_08;
   s->arg[1] = &in->dq_joint_08;
   s->arg[2] = &ref->q_d_joint_08;
@@ -1592,8 +1592,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[5] = &p->references.lambda_joint_08;
   s->res[0] = &s->buffers.references.dq_r_joint_08;
   s->res[1] = &s->buffers.references.ddq_r_joint_08;
-  chain_12_references_joint_08(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_09 */
+  chain_12_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_joint_09, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_09;
   s->arg[1] = &in->dq_joint_09;
   s->arg[2] = &ref->q_d_joint_09;
@@ -1602,8 +1602,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[5] = &p->references.lambda_joint_09;
   s->res[0] = &s->buffers.references.dq_r_joint_09;
   s->res[1] = &s->buffers.references.ddq_r_joint_09;
-  chain_12_references_joint_09(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_10 */
+  chain_12_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_joint_10, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_10;
   s->arg[1] = &in->dq_joint_10;
   s->arg[2] = &ref->q_d_joint_10;
@@ -1612,8 +1612,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[5] = &p->references.lambda_joint_10;
   s->res[0] = &s->buffers.references.dq_r_joint_10;
   s->res[1] = &s->buffers.references.ddq_r_joint_10;
-  chain_12_references_joint_10(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_11 */
+  chain_12_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_joint_11, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_11;
   s->arg[1] = &in->dq_joint_11;
   s->arg[2] = &ref->q_d_joint_11;
@@ -1622,8 +1622,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[5] = &p->references.lambda_joint_11;
   s->res[0] = &s->buffers.references.dq_r_joint_11;
   s->res[1] = &s->buffers.references.ddq_r_joint_11;
-  chain_12_references_joint_11(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_12 */
+  chain_12_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_joint_12, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_12;
   s->arg[1] = &in->dq_joint_12;
   s->arg[2] = &ref->q_d_joint_12;
@@ -1632,7 +1632,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[5] = &p->references.lambda_joint_12;
   s->res[0] = &s->buffers.references.dq_r_joint_12;
   s->res[1] = &s->buffers.references.ddq_r_joint_12;
-  chain_12_references_joint_12(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
   /* forward kernel of link_01_forward */
   s->arg[0] = s->buffers.base.V;
   s->arg[1] = s->buffers.base.V_r;
@@ -1653,7 +1653,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[4] = s->buffers.link_01.F_star_r;
   s->res[5] = s->buffers.link_01.joint_rotation;
   chain_12_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_02_forward */
+  /* forward kernel of link_02_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_01.V;
   s->arg[1] = s->buffers.link_01.V_r;
   s->arg[2] = s->buffers.link_01.dV_r;
@@ -1672,8 +1672,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[3] = s->buffers.link_02.g_up;
   s->res[4] = s->buffers.link_02.F_star_r;
   s->res[5] = s->buffers.link_02.joint_rotation;
-  chain_12_link_02_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_03_forward */
+  chain_12_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of link_03_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_02.V;
   s->arg[1] = s->buffers.link_02.V_r;
   s->arg[2] = s->buffers.link_02.dV_r;
@@ -1692,8 +1692,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[3] = s->buffers.link_03.g_up;
   s->res[4] = s->buffers.link_03.F_star_r;
   s->res[5] = s->buffers.link_03.joint_rotation;
-  chain_12_link_03_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_04_forward */
+  chain_12_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of link_04_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_03.V;
   s->arg[1] = s->buffers.link_03.V_r;
   s->arg[2] = s->buffers.link_03.dV_r;
@@ -1712,8 +1712,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[3] = s->buffers.link_04.g_up;
   s->res[4] = s->buffers.link_04.F_star_r;
   s->res[5] = s->buffers.link_04.joint_rotation;
-  chain_12_link_04_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_05_forward */
+  chain_12_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of link_05_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_04.V;
   s->arg[1] = s->buffers.link_04.V_r;
   s->arg[2] = s->buffers.link_04.dV_r;
@@ -1732,8 +1732,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[3] = s->buffers.link_05.g_up;
   s->res[4] = s->buffers.link_05.F_star_r;
   s->res[5] = s->buffers.link_05.joint_rotation;
-  chain_12_link_05_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_06_forward */
+  chain_12_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of link_06_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_05.V;
   s->arg[1] = s->buffers.link_05.V_r;
   s->arg[2] = s->buffers.link_05.dV_r;
@@ -1752,8 +1752,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[3] = s->buffers.link_06.g_up;
   s->res[4] = s->buffers.link_06.F_star_r;
   s->res[5] = s->buffers.link_06.joint_rotation;
-  chain_12_link_06_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_07_forward */
+  chain_12_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of link_07_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_06.V;
   s->arg[1] = s->buffers.link_06.V_r;
   s->arg[2] = s->buffers.link_06.dV_r;
@@ -1772,8 +1772,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[3] = s->buffers.link_07.g_up;
   s->res[4] = s->buffers.link_07.F_star_r;
   s->res[5] = s->buffers.link_07.joint_rotation;
-  chain_12_link_07_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_08_forward */
+  chain_12_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of link_08_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_07.V;
   s->arg[1] = s->buffers.link_07.V_r;
   s->arg[2] = s->buffers.link_07.dV_r;
@@ -1792,8 +1792,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[3] = s->buffers.link_08.g_up;
   s->res[4] = s->buffers.link_08.F_star_r;
   s->res[5] = s->buffers.link_08.joint_rotation;
-  chain_12_link_08_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_09_forward */
+  chain_12_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of link_09_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_08.V;
   s->arg[1] = s->buffers.link_08.V_r;
   s->arg[2] = s->buffers.link_08.dV_r;
@@ -1812,8 +1812,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[3] = s->buffers.link_09.g_up;
   s->res[4] = s->buffers.link_09.F_star_r;
   s->res[5] = s->buffers.link_09.joint_rotation;
-  chain_12_link_09_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_10_forward */
+  chain_12_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of link_10_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_09.V;
   s->arg[1] = s->buffers.link_09.V_r;
   s->arg[2] = s->buffers.link_09.dV_r;
@@ -1832,8 +1832,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[3] = s->buffers.link_10.g_up;
   s->res[4] = s->buffers.link_10.F_star_r;
   s->res[5] = s->buffers.link_10.joint_rotation;
-  chain_12_link_10_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_11_forward */
+  chain_12_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of link_11_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_10.V;
   s->arg[1] = s->buffers.link_10.V_r;
   s->arg[2] = s->buffers.link_10.dV_r;
@@ -1852,8 +1852,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[3] = s->buffers.link_11.g_up;
   s->res[4] = s->buffers.link_11.F_star_r;
   s->res[5] = s->buffers.link_11.joint_rotation;
-  chain_12_link_11_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_12_forward */
+  chain_12_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of link_12_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_11.V;
   s->arg[1] = s->buffers.link_11.V_r;
   s->arg[2] = s->buffers.link_11.dV_r;
@@ -1872,7 +1872,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[3] = s->buffers.link_12.g_up;
   s->res[4] = s->buffers.link_12.F_star_r;
   s->res[5] = s->buffers.link_12.joint_rotation;
-  chain_12_link_12_forward(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
   /* adapt kernel of link_01_adapt */
   if (p->link_01.theta_adapt > CHAIN_12_HALF) {
   s->arg[0] = s->buffers.link_01.V;
@@ -1900,7 +1900,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     s->buffers.link_01.theta_next[11] = (p->link_01.theta_adapt > CHAIN_12_HALF ? s->link_01.theta_hat : p->link_01.theta)[11];
     s->buffers.link_01.theta_next[12] = (p->link_01.theta_adapt > CHAIN_12_HALF ? s->link_01.theta_hat : p->link_01.theta)[12];
   }
-  /* adapt kernel of link_02_adapt */
+  /* adapt kernel of link_02_adapt, running link_01_adapt's code (identical C) */
   if (p->link_02.theta_adapt > CHAIN_12_HALF) {
   s->arg[0] = s->buffers.link_02.V;
   s->arg[1] = s->buffers.link_02.V_r;
@@ -1911,7 +1911,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[6] = p->link_02.theta_lower;
   s->arg[7] = p->link_02.theta_upper;
   s->res[0] = s->buffers.link_02.theta_next;
-  chain_12_link_02_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_02.theta_next[0] = (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta)[0];
     s->buffers.link_02.theta_next[1] = (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta)[1];
@@ -1927,7 +1927,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     s->buffers.link_02.theta_next[11] = (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta)[11];
     s->buffers.link_02.theta_next[12] = (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta)[12];
   }
-  /* adapt kernel of link_03_adapt */
+  /* adapt kernel of link_03_adapt, running link_01_adapt's code (identical C) */
   if (p->link_03.theta_adapt > CHAIN_12_HALF) {
   s->arg[0] = s->buffers.link_03.V;
   s->arg[1] = s->buffers.link_03.V_r;
@@ -1938,7 +1938,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[6] = p->link_03.theta_lower;
   s->arg[7] = p->link_03.theta_upper;
   s->res[0] = s->buffers.link_03.theta_next;
-  chain_12_link_03_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_03.theta_next[0] = (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta)[0];
     s->buffers.link_03.theta_next[1] = (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta)[1];
@@ -1954,7 +1954,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     s->buffers.link_03.theta_next[11] = (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta)[11];
     s->buffers.link_03.theta_next[12] = (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta)[12];
   }
-  /* adapt kernel of link_04_adapt */
+  /* adapt kernel of link_04_adapt, running link_01_adapt's code (identical C) */
   if (p->link_04.theta_adapt > CHAIN_12_HALF) {
   s->arg[0] = s->buffers.link_04.V;
   s->arg[1] = s->buffers.link_04.V_r;
@@ -1965,7 +1965,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[6] = p->link_04.theta_lower;
   s->arg[7] = p->link_04.theta_upper;
   s->res[0] = s->buffers.link_04.theta_next;
-  chain_12_link_04_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_04.theta_next[0] = (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta)[0];
     s->buffers.link_04.theta_next[1] = (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta)[1];
@@ -1981,7 +1981,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     s->buffers.link_04.theta_next[11] = (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta)[11];
     s->buffers.link_04.theta_next[12] = (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta)[12];
   }
-  /* adapt kernel of link_05_adapt */
+  /* adapt kernel of link_05_adapt, running link_01_adapt's code (identical C) */
   if (p->link_05.theta_adapt > CHAIN_12_HALF) {
   s->arg[0] = s->buffers.link_05.V;
   s->arg[1] = s->buffers.link_05.V_r;
@@ -1992,7 +1992,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[6] = p->link_05.theta_lower;
   s->arg[7] = p->link_05.theta_upper;
   s->res[0] = s->buffers.link_05.theta_next;
-  chain_12_link_05_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_05.theta_next[0] = (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta)[0];
     s->buffers.link_05.theta_next[1] = (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta)[1];
@@ -2008,7 +2008,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     s->buffers.link_05.theta_next[11] = (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta)[11];
     s->buffers.link_05.theta_next[12] = (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta)[12];
   }
-  /* adapt kernel of link_06_adapt */
+  /* adapt kernel of link_06_adapt, running link_01_adapt's code (identical C) */
   if (p->link_06.theta_adapt > CHAIN_12_HALF) {
   s->arg[0] = s->buffers.link_06.V;
   s->arg[1] = s->buffers.link_06.V_r;
@@ -2019,7 +2019,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[6] = p->link_06.theta_lower;
   s->arg[7] = p->link_06.theta_upper;
   s->res[0] = s->buffers.link_06.theta_next;
-  chain_12_link_06_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_06.theta_next[0] = (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta)[0];
     s->buffers.link_06.theta_next[1] = (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta)[1];
@@ -2035,7 +2035,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     s->buffers.link_06.theta_next[11] = (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta)[11];
     s->buffers.link_06.theta_next[12] = (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta)[12];
   }
-  /* adapt kernel of link_07_adapt */
+  /* adapt kernel of link_07_adapt, running link_01_adapt's code (identical C) */
   if (p->link_07.theta_adapt > CHAIN_12_HALF) {
   s->arg[0] = s->buffers.link_07.V;
   s->arg[1] = s->buffers.link_07.V_r;
@@ -2046,7 +2046,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[6] = p->link_07.theta_lower;
   s->arg[7] = p->link_07.theta_upper;
   s->res[0] = s->buffers.link_07.theta_next;
-  chain_12_link_07_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_07.theta_next[0] = (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta)[0];
     s->buffers.link_07.theta_next[1] = (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta)[1];
@@ -2062,7 +2062,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     s->buffers.link_07.theta_next[11] = (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta)[11];
     s->buffers.link_07.theta_next[12] = (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta)[12];
   }
-  /* adapt kernel of link_08_adapt */
+  /* adapt kernel of link_08_adapt, running link_01_adapt's code (identical C) */
   if (p->link_08.theta_adapt > CHAIN_12_HALF) {
   s->arg[0] = s->buffers.link_08.V;
   s->arg[1] = s->buffers.link_08.V_r;
@@ -2073,7 +2073,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[6] = p->link_08.theta_lower;
   s->arg[7] = p->link_08.theta_upper;
   s->res[0] = s->buffers.link_08.theta_next;
-  chain_12_link_08_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_08.theta_next[0] = (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta)[0];
     s->buffers.link_08.theta_next[1] = (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta)[1];
@@ -2089,7 +2089,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     s->buffers.link_08.theta_next[11] = (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta)[11];
     s->buffers.link_08.theta_next[12] = (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta)[12];
   }
-  /* adapt kernel of link_09_adapt */
+  /* adapt kernel of link_09_adapt, running link_01_adapt's code (identical C) */
   if (p->link_09.theta_adapt > CHAIN_12_HALF) {
   s->arg[0] = s->buffers.link_09.V;
   s->arg[1] = s->buffers.link_09.V_r;
@@ -2100,7 +2100,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[6] = p->link_09.theta_lower;
   s->arg[7] = p->link_09.theta_upper;
   s->res[0] = s->buffers.link_09.theta_next;
-  chain_12_link_09_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_09.theta_next[0] = (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta)[0];
     s->buffers.link_09.theta_next[1] = (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta)[1];
@@ -2116,7 +2116,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     s->buffers.link_09.theta_next[11] = (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta)[11];
     s->buffers.link_09.theta_next[12] = (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta)[12];
   }
-  /* adapt kernel of link_10_adapt */
+  /* adapt kernel of link_10_adapt, running link_01_adapt's code (identical C) */
   if (p->link_10.theta_adapt > CHAIN_12_HALF) {
   s->arg[0] = s->buffers.link_10.V;
   s->arg[1] = s->buffers.link_10.V_r;
@@ -2127,7 +2127,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[6] = p->link_10.theta_lower;
   s->arg[7] = p->link_10.theta_upper;
   s->res[0] = s->buffers.link_10.theta_next;
-  chain_12_link_10_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_10.theta_next[0] = (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta)[0];
     s->buffers.link_10.theta_next[1] = (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta)[1];
@@ -2143,7 +2143,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     s->buffers.link_10.theta_next[11] = (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta)[11];
     s->buffers.link_10.theta_next[12] = (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta)[12];
   }
-  /* adapt kernel of link_11_adapt */
+  /* adapt kernel of link_11_adapt, running link_01_adapt's code (identical C) */
   if (p->link_11.theta_adapt > CHAIN_12_HALF) {
   s->arg[0] = s->buffers.link_11.V;
   s->arg[1] = s->buffers.link_11.V_r;
@@ -2154,7 +2154,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[6] = p->link_11.theta_lower;
   s->arg[7] = p->link_11.theta_upper;
   s->res[0] = s->buffers.link_11.theta_next;
-  chain_12_link_11_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_11.theta_next[0] = (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta)[0];
     s->buffers.link_11.theta_next[1] = (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta)[1];
@@ -2170,7 +2170,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     s->buffers.link_11.theta_next[11] = (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta)[11];
     s->buffers.link_11.theta_next[12] = (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta)[12];
   }
-  /* adapt kernel of link_12_adapt */
+  /* adapt kernel of link_12_adapt, running link_01_adapt's code (identical C) */
   if (p->link_12.theta_adapt > CHAIN_12_HALF) {
   s->arg[0] = s->buffers.link_12.V;
   s->arg[1] = s->buffers.link_12.V_r;
@@ -2181,7 +2181,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[6] = p->link_12.theta_lower;
   s->arg[7] = p->link_12.theta_upper;
   s->res[0] = s->buffers.link_12.theta_next;
-  chain_12_link_12_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_12.theta_next[0] = (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta)[0];
     s->buffers.link_12.theta_next[1] = (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta)[1];
@@ -2197,7 +2197,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     s->buffers.link_12.theta_next[11] = (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta)[11];
     s->buffers.link_12.theta_next[12] = (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta)[12];
   }
-  /* backward kernel of link_12_backward */
+  /* backward kernel of link_12_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_12.joint_rotation;
   s->arg[1] = s->buffers.link_12.F_star_r;
   s->arg[2] = s->buffers.link_12.child_sum;
@@ -2206,9 +2206,9 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.link_12.F_r;
   s->res[1] = &s->buffers.link_12.tau_r;
   s->res[2] = s->buffers.link_12.to_parent;
-  chain_12_link_12_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_11.child_sum[i] += s->buffers.link_12.to_parent[i]; }
-  /* backward kernel of link_11_backward */
+  /* backward kernel of link_11_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_11.joint_rotation;
   s->arg[1] = s->buffers.link_11.F_star_r;
   s->arg[2] = s->buffers.link_11.child_sum;
@@ -2217,9 +2217,9 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.link_11.F_r;
   s->res[1] = &s->buffers.link_11.tau_r;
   s->res[2] = s->buffers.link_11.to_parent;
-  chain_12_link_11_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_10.child_sum[i] += s->buffers.link_11.to_parent[i]; }
-  /* backward kernel of link_10_backward */
+  /* backward kernel of link_10_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_10.joint_rotation;
   s->arg[1] = s->buffers.link_10.F_star_r;
   s->arg[2] = s->buffers.link_10.child_sum;
@@ -2228,9 +2228,9 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.link_10.F_r;
   s->res[1] = &s->buffers.link_10.tau_r;
   s->res[2] = s->buffers.link_10.to_parent;
-  chain_12_link_10_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_09.child_sum[i] += s->buffers.link_10.to_parent[i]; }
-  /* backward kernel of link_09_backward */
+  /* backward kernel of link_09_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_09.joint_rotation;
   s->arg[1] = s->buffers.link_09.F_star_r;
   s->arg[2] = s->buffers.link_09.child_sum;
@@ -2239,9 +2239,9 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.link_09.F_r;
   s->res[1] = &s->buffers.link_09.tau_r;
   s->res[2] = s->buffers.link_09.to_parent;
-  chain_12_link_09_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_08.child_sum[i] += s->buffers.link_09.to_parent[i]; }
-  /* backward kernel of link_08_backward */
+  /* backward kernel of link_08_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_08.joint_rotation;
   s->arg[1] = s->buffers.link_08.F_star_r;
   s->arg[2] = s->buffers.link_08.child_sum;
@@ -2250,9 +2250,9 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.link_08.F_r;
   s->res[1] = &s->buffers.link_08.tau_r;
   s->res[2] = s->buffers.link_08.to_parent;
-  chain_12_link_08_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_07.child_sum[i] += s->buffers.link_08.to_parent[i]; }
-  /* backward kernel of link_07_backward */
+  /* backward kernel of link_07_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_07.joint_rotation;
   s->arg[1] = s->buffers.link_07.F_star_r;
   s->arg[2] = s->buffers.link_07.child_sum;
@@ -2261,9 +2261,9 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.link_07.F_r;
   s->res[1] = &s->buffers.link_07.tau_r;
   s->res[2] = s->buffers.link_07.to_parent;
-  chain_12_link_07_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_06.child_sum[i] += s->buffers.link_07.to_parent[i]; }
-  /* backward kernel of link_06_backward */
+  /* backward kernel of link_06_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_06.joint_rotation;
   s->arg[1] = s->buffers.link_06.F_star_r;
   s->arg[2] = s->buffers.link_06.child_sum;
@@ -2272,9 +2272,9 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.link_06.F_r;
   s->res[1] = &s->buffers.link_06.tau_r;
   s->res[2] = s->buffers.link_06.to_parent;
-  chain_12_link_06_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_05.child_sum[i] += s->buffers.link_06.to_parent[i]; }
-  /* backward kernel of link_05_backward */
+  /* backward kernel of link_05_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_05.joint_rotation;
   s->arg[1] = s->buffers.link_05.F_star_r;
   s->arg[2] = s->buffers.link_05.child_sum;
@@ -2283,9 +2283,9 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.link_05.F_r;
   s->res[1] = &s->buffers.link_05.tau_r;
   s->res[2] = s->buffers.link_05.to_parent;
-  chain_12_link_05_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_04.child_sum[i] += s->buffers.link_05.to_parent[i]; }
-  /* backward kernel of link_04_backward */
+  /* backward kernel of link_04_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_04.joint_rotation;
   s->arg[1] = s->buffers.link_04.F_star_r;
   s->arg[2] = s->buffers.link_04.child_sum;
@@ -2294,9 +2294,9 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.link_04.F_r;
   s->res[1] = &s->buffers.link_04.tau_r;
   s->res[2] = s->buffers.link_04.to_parent;
-  chain_12_link_04_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_03.child_sum[i] += s->buffers.link_04.to_parent[i]; }
-  /* backward kernel of link_03_backward */
+  /* backward kernel of link_03_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_03.joint_rotation;
   s->arg[1] = s->buffers.link_03.F_star_r;
   s->arg[2] = s->buffers.link_03.child_sum;
@@ -2305,9 +2305,9 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.link_03.F_r;
   s->res[1] = &s->buffers.link_03.tau_r;
   s->res[2] = s->buffers.link_03.to_parent;
-  chain_12_link_03_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_02.child_sum[i] += s->buffers.link_03.to_parent[i]; }
-  /* backward kernel of link_02_backward */
+  /* backward kernel of link_02_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_02.joint_rotation;
   s->arg[1] = s->buffers.link_02.F_star_r;
   s->arg[2] = s->buffers.link_02.child_sum;
@@ -2316,7 +2316,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[0] = s->buffers.link_02.F_r;
   s->res[1] = &s->buffers.link_02.tau_r;
   s->res[2] = s->buffers.link_02.to_parent;
-  chain_12_link_02_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_01.child_sum[i] += s->buffers.link_02.to_parent[i]; }
   /* backward kernel of link_01_backward */
   s->arg[0] = s->buffers.link_01.joint_rotation;
@@ -2381,7 +2381,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[8] = s->buffers.cylinder_01.s_friction;
   s->res[9] = s->buffers.cylinder_01.s_cylinder;
   chain_12_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_02_control */
+  /* control kernel of cylinder_02_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_02;
   s->arg[1] = &in->dq_joint_02;
   s->arg[2] = &s->buffers.references.dq_r_joint_02;
@@ -2433,8 +2433,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[7] = &s->buffers.cylinder_02.df_pr_next;
   s->res[8] = s->buffers.cylinder_02.s_friction;
   s->res[9] = s->buffers.cylinder_02.s_cylinder;
-  chain_12_cylinder_02_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_03_control */
+  chain_12_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of cylinder_03_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_03;
   s->arg[1] = &in->dq_joint_03;
   s->arg[2] = &s->buffers.references.dq_r_joint_03;
@@ -2486,8 +2486,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[7] = &s->buffers.cylinder_03.df_pr_next;
   s->res[8] = s->buffers.cylinder_03.s_friction;
   s->res[9] = s->buffers.cylinder_03.s_cylinder;
-  chain_12_cylinder_03_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_04_control */
+  chain_12_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of cylinder_04_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_04;
   s->arg[1] = &in->dq_joint_04;
   s->arg[2] = &s->buffers.references.dq_r_joint_04;
@@ -2539,8 +2539,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[7] = &s->buffers.cylinder_04.df_pr_next;
   s->res[8] = s->buffers.cylinder_04.s_friction;
   s->res[9] = s->buffers.cylinder_04.s_cylinder;
-  chain_12_cylinder_04_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_05_control */
+  chain_12_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of cylinder_05_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_05;
   s->arg[1] = &in->dq_joint_05;
   s->arg[2] = &s->buffers.references.dq_r_joint_05;
@@ -2592,8 +2592,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[7] = &s->buffers.cylinder_05.df_pr_next;
   s->res[8] = s->buffers.cylinder_05.s_friction;
   s->res[9] = s->buffers.cylinder_05.s_cylinder;
-  chain_12_cylinder_05_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_06_control */
+  chain_12_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of cylinder_06_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_06;
   s->arg[1] = &in->dq_joint_06;
   s->arg[2] = &s->buffers.references.dq_r_joint_06;
@@ -2645,8 +2645,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[7] = &s->buffers.cylinder_06.df_pr_next;
   s->res[8] = s->buffers.cylinder_06.s_friction;
   s->res[9] = s->buffers.cylinder_06.s_cylinder;
-  chain_12_cylinder_06_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_07_control */
+  chain_12_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of cylinder_07_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_07;
   s->arg[1] = &in->dq_joint_07;
   s->arg[2] = &s->buffers.references.dq_r_joint_07;
@@ -2698,8 +2698,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[7] = &s->buffers.cylinder_07.df_pr_next;
   s->res[8] = s->buffers.cylinder_07.s_friction;
   s->res[9] = s->buffers.cylinder_07.s_cylinder;
-  chain_12_cylinder_07_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_08_control */
+  chain_12_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of cylinder_08_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_08;
   s->arg[1] = &in->dq_joint_08;
   s->arg[2] = &s->buffers.references.dq_r_joint_08;
@@ -2751,8 +2751,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[7] = &s->buffers.cylinder_08.df_pr_next;
   s->res[8] = s->buffers.cylinder_08.s_friction;
   s->res[9] = s->buffers.cylinder_08.s_cylinder;
-  chain_12_cylinder_08_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_09_control */
+  chain_12_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of cylinder_09_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_09;
   s->arg[1] = &in->dq_joint_09;
   s->arg[2] = &s->buffers.references.dq_r_joint_09;
@@ -2804,8 +2804,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[7] = &s->buffers.cylinder_09.df_pr_next;
   s->res[8] = s->buffers.cylinder_09.s_friction;
   s->res[9] = s->buffers.cylinder_09.s_cylinder;
-  chain_12_cylinder_09_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_10_control */
+  chain_12_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of cylinder_10_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_10;
   s->arg[1] = &in->dq_joint_10;
   s->arg[2] = &s->buffers.references.dq_r_joint_10;
@@ -2857,8 +2857,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[7] = &s->buffers.cylinder_10.df_pr_next;
   s->res[8] = s->buffers.cylinder_10.s_friction;
   s->res[9] = s->buffers.cylinder_10.s_cylinder;
-  chain_12_cylinder_10_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_11_control */
+  chain_12_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of cylinder_11_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_11;
   s->arg[1] = &in->dq_joint_11;
   s->arg[2] = &s->buffers.references.dq_r_joint_11;
@@ -2910,8 +2910,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[7] = &s->buffers.cylinder_11.df_pr_next;
   s->res[8] = s->buffers.cylinder_11.s_friction;
   s->res[9] = s->buffers.cylinder_11.s_cylinder;
-  chain_12_cylinder_11_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_12_control */
+  chain_12_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of cylinder_12_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_12;
   s->arg[1] = &in->dq_joint_12;
   s->arg[2] = &s->buffers.references.dq_r_joint_12;
@@ -2963,7 +2963,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->res[7] = &s->buffers.cylinder_12.df_pr_next;
   s->res[8] = s->buffers.cylinder_12.s_friction;
   s->res[9] = s->buffers.cylinder_12.s_cylinder;
-  chain_12_cylinder_12_control(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
   /* adapt_friction kernel of cylinder_01_adapt_friction */
   if (p->cylinder_01.friction_adapt > CHAIN_12_HALF) {
   s->arg[0] = (p->cylinder_01.friction_adapt > CHAIN_12_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
@@ -2993,7 +2993,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     s->buffers.cylinder_01.cylinder_next[1] = (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder)[1];
     s->buffers.cylinder_01.cylinder_next[2] = (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_02_adapt_friction */
+  /* adapt_friction kernel of cylinder_02_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_02.friction_adapt > CHAIN_12_HALF) {
   s->arg[0] = (p->cylinder_02.friction_adapt > CHAIN_12_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
   s->arg[1] = s->buffers.cylinder_02.s_friction;
@@ -3001,14 +3001,14 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[3] = p->cylinder_02.friction_lower;
   s->arg[4] = p->cylinder_02.friction_upper;
   s->res[0] = s->buffers.cylinder_02.friction_next;
-  chain_12_cylinder_02_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_02.friction_next[0] = (p->cylinder_02.friction_adapt > CHAIN_12_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction)[0];
     s->buffers.cylinder_02.friction_next[1] = (p->cylinder_02.friction_adapt > CHAIN_12_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction)[1];
     s->buffers.cylinder_02.friction_next[2] = (p->cylinder_02.friction_adapt > CHAIN_12_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction)[2];
     s->buffers.cylinder_02.friction_next[3] = (p->cylinder_02.friction_adapt > CHAIN_12_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_02_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF) {
   s->arg[0] = (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
   s->arg[1] = s->buffers.cylinder_02.s_cylinder;
@@ -3016,13 +3016,13 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[3] = p->cylinder_02.cylinder_lower;
   s->arg[4] = p->cylinder_02.cylinder_upper;
   s->res[0] = s->buffers.cylinder_02.cylinder_next;
-  chain_12_cylinder_02_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_02.cylinder_next[0] = (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder)[0];
     s->buffers.cylinder_02.cylinder_next[1] = (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder)[1];
     s->buffers.cylinder_02.cylinder_next[2] = (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_03_adapt_friction */
+  /* adapt_friction kernel of cylinder_03_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_03.friction_adapt > CHAIN_12_HALF) {
   s->arg[0] = (p->cylinder_03.friction_adapt > CHAIN_12_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
   s->arg[1] = s->buffers.cylinder_03.s_friction;
@@ -3030,14 +3030,14 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[3] = p->cylinder_03.friction_lower;
   s->arg[4] = p->cylinder_03.friction_upper;
   s->res[0] = s->buffers.cylinder_03.friction_next;
-  chain_12_cylinder_03_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_03.friction_next[0] = (p->cylinder_03.friction_adapt > CHAIN_12_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction)[0];
     s->buffers.cylinder_03.friction_next[1] = (p->cylinder_03.friction_adapt > CHAIN_12_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction)[1];
     s->buffers.cylinder_03.friction_next[2] = (p->cylinder_03.friction_adapt > CHAIN_12_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction)[2];
     s->buffers.cylinder_03.friction_next[3] = (p->cylinder_03.friction_adapt > CHAIN_12_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_03_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF) {
   s->arg[0] = (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
   s->arg[1] = s->buffers.cylinder_03.s_cylinder;
@@ -3045,13 +3045,13 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[3] = p->cylinder_03.cylinder_lower;
   s->arg[4] = p->cylinder_03.cylinder_upper;
   s->res[0] = s->buffers.cylinder_03.cylinder_next;
-  chain_12_cylinder_03_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_03.cylinder_next[0] = (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder)[0];
     s->buffers.cylinder_03.cylinder_next[1] = (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder)[1];
     s->buffers.cylinder_03.cylinder_next[2] = (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_04_adapt_friction */
+  /* adapt_friction kernel of cylinder_04_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_04.friction_adapt > CHAIN_12_HALF) {
   s->arg[0] = (p->cylinder_04.friction_adapt > CHAIN_12_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
   s->arg[1] = s->buffers.cylinder_04.s_friction;
@@ -3059,14 +3059,14 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[3] = p->cylinder_04.friction_lower;
   s->arg[4] = p->cylinder_04.friction_upper;
   s->res[0] = s->buffers.cylinder_04.friction_next;
-  chain_12_cylinder_04_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_04.friction_next[0] = (p->cylinder_04.friction_adapt > CHAIN_12_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction)[0];
     s->buffers.cylinder_04.friction_next[1] = (p->cylinder_04.friction_adapt > CHAIN_12_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction)[1];
     s->buffers.cylinder_04.friction_next[2] = (p->cylinder_04.friction_adapt > CHAIN_12_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction)[2];
     s->buffers.cylinder_04.friction_next[3] = (p->cylinder_04.friction_adapt > CHAIN_12_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_04_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF) {
   s->arg[0] = (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
   s->arg[1] = s->buffers.cylinder_04.s_cylinder;
@@ -3074,13 +3074,13 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[3] = p->cylinder_04.cylinder_lower;
   s->arg[4] = p->cylinder_04.cylinder_upper;
   s->res[0] = s->buffers.cylinder_04.cylinder_next;
-  chain_12_cylinder_04_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_04.cylinder_next[0] = (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder)[0];
     s->buffers.cylinder_04.cylinder_next[1] = (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder)[1];
     s->buffers.cylinder_04.cylinder_next[2] = (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_05_adapt_friction */
+  /* adapt_friction kernel of cylinder_05_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_05.friction_adapt > CHAIN_12_HALF) {
   s->arg[0] = (p->cylinder_05.friction_adapt > CHAIN_12_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
   s->arg[1] = s->buffers.cylinder_05.s_friction;
@@ -3088,14 +3088,14 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[3] = p->cylinder_05.friction_lower;
   s->arg[4] = p->cylinder_05.friction_upper;
   s->res[0] = s->buffers.cylinder_05.friction_next;
-  chain_12_cylinder_05_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_05.friction_next[0] = (p->cylinder_05.friction_adapt > CHAIN_12_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction)[0];
     s->buffers.cylinder_05.friction_next[1] = (p->cylinder_05.friction_adapt > CHAIN_12_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction)[1];
     s->buffers.cylinder_05.friction_next[2] = (p->cylinder_05.friction_adapt > CHAIN_12_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction)[2];
     s->buffers.cylinder_05.friction_next[3] = (p->cylinder_05.friction_adapt > CHAIN_12_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_05_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF) {
   s->arg[0] = (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
   s->arg[1] = s->buffers.cylinder_05.s_cylinder;
@@ -3103,13 +3103,13 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[3] = p->cylinder_05.cylinder_lower;
   s->arg[4] = p->cylinder_05.cylinder_upper;
   s->res[0] = s->buffers.cylinder_05.cylinder_next;
-  chain_12_cylinder_05_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_05.cylinder_next[0] = (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder)[0];
     s->buffers.cylinder_05.cylinder_next[1] = (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder)[1];
     s->buffers.cylinder_05.cylinder_next[2] = (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_06_adapt_friction */
+  /* adapt_friction kernel of cylinder_06_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_06.friction_adapt > CHAIN_12_HALF) {
   s->arg[0] = (p->cylinder_06.friction_adapt > CHAIN_12_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
   s->arg[1] = s->buffers.cylinder_06.s_friction;
@@ -3117,14 +3117,14 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[3] = p->cylinder_06.friction_lower;
   s->arg[4] = p->cylinder_06.friction_upper;
   s->res[0] = s->buffers.cylinder_06.friction_next;
-  chain_12_cylinder_06_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_06.friction_next[0] = (p->cylinder_06.friction_adapt > CHAIN_12_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction)[0];
     s->buffers.cylinder_06.friction_next[1] = (p->cylinder_06.friction_adapt > CHAIN_12_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction)[1];
     s->buffers.cylinder_06.friction_next[2] = (p->cylinder_06.friction_adapt > CHAIN_12_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction)[2];
     s->buffers.cylinder_06.friction_next[3] = (p->cylinder_06.friction_adapt > CHAIN_12_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_06_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF) {
   s->arg[0] = (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
   s->arg[1] = s->buffers.cylinder_06.s_cylinder;
@@ -3132,13 +3132,13 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[3] = p->cylinder_06.cylinder_lower;
   s->arg[4] = p->cylinder_06.cylinder_upper;
   s->res[0] = s->buffers.cylinder_06.cylinder_next;
-  chain_12_cylinder_06_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_06.cylinder_next[0] = (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder)[0];
     s->buffers.cylinder_06.cylinder_next[1] = (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder)[1];
     s->buffers.cylinder_06.cylinder_next[2] = (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_07_adapt_friction */
+  /* adapt_friction kernel of cylinder_07_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_07.friction_adapt > CHAIN_12_HALF) {
   s->arg[0] = (p->cylinder_07.friction_adapt > CHAIN_12_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction);
   s->arg[1] = s->buffers.cylinder_07.s_friction;
@@ -3146,14 +3146,14 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[3] = p->cylinder_07.friction_lower;
   s->arg[4] = p->cylinder_07.friction_upper;
   s->res[0] = s->buffers.cylinder_07.friction_next;
-  chain_12_cylinder_07_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_07.friction_next[0] = (p->cylinder_07.friction_adapt > CHAIN_12_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction)[0];
     s->buffers.cylinder_07.friction_next[1] = (p->cylinder_07.friction_adapt > CHAIN_12_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction)[1];
     s->buffers.cylinder_07.friction_next[2] = (p->cylinder_07.friction_adapt > CHAIN_12_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction)[2];
     s->buffers.cylinder_07.friction_next[3] = (p->cylinder_07.friction_adapt > CHAIN_12_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_07_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_07_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF) {
   s->arg[0] = (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
   s->arg[1] = s->buffers.cylinder_07.s_cylinder;
@@ -3161,13 +3161,13 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[3] = p->cylinder_07.cylinder_lower;
   s->arg[4] = p->cylinder_07.cylinder_upper;
   s->res[0] = s->buffers.cylinder_07.cylinder_next;
-  chain_12_cylinder_07_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_07.cylinder_next[0] = (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder)[0];
     s->buffers.cylinder_07.cylinder_next[1] = (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder)[1];
     s->buffers.cylinder_07.cylinder_next[2] = (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_08_adapt_friction */
+  /* adapt_friction kernel of cylinder_08_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_08.friction_adapt > CHAIN_12_HALF) {
   s->arg[0] = (p->cylinder_08.friction_adapt > CHAIN_12_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction);
   s->arg[1] = s->buffers.cylinder_08.s_friction;
@@ -3175,14 +3175,14 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[3] = p->cylinder_08.friction_lower;
   s->arg[4] = p->cylinder_08.friction_upper;
   s->res[0] = s->buffers.cylinder_08.friction_next;
-  chain_12_cylinder_08_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_08.friction_next[0] = (p->cylinder_08.friction_adapt > CHAIN_12_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction)[0];
     s->buffers.cylinder_08.friction_next[1] = (p->cylinder_08.friction_adapt > CHAIN_12_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction)[1];
     s->buffers.cylinder_08.friction_next[2] = (p->cylinder_08.friction_adapt > CHAIN_12_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction)[2];
     s->buffers.cylinder_08.friction_next[3] = (p->cylinder_08.friction_adapt > CHAIN_12_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_08_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_08_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF) {
   s->arg[0] = (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
   s->arg[1] = s->buffers.cylinder_08.s_cylinder;
@@ -3190,13 +3190,13 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[3] = p->cylinder_08.cylinder_lower;
   s->arg[4] = p->cylinder_08.cylinder_upper;
   s->res[0] = s->buffers.cylinder_08.cylinder_next;
-  chain_12_cylinder_08_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_08.cylinder_next[0] = (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder)[0];
     s->buffers.cylinder_08.cylinder_next[1] = (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder)[1];
     s->buffers.cylinder_08.cylinder_next[2] = (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_09_adapt_friction */
+  /* adapt_friction kernel of cylinder_09_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_09.friction_adapt > CHAIN_12_HALF) {
   s->arg[0] = (p->cylinder_09.friction_adapt > CHAIN_12_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction);
   s->arg[1] = s->buffers.cylinder_09.s_friction;
@@ -3204,14 +3204,14 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[3] = p->cylinder_09.friction_lower;
   s->arg[4] = p->cylinder_09.friction_upper;
   s->res[0] = s->buffers.cylinder_09.friction_next;
-  chain_12_cylinder_09_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_09.friction_next[0] = (p->cylinder_09.friction_adapt > CHAIN_12_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction)[0];
     s->buffers.cylinder_09.friction_next[1] = (p->cylinder_09.friction_adapt > CHAIN_12_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction)[1];
     s->buffers.cylinder_09.friction_next[2] = (p->cylinder_09.friction_adapt > CHAIN_12_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction)[2];
     s->buffers.cylinder_09.friction_next[3] = (p->cylinder_09.friction_adapt > CHAIN_12_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_09_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_09_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF) {
   s->arg[0] = (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
   s->arg[1] = s->buffers.cylinder_09.s_cylinder;
@@ -3219,13 +3219,13 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[3] = p->cylinder_09.cylinder_lower;
   s->arg[4] = p->cylinder_09.cylinder_upper;
   s->res[0] = s->buffers.cylinder_09.cylinder_next;
-  chain_12_cylinder_09_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_09.cylinder_next[0] = (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder)[0];
     s->buffers.cylinder_09.cylinder_next[1] = (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder)[1];
     s->buffers.cylinder_09.cylinder_next[2] = (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_10_adapt_friction */
+  /* adapt_friction kernel of cylinder_10_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_10.friction_adapt > CHAIN_12_HALF) {
   s->arg[0] = (p->cylinder_10.friction_adapt > CHAIN_12_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction);
   s->arg[1] = s->buffers.cylinder_10.s_friction;
@@ -3233,14 +3233,14 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[3] = p->cylinder_10.friction_lower;
   s->arg[4] = p->cylinder_10.friction_upper;
   s->res[0] = s->buffers.cylinder_10.friction_next;
-  chain_12_cylinder_10_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_10.friction_next[0] = (p->cylinder_10.friction_adapt > CHAIN_12_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction)[0];
     s->buffers.cylinder_10.friction_next[1] = (p->cylinder_10.friction_adapt > CHAIN_12_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction)[1];
     s->buffers.cylinder_10.friction_next[2] = (p->cylinder_10.friction_adapt > CHAIN_12_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction)[2];
     s->buffers.cylinder_10.friction_next[3] = (p->cylinder_10.friction_adapt > CHAIN_12_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_10_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_10_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF) {
   s->arg[0] = (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
   s->arg[1] = s->buffers.cylinder_10.s_cylinder;
@@ -3248,13 +3248,13 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[3] = p->cylinder_10.cylinder_lower;
   s->arg[4] = p->cylinder_10.cylinder_upper;
   s->res[0] = s->buffers.cylinder_10.cylinder_next;
-  chain_12_cylinder_10_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_10.cylinder_next[0] = (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder)[0];
     s->buffers.cylinder_10.cylinder_next[1] = (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder)[1];
     s->buffers.cylinder_10.cylinder_next[2] = (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_11_adapt_friction */
+  /* adapt_friction kernel of cylinder_11_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_11.friction_adapt > CHAIN_12_HALF) {
   s->arg[0] = (p->cylinder_11.friction_adapt > CHAIN_12_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction);
   s->arg[1] = s->buffers.cylinder_11.s_friction;
@@ -3262,14 +3262,14 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[3] = p->cylinder_11.friction_lower;
   s->arg[4] = p->cylinder_11.friction_upper;
   s->res[0] = s->buffers.cylinder_11.friction_next;
-  chain_12_cylinder_11_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_11.friction_next[0] = (p->cylinder_11.friction_adapt > CHAIN_12_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction)[0];
     s->buffers.cylinder_11.friction_next[1] = (p->cylinder_11.friction_adapt > CHAIN_12_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction)[1];
     s->buffers.cylinder_11.friction_next[2] = (p->cylinder_11.friction_adapt > CHAIN_12_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction)[2];
     s->buffers.cylinder_11.friction_next[3] = (p->cylinder_11.friction_adapt > CHAIN_12_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_11_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_11_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF) {
   s->arg[0] = (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
   s->arg[1] = s->buffers.cylinder_11.s_cylinder;
@@ -3277,13 +3277,13 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[3] = p->cylinder_11.cylinder_lower;
   s->arg[4] = p->cylinder_11.cylinder_upper;
   s->res[0] = s->buffers.cylinder_11.cylinder_next;
-  chain_12_cylinder_11_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_11.cylinder_next[0] = (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder)[0];
     s->buffers.cylinder_11.cylinder_next[1] = (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder)[1];
     s->buffers.cylinder_11.cylinder_next[2] = (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_12_adapt_friction */
+  /* adapt_friction kernel of cylinder_12_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_12.friction_adapt > CHAIN_12_HALF) {
   s->arg[0] = (p->cylinder_12.friction_adapt > CHAIN_12_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction);
   s->arg[1] = s->buffers.cylinder_12.s_friction;
@@ -3291,14 +3291,14 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[3] = p->cylinder_12.friction_lower;
   s->arg[4] = p->cylinder_12.friction_upper;
   s->res[0] = s->buffers.cylinder_12.friction_next;
-  chain_12_cylinder_12_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_12.friction_next[0] = (p->cylinder_12.friction_adapt > CHAIN_12_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction)[0];
     s->buffers.cylinder_12.friction_next[1] = (p->cylinder_12.friction_adapt > CHAIN_12_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction)[1];
     s->buffers.cylinder_12.friction_next[2] = (p->cylinder_12.friction_adapt > CHAIN_12_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction)[2];
     s->buffers.cylinder_12.friction_next[3] = (p->cylinder_12.friction_adapt > CHAIN_12_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_12_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_12_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF) {
   s->arg[0] = (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
   s->arg[1] = s->buffers.cylinder_12.s_cylinder;
@@ -3306,7 +3306,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->arg[3] = p->cylinder_12.cylinder_lower;
   s->arg[4] = p->cylinder_12.cylinder_upper;
   s->res[0] = s->buffers.cylinder_12.cylinder_next;
-  chain_12_cylinder_12_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_12.cylinder_next[0] = (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder)[0];
     s->buffers.cylinder_12.cylinder_next[1] = (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder)[1];

@@ -2951,7 +2951,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = &s->buffers.references.dq_r_joint_01;
   s->res[1] = &s->buffers.references.ddq_r_joint_01;
   chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_02 */
+  /* reference kernel of references_joint_02, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_02;
   s->arg[1] = &in->dq_joint_02;
   s->arg[2] = &ref->q_d_joint_02;
@@ -2960,8 +2960,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[5] = &p->references.lambda_joint_02;
   s->res[0] = &s->buffers.references.dq_r_joint_02;
   s->res[1] = &s->buffers.references.ddq_r_joint_02;
-  chain_24_references_joint_02(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_03 */
+  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_joint_03, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_03;
   s->arg[1] = &in->dq_joint_03;
   s->arg[2] = &ref->q_d_joint_03;
@@ -2970,8 +2970,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[5] = &p->references.lambda_joint_03;
   s->res[0] = &s->buffers.references.dq_r_joint_03;
   s->res[1] = &s->buffers.references.ddq_r_joint_03;
-  chain_24_references_joint_03(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_04 */
+  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_joint_04, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_04;
   s->arg[1] = &in->dq_joint_04;
   s->arg[2] = &ref->q_d_joint_04;
@@ -2980,8 +2980,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[5] = &p->references.lambda_joint_04;
   s->res[0] = &s->buffers.references.dq_r_joint_04;
   s->res[1] = &s->buffers.references.ddq_r_joint_04;
-  chain_24_references_joint_04(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_05 */
+  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_joint_05, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_05;
   s->arg[1] = &in->dq_joint_05;
   s->arg[2] = &ref->q_d_joint_05;
@@ -2990,8 +2990,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[5] = &p->references.lambda_joint_05;
   s->res[0] = &s->buffers.references.dq_r_joint_05;
   s->res[1] = &s->buffers.references.ddq_r_joint_05;
-  chain_24_references_joint_05(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_06 */
+  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_joint_06, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_06;
   s->arg[1] = &in->dq_joint_06;
   s->arg[2] = &ref->q_d_joint_06;
@@ -3000,8 +3000,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[5] = &p->references.lambda_joint_06;
   s->res[0] = &s->buffers.references.dq_r_joint_06;
   s->res[1] = &s->buffers.references.ddq_r_joint_06;
-  chain_24_references_joint_06(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_07 */
+  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_joint_07, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_07;
   s->arg[1] = &in->dq_joint_07;
   s->arg[2] = &ref->q_d_joint_07;
@@ -3010,8 +3010,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[5] = &p->references.lambda_joint_07;
   s->res[0] = &s->buffers.references.dq_r_joint_07;
   s->res[1] = &s->buffers.references.ddq_r_joint_07;
-  chain_24_references_joint_07(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_08 */
+  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_joint_08, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_08;
   s->arg[1] = &in->dq_joint_08;
   s->arg[2] = &ref->q_d_joint_08;
@@ -3020,8 +3020,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[5] = &p->references.lambda_joint_08;
   s->res[0] = &s->buffers.references.dq_r_joint_08;
   s->res[1] = &s->buffers.references.ddq_r_joint_08;
-  chain_24_references_joint_08(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_09 */
+  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_joint_09, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_09;
   s->arg[1] = &in->dq_joint_09;
   s->arg[2] = &ref->q_d_joint_09;
@@ -3030,8 +3030,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[5] = &p->references.lambda_joint_09;
   s->res[0] = &s->buffers.references.dq_r_joint_09;
   s->res[1] = &s->buffers.references.ddq_r_joint_09;
-  chain_24_references_joint_09(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_10 */
+  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_joint_10, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_10;
   s->arg[1] = &in->dq_joint_10;
   s->arg[2] = &ref->q_d_joint_10;
@@ -3040,8 +3040,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[5] = &p->references.lambda_joint_10;
   s->res[0] = &s->buffers.references.dq_r_joint_10;
   s->res[1] = &s->buffers.references.ddq_r_joint_10;
-  chain_24_references_joint_10(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_11 */
+  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_joint_11, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_11;
   s->arg[1] = &in->dq_joint_11;
   s->arg[2] = &ref->q_d_joint_11;
@@ -3050,8 +3050,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[5] = &p->references.lambda_joint_11;
   s->res[0] = &s->buffers.references.dq_r_joint_11;
   s->res[1] = &s->buffers.references.ddq_r_joint_11;
-  chain_24_references_joint_11(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_12 */
+  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_joint_12, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_12;
   s->arg[1] = &in->dq_joint_12;
   s->arg[2] = &ref->q_d_joint_12;
@@ -3060,8 +3060,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[5] = &p->references.lambda_joint_12;
   s->res[0] = &s->buffers.references.dq_r_joint_12;
   s->res[1] = &s->buffers.references.ddq_r_joint_12;
-  chain_24_references_joint_12(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_13 */
+  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_joint_13, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_13;
   s->arg[1] = &in->dq_joint_13;
   s->arg[2] = &ref->q_d_joint_13;
@@ -3070,8 +3070,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[5] = &p->references.lambda_joint_13;
   s->res[0] = &s->buffers.references.dq_r_joint_13;
   s->res[1] = &s->buffers.references.ddq_r_joint_13;
-  chain_24_references_joint_13(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_14 */
+  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_joint_14, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_14;
   s->arg[1] = &in->dq_joint_14;
   s->arg[2] = &ref->q_d_joint_14;
@@ -3080,8 +3080,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[5] = &p->references.lambda_joint_14;
   s->res[0] = &s->buffers.references.dq_r_joint_14;
   s->res[1] = &s->buffers.references.ddq_r_joint_14;
-  chain_24_references_joint_14(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_15 */
+  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_joint_15, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_15;
   s->arg[1] = &in->dq_joint_15;
   s->arg[2] = &ref->q_d_joint_15;
@@ -3090,8 +3090,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[5] = &p->references.lambda_joint_15;
   s->res[0] = &s->buffers.references.dq_r_joint_15;
   s->res[1] = &s->buffers.references.ddq_r_joint_15;
-  chain_24_references_joint_15(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_16 */
+  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_joint_16, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_16;
   s->arg[1] = &in->dq_joint_16;
   s->arg[2] = &ref->q_d_joint_16;
@@ -3100,8 +3100,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[5] = &p->references.lambda_joint_16;
   s->res[0] = &s->buffers.references.dq_r_joint_16;
   s->res[1] = &s->buffers.references.ddq_r_joint_16;
-  chain_24_references_joint_16(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_17 */
+  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_joint_17, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_17;
   s->arg[1] = &in->dq_joint_17;
   s->arg[2] = &ref->q_d_joint_17;
@@ -3110,8 +3110,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[5] = &p->references.lambda_joint_17;
   s->res[0] = &s->buffers.references.dq_r_joint_17;
   s->res[1] = &s->buffers.references.ddq_r_joint_17;
-  chain_24_references_joint_17(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_18 */
+  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_joint_18, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_18;
   s->arg[1] = &in->dq_joint_18;
   s->arg[2] = &ref->q_d_joint_18;
@@ -3120,8 +3120,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[5] = &p->references.lambda_joint_18;
   s->res[0] = &s->buffers.references.dq_r_joint_18;
   s->res[1] = &s->buffers.references.ddq_r_joint_18;
-  chain_24_references_joint_18(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_19 */
+  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_joint_19, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_19;
   s->arg[1] = &in->dq_joint_19;
   s->arg[2] = &ref->q_d_joint_19;
@@ -3130,8 +3130,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[5] = &p->references.lambda_joint_19;
   s->res[0] = &s->buffers.references.dq_r_joint_19;
   s->res[1] = &s->buffers.references.ddq_r_joint_19;
-  chain_24_references_joint_19(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_20 */
+  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_joint_20, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_20;
   s->arg[1] = &in->dq_joint_20;
   s->arg[2] = &ref->q_d_joint_20;
@@ -3140,8 +3140,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[5] = &p->references.lambda_joint_20;
   s->res[0] = &s->buffers.references.dq_r_joint_20;
   s->res[1] = &s->buffers.references.ddq_r_joint_20;
-  chain_24_references_joint_20(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_21 */
+  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_joint_21, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_21;
   s->arg[1] = &in->dq_joint_21;
   s->arg[2] = &ref->q_d_joint_21;
@@ -3150,8 +3150,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[5] = &p->references.lambda_joint_21;
   s->res[0] = &s->buffers.references.dq_r_joint_21;
   s->res[1] = &s->buffers.references.ddq_r_joint_21;
-  chain_24_references_joint_21(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_22 */
+  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_joint_22, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_22;
   s->arg[1] = &in->dq_joint_22;
   s->arg[2] = &ref->q_d_joint_22;
@@ -3160,8 +3160,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[5] = &p->references.lambda_joint_22;
   s->res[0] = &s->buffers.references.dq_r_joint_22;
   s->res[1] = &s->buffers.references.ddq_r_joint_22;
-  chain_24_references_joint_22(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_23 */
+  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_joint_23, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_23;
   s->arg[1] = &in->dq_joint_23;
   s->arg[2] = &ref->q_d_joint_23;
@@ -3170,8 +3170,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[5] = &p->references.lambda_joint_23;
   s->res[0] = &s->buffers.references.dq_r_joint_23;
   s->res[1] = &s->buffers.references.ddq_r_joint_23;
-  chain_24_references_joint_23(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_joint_24 */
+  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_joint_24, running references_joint_01's code (identical C) */
   s->arg[0] = &in->q_joint_24;
   s->arg[1] = &in->dq_joint_24;
   s->arg[2] = &ref->q_d_joint_24;
@@ -3180,7 +3180,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[5] = &p->references.lambda_joint_24;
   s->res[0] = &s->buffers.references.dq_r_joint_24;
   s->res[1] = &s->buffers.references.ddq_r_joint_24;
-  chain_24_references_joint_24(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
   /* forward kernel of link_01_forward */
   s->arg[0] = s->buffers.base.V;
   s->arg[1] = s->buffers.base.V_r;
@@ -3201,7 +3201,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[4] = s->buffers.link_01.F_star_r;
   s->res[5] = s->buffers.link_01.joint_rotation;
   chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_02_forward */
+  /* forward kernel of link_02_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_01.V;
   s->arg[1] = s->buffers.link_01.V_r;
   s->arg[2] = s->buffers.link_01.dV_r;
@@ -3220,8 +3220,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[3] = s->buffers.link_02.g_up;
   s->res[4] = s->buffers.link_02.F_star_r;
   s->res[5] = s->buffers.link_02.joint_rotation;
-  chain_24_link_02_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_03_forward */
+  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of link_03_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_02.V;
   s->arg[1] = s->buffers.link_02.V_r;
   s->arg[2] = s->buffers.link_02.dV_r;
@@ -3240,8 +3240,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[3] = s->buffers.link_03.g_up;
   s->res[4] = s->buffers.link_03.F_star_r;
   s->res[5] = s->buffers.link_03.joint_rotation;
-  chain_24_link_03_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_04_forward */
+  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of link_04_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_03.V;
   s->arg[1] = s->buffers.link_03.V_r;
   s->arg[2] = s->buffers.link_03.dV_r;
@@ -3260,8 +3260,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[3] = s->buffers.link_04.g_up;
   s->res[4] = s->buffers.link_04.F_star_r;
   s->res[5] = s->buffers.link_04.joint_rotation;
-  chain_24_link_04_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_05_forward */
+  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of link_05_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_04.V;
   s->arg[1] = s->buffers.link_04.V_r;
   s->arg[2] = s->buffers.link_04.dV_r;
@@ -3280,8 +3280,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[3] = s->buffers.link_05.g_up;
   s->res[4] = s->buffers.link_05.F_star_r;
   s->res[5] = s->buffers.link_05.joint_rotation;
-  chain_24_link_05_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_06_forward */
+  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of link_06_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_05.V;
   s->arg[1] = s->buffers.link_05.V_r;
   s->arg[2] = s->buffers.link_05.dV_r;
@@ -3300,8 +3300,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[3] = s->buffers.link_06.g_up;
   s->res[4] = s->buffers.link_06.F_star_r;
   s->res[5] = s->buffers.link_06.joint_rotation;
-  chain_24_link_06_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_07_forward */
+  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of link_07_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_06.V;
   s->arg[1] = s->buffers.link_06.V_r;
   s->arg[2] = s->buffers.link_06.dV_r;
@@ -3320,8 +3320,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[3] = s->buffers.link_07.g_up;
   s->res[4] = s->buffers.link_07.F_star_r;
   s->res[5] = s->buffers.link_07.joint_rotation;
-  chain_24_link_07_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_08_forward */
+  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of link_08_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_07.V;
   s->arg[1] = s->buffers.link_07.V_r;
   s->arg[2] = s->buffers.link_07.dV_r;
@@ -3340,8 +3340,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[3] = s->buffers.link_08.g_up;
   s->res[4] = s->buffers.link_08.F_star_r;
   s->res[5] = s->buffers.link_08.joint_rotation;
-  chain_24_link_08_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_09_forward */
+  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of link_09_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_08.V;
   s->arg[1] = s->buffers.link_08.V_r;
   s->arg[2] = s->buffers.link_08.dV_r;
@@ -3360,8 +3360,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[3] = s->buffers.link_09.g_up;
   s->res[4] = s->buffers.link_09.F_star_r;
   s->res[5] = s->buffers.link_09.joint_rotation;
-  chain_24_link_09_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_10_forward */
+  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of link_10_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_09.V;
   s->arg[1] = s->buffers.link_09.V_r;
   s->arg[2] = s->buffers.link_09.dV_r;
@@ -3380,8 +3380,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[3] = s->buffers.link_10.g_up;
   s->res[4] = s->buffers.link_10.F_star_r;
   s->res[5] = s->buffers.link_10.joint_rotation;
-  chain_24_link_10_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_11_forward */
+  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of link_11_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_10.V;
   s->arg[1] = s->buffers.link_10.V_r;
   s->arg[2] = s->buffers.link_10.dV_r;
@@ -3400,8 +3400,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[3] = s->buffers.link_11.g_up;
   s->res[4] = s->buffers.link_11.F_star_r;
   s->res[5] = s->buffers.link_11.joint_rotation;
-  chain_24_link_11_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_12_forward */
+  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of link_12_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_11.V;
   s->arg[1] = s->buffers.link_11.V_r;
   s->arg[2] = s->buffers.link_11.dV_r;
@@ -3420,8 +3420,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[3] = s->buffers.link_12.g_up;
   s->res[4] = s->buffers.link_12.F_star_r;
   s->res[5] = s->buffers.link_12.joint_rotation;
-  chain_24_link_12_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_13_forward */
+  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of link_13_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_12.V;
   s->arg[1] = s->buffers.link_12.V_r;
   s->arg[2] = s->buffers.link_12.dV_r;
@@ -3440,8 +3440,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[3] = s->buffers.link_13.g_up;
   s->res[4] = s->buffers.link_13.F_star_r;
   s->res[5] = s->buffers.link_13.joint_rotation;
-  chain_24_link_13_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_14_forward */
+  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of link_14_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_13.V;
   s->arg[1] = s->buffers.link_13.V_r;
   s->arg[2] = s->buffers.link_13.dV_r;
@@ -3460,8 +3460,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[3] = s->buffers.link_14.g_up;
   s->res[4] = s->buffers.link_14.F_star_r;
   s->res[5] = s->buffers.link_14.joint_rotation;
-  chain_24_link_14_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_15_forward */
+  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of link_15_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_14.V;
   s->arg[1] = s->buffers.link_14.V_r;
   s->arg[2] = s->buffers.link_14.dV_r;
@@ -3480,8 +3480,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[3] = s->buffers.link_15.g_up;
   s->res[4] = s->buffers.link_15.F_star_r;
   s->res[5] = s->buffers.link_15.joint_rotation;
-  chain_24_link_15_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_16_forward */
+  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of link_16_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_15.V;
   s->arg[1] = s->buffers.link_15.V_r;
   s->arg[2] = s->buffers.link_15.dV_r;
@@ -3500,8 +3500,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[3] = s->buffers.link_16.g_up;
   s->res[4] = s->buffers.link_16.F_star_r;
   s->res[5] = s->buffers.link_16.joint_rotation;
-  chain_24_link_16_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_17_forward */
+  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of link_17_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_16.V;
   s->arg[1] = s->buffers.link_16.V_r;
   s->arg[2] = s->buffers.link_16.dV_r;
@@ -3520,8 +3520,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[3] = s->buffers.link_17.g_up;
   s->res[4] = s->buffers.link_17.F_star_r;
   s->res[5] = s->buffers.link_17.joint_rotation;
-  chain_24_link_17_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_18_forward */
+  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of link_18_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_17.V;
   s->arg[1] = s->buffers.link_17.V_r;
   s->arg[2] = s->buffers.link_17.dV_r;
@@ -3540,8 +3540,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[3] = s->buffers.link_18.g_up;
   s->res[4] = s->buffers.link_18.F_star_r;
   s->res[5] = s->buffers.link_18.joint_rotation;
-  chain_24_link_18_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_19_forward */
+  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of link_19_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_18.V;
   s->arg[1] = s->buffers.link_18.V_r;
   s->arg[2] = s->buffers.link_18.dV_r;
@@ -3560,8 +3560,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[3] = s->buffers.link_19.g_up;
   s->res[4] = s->buffers.link_19.F_star_r;
   s->res[5] = s->buffers.link_19.joint_rotation;
-  chain_24_link_19_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_20_forward */
+  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of link_20_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_19.V;
   s->arg[1] = s->buffers.link_19.V_r;
   s->arg[2] = s->buffers.link_19.dV_r;
@@ -3580,8 +3580,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[3] = s->buffers.link_20.g_up;
   s->res[4] = s->buffers.link_20.F_star_r;
   s->res[5] = s->buffers.link_20.joint_rotation;
-  chain_24_link_20_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_21_forward */
+  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of link_21_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_20.V;
   s->arg[1] = s->buffers.link_20.V_r;
   s->arg[2] = s->buffers.link_20.dV_r;
@@ -3600,8 +3600,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[3] = s->buffers.link_21.g_up;
   s->res[4] = s->buffers.link_21.F_star_r;
   s->res[5] = s->buffers.link_21.joint_rotation;
-  chain_24_link_21_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_22_forward */
+  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of link_22_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_21.V;
   s->arg[1] = s->buffers.link_21.V_r;
   s->arg[2] = s->buffers.link_21.dV_r;
@@ -3620,8 +3620,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[3] = s->buffers.link_22.g_up;
   s->res[4] = s->buffers.link_22.F_star_r;
   s->res[5] = s->buffers.link_22.joint_rotation;
-  chain_24_link_22_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_23_forward */
+  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of link_23_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_22.V;
   s->arg[1] = s->buffers.link_22.V_r;
   s->arg[2] = s->buffers.link_22.dV_r;
@@ -3640,8 +3640,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[3] = s->buffers.link_23.g_up;
   s->res[4] = s->buffers.link_23.F_star_r;
   s->res[5] = s->buffers.link_23.joint_rotation;
-  chain_24_link_23_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_24_forward */
+  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of link_24_forward, running link_01_forward's code (identical C) */
   s->arg[0] = s->buffers.link_23.V;
   s->arg[1] = s->buffers.link_23.V_r;
   s->arg[2] = s->buffers.link_23.dV_r;
@@ -3660,7 +3660,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[3] = s->buffers.link_24.g_up;
   s->res[4] = s->buffers.link_24.F_star_r;
   s->res[5] = s->buffers.link_24.joint_rotation;
-  chain_24_link_24_forward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
   /* adapt kernel of link_01_adapt */
   if (p->link_01.theta_adapt > CHAIN_24_HALF) {
   s->arg[0] = s->buffers.link_01.V;
@@ -3688,7 +3688,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     s->buffers.link_01.theta_next[11] = (p->link_01.theta_adapt > CHAIN_24_HALF ? s->link_01.theta_hat : p->link_01.theta)[11];
     s->buffers.link_01.theta_next[12] = (p->link_01.theta_adapt > CHAIN_24_HALF ? s->link_01.theta_hat : p->link_01.theta)[12];
   }
-  /* adapt kernel of link_02_adapt */
+  /* adapt kernel of link_02_adapt, running link_01_adapt's code (identical C) */
   if (p->link_02.theta_adapt > CHAIN_24_HALF) {
   s->arg[0] = s->buffers.link_02.V;
   s->arg[1] = s->buffers.link_02.V_r;
@@ -3699,7 +3699,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[6] = p->link_02.theta_lower;
   s->arg[7] = p->link_02.theta_upper;
   s->res[0] = s->buffers.link_02.theta_next;
-  chain_24_link_02_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_02.theta_next[0] = (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta)[0];
     s->buffers.link_02.theta_next[1] = (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta)[1];
@@ -3715,7 +3715,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     s->buffers.link_02.theta_next[11] = (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta)[11];
     s->buffers.link_02.theta_next[12] = (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta)[12];
   }
-  /* adapt kernel of link_03_adapt */
+  /* adapt kernel of link_03_adapt, running link_01_adapt's code (identical C) */
   if (p->link_03.theta_adapt > CHAIN_24_HALF) {
   s->arg[0] = s->buffers.link_03.V;
   s->arg[1] = s->buffers.link_03.V_r;
@@ -3726,7 +3726,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[6] = p->link_03.theta_lower;
   s->arg[7] = p->link_03.theta_upper;
   s->res[0] = s->buffers.link_03.theta_next;
-  chain_24_link_03_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_03.theta_next[0] = (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta)[0];
     s->buffers.link_03.theta_next[1] = (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta)[1];
@@ -3742,7 +3742,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     s->buffers.link_03.theta_next[11] = (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta)[11];
     s->buffers.link_03.theta_next[12] = (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta)[12];
   }
-  /* adapt kernel of link_04_adapt */
+  /* adapt kernel of link_04_adapt, running link_01_adapt's code (identical C) */
   if (p->link_04.theta_adapt > CHAIN_24_HALF) {
   s->arg[0] = s->buffers.link_04.V;
   s->arg[1] = s->buffers.link_04.V_r;
@@ -3753,7 +3753,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[6] = p->link_04.theta_lower;
   s->arg[7] = p->link_04.theta_upper;
   s->res[0] = s->buffers.link_04.theta_next;
-  chain_24_link_04_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_04.theta_next[0] = (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta)[0];
     s->buffers.link_04.theta_next[1] = (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta)[1];
@@ -3769,7 +3769,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     s->buffers.link_04.theta_next[11] = (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta)[11];
     s->buffers.link_04.theta_next[12] = (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta)[12];
   }
-  /* adapt kernel of link_05_adapt */
+  /* adapt kernel of link_05_adapt, running link_01_adapt's code (identical C) */
   if (p->link_05.theta_adapt > CHAIN_24_HALF) {
   s->arg[0] = s->buffers.link_05.V;
   s->arg[1] = s->buffers.link_05.V_r;
@@ -3780,7 +3780,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[6] = p->link_05.theta_lower;
   s->arg[7] = p->link_05.theta_upper;
   s->res[0] = s->buffers.link_05.theta_next;
-  chain_24_link_05_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_05.theta_next[0] = (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta)[0];
     s->buffers.link_05.theta_next[1] = (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta)[1];
@@ -3796,7 +3796,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     s->buffers.link_05.theta_next[11] = (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta)[11];
     s->buffers.link_05.theta_next[12] = (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta)[12];
   }
-  /* adapt kernel of link_06_adapt */
+  /* adapt kernel of link_06_adapt, running link_01_adapt's code (identical C) */
   if (p->link_06.theta_adapt > CHAIN_24_HALF) {
   s->arg[0] = s->buffers.link_06.V;
   s->arg[1] = s->buffers.link_06.V_r;
@@ -3807,7 +3807,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[6] = p->link_06.theta_lower;
   s->arg[7] = p->link_06.theta_upper;
   s->res[0] = s->buffers.link_06.theta_next;
-  chain_24_link_06_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_06.theta_next[0] = (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta)[0];
     s->buffers.link_06.theta_next[1] = (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta)[1];
@@ -3823,7 +3823,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     s->buffers.link_06.theta_next[11] = (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta)[11];
     s->buffers.link_06.theta_next[12] = (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta)[12];
   }
-  /* adapt kernel of link_07_adapt */
+  /* adapt kernel of link_07_adapt, running link_01_adapt's code (identical C) */
   if (p->link_07.theta_adapt > CHAIN_24_HALF) {
   s->arg[0] = s->buffers.link_07.V;
   s->arg[1] = s->buffers.link_07.V_r;
@@ -3834,7 +3834,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[6] = p->link_07.theta_lower;
   s->arg[7] = p->link_07.theta_upper;
   s->res[0] = s->buffers.link_07.theta_next;
-  chain_24_link_07_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_07.theta_next[0] = (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta)[0];
     s->buffers.link_07.theta_next[1] = (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta)[1];
@@ -3850,7 +3850,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     s->buffers.link_07.theta_next[11] = (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta)[11];
     s->buffers.link_07.theta_next[12] = (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta)[12];
   }
-  /* adapt kernel of link_08_adapt */
+  /* adapt kernel of link_08_adapt, running link_01_adapt's code (identical C) */
   if (p->link_08.theta_adapt > CHAIN_24_HALF) {
   s->arg[0] = s->buffers.link_08.V;
   s->arg[1] = s->buffers.link_08.V_r;
@@ -3861,7 +3861,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[6] = p->link_08.theta_lower;
   s->arg[7] = p->link_08.theta_upper;
   s->res[0] = s->buffers.link_08.theta_next;
-  chain_24_link_08_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_08.theta_next[0] = (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta)[0];
     s->buffers.link_08.theta_next[1] = (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta)[1];
@@ -3877,7 +3877,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     s->buffers.link_08.theta_next[11] = (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta)[11];
     s->buffers.link_08.theta_next[12] = (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta)[12];
   }
-  /* adapt kernel of link_09_adapt */
+  /* adapt kernel of link_09_adapt, running link_01_adapt's code (identical C) */
   if (p->link_09.theta_adapt > CHAIN_24_HALF) {
   s->arg[0] = s->buffers.link_09.V;
   s->arg[1] = s->buffers.link_09.V_r;
@@ -3888,7 +3888,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[6] = p->link_09.theta_lower;
   s->arg[7] = p->link_09.theta_upper;
   s->res[0] = s->buffers.link_09.theta_next;
-  chain_24_link_09_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_09.theta_next[0] = (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta)[0];
     s->buffers.link_09.theta_next[1] = (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta)[1];
@@ -3904,7 +3904,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     s->buffers.link_09.theta_next[11] = (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta)[11];
     s->buffers.link_09.theta_next[12] = (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta)[12];
   }
-  /* adapt kernel of link_10_adapt */
+  /* adapt kernel of link_10_adapt, running link_01_adapt's code (identical C) */
   if (p->link_10.theta_adapt > CHAIN_24_HALF) {
   s->arg[0] = s->buffers.link_10.V;
   s->arg[1] = s->buffers.link_10.V_r;
@@ -3915,7 +3915,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[6] = p->link_10.theta_lower;
   s->arg[7] = p->link_10.theta_upper;
   s->res[0] = s->buffers.link_10.theta_next;
-  chain_24_link_10_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_10.theta_next[0] = (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta)[0];
     s->buffers.link_10.theta_next[1] = (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta)[1];
@@ -3931,7 +3931,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     s->buffers.link_10.theta_next[11] = (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta)[11];
     s->buffers.link_10.theta_next[12] = (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta)[12];
   }
-  /* adapt kernel of link_11_adapt */
+  /* adapt kernel of link_11_adapt, running link_01_adapt's code (identical C) */
   if (p->link_11.theta_adapt > CHAIN_24_HALF) {
   s->arg[0] = s->buffers.link_11.V;
   s->arg[1] = s->buffers.link_11.V_r;
@@ -3942,7 +3942,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[6] = p->link_11.theta_lower;
   s->arg[7] = p->link_11.theta_upper;
   s->res[0] = s->buffers.link_11.theta_next;
-  chain_24_link_11_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_11.theta_next[0] = (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta)[0];
     s->buffers.link_11.theta_next[1] = (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta)[1];
@@ -3958,7 +3958,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     s->buffers.link_11.theta_next[11] = (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta)[11];
     s->buffers.link_11.theta_next[12] = (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta)[12];
   }
-  /* adapt kernel of link_12_adapt */
+  /* adapt kernel of link_12_adapt, running link_01_adapt's code (identical C) */
   if (p->link_12.theta_adapt > CHAIN_24_HALF) {
   s->arg[0] = s->buffers.link_12.V;
   s->arg[1] = s->buffers.link_12.V_r;
@@ -3969,7 +3969,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[6] = p->link_12.theta_lower;
   s->arg[7] = p->link_12.theta_upper;
   s->res[0] = s->buffers.link_12.theta_next;
-  chain_24_link_12_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_12.theta_next[0] = (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta)[0];
     s->buffers.link_12.theta_next[1] = (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta)[1];
@@ -3985,7 +3985,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     s->buffers.link_12.theta_next[11] = (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta)[11];
     s->buffers.link_12.theta_next[12] = (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta)[12];
   }
-  /* adapt kernel of link_13_adapt */
+  /* adapt kernel of link_13_adapt, running link_01_adapt's code (identical C) */
   if (p->link_13.theta_adapt > CHAIN_24_HALF) {
   s->arg[0] = s->buffers.link_13.V;
   s->arg[1] = s->buffers.link_13.V_r;
@@ -3996,7 +3996,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[6] = p->link_13.theta_lower;
   s->arg[7] = p->link_13.theta_upper;
   s->res[0] = s->buffers.link_13.theta_next;
-  chain_24_link_13_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_13.theta_next[0] = (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta)[0];
     s->buffers.link_13.theta_next[1] = (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta)[1];
@@ -4012,7 +4012,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     s->buffers.link_13.theta_next[11] = (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta)[11];
     s->buffers.link_13.theta_next[12] = (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta)[12];
   }
-  /* adapt kernel of link_14_adapt */
+  /* adapt kernel of link_14_adapt, running link_01_adapt's code (identical C) */
   if (p->link_14.theta_adapt > CHAIN_24_HALF) {
   s->arg[0] = s->buffers.link_14.V;
   s->arg[1] = s->buffers.link_14.V_r;
@@ -4023,7 +4023,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[6] = p->link_14.theta_lower;
   s->arg[7] = p->link_14.theta_upper;
   s->res[0] = s->buffers.link_14.theta_next;
-  chain_24_link_14_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_14.theta_next[0] = (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta)[0];
     s->buffers.link_14.theta_next[1] = (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta)[1];
@@ -4039,7 +4039,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     s->buffers.link_14.theta_next[11] = (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta)[11];
     s->buffers.link_14.theta_next[12] = (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta)[12];
   }
-  /* adapt kernel of link_15_adapt */
+  /* adapt kernel of link_15_adapt, running link_01_adapt's code (identical C) */
   if (p->link_15.theta_adapt > CHAIN_24_HALF) {
   s->arg[0] = s->buffers.link_15.V;
   s->arg[1] = s->buffers.link_15.V_r;
@@ -4050,7 +4050,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[6] = p->link_15.theta_lower;
   s->arg[7] = p->link_15.theta_upper;
   s->res[0] = s->buffers.link_15.theta_next;
-  chain_24_link_15_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_15.theta_next[0] = (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta)[0];
     s->buffers.link_15.theta_next[1] = (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta)[1];
@@ -4066,7 +4066,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     s->buffers.link_15.theta_next[11] = (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta)[11];
     s->buffers.link_15.theta_next[12] = (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta)[12];
   }
-  /* adapt kernel of link_16_adapt */
+  /* adapt kernel of link_16_adapt, running link_01_adapt's code (identical C) */
   if (p->link_16.theta_adapt > CHAIN_24_HALF) {
   s->arg[0] = s->buffers.link_16.V;
   s->arg[1] = s->buffers.link_16.V_r;
@@ -4077,7 +4077,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[6] = p->link_16.theta_lower;
   s->arg[7] = p->link_16.theta_upper;
   s->res[0] = s->buffers.link_16.theta_next;
-  chain_24_link_16_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_16.theta_next[0] = (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta)[0];
     s->buffers.link_16.theta_next[1] = (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta)[1];
@@ -4093,7 +4093,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     s->buffers.link_16.theta_next[11] = (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta)[11];
     s->buffers.link_16.theta_next[12] = (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta)[12];
   }
-  /* adapt kernel of link_17_adapt */
+  /* adapt kernel of link_17_adapt, running link_01_adapt's code (identical C) */
   if (p->link_17.theta_adapt > CHAIN_24_HALF) {
   s->arg[0] = s->buffers.link_17.V;
   s->arg[1] = s->buffers.link_17.V_r;
@@ -4104,7 +4104,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[6] = p->link_17.theta_lower;
   s->arg[7] = p->link_17.theta_upper;
   s->res[0] = s->buffers.link_17.theta_next;
-  chain_24_link_17_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_17.theta_next[0] = (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta)[0];
     s->buffers.link_17.theta_next[1] = (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta)[1];
@@ -4120,7 +4120,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     s->buffers.link_17.theta_next[11] = (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta)[11];
     s->buffers.link_17.theta_next[12] = (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta)[12];
   }
-  /* adapt kernel of link_18_adapt */
+  /* adapt kernel of link_18_adapt, running link_01_adapt's code (identical C) */
   if (p->link_18.theta_adapt > CHAIN_24_HALF) {
   s->arg[0] = s->buffers.link_18.V;
   s->arg[1] = s->buffers.link_18.V_r;
@@ -4131,7 +4131,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[6] = p->link_18.theta_lower;
   s->arg[7] = p->link_18.theta_upper;
   s->res[0] = s->buffers.link_18.theta_next;
-  chain_24_link_18_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_18.theta_next[0] = (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta)[0];
     s->buffers.link_18.theta_next[1] = (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta)[1];
@@ -4147,7 +4147,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     s->buffers.link_18.theta_next[11] = (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta)[11];
     s->buffers.link_18.theta_next[12] = (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta)[12];
   }
-  /* adapt kernel of link_19_adapt */
+  /* adapt kernel of link_19_adapt, running link_01_adapt's code (identical C) */
   if (p->link_19.theta_adapt > CHAIN_24_HALF) {
   s->arg[0] = s->buffers.link_19.V;
   s->arg[1] = s->buffers.link_19.V_r;
@@ -4158,7 +4158,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[6] = p->link_19.theta_lower;
   s->arg[7] = p->link_19.theta_upper;
   s->res[0] = s->buffers.link_19.theta_next;
-  chain_24_link_19_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_19.theta_next[0] = (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta)[0];
     s->buffers.link_19.theta_next[1] = (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta)[1];
@@ -4174,7 +4174,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     s->buffers.link_19.theta_next[11] = (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta)[11];
     s->buffers.link_19.theta_next[12] = (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta)[12];
   }
-  /* adapt kernel of link_20_adapt */
+  /* adapt kernel of link_20_adapt, running link_01_adapt's code (identical C) */
   if (p->link_20.theta_adapt > CHAIN_24_HALF) {
   s->arg[0] = s->buffers.link_20.V;
   s->arg[1] = s->buffers.link_20.V_r;
@@ -4185,7 +4185,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[6] = p->link_20.theta_lower;
   s->arg[7] = p->link_20.theta_upper;
   s->res[0] = s->buffers.link_20.theta_next;
-  chain_24_link_20_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_20.theta_next[0] = (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta)[0];
     s->buffers.link_20.theta_next[1] = (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta)[1];
@@ -4201,7 +4201,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     s->buffers.link_20.theta_next[11] = (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta)[11];
     s->buffers.link_20.theta_next[12] = (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta)[12];
   }
-  /* adapt kernel of link_21_adapt */
+  /* adapt kernel of link_21_adapt, running link_01_adapt's code (identical C) */
   if (p->link_21.theta_adapt > CHAIN_24_HALF) {
   s->arg[0] = s->buffers.link_21.V;
   s->arg[1] = s->buffers.link_21.V_r;
@@ -4212,7 +4212,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[6] = p->link_21.theta_lower;
   s->arg[7] = p->link_21.theta_upper;
   s->res[0] = s->buffers.link_21.theta_next;
-  chain_24_link_21_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_21.theta_next[0] = (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta)[0];
     s->buffers.link_21.theta_next[1] = (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta)[1];
@@ -4228,7 +4228,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     s->buffers.link_21.theta_next[11] = (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta)[11];
     s->buffers.link_21.theta_next[12] = (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta)[12];
   }
-  /* adapt kernel of link_22_adapt */
+  /* adapt kernel of link_22_adapt, running link_01_adapt's code (identical C) */
   if (p->link_22.theta_adapt > CHAIN_24_HALF) {
   s->arg[0] = s->buffers.link_22.V;
   s->arg[1] = s->buffers.link_22.V_r;
@@ -4239,7 +4239,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[6] = p->link_22.theta_lower;
   s->arg[7] = p->link_22.theta_upper;
   s->res[0] = s->buffers.link_22.theta_next;
-  chain_24_link_22_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_22.theta_next[0] = (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta)[0];
     s->buffers.link_22.theta_next[1] = (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta)[1];
@@ -4255,7 +4255,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     s->buffers.link_22.theta_next[11] = (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta)[11];
     s->buffers.link_22.theta_next[12] = (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta)[12];
   }
-  /* adapt kernel of link_23_adapt */
+  /* adapt kernel of link_23_adapt, running link_01_adapt's code (identical C) */
   if (p->link_23.theta_adapt > CHAIN_24_HALF) {
   s->arg[0] = s->buffers.link_23.V;
   s->arg[1] = s->buffers.link_23.V_r;
@@ -4266,7 +4266,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[6] = p->link_23.theta_lower;
   s->arg[7] = p->link_23.theta_upper;
   s->res[0] = s->buffers.link_23.theta_next;
-  chain_24_link_23_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_23.theta_next[0] = (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta)[0];
     s->buffers.link_23.theta_next[1] = (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta)[1];
@@ -4282,7 +4282,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     s->buffers.link_23.theta_next[11] = (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta)[11];
     s->buffers.link_23.theta_next[12] = (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta)[12];
   }
-  /* adapt kernel of link_24_adapt */
+  /* adapt kernel of link_24_adapt, running link_01_adapt's code (identical C) */
   if (p->link_24.theta_adapt > CHAIN_24_HALF) {
   s->arg[0] = s->buffers.link_24.V;
   s->arg[1] = s->buffers.link_24.V_r;
@@ -4293,7 +4293,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[6] = p->link_24.theta_lower;
   s->arg[7] = p->link_24.theta_upper;
   s->res[0] = s->buffers.link_24.theta_next;
-  chain_24_link_24_adapt(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.link_24.theta_next[0] = (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta)[0];
     s->buffers.link_24.theta_next[1] = (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta)[1];
@@ -4309,7 +4309,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     s->buffers.link_24.theta_next[11] = (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta)[11];
     s->buffers.link_24.theta_next[12] = (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta)[12];
   }
-  /* backward kernel of link_24_backward */
+  /* backward kernel of link_24_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_24.joint_rotation;
   s->arg[1] = s->buffers.link_24.F_star_r;
   s->arg[2] = s->buffers.link_24.child_sum;
@@ -4318,9 +4318,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_24.F_r;
   s->res[1] = &s->buffers.link_24.tau_r;
   s->res[2] = s->buffers.link_24.to_parent;
-  chain_24_link_24_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_23.child_sum[i] += s->buffers.link_24.to_parent[i]; }
-  /* backward kernel of link_23_backward */
+  /* backward kernel of link_23_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_23.joint_rotation;
   s->arg[1] = s->buffers.link_23.F_star_r;
   s->arg[2] = s->buffers.link_23.child_sum;
@@ -4329,9 +4329,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_23.F_r;
   s->res[1] = &s->buffers.link_23.tau_r;
   s->res[2] = s->buffers.link_23.to_parent;
-  chain_24_link_23_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_22.child_sum[i] += s->buffers.link_23.to_parent[i]; }
-  /* backward kernel of link_22_backward */
+  /* backward kernel of link_22_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_22.joint_rotation;
   s->arg[1] = s->buffers.link_22.F_star_r;
   s->arg[2] = s->buffers.link_22.child_sum;
@@ -4340,9 +4340,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_22.F_r;
   s->res[1] = &s->buffers.link_22.tau_r;
   s->res[2] = s->buffers.link_22.to_parent;
-  chain_24_link_22_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_21.child_sum[i] += s->buffers.link_22.to_parent[i]; }
-  /* backward kernel of link_21_backward */
+  /* backward kernel of link_21_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_21.joint_rotation;
   s->arg[1] = s->buffers.link_21.F_star_r;
   s->arg[2] = s->buffers.link_21.child_sum;
@@ -4351,9 +4351,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_21.F_r;
   s->res[1] = &s->buffers.link_21.tau_r;
   s->res[2] = s->buffers.link_21.to_parent;
-  chain_24_link_21_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_20.child_sum[i] += s->buffers.link_21.to_parent[i]; }
-  /* backward kernel of link_20_backward */
+  /* backward kernel of link_20_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_20.joint_rotation;
   s->arg[1] = s->buffers.link_20.F_star_r;
   s->arg[2] = s->buffers.link_20.child_sum;
@@ -4362,9 +4362,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_20.F_r;
   s->res[1] = &s->buffers.link_20.tau_r;
   s->res[2] = s->buffers.link_20.to_parent;
-  chain_24_link_20_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_19.child_sum[i] += s->buffers.link_20.to_parent[i]; }
-  /* backward kernel of link_19_backward */
+  /* backward kernel of link_19_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_19.joint_rotation;
   s->arg[1] = s->buffers.link_19.F_star_r;
   s->arg[2] = s->buffers.link_19.child_sum;
@@ -4373,9 +4373,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_19.F_r;
   s->res[1] = &s->buffers.link_19.tau_r;
   s->res[2] = s->buffers.link_19.to_parent;
-  chain_24_link_19_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_18.child_sum[i] += s->buffers.link_19.to_parent[i]; }
-  /* backward kernel of link_18_backward */
+  /* backward kernel of link_18_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_18.joint_rotation;
   s->arg[1] = s->buffers.link_18.F_star_r;
   s->arg[2] = s->buffers.link_18.child_sum;
@@ -4384,9 +4384,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_18.F_r;
   s->res[1] = &s->buffers.link_18.tau_r;
   s->res[2] = s->buffers.link_18.to_parent;
-  chain_24_link_18_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_17.child_sum[i] += s->buffers.link_18.to_parent[i]; }
-  /* backward kernel of link_17_backward */
+  /* backward kernel of link_17_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_17.joint_rotation;
   s->arg[1] = s->buffers.link_17.F_star_r;
   s->arg[2] = s->buffers.link_17.child_sum;
@@ -4395,9 +4395,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_17.F_r;
   s->res[1] = &s->buffers.link_17.tau_r;
   s->res[2] = s->buffers.link_17.to_parent;
-  chain_24_link_17_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_16.child_sum[i] += s->buffers.link_17.to_parent[i]; }
-  /* backward kernel of link_16_backward */
+  /* backward kernel of link_16_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_16.joint_rotation;
   s->arg[1] = s->buffers.link_16.F_star_r;
   s->arg[2] = s->buffers.link_16.child_sum;
@@ -4406,9 +4406,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_16.F_r;
   s->res[1] = &s->buffers.link_16.tau_r;
   s->res[2] = s->buffers.link_16.to_parent;
-  chain_24_link_16_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_15.child_sum[i] += s->buffers.link_16.to_parent[i]; }
-  /* backward kernel of link_15_backward */
+  /* backward kernel of link_15_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_15.joint_rotation;
   s->arg[1] = s->buffers.link_15.F_star_r;
   s->arg[2] = s->buffers.link_15.child_sum;
@@ -4417,9 +4417,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_15.F_r;
   s->res[1] = &s->buffers.link_15.tau_r;
   s->res[2] = s->buffers.link_15.to_parent;
-  chain_24_link_15_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_14.child_sum[i] += s->buffers.link_15.to_parent[i]; }
-  /* backward kernel of link_14_backward */
+  /* backward kernel of link_14_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_14.joint_rotation;
   s->arg[1] = s->buffers.link_14.F_star_r;
   s->arg[2] = s->buffers.link_14.child_sum;
@@ -4428,9 +4428,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_14.F_r;
   s->res[1] = &s->buffers.link_14.tau_r;
   s->res[2] = s->buffers.link_14.to_parent;
-  chain_24_link_14_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_13.child_sum[i] += s->buffers.link_14.to_parent[i]; }
-  /* backward kernel of link_13_backward */
+  /* backward kernel of link_13_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_13.joint_rotation;
   s->arg[1] = s->buffers.link_13.F_star_r;
   s->arg[2] = s->buffers.link_13.child_sum;
@@ -4439,9 +4439,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_13.F_r;
   s->res[1] = &s->buffers.link_13.tau_r;
   s->res[2] = s->buffers.link_13.to_parent;
-  chain_24_link_13_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_12.child_sum[i] += s->buffers.link_13.to_parent[i]; }
-  /* backward kernel of link_12_backward */
+  /* backward kernel of link_12_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_12.joint_rotation;
   s->arg[1] = s->buffers.link_12.F_star_r;
   s->arg[2] = s->buffers.link_12.child_sum;
@@ -4450,9 +4450,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_12.F_r;
   s->res[1] = &s->buffers.link_12.tau_r;
   s->res[2] = s->buffers.link_12.to_parent;
-  chain_24_link_12_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_11.child_sum[i] += s->buffers.link_12.to_parent[i]; }
-  /* backward kernel of link_11_backward */
+  /* backward kernel of link_11_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_11.joint_rotation;
   s->arg[1] = s->buffers.link_11.F_star_r;
   s->arg[2] = s->buffers.link_11.child_sum;
@@ -4461,9 +4461,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_11.F_r;
   s->res[1] = &s->buffers.link_11.tau_r;
   s->res[2] = s->buffers.link_11.to_parent;
-  chain_24_link_11_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_10.child_sum[i] += s->buffers.link_11.to_parent[i]; }
-  /* backward kernel of link_10_backward */
+  /* backward kernel of link_10_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_10.joint_rotation;
   s->arg[1] = s->buffers.link_10.F_star_r;
   s->arg[2] = s->buffers.link_10.child_sum;
@@ -4472,9 +4472,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_10.F_r;
   s->res[1] = &s->buffers.link_10.tau_r;
   s->res[2] = s->buffers.link_10.to_parent;
-  chain_24_link_10_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_09.child_sum[i] += s->buffers.link_10.to_parent[i]; }
-  /* backward kernel of link_09_backward */
+  /* backward kernel of link_09_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_09.joint_rotation;
   s->arg[1] = s->buffers.link_09.F_star_r;
   s->arg[2] = s->buffers.link_09.child_sum;
@@ -4483,9 +4483,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_09.F_r;
   s->res[1] = &s->buffers.link_09.tau_r;
   s->res[2] = s->buffers.link_09.to_parent;
-  chain_24_link_09_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_08.child_sum[i] += s->buffers.link_09.to_parent[i]; }
-  /* backward kernel of link_08_backward */
+  /* backward kernel of link_08_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_08.joint_rotation;
   s->arg[1] = s->buffers.link_08.F_star_r;
   s->arg[2] = s->buffers.link_08.child_sum;
@@ -4494,9 +4494,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_08.F_r;
   s->res[1] = &s->buffers.link_08.tau_r;
   s->res[2] = s->buffers.link_08.to_parent;
-  chain_24_link_08_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_07.child_sum[i] += s->buffers.link_08.to_parent[i]; }
-  /* backward kernel of link_07_backward */
+  /* backward kernel of link_07_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_07.joint_rotation;
   s->arg[1] = s->buffers.link_07.F_star_r;
   s->arg[2] = s->buffers.link_07.child_sum;
@@ -4505,9 +4505,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_07.F_r;
   s->res[1] = &s->buffers.link_07.tau_r;
   s->res[2] = s->buffers.link_07.to_parent;
-  chain_24_link_07_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_06.child_sum[i] += s->buffers.link_07.to_parent[i]; }
-  /* backward kernel of link_06_backward */
+  /* backward kernel of link_06_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_06.joint_rotation;
   s->arg[1] = s->buffers.link_06.F_star_r;
   s->arg[2] = s->buffers.link_06.child_sum;
@@ -4516,9 +4516,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_06.F_r;
   s->res[1] = &s->buffers.link_06.tau_r;
   s->res[2] = s->buffers.link_06.to_parent;
-  chain_24_link_06_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_05.child_sum[i] += s->buffers.link_06.to_parent[i]; }
-  /* backward kernel of link_05_backward */
+  /* backward kernel of link_05_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_05.joint_rotation;
   s->arg[1] = s->buffers.link_05.F_star_r;
   s->arg[2] = s->buffers.link_05.child_sum;
@@ -4527,9 +4527,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_05.F_r;
   s->res[1] = &s->buffers.link_05.tau_r;
   s->res[2] = s->buffers.link_05.to_parent;
-  chain_24_link_05_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_04.child_sum[i] += s->buffers.link_05.to_parent[i]; }
-  /* backward kernel of link_04_backward */
+  /* backward kernel of link_04_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_04.joint_rotation;
   s->arg[1] = s->buffers.link_04.F_star_r;
   s->arg[2] = s->buffers.link_04.child_sum;
@@ -4538,9 +4538,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_04.F_r;
   s->res[1] = &s->buffers.link_04.tau_r;
   s->res[2] = s->buffers.link_04.to_parent;
-  chain_24_link_04_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_03.child_sum[i] += s->buffers.link_04.to_parent[i]; }
-  /* backward kernel of link_03_backward */
+  /* backward kernel of link_03_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_03.joint_rotation;
   s->arg[1] = s->buffers.link_03.F_star_r;
   s->arg[2] = s->buffers.link_03.child_sum;
@@ -4549,9 +4549,9 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_03.F_r;
   s->res[1] = &s->buffers.link_03.tau_r;
   s->res[2] = s->buffers.link_03.to_parent;
-  chain_24_link_03_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_02.child_sum[i] += s->buffers.link_03.to_parent[i]; }
-  /* backward kernel of link_02_backward */
+  /* backward kernel of link_02_backward, running link_01_backward's code (identical C) */
   s->arg[0] = s->buffers.link_02.joint_rotation;
   s->arg[1] = s->buffers.link_02.F_star_r;
   s->arg[2] = s->buffers.link_02.child_sum;
@@ -4560,7 +4560,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[0] = s->buffers.link_02.F_r;
   s->res[1] = &s->buffers.link_02.tau_r;
   s->res[2] = s->buffers.link_02.to_parent;
-  chain_24_link_02_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_01.child_sum[i] += s->buffers.link_02.to_parent[i]; }
   /* backward kernel of link_01_backward */
   s->arg[0] = s->buffers.link_01.joint_rotation;
@@ -4625,7 +4625,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[8] = s->buffers.cylinder_01.s_friction;
   s->res[9] = s->buffers.cylinder_01.s_cylinder;
   chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_02_control */
+  /* control kernel of cylinder_02_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_02;
   s->arg[1] = &in->dq_joint_02;
   s->arg[2] = &s->buffers.references.dq_r_joint_02;
@@ -4677,8 +4677,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[7] = &s->buffers.cylinder_02.df_pr_next;
   s->res[8] = s->buffers.cylinder_02.s_friction;
   s->res[9] = s->buffers.cylinder_02.s_cylinder;
-  chain_24_cylinder_02_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_03_control */
+  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of cylinder_03_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_03;
   s->arg[1] = &in->dq_joint_03;
   s->arg[2] = &s->buffers.references.dq_r_joint_03;
@@ -4730,8 +4730,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[7] = &s->buffers.cylinder_03.df_pr_next;
   s->res[8] = s->buffers.cylinder_03.s_friction;
   s->res[9] = s->buffers.cylinder_03.s_cylinder;
-  chain_24_cylinder_03_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_04_control */
+  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of cylinder_04_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_04;
   s->arg[1] = &in->dq_joint_04;
   s->arg[2] = &s->buffers.references.dq_r_joint_04;
@@ -4783,8 +4783,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[7] = &s->buffers.cylinder_04.df_pr_next;
   s->res[8] = s->buffers.cylinder_04.s_friction;
   s->res[9] = s->buffers.cylinder_04.s_cylinder;
-  chain_24_cylinder_04_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_05_control */
+  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of cylinder_05_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_05;
   s->arg[1] = &in->dq_joint_05;
   s->arg[2] = &s->buffers.references.dq_r_joint_05;
@@ -4836,8 +4836,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[7] = &s->buffers.cylinder_05.df_pr_next;
   s->res[8] = s->buffers.cylinder_05.s_friction;
   s->res[9] = s->buffers.cylinder_05.s_cylinder;
-  chain_24_cylinder_05_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_06_control */
+  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of cylinder_06_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_06;
   s->arg[1] = &in->dq_joint_06;
   s->arg[2] = &s->buffers.references.dq_r_joint_06;
@@ -4889,8 +4889,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[7] = &s->buffers.cylinder_06.df_pr_next;
   s->res[8] = s->buffers.cylinder_06.s_friction;
   s->res[9] = s->buffers.cylinder_06.s_cylinder;
-  chain_24_cylinder_06_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_07_control */
+  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of cylinder_07_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_07;
   s->arg[1] = &in->dq_joint_07;
   s->arg[2] = &s->buffers.references.dq_r_joint_07;
@@ -4942,8 +4942,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[7] = &s->buffers.cylinder_07.df_pr_next;
   s->res[8] = s->buffers.cylinder_07.s_friction;
   s->res[9] = s->buffers.cylinder_07.s_cylinder;
-  chain_24_cylinder_07_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_08_control */
+  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of cylinder_08_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_08;
   s->arg[1] = &in->dq_joint_08;
   s->arg[2] = &s->buffers.references.dq_r_joint_08;
@@ -4995,8 +4995,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[7] = &s->buffers.cylinder_08.df_pr_next;
   s->res[8] = s->buffers.cylinder_08.s_friction;
   s->res[9] = s->buffers.cylinder_08.s_cylinder;
-  chain_24_cylinder_08_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_09_control */
+  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of cylinder_09_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_09;
   s->arg[1] = &in->dq_joint_09;
   s->arg[2] = &s->buffers.references.dq_r_joint_09;
@@ -5048,8 +5048,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[7] = &s->buffers.cylinder_09.df_pr_next;
   s->res[8] = s->buffers.cylinder_09.s_friction;
   s->res[9] = s->buffers.cylinder_09.s_cylinder;
-  chain_24_cylinder_09_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_10_control */
+  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of cylinder_10_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_10;
   s->arg[1] = &in->dq_joint_10;
   s->arg[2] = &s->buffers.references.dq_r_joint_10;
@@ -5101,8 +5101,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[7] = &s->buffers.cylinder_10.df_pr_next;
   s->res[8] = s->buffers.cylinder_10.s_friction;
   s->res[9] = s->buffers.cylinder_10.s_cylinder;
-  chain_24_cylinder_10_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_11_control */
+  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of cylinder_11_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_11;
   s->arg[1] = &in->dq_joint_11;
   s->arg[2] = &s->buffers.references.dq_r_joint_11;
@@ -5154,8 +5154,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[7] = &s->buffers.cylinder_11.df_pr_next;
   s->res[8] = s->buffers.cylinder_11.s_friction;
   s->res[9] = s->buffers.cylinder_11.s_cylinder;
-  chain_24_cylinder_11_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_12_control */
+  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of cylinder_12_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_12;
   s->arg[1] = &in->dq_joint_12;
   s->arg[2] = &s->buffers.references.dq_r_joint_12;
@@ -5207,8 +5207,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[7] = &s->buffers.cylinder_12.df_pr_next;
   s->res[8] = s->buffers.cylinder_12.s_friction;
   s->res[9] = s->buffers.cylinder_12.s_cylinder;
-  chain_24_cylinder_12_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_13_control */
+  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of cylinder_13_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_13;
   s->arg[1] = &in->dq_joint_13;
   s->arg[2] = &s->buffers.references.dq_r_joint_13;
@@ -5260,8 +5260,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[7] = &s->buffers.cylinder_13.df_pr_next;
   s->res[8] = s->buffers.cylinder_13.s_friction;
   s->res[9] = s->buffers.cylinder_13.s_cylinder;
-  chain_24_cylinder_13_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_14_control */
+  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of cylinder_14_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_14;
   s->arg[1] = &in->dq_joint_14;
   s->arg[2] = &s->buffers.references.dq_r_joint_14;
@@ -5313,8 +5313,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[7] = &s->buffers.cylinder_14.df_pr_next;
   s->res[8] = s->buffers.cylinder_14.s_friction;
   s->res[9] = s->buffers.cylinder_14.s_cylinder;
-  chain_24_cylinder_14_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_15_control */
+  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of cylinder_15_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_15;
   s->arg[1] = &in->dq_joint_15;
   s->arg[2] = &s->buffers.references.dq_r_joint_15;
@@ -5366,8 +5366,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[7] = &s->buffers.cylinder_15.df_pr_next;
   s->res[8] = s->buffers.cylinder_15.s_friction;
   s->res[9] = s->buffers.cylinder_15.s_cylinder;
-  chain_24_cylinder_15_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_16_control */
+  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of cylinder_16_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_16;
   s->arg[1] = &in->dq_joint_16;
   s->arg[2] = &s->buffers.references.dq_r_joint_16;
@@ -5419,8 +5419,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[7] = &s->buffers.cylinder_16.df_pr_next;
   s->res[8] = s->buffers.cylinder_16.s_friction;
   s->res[9] = s->buffers.cylinder_16.s_cylinder;
-  chain_24_cylinder_16_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_17_control */
+  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of cylinder_17_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_17;
   s->arg[1] = &in->dq_joint_17;
   s->arg[2] = &s->buffers.references.dq_r_joint_17;
@@ -5472,8 +5472,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[7] = &s->buffers.cylinder_17.df_pr_next;
   s->res[8] = s->buffers.cylinder_17.s_friction;
   s->res[9] = s->buffers.cylinder_17.s_cylinder;
-  chain_24_cylinder_17_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_18_control */
+  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of cylinder_18_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_18;
   s->arg[1] = &in->dq_joint_18;
   s->arg[2] = &s->buffers.references.dq_r_joint_18;
@@ -5525,8 +5525,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[7] = &s->buffers.cylinder_18.df_pr_next;
   s->res[8] = s->buffers.cylinder_18.s_friction;
   s->res[9] = s->buffers.cylinder_18.s_cylinder;
-  chain_24_cylinder_18_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_19_control */
+  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of cylinder_19_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_19;
   s->arg[1] = &in->dq_joint_19;
   s->arg[2] = &s->buffers.references.dq_r_joint_19;
@@ -5578,8 +5578,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[7] = &s->buffers.cylinder_19.df_pr_next;
   s->res[8] = s->buffers.cylinder_19.s_friction;
   s->res[9] = s->buffers.cylinder_19.s_cylinder;
-  chain_24_cylinder_19_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_20_control */
+  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of cylinder_20_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_20;
   s->arg[1] = &in->dq_joint_20;
   s->arg[2] = &s->buffers.references.dq_r_joint_20;
@@ -5631,8 +5631,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[7] = &s->buffers.cylinder_20.df_pr_next;
   s->res[8] = s->buffers.cylinder_20.s_friction;
   s->res[9] = s->buffers.cylinder_20.s_cylinder;
-  chain_24_cylinder_20_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_21_control */
+  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of cylinder_21_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_21;
   s->arg[1] = &in->dq_joint_21;
   s->arg[2] = &s->buffers.references.dq_r_joint_21;
@@ -5684,8 +5684,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[7] = &s->buffers.cylinder_21.df_pr_next;
   s->res[8] = s->buffers.cylinder_21.s_friction;
   s->res[9] = s->buffers.cylinder_21.s_cylinder;
-  chain_24_cylinder_21_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_22_control */
+  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of cylinder_22_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_22;
   s->arg[1] = &in->dq_joint_22;
   s->arg[2] = &s->buffers.references.dq_r_joint_22;
@@ -5737,8 +5737,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[7] = &s->buffers.cylinder_22.df_pr_next;
   s->res[8] = s->buffers.cylinder_22.s_friction;
   s->res[9] = s->buffers.cylinder_22.s_cylinder;
-  chain_24_cylinder_22_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_23_control */
+  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of cylinder_23_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_23;
   s->arg[1] = &in->dq_joint_23;
   s->arg[2] = &s->buffers.references.dq_r_joint_23;
@@ -5790,8 +5790,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[7] = &s->buffers.cylinder_23.df_pr_next;
   s->res[8] = s->buffers.cylinder_23.s_friction;
   s->res[9] = s->buffers.cylinder_23.s_cylinder;
-  chain_24_cylinder_23_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of cylinder_24_control */
+  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of cylinder_24_control, running cylinder_01_control's code (identical C) */
   s->arg[0] = &in->q_joint_24;
   s->arg[1] = &in->dq_joint_24;
   s->arg[2] = &s->buffers.references.dq_r_joint_24;
@@ -5843,7 +5843,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->res[7] = &s->buffers.cylinder_24.df_pr_next;
   s->res[8] = s->buffers.cylinder_24.s_friction;
   s->res[9] = s->buffers.cylinder_24.s_cylinder;
-  chain_24_cylinder_24_control(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
   /* adapt_friction kernel of cylinder_01_adapt_friction */
   if (p->cylinder_01.friction_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_01.friction_adapt > CHAIN_24_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
@@ -5873,7 +5873,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     s->buffers.cylinder_01.cylinder_next[1] = (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder)[1];
     s->buffers.cylinder_01.cylinder_next[2] = (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_02_adapt_friction */
+  /* adapt_friction kernel of cylinder_02_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_02.friction_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_02.friction_adapt > CHAIN_24_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
   s->arg[1] = s->buffers.cylinder_02.s_friction;
@@ -5881,14 +5881,14 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_02.friction_lower;
   s->arg[4] = p->cylinder_02.friction_upper;
   s->res[0] = s->buffers.cylinder_02.friction_next;
-  chain_24_cylinder_02_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_02.friction_next[0] = (p->cylinder_02.friction_adapt > CHAIN_24_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction)[0];
     s->buffers.cylinder_02.friction_next[1] = (p->cylinder_02.friction_adapt > CHAIN_24_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction)[1];
     s->buffers.cylinder_02.friction_next[2] = (p->cylinder_02.friction_adapt > CHAIN_24_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction)[2];
     s->buffers.cylinder_02.friction_next[3] = (p->cylinder_02.friction_adapt > CHAIN_24_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_02_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
   s->arg[1] = s->buffers.cylinder_02.s_cylinder;
@@ -5896,13 +5896,13 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_02.cylinder_lower;
   s->arg[4] = p->cylinder_02.cylinder_upper;
   s->res[0] = s->buffers.cylinder_02.cylinder_next;
-  chain_24_cylinder_02_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_02.cylinder_next[0] = (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder)[0];
     s->buffers.cylinder_02.cylinder_next[1] = (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder)[1];
     s->buffers.cylinder_02.cylinder_next[2] = (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_03_adapt_friction */
+  /* adapt_friction kernel of cylinder_03_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_03.friction_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_03.friction_adapt > CHAIN_24_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
   s->arg[1] = s->buffers.cylinder_03.s_friction;
@@ -5910,14 +5910,14 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_03.friction_lower;
   s->arg[4] = p->cylinder_03.friction_upper;
   s->res[0] = s->buffers.cylinder_03.friction_next;
-  chain_24_cylinder_03_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_03.friction_next[0] = (p->cylinder_03.friction_adapt > CHAIN_24_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction)[0];
     s->buffers.cylinder_03.friction_next[1] = (p->cylinder_03.friction_adapt > CHAIN_24_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction)[1];
     s->buffers.cylinder_03.friction_next[2] = (p->cylinder_03.friction_adapt > CHAIN_24_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction)[2];
     s->buffers.cylinder_03.friction_next[3] = (p->cylinder_03.friction_adapt > CHAIN_24_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_03_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
   s->arg[1] = s->buffers.cylinder_03.s_cylinder;
@@ -5925,13 +5925,13 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_03.cylinder_lower;
   s->arg[4] = p->cylinder_03.cylinder_upper;
   s->res[0] = s->buffers.cylinder_03.cylinder_next;
-  chain_24_cylinder_03_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_03.cylinder_next[0] = (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder)[0];
     s->buffers.cylinder_03.cylinder_next[1] = (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder)[1];
     s->buffers.cylinder_03.cylinder_next[2] = (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_04_adapt_friction */
+  /* adapt_friction kernel of cylinder_04_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_04.friction_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_04.friction_adapt > CHAIN_24_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
   s->arg[1] = s->buffers.cylinder_04.s_friction;
@@ -5939,14 +5939,14 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_04.friction_lower;
   s->arg[4] = p->cylinder_04.friction_upper;
   s->res[0] = s->buffers.cylinder_04.friction_next;
-  chain_24_cylinder_04_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_04.friction_next[0] = (p->cylinder_04.friction_adapt > CHAIN_24_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction)[0];
     s->buffers.cylinder_04.friction_next[1] = (p->cylinder_04.friction_adapt > CHAIN_24_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction)[1];
     s->buffers.cylinder_04.friction_next[2] = (p->cylinder_04.friction_adapt > CHAIN_24_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction)[2];
     s->buffers.cylinder_04.friction_next[3] = (p->cylinder_04.friction_adapt > CHAIN_24_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_04_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
   s->arg[1] = s->buffers.cylinder_04.s_cylinder;
@@ -5954,13 +5954,13 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_04.cylinder_lower;
   s->arg[4] = p->cylinder_04.cylinder_upper;
   s->res[0] = s->buffers.cylinder_04.cylinder_next;
-  chain_24_cylinder_04_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_04.cylinder_next[0] = (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder)[0];
     s->buffers.cylinder_04.cylinder_next[1] = (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder)[1];
     s->buffers.cylinder_04.cylinder_next[2] = (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_05_adapt_friction */
+  /* adapt_friction kernel of cylinder_05_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_05.friction_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_05.friction_adapt > CHAIN_24_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
   s->arg[1] = s->buffers.cylinder_05.s_friction;
@@ -5968,14 +5968,14 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_05.friction_lower;
   s->arg[4] = p->cylinder_05.friction_upper;
   s->res[0] = s->buffers.cylinder_05.friction_next;
-  chain_24_cylinder_05_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_05.friction_next[0] = (p->cylinder_05.friction_adapt > CHAIN_24_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction)[0];
     s->buffers.cylinder_05.friction_next[1] = (p->cylinder_05.friction_adapt > CHAIN_24_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction)[1];
     s->buffers.cylinder_05.friction_next[2] = (p->cylinder_05.friction_adapt > CHAIN_24_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction)[2];
     s->buffers.cylinder_05.friction_next[3] = (p->cylinder_05.friction_adapt > CHAIN_24_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_05_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
   s->arg[1] = s->buffers.cylinder_05.s_cylinder;
@@ -5983,13 +5983,13 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_05.cylinder_lower;
   s->arg[4] = p->cylinder_05.cylinder_upper;
   s->res[0] = s->buffers.cylinder_05.cylinder_next;
-  chain_24_cylinder_05_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_05.cylinder_next[0] = (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder)[0];
     s->buffers.cylinder_05.cylinder_next[1] = (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder)[1];
     s->buffers.cylinder_05.cylinder_next[2] = (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_06_adapt_friction */
+  /* adapt_friction kernel of cylinder_06_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_06.friction_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_06.friction_adapt > CHAIN_24_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
   s->arg[1] = s->buffers.cylinder_06.s_friction;
@@ -5997,14 +5997,14 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_06.friction_lower;
   s->arg[4] = p->cylinder_06.friction_upper;
   s->res[0] = s->buffers.cylinder_06.friction_next;
-  chain_24_cylinder_06_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_06.friction_next[0] = (p->cylinder_06.friction_adapt > CHAIN_24_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction)[0];
     s->buffers.cylinder_06.friction_next[1] = (p->cylinder_06.friction_adapt > CHAIN_24_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction)[1];
     s->buffers.cylinder_06.friction_next[2] = (p->cylinder_06.friction_adapt > CHAIN_24_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction)[2];
     s->buffers.cylinder_06.friction_next[3] = (p->cylinder_06.friction_adapt > CHAIN_24_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_06_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
   s->arg[1] = s->buffers.cylinder_06.s_cylinder;
@@ -6012,13 +6012,13 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_06.cylinder_lower;
   s->arg[4] = p->cylinder_06.cylinder_upper;
   s->res[0] = s->buffers.cylinder_06.cylinder_next;
-  chain_24_cylinder_06_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_06.cylinder_next[0] = (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder)[0];
     s->buffers.cylinder_06.cylinder_next[1] = (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder)[1];
     s->buffers.cylinder_06.cylinder_next[2] = (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_07_adapt_friction */
+  /* adapt_friction kernel of cylinder_07_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_07.friction_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_07.friction_adapt > CHAIN_24_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction);
   s->arg[1] = s->buffers.cylinder_07.s_friction;
@@ -6026,14 +6026,14 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_07.friction_lower;
   s->arg[4] = p->cylinder_07.friction_upper;
   s->res[0] = s->buffers.cylinder_07.friction_next;
-  chain_24_cylinder_07_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_07.friction_next[0] = (p->cylinder_07.friction_adapt > CHAIN_24_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction)[0];
     s->buffers.cylinder_07.friction_next[1] = (p->cylinder_07.friction_adapt > CHAIN_24_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction)[1];
     s->buffers.cylinder_07.friction_next[2] = (p->cylinder_07.friction_adapt > CHAIN_24_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction)[2];
     s->buffers.cylinder_07.friction_next[3] = (p->cylinder_07.friction_adapt > CHAIN_24_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_07_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_07_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
   s->arg[1] = s->buffers.cylinder_07.s_cylinder;
@@ -6041,13 +6041,13 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_07.cylinder_lower;
   s->arg[4] = p->cylinder_07.cylinder_upper;
   s->res[0] = s->buffers.cylinder_07.cylinder_next;
-  chain_24_cylinder_07_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_07.cylinder_next[0] = (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder)[0];
     s->buffers.cylinder_07.cylinder_next[1] = (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder)[1];
     s->buffers.cylinder_07.cylinder_next[2] = (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_08_adapt_friction */
+  /* adapt_friction kernel of cylinder_08_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_08.friction_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_08.friction_adapt > CHAIN_24_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction);
   s->arg[1] = s->buffers.cylinder_08.s_friction;
@@ -6055,14 +6055,14 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_08.friction_lower;
   s->arg[4] = p->cylinder_08.friction_upper;
   s->res[0] = s->buffers.cylinder_08.friction_next;
-  chain_24_cylinder_08_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_08.friction_next[0] = (p->cylinder_08.friction_adapt > CHAIN_24_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction)[0];
     s->buffers.cylinder_08.friction_next[1] = (p->cylinder_08.friction_adapt > CHAIN_24_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction)[1];
     s->buffers.cylinder_08.friction_next[2] = (p->cylinder_08.friction_adapt > CHAIN_24_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction)[2];
     s->buffers.cylinder_08.friction_next[3] = (p->cylinder_08.friction_adapt > CHAIN_24_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_08_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_08_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
   s->arg[1] = s->buffers.cylinder_08.s_cylinder;
@@ -6070,13 +6070,13 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_08.cylinder_lower;
   s->arg[4] = p->cylinder_08.cylinder_upper;
   s->res[0] = s->buffers.cylinder_08.cylinder_next;
-  chain_24_cylinder_08_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_08.cylinder_next[0] = (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder)[0];
     s->buffers.cylinder_08.cylinder_next[1] = (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder)[1];
     s->buffers.cylinder_08.cylinder_next[2] = (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_09_adapt_friction */
+  /* adapt_friction kernel of cylinder_09_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_09.friction_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_09.friction_adapt > CHAIN_24_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction);
   s->arg[1] = s->buffers.cylinder_09.s_friction;
@@ -6084,14 +6084,14 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_09.friction_lower;
   s->arg[4] = p->cylinder_09.friction_upper;
   s->res[0] = s->buffers.cylinder_09.friction_next;
-  chain_24_cylinder_09_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_09.friction_next[0] = (p->cylinder_09.friction_adapt > CHAIN_24_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction)[0];
     s->buffers.cylinder_09.friction_next[1] = (p->cylinder_09.friction_adapt > CHAIN_24_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction)[1];
     s->buffers.cylinder_09.friction_next[2] = (p->cylinder_09.friction_adapt > CHAIN_24_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction)[2];
     s->buffers.cylinder_09.friction_next[3] = (p->cylinder_09.friction_adapt > CHAIN_24_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_09_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_09_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
   s->arg[1] = s->buffers.cylinder_09.s_cylinder;
@@ -6099,13 +6099,13 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_09.cylinder_lower;
   s->arg[4] = p->cylinder_09.cylinder_upper;
   s->res[0] = s->buffers.cylinder_09.cylinder_next;
-  chain_24_cylinder_09_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_09.cylinder_next[0] = (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder)[0];
     s->buffers.cylinder_09.cylinder_next[1] = (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder)[1];
     s->buffers.cylinder_09.cylinder_next[2] = (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_10_adapt_friction */
+  /* adapt_friction kernel of cylinder_10_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_10.friction_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_10.friction_adapt > CHAIN_24_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction);
   s->arg[1] = s->buffers.cylinder_10.s_friction;
@@ -6113,14 +6113,14 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_10.friction_lower;
   s->arg[4] = p->cylinder_10.friction_upper;
   s->res[0] = s->buffers.cylinder_10.friction_next;
-  chain_24_cylinder_10_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_10.friction_next[0] = (p->cylinder_10.friction_adapt > CHAIN_24_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction)[0];
     s->buffers.cylinder_10.friction_next[1] = (p->cylinder_10.friction_adapt > CHAIN_24_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction)[1];
     s->buffers.cylinder_10.friction_next[2] = (p->cylinder_10.friction_adapt > CHAIN_24_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction)[2];
     s->buffers.cylinder_10.friction_next[3] = (p->cylinder_10.friction_adapt > CHAIN_24_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_10_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_10_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
   s->arg[1] = s->buffers.cylinder_10.s_cylinder;
@@ -6128,13 +6128,13 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_10.cylinder_lower;
   s->arg[4] = p->cylinder_10.cylinder_upper;
   s->res[0] = s->buffers.cylinder_10.cylinder_next;
-  chain_24_cylinder_10_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_10.cylinder_next[0] = (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder)[0];
     s->buffers.cylinder_10.cylinder_next[1] = (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder)[1];
     s->buffers.cylinder_10.cylinder_next[2] = (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_11_adapt_friction */
+  /* adapt_friction kernel of cylinder_11_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_11.friction_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_11.friction_adapt > CHAIN_24_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction);
   s->arg[1] = s->buffers.cylinder_11.s_friction;
@@ -6142,14 +6142,14 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_11.friction_lower;
   s->arg[4] = p->cylinder_11.friction_upper;
   s->res[0] = s->buffers.cylinder_11.friction_next;
-  chain_24_cylinder_11_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_11.friction_next[0] = (p->cylinder_11.friction_adapt > CHAIN_24_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction)[0];
     s->buffers.cylinder_11.friction_next[1] = (p->cylinder_11.friction_adapt > CHAIN_24_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction)[1];
     s->buffers.cylinder_11.friction_next[2] = (p->cylinder_11.friction_adapt > CHAIN_24_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction)[2];
     s->buffers.cylinder_11.friction_next[3] = (p->cylinder_11.friction_adapt > CHAIN_24_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_11_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_11_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
   s->arg[1] = s->buffers.cylinder_11.s_cylinder;
@@ -6157,13 +6157,13 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_11.cylinder_lower;
   s->arg[4] = p->cylinder_11.cylinder_upper;
   s->res[0] = s->buffers.cylinder_11.cylinder_next;
-  chain_24_cylinder_11_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_11.cylinder_next[0] = (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder)[0];
     s->buffers.cylinder_11.cylinder_next[1] = (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder)[1];
     s->buffers.cylinder_11.cylinder_next[2] = (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_12_adapt_friction */
+  /* adapt_friction kernel of cylinder_12_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_12.friction_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_12.friction_adapt > CHAIN_24_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction);
   s->arg[1] = s->buffers.cylinder_12.s_friction;
@@ -6171,14 +6171,14 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_12.friction_lower;
   s->arg[4] = p->cylinder_12.friction_upper;
   s->res[0] = s->buffers.cylinder_12.friction_next;
-  chain_24_cylinder_12_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_12.friction_next[0] = (p->cylinder_12.friction_adapt > CHAIN_24_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction)[0];
     s->buffers.cylinder_12.friction_next[1] = (p->cylinder_12.friction_adapt > CHAIN_24_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction)[1];
     s->buffers.cylinder_12.friction_next[2] = (p->cylinder_12.friction_adapt > CHAIN_24_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction)[2];
     s->buffers.cylinder_12.friction_next[3] = (p->cylinder_12.friction_adapt > CHAIN_24_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_12_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_12_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
   s->arg[1] = s->buffers.cylinder_12.s_cylinder;
@@ -6186,13 +6186,13 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_12.cylinder_lower;
   s->arg[4] = p->cylinder_12.cylinder_upper;
   s->res[0] = s->buffers.cylinder_12.cylinder_next;
-  chain_24_cylinder_12_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_12.cylinder_next[0] = (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder)[0];
     s->buffers.cylinder_12.cylinder_next[1] = (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder)[1];
     s->buffers.cylinder_12.cylinder_next[2] = (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_13_adapt_friction */
+  /* adapt_friction kernel of cylinder_13_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_13.friction_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_13.friction_adapt > CHAIN_24_HALF ? s->cylinder_13.friction_hat : p->cylinder_13.friction);
   s->arg[1] = s->buffers.cylinder_13.s_friction;
@@ -6200,14 +6200,14 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_13.friction_lower;
   s->arg[4] = p->cylinder_13.friction_upper;
   s->res[0] = s->buffers.cylinder_13.friction_next;
-  chain_24_cylinder_13_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_13.friction_next[0] = (p->cylinder_13.friction_adapt > CHAIN_24_HALF ? s->cylinder_13.friction_hat : p->cylinder_13.friction)[0];
     s->buffers.cylinder_13.friction_next[1] = (p->cylinder_13.friction_adapt > CHAIN_24_HALF ? s->cylinder_13.friction_hat : p->cylinder_13.friction)[1];
     s->buffers.cylinder_13.friction_next[2] = (p->cylinder_13.friction_adapt > CHAIN_24_HALF ? s->cylinder_13.friction_hat : p->cylinder_13.friction)[2];
     s->buffers.cylinder_13.friction_next[3] = (p->cylinder_13.friction_adapt > CHAIN_24_HALF ? s->cylinder_13.friction_hat : p->cylinder_13.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_13_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_13_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_13.cylinder_hat : p->cylinder_13.cylinder);
   s->arg[1] = s->buffers.cylinder_13.s_cylinder;
@@ -6215,13 +6215,13 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_13.cylinder_lower;
   s->arg[4] = p->cylinder_13.cylinder_upper;
   s->res[0] = s->buffers.cylinder_13.cylinder_next;
-  chain_24_cylinder_13_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_13.cylinder_next[0] = (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_13.cylinder_hat : p->cylinder_13.cylinder)[0];
     s->buffers.cylinder_13.cylinder_next[1] = (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_13.cylinder_hat : p->cylinder_13.cylinder)[1];
     s->buffers.cylinder_13.cylinder_next[2] = (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_13.cylinder_hat : p->cylinder_13.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_14_adapt_friction */
+  /* adapt_friction kernel of cylinder_14_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_14.friction_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_14.friction_adapt > CHAIN_24_HALF ? s->cylinder_14.friction_hat : p->cylinder_14.friction);
   s->arg[1] = s->buffers.cylinder_14.s_friction;
@@ -6229,14 +6229,14 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_14.friction_lower;
   s->arg[4] = p->cylinder_14.friction_upper;
   s->res[0] = s->buffers.cylinder_14.friction_next;
-  chain_24_cylinder_14_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_14.friction_next[0] = (p->cylinder_14.friction_adapt > CHAIN_24_HALF ? s->cylinder_14.friction_hat : p->cylinder_14.friction)[0];
     s->buffers.cylinder_14.friction_next[1] = (p->cylinder_14.friction_adapt > CHAIN_24_HALF ? s->cylinder_14.friction_hat : p->cylinder_14.friction)[1];
     s->buffers.cylinder_14.friction_next[2] = (p->cylinder_14.friction_adapt > CHAIN_24_HALF ? s->cylinder_14.friction_hat : p->cylinder_14.friction)[2];
     s->buffers.cylinder_14.friction_next[3] = (p->cylinder_14.friction_adapt > CHAIN_24_HALF ? s->cylinder_14.friction_hat : p->cylinder_14.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_14_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_14_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_14.cylinder_hat : p->cylinder_14.cylinder);
   s->arg[1] = s->buffers.cylinder_14.s_cylinder;
@@ -6244,13 +6244,13 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_14.cylinder_lower;
   s->arg[4] = p->cylinder_14.cylinder_upper;
   s->res[0] = s->buffers.cylinder_14.cylinder_next;
-  chain_24_cylinder_14_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_14.cylinder_next[0] = (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_14.cylinder_hat : p->cylinder_14.cylinder)[0];
     s->buffers.cylinder_14.cylinder_next[1] = (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_14.cylinder_hat : p->cylinder_14.cylinder)[1];
     s->buffers.cylinder_14.cylinder_next[2] = (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_14.cylinder_hat : p->cylinder_14.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_15_adapt_friction */
+  /* adapt_friction kernel of cylinder_15_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_15.friction_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_15.friction_adapt > CHAIN_24_HALF ? s->cylinder_15.friction_hat : p->cylinder_15.friction);
   s->arg[1] = s->buffers.cylinder_15.s_friction;
@@ -6258,14 +6258,14 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_15.friction_lower;
   s->arg[4] = p->cylinder_15.friction_upper;
   s->res[0] = s->buffers.cylinder_15.friction_next;
-  chain_24_cylinder_15_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_15.friction_next[0] = (p->cylinder_15.friction_adapt > CHAIN_24_HALF ? s->cylinder_15.friction_hat : p->cylinder_15.friction)[0];
     s->buffers.cylinder_15.friction_next[1] = (p->cylinder_15.friction_adapt > CHAIN_24_HALF ? s->cylinder_15.friction_hat : p->cylinder_15.friction)[1];
     s->buffers.cylinder_15.friction_next[2] = (p->cylinder_15.friction_adapt > CHAIN_24_HALF ? s->cylinder_15.friction_hat : p->cylinder_15.friction)[2];
     s->buffers.cylinder_15.friction_next[3] = (p->cylinder_15.friction_adapt > CHAIN_24_HALF ? s->cylinder_15.friction_hat : p->cylinder_15.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_15_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_15_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_15.cylinder_hat : p->cylinder_15.cylinder);
   s->arg[1] = s->buffers.cylinder_15.s_cylinder;
@@ -6273,13 +6273,13 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_15.cylinder_lower;
   s->arg[4] = p->cylinder_15.cylinder_upper;
   s->res[0] = s->buffers.cylinder_15.cylinder_next;
-  chain_24_cylinder_15_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_15.cylinder_next[0] = (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_15.cylinder_hat : p->cylinder_15.cylinder)[0];
     s->buffers.cylinder_15.cylinder_next[1] = (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_15.cylinder_hat : p->cylinder_15.cylinder)[1];
     s->buffers.cylinder_15.cylinder_next[2] = (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_15.cylinder_hat : p->cylinder_15.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_16_adapt_friction */
+  /* adapt_friction kernel of cylinder_16_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_16.friction_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_16.friction_adapt > CHAIN_24_HALF ? s->cylinder_16.friction_hat : p->cylinder_16.friction);
   s->arg[1] = s->buffers.cylinder_16.s_friction;
@@ -6287,14 +6287,14 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_16.friction_lower;
   s->arg[4] = p->cylinder_16.friction_upper;
   s->res[0] = s->buffers.cylinder_16.friction_next;
-  chain_24_cylinder_16_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_16.friction_next[0] = (p->cylinder_16.friction_adapt > CHAIN_24_HALF ? s->cylinder_16.friction_hat : p->cylinder_16.friction)[0];
     s->buffers.cylinder_16.friction_next[1] = (p->cylinder_16.friction_adapt > CHAIN_24_HALF ? s->cylinder_16.friction_hat : p->cylinder_16.friction)[1];
     s->buffers.cylinder_16.friction_next[2] = (p->cylinder_16.friction_adapt > CHAIN_24_HALF ? s->cylinder_16.friction_hat : p->cylinder_16.friction)[2];
     s->buffers.cylinder_16.friction_next[3] = (p->cylinder_16.friction_adapt > CHAIN_24_HALF ? s->cylinder_16.friction_hat : p->cylinder_16.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_16_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_16_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_16.cylinder_hat : p->cylinder_16.cylinder);
   s->arg[1] = s->buffers.cylinder_16.s_cylinder;
@@ -6302,13 +6302,13 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_16.cylinder_lower;
   s->arg[4] = p->cylinder_16.cylinder_upper;
   s->res[0] = s->buffers.cylinder_16.cylinder_next;
-  chain_24_cylinder_16_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_16.cylinder_next[0] = (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_16.cylinder_hat : p->cylinder_16.cylinder)[0];
     s->buffers.cylinder_16.cylinder_next[1] = (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_16.cylinder_hat : p->cylinder_16.cylinder)[1];
     s->buffers.cylinder_16.cylinder_next[2] = (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_16.cylinder_hat : p->cylinder_16.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_17_adapt_friction */
+  /* adapt_friction kernel of cylinder_17_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_17.friction_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_17.friction_adapt > CHAIN_24_HALF ? s->cylinder_17.friction_hat : p->cylinder_17.friction);
   s->arg[1] = s->buffers.cylinder_17.s_friction;
@@ -6316,14 +6316,14 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_17.friction_lower;
   s->arg[4] = p->cylinder_17.friction_upper;
   s->res[0] = s->buffers.cylinder_17.friction_next;
-  chain_24_cylinder_17_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_17.friction_next[0] = (p->cylinder_17.friction_adapt > CHAIN_24_HALF ? s->cylinder_17.friction_hat : p->cylinder_17.friction)[0];
     s->buffers.cylinder_17.friction_next[1] = (p->cylinder_17.friction_adapt > CHAIN_24_HALF ? s->cylinder_17.friction_hat : p->cylinder_17.friction)[1];
     s->buffers.cylinder_17.friction_next[2] = (p->cylinder_17.friction_adapt > CHAIN_24_HALF ? s->cylinder_17.friction_hat : p->cylinder_17.friction)[2];
     s->buffers.cylinder_17.friction_next[3] = (p->cylinder_17.friction_adapt > CHAIN_24_HALF ? s->cylinder_17.friction_hat : p->cylinder_17.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_17_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_17_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_17.cylinder_hat : p->cylinder_17.cylinder);
   s->arg[1] = s->buffers.cylinder_17.s_cylinder;
@@ -6331,13 +6331,13 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_17.cylinder_lower;
   s->arg[4] = p->cylinder_17.cylinder_upper;
   s->res[0] = s->buffers.cylinder_17.cylinder_next;
-  chain_24_cylinder_17_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_17.cylinder_next[0] = (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_17.cylinder_hat : p->cylinder_17.cylinder)[0];
     s->buffers.cylinder_17.cylinder_next[1] = (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_17.cylinder_hat : p->cylinder_17.cylinder)[1];
     s->buffers.cylinder_17.cylinder_next[2] = (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_17.cylinder_hat : p->cylinder_17.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_18_adapt_friction */
+  /* adapt_friction kernel of cylinder_18_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_18.friction_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_18.friction_adapt > CHAIN_24_HALF ? s->cylinder_18.friction_hat : p->cylinder_18.friction);
   s->arg[1] = s->buffers.cylinder_18.s_friction;
@@ -6345,14 +6345,14 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_18.friction_lower;
   s->arg[4] = p->cylinder_18.friction_upper;
   s->res[0] = s->buffers.cylinder_18.friction_next;
-  chain_24_cylinder_18_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_18.friction_next[0] = (p->cylinder_18.friction_adapt > CHAIN_24_HALF ? s->cylinder_18.friction_hat : p->cylinder_18.friction)[0];
     s->buffers.cylinder_18.friction_next[1] = (p->cylinder_18.friction_adapt > CHAIN_24_HALF ? s->cylinder_18.friction_hat : p->cylinder_18.friction)[1];
     s->buffers.cylinder_18.friction_next[2] = (p->cylinder_18.friction_adapt > CHAIN_24_HALF ? s->cylinder_18.friction_hat : p->cylinder_18.friction)[2];
     s->buffers.cylinder_18.friction_next[3] = (p->cylinder_18.friction_adapt > CHAIN_24_HALF ? s->cylinder_18.friction_hat : p->cylinder_18.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_18_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_18_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_18.cylinder_hat : p->cylinder_18.cylinder);
   s->arg[1] = s->buffers.cylinder_18.s_cylinder;
@@ -6360,13 +6360,13 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_18.cylinder_lower;
   s->arg[4] = p->cylinder_18.cylinder_upper;
   s->res[0] = s->buffers.cylinder_18.cylinder_next;
-  chain_24_cylinder_18_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_18.cylinder_next[0] = (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_18.cylinder_hat : p->cylinder_18.cylinder)[0];
     s->buffers.cylinder_18.cylinder_next[1] = (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_18.cylinder_hat : p->cylinder_18.cylinder)[1];
     s->buffers.cylinder_18.cylinder_next[2] = (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_18.cylinder_hat : p->cylinder_18.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_19_adapt_friction */
+  /* adapt_friction kernel of cylinder_19_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_19.friction_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_19.friction_adapt > CHAIN_24_HALF ? s->cylinder_19.friction_hat : p->cylinder_19.friction);
   s->arg[1] = s->buffers.cylinder_19.s_friction;
@@ -6374,14 +6374,14 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_19.friction_lower;
   s->arg[4] = p->cylinder_19.friction_upper;
   s->res[0] = s->buffers.cylinder_19.friction_next;
-  chain_24_cylinder_19_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_19.friction_next[0] = (p->cylinder_19.friction_adapt > CHAIN_24_HALF ? s->cylinder_19.friction_hat : p->cylinder_19.friction)[0];
     s->buffers.cylinder_19.friction_next[1] = (p->cylinder_19.friction_adapt > CHAIN_24_HALF ? s->cylinder_19.friction_hat : p->cylinder_19.friction)[1];
     s->buffers.cylinder_19.friction_next[2] = (p->cylinder_19.friction_adapt > CHAIN_24_HALF ? s->cylinder_19.friction_hat : p->cylinder_19.friction)[2];
     s->buffers.cylinder_19.friction_next[3] = (p->cylinder_19.friction_adapt > CHAIN_24_HALF ? s->cylinder_19.friction_hat : p->cylinder_19.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_19_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_19_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_19.cylinder_hat : p->cylinder_19.cylinder);
   s->arg[1] = s->buffers.cylinder_19.s_cylinder;
@@ -6389,13 +6389,13 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_19.cylinder_lower;
   s->arg[4] = p->cylinder_19.cylinder_upper;
   s->res[0] = s->buffers.cylinder_19.cylinder_next;
-  chain_24_cylinder_19_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_19.cylinder_next[0] = (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_19.cylinder_hat : p->cylinder_19.cylinder)[0];
     s->buffers.cylinder_19.cylinder_next[1] = (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_19.cylinder_hat : p->cylinder_19.cylinder)[1];
     s->buffers.cylinder_19.cylinder_next[2] = (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_19.cylinder_hat : p->cylinder_19.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_20_adapt_friction */
+  /* adapt_friction kernel of cylinder_20_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_20.friction_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_20.friction_adapt > CHAIN_24_HALF ? s->cylinder_20.friction_hat : p->cylinder_20.friction);
   s->arg[1] = s->buffers.cylinder_20.s_friction;
@@ -6403,14 +6403,14 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_20.friction_lower;
   s->arg[4] = p->cylinder_20.friction_upper;
   s->res[0] = s->buffers.cylinder_20.friction_next;
-  chain_24_cylinder_20_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_20.friction_next[0] = (p->cylinder_20.friction_adapt > CHAIN_24_HALF ? s->cylinder_20.friction_hat : p->cylinder_20.friction)[0];
     s->buffers.cylinder_20.friction_next[1] = (p->cylinder_20.friction_adapt > CHAIN_24_HALF ? s->cylinder_20.friction_hat : p->cylinder_20.friction)[1];
     s->buffers.cylinder_20.friction_next[2] = (p->cylinder_20.friction_adapt > CHAIN_24_HALF ? s->cylinder_20.friction_hat : p->cylinder_20.friction)[2];
     s->buffers.cylinder_20.friction_next[3] = (p->cylinder_20.friction_adapt > CHAIN_24_HALF ? s->cylinder_20.friction_hat : p->cylinder_20.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_20_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_20_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_20.cylinder_hat : p->cylinder_20.cylinder);
   s->arg[1] = s->buffers.cylinder_20.s_cylinder;
@@ -6418,13 +6418,13 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_20.cylinder_lower;
   s->arg[4] = p->cylinder_20.cylinder_upper;
   s->res[0] = s->buffers.cylinder_20.cylinder_next;
-  chain_24_cylinder_20_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_20.cylinder_next[0] = (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_20.cylinder_hat : p->cylinder_20.cylinder)[0];
     s->buffers.cylinder_20.cylinder_next[1] = (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_20.cylinder_hat : p->cylinder_20.cylinder)[1];
     s->buffers.cylinder_20.cylinder_next[2] = (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_20.cylinder_hat : p->cylinder_20.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_21_adapt_friction */
+  /* adapt_friction kernel of cylinder_21_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_21.friction_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_21.friction_adapt > CHAIN_24_HALF ? s->cylinder_21.friction_hat : p->cylinder_21.friction);
   s->arg[1] = s->buffers.cylinder_21.s_friction;
@@ -6432,14 +6432,14 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_21.friction_lower;
   s->arg[4] = p->cylinder_21.friction_upper;
   s->res[0] = s->buffers.cylinder_21.friction_next;
-  chain_24_cylinder_21_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_21.friction_next[0] = (p->cylinder_21.friction_adapt > CHAIN_24_HALF ? s->cylinder_21.friction_hat : p->cylinder_21.friction)[0];
     s->buffers.cylinder_21.friction_next[1] = (p->cylinder_21.friction_adapt > CHAIN_24_HALF ? s->cylinder_21.friction_hat : p->cylinder_21.friction)[1];
     s->buffers.cylinder_21.friction_next[2] = (p->cylinder_21.friction_adapt > CHAIN_24_HALF ? s->cylinder_21.friction_hat : p->cylinder_21.friction)[2];
     s->buffers.cylinder_21.friction_next[3] = (p->cylinder_21.friction_adapt > CHAIN_24_HALF ? s->cylinder_21.friction_hat : p->cylinder_21.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_21_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_21_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_21.cylinder_hat : p->cylinder_21.cylinder);
   s->arg[1] = s->buffers.cylinder_21.s_cylinder;
@@ -6447,13 +6447,13 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_21.cylinder_lower;
   s->arg[4] = p->cylinder_21.cylinder_upper;
   s->res[0] = s->buffers.cylinder_21.cylinder_next;
-  chain_24_cylinder_21_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_21.cylinder_next[0] = (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_21.cylinder_hat : p->cylinder_21.cylinder)[0];
     s->buffers.cylinder_21.cylinder_next[1] = (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_21.cylinder_hat : p->cylinder_21.cylinder)[1];
     s->buffers.cylinder_21.cylinder_next[2] = (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_21.cylinder_hat : p->cylinder_21.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_22_adapt_friction */
+  /* adapt_friction kernel of cylinder_22_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_22.friction_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_22.friction_adapt > CHAIN_24_HALF ? s->cylinder_22.friction_hat : p->cylinder_22.friction);
   s->arg[1] = s->buffers.cylinder_22.s_friction;
@@ -6461,14 +6461,14 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_22.friction_lower;
   s->arg[4] = p->cylinder_22.friction_upper;
   s->res[0] = s->buffers.cylinder_22.friction_next;
-  chain_24_cylinder_22_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_22.friction_next[0] = (p->cylinder_22.friction_adapt > CHAIN_24_HALF ? s->cylinder_22.friction_hat : p->cylinder_22.friction)[0];
     s->buffers.cylinder_22.friction_next[1] = (p->cylinder_22.friction_adapt > CHAIN_24_HALF ? s->cylinder_22.friction_hat : p->cylinder_22.friction)[1];
     s->buffers.cylinder_22.friction_next[2] = (p->cylinder_22.friction_adapt > CHAIN_24_HALF ? s->cylinder_22.friction_hat : p->cylinder_22.friction)[2];
     s->buffers.cylinder_22.friction_next[3] = (p->cylinder_22.friction_adapt > CHAIN_24_HALF ? s->cylinder_22.friction_hat : p->cylinder_22.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_22_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_22_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_22.cylinder_hat : p->cylinder_22.cylinder);
   s->arg[1] = s->buffers.cylinder_22.s_cylinder;
@@ -6476,13 +6476,13 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_22.cylinder_lower;
   s->arg[4] = p->cylinder_22.cylinder_upper;
   s->res[0] = s->buffers.cylinder_22.cylinder_next;
-  chain_24_cylinder_22_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_22.cylinder_next[0] = (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_22.cylinder_hat : p->cylinder_22.cylinder)[0];
     s->buffers.cylinder_22.cylinder_next[1] = (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_22.cylinder_hat : p->cylinder_22.cylinder)[1];
     s->buffers.cylinder_22.cylinder_next[2] = (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_22.cylinder_hat : p->cylinder_22.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_23_adapt_friction */
+  /* adapt_friction kernel of cylinder_23_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_23.friction_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_23.friction_adapt > CHAIN_24_HALF ? s->cylinder_23.friction_hat : p->cylinder_23.friction);
   s->arg[1] = s->buffers.cylinder_23.s_friction;
@@ -6490,14 +6490,14 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_23.friction_lower;
   s->arg[4] = p->cylinder_23.friction_upper;
   s->res[0] = s->buffers.cylinder_23.friction_next;
-  chain_24_cylinder_23_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_23.friction_next[0] = (p->cylinder_23.friction_adapt > CHAIN_24_HALF ? s->cylinder_23.friction_hat : p->cylinder_23.friction)[0];
     s->buffers.cylinder_23.friction_next[1] = (p->cylinder_23.friction_adapt > CHAIN_24_HALF ? s->cylinder_23.friction_hat : p->cylinder_23.friction)[1];
     s->buffers.cylinder_23.friction_next[2] = (p->cylinder_23.friction_adapt > CHAIN_24_HALF ? s->cylinder_23.friction_hat : p->cylinder_23.friction)[2];
     s->buffers.cylinder_23.friction_next[3] = (p->cylinder_23.friction_adapt > CHAIN_24_HALF ? s->cylinder_23.friction_hat : p->cylinder_23.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_23_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_23_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_23.cylinder_hat : p->cylinder_23.cylinder);
   s->arg[1] = s->buffers.cylinder_23.s_cylinder;
@@ -6505,13 +6505,13 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_23.cylinder_lower;
   s->arg[4] = p->cylinder_23.cylinder_upper;
   s->res[0] = s->buffers.cylinder_23.cylinder_next;
-  chain_24_cylinder_23_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_23.cylinder_next[0] = (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_23.cylinder_hat : p->cylinder_23.cylinder)[0];
     s->buffers.cylinder_23.cylinder_next[1] = (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_23.cylinder_hat : p->cylinder_23.cylinder)[1];
     s->buffers.cylinder_23.cylinder_next[2] = (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_23.cylinder_hat : p->cylinder_23.cylinder)[2];
   }
-  /* adapt_friction kernel of cylinder_24_adapt_friction */
+  /* adapt_friction kernel of cylinder_24_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_24.friction_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_24.friction_adapt > CHAIN_24_HALF ? s->cylinder_24.friction_hat : p->cylinder_24.friction);
   s->arg[1] = s->buffers.cylinder_24.s_friction;
@@ -6519,14 +6519,14 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_24.friction_lower;
   s->arg[4] = p->cylinder_24.friction_upper;
   s->res[0] = s->buffers.cylinder_24.friction_next;
-  chain_24_cylinder_24_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_24.friction_next[0] = (p->cylinder_24.friction_adapt > CHAIN_24_HALF ? s->cylinder_24.friction_hat : p->cylinder_24.friction)[0];
     s->buffers.cylinder_24.friction_next[1] = (p->cylinder_24.friction_adapt > CHAIN_24_HALF ? s->cylinder_24.friction_hat : p->cylinder_24.friction)[1];
     s->buffers.cylinder_24.friction_next[2] = (p->cylinder_24.friction_adapt > CHAIN_24_HALF ? s->cylinder_24.friction_hat : p->cylinder_24.friction)[2];
     s->buffers.cylinder_24.friction_next[3] = (p->cylinder_24.friction_adapt > CHAIN_24_HALF ? s->cylinder_24.friction_hat : p->cylinder_24.friction)[3];
   }
-  /* adapt_cylinder kernel of cylinder_24_adapt_cylinder */
+  /* adapt_cylinder kernel of cylinder_24_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF) {
   s->arg[0] = (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_24.cylinder_hat : p->cylinder_24.cylinder);
   s->arg[1] = s->buffers.cylinder_24.s_cylinder;
@@ -6534,7 +6534,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->arg[3] = p->cylinder_24.cylinder_lower;
   s->arg[4] = p->cylinder_24.cylinder_upper;
   s->res[0] = s->buffers.cylinder_24.cylinder_next;
-  chain_24_cylinder_24_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.cylinder_24.cylinder_next[0] = (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_24.cylinder_hat : p->cylinder_24.cylinder)[0];
     s->buffers.cylinder_24.cylinder_next[1] = (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_24.cylinder_hat : p->cylinder_24.cylinder)[1];

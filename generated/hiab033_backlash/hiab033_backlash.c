@@ -480,7 +480,7 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   s->res[0] = &s->buffers.references.dq_r_lift;
   s->res[1] = &s->buffers.references.ddq_r_lift;
   hiab033_backlash_references_lift(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_tilt */
+  /* reference kernel of references_tilt, running references_lift's code (identical C) */
   s->arg[0] = &in->q_tilt;
   s->arg[1] = &in->dq_tilt;
   s->arg[2] = &ref->q_d_tilt;
@@ -489,7 +489,7 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   s->arg[5] = &p->references.lambda_tilt;
   s->res[0] = &s->buffers.references.dq_r_tilt;
   s->res[1] = &s->buffers.references.ddq_r_tilt;
-  hiab033_backlash_references_tilt(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_backlash_references_lift(s->arg, s->res, s->iw, s->w, 0);
   /* forward kernel of column_forward */
   s->arg[0] = s->buffers.base.V;
   s->arg[1] = s->buffers.base.V_r;
@@ -510,7 +510,7 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   s->res[4] = s->buffers.column.F_star_r;
   s->res[5] = s->buffers.column.joint_rotation;
   hiab033_backlash_column_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of lift_boom_forward */
+  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
   s->arg[0] = s->buffers.column.V;
   s->arg[1] = s->buffers.column.V_r;
   s->arg[2] = s->buffers.column.dV_r;
@@ -529,8 +529,8 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   s->res[3] = s->buffers.lift_boom.g_up;
   s->res[4] = s->buffers.lift_boom.F_star_r;
   s->res[5] = s->buffers.lift_boom.joint_rotation;
-  hiab033_backlash_lift_boom_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of tilt_boom_forward */
+  hiab033_backlash_column_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
   s->arg[0] = s->buffers.lift_boom.V;
   s->arg[1] = s->buffers.lift_boom.V_r;
   s->arg[2] = s->buffers.lift_boom.dV_r;
@@ -549,7 +549,7 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   s->res[3] = s->buffers.tilt_boom.g_up;
   s->res[4] = s->buffers.tilt_boom.F_star_r;
   s->res[5] = s->buffers.tilt_boom.joint_rotation;
-  hiab033_backlash_tilt_boom_forward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_backlash_column_forward(s->arg, s->res, s->iw, s->w, 0);
   /* adapt kernel of column_adapt */
   if (p->column.theta_adapt > HIAB033_BACKLASH_HALF) {
   s->arg[0] = s->buffers.column.V;
@@ -577,7 +577,7 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
     s->buffers.column.theta_next[11] = (p->column.theta_adapt > HIAB033_BACKLASH_HALF ? s->column.theta_hat : p->column.theta)[11];
     s->buffers.column.theta_next[12] = (p->column.theta_adapt > HIAB033_BACKLASH_HALF ? s->column.theta_hat : p->column.theta)[12];
   }
-  /* adapt kernel of lift_boom_adapt */
+  /* adapt kernel of lift_boom_adapt, running column_adapt's code (identical C) */
   if (p->lift_boom.theta_adapt > HIAB033_BACKLASH_HALF) {
   s->arg[0] = s->buffers.lift_boom.V;
   s->arg[1] = s->buffers.lift_boom.V_r;
@@ -588,7 +588,7 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   s->arg[6] = p->lift_boom.theta_lower;
   s->arg[7] = p->lift_boom.theta_upper;
   s->res[0] = s->buffers.lift_boom.theta_next;
-  hiab033_backlash_lift_boom_adapt(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_backlash_column_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.lift_boom.theta_next[0] = (p->lift_boom.theta_adapt > HIAB033_BACKLASH_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[0];
     s->buffers.lift_boom.theta_next[1] = (p->lift_boom.theta_adapt > HIAB033_BACKLASH_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[1];
@@ -604,7 +604,7 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
     s->buffers.lift_boom.theta_next[11] = (p->lift_boom.theta_adapt > HIAB033_BACKLASH_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[11];
     s->buffers.lift_boom.theta_next[12] = (p->lift_boom.theta_adapt > HIAB033_BACKLASH_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[12];
   }
-  /* adapt kernel of tilt_boom_adapt */
+  /* adapt kernel of tilt_boom_adapt, running column_adapt's code (identical C) */
   if (p->tilt_boom.theta_adapt > HIAB033_BACKLASH_HALF) {
   s->arg[0] = s->buffers.tilt_boom.V;
   s->arg[1] = s->buffers.tilt_boom.V_r;
@@ -615,7 +615,7 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   s->arg[6] = p->tilt_boom.theta_lower;
   s->arg[7] = p->tilt_boom.theta_upper;
   s->res[0] = s->buffers.tilt_boom.theta_next;
-  hiab033_backlash_tilt_boom_adapt(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_backlash_column_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.tilt_boom.theta_next[0] = (p->tilt_boom.theta_adapt > HIAB033_BACKLASH_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[0];
     s->buffers.tilt_boom.theta_next[1] = (p->tilt_boom.theta_adapt > HIAB033_BACKLASH_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[1];
@@ -631,7 +631,7 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
     s->buffers.tilt_boom.theta_next[11] = (p->tilt_boom.theta_adapt > HIAB033_BACKLASH_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[11];
     s->buffers.tilt_boom.theta_next[12] = (p->tilt_boom.theta_adapt > HIAB033_BACKLASH_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[12];
   }
-  /* backward kernel of tilt_boom_backward */
+  /* backward kernel of tilt_boom_backward, running column_backward's code (identical C) */
   s->arg[0] = s->buffers.tilt_boom.joint_rotation;
   s->arg[1] = s->buffers.tilt_boom.F_star_r;
   s->arg[2] = s->buffers.tilt_boom.child_sum;
@@ -640,9 +640,9 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   s->res[0] = s->buffers.tilt_boom.F_r;
   s->res[1] = &s->buffers.tilt_boom.tau_r;
   s->res[2] = s->buffers.tilt_boom.to_parent;
-  hiab033_backlash_tilt_boom_backward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_backlash_column_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.lift_boom.child_sum[i] += s->buffers.tilt_boom.to_parent[i]; }
-  /* backward kernel of lift_boom_backward */
+  /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
   s->arg[0] = s->buffers.lift_boom.joint_rotation;
   s->arg[1] = s->buffers.lift_boom.F_star_r;
   s->arg[2] = s->buffers.lift_boom.child_sum;
@@ -651,7 +651,7 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   s->res[0] = s->buffers.lift_boom.F_r;
   s->res[1] = &s->buffers.lift_boom.tau_r;
   s->res[2] = s->buffers.lift_boom.to_parent;
-  hiab033_backlash_lift_boom_backward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_backlash_column_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.column.child_sum[i] += s->buffers.lift_boom.to_parent[i]; }
   /* backward kernel of column_backward */
   s->arg[0] = s->buffers.column.joint_rotation;
@@ -766,7 +766,7 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   s->res[8] = s->buffers.lift_cylinder.s_friction;
   s->res[9] = s->buffers.lift_cylinder.s_cylinder;
   hiab033_backlash_lift_cylinder_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of tilt_cylinder_control */
+  /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
   s->arg[0] = &in->q_tilt;
   s->arg[1] = &in->dq_tilt;
   s->arg[2] = &s->buffers.references.dq_r_tilt;
@@ -818,7 +818,7 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   s->res[7] = &s->buffers.tilt_cylinder.df_pr_next;
   s->res[8] = s->buffers.tilt_cylinder.s_friction;
   s->res[9] = s->buffers.tilt_cylinder.s_cylinder;
-  hiab033_backlash_tilt_cylinder_control(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_backlash_lift_cylinder_control(s->arg, s->res, s->iw, s->w, 0);
   /* adapt_friction kernel of slew_actuator_adapt_friction */
   if (p->slew_actuator.friction_adapt > HIAB033_BACKLASH_HALF) {
   s->arg[0] = (p->slew_actuator.friction_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
@@ -848,7 +848,7 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
     s->buffers.slew_actuator.cylinder_next[1] = (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder)[1];
     s->buffers.slew_actuator.cylinder_next[2] = (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder)[2];
   }
-  /* adapt_friction kernel of lift_cylinder_adapt_friction */
+  /* adapt_friction kernel of lift_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->lift_cylinder.friction_adapt > HIAB033_BACKLASH_HALF) {
   s->arg[0] = (p->lift_cylinder.friction_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
   s->arg[1] = s->buffers.lift_cylinder.s_friction;
@@ -856,14 +856,14 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   s->arg[3] = p->lift_cylinder.friction_lower;
   s->arg[4] = p->lift_cylinder.friction_upper;
   s->res[0] = s->buffers.lift_cylinder.friction_next;
-  hiab033_backlash_lift_cylinder_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_backlash_slew_actuator_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.lift_cylinder.friction_next[0] = (p->lift_cylinder.friction_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction)[0];
     s->buffers.lift_cylinder.friction_next[1] = (p->lift_cylinder.friction_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction)[1];
     s->buffers.lift_cylinder.friction_next[2] = (p->lift_cylinder.friction_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction)[2];
     s->buffers.lift_cylinder.friction_next[3] = (p->lift_cylinder.friction_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction)[3];
   }
-  /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder */
+  /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF) {
   s->arg[0] = (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
   s->arg[1] = s->buffers.lift_cylinder.s_cylinder;
@@ -871,13 +871,13 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   s->arg[3] = p->lift_cylinder.cylinder_lower;
   s->arg[4] = p->lift_cylinder.cylinder_upper;
   s->res[0] = s->buffers.lift_cylinder.cylinder_next;
-  hiab033_backlash_lift_cylinder_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_backlash_slew_actuator_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.lift_cylinder.cylinder_next[0] = (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder)[0];
     s->buffers.lift_cylinder.cylinder_next[1] = (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder)[1];
     s->buffers.lift_cylinder.cylinder_next[2] = (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder)[2];
   }
-  /* adapt_friction kernel of tilt_cylinder_adapt_friction */
+  /* adapt_friction kernel of tilt_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->tilt_cylinder.friction_adapt > HIAB033_BACKLASH_HALF) {
   s->arg[0] = (p->tilt_cylinder.friction_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
   s->arg[1] = s->buffers.tilt_cylinder.s_friction;
@@ -885,14 +885,14 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   s->arg[3] = p->tilt_cylinder.friction_lower;
   s->arg[4] = p->tilt_cylinder.friction_upper;
   s->res[0] = s->buffers.tilt_cylinder.friction_next;
-  hiab033_backlash_tilt_cylinder_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_backlash_slew_actuator_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.tilt_cylinder.friction_next[0] = (p->tilt_cylinder.friction_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction)[0];
     s->buffers.tilt_cylinder.friction_next[1] = (p->tilt_cylinder.friction_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction)[1];
     s->buffers.tilt_cylinder.friction_next[2] = (p->tilt_cylinder.friction_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction)[2];
     s->buffers.tilt_cylinder.friction_next[3] = (p->tilt_cylinder.friction_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction)[3];
   }
-  /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder */
+  /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF) {
   s->arg[0] = (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
   s->arg[1] = s->buffers.tilt_cylinder.s_cylinder;
@@ -900,7 +900,7 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   s->arg[3] = p->tilt_cylinder.cylinder_lower;
   s->arg[4] = p->tilt_cylinder.cylinder_upper;
   s->res[0] = s->buffers.tilt_cylinder.cylinder_next;
-  hiab033_backlash_tilt_cylinder_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_backlash_slew_actuator_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.tilt_cylinder.cylinder_next[0] = (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder)[0];
     s->buffers.tilt_cylinder.cylinder_next[1] = (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder)[1];

@@ -545,7 +545,7 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
   s->res[4] = s->buffers.column.F_star_r;
   s->res[5] = s->buffers.column.joint_rotation;
   hiab033_floating_column_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of lift_boom_forward */
+  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
   s->arg[0] = s->buffers.column.V;
   s->arg[1] = s->buffers.column.V_r;
   s->arg[2] = s->buffers.column.dV_r;
@@ -564,8 +564,8 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
   s->res[3] = s->buffers.lift_boom.g_up;
   s->res[4] = s->buffers.lift_boom.F_star_r;
   s->res[5] = s->buffers.lift_boom.joint_rotation;
-  hiab033_floating_lift_boom_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of tilt_boom_forward */
+  hiab033_floating_column_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
   s->arg[0] = s->buffers.lift_boom.V;
   s->arg[1] = s->buffers.lift_boom.V_r;
   s->arg[2] = s->buffers.lift_boom.dV_r;
@@ -584,7 +584,7 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
   s->res[3] = s->buffers.tilt_boom.g_up;
   s->res[4] = s->buffers.tilt_boom.F_star_r;
   s->res[5] = s->buffers.tilt_boom.joint_rotation;
-  hiab033_floating_tilt_boom_forward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_floating_column_forward(s->arg, s->res, s->iw, s->w, 0);
   /* adapt kernel of column_adapt */
   if (p->column.theta_adapt > HIAB033_FLOATING_HALF) {
   s->arg[0] = s->buffers.column.V;
@@ -612,7 +612,7 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
     s->buffers.column.theta_next[11] = (p->column.theta_adapt > HIAB033_FLOATING_HALF ? s->column.theta_hat : p->column.theta)[11];
     s->buffers.column.theta_next[12] = (p->column.theta_adapt > HIAB033_FLOATING_HALF ? s->column.theta_hat : p->column.theta)[12];
   }
-  /* adapt kernel of lift_boom_adapt */
+  /* adapt kernel of lift_boom_adapt, running column_adapt's code (identical C) */
   if (p->lift_boom.theta_adapt > HIAB033_FLOATING_HALF) {
   s->arg[0] = s->buffers.lift_boom.V;
   s->arg[1] = s->buffers.lift_boom.V_r;
@@ -623,7 +623,7 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
   s->arg[6] = p->lift_boom.theta_lower;
   s->arg[7] = p->lift_boom.theta_upper;
   s->res[0] = s->buffers.lift_boom.theta_next;
-  hiab033_floating_lift_boom_adapt(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_floating_column_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.lift_boom.theta_next[0] = (p->lift_boom.theta_adapt > HIAB033_FLOATING_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[0];
     s->buffers.lift_boom.theta_next[1] = (p->lift_boom.theta_adapt > HIAB033_FLOATING_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[1];
@@ -639,7 +639,7 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
     s->buffers.lift_boom.theta_next[11] = (p->lift_boom.theta_adapt > HIAB033_FLOATING_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[11];
     s->buffers.lift_boom.theta_next[12] = (p->lift_boom.theta_adapt > HIAB033_FLOATING_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[12];
   }
-  /* adapt kernel of tilt_boom_adapt */
+  /* adapt kernel of tilt_boom_adapt, running column_adapt's code (identical C) */
   if (p->tilt_boom.theta_adapt > HIAB033_FLOATING_HALF) {
   s->arg[0] = s->buffers.tilt_boom.V;
   s->arg[1] = s->buffers.tilt_boom.V_r;
@@ -650,7 +650,7 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
   s->arg[6] = p->tilt_boom.theta_lower;
   s->arg[7] = p->tilt_boom.theta_upper;
   s->res[0] = s->buffers.tilt_boom.theta_next;
-  hiab033_floating_tilt_boom_adapt(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_floating_column_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.tilt_boom.theta_next[0] = (p->tilt_boom.theta_adapt > HIAB033_FLOATING_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[0];
     s->buffers.tilt_boom.theta_next[1] = (p->tilt_boom.theta_adapt > HIAB033_FLOATING_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[1];
@@ -666,7 +666,7 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
     s->buffers.tilt_boom.theta_next[11] = (p->tilt_boom.theta_adapt > HIAB033_FLOATING_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[11];
     s->buffers.tilt_boom.theta_next[12] = (p->tilt_boom.theta_adapt > HIAB033_FLOATING_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[12];
   }
-  /* backward kernel of tilt_boom_backward */
+  /* backward kernel of tilt_boom_backward, running column_backward's code (identical C) */
   s->arg[0] = s->buffers.tilt_boom.joint_rotation;
   s->arg[1] = s->buffers.tilt_boom.F_star_r;
   s->arg[2] = s->buffers.tilt_boom.child_sum;
@@ -675,9 +675,9 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
   s->res[0] = s->buffers.tilt_boom.F_r;
   s->res[1] = &s->buffers.tilt_boom.tau_r;
   s->res[2] = s->buffers.tilt_boom.to_parent;
-  hiab033_floating_tilt_boom_backward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_floating_column_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.lift_boom.child_sum[i] += s->buffers.tilt_boom.to_parent[i]; }
-  /* backward kernel of lift_boom_backward */
+  /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
   s->arg[0] = s->buffers.lift_boom.joint_rotation;
   s->arg[1] = s->buffers.lift_boom.F_star_r;
   s->arg[2] = s->buffers.lift_boom.child_sum;
@@ -686,7 +686,7 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
   s->res[0] = s->buffers.lift_boom.F_r;
   s->res[1] = &s->buffers.lift_boom.tau_r;
   s->res[2] = s->buffers.lift_boom.to_parent;
-  hiab033_floating_lift_boom_backward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_floating_column_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.column.child_sum[i] += s->buffers.lift_boom.to_parent[i]; }
   /* backward kernel of column_backward */
   s->arg[0] = s->buffers.column.joint_rotation;
@@ -801,7 +801,7 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
   s->res[8] = s->buffers.lift_cylinder.s_friction;
   s->res[9] = s->buffers.lift_cylinder.s_cylinder;
   hiab033_floating_lift_cylinder_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of tilt_cylinder_control */
+  /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
   s->arg[0] = &in->q_tilt;
   s->arg[1] = &in->dq_tilt;
   s->arg[2] = &s->buffers.references.dq_r_tilt;
@@ -853,7 +853,7 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
   s->res[7] = &s->buffers.tilt_cylinder.df_pr_next;
   s->res[8] = s->buffers.tilt_cylinder.s_friction;
   s->res[9] = s->buffers.tilt_cylinder.s_cylinder;
-  hiab033_floating_tilt_cylinder_control(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_floating_lift_cylinder_control(s->arg, s->res, s->iw, s->w, 0);
   /* adapt_friction kernel of slew_actuator_adapt_friction */
   if (p->slew_actuator.friction_adapt > HIAB033_FLOATING_HALF) {
   s->arg[0] = (p->slew_actuator.friction_adapt > HIAB033_FLOATING_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
@@ -883,7 +883,7 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
     s->buffers.slew_actuator.cylinder_next[1] = (p->slew_actuator.cylinder_adapt > HIAB033_FLOATING_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder)[1];
     s->buffers.slew_actuator.cylinder_next[2] = (p->slew_actuator.cylinder_adapt > HIAB033_FLOATING_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder)[2];
   }
-  /* adapt_friction kernel of lift_cylinder_adapt_friction */
+  /* adapt_friction kernel of lift_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->lift_cylinder.friction_adapt > HIAB033_FLOATING_HALF) {
   s->arg[0] = (p->lift_cylinder.friction_adapt > HIAB033_FLOATING_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
   s->arg[1] = s->buffers.lift_cylinder.s_friction;
@@ -891,14 +891,14 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
   s->arg[3] = p->lift_cylinder.friction_lower;
   s->arg[4] = p->lift_cylinder.friction_upper;
   s->res[0] = s->buffers.lift_cylinder.friction_next;
-  hiab033_floating_lift_cylinder_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_floating_slew_actuator_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.lift_cylinder.friction_next[0] = (p->lift_cylinder.friction_adapt > HIAB033_FLOATING_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction)[0];
     s->buffers.lift_cylinder.friction_next[1] = (p->lift_cylinder.friction_adapt > HIAB033_FLOATING_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction)[1];
     s->buffers.lift_cylinder.friction_next[2] = (p->lift_cylinder.friction_adapt > HIAB033_FLOATING_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction)[2];
     s->buffers.lift_cylinder.friction_next[3] = (p->lift_cylinder.friction_adapt > HIAB033_FLOATING_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction)[3];
   }
-  /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder */
+  /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->lift_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF) {
   s->arg[0] = (p->lift_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
   s->arg[1] = s->buffers.lift_cylinder.s_cylinder;
@@ -906,13 +906,13 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
   s->arg[3] = p->lift_cylinder.cylinder_lower;
   s->arg[4] = p->lift_cylinder.cylinder_upper;
   s->res[0] = s->buffers.lift_cylinder.cylinder_next;
-  hiab033_floating_lift_cylinder_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_floating_slew_actuator_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.lift_cylinder.cylinder_next[0] = (p->lift_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder)[0];
     s->buffers.lift_cylinder.cylinder_next[1] = (p->lift_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder)[1];
     s->buffers.lift_cylinder.cylinder_next[2] = (p->lift_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder)[2];
   }
-  /* adapt_friction kernel of tilt_cylinder_adapt_friction */
+  /* adapt_friction kernel of tilt_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->tilt_cylinder.friction_adapt > HIAB033_FLOATING_HALF) {
   s->arg[0] = (p->tilt_cylinder.friction_adapt > HIAB033_FLOATING_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
   s->arg[1] = s->buffers.tilt_cylinder.s_friction;
@@ -920,14 +920,14 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
   s->arg[3] = p->tilt_cylinder.friction_lower;
   s->arg[4] = p->tilt_cylinder.friction_upper;
   s->res[0] = s->buffers.tilt_cylinder.friction_next;
-  hiab033_floating_tilt_cylinder_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_floating_slew_actuator_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.tilt_cylinder.friction_next[0] = (p->tilt_cylinder.friction_adapt > HIAB033_FLOATING_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction)[0];
     s->buffers.tilt_cylinder.friction_next[1] = (p->tilt_cylinder.friction_adapt > HIAB033_FLOATING_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction)[1];
     s->buffers.tilt_cylinder.friction_next[2] = (p->tilt_cylinder.friction_adapt > HIAB033_FLOATING_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction)[2];
     s->buffers.tilt_cylinder.friction_next[3] = (p->tilt_cylinder.friction_adapt > HIAB033_FLOATING_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction)[3];
   }
-  /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder */
+  /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->tilt_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF) {
   s->arg[0] = (p->tilt_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
   s->arg[1] = s->buffers.tilt_cylinder.s_cylinder;
@@ -935,7 +935,7 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
   s->arg[3] = p->tilt_cylinder.cylinder_lower;
   s->arg[4] = p->tilt_cylinder.cylinder_upper;
   s->res[0] = s->buffers.tilt_cylinder.cylinder_next;
-  hiab033_floating_tilt_cylinder_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_floating_slew_actuator_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.tilt_cylinder.cylinder_next[0] = (p->tilt_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder)[0];
     s->buffers.tilt_cylinder.cylinder_next[1] = (p->tilt_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder)[1];

@@ -734,7 +734,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->res[4] = s->buffers.column.F_star_r;
   s->res[5] = s->buffers.column.joint_rotation;
   hiab033_grapple_column_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of lift_boom_forward */
+  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
   s->arg[0] = s->buffers.column.V;
   s->arg[1] = s->buffers.column.V_r;
   s->arg[2] = s->buffers.column.dV_r;
@@ -753,8 +753,8 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->res[3] = s->buffers.lift_boom.g_up;
   s->res[4] = s->buffers.lift_boom.F_star_r;
   s->res[5] = s->buffers.lift_boom.joint_rotation;
-  hiab033_grapple_lift_boom_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of tilt_boom_forward */
+  hiab033_grapple_column_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
   s->arg[0] = s->buffers.lift_boom.V;
   s->arg[1] = s->buffers.lift_boom.V_r;
   s->arg[2] = s->buffers.lift_boom.dV_r;
@@ -773,7 +773,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->res[3] = s->buffers.tilt_boom.g_up;
   s->res[4] = s->buffers.tilt_boom.F_star_r;
   s->res[5] = s->buffers.tilt_boom.joint_rotation;
-  hiab033_grapple_tilt_boom_forward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_grapple_column_forward(s->arg, s->res, s->iw, s->w, 0);
   /* forward kernel of extension_forward */
   s->arg[0] = s->buffers.tilt_boom.V;
   s->arg[1] = s->buffers.tilt_boom.V_r;
@@ -818,7 +818,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->res[0] = &s->buffers.grapple_link1.ddq_r_sway_1;
   s->res[1] = &s->buffers.grapple_link1.ddq_r_sway_2;
   hiab033_grapple_grapple_link1_passive_chain(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of grapple_link1_forward */
+  /* forward kernel of grapple_link1_forward, running column_forward's code (identical C) */
   s->arg[0] = s->buffers.extension.V;
   s->arg[1] = s->buffers.extension.V_r;
   s->arg[2] = s->buffers.extension.dV_r;
@@ -837,7 +837,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->res[3] = s->buffers.grapple_link1.g_up;
   s->res[4] = s->buffers.grapple_link1.F_star_r;
   s->res[5] = s->buffers.grapple_link1.joint_rotation;
-  hiab033_grapple_grapple_link1_forward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_grapple_column_forward(s->arg, s->res, s->iw, s->w, 0);
   /* forward kernel of grapple_link2_forward */
   s->arg[0] = s->buffers.grapple_link1.V;
   s->arg[1] = s->buffers.grapple_link1.V_r;
@@ -900,7 +900,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
     s->buffers.column.theta_next[11] = (p->column.theta_adapt > HIAB033_GRAPPLE_HALF ? s->column.theta_hat : p->column.theta)[11];
     s->buffers.column.theta_next[12] = (p->column.theta_adapt > HIAB033_GRAPPLE_HALF ? s->column.theta_hat : p->column.theta)[12];
   }
-  /* adapt kernel of lift_boom_adapt */
+  /* adapt kernel of lift_boom_adapt, running column_adapt's code (identical C) */
   if (p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF) {
   s->arg[0] = s->buffers.lift_boom.V;
   s->arg[1] = s->buffers.lift_boom.V_r;
@@ -911,7 +911,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->arg[6] = p->lift_boom.theta_lower;
   s->arg[7] = p->lift_boom.theta_upper;
   s->res[0] = s->buffers.lift_boom.theta_next;
-  hiab033_grapple_lift_boom_adapt(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_grapple_column_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.lift_boom.theta_next[0] = (p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[0];
     s->buffers.lift_boom.theta_next[1] = (p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[1];
@@ -927,7 +927,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
     s->buffers.lift_boom.theta_next[11] = (p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[11];
     s->buffers.lift_boom.theta_next[12] = (p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[12];
   }
-  /* adapt kernel of tilt_boom_adapt */
+  /* adapt kernel of tilt_boom_adapt, running column_adapt's code (identical C) */
   if (p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF) {
   s->arg[0] = s->buffers.tilt_boom.V;
   s->arg[1] = s->buffers.tilt_boom.V_r;
@@ -938,7 +938,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->arg[6] = p->tilt_boom.theta_lower;
   s->arg[7] = p->tilt_boom.theta_upper;
   s->res[0] = s->buffers.tilt_boom.theta_next;
-  hiab033_grapple_tilt_boom_adapt(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_grapple_column_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.tilt_boom.theta_next[0] = (p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[0];
     s->buffers.tilt_boom.theta_next[1] = (p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[1];
@@ -954,7 +954,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
     s->buffers.tilt_boom.theta_next[11] = (p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[11];
     s->buffers.tilt_boom.theta_next[12] = (p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[12];
   }
-  /* adapt kernel of extension_adapt */
+  /* adapt kernel of extension_adapt, running column_adapt's code (identical C) */
   if (p->extension.theta_adapt > HIAB033_GRAPPLE_HALF) {
   s->arg[0] = s->buffers.extension.V;
   s->arg[1] = s->buffers.extension.V_r;
@@ -965,7 +965,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->arg[6] = p->extension.theta_lower;
   s->arg[7] = p->extension.theta_upper;
   s->res[0] = s->buffers.extension.theta_next;
-  hiab033_grapple_extension_adapt(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_grapple_column_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.extension.theta_next[0] = (p->extension.theta_adapt > HIAB033_GRAPPLE_HALF ? s->extension.theta_hat : p->extension.theta)[0];
     s->buffers.extension.theta_next[1] = (p->extension.theta_adapt > HIAB033_GRAPPLE_HALF ? s->extension.theta_hat : p->extension.theta)[1];
@@ -981,7 +981,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
     s->buffers.extension.theta_next[11] = (p->extension.theta_adapt > HIAB033_GRAPPLE_HALF ? s->extension.theta_hat : p->extension.theta)[11];
     s->buffers.extension.theta_next[12] = (p->extension.theta_adapt > HIAB033_GRAPPLE_HALF ? s->extension.theta_hat : p->extension.theta)[12];
   }
-  /* adapt kernel of grapple_link1_adapt */
+  /* adapt kernel of grapple_link1_adapt, running column_adapt's code (identical C) */
   if (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF) {
   s->arg[0] = s->buffers.grapple_link1.V;
   s->arg[1] = s->buffers.grapple_link1.V_r;
@@ -992,7 +992,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->arg[6] = p->grapple_link1.theta_lower;
   s->arg[7] = p->grapple_link1.theta_upper;
   s->res[0] = s->buffers.grapple_link1.theta_next;
-  hiab033_grapple_grapple_link1_adapt(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_grapple_column_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.grapple_link1.theta_next[0] = (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link1.theta_hat : p->grapple_link1.theta)[0];
     s->buffers.grapple_link1.theta_next[1] = (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link1.theta_hat : p->grapple_link1.theta)[1];
@@ -1008,7 +1008,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
     s->buffers.grapple_link1.theta_next[11] = (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link1.theta_hat : p->grapple_link1.theta)[11];
     s->buffers.grapple_link1.theta_next[12] = (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link1.theta_hat : p->grapple_link1.theta)[12];
   }
-  /* adapt kernel of grapple_link2_adapt */
+  /* adapt kernel of grapple_link2_adapt, running column_adapt's code (identical C) */
   if (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF) {
   s->arg[0] = s->buffers.grapple_link2.V;
   s->arg[1] = s->buffers.grapple_link2.V_r;
@@ -1019,7 +1019,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->arg[6] = p->grapple_link2.theta_lower;
   s->arg[7] = p->grapple_link2.theta_upper;
   s->res[0] = s->buffers.grapple_link2.theta_next;
-  hiab033_grapple_grapple_link2_adapt(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_grapple_column_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.grapple_link2.theta_next[0] = (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link2.theta_hat : p->grapple_link2.theta)[0];
     s->buffers.grapple_link2.theta_next[1] = (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link2.theta_hat : p->grapple_link2.theta)[1];
@@ -1035,7 +1035,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
     s->buffers.grapple_link2.theta_next[11] = (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link2.theta_hat : p->grapple_link2.theta)[11];
     s->buffers.grapple_link2.theta_next[12] = (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link2.theta_hat : p->grapple_link2.theta)[12];
   }
-  /* adapt kernel of gripper_adapt */
+  /* adapt kernel of gripper_adapt, running column_adapt's code (identical C) */
   if (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF) {
   s->arg[0] = s->buffers.gripper.V;
   s->arg[1] = s->buffers.gripper.V_r;
@@ -1046,7 +1046,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->arg[6] = p->gripper.theta_lower;
   s->arg[7] = p->gripper.theta_upper;
   s->res[0] = s->buffers.gripper.theta_next;
-  hiab033_grapple_gripper_adapt(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_grapple_column_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.gripper.theta_next[0] = (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF ? s->gripper.theta_hat : p->gripper.theta)[0];
     s->buffers.gripper.theta_next[1] = (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF ? s->gripper.theta_hat : p->gripper.theta)[1];
@@ -1081,7 +1081,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->res[2] = s->buffers.grapple_link2.to_parent;
   hiab033_grapple_grapple_link2_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.grapple_link1.child_sum[i] += s->buffers.grapple_link2.to_parent[i]; }
-  /* backward kernel of grapple_link1_backward */
+  /* backward kernel of grapple_link1_backward, running column_backward's code (identical C) */
   s->arg[0] = s->buffers.grapple_link1.joint_rotation;
   s->arg[1] = s->buffers.grapple_link1.F_star_r;
   s->arg[2] = s->buffers.grapple_link1.child_sum;
@@ -1090,7 +1090,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->res[0] = s->buffers.grapple_link1.F_r;
   s->res[1] = &s->buffers.grapple_link1.tau_r;
   s->res[2] = s->buffers.grapple_link1.to_parent;
-  hiab033_grapple_grapple_link1_backward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_grapple_column_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.extension.child_sum[i] += s->buffers.grapple_link1.to_parent[i]; }
   /* backward kernel of extension_backward */
   s->arg[0] = &in->q_telescope;
@@ -1104,7 +1104,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->res[2] = s->buffers.extension.to_parent;
   hiab033_grapple_extension_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.tilt_boom.child_sum[i] += s->buffers.extension.to_parent[i]; }
-  /* backward kernel of tilt_boom_backward */
+  /* backward kernel of tilt_boom_backward, running column_backward's code (identical C) */
   s->arg[0] = s->buffers.tilt_boom.joint_rotation;
   s->arg[1] = s->buffers.tilt_boom.F_star_r;
   s->arg[2] = s->buffers.tilt_boom.child_sum;
@@ -1113,9 +1113,9 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->res[0] = s->buffers.tilt_boom.F_r;
   s->res[1] = &s->buffers.tilt_boom.tau_r;
   s->res[2] = s->buffers.tilt_boom.to_parent;
-  hiab033_grapple_tilt_boom_backward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_grapple_column_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.lift_boom.child_sum[i] += s->buffers.tilt_boom.to_parent[i]; }
-  /* backward kernel of lift_boom_backward */
+  /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
   s->arg[0] = s->buffers.lift_boom.joint_rotation;
   s->arg[1] = s->buffers.lift_boom.F_star_r;
   s->arg[2] = s->buffers.lift_boom.child_sum;
@@ -1124,7 +1124,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->res[0] = s->buffers.lift_boom.F_r;
   s->res[1] = &s->buffers.lift_boom.tau_r;
   s->res[2] = s->buffers.lift_boom.to_parent;
-  hiab033_grapple_lift_boom_backward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_grapple_column_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.column.child_sum[i] += s->buffers.lift_boom.to_parent[i]; }
   /* backward kernel of column_backward */
   s->arg[0] = s->buffers.column.joint_rotation;
@@ -1239,7 +1239,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->res[8] = s->buffers.lift_cylinder.s_friction;
   s->res[9] = s->buffers.lift_cylinder.s_cylinder;
   hiab033_grapple_lift_cylinder_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of tilt_cylinder_control */
+  /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
   s->arg[0] = &in->q_tilt;
   s->arg[1] = &in->dq_tilt;
   s->arg[2] = &s->buffers.references.dq_r_tilt;
@@ -1291,7 +1291,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->res[7] = &s->buffers.tilt_cylinder.df_pr_next;
   s->res[8] = s->buffers.tilt_cylinder.s_friction;
   s->res[9] = s->buffers.tilt_cylinder.s_cylinder;
-  hiab033_grapple_tilt_cylinder_control(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_grapple_lift_cylinder_control(s->arg, s->res, s->iw, s->w, 0);
   /* control kernel of extension_cylinder_control */
   s->arg[0] = &in->q_telescope;
   s->arg[1] = &in->dq_telescope;
@@ -1369,7 +1369,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
     s->buffers.slew_actuator.cylinder_next[1] = (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder)[1];
     s->buffers.slew_actuator.cylinder_next[2] = (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder)[2];
   }
-  /* adapt_friction kernel of lift_cylinder_adapt_friction */
+  /* adapt_friction kernel of lift_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
   s->arg[0] = (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
   s->arg[1] = s->buffers.lift_cylinder.s_friction;
@@ -1377,14 +1377,14 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->arg[3] = p->lift_cylinder.friction_lower;
   s->arg[4] = p->lift_cylinder.friction_upper;
   s->res[0] = s->buffers.lift_cylinder.friction_next;
-  hiab033_grapple_lift_cylinder_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_grapple_slew_actuator_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.lift_cylinder.friction_next[0] = (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction)[0];
     s->buffers.lift_cylinder.friction_next[1] = (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction)[1];
     s->buffers.lift_cylinder.friction_next[2] = (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction)[2];
     s->buffers.lift_cylinder.friction_next[3] = (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction)[3];
   }
-  /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder */
+  /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
   s->arg[0] = (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
   s->arg[1] = s->buffers.lift_cylinder.s_cylinder;
@@ -1392,13 +1392,13 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->arg[3] = p->lift_cylinder.cylinder_lower;
   s->arg[4] = p->lift_cylinder.cylinder_upper;
   s->res[0] = s->buffers.lift_cylinder.cylinder_next;
-  hiab033_grapple_lift_cylinder_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.lift_cylinder.cylinder_next[0] = (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder)[0];
     s->buffers.lift_cylinder.cylinder_next[1] = (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder)[1];
     s->buffers.lift_cylinder.cylinder_next[2] = (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder)[2];
   }
-  /* adapt_friction kernel of tilt_cylinder_adapt_friction */
+  /* adapt_friction kernel of tilt_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
   s->arg[0] = (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
   s->arg[1] = s->buffers.tilt_cylinder.s_friction;
@@ -1406,14 +1406,14 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->arg[3] = p->tilt_cylinder.friction_lower;
   s->arg[4] = p->tilt_cylinder.friction_upper;
   s->res[0] = s->buffers.tilt_cylinder.friction_next;
-  hiab033_grapple_tilt_cylinder_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_grapple_slew_actuator_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.tilt_cylinder.friction_next[0] = (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction)[0];
     s->buffers.tilt_cylinder.friction_next[1] = (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction)[1];
     s->buffers.tilt_cylinder.friction_next[2] = (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction)[2];
     s->buffers.tilt_cylinder.friction_next[3] = (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction)[3];
   }
-  /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder */
+  /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
   s->arg[0] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
   s->arg[1] = s->buffers.tilt_cylinder.s_cylinder;
@@ -1421,13 +1421,13 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->arg[3] = p->tilt_cylinder.cylinder_lower;
   s->arg[4] = p->tilt_cylinder.cylinder_upper;
   s->res[0] = s->buffers.tilt_cylinder.cylinder_next;
-  hiab033_grapple_tilt_cylinder_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.tilt_cylinder.cylinder_next[0] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder)[0];
     s->buffers.tilt_cylinder.cylinder_next[1] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder)[1];
     s->buffers.tilt_cylinder.cylinder_next[2] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder)[2];
   }
-  /* adapt_friction kernel of extension_cylinder_adapt_friction */
+  /* adapt_friction kernel of extension_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
   s->arg[0] = (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.friction_hat : p->extension_cylinder.friction);
   s->arg[1] = s->buffers.extension_cylinder.s_friction;
@@ -1435,14 +1435,14 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->arg[3] = p->extension_cylinder.friction_lower;
   s->arg[4] = p->extension_cylinder.friction_upper;
   s->res[0] = s->buffers.extension_cylinder.friction_next;
-  hiab033_grapple_extension_cylinder_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_grapple_slew_actuator_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.extension_cylinder.friction_next[0] = (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.friction_hat : p->extension_cylinder.friction)[0];
     s->buffers.extension_cylinder.friction_next[1] = (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.friction_hat : p->extension_cylinder.friction)[1];
     s->buffers.extension_cylinder.friction_next[2] = (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.friction_hat : p->extension_cylinder.friction)[2];
     s->buffers.extension_cylinder.friction_next[3] = (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.friction_hat : p->extension_cylinder.friction)[3];
   }
-  /* adapt_cylinder kernel of extension_cylinder_adapt_cylinder */
+  /* adapt_cylinder kernel of extension_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
   s->arg[0] = (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
   s->arg[1] = s->buffers.extension_cylinder.s_cylinder;
@@ -1450,7 +1450,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->arg[3] = p->extension_cylinder.cylinder_lower;
   s->arg[4] = p->extension_cylinder.cylinder_upper;
   s->res[0] = s->buffers.extension_cylinder.cylinder_next;
-  hiab033_grapple_extension_cylinder_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.extension_cylinder.cylinder_next[0] = (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder)[0];
     s->buffers.extension_cylinder.cylinder_next[1] = (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder)[1];

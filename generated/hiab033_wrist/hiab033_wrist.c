@@ -806,7 +806,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->res[0] = &s->buffers.references.dq_r_slew;
   s->res[1] = &s->buffers.references.ddq_r_slew;
   hiab033_wrist_references_slew(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_lift */
+  /* reference kernel of references_lift, running references_slew's code (identical C) */
   s->arg[0] = &in->q_lift;
   s->arg[1] = &in->dq_lift;
   s->arg[2] = &ref->q_d_lift;
@@ -815,8 +815,8 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->arg[5] = &p->references.lambda_lift;
   s->res[0] = &s->buffers.references.dq_r_lift;
   s->res[1] = &s->buffers.references.ddq_r_lift;
-  hiab033_wrist_references_lift(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_tilt */
+  hiab033_wrist_references_slew(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_tilt, running references_slew's code (identical C) */
   s->arg[0] = &in->q_tilt;
   s->arg[1] = &in->dq_tilt;
   s->arg[2] = &ref->q_d_tilt;
@@ -825,8 +825,8 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->arg[5] = &p->references.lambda_tilt;
   s->res[0] = &s->buffers.references.dq_r_tilt;
   s->res[1] = &s->buffers.references.ddq_r_tilt;
-  hiab033_wrist_references_tilt(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_wrist_roll */
+  hiab033_wrist_references_slew(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_wrist_roll, running references_slew's code (identical C) */
   s->arg[0] = &in->q_wrist_roll;
   s->arg[1] = &in->dq_wrist_roll;
   s->arg[2] = &ref->q_d_wrist_roll;
@@ -835,8 +835,8 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->arg[5] = &p->references.lambda_wrist_roll;
   s->res[0] = &s->buffers.references.dq_r_wrist_roll;
   s->res[1] = &s->buffers.references.ddq_r_wrist_roll;
-  hiab033_wrist_references_wrist_roll(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_wrist_pitch */
+  hiab033_wrist_references_slew(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_wrist_pitch, running references_slew's code (identical C) */
   s->arg[0] = &in->q_wrist_pitch;
   s->arg[1] = &in->dq_wrist_pitch;
   s->arg[2] = &ref->q_d_wrist_pitch;
@@ -845,8 +845,8 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->arg[5] = &p->references.lambda_wrist_pitch;
   s->res[0] = &s->buffers.references.dq_r_wrist_pitch;
   s->res[1] = &s->buffers.references.ddq_r_wrist_pitch;
-  hiab033_wrist_references_wrist_pitch(s->arg, s->res, s->iw, s->w, 0);
-  /* reference kernel of references_wrist_rotate */
+  hiab033_wrist_references_slew(s->arg, s->res, s->iw, s->w, 0);
+  /* reference kernel of references_wrist_rotate, running references_slew's code (identical C) */
   s->arg[0] = &in->q_wrist_rotate;
   s->arg[1] = &in->dq_wrist_rotate;
   s->arg[2] = &ref->q_d_wrist_rotate;
@@ -855,7 +855,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->arg[5] = &p->references.lambda_wrist_rotate;
   s->res[0] = &s->buffers.references.dq_r_wrist_rotate;
   s->res[1] = &s->buffers.references.ddq_r_wrist_rotate;
-  hiab033_wrist_references_wrist_rotate(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_references_slew(s->arg, s->res, s->iw, s->w, 0);
   /* forward kernel of column_forward */
   s->arg[0] = s->buffers.base.V;
   s->arg[1] = s->buffers.base.V_r;
@@ -876,7 +876,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->res[4] = s->buffers.column.F_star_r;
   s->res[5] = s->buffers.column.joint_rotation;
   hiab033_wrist_column_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of lift_boom_forward */
+  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
   s->arg[0] = s->buffers.column.V;
   s->arg[1] = s->buffers.column.V_r;
   s->arg[2] = s->buffers.column.dV_r;
@@ -895,8 +895,8 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->res[3] = s->buffers.lift_boom.g_up;
   s->res[4] = s->buffers.lift_boom.F_star_r;
   s->res[5] = s->buffers.lift_boom.joint_rotation;
-  hiab033_wrist_lift_boom_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of tilt_boom_forward */
+  hiab033_wrist_column_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
   s->arg[0] = s->buffers.lift_boom.V;
   s->arg[1] = s->buffers.lift_boom.V_r;
   s->arg[2] = s->buffers.lift_boom.dV_r;
@@ -915,7 +915,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->res[3] = s->buffers.tilt_boom.g_up;
   s->res[4] = s->buffers.tilt_boom.F_star_r;
   s->res[5] = s->buffers.tilt_boom.joint_rotation;
-  hiab033_wrist_tilt_boom_forward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_column_forward(s->arg, s->res, s->iw, s->w, 0);
   /* forward kernel of wrist_link1_forward */
   s->arg[0] = s->buffers.tilt_boom.V;
   s->arg[1] = s->buffers.tilt_boom.V_r;
@@ -936,7 +936,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->res[4] = s->buffers.wrist_link1.F_star_r;
   s->res[5] = s->buffers.wrist_link1.joint_rotation;
   hiab033_wrist_wrist_link1_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of wrist_link2_forward */
+  /* forward kernel of wrist_link2_forward, running column_forward's code (identical C) */
   s->arg[0] = s->buffers.wrist_link1.V;
   s->arg[1] = s->buffers.wrist_link1.V_r;
   s->arg[2] = s->buffers.wrist_link1.dV_r;
@@ -955,8 +955,8 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->res[3] = s->buffers.wrist_link2.g_up;
   s->res[4] = s->buffers.wrist_link2.F_star_r;
   s->res[5] = s->buffers.wrist_link2.joint_rotation;
-  hiab033_wrist_wrist_link2_forward(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of wrist_link3_forward */
+  hiab033_wrist_column_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of wrist_link3_forward, running wrist_link1_forward's code (identical C) */
   s->arg[0] = s->buffers.wrist_link2.V;
   s->arg[1] = s->buffers.wrist_link2.V_r;
   s->arg[2] = s->buffers.wrist_link2.dV_r;
@@ -975,7 +975,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->res[3] = s->buffers.wrist_link3.g_up;
   s->res[4] = s->buffers.wrist_link3.F_star_r;
   s->res[5] = s->buffers.wrist_link3.joint_rotation;
-  hiab033_wrist_wrist_link3_forward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_wrist_link1_forward(s->arg, s->res, s->iw, s->w, 0);
   /* forward kernel of gripper_forward */
   s->arg[0] = s->buffers.wrist_link3.V;
   s->arg[1] = s->buffers.wrist_link3.V_r;
@@ -1018,7 +1018,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
     s->buffers.column.theta_next[11] = (p->column.theta_adapt > HIAB033_WRIST_HALF ? s->column.theta_hat : p->column.theta)[11];
     s->buffers.column.theta_next[12] = (p->column.theta_adapt > HIAB033_WRIST_HALF ? s->column.theta_hat : p->column.theta)[12];
   }
-  /* adapt kernel of lift_boom_adapt */
+  /* adapt kernel of lift_boom_adapt, running column_adapt's code (identical C) */
   if (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF) {
   s->arg[0] = s->buffers.lift_boom.V;
   s->arg[1] = s->buffers.lift_boom.V_r;
@@ -1029,7 +1029,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->arg[6] = p->lift_boom.theta_lower;
   s->arg[7] = p->lift_boom.theta_upper;
   s->res[0] = s->buffers.lift_boom.theta_next;
-  hiab033_wrist_lift_boom_adapt(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_column_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.lift_boom.theta_next[0] = (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[0];
     s->buffers.lift_boom.theta_next[1] = (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[1];
@@ -1045,7 +1045,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
     s->buffers.lift_boom.theta_next[11] = (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[11];
     s->buffers.lift_boom.theta_next[12] = (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[12];
   }
-  /* adapt kernel of tilt_boom_adapt */
+  /* adapt kernel of tilt_boom_adapt, running column_adapt's code (identical C) */
   if (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF) {
   s->arg[0] = s->buffers.tilt_boom.V;
   s->arg[1] = s->buffers.tilt_boom.V_r;
@@ -1056,7 +1056,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->arg[6] = p->tilt_boom.theta_lower;
   s->arg[7] = p->tilt_boom.theta_upper;
   s->res[0] = s->buffers.tilt_boom.theta_next;
-  hiab033_wrist_tilt_boom_adapt(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_column_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.tilt_boom.theta_next[0] = (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[0];
     s->buffers.tilt_boom.theta_next[1] = (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[1];
@@ -1072,7 +1072,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
     s->buffers.tilt_boom.theta_next[11] = (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[11];
     s->buffers.tilt_boom.theta_next[12] = (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[12];
   }
-  /* adapt kernel of wrist_link1_adapt */
+  /* adapt kernel of wrist_link1_adapt, running column_adapt's code (identical C) */
   if (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF) {
   s->arg[0] = s->buffers.wrist_link1.V;
   s->arg[1] = s->buffers.wrist_link1.V_r;
@@ -1083,7 +1083,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->arg[6] = p->wrist_link1.theta_lower;
   s->arg[7] = p->wrist_link1.theta_upper;
   s->res[0] = s->buffers.wrist_link1.theta_next;
-  hiab033_wrist_wrist_link1_adapt(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_column_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.wrist_link1.theta_next[0] = (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link1.theta_hat : p->wrist_link1.theta)[0];
     s->buffers.wrist_link1.theta_next[1] = (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link1.theta_hat : p->wrist_link1.theta)[1];
@@ -1099,7 +1099,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
     s->buffers.wrist_link1.theta_next[11] = (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link1.theta_hat : p->wrist_link1.theta)[11];
     s->buffers.wrist_link1.theta_next[12] = (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link1.theta_hat : p->wrist_link1.theta)[12];
   }
-  /* adapt kernel of wrist_link2_adapt */
+  /* adapt kernel of wrist_link2_adapt, running column_adapt's code (identical C) */
   if (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF) {
   s->arg[0] = s->buffers.wrist_link2.V;
   s->arg[1] = s->buffers.wrist_link2.V_r;
@@ -1110,7 +1110,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->arg[6] = p->wrist_link2.theta_lower;
   s->arg[7] = p->wrist_link2.theta_upper;
   s->res[0] = s->buffers.wrist_link2.theta_next;
-  hiab033_wrist_wrist_link2_adapt(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_column_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.wrist_link2.theta_next[0] = (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link2.theta_hat : p->wrist_link2.theta)[0];
     s->buffers.wrist_link2.theta_next[1] = (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link2.theta_hat : p->wrist_link2.theta)[1];
@@ -1126,7 +1126,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
     s->buffers.wrist_link2.theta_next[11] = (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link2.theta_hat : p->wrist_link2.theta)[11];
     s->buffers.wrist_link2.theta_next[12] = (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link2.theta_hat : p->wrist_link2.theta)[12];
   }
-  /* adapt kernel of wrist_link3_adapt */
+  /* adapt kernel of wrist_link3_adapt, running column_adapt's code (identical C) */
   if (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF) {
   s->arg[0] = s->buffers.wrist_link3.V;
   s->arg[1] = s->buffers.wrist_link3.V_r;
@@ -1137,7 +1137,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->arg[6] = p->wrist_link3.theta_lower;
   s->arg[7] = p->wrist_link3.theta_upper;
   s->res[0] = s->buffers.wrist_link3.theta_next;
-  hiab033_wrist_wrist_link3_adapt(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_column_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.wrist_link3.theta_next[0] = (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link3.theta_hat : p->wrist_link3.theta)[0];
     s->buffers.wrist_link3.theta_next[1] = (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link3.theta_hat : p->wrist_link3.theta)[1];
@@ -1153,7 +1153,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
     s->buffers.wrist_link3.theta_next[11] = (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link3.theta_hat : p->wrist_link3.theta)[11];
     s->buffers.wrist_link3.theta_next[12] = (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link3.theta_hat : p->wrist_link3.theta)[12];
   }
-  /* adapt kernel of gripper_adapt */
+  /* adapt kernel of gripper_adapt, running column_adapt's code (identical C) */
   if (p->gripper.theta_adapt > HIAB033_WRIST_HALF) {
   s->arg[0] = s->buffers.gripper.V;
   s->arg[1] = s->buffers.gripper.V_r;
@@ -1164,7 +1164,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->arg[6] = p->gripper.theta_lower;
   s->arg[7] = p->gripper.theta_upper;
   s->res[0] = s->buffers.gripper.theta_next;
-  hiab033_wrist_gripper_adapt(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_column_adapt(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.gripper.theta_next[0] = (p->gripper.theta_adapt > HIAB033_WRIST_HALF ? s->gripper.theta_hat : p->gripper.theta)[0];
     s->buffers.gripper.theta_next[1] = (p->gripper.theta_adapt > HIAB033_WRIST_HALF ? s->gripper.theta_hat : p->gripper.theta)[1];
@@ -1188,7 +1188,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->res[1] = s->buffers.gripper.to_parent;
   hiab033_wrist_gripper_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.wrist_link3.child_sum[i] += s->buffers.gripper.to_parent[i]; }
-  /* backward kernel of wrist_link3_backward */
+  /* backward kernel of wrist_link3_backward, running wrist_link1_backward's code (identical C) */
   s->arg[0] = s->buffers.wrist_link3.joint_rotation;
   s->arg[1] = s->buffers.wrist_link3.F_star_r;
   s->arg[2] = s->buffers.wrist_link3.child_sum;
@@ -1197,9 +1197,9 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->res[0] = s->buffers.wrist_link3.F_r;
   s->res[1] = &s->buffers.wrist_link3.tau_r;
   s->res[2] = s->buffers.wrist_link3.to_parent;
-  hiab033_wrist_wrist_link3_backward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_wrist_link1_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.wrist_link2.child_sum[i] += s->buffers.wrist_link3.to_parent[i]; }
-  /* backward kernel of wrist_link2_backward */
+  /* backward kernel of wrist_link2_backward, running column_backward's code (identical C) */
   s->arg[0] = s->buffers.wrist_link2.joint_rotation;
   s->arg[1] = s->buffers.wrist_link2.F_star_r;
   s->arg[2] = s->buffers.wrist_link2.child_sum;
@@ -1208,7 +1208,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->res[0] = s->buffers.wrist_link2.F_r;
   s->res[1] = &s->buffers.wrist_link2.tau_r;
   s->res[2] = s->buffers.wrist_link2.to_parent;
-  hiab033_wrist_wrist_link2_backward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_column_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.wrist_link1.child_sum[i] += s->buffers.wrist_link2.to_parent[i]; }
   /* backward kernel of wrist_link1_backward */
   s->arg[0] = s->buffers.wrist_link1.joint_rotation;
@@ -1221,7 +1221,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->res[2] = s->buffers.wrist_link1.to_parent;
   hiab033_wrist_wrist_link1_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.tilt_boom.child_sum[i] += s->buffers.wrist_link1.to_parent[i]; }
-  /* backward kernel of tilt_boom_backward */
+  /* backward kernel of tilt_boom_backward, running column_backward's code (identical C) */
   s->arg[0] = s->buffers.tilt_boom.joint_rotation;
   s->arg[1] = s->buffers.tilt_boom.F_star_r;
   s->arg[2] = s->buffers.tilt_boom.child_sum;
@@ -1230,9 +1230,9 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->res[0] = s->buffers.tilt_boom.F_r;
   s->res[1] = &s->buffers.tilt_boom.tau_r;
   s->res[2] = s->buffers.tilt_boom.to_parent;
-  hiab033_wrist_tilt_boom_backward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_column_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.lift_boom.child_sum[i] += s->buffers.tilt_boom.to_parent[i]; }
-  /* backward kernel of lift_boom_backward */
+  /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
   s->arg[0] = s->buffers.lift_boom.joint_rotation;
   s->arg[1] = s->buffers.lift_boom.F_star_r;
   s->arg[2] = s->buffers.lift_boom.child_sum;
@@ -1241,7 +1241,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->res[0] = s->buffers.lift_boom.F_r;
   s->res[1] = &s->buffers.lift_boom.tau_r;
   s->res[2] = s->buffers.lift_boom.to_parent;
-  hiab033_wrist_lift_boom_backward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_column_backward(s->arg, s->res, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.column.child_sum[i] += s->buffers.lift_boom.to_parent[i]; }
   /* backward kernel of column_backward */
   s->arg[0] = s->buffers.column.joint_rotation;
@@ -1356,7 +1356,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->res[8] = s->buffers.lift_cylinder.s_friction;
   s->res[9] = s->buffers.lift_cylinder.s_cylinder;
   hiab033_wrist_lift_cylinder_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of tilt_cylinder_control */
+  /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
   s->arg[0] = &in->q_tilt;
   s->arg[1] = &in->dq_tilt;
   s->arg[2] = &s->buffers.references.dq_r_tilt;
@@ -1408,7 +1408,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->res[7] = &s->buffers.tilt_cylinder.df_pr_next;
   s->res[8] = s->buffers.tilt_cylinder.s_friction;
   s->res[9] = s->buffers.tilt_cylinder.s_cylinder;
-  hiab033_wrist_tilt_cylinder_control(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_lift_cylinder_control(s->arg, s->res, s->iw, s->w, 0);
   /* control kernel of wrist_roll_actuator_control */
   s->arg[0] = &in->q_wrist_roll;
   s->arg[1] = &in->dq_wrist_roll;
@@ -1457,7 +1457,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->res[8] = s->buffers.wrist_roll_actuator.s_friction;
   s->res[9] = s->buffers.wrist_roll_actuator.s_cylinder;
   hiab033_wrist_wrist_roll_actuator_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of wrist_pitch_actuator_control */
+  /* control kernel of wrist_pitch_actuator_control, running wrist_roll_actuator_control's code (identical C) */
   s->arg[0] = &in->q_wrist_pitch;
   s->arg[1] = &in->dq_wrist_pitch;
   s->arg[2] = &s->buffers.references.dq_r_wrist_pitch;
@@ -1504,8 +1504,8 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->res[7] = &s->buffers.wrist_pitch_actuator.df_pr_next;
   s->res[8] = s->buffers.wrist_pitch_actuator.s_friction;
   s->res[9] = s->buffers.wrist_pitch_actuator.s_cylinder;
-  hiab033_wrist_wrist_pitch_actuator_control(s->arg, s->res, s->iw, s->w, 0);
-  /* control kernel of wrist_rotate_actuator_control */
+  hiab033_wrist_wrist_roll_actuator_control(s->arg, s->res, s->iw, s->w, 0);
+  /* control kernel of wrist_rotate_actuator_control, running wrist_roll_actuator_control's code (identical C) */
   s->arg[0] = &in->q_wrist_rotate;
   s->arg[1] = &in->dq_wrist_rotate;
   s->arg[2] = &s->buffers.references.dq_r_wrist_rotate;
@@ -1552,7 +1552,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->res[7] = &s->buffers.wrist_rotate_actuator.df_pr_next;
   s->res[8] = s->buffers.wrist_rotate_actuator.s_friction;
   s->res[9] = s->buffers.wrist_rotate_actuator.s_cylinder;
-  hiab033_wrist_wrist_rotate_actuator_control(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_wrist_roll_actuator_control(s->arg, s->res, s->iw, s->w, 0);
   /* adapt_friction kernel of slew_actuator_adapt_friction */
   if (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF) {
   s->arg[0] = (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
@@ -1582,7 +1582,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
     s->buffers.slew_actuator.cylinder_next[1] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder)[1];
     s->buffers.slew_actuator.cylinder_next[2] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder)[2];
   }
-  /* adapt_friction kernel of lift_cylinder_adapt_friction */
+  /* adapt_friction kernel of lift_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
   s->arg[0] = (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
   s->arg[1] = s->buffers.lift_cylinder.s_friction;
@@ -1590,14 +1590,14 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->arg[3] = p->lift_cylinder.friction_lower;
   s->arg[4] = p->lift_cylinder.friction_upper;
   s->res[0] = s->buffers.lift_cylinder.friction_next;
-  hiab033_wrist_lift_cylinder_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_slew_actuator_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.lift_cylinder.friction_next[0] = (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction)[0];
     s->buffers.lift_cylinder.friction_next[1] = (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction)[1];
     s->buffers.lift_cylinder.friction_next[2] = (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction)[2];
     s->buffers.lift_cylinder.friction_next[3] = (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction)[3];
   }
-  /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder */
+  /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) {
   s->arg[0] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
   s->arg[1] = s->buffers.lift_cylinder.s_cylinder;
@@ -1605,13 +1605,13 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->arg[3] = p->lift_cylinder.cylinder_lower;
   s->arg[4] = p->lift_cylinder.cylinder_upper;
   s->res[0] = s->buffers.lift_cylinder.cylinder_next;
-  hiab033_wrist_lift_cylinder_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.lift_cylinder.cylinder_next[0] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder)[0];
     s->buffers.lift_cylinder.cylinder_next[1] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder)[1];
     s->buffers.lift_cylinder.cylinder_next[2] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder)[2];
   }
-  /* adapt_friction kernel of tilt_cylinder_adapt_friction */
+  /* adapt_friction kernel of tilt_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
   s->arg[0] = (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
   s->arg[1] = s->buffers.tilt_cylinder.s_friction;
@@ -1619,14 +1619,14 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->arg[3] = p->tilt_cylinder.friction_lower;
   s->arg[4] = p->tilt_cylinder.friction_upper;
   s->res[0] = s->buffers.tilt_cylinder.friction_next;
-  hiab033_wrist_tilt_cylinder_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_slew_actuator_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.tilt_cylinder.friction_next[0] = (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction)[0];
     s->buffers.tilt_cylinder.friction_next[1] = (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction)[1];
     s->buffers.tilt_cylinder.friction_next[2] = (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction)[2];
     s->buffers.tilt_cylinder.friction_next[3] = (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction)[3];
   }
-  /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder */
+  /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) {
   s->arg[0] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
   s->arg[1] = s->buffers.tilt_cylinder.s_cylinder;
@@ -1634,13 +1634,13 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->arg[3] = p->tilt_cylinder.cylinder_lower;
   s->arg[4] = p->tilt_cylinder.cylinder_upper;
   s->res[0] = s->buffers.tilt_cylinder.cylinder_next;
-  hiab033_wrist_tilt_cylinder_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.tilt_cylinder.cylinder_next[0] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder)[0];
     s->buffers.tilt_cylinder.cylinder_next[1] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder)[1];
     s->buffers.tilt_cylinder.cylinder_next[2] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder)[2];
   }
-  /* adapt_friction kernel of wrist_roll_actuator_adapt_friction */
+  /* adapt_friction kernel of wrist_roll_actuator_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF) {
   s->arg[0] = (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.friction_hat : p->wrist_roll_actuator.friction);
   s->arg[1] = s->buffers.wrist_roll_actuator.s_friction;
@@ -1648,14 +1648,14 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->arg[3] = p->wrist_roll_actuator.friction_lower;
   s->arg[4] = p->wrist_roll_actuator.friction_upper;
   s->res[0] = s->buffers.wrist_roll_actuator.friction_next;
-  hiab033_wrist_wrist_roll_actuator_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_slew_actuator_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.wrist_roll_actuator.friction_next[0] = (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.friction_hat : p->wrist_roll_actuator.friction)[0];
     s->buffers.wrist_roll_actuator.friction_next[1] = (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.friction_hat : p->wrist_roll_actuator.friction)[1];
     s->buffers.wrist_roll_actuator.friction_next[2] = (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.friction_hat : p->wrist_roll_actuator.friction)[2];
     s->buffers.wrist_roll_actuator.friction_next[3] = (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.friction_hat : p->wrist_roll_actuator.friction)[3];
   }
-  /* adapt_cylinder kernel of wrist_roll_actuator_adapt_cylinder */
+  /* adapt_cylinder kernel of wrist_roll_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
   s->arg[0] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
   s->arg[1] = s->buffers.wrist_roll_actuator.s_cylinder;
@@ -1663,13 +1663,13 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->arg[3] = p->wrist_roll_actuator.cylinder_lower;
   s->arg[4] = p->wrist_roll_actuator.cylinder_upper;
   s->res[0] = s->buffers.wrist_roll_actuator.cylinder_next;
-  hiab033_wrist_wrist_roll_actuator_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.wrist_roll_actuator.cylinder_next[0] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder)[0];
     s->buffers.wrist_roll_actuator.cylinder_next[1] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder)[1];
     s->buffers.wrist_roll_actuator.cylinder_next[2] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder)[2];
   }
-  /* adapt_friction kernel of wrist_pitch_actuator_adapt_friction */
+  /* adapt_friction kernel of wrist_pitch_actuator_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF) {
   s->arg[0] = (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.friction_hat : p->wrist_pitch_actuator.friction);
   s->arg[1] = s->buffers.wrist_pitch_actuator.s_friction;
@@ -1677,14 +1677,14 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->arg[3] = p->wrist_pitch_actuator.friction_lower;
   s->arg[4] = p->wrist_pitch_actuator.friction_upper;
   s->res[0] = s->buffers.wrist_pitch_actuator.friction_next;
-  hiab033_wrist_wrist_pitch_actuator_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_slew_actuator_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.wrist_pitch_actuator.friction_next[0] = (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.friction_hat : p->wrist_pitch_actuator.friction)[0];
     s->buffers.wrist_pitch_actuator.friction_next[1] = (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.friction_hat : p->wrist_pitch_actuator.friction)[1];
     s->buffers.wrist_pitch_actuator.friction_next[2] = (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.friction_hat : p->wrist_pitch_actuator.friction)[2];
     s->buffers.wrist_pitch_actuator.friction_next[3] = (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.friction_hat : p->wrist_pitch_actuator.friction)[3];
   }
-  /* adapt_cylinder kernel of wrist_pitch_actuator_adapt_cylinder */
+  /* adapt_cylinder kernel of wrist_pitch_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
   s->arg[0] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
   s->arg[1] = s->buffers.wrist_pitch_actuator.s_cylinder;
@@ -1692,13 +1692,13 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->arg[3] = p->wrist_pitch_actuator.cylinder_lower;
   s->arg[4] = p->wrist_pitch_actuator.cylinder_upper;
   s->res[0] = s->buffers.wrist_pitch_actuator.cylinder_next;
-  hiab033_wrist_wrist_pitch_actuator_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.wrist_pitch_actuator.cylinder_next[0] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder)[0];
     s->buffers.wrist_pitch_actuator.cylinder_next[1] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder)[1];
     s->buffers.wrist_pitch_actuator.cylinder_next[2] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder)[2];
   }
-  /* adapt_friction kernel of wrist_rotate_actuator_adapt_friction */
+  /* adapt_friction kernel of wrist_rotate_actuator_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF) {
   s->arg[0] = (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.friction_hat : p->wrist_rotate_actuator.friction);
   s->arg[1] = s->buffers.wrist_rotate_actuator.s_friction;
@@ -1706,14 +1706,14 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->arg[3] = p->wrist_rotate_actuator.friction_lower;
   s->arg[4] = p->wrist_rotate_actuator.friction_upper;
   s->res[0] = s->buffers.wrist_rotate_actuator.friction_next;
-  hiab033_wrist_wrist_rotate_actuator_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_slew_actuator_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.wrist_rotate_actuator.friction_next[0] = (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.friction_hat : p->wrist_rotate_actuator.friction)[0];
     s->buffers.wrist_rotate_actuator.friction_next[1] = (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.friction_hat : p->wrist_rotate_actuator.friction)[1];
     s->buffers.wrist_rotate_actuator.friction_next[2] = (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.friction_hat : p->wrist_rotate_actuator.friction)[2];
     s->buffers.wrist_rotate_actuator.friction_next[3] = (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.friction_hat : p->wrist_rotate_actuator.friction)[3];
   }
-  /* adapt_cylinder kernel of wrist_rotate_actuator_adapt_cylinder */
+  /* adapt_cylinder kernel of wrist_rotate_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
   s->arg[0] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
   s->arg[1] = s->buffers.wrist_rotate_actuator.s_cylinder;
@@ -1721,7 +1721,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->arg[3] = p->wrist_rotate_actuator.cylinder_lower;
   s->arg[4] = p->wrist_rotate_actuator.cylinder_upper;
   s->res[0] = s->buffers.wrist_rotate_actuator.cylinder_next;
-  hiab033_wrist_wrist_rotate_actuator_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
   } else {
     s->buffers.wrist_rotate_actuator.cylinder_next[0] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder)[0];
     s->buffers.wrist_rotate_actuator.cylinder_next[1] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder)[1];

@@ -6,6 +6,7 @@ nothing depends on time, paths or dictionary order beyond the derivation's own o
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import re
@@ -18,7 +19,7 @@ import jinja2
 from vdc_compose import __version__
 from vdc_compose.codegen import rnea, sizes, stack_usage
 from vdc_compose.codegen.kernels import MATH_FUNCTIONS, generate_subsystem_source
-from vdc_compose.codegen.layout import SAFE_BITS, CLayout, build_layout
+from vdc_compose.codegen.layout import SAFE_BITS, Call, CLayout, build_layout
 from vdc_compose.codegen.stack_usage import MAKEFILE_CFLAGS, StackReport
 from vdc_compose.codegen.testbench import TestbenchFiles, TestbenchRequest
 from vdc_compose.derive import Derivation
@@ -100,6 +101,7 @@ class Emission:
     files: dict[str, str]
     kernel_files: dict[str, list[str]]
     sources: list[str]  # the .c files of the controller, as compiled by the Makefile
+    shared: dict[str, str]  # kernel -> the kernel whose identical code the step runs for it
 
 
 def render(derivation: Derivation) -> Emission:
@@ -122,10 +124,8 @@ def render(derivation: Derivation) -> Emission:
         ),
     }
     files: dict[str, str] = {}
-    files[f"{prefix}_config.h"] = env.get_template("config.h.j2").render(context)
-    files[f"{prefix}.h"] = env.get_template("controller.h.j2").render(context)
-    files[f"{prefix}.c"] = env.get_template("controller.c.j2").render(context)
     kernel_files: dict[str, list[str]] = {}
+    bodies: dict[str, str] = {}
     for model in derivation.subsystems:
         base = f"{prefix}_{model.name}"
         source, header = generate_subsystem_source(
@@ -133,12 +133,65 @@ def render(derivation: Derivation) -> Emission:
         )
         files[f"{base}.c"], files[f"{base}.h"] = source, header
         kernel_files[model.name] = [f"{base}.c", f"{base}.h"]
+        bodies.update(kernel_bodies(source))
+    shared = shared_code(bodies, [k.function.name() for m in derivation.subsystems for k in m.kernels])
+    layout.steps = [_run_shared(step, shared, prefix) for step in layout.steps]
+    context["steps"] = layout.steps
+    files[f"{prefix}_config.h"] = env.get_template("config.h.j2").render(context)
+    files[f"{prefix}.h"] = env.get_template("controller.h.j2").render(context)
+    files[f"{prefix}.c"] = env.get_template("controller.c.j2").render(context)
     sources = sorted([f"{prefix}.c", *(f"{prefix}_{m.name}.c" for m in derivation.subsystems)])
     files[f"{prefix}.py"] = env.get_template("wrapper.py.j2").render(context)
     files["sog.dot"] = to_dot(derivation.sog)
     files["sog.svg"] = to_svg(derivation.sog)
     files.update(rnea.bench_files(derivation, env, context))
-    return Emission(derivation, layout, context, files, kernel_files, sources)
+    return Emission(derivation, layout, context, files, kernel_files, sources, shared)
+
+
+# A public kernel of CasADi's file: ``int NAME(...){ (void)...; return casadi_fK(...); }``,
+# and the static function ``casadi_fK`` that computes it.
+_PUBLIC_KERNEL = re.compile(r"^int (\w+)\(const casadi_real\*\* arg, [^)]*\)\{\n(?:  \(void\)\w+;\n)*"
+                            r"  return (casadi_f\d+)\(arg, res, iw, w, mem\);\n\}", re.M)  # fmt: skip
+_STATIC_KERNEL = re.compile(r"^static int (casadi_f\d+)\(const casadi_real\*\* arg, .*?^\}\n", re.S | re.M)
+
+
+def kernel_bodies(source: str) -> dict[str, str]:
+    """Kernel name -> the C text that computes it, with its file-local name neutralised."""
+    statics = {m.group(1): m.group(0).replace(m.group(1), "casadi_f", 1) for m in _STATIC_KERNEL.finditer(source)}
+    found = {m.group(1): statics[m.group(2)] for m in _PUBLIC_KERNEL.finditer(source)}
+    if not found or len(found) != len(statics):
+        raise RuntimeError("unexpected CasADi code layout (kernel wrappers); check the pinned CasADi version")
+    return found
+
+
+def shared_code(bodies: dict[str, str], order: list[str]) -> dict[str, str]:
+    """Kernel name -> the earlier kernel (in plan order) whose C text is identical, if any.
+
+    Links and actuators of one kind compute the same expression graph from different
+    buffers and parameters (the parameters are run-time data), so their kernels' C text
+    is the same. The step then runs one copy of that code for all of them: one copy in
+    the instruction cache instead of N (issue 6: N = 24 links). Every subsystem's file
+    still has its own complete, self-contained kernels (modularity is kept); the
+    comparison of the step with the plan run in CasADi (tests/test_step_matches_plan.py)
+    checks the sharing.
+    """
+    first: dict[str, str] = {}
+    shared = {}
+    for name in order:
+        body = bodies[name]
+        if body in first:
+            shared[name] = first[body]
+        else:
+            first[body] = name
+    return shared
+
+
+def _run_shared(step, shared: dict[str, str], prefix: str):
+    if not isinstance(step, Call) or step.function not in shared:
+        return step
+    canonical = shared[step.function]
+    comment = f"{step.comment}, running {canonical[len(prefix) + 1:]}'s code (identical C)"
+    return dataclasses.replace(step, function=canonical, comment=comment)
 
 
 def finish(
@@ -207,7 +260,9 @@ def _manifest(emission: Emission, stack: StackReport, testbench: TestbenchFiles 
         "subsystems": [
             {"name": m.name, "kind": m.kind,
              "kernels": [k.function.name() for k in m.kernels],
-             "kernel_files": kernel_files[m.name]}
+             "kernel_files": kernel_files[m.name],
+             "step_runs_code_of": {k.function.name(): emission.shared[k.function.name()]
+                                   for k in m.kernels if k.function.name() in emission.shared}}
             for m in derivation.subsystems
         ],  # fmt: skip
         "sog": {
