@@ -1724,136 +1724,34 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   if (s->buffers.cylinder_06.flags[2] > CHAIN_06_HALF) status |= CHAIN_06_STATUS_DENOMINATOR;
   if (s->buffers.cylinder_06.flags[3] > CHAIN_06_HALF) status |= CHAIN_06_STATUS_SATURATED;
   if (
-      !VDC_ISFINITE(s->buffers.link_01.theta_next[0]) ||
-      !VDC_ISFINITE(s->buffers.link_01.theta_next[1]) ||
-      !VDC_ISFINITE(s->buffers.link_01.theta_next[2]) ||
-      !VDC_ISFINITE(s->buffers.link_01.theta_next[3]) ||
-      !VDC_ISFINITE(s->buffers.link_01.theta_next[4]) ||
-      !VDC_ISFINITE(s->buffers.link_01.theta_next[5]) ||
-      !VDC_ISFINITE(s->buffers.link_01.theta_next[6]) ||
-      !VDC_ISFINITE(s->buffers.link_01.theta_next[7]) ||
-      !VDC_ISFINITE(s->buffers.link_01.theta_next[8]) ||
-      !VDC_ISFINITE(s->buffers.link_01.theta_next[9]) ||
-      !VDC_ISFINITE(s->buffers.link_01.theta_next[10]) ||
-      !VDC_ISFINITE(s->buffers.link_01.theta_next[11]) ||
-      !VDC_ISFINITE(s->buffers.link_01.theta_next[12]) ||
-      !VDC_ISFINITE(s->buffers.link_02.theta_next[0]) ||
-      !VDC_ISFINITE(s->buffers.link_02.theta_next[1]) ||
-      !VDC_ISFINITE(s->buffers.link_02.theta_next[2]) ||
-      !VDC_ISFINITE(s->buffers.link_02.theta_next[3]) ||
-      !VDC_ISFINITE(s->buffers.link_02.theta_next[4]) ||
-      !VDC_ISFINITE(s->buffers.link_02.theta_next[5]) ||
-      !VDC_ISFINITE(s->buffers.link_02.theta_next[6]) ||
-      !VDC_ISFINITE(s->buffers.link_02.theta_next[7]) ||
-      !VDC_ISFINITE(s->buffers.link_02.theta_next[8]) ||
-      !VDC_ISFINITE(s->buffers.link_02.theta_next[9]) ||
-      !VDC_ISFINITE(s->buffers.link_02.theta_next[10]) ||
-      !VDC_ISFINITE(s->buffers.link_02.theta_next[11]) ||
-      !VDC_ISFINITE(s->buffers.link_02.theta_next[12]) ||
-      !VDC_ISFINITE(s->buffers.link_03.theta_next[0]) ||
-      !VDC_ISFINITE(s->buffers.link_03.theta_next[1]) ||
-      !VDC_ISFINITE(s->buffers.link_03.theta_next[2]) ||
-      !VDC_ISFINITE(s->buffers.link_03.theta_next[3]) ||
-      !VDC_ISFINITE(s->buffers.link_03.theta_next[4]) ||
-      !VDC_ISFINITE(s->buffers.link_03.theta_next[5]) ||
-      !VDC_ISFINITE(s->buffers.link_03.theta_next[6]) ||
-      !VDC_ISFINITE(s->buffers.link_03.theta_next[7]) ||
-      !VDC_ISFINITE(s->buffers.link_03.theta_next[8]) ||
-      !VDC_ISFINITE(s->buffers.link_03.theta_next[9]) ||
-      !VDC_ISFINITE(s->buffers.link_03.theta_next[10]) ||
-      !VDC_ISFINITE(s->buffers.link_03.theta_next[11]) ||
-      !VDC_ISFINITE(s->buffers.link_03.theta_next[12]) ||
-      !VDC_ISFINITE(s->buffers.link_04.theta_next[0]) ||
-      !VDC_ISFINITE(s->buffers.link_04.theta_next[1]) ||
-      !VDC_ISFINITE(s->buffers.link_04.theta_next[2]) ||
-      !VDC_ISFINITE(s->buffers.link_04.theta_next[3]) ||
-      !VDC_ISFINITE(s->buffers.link_04.theta_next[4]) ||
-      !VDC_ISFINITE(s->buffers.link_04.theta_next[5]) ||
-      !VDC_ISFINITE(s->buffers.link_04.theta_next[6]) ||
-      !VDC_ISFINITE(s->buffers.link_04.theta_next[7]) ||
-      !VDC_ISFINITE(s->buffers.link_04.theta_next[8]) ||
-      !VDC_ISFINITE(s->buffers.link_04.theta_next[9]) ||
-      !VDC_ISFINITE(s->buffers.link_04.theta_next[10]) ||
-      !VDC_ISFINITE(s->buffers.link_04.theta_next[11]) ||
-      !VDC_ISFINITE(s->buffers.link_04.theta_next[12]) ||
-      !VDC_ISFINITE(s->buffers.link_05.theta_next[0]) ||
-      !VDC_ISFINITE(s->buffers.link_05.theta_next[1]) ||
-      !VDC_ISFINITE(s->buffers.link_05.theta_next[2]) ||
-      !VDC_ISFINITE(s->buffers.link_05.theta_next[3]) ||
-      !VDC_ISFINITE(s->buffers.link_05.theta_next[4]) ||
-      !VDC_ISFINITE(s->buffers.link_05.theta_next[5]) ||
-      !VDC_ISFINITE(s->buffers.link_05.theta_next[6]) ||
-      !VDC_ISFINITE(s->buffers.link_05.theta_next[7]) ||
-      !VDC_ISFINITE(s->buffers.link_05.theta_next[8]) ||
-      !VDC_ISFINITE(s->buffers.link_05.theta_next[9]) ||
-      !VDC_ISFINITE(s->buffers.link_05.theta_next[10]) ||
-      !VDC_ISFINITE(s->buffers.link_05.theta_next[11]) ||
-      !VDC_ISFINITE(s->buffers.link_05.theta_next[12]) ||
-      !VDC_ISFINITE(s->buffers.link_06.theta_next[0]) ||
-      !VDC_ISFINITE(s->buffers.link_06.theta_next[1]) ||
-      !VDC_ISFINITE(s->buffers.link_06.theta_next[2]) ||
-      !VDC_ISFINITE(s->buffers.link_06.theta_next[3]) ||
-      !VDC_ISFINITE(s->buffers.link_06.theta_next[4]) ||
-      !VDC_ISFINITE(s->buffers.link_06.theta_next[5]) ||
-      !VDC_ISFINITE(s->buffers.link_06.theta_next[6]) ||
-      !VDC_ISFINITE(s->buffers.link_06.theta_next[7]) ||
-      !VDC_ISFINITE(s->buffers.link_06.theta_next[8]) ||
-      !VDC_ISFINITE(s->buffers.link_06.theta_next[9]) ||
-      !VDC_ISFINITE(s->buffers.link_06.theta_next[10]) ||
-      !VDC_ISFINITE(s->buffers.link_06.theta_next[11]) ||
-      !VDC_ISFINITE(s->buffers.link_06.theta_next[12]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_01.friction_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_01.friction_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_01.friction_next[2]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_01.friction_next[3]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_01.cylinder_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_01.cylinder_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_01.cylinder_next[2]) ||
+      !all_finite(s->buffers.link_01.theta_next, 13) ||
+      !all_finite(s->buffers.link_02.theta_next, 13) ||
+      !all_finite(s->buffers.link_03.theta_next, 13) ||
+      !all_finite(s->buffers.link_04.theta_next, 13) ||
+      !all_finite(s->buffers.link_05.theta_next, 13) ||
+      !all_finite(s->buffers.link_06.theta_next, 13) ||
+      !all_finite(s->buffers.cylinder_01.friction_next, 4) ||
+      !all_finite(s->buffers.cylinder_01.cylinder_next, 3) ||
       !VDC_ISFINITE(s->buffers.cylinder_01.f_pr_next) ||
       !VDC_ISFINITE(s->buffers.cylinder_01.df_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_02.friction_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_02.friction_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_02.friction_next[2]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_02.friction_next[3]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_02.cylinder_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_02.cylinder_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_02.cylinder_next[2]) ||
+      !all_finite(s->buffers.cylinder_02.friction_next, 4) ||
+      !all_finite(s->buffers.cylinder_02.cylinder_next, 3) ||
       !VDC_ISFINITE(s->buffers.cylinder_02.f_pr_next) ||
       !VDC_ISFINITE(s->buffers.cylinder_02.df_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_03.friction_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_03.friction_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_03.friction_next[2]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_03.friction_next[3]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_03.cylinder_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_03.cylinder_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_03.cylinder_next[2]) ||
+      !all_finite(s->buffers.cylinder_03.friction_next, 4) ||
+      !all_finite(s->buffers.cylinder_03.cylinder_next, 3) ||
       !VDC_ISFINITE(s->buffers.cylinder_03.f_pr_next) ||
       !VDC_ISFINITE(s->buffers.cylinder_03.df_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_04.friction_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_04.friction_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_04.friction_next[2]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_04.friction_next[3]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_04.cylinder_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_04.cylinder_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_04.cylinder_next[2]) ||
+      !all_finite(s->buffers.cylinder_04.friction_next, 4) ||
+      !all_finite(s->buffers.cylinder_04.cylinder_next, 3) ||
       !VDC_ISFINITE(s->buffers.cylinder_04.f_pr_next) ||
       !VDC_ISFINITE(s->buffers.cylinder_04.df_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_05.friction_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_05.friction_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_05.friction_next[2]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_05.friction_next[3]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_05.cylinder_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_05.cylinder_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_05.cylinder_next[2]) ||
+      !all_finite(s->buffers.cylinder_05.friction_next, 4) ||
+      !all_finite(s->buffers.cylinder_05.cylinder_next, 3) ||
       !VDC_ISFINITE(s->buffers.cylinder_05.f_pr_next) ||
       !VDC_ISFINITE(s->buffers.cylinder_05.df_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_06.friction_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_06.friction_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_06.friction_next[2]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_06.friction_next[3]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_06.cylinder_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_06.cylinder_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_06.cylinder_next[2]) ||
+      !all_finite(s->buffers.cylinder_06.friction_next, 4) ||
+      !all_finite(s->buffers.cylinder_06.cylinder_next, 3) ||
       !VDC_ISFINITE(s->buffers.cylinder_06.f_pr_next) ||
       !VDC_ISFINITE(s->buffers.cylinder_06.df_pr_next) ||
       !VDC_ISFINITE(s->buffers.link_01.tau_r) ||

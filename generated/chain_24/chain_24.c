@@ -6638,532 +6638,124 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   if (s->buffers.cylinder_24.flags[2] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_DENOMINATOR;
   if (s->buffers.cylinder_24.flags[3] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_SATURATED;
   if (
-      !VDC_ISFINITE(s->buffers.link_01.theta_next[0]) ||
-      !VDC_ISFINITE(s->buffers.link_01.theta_next[1]) ||
-      !VDC_ISFINITE(s->buffers.link_01.theta_next[2]) ||
-      !VDC_ISFINITE(s->buffers.link_01.theta_next[3]) ||
-      !VDC_ISFINITE(s->buffers.link_01.theta_next[4]) ||
-      !VDC_ISFINITE(s->buffers.link_01.theta_next[5]) ||
-      !VDC_ISFINITE(s->buffers.link_01.theta_next[6]) ||
-      !VDC_ISFINITE(s->buffers.link_01.theta_next[7]) ||
-      !VDC_ISFINITE(s->buffers.link_01.theta_next[8]) ||
-      !VDC_ISFINITE(s->buffers.link_01.theta_next[9]) ||
-      !VDC_ISFINITE(s->buffers.link_01.theta_next[10]) ||
-      !VDC_ISFINITE(s->buffers.link_01.theta_next[11]) ||
-      !VDC_ISFINITE(s->buffers.link_01.theta_next[12]) ||
-      !VDC_ISFINITE(s->buffers.link_02.theta_next[0]) ||
-      !VDC_ISFINITE(s->buffers.link_02.theta_next[1]) ||
-      !VDC_ISFINITE(s->buffers.link_02.theta_next[2]) ||
-      !VDC_ISFINITE(s->buffers.link_02.theta_next[3]) ||
-      !VDC_ISFINITE(s->buffers.link_02.theta_next[4]) ||
-      !VDC_ISFINITE(s->buffers.link_02.theta_next[5]) ||
-      !VDC_ISFINITE(s->buffers.link_02.theta_next[6]) ||
-      !VDC_ISFINITE(s->buffers.link_02.theta_next[7]) ||
-      !VDC_ISFINITE(s->buffers.link_02.theta_next[8]) ||
-      !VDC_ISFINITE(s->buffers.link_02.theta_next[9]) ||
-      !VDC_ISFINITE(s->buffers.link_02.theta_next[10]) ||
-      !VDC_ISFINITE(s->buffers.link_02.theta_next[11]) ||
-      !VDC_ISFINITE(s->buffers.link_02.theta_next[12]) ||
-      !VDC_ISFINITE(s->buffers.link_03.theta_next[0]) ||
-      !VDC_ISFINITE(s->buffers.link_03.theta_next[1]) ||
-      !VDC_ISFINITE(s->buffers.link_03.theta_next[2]) ||
-      !VDC_ISFINITE(s->buffers.link_03.theta_next[3]) ||
-      !VDC_ISFINITE(s->buffers.link_03.theta_next[4]) ||
-      !VDC_ISFINITE(s->buffers.link_03.theta_next[5]) ||
-      !VDC_ISFINITE(s->buffers.link_03.theta_next[6]) ||
-      !VDC_ISFINITE(s->buffers.link_03.theta_next[7]) ||
-      !VDC_ISFINITE(s->buffers.link_03.theta_next[8]) ||
-      !VDC_ISFINITE(s->buffers.link_03.theta_next[9]) ||
-      !VDC_ISFINITE(s->buffers.link_03.theta_next[10]) ||
-      !VDC_ISFINITE(s->buffers.link_03.theta_next[11]) ||
-      !VDC_ISFINITE(s->buffers.link_03.theta_next[12]) ||
-      !VDC_ISFINITE(s->buffers.link_04.theta_next[0]) ||
-      !VDC_ISFINITE(s->buffers.link_04.theta_next[1]) ||
-      !VDC_ISFINITE(s->buffers.link_04.theta_next[2]) ||
-      !VDC_ISFINITE(s->buffers.link_04.theta_next[3]) ||
-      !VDC_ISFINITE(s->buffers.link_04.theta_next[4]) ||
-      !VDC_ISFINITE(s->buffers.link_04.theta_next[5]) ||
-      !VDC_ISFINITE(s->buffers.link_04.theta_next[6]) ||
-      !VDC_ISFINITE(s->buffers.link_04.theta_next[7]) ||
-      !VDC_ISFINITE(s->buffers.link_04.theta_next[8]) ||
-      !VDC_ISFINITE(s->buffers.link_04.theta_next[9]) ||
-      !VDC_ISFINITE(s->buffers.link_04.theta_next[10]) ||
-      !VDC_ISFINITE(s->buffers.link_04.theta_next[11]) ||
-      !VDC_ISFINITE(s->buffers.link_04.theta_next[12]) ||
-      !VDC_ISFINITE(s->buffers.link_05.theta_next[0]) ||
-      !VDC_ISFINITE(s->buffers.link_05.theta_next[1]) ||
-      !VDC_ISFINITE(s->buffers.link_05.theta_next[2]) ||
-      !VDC_ISFINITE(s->buffers.link_05.theta_next[3]) ||
-      !VDC_ISFINITE(s->buffers.link_05.theta_next[4]) ||
-      !VDC_ISFINITE(s->buffers.link_05.theta_next[5]) ||
-      !VDC_ISFINITE(s->buffers.link_05.theta_next[6]) ||
-      !VDC_ISFINITE(s->buffers.link_05.theta_next[7]) ||
-      !VDC_ISFINITE(s->buffers.link_05.theta_next[8]) ||
-      !VDC_ISFINITE(s->buffers.link_05.theta_next[9]) ||
-      !VDC_ISFINITE(s->buffers.link_05.theta_next[10]) ||
-      !VDC_ISFINITE(s->buffers.link_05.theta_next[11]) ||
-      !VDC_ISFINITE(s->buffers.link_05.theta_next[12]) ||
-      !VDC_ISFINITE(s->buffers.link_06.theta_next[0]) ||
-      !VDC_ISFINITE(s->buffers.link_06.theta_next[1]) ||
-      !VDC_ISFINITE(s->buffers.link_06.theta_next[2]) ||
-      !VDC_ISFINITE(s->buffers.link_06.theta_next[3]) ||
-      !VDC_ISFINITE(s->buffers.link_06.theta_next[4]) ||
-      !VDC_ISFINITE(s->buffers.link_06.theta_next[5]) ||
-      !VDC_ISFINITE(s->buffers.link_06.theta_next[6]) ||
-      !VDC_ISFINITE(s->buffers.link_06.theta_next[7]) ||
-      !VDC_ISFINITE(s->buffers.link_06.theta_next[8]) ||
-      !VDC_ISFINITE(s->buffers.link_06.theta_next[9]) ||
-      !VDC_ISFINITE(s->buffers.link_06.theta_next[10]) ||
-      !VDC_ISFINITE(s->buffers.link_06.theta_next[11]) ||
-      !VDC_ISFINITE(s->buffers.link_06.theta_next[12]) ||
-      !VDC_ISFINITE(s->buffers.link_07.theta_next[0]) ||
-      !VDC_ISFINITE(s->buffers.link_07.theta_next[1]) ||
-      !VDC_ISFINITE(s->buffers.link_07.theta_next[2]) ||
-      !VDC_ISFINITE(s->buffers.link_07.theta_next[3]) ||
-      !VDC_ISFINITE(s->buffers.link_07.theta_next[4]) ||
-      !VDC_ISFINITE(s->buffers.link_07.theta_next[5]) ||
-      !VDC_ISFINITE(s->buffers.link_07.theta_next[6]) ||
-      !VDC_ISFINITE(s->buffers.link_07.theta_next[7]) ||
-      !VDC_ISFINITE(s->buffers.link_07.theta_next[8]) ||
-      !VDC_ISFINITE(s->buffers.link_07.theta_next[9]) ||
-      !VDC_ISFINITE(s->buffers.link_07.theta_next[10]) ||
-      !VDC_ISFINITE(s->buffers.link_07.theta_next[11]) ||
-      !VDC_ISFINITE(s->buffers.link_07.theta_next[12]) ||
-      !VDC_ISFINITE(s->buffers.link_08.theta_next[0]) ||
-      !VDC_ISFINITE(s->buffers.link_08.theta_next[1]) ||
-      !VDC_ISFINITE(s->buffers.link_08.theta_next[2]) ||
-      !VDC_ISFINITE(s->buffers.link_08.theta_next[3]) ||
-      !VDC_ISFINITE(s->buffers.link_08.theta_next[4]) ||
-      !VDC_ISFINITE(s->buffers.link_08.theta_next[5]) ||
-      !VDC_ISFINITE(s->buffers.link_08.theta_next[6]) ||
-      !VDC_ISFINITE(s->buffers.link_08.theta_next[7]) ||
-      !VDC_ISFINITE(s->buffers.link_08.theta_next[8]) ||
-      !VDC_ISFINITE(s->buffers.link_08.theta_next[9]) ||
-      !VDC_ISFINITE(s->buffers.link_08.theta_next[10]) ||
-      !VDC_ISFINITE(s->buffers.link_08.theta_next[11]) ||
-      !VDC_ISFINITE(s->buffers.link_08.theta_next[12]) ||
-      !VDC_ISFINITE(s->buffers.link_09.theta_next[0]) ||
-      !VDC_ISFINITE(s->buffers.link_09.theta_next[1]) ||
-      !VDC_ISFINITE(s->buffers.link_09.theta_next[2]) ||
-      !VDC_ISFINITE(s->buffers.link_09.theta_next[3]) ||
-      !VDC_ISFINITE(s->buffers.link_09.theta_next[4]) ||
-      !VDC_ISFINITE(s->buffers.link_09.theta_next[5]) ||
-      !VDC_ISFINITE(s->buffers.link_09.theta_next[6]) ||
-      !VDC_ISFINITE(s->buffers.link_09.theta_next[7]) ||
-      !VDC_ISFINITE(s->buffers.link_09.theta_next[8]) ||
-      !VDC_ISFINITE(s->buffers.link_09.theta_next[9]) ||
-      !VDC_ISFINITE(s->buffers.link_09.theta_next[10]) ||
-      !VDC_ISFINITE(s->buffers.link_09.theta_next[11]) ||
-      !VDC_ISFINITE(s->buffers.link_09.theta_next[12]) ||
-      !VDC_ISFINITE(s->buffers.link_10.theta_next[0]) ||
-      !VDC_ISFINITE(s->buffers.link_10.theta_next[1]) ||
-      !VDC_ISFINITE(s->buffers.link_10.theta_next[2]) ||
-      !VDC_ISFINITE(s->buffers.link_10.theta_next[3]) ||
-      !VDC_ISFINITE(s->buffers.link_10.theta_next[4]) ||
-      !VDC_ISFINITE(s->buffers.link_10.theta_next[5]) ||
-      !VDC_ISFINITE(s->buffers.link_10.theta_next[6]) ||
-      !VDC_ISFINITE(s->buffers.link_10.theta_next[7]) ||
-      !VDC_ISFINITE(s->buffers.link_10.theta_next[8]) ||
-      !VDC_ISFINITE(s->buffers.link_10.theta_next[9]) ||
-      !VDC_ISFINITE(s->buffers.link_10.theta_next[10]) ||
-      !VDC_ISFINITE(s->buffers.link_10.theta_next[11]) ||
-      !VDC_ISFINITE(s->buffers.link_10.theta_next[12]) ||
-      !VDC_ISFINITE(s->buffers.link_11.theta_next[0]) ||
-      !VDC_ISFINITE(s->buffers.link_11.theta_next[1]) ||
-      !VDC_ISFINITE(s->buffers.link_11.theta_next[2]) ||
-      !VDC_ISFINITE(s->buffers.link_11.theta_next[3]) ||
-      !VDC_ISFINITE(s->buffers.link_11.theta_next[4]) ||
-      !VDC_ISFINITE(s->buffers.link_11.theta_next[5]) ||
-      !VDC_ISFINITE(s->buffers.link_11.theta_next[6]) ||
-      !VDC_ISFINITE(s->buffers.link_11.theta_next[7]) ||
-      !VDC_ISFINITE(s->buffers.link_11.theta_next[8]) ||
-      !VDC_ISFINITE(s->buffers.link_11.theta_next[9]) ||
-      !VDC_ISFINITE(s->buffers.link_11.theta_next[10]) ||
-      !VDC_ISFINITE(s->buffers.link_11.theta_next[11]) ||
-      !VDC_ISFINITE(s->buffers.link_11.theta_next[12]) ||
-      !VDC_ISFINITE(s->buffers.link_12.theta_next[0]) ||
-      !VDC_ISFINITE(s->buffers.link_12.theta_next[1]) ||
-      !VDC_ISFINITE(s->buffers.link_12.theta_next[2]) ||
-      !VDC_ISFINITE(s->buffers.link_12.theta_next[3]) ||
-      !VDC_ISFINITE(s->buffers.link_12.theta_next[4]) ||
-      !VDC_ISFINITE(s->buffers.link_12.theta_next[5]) ||
-      !VDC_ISFINITE(s->buffers.link_12.theta_next[6]) ||
-      !VDC_ISFINITE(s->buffers.link_12.theta_next[7]) ||
-      !VDC_ISFINITE(s->buffers.link_12.theta_next[8]) ||
-      !VDC_ISFINITE(s->buffers.link_12.theta_next[9]) ||
-      !VDC_ISFINITE(s->buffers.link_12.theta_next[10]) ||
-      !VDC_ISFINITE(s->buffers.link_12.theta_next[11]) ||
-      !VDC_ISFINITE(s->buffers.link_12.theta_next[12]) ||
-      !VDC_ISFINITE(s->buffers.link_13.theta_next[0]) ||
-      !VDC_ISFINITE(s->buffers.link_13.theta_next[1]) ||
-      !VDC_ISFINITE(s->buffers.link_13.theta_next[2]) ||
-      !VDC_ISFINITE(s->buffers.link_13.theta_next[3]) ||
-      !VDC_ISFINITE(s->buffers.link_13.theta_next[4]) ||
-      !VDC_ISFINITE(s->buffers.link_13.theta_next[5]) ||
-      !VDC_ISFINITE(s->buffers.link_13.theta_next[6]) ||
-      !VDC_ISFINITE(s->buffers.link_13.theta_next[7]) ||
-      !VDC_ISFINITE(s->buffers.link_13.theta_next[8]) ||
-      !VDC_ISFINITE(s->buffers.link_13.theta_next[9]) ||
-      !VDC_ISFINITE(s->buffers.link_13.theta_next[10]) ||
-      !VDC_ISFINITE(s->buffers.link_13.theta_next[11]) ||
-      !VDC_ISFINITE(s->buffers.link_13.theta_next[12]) ||
-      !VDC_ISFINITE(s->buffers.link_14.theta_next[0]) ||
-      !VDC_ISFINITE(s->buffers.link_14.theta_next[1]) ||
-      !VDC_ISFINITE(s->buffers.link_14.theta_next[2]) ||
-      !VDC_ISFINITE(s->buffers.link_14.theta_next[3]) ||
-      !VDC_ISFINITE(s->buffers.link_14.theta_next[4]) ||
-      !VDC_ISFINITE(s->buffers.link_14.theta_next[5]) ||
-      !VDC_ISFINITE(s->buffers.link_14.theta_next[6]) ||
-      !VDC_ISFINITE(s->buffers.link_14.theta_next[7]) ||
-      !VDC_ISFINITE(s->buffers.link_14.theta_next[8]) ||
-      !VDC_ISFINITE(s->buffers.link_14.theta_next[9]) ||
-      !VDC_ISFINITE(s->buffers.link_14.theta_next[10]) ||
-      !VDC_ISFINITE(s->buffers.link_14.theta_next[11]) ||
-      !VDC_ISFINITE(s->buffers.link_14.theta_next[12]) ||
-      !VDC_ISFINITE(s->buffers.link_15.theta_next[0]) ||
-      !VDC_ISFINITE(s->buffers.link_15.theta_next[1]) ||
-      !VDC_ISFINITE(s->buffers.link_15.theta_next[2]) ||
-      !VDC_ISFINITE(s->buffers.link_15.theta_next[3]) ||
-      !VDC_ISFINITE(s->buffers.link_15.theta_next[4]) ||
-      !VDC_ISFINITE(s->buffers.link_15.theta_next[5]) ||
-      !VDC_ISFINITE(s->buffers.link_15.theta_next[6]) ||
-      !VDC_ISFINITE(s->buffers.link_15.theta_next[7]) ||
-      !VDC_ISFINITE(s->buffers.link_15.theta_next[8]) ||
-      !VDC_ISFINITE(s->buffers.link_15.theta_next[9]) ||
-      !VDC_ISFINITE(s->buffers.link_15.theta_next[10]) ||
-      !VDC_ISFINITE(s->buffers.link_15.theta_next[11]) ||
-      !VDC_ISFINITE(s->buffers.link_15.theta_next[12]) ||
-      !VDC_ISFINITE(s->buffers.link_16.theta_next[0]) ||
-      !VDC_ISFINITE(s->buffers.link_16.theta_next[1]) ||
-      !VDC_ISFINITE(s->buffers.link_16.theta_next[2]) ||
-      !VDC_ISFINITE(s->buffers.link_16.theta_next[3]) ||
-      !VDC_ISFINITE(s->buffers.link_16.theta_next[4]) ||
-      !VDC_ISFINITE(s->buffers.link_16.theta_next[5]) ||
-      !VDC_ISFINITE(s->buffers.link_16.theta_next[6]) ||
-      !VDC_ISFINITE(s->buffers.link_16.theta_next[7]) ||
-      !VDC_ISFINITE(s->buffers.link_16.theta_next[8]) ||
-      !VDC_ISFINITE(s->buffers.link_16.theta_next[9]) ||
-      !VDC_ISFINITE(s->buffers.link_16.theta_next[10]) ||
-      !VDC_ISFINITE(s->buffers.link_16.theta_next[11]) ||
-      !VDC_ISFINITE(s->buffers.link_16.theta_next[12]) ||
-      !VDC_ISFINITE(s->buffers.link_17.theta_next[0]) ||
-      !VDC_ISFINITE(s->buffers.link_17.theta_next[1]) ||
-      !VDC_ISFINITE(s->buffers.link_17.theta_next[2]) ||
-      !VDC_ISFINITE(s->buffers.link_17.theta_next[3]) ||
-      !VDC_ISFINITE(s->buffers.link_17.theta_next[4]) ||
-      !VDC_ISFINITE(s->buffers.link_17.theta_next[5]) ||
-      !VDC_ISFINITE(s->buffers.link_17.theta_next[6]) ||
-      !VDC_ISFINITE(s->buffers.link_17.theta_next[7]) ||
-      !VDC_ISFINITE(s->buffers.link_17.theta_next[8]) ||
-      !VDC_ISFINITE(s->buffers.link_17.theta_next[9]) ||
-      !VDC_ISFINITE(s->buffers.link_17.theta_next[10]) ||
-      !VDC_ISFINITE(s->buffers.link_17.theta_next[11]) ||
-      !VDC_ISFINITE(s->buffers.link_17.theta_next[12]) ||
-      !VDC_ISFINITE(s->buffers.link_18.theta_next[0]) ||
-      !VDC_ISFINITE(s->buffers.link_18.theta_next[1]) ||
-      !VDC_ISFINITE(s->buffers.link_18.theta_next[2]) ||
-      !VDC_ISFINITE(s->buffers.link_18.theta_next[3]) ||
-      !VDC_ISFINITE(s->buffers.link_18.theta_next[4]) ||
-      !VDC_ISFINITE(s->buffers.link_18.theta_next[5]) ||
-      !VDC_ISFINITE(s->buffers.link_18.theta_next[6]) ||
-      !VDC_ISFINITE(s->buffers.link_18.theta_next[7]) ||
-      !VDC_ISFINITE(s->buffers.link_18.theta_next[8]) ||
-      !VDC_ISFINITE(s->buffers.link_18.theta_next[9]) ||
-      !VDC_ISFINITE(s->buffers.link_18.theta_next[10]) ||
-      !VDC_ISFINITE(s->buffers.link_18.theta_next[11]) ||
-      !VDC_ISFINITE(s->buffers.link_18.theta_next[12]) ||
-      !VDC_ISFINITE(s->buffers.link_19.theta_next[0]) ||
-      !VDC_ISFINITE(s->buffers.link_19.theta_next[1]) ||
-      !VDC_ISFINITE(s->buffers.link_19.theta_next[2]) ||
-      !VDC_ISFINITE(s->buffers.link_19.theta_next[3]) ||
-      !VDC_ISFINITE(s->buffers.link_19.theta_next[4]) ||
-      !VDC_ISFINITE(s->buffers.link_19.theta_next[5]) ||
-      !VDC_ISFINITE(s->buffers.link_19.theta_next[6]) ||
-      !VDC_ISFINITE(s->buffers.link_19.theta_next[7]) ||
-      !VDC_ISFINITE(s->buffers.link_19.theta_next[8]) ||
-      !VDC_ISFINITE(s->buffers.link_19.theta_next[9]) ||
-      !VDC_ISFINITE(s->buffers.link_19.theta_next[10]) ||
-      !VDC_ISFINITE(s->buffers.link_19.theta_next[11]) ||
-      !VDC_ISFINITE(s->buffers.link_19.theta_next[12]) ||
-      !VDC_ISFINITE(s->buffers.link_20.theta_next[0]) ||
-      !VDC_ISFINITE(s->buffers.link_20.theta_next[1]) ||
-      !VDC_ISFINITE(s->buffers.link_20.theta_next[2]) ||
-      !VDC_ISFINITE(s->buffers.link_20.theta_next[3]) ||
-      !VDC_ISFINITE(s->buffers.link_20.theta_next[4]) ||
-      !VDC_ISFINITE(s->buffers.link_20.theta_next[5]) ||
-      !VDC_ISFINITE(s->buffers.link_20.theta_next[6]) ||
-      !VDC_ISFINITE(s->buffers.link_20.theta_next[7]) ||
-      !VDC_ISFINITE(s->buffers.link_20.theta_next[8]) ||
-      !VDC_ISFINITE(s->buffers.link_20.theta_next[9]) ||
-      !VDC_ISFINITE(s->buffers.link_20.theta_next[10]) ||
-      !VDC_ISFINITE(s->buffers.link_20.theta_next[11]) ||
-      !VDC_ISFINITE(s->buffers.link_20.theta_next[12]) ||
-      !VDC_ISFINITE(s->buffers.link_21.theta_next[0]) ||
-      !VDC_ISFINITE(s->buffers.link_21.theta_next[1]) ||
-      !VDC_ISFINITE(s->buffers.link_21.theta_next[2]) ||
-      !VDC_ISFINITE(s->buffers.link_21.theta_next[3]) ||
-      !VDC_ISFINITE(s->buffers.link_21.theta_next[4]) ||
-      !VDC_ISFINITE(s->buffers.link_21.theta_next[5]) ||
-      !VDC_ISFINITE(s->buffers.link_21.theta_next[6]) ||
-      !VDC_ISFINITE(s->buffers.link_21.theta_next[7]) ||
-      !VDC_ISFINITE(s->buffers.link_21.theta_next[8]) ||
-      !VDC_ISFINITE(s->buffers.link_21.theta_next[9]) ||
-      !VDC_ISFINITE(s->buffers.link_21.theta_next[10]) ||
-      !VDC_ISFINITE(s->buffers.link_21.theta_next[11]) ||
-      !VDC_ISFINITE(s->buffers.link_21.theta_next[12]) ||
-      !VDC_ISFINITE(s->buffers.link_22.theta_next[0]) ||
-      !VDC_ISFINITE(s->buffers.link_22.theta_next[1]) ||
-      !VDC_ISFINITE(s->buffers.link_22.theta_next[2]) ||
-      !VDC_ISFINITE(s->buffers.link_22.theta_next[3]) ||
-      !VDC_ISFINITE(s->buffers.link_22.theta_next[4]) ||
-      !VDC_ISFINITE(s->buffers.link_22.theta_next[5]) ||
-      !VDC_ISFINITE(s->buffers.link_22.theta_next[6]) ||
-      !VDC_ISFINITE(s->buffers.link_22.theta_next[7]) ||
-      !VDC_ISFINITE(s->buffers.link_22.theta_next[8]) ||
-      !VDC_ISFINITE(s->buffers.link_22.theta_next[9]) ||
-      !VDC_ISFINITE(s->buffers.link_22.theta_next[10]) ||
-      !VDC_ISFINITE(s->buffers.link_22.theta_next[11]) ||
-      !VDC_ISFINITE(s->buffers.link_22.theta_next[12]) ||
-      !VDC_ISFINITE(s->buffers.link_23.theta_next[0]) ||
-      !VDC_ISFINITE(s->buffers.link_23.theta_next[1]) ||
-      !VDC_ISFINITE(s->buffers.link_23.theta_next[2]) ||
-      !VDC_ISFINITE(s->buffers.link_23.theta_next[3]) ||
-      !VDC_ISFINITE(s->buffers.link_23.theta_next[4]) ||
-      !VDC_ISFINITE(s->buffers.link_23.theta_next[5]) ||
-      !VDC_ISFINITE(s->buffers.link_23.theta_next[6]) ||
-      !VDC_ISFINITE(s->buffers.link_23.theta_next[7]) ||
-      !VDC_ISFINITE(s->buffers.link_23.theta_next[8]) ||
-      !VDC_ISFINITE(s->buffers.link_23.theta_next[9]) ||
-      !VDC_ISFINITE(s->buffers.link_23.theta_next[10]) ||
-      !VDC_ISFINITE(s->buffers.link_23.theta_next[11]) ||
-      !VDC_ISFINITE(s->buffers.link_23.theta_next[12]) ||
-      !VDC_ISFINITE(s->buffers.link_24.theta_next[0]) ||
-      !VDC_ISFINITE(s->buffers.link_24.theta_next[1]) ||
-      !VDC_ISFINITE(s->buffers.link_24.theta_next[2]) ||
-      !VDC_ISFINITE(s->buffers.link_24.theta_next[3]) ||
-      !VDC_ISFINITE(s->buffers.link_24.theta_next[4]) ||
-      !VDC_ISFINITE(s->buffers.link_24.theta_next[5]) ||
-      !VDC_ISFINITE(s->buffers.link_24.theta_next[6]) ||
-      !VDC_ISFINITE(s->buffers.link_24.theta_next[7]) ||
-      !VDC_ISFINITE(s->buffers.link_24.theta_next[8]) ||
-      !VDC_ISFINITE(s->buffers.link_24.theta_next[9]) ||
-      !VDC_ISFINITE(s->buffers.link_24.theta_next[10]) ||
-      !VDC_ISFINITE(s->buffers.link_24.theta_next[11]) ||
-      !VDC_ISFINITE(s->buffers.link_24.theta_next[12]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_01.friction_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_01.friction_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_01.friction_next[2]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_01.friction_next[3]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_01.cylinder_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_01.cylinder_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_01.cylinder_next[2]) ||
+      !all_finite(s->buffers.link_01.theta_next, 13) ||
+      !all_finite(s->buffers.link_02.theta_next, 13) ||
+      !all_finite(s->buffers.link_03.theta_next, 13) ||
+      !all_finite(s->buffers.link_04.theta_next, 13) ||
+      !all_finite(s->buffers.link_05.theta_next, 13) ||
+      !all_finite(s->buffers.link_06.theta_next, 13) ||
+      !all_finite(s->buffers.link_07.theta_next, 13) ||
+      !all_finite(s->buffers.link_08.theta_next, 13) ||
+      !all_finite(s->buffers.link_09.theta_next, 13) ||
+      !all_finite(s->buffers.link_10.theta_next, 13) ||
+      !all_finite(s->buffers.link_11.theta_next, 13) ||
+      !all_finite(s->buffers.link_12.theta_next, 13) ||
+      !all_finite(s->buffers.link_13.theta_next, 13) ||
+      !all_finite(s->buffers.link_14.theta_next, 13) ||
+      !all_finite(s->buffers.link_15.theta_next, 13) ||
+      !all_finite(s->buffers.link_16.theta_next, 13) ||
+      !all_finite(s->buffers.link_17.theta_next, 13) ||
+      !all_finite(s->buffers.link_18.theta_next, 13) ||
+      !all_finite(s->buffers.link_19.theta_next, 13) ||
+      !all_finite(s->buffers.link_20.theta_next, 13) ||
+      !all_finite(s->buffers.link_21.theta_next, 13) ||
+      !all_finite(s->buffers.link_22.theta_next, 13) ||
+      !all_finite(s->buffers.link_23.theta_next, 13) ||
+      !all_finite(s->buffers.link_24.theta_next, 13) ||
+      !all_finite(s->buffers.cylinder_01.friction_next, 4) ||
+      !all_finite(s->buffers.cylinder_01.cylinder_next, 3) ||
       !VDC_ISFINITE(s->buffers.cylinder_01.f_pr_next) ||
       !VDC_ISFINITE(s->buffers.cylinder_01.df_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_02.friction_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_02.friction_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_02.friction_next[2]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_02.friction_next[3]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_02.cylinder_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_02.cylinder_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_02.cylinder_next[2]) ||
+      !all_finite(s->buffers.cylinder_02.friction_next, 4) ||
+      !all_finite(s->buffers.cylinder_02.cylinder_next, 3) ||
       !VDC_ISFINITE(s->buffers.cylinder_02.f_pr_next) ||
       !VDC_ISFINITE(s->buffers.cylinder_02.df_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_03.friction_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_03.friction_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_03.friction_next[2]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_03.friction_next[3]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_03.cylinder_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_03.cylinder_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_03.cylinder_next[2]) ||
+      !all_finite(s->buffers.cylinder_03.friction_next, 4) ||
+      !all_finite(s->buffers.cylinder_03.cylinder_next, 3) ||
       !VDC_ISFINITE(s->buffers.cylinder_03.f_pr_next) ||
       !VDC_ISFINITE(s->buffers.cylinder_03.df_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_04.friction_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_04.friction_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_04.friction_next[2]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_04.friction_next[3]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_04.cylinder_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_04.cylinder_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_04.cylinder_next[2]) ||
+      !all_finite(s->buffers.cylinder_04.friction_next, 4) ||
+      !all_finite(s->buffers.cylinder_04.cylinder_next, 3) ||
       !VDC_ISFINITE(s->buffers.cylinder_04.f_pr_next) ||
       !VDC_ISFINITE(s->buffers.cylinder_04.df_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_05.friction_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_05.friction_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_05.friction_next[2]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_05.friction_next[3]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_05.cylinder_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_05.cylinder_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_05.cylinder_next[2]) ||
+      !all_finite(s->buffers.cylinder_05.friction_next, 4) ||
+      !all_finite(s->buffers.cylinder_05.cylinder_next, 3) ||
       !VDC_ISFINITE(s->buffers.cylinder_05.f_pr_next) ||
       !VDC_ISFINITE(s->buffers.cylinder_05.df_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_06.friction_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_06.friction_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_06.friction_next[2]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_06.friction_next[3]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_06.cylinder_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_06.cylinder_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_06.cylinder_next[2]) ||
+      !all_finite(s->buffers.cylinder_06.friction_next, 4) ||
+      !all_finite(s->buffers.cylinder_06.cylinder_next, 3) ||
       !VDC_ISFINITE(s->buffers.cylinder_06.f_pr_next) ||
       !VDC_ISFINITE(s->buffers.cylinder_06.df_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_07.friction_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_07.friction_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_07.friction_next[2]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_07.friction_next[3]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_07.cylinder_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_07.cylinder_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_07.cylinder_next[2]) ||
+      !all_finite(s->buffers.cylinder_07.friction_next, 4) ||
+      !all_finite(s->buffers.cylinder_07.cylinder_next, 3) ||
       !VDC_ISFINITE(s->buffers.cylinder_07.f_pr_next) ||
       !VDC_ISFINITE(s->buffers.cylinder_07.df_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_08.friction_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_08.friction_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_08.friction_next[2]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_08.friction_next[3]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_08.cylinder_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_08.cylinder_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_08.cylinder_next[2]) ||
+      !all_finite(s->buffers.cylinder_08.friction_next, 4) ||
+      !all_finite(s->buffers.cylinder_08.cylinder_next, 3) ||
       !VDC_ISFINITE(s->buffers.cylinder_08.f_pr_next) ||
       !VDC_ISFINITE(s->buffers.cylinder_08.df_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_09.friction_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_09.friction_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_09.friction_next[2]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_09.friction_next[3]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_09.cylinder_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_09.cylinder_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_09.cylinder_next[2]) ||
+      !all_finite(s->buffers.cylinder_09.friction_next, 4) ||
+      !all_finite(s->buffers.cylinder_09.cylinder_next, 3) ||
       !VDC_ISFINITE(s->buffers.cylinder_09.f_pr_next) ||
       !VDC_ISFINITE(s->buffers.cylinder_09.df_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_10.friction_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_10.friction_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_10.friction_next[2]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_10.friction_next[3]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_10.cylinder_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_10.cylinder_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_10.cylinder_next[2]) ||
+      !all_finite(s->buffers.cylinder_10.friction_next, 4) ||
+      !all_finite(s->buffers.cylinder_10.cylinder_next, 3) ||
       !VDC_ISFINITE(s->buffers.cylinder_10.f_pr_next) ||
       !VDC_ISFINITE(s->buffers.cylinder_10.df_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_11.friction_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_11.friction_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_11.friction_next[2]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_11.friction_next[3]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_11.cylinder_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_11.cylinder_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_11.cylinder_next[2]) ||
+      !all_finite(s->buffers.cylinder_11.friction_next, 4) ||
+      !all_finite(s->buffers.cylinder_11.cylinder_next, 3) ||
       !VDC_ISFINITE(s->buffers.cylinder_11.f_pr_next) ||
       !VDC_ISFINITE(s->buffers.cylinder_11.df_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_12.friction_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_12.friction_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_12.friction_next[2]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_12.friction_next[3]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_12.cylinder_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_12.cylinder_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_12.cylinder_next[2]) ||
+      !all_finite(s->buffers.cylinder_12.friction_next, 4) ||
+      !all_finite(s->buffers.cylinder_12.cylinder_next, 3) ||
       !VDC_ISFINITE(s->buffers.cylinder_12.f_pr_next) ||
       !VDC_ISFINITE(s->buffers.cylinder_12.df_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_13.friction_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_13.friction_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_13.friction_next[2]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_13.friction_next[3]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_13.cylinder_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_13.cylinder_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_13.cylinder_next[2]) ||
+      !all_finite(s->buffers.cylinder_13.friction_next, 4) ||
+      !all_finite(s->buffers.cylinder_13.cylinder_next, 3) ||
       !VDC_ISFINITE(s->buffers.cylinder_13.f_pr_next) ||
       !VDC_ISFINITE(s->buffers.cylinder_13.df_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_14.friction_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_14.friction_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_14.friction_next[2]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_14.friction_next[3]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_14.cylinder_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_14.cylinder_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_14.cylinder_next[2]) ||
+      !all_finite(s->buffers.cylinder_14.friction_next, 4) ||
+      !all_finite(s->buffers.cylinder_14.cylinder_next, 3) ||
       !VDC_ISFINITE(s->buffers.cylinder_14.f_pr_next) ||
       !VDC_ISFINITE(s->buffers.cylinder_14.df_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_15.friction_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_15.friction_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_15.friction_next[2]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_15.friction_next[3]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_15.cylinder_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_15.cylinder_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_15.cylinder_next[2]) ||
+      !all_finite(s->buffers.cylinder_15.friction_next, 4) ||
+      !all_finite(s->buffers.cylinder_15.cylinder_next, 3) ||
       !VDC_ISFINITE(s->buffers.cylinder_15.f_pr_next) ||
       !VDC_ISFINITE(s->buffers.cylinder_15.df_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_16.friction_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_16.friction_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_16.friction_next[2]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_16.friction_next[3]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_16.cylinder_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_16.cylinder_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_16.cylinder_next[2]) ||
+      !all_finite(s->buffers.cylinder_16.friction_next, 4) ||
+      !all_finite(s->buffers.cylinder_16.cylinder_next, 3) ||
       !VDC_ISFINITE(s->buffers.cylinder_16.f_pr_next) ||
       !VDC_ISFINITE(s->buffers.cylinder_16.df_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_17.friction_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_17.friction_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_17.friction_next[2]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_17.friction_next[3]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_17.cylinder_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_17.cylinder_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_17.cylinder_next[2]) ||
+      !all_finite(s->buffers.cylinder_17.friction_next, 4) ||
+      !all_finite(s->buffers.cylinder_17.cylinder_next, 3) ||
       !VDC_ISFINITE(s->buffers.cylinder_17.f_pr_next) ||
       !VDC_ISFINITE(s->buffers.cylinder_17.df_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_18.friction_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_18.friction_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_18.friction_next[2]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_18.friction_next[3]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_18.cylinder_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_18.cylinder_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_18.cylinder_next[2]) ||
+      !all_finite(s->buffers.cylinder_18.friction_next, 4) ||
+      !all_finite(s->buffers.cylinder_18.cylinder_next, 3) ||
       !VDC_ISFINITE(s->buffers.cylinder_18.f_pr_next) ||
       !VDC_ISFINITE(s->buffers.cylinder_18.df_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_19.friction_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_19.friction_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_19.friction_next[2]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_19.friction_next[3]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_19.cylinder_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_19.cylinder_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_19.cylinder_next[2]) ||
+      !all_finite(s->buffers.cylinder_19.friction_next, 4) ||
+      !all_finite(s->buffers.cylinder_19.cylinder_next, 3) ||
       !VDC_ISFINITE(s->buffers.cylinder_19.f_pr_next) ||
       !VDC_ISFINITE(s->buffers.cylinder_19.df_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_20.friction_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_20.friction_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_20.friction_next[2]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_20.friction_next[3]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_20.cylinder_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_20.cylinder_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_20.cylinder_next[2]) ||
+      !all_finite(s->buffers.cylinder_20.friction_next, 4) ||
+      !all_finite(s->buffers.cylinder_20.cylinder_next, 3) ||
       !VDC_ISFINITE(s->buffers.cylinder_20.f_pr_next) ||
       !VDC_ISFINITE(s->buffers.cylinder_20.df_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_21.friction_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_21.friction_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_21.friction_next[2]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_21.friction_next[3]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_21.cylinder_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_21.cylinder_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_21.cylinder_next[2]) ||
+      !all_finite(s->buffers.cylinder_21.friction_next, 4) ||
+      !all_finite(s->buffers.cylinder_21.cylinder_next, 3) ||
       !VDC_ISFINITE(s->buffers.cylinder_21.f_pr_next) ||
       !VDC_ISFINITE(s->buffers.cylinder_21.df_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_22.friction_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_22.friction_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_22.friction_next[2]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_22.friction_next[3]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_22.cylinder_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_22.cylinder_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_22.cylinder_next[2]) ||
+      !all_finite(s->buffers.cylinder_22.friction_next, 4) ||
+      !all_finite(s->buffers.cylinder_22.cylinder_next, 3) ||
       !VDC_ISFINITE(s->buffers.cylinder_22.f_pr_next) ||
       !VDC_ISFINITE(s->buffers.cylinder_22.df_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_23.friction_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_23.friction_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_23.friction_next[2]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_23.friction_next[3]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_23.cylinder_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_23.cylinder_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_23.cylinder_next[2]) ||
+      !all_finite(s->buffers.cylinder_23.friction_next, 4) ||
+      !all_finite(s->buffers.cylinder_23.cylinder_next, 3) ||
       !VDC_ISFINITE(s->buffers.cylinder_23.f_pr_next) ||
       !VDC_ISFINITE(s->buffers.cylinder_23.df_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_24.friction_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_24.friction_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_24.friction_next[2]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_24.friction_next[3]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_24.cylinder_next[0]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_24.cylinder_next[1]) ||
-      !VDC_ISFINITE(s->buffers.cylinder_24.cylinder_next[2]) ||
+      !all_finite(s->buffers.cylinder_24.friction_next, 4) ||
+      !all_finite(s->buffers.cylinder_24.cylinder_next, 3) ||
       !VDC_ISFINITE(s->buffers.cylinder_24.f_pr_next) ||
       !VDC_ISFINITE(s->buffers.cylinder_24.df_pr_next) ||
       !VDC_ISFINITE(s->buffers.link_01.tau_r) ||

@@ -896,70 +896,19 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   if (s->buffers.tilt_cylinder.flags[2] > HIAB033_ARM_HALF) status |= HIAB033_ARM_STATUS_DENOMINATOR;
   if (s->buffers.tilt_cylinder.flags[3] > HIAB033_ARM_HALF) status |= HIAB033_ARM_STATUS_SATURATED;
   if (
-      !VDC_ISFINITE(s->buffers.column.theta_next[0]) ||
-      !VDC_ISFINITE(s->buffers.column.theta_next[1]) ||
-      !VDC_ISFINITE(s->buffers.column.theta_next[2]) ||
-      !VDC_ISFINITE(s->buffers.column.theta_next[3]) ||
-      !VDC_ISFINITE(s->buffers.column.theta_next[4]) ||
-      !VDC_ISFINITE(s->buffers.column.theta_next[5]) ||
-      !VDC_ISFINITE(s->buffers.column.theta_next[6]) ||
-      !VDC_ISFINITE(s->buffers.column.theta_next[7]) ||
-      !VDC_ISFINITE(s->buffers.column.theta_next[8]) ||
-      !VDC_ISFINITE(s->buffers.column.theta_next[9]) ||
-      !VDC_ISFINITE(s->buffers.column.theta_next[10]) ||
-      !VDC_ISFINITE(s->buffers.column.theta_next[11]) ||
-      !VDC_ISFINITE(s->buffers.column.theta_next[12]) ||
-      !VDC_ISFINITE(s->buffers.lift_boom.theta_next[0]) ||
-      !VDC_ISFINITE(s->buffers.lift_boom.theta_next[1]) ||
-      !VDC_ISFINITE(s->buffers.lift_boom.theta_next[2]) ||
-      !VDC_ISFINITE(s->buffers.lift_boom.theta_next[3]) ||
-      !VDC_ISFINITE(s->buffers.lift_boom.theta_next[4]) ||
-      !VDC_ISFINITE(s->buffers.lift_boom.theta_next[5]) ||
-      !VDC_ISFINITE(s->buffers.lift_boom.theta_next[6]) ||
-      !VDC_ISFINITE(s->buffers.lift_boom.theta_next[7]) ||
-      !VDC_ISFINITE(s->buffers.lift_boom.theta_next[8]) ||
-      !VDC_ISFINITE(s->buffers.lift_boom.theta_next[9]) ||
-      !VDC_ISFINITE(s->buffers.lift_boom.theta_next[10]) ||
-      !VDC_ISFINITE(s->buffers.lift_boom.theta_next[11]) ||
-      !VDC_ISFINITE(s->buffers.lift_boom.theta_next[12]) ||
-      !VDC_ISFINITE(s->buffers.tilt_boom.theta_next[0]) ||
-      !VDC_ISFINITE(s->buffers.tilt_boom.theta_next[1]) ||
-      !VDC_ISFINITE(s->buffers.tilt_boom.theta_next[2]) ||
-      !VDC_ISFINITE(s->buffers.tilt_boom.theta_next[3]) ||
-      !VDC_ISFINITE(s->buffers.tilt_boom.theta_next[4]) ||
-      !VDC_ISFINITE(s->buffers.tilt_boom.theta_next[5]) ||
-      !VDC_ISFINITE(s->buffers.tilt_boom.theta_next[6]) ||
-      !VDC_ISFINITE(s->buffers.tilt_boom.theta_next[7]) ||
-      !VDC_ISFINITE(s->buffers.tilt_boom.theta_next[8]) ||
-      !VDC_ISFINITE(s->buffers.tilt_boom.theta_next[9]) ||
-      !VDC_ISFINITE(s->buffers.tilt_boom.theta_next[10]) ||
-      !VDC_ISFINITE(s->buffers.tilt_boom.theta_next[11]) ||
-      !VDC_ISFINITE(s->buffers.tilt_boom.theta_next[12]) ||
-      !VDC_ISFINITE(s->buffers.slew_actuator.friction_next[0]) ||
-      !VDC_ISFINITE(s->buffers.slew_actuator.friction_next[1]) ||
-      !VDC_ISFINITE(s->buffers.slew_actuator.friction_next[2]) ||
-      !VDC_ISFINITE(s->buffers.slew_actuator.friction_next[3]) ||
-      !VDC_ISFINITE(s->buffers.slew_actuator.cylinder_next[0]) ||
-      !VDC_ISFINITE(s->buffers.slew_actuator.cylinder_next[1]) ||
-      !VDC_ISFINITE(s->buffers.slew_actuator.cylinder_next[2]) ||
+      !all_finite(s->buffers.column.theta_next, 13) ||
+      !all_finite(s->buffers.lift_boom.theta_next, 13) ||
+      !all_finite(s->buffers.tilt_boom.theta_next, 13) ||
+      !all_finite(s->buffers.slew_actuator.friction_next, 4) ||
+      !all_finite(s->buffers.slew_actuator.cylinder_next, 3) ||
       !VDC_ISFINITE(s->buffers.slew_actuator.f_pr_next) ||
       !VDC_ISFINITE(s->buffers.slew_actuator.df_pr_next) ||
-      !VDC_ISFINITE(s->buffers.lift_cylinder.friction_next[0]) ||
-      !VDC_ISFINITE(s->buffers.lift_cylinder.friction_next[1]) ||
-      !VDC_ISFINITE(s->buffers.lift_cylinder.friction_next[2]) ||
-      !VDC_ISFINITE(s->buffers.lift_cylinder.friction_next[3]) ||
-      !VDC_ISFINITE(s->buffers.lift_cylinder.cylinder_next[0]) ||
-      !VDC_ISFINITE(s->buffers.lift_cylinder.cylinder_next[1]) ||
-      !VDC_ISFINITE(s->buffers.lift_cylinder.cylinder_next[2]) ||
+      !all_finite(s->buffers.lift_cylinder.friction_next, 4) ||
+      !all_finite(s->buffers.lift_cylinder.cylinder_next, 3) ||
       !VDC_ISFINITE(s->buffers.lift_cylinder.f_pr_next) ||
       !VDC_ISFINITE(s->buffers.lift_cylinder.df_pr_next) ||
-      !VDC_ISFINITE(s->buffers.tilt_cylinder.friction_next[0]) ||
-      !VDC_ISFINITE(s->buffers.tilt_cylinder.friction_next[1]) ||
-      !VDC_ISFINITE(s->buffers.tilt_cylinder.friction_next[2]) ||
-      !VDC_ISFINITE(s->buffers.tilt_cylinder.friction_next[3]) ||
-      !VDC_ISFINITE(s->buffers.tilt_cylinder.cylinder_next[0]) ||
-      !VDC_ISFINITE(s->buffers.tilt_cylinder.cylinder_next[1]) ||
-      !VDC_ISFINITE(s->buffers.tilt_cylinder.cylinder_next[2]) ||
+      !all_finite(s->buffers.tilt_cylinder.friction_next, 4) ||
+      !all_finite(s->buffers.tilt_cylinder.cylinder_next, 3) ||
       !VDC_ISFINITE(s->buffers.tilt_cylinder.f_pr_next) ||
       !VDC_ISFINITE(s->buffers.tilt_cylinder.df_pr_next) ||
       !VDC_ISFINITE(s->buffers.column.tau_r) ||

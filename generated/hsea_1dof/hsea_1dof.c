@@ -403,26 +403,9 @@ uint32_t hsea_1dof_step(hsea_1dof_state_t *s, const hsea_1dof_params_t *p,
   if (s->buffers.hsea.flags[2] > HSEA_1DOF_HALF) status |= HSEA_1DOF_STATUS_DENOMINATOR;
   if (s->buffers.hsea.flags[3] > HSEA_1DOF_HALF) status |= HSEA_1DOF_STATUS_SATURATED;
   if (
-      !VDC_ISFINITE(s->buffers.load.theta_next[0]) ||
-      !VDC_ISFINITE(s->buffers.load.theta_next[1]) ||
-      !VDC_ISFINITE(s->buffers.load.theta_next[2]) ||
-      !VDC_ISFINITE(s->buffers.load.theta_next[3]) ||
-      !VDC_ISFINITE(s->buffers.load.theta_next[4]) ||
-      !VDC_ISFINITE(s->buffers.load.theta_next[5]) ||
-      !VDC_ISFINITE(s->buffers.load.theta_next[6]) ||
-      !VDC_ISFINITE(s->buffers.load.theta_next[7]) ||
-      !VDC_ISFINITE(s->buffers.load.theta_next[8]) ||
-      !VDC_ISFINITE(s->buffers.load.theta_next[9]) ||
-      !VDC_ISFINITE(s->buffers.load.theta_next[10]) ||
-      !VDC_ISFINITE(s->buffers.load.theta_next[11]) ||
-      !VDC_ISFINITE(s->buffers.load.theta_next[12]) ||
-      !VDC_ISFINITE(s->buffers.hsea.friction_next[0]) ||
-      !VDC_ISFINITE(s->buffers.hsea.friction_next[1]) ||
-      !VDC_ISFINITE(s->buffers.hsea.friction_next[2]) ||
-      !VDC_ISFINITE(s->buffers.hsea.friction_next[3]) ||
-      !VDC_ISFINITE(s->buffers.hsea.cylinder_next[0]) ||
-      !VDC_ISFINITE(s->buffers.hsea.cylinder_next[1]) ||
-      !VDC_ISFINITE(s->buffers.hsea.cylinder_next[2]) ||
+      !all_finite(s->buffers.load.theta_next, 13) ||
+      !all_finite(s->buffers.hsea.friction_next, 4) ||
+      !all_finite(s->buffers.hsea.cylinder_next, 3) ||
       !VDC_ISFINITE(s->buffers.hsea.f_pr_next) ||
       !VDC_ISFINITE(s->buffers.hsea.df_pr_next) ||
       !VDC_ISFINITE(s->buffers.hsea.f_sr_next) ||
