@@ -216,6 +216,9 @@ def bench(
     generated_dir: Annotated[Path, typer.Argument(help="a generated folder")],
     as_json: Annotated[bool, typer.Option("--json", help="print the figures as JSON")] = False,
     steps: Annotated[int, typer.Option(min=1000, help="steps to time")] = 100_000,
+    instructions: Annotated[bool, typer.Option(
+        "--instructions", help="count instructions per step with valgrind callgrind instead of timing "
+        "(repeatable; 2000 steps unless --steps is given)")] = False,  # fmt: skip
 ) -> None:
     """Time the generated step beside a generated RNEA of the same arm (same binary).
 
@@ -223,8 +226,22 @@ def bench(
     """
 
     def run() -> None:
-        from vdc_compose.runtime.bench import run_bench
+        from vdc_compose.runtime.bench import count_instructions, run_bench
 
+        if instructions:
+            counted = count_instructions(generated_dir, 2000 if steps == 100_000 else steps)
+            if as_json:
+                typer.echo(json.dumps(counted))
+                return
+            c = counted["instructions_per_call"]
+            typer.echo(f"instructions per call (valgrind callgrind, {counted['steps']} steps, "
+                       f"flags {counted['compiler_flags']}):")  # fmt: skip
+            for key, label in (("step", "controller step"), ("rnea_param", "RNEA (params)"),
+                               ("rnea", "RNEA (constants)")):  # fmt: skip
+                typer.echo(f"{label:18}{c[key]:10.0f}")
+            typer.echo(f"ratio step / RNEA (params): {counted['ratio_step_over_rnea_param']:.2f}, "
+                       f"step / RNEA (constants): {counted['ratio_step_over_rnea']:.2f}")  # fmt: skip
+            return
         result = run_bench(generated_dir, steps)
         if as_json:
             typer.echo(json.dumps(result))
