@@ -211,14 +211,44 @@ def replay(
     _guarded(run)
 
 
+def _timing_lines(result: dict) -> list[str]:
+    s = result["step_ns"]
+    lines = [f"{result['steps']} steps, flags {result['compiler_flags']}, "
+             f"timer overhead {result['timer_overhead_ns']:.0f} ns subtracted",
+             f"{'':18}{'median':>10}{'p99':>10}{'max':>10}  [ns]",
+             f"{'controller step':18}{s['median']:10.0f}{s['p99']:10.0f}{s['max']:10.0f}"]  # fmt: skip
+    for key, label in (("rnea_param_ns", "RNEA (params)"), ("rnea_ns", "RNEA (constants)")):
+        if key in result:
+            v = result[key]
+            lines.append(f"{label:18}{v['median']:10.0f}{v['p99']:10.0f}{v['max']:10.0f}")
+    lines.append(f"ratio of medians (step / RNEA): {result['ratio_median']:.2f}")
+    return lines
+
+
+def _instruction_lines(counted: dict) -> list[str]:
+    c = counted["instructions_per_call"]
+    lines = [f"instructions per call (valgrind callgrind, {counted['steps']} steps, "
+             f"flags {counted['compiler_flags']}):"]  # fmt: skip
+    for key, label in (("step", "controller step"), ("rnea_param", "RNEA (params)"), ("rnea", "RNEA (constants)")):
+        lines.append(f"{label:18}{c[key]:10.0f}")
+    lines.append(f"ratio step / RNEA (params): {counted['ratio_step_over_rnea_param']:.2f}, "
+                 f"step / RNEA (constants): {counted['ratio_step_over_rnea']:.2f}")  # fmt: skip
+    return lines
+
+
 @app.command()
 def bench(
     generated_dir: Annotated[Path, typer.Argument(help="a generated folder")],
     as_json: Annotated[bool, typer.Option("--json", help="print the figures as JSON")] = False,
     steps: Annotated[int, typer.Option(min=1000, help="steps to time")] = 100_000,
-    instructions: Annotated[bool, typer.Option(
-        "--instructions", help="count instructions per step with valgrind callgrind instead of timing "
-        "(repeatable; 2000 steps unless --steps is given)")] = False,  # fmt: skip
+    instructions: Annotated[
+        bool,
+        typer.Option(
+            "--instructions",
+            help="count instructions per step with valgrind callgrind instead of timing "
+            "(repeatable; 2000 steps unless --steps is given)",
+        ),
+    ] = False,
 ) -> None:
     """Time the generated step beside a generated RNEA of the same arm (same binary).
 
@@ -229,33 +259,12 @@ def bench(
         from vdc_compose.runtime.bench import count_instructions, run_bench
 
         if instructions:
-            counted = count_instructions(generated_dir, 2000 if steps == 100_000 else steps)
-            if as_json:
-                typer.echo(json.dumps(counted))
-                return
-            c = counted["instructions_per_call"]
-            typer.echo(f"instructions per call (valgrind callgrind, {counted['steps']} steps, "
-                       f"flags {counted['compiler_flags']}):")  # fmt: skip
-            for key, label in (("step", "controller step"), ("rnea_param", "RNEA (params)"),
-                               ("rnea", "RNEA (constants)")):  # fmt: skip
-                typer.echo(f"{label:18}{c[key]:10.0f}")
-            typer.echo(f"ratio step / RNEA (params): {counted['ratio_step_over_rnea_param']:.2f}, "
-                       f"step / RNEA (constants): {counted['ratio_step_over_rnea']:.2f}")  # fmt: skip
-            return
-        result = run_bench(generated_dir, steps)
-        if as_json:
-            typer.echo(json.dumps(result))
-            return
-        s = result["step_ns"]
-        typer.echo(f"{result['steps']} steps, flags {result['compiler_flags']}, "
-                   f"timer overhead {result['timer_overhead_ns']:.0f} ns subtracted")  # fmt: skip
-        typer.echo(f"{'':18}{'median':>10}{'p99':>10}{'max':>10}  [ns]")
-        typer.echo(f"{'controller step':18}{s['median']:10.0f}{s['p99']:10.0f}{s['max']:10.0f}")
-        for key, label in (("rnea_param_ns", "RNEA (params)"), ("rnea_ns", "RNEA (constants)")):
-            if key in result:
-                v = result[key]
-                typer.echo(f"{label:18}{v['median']:10.0f}{v['p99']:10.0f}{v['max']:10.0f}")
-        typer.echo(f"ratio of medians (step / RNEA): {result['ratio_median']:.2f}")
+            figures = count_instructions(generated_dir, 2000 if steps == 100_000 else steps)
+            lines = _instruction_lines(figures)
+        else:
+            figures = run_bench(generated_dir, steps)
+            lines = _timing_lines(figures)
+        typer.echo(json.dumps(figures) if as_json else "\n".join(lines))
 
     _guarded(run)
 
