@@ -222,6 +222,9 @@ def _timing_lines(result: dict) -> list[str]:
             v = result[key]
             lines.append(f"{label:18}{v['median']:10.0f}{v['p99']:10.0f}{v['max']:10.0f}")
     lines.append(f"ratio of medians (step / RNEA): {result['ratio_median']:.2f}")
+    if "jitter_max_over_median" in result:
+        lines.append(f"jitter of the step, max / median: {result['jitter_max_over_median']:.1f} "
+                     "(the max is set by OS preemption on a non-isolated core)")  # fmt: skip
     return lines
 
 
