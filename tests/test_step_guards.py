@@ -145,3 +145,20 @@ def test_adaptation_stays_within_projection_bounds(controller):
             if np.any(values != nominal_value):
                 moved.add((subsystem, group))
     assert len(moved) == len(groups)  # the adaptation actually ran for every group
+
+
+def test_wrapper_names_unknown_and_missing_signals(arm_controller):
+    """The Python wrapper's fast path still refuses a wrong signal set, naming the signal."""
+    import pytest
+
+    sensors = {n: 7e6 for n in arm_controller.sensor_names}
+    references = {n: 0.0 for n in arm_controller.reference_names}
+    with pytest.raises(KeyError, match="unknown sensor signal\\(s\\): bogus"):
+        arm_controller.step({**sensors, "bogus": 1.0}, references)
+    with pytest.raises(KeyError, match="missing sensor signal\\(s\\): p_s"):
+        arm_controller.step({k: v for k, v in sensors.items() if k != "p_s"}, references)
+    with pytest.raises(KeyError, match="missing reference signal\\(s\\): q_d.lift"):
+        arm_controller.step(sensors, {k: v for k, v in references.items() if k != "q_d.lift"})
+    out = arm_controller.step(sensors, references)
+    assert set(out) == {*arm_controller.output_names, "status"}
+    assert all(isinstance(v, float) for k, v in out.items() if k != "status")

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import ctypes
 import json
+import struct
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -64,6 +65,9 @@ class Controller:
         self._Sensors = _signal_struct("Sensors", [cname[n] for n in self.sensor_names], self._real, False)
         self._References = _signal_struct("References", [cname[n] for n in self.reference_names], self._real, False)
         self._Outputs = _signal_struct("Outputs", [cname[n] for n in self.output_names], self._real, True)
+        self._output_format = f"={len(self.output_names)}{'d' if real == 'double' else 'f'}"
+        if self._Outputs.status.offset != struct.calcsize(self._output_format):
+            raise GeneratedFolderError(f"{self.folder}: unexpected padding in the outputs struct")
         self._Params = self._params_struct()
         self._check_sizes()
         self._step = getattr(self._lib, f"{self.prefix}_step")
@@ -127,25 +131,30 @@ class Controller:
         return int(self._init(ctypes.byref(self.params), self._state))
 
     # -- stepping -------------------------------------------------------------------
-    def _fill(self, struct, names: list[str], values: Mapping[str, float], what: str):
-        unknown = set(values) - set(names)
-        if unknown:
-            raise KeyError(f"unknown {what} signal(s): {', '.join(sorted(unknown))}")
-        missing = [n for n in names if n not in values]
-        if missing:
+    @staticmethod
+    def _fill(struct_type, names: list[str], values: Mapping[str, float], what: str):
+        """The C struct of ``values`` (fields in manifest order, like ``names``)."""
+        try:
+            ordered = [float(values[n]) for n in names]
+        except KeyError:
+            ordered = None
+        if ordered is None or len(values) != len(names):
+            unknown = set(values) - set(names)
+            if unknown:
+                raise KeyError(f"unknown {what} signal(s): {', '.join(sorted(unknown))}")
+            missing = [n for n in names if n not in values]
             raise KeyError(f"missing {what} signal(s): {', '.join(missing)}")
-        for n in names:
-            setattr(struct, self._cname[n], float(values[n]))
-        return struct
+        return struct_type(*ordered)
 
     def step(self, sensors: Mapping[str, float], references: Mapping[str, float]) -> dict:
         """One control period; returns every output by signal name, plus ``status``."""
-        s = self._fill(self._Sensors(), self.sensor_names, sensors, "sensor")
-        r = self._fill(self._References(), self.reference_names, references, "reference")
+        s = self._fill(self._Sensors, self.sensor_names, sensors, "sensor")
+        r = self._fill(self._References, self.reference_names, references, "reference")
         out = self._Outputs()
         self._step(self._state, ctypes.byref(self.params), ctypes.byref(s), ctypes.byref(r),
                    ctypes.byref(out))  # fmt: skip
-        result = {n: getattr(out, self._cname[n]) for n in self.output_names}
+        # the outputs are n reals followed by the status word: one unpack, not n getattr
+        result = dict(zip(self.output_names, struct.unpack_from(self._output_format, out)))
         result["status"] = int(out.status)
         return result
 
