@@ -65,6 +65,15 @@ def test_different_text_is_never_shared():
     assert shared_code(bodies, ["c", "a"]) == {}
 
 
+def test_text_that_reads_file_local_data_is_never_shared():
+    """Same text, but a name that may mean something else in another file (a constant
+    table, another function): not shared. CasADi's generic helpers are fine."""
+    local = {"a": "x=casadi_c0[1];", "b": "x=casadi_c0[1];"}
+    assert shared_code(local, ["a", "b"]) == {}
+    generic = {"a": "casadi_real x=casadi_fmax(y,casadi_sq(z));", "b": "casadi_real x=casadi_fmax(y,casadi_sq(z));"}
+    assert shared_code(generic, ["a", "b"]) == {"b": "a"}
+
+
 def test_the_parser_refuses_an_unknown_layout():
     with pytest.raises(RuntimeError, match="unexpected CasADi code layout"):
         kernel_bodies("int f(void) { return 0; }\n")

@@ -155,6 +155,13 @@ _PUBLIC_KERNEL = re.compile(r"^int (\w+)\(const casadi_real\*\* arg, [^)]*\)\{\n
 _STATIC_KERNEL = re.compile(r"^static int (casadi_f\d+)\(const casadi_real\*\* arg, .*?^\}\n", re.S | re.M)
 
 
+# Names a kernel body may use and still mean the same in every file: CasADi's types and
+# its small math helpers, whose definitions are the same text in every file.
+_CASADI_NAME = re.compile(r"\bcasadi_\w+")
+_GENERIC_NAMES = {"casadi_real", "casadi_int", "casadi_f", "casadi_fmax", "casadi_fmin", "casadi_sq",
+                  "casadi_fabs", "casadi_sign"}  # fmt: skip
+
+
 def kernel_bodies(source: str) -> dict[str, str]:
     """Kernel name -> the C text that computes it, with its file-local name neutralised."""
     statics = {m.group(1): m.group(0).replace(m.group(1), "casadi_f", 1) for m in _STATIC_KERNEL.finditer(source)}
@@ -179,6 +186,8 @@ def shared_code(bodies: dict[str, str], order: list[str]) -> dict[str, str]:
     shared = {}
     for name in order:
         body = bodies[name]
+        if not set(_CASADI_NAME.findall(body)) <= _GENERIC_NAMES:
+            continue  # it reads file-local data (a constant table, another function): never shared
         if body in first:
             shared[name] = first[body]
         else:
