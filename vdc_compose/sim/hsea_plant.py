@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from vdc_compose.sim.plant import _root
+from vdc_compose.sim.plant import end_stop_force, valve_flows
 from vdc_compose.variant.schema import SeriesElasticActuator, Variant
 
 
@@ -112,27 +112,16 @@ class HseaPlant:
         f_s = self.spring_force(x_c - self.actuator.offset - x_l)
         f_env = o.contact.force(x_l, v_l)
         a_l = (f_s - f_env - self._friction(o.rail_coulomb, o.rail_viscous, v_l)) / self.load_mass
-        # valve: second-order spool with saturation, orifices of VDC_NOTES sec. 5
         target = command if o.valve_open else 0.0
-        spool_acc = self.spool_omega**2 * (target - spool) - 2 * self.spool_zeta * self.spool_omega * spool_rate
-        if (spool >= 1 and spool_acc > 0) or (spool <= -1 and spool_acc < 0):
-            spool_acc, spool_rate = 0.0, 0.0
-        u = min(max(spool, -1.0), 1.0)
-        c = self.valve_coefficient
-        if u >= 0:
-            q_a, q_b = c * u * _root(self.supply - p_a), -c * u * _root(p_b - self.tank)
-        else:
-            q_a, q_b = c * u * _root(p_a - self.tank), -c * u * _root(self.supply - p_b)
+        q_a, q_b, spool_rate, spool_acc = valve_flows(
+            target, spool, spool_rate, self.spool_omega, self.spool_zeta, self.valve_coefficient,
+            p_a, p_b, self.supply, self.tank)  # fmt: skip
         leak = self.actuator.cylinder.leakage * (p_a - p_b)
         volume_a, volume_b = self.chamber_volumes(x_c)
         beta = self.actuator.cylinder.bulk_modulus
         dp_a = beta / volume_a * (q_a - self.area_a * v_c - leak)
         dp_b = beta / volume_b * (q_b + self.area_b * v_c + leak)
-        stop = 0.0
-        if x_c < 0:
-            stop = o.end_stop_stiffness * (-x_c) - o.end_stop_damping * min(v_c, 0.0)
-        elif x_c > self.stroke:
-            stop = -o.end_stop_stiffness * (x_c - self.stroke) - o.end_stop_damping * max(v_c, 0.0)
+        stop = end_stop_force(x_c, v_c, self.stroke, o)
         piston = self.area_a * p_a - self.area_b * p_b - self._friction(self.coulomb, self.viscous, v_c)
         a_c = (piston + stop - f_s) / self.piston_mass
         return np.array([v_l, a_l, v_c, a_c, dp_a, dp_b, spool_rate, spool_acc])

@@ -173,30 +173,16 @@ class ArmPlant:
         ``k`` at piston position ``x`` and velocity ``v``."""
         a, o = self.actuators[k], self.options
         p_a, p_b, spool, spool_rate = state[2 * self.n + 4 * k : 2 * self.n + 4 * k + 4].tolist()  # floats: faster
-        # valve: second-order spool with saturation (VDC_NOTES sec. 5 orifices)
-        spool_acc = a.spool_omega**2 * (command - spool) - 2 * a.spool_zeta * a.spool_omega * spool_rate
-        if (spool >= 1 and spool_acc > 0) or (spool <= -1 and spool_acc < 0):
-            spool_acc, spool_rate = 0.0, 0.0
-        u = min(max(spool, -1.0), 1.0)
-        c = a.valve_coefficient
-        if u >= 0:
-            q_a = c * u * _root(self.supply - p_a)
-            q_b = -c * u * _root(p_b - self.tank)
-        else:
-            q_a = c * u * _root(p_a - self.tank)
-            q_b = -c * u * _root(self.supply - p_b)
+        q_a, q_b, spool_rate, spool_acc = valve_flows(
+            command, spool, spool_rate, a.spool_omega, a.spool_zeta, a.valve_coefficient,
+            p_a, p_b, self.supply, self.tank)  # fmt: skip
         leak = a.leakage * (p_a - p_b)
         volume_a = a.dead_volume_a + a.area_a * min(max(x, 0.0), a.stroke)
         volume_b = a.dead_volume_b + a.area_b * (a.stroke - min(max(x, 0.0), a.stroke))
         dp_a = a.bulk_modulus / volume_a * (q_a - a.area_a * v - leak)
         dp_b = a.bulk_modulus / volume_b * (q_b + a.area_b * v + leak)
         friction = self._friction(a, v)
-        stop = 0.0
-        if x < 0:
-            stop = o.end_stop_stiffness * (-x) - o.end_stop_damping * min(v, 0.0)
-        elif x > a.stroke:
-            stop = -o.end_stop_stiffness * (x - a.stroke) - o.end_stop_damping * max(v, 0.0)
-        force = a.area_a * p_a - a.area_b * p_b - friction + stop
+        force = a.area_a * p_a - a.area_b * p_b - friction + end_stop_force(x, v, a.stroke, o)
         return force, [dp_a, dp_b, spool_rate, spool_acc]
 
     def joint_acceleration(self, q, dq, tau) -> np.ndarray:
@@ -234,6 +220,32 @@ class ArmPlant:
             for j in (0, 1):
                 i = 2 * n + 4 * k + j
                 state[i] = min(max(state[i], 1.0e4), 1.2 * self.supply)
+
+
+def valve_flows(command: float, spool: float, spool_rate: float, omega: float, zeta: float, coefficient: float,
+                p_a: float, p_b: float, supply: float, tank: float) -> tuple[float, float, float, float]:
+    """Second-order spool with saturation and square-root orifices (VDC_NOTES sec. 5):
+    ``(q_a, q_b, spool rate, spool acceleration)``; the rate is zeroed at a saturated stop."""
+    spool_acc = omega**2 * (command - spool) - 2 * zeta * omega * spool_rate
+    if (spool >= 1 and spool_acc > 0) or (spool <= -1 and spool_acc < 0):
+        spool_acc, spool_rate = 0.0, 0.0
+    u = min(max(spool, -1.0), 1.0)
+    if u >= 0:
+        q_a = coefficient * u * _root(supply - p_a)
+        q_b = -coefficient * u * _root(p_b - tank)
+    else:
+        q_a = coefficient * u * _root(p_a - tank)
+        q_b = -coefficient * u * _root(supply - p_b)
+    return q_a, q_b, spool_rate, spool_acc
+
+
+def end_stop_force(x: float, v: float, stroke: float, options) -> float:
+    """Spring-damper force of the piston's end stops at position ``x`` in ``[0, stroke]``."""
+    if x < 0:
+        return options.end_stop_stiffness * (-x) - options.end_stop_damping * min(v, 0.0)
+    if x > stroke:
+        return -options.end_stop_stiffness * (x - stroke) - options.end_stop_damping * max(v, 0.0)
+    return 0.0
 
 
 def _root(dp: float) -> float:
