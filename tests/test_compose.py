@@ -145,8 +145,8 @@ def test_cli_graph(tmp_path, suffix):
 
 
 def test_cli_graph_rejects_unknown_format(tmp_path):
-    result = run_cli("graph", FLAGSHIP, "-o", tmp_path / "sog.png")
-    assert result.returncode == 2 and ".dot or .svg" in result.stderr
+    result = run_cli("graph", FLAGSHIP, "-o", tmp_path / "sog.bmp")
+    assert result.returncode == 2 and ".dot, .svg, .png or .pdf" in result.stderr
 
 
 def test_cli_urdf(tmp_path):

@@ -142,10 +142,11 @@ def prove(variant: VariantArg) -> None:
 @app.command()
 def graph(
     variant: VariantArg,
-    output: Annotated[Path, typer.Option("-o", "--output", help="FILE.dot or FILE.svg")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="FILE.dot, FILE.svg, FILE.png or FILE.pdf")],
 ) -> None:
     """Draw the simple oriented graph (SOG) of subsystems and cutting points.
 
+    DOT and SVG need nothing else; PNG and PDF are drawn with matplotlib (the `sim` extra).
     Example: vdc-compose graph variants/hiab033_arm.yaml -o arm.svg
     """
 
@@ -155,13 +156,34 @@ def graph(
         from vdc_compose.variant import load_variant
 
         writers = {".dot": to_dot, ".svg": to_svg}
-        if output.suffix not in writers:
-            _fail(EXIT_BAD_INPUT, f"{output}: the picture must end in .dot or .svg")
+        suffix = output.suffix.lower()
+        if suffix not in (*writers, ".png", ".pdf"):
+            _fail(EXIT_BAD_INPUT, f"{output}: the picture must end in .dot, .svg, .png or .pdf")
         sog = build_sog(load_variant(variant))
-        _write_text_atomically(output, writers[output.suffix](sog))
+        if suffix in writers:
+            _write_text_atomically(output, writers[suffix](sog))
+        else:
+            try:
+                import matplotlib  # noqa: F401
+            except ImportError:
+                _fail(EXIT_BAD_INPUT, f"{output}: PNG and PDF pictures need matplotlib "
+                      "(pip install 'vdc-compose[sim]'); .svg and .dot need nothing")  # fmt: skip
+            _write_image_atomically(output, sog)
         typer.echo(f"wrote {output}")
 
     _guarded(run)
+
+
+def _write_image_atomically(path: Path, sog) -> None:
+    from vdc_compose.sog.picture import write_image
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    partial = path.with_name(f".{path.name}.partial{path.suffix}")
+    try:
+        write_image(sog, partial)
+        os.replace(partial, path)
+    finally:
+        partial.unlink(missing_ok=True)
 
 
 @app.command()
