@@ -121,7 +121,7 @@ def test_cli_missing_variant_file_is_bad_input(tmp_path):
 
 
 def test_cli_schema_is_json_schema():
-    result = run_cli("schema")
+    result = run_cli("schema", "--resolved")
     assert result.returncode == 0
     schema = json.loads(result.stdout)
     assert schema["title"] == "Variant"

@@ -366,14 +366,22 @@ def simulate(
 
 
 @app.command()
-def schema() -> None:
-    """Print the JSON Schema of the variant format.
+def schema(
+    resolved: Annotated[
+        bool, typer.Option("--resolved", help="the schema of the model after includes are merged, not of the files")
+    ] = False,
+) -> None:
+    """Print the JSON Schema of variant files as written (include: and overrides allowed).
 
+    Point an editor's YAML language server at it to check files while typing, e.g. with a first
+    line `# yaml-language-server: $schema=variant.schema.json`.
     Example: vdc-compose schema > variant.schema.json
     """
     from vdc_compose.variant.schema import Variant
+    from vdc_compose.variant.written_schema import as_written
 
-    typer.echo(json.dumps(Variant.model_json_schema(), indent=2))
+    resolved_schema = Variant.model_json_schema()
+    typer.echo(json.dumps(resolved_schema if resolved else as_written(resolved_schema), indent=2))
 
 
 @app.command()

@@ -49,6 +49,8 @@ class Origin(Model):
 
 
 class Limits(Model):
+    """Joint position, velocity and effort limits (URDF convention)."""
+
     lower: Real = Field(description="lower joint limit [rad or m]")
     upper: Real = Field(description="upper joint limit [rad or m]")
     velocity: Positive = Field(1.0, description="velocity limit [rad/s or m/s]")
@@ -65,7 +67,7 @@ class Joint(Model):
     """The joint that connects a link to its parent; its frame is the link's body frame."""
 
     name: Name
-    type: Literal["revolute", "prismatic"]
+    type: Literal["revolute", "prismatic"] = Field(description="revolute (angle in rad) or prismatic (travel in m)")
     axis: Vec3 = Field((0.0, 0.0, 1.0), description="unit axis in the joint frame")
     origin: Origin = Origin()
     limits: Limits
@@ -124,6 +126,8 @@ class Adaptation(Model):
 
 
 class LinkControl(Model):
+    """Gains of a link's rigid-body controller and its inertial-parameter adaptation."""
+
     velocity_gain: Positive = Field(
         5.0, description="K_A = velocity_gain * I in F*_r = Y theta + K_A (V_r - V) [N s/m]"
     )
@@ -451,6 +455,8 @@ Base = Annotated[FixedBase | FloatingBase, Field(discriminator="kind")]
 
 
 class Hydraulics(Model):
+    """Nominal supply and tank pressures of the hydraulic circuit."""
+
     supply_pressure: Positive = Field(20.0e6, description="p_s nominal [Pa]")
     tank_pressure: NonNegative = Field(0.0, description="p_t nominal [Pa]")
 
@@ -462,6 +468,8 @@ class Hydraulics(Model):
 
 
 class ControlLoop(Model):
+    """The control task: its rate and the filter of the required piston force derivative."""
+
     rate_hz: Positive = Field(1000.0, description="control rate [Hz]")
     force_derivative_filter_hz: Positive = Field(
         8.0, description="cut-off of the filtered numerical derivative of f_pr [Hz]"
@@ -525,7 +533,7 @@ class Variant(Model):
     """One product variant: base + links + actuators."""
 
     name: Name
-    description: str = ""
+    description: str = Field("", description="free text for people; written escaped into generated comments")
     base: Base = FixedBase()
     hydraulics: Hydraulics = Hydraulics()
     control: ControlLoop = ControlLoop()
