@@ -6,6 +6,7 @@ import json
 import subprocess
 import sys
 
+import pytest
 from conftest import REPO
 
 
@@ -57,3 +58,55 @@ def test_instruction_count_needs_valgrind(arm_generated, tmp_path):
                             cwd=REPO, capture_output=True, text=True, env=env)  # fmt: skip
     assert result.returncode == 1, result.stderr
     assert "valgrind" in result.stderr and "Traceback" not in result.stderr
+
+
+SHIPPED_FOLDERS = sorted(p.parent.name for p in (REPO / "generated").glob("*/manifest.json")
+                         if not p.parent.name.startswith("chain_"))  # fmt: skip
+
+
+@pytest.mark.parametrize("name", SHIPPED_FOLDERS)
+def test_bench_builds_and_runs_on_every_shipped_folder(name):
+    """Joint-space, Cartesian, floating-base, HSEA and linear folders alike (the harness fills
+    each input by its signal name and takes its RNEA parameters from the variant)."""
+    result = subprocess.run([sys.executable, "-m", "vdc_compose", "bench", str(REPO / "generated" / name), "--json",
+                             "--steps", "1000"], cwd=REPO, capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    figures = json.loads(result.stdout)
+    assert figures["step_ns"]["median"] > 0 and figures["rnea_param_ns"]["median"] > 0
+    # no input the harness fills may put the step into the safe state
+    safe = {b["bit"] for b in json.loads((REPO / "generated" / name / "manifest.json").read_text())["status_bits"]
+            if b["safe_state"]}  # fmt: skip
+    assert not any(figures["status_or"] & (1 << bit) for bit in safe), figures["status_or"]
+
+
+def _instructions(folder, *extra):
+    from toolchains import require_tool
+
+    require_tool("valgrind", "valgrind")
+    command = [sys.executable, "-m", "vdc_compose", "bench", str(folder), "--instructions", "--json", "--steps", "1000"]
+    result = subprocess.run([*command, *extra], cwd=REPO, capture_output=True, text=True, timeout=900)
+    assert result.returncode == 0, result.stderr
+    return json.loads(result.stdout)
+
+
+def test_instructions_of_a_one_joint_rnea_are_found():
+    """A 1-DOF RNEA is below callgrind_annotate's default listing threshold."""
+    counts = _instructions(REPO / "generated" / "hsea_1dof")["instructions_per_call"]
+    assert counts["step"] > counts["rnea_param"] > 0
+
+
+def test_adaptation_on_costs_instructions(arm_generated):
+    off, on = _instructions(arm_generated), _instructions(arm_generated, "--adapt")
+    assert off["adaptation"] == "as composed" and on["adaptation"] == "all groups on"
+    assert on["instructions_per_call"]["step"] > 1.1 * off["instructions_per_call"]["step"]
+    assert on["instructions_per_call"]["rnea_param"] == off["instructions_per_call"]["rnea_param"]
+
+
+@pytest.mark.slow
+def test_native_pinocchio_rnea_is_counted(arm_generated):
+    """Pinocchio's C++ rnea on the folder's URDF (about 2 900 instructions for the flagship)."""
+    pytest.importorskip("pinocchio")
+    figures = _instructions(arm_generated, "--pinocchio")
+    native = figures["instructions_per_call"]["pinocchio_rnea"]
+    assert 500 < native < 20_000
+    assert figures["ratio_step_over_pinocchio_rnea"] == figures["instructions_per_call"]["step"] / native

@@ -253,11 +253,14 @@ def _timing_lines(result: dict) -> list[str]:
 def _instruction_lines(counted: dict) -> list[str]:
     c = counted["instructions_per_call"]
     lines = [f"instructions per call (valgrind callgrind, {counted['steps']} steps, "
-             f"flags {counted['compiler_flags']}):"]  # fmt: skip
-    for key, label in (("step", "controller step"), ("rnea_param", "RNEA (params)"), ("rnea", "RNEA (constants)")):
-        lines.append(f"{label:18}{c[key]:10.0f}")
+             f"flags {counted['compiler_flags']}, adaptation {counted['adaptation']}):"]  # fmt: skip
+    labels = (("step", "controller step"), ("rnea_param", "RNEA (params)"), ("rnea", "RNEA (constants)"),
+              ("pinocchio_rnea", "Pinocchio rnea"))  # fmt: skip
+    lines += [f"{label:18}{c[key]:10.0f}" for key, label in labels if key in c]
     lines.append(f"ratio step / RNEA (params): {counted['ratio_step_over_rnea_param']:.2f}, "
-                 f"step / RNEA (constants): {counted['ratio_step_over_rnea']:.2f}")  # fmt: skip
+                 f"step / RNEA (constants): {counted['ratio_step_over_rnea']:.2f}"
+                 + (f", step / Pinocchio rnea: {counted['ratio_step_over_pinocchio_rnea']:.2f}"
+                    if "pinocchio_rnea" in c else ""))  # fmt: skip
     return lines
 
 
@@ -274,20 +277,28 @@ def bench(
             "(repeatable; 2000 steps unless --steps is given)",
         ),
     ] = False,
+    adapt: Annotated[
+        bool, typer.Option("--adapt", help="switch every adaptation group on (default: as composed)")
+    ] = False,
+    pinocchio: Annotated[
+        bool, typer.Option("--pinocchio", help="with --instructions: also count Pinocchio's native rnea on the URDF")
+    ] = False,
 ) -> None:
     """Time the generated step beside a generated RNEA of the same arm (same binary).
 
     Example: vdc-compose bench generated/hiab033_arm --json
+    Example: vdc-compose bench generated/hiab033_arm --instructions --adapt
     """
 
     def run() -> None:
         from vdc_compose.runtime.bench import count_instructions, run_bench
 
         if instructions:
-            figures = count_instructions(generated_dir, 2000 if steps == 100_000 else steps)
+            figures = count_instructions(generated_dir, 2000 if steps == 100_000 else steps, adapt=adapt,
+                                         pinocchio=pinocchio)  # fmt: skip
             lines = _instruction_lines(figures)
         else:
-            figures = run_bench(generated_dir, steps)
+            figures = run_bench(generated_dir, steps, adapt=adapt)
             lines = _timing_lines(figures)
         typer.echo(json.dumps(figures) if as_json else "\n".join(lines))
 

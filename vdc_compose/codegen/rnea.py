@@ -15,8 +15,9 @@ import numpy as np
 from vdc_compose.codegen.kernels import generate_subsystem_source
 from vdc_compose.derive import Derivation
 from vdc_compose.subsystems.rigid_link import joint_transform
-from vdc_compose.symbolic.rigid_body import SpatialInertia
+from vdc_compose.symbolic.rigid_body import SpatialInertia, inertial_parameters
 from vdc_compose.symbolic.spatial import rot_rpy, skew
+from vdc_compose.urdf import to_urdf
 
 
 def rnea_function(derivation: Derivation, parametric: bool = False) -> ca.Function:
@@ -92,6 +93,50 @@ def rnea_function(derivation: Derivation, parametric: bool = False) -> ca.Functi
     )  # fmt: skip
 
 
+def _c(value: float) -> str:
+    return repr(float(value))
+
+
+def _pool_rules(derivation: Derivation, joints: list[str], outputs: set[str]) -> tuple[list, list, list]:
+    """How the harness fills each sensor and reference of a pool sample, by signal name:
+    joints inside their limits, chambers between tank and supply, Cartesian position
+    references at the TCP of the pose (read from the controller's ``x.*`` outputs), other
+    references small, other sensors (platform motion, spring) at rest or near it."""
+    hydraulics = derivation.sog.variant.hydraulics
+    p_s, p_t = hydraulics.supply_pressure, hydraulics.tank_pressure
+    index = {name: i for i, name in enumerate(joints)}
+    sensors, references, tcp = [], [], []
+    for signal in derivation.sensors:
+        head, _, tail = signal.name.partition(".")
+        if head in ("q", "dq") and tail in index:
+            value = f"{head}[k][{index[tail]}]"
+        elif head in ("p_a", "p_b"):
+            value = f"uniform({_c(p_t + 0.1 * (p_s - p_t))}, {_c(p_s - 0.1 * (p_s - p_t))})"
+        elif signal.name in ("p_s", "p_t"):
+            value = _c(p_s if signal.name == "p_s" else p_t)
+        elif head == "x_sp":
+            value = "uniform(-0.004, 0.004)"
+        elif head == "dx_sp":
+            value = "uniform(-0.05, 0.05)"
+        else:
+            value = "0.0"
+        sensors.append({"field": signal.c_name, "value": value})
+    for signal in derivation.references:
+        head, _, tail = signal.name.partition(".")
+        if head == "q_d" and tail in index:
+            value = f"q[k][{index[tail]}] + uniform(-0.01, 0.01)"
+        elif head == "dq_d" and tail in index:
+            value = f"dq[k][{index[tail]}] + uniform(-0.05, 0.05)"
+        elif head == "ddq_d" and tail in index:
+            value = f"ddq[k][{index[tail]}]"
+        else:
+            value = "uniform(-0.01, 0.01)"
+        if head == "x_d" and f"x.{tail}" in outputs:
+            tcp.append({"field": signal.c_name, "output": f"x.{tail}".replace(".", "_")})
+        references.append({"field": signal.c_name, "value": value})
+    return sensors, references, tcp
+
+
 def bench_files(derivation: Derivation, env: jinja2.Environment, context: dict) -> dict[str, str]:
     """``bench/``: the RNEA kernel and the timing harness (not needed on a PLC)."""
     prefix = derivation.prefix
@@ -105,15 +150,26 @@ def bench_files(derivation: Derivation, env: jinja2.Environment, context: dict) 
         lim = link.joint.limits
         joints.append({"name": link.joint.name, "lower": lim.lower, "upper": lim.upper,
                        "velocity": lim.velocity})  # fmt: skip
-    pressures = [s.c_name for s in derivation.sensors if s.name.startswith(("p_a.", "p_b."))]
+    outputs = [o.name for o in context["outputs"]]
+    sensors, references, tcp = _pool_rules(derivation, [j["name"] for j in joints], set(outputs))
+    theta = np.concatenate([inertial_parameters(link.inertial.mass, link.inertial.com, link.inertial.inertia)
+                            for link in links])  # fmt: skip
+    rotation = np.concatenate([np.array(rot_rpy(ca.DM(link.joint.origin.rpy)).full()).flatten(order="F")
+                               for link in links])  # fmt: skip
+    translation = [x for link in links for x in link.joint.origin.xyz]
+    gravity = getattr(derivation.sog.variant.base, "gravity", (0.0, 0.0, -9.81))
+    adapt_fields = [f"{m.name}.{p.name}" for m in derivation.subsystems for p in m.params
+                    if p.name.endswith("_adapt") and p.size == 1]  # fmt: skip
     bench = env.get_template("bench_main.c.j2").render(
-        {**context, "joints": joints, "pressure_fields": pressures,
-         "links": [link.name for link in links], "base": derivation.sog.variant.base.name,
-         "supply": derivation.sog.variant.hydraulics.supply_pressure,
-         "tank": derivation.sog.variant.hydraulics.tank_pressure}
+        {**context, "joints": joints, "links": [link.name for link in links],
+         "sensor_rules": sensors, "reference_rules": references, "tcp_rules": tcp,
+         "adapt_fields": adapt_fields, "checksum_output": context["outputs"][0].c_name,
+         "theta": ", ".join(map(_c, theta)), "rotation": ", ".join(map(_c, rotation)),
+         "translation": ", ".join(map(_c, translation)), "gravity": ", ".join(map(_c, gravity))}
     )  # fmt: skip
     return {
         f"bench/{prefix}_rnea.c": source,
         f"bench/{prefix}_rnea.h": header,
         "bench/bench_main.c": bench,
+        f"bench/{prefix}.urdf": to_urdf(derivation.sog.variant),  # for a native Pinocchio RNEA beside ours
     }
