@@ -158,14 +158,14 @@ def test_golden_comparison_reports_regressions():
 
 @pytest.mark.parametrize(
     "args, message",
-    [(["--scenario", "no_such"], "unknown scenario"), (["--scenario", "arm_tracking"], None)],
+    [(["--scenario", "no_such"], "unknown scenario"), (["--scenario", "floating_base_waves"], None)],
 )
 def test_simulate_bad_input(tmp_path, args, message):
-    if message is None:  # the right scenario for the wrong variant
+    if message is None:  # a scenario still in Python, tied to its variant (scenario files are not)
         other = tmp_path / "other.yaml"
         other.write_text(FLAGSHIP.read_text().replace("name: hiab033_arm", "name: other_arm").replace(
             "include: modules/", f"include: {(REPO / 'variants' / 'modules').as_posix()}/"))  # fmt: skip
-        variant, message = other, "written for variant 'hiab033_arm'"
+        variant, message = other, "written for variant 'hiab033_floating'"
     else:
         variant = FLAGSHIP
     result = subprocess.run([sys.executable, "-m", "vdc_compose", "simulate", str(variant), *args, "-o",

@@ -305,73 +305,96 @@ def bench(
     _guarded(run)
 
 
+def _scenario_help() -> str:
+    from vdc_compose.scenario import shipped_scenarios
+
+    names = ", ".join(shipped_scenarios())
+    return f"scenario file (FILE.yaml) or the name of a shipped one ({names}; more in sim/scenarios.py)"
+
+
+class _Progress:
+    """A progress bar on a terminal; one line per 10 % when stderr is piped or logged."""
+
+    def __init__(self, label: str):
+        self.label, self.tty, self.shown = label, sys.stderr.isatty(), 0
+        self.bar = typer.progressbar(length=1000, label=label, file=sys.stderr) if self.tty else None
+
+    def __enter__(self):
+        if self.bar is not None:
+            self.bar.__enter__()
+        return self
+
+    def __exit__(self, *exc):
+        if self.bar is not None:
+            self.bar.__exit__(*exc)
+
+    def __call__(self, fraction: float) -> None:
+        done = min(int(fraction * 1000), 1000)
+        if self.bar is not None:
+            if done > self.shown:
+                self.bar.update(done - self.shown)
+                self.shown = done
+        elif done // 100 > self.shown // 100:
+            self.shown = done
+            typer.echo(f"{self.label}: {done // 10} %", err=True)
+
+
 @app.command()
 def simulate(
     variant: VariantArg,
-    scenario: Annotated[str, typer.Option("--scenario", help="scenario name, e.g. arm_tracking")],
+    scenario: Annotated[str, typer.Option("--scenario", help=_scenario_help())],
     out: Annotated[Path, typer.Option("-o", "--out", help="folder for summary.json, trace.csv, *.png")] = Path(
         "sim_out"
     ),
-    check: Annotated[bool, typer.Option(help="compare with tests/golden/<scenario>; exit 1 on regression")] = False,
+    check: Annotated[bool, typer.Option(help="compare with tests/golden/<scenario> and require the scenario's "
+                                             "acceptance; exit 1 on a regression or a failed acceptance")] = False,
     update_golden: Annotated[bool, typer.Option(help="rewrite tests/golden/<scenario> deliberately")] = False,
     golden: Annotated[Path, typer.Option(help="golden root folder")] = Path("tests/golden"),
     plant: Annotated[str, typer.Option(help="'auto' (compiled C where it reproduces the golden traces: arm, "
                                             "platform; Python for the gear gap), 'compiled' or 'python'")] = "auto",
+    as_json: Annotated[bool, typer.Option("--json", help="print summary.json to stdout instead of the table")] = False,
 ) -> None:
     """Close the loop around the generated controller on an independent plant.
 
+    A scenario file names joints and signals only, so it runs on any variant that has them.
     Example: vdc-compose simulate variants/hiab033_arm.yaml --scenario arm_tracking -o out
+    Example: vdc-compose simulate my_crane.yaml --scenario scenarios/lift_and_slew.yaml
     """
 
     def run() -> None:
         from vdc_compose.codegen.writer import write_folder_atomically
-        from vdc_compose.pipeline import compose as compose_variant
-        from vdc_compose.runtime.build import cache_dir
+        from vdc_compose.pipeline import simulate as simulate_variant
         from vdc_compose.sim import golden as golden_files
         from vdc_compose.sim import report
-        from vdc_compose.sim.scenarios import PLANT_KIND, SCENARIOS
-        from vdc_compose.variant import load_variant
 
         if plant not in ("auto", "compiled", "python"):
             _fail(EXIT_BAD_INPUT, f"--plant must be 'auto', 'compiled' or 'python', not '{plant}'")
-        PLANT_KIND.set(plant)
-        if scenario not in SCENARIOS:
-            _fail(EXIT_BAD_INPUT, f"unknown scenario '{scenario}'; available: {', '.join(SCENARIOS)}")
-        spec = SCENARIOS[scenario]
-        model = load_variant(variant)
-        if model.name != spec.variant:
-            _fail(EXIT_BAD_INPUT, f"scenario '{scenario}' is written for variant '{spec.variant}', "
-                                  f"not '{model.name}'")  # fmt: skip
-        generated = compose_variant(variant, cache_dir() / "generated").target
-        start = time.perf_counter()
-        with typer.progressbar(length=1000, label=f"{scenario}", file=sys.stderr) as bar:
-            done = [0]
-
-            def progress(fraction: float) -> None:
-                step = int(fraction * 1000) - done[0]
-                if step > 0:
-                    bar.update(step)
-                    done[0] += step
-
-            result = spec.run(generated, model, progress)
-        elapsed = time.perf_counter() - start
-        write_folder_atomically(out, report.files(result))
-        simulated = sum(trace.time[-1] + trace.time[1] for trace in result.runs.values())
-        typer.echo(f"wrote {out}/ ({simulated:.1f} s simulated in {elapsed:.1f} s, "
-                   f"{simulated / elapsed:.2f}x real time)")  # fmt: skip
-        for name, value in sorted(result.metrics.items()):
-            typer.echo(f"  {name:45} {value:.6g}")
+        with _Progress(Path(scenario).stem) as progress:
+            done = simulate_variant(variant, scenario, plant, progress)
+        result = done.result
+        timing = {"simulated_s": round(done.simulated_s, 3), "wall_s": round(done.wall_s, 3)}
+        write_folder_atomically(out, report.files(result, **timing))
+        if as_json:
+            typer.echo(json.dumps(report.summary(result, **timing), indent=2))
+        else:
+            typer.echo(f"wrote {out}/ ({done.simulated_s:.1f} s simulated in {done.wall_s:.1f} s, "
+                       f"{done.simulated_s / done.wall_s:.2f}x real time)")  # fmt: skip
+            for name, value in sorted(result.metrics.items()):
+                typer.echo(f"  {name:45} {value:.6g}")
+            for text, holds in result.acceptance.items():
+                typer.echo(f"  {'PASS' if holds else 'FAIL'}  {text}")
         if update_golden:
-            write_folder_atomically(golden / scenario, golden_files.golden_files(result))
-            typer.echo(f"rewrote {golden / scenario}/")
+            write_folder_atomically(golden / result.scenario, golden_files.golden_files(result))
+            typer.echo(f"rewrote {golden / result.scenario}/", err=as_json)
         elif check:
-            problems = golden_files.compare(result, golden / scenario)
+            problems = golden_files.compare(result, golden / result.scenario)
+            problems += [f"acceptance failed: {text}" for text, holds in result.acceptance.items() if not holds]
             if problems:
-                typer.echo("regression against the golden traces:", err=True)
+                typer.echo("regression against the golden traces or the acceptance:", err=True)
                 for line in problems:
                     typer.echo(f"  {line}", err=True)
                 raise typer.Exit(EXIT_VERIFICATION)
-            typer.echo(f"matches {golden / scenario}/")
+            typer.echo(f"matches {golden / result.scenario}/", err=as_json)
 
     _guarded(run)
 
@@ -381,6 +404,7 @@ def schema(
     resolved: Annotated[
         bool, typer.Option("--resolved", help="the schema of the model after includes are merged, not of the files")
     ] = False,
+    scenario: Annotated[bool, typer.Option("--scenario", help="the schema of scenario files instead")] = False,
 ) -> None:
     """Print the JSON Schema of variant files as written (include: and overrides allowed).
 
@@ -391,7 +415,12 @@ def schema(
     from vdc_compose.variant.schema import Variant
     from vdc_compose.variant.written_schema import as_written
 
-    resolved_schema = Variant.model_json_schema()
+    if scenario:
+        from vdc_compose.scenario.schema import Scenario
+
+        resolved_schema = Scenario.model_json_schema()
+    else:
+        resolved_schema = Variant.model_json_schema()
     typer.echo(json.dumps(resolved_schema if resolved else as_written(resolved_schema), indent=2))
 
 

@@ -89,4 +89,68 @@ def _testbench(emission: Emission, files: dict[str, bytes], request: TestbenchRe
     return bench.render(request, recording, emission.layout, _environment(), emission.context, parameters)
 
 
-__all__ = ["ComposeResult", "ProofRefuted", "TestbenchError", "TestbenchRequest", "compose", "derive_variant"]
+@dataclass(frozen=True)
+class SimulationResult:
+    result: object  # sim.scenarios.ScenarioResult
+    simulated_s: float
+    wall_s: float
+
+
+def resolve_scenario(reference: str | Path):
+    """A scenario file (path), a shipped scenario file (name), or a Python scenario (name):
+    returns ``("file", Scenario)`` or ``("python", spec)``; ScenarioError when unknown."""
+    from vdc_compose.scenario import ScenarioError, load_scenario, shipped_scenarios
+    from vdc_compose.sim.scenarios import SCENARIOS
+    from vdc_compose.variant.loader import Location
+
+    reference = str(reference)
+    path = Path(reference)
+    if reference.endswith((".yaml", ".yml")) or path.is_file():
+        if not path.is_file():
+            raise ScenarioError(Location(path, 1), "", "scenario file does not exist")
+        return "file", load_scenario(path)
+    shipped = shipped_scenarios()
+    if reference in shipped:
+        return "file", load_scenario(shipped[reference])
+    if reference in SCENARIOS:
+        return "python", SCENARIOS[reference]
+    names = sorted({*shipped, *SCENARIOS})
+    raise ScenarioError(Location(Path(reference), 1), "", f"unknown scenario '{reference}'; shipped scenarios: "
+                        f"{', '.join(names)}; or give a scenario file (FILE.yaml)")  # fmt: skip
+
+
+def simulate(variant_path: str | Path, scenario: str | Path, plant: str = "auto", progress=None) -> SimulationResult:
+    """Compose the variant (cached by input hash) and run the scenario on it: a scenario file
+    runs on any variant with the names it uses; a Python scenario only on its own variant."""
+    import time
+
+    from vdc_compose.runtime.build import cache_dir
+    from vdc_compose.scenario import ScenarioError
+    from vdc_compose.sim.scenario_run import bind, run_scenario
+    from vdc_compose.sim.scenarios import PLANT_KIND
+    from vdc_compose.variant.loader import Location
+
+    kind, spec = resolve_scenario(scenario)
+    variant = load_variant(variant_path)
+    if kind == "python" and variant.name != spec.variant:
+        raise ScenarioError(Location(Path(str(scenario)), 1), "", f"scenario '{spec.name}' is still Python code "
+                            f"written for variant '{spec.variant}', not '{variant.name}'")  # fmt: skip
+    if kind == "file":
+        bind(spec, variant)  # every name the scenario uses exists in the variant, before any work
+    generated = compose(variant_path, cache_dir() / "generated").target
+    token = PLANT_KIND.set(plant)
+    start = time.perf_counter()
+    try:
+        if kind == "file":
+            result = run_scenario(spec, variant, generated, progress)
+        else:
+            result = spec.run(generated, variant, progress)
+    finally:
+        PLANT_KIND.reset(token)
+    wall = time.perf_counter() - start
+    simulated = sum(trace.time[-1] + trace.time[1] for trace in result.runs.values())
+    return SimulationResult(result, float(simulated), wall)
+
+
+__all__ = ["ComposeResult", "ProofRefuted", "SimulationResult", "TestbenchError", "TestbenchRequest", "compose",
+           "derive_variant", "resolve_scenario", "simulate"]  # fmt: skip

@@ -23,8 +23,10 @@ Q_ATOL = 1e-4  # rad (m for prismatic joints)
 
 
 def golden_files(result: ScenarioResult) -> dict[str, bytes]:
+    """The golden summary holds the metrics only (acceptance and timings are not regressions)."""
+    summary = {key: value for key, value in report.summary(result).items() if key in ("scenario", "variant", "metrics")}
     return {
-        "summary.json": (json.dumps(report.summary(result), indent=2) + "\n").encode(),
+        "summary.json": (json.dumps(summary, indent=2) + "\n").encode(),
         "trace.csv": report.trace_csv(result, every=GOLDEN_EVERY).encode(),
     }
 

@@ -12,9 +12,16 @@ from vdc_compose.sim.scenarios import ScenarioResult
 TRACE_EVERY = 10  # ms between rows of trace.csv
 
 
-def summary(result: ScenarioResult) -> dict:
-    return {"scenario": result.scenario, "variant": result.variant,
-            "metrics": {k: _round(v) for k, v in sorted(result.metrics.items())}}  # fmt: skip
+def summary(result: ScenarioResult, **extra) -> dict:
+    """``summary.json``: scenario, variant, metrics, and the acceptance results where the
+    scenario states any (plus ``extra`` fields such as ``simulated_s`` and ``wall_s``)."""
+    out = {"scenario": result.scenario, "variant": result.variant,
+           "metrics": {k: _round(v) for k, v in sorted(result.metrics.items())}}  # fmt: skip
+    if result.acceptance:
+        out["acceptance"] = dict(result.acceptance)
+        out["accepted"] = all(result.acceptance.values())
+    out.update(extra)
+    return out
 
 
 def _round(value: float) -> float | None:
@@ -88,8 +95,8 @@ def plots(result: ScenarioResult) -> dict[str, bytes]:
     return images
 
 
-def files(result: ScenarioResult) -> dict[str, bytes]:
-    out = {"summary.json": (json.dumps(summary(result), indent=2) + "\n").encode(),
+def files(result: ScenarioResult, **extra) -> dict[str, bytes]:
+    out = {"summary.json": (json.dumps(summary(result, **extra), indent=2) + "\n").encode(),
            "trace.csv": trace_csv(result).encode()}  # fmt: skip
     out.update(plots(result))
     return out

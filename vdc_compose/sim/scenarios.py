@@ -45,6 +45,7 @@ class ScenarioResult:
     runs: dict[str, Trace] = field(default_factory=dict)
     metrics: dict[str, float] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
+    acceptance: dict[str, bool] = field(default_factory=dict)  # expression -> holds (scenario files)
     # extra plots: file stem -> (y label, {run: (time, values)})
     series: dict[str, tuple[str, dict[str, tuple[np.ndarray, np.ndarray]]]] = field(default_factory=dict)
 

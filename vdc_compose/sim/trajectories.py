@@ -46,3 +46,27 @@ class PointToPoint:
         """Moves ``waypoints[i] -> waypoints[i+1]`` during ``times[i]`` = (start, end)."""
         points = [np.asarray(w, dtype=float) for w in waypoints]
         return PointToPoint(tuple(Segment(t0, t1, a, b) for (t0, t1), a, b in zip(times, points, points[1:])))
+
+
+@dataclass(frozen=True)
+class Ramps:
+    """A sequence of constant-speed moves between waypoints (linear ramps); holds the last."""
+
+    segments: tuple[Segment, ...]
+
+    def __call__(self, t: float):
+        for segment in self.segments:
+            if t < segment.end:
+                if t < segment.start:
+                    return segment.origin.copy(), np.zeros_like(segment.origin), np.zeros_like(segment.origin)
+                duration = segment.end - segment.start
+                s = (t - segment.start) / duration
+                delta = segment.target - segment.origin
+                return segment.origin + delta * s, delta / duration, np.zeros_like(delta)
+        last = self.segments[-1]
+        return last.target.copy(), np.zeros_like(last.target), np.zeros_like(last.target)
+
+    @staticmethod
+    def through(waypoints, times) -> Ramps:
+        points = [np.asarray(w, dtype=float) for w in waypoints]
+        return Ramps(tuple(Segment(t0, t1, a, b) for (t0, t1), a, b in zip(times, points, points[1:])))

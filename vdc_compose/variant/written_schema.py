@@ -47,7 +47,7 @@ def as_written(resolved: dict) -> dict:
     return {
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "title": f"{root_name} file as written",
-        "description": "A vdc-compose variant file with include: and overrides; units are SI.",
+        "description": f"A vdc-compose {root_name.lower()} file with include: and overrides; units are SI.",
         "$ref": f"{REF}{root_name}",
         "$defs": written,
     }

@@ -1,0 +1,98 @@
+"""Load a scenario file: the variant loader's YAML reading (includes, line tracking), the
+scenario schema, then the checks a schema cannot state, each naming file, line and field."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from pydantic import ValidationError
+
+from vdc_compose.scenario import expressions
+from vdc_compose.scenario.schema import SHORTHANDS, Ratio, Scenario
+from vdc_compose.variant.loader import (
+    Location,
+    SourceMap,
+    VariantError,
+    _Builder,
+    _describe_pydantic_error,
+    _independent_errors,
+    format_path,
+)
+
+SHIPPED = Path(__file__).resolve().parents[2] / "scenarios"
+
+
+class ScenarioError(VariantError):
+    """A mistake in a scenario file, or a scenario that does not fit the variant it runs on."""
+
+
+def shipped_scenarios() -> dict[str, Path]:
+    """Name -> file of the scenarios shipped in ``scenarios/``."""
+    return {path.stem: path for path in sorted(SHIPPED.glob("*.yaml"))}
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Load and validate a scenario file; raise ScenarioError naming file, line and field."""
+    file = Path(path)
+    source = SourceMap(root_file=file)
+    try:
+        data = _Builder(source).load_file(file, (), (), Location(file, 1))
+    except VariantError as error:
+        raise ScenarioError(error.location, error.field_path, error.message) from None
+    if not isinstance(data, dict):
+        raise ScenarioError(source.locate(()), "", "a scenario file must hold a mapping at top level")
+    try:
+        scenario = Scenario.model_validate(data)
+    except ValidationError as exc:
+        errors = _independent_errors(exc.errors())
+        first = errors[0]
+        loc = tuple(part for part in first["loc"] if not (isinstance(part, str) and ("-" in part or "[" in part)))
+        loc = tuple(part for part in loc if part not in ("vdc", "p_baseline") or loc[:1] != ("controllers",))
+        more = f" ({len(errors) - 1} more problem(s) after this one)" if len(errors) > 1 else ""
+        raise ScenarioError(source.locate(loc), format_path(loc), _describe_pydantic_error(first) + more) from None
+    _check(scenario, source)
+    scenario.__dict__["_source"] = source
+    return scenario
+
+
+def scenario_error(scenario: Scenario, path: tuple, message: str) -> ScenarioError:
+    """A ScenarioError at ``path`` of a loaded scenario (used when it is bound to a variant)."""
+    source = scenario.__dict__.get("_source")
+    location = source.locate(path) if source else Location(Path("<memory>"), 1)
+    return ScenarioError(location, format_path(path), message)
+
+
+def _check(scenario: Scenario, source: SourceMap) -> None:
+    def fail(path: tuple, message: str):
+        raise ScenarioError(source.locate(path), format_path(path), message)
+
+    points = scenario.references.joint_waypoints.points
+    for k in range(1, len(points)):
+        if not points[k].t > points[k - 1].t:
+            fail(("references", "joint_waypoints", "points", k, "t"),
+                 f"waypoint {k} at t = {points[k].t} s does not come after waypoint {k - 1} at "
+                 f"t = {points[k - 1].t} s; waypoints must be in increasing time")  # fmt: skip
+    if points[-1].t > scenario.duration_s:
+        fail(("references", "joint_waypoints", "points", len(points) - 1, "t"),
+             f"the last waypoint (t = {points[-1].t} s) comes after the end of the run "
+             f"(duration_s = {scenario.duration_s} s)")  # fmt: skip
+    names = []
+    for i, controller in enumerate(scenario.controllers):
+        if isinstance(controller, str) and controller not in SHORTHANDS:
+            fail(("controllers", i), f"'{controller}' is not a built-in controller ({', '.join(SHORTHANDS)}); "
+                 "give a mapping with kind and name")  # fmt: skip
+        name = controller if isinstance(controller, str) else controller.name
+        if name in names:
+            fail(("controllers", i), f"a second run named '{name}'; run names must differ")
+        names.append(name)
+    for i, metric in enumerate(scenario.metrics):
+        if isinstance(metric, Ratio):
+            for field in ("of", "over"):
+                if getattr(metric, field) not in names:
+                    fail(("metrics", i, field), f"'{getattr(metric, field)}' is not a run of this scenario "
+                         f"(runs: {', '.join(names)})")  # fmt: skip
+    for i, text in enumerate(scenario.acceptance):
+        try:
+            expressions.parse(text)
+        except expressions.ExpressionError as error:
+            fail(("acceptance", i), str(error))

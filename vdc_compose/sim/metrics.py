@@ -1,0 +1,50 @@
+"""The metric library of scenario files: functions of one run's trace (per joint or per
+actuator), and the combinations (ratios, worst of a group) over a result's metrics."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from vdc_compose.sim.closed_loop import Trace
+
+SATURATED = 0.999  # |u| at or above this counts as a saturated valve
+
+
+def rmse_deg(trace: Trace) -> np.ndarray:
+    """Root-mean-square tracking error per joint [deg] (the same number in mm would need a
+    prismatic scale; the shipped scenarios report degrees of the joint variable)."""
+    error = trace.q_d - trace.q
+    return np.degrees(np.sqrt(np.mean(error**2, axis=0)))
+
+
+def max_error_deg(trace: Trace) -> np.ndarray:
+    """Largest absolute tracking error per joint [deg]."""
+    return np.degrees(np.abs(trace.q_d - trace.q).max(axis=0))
+
+
+def valve_saturation_s(trace: Trace) -> np.ndarray:
+    """Time each valve command spends at its limit [s]."""
+    period = float(trace.time[1] - trace.time[0]) if len(trace.time) > 1 else 0.0
+    return np.count_nonzero(np.abs(trace.u) >= SATURATED, axis=0) * period
+
+
+PER_JOINT = {"rmse_deg": rmse_deg, "max_error_deg": max_error_deg}
+PER_ACTUATOR = {"valve_saturation_s": valve_saturation_s}
+
+
+def of_run(name: str, run: str, trace: Trace) -> dict[str, float]:
+    """``<name>.<run>.<joint or actuator>`` for one library metric."""
+    if name in PER_JOINT:
+        return {f"{name}.{run}.{j}": float(v) for j, v in zip(trace.joint_names, PER_JOINT[name](trace))}
+    return {f"{name}.{run}.{a}": float(v) for a, v in zip(trace.actuator_names, PER_ACTUATOR[name](trace))}
+
+
+def ratio(metrics: dict[str, float], metric: str, of: str, over: str, joints: list[str]) -> dict[str, float]:
+    """``ratio.<of>_over_<over>.<joint>`` = metric of one run / metric of the other."""
+    return {f"ratio.{of}_over_{over}.{j}": metrics[f"{metric}.{of}.{j}"] / metrics[f"{metric}.{over}.{j}"]
+            for j in joints}  # fmt: skip
+
+
+def worst(metrics: dict[str, float], prefix: str, joints, label: str) -> dict[str, float]:
+    """``<prefix>.<label>`` = the largest ``<prefix>.<joint>`` over ``joints``."""
+    return {f"{prefix}.{label}": max(metrics[f"{prefix}.{j}"] for j in joints)}
