@@ -4,6 +4,9 @@ Any mapping may hold ``include: relative/path.yaml``; the included mapping is lo
 the other keys of the including mapping are merged over it (mappings merge key by key,
 everything else replaces). Every value remembers the file and line it came from, so an
 error names ``file:line``, the field path and what was expected.
+
+Hostile input is bounded (docs/input-files.md): file size, nesting depth, alias uses, the
+number of values after alias and include expansion, and the number of errors reported.
 """
 
 from __future__ import annotations
@@ -20,10 +23,78 @@ from vdc_compose.variant.schema import Variant
 
 INCLUDE_KEY = "include"
 
+MAX_FILE_BYTES = 256_000  # per file; the shipped variants and modules are below 6 kB
+MAX_TOTAL_BYTES = 1_000_000  # all distinct files of one variant (each is read and parsed once)
+MAX_DEPTH = 32  # nesting of mappings and sequences (the schema needs 7)
+MAX_ALIASES = 1_000  # alias uses (*name) per file
+MAX_VALUES = 100_000  # values after alias and include expansion, whole variant
+MAX_INCLUDES = 1_000  # include loads, whole variant
+MAX_REPORTED_ERRORS = 3  # further problems listed after the first one
+
+
+class _LimitExceeded(yaml.YAMLError):
+    """A bound on the input was hit while composing: refused before anything is expanded."""
+
+    def __init__(self, mark: yaml.Mark | None, message: str):
+        self.mark = mark
+        self.message = message
+        super().__init__(message)
+
 
 class _Loader(yaml.SafeLoader):
     """PyYAML's safe loader with YAML 1.2 floats: ``20.0e6`` and ``1e-16`` are numbers
-    (YAML 1.1 reads them as strings because the exponent has no sign)."""
+    (YAML 1.1 reads them as strings because the exponent has no sign), and bounded
+    composition: nesting depth, alias uses, no alias to a node that contains it, and the
+    size of every node after alias expansion (computed once per node, so a bomb is
+    refused in time linear in the file)."""
+
+    def __init__(self, stream):
+        super().__init__(stream)
+        self._depth = 0
+        self._aliases = 0
+        self._open_anchors: set[str] = set()
+        self._expanded: dict[int, tuple[int, int]] = {}  # id(node) -> (values, depth) expanded
+
+    def compose_node(self, parent, index):
+        if self.check_event(yaml.AliasEvent):
+            event = self.peek_event()
+            self._aliases += 1
+            if event.anchor in self._open_anchors:
+                raise _LimitExceeded(event.start_mark, f"alias '*{event.anchor}' refers to a node that "
+                                     "contains it (a recursive structure); expected a tree of values")  # fmt: skip
+            if self._aliases > MAX_ALIASES:
+                raise _LimitExceeded(event.start_mark, f"more than {MAX_ALIASES} alias uses (*name) in one file")
+            return super().compose_node(parent, index)
+        event = self.peek_event()
+        self._depth += 1
+        if self._depth > MAX_DEPTH:
+            raise _LimitExceeded(event.start_mark, f"values nested deeper than {MAX_DEPTH} levels")
+        if event.anchor is not None:
+            self._open_anchors.add(event.anchor)
+        try:
+            node = super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+            self._open_anchors.discard(event.anchor)
+        self._check_expansion(node)
+        return node
+
+    def _check_expansion(self, node: yaml.Node) -> None:
+        """Values and depth of ``node`` once aliases are expanded, from its children's."""
+        if isinstance(node, yaml.ScalarNode):
+            values, depth = 1, 1
+        else:
+            children = node.value if isinstance(node, yaml.SequenceNode) else [v for kv in node.value for v in kv]
+            sizes = [self._expanded.get(id(child), (1, 1)) for child in children]
+            values = 1 + sum(v for v, _ in sizes)
+            depth = 1 + max((d for _, d in sizes), default=0)
+        self._expanded[id(node)] = (values, depth)
+        if values > MAX_VALUES:
+            raise _LimitExceeded(node.start_mark, f"this value expands to more than {MAX_VALUES} values "
+                                 "(aliases repeated inside aliases?)")  # fmt: skip
+        if depth > MAX_DEPTH:
+            raise _LimitExceeded(node.start_mark, f"this value expands to a nesting deeper than {MAX_DEPTH} "
+                                 "levels (aliases inside aliases?)")  # fmt: skip
 
 
 _Loader.yaml_implicit_resolvers = {k: list(v) for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
@@ -92,6 +163,10 @@ class _Builder:
 
     def __init__(self, source: SourceMap):
         self.source = source
+        self.values = 0  # expanded values so far, over all files (MAX_VALUES)
+        self.includes = 0
+        self.bytes_read = 0
+        self.composed: dict[Path, yaml.Node | None] = {}  # a file included twice is parsed once
 
     def load_file(self, file: Path, at: FieldPath, stack: tuple[Path, ...], origin: Location):
         file = file.resolve()
@@ -99,23 +174,41 @@ class _Builder:
             chain = " -> ".join(_display(f) for f in (*stack, file))
             raise VariantError(origin, format_path(at), f"include cycle: {chain}")
         if not file.is_file():
-            raise VariantError(
-                origin, format_path(at), f"referenced file '{_display(file)}' does not exist"
-            )
-        try:
-            text = file.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as exc:
-            raise VariantError(origin, format_path(at), f"cannot read '{file}': {exc}") from None
-        try:
-            node = yaml.compose(text, Loader=_Loader)
-        except yaml.YAMLError as exc:
-            raise VariantError(*_syntax_error(file, exc)) from None
+            raise VariantError(origin, format_path(at), f"referenced file '{_display(file)}' does not exist")
+        if stack:
+            self.includes += 1
+            if self.includes > MAX_INCLUDES:
+                raise VariantError(origin, format_path(at), f"more than {MAX_INCLUDES} includes in one variant")
+        if file not in self.composed:
+            self.composed[file] = self._compose(file, origin, at)
+        node = self.composed[file]
         if node is None:
             raise VariantError(Location(file, 1), format_path(at), "file is empty; expected a mapping")
         return self.value(node, file, at, (*stack, file))
 
+    def _compose(self, file: Path, origin: Location, at: FieldPath) -> yaml.Node | None:
+        text = _read_text(file, origin, at)
+        self.bytes_read += len(text)
+        if self.bytes_read > MAX_TOTAL_BYTES:
+            raise VariantError(origin, format_path(at), f"the variant's files hold more than "
+                               f"{MAX_TOTAL_BYTES // 1000} kB together")  # fmt: skip
+        try:
+            return yaml.compose(text, Loader=_Loader)
+        except _LimitExceeded as exc:
+            line = exc.mark.line + 1 if exc.mark is not None else 1
+            raise VariantError(Location(file, line), "", exc.message) from None
+        except yaml.YAMLError as exc:
+            raise VariantError(*_syntax_error(file, exc)) from None
+
     def value(self, node: yaml.Node, file: Path, at: FieldPath, stack: tuple[Path, ...]):
         loc = Location(file, node.start_mark.line + 1)
+        self.values += 1
+        if self.values > MAX_VALUES:
+            raise VariantError(loc, format_path(at), f"the variant expands to more than {MAX_VALUES} values "
+                               "(includes or aliases repeated inside each other?)")  # fmt: skip
+        if len(at) > MAX_DEPTH:
+            raise VariantError(loc, format_path(at[:MAX_DEPTH]) + "...",
+                               f"values nested deeper than {MAX_DEPTH} levels (through includes)")  # fmt: skip
         self.source.locations[at] = loc
         if isinstance(node, yaml.MappingNode):
             return self.mapping(node, file, at, stack, loc)
@@ -158,6 +251,24 @@ class _Builder:
         return base
 
 
+def _read_text(file: Path, origin: Location, at: FieldPath) -> str:
+    """The file's text, refused when larger than MAX_FILE_BYTES (read no further than that)."""
+    try:
+        with file.open("rb") as handle:
+            data = handle.read(MAX_FILE_BYTES + 1)
+    except OSError as exc:
+        raise VariantError(origin, format_path(at), f"cannot read '{_display(file)}': {exc.strerror}") from None
+    if len(data) > MAX_FILE_BYTES:
+        raise VariantError(Location(file, 1), "", f"file is larger than {MAX_FILE_BYTES // 1000} kB; "
+                           "a variant or module file is a few kB (is this the right file?)")  # fmt: skip
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        raise VariantError(Location(file, line), "", f"not UTF-8 text (byte 0x{data[exc.start]:02x} at offset "
+                           f"{exc.start}); save the file as UTF-8") from None  # fmt: skip
+
+
 def _syntax_error(file: Path, exc: yaml.YAMLError) -> tuple[Location, str, str]:
     """Locate a YAML syntax error where the broken construct opens, if the parser says."""
     problem_mark = getattr(exc, "problem_mark", None)
@@ -198,14 +309,11 @@ def _describe_pydantic_error(err: dict) -> str:
 
 
 def _independent_errors(errors: list[dict]) -> list[dict]:
-    """Drop follow-on errors: a list reported too short because one of its items failed."""
+    """Drop follow-on errors: a list reported too short because one of its items failed.
+    Linear in the total length of the error locations (one set of proper prefixes)."""
     failed = [_clean_loc(e["loc"]) for e in errors]
-    kept = []
-    for err, loc in zip(errors, failed):
-        inner = any(other[: len(loc)] == loc and len(other) > len(loc) for other in failed)
-        if err["type"] == "too_short" and inner:
-            continue
-        kept.append(err)
+    has_inner = {loc[:n] for loc in failed for n in range(len(loc))}
+    kept = [err for err, loc in zip(errors, failed) if not (err["type"] == "too_short" and loc in has_inner)]
     return kept or errors
 
 
@@ -213,9 +321,18 @@ def _clean_loc(loc: tuple) -> tuple:
     """Drop pydantic's union-tag entries (e.g. 'triangle_cylinder') from a location."""
     out = []
     for part in loc:
-        if isinstance(part, str) and part in ("triangle_cylinder", "rack_and_pinion", "linear_cylinder",
-                                              "helical_rotary", "series_elastic_cylinder", "joint_space",
-                                              "cartesian_tcp", "cartesian_pose", "fixed", "floating"):
+        if isinstance(part, str) and part in (
+            "triangle_cylinder",
+            "rack_and_pinion",
+            "linear_cylinder",
+            "helical_rotary",
+            "series_elastic_cylinder",
+            "joint_space",
+            "cartesian_tcp",
+            "cartesian_pose",
+            "fixed",
+            "floating",
+        ):
             continue
         out.append(part)
     return tuple(out)
@@ -238,10 +355,22 @@ def load_variant(path: str | Path) -> Variant:
         if first["type"] in ("union_tag_invalid", "union_tag_not_found"):
             loc = (*loc, "kind")  # the discriminator field itself is what is wrong
         text = _describe_pydantic_error(first)
-        more = f" ({len(errors) - 1} more problem(s) after this one)" if len(errors) > 1 else ""
-        raise VariantError(source.locate(loc), format_path(loc), text + more) from None
+        raise VariantError(source.locate(loc), format_path(loc), text + _more(errors[1:], source)) from None
     variant._source = source
     return variant
+
+
+def _more(errors: list[dict], source: SourceMap) -> str:
+    """`` (N more problem(s) after this one: line L: path, ...; and M more)``, bounded."""
+    if not errors:
+        return ""
+    listed = []
+    for err in errors[:MAX_REPORTED_ERRORS]:
+        loc = _clean_loc(err["loc"])
+        listed.append(f"{source.locate(loc)}: {format_path(loc)}")
+    rest = len(errors) - len(listed)
+    tail = f"; and {rest} more" if rest else ""
+    return f" ({len(errors)} more problem(s) after this one: {', '.join(listed)}{tail})"
 
 
 def variant_error(variant: Variant, path: FieldPath, message: str) -> VariantError:
