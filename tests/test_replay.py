@@ -27,9 +27,9 @@ def write_csv(path, rows, columns):
         writer.writerows(rows)
 
 
-def run_replay(generated, csv_in, csv_out):
+def run_replay(generated, csv_in, csv_out, *extra):
     return subprocess.run(
-        [sys.executable, "-m", "vdc_compose", "replay", str(generated), str(csv_in), "-o", str(csv_out)],
+        [sys.executable, "-m", "vdc_compose", "replay", str(generated), str(csv_in), "-o", str(csv_out), *extra],
         cwd=REPO, capture_output=True, text=True,
     )  # fmt: skip
 
@@ -82,7 +82,7 @@ def test_replay_nan_sensor_commands_safe_state(arm_generated, arm_controller, tm
     rows = [nominal_row(arm_controller) for _ in range(3)]
     rows[1]["p_a.lift_cylinder"] = "nan"
     write_csv(tmp_path / "in.csv", rows, [*arm_controller.sensor_names, *arm_controller.reference_names])
-    result = run_replay(arm_generated, tmp_path / "in.csv", tmp_path / "out.csv")
+    result = run_replay(arm_generated, tmp_path / "in.csv", tmp_path / "out.csv", "--allow-nonfinite")
     assert result.returncode == 0, result.stderr
     with (tmp_path / "out.csv").open() as handle:
         out = list(csv.DictReader(handle))

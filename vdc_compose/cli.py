@@ -193,6 +193,9 @@ def replay(
     csv_in: Annotated[Path, typer.Argument(help="CSV, one row per 1 ms tick, columns = input signal names")],
     output: Annotated[Path, typer.Option("-o", "--output", help="output CSV: output signals per tick")],
     real: Annotated[str, typer.Option(help="double or float build of the C code")] = "double",
+    allow_nonfinite: Annotated[
+        bool, typer.Option(help="accept cells spelled nan, inf or -inf (to replay sensor faults)")
+    ] = False,
 ) -> None:
     """Run a logged CSV of sensor samples through the generated C controller.
 
@@ -204,7 +207,7 @@ def replay(
 
         if real not in ("double", "float"):
             _fail(EXIT_BAD_INPUT, f"--real must be 'double' or 'float', not '{real}'")
-        summary = replay_csv(generated_dir, csv_in, output, real=real)
+        summary = replay_csv(generated_dir, csv_in, output, real=real, allow_nonfinite=allow_nonfinite)
         typer.echo(f"replayed {summary['ticks']} ticks into {output} "
                    f"({summary['flagged']} with a non-zero status)")  # fmt: skip
 
