@@ -7,6 +7,7 @@ names file, line and field). Nothing is written on exit 1 or 2.
 from __future__ import annotations
 
 import json
+import logging
 import os
 import sys
 import tempfile
@@ -32,6 +33,35 @@ app = typer.Typer(
 
 VariantArg = Annotated[Path, typer.Argument(help="variant file, e.g. variants/hiab033_arm.yaml",
                                             show_default=False)]  # fmt: skip
+StrictOption = Annotated[
+    bool, typer.Option("--strict", help="treat implausible values (likely unit slips) as errors, exit 2")
+]
+
+
+class _OncePerMessage(logging.Filter):
+    """A variant loaded twice in one command (simulate) warns once."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.seen: set[str] = set()
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        message = record.getMessage()
+        if message in self.seen:
+            return False
+        self.seen.add(message)
+        return True
+
+
+def _print_input_warnings() -> None:
+    """Warnings about the input (vdc_compose.input) go to stderr as ``warning: file:line: ...``."""
+    logger = logging.getLogger("vdc_compose.input")
+    if not logger.handlers:
+        handler = logging.StreamHandler(sys.stderr)
+        handler.setFormatter(logging.Formatter("warning: %(message)s"))
+        handler.addFilter(_OncePerMessage())
+        logger.addHandler(handler)
+        logger.propagate = False
 
 
 def _fail(code: int, message: str) -> None:
@@ -50,6 +80,7 @@ def _guarded(action: Callable[[], None]) -> None:
     from vdc_compose.runtime.replay import ReplayInputError
     from vdc_compose.variant.loader import VariantError
 
+    _print_input_warnings()
     try:
         action()
     except VariantError as exc:
@@ -96,6 +127,7 @@ def compose(
     testbench_ticks: Annotated[
         int, typer.Option(min=1, help="ticks (1 ms each) of the scenario the test bench records")
     ] = 2000,  # codegen.testbench.DEFAULT_TICKS (not imported here: the CLI stays light)
+    strict: StrictOption = False,
 ) -> None:
     """Derive the controller and write C kernels, glue, wrapper and manifest.
 
@@ -109,7 +141,7 @@ def compose(
 
         request = TestbenchRequest(testbench, testbench_ticks) if testbench is not None else None
         start = time.perf_counter()
-        result = compose_variant(variant, out, force=force, testbench=request)
+        result = compose_variant(variant, out, force=force, testbench=request, strict=strict)
         elapsed = time.perf_counter() - start
         if result.written:
             typer.echo(f"wrote {result.files} files to {result.target}/ in {elapsed:.2f} s")
@@ -120,7 +152,7 @@ def compose(
 
 
 @app.command()
-def prove(variant: VariantArg) -> None:
+def prove(variant: VariantArg, strict: StrictOption = False) -> None:
     """Check the virtual-power-flow cancellation and print the certificate.
 
     Exit 0 proven, 1 refuted, 2 bad input. Example: vdc-compose prove variants/hiab033_arm.yaml
@@ -131,7 +163,7 @@ def prove(variant: VariantArg) -> None:
         from vdc_compose.prove import prove as prove_derivation
         from vdc_compose.prove import summary
 
-        certificate = prove_derivation(derive_variant(variant))
+        certificate = prove_derivation(derive_variant(variant, strict=strict))
         typer.echo(summary(certificate))
         if not certificate.proven:
             raise typer.Exit(EXIT_VERIFICATION)

@@ -35,8 +35,9 @@ class ProofRefuted(Exception):
         super().__init__("; ".join(certificate.failures))
 
 
-def derive_variant(path: str | Path) -> Derivation:
-    return derive(build_sog(load_variant(path)))
+def derive_variant(path: str | Path, strict: bool = False) -> Derivation:
+    """Load (``strict``: implausible values are errors), decompose and derive a variant."""
+    return derive(build_sog(load_variant(path, strict=strict)))
 
 
 def _existing_hash(target: Path) -> str | None:
@@ -47,10 +48,11 @@ def _existing_hash(target: Path) -> str | None:
 
 
 def compose(variant_path: str | Path, out_dir: str | Path = "generated", force: bool = False,
-            testbench: TestbenchRequest | None = None) -> ComposeResult:  # fmt: skip
+            testbench: TestbenchRequest | None = None, strict: bool = False) -> ComposeResult:  # fmt: skip
     """Write ``out_dir/<variant>/``; skip when its input hash is unchanged. With
-    ``testbench``, also the C test bench of that scenario (recorded by simulating it)."""
-    derivation = derive_variant(variant_path)
+    ``testbench``, also the C test bench of that scenario (recorded by simulating it);
+    with ``strict``, implausible values (variant/plausible.py) are errors."""
+    derivation = derive_variant(variant_path, strict=strict)
     if testbench is not None:
         bench.check_request(testbench, derivation.sog.variant.name)
     target = Path(out_dir) / derivation.prefix

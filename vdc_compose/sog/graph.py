@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 from vdc_compose.variant.loader import format_path, variant_error
+from vdc_compose.variant.plausible import range_for, slip_hint
 from vdc_compose.variant.schema import (
     HelicalRotaryActuator,
     LinearCylinderActuator,
@@ -77,9 +78,18 @@ class SOG:
         return next(link for link in self.variant.links if link.joint.name == joint)
 
 
+# The certificate checks each valve inverse over tank + margin < p_a, p_b < supply - margin
+# (prove.py), so the supply must exceed the tank by two margins.
+PRESSURE_MARGIN = 1.0e6  # Pa
+# Below this fraction of the joint's velocity limit, a valve at full opening cannot move the
+# cylinder in any useful way (a unit slip in bore, flow or pressure; shipped variants: 0.8-2.8).
+MIN_VALVE_SPEED_FRACTION = 0.01
+
+
 def build_sog(variant: Variant) -> SOG:
     """Build and validate the SOG; raise VariantError naming the offending field."""
     _check_unique_names(variant)
+    _check_pressures(variant)
     links = {link.name: link for link in variant.links}
     base = variant.base.name
     for i, link in enumerate(variant.links):
@@ -123,6 +133,7 @@ def build_sog(variant: Variant) -> SOG:
             )  # fmt: skip
         driven_by[actuator.joint] = actuator.name
         _check_transmission(variant, k, actuator, link)
+        _check_valve_capacity(variant, k, actuator, link)
         nodes.append(Node(actuator.name, "actuator", actuator))
         cuts.append(
             Cut(f"port_{actuator.joint}", "port", actuator.name, link.name,
@@ -257,6 +268,57 @@ def _check_transmission(variant: Variant, k: int, actuator, link: Link) -> None:
                     f"at {link.joint.name} = {bound:g} m the piston is at x = {x:.4g} m, "
                     f"outside the stroke [0, {stroke:g}] m",
                 )  # fmt: skip
+
+
+def _check_pressures(variant: Variant) -> None:
+    """Supply over tank by more than the two margins the certificate samples within."""
+    hyd = variant.hydraulics
+    window = hyd.supply_pressure - hyd.tank_pressure
+    if window <= 2 * PRESSURE_MARGIN:
+        hint = slip_hint(range_for("Hydraulics", "supply_pressure"), hyd.supply_pressure)
+        raise variant_error(
+            variant, ("hydraulics", "supply_pressure"),
+            f"supply_pressure ({hyd.supply_pressure:g} Pa) exceeds tank_pressure ({hyd.tank_pressure:g} Pa) by "
+            f"{window:g} Pa; expected more than {2 * PRESSURE_MARGIN:g} Pa (the valve inverse is certified for "
+            f"chamber pressures {PRESSURE_MARGIN:g} Pa inside both){hint}",
+        )  # fmt: skip
+
+
+def _check_valve_capacity(variant: Variant, k: int, actuator, link: Link) -> None:
+    """The valve at full opening must move the joint at a useful fraction of its velocity limit."""
+    window = variant.hydraulics.supply_pressure - variant.hydraulics.tank_pressure
+    piston_speed = actuator.valve.coefficient * math.sqrt(window / 2) / actuator.cylinder.area_a
+    needed = _max_piston_rate(actuator, link) * link.joint.limits.velocity
+    if piston_speed >= MIN_VALVE_SPEED_FRACTION * needed:
+        return
+    cylinder, valve = actuator.cylinder, actuator.valve
+    suspects = [(("cylinder", "bore"), slip_hint(range_for("Cylinder", "bore"), cylinder.bore)),
+                (("valve", "nominal_flow"), slip_hint(range_for("Valve", "nominal_flow"), valve.nominal_flow)),
+                (("valve", "nominal_pressure_drop"),
+                 slip_hint(range_for("Valve", "nominal_pressure_drop"), valve.nominal_pressure_drop))]  # fmt: skip
+    field, hint = next(((f, h) for f, h in suspects if h), (("cylinder", "bore"), ""))
+    unit = "rad/s" if link.joint.type == "revolute" else "m/s"
+    raise variant_error(
+        variant, ("actuators", k, *field),
+        f"at full opening the valve moves the piston (bore {cylinder.bore:g} m) at most {piston_speed:.3g} m/s, "
+        f"so joint '{link.joint.name}' at most {piston_speed / needed * link.joint.limits.velocity:.3g} {unit}, "
+        f"under {MIN_VALVE_SPEED_FRACTION:.0%} of its velocity limit {link.joint.limits.velocity:g} {unit}{hint}",
+    )  # fmt: skip
+
+
+def _max_piston_rate(actuator, link: Link) -> float:
+    """Largest |dx/dq| of the piston over the joint range (m per rad or m per m)."""
+    if isinstance(actuator, TriangleCylinderActuator):
+        m, limits = actuator.mount, link.joint.limits
+        rates = []
+        for i in range(65):
+            angle = limits.lower + (limits.upper - limits.lower) * i / 64 + m.phi0
+            length = math.sqrt(max(m.a**2 + m.b**2 - 2 * m.a * m.b * math.cos(angle), 1e-300))
+            rates.append(abs(m.a * m.b * math.sin(angle)) / length)  # VDC_NOTES sec. 6: dL/dq
+        return max(rates)
+    if isinstance(actuator, (RackAndPinionActuator, HelicalRotaryActuator)):
+        return actuator.gear_ratio
+    return 1.0
 
 
 def _moving_part(actuator) -> str:

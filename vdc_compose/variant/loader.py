@@ -11,6 +11,7 @@ number of values after alias and include expansion, and the number of errors rep
 
 from __future__ import annotations
 
+import logging
 import re
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -19,7 +20,10 @@ from pathlib import Path
 import yaml
 from pydantic import ValidationError
 
+from vdc_compose.variant.plausible import plausibility_warnings
 from vdc_compose.variant.schema import Variant
+
+log = logging.getLogger("vdc_compose.input")
 
 INCLUDE_KEY = "include"
 
@@ -338,8 +342,9 @@ def _clean_loc(loc: tuple) -> tuple:
     return tuple(out)
 
 
-def load_variant(path: str | Path) -> Variant:
-    """Load, merge and validate a variant; raise VariantError naming file, line and field."""
+def load_variant(path: str | Path, strict: bool = False) -> Variant:
+    """Load, merge and validate a variant; raise VariantError naming file, line and field.
+    Values outside their plausible range are logged as warnings (errors when ``strict``)."""
     file = Path(path)
     source = SourceMap(root_file=file)
     builder = _Builder(source)
@@ -357,7 +362,20 @@ def load_variant(path: str | Path) -> Variant:
         text = _describe_pydantic_error(first)
         raise VariantError(source.locate(loc), format_path(loc), text + _more(errors[1:], source)) from None
     variant._source = source
+    _report_implausible(variant, source, strict)
     return variant
+
+
+def _report_implausible(variant: Variant, source: SourceMap, strict: bool) -> None:
+    """Log each implausible value as ``file:line: field: reason``; with ``strict``, raise."""
+    warnings = [VariantError(source.locate(w.path), format_path(w.path), w.reason)
+                for w in plausibility_warnings(variant)]  # fmt: skip
+    if strict and warnings:
+        first = warnings[0]
+        more = f" ({len(warnings) - 1} more implausible value(s))" if len(warnings) > 1 else ""
+        raise VariantError(first.location, first.field_path, f"{first.message} (--strict){more}")
+    for warning in warnings:
+        log.warning("%s", warning)
 
 
 def _more(errors: list[dict], source: SourceMap) -> str:
