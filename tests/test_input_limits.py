@@ -66,7 +66,16 @@ def assert_refused(result: dict, file: str, phrase: str) -> None:
 
 @pytest.mark.parametrize(
     ("fixture", "line"),
-    [("alias_bomb.yaml", 10), ("alias_selfref.yaml", 5), ("deep_nesting.yaml", 5), ("deep_nesting_block.yaml", 36)],
+    [
+        ("alias_bomb.yaml", 10),
+        ("alias_selfref.yaml", 5),
+        ("deep_nesting.yaml", 5),
+        ("deep_nesting_block.yaml", 36),
+        ("yaml_python_tag.yaml", 5),
+        ("yaml_custom_tag.yaml", 5),
+        ("yaml_bad_timestamp.yaml", 5),
+        ("yaml_bad_int.yaml", 5),
+    ],
 )
 def test_hostile_yaml_is_refused_quickly_in_bounded_memory(fixture: str, line: int) -> None:
     path = HOSTILE / fixture

@@ -108,6 +108,9 @@ _Loader.add_implicit_resolver(
     list("-+0123456789"),
 )
 _SCALARS = _Loader("")  # constructs scalar values from composed nodes
+# Scalars may carry only the tags the resolver gives plain values (no !!binary, !!python/...,
+# !custom); an explicit standard tag such as !!str is accepted.
+_PLAIN_TAGS = frozenset(f"tag:yaml.org,2002:{t}" for t in ("str", "int", "float", "bool", "null", "timestamp"))
 FieldPath = tuple[str | int, ...]
 
 
@@ -218,7 +221,14 @@ class _Builder:
             return self.mapping(node, file, at, stack, loc)
         if isinstance(node, yaml.SequenceNode):
             return [self.value(item, file, (*at, i), stack) for i, item in enumerate(node.value)]
-        return _SCALARS.construct_object(node, deep=True)
+        if node.tag not in _PLAIN_TAGS:
+            raise VariantError(loc, format_path(at), f"unsupported YAML tag '{node.tag}'; expected a plain "
+                               "number, string, true/false or null")  # fmt: skip
+        try:
+            return _SCALARS.construct_object(node, deep=True)
+        except (yaml.YAMLError, ValueError, TypeError, OverflowError) as exc:
+            problem = getattr(exc, "problem", None) or exc
+            raise VariantError(loc, format_path(at), f"cannot read this value ({problem})") from None
 
     def mapping(self, node, file, at, stack, loc):
         own: dict = {}
