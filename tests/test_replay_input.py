@@ -104,6 +104,11 @@ def test_unparsable_or_nonfinite_number_names_row_and_column(arm_generated, arm_
             "in.csv:3:", "column 'p_a.lift_cylinder'", phrase)  # fmt: skip
 
 
+def test_nul_byte_names_the_row(arm_generated, arm_controller, tmp_path):
+    (tmp_path / "in.csv").write_text(csv_text(arm_controller, extra={(0, "q.lift"): "0.1\x00"}))
+    refused(run_replay(arm_generated, tmp_path / "in.csv", tmp_path / "out.csv"), "in.csv:2:")
+
+
 def test_short_row_is_refused(arm_generated, arm_controller, tmp_path):
     lines = csv_text(arm_controller).splitlines()
     lines[2] = lines[2].rsplit(",", 1)[0]

@@ -85,6 +85,9 @@ def test_table_hints_only_name_a_unit_that_makes_the_value_plausible() -> None:
     bore = range_for("Cylinder", "bore")
     assert "millimetres" in check_value(bore, 80.0) and "centimetres" not in check_value(bore, 80.0)
     assert check_value(bore, 1e4).endswith("machine class")  # no unit fits: no guess
+    mass = range_for("Inertial", "mass")
+    assert "0.05 kg is below the plausible 0.1 kg" in check_value(mass, 0.05)
+    assert "reads like tonnes (0.05 t = 50 kg)" in check_value(mass, 0.05)
 
 
 def test_valve_capacity_check_leaves_a_sane_bore_alone() -> None:
