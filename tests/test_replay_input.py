@@ -163,3 +163,15 @@ def test_memory_does_not_grow_with_the_file(arm_generated, arm_controller, tmp_p
     with (tmp_path / "large_out.csv").open() as handle:
         assert sum(1 for _ in csv.reader(handle)) == copies + 1
     assert large["rss_mb"] - small["rss_mb"] < 20, (small, large)
+
+
+def test_graph_and_urdf_outputs_get_the_user_umask(tmp_path):
+    """The same rule for the single files ``graph`` and ``urdf`` write (mkstemp made them 0600)."""
+    for command, name in (("graph", "arm.svg"), ("urdf", "arm.urdf")):
+        done = subprocess.run(
+            [sys.executable, "-m", "vdc_compose", command, "variants/hiab033_arm.yaml", "-o", str(tmp_path / name)],
+            cwd=REPO, capture_output=True, text=True, preexec_fn=lambda: os.umask(0o022),
+        )  # fmt: skip
+        assert done.returncode == 0, done.stderr
+        assert stat.S_IMODE((tmp_path / name).stat().st_mode) == 0o644, command
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["arm.svg", "arm.urdf"]
