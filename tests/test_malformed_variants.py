@@ -73,6 +73,19 @@ CASES = [
     ),
     # --- includes ---------------------------------------------------------------------
     Case(
+        "unknown_library_part.yaml",
+        5,
+        "links[1].include",
+        ("not in the shipped module library",),
+        also=("'vdc:modules/links/hiab033_no_such_boom.yaml'", "its links are hiab033_column.yaml, "),
+    ),
+    Case(
+        "library_path_outside_modules.yaml",
+        4,
+        "links[0].include",
+        ("unknown library path 'vdc:variants/hiab033_arm.yaml'", "vdc:modules/<group>/<part>.yaml"),
+    ),
+    Case(
         "missing_include.yaml",
         5,
         "links[1]",

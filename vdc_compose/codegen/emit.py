@@ -23,10 +23,11 @@ from vdc_compose.codegen.layout import SAFE_BITS, Call, CLayout, build_layout
 from vdc_compose.codegen.stack_usage import MAKEFILE_CFLAGS, StackReport
 from vdc_compose.codegen.testbench import TestbenchFiles, TestbenchRequest
 from vdc_compose.derive import Derivation
+from vdc_compose.package_data import templates_dir
 from vdc_compose.sog.picture import to_dot, to_svg
 
 PACKAGE_ROOT = Path(__file__).resolve().parents[1]
-TEMPLATES = PACKAGE_ROOT.parent / "templates"
+TEMPLATES = templates_dir()
 
 
 def _environment() -> jinja2.Environment:
@@ -47,11 +48,12 @@ NOT_IN_FINGERPRINT = ("sim/", "runtime/", "cli.py", "__main__.py")
 def source_fingerprint() -> str:
     """Hash of the code and templates that turn a variant into files."""
     digest = hashlib.sha256()
-    for root, pattern in ((PACKAGE_ROOT, "**/*.py"), (TEMPLATES, "*.j2")):
+    # labels as in the source tree, so that a wheel and a checkout hash alike
+    for root, label, pattern in ((PACKAGE_ROOT, "vdc_compose", "**/*.py"), (TEMPLATES, "templates", "*.j2")):
         for path in sorted(root.glob(pattern)):
             if path.relative_to(root).as_posix().startswith(NOT_IN_FINGERPRINT):
                 continue
-            digest.update(path.relative_to(root.parent).as_posix().encode())
+            digest.update(f"{label}/{path.relative_to(root).as_posix()}".encode())
             digest.update(path.read_bytes())
     return digest.hexdigest()
 

@@ -1,6 +1,7 @@
 """Load a variant YAML file: includes with overrides, line tracking, located errors.
 
-Any mapping may hold ``include: relative/path.yaml``; the included mapping is loaded and
+Any mapping may hold ``include: relative/path.yaml`` (or ``include: vdc:modules/...``, a part
+of the module library shipped with the package); the included mapping is loaded and
 the other keys of the including mapping are merged over it (mappings merge key by key,
 everything else replaces). Every value remembers the file and line it came from, so an
 error names ``file:line``, the field path and what was expected.
@@ -16,6 +17,7 @@ from pathlib import Path
 import yaml
 from pydantic import ValidationError
 
+from vdc_compose.package_data import PACKAGE_PREFIX, modules_dir
 from vdc_compose.variant.schema import Variant
 
 INCLUDE_KEY = "include"
@@ -87,6 +89,26 @@ def format_path(path: Iterable[str | int]) -> str:
     return out
 
 
+def _include_target(file: Path, name: str, origin: Location, field_path: str) -> Path:
+    """The file an ``include:`` names: relative to the including file, or in the library."""
+    if not name.startswith(PACKAGE_PREFIX):
+        return file.parent / name
+    library_path = name[len(PACKAGE_PREFIX) :]
+    parts = Path(library_path).parts
+    if len(parts) < 2 or parts[0] != "modules" or ".." in parts:
+        raise VariantError(
+            origin, field_path, f"unknown library path '{name}': expected '{PACKAGE_PREFIX}modules/<group>/<part>.yaml'"
+        )
+    target = modules_dir().joinpath(*parts[1:])
+    if not target.is_file():
+        group = modules_dir() / parts[1]
+        shipped = sorted(p.name for p in group.glob("*.yaml")) if len(parts) > 2 else []
+        groups = sorted(p.name for p in modules_dir().iterdir() if p.is_dir())
+        hint = f"its {parts[1]} are {', '.join(shipped)}" if shipped else f"its groups are {', '.join(groups)}"
+        raise VariantError(origin, field_path, f"'{name}' is not in the shipped module library; {hint}")
+    return target
+
+
 class _Builder:
     """Turns YAML nodes into plain Python values while recording locations."""
 
@@ -145,7 +167,8 @@ class _Builder:
             inc_loc = Location(file, include_node.start_mark.line + 1)
             if not isinstance(include_node, yaml.ScalarNode) or not include_node.value:
                 raise VariantError(inc_loc, format_path((*at, INCLUDE_KEY)), "expected a file path")
-            included = self.load_file(file.parent / include_node.value, at, stack, inc_loc)
+            target = _include_target(file, include_node.value, inc_loc, format_path((*at, INCLUDE_KEY)))
+            included = self.load_file(target, at, stack, inc_loc)
             if not isinstance(included, dict):
                 raise VariantError(
                     inc_loc, format_path(at), f"included file '{include_node.value}' must hold a mapping"
