@@ -42,7 +42,7 @@ def test_layout_of_the_generated_folder(arm_generated):
     manifest = json.loads((arm_generated / "manifest.json").read_text())
     prefix = manifest["prefix"]
     assert prefix == "hiab033_arm"
-    for name in ("manifest.json", "proof.md", "sog.svg", "sog.dot", "Makefile", f"{prefix}.h",
+    for name in ("manifest.json", "proof.md", "sog.svg", "sog.dot", "Makefile", "CMakeLists.txt", f"{prefix}.h",
                  f"{prefix}.c", f"{prefix}_config.h", f"{prefix}.py"):  # fmt: skip
         assert (arm_generated / name).is_file(), name
     for subsystem in manifest["subsystems"]:

@@ -213,6 +213,8 @@ def finish(
     makefile = {**emission.context, "sources": emission.sources, "cflags": " ".join(MAKEFILE_CFLAGS),
                 "testbench": testbench}  # fmt: skip
     files["Makefile"] = _environment().get_template("Makefile.j2").render(makefile)
+    cmake = {**makefile, "warning_flags": [f for f in MAKEFILE_CFLAGS if f.startswith(("-W", "-pedantic"))]}
+    files["CMakeLists.txt"] = _environment().get_template("CMakeLists.txt.j2").render(cmake)
     files["proof.md"] = proof_markdown
     if testbench is not None:
         files.update(testbench.files)
