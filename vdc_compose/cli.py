@@ -211,6 +211,32 @@ def replay(
     _guarded(run)
 
 
+@app.command()
+def fmu(
+    generated_dir: Annotated[Path, typer.Argument(help="a generated folder, e.g. generated/hiab033_arm")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="the FMU file to write, e.g. hiab033_arm.fmu")],
+    binary: Annotated[
+        bool, typer.Option(help="also compile the binary of this platform (binaries/linux64/); else sources only")
+    ] = True,
+) -> None:
+    """Export a generated controller as an FMI 2.0 co-simulation FMU (source code + binary).
+
+    Every manifest signal is an input or output with its unit, every parameter element a
+    tunable parameter, the control period (1 ms) the communication step.
+    Example: vdc-compose fmu generated/hiab033_arm -o hiab033_arm.fmu
+    """
+
+    def run() -> None:
+        from vdc_compose.runtime.fmu import write_fmu
+
+        if output.suffix != ".fmu":
+            _fail(EXIT_BAD_INPUT, f"{output}: an FMU file name ends in .fmu")
+        write_fmu(generated_dir, output, binary=binary)
+        typer.echo(f"wrote {output}")
+
+    _guarded(run)
+
+
 def _timing_lines(result: dict) -> list[str]:
     s = result["step_ns"]
     lines = [f"{result['steps']} steps, flags {result['compiler_flags']}, "
