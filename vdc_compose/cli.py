@@ -187,6 +187,32 @@ def urdf(
     _guarded(run)
 
 
+@app.command("from-urdf")
+def from_urdf(
+    urdf_file: Annotated[Path, typer.Argument(help="a URDF file, e.g. robot.urdf", show_default=False)],
+    output: Annotated[Path, typer.Option("-o", "--output", help="the variant skeleton to write (YAML)")],
+) -> None:
+    """Write a variant skeleton from a URDF: links, joints, inertias, limits; actuators left to add.
+
+    Needs the urdf extra (pip install "vdc-compose[urdf]").
+    Example: vdc-compose from-urdf robot.urdf -o variants/robot.yaml
+    """
+
+    def run() -> None:
+        try:
+            import yourdfpy  # noqa: F401
+        except ImportError:
+            _fail(EXIT_BAD_INPUT, 'from-urdf reads URDF with yourdfpy: pip install "vdc-compose[urdf]"')
+        from vdc_compose.urdf_import import read_urdf, skeleton_yaml
+
+        if not urdf_file.is_file():
+            _fail(EXIT_BAD_INPUT, f"{urdf_file}: no such file")
+        _write_text_atomically(output, skeleton_yaml(read_urdf(urdf_file)))
+        typer.echo(f"wrote {output} (add the actuators listed at its top before composing)")
+
+    _guarded(run)
+
+
 @app.command()
 def replay(
     generated_dir: Annotated[Path, typer.Argument(help="a generated folder, e.g. generated/hiab033_arm")],
