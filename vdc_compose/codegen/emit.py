@@ -42,7 +42,7 @@ def _environment() -> jinja2.Environment:
 
 
 # Code that cannot change what compose writes (running, simulating, the command line).
-NOT_IN_FINGERPRINT = ("sim/", "runtime/", "cli.py", "__main__.py")
+NOT_IN_FINGERPRINT = ("sim/", "runtime/", "cli.py", "__main__.py", "urdf_import.py")
 
 
 def source_fingerprint() -> str:
