@@ -99,6 +99,13 @@ def test_fmpy_validates_the_fmu(arm_fmu):
     assert validate_fmu(str(arm_fmu)) == []
 
 
+def test_fmpy_simulates_the_fmu_with_its_default_experiment(arm_fmu):
+    """fmpy's own driver runs the linux64 binary at the declared 1 ms step."""
+    result = fmpy.simulate_fmu(str(arm_fmu), stop_time=0.05, output=["u.lift_cylinder", "status"])
+    assert len(result) == 51 and float(result["time"][1]) == pytest.approx(1e-3)
+    assert result["status"][-1] != 0  # all inputs at their start value 0: no supply pressure, flagged
+
+
 def test_model_description_has_every_signal_and_parameter(arm_fmu, arm_controller):
     md = fmpy.read_model_description(str(arm_fmu))
     variables = {v.name: v for v in md.modelVariables}
