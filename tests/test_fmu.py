@@ -195,3 +195,13 @@ def test_fmu_command_refuses_a_folder_that_is_not_generated(tmp_path):
                             cwd=REPO, capture_output=True, text=True)  # fmt: skip
     assert result.returncode == 2 and "not a generated controller folder" in result.stderr
     assert not (tmp_path / "x.fmu").exists()
+
+
+def test_compose_fmu_writes_the_same_bytes_as_the_fmu_command(arm_fmu, tmp_path):
+    """`compose --fmu` exports what `fmu` does; the archive is deterministic (same folder, same bytes)."""
+    target = tmp_path / "again.fmu"
+    command = [sys.executable, "-m", "vdc_compose", "compose", str(REPO / "variants" / "hiab033_arm.yaml"),
+               "-o", str(tmp_path / "g"), "--fmu", str(target)]  # fmt: skip
+    result = subprocess.run(command, cwd=REPO, capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    assert target.read_bytes() == arm_fmu.read_bytes()

@@ -96,17 +96,25 @@ def compose(
     testbench_ticks: Annotated[
         int, typer.Option(min=1, help="ticks (1 ms each) of the scenario the test bench records")
     ] = 2000,  # codegen.testbench.DEFAULT_TICKS (not imported here: the CLI stays light)
+    fmu_file: Annotated[
+        Path | None,
+        typer.Option("--fmu", metavar="X.fmu", show_default=False,
+                     help="also export the composed folder as an FMI 2.0 FMU (as `vdc-compose fmu`)"),
+    ] = None,  # fmt: skip
 ) -> None:
     """Derive the controller and write C kernels, glue, wrapper and manifest.
 
     Example: vdc-compose compose variants/hiab033_arm.yaml -o generated
     Example: vdc-compose compose variants/hiab033_arm.yaml --testbench arm_tracking
+    Example: vdc-compose compose variants/hiab033_arm.yaml --fmu hiab033_arm.fmu
     """
 
     def run() -> None:
         from vdc_compose.pipeline import TestbenchRequest
         from vdc_compose.pipeline import compose as compose_variant
 
+        if fmu_file is not None and fmu_file.suffix != ".fmu":
+            _fail(EXIT_BAD_INPUT, f"--fmu {fmu_file}: an FMU file name ends in .fmu")
         request = TestbenchRequest(testbench, testbench_ticks) if testbench is not None else None
         start = time.perf_counter()
         result = compose_variant(variant, out, force=force, testbench=request)
@@ -115,6 +123,11 @@ def compose(
             typer.echo(f"wrote {result.files} files to {result.target}/ in {elapsed:.2f} s")
         else:
             typer.echo(f"{result.target}/ is up to date (input hash {result.input_hash[:12]})")
+        if fmu_file is not None:
+            from vdc_compose.runtime.fmu import write_fmu
+
+            write_fmu(result.target, fmu_file)
+            typer.echo(f"wrote {fmu_file}")
 
     _guarded(run)
 
