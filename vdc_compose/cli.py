@@ -130,17 +130,25 @@ def compose(
         int, typer.Option(min=1, help="ticks (1 ms each) of the scenario the test bench records")
     ] = 2000,  # codegen.testbench.DEFAULT_TICKS (not imported here: the CLI stays light)
     strict: StrictOption = False,
+    fmu_file: Annotated[
+        Path | None,
+        typer.Option("--fmu", metavar="X.fmu", show_default=False,
+                     help="also export the composed folder as an FMI 2.0 FMU (as `vdc-compose fmu`)"),
+    ] = None,  # fmt: skip
 ) -> None:
     """Derive the controller and write C kernels, glue, wrapper and manifest.
 
     Example: vdc-compose compose variants/hiab033_arm.yaml -o generated
     Example: vdc-compose compose variants/hiab033_arm.yaml --testbench arm_tracking
+    Example: vdc-compose compose variants/hiab033_arm.yaml --fmu hiab033_arm.fmu
     """
 
     def run() -> None:
         from vdc_compose.pipeline import TestbenchRequest
         from vdc_compose.pipeline import compose as compose_variant
 
+        if fmu_file is not None and fmu_file.suffix != ".fmu":
+            _fail(EXIT_BAD_INPUT, f"--fmu {fmu_file}: an FMU file name ends in .fmu")
         request = TestbenchRequest(testbench, testbench_ticks) if testbench is not None else None
         start = time.perf_counter()
         result = compose_variant(variant, out, force=force, testbench=request, strict=strict)
@@ -149,6 +157,11 @@ def compose(
             typer.echo(f"wrote {result.files} files to {result.target}/ in {elapsed:.2f} s")
         else:
             typer.echo(f"{result.target}/ is up to date (input hash {result.input_hash[:12]})")
+        if fmu_file is not None:
+            from vdc_compose.runtime.fmu import write_fmu
+
+            write_fmu(result.target, fmu_file)
+            typer.echo(f"wrote {fmu_file}")
 
     _guarded(run)
 
@@ -243,6 +256,32 @@ def urdf(
     _guarded(run)
 
 
+@app.command("from-urdf")
+def from_urdf(
+    urdf_file: Annotated[Path, typer.Argument(help="a URDF file, e.g. robot.urdf", show_default=False)],
+    output: Annotated[Path, typer.Option("-o", "--output", help="the variant skeleton to write (YAML)")],
+) -> None:
+    """Write a variant skeleton from a URDF: links, joints, inertias, limits; actuators left to add.
+
+    Needs the urdf extra (pip install "vdc-compose[urdf]").
+    Example: vdc-compose from-urdf robot.urdf -o variants/robot.yaml
+    """
+
+    def run() -> None:
+        try:
+            import yourdfpy  # noqa: F401
+        except ImportError:
+            _fail(EXIT_BAD_INPUT, 'from-urdf reads URDF with yourdfpy: pip install "vdc-compose[urdf]"')
+        from vdc_compose.urdf_import import read_urdf, skeleton_yaml
+
+        if not urdf_file.is_file():
+            _fail(EXIT_BAD_INPUT, f"{urdf_file}: no such file")
+        _write_text_atomically(output, skeleton_yaml(read_urdf(urdf_file)))
+        typer.echo(f"wrote {output} (add the actuators listed at its top before composing)")
+
+    _guarded(run)
+
+
 @app.command()
 def replay(
     generated_dir: Annotated[Path, typer.Argument(help="a generated folder, e.g. generated/hiab033_arm")],
@@ -266,6 +305,32 @@ def replay(
         summary = replay_csv(generated_dir, csv_in, output, real=real, allow_nonfinite=allow_nonfinite)
         typer.echo(f"replayed {summary['ticks']} ticks into {output} "
                    f"({summary['flagged']} with a non-zero status)")  # fmt: skip
+
+    _guarded(run)
+
+
+@app.command()
+def fmu(
+    generated_dir: Annotated[Path, typer.Argument(help="a generated folder, e.g. generated/hiab033_arm")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="the FMU file to write, e.g. hiab033_arm.fmu")],
+    binary: Annotated[
+        bool, typer.Option(help="also compile the binary of this platform (binaries/linux64/); else sources only")
+    ] = True,
+) -> None:
+    """Export a generated controller as an FMI 2.0 co-simulation FMU (source code + binary).
+
+    Every manifest signal is an input or output with its unit, every parameter element a
+    tunable parameter, the control period (1 ms) the communication step.
+    Example: vdc-compose fmu generated/hiab033_arm -o hiab033_arm.fmu
+    """
+
+    def run() -> None:
+        from vdc_compose.runtime.fmu import write_fmu
+
+        if output.suffix != ".fmu":
+            _fail(EXIT_BAD_INPUT, f"{output}: an FMU file name ends in .fmu")
+        write_fmu(generated_dir, output, binary=binary)
+        typer.echo(f"wrote {output}")
 
     _guarded(run)
 

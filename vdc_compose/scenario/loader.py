@@ -7,6 +7,7 @@ from pathlib import Path
 
 from pydantic import ValidationError
 
+from vdc_compose.package_data import scenarios_dir
 from vdc_compose.scenario import expressions
 from vdc_compose.scenario.schema import SHORTHANDS, Ratio, Scenario
 from vdc_compose.variant.loader import (
@@ -19,8 +20,6 @@ from vdc_compose.variant.loader import (
     format_path,
 )
 
-SHIPPED = Path(__file__).resolve().parents[2] / "scenarios"
-
 
 class ScenarioError(VariantError):
     """A mistake in a scenario file, or a scenario that does not fit the variant it runs on."""
@@ -28,7 +27,7 @@ class ScenarioError(VariantError):
 
 def shipped_scenarios() -> dict[str, Path]:
     """Name -> file of the scenarios shipped in ``scenarios/``."""
-    return {path.stem: path for path in sorted(SHIPPED.glob("*.yaml"))}
+    return {path.stem: path for path in sorted(scenarios_dir().glob("*.yaml"))}
 
 
 def load_scenario(path: str | Path) -> Scenario:
