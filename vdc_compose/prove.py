@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from vdc_compose import exact
 from vdc_compose.derive import Derivation
 from vdc_compose.proof_terms import Identity, Ledger, Term, call, identity_function, symbols_for
 from vdc_compose.sog.graph import SOG, Cut
@@ -33,6 +34,15 @@ class IdentityResult:
     method: str
     worst: float
     passed: bool
+    decision: str = "float"  # structural | randomized | branches | refuted | float (see DECISIONS)
+    log2_bound: float | None = None  # exact randomized: log2 of P(a false identity reads "holds")
+    witness: str = ""  # exact refutation: the nonzero residual value
+    reason: str = ""  # floating-point test: why no exact decision applies
+
+
+DECISIONS = {"structural": "exact structural zero", "randomized": "exact randomized",
+             "branches": "exact randomized per branch", "refuted": "exact refutation",
+             "float": "floating-point test"}  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -59,16 +69,36 @@ class Certificate:
     def failures(self) -> list[str]:
         out = [self.uncertified] if self.uncertified else []
         out += list(self.graph_failures)
-        out += [f"{r.subsystem}: identity refuted: {r.name} (worst relative residual {r.worst:.3g})"
-                for r in self.identities if not r.passed]  # fmt: skip
+        out += [f"{r.subsystem}: identity refuted: {r.name} ({_refutation(r)})" for r in self.identities if not r.passed]
         out += [f"{b.subsystem}: condition fails: {c.name}: {c.detail}"
                 for b in self.ledgers for c in b.conditions if not c.holds]  # fmt: skip
         out += [f"{c.cut.name}: {c.detail}" for c in self.cuts if not c.passed]
         return out
 
     @property
+    def refuted(self) -> bool:
+        """Something failed (or no certificate exists): compose writes no code."""
+        return bool(self.failures)
+
+    @property
     def proven(self) -> bool:
-        return not self.failures
+        """Nothing failed and every identity was decided exactly (no floating-point test)."""
+        return not self.failures and not self.float_tests
+
+    @property
+    def float_tests(self) -> list[IdentityResult]:
+        return [r for r in self.identities if r.decision == "float"]
+
+    @property
+    def status(self) -> str:
+        """PROVEN, CHECKED (holds, but some identity only by a floating-point test) or REFUTED."""
+        if self.failures:
+            return "REFUTED"
+        return "CHECKED" if self.float_tests else "PROVEN"
+
+    def counts(self) -> dict[str, int]:
+        """How many identities each decision kind settled."""
+        return {kind: sum(1 for r in self.identities if r.decision == kind) for kind in DECISIONS}
 
 
 class LedgerContext:
@@ -209,6 +239,12 @@ class LedgerContext:
         return (joint.limits.lower, joint.limits.upper) if joint is not None else (-1.0, 1.0)
 
 
+def _refutation(result: IdentityResult) -> str:
+    if result.witness:
+        return f"exact: {result.witness}"
+    return f"worst relative residual {result.worst:.3g}"
+
+
 def _symbol_name(symbol: ca.SX) -> str:
     if symbol.numel() == 1:
         return symbol.name()
@@ -243,19 +279,32 @@ def _draw(name, size, rng, params, limits, hyd, extreme, adapt) -> np.ndarray:
 
 def _check_identity(identity: Identity, subsystem: str, rng: np.random.Generator) -> IdentityResult:
     if _structurally_zero(identity.function):
-        return IdentityResult(subsystem, identity.name, "exact (structural zero)", 0.0, True)
+        return IdentityResult(subsystem, identity.name, "exact (structural zero)", 0.0, True, "structural")
     samples = [identity.sample(rng) for _ in range(SAMPLES)]
+    verdict = exact.decide(identity.function, samples, seed=int(rng.integers(2**62)))
+    if verdict.kind in ("randomized", "branches"):
+        return IdentityResult(subsystem, identity.name, exact.describe(verdict), 0.0, True, verdict.kind,
+                              verdict.log2_bound)  # fmt: skip
+    if verdict.kind == "refuted":
+        return IdentityResult(subsystem, identity.name, exact.describe(verdict), math.inf, False, "refuted",
+                              witness=verdict.witness)  # fmt: skip
+    worst = _float_test(identity, samples)
+    method = (f"floating-point test ({verdict.reason}): randomized, {SAMPLES} points, "
+              f"relative tolerance {identity.tolerance:g}")  # fmt: skip
+    return IdentityResult(subsystem, identity.name, method, worst, worst <= identity.tolerance, "float",
+                          reason=verdict.reason)  # fmt: skip
+
+
+def _float_test(identity: Identity, samples: list[list[np.ndarray]]) -> float:
+    """Worst relative residual over the samples (today's test, kept where no exact one applies)."""
     stacked = [np.column_stack([np.atleast_1d(sample[i]) for sample in samples])
                for i in range(identity.function.n_in())]  # fmt: skip
     residual, magnitude = identity.function.map(SAMPLES)(*stacked)
     residual, magnitude = np.abs(np.array(residual)), np.abs(np.array(magnitude))
     if not np.all(np.isfinite(residual)):
-        worst = math.inf
-    else:
-        denominator = np.maximum(magnitude, 1e-300) if identity.tolerance > 0 else np.ones_like(magnitude)
-        worst = float(np.max(residual / denominator))
-    method = f"randomized, {SAMPLES} points, relative tolerance {identity.tolerance:g}"
-    return IdentityResult(subsystem, identity.name, method, worst, worst <= identity.tolerance)
+        return math.inf
+    denominator = np.maximum(magnitude, 1e-300) if identity.tolerance > 0 else np.ones_like(magnitude)
+    return float(np.max(residual / denominator))
 
 
 def _structurally_zero(function: ca.Function) -> bool:

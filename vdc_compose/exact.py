@@ -1,0 +1,457 @@
+"""Exact decision of a ledger identity: its residual evaluated over a random prime field.
+
+The residual's CasADi instruction list is run in integer arithmetic modulo a random prime
+p (2^61 < p < 2^62), once per point, at points drawn uniformly from F_p. Non-rational nodes
+are made rational first: sin and cos of one argument through the tangent half-angle
+(s = 2t/(1+t^2), c = (1-t^2)/(1+t^2) with t fresh), every other transcendental node (sqrt,
+tanh) by a fresh variable, and every piecewise node (fmax, fabs, comparisons, if_else) by
+the branch a floating-point sample point takes. A residual that is zero for every value of
+the fresh variables is zero at their true values, so "zero" is a proof (for the branches
+decided); the degree and coefficient size of the resulting rational function are
+propagated through the graph and bound a false "zero" (Schwartz-Zippel over F_p, and the
+chance that p divides every coefficient). See docs/certificate.md for the argument.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+from dataclasses import dataclass, field
+from fractions import Fraction
+
+import casadi as ca
+import numpy as np
+
+TARGET_LOG2_BOUND = -100.0  # decide an identity only with P(false "holds") below 2^-100
+PRIME_BITS = 61  # primes are drawn from [2^61, 2^62)
+# primes in [2^61, 2^62) >= 2^62/ln 2^62 - 1.25506 * 2^61/ln 2^61 > 2^55 (Rosser-Schoenfeld)
+LOG2_PRIME_COUNT = 55.0
+MAX_POINTS = 12
+MAX_RETRIES = 8  # resamples of a point that divides by zero modulo p
+
+# Piecewise nodes: fixed to the branch the floating-point sample point takes.
+_COMPARISONS = {ca.OP_LT: lambda a, b: a < b, ca.OP_LE: lambda a, b: a <= b,
+                ca.OP_EQ: lambda a, b: a == b, ca.OP_NE: lambda a, b: a != b}  # fmt: skip
+_LOGIC = {ca.OP_NOT: lambda a: not a, ca.OP_AND: lambda a, b: bool(a) and bool(b),
+          ca.OP_OR: lambda a, b: bool(a) or bool(b)}  # fmt: skip
+_FREE = {ca.OP_SQRT: "sqrt", ca.OP_TANH: "tanh", ca.OP_EXP: "exp", ca.OP_LOG: "log",
+         ca.OP_ATAN: "atan", ca.OP_ATAN2: "atan2", ca.OP_TAN: "tan", ca.OP_ASIN: "asin",
+         ca.OP_ACOS: "acos", ca.OP_SINH: "sinh", ca.OP_COSH: "cosh", ca.OP_ERF: "erf",
+         ca.OP_FLOOR: "floor", ca.OP_CEIL: "ceil", ca.OP_FMOD: "fmod", ca.OP_POW: "pow"}  # fmt: skip
+
+
+class NotRational(Exception):
+    """The residual holds an operation this method cannot make rational."""
+
+
+class ZeroDivision(Exception):
+    """A denominator vanished modulo p at this point: draw another."""
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """How an identity was decided exactly, or why it could not be.
+
+    ``kind``: "randomized" (rational after substitution, every output element zero at
+    ``points`` random points of F_p), "branches" (the same on each of ``branches``
+    branch patterns the sample points reach), "refuted" (an exact nonzero value that is a
+    counterexample), or "undecided" (``reason`` says why; the caller falls back).
+    """
+
+    kind: str
+    points: int = 0
+    degree: int = 0
+    log2_bound: float = 0.0  # log2 of the probability that a false identity reads "holds"
+    branches: int = 1
+    substitutions: tuple[str, ...] = ()
+    reason: str = ""
+    witness: str = ""  # for a refutation: the nonzero residual element and its value mod p
+
+    @property
+    def holds(self) -> bool:
+        return self.kind in ("randomized", "branches")
+
+
+@dataclass
+class _Slot:
+    """One value of a pass: mod-p value, structural key, degrees and log2 heights."""
+
+    value: int
+    key: int
+    num_degree: int = 0
+    den_degree: int = 0
+    num_height: float = 0.0  # log2 of the l1 norm of the integer numerator's coefficients
+    den_height: float = 0.0
+    den_one: bool = True
+
+
+@dataclass(frozen=True)
+class _Program:
+    """The residual's instruction list, with each argument named by the instruction that made it."""
+
+    ops: tuple[tuple[int, tuple[int, ...], object], ...]  # (op, argument instructions, input/const/element)
+    piecewise: tuple[int, ...]  # instructions fixed to a branch
+    cones: tuple[tuple[int, frozenset[int]], ...]  # per output element: the piecewise nodes it depends on
+    nodes: ca.Function  # every instruction's value, for the floating-point sample points
+
+
+@dataclass
+class _Pass:
+    """The state of one evaluation: field, fresh variables and what was substituted."""
+
+    prime: int
+    rng: random.Random
+    keys: dict = field(default_factory=dict)
+    fresh: dict = field(default_factory=dict)  # structural key of a replaced node -> value mod p
+    substitutions: set = field(default_factory=set)
+    trig_arguments: set = field(default_factory=set)
+    direct_uses: set = field(default_factory=set)
+    input_keys: set = field(default_factory=set)
+    divisor_degree: int = 0
+    faithful: bool = True  # every replaced node is determined by the point (a counterexample is real)
+
+    def key(self, *parts) -> int:
+        return self.keys.setdefault(parts, len(self.keys))
+
+    def draw(self) -> int:
+        return self.rng.randrange(self.prime)
+
+
+def decide(function: ca.Function, samples: list[list[np.ndarray]], seed: int) -> Verdict:
+    """Decide ``function``'s first output (the residual) == 0 exactly, or say why not.
+
+    ``samples`` are floating-point points (one array per input) that fix the branches of
+    piecewise nodes; ``seed`` makes the primes and points reproducible.
+    """
+    residual = ca.Function("residual", function.sx_in(), [function.call(function.sx_in())[0]])
+    if residual.nnz_out(0) == 0:
+        return Verdict("randomized", reason="no nonzero element")
+    rng = random.Random(seed)
+    try:
+        program = _compile(residual)
+        return _decide(program, samples, rng)
+    except NotRational as exc:
+        return Verdict("undecided", reason=str(exc))
+
+
+def _compile(function: ca.Function) -> _Program:
+    producer: dict[int, int] = {}
+    ops, piecewise, cones = [], [], []
+    cone: dict[int, frozenset[int]] = {}
+    for k in range(function.n_instructions()):
+        op = function.instruction_id(k)
+        args = function.instruction_input(k)
+        out = function.instruction_output(k)
+        if op == ca.OP_INPUT:
+            ops.append((op, (), tuple(args)))
+            cone[k] = frozenset()
+        elif op == ca.OP_OUTPUT:
+            ops.append((op, (producer[args[0]],), out[1]))
+            cones.append((out[1], cone[producer[args[0]]]))
+            continue
+        elif op == ca.OP_CONST:
+            ops.append((op, (), function.instruction_constant(k)))
+            cone[k] = frozenset()
+        else:
+            if op not in _KNOWN:
+                raise NotRational(f"operation {_name(op)}")
+            made = tuple(producer[a] for a in args)
+            ops.append((op, made, None))
+            cone[k] = frozenset().union(*(cone[a] for a in made))
+            if op in _PIECEWISE:
+                piecewise.append(k)
+                cone[k] = cone[k] | {k}
+        producer[out[0]] = k
+    nodes = ca.Function("nodes", function.sx_in(), [function.instructions_sx()])
+    return _Program(tuple(ops), tuple(piecewise), tuple(cones), nodes)
+
+
+def _decide(program: _Program, samples: list[list[np.ndarray]], rng: random.Random) -> Verdict:
+    """Decide on each branch pattern the samples reach (one pattern when nothing is piecewise)."""
+    choices = _choices(program, samples) if program.piecewise else [({}, True)]
+    covered: set[tuple] = set()
+    patterns, worst, total_points, max_degree = 0, -math.inf, 0, 0
+    substitutions: set[str] = set()
+    for decisions, clear in choices:
+        signatures = {(index, tuple((k, decisions[k]) for k in sorted(nodes))) for index, nodes in program.cones}
+        if signatures <= covered:
+            continue
+        verdict = _decide_pattern(program, decisions, clear, rng)
+        if verdict.kind != "randomized":
+            return verdict
+        covered |= signatures
+        patterns += 1
+        worst = max(worst, verdict.log2_bound)
+        total_points += verdict.points
+        max_degree = max(max_degree, verdict.degree)
+        substitutions.update(verdict.substitutions)
+    kind = "branches" if program.piecewise else "randomized"
+    bound = worst + math.log2(patterns)  # a union over the patterns, each decided with its own points
+    return Verdict(kind, total_points, max_degree, bound, patterns, tuple(sorted(substitutions)))
+
+
+def _choices(program: _Program, samples: list[list[np.ndarray]]) -> list[tuple[dict, bool]]:
+    """Per sample: the branch of every piecewise node, and whether all are clear of their boundary."""
+    if not samples:
+        raise NotRational("piecewise operations and no sample point to fix their branches")
+    stacked = [np.column_stack([np.ravel(np.asarray(sample[i], dtype=float)) for sample in samples])
+               for i in range(program.nodes.n_in())]  # fmt: skip
+    values = np.array(program.nodes.map(len(samples))(*stacked))  # instructions x samples
+    offsets = np.cumsum([0] + [program.nodes.numel_in(i) for i in range(program.nodes.n_in())])
+    flat = np.vstack(stacked)
+    for k, (op, _, extra) in enumerate(program.ops):
+        if op == ca.OP_INPUT:
+            values[k] = flat[offsets[extra[0]] + extra[1]]
+    columns: dict[int, np.ndarray] = {}
+    clear = np.ones(len(samples), dtype=bool)
+    for k in program.piecewise:
+        op, args, _ = program.ops[k]
+        a = values[args[0]]
+        b = values[args[1]] if len(args) > 1 else None
+        if not np.all(np.isfinite(a)) or (b is not None and not np.all(np.isfinite(b))):
+            raise NotRational(f"piecewise operation {_name(op)} without a finite sample value to fix its branch")
+        if op in (ca.OP_FMAX, ca.OP_FMIN):
+            columns[k] = (a >= b) if op == ca.OP_FMAX else (a <= b)
+            clear &= _clear(a - b, a, b)
+        elif op == ca.OP_FABS:
+            columns[k] = a >= 0
+            clear &= _clear(a, a)
+        elif op == ca.OP_IF_ELSE_ZERO:
+            columns[k] = a != 0
+        else:  # comparisons, logic, sign: the node's own value
+            columns[k] = values[k]
+            if b is not None and op in _COMPARISONS:
+                clear &= _clear(a - b, a, b)
+            elif op == ca.OP_SIGN:
+                clear &= _clear(a, a)
+    return [({k: _plain(columns[k][j]) for k in program.piecewise}, bool(clear[j])) for j in range(len(samples))]
+
+
+def _plain(value) -> float | bool:
+    return bool(value) if isinstance(value, np.bool_) else float(value)
+
+
+def _clear(difference: np.ndarray, *scale: np.ndarray) -> np.ndarray:
+    """A branch decided within rounding of its boundary gives no counterexample region."""
+    size = np.maximum.reduce([np.ones_like(difference), *(np.abs(s) for s in scale)])
+    return np.abs(difference) > 1e-9 * size
+
+
+def _decide_pattern(program: _Program, decisions: dict, clear: bool, rng: random.Random) -> Verdict:
+    """Evaluate at random points of random prime fields until the bound is below target."""
+    points, log2_sum, degree = 0, 0.0, 0
+    substitutions: set[str] = set()
+    while points < MAX_POINTS:
+        prime = random_prime(rng)
+        for _ in range(MAX_RETRIES):
+            state = _Pass(prime, rng)
+            try:
+                outputs = _run(program, decisions, state)
+                break
+            except ZeroDivision:
+                continue
+        else:
+            return Verdict("undecided", reason="a denominator vanishes modulo p at every point tried")
+        points += 1
+        substitutions |= state.substitutions
+        nonzero = [(index, slot) for index, slot in outputs.items() if slot.value != 0]
+        if nonzero:
+            index, slot = nonzero[0]
+            value = slot.value if slot.value < prime // 2 else slot.value - prime
+            witness = f"residual element {index} = {value} mod p = {prime}, so nonzero over Q"
+            faithful = state.faithful and clear and not (state.trig_arguments & state.direct_uses) and \
+                state.trig_arguments <= state.input_keys  # fmt: skip
+            if faithful:
+                return Verdict("refuted", points, slot.num_degree, 0.0, 1, tuple(sorted(substitutions)),
+                               witness=witness)  # fmt: skip
+            return Verdict("undecided", reason=f"nonzero once {', '.join(sorted(substitutions))} are free values; "
+                                               "the identity depends on their true values")  # fmt: skip
+        # per point and element: P(zero | nonzero) <= (deg/p + P(p | every coefficient)) / P(no zero division)
+        bounds = []
+        for slot in outputs.values():
+            degree = max(degree, slot.num_degree)
+            field_part = slot.num_degree / prime
+            prime_part = math.ceil(max(slot.num_height, 1.0) / PRIME_BITS) * 2.0**-LOG2_PRIME_COUNT
+            retry = max(1.0 - state.divisor_degree / prime, 0.5)
+            bounds.append(math.log2(max(field_part + prime_part, 2.0**-200) / retry))
+        log2_sum += max(bounds) + math.log2(len(bounds))  # a union over the elements
+        if points >= 2 and log2_sum <= TARGET_LOG2_BOUND:
+            break
+    return Verdict("randomized", points, degree, log2_sum, 1, tuple(sorted(substitutions)))
+
+
+def _run(program: _Program, decisions: dict, state: _Pass) -> dict[int, _Slot]:
+    """One pass over the instruction list modulo ``state.prime``; {output element: slot}."""
+    p = state.prime
+    work: list[_Slot | None] = [None] * len(program.ops)
+    outputs: dict[int, _Slot] = {}
+    for k, (op, args, extra) in enumerate(program.ops):
+        if op == ca.OP_INPUT:
+            key = state.key("input", *extra)
+            state.input_keys.add(key)
+            work[k] = _Slot(state.fresh.setdefault(key, state.draw()), key, 1, 0)
+        elif op == ca.OP_OUTPUT:
+            outputs[extra] = work[args[0]]
+        elif op == ca.OP_CONST:
+            work[k] = _constant(extra, p, state)
+        else:
+            a = work[args[0]]
+            b = work[args[1]] if len(args) > 1 else None
+            if op not in (ca.OP_SIN, ca.OP_COS):
+                state.direct_uses.add(a.key)
+                if b is not None:
+                    state.direct_uses.add(b.key)
+            work[k] = _apply(op, a, b, decisions.get(k), state)
+    return outputs
+
+
+def _constant(value: float, p: int, state: _Pass) -> _Slot:
+    exact = Fraction(value)
+    num, den = exact.numerator, exact.denominator
+    return _Slot(num % p * pow(den, -1, p) % p, state.key("const", value), 0, 0,
+                 math.log2(abs(num)) if num else 0.0, math.log2(den), den == 1)  # fmt: skip
+
+
+def _log2_add(x: float, y: float) -> float:
+    return max(x, y) + 1.0
+
+
+def _apply(op: int, a: _Slot, b: _Slot | None, decision, state: _Pass) -> _Slot:
+    p = state.prime
+    if op in (ca.OP_ADD, ca.OP_SUB):
+        value = (a.value + b.value) % p if op == ca.OP_ADD else (a.value - b.value) % p
+        if a.den_one and b.den_one:
+            return _Slot(value, state.key(op, a.key, b.key), max(a.num_degree, b.num_degree), 0,
+                         _log2_add(a.num_height, b.num_height), 0.0, True)  # fmt: skip
+        return _Slot(value, state.key(op, a.key, b.key),
+                     max(a.num_degree + b.den_degree, b.num_degree + a.den_degree), a.den_degree + b.den_degree,
+                     _log2_add(a.num_height + b.den_height, b.num_height + a.den_height),
+                     a.den_height + b.den_height, False)  # fmt: skip
+    if op == ca.OP_MUL:
+        return _product(a, b, a.value * b.value % p, state.key(op, a.key, b.key))
+    if op == ca.OP_SQ:
+        return _product(a, a, a.value * a.value % p, state.key(ca.OP_MUL, a.key, a.key))
+    if op == ca.OP_TWICE:
+        two = _constant(2.0, p, state)
+        return _product(two, a, 2 * a.value % p, state.key(ca.OP_MUL, two.key, a.key))
+    if op == ca.OP_NEG:
+        return _negation(a, state)
+    if op in (ca.OP_DIV, ca.OP_INV):
+        if op == ca.OP_INV:
+            a, b = _constant(1.0, p, state), a
+        if b.value == 0:
+            raise ZeroDivision
+        state.divisor_degree += b.num_degree + b.den_degree
+        return _Slot(a.value * pow(b.value, -1, p) % p, state.key(ca.OP_DIV, a.key, b.key),
+                     a.num_degree + b.den_degree, a.den_degree + b.num_degree, a.num_height + b.den_height,
+                     a.den_height + b.num_height, False)  # fmt: skip
+    if op in (ca.OP_SIN, ca.OP_COS):
+        return _half_angle(op, a, state)
+    if op in _FREE:
+        return _free(op, a, b, state)
+    return _branch(op, a, b, decision, state)
+
+
+def _product(a: _Slot, b: _Slot, value: int, key: int) -> _Slot:
+    return _Slot(value, key, a.num_degree + b.num_degree, a.den_degree + b.den_degree,
+                 a.num_height + b.num_height, a.den_height + b.den_height, a.den_one and b.den_one)  # fmt: skip
+
+
+def _negation(a: _Slot, state: _Pass) -> _Slot:
+    return _Slot(-a.value % state.prime, state.key(ca.OP_NEG, a.key), a.num_degree, a.den_degree,
+                 a.num_height, a.den_height, a.den_one)  # fmt: skip
+
+
+def _half_angle(op: int, a: _Slot, state: _Pass) -> _Slot:
+    """sin x = 2t/(1+t^2), cos x = (1-t^2)/(1+t^2), one fresh t per argument x."""
+    p = state.prime
+    state.substitutions.add("sin/cos (tangent half-angle)")
+    state.trig_arguments.add(a.key)
+    t = state.fresh.setdefault(("tan_half", a.key), state.draw())
+    denominator = (1 + t * t) % p
+    if denominator == 0:
+        raise ZeroDivision
+    state.divisor_degree += 2
+    inverse = pow(denominator, -1, p)
+    if op == ca.OP_SIN:
+        return _Slot(2 * t * inverse % p, state.key(op, a.key), 1, 2, 1.0, 1.0, False)
+    return _Slot((1 - t * t) * inverse % p, state.key(op, a.key), 2, 2, 1.0, 1.0, False)
+
+
+def _free(op: int, a: _Slot, b: _Slot | None, state: _Pass) -> _Slot:
+    """A transcendental node becomes a fresh variable, one per distinct argument."""
+    state.substitutions.add(_FREE[op])
+    state.faithful = False
+    key = state.key(op, a.key, b.key if b is not None else None)
+    return _Slot(state.fresh.setdefault(("free", key), state.draw()), key, 1, 0, 0.0, 0.0, True)
+
+
+def _branch(op: int, a: _Slot, b: _Slot | None, decision, state: _Pass) -> _Slot:
+    """A piecewise node takes the branch the floating-point sample point takes."""
+    state.substitutions.add("branches of fmax/fmin/fabs/sign/comparisons")
+    if op in (ca.OP_FMAX, ca.OP_FMIN):
+        return a if decision else b
+    if op == ca.OP_FABS:
+        return a if decision else _negation(a, state)
+    if op == ca.OP_IF_ELSE_ZERO:
+        if a.num_degree != 0 or a.den_degree != 0:
+            raise NotRational("if_else on a condition that is not a comparison")
+        return b if decision else _constant(0.0, state.prime, state)
+    # comparisons, logic, sign: the value at the sample point, a constant on its branch
+    return _constant(float(decision), state.prime, state)
+
+
+_NAMES = {getattr(ca, n): n[3:].lower() for n in dir(ca) if n.startswith("OP_")}
+_PIECEWISE = {ca.OP_FMAX, ca.OP_FMIN, ca.OP_FABS, ca.OP_SIGN, ca.OP_IF_ELSE_ZERO, *_COMPARISONS, *_LOGIC}
+_KNOWN = {ca.OP_ADD, ca.OP_SUB, ca.OP_MUL, ca.OP_SQ, ca.OP_TWICE, ca.OP_NEG, ca.OP_DIV, ca.OP_INV,
+          ca.OP_SIN, ca.OP_COS, *_FREE, *_PIECEWISE}  # fmt: skip
+
+
+def _name(op: int) -> str:
+    return _NAMES.get(op, str(op))
+
+
+# -- random primes ----------------------------------------------------------------------
+
+_WITNESSES = (2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37)  # deterministic for n < 3.3e24
+
+
+def is_prime(n: int) -> bool:
+    """Deterministic Miller-Rabin for n < 3.3e24."""
+    if n < 2:
+        return False
+    for q in _WITNESSES:
+        if n % q == 0:
+            return n == q
+    d, r = n - 1, 0
+    while d % 2 == 0:
+        d, r = d // 2, r + 1
+    for a in _WITNESSES:
+        x = pow(a, d, n)
+        if x in (1, n - 1):
+            continue
+        for _ in range(r - 1):
+            x = x * x % n
+            if x == n - 1:
+                break
+        else:
+            return False
+    return True
+
+
+def random_prime(rng: random.Random) -> int:
+    """A prime drawn uniformly from [2^61, 2^62)."""
+    while True:
+        candidate = rng.randrange(2**PRIME_BITS, 2 ** (PRIME_BITS + 1)) | 1
+        if is_prime(candidate):
+            return candidate
+
+
+def describe(verdict: Verdict) -> str:
+    """One line for proof.md: how the identity was decided, with its bound."""
+    via = f"; rational via {', '.join(verdict.substitutions)}" if verdict.substitutions else ""
+    if verdict.kind == "refuted":
+        return f"exact refutation over F_p ({verdict.witness}){via}"
+    where = f" on each of {verdict.branches} branch pattern(s) the samples reach" if verdict.kind == "branches" else ""
+    return (f"exact randomized over F_p{where}: {verdict.points} points, degree <= {verdict.degree}, "
+            f"P(false holds) < 2^{math.ceil(verdict.log2_bound)}{via}")
