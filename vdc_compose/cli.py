@@ -120,20 +120,24 @@ def compose(
 
 
 @app.command()
-def prove(variant: VariantArg) -> None:
+def prove(
+    variant: VariantArg,
+    as_json: Annotated[bool, typer.Option("--json", help="print the certificate as JSON")] = False,
+) -> None:
     """Check the virtual-power-flow cancellation and print the certificate.
 
-    Exit 0 proven, 1 refuted, 2 bad input. Example: vdc-compose prove variants/hiab033_arm.yaml
+    Exit 0 proven or checked (an identity only by a floating-point test), 1 refuted or no
+    certificate, 2 bad input. Example: vdc-compose prove variants/hiab033_arm.yaml --json
     """
 
     def run() -> None:
         from vdc_compose.pipeline import derive_variant
+        from vdc_compose.prove import certificate_json, summary
         from vdc_compose.prove import prove as prove_derivation
-        from vdc_compose.prove import summary
 
         certificate = prove_derivation(derive_variant(variant))
-        typer.echo(summary(certificate))
-        if not certificate.proven:
+        typer.echo(json.dumps(certificate_json(certificate), indent=2) if as_json else summary(certificate))
+        if certificate.refuted or certificate.uncertified:
             raise typer.Exit(EXIT_VERIFICATION)
 
     _guarded(run)

@@ -14,6 +14,7 @@ chance that p divides every coefficient). See docs/certificate.md for the argume
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import random
 from dataclasses import dataclass, field
@@ -32,8 +33,6 @@ MAX_RETRIES = 8  # resamples of a point that divides by zero modulo p
 # Piecewise nodes: fixed to the branch the floating-point sample point takes.
 _COMPARISONS = {ca.OP_LT: lambda a, b: a < b, ca.OP_LE: lambda a, b: a <= b,
                 ca.OP_EQ: lambda a, b: a == b, ca.OP_NE: lambda a, b: a != b}  # fmt: skip
-_LOGIC = {ca.OP_NOT: lambda a: not a, ca.OP_AND: lambda a, b: bool(a) and bool(b),
-          ca.OP_OR: lambda a, b: bool(a) or bool(b)}  # fmt: skip
 _FREE = {ca.OP_SQRT: "sqrt", ca.OP_TANH: "tanh", ca.OP_EXP: "exp", ca.OP_LOG: "log",
          ca.OP_ATAN: "atan", ca.OP_ATAN2: "atan2", ca.OP_TAN: "tan", ca.OP_ASIN: "asin",
          ca.OP_ACOS: "acos", ca.OP_SINH: "sinh", ca.OP_COSH: "cosh", ca.OP_ERF: "erf",
@@ -66,6 +65,7 @@ class Verdict:
     substitutions: tuple[str, ...] = ()
     reason: str = ""
     witness: str = ""  # for a refutation: the nonzero residual element and its value mod p
+    fixed: tuple[str, ...] = ()  # inputs held at their sampled (nominal) values, not free
 
     @property
     def holds(self) -> bool:
@@ -83,6 +83,7 @@ class _Slot:
     num_height: float = 0.0  # log2 of the l1 norm of the integer numerator's coefficients
     den_height: float = 0.0
     den_one: bool = True
+    tied: bool = False  # depends on a branch decided at a sample on its boundary
 
 
 @dataclass(frozen=True)
@@ -129,9 +130,38 @@ def decide(function: ca.Function, samples: list[list[np.ndarray]], seed: int) ->
     rng = random.Random(seed)
     try:
         program = _compile(residual)
-        return _decide(program, samples, rng)
+        verdict = _decide(program, samples, rng, {})
+        fixed = _constant_inputs(program, samples)
+        if verdict.holds or not fixed:
+            return verdict
+        # Some identities hold only at the parameter values the samples hold fixed (a sign
+        # parameter of +-1, say): decide them there, as the floating-point test does.
+        again = _decide(program, samples, rng, fixed)
+        if again.kind == "undecided":
+            return Verdict("undecided", reason=verdict.reason or again.reason)
+        names = _input_names(function)
+        return dataclasses.replace(again, fixed=tuple(sorted({names[i] for i, _ in fixed})))
     except NotRational as exc:
         return Verdict("undecided", reason=str(exc))
+
+
+def _input_names(function: ca.Function) -> list[str]:
+    return [function.name_in(i) for i in range(function.n_in())]
+
+
+def _constant_inputs(program: _Program, samples: list[list[np.ndarray]]) -> dict[tuple[int, int], Fraction]:
+    """Input elements with one value in every sample (parameters at their nominal values)."""
+    fixed = {}
+    if not samples:
+        return fixed
+    for op, _, extra in program.ops:
+        if op != ca.OP_INPUT:
+            continue
+        i, j = extra
+        values = {float(np.ravel(np.asarray(sample[i], dtype=float))[j]) for sample in samples}
+        if len(values) == 1 and math.isfinite(value := values.pop()):
+            fixed[(i, j)] = Fraction(value)
+    return fixed
 
 
 def _compile(function: ca.Function) -> _Program:
@@ -166,32 +196,59 @@ def _compile(function: ca.Function) -> _Program:
     return _Program(tuple(ops), tuple(piecewise), tuple(cones), nodes)
 
 
-def _decide(program: _Program, samples: list[list[np.ndarray]], rng: random.Random) -> Verdict:
-    """Decide on each branch pattern the samples reach (one pattern when nothing is piecewise)."""
-    choices = _choices(program, samples) if program.piecewise else [({}, True)]
+def _decide(program: _Program, samples: list[list[np.ndarray]], rng: random.Random, fixed: dict) -> Verdict:
+    """Decide on each branch pattern the samples reach (one pattern when nothing is piecewise).
+
+    A sample on a branch boundary (a tie) is tried as it fell and with its tied branches
+    flipped (the neighbouring region); an element decided only there counts where it is zero.
+    """
+    choices = _choices(program, samples) if program.piecewise else [{}]
     covered: set[tuple] = set()
+    elements: set[int] = set()
     patterns, worst, total_points, max_degree = 0, -math.inf, 0, 0
     substitutions: set[str] = set()
-    for decisions, clear in choices:
-        signatures = {(index, tuple((k, decisions[k]) for k in sorted(nodes))) for index, nodes in program.cones}
-        if signatures <= covered:
-            continue
-        verdict = _decide_pattern(program, decisions, clear, rng)
-        if verdict.kind != "randomized":
-            return verdict
-        covered |= signatures
-        patterns += 1
-        worst = max(worst, verdict.log2_bound)
-        total_points += verdict.points
-        max_degree = max(max_degree, verdict.degree)
-        substitutions.update(verdict.substitutions)
+    for decisions in choices:
+        for candidate in _candidates(decisions):
+            signatures = {index: (index, tuple((k, candidate[k][0]) for k in sorted(nodes)))
+                          for index, nodes in program.cones}  # fmt: skip
+            if all(signature in covered for signature in signatures.values()):
+                continue
+            verdict, decided = _decide_pattern(program, candidate, rng, fixed)
+            if verdict.kind != "randomized":
+                return verdict
+            new = {signatures[index] for index in decided} - covered
+            if not new:
+                continue
+            covered |= new
+            elements |= decided
+            patterns += 1
+            worst = max(worst, verdict.log2_bound)
+            total_points += verdict.points
+            max_degree = max(max_degree, verdict.degree)
+            substitutions.update(verdict.substitutions)
+    missing = sorted({index for index, _ in program.cones} - elements)
+    if missing:
+        return Verdict("undecided", reason=f"residual element(s) {', '.join(map(str, missing))} vanish at no sample "
+                                           "off a branch boundary")  # fmt: skip
     kind = "branches" if program.piecewise else "randomized"
     bound = worst + math.log2(patterns)  # a union over the patterns, each decided with its own points
     return Verdict(kind, total_points, max_degree, bound, patterns, tuple(sorted(substitutions)))
 
 
-def _choices(program: _Program, samples: list[list[np.ndarray]]) -> list[tuple[dict, bool]]:
-    """Per sample: the branch of every piecewise node, and whether all are clear of their boundary."""
+def _candidates(decisions: dict) -> list[dict]:
+    """The branches as the sample took them and, if it sits on a boundary, with the ties flipped."""
+    tied = [k for k, (_, tie) in decisions.items() if tie]
+    if not tied:
+        return [decisions]
+    flipped = dict(decisions)
+    for k in tied:
+        choice = decisions[k][0]
+        flipped[k] = ((not choice) if isinstance(choice, bool) else float(choice == 0.0), True)
+    return [decisions, flipped]
+
+
+def _choices(program: _Program, samples: list[list[np.ndarray]]) -> list[dict]:
+    """Per sample: {piecewise node: (branch taken, whether the sample sits on its boundary)}."""
     if not samples:
         raise NotRational("piecewise operations and no sample point to fix their branches")
     stacked = [np.column_stack([np.ravel(np.asarray(sample[i], dtype=float)) for sample in samples])
@@ -202,8 +259,7 @@ def _choices(program: _Program, samples: list[list[np.ndarray]]) -> list[tuple[d
     for k, (op, _, extra) in enumerate(program.ops):
         if op == ca.OP_INPUT:
             values[k] = flat[offsets[extra[0]] + extra[1]]
-    columns: dict[int, np.ndarray] = {}
-    clear = np.ones(len(samples), dtype=bool)
+    columns: dict[int, tuple[np.ndarray, np.ndarray]] = {}
     for k in program.piecewise:
         op, args, _ = program.ops[k]
         a = values[args[0]]
@@ -211,64 +267,68 @@ def _choices(program: _Program, samples: list[list[np.ndarray]]) -> list[tuple[d
         if not np.all(np.isfinite(a)) or (b is not None and not np.all(np.isfinite(b))):
             raise NotRational(f"piecewise operation {_name(op)} without a finite sample value to fix its branch")
         if op in (ca.OP_FMAX, ca.OP_FMIN):
-            columns[k] = (a >= b) if op == ca.OP_FMAX else (a <= b)
-            clear &= _clear(a - b, a, b)
-        elif op == ca.OP_FABS:
-            columns[k] = a >= 0
-            clear &= _clear(a, a)
-        elif op == ca.OP_IF_ELSE_ZERO:
-            columns[k] = a != 0
-        else:  # comparisons, logic, sign: the node's own value
-            columns[k] = values[k]
-            if b is not None and op in _COMPARISONS:
-                clear &= _clear(a - b, a, b)
-            elif op == ca.OP_SIGN:
-                clear &= _clear(a, a)
-    return [({k: _plain(columns[k][j]) for k in program.piecewise}, bool(clear[j])) for j in range(len(samples))]
+            columns[k] = ((a >= b) if op == ca.OP_FMAX else (a <= b), _tie(a - b, a, b))
+        elif op in (ca.OP_FABS, ca.OP_SIGN):
+            columns[k] = (a >= 0 if op == ca.OP_FABS else values[k], _tie(a, a))
+        else:  # comparisons
+            columns[k] = (values[k], _tie(a - b, a, b))
+    return [{k: (_plain(choice[j]), bool(tie[j])) for k, (choice, tie) in columns.items()}
+            for j in range(len(samples))]  # fmt: skip
 
 
 def _plain(value) -> float | bool:
     return bool(value) if isinstance(value, np.bool_) else float(value)
 
 
-def _clear(difference: np.ndarray, *scale: np.ndarray) -> np.ndarray:
-    """A branch decided within rounding of its boundary gives no counterexample region."""
+def _tie(difference: np.ndarray, *scale: np.ndarray) -> np.ndarray:
+    """The sample sits within rounding of the node's branch boundary."""
     size = np.maximum.reduce([np.ones_like(difference), *(np.abs(s) for s in scale)])
-    return np.abs(difference) > 1e-9 * size
+    return ~(np.abs(difference) > 1e-9 * size)
 
 
-def _decide_pattern(program: _Program, decisions: dict, clear: bool, rng: random.Random) -> Verdict:
-    """Evaluate at random points of random prime fields until the bound is below target."""
+def _decide_pattern(program: _Program, decisions: dict, rng: random.Random,
+                    fixed: dict) -> tuple[Verdict, set[int]]:  # fmt: skip
+    """Evaluate at random points of random prime fields until the bound is below target.
+
+    Returns the verdict and the output elements it decides (all but those that are nonzero
+    on a branch taken at a boundary sample, which say nothing about any region).
+    """
     points, log2_sum, degree = 0, 0.0, 0
     substitutions: set[str] = set()
+    decided: set[int] | None = None
     while points < MAX_POINTS:
         prime = random_prime(rng)
         for _ in range(MAX_RETRIES):
             state = _Pass(prime, rng)
             try:
-                outputs = _run(program, decisions, state)
+                outputs = _run(program, decisions, state, fixed)
                 break
             except ZeroDivision:
                 continue
         else:
-            return Verdict("undecided", reason="a denominator vanishes modulo p at every point tried")
+            return Verdict("undecided", reason="a denominator vanishes modulo p at every point tried"), set()
         points += 1
         substitutions |= state.substitutions
-        nonzero = [(index, slot) for index, slot in outputs.items() if slot.value != 0]
-        if nonzero:
-            index, slot = nonzero[0]
+        for index, slot in outputs.items():
+            if slot.value == 0 or slot.tied:
+                continue
             value = slot.value if slot.value < prime // 2 else slot.value - prime
             witness = f"residual element {index} = {value} mod p = {prime}, so nonzero over Q"
-            faithful = state.faithful and clear and not (state.trig_arguments & state.direct_uses) and \
+            faithful = state.faithful and not (state.trig_arguments & state.direct_uses) and \
                 state.trig_arguments <= state.input_keys  # fmt: skip
             if faithful:
                 return Verdict("refuted", points, slot.num_degree, 0.0, 1, tuple(sorted(substitutions)),
-                               witness=witness)  # fmt: skip
+                               witness=witness), set()  # fmt: skip
             return Verdict("undecided", reason=f"nonzero once {', '.join(sorted(substitutions))} are free values; "
-                                               "the identity depends on their true values")  # fmt: skip
+                                               "the identity depends on their true values"), set()  # fmt: skip
+        zero = {index for index, slot in outputs.items() if slot.value == 0}
+        decided = zero if decided is None else decided & zero
+        if not decided:
+            return Verdict("randomized"), set()
         # per point and element: P(zero | nonzero) <= (deg/p + P(p | every coefficient)) / P(no zero division)
         bounds = []
-        for slot in outputs.values():
+        for index in decided:
+            slot = outputs[index]
             degree = max(degree, slot.num_degree)
             field_part = slot.num_degree / prime
             prime_part = math.ceil(max(slot.num_height, 1.0) / PRIME_BITS) * 2.0**-LOG2_PRIME_COUNT
@@ -277,16 +337,18 @@ def _decide_pattern(program: _Program, decisions: dict, clear: bool, rng: random
         log2_sum += max(bounds) + math.log2(len(bounds))  # a union over the elements
         if points >= 2 and log2_sum <= TARGET_LOG2_BOUND:
             break
-    return Verdict("randomized", points, degree, log2_sum, 1, tuple(sorted(substitutions)))
+    return Verdict("randomized", points, degree, log2_sum, 1, tuple(sorted(substitutions))), decided or set()
 
 
-def _run(program: _Program, decisions: dict, state: _Pass) -> dict[int, _Slot]:
+def _run(program: _Program, decisions: dict, state: _Pass, fixed: dict) -> dict[int, _Slot]:
     """One pass over the instruction list modulo ``state.prime``; {output element: slot}."""
     p = state.prime
     work: list[_Slot | None] = [None] * len(program.ops)
     outputs: dict[int, _Slot] = {}
     for k, (op, args, extra) in enumerate(program.ops):
-        if op == ca.OP_INPUT:
+        if op == ca.OP_INPUT and extra in fixed:
+            work[k] = _rational(fixed[extra], p, state)
+        elif op == ca.OP_INPUT:
             key = state.key("input", *extra)
             state.input_keys.add(key)
             work[k] = _Slot(state.fresh.setdefault(key, state.draw()), key, 1, 0)
@@ -301,14 +363,20 @@ def _run(program: _Program, decisions: dict, state: _Pass) -> dict[int, _Slot]:
                 state.direct_uses.add(a.key)
                 if b is not None:
                     state.direct_uses.add(b.key)
-            work[k] = _apply(op, a, b, decisions.get(k), state)
+            branch = decisions.get(k, (None, False))
+            result = _apply(op, a, b, branch, state)
+            tied = a.tied or (b is not None and b.tied) or (branch[1] and not _harmless_tie(op, a, b))
+            work[k] = dataclasses.replace(result, tied=True) if tied and not result.tied else result
     return outputs
 
 
 def _constant(value: float, p: int, state: _Pass) -> _Slot:
-    exact = Fraction(value)
+    return _rational(Fraction(value), p, state)
+
+
+def _rational(exact: Fraction, p: int, state: _Pass) -> _Slot:
     num, den = exact.numerator, exact.denominator
-    return _Slot(num % p * pow(den, -1, p) % p, state.key("const", value), 0, 0,
+    return _Slot(num % p * pow(den, -1, p) % p, state.key("const", exact), 0, 0,
                  math.log2(abs(num)) if num else 0.0, math.log2(den), den == 1)  # fmt: skip
 
 
@@ -386,25 +454,46 @@ def _free(op: int, a: _Slot, b: _Slot | None, state: _Pass) -> _Slot:
     return _Slot(state.fresh.setdefault(("free", key), state.draw()), key, 1, 0, 0.0, 0.0, True)
 
 
-def _branch(op: int, a: _Slot, b: _Slot | None, decision, state: _Pass) -> _Slot:
+def _harmless_tie(op: int, a: _Slot, b: _Slot | None) -> bool:
+    """An fmax/fmin whose two arguments are equal here: either branch gives the same value."""
+    return op in (ca.OP_FMAX, ca.OP_FMIN) and a.value == b.value
+
+
+def _branch(op: int, a: _Slot, b: _Slot | None, branch: tuple, state: _Pass) -> _Slot:
     """A piecewise node takes the branch the floating-point sample point takes."""
+    if op in _SELECTIONS:
+        return _selection(op, a, b, state)
     state.substitutions.add("branches of fmax/fmin/fabs/sign/comparisons")
+    decision, _ = branch
     if op in (ca.OP_FMAX, ca.OP_FMIN):
         return a if decision else b
     if op == ca.OP_FABS:
         return a if decision else _negation(a, state)
-    if op == ca.OP_IF_ELSE_ZERO:
-        if a.num_degree != 0 or a.den_degree != 0:
-            raise NotRational("if_else on a condition that is not a comparison")
-        return b if decision else _constant(0.0, state.prime, state)
-    # comparisons, logic, sign: the value at the sample point, a constant on its branch
+    # comparisons and sign: the value at the sample point, a constant on its branch
     return _constant(float(decision), state.prime, state)
 
 
+def _selection(op: int, a: _Slot, b: _Slot | None, state: _Pass) -> _Slot:
+    """if_else and logic on conditions already fixed to 0 or 1 by their comparisons."""
+    for condition in (a, b) if op in (ca.OP_AND, ca.OP_OR) else (a,):
+        if condition.num_degree or condition.den_degree or condition.value not in (0, 1):
+            raise NotRational(f"{_name(op)} on a condition that is not a comparison")
+    if op == ca.OP_IF_ELSE_ZERO:
+        return b if a.value else _constant(0.0, state.prime, state)
+    if op == ca.OP_NOT:
+        truth = not a.value
+    elif op == ca.OP_AND:
+        truth = bool(a.value and b.value)
+    else:
+        truth = bool(a.value or b.value)
+    return _constant(float(truth), state.prime, state)
+
+
 _NAMES = {getattr(ca, n): n[3:].lower() for n in dir(ca) if n.startswith("OP_")}
-_PIECEWISE = {ca.OP_FMAX, ca.OP_FMIN, ca.OP_FABS, ca.OP_SIGN, ca.OP_IF_ELSE_ZERO, *_COMPARISONS, *_LOGIC}
+_PIECEWISE = {ca.OP_FMAX, ca.OP_FMIN, ca.OP_FABS, ca.OP_SIGN, *_COMPARISONS}  # branch from the sample
+_SELECTIONS = {ca.OP_IF_ELSE_ZERO, ca.OP_NOT, ca.OP_AND, ca.OP_OR}  # computed from fixed conditions
 _KNOWN = {ca.OP_ADD, ca.OP_SUB, ca.OP_MUL, ca.OP_SQ, ca.OP_TWICE, ca.OP_NEG, ca.OP_DIV, ca.OP_INV,
-          ca.OP_SIN, ca.OP_COS, *_FREE, *_PIECEWISE}  # fmt: skip
+          ca.OP_SIN, ca.OP_COS, *_FREE, *_PIECEWISE, *_SELECTIONS}  # fmt: skip
 
 
 def _name(op: int) -> str:
@@ -450,6 +539,8 @@ def random_prime(rng: random.Random) -> int:
 def describe(verdict: Verdict) -> str:
     """One line for proof.md: how the identity was decided, with its bound."""
     via = f"; rational via {', '.join(verdict.substitutions)}" if verdict.substitutions else ""
+    if verdict.fixed:
+        via += f"; at the sampled (nominal) values of {', '.join(verdict.fixed)}"
     if verdict.kind == "refuted":
         return f"exact refutation over F_p ({verdict.witness}){via}"
     where = f" on each of {verdict.branches} branch pattern(s) the samples reach" if verdict.kind == "branches" else ""

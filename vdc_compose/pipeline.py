@@ -63,8 +63,9 @@ def compose(variant_path: str | Path, out_dir: str | Path = "generated", force: 
     try:
         certificate = prove(derivation)
         # A controller kind without a VDC proof (the linear P-V design) is written with a
-        # proof.md that says so; a refuted certificate never is.
-        if not certificate.proven and not certificate.uncertified:
+        # proof.md that says so, and so is a "checked" certificate (an identity decided by a
+        # floating-point test only, docs/certificate.md); a refuted certificate never is.
+        if certificate.refuted:
             raise ProofRefuted(certificate)
         stack = pending.result()
     finally:

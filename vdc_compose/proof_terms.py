@@ -32,7 +32,8 @@ class Term:
 
 @dataclass(frozen=True)
 class Identity:
-    """``residual(inputs) == 0``, checked on random samples (or exactly, if structural).
+    """``residual(inputs) == 0``, decided exactly (vdc_compose.exact) or, where it cannot
+    be, tested on random samples at a relative tolerance.
 
     ``function`` maps the sampled inputs to two vectors: the residual and the size of the
     terms it balances (for a relative tolerance).
@@ -42,6 +43,7 @@ class Identity:
     function: ca.Function
     sample: Callable[[np.random.Generator], list[np.ndarray]]
     tolerance: float = 1e-9
+    inexact: str = ""  # why the identity holds only approximately (then only the floating-point test applies)
 
 
 @dataclass(frozen=True)

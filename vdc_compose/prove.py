@@ -77,8 +77,8 @@ class Certificate:
 
     @property
     def refuted(self) -> bool:
-        """Something failed (or no certificate exists): compose writes no code."""
-        return bool(self.failures)
+        """An identity, condition, cut or the graph failed: compose writes no code."""
+        return bool(self.failures) and not self.uncertified
 
     @property
     def proven(self) -> bool:
@@ -91,7 +91,9 @@ class Certificate:
 
     @property
     def status(self) -> str:
-        """PROVEN, CHECKED (holds, but some identity only by a floating-point test) or REFUTED."""
+        """PROVEN, CHECKED (holds, some identity only by a floating-point test), REFUTED or NONE."""
+        if self.uncertified:
+            return "NONE"
         if self.failures:
             return "REFUTED"
         return "CHECKED" if self.float_tests else "PROVEN"
@@ -281,7 +283,11 @@ def _check_identity(identity: Identity, subsystem: str, rng: np.random.Generator
     if _structurally_zero(identity.function):
         return IdentityResult(subsystem, identity.name, "exact (structural zero)", 0.0, True, "structural")
     samples = [identity.sample(rng) for _ in range(SAMPLES)]
-    verdict = exact.decide(identity.function, samples, seed=int(rng.integers(2**62)))
+    seed = int(rng.integers(2**62))
+    if identity.inexact:
+        verdict = exact.Verdict("undecided", reason=identity.inexact)
+    else:
+        verdict = exact.decide(identity.function, samples, seed=seed)
     if verdict.kind in ("randomized", "branches"):
         return IdentityResult(subsystem, identity.name, exact.describe(verdict), 0.0, True, verdict.kind,
                               verdict.log2_bound)  # fmt: skip
@@ -460,7 +466,8 @@ def render_certificate(certificate: Certificate, env=None) -> str:
     env.filters["decade"] = _decade
     boundaries = [b for book in certificate.ledgers for b in book.boundary]
     return env.get_template("proof.md.j2").render(
-        variant=certificate.variant, proven=certificate.proven, failures=certificate.failures,
+        variant=certificate.variant, status=certificate.status, failures=certificate.failures,
+        counts=certificate.counts(), decisions=DECISIONS,
         cuts=certificate.cuts, ledgers=certificate.ledgers, identities=certificate.identities,
         assumptions=certificate.assumptions, boundaries=boundaries, version=__version__,
         uncertified=certificate.uncertified,
@@ -480,12 +487,41 @@ def summary(certificate: Certificate) -> str:
     """Short text for the terminal."""
     if certificate.uncertified:
         return f"{certificate.variant}: NOT CERTIFIED: {certificate.uncertified}"
-    lines = [f"{certificate.variant}: {'PROVEN' if certificate.proven else 'REFUTED'} "
-             f"({len(certificate.identities)} identities, "
+    counts = certificate.counts()
+    exact_count = len(certificate.identities) - counts["float"]
+    lines = [f"{certificate.variant}: {certificate.status} "
+             f"({len(certificate.identities)} identities, {exact_count} decided exactly, "
              f"{sum(len(b.conditions) for b in certificate.ledgers)} conditions, "
              f"{len(certificate.cuts)} cuts and ports, {certificate.seconds:.2f} s)"]  # fmt: skip
     for c in certificate.cuts:
         lines.append(f"  {c.cut.name:14} {' | '.join(c.partners):60} {c.detail}")
+    for r in certificate.float_tests:
+        lines.append(f"  floating-point test only: {r.subsystem}: {r.name} ({r.reason})")
     for failure in certificate.failures:
         lines.append(f"  FAILED: {failure}")
     return "\n".join(lines)
+
+
+def certificate_json(certificate: Certificate) -> dict:
+    """The certificate as plain data (``prove --json``): status, counts, one entry per identity."""
+    return {
+        "variant": certificate.variant,
+        "status": certificate.status.lower(),
+        "proven": certificate.proven,
+        "refuted": certificate.refuted,
+        "uncertified": certificate.uncertified or None,
+        "counts": certificate.counts(),
+        "identities": [
+            {"subsystem": r.subsystem, "name": r.name, "decision": r.decision, "holds": r.passed,
+             "method": r.method, "log2_false_holds_bound": r.log2_bound,
+             "worst_relative_residual": r.worst if r.decision == "float" and math.isfinite(r.worst) else None,
+             "witness": r.witness or None, "reason": r.reason or None}
+            for r in certificate.identities
+        ],
+        "conditions": [{"subsystem": b.subsystem, "name": c.name, "holds": c.holds, "detail": c.detail}
+                       for b in certificate.ledgers for c in b.conditions],
+        "cuts": [{"cut": c.cut.name, "kind": c.kind, "partners": list(c.partners), "passed": c.passed,
+                  "detail": c.detail} for c in certificate.cuts],
+        "failures": certificate.failures,
+        "seconds": round(certificate.seconds, 3),
+    }  # fmt: skip

@@ -374,7 +374,9 @@ def _spring_law_identity(ctx, actuator, control):
     fn = identity_function(f"{actuator.name}_spring_law", free, residual, magnitude)
     return Identity(f"{actuator.name}: spring required velocity k (xdot_cr - xdot_lr) = fdot_sr + lambda_s "
                     "(f_sr - f_s), f_s of P-VI eq. 33 away from the switches", fn,
-                    _sampler(ctx, actuator, free))  # fmt: skip
+                    _sampler(ctx, actuator, free),
+                    inexact="compares the smooth spring (tanh switches) with the piecewise-linear one, "
+                            "equal away from the switches only to within the tanh saturation")  # fmt: skip
 
 
 def _spring_port_identity(ctx, actuator, control):
