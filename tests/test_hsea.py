@@ -157,9 +157,15 @@ def test_rk4_substeps_converge(variant):
 # -- the certificate ------------------------------------------------------------------------
 
 
-def test_hsea_is_proven_with_the_contact_assumption(derivation):
+def test_hsea_is_checked_with_the_contact_assumption(derivation):
     certificate = prove(derivation)
-    assert certificate.proven, certificate.failures
+    assert not certificate.refuted, certificate.failures
+    # one identity is approximate by design (smooth vs piecewise-linear spring): floating-point only
+    assert certificate.status == "CHECKED"
+    (approximate,) = certificate.float_tests
+    assert "f_s of P-VI eq. 33 away from the switches" in approximate.name
+    assert "tanh saturation" in approximate.reason
+    assert any("smooth spring model" in r.name and r.decision == "branches" for r in certificate.identities)
     assert {c.cut.name for c in certificate.cuts} == {"vcp_load", "vcp_load_environment", "port_load"}
     assert any("Contact with a passive environment" in a for a in certificate.assumptions)
     assert certificate.seconds < 10
@@ -188,7 +194,7 @@ def test_refutes_environment_force_without_the_declared_assumption():
     from vdc_compose.sog import build_sog
 
     derivation = derive(build_sog(free))
-    assert prove(derivation).proven
+    assert not prove(derivation).refuted
     rewrite_output(derivation, "load_environment", "backward", "F_r",
                    lambda o, s: ca.vertcat(1000.0, ca.DM.zeros(5)))  # fmt: skip
     text = failures(prove(derivation))
@@ -332,7 +338,7 @@ def test_scenarios_registered():
 
 def test_generated_folder_is_listed(variant):
     assert (REPO / "generated" / variant.name / "proof.md").read_text().startswith(
-        "# Stability certificate of hsea_1dof: PROVEN")
+        "# Stability certificate of hsea_1dof: CHECKED")
     assert Path(LINEAR).is_file()
 
 

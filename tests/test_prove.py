@@ -49,7 +49,11 @@ def set_default(derivation, subsystem, name, value):
 
 
 def failures(certificate):
-    assert not certificate.proven
+    assert not certificate.proven and certificate.refuted
+    refuted = [r for r in certificate.identities if not r.passed]
+    # every refuted identity is refuted by an exact nonzero value, never by a float tolerance
+    assert all(r.decision == "refuted" and "nonzero" in r.witness for r in refuted), \
+        [(r.name, r.method) for r in refuted]  # fmt: skip
     return "\n".join(certificate.failures)
 
 
@@ -244,3 +248,69 @@ def test_synthetic_chain_is_proven():
     certificate = prove(derive_variant(REPO / "variants" / "synthetic" / "chain_06.yaml"))
     assert certificate.proven, certificate.failures
     assert sum(1 for c in certificate.cuts if c.kind == "port") == 6
+
+
+# -- exact decisions (issue 18) ---------------------------------------------------------
+
+
+def test_flagship_identities_are_all_decided_exactly_below_2_to_the_minus_100():
+    certificate = prove(derive_variant(FLAGSHIP))
+    assert certificate.status == "PROVEN" and not certificate.float_tests
+    for r in certificate.identities:
+        assert r.decision in ("structural", "randomized", "branches"), (r.name, r.method)
+        if r.decision != "structural":
+            assert r.log2_bound is not None and r.log2_bound < -100, (r.name, r.log2_bound)
+            assert "P(false holds) < 2^-" in r.method and "degree <= " in r.method
+
+
+@pytest.mark.parametrize(("subsystem", "role", "output", "identity"), [
+    ("column", "forward", "F_star_r", "column: F*_r = Y theta_hat + K (V_r - V)"),
+    ("lift_boom", "backward", "to_parent", "cut vcp_lift"),
+])  # fmt: skip
+def test_refutes_a_residual_planted_at_1e_12_relative(derivation, subsystem, role, output, identity):
+    # today's relative tolerance of 1e-9 passes this; the exact decision does not
+    rewrite_output(derivation, subsystem, role, output, lambda o, s: o[output] * (1 + 1e-12))
+    certificate = prove(derivation)
+    text = failures(certificate)
+    assert identity in text and "nonzero over Q" in text
+    (refuted,) = [r for r in certificate.identities if not r.passed]
+    assert refuted.worst < 1e-9  # the floating-point residual is below today's tolerance
+
+
+def test_a_checked_certificate_composes_and_says_so(tmp_path, monkeypatch):
+    import vdc_compose.prove as prove_module
+
+    original = prove_module.exact.decide
+
+    def undecided_for_the_force_pass(function, samples, seed):
+        if "force_pass" in function.name():
+            return prove_module.exact.Verdict("undecided", reason="planted: no exact method")
+        return original(function, samples, seed)
+
+    monkeypatch.setattr(prove_module.exact, "decide", undecided_for_the_force_pass)
+    result = compose(FLAGSHIP, tmp_path, force=True)
+    assert result.certificate.status == "CHECKED" and not result.certificate.refuted
+    text = (result.target / "proof.md").read_text()
+    assert text.startswith("# Stability certificate of hiab033_arm: CHECKED")
+    assert "3 floating-point test" in text and "planted: no exact method" in text
+
+
+def test_cli_prove_json_reports_each_decision():
+    import json
+
+    done = subprocess.run([sys.executable, "-m", "vdc_compose", "prove", str(FLAGSHIP), "--json"], cwd=REPO,
+                          capture_output=True, text=True)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    report = json.loads(done.stdout)
+    assert report["status"] == "proven" and report["proven"] and not report["refuted"]
+    assert sum(report["counts"].values()) == len(report["identities"]) == 28
+    assert report["counts"]["float"] == 0 and report["counts"]["structural"] == 1
+    decisions = {i["decision"] for i in report["identities"]}
+    assert decisions <= {"structural", "randomized", "branches"}
+    assert all(i["log2_false_holds_bound"] < -100 for i in report["identities"] if i["decision"] != "structural")
+
+
+def test_proof_md_counts_the_decisions(arm_generated):
+    text = (arm_generated / "proof.md").read_text()
+    assert "Identities: 28; 1 exact structural zero;" in text and "0 floating-point test." in text
+    assert "randomized, 200 points, relative tolerance" not in text

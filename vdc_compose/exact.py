@@ -203,6 +203,8 @@ def _decide(program: _Program, samples: list[list[np.ndarray]], rng: random.Rand
     flipped (the neighbouring region); an element decided only there counts where it is zero.
     """
     choices = _choices(program, samples) if program.piecewise else [{}]
+    # each pattern decided to 2^-100 / (most patterns there can be), so that their union is below 2^-100
+    target = TARGET_LOG2_BOUND - math.log2(2 * len(choices))
     covered: set[tuple] = set()
     elements: set[int] = set()
     patterns, worst, total_points, max_degree = 0, -math.inf, 0, 0
@@ -213,7 +215,7 @@ def _decide(program: _Program, samples: list[list[np.ndarray]], rng: random.Rand
                           for index, nodes in program.cones}  # fmt: skip
             if all(signature in covered for signature in signatures.values()):
                 continue
-            verdict, decided = _decide_pattern(program, candidate, rng, fixed)
+            verdict, decided = _decide_pattern(program, candidate, rng, fixed, target)
             if verdict.kind != "randomized":
                 return verdict
             new = {signatures[index] for index in decided} - covered
@@ -286,8 +288,8 @@ def _tie(difference: np.ndarray, *scale: np.ndarray) -> np.ndarray:
     return ~(np.abs(difference) > 1e-9 * size)
 
 
-def _decide_pattern(program: _Program, decisions: dict, rng: random.Random,
-                    fixed: dict) -> tuple[Verdict, set[int]]:  # fmt: skip
+def _decide_pattern(program: _Program, decisions: dict, rng: random.Random, fixed: dict,
+                    target: float) -> tuple[Verdict, set[int]]:  # fmt: skip
     """Evaluate at random points of random prime fields until the bound is below target.
 
     Returns the verdict and the output elements it decides (all but those that are nonzero
@@ -335,8 +337,10 @@ def _decide_pattern(program: _Program, decisions: dict, rng: random.Random,
             retry = max(1.0 - state.divisor_degree / prime, 0.5)
             bounds.append(math.log2(max(field_part + prime_part, 2.0**-200) / retry))
         log2_sum += max(bounds) + math.log2(len(bounds))  # a union over the elements
-        if points >= 2 and log2_sum <= TARGET_LOG2_BOUND:
+        if points >= 2 and log2_sum <= target:
             break
+    if log2_sum > target:
+        return Verdict("undecided", reason=f"degree {degree} too high for a bound below 2^{target:.0f}"), set()
     return Verdict("randomized", points, degree, log2_sum, 1, tuple(sorted(substitutions))), decided or set()
 
 
@@ -546,3 +550,137 @@ def describe(verdict: Verdict) -> str:
     where = f" on each of {verdict.branches} branch pattern(s) the samples reach" if verdict.kind == "branches" else ""
     return (f"exact randomized over F_p{where}: {verdict.points} points, degree <= {verdict.degree}, "
             f"P(false holds) < 2^{math.ceil(verdict.log2_bound)}{via}")
+
+
+# -- rigorous refutation at a floating-point point -----------------------------------------
+
+_WIDEN_ULPS = 4  # libm's tanh/sin/cos/exp are taken to be within 4 ulp (glibc: <= 2)
+
+
+def refute_by_intervals(function: ca.Function, sample: list[np.ndarray]) -> str:
+    """An enclosure of the residual at ``sample`` that excludes 0, as text ("" if none).
+
+    Interval arithmetic with outward rounding: a nonzero enclosure proves the residual is
+    nonzero at that point, whatever the floating-point rounding (an exact refutation).
+    """
+    residual = ca.Function("residual", function.sx_in(), [function.call(function.sx_in())[0]])
+    try:
+        program = _compile(residual)
+    except NotRational:
+        return ""
+    flat = [float(v) for i in range(residual.n_in()) for v in np.ravel(np.asarray(sample[i], dtype=float))]
+    offsets = np.cumsum([0] + [residual.numel_in(i) for i in range(residual.n_in())])
+    work: list[tuple[float, float] | None] = [None] * len(program.ops)
+    try:
+        for k, (op, args, extra) in enumerate(program.ops):
+            if op == ca.OP_INPUT:
+                value = flat[offsets[extra[0]] + extra[1]]
+                work[k] = (value, value)
+            elif op == ca.OP_CONST:
+                work[k] = (float(extra), float(extra))
+            elif op == ca.OP_OUTPUT:
+                lo, hi = work[args[0]]
+                if lo > 0 or hi < 0:
+                    return f"residual element {extra} lies in [{lo:.6g}, {hi:.6g}] (interval arithmetic), so nonzero"
+            else:
+                work[k] = _interval(op, *(work[a] for a in args))
+    except (ArithmeticError, ValueError):
+        return ""
+    return ""
+
+
+def _down(x: float, ulps: int = 1) -> float:
+    for _ in range(ulps):
+        x = math.nextafter(x, -math.inf)
+    return x
+
+
+def _up(x: float, ulps: int = 1) -> float:
+    for _ in range(ulps):
+        x = math.nextafter(x, math.inf)
+    return x
+
+
+def _interval(op: int, a: tuple[float, float], b: tuple[float, float] | None = None) -> tuple[float, float]:
+    """One operation on intervals, rounded outward; ArithmeticError where it is undefined."""
+    if op == ca.OP_ADD:
+        return _down(a[0] + b[0]), _up(a[1] + b[1])
+    if op == ca.OP_SUB:
+        return _down(a[0] - b[1]), _up(a[1] - b[0])
+    if op in (ca.OP_MUL, ca.OP_SQ, ca.OP_TWICE):
+        b = a if op == ca.OP_SQ else (2.0, 2.0) if op == ca.OP_TWICE else b
+        products = [x * y for x in a for y in b]
+        lo, hi = _down(min(products)), _up(max(products))
+        return (max(lo, 0.0), hi) if op == ca.OP_SQ else (lo, hi)
+    if op == ca.OP_NEG:
+        return -a[1], -a[0]
+    if op in (ca.OP_DIV, ca.OP_INV):
+        a, b = ((1.0, 1.0), a) if op == ca.OP_INV else (a, b)
+        if b[0] <= 0 <= b[1]:
+            raise ArithmeticError("divisor interval contains 0")
+        quotients = [x / y for x in a for y in b]
+        return _down(min(quotients)), _up(max(quotients))
+    if op == ca.OP_SQRT:
+        if a[0] < 0:
+            raise ArithmeticError("sqrt of an interval reaching below 0")
+        return _down(math.sqrt(a[0])), _up(math.sqrt(a[1]))
+    if op in (ca.OP_TANH, ca.OP_EXP):  # monotone increasing
+        f = math.tanh if op == ca.OP_TANH else math.exp
+        return _down(f(a[0]), _WIDEN_ULPS), _up(f(a[1]), _WIDEN_ULPS)
+    if op in (ca.OP_SIN, ca.OP_COS):
+        if a[1] - a[0] > 1e-3:
+            raise ArithmeticError("wide angle interval")
+        f = math.sin if op == ca.OP_SIN else math.cos
+        values = (f(a[0]), f(a[1]))  # monotone on an interval this narrow unless at an extremum
+        lo, hi = _down(min(values), _WIDEN_ULPS), _up(max(values), _WIDEN_ULPS)
+        if math.cos(a[0] if op == ca.OP_SIN else a[0] - math.pi / 2) * math.cos(
+                a[1] if op == ca.OP_SIN else a[1] - math.pi / 2) <= 0:  # fmt: skip
+            raise ArithmeticError("angle interval around an extremum")
+        return lo, hi
+    if op == ca.OP_FMAX:
+        return max(a[0], b[0]), max(a[1], b[1])
+    if op == ca.OP_FMIN:
+        return min(a[0], b[0]), min(a[1], b[1])
+    if op == ca.OP_FABS:
+        if a[0] >= 0:
+            return a
+        if a[1] <= 0:
+            return -a[1], -a[0]
+        return 0.0, max(-a[0], a[1])
+    if op == ca.OP_SIGN:
+        if a[0] > 0 or a[1] < 0:
+            s = 1.0 if a[0] > 0 else -1.0
+            return s, s
+        if a[0] == a[1] == 0:
+            return 0.0, 0.0
+        raise ArithmeticError("sign of an interval containing 0")
+    if op in _COMPARISONS or op in (ca.OP_NOT, ca.OP_AND, ca.OP_OR, ca.OP_IF_ELSE_ZERO):
+        return _interval_logic(op, a, b)
+    raise ArithmeticError(f"no interval rule for {_name(op)}")
+
+
+def _interval_logic(op: int, a: tuple[float, float], b: tuple[float, float] | None) -> tuple[float, float]:
+    if op in _COMPARISONS:
+        if op == ca.OP_LT:
+            truth = True if a[1] < b[0] else False if a[0] >= b[1] else None
+        elif op == ca.OP_LE:
+            truth = True if a[1] <= b[0] else False if a[0] > b[1] else None
+        elif op == ca.OP_EQ:
+            truth = True if a[0] == a[1] == b[0] == b[1] else False if a[1] < b[0] or b[1] < a[0] else None
+        else:
+            truth = False if a[0] == a[1] == b[0] == b[1] else True if a[1] < b[0] or b[1] < a[0] else None
+        if truth is None:
+            raise ArithmeticError("comparison undecided on these intervals")
+        return (1.0, 1.0) if truth else (0.0, 0.0)
+    for condition in (a, b) if op in (ca.OP_AND, ca.OP_OR) else (a,):
+        if condition[0] != condition[1]:
+            raise ArithmeticError("condition not fixed")
+    if op == ca.OP_IF_ELSE_ZERO:
+        return b if a[0] else (0.0, 0.0)
+    if op == ca.OP_NOT:
+        truth = not a[0]
+    elif op == ca.OP_AND:
+        truth = bool(a[0]) and bool(b[0])
+    else:
+        truth = bool(a[0]) or bool(b[0])
+    return (1.0, 1.0) if truth else (0.0, 0.0)

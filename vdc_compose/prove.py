@@ -291,26 +291,37 @@ def _check_identity(identity: Identity, subsystem: str, rng: np.random.Generator
     if verdict.kind in ("randomized", "branches"):
         return IdentityResult(subsystem, identity.name, exact.describe(verdict), 0.0, True, verdict.kind,
                               verdict.log2_bound)  # fmt: skip
-    if verdict.kind == "refuted":
-        return IdentityResult(subsystem, identity.name, exact.describe(verdict), math.inf, False, "refuted",
-                              witness=verdict.witness)  # fmt: skip
-    worst = _float_test(identity, samples)
+    if verdict.kind == "refuted":  # the floating-point residual too, for the record
+        return IdentityResult(subsystem, identity.name, exact.describe(verdict), _float_test(identity, samples)[0],
+                              False, "refuted", witness=verdict.witness)  # fmt: skip
+    worst, failing = _float_test(identity, samples)
+    if worst > identity.tolerance:
+        # refute exactly where possible: an interval enclosure of the residual that excludes 0
+        for index in failing[:FAILING_SAMPLES_TRIED]:
+            witness = exact.refute_by_intervals(identity.function, samples[index])
+            if witness:
+                method = f"exact refutation by interval arithmetic at a sample point ({verdict.reason})"
+                return IdentityResult(subsystem, identity.name, method, worst, False, "refuted", witness=witness)
     method = (f"floating-point test ({verdict.reason}): randomized, {SAMPLES} points, "
               f"relative tolerance {identity.tolerance:g}")  # fmt: skip
     return IdentityResult(subsystem, identity.name, method, worst, worst <= identity.tolerance, "float",
                           reason=verdict.reason)  # fmt: skip
 
 
-def _float_test(identity: Identity, samples: list[list[np.ndarray]]) -> float:
-    """Worst relative residual over the samples (today's test, kept where no exact one applies)."""
+FAILING_SAMPLES_TRIED = 5
+
+
+def _float_test(identity: Identity, samples: list[list[np.ndarray]]) -> tuple[float, list[int]]:
+    """Worst relative residual over the samples (today's test, kept where no exact one
+    applies), and the samples that exceed the tolerance, worst first."""
     stacked = [np.column_stack([np.atleast_1d(sample[i]) for sample in samples])
                for i in range(identity.function.n_in())]  # fmt: skip
     residual, magnitude = identity.function.map(SAMPLES)(*stacked)
     residual, magnitude = np.abs(np.array(residual)), np.abs(np.array(magnitude))
-    if not np.all(np.isfinite(residual)):
-        return math.inf
     denominator = np.maximum(magnitude, 1e-300) if identity.tolerance > 0 else np.ones_like(magnitude)
-    return float(np.max(residual / denominator))
+    relative = np.where(np.isfinite(residual), residual / denominator, np.inf).max(axis=0)
+    failing = [int(i) for i in np.argsort(-relative, kind="stable") if relative[i] > identity.tolerance]
+    return float(relative.max()), failing
 
 
 def _structurally_zero(function: ca.Function) -> bool:

@@ -307,6 +307,7 @@ def ledger(ctx, node):
     book.assumptions.append(ASSUMPTION_SPRING)
     control = ctx.kernel(actuator.name, "control")
     book.identities += [
+        _smooth_spring_law_identity(ctx, actuator, control),
         _spring_law_identity(ctx, actuator, control),
         _spring_port_identity(ctx, actuator, control),
         _piston_force_pass_identity(ctx, actuator, control),
@@ -352,6 +353,26 @@ def _sampler(ctx, actuator, free, extra=None):
         **(extra or {}),
     }
     return ctx.sampler(free, actuator.name, overrides=overrides)
+
+
+def _smooth_spring_law_identity(ctx, actuator, control):
+    """``k(x_sp) (xdot_cr - xdot_lr) = fdot_sr + lambda_s (f_sr - f_s)`` for the smooth spring
+    model itself (f_s of P-VI eqs. 33-34, k = d f_s / d x_sp): an exact identity."""
+    from vdc_compose.proof_terms import Identity, call, identity_function, symbols_for
+
+    sym = symbols_for(control, actuator.name)
+    out = call(control, sym)
+    f_s = spring_force(sym["x_sp"], sym["spring"])
+    stiffness = spring_stiffness(sym["x_sp"], sym["spring"])
+    lhs = stiffness * (out["dx_r"] - sym["dq_r"])
+    rhs = out["df_sr_next"] + sym["spring_gain"] * (out["f_sr"] - f_s)
+    residual = ca.vertcat(lhs - rhs, out["f_s"] - f_s)
+    magnitude = ca.vertcat(ca.fabs(lhs) + ca.fabs(rhs), ca.fabs(f_s) + 1)
+    free = list(sym.values())
+    fn = identity_function(f"{actuator.name}_smooth_spring_law", free, residual, magnitude)
+    return Identity(f"{actuator.name}: spring required velocity k (xdot_cr - xdot_lr) = fdot_sr + lambda_s "
+                    "(f_sr - f_s), f_s and k = df_s/dx of the smooth spring model (P-VI eqs. 33-34)", fn,
+                    _sampler(ctx, actuator, free))  # fmt: skip
 
 
 def _spring_law_identity(ctx, actuator, control):
