@@ -337,8 +337,8 @@ def test_scenarios_registered():
 
 
 def test_generated_folder_is_listed(variant):
-    assert (REPO / "generated" / variant.name / "proof.md").read_text().startswith(
-        "# Stability certificate of hsea_1dof: CHECKED")
+    proof = (REPO / "generated" / variant.name / "proof.md").read_text()
+    assert proof.startswith("# Stability certificate of hsea_1dof: CHECKED")
     assert Path(LINEAR).is_file()
 
 

@@ -60,7 +60,10 @@ def failures(certificate):
 @pytest.mark.parametrize("variant", sorted(VARIANTS.glob("*.yaml")), ids=lambda p: p.stem)
 def test_every_shipped_variant_is_proven(variant):
     certificate = prove(derive_variant(variant))
-    assert certificate.proven, certificate.failures
+    assert not certificate.refuted, certificate.failures
+    # decided exactly, but for an identity its ledger marks approximate (hsea's sharp spring)
+    assert [r.name for r in certificate.float_tests if "tanh saturation" not in r.reason] == []
+    assert certificate.status == ("CHECKED" if certificate.float_tests else "PROVEN")
     assert certificate.identities and all(r.passed for r in certificate.identities)
     assert all(c.passed and len(c.partners) == 2 for c in certificate.cuts)
 

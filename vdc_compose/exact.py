@@ -548,8 +548,10 @@ def describe(verdict: Verdict) -> str:
     if verdict.kind == "refuted":
         return f"exact refutation over F_p ({verdict.witness}){via}"
     where = f" on each of {verdict.branches} branch pattern(s) the samples reach" if verdict.kind == "branches" else ""
-    return (f"exact randomized over F_p{where}: {verdict.points} points, degree <= {verdict.degree}, "
-            f"P(false holds) < 2^{math.ceil(verdict.log2_bound)}{via}")
+    return (
+        f"exact randomized over F_p{where}: {verdict.points} points, degree <= {verdict.degree}, "
+        f"P(false holds) < 2^{math.ceil(verdict.log2_bound)}{via}"
+    )
 
 
 # -- rigorous refutation at a floating-point point -----------------------------------------

@@ -69,7 +69,8 @@ class Certificate:
     def failures(self) -> list[str]:
         out = [self.uncertified] if self.uncertified else []
         out += list(self.graph_failures)
-        out += [f"{r.subsystem}: identity refuted: {r.name} ({_refutation(r)})" for r in self.identities if not r.passed]
+        out += [f"{r.subsystem}: identity refuted: {r.name} ({_refutation(r)})"
+                for r in self.identities if not r.passed]  # fmt: skip
         out += [f"{b.subsystem}: condition fails: {c.name}: {c.detail}"
                 for b in self.ledgers for c in b.conditions if not c.holds]  # fmt: skip
         out += [f"{c.cut.name}: {c.detail}" for c in self.cuts if not c.passed]
