@@ -30,9 +30,7 @@ LOG2_PRIME_COUNT = 55.0
 MAX_POINTS = 12
 MAX_RETRIES = 8  # resamples of a point that divides by zero modulo p
 
-# Piecewise nodes: fixed to the branch the floating-point sample point takes.
-_COMPARISONS = {ca.OP_LT: lambda a, b: a < b, ca.OP_LE: lambda a, b: a <= b,
-                ca.OP_EQ: lambda a, b: a == b, ca.OP_NE: lambda a, b: a != b}  # fmt: skip
+_COMPARISONS = {ca.OP_LT, ca.OP_LE, ca.OP_EQ, ca.OP_NE}
 _FREE = {ca.OP_SQRT: "sqrt", ca.OP_TANH: "tanh", ca.OP_EXP: "exp", ca.OP_LOG: "log",
          ca.OP_ATAN: "atan", ca.OP_ATAN2: "atan2", ca.OP_TAN: "tan", ca.OP_ASIN: "asin",
          ca.OP_ACOS: "acos", ca.OP_SINH: "sinh", ca.OP_COSH: "cosh", ca.OP_ERF: "erf",
@@ -69,7 +67,7 @@ class Verdict:
 
     @property
     def holds(self) -> bool:
-        return self.kind in ("randomized", "branches")
+        return self.kind in ("structural", "randomized", "branches")
 
 
 @dataclass
@@ -126,7 +124,7 @@ def decide(function: ca.Function, samples: list[list[np.ndarray]], seed: int) ->
     """
     residual = ca.Function("residual", function.sx_in(), [function.call(function.sx_in())[0]])
     if residual.nnz_out(0) == 0:
-        return Verdict("randomized", reason="no nonzero element")
+        return Verdict("structural", reason="no nonzero element")
     rng = random.Random(seed)
     try:
         program = _compile(residual)
@@ -180,7 +178,10 @@ def _compile(function: ca.Function) -> _Program:
             cones.append((out[1], cone[producer[args[0]]]))
             continue
         elif op == ca.OP_CONST:
-            ops.append((op, (), function.instruction_constant(k)))
+            value = function.instruction_constant(k)
+            if not math.isfinite(value):
+                raise NotRational(f"a non-finite constant ({value})")
+            ops.append((op, (), value))
             cone[k] = frozenset()
         else:
             if op not in _KNOWN:

@@ -289,6 +289,8 @@ def _check_identity(identity: Identity, subsystem: str, rng: np.random.Generator
         verdict = exact.Verdict("undecided", reason=identity.inexact)
     else:
         verdict = exact.decide(identity.function, samples, seed=seed)
+    if verdict.kind == "structural":
+        return IdentityResult(subsystem, identity.name, "exact (structural zero)", 0.0, True, "structural")
     if verdict.kind in ("randomized", "branches"):
         return IdentityResult(subsystem, identity.name, exact.describe(verdict), 0.0, True, verdict.kind,
                               verdict.log2_bound)  # fmt: skip
