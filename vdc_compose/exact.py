@@ -92,6 +92,7 @@ class _Program:
     piecewise: tuple[int, ...]  # instructions fixed to a branch
     cones: tuple[tuple[int, frozenset[int]], ...]  # per output element: the piecewise nodes it depends on
     nodes: ca.Function  # every instruction's value, for the floating-point sample points
+    offsets: tuple[int, ...]  # first row of each input in the sample matrix
 
 
 @dataclass
@@ -128,13 +129,15 @@ def decide(function: ca.Function, samples: list[list[np.ndarray]], seed: int) ->
     rng = random.Random(seed)
     try:
         program = _compile(residual)
-        verdict = _decide(program, samples, rng, {})
-        fixed = _constant_inputs(program, samples)
+        matrix = _sample_matrix(residual, samples) if samples else None
+        choices = _choices(program, matrix) if program.piecewise else [{}]
+        verdict = _decide(program, choices, rng, {})
+        fixed = _constant_inputs(program, matrix)
         if verdict.holds or not fixed:
             return verdict
         # Some identities hold only at the parameter values the samples hold fixed (a sign
         # parameter of +-1, say): decide them there, as the floating-point test does.
-        again = _decide(program, samples, rng, fixed)
+        again = _decide(program, choices, rng, fixed)
         if again.kind == "undecided":
             return Verdict("undecided", reason=verdict.reason or again.reason)
         names = _input_names(function)
@@ -144,22 +147,29 @@ def decide(function: ca.Function, samples: list[list[np.ndarray]], seed: int) ->
 
 
 def _input_names(function: ca.Function) -> list[str]:
-    return [function.name_in(i) for i in range(function.n_in())]
+    """The inputs' symbol names without their owner ("lift_cylinder.mount_a" -> "mount_a")."""
+    names = []
+    for symbol in function.sx_in():
+        name = symbol.name() if symbol.numel() == 1 else symbol[0].name().rsplit("_", 1)[0]
+        names.append(name.split(".", 1)[-1])
+    return names
 
 
-def _constant_inputs(program: _Program, samples: list[list[np.ndarray]]) -> dict[tuple[int, int], Fraction]:
+def _sample_matrix(function: ca.Function, samples: list[list[np.ndarray]]) -> np.ndarray:
+    """The samples as one matrix: input elements (inputs concatenated) x samples."""
+    return np.vstack([np.column_stack([np.ravel(np.asarray(sample[i], dtype=float)) for sample in samples])
+                      for i in range(function.n_in())])  # fmt: skip
+
+
+def _constant_inputs(program: _Program, matrix: np.ndarray | None) -> dict[tuple[int, int], Fraction]:
     """Input elements with one value in every sample (parameters at their nominal values)."""
-    fixed = {}
-    if not samples:
-        return fixed
-    for op, _, extra in program.ops:
-        if op != ca.OP_INPUT:
-            continue
-        i, j = extra
-        values = {float(np.ravel(np.asarray(sample[i], dtype=float))[j]) for sample in samples}
-        if len(values) == 1 and math.isfinite(value := values.pop()):
-            fixed[(i, j)] = Fraction(value)
-    return fixed
+    if matrix is None:
+        return {}
+    offsets = program.offsets
+    constant = np.all(matrix == matrix[:, :1], axis=1) & np.isfinite(matrix[:, 0])
+    return {extra: Fraction(float(matrix[offsets[extra[0]] + extra[1], 0]))
+            for op, _, extra in program.ops
+            if op == ca.OP_INPUT and constant[offsets[extra[0]] + extra[1]]}  # fmt: skip
 
 
 def _compile(function: ca.Function) -> _Program:
@@ -194,16 +204,16 @@ def _compile(function: ca.Function) -> _Program:
                 cone[k] = cone[k] | {k}
         producer[out[0]] = k
     nodes = ca.Function("nodes", function.sx_in(), [function.instructions_sx()])
-    return _Program(tuple(ops), tuple(piecewise), tuple(cones), nodes)
+    offsets = tuple(int(v) for v in np.cumsum([0] + [function.numel_in(i) for i in range(function.n_in())]))
+    return _Program(tuple(ops), tuple(piecewise), tuple(cones), nodes, offsets)
 
 
-def _decide(program: _Program, samples: list[list[np.ndarray]], rng: random.Random, fixed: dict) -> Verdict:
+def _decide(program: _Program, choices: list[dict], rng: random.Random, fixed: dict) -> Verdict:
     """Decide on each branch pattern the samples reach (one pattern when nothing is piecewise).
 
     A sample on a branch boundary (a tie) is tried as it fell and with its tied branches
     flipped (the neighbouring region); an element decided only there counts where it is zero.
     """
-    choices = _choices(program, samples) if program.piecewise else [{}]
     # each pattern decided to 2^-100 / (most patterns there can be), so that their union is below 2^-100
     target = TARGET_LOG2_BOUND - math.log2(2 * len(choices))
     covered: set[tuple] = set()
@@ -250,19 +260,17 @@ def _candidates(decisions: dict) -> list[dict]:
     return [decisions, flipped]
 
 
-def _choices(program: _Program, samples: list[list[np.ndarray]]) -> list[dict]:
-    """Per sample: {piecewise node: (branch taken, whether the sample sits on its boundary)}."""
-    if not samples:
+def _choices(program: _Program, matrix: np.ndarray | None) -> list[dict]:
+    """The distinct {piecewise node: (branch taken, sample on its boundary)} of the samples."""
+    if matrix is None:
         raise NotRational("piecewise operations and no sample point to fix their branches")
-    stacked = [np.column_stack([np.ravel(np.asarray(sample[i], dtype=float)) for sample in samples])
-               for i in range(program.nodes.n_in())]  # fmt: skip
-    values = np.array(program.nodes.map(len(samples))(*stacked))  # instructions x samples
-    offsets = np.cumsum([0] + [program.nodes.numel_in(i) for i in range(program.nodes.n_in())])
-    flat = np.vstack(stacked)
+    offsets = program.offsets
+    stacked = [matrix[offsets[i] : offsets[i + 1]] for i in range(program.nodes.n_in())]
+    values = np.array(program.nodes.map(matrix.shape[1])(*stacked))  # instructions x samples
     for k, (op, _, extra) in enumerate(program.ops):
         if op == ca.OP_INPUT:
-            values[k] = flat[offsets[extra[0]] + extra[1]]
-    columns: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+            values[k] = matrix[offsets[extra[0]] + extra[1]]
+    choice_rows, tie_rows = [], []
     for k in program.piecewise:
         op, args, _ = program.ops[k]
         a = values[args[0]]
@@ -270,17 +278,20 @@ def _choices(program: _Program, samples: list[list[np.ndarray]]) -> list[dict]:
         if not np.all(np.isfinite(a)) or (b is not None and not np.all(np.isfinite(b))):
             raise NotRational(f"piecewise operation {_name(op)} without a finite sample value to fix its branch")
         if op in (ca.OP_FMAX, ca.OP_FMIN):
-            columns[k] = ((a >= b) if op == ca.OP_FMAX else (a <= b), _tie(a - b, a, b))
+            choice, tie = (a >= b) if op == ca.OP_FMAX else (a <= b), _tie(a - b, a, b)
         elif op in (ca.OP_FABS, ca.OP_SIGN):
-            columns[k] = (a >= 0 if op == ca.OP_FABS else values[k], _tie(a, a))
-        else:  # comparisons
-            columns[k] = (values[k], _tie(a - b, a, b))
-    return [{k: (_plain(choice[j]), bool(tie[j])) for k, (choice, tie) in columns.items()}
-            for j in range(len(samples))]  # fmt: skip
-
-
-def _plain(value) -> float | bool:
-    return bool(value) if isinstance(value, np.bool_) else float(value)
+            choice, tie = (a >= 0) if op == ca.OP_FABS else values[k], _tie(a, a)
+        else:  # comparisons: the node's own value, 0 or 1
+            choice, tie = values[k], _tie(a - b, a, b)
+        choice_rows.append(np.asarray(choice, dtype=float))
+        tie_rows.append(tie)
+    table = np.vstack([*choice_rows, *tie_rows]).T  # samples x (choices, ties)
+    _, first = np.unique(table, axis=0, return_index=True)
+    kinds = [program.ops[k][0] for k in program.piecewise]
+    n = len(program.piecewise)
+    return [{k: (bool(row[i]) if kinds[i] in (ca.OP_FMAX, ca.OP_FMIN, ca.OP_FABS) else float(row[i]),
+                 bool(row[n + i])) for i, k in enumerate(program.piecewise)}
+            for row in table[np.sort(first)]]  # fmt: skip
 
 
 def _tie(difference: np.ndarray, *scale: np.ndarray) -> np.ndarray:
