@@ -317,3 +317,11 @@ def test_proof_md_counts_the_decisions(arm_generated):
     text = (arm_generated / "proof.md").read_text()
     assert "Identities: 28; 1 exact structural zero;" in text and "0 floating-point test." in text
     assert "randomized, 200 points, relative tolerance" not in text
+
+
+def test_cli_compose_of_a_checked_certificate_says_so(tmp_path):
+    done = subprocess.run([sys.executable, "-m", "vdc_compose", "compose", str(REPO / "variants" / "hsea_1dof.yaml"),
+                           "-o", str(tmp_path)], cwd=REPO, capture_output=True, text=True)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert "certificate CHECKED, not PROVEN: 1 identity decided by a floating-point test only" in done.stderr
+    assert (tmp_path / "hsea_1dof" / "proof.md").read_text().startswith("# Stability certificate of hsea_1dof: CHECKED")

@@ -113,6 +113,10 @@ def compose(
         elapsed = time.perf_counter() - start
         if result.written:
             typer.echo(f"wrote {result.files} files to {result.target}/ in {elapsed:.2f} s")
+            if result.certificate is not None and result.certificate.status == "CHECKED":
+                n = len(result.certificate.float_tests)
+                typer.echo(f"certificate CHECKED, not PROVEN: {n} identit{'y' if n == 1 else 'ies'} decided "
+                           f"by a floating-point test only (see {result.target}/proof.md)", err=True)  # fmt: skip
         else:
             typer.echo(f"{result.target}/ is up to date (input hash {result.input_hash[:12]})")
 
