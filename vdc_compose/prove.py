@@ -1,9 +1,10 @@
 """Prove the virtual-power-flow cancellation of a derivation (pipeline stage 4).
 
 Local: every subsystem's ledger identities are checked against its own generated
-kernels (CasADi functions called symbolically), by randomized identity testing on many
-random points with a relative tolerance, or exactly where the residual is a structural
-zero; its sufficient conditions (gains positive, bounds ordered) on the nominal
+kernels (CasADi functions called symbolically): exactly where the residual is a
+structural zero or can be made rational (vdc_compose/exact.py, over random prime fields),
+otherwise by a floating-point test on random points with a relative tolerance; its
+sufficient conditions (gains positive, bounds ordered) on the nominal
 parameters. Global: the SOG is a directed tree rooted at the base, every VPF term
 appears exactly twice with opposite signs, every actuator port is closed by exactly one
 actuator lemma, and boundary cuts are provably zero (thesis eq. 3.1, VDC_NOTES sec. 4).
