@@ -155,6 +155,10 @@ def compose(
         elapsed = time.perf_counter() - start
         if result.written:
             typer.echo(f"wrote {result.files} files to {result.target}/ in {elapsed:.2f} s")
+            if result.certificate is not None and result.certificate.status == "CHECKED":
+                n = len(result.certificate.float_tests)
+                typer.echo(f"certificate CHECKED, not PROVEN: {n} identit{'y' if n == 1 else 'ies'} decided "
+                           f"by a floating-point test only (see {result.target}/proof.md)", err=True)  # fmt: skip
         else:
             typer.echo(f"{result.target}/ is up to date (input hash {result.input_hash[:12]})")
         if fmu_file is not None:
@@ -167,20 +171,25 @@ def compose(
 
 
 @app.command()
-def prove(variant: VariantArg, strict: StrictOption = False) -> None:
+def prove(
+    variant: VariantArg,
+    strict: StrictOption = False,
+    as_json: Annotated[bool, typer.Option("--json", help="print the certificate as JSON")] = False,
+) -> None:
     """Check the virtual-power-flow cancellation and print the certificate.
 
-    Exit 0 proven, 1 refuted, 2 bad input. Example: vdc-compose prove variants/hiab033_arm.yaml
+    Exit 0 proven or checked (an identity only by a floating-point test), 1 refuted or no
+    certificate, 2 bad input. Example: vdc-compose prove variants/hiab033_arm.yaml --json
     """
 
     def run() -> None:
         from vdc_compose.pipeline import derive_variant
+        from vdc_compose.prove import certificate_json, summary
         from vdc_compose.prove import prove as prove_derivation
-        from vdc_compose.prove import summary
 
         certificate = prove_derivation(derive_variant(variant, strict=strict))
-        typer.echo(summary(certificate))
-        if not certificate.proven:
+        typer.echo(json.dumps(certificate_json(certificate), indent=2) if as_json else summary(certificate))
+        if certificate.refuted or certificate.uncertified:
             raise typer.Exit(EXIT_VERIFICATION)
 
     _guarded(run)

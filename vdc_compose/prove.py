@@ -1,9 +1,10 @@
 """Prove the virtual-power-flow cancellation of a derivation (pipeline stage 4).
 
 Local: every subsystem's ledger identities are checked against its own generated
-kernels (CasADi functions called symbolically), by randomized identity testing on many
-random points with a relative tolerance, or exactly where the residual is a structural
-zero; its sufficient conditions (gains positive, bounds ordered) on the nominal
+kernels (CasADi functions called symbolically): exactly where the residual is a
+structural zero or can be made rational (vdc_compose/exact.py, over random prime fields),
+otherwise by a floating-point test on random points with a relative tolerance; its
+sufficient conditions (gains positive, bounds ordered) on the nominal
 parameters. Global: the SOG is a directed tree rooted at the base, every VPF term
 appears exactly twice with opposite signs, every actuator port is closed by exactly one
 actuator lemma, and boundary cuts are provably zero (thesis eq. 3.1, VDC_NOTES sec. 4).
@@ -19,6 +20,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from vdc_compose import exact
 from vdc_compose.derive import Derivation
 from vdc_compose.proof_terms import Identity, Ledger, Term, call, identity_function, symbols_for
 from vdc_compose.sog.graph import SOG, Cut
@@ -33,6 +35,15 @@ class IdentityResult:
     method: str
     worst: float
     passed: bool
+    decision: str = "float"  # structural | randomized | branches | refuted | float (see DECISIONS)
+    log2_bound: float | None = None  # exact randomized: log2 of P(a false identity reads "holds")
+    witness: str = ""  # exact refutation: the nonzero residual value
+    reason: str = ""  # floating-point test: why no exact decision applies
+
+
+DECISIONS = {"structural": "exact structural zero", "randomized": "exact randomized",
+             "branches": "exact randomized per branch", "refuted": "exact refutation",
+             "float": "floating-point test"}  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -59,7 +70,7 @@ class Certificate:
     def failures(self) -> list[str]:
         out = [self.uncertified] if self.uncertified else []
         out += list(self.graph_failures)
-        out += [f"{r.subsystem}: identity refuted: {r.name} (worst relative residual {r.worst:.3g})"
+        out += [f"{r.subsystem}: identity refuted: {r.name} ({_refutation(r)})"
                 for r in self.identities if not r.passed]  # fmt: skip
         out += [f"{b.subsystem}: condition fails: {c.name}: {c.detail}"
                 for b in self.ledgers for c in b.conditions if not c.holds]  # fmt: skip
@@ -67,8 +78,31 @@ class Certificate:
         return out
 
     @property
+    def refuted(self) -> bool:
+        """An identity, condition, cut or the graph failed: compose writes no code."""
+        return bool(self.failures) and not self.uncertified
+
+    @property
     def proven(self) -> bool:
-        return not self.failures
+        """Nothing failed and every identity was decided exactly (no floating-point test)."""
+        return not self.failures and not self.float_tests
+
+    @property
+    def float_tests(self) -> list[IdentityResult]:
+        return [r for r in self.identities if r.decision == "float"]
+
+    @property
+    def status(self) -> str:
+        """PROVEN, CHECKED (holds, some identity only by a floating-point test), REFUTED or NONE."""
+        if self.uncertified:
+            return "NONE"
+        if self.failures:
+            return "REFUTED"
+        return "CHECKED" if self.float_tests else "PROVEN"
+
+    def counts(self) -> dict[str, int]:
+        """How many identities each decision kind settled."""
+        return {kind: sum(1 for r in self.identities if r.decision == kind) for kind in DECISIONS}
 
 
 class LedgerContext:
@@ -209,6 +243,12 @@ class LedgerContext:
         return (joint.limits.lower, joint.limits.upper) if joint is not None else (-1.0, 1.0)
 
 
+def _refutation(result: IdentityResult) -> str:
+    if result.witness:
+        return f"exact: {result.witness}"
+    return f"worst relative residual {result.worst:.3g}"
+
+
 def _symbol_name(symbol: ca.SX) -> str:
     if symbol.numel() == 1:
         return symbol.name()
@@ -243,19 +283,49 @@ def _draw(name, size, rng, params, limits, hyd, extreme, adapt) -> np.ndarray:
 
 def _check_identity(identity: Identity, subsystem: str, rng: np.random.Generator) -> IdentityResult:
     if _structurally_zero(identity.function):
-        return IdentityResult(subsystem, identity.name, "exact (structural zero)", 0.0, True)
+        return IdentityResult(subsystem, identity.name, "exact (structural zero)", 0.0, True, "structural")
     samples = [identity.sample(rng) for _ in range(SAMPLES)]
+    seed = int(rng.integers(2**62))
+    if identity.inexact:
+        verdict = exact.Verdict("undecided", reason=identity.inexact)
+    else:
+        verdict = exact.decide(identity.function, samples, seed=seed)
+    if verdict.kind == "structural":
+        return IdentityResult(subsystem, identity.name, "exact (structural zero)", 0.0, True, "structural")
+    if verdict.kind in ("randomized", "branches"):
+        return IdentityResult(subsystem, identity.name, exact.describe(verdict), 0.0, True, verdict.kind,
+                              verdict.log2_bound)  # fmt: skip
+    if verdict.kind == "refuted":  # the floating-point residual too, for the record
+        return IdentityResult(subsystem, identity.name, exact.describe(verdict), _float_test(identity, samples)[0],
+                              False, "refuted", witness=verdict.witness)  # fmt: skip
+    worst, failing = _float_test(identity, samples)
+    if worst > identity.tolerance:
+        # refute exactly where possible: an interval enclosure of the residual that excludes 0
+        for index in failing[:FAILING_SAMPLES_TRIED]:
+            witness = exact.refute_by_intervals(identity.function, samples[index])
+            if witness:
+                method = f"exact refutation by interval arithmetic at a sample point ({verdict.reason})"
+                return IdentityResult(subsystem, identity.name, method, worst, False, "refuted", witness=witness)
+    method = (f"floating-point test ({verdict.reason}): randomized, {SAMPLES} points, "
+              f"relative tolerance {identity.tolerance:g}")  # fmt: skip
+    return IdentityResult(subsystem, identity.name, method, worst, worst <= identity.tolerance, "float",
+                          reason=verdict.reason)  # fmt: skip
+
+
+FAILING_SAMPLES_TRIED = 5
+
+
+def _float_test(identity: Identity, samples: list[list[np.ndarray]]) -> tuple[float, list[int]]:
+    """Worst relative residual over the samples (today's test, kept where no exact one
+    applies), and the samples that exceed the tolerance, worst first."""
     stacked = [np.column_stack([np.atleast_1d(sample[i]) for sample in samples])
                for i in range(identity.function.n_in())]  # fmt: skip
     residual, magnitude = identity.function.map(SAMPLES)(*stacked)
     residual, magnitude = np.abs(np.array(residual)), np.abs(np.array(magnitude))
-    if not np.all(np.isfinite(residual)):
-        worst = math.inf
-    else:
-        denominator = np.maximum(magnitude, 1e-300) if identity.tolerance > 0 else np.ones_like(magnitude)
-        worst = float(np.max(residual / denominator))
-    method = f"randomized, {SAMPLES} points, relative tolerance {identity.tolerance:g}"
-    return IdentityResult(subsystem, identity.name, method, worst, worst <= identity.tolerance)
+    denominator = np.maximum(magnitude, 1e-300) if identity.tolerance > 0 else np.ones_like(magnitude)
+    relative = np.where(np.isfinite(residual), residual / denominator, np.inf).max(axis=0)
+    failing = [int(i) for i in np.argsort(-relative, kind="stable") if relative[i] > identity.tolerance]
+    return float(relative.max()), failing
 
 
 def _structurally_zero(function: ca.Function) -> bool:
@@ -411,7 +481,8 @@ def render_certificate(certificate: Certificate, env=None) -> str:
     env.filters["decade"] = _decade
     boundaries = [b for book in certificate.ledgers for b in book.boundary]
     return env.get_template("proof.md.j2").render(
-        variant=certificate.variant, proven=certificate.proven, failures=certificate.failures,
+        variant=certificate.variant, status=certificate.status, failures=certificate.failures,
+        counts=certificate.counts(), decisions=DECISIONS,
         cuts=certificate.cuts, ledgers=certificate.ledgers, identities=certificate.identities,
         assumptions=certificate.assumptions, boundaries=boundaries, version=__version__,
         uncertified=certificate.uncertified,
@@ -431,12 +502,41 @@ def summary(certificate: Certificate) -> str:
     """Short text for the terminal."""
     if certificate.uncertified:
         return f"{certificate.variant}: NOT CERTIFIED: {certificate.uncertified}"
-    lines = [f"{certificate.variant}: {'PROVEN' if certificate.proven else 'REFUTED'} "
-             f"({len(certificate.identities)} identities, "
+    counts = certificate.counts()
+    exact_count = len(certificate.identities) - counts["float"]
+    lines = [f"{certificate.variant}: {certificate.status} "
+             f"({len(certificate.identities)} identities, {exact_count} decided exactly, "
              f"{sum(len(b.conditions) for b in certificate.ledgers)} conditions, "
              f"{len(certificate.cuts)} cuts and ports, {certificate.seconds:.2f} s)"]  # fmt: skip
     for c in certificate.cuts:
         lines.append(f"  {c.cut.name:14} {' | '.join(c.partners):60} {c.detail}")
+    for r in certificate.float_tests:
+        lines.append(f"  floating-point test only: {r.subsystem}: {r.name} ({r.reason})")
     for failure in certificate.failures:
         lines.append(f"  FAILED: {failure}")
     return "\n".join(lines)
+
+
+def certificate_json(certificate: Certificate) -> dict:
+    """The certificate as plain data (``prove --json``): status, counts, one entry per identity."""
+    return {
+        "variant": certificate.variant,
+        "status": certificate.status.lower(),
+        "proven": certificate.proven,
+        "refuted": certificate.refuted,
+        "uncertified": certificate.uncertified or None,
+        "counts": certificate.counts(),
+        "identities": [
+            {"subsystem": r.subsystem, "name": r.name, "decision": r.decision, "holds": r.passed,
+             "method": r.method, "log2_false_holds_bound": r.log2_bound,
+             "worst_relative_residual": r.worst if r.decision == "float" and math.isfinite(r.worst) else None,
+             "witness": r.witness or None, "reason": r.reason or None}
+            for r in certificate.identities
+        ],
+        "conditions": [{"subsystem": b.subsystem, "name": c.name, "holds": c.holds, "detail": c.detail}
+                       for b in certificate.ledgers for c in b.conditions],
+        "cuts": [{"cut": c.cut.name, "kind": c.kind, "partners": list(c.partners), "passed": c.passed,
+                  "detail": c.detail} for c in certificate.cuts],
+        "failures": certificate.failures,
+        "seconds": round(certificate.seconds, 3),
+    }  # fmt: skip
