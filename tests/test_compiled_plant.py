@@ -265,7 +265,8 @@ def test_simulate_refuses_an_unknown_plant_kind(tmp_path):
     result = subprocess.run([sys.executable, "-m", "vdc_compose", "simulate", str(FLAGSHIP), "--scenario",
                              "arm_tracking", "-o", str(tmp_path / "out"), "--plant", "fortran"],
                             cwd=REPO, capture_output=True, text=True, timeout=120)  # fmt: skip
-    assert result.returncode == 2 and "--plant must be 'auto', 'compiled' or 'python'" in result.stderr
+    flat = " ".join(result.stderr.replace("│", " ").split())  # the message may be drawn in a wrapped box
+    assert result.returncode == 2 and "'fortran' is not one of 'auto', 'compiled', 'python'" in flat
     assert not (tmp_path / "out").exists()
 
 

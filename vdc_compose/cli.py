@@ -13,6 +13,7 @@ import secrets
 import sys
 import time
 from collections.abc import Callable
+from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
 
@@ -27,15 +28,78 @@ app = typer.Typer(
     help="Compose verified Virtual Decomposition Control (VDC) controllers for hydraulic "
     "manipulators: YAML variant in, drop-in C99 for a 1 kHz PLC task out.",
     no_args_is_help=True,
-    add_completion=False,
+    add_completion=True,
     pretty_exceptions_enable=False,
 )
 
+
+class Precision(StrEnum):
+    """Floating-point type of a build of the generated C (``VDC_REAL``)."""
+
+    double = "double"
+    float = "float"
+
+
+class PlantChoice(StrEnum):
+    """Which implementation of the simulated plant integrates the scenario."""
+
+    auto = "auto"
+    compiled = "compiled"
+    python = "python"
+
+
+def _version(value: bool) -> None:
+    if value:
+        import casadi
+
+        typer.echo(f"vdc-compose {__version__} (CasADi {casadi.__version__})")
+        raise typer.Exit()
+
+
+@app.callback()
+def _options(
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version", callback=_version, is_eager=True, help="print the vdc-compose and CasADi versions and exit"
+        ),
+    ] = False,
+    verbose: Annotated[
+        int, typer.Option("--verbose", "-v", count=True, help="more notes on stderr (-v: progress notes, -vv: debug)")
+    ] = 0,
+    quiet: Annotated[bool, _flag("--quiet", "-q", help="errors only on stderr, no warnings")] = False,
+) -> None:
+    """Compose verified VDC controllers for hydraulic manipulators: YAML in, C99 out."""
+    _configure_logging(logging.ERROR if quiet else (logging.DEBUG if verbose > 1 else
+                       logging.INFO if verbose else logging.WARNING))  # fmt: skip
+
+
+def _configure_logging(level: int) -> None:
+    """The library logs under ``vdc_compose``; the CLI shows it on stderr as ``warning: ...``."""
+    logger = logging.getLogger("vdc_compose")
+    logger.setLevel(level)
+    logging.getLogger("vdc_compose.input").setLevel(level)
+    if not any(getattr(h, "_vdc_cli", False) for h in logger.handlers):
+        handler = logging.StreamHandler(sys.stderr)
+        handler.setFormatter(logging.Formatter("%(tag)s: %(message)s"))
+        handler.addFilter(_tag_level)
+        handler._vdc_cli = True
+        logger.addHandler(handler)
+
+
+def _tag_level(record: logging.LogRecord) -> bool:
+    record.tag = {"DEBUG": "debug", "INFO": "note", "WARNING": "warning"}.get(record.levelname, "error")
+    return True
+
+
+def _flag(*names: str, help: str, **extra):
+    """An on/off switch: shown as ``--name`` with its help, no ``<bool>`` label or default."""
+    return typer.Option(*names, help=help, show_default=False, metavar="", **extra)
+
+
 VariantArg = Annotated[Path, typer.Argument(help="variant file, e.g. variants/hiab033_arm.yaml",
                                             show_default=False)]  # fmt: skip
-StrictOption = Annotated[
-    bool, typer.Option("--strict", help="treat implausible values (likely unit slips) as errors, exit 2")
-]
+StrictOption = Annotated[bool, _flag("--strict", help="treat implausible values (likely unit slips) as errors, exit 2")]
 
 
 class _OncePerMessage(logging.Filter):
@@ -113,10 +177,10 @@ def _write_text_atomically(path: Path, text: str) -> None:
 @app.command()
 def compose(
     variant: VariantArg,
-    out: Annotated[
-        Path, typer.Option("-o", "--out", help="output root; writes OUT/<variant name>/")
-    ] = Path("generated"),
-    force: Annotated[bool, typer.Option(help="regenerate even if the input hash is unchanged")] = False,
+    out: Annotated[Path, typer.Option("-o", "--out", help="output root; writes OUT/<variant name>/")] = Path(
+        "generated"
+    ),
+    force: Annotated[bool, _flag("--force", help="regenerate even if the input hash is unchanged")] = False,
     testbench: Annotated[
         str | None,
         typer.Option(
@@ -132,9 +196,16 @@ def compose(
     strict: StrictOption = False,
     fmu_file: Annotated[
         Path | None,
-        typer.Option("--fmu", metavar="X.fmu", show_default=False,
-                     help="also export the composed folder as an FMI 2.0 FMU (as `vdc-compose fmu`)"),
+        typer.Option(
+            "--fmu",
+            metavar="X.fmu",
+            show_default=False,
+            help="also export the composed folder as an FMI 2.0 FMU (as `vdc-compose fmu`)",
+        ),
     ] = None,  # fmt: skip
+    as_json: Annotated[
+        bool, _flag("--json", help="print what was written as JSON (target, files, hash, certificate)")
+    ] = False,
 ) -> None:
     """Derive the controller and write C kernels, glue, wrapper and manifest.
 
@@ -153,7 +224,12 @@ def compose(
         start = time.perf_counter()
         result = compose_variant(variant, out, force=force, testbench=request, strict=strict)
         elapsed = time.perf_counter() - start
-        if result.written:
+        if as_json:
+            certificate = result.certificate.status if result.certificate is not None else None
+            typer.echo(json.dumps({"target": str(result.target), "written": result.written, "files": result.files,
+                                   "input_hash": result.input_hash, "certificate": certificate,
+                                   "seconds": round(elapsed, 3)}, indent=2))  # fmt: skip
+        elif result.written:
             typer.echo(f"wrote {result.files} files to {result.target}/ in {elapsed:.2f} s")
             if result.certificate is not None and result.certificate.status == "CHECKED":
                 n = len(result.certificate.float_tests)
@@ -165,7 +241,7 @@ def compose(
             from vdc_compose.runtime.fmu import write_fmu
 
             write_fmu(result.target, fmu_file)
-            typer.echo(f"wrote {fmu_file}")
+            typer.echo(f"wrote {fmu_file}", err=as_json)
 
     _guarded(run)
 
@@ -174,7 +250,7 @@ def compose(
 def prove(
     variant: VariantArg,
     strict: StrictOption = False,
-    as_json: Annotated[bool, typer.Option("--json", help="print the certificate as JSON")] = False,
+    as_json: Annotated[bool, _flag("--json", help="print the certificate as JSON")] = False,
 ) -> None:
     """Check the virtual-power-flow cancellation and print the certificate.
 
@@ -296,9 +372,9 @@ def replay(
     generated_dir: Annotated[Path, typer.Argument(help="a generated folder, e.g. generated/hiab033_arm")],
     csv_in: Annotated[Path, typer.Argument(help="CSV, one row per 1 ms tick, columns = input signal names")],
     output: Annotated[Path, typer.Option("-o", "--output", help="output CSV: output signals per tick")],
-    real: Annotated[str, typer.Option(help="double or float build of the C code")] = "double",
+    real: Annotated[Precision, typer.Option(help="build of the C code the rows run through")] = Precision.double,
     allow_nonfinite: Annotated[
-        bool, typer.Option(help="accept cells spelled nan, inf or -inf (to replay sensor faults)")
+        bool, _flag("--allow-nonfinite", help="accept cells spelled nan, inf or -inf (to replay sensor faults)")
     ] = False,
 ) -> None:
     """Run a logged CSV of sensor samples through the generated C controller.
@@ -309,9 +385,7 @@ def replay(
     def run() -> None:
         from vdc_compose.runtime.replay import replay as replay_csv
 
-        if real not in ("double", "float"):
-            _fail(EXIT_BAD_INPUT, f"--real must be 'double' or 'float', not '{real}'")
-        summary = replay_csv(generated_dir, csv_in, output, real=real, allow_nonfinite=allow_nonfinite)
+        summary = replay_csv(generated_dir, csv_in, output, real=real.value, allow_nonfinite=allow_nonfinite)
         typer.echo(f"replayed {summary['ticks']} ticks into {output} "
                    f"({summary['flagged']} with a non-zero status)")  # fmt: skip
 
@@ -323,7 +397,11 @@ def fmu(
     generated_dir: Annotated[Path, typer.Argument(help="a generated folder, e.g. generated/hiab033_arm")],
     output: Annotated[Path, typer.Option("-o", "--output", help="the FMU file to write, e.g. hiab033_arm.fmu")],
     binary: Annotated[
-        bool, typer.Option(help="also compile the binary of this platform (binaries/linux64/); else sources only")
+        bool,
+        typer.Option(
+            "--binary/--no-binary",
+            help="also compile the binary of this platform (binaries/linux64/); else sources only",
+        ),
     ] = True,
 ) -> None:
     """Export a generated controller as an FMI 2.0 co-simulation FMU (source code + binary).
@@ -378,21 +456,19 @@ def _instruction_lines(counted: dict) -> list[str]:
 @app.command()
 def bench(
     generated_dir: Annotated[Path, typer.Argument(help="a generated folder")],
-    as_json: Annotated[bool, typer.Option("--json", help="print the figures as JSON")] = False,
+    as_json: Annotated[bool, _flag("--json", help="print the figures as JSON")] = False,
     steps: Annotated[int, typer.Option(min=1000, help="steps to time")] = 100_000,
     instructions: Annotated[
         bool,
-        typer.Option(
+        _flag(
             "--instructions",
             help="count instructions per step with valgrind callgrind instead of timing "
             "(repeatable; 2000 steps unless --steps is given)",
         ),
     ] = False,
-    adapt: Annotated[
-        bool, typer.Option("--adapt", help="switch every adaptation group on (default: as composed)")
-    ] = False,
+    adapt: Annotated[bool, _flag("--adapt", help="switch every adaptation group on (default: as composed)")] = False,
     pinocchio: Annotated[
-        bool, typer.Option("--pinocchio", help="with --instructions: also count Pinocchio's native rnea on the URDF")
+        bool, _flag("--pinocchio", help="with --instructions: also count Pinocchio's native rnea on the URDF")
     ] = False,
 ) -> None:
     """Time the generated step beside a generated RNEA of the same arm (same binary).
@@ -457,13 +533,25 @@ def simulate(
     out: Annotated[Path, typer.Option("-o", "--out", help="folder for summary.json, trace.csv, *.png")] = Path(
         "sim_out"
     ),
-    check: Annotated[bool, typer.Option(help="compare with tests/golden/<scenario> and require the scenario's "
-                                             "acceptance; exit 1 on a regression or a failed acceptance")] = False,
-    update_golden: Annotated[bool, typer.Option(help="rewrite tests/golden/<scenario> deliberately")] = False,
+    check: Annotated[
+        bool,
+        _flag(
+            "--check",
+            help="compare with tests/golden/<scenario> and require the scenario's "
+            "acceptance; exit 1 on a regression or a failed acceptance",
+        ),
+    ] = False,
+    update_golden: Annotated[
+        bool, _flag("--update-golden", help="rewrite tests/golden/<scenario> deliberately")
+    ] = False,
     golden: Annotated[Path, typer.Option(help="golden root folder")] = Path("tests/golden"),
-    plant: Annotated[str, typer.Option(help="'auto' (compiled C where it reproduces the golden traces: arm, "
-                                            "platform; Python for the gear gap), 'compiled' or 'python'")] = "auto",
-    as_json: Annotated[bool, typer.Option("--json", help="print summary.json to stdout instead of the table")] = False,
+    plant: Annotated[
+        PlantChoice,
+        typer.Option(
+            help="auto: compiled C where it reproduces the golden traces (arm, platform), Python for the gear gap"
+        ),
+    ] = PlantChoice.auto,
+    as_json: Annotated[bool, _flag("--json", help="print summary.json to stdout instead of the table")] = False,
 ) -> None:
     """Close the loop around the generated controller on an independent plant.
 
@@ -478,10 +566,8 @@ def simulate(
         from vdc_compose.sim import golden as golden_files
         from vdc_compose.sim import report
 
-        if plant not in ("auto", "compiled", "python"):
-            _fail(EXIT_BAD_INPUT, f"--plant must be 'auto', 'compiled' or 'python', not '{plant}'")
         with _Progress(Path(scenario).stem) as progress:
-            done = simulate_variant(variant, scenario, plant, progress)
+            done = simulate_variant(variant, scenario, plant.value, progress)
         result = done.result
         timing = {"simulated_s": round(done.simulated_s, 3), "wall_s": round(done.wall_s, 3)}
         write_folder_atomically(out, report.files(result, **timing))
@@ -513,9 +599,9 @@ def simulate(
 @app.command()
 def schema(
     resolved: Annotated[
-        bool, typer.Option("--resolved", help="the schema of the model after includes are merged, not of the files")
+        bool, _flag("--resolved", help="the schema of the model after includes are merged, not of the files")
     ] = False,
-    scenario: Annotated[bool, typer.Option("--scenario", help="the schema of scenario files instead")] = False,
+    scenario: Annotated[bool, _flag("--scenario", help="the schema of scenario files instead")] = False,
 ) -> None:
     """Print the JSON Schema of variant files as written (include: and overrides allowed).
 

@@ -11,6 +11,7 @@ to a temporary file beside the target and renamed at the end, with the user's um
 from __future__ import annotations
 
 import csv
+import difflib
 import math
 import os
 import re
@@ -68,6 +69,25 @@ def replay(folder: str | Path, csv_in: str | Path, csv_out: str | Path, real: st
     return {"ticks": ticks, "flagged": flagged, "output": str(target)}
 
 
+def column_hints(missing: list[str], header: list[str]) -> str:
+    """``; did you mean ...`` for missing signal columns that the header spells otherwise
+    (C field names such as ``q_slew`` for ``q.slew``, or a near miss)."""
+    present = [h for h in header if h not in missing]
+    hints = []
+    for name in missing:
+        c_name = name.replace(".", "_")
+        if c_name in present:
+            hints.append(f"'{c_name}' -> '{name}'")
+            continue
+        close = difflib.get_close_matches(name, present, n=1, cutoff=0.75)
+        if close:
+            hints.append(f"'{close[0]}' -> '{name}'")
+    if not hints:
+        return ""
+    shown = ", ".join(hints[:6]) + (", ..." if len(hints) > 6 else "")
+    return f"; did you mean: {shown}? (columns are signal names with dots, as in manifest.json)"
+
+
 class _ReadPlan:
     """Which cell feeds which input, checked once against the header."""
 
@@ -83,6 +103,7 @@ class _ReadPlan:
             raise ReplayInputError(
                 f"{path}:1: missing required column(s): {', '.join(missing)} "
                 f"(the controller needs {len(needed)} input columns, see manifest.json)"
+                + column_hints(missing, header)
             )
         used = [*needed, *(c for c in PASS_THROUGH if c in header)]
         for name in used:

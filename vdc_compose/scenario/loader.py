@@ -48,7 +48,8 @@ def load_scenario(path: str | Path) -> Scenario:
         loc = tuple(part for part in first["loc"] if not (isinstance(part, str) and ("-" in part or "[" in part)))
         loc = tuple(part for part in loc if part not in ("vdc", "p_baseline") or loc[:1] != ("controllers",))
         more = f" ({len(errors) - 1} more problem(s) after this one)" if len(errors) > 1 else ""
-        raise ScenarioError(source.locate(loc), format_path(loc), _describe_pydantic_error(first) + more) from None
+        text = _describe_pydantic_error(first, Scenario.model_json_schema(), loc) + more
+        raise ScenarioError(source.locate(loc), format_path(loc), text) from None
     _check(scenario, source)
     scenario.__dict__["_source"] = source
     return scenario

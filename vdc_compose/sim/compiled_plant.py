@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import ctypes
 import hashlib
+import logging
 import math
 import os
 import subprocess
@@ -37,6 +38,8 @@ from vdc_compose.variant.schema import (
     RackAndPinionActuator,
     TriangleCylinderActuator,
 )
+
+log = logging.getLogger(__name__)
 
 COMPILE_FLAGS = ("-O2", "-fPIC", "-shared")
 _LIBRARIES: dict[Path, ctypes.CDLL] = {}  # loaded once per process
@@ -315,7 +318,7 @@ def make_arm_plant(variant, options=None, kind: str = "compiled", model: str = "
     try:
         return compiled(variant, options, **fields)
     except (NotImplementedError, CompileError) as error:
-        print(f"note: {error}; falling back to the Python plant", file=sys.stderr)
+        log.warning("%s; falling back to the Python plant", error)
         return python(variant, options, **fields)
 
 

@@ -12,6 +12,7 @@ number of values after alias and include expansion, and the number of errors rep
 
 from __future__ import annotations
 
+import difflib
 import logging
 import re
 from collections.abc import Iterable
@@ -330,11 +331,34 @@ def _merge(base, override):
     return override
 
 
-def _describe_pydantic_error(err: dict) -> str:
+def close_keys(schema: dict, loc: tuple) -> list[str]:
+    """The allowed keys at ``loc[:-1]`` of a JSON Schema that read most like ``loc[-1]``."""
+    defs = schema.get("$defs", {})
+
+    def resolve(node: dict) -> list[dict]:
+        if "$ref" in node:
+            return resolve(defs.get(node["$ref"].rsplit("/", 1)[-1], {}))
+        branches = node.get("anyOf", []) + node.get("oneOf", [])
+        return [leaf for b in branches for leaf in resolve(b)] if branches else [node]
+
+    nodes = [schema]
+    for part in loc[:-1]:
+        nodes = [leaf for node in nodes for leaf in resolve(node)]
+        if isinstance(part, int):
+            nodes = [n["items"] for n in nodes if isinstance(n.get("items"), dict)]
+        else:
+            nodes = [n["properties"][part] for n in nodes if part in n.get("properties", {})]
+    allowed = {key for node in nodes for leaf in resolve(node) for key in leaf.get("properties", {})}
+    return difflib.get_close_matches(str(loc[-1]), sorted(allowed), n=3, cutoff=0.6)
+
+
+def _describe_pydantic_error(err: dict, schema: dict | None = None, loc: tuple = ()) -> str:
     kind = err["type"]
     msg = err["msg"]
     if kind == "extra_forbidden":
-        return "unknown key; check the spelling against `vdc-compose schema`"
+        close = close_keys(schema, loc) if schema and loc else []
+        hint = f"did you mean {' or '.join(repr(k) for k in close)}? " if close else ""
+        return f"unknown key; {hint}check the spelling against `vdc-compose schema`"
     if kind == "missing":
         return "required field is missing"
     if msg.startswith("Value error, "):
@@ -392,7 +416,7 @@ def load_variant(path: str | Path, strict: bool = False) -> Variant:
         loc = _clean_loc(first["loc"])
         if first["type"] in ("union_tag_invalid", "union_tag_not_found"):
             loc = (*loc, "kind")  # the discriminator field itself is what is wrong
-        text = _describe_pydantic_error(first)
+        text = _describe_pydantic_error(first, Variant.model_json_schema(), loc)
         raise VariantError(source.locate(loc), format_path(loc), text + _more(errors[1:], source)) from None
     variant._source = source
     _report_implausible(variant, source, strict)
