@@ -6,10 +6,9 @@ names file, line and field). Nothing is written on exit 1 or 2.
 
 from __future__ import annotations
 
+import errno
 import json
-import os
 import sys
-import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -41,8 +40,11 @@ def _fail(code: int, message: str) -> None:
 
 def _guarded(action: Callable[[], None]) -> None:
     """Run ``action``; turn user mistakes into one-paragraph messages and exit codes."""
+    from jinja2 import TemplateNotFound
+
     from vdc_compose.codegen.stack_usage import StackUsageError
     from vdc_compose.codegen.testbench import TestbenchError
+    from vdc_compose.codegen.writer import DiskWriteError, OutputFolderError
     from vdc_compose.pipeline import ProofRefuted
     from vdc_compose.prove import summary
     from vdc_compose.runtime.build import CompileError
@@ -54,27 +56,41 @@ def _guarded(action: Callable[[], None]) -> None:
         action()
     except VariantError as exc:
         _fail(EXIT_BAD_INPUT, str(exc))
-    except (GeneratedFolderError, ReplayInputError, TestbenchError) as exc:
+    except (GeneratedFolderError, ReplayInputError, TestbenchError, OutputFolderError) as exc:
         _fail(EXIT_BAD_INPUT, str(exc))
     except ProofRefuted as exc:
         typer.echo(summary(exc.certificate), err=True)
         _fail(EXIT_VERIFICATION, "the stability certificate is refuted; no code was written")
     except (CompileError, StackUsageError) as exc:
         _fail(EXIT_VERIFICATION, str(exc))
+    except DiskWriteError as exc:
+        _fail(EXIT_VERIFICATION, f"{exc}; nothing was changed")
+    except TemplateNotFound as exc:  # an OSError too: before it
+        from vdc_compose.codegen.emit import TEMPLATES
+
+        _fail(EXIT_VERIFICATION, f"broken installation: template '{exc.name}' not found in {TEMPLATES}; "
+                                 "reinstall vdc-compose")  # fmt: skip
     except OSError as exc:
-        _fail(EXIT_BAD_INPUT, f"{exc.filename or ''}: {exc.strerror or exc}")
+        _fail(_os_error_code(exc), _os_error_text(exc))
+
+
+# errors of the machine, not of the user's input: exit 1
+_MACHINE_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EIO, errno.ENOMEM, errno.EMFILE, errno.ENFILE}
+
+
+def _os_error_code(exc: OSError) -> int:
+    return EXIT_VERIFICATION if exc.errno in _MACHINE_ERRNOS else EXIT_BAD_INPUT
+
+
+def _os_error_text(exc: OSError) -> str:
+    path = exc.filename if exc.filename is not None else "(the operating system named no path)"
+    return f"{path}: {exc.strerror or exc}"
 
 
 def _write_text_atomically(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as handle:
-            handle.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    from vdc_compose.codegen.writer import write_file_atomically
+
+    write_file_atomically(path, text.encode())
 
 
 @app.command()
@@ -291,7 +307,7 @@ def simulate(
     """
 
     def run() -> None:
-        from vdc_compose.codegen.writer import write_folder_atomically
+        from vdc_compose.codegen.writer import user_files, write_folder_atomically
         from vdc_compose.pipeline import compose as compose_variant
         from vdc_compose.runtime.build import cache_dir
         from vdc_compose.sim import golden as golden_files
@@ -309,6 +325,9 @@ def simulate(
         if model.name != spec.variant:
             _fail(EXIT_BAD_INPUT, f"scenario '{scenario}' is written for variant '{spec.variant}', "
                                   f"not '{model.name}'")  # fmt: skip
+        user_files(out, "simulate")  # refuse a folder of the user's before simulating
+        if update_golden:
+            user_files(golden / scenario, "golden")
         generated = compose_variant(variant, cache_dir() / "generated").target
         start = time.perf_counter()
         with typer.progressbar(length=1000, label=f"{scenario}", file=sys.stderr) as bar:
@@ -322,14 +341,14 @@ def simulate(
 
             result = spec.run(generated, model, progress)
         elapsed = time.perf_counter() - start
-        write_folder_atomically(out, report.files(result))
+        write_folder_atomically(out, report.files(result), command="simulate")
         simulated = sum(trace.time[-1] + trace.time[1] for trace in result.runs.values())
         typer.echo(f"wrote {out}/ ({simulated:.1f} s simulated in {elapsed:.1f} s, "
                    f"{simulated / elapsed:.2f}x real time)")  # fmt: skip
         for name, value in sorted(result.metrics.items()):
             typer.echo(f"  {name:45} {value:.6g}")
         if update_golden:
-            write_folder_atomically(golden / scenario, golden_files.golden_files(result))
+            write_folder_atomically(golden / scenario, golden_files.golden_files(result), command="golden")
             typer.echo(f"rewrote {golden / scenario}/")
         elif check:
             problems = golden_files.compare(result, golden / scenario)

@@ -7,7 +7,7 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from vdc_compose.codegen import stack_usage
+from vdc_compose.codegen import stack_usage, writer
 from vdc_compose.codegen import testbench as bench
 from vdc_compose.codegen.emit import Emission, finish, input_hash, render
 from vdc_compose.codegen.testbench import TestbenchError, TestbenchRequest
@@ -39,11 +39,15 @@ def derive_variant(path: str | Path) -> Derivation:
     return derive(build_sog(load_variant(path)))
 
 
-def _existing_hash(target: Path) -> str | None:
+def _up_to_date(target: Path, digest: str) -> bool:
+    """True if ``target`` is a complete compose output (every file's sha256 as its marker
+    records) of the input hash ``digest``."""
+    if not writer.verify(target, "compose"):
+        return False
     try:
-        return json.loads((target / "manifest.json").read_text())["input_hash"]
+        return json.loads((target / "manifest.json").read_text())["input_hash"] == digest
     except (OSError, ValueError, KeyError, TypeError):
-        return None
+        return False
 
 
 def compose(variant_path: str | Path, out_dir: str | Path = "generated", force: bool = False,
@@ -55,7 +59,9 @@ def compose(variant_path: str | Path, out_dir: str | Path = "generated", force: 
         bench.check_request(testbench, derivation.sog.variant.name)
     target = Path(out_dir) / derivation.prefix
     digest = input_hash(derivation, testbench)
-    if not force and _existing_hash(target) == digest:
+    writer.recover_swap(target)  # a swap cut short by a crash: the complete copy back in place
+    writer.user_files(target, "compose")  # refuse a folder of the user's before any work
+    if not force and _up_to_date(target, digest):
         return ComposeResult(target, False, 0, digest)
     emission = render(derivation)
     # gcc measures the stack usage of the sources in the background while we prove
