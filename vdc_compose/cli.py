@@ -47,7 +47,7 @@ def _guarded(action: Callable[[], None]) -> None:
     from vdc_compose.codegen.writer import DiskWriteError, OutputFolderError
     from vdc_compose.pipeline import ProofRefuted
     from vdc_compose.prove import summary
-    from vdc_compose.runtime.build import CompileError
+    from vdc_compose.runtime.build import CacheSettingError, CompileError
     from vdc_compose.runtime.controller import GeneratedFolderError
     from vdc_compose.runtime.replay import ReplayInputError
     from vdc_compose.variant.loader import VariantError
@@ -56,7 +56,7 @@ def _guarded(action: Callable[[], None]) -> None:
         action()
     except VariantError as exc:
         _fail(EXIT_BAD_INPUT, str(exc))
-    except (GeneratedFolderError, ReplayInputError, TestbenchError, OutputFolderError) as exc:
+    except (GeneratedFolderError, ReplayInputError, TestbenchError, OutputFolderError, CacheSettingError) as exc:
         _fail(EXIT_BAD_INPUT, str(exc))
     except ProofRefuted as exc:
         typer.echo(summary(exc.certificate), err=True)

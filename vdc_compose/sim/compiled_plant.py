@@ -17,10 +17,8 @@ from __future__ import annotations
 import ctypes
 import hashlib
 import math
-import os
 import subprocess
 import sys
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,7 +26,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from vdc_compose.runtime.build import CompileError, cache_dir, compiler
+from vdc_compose.runtime.build import CompileError, cached_library, compiler
 from vdc_compose.sim.forward_dynamics import TreeDynamics
 from vdc_compose.sim.plant import ArmPlant
 from vdc_compose.variant.schema import (
@@ -251,25 +249,22 @@ class _Call:
 
 def _build(source: str, stem: str) -> tuple[Path, bool]:
     """Compile ``source`` to a shared library cached by the hash of source, compiler and
-    flags; returns its path and whether it was compiled now (False: cache hit)."""
+    flags; returns the path to load and whether it was compiled now (False: cache hit)."""
     cc = compiler()
     digest = hashlib.sha256()
     digest.update(cc.encode())
     digest.update(" ".join(COMPILE_FLAGS).encode())
     digest.update(source.encode())
-    target = cache_dir() / "plants" / f"{stem}-plant-{digest.hexdigest()[:24]}.so"
-    if target.exists():
-        return target, False
-    target.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=target.parent) as tmp:
-        c_file, out = Path(tmp) / "plant.c", Path(tmp) / target.name
+
+    def build(out: Path) -> None:
+        c_file = out.with_name("plant.c")
         c_file.write_text(source)
         result = subprocess.run([cc, *COMPILE_FLAGS, str(c_file), "-o", str(out), "-lm"], capture_output=True,
                                 text=True)  # fmt: skip
         if result.returncode != 0:
             raise CompileError(f"compiling the plant of {stem} failed:\n{result.stderr.strip()}")
-        os.replace(out, target)  # atomic: concurrent builders agree on the result
-    return target, True
+
+    return cached_library("plants", f"{stem}-plant-{digest.hexdigest()[:24]}.so", build)
 
 
 # plant model -> (Python class, compiled class) as "module:Class", and what "auto" picks:
