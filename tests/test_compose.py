@@ -65,12 +65,14 @@ def test_layout_of_the_generated_folder(arm_generated):
 def test_unchanged_input_skips_regeneration(tmp_path):
     first = pipeline.compose(FLAGSHIP, tmp_path)
     assert first.written
-    marker = first.target / "hiab033_arm.c"
-    marker.write_text("edited by hand")
     second = pipeline.compose(FLAGSHIP, tmp_path)
-    assert not second.written and marker.read_text() == "edited by hand"
-    third = pipeline.compose(FLAGSHIP, tmp_path, force=True)
-    assert third.written and marker.read_text() != "edited by hand"
+    assert not second.written
+    edited = first.target / "hiab033_arm.c"
+    edited.write_text("edited by hand")  # no longer the file the marker lists: recomposed
+    third = pipeline.compose(FLAGSHIP, tmp_path)
+    assert third.written and edited.read_text() != "edited by hand"
+    fourth = pipeline.compose(FLAGSHIP, tmp_path, force=True)
+    assert fourth.written
 
 
 def test_changed_variant_regenerates(tmp_path):
@@ -87,21 +89,21 @@ def test_changed_variant_regenerates(tmp_path):
 def test_failing_compose_leaves_existing_folder_untouched(tmp_path, monkeypatch):
     target = pipeline.compose(FLAGSHIP, tmp_path).target
     before = tree(target)
-    real_write = writer.Path.write_bytes
+    real_write = writer.write_durably
     calls = {"n": 0}
 
-    def failing_write(self, data):
+    def failing_write(path, data):
         calls["n"] += 1
         if calls["n"] == 5:
             raise OSError(28, "No space left on device")
-        return real_write(self, data)
+        return real_write(path, data)
 
-    monkeypatch.setattr(writer.Path, "write_bytes", failing_write)
-    with pytest.raises(OSError):
+    monkeypatch.setattr(writer, "write_durably", failing_write)
+    with pytest.raises(writer.DiskWriteError, match="No space left on device"):
         pipeline.compose(FLAGSHIP, tmp_path, force=True)
     monkeypatch.undo()
     assert tree(target) == before
-    assert [p.name for p in tmp_path.iterdir()] == ["hiab033_arm"]  # no staging left behind
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".hiab033_arm.lock", "hiab033_arm"]  # no staging left
 
 
 def test_cli_compose_and_up_to_date(tmp_path):

@@ -214,7 +214,8 @@ def _swap(staging: Path, target: Path) -> None:
     fsync_path(target.parent)
 
 
-def _stage(staging: Path, files: dict[str, bytes], command: str) -> None:
+def _stage(staging: Path, files: dict[str, bytes], command: str, target: Path) -> None:
+    """Write and fsync ``files`` into ``staging``; errors name the file's place in ``target``."""
     folders = {staging}
     for relative, content in sorted(files.items()):
         path = staging / relative
@@ -223,14 +224,14 @@ def _stage(staging: Path, files: dict[str, bytes], command: str) -> None:
         try:
             write_durably(path, content)
         except OSError as exc:
-            raise DiskWriteError(path, exc) from None
+            raise DiskWriteError(target / relative, exc) from None
     # the marker last: a folder with a valid marker is complete
     try:
         write_durably(staging / MARKER, marker_bytes(command, files))
         for folder in sorted(folders, reverse=True):
             fsync_path(folder)
     except OSError as exc:
-        raise DiskWriteError(staging / MARKER, exc) from None
+        raise DiskWriteError(target / MARKER, exc) from None
 
 
 def write_folder_atomically(target: Path, files: dict[str, bytes], command: str = "compose") -> None:
@@ -248,7 +249,7 @@ def write_folder_atomically(target: Path, files: dict[str, bytes], command: str 
         kept = user_files(target, command, files)
         staging = Path(tempfile.mkdtemp(prefix=f".{target.name}.new-", dir=target.parent))
         try:
-            _stage(staging, files, command)
+            _stage(staging, files, command, target)
             _carry_over(target, staging, kept)
             os.chmod(staging, 0o755)
             _swap(staging, target)
