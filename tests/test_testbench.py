@@ -75,7 +75,7 @@ def test_bench_without_testbench_is_the_plain_folder(arm_bench, arm_generated):
     with_bench = {p.relative_to(arm_bench).as_posix() for p in arm_bench.rglob("*") if p.is_file()}
     assert with_bench - plain == {"testbench_arm_tracking.c", "testbench_arm_tracking.h",
                                   "testbench_arm_tracking_data.h"}  # fmt: skip
-    for name in plain - {"Makefile", "manifest.json"}:
+    for name in plain - {"Makefile", "manifest.json", ".vdc-compose-output.json"}:  # the marker lists the files
         assert (arm_bench / name).read_bytes() == (arm_generated / name).read_bytes(), name
     plain_manifest = json.loads((arm_generated / "manifest.json").read_text())
     bench_manifest = json.loads((arm_bench / "manifest.json").read_text())
