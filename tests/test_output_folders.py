@@ -312,3 +312,12 @@ def test_compose_killed_by_strace_at_a_rename_is_recovered(tmp_path, inject):
     again = pipeline.compose(SMALL, tmp_path)
     assert writer.verify(target, "compose") and tree(target) == before
     assert orphans(tmp_path) == [] and not again.written
+
+
+def test_a_symlinked_output_folder_is_written_through_and_the_link_kept(tmp_path):
+    real = tmp_path / "real"
+    writer.write_folder_atomically(real, {"a.c": b"1"})
+    (tmp_path / "link").symlink_to(real)
+    writer.write_folder_atomically(tmp_path / "link", {"a.c": b"2"})
+    assert (tmp_path / "link").is_symlink() and (real / "a.c").read_bytes() == b"2"
+    assert orphans(tmp_path) == []

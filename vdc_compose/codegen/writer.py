@@ -30,6 +30,7 @@ LOCK_TIMEOUT_S = 600.0
 # (such a folder is adopted: the names the command writes are replaced, the rest kept).
 LEGACY_SIGNATURE = {"compose": ("manifest.json", "input_hash"), "simulate": ("summary.json", "metrics"),
                     "golden": ("summary.json", "metrics")}  # fmt: skip
+SHOWN_AS = {"golden": "simulate --update-golden"}  # marker command -> the command line that writes it
 
 
 class OutputFolderError(ValueError):
@@ -105,6 +106,10 @@ def _legacy_output(folder: Path, command: str) -> bool:
         return False
 
 
+def _shown(command) -> str:
+    return SHOWN_AS.get(command, str(command))
+
+
 def user_files(target: Path, command: str, new_names: Iterable[str] | None = None) -> list[str]:
     """The files in ``target`` that the tool did not write (kept on replacing it); raises
     ``OutputFolderError`` if ``target`` is not empty and not a previous output of ``command``."""
@@ -121,7 +126,8 @@ def user_files(target: Path, command: str, new_names: Iterable[str] | None = Non
         ours = set(marker["files"]) | {MARKER}
     elif marker is not None:
         raise OutputFolderError(
-            f"{target} holds the output of `vdc-compose {marker.get('command')}`, not of `{command}`; "
+            f"{target} holds the output of `vdc-compose {_shown(marker.get('command'))}`, not of "
+            f"`{_shown(command)}`; "
             "choose another output folder"
         )
     elif _legacy_output(target, command) and new_names is not None:
@@ -131,7 +137,7 @@ def user_files(target: Path, command: str, new_names: Iterable[str] | None = Non
     else:
         shown = ", ".join(present[:5]) + (", ..." if len(present) > 5 else "")
         raise OutputFolderError(
-            f"{target} is not empty ({shown}) and is not an output of `vdc-compose {command}` "
+            f"{target} is not empty ({shown}) and is not an output of `vdc-compose {_shown(command)}` "
             f"(no {MARKER}); vdc-compose never deletes files it did not write: choose a new or "
             "empty folder, or move these files away"
         )
@@ -163,8 +169,15 @@ def recover(target: Path) -> Path | None:
                 break
     for orphan in candidates:
         if orphan != restored:
-            shutil.rmtree(orphan, ignore_errors=True)
+            _remove(orphan)
     return restored
+
+
+def _remove(path: Path) -> None:
+    if path.is_symlink() or path.is_file():
+        path.unlink(missing_ok=True)
+    else:
+        shutil.rmtree(path, ignore_errors=True)
 
 
 def recover_swap(target: Path) -> None:
@@ -238,6 +251,8 @@ def write_folder_atomically(target: Path, files: dict[str, bytes], command: str 
     """Replace ``target`` by a folder holding ``files`` (plus the marker of ``command``), all
     or nothing, keeping the user's files that were in it; see the module docstring."""
     target = Path(target)
+    if target.is_symlink() and target.is_dir():
+        target = target.resolve()  # write where the link points; the link stays
     if MARKER in files:
         raise ValueError(f"{MARKER} is written by the writer itself")
     try:
@@ -258,7 +273,7 @@ def write_folder_atomically(target: Path, files: dict[str, bytes], command: str 
                 raise DiskWriteError(Path(exc.filename or target), exc) from None
             raise
         finally:
-            shutil.rmtree(staging, ignore_errors=True)
+            _remove(staging)
 
 
 def write_file_atomically(path: Path, content: bytes) -> None:
