@@ -178,3 +178,15 @@ def test_a_bad_cap_is_named(monkeypatch, value):
     monkeypatch.setenv(build.CACHE_CAP_ENV, value)
     with pytest.raises(build.CacheSettingError, match=build.CACHE_CAP_ENV):
         build.cache_cap_bytes()
+
+
+def test_a_loaded_private_copy_is_replaced_never_rewritten_in_place(private_cache):
+    from vdc_compose import Controller
+
+    controller = Controller(FOLDER)
+    path = controller.library_path
+    inode = path.stat().st_ino
+    build._private_copy(path.name, b"other bytes")  # e.g. the fallback after a rebuild
+    assert path.stat().st_ino != inode
+    assert controller.reset() == 0  # the mapped library is intact
+    controller.step({n: 0.0 for n in controller.sensor_names}, {n: 0.0 for n in controller.reference_names})

@@ -98,11 +98,18 @@ def _verified_copy(entry: Path) -> Path | None:
         return None
     if hashlib.sha256(content).hexdigest() != recorded:
         return None
-    private = _private_dir() / entry.name
-    if not private.exists() or _sha256_of(private) != recorded:
-        tmp = private.with_name(f".{private.name}.tmp")
-        tmp.write_bytes(content)
-        os.replace(tmp, private)
+    return _private_copy(entry.name, content)
+
+
+def _private_copy(name: str, content: bytes) -> Path:
+    """``content`` as ``name`` in this process's private folder. Never rewritten in place: a
+    library this process has loaded stays mapped, and changing its bytes would crash it."""
+    private = _private_dir() / name
+    if private.exists() and _sha256_of(private) == hashlib.sha256(content).hexdigest():
+        return private
+    tmp = private.with_name(f".{name}.tmp")
+    tmp.write_bytes(content)
+    os.replace(tmp, private)
     return private
 
 
@@ -149,14 +156,12 @@ def cached_library(folder: str, name: str, build: Callable[[Path], None]) -> tup
                 if private is not None:
                     evict(keep=entry)
                     return private, True
-            except FileNotFoundError:
+            except (FileNotFoundError, FileExistsError):  # a folder removed as we made it
                 continue
         if built is None:
             raise CompileError(f"{cache_dir()}: the build cache cannot be written")
         # the cache keeps vanishing under us: load the private build itself
-        private = _private_dir() / name
-        shutil.copyfile(built, private)
-        return private, True
+        return _private_copy(name, built.read_bytes()), True
 
 
 def evict(keep: Path | None = None) -> list[Path]:
@@ -184,9 +189,13 @@ def evict(keep: Path | None = None) -> list[Path]:
     return removed
 
 
-def build_shared_library(folder: Path, sources: list[str], real: str = "double",
-                         extra_flags: tuple[str, ...] = (), extra_sources: tuple[Path, ...] = ()
-                         ) -> Path:
+def build_shared_library(
+    folder: Path,
+    sources: list[str],
+    real: str = "double",
+    extra_flags: tuple[str, ...] = (),
+    extra_sources: tuple[Path, ...] = (),
+) -> Path:
     """Compile ``sources`` of ``folder`` (cached by their hash) and return a .so to load."""
     if real not in ("double", "float"):
         raise ValueError("real must be 'double' or 'float'")
