@@ -6,10 +6,10 @@ names file, line and field). Nothing is written on exit 1 or 2.
 
 from __future__ import annotations
 
+import errno
 import json
 import logging
 import os
-import secrets
 import sys
 import time
 from collections.abc import Callable
@@ -135,11 +135,14 @@ def _fail(code: int, message: str) -> None:
 
 def _guarded(action: Callable[[], None]) -> None:
     """Run ``action``; turn user mistakes into one-paragraph messages and exit codes."""
+    from jinja2 import TemplateNotFound
+
     from vdc_compose.codegen.stack_usage import StackUsageError
     from vdc_compose.codegen.testbench import TestbenchError
+    from vdc_compose.codegen.writer import DiskWriteError, OutputFolderError
     from vdc_compose.pipeline import ProofRefuted
     from vdc_compose.prove import summary
-    from vdc_compose.runtime.build import CompileError
+    from vdc_compose.runtime.build import CacheSettingError, CompileError
     from vdc_compose.runtime.controller import GeneratedFolderError
     from vdc_compose.runtime.replay import ReplayInputError
     from vdc_compose.variant.loader import VariantError
@@ -149,29 +152,42 @@ def _guarded(action: Callable[[], None]) -> None:
         action()
     except VariantError as exc:
         _fail(EXIT_BAD_INPUT, str(exc))
-    except (GeneratedFolderError, ReplayInputError, TestbenchError) as exc:
+    except (GeneratedFolderError, ReplayInputError, TestbenchError, OutputFolderError, CacheSettingError) as exc:
         _fail(EXIT_BAD_INPUT, str(exc))
     except ProofRefuted as exc:
         typer.echo(summary(exc.certificate), err=True)
         _fail(EXIT_VERIFICATION, "the stability certificate is refuted; no code was written")
     except (CompileError, StackUsageError) as exc:
         _fail(EXIT_VERIFICATION, str(exc))
+    except DiskWriteError as exc:
+        _fail(EXIT_VERIFICATION, f"{exc}; nothing was changed")
+    except TemplateNotFound as exc:  # an OSError too: before it
+        from vdc_compose.codegen.emit import TEMPLATES
+
+        _fail(EXIT_VERIFICATION, f"broken installation: template '{exc.name}' not found in {TEMPLATES}; "
+                                 "reinstall vdc-compose")  # fmt: skip
     except OSError as exc:
-        _fail(EXIT_BAD_INPUT, f"{exc.filename or ''}: {exc.strerror or exc}")
+        _fail(_os_error_code(exc), _os_error_text(exc))
+
+
+# errors of the machine, not of the user's input: exit 1
+_MACHINE_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EIO, errno.ENOMEM, errno.EMFILE, errno.ENFILE}
+
+
+def _os_error_code(exc: OSError) -> int:
+    return EXIT_VERIFICATION if exc.errno in _MACHINE_ERRNOS else EXIT_BAD_INPUT
+
+
+def _os_error_text(exc: OSError) -> str:
+    path = exc.filename if exc.filename is not None else "(the operating system named no path)"
+    return f"{path}: {exc.strerror or exc}"
 
 
 def _write_text_atomically(path: Path, text: str) -> None:
-    """Write beside ``path`` and rename; mode 0666 before the user's umask (not mkstemp's 0600)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.parent / f".{path.name}.{secrets.token_hex(6)}.tmp"
-    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
-    try:
-        with os.fdopen(fd, "w") as handle:
-            handle.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    """Write beside ``path`` and rename it over (codegen.writer: fsynced, the user's umask)."""
+    from vdc_compose.codegen.writer import write_file_atomically
+
+    write_file_atomically(path, text.encode())
 
 
 @app.command()
@@ -561,16 +577,19 @@ def simulate(
     """
 
     def run() -> None:
-        from vdc_compose.codegen.writer import write_folder_atomically
+        from vdc_compose.codegen.writer import user_files, write_folder_atomically
         from vdc_compose.pipeline import simulate as simulate_variant
         from vdc_compose.sim import golden as golden_files
         from vdc_compose.sim import report
 
+        user_files(out, "simulate")  # refuse a folder of the user's before simulating
         with _Progress(Path(scenario).stem) as progress:
             done = simulate_variant(variant, scenario, plant.value, progress)
         result = done.result
+        if update_golden:
+            user_files(golden / result.scenario, "golden")
         timing = {"simulated_s": round(done.simulated_s, 3), "wall_s": round(done.wall_s, 3)}
-        write_folder_atomically(out, report.files(result, **timing))
+        write_folder_atomically(out, report.files(result, **timing), command="simulate")
         if as_json:
             typer.echo(json.dumps(report.summary(result, **timing), indent=2))
         else:
@@ -581,7 +600,7 @@ def simulate(
             for text, holds in result.acceptance.items():
                 typer.echo(f"  {'PASS' if holds else 'FAIL'}  {text}")
         if update_golden:
-            write_folder_atomically(golden / result.scenario, golden_files.golden_files(result))
+            write_folder_atomically(golden / result.scenario, golden_files.golden_files(result), command="golden")
             typer.echo(f"rewrote {golden / result.scenario}/", err=as_json)
         elif check:
             problems = golden_files.compare(result, golden / result.scenario)
