@@ -127,7 +127,9 @@ def render(folder: Path, variant_path: Path | None = None) -> str:
                               "upper": first_scalar[(g.subsystem, f"{g.field}_upper")] + k})  # fmt: skip
     valves = [first_scalar[(p["subsystem"], p["field"])] + k for p in manifest["parameters"]
               if p["field"] == "valve_coefficients" for k in range(p["size"])]  # fmt: skip
-    assert any(o["valve"] for o in outputs) and estimates and valves, "nothing to check in this manifest"
+    # A controller without estimates or valve inverse (the linear P-V law) is still fuzzed:
+    # every other check applies. One without any valve command has nothing to drive.
+    assert any(o["valve"] for o in outputs), "no valve command (u.*) in this manifest: nothing to check"
     bits = {b["name"]: b for b in manifest["status_bits"]}
     template = jinja2.Environment(loader=jinja2.FileSystemLoader(HERE), undefined=jinja2.StrictUndefined,
                                   keep_trailing_newline=True).get_template("fuzz_step.c.j2")  # fmt: skip

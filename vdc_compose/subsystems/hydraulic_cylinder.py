@@ -91,14 +91,14 @@ def _signed_root(drop: ca.SX, margin: ca.SX) -> ca.SX:
 def control_law(motion: PistonMotion, sym: dict[str, ca.SX]) -> dict[str, ca.SX]:
     """Valve command and adaptation step from piston motion, pressures and state."""
     p_s, p_t = sym["p_s"], sym["p_t"]
-    p_a = ca.fmin(ca.fmax(sym["p_a"], p_t), p_s)
-    p_b = ca.fmin(ca.fmax(sym["p_b"], p_t), p_s)
+    p_a = adaptation.clamp(sym["p_a"], p_t, p_s)
+    p_b = adaptation.clamp(sym["p_b"], p_t, p_s)
     pressure_range = ca.logic_or(
         ca.logic_or(sym["p_a"] < p_t, sym["p_a"] > p_s),
         ca.logic_or(ca.logic_or(sym["p_b"] < p_t, sym["p_b"] > p_s), p_s <= p_t),
     )
     stroke, margin = sym["stroke"], sym["stroke_margin"]
-    x = ca.fmin(ca.fmax(motion.x, margin), stroke - margin)
+    x = adaptation.clamp(motion.x, margin, stroke - margin)  # NaN-passing, like every clamp
     end_stop = ca.logic_or(motion.x <= margin, motion.x >= stroke - margin)
     area_a, area_b = sym["area_a"], sym["area_b"]
     x_a = sym["dead_volume_a"] / area_a + x  # effective chamber lengths with dead volume

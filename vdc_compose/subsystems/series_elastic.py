@@ -557,7 +557,7 @@ def build_linear(actuator: SeriesElasticActuator, link: Link, prefix: str, dt: f
     p_l = s["p_a"] - s["area_ratio"] * s["p_b"]
     u_raw = (k[0] * (x_ref - s["q"]) + k[1] * (x_ref - x_c) - k[2] * s["dq"]
              - k[3] * (s["dq"] + s["dx_sp"]) - k[4] * p_l)  # P-V eq. 13, stabilising signs
-    u = ca.fmin(ca.fmax(u_raw, -1), 1)
+    u = adaptation.clamp(u_raw, -1, 1)  # a NaN gain gives u = NaN: the output guard commands the safe state
     flags = ca.vertcat(0, 0, 0, ca.fabs(u_raw) > 1)
     order = list(s)
     function = kernel_function(f"{prefix}_{name}_linear", [s[key] for key in order],
