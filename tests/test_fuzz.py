@@ -24,8 +24,17 @@ REPO = Path(__file__).resolve().parents[1]
 GENERATED = REPO / "generated"
 # (variant, precision, seconds): the flagship, the redundant Cartesian arm (pseudo-inverse,
 # prismatic joint) and the backlash inverse (its own adaptation inside a reference law).
-SHORT_RUNS = [("hiab033_arm", "double", 15), ("hiab033_telescope", "double", 10), ("hiab033_backlash", "double", 10)]
-SLOW_RUNS = [("hiab033_floating", "double", 30), ("hiab033_arm", "float", 30)]
+# The linear P-V law (no estimates, no valve inverse) is fuzzed too: its clamp once turned a
+# NaN gain into a full valve command (issue 11).
+SHORT_RUNS = [("hiab033_arm", "double", 15), ("hiab033_telescope", "double", 10), ("hiab033_backlash", "double", 10),
+              ("hsea_1dof_linear", "double", 5)]  # fmt: skip
+# The linear law is one small kernel (no estimates, no valve inverse): 183 edges after 40 s.
+MIN_EDGES = {"hsea_1dof_linear": 120}
+SHIPPED = sorted(p.parent.name for p in GENERATED.glob("*/manifest.json"))
+# every shipped folder, 20 s each (docs/fuzzing.md has the per-folder figures)
+SLOW_RUNS = [("hiab033_floating", "double", 30), ("hiab033_arm", "float", 30)] + [
+    (variant, "double", 20) for variant in SHIPPED if variant not in {v for v, _, _ in SHORT_RUNS}
+]
 
 
 def _require_libfuzzer(tmp_path: Path) -> None:
@@ -56,7 +65,8 @@ def _check_clean(variant: str, real: str, seconds: int, tmp_path: Path) -> None:
     _report(f"{variant} ({real})", outcome)
     assert outcome.findings == 0, f"fuzzer finding on {variant} ({real}):\n{outcome.log[-6000:]}"
     assert outcome.executions >= 50, f"only {outcome.executions} executions: did the fuzzer run?"
-    assert outcome.coverage > 500, f"coverage {outcome.coverage} edges: is the step reached at all?"
+    least = MIN_EDGES.get(variant, 500)
+    assert outcome.coverage > least, f"coverage {outcome.coverage} edges: is the step reached at all?"
 
 
 @pytest.mark.parametrize(("variant", "real", "seconds"), SHORT_RUNS, ids=[f"{v}-{r}" for v, r, _ in SHORT_RUNS])
@@ -125,10 +135,9 @@ def test_fuzzer_finds_an_estimate_past_its_bound(tmp_path):
 
 def test_harness_renders_for_every_shipped_variant():
     """Every generated folder has a harness: its inputs, valves and estimates are all known."""
-    for folder in sorted(p.parent for p in GENERATED.glob("*/manifest.json")):
+    assert "hsea_1dof_linear" in SHIPPED
+    for folder in (GENERATED / name for name in SHIPPED):
         manifest = json.loads((folder / "manifest.json").read_text())
-        if not any(p["field"] == "valve_coefficients" for p in manifest["parameters"]):
-            continue  # the linear P-V twin (hsea_1dof_linear): no valve inverse, no estimates to check yet
         source = harness.render(folder, harness.variant_file(REPO, folder.name))
         assert f"#define N_INPUTS {len(manifest['inputs'])}" in source
         assert source.count('"u.') == sum(o["name"].startswith("u.") for o in manifest["outputs"])
