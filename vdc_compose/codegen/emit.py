@@ -17,9 +17,10 @@ import casadi as ca
 import jinja2
 
 from vdc_compose import __version__
-from vdc_compose.codegen import rnea, sizes, stack_usage
+from vdc_compose.codegen import escape, rnea, sizes, stack_usage
 from vdc_compose.codegen.kernels import MATH_FUNCTIONS, generate_subsystem_source
 from vdc_compose.codegen.layout import SAFE_BITS, Call, CLayout, build_layout
+from vdc_compose.codegen.names import check_generated_names
 from vdc_compose.codegen.stack_usage import MAKEFILE_CFLAGS, StackReport
 from vdc_compose.codegen.testbench import TestbenchFiles, TestbenchRequest
 from vdc_compose.derive import Derivation
@@ -30,7 +31,9 @@ TEMPLATES = PACKAGE_ROOT.parent / "templates"
 
 
 def _environment() -> jinja2.Environment:
-    return jinja2.Environment(
+    """The templates' environment, with the escaping filters of codegen/escape.py: a template
+    prints free text (a description, a file name) only through the filter of its target."""
+    env = jinja2.Environment(
         loader=jinja2.FileSystemLoader(str(TEMPLATES)),
         undefined=jinja2.StrictUndefined,
         trim_blocks=True,
@@ -38,6 +41,8 @@ def _environment() -> jinja2.Environment:
         keep_trailing_newline=True,
         autoescape=False,
     )
+    env.filters.update(escape.FILTERS)
+    return env
 
 
 # Code that cannot change what compose writes (running, simulating, the command line).
@@ -145,6 +150,10 @@ def render(derivation: Derivation) -> Emission:
     files["sog.dot"] = to_dot(derivation.sog)
     files["sog.svg"] = to_svg(derivation.sog)
     files.update(rnea.bench_files(derivation, env, context))
+    headers = {model.name: files[f"{prefix}_{model.name}.h"] for model in derivation.subsystems}
+    headers["bench"] = "".join(text for name, text in files.items() if name.startswith("bench/") and ".h" in name)
+    check_generated_names(derivation, layout, headers, {f"{prefix}{end}" for end in (".h", ".c", ".py", "_config.h")},
+                          {file: name for name, owned in kernel_files.items() for file in owned})  # fmt: skip
     return Emission(derivation, layout, context, files, kernel_files, sources, shared)
 
 

@@ -44,9 +44,10 @@ from vdc_compose.symbolic.spatial import (
     rot_z,
     velocity_to_child,
 )
+from vdc_compose.variant.names import REFERENCES_SUBSYSTEM
 from vdc_compose.variant.schema import Link
 
-REFERENCES = "references"  # owner of the required joint velocities (references.py)
+REFERENCES = REFERENCES_SUBSYSTEM  # owner of the required joint velocities (references.py); a reserved name
 
 
 def joint_units(link: Link) -> tuple[str, str, str, str]:

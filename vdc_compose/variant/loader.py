@@ -241,6 +241,9 @@ def load_variant(path: str | Path) -> Variant:
         more = f" ({len(errors) - 1} more problem(s) after this one)" if len(errors) > 1 else ""
         raise VariantError(source.locate(loc), format_path(loc), text + more) from None
     variant._source = source
+    from vdc_compose.variant.names import check_names  # names.py locates its errors with this module
+
+    check_names(variant)
     return variant
 
 
