@@ -16,8 +16,8 @@ from pathlib import Path
 import casadi as ca
 import jinja2
 
-from vdc_compose import __version__
-from vdc_compose.codegen import escape, rnea, sizes, stack_usage
+from vdc_compose import __version__, escaping
+from vdc_compose.codegen import rnea, sizes, stack_usage
 from vdc_compose.codegen.kernels import MATH_FUNCTIONS, generate_subsystem_source
 from vdc_compose.codegen.layout import SAFE_BITS, Call, CLayout, build_layout
 from vdc_compose.codegen.names import check_generated_names
@@ -31,8 +31,8 @@ TEMPLATES = PACKAGE_ROOT.parent / "templates"
 
 
 def _environment() -> jinja2.Environment:
-    """The templates' environment, with the escaping filters of codegen/escape.py: a template
-    prints free text (a description, a file name) only through the filter of its target."""
+    """The templates' environment with the escaping filters (vdc_compose/escaping.py): a
+    template prints free text (a description, a file name) only through its target's filter."""
     env = jinja2.Environment(
         loader=jinja2.FileSystemLoader(str(TEMPLATES)),
         undefined=jinja2.StrictUndefined,
@@ -41,7 +41,7 @@ def _environment() -> jinja2.Environment:
         keep_trailing_newline=True,
         autoescape=False,
     )
-    env.filters.update(escape.FILTERS)
+    env.filters.update(escaping.FILTERS)
     return env
 
 
@@ -217,8 +217,10 @@ def finish(
 ) -> dict[str, bytes]:
     """All files of the folder, keyed by path relative to it, as bytes."""
     files = dict(emission.files)
-    makefile = {**emission.context, "sources": emission.sources, "cflags": " ".join(MAKEFILE_CFLAGS),
-                "testbench": testbench}  # fmt: skip
+    # Only identifiers reach the Makefile; makefile_text refuses anything make would expand.
+    makefile = {**emission.context, "prefix": escaping.makefile_text(emission.context["prefix"]),
+                "sources": [escaping.makefile_text(s) for s in emission.sources],
+                "cflags": " ".join(MAKEFILE_CFLAGS), "testbench": testbench}  # fmt: skip
     files["Makefile"] = _environment().get_template("Makefile.j2").render(makefile)
     files["proof.md"] = proof_markdown
     if testbench is not None:

@@ -6,8 +6,7 @@ beside the link they drive. Edges point from the driving to the driven side.
 
 from __future__ import annotations
 
-from html import escape
-
+from vdc_compose.escaping import dot_string, xml_text
 from vdc_compose.sog.graph import SOG
 
 NODE_STYLE = {
@@ -21,14 +20,15 @@ NODE_STYLE = {
 
 
 def to_dot(sog: SOG) -> str:
-    lines = [f'digraph "{sog.variant.name}" {{', "  rankdir=TB;", '  node [fontname="Helvetica"];']
+    lines = [f"digraph {dot_string(sog.variant.name)} {{", "  rankdir=TB;", '  node [fontname="Helvetica"];']
     for node in sog.nodes:
         color, shape = NODE_STYLE[node.kind]
-        label = f"{node.name}\\n({node.kind})"
-        lines.append(f'  "{node.name}" [label="{label}", shape={shape}, style=filled, fillcolor="{color}"];')
+        label = dot_string(f"{node.name}\n({node.kind})")
+        lines.append(f'  {dot_string(node.name)} [label={label}, shape={shape}, style=filled, fillcolor="{color}"];')
     for cut in sog.cuts:
         style = "solid" if cut.kind == "vcp" else "dashed"
-        lines.append(f'  "{cut.driving}" -> "{cut.driven}" [label="{cut.frame}", style={style}];')
+        lines.append(f"  {dot_string(cut.driving)} -> {dot_string(cut.driven)} [label={dot_string(cut.frame)}, "
+                     f"style={style}];")  # fmt: skip
     lines.append("}")
     return "\n".join(lines) + "\n"
 
@@ -65,7 +65,7 @@ def to_svg(sog: SOG) -> str:
     out = [
         f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" '
         f'viewBox="0 0 {width} {height}" font-family="Helvetica, Arial, sans-serif" font-size="12">',
-        f"<title>SOG of {escape(sog.variant.name)}</title>",
+        f"<title>SOG of {xml_text(sog.variant.name)}</title>",
         '<defs><marker id="arrow" viewBox="0 0 10 10" refX="10" refY="5" markerWidth="8" '
         'markerHeight="8" orient="auto-start-reverse"><path d="M 0 0 L 10 5 L 0 10 z"/></marker></defs>',
     ]
@@ -81,7 +81,7 @@ def to_svg(sog: SOG) -> str:
             f'<line x1="{x1}" y1="{y1}" x2="{x2}" y2="{y2}" stroke="black"{dash} marker-end="url(#arrow)"/>'
         )
         out.append(
-            f'<text x="{(x1 + x2) / 2 + 6}" y="{(y1 + y2) / 2 - 4}" fill="#444">{escape(cut.frame)}</text>'
+            f'<text x="{(x1 + x2) / 2 + 6}" y="{(y1 + y2) / 2 - 4}" fill="#444">{xml_text(cut.frame)}</text>'
         )
     for node in sog.nodes:
         x, y = pos[node.name]
@@ -92,10 +92,10 @@ def to_svg(sog: SOG) -> str:
             out.append(
                 f'<rect x="{x - 85}" y="{y - 20}" width="170" height="40" rx="4" fill="{color}" stroke="black"/>'
             )
-        out.append(f'<text x="{x}" y="{y - 2}" text-anchor="middle">{escape(node.name)}</text>')
+        out.append(f'<text x="{x}" y="{y - 2}" text-anchor="middle">{xml_text(node.name)}</text>')
         out.append(
             f'<text x="{x}" y="{y + 13}" text-anchor="middle" font-size="10" fill="#555">'
-            f"{escape(node.kind)}</text>"
+            f"{xml_text(node.kind)}</text>"
         )
     out.append("</svg>")
     return "\n".join(out) + "\n"

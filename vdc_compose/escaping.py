@@ -2,10 +2,10 @@
 
 Each function takes any string and returns text that, placed where its name says, is
 read back as that same text and nothing else: it cannot end a comment or a string, start
-a preprocessor line or a make recipe, or expand a variable. They are registered as Jinja2
-filters of the same name (codegen/emit.py), and every template that prints free text
-pipes it through the filter of its target (tests/test_escaping.py renders every
-template with hostile text).
+a preprocessor line or a make recipe, or expand a variable. They are the Jinja2 filters
+of the same name (codegen/emit.py; every template prints free text only through the
+filter of its target) and quote the names in the SOG picture (sog/picture.py). A leaf
+module: any stage may use it. Tested with hostile text in tests/test_escaping.py.
 """
 
 from __future__ import annotations
