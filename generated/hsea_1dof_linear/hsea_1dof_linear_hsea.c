@@ -35,34 +35,10 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
-#define casadi_fmin CASADI_PREFIX(fmin)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
-
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-  (void)x;
-  (void)y;
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return VDC_FMAX(x, y);
-#endif
-}
-
-casadi_real casadi_fmin(casadi_real x, casadi_real y) {
-  (void)x;
-  (void)y;
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x<y ? x : y;
-#else
-  return VDC_FMIN(x, y);
-#endif
-}
 
 casadi_real casadi_fabs(casadi_real x) {
   (void)x;
@@ -197,8 +173,16 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a04=(a04*a03);
   a00=(a00-a04);
   a04=-1.;
-  a04=casadi_fmax(a00,a04);
-  a04=casadi_fmin(a04,a10);
+  a03=(a00<a04);
+  a04=(a03?a04:0);
+  a03=(!a03);
+  a06=(a10<a00);
+  a13=(a06?a10:0);
+  a06=(!a06);
+  a06=(a06?a00:0);
+  a13=(a13+a06);
+  a03=(a03?a13:0);
+  a04=(a04+a03);
   res[0][0]=a04;
   res[1][0]=a02;
   res[2][0]=a05;
