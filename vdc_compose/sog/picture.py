@@ -11,9 +11,9 @@ The layout computes every text box, so tests can check that no label is hidden.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from html import escape
 from pathlib import Path
 
+from vdc_compose.escaping import dot_string, xml_text
 from vdc_compose.sog.graph import SOG, Node
 
 FONT_PX = 12.0
@@ -231,26 +231,22 @@ def _add_legend(picture: Picture, sog: SOG, top: float) -> None:
 
 def to_dot(sog: SOG) -> str:
     """Graphviz DOT text of the SOG (same styles as the SVG)."""
-    lines = [f'digraph "{_dot(sog.variant.name)}" {{', "  rankdir=TB;", '  node [fontname="Helvetica"];']
+    lines = [f"digraph {dot_string(sog.variant.name)} {{", "  rankdir=TB;", '  node [fontname="Helvetica"];']
     dot_shape = {"box": "box", "ellipse": "ellipse", "octagon": "octagon"}
     for node in sog.nodes:
         r = role(sog, node)
         color, shape, dashed, _ = STYLE[r]
         style = "filled,dashed" if dashed else "filled"
-        label = f"{_dot(node.name)}\\n({_dot(_subtitle(sog, node))})"
+        label = dot_string(f"{node.name}\n({_subtitle(sog, node)})")
         lines.append(
-            f'  "{_dot(node.name)}" [label="{label}", shape={dot_shape[shape]}, style="{style}", fillcolor="{color}"];'
+            f'  {dot_string(node.name)} [label={label}, shape={dot_shape[shape]}, style="{style}", fillcolor="{color}"];'
         )
     for cut in sog.cuts:
         style = "solid" if cut.kind == "vcp" else "dashed"
-        lines.append(f'  "{_dot(cut.driving)}" -> "{_dot(cut.driven)}" [label="{_dot(cut.frame)}", style={style}];')
+        lines.append(f"  {dot_string(cut.driving)} -> {dot_string(cut.driven)} [label={dot_string(cut.frame)}, "
+                     f"style={style}];")  # fmt: skip
     lines.append("}")
     return "\n".join(lines) + "\n"
-
-
-def _dot(text: str) -> str:
-    """Text safe inside a double-quoted DOT string."""
-    return text.replace("\\", "\\\\").replace('"', '\\"').replace("\n", " ")
 
 
 def _octagon(cx: float, cy: float, w: float, h: float) -> list[tuple[float, float]]:
@@ -281,7 +277,9 @@ def _svg_edge(edge: Edge) -> str:
 
 
 def _svg_text(box: TextBox) -> str:
-    return f'<text x="{box.x:.1f}" y="{box.y:.1f}" font-size="{box.px:g}" fill="{box.color}">{escape(box.text)}</text>'
+    return (
+        f'<text x="{box.x:.1f}" y="{box.y:.1f}" font-size="{box.px:g}" fill="{box.color}">{xml_text(box.text)}</text>'
+    )
 
 
 def to_svg(sog: SOG) -> str:
@@ -290,7 +288,7 @@ def to_svg(sog: SOG) -> str:
     out = [
         f'<svg xmlns="http://www.w3.org/2000/svg" width="{picture.width:.0f}" height="{picture.height:.0f}" '
         f'viewBox="0 0 {picture.width:.0f} {picture.height:.0f}" font-family="Helvetica, Arial, sans-serif">',
-        f"<title>{escape(picture.title)}</title>",
+        f"<title>{xml_text(picture.title)}</title>",
         '<defs><marker id="arrow" viewBox="0 0 10 10" refX="10" refY="5" markerWidth="8" '
         'markerHeight="8" orient="auto-start-reverse"><path d="M 0 0 L 10 5 L 0 10 z"/></marker></defs>',
         f'<rect width="{picture.width:.0f}" height="{picture.height:.0f}" fill="white"/>',

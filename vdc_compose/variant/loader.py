@@ -419,6 +419,9 @@ def load_variant(path: str | Path, strict: bool = False) -> Variant:
         text = _describe_pydantic_error(first, Variant.model_json_schema(), loc)
         raise VariantError(source.locate(loc), format_path(loc), text + _more(errors[1:], source)) from None
     variant._source = source
+    from vdc_compose.variant.names import check_names  # names.py locates its errors with this module
+
+    check_names(variant)
     _report_implausible(variant, source, strict)
     return variant
 
