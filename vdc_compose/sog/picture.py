@@ -239,7 +239,8 @@ def to_dot(sog: SOG) -> str:
         style = "filled,dashed" if dashed else "filled"
         label = dot_string(f"{node.name}\n({_subtitle(sog, node)})")
         lines.append(
-            f'  {dot_string(node.name)} [label={label}, shape={dot_shape[shape]}, style="{style}", fillcolor="{color}"];'
+            f'  {dot_string(node.name)} [label={label}, shape={dot_shape[shape]}, style="{style}", '
+            f'fillcolor="{color}"];'
         )
     for cut in sog.cuts:
         style = "solid" if cut.kind == "vcp" else "dashed"
