@@ -88,7 +88,8 @@ def test_compose_without_gcc_omits_the_stack_figures(arm_generated, tmp_path, mo
     if with_gcc["tools"]["gcc"] is not None:  # another compiler state, another input hash
         assert manifest["input_hash"] != with_gcc["input_hash"]
     for path in arm_generated.rglob("*"):
-        if path.is_file() and path.name != "manifest.json":
+        # the manifest differs, and so does the output marker that holds the manifest's hash
+        if path.is_file() and path.name not in ("manifest.json", ".vdc-compose-output.json"):
             assert (target / path.relative_to(arm_generated)).read_bytes() == path.read_bytes(), path.name
 
 

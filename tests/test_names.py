@@ -28,7 +28,8 @@ from vdc_compose.variant.names import (
 REPO = Path(__file__).resolve().parents[1]
 GENERATED = REPO / "generated"
 FOLDERS = sorted(p.parent.name for p in GENERATED.glob("*/manifest.json"))
-FIXED_FILES = {"Makefile", "manifest.json", "proof.md", "sog.dot", "sog.svg", "bench/bench_main.c"}
+FIXED_FILES = {"Makefile", "CMakeLists.txt", ".vdc-compose-output.json", "manifest.json", "proof.md", "sog.dot",
+               "sog.svg", "bench/bench_main.c"}
 
 
 def _variant_path(name: str) -> Path:

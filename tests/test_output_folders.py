@@ -263,7 +263,9 @@ def test_a_full_disk_names_the_file_and_exits_1(tmp_path, monkeypatch):
     monkeypatch.setattr(writer, "write_durably", full)
     result = CliRunner().invoke(_app(), ["compose", str(SMALL), "-o", str(tmp_path)])
     assert result.exit_code == 1 and isinstance(result.exception, SystemExit), result.output
-    assert "No space left on device" in result.output and str(tmp_path / "hsea_1dof" / "Makefile") in result.output
+    # the first file written (alphabetically) is the one the full disk refuses
+    first = tmp_path / "hsea_1dof" / "CMakeLists.txt"
+    assert "No space left on device" in result.output and str(first) in result.output
     assert list(tmp_path.iterdir()) == [tmp_path / ".hsea_1dof.lock"]  # nothing written
 
 

@@ -402,6 +402,18 @@ def _log2_add(x: float, y: float) -> float:
 
 def _apply(op: int, a: _Slot, b: _Slot | None, decision, state: _Pass) -> _Slot:
     p = state.prime
+    # x + 0 = x, x - 0 = x, 0 + x = x, x * 1 = x: keep x's own structural key, so that a
+    # selection written as if_else (if_else_zero(c, a) + if_else_zero(!c, b) on a fixed
+    # branch) is the same node as the value it selects (a sqrt of it is one free variable)
+    zero, one = state.key("const", Fraction(0)), state.key("const", Fraction(1))
+    if op in (ca.OP_ADD, ca.OP_SUB) and b.key == zero:
+        return a
+    if op == ca.OP_ADD and a.key == zero:
+        return b
+    if op == ca.OP_SUB and a.key == zero:
+        return _negation(b, state)
+    if op == ca.OP_MUL and (a.key == one or b.key == one):
+        return b if a.key == one else a
     if op in (ca.OP_ADD, ca.OP_SUB):
         value = (a.value + b.value) % p if op == ca.OP_ADD else (a.value - b.value) % p
         if a.den_one and b.den_one:

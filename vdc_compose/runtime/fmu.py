@@ -104,9 +104,13 @@ def fmu_variables(manifest: dict) -> list[FmuVariable]:
 
 
 def _environment() -> jinja2.Environment:
+    from vdc_compose.escaping import FILTERS
+
     loader = jinja2.FileSystemLoader(str(templates_dir()))
-    return jinja2.Environment(loader=loader, undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True,
-                              keep_trailing_newline=True, autoescape=False)  # fmt: skip
+    env = jinja2.Environment(loader=loader, undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True,
+                             keep_trailing_newline=True, autoescape=False)  # fmt: skip
+    env.filters.update(FILTERS)  # free text through the escaping filter of its target (xml_text here)
+    return env
 
 
 def controller_files(folder: Path, manifest: dict) -> list[str]:
