@@ -403,7 +403,7 @@ def replay(
 
         summary = replay_csv(generated_dir, csv_in, output, real=real.value, allow_nonfinite=allow_nonfinite)
         typer.echo(f"replayed {summary['ticks']} ticks into {output} "
-                   f"({summary['flagged']} with a non-zero status)")  # fmt: skip
+                   f"({summary['flagged']} with a non-zero status; units in {summary['units']})")  # fmt: skip
 
     _guarded(run)
 

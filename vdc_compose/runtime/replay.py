@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import csv
 import difflib
+import json
 import math
 import os
 import re
@@ -66,7 +67,29 @@ def replay(folder: str | Path, csv_in: str | Path, csv_out: str | Path, real: st
                 ticks += 1
                 flagged += result["status"] != 0
                 writer.writerow(passed + [_fmt(result[n]) for n in controller.output_names] + [str(result["status"])])
-    return {"ticks": ticks, "flagged": flagged, "output": str(target)}
+    units = units_path(target)
+    with _AtomicOutput(units) as out:
+        json.dump(column_units(controller, plan.out_header), out, indent=2)
+        out.write("\n")
+    return {"ticks": ticks, "flagged": flagged, "output": str(target), "units": str(units)}
+
+
+def units_path(csv_out: Path) -> Path:
+    """The sidecar beside an output CSV that gives each column's unit: ``OUT.csv.units.json``."""
+    return csv_out.with_name(csv_out.name + ".units.json")
+
+
+def column_units(controller: Controller, header: list[str]) -> dict:
+    """Each output column in order with its SI unit and description (from the manifest)."""
+    described = {s["name"]: s for s in (*controller.manifest["inputs"], *controller.manifest["outputs"])}
+    columns = []
+    for name in header:
+        if name in PASS_THROUGH:
+            columns.append({"name": name, "unit": "s", "description": "copied from the input row"})
+        else:
+            signal = described[name]
+            columns.append({"name": name, "unit": signal["unit"], "description": signal.get("description", "")})
+    return {"variant": controller.manifest["variant"], "columns": columns}
 
 
 def column_hints(missing: list[str], header: list[str]) -> str:
