@@ -99,20 +99,22 @@ def _type_text(spec: dict) -> str:
     return spec.get("type", "any")
 
 
-def schema_reference() -> str:
-    """The variant format reference as Markdown, one table per schema model."""
-    from vdc_compose.variant.schema import Variant
+def schema_reference(model_class=None, title: str = "Variant format reference", command: str = "schema") -> str:
+    """A file format's reference as Markdown, one table per schema model."""
+    if model_class is None:
+        from vdc_compose.variant.schema import Variant as model_class
 
-    schema = Variant.model_json_schema()
-    models = {"Variant": schema, **schema.get("$defs", {})}
+    schema = model_class.model_json_schema()
+    root = model_class.__name__
+    models = {root: schema, **schema.get("$defs", {})}
     lines = [
-        "# Variant format reference",
+        f"# {title}",
         "",
         "Generated from the pydantic schema when these pages are built. Units are SI; "
-        "`vdc-compose schema` prints the same schema as JSON.",
+        f"`vdc-compose {command}` prints the same schema as JSON.",
         "",
     ]
-    for name in sorted(models, key=lambda n: (n != "Variant", n)):
+    for name in sorted(models, key=lambda n: (n != root, n)):
         model = models[name]
         lines += [f"## {name}", "", _cell(model.get("description", "")), ""]
         props = model.get("properties", {})
@@ -132,7 +134,14 @@ def schema_reference() -> str:
 def _write(app) -> None:
     target = Path(app.srcdir) / "reference"
     target.mkdir(exist_ok=True)
-    for name, text in {"cli.md": cli_reference(), "variant-format.md": schema_reference()}.items():
+    from vdc_compose.scenario.schema import Scenario
+
+    pages = {
+        "cli.md": cli_reference(),
+        "variant-format.md": schema_reference(),
+        "scenario-format.md": schema_reference(Scenario, "Scenario format reference", "schema --scenario"),
+    }
+    for name, text in pages.items():
         path = target / name
         if not path.exists() or path.read_text() != text:
             path.write_text(text)
