@@ -103,3 +103,49 @@ def condition_bounds(name: str, nominal, lower, upper) -> Condition:
         bad = np.flatnonzero((nominal < lower) | (nominal > upper))
         detail = f"nominal value outside its bounds at element(s) {bad.tolist()}"
     return Condition(name, ordered and inside, detail)
+
+
+def element_holds(requirement: str, value: float) -> bool:
+    """Whether one finite element meets a per-element requirement (protocol.REQUIREMENTS)."""
+    return {
+        "finite": True,
+        "> 0": value > 0,
+        ">= 0": value >= 0,
+        "0 or 1": value in (0.0, 1.0),
+        "-1 or 1": value in (-1.0, 1.0),
+        "in [0, 1)": 0 <= value < 1,
+        "rotation matrix": True,  # a property of the whole array: is_rotation
+    }[requirement]
+
+
+ROTATION_TOLERANCE = 1e-6  # |R^T R - I| and |det R - 1| elementwise, as init() checks
+
+
+def is_rotation(values) -> bool:
+    """A 3x3 column-major array is a proper rotation (orthonormal, det +1) within tolerance."""
+    r = np.asarray(values, dtype=float).reshape(3, 3, order="F")
+    return bool(np.all(np.abs(r.T @ r - np.eye(3)) <= ROTATION_TOLERANCE)
+                and abs(np.linalg.det(r) - 1) <= ROTATION_TOLERANCE)  # fmt: skip
+
+
+def requirement_conditions(model) -> list[Condition]:
+    """The sufficient conditions a subsystem's parameters state (signs, switches, projection
+    bounds), evaluated on the nominal values; init() checks the same list at run time."""
+    conditions = []
+    for p in model.params:
+        wanted = p.element_requirements
+        if all(r == "finite" for r in wanted):
+            continue
+        values = np.asarray(p.default, dtype=float)
+        ok = bool(np.all(np.isfinite(values)))
+        if ok and "rotation matrix" in wanted:
+            ok = is_rotation(values)
+        ok = ok and all(element_holds(r, v) for r, v in zip(wanted, values))
+        shown = wanted[0] if len(set(wanted)) == 1 else ", ".join(wanted)
+        label = p.condition or f"{p.name} {shown}" if shown != "rotation matrix" else f"{p.name} is a rotation"
+        conditions.append(Condition(f"{model.name}: {label}", ok,
+                                    f"{p.name} = {np.array2string(values, precision=4)} must be {shown}"))  # fmt: skip
+    for b in model.bounds:
+        nominal, lower, upper = (model.param(name).default for name in (b.nominal, b.lower, b.upper))
+        conditions.append(condition_bounds(f"{model.name}: {b.nominal} projection bounds", nominal, lower, upper))
+    return conditions

@@ -20,7 +20,15 @@ import casadi as ca
 import numpy as np
 
 from vdc_compose.derive import Derivation
-from vdc_compose.proof_terms import Identity, Ledger, Term, call, identity_function, symbols_for
+from vdc_compose.proof_terms import (
+    Identity,
+    Ledger,
+    Term,
+    call,
+    identity_function,
+    requirement_conditions,
+    symbols_for,
+)
 from vdc_compose.sog.graph import SOG, Cut
 
 SAMPLES = 200
@@ -378,6 +386,7 @@ def prove(derivation: Derivation, sog: SOG | None = None, seed: int = 20261214) 
             certificate.ledgers.append(book)
             for identity in book.identities:
                 certificate.identities.append(_check_identity(identity, book.subsystem, rng))
+    _add_requirement_conditions(certificate, derivation)
     certificate.cuts = _check_cancellation(certificate.ledgers, sog)
     certificate.assumptions = [
         "Hydraulic cylinder lemma (P-II eqs. 74-75): with u_f = u_fd the pressure dynamics "
@@ -400,6 +409,20 @@ def prove(derivation: Derivation, sog: SOG | None = None, seed: int = 20261214) 
         )
     certificate.seconds = time.perf_counter() - start
     return certificate
+
+
+def _add_requirement_conditions(certificate: Certificate, derivation: Derivation) -> None:
+    """Every subsystem's parameter requirements (the ones init() enforces) as conditions of
+    its ledger: one list for the certificate and the generated init."""
+    books = {book.subsystem: book for book in certificate.ledgers}
+    for model in derivation.subsystems:
+        conditions = requirement_conditions(model)
+        if not conditions:
+            continue
+        if model.name not in books:
+            books[model.name] = Ledger(model.name, model.kind)
+            certificate.ledgers.append(books[model.name])
+        books[model.name].conditions += conditions
 
 
 def render_certificate(certificate: Certificate, env=None) -> str:

@@ -19,7 +19,7 @@ import jinja2
 from vdc_compose import __version__
 from vdc_compose.codegen import rnea, sizes, stack_usage
 from vdc_compose.codegen.kernels import MATH_FUNCTIONS, generate_subsystem_source
-from vdc_compose.codegen.layout import SAFE_BITS, Call, CLayout, build_layout
+from vdc_compose.codegen.layout import INIT_CODES, SAFE_BITS, Call, CLayout, build_layout, parameter_requirements
 from vdc_compose.codegen.stack_usage import MAKEFILE_CFLAGS, StackReport
 from vdc_compose.codegen.testbench import TestbenchFiles, TestbenchRequest
 from vdc_compose.derive import Derivation
@@ -263,9 +263,12 @@ def _manifest(emission: Emission, stack: StackReport, testbench: TestbenchFiles 
         "parameters": [
             {"name": f"{m.name}.{p.name}", "subsystem": m.name, "field": p.name, "size": p.size,
              "unit": p.unit, "default": list(p.default), "description": p.description,
-             "positive": p.positive}
+             "positive": p.positive, **parameter_requirements(m)[p.name]}
             for m in derivation.subsystems for p in m.params
         ],  # fmt: skip
+        "init_codes": [{"code": -1, "name": "null_pointer", "description": "params or state is NULL"}]
+        + [{"code": code, "name": name, "requirement": requirement, "description": text}
+           for code, (name, requirement, text) in enumerate(INIT_CODES, start=1)],  # fmt: skip
         "subsystems": [
             {"name": m.name, "kind": m.kind,
              "kernels": [k.function.name() for k in m.kernels],

@@ -21,6 +21,24 @@ STATUS_BITS = (
     ("output_nonfinite", "the computed command was not finite"),
 )
 SAFE_BITS = ("not_initialized", "input_nonfinite", "output_nonfinite")
+
+# init()'s return codes, one per group of sufficient conditions (protocol.REQUIREMENTS and
+# the projection bounds); checked in this order, the first failing group is returned.
+INIT_CODES = (
+    ("nonfinite", "finite", "a parameter is NaN or infinite"),
+    ("not_positive", "> 0", "a parameter that must be > 0 is not (a gain, lambda, K_A, an area, a length, a mass)"),
+    ("negative", ">= 0", "a parameter that must be >= 0 is negative (an adaptation rate, a dead volume)"),
+    ("not_switch", "0 or 1", "a 0/1 switch (an adaptation flag) is neither 0 nor 1"),
+    ("not_sign", "-1 or 1", "a sign parameter is neither -1 nor 1"),
+    ("not_pole", "in [0, 1)", "a filter pole is outside [0, 1)"),
+    ("not_rotation", "rotation matrix", "an origin rotation is not orthonormal with determinant +1 (1e-6)"),
+    ("bounds_inverted", "lower < upper", "a projection lower bound is not below its upper bound"),
+    ("nominal_outside", "in [lower, upper]", "a nominal value is outside its projection bounds"),
+)
+INIT_CODE = {requirement: code for code, (_, requirement, _) in enumerate(INIT_CODES, start=1)}
+# C helper of each per-element requirement: true when every element of the array holds it
+_CHECK_HELPER = {"finite": "all_finite", "> 0": "all_positive", ">= 0": "all_nonnegative", "0 or 1": "all_switches",
+                 "-1 or 1": "all_signs", "in [0, 1)": "all_poles"}  # fmt: skip
 STATE_MAGIC = 0x56444331  # "VDC1"
 
 
@@ -83,7 +101,9 @@ class CLayout:
     finite_checks: list[tuple[str, int]] = field(default_factory=list)
     commits: list[tuple[str, str, int]] = field(default_factory=list)
     state_inits: list[tuple[str, str | None, int]] = field(default_factory=list)
-    param_checks: list[tuple[str, int, bool]] = field(default_factory=list)  # lvalue, size, must be > 0
+    init_checks: list[tuple[str, int]] = field(default_factory=list)  # C test true when it holds, code
+    init_helpers: set[str] = field(default_factory=set)  # the static check functions init calls
+    init_codes: list[tuple[str, int, str]] = field(default_factory=list)  # NAME, code, meaning
     subsystem_files: list[str] = field(default_factory=list)
     defaults: list[tuple[str, list[str]]] = field(default_factory=list)
     sz_arg: int = 0
@@ -136,6 +156,56 @@ def _pointer(lvalue: str, size: int) -> str:
     return lvalue if size > 1 else f"&{lvalue}"
 
 
+def _init_checks(layout: CLayout, derivation: Derivation) -> None:
+    """init()'s checks, in INIT_CODES order: every parameter finite, then each parameter's
+    requirement, then the projection bounds ordered, then each nominal inside them."""
+    finite, per_param, ordered, inside = [], [], [], []
+    for model in derivation.subsystems:
+        for p in model.params:
+            lvalue = f"p->{model.name}.{p.name}"
+            finite.append((f"all_finite({_pointer(lvalue, p.size)}, {p.size})", INIT_CODE["finite"]))
+            wanted = p.element_requirements
+            if len(set(wanted)) == 1:
+                groups = [(wanted[0], _pointer(lvalue, p.size), p.size)]
+            else:
+                groups = [(r, f"&{lvalue}[{i}]", 1) for i, r in enumerate(wanted)]
+            for requirement, pointer, size in groups:
+                if requirement == "finite":
+                    continue
+                if requirement == "rotation matrix":
+                    per_param.append((f"is_rotation({pointer})", INIT_CODE[requirement]))
+                    layout.init_helpers.add("is_rotation")
+                else:
+                    per_param.append((f"{_CHECK_HELPER[requirement]}({pointer}, {size})", INIT_CODE[requirement]))
+                    layout.init_helpers.add(_CHECK_HELPER[requirement])
+        for b in model.bounds:
+            size = model.param(b.nominal).size
+            x, lower, upper = (_pointer(f"p->{model.name}.{n}", size) for n in (b.nominal, b.lower, b.upper))
+            ordered.append((f"bounds_ordered({lower}, {upper}, {size})", INIT_CODE["lower < upper"]))
+            inside.append((f"all_within({x}, {lower}, {upper}, {size})", INIT_CODE["in [lower, upper]"]))
+            layout.init_helpers.update(("bounds_ordered", "all_within"))
+    per_param.sort(key=lambda check: check[1])  # stable: struct order within a group
+    layout.init_checks = finite + per_param + ordered + inside
+    layout.init_codes = [(name.upper(), code, text) for code, (name, _, text) in enumerate(INIT_CODES, start=1)]
+
+
+def parameter_requirements(model) -> dict[str, dict]:
+    """Per parameter of ``model``, what init() requires (manifest.json "requires")."""
+    out = {}
+    for p in model.params:
+        wanted = p.element_requirements
+        uniform = len(set(wanted)) == 1
+        entry: dict = {"requires": ["finite"] + ([wanted[0]] if uniform and wanted[0] != "finite" else [])}
+        if not uniform:
+            entry["element_requires"] = list(wanted)
+        out[p.name] = entry
+    for b in model.bounds:
+        out[b.nominal]["requires"].append(f"in [{b.lower}, {b.upper}]")
+        out[b.lower]["requires"].append(f"< {b.upper}")
+        out[b.upper]["requires"].append(f"> {b.lower}")
+    return out
+
+
 def build_layout(derivation: Derivation) -> CLayout:
     prefix = derivation.prefix
     layout = CLayout(prefix=prefix, upper=prefix.upper())
@@ -150,7 +220,6 @@ def build_layout(derivation: Derivation) -> CLayout:
                 f"{prefix}_{model.name}_params_t", model.name,
                 tuple(Field(p.name, p.size, p.unit, p.description) for p in model.params)))  # fmt: skip
             for p in model.params:
-                layout.param_checks.append((f"p->{model.name}.{p.name}", p.size, p.positive))
                 layout.defaults.append((f"{model.name}.{p.name}", [c_real(v) for v in p.default]))
         if model.state:
             layout.state_structs.append(Struct(
@@ -221,6 +290,7 @@ def build_layout(derivation: Derivation) -> CLayout:
 
     layout.sensors = list(derivation.sensors)
     layout.references = list(derivation.references)
+    _init_checks(layout, derivation)
     # Everything the commit or the outputs read must be finite before it is used; each
     # buffer is checked once, whole.
     checked: dict[str, int] = {buf: size for _, buf, size in layout.commits}

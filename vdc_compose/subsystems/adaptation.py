@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-from vdc_compose.subsystems.protocol import Param, StateVar
+from vdc_compose.subsystems.protocol import NONNEGATIVE, SWITCH, Param, StateVar
 from vdc_compose.variant.schema import Adaptation
 
 
@@ -45,9 +45,10 @@ def adaptation_params(group: str, nominal, settings: Adaptation, dt: float, unit
     return [
         Param(group, nominal, unit, f"nominal {what}"),
         Param(f"{group}_adapt", (1.0 if settings.enabled else 0.0,), "1",
-              f"1 = use and adapt the estimate of the {what}, 0 = use the nominal value"),
+              f"1 = use and adapt the estimate of the {what}, 0 = use the nominal value", requires=SWITCH),
         Param(f"{group}_rate_dt", tuple(settings.rate * w * w * dt for w in span), "SI",
-              f"adaptation gain rho_i times the sample time, per element of the {what}"),
+              f"adaptation gain rho_i times the sample time, per element of the {what} (0 freezes it)",
+              requires=NONNEGATIVE),
         Param(f"{group}_lower", tuple(v - s for v, s in zip(nominal, span)), unit,
               f"projection lower bound of the {what}"),
         Param(f"{group}_upper", tuple(v + s for v, s in zip(nominal, span)), unit,

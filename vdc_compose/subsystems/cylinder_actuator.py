@@ -141,10 +141,9 @@ def ledger(ctx, node):
     control law's u_fd (the precondition of the cylinder lemma), f_p is the piston force,
     and the projections keep both adaptation groups within their bounds.
     """
-    from vdc_compose.proof_terms import Ledger, Term, condition_bounds, condition_positive
+    from vdc_compose.proof_terms import Ledger, Term
 
     actuator = node.model
-    model = ctx.model(actuator.name)
     book = Ledger(actuator.name, actuator.kind)
     book.terms.append(Term("port", f"port_{actuator.joint}", -1))
     book.dissipation.append(f"-(k_f/k_x) (f_pr - f_p)^2 at {actuator.name}")
@@ -156,17 +155,8 @@ def ledger(ctx, node):
                                      {"theta": group, "lower": f"{group}_lower", "upper": f"{group}_upper"})
           for group in ("friction", "cylinder")],
     ]
-    d = {p.name: p.default for p in model.params}
-    book.conditions += [
-        condition_positive(f"{actuator.name}: k_f > 0", d["force_gain"], "force_gain"),
-        condition_positive(f"{actuator.name}: k_x > 0", d["velocity_gain"], "velocity_gain"),
-        condition_positive(f"{actuator.name}: valve coefficients > 0", d["valve_coefficients"],
-                           "valve_coefficients"),
-        condition_bounds(f"{actuator.name}: friction projection bounds", d["friction"],
-                         d["friction_lower"], d["friction_upper"]),
-        condition_bounds(f"{actuator.name}: cylinder projection bounds", d["cylinder"],
-                         d["cylinder_lower"], d["cylinder_upper"]),
-    ]  # fmt: skip
+    # k_f, k_x, valve coefficients > 0 and both projection bounds: the parameters'
+    # requirements, which init() checks too (prove.py adds them).
     return book
 
 

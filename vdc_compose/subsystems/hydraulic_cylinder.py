@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import casadi as ca
 
 from vdc_compose.subsystems import adaptation
-from vdc_compose.subsystems.protocol import Param
+from vdc_compose.subsystems.protocol import NONNEGATIVE, POLE, POSITIVE, Param
 from vdc_compose.variant.schema import Cylinder, HydraulicControl, Valve
 
 FLAG_NAMES = ("pressure_range", "end_stop", "denominator", "saturated")
@@ -51,16 +51,19 @@ def parameters(cylinder: Cylinder, valve: Valve, control: HydraulicControl, dt: 
     c = valve.coefficient
     f = cylinder.friction
     return [
-        Param("area_a", (cylinder.area_a,), "m^2", "piston-side area A_a", positive=True),
-        Param("area_b", (cylinder.area_b,), "m^2", "rod-side area A_b", positive=True),
-        Param("stroke", (cylinder.stroke,), "m", "maximum stroke l0", positive=True),
-        Param("dead_volume_a", (cylinder.dead_volume_a,), "m^3", "dead volume, side A"),
-        Param("dead_volume_b", (cylinder.dead_volume_b,), "m^3", "dead volume, side B"),
+        Param("area_a", (cylinder.area_a,), "m^2", "piston-side area A_a", requires=POSITIVE),
+        Param("area_b", (cylinder.area_b,), "m^2", "rod-side area A_b", requires=POSITIVE),
+        Param("stroke", (cylinder.stroke,), "m", "maximum stroke l0", requires=POSITIVE),
+        Param("dead_volume_a", (cylinder.dead_volume_a,), "m^3", "dead volume, side A", requires=NONNEGATIVE),
+        Param("dead_volume_b", (cylinder.dead_volume_b,), "m^3", "dead volume, side B", requires=NONNEGATIVE),
         Param("valve_coefficients", (c, c, c, c), "m^3/(s Pa^0.5)",
-              "orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N))", positive=True),
-        Param("force_gain", (control.force_gain,), "m^2/(N s)", "k_f of P-II eq. 38", positive=True),
-        Param("velocity_gain", (control.velocity_gain,), "m", "k_x of P-II eq. 38", positive=True),
-        Param("friction_smoothing", (f.smoothing_velocity,), "m/s", "v_s of the tanh switch", positive=True),
+              "orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N))", requires=POSITIVE,
+              condition="valve coefficients > 0"),
+        Param("force_gain", (control.force_gain,), "m^2/(N s)", "k_f of P-II eq. 38", requires=POSITIVE,
+              condition="k_f > 0"),
+        Param("velocity_gain", (control.velocity_gain,), "m", "k_x of P-II eq. 38", requires=POSITIVE,
+              condition="k_x > 0"),
+        Param("friction_smoothing", (f.smoothing_velocity,), "m/s", "v_s of the tanh switch", requires=POSITIVE),
         *adaptation.adaptation_params(
             "friction", (f.coulomb_positive, f.coulomb_negative, f.viscous_positive,
                          f.viscous_negative), control.friction_adaptation, dt,
@@ -69,11 +72,11 @@ def parameters(cylinder: Cylinder, valve: Valve, control: HydraulicControl, dt: 
             "cylinder", (1.0 / cylinder.bulk_modulus, cylinder.area_a, cylinder.area_b),
             control.cylinder_adaptation, dt, "1/Pa, m^2",
             "cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41"),
-        Param("sample_time", (dt,), "s", "control period Ts", positive=True),
+        Param("sample_time", (dt,), "s", "control period Ts", requires=POSITIVE),
         Param("derivative_filter", (math.exp(-2 * math.pi * filter_hz * dt),), "1",
-              "pole of the first-order filter on the numerical derivative of f_pr"),
-        Param("pressure_margin", (0.2e6,), "Pa", "smallest pressure drop used in the valve inverse", positive=True),
-        Param("stroke_margin", (1.0e-3,), "m", "closest approach to an end stop in the model", positive=True),
+              "pole of the first-order filter on the numerical derivative of f_pr", requires=POLE),
+        Param("pressure_margin", (0.2e6,), "Pa", "smallest pressure drop used in the valve inverse", requires=POSITIVE),
+        Param("stroke_margin", (1.0e-3,), "m", "closest approach to an end stop in the model", requires=POSITIVE),
     ]  # fmt: skip
 
 

@@ -19,19 +19,60 @@ import casadi as ca
 Source = Literal["param", "sensor", "reference", "state", "buffer", "adaptive", "base"]
 
 
+# What init() requires of each element of a parameter, beyond being finite (the
+# certificate's sufficient conditions and the schema's physical ranges, in one place).
+FINITE = "finite"
+POSITIVE = "> 0"
+NONNEGATIVE = ">= 0"
+SWITCH = "0 or 1"
+SIGN = "-1 or 1"
+POLE = "in [0, 1)"
+ROTATION = "rotation matrix"  # the whole array: orthonormal, det +1
+REQUIREMENTS = (FINITE, POSITIVE, NONNEGATIVE, SWITCH, SIGN, POLE, ROTATION)
+
+
 @dataclass(frozen=True)
 class Param:
-    """A run-time tunable parameter (array of ``size`` reals) with its default value."""
+    """A run-time tunable parameter (array of ``size`` reals) with its default value and
+    what init() requires of it (one of REQUIREMENTS, or one per element)."""
 
     name: str
     default: tuple[float, ...]
     unit: str
     description: str
-    positive: bool = False  # init() refuses a value <= 0 (a stroke, an area, a gain)
+    requires: str | tuple[str, ...] = FINITE
+    condition: str = ""  # the certificate's name for the requirement ("K_A positive definite")
+
+    def __post_init__(self) -> None:
+        wanted = (self.requires,) if isinstance(self.requires, str) else self.requires
+        if any(r not in REQUIREMENTS for r in wanted) or (
+            not isinstance(self.requires, str) and len(self.requires) != self.size
+        ):
+            raise ValueError(f"parameter {self.name}: bad requirement {self.requires!r}")
 
     @property
     def size(self) -> int:
         return len(self.default)
+
+    @property
+    def element_requirements(self) -> tuple[str, ...]:
+        """The requirement of each element."""
+        return (self.requires,) * self.size if isinstance(self.requires, str) else self.requires
+
+    @property
+    def positive(self) -> bool:
+        """Every element must be > 0 (kept for readers of the old manifest field)."""
+        return all(r == POSITIVE for r in self.element_requirements)
+
+
+@dataclass(frozen=True)
+class Bounds:
+    """Projection bounds of an adaptation group: ``lower < upper`` elementwise and the
+    nominal inside, both required by init() and by the certificate."""
+
+    nominal: str
+    lower: str
+    upper: str
 
 
 @dataclass(frozen=True)
@@ -136,6 +177,14 @@ class SubsystemModel:
 
     def param(self, name: str) -> Param:
         return next(p for p in self.params if p.name == name)
+
+    @property
+    def bounds(self) -> list[Bounds]:
+        """The projection groups: every ``X`` with parameters ``X_lower`` and ``X_upper``
+        (adaptation.adaptation_params and the backlash inverse name them so)."""
+        names = {p.name for p in self.params}
+        return [Bounds(p.name, f"{p.name}_lower", f"{p.name}_upper") for p in self.params
+                if f"{p.name}_lower" in names and f"{p.name}_upper" in names]  # fmt: skip
 
 
 def ref_param(owner: str, name: str, size: int = 1) -> Ref:

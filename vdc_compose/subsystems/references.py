@@ -12,6 +12,9 @@ import casadi as ca
 
 from vdc_compose.subsystems import adaptation
 from vdc_compose.subsystems.protocol import (
+    NONNEGATIVE,
+    POSITIVE,
+    SWITCH,
     Kernel,
     OutputCopy,
     Param,
@@ -68,7 +71,8 @@ def build(variant: Variant, links: tuple[Link, ...], prefix: str) -> SubsystemMo
             Signal(f"ddq_d.{joint}", ddq_unit, f"desired acceleration of joint {joint}"),
         ]
         model.params.append(Param(f"lambda_{joint}", (link.joint.required_velocity_gain,), "1/s",
-                                  f"lambda of joint {joint}: qdot_r = qdot_d + lambda (q_d - q)"))  # fmt: skip
+                                  f"lambda of joint {joint}: qdot_r = qdot_d + lambda (q_d - q)",
+                                        requires=POSITIVE))  # fmt: skip
         if joint in backlash:
             _add_backlash(model, joint, backlash[joint], prefix, 1.0 / variant.control.rate_hz)
         else:
@@ -118,13 +122,14 @@ def _add_backlash(model: SubsystemModel, joint: str, spec, prefix: str, dt: floa
     half = [(u - lo) / 2 for lo, u in zip(spec.lower, spec.upper)]
     model.params += [
         Param(group, nominal, "1, rad, rad", f"backlash inverse [1/m, c_r, c_l] of joint {joint}"),
-        Param(f"{group}_adapt", (1.0 if spec.adaptation.enabled else 0.0,), "1", "1 = adapt theta_bc"),
+        Param(f"{group}_adapt", (1.0 if spec.adaptation.enabled else 0.0,), "1", "1 = adapt theta_bc", requires=SWITCH),
         Param(f"{group}_rate_dt", tuple(spec.adaptation.rate * w * w * dt for w in half), "SI",
-              "adaptation gain rho_i times the sample time, per element"),
+              "adaptation gain rho_i times the sample time, per element", requires=NONNEGATIVE),
         Param(f"{group}_lower", tuple(spec.lower), "1, rad, rad", "projection lower bounds"),
         Param(f"{group}_upper", tuple(spec.upper), "1, rad, rad", "projection upper bounds"),
         Param(f"{group}_switch", (spec.switch_width, spec.switch_offset, spec.selective_gain, spec.jump_gain),
-              "rad/s, rad/s, 1/rad, rad/s", "c_eta_c, x_o, c_eta_s, c_k (P-II eqs. 52, 54, 60)"),
+              "rad/s, rad/s, 1/rad, rad/s", "c_eta_c, x_o, c_eta_s, c_k (P-II eqs. 52, 54, 60)",
+              requires=(POSITIVE, NONNEGATIVE, POSITIVE, POSITIVE)),
     ]  # fmt: skip
     model.state.append(StateVar(f"{group}_hat", 3, group, f"adapted backlash inverse of joint {joint}"))
     q, dq = ca.SX.sym("q"), ca.SX.sym("dq")
@@ -231,19 +236,20 @@ def _add_tcp(model: SubsystemModel, variant: Variant, reference: CartesianTcpRef
             Signal(f"ddx_d.tcp.{axis}", "m/s^2", f"desired TCP acceleration, {frame} {axis}"),
         ]
     model.params += [
-        Param("tcp_gain", (reference.gain,), "1/s", "Lambda of xdot_r = xdot_d + Lambda (x_d - x)"),
+        Param("tcp_gain", (reference.gain,), "1/s", "Lambda of xdot_r = xdot_d + Lambda (x_d - x)", requires=POSITIVE),
         Param("tcp_weights", tuple(float(reference.weights.get(j, 1.0)) for j in active_joints), "1",
-              f"diagonal of W over joints {', '.join(active_joints)}"),
+              f"diagonal of W over joints {', '.join(active_joints)}", requires=POSITIVE),
         Param("tcp_offset", tuple(reference.tcp_offset), "m", f"TCP in the frame of {reference.tcp_link}"),
         Param("tcp_singularity_floor", (reference.singularity_floor,), "m^6",
-              "smallest det(J W^-1 J^T) used in the inverse"),
+              "smallest det(J W^-1 J^T) used in the inverse", requires=POSITIVE),
     ]  # fmt: skip
     if passive:
         if variant.base.kind != "fixed":
             raise variant_error(variant, ("base", "kind"),
                                 "anti-sway through passive joints is implemented for a fixed base only")  # fmt: skip
         model.params.append(Param("tcp_sway_gain", (reference.sway_gain,), "1/s",
-                                  "anti-sway gain lambda of P-I eq. 30, on the tool's horizontal offset"))  # fmt: skip
+                                  "anti-sway gain lambda of P-I eq. 30, on the tool's horizontal offset",
+                                        requires=POSITIVE))  # fmt: skip
     q, dq = ca.SX.sym("q", n), ca.SX.sym("dq", n)
     x_d, dx_d, ddx_d = ca.SX.sym("x_d", 3), ca.SX.sym("dx_d", 3), ca.SX.sym("ddx_d", 3)
     rotations = [ca.SX.sym(f"origin_rotation_{j}", 9) for j in joints]
@@ -416,11 +422,12 @@ def _add_pose(model: SubsystemModel, variant: Variant, reference: CartesianPoseR
     model.references += [Signal(f"dw_d.tcp.{a}", "rad/s^2", f"desired TCP angular acceleration, base {a}")
                          for a in AXES]  # fmt: skip
     model.params += [
-        Param("tcp_gain", (reference.gain,), "1/s", "Lambda of xdot_r = xdot_d + Lambda (x_d - x)"),
-        Param("tcp_orientation_gain", (reference.orientation_gain,), "1/s", "Lambda_o of w_r = w_d + Lambda_o e_o"),
+        Param("tcp_gain", (reference.gain,), "1/s", "Lambda of xdot_r = xdot_d + Lambda (x_d - x)", requires=POSITIVE),
+        Param("tcp_orientation_gain", (reference.orientation_gain,), "1/s", "Lambda_o of w_r = w_d + Lambda_o e_o",
+              requires=POSITIVE),
         Param("tcp_offset", tuple(reference.tcp_offset), "m", f"TCP in the frame of {reference.tcp_link}"),
         Param("tcp_singularity_floor", (reference.singularity_floor,), "m^3",
-              "|det J| below which the inverse is damped (status bit denominator)"),
+              "|det J| below which the inverse is damped (status bit denominator)", requires=POSITIVE),
     ]  # fmt: skip
     q, dq = ca.SX.sym("q", n), ca.SX.sym("dq", n)
     x_d, dx_d, ddx_d = ca.SX.sym("x_d", 3), ca.SX.sym("dx_d", 3), ca.SX.sym("ddx_d", 3)
@@ -521,20 +528,13 @@ def _adjugate3(a: ca.SX) -> ca.SX:
 
 def ledger(ctx, model):
     """Not a subsystem of the SOG (no VPF): its sufficient conditions only."""
-    from vdc_compose.proof_terms import Ledger, condition_bounds, condition_positive
+    from vdc_compose.proof_terms import Ledger
 
-    book = Ledger(model.name, model.kind)
-    for p in model.params:
-        if p.name.startswith("lambda_"):
-            book.conditions.append(condition_positive(f"{model.name}: {p.name} > 0", p.default, p.name))
-    defaults = {p.name: p.default for p in model.params}
+    book = Ledger(model.name, model.kind)  # lambda > 0, bounds: the requirements (prove.py)
     for kernel in model.kernels:
         name = kernel.function.name()
         if name.endswith("_backlash"):
             group = "backlash_" + name[: -len("_backlash")].rsplit(f"{REFERENCES}_", 1)[1]
-            book.conditions.append(condition_bounds(
-                f"{model.name}: {group} projection bounds", defaults[group], defaults[f"{group}_lower"],
-                defaults[f"{group}_upper"]))  # fmt: skip
             aliases = {"theta": group, "lower": f"{group}_lower", "upper": f"{group}_upper",
                        "switch": f"{group}_switch", "lambda": f"lambda_{group[len('backlash_'):]}"}
             book.identities.append(ctx.projection_identity_of(kernel.function, model.name, group, "theta_next",

@@ -16,6 +16,8 @@ import numpy as np
 from vdc_compose.subsystems import adaptation
 from vdc_compose.subsystems.fixed_base import KINEMATIC_BUFFERS
 from vdc_compose.subsystems.protocol import (
+    POSITIVE,
+    ROTATION,
     Kernel,
     OutputCopy,
     Param,
@@ -91,11 +93,12 @@ def build(link: Link, parent: str, prefix: str, dt: float) -> SubsystemModel:
     rotation0 = np.array(rot_rpy(ca.DM(link.joint.origin.rpy)).full())  # fixed placement
     model.params += [
         Param("origin_rotation", tuple(rotation0.flatten(order="F")), "1",
-              "rotation of the joint frame in the parent frame at q = 0, column-major"),
+              requires=ROTATION, description="rotation of the joint frame in the parent frame at q = 0, column-major"),
         Param("origin_translation", tuple(link.joint.origin.xyz), "m",
               "joint frame origin in the parent frame"),
         Param("velocity_gain", (link.control.velocity_gain,) * 6, "N s/m, N m s/rad",
-              "diagonal of K_A in F*_r = Y theta + K_A (V_r - V)"),
+              "diagonal of K_A in F*_r = Y theta + K_A (V_r - V)", requires=POSITIVE,
+              condition="K_A positive definite"),
         *adaptation.adaptation_params("theta", theta_nominal, link.control.adaptation, dt,
                                       "kg, kg m, kg m^2", "13 inertial parameters"),
     ]  # fmt: skip
@@ -293,19 +296,12 @@ def add_rigid_body_checks(ctx, book, body, model, gain_label: str) -> None:
     """What every rigid body's ledger checks (links and the tool object alike): the
     required-force law, the adaptation law, the projection, ``K`` positive definite and
     the theta bounds ordered."""
-    from vdc_compose.proof_terms import condition_bounds, condition_positive
-
     book.identities += [
         _required_force_identity(ctx, body),
         _adaptation_law_identity(ctx, body),
         ctx.projection_identity(body.name, "adapt", "theta", "theta_next"),
     ]
-    defaults = {p.name: p.default for p in model.params}
-    book.conditions += [
-        condition_positive(f"{body.name}: {gain_label} positive definite", defaults["velocity_gain"], "velocity_gain"),
-        condition_bounds(f"{body.name}: theta projection bounds", defaults["theta"],
-                         defaults["theta_lower"], defaults["theta_upper"]),
-    ]  # fmt: skip
+    # K positive definite and the theta bounds: the parameters' requirements (prove.py).
 
 
 def _force_pass_identity(ctx, link: Link):

@@ -35,6 +35,9 @@ from vdc_compose.sog.graph import environment_name
 from vdc_compose.subsystems import adaptation, hydraulic_cylinder
 from vdc_compose.subsystems.cylinder_actuator import _adapt_kernel
 from vdc_compose.subsystems.protocol import (
+    NONNEGATIVE,
+    POSITIVE,
+    SWITCH,
     Kernel,
     OutputCopy,
     Param,
@@ -95,6 +98,10 @@ def spring_stiffness(x_sp, spring) -> ca.SX:
     return ca.substitute(ca.jacobian(spring_force(x, spring), x), x, x_sp)
 
 
+# k1, k2, x_pr, c_eta > 0 and x_o >= 0, as the schema (SeriesSpring) requires.
+SPRING = (POSITIVE, POSITIVE, POSITIVE, POSITIVE, NONNEGATIVE)
+
+
 def spring_values(spring: SeriesSpring) -> tuple[float, ...]:
     return (spring.k_inner, spring.k_outer, spring.pretension, spring.switch_width, spring.switch_offset)
 
@@ -112,9 +119,10 @@ def add_impedance_reference(model: SubsystemModel, link: Link, actuator: SeriesE
         Signal(f"ddq_d.{joint}", "m/s^2", f"desired load acceleration of joint {joint}"),
     ]
     model.params += [
-        Param(f"lambda_{joint}", (spec.stiffness_gain,), "1/s", f"D_x of joint {joint} (P-VI eq. 37)"),
+        Param(f"lambda_{joint}", (spec.stiffness_gain,), "1/s", f"D_x of joint {joint} (P-VI eq. 37)",
+              requires=POSITIVE),
         Param(f"impedance_{joint}", (spec.force_gain,), "m/(N s)", f"D_d of joint {joint} (P-VI eq. 37); 0 = "
-              "position control"),
+              "position control", requires=NONNEGATIVE),
     ]  # fmt: skip
     q, dq, x_sp, dx_sp = ca.SX.sym("q"), ca.SX.sym("dq"), ca.SX.sym("x_sp"), ca.SX.sym("dx_sp")
     q_d, dq_d, ddq_d = ca.SX.sym("q_d"), ca.SX.sym("dq_d"), ca.SX.sym("ddq_d")
@@ -173,13 +181,15 @@ def build(actuator: SeriesElasticActuator, link: Link, prefix: str, dt: float, f
     model.params += [
         Param("offset", (actuator.offset,), "m", "piston position at load coordinate 0 and no compression"),
         Param("spring", spring_values(actuator.spring), "N/m, N/m, m, m, m",
-              "spring [k1, k2, x_pr, c_eta, x_o] (P-VI eqs. 33-34)"),
+              "spring [k1, k2, x_pr, c_eta, x_o] (P-VI eqs. 33-34)", requires=SPRING),
         Param("stiffness_floor", (0.5 * min(actuator.spring.k_inner, actuator.spring.k_outer),), "N/m",
-              "smallest spring stiffness used in the spring's required velocity"),
-        Param("spring_gain", (control.spring_gain,), "1/s", "lambda_s on the spring force error"),
-        Param("piston_mass", (actuator.piston_mass,), "kg", "piston + rod mass m_p"),
-        Param("piston_velocity_gain", (control.piston_velocity_gain,), "N s/m", "K_p of the piston body"),
-        Param("leakage", (actuator.cylinder.leakage,), "m^5/(N s)", "internal leakage c_l compensated in u_fd"),
+              "smallest spring stiffness used in the spring's required velocity", requires=POSITIVE),
+        Param("spring_gain", (control.spring_gain,), "1/s", "lambda_s on the spring force error", requires=POSITIVE),
+        Param("piston_mass", (actuator.piston_mass,), "kg", "piston + rod mass m_p", requires=POSITIVE),
+        Param("piston_velocity_gain", (control.piston_velocity_gain,), "N s/m", "K_p of the piston body",
+              requires=POSITIVE),
+        Param("leakage", (actuator.cylinder.leakage,), "m^5/(N s)", "internal leakage c_l compensated in u_fd",
+              requires=NONNEGATIVE),
         *hydraulic_cylinder.parameters(actuator.cylinder, actuator.valve, control, dt, filter_hz),
     ]  # fmt: skip
     model.state += [
@@ -296,10 +306,9 @@ def ledger(ctx, node):
     pass (the spring acts on the piston with the opposite sign), the valve inverse and the
     projections of both adaptation groups.
     """
-    from vdc_compose.proof_terms import Condition, Ledger, Term, condition_bounds, condition_positive
+    from vdc_compose.proof_terms import Ledger, Term
 
     actuator: SeriesElasticActuator = node.model
-    model = ctx.model(actuator.name)
     book = Ledger(actuator.name, actuator.kind)
     book.terms.append(Term("port", f"port_{actuator.joint}", -1))
     book.dissipation += [f"-(lambda_s/k) (f_sr - f_s)^2 - K_p (xdot_cr - xdot_c)^2 - (k_f/k_x) (f_pr - f_p)^2 "
@@ -316,22 +325,9 @@ def ledger(ctx, node):
                                      {"theta": group, "lower": f"{group}_lower", "upper": f"{group}_upper"})
           for group in ("friction", "cylinder")],
     ]  # fmt: skip
-    d = {p.name: p.default for p in model.params}
-    impedance = ctx.model(REFERENCES).param(f"impedance_{actuator.joint}").default
-    book.conditions += [
-        condition_positive(f"{actuator.name}: spring stiffness k1, k2 > 0", d["spring"][:2], "spring[k1, k2]"),
-        condition_positive(f"{actuator.name}: lambda_s > 0", d["spring_gain"], "spring_gain"),
-        condition_positive(f"{actuator.name}: K_p > 0", d["piston_velocity_gain"], "piston_velocity_gain"),
-        condition_positive(f"{actuator.name}: stiffness floor > 0", d["stiffness_floor"], "stiffness_floor"),
-        condition_positive(f"{actuator.name}: k_f > 0", d["force_gain"], "force_gain"),
-        condition_positive(f"{actuator.name}: k_x > 0", d["velocity_gain"], "velocity_gain"),
-        condition_positive(f"{actuator.name}: valve coefficients > 0", d["valve_coefficients"], "valve_coefficients"),
-        Condition(f"{actuator.name}: D_d >= 0", impedance[0] >= 0, f"impedance D_d = {impedance[0]:g} must be >= 0"),
-        condition_bounds(f"{actuator.name}: friction projection bounds", d["friction"], d["friction_lower"],
-                         d["friction_upper"]),
-        condition_bounds(f"{actuator.name}: cylinder projection bounds", d["cylinder"], d["cylinder_lower"],
-                         d["cylinder_upper"]),
-    ]  # fmt: skip
+    # Spring stiffnesses, lambda_s, K_p, the stiffness floor, k_f, k_x, valve coefficients
+    # > 0, D_d >= 0 (reference law) and the projection bounds: the parameters' requirements,
+    # which init() checks too (prove.py adds them).
     return book
 
 
@@ -518,14 +514,16 @@ def build_linear(actuator: SeriesElasticActuator, link: Link, prefix: str, dt: f
     model.params += [
         Param("gains", (spec.position_gain_load, spec.position_gain_cylinder, spec.velocity_gain_load,
                         spec.velocity_gain_cylinder, spec.pressure_gain), "1/m, 1/m, s/m, s/m, 1/Pa",
-              "K1..K5 of P-V eq. 13"),
+              "K1..K5 of P-V eq. 13", requires=NONNEGATIVE),
         Param("contact", (mass_d, damping_d, spec.contact_stiffness), "kg, N s/m, N/m",
-              "M_d, B_d, K_d of P-V eqs. 20-22"),
+              "M_d, B_d, K_d of P-V eqs. 20-22", requires=POSITIVE),
         Param("desired_force", (spec.desired_force,), "N", "f_r of P-V eq. 19"),
-        Param("impedance_on", (1.0 if spec.impedance else 0.0,), "1", "1 = position-based impedance on"),
-        Param("spring", spring_values(actuator.spring), "N/m, N/m, m, m, m", "spring of P-VI eq. 33"),
-        Param("area_ratio", (actuator.cylinder.area_b / actuator.cylinder.area_a,), "1", "A_b / A_a"),
-        Param("sample_time", (dt,), "s", "control period Ts"),
+        Param("impedance_on", (1.0 if spec.impedance else 0.0,), "1", "1 = position-based impedance on",
+              requires=SWITCH),
+        Param("spring", spring_values(actuator.spring), "N/m, N/m, m, m, m", "spring of P-VI eq. 33", requires=SPRING),
+        Param("area_ratio", (actuator.cylinder.area_b / actuator.cylinder.area_a,), "1", "A_b / A_a",
+              requires=POSITIVE),
+        Param("sample_time", (dt,), "s", "control period Ts", requires=POSITIVE),
     ]  # fmt: skip
     model.state += [StateVar("x_e", 1, None, "contact compression x_e of P-V eq. 20"),
                     StateVar("dx_e", 1, None, "its rate")]  # fmt: skip

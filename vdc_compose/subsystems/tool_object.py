@@ -15,6 +15,8 @@ import numpy as np
 from vdc_compose.subsystems import adaptation
 from vdc_compose.subsystems.fixed_base import KINEMATIC_BUFFERS
 from vdc_compose.subsystems.protocol import (
+    POSITIVE,
+    ROTATION,
     Kernel,
     OutputCopy,
     Param,
@@ -46,10 +48,11 @@ def build(tool: Tool, prefix: str, dt: float) -> SubsystemModel:
     rotation0 = np.array(rot_rpy(ca.DM(tool.origin.rpy)).full())
     model.params += [
         Param("origin_rotation", tuple(rotation0.flatten(order="F")), "1",
-              "rotation of the tool frame in the parent frame, column-major"),
+              requires=ROTATION, description="rotation of the tool frame in the parent frame, column-major"),
         Param("origin_translation", tuple(tool.origin.xyz), "m", "tool frame origin in the parent frame"),
         Param("velocity_gain", (tool.control.velocity_gain,) * 6, "N s/m, N m s/rad",
-              "diagonal of K_O in F*_r = Y theta + K_O (V_r - V)"),
+              "diagonal of K_O in F*_r = Y theta + K_O (V_r - V)", requires=POSITIVE,
+              condition="K_O positive definite"),
         *adaptation.adaptation_params("theta", theta_nominal, tool.control.adaptation, dt,
                                       "kg, kg m, kg m^2", "13 inertial parameters of tool + payload"),
     ]  # fmt: skip

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import casadi as ca
 
 from vdc_compose.subsystems.hydraulic_cylinder import PistonMotion
-from vdc_compose.subsystems.protocol import Param
+from vdc_compose.subsystems.protocol import NONNEGATIVE, POSITIVE, SIGN, Param
 from vdc_compose.variant.schema import (
     HelicalRotaryActuator,
     LinearCylinderActuator,
@@ -34,12 +34,12 @@ def _triangle_params(act: TriangleCylinderActuator) -> list[Param]:
     m = act.mount
     sign = 1.0 if math.sin(m.phi0) >= 0 else -1.0  # sign of dL/dq over the range
     return [
-        Param("mount_a", (m.a,), "m", "joint axis to the cylinder's base pin"),
-        Param("mount_b", (m.b,), "m", "joint axis to the cylinder's rod pin"),
+        Param("mount_a", (m.a,), "m", "joint axis to the cylinder's base pin", requires=POSITIVE),
+        Param("mount_b", (m.b,), "m", "joint axis to the cylinder's rod pin", requires=POSITIVE),
         Param("mount_phi0", (m.phi0,), "rad", "angle offset: L(q) uses cos(q + phi0)"),
-        Param("closed_length", (act.cylinder.closed_length,), "m", "pin-to-pin length at x = 0"),
-        Param("jacobian_sign", (sign,), "1", "sign of dL/dq over the joint range"),
-        Param("jacobian_min", (1.0e-3,), "m/rad", "smallest |dL/dq| used to map torque to force"),
+        Param("closed_length", (act.cylinder.closed_length,), "m", "pin-to-pin length at x = 0", requires=POSITIVE),
+        Param("jacobian_sign", (sign,), "1", "sign of dL/dq over the joint range", requires=SIGN),
+        Param("jacobian_min", (1.0e-3,), "m/rad", "smallest |dL/dq| used to map torque to force", requires=POSITIVE),
     ]
 
 
@@ -60,9 +60,9 @@ def _triangle_motion(sym: dict[str, ca.SX]) -> PistonMotion:
 
 def _rack_params(act: RackAndPinionActuator) -> list[Param]:
     return [
-        Param("gear_ratio", (act.gear_ratio,), "m/rad", "u_p: rack travel per pinion angle"),
-        Param("rack_mass", (act.rack_mass,), "kg", "moving rack and piston mass"),
-        Param("rack_velocity_gain", (5.0,), "N s/m", "K of the rack body's required force"),
+        Param("gear_ratio", (act.gear_ratio,), "m/rad", "u_p: rack travel per pinion angle", requires=POSITIVE),
+        Param("rack_mass", (act.rack_mass,), "kg", "moving rack and piston mass", requires=NONNEGATIVE),
+        Param("rack_velocity_gain", (5.0,), "N s/m", "K of the rack body's required force", requires=POSITIVE),
     ]
 
 
@@ -92,7 +92,8 @@ def _linear_motion(sym: dict[str, ca.SX]) -> PistonMotion:
 
 
 def _helical_params(act: HelicalRotaryActuator) -> list[Param]:
-    return [Param("gear_ratio", (act.gear_ratio,), "m/rad", "u_i = helix lead / (2 pi): piston travel per angle")]
+    return [Param("gear_ratio", (act.gear_ratio,), "m/rad", "u_i = helix lead / (2 pi): piston travel per angle",
+                  requires=POSITIVE)]
 
 
 def _helical_motion(sym: dict[str, ca.SX]) -> PistonMotion:
