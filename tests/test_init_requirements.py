@@ -10,8 +10,6 @@ import numpy as np
 import pytest
 from conftest import VARIANTS as VARIANT_DIR
 
-from vdc_compose.proof_terms import is_rotation
-
 VARIANTS = ("hiab033_arm", "hsea_1dof")
 PER_ELEMENT = {"finite": lambda v: True, "> 0": lambda v: v > 0, ">= 0": lambda v: v >= 0,
                "0 or 1": lambda v: v in (0.0, 1.0), "-1 or 1": lambda v: v in (-1.0, 1.0),
@@ -25,6 +23,12 @@ def controllers(tmp_path_factory):
 
     out = tmp_path_factory.mktemp("init-requirements")
     return {name: Controller(compose(VARIANT_DIR / f"{name}.yaml", out).target) for name in VARIANTS}
+
+
+def is_rotation(values) -> bool:
+    """Independent of the code under test: orthonormal with det +1 within 1e-6."""
+    r = np.asarray(values, dtype=float).reshape(3, 3, order="F")
+    return bool(np.allclose(r.T @ r, np.eye(3), rtol=0, atol=1e-6) and abs(np.linalg.det(r) - 1) <= 1e-6)
 
 
 def codes(manifest) -> dict[str, int]:
