@@ -18,9 +18,11 @@ STATUS_BITS = (
     ("end_stop", "a piston is at or beyond an end stop (position clamped in the model)"),
     ("denominator", "a valve-inverse pressure drop or a transmission Jacobian was floored"),
     ("saturated", "a valve command was saturated to [-1, 1]"),
-    ("output_nonfinite", "the computed command was not finite"),
+    ("output_nonfinite", "the computed command was not finite (the state restarts as init sets it)"),
+    ("state_range", "the new state left its documented range (an estimate outside its bounds, a filter "
+     "state beyond +-VDC_STATE_LIMIT); the state restarts as init sets it"),
 )
-SAFE_BITS = ("not_initialized", "input_nonfinite", "output_nonfinite")
+SAFE_BITS = ("not_initialized", "input_nonfinite", "output_nonfinite", "state_range")
 
 # init()'s return codes, one per group of sufficient conditions (protocol.REQUIREMENTS and
 # the projection bounds); checked in this order, the first failing group is returned.
@@ -100,6 +102,9 @@ class CLayout:
     flag_checks: list[tuple[str, str]] = field(default_factory=list)
     finite_checks: list[tuple[str, int]] = field(default_factory=list)
     commits: list[tuple[str, str, int]] = field(default_factory=list)
+    # C tests, true when the new state is in its documented range (estimates within their
+    # bounds, other states within +-VDC_STATE_LIMIT); else the step restarts the state
+    commit_checks: list[str] = field(default_factory=list)
     state_inits: list[tuple[str, str | None, int]] = field(default_factory=list)
     init_checks: list[tuple[str, int]] = field(default_factory=list)  # C test true when it holds, code
     init_helpers: set[str] = field(default_factory=set)  # the static check functions init calls
@@ -245,6 +250,13 @@ def build_layout(derivation: Derivation) -> CLayout:
             state = f"s->{commit.state.owner}.{commit.state.field}"
             buf = f"s->buffers.{commit.buffer.owner}.{commit.buffer.field}"
             layout.commits.append((state, buf, commit.state.size))
+            group = next((b for b in model.bounds if f"{b.nominal}_hat" == commit.state.field), None)
+            size = commit.state.size
+            if group is not None:
+                lower, upper = (_pointer(f"p->{model.name}.{n}", size) for n in (group.lower, group.upper))
+                layout.commit_checks.append(f"all_within({_pointer(buf, size)}, {lower}, {upper}, {size})")
+            else:
+                layout.commit_checks.append(f"all_bounded({_pointer(buf, size)}, {size})")
 
     for step in derivation.plan:
         if isinstance(step, Copy):
