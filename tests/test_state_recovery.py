@@ -50,9 +50,18 @@ def inputs_at_rest(controller):
     return sensors, references
 
 
+def adapting_defaults(controller):
+    """The default parameters with every adaptation group switched on (as the fuzz harness's
+    setup byte does): the estimates are state that a bad tick can corrupt."""
+    controller.params = controller.default_params()
+    for p in controller.manifest["parameters"]:
+        if p["field"].endswith("_adapt"):
+            controller.set_param(p["name"], 1.0)
+
+
 def absurd_then_restored(controller, name: str, k: int | None, sensors, references, after: int):
     """Outputs of ``after`` ticks following 20 ticks with ``name`` (element ``k``) live at 1e300."""
-    controller.params = controller.default_params()
+    adapting_defaults(controller)
     assert controller.reset() == 0
     for _ in range(30):
         controller.step(sensors, references)
@@ -68,7 +77,7 @@ def absurd_then_restored(controller, name: str, k: int | None, sensors, referenc
 
 
 def fresh_run(controller, sensors, references, ticks: int):
-    controller.params = controller.default_params()
+    adapting_defaults(controller)
     assert controller.reset() == 0
     return [controller.step(sensors, references) for _ in range(ticks)]
 

@@ -8,6 +8,7 @@ ordered plan; nothing here depends on a particular subsystem kind.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 from vdc_compose.sog.graph import SOG
@@ -66,9 +67,17 @@ def _derive_linear(sog: SOG, prefix: str, dt: float) -> Derivation:
     """The P-V linear controller of a series elastic actuator: one kernel, no VDC plan."""
     actuator = next(a for a in sog.variant.actuators if a.kind == "series_elastic_cylinder")
     model = series_elastic.build_linear(actuator, sog.link_of_joint(actuator.joint), prefix, dt)
-    sensors = [*model.sensors, *(Signal(name, "Pa", text) for name, text in cylinder_actuator.SHARED_SENSORS)]
+    sensors = _with_pressure_ranges(
+        sog, [*model.sensors, *(Signal(name, "Pa", text) for name, text in cylinder_actuator.SHARED_SENSORS)]
+    )
     return Derivation(sog, prefix, dt, (model,), tuple(model.kernels), tuple(sensors), tuple(model.references),
                       controller="linear")
+
+
+def _with_pressure_ranges(sog: SOG, sensors: list[Signal]) -> list[Signal]:
+    """Every pressure sensor (unit Pa) gets the physical range of the variant's hydraulics."""
+    span = cylinder_actuator.pressure_range(sog.variant.hydraulics.supply_pressure)
+    return [dataclasses.replace(s, range=span) if s.unit == "Pa" and s.range is None else s for s in sensors]
 
 
 def derive(sog: SOG) -> Derivation:
@@ -120,5 +129,6 @@ def derive(sog: SOG) -> Derivation:
     models = (base, reference_model, *link_models, *tool_models, *environment_models, *actuator_models)
     sensors = [s for m in models for s in m.sensors]
     sensors += [Signal(name, "Pa", text) for name, text in cylinder_actuator.SHARED_SENSORS]
+    sensors = _with_pressure_ranges(sog, sensors)
     references = [s for m in models for s in m.references]
     return Derivation(sog, prefix, dt, models, tuple(plan), tuple(sensors), tuple(references))

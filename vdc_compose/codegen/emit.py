@@ -233,7 +233,7 @@ def _manifest(emission: Emission, stack: StackReport, testbench: TestbenchFiles 
     def signals(items, kind):
         return [
             {"name": s.name, "unit": s.unit, "kind": kind, "c_field": s.c_name,
-             "description": s.description}
+             "description": s.description, **({"range": list(s.range)} if s.range else {})}
             for s in items
         ]  # fmt: skip
 

@@ -19,6 +19,8 @@ STATUS_BITS = (
     ("denominator", "a valve-inverse pressure drop or a transmission Jacobian was floored"),
     ("saturated", "a valve command was saturated to [-1, 1]"),
     ("output_nonfinite", "the computed command was not finite (the state restarts as init sets it)"),
+    ("sensor_range", "a sensor value is outside its physical range (manifest inputs[].range: joint limits "
+     "with a margin, pressures, spring compression, plausible base motion); informational"),
     ("state_range", "the new state left its documented range (an estimate outside its bounds, a filter "
      "state beyond +-VDC_STATE_LIMIT); the state restarts as init sets it"),
 )
@@ -105,6 +107,7 @@ class CLayout:
     # C tests, true when the new state is in its documented range (estimates within their
     # bounds, other states within +-VDC_STATE_LIMIT); else the step restarts the state
     commit_checks: list[str] = field(default_factory=list)
+    sensor_ranges: list[tuple[str, str, str]] = field(default_factory=list)  # C field, low, high literals
     state_inits: list[tuple[str, str | None, int]] = field(default_factory=list)
     init_checks: list[tuple[str, int]] = field(default_factory=list)  # C test true when it holds, code
     init_helpers: set[str] = field(default_factory=set)  # the static check functions init calls
@@ -301,6 +304,7 @@ def build_layout(derivation: Derivation) -> CLayout:
                 f"s->buffers.{step.source.owner}.{step.source.field}", step.target.size))  # fmt: skip
 
     layout.sensors = list(derivation.sensors)
+    layout.sensor_ranges = [(s.c_name, c_real(s.range[0]), c_real(s.range[1])) for s in layout.sensors if s.range]
     layout.references = list(derivation.references)
     _init_checks(layout, derivation)
     # Everything the commit or the outputs read must be finite before it is used; each

@@ -30,6 +30,13 @@ from vdc_compose.subsystems.transmissions import TRANSMISSIONS
 from vdc_compose.variant.schema import Link
 
 SHARED_SENSORS = (("p_s", "supply pressure"), ("p_t", "tank pressure"))
+# Physical range of every pressure sensor (Pa): a little vacuum below 0, and up to twice the
+# supply pressure (relief valves open well before); status bit sensor_range outside.
+VACUUM = -1.0e5
+
+
+def pressure_range(supply_pressure: float) -> tuple[float, float]:
+    return (VACUUM, 2.0 * supply_pressure)
 
 
 def _adapt_kernel(name: str, group: str, size: int, prefix: str) -> Kernel:

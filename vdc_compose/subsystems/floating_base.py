@@ -7,6 +7,8 @@ exactly as for a fixed base. Gravity is rotated into the base frame with the pos
 
 from __future__ import annotations
 
+import math
+
 import casadi as ca
 
 from vdc_compose.subsystems.fixed_base import KINEMATIC_BUFFERS
@@ -27,6 +29,13 @@ VELOCITY = ("vx", "vy", "vz", "wx", "wy", "wz")
 POSE = ("x", "y", "z", "roll", "pitch", "yaw")
 
 
+# Plausible motion of a crane's carrier (a truck, a vessel, a forwarder), per axis: beyond
+# it a sensor value is outside its physical range (status bit sensor_range).
+PLAUSIBLE_VELOCITY = (50.0, 50.0, 50.0, 10.0, 10.0, 10.0)  # m/s, rad/s
+PLAUSIBLE_ACCELERATION = (100.0, 100.0, 100.0, 100.0, 100.0, 100.0)  # m/s^2 (~10 g), rad/s^2
+PLAUSIBLE_POSE = (1.0e5, 1.0e5, 1.0e5, math.pi / 2, math.pi / 2, 1.0e3)  # m; roll, pitch; unwrapped yaw
+
+
 def build(base: FloatingBase, prefix: str) -> SubsystemModel:
     name = base.name
     model = SubsystemModel(name, "floating_base")
@@ -34,12 +43,14 @@ def build(base: FloatingBase, prefix: str) -> SubsystemModel:
     units_v = ("m/s",) * 3 + ("rad/s",) * 3
     units_a = ("m/s^2",) * 3 + ("rad/s^2",) * 3
     units_p = ("m",) * 3 + ("rad",) * 3
-    for axis, unit in zip(VELOCITY, units_v):
-        model.sensors.append(Signal(f"v_base.{axis}", unit, f"platform velocity {axis}, base frame (estimate)"))
-    for axis, unit in zip(VELOCITY, units_a):
-        model.sensors.append(Signal(f"dv_base.{axis}", unit, f"d/dt of v_base.{axis} (estimate)"))
-    for axis, unit in zip(POSE, units_p):
-        model.sensors.append(Signal(f"pose_base.{axis}", unit, f"platform pose {axis}, inertial frame"))
+    for axis, unit, limit in zip(VELOCITY, units_v, PLAUSIBLE_VELOCITY):
+        model.sensors.append(Signal(f"v_base.{axis}", unit, f"platform velocity {axis}, base frame (estimate)",
+                                    (-limit, limit)))  # fmt: skip
+    for axis, unit, limit in zip(VELOCITY, units_a, PLAUSIBLE_ACCELERATION):
+        model.sensors.append(Signal(f"dv_base.{axis}", unit, f"d/dt of v_base.{axis} (estimate)", (-limit, limit)))
+    for axis, unit, limit in zip(POSE, units_p, PLAUSIBLE_POSE):
+        model.sensors.append(Signal(f"pose_base.{axis}", unit, f"platform pose {axis}, inertial frame",
+                                    (-limit, limit)))  # fmt: skip
     model.gathers = [
         (ref_buffer(name, "velocity", 6), [ref_signal("sensor", f"v_base.{a}") for a in VELOCITY]),
         (ref_buffer(name, "acceleration", 6), [ref_signal("sensor", f"dv_base.{a}") for a in VELOCITY]),

@@ -92,6 +92,8 @@ class Signal:
     name: str
     unit: str
     description: str
+    # physical range of a sensor [low, high]: outside it the step raises sensor_range
+    range: tuple[float, float] | None = None
 
     @property
     def c_name(self) -> str:

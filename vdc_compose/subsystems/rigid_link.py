@@ -84,6 +84,25 @@ def joint_twist(link: Link) -> ca.DM:
     return ca.DM([0, 0, 0, *axis] if link.joint.type == "revolute" else [*axis, 0, 0, 0])
 
 
+# A measured joint position more than this fraction of the joint's range beyond a limit,
+# or a velocity beyond this multiple of the velocity limit, is outside the physical range.
+POSITION_MARGIN, VELOCITY_FACTOR = 0.1, 3.0
+
+
+def position_range(link: Link) -> tuple[float, float] | None:
+    """Joint limits widened by POSITION_MARGIN of the range (sensor_range bit outside)."""
+    limits = link.joint.limits
+    if limits is None:
+        return None
+    margin = POSITION_MARGIN * (limits.upper - limits.lower)
+    return (limits.lower - margin, limits.upper + margin)
+
+
+def velocity_range(link: Link) -> tuple[float, float] | None:
+    limits = link.joint.limits
+    return None if limits is None else (-VELOCITY_FACTOR * limits.velocity, VELOCITY_FACTOR * limits.velocity)
+
+
 def build(link: Link, parent: str, prefix: str, dt: float) -> SubsystemModel:
     name, joint = link.name, link.joint.name
     q_unit, dq_unit, ddq_unit, effort_unit = joint_units(link)
@@ -104,8 +123,8 @@ def build(link: Link, parent: str, prefix: str, dt: float) -> SubsystemModel:
     ]  # fmt: skip
     model.state.append(adaptation.adaptation_state("theta", N_INERTIAL, "13 inertial parameters"))
     model.sensors += [
-        Signal(f"q.{joint}", q_unit, f"measured position of joint {joint}"),
-        Signal(f"dq.{joint}", dq_unit, f"measured velocity of joint {joint}"),
+        Signal(f"q.{joint}", q_unit, f"measured position of joint {joint}", position_range(link)),
+        Signal(f"dq.{joint}", dq_unit, f"measured velocity of joint {joint}", velocity_range(link)),
     ]
 
     model.kernels.append(_forward_kernel(link, parent, prefix))

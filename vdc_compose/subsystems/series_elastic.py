@@ -98,6 +98,15 @@ def spring_stiffness(x_sp, spring) -> ca.SX:
     return ca.substitute(ca.jacobian(spring_force(x, spring), x), x, x_sp)
 
 
+# Physical range of the spring sensors: the compression sensor's measuring range with a
+# margin of half of it, and a compression rate no spring of this class reaches.
+SPRING_RATE_LIMIT = 10.0  # m/s
+
+
+def compression_range(spring: SeriesSpring) -> tuple[float, float]:
+    return (-1.5 * spring.range, 1.5 * spring.range)
+
+
 # k1, k2, x_pr, c_eta > 0 and x_o >= 0, as the schema (SeriesSpring) requires.
 SPRING = (POSITIVE, POSITIVE, POSITIVE, POSITIVE, NONNEGATIVE)
 
@@ -203,8 +212,9 @@ def build(actuator: SeriesElasticActuator, link: Link, prefix: str, dt: float, f
         StateVar("ddx_cr_previous", 1, None, "filtered derivative of the required piston velocity"),
     ]
     model.sensors += [
-        Signal(f"x_sp.{name}", "m", f"spring compression of {name} (positive: compressed, load pushed +x)"),
-        Signal(f"dx_sp.{name}", "m/s", f"spring compression rate of {name}"),
+        Signal(f"x_sp.{name}", "m", f"spring compression of {name} (positive: compressed, load pushed +x)",
+               compression_range(actuator.spring)),
+        Signal(f"dx_sp.{name}", "m/s", f"spring compression rate of {name}", (-SPRING_RATE_LIMIT, SPRING_RATE_LIMIT)),
         Signal(f"p_a.{name}", "Pa", f"chamber A pressure of {name}"),
         Signal(f"p_b.{name}", "Pa", f"chamber B pressure of {name}"),
     ]
@@ -530,8 +540,9 @@ def build_linear(actuator: SeriesElasticActuator, link: Link, prefix: str, dt: f
     model.sensors += [
         Signal(f"q.{joint}", "m", f"measured load position of joint {joint}"),
         Signal(f"dq.{joint}", "m/s", f"measured load velocity of joint {joint}"),
-        Signal(f"x_sp.{name}", "m", f"spring compression of {name} (positive: compressed, load pushed +x)"),
-        Signal(f"dx_sp.{name}", "m/s", f"spring compression rate of {name}"),
+        Signal(f"x_sp.{name}", "m", f"spring compression of {name} (positive: compressed, load pushed +x)",
+               compression_range(actuator.spring)),
+        Signal(f"dx_sp.{name}", "m/s", f"spring compression rate of {name}", (-SPRING_RATE_LIMIT, SPRING_RATE_LIMIT)),
         Signal(f"p_a.{name}", "Pa", f"chamber A pressure of {name}"),
         Signal(f"p_b.{name}", "Pa", f"chamber B pressure of {name}"),
     ]
