@@ -39,6 +39,11 @@ FUZZ_FLAGS = ("-std=c99", "-g", "-O1", "-fsanitize=fuzzer,address,undefined", "-
 SETUP_SWITCHES, SETUP_RATES, SETUP_LINEAR_VALVES = 1, 2, 4
 
 
+# init's code per per-element requirement (manifest init_codes; a manifest without them
+# is the old contract: finite, and > 0 where "positive")
+PER_ELEMENT_CODES = {"finite": 0, "> 0": 2, ">= 0": 3, "0 or 1": 4, "-1 or 1": 5, "in [0, 1)": 6}
+
+
 def operating_point(manifest: dict, variant) -> list[tuple[float, float]]:
     """(nominal, span) per manifest input: mid joint range and half of it, chambers at half
     supply, platform at rest; Cartesian references at the TCP of that pose (from the folder's
@@ -109,8 +114,19 @@ def render(folder: Path, variant_path: Path | None = None) -> str:
         first_scalar[(p["subsystem"], p["field"])] = len(params)
         c = f"{p['subsystem']}.{p['field']}"
         # a size-1 parameter is a scalar field in the struct, any other an array
-        params += [{"c": c if p["size"] == 1 else f"{c}[{k}]", "array": array, "positive": p.get("positive", False)}
-                   for k in range(p["size"])]  # fmt: skip
+        signs = [r for r in p.get("requires", []) if r in PER_ELEMENT_CODES and r != "finite"] or ["finite"]
+        per_element = p.get("element_requires") or signs * p["size"]
+        params += [{"c": c if p["size"] == 1 else f"{c}[{k}]", "array": array,
+                    "requirement": PER_ELEMENT_CODES[per_element[k]]} for k in range(p["size"])]  # fmt: skip
+    # init's other groups (manifest "requires"): rotations, and bounds triples (nominal,
+    # lower, upper as scalar indices)
+    rotations = [first_scalar[(p["subsystem"], p["field"])] for p in manifest["parameters"]
+                 if "rotation matrix" in p.get("requires", [])]  # fmt: skip
+    bounds = [(first_scalar[(p["subsystem"], p["field"])] + k,
+               first_scalar[(p["subsystem"], f"{p['field']}_lower")] + k,
+               first_scalar[(p["subsystem"], f"{p['field']}_upper")] + k)
+              for p in manifest["parameters"] for k in range(p["size"])
+              if any(r.startswith("in [") and r not in PER_ELEMENT_CODES for r in p.get("requires", []))]  # fmt: skip
 
     outputs = [o for o in manifest["outputs"] if o["kind"] != "status"]
     out_index = {o["name"]: i for i, o in enumerate(outputs)}
@@ -139,6 +155,8 @@ def render(folder: Path, variant_path: Path | None = None) -> str:
         not_initialized=1 << bits["not_initialized"]["bit"],
         input_nonfinite=1 << bits["input_nonfinite"]["bit"],
         saturated=1 << bits["saturated"]["bit"],
+        restart_mask=sum(1 << bits[n]["bit"] for n in ("output_nonfinite", "state_range") if n in bits),
+        rotations=rotations, bounds=bounds,
     )  # fmt: skip
 
 

@@ -104,13 +104,16 @@ class CLayout:
     flag_checks: list[tuple[str, str]] = field(default_factory=list)
     finite_checks: list[tuple[str, int]] = field(default_factory=list)
     commits: list[tuple[str, str, int]] = field(default_factory=list)
-    # C tests, true when the new state is in its documented range (estimates within their
-    # bounds, other states within +-VDC_STATE_LIMIT); else the step restarts the state
-    commit_checks: list[str] = field(default_factory=list)
+    # C tests of the step's end, true when all is well: each committed buffer within its
+    # documented range (estimates within their bounds, other states within +-VDC_STATE_LIMIT,
+    # which implies finite), every other buffer an output reads finite. On a failure the
+    # step tells output_nonfinite (finite_checks) from state_range.
+    end_checks: list[str] = field(default_factory=list)
     sensor_ranges: list[tuple[str, str, str]] = field(default_factory=list)  # C field, low, high literals
+    unranged_sensors: list[Signal] = field(default_factory=list)  # checked for finite values only
     state_inits: list[tuple[str, str | None, int]] = field(default_factory=list)
     init_checks: list[tuple[str, int]] = field(default_factory=list)  # C test true when it holds, code
-    init_helpers: set[str] = field(default_factory=set)  # the static check functions init calls
+    init_helpers: set[str] = field(default_factory=set)  # the static check functions init and step call
     init_codes: list[tuple[str, int, str]] = field(default_factory=list)  # NAME, code, meaning
     subsystem_files: list[str] = field(default_factory=list)
     defaults: list[tuple[str, list[str]]] = field(default_factory=list)
@@ -255,11 +258,16 @@ def build_layout(derivation: Derivation) -> CLayout:
             layout.commits.append((state, buf, commit.state.size))
             group = next((b for b in model.bounds if f"{b.nominal}_hat" == commit.state.field), None)
             size = commit.state.size
-            if group is not None:
+            if group is not None:  # a switched-off group commits its nominal value: nothing to check
                 lower, upper = (_pointer(f"p->{model.name}.{n}", size) for n in (group.lower, group.upper))
-                layout.commit_checks.append(f"all_within({_pointer(buf, size)}, {lower}, {upper}, {size})")
+                switch = f"p->{model.name}.{group.nominal}_adapt > {layout.upper}_HALF"
+                within = f"all_within({_pointer(buf, size)}, {lower}, {upper}, {size})"
+                if any(p.name == f"{group.nominal}_adapt" for p in model.params):
+                    within = f"({switch} ? {within} : all_finite({_pointer(buf, size)}, {size}))"
+                layout.end_checks.append(within)
             else:
-                layout.commit_checks.append(f"all_bounded({_pointer(buf, size)}, {size})")
+                layout.end_checks.append(f"all_bounded({_pointer(buf, size)}, {size})")
+                layout.init_helpers.add("all_bounded")
 
     for step in derivation.plan:
         if isinstance(step, Copy):
@@ -305,6 +313,7 @@ def build_layout(derivation: Derivation) -> CLayout:
 
     layout.sensors = list(derivation.sensors)
     layout.sensor_ranges = [(s.c_name, c_real(s.range[0]), c_real(s.range[1])) for s in layout.sensors if s.range]
+    layout.unranged_sensors = [s for s in layout.sensors if not s.range]
     layout.references = list(derivation.references)
     _init_checks(layout, derivation)
     # Everything the commit or the outputs read must be finite before it is used; each
@@ -312,6 +321,10 @@ def build_layout(derivation: Derivation) -> CLayout:
     checked: dict[str, int] = {buf: size for _, buf, size in layout.commits}
     for model in derivation.subsystems:
         for out in model.outputs:
-            checked.setdefault(f"s->buffers.{out.ref.owner}.{out.ref.field}", out.ref.size)
+            buffer = f"s->buffers.{out.ref.owner}.{out.ref.field}"
+            if buffer not in checked:
+                checked[buffer] = out.ref.size
+                size = out.ref.size
+                layout.end_checks.append(f"VDC_ISFINITE({buffer})" if size == 1 else f"all_finite({buffer}, {size})")
     layout.finite_checks = list(checked.items())
     return layout
