@@ -19,7 +19,6 @@ from vdc_compose.pipeline import ProofRefuted, compose, derive_variant
 from vdc_compose.proof_terms import call, symbols_for
 from vdc_compose.prove import prove, render_certificate
 from vdc_compose.sog.graph import Cut, Node
-from vdc_compose.subsystems.protocol import Param
 
 
 @pytest.fixture
@@ -45,7 +44,7 @@ def rewrite_output(derivation, subsystem, role, output, change):
 def set_default(derivation, subsystem, name, value):
     model = derivation.subsystem(subsystem)
     i = next(i for i, p in enumerate(model.params) if p.name == name)
-    model.params[i] = Param(name, tuple(value), model.params[i].unit, model.params[i].description)
+    model.params[i] = dataclasses.replace(model.params[i], default=tuple(value))  # keeps what init requires
 
 
 def failures(certificate):
