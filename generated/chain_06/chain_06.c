@@ -25,7 +25,7 @@
 
 #define CHAIN_06_STATE_MAGIC 1447314225u
 #define CHAIN_06_HALF ((VDC_REAL)0.5) /* threshold of 0/1 switches and flags */
-#define CHAIN_06_SAFE_MASK (CHAIN_06_STATUS_NOT_INITIALIZED | CHAIN_06_STATUS_INPUT_NONFINITE | CHAIN_06_STATUS_OUTPUT_NONFINITE)
+#define CHAIN_06_SAFE_MASK (CHAIN_06_STATUS_NOT_INITIALIZED | CHAIN_06_STATUS_INPUT_NONFINITE | CHAIN_06_STATUS_OUTPUT_NONFINITE | CHAIN_06_STATUS_STATE_RANGE)
 
 const chain_06_params_t chain_06_default_params = {
   { /* base */
@@ -303,6 +303,75 @@ static int all_positive(const VDC_REAL *values, int count) {
   return 1;
 }
 
+static int all_nonnegative(const VDC_REAL *values, int count) {
+  int i;
+  for (i = 0; i < count; ++i) {
+    if (!(values[i] >= 0)) return 0;
+  }
+  return 1;
+}
+
+static int all_switches(const VDC_REAL *values, int count) {
+  int i;
+  for (i = 0; i < count; ++i) {
+    if (!(values[i] == 0 || values[i] == 1)) return 0;
+  }
+  return 1;
+}
+
+static int all_signs(const VDC_REAL *values, int count) {
+  int i;
+  for (i = 0; i < count; ++i) {
+    if (!(values[i] == -1 || values[i] == 1)) return 0;
+  }
+  return 1;
+}
+
+static int all_poles(const VDC_REAL *values, int count) {
+  int i;
+  for (i = 0; i < count; ++i) {
+    if (!(values[i] >= 0 && values[i] < 1)) return 0;
+  }
+  return 1;
+}
+
+/* r (3x3, column-major) is orthonormal with determinant +1, each within 1e-6. */
+static int is_rotation(const VDC_REAL *r) {
+  const VDC_REAL tolerance = (VDC_REAL)1e-6;
+  VDC_REAL det;
+  int i, j, k;
+  for (i = 0; i < 3; ++i) {
+    for (j = 0; j < 3; ++j) {
+      VDC_REAL dot = (i == j) ? -1 : 0;
+      for (k = 0; k < 3; ++k) dot += r[3 * i + k] * r[3 * j + k];
+      if (!(dot > -tolerance && dot < tolerance)) return 0;
+    }
+  }
+  det = r[0] * (r[4] * r[8] - r[7] * r[5]) - r[3] * (r[1] * r[8] - r[7] * r[2]) + r[6] * (r[1] * r[5] - r[4] * r[2]);
+  return det > 1 - tolerance && det < 1 + tolerance;
+}
+
+/* every |value| <= VDC_STATE_LIMIT: the documented range of a filter state */
+static int all_bounded(const VDC_REAL *values, int count) {
+  int i, ok = 1;
+  for (i = 0; i < count; ++i) ok &= (values[i] <= VDC_STATE_LIMIT) & (values[i] >= -VDC_STATE_LIMIT);
+  return ok;
+}
+
+static int bounds_ordered(const VDC_REAL *lower, const VDC_REAL *upper, int count) {
+  int i;
+  for (i = 0; i < count; ++i) {
+    if (!(lower[i] < upper[i])) return 0;
+  }
+  return 1;
+}
+
+static int all_within(const VDC_REAL *values, const VDC_REAL *lower, const VDC_REAL *upper, int count) {
+  int i, ok = 1; /* NaN compares false: within implies finite */
+  for (i = 0; i < count; ++i) ok &= (values[i] >= lower[i]) & (values[i] <= upper[i]);
+  return ok;
+}
+
 static void copy_values(VDC_REAL *target, const VDC_REAL *source, int count) {
   int i;
   for (i = 0; i < count; ++i) target[i] = source[i];
@@ -459,239 +528,442 @@ static void safe_outputs(chain_06_outputs_t *out, uint32_t status) {
 unsigned long chain_06_sizeof_state(void) { return (unsigned long)sizeof(chain_06_state_t); }
 unsigned long chain_06_sizeof_params(void) { return (unsigned long)sizeof(chain_06_params_t); }
 
-int chain_06_init(const chain_06_params_t *p, chain_06_state_t *s) {
-  if (s == 0) return -1;
-  s->initialized = 0;
+int chain_06_check_params(const chain_06_params_t *p) {
   if (p == 0) return -1;
   if (!all_finite(p->base.gravity, 3)) return 1;
-  if (!all_finite(&p->references.lambda_joint_01, 1)) return 2;
-  if (!all_finite(&p->references.lambda_joint_02, 1)) return 3;
-  if (!all_finite(&p->references.lambda_joint_03, 1)) return 4;
-  if (!all_finite(&p->references.lambda_joint_04, 1)) return 5;
-  if (!all_finite(&p->references.lambda_joint_05, 1)) return 6;
-  if (!all_finite(&p->references.lambda_joint_06, 1)) return 7;
-  if (!all_finite(p->link_01.origin_rotation, 9)) return 8;
-  if (!all_finite(p->link_01.origin_translation, 3)) return 9;
-  if (!all_finite(p->link_01.velocity_gain, 6)) return 10;
-  if (!all_finite(p->link_01.theta, 13)) return 11;
-  if (!all_finite(&p->link_01.theta_adapt, 1)) return 12;
-  if (!all_finite(p->link_01.theta_rate_dt, 13)) return 13;
-  if (!all_finite(p->link_01.theta_lower, 13)) return 14;
-  if (!all_finite(p->link_01.theta_upper, 13)) return 15;
-  if (!all_finite(p->link_02.origin_rotation, 9)) return 16;
-  if (!all_finite(p->link_02.origin_translation, 3)) return 17;
-  if (!all_finite(p->link_02.velocity_gain, 6)) return 18;
-  if (!all_finite(p->link_02.theta, 13)) return 19;
-  if (!all_finite(&p->link_02.theta_adapt, 1)) return 20;
-  if (!all_finite(p->link_02.theta_rate_dt, 13)) return 21;
-  if (!all_finite(p->link_02.theta_lower, 13)) return 22;
-  if (!all_finite(p->link_02.theta_upper, 13)) return 23;
-  if (!all_finite(p->link_03.origin_rotation, 9)) return 24;
-  if (!all_finite(p->link_03.origin_translation, 3)) return 25;
-  if (!all_finite(p->link_03.velocity_gain, 6)) return 26;
-  if (!all_finite(p->link_03.theta, 13)) return 27;
-  if (!all_finite(&p->link_03.theta_adapt, 1)) return 28;
-  if (!all_finite(p->link_03.theta_rate_dt, 13)) return 29;
-  if (!all_finite(p->link_03.theta_lower, 13)) return 30;
-  if (!all_finite(p->link_03.theta_upper, 13)) return 31;
-  if (!all_finite(p->link_04.origin_rotation, 9)) return 32;
-  if (!all_finite(p->link_04.origin_translation, 3)) return 33;
-  if (!all_finite(p->link_04.velocity_gain, 6)) return 34;
-  if (!all_finite(p->link_04.theta, 13)) return 35;
-  if (!all_finite(&p->link_04.theta_adapt, 1)) return 36;
-  if (!all_finite(p->link_04.theta_rate_dt, 13)) return 37;
-  if (!all_finite(p->link_04.theta_lower, 13)) return 38;
-  if (!all_finite(p->link_04.theta_upper, 13)) return 39;
-  if (!all_finite(p->link_05.origin_rotation, 9)) return 40;
-  if (!all_finite(p->link_05.origin_translation, 3)) return 41;
-  if (!all_finite(p->link_05.velocity_gain, 6)) return 42;
-  if (!all_finite(p->link_05.theta, 13)) return 43;
-  if (!all_finite(&p->link_05.theta_adapt, 1)) return 44;
-  if (!all_finite(p->link_05.theta_rate_dt, 13)) return 45;
-  if (!all_finite(p->link_05.theta_lower, 13)) return 46;
-  if (!all_finite(p->link_05.theta_upper, 13)) return 47;
-  if (!all_finite(p->link_06.origin_rotation, 9)) return 48;
-  if (!all_finite(p->link_06.origin_translation, 3)) return 49;
-  if (!all_finite(p->link_06.velocity_gain, 6)) return 50;
-  if (!all_finite(p->link_06.theta, 13)) return 51;
-  if (!all_finite(&p->link_06.theta_adapt, 1)) return 52;
-  if (!all_finite(p->link_06.theta_rate_dt, 13)) return 53;
-  if (!all_finite(p->link_06.theta_lower, 13)) return 54;
-  if (!all_finite(p->link_06.theta_upper, 13)) return 55;
-  if (!all_finite(&p->cylinder_01.mount_a, 1)) return 56;
-  if (!all_finite(&p->cylinder_01.mount_b, 1)) return 57;
-  if (!all_finite(&p->cylinder_01.mount_phi0, 1)) return 58;
-  if (!all_finite(&p->cylinder_01.closed_length, 1)) return 59;
-  if (!all_finite(&p->cylinder_01.jacobian_sign, 1)) return 60;
-  if (!all_finite(&p->cylinder_01.jacobian_min, 1)) return 61;
-  if (!all_finite(&p->cylinder_01.area_a, 1) || !all_positive(&p->cylinder_01.area_a, 1)) return 62;
-  if (!all_finite(&p->cylinder_01.area_b, 1) || !all_positive(&p->cylinder_01.area_b, 1)) return 63;
-  if (!all_finite(&p->cylinder_01.stroke, 1) || !all_positive(&p->cylinder_01.stroke, 1)) return 64;
-  if (!all_finite(&p->cylinder_01.dead_volume_a, 1)) return 65;
-  if (!all_finite(&p->cylinder_01.dead_volume_b, 1)) return 66;
-  if (!all_finite(p->cylinder_01.valve_coefficients, 4) || !all_positive(p->cylinder_01.valve_coefficients, 4)) return 67;
-  if (!all_finite(&p->cylinder_01.force_gain, 1) || !all_positive(&p->cylinder_01.force_gain, 1)) return 68;
-  if (!all_finite(&p->cylinder_01.velocity_gain, 1) || !all_positive(&p->cylinder_01.velocity_gain, 1)) return 69;
-  if (!all_finite(&p->cylinder_01.friction_smoothing, 1) || !all_positive(&p->cylinder_01.friction_smoothing, 1)) return 70;
-  if (!all_finite(p->cylinder_01.friction, 4)) return 71;
-  if (!all_finite(&p->cylinder_01.friction_adapt, 1)) return 72;
-  if (!all_finite(p->cylinder_01.friction_rate_dt, 4)) return 73;
-  if (!all_finite(p->cylinder_01.friction_lower, 4)) return 74;
-  if (!all_finite(p->cylinder_01.friction_upper, 4)) return 75;
-  if (!all_finite(p->cylinder_01.cylinder, 3)) return 76;
-  if (!all_finite(&p->cylinder_01.cylinder_adapt, 1)) return 77;
-  if (!all_finite(p->cylinder_01.cylinder_rate_dt, 3)) return 78;
-  if (!all_finite(p->cylinder_01.cylinder_lower, 3)) return 79;
-  if (!all_finite(p->cylinder_01.cylinder_upper, 3)) return 80;
-  if (!all_finite(&p->cylinder_01.sample_time, 1) || !all_positive(&p->cylinder_01.sample_time, 1)) return 81;
-  if (!all_finite(&p->cylinder_01.derivative_filter, 1)) return 82;
-  if (!all_finite(&p->cylinder_01.pressure_margin, 1) || !all_positive(&p->cylinder_01.pressure_margin, 1)) return 83;
-  if (!all_finite(&p->cylinder_01.stroke_margin, 1) || !all_positive(&p->cylinder_01.stroke_margin, 1)) return 84;
-  if (!all_finite(&p->cylinder_02.mount_a, 1)) return 85;
-  if (!all_finite(&p->cylinder_02.mount_b, 1)) return 86;
-  if (!all_finite(&p->cylinder_02.mount_phi0, 1)) return 87;
-  if (!all_finite(&p->cylinder_02.closed_length, 1)) return 88;
-  if (!all_finite(&p->cylinder_02.jacobian_sign, 1)) return 89;
-  if (!all_finite(&p->cylinder_02.jacobian_min, 1)) return 90;
-  if (!all_finite(&p->cylinder_02.area_a, 1) || !all_positive(&p->cylinder_02.area_a, 1)) return 91;
-  if (!all_finite(&p->cylinder_02.area_b, 1) || !all_positive(&p->cylinder_02.area_b, 1)) return 92;
-  if (!all_finite(&p->cylinder_02.stroke, 1) || !all_positive(&p->cylinder_02.stroke, 1)) return 93;
-  if (!all_finite(&p->cylinder_02.dead_volume_a, 1)) return 94;
-  if (!all_finite(&p->cylinder_02.dead_volume_b, 1)) return 95;
-  if (!all_finite(p->cylinder_02.valve_coefficients, 4) || !all_positive(p->cylinder_02.valve_coefficients, 4)) return 96;
-  if (!all_finite(&p->cylinder_02.force_gain, 1) || !all_positive(&p->cylinder_02.force_gain, 1)) return 97;
-  if (!all_finite(&p->cylinder_02.velocity_gain, 1) || !all_positive(&p->cylinder_02.velocity_gain, 1)) return 98;
-  if (!all_finite(&p->cylinder_02.friction_smoothing, 1) || !all_positive(&p->cylinder_02.friction_smoothing, 1)) return 99;
-  if (!all_finite(p->cylinder_02.friction, 4)) return 100;
-  if (!all_finite(&p->cylinder_02.friction_adapt, 1)) return 101;
-  if (!all_finite(p->cylinder_02.friction_rate_dt, 4)) return 102;
-  if (!all_finite(p->cylinder_02.friction_lower, 4)) return 103;
-  if (!all_finite(p->cylinder_02.friction_upper, 4)) return 104;
-  if (!all_finite(p->cylinder_02.cylinder, 3)) return 105;
-  if (!all_finite(&p->cylinder_02.cylinder_adapt, 1)) return 106;
-  if (!all_finite(p->cylinder_02.cylinder_rate_dt, 3)) return 107;
-  if (!all_finite(p->cylinder_02.cylinder_lower, 3)) return 108;
-  if (!all_finite(p->cylinder_02.cylinder_upper, 3)) return 109;
-  if (!all_finite(&p->cylinder_02.sample_time, 1) || !all_positive(&p->cylinder_02.sample_time, 1)) return 110;
-  if (!all_finite(&p->cylinder_02.derivative_filter, 1)) return 111;
-  if (!all_finite(&p->cylinder_02.pressure_margin, 1) || !all_positive(&p->cylinder_02.pressure_margin, 1)) return 112;
-  if (!all_finite(&p->cylinder_02.stroke_margin, 1) || !all_positive(&p->cylinder_02.stroke_margin, 1)) return 113;
-  if (!all_finite(&p->cylinder_03.mount_a, 1)) return 114;
-  if (!all_finite(&p->cylinder_03.mount_b, 1)) return 115;
-  if (!all_finite(&p->cylinder_03.mount_phi0, 1)) return 116;
-  if (!all_finite(&p->cylinder_03.closed_length, 1)) return 117;
-  if (!all_finite(&p->cylinder_03.jacobian_sign, 1)) return 118;
-  if (!all_finite(&p->cylinder_03.jacobian_min, 1)) return 119;
-  if (!all_finite(&p->cylinder_03.area_a, 1) || !all_positive(&p->cylinder_03.area_a, 1)) return 120;
-  if (!all_finite(&p->cylinder_03.area_b, 1) || !all_positive(&p->cylinder_03.area_b, 1)) return 121;
-  if (!all_finite(&p->cylinder_03.stroke, 1) || !all_positive(&p->cylinder_03.stroke, 1)) return 122;
-  if (!all_finite(&p->cylinder_03.dead_volume_a, 1)) return 123;
-  if (!all_finite(&p->cylinder_03.dead_volume_b, 1)) return 124;
-  if (!all_finite(p->cylinder_03.valve_coefficients, 4) || !all_positive(p->cylinder_03.valve_coefficients, 4)) return 125;
-  if (!all_finite(&p->cylinder_03.force_gain, 1) || !all_positive(&p->cylinder_03.force_gain, 1)) return 126;
-  if (!all_finite(&p->cylinder_03.velocity_gain, 1) || !all_positive(&p->cylinder_03.velocity_gain, 1)) return 127;
-  if (!all_finite(&p->cylinder_03.friction_smoothing, 1) || !all_positive(&p->cylinder_03.friction_smoothing, 1)) return 128;
-  if (!all_finite(p->cylinder_03.friction, 4)) return 129;
-  if (!all_finite(&p->cylinder_03.friction_adapt, 1)) return 130;
-  if (!all_finite(p->cylinder_03.friction_rate_dt, 4)) return 131;
-  if (!all_finite(p->cylinder_03.friction_lower, 4)) return 132;
-  if (!all_finite(p->cylinder_03.friction_upper, 4)) return 133;
-  if (!all_finite(p->cylinder_03.cylinder, 3)) return 134;
-  if (!all_finite(&p->cylinder_03.cylinder_adapt, 1)) return 135;
-  if (!all_finite(p->cylinder_03.cylinder_rate_dt, 3)) return 136;
-  if (!all_finite(p->cylinder_03.cylinder_lower, 3)) return 137;
-  if (!all_finite(p->cylinder_03.cylinder_upper, 3)) return 138;
-  if (!all_finite(&p->cylinder_03.sample_time, 1) || !all_positive(&p->cylinder_03.sample_time, 1)) return 139;
-  if (!all_finite(&p->cylinder_03.derivative_filter, 1)) return 140;
-  if (!all_finite(&p->cylinder_03.pressure_margin, 1) || !all_positive(&p->cylinder_03.pressure_margin, 1)) return 141;
-  if (!all_finite(&p->cylinder_03.stroke_margin, 1) || !all_positive(&p->cylinder_03.stroke_margin, 1)) return 142;
-  if (!all_finite(&p->cylinder_04.mount_a, 1)) return 143;
-  if (!all_finite(&p->cylinder_04.mount_b, 1)) return 144;
-  if (!all_finite(&p->cylinder_04.mount_phi0, 1)) return 145;
-  if (!all_finite(&p->cylinder_04.closed_length, 1)) return 146;
-  if (!all_finite(&p->cylinder_04.jacobian_sign, 1)) return 147;
-  if (!all_finite(&p->cylinder_04.jacobian_min, 1)) return 148;
-  if (!all_finite(&p->cylinder_04.area_a, 1) || !all_positive(&p->cylinder_04.area_a, 1)) return 149;
-  if (!all_finite(&p->cylinder_04.area_b, 1) || !all_positive(&p->cylinder_04.area_b, 1)) return 150;
-  if (!all_finite(&p->cylinder_04.stroke, 1) || !all_positive(&p->cylinder_04.stroke, 1)) return 151;
-  if (!all_finite(&p->cylinder_04.dead_volume_a, 1)) return 152;
-  if (!all_finite(&p->cylinder_04.dead_volume_b, 1)) return 153;
-  if (!all_finite(p->cylinder_04.valve_coefficients, 4) || !all_positive(p->cylinder_04.valve_coefficients, 4)) return 154;
-  if (!all_finite(&p->cylinder_04.force_gain, 1) || !all_positive(&p->cylinder_04.force_gain, 1)) return 155;
-  if (!all_finite(&p->cylinder_04.velocity_gain, 1) || !all_positive(&p->cylinder_04.velocity_gain, 1)) return 156;
-  if (!all_finite(&p->cylinder_04.friction_smoothing, 1) || !all_positive(&p->cylinder_04.friction_smoothing, 1)) return 157;
-  if (!all_finite(p->cylinder_04.friction, 4)) return 158;
-  if (!all_finite(&p->cylinder_04.friction_adapt, 1)) return 159;
-  if (!all_finite(p->cylinder_04.friction_rate_dt, 4)) return 160;
-  if (!all_finite(p->cylinder_04.friction_lower, 4)) return 161;
-  if (!all_finite(p->cylinder_04.friction_upper, 4)) return 162;
-  if (!all_finite(p->cylinder_04.cylinder, 3)) return 163;
-  if (!all_finite(&p->cylinder_04.cylinder_adapt, 1)) return 164;
-  if (!all_finite(p->cylinder_04.cylinder_rate_dt, 3)) return 165;
-  if (!all_finite(p->cylinder_04.cylinder_lower, 3)) return 166;
-  if (!all_finite(p->cylinder_04.cylinder_upper, 3)) return 167;
-  if (!all_finite(&p->cylinder_04.sample_time, 1) || !all_positive(&p->cylinder_04.sample_time, 1)) return 168;
-  if (!all_finite(&p->cylinder_04.derivative_filter, 1)) return 169;
-  if (!all_finite(&p->cylinder_04.pressure_margin, 1) || !all_positive(&p->cylinder_04.pressure_margin, 1)) return 170;
-  if (!all_finite(&p->cylinder_04.stroke_margin, 1) || !all_positive(&p->cylinder_04.stroke_margin, 1)) return 171;
-  if (!all_finite(&p->cylinder_05.mount_a, 1)) return 172;
-  if (!all_finite(&p->cylinder_05.mount_b, 1)) return 173;
-  if (!all_finite(&p->cylinder_05.mount_phi0, 1)) return 174;
-  if (!all_finite(&p->cylinder_05.closed_length, 1)) return 175;
-  if (!all_finite(&p->cylinder_05.jacobian_sign, 1)) return 176;
-  if (!all_finite(&p->cylinder_05.jacobian_min, 1)) return 177;
-  if (!all_finite(&p->cylinder_05.area_a, 1) || !all_positive(&p->cylinder_05.area_a, 1)) return 178;
-  if (!all_finite(&p->cylinder_05.area_b, 1) || !all_positive(&p->cylinder_05.area_b, 1)) return 179;
-  if (!all_finite(&p->cylinder_05.stroke, 1) || !all_positive(&p->cylinder_05.stroke, 1)) return 180;
-  if (!all_finite(&p->cylinder_05.dead_volume_a, 1)) return 181;
-  if (!all_finite(&p->cylinder_05.dead_volume_b, 1)) return 182;
-  if (!all_finite(p->cylinder_05.valve_coefficients, 4) || !all_positive(p->cylinder_05.valve_coefficients, 4)) return 183;
-  if (!all_finite(&p->cylinder_05.force_gain, 1) || !all_positive(&p->cylinder_05.force_gain, 1)) return 184;
-  if (!all_finite(&p->cylinder_05.velocity_gain, 1) || !all_positive(&p->cylinder_05.velocity_gain, 1)) return 185;
-  if (!all_finite(&p->cylinder_05.friction_smoothing, 1) || !all_positive(&p->cylinder_05.friction_smoothing, 1)) return 186;
-  if (!all_finite(p->cylinder_05.friction, 4)) return 187;
-  if (!all_finite(&p->cylinder_05.friction_adapt, 1)) return 188;
-  if (!all_finite(p->cylinder_05.friction_rate_dt, 4)) return 189;
-  if (!all_finite(p->cylinder_05.friction_lower, 4)) return 190;
-  if (!all_finite(p->cylinder_05.friction_upper, 4)) return 191;
-  if (!all_finite(p->cylinder_05.cylinder, 3)) return 192;
-  if (!all_finite(&p->cylinder_05.cylinder_adapt, 1)) return 193;
-  if (!all_finite(p->cylinder_05.cylinder_rate_dt, 3)) return 194;
-  if (!all_finite(p->cylinder_05.cylinder_lower, 3)) return 195;
-  if (!all_finite(p->cylinder_05.cylinder_upper, 3)) return 196;
-  if (!all_finite(&p->cylinder_05.sample_time, 1) || !all_positive(&p->cylinder_05.sample_time, 1)) return 197;
-  if (!all_finite(&p->cylinder_05.derivative_filter, 1)) return 198;
-  if (!all_finite(&p->cylinder_05.pressure_margin, 1) || !all_positive(&p->cylinder_05.pressure_margin, 1)) return 199;
-  if (!all_finite(&p->cylinder_05.stroke_margin, 1) || !all_positive(&p->cylinder_05.stroke_margin, 1)) return 200;
-  if (!all_finite(&p->cylinder_06.mount_a, 1)) return 201;
-  if (!all_finite(&p->cylinder_06.mount_b, 1)) return 202;
-  if (!all_finite(&p->cylinder_06.mount_phi0, 1)) return 203;
-  if (!all_finite(&p->cylinder_06.closed_length, 1)) return 204;
-  if (!all_finite(&p->cylinder_06.jacobian_sign, 1)) return 205;
-  if (!all_finite(&p->cylinder_06.jacobian_min, 1)) return 206;
-  if (!all_finite(&p->cylinder_06.area_a, 1) || !all_positive(&p->cylinder_06.area_a, 1)) return 207;
-  if (!all_finite(&p->cylinder_06.area_b, 1) || !all_positive(&p->cylinder_06.area_b, 1)) return 208;
-  if (!all_finite(&p->cylinder_06.stroke, 1) || !all_positive(&p->cylinder_06.stroke, 1)) return 209;
-  if (!all_finite(&p->cylinder_06.dead_volume_a, 1)) return 210;
-  if (!all_finite(&p->cylinder_06.dead_volume_b, 1)) return 211;
-  if (!all_finite(p->cylinder_06.valve_coefficients, 4) || !all_positive(p->cylinder_06.valve_coefficients, 4)) return 212;
-  if (!all_finite(&p->cylinder_06.force_gain, 1) || !all_positive(&p->cylinder_06.force_gain, 1)) return 213;
-  if (!all_finite(&p->cylinder_06.velocity_gain, 1) || !all_positive(&p->cylinder_06.velocity_gain, 1)) return 214;
-  if (!all_finite(&p->cylinder_06.friction_smoothing, 1) || !all_positive(&p->cylinder_06.friction_smoothing, 1)) return 215;
-  if (!all_finite(p->cylinder_06.friction, 4)) return 216;
-  if (!all_finite(&p->cylinder_06.friction_adapt, 1)) return 217;
-  if (!all_finite(p->cylinder_06.friction_rate_dt, 4)) return 218;
-  if (!all_finite(p->cylinder_06.friction_lower, 4)) return 219;
-  if (!all_finite(p->cylinder_06.friction_upper, 4)) return 220;
-  if (!all_finite(p->cylinder_06.cylinder, 3)) return 221;
-  if (!all_finite(&p->cylinder_06.cylinder_adapt, 1)) return 222;
-  if (!all_finite(p->cylinder_06.cylinder_rate_dt, 3)) return 223;
-  if (!all_finite(p->cylinder_06.cylinder_lower, 3)) return 224;
-  if (!all_finite(p->cylinder_06.cylinder_upper, 3)) return 225;
-  if (!all_finite(&p->cylinder_06.sample_time, 1) || !all_positive(&p->cylinder_06.sample_time, 1)) return 226;
-  if (!all_finite(&p->cylinder_06.derivative_filter, 1)) return 227;
-  if (!all_finite(&p->cylinder_06.pressure_margin, 1) || !all_positive(&p->cylinder_06.pressure_margin, 1)) return 228;
-  if (!all_finite(&p->cylinder_06.stroke_margin, 1) || !all_positive(&p->cylinder_06.stroke_margin, 1)) return 229;
+  if (!all_finite(&p->references.lambda_joint_01, 1)) return 1;
+  if (!all_finite(&p->references.lambda_joint_02, 1)) return 1;
+  if (!all_finite(&p->references.lambda_joint_03, 1)) return 1;
+  if (!all_finite(&p->references.lambda_joint_04, 1)) return 1;
+  if (!all_finite(&p->references.lambda_joint_05, 1)) return 1;
+  if (!all_finite(&p->references.lambda_joint_06, 1)) return 1;
+  if (!all_finite(p->link_01.origin_rotation, 9)) return 1;
+  if (!all_finite(p->link_01.origin_translation, 3)) return 1;
+  if (!all_finite(p->link_01.velocity_gain, 6)) return 1;
+  if (!all_finite(p->link_01.theta, 13)) return 1;
+  if (!all_finite(&p->link_01.theta_adapt, 1)) return 1;
+  if (!all_finite(p->link_01.theta_rate_dt, 13)) return 1;
+  if (!all_finite(p->link_01.theta_lower, 13)) return 1;
+  if (!all_finite(p->link_01.theta_upper, 13)) return 1;
+  if (!all_finite(p->link_02.origin_rotation, 9)) return 1;
+  if (!all_finite(p->link_02.origin_translation, 3)) return 1;
+  if (!all_finite(p->link_02.velocity_gain, 6)) return 1;
+  if (!all_finite(p->link_02.theta, 13)) return 1;
+  if (!all_finite(&p->link_02.theta_adapt, 1)) return 1;
+  if (!all_finite(p->link_02.theta_rate_dt, 13)) return 1;
+  if (!all_finite(p->link_02.theta_lower, 13)) return 1;
+  if (!all_finite(p->link_02.theta_upper, 13)) return 1;
+  if (!all_finite(p->link_03.origin_rotation, 9)) return 1;
+  if (!all_finite(p->link_03.origin_translation, 3)) return 1;
+  if (!all_finite(p->link_03.velocity_gain, 6)) return 1;
+  if (!all_finite(p->link_03.theta, 13)) return 1;
+  if (!all_finite(&p->link_03.theta_adapt, 1)) return 1;
+  if (!all_finite(p->link_03.theta_rate_dt, 13)) return 1;
+  if (!all_finite(p->link_03.theta_lower, 13)) return 1;
+  if (!all_finite(p->link_03.theta_upper, 13)) return 1;
+  if (!all_finite(p->link_04.origin_rotation, 9)) return 1;
+  if (!all_finite(p->link_04.origin_translation, 3)) return 1;
+  if (!all_finite(p->link_04.velocity_gain, 6)) return 1;
+  if (!all_finite(p->link_04.theta, 13)) return 1;
+  if (!all_finite(&p->link_04.theta_adapt, 1)) return 1;
+  if (!all_finite(p->link_04.theta_rate_dt, 13)) return 1;
+  if (!all_finite(p->link_04.theta_lower, 13)) return 1;
+  if (!all_finite(p->link_04.theta_upper, 13)) return 1;
+  if (!all_finite(p->link_05.origin_rotation, 9)) return 1;
+  if (!all_finite(p->link_05.origin_translation, 3)) return 1;
+  if (!all_finite(p->link_05.velocity_gain, 6)) return 1;
+  if (!all_finite(p->link_05.theta, 13)) return 1;
+  if (!all_finite(&p->link_05.theta_adapt, 1)) return 1;
+  if (!all_finite(p->link_05.theta_rate_dt, 13)) return 1;
+  if (!all_finite(p->link_05.theta_lower, 13)) return 1;
+  if (!all_finite(p->link_05.theta_upper, 13)) return 1;
+  if (!all_finite(p->link_06.origin_rotation, 9)) return 1;
+  if (!all_finite(p->link_06.origin_translation, 3)) return 1;
+  if (!all_finite(p->link_06.velocity_gain, 6)) return 1;
+  if (!all_finite(p->link_06.theta, 13)) return 1;
+  if (!all_finite(&p->link_06.theta_adapt, 1)) return 1;
+  if (!all_finite(p->link_06.theta_rate_dt, 13)) return 1;
+  if (!all_finite(p->link_06.theta_lower, 13)) return 1;
+  if (!all_finite(p->link_06.theta_upper, 13)) return 1;
+  if (!all_finite(&p->cylinder_01.mount_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_01.mount_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_01.mount_phi0, 1)) return 1;
+  if (!all_finite(&p->cylinder_01.closed_length, 1)) return 1;
+  if (!all_finite(&p->cylinder_01.jacobian_sign, 1)) return 1;
+  if (!all_finite(&p->cylinder_01.jacobian_min, 1)) return 1;
+  if (!all_finite(&p->cylinder_01.area_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_01.area_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_01.stroke, 1)) return 1;
+  if (!all_finite(&p->cylinder_01.dead_volume_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_01.dead_volume_b, 1)) return 1;
+  if (!all_finite(p->cylinder_01.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_01.force_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_01.velocity_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_01.friction_smoothing, 1)) return 1;
+  if (!all_finite(p->cylinder_01.friction, 4)) return 1;
+  if (!all_finite(&p->cylinder_01.friction_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_01.friction_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_01.friction_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_01.friction_upper, 4)) return 1;
+  if (!all_finite(p->cylinder_01.cylinder, 3)) return 1;
+  if (!all_finite(&p->cylinder_01.cylinder_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_01.cylinder_rate_dt, 3)) return 1;
+  if (!all_finite(p->cylinder_01.cylinder_lower, 3)) return 1;
+  if (!all_finite(p->cylinder_01.cylinder_upper, 3)) return 1;
+  if (!all_finite(&p->cylinder_01.sample_time, 1)) return 1;
+  if (!all_finite(&p->cylinder_01.derivative_filter, 1)) return 1;
+  if (!all_finite(&p->cylinder_01.pressure_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_01.stroke_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_02.mount_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_02.mount_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_02.mount_phi0, 1)) return 1;
+  if (!all_finite(&p->cylinder_02.closed_length, 1)) return 1;
+  if (!all_finite(&p->cylinder_02.jacobian_sign, 1)) return 1;
+  if (!all_finite(&p->cylinder_02.jacobian_min, 1)) return 1;
+  if (!all_finite(&p->cylinder_02.area_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_02.area_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_02.stroke, 1)) return 1;
+  if (!all_finite(&p->cylinder_02.dead_volume_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_02.dead_volume_b, 1)) return 1;
+  if (!all_finite(p->cylinder_02.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_02.force_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_02.velocity_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_02.friction_smoothing, 1)) return 1;
+  if (!all_finite(p->cylinder_02.friction, 4)) return 1;
+  if (!all_finite(&p->cylinder_02.friction_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_02.friction_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_02.friction_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_02.friction_upper, 4)) return 1;
+  if (!all_finite(p->cylinder_02.cylinder, 3)) return 1;
+  if (!all_finite(&p->cylinder_02.cylinder_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_02.cylinder_rate_dt, 3)) return 1;
+  if (!all_finite(p->cylinder_02.cylinder_lower, 3)) return 1;
+  if (!all_finite(p->cylinder_02.cylinder_upper, 3)) return 1;
+  if (!all_finite(&p->cylinder_02.sample_time, 1)) return 1;
+  if (!all_finite(&p->cylinder_02.derivative_filter, 1)) return 1;
+  if (!all_finite(&p->cylinder_02.pressure_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_02.stroke_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_03.mount_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_03.mount_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_03.mount_phi0, 1)) return 1;
+  if (!all_finite(&p->cylinder_03.closed_length, 1)) return 1;
+  if (!all_finite(&p->cylinder_03.jacobian_sign, 1)) return 1;
+  if (!all_finite(&p->cylinder_03.jacobian_min, 1)) return 1;
+  if (!all_finite(&p->cylinder_03.area_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_03.area_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_03.stroke, 1)) return 1;
+  if (!all_finite(&p->cylinder_03.dead_volume_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_03.dead_volume_b, 1)) return 1;
+  if (!all_finite(p->cylinder_03.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_03.force_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_03.velocity_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_03.friction_smoothing, 1)) return 1;
+  if (!all_finite(p->cylinder_03.friction, 4)) return 1;
+  if (!all_finite(&p->cylinder_03.friction_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_03.friction_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_03.friction_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_03.friction_upper, 4)) return 1;
+  if (!all_finite(p->cylinder_03.cylinder, 3)) return 1;
+  if (!all_finite(&p->cylinder_03.cylinder_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_03.cylinder_rate_dt, 3)) return 1;
+  if (!all_finite(p->cylinder_03.cylinder_lower, 3)) return 1;
+  if (!all_finite(p->cylinder_03.cylinder_upper, 3)) return 1;
+  if (!all_finite(&p->cylinder_03.sample_time, 1)) return 1;
+  if (!all_finite(&p->cylinder_03.derivative_filter, 1)) return 1;
+  if (!all_finite(&p->cylinder_03.pressure_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_03.stroke_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_04.mount_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_04.mount_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_04.mount_phi0, 1)) return 1;
+  if (!all_finite(&p->cylinder_04.closed_length, 1)) return 1;
+  if (!all_finite(&p->cylinder_04.jacobian_sign, 1)) return 1;
+  if (!all_finite(&p->cylinder_04.jacobian_min, 1)) return 1;
+  if (!all_finite(&p->cylinder_04.area_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_04.area_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_04.stroke, 1)) return 1;
+  if (!all_finite(&p->cylinder_04.dead_volume_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_04.dead_volume_b, 1)) return 1;
+  if (!all_finite(p->cylinder_04.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_04.force_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_04.velocity_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_04.friction_smoothing, 1)) return 1;
+  if (!all_finite(p->cylinder_04.friction, 4)) return 1;
+  if (!all_finite(&p->cylinder_04.friction_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_04.friction_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_04.friction_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_04.friction_upper, 4)) return 1;
+  if (!all_finite(p->cylinder_04.cylinder, 3)) return 1;
+  if (!all_finite(&p->cylinder_04.cylinder_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_04.cylinder_rate_dt, 3)) return 1;
+  if (!all_finite(p->cylinder_04.cylinder_lower, 3)) return 1;
+  if (!all_finite(p->cylinder_04.cylinder_upper, 3)) return 1;
+  if (!all_finite(&p->cylinder_04.sample_time, 1)) return 1;
+  if (!all_finite(&p->cylinder_04.derivative_filter, 1)) return 1;
+  if (!all_finite(&p->cylinder_04.pressure_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_04.stroke_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_05.mount_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_05.mount_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_05.mount_phi0, 1)) return 1;
+  if (!all_finite(&p->cylinder_05.closed_length, 1)) return 1;
+  if (!all_finite(&p->cylinder_05.jacobian_sign, 1)) return 1;
+  if (!all_finite(&p->cylinder_05.jacobian_min, 1)) return 1;
+  if (!all_finite(&p->cylinder_05.area_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_05.area_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_05.stroke, 1)) return 1;
+  if (!all_finite(&p->cylinder_05.dead_volume_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_05.dead_volume_b, 1)) return 1;
+  if (!all_finite(p->cylinder_05.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_05.force_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_05.velocity_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_05.friction_smoothing, 1)) return 1;
+  if (!all_finite(p->cylinder_05.friction, 4)) return 1;
+  if (!all_finite(&p->cylinder_05.friction_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_05.friction_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_05.friction_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_05.friction_upper, 4)) return 1;
+  if (!all_finite(p->cylinder_05.cylinder, 3)) return 1;
+  if (!all_finite(&p->cylinder_05.cylinder_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_05.cylinder_rate_dt, 3)) return 1;
+  if (!all_finite(p->cylinder_05.cylinder_lower, 3)) return 1;
+  if (!all_finite(p->cylinder_05.cylinder_upper, 3)) return 1;
+  if (!all_finite(&p->cylinder_05.sample_time, 1)) return 1;
+  if (!all_finite(&p->cylinder_05.derivative_filter, 1)) return 1;
+  if (!all_finite(&p->cylinder_05.pressure_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_05.stroke_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_06.mount_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_06.mount_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_06.mount_phi0, 1)) return 1;
+  if (!all_finite(&p->cylinder_06.closed_length, 1)) return 1;
+  if (!all_finite(&p->cylinder_06.jacobian_sign, 1)) return 1;
+  if (!all_finite(&p->cylinder_06.jacobian_min, 1)) return 1;
+  if (!all_finite(&p->cylinder_06.area_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_06.area_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_06.stroke, 1)) return 1;
+  if (!all_finite(&p->cylinder_06.dead_volume_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_06.dead_volume_b, 1)) return 1;
+  if (!all_finite(p->cylinder_06.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_06.force_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_06.velocity_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_06.friction_smoothing, 1)) return 1;
+  if (!all_finite(p->cylinder_06.friction, 4)) return 1;
+  if (!all_finite(&p->cylinder_06.friction_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_06.friction_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_06.friction_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_06.friction_upper, 4)) return 1;
+  if (!all_finite(p->cylinder_06.cylinder, 3)) return 1;
+  if (!all_finite(&p->cylinder_06.cylinder_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_06.cylinder_rate_dt, 3)) return 1;
+  if (!all_finite(p->cylinder_06.cylinder_lower, 3)) return 1;
+  if (!all_finite(p->cylinder_06.cylinder_upper, 3)) return 1;
+  if (!all_finite(&p->cylinder_06.sample_time, 1)) return 1;
+  if (!all_finite(&p->cylinder_06.derivative_filter, 1)) return 1;
+  if (!all_finite(&p->cylinder_06.pressure_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_06.stroke_margin, 1)) return 1;
+  if (!all_positive(&p->references.lambda_joint_01, 1)) return 2;
+  if (!all_positive(&p->references.lambda_joint_02, 1)) return 2;
+  if (!all_positive(&p->references.lambda_joint_03, 1)) return 2;
+  if (!all_positive(&p->references.lambda_joint_04, 1)) return 2;
+  if (!all_positive(&p->references.lambda_joint_05, 1)) return 2;
+  if (!all_positive(&p->references.lambda_joint_06, 1)) return 2;
+  if (!all_positive(p->link_01.velocity_gain, 6)) return 2;
+  if (!all_positive(p->link_02.velocity_gain, 6)) return 2;
+  if (!all_positive(p->link_03.velocity_gain, 6)) return 2;
+  if (!all_positive(p->link_04.velocity_gain, 6)) return 2;
+  if (!all_positive(p->link_05.velocity_gain, 6)) return 2;
+  if (!all_positive(p->link_06.velocity_gain, 6)) return 2;
+  if (!all_positive(&p->cylinder_01.mount_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_01.mount_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_01.closed_length, 1)) return 2;
+  if (!all_positive(&p->cylinder_01.jacobian_min, 1)) return 2;
+  if (!all_positive(&p->cylinder_01.area_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_01.area_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_01.stroke, 1)) return 2;
+  if (!all_positive(p->cylinder_01.valve_coefficients, 4)) return 2;
+  if (!all_positive(&p->cylinder_01.force_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_01.velocity_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_01.friction_smoothing, 1)) return 2;
+  if (!all_positive(&p->cylinder_01.sample_time, 1)) return 2;
+  if (!all_positive(&p->cylinder_01.pressure_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_01.stroke_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_02.mount_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_02.mount_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_02.closed_length, 1)) return 2;
+  if (!all_positive(&p->cylinder_02.jacobian_min, 1)) return 2;
+  if (!all_positive(&p->cylinder_02.area_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_02.area_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_02.stroke, 1)) return 2;
+  if (!all_positive(p->cylinder_02.valve_coefficients, 4)) return 2;
+  if (!all_positive(&p->cylinder_02.force_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_02.velocity_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_02.friction_smoothing, 1)) return 2;
+  if (!all_positive(&p->cylinder_02.sample_time, 1)) return 2;
+  if (!all_positive(&p->cylinder_02.pressure_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_02.stroke_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_03.mount_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_03.mount_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_03.closed_length, 1)) return 2;
+  if (!all_positive(&p->cylinder_03.jacobian_min, 1)) return 2;
+  if (!all_positive(&p->cylinder_03.area_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_03.area_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_03.stroke, 1)) return 2;
+  if (!all_positive(p->cylinder_03.valve_coefficients, 4)) return 2;
+  if (!all_positive(&p->cylinder_03.force_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_03.velocity_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_03.friction_smoothing, 1)) return 2;
+  if (!all_positive(&p->cylinder_03.sample_time, 1)) return 2;
+  if (!all_positive(&p->cylinder_03.pressure_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_03.stroke_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_04.mount_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_04.mount_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_04.closed_length, 1)) return 2;
+  if (!all_positive(&p->cylinder_04.jacobian_min, 1)) return 2;
+  if (!all_positive(&p->cylinder_04.area_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_04.area_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_04.stroke, 1)) return 2;
+  if (!all_positive(p->cylinder_04.valve_coefficients, 4)) return 2;
+  if (!all_positive(&p->cylinder_04.force_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_04.velocity_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_04.friction_smoothing, 1)) return 2;
+  if (!all_positive(&p->cylinder_04.sample_time, 1)) return 2;
+  if (!all_positive(&p->cylinder_04.pressure_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_04.stroke_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_05.mount_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_05.mount_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_05.closed_length, 1)) return 2;
+  if (!all_positive(&p->cylinder_05.jacobian_min, 1)) return 2;
+  if (!all_positive(&p->cylinder_05.area_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_05.area_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_05.stroke, 1)) return 2;
+  if (!all_positive(p->cylinder_05.valve_coefficients, 4)) return 2;
+  if (!all_positive(&p->cylinder_05.force_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_05.velocity_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_05.friction_smoothing, 1)) return 2;
+  if (!all_positive(&p->cylinder_05.sample_time, 1)) return 2;
+  if (!all_positive(&p->cylinder_05.pressure_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_05.stroke_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_06.mount_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_06.mount_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_06.closed_length, 1)) return 2;
+  if (!all_positive(&p->cylinder_06.jacobian_min, 1)) return 2;
+  if (!all_positive(&p->cylinder_06.area_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_06.area_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_06.stroke, 1)) return 2;
+  if (!all_positive(p->cylinder_06.valve_coefficients, 4)) return 2;
+  if (!all_positive(&p->cylinder_06.force_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_06.velocity_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_06.friction_smoothing, 1)) return 2;
+  if (!all_positive(&p->cylinder_06.sample_time, 1)) return 2;
+  if (!all_positive(&p->cylinder_06.pressure_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_06.stroke_margin, 1)) return 2;
+  if (!all_nonnegative(p->link_01.theta_rate_dt, 13)) return 3;
+  if (!all_nonnegative(p->link_02.theta_rate_dt, 13)) return 3;
+  if (!all_nonnegative(p->link_03.theta_rate_dt, 13)) return 3;
+  if (!all_nonnegative(p->link_04.theta_rate_dt, 13)) return 3;
+  if (!all_nonnegative(p->link_05.theta_rate_dt, 13)) return 3;
+  if (!all_nonnegative(p->link_06.theta_rate_dt, 13)) return 3;
+  if (!all_nonnegative(&p->cylinder_01.dead_volume_a, 1)) return 3;
+  if (!all_nonnegative(&p->cylinder_01.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_01.friction_rate_dt, 4)) return 3;
+  if (!all_nonnegative(p->cylinder_01.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(&p->cylinder_02.dead_volume_a, 1)) return 3;
+  if (!all_nonnegative(&p->cylinder_02.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_02.friction_rate_dt, 4)) return 3;
+  if (!all_nonnegative(p->cylinder_02.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(&p->cylinder_03.dead_volume_a, 1)) return 3;
+  if (!all_nonnegative(&p->cylinder_03.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_03.friction_rate_dt, 4)) return 3;
+  if (!all_nonnegative(p->cylinder_03.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(&p->cylinder_04.dead_volume_a, 1)) return 3;
+  if (!all_nonnegative(&p->cylinder_04.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_04.friction_rate_dt, 4)) return 3;
+  if (!all_nonnegative(p->cylinder_04.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(&p->cylinder_05.dead_volume_a, 1)) return 3;
+  if (!all_nonnegative(&p->cylinder_05.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_05.friction_rate_dt, 4)) return 3;
+  if (!all_nonnegative(p->cylinder_05.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(&p->cylinder_06.dead_volume_a, 1)) return 3;
+  if (!all_nonnegative(&p->cylinder_06.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_06.friction_rate_dt, 4)) return 3;
+  if (!all_nonnegative(p->cylinder_06.cylinder_rate_dt, 3)) return 3;
+  if (!all_switches(&p->link_01.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->link_02.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->link_03.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->link_04.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->link_05.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->link_06.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_01.friction_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_01.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_02.friction_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_02.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_03.friction_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_03.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_04.friction_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_04.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_05.friction_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_05.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_06.friction_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_06.cylinder_adapt, 1)) return 4;
+  if (!all_signs(&p->cylinder_01.jacobian_sign, 1)) return 5;
+  if (!all_signs(&p->cylinder_02.jacobian_sign, 1)) return 5;
+  if (!all_signs(&p->cylinder_03.jacobian_sign, 1)) return 5;
+  if (!all_signs(&p->cylinder_04.jacobian_sign, 1)) return 5;
+  if (!all_signs(&p->cylinder_05.jacobian_sign, 1)) return 5;
+  if (!all_signs(&p->cylinder_06.jacobian_sign, 1)) return 5;
+  if (!all_poles(&p->cylinder_01.derivative_filter, 1)) return 6;
+  if (!all_poles(&p->cylinder_02.derivative_filter, 1)) return 6;
+  if (!all_poles(&p->cylinder_03.derivative_filter, 1)) return 6;
+  if (!all_poles(&p->cylinder_04.derivative_filter, 1)) return 6;
+  if (!all_poles(&p->cylinder_05.derivative_filter, 1)) return 6;
+  if (!all_poles(&p->cylinder_06.derivative_filter, 1)) return 6;
+  if (!is_rotation(p->link_01.origin_rotation)) return 7;
+  if (!is_rotation(p->link_02.origin_rotation)) return 7;
+  if (!is_rotation(p->link_03.origin_rotation)) return 7;
+  if (!is_rotation(p->link_04.origin_rotation)) return 7;
+  if (!is_rotation(p->link_05.origin_rotation)) return 7;
+  if (!is_rotation(p->link_06.origin_rotation)) return 7;
+  if (!bounds_ordered(p->link_01.theta_lower, p->link_01.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->link_02.theta_lower, p->link_02.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->link_03.theta_lower, p->link_03.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->link_04.theta_lower, p->link_04.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->link_05.theta_lower, p->link_05.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->link_06.theta_lower, p->link_06.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->cylinder_01.friction_lower, p->cylinder_01.friction_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_01.cylinder_lower, p->cylinder_01.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_02.friction_lower, p->cylinder_02.friction_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_02.cylinder_lower, p->cylinder_02.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_03.friction_lower, p->cylinder_03.friction_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_03.cylinder_lower, p->cylinder_03.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_04.friction_lower, p->cylinder_04.friction_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_04.cylinder_lower, p->cylinder_04.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_05.friction_lower, p->cylinder_05.friction_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_05.cylinder_lower, p->cylinder_05.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_06.friction_lower, p->cylinder_06.friction_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_06.cylinder_lower, p->cylinder_06.cylinder_upper, 3)) return 8;
+  if (!all_within(p->link_01.theta, p->link_01.theta_lower, p->link_01.theta_upper, 13)) return 9;
+  if (!all_within(p->link_02.theta, p->link_02.theta_lower, p->link_02.theta_upper, 13)) return 9;
+  if (!all_within(p->link_03.theta, p->link_03.theta_lower, p->link_03.theta_upper, 13)) return 9;
+  if (!all_within(p->link_04.theta, p->link_04.theta_lower, p->link_04.theta_upper, 13)) return 9;
+  if (!all_within(p->link_05.theta, p->link_05.theta_lower, p->link_05.theta_upper, 13)) return 9;
+  if (!all_within(p->link_06.theta, p->link_06.theta_lower, p->link_06.theta_upper, 13)) return 9;
+  if (!all_within(p->cylinder_01.friction, p->cylinder_01.friction_lower, p->cylinder_01.friction_upper, 4)) return 9;
+  if (!all_within(p->cylinder_01.cylinder, p->cylinder_01.cylinder_lower, p->cylinder_01.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_02.friction, p->cylinder_02.friction_lower, p->cylinder_02.friction_upper, 4)) return 9;
+  if (!all_within(p->cylinder_02.cylinder, p->cylinder_02.cylinder_lower, p->cylinder_02.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_03.friction, p->cylinder_03.friction_lower, p->cylinder_03.friction_upper, 4)) return 9;
+  if (!all_within(p->cylinder_03.cylinder, p->cylinder_03.cylinder_lower, p->cylinder_03.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_04.friction, p->cylinder_04.friction_lower, p->cylinder_04.friction_upper, 4)) return 9;
+  if (!all_within(p->cylinder_04.cylinder, p->cylinder_04.cylinder_lower, p->cylinder_04.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_05.friction, p->cylinder_05.friction_lower, p->cylinder_05.friction_upper, 4)) return 9;
+  if (!all_within(p->cylinder_05.cylinder, p->cylinder_05.cylinder_lower, p->cylinder_05.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_06.friction, p->cylinder_06.friction_lower, p->cylinder_06.friction_upper, 4)) return 9;
+  if (!all_within(p->cylinder_06.cylinder, p->cylinder_06.cylinder_lower, p->cylinder_06.cylinder_upper, 3)) return 9;
+  return 0;
+}
+
+/* The state init sets up: estimates at their nominal values, filters at zero, not primed.
+ * The step restarts from it after a computation that was not finite, so that no finite
+ * but absurd state outlives the inputs or parameters that produced it. */
+static void reset_state(const chain_06_params_t *p, chain_06_state_t *s) {
   copy_values(s->link_01.theta_hat, p->link_01.theta, 13);
   copy_values(s->link_02.theta_hat, p->link_02.theta, 13);
   copy_values(s->link_03.theta_hat, p->link_03.theta, 13);
@@ -722,7 +994,17 @@ int chain_06_init(const chain_06_params_t *p, chain_06_state_t *s) {
   copy_values(s->cylinder_06.cylinder_hat, p->cylinder_06.cylinder, 3);
   s->cylinder_06.f_pr_previous = 0;
   s->cylinder_06.df_pr_previous = 0;
+  (void)p;
   s->primed = 0;
+}
+
+int chain_06_init(const chain_06_params_t *p, chain_06_state_t *s) {
+  int code;
+  if (s == 0) return -1;
+  s->initialized = 0;
+  code = chain_06_check_params(p);
+  if (code != 0) return code;
+  reset_state(p, s);
   s->initialized = CHAIN_06_STATE_MAGIC;
   return 0;
 }
@@ -736,33 +1018,69 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
     safe_outputs(out, CHAIN_06_STATUS_NOT_INITIALIZED);
     return out->status;
   }
+  /* One test per sensor with a physical range: outside it, or NaN (compares false). */
   if (
-      !VDC_ISFINITE(in->q_joint_01) ||
-      !VDC_ISFINITE(in->dq_joint_01) ||
-      !VDC_ISFINITE(in->q_joint_02) ||
-      !VDC_ISFINITE(in->dq_joint_02) ||
-      !VDC_ISFINITE(in->q_joint_03) ||
-      !VDC_ISFINITE(in->dq_joint_03) ||
-      !VDC_ISFINITE(in->q_joint_04) ||
-      !VDC_ISFINITE(in->dq_joint_04) ||
-      !VDC_ISFINITE(in->q_joint_05) ||
-      !VDC_ISFINITE(in->dq_joint_05) ||
-      !VDC_ISFINITE(in->q_joint_06) ||
-      !VDC_ISFINITE(in->dq_joint_06) ||
-      !VDC_ISFINITE(in->p_a_cylinder_01) ||
-      !VDC_ISFINITE(in->p_b_cylinder_01) ||
-      !VDC_ISFINITE(in->p_a_cylinder_02) ||
-      !VDC_ISFINITE(in->p_b_cylinder_02) ||
-      !VDC_ISFINITE(in->p_a_cylinder_03) ||
-      !VDC_ISFINITE(in->p_b_cylinder_03) ||
-      !VDC_ISFINITE(in->p_a_cylinder_04) ||
-      !VDC_ISFINITE(in->p_b_cylinder_04) ||
-      !VDC_ISFINITE(in->p_a_cylinder_05) ||
-      !VDC_ISFINITE(in->p_b_cylinder_05) ||
-      !VDC_ISFINITE(in->p_a_cylinder_06) ||
-      !VDC_ISFINITE(in->p_b_cylinder_06) ||
-      !VDC_ISFINITE(in->p_s) ||
-      !VDC_ISFINITE(in->p_t) ||
+      !(in->q_joint_01 >= (VDC_REAL)-0.655) | !(in->q_joint_01 <= (VDC_REAL)1.205) |
+      !(in->dq_joint_01 >= (VDC_REAL)-1.7999999999999998) | !(in->dq_joint_01 <= (VDC_REAL)1.7999999999999998) |
+      !(in->q_joint_02 >= (VDC_REAL)-0.655) | !(in->q_joint_02 <= (VDC_REAL)1.205) |
+      !(in->dq_joint_02 >= (VDC_REAL)-1.7999999999999998) | !(in->dq_joint_02 <= (VDC_REAL)1.7999999999999998) |
+      !(in->q_joint_03 >= (VDC_REAL)-0.655) | !(in->q_joint_03 <= (VDC_REAL)1.205) |
+      !(in->dq_joint_03 >= (VDC_REAL)-1.7999999999999998) | !(in->dq_joint_03 <= (VDC_REAL)1.7999999999999998) |
+      !(in->q_joint_04 >= (VDC_REAL)-0.655) | !(in->q_joint_04 <= (VDC_REAL)1.205) |
+      !(in->dq_joint_04 >= (VDC_REAL)-1.7999999999999998) | !(in->dq_joint_04 <= (VDC_REAL)1.7999999999999998) |
+      !(in->q_joint_05 >= (VDC_REAL)-0.655) | !(in->q_joint_05 <= (VDC_REAL)1.205) |
+      !(in->dq_joint_05 >= (VDC_REAL)-1.7999999999999998) | !(in->dq_joint_05 <= (VDC_REAL)1.7999999999999998) |
+      !(in->q_joint_06 >= (VDC_REAL)-0.655) | !(in->q_joint_06 <= (VDC_REAL)1.205) |
+      !(in->dq_joint_06 >= (VDC_REAL)-1.7999999999999998) | !(in->dq_joint_06 <= (VDC_REAL)1.7999999999999998) |
+      !(in->p_a_cylinder_01 >= (VDC_REAL)-100000.0) | !(in->p_a_cylinder_01 <= (VDC_REAL)40000000.0) |
+      !(in->p_b_cylinder_01 >= (VDC_REAL)-100000.0) | !(in->p_b_cylinder_01 <= (VDC_REAL)40000000.0) |
+      !(in->p_a_cylinder_02 >= (VDC_REAL)-100000.0) | !(in->p_a_cylinder_02 <= (VDC_REAL)40000000.0) |
+      !(in->p_b_cylinder_02 >= (VDC_REAL)-100000.0) | !(in->p_b_cylinder_02 <= (VDC_REAL)40000000.0) |
+      !(in->p_a_cylinder_03 >= (VDC_REAL)-100000.0) | !(in->p_a_cylinder_03 <= (VDC_REAL)40000000.0) |
+      !(in->p_b_cylinder_03 >= (VDC_REAL)-100000.0) | !(in->p_b_cylinder_03 <= (VDC_REAL)40000000.0) |
+      !(in->p_a_cylinder_04 >= (VDC_REAL)-100000.0) | !(in->p_a_cylinder_04 <= (VDC_REAL)40000000.0) |
+      !(in->p_b_cylinder_04 >= (VDC_REAL)-100000.0) | !(in->p_b_cylinder_04 <= (VDC_REAL)40000000.0) |
+      !(in->p_a_cylinder_05 >= (VDC_REAL)-100000.0) | !(in->p_a_cylinder_05 <= (VDC_REAL)40000000.0) |
+      !(in->p_b_cylinder_05 >= (VDC_REAL)-100000.0) | !(in->p_b_cylinder_05 <= (VDC_REAL)40000000.0) |
+      !(in->p_a_cylinder_06 >= (VDC_REAL)-100000.0) | !(in->p_a_cylinder_06 <= (VDC_REAL)40000000.0) |
+      !(in->p_b_cylinder_06 >= (VDC_REAL)-100000.0) | !(in->p_b_cylinder_06 <= (VDC_REAL)40000000.0) |
+      !(in->p_s >= (VDC_REAL)-100000.0) | !(in->p_s <= (VDC_REAL)40000000.0) |
+      !(in->p_t >= (VDC_REAL)-100000.0) | !(in->p_t <= (VDC_REAL)40000000.0)
+  ) {
+    if (
+        !VDC_ISFINITE(in->q_joint_01) ||
+        !VDC_ISFINITE(in->dq_joint_01) ||
+        !VDC_ISFINITE(in->q_joint_02) ||
+        !VDC_ISFINITE(in->dq_joint_02) ||
+        !VDC_ISFINITE(in->q_joint_03) ||
+        !VDC_ISFINITE(in->dq_joint_03) ||
+        !VDC_ISFINITE(in->q_joint_04) ||
+        !VDC_ISFINITE(in->dq_joint_04) ||
+        !VDC_ISFINITE(in->q_joint_05) ||
+        !VDC_ISFINITE(in->dq_joint_05) ||
+        !VDC_ISFINITE(in->q_joint_06) ||
+        !VDC_ISFINITE(in->dq_joint_06) ||
+        !VDC_ISFINITE(in->p_a_cylinder_01) ||
+        !VDC_ISFINITE(in->p_b_cylinder_01) ||
+        !VDC_ISFINITE(in->p_a_cylinder_02) ||
+        !VDC_ISFINITE(in->p_b_cylinder_02) ||
+        !VDC_ISFINITE(in->p_a_cylinder_03) ||
+        !VDC_ISFINITE(in->p_b_cylinder_03) ||
+        !VDC_ISFINITE(in->p_a_cylinder_04) ||
+        !VDC_ISFINITE(in->p_b_cylinder_04) ||
+        !VDC_ISFINITE(in->p_a_cylinder_05) ||
+        !VDC_ISFINITE(in->p_b_cylinder_05) ||
+        !VDC_ISFINITE(in->p_a_cylinder_06) ||
+        !VDC_ISFINITE(in->p_b_cylinder_06) ||
+        !VDC_ISFINITE(in->p_s) ||
+        !VDC_ISFINITE(in->p_t)
+    ) {
+      safe_outputs(out, CHAIN_06_STATUS_INPUT_NONFINITE);
+      return out->status;
+    }
+    status |= CHAIN_06_STATUS_SENSOR_RANGE;
+  }
+  if (
       !VDC_ISFINITE(ref->q_d_joint_01) ||
       !VDC_ISFINITE(ref->dq_d_joint_01) ||
       !VDC_ISFINITE(ref->ddq_d_joint_01) ||
@@ -1724,36 +2042,36 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   if (s->buffers.cylinder_06.flags[2] > CHAIN_06_HALF) status |= CHAIN_06_STATUS_DENOMINATOR;
   if (s->buffers.cylinder_06.flags[3] > CHAIN_06_HALF) status |= CHAIN_06_STATUS_SATURATED;
   if (
-      !all_finite(s->buffers.link_01.theta_next, 13) ||
-      !all_finite(s->buffers.link_02.theta_next, 13) ||
-      !all_finite(s->buffers.link_03.theta_next, 13) ||
-      !all_finite(s->buffers.link_04.theta_next, 13) ||
-      !all_finite(s->buffers.link_05.theta_next, 13) ||
-      !all_finite(s->buffers.link_06.theta_next, 13) ||
-      !all_finite(s->buffers.cylinder_01.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_01.cylinder_next, 3) ||
-      !VDC_ISFINITE(s->buffers.cylinder_01.f_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_01.df_pr_next) ||
-      !all_finite(s->buffers.cylinder_02.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_02.cylinder_next, 3) ||
-      !VDC_ISFINITE(s->buffers.cylinder_02.f_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_02.df_pr_next) ||
-      !all_finite(s->buffers.cylinder_03.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_03.cylinder_next, 3) ||
-      !VDC_ISFINITE(s->buffers.cylinder_03.f_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_03.df_pr_next) ||
-      !all_finite(s->buffers.cylinder_04.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_04.cylinder_next, 3) ||
-      !VDC_ISFINITE(s->buffers.cylinder_04.f_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_04.df_pr_next) ||
-      !all_finite(s->buffers.cylinder_05.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_05.cylinder_next, 3) ||
-      !VDC_ISFINITE(s->buffers.cylinder_05.f_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_05.df_pr_next) ||
-      !all_finite(s->buffers.cylinder_06.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_06.cylinder_next, 3) ||
-      !VDC_ISFINITE(s->buffers.cylinder_06.f_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_06.df_pr_next) ||
+      !(p->link_01.theta_adapt > CHAIN_06_HALF ? all_within(s->buffers.link_01.theta_next, p->link_01.theta_lower, p->link_01.theta_upper, 13) : all_finite(s->buffers.link_01.theta_next, 13)) ||
+      !(p->link_02.theta_adapt > CHAIN_06_HALF ? all_within(s->buffers.link_02.theta_next, p->link_02.theta_lower, p->link_02.theta_upper, 13) : all_finite(s->buffers.link_02.theta_next, 13)) ||
+      !(p->link_03.theta_adapt > CHAIN_06_HALF ? all_within(s->buffers.link_03.theta_next, p->link_03.theta_lower, p->link_03.theta_upper, 13) : all_finite(s->buffers.link_03.theta_next, 13)) ||
+      !(p->link_04.theta_adapt > CHAIN_06_HALF ? all_within(s->buffers.link_04.theta_next, p->link_04.theta_lower, p->link_04.theta_upper, 13) : all_finite(s->buffers.link_04.theta_next, 13)) ||
+      !(p->link_05.theta_adapt > CHAIN_06_HALF ? all_within(s->buffers.link_05.theta_next, p->link_05.theta_lower, p->link_05.theta_upper, 13) : all_finite(s->buffers.link_05.theta_next, 13)) ||
+      !(p->link_06.theta_adapt > CHAIN_06_HALF ? all_within(s->buffers.link_06.theta_next, p->link_06.theta_lower, p->link_06.theta_upper, 13) : all_finite(s->buffers.link_06.theta_next, 13)) ||
+      !(p->cylinder_01.friction_adapt > CHAIN_06_HALF ? all_within(s->buffers.cylinder_01.friction_next, p->cylinder_01.friction_lower, p->cylinder_01.friction_upper, 4) : all_finite(s->buffers.cylinder_01.friction_next, 4)) ||
+      !(p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? all_within(s->buffers.cylinder_01.cylinder_next, p->cylinder_01.cylinder_lower, p->cylinder_01.cylinder_upper, 3) : all_finite(s->buffers.cylinder_01.cylinder_next, 3)) ||
+      !all_bounded(&s->buffers.cylinder_01.f_pr_next, 1) ||
+      !all_bounded(&s->buffers.cylinder_01.df_pr_next, 1) ||
+      !(p->cylinder_02.friction_adapt > CHAIN_06_HALF ? all_within(s->buffers.cylinder_02.friction_next, p->cylinder_02.friction_lower, p->cylinder_02.friction_upper, 4) : all_finite(s->buffers.cylinder_02.friction_next, 4)) ||
+      !(p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? all_within(s->buffers.cylinder_02.cylinder_next, p->cylinder_02.cylinder_lower, p->cylinder_02.cylinder_upper, 3) : all_finite(s->buffers.cylinder_02.cylinder_next, 3)) ||
+      !all_bounded(&s->buffers.cylinder_02.f_pr_next, 1) ||
+      !all_bounded(&s->buffers.cylinder_02.df_pr_next, 1) ||
+      !(p->cylinder_03.friction_adapt > CHAIN_06_HALF ? all_within(s->buffers.cylinder_03.friction_next, p->cylinder_03.friction_lower, p->cylinder_03.friction_upper, 4) : all_finite(s->buffers.cylinder_03.friction_next, 4)) ||
+      !(p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? all_within(s->buffers.cylinder_03.cylinder_next, p->cylinder_03.cylinder_lower, p->cylinder_03.cylinder_upper, 3) : all_finite(s->buffers.cylinder_03.cylinder_next, 3)) ||
+      !all_bounded(&s->buffers.cylinder_03.f_pr_next, 1) ||
+      !all_bounded(&s->buffers.cylinder_03.df_pr_next, 1) ||
+      !(p->cylinder_04.friction_adapt > CHAIN_06_HALF ? all_within(s->buffers.cylinder_04.friction_next, p->cylinder_04.friction_lower, p->cylinder_04.friction_upper, 4) : all_finite(s->buffers.cylinder_04.friction_next, 4)) ||
+      !(p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? all_within(s->buffers.cylinder_04.cylinder_next, p->cylinder_04.cylinder_lower, p->cylinder_04.cylinder_upper, 3) : all_finite(s->buffers.cylinder_04.cylinder_next, 3)) ||
+      !all_bounded(&s->buffers.cylinder_04.f_pr_next, 1) ||
+      !all_bounded(&s->buffers.cylinder_04.df_pr_next, 1) ||
+      !(p->cylinder_05.friction_adapt > CHAIN_06_HALF ? all_within(s->buffers.cylinder_05.friction_next, p->cylinder_05.friction_lower, p->cylinder_05.friction_upper, 4) : all_finite(s->buffers.cylinder_05.friction_next, 4)) ||
+      !(p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? all_within(s->buffers.cylinder_05.cylinder_next, p->cylinder_05.cylinder_lower, p->cylinder_05.cylinder_upper, 3) : all_finite(s->buffers.cylinder_05.cylinder_next, 3)) ||
+      !all_bounded(&s->buffers.cylinder_05.f_pr_next, 1) ||
+      !all_bounded(&s->buffers.cylinder_05.df_pr_next, 1) ||
+      !(p->cylinder_06.friction_adapt > CHAIN_06_HALF ? all_within(s->buffers.cylinder_06.friction_next, p->cylinder_06.friction_lower, p->cylinder_06.friction_upper, 4) : all_finite(s->buffers.cylinder_06.friction_next, 4)) ||
+      !(p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? all_within(s->buffers.cylinder_06.cylinder_next, p->cylinder_06.cylinder_lower, p->cylinder_06.cylinder_upper, 3) : all_finite(s->buffers.cylinder_06.cylinder_next, 3)) ||
+      !all_bounded(&s->buffers.cylinder_06.f_pr_next, 1) ||
+      !all_bounded(&s->buffers.cylinder_06.df_pr_next, 1) ||
       !VDC_ISFINITE(s->buffers.link_01.tau_r) ||
       !VDC_ISFINITE(s->buffers.link_02.tau_r) ||
       !VDC_ISFINITE(s->buffers.link_03.tau_r) ||
@@ -1779,7 +2097,63 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
       !VDC_ISFINITE(s->buffers.cylinder_06.f_pr) ||
       !VDC_ISFINITE(s->buffers.cylinder_06.f_p)
   ) {
-    safe_outputs(out, status | CHAIN_06_STATUS_OUTPUT_NONFINITE);
+    int finite = 1;
+    finite = finite && all_finite(s->buffers.link_01.theta_next, 13);
+    finite = finite && all_finite(s->buffers.link_02.theta_next, 13);
+    finite = finite && all_finite(s->buffers.link_03.theta_next, 13);
+    finite = finite && all_finite(s->buffers.link_04.theta_next, 13);
+    finite = finite && all_finite(s->buffers.link_05.theta_next, 13);
+    finite = finite && all_finite(s->buffers.link_06.theta_next, 13);
+    finite = finite && all_finite(s->buffers.cylinder_01.friction_next, 4);
+    finite = finite && all_finite(s->buffers.cylinder_01.cylinder_next, 3);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.f_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.df_pr_next);
+    finite = finite && all_finite(s->buffers.cylinder_02.friction_next, 4);
+    finite = finite && all_finite(s->buffers.cylinder_02.cylinder_next, 3);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.f_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.df_pr_next);
+    finite = finite && all_finite(s->buffers.cylinder_03.friction_next, 4);
+    finite = finite && all_finite(s->buffers.cylinder_03.cylinder_next, 3);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.f_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.df_pr_next);
+    finite = finite && all_finite(s->buffers.cylinder_04.friction_next, 4);
+    finite = finite && all_finite(s->buffers.cylinder_04.cylinder_next, 3);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.f_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.df_pr_next);
+    finite = finite && all_finite(s->buffers.cylinder_05.friction_next, 4);
+    finite = finite && all_finite(s->buffers.cylinder_05.cylinder_next, 3);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.f_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.df_pr_next);
+    finite = finite && all_finite(s->buffers.cylinder_06.friction_next, 4);
+    finite = finite && all_finite(s->buffers.cylinder_06.cylinder_next, 3);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.f_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.df_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.link_01.tau_r);
+    finite = finite && VDC_ISFINITE(s->buffers.link_02.tau_r);
+    finite = finite && VDC_ISFINITE(s->buffers.link_03.tau_r);
+    finite = finite && VDC_ISFINITE(s->buffers.link_04.tau_r);
+    finite = finite && VDC_ISFINITE(s->buffers.link_05.tau_r);
+    finite = finite && VDC_ISFINITE(s->buffers.link_06.tau_r);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.u);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.f_pr);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.f_p);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.u);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.f_pr);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.f_p);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.u);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.f_pr);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.f_p);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.u);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.f_pr);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.f_p);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.u);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.f_pr);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.f_p);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.u);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.f_pr);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.f_p);
+    reset_state(p, s);
+    safe_outputs(out, status | (finite ? CHAIN_06_STATUS_STATE_RANGE : CHAIN_06_STATUS_OUTPUT_NONFINITE));
     return out->status;
   }
   out->tau_r_joint_01 = s->buffers.link_01.tau_r;

@@ -23,16 +23,26 @@
 extern "C" {
 #endif
 
-/* Status word bits (0 = all well). On not_initialized, input_nonfinite, output_nonfinite the step commands the safe
- * state: every valve command 0 (spool centred), all other outputs 0, controller state
- * unchanged. The other bits are informational: the command is finite and clamped. */
+/* Status word bits (0 = all well). On not_initialized, input_nonfinite, output_nonfinite, state_range the step commands the safe
+ * state: every valve command 0 (spool centred), all other outputs 0. The controller
+ * state is kept on not_initialized and input_nonfinite; on output_nonfinite and
+ * state_range it restarts as init sets it (estimates at their nominal values, filters
+ * at zero), so that no finite but absurd state outlives the inputs or parameters that
+ * produced it: once they are sane again, the next step is a first step after init.
+ * The other bits are informational: the command is finite and clamped. sensor_range:
+ * a sensor is outside the physical range given with its field below (joint limits
+ * widened by a tenth of the range, velocities within 3x their limit, pressures in
+ * [-0.1 MPa, 2 x nominal supply], plausible carrier motion); a value that enters no
+ * output leaves the outputs as they are. */
 #define CHAIN_06_STATUS_NOT_INITIALIZED (1u << 0) /* step called before a successful init (or with a NULL pointer) */
 #define CHAIN_06_STATUS_INPUT_NONFINITE (1u << 1) /* a sensor or reference value is NaN or infinite */
 #define CHAIN_06_STATUS_PRESSURE_RANGE (1u << 2) /* a chamber pressure is outside [p_t, p_s] (clamped) */
 #define CHAIN_06_STATUS_END_STOP (1u << 3) /* a piston is at or beyond an end stop (position clamped in the model) */
 #define CHAIN_06_STATUS_DENOMINATOR (1u << 4) /* a valve-inverse pressure drop or a transmission Jacobian was floored */
 #define CHAIN_06_STATUS_SATURATED (1u << 5) /* a valve command was saturated to [-1, 1] */
-#define CHAIN_06_STATUS_OUTPUT_NONFINITE (1u << 6) /* the computed command was not finite */
+#define CHAIN_06_STATUS_OUTPUT_NONFINITE (1u << 6) /* the computed command was not finite (the state restarts as init sets it) */
+#define CHAIN_06_STATUS_SENSOR_RANGE (1u << 7) /* a sensor value is outside its physical range (manifest inputs[].range: joint limits with a margin, pressures, spring compression, plausible base motion); informational */
+#define CHAIN_06_STATUS_STATE_RANGE (1u << 8) /* the new state left its documented range (an estimate outside its bounds, a filter state beyond +-VDC_STATE_LIMIT); the state restarts as init sets it */
 
 /* Parameters of subsystem base. */
 typedef struct {
@@ -56,7 +66,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters (0 freezes it) */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } chain_06_link_01_params_t;
@@ -68,7 +78,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters (0 freezes it) */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } chain_06_link_02_params_t;
@@ -80,7 +90,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters (0 freezes it) */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } chain_06_link_03_params_t;
@@ -92,7 +102,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters (0 freezes it) */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } chain_06_link_04_params_t;
@@ -104,7 +114,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters (0 freezes it) */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } chain_06_link_05_params_t;
@@ -116,7 +126,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters (0 freezes it) */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } chain_06_link_06_params_t;
@@ -140,12 +150,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] (0 freezes it) */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^2] nominal cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41, 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL sample_time; /* [s] control period Ts */
@@ -173,12 +183,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] (0 freezes it) */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^2] nominal cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41, 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL sample_time; /* [s] control period Ts */
@@ -206,12 +216,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] (0 freezes it) */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^2] nominal cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41, 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL sample_time; /* [s] control period Ts */
@@ -239,12 +249,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] (0 freezes it) */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^2] nominal cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41, 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL sample_time; /* [s] control period Ts */
@@ -272,12 +282,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] (0 freezes it) */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^2] nominal cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41, 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL sample_time; /* [s] control period Ts */
@@ -305,12 +315,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] (0 freezes it) */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^2] nominal cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41, 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL sample_time; /* [s] control period Ts */
@@ -339,32 +349,32 @@ typedef struct {
 
 /* Sensor signals, one field per signal; name = signal name with '.' written as '_'. */
 typedef struct {
-  VDC_REAL q_joint_01; /* q.joint_01 [rad] measured position of joint joint_01 */
-  VDC_REAL dq_joint_01; /* dq.joint_01 [rad/s] measured velocity of joint joint_01 */
-  VDC_REAL q_joint_02; /* q.joint_02 [rad] measured position of joint joint_02 */
-  VDC_REAL dq_joint_02; /* dq.joint_02 [rad/s] measured velocity of joint joint_02 */
-  VDC_REAL q_joint_03; /* q.joint_03 [rad] measured position of joint joint_03 */
-  VDC_REAL dq_joint_03; /* dq.joint_03 [rad/s] measured velocity of joint joint_03 */
-  VDC_REAL q_joint_04; /* q.joint_04 [rad] measured position of joint joint_04 */
-  VDC_REAL dq_joint_04; /* dq.joint_04 [rad/s] measured velocity of joint joint_04 */
-  VDC_REAL q_joint_05; /* q.joint_05 [rad] measured position of joint joint_05 */
-  VDC_REAL dq_joint_05; /* dq.joint_05 [rad/s] measured velocity of joint joint_05 */
-  VDC_REAL q_joint_06; /* q.joint_06 [rad] measured position of joint joint_06 */
-  VDC_REAL dq_joint_06; /* dq.joint_06 [rad/s] measured velocity of joint joint_06 */
-  VDC_REAL p_a_cylinder_01; /* p_a.cylinder_01 [Pa] chamber A pressure of cylinder_01 */
-  VDC_REAL p_b_cylinder_01; /* p_b.cylinder_01 [Pa] chamber B pressure of cylinder_01 */
-  VDC_REAL p_a_cylinder_02; /* p_a.cylinder_02 [Pa] chamber A pressure of cylinder_02 */
-  VDC_REAL p_b_cylinder_02; /* p_b.cylinder_02 [Pa] chamber B pressure of cylinder_02 */
-  VDC_REAL p_a_cylinder_03; /* p_a.cylinder_03 [Pa] chamber A pressure of cylinder_03 */
-  VDC_REAL p_b_cylinder_03; /* p_b.cylinder_03 [Pa] chamber B pressure of cylinder_03 */
-  VDC_REAL p_a_cylinder_04; /* p_a.cylinder_04 [Pa] chamber A pressure of cylinder_04 */
-  VDC_REAL p_b_cylinder_04; /* p_b.cylinder_04 [Pa] chamber B pressure of cylinder_04 */
-  VDC_REAL p_a_cylinder_05; /* p_a.cylinder_05 [Pa] chamber A pressure of cylinder_05 */
-  VDC_REAL p_b_cylinder_05; /* p_b.cylinder_05 [Pa] chamber B pressure of cylinder_05 */
-  VDC_REAL p_a_cylinder_06; /* p_a.cylinder_06 [Pa] chamber A pressure of cylinder_06 */
-  VDC_REAL p_b_cylinder_06; /* p_b.cylinder_06 [Pa] chamber B pressure of cylinder_06 */
-  VDC_REAL p_s; /* p_s [Pa] supply pressure */
-  VDC_REAL p_t; /* p_t [Pa] tank pressure */
+  VDC_REAL q_joint_01; /* q.joint_01 [rad] measured position of joint joint_01; physical range [-0.655, 1.205] */
+  VDC_REAL dq_joint_01; /* dq.joint_01 [rad/s] measured velocity of joint joint_01; physical range [-1.7999999999999998, 1.7999999999999998] */
+  VDC_REAL q_joint_02; /* q.joint_02 [rad] measured position of joint joint_02; physical range [-0.655, 1.205] */
+  VDC_REAL dq_joint_02; /* dq.joint_02 [rad/s] measured velocity of joint joint_02; physical range [-1.7999999999999998, 1.7999999999999998] */
+  VDC_REAL q_joint_03; /* q.joint_03 [rad] measured position of joint joint_03; physical range [-0.655, 1.205] */
+  VDC_REAL dq_joint_03; /* dq.joint_03 [rad/s] measured velocity of joint joint_03; physical range [-1.7999999999999998, 1.7999999999999998] */
+  VDC_REAL q_joint_04; /* q.joint_04 [rad] measured position of joint joint_04; physical range [-0.655, 1.205] */
+  VDC_REAL dq_joint_04; /* dq.joint_04 [rad/s] measured velocity of joint joint_04; physical range [-1.7999999999999998, 1.7999999999999998] */
+  VDC_REAL q_joint_05; /* q.joint_05 [rad] measured position of joint joint_05; physical range [-0.655, 1.205] */
+  VDC_REAL dq_joint_05; /* dq.joint_05 [rad/s] measured velocity of joint joint_05; physical range [-1.7999999999999998, 1.7999999999999998] */
+  VDC_REAL q_joint_06; /* q.joint_06 [rad] measured position of joint joint_06; physical range [-0.655, 1.205] */
+  VDC_REAL dq_joint_06; /* dq.joint_06 [rad/s] measured velocity of joint joint_06; physical range [-1.7999999999999998, 1.7999999999999998] */
+  VDC_REAL p_a_cylinder_01; /* p_a.cylinder_01 [Pa] chamber A pressure of cylinder_01; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_b_cylinder_01; /* p_b.cylinder_01 [Pa] chamber B pressure of cylinder_01; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_a_cylinder_02; /* p_a.cylinder_02 [Pa] chamber A pressure of cylinder_02; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_b_cylinder_02; /* p_b.cylinder_02 [Pa] chamber B pressure of cylinder_02; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_a_cylinder_03; /* p_a.cylinder_03 [Pa] chamber A pressure of cylinder_03; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_b_cylinder_03; /* p_b.cylinder_03 [Pa] chamber B pressure of cylinder_03; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_a_cylinder_04; /* p_a.cylinder_04 [Pa] chamber A pressure of cylinder_04; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_b_cylinder_04; /* p_b.cylinder_04 [Pa] chamber B pressure of cylinder_04; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_a_cylinder_05; /* p_a.cylinder_05 [Pa] chamber A pressure of cylinder_05; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_b_cylinder_05; /* p_b.cylinder_05 [Pa] chamber B pressure of cylinder_05; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_a_cylinder_06; /* p_a.cylinder_06 [Pa] chamber A pressure of cylinder_06; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_b_cylinder_06; /* p_b.cylinder_06 [Pa] chamber B pressure of cylinder_06; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_s; /* p_s [Pa] supply pressure; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_t; /* p_t [Pa] tank pressure; physical range [-100000.0, 40000000.0] */
 } chain_06_sensors_t;
 
 /* Reference signals. */
@@ -844,10 +854,26 @@ typedef struct {
 /* Default parameters, from the variant file (constant data). */
 extern const chain_06_params_t chain_06_default_params;
 
-/* Check the parameters (all finite) and reset the state from them. Returns 0 on
- * success, -1 on a NULL pointer, or 1 + the index of the first non-finite parameter
- * array; on failure the state is marked uninitialised and step commands the safe state. */
+/* Check the parameters against every sufficient condition of the certificate (proof.md)
+ * and reset the state from them. Returns 0 on success, -1 on a NULL pointer, else the
+ * smallest code among the failing groups below (manifest.json says per parameter what
+ * init requires, under "requires", and lists the codes under "init_codes"). On failure
+ * the state is marked uninitialised and step commands the safe state. */
+#define CHAIN_06_INIT_NONFINITE 1 /* a parameter is NaN or infinite */
+#define CHAIN_06_INIT_NOT_POSITIVE 2 /* a parameter that must be > 0 is not (a gain, lambda, K_A, an area, a length, a mass) */
+#define CHAIN_06_INIT_NEGATIVE 3 /* a parameter that must be >= 0 is negative (an adaptation rate, a dead volume) */
+#define CHAIN_06_INIT_NOT_SWITCH 4 /* a 0/1 switch (an adaptation flag) is neither 0 nor 1 */
+#define CHAIN_06_INIT_NOT_SIGN 5 /* a sign parameter is neither -1 nor 1 */
+#define CHAIN_06_INIT_NOT_POLE 6 /* a filter pole is outside [0, 1) */
+#define CHAIN_06_INIT_NOT_ROTATION 7 /* an origin rotation is not orthonormal with determinant +1 (1e-6) */
+#define CHAIN_06_INIT_BOUNDS_INVERTED 8 /* a projection lower bound is not below its upper bound */
+#define CHAIN_06_INIT_NOMINAL_OUTSIDE 9 /* a nominal value is outside its projection bounds */
 int chain_06_init(const chain_06_params_t *params, chain_06_state_t *state);
+
+/* The check of init alone (same codes), for a retune between steps without a reset:
+ * step reads the parameters it is given on every tick, so call this on a changed set
+ * and keep stepping the old one unless it returns 0. */
+int chain_06_check_params(const chain_06_params_t *params);
 
 /* One control period. Always writes every output; returns the status word. */
 uint32_t chain_06_step(chain_06_state_t *state, const chain_06_params_t *params,

@@ -61,7 +61,7 @@
 
 #define CHAIN_24_STATE_MAGIC 1447314225u
 #define CHAIN_24_HALF ((VDC_REAL)0.5) /* threshold of 0/1 switches and flags */
-#define CHAIN_24_SAFE_MASK (CHAIN_24_STATUS_NOT_INITIALIZED | CHAIN_24_STATUS_INPUT_NONFINITE | CHAIN_24_STATUS_OUTPUT_NONFINITE)
+#define CHAIN_24_SAFE_MASK (CHAIN_24_STATUS_NOT_INITIALIZED | CHAIN_24_STATUS_INPUT_NONFINITE | CHAIN_24_STATUS_OUTPUT_NONFINITE | CHAIN_24_STATUS_STATE_RANGE)
 
 const chain_24_params_t chain_24_default_params = {
   { /* base */
@@ -1095,6 +1095,75 @@ static int all_positive(const VDC_REAL *values, int count) {
   return 1;
 }
 
+static int all_nonnegative(const VDC_REAL *values, int count) {
+  int i;
+  for (i = 0; i < count; ++i) {
+    if (!(values[i] >= 0)) return 0;
+  }
+  return 1;
+}
+
+static int all_switches(const VDC_REAL *values, int count) {
+  int i;
+  for (i = 0; i < count; ++i) {
+    if (!(values[i] == 0 || values[i] == 1)) return 0;
+  }
+  return 1;
+}
+
+static int all_signs(const VDC_REAL *values, int count) {
+  int i;
+  for (i = 0; i < count; ++i) {
+    if (!(values[i] == -1 || values[i] == 1)) return 0;
+  }
+  return 1;
+}
+
+static int all_poles(const VDC_REAL *values, int count) {
+  int i;
+  for (i = 0; i < count; ++i) {
+    if (!(values[i] >= 0 && values[i] < 1)) return 0;
+  }
+  return 1;
+}
+
+/* r (3x3, column-major) is orthonormal with determinant +1, each within 1e-6. */
+static int is_rotation(const VDC_REAL *r) {
+  const VDC_REAL tolerance = (VDC_REAL)1e-6;
+  VDC_REAL det;
+  int i, j, k;
+  for (i = 0; i < 3; ++i) {
+    for (j = 0; j < 3; ++j) {
+      VDC_REAL dot = (i == j) ? -1 : 0;
+      for (k = 0; k < 3; ++k) dot += r[3 * i + k] * r[3 * j + k];
+      if (!(dot > -tolerance && dot < tolerance)) return 0;
+    }
+  }
+  det = r[0] * (r[4] * r[8] - r[7] * r[5]) - r[3] * (r[1] * r[8] - r[7] * r[2]) + r[6] * (r[1] * r[5] - r[4] * r[2]);
+  return det > 1 - tolerance && det < 1 + tolerance;
+}
+
+/* every |value| <= VDC_STATE_LIMIT: the documented range of a filter state */
+static int all_bounded(const VDC_REAL *values, int count) {
+  int i, ok = 1;
+  for (i = 0; i < count; ++i) ok &= (values[i] <= VDC_STATE_LIMIT) & (values[i] >= -VDC_STATE_LIMIT);
+  return ok;
+}
+
+static int bounds_ordered(const VDC_REAL *lower, const VDC_REAL *upper, int count) {
+  int i;
+  for (i = 0; i < count; ++i) {
+    if (!(lower[i] < upper[i])) return 0;
+  }
+  return 1;
+}
+
+static int all_within(const VDC_REAL *values, const VDC_REAL *lower, const VDC_REAL *upper, int count) {
+  int i, ok = 1; /* NaN compares false: within implies finite */
+  for (i = 0; i < count; ++i) ok &= (values[i] >= lower[i]) & (values[i] <= upper[i]);
+  return ok;
+}
+
 static void copy_values(VDC_REAL *target, const VDC_REAL *source, int count) {
   int i;
   for (i = 0; i < count; ++i) target[i] = source[i];
@@ -1683,923 +1752,1720 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
 unsigned long chain_24_sizeof_state(void) { return (unsigned long)sizeof(chain_24_state_t); }
 unsigned long chain_24_sizeof_params(void) { return (unsigned long)sizeof(chain_24_params_t); }
 
-int chain_24_init(const chain_24_params_t *p, chain_24_state_t *s) {
-  if (s == 0) return -1;
-  s->initialized = 0;
+int chain_24_check_params(const chain_24_params_t *p) {
   if (p == 0) return -1;
   if (!all_finite(p->base.gravity, 3)) return 1;
-  if (!all_finite(&p->references.lambda_joint_01, 1)) return 2;
-  if (!all_finite(&p->references.lambda_joint_02, 1)) return 3;
-  if (!all_finite(&p->references.lambda_joint_03, 1)) return 4;
-  if (!all_finite(&p->references.lambda_joint_04, 1)) return 5;
-  if (!all_finite(&p->references.lambda_joint_05, 1)) return 6;
-  if (!all_finite(&p->references.lambda_joint_06, 1)) return 7;
-  if (!all_finite(&p->references.lambda_joint_07, 1)) return 8;
-  if (!all_finite(&p->references.lambda_joint_08, 1)) return 9;
-  if (!all_finite(&p->references.lambda_joint_09, 1)) return 10;
-  if (!all_finite(&p->references.lambda_joint_10, 1)) return 11;
-  if (!all_finite(&p->references.lambda_joint_11, 1)) return 12;
-  if (!all_finite(&p->references.lambda_joint_12, 1)) return 13;
-  if (!all_finite(&p->references.lambda_joint_13, 1)) return 14;
-  if (!all_finite(&p->references.lambda_joint_14, 1)) return 15;
-  if (!all_finite(&p->references.lambda_joint_15, 1)) return 16;
-  if (!all_finite(&p->references.lambda_joint_16, 1)) return 17;
-  if (!all_finite(&p->references.lambda_joint_17, 1)) return 18;
-  if (!all_finite(&p->references.lambda_joint_18, 1)) return 19;
-  if (!all_finite(&p->references.lambda_joint_19, 1)) return 20;
-  if (!all_finite(&p->references.lambda_joint_20, 1)) return 21;
-  if (!all_finite(&p->references.lambda_joint_21, 1)) return 22;
-  if (!all_finite(&p->references.lambda_joint_22, 1)) return 23;
-  if (!all_finite(&p->references.lambda_joint_23, 1)) return 24;
-  if (!all_finite(&p->references.lambda_joint_24, 1)) return 25;
-  if (!all_finite(p->link_01.origin_rotation, 9)) return 26;
-  if (!all_finite(p->link_01.origin_translation, 3)) return 27;
-  if (!all_finite(p->link_01.velocity_gain, 6)) return 28;
-  if (!all_finite(p->link_01.theta, 13)) return 29;
-  if (!all_finite(&p->link_01.theta_adapt, 1)) return 30;
-  if (!all_finite(p->link_01.theta_rate_dt, 13)) return 31;
-  if (!all_finite(p->link_01.theta_lower, 13)) return 32;
-  if (!all_finite(p->link_01.theta_upper, 13)) return 33;
-  if (!all_finite(p->link_02.origin_rotation, 9)) return 34;
-  if (!all_finite(p->link_02.origin_translation, 3)) return 35;
-  if (!all_finite(p->link_02.velocity_gain, 6)) return 36;
-  if (!all_finite(p->link_02.theta, 13)) return 37;
-  if (!all_finite(&p->link_02.theta_adapt, 1)) return 38;
-  if (!all_finite(p->link_02.theta_rate_dt, 13)) return 39;
-  if (!all_finite(p->link_02.theta_lower, 13)) return 40;
-  if (!all_finite(p->link_02.theta_upper, 13)) return 41;
-  if (!all_finite(p->link_03.origin_rotation, 9)) return 42;
-  if (!all_finite(p->link_03.origin_translation, 3)) return 43;
-  if (!all_finite(p->link_03.velocity_gain, 6)) return 44;
-  if (!all_finite(p->link_03.theta, 13)) return 45;
-  if (!all_finite(&p->link_03.theta_adapt, 1)) return 46;
-  if (!all_finite(p->link_03.theta_rate_dt, 13)) return 47;
-  if (!all_finite(p->link_03.theta_lower, 13)) return 48;
-  if (!all_finite(p->link_03.theta_upper, 13)) return 49;
-  if (!all_finite(p->link_04.origin_rotation, 9)) return 50;
-  if (!all_finite(p->link_04.origin_translation, 3)) return 51;
-  if (!all_finite(p->link_04.velocity_gain, 6)) return 52;
-  if (!all_finite(p->link_04.theta, 13)) return 53;
-  if (!all_finite(&p->link_04.theta_adapt, 1)) return 54;
-  if (!all_finite(p->link_04.theta_rate_dt, 13)) return 55;
-  if (!all_finite(p->link_04.theta_lower, 13)) return 56;
-  if (!all_finite(p->link_04.theta_upper, 13)) return 57;
-  if (!all_finite(p->link_05.origin_rotation, 9)) return 58;
-  if (!all_finite(p->link_05.origin_translation, 3)) return 59;
-  if (!all_finite(p->link_05.velocity_gain, 6)) return 60;
-  if (!all_finite(p->link_05.theta, 13)) return 61;
-  if (!all_finite(&p->link_05.theta_adapt, 1)) return 62;
-  if (!all_finite(p->link_05.theta_rate_dt, 13)) return 63;
-  if (!all_finite(p->link_05.theta_lower, 13)) return 64;
-  if (!all_finite(p->link_05.theta_upper, 13)) return 65;
-  if (!all_finite(p->link_06.origin_rotation, 9)) return 66;
-  if (!all_finite(p->link_06.origin_translation, 3)) return 67;
-  if (!all_finite(p->link_06.velocity_gain, 6)) return 68;
-  if (!all_finite(p->link_06.theta, 13)) return 69;
-  if (!all_finite(&p->link_06.theta_adapt, 1)) return 70;
-  if (!all_finite(p->link_06.theta_rate_dt, 13)) return 71;
-  if (!all_finite(p->link_06.theta_lower, 13)) return 72;
-  if (!all_finite(p->link_06.theta_upper, 13)) return 73;
-  if (!all_finite(p->link_07.origin_rotation, 9)) return 74;
-  if (!all_finite(p->link_07.origin_translation, 3)) return 75;
-  if (!all_finite(p->link_07.velocity_gain, 6)) return 76;
-  if (!all_finite(p->link_07.theta, 13)) return 77;
-  if (!all_finite(&p->link_07.theta_adapt, 1)) return 78;
-  if (!all_finite(p->link_07.theta_rate_dt, 13)) return 79;
-  if (!all_finite(p->link_07.theta_lower, 13)) return 80;
-  if (!all_finite(p->link_07.theta_upper, 13)) return 81;
-  if (!all_finite(p->link_08.origin_rotation, 9)) return 82;
-  if (!all_finite(p->link_08.origin_translation, 3)) return 83;
-  if (!all_finite(p->link_08.velocity_gain, 6)) return 84;
-  if (!all_finite(p->link_08.theta, 13)) return 85;
-  if (!all_finite(&p->link_08.theta_adapt, 1)) return 86;
-  if (!all_finite(p->link_08.theta_rate_dt, 13)) return 87;
-  if (!all_finite(p->link_08.theta_lower, 13)) return 88;
-  if (!all_finite(p->link_08.theta_upper, 13)) return 89;
-  if (!all_finite(p->link_09.origin_rotation, 9)) return 90;
-  if (!all_finite(p->link_09.origin_translation, 3)) return 91;
-  if (!all_finite(p->link_09.velocity_gain, 6)) return 92;
-  if (!all_finite(p->link_09.theta, 13)) return 93;
-  if (!all_finite(&p->link_09.theta_adapt, 1)) return 94;
-  if (!all_finite(p->link_09.theta_rate_dt, 13)) return 95;
-  if (!all_finite(p->link_09.theta_lower, 13)) return 96;
-  if (!all_finite(p->link_09.theta_upper, 13)) return 97;
-  if (!all_finite(p->link_10.origin_rotation, 9)) return 98;
-  if (!all_finite(p->link_10.origin_translation, 3)) return 99;
-  if (!all_finite(p->link_10.velocity_gain, 6)) return 100;
-  if (!all_finite(p->link_10.theta, 13)) return 101;
-  if (!all_finite(&p->link_10.theta_adapt, 1)) return 102;
-  if (!all_finite(p->link_10.theta_rate_dt, 13)) return 103;
-  if (!all_finite(p->link_10.theta_lower, 13)) return 104;
-  if (!all_finite(p->link_10.theta_upper, 13)) return 105;
-  if (!all_finite(p->link_11.origin_rotation, 9)) return 106;
-  if (!all_finite(p->link_11.origin_translation, 3)) return 107;
-  if (!all_finite(p->link_11.velocity_gain, 6)) return 108;
-  if (!all_finite(p->link_11.theta, 13)) return 109;
-  if (!all_finite(&p->link_11.theta_adapt, 1)) return 110;
-  if (!all_finite(p->link_11.theta_rate_dt, 13)) return 111;
-  if (!all_finite(p->link_11.theta_lower, 13)) return 112;
-  if (!all_finite(p->link_11.theta_upper, 13)) return 113;
-  if (!all_finite(p->link_12.origin_rotation, 9)) return 114;
-  if (!all_finite(p->link_12.origin_translation, 3)) return 115;
-  if (!all_finite(p->link_12.velocity_gain, 6)) return 116;
-  if (!all_finite(p->link_12.theta, 13)) return 117;
-  if (!all_finite(&p->link_12.theta_adapt, 1)) return 118;
-  if (!all_finite(p->link_12.theta_rate_dt, 13)) return 119;
-  if (!all_finite(p->link_12.theta_lower, 13)) return 120;
-  if (!all_finite(p->link_12.theta_upper, 13)) return 121;
-  if (!all_finite(p->link_13.origin_rotation, 9)) return 122;
-  if (!all_finite(p->link_13.origin_translation, 3)) return 123;
-  if (!all_finite(p->link_13.velocity_gain, 6)) return 124;
-  if (!all_finite(p->link_13.theta, 13)) return 125;
-  if (!all_finite(&p->link_13.theta_adapt, 1)) return 126;
-  if (!all_finite(p->link_13.theta_rate_dt, 13)) return 127;
-  if (!all_finite(p->link_13.theta_lower, 13)) return 128;
-  if (!all_finite(p->link_13.theta_upper, 13)) return 129;
-  if (!all_finite(p->link_14.origin_rotation, 9)) return 130;
-  if (!all_finite(p->link_14.origin_translation, 3)) return 131;
-  if (!all_finite(p->link_14.velocity_gain, 6)) return 132;
-  if (!all_finite(p->link_14.theta, 13)) return 133;
-  if (!all_finite(&p->link_14.theta_adapt, 1)) return 134;
-  if (!all_finite(p->link_14.theta_rate_dt, 13)) return 135;
-  if (!all_finite(p->link_14.theta_lower, 13)) return 136;
-  if (!all_finite(p->link_14.theta_upper, 13)) return 137;
-  if (!all_finite(p->link_15.origin_rotation, 9)) return 138;
-  if (!all_finite(p->link_15.origin_translation, 3)) return 139;
-  if (!all_finite(p->link_15.velocity_gain, 6)) return 140;
-  if (!all_finite(p->link_15.theta, 13)) return 141;
-  if (!all_finite(&p->link_15.theta_adapt, 1)) return 142;
-  if (!all_finite(p->link_15.theta_rate_dt, 13)) return 143;
-  if (!all_finite(p->link_15.theta_lower, 13)) return 144;
-  if (!all_finite(p->link_15.theta_upper, 13)) return 145;
-  if (!all_finite(p->link_16.origin_rotation, 9)) return 146;
-  if (!all_finite(p->link_16.origin_translation, 3)) return 147;
-  if (!all_finite(p->link_16.velocity_gain, 6)) return 148;
-  if (!all_finite(p->link_16.theta, 13)) return 149;
-  if (!all_finite(&p->link_16.theta_adapt, 1)) return 150;
-  if (!all_finite(p->link_16.theta_rate_dt, 13)) return 151;
-  if (!all_finite(p->link_16.theta_lower, 13)) return 152;
-  if (!all_finite(p->link_16.theta_upper, 13)) return 153;
-  if (!all_finite(p->link_17.origin_rotation, 9)) return 154;
-  if (!all_finite(p->link_17.origin_translation, 3)) return 155;
-  if (!all_finite(p->link_17.velocity_gain, 6)) return 156;
-  if (!all_finite(p->link_17.theta, 13)) return 157;
-  if (!all_finite(&p->link_17.theta_adapt, 1)) return 158;
-  if (!all_finite(p->link_17.theta_rate_dt, 13)) return 159;
-  if (!all_finite(p->link_17.theta_lower, 13)) return 160;
-  if (!all_finite(p->link_17.theta_upper, 13)) return 161;
-  if (!all_finite(p->link_18.origin_rotation, 9)) return 162;
-  if (!all_finite(p->link_18.origin_translation, 3)) return 163;
-  if (!all_finite(p->link_18.velocity_gain, 6)) return 164;
-  if (!all_finite(p->link_18.theta, 13)) return 165;
-  if (!all_finite(&p->link_18.theta_adapt, 1)) return 166;
-  if (!all_finite(p->link_18.theta_rate_dt, 13)) return 167;
-  if (!all_finite(p->link_18.theta_lower, 13)) return 168;
-  if (!all_finite(p->link_18.theta_upper, 13)) return 169;
-  if (!all_finite(p->link_19.origin_rotation, 9)) return 170;
-  if (!all_finite(p->link_19.origin_translation, 3)) return 171;
-  if (!all_finite(p->link_19.velocity_gain, 6)) return 172;
-  if (!all_finite(p->link_19.theta, 13)) return 173;
-  if (!all_finite(&p->link_19.theta_adapt, 1)) return 174;
-  if (!all_finite(p->link_19.theta_rate_dt, 13)) return 175;
-  if (!all_finite(p->link_19.theta_lower, 13)) return 176;
-  if (!all_finite(p->link_19.theta_upper, 13)) return 177;
-  if (!all_finite(p->link_20.origin_rotation, 9)) return 178;
-  if (!all_finite(p->link_20.origin_translation, 3)) return 179;
-  if (!all_finite(p->link_20.velocity_gain, 6)) return 180;
-  if (!all_finite(p->link_20.theta, 13)) return 181;
-  if (!all_finite(&p->link_20.theta_adapt, 1)) return 182;
-  if (!all_finite(p->link_20.theta_rate_dt, 13)) return 183;
-  if (!all_finite(p->link_20.theta_lower, 13)) return 184;
-  if (!all_finite(p->link_20.theta_upper, 13)) return 185;
-  if (!all_finite(p->link_21.origin_rotation, 9)) return 186;
-  if (!all_finite(p->link_21.origin_translation, 3)) return 187;
-  if (!all_finite(p->link_21.velocity_gain, 6)) return 188;
-  if (!all_finite(p->link_21.theta, 13)) return 189;
-  if (!all_finite(&p->link_21.theta_adapt, 1)) return 190;
-  if (!all_finite(p->link_21.theta_rate_dt, 13)) return 191;
-  if (!all_finite(p->link_21.theta_lower, 13)) return 192;
-  if (!all_finite(p->link_21.theta_upper, 13)) return 193;
-  if (!all_finite(p->link_22.origin_rotation, 9)) return 194;
-  if (!all_finite(p->link_22.origin_translation, 3)) return 195;
-  if (!all_finite(p->link_22.velocity_gain, 6)) return 196;
-  if (!all_finite(p->link_22.theta, 13)) return 197;
-  if (!all_finite(&p->link_22.theta_adapt, 1)) return 198;
-  if (!all_finite(p->link_22.theta_rate_dt, 13)) return 199;
-  if (!all_finite(p->link_22.theta_lower, 13)) return 200;
-  if (!all_finite(p->link_22.theta_upper, 13)) return 201;
-  if (!all_finite(p->link_23.origin_rotation, 9)) return 202;
-  if (!all_finite(p->link_23.origin_translation, 3)) return 203;
-  if (!all_finite(p->link_23.velocity_gain, 6)) return 204;
-  if (!all_finite(p->link_23.theta, 13)) return 205;
-  if (!all_finite(&p->link_23.theta_adapt, 1)) return 206;
-  if (!all_finite(p->link_23.theta_rate_dt, 13)) return 207;
-  if (!all_finite(p->link_23.theta_lower, 13)) return 208;
-  if (!all_finite(p->link_23.theta_upper, 13)) return 209;
-  if (!all_finite(p->link_24.origin_rotation, 9)) return 210;
-  if (!all_finite(p->link_24.origin_translation, 3)) return 211;
-  if (!all_finite(p->link_24.velocity_gain, 6)) return 212;
-  if (!all_finite(p->link_24.theta, 13)) return 213;
-  if (!all_finite(&p->link_24.theta_adapt, 1)) return 214;
-  if (!all_finite(p->link_24.theta_rate_dt, 13)) return 215;
-  if (!all_finite(p->link_24.theta_lower, 13)) return 216;
-  if (!all_finite(p->link_24.theta_upper, 13)) return 217;
-  if (!all_finite(&p->cylinder_01.mount_a, 1)) return 218;
-  if (!all_finite(&p->cylinder_01.mount_b, 1)) return 219;
-  if (!all_finite(&p->cylinder_01.mount_phi0, 1)) return 220;
-  if (!all_finite(&p->cylinder_01.closed_length, 1)) return 221;
-  if (!all_finite(&p->cylinder_01.jacobian_sign, 1)) return 222;
-  if (!all_finite(&p->cylinder_01.jacobian_min, 1)) return 223;
-  if (!all_finite(&p->cylinder_01.area_a, 1) || !all_positive(&p->cylinder_01.area_a, 1)) return 224;
-  if (!all_finite(&p->cylinder_01.area_b, 1) || !all_positive(&p->cylinder_01.area_b, 1)) return 225;
-  if (!all_finite(&p->cylinder_01.stroke, 1) || !all_positive(&p->cylinder_01.stroke, 1)) return 226;
-  if (!all_finite(&p->cylinder_01.dead_volume_a, 1)) return 227;
-  if (!all_finite(&p->cylinder_01.dead_volume_b, 1)) return 228;
-  if (!all_finite(p->cylinder_01.valve_coefficients, 4) || !all_positive(p->cylinder_01.valve_coefficients, 4)) return 229;
-  if (!all_finite(&p->cylinder_01.force_gain, 1) || !all_positive(&p->cylinder_01.force_gain, 1)) return 230;
-  if (!all_finite(&p->cylinder_01.velocity_gain, 1) || !all_positive(&p->cylinder_01.velocity_gain, 1)) return 231;
-  if (!all_finite(&p->cylinder_01.friction_smoothing, 1) || !all_positive(&p->cylinder_01.friction_smoothing, 1)) return 232;
-  if (!all_finite(p->cylinder_01.friction, 4)) return 233;
-  if (!all_finite(&p->cylinder_01.friction_adapt, 1)) return 234;
-  if (!all_finite(p->cylinder_01.friction_rate_dt, 4)) return 235;
-  if (!all_finite(p->cylinder_01.friction_lower, 4)) return 236;
-  if (!all_finite(p->cylinder_01.friction_upper, 4)) return 237;
-  if (!all_finite(p->cylinder_01.cylinder, 3)) return 238;
-  if (!all_finite(&p->cylinder_01.cylinder_adapt, 1)) return 239;
-  if (!all_finite(p->cylinder_01.cylinder_rate_dt, 3)) return 240;
-  if (!all_finite(p->cylinder_01.cylinder_lower, 3)) return 241;
-  if (!all_finite(p->cylinder_01.cylinder_upper, 3)) return 242;
-  if (!all_finite(&p->cylinder_01.sample_time, 1) || !all_positive(&p->cylinder_01.sample_time, 1)) return 243;
-  if (!all_finite(&p->cylinder_01.derivative_filter, 1)) return 244;
-  if (!all_finite(&p->cylinder_01.pressure_margin, 1) || !all_positive(&p->cylinder_01.pressure_margin, 1)) return 245;
-  if (!all_finite(&p->cylinder_01.stroke_margin, 1) || !all_positive(&p->cylinder_01.stroke_margin, 1)) return 246;
-  if (!all_finite(&p->cylinder_02.mount_a, 1)) return 247;
-  if (!all_finite(&p->cylinder_02.mount_b, 1)) return 248;
-  if (!all_finite(&p->cylinder_02.mount_phi0, 1)) return 249;
-  if (!all_finite(&p->cylinder_02.closed_length, 1)) return 250;
-  if (!all_finite(&p->cylinder_02.jacobian_sign, 1)) return 251;
-  if (!all_finite(&p->cylinder_02.jacobian_min, 1)) return 252;
-  if (!all_finite(&p->cylinder_02.area_a, 1) || !all_positive(&p->cylinder_02.area_a, 1)) return 253;
-  if (!all_finite(&p->cylinder_02.area_b, 1) || !all_positive(&p->cylinder_02.area_b, 1)) return 254;
-  if (!all_finite(&p->cylinder_02.stroke, 1) || !all_positive(&p->cylinder_02.stroke, 1)) return 255;
-  if (!all_finite(&p->cylinder_02.dead_volume_a, 1)) return 256;
-  if (!all_finite(&p->cylinder_02.dead_volume_b, 1)) return 257;
-  if (!all_finite(p->cylinder_02.valve_coefficients, 4) || !all_positive(p->cylinder_02.valve_coefficients, 4)) return 258;
-  if (!all_finite(&p->cylinder_02.force_gain, 1) || !all_positive(&p->cylinder_02.force_gain, 1)) return 259;
-  if (!all_finite(&p->cylinder_02.velocity_gain, 1) || !all_positive(&p->cylinder_02.velocity_gain, 1)) return 260;
-  if (!all_finite(&p->cylinder_02.friction_smoothing, 1) || !all_positive(&p->cylinder_02.friction_smoothing, 1)) return 261;
-  if (!all_finite(p->cylinder_02.friction, 4)) return 262;
-  if (!all_finite(&p->cylinder_02.friction_adapt, 1)) return 263;
-  if (!all_finite(p->cylinder_02.friction_rate_dt, 4)) return 264;
-  if (!all_finite(p->cylinder_02.friction_lower, 4)) return 265;
-  if (!all_finite(p->cylinder_02.friction_upper, 4)) return 266;
-  if (!all_finite(p->cylinder_02.cylinder, 3)) return 267;
-  if (!all_finite(&p->cylinder_02.cylinder_adapt, 1)) return 268;
-  if (!all_finite(p->cylinder_02.cylinder_rate_dt, 3)) return 269;
-  if (!all_finite(p->cylinder_02.cylinder_lower, 3)) return 270;
-  if (!all_finite(p->cylinder_02.cylinder_upper, 3)) return 271;
-  if (!all_finite(&p->cylinder_02.sample_time, 1) || !all_positive(&p->cylinder_02.sample_time, 1)) return 272;
-  if (!all_finite(&p->cylinder_02.derivative_filter, 1)) return 273;
-  if (!all_finite(&p->cylinder_02.pressure_margin, 1) || !all_positive(&p->cylinder_02.pressure_margin, 1)) return 274;
-  if (!all_finite(&p->cylinder_02.stroke_margin, 1) || !all_positive(&p->cylinder_02.stroke_margin, 1)) return 275;
-  if (!all_finite(&p->cylinder_03.mount_a, 1)) return 276;
-  if (!all_finite(&p->cylinder_03.mount_b, 1)) return 277;
-  if (!all_finite(&p->cylinder_03.mount_phi0, 1)) return 278;
-  if (!all_finite(&p->cylinder_03.closed_length, 1)) return 279;
-  if (!all_finite(&p->cylinder_03.jacobian_sign, 1)) return 280;
-  if (!all_finite(&p->cylinder_03.jacobian_min, 1)) return 281;
-  if (!all_finite(&p->cylinder_03.area_a, 1) || !all_positive(&p->cylinder_03.area_a, 1)) return 282;
-  if (!all_finite(&p->cylinder_03.area_b, 1) || !all_positive(&p->cylinder_03.area_b, 1)) return 283;
-  if (!all_finite(&p->cylinder_03.stroke, 1) || !all_positive(&p->cylinder_03.stroke, 1)) return 284;
-  if (!all_finite(&p->cylinder_03.dead_volume_a, 1)) return 285;
-  if (!all_finite(&p->cylinder_03.dead_volume_b, 1)) return 286;
-  if (!all_finite(p->cylinder_03.valve_coefficients, 4) || !all_positive(p->cylinder_03.valve_coefficients, 4)) return 287;
-  if (!all_finite(&p->cylinder_03.force_gain, 1) || !all_positive(&p->cylinder_03.force_gain, 1)) return 288;
-  if (!all_finite(&p->cylinder_03.velocity_gain, 1) || !all_positive(&p->cylinder_03.velocity_gain, 1)) return 289;
-  if (!all_finite(&p->cylinder_03.friction_smoothing, 1) || !all_positive(&p->cylinder_03.friction_smoothing, 1)) return 290;
-  if (!all_finite(p->cylinder_03.friction, 4)) return 291;
-  if (!all_finite(&p->cylinder_03.friction_adapt, 1)) return 292;
-  if (!all_finite(p->cylinder_03.friction_rate_dt, 4)) return 293;
-  if (!all_finite(p->cylinder_03.friction_lower, 4)) return 294;
-  if (!all_finite(p->cylinder_03.friction_upper, 4)) return 295;
-  if (!all_finite(p->cylinder_03.cylinder, 3)) return 296;
-  if (!all_finite(&p->cylinder_03.cylinder_adapt, 1)) return 297;
-  if (!all_finite(p->cylinder_03.cylinder_rate_dt, 3)) return 298;
-  if (!all_finite(p->cylinder_03.cylinder_lower, 3)) return 299;
-  if (!all_finite(p->cylinder_03.cylinder_upper, 3)) return 300;
-  if (!all_finite(&p->cylinder_03.sample_time, 1) || !all_positive(&p->cylinder_03.sample_time, 1)) return 301;
-  if (!all_finite(&p->cylinder_03.derivative_filter, 1)) return 302;
-  if (!all_finite(&p->cylinder_03.pressure_margin, 1) || !all_positive(&p->cylinder_03.pressure_margin, 1)) return 303;
-  if (!all_finite(&p->cylinder_03.stroke_margin, 1) || !all_positive(&p->cylinder_03.stroke_margin, 1)) return 304;
-  if (!all_finite(&p->cylinder_04.mount_a, 1)) return 305;
-  if (!all_finite(&p->cylinder_04.mount_b, 1)) return 306;
-  if (!all_finite(&p->cylinder_04.mount_phi0, 1)) return 307;
-  if (!all_finite(&p->cylinder_04.closed_length, 1)) return 308;
-  if (!all_finite(&p->cylinder_04.jacobian_sign, 1)) return 309;
-  if (!all_finite(&p->cylinder_04.jacobian_min, 1)) return 310;
-  if (!all_finite(&p->cylinder_04.area_a, 1) || !all_positive(&p->cylinder_04.area_a, 1)) return 311;
-  if (!all_finite(&p->cylinder_04.area_b, 1) || !all_positive(&p->cylinder_04.area_b, 1)) return 312;
-  if (!all_finite(&p->cylinder_04.stroke, 1) || !all_positive(&p->cylinder_04.stroke, 1)) return 313;
-  if (!all_finite(&p->cylinder_04.dead_volume_a, 1)) return 314;
-  if (!all_finite(&p->cylinder_04.dead_volume_b, 1)) return 315;
-  if (!all_finite(p->cylinder_04.valve_coefficients, 4) || !all_positive(p->cylinder_04.valve_coefficients, 4)) return 316;
-  if (!all_finite(&p->cylinder_04.force_gain, 1) || !all_positive(&p->cylinder_04.force_gain, 1)) return 317;
-  if (!all_finite(&p->cylinder_04.velocity_gain, 1) || !all_positive(&p->cylinder_04.velocity_gain, 1)) return 318;
-  if (!all_finite(&p->cylinder_04.friction_smoothing, 1) || !all_positive(&p->cylinder_04.friction_smoothing, 1)) return 319;
-  if (!all_finite(p->cylinder_04.friction, 4)) return 320;
-  if (!all_finite(&p->cylinder_04.friction_adapt, 1)) return 321;
-  if (!all_finite(p->cylinder_04.friction_rate_dt, 4)) return 322;
-  if (!all_finite(p->cylinder_04.friction_lower, 4)) return 323;
-  if (!all_finite(p->cylinder_04.friction_upper, 4)) return 324;
-  if (!all_finite(p->cylinder_04.cylinder, 3)) return 325;
-  if (!all_finite(&p->cylinder_04.cylinder_adapt, 1)) return 326;
-  if (!all_finite(p->cylinder_04.cylinder_rate_dt, 3)) return 327;
-  if (!all_finite(p->cylinder_04.cylinder_lower, 3)) return 328;
-  if (!all_finite(p->cylinder_04.cylinder_upper, 3)) return 329;
-  if (!all_finite(&p->cylinder_04.sample_time, 1) || !all_positive(&p->cylinder_04.sample_time, 1)) return 330;
-  if (!all_finite(&p->cylinder_04.derivative_filter, 1)) return 331;
-  if (!all_finite(&p->cylinder_04.pressure_margin, 1) || !all_positive(&p->cylinder_04.pressure_margin, 1)) return 332;
-  if (!all_finite(&p->cylinder_04.stroke_margin, 1) || !all_positive(&p->cylinder_04.stroke_margin, 1)) return 333;
-  if (!all_finite(&p->cylinder_05.mount_a, 1)) return 334;
-  if (!all_finite(&p->cylinder_05.mount_b, 1)) return 335;
-  if (!all_finite(&p->cylinder_05.mount_phi0, 1)) return 336;
-  if (!all_finite(&p->cylinder_05.closed_length, 1)) return 337;
-  if (!all_finite(&p->cylinder_05.jacobian_sign, 1)) return 338;
-  if (!all_finite(&p->cylinder_05.jacobian_min, 1)) return 339;
-  if (!all_finite(&p->cylinder_05.area_a, 1) || !all_positive(&p->cylinder_05.area_a, 1)) return 340;
-  if (!all_finite(&p->cylinder_05.area_b, 1) || !all_positive(&p->cylinder_05.area_b, 1)) return 341;
-  if (!all_finite(&p->cylinder_05.stroke, 1) || !all_positive(&p->cylinder_05.stroke, 1)) return 342;
-  if (!all_finite(&p->cylinder_05.dead_volume_a, 1)) return 343;
-  if (!all_finite(&p->cylinder_05.dead_volume_b, 1)) return 344;
-  if (!all_finite(p->cylinder_05.valve_coefficients, 4) || !all_positive(p->cylinder_05.valve_coefficients, 4)) return 345;
-  if (!all_finite(&p->cylinder_05.force_gain, 1) || !all_positive(&p->cylinder_05.force_gain, 1)) return 346;
-  if (!all_finite(&p->cylinder_05.velocity_gain, 1) || !all_positive(&p->cylinder_05.velocity_gain, 1)) return 347;
-  if (!all_finite(&p->cylinder_05.friction_smoothing, 1) || !all_positive(&p->cylinder_05.friction_smoothing, 1)) return 348;
-  if (!all_finite(p->cylinder_05.friction, 4)) return 349;
-  if (!all_finite(&p->cylinder_05.friction_adapt, 1)) return 350;
-  if (!all_finite(p->cylinder_05.friction_rate_dt, 4)) return 351;
-  if (!all_finite(p->cylinder_05.friction_lower, 4)) return 352;
-  if (!all_finite(p->cylinder_05.friction_upper, 4)) return 353;
-  if (!all_finite(p->cylinder_05.cylinder, 3)) return 354;
-  if (!all_finite(&p->cylinder_05.cylinder_adapt, 1)) return 355;
-  if (!all_finite(p->cylinder_05.cylinder_rate_dt, 3)) return 356;
-  if (!all_finite(p->cylinder_05.cylinder_lower, 3)) return 357;
-  if (!all_finite(p->cylinder_05.cylinder_upper, 3)) return 358;
-  if (!all_finite(&p->cylinder_05.sample_time, 1) || !all_positive(&p->cylinder_05.sample_time, 1)) return 359;
-  if (!all_finite(&p->cylinder_05.derivative_filter, 1)) return 360;
-  if (!all_finite(&p->cylinder_05.pressure_margin, 1) || !all_positive(&p->cylinder_05.pressure_margin, 1)) return 361;
-  if (!all_finite(&p->cylinder_05.stroke_margin, 1) || !all_positive(&p->cylinder_05.stroke_margin, 1)) return 362;
-  if (!all_finite(&p->cylinder_06.mount_a, 1)) return 363;
-  if (!all_finite(&p->cylinder_06.mount_b, 1)) return 364;
-  if (!all_finite(&p->cylinder_06.mount_phi0, 1)) return 365;
-  if (!all_finite(&p->cylinder_06.closed_length, 1)) return 366;
-  if (!all_finite(&p->cylinder_06.jacobian_sign, 1)) return 367;
-  if (!all_finite(&p->cylinder_06.jacobian_min, 1)) return 368;
-  if (!all_finite(&p->cylinder_06.area_a, 1) || !all_positive(&p->cylinder_06.area_a, 1)) return 369;
-  if (!all_finite(&p->cylinder_06.area_b, 1) || !all_positive(&p->cylinder_06.area_b, 1)) return 370;
-  if (!all_finite(&p->cylinder_06.stroke, 1) || !all_positive(&p->cylinder_06.stroke, 1)) return 371;
-  if (!all_finite(&p->cylinder_06.dead_volume_a, 1)) return 372;
-  if (!all_finite(&p->cylinder_06.dead_volume_b, 1)) return 373;
-  if (!all_finite(p->cylinder_06.valve_coefficients, 4) || !all_positive(p->cylinder_06.valve_coefficients, 4)) return 374;
-  if (!all_finite(&p->cylinder_06.force_gain, 1) || !all_positive(&p->cylinder_06.force_gain, 1)) return 375;
-  if (!all_finite(&p->cylinder_06.velocity_gain, 1) || !all_positive(&p->cylinder_06.velocity_gain, 1)) return 376;
-  if (!all_finite(&p->cylinder_06.friction_smoothing, 1) || !all_positive(&p->cylinder_06.friction_smoothing, 1)) return 377;
-  if (!all_finite(p->cylinder_06.friction, 4)) return 378;
-  if (!all_finite(&p->cylinder_06.friction_adapt, 1)) return 379;
-  if (!all_finite(p->cylinder_06.friction_rate_dt, 4)) return 380;
-  if (!all_finite(p->cylinder_06.friction_lower, 4)) return 381;
-  if (!all_finite(p->cylinder_06.friction_upper, 4)) return 382;
-  if (!all_finite(p->cylinder_06.cylinder, 3)) return 383;
-  if (!all_finite(&p->cylinder_06.cylinder_adapt, 1)) return 384;
-  if (!all_finite(p->cylinder_06.cylinder_rate_dt, 3)) return 385;
-  if (!all_finite(p->cylinder_06.cylinder_lower, 3)) return 386;
-  if (!all_finite(p->cylinder_06.cylinder_upper, 3)) return 387;
-  if (!all_finite(&p->cylinder_06.sample_time, 1) || !all_positive(&p->cylinder_06.sample_time, 1)) return 388;
-  if (!all_finite(&p->cylinder_06.derivative_filter, 1)) return 389;
-  if (!all_finite(&p->cylinder_06.pressure_margin, 1) || !all_positive(&p->cylinder_06.pressure_margin, 1)) return 390;
-  if (!all_finite(&p->cylinder_06.stroke_margin, 1) || !all_positive(&p->cylinder_06.stroke_margin, 1)) return 391;
-  if (!all_finite(&p->cylinder_07.mount_a, 1)) return 392;
-  if (!all_finite(&p->cylinder_07.mount_b, 1)) return 393;
-  if (!all_finite(&p->cylinder_07.mount_phi0, 1)) return 394;
-  if (!all_finite(&p->cylinder_07.closed_length, 1)) return 395;
-  if (!all_finite(&p->cylinder_07.jacobian_sign, 1)) return 396;
-  if (!all_finite(&p->cylinder_07.jacobian_min, 1)) return 397;
-  if (!all_finite(&p->cylinder_07.area_a, 1) || !all_positive(&p->cylinder_07.area_a, 1)) return 398;
-  if (!all_finite(&p->cylinder_07.area_b, 1) || !all_positive(&p->cylinder_07.area_b, 1)) return 399;
-  if (!all_finite(&p->cylinder_07.stroke, 1) || !all_positive(&p->cylinder_07.stroke, 1)) return 400;
-  if (!all_finite(&p->cylinder_07.dead_volume_a, 1)) return 401;
-  if (!all_finite(&p->cylinder_07.dead_volume_b, 1)) return 402;
-  if (!all_finite(p->cylinder_07.valve_coefficients, 4) || !all_positive(p->cylinder_07.valve_coefficients, 4)) return 403;
-  if (!all_finite(&p->cylinder_07.force_gain, 1) || !all_positive(&p->cylinder_07.force_gain, 1)) return 404;
-  if (!all_finite(&p->cylinder_07.velocity_gain, 1) || !all_positive(&p->cylinder_07.velocity_gain, 1)) return 405;
-  if (!all_finite(&p->cylinder_07.friction_smoothing, 1) || !all_positive(&p->cylinder_07.friction_smoothing, 1)) return 406;
-  if (!all_finite(p->cylinder_07.friction, 4)) return 407;
-  if (!all_finite(&p->cylinder_07.friction_adapt, 1)) return 408;
-  if (!all_finite(p->cylinder_07.friction_rate_dt, 4)) return 409;
-  if (!all_finite(p->cylinder_07.friction_lower, 4)) return 410;
-  if (!all_finite(p->cylinder_07.friction_upper, 4)) return 411;
-  if (!all_finite(p->cylinder_07.cylinder, 3)) return 412;
-  if (!all_finite(&p->cylinder_07.cylinder_adapt, 1)) return 413;
-  if (!all_finite(p->cylinder_07.cylinder_rate_dt, 3)) return 414;
-  if (!all_finite(p->cylinder_07.cylinder_lower, 3)) return 415;
-  if (!all_finite(p->cylinder_07.cylinder_upper, 3)) return 416;
-  if (!all_finite(&p->cylinder_07.sample_time, 1) || !all_positive(&p->cylinder_07.sample_time, 1)) return 417;
-  if (!all_finite(&p->cylinder_07.derivative_filter, 1)) return 418;
-  if (!all_finite(&p->cylinder_07.pressure_margin, 1) || !all_positive(&p->cylinder_07.pressure_margin, 1)) return 419;
-  if (!all_finite(&p->cylinder_07.stroke_margin, 1) || !all_positive(&p->cylinder_07.stroke_margin, 1)) return 420;
-  if (!all_finite(&p->cylinder_08.mount_a, 1)) return 421;
-  if (!all_finite(&p->cylinder_08.mount_b, 1)) return 422;
-  if (!all_finite(&p->cylinder_08.mount_phi0, 1)) return 423;
-  if (!all_finite(&p->cylinder_08.closed_length, 1)) return 424;
-  if (!all_finite(&p->cylinder_08.jacobian_sign, 1)) return 425;
-  if (!all_finite(&p->cylinder_08.jacobian_min, 1)) return 426;
-  if (!all_finite(&p->cylinder_08.area_a, 1) || !all_positive(&p->cylinder_08.area_a, 1)) return 427;
-  if (!all_finite(&p->cylinder_08.area_b, 1) || !all_positive(&p->cylinder_08.area_b, 1)) return 428;
-  if (!all_finite(&p->cylinder_08.stroke, 1) || !all_positive(&p->cylinder_08.stroke, 1)) return 429;
-  if (!all_finite(&p->cylinder_08.dead_volume_a, 1)) return 430;
-  if (!all_finite(&p->cylinder_08.dead_volume_b, 1)) return 431;
-  if (!all_finite(p->cylinder_08.valve_coefficients, 4) || !all_positive(p->cylinder_08.valve_coefficients, 4)) return 432;
-  if (!all_finite(&p->cylinder_08.force_gain, 1) || !all_positive(&p->cylinder_08.force_gain, 1)) return 433;
-  if (!all_finite(&p->cylinder_08.velocity_gain, 1) || !all_positive(&p->cylinder_08.velocity_gain, 1)) return 434;
-  if (!all_finite(&p->cylinder_08.friction_smoothing, 1) || !all_positive(&p->cylinder_08.friction_smoothing, 1)) return 435;
-  if (!all_finite(p->cylinder_08.friction, 4)) return 436;
-  if (!all_finite(&p->cylinder_08.friction_adapt, 1)) return 437;
-  if (!all_finite(p->cylinder_08.friction_rate_dt, 4)) return 438;
-  if (!all_finite(p->cylinder_08.friction_lower, 4)) return 439;
-  if (!all_finite(p->cylinder_08.friction_upper, 4)) return 440;
-  if (!all_finite(p->cylinder_08.cylinder, 3)) return 441;
-  if (!all_finite(&p->cylinder_08.cylinder_adapt, 1)) return 442;
-  if (!all_finite(p->cylinder_08.cylinder_rate_dt, 3)) return 443;
-  if (!all_finite(p->cylinder_08.cylinder_lower, 3)) return 444;
-  if (!all_finite(p->cylinder_08.cylinder_upper, 3)) return 445;
-  if (!all_finite(&p->cylinder_08.sample_time, 1) || !all_positive(&p->cylinder_08.sample_time, 1)) return 446;
-  if (!all_finite(&p->cylinder_08.derivative_filter, 1)) return 447;
-  if (!all_finite(&p->cylinder_08.pressure_margin, 1) || !all_positive(&p->cylinder_08.pressure_margin, 1)) return 448;
-  if (!all_finite(&p->cylinder_08.stroke_margin, 1) || !all_positive(&p->cylinder_08.stroke_margin, 1)) return 449;
-  if (!all_finite(&p->cylinder_09.mount_a, 1)) return 450;
-  if (!all_finite(&p->cylinder_09.mount_b, 1)) return 451;
-  if (!all_finite(&p->cylinder_09.mount_phi0, 1)) return 452;
-  if (!all_finite(&p->cylinder_09.closed_length, 1)) return 453;
-  if (!all_finite(&p->cylinder_09.jacobian_sign, 1)) return 454;
-  if (!all_finite(&p->cylinder_09.jacobian_min, 1)) return 455;
-  if (!all_finite(&p->cylinder_09.area_a, 1) || !all_positive(&p->cylinder_09.area_a, 1)) return 456;
-  if (!all_finite(&p->cylinder_09.area_b, 1) || !all_positive(&p->cylinder_09.area_b, 1)) return 457;
-  if (!all_finite(&p->cylinder_09.stroke, 1) || !all_positive(&p->cylinder_09.stroke, 1)) return 458;
-  if (!all_finite(&p->cylinder_09.dead_volume_a, 1)) return 459;
-  if (!all_finite(&p->cylinder_09.dead_volume_b, 1)) return 460;
-  if (!all_finite(p->cylinder_09.valve_coefficients, 4) || !all_positive(p->cylinder_09.valve_coefficients, 4)) return 461;
-  if (!all_finite(&p->cylinder_09.force_gain, 1) || !all_positive(&p->cylinder_09.force_gain, 1)) return 462;
-  if (!all_finite(&p->cylinder_09.velocity_gain, 1) || !all_positive(&p->cylinder_09.velocity_gain, 1)) return 463;
-  if (!all_finite(&p->cylinder_09.friction_smoothing, 1) || !all_positive(&p->cylinder_09.friction_smoothing, 1)) return 464;
-  if (!all_finite(p->cylinder_09.friction, 4)) return 465;
-  if (!all_finite(&p->cylinder_09.friction_adapt, 1)) return 466;
-  if (!all_finite(p->cylinder_09.friction_rate_dt, 4)) return 467;
-  if (!all_finite(p->cylinder_09.friction_lower, 4)) return 468;
-  if (!all_finite(p->cylinder_09.friction_upper, 4)) return 469;
-  if (!all_finite(p->cylinder_09.cylinder, 3)) return 470;
-  if (!all_finite(&p->cylinder_09.cylinder_adapt, 1)) return 471;
-  if (!all_finite(p->cylinder_09.cylinder_rate_dt, 3)) return 472;
-  if (!all_finite(p->cylinder_09.cylinder_lower, 3)) return 473;
-  if (!all_finite(p->cylinder_09.cylinder_upper, 3)) return 474;
-  if (!all_finite(&p->cylinder_09.sample_time, 1) || !all_positive(&p->cylinder_09.sample_time, 1)) return 475;
-  if (!all_finite(&p->cylinder_09.derivative_filter, 1)) return 476;
-  if (!all_finite(&p->cylinder_09.pressure_margin, 1) || !all_positive(&p->cylinder_09.pressure_margin, 1)) return 477;
-  if (!all_finite(&p->cylinder_09.stroke_margin, 1) || !all_positive(&p->cylinder_09.stroke_margin, 1)) return 478;
-  if (!all_finite(&p->cylinder_10.mount_a, 1)) return 479;
-  if (!all_finite(&p->cylinder_10.mount_b, 1)) return 480;
-  if (!all_finite(&p->cylinder_10.mount_phi0, 1)) return 481;
-  if (!all_finite(&p->cylinder_10.closed_length, 1)) return 482;
-  if (!all_finite(&p->cylinder_10.jacobian_sign, 1)) return 483;
-  if (!all_finite(&p->cylinder_10.jacobian_min, 1)) return 484;
-  if (!all_finite(&p->cylinder_10.area_a, 1) || !all_positive(&p->cylinder_10.area_a, 1)) return 485;
-  if (!all_finite(&p->cylinder_10.area_b, 1) || !all_positive(&p->cylinder_10.area_b, 1)) return 486;
-  if (!all_finite(&p->cylinder_10.stroke, 1) || !all_positive(&p->cylinder_10.stroke, 1)) return 487;
-  if (!all_finite(&p->cylinder_10.dead_volume_a, 1)) return 488;
-  if (!all_finite(&p->cylinder_10.dead_volume_b, 1)) return 489;
-  if (!all_finite(p->cylinder_10.valve_coefficients, 4) || !all_positive(p->cylinder_10.valve_coefficients, 4)) return 490;
-  if (!all_finite(&p->cylinder_10.force_gain, 1) || !all_positive(&p->cylinder_10.force_gain, 1)) return 491;
-  if (!all_finite(&p->cylinder_10.velocity_gain, 1) || !all_positive(&p->cylinder_10.velocity_gain, 1)) return 492;
-  if (!all_finite(&p->cylinder_10.friction_smoothing, 1) || !all_positive(&p->cylinder_10.friction_smoothing, 1)) return 493;
-  if (!all_finite(p->cylinder_10.friction, 4)) return 494;
-  if (!all_finite(&p->cylinder_10.friction_adapt, 1)) return 495;
-  if (!all_finite(p->cylinder_10.friction_rate_dt, 4)) return 496;
-  if (!all_finite(p->cylinder_10.friction_lower, 4)) return 497;
-  if (!all_finite(p->cylinder_10.friction_upper, 4)) return 498;
-  if (!all_finite(p->cylinder_10.cylinder, 3)) return 499;
-  if (!all_finite(&p->cylinder_10.cylinder_adapt, 1)) return 500;
-  if (!all_finite(p->cylinder_10.cylinder_rate_dt, 3)) return 501;
-  if (!all_finite(p->cylinder_10.cylinder_lower, 3)) return 502;
-  if (!all_finite(p->cylinder_10.cylinder_upper, 3)) return 503;
-  if (!all_finite(&p->cylinder_10.sample_time, 1) || !all_positive(&p->cylinder_10.sample_time, 1)) return 504;
-  if (!all_finite(&p->cylinder_10.derivative_filter, 1)) return 505;
-  if (!all_finite(&p->cylinder_10.pressure_margin, 1) || !all_positive(&p->cylinder_10.pressure_margin, 1)) return 506;
-  if (!all_finite(&p->cylinder_10.stroke_margin, 1) || !all_positive(&p->cylinder_10.stroke_margin, 1)) return 507;
-  if (!all_finite(&p->cylinder_11.mount_a, 1)) return 508;
-  if (!all_finite(&p->cylinder_11.mount_b, 1)) return 509;
-  if (!all_finite(&p->cylinder_11.mount_phi0, 1)) return 510;
-  if (!all_finite(&p->cylinder_11.closed_length, 1)) return 511;
-  if (!all_finite(&p->cylinder_11.jacobian_sign, 1)) return 512;
-  if (!all_finite(&p->cylinder_11.jacobian_min, 1)) return 513;
-  if (!all_finite(&p->cylinder_11.area_a, 1) || !all_positive(&p->cylinder_11.area_a, 1)) return 514;
-  if (!all_finite(&p->cylinder_11.area_b, 1) || !all_positive(&p->cylinder_11.area_b, 1)) return 515;
-  if (!all_finite(&p->cylinder_11.stroke, 1) || !all_positive(&p->cylinder_11.stroke, 1)) return 516;
-  if (!all_finite(&p->cylinder_11.dead_volume_a, 1)) return 517;
-  if (!all_finite(&p->cylinder_11.dead_volume_b, 1)) return 518;
-  if (!all_finite(p->cylinder_11.valve_coefficients, 4) || !all_positive(p->cylinder_11.valve_coefficients, 4)) return 519;
-  if (!all_finite(&p->cylinder_11.force_gain, 1) || !all_positive(&p->cylinder_11.force_gain, 1)) return 520;
-  if (!all_finite(&p->cylinder_11.velocity_gain, 1) || !all_positive(&p->cylinder_11.velocity_gain, 1)) return 521;
-  if (!all_finite(&p->cylinder_11.friction_smoothing, 1) || !all_positive(&p->cylinder_11.friction_smoothing, 1)) return 522;
-  if (!all_finite(p->cylinder_11.friction, 4)) return 523;
-  if (!all_finite(&p->cylinder_11.friction_adapt, 1)) return 524;
-  if (!all_finite(p->cylinder_11.friction_rate_dt, 4)) return 525;
-  if (!all_finite(p->cylinder_11.friction_lower, 4)) return 526;
-  if (!all_finite(p->cylinder_11.friction_upper, 4)) return 527;
-  if (!all_finite(p->cylinder_11.cylinder, 3)) return 528;
-  if (!all_finite(&p->cylinder_11.cylinder_adapt, 1)) return 529;
-  if (!all_finite(p->cylinder_11.cylinder_rate_dt, 3)) return 530;
-  if (!all_finite(p->cylinder_11.cylinder_lower, 3)) return 531;
-  if (!all_finite(p->cylinder_11.cylinder_upper, 3)) return 532;
-  if (!all_finite(&p->cylinder_11.sample_time, 1) || !all_positive(&p->cylinder_11.sample_time, 1)) return 533;
-  if (!all_finite(&p->cylinder_11.derivative_filter, 1)) return 534;
-  if (!all_finite(&p->cylinder_11.pressure_margin, 1) || !all_positive(&p->cylinder_11.pressure_margin, 1)) return 535;
-  if (!all_finite(&p->cylinder_11.stroke_margin, 1) || !all_positive(&p->cylinder_11.stroke_margin, 1)) return 536;
-  if (!all_finite(&p->cylinder_12.mount_a, 1)) return 537;
-  if (!all_finite(&p->cylinder_12.mount_b, 1)) return 538;
-  if (!all_finite(&p->cylinder_12.mount_phi0, 1)) return 539;
-  if (!all_finite(&p->cylinder_12.closed_length, 1)) return 540;
-  if (!all_finite(&p->cylinder_12.jacobian_sign, 1)) return 541;
-  if (!all_finite(&p->cylinder_12.jacobian_min, 1)) return 542;
-  if (!all_finite(&p->cylinder_12.area_a, 1) || !all_positive(&p->cylinder_12.area_a, 1)) return 543;
-  if (!all_finite(&p->cylinder_12.area_b, 1) || !all_positive(&p->cylinder_12.area_b, 1)) return 544;
-  if (!all_finite(&p->cylinder_12.stroke, 1) || !all_positive(&p->cylinder_12.stroke, 1)) return 545;
-  if (!all_finite(&p->cylinder_12.dead_volume_a, 1)) return 546;
-  if (!all_finite(&p->cylinder_12.dead_volume_b, 1)) return 547;
-  if (!all_finite(p->cylinder_12.valve_coefficients, 4) || !all_positive(p->cylinder_12.valve_coefficients, 4)) return 548;
-  if (!all_finite(&p->cylinder_12.force_gain, 1) || !all_positive(&p->cylinder_12.force_gain, 1)) return 549;
-  if (!all_finite(&p->cylinder_12.velocity_gain, 1) || !all_positive(&p->cylinder_12.velocity_gain, 1)) return 550;
-  if (!all_finite(&p->cylinder_12.friction_smoothing, 1) || !all_positive(&p->cylinder_12.friction_smoothing, 1)) return 551;
-  if (!all_finite(p->cylinder_12.friction, 4)) return 552;
-  if (!all_finite(&p->cylinder_12.friction_adapt, 1)) return 553;
-  if (!all_finite(p->cylinder_12.friction_rate_dt, 4)) return 554;
-  if (!all_finite(p->cylinder_12.friction_lower, 4)) return 555;
-  if (!all_finite(p->cylinder_12.friction_upper, 4)) return 556;
-  if (!all_finite(p->cylinder_12.cylinder, 3)) return 557;
-  if (!all_finite(&p->cylinder_12.cylinder_adapt, 1)) return 558;
-  if (!all_finite(p->cylinder_12.cylinder_rate_dt, 3)) return 559;
-  if (!all_finite(p->cylinder_12.cylinder_lower, 3)) return 560;
-  if (!all_finite(p->cylinder_12.cylinder_upper, 3)) return 561;
-  if (!all_finite(&p->cylinder_12.sample_time, 1) || !all_positive(&p->cylinder_12.sample_time, 1)) return 562;
-  if (!all_finite(&p->cylinder_12.derivative_filter, 1)) return 563;
-  if (!all_finite(&p->cylinder_12.pressure_margin, 1) || !all_positive(&p->cylinder_12.pressure_margin, 1)) return 564;
-  if (!all_finite(&p->cylinder_12.stroke_margin, 1) || !all_positive(&p->cylinder_12.stroke_margin, 1)) return 565;
-  if (!all_finite(&p->cylinder_13.mount_a, 1)) return 566;
-  if (!all_finite(&p->cylinder_13.mount_b, 1)) return 567;
-  if (!all_finite(&p->cylinder_13.mount_phi0, 1)) return 568;
-  if (!all_finite(&p->cylinder_13.closed_length, 1)) return 569;
-  if (!all_finite(&p->cylinder_13.jacobian_sign, 1)) return 570;
-  if (!all_finite(&p->cylinder_13.jacobian_min, 1)) return 571;
-  if (!all_finite(&p->cylinder_13.area_a, 1) || !all_positive(&p->cylinder_13.area_a, 1)) return 572;
-  if (!all_finite(&p->cylinder_13.area_b, 1) || !all_positive(&p->cylinder_13.area_b, 1)) return 573;
-  if (!all_finite(&p->cylinder_13.stroke, 1) || !all_positive(&p->cylinder_13.stroke, 1)) return 574;
-  if (!all_finite(&p->cylinder_13.dead_volume_a, 1)) return 575;
-  if (!all_finite(&p->cylinder_13.dead_volume_b, 1)) return 576;
-  if (!all_finite(p->cylinder_13.valve_coefficients, 4) || !all_positive(p->cylinder_13.valve_coefficients, 4)) return 577;
-  if (!all_finite(&p->cylinder_13.force_gain, 1) || !all_positive(&p->cylinder_13.force_gain, 1)) return 578;
-  if (!all_finite(&p->cylinder_13.velocity_gain, 1) || !all_positive(&p->cylinder_13.velocity_gain, 1)) return 579;
-  if (!all_finite(&p->cylinder_13.friction_smoothing, 1) || !all_positive(&p->cylinder_13.friction_smoothing, 1)) return 580;
-  if (!all_finite(p->cylinder_13.friction, 4)) return 581;
-  if (!all_finite(&p->cylinder_13.friction_adapt, 1)) return 582;
-  if (!all_finite(p->cylinder_13.friction_rate_dt, 4)) return 583;
-  if (!all_finite(p->cylinder_13.friction_lower, 4)) return 584;
-  if (!all_finite(p->cylinder_13.friction_upper, 4)) return 585;
-  if (!all_finite(p->cylinder_13.cylinder, 3)) return 586;
-  if (!all_finite(&p->cylinder_13.cylinder_adapt, 1)) return 587;
-  if (!all_finite(p->cylinder_13.cylinder_rate_dt, 3)) return 588;
-  if (!all_finite(p->cylinder_13.cylinder_lower, 3)) return 589;
-  if (!all_finite(p->cylinder_13.cylinder_upper, 3)) return 590;
-  if (!all_finite(&p->cylinder_13.sample_time, 1) || !all_positive(&p->cylinder_13.sample_time, 1)) return 591;
-  if (!all_finite(&p->cylinder_13.derivative_filter, 1)) return 592;
-  if (!all_finite(&p->cylinder_13.pressure_margin, 1) || !all_positive(&p->cylinder_13.pressure_margin, 1)) return 593;
-  if (!all_finite(&p->cylinder_13.stroke_margin, 1) || !all_positive(&p->cylinder_13.stroke_margin, 1)) return 594;
-  if (!all_finite(&p->cylinder_14.mount_a, 1)) return 595;
-  if (!all_finite(&p->cylinder_14.mount_b, 1)) return 596;
-  if (!all_finite(&p->cylinder_14.mount_phi0, 1)) return 597;
-  if (!all_finite(&p->cylinder_14.closed_length, 1)) return 598;
-  if (!all_finite(&p->cylinder_14.jacobian_sign, 1)) return 599;
-  if (!all_finite(&p->cylinder_14.jacobian_min, 1)) return 600;
-  if (!all_finite(&p->cylinder_14.area_a, 1) || !all_positive(&p->cylinder_14.area_a, 1)) return 601;
-  if (!all_finite(&p->cylinder_14.area_b, 1) || !all_positive(&p->cylinder_14.area_b, 1)) return 602;
-  if (!all_finite(&p->cylinder_14.stroke, 1) || !all_positive(&p->cylinder_14.stroke, 1)) return 603;
-  if (!all_finite(&p->cylinder_14.dead_volume_a, 1)) return 604;
-  if (!all_finite(&p->cylinder_14.dead_volume_b, 1)) return 605;
-  if (!all_finite(p->cylinder_14.valve_coefficients, 4) || !all_positive(p->cylinder_14.valve_coefficients, 4)) return 606;
-  if (!all_finite(&p->cylinder_14.force_gain, 1) || !all_positive(&p->cylinder_14.force_gain, 1)) return 607;
-  if (!all_finite(&p->cylinder_14.velocity_gain, 1) || !all_positive(&p->cylinder_14.velocity_gain, 1)) return 608;
-  if (!all_finite(&p->cylinder_14.friction_smoothing, 1) || !all_positive(&p->cylinder_14.friction_smoothing, 1)) return 609;
-  if (!all_finite(p->cylinder_14.friction, 4)) return 610;
-  if (!all_finite(&p->cylinder_14.friction_adapt, 1)) return 611;
-  if (!all_finite(p->cylinder_14.friction_rate_dt, 4)) return 612;
-  if (!all_finite(p->cylinder_14.friction_lower, 4)) return 613;
-  if (!all_finite(p->cylinder_14.friction_upper, 4)) return 614;
-  if (!all_finite(p->cylinder_14.cylinder, 3)) return 615;
-  if (!all_finite(&p->cylinder_14.cylinder_adapt, 1)) return 616;
-  if (!all_finite(p->cylinder_14.cylinder_rate_dt, 3)) return 617;
-  if (!all_finite(p->cylinder_14.cylinder_lower, 3)) return 618;
-  if (!all_finite(p->cylinder_14.cylinder_upper, 3)) return 619;
-  if (!all_finite(&p->cylinder_14.sample_time, 1) || !all_positive(&p->cylinder_14.sample_time, 1)) return 620;
-  if (!all_finite(&p->cylinder_14.derivative_filter, 1)) return 621;
-  if (!all_finite(&p->cylinder_14.pressure_margin, 1) || !all_positive(&p->cylinder_14.pressure_margin, 1)) return 622;
-  if (!all_finite(&p->cylinder_14.stroke_margin, 1) || !all_positive(&p->cylinder_14.stroke_margin, 1)) return 623;
-  if (!all_finite(&p->cylinder_15.mount_a, 1)) return 624;
-  if (!all_finite(&p->cylinder_15.mount_b, 1)) return 625;
-  if (!all_finite(&p->cylinder_15.mount_phi0, 1)) return 626;
-  if (!all_finite(&p->cylinder_15.closed_length, 1)) return 627;
-  if (!all_finite(&p->cylinder_15.jacobian_sign, 1)) return 628;
-  if (!all_finite(&p->cylinder_15.jacobian_min, 1)) return 629;
-  if (!all_finite(&p->cylinder_15.area_a, 1) || !all_positive(&p->cylinder_15.area_a, 1)) return 630;
-  if (!all_finite(&p->cylinder_15.area_b, 1) || !all_positive(&p->cylinder_15.area_b, 1)) return 631;
-  if (!all_finite(&p->cylinder_15.stroke, 1) || !all_positive(&p->cylinder_15.stroke, 1)) return 632;
-  if (!all_finite(&p->cylinder_15.dead_volume_a, 1)) return 633;
-  if (!all_finite(&p->cylinder_15.dead_volume_b, 1)) return 634;
-  if (!all_finite(p->cylinder_15.valve_coefficients, 4) || !all_positive(p->cylinder_15.valve_coefficients, 4)) return 635;
-  if (!all_finite(&p->cylinder_15.force_gain, 1) || !all_positive(&p->cylinder_15.force_gain, 1)) return 636;
-  if (!all_finite(&p->cylinder_15.velocity_gain, 1) || !all_positive(&p->cylinder_15.velocity_gain, 1)) return 637;
-  if (!all_finite(&p->cylinder_15.friction_smoothing, 1) || !all_positive(&p->cylinder_15.friction_smoothing, 1)) return 638;
-  if (!all_finite(p->cylinder_15.friction, 4)) return 639;
-  if (!all_finite(&p->cylinder_15.friction_adapt, 1)) return 640;
-  if (!all_finite(p->cylinder_15.friction_rate_dt, 4)) return 641;
-  if (!all_finite(p->cylinder_15.friction_lower, 4)) return 642;
-  if (!all_finite(p->cylinder_15.friction_upper, 4)) return 643;
-  if (!all_finite(p->cylinder_15.cylinder, 3)) return 644;
-  if (!all_finite(&p->cylinder_15.cylinder_adapt, 1)) return 645;
-  if (!all_finite(p->cylinder_15.cylinder_rate_dt, 3)) return 646;
-  if (!all_finite(p->cylinder_15.cylinder_lower, 3)) return 647;
-  if (!all_finite(p->cylinder_15.cylinder_upper, 3)) return 648;
-  if (!all_finite(&p->cylinder_15.sample_time, 1) || !all_positive(&p->cylinder_15.sample_time, 1)) return 649;
-  if (!all_finite(&p->cylinder_15.derivative_filter, 1)) return 650;
-  if (!all_finite(&p->cylinder_15.pressure_margin, 1) || !all_positive(&p->cylinder_15.pressure_margin, 1)) return 651;
-  if (!all_finite(&p->cylinder_15.stroke_margin, 1) || !all_positive(&p->cylinder_15.stroke_margin, 1)) return 652;
-  if (!all_finite(&p->cylinder_16.mount_a, 1)) return 653;
-  if (!all_finite(&p->cylinder_16.mount_b, 1)) return 654;
-  if (!all_finite(&p->cylinder_16.mount_phi0, 1)) return 655;
-  if (!all_finite(&p->cylinder_16.closed_length, 1)) return 656;
-  if (!all_finite(&p->cylinder_16.jacobian_sign, 1)) return 657;
-  if (!all_finite(&p->cylinder_16.jacobian_min, 1)) return 658;
-  if (!all_finite(&p->cylinder_16.area_a, 1) || !all_positive(&p->cylinder_16.area_a, 1)) return 659;
-  if (!all_finite(&p->cylinder_16.area_b, 1) || !all_positive(&p->cylinder_16.area_b, 1)) return 660;
-  if (!all_finite(&p->cylinder_16.stroke, 1) || !all_positive(&p->cylinder_16.stroke, 1)) return 661;
-  if (!all_finite(&p->cylinder_16.dead_volume_a, 1)) return 662;
-  if (!all_finite(&p->cylinder_16.dead_volume_b, 1)) return 663;
-  if (!all_finite(p->cylinder_16.valve_coefficients, 4) || !all_positive(p->cylinder_16.valve_coefficients, 4)) return 664;
-  if (!all_finite(&p->cylinder_16.force_gain, 1) || !all_positive(&p->cylinder_16.force_gain, 1)) return 665;
-  if (!all_finite(&p->cylinder_16.velocity_gain, 1) || !all_positive(&p->cylinder_16.velocity_gain, 1)) return 666;
-  if (!all_finite(&p->cylinder_16.friction_smoothing, 1) || !all_positive(&p->cylinder_16.friction_smoothing, 1)) return 667;
-  if (!all_finite(p->cylinder_16.friction, 4)) return 668;
-  if (!all_finite(&p->cylinder_16.friction_adapt, 1)) return 669;
-  if (!all_finite(p->cylinder_16.friction_rate_dt, 4)) return 670;
-  if (!all_finite(p->cylinder_16.friction_lower, 4)) return 671;
-  if (!all_finite(p->cylinder_16.friction_upper, 4)) return 672;
-  if (!all_finite(p->cylinder_16.cylinder, 3)) return 673;
-  if (!all_finite(&p->cylinder_16.cylinder_adapt, 1)) return 674;
-  if (!all_finite(p->cylinder_16.cylinder_rate_dt, 3)) return 675;
-  if (!all_finite(p->cylinder_16.cylinder_lower, 3)) return 676;
-  if (!all_finite(p->cylinder_16.cylinder_upper, 3)) return 677;
-  if (!all_finite(&p->cylinder_16.sample_time, 1) || !all_positive(&p->cylinder_16.sample_time, 1)) return 678;
-  if (!all_finite(&p->cylinder_16.derivative_filter, 1)) return 679;
-  if (!all_finite(&p->cylinder_16.pressure_margin, 1) || !all_positive(&p->cylinder_16.pressure_margin, 1)) return 680;
-  if (!all_finite(&p->cylinder_16.stroke_margin, 1) || !all_positive(&p->cylinder_16.stroke_margin, 1)) return 681;
-  if (!all_finite(&p->cylinder_17.mount_a, 1)) return 682;
-  if (!all_finite(&p->cylinder_17.mount_b, 1)) return 683;
-  if (!all_finite(&p->cylinder_17.mount_phi0, 1)) return 684;
-  if (!all_finite(&p->cylinder_17.closed_length, 1)) return 685;
-  if (!all_finite(&p->cylinder_17.jacobian_sign, 1)) return 686;
-  if (!all_finite(&p->cylinder_17.jacobian_min, 1)) return 687;
-  if (!all_finite(&p->cylinder_17.area_a, 1) || !all_positive(&p->cylinder_17.area_a, 1)) return 688;
-  if (!all_finite(&p->cylinder_17.area_b, 1) || !all_positive(&p->cylinder_17.area_b, 1)) return 689;
-  if (!all_finite(&p->cylinder_17.stroke, 1) || !all_positive(&p->cylinder_17.stroke, 1)) return 690;
-  if (!all_finite(&p->cylinder_17.dead_volume_a, 1)) return 691;
-  if (!all_finite(&p->cylinder_17.dead_volume_b, 1)) return 692;
-  if (!all_finite(p->cylinder_17.valve_coefficients, 4) || !all_positive(p->cylinder_17.valve_coefficients, 4)) return 693;
-  if (!all_finite(&p->cylinder_17.force_gain, 1) || !all_positive(&p->cylinder_17.force_gain, 1)) return 694;
-  if (!all_finite(&p->cylinder_17.velocity_gain, 1) || !all_positive(&p->cylinder_17.velocity_gain, 1)) return 695;
-  if (!all_finite(&p->cylinder_17.friction_smoothing, 1) || !all_positive(&p->cylinder_17.friction_smoothing, 1)) return 696;
-  if (!all_finite(p->cylinder_17.friction, 4)) return 697;
-  if (!all_finite(&p->cylinder_17.friction_adapt, 1)) return 698;
-  if (!all_finite(p->cylinder_17.friction_rate_dt, 4)) return 699;
-  if (!all_finite(p->cylinder_17.friction_lower, 4)) return 700;
-  if (!all_finite(p->cylinder_17.friction_upper, 4)) return 701;
-  if (!all_finite(p->cylinder_17.cylinder, 3)) return 702;
-  if (!all_finite(&p->cylinder_17.cylinder_adapt, 1)) return 703;
-  if (!all_finite(p->cylinder_17.cylinder_rate_dt, 3)) return 704;
-  if (!all_finite(p->cylinder_17.cylinder_lower, 3)) return 705;
-  if (!all_finite(p->cylinder_17.cylinder_upper, 3)) return 706;
-  if (!all_finite(&p->cylinder_17.sample_time, 1) || !all_positive(&p->cylinder_17.sample_time, 1)) return 707;
-  if (!all_finite(&p->cylinder_17.derivative_filter, 1)) return 708;
-  if (!all_finite(&p->cylinder_17.pressure_margin, 1) || !all_positive(&p->cylinder_17.pressure_margin, 1)) return 709;
-  if (!all_finite(&p->cylinder_17.stroke_margin, 1) || !all_positive(&p->cylinder_17.stroke_margin, 1)) return 710;
-  if (!all_finite(&p->cylinder_18.mount_a, 1)) return 711;
-  if (!all_finite(&p->cylinder_18.mount_b, 1)) return 712;
-  if (!all_finite(&p->cylinder_18.mount_phi0, 1)) return 713;
-  if (!all_finite(&p->cylinder_18.closed_length, 1)) return 714;
-  if (!all_finite(&p->cylinder_18.jacobian_sign, 1)) return 715;
-  if (!all_finite(&p->cylinder_18.jacobian_min, 1)) return 716;
-  if (!all_finite(&p->cylinder_18.area_a, 1) || !all_positive(&p->cylinder_18.area_a, 1)) return 717;
-  if (!all_finite(&p->cylinder_18.area_b, 1) || !all_positive(&p->cylinder_18.area_b, 1)) return 718;
-  if (!all_finite(&p->cylinder_18.stroke, 1) || !all_positive(&p->cylinder_18.stroke, 1)) return 719;
-  if (!all_finite(&p->cylinder_18.dead_volume_a, 1)) return 720;
-  if (!all_finite(&p->cylinder_18.dead_volume_b, 1)) return 721;
-  if (!all_finite(p->cylinder_18.valve_coefficients, 4) || !all_positive(p->cylinder_18.valve_coefficients, 4)) return 722;
-  if (!all_finite(&p->cylinder_18.force_gain, 1) || !all_positive(&p->cylinder_18.force_gain, 1)) return 723;
-  if (!all_finite(&p->cylinder_18.velocity_gain, 1) || !all_positive(&p->cylinder_18.velocity_gain, 1)) return 724;
-  if (!all_finite(&p->cylinder_18.friction_smoothing, 1) || !all_positive(&p->cylinder_18.friction_smoothing, 1)) return 725;
-  if (!all_finite(p->cylinder_18.friction, 4)) return 726;
-  if (!all_finite(&p->cylinder_18.friction_adapt, 1)) return 727;
-  if (!all_finite(p->cylinder_18.friction_rate_dt, 4)) return 728;
-  if (!all_finite(p->cylinder_18.friction_lower, 4)) return 729;
-  if (!all_finite(p->cylinder_18.friction_upper, 4)) return 730;
-  if (!all_finite(p->cylinder_18.cylinder, 3)) return 731;
-  if (!all_finite(&p->cylinder_18.cylinder_adapt, 1)) return 732;
-  if (!all_finite(p->cylinder_18.cylinder_rate_dt, 3)) return 733;
-  if (!all_finite(p->cylinder_18.cylinder_lower, 3)) return 734;
-  if (!all_finite(p->cylinder_18.cylinder_upper, 3)) return 735;
-  if (!all_finite(&p->cylinder_18.sample_time, 1) || !all_positive(&p->cylinder_18.sample_time, 1)) return 736;
-  if (!all_finite(&p->cylinder_18.derivative_filter, 1)) return 737;
-  if (!all_finite(&p->cylinder_18.pressure_margin, 1) || !all_positive(&p->cylinder_18.pressure_margin, 1)) return 738;
-  if (!all_finite(&p->cylinder_18.stroke_margin, 1) || !all_positive(&p->cylinder_18.stroke_margin, 1)) return 739;
-  if (!all_finite(&p->cylinder_19.mount_a, 1)) return 740;
-  if (!all_finite(&p->cylinder_19.mount_b, 1)) return 741;
-  if (!all_finite(&p->cylinder_19.mount_phi0, 1)) return 742;
-  if (!all_finite(&p->cylinder_19.closed_length, 1)) return 743;
-  if (!all_finite(&p->cylinder_19.jacobian_sign, 1)) return 744;
-  if (!all_finite(&p->cylinder_19.jacobian_min, 1)) return 745;
-  if (!all_finite(&p->cylinder_19.area_a, 1) || !all_positive(&p->cylinder_19.area_a, 1)) return 746;
-  if (!all_finite(&p->cylinder_19.area_b, 1) || !all_positive(&p->cylinder_19.area_b, 1)) return 747;
-  if (!all_finite(&p->cylinder_19.stroke, 1) || !all_positive(&p->cylinder_19.stroke, 1)) return 748;
-  if (!all_finite(&p->cylinder_19.dead_volume_a, 1)) return 749;
-  if (!all_finite(&p->cylinder_19.dead_volume_b, 1)) return 750;
-  if (!all_finite(p->cylinder_19.valve_coefficients, 4) || !all_positive(p->cylinder_19.valve_coefficients, 4)) return 751;
-  if (!all_finite(&p->cylinder_19.force_gain, 1) || !all_positive(&p->cylinder_19.force_gain, 1)) return 752;
-  if (!all_finite(&p->cylinder_19.velocity_gain, 1) || !all_positive(&p->cylinder_19.velocity_gain, 1)) return 753;
-  if (!all_finite(&p->cylinder_19.friction_smoothing, 1) || !all_positive(&p->cylinder_19.friction_smoothing, 1)) return 754;
-  if (!all_finite(p->cylinder_19.friction, 4)) return 755;
-  if (!all_finite(&p->cylinder_19.friction_adapt, 1)) return 756;
-  if (!all_finite(p->cylinder_19.friction_rate_dt, 4)) return 757;
-  if (!all_finite(p->cylinder_19.friction_lower, 4)) return 758;
-  if (!all_finite(p->cylinder_19.friction_upper, 4)) return 759;
-  if (!all_finite(p->cylinder_19.cylinder, 3)) return 760;
-  if (!all_finite(&p->cylinder_19.cylinder_adapt, 1)) return 761;
-  if (!all_finite(p->cylinder_19.cylinder_rate_dt, 3)) return 762;
-  if (!all_finite(p->cylinder_19.cylinder_lower, 3)) return 763;
-  if (!all_finite(p->cylinder_19.cylinder_upper, 3)) return 764;
-  if (!all_finite(&p->cylinder_19.sample_time, 1) || !all_positive(&p->cylinder_19.sample_time, 1)) return 765;
-  if (!all_finite(&p->cylinder_19.derivative_filter, 1)) return 766;
-  if (!all_finite(&p->cylinder_19.pressure_margin, 1) || !all_positive(&p->cylinder_19.pressure_margin, 1)) return 767;
-  if (!all_finite(&p->cylinder_19.stroke_margin, 1) || !all_positive(&p->cylinder_19.stroke_margin, 1)) return 768;
-  if (!all_finite(&p->cylinder_20.mount_a, 1)) return 769;
-  if (!all_finite(&p->cylinder_20.mount_b, 1)) return 770;
-  if (!all_finite(&p->cylinder_20.mount_phi0, 1)) return 771;
-  if (!all_finite(&p->cylinder_20.closed_length, 1)) return 772;
-  if (!all_finite(&p->cylinder_20.jacobian_sign, 1)) return 773;
-  if (!all_finite(&p->cylinder_20.jacobian_min, 1)) return 774;
-  if (!all_finite(&p->cylinder_20.area_a, 1) || !all_positive(&p->cylinder_20.area_a, 1)) return 775;
-  if (!all_finite(&p->cylinder_20.area_b, 1) || !all_positive(&p->cylinder_20.area_b, 1)) return 776;
-  if (!all_finite(&p->cylinder_20.stroke, 1) || !all_positive(&p->cylinder_20.stroke, 1)) return 777;
-  if (!all_finite(&p->cylinder_20.dead_volume_a, 1)) return 778;
-  if (!all_finite(&p->cylinder_20.dead_volume_b, 1)) return 779;
-  if (!all_finite(p->cylinder_20.valve_coefficients, 4) || !all_positive(p->cylinder_20.valve_coefficients, 4)) return 780;
-  if (!all_finite(&p->cylinder_20.force_gain, 1) || !all_positive(&p->cylinder_20.force_gain, 1)) return 781;
-  if (!all_finite(&p->cylinder_20.velocity_gain, 1) || !all_positive(&p->cylinder_20.velocity_gain, 1)) return 782;
-  if (!all_finite(&p->cylinder_20.friction_smoothing, 1) || !all_positive(&p->cylinder_20.friction_smoothing, 1)) return 783;
-  if (!all_finite(p->cylinder_20.friction, 4)) return 784;
-  if (!all_finite(&p->cylinder_20.friction_adapt, 1)) return 785;
-  if (!all_finite(p->cylinder_20.friction_rate_dt, 4)) return 786;
-  if (!all_finite(p->cylinder_20.friction_lower, 4)) return 787;
-  if (!all_finite(p->cylinder_20.friction_upper, 4)) return 788;
-  if (!all_finite(p->cylinder_20.cylinder, 3)) return 789;
-  if (!all_finite(&p->cylinder_20.cylinder_adapt, 1)) return 790;
-  if (!all_finite(p->cylinder_20.cylinder_rate_dt, 3)) return 791;
-  if (!all_finite(p->cylinder_20.cylinder_lower, 3)) return 792;
-  if (!all_finite(p->cylinder_20.cylinder_upper, 3)) return 793;
-  if (!all_finite(&p->cylinder_20.sample_time, 1) || !all_positive(&p->cylinder_20.sample_time, 1)) return 794;
-  if (!all_finite(&p->cylinder_20.derivative_filter, 1)) return 795;
-  if (!all_finite(&p->cylinder_20.pressure_margin, 1) || !all_positive(&p->cylinder_20.pressure_margin, 1)) return 796;
-  if (!all_finite(&p->cylinder_20.stroke_margin, 1) || !all_positive(&p->cylinder_20.stroke_margin, 1)) return 797;
-  if (!all_finite(&p->cylinder_21.mount_a, 1)) return 798;
-  if (!all_finite(&p->cylinder_21.mount_b, 1)) return 799;
-  if (!all_finite(&p->cylinder_21.mount_phi0, 1)) return 800;
-  if (!all_finite(&p->cylinder_21.closed_length, 1)) return 801;
-  if (!all_finite(&p->cylinder_21.jacobian_sign, 1)) return 802;
-  if (!all_finite(&p->cylinder_21.jacobian_min, 1)) return 803;
-  if (!all_finite(&p->cylinder_21.area_a, 1) || !all_positive(&p->cylinder_21.area_a, 1)) return 804;
-  if (!all_finite(&p->cylinder_21.area_b, 1) || !all_positive(&p->cylinder_21.area_b, 1)) return 805;
-  if (!all_finite(&p->cylinder_21.stroke, 1) || !all_positive(&p->cylinder_21.stroke, 1)) return 806;
-  if (!all_finite(&p->cylinder_21.dead_volume_a, 1)) return 807;
-  if (!all_finite(&p->cylinder_21.dead_volume_b, 1)) return 808;
-  if (!all_finite(p->cylinder_21.valve_coefficients, 4) || !all_positive(p->cylinder_21.valve_coefficients, 4)) return 809;
-  if (!all_finite(&p->cylinder_21.force_gain, 1) || !all_positive(&p->cylinder_21.force_gain, 1)) return 810;
-  if (!all_finite(&p->cylinder_21.velocity_gain, 1) || !all_positive(&p->cylinder_21.velocity_gain, 1)) return 811;
-  if (!all_finite(&p->cylinder_21.friction_smoothing, 1) || !all_positive(&p->cylinder_21.friction_smoothing, 1)) return 812;
-  if (!all_finite(p->cylinder_21.friction, 4)) return 813;
-  if (!all_finite(&p->cylinder_21.friction_adapt, 1)) return 814;
-  if (!all_finite(p->cylinder_21.friction_rate_dt, 4)) return 815;
-  if (!all_finite(p->cylinder_21.friction_lower, 4)) return 816;
-  if (!all_finite(p->cylinder_21.friction_upper, 4)) return 817;
-  if (!all_finite(p->cylinder_21.cylinder, 3)) return 818;
-  if (!all_finite(&p->cylinder_21.cylinder_adapt, 1)) return 819;
-  if (!all_finite(p->cylinder_21.cylinder_rate_dt, 3)) return 820;
-  if (!all_finite(p->cylinder_21.cylinder_lower, 3)) return 821;
-  if (!all_finite(p->cylinder_21.cylinder_upper, 3)) return 822;
-  if (!all_finite(&p->cylinder_21.sample_time, 1) || !all_positive(&p->cylinder_21.sample_time, 1)) return 823;
-  if (!all_finite(&p->cylinder_21.derivative_filter, 1)) return 824;
-  if (!all_finite(&p->cylinder_21.pressure_margin, 1) || !all_positive(&p->cylinder_21.pressure_margin, 1)) return 825;
-  if (!all_finite(&p->cylinder_21.stroke_margin, 1) || !all_positive(&p->cylinder_21.stroke_margin, 1)) return 826;
-  if (!all_finite(&p->cylinder_22.mount_a, 1)) return 827;
-  if (!all_finite(&p->cylinder_22.mount_b, 1)) return 828;
-  if (!all_finite(&p->cylinder_22.mount_phi0, 1)) return 829;
-  if (!all_finite(&p->cylinder_22.closed_length, 1)) return 830;
-  if (!all_finite(&p->cylinder_22.jacobian_sign, 1)) return 831;
-  if (!all_finite(&p->cylinder_22.jacobian_min, 1)) return 832;
-  if (!all_finite(&p->cylinder_22.area_a, 1) || !all_positive(&p->cylinder_22.area_a, 1)) return 833;
-  if (!all_finite(&p->cylinder_22.area_b, 1) || !all_positive(&p->cylinder_22.area_b, 1)) return 834;
-  if (!all_finite(&p->cylinder_22.stroke, 1) || !all_positive(&p->cylinder_22.stroke, 1)) return 835;
-  if (!all_finite(&p->cylinder_22.dead_volume_a, 1)) return 836;
-  if (!all_finite(&p->cylinder_22.dead_volume_b, 1)) return 837;
-  if (!all_finite(p->cylinder_22.valve_coefficients, 4) || !all_positive(p->cylinder_22.valve_coefficients, 4)) return 838;
-  if (!all_finite(&p->cylinder_22.force_gain, 1) || !all_positive(&p->cylinder_22.force_gain, 1)) return 839;
-  if (!all_finite(&p->cylinder_22.velocity_gain, 1) || !all_positive(&p->cylinder_22.velocity_gain, 1)) return 840;
-  if (!all_finite(&p->cylinder_22.friction_smoothing, 1) || !all_positive(&p->cylinder_22.friction_smoothing, 1)) return 841;
-  if (!all_finite(p->cylinder_22.friction, 4)) return 842;
-  if (!all_finite(&p->cylinder_22.friction_adapt, 1)) return 843;
-  if (!all_finite(p->cylinder_22.friction_rate_dt, 4)) return 844;
-  if (!all_finite(p->cylinder_22.friction_lower, 4)) return 845;
-  if (!all_finite(p->cylinder_22.friction_upper, 4)) return 846;
-  if (!all_finite(p->cylinder_22.cylinder, 3)) return 847;
-  if (!all_finite(&p->cylinder_22.cylinder_adapt, 1)) return 848;
-  if (!all_finite(p->cylinder_22.cylinder_rate_dt, 3)) return 849;
-  if (!all_finite(p->cylinder_22.cylinder_lower, 3)) return 850;
-  if (!all_finite(p->cylinder_22.cylinder_upper, 3)) return 851;
-  if (!all_finite(&p->cylinder_22.sample_time, 1) || !all_positive(&p->cylinder_22.sample_time, 1)) return 852;
-  if (!all_finite(&p->cylinder_22.derivative_filter, 1)) return 853;
-  if (!all_finite(&p->cylinder_22.pressure_margin, 1) || !all_positive(&p->cylinder_22.pressure_margin, 1)) return 854;
-  if (!all_finite(&p->cylinder_22.stroke_margin, 1) || !all_positive(&p->cylinder_22.stroke_margin, 1)) return 855;
-  if (!all_finite(&p->cylinder_23.mount_a, 1)) return 856;
-  if (!all_finite(&p->cylinder_23.mount_b, 1)) return 857;
-  if (!all_finite(&p->cylinder_23.mount_phi0, 1)) return 858;
-  if (!all_finite(&p->cylinder_23.closed_length, 1)) return 859;
-  if (!all_finite(&p->cylinder_23.jacobian_sign, 1)) return 860;
-  if (!all_finite(&p->cylinder_23.jacobian_min, 1)) return 861;
-  if (!all_finite(&p->cylinder_23.area_a, 1) || !all_positive(&p->cylinder_23.area_a, 1)) return 862;
-  if (!all_finite(&p->cylinder_23.area_b, 1) || !all_positive(&p->cylinder_23.area_b, 1)) return 863;
-  if (!all_finite(&p->cylinder_23.stroke, 1) || !all_positive(&p->cylinder_23.stroke, 1)) return 864;
-  if (!all_finite(&p->cylinder_23.dead_volume_a, 1)) return 865;
-  if (!all_finite(&p->cylinder_23.dead_volume_b, 1)) return 866;
-  if (!all_finite(p->cylinder_23.valve_coefficients, 4) || !all_positive(p->cylinder_23.valve_coefficients, 4)) return 867;
-  if (!all_finite(&p->cylinder_23.force_gain, 1) || !all_positive(&p->cylinder_23.force_gain, 1)) return 868;
-  if (!all_finite(&p->cylinder_23.velocity_gain, 1) || !all_positive(&p->cylinder_23.velocity_gain, 1)) return 869;
-  if (!all_finite(&p->cylinder_23.friction_smoothing, 1) || !all_positive(&p->cylinder_23.friction_smoothing, 1)) return 870;
-  if (!all_finite(p->cylinder_23.friction, 4)) return 871;
-  if (!all_finite(&p->cylinder_23.friction_adapt, 1)) return 872;
-  if (!all_finite(p->cylinder_23.friction_rate_dt, 4)) return 873;
-  if (!all_finite(p->cylinder_23.friction_lower, 4)) return 874;
-  if (!all_finite(p->cylinder_23.friction_upper, 4)) return 875;
-  if (!all_finite(p->cylinder_23.cylinder, 3)) return 876;
-  if (!all_finite(&p->cylinder_23.cylinder_adapt, 1)) return 877;
-  if (!all_finite(p->cylinder_23.cylinder_rate_dt, 3)) return 878;
-  if (!all_finite(p->cylinder_23.cylinder_lower, 3)) return 879;
-  if (!all_finite(p->cylinder_23.cylinder_upper, 3)) return 880;
-  if (!all_finite(&p->cylinder_23.sample_time, 1) || !all_positive(&p->cylinder_23.sample_time, 1)) return 881;
-  if (!all_finite(&p->cylinder_23.derivative_filter, 1)) return 882;
-  if (!all_finite(&p->cylinder_23.pressure_margin, 1) || !all_positive(&p->cylinder_23.pressure_margin, 1)) return 883;
-  if (!all_finite(&p->cylinder_23.stroke_margin, 1) || !all_positive(&p->cylinder_23.stroke_margin, 1)) return 884;
-  if (!all_finite(&p->cylinder_24.mount_a, 1)) return 885;
-  if (!all_finite(&p->cylinder_24.mount_b, 1)) return 886;
-  if (!all_finite(&p->cylinder_24.mount_phi0, 1)) return 887;
-  if (!all_finite(&p->cylinder_24.closed_length, 1)) return 888;
-  if (!all_finite(&p->cylinder_24.jacobian_sign, 1)) return 889;
-  if (!all_finite(&p->cylinder_24.jacobian_min, 1)) return 890;
-  if (!all_finite(&p->cylinder_24.area_a, 1) || !all_positive(&p->cylinder_24.area_a, 1)) return 891;
-  if (!all_finite(&p->cylinder_24.area_b, 1) || !all_positive(&p->cylinder_24.area_b, 1)) return 892;
-  if (!all_finite(&p->cylinder_24.stroke, 1) || !all_positive(&p->cylinder_24.stroke, 1)) return 893;
-  if (!all_finite(&p->cylinder_24.dead_volume_a, 1)) return 894;
-  if (!all_finite(&p->cylinder_24.dead_volume_b, 1)) return 895;
-  if (!all_finite(p->cylinder_24.valve_coefficients, 4) || !all_positive(p->cylinder_24.valve_coefficients, 4)) return 896;
-  if (!all_finite(&p->cylinder_24.force_gain, 1) || !all_positive(&p->cylinder_24.force_gain, 1)) return 897;
-  if (!all_finite(&p->cylinder_24.velocity_gain, 1) || !all_positive(&p->cylinder_24.velocity_gain, 1)) return 898;
-  if (!all_finite(&p->cylinder_24.friction_smoothing, 1) || !all_positive(&p->cylinder_24.friction_smoothing, 1)) return 899;
-  if (!all_finite(p->cylinder_24.friction, 4)) return 900;
-  if (!all_finite(&p->cylinder_24.friction_adapt, 1)) return 901;
-  if (!all_finite(p->cylinder_24.friction_rate_dt, 4)) return 902;
-  if (!all_finite(p->cylinder_24.friction_lower, 4)) return 903;
-  if (!all_finite(p->cylinder_24.friction_upper, 4)) return 904;
-  if (!all_finite(p->cylinder_24.cylinder, 3)) return 905;
-  if (!all_finite(&p->cylinder_24.cylinder_adapt, 1)) return 906;
-  if (!all_finite(p->cylinder_24.cylinder_rate_dt, 3)) return 907;
-  if (!all_finite(p->cylinder_24.cylinder_lower, 3)) return 908;
-  if (!all_finite(p->cylinder_24.cylinder_upper, 3)) return 909;
-  if (!all_finite(&p->cylinder_24.sample_time, 1) || !all_positive(&p->cylinder_24.sample_time, 1)) return 910;
-  if (!all_finite(&p->cylinder_24.derivative_filter, 1)) return 911;
-  if (!all_finite(&p->cylinder_24.pressure_margin, 1) || !all_positive(&p->cylinder_24.pressure_margin, 1)) return 912;
-  if (!all_finite(&p->cylinder_24.stroke_margin, 1) || !all_positive(&p->cylinder_24.stroke_margin, 1)) return 913;
+  if (!all_finite(&p->references.lambda_joint_01, 1)) return 1;
+  if (!all_finite(&p->references.lambda_joint_02, 1)) return 1;
+  if (!all_finite(&p->references.lambda_joint_03, 1)) return 1;
+  if (!all_finite(&p->references.lambda_joint_04, 1)) return 1;
+  if (!all_finite(&p->references.lambda_joint_05, 1)) return 1;
+  if (!all_finite(&p->references.lambda_joint_06, 1)) return 1;
+  if (!all_finite(&p->references.lambda_joint_07, 1)) return 1;
+  if (!all_finite(&p->references.lambda_joint_08, 1)) return 1;
+  if (!all_finite(&p->references.lambda_joint_09, 1)) return 1;
+  if (!all_finite(&p->references.lambda_joint_10, 1)) return 1;
+  if (!all_finite(&p->references.lambda_joint_11, 1)) return 1;
+  if (!all_finite(&p->references.lambda_joint_12, 1)) return 1;
+  if (!all_finite(&p->references.lambda_joint_13, 1)) return 1;
+  if (!all_finite(&p->references.lambda_joint_14, 1)) return 1;
+  if (!all_finite(&p->references.lambda_joint_15, 1)) return 1;
+  if (!all_finite(&p->references.lambda_joint_16, 1)) return 1;
+  if (!all_finite(&p->references.lambda_joint_17, 1)) return 1;
+  if (!all_finite(&p->references.lambda_joint_18, 1)) return 1;
+  if (!all_finite(&p->references.lambda_joint_19, 1)) return 1;
+  if (!all_finite(&p->references.lambda_joint_20, 1)) return 1;
+  if (!all_finite(&p->references.lambda_joint_21, 1)) return 1;
+  if (!all_finite(&p->references.lambda_joint_22, 1)) return 1;
+  if (!all_finite(&p->references.lambda_joint_23, 1)) return 1;
+  if (!all_finite(&p->references.lambda_joint_24, 1)) return 1;
+  if (!all_finite(p->link_01.origin_rotation, 9)) return 1;
+  if (!all_finite(p->link_01.origin_translation, 3)) return 1;
+  if (!all_finite(p->link_01.velocity_gain, 6)) return 1;
+  if (!all_finite(p->link_01.theta, 13)) return 1;
+  if (!all_finite(&p->link_01.theta_adapt, 1)) return 1;
+  if (!all_finite(p->link_01.theta_rate_dt, 13)) return 1;
+  if (!all_finite(p->link_01.theta_lower, 13)) return 1;
+  if (!all_finite(p->link_01.theta_upper, 13)) return 1;
+  if (!all_finite(p->link_02.origin_rotation, 9)) return 1;
+  if (!all_finite(p->link_02.origin_translation, 3)) return 1;
+  if (!all_finite(p->link_02.velocity_gain, 6)) return 1;
+  if (!all_finite(p->link_02.theta, 13)) return 1;
+  if (!all_finite(&p->link_02.theta_adapt, 1)) return 1;
+  if (!all_finite(p->link_02.theta_rate_dt, 13)) return 1;
+  if (!all_finite(p->link_02.theta_lower, 13)) return 1;
+  if (!all_finite(p->link_02.theta_upper, 13)) return 1;
+  if (!all_finite(p->link_03.origin_rotation, 9)) return 1;
+  if (!all_finite(p->link_03.origin_translation, 3)) return 1;
+  if (!all_finite(p->link_03.velocity_gain, 6)) return 1;
+  if (!all_finite(p->link_03.theta, 13)) return 1;
+  if (!all_finite(&p->link_03.theta_adapt, 1)) return 1;
+  if (!all_finite(p->link_03.theta_rate_dt, 13)) return 1;
+  if (!all_finite(p->link_03.theta_lower, 13)) return 1;
+  if (!all_finite(p->link_03.theta_upper, 13)) return 1;
+  if (!all_finite(p->link_04.origin_rotation, 9)) return 1;
+  if (!all_finite(p->link_04.origin_translation, 3)) return 1;
+  if (!all_finite(p->link_04.velocity_gain, 6)) return 1;
+  if (!all_finite(p->link_04.theta, 13)) return 1;
+  if (!all_finite(&p->link_04.theta_adapt, 1)) return 1;
+  if (!all_finite(p->link_04.theta_rate_dt, 13)) return 1;
+  if (!all_finite(p->link_04.theta_lower, 13)) return 1;
+  if (!all_finite(p->link_04.theta_upper, 13)) return 1;
+  if (!all_finite(p->link_05.origin_rotation, 9)) return 1;
+  if (!all_finite(p->link_05.origin_translation, 3)) return 1;
+  if (!all_finite(p->link_05.velocity_gain, 6)) return 1;
+  if (!all_finite(p->link_05.theta, 13)) return 1;
+  if (!all_finite(&p->link_05.theta_adapt, 1)) return 1;
+  if (!all_finite(p->link_05.theta_rate_dt, 13)) return 1;
+  if (!all_finite(p->link_05.theta_lower, 13)) return 1;
+  if (!all_finite(p->link_05.theta_upper, 13)) return 1;
+  if (!all_finite(p->link_06.origin_rotation, 9)) return 1;
+  if (!all_finite(p->link_06.origin_translation, 3)) return 1;
+  if (!all_finite(p->link_06.velocity_gain, 6)) return 1;
+  if (!all_finite(p->link_06.theta, 13)) return 1;
+  if (!all_finite(&p->link_06.theta_adapt, 1)) return 1;
+  if (!all_finite(p->link_06.theta_rate_dt, 13)) return 1;
+  if (!all_finite(p->link_06.theta_lower, 13)) return 1;
+  if (!all_finite(p->link_06.theta_upper, 13)) return 1;
+  if (!all_finite(p->link_07.origin_rotation, 9)) return 1;
+  if (!all_finite(p->link_07.origin_translation, 3)) return 1;
+  if (!all_finite(p->link_07.velocity_gain, 6)) return 1;
+  if (!all_finite(p->link_07.theta, 13)) return 1;
+  if (!all_finite(&p->link_07.theta_adapt, 1)) return 1;
+  if (!all_finite(p->link_07.theta_rate_dt, 13)) return 1;
+  if (!all_finite(p->link_07.theta_lower, 13)) return 1;
+  if (!all_finite(p->link_07.theta_upper, 13)) return 1;
+  if (!all_finite(p->link_08.origin_rotation, 9)) return 1;
+  if (!all_finite(p->link_08.origin_translation, 3)) return 1;
+  if (!all_finite(p->link_08.velocity_gain, 6)) return 1;
+  if (!all_finite(p->link_08.theta, 13)) return 1;
+  if (!all_finite(&p->link_08.theta_adapt, 1)) return 1;
+  if (!all_finite(p->link_08.theta_rate_dt, 13)) return 1;
+  if (!all_finite(p->link_08.theta_lower, 13)) return 1;
+  if (!all_finite(p->link_08.theta_upper, 13)) return 1;
+  if (!all_finite(p->link_09.origin_rotation, 9)) return 1;
+  if (!all_finite(p->link_09.origin_translation, 3)) return 1;
+  if (!all_finite(p->link_09.velocity_gain, 6)) return 1;
+  if (!all_finite(p->link_09.theta, 13)) return 1;
+  if (!all_finite(&p->link_09.theta_adapt, 1)) return 1;
+  if (!all_finite(p->link_09.theta_rate_dt, 13)) return 1;
+  if (!all_finite(p->link_09.theta_lower, 13)) return 1;
+  if (!all_finite(p->link_09.theta_upper, 13)) return 1;
+  if (!all_finite(p->link_10.origin_rotation, 9)) return 1;
+  if (!all_finite(p->link_10.origin_translation, 3)) return 1;
+  if (!all_finite(p->link_10.velocity_gain, 6)) return 1;
+  if (!all_finite(p->link_10.theta, 13)) return 1;
+  if (!all_finite(&p->link_10.theta_adapt, 1)) return 1;
+  if (!all_finite(p->link_10.theta_rate_dt, 13)) return 1;
+  if (!all_finite(p->link_10.theta_lower, 13)) return 1;
+  if (!all_finite(p->link_10.theta_upper, 13)) return 1;
+  if (!all_finite(p->link_11.origin_rotation, 9)) return 1;
+  if (!all_finite(p->link_11.origin_translation, 3)) return 1;
+  if (!all_finite(p->link_11.velocity_gain, 6)) return 1;
+  if (!all_finite(p->link_11.theta, 13)) return 1;
+  if (!all_finite(&p->link_11.theta_adapt, 1)) return 1;
+  if (!all_finite(p->link_11.theta_rate_dt, 13)) return 1;
+  if (!all_finite(p->link_11.theta_lower, 13)) return 1;
+  if (!all_finite(p->link_11.theta_upper, 13)) return 1;
+  if (!all_finite(p->link_12.origin_rotation, 9)) return 1;
+  if (!all_finite(p->link_12.origin_translation, 3)) return 1;
+  if (!all_finite(p->link_12.velocity_gain, 6)) return 1;
+  if (!all_finite(p->link_12.theta, 13)) return 1;
+  if (!all_finite(&p->link_12.theta_adapt, 1)) return 1;
+  if (!all_finite(p->link_12.theta_rate_dt, 13)) return 1;
+  if (!all_finite(p->link_12.theta_lower, 13)) return 1;
+  if (!all_finite(p->link_12.theta_upper, 13)) return 1;
+  if (!all_finite(p->link_13.origin_rotation, 9)) return 1;
+  if (!all_finite(p->link_13.origin_translation, 3)) return 1;
+  if (!all_finite(p->link_13.velocity_gain, 6)) return 1;
+  if (!all_finite(p->link_13.theta, 13)) return 1;
+  if (!all_finite(&p->link_13.theta_adapt, 1)) return 1;
+  if (!all_finite(p->link_13.theta_rate_dt, 13)) return 1;
+  if (!all_finite(p->link_13.theta_lower, 13)) return 1;
+  if (!all_finite(p->link_13.theta_upper, 13)) return 1;
+  if (!all_finite(p->link_14.origin_rotation, 9)) return 1;
+  if (!all_finite(p->link_14.origin_translation, 3)) return 1;
+  if (!all_finite(p->link_14.velocity_gain, 6)) return 1;
+  if (!all_finite(p->link_14.theta, 13)) return 1;
+  if (!all_finite(&p->link_14.theta_adapt, 1)) return 1;
+  if (!all_finite(p->link_14.theta_rate_dt, 13)) return 1;
+  if (!all_finite(p->link_14.theta_lower, 13)) return 1;
+  if (!all_finite(p->link_14.theta_upper, 13)) return 1;
+  if (!all_finite(p->link_15.origin_rotation, 9)) return 1;
+  if (!all_finite(p->link_15.origin_translation, 3)) return 1;
+  if (!all_finite(p->link_15.velocity_gain, 6)) return 1;
+  if (!all_finite(p->link_15.theta, 13)) return 1;
+  if (!all_finite(&p->link_15.theta_adapt, 1)) return 1;
+  if (!all_finite(p->link_15.theta_rate_dt, 13)) return 1;
+  if (!all_finite(p->link_15.theta_lower, 13)) return 1;
+  if (!all_finite(p->link_15.theta_upper, 13)) return 1;
+  if (!all_finite(p->link_16.origin_rotation, 9)) return 1;
+  if (!all_finite(p->link_16.origin_translation, 3)) return 1;
+  if (!all_finite(p->link_16.velocity_gain, 6)) return 1;
+  if (!all_finite(p->link_16.theta, 13)) return 1;
+  if (!all_finite(&p->link_16.theta_adapt, 1)) return 1;
+  if (!all_finite(p->link_16.theta_rate_dt, 13)) return 1;
+  if (!all_finite(p->link_16.theta_lower, 13)) return 1;
+  if (!all_finite(p->link_16.theta_upper, 13)) return 1;
+  if (!all_finite(p->link_17.origin_rotation, 9)) return 1;
+  if (!all_finite(p->link_17.origin_translation, 3)) return 1;
+  if (!all_finite(p->link_17.velocity_gain, 6)) return 1;
+  if (!all_finite(p->link_17.theta, 13)) return 1;
+  if (!all_finite(&p->link_17.theta_adapt, 1)) return 1;
+  if (!all_finite(p->link_17.theta_rate_dt, 13)) return 1;
+  if (!all_finite(p->link_17.theta_lower, 13)) return 1;
+  if (!all_finite(p->link_17.theta_upper, 13)) return 1;
+  if (!all_finite(p->link_18.origin_rotation, 9)) return 1;
+  if (!all_finite(p->link_18.origin_translation, 3)) return 1;
+  if (!all_finite(p->link_18.velocity_gain, 6)) return 1;
+  if (!all_finite(p->link_18.theta, 13)) return 1;
+  if (!all_finite(&p->link_18.theta_adapt, 1)) return 1;
+  if (!all_finite(p->link_18.theta_rate_dt, 13)) return 1;
+  if (!all_finite(p->link_18.theta_lower, 13)) return 1;
+  if (!all_finite(p->link_18.theta_upper, 13)) return 1;
+  if (!all_finite(p->link_19.origin_rotation, 9)) return 1;
+  if (!all_finite(p->link_19.origin_translation, 3)) return 1;
+  if (!all_finite(p->link_19.velocity_gain, 6)) return 1;
+  if (!all_finite(p->link_19.theta, 13)) return 1;
+  if (!all_finite(&p->link_19.theta_adapt, 1)) return 1;
+  if (!all_finite(p->link_19.theta_rate_dt, 13)) return 1;
+  if (!all_finite(p->link_19.theta_lower, 13)) return 1;
+  if (!all_finite(p->link_19.theta_upper, 13)) return 1;
+  if (!all_finite(p->link_20.origin_rotation, 9)) return 1;
+  if (!all_finite(p->link_20.origin_translation, 3)) return 1;
+  if (!all_finite(p->link_20.velocity_gain, 6)) return 1;
+  if (!all_finite(p->link_20.theta, 13)) return 1;
+  if (!all_finite(&p->link_20.theta_adapt, 1)) return 1;
+  if (!all_finite(p->link_20.theta_rate_dt, 13)) return 1;
+  if (!all_finite(p->link_20.theta_lower, 13)) return 1;
+  if (!all_finite(p->link_20.theta_upper, 13)) return 1;
+  if (!all_finite(p->link_21.origin_rotation, 9)) return 1;
+  if (!all_finite(p->link_21.origin_translation, 3)) return 1;
+  if (!all_finite(p->link_21.velocity_gain, 6)) return 1;
+  if (!all_finite(p->link_21.theta, 13)) return 1;
+  if (!all_finite(&p->link_21.theta_adapt, 1)) return 1;
+  if (!all_finite(p->link_21.theta_rate_dt, 13)) return 1;
+  if (!all_finite(p->link_21.theta_lower, 13)) return 1;
+  if (!all_finite(p->link_21.theta_upper, 13)) return 1;
+  if (!all_finite(p->link_22.origin_rotation, 9)) return 1;
+  if (!all_finite(p->link_22.origin_translation, 3)) return 1;
+  if (!all_finite(p->link_22.velocity_gain, 6)) return 1;
+  if (!all_finite(p->link_22.theta, 13)) return 1;
+  if (!all_finite(&p->link_22.theta_adapt, 1)) return 1;
+  if (!all_finite(p->link_22.theta_rate_dt, 13)) return 1;
+  if (!all_finite(p->link_22.theta_lower, 13)) return 1;
+  if (!all_finite(p->link_22.theta_upper, 13)) return 1;
+  if (!all_finite(p->link_23.origin_rotation, 9)) return 1;
+  if (!all_finite(p->link_23.origin_translation, 3)) return 1;
+  if (!all_finite(p->link_23.velocity_gain, 6)) return 1;
+  if (!all_finite(p->link_23.theta, 13)) return 1;
+  if (!all_finite(&p->link_23.theta_adapt, 1)) return 1;
+  if (!all_finite(p->link_23.theta_rate_dt, 13)) return 1;
+  if (!all_finite(p->link_23.theta_lower, 13)) return 1;
+  if (!all_finite(p->link_23.theta_upper, 13)) return 1;
+  if (!all_finite(p->link_24.origin_rotation, 9)) return 1;
+  if (!all_finite(p->link_24.origin_translation, 3)) return 1;
+  if (!all_finite(p->link_24.velocity_gain, 6)) return 1;
+  if (!all_finite(p->link_24.theta, 13)) return 1;
+  if (!all_finite(&p->link_24.theta_adapt, 1)) return 1;
+  if (!all_finite(p->link_24.theta_rate_dt, 13)) return 1;
+  if (!all_finite(p->link_24.theta_lower, 13)) return 1;
+  if (!all_finite(p->link_24.theta_upper, 13)) return 1;
+  if (!all_finite(&p->cylinder_01.mount_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_01.mount_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_01.mount_phi0, 1)) return 1;
+  if (!all_finite(&p->cylinder_01.closed_length, 1)) return 1;
+  if (!all_finite(&p->cylinder_01.jacobian_sign, 1)) return 1;
+  if (!all_finite(&p->cylinder_01.jacobian_min, 1)) return 1;
+  if (!all_finite(&p->cylinder_01.area_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_01.area_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_01.stroke, 1)) return 1;
+  if (!all_finite(&p->cylinder_01.dead_volume_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_01.dead_volume_b, 1)) return 1;
+  if (!all_finite(p->cylinder_01.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_01.force_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_01.velocity_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_01.friction_smoothing, 1)) return 1;
+  if (!all_finite(p->cylinder_01.friction, 4)) return 1;
+  if (!all_finite(&p->cylinder_01.friction_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_01.friction_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_01.friction_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_01.friction_upper, 4)) return 1;
+  if (!all_finite(p->cylinder_01.cylinder, 3)) return 1;
+  if (!all_finite(&p->cylinder_01.cylinder_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_01.cylinder_rate_dt, 3)) return 1;
+  if (!all_finite(p->cylinder_01.cylinder_lower, 3)) return 1;
+  if (!all_finite(p->cylinder_01.cylinder_upper, 3)) return 1;
+  if (!all_finite(&p->cylinder_01.sample_time, 1)) return 1;
+  if (!all_finite(&p->cylinder_01.derivative_filter, 1)) return 1;
+  if (!all_finite(&p->cylinder_01.pressure_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_01.stroke_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_02.mount_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_02.mount_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_02.mount_phi0, 1)) return 1;
+  if (!all_finite(&p->cylinder_02.closed_length, 1)) return 1;
+  if (!all_finite(&p->cylinder_02.jacobian_sign, 1)) return 1;
+  if (!all_finite(&p->cylinder_02.jacobian_min, 1)) return 1;
+  if (!all_finite(&p->cylinder_02.area_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_02.area_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_02.stroke, 1)) return 1;
+  if (!all_finite(&p->cylinder_02.dead_volume_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_02.dead_volume_b, 1)) return 1;
+  if (!all_finite(p->cylinder_02.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_02.force_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_02.velocity_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_02.friction_smoothing, 1)) return 1;
+  if (!all_finite(p->cylinder_02.friction, 4)) return 1;
+  if (!all_finite(&p->cylinder_02.friction_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_02.friction_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_02.friction_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_02.friction_upper, 4)) return 1;
+  if (!all_finite(p->cylinder_02.cylinder, 3)) return 1;
+  if (!all_finite(&p->cylinder_02.cylinder_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_02.cylinder_rate_dt, 3)) return 1;
+  if (!all_finite(p->cylinder_02.cylinder_lower, 3)) return 1;
+  if (!all_finite(p->cylinder_02.cylinder_upper, 3)) return 1;
+  if (!all_finite(&p->cylinder_02.sample_time, 1)) return 1;
+  if (!all_finite(&p->cylinder_02.derivative_filter, 1)) return 1;
+  if (!all_finite(&p->cylinder_02.pressure_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_02.stroke_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_03.mount_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_03.mount_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_03.mount_phi0, 1)) return 1;
+  if (!all_finite(&p->cylinder_03.closed_length, 1)) return 1;
+  if (!all_finite(&p->cylinder_03.jacobian_sign, 1)) return 1;
+  if (!all_finite(&p->cylinder_03.jacobian_min, 1)) return 1;
+  if (!all_finite(&p->cylinder_03.area_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_03.area_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_03.stroke, 1)) return 1;
+  if (!all_finite(&p->cylinder_03.dead_volume_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_03.dead_volume_b, 1)) return 1;
+  if (!all_finite(p->cylinder_03.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_03.force_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_03.velocity_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_03.friction_smoothing, 1)) return 1;
+  if (!all_finite(p->cylinder_03.friction, 4)) return 1;
+  if (!all_finite(&p->cylinder_03.friction_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_03.friction_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_03.friction_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_03.friction_upper, 4)) return 1;
+  if (!all_finite(p->cylinder_03.cylinder, 3)) return 1;
+  if (!all_finite(&p->cylinder_03.cylinder_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_03.cylinder_rate_dt, 3)) return 1;
+  if (!all_finite(p->cylinder_03.cylinder_lower, 3)) return 1;
+  if (!all_finite(p->cylinder_03.cylinder_upper, 3)) return 1;
+  if (!all_finite(&p->cylinder_03.sample_time, 1)) return 1;
+  if (!all_finite(&p->cylinder_03.derivative_filter, 1)) return 1;
+  if (!all_finite(&p->cylinder_03.pressure_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_03.stroke_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_04.mount_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_04.mount_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_04.mount_phi0, 1)) return 1;
+  if (!all_finite(&p->cylinder_04.closed_length, 1)) return 1;
+  if (!all_finite(&p->cylinder_04.jacobian_sign, 1)) return 1;
+  if (!all_finite(&p->cylinder_04.jacobian_min, 1)) return 1;
+  if (!all_finite(&p->cylinder_04.area_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_04.area_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_04.stroke, 1)) return 1;
+  if (!all_finite(&p->cylinder_04.dead_volume_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_04.dead_volume_b, 1)) return 1;
+  if (!all_finite(p->cylinder_04.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_04.force_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_04.velocity_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_04.friction_smoothing, 1)) return 1;
+  if (!all_finite(p->cylinder_04.friction, 4)) return 1;
+  if (!all_finite(&p->cylinder_04.friction_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_04.friction_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_04.friction_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_04.friction_upper, 4)) return 1;
+  if (!all_finite(p->cylinder_04.cylinder, 3)) return 1;
+  if (!all_finite(&p->cylinder_04.cylinder_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_04.cylinder_rate_dt, 3)) return 1;
+  if (!all_finite(p->cylinder_04.cylinder_lower, 3)) return 1;
+  if (!all_finite(p->cylinder_04.cylinder_upper, 3)) return 1;
+  if (!all_finite(&p->cylinder_04.sample_time, 1)) return 1;
+  if (!all_finite(&p->cylinder_04.derivative_filter, 1)) return 1;
+  if (!all_finite(&p->cylinder_04.pressure_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_04.stroke_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_05.mount_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_05.mount_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_05.mount_phi0, 1)) return 1;
+  if (!all_finite(&p->cylinder_05.closed_length, 1)) return 1;
+  if (!all_finite(&p->cylinder_05.jacobian_sign, 1)) return 1;
+  if (!all_finite(&p->cylinder_05.jacobian_min, 1)) return 1;
+  if (!all_finite(&p->cylinder_05.area_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_05.area_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_05.stroke, 1)) return 1;
+  if (!all_finite(&p->cylinder_05.dead_volume_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_05.dead_volume_b, 1)) return 1;
+  if (!all_finite(p->cylinder_05.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_05.force_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_05.velocity_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_05.friction_smoothing, 1)) return 1;
+  if (!all_finite(p->cylinder_05.friction, 4)) return 1;
+  if (!all_finite(&p->cylinder_05.friction_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_05.friction_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_05.friction_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_05.friction_upper, 4)) return 1;
+  if (!all_finite(p->cylinder_05.cylinder, 3)) return 1;
+  if (!all_finite(&p->cylinder_05.cylinder_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_05.cylinder_rate_dt, 3)) return 1;
+  if (!all_finite(p->cylinder_05.cylinder_lower, 3)) return 1;
+  if (!all_finite(p->cylinder_05.cylinder_upper, 3)) return 1;
+  if (!all_finite(&p->cylinder_05.sample_time, 1)) return 1;
+  if (!all_finite(&p->cylinder_05.derivative_filter, 1)) return 1;
+  if (!all_finite(&p->cylinder_05.pressure_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_05.stroke_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_06.mount_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_06.mount_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_06.mount_phi0, 1)) return 1;
+  if (!all_finite(&p->cylinder_06.closed_length, 1)) return 1;
+  if (!all_finite(&p->cylinder_06.jacobian_sign, 1)) return 1;
+  if (!all_finite(&p->cylinder_06.jacobian_min, 1)) return 1;
+  if (!all_finite(&p->cylinder_06.area_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_06.area_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_06.stroke, 1)) return 1;
+  if (!all_finite(&p->cylinder_06.dead_volume_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_06.dead_volume_b, 1)) return 1;
+  if (!all_finite(p->cylinder_06.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_06.force_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_06.velocity_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_06.friction_smoothing, 1)) return 1;
+  if (!all_finite(p->cylinder_06.friction, 4)) return 1;
+  if (!all_finite(&p->cylinder_06.friction_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_06.friction_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_06.friction_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_06.friction_upper, 4)) return 1;
+  if (!all_finite(p->cylinder_06.cylinder, 3)) return 1;
+  if (!all_finite(&p->cylinder_06.cylinder_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_06.cylinder_rate_dt, 3)) return 1;
+  if (!all_finite(p->cylinder_06.cylinder_lower, 3)) return 1;
+  if (!all_finite(p->cylinder_06.cylinder_upper, 3)) return 1;
+  if (!all_finite(&p->cylinder_06.sample_time, 1)) return 1;
+  if (!all_finite(&p->cylinder_06.derivative_filter, 1)) return 1;
+  if (!all_finite(&p->cylinder_06.pressure_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_06.stroke_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_07.mount_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_07.mount_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_07.mount_phi0, 1)) return 1;
+  if (!all_finite(&p->cylinder_07.closed_length, 1)) return 1;
+  if (!all_finite(&p->cylinder_07.jacobian_sign, 1)) return 1;
+  if (!all_finite(&p->cylinder_07.jacobian_min, 1)) return 1;
+  if (!all_finite(&p->cylinder_07.area_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_07.area_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_07.stroke, 1)) return 1;
+  if (!all_finite(&p->cylinder_07.dead_volume_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_07.dead_volume_b, 1)) return 1;
+  if (!all_finite(p->cylinder_07.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_07.force_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_07.velocity_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_07.friction_smoothing, 1)) return 1;
+  if (!all_finite(p->cylinder_07.friction, 4)) return 1;
+  if (!all_finite(&p->cylinder_07.friction_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_07.friction_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_07.friction_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_07.friction_upper, 4)) return 1;
+  if (!all_finite(p->cylinder_07.cylinder, 3)) return 1;
+  if (!all_finite(&p->cylinder_07.cylinder_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_07.cylinder_rate_dt, 3)) return 1;
+  if (!all_finite(p->cylinder_07.cylinder_lower, 3)) return 1;
+  if (!all_finite(p->cylinder_07.cylinder_upper, 3)) return 1;
+  if (!all_finite(&p->cylinder_07.sample_time, 1)) return 1;
+  if (!all_finite(&p->cylinder_07.derivative_filter, 1)) return 1;
+  if (!all_finite(&p->cylinder_07.pressure_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_07.stroke_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_08.mount_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_08.mount_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_08.mount_phi0, 1)) return 1;
+  if (!all_finite(&p->cylinder_08.closed_length, 1)) return 1;
+  if (!all_finite(&p->cylinder_08.jacobian_sign, 1)) return 1;
+  if (!all_finite(&p->cylinder_08.jacobian_min, 1)) return 1;
+  if (!all_finite(&p->cylinder_08.area_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_08.area_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_08.stroke, 1)) return 1;
+  if (!all_finite(&p->cylinder_08.dead_volume_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_08.dead_volume_b, 1)) return 1;
+  if (!all_finite(p->cylinder_08.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_08.force_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_08.velocity_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_08.friction_smoothing, 1)) return 1;
+  if (!all_finite(p->cylinder_08.friction, 4)) return 1;
+  if (!all_finite(&p->cylinder_08.friction_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_08.friction_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_08.friction_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_08.friction_upper, 4)) return 1;
+  if (!all_finite(p->cylinder_08.cylinder, 3)) return 1;
+  if (!all_finite(&p->cylinder_08.cylinder_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_08.cylinder_rate_dt, 3)) return 1;
+  if (!all_finite(p->cylinder_08.cylinder_lower, 3)) return 1;
+  if (!all_finite(p->cylinder_08.cylinder_upper, 3)) return 1;
+  if (!all_finite(&p->cylinder_08.sample_time, 1)) return 1;
+  if (!all_finite(&p->cylinder_08.derivative_filter, 1)) return 1;
+  if (!all_finite(&p->cylinder_08.pressure_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_08.stroke_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_09.mount_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_09.mount_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_09.mount_phi0, 1)) return 1;
+  if (!all_finite(&p->cylinder_09.closed_length, 1)) return 1;
+  if (!all_finite(&p->cylinder_09.jacobian_sign, 1)) return 1;
+  if (!all_finite(&p->cylinder_09.jacobian_min, 1)) return 1;
+  if (!all_finite(&p->cylinder_09.area_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_09.area_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_09.stroke, 1)) return 1;
+  if (!all_finite(&p->cylinder_09.dead_volume_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_09.dead_volume_b, 1)) return 1;
+  if (!all_finite(p->cylinder_09.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_09.force_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_09.velocity_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_09.friction_smoothing, 1)) return 1;
+  if (!all_finite(p->cylinder_09.friction, 4)) return 1;
+  if (!all_finite(&p->cylinder_09.friction_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_09.friction_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_09.friction_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_09.friction_upper, 4)) return 1;
+  if (!all_finite(p->cylinder_09.cylinder, 3)) return 1;
+  if (!all_finite(&p->cylinder_09.cylinder_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_09.cylinder_rate_dt, 3)) return 1;
+  if (!all_finite(p->cylinder_09.cylinder_lower, 3)) return 1;
+  if (!all_finite(p->cylinder_09.cylinder_upper, 3)) return 1;
+  if (!all_finite(&p->cylinder_09.sample_time, 1)) return 1;
+  if (!all_finite(&p->cylinder_09.derivative_filter, 1)) return 1;
+  if (!all_finite(&p->cylinder_09.pressure_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_09.stroke_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_10.mount_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_10.mount_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_10.mount_phi0, 1)) return 1;
+  if (!all_finite(&p->cylinder_10.closed_length, 1)) return 1;
+  if (!all_finite(&p->cylinder_10.jacobian_sign, 1)) return 1;
+  if (!all_finite(&p->cylinder_10.jacobian_min, 1)) return 1;
+  if (!all_finite(&p->cylinder_10.area_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_10.area_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_10.stroke, 1)) return 1;
+  if (!all_finite(&p->cylinder_10.dead_volume_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_10.dead_volume_b, 1)) return 1;
+  if (!all_finite(p->cylinder_10.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_10.force_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_10.velocity_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_10.friction_smoothing, 1)) return 1;
+  if (!all_finite(p->cylinder_10.friction, 4)) return 1;
+  if (!all_finite(&p->cylinder_10.friction_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_10.friction_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_10.friction_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_10.friction_upper, 4)) return 1;
+  if (!all_finite(p->cylinder_10.cylinder, 3)) return 1;
+  if (!all_finite(&p->cylinder_10.cylinder_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_10.cylinder_rate_dt, 3)) return 1;
+  if (!all_finite(p->cylinder_10.cylinder_lower, 3)) return 1;
+  if (!all_finite(p->cylinder_10.cylinder_upper, 3)) return 1;
+  if (!all_finite(&p->cylinder_10.sample_time, 1)) return 1;
+  if (!all_finite(&p->cylinder_10.derivative_filter, 1)) return 1;
+  if (!all_finite(&p->cylinder_10.pressure_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_10.stroke_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_11.mount_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_11.mount_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_11.mount_phi0, 1)) return 1;
+  if (!all_finite(&p->cylinder_11.closed_length, 1)) return 1;
+  if (!all_finite(&p->cylinder_11.jacobian_sign, 1)) return 1;
+  if (!all_finite(&p->cylinder_11.jacobian_min, 1)) return 1;
+  if (!all_finite(&p->cylinder_11.area_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_11.area_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_11.stroke, 1)) return 1;
+  if (!all_finite(&p->cylinder_11.dead_volume_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_11.dead_volume_b, 1)) return 1;
+  if (!all_finite(p->cylinder_11.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_11.force_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_11.velocity_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_11.friction_smoothing, 1)) return 1;
+  if (!all_finite(p->cylinder_11.friction, 4)) return 1;
+  if (!all_finite(&p->cylinder_11.friction_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_11.friction_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_11.friction_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_11.friction_upper, 4)) return 1;
+  if (!all_finite(p->cylinder_11.cylinder, 3)) return 1;
+  if (!all_finite(&p->cylinder_11.cylinder_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_11.cylinder_rate_dt, 3)) return 1;
+  if (!all_finite(p->cylinder_11.cylinder_lower, 3)) return 1;
+  if (!all_finite(p->cylinder_11.cylinder_upper, 3)) return 1;
+  if (!all_finite(&p->cylinder_11.sample_time, 1)) return 1;
+  if (!all_finite(&p->cylinder_11.derivative_filter, 1)) return 1;
+  if (!all_finite(&p->cylinder_11.pressure_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_11.stroke_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_12.mount_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_12.mount_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_12.mount_phi0, 1)) return 1;
+  if (!all_finite(&p->cylinder_12.closed_length, 1)) return 1;
+  if (!all_finite(&p->cylinder_12.jacobian_sign, 1)) return 1;
+  if (!all_finite(&p->cylinder_12.jacobian_min, 1)) return 1;
+  if (!all_finite(&p->cylinder_12.area_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_12.area_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_12.stroke, 1)) return 1;
+  if (!all_finite(&p->cylinder_12.dead_volume_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_12.dead_volume_b, 1)) return 1;
+  if (!all_finite(p->cylinder_12.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_12.force_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_12.velocity_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_12.friction_smoothing, 1)) return 1;
+  if (!all_finite(p->cylinder_12.friction, 4)) return 1;
+  if (!all_finite(&p->cylinder_12.friction_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_12.friction_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_12.friction_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_12.friction_upper, 4)) return 1;
+  if (!all_finite(p->cylinder_12.cylinder, 3)) return 1;
+  if (!all_finite(&p->cylinder_12.cylinder_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_12.cylinder_rate_dt, 3)) return 1;
+  if (!all_finite(p->cylinder_12.cylinder_lower, 3)) return 1;
+  if (!all_finite(p->cylinder_12.cylinder_upper, 3)) return 1;
+  if (!all_finite(&p->cylinder_12.sample_time, 1)) return 1;
+  if (!all_finite(&p->cylinder_12.derivative_filter, 1)) return 1;
+  if (!all_finite(&p->cylinder_12.pressure_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_12.stroke_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_13.mount_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_13.mount_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_13.mount_phi0, 1)) return 1;
+  if (!all_finite(&p->cylinder_13.closed_length, 1)) return 1;
+  if (!all_finite(&p->cylinder_13.jacobian_sign, 1)) return 1;
+  if (!all_finite(&p->cylinder_13.jacobian_min, 1)) return 1;
+  if (!all_finite(&p->cylinder_13.area_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_13.area_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_13.stroke, 1)) return 1;
+  if (!all_finite(&p->cylinder_13.dead_volume_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_13.dead_volume_b, 1)) return 1;
+  if (!all_finite(p->cylinder_13.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_13.force_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_13.velocity_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_13.friction_smoothing, 1)) return 1;
+  if (!all_finite(p->cylinder_13.friction, 4)) return 1;
+  if (!all_finite(&p->cylinder_13.friction_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_13.friction_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_13.friction_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_13.friction_upper, 4)) return 1;
+  if (!all_finite(p->cylinder_13.cylinder, 3)) return 1;
+  if (!all_finite(&p->cylinder_13.cylinder_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_13.cylinder_rate_dt, 3)) return 1;
+  if (!all_finite(p->cylinder_13.cylinder_lower, 3)) return 1;
+  if (!all_finite(p->cylinder_13.cylinder_upper, 3)) return 1;
+  if (!all_finite(&p->cylinder_13.sample_time, 1)) return 1;
+  if (!all_finite(&p->cylinder_13.derivative_filter, 1)) return 1;
+  if (!all_finite(&p->cylinder_13.pressure_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_13.stroke_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_14.mount_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_14.mount_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_14.mount_phi0, 1)) return 1;
+  if (!all_finite(&p->cylinder_14.closed_length, 1)) return 1;
+  if (!all_finite(&p->cylinder_14.jacobian_sign, 1)) return 1;
+  if (!all_finite(&p->cylinder_14.jacobian_min, 1)) return 1;
+  if (!all_finite(&p->cylinder_14.area_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_14.area_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_14.stroke, 1)) return 1;
+  if (!all_finite(&p->cylinder_14.dead_volume_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_14.dead_volume_b, 1)) return 1;
+  if (!all_finite(p->cylinder_14.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_14.force_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_14.velocity_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_14.friction_smoothing, 1)) return 1;
+  if (!all_finite(p->cylinder_14.friction, 4)) return 1;
+  if (!all_finite(&p->cylinder_14.friction_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_14.friction_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_14.friction_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_14.friction_upper, 4)) return 1;
+  if (!all_finite(p->cylinder_14.cylinder, 3)) return 1;
+  if (!all_finite(&p->cylinder_14.cylinder_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_14.cylinder_rate_dt, 3)) return 1;
+  if (!all_finite(p->cylinder_14.cylinder_lower, 3)) return 1;
+  if (!all_finite(p->cylinder_14.cylinder_upper, 3)) return 1;
+  if (!all_finite(&p->cylinder_14.sample_time, 1)) return 1;
+  if (!all_finite(&p->cylinder_14.derivative_filter, 1)) return 1;
+  if (!all_finite(&p->cylinder_14.pressure_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_14.stroke_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_15.mount_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_15.mount_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_15.mount_phi0, 1)) return 1;
+  if (!all_finite(&p->cylinder_15.closed_length, 1)) return 1;
+  if (!all_finite(&p->cylinder_15.jacobian_sign, 1)) return 1;
+  if (!all_finite(&p->cylinder_15.jacobian_min, 1)) return 1;
+  if (!all_finite(&p->cylinder_15.area_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_15.area_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_15.stroke, 1)) return 1;
+  if (!all_finite(&p->cylinder_15.dead_volume_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_15.dead_volume_b, 1)) return 1;
+  if (!all_finite(p->cylinder_15.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_15.force_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_15.velocity_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_15.friction_smoothing, 1)) return 1;
+  if (!all_finite(p->cylinder_15.friction, 4)) return 1;
+  if (!all_finite(&p->cylinder_15.friction_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_15.friction_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_15.friction_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_15.friction_upper, 4)) return 1;
+  if (!all_finite(p->cylinder_15.cylinder, 3)) return 1;
+  if (!all_finite(&p->cylinder_15.cylinder_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_15.cylinder_rate_dt, 3)) return 1;
+  if (!all_finite(p->cylinder_15.cylinder_lower, 3)) return 1;
+  if (!all_finite(p->cylinder_15.cylinder_upper, 3)) return 1;
+  if (!all_finite(&p->cylinder_15.sample_time, 1)) return 1;
+  if (!all_finite(&p->cylinder_15.derivative_filter, 1)) return 1;
+  if (!all_finite(&p->cylinder_15.pressure_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_15.stroke_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_16.mount_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_16.mount_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_16.mount_phi0, 1)) return 1;
+  if (!all_finite(&p->cylinder_16.closed_length, 1)) return 1;
+  if (!all_finite(&p->cylinder_16.jacobian_sign, 1)) return 1;
+  if (!all_finite(&p->cylinder_16.jacobian_min, 1)) return 1;
+  if (!all_finite(&p->cylinder_16.area_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_16.area_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_16.stroke, 1)) return 1;
+  if (!all_finite(&p->cylinder_16.dead_volume_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_16.dead_volume_b, 1)) return 1;
+  if (!all_finite(p->cylinder_16.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_16.force_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_16.velocity_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_16.friction_smoothing, 1)) return 1;
+  if (!all_finite(p->cylinder_16.friction, 4)) return 1;
+  if (!all_finite(&p->cylinder_16.friction_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_16.friction_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_16.friction_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_16.friction_upper, 4)) return 1;
+  if (!all_finite(p->cylinder_16.cylinder, 3)) return 1;
+  if (!all_finite(&p->cylinder_16.cylinder_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_16.cylinder_rate_dt, 3)) return 1;
+  if (!all_finite(p->cylinder_16.cylinder_lower, 3)) return 1;
+  if (!all_finite(p->cylinder_16.cylinder_upper, 3)) return 1;
+  if (!all_finite(&p->cylinder_16.sample_time, 1)) return 1;
+  if (!all_finite(&p->cylinder_16.derivative_filter, 1)) return 1;
+  if (!all_finite(&p->cylinder_16.pressure_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_16.stroke_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_17.mount_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_17.mount_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_17.mount_phi0, 1)) return 1;
+  if (!all_finite(&p->cylinder_17.closed_length, 1)) return 1;
+  if (!all_finite(&p->cylinder_17.jacobian_sign, 1)) return 1;
+  if (!all_finite(&p->cylinder_17.jacobian_min, 1)) return 1;
+  if (!all_finite(&p->cylinder_17.area_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_17.area_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_17.stroke, 1)) return 1;
+  if (!all_finite(&p->cylinder_17.dead_volume_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_17.dead_volume_b, 1)) return 1;
+  if (!all_finite(p->cylinder_17.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_17.force_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_17.velocity_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_17.friction_smoothing, 1)) return 1;
+  if (!all_finite(p->cylinder_17.friction, 4)) return 1;
+  if (!all_finite(&p->cylinder_17.friction_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_17.friction_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_17.friction_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_17.friction_upper, 4)) return 1;
+  if (!all_finite(p->cylinder_17.cylinder, 3)) return 1;
+  if (!all_finite(&p->cylinder_17.cylinder_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_17.cylinder_rate_dt, 3)) return 1;
+  if (!all_finite(p->cylinder_17.cylinder_lower, 3)) return 1;
+  if (!all_finite(p->cylinder_17.cylinder_upper, 3)) return 1;
+  if (!all_finite(&p->cylinder_17.sample_time, 1)) return 1;
+  if (!all_finite(&p->cylinder_17.derivative_filter, 1)) return 1;
+  if (!all_finite(&p->cylinder_17.pressure_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_17.stroke_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_18.mount_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_18.mount_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_18.mount_phi0, 1)) return 1;
+  if (!all_finite(&p->cylinder_18.closed_length, 1)) return 1;
+  if (!all_finite(&p->cylinder_18.jacobian_sign, 1)) return 1;
+  if (!all_finite(&p->cylinder_18.jacobian_min, 1)) return 1;
+  if (!all_finite(&p->cylinder_18.area_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_18.area_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_18.stroke, 1)) return 1;
+  if (!all_finite(&p->cylinder_18.dead_volume_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_18.dead_volume_b, 1)) return 1;
+  if (!all_finite(p->cylinder_18.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_18.force_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_18.velocity_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_18.friction_smoothing, 1)) return 1;
+  if (!all_finite(p->cylinder_18.friction, 4)) return 1;
+  if (!all_finite(&p->cylinder_18.friction_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_18.friction_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_18.friction_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_18.friction_upper, 4)) return 1;
+  if (!all_finite(p->cylinder_18.cylinder, 3)) return 1;
+  if (!all_finite(&p->cylinder_18.cylinder_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_18.cylinder_rate_dt, 3)) return 1;
+  if (!all_finite(p->cylinder_18.cylinder_lower, 3)) return 1;
+  if (!all_finite(p->cylinder_18.cylinder_upper, 3)) return 1;
+  if (!all_finite(&p->cylinder_18.sample_time, 1)) return 1;
+  if (!all_finite(&p->cylinder_18.derivative_filter, 1)) return 1;
+  if (!all_finite(&p->cylinder_18.pressure_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_18.stroke_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_19.mount_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_19.mount_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_19.mount_phi0, 1)) return 1;
+  if (!all_finite(&p->cylinder_19.closed_length, 1)) return 1;
+  if (!all_finite(&p->cylinder_19.jacobian_sign, 1)) return 1;
+  if (!all_finite(&p->cylinder_19.jacobian_min, 1)) return 1;
+  if (!all_finite(&p->cylinder_19.area_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_19.area_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_19.stroke, 1)) return 1;
+  if (!all_finite(&p->cylinder_19.dead_volume_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_19.dead_volume_b, 1)) return 1;
+  if (!all_finite(p->cylinder_19.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_19.force_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_19.velocity_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_19.friction_smoothing, 1)) return 1;
+  if (!all_finite(p->cylinder_19.friction, 4)) return 1;
+  if (!all_finite(&p->cylinder_19.friction_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_19.friction_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_19.friction_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_19.friction_upper, 4)) return 1;
+  if (!all_finite(p->cylinder_19.cylinder, 3)) return 1;
+  if (!all_finite(&p->cylinder_19.cylinder_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_19.cylinder_rate_dt, 3)) return 1;
+  if (!all_finite(p->cylinder_19.cylinder_lower, 3)) return 1;
+  if (!all_finite(p->cylinder_19.cylinder_upper, 3)) return 1;
+  if (!all_finite(&p->cylinder_19.sample_time, 1)) return 1;
+  if (!all_finite(&p->cylinder_19.derivative_filter, 1)) return 1;
+  if (!all_finite(&p->cylinder_19.pressure_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_19.stroke_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_20.mount_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_20.mount_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_20.mount_phi0, 1)) return 1;
+  if (!all_finite(&p->cylinder_20.closed_length, 1)) return 1;
+  if (!all_finite(&p->cylinder_20.jacobian_sign, 1)) return 1;
+  if (!all_finite(&p->cylinder_20.jacobian_min, 1)) return 1;
+  if (!all_finite(&p->cylinder_20.area_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_20.area_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_20.stroke, 1)) return 1;
+  if (!all_finite(&p->cylinder_20.dead_volume_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_20.dead_volume_b, 1)) return 1;
+  if (!all_finite(p->cylinder_20.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_20.force_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_20.velocity_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_20.friction_smoothing, 1)) return 1;
+  if (!all_finite(p->cylinder_20.friction, 4)) return 1;
+  if (!all_finite(&p->cylinder_20.friction_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_20.friction_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_20.friction_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_20.friction_upper, 4)) return 1;
+  if (!all_finite(p->cylinder_20.cylinder, 3)) return 1;
+  if (!all_finite(&p->cylinder_20.cylinder_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_20.cylinder_rate_dt, 3)) return 1;
+  if (!all_finite(p->cylinder_20.cylinder_lower, 3)) return 1;
+  if (!all_finite(p->cylinder_20.cylinder_upper, 3)) return 1;
+  if (!all_finite(&p->cylinder_20.sample_time, 1)) return 1;
+  if (!all_finite(&p->cylinder_20.derivative_filter, 1)) return 1;
+  if (!all_finite(&p->cylinder_20.pressure_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_20.stroke_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_21.mount_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_21.mount_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_21.mount_phi0, 1)) return 1;
+  if (!all_finite(&p->cylinder_21.closed_length, 1)) return 1;
+  if (!all_finite(&p->cylinder_21.jacobian_sign, 1)) return 1;
+  if (!all_finite(&p->cylinder_21.jacobian_min, 1)) return 1;
+  if (!all_finite(&p->cylinder_21.area_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_21.area_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_21.stroke, 1)) return 1;
+  if (!all_finite(&p->cylinder_21.dead_volume_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_21.dead_volume_b, 1)) return 1;
+  if (!all_finite(p->cylinder_21.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_21.force_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_21.velocity_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_21.friction_smoothing, 1)) return 1;
+  if (!all_finite(p->cylinder_21.friction, 4)) return 1;
+  if (!all_finite(&p->cylinder_21.friction_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_21.friction_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_21.friction_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_21.friction_upper, 4)) return 1;
+  if (!all_finite(p->cylinder_21.cylinder, 3)) return 1;
+  if (!all_finite(&p->cylinder_21.cylinder_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_21.cylinder_rate_dt, 3)) return 1;
+  if (!all_finite(p->cylinder_21.cylinder_lower, 3)) return 1;
+  if (!all_finite(p->cylinder_21.cylinder_upper, 3)) return 1;
+  if (!all_finite(&p->cylinder_21.sample_time, 1)) return 1;
+  if (!all_finite(&p->cylinder_21.derivative_filter, 1)) return 1;
+  if (!all_finite(&p->cylinder_21.pressure_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_21.stroke_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_22.mount_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_22.mount_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_22.mount_phi0, 1)) return 1;
+  if (!all_finite(&p->cylinder_22.closed_length, 1)) return 1;
+  if (!all_finite(&p->cylinder_22.jacobian_sign, 1)) return 1;
+  if (!all_finite(&p->cylinder_22.jacobian_min, 1)) return 1;
+  if (!all_finite(&p->cylinder_22.area_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_22.area_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_22.stroke, 1)) return 1;
+  if (!all_finite(&p->cylinder_22.dead_volume_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_22.dead_volume_b, 1)) return 1;
+  if (!all_finite(p->cylinder_22.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_22.force_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_22.velocity_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_22.friction_smoothing, 1)) return 1;
+  if (!all_finite(p->cylinder_22.friction, 4)) return 1;
+  if (!all_finite(&p->cylinder_22.friction_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_22.friction_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_22.friction_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_22.friction_upper, 4)) return 1;
+  if (!all_finite(p->cylinder_22.cylinder, 3)) return 1;
+  if (!all_finite(&p->cylinder_22.cylinder_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_22.cylinder_rate_dt, 3)) return 1;
+  if (!all_finite(p->cylinder_22.cylinder_lower, 3)) return 1;
+  if (!all_finite(p->cylinder_22.cylinder_upper, 3)) return 1;
+  if (!all_finite(&p->cylinder_22.sample_time, 1)) return 1;
+  if (!all_finite(&p->cylinder_22.derivative_filter, 1)) return 1;
+  if (!all_finite(&p->cylinder_22.pressure_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_22.stroke_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_23.mount_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_23.mount_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_23.mount_phi0, 1)) return 1;
+  if (!all_finite(&p->cylinder_23.closed_length, 1)) return 1;
+  if (!all_finite(&p->cylinder_23.jacobian_sign, 1)) return 1;
+  if (!all_finite(&p->cylinder_23.jacobian_min, 1)) return 1;
+  if (!all_finite(&p->cylinder_23.area_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_23.area_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_23.stroke, 1)) return 1;
+  if (!all_finite(&p->cylinder_23.dead_volume_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_23.dead_volume_b, 1)) return 1;
+  if (!all_finite(p->cylinder_23.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_23.force_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_23.velocity_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_23.friction_smoothing, 1)) return 1;
+  if (!all_finite(p->cylinder_23.friction, 4)) return 1;
+  if (!all_finite(&p->cylinder_23.friction_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_23.friction_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_23.friction_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_23.friction_upper, 4)) return 1;
+  if (!all_finite(p->cylinder_23.cylinder, 3)) return 1;
+  if (!all_finite(&p->cylinder_23.cylinder_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_23.cylinder_rate_dt, 3)) return 1;
+  if (!all_finite(p->cylinder_23.cylinder_lower, 3)) return 1;
+  if (!all_finite(p->cylinder_23.cylinder_upper, 3)) return 1;
+  if (!all_finite(&p->cylinder_23.sample_time, 1)) return 1;
+  if (!all_finite(&p->cylinder_23.derivative_filter, 1)) return 1;
+  if (!all_finite(&p->cylinder_23.pressure_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_23.stroke_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_24.mount_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_24.mount_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_24.mount_phi0, 1)) return 1;
+  if (!all_finite(&p->cylinder_24.closed_length, 1)) return 1;
+  if (!all_finite(&p->cylinder_24.jacobian_sign, 1)) return 1;
+  if (!all_finite(&p->cylinder_24.jacobian_min, 1)) return 1;
+  if (!all_finite(&p->cylinder_24.area_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_24.area_b, 1)) return 1;
+  if (!all_finite(&p->cylinder_24.stroke, 1)) return 1;
+  if (!all_finite(&p->cylinder_24.dead_volume_a, 1)) return 1;
+  if (!all_finite(&p->cylinder_24.dead_volume_b, 1)) return 1;
+  if (!all_finite(p->cylinder_24.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_24.force_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_24.velocity_gain, 1)) return 1;
+  if (!all_finite(&p->cylinder_24.friction_smoothing, 1)) return 1;
+  if (!all_finite(p->cylinder_24.friction, 4)) return 1;
+  if (!all_finite(&p->cylinder_24.friction_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_24.friction_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_24.friction_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_24.friction_upper, 4)) return 1;
+  if (!all_finite(p->cylinder_24.cylinder, 3)) return 1;
+  if (!all_finite(&p->cylinder_24.cylinder_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_24.cylinder_rate_dt, 3)) return 1;
+  if (!all_finite(p->cylinder_24.cylinder_lower, 3)) return 1;
+  if (!all_finite(p->cylinder_24.cylinder_upper, 3)) return 1;
+  if (!all_finite(&p->cylinder_24.sample_time, 1)) return 1;
+  if (!all_finite(&p->cylinder_24.derivative_filter, 1)) return 1;
+  if (!all_finite(&p->cylinder_24.pressure_margin, 1)) return 1;
+  if (!all_finite(&p->cylinder_24.stroke_margin, 1)) return 1;
+  if (!all_positive(&p->references.lambda_joint_01, 1)) return 2;
+  if (!all_positive(&p->references.lambda_joint_02, 1)) return 2;
+  if (!all_positive(&p->references.lambda_joint_03, 1)) return 2;
+  if (!all_positive(&p->references.lambda_joint_04, 1)) return 2;
+  if (!all_positive(&p->references.lambda_joint_05, 1)) return 2;
+  if (!all_positive(&p->references.lambda_joint_06, 1)) return 2;
+  if (!all_positive(&p->references.lambda_joint_07, 1)) return 2;
+  if (!all_positive(&p->references.lambda_joint_08, 1)) return 2;
+  if (!all_positive(&p->references.lambda_joint_09, 1)) return 2;
+  if (!all_positive(&p->references.lambda_joint_10, 1)) return 2;
+  if (!all_positive(&p->references.lambda_joint_11, 1)) return 2;
+  if (!all_positive(&p->references.lambda_joint_12, 1)) return 2;
+  if (!all_positive(&p->references.lambda_joint_13, 1)) return 2;
+  if (!all_positive(&p->references.lambda_joint_14, 1)) return 2;
+  if (!all_positive(&p->references.lambda_joint_15, 1)) return 2;
+  if (!all_positive(&p->references.lambda_joint_16, 1)) return 2;
+  if (!all_positive(&p->references.lambda_joint_17, 1)) return 2;
+  if (!all_positive(&p->references.lambda_joint_18, 1)) return 2;
+  if (!all_positive(&p->references.lambda_joint_19, 1)) return 2;
+  if (!all_positive(&p->references.lambda_joint_20, 1)) return 2;
+  if (!all_positive(&p->references.lambda_joint_21, 1)) return 2;
+  if (!all_positive(&p->references.lambda_joint_22, 1)) return 2;
+  if (!all_positive(&p->references.lambda_joint_23, 1)) return 2;
+  if (!all_positive(&p->references.lambda_joint_24, 1)) return 2;
+  if (!all_positive(p->link_01.velocity_gain, 6)) return 2;
+  if (!all_positive(p->link_02.velocity_gain, 6)) return 2;
+  if (!all_positive(p->link_03.velocity_gain, 6)) return 2;
+  if (!all_positive(p->link_04.velocity_gain, 6)) return 2;
+  if (!all_positive(p->link_05.velocity_gain, 6)) return 2;
+  if (!all_positive(p->link_06.velocity_gain, 6)) return 2;
+  if (!all_positive(p->link_07.velocity_gain, 6)) return 2;
+  if (!all_positive(p->link_08.velocity_gain, 6)) return 2;
+  if (!all_positive(p->link_09.velocity_gain, 6)) return 2;
+  if (!all_positive(p->link_10.velocity_gain, 6)) return 2;
+  if (!all_positive(p->link_11.velocity_gain, 6)) return 2;
+  if (!all_positive(p->link_12.velocity_gain, 6)) return 2;
+  if (!all_positive(p->link_13.velocity_gain, 6)) return 2;
+  if (!all_positive(p->link_14.velocity_gain, 6)) return 2;
+  if (!all_positive(p->link_15.velocity_gain, 6)) return 2;
+  if (!all_positive(p->link_16.velocity_gain, 6)) return 2;
+  if (!all_positive(p->link_17.velocity_gain, 6)) return 2;
+  if (!all_positive(p->link_18.velocity_gain, 6)) return 2;
+  if (!all_positive(p->link_19.velocity_gain, 6)) return 2;
+  if (!all_positive(p->link_20.velocity_gain, 6)) return 2;
+  if (!all_positive(p->link_21.velocity_gain, 6)) return 2;
+  if (!all_positive(p->link_22.velocity_gain, 6)) return 2;
+  if (!all_positive(p->link_23.velocity_gain, 6)) return 2;
+  if (!all_positive(p->link_24.velocity_gain, 6)) return 2;
+  if (!all_positive(&p->cylinder_01.mount_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_01.mount_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_01.closed_length, 1)) return 2;
+  if (!all_positive(&p->cylinder_01.jacobian_min, 1)) return 2;
+  if (!all_positive(&p->cylinder_01.area_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_01.area_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_01.stroke, 1)) return 2;
+  if (!all_positive(p->cylinder_01.valve_coefficients, 4)) return 2;
+  if (!all_positive(&p->cylinder_01.force_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_01.velocity_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_01.friction_smoothing, 1)) return 2;
+  if (!all_positive(&p->cylinder_01.sample_time, 1)) return 2;
+  if (!all_positive(&p->cylinder_01.pressure_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_01.stroke_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_02.mount_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_02.mount_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_02.closed_length, 1)) return 2;
+  if (!all_positive(&p->cylinder_02.jacobian_min, 1)) return 2;
+  if (!all_positive(&p->cylinder_02.area_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_02.area_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_02.stroke, 1)) return 2;
+  if (!all_positive(p->cylinder_02.valve_coefficients, 4)) return 2;
+  if (!all_positive(&p->cylinder_02.force_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_02.velocity_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_02.friction_smoothing, 1)) return 2;
+  if (!all_positive(&p->cylinder_02.sample_time, 1)) return 2;
+  if (!all_positive(&p->cylinder_02.pressure_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_02.stroke_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_03.mount_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_03.mount_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_03.closed_length, 1)) return 2;
+  if (!all_positive(&p->cylinder_03.jacobian_min, 1)) return 2;
+  if (!all_positive(&p->cylinder_03.area_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_03.area_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_03.stroke, 1)) return 2;
+  if (!all_positive(p->cylinder_03.valve_coefficients, 4)) return 2;
+  if (!all_positive(&p->cylinder_03.force_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_03.velocity_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_03.friction_smoothing, 1)) return 2;
+  if (!all_positive(&p->cylinder_03.sample_time, 1)) return 2;
+  if (!all_positive(&p->cylinder_03.pressure_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_03.stroke_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_04.mount_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_04.mount_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_04.closed_length, 1)) return 2;
+  if (!all_positive(&p->cylinder_04.jacobian_min, 1)) return 2;
+  if (!all_positive(&p->cylinder_04.area_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_04.area_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_04.stroke, 1)) return 2;
+  if (!all_positive(p->cylinder_04.valve_coefficients, 4)) return 2;
+  if (!all_positive(&p->cylinder_04.force_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_04.velocity_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_04.friction_smoothing, 1)) return 2;
+  if (!all_positive(&p->cylinder_04.sample_time, 1)) return 2;
+  if (!all_positive(&p->cylinder_04.pressure_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_04.stroke_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_05.mount_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_05.mount_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_05.closed_length, 1)) return 2;
+  if (!all_positive(&p->cylinder_05.jacobian_min, 1)) return 2;
+  if (!all_positive(&p->cylinder_05.area_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_05.area_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_05.stroke, 1)) return 2;
+  if (!all_positive(p->cylinder_05.valve_coefficients, 4)) return 2;
+  if (!all_positive(&p->cylinder_05.force_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_05.velocity_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_05.friction_smoothing, 1)) return 2;
+  if (!all_positive(&p->cylinder_05.sample_time, 1)) return 2;
+  if (!all_positive(&p->cylinder_05.pressure_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_05.stroke_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_06.mount_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_06.mount_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_06.closed_length, 1)) return 2;
+  if (!all_positive(&p->cylinder_06.jacobian_min, 1)) return 2;
+  if (!all_positive(&p->cylinder_06.area_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_06.area_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_06.stroke, 1)) return 2;
+  if (!all_positive(p->cylinder_06.valve_coefficients, 4)) return 2;
+  if (!all_positive(&p->cylinder_06.force_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_06.velocity_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_06.friction_smoothing, 1)) return 2;
+  if (!all_positive(&p->cylinder_06.sample_time, 1)) return 2;
+  if (!all_positive(&p->cylinder_06.pressure_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_06.stroke_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_07.mount_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_07.mount_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_07.closed_length, 1)) return 2;
+  if (!all_positive(&p->cylinder_07.jacobian_min, 1)) return 2;
+  if (!all_positive(&p->cylinder_07.area_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_07.area_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_07.stroke, 1)) return 2;
+  if (!all_positive(p->cylinder_07.valve_coefficients, 4)) return 2;
+  if (!all_positive(&p->cylinder_07.force_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_07.velocity_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_07.friction_smoothing, 1)) return 2;
+  if (!all_positive(&p->cylinder_07.sample_time, 1)) return 2;
+  if (!all_positive(&p->cylinder_07.pressure_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_07.stroke_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_08.mount_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_08.mount_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_08.closed_length, 1)) return 2;
+  if (!all_positive(&p->cylinder_08.jacobian_min, 1)) return 2;
+  if (!all_positive(&p->cylinder_08.area_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_08.area_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_08.stroke, 1)) return 2;
+  if (!all_positive(p->cylinder_08.valve_coefficients, 4)) return 2;
+  if (!all_positive(&p->cylinder_08.force_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_08.velocity_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_08.friction_smoothing, 1)) return 2;
+  if (!all_positive(&p->cylinder_08.sample_time, 1)) return 2;
+  if (!all_positive(&p->cylinder_08.pressure_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_08.stroke_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_09.mount_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_09.mount_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_09.closed_length, 1)) return 2;
+  if (!all_positive(&p->cylinder_09.jacobian_min, 1)) return 2;
+  if (!all_positive(&p->cylinder_09.area_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_09.area_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_09.stroke, 1)) return 2;
+  if (!all_positive(p->cylinder_09.valve_coefficients, 4)) return 2;
+  if (!all_positive(&p->cylinder_09.force_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_09.velocity_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_09.friction_smoothing, 1)) return 2;
+  if (!all_positive(&p->cylinder_09.sample_time, 1)) return 2;
+  if (!all_positive(&p->cylinder_09.pressure_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_09.stroke_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_10.mount_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_10.mount_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_10.closed_length, 1)) return 2;
+  if (!all_positive(&p->cylinder_10.jacobian_min, 1)) return 2;
+  if (!all_positive(&p->cylinder_10.area_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_10.area_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_10.stroke, 1)) return 2;
+  if (!all_positive(p->cylinder_10.valve_coefficients, 4)) return 2;
+  if (!all_positive(&p->cylinder_10.force_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_10.velocity_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_10.friction_smoothing, 1)) return 2;
+  if (!all_positive(&p->cylinder_10.sample_time, 1)) return 2;
+  if (!all_positive(&p->cylinder_10.pressure_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_10.stroke_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_11.mount_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_11.mount_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_11.closed_length, 1)) return 2;
+  if (!all_positive(&p->cylinder_11.jacobian_min, 1)) return 2;
+  if (!all_positive(&p->cylinder_11.area_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_11.area_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_11.stroke, 1)) return 2;
+  if (!all_positive(p->cylinder_11.valve_coefficients, 4)) return 2;
+  if (!all_positive(&p->cylinder_11.force_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_11.velocity_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_11.friction_smoothing, 1)) return 2;
+  if (!all_positive(&p->cylinder_11.sample_time, 1)) return 2;
+  if (!all_positive(&p->cylinder_11.pressure_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_11.stroke_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_12.mount_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_12.mount_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_12.closed_length, 1)) return 2;
+  if (!all_positive(&p->cylinder_12.jacobian_min, 1)) return 2;
+  if (!all_positive(&p->cylinder_12.area_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_12.area_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_12.stroke, 1)) return 2;
+  if (!all_positive(p->cylinder_12.valve_coefficients, 4)) return 2;
+  if (!all_positive(&p->cylinder_12.force_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_12.velocity_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_12.friction_smoothing, 1)) return 2;
+  if (!all_positive(&p->cylinder_12.sample_time, 1)) return 2;
+  if (!all_positive(&p->cylinder_12.pressure_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_12.stroke_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_13.mount_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_13.mount_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_13.closed_length, 1)) return 2;
+  if (!all_positive(&p->cylinder_13.jacobian_min, 1)) return 2;
+  if (!all_positive(&p->cylinder_13.area_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_13.area_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_13.stroke, 1)) return 2;
+  if (!all_positive(p->cylinder_13.valve_coefficients, 4)) return 2;
+  if (!all_positive(&p->cylinder_13.force_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_13.velocity_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_13.friction_smoothing, 1)) return 2;
+  if (!all_positive(&p->cylinder_13.sample_time, 1)) return 2;
+  if (!all_positive(&p->cylinder_13.pressure_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_13.stroke_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_14.mount_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_14.mount_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_14.closed_length, 1)) return 2;
+  if (!all_positive(&p->cylinder_14.jacobian_min, 1)) return 2;
+  if (!all_positive(&p->cylinder_14.area_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_14.area_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_14.stroke, 1)) return 2;
+  if (!all_positive(p->cylinder_14.valve_coefficients, 4)) return 2;
+  if (!all_positive(&p->cylinder_14.force_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_14.velocity_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_14.friction_smoothing, 1)) return 2;
+  if (!all_positive(&p->cylinder_14.sample_time, 1)) return 2;
+  if (!all_positive(&p->cylinder_14.pressure_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_14.stroke_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_15.mount_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_15.mount_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_15.closed_length, 1)) return 2;
+  if (!all_positive(&p->cylinder_15.jacobian_min, 1)) return 2;
+  if (!all_positive(&p->cylinder_15.area_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_15.area_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_15.stroke, 1)) return 2;
+  if (!all_positive(p->cylinder_15.valve_coefficients, 4)) return 2;
+  if (!all_positive(&p->cylinder_15.force_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_15.velocity_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_15.friction_smoothing, 1)) return 2;
+  if (!all_positive(&p->cylinder_15.sample_time, 1)) return 2;
+  if (!all_positive(&p->cylinder_15.pressure_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_15.stroke_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_16.mount_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_16.mount_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_16.closed_length, 1)) return 2;
+  if (!all_positive(&p->cylinder_16.jacobian_min, 1)) return 2;
+  if (!all_positive(&p->cylinder_16.area_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_16.area_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_16.stroke, 1)) return 2;
+  if (!all_positive(p->cylinder_16.valve_coefficients, 4)) return 2;
+  if (!all_positive(&p->cylinder_16.force_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_16.velocity_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_16.friction_smoothing, 1)) return 2;
+  if (!all_positive(&p->cylinder_16.sample_time, 1)) return 2;
+  if (!all_positive(&p->cylinder_16.pressure_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_16.stroke_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_17.mount_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_17.mount_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_17.closed_length, 1)) return 2;
+  if (!all_positive(&p->cylinder_17.jacobian_min, 1)) return 2;
+  if (!all_positive(&p->cylinder_17.area_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_17.area_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_17.stroke, 1)) return 2;
+  if (!all_positive(p->cylinder_17.valve_coefficients, 4)) return 2;
+  if (!all_positive(&p->cylinder_17.force_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_17.velocity_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_17.friction_smoothing, 1)) return 2;
+  if (!all_positive(&p->cylinder_17.sample_time, 1)) return 2;
+  if (!all_positive(&p->cylinder_17.pressure_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_17.stroke_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_18.mount_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_18.mount_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_18.closed_length, 1)) return 2;
+  if (!all_positive(&p->cylinder_18.jacobian_min, 1)) return 2;
+  if (!all_positive(&p->cylinder_18.area_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_18.area_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_18.stroke, 1)) return 2;
+  if (!all_positive(p->cylinder_18.valve_coefficients, 4)) return 2;
+  if (!all_positive(&p->cylinder_18.force_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_18.velocity_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_18.friction_smoothing, 1)) return 2;
+  if (!all_positive(&p->cylinder_18.sample_time, 1)) return 2;
+  if (!all_positive(&p->cylinder_18.pressure_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_18.stroke_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_19.mount_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_19.mount_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_19.closed_length, 1)) return 2;
+  if (!all_positive(&p->cylinder_19.jacobian_min, 1)) return 2;
+  if (!all_positive(&p->cylinder_19.area_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_19.area_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_19.stroke, 1)) return 2;
+  if (!all_positive(p->cylinder_19.valve_coefficients, 4)) return 2;
+  if (!all_positive(&p->cylinder_19.force_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_19.velocity_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_19.friction_smoothing, 1)) return 2;
+  if (!all_positive(&p->cylinder_19.sample_time, 1)) return 2;
+  if (!all_positive(&p->cylinder_19.pressure_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_19.stroke_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_20.mount_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_20.mount_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_20.closed_length, 1)) return 2;
+  if (!all_positive(&p->cylinder_20.jacobian_min, 1)) return 2;
+  if (!all_positive(&p->cylinder_20.area_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_20.area_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_20.stroke, 1)) return 2;
+  if (!all_positive(p->cylinder_20.valve_coefficients, 4)) return 2;
+  if (!all_positive(&p->cylinder_20.force_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_20.velocity_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_20.friction_smoothing, 1)) return 2;
+  if (!all_positive(&p->cylinder_20.sample_time, 1)) return 2;
+  if (!all_positive(&p->cylinder_20.pressure_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_20.stroke_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_21.mount_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_21.mount_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_21.closed_length, 1)) return 2;
+  if (!all_positive(&p->cylinder_21.jacobian_min, 1)) return 2;
+  if (!all_positive(&p->cylinder_21.area_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_21.area_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_21.stroke, 1)) return 2;
+  if (!all_positive(p->cylinder_21.valve_coefficients, 4)) return 2;
+  if (!all_positive(&p->cylinder_21.force_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_21.velocity_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_21.friction_smoothing, 1)) return 2;
+  if (!all_positive(&p->cylinder_21.sample_time, 1)) return 2;
+  if (!all_positive(&p->cylinder_21.pressure_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_21.stroke_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_22.mount_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_22.mount_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_22.closed_length, 1)) return 2;
+  if (!all_positive(&p->cylinder_22.jacobian_min, 1)) return 2;
+  if (!all_positive(&p->cylinder_22.area_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_22.area_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_22.stroke, 1)) return 2;
+  if (!all_positive(p->cylinder_22.valve_coefficients, 4)) return 2;
+  if (!all_positive(&p->cylinder_22.force_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_22.velocity_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_22.friction_smoothing, 1)) return 2;
+  if (!all_positive(&p->cylinder_22.sample_time, 1)) return 2;
+  if (!all_positive(&p->cylinder_22.pressure_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_22.stroke_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_23.mount_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_23.mount_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_23.closed_length, 1)) return 2;
+  if (!all_positive(&p->cylinder_23.jacobian_min, 1)) return 2;
+  if (!all_positive(&p->cylinder_23.area_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_23.area_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_23.stroke, 1)) return 2;
+  if (!all_positive(p->cylinder_23.valve_coefficients, 4)) return 2;
+  if (!all_positive(&p->cylinder_23.force_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_23.velocity_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_23.friction_smoothing, 1)) return 2;
+  if (!all_positive(&p->cylinder_23.sample_time, 1)) return 2;
+  if (!all_positive(&p->cylinder_23.pressure_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_23.stroke_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_24.mount_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_24.mount_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_24.closed_length, 1)) return 2;
+  if (!all_positive(&p->cylinder_24.jacobian_min, 1)) return 2;
+  if (!all_positive(&p->cylinder_24.area_a, 1)) return 2;
+  if (!all_positive(&p->cylinder_24.area_b, 1)) return 2;
+  if (!all_positive(&p->cylinder_24.stroke, 1)) return 2;
+  if (!all_positive(p->cylinder_24.valve_coefficients, 4)) return 2;
+  if (!all_positive(&p->cylinder_24.force_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_24.velocity_gain, 1)) return 2;
+  if (!all_positive(&p->cylinder_24.friction_smoothing, 1)) return 2;
+  if (!all_positive(&p->cylinder_24.sample_time, 1)) return 2;
+  if (!all_positive(&p->cylinder_24.pressure_margin, 1)) return 2;
+  if (!all_positive(&p->cylinder_24.stroke_margin, 1)) return 2;
+  if (!all_nonnegative(p->link_01.theta_rate_dt, 13)) return 3;
+  if (!all_nonnegative(p->link_02.theta_rate_dt, 13)) return 3;
+  if (!all_nonnegative(p->link_03.theta_rate_dt, 13)) return 3;
+  if (!all_nonnegative(p->link_04.theta_rate_dt, 13)) return 3;
+  if (!all_nonnegative(p->link_05.theta_rate_dt, 13)) return 3;
+  if (!all_nonnegative(p->link_06.theta_rate_dt, 13)) return 3;
+  if (!all_nonnegative(p->link_07.theta_rate_dt, 13)) return 3;
+  if (!all_nonnegative(p->link_08.theta_rate_dt, 13)) return 3;
+  if (!all_nonnegative(p->link_09.theta_rate_dt, 13)) return 3;
+  if (!all_nonnegative(p->link_10.theta_rate_dt, 13)) return 3;
+  if (!all_nonnegative(p->link_11.theta_rate_dt, 13)) return 3;
+  if (!all_nonnegative(p->link_12.theta_rate_dt, 13)) return 3;
+  if (!all_nonnegative(p->link_13.theta_rate_dt, 13)) return 3;
+  if (!all_nonnegative(p->link_14.theta_rate_dt, 13)) return 3;
+  if (!all_nonnegative(p->link_15.theta_rate_dt, 13)) return 3;
+  if (!all_nonnegative(p->link_16.theta_rate_dt, 13)) return 3;
+  if (!all_nonnegative(p->link_17.theta_rate_dt, 13)) return 3;
+  if (!all_nonnegative(p->link_18.theta_rate_dt, 13)) return 3;
+  if (!all_nonnegative(p->link_19.theta_rate_dt, 13)) return 3;
+  if (!all_nonnegative(p->link_20.theta_rate_dt, 13)) return 3;
+  if (!all_nonnegative(p->link_21.theta_rate_dt, 13)) return 3;
+  if (!all_nonnegative(p->link_22.theta_rate_dt, 13)) return 3;
+  if (!all_nonnegative(p->link_23.theta_rate_dt, 13)) return 3;
+  if (!all_nonnegative(p->link_24.theta_rate_dt, 13)) return 3;
+  if (!all_nonnegative(&p->cylinder_01.dead_volume_a, 1)) return 3;
+  if (!all_nonnegative(&p->cylinder_01.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_01.friction_rate_dt, 4)) return 3;
+  if (!all_nonnegative(p->cylinder_01.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(&p->cylinder_02.dead_volume_a, 1)) return 3;
+  if (!all_nonnegative(&p->cylinder_02.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_02.friction_rate_dt, 4)) return 3;
+  if (!all_nonnegative(p->cylinder_02.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(&p->cylinder_03.dead_volume_a, 1)) return 3;
+  if (!all_nonnegative(&p->cylinder_03.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_03.friction_rate_dt, 4)) return 3;
+  if (!all_nonnegative(p->cylinder_03.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(&p->cylinder_04.dead_volume_a, 1)) return 3;
+  if (!all_nonnegative(&p->cylinder_04.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_04.friction_rate_dt, 4)) return 3;
+  if (!all_nonnegative(p->cylinder_04.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(&p->cylinder_05.dead_volume_a, 1)) return 3;
+  if (!all_nonnegative(&p->cylinder_05.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_05.friction_rate_dt, 4)) return 3;
+  if (!all_nonnegative(p->cylinder_05.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(&p->cylinder_06.dead_volume_a, 1)) return 3;
+  if (!all_nonnegative(&p->cylinder_06.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_06.friction_rate_dt, 4)) return 3;
+  if (!all_nonnegative(p->cylinder_06.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(&p->cylinder_07.dead_volume_a, 1)) return 3;
+  if (!all_nonnegative(&p->cylinder_07.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_07.friction_rate_dt, 4)) return 3;
+  if (!all_nonnegative(p->cylinder_07.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(&p->cylinder_08.dead_volume_a, 1)) return 3;
+  if (!all_nonnegative(&p->cylinder_08.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_08.friction_rate_dt, 4)) return 3;
+  if (!all_nonnegative(p->cylinder_08.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(&p->cylinder_09.dead_volume_a, 1)) return 3;
+  if (!all_nonnegative(&p->cylinder_09.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_09.friction_rate_dt, 4)) return 3;
+  if (!all_nonnegative(p->cylinder_09.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(&p->cylinder_10.dead_volume_a, 1)) return 3;
+  if (!all_nonnegative(&p->cylinder_10.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_10.friction_rate_dt, 4)) return 3;
+  if (!all_nonnegative(p->cylinder_10.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(&p->cylinder_11.dead_volume_a, 1)) return 3;
+  if (!all_nonnegative(&p->cylinder_11.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_11.friction_rate_dt, 4)) return 3;
+  if (!all_nonnegative(p->cylinder_11.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(&p->cylinder_12.dead_volume_a, 1)) return 3;
+  if (!all_nonnegative(&p->cylinder_12.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_12.friction_rate_dt, 4)) return 3;
+  if (!all_nonnegative(p->cylinder_12.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(&p->cylinder_13.dead_volume_a, 1)) return 3;
+  if (!all_nonnegative(&p->cylinder_13.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_13.friction_rate_dt, 4)) return 3;
+  if (!all_nonnegative(p->cylinder_13.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(&p->cylinder_14.dead_volume_a, 1)) return 3;
+  if (!all_nonnegative(&p->cylinder_14.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_14.friction_rate_dt, 4)) return 3;
+  if (!all_nonnegative(p->cylinder_14.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(&p->cylinder_15.dead_volume_a, 1)) return 3;
+  if (!all_nonnegative(&p->cylinder_15.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_15.friction_rate_dt, 4)) return 3;
+  if (!all_nonnegative(p->cylinder_15.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(&p->cylinder_16.dead_volume_a, 1)) return 3;
+  if (!all_nonnegative(&p->cylinder_16.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_16.friction_rate_dt, 4)) return 3;
+  if (!all_nonnegative(p->cylinder_16.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(&p->cylinder_17.dead_volume_a, 1)) return 3;
+  if (!all_nonnegative(&p->cylinder_17.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_17.friction_rate_dt, 4)) return 3;
+  if (!all_nonnegative(p->cylinder_17.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(&p->cylinder_18.dead_volume_a, 1)) return 3;
+  if (!all_nonnegative(&p->cylinder_18.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_18.friction_rate_dt, 4)) return 3;
+  if (!all_nonnegative(p->cylinder_18.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(&p->cylinder_19.dead_volume_a, 1)) return 3;
+  if (!all_nonnegative(&p->cylinder_19.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_19.friction_rate_dt, 4)) return 3;
+  if (!all_nonnegative(p->cylinder_19.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(&p->cylinder_20.dead_volume_a, 1)) return 3;
+  if (!all_nonnegative(&p->cylinder_20.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_20.friction_rate_dt, 4)) return 3;
+  if (!all_nonnegative(p->cylinder_20.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(&p->cylinder_21.dead_volume_a, 1)) return 3;
+  if (!all_nonnegative(&p->cylinder_21.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_21.friction_rate_dt, 4)) return 3;
+  if (!all_nonnegative(p->cylinder_21.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(&p->cylinder_22.dead_volume_a, 1)) return 3;
+  if (!all_nonnegative(&p->cylinder_22.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_22.friction_rate_dt, 4)) return 3;
+  if (!all_nonnegative(p->cylinder_22.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(&p->cylinder_23.dead_volume_a, 1)) return 3;
+  if (!all_nonnegative(&p->cylinder_23.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_23.friction_rate_dt, 4)) return 3;
+  if (!all_nonnegative(p->cylinder_23.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(&p->cylinder_24.dead_volume_a, 1)) return 3;
+  if (!all_nonnegative(&p->cylinder_24.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_24.friction_rate_dt, 4)) return 3;
+  if (!all_nonnegative(p->cylinder_24.cylinder_rate_dt, 3)) return 3;
+  if (!all_switches(&p->link_01.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->link_02.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->link_03.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->link_04.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->link_05.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->link_06.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->link_07.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->link_08.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->link_09.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->link_10.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->link_11.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->link_12.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->link_13.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->link_14.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->link_15.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->link_16.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->link_17.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->link_18.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->link_19.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->link_20.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->link_21.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->link_22.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->link_23.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->link_24.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_01.friction_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_01.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_02.friction_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_02.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_03.friction_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_03.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_04.friction_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_04.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_05.friction_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_05.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_06.friction_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_06.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_07.friction_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_07.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_08.friction_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_08.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_09.friction_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_09.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_10.friction_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_10.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_11.friction_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_11.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_12.friction_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_12.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_13.friction_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_13.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_14.friction_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_14.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_15.friction_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_15.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_16.friction_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_16.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_17.friction_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_17.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_18.friction_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_18.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_19.friction_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_19.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_20.friction_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_20.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_21.friction_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_21.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_22.friction_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_22.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_23.friction_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_23.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_24.friction_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_24.cylinder_adapt, 1)) return 4;
+  if (!all_signs(&p->cylinder_01.jacobian_sign, 1)) return 5;
+  if (!all_signs(&p->cylinder_02.jacobian_sign, 1)) return 5;
+  if (!all_signs(&p->cylinder_03.jacobian_sign, 1)) return 5;
+  if (!all_signs(&p->cylinder_04.jacobian_sign, 1)) return 5;
+  if (!all_signs(&p->cylinder_05.jacobian_sign, 1)) return 5;
+  if (!all_signs(&p->cylinder_06.jacobian_sign, 1)) return 5;
+  if (!all_signs(&p->cylinder_07.jacobian_sign, 1)) return 5;
+  if (!all_signs(&p->cylinder_08.jacobian_sign, 1)) return 5;
+  if (!all_signs(&p->cylinder_09.jacobian_sign, 1)) return 5;
+  if (!all_signs(&p->cylinder_10.jacobian_sign, 1)) return 5;
+  if (!all_signs(&p->cylinder_11.jacobian_sign, 1)) return 5;
+  if (!all_signs(&p->cylinder_12.jacobian_sign, 1)) return 5;
+  if (!all_signs(&p->cylinder_13.jacobian_sign, 1)) return 5;
+  if (!all_signs(&p->cylinder_14.jacobian_sign, 1)) return 5;
+  if (!all_signs(&p->cylinder_15.jacobian_sign, 1)) return 5;
+  if (!all_signs(&p->cylinder_16.jacobian_sign, 1)) return 5;
+  if (!all_signs(&p->cylinder_17.jacobian_sign, 1)) return 5;
+  if (!all_signs(&p->cylinder_18.jacobian_sign, 1)) return 5;
+  if (!all_signs(&p->cylinder_19.jacobian_sign, 1)) return 5;
+  if (!all_signs(&p->cylinder_20.jacobian_sign, 1)) return 5;
+  if (!all_signs(&p->cylinder_21.jacobian_sign, 1)) return 5;
+  if (!all_signs(&p->cylinder_22.jacobian_sign, 1)) return 5;
+  if (!all_signs(&p->cylinder_23.jacobian_sign, 1)) return 5;
+  if (!all_signs(&p->cylinder_24.jacobian_sign, 1)) return 5;
+  if (!all_poles(&p->cylinder_01.derivative_filter, 1)) return 6;
+  if (!all_poles(&p->cylinder_02.derivative_filter, 1)) return 6;
+  if (!all_poles(&p->cylinder_03.derivative_filter, 1)) return 6;
+  if (!all_poles(&p->cylinder_04.derivative_filter, 1)) return 6;
+  if (!all_poles(&p->cylinder_05.derivative_filter, 1)) return 6;
+  if (!all_poles(&p->cylinder_06.derivative_filter, 1)) return 6;
+  if (!all_poles(&p->cylinder_07.derivative_filter, 1)) return 6;
+  if (!all_poles(&p->cylinder_08.derivative_filter, 1)) return 6;
+  if (!all_poles(&p->cylinder_09.derivative_filter, 1)) return 6;
+  if (!all_poles(&p->cylinder_10.derivative_filter, 1)) return 6;
+  if (!all_poles(&p->cylinder_11.derivative_filter, 1)) return 6;
+  if (!all_poles(&p->cylinder_12.derivative_filter, 1)) return 6;
+  if (!all_poles(&p->cylinder_13.derivative_filter, 1)) return 6;
+  if (!all_poles(&p->cylinder_14.derivative_filter, 1)) return 6;
+  if (!all_poles(&p->cylinder_15.derivative_filter, 1)) return 6;
+  if (!all_poles(&p->cylinder_16.derivative_filter, 1)) return 6;
+  if (!all_poles(&p->cylinder_17.derivative_filter, 1)) return 6;
+  if (!all_poles(&p->cylinder_18.derivative_filter, 1)) return 6;
+  if (!all_poles(&p->cylinder_19.derivative_filter, 1)) return 6;
+  if (!all_poles(&p->cylinder_20.derivative_filter, 1)) return 6;
+  if (!all_poles(&p->cylinder_21.derivative_filter, 1)) return 6;
+  if (!all_poles(&p->cylinder_22.derivative_filter, 1)) return 6;
+  if (!all_poles(&p->cylinder_23.derivative_filter, 1)) return 6;
+  if (!all_poles(&p->cylinder_24.derivative_filter, 1)) return 6;
+  if (!is_rotation(p->link_01.origin_rotation)) return 7;
+  if (!is_rotation(p->link_02.origin_rotation)) return 7;
+  if (!is_rotation(p->link_03.origin_rotation)) return 7;
+  if (!is_rotation(p->link_04.origin_rotation)) return 7;
+  if (!is_rotation(p->link_05.origin_rotation)) return 7;
+  if (!is_rotation(p->link_06.origin_rotation)) return 7;
+  if (!is_rotation(p->link_07.origin_rotation)) return 7;
+  if (!is_rotation(p->link_08.origin_rotation)) return 7;
+  if (!is_rotation(p->link_09.origin_rotation)) return 7;
+  if (!is_rotation(p->link_10.origin_rotation)) return 7;
+  if (!is_rotation(p->link_11.origin_rotation)) return 7;
+  if (!is_rotation(p->link_12.origin_rotation)) return 7;
+  if (!is_rotation(p->link_13.origin_rotation)) return 7;
+  if (!is_rotation(p->link_14.origin_rotation)) return 7;
+  if (!is_rotation(p->link_15.origin_rotation)) return 7;
+  if (!is_rotation(p->link_16.origin_rotation)) return 7;
+  if (!is_rotation(p->link_17.origin_rotation)) return 7;
+  if (!is_rotation(p->link_18.origin_rotation)) return 7;
+  if (!is_rotation(p->link_19.origin_rotation)) return 7;
+  if (!is_rotation(p->link_20.origin_rotation)) return 7;
+  if (!is_rotation(p->link_21.origin_rotation)) return 7;
+  if (!is_rotation(p->link_22.origin_rotation)) return 7;
+  if (!is_rotation(p->link_23.origin_rotation)) return 7;
+  if (!is_rotation(p->link_24.origin_rotation)) return 7;
+  if (!bounds_ordered(p->link_01.theta_lower, p->link_01.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->link_02.theta_lower, p->link_02.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->link_03.theta_lower, p->link_03.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->link_04.theta_lower, p->link_04.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->link_05.theta_lower, p->link_05.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->link_06.theta_lower, p->link_06.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->link_07.theta_lower, p->link_07.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->link_08.theta_lower, p->link_08.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->link_09.theta_lower, p->link_09.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->link_10.theta_lower, p->link_10.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->link_11.theta_lower, p->link_11.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->link_12.theta_lower, p->link_12.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->link_13.theta_lower, p->link_13.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->link_14.theta_lower, p->link_14.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->link_15.theta_lower, p->link_15.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->link_16.theta_lower, p->link_16.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->link_17.theta_lower, p->link_17.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->link_18.theta_lower, p->link_18.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->link_19.theta_lower, p->link_19.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->link_20.theta_lower, p->link_20.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->link_21.theta_lower, p->link_21.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->link_22.theta_lower, p->link_22.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->link_23.theta_lower, p->link_23.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->link_24.theta_lower, p->link_24.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->cylinder_01.friction_lower, p->cylinder_01.friction_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_01.cylinder_lower, p->cylinder_01.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_02.friction_lower, p->cylinder_02.friction_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_02.cylinder_lower, p->cylinder_02.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_03.friction_lower, p->cylinder_03.friction_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_03.cylinder_lower, p->cylinder_03.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_04.friction_lower, p->cylinder_04.friction_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_04.cylinder_lower, p->cylinder_04.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_05.friction_lower, p->cylinder_05.friction_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_05.cylinder_lower, p->cylinder_05.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_06.friction_lower, p->cylinder_06.friction_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_06.cylinder_lower, p->cylinder_06.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_07.friction_lower, p->cylinder_07.friction_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_07.cylinder_lower, p->cylinder_07.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_08.friction_lower, p->cylinder_08.friction_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_08.cylinder_lower, p->cylinder_08.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_09.friction_lower, p->cylinder_09.friction_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_09.cylinder_lower, p->cylinder_09.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_10.friction_lower, p->cylinder_10.friction_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_10.cylinder_lower, p->cylinder_10.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_11.friction_lower, p->cylinder_11.friction_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_11.cylinder_lower, p->cylinder_11.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_12.friction_lower, p->cylinder_12.friction_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_12.cylinder_lower, p->cylinder_12.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_13.friction_lower, p->cylinder_13.friction_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_13.cylinder_lower, p->cylinder_13.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_14.friction_lower, p->cylinder_14.friction_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_14.cylinder_lower, p->cylinder_14.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_15.friction_lower, p->cylinder_15.friction_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_15.cylinder_lower, p->cylinder_15.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_16.friction_lower, p->cylinder_16.friction_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_16.cylinder_lower, p->cylinder_16.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_17.friction_lower, p->cylinder_17.friction_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_17.cylinder_lower, p->cylinder_17.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_18.friction_lower, p->cylinder_18.friction_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_18.cylinder_lower, p->cylinder_18.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_19.friction_lower, p->cylinder_19.friction_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_19.cylinder_lower, p->cylinder_19.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_20.friction_lower, p->cylinder_20.friction_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_20.cylinder_lower, p->cylinder_20.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_21.friction_lower, p->cylinder_21.friction_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_21.cylinder_lower, p->cylinder_21.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_22.friction_lower, p->cylinder_22.friction_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_22.cylinder_lower, p->cylinder_22.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_23.friction_lower, p->cylinder_23.friction_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_23.cylinder_lower, p->cylinder_23.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_24.friction_lower, p->cylinder_24.friction_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_24.cylinder_lower, p->cylinder_24.cylinder_upper, 3)) return 8;
+  if (!all_within(p->link_01.theta, p->link_01.theta_lower, p->link_01.theta_upper, 13)) return 9;
+  if (!all_within(p->link_02.theta, p->link_02.theta_lower, p->link_02.theta_upper, 13)) return 9;
+  if (!all_within(p->link_03.theta, p->link_03.theta_lower, p->link_03.theta_upper, 13)) return 9;
+  if (!all_within(p->link_04.theta, p->link_04.theta_lower, p->link_04.theta_upper, 13)) return 9;
+  if (!all_within(p->link_05.theta, p->link_05.theta_lower, p->link_05.theta_upper, 13)) return 9;
+  if (!all_within(p->link_06.theta, p->link_06.theta_lower, p->link_06.theta_upper, 13)) return 9;
+  if (!all_within(p->link_07.theta, p->link_07.theta_lower, p->link_07.theta_upper, 13)) return 9;
+  if (!all_within(p->link_08.theta, p->link_08.theta_lower, p->link_08.theta_upper, 13)) return 9;
+  if (!all_within(p->link_09.theta, p->link_09.theta_lower, p->link_09.theta_upper, 13)) return 9;
+  if (!all_within(p->link_10.theta, p->link_10.theta_lower, p->link_10.theta_upper, 13)) return 9;
+  if (!all_within(p->link_11.theta, p->link_11.theta_lower, p->link_11.theta_upper, 13)) return 9;
+  if (!all_within(p->link_12.theta, p->link_12.theta_lower, p->link_12.theta_upper, 13)) return 9;
+  if (!all_within(p->link_13.theta, p->link_13.theta_lower, p->link_13.theta_upper, 13)) return 9;
+  if (!all_within(p->link_14.theta, p->link_14.theta_lower, p->link_14.theta_upper, 13)) return 9;
+  if (!all_within(p->link_15.theta, p->link_15.theta_lower, p->link_15.theta_upper, 13)) return 9;
+  if (!all_within(p->link_16.theta, p->link_16.theta_lower, p->link_16.theta_upper, 13)) return 9;
+  if (!all_within(p->link_17.theta, p->link_17.theta_lower, p->link_17.theta_upper, 13)) return 9;
+  if (!all_within(p->link_18.theta, p->link_18.theta_lower, p->link_18.theta_upper, 13)) return 9;
+  if (!all_within(p->link_19.theta, p->link_19.theta_lower, p->link_19.theta_upper, 13)) return 9;
+  if (!all_within(p->link_20.theta, p->link_20.theta_lower, p->link_20.theta_upper, 13)) return 9;
+  if (!all_within(p->link_21.theta, p->link_21.theta_lower, p->link_21.theta_upper, 13)) return 9;
+  if (!all_within(p->link_22.theta, p->link_22.theta_lower, p->link_22.theta_upper, 13)) return 9;
+  if (!all_within(p->link_23.theta, p->link_23.theta_lower, p->link_23.theta_upper, 13)) return 9;
+  if (!all_within(p->link_24.theta, p->link_24.theta_lower, p->link_24.theta_upper, 13)) return 9;
+  if (!all_within(p->cylinder_01.friction, p->cylinder_01.friction_lower, p->cylinder_01.friction_upper, 4)) return 9;
+  if (!all_within(p->cylinder_01.cylinder, p->cylinder_01.cylinder_lower, p->cylinder_01.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_02.friction, p->cylinder_02.friction_lower, p->cylinder_02.friction_upper, 4)) return 9;
+  if (!all_within(p->cylinder_02.cylinder, p->cylinder_02.cylinder_lower, p->cylinder_02.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_03.friction, p->cylinder_03.friction_lower, p->cylinder_03.friction_upper, 4)) return 9;
+  if (!all_within(p->cylinder_03.cylinder, p->cylinder_03.cylinder_lower, p->cylinder_03.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_04.friction, p->cylinder_04.friction_lower, p->cylinder_04.friction_upper, 4)) return 9;
+  if (!all_within(p->cylinder_04.cylinder, p->cylinder_04.cylinder_lower, p->cylinder_04.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_05.friction, p->cylinder_05.friction_lower, p->cylinder_05.friction_upper, 4)) return 9;
+  if (!all_within(p->cylinder_05.cylinder, p->cylinder_05.cylinder_lower, p->cylinder_05.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_06.friction, p->cylinder_06.friction_lower, p->cylinder_06.friction_upper, 4)) return 9;
+  if (!all_within(p->cylinder_06.cylinder, p->cylinder_06.cylinder_lower, p->cylinder_06.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_07.friction, p->cylinder_07.friction_lower, p->cylinder_07.friction_upper, 4)) return 9;
+  if (!all_within(p->cylinder_07.cylinder, p->cylinder_07.cylinder_lower, p->cylinder_07.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_08.friction, p->cylinder_08.friction_lower, p->cylinder_08.friction_upper, 4)) return 9;
+  if (!all_within(p->cylinder_08.cylinder, p->cylinder_08.cylinder_lower, p->cylinder_08.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_09.friction, p->cylinder_09.friction_lower, p->cylinder_09.friction_upper, 4)) return 9;
+  if (!all_within(p->cylinder_09.cylinder, p->cylinder_09.cylinder_lower, p->cylinder_09.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_10.friction, p->cylinder_10.friction_lower, p->cylinder_10.friction_upper, 4)) return 9;
+  if (!all_within(p->cylinder_10.cylinder, p->cylinder_10.cylinder_lower, p->cylinder_10.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_11.friction, p->cylinder_11.friction_lower, p->cylinder_11.friction_upper, 4)) return 9;
+  if (!all_within(p->cylinder_11.cylinder, p->cylinder_11.cylinder_lower, p->cylinder_11.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_12.friction, p->cylinder_12.friction_lower, p->cylinder_12.friction_upper, 4)) return 9;
+  if (!all_within(p->cylinder_12.cylinder, p->cylinder_12.cylinder_lower, p->cylinder_12.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_13.friction, p->cylinder_13.friction_lower, p->cylinder_13.friction_upper, 4)) return 9;
+  if (!all_within(p->cylinder_13.cylinder, p->cylinder_13.cylinder_lower, p->cylinder_13.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_14.friction, p->cylinder_14.friction_lower, p->cylinder_14.friction_upper, 4)) return 9;
+  if (!all_within(p->cylinder_14.cylinder, p->cylinder_14.cylinder_lower, p->cylinder_14.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_15.friction, p->cylinder_15.friction_lower, p->cylinder_15.friction_upper, 4)) return 9;
+  if (!all_within(p->cylinder_15.cylinder, p->cylinder_15.cylinder_lower, p->cylinder_15.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_16.friction, p->cylinder_16.friction_lower, p->cylinder_16.friction_upper, 4)) return 9;
+  if (!all_within(p->cylinder_16.cylinder, p->cylinder_16.cylinder_lower, p->cylinder_16.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_17.friction, p->cylinder_17.friction_lower, p->cylinder_17.friction_upper, 4)) return 9;
+  if (!all_within(p->cylinder_17.cylinder, p->cylinder_17.cylinder_lower, p->cylinder_17.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_18.friction, p->cylinder_18.friction_lower, p->cylinder_18.friction_upper, 4)) return 9;
+  if (!all_within(p->cylinder_18.cylinder, p->cylinder_18.cylinder_lower, p->cylinder_18.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_19.friction, p->cylinder_19.friction_lower, p->cylinder_19.friction_upper, 4)) return 9;
+  if (!all_within(p->cylinder_19.cylinder, p->cylinder_19.cylinder_lower, p->cylinder_19.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_20.friction, p->cylinder_20.friction_lower, p->cylinder_20.friction_upper, 4)) return 9;
+  if (!all_within(p->cylinder_20.cylinder, p->cylinder_20.cylinder_lower, p->cylinder_20.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_21.friction, p->cylinder_21.friction_lower, p->cylinder_21.friction_upper, 4)) return 9;
+  if (!all_within(p->cylinder_21.cylinder, p->cylinder_21.cylinder_lower, p->cylinder_21.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_22.friction, p->cylinder_22.friction_lower, p->cylinder_22.friction_upper, 4)) return 9;
+  if (!all_within(p->cylinder_22.cylinder, p->cylinder_22.cylinder_lower, p->cylinder_22.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_23.friction, p->cylinder_23.friction_lower, p->cylinder_23.friction_upper, 4)) return 9;
+  if (!all_within(p->cylinder_23.cylinder, p->cylinder_23.cylinder_lower, p->cylinder_23.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_24.friction, p->cylinder_24.friction_lower, p->cylinder_24.friction_upper, 4)) return 9;
+  if (!all_within(p->cylinder_24.cylinder, p->cylinder_24.cylinder_lower, p->cylinder_24.cylinder_upper, 3)) return 9;
+  return 0;
+}
+
+/* The state init sets up: estimates at their nominal values, filters at zero, not primed.
+ * The step restarts from it after a computation that was not finite, so that no finite
+ * but absurd state outlives the inputs or parameters that produced it. */
+static void reset_state(const chain_24_params_t *p, chain_24_state_t *s) {
   copy_values(s->link_01.theta_hat, p->link_01.theta, 13);
   copy_values(s->link_02.theta_hat, p->link_02.theta, 13);
   copy_values(s->link_03.theta_hat, p->link_03.theta, 13);
@@ -2720,7 +3586,17 @@ int chain_24_init(const chain_24_params_t *p, chain_24_state_t *s) {
   copy_values(s->cylinder_24.cylinder_hat, p->cylinder_24.cylinder, 3);
   s->cylinder_24.f_pr_previous = 0;
   s->cylinder_24.df_pr_previous = 0;
+  (void)p;
   s->primed = 0;
+}
+
+int chain_24_init(const chain_24_params_t *p, chain_24_state_t *s) {
+  int code;
+  if (s == 0) return -1;
+  s->initialized = 0;
+  code = chain_24_check_params(p);
+  if (code != 0) return code;
+  reset_state(p, s);
   s->initialized = CHAIN_24_STATE_MAGIC;
   return 0;
 }
@@ -2734,105 +3610,213 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     safe_outputs(out, CHAIN_24_STATUS_NOT_INITIALIZED);
     return out->status;
   }
+  /* One test per sensor with a physical range: outside it, or NaN (compares false). */
   if (
-      !VDC_ISFINITE(in->q_joint_01) ||
-      !VDC_ISFINITE(in->dq_joint_01) ||
-      !VDC_ISFINITE(in->q_joint_02) ||
-      !VDC_ISFINITE(in->dq_joint_02) ||
-      !VDC_ISFINITE(in->q_joint_03) ||
-      !VDC_ISFINITE(in->dq_joint_03) ||
-      !VDC_ISFINITE(in->q_joint_04) ||
-      !VDC_ISFINITE(in->dq_joint_04) ||
-      !VDC_ISFINITE(in->q_joint_05) ||
-      !VDC_ISFINITE(in->dq_joint_05) ||
-      !VDC_ISFINITE(in->q_joint_06) ||
-      !VDC_ISFINITE(in->dq_joint_06) ||
-      !VDC_ISFINITE(in->q_joint_07) ||
-      !VDC_ISFINITE(in->dq_joint_07) ||
-      !VDC_ISFINITE(in->q_joint_08) ||
-      !VDC_ISFINITE(in->dq_joint_08) ||
-      !VDC_ISFINITE(in->q_joint_09) ||
-      !VDC_ISFINITE(in->dq_joint_09) ||
-      !VDC_ISFINITE(in->q_joint_10) ||
-      !VDC_ISFINITE(in->dq_joint_10) ||
-      !VDC_ISFINITE(in->q_joint_11) ||
-      !VDC_ISFINITE(in->dq_joint_11) ||
-      !VDC_ISFINITE(in->q_joint_12) ||
-      !VDC_ISFINITE(in->dq_joint_12) ||
-      !VDC_ISFINITE(in->q_joint_13) ||
-      !VDC_ISFINITE(in->dq_joint_13) ||
-      !VDC_ISFINITE(in->q_joint_14) ||
-      !VDC_ISFINITE(in->dq_joint_14) ||
-      !VDC_ISFINITE(in->q_joint_15) ||
-      !VDC_ISFINITE(in->dq_joint_15) ||
-      !VDC_ISFINITE(in->q_joint_16) ||
-      !VDC_ISFINITE(in->dq_joint_16) ||
-      !VDC_ISFINITE(in->q_joint_17) ||
-      !VDC_ISFINITE(in->dq_joint_17) ||
-      !VDC_ISFINITE(in->q_joint_18) ||
-      !VDC_ISFINITE(in->dq_joint_18) ||
-      !VDC_ISFINITE(in->q_joint_19) ||
-      !VDC_ISFINITE(in->dq_joint_19) ||
-      !VDC_ISFINITE(in->q_joint_20) ||
-      !VDC_ISFINITE(in->dq_joint_20) ||
-      !VDC_ISFINITE(in->q_joint_21) ||
-      !VDC_ISFINITE(in->dq_joint_21) ||
-      !VDC_ISFINITE(in->q_joint_22) ||
-      !VDC_ISFINITE(in->dq_joint_22) ||
-      !VDC_ISFINITE(in->q_joint_23) ||
-      !VDC_ISFINITE(in->dq_joint_23) ||
-      !VDC_ISFINITE(in->q_joint_24) ||
-      !VDC_ISFINITE(in->dq_joint_24) ||
-      !VDC_ISFINITE(in->p_a_cylinder_01) ||
-      !VDC_ISFINITE(in->p_b_cylinder_01) ||
-      !VDC_ISFINITE(in->p_a_cylinder_02) ||
-      !VDC_ISFINITE(in->p_b_cylinder_02) ||
-      !VDC_ISFINITE(in->p_a_cylinder_03) ||
-      !VDC_ISFINITE(in->p_b_cylinder_03) ||
-      !VDC_ISFINITE(in->p_a_cylinder_04) ||
-      !VDC_ISFINITE(in->p_b_cylinder_04) ||
-      !VDC_ISFINITE(in->p_a_cylinder_05) ||
-      !VDC_ISFINITE(in->p_b_cylinder_05) ||
-      !VDC_ISFINITE(in->p_a_cylinder_06) ||
-      !VDC_ISFINITE(in->p_b_cylinder_06) ||
-      !VDC_ISFINITE(in->p_a_cylinder_07) ||
-      !VDC_ISFINITE(in->p_b_cylinder_07) ||
-      !VDC_ISFINITE(in->p_a_cylinder_08) ||
-      !VDC_ISFINITE(in->p_b_cylinder_08) ||
-      !VDC_ISFINITE(in->p_a_cylinder_09) ||
-      !VDC_ISFINITE(in->p_b_cylinder_09) ||
-      !VDC_ISFINITE(in->p_a_cylinder_10) ||
-      !VDC_ISFINITE(in->p_b_cylinder_10) ||
-      !VDC_ISFINITE(in->p_a_cylinder_11) ||
-      !VDC_ISFINITE(in->p_b_cylinder_11) ||
-      !VDC_ISFINITE(in->p_a_cylinder_12) ||
-      !VDC_ISFINITE(in->p_b_cylinder_12) ||
-      !VDC_ISFINITE(in->p_a_cylinder_13) ||
-      !VDC_ISFINITE(in->p_b_cylinder_13) ||
-      !VDC_ISFINITE(in->p_a_cylinder_14) ||
-      !VDC_ISFINITE(in->p_b_cylinder_14) ||
-      !VDC_ISFINITE(in->p_a_cylinder_15) ||
-      !VDC_ISFINITE(in->p_b_cylinder_15) ||
-      !VDC_ISFINITE(in->p_a_cylinder_16) ||
-      !VDC_ISFINITE(in->p_b_cylinder_16) ||
-      !VDC_ISFINITE(in->p_a_cylinder_17) ||
-      !VDC_ISFINITE(in->p_b_cylinder_17) ||
-      !VDC_ISFINITE(in->p_a_cylinder_18) ||
-      !VDC_ISFINITE(in->p_b_cylinder_18) ||
-      !VDC_ISFINITE(in->p_a_cylinder_19) ||
-      !VDC_ISFINITE(in->p_b_cylinder_19) ||
-      !VDC_ISFINITE(in->p_a_cylinder_20) ||
-      !VDC_ISFINITE(in->p_b_cylinder_20) ||
-      !VDC_ISFINITE(in->p_a_cylinder_21) ||
-      !VDC_ISFINITE(in->p_b_cylinder_21) ||
-      !VDC_ISFINITE(in->p_a_cylinder_22) ||
-      !VDC_ISFINITE(in->p_b_cylinder_22) ||
-      !VDC_ISFINITE(in->p_a_cylinder_23) ||
-      !VDC_ISFINITE(in->p_b_cylinder_23) ||
-      !VDC_ISFINITE(in->p_a_cylinder_24) ||
-      !VDC_ISFINITE(in->p_b_cylinder_24) ||
-      !VDC_ISFINITE(in->p_s) ||
-      !VDC_ISFINITE(in->p_t) ||
+      !(in->q_joint_01 >= (VDC_REAL)-0.655) | !(in->q_joint_01 <= (VDC_REAL)1.205) |
+      !(in->dq_joint_01 >= (VDC_REAL)-1.7999999999999998) | !(in->dq_joint_01 <= (VDC_REAL)1.7999999999999998) |
+      !(in->q_joint_02 >= (VDC_REAL)-0.655) | !(in->q_joint_02 <= (VDC_REAL)1.205) |
+      !(in->dq_joint_02 >= (VDC_REAL)-1.7999999999999998) | !(in->dq_joint_02 <= (VDC_REAL)1.7999999999999998) |
+      !(in->q_joint_03 >= (VDC_REAL)-0.655) | !(in->q_joint_03 <= (VDC_REAL)1.205) |
+      !(in->dq_joint_03 >= (VDC_REAL)-1.7999999999999998) | !(in->dq_joint_03 <= (VDC_REAL)1.7999999999999998) |
+      !(in->q_joint_04 >= (VDC_REAL)-0.655) | !(in->q_joint_04 <= (VDC_REAL)1.205) |
+      !(in->dq_joint_04 >= (VDC_REAL)-1.7999999999999998) | !(in->dq_joint_04 <= (VDC_REAL)1.7999999999999998) |
+      !(in->q_joint_05 >= (VDC_REAL)-0.655) | !(in->q_joint_05 <= (VDC_REAL)1.205) |
+      !(in->dq_joint_05 >= (VDC_REAL)-1.7999999999999998) | !(in->dq_joint_05 <= (VDC_REAL)1.7999999999999998) |
+      !(in->q_joint_06 >= (VDC_REAL)-0.655) | !(in->q_joint_06 <= (VDC_REAL)1.205) |
+      !(in->dq_joint_06 >= (VDC_REAL)-1.7999999999999998) | !(in->dq_joint_06 <= (VDC_REAL)1.7999999999999998) |
+      !(in->q_joint_07 >= (VDC_REAL)-0.655) | !(in->q_joint_07 <= (VDC_REAL)1.205) |
+      !(in->dq_joint_07 >= (VDC_REAL)-1.7999999999999998) | !(in->dq_joint_07 <= (VDC_REAL)1.7999999999999998) |
+      !(in->q_joint_08 >= (VDC_REAL)-0.655) | !(in->q_joint_08 <= (VDC_REAL)1.205) |
+      !(in->dq_joint_08 >= (VDC_REAL)-1.7999999999999998) | !(in->dq_joint_08 <= (VDC_REAL)1.7999999999999998) |
+      !(in->q_joint_09 >= (VDC_REAL)-0.655) | !(in->q_joint_09 <= (VDC_REAL)1.205) |
+      !(in->dq_joint_09 >= (VDC_REAL)-1.7999999999999998) | !(in->dq_joint_09 <= (VDC_REAL)1.7999999999999998) |
+      !(in->q_joint_10 >= (VDC_REAL)-0.655) | !(in->q_joint_10 <= (VDC_REAL)1.205) |
+      !(in->dq_joint_10 >= (VDC_REAL)-1.7999999999999998) | !(in->dq_joint_10 <= (VDC_REAL)1.7999999999999998) |
+      !(in->q_joint_11 >= (VDC_REAL)-0.655) | !(in->q_joint_11 <= (VDC_REAL)1.205) |
+      !(in->dq_joint_11 >= (VDC_REAL)-1.7999999999999998) | !(in->dq_joint_11 <= (VDC_REAL)1.7999999999999998) |
+      !(in->q_joint_12 >= (VDC_REAL)-0.655) | !(in->q_joint_12 <= (VDC_REAL)1.205) |
+      !(in->dq_joint_12 >= (VDC_REAL)-1.7999999999999998) | !(in->dq_joint_12 <= (VDC_REAL)1.7999999999999998) |
+      !(in->q_joint_13 >= (VDC_REAL)-0.655) | !(in->q_joint_13 <= (VDC_REAL)1.205) |
+      !(in->dq_joint_13 >= (VDC_REAL)-1.7999999999999998) | !(in->dq_joint_13 <= (VDC_REAL)1.7999999999999998) |
+      !(in->q_joint_14 >= (VDC_REAL)-0.655) | !(in->q_joint_14 <= (VDC_REAL)1.205) |
+      !(in->dq_joint_14 >= (VDC_REAL)-1.7999999999999998) | !(in->dq_joint_14 <= (VDC_REAL)1.7999999999999998) |
+      !(in->q_joint_15 >= (VDC_REAL)-0.655) | !(in->q_joint_15 <= (VDC_REAL)1.205) |
+      !(in->dq_joint_15 >= (VDC_REAL)-1.7999999999999998) | !(in->dq_joint_15 <= (VDC_REAL)1.7999999999999998) |
+      !(in->q_joint_16 >= (VDC_REAL)-0.655) | !(in->q_joint_16 <= (VDC_REAL)1.205) |
+      !(in->dq_joint_16 >= (VDC_REAL)-1.7999999999999998) | !(in->dq_joint_16 <= (VDC_REAL)1.7999999999999998) |
+      !(in->q_joint_17 >= (VDC_REAL)-0.655) | !(in->q_joint_17 <= (VDC_REAL)1.205) |
+      !(in->dq_joint_17 >= (VDC_REAL)-1.7999999999999998) | !(in->dq_joint_17 <= (VDC_REAL)1.7999999999999998) |
+      !(in->q_joint_18 >= (VDC_REAL)-0.655) | !(in->q_joint_18 <= (VDC_REAL)1.205) |
+      !(in->dq_joint_18 >= (VDC_REAL)-1.7999999999999998) | !(in->dq_joint_18 <= (VDC_REAL)1.7999999999999998) |
+      !(in->q_joint_19 >= (VDC_REAL)-0.655) | !(in->q_joint_19 <= (VDC_REAL)1.205) |
+      !(in->dq_joint_19 >= (VDC_REAL)-1.7999999999999998) | !(in->dq_joint_19 <= (VDC_REAL)1.7999999999999998) |
+      !(in->q_joint_20 >= (VDC_REAL)-0.655) | !(in->q_joint_20 <= (VDC_REAL)1.205) |
+      !(in->dq_joint_20 >= (VDC_REAL)-1.7999999999999998) | !(in->dq_joint_20 <= (VDC_REAL)1.7999999999999998) |
+      !(in->q_joint_21 >= (VDC_REAL)-0.655) | !(in->q_joint_21 <= (VDC_REAL)1.205) |
+      !(in->dq_joint_21 >= (VDC_REAL)-1.7999999999999998) | !(in->dq_joint_21 <= (VDC_REAL)1.7999999999999998) |
+      !(in->q_joint_22 >= (VDC_REAL)-0.655) | !(in->q_joint_22 <= (VDC_REAL)1.205) |
+      !(in->dq_joint_22 >= (VDC_REAL)-1.7999999999999998) | !(in->dq_joint_22 <= (VDC_REAL)1.7999999999999998) |
+      !(in->q_joint_23 >= (VDC_REAL)-0.655) | !(in->q_joint_23 <= (VDC_REAL)1.205) |
+      !(in->dq_joint_23 >= (VDC_REAL)-1.7999999999999998) | !(in->dq_joint_23 <= (VDC_REAL)1.7999999999999998) |
+      !(in->q_joint_24 >= (VDC_REAL)-0.655) | !(in->q_joint_24 <= (VDC_REAL)1.205) |
+      !(in->dq_joint_24 >= (VDC_REAL)-1.7999999999999998) | !(in->dq_joint_24 <= (VDC_REAL)1.7999999999999998) |
+      !(in->p_a_cylinder_01 >= (VDC_REAL)-100000.0) | !(in->p_a_cylinder_01 <= (VDC_REAL)40000000.0) |
+      !(in->p_b_cylinder_01 >= (VDC_REAL)-100000.0) | !(in->p_b_cylinder_01 <= (VDC_REAL)40000000.0) |
+      !(in->p_a_cylinder_02 >= (VDC_REAL)-100000.0) | !(in->p_a_cylinder_02 <= (VDC_REAL)40000000.0) |
+      !(in->p_b_cylinder_02 >= (VDC_REAL)-100000.0) | !(in->p_b_cylinder_02 <= (VDC_REAL)40000000.0) |
+      !(in->p_a_cylinder_03 >= (VDC_REAL)-100000.0) | !(in->p_a_cylinder_03 <= (VDC_REAL)40000000.0) |
+      !(in->p_b_cylinder_03 >= (VDC_REAL)-100000.0) | !(in->p_b_cylinder_03 <= (VDC_REAL)40000000.0) |
+      !(in->p_a_cylinder_04 >= (VDC_REAL)-100000.0) | !(in->p_a_cylinder_04 <= (VDC_REAL)40000000.0) |
+      !(in->p_b_cylinder_04 >= (VDC_REAL)-100000.0) | !(in->p_b_cylinder_04 <= (VDC_REAL)40000000.0) |
+      !(in->p_a_cylinder_05 >= (VDC_REAL)-100000.0) | !(in->p_a_cylinder_05 <= (VDC_REAL)40000000.0) |
+      !(in->p_b_cylinder_05 >= (VDC_REAL)-100000.0) | !(in->p_b_cylinder_05 <= (VDC_REAL)40000000.0) |
+      !(in->p_a_cylinder_06 >= (VDC_REAL)-100000.0) | !(in->p_a_cylinder_06 <= (VDC_REAL)40000000.0) |
+      !(in->p_b_cylinder_06 >= (VDC_REAL)-100000.0) | !(in->p_b_cylinder_06 <= (VDC_REAL)40000000.0) |
+      !(in->p_a_cylinder_07 >= (VDC_REAL)-100000.0) | !(in->p_a_cylinder_07 <= (VDC_REAL)40000000.0) |
+      !(in->p_b_cylinder_07 >= (VDC_REAL)-100000.0) | !(in->p_b_cylinder_07 <= (VDC_REAL)40000000.0) |
+      !(in->p_a_cylinder_08 >= (VDC_REAL)-100000.0) | !(in->p_a_cylinder_08 <= (VDC_REAL)40000000.0) |
+      !(in->p_b_cylinder_08 >= (VDC_REAL)-100000.0) | !(in->p_b_cylinder_08 <= (VDC_REAL)40000000.0) |
+      !(in->p_a_cylinder_09 >= (VDC_REAL)-100000.0) | !(in->p_a_cylinder_09 <= (VDC_REAL)40000000.0) |
+      !(in->p_b_cylinder_09 >= (VDC_REAL)-100000.0) | !(in->p_b_cylinder_09 <= (VDC_REAL)40000000.0) |
+      !(in->p_a_cylinder_10 >= (VDC_REAL)-100000.0) | !(in->p_a_cylinder_10 <= (VDC_REAL)40000000.0) |
+      !(in->p_b_cylinder_10 >= (VDC_REAL)-100000.0) | !(in->p_b_cylinder_10 <= (VDC_REAL)40000000.0) |
+      !(in->p_a_cylinder_11 >= (VDC_REAL)-100000.0) | !(in->p_a_cylinder_11 <= (VDC_REAL)40000000.0) |
+      !(in->p_b_cylinder_11 >= (VDC_REAL)-100000.0) | !(in->p_b_cylinder_11 <= (VDC_REAL)40000000.0) |
+      !(in->p_a_cylinder_12 >= (VDC_REAL)-100000.0) | !(in->p_a_cylinder_12 <= (VDC_REAL)40000000.0) |
+      !(in->p_b_cylinder_12 >= (VDC_REAL)-100000.0) | !(in->p_b_cylinder_12 <= (VDC_REAL)40000000.0) |
+      !(in->p_a_cylinder_13 >= (VDC_REAL)-100000.0) | !(in->p_a_cylinder_13 <= (VDC_REAL)40000000.0) |
+      !(in->p_b_cylinder_13 >= (VDC_REAL)-100000.0) | !(in->p_b_cylinder_13 <= (VDC_REAL)40000000.0) |
+      !(in->p_a_cylinder_14 >= (VDC_REAL)-100000.0) | !(in->p_a_cylinder_14 <= (VDC_REAL)40000000.0) |
+      !(in->p_b_cylinder_14 >= (VDC_REAL)-100000.0) | !(in->p_b_cylinder_14 <= (VDC_REAL)40000000.0) |
+      !(in->p_a_cylinder_15 >= (VDC_REAL)-100000.0) | !(in->p_a_cylinder_15 <= (VDC_REAL)40000000.0) |
+      !(in->p_b_cylinder_15 >= (VDC_REAL)-100000.0) | !(in->p_b_cylinder_15 <= (VDC_REAL)40000000.0) |
+      !(in->p_a_cylinder_16 >= (VDC_REAL)-100000.0) | !(in->p_a_cylinder_16 <= (VDC_REAL)40000000.0) |
+      !(in->p_b_cylinder_16 >= (VDC_REAL)-100000.0) | !(in->p_b_cylinder_16 <= (VDC_REAL)40000000.0) |
+      !(in->p_a_cylinder_17 >= (VDC_REAL)-100000.0) | !(in->p_a_cylinder_17 <= (VDC_REAL)40000000.0) |
+      !(in->p_b_cylinder_17 >= (VDC_REAL)-100000.0) | !(in->p_b_cylinder_17 <= (VDC_REAL)40000000.0) |
+      !(in->p_a_cylinder_18 >= (VDC_REAL)-100000.0) | !(in->p_a_cylinder_18 <= (VDC_REAL)40000000.0) |
+      !(in->p_b_cylinder_18 >= (VDC_REAL)-100000.0) | !(in->p_b_cylinder_18 <= (VDC_REAL)40000000.0) |
+      !(in->p_a_cylinder_19 >= (VDC_REAL)-100000.0) | !(in->p_a_cylinder_19 <= (VDC_REAL)40000000.0) |
+      !(in->p_b_cylinder_19 >= (VDC_REAL)-100000.0) | !(in->p_b_cylinder_19 <= (VDC_REAL)40000000.0) |
+      !(in->p_a_cylinder_20 >= (VDC_REAL)-100000.0) | !(in->p_a_cylinder_20 <= (VDC_REAL)40000000.0) |
+      !(in->p_b_cylinder_20 >= (VDC_REAL)-100000.0) | !(in->p_b_cylinder_20 <= (VDC_REAL)40000000.0) |
+      !(in->p_a_cylinder_21 >= (VDC_REAL)-100000.0) | !(in->p_a_cylinder_21 <= (VDC_REAL)40000000.0) |
+      !(in->p_b_cylinder_21 >= (VDC_REAL)-100000.0) | !(in->p_b_cylinder_21 <= (VDC_REAL)40000000.0) |
+      !(in->p_a_cylinder_22 >= (VDC_REAL)-100000.0) | !(in->p_a_cylinder_22 <= (VDC_REAL)40000000.0) |
+      !(in->p_b_cylinder_22 >= (VDC_REAL)-100000.0) | !(in->p_b_cylinder_22 <= (VDC_REAL)40000000.0) |
+      !(in->p_a_cylinder_23 >= (VDC_REAL)-100000.0) | !(in->p_a_cylinder_23 <= (VDC_REAL)40000000.0) |
+      !(in->p_b_cylinder_23 >= (VDC_REAL)-100000.0) | !(in->p_b_cylinder_23 <= (VDC_REAL)40000000.0) |
+      !(in->p_a_cylinder_24 >= (VDC_REAL)-100000.0) | !(in->p_a_cylinder_24 <= (VDC_REAL)40000000.0) |
+      !(in->p_b_cylinder_24 >= (VDC_REAL)-100000.0) | !(in->p_b_cylinder_24 <= (VDC_REAL)40000000.0) |
+      !(in->p_s >= (VDC_REAL)-100000.0) | !(in->p_s <= (VDC_REAL)40000000.0) |
+      !(in->p_t >= (VDC_REAL)-100000.0) | !(in->p_t <= (VDC_REAL)40000000.0)
+  ) {
+    if (
+        !VDC_ISFINITE(in->q_joint_01) ||
+        !VDC_ISFINITE(in->dq_joint_01) ||
+        !VDC_ISFINITE(in->q_joint_02) ||
+        !VDC_ISFINITE(in->dq_joint_02) ||
+        !VDC_ISFINITE(in->q_joint_03) ||
+        !VDC_ISFINITE(in->dq_joint_03) ||
+        !VDC_ISFINITE(in->q_joint_04) ||
+        !VDC_ISFINITE(in->dq_joint_04) ||
+        !VDC_ISFINITE(in->q_joint_05) ||
+        !VDC_ISFINITE(in->dq_joint_05) ||
+        !VDC_ISFINITE(in->q_joint_06) ||
+        !VDC_ISFINITE(in->dq_joint_06) ||
+        !VDC_ISFINITE(in->q_joint_07) ||
+        !VDC_ISFINITE(in->dq_joint_07) ||
+        !VDC_ISFINITE(in->q_joint_08) ||
+        !VDC_ISFINITE(in->dq_joint_08) ||
+        !VDC_ISFINITE(in->q_joint_09) ||
+        !VDC_ISFINITE(in->dq_joint_09) ||
+        !VDC_ISFINITE(in->q_joint_10) ||
+        !VDC_ISFINITE(in->dq_joint_10) ||
+        !VDC_ISFINITE(in->q_joint_11) ||
+        !VDC_ISFINITE(in->dq_joint_11) ||
+        !VDC_ISFINITE(in->q_joint_12) ||
+        !VDC_ISFINITE(in->dq_joint_12) ||
+        !VDC_ISFINITE(in->q_joint_13) ||
+        !VDC_ISFINITE(in->dq_joint_13) ||
+        !VDC_ISFINITE(in->q_joint_14) ||
+        !VDC_ISFINITE(in->dq_joint_14) ||
+        !VDC_ISFINITE(in->q_joint_15) ||
+        !VDC_ISFINITE(in->dq_joint_15) ||
+        !VDC_ISFINITE(in->q_joint_16) ||
+        !VDC_ISFINITE(in->dq_joint_16) ||
+        !VDC_ISFINITE(in->q_joint_17) ||
+        !VDC_ISFINITE(in->dq_joint_17) ||
+        !VDC_ISFINITE(in->q_joint_18) ||
+        !VDC_ISFINITE(in->dq_joint_18) ||
+        !VDC_ISFINITE(in->q_joint_19) ||
+        !VDC_ISFINITE(in->dq_joint_19) ||
+        !VDC_ISFINITE(in->q_joint_20) ||
+        !VDC_ISFINITE(in->dq_joint_20) ||
+        !VDC_ISFINITE(in->q_joint_21) ||
+        !VDC_ISFINITE(in->dq_joint_21) ||
+        !VDC_ISFINITE(in->q_joint_22) ||
+        !VDC_ISFINITE(in->dq_joint_22) ||
+        !VDC_ISFINITE(in->q_joint_23) ||
+        !VDC_ISFINITE(in->dq_joint_23) ||
+        !VDC_ISFINITE(in->q_joint_24) ||
+        !VDC_ISFINITE(in->dq_joint_24) ||
+        !VDC_ISFINITE(in->p_a_cylinder_01) ||
+        !VDC_ISFINITE(in->p_b_cylinder_01) ||
+        !VDC_ISFINITE(in->p_a_cylinder_02) ||
+        !VDC_ISFINITE(in->p_b_cylinder_02) ||
+        !VDC_ISFINITE(in->p_a_cylinder_03) ||
+        !VDC_ISFINITE(in->p_b_cylinder_03) ||
+        !VDC_ISFINITE(in->p_a_cylinder_04) ||
+        !VDC_ISFINITE(in->p_b_cylinder_04) ||
+        !VDC_ISFINITE(in->p_a_cylinder_05) ||
+        !VDC_ISFINITE(in->p_b_cylinder_05) ||
+        !VDC_ISFINITE(in->p_a_cylinder_06) ||
+        !VDC_ISFINITE(in->p_b_cylinder_06) ||
+        !VDC_ISFINITE(in->p_a_cylinder_07) ||
+        !VDC_ISFINITE(in->p_b_cylinder_07) ||
+        !VDC_ISFINITE(in->p_a_cylinder_08) ||
+        !VDC_ISFINITE(in->p_b_cylinder_08) ||
+        !VDC_ISFINITE(in->p_a_cylinder_09) ||
+        !VDC_ISFINITE(in->p_b_cylinder_09) ||
+        !VDC_ISFINITE(in->p_a_cylinder_10) ||
+        !VDC_ISFINITE(in->p_b_cylinder_10) ||
+        !VDC_ISFINITE(in->p_a_cylinder_11) ||
+        !VDC_ISFINITE(in->p_b_cylinder_11) ||
+        !VDC_ISFINITE(in->p_a_cylinder_12) ||
+        !VDC_ISFINITE(in->p_b_cylinder_12) ||
+        !VDC_ISFINITE(in->p_a_cylinder_13) ||
+        !VDC_ISFINITE(in->p_b_cylinder_13) ||
+        !VDC_ISFINITE(in->p_a_cylinder_14) ||
+        !VDC_ISFINITE(in->p_b_cylinder_14) ||
+        !VDC_ISFINITE(in->p_a_cylinder_15) ||
+        !VDC_ISFINITE(in->p_b_cylinder_15) ||
+        !VDC_ISFINITE(in->p_a_cylinder_16) ||
+        !VDC_ISFINITE(in->p_b_cylinder_16) ||
+        !VDC_ISFINITE(in->p_a_cylinder_17) ||
+        !VDC_ISFINITE(in->p_b_cylinder_17) ||
+        !VDC_ISFINITE(in->p_a_cylinder_18) ||
+        !VDC_ISFINITE(in->p_b_cylinder_18) ||
+        !VDC_ISFINITE(in->p_a_cylinder_19) ||
+        !VDC_ISFINITE(in->p_b_cylinder_19) ||
+        !VDC_ISFINITE(in->p_a_cylinder_20) ||
+        !VDC_ISFINITE(in->p_b_cylinder_20) ||
+        !VDC_ISFINITE(in->p_a_cylinder_21) ||
+        !VDC_ISFINITE(in->p_b_cylinder_21) ||
+        !VDC_ISFINITE(in->p_a_cylinder_22) ||
+        !VDC_ISFINITE(in->p_b_cylinder_22) ||
+        !VDC_ISFINITE(in->p_a_cylinder_23) ||
+        !VDC_ISFINITE(in->p_b_cylinder_23) ||
+        !VDC_ISFINITE(in->p_a_cylinder_24) ||
+        !VDC_ISFINITE(in->p_b_cylinder_24) ||
+        !VDC_ISFINITE(in->p_s) ||
+        !VDC_ISFINITE(in->p_t)
+    ) {
+      safe_outputs(out, CHAIN_24_STATUS_INPUT_NONFINITE);
+      return out->status;
+    }
+    status |= CHAIN_24_STATUS_SENSOR_RANGE;
+  }
+  if (
       !VDC_ISFINITE(ref->q_d_joint_01) ||
       !VDC_ISFINITE(ref->dq_d_joint_01) ||
       !VDC_ISFINITE(ref->ddq_d_joint_01) ||
@@ -6638,126 +7622,126 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   if (s->buffers.cylinder_24.flags[2] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_DENOMINATOR;
   if (s->buffers.cylinder_24.flags[3] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_SATURATED;
   if (
-      !all_finite(s->buffers.link_01.theta_next, 13) ||
-      !all_finite(s->buffers.link_02.theta_next, 13) ||
-      !all_finite(s->buffers.link_03.theta_next, 13) ||
-      !all_finite(s->buffers.link_04.theta_next, 13) ||
-      !all_finite(s->buffers.link_05.theta_next, 13) ||
-      !all_finite(s->buffers.link_06.theta_next, 13) ||
-      !all_finite(s->buffers.link_07.theta_next, 13) ||
-      !all_finite(s->buffers.link_08.theta_next, 13) ||
-      !all_finite(s->buffers.link_09.theta_next, 13) ||
-      !all_finite(s->buffers.link_10.theta_next, 13) ||
-      !all_finite(s->buffers.link_11.theta_next, 13) ||
-      !all_finite(s->buffers.link_12.theta_next, 13) ||
-      !all_finite(s->buffers.link_13.theta_next, 13) ||
-      !all_finite(s->buffers.link_14.theta_next, 13) ||
-      !all_finite(s->buffers.link_15.theta_next, 13) ||
-      !all_finite(s->buffers.link_16.theta_next, 13) ||
-      !all_finite(s->buffers.link_17.theta_next, 13) ||
-      !all_finite(s->buffers.link_18.theta_next, 13) ||
-      !all_finite(s->buffers.link_19.theta_next, 13) ||
-      !all_finite(s->buffers.link_20.theta_next, 13) ||
-      !all_finite(s->buffers.link_21.theta_next, 13) ||
-      !all_finite(s->buffers.link_22.theta_next, 13) ||
-      !all_finite(s->buffers.link_23.theta_next, 13) ||
-      !all_finite(s->buffers.link_24.theta_next, 13) ||
-      !all_finite(s->buffers.cylinder_01.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_01.cylinder_next, 3) ||
-      !VDC_ISFINITE(s->buffers.cylinder_01.f_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_01.df_pr_next) ||
-      !all_finite(s->buffers.cylinder_02.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_02.cylinder_next, 3) ||
-      !VDC_ISFINITE(s->buffers.cylinder_02.f_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_02.df_pr_next) ||
-      !all_finite(s->buffers.cylinder_03.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_03.cylinder_next, 3) ||
-      !VDC_ISFINITE(s->buffers.cylinder_03.f_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_03.df_pr_next) ||
-      !all_finite(s->buffers.cylinder_04.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_04.cylinder_next, 3) ||
-      !VDC_ISFINITE(s->buffers.cylinder_04.f_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_04.df_pr_next) ||
-      !all_finite(s->buffers.cylinder_05.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_05.cylinder_next, 3) ||
-      !VDC_ISFINITE(s->buffers.cylinder_05.f_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_05.df_pr_next) ||
-      !all_finite(s->buffers.cylinder_06.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_06.cylinder_next, 3) ||
-      !VDC_ISFINITE(s->buffers.cylinder_06.f_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_06.df_pr_next) ||
-      !all_finite(s->buffers.cylinder_07.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_07.cylinder_next, 3) ||
-      !VDC_ISFINITE(s->buffers.cylinder_07.f_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_07.df_pr_next) ||
-      !all_finite(s->buffers.cylinder_08.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_08.cylinder_next, 3) ||
-      !VDC_ISFINITE(s->buffers.cylinder_08.f_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_08.df_pr_next) ||
-      !all_finite(s->buffers.cylinder_09.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_09.cylinder_next, 3) ||
-      !VDC_ISFINITE(s->buffers.cylinder_09.f_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_09.df_pr_next) ||
-      !all_finite(s->buffers.cylinder_10.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_10.cylinder_next, 3) ||
-      !VDC_ISFINITE(s->buffers.cylinder_10.f_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_10.df_pr_next) ||
-      !all_finite(s->buffers.cylinder_11.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_11.cylinder_next, 3) ||
-      !VDC_ISFINITE(s->buffers.cylinder_11.f_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_11.df_pr_next) ||
-      !all_finite(s->buffers.cylinder_12.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_12.cylinder_next, 3) ||
-      !VDC_ISFINITE(s->buffers.cylinder_12.f_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_12.df_pr_next) ||
-      !all_finite(s->buffers.cylinder_13.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_13.cylinder_next, 3) ||
-      !VDC_ISFINITE(s->buffers.cylinder_13.f_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_13.df_pr_next) ||
-      !all_finite(s->buffers.cylinder_14.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_14.cylinder_next, 3) ||
-      !VDC_ISFINITE(s->buffers.cylinder_14.f_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_14.df_pr_next) ||
-      !all_finite(s->buffers.cylinder_15.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_15.cylinder_next, 3) ||
-      !VDC_ISFINITE(s->buffers.cylinder_15.f_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_15.df_pr_next) ||
-      !all_finite(s->buffers.cylinder_16.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_16.cylinder_next, 3) ||
-      !VDC_ISFINITE(s->buffers.cylinder_16.f_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_16.df_pr_next) ||
-      !all_finite(s->buffers.cylinder_17.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_17.cylinder_next, 3) ||
-      !VDC_ISFINITE(s->buffers.cylinder_17.f_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_17.df_pr_next) ||
-      !all_finite(s->buffers.cylinder_18.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_18.cylinder_next, 3) ||
-      !VDC_ISFINITE(s->buffers.cylinder_18.f_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_18.df_pr_next) ||
-      !all_finite(s->buffers.cylinder_19.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_19.cylinder_next, 3) ||
-      !VDC_ISFINITE(s->buffers.cylinder_19.f_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_19.df_pr_next) ||
-      !all_finite(s->buffers.cylinder_20.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_20.cylinder_next, 3) ||
-      !VDC_ISFINITE(s->buffers.cylinder_20.f_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_20.df_pr_next) ||
-      !all_finite(s->buffers.cylinder_21.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_21.cylinder_next, 3) ||
-      !VDC_ISFINITE(s->buffers.cylinder_21.f_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_21.df_pr_next) ||
-      !all_finite(s->buffers.cylinder_22.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_22.cylinder_next, 3) ||
-      !VDC_ISFINITE(s->buffers.cylinder_22.f_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_22.df_pr_next) ||
-      !all_finite(s->buffers.cylinder_23.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_23.cylinder_next, 3) ||
-      !VDC_ISFINITE(s->buffers.cylinder_23.f_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_23.df_pr_next) ||
-      !all_finite(s->buffers.cylinder_24.friction_next, 4) ||
-      !all_finite(s->buffers.cylinder_24.cylinder_next, 3) ||
-      !VDC_ISFINITE(s->buffers.cylinder_24.f_pr_next) ||
-      !VDC_ISFINITE(s->buffers.cylinder_24.df_pr_next) ||
+      !(p->link_01.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_01.theta_next, p->link_01.theta_lower, p->link_01.theta_upper, 13) : all_finite(s->buffers.link_01.theta_next, 13)) ||
+      !(p->link_02.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_02.theta_next, p->link_02.theta_lower, p->link_02.theta_upper, 13) : all_finite(s->buffers.link_02.theta_next, 13)) ||
+      !(p->link_03.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_03.theta_next, p->link_03.theta_lower, p->link_03.theta_upper, 13) : all_finite(s->buffers.link_03.theta_next, 13)) ||
+      !(p->link_04.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_04.theta_next, p->link_04.theta_lower, p->link_04.theta_upper, 13) : all_finite(s->buffers.link_04.theta_next, 13)) ||
+      !(p->link_05.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_05.theta_next, p->link_05.theta_lower, p->link_05.theta_upper, 13) : all_finite(s->buffers.link_05.theta_next, 13)) ||
+      !(p->link_06.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_06.theta_next, p->link_06.theta_lower, p->link_06.theta_upper, 13) : all_finite(s->buffers.link_06.theta_next, 13)) ||
+      !(p->link_07.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_07.theta_next, p->link_07.theta_lower, p->link_07.theta_upper, 13) : all_finite(s->buffers.link_07.theta_next, 13)) ||
+      !(p->link_08.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_08.theta_next, p->link_08.theta_lower, p->link_08.theta_upper, 13) : all_finite(s->buffers.link_08.theta_next, 13)) ||
+      !(p->link_09.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_09.theta_next, p->link_09.theta_lower, p->link_09.theta_upper, 13) : all_finite(s->buffers.link_09.theta_next, 13)) ||
+      !(p->link_10.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_10.theta_next, p->link_10.theta_lower, p->link_10.theta_upper, 13) : all_finite(s->buffers.link_10.theta_next, 13)) ||
+      !(p->link_11.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_11.theta_next, p->link_11.theta_lower, p->link_11.theta_upper, 13) : all_finite(s->buffers.link_11.theta_next, 13)) ||
+      !(p->link_12.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_12.theta_next, p->link_12.theta_lower, p->link_12.theta_upper, 13) : all_finite(s->buffers.link_12.theta_next, 13)) ||
+      !(p->link_13.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_13.theta_next, p->link_13.theta_lower, p->link_13.theta_upper, 13) : all_finite(s->buffers.link_13.theta_next, 13)) ||
+      !(p->link_14.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_14.theta_next, p->link_14.theta_lower, p->link_14.theta_upper, 13) : all_finite(s->buffers.link_14.theta_next, 13)) ||
+      !(p->link_15.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_15.theta_next, p->link_15.theta_lower, p->link_15.theta_upper, 13) : all_finite(s->buffers.link_15.theta_next, 13)) ||
+      !(p->link_16.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_16.theta_next, p->link_16.theta_lower, p->link_16.theta_upper, 13) : all_finite(s->buffers.link_16.theta_next, 13)) ||
+      !(p->link_17.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_17.theta_next, p->link_17.theta_lower, p->link_17.theta_upper, 13) : all_finite(s->buffers.link_17.theta_next, 13)) ||
+      !(p->link_18.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_18.theta_next, p->link_18.theta_lower, p->link_18.theta_upper, 13) : all_finite(s->buffers.link_18.theta_next, 13)) ||
+      !(p->link_19.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_19.theta_next, p->link_19.theta_lower, p->link_19.theta_upper, 13) : all_finite(s->buffers.link_19.theta_next, 13)) ||
+      !(p->link_20.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_20.theta_next, p->link_20.theta_lower, p->link_20.theta_upper, 13) : all_finite(s->buffers.link_20.theta_next, 13)) ||
+      !(p->link_21.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_21.theta_next, p->link_21.theta_lower, p->link_21.theta_upper, 13) : all_finite(s->buffers.link_21.theta_next, 13)) ||
+      !(p->link_22.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_22.theta_next, p->link_22.theta_lower, p->link_22.theta_upper, 13) : all_finite(s->buffers.link_22.theta_next, 13)) ||
+      !(p->link_23.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_23.theta_next, p->link_23.theta_lower, p->link_23.theta_upper, 13) : all_finite(s->buffers.link_23.theta_next, 13)) ||
+      !(p->link_24.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_24.theta_next, p->link_24.theta_lower, p->link_24.theta_upper, 13) : all_finite(s->buffers.link_24.theta_next, 13)) ||
+      !(p->cylinder_01.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_01.friction_next, p->cylinder_01.friction_lower, p->cylinder_01.friction_upper, 4) : all_finite(s->buffers.cylinder_01.friction_next, 4)) ||
+      !(p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_01.cylinder_next, p->cylinder_01.cylinder_lower, p->cylinder_01.cylinder_upper, 3) : all_finite(s->buffers.cylinder_01.cylinder_next, 3)) ||
+      !all_bounded(&s->buffers.cylinder_01.f_pr_next, 1) ||
+      !all_bounded(&s->buffers.cylinder_01.df_pr_next, 1) ||
+      !(p->cylinder_02.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_02.friction_next, p->cylinder_02.friction_lower, p->cylinder_02.friction_upper, 4) : all_finite(s->buffers.cylinder_02.friction_next, 4)) ||
+      !(p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_02.cylinder_next, p->cylinder_02.cylinder_lower, p->cylinder_02.cylinder_upper, 3) : all_finite(s->buffers.cylinder_02.cylinder_next, 3)) ||
+      !all_bounded(&s->buffers.cylinder_02.f_pr_next, 1) ||
+      !all_bounded(&s->buffers.cylinder_02.df_pr_next, 1) ||
+      !(p->cylinder_03.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_03.friction_next, p->cylinder_03.friction_lower, p->cylinder_03.friction_upper, 4) : all_finite(s->buffers.cylinder_03.friction_next, 4)) ||
+      !(p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_03.cylinder_next, p->cylinder_03.cylinder_lower, p->cylinder_03.cylinder_upper, 3) : all_finite(s->buffers.cylinder_03.cylinder_next, 3)) ||
+      !all_bounded(&s->buffers.cylinder_03.f_pr_next, 1) ||
+      !all_bounded(&s->buffers.cylinder_03.df_pr_next, 1) ||
+      !(p->cylinder_04.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_04.friction_next, p->cylinder_04.friction_lower, p->cylinder_04.friction_upper, 4) : all_finite(s->buffers.cylinder_04.friction_next, 4)) ||
+      !(p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_04.cylinder_next, p->cylinder_04.cylinder_lower, p->cylinder_04.cylinder_upper, 3) : all_finite(s->buffers.cylinder_04.cylinder_next, 3)) ||
+      !all_bounded(&s->buffers.cylinder_04.f_pr_next, 1) ||
+      !all_bounded(&s->buffers.cylinder_04.df_pr_next, 1) ||
+      !(p->cylinder_05.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_05.friction_next, p->cylinder_05.friction_lower, p->cylinder_05.friction_upper, 4) : all_finite(s->buffers.cylinder_05.friction_next, 4)) ||
+      !(p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_05.cylinder_next, p->cylinder_05.cylinder_lower, p->cylinder_05.cylinder_upper, 3) : all_finite(s->buffers.cylinder_05.cylinder_next, 3)) ||
+      !all_bounded(&s->buffers.cylinder_05.f_pr_next, 1) ||
+      !all_bounded(&s->buffers.cylinder_05.df_pr_next, 1) ||
+      !(p->cylinder_06.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_06.friction_next, p->cylinder_06.friction_lower, p->cylinder_06.friction_upper, 4) : all_finite(s->buffers.cylinder_06.friction_next, 4)) ||
+      !(p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_06.cylinder_next, p->cylinder_06.cylinder_lower, p->cylinder_06.cylinder_upper, 3) : all_finite(s->buffers.cylinder_06.cylinder_next, 3)) ||
+      !all_bounded(&s->buffers.cylinder_06.f_pr_next, 1) ||
+      !all_bounded(&s->buffers.cylinder_06.df_pr_next, 1) ||
+      !(p->cylinder_07.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_07.friction_next, p->cylinder_07.friction_lower, p->cylinder_07.friction_upper, 4) : all_finite(s->buffers.cylinder_07.friction_next, 4)) ||
+      !(p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_07.cylinder_next, p->cylinder_07.cylinder_lower, p->cylinder_07.cylinder_upper, 3) : all_finite(s->buffers.cylinder_07.cylinder_next, 3)) ||
+      !all_bounded(&s->buffers.cylinder_07.f_pr_next, 1) ||
+      !all_bounded(&s->buffers.cylinder_07.df_pr_next, 1) ||
+      !(p->cylinder_08.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_08.friction_next, p->cylinder_08.friction_lower, p->cylinder_08.friction_upper, 4) : all_finite(s->buffers.cylinder_08.friction_next, 4)) ||
+      !(p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_08.cylinder_next, p->cylinder_08.cylinder_lower, p->cylinder_08.cylinder_upper, 3) : all_finite(s->buffers.cylinder_08.cylinder_next, 3)) ||
+      !all_bounded(&s->buffers.cylinder_08.f_pr_next, 1) ||
+      !all_bounded(&s->buffers.cylinder_08.df_pr_next, 1) ||
+      !(p->cylinder_09.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_09.friction_next, p->cylinder_09.friction_lower, p->cylinder_09.friction_upper, 4) : all_finite(s->buffers.cylinder_09.friction_next, 4)) ||
+      !(p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_09.cylinder_next, p->cylinder_09.cylinder_lower, p->cylinder_09.cylinder_upper, 3) : all_finite(s->buffers.cylinder_09.cylinder_next, 3)) ||
+      !all_bounded(&s->buffers.cylinder_09.f_pr_next, 1) ||
+      !all_bounded(&s->buffers.cylinder_09.df_pr_next, 1) ||
+      !(p->cylinder_10.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_10.friction_next, p->cylinder_10.friction_lower, p->cylinder_10.friction_upper, 4) : all_finite(s->buffers.cylinder_10.friction_next, 4)) ||
+      !(p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_10.cylinder_next, p->cylinder_10.cylinder_lower, p->cylinder_10.cylinder_upper, 3) : all_finite(s->buffers.cylinder_10.cylinder_next, 3)) ||
+      !all_bounded(&s->buffers.cylinder_10.f_pr_next, 1) ||
+      !all_bounded(&s->buffers.cylinder_10.df_pr_next, 1) ||
+      !(p->cylinder_11.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_11.friction_next, p->cylinder_11.friction_lower, p->cylinder_11.friction_upper, 4) : all_finite(s->buffers.cylinder_11.friction_next, 4)) ||
+      !(p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_11.cylinder_next, p->cylinder_11.cylinder_lower, p->cylinder_11.cylinder_upper, 3) : all_finite(s->buffers.cylinder_11.cylinder_next, 3)) ||
+      !all_bounded(&s->buffers.cylinder_11.f_pr_next, 1) ||
+      !all_bounded(&s->buffers.cylinder_11.df_pr_next, 1) ||
+      !(p->cylinder_12.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_12.friction_next, p->cylinder_12.friction_lower, p->cylinder_12.friction_upper, 4) : all_finite(s->buffers.cylinder_12.friction_next, 4)) ||
+      !(p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_12.cylinder_next, p->cylinder_12.cylinder_lower, p->cylinder_12.cylinder_upper, 3) : all_finite(s->buffers.cylinder_12.cylinder_next, 3)) ||
+      !all_bounded(&s->buffers.cylinder_12.f_pr_next, 1) ||
+      !all_bounded(&s->buffers.cylinder_12.df_pr_next, 1) ||
+      !(p->cylinder_13.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_13.friction_next, p->cylinder_13.friction_lower, p->cylinder_13.friction_upper, 4) : all_finite(s->buffers.cylinder_13.friction_next, 4)) ||
+      !(p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_13.cylinder_next, p->cylinder_13.cylinder_lower, p->cylinder_13.cylinder_upper, 3) : all_finite(s->buffers.cylinder_13.cylinder_next, 3)) ||
+      !all_bounded(&s->buffers.cylinder_13.f_pr_next, 1) ||
+      !all_bounded(&s->buffers.cylinder_13.df_pr_next, 1) ||
+      !(p->cylinder_14.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_14.friction_next, p->cylinder_14.friction_lower, p->cylinder_14.friction_upper, 4) : all_finite(s->buffers.cylinder_14.friction_next, 4)) ||
+      !(p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_14.cylinder_next, p->cylinder_14.cylinder_lower, p->cylinder_14.cylinder_upper, 3) : all_finite(s->buffers.cylinder_14.cylinder_next, 3)) ||
+      !all_bounded(&s->buffers.cylinder_14.f_pr_next, 1) ||
+      !all_bounded(&s->buffers.cylinder_14.df_pr_next, 1) ||
+      !(p->cylinder_15.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_15.friction_next, p->cylinder_15.friction_lower, p->cylinder_15.friction_upper, 4) : all_finite(s->buffers.cylinder_15.friction_next, 4)) ||
+      !(p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_15.cylinder_next, p->cylinder_15.cylinder_lower, p->cylinder_15.cylinder_upper, 3) : all_finite(s->buffers.cylinder_15.cylinder_next, 3)) ||
+      !all_bounded(&s->buffers.cylinder_15.f_pr_next, 1) ||
+      !all_bounded(&s->buffers.cylinder_15.df_pr_next, 1) ||
+      !(p->cylinder_16.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_16.friction_next, p->cylinder_16.friction_lower, p->cylinder_16.friction_upper, 4) : all_finite(s->buffers.cylinder_16.friction_next, 4)) ||
+      !(p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_16.cylinder_next, p->cylinder_16.cylinder_lower, p->cylinder_16.cylinder_upper, 3) : all_finite(s->buffers.cylinder_16.cylinder_next, 3)) ||
+      !all_bounded(&s->buffers.cylinder_16.f_pr_next, 1) ||
+      !all_bounded(&s->buffers.cylinder_16.df_pr_next, 1) ||
+      !(p->cylinder_17.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_17.friction_next, p->cylinder_17.friction_lower, p->cylinder_17.friction_upper, 4) : all_finite(s->buffers.cylinder_17.friction_next, 4)) ||
+      !(p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_17.cylinder_next, p->cylinder_17.cylinder_lower, p->cylinder_17.cylinder_upper, 3) : all_finite(s->buffers.cylinder_17.cylinder_next, 3)) ||
+      !all_bounded(&s->buffers.cylinder_17.f_pr_next, 1) ||
+      !all_bounded(&s->buffers.cylinder_17.df_pr_next, 1) ||
+      !(p->cylinder_18.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_18.friction_next, p->cylinder_18.friction_lower, p->cylinder_18.friction_upper, 4) : all_finite(s->buffers.cylinder_18.friction_next, 4)) ||
+      !(p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_18.cylinder_next, p->cylinder_18.cylinder_lower, p->cylinder_18.cylinder_upper, 3) : all_finite(s->buffers.cylinder_18.cylinder_next, 3)) ||
+      !all_bounded(&s->buffers.cylinder_18.f_pr_next, 1) ||
+      !all_bounded(&s->buffers.cylinder_18.df_pr_next, 1) ||
+      !(p->cylinder_19.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_19.friction_next, p->cylinder_19.friction_lower, p->cylinder_19.friction_upper, 4) : all_finite(s->buffers.cylinder_19.friction_next, 4)) ||
+      !(p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_19.cylinder_next, p->cylinder_19.cylinder_lower, p->cylinder_19.cylinder_upper, 3) : all_finite(s->buffers.cylinder_19.cylinder_next, 3)) ||
+      !all_bounded(&s->buffers.cylinder_19.f_pr_next, 1) ||
+      !all_bounded(&s->buffers.cylinder_19.df_pr_next, 1) ||
+      !(p->cylinder_20.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_20.friction_next, p->cylinder_20.friction_lower, p->cylinder_20.friction_upper, 4) : all_finite(s->buffers.cylinder_20.friction_next, 4)) ||
+      !(p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_20.cylinder_next, p->cylinder_20.cylinder_lower, p->cylinder_20.cylinder_upper, 3) : all_finite(s->buffers.cylinder_20.cylinder_next, 3)) ||
+      !all_bounded(&s->buffers.cylinder_20.f_pr_next, 1) ||
+      !all_bounded(&s->buffers.cylinder_20.df_pr_next, 1) ||
+      !(p->cylinder_21.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_21.friction_next, p->cylinder_21.friction_lower, p->cylinder_21.friction_upper, 4) : all_finite(s->buffers.cylinder_21.friction_next, 4)) ||
+      !(p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_21.cylinder_next, p->cylinder_21.cylinder_lower, p->cylinder_21.cylinder_upper, 3) : all_finite(s->buffers.cylinder_21.cylinder_next, 3)) ||
+      !all_bounded(&s->buffers.cylinder_21.f_pr_next, 1) ||
+      !all_bounded(&s->buffers.cylinder_21.df_pr_next, 1) ||
+      !(p->cylinder_22.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_22.friction_next, p->cylinder_22.friction_lower, p->cylinder_22.friction_upper, 4) : all_finite(s->buffers.cylinder_22.friction_next, 4)) ||
+      !(p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_22.cylinder_next, p->cylinder_22.cylinder_lower, p->cylinder_22.cylinder_upper, 3) : all_finite(s->buffers.cylinder_22.cylinder_next, 3)) ||
+      !all_bounded(&s->buffers.cylinder_22.f_pr_next, 1) ||
+      !all_bounded(&s->buffers.cylinder_22.df_pr_next, 1) ||
+      !(p->cylinder_23.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_23.friction_next, p->cylinder_23.friction_lower, p->cylinder_23.friction_upper, 4) : all_finite(s->buffers.cylinder_23.friction_next, 4)) ||
+      !(p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_23.cylinder_next, p->cylinder_23.cylinder_lower, p->cylinder_23.cylinder_upper, 3) : all_finite(s->buffers.cylinder_23.cylinder_next, 3)) ||
+      !all_bounded(&s->buffers.cylinder_23.f_pr_next, 1) ||
+      !all_bounded(&s->buffers.cylinder_23.df_pr_next, 1) ||
+      !(p->cylinder_24.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_24.friction_next, p->cylinder_24.friction_lower, p->cylinder_24.friction_upper, 4) : all_finite(s->buffers.cylinder_24.friction_next, 4)) ||
+      !(p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_24.cylinder_next, p->cylinder_24.cylinder_lower, p->cylinder_24.cylinder_upper, 3) : all_finite(s->buffers.cylinder_24.cylinder_next, 3)) ||
+      !all_bounded(&s->buffers.cylinder_24.f_pr_next, 1) ||
+      !all_bounded(&s->buffers.cylinder_24.df_pr_next, 1) ||
       !VDC_ISFINITE(s->buffers.link_01.tau_r) ||
       !VDC_ISFINITE(s->buffers.link_02.tau_r) ||
       !VDC_ISFINITE(s->buffers.link_03.tau_r) ||
@@ -6855,7 +7839,225 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !VDC_ISFINITE(s->buffers.cylinder_24.f_pr) ||
       !VDC_ISFINITE(s->buffers.cylinder_24.f_p)
   ) {
-    safe_outputs(out, status | CHAIN_24_STATUS_OUTPUT_NONFINITE);
+    int finite = 1;
+    finite = finite && all_finite(s->buffers.link_01.theta_next, 13);
+    finite = finite && all_finite(s->buffers.link_02.theta_next, 13);
+    finite = finite && all_finite(s->buffers.link_03.theta_next, 13);
+    finite = finite && all_finite(s->buffers.link_04.theta_next, 13);
+    finite = finite && all_finite(s->buffers.link_05.theta_next, 13);
+    finite = finite && all_finite(s->buffers.link_06.theta_next, 13);
+    finite = finite && all_finite(s->buffers.link_07.theta_next, 13);
+    finite = finite && all_finite(s->buffers.link_08.theta_next, 13);
+    finite = finite && all_finite(s->buffers.link_09.theta_next, 13);
+    finite = finite && all_finite(s->buffers.link_10.theta_next, 13);
+    finite = finite && all_finite(s->buffers.link_11.theta_next, 13);
+    finite = finite && all_finite(s->buffers.link_12.theta_next, 13);
+    finite = finite && all_finite(s->buffers.link_13.theta_next, 13);
+    finite = finite && all_finite(s->buffers.link_14.theta_next, 13);
+    finite = finite && all_finite(s->buffers.link_15.theta_next, 13);
+    finite = finite && all_finite(s->buffers.link_16.theta_next, 13);
+    finite = finite && all_finite(s->buffers.link_17.theta_next, 13);
+    finite = finite && all_finite(s->buffers.link_18.theta_next, 13);
+    finite = finite && all_finite(s->buffers.link_19.theta_next, 13);
+    finite = finite && all_finite(s->buffers.link_20.theta_next, 13);
+    finite = finite && all_finite(s->buffers.link_21.theta_next, 13);
+    finite = finite && all_finite(s->buffers.link_22.theta_next, 13);
+    finite = finite && all_finite(s->buffers.link_23.theta_next, 13);
+    finite = finite && all_finite(s->buffers.link_24.theta_next, 13);
+    finite = finite && all_finite(s->buffers.cylinder_01.friction_next, 4);
+    finite = finite && all_finite(s->buffers.cylinder_01.cylinder_next, 3);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.f_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.df_pr_next);
+    finite = finite && all_finite(s->buffers.cylinder_02.friction_next, 4);
+    finite = finite && all_finite(s->buffers.cylinder_02.cylinder_next, 3);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.f_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.df_pr_next);
+    finite = finite && all_finite(s->buffers.cylinder_03.friction_next, 4);
+    finite = finite && all_finite(s->buffers.cylinder_03.cylinder_next, 3);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.f_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.df_pr_next);
+    finite = finite && all_finite(s->buffers.cylinder_04.friction_next, 4);
+    finite = finite && all_finite(s->buffers.cylinder_04.cylinder_next, 3);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.f_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.df_pr_next);
+    finite = finite && all_finite(s->buffers.cylinder_05.friction_next, 4);
+    finite = finite && all_finite(s->buffers.cylinder_05.cylinder_next, 3);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.f_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.df_pr_next);
+    finite = finite && all_finite(s->buffers.cylinder_06.friction_next, 4);
+    finite = finite && all_finite(s->buffers.cylinder_06.cylinder_next, 3);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.f_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.df_pr_next);
+    finite = finite && all_finite(s->buffers.cylinder_07.friction_next, 4);
+    finite = finite && all_finite(s->buffers.cylinder_07.cylinder_next, 3);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_07.f_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_07.df_pr_next);
+    finite = finite && all_finite(s->buffers.cylinder_08.friction_next, 4);
+    finite = finite && all_finite(s->buffers.cylinder_08.cylinder_next, 3);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_08.f_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_08.df_pr_next);
+    finite = finite && all_finite(s->buffers.cylinder_09.friction_next, 4);
+    finite = finite && all_finite(s->buffers.cylinder_09.cylinder_next, 3);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_09.f_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_09.df_pr_next);
+    finite = finite && all_finite(s->buffers.cylinder_10.friction_next, 4);
+    finite = finite && all_finite(s->buffers.cylinder_10.cylinder_next, 3);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_10.f_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_10.df_pr_next);
+    finite = finite && all_finite(s->buffers.cylinder_11.friction_next, 4);
+    finite = finite && all_finite(s->buffers.cylinder_11.cylinder_next, 3);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_11.f_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_11.df_pr_next);
+    finite = finite && all_finite(s->buffers.cylinder_12.friction_next, 4);
+    finite = finite && all_finite(s->buffers.cylinder_12.cylinder_next, 3);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_12.f_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_12.df_pr_next);
+    finite = finite && all_finite(s->buffers.cylinder_13.friction_next, 4);
+    finite = finite && all_finite(s->buffers.cylinder_13.cylinder_next, 3);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_13.f_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_13.df_pr_next);
+    finite = finite && all_finite(s->buffers.cylinder_14.friction_next, 4);
+    finite = finite && all_finite(s->buffers.cylinder_14.cylinder_next, 3);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_14.f_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_14.df_pr_next);
+    finite = finite && all_finite(s->buffers.cylinder_15.friction_next, 4);
+    finite = finite && all_finite(s->buffers.cylinder_15.cylinder_next, 3);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_15.f_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_15.df_pr_next);
+    finite = finite && all_finite(s->buffers.cylinder_16.friction_next, 4);
+    finite = finite && all_finite(s->buffers.cylinder_16.cylinder_next, 3);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_16.f_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_16.df_pr_next);
+    finite = finite && all_finite(s->buffers.cylinder_17.friction_next, 4);
+    finite = finite && all_finite(s->buffers.cylinder_17.cylinder_next, 3);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_17.f_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_17.df_pr_next);
+    finite = finite && all_finite(s->buffers.cylinder_18.friction_next, 4);
+    finite = finite && all_finite(s->buffers.cylinder_18.cylinder_next, 3);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_18.f_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_18.df_pr_next);
+    finite = finite && all_finite(s->buffers.cylinder_19.friction_next, 4);
+    finite = finite && all_finite(s->buffers.cylinder_19.cylinder_next, 3);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_19.f_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_19.df_pr_next);
+    finite = finite && all_finite(s->buffers.cylinder_20.friction_next, 4);
+    finite = finite && all_finite(s->buffers.cylinder_20.cylinder_next, 3);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_20.f_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_20.df_pr_next);
+    finite = finite && all_finite(s->buffers.cylinder_21.friction_next, 4);
+    finite = finite && all_finite(s->buffers.cylinder_21.cylinder_next, 3);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_21.f_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_21.df_pr_next);
+    finite = finite && all_finite(s->buffers.cylinder_22.friction_next, 4);
+    finite = finite && all_finite(s->buffers.cylinder_22.cylinder_next, 3);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_22.f_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_22.df_pr_next);
+    finite = finite && all_finite(s->buffers.cylinder_23.friction_next, 4);
+    finite = finite && all_finite(s->buffers.cylinder_23.cylinder_next, 3);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_23.f_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_23.df_pr_next);
+    finite = finite && all_finite(s->buffers.cylinder_24.friction_next, 4);
+    finite = finite && all_finite(s->buffers.cylinder_24.cylinder_next, 3);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_24.f_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_24.df_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.link_01.tau_r);
+    finite = finite && VDC_ISFINITE(s->buffers.link_02.tau_r);
+    finite = finite && VDC_ISFINITE(s->buffers.link_03.tau_r);
+    finite = finite && VDC_ISFINITE(s->buffers.link_04.tau_r);
+    finite = finite && VDC_ISFINITE(s->buffers.link_05.tau_r);
+    finite = finite && VDC_ISFINITE(s->buffers.link_06.tau_r);
+    finite = finite && VDC_ISFINITE(s->buffers.link_07.tau_r);
+    finite = finite && VDC_ISFINITE(s->buffers.link_08.tau_r);
+    finite = finite && VDC_ISFINITE(s->buffers.link_09.tau_r);
+    finite = finite && VDC_ISFINITE(s->buffers.link_10.tau_r);
+    finite = finite && VDC_ISFINITE(s->buffers.link_11.tau_r);
+    finite = finite && VDC_ISFINITE(s->buffers.link_12.tau_r);
+    finite = finite && VDC_ISFINITE(s->buffers.link_13.tau_r);
+    finite = finite && VDC_ISFINITE(s->buffers.link_14.tau_r);
+    finite = finite && VDC_ISFINITE(s->buffers.link_15.tau_r);
+    finite = finite && VDC_ISFINITE(s->buffers.link_16.tau_r);
+    finite = finite && VDC_ISFINITE(s->buffers.link_17.tau_r);
+    finite = finite && VDC_ISFINITE(s->buffers.link_18.tau_r);
+    finite = finite && VDC_ISFINITE(s->buffers.link_19.tau_r);
+    finite = finite && VDC_ISFINITE(s->buffers.link_20.tau_r);
+    finite = finite && VDC_ISFINITE(s->buffers.link_21.tau_r);
+    finite = finite && VDC_ISFINITE(s->buffers.link_22.tau_r);
+    finite = finite && VDC_ISFINITE(s->buffers.link_23.tau_r);
+    finite = finite && VDC_ISFINITE(s->buffers.link_24.tau_r);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.u);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.f_pr);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.f_p);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.u);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.f_pr);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.f_p);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.u);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.f_pr);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.f_p);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.u);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.f_pr);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.f_p);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.u);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.f_pr);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.f_p);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.u);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.f_pr);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.f_p);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_07.u);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_07.f_pr);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_07.f_p);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_08.u);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_08.f_pr);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_08.f_p);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_09.u);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_09.f_pr);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_09.f_p);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_10.u);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_10.f_pr);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_10.f_p);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_11.u);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_11.f_pr);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_11.f_p);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_12.u);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_12.f_pr);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_12.f_p);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_13.u);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_13.f_pr);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_13.f_p);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_14.u);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_14.f_pr);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_14.f_p);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_15.u);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_15.f_pr);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_15.f_p);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_16.u);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_16.f_pr);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_16.f_p);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_17.u);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_17.f_pr);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_17.f_p);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_18.u);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_18.f_pr);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_18.f_p);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_19.u);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_19.f_pr);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_19.f_p);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_20.u);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_20.f_pr);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_20.f_p);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_21.u);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_21.f_pr);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_21.f_p);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_22.u);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_22.f_pr);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_22.f_p);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_23.u);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_23.f_pr);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_23.f_p);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_24.u);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_24.f_pr);
+    finite = finite && VDC_ISFINITE(s->buffers.cylinder_24.f_p);
+    reset_state(p, s);
+    safe_outputs(out, status | (finite ? CHAIN_24_STATUS_STATE_RANGE : CHAIN_24_STATUS_OUTPUT_NONFINITE));
     return out->status;
   }
   out->tau_r_joint_01 = s->buffers.link_01.tau_r;

@@ -23,16 +23,26 @@
 extern "C" {
 #endif
 
-/* Status word bits (0 = all well). On not_initialized, input_nonfinite, output_nonfinite the step commands the safe
- * state: every valve command 0 (spool centred), all other outputs 0, controller state
- * unchanged. The other bits are informational: the command is finite and clamped. */
+/* Status word bits (0 = all well). On not_initialized, input_nonfinite, output_nonfinite, state_range the step commands the safe
+ * state: every valve command 0 (spool centred), all other outputs 0. The controller
+ * state is kept on not_initialized and input_nonfinite; on output_nonfinite and
+ * state_range it restarts as init sets it (estimates at their nominal values, filters
+ * at zero), so that no finite but absurd state outlives the inputs or parameters that
+ * produced it: once they are sane again, the next step is a first step after init.
+ * The other bits are informational: the command is finite and clamped. sensor_range:
+ * a sensor is outside the physical range given with its field below (joint limits
+ * widened by a tenth of the range, velocities within 3x their limit, pressures in
+ * [-0.1 MPa, 2 x nominal supply], plausible carrier motion); a value that enters no
+ * output leaves the outputs as they are. */
 #define CHAIN_24_STATUS_NOT_INITIALIZED (1u << 0) /* step called before a successful init (or with a NULL pointer) */
 #define CHAIN_24_STATUS_INPUT_NONFINITE (1u << 1) /* a sensor or reference value is NaN or infinite */
 #define CHAIN_24_STATUS_PRESSURE_RANGE (1u << 2) /* a chamber pressure is outside [p_t, p_s] (clamped) */
 #define CHAIN_24_STATUS_END_STOP (1u << 3) /* a piston is at or beyond an end stop (position clamped in the model) */
 #define CHAIN_24_STATUS_DENOMINATOR (1u << 4) /* a valve-inverse pressure drop or a transmission Jacobian was floored */
 #define CHAIN_24_STATUS_SATURATED (1u << 5) /* a valve command was saturated to [-1, 1] */
-#define CHAIN_24_STATUS_OUTPUT_NONFINITE (1u << 6) /* the computed command was not finite */
+#define CHAIN_24_STATUS_OUTPUT_NONFINITE (1u << 6) /* the computed command was not finite (the state restarts as init sets it) */
+#define CHAIN_24_STATUS_SENSOR_RANGE (1u << 7) /* a sensor value is outside its physical range (manifest inputs[].range: joint limits with a margin, pressures, spring compression, plausible base motion); informational */
+#define CHAIN_24_STATUS_STATE_RANGE (1u << 8) /* the new state left its documented range (an estimate outside its bounds, a filter state beyond +-VDC_STATE_LIMIT); the state restarts as init sets it */
 
 /* Parameters of subsystem base. */
 typedef struct {
@@ -74,7 +84,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters (0 freezes it) */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } chain_24_link_01_params_t;
@@ -86,7 +96,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters (0 freezes it) */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } chain_24_link_02_params_t;
@@ -98,7 +108,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters (0 freezes it) */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } chain_24_link_03_params_t;
@@ -110,7 +120,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters (0 freezes it) */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } chain_24_link_04_params_t;
@@ -122,7 +132,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters (0 freezes it) */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } chain_24_link_05_params_t;
@@ -134,7 +144,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters (0 freezes it) */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } chain_24_link_06_params_t;
@@ -146,7 +156,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters (0 freezes it) */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } chain_24_link_07_params_t;
@@ -158,7 +168,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters (0 freezes it) */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } chain_24_link_08_params_t;
@@ -170,7 +180,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters (0 freezes it) */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } chain_24_link_09_params_t;
@@ -182,7 +192,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters (0 freezes it) */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } chain_24_link_10_params_t;
@@ -194,7 +204,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters (0 freezes it) */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } chain_24_link_11_params_t;
@@ -206,7 +216,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters (0 freezes it) */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } chain_24_link_12_params_t;
@@ -218,7 +228,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters (0 freezes it) */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } chain_24_link_13_params_t;
@@ -230,7 +240,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters (0 freezes it) */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } chain_24_link_14_params_t;
@@ -242,7 +252,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters (0 freezes it) */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } chain_24_link_15_params_t;
@@ -254,7 +264,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters (0 freezes it) */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } chain_24_link_16_params_t;
@@ -266,7 +276,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters (0 freezes it) */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } chain_24_link_17_params_t;
@@ -278,7 +288,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters (0 freezes it) */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } chain_24_link_18_params_t;
@@ -290,7 +300,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters (0 freezes it) */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } chain_24_link_19_params_t;
@@ -302,7 +312,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters (0 freezes it) */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } chain_24_link_20_params_t;
@@ -314,7 +324,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters (0 freezes it) */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } chain_24_link_21_params_t;
@@ -326,7 +336,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters (0 freezes it) */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } chain_24_link_22_params_t;
@@ -338,7 +348,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters (0 freezes it) */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } chain_24_link_23_params_t;
@@ -350,7 +360,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters (0 freezes it) */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } chain_24_link_24_params_t;
@@ -374,12 +384,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] (0 freezes it) */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^2] nominal cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41, 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL sample_time; /* [s] control period Ts */
@@ -407,12 +417,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] (0 freezes it) */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^2] nominal cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41, 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL sample_time; /* [s] control period Ts */
@@ -440,12 +450,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] (0 freezes it) */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^2] nominal cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41, 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL sample_time; /* [s] control period Ts */
@@ -473,12 +483,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] (0 freezes it) */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^2] nominal cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41, 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL sample_time; /* [s] control period Ts */
@@ -506,12 +516,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] (0 freezes it) */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^2] nominal cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41, 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL sample_time; /* [s] control period Ts */
@@ -539,12 +549,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] (0 freezes it) */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^2] nominal cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41, 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL sample_time; /* [s] control period Ts */
@@ -572,12 +582,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] (0 freezes it) */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^2] nominal cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41, 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL sample_time; /* [s] control period Ts */
@@ -605,12 +615,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] (0 freezes it) */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^2] nominal cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41, 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL sample_time; /* [s] control period Ts */
@@ -638,12 +648,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] (0 freezes it) */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^2] nominal cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41, 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL sample_time; /* [s] control period Ts */
@@ -671,12 +681,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] (0 freezes it) */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^2] nominal cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41, 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL sample_time; /* [s] control period Ts */
@@ -704,12 +714,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] (0 freezes it) */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^2] nominal cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41, 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL sample_time; /* [s] control period Ts */
@@ -737,12 +747,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] (0 freezes it) */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^2] nominal cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41, 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL sample_time; /* [s] control period Ts */
@@ -770,12 +780,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] (0 freezes it) */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^2] nominal cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41, 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL sample_time; /* [s] control period Ts */
@@ -803,12 +813,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] (0 freezes it) */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^2] nominal cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41, 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL sample_time; /* [s] control period Ts */
@@ -836,12 +846,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] (0 freezes it) */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^2] nominal cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41, 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL sample_time; /* [s] control period Ts */
@@ -869,12 +879,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] (0 freezes it) */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^2] nominal cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41, 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL sample_time; /* [s] control period Ts */
@@ -902,12 +912,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] (0 freezes it) */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^2] nominal cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41, 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL sample_time; /* [s] control period Ts */
@@ -935,12 +945,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] (0 freezes it) */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^2] nominal cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41, 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL sample_time; /* [s] control period Ts */
@@ -968,12 +978,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] (0 freezes it) */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^2] nominal cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41, 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL sample_time; /* [s] control period Ts */
@@ -1001,12 +1011,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] (0 freezes it) */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^2] nominal cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41, 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL sample_time; /* [s] control period Ts */
@@ -1034,12 +1044,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] (0 freezes it) */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^2] nominal cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41, 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL sample_time; /* [s] control period Ts */
@@ -1067,12 +1077,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] (0 freezes it) */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^2] nominal cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41, 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL sample_time; /* [s] control period Ts */
@@ -1100,12 +1110,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] (0 freezes it) */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^2] nominal cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41, 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL sample_time; /* [s] control period Ts */
@@ -1133,12 +1143,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] (0 freezes it) */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^2] nominal cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41, 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL sample_time; /* [s] control period Ts */
@@ -1203,104 +1213,104 @@ typedef struct {
 
 /* Sensor signals, one field per signal; name = signal name with '.' written as '_'. */
 typedef struct {
-  VDC_REAL q_joint_01; /* q.joint_01 [rad] measured position of joint joint_01 */
-  VDC_REAL dq_joint_01; /* dq.joint_01 [rad/s] measured velocity of joint joint_01 */
-  VDC_REAL q_joint_02; /* q.joint_02 [rad] measured position of joint joint_02 */
-  VDC_REAL dq_joint_02; /* dq.joint_02 [rad/s] measured velocity of joint joint_02 */
-  VDC_REAL q_joint_03; /* q.joint_03 [rad] measured position of joint joint_03 */
-  VDC_REAL dq_joint_03; /* dq.joint_03 [rad/s] measured velocity of joint joint_03 */
-  VDC_REAL q_joint_04; /* q.joint_04 [rad] measured position of joint joint_04 */
-  VDC_REAL dq_joint_04; /* dq.joint_04 [rad/s] measured velocity of joint joint_04 */
-  VDC_REAL q_joint_05; /* q.joint_05 [rad] measured position of joint joint_05 */
-  VDC_REAL dq_joint_05; /* dq.joint_05 [rad/s] measured velocity of joint joint_05 */
-  VDC_REAL q_joint_06; /* q.joint_06 [rad] measured position of joint joint_06 */
-  VDC_REAL dq_joint_06; /* dq.joint_06 [rad/s] measured velocity of joint joint_06 */
-  VDC_REAL q_joint_07; /* q.joint_07 [rad] measured position of joint joint_07 */
-  VDC_REAL dq_joint_07; /* dq.joint_07 [rad/s] measured velocity of joint joint_07 */
-  VDC_REAL q_joint_08; /* q.joint_08 [rad] measured position of joint joint_08 */
-  VDC_REAL dq_joint_08; /* dq.joint_08 [rad/s] measured velocity of joint joint_08 */
-  VDC_REAL q_joint_09; /* q.joint_09 [rad] measured position of joint joint_09 */
-  VDC_REAL dq_joint_09; /* dq.joint_09 [rad/s] measured velocity of joint joint_09 */
-  VDC_REAL q_joint_10; /* q.joint_10 [rad] measured position of joint joint_10 */
-  VDC_REAL dq_joint_10; /* dq.joint_10 [rad/s] measured velocity of joint joint_10 */
-  VDC_REAL q_joint_11; /* q.joint_11 [rad] measured position of joint joint_11 */
-  VDC_REAL dq_joint_11; /* dq.joint_11 [rad/s] measured velocity of joint joint_11 */
-  VDC_REAL q_joint_12; /* q.joint_12 [rad] measured position of joint joint_12 */
-  VDC_REAL dq_joint_12; /* dq.joint_12 [rad/s] measured velocity of joint joint_12 */
-  VDC_REAL q_joint_13; /* q.joint_13 [rad] measured position of joint joint_13 */
-  VDC_REAL dq_joint_13; /* dq.joint_13 [rad/s] measured velocity of joint joint_13 */
-  VDC_REAL q_joint_14; /* q.joint_14 [rad] measured position of joint joint_14 */
-  VDC_REAL dq_joint_14; /* dq.joint_14 [rad/s] measured velocity of joint joint_14 */
-  VDC_REAL q_joint_15; /* q.joint_15 [rad] measured position of joint joint_15 */
-  VDC_REAL dq_joint_15; /* dq.joint_15 [rad/s] measured velocity of joint joint_15 */
-  VDC_REAL q_joint_16; /* q.joint_16 [rad] measured position of joint joint_16 */
-  VDC_REAL dq_joint_16; /* dq.joint_16 [rad/s] measured velocity of joint joint_16 */
-  VDC_REAL q_joint_17; /* q.joint_17 [rad] measured position of joint joint_17 */
-  VDC_REAL dq_joint_17; /* dq.joint_17 [rad/s] measured velocity of joint joint_17 */
-  VDC_REAL q_joint_18; /* q.joint_18 [rad] measured position of joint joint_18 */
-  VDC_REAL dq_joint_18; /* dq.joint_18 [rad/s] measured velocity of joint joint_18 */
-  VDC_REAL q_joint_19; /* q.joint_19 [rad] measured position of joint joint_19 */
-  VDC_REAL dq_joint_19; /* dq.joint_19 [rad/s] measured velocity of joint joint_19 */
-  VDC_REAL q_joint_20; /* q.joint_20 [rad] measured position of joint joint_20 */
-  VDC_REAL dq_joint_20; /* dq.joint_20 [rad/s] measured velocity of joint joint_20 */
-  VDC_REAL q_joint_21; /* q.joint_21 [rad] measured position of joint joint_21 */
-  VDC_REAL dq_joint_21; /* dq.joint_21 [rad/s] measured velocity of joint joint_21 */
-  VDC_REAL q_joint_22; /* q.joint_22 [rad] measured position of joint joint_22 */
-  VDC_REAL dq_joint_22; /* dq.joint_22 [rad/s] measured velocity of joint joint_22 */
-  VDC_REAL q_joint_23; /* q.joint_23 [rad] measured position of joint joint_23 */
-  VDC_REAL dq_joint_23; /* dq.joint_23 [rad/s] measured velocity of joint joint_23 */
-  VDC_REAL q_joint_24; /* q.joint_24 [rad] measured position of joint joint_24 */
-  VDC_REAL dq_joint_24; /* dq.joint_24 [rad/s] measured velocity of joint joint_24 */
-  VDC_REAL p_a_cylinder_01; /* p_a.cylinder_01 [Pa] chamber A pressure of cylinder_01 */
-  VDC_REAL p_b_cylinder_01; /* p_b.cylinder_01 [Pa] chamber B pressure of cylinder_01 */
-  VDC_REAL p_a_cylinder_02; /* p_a.cylinder_02 [Pa] chamber A pressure of cylinder_02 */
-  VDC_REAL p_b_cylinder_02; /* p_b.cylinder_02 [Pa] chamber B pressure of cylinder_02 */
-  VDC_REAL p_a_cylinder_03; /* p_a.cylinder_03 [Pa] chamber A pressure of cylinder_03 */
-  VDC_REAL p_b_cylinder_03; /* p_b.cylinder_03 [Pa] chamber B pressure of cylinder_03 */
-  VDC_REAL p_a_cylinder_04; /* p_a.cylinder_04 [Pa] chamber A pressure of cylinder_04 */
-  VDC_REAL p_b_cylinder_04; /* p_b.cylinder_04 [Pa] chamber B pressure of cylinder_04 */
-  VDC_REAL p_a_cylinder_05; /* p_a.cylinder_05 [Pa] chamber A pressure of cylinder_05 */
-  VDC_REAL p_b_cylinder_05; /* p_b.cylinder_05 [Pa] chamber B pressure of cylinder_05 */
-  VDC_REAL p_a_cylinder_06; /* p_a.cylinder_06 [Pa] chamber A pressure of cylinder_06 */
-  VDC_REAL p_b_cylinder_06; /* p_b.cylinder_06 [Pa] chamber B pressure of cylinder_06 */
-  VDC_REAL p_a_cylinder_07; /* p_a.cylinder_07 [Pa] chamber A pressure of cylinder_07 */
-  VDC_REAL p_b_cylinder_07; /* p_b.cylinder_07 [Pa] chamber B pressure of cylinder_07 */
-  VDC_REAL p_a_cylinder_08; /* p_a.cylinder_08 [Pa] chamber A pressure of cylinder_08 */
-  VDC_REAL p_b_cylinder_08; /* p_b.cylinder_08 [Pa] chamber B pressure of cylinder_08 */
-  VDC_REAL p_a_cylinder_09; /* p_a.cylinder_09 [Pa] chamber A pressure of cylinder_09 */
-  VDC_REAL p_b_cylinder_09; /* p_b.cylinder_09 [Pa] chamber B pressure of cylinder_09 */
-  VDC_REAL p_a_cylinder_10; /* p_a.cylinder_10 [Pa] chamber A pressure of cylinder_10 */
-  VDC_REAL p_b_cylinder_10; /* p_b.cylinder_10 [Pa] chamber B pressure of cylinder_10 */
-  VDC_REAL p_a_cylinder_11; /* p_a.cylinder_11 [Pa] chamber A pressure of cylinder_11 */
-  VDC_REAL p_b_cylinder_11; /* p_b.cylinder_11 [Pa] chamber B pressure of cylinder_11 */
-  VDC_REAL p_a_cylinder_12; /* p_a.cylinder_12 [Pa] chamber A pressure of cylinder_12 */
-  VDC_REAL p_b_cylinder_12; /* p_b.cylinder_12 [Pa] chamber B pressure of cylinder_12 */
-  VDC_REAL p_a_cylinder_13; /* p_a.cylinder_13 [Pa] chamber A pressure of cylinder_13 */
-  VDC_REAL p_b_cylinder_13; /* p_b.cylinder_13 [Pa] chamber B pressure of cylinder_13 */
-  VDC_REAL p_a_cylinder_14; /* p_a.cylinder_14 [Pa] chamber A pressure of cylinder_14 */
-  VDC_REAL p_b_cylinder_14; /* p_b.cylinder_14 [Pa] chamber B pressure of cylinder_14 */
-  VDC_REAL p_a_cylinder_15; /* p_a.cylinder_15 [Pa] chamber A pressure of cylinder_15 */
-  VDC_REAL p_b_cylinder_15; /* p_b.cylinder_15 [Pa] chamber B pressure of cylinder_15 */
-  VDC_REAL p_a_cylinder_16; /* p_a.cylinder_16 [Pa] chamber A pressure of cylinder_16 */
-  VDC_REAL p_b_cylinder_16; /* p_b.cylinder_16 [Pa] chamber B pressure of cylinder_16 */
-  VDC_REAL p_a_cylinder_17; /* p_a.cylinder_17 [Pa] chamber A pressure of cylinder_17 */
-  VDC_REAL p_b_cylinder_17; /* p_b.cylinder_17 [Pa] chamber B pressure of cylinder_17 */
-  VDC_REAL p_a_cylinder_18; /* p_a.cylinder_18 [Pa] chamber A pressure of cylinder_18 */
-  VDC_REAL p_b_cylinder_18; /* p_b.cylinder_18 [Pa] chamber B pressure of cylinder_18 */
-  VDC_REAL p_a_cylinder_19; /* p_a.cylinder_19 [Pa] chamber A pressure of cylinder_19 */
-  VDC_REAL p_b_cylinder_19; /* p_b.cylinder_19 [Pa] chamber B pressure of cylinder_19 */
-  VDC_REAL p_a_cylinder_20; /* p_a.cylinder_20 [Pa] chamber A pressure of cylinder_20 */
-  VDC_REAL p_b_cylinder_20; /* p_b.cylinder_20 [Pa] chamber B pressure of cylinder_20 */
-  VDC_REAL p_a_cylinder_21; /* p_a.cylinder_21 [Pa] chamber A pressure of cylinder_21 */
-  VDC_REAL p_b_cylinder_21; /* p_b.cylinder_21 [Pa] chamber B pressure of cylinder_21 */
-  VDC_REAL p_a_cylinder_22; /* p_a.cylinder_22 [Pa] chamber A pressure of cylinder_22 */
-  VDC_REAL p_b_cylinder_22; /* p_b.cylinder_22 [Pa] chamber B pressure of cylinder_22 */
-  VDC_REAL p_a_cylinder_23; /* p_a.cylinder_23 [Pa] chamber A pressure of cylinder_23 */
-  VDC_REAL p_b_cylinder_23; /* p_b.cylinder_23 [Pa] chamber B pressure of cylinder_23 */
-  VDC_REAL p_a_cylinder_24; /* p_a.cylinder_24 [Pa] chamber A pressure of cylinder_24 */
-  VDC_REAL p_b_cylinder_24; /* p_b.cylinder_24 [Pa] chamber B pressure of cylinder_24 */
-  VDC_REAL p_s; /* p_s [Pa] supply pressure */
-  VDC_REAL p_t; /* p_t [Pa] tank pressure */
+  VDC_REAL q_joint_01; /* q.joint_01 [rad] measured position of joint joint_01; physical range [-0.655, 1.205] */
+  VDC_REAL dq_joint_01; /* dq.joint_01 [rad/s] measured velocity of joint joint_01; physical range [-1.7999999999999998, 1.7999999999999998] */
+  VDC_REAL q_joint_02; /* q.joint_02 [rad] measured position of joint joint_02; physical range [-0.655, 1.205] */
+  VDC_REAL dq_joint_02; /* dq.joint_02 [rad/s] measured velocity of joint joint_02; physical range [-1.7999999999999998, 1.7999999999999998] */
+  VDC_REAL q_joint_03; /* q.joint_03 [rad] measured position of joint joint_03; physical range [-0.655, 1.205] */
+  VDC_REAL dq_joint_03; /* dq.joint_03 [rad/s] measured velocity of joint joint_03; physical range [-1.7999999999999998, 1.7999999999999998] */
+  VDC_REAL q_joint_04; /* q.joint_04 [rad] measured position of joint joint_04; physical range [-0.655, 1.205] */
+  VDC_REAL dq_joint_04; /* dq.joint_04 [rad/s] measured velocity of joint joint_04; physical range [-1.7999999999999998, 1.7999999999999998] */
+  VDC_REAL q_joint_05; /* q.joint_05 [rad] measured position of joint joint_05; physical range [-0.655, 1.205] */
+  VDC_REAL dq_joint_05; /* dq.joint_05 [rad/s] measured velocity of joint joint_05; physical range [-1.7999999999999998, 1.7999999999999998] */
+  VDC_REAL q_joint_06; /* q.joint_06 [rad] measured position of joint joint_06; physical range [-0.655, 1.205] */
+  VDC_REAL dq_joint_06; /* dq.joint_06 [rad/s] measured velocity of joint joint_06; physical range [-1.7999999999999998, 1.7999999999999998] */
+  VDC_REAL q_joint_07; /* q.joint_07 [rad] measured position of joint joint_07; physical range [-0.655, 1.205] */
+  VDC_REAL dq_joint_07; /* dq.joint_07 [rad/s] measured velocity of joint joint_07; physical range [-1.7999999999999998, 1.7999999999999998] */
+  VDC_REAL q_joint_08; /* q.joint_08 [rad] measured position of joint joint_08; physical range [-0.655, 1.205] */
+  VDC_REAL dq_joint_08; /* dq.joint_08 [rad/s] measured velocity of joint joint_08; physical range [-1.7999999999999998, 1.7999999999999998] */
+  VDC_REAL q_joint_09; /* q.joint_09 [rad] measured position of joint joint_09; physical range [-0.655, 1.205] */
+  VDC_REAL dq_joint_09; /* dq.joint_09 [rad/s] measured velocity of joint joint_09; physical range [-1.7999999999999998, 1.7999999999999998] */
+  VDC_REAL q_joint_10; /* q.joint_10 [rad] measured position of joint joint_10; physical range [-0.655, 1.205] */
+  VDC_REAL dq_joint_10; /* dq.joint_10 [rad/s] measured velocity of joint joint_10; physical range [-1.7999999999999998, 1.7999999999999998] */
+  VDC_REAL q_joint_11; /* q.joint_11 [rad] measured position of joint joint_11; physical range [-0.655, 1.205] */
+  VDC_REAL dq_joint_11; /* dq.joint_11 [rad/s] measured velocity of joint joint_11; physical range [-1.7999999999999998, 1.7999999999999998] */
+  VDC_REAL q_joint_12; /* q.joint_12 [rad] measured position of joint joint_12; physical range [-0.655, 1.205] */
+  VDC_REAL dq_joint_12; /* dq.joint_12 [rad/s] measured velocity of joint joint_12; physical range [-1.7999999999999998, 1.7999999999999998] */
+  VDC_REAL q_joint_13; /* q.joint_13 [rad] measured position of joint joint_13; physical range [-0.655, 1.205] */
+  VDC_REAL dq_joint_13; /* dq.joint_13 [rad/s] measured velocity of joint joint_13; physical range [-1.7999999999999998, 1.7999999999999998] */
+  VDC_REAL q_joint_14; /* q.joint_14 [rad] measured position of joint joint_14; physical range [-0.655, 1.205] */
+  VDC_REAL dq_joint_14; /* dq.joint_14 [rad/s] measured velocity of joint joint_14; physical range [-1.7999999999999998, 1.7999999999999998] */
+  VDC_REAL q_joint_15; /* q.joint_15 [rad] measured position of joint joint_15; physical range [-0.655, 1.205] */
+  VDC_REAL dq_joint_15; /* dq.joint_15 [rad/s] measured velocity of joint joint_15; physical range [-1.7999999999999998, 1.7999999999999998] */
+  VDC_REAL q_joint_16; /* q.joint_16 [rad] measured position of joint joint_16; physical range [-0.655, 1.205] */
+  VDC_REAL dq_joint_16; /* dq.joint_16 [rad/s] measured velocity of joint joint_16; physical range [-1.7999999999999998, 1.7999999999999998] */
+  VDC_REAL q_joint_17; /* q.joint_17 [rad] measured position of joint joint_17; physical range [-0.655, 1.205] */
+  VDC_REAL dq_joint_17; /* dq.joint_17 [rad/s] measured velocity of joint joint_17; physical range [-1.7999999999999998, 1.7999999999999998] */
+  VDC_REAL q_joint_18; /* q.joint_18 [rad] measured position of joint joint_18; physical range [-0.655, 1.205] */
+  VDC_REAL dq_joint_18; /* dq.joint_18 [rad/s] measured velocity of joint joint_18; physical range [-1.7999999999999998, 1.7999999999999998] */
+  VDC_REAL q_joint_19; /* q.joint_19 [rad] measured position of joint joint_19; physical range [-0.655, 1.205] */
+  VDC_REAL dq_joint_19; /* dq.joint_19 [rad/s] measured velocity of joint joint_19; physical range [-1.7999999999999998, 1.7999999999999998] */
+  VDC_REAL q_joint_20; /* q.joint_20 [rad] measured position of joint joint_20; physical range [-0.655, 1.205] */
+  VDC_REAL dq_joint_20; /* dq.joint_20 [rad/s] measured velocity of joint joint_20; physical range [-1.7999999999999998, 1.7999999999999998] */
+  VDC_REAL q_joint_21; /* q.joint_21 [rad] measured position of joint joint_21; physical range [-0.655, 1.205] */
+  VDC_REAL dq_joint_21; /* dq.joint_21 [rad/s] measured velocity of joint joint_21; physical range [-1.7999999999999998, 1.7999999999999998] */
+  VDC_REAL q_joint_22; /* q.joint_22 [rad] measured position of joint joint_22; physical range [-0.655, 1.205] */
+  VDC_REAL dq_joint_22; /* dq.joint_22 [rad/s] measured velocity of joint joint_22; physical range [-1.7999999999999998, 1.7999999999999998] */
+  VDC_REAL q_joint_23; /* q.joint_23 [rad] measured position of joint joint_23; physical range [-0.655, 1.205] */
+  VDC_REAL dq_joint_23; /* dq.joint_23 [rad/s] measured velocity of joint joint_23; physical range [-1.7999999999999998, 1.7999999999999998] */
+  VDC_REAL q_joint_24; /* q.joint_24 [rad] measured position of joint joint_24; physical range [-0.655, 1.205] */
+  VDC_REAL dq_joint_24; /* dq.joint_24 [rad/s] measured velocity of joint joint_24; physical range [-1.7999999999999998, 1.7999999999999998] */
+  VDC_REAL p_a_cylinder_01; /* p_a.cylinder_01 [Pa] chamber A pressure of cylinder_01; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_b_cylinder_01; /* p_b.cylinder_01 [Pa] chamber B pressure of cylinder_01; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_a_cylinder_02; /* p_a.cylinder_02 [Pa] chamber A pressure of cylinder_02; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_b_cylinder_02; /* p_b.cylinder_02 [Pa] chamber B pressure of cylinder_02; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_a_cylinder_03; /* p_a.cylinder_03 [Pa] chamber A pressure of cylinder_03; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_b_cylinder_03; /* p_b.cylinder_03 [Pa] chamber B pressure of cylinder_03; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_a_cylinder_04; /* p_a.cylinder_04 [Pa] chamber A pressure of cylinder_04; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_b_cylinder_04; /* p_b.cylinder_04 [Pa] chamber B pressure of cylinder_04; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_a_cylinder_05; /* p_a.cylinder_05 [Pa] chamber A pressure of cylinder_05; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_b_cylinder_05; /* p_b.cylinder_05 [Pa] chamber B pressure of cylinder_05; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_a_cylinder_06; /* p_a.cylinder_06 [Pa] chamber A pressure of cylinder_06; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_b_cylinder_06; /* p_b.cylinder_06 [Pa] chamber B pressure of cylinder_06; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_a_cylinder_07; /* p_a.cylinder_07 [Pa] chamber A pressure of cylinder_07; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_b_cylinder_07; /* p_b.cylinder_07 [Pa] chamber B pressure of cylinder_07; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_a_cylinder_08; /* p_a.cylinder_08 [Pa] chamber A pressure of cylinder_08; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_b_cylinder_08; /* p_b.cylinder_08 [Pa] chamber B pressure of cylinder_08; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_a_cylinder_09; /* p_a.cylinder_09 [Pa] chamber A pressure of cylinder_09; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_b_cylinder_09; /* p_b.cylinder_09 [Pa] chamber B pressure of cylinder_09; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_a_cylinder_10; /* p_a.cylinder_10 [Pa] chamber A pressure of cylinder_10; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_b_cylinder_10; /* p_b.cylinder_10 [Pa] chamber B pressure of cylinder_10; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_a_cylinder_11; /* p_a.cylinder_11 [Pa] chamber A pressure of cylinder_11; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_b_cylinder_11; /* p_b.cylinder_11 [Pa] chamber B pressure of cylinder_11; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_a_cylinder_12; /* p_a.cylinder_12 [Pa] chamber A pressure of cylinder_12; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_b_cylinder_12; /* p_b.cylinder_12 [Pa] chamber B pressure of cylinder_12; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_a_cylinder_13; /* p_a.cylinder_13 [Pa] chamber A pressure of cylinder_13; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_b_cylinder_13; /* p_b.cylinder_13 [Pa] chamber B pressure of cylinder_13; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_a_cylinder_14; /* p_a.cylinder_14 [Pa] chamber A pressure of cylinder_14; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_b_cylinder_14; /* p_b.cylinder_14 [Pa] chamber B pressure of cylinder_14; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_a_cylinder_15; /* p_a.cylinder_15 [Pa] chamber A pressure of cylinder_15; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_b_cylinder_15; /* p_b.cylinder_15 [Pa] chamber B pressure of cylinder_15; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_a_cylinder_16; /* p_a.cylinder_16 [Pa] chamber A pressure of cylinder_16; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_b_cylinder_16; /* p_b.cylinder_16 [Pa] chamber B pressure of cylinder_16; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_a_cylinder_17; /* p_a.cylinder_17 [Pa] chamber A pressure of cylinder_17; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_b_cylinder_17; /* p_b.cylinder_17 [Pa] chamber B pressure of cylinder_17; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_a_cylinder_18; /* p_a.cylinder_18 [Pa] chamber A pressure of cylinder_18; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_b_cylinder_18; /* p_b.cylinder_18 [Pa] chamber B pressure of cylinder_18; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_a_cylinder_19; /* p_a.cylinder_19 [Pa] chamber A pressure of cylinder_19; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_b_cylinder_19; /* p_b.cylinder_19 [Pa] chamber B pressure of cylinder_19; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_a_cylinder_20; /* p_a.cylinder_20 [Pa] chamber A pressure of cylinder_20; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_b_cylinder_20; /* p_b.cylinder_20 [Pa] chamber B pressure of cylinder_20; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_a_cylinder_21; /* p_a.cylinder_21 [Pa] chamber A pressure of cylinder_21; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_b_cylinder_21; /* p_b.cylinder_21 [Pa] chamber B pressure of cylinder_21; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_a_cylinder_22; /* p_a.cylinder_22 [Pa] chamber A pressure of cylinder_22; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_b_cylinder_22; /* p_b.cylinder_22 [Pa] chamber B pressure of cylinder_22; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_a_cylinder_23; /* p_a.cylinder_23 [Pa] chamber A pressure of cylinder_23; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_b_cylinder_23; /* p_b.cylinder_23 [Pa] chamber B pressure of cylinder_23; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_a_cylinder_24; /* p_a.cylinder_24 [Pa] chamber A pressure of cylinder_24; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_b_cylinder_24; /* p_b.cylinder_24 [Pa] chamber B pressure of cylinder_24; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_s; /* p_s [Pa] supply pressure; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_t; /* p_t [Pa] tank pressure; physical range [-100000.0, 40000000.0] */
 } chain_24_sensors_t;
 
 /* Reference signals. */
@@ -3094,10 +3104,26 @@ typedef struct {
 /* Default parameters, from the variant file (constant data). */
 extern const chain_24_params_t chain_24_default_params;
 
-/* Check the parameters (all finite) and reset the state from them. Returns 0 on
- * success, -1 on a NULL pointer, or 1 + the index of the first non-finite parameter
- * array; on failure the state is marked uninitialised and step commands the safe state. */
+/* Check the parameters against every sufficient condition of the certificate (proof.md)
+ * and reset the state from them. Returns 0 on success, -1 on a NULL pointer, else the
+ * smallest code among the failing groups below (manifest.json says per parameter what
+ * init requires, under "requires", and lists the codes under "init_codes"). On failure
+ * the state is marked uninitialised and step commands the safe state. */
+#define CHAIN_24_INIT_NONFINITE 1 /* a parameter is NaN or infinite */
+#define CHAIN_24_INIT_NOT_POSITIVE 2 /* a parameter that must be > 0 is not (a gain, lambda, K_A, an area, a length, a mass) */
+#define CHAIN_24_INIT_NEGATIVE 3 /* a parameter that must be >= 0 is negative (an adaptation rate, a dead volume) */
+#define CHAIN_24_INIT_NOT_SWITCH 4 /* a 0/1 switch (an adaptation flag) is neither 0 nor 1 */
+#define CHAIN_24_INIT_NOT_SIGN 5 /* a sign parameter is neither -1 nor 1 */
+#define CHAIN_24_INIT_NOT_POLE 6 /* a filter pole is outside [0, 1) */
+#define CHAIN_24_INIT_NOT_ROTATION 7 /* an origin rotation is not orthonormal with determinant +1 (1e-6) */
+#define CHAIN_24_INIT_BOUNDS_INVERTED 8 /* a projection lower bound is not below its upper bound */
+#define CHAIN_24_INIT_NOMINAL_OUTSIDE 9 /* a nominal value is outside its projection bounds */
 int chain_24_init(const chain_24_params_t *params, chain_24_state_t *state);
+
+/* The check of init alone (same codes), for a retune between steps without a reset:
+ * step reads the parameters it is given on every tick, so call this on a changed set
+ * and keep stepping the old one unless it returns 0. */
+int chain_24_check_params(const chain_24_params_t *params);
 
 /* One control period. Always writes every output; returns the status word. */
 uint32_t chain_24_step(chain_24_state_t *state, const chain_24_params_t *params,

@@ -16,7 +16,7 @@
 
 #define HSEA_1DOF_STATE_MAGIC 1447314225u
 #define HSEA_1DOF_HALF ((VDC_REAL)0.5) /* threshold of 0/1 switches and flags */
-#define HSEA_1DOF_SAFE_MASK (HSEA_1DOF_STATUS_NOT_INITIALIZED | HSEA_1DOF_STATUS_INPUT_NONFINITE | HSEA_1DOF_STATUS_OUTPUT_NONFINITE)
+#define HSEA_1DOF_SAFE_MASK (HSEA_1DOF_STATUS_NOT_INITIALIZED | HSEA_1DOF_STATUS_INPUT_NONFINITE | HSEA_1DOF_STATUS_OUTPUT_NONFINITE | HSEA_1DOF_STATUS_STATE_RANGE)
 
 const hsea_1dof_params_t hsea_1dof_default_params = {
   { /* base */
@@ -89,6 +89,67 @@ static int all_positive(const VDC_REAL *values, int count) {
   return 1;
 }
 
+static int all_nonnegative(const VDC_REAL *values, int count) {
+  int i;
+  for (i = 0; i < count; ++i) {
+    if (!(values[i] >= 0)) return 0;
+  }
+  return 1;
+}
+
+static int all_switches(const VDC_REAL *values, int count) {
+  int i;
+  for (i = 0; i < count; ++i) {
+    if (!(values[i] == 0 || values[i] == 1)) return 0;
+  }
+  return 1;
+}
+
+static int all_poles(const VDC_REAL *values, int count) {
+  int i;
+  for (i = 0; i < count; ++i) {
+    if (!(values[i] >= 0 && values[i] < 1)) return 0;
+  }
+  return 1;
+}
+
+/* r (3x3, column-major) is orthonormal with determinant +1, each within 1e-6. */
+static int is_rotation(const VDC_REAL *r) {
+  const VDC_REAL tolerance = (VDC_REAL)1e-6;
+  VDC_REAL det;
+  int i, j, k;
+  for (i = 0; i < 3; ++i) {
+    for (j = 0; j < 3; ++j) {
+      VDC_REAL dot = (i == j) ? -1 : 0;
+      for (k = 0; k < 3; ++k) dot += r[3 * i + k] * r[3 * j + k];
+      if (!(dot > -tolerance && dot < tolerance)) return 0;
+    }
+  }
+  det = r[0] * (r[4] * r[8] - r[7] * r[5]) - r[3] * (r[1] * r[8] - r[7] * r[2]) + r[6] * (r[1] * r[5] - r[4] * r[2]);
+  return det > 1 - tolerance && det < 1 + tolerance;
+}
+
+/* every |value| <= VDC_STATE_LIMIT: the documented range of a filter state */
+static int all_bounded(const VDC_REAL *values, int count) {
+  int i, ok = 1;
+  for (i = 0; i < count; ++i) ok &= (values[i] <= VDC_STATE_LIMIT) & (values[i] >= -VDC_STATE_LIMIT);
+  return ok;
+}
+
+static int bounds_ordered(const VDC_REAL *lower, const VDC_REAL *upper, int count) {
+  int i;
+  for (i = 0; i < count; ++i) {
+    if (!(lower[i] < upper[i])) return 0;
+  }
+  return 1;
+}
+
+static int all_within(const VDC_REAL *values, const VDC_REAL *lower, const VDC_REAL *upper, int count) {
+  int i, ok = 1; /* NaN compares false: within implies finite */
+  for (i = 0; i < count; ++i) ok &= (values[i] >= lower[i]) & (values[i] <= upper[i]);
+  return ok;
+}
+
 static void copy_values(VDC_REAL *target, const VDC_REAL *source, int count) {
   int i;
   for (i = 0; i < count; ++i) target[i] = source[i];
@@ -128,52 +189,96 @@ static void safe_outputs(hsea_1dof_outputs_t *out, uint32_t status) {
 unsigned long hsea_1dof_sizeof_state(void) { return (unsigned long)sizeof(hsea_1dof_state_t); }
 unsigned long hsea_1dof_sizeof_params(void) { return (unsigned long)sizeof(hsea_1dof_params_t); }
 
-int hsea_1dof_init(const hsea_1dof_params_t *p, hsea_1dof_state_t *s) {
-  if (s == 0) return -1;
-  s->initialized = 0;
+int hsea_1dof_check_params(const hsea_1dof_params_t *p) {
   if (p == 0) return -1;
   if (!all_finite(p->base.gravity, 3)) return 1;
-  if (!all_finite(&p->references.lambda_load, 1)) return 2;
-  if (!all_finite(&p->references.impedance_load, 1)) return 3;
-  if (!all_finite(p->load.origin_rotation, 9)) return 4;
-  if (!all_finite(p->load.origin_translation, 3)) return 5;
-  if (!all_finite(p->load.velocity_gain, 6)) return 6;
-  if (!all_finite(p->load.theta, 13)) return 7;
-  if (!all_finite(&p->load.theta_adapt, 1)) return 8;
-  if (!all_finite(p->load.theta_rate_dt, 13)) return 9;
-  if (!all_finite(p->load.theta_lower, 13)) return 10;
-  if (!all_finite(p->load.theta_upper, 13)) return 11;
-  if (!all_finite(&p->load_environment.desired_force, 1)) return 12;
-  if (!all_finite(&p->hsea.offset, 1)) return 13;
-  if (!all_finite(p->hsea.spring, 5)) return 14;
-  if (!all_finite(&p->hsea.stiffness_floor, 1)) return 15;
-  if (!all_finite(&p->hsea.spring_gain, 1)) return 16;
-  if (!all_finite(&p->hsea.piston_mass, 1)) return 17;
-  if (!all_finite(&p->hsea.piston_velocity_gain, 1)) return 18;
-  if (!all_finite(&p->hsea.leakage, 1)) return 19;
-  if (!all_finite(&p->hsea.area_a, 1) || !all_positive(&p->hsea.area_a, 1)) return 20;
-  if (!all_finite(&p->hsea.area_b, 1) || !all_positive(&p->hsea.area_b, 1)) return 21;
-  if (!all_finite(&p->hsea.stroke, 1) || !all_positive(&p->hsea.stroke, 1)) return 22;
-  if (!all_finite(&p->hsea.dead_volume_a, 1)) return 23;
-  if (!all_finite(&p->hsea.dead_volume_b, 1)) return 24;
-  if (!all_finite(p->hsea.valve_coefficients, 4) || !all_positive(p->hsea.valve_coefficients, 4)) return 25;
-  if (!all_finite(&p->hsea.force_gain, 1) || !all_positive(&p->hsea.force_gain, 1)) return 26;
-  if (!all_finite(&p->hsea.velocity_gain, 1) || !all_positive(&p->hsea.velocity_gain, 1)) return 27;
-  if (!all_finite(&p->hsea.friction_smoothing, 1) || !all_positive(&p->hsea.friction_smoothing, 1)) return 28;
-  if (!all_finite(p->hsea.friction, 4)) return 29;
-  if (!all_finite(&p->hsea.friction_adapt, 1)) return 30;
-  if (!all_finite(p->hsea.friction_rate_dt, 4)) return 31;
-  if (!all_finite(p->hsea.friction_lower, 4)) return 32;
-  if (!all_finite(p->hsea.friction_upper, 4)) return 33;
-  if (!all_finite(p->hsea.cylinder, 3)) return 34;
-  if (!all_finite(&p->hsea.cylinder_adapt, 1)) return 35;
-  if (!all_finite(p->hsea.cylinder_rate_dt, 3)) return 36;
-  if (!all_finite(p->hsea.cylinder_lower, 3)) return 37;
-  if (!all_finite(p->hsea.cylinder_upper, 3)) return 38;
-  if (!all_finite(&p->hsea.sample_time, 1) || !all_positive(&p->hsea.sample_time, 1)) return 39;
-  if (!all_finite(&p->hsea.derivative_filter, 1)) return 40;
-  if (!all_finite(&p->hsea.pressure_margin, 1) || !all_positive(&p->hsea.pressure_margin, 1)) return 41;
-  if (!all_finite(&p->hsea.stroke_margin, 1) || !all_positive(&p->hsea.stroke_margin, 1)) return 42;
+  if (!all_finite(&p->references.lambda_load, 1)) return 1;
+  if (!all_finite(&p->references.impedance_load, 1)) return 1;
+  if (!all_finite(p->load.origin_rotation, 9)) return 1;
+  if (!all_finite(p->load.origin_translation, 3)) return 1;
+  if (!all_finite(p->load.velocity_gain, 6)) return 1;
+  if (!all_finite(p->load.theta, 13)) return 1;
+  if (!all_finite(&p->load.theta_adapt, 1)) return 1;
+  if (!all_finite(p->load.theta_rate_dt, 13)) return 1;
+  if (!all_finite(p->load.theta_lower, 13)) return 1;
+  if (!all_finite(p->load.theta_upper, 13)) return 1;
+  if (!all_finite(&p->load_environment.desired_force, 1)) return 1;
+  if (!all_finite(&p->hsea.offset, 1)) return 1;
+  if (!all_finite(p->hsea.spring, 5)) return 1;
+  if (!all_finite(&p->hsea.stiffness_floor, 1)) return 1;
+  if (!all_finite(&p->hsea.spring_gain, 1)) return 1;
+  if (!all_finite(&p->hsea.piston_mass, 1)) return 1;
+  if (!all_finite(&p->hsea.piston_velocity_gain, 1)) return 1;
+  if (!all_finite(&p->hsea.leakage, 1)) return 1;
+  if (!all_finite(&p->hsea.area_a, 1)) return 1;
+  if (!all_finite(&p->hsea.area_b, 1)) return 1;
+  if (!all_finite(&p->hsea.stroke, 1)) return 1;
+  if (!all_finite(&p->hsea.dead_volume_a, 1)) return 1;
+  if (!all_finite(&p->hsea.dead_volume_b, 1)) return 1;
+  if (!all_finite(p->hsea.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->hsea.force_gain, 1)) return 1;
+  if (!all_finite(&p->hsea.velocity_gain, 1)) return 1;
+  if (!all_finite(&p->hsea.friction_smoothing, 1)) return 1;
+  if (!all_finite(p->hsea.friction, 4)) return 1;
+  if (!all_finite(&p->hsea.friction_adapt, 1)) return 1;
+  if (!all_finite(p->hsea.friction_rate_dt, 4)) return 1;
+  if (!all_finite(p->hsea.friction_lower, 4)) return 1;
+  if (!all_finite(p->hsea.friction_upper, 4)) return 1;
+  if (!all_finite(p->hsea.cylinder, 3)) return 1;
+  if (!all_finite(&p->hsea.cylinder_adapt, 1)) return 1;
+  if (!all_finite(p->hsea.cylinder_rate_dt, 3)) return 1;
+  if (!all_finite(p->hsea.cylinder_lower, 3)) return 1;
+  if (!all_finite(p->hsea.cylinder_upper, 3)) return 1;
+  if (!all_finite(&p->hsea.sample_time, 1)) return 1;
+  if (!all_finite(&p->hsea.derivative_filter, 1)) return 1;
+  if (!all_finite(&p->hsea.pressure_margin, 1)) return 1;
+  if (!all_finite(&p->hsea.stroke_margin, 1)) return 1;
+  if (!all_positive(&p->references.lambda_load, 1)) return 2;
+  if (!all_positive(p->load.velocity_gain, 6)) return 2;
+  if (!all_positive(&p->hsea.spring[0], 1)) return 2;
+  if (!all_positive(&p->hsea.spring[1], 1)) return 2;
+  if (!all_positive(&p->hsea.spring[2], 1)) return 2;
+  if (!all_positive(&p->hsea.spring[3], 1)) return 2;
+  if (!all_positive(&p->hsea.stiffness_floor, 1)) return 2;
+  if (!all_positive(&p->hsea.spring_gain, 1)) return 2;
+  if (!all_positive(&p->hsea.piston_mass, 1)) return 2;
+  if (!all_positive(&p->hsea.piston_velocity_gain, 1)) return 2;
+  if (!all_positive(&p->hsea.area_a, 1)) return 2;
+  if (!all_positive(&p->hsea.area_b, 1)) return 2;
+  if (!all_positive(&p->hsea.stroke, 1)) return 2;
+  if (!all_positive(p->hsea.valve_coefficients, 4)) return 2;
+  if (!all_positive(&p->hsea.force_gain, 1)) return 2;
+  if (!all_positive(&p->hsea.velocity_gain, 1)) return 2;
+  if (!all_positive(&p->hsea.friction_smoothing, 1)) return 2;
+  if (!all_positive(&p->hsea.sample_time, 1)) return 2;
+  if (!all_positive(&p->hsea.pressure_margin, 1)) return 2;
+  if (!all_positive(&p->hsea.stroke_margin, 1)) return 2;
+  if (!all_nonnegative(&p->references.impedance_load, 1)) return 3;
+  if (!all_nonnegative(p->load.theta_rate_dt, 13)) return 3;
+  if (!all_nonnegative(&p->hsea.spring[4], 1)) return 3;
+  if (!all_nonnegative(&p->hsea.leakage, 1)) return 3;
+  if (!all_nonnegative(&p->hsea.dead_volume_a, 1)) return 3;
+  if (!all_nonnegative(&p->hsea.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->hsea.friction_rate_dt, 4)) return 3;
+  if (!all_nonnegative(p->hsea.cylinder_rate_dt, 3)) return 3;
+  if (!all_switches(&p->load.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->hsea.friction_adapt, 1)) return 4;
+  if (!all_switches(&p->hsea.cylinder_adapt, 1)) return 4;
+  if (!all_poles(&p->hsea.derivative_filter, 1)) return 6;
+  if (!is_rotation(p->load.origin_rotation)) return 7;
+  if (!bounds_ordered(p->load.theta_lower, p->load.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->hsea.friction_lower, p->hsea.friction_upper, 4)) return 8;
+  if (!bounds_ordered(p->hsea.cylinder_lower, p->hsea.cylinder_upper, 3)) return 8;
+  if (!all_within(p->load.theta, p->load.theta_lower, p->load.theta_upper, 13)) return 9;
+  if (!all_within(p->hsea.friction, p->hsea.friction_lower, p->hsea.friction_upper, 4)) return 9;
+  if (!all_within(p->hsea.cylinder, p->hsea.cylinder_lower, p->hsea.cylinder_upper, 3)) return 9;
+  return 0;
+}
+
+/* The state init sets up: estimates at their nominal values, filters at zero, not primed.
+ * The step restarts from it after a computation that was not finite, so that no finite
+ * but absurd state outlives the inputs or parameters that produced it. */
+static void reset_state(const hsea_1dof_params_t *p, hsea_1dof_state_t *s) {
   copy_values(s->load.theta_hat, p->load.theta, 13);
   copy_values(s->hsea.friction_hat, p->hsea.friction, 4);
   copy_values(s->hsea.cylinder_hat, p->hsea.cylinder, 3);
@@ -183,7 +288,17 @@ int hsea_1dof_init(const hsea_1dof_params_t *p, hsea_1dof_state_t *s) {
   s->hsea.df_sr_previous = 0;
   s->hsea.dx_cr_previous = 0;
   s->hsea.ddx_cr_previous = 0;
+  (void)p;
   s->primed = 0;
+}
+
+int hsea_1dof_init(const hsea_1dof_params_t *p, hsea_1dof_state_t *s) {
+  int code;
+  if (s == 0) return -1;
+  s->initialized = 0;
+  code = hsea_1dof_check_params(p);
+  if (code != 0) return code;
+  reset_state(p, s);
   s->initialized = HSEA_1DOF_STATE_MAGIC;
   return 0;
 }
@@ -197,15 +312,33 @@ uint32_t hsea_1dof_step(hsea_1dof_state_t *s, const hsea_1dof_params_t *p,
     safe_outputs(out, HSEA_1DOF_STATUS_NOT_INITIALIZED);
     return out->status;
   }
+  /* One test per sensor with a physical range: outside it, or NaN (compares false). */
   if (
-      !VDC_ISFINITE(in->q_load) ||
-      !VDC_ISFINITE(in->dq_load) ||
-      !VDC_ISFINITE(in->x_sp_hsea) ||
-      !VDC_ISFINITE(in->dx_sp_hsea) ||
-      !VDC_ISFINITE(in->p_a_hsea) ||
-      !VDC_ISFINITE(in->p_b_hsea) ||
-      !VDC_ISFINITE(in->p_s) ||
-      !VDC_ISFINITE(in->p_t) ||
+      !(in->q_load >= (VDC_REAL)-0.038000000000000006) | !(in->q_load <= (VDC_REAL)0.41800000000000004) |
+      !(in->dq_load >= (VDC_REAL)-1.5) | !(in->dq_load <= (VDC_REAL)1.5) |
+      !(in->x_sp_hsea >= (VDC_REAL)-0.0225) | !(in->x_sp_hsea <= (VDC_REAL)0.0225) |
+      !(in->dx_sp_hsea >= (VDC_REAL)-10.0) | !(in->dx_sp_hsea <= (VDC_REAL)10.0) |
+      !(in->p_a_hsea >= (VDC_REAL)-100000.0) | !(in->p_a_hsea <= (VDC_REAL)40000000.0) |
+      !(in->p_b_hsea >= (VDC_REAL)-100000.0) | !(in->p_b_hsea <= (VDC_REAL)40000000.0) |
+      !(in->p_s >= (VDC_REAL)-100000.0) | !(in->p_s <= (VDC_REAL)40000000.0) |
+      !(in->p_t >= (VDC_REAL)-100000.0) | !(in->p_t <= (VDC_REAL)40000000.0)
+  ) {
+    if (
+        !VDC_ISFINITE(in->q_load) ||
+        !VDC_ISFINITE(in->dq_load) ||
+        !VDC_ISFINITE(in->x_sp_hsea) ||
+        !VDC_ISFINITE(in->dx_sp_hsea) ||
+        !VDC_ISFINITE(in->p_a_hsea) ||
+        !VDC_ISFINITE(in->p_b_hsea) ||
+        !VDC_ISFINITE(in->p_s) ||
+        !VDC_ISFINITE(in->p_t)
+    ) {
+      safe_outputs(out, HSEA_1DOF_STATUS_INPUT_NONFINITE);
+      return out->status;
+    }
+    status |= HSEA_1DOF_STATUS_SENSOR_RANGE;
+  }
+  if (
       !VDC_ISFINITE(ref->q_d_load) ||
       !VDC_ISFINITE(ref->dq_d_load) ||
       !VDC_ISFINITE(ref->ddq_d_load)
@@ -403,15 +536,15 @@ uint32_t hsea_1dof_step(hsea_1dof_state_t *s, const hsea_1dof_params_t *p,
   if (s->buffers.hsea.flags[2] > HSEA_1DOF_HALF) status |= HSEA_1DOF_STATUS_DENOMINATOR;
   if (s->buffers.hsea.flags[3] > HSEA_1DOF_HALF) status |= HSEA_1DOF_STATUS_SATURATED;
   if (
-      !all_finite(s->buffers.load.theta_next, 13) ||
-      !all_finite(s->buffers.hsea.friction_next, 4) ||
-      !all_finite(s->buffers.hsea.cylinder_next, 3) ||
-      !VDC_ISFINITE(s->buffers.hsea.f_pr_next) ||
-      !VDC_ISFINITE(s->buffers.hsea.df_pr_next) ||
-      !VDC_ISFINITE(s->buffers.hsea.f_sr_next) ||
-      !VDC_ISFINITE(s->buffers.hsea.df_sr_next) ||
-      !VDC_ISFINITE(s->buffers.hsea.dx_cr_next) ||
-      !VDC_ISFINITE(s->buffers.hsea.ddx_cr_next) ||
+      !(p->load.theta_adapt > HSEA_1DOF_HALF ? all_within(s->buffers.load.theta_next, p->load.theta_lower, p->load.theta_upper, 13) : all_finite(s->buffers.load.theta_next, 13)) ||
+      !(p->hsea.friction_adapt > HSEA_1DOF_HALF ? all_within(s->buffers.hsea.friction_next, p->hsea.friction_lower, p->hsea.friction_upper, 4) : all_finite(s->buffers.hsea.friction_next, 4)) ||
+      !(p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? all_within(s->buffers.hsea.cylinder_next, p->hsea.cylinder_lower, p->hsea.cylinder_upper, 3) : all_finite(s->buffers.hsea.cylinder_next, 3)) ||
+      !all_bounded(&s->buffers.hsea.f_pr_next, 1) ||
+      !all_bounded(&s->buffers.hsea.df_pr_next, 1) ||
+      !all_bounded(&s->buffers.hsea.f_sr_next, 1) ||
+      !all_bounded(&s->buffers.hsea.df_sr_next, 1) ||
+      !all_bounded(&s->buffers.hsea.dx_cr_next, 1) ||
+      !all_bounded(&s->buffers.hsea.ddx_cr_next, 1) ||
       !VDC_ISFINITE(s->buffers.references.f_e_load) ||
       !VDC_ISFINITE(s->buffers.load.tau_r) ||
       !VDC_ISFINITE(s->buffers.hsea.u) ||
@@ -420,7 +553,25 @@ uint32_t hsea_1dof_step(hsea_1dof_state_t *s, const hsea_1dof_params_t *p,
       !VDC_ISFINITE(s->buffers.hsea.f_s) ||
       !VDC_ISFINITE(s->buffers.hsea.dx_r)
   ) {
-    safe_outputs(out, status | HSEA_1DOF_STATUS_OUTPUT_NONFINITE);
+    int finite = 1;
+    finite = finite && all_finite(s->buffers.load.theta_next, 13);
+    finite = finite && all_finite(s->buffers.hsea.friction_next, 4);
+    finite = finite && all_finite(s->buffers.hsea.cylinder_next, 3);
+    finite = finite && VDC_ISFINITE(s->buffers.hsea.f_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.hsea.df_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.hsea.f_sr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.hsea.df_sr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.hsea.dx_cr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.hsea.ddx_cr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.references.f_e_load);
+    finite = finite && VDC_ISFINITE(s->buffers.load.tau_r);
+    finite = finite && VDC_ISFINITE(s->buffers.hsea.u);
+    finite = finite && VDC_ISFINITE(s->buffers.hsea.f_pr);
+    finite = finite && VDC_ISFINITE(s->buffers.hsea.f_p);
+    finite = finite && VDC_ISFINITE(s->buffers.hsea.f_s);
+    finite = finite && VDC_ISFINITE(s->buffers.hsea.dx_r);
+    reset_state(p, s);
+    safe_outputs(out, status | (finite ? HSEA_1DOF_STATUS_STATE_RANGE : HSEA_1DOF_STATUS_OUTPUT_NONFINITE));
     return out->status;
   }
   out->f_e_load = s->buffers.references.f_e_load;

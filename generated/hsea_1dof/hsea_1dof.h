@@ -23,16 +23,26 @@
 extern "C" {
 #endif
 
-/* Status word bits (0 = all well). On not_initialized, input_nonfinite, output_nonfinite the step commands the safe
- * state: every valve command 0 (spool centred), all other outputs 0, controller state
- * unchanged. The other bits are informational: the command is finite and clamped. */
+/* Status word bits (0 = all well). On not_initialized, input_nonfinite, output_nonfinite, state_range the step commands the safe
+ * state: every valve command 0 (spool centred), all other outputs 0. The controller
+ * state is kept on not_initialized and input_nonfinite; on output_nonfinite and
+ * state_range it restarts as init sets it (estimates at their nominal values, filters
+ * at zero), so that no finite but absurd state outlives the inputs or parameters that
+ * produced it: once they are sane again, the next step is a first step after init.
+ * The other bits are informational: the command is finite and clamped. sensor_range:
+ * a sensor is outside the physical range given with its field below (joint limits
+ * widened by a tenth of the range, velocities within 3x their limit, pressures in
+ * [-0.1 MPa, 2 x nominal supply], plausible carrier motion); a value that enters no
+ * output leaves the outputs as they are. */
 #define HSEA_1DOF_STATUS_NOT_INITIALIZED (1u << 0) /* step called before a successful init (or with a NULL pointer) */
 #define HSEA_1DOF_STATUS_INPUT_NONFINITE (1u << 1) /* a sensor or reference value is NaN or infinite */
 #define HSEA_1DOF_STATUS_PRESSURE_RANGE (1u << 2) /* a chamber pressure is outside [p_t, p_s] (clamped) */
 #define HSEA_1DOF_STATUS_END_STOP (1u << 3) /* a piston is at or beyond an end stop (position clamped in the model) */
 #define HSEA_1DOF_STATUS_DENOMINATOR (1u << 4) /* a valve-inverse pressure drop or a transmission Jacobian was floored */
 #define HSEA_1DOF_STATUS_SATURATED (1u << 5) /* a valve command was saturated to [-1, 1] */
-#define HSEA_1DOF_STATUS_OUTPUT_NONFINITE (1u << 6) /* the computed command was not finite */
+#define HSEA_1DOF_STATUS_OUTPUT_NONFINITE (1u << 6) /* the computed command was not finite (the state restarts as init sets it) */
+#define HSEA_1DOF_STATUS_SENSOR_RANGE (1u << 7) /* a sensor value is outside its physical range (manifest inputs[].range: joint limits with a margin, pressures, spring compression, plausible base motion); informational */
+#define HSEA_1DOF_STATUS_STATE_RANGE (1u << 8) /* the new state left its documented range (an estimate outside its bounds, a filter state beyond +-VDC_STATE_LIMIT); the state restarts as init sets it */
 
 /* Parameters of subsystem base. */
 typedef struct {
@@ -52,7 +62,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters (0 freezes it) */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } hsea_1dof_load_params_t;
@@ -82,12 +92,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] (0 freezes it) */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^2] nominal cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41, 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL sample_time; /* [s] control period Ts */
@@ -107,14 +117,14 @@ typedef struct {
 
 /* Sensor signals, one field per signal; name = signal name with '.' written as '_'. */
 typedef struct {
-  VDC_REAL q_load; /* q.load [m] measured position of joint load */
-  VDC_REAL dq_load; /* dq.load [m/s] measured velocity of joint load */
-  VDC_REAL x_sp_hsea; /* x_sp.hsea [m] spring compression of hsea (positive: compressed, load pushed +x) */
-  VDC_REAL dx_sp_hsea; /* dx_sp.hsea [m/s] spring compression rate of hsea */
-  VDC_REAL p_a_hsea; /* p_a.hsea [Pa] chamber A pressure of hsea */
-  VDC_REAL p_b_hsea; /* p_b.hsea [Pa] chamber B pressure of hsea */
-  VDC_REAL p_s; /* p_s [Pa] supply pressure */
-  VDC_REAL p_t; /* p_t [Pa] tank pressure */
+  VDC_REAL q_load; /* q.load [m] measured position of joint load; physical range [-0.038000000000000006, 0.41800000000000004] */
+  VDC_REAL dq_load; /* dq.load [m/s] measured velocity of joint load; physical range [-1.5, 1.5] */
+  VDC_REAL x_sp_hsea; /* x_sp.hsea [m] spring compression of hsea (positive: compressed, load pushed +x); physical range [-0.0225, 0.0225] */
+  VDC_REAL dx_sp_hsea; /* dx_sp.hsea [m/s] spring compression rate of hsea; physical range [-10.0, 10.0] */
+  VDC_REAL p_a_hsea; /* p_a.hsea [Pa] chamber A pressure of hsea; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_b_hsea; /* p_b.hsea [Pa] chamber B pressure of hsea; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_s; /* p_s [Pa] supply pressure; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_t; /* p_t [Pa] tank pressure; physical range [-100000.0, 40000000.0] */
 } hsea_1dof_sensors_t;
 
 /* Reference signals. */
@@ -250,10 +260,26 @@ typedef struct {
 /* Default parameters, from the variant file (constant data). */
 extern const hsea_1dof_params_t hsea_1dof_default_params;
 
-/* Check the parameters (all finite) and reset the state from them. Returns 0 on
- * success, -1 on a NULL pointer, or 1 + the index of the first non-finite parameter
- * array; on failure the state is marked uninitialised and step commands the safe state. */
+/* Check the parameters against every sufficient condition of the certificate (proof.md)
+ * and reset the state from them. Returns 0 on success, -1 on a NULL pointer, else the
+ * smallest code among the failing groups below (manifest.json says per parameter what
+ * init requires, under "requires", and lists the codes under "init_codes"). On failure
+ * the state is marked uninitialised and step commands the safe state. */
+#define HSEA_1DOF_INIT_NONFINITE 1 /* a parameter is NaN or infinite */
+#define HSEA_1DOF_INIT_NOT_POSITIVE 2 /* a parameter that must be > 0 is not (a gain, lambda, K_A, an area, a length, a mass) */
+#define HSEA_1DOF_INIT_NEGATIVE 3 /* a parameter that must be >= 0 is negative (an adaptation rate, a dead volume) */
+#define HSEA_1DOF_INIT_NOT_SWITCH 4 /* a 0/1 switch (an adaptation flag) is neither 0 nor 1 */
+#define HSEA_1DOF_INIT_NOT_SIGN 5 /* a sign parameter is neither -1 nor 1 */
+#define HSEA_1DOF_INIT_NOT_POLE 6 /* a filter pole is outside [0, 1) */
+#define HSEA_1DOF_INIT_NOT_ROTATION 7 /* an origin rotation is not orthonormal with determinant +1 (1e-6) */
+#define HSEA_1DOF_INIT_BOUNDS_INVERTED 8 /* a projection lower bound is not below its upper bound */
+#define HSEA_1DOF_INIT_NOMINAL_OUTSIDE 9 /* a nominal value is outside its projection bounds */
 int hsea_1dof_init(const hsea_1dof_params_t *params, hsea_1dof_state_t *state);
+
+/* The check of init alone (same codes), for a retune between steps without a reset:
+ * step reads the parameters it is given on every tick, so call this on a changed set
+ * and keep stepping the old one unless it returns 0. */
+int hsea_1dof_check_params(const hsea_1dof_params_t *params);
 
 /* One control period. Always writes every output; returns the status word. */
 uint32_t hsea_1dof_step(hsea_1dof_state_t *state, const hsea_1dof_params_t *params,

@@ -12,7 +12,7 @@
 
 #define HSEA_1DOF_LINEAR_STATE_MAGIC 1447314225u
 #define HSEA_1DOF_LINEAR_HALF ((VDC_REAL)0.5) /* threshold of 0/1 switches and flags */
-#define HSEA_1DOF_LINEAR_SAFE_MASK (HSEA_1DOF_LINEAR_STATUS_NOT_INITIALIZED | HSEA_1DOF_LINEAR_STATUS_INPUT_NONFINITE | HSEA_1DOF_LINEAR_STATUS_OUTPUT_NONFINITE)
+#define HSEA_1DOF_LINEAR_SAFE_MASK (HSEA_1DOF_LINEAR_STATUS_NOT_INITIALIZED | HSEA_1DOF_LINEAR_STATUS_INPUT_NONFINITE | HSEA_1DOF_LINEAR_STATUS_OUTPUT_NONFINITE | HSEA_1DOF_LINEAR_STATUS_STATE_RANGE)
 
 const hsea_1dof_linear_params_t hsea_1dof_linear_default_params = {
   { /* hsea */
@@ -34,6 +34,37 @@ static int all_finite(const VDC_REAL *values, int count) {
   return 1;
 }
 
+static int all_positive(const VDC_REAL *values, int count) {
+  int i;
+  for (i = 0; i < count; ++i) {
+    if (!(values[i] > 0)) return 0;
+  }
+  return 1;
+}
+
+static int all_nonnegative(const VDC_REAL *values, int count) {
+  int i;
+  for (i = 0; i < count; ++i) {
+    if (!(values[i] >= 0)) return 0;
+  }
+  return 1;
+}
+
+static int all_switches(const VDC_REAL *values, int count) {
+  int i;
+  for (i = 0; i < count; ++i) {
+    if (!(values[i] == 0 || values[i] == 1)) return 0;
+  }
+  return 1;
+}
+
+/* every |value| <= VDC_STATE_LIMIT: the documented range of a filter state */
+static int all_bounded(const VDC_REAL *values, int count) {
+  int i, ok = 1;
+  for (i = 0; i < count; ++i) ok &= (values[i] <= VDC_STATE_LIMIT) & (values[i] >= -VDC_STATE_LIMIT);
+  return ok;
+}
+
 
 static void safe_outputs(hsea_1dof_linear_outputs_t *out, uint32_t status) {
   out->u_hsea = 0;
@@ -45,20 +76,45 @@ static void safe_outputs(hsea_1dof_linear_outputs_t *out, uint32_t status) {
 unsigned long hsea_1dof_linear_sizeof_state(void) { return (unsigned long)sizeof(hsea_1dof_linear_state_t); }
 unsigned long hsea_1dof_linear_sizeof_params(void) { return (unsigned long)sizeof(hsea_1dof_linear_params_t); }
 
-int hsea_1dof_linear_init(const hsea_1dof_linear_params_t *p, hsea_1dof_linear_state_t *s) {
-  if (s == 0) return -1;
-  s->initialized = 0;
+int hsea_1dof_linear_check_params(const hsea_1dof_linear_params_t *p) {
   if (p == 0) return -1;
   if (!all_finite(p->hsea.gains, 5)) return 1;
-  if (!all_finite(p->hsea.contact, 3)) return 2;
-  if (!all_finite(&p->hsea.desired_force, 1)) return 3;
-  if (!all_finite(&p->hsea.impedance_on, 1)) return 4;
-  if (!all_finite(p->hsea.spring, 5)) return 5;
-  if (!all_finite(&p->hsea.area_ratio, 1)) return 6;
-  if (!all_finite(&p->hsea.sample_time, 1)) return 7;
+  if (!all_finite(p->hsea.contact, 3)) return 1;
+  if (!all_finite(&p->hsea.desired_force, 1)) return 1;
+  if (!all_finite(&p->hsea.impedance_on, 1)) return 1;
+  if (!all_finite(p->hsea.spring, 5)) return 1;
+  if (!all_finite(&p->hsea.area_ratio, 1)) return 1;
+  if (!all_finite(&p->hsea.sample_time, 1)) return 1;
+  if (!all_positive(p->hsea.contact, 3)) return 2;
+  if (!all_positive(&p->hsea.spring[0], 1)) return 2;
+  if (!all_positive(&p->hsea.spring[1], 1)) return 2;
+  if (!all_positive(&p->hsea.spring[2], 1)) return 2;
+  if (!all_positive(&p->hsea.spring[3], 1)) return 2;
+  if (!all_positive(&p->hsea.area_ratio, 1)) return 2;
+  if (!all_positive(&p->hsea.sample_time, 1)) return 2;
+  if (!all_nonnegative(p->hsea.gains, 5)) return 3;
+  if (!all_nonnegative(&p->hsea.spring[4], 1)) return 3;
+  if (!all_switches(&p->hsea.impedance_on, 1)) return 4;
+  return 0;
+}
+
+/* The state init sets up: estimates at their nominal values, filters at zero, not primed.
+ * The step restarts from it after a computation that was not finite, so that no finite
+ * but absurd state outlives the inputs or parameters that produced it. */
+static void reset_state(const hsea_1dof_linear_params_t *p, hsea_1dof_linear_state_t *s) {
   s->hsea.x_e = 0;
   s->hsea.dx_e = 0;
+  (void)p;
   s->primed = 0;
+}
+
+int hsea_1dof_linear_init(const hsea_1dof_linear_params_t *p, hsea_1dof_linear_state_t *s) {
+  int code;
+  if (s == 0) return -1;
+  s->initialized = 0;
+  code = hsea_1dof_linear_check_params(p);
+  if (code != 0) return code;
+  reset_state(p, s);
   s->initialized = HSEA_1DOF_LINEAR_STATE_MAGIC;
   return 0;
 }
@@ -72,15 +128,31 @@ uint32_t hsea_1dof_linear_step(hsea_1dof_linear_state_t *s, const hsea_1dof_line
     safe_outputs(out, HSEA_1DOF_LINEAR_STATUS_NOT_INITIALIZED);
     return out->status;
   }
+  /* One test per sensor with a physical range: outside it, or NaN (compares false). */
+  if (
+      !(in->x_sp_hsea >= (VDC_REAL)-0.0225) | !(in->x_sp_hsea <= (VDC_REAL)0.0225) |
+      !(in->dx_sp_hsea >= (VDC_REAL)-10.0) | !(in->dx_sp_hsea <= (VDC_REAL)10.0) |
+      !(in->p_a_hsea >= (VDC_REAL)-100000.0) | !(in->p_a_hsea <= (VDC_REAL)40000000.0) |
+      !(in->p_b_hsea >= (VDC_REAL)-100000.0) | !(in->p_b_hsea <= (VDC_REAL)40000000.0) |
+      !(in->p_s >= (VDC_REAL)-100000.0) | !(in->p_s <= (VDC_REAL)40000000.0) |
+      !(in->p_t >= (VDC_REAL)-100000.0) | !(in->p_t <= (VDC_REAL)40000000.0)
+  ) {
+    if (
+        !VDC_ISFINITE(in->x_sp_hsea) ||
+        !VDC_ISFINITE(in->dx_sp_hsea) ||
+        !VDC_ISFINITE(in->p_a_hsea) ||
+        !VDC_ISFINITE(in->p_b_hsea) ||
+        !VDC_ISFINITE(in->p_s) ||
+        !VDC_ISFINITE(in->p_t)
+    ) {
+      safe_outputs(out, HSEA_1DOF_LINEAR_STATUS_INPUT_NONFINITE);
+      return out->status;
+    }
+    status |= HSEA_1DOF_LINEAR_STATUS_SENSOR_RANGE;
+  }
   if (
       !VDC_ISFINITE(in->q_load) ||
       !VDC_ISFINITE(in->dq_load) ||
-      !VDC_ISFINITE(in->x_sp_hsea) ||
-      !VDC_ISFINITE(in->dx_sp_hsea) ||
-      !VDC_ISFINITE(in->p_a_hsea) ||
-      !VDC_ISFINITE(in->p_b_hsea) ||
-      !VDC_ISFINITE(in->p_s) ||
-      !VDC_ISFINITE(in->p_t) ||
       !VDC_ISFINITE(ref->q_d_load) ||
       !VDC_ISFINITE(ref->dq_d_load) ||
       !VDC_ISFINITE(ref->ddq_d_load)
@@ -116,13 +188,20 @@ uint32_t hsea_1dof_linear_step(hsea_1dof_linear_state_t *s, const hsea_1dof_line
 
   if (s->buffers.hsea.flags[3] > HSEA_1DOF_LINEAR_HALF) status |= HSEA_1DOF_LINEAR_STATUS_SATURATED;
   if (
-      !VDC_ISFINITE(s->buffers.hsea.x_e_next) ||
-      !VDC_ISFINITE(s->buffers.hsea.dx_e_next) ||
+      !all_bounded(&s->buffers.hsea.x_e_next, 1) ||
+      !all_bounded(&s->buffers.hsea.dx_e_next, 1) ||
       !VDC_ISFINITE(s->buffers.hsea.u) ||
       !VDC_ISFINITE(s->buffers.hsea.x_ref) ||
       !VDC_ISFINITE(s->buffers.hsea.f_e)
   ) {
-    safe_outputs(out, status | HSEA_1DOF_LINEAR_STATUS_OUTPUT_NONFINITE);
+    int finite = 1;
+    finite = finite && VDC_ISFINITE(s->buffers.hsea.x_e_next);
+    finite = finite && VDC_ISFINITE(s->buffers.hsea.dx_e_next);
+    finite = finite && VDC_ISFINITE(s->buffers.hsea.u);
+    finite = finite && VDC_ISFINITE(s->buffers.hsea.x_ref);
+    finite = finite && VDC_ISFINITE(s->buffers.hsea.f_e);
+    reset_state(p, s);
+    safe_outputs(out, status | (finite ? HSEA_1DOF_LINEAR_STATUS_STATE_RANGE : HSEA_1DOF_LINEAR_STATUS_OUTPUT_NONFINITE));
     return out->status;
   }
   out->u_hsea = s->buffers.hsea.u;
