@@ -129,7 +129,7 @@ def _add_backlash(model: SubsystemModel, joint: str, spec, prefix: str, dt: floa
         Param(f"{group}_upper", tuple(spec.upper), "1, rad, rad", "projection upper bounds"),
         Param(f"{group}_switch", (spec.switch_width, spec.switch_offset, spec.selective_gain, spec.jump_gain),
               "rad/s, rad/s, 1/rad, rad/s", "c_eta_c, x_o, c_eta_s, c_k (P-II eqs. 52, 54, 60)",
-              requires=(POSITIVE, NONNEGATIVE, POSITIVE, POSITIVE)),
+              requires=(POSITIVE, NONNEGATIVE, POSITIVE, NONNEGATIVE)),  # c_k = 0: no jump (baseline)
     ]  # fmt: skip
     model.state.append(StateVar(f"{group}_hat", 3, group, f"adapted backlash inverse of joint {joint}"))
     q, dq = ca.SX.sym("q"), ca.SX.sym("dq")
