@@ -453,7 +453,6 @@ int hiab033_backlash_check_params(const hiab033_backlash_params_t *p) {
   if (!all_positive(&p->references.lambda_slew, 1)) return 2;
   if (!all_positive(&p->references.backlash_slew_switch[0], 1)) return 2;
   if (!all_positive(&p->references.backlash_slew_switch[2], 1)) return 2;
-  if (!all_positive(&p->references.backlash_slew_switch[3], 1)) return 2;
   if (!all_positive(&p->references.lambda_lift, 1)) return 2;
   if (!all_positive(&p->references.lambda_tilt, 1)) return 2;
   if (!all_positive(p->column.velocity_gain, 6)) return 2;
@@ -501,6 +500,7 @@ int hiab033_backlash_check_params(const hiab033_backlash_params_t *p) {
   if (!all_positive(&p->tilt_cylinder.stroke_margin, 1)) return 2;
   if (!all_nonnegative(p->references.backlash_slew_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->references.backlash_slew_switch[1], 1)) return 3;
+  if (!all_nonnegative(&p->references.backlash_slew_switch[3], 1)) return 3;
   if (!all_nonnegative(p->column.theta_rate_dt, 13)) return 3;
   if (!all_nonnegative(p->lift_boom.theta_rate_dt, 13)) return 3;
   if (!all_nonnegative(p->tilt_boom.theta_rate_dt, 13)) return 3;
