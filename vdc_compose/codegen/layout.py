@@ -19,10 +19,16 @@ STATUS_BITS = (
     ("denominator", "a valve-inverse pressure drop or a transmission Jacobian was floored"),
     ("saturated", "a valve command was saturated to [-1, 1]"),
     ("output_nonfinite", "the computed command was not finite (the state restarts as init sets it)"),
-    ("sensor_range", "a sensor value is outside its physical range (manifest inputs[].range: joint limits "
-     "with a margin, pressures, spring compression, plausible base motion); informational"),
-    ("state_range", "the new state left its documented range (an estimate outside its bounds, a filter "
-     "state beyond +-VDC_STATE_LIMIT); the state restarts as init sets it"),
+    (
+        "sensor_range",
+        "a sensor value is outside its physical range (manifest inputs[].range: joint limits "
+        "with a margin, pressures, spring compression, plausible base motion); informational",
+    ),
+    (
+        "state_range",
+        "the new state left its documented range (an estimate outside its bounds, a filter "
+        "state beyond +-VDC_STATE_LIMIT); the state restarts as init sets it",
+    ),
 )
 SAFE_BITS = ("not_initialized", "input_nonfinite", "output_nonfinite", "state_range")
 
