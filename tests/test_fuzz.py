@@ -120,6 +120,12 @@ def test_fuzzer_finds_an_estimate_past_its_bound(tmp_path):
     # the test "above the upper bound" of the first element's clamp, made never true
     upper = r"  a4=\(a3<a0\);"
     folder = _sabotaged_copy(tmp_path, owner["kernel_files"][0], f"/* {kernel}:", upper, "  a4=0;")
+    # The step's own commit check (an estimate outside its bounds restarts the state) would
+    # catch the fault before the outputs: drop it too, so that the harness must.
+    step = folder / "hiab033_arm.c"
+    text, count = re.subn(r"all_within\(s->buffers\.\w+\.friction_next, [^)]*\)", "1", step.read_text())
+    assert count == 3, "the commit check of the friction estimates changed shape"
+    step.write_text(text)
     _expect_finding(folder, tmp_path, ".coulomb_positive")
 
 
