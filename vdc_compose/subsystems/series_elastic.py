@@ -129,9 +129,11 @@ def add_impedance_reference(model: SubsystemModel, link: Link, actuator: SeriesE
     ]
     model.params += [
         Param(f"lambda_{joint}", (spec.stiffness_gain,), "1/s", f"D_x of joint {joint} (P-VI eq. 37)",
+              condition=f"D_x of {joint} > 0",
               requires=POSITIVE),
         Param(f"impedance_{joint}", (spec.force_gain,), "m/(N s)", f"D_d of joint {joint} (P-VI eq. 37); 0 = "
-              "position control", requires=NONNEGATIVE),
+              "position control", requires=NONNEGATIVE,
+              condition=f"D_d of {joint} >= 0"),
     ]  # fmt: skip
     q, dq, x_sp, dx_sp = ca.SX.sym("q"), ca.SX.sym("dq"), ca.SX.sym("x_sp"), ca.SX.sym("dx_sp")
     q_d, dq_d, ddq_d = ca.SX.sym("q_d"), ca.SX.sym("dq_d"), ca.SX.sym("ddq_d")
@@ -193,9 +195,11 @@ def build(actuator: SeriesElasticActuator, link: Link, prefix: str, dt: float, f
               "spring [k1, k2, x_pr, c_eta, x_o] (P-VI eqs. 33-34)", requires=SPRING),
         Param("stiffness_floor", (0.5 * min(actuator.spring.k_inner, actuator.spring.k_outer),), "N/m",
               "smallest spring stiffness used in the spring's required velocity", requires=POSITIVE),
-        Param("spring_gain", (control.spring_gain,), "1/s", "lambda_s on the spring force error", requires=POSITIVE),
+        Param("spring_gain", (control.spring_gain,), "1/s", "lambda_s on the spring force error", requires=POSITIVE,
+              condition="lambda_s > 0"),
         Param("piston_mass", (actuator.piston_mass,), "kg", "piston + rod mass m_p", requires=POSITIVE),
         Param("piston_velocity_gain", (control.piston_velocity_gain,), "N s/m", "K_p of the piston body",
+              condition="K_p > 0",
               requires=POSITIVE),
         Param("leakage", (actuator.cylinder.leakage,), "m^5/(N s)", "internal leakage c_l compensated in u_fd",
               requires=NONNEGATIVE),
