@@ -145,6 +145,8 @@ class Worst(Model):
 def _metric_tag(value) -> str | None:
     if isinstance(value, str):
         return "metric-name"
+    if isinstance(value, Ratio | Worst):  # a validated model, when the scenario is dumped
+        return "metric-ratio" if isinstance(value, Ratio) else "metric-worst"
     keys = set(value) if isinstance(value, dict) else set()
     return "metric-ratio" if "ratio" in keys else ("metric-worst" if "worst" in keys else None)
 
