@@ -510,6 +510,101 @@ def simulate(
     _guarded(run)
 
 
+class _SweepProgress:
+    """Runs done / total, rate, ETA and failures: one rewritten line on a terminal, else a
+    line per 10 % of the runs."""
+
+    def __init__(self):
+        self.tty, self.shown = sys.stderr.isatty(), -1
+
+    def __call__(self, state) -> None:
+        todo = state.total - state.skipped
+        if state.done == 0:
+            typer.echo(f"{todo} runs to do ({state.skipped} finished before, skipped)", err=True)
+            return
+        remaining = state.eta_s
+        eta = "?" if remaining != remaining else f"{remaining:.0f} s"  # NaN before the first run
+        line = (f"{state.skipped + state.done}/{state.total} runs, {state.rate:.2f} runs/s, ETA {eta}, "
+                f"{state.failed} failed")  # fmt: skip
+        if self.tty:
+            typer.echo(f"\r{line}", err=True, nl=state.done == todo)
+        elif (10 * state.done) // todo > self.shown:
+            self.shown = (10 * state.done) // todo
+            typer.echo(line, err=True)
+
+
+@app.command()
+def sweep(
+    sweep_file: Annotated[Path, typer.Argument(help="sweep file, e.g. lift_boom_spread.yaml", show_default=False)],
+    out: Annotated[
+        Path | None, typer.Option("-o", "--out", help="results folder (default: sweep_out/<sweep name>)")
+    ] = None,
+    scheduler: Annotated[
+        str | None,
+        typer.Option(
+            "--scheduler",
+            metavar="ADDRESS",
+            help="an existing Dask scheduler, e.g. tcp://host:8786 (default: a LocalCluster on this machine)",
+        ),
+    ] = None,
+    workers: Annotated[
+        int | None, typer.Option("--workers", min=1, help="worker processes of the LocalCluster (default: cores)")
+    ] = None,
+    retry_failed: Annotated[bool, typer.Option(help="run again the runs recorded with an error")] = False,
+) -> None:
+    """Run variants x scenarios x perturbations on Dask; write Parquet results (resumable).
+
+    Re-running the same sweep into the same folder runs only the missing runs.
+    Example: vdc-compose sweep lift_boom_spread.yaml -o sweep_out/spread --workers 2
+    """
+
+    def run() -> None:
+        from vdc_compose.sweep import load_sweep
+        from vdc_compose.sweep.run import run_sweep
+
+        if scheduler is not None and workers is not None:
+            _fail(EXIT_BAD_INPUT, "--workers sets the size of the local cluster; with --scheduler the cluster "
+                  "has its own workers")  # fmt: skip
+        plan = load_sweep(sweep_file)
+        folder = out if out is not None else Path("sweep_out") / plan.sweep.name
+        done = run_sweep(plan, folder, scheduler, workers, _SweepProgress(), retry_failed)
+        typer.echo(f"wrote {done.results} ({done.runs} runs: {done.ran} now, {done.skipped} before; "
+                   f"{done.failed} failed) in {done.wall_s:.1f} s")  # fmt: skip
+        typer.echo(f"report: vdc-compose sweep-report {folder}")
+
+    _guarded(run)
+
+
+@app.command("sweep-report")
+def sweep_report(
+    folder: Annotated[Path, typer.Argument(help="a sweep's results folder", show_default=False)],
+    metric: Annotated[
+        str | None,
+        typer.Option(
+            "--metric",
+            help="rank worst cases by this metric (default: the left side of "
+            "the scenario's first acceptance expression), e.g. rmse_deg.vdc.lift",
+        ),
+    ] = None,
+    worst: Annotated[int, typer.Option(min=1, help="worst cases listed per variant x scenario")] = 3,
+    plots: Annotated[bool, typer.Option(help="write the plots to DIR/report/")] = True,
+) -> None:
+    """Pass rate and worst cases per variant x scenario; plots of every metric.
+
+    Example: vdc-compose sweep-report sweep_out/lift_boom_spread --metric rmse_deg.vdc.lift
+    """
+
+    def run() -> None:
+        from vdc_compose.sweep.report import report
+
+        lines, written = report(folder, metric, worst, plots)
+        typer.echo("\n".join(lines))
+        if written:
+            typer.echo(f"wrote {len(written)} plots to {written[0].parent}/")
+
+    _guarded(run)
+
+
 @app.command()
 def schema(
     resolved: Annotated[

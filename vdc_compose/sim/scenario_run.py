@@ -83,7 +83,8 @@ def _plant_options(spec, scenario: Scenario) -> PlantOptions:
                         stribeck_ratio=options.stribeck_ratio, substeps=options.substeps)  # fmt: skip
 
 
-def _controller(spec, generated: Path, variant: Variant, scenario: Scenario, index: int, joints: list[str]):
+def _controller(spec, generated: Path, variant: Variant, scenario: Scenario, index: int, joints: list[str],
+                measured: Variant):  # fmt: skip
     if isinstance(spec, ProportionalBaseline):
         joint_of = [joints.index(a.joint) for a in variant.actuators]
         gains = [spec.gains.get(a.joint, spec.default_gain) for a in variant.actuators]
@@ -104,14 +105,23 @@ def _controller(spec, generated: Path, variant: Variant, scenario: Scenario, ind
                 controller.set_param(p["name"], 1.0)
     if controller.reset() != 0:
         raise scenario_error(scenario, ("controllers", index), "the composed controller refused these parameters")
-    hydraulics = variant.hydraulics
+    hydraulics = measured.hydraulics  # p_s and p_t are sensors: they read the plant's pressures
     return VdcLoopController(controller, joints, [a.name for a in variant.actuators], hydraulics.supply_pressure,
                              hydraulics.tank_pressure)  # fmt: skip
 
 
-def run_scenario(scenario: Scenario, variant: Variant, generated: Path, progress=None) -> ScenarioResult:
-    """Every run of the scenario on the variant, with metrics and acceptance."""
+def run_scenario(scenario: Scenario, variant: Variant, generated: Path, progress=None,
+                 plant_variant: Variant | None = None) -> ScenarioResult:  # fmt: skip
+    """Every run of the scenario on the variant, with metrics and acceptance. ``plant_variant``
+    (same joints and actuators, other values) is the simulated machine when it differs from
+    the controller's ``variant`` (model mismatch); its supply and tank pressures are measured."""
     bound = bind(scenario, variant)
+    plant_variant = plant_variant or variant
+    if [link.joint.name for link in plant_variant.links] != bound.joints or [
+        a.name for a in plant_variant.actuators
+    ] != [a.name for a in variant.actuators]:
+        raise ValueError(f"plant variant '{plant_variant.name}' has other joints or actuators than the "
+                         f"controller's variant '{variant.name}'")  # fmt: skip
     sensors = scenario.plant.sensors
     sensor_options = SensorOptions(encoder_counts=sensors.encoder_counts,
                                    prismatic_resolution=sensors.prismatic_resolution, filter_hz=sensors.filter_hz,
@@ -125,8 +135,8 @@ def run_scenario(scenario: Scenario, variant: Variant, generated: Path, progress
             if progress:
                 progress((i * duration + t) / (len(runs) * duration))
 
-        plant = arm_plant(variant, _plant_options(spec, scenario), scenario.plant.model)
-        controller = _controller(spec, generated, variant, scenario, i, bound.joints)
+        plant = arm_plant(plant_variant, _plant_options(spec, scenario), scenario.plant.model)
+        controller = _controller(spec, generated, variant, scenario, i, bound.joints, plant_variant)
         result.runs[spec.name] = run(plant, controller, bound.reference, duration, bound.q0, sensor_options,
                                      seed=sensors.seed + i, progress=report)  # fmt: skip
     for metric in scenario.metrics:
