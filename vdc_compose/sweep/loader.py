@@ -44,9 +44,9 @@ class SweepPlan:
     def definition_hash(self) -> str:
         """Hash of what the results depend on: the sweep, every resolved variant and scenario."""
         parts = {
-            "sweep": self.sweep.model_dump(mode="json"),
-            "variants": {n: [f.name, v.model_dump(mode="json")] for n, (f, v) in self.variants.items()},
-            "scenarios": {n: s.model_dump(mode="json") for n, s in self.scenarios.items()},
+            "sweep": self.sweep.model_dump(mode="json", warnings=False),
+            "variants": {n: [f.name, v.model_dump(mode="json", warnings=False)] for n, (f, v) in self.variants.items()},
+            "scenarios": {n: s.model_dump(mode="json", warnings=False) for n, s in self.scenarios.items()},
         }
         return hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()
 
@@ -153,7 +153,7 @@ def _check_path(plan: SweepPlan, path: str, distribution, fail) -> None:
         return
     for name, (_, variant) in plan.variants.items():
         try:
-            dump = variant.model_dump(mode="json")
+            dump = variant.model_dump(mode="json", warnings=False)
             nominal = dump
             for key in sampling.variant_keys(dump, path):
                 nominal = nominal[key]

@@ -33,7 +33,7 @@ def _digest(*parts) -> str:
 
 def model_hash(model) -> str:
     """Hash of a variant's or scenario's resolved content."""
-    return _digest(model.model_dump(mode="json"))
+    return _digest(model.model_dump(mode="json", warnings=False))
 
 
 @dataclass(frozen=True)
@@ -72,7 +72,7 @@ def composed_controller(variant: Variant, file_name: str) -> tuple[Path, str]:
     from vdc_compose.codegen.emit import source_fingerprint
     from vdc_compose.runtime.build import cache_dir
 
-    key = _digest(variant.model_dump(mode="json"), file_name, __version__, casadi.__version__,
+    key = _digest(variant.model_dump(mode="json", warnings=False), file_name, __version__, casadi.__version__,
                   source_fingerprint())[:24]  # fmt: skip
     if key in _COMPOSED:
         return _COMPOSED[key]
@@ -88,7 +88,7 @@ def composed_controller(variant: Variant, file_name: str) -> tuple[Path, str]:
 
             source = root / "variant" / file_name
             source.parent.mkdir(exist_ok=True)
-            source.write_text(yaml.safe_dump(variant.model_dump(mode="json"), sort_keys=False))
+            source.write_text(yaml.safe_dump(variant.model_dump(mode="json", warnings=False), sort_keys=False))
             result = compose(source, root / "generated")
             tmp = root / ".ready.tmp"
             tmp.write_text(json.dumps({"folder": result.target.name, "input_hash": result.input_hash}))
@@ -228,8 +228,8 @@ def run_sweep(plan: SweepPlan, out_dir: str | Path, scheduler: str | None = None
     folder.open({"name": plan.sweep.name, "definition_hash": plan.definition_hash(), "sweep_file": str(plan.file),
                  "vdc_compose_version": __version__})  # fmt: skip
     finished = folder.finished()
-    todo, skipped = [], 0
-    for task in tasks(plan):
+    todo, skipped, every = [], 0, tasks(plan)
+    for task in every:
         stored = finished.get(task.key)
         if stored is not None and stored.get("run_hash") != task.run_hash():
             raise SweepFolderError(Location(folder.runs / f"{task.key}.parquet", 1), "run_hash",
@@ -262,8 +262,9 @@ def run_sweep(plan: SweepPlan, out_dir: str | Path, scheduler: str | None = None
             client.close()
             if cluster is not None:
                 cluster.close()
-    results, rows = folder.write_results()
-    failed = sum(1 for row in folder.finished().values() if row.get("error_type"))
+    keys = {task.key for task in every}
+    results, rows = folder.write_results(keys)
+    failed = sum(1 for key, row in folder.finished().items() if key in keys and row.get("error_type"))
     return SweepOutcome(folder.root, results, rows, len(todo), skipped, failed, time.perf_counter() - start)
 
 

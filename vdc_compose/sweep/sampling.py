@@ -84,7 +84,7 @@ def _typed(old, value):
 
 def perturbed_variant(variant: Variant, values: dict[str, float]) -> Variant:
     """A copy of ``variant`` with the variant-scope ``values`` set (validated again)."""
-    dump = variant.model_dump(mode="json")
+    dump = variant.model_dump(mode="json", warnings=False)
     for path, value in values.items():
         if scope(path) == "variant":
             keys = variant_keys(dump, path)
@@ -97,7 +97,7 @@ def perturbed_variant(variant: Variant, values: dict[str, float]) -> Variant:
 
 def perturbed_scenario(scenario: Scenario, values: dict[str, float]) -> Scenario:
     """A copy of ``scenario`` with ``plant.<option>`` and ``sensors.<option>`` values set."""
-    dump = scenario.model_dump(mode="json")
+    dump = scenario.model_dump(mode="json", warnings=False)
     for path, value in values.items():
         head = scope(path)
         if head == "variant":

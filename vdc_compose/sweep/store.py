@@ -73,8 +73,9 @@ class SweepFolder:
         self.traces = self.root / "traces"
 
     def open(self, definition: dict) -> None:
-        """Claim the folder for the sweep ``definition`` (name, hash): refuse a folder that
-        holds other files or another sweep's results."""
+        """Claim the folder for the sweep ``definition`` (its name first): refuse a folder that
+        holds other files or another sweep's results. Runs whose inputs changed are refused
+        run by run (their ``run_hash``), so a sweep may grow (more samples) and resume."""
         marker = self.root / MARKER
         where = Location(marker if marker.exists() else self.root, 1)
         if marker.exists():
@@ -82,10 +83,10 @@ class SweepFolder:
                 stored = json.loads(marker.read_text())
             except (OSError, ValueError) as error:
                 raise SweepFolderError(where, "", f"cannot read the sweep marker ({error})") from None
-            if stored.get("definition_hash") != definition["definition_hash"]:
-                raise SweepFolderError(where, "definition_hash", f"{self.root} holds the results of another "
-                                       f"definition of sweep '{stored.get('name')}' (the sweep file, a variant or "
-                                       "a scenario changed); resuming would mix them: give another -o DIR")  # fmt: skip
+            if stored.get("name") != definition["name"]:
+                other = stored.get("name")
+                raise SweepFolderError(where, "name", f"{self.root} holds the results of sweep '{other}', "
+                                       f"not '{definition['name']}'; give another -o DIR")  # fmt: skip
             return
         if self.root.exists() and any(self.root.iterdir()):
             raise SweepFolderError(where, "", f"{self.root} exists, is not empty and holds no {MARKER}: it is not a "
@@ -112,9 +113,11 @@ class SweepFolder:
             _atomic(folder / "part-0.parquet", lambda tmp: pq.write_table(trace, tmp))
         _atomic(self.runs / f"{row['run_key']}.parquet", lambda tmp: pq.write_table(row_table(row), tmp))
 
-    def write_results(self) -> tuple[Path, int]:
-        """``results.parquet``: every recorded run, sorted by variant, scenario, sample."""
-        tables = [pq.read_table(p) for p in sorted(self.runs.glob("*.parquet")) if not p.name.startswith(".")]
+    def write_results(self, keys: set[str]) -> tuple[Path, int]:
+        """``results.parquet``: the recorded runs among ``keys`` (the sweep's), sorted by
+        variant, scenario, sample."""
+        files = [self.runs / f"{key}.parquet" for key in sorted(keys)]
+        tables = [pq.read_table(p) for p in files if p.exists()]
         table = pa.concat_tables(tables, promote_options="default") if tables else row_table({"sweep": ""}).slice(0, 0)
         if tables:
             table = table.sort_by([("variant", "ascending"), ("scenario", "ascending"), ("sample", "ascending")])
