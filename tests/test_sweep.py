@@ -261,3 +261,26 @@ def test_run_scenario_on_a_plant_variant_other_than_the_controllers(tmp_path, ar
 
     with pytest.raises(ValueError, match="other joints or actuators"):
         run_scenario(scenario, arm_variant, arm_generated, plant_variant=load_variant(tmp_path / "c.yaml"))
+
+
+def test_controller_follows_composes_the_perturbed_variant_once(tmp_path):
+    from vdc_compose.sweep import run as sweep_run
+
+    _write(tmp_path)
+    text = SWEEP.replace("crane_b.yaml]", "]").replace("short_lift.yaml, short_slew.yaml", "short_lift.yaml")
+    text = text.replace("samples: 3", "samples: 1\ncontroller: follows").replace(
+        "  plant.friction_scale: {normal: [0.3, 0.5]}", "  hydraulics.supply_pressure: {grid: [19.0e6]}"
+    )
+    (tmp_path / "follows.yaml").write_text(text)
+    follows = tasks(load_sweep(tmp_path / "follows.yaml"))[0]
+    nominal = tasks(load_sweep(tmp_path / "sweep.yaml"))[0]
+    row, _ = execute_run(follows)
+    assert not row.get("error_type"), row.get("error")
+    nominal_folder, nominal_hash = sweep_run.composed_controller(nominal.variant, nominal.variant_file)
+    assert row["controller_hash"] != nominal_hash  # composed from the perturbed variant
+    composed = len(sweep_run._COMPOSED)
+    again, _ = execute_run(follows)
+    assert len(sweep_run._COMPOSED) == composed and again["controller_hash"] == row["controller_hash"]
+    assert {k: v for k, v in again.items() if k.startswith("metric.")} == {
+        k: v for k, v in row.items() if k.startswith("metric.")
+    }
