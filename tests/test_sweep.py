@@ -52,16 +52,17 @@ acceptance:
   - vdc.rmse_deg.lift < 0.5 * p_baseline.rmse_deg.lift
 """
 
-# friction_scale ~ normal(0.3, 0.5): with seed 1, draw 0 is negative, so that run fails
-# (recorded: a validation error of the scenario's plant options) and the others run
+# pressure noise ~ normal(300, 700) Pa: with seed 2, draw 2 is negative, so those runs fail
+# (recorded: a validation error of the scenario's sensor options) and the others run; the
+# sensor options leave the compiled plant alone (one plant per variant, built once)
 SWEEP = f"""
 name: small_spread
 variants: [{REPO}/variants/hiab033_arm.yaml, crane_b.yaml]
 scenarios: [short_lift.yaml, short_slew.yaml]
 samples: 3
-seed: 1
+seed: 2
 perturb:
-  plant.friction_scale: {{normal: [0.3, 0.5]}}
+  sensors.pressure_noise_std: {{normal: [300.0, 700.0]}}
   sensors.seed: {{integers: [1, 1000]}}
 """
 
@@ -76,14 +77,19 @@ def _write(folder: Path) -> Path:
 
 @pytest.fixture(scope="module")
 def swept(tmp_path_factory):
-    """The sweep interrupted (sample 2 never ran), then resumed: (plan, folder, first, second)."""
+    """The sweep interrupted (sample 0 never ran), then resumed, on one LocalCluster of two
+    worker processes given as a scheduler address: (plan, folder, first, second, stamps)."""
+    from dask.distributed import LocalCluster
+
     folder = tmp_path_factory.mktemp("sweep")
     plan = load_sweep(_write(folder))
     out = folder / "out"
-    first = run_sweep(plan, out, workers=2, select=lambda task: task.sample.index != 2)
-    stamps = {p.name: p.stat().st_mtime_ns for p in (out / "runs").glob("*.parquet")}
-    (out / "runs" / ".crane_b__short_lift__000002.parquet.1234.tmp").write_bytes(b"half-written")  # a killed write
-    second = run_sweep(plan, out, workers=2)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        address = cluster.scheduler_address
+        first = run_sweep(plan, out, scheduler=address, select=lambda task: task.sample.index != 0)
+        stamps = {p.name: p.stat().st_mtime_ns for p in (out / "runs").glob("*.parquet")}
+        (out / "runs" / ".crane_b__short_lift__000000.parquet.1234.tmp").write_bytes(b"half-written")  # killed
+        second = run_sweep(plan, out, scheduler=address)
     return plan, out, first, second, stamps
 
 
@@ -94,7 +100,7 @@ def test_table_has_a_row_per_run_with_every_column(swept):
     columns = set(table.column_names)
     fixed = {"sweep", "variant", "scenario", "sample", "passed", "acceptance", "error_type", "error", "wall_s",
              "run_hash", "variant_hash", "plant_hash", "scenario_hash", "controller_hash", "vdc_compose_version",
-             "casadi_version", "param.plant.friction_scale", "param.sensors.seed"}  # fmt: skip
+             "casadi_version", "param.sensors.pressure_noise_std", "param.sensors.seed"}  # fmt: skip
     assert fixed <= columns
     for run in ("vdc", "p_baseline"):
         for joint in ("slew", "lift", "tilt"):
@@ -109,13 +115,14 @@ def test_draws_are_reproducible_from_the_seed(swept):
     expected = {s.index: s.values for s in sampling.samples(plan.sweep)}
     for row in rows:
         values = expected[row["sample"]]
-        assert row["param.plant.friction_scale"] == values["plant.friction_scale"]
+        assert row["param.sensors.pressure_noise_std"] == values["sensors.pressure_noise_std"]
         assert row["param.sensors.seed"] == values["sensors.seed"]
         if not row["error_type"]:
             assert row["sensor_seed"] == values["sensors.seed"]
     # common random numbers: the same draw for every variant and scenario; another seed, other draws
-    assert len({(r["sample"], r["param.plant.friction_scale"]) for r in rows}) == 3
-    other = plan.sweep.model_copy(update={"seed": 2})
+    assert len({(r["sample"], r["param.sensors.pressure_noise_std"]) for r in rows}) == 3
+    assert len({r["worker"] for r in rows if r["worker"]}) == 2  # both worker processes ran runs
+    other = plan.sweep.model_copy(update={"seed": 3})
     assert sampling.samples(other)[1].values != sampling.samples(plan.sweep)[1].values
 
 
@@ -123,8 +130,8 @@ def test_a_failing_run_is_recorded_and_the_others_finish(swept):
     _, out, _, second, _ = swept
     rows = pq.read_table(out / "results.parquet").to_pylist()
     failed = [r for r in rows if r["error_type"]]
-    assert failed and all(r["param.plant.friction_scale"] <= 0 for r in failed)
-    assert all(r["error_type"] == "ValidationError" and "friction_scale" in r["error"] for r in failed)
+    assert failed and all(r["param.sensors.pressure_noise_std"] < 0 and r["sample"] == 2 for r in failed)
+    assert all(r["error_type"] == "ValidationError" and "pressure_noise_std" in r["error"] for r in failed)
     assert all(r["metric.rmse_deg.vdc.lift"] is None and r["passed"] is None for r in failed)
     ok = [r for r in rows if not r["error_type"]]
     assert len(ok) == 8 and all(r["metric.rmse_deg.vdc.lift"] > 0 and r["passed"] is not None for r in ok)
@@ -143,7 +150,7 @@ def test_resume_runs_only_the_missing_runs(swept):
     assert (second.ran, second.skipped, second.runs) == (4, 8, 12)
     for name, stamp in stamps.items():  # the finished runs were not written again
         assert (out / "runs" / name).stat().st_mtime_ns == stamp
-    assert (out / "runs" / ".crane_b__short_lift__000002.parquet.1234.tmp").exists()  # not ours to delete
+    assert (out / "runs" / ".crane_b__short_lift__000000.parquet.1234.tmp").exists()  # not ours to delete
     again = run_sweep(load_sweep(out.parent / "sweep.yaml"), out, workers=1)
     assert (again.ran, again.skipped) == (0, 12)
 
@@ -269,7 +276,7 @@ def test_controller_follows_composes_the_perturbed_variant_once(tmp_path):
     _write(tmp_path)
     text = SWEEP.replace("crane_b.yaml]", "]").replace("short_lift.yaml, short_slew.yaml", "short_lift.yaml")
     text = text.replace("samples: 3", "samples: 1\ncontroller: follows").replace(
-        "  plant.friction_scale: {normal: [0.3, 0.5]}", "  hydraulics.supply_pressure: {grid: [19.0e6]}"
+        "  sensors.pressure_noise_std: {normal: [300.0, 700.0]}", "  hydraulics.supply_pressure: {grid: [19.0e6]}"
     )
     (tmp_path / "follows.yaml").write_text(text)
     follows = tasks(load_sweep(tmp_path / "follows.yaml"))[0]
@@ -284,3 +291,56 @@ def test_controller_follows_composes_the_perturbed_variant_once(tmp_path):
     assert {k: v for k, v in again.items() if k.startswith("metric.")} == {
         k: v for k, v in row.items() if k.startswith("metric.")
     }
+
+
+def test_report_gives_pass_rates_worst_cases_and_plots(swept):
+    from vdc_compose.sweep.report import report
+
+    _, out, *_ = swept
+    rows = pq.read_table(out / "results.parquet").to_pylist()
+    lines, plots = report(out, worst=2)
+    for variant in ("crane_b", "hiab033_arm"):
+        for scenario in ("short_lift", "short_slew"):
+            group = [r for r in rows if r["variant"] == variant and r["scenario"] == scenario]
+            passed = sum(1 for r in group if r["passed"])
+            assert f"{variant} x {scenario}: 3 runs, 1 failed, {passed}/3 passed" in "\n".join(lines)
+            worst = max(r["metric.rmse_deg.vdc.lift"] for r in group if not r["error_type"])
+            head = lines.index(next(line for line in lines if line.startswith(f"{variant} x {scenario}:")))
+            assert lines[head + 1] == "  worst by rmse_deg.vdc.lift:"  # the first acceptance's left side
+            assert lines[head + 2].startswith("    sample ") and f": {worst:.6g}" in lines[head + 2]
+    names = {p.name for p in plots}
+    assert "dist_rmse_deg.vdc.lift.png" in names and "rmse_deg.vdc.lift_vs_sensors.pressure_noise_std.png" in names
+    assert all(p.stat().st_size > 1000 for p in plots)
+    done = subprocess.run([sys.executable, "-m", "vdc_compose", "sweep-report", str(out), "--metric", "nope",
+                           "--no-plots"], capture_output=True, text=True)  # fmt: skip
+    assert done.returncode == 2 and "--metric: no metric 'nope'" in done.stderr and "Traceback" not in done.stderr
+
+
+def test_progress_prints_a_line_per_tenth_when_piped(capsys):
+    from vdc_compose.cli import _SweepProgress
+    from vdc_compose.sweep.run import Progress
+
+    show, state = _SweepProgress(), Progress(total=25, skipped=5)
+    show(state)
+    for k in range(20):
+        state.done, state.failed = k + 1, (k + 1) // 7
+        show(state)
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert lines[0] == "20 runs to do (5 finished before, skipped)"
+    assert len(lines) == 11 and lines[-1].startswith("25/25 runs, ") and lines[-1].endswith(", 2 failed")
+    assert all(" runs/s, ETA " in line for line in lines[1:])
+
+
+@pytest.mark.slow
+def test_the_issue_example_runs_as_written_from_the_command_line(tmp_path):
+    (tmp_path / "variants").symlink_to(REPO / "variants")
+    (tmp_path / "lift_boom_spread.yaml").write_text(ISSUE_EXAMPLE)
+    done = subprocess.run([sys.executable, "-m", "vdc_compose", "sweep", "lift_boom_spread.yaml", "--workers", "2"],
+                          cwd=tmp_path, capture_output=True, text=True)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    table = pq.read_table(tmp_path / "sweep_out" / "lift_boom_spread" / "results.parquet")
+    assert table.num_rows == 8 and not any(table["error_type"].to_pylist())
+    assert sorted(set(table["param.hydraulics.supply_pressure"].to_pylist())) == [18.0e6, 20.0e6]
+    report = subprocess.run([sys.executable, "-m", "vdc_compose", "sweep-report", "sweep_out/lift_boom_spread"],
+                            cwd=tmp_path, capture_output=True, text=True)  # fmt: skip
+    assert report.returncode == 0 and "hiab033_arm x arm_tracking: 8 runs, 0 failed" in report.stdout

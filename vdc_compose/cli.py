@@ -515,7 +515,7 @@ class _SweepProgress:
     line per 10 % of the runs."""
 
     def __init__(self):
-        self.tty, self.shown = sys.stderr.isatty(), -1
+        self.tty, self.shown = sys.stderr.isatty(), 0  # tenths shown
 
     def __call__(self, state) -> None:
         todo = state.total - state.skipped
