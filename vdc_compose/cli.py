@@ -510,6 +510,15 @@ def simulate(
     _guarded(run)
 
 
+def _need_sweep_extra() -> None:
+    """Exit 2 with the install line when Dask or pyarrow is missing."""
+    import importlib.util
+
+    missing = [name for name in ("distributed", "pyarrow") if importlib.util.find_spec(name) is None]
+    if missing:
+        _fail(EXIT_BAD_INPUT, f"sweeps need {' and '.join(missing)}: pip install \"vdc-compose[sweep]\"")
+
+
 class _SweepProgress:
     """Runs done / total, rate, ETA and failures: one rewritten line on a terminal, else a
     line per 10 % of the runs."""
@@ -559,6 +568,7 @@ def sweep(
     """
 
     def run() -> None:
+        _need_sweep_extra()
         from vdc_compose.sweep import load_sweep
         from vdc_compose.sweep.run import run_sweep
 
@@ -595,6 +605,7 @@ def sweep_report(
     """
 
     def run() -> None:
+        _need_sweep_extra()
         from vdc_compose.sweep.report import report
 
         lines, written = report(folder, metric, worst, plots)
