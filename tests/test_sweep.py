@@ -344,3 +344,17 @@ def test_the_issue_example_runs_as_written_from_the_command_line(tmp_path):
     report = subprocess.run([sys.executable, "-m", "vdc_compose", "sweep-report", "sweep_out/lift_boom_spread"],
                             cwd=tmp_path, capture_output=True, text=True)  # fmt: skip
     assert report.returncode == 0 and "hiab033_arm x arm_tracking: 8 runs, 0 failed" in report.stdout
+
+
+def test_without_the_sweep_extra_the_commands_exit_2_with_the_install_line(monkeypatch, tmp_path):
+    import importlib.util
+
+    from typer.testing import CliRunner
+
+    from vdc_compose.cli import app
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "distributed" else real(name, *a))
+    for args in (["sweep", str(tmp_path / "s.yaml")], ["sweep-report", str(tmp_path)]):
+        result = CliRunner().invoke(app, args)
+        assert result.exit_code == 2 and 'pip install "vdc-compose[sweep]"' in result.stderr
