@@ -577,7 +577,12 @@ def sweep(
                   "has its own workers")  # fmt: skip
         plan = load_sweep(sweep_file)
         folder = out if out is not None else Path("sweep_out") / plan.sweep.name
-        done = run_sweep(plan, folder, scheduler, workers, _SweepProgress(), retry_failed)
+        try:
+            done = run_sweep(plan, folder, scheduler, workers, _SweepProgress(), retry_failed)
+        except KeyboardInterrupt:
+            typer.echo(f"interrupted; the finished runs are in {folder}/runs/: run the same command again to "
+                       "resume", err=True)  # fmt: skip
+            raise typer.Exit(130) from None
         typer.echo(f"wrote {done.results} ({done.runs} runs: {done.ran} now, {done.skipped} before; "
                    f"{done.failed} failed) in {done.wall_s:.1f} s")  # fmt: skip
         typer.echo(f"report: vdc-compose sweep-report {folder}")
