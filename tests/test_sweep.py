@@ -78,7 +78,8 @@ def _write(folder: Path) -> Path:
 @pytest.fixture(scope="module")
 def swept(tmp_path_factory):
     """The sweep interrupted (sample 0 never ran), then resumed, on one LocalCluster of two
-    worker processes given as a scheduler address: (plan, folder, first, second, stamps)."""
+    worker processes given as a scheduler address, kept up for the module's tests:
+    (plan, folder, first, second, stamps, address)."""
     from dask.distributed import LocalCluster
 
     folder = tmp_path_factory.mktemp("sweep")
@@ -90,11 +91,11 @@ def swept(tmp_path_factory):
         stamps = {p.name: p.stat().st_mtime_ns for p in (out / "runs").glob("*.parquet")}
         (out / "runs" / ".crane_b__short_lift__000000.parquet.1234.tmp").write_bytes(b"half-written")  # killed
         second = run_sweep(plan, out, scheduler=address)
-    return plan, out, first, second, stamps
+        yield plan, out, first, second, stamps, address
 
 
 def test_table_has_a_row_per_run_with_every_column(swept):
-    plan, out, first, second, _ = swept
+    plan, out, first, second, *_ = swept
     table = pq.read_table(out / "results.parquet")
     assert table.num_rows == 2 * 2 * 3 == second.runs
     columns = set(table.column_names)
@@ -127,7 +128,7 @@ def test_draws_are_reproducible_from_the_seed(swept):
 
 
 def test_a_failing_run_is_recorded_and_the_others_finish(swept):
-    _, out, _, second, _ = swept
+    _, out, _, second, *_ = swept
     rows = pq.read_table(out / "results.parquet").to_pylist()
     failed = [r for r in rows if r["error_type"]]
     assert failed and all(r["param.sensors.pressure_noise_std"] < 0 and r["sample"] == 2 for r in failed)
@@ -145,7 +146,7 @@ def test_a_failing_run_is_recorded_and_the_others_finish(swept):
 
 
 def test_resume_runs_only_the_missing_runs(swept):
-    _, out, first, second, stamps = swept
+    _, out, first, second, stamps, _ = swept
     assert (first.ran, first.skipped, first.runs) == (8, 0, 8)
     assert (second.ran, second.skipped, second.runs) == (4, 8, 12)
     for name, stamp in stamps.items():  # the finished runs were not written again
@@ -153,6 +154,15 @@ def test_resume_runs_only_the_missing_runs(swept):
     assert (out / "runs" / ".crane_b__short_lift__000000.parquet.1234.tmp").exists()  # not ours to delete
     again = run_sweep(load_sweep(out.parent / "sweep.yaml"), out, workers=1)
     assert (again.ran, again.skipped) == (0, 12)
+
+
+def test_retry_failed_runs_only_the_failed_runs_again(swept):
+    plan, out, *_, address = swept
+    before = pq.read_table(out / "results.parquet").to_pylist()
+    retried = run_sweep(plan, out, scheduler=address, retry_failed=True)
+    assert (retried.ran, retried.skipped, retried.failed) == (4, 8, 4)
+    after = pq.read_table(out / "results.parquet").to_pylist()
+    assert [r["error"] for r in after] == [r["error"] for r in before]
 
 
 def test_a_run_again_gives_byte_identical_metrics(swept):
