@@ -529,17 +529,12 @@ class _SweepProgress:
     def __call__(self, state) -> None:
         todo = state.total - state.skipped
         if state.done == 0:
-            typer.echo(f"{todo} runs to do ({state.skipped} finished before, skipped)", err=True)
-            return
-        remaining = state.eta_s
-        eta = "?" if remaining != remaining else f"{remaining:.0f} s"  # NaN before the first run
-        line = (f"{state.skipped + state.done}/{state.total} runs, {state.rate:.2f} runs/s, ETA {eta}, "
-                f"{state.failed} failed")  # fmt: skip
-        if self.tty:
-            typer.echo(f"\r{line}", err=True, nl=state.done == todo)
+            typer.echo(state.line(), err=True)
+        elif self.tty:
+            typer.echo(f"\r{state.line()}", err=True, nl=state.done == todo)
         elif (10 * state.done) // todo > self.shown:
             self.shown = (10 * state.done) // todo
-            typer.echo(line, err=True)
+            typer.echo(state.line(), err=True)
 
 
 @app.command()

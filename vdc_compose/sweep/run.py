@@ -193,6 +193,15 @@ class Progress:
     def eta_s(self) -> float:
         return (self.total - self.skipped - self.done) / self.rate if self.done else float("nan")
 
+    def line(self) -> str:
+        """``done/total runs, rate, ETA, failures`` (before the first run: what is to do)."""
+        if self.done == 0:
+            return f"{self.total - self.skipped} runs to do ({self.skipped} finished before, skipped)"
+        remaining = self.eta_s
+        eta = "?" if remaining != remaining else f"{remaining:.0f} s"  # NaN: no rate yet
+        return (f"{self.skipped + self.done}/{self.total} runs, {self.rate:.2f} runs/s, ETA {eta}, "
+                f"{self.failed} failed")  # fmt: skip
+
 
 @dataclass(frozen=True)
 class SweepOutcome:

@@ -57,6 +57,8 @@ def variant_keys(dump: dict, path: str) -> tuple:
                 raise PathError(f"'{part}' is not a field of {where} (its fields: {fields})")
             keys.append(part)
             node = node[part]
+        elif node is None:
+            raise PathError(f"{where} is not set in this variant")
         else:
             raise PathError(f"{where} is a single value; '{part}' cannot follow it")
         walked.append(part)
