@@ -368,3 +368,11 @@ def test_without_the_sweep_extra_the_commands_exit_2_with_the_install_line(monke
     for args in (["sweep", str(tmp_path / "s.yaml")], ["sweep-report", str(tmp_path)]):
         result = CliRunner().invoke(app, args)
         assert result.exit_code == 2 and 'pip install "vdc-compose[sweep]"' in result.stderr
+
+
+def test_every_row_has_every_fixed_column():
+    from vdc_compose.sweep.store import FIXED, row_table
+
+    table = row_table({"sweep": "s", "variant": "v", "metric.rmse_deg.vdc.lift": 0.1, "param.sensors.seed": 3})
+    assert set(FIXED) <= set(table.column_names) and table["error_type"].to_pylist() == [None]
+    assert table.schema.field("param.sensors.seed").type == pa.int64()

@@ -52,7 +52,9 @@ def _atomic(path: Path, write) -> None:
 
 
 def row_table(row: dict) -> pa.Table:
-    """One row as a table with the fixed columns typed and the others inferred."""
+    """One row as a table with every fixed column (null when the run did not set it) typed,
+    the others inferred: a table of runs that all succeeded still has ``error_type``."""
+    row = {**dict.fromkeys(FIXED), **row}
     fields = []
     for name, value in row.items():
         if name in FIXED:
