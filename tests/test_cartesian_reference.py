@@ -106,7 +106,8 @@ def test_telescope_joint_space_matches_rnea(tmp_path):
     variant = load_variant(TELESCOPE)
     joint_space = variant.model_copy(update={"reference": JointSpaceReference(), "name": "telescope_js"})
     target = tmp_path / "telescope_js"
-    from vdc_compose.prove import prove, render_certificate
+    from vdc_compose.codegen.proof import render_certificate
+    from vdc_compose.prove import prove
 
     derivation = derive(build_sog(joint_space))
     certificate = prove(derivation)

@@ -296,10 +296,10 @@ def test_short_free_space_move_tracks(tmp_path, variant):
 
 @pytest.fixture(scope="module")
 def scenario_results(tmp_path_factory, variant):
-    from vdc_compose.sim.scenarios import SCENARIOS
+    from vdc_compose.pipeline import run_scenario
 
     generated = compose(HSEA, tmp_path_factory.mktemp("hsea")).target
-    return {name: SCENARIOS[name].run(generated, variant) for name in ("hsea_stiff_contact", "hsea_soft_contact")}
+    return {name: run_scenario(name, variant, generated) for name in ("hsea_stiff_contact", "hsea_soft_contact")}
 
 
 @pytest.mark.slow

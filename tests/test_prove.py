@@ -15,9 +15,10 @@ import casadi as ca
 import pytest
 from conftest import FLAGSHIP, REPO, VARIANTS
 
+from vdc_compose.codegen.proof import render_certificate
 from vdc_compose.pipeline import ProofRefuted, compose, derive_variant
 from vdc_compose.proof_terms import call, symbols_for
-from vdc_compose.prove import prove, render_certificate
+from vdc_compose.prove import prove
 from vdc_compose.sog.graph import Cut, Node
 from vdc_compose.subsystems.protocol import Param
 

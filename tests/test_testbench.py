@@ -15,7 +15,6 @@ import pytest
 from conftest import FLAGSHIP, REPO, VARIANTS
 
 from vdc_compose import pipeline
-from vdc_compose.codegen import testbench
 from vdc_compose.codegen.testbench import TestbenchError, TestbenchRequest
 
 pytest.importorskip("pinocchio")
@@ -200,11 +199,11 @@ def test_bad_scenario_is_bad_input_and_writes_nothing(tmp_path, scenario, messag
 
 def test_check_request_names_every_scenario():
     with pytest.raises(TestbenchError, match=r"floating_base_waves \(hiab033_floating\)"):
-        testbench.check_request(TestbenchRequest("x"), "hiab033_arm")
+        pipeline.check_testbench_request(TestbenchRequest("x"), "hiab033_arm")
     with pytest.raises(TestbenchError, match="no scenario is written for chain_06"):
-        testbench.check_request(TestbenchRequest("arm_tracking"), "chain_06")
+        pipeline.check_testbench_request(TestbenchRequest("arm_tracking"), "chain_06")
     with pytest.raises(TestbenchError, match="at least 1"):
-        testbench.check_request(TestbenchRequest("arm_tracking", 0), "hiab033_arm")
+        pipeline.check_testbench_request(TestbenchRequest("arm_tracking", 0), "hiab033_arm")
 
 
 @pytest.mark.skipif(shutil.which("aarch64-linux-gnu-gcc") is None or shutil.which("qemu-aarch64-static") is None

@@ -293,6 +293,7 @@ def simulate(
     def run() -> None:
         from vdc_compose.codegen.writer import write_folder_atomically
         from vdc_compose.pipeline import compose as compose_variant
+        from vdc_compose.pipeline import run_scenario
         from vdc_compose.runtime.build import cache_dir
         from vdc_compose.sim import golden as golden_files
         from vdc_compose.sim import report
@@ -320,7 +321,7 @@ def simulate(
                     bar.update(step)
                     done[0] += step
 
-            result = spec.run(generated, model, progress)
+            result = run_scenario(scenario, model, generated, progress)
         elapsed = time.perf_counter() - start
         write_folder_atomically(out, report.files(result))
         simulated = sum(trace.time[-1] + trace.time[1] for trace in result.runs.values())

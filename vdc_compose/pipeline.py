@@ -1,4 +1,8 @@
-"""The pipeline end to end: load -> decompose -> derive -> emit -> write (DESIGN.md)."""
+"""The pipeline end to end: load -> decompose -> derive -> emit -> write (DESIGN.md).
+
+The one module that imports both ``codegen`` and ``sim``: a test bench is recorded by
+simulating a scenario, and a scenario that needs a second controller gets it composed here.
+"""
 
 from __future__ import annotations
 
@@ -10,12 +14,14 @@ from pathlib import Path
 from vdc_compose.codegen import stack_usage
 from vdc_compose.codegen import testbench as bench
 from vdc_compose.codegen.emit import Emission, finish, input_hash, render
+from vdc_compose.codegen.proof import render_certificate
 from vdc_compose.codegen.testbench import TestbenchError, TestbenchRequest
 from vdc_compose.codegen.writer import write_folder_atomically
 from vdc_compose.derive import Derivation, derive
-from vdc_compose.prove import Certificate, prove, render_certificate
+from vdc_compose.prove import Certificate, prove
 from vdc_compose.sog import build_sog
 from vdc_compose.variant import load_variant
+from vdc_compose.variant.schema import Variant
 
 
 @dataclass(frozen=True)
@@ -35,8 +41,10 @@ class ProofRefuted(Exception):
         super().__init__("; ".join(certificate.failures))
 
 
-def derive_variant(path: str | Path) -> Derivation:
-    return derive(build_sog(load_variant(path)))
+def derive_variant(variant: str | Path | Variant) -> Derivation:
+    """Load (unless already a ``Variant``), decompose and derive."""
+    model = variant if isinstance(variant, Variant) else load_variant(variant)
+    return derive(build_sog(model))
 
 
 def _existing_hash(target: Path) -> str | None:
@@ -46,13 +54,13 @@ def _existing_hash(target: Path) -> str | None:
         return None
 
 
-def compose(variant_path: str | Path, out_dir: str | Path = "generated", force: bool = False,
+def compose(variant_path: str | Path | Variant, out_dir: str | Path = "generated", force: bool = False,
             testbench: TestbenchRequest | None = None) -> ComposeResult:  # fmt: skip
     """Write ``out_dir/<variant>/``; skip when its input hash is unchanged. With
     ``testbench``, also the C test bench of that scenario (recorded by simulating it)."""
     derivation = derive_variant(variant_path)
     if testbench is not None:
-        bench.check_request(testbench, derivation.sog.variant.name)
+        check_testbench_request(testbench, derivation.sog.variant.name)
     target = Path(out_dir) / derivation.prefix
     digest = input_hash(derivation, testbench)
     if not force and _existing_hash(target) == digest:
@@ -84,9 +92,67 @@ def _testbench(emission: Emission, files: dict[str, bytes], request: TestbenchRe
     with tempfile.TemporaryDirectory(prefix="vdc-testbench-") as scratch:
         folder = Path(scratch) / emission.derivation.prefix
         write_folder_atomically(folder, files)
-        recording = bench.record(request, emission.derivation.sog.variant, folder)
+        recording = _record(request, emission.derivation.sog.variant, folder)
         parameters = json.loads(files["manifest.json"])["parameters"]
     return bench.render(request, recording, emission.layout, _environment(), emission.context, parameters)
 
 
-__all__ = ["ComposeResult", "ProofRefuted", "TestbenchError", "TestbenchRequest", "compose", "derive_variant"]
+def _scenarios() -> dict:
+    from vdc_compose.sim.scenarios import SCENARIOS
+
+    return SCENARIOS
+
+
+def scenarios_for(variant_name: str) -> list[str]:
+    """Names of the scenarios written for ``variant_name``."""
+    return [name for name, spec in _scenarios().items() if spec.variant == variant_name]
+
+
+def check_testbench_request(request: TestbenchRequest, variant_name: str) -> None:
+    """Refuse an unknown scenario, one written for another variant, or a tick count < 1."""
+    scenarios = _scenarios()
+    mine = scenarios_for(variant_name)
+    valid = (f"scenarios for {variant_name}: {', '.join(mine)}" if mine
+             else f"no scenario is written for {variant_name}")  # fmt: skip
+    every = ", ".join(f"{name} ({spec.variant})" for name, spec in scenarios.items())
+    if request.scenario not in scenarios:
+        raise TestbenchError(f"--testbench: unknown scenario '{request.scenario}'; {valid} "
+                             f"(all scenarios: {every})")  # fmt: skip
+    spec = scenarios[request.scenario]
+    if spec.variant != variant_name:
+        raise TestbenchError(f"--testbench: scenario '{request.scenario}' is written for variant "
+                             f"'{spec.variant}', not '{variant_name}'; {valid}")  # fmt: skip
+    if request.ticks < 1:
+        raise TestbenchError(f"--testbench-ticks must be at least 1, not {request.ticks}")
+
+
+def _record(request: TestbenchRequest, variant: Variant, generated_folder: Path):
+    """Run the scenario on the composed folder and record its first VDC run's first ticks."""
+    try:
+        from vdc_compose.sim.recording import record_first_controller
+
+        with record_first_controller(request.ticks) as recording:
+            run_scenario(request.scenario, variant, generated_folder)
+    except ImportError as exc:
+        raise TestbenchError(f"the test bench records a simulation, which needs {exc.name or 'the simulator'}: "
+                             "pip install 'vdc-compose[sim]'") from None  # fmt: skip
+    if recording.recorded == 0:
+        raise TestbenchError(f"scenario '{request.scenario}' ran no generated controller to record")
+    return recording
+
+
+def run_scenario(name: str, variant: Variant, generated: Path, progress=None, **options):
+    """Run scenario ``name`` on the controller composed in ``generated``; the controllers of
+    its companion variants (``Scenario.companions``) are composed into the build cache first."""
+    from vdc_compose.runtime.build import cache_dir
+
+    spec = _scenarios()[name]
+    companions = {key: compose(make(variant), cache_dir() / "generated").target
+                  for key, make in spec.companions.items()}  # fmt: skip
+    if companions:
+        options["companions"] = companions
+    return spec.run(generated, variant, progress, **options)
+
+
+__all__ = ["ComposeResult", "ProofRefuted", "TestbenchError", "TestbenchRequest", "check_testbench_request", "compose",
+           "derive_variant", "run_scenario", "scenarios_for"]

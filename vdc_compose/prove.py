@@ -402,31 +402,6 @@ def prove(derivation: Derivation, sog: SOG | None = None, seed: int = 20261214) 
     return certificate
 
 
-def render_certificate(certificate: Certificate, env=None) -> str:
-    """The certificate as Markdown (``proof.md``): one line per cut and port, then ledgers."""
-    from vdc_compose import __version__
-    from vdc_compose.codegen.emit import _environment
-
-    env = env or _environment()
-    env.filters["decade"] = _decade
-    boundaries = [b for book in certificate.ledgers for b in book.boundary]
-    return env.get_template("proof.md.j2").render(
-        variant=certificate.variant, proven=certificate.proven, failures=certificate.failures,
-        cuts=certificate.cuts, ledgers=certificate.ledgers, identities=certificate.identities,
-        assumptions=certificate.assumptions, boundaries=boundaries, version=__version__,
-        uncertified=certificate.uncertified,
-    )  # fmt: skip
-
-
-def _decade(value: float) -> str:
-    """``< 1e-15`` style bound of a residual, stable against last-bit differences."""
-    if value == 0:
-        return "0"
-    if not math.isfinite(value):
-        return "not finite"
-    return f"< 1e{math.floor(math.log10(value)) + 1}"
-
-
 def summary(certificate: Certificate) -> str:
     """Short text for the terminal."""
     if certificate.uncertified:

@@ -55,47 +55,6 @@ class TestbenchFiles:
     stem: str  # testbench_<scenario>
 
 
-def scenarios_for(variant_name: str) -> list[str]:
-    from vdc_compose.sim.scenarios import SCENARIOS
-
-    return [name for name, spec in SCENARIOS.items() if spec.variant == variant_name]
-
-
-def check_request(request: TestbenchRequest, variant_name: str) -> None:
-    """Refuse an unknown scenario, one written for another variant, or a tick count < 1."""
-    from vdc_compose.sim.scenarios import SCENARIOS
-
-    mine = scenarios_for(variant_name)
-    valid = (f"scenarios for {variant_name}: {', '.join(mine)}" if mine
-             else f"no scenario is written for {variant_name}")  # fmt: skip
-    every = ", ".join(f"{name} ({spec.variant})" for name, spec in SCENARIOS.items())
-    if request.scenario not in SCENARIOS:
-        raise TestbenchError(f"--testbench: unknown scenario '{request.scenario}'; {valid} "
-                             f"(all scenarios: {every})")  # fmt: skip
-    spec = SCENARIOS[request.scenario]
-    if spec.variant != variant_name:
-        raise TestbenchError(f"--testbench: scenario '{request.scenario}' is written for variant "
-                             f"'{spec.variant}', not '{variant_name}'; {valid}")  # fmt: skip
-    if request.ticks < 1:
-        raise TestbenchError(f"--testbench-ticks must be at least 1, not {request.ticks}")
-
-
-def record(request: TestbenchRequest, variant, generated_folder):
-    """Run the scenario on the composed folder and record its first VDC run's first ticks."""
-    from vdc_compose.sim.recording import record_first_controller
-    from vdc_compose.sim.scenarios import SCENARIOS
-
-    try:
-        with record_first_controller(request.ticks) as recording:
-            SCENARIOS[request.scenario].run(generated_folder, variant, None)
-    except ImportError as exc:
-        raise TestbenchError(f"the test bench records a simulation, which needs {exc.name or 'the simulator'}: "
-                             "pip install 'vdc-compose[sim]'") from None  # fmt: skip
-    if recording.recorded == 0:
-        raise TestbenchError(f"scenario '{request.scenario}' ran no generated controller to record")
-    return recording
-
-
 def _row(values) -> str:
     return "{" + ", ".join(c_real(v) for v in values) + "}"
 

@@ -339,8 +339,8 @@ def bench(variant_path: Path, seconds: float = 1.0) -> dict:
         motion = PlatformMotion()  # the floating_base_waves platform
     model, fields, options = ("arm", {}, None) if motion is None else ("platform", {"motion": motion}, None)
     if any(getattr(a, "backlash", None) is not None for a in variant.actuators):
+        from vdc_compose.sim.gear_backlash import BACKLASH_SUBSTEPS
         from vdc_compose.sim.plant import PlantOptions
-        from vdc_compose.sim.scenarios import BACKLASH_SUBSTEPS
 
         model, options = "gear_backlash", PlantOptions(substeps=BACKLASH_SUBSTEPS)  # as the backlash scenarios
     compiled = make_arm_plant(variant, options, kind="compiled", model=model, **fields)

@@ -7,7 +7,7 @@ the README. Metrics compare runs of the same reference on the same plant.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from contextvars import ContextVar
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from vdc_compose.sim.closed_loop import ProportionalController, Trace, VdcLoopController, run
+from vdc_compose.sim.gear_backlash import BACKLASH_SUBSTEPS
 from vdc_compose.sim.plant import ArmPlant, PlantOptions
 from vdc_compose.sim.trajectories import PointToPoint
 from vdc_compose.variant.schema import Variant
@@ -55,6 +56,9 @@ class Scenario:
     variant: str  # the variant it is written for
     description: str
     run: Callable[..., ScenarioResult]
+    # Further controllers the scenario compares against: name -> the variant to compose from
+    # the scenario's own; ``pipeline.run_scenario`` composes them and passes ``companions``.
+    companions: Mapping[str, Callable[[Variant], Variant]] = field(default_factory=dict)
 
 
 def rmse_deg(trace: Trace) -> np.ndarray:
@@ -367,7 +371,6 @@ for _name, _fn, _ramp in (("anti_sway_1_8s", _anti_sway_1_8s, 1.8), ("anti_sway_
 
 # -- backlash (P-II section 7) --------------------------------------------------------
 
-BACKLASH_SUBSTEPS = 20  # RK4 substeps for the geared plant (0.05 ms; tests/test_backlash_sim.py)
 BACKLASH_HOLD = 2.0  # s at each waypoint after its ramp
 BACKLASH_WINDOW = 1.0  # s: the steady-state window is the last second of every hold
 THETA_BC = ("inverse_slope", "right_offset", "left_offset")  # [1/m, c_r, c_l]
@@ -566,20 +569,9 @@ def _hsea_controller(generated: Path, **params):
     return controller
 
 
-def _compose_linear(variant: Variant) -> Path:
-    """The same rig with ``controller: linear`` (P-V), composed into the build cache."""
-    from vdc_compose.codegen.emit import emit
-    from vdc_compose.codegen.writer import write_folder_atomically
-    from vdc_compose.derive import derive
-    from vdc_compose.prove import prove, render_certificate
-    from vdc_compose.runtime.build import cache_dir
-    from vdc_compose.sog import build_sog
-
-    linear = variant.model_copy(update={"controller": "linear", "name": f"{variant.name}_linear"})
-    derivation = derive(build_sog(linear))
-    target = cache_dir() / "generated" / derivation.prefix
-    write_folder_atomically(target, emit(derivation, render_certificate(prove(derivation))))
-    return target
+def linear_companion(variant: Variant) -> Variant:
+    """The same rig with ``controller: linear`` (the P-V design), composed by the pipeline."""
+    return variant.model_copy(update={"controller": "linear", "name": f"{variant.name}_linear"})
 
 
 HSEA_FILTER_HZ = 24.0  # rate filters of the HSEA sensors (second order)
@@ -631,17 +623,24 @@ def hsea_run(plant, controller, reference, duration: float, seed: int = 1, progr
 
 
 def hsea_contact(generated: Path, variant: Variant, contact, progress=None, duration: float = HSEA_DURATION,
-                 runs: tuple[str, ...] = ("impedance", "baseline", "linear")) -> ScenarioResult:  # fmt: skip
+                 runs: tuple[str, ...] = ("impedance", "baseline", "linear"),
+                 companions: Mapping[str, Path] | None = None) -> ScenarioResult:  # fmt: skip
     """Quintic load move 0.10 -> 0.32 m into an obstacle at 0.30 m, hold, back (P-VI Figs. 5-9);
-    VDC + impedance vs VDC without it (D_d = 0) vs the P-V linear controller with PBIC."""
+    VDC + impedance vs VDC without it (D_d = 0) vs the P-V linear controller with PBIC
+    (``companions["linear"]``: its generated folder, see ``pipeline.run_scenario``)."""
     from vdc_compose.sim.hsea_plant import HseaPlant, HseaPlantOptions
+
+    companions = companions or {}
+    if "linear" in runs and "linear" not in companions:
+        raise ValueError("the 'linear' run needs the composed linear controller: run the scenario through "
+                         "pipeline.run_scenario, or pass companions={'linear': folder}")  # fmt: skip
 
     joint = variant.actuators[0].joint
     reference = PointToPoint.through([[HSEA_START], [HSEA_GOAL], [HSEA_START]], list(HSEA_MOVES))
     makers = {
         "impedance": lambda: _hsea_controller(generated),
         "baseline": lambda: _hsea_controller(generated, **{f"references.impedance_{joint}": 0.0}),
-        "linear": lambda: _hsea_controller(_compose_linear(variant)),
+        "linear": lambda: _hsea_controller(companions["linear"]),
     }
     result = ScenarioResult("", variant.name)
     for i, name in enumerate(runs):
@@ -704,4 +703,5 @@ def hsea_soft_contact(generated: Path, variant: Variant, progress=None, **kwargs
 
 
 for _fn in (hsea_stiff_contact, hsea_soft_contact):
-    SCENARIOS[_fn.__name__] = Scenario(_fn.__name__, "hsea_1dof", _fn.__doc__.split("\n")[0], _fn)
+    SCENARIOS[_fn.__name__] = Scenario(_fn.__name__, "hsea_1dof", _fn.__doc__.split("\n")[0], _fn,
+                                       {"linear": linear_companion})
