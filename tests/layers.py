@@ -10,12 +10,15 @@ import ast
 from pathlib import Path
 
 # Lowest first: a module may import its own layer and the layers below it (DESIGN.md, Layout).
+# The kinds sit on the variant format's parts (schema.py) and below the format itself (its
+# unions), the loader and the SOG, which build their unions, nodes and checks from the registry.
 # runtime sits below codegen because codegen's stack measurement shares the build cache folder.
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("symbolic", "proof_terms"),
+    ("variant.schema",),
+    ("kinds",),
     ("variant", "urdf"),
     ("sog",),
-    ("subsystems",),
     ("derive",),
     ("prove",),
     ("runtime",),

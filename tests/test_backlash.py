@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from conftest import VARIANTS
 
+from vdc_compose.kinds.references import backlash_inverse
 from vdc_compose.pipeline import derive_variant
-from vdc_compose.subsystems.references import backlash_inverse
 
 BACKLASH = VARIANTS / "hiab033_backlash.yaml"
 

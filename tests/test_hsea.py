@@ -14,6 +14,7 @@ import pytest
 from conftest import REPO, VARIANTS
 from test_prove import failures, rewrite_output
 
+from vdc_compose.kinds import series_elastic
 from vdc_compose.pipeline import compose, derive_variant
 from vdc_compose.prove import prove
 from vdc_compose.sim.hsea_plant import (
@@ -25,7 +26,6 @@ from vdc_compose.sim.hsea_plant import (
     pv_natural_frequency_hz,
     two_mass_frequencies_hz,
 )
-from vdc_compose.subsystems import series_elastic
 from vdc_compose.variant import load_variant
 
 HSEA = VARIANTS / "hsea_1dof.yaml"

@@ -16,11 +16,11 @@ import pytest
 from conftest import FLAGSHIP, REPO, VARIANTS
 
 from vdc_compose.codegen.proof import render_certificate
+from vdc_compose.kinds.model import Param
 from vdc_compose.pipeline import ProofRefuted, compose, derive_variant
 from vdc_compose.proof_terms import call, symbols_for
 from vdc_compose.prove import prove
 from vdc_compose.sog.graph import Cut, Node
-from vdc_compose.subsystems.protocol import Param
 
 
 @pytest.fixture
@@ -197,7 +197,7 @@ def test_refutes_a_dangling_cut(derivation):
 
 
 def test_compose_refuses_refuted_variant_and_writes_nothing(tmp_path, monkeypatch):
-    import vdc_compose.subsystems.rigid_link as rigid_link
+    import vdc_compose.kinds.rigid_link as rigid_link
 
     # kinematics that forget the lever arm of the joint placement (w x r)
     original = rigid_link.velocity_to_child
@@ -210,7 +210,7 @@ def test_compose_refuses_refuted_variant_and_writes_nothing(tmp_path, monkeypatc
 
 def test_cli_compose_refuted_exits_1_naming_the_term(tmp_path):
     script = (
-        "import sys, vdc_compose.subsystems.rigid_link as r\n"
+        "import sys, vdc_compose.kinds.rigid_link as r\n"
         "o = r.velocity_to_child\n"
         "r.velocity_to_child = lambda R, p, V: o(R, 0 * p, V)\n"
         "from vdc_compose.cli import main\n"

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from vdc_compose.subsystems.hydraulic_cylinder import CYLINDER_NAMES, FRICTION_NAMES
+from vdc_compose.kinds.hydraulic_cylinder import CYLINDER_NAMES, FRICTION_NAMES
 from vdc_compose.symbolic.rigid_body import INERTIAL_PARAMETER_NAMES
 
 ACTUATORS = ("slew_actuator", "lift_cylinder", "tilt_cylinder")

@@ -12,8 +12,8 @@ import pytest
 from conftest import SHIPPED
 
 from vdc_compose.derive import Accumulate
+from vdc_compose.kinds.model import Copy, Kernel
 from vdc_compose.pipeline import derive_variant
-from vdc_compose.subsystems.protocol import Copy, Kernel
 
 
 def execute_plan(derivation, sensors: dict, references: dict) -> dict:

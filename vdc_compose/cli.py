@@ -350,7 +350,7 @@ def schema() -> None:
 
     Example: vdc-compose schema > variant.schema.json
     """
-    from vdc_compose.variant.schema import Variant
+    from vdc_compose.variant.format import Variant
 
     typer.echo(json.dumps(Variant.model_json_schema(), indent=2))
 

@@ -10,18 +10,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from vdc_compose.sog.graph import SOG
-from vdc_compose.subsystems import (
-    cylinder_actuator,
-    fixed_base,
-    floating_base,
-    passive_chain,
-    rigid_link,
-    series_elastic,
-    tool_object,
-)
-from vdc_compose.subsystems import references as reference_laws
-from vdc_compose.subsystems.protocol import Copy, Kernel, Ref, Signal, SubsystemModel
+from vdc_compose.kinds.model import Copy, Kernel, Ref, Signal, SubsystemModel
+from vdc_compose.kinds.protocol import BuildContext
+from vdc_compose.kinds.registry import controller_kind, kind_of, kind_of_node
+from vdc_compose.sog.graph import SOG, located
 
 
 @dataclass(frozen=True)
@@ -41,7 +33,7 @@ class Derivation:
     plan: tuple[Kernel | Accumulate | Copy, ...]  # in execution order
     sensors: tuple[Signal, ...]
     references: tuple[Signal, ...]
-    controller: str = "vdc"  # "linear": the P-V design of a series elastic actuator (no certificate)
+    controller: str = "vdc"  # else the tag of a controller kind without a certificate (kinds/registry.py)
 
     def subsystem(self, name: str) -> SubsystemModel:
         return next(s for s in self.subsystems if s.name == name)
@@ -51,42 +43,44 @@ class Derivation:
         return tuple(step for step in self.plan if isinstance(step, Kernel))
 
 
-BASES = {"fixed": fixed_base.build, "floating": floating_base.build}
+def _shared_sensors(kinds) -> list[Signal]:
+    """Variant-wide sensors (supply and tank pressure), once each, in the kinds' order."""
+    return list({signal.name: signal for kind in kinds for signal in kind.shared_sensors}.values())
 
 
-def _build_actuator(actuator, sog: SOG, prefix: str, dt: float):
-    link = sog.link_of_joint(actuator.joint)
-    filter_hz = sog.variant.control.force_derivative_filter_hz
-    if actuator.kind == "series_elastic_cylinder":
-        return series_elastic.build(actuator, link, prefix, dt, filter_hz)
-    return cylinder_actuator.build(actuator, link, prefix, dt, filter_hz)
-
-
-def _derive_linear(sog: SOG, prefix: str, dt: float) -> Derivation:
-    """The P-V linear controller of a series elastic actuator: one kernel, no VDC plan."""
-    actuator = next(a for a in sog.variant.actuators if a.kind == "series_elastic_cylinder")
-    model = series_elastic.build_linear(actuator, sog.link_of_joint(actuator.joint), prefix, dt)
-    sensors = [*model.sensors, *(Signal(name, "Pa", text) for name, text in cylinder_actuator.SHARED_SENSORS)]
-    return Derivation(sog, prefix, dt, (model,), tuple(model.kernels), tuple(sensors), tuple(model.references),
-                      controller="linear")
+def _derive_controller(sog: SOG, ctx: BuildContext) -> Derivation:
+    """A controller kind other than the VDC plan (the P-V linear design): its one model."""
+    kind = controller_kind(sog.variant.controller)
+    model = located(sog.variant, kind.build, sog.variant, ctx)
+    sensors = [*model.sensors, *_shared_sensors([kind])]
+    return Derivation(sog, ctx.prefix, ctx.dt, (model,), tuple(model.kernels), tuple(sensors),
+                      tuple(model.references), controller=sog.variant.controller)  # fmt: skip
 
 
 def derive(sog: SOG) -> Derivation:
+    """Ask every node's kind for its model, then order the kernels: velocities root to leaf,
+    forces leaf to root (children's forces summed into their parents), actuators last."""
     variant = sog.variant
     prefix = variant.name
     dt = 1.0 / variant.control.rate_hz
-    if variant.controller == "linear":
-        return _derive_linear(sog, prefix, dt)
-    base = BASES[variant.base.kind](variant.base, prefix)
-    links = sog.links_root_to_leaf()
-    reference_model = reference_laws.build(variant, links, prefix)
-    link_models = [rigid_link.build(link, link.parent, prefix, dt) for link in links]
-    # The tool object hangs at a leaf: forward after the links, backward before them.
-    tool_models = [tool_object.build(variant.tool, prefix, dt)] if variant.tool is not None else []
-    passive_chain.attach(variant, links, link_models, tool_models[0] if tool_models else None, prefix)
-    actuator_models = [_build_actuator(actuator, sog, prefix, dt) for actuator in variant.actuators]
-    environment_models = [series_elastic.build_environment(a, sog.link_of_joint(a.joint), prefix)
-                          for a in variant.actuators if a.kind == "series_elastic_cylinder"]  # fmt: skip
+    ctx = BuildContext(sog, prefix, dt, variant.control.force_derivative_filter_hz, kind_of)
+    if variant.controller != "vdc":
+        return _derive_controller(sog, ctx)
+    reference_kind = kind_of(variant.reference)
+    kinds = {node.name: kind_of_node(node) for node in sog.nodes}
+    models = {node.name: located(variant, kinds[node.name].build, node.model, ctx) for node in sog.nodes}
+    for kind in dict.fromkeys(kinds.values()):  # cross-node wiring (passive chains), once per kind
+        if kind.finish is not None:
+            located(variant, kind.finish, models, ctx)
+    reference_model = located(variant, reference_kind.build, variant.reference, ctx)
+
+    def role(name: str) -> list[SubsystemModel]:
+        return [models[n.name] for n in sog.nodes if kinds[n.name].role == name]
+
+    (base,) = role("base")
+    links = [models[link.name] for link in sog.links_root_to_leaf()]
+    tools, environments, actuators = role("tool"), role("environment"), role("actuator")
+    parent = {cut.driven: cut.driving for cut in sog.cuts if cut.kind == "vcp"}
 
     plan: list[Kernel | Accumulate | Copy] = [
         Copy(target, source, i) for target, sources in base.gathers for i, source in enumerate(sources)
@@ -97,28 +91,19 @@ def derive(sog: SOG) -> Derivation:
     plan += reference_model.kernels
     plan += [Copy(target, source, 0, i) for target, source, i in reference_model.scatters]
     # (a passive chain's constraint solve runs just before its first link's forward kernel)
-    plan += [k for m in (*link_models, *tool_models) for k in m.kernels if k.role in ("passive_chain", "forward")]
-    plan += [k for m in (*link_models, *tool_models) for k in m.kernels if k.role == "adapt"]
-    for model in tool_models:
+    plan += [k for m in (*links, *tools) for k in m.kernels if k.role in ("passive_chain", "forward")]
+    plan += [k for m in (*links, *tools) for k in m.kernels if k.role == "adapt"]
+    # Leaf to root: the leaves hung from a link (tool objects, environment cuts) before the links.
+    for model in (*tools, *environments, *reversed(links)):
         plan += [k for k in model.kernels if k.role == "backward"]
-        plan.append(Accumulate(Ref("buffer", variant.tool.parent, "child_sum", 6),
-                               Ref("buffer", model.name, "to_parent", 6)))  # fmt: skip
-    for model in environment_models:  # the load's environment cut {G}: its ^G F_r into the load's sum
-        plan += model.kernels
-        load = next(c.driving for c in sog.cuts if c.driven == model.name)
-        plan.append(Accumulate(Ref("buffer", load, "child_sum", 6), Ref("buffer", model.name, "to_parent", 6)))
-    for link, model in reversed(list(zip(links, link_models))):
-        plan += [k for k in model.kernels if k.role == "backward"]
-        if link.parent != variant.base.name:
-            plan.append(
-                Accumulate(Ref("buffer", link.parent, "child_sum", 6),
-                           Ref("buffer", link.name, "to_parent", 6))
-            )  # fmt: skip
-    plan += [k for m in actuator_models for k in m.kernels if k.role == "control"]
-    plan += [k for m in actuator_models for k in m.kernels if k.role != "control"]
+        if parent[model.name] != sog.root:
+            plan.append(Accumulate(Ref("buffer", parent[model.name], "child_sum", 6),
+                                   Ref("buffer", model.name, "to_parent", 6)))  # fmt: skip
+    plan += [k for m in actuators for k in m.kernels if k.role == "control"]
+    plan += [k for m in actuators for k in m.kernels if k.role != "control"]
 
-    models = (base, reference_model, *link_models, *tool_models, *environment_models, *actuator_models)
-    sensors = [s for m in models for s in m.sensors]
-    sensors += [Signal(name, "Pa", text) for name, text in cylinder_actuator.SHARED_SENSORS]
-    references = [s for m in models for s in m.references]
-    return Derivation(sog, prefix, dt, models, tuple(plan), tuple(sensors), tuple(references))
+    ordered = (base, reference_model, *links, *tools, *environments, *actuators)
+    sensors = [s for m in ordered for s in m.sensors]
+    sensors += _shared_sensors([*kinds.values(), reference_kind])
+    references = [s for m in ordered for s in m.references]
+    return Derivation(sog, prefix, dt, ordered, tuple(plan), tuple(sensors), tuple(references))

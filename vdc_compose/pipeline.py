@@ -21,7 +21,7 @@ from vdc_compose.derive import Derivation, derive
 from vdc_compose.prove import Certificate, prove
 from vdc_compose.sog import build_sog
 from vdc_compose.variant import load_variant
-from vdc_compose.variant.schema import Variant
+from vdc_compose.variant.format import Variant
 
 
 @dataclass(frozen=True)

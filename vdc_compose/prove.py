@@ -20,6 +20,7 @@ import casadi as ca
 import numpy as np
 
 from vdc_compose.derive import Derivation
+from vdc_compose.kinds.registry import BY_NAME, controller_kind, kind_named, kind_of, kind_of_node
 from vdc_compose.proof_terms import Identity, Ledger, Term, call, identity_function, symbols_for
 from vdc_compose.sog.graph import SOG, Cut
 
@@ -95,68 +96,15 @@ class LedgerContext:
         return next((c for c in self.sog.cuts if c.kind == "port" and c.joint == joint), None)
 
     def driving_terms(self, cut: Cut) -> list[Term]:
-        """``-p[cut] + port[joint]``: the driving side's VPF rewritten by the cut identity."""
-        terms = [Term("vpf", cut.name, -1)]
-        node = self.sog.node(cut.driven)
-        if node.kind == "rigid_link" and not node.model.joint.passive:
-            terms.append(Term("port", f"port_{cut.joint}", +1))
-        return terms
+        """The driving side's VPF at ``cut`` rewritten by the cut identity of the driven side's
+        kind (a link on an actuated joint: ``-p[cut] + port[joint]``); by default ``-p[cut]``."""
+        rewrite = kind_of_node(self.sog.node(cut.driven)).cut_terms
+        return rewrite(self, cut) if rewrite is not None else [Term("vpf", cut.name, -1)]
 
     # -- identities shared by several kinds ------------------------------------------
     def cut_identity(self, cut: Cut) -> Identity:
-        """At the joint of ``cut``: ``e_P^T U (F_r - F) = p[cut] - (qdot_r - qdot)(tau_r - tau)``.
-
-        Uses the child's own forward kinematics (V = U^T V_P + z qdot) and backward force
-        map (to_parent = U F_r, tau_r = z^T F_r), so the VPF at the cut seen from the parent
-        equals the child's VPF minus the actuator port (VDC_NOTES sec. 4).
-        """
-        child = cut.driven
-        node = self.sog.node(child)
-        if node.kind == "tool_object":
-            from vdc_compose.subsystems import tool_object
-
-            return tool_object.cut_identity(self, cut)
-        if node.kind == "environment":
-            from vdc_compose.subsystems import series_elastic
-
-            return series_elastic.environment_cut_identity(self, cut)
-        forward, backward = self.kernel(child, "forward"), self.kernel(child, "backward")
-        fsym = symbols_for(forward, child)
-        passive = node.model.joint.passive
-        inputs = dict(fsym)
-        if passive and self._wired_to_measured_velocity(child):
-            # A passive joint has no actuator lemma to close its port: the port must vanish,
-            # which it does exactly when the link's required joint velocity is wired to the
-            # measured one (qdot_r = qdot, rigid_link.required_joint_motion).
-            inputs["dq_r"] = fsym["dq"]
-            del fsym["dq_r"]
-        fout = call(forward, inputs)
-        bsym = symbols_for(backward, child)
-        force_error = ca.SX.sym(f"{child}.force_error", 6)
-        shared = {k: fsym[k] for k in ("origin_rotation", "origin_translation", "q") if k in bsym}
-        bout = call(backward, {**bsym, **shared, "joint_rotation": fout["joint_rotation"],
-                               "F_star_r": force_error, "child_sum": ca.SX.zeros(6)})  # fmt: skip
-        parent_error = fsym["V_r_parent"] - fsym["V_parent"]
-        child_error = fout["V_r"] - fout["V"]
-        joint_rate_error = inputs["dq_r"] - inputs["dq"]
-        lhs = parent_error.T @ bout["to_parent"]
-        p_cut = child_error.T @ force_error
-        port = 0 if passive else joint_rate_error * bout["tau_r"]
-        free = [*fsym.values(), *(bsym[k] for k in bsym if k not in shared and k not in
-                                  ("joint_rotation", "F_star_r", "child_sum")), force_error]  # fmt: skip
-        fn = identity_function(f"cut_{cut.name}", free, lhs - (p_cut - port),
-                               ca.fabs(lhs) + ca.fabs(p_cut) + ca.fabs(port))  # fmt: skip
-        if passive:
-            name = (f"cut {cut.name}: e^T U (F_r - F) = p[{cut.name}]; passive joint {cut.joint} has no port, "
-                    "so its (qdot_r - qdot)(tau_r - tau) must vanish (qdot_r = qdot)")
-        else:
-            name = f"cut {cut.name}: e^T U (F_r - F) = p[{cut.name}] - port[port_{cut.joint}]"
-        return Identity(name, fn, self.sampler(free, child))
-
-    def _wired_to_measured_velocity(self, link: str) -> bool:
-        kernel = next(k for k in self.model(link).kernels if k.role == "forward")
-        names = [kernel.function.name_in(i) for i in range(kernel.function.n_in())]
-        return kernel.args[names.index("dq_r")] == kernel.args[names.index("dq")]
+        """The identity at ``cut``, as the kind of its driven side states it (registry)."""
+        return kind_of_node(self.sog.node(cut.driven)).cut_identity(self, cut)
 
     def projection_identity(self, owner: str, role: str, group: str, output: str) -> Identity:
         """The projected update never leaves [lower, upper], whatever s (Zhu Def. 2.11)."""
@@ -268,7 +216,7 @@ def check_graph(sog: SOG) -> list[str]:
     """The SOG must be a directed tree rooted at the base; each port has one driver."""
     failures: list[str] = []
     names = [n.name for n in sog.nodes]
-    kinds = {n.name: n.kind for n in sog.nodes}
+    kinds = {n.name: kind_of_node(n).role for n in sog.nodes}
     bodies = [n for n in names if kinds[n] != "actuator"]
     incoming: dict[str, list[Cut]] = defaultdict(list)
     for cut in sog.cuts:
@@ -303,7 +251,7 @@ def check_graph(sog: SOG) -> list[str]:
             failures.append(f"{name}: two drivers ({', '.join(c.driving for c in cuts)}); "
                             "a cut has exactly one driving side")  # fmt: skip
     for node in sog.nodes:
-        if node.kind == "actuator" and not any(c.driving == node.name for c in sog.cuts):
+        if kinds[node.name] == "actuator" and not any(c.driving == node.name for c in sog.cuts):
             failures.append(f"{node.name}: actuator drives no joint")
     return sorted(set(failures), key=failures.index)
 
@@ -337,67 +285,47 @@ def _check_cancellation(ledgers: list[Ledger], sog: SOG) -> list[CutResult]:
     return results
 
 
+GUARDS_INACTIVE = (
+    "The guards (pressure clamps, stroke margins, Jacobian floor, saturation) are inactive: "
+    "the proof holds while no status bit other than 0 is raised"
+)
+
+
 def prove(derivation: Derivation, sog: SOG | None = None, seed: int = 20261214) -> Certificate:
     """Check every ledger and the graph-level cancellation; never raises on a refutation."""
-    from vdc_compose.subsystems import (
-        cylinder_actuator,
-        fixed_base,
-        floating_base,
-        references,
-        rigid_link,
-        series_elastic,
-        tool_object,
-    )
-
     start = time.perf_counter()
     sog = sog or derivation.sog
     certificate = Certificate(derivation.prefix)
-    if derivation.controller == "linear":
-        certificate.uncertified = series_elastic.NO_CERTIFICATE
+    if derivation.controller != "vdc":
+        certificate.uncertified = controller_kind(derivation.controller).uncertified
         return certificate
     certificate.graph_failures = check_graph(sog)
     if certificate.graph_failures:
         certificate.seconds = time.perf_counter() - start
         return certificate
-    ledger_of = {"fixed_base": fixed_base.ledger, "floating_base": floating_base.ledger,
-                 "rigid_link": rigid_link.ledger, "tool_object": tool_object.ledger,
-                 "actuator": cylinder_actuator.ledger, "environment": series_elastic.environment_ledger}  # fmt: skip
-    actuator_ledger = {"series_elastic_cylinder": series_elastic.ledger}
     ctx = LedgerContext(derivation, sog)
     rng = np.random.default_rng(seed)
-    for node in sog.nodes:
-        kind_ledger = actuator_ledger.get(getattr(node.model, "kind", ""), ledger_of[node.kind])
-        book = (kind_ledger if node.kind == "actuator" else ledger_of[node.kind])(ctx, node)
+    kinds = [kind_of_node(node) for node in sog.nodes]
+    for node, kind in zip(sog.nodes, kinds):
+        book = kind.ledger(ctx, node)
         certificate.ledgers.append(book)
         for identity in book.identities:
             certificate.identities.append(_check_identity(identity, book.subsystem, rng))
     sog_names = {n.name for n in sog.nodes}
-    for model in derivation.subsystems:  # reference laws: conditions, no power terms
-        if model.name not in sog_names and model.kind.endswith("_reference"):
-            book = references.ledger(ctx, model)
+    for model in derivation.subsystems:  # reference laws, outside the SOG: conditions, no power terms
+        if model.name not in sog_names and model.kind in BY_NAME and kind_named(model.kind).role == "reference":
+            book = kind_named(model.kind).ledger(ctx, model)
             certificate.ledgers.append(book)
             for identity in book.identities:
                 certificate.identities.append(_check_identity(identity, book.subsystem, rng))
     certificate.cuts = _check_cancellation(certificate.ledgers, sog)
-    certificate.assumptions = [
-        "Hydraulic cylinder lemma (P-II eqs. 74-75): with u_f = u_fd the pressure dynamics "
-        "fdot_p = beta [u_f - (A_a/x_a + A_b/x_b) xdot] give nudot <= -k_f e_f^2 - k_x (xdot_r - xdot) e_f; "
-        "taken from the reference, its precondition u_f = u_fd is checked above",
-        "Cylinders are massless links of their triangle (VDC_NOTES sec. 6); the rack body is part "
-        "of the rack-and-pinion actuator",
-        "Valve spool dynamics neglected (high-bandwidth servo valves, P-II eq. 17)",
-        "The guards (pressure clamps, stroke margins, Jacobian floor, saturation) are inactive: "
-        "the proof holds while no status bit other than 0 is raised",
-    ]
+    kinds.append(kind_of(sog.variant.reference))
+    certificate.assumptions = list(dict.fromkeys(a for kind in kinds for a in kind.assumptions))
+    certificate.assumptions.append(GUARDS_INACTIVE)
     certificate.assumptions += list(dict.fromkeys(a for book in certificate.ledgers for a in book.assumptions))
-    if any(link.joint.passive for link in sog.variant.links):
-        certificate.assumptions.append(
-            "Passive joints: the required velocity is the measured one (qdot_r = qdot, so the port "
-            "(qdot_r - qdot)(tau_r - tau) is zero, checked above) and the required acceleration is the "
-            "one that makes the required torque vanish (P-I eq. 46, passive_chain.py); the proof takes "
-            "it as the passive joints' true acceleration, which it is for frictionless pins (P-I "
-            "Assumption 1) and a matching model"
-        )
+    for kind in dict.fromkeys(kinds):
+        if kind.closing_assumptions is not None:
+            certificate.assumptions += kind.closing_assumptions(sog.variant)
     certificate.seconds = time.perf_counter() - start
     return certificate
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from xml.sax.saxutils import quoteattr
 
-from vdc_compose.variant.schema import Variant
+from vdc_compose.variant.format import Variant
 
 
 def _vec(values) -> str:

@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from vdc_compose.derive import Derivation
-from vdc_compose.subsystems.protocol import Copy, Kernel, Ref, Signal
+from vdc_compose.kinds.model import Copy, Kernel, Ref, Signal
 
 STATUS_BITS = (
     ("not_initialized", "step called before a successful init (or with a NULL pointer)"),

@@ -14,7 +14,7 @@ import numpy as np
 
 from vdc_compose.codegen.kernels import generate_subsystem_source
 from vdc_compose.derive import Derivation
-from vdc_compose.subsystems.rigid_link import joint_transform
+from vdc_compose.kinds.rigid_link import joint_transform
 from vdc_compose.symbolic.rigid_body import SpatialInertia
 from vdc_compose.symbolic.spatial import rot_rpy, skew
 

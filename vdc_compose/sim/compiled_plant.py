@@ -28,43 +28,33 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from vdc_compose.kinds.protocol import CASADI_MATH
+from vdc_compose.kinds.registry import kind_of
 from vdc_compose.runtime.build import CompileError, cache_dir, compiler
 from vdc_compose.sim.forward_dynamics import TreeDynamics
 from vdc_compose.sim.plant import ArmPlant
-from vdc_compose.variant.schema import (
-    HelicalRotaryActuator,
-    LinearCylinderActuator,
-    RackAndPinionActuator,
-    TriangleCylinderActuator,
-)
 
 COMPILE_FLAGS = ("-O2", "-fPIC", "-shared")
 _LIBRARIES: dict[Path, ctypes.CDLL] = {}  # loaded once per process
 
 
 def transmission(actuator):
-    """Symbolic ``q -> (x, dx/dq)`` of ``actuator``, as ``sim.plant._transmission``."""
-    if isinstance(actuator, TriangleCylinderActuator):
-        m, closed = actuator.mount, actuator.cylinder.closed_length
+    """Symbolic ``q -> (x, dx/dq)`` of ``actuator``: its kind's plant part, in CasADi."""
+    plant = _plant_part(actuator)
+    if plant is None:
+        raise NotImplementedError(
+            f"compiled plant: no symbolic transmission for actuator '{actuator.name}' of kind "
+            f"'{actuator.kind}'; use the Python plant (ArmPlant) for this variant"
+        )
+    return plant(actuator, CASADI_MATH)
 
-        def position(q):
-            angle = q + m.phi0
-            length = ca.sqrt(m.a**2 + m.b**2 - 2 * m.a * m.b * ca.cos(angle))
-            return length - closed, m.a * m.b * ca.sin(angle) / length
 
-        return position
-    if isinstance(actuator, RackAndPinionActuator):
-        mid, up = actuator.cylinder.stroke / 2, actuator.gear_ratio
-        return lambda q: (mid + up * q, ca.SX(up))
-    if isinstance(actuator, LinearCylinderActuator):
-        return lambda q: (actuator.offset + q, ca.SX(1.0))
-    if isinstance(actuator, HelicalRotaryActuator):  # helical gear, ideal (P-IV eqs. 12-14, 27-29)
-        mid, lead = actuator.cylinder.stroke / 2, actuator.gear_ratio
-        return lambda q: (mid + lead * q, ca.SX(lead))
-    raise NotImplementedError(
-        f"compiled plant: no symbolic transmission for actuator '{actuator.name}' of kind "
-        f"'{actuator.kind}'; use the Python plant (ArmPlant) for this variant"
-    )
+def _plant_part(actuator):
+    """The plant part of the actuator's registered kind; None for an unregistered one."""
+    try:
+        return kind_of(actuator).plant
+    except LookupError:
+        return None
 
 
 def _root(dp):
@@ -333,7 +323,7 @@ def bench(variant_path: Path, seconds: float = 1.0) -> dict:
 
     variant = load_variant(variant_path)
     motion = None
-    if variant.base.kind == "floating":
+    if kind_of(variant.base).moving_base:
         from vdc_compose.sim.platform import PlatformMotion
 
         motion = PlatformMotion()  # the floating_base_waves platform

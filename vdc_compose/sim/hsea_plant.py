@@ -21,7 +21,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from vdc_compose.sim.plant import end_stop_force, valve_flows
-from vdc_compose.variant.schema import SeriesElasticActuator, Variant
+from vdc_compose.variant.format import Variant
+from vdc_compose.variant.schema import SeriesElasticActuator
 
 
 @dataclass(frozen=True)

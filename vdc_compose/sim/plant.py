@@ -15,14 +15,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from vdc_compose.kinds.protocol import PYTHON_MATH
+from vdc_compose.kinds.registry import kind_of
 from vdc_compose.urdf import to_urdf
-from vdc_compose.variant.schema import (
-    HelicalRotaryActuator,
-    LinearCylinderActuator,
-    RackAndPinionActuator,
-    TriangleCylinderActuator,
-    Variant,
-)
+from vdc_compose.variant.format import Variant
 
 
 @dataclass(frozen=True)
@@ -65,24 +61,19 @@ class ActuatorPlant:
 
 
 def _transmission(actuator):
-    if isinstance(actuator, TriangleCylinderActuator):
-        m, closed = actuator.mount, actuator.cylinder.closed_length
+    """``q -> (x, dx/dq)`` of ``actuator``: its kind's plant part, in floats."""
+    plant = _plant_part(actuator)
+    if plant is None:
+        raise TypeError(f"no plant model for actuator kind {actuator.kind}")
+    return plant(actuator, PYTHON_MATH)
 
-        def position(q):
-            angle = q + m.phi0
-            length = math.sqrt(m.a**2 + m.b**2 - 2 * m.a * m.b * math.cos(angle))
-            return length - closed, m.a * m.b * math.sin(angle) / length
 
-        return position
-    if isinstance(actuator, RackAndPinionActuator):
-        mid, up = actuator.cylinder.stroke / 2, actuator.gear_ratio
-        return lambda q: (mid + up * q, up)
-    if isinstance(actuator, LinearCylinderActuator):
-        return lambda q: (actuator.offset + q, 1.0)
-    if isinstance(actuator, HelicalRotaryActuator):  # helical gear, ideal (P-IV eqs. 12-14, 27-29)
-        mid, lead = actuator.cylinder.stroke / 2, actuator.gear_ratio
-        return lambda q: (mid + lead * q, lead)
-    raise TypeError(f"no plant model for actuator kind {actuator.kind}")
+def _plant_part(actuator):
+    """The plant part of the actuator's registered kind; None for an unregistered one."""
+    try:
+        return kind_of(actuator).plant
+    except LookupError:
+        return None
 
 
 @dataclass

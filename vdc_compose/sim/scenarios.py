@@ -18,7 +18,7 @@ from vdc_compose.sim.closed_loop import ProportionalController, Trace, VdcLoopCo
 from vdc_compose.sim.gear_backlash import BACKLASH_SUBSTEPS
 from vdc_compose.sim.plant import ArmPlant, PlantOptions
 from vdc_compose.sim.trajectories import PointToPoint
-from vdc_compose.variant.schema import Variant
+from vdc_compose.variant.format import Variant
 
 # Plant parameters off by 0.9-1.1x against the controller's model (the robustness tests
 # of the XS 031 study, HYDRAULIC_CRANE_PARAMETERS.md): heavier, less friction, a faster

@@ -8,29 +8,22 @@ exactly one driving and one driven side (VDC_NOTES section 4).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Literal
 
+from vdc_compose.kinds.protocol import EntryError
+from vdc_compose.kinds.registry import controller_kind, kind_named, kind_of
+from vdc_compose.variant.format import Variant
 from vdc_compose.variant.loader import format_path, variant_error
-from vdc_compose.variant.schema import (
-    HelicalRotaryActuator,
-    LinearCylinderActuator,
-    Link,
-    RackAndPinionActuator,
-    SeriesElasticActuator,
-    TriangleCylinderActuator,
-    Variant,
-)
-
-NodeKind = Literal["fixed_base", "floating_base", "rigid_link", "tool_object", "actuator", "environment"]
+from vdc_compose.variant.schema import Link
 
 
 @dataclass(frozen=True)
 class Node:
     name: str
-    kind: NodeKind
+    kind: str  # the kind's node label (picture, manifest): its name, or its role for actuators
     model: object  # the schema object the subsystem is built from
+    part: str = ""  # the registered kind (kinds/registry.py); "" = the kind of ``model``
 
 
 @dataclass(frozen=True)
@@ -62,14 +55,14 @@ class SOG:
         while frontier:
             parent = frontier.pop(0)
             for cut in self.cuts:
-                if cut.kind == "vcp" and cut.driving == parent and self.node(cut.driven).kind == "rigid_link":
+                if cut.kind == "vcp" and cut.driving == parent and isinstance(self.node(cut.driven).model, Link):
                     order.append(self.node(cut.driven).model)
                     frontier.append(cut.driven)
         return tuple(order)
 
     def actuator_of(self, joint: str):
         for node in self.nodes:
-            if node.kind == "actuator" and node.model.joint == joint:
+            if node.kind == "actuator" and node.model.joint == joint:  # the role label, not a kind
                 return node.model
         return None
 
@@ -92,10 +85,12 @@ def build_sog(variant: Variant) -> SOG:
             )  # fmt: skip
     _check_tree(variant, links, base)
 
-    nodes = [Node(base, f"{variant.base.kind}_base", variant.base)]
+    base_kind = kind_of(variant.base)
+    nodes = [Node(base, base_kind.node_label, variant.base, base_kind.name)]
     cuts: list[Cut] = []
     for link in variant.links:
-        nodes.append(Node(link.name, "rigid_link", link))
+        link_kind = kind_of(link)
+        nodes.append(Node(link.name, link_kind.node_label, link, link_kind.name))
         cuts.append(
             Cut(f"vcp_{link.joint.name}", "vcp", link.parent, link.name, f"B_{link.joint.name}",
                 link.joint.name)
@@ -122,8 +117,10 @@ def build_sog(variant: Variant) -> SOG:
                 "a joint has exactly one actuator (a cut with two drivers)",
             )  # fmt: skip
         driven_by[actuator.joint] = actuator.name
-        _check_transmission(variant, k, actuator, link)
-        nodes.append(Node(actuator.name, "actuator", actuator))
+        actuator_kind = kind_of(actuator)
+        if actuator_kind.check is not None:
+            located(variant, actuator_kind.check, variant, k, actuator, link)
+        nodes.append(Node(actuator.name, actuator_kind.node_label, actuator, actuator_kind.name))
         cuts.append(
             Cut(f"port_{actuator.joint}", "port", actuator.name, link.name,
                 f"joint_{actuator.joint}", actuator.joint)
@@ -134,17 +131,18 @@ def build_sog(variant: Variant) -> SOG:
             raise variant_error(variant, ("tool", "parent"),
                                 f"'{tool.parent}' is not a link (links: {', '.join(links)}); "
                                 "the tool hangs from a link")  # fmt: skip
-        nodes.append(Node(tool.name, "tool_object", tool))
+        tool_kind = kind_of(tool)
+        nodes.append(Node(tool.name, tool_kind.node_label, tool, tool_kind.name))
         cuts.append(Cut(f"vcp_{tool.name}", "vcp", tool.parent, tool.name, f"T_{tool.name}", ""))
-    for actuator in variant.actuators:
-        if isinstance(actuator, SeriesElasticActuator):  # the load's environment cut {G} (P-VI eq. 12)
-            load = joints[actuator.joint][1]
-            name = environment_name(load.name)
-            nodes.append(Node(name, "environment", actuator))
-            cuts.append(Cut(f"vcp_{name}", "vcp", load.name, name, f"G_{load.name}", ""))
-    if variant.controller == "linear" and sum(isinstance(a, SeriesElasticActuator) for a in variant.actuators) != 1:
-        raise variant_error(variant, ("controller",), "controller 'linear' is the P-V design of one series elastic "
-                            "actuator; the variant needs exactly one actuator of kind series_elastic_cylinder")
+    for actuator in variant.actuators:  # nodes a kind adds beside its own (an environment cut)
+        extra = kind_of(actuator).extra_nodes
+        for added in extra(actuator, joints[actuator.joint][1]) if extra is not None else ():
+            nodes.append(Node(added.name, kind_named(added.kind).node_label, actuator, added.kind))
+            cuts.append(Cut(added.cut, "vcp", added.driving, added.name, added.frame, ""))
+    if variant.controller != "vdc":
+        check = controller_kind(variant.controller).check_variant
+        if check is not None:
+            located(variant, check, variant)
     for name, (i, link) in joints.items():
         if not link.joint.passive and name not in driven_by:
             raise variant_error(
@@ -154,9 +152,12 @@ def build_sog(variant: Variant) -> SOG:
     return SOG(variant, tuple(nodes), tuple(cuts), base)
 
 
-def environment_name(load: str) -> str:
-    """Name of the environment node at a series elastic actuator's load."""
-    return f"{load}_environment"
+def located(variant: Variant, call, *args):
+    """``call(*args)``, with a kind's EntryError turned into a VariantError naming file and line."""
+    try:
+        return call(*args)
+    except EntryError as exc:
+        raise variant_error(variant, exc.path, exc.message) from None
 
 
 def _check_unique_names(variant: Variant) -> None:
@@ -198,66 +199,3 @@ def _check_tree(variant: Variant, links: dict[str, Link], base: str) -> None:
                 )  # fmt: skip
             seen.append(current.parent)
             current = links[current.parent]
-
-
-def _check_transmission(variant: Variant, k: int, actuator, link: Link) -> None:
-    """The piston position must stay strictly inside the stroke over the joint range."""
-    limits = link.joint.limits
-    stroke = actuator.cylinder.stroke
-    linear_kinds = (LinearCylinderActuator, SeriesElasticActuator)
-    expected_type = "prismatic" if isinstance(actuator, linear_kinds) else "revolute"
-    if link.joint.type != expected_type:
-        raise variant_error(
-            variant, ("actuators", k, "kind"),
-            f"a {actuator.kind} actuator drives a {expected_type} joint, but joint "
-            f"'{link.joint.name}' is {link.joint.type}",
-        )  # fmt: skip
-    if isinstance(actuator, TriangleCylinderActuator):
-        m = actuator.mount
-        lo_len, hi_len = abs(m.a - m.b), m.a + m.b
-        closed = actuator.cylinder.closed_length
-        for bound in (limits.lower, limits.upper):
-            angle = bound + m.phi0
-            length = math.sqrt(max(m.a**2 + m.b**2 - 2 * m.a * m.b * math.cos(angle), 0.0))
-            x = length - closed
-            if not 0.0 <= x <= stroke:
-                raise variant_error(
-                    variant, ("actuators", k, "mount"),
-                    f"triangle cannot close over the joint range: at {link.joint.name} = "
-                    f"{bound:g} rad the pin distance is {length:.4g} m, but the cylinder spans "
-                    f"[{closed:.4g}, {closed + stroke:.4g}] m (triangle sides a = {m.a}, "
-                    f"b = {m.b} allow [{lo_len:.4g}, {hi_len:.4g}] m)",
-                )  # fmt: skip
-        s_lo = math.sin(limits.lower + m.phi0)
-        s_hi = math.sin(limits.upper + m.phi0)
-        span = limits.upper - limits.lower
-        crosses = s_lo * s_hi <= 0 or span + 1e-12 >= math.pi
-        if crosses:
-            raise variant_error(
-                variant, ("actuators", k, "mount"),
-                "the triangle passes a dead point (dL/dq = 0) inside the joint range; "
-                "choose phi0 so that q + phi0 stays within (0, pi) or (-pi, 0)",
-            )  # fmt: skip
-    elif isinstance(actuator, (RackAndPinionActuator, HelicalRotaryActuator)):
-        for bound in (limits.lower, limits.upper):
-            x = stroke / 2 + actuator.gear_ratio * bound
-            if not 0.0 < x < stroke:
-                raise variant_error(
-                    variant, ("actuators", k, "gear_ratio"),
-                    f"at {link.joint.name} = {bound:g} rad the {_moving_part(actuator)} is at x = {x:.4g} m, "
-                    f"outside the stroke (0, {stroke:g}) m; reduce the gear ratio or the limits "
-                    f"(zero angle at mid-stroke)",
-                )  # fmt: skip
-    elif isinstance(actuator, linear_kinds):
-        for bound in (limits.lower, limits.upper):
-            x = actuator.offset + bound
-            if not 0.0 <= x <= stroke:
-                raise variant_error(
-                    variant, ("actuators", k, "offset"),
-                    f"at {link.joint.name} = {bound:g} m the piston is at x = {x:.4g} m, "
-                    f"outside the stroke [0, {stroke:g}] m",
-                )  # fmt: skip
-
-
-def _moving_part(actuator) -> str:
-    return "piston" if isinstance(actuator, HelicalRotaryActuator) else "rack"

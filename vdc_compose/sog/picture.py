@@ -8,22 +8,19 @@ from __future__ import annotations
 
 from html import escape
 
+from vdc_compose.kinds.registry import kind_of_node
 from vdc_compose.sog.graph import SOG
 
-NODE_STYLE = {
-    "fixed_base": ("#d9d9d9", "box3d"),
-    "floating_base": ("#d9ead3", "box3d"),
-    "rigid_link": ("#cfe2f3", "box"),
-    "tool_object": ("#ead1dc", "box"),
-    "actuator": ("#fce5cd", "ellipse"),
-    "environment": ("#f4cccc", "octagon"),
-}
+
+def _style(node) -> tuple[str, str]:
+    """Fill colour and Graphviz shape of a node: its kind's ``picture``."""
+    return kind_of_node(node).picture
 
 
 def to_dot(sog: SOG) -> str:
     lines = [f'digraph "{sog.variant.name}" {{', "  rankdir=TB;", '  node [fontname="Helvetica"];']
     for node in sog.nodes:
-        color, shape = NODE_STYLE[node.kind]
+        color, shape = _style(node)
         label = f"{node.name}\\n({node.kind})"
         lines.append(f'  "{node.name}" [label="{label}", shape={shape}, style=filled, fillcolor="{color}"];')
     for cut in sog.cuts:
@@ -85,7 +82,7 @@ def to_svg(sog: SOG) -> str:
         )
     for node in sog.nodes:
         x, y = pos[node.name]
-        color, shape = NODE_STYLE[node.kind]
+        color, shape = _style(node)
         if shape == "ellipse":
             out.append(f'<ellipse cx="{x}" cy="{y}" rx="85" ry="20" fill="{color}" stroke="black"/>')
         else:

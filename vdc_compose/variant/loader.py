@@ -8,15 +8,17 @@ error names ``file:line``, the field path and what was expected.
 
 from __future__ import annotations
 
+import functools
 import re
+import typing
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
-from pydantic import ValidationError
+from pydantic import BaseModel, ValidationError
 
-from vdc_compose.variant.schema import Variant
+from vdc_compose.variant.format import Variant
 
 INCLUDE_KEY = "include"
 
@@ -209,16 +211,37 @@ def _independent_errors(errors: list[dict]) -> list[dict]:
     return kept or errors
 
 
+def _union_tags(model: type[BaseModel], seen: set | None = None) -> set[str]:
+    """Every ``kind:`` tag of the discriminated unions reachable from ``model`` (the schema builds
+    its unions from the kind registry; the loader reads them back from the schema)."""
+    seen = set() if seen is None else seen
+    if model in seen:
+        return set()
+    seen.add(model)
+    kind = model.model_fields.get("kind")
+    tags: set[str] = set(typing.get_args(kind.annotation)) if kind is not None else set()
+    for info in model.model_fields.values():
+        for member in _model_types(info.annotation):
+            tags |= _union_tags(member, seen)
+    return tags
+
+
+def _model_types(annotation) -> list[type[BaseModel]]:
+    """The pydantic models inside a field's annotation (through unions, tuples, Annotated)."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return [annotation]
+    return [m for arg in typing.get_args(annotation) for m in _model_types(arg)]
+
+
 def _clean_loc(loc: tuple) -> tuple:
-    """Drop pydantic's union-tag entries (e.g. 'triangle_cylinder') from a location."""
-    out = []
-    for part in loc:
-        if isinstance(part, str) and part in ("triangle_cylinder", "rack_and_pinion", "linear_cylinder",
-                                              "helical_rotary", "series_elastic_cylinder", "joint_space",
-                                              "cartesian_tcp", "cartesian_pose", "fixed", "floating"):
-            continue
-        out.append(part)
-    return tuple(out)
+    """Drop pydantic's union-tag entries (a member's ``kind:`` value) from a location."""
+    tags = _tags()
+    return tuple(part for part in loc if not (isinstance(part, str) and part in tags))
+
+
+@functools.cache
+def _tags() -> frozenset[str]:
+    return frozenset(_union_tags(Variant))
 
 
 def load_variant(path: str | Path) -> Variant:

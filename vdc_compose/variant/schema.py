@@ -1,8 +1,9 @@
-"""The variant format: immutable pydantic models, SI units throughout.
+"""The parts of the variant format: immutable pydantic models, SI units throughout.
 
-A variant is a base, a tree of links (each a rigid body hung on a joint), and the
-actuators that drive the joints. Field descriptions carry the unit in brackets; they
-end up in the JSON Schema printed by ``vdc-compose schema``.
+Links, cylinders, valves, adaptation groups and the schema models of the shipped kinds; the
+``Variant`` itself and its kind unions (built from the kind registry) are in ``format.py``.
+Field descriptions carry the unit in brackets; they end up in the JSON Schema printed by
+``vdc-compose schema``.
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ import math
 from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, Strict, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, Strict, field_validator, model_validator
 
 NAME_PATTERN = r"^[a-z][a-z0-9_]*$"
 Name = Annotated[
@@ -409,11 +410,6 @@ class SeriesElasticActuator(_ActuatorBase):
     linear: LinearHseaControl = LinearHseaControl()
 
 
-Actuator = Annotated[
-    TriangleCylinderActuator | RackAndPinionActuator | LinearCylinderActuator | HelicalRotaryActuator
-    | SeriesElasticActuator,
-    Field(discriminator="kind"),
-]
 
 
 class FixedBase(Model):
@@ -447,7 +443,6 @@ class FloatingBase(Model):
         return signals
 
 
-Base = Annotated[FixedBase | FloatingBase, Field(discriminator="kind")]
 
 
 class Hydraulics(Model):
@@ -516,39 +511,3 @@ class CartesianPoseReference(Model):
     )
 
 
-Reference = Annotated[
-    JointSpaceReference | CartesianTcpReference | CartesianPoseReference, Field(discriminator="kind")
-]
-
-
-class Variant(Model):
-    """One product variant: base + links + actuators."""
-
-    name: Name
-    description: str = ""
-    base: Base = FixedBase()
-    hydraulics: Hydraulics = Hydraulics()
-    control: ControlLoop = ControlLoop()
-    links: tuple[Link, ...] = Field(min_length=1)
-    actuators: tuple[Actuator, ...] = ()
-    tool: Tool | None = Field(None, description="tool object at the end of a chain (grapple, gripper)")
-    reference: Reference = JointSpaceReference()
-    controller: Literal["vdc", "linear"] = Field(
-        "vdc", description="vdc (certified) or linear: the P-V full-state feedback of a series elastic "
-        "actuator (no stability certificate)"
-    )
-
-    _source: object = PrivateAttr(default=None)
-
-    @field_validator("tool", mode="before")
-    @classmethod
-    def _one_tool(cls, tool):
-        if isinstance(tool, (list, tuple)):
-            raise ValueError(f"a variant carries one tool object (a mapping), not a list of {len(tool)}; "
-                             "a second gripper is a second variant")  # fmt: skip
-        return tool
-
-    @property
-    def source(self):
-        """Where each field came from (file, line), for error messages."""
-        return self._source

@@ -23,8 +23,8 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from vdc_compose.subsystems import adaptation
-from vdc_compose.subsystems.protocol import Param
+from vdc_compose.kinds import adaptation
+from vdc_compose.kinds.model import Param
 from vdc_compose.variant.schema import Cylinder, HydraulicControl, Valve
 
 FLAG_NAMES = ("pressure_range", "end_stop", "denominator", "saturated")

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import casadi as ca
 
-from vdc_compose.subsystems.protocol import Kernel, Param, SubsystemModel, kernel_function, ref_buffer, ref_param
+from vdc_compose.kinds.model import Kernel, Param, SubsystemModel, kernel_function, ref_buffer, ref_param
+from vdc_compose.kinds.protocol import Kind
 from vdc_compose.variant.schema import FixedBase
 
 KINEMATIC_BUFFERS = (("V", 6), ("V_r", 6), ("dV_r", 6), ("g_up", 3))
@@ -62,3 +63,8 @@ def root_ledger(ctx, node, kind: str, boundary: str):
         book.boundary.append(f"{cut.name}: driving side is the {kind.replace('_', ' ')} ({boundary}): "
                              f"p[{cut.name}] - port[port_{cut.joint}] = 0")  # fmt: skip
     return book
+
+
+KIND = Kind("fixed_base", "base", "fixed base: the SOG root, V = V_r = 0, gravity as a parameter",
+            lambda base, ctx: build(base, ctx.prefix), ledger, schema=FixedBase, tag="fixed",
+            picture=("#d9d9d9", "box3d"))

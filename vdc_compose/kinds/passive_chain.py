@@ -17,8 +17,8 @@ import dataclasses
 
 import casadi as ca
 
-from vdc_compose.subsystems.protocol import Kernel, kernel_function, ref_buffer
-from vdc_compose.variant.loader import variant_error
+from vdc_compose.kinds.model import Kernel, kernel_function, ref_buffer
+from vdc_compose.kinds.protocol import EntryError
 
 
 def chains(variant, links) -> list[list]:
@@ -38,7 +38,7 @@ def chains(variant, links) -> list[list]:
                 break
             index = next(i for i, l in enumerate(variant.links) if l.name == children[0].name)
             if len(children) > 1 or not children[0].joint.passive:
-                raise variant_error(variant, ("links", index, "joint", "passive"),
+                raise EntryError(("links", index, "joint", "passive"),
                                     f"link '{children[0].name}' hangs from the passive joint of '{current.name}'; "
                                     "a passive chain must be a single line of passive joints (with an optional "
                                     "tool at its end)")  # fmt: skip

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-from vdc_compose.subsystems.protocol import Param, StateVar
+from vdc_compose.kinds.model import Param, StateVar
 from vdc_compose.variant.schema import Adaptation
 
 

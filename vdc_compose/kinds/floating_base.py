@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import casadi as ca
 
-from vdc_compose.subsystems.fixed_base import KINEMATIC_BUFFERS
-from vdc_compose.subsystems.protocol import (
+from vdc_compose.kinds.fixed_base import KINEMATIC_BUFFERS
+from vdc_compose.kinds.model import (
     Kernel,
     Param,
     Signal,
@@ -20,6 +20,7 @@ from vdc_compose.subsystems.protocol import (
     ref_param,
     ref_signal,
 )
+from vdc_compose.kinds.protocol import Kind
 from vdc_compose.symbolic.spatial import rot_rpy
 from vdc_compose.variant.schema import FloatingBase
 
@@ -64,6 +65,11 @@ def build(base: FloatingBase, prefix: str) -> SubsystemModel:
 
 def ledger(ctx, node):
     """Boundary: V_r = V at the base (thesis eq. 3.3), so e = 0 and p = 0 at its cuts."""
-    from vdc_compose.subsystems.fixed_base import root_ledger
+    from vdc_compose.kinds.fixed_base import root_ledger
 
     return root_ledger(ctx, node, "floating_base", "floating base V_r = V")
+
+
+KIND = Kind("floating_base", "base", "floating base: a 6-DOF moving platform measured by an IMU (thesis 3.2.1)",
+            lambda base, ctx: build(base, ctx.prefix), ledger, schema=FloatingBase, tag="floating",
+            moving_base=True, picture=("#d9ead3", "box3d"))  # fmt: skip

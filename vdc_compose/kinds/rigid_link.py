@@ -13,9 +13,9 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from vdc_compose.subsystems import adaptation
-from vdc_compose.subsystems.fixed_base import KINEMATIC_BUFFERS
-from vdc_compose.subsystems.protocol import (
+from vdc_compose.kinds import adaptation, passive_chain
+from vdc_compose.kinds.fixed_base import KINEMATIC_BUFFERS
+from vdc_compose.kinds.model import (
     Kernel,
     OutputCopy,
     Param,
@@ -29,6 +29,7 @@ from vdc_compose.subsystems.protocol import (
     ref_signal,
     ref_state,
 )
+from vdc_compose.kinds.protocol import BuildContext, Kind
 from vdc_compose.symbolic.rigid_body import (
     INERTIAL_PARAMETER_NAMES,
     N_INERTIAL,
@@ -360,3 +361,95 @@ def _adaptation_law_identity(ctx, link: Link):
                            ca.fabs(step) + 1e-7 * (ca.fabs(sym["theta"]) + 1))  # fmt: skip
     return Identity(f"{link.name}: adaptation s = Y^T (V_r - V) (P-II eq. 30)", fn,
                     ctx.sampler(free, link.name), tolerance=1e-6)  # fmt: skip
+
+
+def joint_cut_identity(ctx, cut):
+    """At the joint of ``cut``: ``e_P^T U (F_r - F) = p[cut] - (qdot_r - qdot)(tau_r - tau)``.
+
+    Uses the child's own forward kinematics (V = U^T V_P + z qdot) and backward force
+    map (to_parent = U F_r, tau_r = z^T F_r), so the VPF at the cut seen from the parent
+    equals the child's VPF minus the actuator port (VDC_NOTES sec. 4).
+    """
+    from vdc_compose.proof_terms import Identity, call, identity_function, symbols_for
+
+    child = cut.driven
+    node = ctx.sog.node(child)
+    forward, backward = ctx.kernel(child, "forward"), ctx.kernel(child, "backward")
+    fsym = symbols_for(forward, child)
+    passive = node.model.joint.passive
+    inputs = dict(fsym)
+    if passive and _wired_to_measured_velocity(ctx, child):
+        # A passive joint has no actuator lemma to close its port: the port must vanish,
+        # which it does exactly when the link's required joint velocity is wired to the
+        # measured one (qdot_r = qdot, rigid_link.required_joint_motion).
+        inputs["dq_r"] = fsym["dq"]
+        del fsym["dq_r"]
+    fout = call(forward, inputs)
+    bsym = symbols_for(backward, child)
+    force_error = ca.SX.sym(f"{child}.force_error", 6)
+    shared = {k: fsym[k] for k in ("origin_rotation", "origin_translation", "q") if k in bsym}
+    bout = call(backward, {**bsym, **shared, "joint_rotation": fout["joint_rotation"],
+                           "F_star_r": force_error, "child_sum": ca.SX.zeros(6)})  # fmt: skip
+    parent_error = fsym["V_r_parent"] - fsym["V_parent"]
+    child_error = fout["V_r"] - fout["V"]
+    joint_rate_error = inputs["dq_r"] - inputs["dq"]
+    lhs = parent_error.T @ bout["to_parent"]
+    p_cut = child_error.T @ force_error
+    port = 0 if passive else joint_rate_error * bout["tau_r"]
+    free = [*fsym.values(), *(bsym[k] for k in bsym if k not in shared and k not in
+                              ("joint_rotation", "F_star_r", "child_sum")), force_error]  # fmt: skip
+    fn = identity_function(f"cut_{cut.name}", free, lhs - (p_cut - port),
+                           ca.fabs(lhs) + ca.fabs(p_cut) + ca.fabs(port))  # fmt: skip
+    if passive:
+        name = (f"cut {cut.name}: e^T U (F_r - F) = p[{cut.name}]; passive joint {cut.joint} has no port, "
+                "so its (qdot_r - qdot)(tau_r - tau) must vanish (qdot_r = qdot)")
+    else:
+        name = f"cut {cut.name}: e^T U (F_r - F) = p[{cut.name}] - port[port_{cut.joint}]"
+    return Identity(name, fn, ctx.sampler(free, child))
+
+def _wired_to_measured_velocity(ctx, link: str) -> bool:
+    kernel = next(k for k in ctx.model(link).kernels if k.role == "forward")
+    names = [kernel.function.name_in(i) for i in range(kernel.function.n_in())]
+    return kernel.args[names.index("dq_r")] == kernel.args[names.index("dq")]
+
+
+PASSIVE_ASSUMPTION = (
+    "Passive joints: the required velocity is the measured one (qdot_r = qdot, so the port "
+    "(qdot_r - qdot)(tau_r - tau) is zero, checked above) and the required acceleration is the "
+    "one that makes the required torque vanish (P-I eq. 46, passive_chain.py); the proof takes "
+    "it as the passive joints' true acceleration, which it is for frictionless pins (P-I "
+    "Assumption 1) and a matching model"
+)
+
+
+def joint_cut_terms(ctx, cut) -> list:
+    """``-p[cut] + port[joint]``: the parent's VPF rewritten by ``joint_cut_identity`` (no port
+    at a passive joint)."""
+    from vdc_compose.proof_terms import Term
+
+    terms = [Term("vpf", cut.name, -1)]
+    if not ctx.sog.node(cut.driven).model.joint.passive:
+        terms.append(Term("port", f"port_{cut.joint}", +1))
+    return terms
+
+
+def _build(link: Link, ctx: BuildContext) -> SubsystemModel:
+    return build(link, link.parent, ctx.prefix, ctx.dt)
+
+
+def _attach_passive_chains(models: dict[str, SubsystemModel], ctx: BuildContext) -> None:
+    """Each chain of passive joints gets its constraint solve (passive_chain.py)."""
+    variant, links = ctx.variant, ctx.sog.links_root_to_leaf()
+    tool = models.get(variant.tool.name) if variant.tool is not None else None
+    passive_chain.attach(variant, links, [models[link.name] for link in links], tool, ctx.prefix)
+
+
+def _closing_assumptions(variant) -> tuple[str, ...]:
+    return (PASSIVE_ASSUMPTION,) if any(link.joint.passive for link in variant.links) else ()
+
+
+KIND = Kind(
+    "rigid_link", "link", "rigid body on a revolute or prismatic joint (actuated or passive), adaptive",
+    _build, ledger, schema=Link, cut_identity=joint_cut_identity, cut_terms=joint_cut_terms,
+    finish=_attach_passive_chains, closing_assumptions=_closing_assumptions, picture=("#cfe2f3", "box"),
+)  # fmt: skip

@@ -1,18 +1,24 @@
 """Valve-controlled cylinder driving one joint through a transmission (one subsystem).
 
-One ``control`` kernel per actuator: transmission (transmissions.py), then the
-hydraulic control law and valve inverse (hydraulic_cylinder.py), then the projected
-adaptation steps of the friction and cylinder parameter groups.
+One ``control`` kernel per actuator: transmission (the kind's own module:
+triangle_cylinder.py, rack_and_pinion.py, ...), then the hydraulic control law and valve
+inverse (hydraulic_cylinder.py), then the projected adaptation steps of the friction and
+cylinder parameter groups. ``kind`` makes the ``Kind`` of one transmission.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
+
 import casadi as ca
 
-from vdc_compose.subsystems import adaptation, hydraulic_cylinder
-from vdc_compose.subsystems.protocol import (
+from vdc_compose.kinds import adaptation, hydraulic_cylinder
+from vdc_compose.kinds.hydraulic_cylinder import PistonMotion
+from vdc_compose.kinds.model import (
     Kernel,
     OutputCopy,
+    Param,
     Ref,
     Signal,
     StateCommit,
@@ -25,8 +31,8 @@ from vdc_compose.subsystems.protocol import (
     ref_signal,
     ref_state,
 )
-from vdc_compose.subsystems.rigid_link import REFERENCES
-from vdc_compose.subsystems.transmissions import TRANSMISSIONS
+from vdc_compose.kinds.protocol import BuildContext, EntryError, Kind
+from vdc_compose.kinds.rigid_link import REFERENCES
 from vdc_compose.variant.schema import Link
 
 SHARED_SENSORS = (("p_s", "supply pressure"), ("p_t", "tank pressure"))
@@ -48,10 +54,68 @@ def _adapt_kernel(name: str, group: str, size: int, prefix: str) -> Kernel:
                   otherwise=(target, Ref("adaptive", name, group, size)))
 
 
-def build(actuator, link: Link, prefix: str, dt: float,
-          filter_hz: float) -> SubsystemModel:
+@dataclass(frozen=True)
+class Transmission:
+    """Joint -> piston of one actuator kind, power preserving:
+    ``(qdot_r - qdot)(tau_r - tau) == (xdot_r - xdot)(f_cr - f_c)`` (VDC_NOTES section 6)."""
+
+    params: Callable[[object], list[Param]]
+    motion: Callable[[dict[str, ca.SX]], PistonMotion]
+
+
+ASSUMPTIONS = (
+    "Hydraulic cylinder lemma (P-II eqs. 74-75): with u_f = u_fd the pressure dynamics "
+    "fdot_p = beta [u_f - (A_a/x_a + A_b/x_b) xdot] give nudot <= -k_f e_f^2 - k_x (xdot_r - xdot) e_f; "
+    "taken from the reference, its precondition u_f = u_fd is checked above",
+    "Cylinders are massless links of their triangle (VDC_NOTES sec. 6); the rack body is part "
+    "of the rack-and-pinion actuator",
+    "Valve spool dynamics neglected (high-bandwidth servo valves, P-II eq. 17)",
+)
+SHARED_SIGNALS = tuple(Signal(name, "Pa", text) for name, text in SHARED_SENSORS)
+
+
+def kind(name: str, schema: type, transmission: Transmission, doc: str, joint_type: str,
+         check: Callable, plant: Callable) -> Kind:  # fmt: skip
+    """The ``Kind`` of a valve-controlled cylinder behind ``transmission`` on a ``joint_type`` joint."""
+
+    def build_actuator(actuator, ctx: BuildContext) -> SubsystemModel:
+        link = ctx.sog.link_of_joint(actuator.joint)
+        return build(actuator, link, ctx.prefix, ctx.dt, ctx.filter_hz, transmission)
+
+    def check_actuator(variant, k: int, actuator, link) -> None:
+        check_joint_type(variant, k, actuator, link, joint_type)
+        check(variant, k, actuator, link)
+
+    return Kind(name, "actuator", doc, build_actuator, ledger, schema=schema, tag=name, label="actuator",
+                check=check_actuator, plant=plant, assumptions=ASSUMPTIONS, shared_sensors=SHARED_SIGNALS)
+
+
+def check_joint_type(variant, k: int, actuator, link, expected: str) -> None:
+    """An actuator drives the joint type it is made for (a rack cannot push a prismatic joint)."""
+    if link.joint.type != expected:
+        raise EntryError(
+            ("actuators", k, "kind"),
+            f"a {actuator.kind} actuator drives a {expected} joint, but joint "
+            f"'{link.joint.name}' is {link.joint.type}",
+        )  # fmt: skip
+
+
+def check_direct_stroke(variant, k: int, actuator, link) -> None:
+    """``x = offset + q`` must stay inside the stroke over the joint range."""
+    limits, stroke = link.joint.limits, actuator.cylinder.stroke
+    for bound in (limits.lower, limits.upper):
+        x = actuator.offset + bound
+        if not 0.0 <= x <= stroke:
+            raise EntryError(
+                ("actuators", k, "offset"),
+                f"at {link.joint.name} = {bound:g} m the piston is at x = {x:.4g} m, "
+                f"outside the stroke [0, {stroke:g}] m",
+            )  # fmt: skip
+
+
+def build(actuator, link: Link, prefix: str, dt: float, filter_hz: float,
+          transmission: Transmission) -> SubsystemModel:  # fmt: skip
     name, joint = actuator.name, actuator.joint
-    transmission = TRANSMISSIONS[actuator.kind]
     model = SubsystemModel(name, actuator.kind)
     model.params += transmission.params(actuator)
     model.params += hydraulic_cylinder.parameters(actuator.cylinder, actuator.valve, actuator.control, dt, filter_hz)

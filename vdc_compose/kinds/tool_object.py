@@ -12,9 +12,9 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from vdc_compose.subsystems import adaptation
-from vdc_compose.subsystems.fixed_base import KINEMATIC_BUFFERS
-from vdc_compose.subsystems.protocol import (
+from vdc_compose.kinds import adaptation
+from vdc_compose.kinds.fixed_base import KINEMATIC_BUFFERS
+from vdc_compose.kinds.model import (
     Kernel,
     OutputCopy,
     Param,
@@ -25,7 +25,8 @@ from vdc_compose.subsystems.protocol import (
     ref_buffer,
     ref_param,
 )
-from vdc_compose.subsystems.rigid_link import _adapt_kernel, _kernel
+from vdc_compose.kinds.protocol import Kind
+from vdc_compose.kinds.rigid_link import _adapt_kernel, _kernel
 from vdc_compose.symbolic.rigid_body import INERTIAL_PARAMETER_NAMES, N_INERTIAL, inertial_parameters, regressor
 from vdc_compose.symbolic.spatial import force_to_parent, rot_rpy, velocity_to_child
 from vdc_compose.variant.schema import Tool
@@ -115,6 +116,7 @@ def _backward_kernel(tool: Tool, prefix: str) -> Kernel:
 
 def ledger(ctx, node):
     """``nudot_O = -e^T K_O e + p[T_O]``: one driven cut, the environment cut a boundary."""
+    from vdc_compose.kinds.rigid_link import add_rigid_body_checks
     from vdc_compose.proof_terms import (
         Identity,
         Ledger,
@@ -123,7 +125,6 @@ def ledger(ctx, node):
         identity_function,
         symbols_for,
     )
-    from vdc_compose.subsystems.rigid_link import add_rigid_body_checks
 
     tool: Tool = node.model
     model = ctx.model(tool.name)
@@ -166,3 +167,8 @@ def cut_identity(ctx, cut):
     free = [*fsym.values(), force_error]
     fn = identity_function(f"cut_{cut.name}", free, lhs - p_cut, ca.fabs(lhs) + ca.fabs(p_cut))
     return Identity(f"cut {cut.name}: e^T U (F_r - F) = p[{cut.name}] (fixed placement)", fn, ctx.sampler(free, child))
+
+
+KIND = Kind("tool_object", "tool", "tool object fixed to a link, with a payload and a free-space environment cut",
+            lambda tool, ctx: build(tool, ctx.prefix, ctx.dt), ledger, schema=Tool, cut_identity=cut_identity,
+            picture=("#ead1dc", "box"))

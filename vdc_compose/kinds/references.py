@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import casadi as ca
 
-from vdc_compose.subsystems import adaptation
-from vdc_compose.subsystems.protocol import (
+from vdc_compose.kinds import adaptation
+from vdc_compose.kinds.model import (
     Kernel,
     OutputCopy,
     Param,
@@ -26,17 +26,23 @@ from vdc_compose.subsystems.protocol import (
     ref_param,
     ref_signal,
 )
-from vdc_compose.subsystems.rigid_link import REFERENCES, joint_transform, joint_units
-from vdc_compose.symbolic.spatial import rot_rpy
-from vdc_compose.variant.loader import variant_error
-from vdc_compose.variant.schema import CartesianPoseReference, CartesianTcpReference, Link, Variant
+from vdc_compose.kinds.protocol import BuildContext, EntryError, Kind
+from vdc_compose.kinds.rigid_link import REFERENCES, joint_transform, joint_units
+from vdc_compose.symbolic.spatial import rot_rpy, skew
+from vdc_compose.variant.schema import (
+    CartesianPoseReference,
+    CartesianTcpReference,
+    JointSpaceReference,
+    Link,
+)
 
 AXES = ("x", "y", "z")
 
 
-def build(variant: Variant, links: tuple[Link, ...], prefix: str) -> SubsystemModel:
-    """Kernels of the variant's reference law; joints off a TCP path stay joint space."""
-    reference = variant.reference
+def build(reference, ctx: BuildContext) -> SubsystemModel:
+    """Kernels of the variant's reference law; joints off a TCP path stay joint space (each
+    joint's actuator kind may supply its own joint reference: the HSEA's impedance law)."""
+    variant, prefix, links = ctx.variant, ctx.prefix, ctx.sog.links_root_to_leaf()
     if isinstance(reference, CartesianTcpReference):
         path = _tcp_path(variant, links)
         model = SubsystemModel(REFERENCES, "cartesian_tcp_reference")
@@ -51,16 +57,15 @@ def build(variant: Variant, links: tuple[Link, ...], prefix: str) -> SubsystemMo
         model = SubsystemModel(REFERENCES, "joint_space_reference")
         joint_space = list(links)
     backlash = {a.joint: a.backlash for a in variant.actuators if getattr(a, "backlash", None) is not None}
-    elastic = {a.joint: a for a in variant.actuators if a.kind == "series_elastic_cylinder"}
+    own_reference = {a.joint: a for a in variant.actuators if ctx.kind_of(a).joint_reference is not None}
     for link in joint_space:
         if link.joint.passive:
             continue  # no reference: its required velocity is its measured one (rigid_link)
         joint = link.joint.name
-        if joint in elastic:  # the HSEA load: impedance law of P-VI eq. 37
-            from vdc_compose.subsystems import series_elastic
-
-            series_elastic.add_impedance_reference(model, link, elastic[joint], prefix)
-            continue
+        if joint in own_reference:  # e.g. the HSEA load: impedance law of P-VI eq. 37
+            actuator = own_reference[joint]
+            if ctx.kind_of(actuator).joint_reference(model, link, actuator, ctx):
+                continue
         q_unit, dq_unit, ddq_unit, _ = joint_units(link)
         model.references += [
             Signal(f"q_d.{joint}", q_unit, f"desired position of joint {joint}"),
@@ -169,32 +174,39 @@ def _add_backlash(model: SubsystemModel, joint: str, spec, prefix: str, dt: floa
                                         ref_buffer(REFERENCES, f"{group}_next", 3), i))  # fmt: skip
 
 
-def _tcp_path(variant: Variant, links: tuple[Link, ...]) -> list[Link]:
-    """Links from the base to the TCP link (or the tool's parent), root first; validated for
-    a 3-D task: at least three actuated joints on the path."""
+def _carrier_path(variant, links: tuple[Link, ...]) -> list[Link]:
+    """Links from the base to the link that carries the TCP (or the tool's parent), root first."""
     reference = variant.reference
     by_name = {link.name: link for link in links}
     tool = variant.tool
     carrier = tool.parent if tool is not None and reference.tcp_link == tool.name else reference.tcp_link
     if carrier not in by_name:
         known = [*by_name, *([tool.name] if tool is not None else [])]
-        raise variant_error(variant, ("reference", "tcp_link"), f"'{reference.tcp_link}' is not a link or "
-                            f"the tool (known: {', '.join(known)})")  # fmt: skip
+        raise EntryError(("reference", "tcp_link"), f"'{reference.tcp_link}' is not a link or "
+                         f"the tool (known: {', '.join(known)})")  # fmt: skip
     path, current = [], by_name[carrier]
     while True:
         path.insert(0, current)
         if current.parent not in by_name:
             break
         current = by_name[current.parent]
+    return path
+
+
+def _tcp_path(variant, links: tuple[Link, ...]) -> list[Link]:
+    """Links from the base to the TCP link (or the tool's parent), root first; validated for
+    a 3-D task: at least three actuated joints on the path."""
+    reference = variant.reference
+    path = _carrier_path(variant, links)
     joints = [link.joint.name for link in path]
     active = [link.joint.name for link in path if not link.joint.passive]
     for joint in reference.weights:
         if joint not in active:
-            raise variant_error(variant, ("reference", "weights", joint),
+            raise EntryError(("reference", "weights", joint),
                                 f"'{joint}' is not an actuated joint between the base and the TCP "
                                 f"({', '.join(active)})")  # fmt: skip
     if len(active) < 3:
-        raise variant_error(variant, ("reference", "tcp_link"),
+        raise EntryError(("reference", "tcp_link"),
                             f"a 3-D TCP position needs at least 3 actuated joints on its path, found "
                             f"{len(active)} ({', '.join(joints)})")  # fmt: skip
     return path
@@ -215,7 +227,7 @@ def tcp_position(path: list[Link], q: ca.SX, rotations: list[ca.SX], translation
     return position + rotation @ offset
 
 
-def _add_tcp(model: SubsystemModel, variant: Variant, reference: CartesianTcpReference,
+def _add_tcp(model: SubsystemModel, variant, reference: CartesianTcpReference,
              path: list[Link], prefix: str) -> None:
     n = len(path)
     joints = [link.joint.name for link in path]
@@ -240,7 +252,7 @@ def _add_tcp(model: SubsystemModel, variant: Variant, reference: CartesianTcpRef
     ]  # fmt: skip
     if passive:
         if variant.base.kind != "fixed":
-            raise variant_error(variant, ("base", "kind"),
+            raise EntryError(("base", "kind"),
                                 "anti-sway through passive joints is implemented for a fixed base only")  # fmt: skip
         model.params.append(Param("tcp_sway_gain", (reference.sway_gain,), "1/s",
                                   "anti-sway gain lambda of P-I eq. 30, on the tool's horizontal offset"))  # fmt: skip
@@ -289,7 +301,7 @@ def _add_tcp(model: SubsystemModel, variant: Variant, reference: CartesianTcpRef
         base_induced = base_velocity[0:3] + ca.cross(base_velocity[3:6], x)
         dq_r = pseudo_inverse @ (orientation.T @ dx_r - base_induced - passive_rate)
         rates = ca.vertcat(dq, dx_d, ddx_d, orientation @ base_velocity[0:3],
-                           ca.vec(orientation @ _skew(base_velocity[3:6])), base_acceleration)  # fmt: skip
+                           ca.vec(orientation @ skew(base_velocity[3:6])), base_acceleration)  # fmt: skip
         ddq_r = ca.jtimes(dq_r, ca.vertcat(q, x_d, dx_d, pose[0:3], ca.vec(orientation), base_velocity), rates)
         actual = rot_rpy(pose[3:6])
         dq_r, ddq_r, x_out = (ca.substitute(e, ca.vec(orientation), ca.vec(actual)) for e in (dq_r, ddq_r, x_inertial))
@@ -348,29 +360,16 @@ RPY = ("roll", "pitch", "yaw")
 POSE_JOINTS = 6
 
 
-def _pose_path(variant: Variant, links: tuple[Link, ...]) -> list[Link]:
+def _pose_path(variant, links: tuple[Link, ...]) -> list[Link]:
     """Links from the base to the TCP carrier; exactly six actuated joints, none passive."""
-    reference = variant.reference
-    by_name = {link.name: link for link in links}
-    tool = variant.tool
-    carrier = tool.parent if tool is not None and reference.tcp_link == tool.name else reference.tcp_link
-    if carrier not in by_name:
-        known = [*by_name, *([tool.name] if tool is not None else [])]
-        raise variant_error(variant, ("reference", "tcp_link"),
-                            f"'{reference.tcp_link}' is not a link or the tool (known: {', '.join(known)})")
-    path, current = [], by_name[carrier]
-    while True:
-        path.insert(0, current)
-        if current.parent not in by_name:
-            break
-        current = by_name[current.parent]
+    path = _carrier_path(variant, links)
     joints = [link.joint.name for link in path]
     if any(link.joint.passive for link in path) or len(path) != POSE_JOINTS:
-        raise variant_error(variant, ("reference", "tcp_link"),
+        raise EntryError(("reference", "tcp_link"),
                             f"a 6-DOF pose needs exactly {POSE_JOINTS} actuated joints and no passive one "
                             f"between the base and the TCP, found {len(path)} ({', '.join(joints)})")  # fmt: skip
     if variant.base.kind != "fixed":
-        raise variant_error(variant, ("base", "kind"), "the 6-DOF pose reference is implemented for a fixed base")
+        raise EntryError(("base", "kind"), "the 6-DOF pose reference is implemented for a fixed base")
     return path
 
 
@@ -399,7 +398,7 @@ def orientation_error(rotation: ca.SX, desired: ca.SX) -> ca.SX:
     return _vee(desired @ rotation.T)
 
 
-def _add_pose(model: SubsystemModel, variant: Variant, reference: CartesianPoseReference,
+def _add_pose(model: SubsystemModel, variant, reference: CartesianPoseReference,
               path: list[Link], prefix: str) -> None:
     n = len(path)
     joints = [link.joint.name for link in path]
@@ -448,7 +447,7 @@ def _add_pose(model: SubsystemModel, variant: Variant, reference: CartesianPoseR
     # Analytic derivative along the measured joint velocities and the reference motion,
     # with dR_d/dt = (w_d x) R_d.
     ddq_r = ca.jtimes(dq_r, ca.vertcat(q, x_d, dx_d, ca.vec(desired), w_d),
-                      ca.vertcat(dq, dx_d, ddx_d, ca.vec(_skew(w_d) @ desired), dw_d))  # fmt: skip
+                      ca.vertcat(dq, dx_d, ddx_d, ca.vec(skew(w_d) @ desired), dw_d))  # fmt: skip
     actual = rot_rpy(rpy_d)
     dq_r, ddq_r = (ca.substitute(e, ca.vec(desired), ca.vec(actual)) for e in (dq_r, ddq_r))
     error = ca.substitute(orientation_error(rotation, desired), ca.vec(desired), ca.vec(actual))
@@ -508,9 +507,6 @@ def _add_tcp_kernel(model: SubsystemModel, kernel: Kernel, joints: list[str]) ->
     model.flags.append(StatusFlag(ref_buffer(REFERENCES, "tcp_singular"), 0, "denominator"))
 
 
-def _skew(w):
-    return ca.vertcat(ca.horzcat(0, -w[2], w[1]), ca.horzcat(w[2], 0, -w[0]), ca.horzcat(-w[1], w[0], 0))
-
 
 def _adjugate3(a: ca.SX) -> ca.SX:
     """Adjugate of a 3x3 matrix (transpose of the cofactor matrix)."""
@@ -540,3 +536,14 @@ def ledger(ctx, model):
             book.identities.append(ctx.projection_identity_of(kernel.function, model.name, group, "theta_next",
                                                              "lower", "upper", aliases))  # fmt: skip
     return book
+
+
+JOINT_SPACE = Kind("joint_space_reference", "reference", "joint-space references q_d.<joint> for every joint "
+                   "(VDC_NOTES section 3), with the adaptive backlash inverse where an actuator declares one",
+                   build, ledger, schema=JointSpaceReference, tag="joint_space")  # fmt: skip
+CARTESIAN_TCP = Kind("cartesian_tcp_reference", "reference", "Cartesian TCP position through the weighted "
+                     "pseudo-inverse (P-I eqs. 27-29), anti-sway through passive joints on the path",
+                     build, ledger, schema=CartesianTcpReference, tag="cartesian_tcp")  # fmt: skip
+CARTESIAN_POSE = Kind("cartesian_pose_reference", "reference", "6-DOF TCP pose: position and orientation over "
+                      "six actuated joints (square inverse)", build, ledger, schema=CartesianPoseReference,
+                      tag="cartesian_pose")  # fmt: skip

@@ -1,0 +1,53 @@
+"""Helical-gear hydraulic rotary actuator driving a revolute joint (P-IV): ``xdot_c = u qdot``."""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from vdc_compose.kinds import cylinder_actuator
+from vdc_compose.kinds.cylinder_actuator import Transmission
+from vdc_compose.kinds.hydraulic_cylinder import PistonMotion
+from vdc_compose.kinds.model import Param
+from vdc_compose.kinds.protocol import EntryError
+from vdc_compose.variant.schema import HelicalRotaryActuator
+
+
+def params(act: HelicalRotaryActuator) -> list[Param]:
+    return [Param("gear_ratio", (act.gear_ratio,), "m/rad", "u_i = helix lead / (2 pi): piston travel per angle")]
+
+
+def motion(sym: dict[str, ca.SX]) -> PistonMotion:
+    """Helical gear (P-IV): ``xdot_c = u qdot`` (eqs. 12-14, 34-36), ``f_cr = tau_r / u``
+    (eqs. 55-57; no piston-mass term there), zero angle at mid-stroke."""
+    u = sym["gear_ratio"]
+    return PistonMotion(
+        x=sym["stroke"] / 2 + u * sym["q"], dx=u * sym["dq"], dx_r=u * sym["dq_r"], f_cr=sym["tau_r"] / u,
+        singular=ca.SX(0),
+    )  # fmt: skip
+
+
+def check(variant, k: int, actuator: HelicalRotaryActuator, link) -> None:
+    """Zero angle at mid-stroke: the piston must stay strictly inside the stroke over the range."""
+    limits, stroke = link.joint.limits, actuator.cylinder.stroke
+    for bound in (limits.lower, limits.upper):
+        x = stroke / 2 + actuator.gear_ratio * bound
+        if not 0.0 < x < stroke:
+            raise EntryError(
+                ("actuators", k, "gear_ratio"),
+                f"at {link.joint.name} = {bound:g} rad the piston is at x = {x:.4g} m, "
+                f"outside the stroke (0, {stroke:g}) m; reduce the gear ratio or the limits "
+                f"(zero angle at mid-stroke)",
+            )  # fmt: skip
+
+
+def plant(actuator: HelicalRotaryActuator, lib):
+    """The plant's ``q -> (x, dx/dq)``: ideal gear, zero angle at mid-stroke."""
+    mid, ratio = actuator.cylinder.stroke / 2, actuator.gear_ratio
+    return lambda q: (mid + ratio * q, lib.constant(ratio))
+
+
+KIND = cylinder_actuator.kind(
+    "helical_rotary", HelicalRotaryActuator, Transmission(params, motion),
+    "helical-gear hydraulic rotary actuator on a revolute joint (P-IV wrist), optional backlash inverse",
+    "revolute", check, plant,
+)  # fmt: skip

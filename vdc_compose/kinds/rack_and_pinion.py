@@ -1,0 +1,64 @@
+"""Rack and pinion with a hydraulic rack driving a revolute joint (the slew of P-II).
+
+``x = stroke/2 + u_p q``; the rack body's required force is part of the actuator (P-II eq. 36).
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from vdc_compose.kinds import cylinder_actuator
+from vdc_compose.kinds.cylinder_actuator import Transmission
+from vdc_compose.kinds.hydraulic_cylinder import PistonMotion
+from vdc_compose.kinds.model import Param
+from vdc_compose.kinds.protocol import EntryError
+from vdc_compose.variant.schema import RackAndPinionActuator
+
+
+def params(act: RackAndPinionActuator) -> list[Param]:
+    return [
+        Param("gear_ratio", (act.gear_ratio,), "m/rad", "u_p: rack travel per pinion angle"),
+        Param("rack_mass", (act.rack_mass,), "kg", "moving rack and piston mass"),
+        Param("rack_velocity_gain", (5.0,), "N s/m", "K of the rack body's required force"),
+    ]
+
+
+def motion(sym: dict[str, ca.SX]) -> PistonMotion:
+    up = sym["gear_ratio"]
+    dx, dx_r = up * sym["dq"], up * sym["dq_r"]
+    # P-II eq. 36: f_cr = tau_r / u_p + z^T F*_r of the rack, with F*_r = m xddot_r + K (xdot_r - xdot).
+    rack_force = sym["rack_mass"] * up * sym["ddq_r"] + sym["rack_velocity_gain"] * (dx_r - dx)
+    return PistonMotion(
+        x=sym["stroke"] / 2 + up * sym["q"],  # zero angle at mid-stroke
+        dx=dx,
+        dx_r=dx_r,
+        f_cr=sym["tau_r"] / up + rack_force,
+        singular=ca.SX(0),
+    )
+
+
+def check(variant, k: int, actuator: RackAndPinionActuator, link) -> None:
+    """Zero angle at mid-stroke: the rack must stay strictly inside the stroke over the range."""
+    limits, stroke = link.joint.limits, actuator.cylinder.stroke
+    for bound in (limits.lower, limits.upper):
+        x = stroke / 2 + actuator.gear_ratio * bound
+        if not 0.0 < x < stroke:
+            raise EntryError(
+                ("actuators", k, "gear_ratio"),
+                f"at {link.joint.name} = {bound:g} rad the rack is at x = {x:.4g} m, "
+                f"outside the stroke (0, {stroke:g}) m; reduce the gear ratio or the limits "
+                f"(zero angle at mid-stroke)",
+            )  # fmt: skip
+
+
+def plant(actuator: RackAndPinionActuator, lib):
+    """The plant's ``q -> (x, dx/dq)``: ideal gear, zero angle at mid-stroke."""
+    mid, ratio = actuator.cylinder.stroke / 2, actuator.gear_ratio
+    return lambda q: (mid + ratio * q, lib.constant(ratio))
+
+
+KIND = cylinder_actuator.kind(
+    "rack_and_pinion", RackAndPinionActuator, Transmission(params, motion),
+    "rack and pinion with a hydraulic rack on a revolute joint (slew), optional adaptive backlash inverse",
+    "revolute", check, plant,
+)  # fmt: skip

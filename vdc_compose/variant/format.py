@@ -1,0 +1,69 @@
+"""The variant format: a base, links, actuators, a tool and a reference law (pydantic, immutable).
+
+The unions of the ``kind:``-tagged entries (base, actuators, reference law) are built from the
+kind registry, so a new kind's schema model (in its own module) is accepted by being registered.
+The parts every kind shares (links, cylinders, valves, adaptation) are in ``schema.py``.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal, Union
+
+from pydantic import Field, PrivateAttr, field_validator
+
+from vdc_compose.kinds.registry import controller_tags, schemas_in_role
+from vdc_compose.variant.schema import (
+    ControlLoop,
+    FixedBase,
+    Hydraulics,
+    JointSpaceReference,
+    Link,
+    Model,
+    Name,
+    Tool,
+)
+
+
+def _union(role: str):
+    """The discriminated union of the registered schemas of ``role`` (registry order)."""
+    members = schemas_in_role(role)
+    return Annotated[Union[members], Field(discriminator="kind")]  # noqa: UP007 (a runtime tuple)
+
+
+Actuator = _union("actuator")
+Base = _union("base")
+Reference = _union("reference")
+Controller = Literal[("vdc", *controller_tags())]  # vdc, or a controller kind without a certificate
+
+
+class Variant(Model):
+    """One product variant: base + links + actuators."""
+
+    name: Name
+    description: str = ""
+    base: Base = FixedBase()
+    hydraulics: Hydraulics = Hydraulics()
+    control: ControlLoop = ControlLoop()
+    links: tuple[Link, ...] = Field(min_length=1)
+    actuators: tuple[Actuator, ...] = ()
+    tool: Tool | None = Field(None, description="tool object at the end of a chain (grapple, gripper)")
+    reference: Reference = JointSpaceReference()
+    controller: Controller = Field(
+        "vdc", description="vdc (certified) or linear: the P-V full-state feedback of a series elastic "
+        "actuator (no stability certificate)"
+    )
+
+    _source: object = PrivateAttr(default=None)
+
+    @field_validator("tool", mode="before")
+    @classmethod
+    def _one_tool(cls, tool):
+        if isinstance(tool, (list, tuple)):
+            raise ValueError(f"a variant carries one tool object (a mapping), not a list of {len(tool)}; "
+                             "a second gripper is a second variant")  # fmt: skip
+        return tool
+
+    @property
+    def source(self):
+        """Where each field came from (file, line), for error messages."""
+        return self._source
