@@ -73,3 +73,9 @@ def test_schema_unions_are_the_registry():
     from vdc_compose.variant.loader import _tags
 
     assert _tags() == {kind.tag for kind in KINDS if kind.tag and kind.role != "controller"}
+
+
+def test_every_kind_has_its_docs_line():
+    text = (PACKAGE.parent / "docs" / "kinds.md").read_text()
+    for kind in KINDS:
+        assert f"| `{kind.name}` |" in text, f"docs/kinds.md: no line for {kind.name}"

@@ -31,7 +31,7 @@ from vdc_compose.kinds.model import (
     ref_signal,
     ref_state,
 )
-from vdc_compose.kinds.protocol import BuildContext, EntryError, Kind
+from vdc_compose.kinds.protocol import BuildContext, EntryError, Kind, PlantPart
 from vdc_compose.kinds.rigid_link import REFERENCES
 from vdc_compose.variant.schema import Link
 
@@ -88,6 +88,14 @@ def kind(name: str, schema: type, transmission: Transmission, doc: str, joint_ty
 
     return Kind(name, "actuator", doc, build_actuator, ledger, schema=schema, tag=name, label="actuator",
                 check=check_actuator, plant=plant, assumptions=ASSUMPTIONS, shared_sensors=SHARED_SIGNALS)
+
+
+def plant_part(actuator, position: Callable) -> PlantPart:
+    """The plant's view of a valve-controlled cylinder behind the transmission ``position``."""
+    c = actuator.cylinder
+    return PlantPart(position, c.area_a, c.area_b, c.area_a, c.area_b, c.stroke, c.dead_volume_a, c.dead_volume_b,
+                     c.bulk_modulus, c.leakage, 0.5 * (c.friction.coulomb_positive + c.friction.coulomb_negative),
+                     0.5 * (c.friction.viscous_positive + c.friction.viscous_negative))  # fmt: skip
 
 
 def check_joint_type(variant, k: int, actuator, link, expected: str) -> None:
@@ -273,36 +281,54 @@ def _orifice_virtual_flow(u, sym, x):
 
 
 def _valve_inverse_identity(ctx, actuator):
-    """Unsaturated: the orifice model driven by u gives u_fd of P-II eq. 38."""
-    from vdc_compose.proof_terms import Identity, call, identity_function, symbols_for
-
+    """Unsaturated: the orifice model driven by u gives u_fd of P-II eq. 38; f_p is the piston force."""
     control = ctx.kernel(actuator.name, "control")
-    sym = symbols_for(control, actuator.name)
-    out = call(control, sym)
-    velocity = call(control, {**sym, "dq_r": sym["dq"]})["dx_r"]
-    u_f, x_a, x_b = _orifice_virtual_flow(out["u"], sym, out["x"])
-    y_c = ca.horzcat(out["df_pr_next"], velocity / x_a, velocity / x_b)
-    u_fd = (y_c @ sym["cylinder"] + sym["force_gain"] * (out["f_pr"] - out["f_p"])
-            + sym["velocity_gain"] * (out["dx_r"] - velocity))  # fmt: skip
-    piston_force = sym["area_a"] * sym["p_a"] - sym["area_b"] * sym["p_b"]
-    unsaturated = ca.fabs(out["u"]) < 1 - 1e-9
-    # A saturated sample does not exercise the identity: it counts as a failure, and the
-    # sampler keeps velocities and gains small so that the command stays inside (-1, 1).
-    residual = ca.vertcat(ca.if_else(unsaturated, u_f - u_fd, 1), out["f_p"] - piston_force)
-    magnitude = ca.vertcat(ca.if_else(unsaturated, ca.fabs(u_f) + ca.fabs(u_fd), 1),
-                           ca.fabs(piston_force))  # fmt: skip
-    free = list(sym.values())
 
     def small_gains(name, factor):
         return lambda rng, v: v[name] * factor
 
-    sampler = ctx.sampler(free, actuator.name, overrides={
+    overrides = {
         "force_gain": small_gains("force_gain", 1e-3), "velocity_gain": small_gains("velocity_gain", 1e-3),
         "f_pr_previous": lambda rng, v: rng.uniform(-10, 10, 1),
         "df_pr_previous": lambda rng, v: rng.uniform(-10, 10, 1),
         "tau_r": lambda rng, v: rng.uniform(-10, 10, 1),
         "dq": lambda rng, v: rng.uniform(-0.02, 0.02, 1),
-        "dq_r": lambda rng, v: rng.uniform(-0.02, 0.02, 1)})  # fmt: skip
+        "dq_r": lambda rng, v: rng.uniform(-0.02, 0.02, 1)}  # fmt: skip
+    return valve_inverse_identity(ctx, actuator, control, lambda free: ctx.sampler(free, actuator.name,
+                                  overrides=overrides), piston_force=True)  # fmt: skip
+
+
+def valve_inverse_identity(ctx, actuator, control, sampler, piston_force: bool, velocity=None):
+    """The precondition of the cylinder lemma for any kernel built on ``hydraulic_cylinder``:
+    unsaturated, the orifice model driven by its u gives its u_fd (P-II eqs. 37-38), with the
+    leakage flow where the kernel compensates one; with ``piston_force`` also f_p = A_a p_a - A_b p_b.
+    ``velocity(sym, out)`` is xdot (default: its transmission at dq_r = dq)."""
+    from vdc_compose.proof_terms import Identity, call, identity_function, symbols_for
+
+    sym = symbols_for(control, actuator.name)
+    out = call(control, sym)
+    if velocity is None:
+        xdot = call(control, {**sym, "dq_r": sym["dq"]})["dx_r"]
+    else:
+        xdot = velocity(sym, out)
+    u_f, x_a, x_b = _orifice_virtual_flow(out["u"], sym, out["x"])
+    y_c = ca.horzcat(out["df_pr_next"], xdot / x_a, xdot / x_b)
+    u_fd = (y_c @ sym["cylinder"] + sym["force_gain"] * (out["f_pr"] - out["f_p"])
+            + sym["velocity_gain"] * (out["dx_r"] - xdot))  # fmt: skip
+    leaking = "leakage" in sym
+    if leaking:
+        u_fd = u_fd + sym["leakage"] * (sym["p_a"] - sym["p_b"]) * (1 / x_a + 1 / x_b)  # Q_l (1/x_a + 1/x_b)
+    unsaturated = ca.fabs(out["u"]) < 1 - 1e-9
+    # A saturated sample does not exercise the identity: it counts as a failure, and the
+    # sampler keeps velocities and gains small so that the command stays inside (-1, 1).
+    residual = ca.if_else(unsaturated, u_f - u_fd, 1)
+    magnitude = ca.if_else(unsaturated, ca.fabs(u_f) + ca.fabs(u_fd), 1)
+    if piston_force:
+        force = sym["area_a"] * sym["p_a"] - sym["area_b"] * sym["p_b"]
+        residual = ca.vertcat(residual, out["f_p"] - force)
+        magnitude = ca.vertcat(magnitude, ca.fabs(force))
+    free = list(sym.values())
     fn = identity_function(f"{actuator.name}_valve_inverse", free, residual, magnitude)
-    return Identity(f"{actuator.name}: valve inverse realises u_fd (P-II eqs. 37-38), "
-                    "precondition of the cylinder lemma", fn, sampler)  # fmt: skip
+    flow = " with the leakage flow" if leaking else ""
+    return Identity(f"{actuator.name}: valve inverse realises u_fd (P-II eqs. 37-38){flow}, "
+                    "precondition of the cylinder lemma", fn, sampler(free))  # fmt: skip

@@ -43,7 +43,7 @@ def check(variant, k: int, actuator: HelicalRotaryActuator, link) -> None:
 def plant(actuator: HelicalRotaryActuator, lib):
     """The plant's ``q -> (x, dx/dq)``: ideal gear, zero angle at mid-stroke."""
     mid, ratio = actuator.cylinder.stroke / 2, actuator.gear_ratio
-    return lambda q: (mid + ratio * q, lib.constant(ratio))
+    return cylinder_actuator.plant_part(actuator, lambda q: (mid + ratio * q, lib.constant(ratio)))
 
 
 KIND = cylinder_actuator.kind(

@@ -29,7 +29,7 @@ def check(variant, k: int, actuator: LinearCylinderActuator, link) -> None:
 
 def plant(actuator: LinearCylinderActuator, lib):
     """The plant's ``q -> (x, dx/dq)``."""
-    return lambda q: (actuator.offset + q, lib.constant(1.0))
+    return cylinder_actuator.plant_part(actuator, lambda q: (actuator.offset + q, lib.constant(1.0)))
 
 
 KIND = cylinder_actuator.kind(

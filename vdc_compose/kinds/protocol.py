@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Literal
 
 import casadi as ca
@@ -45,6 +45,29 @@ class PlantMath:
 
 PYTHON_MATH = PlantMath(math.sqrt, math.sin, math.cos, max, float)
 CASADI_MATH = PlantMath(ca.sqrt, ca.sin, ca.cos, ca.fmax, ca.SX)
+
+
+@dataclass(frozen=True)
+class PlantPart:
+    """What the arm plant needs of an actuator: its transmission and its hydraulic figures.
+
+    ``position(q) -> (x, dx/dq)``; the pressures act on ``area_*`` (force per pressure), the
+    chambers fill at ``flow_area_* xdot`` (a cylinder: its piston areas for both; a motor: its
+    torque and its flow displacement) and hold ``dead_volume_* + flow_area_* x``.
+    """
+
+    position: Callable
+    area_a: float
+    area_b: float
+    flow_area_a: float
+    flow_area_b: float
+    stroke: float
+    dead_volume_a: float
+    dead_volume_b: float
+    bulk_modulus: float
+    leakage: float
+    coulomb: float  # mean Coulomb friction [N or N m]
+    viscous: float  # mean viscous friction [N s/m or N m s/rad]
 
 
 @dataclass(frozen=True)
@@ -92,7 +115,7 @@ class Kind:
     check: Callable[[Any, int, Any, Any], None] | None = None  # SOG check (variant, index, entry, link)
     check_variant: Callable[[Any], None] | None = None  # a controller kind's whole-variant check
     extra_nodes: Callable[[Any, Any], list[ExtraNode]] | None = None  # (entry, driven link) -> nodes
-    plant: Callable[[Any, PlantMath], Callable] | None = None  # (entry, math) -> q -> (x, dx/dq)
+    plant: Callable[[Any, PlantMath], PlantPart] | None = None  # (entry, math) -> its plant part
     joint_reference: Callable[[Any, Any, Any, BuildContext], bool] | None = None
     finish: Callable[[dict[str, SubsystemModel], BuildContext], None] | None = None  # after every build
     assumptions: tuple[str, ...] = ()  # stated in the certificate before the ledgers' own
@@ -101,7 +124,9 @@ class Kind:
     uncertified: str = ""  # a controller kind without a VDC proof: why
     moving_base: bool = False  # a base whose motion the plant must be given
     picture: tuple[str, str] = ("#fce5cd", "ellipse")  # fill colour and shape in the SOG picture
-    examples: tuple[str, ...] = field(default=())  # variant files that use it (conformance suite)
+    # A minimal variant (YAML, includes relative to variants/) for a kind no shipped variant
+    # uses: the conformance suite (tests/kinds/test_conformance.py) composes and checks it.
+    example: str = ""
 
     @property
     def node_label(self) -> str:

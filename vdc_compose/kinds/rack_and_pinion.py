@@ -54,7 +54,7 @@ def check(variant, k: int, actuator: RackAndPinionActuator, link) -> None:
 def plant(actuator: RackAndPinionActuator, lib):
     """The plant's ``q -> (x, dx/dq)``: ideal gear, zero angle at mid-stroke."""
     mid, ratio = actuator.cylinder.stroke / 2, actuator.gear_ratio
-    return lambda q: (mid + ratio * q, lib.constant(ratio))
+    return cylinder_actuator.plant_part(actuator, lambda q: (mid + ratio * q, lib.constant(ratio)))
 
 
 KIND = cylinder_actuator.kind(

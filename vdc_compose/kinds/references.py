@@ -544,6 +544,12 @@ JOINT_SPACE = Kind("joint_space_reference", "reference", "joint-space references
 CARTESIAN_TCP = Kind("cartesian_tcp_reference", "reference", "Cartesian TCP position through the weighted "
                      "pseudo-inverse (P-I eqs. 27-29), anti-sway through passive joints on the path",
                      build, ledger, schema=CartesianTcpReference, tag="cartesian_tcp")  # fmt: skip
+POSE_EXAMPLE = """\
+# The wrist variant with its gripper commanded as a 6-DOF pose (no shipped variant uses the law).
+include: hiab033_wrist.yaml
+name: example_pose
+reference: {kind: cartesian_pose, tcp_link: gripper, tcp_offset: [0.3, 0.0, 0.0]}
+"""
 CARTESIAN_POSE = Kind("cartesian_pose_reference", "reference", "6-DOF TCP pose: position and orientation over "
                       "six actuated joints (square inverse)", build, ledger, schema=CartesianPoseReference,
-                      tag="cartesian_pose")  # fmt: skip
+                      tag="cartesian_pose", example=POSE_EXAMPLE)  # fmt: skip

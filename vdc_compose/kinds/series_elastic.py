@@ -418,33 +418,19 @@ def _piston_force_pass_identity(ctx, actuator, control):
 
 
 def _valve_inverse_identity(ctx, actuator, control):
-    """Unsaturated: the orifice model driven by u gives u_fd of P-II eq. 38."""
-    from vdc_compose.kinds.cylinder_actuator import _orifice_virtual_flow
-    from vdc_compose.proof_terms import Identity, call, identity_function, symbols_for
+    """Unsaturated: the orifice model driven by u gives u_fd of P-II eq. 38 (with leakage)."""
 
-    sym = symbols_for(control, actuator.name)
-    out = call(control, sym)
-    u_f, x_a, x_b = _orifice_virtual_flow(out["u"], sym, out["x"])
-    y_c = ca.horzcat(out["df_pr_next"], out["dx"] / x_a, out["dx"] / x_b)
-    leak = sym["leakage"] * (sym["p_a"] - sym["p_b"]) * (1 / x_a + 1 / x_b)  # Q_l (1/x_a + 1/x_b)
-    u_fd = (y_c @ sym["cylinder"] + sym["force_gain"] * (out["f_pr"] - out["f_p"])
-            + sym["velocity_gain"] * (out["dx_r"] - out["dx"]) + leak)  # fmt: skip
-    unsaturated = ca.fabs(out["u"]) < 1 - 1e-9
-    residual = ca.if_else(unsaturated, u_f - u_fd, 1)
-    magnitude = ca.if_else(unsaturated, ca.fabs(u_f) + ca.fabs(u_fd), 1)
-    free = list(sym.values())
-    small = {key: (lambda rng, v, key=key: v[key] * 1e-3) for key in ("force_gain", "velocity_gain", "spring_gain")}
     def uniform(scale):
         return lambda rng, v: rng.uniform(-scale, scale, 1)
 
+    small = {key: (lambda rng, v, key=key: v[key] * 1e-3) for key in ("force_gain", "velocity_gain", "spring_gain")}
     small_states = {key: uniform(10.0) for key in ("tau_r", "f_pr_previous", "f_sr_previous", "df_pr_previous",
                                                    "df_sr_previous")}  # fmt: skip
     slow = {key: uniform(0.01) for key in ("dq", "dq_r", "dx_cr_previous", "ddx_cr_previous")}
-    sampler = _sampler(ctx, actuator, free, {**small, **small_states, **slow, "x_sp": uniform(1e-5),
-                                             "dx_sp": uniform(1e-3)})  # fmt: skip
-    fn = identity_function(f"{actuator.name}_valve_inverse", free, residual, magnitude)
-    return Identity(f"{actuator.name}: valve inverse realises u_fd (P-II eqs. 37-38) with the leakage flow, "
-                    "precondition of the cylinder lemma", fn, sampler)  # fmt: skip
+    overrides = {**small, **small_states, **slow, "x_sp": uniform(1e-5), "dx_sp": uniform(1e-3)}
+    return cylinder_actuator.valve_inverse_identity(
+        ctx, actuator, control, lambda free: _sampler(ctx, actuator, free, overrides), piston_force=False,
+        velocity=lambda sym, out: out["dx"])  # fmt: skip
 
 
 def environment_ledger(ctx, node):

@@ -83,14 +83,15 @@ def check(variant, k: int, actuator: TriangleCylinderActuator, link) -> None:
 
 
 def plant(actuator: TriangleCylinderActuator, lib):
-    """The plant's ``q -> (x, dx/dq)`` (no floor: the plant never reaches a folded triangle)."""
+    """The plant's cylinder; ``q -> (x, dx/dq)`` without the floor (the plant never reaches a folded
+    triangle)."""
     m, closed = actuator.mount, actuator.cylinder.closed_length
 
     def position(q):
         length, jacobian = pin_distance(m.a, m.b, q + m.phi0, lib)
         return length - closed, jacobian
 
-    return position
+    return cylinder_actuator.plant_part(actuator, position)
 
 
 KIND = cylinder_actuator.kind(

@@ -46,7 +46,7 @@ def transmission(actuator):
             f"compiled plant: no symbolic transmission for actuator '{actuator.name}' of kind "
             f"'{actuator.kind}'; use the Python plant (ArmPlant) for this variant"
         )
-    return plant(actuator, CASADI_MATH)
+    return plant(actuator, CASADI_MATH).position
 
 
 def _plant_part(actuator):
@@ -132,10 +132,10 @@ class CompiledArmPlant(ArmPlant):
         q_b = ca.if_else(opening, -c * u * _root(p_b - self.tank), -c * u * _root(self.supply - p_b))
         leak = a.leakage * (p_a - p_b)
         x_in = ca.fmin(ca.fmax(x, 0.0), a.stroke)
-        volume_a = a.dead_volume_a + a.area_a * x_in
-        volume_b = a.dead_volume_b + a.area_b * (a.stroke - x_in)
-        dp_a = a.bulk_modulus / volume_a * (q_a - a.area_a * v - leak)
-        dp_b = a.bulk_modulus / volume_b * (q_b + a.area_b * v + leak)
+        volume_a = a.dead_volume_a + a.flow_area_a * x_in
+        volume_b = a.dead_volume_b + a.flow_area_b * (a.stroke - x_in)
+        dp_a = a.bulk_modulus / volume_a * (q_a - a.flow_area_a * v - leak)
+        dp_b = a.bulk_modulus / volume_b * (q_b + a.flow_area_b * v + leak)
         stribeck = a.coulomb * (1 + (o.stribeck_ratio - 1) * ca.exp(-((v / o.stribeck_velocity) ** 2)))
         friction = stribeck * ca.tanh(v / o.friction_smoothing) + a.viscous * v
         stop = ca.if_else(

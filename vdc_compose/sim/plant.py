@@ -47,6 +47,8 @@ class ActuatorPlant:
     joint_index: int
     area_a: float
     area_b: float
+    flow_area_a: float
+    flow_area_b: float
     stroke: float
     dead_volume_a: float
     dead_volume_b: float
@@ -61,7 +63,7 @@ class ActuatorPlant:
 
 
 def _transmission(actuator):
-    """``q -> (x, dx/dq)`` of ``actuator``: its kind's plant part, in floats."""
+    """The plant part of ``actuator``'s kind (hydraulics and ``q -> (x, dx/dq)``), in floats."""
     plant = _plant_part(actuator)
     if plant is None:
         raise TypeError(f"no plant model for actuator kind {actuator.kind}")
@@ -99,14 +101,12 @@ class ArmPlant:
         o = self.options
         self.actuators = []
         for a in self.variant.actuators:
-            c, v = a.cylinder, a.valve
+            c, v = _transmission(a), a.valve
             self.actuators.append(ActuatorPlant(
-                a.name, names.index(a.joint), c.area_a, c.area_b, c.stroke, c.dead_volume_a,
-                c.dead_volume_b, c.bulk_modulus * o.bulk_modulus_scale, c.leakage,
+                a.name, names.index(a.joint), c.area_a, c.area_b, c.flow_area_a, c.flow_area_b, c.stroke,
+                c.dead_volume_a, c.dead_volume_b, c.bulk_modulus * o.bulk_modulus_scale, c.leakage,
                 v.coefficient * o.valve_scale, 2 * math.pi * v.natural_frequency, v.damping,
-                0.5 * (c.friction.coulomb_positive + c.friction.coulomb_negative) * o.friction_scale,
-                0.5 * (c.friction.viscous_positive + c.friction.viscous_negative) * o.friction_scale,
-                _transmission(a)))  # fmt: skip
+                c.coulomb * o.friction_scale, c.viscous * o.friction_scale, c.position))  # fmt: skip
         self._passive_friction = [(j, link.joint.friction) for j, link in enumerate(self.variant.links)
                                   if link.joint.passive and link.joint.friction > 0]  # fmt: skip
         self.time = 0.0  # s; read by plants with prescribed motion
@@ -168,10 +168,10 @@ class ArmPlant:
             command, spool, spool_rate, a.spool_omega, a.spool_zeta, a.valve_coefficient,
             p_a, p_b, self.supply, self.tank)  # fmt: skip
         leak = a.leakage * (p_a - p_b)
-        volume_a = a.dead_volume_a + a.area_a * min(max(x, 0.0), a.stroke)
-        volume_b = a.dead_volume_b + a.area_b * (a.stroke - min(max(x, 0.0), a.stroke))
-        dp_a = a.bulk_modulus / volume_a * (q_a - a.area_a * v - leak)
-        dp_b = a.bulk_modulus / volume_b * (q_b + a.area_b * v + leak)
+        volume_a = a.dead_volume_a + a.flow_area_a * min(max(x, 0.0), a.stroke)
+        volume_b = a.dead_volume_b + a.flow_area_b * (a.stroke - min(max(x, 0.0), a.stroke))
+        dp_a = a.bulk_modulus / volume_a * (q_a - a.flow_area_a * v - leak)
+        dp_b = a.bulk_modulus / volume_b * (q_b + a.flow_area_b * v + leak)
         friction = self._friction(a, v)
         force = a.area_a * p_a - a.area_b * p_b - friction + end_stop_force(x, v, a.stroke, o)
         return force, [dp_a, dp_b, spool_rate, spool_acc]
