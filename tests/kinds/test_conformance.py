@@ -226,3 +226,33 @@ def test_plant_part_agrees_with_controller_at_rest(kind, derivation):
 def test_every_kind_has_an_example_variant():
     for kind in KINDS:
         assert example_path(kind).is_file()
+
+
+@cache
+def _controller(path: Path):
+    from vdc_compose import Controller
+    from vdc_compose.pipeline import compose
+    from vdc_compose.runtime.build import cache_dir
+
+    return Controller(compose(path, cache_dir() / "conformance").target)
+
+
+def test_required_torques_match_pinocchio_rnea(kind, derivation):
+    """With q_d = q, dq_d = dq, ddq_d = ddq the generated controller's tau_r is the arm's inverse
+    dynamics: Pinocchio's RNEA on the URDF export (on example variants where that holds: fixed
+    base, joint-space references, no tool, no passive joint, no environment cut)."""
+    pytest.importorskip("pinocchio")
+    from test_pinocchio_crosscheck import worst_relative_error
+
+    from vdc_compose.urdf import to_urdf
+
+    sog, variant = derivation.sog, derivation.sog.variant
+    roles = {kind_of_node(node).role for node in sog.nodes}
+    plain = (derivation.controller == "vdc" and not kind_of(variant.base).moving_base and variant.tool is None
+             and kind_of(variant.reference).name == "joint_space_reference" and "environment" not in roles
+             and not any(link.joint.passive for link in variant.links))  # fmt: skip
+    if not plain:
+        pytest.skip(f"{variant.name}: tau_r is not the arm's inverse dynamics alone (tests of its own)")
+    controller = _controller(example_path(kind))
+    controller.reset()
+    assert worst_relative_error(controller, variant, to_urdf(variant), n=40) < 1e-8
