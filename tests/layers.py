@@ -15,9 +15,9 @@ from pathlib import Path
 # runtime sits below codegen because codegen's stack measurement shares the build cache folder.
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("symbolic", "proof_terms"),
-    ("variant.schema",),
+    ("variant.schema", "variant.plausible", "escaping", "exact", "package_data"),
     ("kinds",),
-    ("variant", "urdf"),
+    ("variant", "urdf", "urdf_import", "scenario"),
     ("sog",),
     ("derive",),
     ("prove",),

@@ -11,7 +11,7 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from vdc_compose.codegen import stack_usage
+from vdc_compose.codegen import stack_usage, writer
 from vdc_compose.codegen import testbench as bench
 from vdc_compose.codegen.emit import Emission, finish, input_hash, render
 from vdc_compose.codegen.proof import render_certificate
@@ -41,29 +41,37 @@ class ProofRefuted(Exception):
         super().__init__("; ".join(certificate.failures))
 
 
-def derive_variant(variant: str | Path | Variant) -> Derivation:
-    """Load (unless already a ``Variant``), decompose and derive."""
-    model = variant if isinstance(variant, Variant) else load_variant(variant)
+def derive_variant(variant: str | Path | Variant, strict: bool = False) -> Derivation:
+    """Load (unless already a ``Variant``; ``strict``: implausible values are errors), decompose
+    and derive a variant."""
+    model = variant if isinstance(variant, Variant) else load_variant(variant, strict=strict)
     return derive(build_sog(model))
 
 
-def _existing_hash(target: Path) -> str | None:
+def _up_to_date(target: Path, digest: str) -> bool:
+    """True if ``target`` is a complete compose output (every file's sha256 as its marker
+    records) of the input hash ``digest``."""
+    if not writer.verify(target, "compose"):
+        return False
     try:
-        return json.loads((target / "manifest.json").read_text())["input_hash"]
+        return json.loads((target / "manifest.json").read_text())["input_hash"] == digest
     except (OSError, ValueError, KeyError, TypeError):
-        return None
+        return False
 
 
 def compose(variant_path: str | Path | Variant, out_dir: str | Path = "generated", force: bool = False,
-            testbench: TestbenchRequest | None = None) -> ComposeResult:  # fmt: skip
+            testbench: TestbenchRequest | None = None, strict: bool = False) -> ComposeResult:  # fmt: skip
     """Write ``out_dir/<variant>/``; skip when its input hash is unchanged. With
-    ``testbench``, also the C test bench of that scenario (recorded by simulating it)."""
-    derivation = derive_variant(variant_path)
+    ``testbench``, also the C test bench of that scenario (recorded by simulating it);
+    with ``strict``, implausible values (variant/plausible.py) are errors."""
+    derivation = derive_variant(variant_path, strict=strict)
     if testbench is not None:
         check_testbench_request(testbench, derivation.sog.variant.name)
     target = Path(out_dir) / derivation.prefix
     digest = input_hash(derivation, testbench)
-    if not force and _existing_hash(target) == digest:
+    writer.recover_swap(target)  # a swap cut short by a crash: the complete copy back in place
+    writer.user_files(target, "compose")  # refuse a folder of the user's before any work
+    if not force and _up_to_date(target, digest):
         return ComposeResult(target, False, 0, digest)
     emission = render(derivation)
     # gcc measures the stack usage of the sources in the background while we prove
@@ -71,8 +79,9 @@ def compose(variant_path: str | Path | Variant, out_dir: str | Path = "generated
     try:
         certificate = prove(derivation)
         # A controller kind without a VDC proof (the linear P-V design) is written with a
-        # proof.md that says so; a refuted certificate never is.
-        if not certificate.proven and not certificate.uncertified:
+        # proof.md that says so, and so is a "checked" certificate (an identity decided by a
+        # floating-point test only, docs/certificate.md); a refuted certificate never is.
+        if certificate.refuted:
             raise ProofRefuted(certificate)
         stack = pending.result()
     finally:
@@ -132,7 +141,7 @@ def _record(request: TestbenchRequest, variant: Variant, generated_folder: Path)
         from vdc_compose.sim.recording import record_first_controller
 
         with record_first_controller(request.ticks) as recording:
-            run_scenario(request.scenario, variant, generated_folder)
+            run_python_scenario(request.scenario, variant, generated_folder)
     except ImportError as exc:
         raise TestbenchError(f"the test bench records a simulation, which needs {exc.name or 'the simulator'}: "
                              "pip install 'vdc-compose[sim]'") from None  # fmt: skip
@@ -141,7 +150,7 @@ def _record(request: TestbenchRequest, variant: Variant, generated_folder: Path)
     return recording
 
 
-def run_scenario(name: str, variant: Variant, generated: Path, progress=None, **options):
+def run_python_scenario(name: str, variant: Variant, generated: Path, progress=None, **options):
     """Run scenario ``name`` on the controller composed in ``generated``; the controllers of
     its companion variants (``Scenario.companions``) are composed into the build cache first."""
     from vdc_compose.runtime.build import cache_dir
@@ -154,5 +163,69 @@ def run_scenario(name: str, variant: Variant, generated: Path, progress=None, **
     return spec.run(generated, variant, progress, **options)
 
 
-__all__ = ["ComposeResult", "ProofRefuted", "TestbenchError", "TestbenchRequest", "check_testbench_request", "compose",
-           "derive_variant", "run_scenario", "scenarios_for"]
+@dataclass(frozen=True)
+class SimulationResult:
+    result: object  # sim.scenarios.ScenarioResult
+    simulated_s: float
+    wall_s: float
+
+
+def resolve_scenario(reference: str | Path):
+    """A scenario file (path), a shipped scenario file (name), or a Python scenario (name):
+    returns ``("file", Scenario)`` or ``("python", spec)``; ScenarioError when unknown."""
+    from vdc_compose.scenario import ScenarioError, load_scenario, shipped_scenarios
+    from vdc_compose.sim.scenarios import SCENARIOS
+    from vdc_compose.variant.loader import Location
+
+    reference = str(reference)
+    path = Path(reference)
+    if reference.endswith((".yaml", ".yml")) or path.is_file():
+        if not path.is_file():
+            raise ScenarioError(Location(path, 1), "", "scenario file does not exist")
+        return "file", load_scenario(path)
+    shipped = shipped_scenarios()
+    if reference in shipped:
+        return "file", load_scenario(shipped[reference])
+    if reference in SCENARIOS:
+        return "python", SCENARIOS[reference]
+    names = sorted({*shipped, *SCENARIOS})
+    raise ScenarioError(Location(Path(reference), 1), "", f"unknown scenario '{reference}'; shipped scenarios: "
+                        f"{', '.join(names)}; or give a scenario file (FILE.yaml)")  # fmt: skip
+
+
+def simulate(variant_path: str | Path, scenario: str | Path, plant: str = "auto", progress=None) -> SimulationResult:
+    """Compose the variant (cached by input hash) and run the scenario on it: a scenario file
+    runs on any variant with the names it uses; a Python scenario only on its own variant."""
+    import time
+
+    from vdc_compose.runtime.build import cache_dir
+    from vdc_compose.scenario import ScenarioError
+    from vdc_compose.sim.scenario_run import bind, run_scenario
+    from vdc_compose.sim.scenarios import PLANT_KIND
+    from vdc_compose.variant.loader import Location
+
+    kind, spec = resolve_scenario(scenario)
+    variant = load_variant(variant_path)
+    if kind == "python" and variant.name != spec.variant:
+        raise ScenarioError(Location(Path(str(scenario)), 1), "", f"scenario '{spec.name}' is still Python code "
+                            f"written for variant '{spec.variant}', not '{variant.name}'")  # fmt: skip
+    if kind == "file":
+        bind(spec, variant)  # every name the scenario uses exists in the variant, before any work
+    generated = compose(variant_path, cache_dir() / "generated").target
+    token = PLANT_KIND.set(plant)
+    start = time.perf_counter()
+    try:
+        if kind == "file":
+            result = run_scenario(spec, variant, generated, progress)
+        else:
+            result = run_python_scenario(spec.name, variant, generated, progress)
+    finally:
+        PLANT_KIND.reset(token)
+    wall = time.perf_counter() - start
+    simulated = sum(trace.time[-1] + trace.time[1] for trace in result.runs.values())
+    return SimulationResult(result, float(simulated), wall)
+
+
+__all__ = ["ComposeResult", "ProofRefuted", "SimulationResult", "TestbenchError", "TestbenchRequest",
+           "check_testbench_request", "compose", "derive_variant", "resolve_scenario", "run_python_scenario",
+           "scenarios_for", "simulate"]  # fmt: skip

@@ -5,7 +5,7 @@ by being registered. Each check runs on the kind's *example variant*: the first 
 that uses the kind, or, for a kind no shipped variant uses, the minimal variant its module
 provides (``Kind.example``), built here next to the shipped parts.
 
-- its schema example composes (derive + prove: proven, or said uncertified for a controller kind);
+- its schema example composes (derive + prove: proven or checked, or said uncertified for a controller kind);
 - its generated C kernels agree with their CasADi functions (1e-12);
 - a sign flip in its ledger is refuted by the prover;
 - its kernels are byte-identical across two variants (the example and a renamed copy with other
@@ -101,7 +101,7 @@ def test_example_composes(kind, derivation):
     if kind.role == "controller":
         assert certificate.uncertified == kind.uncertified != ""
     else:
-        assert certificate.proven, certificate.failures
+        assert certificate.status in ("PROVEN", "CHECKED") and not certificate.failures, certificate.failures
     assert models_of(derivation, kind), f"{kind.name} contributed no model"
 
 
@@ -159,7 +159,7 @@ def test_sign_flip_in_its_ledger_is_refuted(kind, derivation, monkeypatch):
         # A law outside the SOG (a reference law) has no power terms, only conditions, if any.
         assert kind.role == "reference"
         pytest.skip(f"{kind.name}: a reference law; its ledger has no power terms")
-    assert not certificate.proven
+    assert certificate.refuted
     assert any(flipped[0].cut in failure for failure in certificate.failures), certificate.failures
 
 

@@ -16,21 +16,25 @@ from pathlib import Path
 import casadi as ca
 import jinja2
 
-from vdc_compose import __version__
+from vdc_compose import __version__, escaping
 from vdc_compose.codegen import rnea, sizes, stack_usage
 from vdc_compose.codegen.kernels import MATH_FUNCTIONS, generate_subsystem_source
 from vdc_compose.codegen.layout import SAFE_BITS, Call, CLayout, build_layout
+from vdc_compose.codegen.names import check_generated_names
 from vdc_compose.codegen.stack_usage import MAKEFILE_CFLAGS, StackReport
 from vdc_compose.codegen.testbench import TestbenchFiles, TestbenchRequest
 from vdc_compose.derive import Derivation
+from vdc_compose.package_data import templates_dir
 from vdc_compose.sog.picture import to_dot, to_svg
 
 PACKAGE_ROOT = Path(__file__).resolve().parents[1]
-TEMPLATES = PACKAGE_ROOT.parent / "templates"
+TEMPLATES = templates_dir()
 
 
 def _environment() -> jinja2.Environment:
-    return jinja2.Environment(
+    """The templates' environment with the escaping filters (vdc_compose/escaping.py): a
+    template prints free text (a description, a file name) only through its target's filter."""
+    env = jinja2.Environment(
         loader=jinja2.FileSystemLoader(str(TEMPLATES)),
         undefined=jinja2.StrictUndefined,
         trim_blocks=True,
@@ -38,20 +42,23 @@ def _environment() -> jinja2.Environment:
         keep_trailing_newline=True,
         autoescape=False,
     )
+    env.filters.update(escaping.FILTERS)
+    return env
 
 
 # Code that cannot change what compose writes (running, simulating, the command line).
-NOT_IN_FINGERPRINT = ("sim/", "runtime/", "cli.py", "__main__.py")
+NOT_IN_FINGERPRINT = ("sim/", "runtime/", "cli.py", "__main__.py", "urdf_import.py")
 
 
 def source_fingerprint() -> str:
     """Hash of the code and templates that turn a variant into files."""
     digest = hashlib.sha256()
-    for root, pattern in ((PACKAGE_ROOT, "**/*.py"), (TEMPLATES, "*.j2")):
+    # labels as in the source tree, so that a wheel and a checkout hash alike
+    for root, label, pattern in ((PACKAGE_ROOT, "vdc_compose", "**/*.py"), (TEMPLATES, "templates", "*.j2")):
         for path in sorted(root.glob(pattern)):
             if path.relative_to(root).as_posix().startswith(NOT_IN_FINGERPRINT):
                 continue
-            digest.update(path.relative_to(root.parent).as_posix().encode())
+            digest.update(f"{label}/{path.relative_to(root).as_posix()}".encode())
             digest.update(path.read_bytes())
     return digest.hexdigest()
 
@@ -145,6 +152,10 @@ def render(derivation: Derivation) -> Emission:
     files["sog.dot"] = to_dot(derivation.sog)
     files["sog.svg"] = to_svg(derivation.sog)
     files.update(rnea.bench_files(derivation, env, context))
+    headers = {model.name: files[f"{prefix}_{model.name}.h"] for model in derivation.subsystems}
+    headers["bench"] = "".join(text for name, text in files.items() if name.startswith("bench/") and ".h" in name)
+    check_generated_names(derivation, layout, headers, {f"{prefix}{end}" for end in (".h", ".c", ".py", "_config.h")},
+                          {file: name for name, owned in kernel_files.items() for file in owned})  # fmt: skip
     return Emission(derivation, layout, context, files, kernel_files, sources, shared)
 
 
@@ -208,9 +219,13 @@ def finish(
 ) -> dict[str, bytes]:
     """All files of the folder, keyed by path relative to it, as bytes."""
     files = dict(emission.files)
-    makefile = {**emission.context, "sources": emission.sources, "cflags": " ".join(MAKEFILE_CFLAGS),
-                "testbench": testbench}  # fmt: skip
+    # Only identifiers reach the Makefile; makefile_text refuses anything make would expand.
+    makefile = {**emission.context, "prefix": escaping.makefile_text(emission.context["prefix"]),
+                "sources": [escaping.makefile_text(s) for s in emission.sources],
+                "cflags": " ".join(MAKEFILE_CFLAGS), "testbench": testbench}  # fmt: skip
     files["Makefile"] = _environment().get_template("Makefile.j2").render(makefile)
+    cmake = {**makefile, "warning_flags": [f for f in MAKEFILE_CFLAGS if f.startswith(("-W", "-pedantic"))]}
+    files["CMakeLists.txt"] = _environment().get_template("CMakeLists.txt.j2").render(cmake)
     files["proof.md"] = proof_markdown
     if testbench is not None:
         files.update(testbench.files)

@@ -6,7 +6,7 @@ import math
 
 from vdc_compose import __version__
 from vdc_compose.codegen.emit import _environment
-from vdc_compose.prove import Certificate
+from vdc_compose.prove import DECISIONS, Certificate
 
 
 def render_certificate(certificate: Certificate, env=None) -> str:
@@ -15,7 +15,8 @@ def render_certificate(certificate: Certificate, env=None) -> str:
     env.filters["decade"] = _decade
     boundaries = [b for book in certificate.ledgers for b in book.boundary]
     return env.get_template("proof.md.j2").render(
-        variant=certificate.variant, proven=certificate.proven, failures=certificate.failures,
+        variant=certificate.variant, status=certificate.status, failures=certificate.failures,
+        counts=certificate.counts(), decisions=DECISIONS,
         cuts=certificate.cuts, ledgers=certificate.ledgers, identities=certificate.identities,
         assumptions=certificate.assumptions, boundaries=boundaries, version=__version__,
         uncertified=certificate.uncertified,

@@ -8,6 +8,7 @@ cylinder parameter groups. ``kind`` makes the ``Kind`` of one transmission.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -33,6 +34,7 @@ from vdc_compose.kinds.model import (
 )
 from vdc_compose.kinds.protocol import BuildContext, EntryError, Kind, PlantPart
 from vdc_compose.kinds.rigid_link import REFERENCES
+from vdc_compose.variant.plausible import range_for, slip_hint
 from vdc_compose.variant.schema import Link
 
 SHARED_SENSORS = (("p_s", "supply pressure"), ("p_t", "tank pressure"))
@@ -75,8 +77,9 @@ SHARED_SIGNALS = tuple(Signal(name, "Pa", text) for name, text in SHARED_SENSORS
 
 
 def kind(name: str, schema: type, transmission: Transmission, doc: str, joint_type: str,
-         check: Callable, plant: Callable) -> Kind:  # fmt: skip
-    """The ``Kind`` of a valve-controlled cylinder behind ``transmission`` on a ``joint_type`` joint."""
+         check: Callable, plant: Callable, max_rate: Callable = lambda actuator, link: 1.0) -> Kind:  # fmt: skip
+    """The ``Kind`` of a valve-controlled cylinder behind ``transmission`` on a ``joint_type`` joint;
+    ``max_rate(actuator, link)`` is its largest |dx/dq| over the joint range."""
 
     def build_actuator(actuator, ctx: BuildContext) -> SubsystemModel:
         link = ctx.sog.link_of_joint(actuator.joint)
@@ -85,6 +88,7 @@ def kind(name: str, schema: type, transmission: Transmission, doc: str, joint_ty
     def check_actuator(variant, k: int, actuator, link) -> None:
         check_joint_type(variant, k, actuator, link, joint_type)
         check(variant, k, actuator, link)
+        check_valve_capacity(variant, k, actuator, link, max_rate(actuator, link))
 
     return Kind(name, "actuator", doc, build_actuator, ledger, schema=schema, tag=name, label="actuator",
                 check=check_actuator, plant=plant, assumptions=ASSUMPTIONS, shared_sensors=SHARED_SIGNALS)
@@ -106,6 +110,34 @@ def check_joint_type(variant, k: int, actuator, link, expected: str) -> None:
             f"a {actuator.kind} actuator drives a {expected} joint, but joint "
             f"'{link.joint.name}' is {link.joint.type}",
         )  # fmt: skip
+
+
+# Below this fraction of the joint's velocity limit, a valve at full opening cannot move the
+# cylinder in any useful way (a unit slip in bore, flow or pressure; shipped variants: 0.8-2.8).
+MIN_VALVE_SPEED_FRACTION = 0.01
+
+
+def check_valve_capacity(variant, k: int, actuator, link, max_rate: float) -> None:
+    """The valve at full opening must move the joint at a useful fraction of its velocity limit;
+    ``max_rate`` is the largest |dx/dq| of the piston over the joint range (m per rad or m per m)."""
+    window = variant.hydraulics.supply_pressure - variant.hydraulics.tank_pressure
+    piston_speed = actuator.valve.coefficient * math.sqrt(window / 2) / actuator.cylinder.area_a
+    needed = max_rate * link.joint.limits.velocity
+    if piston_speed >= MIN_VALVE_SPEED_FRACTION * needed:
+        return
+    cylinder, valve = actuator.cylinder, actuator.valve
+    suspects = [(("cylinder", "bore"), slip_hint(range_for("Cylinder", "bore"), cylinder.bore)),
+                (("valve", "nominal_flow"), slip_hint(range_for("Valve", "nominal_flow"), valve.nominal_flow)),
+                (("valve", "nominal_pressure_drop"),
+                 slip_hint(range_for("Valve", "nominal_pressure_drop"), valve.nominal_pressure_drop))]  # fmt: skip
+    field, hint = next(((f, h) for f, h in suspects if h), (("cylinder", "bore"), ""))
+    unit = "rad/s" if link.joint.type == "revolute" else "m/s"
+    raise EntryError(
+        ("actuators", k, *field),
+        f"at full opening the valve moves the piston (bore {cylinder.bore:g} m) at most {piston_speed:.3g} m/s, "
+        f"so joint '{link.joint.name}' at most {piston_speed / needed * link.joint.limits.velocity:.3g} {unit}, "
+        f"under {MIN_VALVE_SPEED_FRACTION:.0%} of its velocity limit {link.joint.limits.velocity:g} {unit}{hint}",
+    )  # fmt: skip
 
 
 def check_direct_stroke(variant, k: int, actuator, link) -> None:

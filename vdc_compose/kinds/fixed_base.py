@@ -67,4 +67,4 @@ def root_ledger(ctx, node, kind: str, boundary: str):
 
 KIND = Kind("fixed_base", "base", "fixed base: the SOG root, V = V_r = 0, gravity as a parameter",
             lambda base, ctx: build(base, ctx.prefix), ledger, schema=FixedBase, tag="fixed",
-            picture=("#d9d9d9", "box3d"))
+            pictures={"fixed_base": ("#d9d9d9", "box", False, "fixed base")})

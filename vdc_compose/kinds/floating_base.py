@@ -72,4 +72,5 @@ def ledger(ctx, node):
 
 KIND = Kind("floating_base", "base", "floating base: a 6-DOF moving platform measured by an IMU (thesis 3.2.1)",
             lambda base, ctx: build(base, ctx.prefix), ledger, schema=FloatingBase, tag="floating",
-            moving_base=True, picture=("#d9ead3", "box3d"))  # fmt: skip
+            moving_base=True,
+            pictures={"floating_base": ("#d9ead3", "box", False, "floating base (IMU estimates)")})  # fmt: skip

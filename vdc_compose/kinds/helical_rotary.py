@@ -49,5 +49,5 @@ def plant(actuator: HelicalRotaryActuator, lib):
 KIND = cylinder_actuator.kind(
     "helical_rotary", HelicalRotaryActuator, Transmission(params, motion),
     "helical-gear hydraulic rotary actuator on a revolute joint (P-IV wrist), optional backlash inverse",
-    "revolute", check, plant,
+    "revolute", check, plant, lambda actuator, link: actuator.gear_ratio,
 )  # fmt: skip

@@ -138,6 +138,7 @@ def ledger(ctx, node):
 def check(variant, k: int, actuator: HydraulicMotorActuator, link) -> None:
     """A revolute joint; chamber volumes larger than half the virtual stroke's displacement."""
     cylinder_actuator.check_joint_type(variant, k, actuator, link, "revolute")
+    _check_valve_capacity(variant, k, actuator, link)
     m = actuator.motor
     least = max(torque_area(m), flow_area(m)) * VIRTUAL_STROKE / 2
     for side in ("a", "b"):
@@ -145,6 +146,19 @@ def check(variant, k: int, actuator: HydraulicMotorActuator, link) -> None:
             raise EntryError(("actuators", k, "motor", f"chamber_volume_{side}"),
                              f"must exceed D / eta_v = {least:.4g} m^3 (one radian of motor displacement: "
                              "the port volume of the motor half and its hose)")  # fmt: skip
+
+
+def _check_valve_capacity(variant, k: int, actuator: HydraulicMotorActuator, link) -> None:
+    """The valve at full opening must turn the joint at a useful fraction of its velocity limit
+    (as cylinder_actuator.check_valve_capacity: a unit slip in displacement, flow or pressure)."""
+    window = variant.hydraulics.supply_pressure - variant.hydraulics.tank_pressure
+    speed = actuator.valve.coefficient * math.sqrt(window / 2) / flow_area(actuator.motor) / actuator.gear_ratio
+    limit = link.joint.limits.velocity
+    if speed < cylinder_actuator.MIN_VALVE_SPEED_FRACTION * limit:
+        raise EntryError(("actuators", k, "motor", "displacement"),
+                         f"at full opening the valve turns joint '{link.joint.name}' at most {speed:.3g} rad/s, under "
+                         f"{cylinder_actuator.MIN_VALVE_SPEED_FRACTION:.0%} of its velocity limit {limit:g} rad/s "
+                         "(displacement in m^3/rad? 100 cc/rev is 1.59e-5)")  # fmt: skip
 
 
 def plant(actuator: HydraulicMotorActuator, lib) -> PlantPart:

@@ -14,6 +14,10 @@ from typing import Literal
 
 import casadi as ca
 
+# The subsystem that owns the reference laws and the required joint velocities they write
+# (kinds/references.py); a name variants may not use (variant/names.py).
+REFERENCES_SUBSYSTEM = "references"
+
 # "adaptive" reads the adapted estimate ``state.<field>_hat`` when the 0/1 parameter
 # ``<field>_adapt`` is set, else the nominal ``param.<field>`` (adaptation switch per group).
 Source = Literal["param", "sensor", "reference", "state", "buffer", "adaptive", "base"]

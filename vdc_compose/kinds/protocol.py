@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Literal
 
 import casadi as ca
@@ -98,7 +98,10 @@ class ExtraNode:
     frame: str
 
 
-@dataclass(frozen=True)
+ACTUATOR_PICTURE = {"actuator": ("#fce5cd", "ellipse", False, "actuator")}
+
+
+@dataclass(frozen=True, eq=False)  # one object per kind: compared and hashed by identity
 class Kind:
     """One subsystem kind. Only ``name``, ``role``, ``doc`` and ``build`` are required."""
 
@@ -123,7 +126,10 @@ class Kind:
     shared_sensors: tuple[Signal, ...] = ()  # variant-wide sensors it needs (supply, tank pressure)
     uncertified: str = ""  # a controller kind without a VDC proof: why
     moving_base: bool = False  # a base whose motion the plant must be given
-    picture: tuple[str, str] = ("#fce5cd", "ellipse")  # fill colour and shape in the SOG picture
+    # SOG picture (sog/picture.py): role -> (fill colour, shape, dashed border, legend text), and
+    # which role a node of this kind plays (default: its node label)
+    pictures: dict[str, tuple[str, str, bool, str]] = field(default_factory=lambda: dict(ACTUATOR_PICTURE))
+    picture_role: Callable[[Any], str] | None = None
     # A minimal variant (YAML, includes relative to variants/) for a kind no shipped variant
     # uses: the conformance suite (tests/kinds/test_conformance.py) composes and checks it.
     example: str = ""

@@ -60,5 +60,5 @@ def plant(actuator: RackAndPinionActuator, lib):
 KIND = cylinder_actuator.kind(
     "rack_and_pinion", RackAndPinionActuator, Transmission(params, motion),
     "rack and pinion with a hydraulic rack on a revolute joint (slew), optional adaptive backlash inverse",
-    "revolute", check, plant,
+    "revolute", check, plant, lambda actuator, link: actuator.gear_ratio,
 )  # fmt: skip

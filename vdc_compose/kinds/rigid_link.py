@@ -16,6 +16,7 @@ import numpy as np
 from vdc_compose.kinds import adaptation, passive_chain
 from vdc_compose.kinds.fixed_base import KINEMATIC_BUFFERS
 from vdc_compose.kinds.model import (
+    REFERENCES_SUBSYSTEM,
     Kernel,
     OutputCopy,
     Param,
@@ -47,7 +48,7 @@ from vdc_compose.symbolic.spatial import (
 )
 from vdc_compose.variant.schema import Link
 
-REFERENCES = "references"  # owner of the required joint velocities (references.py)
+REFERENCES = REFERENCES_SUBSYSTEM  # owner of the required joint velocities (references.py); a reserved name
 
 
 def joint_units(link: Link) -> tuple[str, str, str, str]:
@@ -451,5 +452,8 @@ def _closing_assumptions(variant) -> tuple[str, ...]:
 KIND = Kind(
     "rigid_link", "link", "rigid body on a revolute or prismatic joint (actuated or passive), adaptive",
     _build, ledger, schema=Link, cut_identity=joint_cut_identity, cut_terms=joint_cut_terms,
-    finish=_attach_passive_chains, closing_assumptions=_closing_assumptions, picture=("#cfe2f3", "box"),
+    finish=_attach_passive_chains, closing_assumptions=_closing_assumptions,
+    pictures={"rigid_link": ("#cfe2f3", "box", False, "rigid link on an actuated joint"),
+              "passive_link": ("#eef4fb", "box", True, "rigid link on a passive joint")},
+    picture_role=lambda node: "passive_link" if node.model.joint.passive else "rigid_link",
 )  # fmt: skip

@@ -310,6 +310,7 @@ def ledger(ctx, node):
     book.assumptions.append(ASSUMPTION_SPRING)
     control = ctx.kernel(actuator.name, "control")
     book.identities += [
+        _smooth_spring_law_identity(ctx, actuator, control),
         _spring_law_identity(ctx, actuator, control),
         _spring_port_identity(ctx, actuator, control),
         _piston_force_pass_identity(ctx, actuator, control),
@@ -357,6 +358,26 @@ def _sampler(ctx, actuator, free, extra=None):
     return ctx.sampler(free, actuator.name, overrides=overrides)
 
 
+def _smooth_spring_law_identity(ctx, actuator, control):
+    """``k(x_sp) (xdot_cr - xdot_lr) = fdot_sr + lambda_s (f_sr - f_s)`` for the smooth spring
+    model itself (f_s of P-VI eqs. 33-34, k = d f_s / d x_sp): an exact identity."""
+    from vdc_compose.proof_terms import Identity, call, identity_function, symbols_for
+
+    sym = symbols_for(control, actuator.name)
+    out = call(control, sym)
+    f_s = spring_force(sym["x_sp"], sym["spring"])
+    stiffness = spring_stiffness(sym["x_sp"], sym["spring"])
+    lhs = stiffness * (out["dx_r"] - sym["dq_r"])
+    rhs = out["df_sr_next"] + sym["spring_gain"] * (out["f_sr"] - f_s)
+    residual = ca.vertcat(lhs - rhs, out["f_s"] - f_s)
+    magnitude = ca.vertcat(ca.fabs(lhs) + ca.fabs(rhs), ca.fabs(f_s) + 1)
+    free = list(sym.values())
+    fn = identity_function(f"{actuator.name}_smooth_spring_law", free, residual, magnitude)
+    return Identity(f"{actuator.name}: spring required velocity k (xdot_cr - xdot_lr) = fdot_sr + lambda_s "
+                    "(f_sr - f_s), f_s and k = df_s/dx of the smooth spring model (P-VI eqs. 33-34)", fn,
+                    _sampler(ctx, actuator, free))  # fmt: skip
+
+
 def _spring_law_identity(ctx, actuator, control):
     """``k(x_sp) (xdot_cr - xdot_lr) = fdot_sr + lambda_s (f_sr - f_s)``, f_s and k written anew."""
     from vdc_compose.proof_terms import Identity, call, identity_function, symbols_for
@@ -377,7 +398,9 @@ def _spring_law_identity(ctx, actuator, control):
     fn = identity_function(f"{actuator.name}_spring_law", free, residual, magnitude)
     return Identity(f"{actuator.name}: spring required velocity k (xdot_cr - xdot_lr) = fdot_sr + lambda_s "
                     "(f_sr - f_s), f_s of P-VI eq. 33 away from the switches", fn,
-                    _sampler(ctx, actuator, free))  # fmt: skip
+                    _sampler(ctx, actuator, free),
+                    inexact="compares the smooth spring (tanh switches) with the piecewise-linear one, "
+                            "equal away from the switches only to within the tanh saturation")  # fmt: skip
 
 
 def _spring_port_identity(ctx, actuator, control):
@@ -488,6 +511,7 @@ def _extra_nodes(actuator: SeriesElasticActuator, load: Link) -> list[ExtraNode]
 def _check(variant, k: int, actuator: SeriesElasticActuator, link: Link) -> None:
     cylinder_actuator.check_joint_type(variant, k, actuator, link, "prismatic")
     cylinder_actuator.check_direct_stroke(variant, k, actuator, link)
+    cylinder_actuator.check_valve_capacity(variant, k, actuator, link, 1.0)
 
 
 def _joint_reference(model: SubsystemModel, link: Link, actuator, ctx: BuildContext) -> bool:
@@ -514,5 +538,6 @@ KIND = Kind(
 ENVIRONMENT_KIND = Kind(
     "hsea_environment", "environment", "environment cut {G} at a series elastic actuator's load: free space or "
     "passive contact", _build_environment, environment_ledger, label="environment",
-    cut_identity=environment_cut_identity, picture=("#f4cccc", "octagon"),
+    cut_identity=environment_cut_identity,
+    pictures={"environment": ("#f4cccc", "octagon", False, "environment (contact cut)")},
 )  # fmt: skip

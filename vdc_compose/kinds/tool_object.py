@@ -171,4 +171,4 @@ def cut_identity(ctx, cut):
 
 KIND = Kind("tool_object", "tool", "tool object fixed to a link, with a payload and a free-space environment cut",
             lambda tool, ctx: build(tool, ctx.prefix, ctx.dt), ledger, schema=Tool, cut_identity=cut_identity,
-            picture=("#ead1dc", "box"))
+            pictures={"tool_object": ("#ead1dc", "box", False, "tool object")})

@@ -94,8 +94,19 @@ def plant(actuator: TriangleCylinderActuator, lib):
     return cylinder_actuator.plant_part(actuator, position)
 
 
+def max_rate(actuator: TriangleCylinderActuator, link) -> float:
+    """Largest |dL/dq| over the joint range (65 samples; VDC_NOTES sec. 6)."""
+    m, limits = actuator.mount, link.joint.limits
+    rates = []
+    for i in range(65):
+        angle = limits.lower + (limits.upper - limits.lower) * i / 64 + m.phi0
+        _, jacobian = pin_distance(m.a, m.b, angle, PYTHON_MATH, floor=1e-300)
+        rates.append(abs(jacobian))
+    return max(rates)
+
+
 KIND = cylinder_actuator.kind(
     "triangle_cylinder", TriangleCylinderActuator, Transmission(params, motion),
     "valve-controlled cylinder through a triangle mechanism on a revolute joint (lift, tilt)",
-    "revolute", check, plant,
+    "revolute", check, plant, max_rate,
 )  # fmt: skip

@@ -16,11 +16,10 @@ from __future__ import annotations
 
 import ctypes
 import hashlib
+import logging
 import math
-import os
 import subprocess
 import sys
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,9 +29,11 @@ import numpy as np
 
 from vdc_compose.kinds.protocol import CASADI_MATH
 from vdc_compose.kinds.registry import kind_of
-from vdc_compose.runtime.build import CompileError, cache_dir, compiler
+from vdc_compose.runtime.build import CompileError, cached_library, compiler
 from vdc_compose.sim.forward_dynamics import TreeDynamics
 from vdc_compose.sim.plant import ArmPlant
+
+log = logging.getLogger(__name__)
 
 COMPILE_FLAGS = ("-O2", "-fPIC", "-shared")
 _LIBRARIES: dict[Path, ctypes.CDLL] = {}  # loaded once per process
@@ -241,25 +242,22 @@ class _Call:
 
 def _build(source: str, stem: str) -> tuple[Path, bool]:
     """Compile ``source`` to a shared library cached by the hash of source, compiler and
-    flags; returns its path and whether it was compiled now (False: cache hit)."""
+    flags; returns the path to load and whether it was compiled now (False: cache hit)."""
     cc = compiler()
     digest = hashlib.sha256()
     digest.update(cc.encode())
     digest.update(" ".join(COMPILE_FLAGS).encode())
     digest.update(source.encode())
-    target = cache_dir() / "plants" / f"{stem}-plant-{digest.hexdigest()[:24]}.so"
-    if target.exists():
-        return target, False
-    target.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=target.parent) as tmp:
-        c_file, out = Path(tmp) / "plant.c", Path(tmp) / target.name
+
+    def build(out: Path) -> None:
+        c_file = out.with_name("plant.c")
         c_file.write_text(source)
         result = subprocess.run([cc, *COMPILE_FLAGS, str(c_file), "-o", str(out), "-lm"], capture_output=True,
                                 text=True)  # fmt: skip
         if result.returncode != 0:
             raise CompileError(f"compiling the plant of {stem} failed:\n{result.stderr.strip()}")
-        os.replace(out, target)  # atomic: concurrent builders agree on the result
-    return target, True
+
+    return cached_library("plants", f"{stem}-plant-{digest.hexdigest()[:24]}.so", build)
 
 
 # plant model -> (Python class, compiled class) as "module:Class", and what "auto" picks:
@@ -305,7 +303,7 @@ def make_arm_plant(variant, options=None, kind: str = "compiled", model: str = "
     try:
         return compiled(variant, options, **fields)
     except (NotImplementedError, CompileError) as error:
-        print(f"note: {error}; falling back to the Python plant", file=sys.stderr)
+        log.warning("%s; falling back to the Python plant", error)
         return python(variant, options, **fields)
 
 

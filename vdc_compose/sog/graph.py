@@ -15,6 +15,7 @@ from vdc_compose.kinds.protocol import EntryError
 from vdc_compose.kinds.registry import controller_kind, kind_named, kind_of
 from vdc_compose.variant.format import Variant
 from vdc_compose.variant.loader import format_path, variant_error
+from vdc_compose.variant.plausible import range_for, slip_hint
 from vdc_compose.variant.schema import Link
 
 
@@ -70,9 +71,16 @@ class SOG:
         return next(link for link in self.variant.links if link.joint.name == joint)
 
 
+# The certificate checks each valve inverse over tank + margin < p_a, p_b < supply - margin
+# (prove.py), so the supply must exceed the tank by two margins.
+PRESSURE_MARGIN = 1.0e6  # Pa
+# (The valve-capacity check of every actuator is its kind's: kinds/cylinder_actuator.py.)
+
+
 def build_sog(variant: Variant) -> SOG:
     """Build and validate the SOG; raise VariantError naming the offending field."""
     _check_unique_names(variant)
+    _check_pressures(variant)
     links = {link.name: link for link in variant.links}
     base = variant.base.name
     for i, link in enumerate(variant.links):
@@ -199,3 +207,17 @@ def _check_tree(variant: Variant, links: dict[str, Link], base: str) -> None:
                 )  # fmt: skip
             seen.append(current.parent)
             current = links[current.parent]
+
+
+def _check_pressures(variant: Variant) -> None:
+    """Supply over tank by more than the two margins the certificate samples within."""
+    hyd = variant.hydraulics
+    window = hyd.supply_pressure - hyd.tank_pressure
+    if window <= 2 * PRESSURE_MARGIN:
+        hint = slip_hint(range_for("Hydraulics", "supply_pressure"), hyd.supply_pressure)
+        raise variant_error(
+            variant, ("hydraulics", "supply_pressure"),
+            f"supply_pressure ({hyd.supply_pressure:g} Pa) exceeds tank_pressure ({hyd.tank_pressure:g} Pa) by "
+            f"{window:g} Pa; expected more than {2 * PRESSURE_MARGIN:g} Pa (the valve inverse is certified for "
+            f"chamber pressures {PRESSURE_MARGIN:g} Pa inside both){hint}",
+        )  # fmt: skip

@@ -40,7 +40,7 @@ class Variant(Model):
     """One product variant: base + links + actuators."""
 
     name: Name
-    description: str = ""
+    description: str = Field("", description="free text for people; written escaped into generated comments")
     base: Base = FixedBase()
     hydraulics: Hydraulics = Hydraulics()
     control: ControlLoop = ControlLoop()
