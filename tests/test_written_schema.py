@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 from jsonschema import Draft202012Validator
 
-from vdc_compose.variant.schema import Variant
+from vdc_compose.variant.format import Variant
 from vdc_compose.variant.written_schema import as_written, load_as_written
 
 REPO = Path(__file__).resolve().parents[1]

@@ -18,7 +18,7 @@ from vdc_compose.sim.plant import PlantOptions
 from vdc_compose.sim.scenarios import ScenarioResult, arm_plant
 from vdc_compose.sim.sensors import SensorOptions
 from vdc_compose.sim.trajectories import PointToPoint, Ramps
-from vdc_compose.variant.schema import Variant
+from vdc_compose.variant.format import Variant
 
 
 @dataclass(frozen=True)
