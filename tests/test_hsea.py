@@ -14,6 +14,7 @@ import pytest
 from conftest import REPO, VARIANTS
 from test_prove import failures, rewrite_output
 
+from vdc_compose.kinds import series_elastic
 from vdc_compose.pipeline import compose, derive_variant
 from vdc_compose.prove import prove
 from vdc_compose.sim.hsea_plant import (
@@ -25,7 +26,6 @@ from vdc_compose.sim.hsea_plant import (
     pv_natural_frequency_hz,
     two_mass_frequencies_hz,
 )
-from vdc_compose.subsystems import series_elastic
 from vdc_compose.variant import load_variant
 
 HSEA = VARIANTS / "hsea_1dof.yaml"
@@ -302,10 +302,10 @@ def test_short_free_space_move_tracks(tmp_path, variant):
 
 @pytest.fixture(scope="module")
 def scenario_results(tmp_path_factory, variant):
-    from vdc_compose.sim.scenarios import SCENARIOS
+    from vdc_compose.pipeline import run_python_scenario
 
     generated = compose(HSEA, tmp_path_factory.mktemp("hsea")).target
-    return {name: SCENARIOS[name].run(generated, variant) for name in ("hsea_stiff_contact", "hsea_soft_contact")}
+    return {name: run_python_scenario(name, variant, generated) for name in ("hsea_stiff_contact", "hsea_soft_contact")}
 
 
 @pytest.mark.slow

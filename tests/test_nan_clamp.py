@@ -17,7 +17,7 @@ import casadi as ca
 import pytest
 
 from vdc_compose.codegen.kernels import generate_subsystem_source
-from vdc_compose.subsystems import adaptation
+from vdc_compose.kinds import adaptation
 
 REPO = Path(__file__).resolve().parents[1]
 GENERATED = REPO / "generated"

@@ -734,7 +734,7 @@ def schema(
     line `# yaml-language-server: $schema=variant.schema.json`.
     Example: vdc-compose schema > variant.schema.json
     """
-    from vdc_compose.variant.schema import Variant
+    from vdc_compose.variant.format import Variant
     from vdc_compose.variant.written_schema import as_written
 
     if scenario:

@@ -27,15 +27,11 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from vdc_compose.kinds.protocol import CASADI_MATH
+from vdc_compose.kinds.registry import kind_of
 from vdc_compose.runtime.build import CompileError, cached_library, compiler
 from vdc_compose.sim.forward_dynamics import TreeDynamics
 from vdc_compose.sim.plant import ArmPlant
-from vdc_compose.variant.schema import (
-    HelicalRotaryActuator,
-    LinearCylinderActuator,
-    RackAndPinionActuator,
-    TriangleCylinderActuator,
-)
 
 log = logging.getLogger(__name__)
 
@@ -44,28 +40,22 @@ _LIBRARIES: dict[Path, ctypes.CDLL] = {}  # loaded once per process
 
 
 def transmission(actuator):
-    """Symbolic ``q -> (x, dx/dq)`` of ``actuator``, as ``sim.plant._transmission``."""
-    if isinstance(actuator, TriangleCylinderActuator):
-        m, closed = actuator.mount, actuator.cylinder.closed_length
+    """Symbolic ``q -> (x, dx/dq)`` of ``actuator``: its kind's plant part, in CasADi."""
+    plant = _plant_part(actuator)
+    if plant is None:
+        raise NotImplementedError(
+            f"compiled plant: no symbolic transmission for actuator '{actuator.name}' of kind "
+            f"'{actuator.kind}'; use the Python plant (ArmPlant) for this variant"
+        )
+    return plant(actuator, CASADI_MATH).position
 
-        def position(q):
-            angle = q + m.phi0
-            length = ca.sqrt(m.a**2 + m.b**2 - 2 * m.a * m.b * ca.cos(angle))
-            return length - closed, m.a * m.b * ca.sin(angle) / length
 
-        return position
-    if isinstance(actuator, RackAndPinionActuator):
-        mid, up = actuator.cylinder.stroke / 2, actuator.gear_ratio
-        return lambda q: (mid + up * q, ca.SX(up))
-    if isinstance(actuator, LinearCylinderActuator):
-        return lambda q: (actuator.offset + q, ca.SX(1.0))
-    if isinstance(actuator, HelicalRotaryActuator):  # helical gear, ideal (P-IV eqs. 12-14, 27-29)
-        mid, lead = actuator.cylinder.stroke / 2, actuator.gear_ratio
-        return lambda q: (mid + lead * q, ca.SX(lead))
-    raise NotImplementedError(
-        f"compiled plant: no symbolic transmission for actuator '{actuator.name}' of kind "
-        f"'{actuator.kind}'; use the Python plant (ArmPlant) for this variant"
-    )
+def _plant_part(actuator):
+    """The plant part of the actuator's registered kind; None for an unregistered one."""
+    try:
+        return kind_of(actuator).plant
+    except LookupError:
+        return None
 
 
 def _root(dp):
@@ -143,10 +133,10 @@ class CompiledArmPlant(ArmPlant):
         q_b = ca.if_else(opening, -c * u * _root(p_b - self.tank), -c * u * _root(self.supply - p_b))
         leak = a.leakage * (p_a - p_b)
         x_in = ca.fmin(ca.fmax(x, 0.0), a.stroke)
-        volume_a = a.dead_volume_a + a.area_a * x_in
-        volume_b = a.dead_volume_b + a.area_b * (a.stroke - x_in)
-        dp_a = a.bulk_modulus / volume_a * (q_a - a.area_a * v - leak)
-        dp_b = a.bulk_modulus / volume_b * (q_b + a.area_b * v + leak)
+        volume_a = a.dead_volume_a + a.flow_area_a * x_in
+        volume_b = a.dead_volume_b + a.flow_area_b * (a.stroke - x_in)
+        dp_a = a.bulk_modulus / volume_a * (q_a - a.flow_area_a * v - leak)
+        dp_b = a.bulk_modulus / volume_b * (q_b + a.flow_area_b * v + leak)
         stribeck = a.coulomb * (1 + (o.stribeck_ratio - 1) * ca.exp(-((v / o.stribeck_velocity) ** 2)))
         friction = stribeck * ca.tanh(v / o.friction_smoothing) + a.viscous * v
         stop = ca.if_else(
@@ -331,14 +321,14 @@ def bench(variant_path: Path, seconds: float = 1.0) -> dict:
 
     variant = load_variant(variant_path)
     motion = None
-    if variant.base.kind == "floating":
+    if kind_of(variant.base).moving_base:
         from vdc_compose.sim.platform import PlatformMotion
 
         motion = PlatformMotion()  # the floating_base_waves platform
     model, fields, options = ("arm", {}, None) if motion is None else ("platform", {"motion": motion}, None)
     if any(getattr(a, "backlash", None) is not None for a in variant.actuators):
+        from vdc_compose.sim.gear_backlash import BACKLASH_SUBSTEPS
         from vdc_compose.sim.plant import PlantOptions
-        from vdc_compose.sim.scenarios import BACKLASH_SUBSTEPS
 
         model, options = "gear_backlash", PlantOptions(substeps=BACKLASH_SUBSTEPS)  # as the backlash scenarios
     compiled = make_arm_plant(variant, options, kind="compiled", model=model, **fields)

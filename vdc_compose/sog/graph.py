@@ -8,30 +8,23 @@ exactly one driving and one driven side (VDC_NOTES section 4).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Literal
 
+from vdc_compose.kinds.protocol import EntryError
+from vdc_compose.kinds.registry import controller_kind, kind_named, kind_of
+from vdc_compose.variant.format import Variant
 from vdc_compose.variant.loader import format_path, variant_error
 from vdc_compose.variant.plausible import range_for, slip_hint
-from vdc_compose.variant.schema import (
-    HelicalRotaryActuator,
-    LinearCylinderActuator,
-    Link,
-    RackAndPinionActuator,
-    SeriesElasticActuator,
-    TriangleCylinderActuator,
-    Variant,
-)
-
-NodeKind = Literal["fixed_base", "floating_base", "rigid_link", "tool_object", "actuator", "environment"]
+from vdc_compose.variant.schema import Link
 
 
 @dataclass(frozen=True)
 class Node:
     name: str
-    kind: NodeKind
+    kind: str  # the kind's node label (picture, manifest): its name, or its role for actuators
     model: object  # the schema object the subsystem is built from
+    part: str = ""  # the registered kind (kinds/registry.py); "" = the kind of ``model``
 
 
 @dataclass(frozen=True)
@@ -63,14 +56,14 @@ class SOG:
         while frontier:
             parent = frontier.pop(0)
             for cut in self.cuts:
-                if cut.kind == "vcp" and cut.driving == parent and self.node(cut.driven).kind == "rigid_link":
+                if cut.kind == "vcp" and cut.driving == parent and isinstance(self.node(cut.driven).model, Link):
                     order.append(self.node(cut.driven).model)
                     frontier.append(cut.driven)
         return tuple(order)
 
     def actuator_of(self, joint: str):
         for node in self.nodes:
-            if node.kind == "actuator" and node.model.joint == joint:
+            if node.kind == "actuator" and node.model.joint == joint:  # the role label, not a kind
                 return node.model
         return None
 
@@ -81,9 +74,7 @@ class SOG:
 # The certificate checks each valve inverse over tank + margin < p_a, p_b < supply - margin
 # (prove.py), so the supply must exceed the tank by two margins.
 PRESSURE_MARGIN = 1.0e6  # Pa
-# Below this fraction of the joint's velocity limit, a valve at full opening cannot move the
-# cylinder in any useful way (a unit slip in bore, flow or pressure; shipped variants: 0.8-2.8).
-MIN_VALVE_SPEED_FRACTION = 0.01
+# (The valve-capacity check of every actuator is its kind's: kinds/cylinder_actuator.py.)
 
 
 def build_sog(variant: Variant) -> SOG:
@@ -102,10 +93,12 @@ def build_sog(variant: Variant) -> SOG:
             )  # fmt: skip
     _check_tree(variant, links, base)
 
-    nodes = [Node(base, f"{variant.base.kind}_base", variant.base)]
+    base_kind = kind_of(variant.base)
+    nodes = [Node(base, base_kind.node_label, variant.base, base_kind.name)]
     cuts: list[Cut] = []
     for link in variant.links:
-        nodes.append(Node(link.name, "rigid_link", link))
+        link_kind = kind_of(link)
+        nodes.append(Node(link.name, link_kind.node_label, link, link_kind.name))
         cuts.append(
             Cut(f"vcp_{link.joint.name}", "vcp", link.parent, link.name, f"B_{link.joint.name}",
                 link.joint.name)
@@ -132,9 +125,10 @@ def build_sog(variant: Variant) -> SOG:
                 "a joint has exactly one actuator (a cut with two drivers)",
             )  # fmt: skip
         driven_by[actuator.joint] = actuator.name
-        _check_transmission(variant, k, actuator, link)
-        _check_valve_capacity(variant, k, actuator, link)
-        nodes.append(Node(actuator.name, "actuator", actuator))
+        actuator_kind = kind_of(actuator)
+        if actuator_kind.check is not None:
+            located(variant, actuator_kind.check, variant, k, actuator, link)
+        nodes.append(Node(actuator.name, actuator_kind.node_label, actuator, actuator_kind.name))
         cuts.append(
             Cut(f"port_{actuator.joint}", "port", actuator.name, link.name,
                 f"joint_{actuator.joint}", actuator.joint)
@@ -145,17 +139,18 @@ def build_sog(variant: Variant) -> SOG:
             raise variant_error(variant, ("tool", "parent"),
                                 f"'{tool.parent}' is not a link (links: {', '.join(links)}); "
                                 "the tool hangs from a link")  # fmt: skip
-        nodes.append(Node(tool.name, "tool_object", tool))
+        tool_kind = kind_of(tool)
+        nodes.append(Node(tool.name, tool_kind.node_label, tool, tool_kind.name))
         cuts.append(Cut(f"vcp_{tool.name}", "vcp", tool.parent, tool.name, f"T_{tool.name}", ""))
-    for actuator in variant.actuators:
-        if isinstance(actuator, SeriesElasticActuator):  # the load's environment cut {G} (P-VI eq. 12)
-            load = joints[actuator.joint][1]
-            name = environment_name(load.name)
-            nodes.append(Node(name, "environment", actuator))
-            cuts.append(Cut(f"vcp_{name}", "vcp", load.name, name, f"G_{load.name}", ""))
-    if variant.controller == "linear" and sum(isinstance(a, SeriesElasticActuator) for a in variant.actuators) != 1:
-        raise variant_error(variant, ("controller",), "controller 'linear' is the P-V design of one series elastic "
-                            "actuator; the variant needs exactly one actuator of kind series_elastic_cylinder")
+    for actuator in variant.actuators:  # nodes a kind adds beside its own (an environment cut)
+        extra = kind_of(actuator).extra_nodes
+        for added in extra(actuator, joints[actuator.joint][1]) if extra is not None else ():
+            nodes.append(Node(added.name, kind_named(added.kind).node_label, actuator, added.kind))
+            cuts.append(Cut(added.cut, "vcp", added.driving, added.name, added.frame, ""))
+    if variant.controller != "vdc":
+        check = controller_kind(variant.controller).check_variant
+        if check is not None:
+            located(variant, check, variant)
     for name, (i, link) in joints.items():
         if not link.joint.passive and name not in driven_by:
             raise variant_error(
@@ -165,9 +160,12 @@ def build_sog(variant: Variant) -> SOG:
     return SOG(variant, tuple(nodes), tuple(cuts), base)
 
 
-def environment_name(load: str) -> str:
-    """Name of the environment node at a series elastic actuator's load."""
-    return f"{load}_environment"
+def located(variant: Variant, call, *args):
+    """``call(*args)``, with a kind's EntryError turned into a VariantError naming file and line."""
+    try:
+        return call(*args)
+    except EntryError as exc:
+        raise variant_error(variant, exc.path, exc.message) from None
 
 
 def _check_unique_names(variant: Variant) -> None:
@@ -211,65 +209,6 @@ def _check_tree(variant: Variant, links: dict[str, Link], base: str) -> None:
             current = links[current.parent]
 
 
-def _check_transmission(variant: Variant, k: int, actuator, link: Link) -> None:
-    """The piston position must stay strictly inside the stroke over the joint range."""
-    limits = link.joint.limits
-    stroke = actuator.cylinder.stroke
-    linear_kinds = (LinearCylinderActuator, SeriesElasticActuator)
-    expected_type = "prismatic" if isinstance(actuator, linear_kinds) else "revolute"
-    if link.joint.type != expected_type:
-        raise variant_error(
-            variant, ("actuators", k, "kind"),
-            f"a {actuator.kind} actuator drives a {expected_type} joint, but joint "
-            f"'{link.joint.name}' is {link.joint.type}",
-        )  # fmt: skip
-    if isinstance(actuator, TriangleCylinderActuator):
-        m = actuator.mount
-        lo_len, hi_len = abs(m.a - m.b), m.a + m.b
-        closed = actuator.cylinder.closed_length
-        for bound in (limits.lower, limits.upper):
-            angle = bound + m.phi0
-            length = math.sqrt(max(m.a**2 + m.b**2 - 2 * m.a * m.b * math.cos(angle), 0.0))
-            x = length - closed
-            if not 0.0 <= x <= stroke:
-                raise variant_error(
-                    variant, ("actuators", k, "mount"),
-                    f"triangle cannot close over the joint range: at {link.joint.name} = "
-                    f"{bound:g} rad the pin distance is {length:.4g} m, but the cylinder spans "
-                    f"[{closed:.4g}, {closed + stroke:.4g}] m (triangle sides a = {m.a}, "
-                    f"b = {m.b} allow [{lo_len:.4g}, {hi_len:.4g}] m)",
-                )  # fmt: skip
-        s_lo = math.sin(limits.lower + m.phi0)
-        s_hi = math.sin(limits.upper + m.phi0)
-        span = limits.upper - limits.lower
-        crosses = s_lo * s_hi <= 0 or span + 1e-12 >= math.pi
-        if crosses:
-            raise variant_error(
-                variant, ("actuators", k, "mount"),
-                "the triangle passes a dead point (dL/dq = 0) inside the joint range; "
-                "choose phi0 so that q + phi0 stays within (0, pi) or (-pi, 0)",
-            )  # fmt: skip
-    elif isinstance(actuator, (RackAndPinionActuator, HelicalRotaryActuator)):
-        for bound in (limits.lower, limits.upper):
-            x = stroke / 2 + actuator.gear_ratio * bound
-            if not 0.0 < x < stroke:
-                raise variant_error(
-                    variant, ("actuators", k, "gear_ratio"),
-                    f"at {link.joint.name} = {bound:g} rad the {_moving_part(actuator)} is at x = {x:.4g} m, "
-                    f"outside the stroke (0, {stroke:g}) m; reduce the gear ratio or the limits "
-                    f"(zero angle at mid-stroke)",
-                )  # fmt: skip
-    elif isinstance(actuator, linear_kinds):
-        for bound in (limits.lower, limits.upper):
-            x = actuator.offset + bound
-            if not 0.0 <= x <= stroke:
-                raise variant_error(
-                    variant, ("actuators", k, "offset"),
-                    f"at {link.joint.name} = {bound:g} m the piston is at x = {x:.4g} m, "
-                    f"outside the stroke [0, {stroke:g}] m",
-                )  # fmt: skip
-
-
 def _check_pressures(variant: Variant) -> None:
     """Supply over tank by more than the two margins the certificate samples within."""
     hyd = variant.hydraulics
@@ -282,44 +221,3 @@ def _check_pressures(variant: Variant) -> None:
             f"{window:g} Pa; expected more than {2 * PRESSURE_MARGIN:g} Pa (the valve inverse is certified for "
             f"chamber pressures {PRESSURE_MARGIN:g} Pa inside both){hint}",
         )  # fmt: skip
-
-
-def _check_valve_capacity(variant: Variant, k: int, actuator, link: Link) -> None:
-    """The valve at full opening must move the joint at a useful fraction of its velocity limit."""
-    window = variant.hydraulics.supply_pressure - variant.hydraulics.tank_pressure
-    piston_speed = actuator.valve.coefficient * math.sqrt(window / 2) / actuator.cylinder.area_a
-    needed = _max_piston_rate(actuator, link) * link.joint.limits.velocity
-    if piston_speed >= MIN_VALVE_SPEED_FRACTION * needed:
-        return
-    cylinder, valve = actuator.cylinder, actuator.valve
-    suspects = [(("cylinder", "bore"), slip_hint(range_for("Cylinder", "bore"), cylinder.bore)),
-                (("valve", "nominal_flow"), slip_hint(range_for("Valve", "nominal_flow"), valve.nominal_flow)),
-                (("valve", "nominal_pressure_drop"),
-                 slip_hint(range_for("Valve", "nominal_pressure_drop"), valve.nominal_pressure_drop))]  # fmt: skip
-    field, hint = next(((f, h) for f, h in suspects if h), (("cylinder", "bore"), ""))
-    unit = "rad/s" if link.joint.type == "revolute" else "m/s"
-    raise variant_error(
-        variant, ("actuators", k, *field),
-        f"at full opening the valve moves the piston (bore {cylinder.bore:g} m) at most {piston_speed:.3g} m/s, "
-        f"so joint '{link.joint.name}' at most {piston_speed / needed * link.joint.limits.velocity:.3g} {unit}, "
-        f"under {MIN_VALVE_SPEED_FRACTION:.0%} of its velocity limit {link.joint.limits.velocity:g} {unit}{hint}",
-    )  # fmt: skip
-
-
-def _max_piston_rate(actuator, link: Link) -> float:
-    """Largest |dx/dq| of the piston over the joint range (m per rad or m per m)."""
-    if isinstance(actuator, TriangleCylinderActuator):
-        m, limits = actuator.mount, link.joint.limits
-        rates = []
-        for i in range(65):
-            angle = limits.lower + (limits.upper - limits.lower) * i / 64 + m.phi0
-            length = math.sqrt(max(m.a**2 + m.b**2 - 2 * m.a * m.b * math.cos(angle), 1e-300))
-            rates.append(abs(m.a * m.b * math.sin(angle)) / length)  # VDC_NOTES sec. 6: dL/dq
-        return max(rates)
-    if isinstance(actuator, (RackAndPinionActuator, HelicalRotaryActuator)):
-        return actuator.gear_ratio
-    return 1.0
-
-
-def _moving_part(actuator) -> str:
-    return "piston" if isinstance(actuator, HelicalRotaryActuator) else "rack"

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from vdc_compose.escaping import dot_string, xml_text
+from vdc_compose.kinds.registry import KINDS, kind_of_node
 from vdc_compose.sog.graph import SOG, Node
 
 FONT_PX = 12.0
@@ -24,16 +25,9 @@ ROW_GAP = 74.0  # vertical space between rows: the VCP elbow and its label
 SIBLING_GAP = 36.0
 MARGIN = 24.0
 
-# fill colour, shape, border dash, legend text: by the role a node plays in the graph
-STYLE = {
-    "fixed_base": ("#d9d9d9", "box", False, "fixed base"),
-    "floating_base": ("#d9ead3", "box", False, "floating base (IMU estimates)"),
-    "rigid_link": ("#cfe2f3", "box", False, "rigid link on an actuated joint"),
-    "passive_link": ("#eef4fb", "box", True, "rigid link on a passive joint"),
-    "tool_object": ("#ead1dc", "box", False, "tool object"),
-    "actuator": ("#fce5cd", "ellipse", False, "actuator"),
-    "environment": ("#f4cccc", "octagon", False, "environment (contact cut)"),
-}
+# fill colour, shape, border dash, legend text: by the role a node plays in the graph (each
+# kind's ``pictures``, kinds/protocol.py)
+STYLE = {role: style for kind in KINDS for role, style in kind.pictures.items()}
 
 
 def text_width(text: str, px: float = FONT_PX) -> float:
@@ -95,17 +89,16 @@ class Picture:
 
 
 def role(sog: SOG, node: Node) -> str:
-    """The node's role in the picture: its SOG kind, with passive links told apart."""
-    if node.kind == "rigid_link" and getattr(node.model.joint, "passive", False):
-        return "passive_link"
-    return node.kind
+    """The node's role in the picture: as its kind tells it (passive links apart), else its SOG kind."""
+    kind = kind_of_node(node)
+    return kind.picture_role(node) if kind.picture_role is not None else node.kind
 
 
 def _subtitle(sog: SOG, node: Node) -> str:
     kind = getattr(node.model, "kind", None)
     if node.kind == "actuator" and isinstance(kind, str):
         return kind.replace("_", " ")
-    if node.kind in ("rigid_link",):
+    if kind_of_node(node).role == "link":
         joint = node.model.joint
         return f"{'passive ' if getattr(joint, 'passive', False) else ''}{joint.type} joint {joint.name}"
     return STYLE[role(sog, node)][3]

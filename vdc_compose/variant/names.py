@@ -11,8 +11,10 @@ from __future__ import annotations
 
 import keyword
 
-from vdc_compose.variant.loader import variant_error
-from vdc_compose.variant.schema import SeriesElasticActuator, Variant
+from vdc_compose.kinds.model import REFERENCES_SUBSYSTEM
+from vdc_compose.kinds.protocol import EntryError
+from vdc_compose.variant.format import Variant
+from vdc_compose.variant.schema import SeriesElasticActuator
 
 # C99 and C11 keywords (C23's lower-case ones too) and common compiler keywords: a name is
 # a struct member or a whole identifier somewhere in the C.
@@ -34,11 +36,10 @@ C_HEADER_STEMS = frozenset(
 # subsystem name would collide with (``<variant>_config.h``, the state struct's members).
 # tests/test_names.py checks these against every committed generated folder, so they
 # cannot go stale silently.
-REFERENCES_SUBSYSTEM = "references"
 GLUE_FILE_STEMS = frozenset({"config", "rnea"})  # <variant>_config.h, bench/<variant>_rnea.c
 GLUE_STATE_MEMBERS = frozenset({"initialized", "primed", "buffers", "arg", "res", "iw", "w"})
 RESERVED_SUBSYSTEM_NAMES = frozenset({REFERENCES_SUBSYSTEM}) | GLUE_FILE_STEMS | GLUE_STATE_MEMBERS
-ENVIRONMENT_SUFFIX = "_environment"  # sog.graph.environment_name: the load's environment node
+ENVIRONMENT_SUFFIX = "_environment"  # kinds/series_elastic.environment_name: the load's environment node
 
 
 def name_fields(variant: Variant) -> list[tuple[tuple, str, str]]:
@@ -56,11 +57,11 @@ def name_fields(variant: Variant) -> list[tuple[tuple, str, str]]:
 
 def check_names(variant: Variant) -> None:
     """Refuse a name that is a C keyword, shadows a header or Python module, or is one the
-    generated folder already uses; raise VariantError naming the file, line and field."""
+    generated folder already uses; raise EntryError with the field path (the loader locates it)."""
     for path, name, what in name_fields(variant):
         problem = _problem(name, what)
         if problem:
-            raise variant_error(variant, path, f"'{name}' {problem}; choose another name")
+            raise EntryError(path, f"'{name}' {problem}; choose another name")
     _check_environment_names(variant)
 
 
@@ -91,7 +92,7 @@ def _check_environment_names(variant: Variant) -> None:
             continue
         made = link.name + ENVIRONMENT_SUFFIX
         if made in taken:
-            raise variant_error(variant, taken[made], f"'{made}' is the name of the environment node that the "
+            raise EntryError(taken[made], f"'{made}' is the name of the environment node that the "
                                 f"series elastic actuator '{actuator.name}' adds at its load '{link.name}'; "
                                 "choose another name")  # fmt: skip
 

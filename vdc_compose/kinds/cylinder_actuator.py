@@ -1,18 +1,25 @@
 """Valve-controlled cylinder driving one joint through a transmission (one subsystem).
 
-One ``control`` kernel per actuator: transmission (transmissions.py), then the
-hydraulic control law and valve inverse (hydraulic_cylinder.py), then the projected
-adaptation steps of the friction and cylinder parameter groups.
+One ``control`` kernel per actuator: transmission (the kind's own module:
+triangle_cylinder.py, rack_and_pinion.py, ...), then the hydraulic control law and valve
+inverse (hydraulic_cylinder.py), then the projected adaptation steps of the friction and
+cylinder parameter groups. ``kind`` makes the ``Kind`` of one transmission.
 """
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
 import casadi as ca
 
-from vdc_compose.subsystems import adaptation, hydraulic_cylinder
-from vdc_compose.subsystems.protocol import (
+from vdc_compose.kinds import adaptation, hydraulic_cylinder
+from vdc_compose.kinds.hydraulic_cylinder import PistonMotion
+from vdc_compose.kinds.model import (
     Kernel,
     OutputCopy,
+    Param,
     Ref,
     Signal,
     StateCommit,
@@ -25,8 +32,9 @@ from vdc_compose.subsystems.protocol import (
     ref_signal,
     ref_state,
 )
-from vdc_compose.subsystems.rigid_link import REFERENCES
-from vdc_compose.subsystems.transmissions import TRANSMISSIONS
+from vdc_compose.kinds.protocol import BuildContext, EntryError, Kind, PlantPart
+from vdc_compose.kinds.rigid_link import REFERENCES
+from vdc_compose.variant.plausible import range_for, slip_hint
 from vdc_compose.variant.schema import Link
 
 SHARED_SENSORS = (("p_s", "supply pressure"), ("p_t", "tank pressure"))
@@ -55,10 +63,106 @@ def _adapt_kernel(name: str, group: str, size: int, prefix: str) -> Kernel:
                   otherwise=(target, Ref("adaptive", name, group, size)))
 
 
-def build(actuator, link: Link, prefix: str, dt: float,
-          filter_hz: float) -> SubsystemModel:
+@dataclass(frozen=True)
+class Transmission:
+    """Joint -> piston of one actuator kind, power preserving:
+    ``(qdot_r - qdot)(tau_r - tau) == (xdot_r - xdot)(f_cr - f_c)`` (VDC_NOTES section 6)."""
+
+    params: Callable[[object], list[Param]]
+    motion: Callable[[dict[str, ca.SX]], PistonMotion]
+
+
+ASSUMPTIONS = (
+    "Hydraulic cylinder lemma (P-II eqs. 74-75): with u_f = u_fd the pressure dynamics "
+    "fdot_p = beta [u_f - (A_a/x_a + A_b/x_b) xdot] give nudot <= -k_f e_f^2 - k_x (xdot_r - xdot) e_f; "
+    "taken from the reference, its precondition u_f = u_fd is checked above",
+    "Cylinders are massless links of their triangle (VDC_NOTES sec. 6); the rack body is part "
+    "of the rack-and-pinion actuator",
+    "Valve spool dynamics neglected (high-bandwidth servo valves, P-II eq. 17)",
+)
+SHARED_SIGNALS = tuple(Signal(name, "Pa", text) for name, text in SHARED_SENSORS)
+
+
+def kind(name: str, schema: type, transmission: Transmission, doc: str, joint_type: str,
+         check: Callable, plant: Callable, max_rate: Callable = lambda actuator, link: 1.0) -> Kind:  # fmt: skip
+    """The ``Kind`` of a valve-controlled cylinder behind ``transmission`` on a ``joint_type`` joint;
+    ``max_rate(actuator, link)`` is its largest |dx/dq| over the joint range."""
+
+    def build_actuator(actuator, ctx: BuildContext) -> SubsystemModel:
+        link = ctx.sog.link_of_joint(actuator.joint)
+        return build(actuator, link, ctx.prefix, ctx.dt, ctx.filter_hz, transmission)
+
+    def check_actuator(variant, k: int, actuator, link) -> None:
+        check_joint_type(variant, k, actuator, link, joint_type)
+        check(variant, k, actuator, link)
+        check_valve_capacity(variant, k, actuator, link, max_rate(actuator, link))
+
+    return Kind(name, "actuator", doc, build_actuator, ledger, schema=schema, tag=name, label="actuator",
+                check=check_actuator, plant=plant, assumptions=ASSUMPTIONS, shared_sensors=SHARED_SIGNALS)
+
+
+def plant_part(actuator, position: Callable) -> PlantPart:
+    """The plant's view of a valve-controlled cylinder behind the transmission ``position``."""
+    c = actuator.cylinder
+    return PlantPart(position, c.area_a, c.area_b, c.area_a, c.area_b, c.stroke, c.dead_volume_a, c.dead_volume_b,
+                     c.bulk_modulus, c.leakage, 0.5 * (c.friction.coulomb_positive + c.friction.coulomb_negative),
+                     0.5 * (c.friction.viscous_positive + c.friction.viscous_negative))  # fmt: skip
+
+
+def check_joint_type(variant, k: int, actuator, link, expected: str) -> None:
+    """An actuator drives the joint type it is made for (a rack cannot push a prismatic joint)."""
+    if link.joint.type != expected:
+        raise EntryError(
+            ("actuators", k, "kind"),
+            f"a {actuator.kind} actuator drives a {expected} joint, but joint "
+            f"'{link.joint.name}' is {link.joint.type}",
+        )  # fmt: skip
+
+
+# Below this fraction of the joint's velocity limit, a valve at full opening cannot move the
+# cylinder in any useful way (a unit slip in bore, flow or pressure; shipped variants: 0.8-2.8).
+MIN_VALVE_SPEED_FRACTION = 0.01
+
+
+def check_valve_capacity(variant, k: int, actuator, link, max_rate: float) -> None:
+    """The valve at full opening must move the joint at a useful fraction of its velocity limit;
+    ``max_rate`` is the largest |dx/dq| of the piston over the joint range (m per rad or m per m)."""
+    window = variant.hydraulics.supply_pressure - variant.hydraulics.tank_pressure
+    piston_speed = actuator.valve.coefficient * math.sqrt(window / 2) / actuator.cylinder.area_a
+    needed = max_rate * link.joint.limits.velocity
+    if piston_speed >= MIN_VALVE_SPEED_FRACTION * needed:
+        return
+    cylinder, valve = actuator.cylinder, actuator.valve
+    suspects = [(("cylinder", "bore"), slip_hint(range_for("Cylinder", "bore"), cylinder.bore)),
+                (("valve", "nominal_flow"), slip_hint(range_for("Valve", "nominal_flow"), valve.nominal_flow)),
+                (("valve", "nominal_pressure_drop"),
+                 slip_hint(range_for("Valve", "nominal_pressure_drop"), valve.nominal_pressure_drop))]  # fmt: skip
+    field, hint = next(((f, h) for f, h in suspects if h), (("cylinder", "bore"), ""))
+    unit = "rad/s" if link.joint.type == "revolute" else "m/s"
+    raise EntryError(
+        ("actuators", k, *field),
+        f"at full opening the valve moves the piston (bore {cylinder.bore:g} m) at most {piston_speed:.3g} m/s, "
+        f"so joint '{link.joint.name}' at most {piston_speed / needed * link.joint.limits.velocity:.3g} {unit}, "
+        f"under {MIN_VALVE_SPEED_FRACTION:.0%} of its velocity limit {link.joint.limits.velocity:g} {unit}{hint}",
+    )  # fmt: skip
+
+
+def check_direct_stroke(variant, k: int, actuator, link) -> None:
+    """``x = offset + q`` must stay inside the stroke over the joint range."""
+    limits, stroke = link.joint.limits, actuator.cylinder.stroke
+    for bound in (limits.lower, limits.upper):
+        x = actuator.offset + bound
+        if not 0.0 <= x <= stroke:
+            raise EntryError(
+                ("actuators", k, "offset"),
+                f"at {link.joint.name} = {bound:g} m the piston is at x = {x:.4g} m, "
+                f"outside the stroke [0, {stroke:g}] m",
+            )  # fmt: skip
+
+
+def build(actuator, link: Link, prefix: str, dt: float, filter_hz: float,
+          transmission: Transmission) -> SubsystemModel:  # fmt: skip
     name, joint = actuator.name, actuator.joint
-    transmission = TRANSMISSIONS[actuator.kind]
     model = SubsystemModel(name, actuator.kind)
     model.params += transmission.params(actuator)
     model.params += hydraulic_cylinder.parameters(actuator.cylinder, actuator.valve, actuator.control, dt, filter_hz)
@@ -206,36 +310,54 @@ def _orifice_virtual_flow(u, sym, x):
 
 
 def _valve_inverse_identity(ctx, actuator):
-    """Unsaturated: the orifice model driven by u gives u_fd of P-II eq. 38."""
-    from vdc_compose.proof_terms import Identity, call, identity_function, symbols_for
-
+    """Unsaturated: the orifice model driven by u gives u_fd of P-II eq. 38; f_p is the piston force."""
     control = ctx.kernel(actuator.name, "control")
-    sym = symbols_for(control, actuator.name)
-    out = call(control, sym)
-    velocity = call(control, {**sym, "dq_r": sym["dq"]})["dx_r"]
-    u_f, x_a, x_b = _orifice_virtual_flow(out["u"], sym, out["x"])
-    y_c = ca.horzcat(out["df_pr_next"], velocity / x_a, velocity / x_b)
-    u_fd = (y_c @ sym["cylinder"] + sym["force_gain"] * (out["f_pr"] - out["f_p"])
-            + sym["velocity_gain"] * (out["dx_r"] - velocity))  # fmt: skip
-    piston_force = sym["area_a"] * sym["p_a"] - sym["area_b"] * sym["p_b"]
-    unsaturated = ca.fabs(out["u"]) < 1 - 1e-9
-    # A saturated sample does not exercise the identity: it counts as a failure, and the
-    # sampler keeps velocities and gains small so that the command stays inside (-1, 1).
-    residual = ca.vertcat(ca.if_else(unsaturated, u_f - u_fd, 1), out["f_p"] - piston_force)
-    magnitude = ca.vertcat(ca.if_else(unsaturated, ca.fabs(u_f) + ca.fabs(u_fd), 1),
-                           ca.fabs(piston_force))  # fmt: skip
-    free = list(sym.values())
 
     def small_gains(name, factor):
         return lambda rng, v: v[name] * factor
 
-    sampler = ctx.sampler(free, actuator.name, overrides={
+    overrides = {
         "force_gain": small_gains("force_gain", 1e-3), "velocity_gain": small_gains("velocity_gain", 1e-3),
         "f_pr_previous": lambda rng, v: rng.uniform(-10, 10, 1),
         "df_pr_previous": lambda rng, v: rng.uniform(-10, 10, 1),
         "tau_r": lambda rng, v: rng.uniform(-10, 10, 1),
         "dq": lambda rng, v: rng.uniform(-0.02, 0.02, 1),
-        "dq_r": lambda rng, v: rng.uniform(-0.02, 0.02, 1)})  # fmt: skip
+        "dq_r": lambda rng, v: rng.uniform(-0.02, 0.02, 1)}  # fmt: skip
+    return valve_inverse_identity(ctx, actuator, control, lambda free: ctx.sampler(free, actuator.name,
+                                  overrides=overrides), piston_force=True)  # fmt: skip
+
+
+def valve_inverse_identity(ctx, actuator, control, sampler, piston_force: bool, velocity=None):
+    """The precondition of the cylinder lemma for any kernel built on ``hydraulic_cylinder``:
+    unsaturated, the orifice model driven by its u gives its u_fd (P-II eqs. 37-38), with the
+    leakage flow where the kernel compensates one; with ``piston_force`` also f_p = A_a p_a - A_b p_b.
+    ``velocity(sym, out)`` is xdot (default: its transmission at dq_r = dq)."""
+    from vdc_compose.proof_terms import Identity, call, identity_function, symbols_for
+
+    sym = symbols_for(control, actuator.name)
+    out = call(control, sym)
+    if velocity is None:
+        xdot = call(control, {**sym, "dq_r": sym["dq"]})["dx_r"]
+    else:
+        xdot = velocity(sym, out)
+    u_f, x_a, x_b = _orifice_virtual_flow(out["u"], sym, out["x"])
+    y_c = ca.horzcat(out["df_pr_next"], xdot / x_a, xdot / x_b)
+    u_fd = (y_c @ sym["cylinder"] + sym["force_gain"] * (out["f_pr"] - out["f_p"])
+            + sym["velocity_gain"] * (out["dx_r"] - xdot))  # fmt: skip
+    leaking = "leakage" in sym
+    if leaking:
+        u_fd = u_fd + sym["leakage"] * (sym["p_a"] - sym["p_b"]) * (1 / x_a + 1 / x_b)  # Q_l (1/x_a + 1/x_b)
+    unsaturated = ca.fabs(out["u"]) < 1 - 1e-9
+    # A saturated sample does not exercise the identity: it counts as a failure, and the
+    # sampler keeps velocities and gains small so that the command stays inside (-1, 1).
+    residual = ca.if_else(unsaturated, u_f - u_fd, 1)
+    magnitude = ca.if_else(unsaturated, ca.fabs(u_f) + ca.fabs(u_fd), 1)
+    if piston_force:
+        force = sym["area_a"] * sym["p_a"] - sym["area_b"] * sym["p_b"]
+        residual = ca.vertcat(residual, out["f_p"] - force)
+        magnitude = ca.vertcat(magnitude, ca.fabs(force))
+    free = list(sym.values())
     fn = identity_function(f"{actuator.name}_valve_inverse", free, residual, magnitude)
-    return Identity(f"{actuator.name}: valve inverse realises u_fd (P-II eqs. 37-38), "
-                    "precondition of the cylinder lemma", fn, sampler)  # fmt: skip
+    flow = " with the leakage flow" if leaking else ""
+    return Identity(f"{actuator.name}: valve inverse realises u_fd (P-II eqs. 37-38){flow}, "
+                    "precondition of the cylinder lemma", fn, sampler(free))  # fmt: skip
