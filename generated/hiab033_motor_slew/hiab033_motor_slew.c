@@ -19,7 +19,7 @@
 
 #define HIAB033_MOTOR_SLEW_STATE_MAGIC 1447314225u
 #define HIAB033_MOTOR_SLEW_HALF ((VDC_REAL)0.5) /* threshold of 0/1 switches and flags */
-#define HIAB033_MOTOR_SLEW_SAFE_MASK (HIAB033_MOTOR_SLEW_STATUS_NOT_INITIALIZED | HIAB033_MOTOR_SLEW_STATUS_INPUT_NONFINITE | HIAB033_MOTOR_SLEW_STATUS_OUTPUT_NONFINITE)
+#define HIAB033_MOTOR_SLEW_SAFE_MASK (HIAB033_MOTOR_SLEW_STATUS_NOT_INITIALIZED | HIAB033_MOTOR_SLEW_STATUS_INPUT_NONFINITE | HIAB033_MOTOR_SLEW_STATUS_OUTPUT_NONFINITE | HIAB033_MOTOR_SLEW_STATUS_STATE_RANGE)
 
 const hiab033_motor_slew_params_t hiab033_motor_slew_default_params = {
   { /* base */
@@ -167,6 +167,75 @@ static int all_positive(const VDC_REAL *values, int count) {
   return 1;
 }
 
+static int all_nonnegative(const VDC_REAL *values, int count) {
+  int i;
+  for (i = 0; i < count; ++i) {
+    if (!(values[i] >= 0)) return 0;
+  }
+  return 1;
+}
+
+static int all_switches(const VDC_REAL *values, int count) {
+  int i;
+  for (i = 0; i < count; ++i) {
+    if (!(values[i] == 0 || values[i] == 1)) return 0;
+  }
+  return 1;
+}
+
+static int all_signs(const VDC_REAL *values, int count) {
+  int i;
+  for (i = 0; i < count; ++i) {
+    if (!(values[i] == -1 || values[i] == 1)) return 0;
+  }
+  return 1;
+}
+
+static int all_poles(const VDC_REAL *values, int count) {
+  int i;
+  for (i = 0; i < count; ++i) {
+    if (!(values[i] >= 0 && values[i] < 1)) return 0;
+  }
+  return 1;
+}
+
+/* r (3x3, column-major) is orthonormal with determinant +1, each within 1e-6. */
+static int is_rotation(const VDC_REAL *r) {
+  const VDC_REAL tolerance = (VDC_REAL)1e-6;
+  VDC_REAL det;
+  int i, j, k;
+  for (i = 0; i < 3; ++i) {
+    for (j = 0; j < 3; ++j) {
+      VDC_REAL dot = (i == j) ? -1 : 0;
+      for (k = 0; k < 3; ++k) dot += r[3 * i + k] * r[3 * j + k];
+      if (!(dot > -tolerance && dot < tolerance)) return 0;
+    }
+  }
+  det = r[0] * (r[4] * r[8] - r[7] * r[5]) - r[3] * (r[1] * r[8] - r[7] * r[2]) + r[6] * (r[1] * r[5] - r[4] * r[2]);
+  return det > 1 - tolerance && det < 1 + tolerance;
+}
+
+/* every |value| <= VDC_STATE_LIMIT: the documented range of a filter state */
+static int all_bounded(const VDC_REAL *values, int count) {
+  int i, ok = 1;
+  for (i = 0; i < count; ++i) ok &= (values[i] <= VDC_STATE_LIMIT) & (values[i] >= -VDC_STATE_LIMIT);
+  return ok;
+}
+
+static int bounds_ordered(const VDC_REAL *lower, const VDC_REAL *upper, int count) {
+  int i;
+  for (i = 0; i < count; ++i) {
+    if (!(lower[i] < upper[i])) return 0;
+  }
+  return 1;
+}
+
+static int all_within(const VDC_REAL *values, const VDC_REAL *lower, const VDC_REAL *upper, int count) {
+  int i, ok = 1; /* NaN compares false: within implies finite */
+  for (i = 0; i < count; ++i) ok &= (values[i] >= lower[i]) & (values[i] <= upper[i]);
+  return ok;
+}
+
 static void copy_values(VDC_REAL *target, const VDC_REAL *source, int count) {
   int i;
   for (i = 0; i < count; ++i) target[i] = source[i];
@@ -251,121 +320,222 @@ static void safe_outputs(hiab033_motor_slew_outputs_t *out, uint32_t status) {
 unsigned long hiab033_motor_slew_sizeof_state(void) { return (unsigned long)sizeof(hiab033_motor_slew_state_t); }
 unsigned long hiab033_motor_slew_sizeof_params(void) { return (unsigned long)sizeof(hiab033_motor_slew_params_t); }
 
-int hiab033_motor_slew_init(const hiab033_motor_slew_params_t *p, hiab033_motor_slew_state_t *s) {
-  if (s == 0) return -1;
-  s->initialized = 0;
+int hiab033_motor_slew_check_params(const hiab033_motor_slew_params_t *p) {
   if (p == 0) return -1;
   if (!all_finite(p->base.gravity, 3)) return 1;
-  if (!all_finite(&p->references.lambda_slew, 1)) return 2;
-  if (!all_finite(&p->references.lambda_lift, 1)) return 3;
-  if (!all_finite(&p->references.lambda_tilt, 1)) return 4;
-  if (!all_finite(p->column.origin_rotation, 9)) return 5;
-  if (!all_finite(p->column.origin_translation, 3)) return 6;
-  if (!all_finite(p->column.velocity_gain, 6)) return 7;
-  if (!all_finite(p->column.theta, 13)) return 8;
-  if (!all_finite(&p->column.theta_adapt, 1)) return 9;
-  if (!all_finite(p->column.theta_rate_dt, 13)) return 10;
-  if (!all_finite(p->column.theta_lower, 13)) return 11;
-  if (!all_finite(p->column.theta_upper, 13)) return 12;
-  if (!all_finite(p->lift_boom.origin_rotation, 9)) return 13;
-  if (!all_finite(p->lift_boom.origin_translation, 3)) return 14;
-  if (!all_finite(p->lift_boom.velocity_gain, 6)) return 15;
-  if (!all_finite(p->lift_boom.theta, 13)) return 16;
-  if (!all_finite(&p->lift_boom.theta_adapt, 1)) return 17;
-  if (!all_finite(p->lift_boom.theta_rate_dt, 13)) return 18;
-  if (!all_finite(p->lift_boom.theta_lower, 13)) return 19;
-  if (!all_finite(p->lift_boom.theta_upper, 13)) return 20;
-  if (!all_finite(p->tilt_boom.origin_rotation, 9)) return 21;
-  if (!all_finite(p->tilt_boom.origin_translation, 3)) return 22;
-  if (!all_finite(p->tilt_boom.velocity_gain, 6)) return 23;
-  if (!all_finite(p->tilt_boom.theta, 13)) return 24;
-  if (!all_finite(&p->tilt_boom.theta_adapt, 1)) return 25;
-  if (!all_finite(p->tilt_boom.theta_rate_dt, 13)) return 26;
-  if (!all_finite(p->tilt_boom.theta_lower, 13)) return 27;
-  if (!all_finite(p->tilt_boom.theta_upper, 13)) return 28;
-  if (!all_finite(&p->slew_actuator.gear_ratio, 1) || !all_positive(&p->slew_actuator.gear_ratio, 1)) return 29;
-  if (!all_finite(&p->slew_actuator.leakage, 1)) return 30;
-  if (!all_finite(&p->slew_actuator.area_a, 1) || !all_positive(&p->slew_actuator.area_a, 1)) return 31;
-  if (!all_finite(&p->slew_actuator.area_b, 1) || !all_positive(&p->slew_actuator.area_b, 1)) return 32;
-  if (!all_finite(&p->slew_actuator.stroke, 1) || !all_positive(&p->slew_actuator.stroke, 1)) return 33;
-  if (!all_finite(&p->slew_actuator.dead_volume_a, 1)) return 34;
-  if (!all_finite(&p->slew_actuator.dead_volume_b, 1)) return 35;
-  if (!all_finite(p->slew_actuator.valve_coefficients, 4) || !all_positive(p->slew_actuator.valve_coefficients, 4)) return 36;
-  if (!all_finite(&p->slew_actuator.force_gain, 1) || !all_positive(&p->slew_actuator.force_gain, 1)) return 37;
-  if (!all_finite(&p->slew_actuator.velocity_gain, 1) || !all_positive(&p->slew_actuator.velocity_gain, 1)) return 38;
-  if (!all_finite(&p->slew_actuator.friction_smoothing, 1) || !all_positive(&p->slew_actuator.friction_smoothing, 1)) return 39;
-  if (!all_finite(p->slew_actuator.friction, 4)) return 40;
-  if (!all_finite(&p->slew_actuator.friction_adapt, 1)) return 41;
-  if (!all_finite(p->slew_actuator.friction_rate_dt, 4)) return 42;
-  if (!all_finite(p->slew_actuator.friction_lower, 4)) return 43;
-  if (!all_finite(p->slew_actuator.friction_upper, 4)) return 44;
-  if (!all_finite(p->slew_actuator.cylinder, 3)) return 45;
-  if (!all_finite(&p->slew_actuator.cylinder_adapt, 1)) return 46;
-  if (!all_finite(p->slew_actuator.cylinder_rate_dt, 3)) return 47;
-  if (!all_finite(p->slew_actuator.cylinder_lower, 3)) return 48;
-  if (!all_finite(p->slew_actuator.cylinder_upper, 3)) return 49;
-  if (!all_finite(&p->slew_actuator.sample_time, 1) || !all_positive(&p->slew_actuator.sample_time, 1)) return 50;
-  if (!all_finite(&p->slew_actuator.derivative_filter, 1)) return 51;
-  if (!all_finite(&p->slew_actuator.pressure_margin, 1) || !all_positive(&p->slew_actuator.pressure_margin, 1)) return 52;
-  if (!all_finite(&p->slew_actuator.stroke_margin, 1) || !all_positive(&p->slew_actuator.stroke_margin, 1)) return 53;
-  if (!all_finite(&p->lift_cylinder.mount_a, 1)) return 54;
-  if (!all_finite(&p->lift_cylinder.mount_b, 1)) return 55;
-  if (!all_finite(&p->lift_cylinder.mount_phi0, 1)) return 56;
-  if (!all_finite(&p->lift_cylinder.closed_length, 1)) return 57;
-  if (!all_finite(&p->lift_cylinder.jacobian_sign, 1)) return 58;
-  if (!all_finite(&p->lift_cylinder.jacobian_min, 1)) return 59;
-  if (!all_finite(&p->lift_cylinder.area_a, 1) || !all_positive(&p->lift_cylinder.area_a, 1)) return 60;
-  if (!all_finite(&p->lift_cylinder.area_b, 1) || !all_positive(&p->lift_cylinder.area_b, 1)) return 61;
-  if (!all_finite(&p->lift_cylinder.stroke, 1) || !all_positive(&p->lift_cylinder.stroke, 1)) return 62;
-  if (!all_finite(&p->lift_cylinder.dead_volume_a, 1)) return 63;
-  if (!all_finite(&p->lift_cylinder.dead_volume_b, 1)) return 64;
-  if (!all_finite(p->lift_cylinder.valve_coefficients, 4) || !all_positive(p->lift_cylinder.valve_coefficients, 4)) return 65;
-  if (!all_finite(&p->lift_cylinder.force_gain, 1) || !all_positive(&p->lift_cylinder.force_gain, 1)) return 66;
-  if (!all_finite(&p->lift_cylinder.velocity_gain, 1) || !all_positive(&p->lift_cylinder.velocity_gain, 1)) return 67;
-  if (!all_finite(&p->lift_cylinder.friction_smoothing, 1) || !all_positive(&p->lift_cylinder.friction_smoothing, 1)) return 68;
-  if (!all_finite(p->lift_cylinder.friction, 4)) return 69;
-  if (!all_finite(&p->lift_cylinder.friction_adapt, 1)) return 70;
-  if (!all_finite(p->lift_cylinder.friction_rate_dt, 4)) return 71;
-  if (!all_finite(p->lift_cylinder.friction_lower, 4)) return 72;
-  if (!all_finite(p->lift_cylinder.friction_upper, 4)) return 73;
-  if (!all_finite(p->lift_cylinder.cylinder, 3)) return 74;
-  if (!all_finite(&p->lift_cylinder.cylinder_adapt, 1)) return 75;
-  if (!all_finite(p->lift_cylinder.cylinder_rate_dt, 3)) return 76;
-  if (!all_finite(p->lift_cylinder.cylinder_lower, 3)) return 77;
-  if (!all_finite(p->lift_cylinder.cylinder_upper, 3)) return 78;
-  if (!all_finite(&p->lift_cylinder.sample_time, 1) || !all_positive(&p->lift_cylinder.sample_time, 1)) return 79;
-  if (!all_finite(&p->lift_cylinder.derivative_filter, 1)) return 80;
-  if (!all_finite(&p->lift_cylinder.pressure_margin, 1) || !all_positive(&p->lift_cylinder.pressure_margin, 1)) return 81;
-  if (!all_finite(&p->lift_cylinder.stroke_margin, 1) || !all_positive(&p->lift_cylinder.stroke_margin, 1)) return 82;
-  if (!all_finite(&p->tilt_cylinder.mount_a, 1)) return 83;
-  if (!all_finite(&p->tilt_cylinder.mount_b, 1)) return 84;
-  if (!all_finite(&p->tilt_cylinder.mount_phi0, 1)) return 85;
-  if (!all_finite(&p->tilt_cylinder.closed_length, 1)) return 86;
-  if (!all_finite(&p->tilt_cylinder.jacobian_sign, 1)) return 87;
-  if (!all_finite(&p->tilt_cylinder.jacobian_min, 1)) return 88;
-  if (!all_finite(&p->tilt_cylinder.area_a, 1) || !all_positive(&p->tilt_cylinder.area_a, 1)) return 89;
-  if (!all_finite(&p->tilt_cylinder.area_b, 1) || !all_positive(&p->tilt_cylinder.area_b, 1)) return 90;
-  if (!all_finite(&p->tilt_cylinder.stroke, 1) || !all_positive(&p->tilt_cylinder.stroke, 1)) return 91;
-  if (!all_finite(&p->tilt_cylinder.dead_volume_a, 1)) return 92;
-  if (!all_finite(&p->tilt_cylinder.dead_volume_b, 1)) return 93;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients, 4) || !all_positive(p->tilt_cylinder.valve_coefficients, 4)) return 94;
-  if (!all_finite(&p->tilt_cylinder.force_gain, 1) || !all_positive(&p->tilt_cylinder.force_gain, 1)) return 95;
-  if (!all_finite(&p->tilt_cylinder.velocity_gain, 1) || !all_positive(&p->tilt_cylinder.velocity_gain, 1)) return 96;
-  if (!all_finite(&p->tilt_cylinder.friction_smoothing, 1) || !all_positive(&p->tilt_cylinder.friction_smoothing, 1)) return 97;
-  if (!all_finite(p->tilt_cylinder.friction, 4)) return 98;
-  if (!all_finite(&p->tilt_cylinder.friction_adapt, 1)) return 99;
-  if (!all_finite(p->tilt_cylinder.friction_rate_dt, 4)) return 100;
-  if (!all_finite(p->tilt_cylinder.friction_lower, 4)) return 101;
-  if (!all_finite(p->tilt_cylinder.friction_upper, 4)) return 102;
-  if (!all_finite(p->tilt_cylinder.cylinder, 3)) return 103;
-  if (!all_finite(&p->tilt_cylinder.cylinder_adapt, 1)) return 104;
-  if (!all_finite(p->tilt_cylinder.cylinder_rate_dt, 3)) return 105;
-  if (!all_finite(p->tilt_cylinder.cylinder_lower, 3)) return 106;
-  if (!all_finite(p->tilt_cylinder.cylinder_upper, 3)) return 107;
-  if (!all_finite(&p->tilt_cylinder.sample_time, 1) || !all_positive(&p->tilt_cylinder.sample_time, 1)) return 108;
-  if (!all_finite(&p->tilt_cylinder.derivative_filter, 1)) return 109;
-  if (!all_finite(&p->tilt_cylinder.pressure_margin, 1) || !all_positive(&p->tilt_cylinder.pressure_margin, 1)) return 110;
-  if (!all_finite(&p->tilt_cylinder.stroke_margin, 1) || !all_positive(&p->tilt_cylinder.stroke_margin, 1)) return 111;
+  if (!all_finite(&p->references.lambda_slew, 1)) return 1;
+  if (!all_finite(&p->references.lambda_lift, 1)) return 1;
+  if (!all_finite(&p->references.lambda_tilt, 1)) return 1;
+  if (!all_finite(p->column.origin_rotation, 9)) return 1;
+  if (!all_finite(p->column.origin_translation, 3)) return 1;
+  if (!all_finite(p->column.velocity_gain, 6)) return 1;
+  if (!all_finite(p->column.theta, 13)) return 1;
+  if (!all_finite(&p->column.theta_adapt, 1)) return 1;
+  if (!all_finite(p->column.theta_rate_dt, 13)) return 1;
+  if (!all_finite(p->column.theta_lower, 13)) return 1;
+  if (!all_finite(p->column.theta_upper, 13)) return 1;
+  if (!all_finite(p->lift_boom.origin_rotation, 9)) return 1;
+  if (!all_finite(p->lift_boom.origin_translation, 3)) return 1;
+  if (!all_finite(p->lift_boom.velocity_gain, 6)) return 1;
+  if (!all_finite(p->lift_boom.theta, 13)) return 1;
+  if (!all_finite(&p->lift_boom.theta_adapt, 1)) return 1;
+  if (!all_finite(p->lift_boom.theta_rate_dt, 13)) return 1;
+  if (!all_finite(p->lift_boom.theta_lower, 13)) return 1;
+  if (!all_finite(p->lift_boom.theta_upper, 13)) return 1;
+  if (!all_finite(p->tilt_boom.origin_rotation, 9)) return 1;
+  if (!all_finite(p->tilt_boom.origin_translation, 3)) return 1;
+  if (!all_finite(p->tilt_boom.velocity_gain, 6)) return 1;
+  if (!all_finite(p->tilt_boom.theta, 13)) return 1;
+  if (!all_finite(&p->tilt_boom.theta_adapt, 1)) return 1;
+  if (!all_finite(p->tilt_boom.theta_rate_dt, 13)) return 1;
+  if (!all_finite(p->tilt_boom.theta_lower, 13)) return 1;
+  if (!all_finite(p->tilt_boom.theta_upper, 13)) return 1;
+  if (!all_finite(&p->slew_actuator.gear_ratio, 1)) return 1;
+  if (!all_finite(&p->slew_actuator.leakage, 1)) return 1;
+  if (!all_finite(&p->slew_actuator.area_a, 1)) return 1;
+  if (!all_finite(&p->slew_actuator.area_b, 1)) return 1;
+  if (!all_finite(&p->slew_actuator.stroke, 1)) return 1;
+  if (!all_finite(&p->slew_actuator.dead_volume_a, 1)) return 1;
+  if (!all_finite(&p->slew_actuator.dead_volume_b, 1)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->slew_actuator.force_gain, 1)) return 1;
+  if (!all_finite(&p->slew_actuator.velocity_gain, 1)) return 1;
+  if (!all_finite(&p->slew_actuator.friction_smoothing, 1)) return 1;
+  if (!all_finite(p->slew_actuator.friction, 4)) return 1;
+  if (!all_finite(&p->slew_actuator.friction_adapt, 1)) return 1;
+  if (!all_finite(p->slew_actuator.friction_rate_dt, 4)) return 1;
+  if (!all_finite(p->slew_actuator.friction_lower, 4)) return 1;
+  if (!all_finite(p->slew_actuator.friction_upper, 4)) return 1;
+  if (!all_finite(p->slew_actuator.cylinder, 3)) return 1;
+  if (!all_finite(&p->slew_actuator.cylinder_adapt, 1)) return 1;
+  if (!all_finite(p->slew_actuator.cylinder_rate_dt, 3)) return 1;
+  if (!all_finite(p->slew_actuator.cylinder_lower, 3)) return 1;
+  if (!all_finite(p->slew_actuator.cylinder_upper, 3)) return 1;
+  if (!all_finite(&p->slew_actuator.sample_time, 1)) return 1;
+  if (!all_finite(&p->slew_actuator.derivative_filter, 1)) return 1;
+  if (!all_finite(&p->slew_actuator.pressure_margin, 1)) return 1;
+  if (!all_finite(&p->slew_actuator.stroke_margin, 1)) return 1;
+  if (!all_finite(&p->lift_cylinder.mount_a, 1)) return 1;
+  if (!all_finite(&p->lift_cylinder.mount_b, 1)) return 1;
+  if (!all_finite(&p->lift_cylinder.mount_phi0, 1)) return 1;
+  if (!all_finite(&p->lift_cylinder.closed_length, 1)) return 1;
+  if (!all_finite(&p->lift_cylinder.jacobian_sign, 1)) return 1;
+  if (!all_finite(&p->lift_cylinder.jacobian_min, 1)) return 1;
+  if (!all_finite(&p->lift_cylinder.area_a, 1)) return 1;
+  if (!all_finite(&p->lift_cylinder.area_b, 1)) return 1;
+  if (!all_finite(&p->lift_cylinder.stroke, 1)) return 1;
+  if (!all_finite(&p->lift_cylinder.dead_volume_a, 1)) return 1;
+  if (!all_finite(&p->lift_cylinder.dead_volume_b, 1)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->lift_cylinder.force_gain, 1)) return 1;
+  if (!all_finite(&p->lift_cylinder.velocity_gain, 1)) return 1;
+  if (!all_finite(&p->lift_cylinder.friction_smoothing, 1)) return 1;
+  if (!all_finite(p->lift_cylinder.friction, 4)) return 1;
+  if (!all_finite(&p->lift_cylinder.friction_adapt, 1)) return 1;
+  if (!all_finite(p->lift_cylinder.friction_rate_dt, 4)) return 1;
+  if (!all_finite(p->lift_cylinder.friction_lower, 4)) return 1;
+  if (!all_finite(p->lift_cylinder.friction_upper, 4)) return 1;
+  if (!all_finite(p->lift_cylinder.cylinder, 3)) return 1;
+  if (!all_finite(&p->lift_cylinder.cylinder_adapt, 1)) return 1;
+  if (!all_finite(p->lift_cylinder.cylinder_rate_dt, 3)) return 1;
+  if (!all_finite(p->lift_cylinder.cylinder_lower, 3)) return 1;
+  if (!all_finite(p->lift_cylinder.cylinder_upper, 3)) return 1;
+  if (!all_finite(&p->lift_cylinder.sample_time, 1)) return 1;
+  if (!all_finite(&p->lift_cylinder.derivative_filter, 1)) return 1;
+  if (!all_finite(&p->lift_cylinder.pressure_margin, 1)) return 1;
+  if (!all_finite(&p->lift_cylinder.stroke_margin, 1)) return 1;
+  if (!all_finite(&p->tilt_cylinder.mount_a, 1)) return 1;
+  if (!all_finite(&p->tilt_cylinder.mount_b, 1)) return 1;
+  if (!all_finite(&p->tilt_cylinder.mount_phi0, 1)) return 1;
+  if (!all_finite(&p->tilt_cylinder.closed_length, 1)) return 1;
+  if (!all_finite(&p->tilt_cylinder.jacobian_sign, 1)) return 1;
+  if (!all_finite(&p->tilt_cylinder.jacobian_min, 1)) return 1;
+  if (!all_finite(&p->tilt_cylinder.area_a, 1)) return 1;
+  if (!all_finite(&p->tilt_cylinder.area_b, 1)) return 1;
+  if (!all_finite(&p->tilt_cylinder.stroke, 1)) return 1;
+  if (!all_finite(&p->tilt_cylinder.dead_volume_a, 1)) return 1;
+  if (!all_finite(&p->tilt_cylinder.dead_volume_b, 1)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->tilt_cylinder.force_gain, 1)) return 1;
+  if (!all_finite(&p->tilt_cylinder.velocity_gain, 1)) return 1;
+  if (!all_finite(&p->tilt_cylinder.friction_smoothing, 1)) return 1;
+  if (!all_finite(p->tilt_cylinder.friction, 4)) return 1;
+  if (!all_finite(&p->tilt_cylinder.friction_adapt, 1)) return 1;
+  if (!all_finite(p->tilt_cylinder.friction_rate_dt, 4)) return 1;
+  if (!all_finite(p->tilt_cylinder.friction_lower, 4)) return 1;
+  if (!all_finite(p->tilt_cylinder.friction_upper, 4)) return 1;
+  if (!all_finite(p->tilt_cylinder.cylinder, 3)) return 1;
+  if (!all_finite(&p->tilt_cylinder.cylinder_adapt, 1)) return 1;
+  if (!all_finite(p->tilt_cylinder.cylinder_rate_dt, 3)) return 1;
+  if (!all_finite(p->tilt_cylinder.cylinder_lower, 3)) return 1;
+  if (!all_finite(p->tilt_cylinder.cylinder_upper, 3)) return 1;
+  if (!all_finite(&p->tilt_cylinder.sample_time, 1)) return 1;
+  if (!all_finite(&p->tilt_cylinder.derivative_filter, 1)) return 1;
+  if (!all_finite(&p->tilt_cylinder.pressure_margin, 1)) return 1;
+  if (!all_finite(&p->tilt_cylinder.stroke_margin, 1)) return 1;
+  if (!all_positive(&p->references.lambda_slew, 1)) return 2;
+  if (!all_positive(&p->references.lambda_lift, 1)) return 2;
+  if (!all_positive(&p->references.lambda_tilt, 1)) return 2;
+  if (!all_positive(p->column.velocity_gain, 6)) return 2;
+  if (!all_positive(p->lift_boom.velocity_gain, 6)) return 2;
+  if (!all_positive(p->tilt_boom.velocity_gain, 6)) return 2;
+  if (!all_positive(&p->slew_actuator.gear_ratio, 1)) return 2;
+  if (!all_positive(&p->slew_actuator.area_a, 1)) return 2;
+  if (!all_positive(&p->slew_actuator.area_b, 1)) return 2;
+  if (!all_positive(&p->slew_actuator.stroke, 1)) return 2;
+  if (!all_positive(p->slew_actuator.valve_coefficients, 4)) return 2;
+  if (!all_positive(&p->slew_actuator.force_gain, 1)) return 2;
+  if (!all_positive(&p->slew_actuator.velocity_gain, 1)) return 2;
+  if (!all_positive(&p->slew_actuator.friction_smoothing, 1)) return 2;
+  if (!all_positive(&p->slew_actuator.sample_time, 1)) return 2;
+  if (!all_positive(&p->slew_actuator.pressure_margin, 1)) return 2;
+  if (!all_positive(&p->slew_actuator.stroke_margin, 1)) return 2;
+  if (!all_positive(&p->lift_cylinder.mount_a, 1)) return 2;
+  if (!all_positive(&p->lift_cylinder.mount_b, 1)) return 2;
+  if (!all_positive(&p->lift_cylinder.closed_length, 1)) return 2;
+  if (!all_positive(&p->lift_cylinder.jacobian_min, 1)) return 2;
+  if (!all_positive(&p->lift_cylinder.area_a, 1)) return 2;
+  if (!all_positive(&p->lift_cylinder.area_b, 1)) return 2;
+  if (!all_positive(&p->lift_cylinder.stroke, 1)) return 2;
+  if (!all_positive(p->lift_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(&p->lift_cylinder.force_gain, 1)) return 2;
+  if (!all_positive(&p->lift_cylinder.velocity_gain, 1)) return 2;
+  if (!all_positive(&p->lift_cylinder.friction_smoothing, 1)) return 2;
+  if (!all_positive(&p->lift_cylinder.sample_time, 1)) return 2;
+  if (!all_positive(&p->lift_cylinder.pressure_margin, 1)) return 2;
+  if (!all_positive(&p->lift_cylinder.stroke_margin, 1)) return 2;
+  if (!all_positive(&p->tilt_cylinder.mount_a, 1)) return 2;
+  if (!all_positive(&p->tilt_cylinder.mount_b, 1)) return 2;
+  if (!all_positive(&p->tilt_cylinder.closed_length, 1)) return 2;
+  if (!all_positive(&p->tilt_cylinder.jacobian_min, 1)) return 2;
+  if (!all_positive(&p->tilt_cylinder.area_a, 1)) return 2;
+  if (!all_positive(&p->tilt_cylinder.area_b, 1)) return 2;
+  if (!all_positive(&p->tilt_cylinder.stroke, 1)) return 2;
+  if (!all_positive(p->tilt_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(&p->tilt_cylinder.force_gain, 1)) return 2;
+  if (!all_positive(&p->tilt_cylinder.velocity_gain, 1)) return 2;
+  if (!all_positive(&p->tilt_cylinder.friction_smoothing, 1)) return 2;
+  if (!all_positive(&p->tilt_cylinder.sample_time, 1)) return 2;
+  if (!all_positive(&p->tilt_cylinder.pressure_margin, 1)) return 2;
+  if (!all_positive(&p->tilt_cylinder.stroke_margin, 1)) return 2;
+  if (!all_nonnegative(p->column.theta_rate_dt, 13)) return 3;
+  if (!all_nonnegative(p->lift_boom.theta_rate_dt, 13)) return 3;
+  if (!all_nonnegative(p->tilt_boom.theta_rate_dt, 13)) return 3;
+  if (!all_nonnegative(&p->slew_actuator.leakage, 1)) return 3;
+  if (!all_nonnegative(&p->slew_actuator.dead_volume_a, 1)) return 3;
+  if (!all_nonnegative(&p->slew_actuator.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->slew_actuator.friction_rate_dt, 4)) return 3;
+  if (!all_nonnegative(p->slew_actuator.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(&p->lift_cylinder.dead_volume_a, 1)) return 3;
+  if (!all_nonnegative(&p->lift_cylinder.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->lift_cylinder.friction_rate_dt, 4)) return 3;
+  if (!all_nonnegative(p->lift_cylinder.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(&p->tilt_cylinder.dead_volume_a, 1)) return 3;
+  if (!all_nonnegative(&p->tilt_cylinder.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->tilt_cylinder.friction_rate_dt, 4)) return 3;
+  if (!all_nonnegative(p->tilt_cylinder.cylinder_rate_dt, 3)) return 3;
+  if (!all_switches(&p->column.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->lift_boom.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->tilt_boom.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->slew_actuator.friction_adapt, 1)) return 4;
+  if (!all_switches(&p->slew_actuator.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->lift_cylinder.friction_adapt, 1)) return 4;
+  if (!all_switches(&p->lift_cylinder.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->tilt_cylinder.friction_adapt, 1)) return 4;
+  if (!all_switches(&p->tilt_cylinder.cylinder_adapt, 1)) return 4;
+  if (!all_signs(&p->lift_cylinder.jacobian_sign, 1)) return 5;
+  if (!all_signs(&p->tilt_cylinder.jacobian_sign, 1)) return 5;
+  if (!all_poles(&p->slew_actuator.derivative_filter, 1)) return 6;
+  if (!all_poles(&p->lift_cylinder.derivative_filter, 1)) return 6;
+  if (!all_poles(&p->tilt_cylinder.derivative_filter, 1)) return 6;
+  if (!is_rotation(p->column.origin_rotation)) return 7;
+  if (!is_rotation(p->lift_boom.origin_rotation)) return 7;
+  if (!is_rotation(p->tilt_boom.origin_rotation)) return 7;
+  if (!bounds_ordered(p->column.theta_lower, p->column.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 8;
+  if (!bounds_ordered(p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 8;
+  if (!bounds_ordered(p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 8;
+  if (!bounds_ordered(p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 8;
+  if (!all_within(p->column.theta, p->column.theta_lower, p->column.theta_upper, 13)) return 9;
+  if (!all_within(p->lift_boom.theta, p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13)) return 9;
+  if (!all_within(p->tilt_boom.theta, p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13)) return 9;
+  if (!all_within(p->slew_actuator.friction, p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 9;
+  if (!all_within(p->slew_actuator.cylinder, p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 9;
+  if (!all_within(p->lift_cylinder.friction, p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 9;
+  if (!all_within(p->lift_cylinder.cylinder, p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 9;
+  if (!all_within(p->tilt_cylinder.friction, p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 9;
+  if (!all_within(p->tilt_cylinder.cylinder, p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 9;
+  return 0;
+}
+
+/* The state init sets up: estimates at their nominal values, filters at zero, not primed.
+ * The step restarts from it after a computation that was not finite, so that no finite
+ * but absurd state outlives the inputs or parameters that produced it. */
+static void reset_state(const hiab033_motor_slew_params_t *p, hiab033_motor_slew_state_t *s) {
   copy_values(s->column.theta_hat, p->column.theta, 13);
   copy_values(s->lift_boom.theta_hat, p->lift_boom.theta, 13);
   copy_values(s->tilt_boom.theta_hat, p->tilt_boom.theta, 13);
@@ -381,7 +551,17 @@ int hiab033_motor_slew_init(const hiab033_motor_slew_params_t *p, hiab033_motor_
   copy_values(s->tilt_cylinder.cylinder_hat, p->tilt_cylinder.cylinder, 3);
   s->tilt_cylinder.f_pr_previous = 0;
   s->tilt_cylinder.df_pr_previous = 0;
+  (void)p;
   s->primed = 0;
+}
+
+int hiab033_motor_slew_init(const hiab033_motor_slew_params_t *p, hiab033_motor_slew_state_t *s) {
+  int code;
+  if (s == 0) return -1;
+  s->initialized = 0;
+  code = hiab033_motor_slew_check_params(p);
+  if (code != 0) return code;
+  reset_state(p, s);
   s->initialized = HIAB033_MOTOR_SLEW_STATE_MAGIC;
   return 0;
 }
@@ -395,21 +575,45 @@ uint32_t hiab033_motor_slew_step(hiab033_motor_slew_state_t *s, const hiab033_mo
     safe_outputs(out, HIAB033_MOTOR_SLEW_STATUS_NOT_INITIALIZED);
     return out->status;
   }
+  /* One test per sensor with a physical range: outside it, or NaN (compares false). */
   if (
-      !VDC_ISFINITE(in->q_slew) ||
-      !VDC_ISFINITE(in->dq_slew) ||
-      !VDC_ISFINITE(in->q_lift) ||
-      !VDC_ISFINITE(in->dq_lift) ||
-      !VDC_ISFINITE(in->q_tilt) ||
-      !VDC_ISFINITE(in->dq_tilt) ||
-      !VDC_ISFINITE(in->p_a_slew_actuator) ||
-      !VDC_ISFINITE(in->p_b_slew_actuator) ||
-      !VDC_ISFINITE(in->p_a_lift_cylinder) ||
-      !VDC_ISFINITE(in->p_b_lift_cylinder) ||
-      !VDC_ISFINITE(in->p_a_tilt_cylinder) ||
-      !VDC_ISFINITE(in->p_b_tilt_cylinder) ||
-      !VDC_ISFINITE(in->p_s) ||
-      !VDC_ISFINITE(in->p_t) ||
+      !(in->q_slew >= (VDC_REAL)-3.8400000000000003) | !(in->q_slew <= (VDC_REAL)3.8400000000000003) |
+      !(in->dq_slew >= (VDC_REAL)-1.5) | !(in->dq_slew <= (VDC_REAL)1.5) |
+      !(in->q_lift >= (VDC_REAL)-0.655) | !(in->q_lift <= (VDC_REAL)1.205) |
+      !(in->dq_lift >= (VDC_REAL)-1.7999999999999998) | !(in->dq_lift <= (VDC_REAL)1.7999999999999998) |
+      !(in->q_tilt >= (VDC_REAL)-2.1550000000000002) | !(in->q_tilt <= (VDC_REAL)-0.295) |
+      !(in->dq_tilt >= (VDC_REAL)-1.7999999999999998) | !(in->dq_tilt <= (VDC_REAL)1.7999999999999998) |
+      !(in->p_a_slew_actuator >= (VDC_REAL)-100000.0) | !(in->p_a_slew_actuator <= (VDC_REAL)40000000.0) |
+      !(in->p_b_slew_actuator >= (VDC_REAL)-100000.0) | !(in->p_b_slew_actuator <= (VDC_REAL)40000000.0) |
+      !(in->p_a_lift_cylinder >= (VDC_REAL)-100000.0) | !(in->p_a_lift_cylinder <= (VDC_REAL)40000000.0) |
+      !(in->p_b_lift_cylinder >= (VDC_REAL)-100000.0) | !(in->p_b_lift_cylinder <= (VDC_REAL)40000000.0) |
+      !(in->p_a_tilt_cylinder >= (VDC_REAL)-100000.0) | !(in->p_a_tilt_cylinder <= (VDC_REAL)40000000.0) |
+      !(in->p_b_tilt_cylinder >= (VDC_REAL)-100000.0) | !(in->p_b_tilt_cylinder <= (VDC_REAL)40000000.0) |
+      !(in->p_s >= (VDC_REAL)-100000.0) | !(in->p_s <= (VDC_REAL)40000000.0) |
+      !(in->p_t >= (VDC_REAL)-100000.0) | !(in->p_t <= (VDC_REAL)40000000.0)
+  ) {
+    if (
+        !VDC_ISFINITE(in->q_slew) ||
+        !VDC_ISFINITE(in->dq_slew) ||
+        !VDC_ISFINITE(in->q_lift) ||
+        !VDC_ISFINITE(in->dq_lift) ||
+        !VDC_ISFINITE(in->q_tilt) ||
+        !VDC_ISFINITE(in->dq_tilt) ||
+        !VDC_ISFINITE(in->p_a_slew_actuator) ||
+        !VDC_ISFINITE(in->p_b_slew_actuator) ||
+        !VDC_ISFINITE(in->p_a_lift_cylinder) ||
+        !VDC_ISFINITE(in->p_b_lift_cylinder) ||
+        !VDC_ISFINITE(in->p_a_tilt_cylinder) ||
+        !VDC_ISFINITE(in->p_b_tilt_cylinder) ||
+        !VDC_ISFINITE(in->p_s) ||
+        !VDC_ISFINITE(in->p_t)
+    ) {
+      safe_outputs(out, HIAB033_MOTOR_SLEW_STATUS_INPUT_NONFINITE);
+      return out->status;
+    }
+    status |= HIAB033_MOTOR_SLEW_STATUS_SENSOR_RANGE;
+  }
+  if (
       !VDC_ISFINITE(ref->q_d_slew) ||
       !VDC_ISFINITE(ref->dq_d_slew) ||
       !VDC_ISFINITE(ref->ddq_d_slew) ||
@@ -893,21 +1097,21 @@ uint32_t hiab033_motor_slew_step(hiab033_motor_slew_state_t *s, const hiab033_mo
   if (s->buffers.tilt_cylinder.flags[2] > HIAB033_MOTOR_SLEW_HALF) status |= HIAB033_MOTOR_SLEW_STATUS_DENOMINATOR;
   if (s->buffers.tilt_cylinder.flags[3] > HIAB033_MOTOR_SLEW_HALF) status |= HIAB033_MOTOR_SLEW_STATUS_SATURATED;
   if (
-      !all_finite(s->buffers.column.theta_next, 13) ||
-      !all_finite(s->buffers.lift_boom.theta_next, 13) ||
-      !all_finite(s->buffers.tilt_boom.theta_next, 13) ||
-      !all_finite(s->buffers.slew_actuator.friction_next, 4) ||
-      !all_finite(s->buffers.slew_actuator.cylinder_next, 3) ||
-      !VDC_ISFINITE(s->buffers.slew_actuator.f_pr_next) ||
-      !VDC_ISFINITE(s->buffers.slew_actuator.df_pr_next) ||
-      !all_finite(s->buffers.lift_cylinder.friction_next, 4) ||
-      !all_finite(s->buffers.lift_cylinder.cylinder_next, 3) ||
-      !VDC_ISFINITE(s->buffers.lift_cylinder.f_pr_next) ||
-      !VDC_ISFINITE(s->buffers.lift_cylinder.df_pr_next) ||
-      !all_finite(s->buffers.tilt_cylinder.friction_next, 4) ||
-      !all_finite(s->buffers.tilt_cylinder.cylinder_next, 3) ||
-      !VDC_ISFINITE(s->buffers.tilt_cylinder.f_pr_next) ||
-      !VDC_ISFINITE(s->buffers.tilt_cylinder.df_pr_next) ||
+      !(p->column.theta_adapt > HIAB033_MOTOR_SLEW_HALF ? all_within(s->buffers.column.theta_next, p->column.theta_lower, p->column.theta_upper, 13) : all_finite(s->buffers.column.theta_next, 13)) ||
+      !(p->lift_boom.theta_adapt > HIAB033_MOTOR_SLEW_HALF ? all_within(s->buffers.lift_boom.theta_next, p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13) : all_finite(s->buffers.lift_boom.theta_next, 13)) ||
+      !(p->tilt_boom.theta_adapt > HIAB033_MOTOR_SLEW_HALF ? all_within(s->buffers.tilt_boom.theta_next, p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13) : all_finite(s->buffers.tilt_boom.theta_next, 13)) ||
+      !(p->slew_actuator.friction_adapt > HIAB033_MOTOR_SLEW_HALF ? all_within(s->buffers.slew_actuator.friction_next, p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4) : all_finite(s->buffers.slew_actuator.friction_next, 4)) ||
+      !(p->slew_actuator.cylinder_adapt > HIAB033_MOTOR_SLEW_HALF ? all_within(s->buffers.slew_actuator.cylinder_next, p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3) : all_finite(s->buffers.slew_actuator.cylinder_next, 3)) ||
+      !all_bounded(&s->buffers.slew_actuator.f_pr_next, 1) ||
+      !all_bounded(&s->buffers.slew_actuator.df_pr_next, 1) ||
+      !(p->lift_cylinder.friction_adapt > HIAB033_MOTOR_SLEW_HALF ? all_within(s->buffers.lift_cylinder.friction_next, p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4) : all_finite(s->buffers.lift_cylinder.friction_next, 4)) ||
+      !(p->lift_cylinder.cylinder_adapt > HIAB033_MOTOR_SLEW_HALF ? all_within(s->buffers.lift_cylinder.cylinder_next, p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3) : all_finite(s->buffers.lift_cylinder.cylinder_next, 3)) ||
+      !all_bounded(&s->buffers.lift_cylinder.f_pr_next, 1) ||
+      !all_bounded(&s->buffers.lift_cylinder.df_pr_next, 1) ||
+      !(p->tilt_cylinder.friction_adapt > HIAB033_MOTOR_SLEW_HALF ? all_within(s->buffers.tilt_cylinder.friction_next, p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4) : all_finite(s->buffers.tilt_cylinder.friction_next, 4)) ||
+      !(p->tilt_cylinder.cylinder_adapt > HIAB033_MOTOR_SLEW_HALF ? all_within(s->buffers.tilt_cylinder.cylinder_next, p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3) : all_finite(s->buffers.tilt_cylinder.cylinder_next, 3)) ||
+      !all_bounded(&s->buffers.tilt_cylinder.f_pr_next, 1) ||
+      !all_bounded(&s->buffers.tilt_cylinder.df_pr_next, 1) ||
       !VDC_ISFINITE(s->buffers.column.tau_r) ||
       !VDC_ISFINITE(s->buffers.lift_boom.tau_r) ||
       !VDC_ISFINITE(s->buffers.tilt_boom.tau_r) ||
@@ -921,7 +1125,36 @@ uint32_t hiab033_motor_slew_step(hiab033_motor_slew_state_t *s, const hiab033_mo
       !VDC_ISFINITE(s->buffers.tilt_cylinder.f_pr) ||
       !VDC_ISFINITE(s->buffers.tilt_cylinder.f_p)
   ) {
-    safe_outputs(out, status | HIAB033_MOTOR_SLEW_STATUS_OUTPUT_NONFINITE);
+    int finite = 1;
+    finite = finite && all_finite(s->buffers.column.theta_next, 13);
+    finite = finite && all_finite(s->buffers.lift_boom.theta_next, 13);
+    finite = finite && all_finite(s->buffers.tilt_boom.theta_next, 13);
+    finite = finite && all_finite(s->buffers.slew_actuator.friction_next, 4);
+    finite = finite && all_finite(s->buffers.slew_actuator.cylinder_next, 3);
+    finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.f_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.df_pr_next);
+    finite = finite && all_finite(s->buffers.lift_cylinder.friction_next, 4);
+    finite = finite && all_finite(s->buffers.lift_cylinder.cylinder_next, 3);
+    finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.f_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.df_pr_next);
+    finite = finite && all_finite(s->buffers.tilt_cylinder.friction_next, 4);
+    finite = finite && all_finite(s->buffers.tilt_cylinder.cylinder_next, 3);
+    finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.f_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.df_pr_next);
+    finite = finite && VDC_ISFINITE(s->buffers.column.tau_r);
+    finite = finite && VDC_ISFINITE(s->buffers.lift_boom.tau_r);
+    finite = finite && VDC_ISFINITE(s->buffers.tilt_boom.tau_r);
+    finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.u);
+    finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.f_pr);
+    finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.f_p);
+    finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.u);
+    finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.f_pr);
+    finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.f_p);
+    finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.u);
+    finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.f_pr);
+    finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.f_p);
+    reset_state(p, s);
+    safe_outputs(out, status | (finite ? HIAB033_MOTOR_SLEW_STATUS_STATE_RANGE : HIAB033_MOTOR_SLEW_STATUS_OUTPUT_NONFINITE));
     return out->status;
   }
   out->tau_r_slew = s->buffers.column.tau_r;

@@ -23,16 +23,26 @@
 extern "C" {
 #endif
 
-/* Status word bits (0 = all well). On not_initialized, input_nonfinite, output_nonfinite the step commands the safe
- * state: every valve command 0 (spool centred), all other outputs 0, controller state
- * unchanged. The other bits are informational: the command is finite and clamped. */
+/* Status word bits (0 = all well). On not_initialized, input_nonfinite, output_nonfinite, state_range the step commands the safe
+ * state: every valve command 0 (spool centred), all other outputs 0. The controller
+ * state is kept on not_initialized and input_nonfinite; on output_nonfinite and
+ * state_range it restarts as init sets it (estimates at their nominal values, filters
+ * at zero), so that no finite but absurd state outlives the inputs or parameters that
+ * produced it: once they are sane again, the next step is a first step after init.
+ * The other bits are informational: the command is finite and clamped. sensor_range:
+ * a sensor is outside the physical range given with its field below (joint limits
+ * widened by a tenth of the range, velocities within 3x their limit, pressures in
+ * [-0.1 MPa, 2 x nominal supply], plausible carrier motion); a value that enters no
+ * output leaves the outputs as they are. */
 #define HIAB033_MOTOR_SLEW_STATUS_NOT_INITIALIZED (1u << 0) /* step called before a successful init (or with a NULL pointer) */
 #define HIAB033_MOTOR_SLEW_STATUS_INPUT_NONFINITE (1u << 1) /* a sensor or reference value is NaN or infinite */
 #define HIAB033_MOTOR_SLEW_STATUS_PRESSURE_RANGE (1u << 2) /* a chamber pressure is outside [p_t, p_s] (clamped) */
 #define HIAB033_MOTOR_SLEW_STATUS_END_STOP (1u << 3) /* a piston is at or beyond an end stop (position clamped in the model) */
 #define HIAB033_MOTOR_SLEW_STATUS_DENOMINATOR (1u << 4) /* a valve-inverse pressure drop or a transmission Jacobian was floored */
 #define HIAB033_MOTOR_SLEW_STATUS_SATURATED (1u << 5) /* a valve command was saturated to [-1, 1] */
-#define HIAB033_MOTOR_SLEW_STATUS_OUTPUT_NONFINITE (1u << 6) /* the computed command was not finite */
+#define HIAB033_MOTOR_SLEW_STATUS_OUTPUT_NONFINITE (1u << 6) /* the computed command was not finite (the state restarts as init sets it) */
+#define HIAB033_MOTOR_SLEW_STATUS_SENSOR_RANGE (1u << 7) /* a sensor value is outside its physical range (manifest inputs[].range: joint limits with a margin, pressures, spring compression, plausible base motion); informational */
+#define HIAB033_MOTOR_SLEW_STATUS_STATE_RANGE (1u << 8) /* the new state left its documented range (an estimate outside its bounds, a filter state beyond +-VDC_STATE_LIMIT); the state restarts as init sets it */
 
 /* Parameters of subsystem base. */
 typedef struct {
@@ -53,7 +63,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters (0 freezes it) */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } hiab033_motor_slew_column_params_t;
@@ -65,7 +75,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters (0 freezes it) */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } hiab033_motor_slew_lift_boom_params_t;
@@ -77,7 +87,7 @@ typedef struct {
   VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_A in F*_r = Y theta + K_A (V_r - V) */
   VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters */
   VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters, 0 = use the nominal value */
-  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters (0 freezes it) */
   VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters */
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } hiab033_motor_slew_tilt_boom_params_t;
@@ -97,12 +107,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] (0 freezes it) */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^3/rad] nominal motor parameters [1/beta, D/eta_v, D/eta_v] (flow per radian) */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the motor parameters [1/beta, D/eta_v, D/eta_v] (flow per radian), 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the motor parameters [1/beta, D/eta_v, D/eta_v] (flow per radian) */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the motor parameters [1/beta, D/eta_v, D/eta_v] (flow per radian) (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^3/rad] projection lower bound of the motor parameters [1/beta, D/eta_v, D/eta_v] (flow per radian) */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^3/rad] projection upper bound of the motor parameters [1/beta, D/eta_v, D/eta_v] (flow per radian) */
   VDC_REAL sample_time; /* [s] control period Ts */
@@ -130,12 +140,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] (0 freezes it) */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^2] nominal cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41, 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL sample_time; /* [s] control period Ts */
@@ -163,12 +173,12 @@ typedef struct {
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
   VDC_REAL friction[4]; /* [N, N s/m] nominal piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_adapt; /* [1] 1 = use and adapt the estimate of the piston friction parameters [F_Cp, F_Cn, b_p, b_n], 0 = use the nominal value */
-  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
+  VDC_REAL friction_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] (0 freezes it) */
   VDC_REAL friction_lower[4]; /* [N, N s/m] projection lower bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL friction_upper[4]; /* [N, N s/m] projection upper bound of the piston friction parameters [F_Cp, F_Cn, b_p, b_n] */
   VDC_REAL cylinder[3]; /* [1/Pa, m^2] nominal cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_adapt; /* [1] 1 = use and adapt the estimate of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41, 0 = use the nominal value */
-  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL sample_time; /* [s] control period Ts */
@@ -191,20 +201,20 @@ typedef struct {
 
 /* Sensor signals, one field per signal; name = signal name with '.' written as '_'. */
 typedef struct {
-  VDC_REAL q_slew; /* q.slew [rad] measured position of joint slew */
-  VDC_REAL dq_slew; /* dq.slew [rad/s] measured velocity of joint slew */
-  VDC_REAL q_lift; /* q.lift [rad] measured position of joint lift */
-  VDC_REAL dq_lift; /* dq.lift [rad/s] measured velocity of joint lift */
-  VDC_REAL q_tilt; /* q.tilt [rad] measured position of joint tilt */
-  VDC_REAL dq_tilt; /* dq.tilt [rad/s] measured velocity of joint tilt */
-  VDC_REAL p_a_slew_actuator; /* p_a.slew_actuator [Pa] chamber A pressure of slew_actuator */
-  VDC_REAL p_b_slew_actuator; /* p_b.slew_actuator [Pa] chamber B pressure of slew_actuator */
-  VDC_REAL p_a_lift_cylinder; /* p_a.lift_cylinder [Pa] chamber A pressure of lift_cylinder */
-  VDC_REAL p_b_lift_cylinder; /* p_b.lift_cylinder [Pa] chamber B pressure of lift_cylinder */
-  VDC_REAL p_a_tilt_cylinder; /* p_a.tilt_cylinder [Pa] chamber A pressure of tilt_cylinder */
-  VDC_REAL p_b_tilt_cylinder; /* p_b.tilt_cylinder [Pa] chamber B pressure of tilt_cylinder */
-  VDC_REAL p_s; /* p_s [Pa] supply pressure */
-  VDC_REAL p_t; /* p_t [Pa] tank pressure */
+  VDC_REAL q_slew; /* q.slew [rad] measured position of joint slew; physical range [-3.8400000000000003, 3.8400000000000003] */
+  VDC_REAL dq_slew; /* dq.slew [rad/s] measured velocity of joint slew; physical range [-1.5, 1.5] */
+  VDC_REAL q_lift; /* q.lift [rad] measured position of joint lift; physical range [-0.655, 1.205] */
+  VDC_REAL dq_lift; /* dq.lift [rad/s] measured velocity of joint lift; physical range [-1.7999999999999998, 1.7999999999999998] */
+  VDC_REAL q_tilt; /* q.tilt [rad] measured position of joint tilt; physical range [-2.1550000000000002, -0.295] */
+  VDC_REAL dq_tilt; /* dq.tilt [rad/s] measured velocity of joint tilt; physical range [-1.7999999999999998, 1.7999999999999998] */
+  VDC_REAL p_a_slew_actuator; /* p_a.slew_actuator [Pa] chamber A pressure of slew_actuator; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_b_slew_actuator; /* p_b.slew_actuator [Pa] chamber B pressure of slew_actuator; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_a_lift_cylinder; /* p_a.lift_cylinder [Pa] chamber A pressure of lift_cylinder; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_b_lift_cylinder; /* p_b.lift_cylinder [Pa] chamber B pressure of lift_cylinder; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_a_tilt_cylinder; /* p_a.tilt_cylinder [Pa] chamber A pressure of tilt_cylinder; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_b_tilt_cylinder; /* p_b.tilt_cylinder [Pa] chamber B pressure of tilt_cylinder; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_s; /* p_s [Pa] supply pressure; physical range [-100000.0, 40000000.0] */
+  VDC_REAL p_t; /* p_t [Pa] tank pressure; physical range [-100000.0, 40000000.0] */
 } hiab033_motor_slew_sensors_t;
 
 /* Reference signals. */
@@ -465,10 +475,26 @@ typedef struct {
 /* Default parameters, from the variant file (constant data). */
 extern const hiab033_motor_slew_params_t hiab033_motor_slew_default_params;
 
-/* Check the parameters (all finite) and reset the state from them. Returns 0 on
- * success, -1 on a NULL pointer, or 1 + the index of the first non-finite parameter
- * array; on failure the state is marked uninitialised and step commands the safe state. */
+/* Check the parameters against every sufficient condition of the certificate (proof.md)
+ * and reset the state from them. Returns 0 on success, -1 on a NULL pointer, else the
+ * smallest code among the failing groups below (manifest.json says per parameter what
+ * init requires, under "requires", and lists the codes under "init_codes"). On failure
+ * the state is marked uninitialised and step commands the safe state. */
+#define HIAB033_MOTOR_SLEW_INIT_NONFINITE 1 /* a parameter is NaN or infinite */
+#define HIAB033_MOTOR_SLEW_INIT_NOT_POSITIVE 2 /* a parameter that must be > 0 is not (a gain, lambda, K_A, an area, a length, a mass) */
+#define HIAB033_MOTOR_SLEW_INIT_NEGATIVE 3 /* a parameter that must be >= 0 is negative (an adaptation rate, a dead volume) */
+#define HIAB033_MOTOR_SLEW_INIT_NOT_SWITCH 4 /* a 0/1 switch (an adaptation flag) is neither 0 nor 1 */
+#define HIAB033_MOTOR_SLEW_INIT_NOT_SIGN 5 /* a sign parameter is neither -1 nor 1 */
+#define HIAB033_MOTOR_SLEW_INIT_NOT_POLE 6 /* a filter pole is outside [0, 1) */
+#define HIAB033_MOTOR_SLEW_INIT_NOT_ROTATION 7 /* an origin rotation is not orthonormal with determinant +1 (1e-6) */
+#define HIAB033_MOTOR_SLEW_INIT_BOUNDS_INVERTED 8 /* a projection lower bound is not below its upper bound */
+#define HIAB033_MOTOR_SLEW_INIT_NOMINAL_OUTSIDE 9 /* a nominal value is outside its projection bounds */
 int hiab033_motor_slew_init(const hiab033_motor_slew_params_t *params, hiab033_motor_slew_state_t *state);
+
+/* The check of init alone (same codes), for a retune between steps without a reset:
+ * step reads the parameters it is given on every tick, so call this on a changed set
+ * and keep stepping the old one unless it returns 0. */
+int hiab033_motor_slew_check_params(const hiab033_motor_slew_params_t *params);
 
 /* One control period. Always writes every output; returns the status word. */
 uint32_t hiab033_motor_slew_step(hiab033_motor_slew_state_t *state, const hiab033_motor_slew_params_t *params,

@@ -87,6 +87,11 @@
 #ifndef VDC_COSH
 #define VDC_COSH(...) VDC_MATH_FUNCTION(cosh)(__VA_ARGS__)
 #endif
+/* Largest magnitude a filter state (a previous value or a filtered derivative, SI units)
+ * may take and be kept: beyond it the step restarts the state (status bit state_range). */
+#ifndef VDC_STATE_LIMIT
+#define VDC_STATE_LIMIT ((VDC_REAL)1e12)
+#endif
 #ifndef VDC_ISFINITE
 #define VDC_ISFINITE(x) isfinite(x)
 #endif
