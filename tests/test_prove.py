@@ -16,7 +16,6 @@ import pytest
 from conftest import FLAGSHIP, REPO, VARIANTS
 
 from vdc_compose.codegen.proof import render_certificate
-from vdc_compose.kinds.model import Param
 from vdc_compose.pipeline import ProofRefuted, compose, derive_variant
 from vdc_compose.proof_terms import call, symbols_for
 from vdc_compose.prove import prove

@@ -102,7 +102,7 @@ def _type_text(spec: dict) -> str:
 def schema_reference(model_class=None, title: str = "Variant format reference", command: str = "schema") -> str:
     """A file format's reference as Markdown, one table per schema model."""
     if model_class is None:
-        from vdc_compose.variant.schema import Variant as model_class
+        from vdc_compose.variant.format import Variant as model_class
 
     schema = model_class.model_json_schema()
     root = model_class.__name__

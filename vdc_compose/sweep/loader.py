@@ -16,6 +16,7 @@ from vdc_compose.scenario.schema import Scenario
 from vdc_compose.sweep import sampling
 from vdc_compose.sweep.schema import DISTRIBUTIONS, Normal, Sweep, Uniform
 from vdc_compose.variant import load_variant
+from vdc_compose.variant.format import Variant
 from vdc_compose.variant.loader import (
     Location,
     SourceMap,
@@ -25,7 +26,6 @@ from vdc_compose.variant.loader import (
     _independent_errors,
     format_path,
 )
-from vdc_compose.variant.schema import Variant
 
 
 class SweepError(VariantError):

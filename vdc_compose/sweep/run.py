@@ -24,7 +24,7 @@ from vdc_compose.scenario.schema import Scenario
 from vdc_compose.sweep import sampling
 from vdc_compose.sweep.loader import SweepPlan
 from vdc_compose.sweep.store import SweepFolder, run_key
-from vdc_compose.variant.schema import Variant
+from vdc_compose.variant.format import Variant
 
 
 def _digest(*parts) -> str:

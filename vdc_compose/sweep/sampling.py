@@ -14,7 +14,7 @@ import numpy as np
 
 from vdc_compose.scenario.schema import PlantOptions, Scenario, SensorOptions
 from vdc_compose.sweep.schema import Choice, Grid, Integers, Normal, Sweep, Uniform
-from vdc_compose.variant.schema import Variant
+from vdc_compose.variant.format import Variant
 
 SCENARIO_SCOPES = {"plant": PlantOptions, "sensors": SensorOptions}
 INERTIAL_FIELDS = ("mass", "com", "inertia")  # links.<link>.mass means links.<link>.inertial.mass
