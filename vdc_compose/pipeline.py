@@ -66,7 +66,7 @@ def compose(variant_path: str | Path | Variant, out_dir: str | Path = "generated
     with ``strict``, implausible values (variant/plausible.py) are errors."""
     derivation = derive_variant(variant_path, strict=strict)
     if testbench is not None:
-        check_testbench_request(testbench, derivation.sog.variant.name)
+        testbench = check_testbench_request(testbench, derivation.sog.variant)
     target = Path(out_dir) / derivation.prefix
     digest = input_hash(derivation, testbench)
     writer.recover_swap(target)  # a swap cut short by a crash: the complete copy back in place
@@ -107,32 +107,56 @@ def _testbench(emission: Emission, files: dict[str, bytes], request: TestbenchRe
 
 
 def _scenarios() -> dict:
+    """The scenarios still written in Python (sim/scenarios.py), by name."""
     from vdc_compose.sim.scenarios import SCENARIOS
 
     return SCENARIOS
 
 
-def scenarios_for(variant_name: str) -> list[str]:
-    """Names of the scenarios written for ``variant_name``."""
-    return [name for name, spec in _scenarios().items() if spec.variant == variant_name]
+def scenarios_for(variant: Variant) -> list[str]:
+    """Names of the shipped scenarios that run on ``variant`` (every name they use exists in it)."""
+    from vdc_compose.scenario import ScenarioError, load_scenario, shipped_scenarios
+    from vdc_compose.sim.scenario_run import bind
+
+    fitting = []
+    for name, path in shipped_scenarios().items():
+        try:
+            bind(load_scenario(path), variant)
+        except ScenarioError:
+            continue
+        fitting.append(name)
+    return fitting + [name for name, spec in _scenarios().items() if spec.variant == variant.name]
 
 
-def check_testbench_request(request: TestbenchRequest, variant_name: str) -> None:
-    """Refuse an unknown scenario, one written for another variant, or a tick count < 1."""
-    scenarios = _scenarios()
-    mine = scenarios_for(variant_name)
-    valid = (f"scenarios for {variant_name}: {', '.join(mine)}" if mine
-             else f"no scenario is written for {variant_name}")  # fmt: skip
-    every = ", ".join(f"{name} ({spec.variant})" for name, spec in scenarios.items())
-    if request.scenario not in scenarios:
-        raise TestbenchError(f"--testbench: unknown scenario '{request.scenario}'; {valid} "
-                             f"(all scenarios: {every})")  # fmt: skip
-    spec = scenarios[request.scenario]
-    if spec.variant != variant_name:
-        raise TestbenchError(f"--testbench: scenario '{request.scenario}' is written for variant "
-                             f"'{spec.variant}', not '{variant_name}'; {valid}")  # fmt: skip
+def check_testbench_request(request: TestbenchRequest, variant: Variant) -> TestbenchRequest:
+    """The request with its scenario resolved (a file, a shipped name, or a Python scenario of
+    this variant): ScenarioError for a file that does not fit the variant, TestbenchError for
+    an unknown name, a Python scenario of another variant or a tick count < 1."""
+    import hashlib
+
+    from vdc_compose.scenario import ScenarioError
+    from vdc_compose.sim.scenario_run import bind
+
     if request.ticks < 1:
         raise TestbenchError(f"--testbench-ticks must be at least 1, not {request.ticks}")
+    try:
+        kind, spec = resolve_scenario(request.scenario)
+    except ScenarioError as error:
+        if error.location.file != Path(request.scenario):
+            raise
+        mine = scenarios_for(variant)
+        valid = f"scenarios for {variant.name}: {', '.join(mine)}" if mine else f"no scenario fits {variant.name}"
+        raise TestbenchError(f"--testbench: unknown scenario '{request.scenario}'; {valid}; or give a scenario "
+                             "file (FILE.yaml)") from None  # fmt: skip
+    if kind == "python":
+        if spec.variant != variant.name:
+            raise TestbenchError(f"--testbench: scenario '{request.scenario}' is Python code written for variant "
+                                 f"'{spec.variant}', not '{variant.name}'")  # fmt: skip
+        return TestbenchRequest(spec.name, request.ticks)
+    bind(spec, variant)  # every name it uses exists in the variant (file, line and field if not)
+    source = spec.__dict__["_source"].root_file
+    digest = hashlib.sha256(Path(source).read_bytes()).hexdigest()
+    return TestbenchRequest(spec.name, request.ticks, str(source), digest)
 
 
 def _record(request: TestbenchRequest, variant: Variant, generated_folder: Path):
@@ -141,7 +165,7 @@ def _record(request: TestbenchRequest, variant: Variant, generated_folder: Path)
         from vdc_compose.sim.recording import record_first_controller
 
         with record_first_controller(request.ticks) as recording:
-            run_python_scenario(request.scenario, variant, generated_folder)
+            run_named_scenario(request.source or request.scenario, variant, generated_folder)
     except ImportError as exc:
         raise TestbenchError(f"the test bench records a simulation, which needs {exc.name or 'the simulator'}: "
                              "pip install 'vdc-compose[sim]'") from None  # fmt: skip
@@ -150,9 +174,21 @@ def _record(request: TestbenchRequest, variant: Variant, generated_folder: Path)
     return recording
 
 
+def run_named_scenario(reference: str | Path, variant: Variant, generated: Path, progress=None):
+    """Run a scenario (file, shipped name, or a Python scenario of this variant) on the
+    controller composed in ``generated``."""
+    from vdc_compose.sim.scenario_run import run_scenario
+
+    kind, spec = resolve_scenario(reference)
+    if kind == "file":
+        return run_scenario(spec, variant, generated, progress)
+    return run_python_scenario(spec.name, variant, generated, progress)
+
+
 def run_python_scenario(name: str, variant: Variant, generated: Path, progress=None, **options):
-    """Run scenario ``name`` on the controller composed in ``generated``; the controllers of
-    its companion variants (``Scenario.companions``) are composed into the build cache first."""
+    """Run the Python scenario ``name`` on the controller composed in ``generated``; the
+    controllers of its companion variants (``Scenario.companions``) are composed into the build
+    cache first."""
     from vdc_compose.runtime.build import cache_dir
 
     spec = _scenarios()[name]
@@ -209,6 +245,7 @@ def simulate(variant_path: str | Path, scenario: str | Path, plant: str = "auto"
     if kind == "python" and variant.name != spec.variant:
         raise ScenarioError(Location(Path(str(scenario)), 1), "", f"scenario '{spec.name}' is still Python code "
                             f"written for variant '{spec.variant}', not '{variant.name}'")  # fmt: skip
+    # a shipped file names the scenario; a Python scenario of the same name is the old copy
     if kind == "file":
         bind(spec, variant)  # every name the scenario uses exists in the variant, before any work
     generated = compose(variant_path, cache_dir() / "generated").target
@@ -227,5 +264,6 @@ def simulate(variant_path: str | Path, scenario: str | Path, plant: str = "auto"
 
 
 __all__ = ["ComposeResult", "ProofRefuted", "SimulationResult", "TestbenchError", "TestbenchRequest",
-           "check_testbench_request", "compose", "derive_variant", "resolve_scenario", "run_python_scenario",
+           "check_testbench_request", "compose", "derive_variant", "resolve_scenario", "run_named_scenario",
+           "run_python_scenario",
            "scenarios_for", "simulate"]  # fmt: skip

@@ -83,6 +83,8 @@ def input_hash(derivation: Derivation, testbench: TestbenchRequest | None = None
              f"gcc {gcc.version} {gcc.target}" if gcc else "no gcc"]  # fmt: skip
     if testbench is not None:
         parts += [f"testbench {testbench.scenario} {testbench.ticks}", source_fingerprint_of("sim", "runtime")]
+        if testbench.digest:
+            parts.append(f"scenario file {testbench.digest}")
     digest = hashlib.sha256()
     for part in parts:
         digest.update(part.encode())

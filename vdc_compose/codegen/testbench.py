@@ -41,8 +41,10 @@ class TestbenchError(ValueError):
 class TestbenchRequest:
     __test__ = False
 
-    scenario: str
+    scenario: str  # a scenario name, or a scenario file until the pipeline resolves it
     ticks: int = DEFAULT_TICKS
+    source: str = ""  # the scenario file the bench is recorded from (resolved by the pipeline)
+    digest: str = ""  # sha256 of that file: a changed scenario file is a changed input
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,7 @@ from pydantic import ValidationError
 
 from vdc_compose.package_data import scenarios_dir
 from vdc_compose.scenario import expressions
-from vdc_compose.scenario.schema import SHORTHANDS, Ratio, Scenario
+from vdc_compose.scenario.schema import SHORTHANDS, Ratio, Scenario, Settling, Speedup
 from vdc_compose.variant.loader import (
     Location,
     SourceMap,
@@ -66,16 +66,30 @@ def _check(scenario: Scenario, source: SourceMap) -> None:
     def fail(path: tuple, message: str):
         raise ScenarioError(source.locate(path), format_path(path), message)
 
-    points = scenario.references.joint_waypoints.points
+    references = scenario.references
+    if (references.joint_waypoints is None) == (references.tcp_waypoints is None):
+        fail(("references",), "give either joint_waypoints or tcp_waypoints (one of them)")
+    waypoints = references.joint_waypoints or references.tcp_waypoints
+    key = "joint_waypoints" if references.joint_waypoints is not None else "tcp_waypoints"
+    points = waypoints.points
     for k in range(1, len(points)):
         if not points[k].t > points[k - 1].t:
-            fail(("references", "joint_waypoints", "points", k, "t"),
+            fail(("references", key, "points", k, "t"),
                  f"waypoint {k} at t = {points[k].t} s does not come after waypoint {k - 1} at "
                  f"t = {points[k - 1].t} s; waypoints must be in increasing time")  # fmt: skip
     if points[-1].t > scenario.duration_s:
-        fail(("references", "joint_waypoints", "points", len(points) - 1, "t"),
+        fail(("references", key, "points", len(points) - 1, "t"),
              f"the last waypoint (t = {points[-1].t} s) comes after the end of the run "
              f"(duration_s = {scenario.duration_s} s)")  # fmt: skip
+    if references.tcp_waypoints is not None and references.tcp_waypoints.solve:
+        moved = {axis for point in points for axis in point.p}
+        if len(moved) != len(references.tcp_waypoints.solve):
+            fail(("references", "tcp_waypoints", "solve"),
+                 f"{len(references.tcp_waypoints.solve)} joint(s) to solve for {len(moved)} TCP coordinate(s) "
+                 f"({', '.join(sorted(moved))}); inverse kinematics needs as many joints as coordinates")  # fmt: skip
+    if scenario.initial_tcp is not None and len(scenario.initial_tcp.p) != len(scenario.initial_tcp.solve):
+        fail(("initial_tcp", "solve"), f"{len(scenario.initial_tcp.solve)} joint(s) to solve for "
+             f"{len(scenario.initial_tcp.p)} TCP coordinate(s); give as many joints as coordinates")  # fmt: skip
     names = []
     for i, controller in enumerate(scenario.controllers):
         if isinstance(controller, str) and controller not in SHORTHANDS:
@@ -85,8 +99,13 @@ def _check(scenario: Scenario, source: SourceMap) -> None:
         if name in names:
             fail(("controllers", i), f"a second run named '{name}'; run names must differ")
         names.append(name)
+    settles = any(isinstance(metric, Settling) for metric in scenario.metrics)
     for i, metric in enumerate(scenario.metrics):
-        if isinstance(metric, Ratio):
+        if isinstance(metric, str) and metric.startswith("tcp_error") and references.tcp_waypoints is None:
+            fail(("metrics", i), f"{metric} measures the TCP against tcp_waypoints, which this scenario lacks")
+        if isinstance(metric, Speedup) and not settles:
+            fail(("metrics", i), "a speedup compares settling times: list a settling_time metric too")
+        if isinstance(metric, Ratio | Speedup):
             for field in ("of", "over"):
                 if getattr(metric, field) not in names:
                     fail(("metrics", i, field), f"'{getattr(metric, field)}' is not a run of this scenario "

@@ -39,10 +39,49 @@ class JointWaypoints(Model):
     points: tuple[Waypoint, ...] = Field(min_length=1, description="waypoints in increasing time")
 
 
-class References(Model):
-    """What the controllers are asked to follow."""
+Axis = Literal["x", "y", "z"]
 
-    joint_waypoints: JointWaypoints = Field(description="joint-space references q_d, dq_d, ddq_d")
+
+class TcpWaypoint(Model):
+    """A TCP waypoint: the listed coordinates reach these values at ``t``; coordinates not
+    listed keep the value of the previous waypoint (a hold when none is listed)."""
+
+    t: NonNegative = Field(description="time the waypoint is reached [s]")
+    p: dict[Axis, Real] = Field(default_factory=dict, description="TCP position x, y, z [m]")
+
+
+class TcpWaypoints(Model):
+    """Point-to-point moves of the tool-centre point (in the base frame, or in the inertial
+    frame on a moving platform). A controller with Cartesian references (``x_d.tcp.*``) gets
+    them as they are; a joint-space controller gets the joint positions that inverse
+    kinematics finds for every waypoint (the ``solve`` joints move, the others hold)."""
+
+    interpolation: Literal["quintic", "linear"] = Field("quintic", description="as for joint waypoints")
+    relative: StrictBool = Field(
+        False, description="positions are offsets from the TCP at the start pose (t = 0), not absolute"
+    )
+    solve: tuple[Name, ...] = Field(
+        (), description="joints inverse kinematics moves for a joint-space controller (as many as coordinates moved)"
+    )
+    points: tuple[TcpWaypoint, ...] = Field(min_length=1, description="waypoints in increasing time")
+
+
+class Sine(Model):
+    """A sine added to one joint's reference: ``amplitude sin(2 pi f (t - start_s))`` from ``start_s``."""
+
+    joint: Name
+    amplitude: Real = Field(description="[rad or m]")
+    frequency_hz: Positive
+    start_s: NonNegative = Field(0.0, description="time the sine starts [s]")
+
+
+class References(Model):
+    """What the controllers are asked to follow: joint waypoints or TCP waypoints (one of
+    them), and sines on top of the joint references."""
+
+    joint_waypoints: JointWaypoints | None = Field(None, description="joint-space references q_d, dq_d, ddq_d")
+    tcp_waypoints: TcpWaypoints | None = Field(None, description="TCP references x_d, dx_d, ddx_d")
+    sines: tuple[Sine, ...] = Field((), description="sines added to joint references")
 
 
 class PlantOptions(Model):
@@ -67,12 +106,57 @@ class SensorOptions(Model):
     seed: StrictInt = Field(1, description="noise seed of the first run; run k uses seed + k")
 
 
+class PlatformMotion(Model):
+    """Prescribed platform motion (a ship or a floating pontoon): sinusoidal roll, pitch and
+    heave of the base in the inertial frame. The IMU signals the controller gets
+    (``v_base.*``, ``dv_base.*``, ``pose_base.*``) are exact."""
+
+    roll_deg: NonNegative = Field(3.0, description="roll amplitude [deg]")
+    roll_hz: Positive = Field(0.3, description="roll frequency [Hz]")
+    pitch_deg: NonNegative = Field(2.0, description="pitch amplitude [deg]")
+    pitch_hz: Positive = Field(0.2, description="pitch frequency [Hz]")
+    heave_m: NonNegative = Field(0.05, description="heave amplitude [m]")
+    heave_hz: Positive = Field(0.5, description="heave frequency [Hz]")
+
+
+class FrictionValues(Model):
+    """Piston friction of one actuator in the plant (the controller keeps the variant's)."""
+
+    coulomb_positive: NonNegative | None = Field(None, description="F_Cp [N]")
+    coulomb_negative: NonNegative | None = Field(None, description="F_Cn [N]")
+    viscous_positive: NonNegative | None = Field(None, description="b_p [N s/m]")
+    viscous_negative: NonNegative | None = Field(None, description="b_n [N s/m]")
+
+
+class ValveDynamics(Model):
+    """Spool dynamics of the plant's valves (second order), for every actuator."""
+
+    natural_frequency: Positive | None = Field(None, description="[Hz]; default: the variant's")
+    damping: Positive | None = Field(None, description="damping ratio; default: the variant's")
+
+
+class Machine(Model):
+    """Values of the simulated machine that differ from the variant's (the controller keeps
+    the variant's): supply pressure, valve dynamics, friction per actuator. The supply and
+    tank pressure sensors read the plant's values."""
+
+    supply_pressure: Positive | None = Field(None, description="p_s of the plant [Pa]")
+    valves: ValveDynamics = ValveDynamics()
+    friction: dict[Name, FrictionValues] = Field(default_factory=dict, description="actuator name -> friction")
+
+
 class Plant(Model):
     """The simulated machine."""
 
-    model: Literal["arm"] = Field("arm", description="arm: rigid-body dynamics of the variant with its hydraulics")
+    model: Literal["arm", "platform"] = Field(
+        "arm",
+        description="arm: rigid-body dynamics of the variant with its hydraulics; platform: the arm on a "
+        "moving base (platform_motion)",
+    )
     options: PlantOptions = PlantOptions()
     sensors: SensorOptions = SensorOptions()
+    platform_motion: PlatformMotion = Field(PlatformMotion(), description="base motion of the platform model")
+    machine: Machine = Machine()
 
 
 class Vdc(Model):
@@ -81,11 +165,16 @@ class Vdc(Model):
     kind: Literal["vdc"] = "vdc"
     name: Name
     adapt: StrictBool = Field(False, description="switch every adaptation group on")
-    params: dict[str, Real | list[Real]] = Field(
-        default_factory=dict, description="run-time parameters set by manifest name, e.g. references.lambda_lift"
+    params: dict[str, Real | list[Real] | str] = Field(
+        default_factory=dict,
+        description="run-time parameters set by manifest name, e.g. references.lambda_lift: 8.0; a name as "
+        "value copies that parameter's default (references.tcp_sway_gain: references.tcp_gain)",
     )
     plant: PlantOptions | None = Field(
         None, description="plant options of this run (model mismatch); default: the scenario's"
+    )
+    base_motion: Literal["measured", "ignored"] = Field(
+        "measured", description="ignored: the controller is told the base is still (v_base, dv_base, pose_base = 0)"
     )
 
 
@@ -123,13 +212,20 @@ METRICS = {
     "rmse_deg": "root-mean-square tracking error per joint [deg, or mm for prismatic joints]",
     "max_error_deg": "largest tracking error per joint [deg, or mm]",
     "valve_saturation_s": "time each valve command spends at its limit (|u| >= 0.999) [s]",
+    "tcp_error_rms_mm": "root-mean-square distance of the TCP from its reference (tcp_waypoints) [mm]",
+    "tcp_error_max_mm": "largest distance of the TCP from its reference (tcp_waypoints) [mm]",
+    "sway_peak_deg": "largest swing of the passive joints away from their start [deg]",
 }
+LIBRARY = Literal["rmse_deg", "max_error_deg", "valve_saturation_s", "tcp_error_rms_mm", "tcp_error_max_mm",
+                  "sway_peak_deg"]  # fmt: skip
 
 
 class Ratio(Model):
-    """A metric of one run divided by the same metric of another, per joint."""
+    """A metric of one run divided by the same metric of another (per joint for per-joint metrics)."""
 
-    ratio: Literal["rmse_deg", "max_error_deg"] = Field(description="the metric compared")
+    ratio: Literal["rmse_deg", "max_error_deg", "tcp_error_rms_mm", "tcp_error_max_mm"] = Field(
+        description="the metric compared"
+    )
     of: Name = Field(description="the run in the numerator")
     over: Name = Field(description="the run in the denominator")
 
@@ -142,26 +238,72 @@ class Worst(Model):
     label: Name = Field(description="suffix of the result: <worst>.<label>")
 
 
+class Settling(Model):
+    """Settling time as P-I defines it: from the start of the reference's move until the signal
+    stays within ``threshold`` x the step around its final reference value, and the overshoot
+    past that value. ``settling_time_s.<run>`` and ``overshoot_m.<run>`` for a TCP coordinate,
+    ``settling_time_s.<run>.<joint>`` and ``overshoot_deg.<run>.<joint>`` for a joint; a run that
+    never settles has settling time null."""
+
+    settling_time: str = Field(
+        pattern=r"^(tcp\.[xyz]|[a-z][a-z0-9_]*)$", description="tcp.x, tcp.y, tcp.z or a joint name"
+    )
+    threshold: Annotated[Real, Field(gt=0, lt=1)] = Field(0.02, description="band as a fraction of the step")
+
+
+class Speedup(Model):
+    """``speedup`` = settling time of ``over`` / that of ``of``. When ``over`` never settles the
+    time it had is taken (``speedup_is_lower_bound`` = 1); 0 when ``of`` never settles."""
+
+    speedup: Literal["settling_time_s"] = Field(description="the metric compared")
+    of: Name = Field(description="the faster run (denominator)")
+    over: Name = Field(description="the run compared against (numerator)")
+
+
+_METRIC_TAGS = {"ratio": "metric-ratio", "worst": "metric-worst", "settling_time": "metric-settling",
+                "speedup": "metric-speedup"}  # fmt: skip
+_METRIC_MODELS = {"metric-ratio": Ratio, "metric-worst": Worst, "metric-settling": Settling,
+                  "metric-speedup": Speedup}  # fmt: skip
+
+
 def _metric_tag(value) -> str | None:
     if isinstance(value, str):
         return "metric-name"
-    if isinstance(value, Ratio | Worst):  # a validated model, when the scenario is dumped
-        return "metric-ratio" if isinstance(value, Ratio) else "metric-worst"
+    for tag, model in _METRIC_MODELS.items():  # a validated model, when the scenario is dumped
+        if isinstance(value, model):
+            return tag
     keys = set(value) if isinstance(value, dict) else set()
-    return "metric-ratio" if "ratio" in keys else ("metric-worst" if "worst" in keys else None)
+    return next((tag for key, tag in _METRIC_TAGS.items() if key in keys), None)
 
 
 Metric = Annotated[
-    Annotated[Literal["rmse_deg", "max_error_deg", "valve_saturation_s"], Tag("metric-name")]
+    Annotated[LIBRARY, Tag("metric-name")]
     | Annotated[Ratio, Tag("metric-ratio")]
-    | Annotated[Worst, Tag("metric-worst")],
+    | Annotated[Worst, Tag("metric-worst")]
+    | Annotated[Settling, Tag("metric-settling")]
+    | Annotated[Speedup, Tag("metric-speedup")],
     Discriminator(
         _metric_tag,
         custom_error_type="unknown_metric",
-        custom_error_message="a metric is a library name (rmse_deg, max_error_deg, valve_saturation_s) "
-        "or a mapping with ratio: or worst:",
+        custom_error_message=f"a metric is a library name ({', '.join(METRICS)}) "
+        "or a mapping with ratio:, worst:, settling_time: or speedup:",
     ),
 ]
+
+
+class TcpPoint(Model):
+    """The tool-centre point: a point fixed in a link (or the tool object)."""
+
+    link: Name = Field(description="link or tool that carries the TCP")
+    offset: tuple[Real, Real, Real] = Field((0.0, 0.0, 0.0), description="TCP in that link's frame [m]")
+
+
+class InitialTcp(Model):
+    """A start pose found by inverse kinematics: the ``solve`` joints move (from ``initial_q``)
+    until the TCP is at the listed coordinates; passive joints hang at rest."""
+
+    p: dict[Axis, Real] = Field(min_length=1, description="TCP coordinates to reach [m], base frame")
+    solve: tuple[Name, ...] = Field(min_length=1, description="joints moved, as many as coordinates listed")
 
 
 class Scenario(Model):
@@ -177,6 +319,10 @@ class Scenario(Model):
     )
     references: References
     plant: Plant = Plant()
+    tcp: TcpPoint | None = Field(
+        None, description="the TCP of tcp_waypoints and the TCP metrics; default: the variant's Cartesian reference TCP"
+    )
+    initial_tcp: InitialTcp | None = Field(None, description="start pose by inverse kinematics of the TCP")
     controllers: tuple[Controller, ...] = Field(
         min_length=1, description="runs, in order: 'vdc', 'p_baseline' or a mapping with kind and name"
     )

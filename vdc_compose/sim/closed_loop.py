@@ -25,13 +25,24 @@ class Trace:
     linear_joints: tuple[str, ...] = ()  # prismatic joints: plotted in mm instead of degrees
 
 
+@dataclass
+class TickSignals:
+    """Signals of the current tick beyond joints and pressures, set by ``run``'s ``on_tick``:
+    further sensors (e.g. the platform's IMU) and, for Cartesian controllers, the references
+    that replace the joint references."""
+
+    sensors: dict[str, float] = field(default_factory=dict)
+    references: dict[str, float] | None = None
+
+
 class VdcLoopController:
     """The generated controller behind the loop's array interface."""
 
-    def __init__(self, controller, joint_names, actuator_names, supply, tank):
+    def __init__(self, controller, joint_names, actuator_names, supply, tank, tick: TickSignals | None = None):
         self.controller = recorded(controller)  # itself, unless a test-bench recording is active
         self.joints, self.actuators = joint_names, actuator_names
         self.supply, self.tank = supply, tank
+        self.tick = tick
 
     def __call__(self, q, dq, pressures, q_d, dq_d, ddq_d):
         sensors = {"p_s": self.supply, "p_t": self.tank}
@@ -41,6 +52,10 @@ class VdcLoopController:
             references.update({f"q_d.{name}": q_d[j], f"dq_d.{name}": dq_d[j], f"ddq_d.{name}": ddq_d[j]})
         for k, name in enumerate(self.actuators):
             sensors[f"p_a.{name}"], sensors[f"p_b.{name}"] = pressures[2 * k], pressures[2 * k + 1]
+        if self.tick is not None:
+            sensors.update(self.tick.sensors)
+            if self.tick.references is not None:
+                references = self.tick.references
         out = self.controller.step(sensors, references)
         self.last_outputs = out  # diagnostics (adapted parameters) of the latest step
         return np.array([out[f"u.{name}"] for name in self.actuators]), out["status"]
@@ -60,7 +75,10 @@ class ProportionalController:
 
 def run(plant: ArmPlant, controller: Callable, reference: Callable, duration: float, q0,
         sensor_options: SensorOptions | None = None, seed: int = 0,
-        progress: Callable[[float], None] | None = None) -> Trace:  # fmt: skip
+        progress: Callable[[float], None] | None = None,
+        on_tick: Callable[[float, np.ndarray], None] | None = None) -> Trace:  # fmt: skip
+    """Close the loop for ``duration`` s from ``q0``; ``on_tick(t, state)`` is called at the
+    start of every period (before the sensors are read), e.g. to update ``TickSignals``."""
     sensor_options = sensor_options or SensorOptions()
     period = 1.0 / plant.variant.control.rate_hz
     steps = int(round(duration / period))
@@ -73,6 +91,8 @@ def run(plant: ArmPlant, controller: Callable, reference: Callable, duration: fl
     for k in range(steps):
         t = k * period
         q_d, dq_d, ddq_d = reference(t)
+        if on_tick is not None:
+            on_tick(t, state)
         q, dq = state[:n], state[n : 2 * n]
         pressures = state[2 * n : 2 * n + 4 * m].reshape(m, 4)[:, :2].ravel()
         q_m, dq_m, p_m = sensors.measure(q, dq, pressures)

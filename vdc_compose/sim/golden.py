@@ -14,7 +14,7 @@ import math
 from pathlib import Path
 
 from vdc_compose.sim import report
-from vdc_compose.sim.scenarios import ScenarioResult
+from vdc_compose.sim.result import ScenarioResult
 
 GOLDEN_EVERY = 50  # ms between rows of the golden trace
 METRIC_RTOL = 1e-3

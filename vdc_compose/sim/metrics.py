@@ -3,6 +3,8 @@ actuator), and the combinations (ratios, worst of a group) over a result's metri
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from vdc_compose.sim.closed_loop import Trace
@@ -48,3 +50,38 @@ def ratio(metrics: dict[str, float], metric: str, of: str, over: str, joints: li
 def worst(metrics: dict[str, float], prefix: str, joints, label: str) -> dict[str, float]:
     """``<prefix>.<label>`` = the largest ``<prefix>.<joint>`` over ``joints``."""
     return {f"{prefix}.{label}": max(metrics[f"{prefix}.{j}"] for j in joints)}
+
+
+def tcp_error_mm(positions: np.ndarray, reference: np.ndarray) -> tuple[float, float]:
+    """RMS and largest distance of the TCP from its reference along a run [mm]."""
+    errors = positions - reference
+    rms = float(1e3 * np.sqrt(np.mean(np.sum(errors**2, axis=1))))
+    return rms, float(1e3 * np.sqrt(np.sum(errors**2, axis=1)).max())
+
+
+def sway_peak_deg(trace: Trace, passive: list[int], q0: np.ndarray) -> float:
+    """Largest swing of the passive joints away from their start position [deg]."""
+    return float(np.degrees(np.abs(trace.q[:, passive] - q0[passive]).max()))
+
+
+def settling_time(time: np.ndarray, value: np.ndarray, final: float, band: float, start: float) -> float:
+    """Time from ``start`` after which ``value`` stays within ``final +- band`` (inf: never)."""
+    outside = np.flatnonzero(np.abs(value - final) > band)
+    if outside.size == 0:
+        return 0.0
+    last = outside[-1]
+    if last == len(time) - 1:
+        return math.inf
+    return float(time[last + 1] - start)
+
+
+def overshoot(value: np.ndarray, final: float, direction: float) -> float:
+    """How far ``value`` goes past ``final`` in the ``direction`` of the move (0 if never)."""
+    return float(max((np.sign(direction) * (value - final)).max(), 0.0))
+
+
+def speedup(slow: float, fast: float, available: float) -> tuple[float, bool]:
+    """``slow / fast`` settling times; when the slow run never settles, the time it had
+    (``available``) is taken and the result is a lower bound; 0 when the fast one never settles."""
+    bound = not math.isfinite(slow)
+    return ((available if bound else slow) / fast if math.isfinite(fast) else 0.0), bound

@@ -7,7 +7,7 @@ import io
 import json
 import math
 
-from vdc_compose.sim.scenarios import ScenarioResult
+from vdc_compose.sim.result import ScenarioResult
 
 TRACE_EVERY = 10  # ms between rows of trace.csv
 

@@ -4,48 +4,127 @@ evaluate the acceptance expressions. Nothing here names a variant."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from vdc_compose.scenario import expressions
 from vdc_compose.scenario.loader import scenario_error
-from vdc_compose.scenario.schema import ProportionalBaseline, Ratio, Scenario, Worst
+from vdc_compose.scenario.schema import (
+    ProportionalBaseline,
+    Ratio,
+    Scenario,
+    Settling,
+    Speedup,
+    Vdc,
+    Worst,
+)
 from vdc_compose.sim import metrics as library
-from vdc_compose.sim.closed_loop import ProportionalController, VdcLoopController, run
+from vdc_compose.sim.closed_loop import ProportionalController, TickSignals, VdcLoopController, run
+from vdc_compose.sim.kinematics import AXES, TcpKinematics
 from vdc_compose.sim.plant import PlantOptions
-from vdc_compose.sim.scenarios import ScenarioResult, arm_plant
+from vdc_compose.sim.plant_choice import arm_plant
+from vdc_compose.sim.result import ScenarioResult
 from vdc_compose.sim.sensors import SensorOptions
 from vdc_compose.sim.trajectories import PointToPoint, Ramps
 from vdc_compose.variant.format import Variant
 
+IMU_AXES = (("v_base", ("vx", "vy", "vz", "wx", "wy", "wz")), ("dv_base", ("vx", "vy", "vz", "wx", "wy", "wz")),
+            ("pose_base", ("x", "y", "z", "roll", "pitch", "yaw")))  # fmt: skip
+
+
+def _through(values: list[np.ndarray], point_times: list[float], duration: float, quintic: bool):
+    """Moves between consecutive differing values (a hold between equal ones), the last held;
+    ``values[0]`` is the start (t = 0), ``values[k]`` is reached at ``point_times[k - 1]``."""
+    waypoints, times, t_prev = [values[0]], [], 0.0
+    for target, t in zip(values[1:], point_times):
+        if not np.array_equal(target, waypoints[-1]):
+            waypoints.append(target)
+            times.append((t_prev, t))
+        t_prev = t
+    if not times:  # no move at all: hold the start
+        waypoints.append(waypoints[0].copy())
+        times.append((0.0, duration))
+    return (PointToPoint if quintic else Ramps).through(waypoints, times), times
+
+
+@dataclass(frozen=True)
+class Sines:
+    """A reference with sines added to some of its joints."""
+
+    base: object
+    terms: tuple[tuple[int, float, float, float], ...]  # joint index, amplitude, omega, start
+
+    def __call__(self, t: float):
+        q, dq, ddq = (np.array(v, dtype=float) for v in self.base(t))
+        for j, amplitude, omega, start in self.terms:
+            if t >= start:
+                phase = omega * (t - start)
+                q[j] += amplitude * math.sin(phase)
+                dq[j] += amplitude * omega * math.cos(phase)
+                ddq[j] -= amplitude * omega**2 * math.sin(phase)
+        return q, dq, ddq
+
+
+@dataclass(frozen=True)
+class TcpPlan:
+    """The TCP waypoints of a scenario, as offsets or absolute positions (``relative``)."""
+
+    values: list[np.ndarray]  # start (offsets 0, or the start TCP for absolute), then one per waypoint
+    times: list[float]
+    relative: bool
+    quintic: bool
+    solve: list[int]
+
+    def absolute(self, x0: np.ndarray) -> list[np.ndarray]:
+        return [x0 + v for v in self.values] if self.relative else [x0, *self.values[1:]]
+
+    def reference(self, x0: np.ndarray, duration: float):
+        return _through(self.absolute(x0), self.times, duration, self.quintic)[0]
+
+    def moves(self, axis: int, x0: np.ndarray) -> tuple[float, float, float] | None:
+        """(start of the first move, step, final value) of one coordinate; step and final in
+        waypoint coordinates (offsets when relative)."""
+        values = [v[axis] for v in (self.values if self.relative else self.absolute(x0))]
+        starts = [t0 for t0, (a, b) in zip([0.0, *self.times], zip(values, values[1:])) if a != b]
+        return None if not starts else (starts[0], values[-1] - values[0], values[-1])
+
 
 @dataclass(frozen=True)
 class Bound:
-    """A scenario bound to one variant: the joint order and the reference of every joint."""
+    """A scenario bound to one variant: the joint order, the start pose and the references."""
 
     joints: list[str]
     q0: np.ndarray
-    reference: object  # t -> (q_d, dq_d, ddq_d)
+    reference: object  # t -> (q_d, dq_d, ddq_d); None for TCP waypoints until the start TCP is known
+    kinematics: TcpKinematics | None = None
+    tcp: TcpPlan | None = None
+    sine_terms: tuple = ()
+    joint_moves: dict[int, tuple[float, float]] = field(default_factory=dict)  # joint -> (start, step)
 
 
 def bind(scenario: Scenario, variant: Variant) -> Bound:
     """Check that every name the scenario uses exists in the variant; build the references."""
     joints = [link.joint.name for link in variant.links]
     limits = {link.joint.name: link.joint.limits for link in variant.links}
+    actuators = [a.name for a in variant.actuators]
 
     def known(name: str, path: tuple) -> None:
         if name not in joints:
             raise scenario_error(scenario, path, f"joint '{name}' is not a joint of variant '{variant.name}' "
                                  f"(its joints: {', '.join(joints)})")  # fmt: skip
 
-    points = scenario.references.joint_waypoints.points
-    for k, point in enumerate(points):
+    references = scenario.references
+    joint_points = references.joint_waypoints.points if references.joint_waypoints else ()
+    for k, point in enumerate(joint_points):
         for name in point.q:
             known(name, ("references", "joint_waypoints", "points", k, "q", name))
     for name in scenario.initial_q:
         known(name, ("initial_q", name))
+    for k, sine in enumerate(references.sines):
+        known(sine.joint, ("references", "sines", k, "joint"))
     for i, run_spec in enumerate(scenario.runs()):
         if isinstance(run_spec, ProportionalBaseline):
             for name in run_spec.gains:
@@ -54,26 +133,100 @@ def bind(scenario: Scenario, variant: Variant) -> Bound:
         if isinstance(metric, Worst):
             for name in metric.joints:
                 known(name, ("metrics", i, "joints"))
+        if isinstance(metric, Settling) and not metric.settling_time.startswith("tcp."):
+            known(metric.settling_time, ("metrics", i, "settling_time"))
+        if metric == "sway_peak_deg" and not any(link.joint.passive for link in variant.links):
+            raise scenario_error(scenario, ("metrics", i), f"sway_peak_deg measures passive joints; variant "
+                                 f"'{variant.name}' has none")  # fmt: skip
+    for name in scenario.plant.machine.friction:
+        if name not in actuators:
+            raise scenario_error(scenario, ("plant", "machine", "friction", name), f"'{name}' is not an actuator "
+                                 f"of variant '{variant.name}' (its actuators: {', '.join(actuators)})")  # fmt: skip
+    kinematics = _kinematics(scenario, variant)
 
     # the reference starts at the first waypoint (joints it does not name: 0, kept inside
-    # their limits); the plant starts there too unless initial_q says otherwise
+    # their limits); the plant starts there too unless initial_q says otherwise; passive
+    # joints not named hang at rest
     start = {name: min(max(0.0, limits[name].lower), limits[name].upper) for name in joints}
-    start.update(points[0].q)
+    if joint_points:
+        start.update(joint_points[0].q)
     q0 = np.array([{**start, **scenario.initial_q}[name] for name in joints], dtype=float)
+    passive_named = all(variant.links[i].joint.name in scenario.initial_q for i in _passive(variant))
+    if kinematics is not None and scenario.initial_tcp is not None:
+        spec = scenario.initial_tcp
+        for name in spec.solve:
+            known(name, ("initial_tcp", "solve"))
+        try:
+            q0 = kinematics.solve(q0, list(spec.p.values()), [AXES.index(a) for a in spec.p],
+                                  [joints.index(name) for name in spec.solve])  # fmt: skip
+        except ValueError as error:
+            raise scenario_error(scenario, ("initial_tcp",), str(error)) from None
+    elif kinematics is not None and _passive(variant) and not passive_named:
+        q0 = kinematics.hanging(q0)
+
+    if references.tcp_waypoints is not None:
+        spec = references.tcp_waypoints
+        for name in spec.solve:
+            known(name, ("references", "tcp_waypoints", "solve"))
+        current = dict.fromkeys(AXES, 0.0) if spec.relative else None
+        values, times = [], []
+        for point in spec.points:
+            if current is None:  # absolute: the start TCP fills what the first waypoint leaves out
+                current = {}
+            current = {**current, **point.p}
+            values.append(current)
+            times.append(point.t)
+        plan = TcpPlan([np.array([0.0, 0.0, 0.0])] if spec.relative else [None], times, spec.relative,
+                       spec.interpolation == "quintic", [joints.index(name) for name in spec.solve])  # fmt: skip
+        for k, value in enumerate(values):
+            if not spec.relative and set(value) != set(AXES):
+                raise scenario_error(scenario, ("references", "tcp_waypoints", "points", k, "p"),
+                                     "absolute TCP waypoints give x, y and z (at least from the first on); "
+                                     "or set relative: true")  # fmt: skip
+            plan.values.append(np.array([value[a] for a in AXES], dtype=float))
+        return Bound(joints, q0, None, kinematics, plan, _sine_terms(scenario, joints))
+
     current = dict(start)
-    waypoints, times, t_prev = [np.array([start[name] for name in joints], dtype=float)], [], 0.0
-    for point in points:
+    values = [np.array([start[name] for name in joints], dtype=float)]
+    for point in joint_points:
         current = {**current, **point.q}
-        target = np.array([current[name] for name in joints], dtype=float)
-        if not np.array_equal(target, waypoints[-1]):  # a move; between moves the trajectory holds
-            waypoints.append(target)
-            times.append((t_prev, point.t))
-        t_prev = point.t
-    if not times:  # no move at all: hold the first waypoint
-        waypoints.append(waypoints[0].copy())
-        times.append((0.0, scenario.duration_s))
-    kind = PointToPoint if scenario.references.joint_waypoints.interpolation == "quintic" else Ramps
-    return Bound(joints, q0, kind.through(waypoints, times))
+        values.append(np.array([current[name] for name in joints], dtype=float))
+    reference, _ = _through(values, [p.t for p in joint_points], scenario.duration_s,
+                            references.joint_waypoints.interpolation == "quintic")  # fmt: skip
+    joint_moves = {}  # joint -> (start of its first move, its whole step)
+    for j in range(len(joints)):
+        first = next((seg for seg in reference.segments if seg.target[j] != seg.origin[j]), None)
+        if first is not None:
+            joint_moves[j] = (first.start, values[-1][j] - values[0][j])
+    terms = _sine_terms(scenario, joints)
+    return Bound(joints, q0, Sines(reference, terms) if terms else reference, kinematics, None, terms, joint_moves)
+
+
+def _passive(variant: Variant) -> list[int]:
+    return [i for i, link in enumerate(variant.links) if link.joint.passive]
+
+
+def _sine_terms(scenario: Scenario, joints: list[str]) -> tuple:
+    return tuple((joints.index(s.joint), float(s.amplitude), 2 * math.pi * s.frequency_hz, float(s.start_s))
+                 for s in scenario.references.sines)  # fmt: skip
+
+
+def _kinematics(scenario: Scenario, variant: Variant) -> TcpKinematics | None:
+    """The TCP the scenario uses (its own, or the variant's Cartesian reference's), when it
+    needs one: TCP waypoints, a start pose by inverse kinematics, TCP metrics, or passive joints."""
+    needs = scenario.references.tcp_waypoints is not None or scenario.initial_tcp is not None or _uses_tcp(scenario)
+    if scenario.tcp is not None:
+        return TcpKinematics(variant, scenario.tcp.link, tuple(scenario.tcp.offset))
+    reference = variant.reference
+    if getattr(reference, "tcp_link", None) is not None:
+        return TcpKinematics(variant, reference.tcp_link, tuple(reference.tcp_offset))
+    if needs:
+        raise scenario_error(scenario, ("tcp",), f"the scenario uses a TCP and variant '{variant.name}' has "
+                             "no Cartesian reference to take it from; give tcp: {link: NAME, offset: [x, y, z]}")  # fmt: skip
+    if _passive(variant):  # the hanging rest needs no TCP
+        last = variant.links[-1].name
+        return TcpKinematics(variant, last, (0.0, 0.0, 0.0))
+    return None
 
 
 def _plant_options(spec, scenario: Scenario) -> PlantOptions:
@@ -83,8 +236,36 @@ def _plant_options(spec, scenario: Scenario) -> PlantOptions:
                         stribeck_ratio=options.stribeck_ratio, substeps=options.substeps)  # fmt: skip
 
 
+def machine_variant(scenario: Scenario, variant: Variant) -> Variant:
+    """The simulated machine: ``variant`` with the scenario's supply pressure, valve dynamics
+    and friction values (the controller keeps the variant's)."""
+    machine = scenario.plant.machine
+    if machine == type(machine)():
+        return variant
+    actuators = []
+    for actuator in variant.actuators:
+        valve = actuator.valve.model_copy(update={k: v for k, v in machine.valves.model_dump().items()
+                                                  if v is not None})  # fmt: skip
+        update = {"valve": valve}
+        if actuator.name in machine.friction:
+            cylinder = getattr(actuator, "cylinder", None)
+            if cylinder is None:
+                raise scenario_error(scenario, ("plant", "machine", "friction", actuator.name),
+                                     f"actuator '{actuator.name}' has no piston friction to set")  # fmt: skip
+            values = {k: v for k, v in machine.friction[actuator.name].model_dump().items() if v is not None}
+            update["cylinder"] = cylinder.model_copy(update={"friction": cylinder.friction.model_copy(update=values)})
+        actuators.append(actuator.model_copy(update=update))
+    hydraulics = variant.hydraulics
+    if machine.supply_pressure is not None:
+        if machine.supply_pressure <= hydraulics.tank_pressure:
+            raise scenario_error(scenario, ("plant", "machine", "supply_pressure"), "must be above the "
+                                 f"variant's tank pressure ({hydraulics.tank_pressure} Pa)")  # fmt: skip
+        hydraulics = hydraulics.model_copy(update={"supply_pressure": machine.supply_pressure})
+    return variant.model_copy(update={"actuators": tuple(actuators), "hydraulics": hydraulics})
+
+
 def _controller(spec, generated: Path, variant: Variant, scenario: Scenario, index: int, joints: list[str],
-                measured: Variant):  # fmt: skip
+                measured: Variant, tick: TickSignals):  # fmt: skip
     if isinstance(spec, ProportionalBaseline):
         joint_of = [joints.index(a.joint) for a in variant.actuators]
         gains = [spec.gains.get(a.joint, spec.default_gain) for a in variant.actuators]
@@ -94,11 +275,12 @@ def _controller(spec, generated: Path, variant: Variant, scenario: Scenario, ind
     controller = Controller(generated)
     known = {p["name"] for p in controller.manifest["parameters"]}
     for name, value in spec.params.items():
-        if name not in known:
-            raise scenario_error(scenario, ("controllers", index, "params", name),
-                                 f"'{name}' is not a parameter of the composed controller "
-                                 "(manifest.json lists them)")  # fmt: skip
-        controller.set_param(name, value)
+        for parameter in (name, value) if isinstance(value, str) else (name,):
+            if parameter not in known:
+                raise scenario_error(scenario, ("controllers", index, "params", name),
+                                     f"'{parameter}' is not a parameter of the composed controller "
+                                     "(manifest.json lists them)")  # fmt: skip
+        controller.set_param(name, controller.get_param(value) if isinstance(value, str) else value)
     if spec.adapt:
         for p in controller.manifest["parameters"]:
             if p["field"].endswith("_adapt"):
@@ -107,7 +289,37 @@ def _controller(spec, generated: Path, variant: Variant, scenario: Scenario, ind
         raise scenario_error(scenario, ("controllers", index), "the composed controller refused these parameters")
     hydraulics = measured.hydraulics  # p_s and p_t are sensors: they read the plant's pressures
     return VdcLoopController(controller, joints, [a.name for a in variant.actuators], hydraulics.supply_pressure,
-                             hydraulics.tank_pressure)  # fmt: skip
+                             hydraulics.tank_pressure, tick)  # fmt: skip
+
+
+def _cartesian(controller) -> bool:
+    names = getattr(getattr(controller, "controller", None), "reference_names", [])
+    return any(name.startswith("x_d.") for name in names)
+
+
+def _tcp_path(plant, kinematics: TcpKinematics, time: np.ndarray, qs: np.ndarray) -> np.ndarray:
+    """TCP positions along a run: inertial frame on a moving platform, else the base frame."""
+    if hasattr(plant, "tcp_inertial"):
+        return np.array([plant.tcp_inertial(q, t, kinematics.link, kinematics.offset) for t, q in zip(time, qs)])
+    return kinematics.positions(qs)
+
+
+def _joint_reference_from_tcp(bound: Bound, scenario: Scenario, x0: np.ndarray):
+    """Joint waypoints that inverse kinematics finds for the TCP waypoints (joint-space controllers)."""
+    plan = bound.tcp
+    if not plan.solve:
+        raise scenario_error(scenario, ("references", "tcp_waypoints", "solve"), "a joint-space controller follows "
+                             "TCP waypoints through inverse kinematics: list the joints it moves in solve")  # fmt: skip
+    moved = [a for a in range(3) if any(v[a] != plan.values[0][a] for v in plan.values[1:])]
+    axes = moved if len(moved) == len(plan.solve) else list(range(3))[: len(plan.solve)]
+    values, q = [bound.q0], bound.q0
+    for k, target in enumerate(plan.absolute(x0)[1:]):
+        try:
+            q = bound.kinematics.solve(q, target[axes], axes, plan.solve)
+        except ValueError as error:
+            raise scenario_error(scenario, ("references", "tcp_waypoints", "points", k), str(error)) from None
+        values.append(q)
+    return _through(values, plan.times, scenario.duration_s, plan.quintic)[0]
 
 
 def run_scenario(scenario: Scenario, variant: Variant, generated: Path, progress=None,
@@ -115,8 +327,10 @@ def run_scenario(scenario: Scenario, variant: Variant, generated: Path, progress
     """Every run of the scenario on the variant, with metrics and acceptance. ``plant_variant``
     (same joints and actuators, other values) is the simulated machine when it differs from
     the controller's ``variant`` (model mismatch); its supply and tank pressures are measured."""
+    from vdc_compose.sim.platform import PlatformMotion
+
     bound = bind(scenario, variant)
-    plant_variant = plant_variant or variant
+    plant_variant = machine_variant(scenario, plant_variant or variant)
     if [link.joint.name for link in plant_variant.links] != bound.joints or [
         a.name for a in plant_variant.actuators
     ] != [a.name for a in variant.actuators]:
@@ -126,27 +340,51 @@ def run_scenario(scenario: Scenario, variant: Variant, generated: Path, progress
     sensor_options = SensorOptions(encoder_counts=sensors.encoder_counts,
                                    prismatic_resolution=sensors.prismatic_resolution, filter_hz=sensors.filter_hz,
                                    pressure_noise_std=sensors.pressure_noise_std)  # fmt: skip
+    fields = {}
+    if scenario.plant.model == "platform":
+        m = scenario.plant.platform_motion
+        fields["motion"] = PlatformMotion((math.radians(m.roll_deg), m.roll_hz), (math.radians(m.pitch_deg),
+                                          m.pitch_hz), (m.heave_m, m.heave_hz))  # fmt: skip
     result = ScenarioResult(scenario.name, variant.name)
     runs = scenario.runs()
     duration = scenario.duration_s
+    paths, references = {}, {}
     for i, spec in enumerate(runs):
 
         def report(t, i=i):
             if progress:
                 progress((i * duration + t) / (len(runs) * duration))
 
-        plant = arm_plant(plant_variant, _plant_options(spec, scenario), scenario.plant.model)
-        controller = _controller(spec, generated, variant, scenario, i, bound.joints, plant_variant)
-        result.runs[spec.name] = run(plant, controller, bound.reference, duration, bound.q0, sensor_options,
-                                     seed=sensors.seed + i, progress=report)  # fmt: skip
-    for metric in scenario.metrics:
-        if isinstance(metric, str):
-            for name, trace in result.runs.items():
-                result.metrics.update(library.of_run(metric, name, trace))
-        elif isinstance(metric, Ratio):
-            result.metrics.update(library.ratio(result.metrics, metric.ratio, metric.of, metric.over, bound.joints))
-        elif isinstance(metric, Worst):
-            result.metrics.update(library.worst(result.metrics, metric.worst, metric.joints, metric.label))
+        plant = arm_plant(plant_variant, _plant_options(spec, scenario), scenario.plant.model, **fields)
+        tick = TickSignals()
+        controller = _controller(spec, generated, variant, scenario, i, bound.joints, plant_variant, tick)
+        result.legends[spec.name] = _legend(spec, scenario)
+        reference, on_tick, tcp_reference = bound.reference, None, None
+        if bound.tcp is not None:
+            x0 = _tcp_path(plant, bound.kinematics, np.array([0.0]), bound.q0[None, :])[0]
+            tcp_reference = bound.tcp.reference(x0, duration)
+            if _cartesian(controller):
+                if bound.sine_terms:
+                    raise scenario_error(scenario, ("references", "sines"), "sines add to joint references; "
+                                         f"run '{spec.name}' takes TCP references")  # fmt: skip
+                q_hold = bound.q0.copy()
+                reference = lambda t, q_hold=q_hold: (q_hold, np.zeros_like(q_hold), np.zeros_like(q_hold))  # noqa: E731
+            else:
+                reference = _joint_reference_from_tcp(bound, scenario, x0)
+                if bound.sine_terms:
+                    reference = Sines(reference, bound.sine_terms)
+        elif _cartesian(controller):
+            raise scenario_error(scenario, ("references", "joint_waypoints"), f"run '{spec.name}': the composed "
+                                 "controller takes TCP references (x_d.tcp.*); give tcp_waypoints")  # fmt: skip
+        on_tick = _imu_and_tcp(plant, controller, spec, tick, tcp_reference if _cartesian(controller) else None)
+        trace = run(plant, controller, reference, duration, bound.q0, sensor_options, seed=sensors.seed + i,
+                    progress=report, on_tick=on_tick)  # fmt: skip
+        result.runs[spec.name] = trace
+        if bound.kinematics is not None and (bound.tcp is not None or _uses_tcp(scenario)):
+            paths[spec.name] = _tcp_path(plant, bound.kinematics, trace.time, trace.q)
+            if tcp_reference is not None:
+                references[spec.name] = np.array([tcp_reference(t)[0] for t in trace.time])
+    _metrics(scenario, bound, result, paths, references)
     result.notes.extend(scenario.notes)
     for i, text in enumerate(scenario.acceptance):
         try:
@@ -154,3 +392,134 @@ def run_scenario(scenario: Scenario, variant: Variant, generated: Path, progress
         except expressions.ExpressionError as error:
             raise scenario_error(scenario, ("acceptance", i), str(error)) from None
     return result
+
+
+def _uses_tcp(scenario: Scenario) -> bool:
+    return any(isinstance(m, Settling) and m.settling_time.startswith("tcp.") for m in scenario.metrics)
+
+
+def _imu_and_tcp(plant, controller, spec, tick: TickSignals, tcp_reference):
+    """The per-tick update of ``tick``: the platform's IMU signals (zero when the run ignores
+    the base motion) and the TCP references of a Cartesian controller."""
+    names = set(getattr(getattr(controller, "controller", None), "sensor_names", []))
+    imu = hasattr(plant, "base_twist") and "v_base.vx" in names
+    if not imu and tcp_reference is None:
+        return None
+    measured = not (isinstance(spec, Vdc) and spec.base_motion == "ignored")
+
+    def on_tick(t: float, state) -> None:
+        if imu:
+            twist, twist_rate = plant.base_twist(t)
+            pose = plant.motion.pose(t)
+            for (signal, axes), values in zip(IMU_AXES, (twist, twist_rate, pose)):
+                for axis, value in zip(axes, values):
+                    tick.sensors[f"{signal}.{axis}"] = value if measured else 0.0
+        if tcp_reference is not None:
+            x_d, dx_d, ddx_d = tcp_reference(t)
+            refs = {}
+            for c, axis in enumerate(AXES):
+                refs.update({f"x_d.tcp.{axis}": x_d[c], f"dx_d.tcp.{axis}": dx_d[c], f"ddx_d.tcp.{axis}": ddx_d[c]})
+            tick.references = refs
+
+    return on_tick
+
+
+def _legend(spec, scenario: Scenario) -> str:
+    """One line saying what a run is, for the plots' legends."""
+    if isinstance(spec, ProportionalBaseline):
+        gains = ", ".join(f"{j} {g:g}" for j, g in spec.gains.items()) or f"{spec.default_gain:g} each"
+        return f"{spec.name}: joint P control, k_p {gains}"
+    parts = ["composed VDC"]
+    if spec.adapt:
+        parts.append("adaptation on")
+    if spec.plant is not None:
+        parts.append("plant off nominal")
+    if spec.base_motion == "ignored":
+        parts.append("told the base is still")
+    if spec.params:
+        parts.append(", ".join(f"{k.split('.')[-1]} = {v}" for k, v in spec.params.items()))
+    return f"{spec.name}: {', '.join(parts)}"
+
+
+def _metrics(scenario: Scenario, bound: Bound, result: ScenarioResult, paths: dict, references: dict) -> None:
+    settled: dict[str, float] = {}
+    for metric in scenario.metrics:
+        if metric in ("tcp_error_rms_mm", "tcp_error_max_mm"):
+            for name in result.runs:
+                rms, peak = library.tcp_error_mm(paths[name], references[name])
+                result.metrics[f"{metric}.{name}"] = rms if metric == "tcp_error_rms_mm" else peak
+                norm = 1e3 * np.sqrt(np.sum((paths[name] - references[name]) ** 2, axis=1))
+                plot = result.series.setdefault("tcp_error", ("TCP distance from its reference [mm]", {}))
+                plot[1][name] = (result.runs[name].time, norm)
+        elif metric == "sway_peak_deg":
+            passive = _passive_indices(bound, result)
+            for name, trace in result.runs.items():
+                result.metrics[f"sway_peak_deg.{name}"] = library.sway_peak_deg(trace, passive, bound.q0)
+                result.series.setdefault("sway", ("sway angles [deg]", {}))[1].update(
+                    {f"{name}.{trace.joint_names[j]}": (trace.time, np.degrees(trace.q[:, j] - bound.q0[j]))
+                     for j in passive})  # fmt: skip
+        elif isinstance(metric, str):
+            for name, trace in result.runs.items():
+                result.metrics.update(library.of_run(metric, name, trace))
+        elif isinstance(metric, Ratio):
+            if metric.ratio.startswith("tcp_error"):
+                of, over = (result.metrics[f"{metric.ratio}.{name}"] for name in (metric.of, metric.over))
+                result.metrics[f"ratio.{metric.of}_over_{metric.over}"] = of / over
+            else:
+                result.metrics.update(library.ratio(result.metrics, metric.ratio, metric.of, metric.over,
+                                                    bound.joints))  # fmt: skip
+        elif isinstance(metric, Worst):
+            result.metrics.update(library.worst(result.metrics, metric.worst, metric.joints, metric.label))
+        elif isinstance(metric, Settling):
+            settled.update(_settling(metric, scenario, bound, result, paths))
+        elif isinstance(metric, Speedup):
+            start = settled.get("start", 0.0)
+            value, lower = library.speedup(result.metrics[f"settling_time_s.{metric.over}{settled['suffix']}"],
+                                           result.metrics[f"settling_time_s.{metric.of}{settled['suffix']}"],
+                                           scenario.duration_s - start)  # fmt: skip
+            result.metrics["speedup"] = value
+            result.metrics["speedup_is_lower_bound"] = 1.0 if lower else 0.0
+            if lower:
+                result.notes.append(f"{metric.over} did not settle within {scenario.duration_s - start:g} s; "
+                                    "speedup is a lower bound")  # fmt: skip
+
+
+def _passive_indices(bound: Bound, result: ScenarioResult) -> list[int]:
+    variant_links = bound.kinematics.variant.links
+    return [i for i, link in enumerate(variant_links) if link.joint.passive]
+
+
+def _settling(metric: Settling, scenario: Scenario, bound: Bound, result: ScenarioResult, paths: dict) -> dict:
+    signal = metric.settling_time
+    if signal.startswith("tcp."):
+        axis = AXES.index(signal[4:])
+        x0 = {name: path[0] for name, path in paths.items()}
+        moves = bound.tcp.moves(axis, next(iter(x0.values()))) if bound.tcp is not None else None
+        if moves is None:
+            raise scenario_error(scenario, ("metrics", scenario.metrics.index(metric), "settling_time"),
+                                 f"the TCP waypoints do not move {signal}")  # fmt: skip
+        start, step, final = moves
+        values = {name: paths[name][:, axis] for name in result.runs}
+        finals = {name: (x0[name][axis] + final) if bound.tcp.relative else final for name in result.runs}
+        suffix, unit, scale = "", "m", 1.0
+    else:
+        j = bound.joints.index(signal)
+        if j not in bound.joint_moves:
+            raise scenario_error(scenario, ("metrics", scenario.metrics.index(metric), "settling_time"),
+                                 f"the joint waypoints do not move {signal}")  # fmt: skip
+        start, step = bound.joint_moves[j]
+        values = {name: trace.q[:, j] for name, trace in result.runs.items()}
+        finals = {name: trace.q_d[-1, j] for name, trace in result.runs.items()}
+        suffix, unit, scale = f".{signal}", "deg", 180 / math.pi
+    band = metric.threshold * abs(step)
+    for name, trace in result.runs.items():
+        result.metrics[f"settling_time_s.{name}{suffix}"] = library.settling_time(trace.time, values[name],
+                                                                                 finals[name], band, start)  # fmt: skip
+        result.metrics[f"overshoot_{unit}.{name}{suffix}"] = scale * library.overshoot(values[name], finals[name],
+                                                                                       step)  # fmt: skip
+        label = f"{signal} [{'m' if unit == 'm' else 'rad or m'}]"
+        stem = f"settling_{signal.replace('.', '_')}"
+        result.series.setdefault(stem, (label, {}))[1][name] = (trace.time, values[name])
+    result.notes.append(f"settling band {metric.threshold:.0%} of the {abs(step):g} step around the goal; "
+                        f"settling time counted from the start of the move at t = {start:g} s")  # fmt: skip
+    return {"start": start, "suffix": suffix}

@@ -125,8 +125,8 @@ def execute_run(task: RunTask) -> tuple[dict, object]:
     import casadi
 
     from vdc_compose.sim import compiled_plant
+    from vdc_compose.sim.plant_choice import PLANT_KIND
     from vdc_compose.sim.scenario_run import run_scenario
-    from vdc_compose.sim.scenarios import PLANT_KIND
 
     start = time.perf_counter()
     sample = task.sample
