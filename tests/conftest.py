@@ -101,3 +101,14 @@ def tcp_of_joint(variant, q, joint: str):
         qq[model.joints[model.getJointId(link.joint.name)].idx_q] = value
     pin.forwardKinematics(model, data, qq)
     return data.oMi[model.getJointId(joint)].act(np.array(variant.reference.tcp_offset))
+
+
+def run_shipped_scenario(name: str, variant, generated, duration_s: float | None = None, **run_options):
+    """A shipped scenario file run on ``variant`` (optionally cut to ``duration_s``)."""
+    from vdc_compose.scenario import load_scenario, shipped_scenarios
+    from vdc_compose.sim.scenario_run import run_scenario
+
+    scenario = load_scenario(shipped_scenarios()[name])
+    if duration_s is not None:
+        scenario = scenario.model_copy(update={"duration_s": duration_s})
+    return run_scenario(scenario, variant, generated, **run_options)

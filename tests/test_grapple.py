@@ -280,11 +280,11 @@ def test_payload_mass_must_not_be_negative(tmp_path):
 def test_anti_sway_scenario_holds_still_before_the_move(tmp_path):
     """Short run: the hanging rest is an equilibrium of plant and controller (nothing moves
     before the ramp starts at 1 s), and the metrics are all there."""
-    from vdc_compose.sim.scenarios import anti_sway
+    from conftest import run_shipped_scenario
 
     variant = load_variant(GRAPPLE)
     target = compose(GRAPPLE, tmp_path).target
-    result = anti_sway(target, variant, duration=0.6)
+    result = run_shipped_scenario("anti_sway_1_8s", variant, target, duration_s=0.6)
     for name in ("anti_sway", "baseline"):
         trace = result.runs[name]
         assert np.max(np.abs(trace.q - trace.q[0])) < 2e-3

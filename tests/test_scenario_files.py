@@ -4,10 +4,13 @@ named by file, line and field, and the shipped files reproduce the Python scenar
 from __future__ import annotations
 
 import json
+import math
+import shutil
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from vdc_compose.scenario import ScenarioError, expressions, load_scenario, shipped_scenarios
@@ -175,3 +178,258 @@ def test_acceptance_expressions_are_evaluated_not_executed():
 def test_the_scenario_schema_is_printed():
     result = _cli("schema", "--scenario", "--resolved")
     assert result.returncode == 0 and json.loads(result.stdout)["title"] == "Scenario"
+
+
+# -- a variant whose names no shipped file uses -------------------------------------------
+
+# The flagship's parts with every joint and actuator renamed (swing, raise, fold): nothing
+# shipped names them, so only the scenario file below can drive it. `raise` is a Python
+# keyword: acceptance expressions must still name it.
+RENAMED = f"""
+name: renamed_crane
+base: {{include: {MODULES}/base/fixed_z_up.yaml}}
+links:
+  - include: {MODULES}/links/hiab033_column.yaml
+    name: mast
+    joint: {{name: swing}}
+  - include: {MODULES}/links/hiab033_lift_boom.yaml
+    name: main_boom
+    parent: mast
+    joint: {{name: raise}}
+  - include: {MODULES}/links/hiab033_tilt_boom.yaml
+    name: jib
+    parent: main_boom
+    joint: {{name: fold}}
+actuators:
+  - {{include: {MODULES}/actuators/hiab033_slew_rack_and_pinion.yaml, name: swing_drive, joint: swing}}
+  - {{include: {MODULES}/actuators/hiab033_lift_cylinder.yaml, name: raise_cylinder, joint: raise}}
+  - {{include: {MODULES}/actuators/hiab033_tilt_cylinder.yaml, name: fold_cylinder, joint: fold}}
+"""
+SWING_AND_RAISE = """name: swing_and_raise
+duration_s: 6.0
+references:
+  joint_waypoints:
+    interpolation: quintic
+    points:
+      - {t: 0.0, q: {swing: 0.0, raise: 0.3, fold: -0.5}}
+      - {t: 4.0, q: {swing: 0.4, raise: 0.6, fold: -0.2}}
+controllers: [vdc, p_baseline]
+metrics: [rmse_deg, max_error_deg, {settling_time: raise, threshold: 0.02}]
+acceptance:
+  - vdc.rmse_deg.raise < 0.5 * p_baseline.rmse_deg.raise
+  - vdc.settling_time_s.raise < 4.5
+"""
+
+
+@pytest.fixture(scope="module")
+def renamed(tmp_path_factory) -> tuple[Path, Path]:
+    folder = tmp_path_factory.mktemp("renamed")
+    (folder / "renamed_crane.yaml").write_text(RENAMED)
+    (folder / "swing_and_raise.yaml").write_text(SWING_AND_RAISE)
+    return folder / "renamed_crane.yaml", folder / "swing_and_raise.yaml"
+
+
+def test_a_scenario_written_here_runs_on_a_variant_written_here(renamed, tmp_path):
+    """The issue's example, with the renamed joints: composed, simulated, acceptance evaluated."""
+    variant, scenario = renamed
+    result = _cli("simulate", variant, "--scenario", scenario, "-o", tmp_path / "out", "--json")
+    assert result.returncode == 0, result.stderr
+    summary = json.loads(result.stdout)
+    assert summary["variant"] == "renamed_crane" and summary["scenario"] == "swing_and_raise"
+    assert summary["accepted"] is True and all(summary["acceptance"].values()), summary["acceptance"]
+    metrics = summary["metrics"]
+    assert {"rmse_deg.vdc.swing", "max_error_deg.p_baseline.fold", "overshoot_deg.vdc.raise"} <= set(metrics)
+    assert 0.0 < metrics["settling_time_s.vdc.raise"] < 4.5  # counted from the start of the move (t = 0)
+    assert summary["simulated_s"] == 12.0 and summary["wall_s"] > 0
+
+
+needs_make = pytest.mark.skipif(shutil.which("make") is None or shutil.which("cc") is None,
+                                reason="make and a C compiler are needed")  # fmt: skip
+
+
+@needs_make
+def test_compose_testbench_from_a_scenario_file(renamed, tmp_path):
+    """``compose --testbench FILE.yaml`` on the renamed variant: the bench is named after the
+    scenario, records its first VDC run and passes ``make testbench``."""
+    variant, scenario = renamed
+    result = _cli("compose", variant, "-o", tmp_path, "--testbench", scenario, "--testbench-ticks", "300")
+    assert result.returncode == 0, result.stderr
+    folder = tmp_path / "renamed_crane"
+    entry = json.loads((folder / "manifest.json").read_text())["testbench"]
+    assert entry["scenario"] == "swing_and_raise" and entry["ticks"] == 300
+    assert "testbench_swing_and_raise.c" in entry["files"]
+    run = subprocess.run(["make", "-s", "testbench"], cwd=folder, capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0 and "PASS" in run.stdout, run.stdout + run.stderr
+
+
+def test_compose_testbench_with_a_scenario_that_does_not_fit_is_exit_2(renamed, tmp_path):
+    """The shipped lift_and_slew names slew, lift and tilt: the renamed crane has none."""
+    variant, _ = renamed
+    result = _cli("compose", variant, "-o", tmp_path / "out", "--testbench", "lift_and_slew")
+    assert result.returncode == 2, result.stderr
+    assert "lift_and_slew.yaml:10: references.joint_waypoints.points[0].q.slew: joint 'slew' is not a joint of " \
+           "variant 'renamed_crane' (its joints: swing, raise, fold)" in result.stderr  # fmt: skip
+    assert "Traceback" not in result.stderr and not (tmp_path / "out").exists()
+
+
+# -- the new sections: mistakes, references, machine ----------------------------------------
+
+TCP_BASE = """name: broken_tcp
+duration_s: 6.0
+references:
+  tcp_waypoints:
+    relative: true
+    solve: [lift, tilt]
+    points:
+      - {t: 1.0}
+      - {t: 3.0, p: {x: 0.2, z: 0.1}}
+controllers: [vdc]
+metrics: [tcp_error_rms_mm]
+"""
+BROKEN_TCP = {
+    "tcp_waypoints_out_of_order": (("{t: 3.0,", "{t: 0.5,"), "references.tcp_waypoints.points[1].t",
+                                   "does not come after waypoint 0"),
+    "both_kinds_of_waypoints": (("controllers:", "  joint_waypoints: {points: [{t: 0.0}]}\ncontrollers:"),
+                                "references", "either joint_waypoints or tcp_waypoints"),
+    "solve_count": (("solve: [lift, tilt]", "solve: [lift]"), "references.tcp_waypoints.solve",
+                    "1 joint(s) to solve for 2 TCP coordinate(s)"),
+    "unknown_axis": (("z: 0.1", "w: 0.1"), "references.tcp_waypoints.points[1].p.w", "Input should be"),
+    "speedup_without_settling": (("metrics: [tcp_error_rms_mm]",
+                                  "metrics: [{speedup: settling_time_s, of: vdc, over: vdc}]"),
+                                 "metrics[0]", "list a settling_time metric too"),
+    "settling_of_nothing": (("metrics: [tcp_error_rms_mm]", "metrics: [{settling_time: tcp.q}]"),
+                            "metrics[0].settling_time", "String should match pattern"),
+    "threshold_of_one": (("metrics: [tcp_error_rms_mm]", "metrics: [{settling_time: tcp.x, threshold: 1.0}]"),
+                         "metrics[0].threshold", "less than 1"),
+    "initial_tcp_count": (("controllers:", "initial_tcp: {p: {x: 3.0, z: 0.5}, solve: [lift]}\ncontrollers:"),
+                          "initial_tcp.solve", "1 joint(s) to solve for 2 TCP coordinate(s)"),
+    "negative_supply": (("controllers:", "plant: {machine: {supply_pressure: -1.0}}\ncontrollers:"),
+                        "plant.machine.supply_pressure", "greater than 0"),
+    "unknown_platform_field": (("controllers:", "plant: {platform_motion: {yaw_deg: 1.0}}\ncontrollers:"),
+                               "plant.platform_motion.yaw_deg", "unknown key"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BROKEN_TCP))
+def test_a_broken_new_section_names_file_line_and_field(tmp_path, case):
+    (old, new), field, reason = BROKEN_TCP[case]
+    assert old in TCP_BASE
+    path = tmp_path / "broken_tcp.yaml"
+    path.write_text(TCP_BASE.replace(old, new, 1))
+    with pytest.raises(ScenarioError) as caught:
+        load_scenario(path)
+    message = str(caught.value)
+    assert message.startswith(f"{path}:") and f": {field}: " in message and reason in message, message
+
+
+def test_tcp_error_needs_tcp_waypoints(tmp_path):
+    path = tmp_path / "no_tcp.yaml"
+    path.write_text(BASE + "duration_s: 8.0\n" + "metrics: [tcp_error_max_mm]\n")
+    path.write_text(path.read_text().replace("metrics: [rmse_deg]\n", ""))
+    with pytest.raises(ScenarioError, match=r"metrics\[0\]: tcp_error_max_mm measures the TCP against"):
+        load_scenario(path)
+
+
+def _bind(text: str, variant_path: Path, tmp_path):
+    from vdc_compose.sim.scenario_run import bind
+    from vdc_compose.variant import load_variant
+
+    path = tmp_path / "scenario.yaml"
+    path.write_text(text)
+    return bind(load_scenario(path), load_variant(variant_path))
+
+
+BIND_MISTAKES = {
+    "settling_of_a_missing_joint": ("metrics: [tcp_error_rms_mm]", "metrics: [{settling_time: wrist_roll}]",
+                                    "metrics[0].settling_time", "joint 'wrist_roll' is not a joint"),
+    "solve_a_missing_joint": ("solve: [lift, tilt]", "solve: [lift, telescope]", "references.tcp_waypoints.solve",
+                              "joint 'telescope' is not a joint"),
+    "sine_on_a_missing_joint": ("controllers:", "  sines: [{joint: boom, amplitude: 0.1, frequency_hz: 0.5}]\n"
+                                "controllers:", "references.sines[0].joint", "joint 'boom' is not a joint"),
+    "friction_of_a_missing_actuator": ("controllers:", "plant: {machine: {friction: {boom_cylinder: "
+                                       "{coulomb_positive: 1.0}}}}\ncontrollers:",
+                                       "plant.machine.friction.boom_cylinder", "is not an actuator"),
+    "a_tcp_on_a_joint_space_variant": ("solve: [lift, tilt]", "solve: [lift, tilt]", "references.tcp_waypoints",
+                                       "has no Cartesian reference"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BIND_MISTAKES))
+def test_names_the_variant_lacks_in_the_new_sections(tmp_path, case):
+    old, new, field, reason = BIND_MISTAKES[case]
+    text = TCP_BASE.replace(old, new, 1)
+    if case != "a_tcp_on_a_joint_space_variant":  # the flagship has no TCP of its own: give one
+        text += "tcp: {link: tilt_boom, offset: [1.6, 0.0, 0.0]}\n"
+    with pytest.raises(ScenarioError) as caught:
+        _bind(text, REPO / "variants" / "hiab033_arm.yaml", tmp_path)
+    message = str(caught.value)
+    assert f": {field}: " in message and reason in message, message
+
+
+def test_tcp_waypoints_reach_their_targets_through_inverse_kinematics(tmp_path):
+    """A joint-space controller gets the joint positions whose TCP is at every waypoint."""
+    from vdc_compose.sim.scenario_run import _joint_reference_from_tcp
+
+    text = TCP_BASE + "tcp: {link: tilt_boom, offset: [1.6, 0.0, 0.0]}\ninitial_q: {lift: 0.3, tilt: -1.2}\n"
+    bound = _bind(text, REPO / "variants" / "hiab033_arm.yaml", tmp_path)
+    x0 = bound.kinematics.positions(bound.q0[None, :])[0]
+    reference = _joint_reference_from_tcp(bound, load_scenario(tmp_path / "scenario.yaml"), x0)
+    for t, offset in ((0.5, (0.0, 0.0, 0.0)), (6.0, (0.2, 0.0, 0.1))):
+        q = reference(t)[0]
+        np.testing.assert_allclose(bound.kinematics.positions(q[None, :])[0], x0 + np.array(offset), atol=1e-8)
+    assert reference(6.0)[0][0] == bound.q0[0]  # slew is not solved for: it holds
+
+
+def test_an_initial_tcp_is_solved_with_the_load_hanging(tmp_path):
+    """anti_sway's start: the gripper's centre of mass at (3.4, ., -0.3), the chain at rest."""
+    from vdc_compose.sim.scenario_run import bind
+    from vdc_compose.variant import load_variant
+
+    variant = load_variant(REPO / "variants" / "hiab033_grapple.yaml")
+    bound = bind(load_scenario(shipped_scenarios()["anti_sway_1_8s"]), variant)
+    np.testing.assert_allclose(bound.kinematics.positions(bound.q0[None, :])[0][[0, 2]], [3.4, -0.3], atol=1e-9)
+    again = bound.kinematics.hanging(bound.q0)
+    np.testing.assert_allclose(again, bound.q0, atol=1e-12)  # the passive joints already hang at rest
+
+
+def test_sines_add_to_the_joint_reference(tmp_path):
+    text = BASE + "duration_s: 8.0\n"
+    text = text.replace("controllers:", "  sines: [{joint: tilt, amplitude: 0.05, frequency_hz: 0.5, start_s: 1.0}]\n"
+                        "controllers:")  # fmt: skip
+    bound = _bind(text, REPO / "variants" / "hiab033_arm.yaml", tmp_path)
+    plain = bound.reference.base
+    for t in (0.5, 1.5, 6.0):
+        q, dq, ddq = bound.reference(t)
+        q0, dq0, ddq0 = plain(t)
+        phase = math.pi * max(t - 1.0, 0.0)
+        assert q[2] - q0[2] == pytest.approx(0.05 * math.sin(phase) if t >= 1.0 else 0.0, abs=1e-15)
+        assert dq[2] - dq0[2] == pytest.approx(0.05 * math.pi * math.cos(phase) if t >= 1.0 else 0.0, abs=1e-15)
+        assert q[1] == q0[1]
+
+
+def test_machine_values_change_the_plant_only(tmp_path):
+    """Supply pressure, valve dynamics and friction of the simulated machine; the variant (the
+    controller's model) is unchanged."""
+    from vdc_compose.sim.scenario_run import machine_variant
+    from vdc_compose.variant import load_variant
+
+    path = tmp_path / "machine.yaml"
+    path.write_text(BASE + "duration_s: 8.0\nplant:\n  machine:\n    supply_pressure: 18.0e6\n"
+                    "    valves: {natural_frequency: 12.0}\n"
+                    "    friction: {lift_cylinder: {coulomb_positive: 900.0}}\n")  # fmt: skip
+    variant = load_variant(REPO / "variants" / "hiab033_arm.yaml")
+    machine = machine_variant(load_scenario(path), variant)
+    assert machine.hydraulics.supply_pressure == 18.0e6 and variant.hydraulics.supply_pressure == 20.0e6
+    assert {a.valve.natural_frequency for a in machine.actuators} == {12.0}
+    lift = {a.name: a for a in machine.actuators}["lift_cylinder"]
+    assert lift.cylinder.friction.coulomb_positive == 900.0 and lift.cylinder.friction.coulomb_negative == 4000.0
+    assert {a.name: a for a in variant.actuators}["lift_cylinder"].cylinder.friction.coulomb_positive == 4000.0
+
+
+def test_every_shipped_scenario_is_a_file_and_the_python_copies_are_gone():
+    from vdc_compose.sim import scenarios
+
+    assert {"floating_base_waves", "anti_sway_1_8s", "anti_sway_1_6s"} <= set(shipped_scenarios())
+    for name in ("arm_tracking", "wrist_fixed_tip", "wrist_moving_tip", "floating_base_waves", "anti_sway_1_8s",
+                 "anti_sway_1_6s"):  # fmt: skip
+        assert name not in scenarios.SCENARIOS and not hasattr(scenarios, name)

@@ -161,11 +161,11 @@ def test_golden_comparison_reports_regressions():
     [(["--scenario", "no_such"], "unknown scenario"), (["--scenario", "floating_base_waves"], None)],
 )
 def test_simulate_bad_input(tmp_path, args, message):
-    if message is None:  # a scenario still in Python, tied to its variant (scenario files are not)
+    if message is None:  # a scenario that needs a TCP, on a joint-space variant that names none
         other = tmp_path / "other.yaml"
         other.write_text(FLAGSHIP.read_text().replace("name: hiab033_arm", "name: other_arm").replace(
             "include: modules/", f"include: {(REPO / 'variants' / 'modules').as_posix()}/"))  # fmt: skip
-        variant, message = other, "written for variant 'hiab033_floating'"
+        variant, message = other, "floating_base_waves.yaml:10: references.tcp_waypoints: the scenario uses a TCP"
     else:
         variant = FLAGSHIP
     result = subprocess.run([sys.executable, "-m", "vdc_compose", "simulate", str(variant), *args, "-o",
@@ -176,11 +176,12 @@ def test_simulate_bad_input(tmp_path, args, message):
 
 def test_floating_base_compensation_holds_the_tcp(composed_variants):
     """Short floating_base_waves: the compensated TCP error is far below the baseline's."""
-    from vdc_compose.sim.scenarios import floating_base_waves
+    from conftest import run_shipped_scenario
+
     from vdc_compose.variant import load_variant
 
     variant = load_variant(REPO / "variants" / "hiab033_floating.yaml")
-    result = floating_base_waves(composed_variants["hiab033_floating"], variant, duration=1.5)
+    result = run_shipped_scenario("floating_base_waves", variant, composed_variants["hiab033_floating"], 1.5)
     assert result.metrics["ratio.compensated_over_baseline"] <= 0.2
     assert result.metrics["tcp_error_rms_mm.baseline"] > 5.0  # the platform really moved the TCP
 

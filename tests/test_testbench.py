@@ -167,11 +167,12 @@ def test_floating_base_bench_passes_in_double_and_float(tmp_path):
 
 def test_recording_is_the_scenarios_first_vdc_run(arm_generated, arm_variant):
     """The recorder sees exactly the commands the loop applied in the scenario's 'vdc' run."""
+    from conftest import run_shipped_scenario
+
     from vdc_compose.sim.recording import record_first_controller
-    from vdc_compose.sim.scenarios import arm_tracking
 
     with record_first_controller(10_000) as recording:
-        result = arm_tracking(arm_generated, arm_variant, duration=0.05)
+        result = run_shipped_scenario("arm_tracking", arm_variant, arm_generated, duration_s=0.05)
     assert recording.recorded == 50
     columns = [recording.output_names.index(f"u.{a}") for a in result.runs["vdc"].actuator_names]
     u = np.array(recording.outputs)[:, columns]
@@ -186,9 +187,10 @@ def run_cli(*args):
 
 @pytest.mark.parametrize(
     ("scenario", "message"),
-    [("no_such_scenario", "unknown scenario 'no_such_scenario'; scenarios for hiab033_arm: arm_tracking"),
-     ("floating_base_waves", "is written for variant 'hiab033_floating', not 'hiab033_arm'; "
-                             "scenarios for hiab033_arm: arm_tracking")],
+    [("no_such_scenario", "unknown scenario 'no_such_scenario'; scenarios for hiab033_arm: arm_tracking, "
+                          "lift_and_slew"),
+     ("floating_base_waves", "floating_base_waves.yaml:10: references.tcp_waypoints: the scenario uses a TCP and "
+                             "variant 'hiab033_arm' has no Cartesian reference")],
 )  # fmt: skip
 def test_bad_scenario_is_bad_input_and_writes_nothing(tmp_path, scenario, message):
     result = run_cli("compose", FLAGSHIP, "-o", tmp_path / "out", "--testbench", scenario)
@@ -197,13 +199,25 @@ def test_bad_scenario_is_bad_input_and_writes_nothing(tmp_path, scenario, messag
     assert not (tmp_path / "out").exists()
 
 
-def test_check_request_names_every_scenario():
-    with pytest.raises(TestbenchError, match=r"floating_base_waves \(hiab033_floating\)"):
-        pipeline.check_testbench_request(TestbenchRequest("x"), "hiab033_arm")
-    with pytest.raises(TestbenchError, match="no scenario is written for chain_06"):
-        pipeline.check_testbench_request(TestbenchRequest("arm_tracking"), "chain_06")
+def test_check_request_resolves_files_and_names():
+    """A shipped name or a file resolves to the scenario's name, its file and the file's hash;
+    an unknown name lists the scenarios that fit; a file that does not fit names file, line, field."""
+    from vdc_compose.scenario import ScenarioError
+    from vdc_compose.variant import load_variant
+
+    arm, chain = load_variant(FLAGSHIP), load_variant(VARIANTS / "synthetic" / "chain_06.yaml")
+    resolved = pipeline.check_testbench_request(TestbenchRequest("arm_tracking", 10), arm)
+    assert resolved.scenario == "arm_tracking" and resolved.source.endswith("arm_tracking.yaml")
+    by_file = pipeline.check_testbench_request(TestbenchRequest(resolved.source, 10), arm)
+    assert by_file == resolved and len(resolved.digest) == 64
+    with pytest.raises(TestbenchError, match="scenarios for hiab033_arm: arm_tracking, lift_and_slew"):
+        pipeline.check_testbench_request(TestbenchRequest("x"), arm)
+    with pytest.raises(TestbenchError, match="no scenario fits chain_06"):
+        pipeline.check_testbench_request(TestbenchRequest("x"), chain)
+    with pytest.raises(ScenarioError, match=r"arm_tracking.yaml:\d+: references.joint_waypoints.points\[0\].q.slew"):
+        pipeline.check_testbench_request(TestbenchRequest("arm_tracking"), chain)
     with pytest.raises(TestbenchError, match="at least 1"):
-        pipeline.check_testbench_request(TestbenchRequest("arm_tracking", 0), "hiab033_arm")
+        pipeline.check_testbench_request(TestbenchRequest("arm_tracking", 0), arm)
 
 
 @pytest.mark.skipif(shutil.which("aarch64-linux-gnu-gcc") is None or shutil.which("qemu-aarch64-static") is None

@@ -266,9 +266,9 @@ def test_wrist_fixed_tip_short_run_beats_the_p_baseline(wrist_generated):
     """The first 2.5 s of wrist_fixed_tip (the outward move at full speed): VDC's error on
     every wrist joint is below the tuned P baseline's."""
     pytest.importorskip("pinocchio")
-    from vdc_compose.sim.scenarios import wrist_fixed_tip
+    from conftest import run_shipped_scenario
 
-    result = wrist_fixed_tip(wrist_generated, load_variant(WRIST), duration=2.5)
+    result = run_shipped_scenario("wrist_fixed_tip", load_variant(WRIST), wrist_generated, duration_s=2.5)
     ratios = _wrist_ratios(result)
     assert all(np.isfinite(list(result.metrics.values())))
     assert all(r < 1.0 for r in ratios.values()), ratios

@@ -12,6 +12,7 @@ from __future__ import annotations
 import ast
 import math
 import operator
+import re
 
 BINARY = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul, ast.Div: operator.truediv}
 COMPARE = {ast.Lt: operator.lt, ast.LtE: operator.le, ast.Gt: operator.gt, ast.GtE: operator.ge,
@@ -19,16 +20,38 @@ COMPARE = {ast.Lt: operator.lt, ast.LtE: operator.le, ast.Gt: operator.gt, ast.G
 FUNCTIONS = {"abs": abs, "min": min, "max": max}
 
 
+# a dotted metric name; its parts may be Python keywords (a joint named ``raise`` or ``lambda``)
+DOTTED = re.compile(r"(?<![\w.])[A-Za-z_]\w*(?:\.[A-Za-z_]\w*)+")
+
+
 class ExpressionError(ValueError):
     """An acceptance expression that is not well formed, or names a metric the result lacks."""
 
 
+class _Restore(ast.NodeTransformer):
+    """Puts the dotted metric names back in place of their placeholders (one Name each)."""
+
+    def __init__(self, names: dict[str, str]):
+        self.names = names
+
+    def visit_Name(self, node: ast.Name) -> ast.Name:
+        return ast.copy_location(ast.Name(id=self.names.get(node.id, node.id), ctx=node.ctx), node)
+
+
 def parse(text: str) -> ast.Expression:
     """The checked syntax tree of an acceptance expression."""
+    names: dict[str, str] = {}
+
+    def placeholder(match: re.Match) -> str:
+        key = f"_metric_{len(names)}_"
+        names[key] = match.group(0)
+        return key
+
     try:
-        tree = ast.parse(text, mode="eval")
+        tree = ast.parse(DOTTED.sub(placeholder, text), mode="eval")
     except SyntaxError as error:
         raise ExpressionError(f"not an expression: {error.msg} in '{text}'") from None
+    tree = _Restore(names).visit(tree)
     for node in ast.walk(tree):
         allowed = (ast.Expression, ast.BoolOp, ast.And, ast.Or, ast.UnaryOp, ast.Not, ast.USub, ast.UAdd,
                    ast.BinOp, ast.Compare, ast.Constant, ast.Name, ast.Attribute, ast.Load, ast.Call,

@@ -221,8 +221,11 @@ def _kinematics(scenario: Scenario, variant: Variant) -> TcpKinematics | None:
     if getattr(reference, "tcp_link", None) is not None:
         return TcpKinematics(variant, reference.tcp_link, tuple(reference.tcp_offset))
     if needs:
-        raise scenario_error(scenario, ("tcp",), f"the scenario uses a TCP and variant '{variant.name}' has "
-                             "no Cartesian reference to take it from; give tcp: {link: NAME, offset: [x, y, z]}")  # fmt: skip
+        uses = [path for path, used in ((("references", "tcp_waypoints"), scenario.references.tcp_waypoints),
+                                        (("initial_tcp",), scenario.initial_tcp)) if used is not None]  # fmt: skip
+        message = (f"the scenario uses a TCP and variant '{variant.name}' has no Cartesian reference to take it "
+                   "from; give tcp: {link: NAME, offset: [x, y, z]}")  # fmt: skip
+        raise scenario_error(scenario, uses[0] if uses else ("metrics",), message)
     if _passive(variant):  # the hanging rest needs no TCP
         last = variant.links[-1].name
         return TcpKinematics(variant, last, (0.0, 0.0, 0.0))
