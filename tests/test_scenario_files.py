@@ -241,6 +241,11 @@ def test_a_scenario_written_here_runs_on_a_variant_written_here(renamed, tmp_pat
     assert {"rmse_deg.vdc.swing", "max_error_deg.p_baseline.fold", "overshoot_deg.vdc.raise"} <= set(metrics)
     assert 0.0 < metrics["settling_time_s.vdc.raise"] < 4.5  # counted from the start of the move (t = 0)
     assert summary["simulated_s"] == 12.0 and summary["wall_s"] > 0
+    # stderr is a pipe here: one progress line per 10 %, not a bar
+    progress = [line for line in result.stderr.splitlines() if line.startswith("swing_and_raise: ")]
+    assert progress == [f"swing_and_raise: {p} %" for p in range(10, 100, 10)], result.stderr
+    written = {path.name for path in (tmp_path / "out").iterdir()}
+    assert {"error_raise.png", "valves_raise_cylinder.png", "summary.json", "trace.csv"} <= written
 
 
 needs_make = pytest.mark.skipif(shutil.which("make") is None or shutil.which("cc") is None,
@@ -433,3 +438,27 @@ def test_every_shipped_scenario_is_a_file_and_the_python_copies_are_gone():
     for name in ("arm_tracking", "wrist_fixed_tip", "wrist_moving_tip", "floating_base_waves", "anti_sway_1_8s",
                  "anti_sway_1_6s"):  # fmt: skip
         assert name not in scenarios.SCENARIOS and not hasattr(scenarios, name)
+
+
+def test_plots_show_the_vdc_error_on_a_log_scale_valves_pressures_and_what_each_run_is():
+    """An error 100x smaller than the baseline's stays readable (log axis); every actuator has
+    its valve command and chamber pressures; the legends say what each controller is."""
+    from vdc_compose.sim import report
+    from vdc_compose.sim.closed_loop import Trace
+    from vdc_compose.sim.result import ScenarioResult
+
+    time = np.arange(0.0, 2.0, 0.001)
+    q_d = np.column_stack([0.1 * np.sin(time)])
+    result = ScenarioResult("demo", "demo_crane")
+    for name, error in (("vdc", 1e-4), ("p_baseline", 1e-2)):
+        pressures = np.column_stack([np.full(time.size, 8e6), np.full(time.size, 3e6)])
+        result.runs[name] = Trace(time, q_d - error, q_d, np.column_stack([0.3 * np.cos(time)]), pressures,
+                                  np.zeros(time.size), ["raise"], ["raise_cylinder"])  # fmt: skip
+    result.legends = {"vdc": "vdc: composed VDC", "p_baseline": "p_baseline: joint P control, k_p 5 each"}
+    figures = report.figures(result)
+    top, bottom = figures["error_raise.png"].axes
+    assert bottom.get_yscale() == "log"
+    assert {t.get_text() for t in top.get_legend().get_texts()} >= set(result.legends.values())
+    command, chambers = figures["valves_raise_cylinder.png"].axes
+    assert {t.get_text() for t in command.get_legend().get_texts()} == set(result.legends.values())
+    assert len(chambers.lines) == 4 and chambers.lines[0].get_ydata()[0] == pytest.approx(80.0)  # bar
