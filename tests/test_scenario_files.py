@@ -178,6 +178,8 @@ def test_acceptance_expressions_are_evaluated_not_executed():
 def test_the_scenario_schema_is_printed():
     result = _cli("schema", "--scenario", "--resolved")
     assert result.returncode == 0 and json.loads(result.stdout)["title"] == "Scenario"
+    sections = set(json.loads(result.stdout)["$defs"])
+    assert {"TcpWaypoints", "Sine", "InitialTcp", "PlatformMotion", "Machine", "Settling", "Speedup"} <= sections
 
 
 # -- a variant whose names no shipped file uses -------------------------------------------

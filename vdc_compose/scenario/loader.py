@@ -82,11 +82,13 @@ def _check(scenario: Scenario, source: SourceMap) -> None:
              f"the last waypoint (t = {points[-1].t} s) comes after the end of the run "
              f"(duration_s = {scenario.duration_s} s)")  # fmt: skip
     if references.tcp_waypoints is not None and references.tcp_waypoints.solve:
-        moved = {axis for point in points for axis in point.p}
-        if len(moved) != len(references.tcp_waypoints.solve):
+        spec = references.tcp_waypoints
+        moved = set(spec.axes) or {axis for point in points for axis in point.p}
+        if len(moved) != len(spec.solve):
             fail(("references", "tcp_waypoints", "solve"),
-                 f"{len(references.tcp_waypoints.solve)} joint(s) to solve for {len(moved)} TCP coordinate(s) "
-                 f"({', '.join(sorted(moved))}); inverse kinematics needs as many joints as coordinates")  # fmt: skip
+                 f"{len(spec.solve)} joint(s) to solve for {len(moved)} TCP coordinate(s) "
+                 f"({', '.join(sorted(moved))}); inverse kinematics needs as many joints as coordinates "
+                 "(axes: lists the coordinates it matches)")  # fmt: skip
     if scenario.initial_tcp is not None and len(scenario.initial_tcp.p) != len(scenario.initial_tcp.solve):
         fail(("initial_tcp", "solve"), f"{len(scenario.initial_tcp.solve)} joint(s) to solve for "
              f"{len(scenario.initial_tcp.p)} TCP coordinate(s); give as many joints as coordinates")  # fmt: skip

@@ -61,7 +61,10 @@ class TcpWaypoints(Model):
         False, description="positions are offsets from the TCP at the start pose (t = 0), not absolute"
     )
     solve: tuple[Name, ...] = Field(
-        (), description="joints inverse kinematics moves for a joint-space controller (as many as coordinates moved)"
+        (), description="joints inverse kinematics moves for a joint-space controller, as many as axes"
+    )
+    axes: tuple[Axis, ...] = Field(
+        (), description="TCP coordinates inverse kinematics matches (the others are free); default: those moved"
     )
     points: tuple[TcpWaypoint, ...] = Field(min_length=1, description="waypoints in increasing time")
 
@@ -69,7 +72,7 @@ class TcpWaypoints(Model):
 class Sine(Model):
     """A sine added to one joint's reference: ``amplitude sin(2 pi f (t - start_s))`` from ``start_s``."""
 
-    joint: Name
+    joint: Name = Field(description="the joint whose reference the sine adds to")
     amplitude: Real = Field(description="[rad or m]")
     frequency_hz: Positive
     start_s: NonNegative = Field(0.0, description="time the sine starts [s]")

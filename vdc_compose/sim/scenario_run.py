@@ -77,6 +77,7 @@ class TcpPlan:
     relative: bool
     quintic: bool
     solve: list[int]
+    axes: list[int] = field(default_factory=list)  # coordinates inverse kinematics matches
 
     def absolute(self, x0: np.ndarray) -> list[np.ndarray]:
         return [x0 + v for v in self.values] if self.relative else [x0, *self.values[1:]]
@@ -177,7 +178,8 @@ def bind(scenario: Scenario, variant: Variant) -> Bound:
             values.append(current)
             times.append(point.t)
         plan = TcpPlan([np.array([0.0, 0.0, 0.0])] if spec.relative else [None], times, spec.relative,
-                       spec.interpolation == "quintic", [joints.index(name) for name in spec.solve])  # fmt: skip
+                       spec.interpolation == "quintic", [joints.index(name) for name in spec.solve],
+                       [AXES.index(a) for a in spec.axes])  # fmt: skip
         for k, value in enumerate(values):
             if not spec.relative and set(value) != set(AXES):
                 raise scenario_error(scenario, ("references", "tcp_waypoints", "points", k, "p"),
@@ -313,8 +315,7 @@ def _joint_reference_from_tcp(bound: Bound, scenario: Scenario, x0: np.ndarray):
     if not plan.solve:
         raise scenario_error(scenario, ("references", "tcp_waypoints", "solve"), "a joint-space controller follows "
                              "TCP waypoints through inverse kinematics: list the joints it moves in solve")  # fmt: skip
-    moved = [a for a in range(3) if any(v[a] != plan.values[0][a] for v in plan.values[1:])]
-    axes = moved if len(moved) == len(plan.solve) else list(range(3))[: len(plan.solve)]
+    axes = plan.axes or [a for a in range(3) if any(v[a] != plan.values[0][a] for v in plan.values[1:])]
     values, q = [bound.q0], bound.q0
     for k, target in enumerate(plan.absolute(x0)[1:]):
         try:
@@ -474,7 +475,7 @@ def _metrics(scenario: Scenario, bound: Bound, result: ScenarioResult, paths: di
         elif isinstance(metric, Worst):
             result.metrics.update(library.worst(result.metrics, metric.worst, metric.joints, metric.label))
         elif isinstance(metric, Settling):
-            settled.update(_settling(metric, scenario, bound, result, paths))
+            settled.update(_settling(metric, scenario, bound, result, paths, references))
         elif isinstance(metric, Speedup):
             start = settled.get("start", 0.0)
             value, lower = library.speedup(result.metrics[f"settling_time_s.{metric.over}{settled['suffix']}"],
@@ -492,7 +493,8 @@ def _passive_indices(bound: Bound, result: ScenarioResult) -> list[int]:
     return [i for i, link in enumerate(variant_links) if link.joint.passive]
 
 
-def _settling(metric: Settling, scenario: Scenario, bound: Bound, result: ScenarioResult, paths: dict) -> dict:
+def _settling(metric: Settling, scenario: Scenario, bound: Bound, result: ScenarioResult, paths: dict,
+              references: dict) -> dict:  # fmt: skip
     signal = metric.settling_time
     if signal.startswith("tcp."):
         axis = AXES.index(signal[4:])
@@ -520,9 +522,12 @@ def _settling(metric: Settling, scenario: Scenario, bound: Bound, result: Scenar
                                                                                  finals[name], band, start)  # fmt: skip
         result.metrics[f"overshoot_{unit}.{name}{suffix}"] = scale * library.overshoot(values[name], finals[name],
                                                                                        step)  # fmt: skip
-        label = f"{signal} [{'m' if unit == 'm' else 'rad or m'}]"
-        stem = f"settling_{signal.replace('.', '_')}"
-        result.series.setdefault(stem, (label, {}))[1][name] = (trace.time, values[name])
+        label = f"TCP {signal[4:]} [m]" if unit == "m" else f"joint {signal} [rad or m]"
+        plot = result.series.setdefault(signal.replace(".", "_"), (label, {}))[1]
+        plot[name] = (trace.time, values[name])
+    if unit == "m" and references:
+        name, reference = next(iter(references.items()))
+        plot["reference"] = (result.runs[name].time, reference[:, axis])
     result.notes.append(f"settling band {metric.threshold:.0%} of the {abs(step):g} step around the goal; "
                         f"settling time counted from the start of the move at t = {start:g} s")  # fmt: skip
     return {"start": start, "suffix": suffix}
