@@ -236,8 +236,8 @@ def simulate(variant_path: str | Path, scenario: str | Path, plant: str = "auto"
 
     from vdc_compose.runtime.build import cache_dir
     from vdc_compose.scenario import ScenarioError
+    from vdc_compose.sim.plant_choice import PLANT_KIND
     from vdc_compose.sim.scenario_run import bind, run_scenario
-    from vdc_compose.sim.scenarios import PLANT_KIND
     from vdc_compose.variant.loader import Location
 
     kind, spec = resolve_scenario(scenario)
@@ -245,7 +245,6 @@ def simulate(variant_path: str | Path, scenario: str | Path, plant: str = "auto"
     if kind == "python" and variant.name != spec.variant:
         raise ScenarioError(Location(Path(str(scenario)), 1), "", f"scenario '{spec.name}' is still Python code "
                             f"written for variant '{spec.variant}', not '{variant.name}'")  # fmt: skip
-    # a shipped file names the scenario; a Python scenario of the same name is the old copy
     if kind == "file":
         bind(spec, variant)  # every name the scenario uses exists in the variant, before any work
     generated = compose(variant_path, cache_dir() / "generated").target
