@@ -46,8 +46,9 @@ def _environment() -> jinja2.Environment:
     return env
 
 
-# Code that cannot change what compose writes (running, simulating, the command line).
-NOT_IN_FINGERPRINT = ("sim/", "runtime/", "cli.py", "__main__.py", "urdf_import.py")
+# Code that cannot change what compose writes (running, simulating, scenario files, the
+# command line); a test bench's recording hashes sim/, runtime/ and scenario/ itself.
+NOT_IN_FINGERPRINT = ("sim/", "runtime/", "scenario/", "cli.py", "__main__.py", "urdf_import.py")
 
 
 def source_fingerprint() -> str:
@@ -82,7 +83,8 @@ def input_hash(derivation: Derivation, testbench: TestbenchRequest | None = None
     parts = [canonical, __version__, ca.__version__, source_fingerprint(),
              f"gcc {gcc.version} {gcc.target}" if gcc else "no gcc"]  # fmt: skip
     if testbench is not None:
-        parts += [f"testbench {testbench.scenario} {testbench.ticks}", source_fingerprint_of("sim", "runtime")]
+        recording = source_fingerprint_of("sim", "runtime", "scenario")
+        parts += [f"testbench {testbench.scenario} {testbench.ticks}", recording]
         if testbench.digest:
             parts.append(f"scenario file {testbench.digest}")
     digest = hashlib.sha256()
