@@ -431,6 +431,12 @@ def test_machine_values_change_the_plant_only(tmp_path):
     lift = {a.name: a for a in machine.actuators}["lift_cylinder"]
     assert lift.cylinder.friction.coulomb_positive == 900.0 and lift.cylinder.friction.coulomb_negative == 4000.0
     assert {a.name: a for a in variant.actuators}["lift_cylinder"].cylinder.friction.coulomb_positive == 4000.0
+    from vdc_compose.sim.compiled_plant import make_arm_plant
+
+    plant = make_arm_plant(machine, None, "python")  # what the simulated machine is built from
+    assert plant.supply == 18.0e6
+    assert [a.spool_omega for a in plant.actuators] == [2 * math.pi * 12.0] * 3
+    assert {a.name: a for a in plant.actuators}["lift_cylinder"].coulomb == 0.5 * (900.0 + 4000.0)
 
 
 def test_every_shipped_scenario_is_a_file_and_the_python_copies_are_gone():

@@ -447,7 +447,10 @@ def _legend(spec, scenario: Scenario) -> str:
 
 def _metrics(scenario: Scenario, bound: Bound, result: ScenarioResult, paths: dict, references: dict) -> None:
     settled: dict[str, float] = {}
-    for metric in scenario.metrics:
+    # metrics of a run first, then those that combine them (ratios, worst, speedup)
+    combined = (Ratio, Worst, Speedup)
+    ordered = [m for m in scenario.metrics if not isinstance(m, combined)]
+    for metric in ordered + [m for m in scenario.metrics if isinstance(m, combined)]:
         if metric in ("tcp_error_rms_mm", "tcp_error_max_mm"):
             for name in result.runs:
                 rms, peak = library.tcp_error_mm(paths[name], references[name])
