@@ -203,7 +203,8 @@ def compose(
             "--testbench",
             metavar="SCENARIO",
             show_default=False,
-            help="also write a C test bench recorded from this scenario (`make testbench`), e.g. arm_tracking",
+            help="also write a C test bench recorded from this scenario (`make testbench`): a scenario file "
+            "(FILE.yaml) or a shipped name, e.g. arm_tracking",
         ),
     ] = None,
     testbench_ticks: Annotated[
@@ -512,7 +513,7 @@ def _scenario_help() -> str:
     from vdc_compose.scenario import shipped_scenarios
 
     names = ", ".join(shipped_scenarios())
-    return f"scenario file (FILE.yaml) or the name of a shipped one ({names}; more in sim/scenarios.py)"
+    return f"scenario file (FILE.yaml) or the name of a shipped one ({names})"
 
 
 class _Progress:
