@@ -173,6 +173,10 @@ def test_acceptance_expressions_are_evaluated_not_executed():
             expressions.evaluate(hostile, metrics)
     with pytest.raises(expressions.ExpressionError, match="no metric 'vdc.rmse_deg.slew'"):
         expressions.evaluate("vdc.rmse_deg.slew < 1", metrics)
+    # joint names that are Python keywords (raise, lambda, if) are metric names like any other
+    keywords = {"rmse_deg.vdc.raise": 0.1, "rmse_deg.p_baseline.lambda": 1.0, "settling_time_s.vdc.if": 2.0}
+    assert expressions.evaluate("vdc.rmse_deg.raise < 0.5 * p_baseline.rmse_deg.lambda and vdc.settling_time_s.if "
+                                "< 3", keywords)  # fmt: skip
 
 
 def test_the_scenario_schema_is_printed():
