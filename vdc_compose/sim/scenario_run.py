@@ -70,9 +70,11 @@ class Sines:
 
 @dataclass(frozen=True)
 class TcpPlan:
-    """The TCP waypoints of a scenario, as offsets or absolute positions (``relative``)."""
+    """The TCP waypoints of a scenario: per waypoint the coordinates given so far (axis index ->
+    value), offsets from the start TCP when ``relative``, else positions; the start TCP fills
+    what no waypoint has given yet."""
 
-    values: list[np.ndarray]  # start (offsets 0, or the start TCP for absolute), then one per waypoint
+    points: list[dict[int, float]]
     times: list[float]
     relative: bool
     quintic: bool
@@ -80,7 +82,10 @@ class TcpPlan:
     axes: list[int] = field(default_factory=list)  # coordinates inverse kinematics matches
 
     def absolute(self, x0: np.ndarray) -> list[np.ndarray]:
-        return [x0 + v for v in self.values] if self.relative else [x0, *self.values[1:]]
+        """The start TCP, then every waypoint as a position."""
+        if self.relative:
+            return [x0] + [x0 + np.array([p.get(a, 0.0) for a in range(3)]) for p in self.points]
+        return [x0] + [np.array([p.get(a, x0[a]) for a in range(3)]) for p in self.points]
 
     def reference(self, x0: np.ndarray, duration: float):
         return _through(self.absolute(x0), self.times, duration, self.quintic)[0]
@@ -88,7 +93,10 @@ class TcpPlan:
     def moves(self, axis: int, x0: np.ndarray) -> tuple[float, float, float] | None:
         """(start of the first move, step, final value) of one coordinate; step and final in
         waypoint coordinates (offsets when relative)."""
-        values = [v[axis] for v in (self.values if self.relative else self.absolute(x0))]
+        if self.relative:
+            values = [0.0] + [p.get(axis, 0.0) for p in self.points]
+        else:
+            values = [v[axis] for v in self.absolute(x0)]
         starts = [t0 for t0, (a, b) in zip([0.0, *self.times], zip(values, values[1:])) if a != b]
         return None if not starts else (starts[0], values[-1] - values[0], values[-1])
 
@@ -169,23 +177,12 @@ def bind(scenario: Scenario, variant: Variant) -> Bound:
         spec = references.tcp_waypoints
         for name in spec.solve:
             known(name, ("references", "tcp_waypoints", "solve"))
-        current = dict.fromkeys(AXES, 0.0) if spec.relative else None
-        values, times = [], []
+        points, current = [], {}
         for point in spec.points:
-            if current is None:  # absolute: the start TCP fills what the first waypoint leaves out
-                current = {}
-            current = {**current, **point.p}
-            values.append(current)
-            times.append(point.t)
-        plan = TcpPlan([np.array([0.0, 0.0, 0.0])] if spec.relative else [None], times, spec.relative,
-                       spec.interpolation == "quintic", [joints.index(name) for name in spec.solve],
-                       [AXES.index(a) for a in spec.axes])  # fmt: skip
-        for k, value in enumerate(values):
-            if not spec.relative and set(value) != set(AXES):
-                raise scenario_error(scenario, ("references", "tcp_waypoints", "points", k, "p"),
-                                     "absolute TCP waypoints give x, y and z (at least from the first on); "
-                                     "or set relative: true")  # fmt: skip
-            plan.values.append(np.array([value[a] for a in AXES], dtype=float))
+            current = {**current, **{AXES.index(axis): float(value) for axis, value in point.p.items()}}
+            points.append(current)
+        plan = TcpPlan(points, [point.t for point in spec.points], spec.relative, spec.interpolation == "quintic",
+                       [joints.index(name) for name in spec.solve], [AXES.index(a) for a in spec.axes])  # fmt: skip
         return Bound(joints, q0, None, kinematics, plan, _sine_terms(scenario, joints))
 
     current = dict(start)
@@ -315,9 +312,10 @@ def _joint_reference_from_tcp(bound: Bound, scenario: Scenario, x0: np.ndarray):
     if not plan.solve:
         raise scenario_error(scenario, ("references", "tcp_waypoints", "solve"), "a joint-space controller follows "
                              "TCP waypoints through inverse kinematics: list the joints it moves in solve")  # fmt: skip
-    axes = plan.axes or [a for a in range(3) if any(v[a] != plan.values[0][a] for v in plan.values[1:])]
+    targets = plan.absolute(x0)
+    axes = plan.axes or [a for a in range(3) if any(v[a] != targets[0][a] for v in targets[1:])]
     values, q = [bound.q0], bound.q0
-    for k, target in enumerate(plan.absolute(x0)[1:]):
+    for k, target in enumerate(targets[1:]):
         try:
             q = bound.kinematics.solve(q, target[axes], axes, plan.solve)
         except ValueError as error:
