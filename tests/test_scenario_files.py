@@ -474,3 +474,15 @@ def test_plots_show_the_vdc_error_on_a_log_scale_valves_pressures_and_what_each_
     command, chambers = figures["valves_raise_cylinder.png"].axes
     assert {t.get_text() for t in command.get_legend().get_texts()} == set(result.legends.values())
     assert len(chambers.lines) == 4 and chambers.lines[0].get_ydata()[0] == pytest.approx(80.0)  # bar
+
+
+def test_absolute_tcp_waypoints_keep_what_is_not_given(tmp_path):
+    """Absolute waypoints: a coordinate no waypoint has given yet is the start TCP's."""
+    text = TCP_BASE.replace("relative: true", "relative: false").replace("{t: 3.0, p: {x: 0.2, z: 0.1}}",
+                                                                         "{t: 3.0, p: {z: 0.1}}")  # fmt: skip
+    text = text.replace("solve: [lift, tilt]", "solve: [lift]") + "tcp: {link: tilt_boom, offset: [1.6, 0.0, 0.0]}\n"
+    plan = _bind(text, REPO / "variants" / "hiab033_arm.yaml", tmp_path).tcp
+    x0 = np.array([3.0, 0.5, 1.0])
+    start, hold, last = plan.absolute(x0)
+    assert start.tolist() == hold.tolist() == [3.0, 0.5, 1.0] and last.tolist() == [3.0, 0.5, 0.1]
+    assert plan.moves(2, x0) == (1.0, pytest.approx(-0.9), 0.1) and plan.moves(0, x0) is None
