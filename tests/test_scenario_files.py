@@ -476,6 +476,16 @@ def test_plots_show_the_vdc_error_on_a_log_scale_valves_pressures_and_what_each_
     assert len(chambers.lines) == 4 and chambers.lines[0].get_ydata()[0] == pytest.approx(80.0)  # bar
 
 
+def test_joint_waypoints_for_a_cartesian_variant_are_refused_before_any_work():
+    from vdc_compose.sim.scenario_run import bind
+    from vdc_compose.variant import load_variant
+
+    variant = load_variant(REPO / "variants" / "hiab033_floating.yaml")
+    with pytest.raises(ScenarioError, match=r"lift_and_slew.yaml:\d+: references.joint_waypoints: variant "
+                       "'hiab033_floating' follows TCP references"):  # fmt: skip
+        bind(load_scenario(shipped_scenarios()["lift_and_slew"]), variant)
+
+
 def test_absolute_tcp_waypoints_keep_what_is_not_given(tmp_path):
     """Absolute waypoints: a coordinate no waypoint has given yet is the start TCP's."""
     text = TCP_BASE.replace("relative: true", "relative: false").replace("{t: 3.0, p: {x: 0.2, z: 0.1}}",

@@ -151,6 +151,10 @@ def bind(scenario: Scenario, variant: Variant) -> Bound:
         if name not in actuators:
             raise scenario_error(scenario, ("plant", "machine", "friction", name), f"'{name}' is not an actuator "
                                  f"of variant '{variant.name}' (its actuators: {', '.join(actuators)})")  # fmt: skip
+    if joint_points and getattr(variant.reference, "tcp_link", None) and any(
+            isinstance(spec, Vdc) for spec in scenario.runs()):  # fmt: skip
+        raise scenario_error(scenario, ("references", "joint_waypoints"), f"variant '{variant.name}' follows TCP "
+                             "references (x_d.tcp.*): give tcp_waypoints instead of joint_waypoints")  # fmt: skip
     kinematics = _kinematics(scenario, variant)
 
     # the reference starts at the first waypoint (joints it does not name: 0, kept inside
