@@ -6,7 +6,7 @@ value, counted from the start of the ramp.
 
     python benchmarks/p1_antisway.py                         # the table, both ramps
     python benchmarks/p1_antisway.py --sweep-friction 0 30 60 100 150
-    python benchmarks/p1_antisway.py --sweep-sway-gain 4 8 13 20
+    python benchmarks/p1_antisway.py --sweep-sway-lambda 4 8 13 20
 
 Runs today's code: the start pose, the TCP kinematics and the settling time of the
 ``anti_sway`` scenario (sim/scenarios.py), the compiled plant, closed_loop.run. The pin
@@ -37,7 +37,7 @@ PAPER = {1.8: {"anti_sway": 3.0, "baseline": 7.5}, 1.6: {"anti_sway": 4.0, "base
 # best of the sweep run by ``--sweep-tip-gain`` (see docs/results.md).
 TIP_GAINS = {"lift": 5.0, "tilt": 5.0, "telescope": 10.0}
 # P-I's anti-sway gain lambda_61 = lambda_63 = 13 (P-I section 6, eq. 30)
-SWAY_GAIN = 13.0
+SWAY_LAMBDA = 13.0
 
 
 class CartesianVdc:
@@ -113,26 +113,37 @@ def move_run(variant, make_controller, ramp: float, duration: float, q0=None, se
                float(sway), trace.time, reach, trace.q_d[:, 0])  # fmt: skip
 
 
-def experiment(ramp: float, friction: float | None = None, sway_gain: float = SWAY_GAIN,
+def sway_gain_parameter(pi_lambda: float, tcp_gain: float) -> float:
+    """``references.tcp_sway_gain`` for P-I's anti-sway gain ``pi_lambda``: our law's TCP
+    feedback K (x_d - x) sees the sway s in x, so the arm's net sway term is (sway_gain - K) s;
+    P-I feeds back the boom tip and adds lambda s (P-I eq. 30, Remark 1)."""
+    return pi_lambda + tcp_gain
+
+
+def experiment(ramp: float, friction: float | None = None, sway_lambda: float = SWAY_LAMBDA,
                tcp_gain: float | None = None, tip_gains: dict | None = None, duration: float = 20.0,
-               runs: tuple[str, ...] = ("anti_sway", "baseline"), generated: Path = GENERATED) -> dict[str, Run]:  # fmt: skip
+               runs: tuple[str, ...] = ("anti_sway", "baseline"),
+               generated: Path = GENERATED) -> dict[str, Run]:  # fmt: skip
     """Both runs of the move of ``ramp`` s on the grapple variant with the given pin friction
-    (None: the variant's) and gains."""
+    (None: the variant's), P-I's anti-sway gain ``sway_lambda``, the TCP gain (None: the
+    variant's) and the baseline's tip gains."""
     from vdc_compose.sim.tip_baseline import TipProportionalController
     from vdc_compose.variant import load_variant
 
     variant = with_pin_friction(load_variant(VARIANT), friction)
-    params = {"references.tcp_sway_gain": sway_gain}
-    if tcp_gain is not None:
-        params["references.tcp_gain"] = tcp_gain
+    tcp_gain = variant.reference.gain if tcp_gain is None else tcp_gain
+    params = {"references.tcp_gain": tcp_gain, "references.tcp_sway_gain": sway_gain_parameter(sway_lambda, tcp_gain)}
     out = {}
     for i, name in enumerate(runs):
         if name == "anti_sway":
+
             def make(q0):
                 return vdc(generated, variant, params)
         else:
+
             def make(q0):
                 return TipProportionalController(variant, q0, tip_gains or TIP_GAINS)
+
         out[name] = move_run(variant, make, ramp, duration, seed=1 + i)
     return out
 
@@ -145,17 +156,19 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--ramps", type=float, nargs="+", default=[1.8, 1.6])
     parser.add_argument("--friction", type=float, default=None, help="pin friction [N m s/rad]; default: variant's")
-    parser.add_argument("--sway-gain", type=float, default=SWAY_GAIN)
+    parser.add_argument("--sway-lambda", type=float, default=SWAY_LAMBDA, help="P-I's anti-sway gain [1/s]")
     parser.add_argument("--tcp-gain", type=float, default=None)
     parser.add_argument("--duration", type=float, default=20.0)
+    parser.add_argument("--tip-gains", type=float, nargs=3, default=None, metavar=("LIFT", "TILT", "TELESCOPE"),
+                        help="the baseline's k_p of lift, tilt, telescope")  # fmt: skip
     parser.add_argument("--sweep-friction", type=float, nargs="*", default=None)
-    parser.add_argument("--sweep-sway-gain", type=float, nargs="*", default=None)
+    parser.add_argument("--sweep-sway-lambda", type=float, nargs="*", default=None)
     parser.add_argument("--sweep-tcp-gain", type=float, nargs="*", default=None)
     parser.add_argument("--sweep-tip-gain", type=float, nargs="*", default=None,
                         help="scale factors of the baseline's tip gains")  # fmt: skip
     args = parser.parse_args(argv)
     sweeps = [("friction", args.sweep_friction, ("anti_sway", "baseline")),
-              ("sway_gain", args.sweep_sway_gain, ("anti_sway",)),
+              ("sway_lambda", args.sweep_sway_lambda, ("anti_sway",)),
               ("tcp_gain", args.sweep_tcp_gain, ("anti_sway",)),
               ("tip_gain", args.sweep_tip_gain, ("baseline",))]  # fmt: skip
     sweep = next(((k, v, r) for k, v, r in sweeps if v), ("-", [None], ("anti_sway", "baseline")))
@@ -164,12 +177,13 @@ def main(argv: list[str] | None = None) -> int:
           f"{'overshoot_mm':>12} {'sway_deg':>8}")  # fmt: skip
     for value in values:
         for ramp in args.ramps:
-            kwargs = dict(friction=args.friction, sway_gain=args.sway_gain, tcp_gain=args.tcp_gain,
-                          duration=args.duration, runs=runs)  # fmt: skip
-            if key in ("friction", "sway_gain", "tcp_gain"):
+            tip = dict(zip(("lift", "tilt", "telescope"), args.tip_gains)) if args.tip_gains else dict(TIP_GAINS)
+            kwargs = dict(friction=args.friction, sway_lambda=args.sway_lambda, tcp_gain=args.tcp_gain,
+                          duration=args.duration, runs=runs, tip_gains=tip)  # fmt: skip
+            if key in ("friction", "sway_lambda", "tcp_gain"):
                 kwargs[key] = value
             if key == "tip_gain":
-                kwargs["tip_gains"] = {j: g * value for j, g in TIP_GAINS.items()}
+                kwargs["tip_gains"] = {j: g * value for j, g in tip.items()}
             result = experiment(ramp, **kwargs)
             for name, r in result.items():
                 paper = PAPER.get(ramp, {}).get(name, math.nan)

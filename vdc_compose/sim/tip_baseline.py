@@ -49,7 +49,7 @@ class TipKinematics:
                    and self.model.getJointId(link.joint.name) in chain]  # fmt: skip
         # the pivot of the tool: the first passive joint from the root (its origin is fixed
         # to the arm, whatever the passive joints' angles)
-        self.pivot_joint = (min((self.model.getJointId(self.joint_names[i]) for i in passive)) if passive else None)
+        self.pivot_joint = min(self.model.getJointId(self.joint_names[i]) for i in passive) if passive else None
         self.pivot_name = self.model.names[self.pivot_joint] if passive else None
 
     def _update(self, q: Sequence[float]) -> None:
