@@ -35,7 +35,7 @@ PAPER = {1.8: {"anti_sway": 3.0, "baseline": 7.5}, 1.6: {"anti_sway": 4.0, "base
 
 # P-I's baseline: "well-tuned p-control" of the tip (P-I section 6); gains per joint, the
 # best of the sweep run by ``--sweep-tip-gain`` (see docs/results.md).
-TIP_GAINS = {"lift": 5.0, "tilt": 5.0, "telescope": 10.0}
+TIP_GAINS = {"lift": 2.0, "tilt": 1.0, "telescope": 3.0}
 # P-I's anti-sway gain lambda_61 = lambda_63 = 13 (P-I section 6, eq. 30)
 SWAY_LAMBDA = 13.0
 
@@ -148,6 +148,33 @@ def experiment(ramp: float, friction: float | None = None, sway_lambda: float = 
     return out
 
 
+def plot(result: dict[str, Run], ramp: float, path: Path) -> None:
+    """The gripper's reach against time: the reference and every run, with P-I's 2 % band."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7.0, 3.6), dpi=110)
+    first = next(iter(result.values()))
+    ax.plot(first.time - T0, first.reference, "k-", lw=1.2, label="reference")
+    styles = {"anti_sway": ("--", "anti-sway (VDC)"), "baseline": (":", "P tip control, no anti-sway")}
+    for name, r in result.items():
+        style, label = styles.get(name, ("-.", name))
+        settle = f"{r.settling_s:.2f} s" if math.isfinite(r.settling_s) else "not settled"
+        ax.plot(r.time - T0, r.reach, style, lw=1.6, label=f"{label}: {settle}")
+    goal = first.reference[-1]
+    ax.axhspan(goal - BAND, goal + BAND, color="0.85", label="2 % band")
+    ax.set_xlabel("time from the start of the ramp [s]")
+    ax.set_ylabel("gripper centre of mass, reach x [m]")
+    ax.set_title(f"P-I anti-sway, {ramp:g} s quintic ramp (0.4 m)")
+    ax.set_xlim(-0.5, first.time[-1] - T0)
+    ax.legend(loc="lower right", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
 def _fmt(value: float) -> str:
     return f"{value:6.2f}" if math.isfinite(value) else "   inf"
 
@@ -166,6 +193,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sweep-tcp-gain", type=float, nargs="*", default=None)
     parser.add_argument("--sweep-tip-gain", type=float, nargs="*", default=None,
                         help="scale factors of the baseline's tip gains")  # fmt: skip
+    parser.add_argument("--plot", type=Path, default=None, help="write p1_antisway_<ramp>.png into this folder")
     args = parser.parse_args(argv)
     sweeps = [("friction", args.sweep_friction, ("anti_sway", "baseline")),
               ("sway_lambda", args.sweep_sway_lambda, ("anti_sway",)),
@@ -185,6 +213,8 @@ def main(argv: list[str] | None = None) -> int:
             if key == "tip_gain":
                 kwargs["tip_gains"] = {j: g * value for j, g in tip.items()}
             result = experiment(ramp, **kwargs)
+            if args.plot is not None:
+                plot(result, ramp, args.plot / f"p1_antisway_{str(ramp).replace('.', '_')}s.png")
             for name, r in result.items():
                 paper = PAPER.get(ramp, {}).get(name, math.nan)
                 print(f"{value if value is not None else '-':>10} {ramp:5.2f} {name:>10} {_fmt(r.settling_s):>8} "

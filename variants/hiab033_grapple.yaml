@@ -16,8 +16,16 @@ links:
   - include: modules/links/hiab033_lift_boom.yaml
   - include: modules/links/hiab033_tilt_boom.yaml
   - include: modules/links/hiab033_extension.yaml
+  # Pin friction (plant only; P-I's controller assumes none, Assumption 1, and P-I reports
+  # no value): calibrated so that P-I's baseline, the tuned P tip controller, settles in about
+  # P-I's 7.5 s on the 1.8 s move (P-I Fig. 4). The best-tuned baseline over a friction
+  # sweep settles in 9.5 s at 30 N m s/rad, 8.8 s at 40, 7.0 s at 50, 5.9 s at 90 (docs/results.md,
+  # `python benchmarks/p1_antisway.py`); at 50 the 1.6 s move settles later, 9.4 s (P-I: 10.5 s).
+  # sway_2 is not excited by the vertical-plane move (as in P-I): its value is not calibrated.
   - include: modules/links/hiab033_grapple_link1.yaml
+    joint: {friction: 50.0}   # N m s/rad
   - include: modules/links/hiab033_grapple_link2.yaml
+    joint: {friction: 50.0}   # N m s/rad
 actuators:
   - include: modules/actuators/hiab033_slew_rack_and_pinion.yaml
   - include: modules/actuators/hiab033_lift_cylinder.yaml
