@@ -122,17 +122,21 @@ def sway_gain_parameter(pi_lambda: float, tcp_gain: float) -> float:
 
 def experiment(ramp: float, friction: float | None = None, sway_lambda: float = SWAY_LAMBDA,
                tcp_gain: float | None = None, tip_gains: dict | None = None, duration: float = 20.0,
-               runs: tuple[str, ...] = ("anti_sway", "baseline"),
-               generated: Path = GENERATED) -> dict[str, Run]:  # fmt: skip
+               runs: tuple[str, ...] = ("anti_sway", "baseline"), generated: Path = GENERATED,
+               params: dict[str, float] | None = None) -> dict[str, Run]:  # fmt: skip
     """Both runs of the move of ``ramp`` s on the grapple variant with the given pin friction
     (None: the variant's), P-I's anti-sway gain ``sway_lambda``, the TCP gain (None: the
-    variant's) and the baseline's tip gains."""
+    variant's), further controller ``params`` by manifest name and the baseline's tip gains."""
     from vdc_compose.sim.tip_baseline import TipProportionalController
     from vdc_compose.variant import load_variant
 
     variant = with_pin_friction(load_variant(VARIANT), friction)
     tcp_gain = variant.reference.gain if tcp_gain is None else tcp_gain
-    params = {"references.tcp_gain": tcp_gain, "references.tcp_sway_gain": sway_gain_parameter(sway_lambda, tcp_gain)}
+    params = {
+        "references.tcp_gain": tcp_gain,
+        "references.tcp_sway_gain": sway_gain_parameter(sway_lambda, tcp_gain),
+        **(params or {}),
+    }
     out = {}
     for i, name in enumerate(runs):
         if name == "anti_sway":
@@ -193,6 +197,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sweep-tcp-gain", type=float, nargs="*", default=None)
     parser.add_argument("--sweep-tip-gain", type=float, nargs="*", default=None,
                         help="scale factors of the baseline's tip gains")  # fmt: skip
+    parser.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                        help="a controller parameter by manifest name, e.g. lift_cylinder.force_gain=3e-6")  # fmt: skip
     parser.add_argument("--plot", type=Path, default=None, help="write p1_antisway_<ramp>.png into this folder")
     args = parser.parse_args(argv)
     sweeps = [("friction", args.sweep_friction, ("anti_sway", "baseline")),
@@ -207,7 +213,8 @@ def main(argv: list[str] | None = None) -> int:
         for ramp in args.ramps:
             tip = dict(zip(("lift", "tilt", "telescope"), args.tip_gains)) if args.tip_gains else dict(TIP_GAINS)
             kwargs = dict(friction=args.friction, sway_lambda=args.sway_lambda, tcp_gain=args.tcp_gain,
-                          duration=args.duration, runs=runs, tip_gains=tip)  # fmt: skip
+                          duration=args.duration, runs=runs, tip_gains=tip,
+                          params={k: float(v) for k, v in (p.split("=", 1) for p in args.param)})  # fmt: skip
             if key in ("friction", "sway_lambda", "tcp_gain"):
                 kwargs[key] = value
             if key == "tip_gain":
