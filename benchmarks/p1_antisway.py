@@ -38,6 +38,9 @@ PAPER = {1.8: {"anti_sway": 3.0, "baseline": 7.5}, 1.6: {"anti_sway": 4.0, "base
 TIP_GAINS = {"lift": 2.0, "tilt": 1.0, "telescope": 3.0}
 # P-I's anti-sway gain lambda_61 = lambda_63 = 13 (P-I section 6, eq. 30)
 SWAY_LAMBDA = 13.0
+# The best anti-sway gain of our law on this plant (``--sweep-sway-lambda`` x ``--sweep-tcp-gain``,
+# docs/results.md), run as ``anti_sway_tuned``
+TUNED_LAMBDA, TUNED_TCP_GAIN = 4.0, 1.5
 
 
 class CartesianVdc:
@@ -143,6 +146,12 @@ def experiment(ramp: float, friction: float | None = None, sway_lambda: float = 
 
             def make(q0):
                 return vdc(generated, variant, params)
+        elif name == "anti_sway_tuned":
+            tuned = {**params, "references.tcp_gain": TUNED_TCP_GAIN,
+                     "references.tcp_sway_gain": sway_gain_parameter(TUNED_LAMBDA, TUNED_TCP_GAIN)}  # fmt: skip
+
+            def make(q0, tuned=tuned):
+                return vdc(generated, variant, tuned)
         else:
 
             def make(q0):
@@ -162,7 +171,8 @@ def plot(result: dict[str, Run], ramp: float, path: Path) -> None:
     fig, ax = plt.subplots(figsize=(7.0, 3.6), dpi=110)
     first = next(iter(result.values()))
     ax.plot(first.time - T0, first.reference, "k-", lw=1.2, label="reference")
-    styles = {"anti_sway": ("--", "anti-sway (VDC)"), "baseline": (":", "P tip control, no anti-sway")}
+    styles = {"anti_sway": ("--", "anti-sway, P-I's gain 13"), "anti_sway_tuned": ("-.", "anti-sway, tuned gains"),
+              "baseline": (":", "P tip control, no anti-sway")}  # fmt: skip
     for name, r in result.items():
         style, label = styles.get(name, ("-.", name))
         settle = f"{r.settling_s:.2f} s" if math.isfinite(r.settling_s) else "not settled"
@@ -205,7 +215,8 @@ def main(argv: list[str] | None = None) -> int:
               ("sway_lambda", args.sweep_sway_lambda, ("anti_sway",)),
               ("tcp_gain", args.sweep_tcp_gain, ("anti_sway",)),
               ("tip_gain", args.sweep_tip_gain, ("baseline",))]  # fmt: skip
-    sweep = next(((k, v, r) for k, v, r in sweeps if v), ("-", [None], ("anti_sway", "baseline")))
+    every = ("anti_sway", "anti_sway_tuned", "baseline")
+    sweep = next(((k, v, r) for k, v, r in sweeps if v), ("-", [None], every))
     key, values, runs = sweep
     print(f"{key:>10} {'ramp':>5} {'run':>10} {'settle_s':>8} {'paper_s':>7} {'ratio':>6} "
           f"{'overshoot_mm':>12} {'sway_deg':>8}")  # fmt: skip
@@ -223,7 +234,7 @@ def main(argv: list[str] | None = None) -> int:
             if args.plot is not None:
                 plot(result, ramp, args.plot / f"p1_antisway_{str(ramp).replace('.', '_')}s.png")
             for name, r in result.items():
-                paper = PAPER.get(ramp, {}).get(name, math.nan)
+                paper = PAPER.get(ramp, {}).get(name.removesuffix("_tuned"), math.nan)
                 print(f"{value if value is not None else '-':>10} {ramp:5.2f} {name:>10} {_fmt(r.settling_s):>8} "
                       f"{paper:7.2f} {_fmt(r.settling_s / paper):>6} {r.overshoot_mm:12.1f} "
                       f"{r.sway_peak_deg:8.2f}", flush=True)  # fmt: skip
