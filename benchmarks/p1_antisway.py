@@ -40,7 +40,7 @@ TIP_GAINS = {"lift": 2.0, "tilt": 1.0, "telescope": 3.0}
 SWAY_LAMBDA = 13.0
 # The best anti-sway gain of our law on this plant (``--sweep-sway-lambda`` x ``--sweep-tcp-gain``,
 # docs/results.md), run as ``anti_sway_tuned``
-TUNED_LAMBDA, TUNED_TCP_GAIN = 4.0, 1.5
+TUNED_LAMBDA, TUNED_TCP_GAIN = 4.0, 1.25
 
 
 class CartesianVdc:

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import importlib.util
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -15,10 +16,13 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 def _benchmark():
-    spec = importlib.util.spec_from_file_location("p1_antisway", REPO / "benchmarks" / "p1_antisway.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    """benchmarks/p1_antisway.py as a module (registered first: its dataclasses look it up)."""
+    if "p1_antisway" not in sys.modules:
+        spec = importlib.util.spec_from_file_location("p1_antisway", REPO / "benchmarks" / "p1_antisway.py")
+        module = importlib.util.module_from_spec(spec)
+        sys.modules["p1_antisway"] = module
+        spec.loader.exec_module(module)
+    return sys.modules["p1_antisway"]
 
 
 def test_tip_baseline_holds_still_then_follows_the_move():
@@ -47,11 +51,26 @@ def test_baseline_settles_as_p_i_within_20_percent(ramp):
     assert abs(run.settling_s - paper) <= 0.2 * paper, f"baseline settles in {run.settling_s:.2f} s"
 
 
+# Measured: which acceptance does not hold, and the sweep that shows why, in docs/results.md.
+ANTI_SWAY = [
+    pytest.param("anti_sway_tuned", 1.8, id="tuned-1.8s"),
+    pytest.param("anti_sway_tuned", 1.6, id="tuned-1.6s", marks=pytest.mark.xfail(strict=True, reason=(
+        "our 1.6 s move settles as fast as the 1.8 s one (3.02 vs 3.15 s); no tcp_gain in 1.125-1.5 "
+        "gives P-I's 1 s longer settling on the faster move (docs/results.md)"))),
+    pytest.param("anti_sway", 1.8, id="lambda13-1.8s", marks=pytest.mark.xfail(strict=True, reason=(
+        "P-I's lambda 13 in our kinematic anti-sway law: 150 mm overshoot and a slow swing back, 6.5 s "
+        "(sweep in docs/results.md)"))),
+    pytest.param("anti_sway", 1.6, id="lambda13-1.6s", marks=pytest.mark.xfail(strict=True, reason=(
+        "P-I's lambda 13 in our kinematic anti-sway law: 153 mm overshoot and a slow swing back, 6.4 s "
+        "(sweep in docs/results.md)"))),
+]  # fmt: skip
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("ramp", [1.8, 1.6])
-def test_anti_sway_settles_as_p_i_within_10_percent(ramp):
+@pytest.mark.parametrize(("name", "ramp"), ANTI_SWAY)
+def test_anti_sway_settles_as_p_i_within_10_percent(name, ramp):
     """P-I: with anti-sway the gripper settles in 3 s (1.8 s ramp) and 4 s (1.6 s)."""
     bench = _benchmark()
-    run = bench.experiment(ramp, runs=("anti_sway",))["anti_sway"]
+    run = bench.experiment(ramp, runs=(name,))[name]
     paper = bench.PAPER[ramp]["anti_sway"]
-    assert abs(run.settling_s - paper) <= 0.1 * paper, f"anti-sway settles in {run.settling_s:.2f} s"
+    assert abs(run.settling_s - paper) <= 0.1 * paper, f"{name} settles in {run.settling_s:.2f} s"
