@@ -108,9 +108,9 @@ def start_pose(variant, tcp) -> np.ndarray:
 def move_run(variant, make_controller, ramp: float, duration: float, q0=None, seed: int = 1) -> Run:
     """One run of the move: the controller from rest at the start pose; settling of the reach."""
     from vdc_compose.sim.closed_loop import run
-    from vdc_compose.sim.plant import PlantOptions
     from vdc_compose.sim.kinematics import TcpKinematics
     from vdc_compose.sim.metrics import settling_time
+    from vdc_compose.sim.plant import PlantOptions
     from vdc_compose.sim.plant_choice import arm_plant
     from vdc_compose.sim.trajectories import PointToPoint
 
