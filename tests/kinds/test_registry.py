@@ -79,3 +79,33 @@ def test_every_kind_has_its_docs_line():
     text = (PACKAGE.parent / "docs" / "kinds.md").read_text()
     for kind in KINDS:
         assert f"| `{kind.name}` |" in text, f"docs/kinds.md: no line for {kind.name}"
+
+
+def test_each_kind_schema_lives_in_its_kind_module():
+    """A kind's schema model is defined under ``kinds/``, not in the shared variant parts."""
+    for kind in KINDS:
+        if kind.schema is not None:
+            assert kind.schema.__module__.startswith("vdc_compose.kinds."), (kind.name, kind.schema.__module__)
+
+
+def test_variant_schema_holds_only_kind_independent_models():
+    from pydantic import BaseModel
+
+    from vdc_compose.variant import schema
+
+    models = [value for value in vars(schema).values() if isinstance(value, type) and issubclass(value, BaseModel)]
+    defined = [model for model in models if model.__module__ == schema.__name__]
+    assert defined, "variant/schema.py defines the shared parts"
+    for model in defined:
+        assert "kind" not in model.model_fields, f"{model.__name__} is a kind's model (it has a kind: tag)"
+        assert model not in {kind.schema for kind in KINDS}, f"{model.__name__} is a kind's schema"
+
+
+def test_old_schema_imports_resolve_to_the_kind_modules_classes():
+    """``from vdc_compose.variant.schema import SeriesElasticActuator`` (old code) is the kind's class."""
+    from vdc_compose.variant import schema
+
+    for name, module in schema.MOVED_TO_KINDS.items():
+        assert getattr(schema, name) is getattr(importlib.import_module(f"vdc_compose.kinds.{module}"), name)
+    with pytest.raises(AttributeError):
+        schema.NoSuchModel  # noqa: B018

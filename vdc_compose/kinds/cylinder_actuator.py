@@ -13,6 +13,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import casadi as ca
+from pydantic import Field
 
 from vdc_compose.kinds import adaptation, hydraulic_cylinder
 from vdc_compose.kinds.hydraulic_cylinder import PistonMotion
@@ -33,9 +34,20 @@ from vdc_compose.kinds.model import (
     ref_state,
 )
 from vdc_compose.kinds.protocol import BuildContext, EntryError, Kind, PlantPart
-from vdc_compose.kinds.rigid_link import REFERENCES
+from vdc_compose.kinds.rigid_link import REFERENCES, Link
 from vdc_compose.variant.plausible import range_for, slip_hint
-from vdc_compose.variant.schema import Link
+from vdc_compose.variant.schema import Cylinder, HydraulicControl, Model, Name, Valve
+
+
+class CylinderActuatorBase(Model):
+    """The fields of every valve-controlled cylinder actuator (its transmission kind adds the rest)."""
+
+    name: Name
+    joint: Name = Field(description="the joint this actuator drives")
+    cylinder: Cylinder
+    valve: Valve
+    control: HydraulicControl
+
 
 SHARED_SENSORS = (("p_s", "supply pressure"), ("p_t", "tank pressure"))
 # Physical range of every pressure sensor (Pa): a little vacuum below 0, and up to twice the

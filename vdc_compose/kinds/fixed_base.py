@@ -2,11 +2,21 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 import casadi as ca
+from pydantic import Field
 
 from vdc_compose.kinds.model import Kernel, Param, SubsystemModel, kernel_function, ref_buffer, ref_param
 from vdc_compose.kinds.protocol import Kind
-from vdc_compose.variant.schema import FixedBase
+from vdc_compose.variant.schema import Model, Name, Vec3
+
+
+class FixedBase(Model):
+    kind: Literal["fixed"] = "fixed"
+    name: Name = "base"
+    gravity: Vec3 = Field((0.0, 0.0, -9.81), description="gravitational acceleration, base frame [m/s^2]")
+
 
 KINEMATIC_BUFFERS = (("V", 6), ("V_r", 6), ("dV_r", 6), ("g_up", 3))
 

@@ -8,8 +8,10 @@ exactly as for a fixed base. Gravity is rotated into the base frame with the pos
 from __future__ import annotations
 
 import math
+from typing import Literal
 
 import casadi as ca
+from pydantic import Field, field_validator
 
 from vdc_compose.kinds.fixed_base import KINEMATIC_BUFFERS
 from vdc_compose.kinds.model import (
@@ -24,7 +26,32 @@ from vdc_compose.kinds.model import (
 )
 from vdc_compose.kinds.protocol import Kind
 from vdc_compose.symbolic.spatial import rot_rpy
-from vdc_compose.variant.schema import FloatingBase
+from vdc_compose.variant.schema import Model, Name, Vec3
+
+BASE_SIGNAL_GROUPS = ("velocity", "acceleration", "pose")
+
+
+class FloatingBase(Model):
+    """A 6-DOF moving platform whose motion comes in as sensor estimates (IMU), thesis
+    section 3.2.1 / P-III: ``v_base.*``, ``dv_base.*`` in the base frame and ``pose_base.*``
+    (position and roll-pitch-yaw in the inertial frame). The base cut has ``V_r = V``."""
+
+    kind: Literal["floating"]
+    name: Name = "base"
+    gravity: Vec3 = Field((0.0, 0.0, -9.81), description="gravitational acceleration, inertial frame [m/s^2]")
+    signals: tuple[Literal["velocity", "acceleration", "pose"], ...] = Field(
+        description="estimate groups the platform provides: velocity, acceleration and pose (all needed)"
+    )
+
+    @field_validator("signals")
+    @classmethod
+    def _all_groups(cls, signals):
+        missing = [g for g in BASE_SIGNAL_GROUPS if g not in signals]
+        if missing:
+            raise ValueError(f"a floating base needs its {', '.join(missing)} estimate signals "
+                             f"(v_base.*, dv_base.*, pose_base.*); add them to 'signals'")  # fmt: skip
+        return signals
+
 
 VELOCITY = ("vx", "vy", "vz", "wx", "wy", "wz")
 POSE = ("x", "y", "z", "roll", "pitch", "yaw")

@@ -2,14 +2,32 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 import casadi as ca
+from pydantic import Field
 
 from vdc_compose.kinds import cylinder_actuator
-from vdc_compose.kinds.cylinder_actuator import Transmission
+from vdc_compose.kinds.backlash import BacklashInverse
+from vdc_compose.kinds.cylinder_actuator import CylinderActuatorBase, Transmission
 from vdc_compose.kinds.hydraulic_cylinder import PistonMotion
 from vdc_compose.kinds.model import POSITIVE, Param
 from vdc_compose.kinds.protocol import EntryError
-from vdc_compose.variant.schema import HelicalRotaryActuator
+from vdc_compose.variant.schema import Positive
+
+
+class HelicalRotaryActuator(CylinderActuatorBase):
+    """Revolute joint driven by a helical-gear hydraulic rotary actuator (P-IV): a symmetric
+    piston whose axial travel a helical spline turns into shaft rotation.
+
+    ``xdot_c = u qdot`` (P-IV eqs. 12-14, 34-36) and ``f_cr = tau_r / u`` (eqs. 27-29,
+    55-57), i.e. output torque = piston force x u with ``u = lead / (2 pi)``; zero angle
+    at mid-stroke. Gear friction is carried by the piston friction model (adapted).
+    """
+
+    kind: Literal["helical_rotary"]
+    gear_ratio: Positive = Field(description="u_i = helix lead / (2 pi): piston travel per output angle [m/rad]")
+    backlash: BacklashInverse | None = Field(None, description="adaptive backlash inverse (P-IV sec. 4.5)")
 
 
 def params(act: HelicalRotaryActuator) -> list[Param]:

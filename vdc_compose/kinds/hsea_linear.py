@@ -27,8 +27,15 @@ from vdc_compose.kinds.model import (
     ref_state,
 )
 from vdc_compose.kinds.protocol import BuildContext, EntryError, Kind
-from vdc_compose.kinds.series_elastic import SPRING, SPRING_RATE_LIMIT, compression_range, spring_force, spring_values
-from vdc_compose.variant.schema import Link, SeriesElasticActuator
+from vdc_compose.kinds.rigid_link import Link
+from vdc_compose.kinds.series_elastic import (
+    SPRING,
+    SPRING_RATE_LIMIT,
+    SeriesElasticActuator,
+    compression_range,
+    spring_force,
+    spring_values,
+)
 
 NO_CERTIFICATE = ("no stability certificate (linear P-V design): the linear full-state feedback of P-V "
                   "eq. 13 with the position-based impedance controller of eqs. 17-23 is tuned on a "

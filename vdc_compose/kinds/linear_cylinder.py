@@ -2,13 +2,23 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 import casadi as ca
+from pydantic import Field
 
 from vdc_compose.kinds import cylinder_actuator
-from vdc_compose.kinds.cylinder_actuator import Transmission
+from vdc_compose.kinds.cylinder_actuator import CylinderActuatorBase, Transmission
 from vdc_compose.kinds.hydraulic_cylinder import PistonMotion
 from vdc_compose.kinds.model import Param
-from vdc_compose.variant.schema import LinearCylinderActuator
+from vdc_compose.variant.schema import Real
+
+
+class LinearCylinderActuator(CylinderActuatorBase):
+    """Prismatic joint driven directly by a cylinder (x = joint coordinate + offset)."""
+
+    kind: Literal["linear_cylinder"]
+    offset: Real = Field(0.0, description="piston position x at joint coordinate 0 [m]")
 
 
 def params(act: LinearCylinderActuator) -> list[Param]:

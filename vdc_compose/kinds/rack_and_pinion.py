@@ -5,14 +5,27 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 import casadi as ca
+from pydantic import Field
 
 from vdc_compose.kinds import cylinder_actuator
-from vdc_compose.kinds.cylinder_actuator import Transmission
+from vdc_compose.kinds.backlash import BacklashInverse
+from vdc_compose.kinds.cylinder_actuator import CylinderActuatorBase, Transmission
 from vdc_compose.kinds.hydraulic_cylinder import PistonMotion
 from vdc_compose.kinds.model import NONNEGATIVE, POSITIVE, Param
 from vdc_compose.kinds.protocol import EntryError
-from vdc_compose.variant.schema import RackAndPinionActuator
+from vdc_compose.variant.schema import NonNegative, Positive
+
+
+class RackAndPinionActuator(CylinderActuatorBase):
+    """Revolute joint driven by a rack-and-pinion with a hydraulic rack (P-II)."""
+
+    kind: Literal["rack_and_pinion"]
+    gear_ratio: Positive = Field(description="u_p: rack travel per pinion angle [m/rad]")
+    rack_mass: NonNegative = Field(0.0, description="moving rack + piston mass [kg]")
+    backlash: BacklashInverse | None = Field(None, description="adaptive backlash inverse (P-II)")
 
 
 def params(act: RackAndPinionActuator) -> list[Param]:

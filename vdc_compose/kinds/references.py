@@ -8,7 +8,10 @@ different law (Cartesian, anti-sway) changes this file only, never a link's kern
 
 from __future__ import annotations
 
+from typing import Literal
+
 import casadi as ca
+from pydantic import Field
 
 from vdc_compose.kinds import adaptation
 from vdc_compose.kinds.model import (
@@ -30,14 +33,58 @@ from vdc_compose.kinds.model import (
     ref_signal,
 )
 from vdc_compose.kinds.protocol import BuildContext, EntryError, Kind
-from vdc_compose.kinds.rigid_link import REFERENCES, joint_transform, joint_units
+from vdc_compose.kinds.rigid_link import REFERENCES, Link, joint_transform, joint_units
 from vdc_compose.symbolic.spatial import rot_rpy, skew
-from vdc_compose.variant.schema import (
-    CartesianPoseReference,
-    CartesianTcpReference,
-    JointSpaceReference,
-    Link,
-)
+from vdc_compose.variant.schema import Model, Name, Positive, Vec3
+
+
+class JointSpaceReference(Model):
+    """Every joint follows its own reference ``q_d.<joint>`` (VDC_NOTES section 3)."""
+
+    kind: Literal["joint_space"] = "joint_space"
+
+
+class CartesianTcpReference(Model):
+    """The tool-centre point follows ``x_d.tcp.*``; the joints on its path get
+    ``qdot_r = J_W^+ (xdot_d + Lambda (x_d - x))``, ``J_W^+ = W^-1 J^T (J W^-1 J^T)^-1``
+    (P-I eqs. 27-29). Joints off the path keep joint-space references."""
+
+    kind: Literal["cartesian_tcp"]
+    tcp_link: Name = Field(
+        description="link (or the tool object) that carries the tool-centre point; passive joints on "
+        "its path get the anti-sway required velocity qdot_r = lambda (0 - q) of P-I eq. 30"
+    )
+    tcp_offset: Vec3 = Field((0.0, 0.0, 0.0), description="TCP in the frame of tcp_link [m]")
+    gain: Positive = Field(6.0, description="Lambda of the Cartesian position feedback [1/s]")
+    weights: dict[Name, Positive] = Field(
+        default_factory=dict, description="joint name -> weight in W (default 1); heavier moves less"
+    )
+    singularity_floor: Positive = Field(
+        1.0e-8, description="smallest det(J W^-1 J^T) used in the inverse [m^6]"
+    )
+    sway_gain: Positive = Field(
+        13.0, description="anti-sway lambda of P-I eq. 30 (lambda_61 = lambda_63 = 13) for passive joints "
+        "on the TCP path, on the tool's horizontal offset from the vertical through the first one [1/s]"
+    )
+
+
+class CartesianPoseReference(Model):
+    """6-DOF tool pose: position ``x_d.tcp.*`` and orientation ``rpy_d.tcp.*`` with the desired
+    angular velocity ``w_d.tcp.*`` (base frame). ``xdot_r = xdot_d + Lambda (x_d - x)``,
+    ``w_r = w_d + Lambda_o e_o`` with ``e_o = vee(R_d R^T - R R_d^T) / 2`` (sin of the error
+    angle times its axis), and ``qdot_r = J^-1 [xdot_r; w_r]`` over exactly six actuated
+    joints (arm 3 + wrist 3: square). An extension of P-I eqs. 27-29 to orientation; P-IV
+    itself commands the wrist in joint space."""
+
+    kind: Literal["cartesian_pose"]
+    tcp_link: Name = Field(description="link (or the tool object) that carries the TCP frame")
+    tcp_offset: Vec3 = Field((0.0, 0.0, 0.0), description="TCP in the frame of tcp_link [m]")
+    gain: Positive = Field(6.0, description="Lambda of the position feedback [1/s]")
+    orientation_gain: Positive = Field(6.0, description="Lambda_o of the orientation feedback [1/s]")
+    singularity_floor: Positive = Field(
+        1.0e-4, description="|det J| below which the inverse is damped and the status bit set [m^3]"
+    )
+
 
 AXES = ("x", "y", "z")
 

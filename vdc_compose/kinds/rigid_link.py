@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import casadi as ca
 import numpy as np
+from pydantic import Field
 
 from vdc_compose.kinds import adaptation, passive_chain
 from vdc_compose.kinds.fixed_base import KINEMATIC_BUFFERS
@@ -48,7 +49,17 @@ from vdc_compose.symbolic.spatial import (
     rot_z,
     velocity_to_child,
 )
-from vdc_compose.variant.schema import Link
+from vdc_compose.variant.schema import Inertial, Joint, LinkControl, Model, Name
+
+
+class Link(Model):
+    """A rigid body hung on a joint from its parent (the base or another link)."""
+
+    name: Name
+    parent: Name = Field(description="name of the parent link, or of the base")
+    joint: Joint
+    inertial: Inertial
+    control: LinkControl = LinkControl()
 
 REFERENCES = REFERENCES_SUBSYSTEM  # owner of the required joint velocities (references.py); a reserved name
 
@@ -422,6 +433,7 @@ def joint_cut_identity(ctx, cut):
     else:
         name = f"cut {cut.name}: e^T U (F_r - F) = p[{cut.name}] - port[port_{cut.joint}]"
     return Identity(name, fn, ctx.sampler(free, child))
+
 
 def _wired_to_measured_velocity(ctx, link: str) -> bool:
     kernel = next(k for k in ctx.model(link).kernels if k.role == "forward")

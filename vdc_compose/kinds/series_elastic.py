@@ -27,10 +27,13 @@ port[load]`` up to the term of the changing stiffness (listed as an assumption).
 
 from __future__ import annotations
 
+from typing import Literal
+
 import casadi as ca
+from pydantic import Field, model_validator
 
 from vdc_compose.kinds import adaptation, cylinder_actuator, hydraulic_cylinder
-from vdc_compose.kinds.cylinder_actuator import _adapt_kernel
+from vdc_compose.kinds.cylinder_actuator import CylinderActuatorBase, _adapt_kernel
 from vdc_compose.kinds.model import (
     NONNEGATIVE,
     POSITIVE,
@@ -50,8 +53,92 @@ from vdc_compose.kinds.model import (
     ref_state,
 )
 from vdc_compose.kinds.protocol import BuildContext, ExtraNode, Kind
-from vdc_compose.kinds.rigid_link import REFERENCES
-from vdc_compose.variant.schema import Link, SeriesElasticActuator, SeriesSpring
+from vdc_compose.kinds.rigid_link import REFERENCES, Link
+from vdc_compose.variant.schema import Flag, HydraulicControl, Model, NonNegative, Positive, Real
+
+
+class SeriesSpring(Model):
+    """Spring of a hydraulic series elastic actuator with a pretension zone (P-VI eqs. 33-34):
+    slope ``k_inner`` for ``|x_sp| <= pretension``, ``k_outer`` beyond, continuous force,
+    smooth switches ``eta(x) = (tanh((x - x_o)/c) + 1)/2``."""
+
+    k_inner: Positive = Field(1.0e6, description="stiffness inside the pretension zone (1000 N/mm, P-VI) [N/m]")
+    k_outer: Positive = Field(5.0e5, description="stiffness beyond the pretension zone (500 N/mm, P-VI) [N/m]")
+    pretension: Positive = Field(
+        0.005, description="half-width x_pr of the pretension zone [m] (not printed in P-V/P-VI; our choice)"
+    )
+    switch_width: Positive = Field(2.0e-4, description="c_eta of the smooth switch (P-VI eq. 34) [m]")
+    switch_offset: NonNegative = Field(0.0, description="x_o of the smooth switch (P-VI eq. 34) [m]")
+    range: Positive = Field(0.015, description="measuring range of the compression sensor (MTS, P-VI) [m]")
+
+    @model_validator(mode="after")
+    def _zone(self) -> SeriesSpring:
+        if not self.pretension < self.range:
+            raise ValueError(f"pretension zone inverted: pretension ({self.pretension} m) must lie inside the "
+                             f"compression range ({self.range} m)")  # fmt: skip
+        if not self.switch_width < self.pretension:
+            raise ValueError(f"switch_width ({self.switch_width} m) must be narrower than the pretension zone "
+                             f"({self.pretension} m)")  # fmt: skip
+        return self
+
+
+class Impedance(Model):
+    """Target impedance in required-velocity form (P-VI eq. 37):
+    ``xdot_r = xdot_dl + D_x (x_dl - x_l) + D_d (f_d - f_e)``, ``D_d = 1/K_d``, ``D_x = K_x/K_d``
+    (eqs. 38-39). P-VI prints D_x = 5e-5 and D_d = 1.75; by units (D_x [1/s] multiplies a
+    position error, D_d [m/(N s)] a force error) and by eqs. 38-39 they are swapped: a 1 kN
+    force error times 1.75 m/(N s) would ask for 1750 m/s. Defaults: D_x = 1.75, D_d = 5e-5."""
+
+    stiffness_gain: Positive = Field(1.75, description="D_x = K_x / K_d [1/s]")
+    force_gain: NonNegative = Field(5.0e-5, description="D_d = 1 / K_d [m/(N s)]; 0 = no impedance")
+    desired_force: Real = Field(0.0, description="f_d, force the load should exert on the environment [N]")
+
+
+class SeriesElasticControl(HydraulicControl):
+    """Inner VDC loop of the HSEA: the cylinder law (P-II eq. 38) plus the spring and piston."""
+
+    spring_gain: Positive = Field(
+        30.0, description="lambda_s of xdot_cr = xdot_lr + (fdot_sr + lambda_s (f_sr - f_s)) / k(x_sp) [1/s]"
+    )
+    piston_velocity_gain: Positive = Field(200.0, description="K_p of the piston body's required force [N s/m]")
+
+
+class LinearHseaControl(Model):
+    """P-V linear full-state feedback (eq. 13) with the position-based impedance controller
+    (eqs. 17-23): ``u = K1 (x_ref - x_l) + K2 (x_ref - x_c) - K3 xdot_l - K4 xdot_c - K5 p_l``,
+    ``x_ref = x_r - x_e``, ``M_d xddot_e + B_d xdot_e + K_d x_e = f_e - f_r``."""
+
+    position_gain_load: NonNegative = Field(4.0, description="K1 on the load position error [1/m]")
+    position_gain_cylinder: NonNegative = Field(
+        3.0, description="K2 on the cylinder position error [1/m] (6 oscillates near the retracted end)"
+    )
+    velocity_gain_load: NonNegative = Field(0.0, description="K3 on the load velocity [s/m]")
+    velocity_gain_cylinder: NonNegative = Field(0.05, description="K4 on the cylinder velocity [s/m]")
+    pressure_gain: NonNegative = Field(1.0e-8, description="K5 on the load pressure p_l [1/Pa]")
+    contact_stiffness: Positive = Field(5.0e5, description="K_d of eq. 20 (the spring stiffness, P-V) [N/m]")
+    contact_frequency_hz: Positive = Field(7.95, description="omega_n / 2 pi of eq. 21 (P-V: 7.95 Hz) [Hz]")
+    contact_damping: Positive = Field(1.0, description="zeta of eq. 22 [1]")
+    desired_force: Real = Field(0.0, description="f_r of eq. 19 (P-V: 0) [N]")
+    impedance: Flag = Field(True, description="position-based impedance outer loop on (x_e = 0 when off)")
+
+
+class SeriesElasticActuator(CylinderActuatorBase):
+    """Hydraulic series elastic actuator (P-V, P-VI): cylinder -> piston (mass) -> spring with
+    a pretension zone -> load on a prismatic joint; piston position ``x_c = offset + q + x_sp``.
+    Sensors: the load joint ``q``, ``dq``, spring compression ``x_sp.<name>``, ``dx_sp.<name>``."""
+
+    kind: Literal["series_elastic_cylinder"]
+    offset: Real = Field(0.0, description="piston position x_c at load coordinate 0 and no compression [m]")
+    piston_mass: Positive = Field(2.0, description="moving piston + rod mass (P-V Table 1: 2 kg) [kg]")
+    spring: SeriesSpring = SeriesSpring()
+    control: SeriesElasticControl
+    impedance: Impedance = Impedance()
+    environment: Literal["free_space", "passive_contact"] = Field(
+        "passive_contact", description="the load's environment cut: free_space (^G F = 0) or passive_contact "
+        "(a boundary taken as an assumption in the certificate)"
+    )
+    linear: LinearHseaControl = LinearHseaControl()
+
 
 SPRING_NAMES = ("k_inner", "k_outer", "pretension", "switch_width", "switch_offset")
 ASSUMPTION_CONTACT = (

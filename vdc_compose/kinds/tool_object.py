@@ -9,8 +9,11 @@ lumped into theta; the force pass ``^O F_r = ^O F*_r + ^O U_G ^G F_r`` (P-I eq. 
 
 from __future__ import annotations
 
+from typing import Literal
+
 import casadi as ca
 import numpy as np
+from pydantic import Field
 
 from vdc_compose.kinds import adaptation
 from vdc_compose.kinds.fixed_base import KINEMATIC_BUFFERS
@@ -31,7 +34,41 @@ from vdc_compose.kinds.protocol import Kind
 from vdc_compose.kinds.rigid_link import _adapt_kernel, _kernel
 from vdc_compose.symbolic.rigid_body import INERTIAL_PARAMETER_NAMES, N_INERTIAL, inertial_parameters, regressor
 from vdc_compose.symbolic.spatial import force_to_parent, rot_rpy, velocity_to_child
-from vdc_compose.variant.schema import Tool
+from vdc_compose.variant.schema import Inertial, LinkControl, Model, Name, NonNegative, Origin, Vec3
+
+
+class Payload(Model):
+    """A load carried by the tool object, rigidly: a point mass by default."""
+
+    mass: NonNegative = Field(0.0, description="payload mass [kg]")
+    com: Vec3 = Field((0.0, 0.0, 0.0), description="payload centre of mass in the tool frame [m]")
+
+
+class Tool(Model):
+    """The tool object at the end of a chain (P-I object 4): a rigid body fixed to its parent
+    link, with an environment cut {G}. In free space ``^G F_r = ^G F = 0`` (P-I eqs. 19, 39)."""
+
+    name: Name
+    parent: Name = Field(description="the link the tool hangs from")
+    origin: Origin = Field(Origin(), description="fixed placement of the tool frame in the parent frame")
+    inertial: Inertial
+    payload: Payload = Payload()
+    environment: Literal["free_space"] = Field(
+        "free_space", description="the environment cut {G}: free_space (no contact, ^G F = 0)"
+    )
+    control: LinkControl = LinkControl()
+
+    def total_inertial(self) -> tuple[float, tuple[float, float, float], tuple]:
+        """Mass, centre of mass and inertia about it of tool + payload (parallel axes)."""
+        m1, m2 = self.inertial.mass, self.payload.mass
+        c1, c2 = np.array(self.inertial.com), np.array(self.payload.com)
+        mass = m1 + m2
+        com = (m1 * c1 + m2 * c2) / mass
+        inertia = np.array(self.inertial.inertia, dtype=float)
+        for m, c in ((m1, c1), (m2, c2)):
+            d = c - com
+            inertia = inertia + m * (d @ d * np.eye(3) - np.outer(d, d))
+        return mass, tuple(float(v) for v in com), tuple(tuple(float(v) for v in row) for row in inertia)
 
 
 def environment_force(tool: Tool) -> ca.SX:

@@ -7,15 +7,35 @@ written once (``pin_distance``) for the controller, the SOG check and both plant
 from __future__ import annotations
 
 import math
+from typing import Literal
 
 import casadi as ca
+from pydantic import Field
 
 from vdc_compose.kinds import cylinder_actuator
-from vdc_compose.kinds.cylinder_actuator import Transmission
+from vdc_compose.kinds.cylinder_actuator import CylinderActuatorBase, Transmission
 from vdc_compose.kinds.hydraulic_cylinder import PistonMotion
 from vdc_compose.kinds.model import POSITIVE, SIGN, Param
 from vdc_compose.kinds.protocol import PYTHON_MATH, EntryError
-from vdc_compose.variant.schema import TriangleCylinderActuator
+from vdc_compose.variant.schema import Model, Positive, Real
+
+
+class TriangleMount(Model):
+    """Cylinder between two pins at distances a and b from the joint axis.
+
+    ``L(q) = sqrt(a^2 + b^2 - 2 a b cos(q + phi0))`` (VDC_NOTES section 6).
+    """
+
+    a: Positive = Field(description="joint axis to the cylinder's base pin [m]")
+    b: Positive = Field(description="joint axis to the cylinder's rod pin [m]")
+    phi0: Real = Field(description="angle between the two pin arms at q = 0 [rad]")
+
+
+class TriangleCylinderActuator(CylinderActuatorBase):
+    """Revolute joint driven by a cylinder through a triangle mechanism (lift, tilt)."""
+
+    kind: Literal["triangle_cylinder"]
+    mount: TriangleMount
 
 
 def pin_distance(a, b, angle, lib, floor=None):

@@ -13,10 +13,9 @@ from typing import Literal
 
 from vdc_compose.kinds.protocol import EntryError
 from vdc_compose.kinds.registry import controller_kind, kind_named, kind_of
-from vdc_compose.variant.format import Variant
+from vdc_compose.variant.format import Link, Variant
 from vdc_compose.variant.loader import format_path, variant_error
 from vdc_compose.variant.plausible import range_for, slip_hint
-from vdc_compose.variant.schema import Link
 
 
 @dataclass(frozen=True)

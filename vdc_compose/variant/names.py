@@ -13,8 +13,8 @@ import keyword
 
 from vdc_compose.kinds.model import REFERENCES_SUBSYSTEM
 from vdc_compose.kinds.protocol import EntryError
+from vdc_compose.kinds.series_elastic import SeriesElasticActuator
 from vdc_compose.variant.format import Variant
-from vdc_compose.variant.schema import SeriesElasticActuator
 
 # C99 and C11 keywords (C23's lower-case ones too) and common compiler keywords: a name is
 # a struct member or a whole identifier somewhere in the C.
