@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from conftest import VARIANTS
 
-from vdc_compose.kinds.references import backlash_inverse
+from vdc_compose.kinds.backlash import backlash_inverse
 from vdc_compose.pipeline import derive_variant
 
 BACKLASH = VARIANTS / "hiab033_backlash.yaml"

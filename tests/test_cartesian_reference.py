@@ -98,7 +98,7 @@ def test_telescope_joint_space_matches_rnea(tmp_path):
     from vdc_compose.codegen.emit import emit
     from vdc_compose.codegen.writer import write_folder_atomically
     from vdc_compose.derive import derive
-    from vdc_compose.kinds.references import JointSpaceReference
+    from vdc_compose.kinds.references.joint_space import JointSpaceReference
     from vdc_compose.sog import build_sog
     from vdc_compose.urdf import to_urdf
     from vdc_compose.variant import load_variant

@@ -159,7 +159,7 @@ def test_anti_sway_is_zero_when_the_grapple_hangs_still(derivation):
 def test_anti_sway_moves_the_tip_towards_the_swinging_load(derivation):
     """Load swung ahead in the boom plane: the arm's required motion carries the tip after
     it (tip velocity along the load's horizontal offset), at the gain of P-I eq. 30."""
-    from vdc_compose.kinds.references import tcp_position  # noqa: F401  (documented helper)
+    from vdc_compose.kinds.references.tcp import tcp_position  # noqa: F401  (documented helper)
 
     names, q = _joint_positions(derivation)
     q = _hanging(q)

@@ -82,7 +82,7 @@ def derive(sog: SOG) -> Derivation:
     models = {node.name: located(variant, kinds[node.name].build, node.model, ctx) for node in sog.nodes}
     for kind in dict.fromkeys(kinds.values()):  # cross-node wiring (passive chains), once per kind
         if kind.finish is not None:
-            located(variant, kind.finish, models, ctx)
+            models = {**models, **located(variant, kind.finish, models, ctx)}
     reference_model = located(variant, reference_kind.build, variant.reference, ctx)
 
     def role(name: str) -> list[SubsystemModel]:

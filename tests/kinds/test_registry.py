@@ -109,3 +109,21 @@ def test_old_schema_imports_resolve_to_the_kind_modules_classes():
         assert getattr(schema, name) is getattr(importlib.import_module(f"vdc_compose.kinds.{module}"), name)
     with pytest.raises(AttributeError):
         schema.NoSuchModel  # noqa: B018
+
+
+def test_subsystem_models_are_frozen():
+    """A kind's model cannot be changed after its build: other stages make new ones (``replace``)."""
+    import dataclasses
+
+    from vdc_compose.kinds.model import ModelBuilder, Param, SubsystemModel
+
+    builder = ModelBuilder("a", "rigid_link")
+    builder.params.append(Param("p", (1.0,), "1", "a parameter"))
+    model = builder.freeze()
+    assert isinstance(model, SubsystemModel) and isinstance(model.params, tuple) and isinstance(model.kernels, tuple)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        model.params = ()
+    with pytest.raises(AttributeError):
+        model.params.append(Param("q", (1.0,), "1", "another"))
+    renamed = model.replace(name="b")
+    assert (renamed.name, model.name, renamed.params) == ("b", "a", model.params)

@@ -19,6 +19,7 @@ from vdc_compose.kinds import adaptation, hydraulic_cylinder
 from vdc_compose.kinds.hydraulic_cylinder import PistonMotion
 from vdc_compose.kinds.model import (
     Kernel,
+    ModelBuilder,
     OutputCopy,
     Param,
     Ref,
@@ -175,7 +176,7 @@ def check_direct_stroke(variant, k: int, actuator, link) -> None:
 def build(actuator, link: Link, prefix: str, dt: float, filter_hz: float,
           transmission: Transmission) -> SubsystemModel:  # fmt: skip
     name, joint = actuator.name, actuator.joint
-    model = SubsystemModel(name, actuator.kind)
+    model = ModelBuilder(name, actuator.kind)
     model.params += transmission.params(actuator)
     model.params += hydraulic_cylinder.parameters(actuator.cylinder, actuator.valve, actuator.control, dt, filter_hz)
     model.state += [
@@ -251,7 +252,7 @@ def build(actuator, link: Link, prefix: str, dt: float, filter_hz: float,
         model.outputs.append(OutputCopy(
             Signal(f"theta_hat.{name}.{pname}", "1/Pa, m^2", f"adapted cylinder {pname}"),
             ref_buffer(name, "cylinder_next", 3), i))  # fmt: skip
-    return model
+    return model.freeze()
 
 
 # -- stability ledger (P-II eqs. 74-75; VDC_NOTES sections 5, 6) -----------------------

@@ -7,7 +7,7 @@ from typing import Literal
 import casadi as ca
 from pydantic import Field
 
-from vdc_compose.kinds.model import Kernel, Param, SubsystemModel, kernel_function, ref_buffer, ref_param
+from vdc_compose.kinds.model import Kernel, ModelBuilder, Param, SubsystemModel, kernel_function, ref_buffer, ref_param
 from vdc_compose.kinds.protocol import Kind
 from vdc_compose.variant.schema import Model, Name, Vec3
 
@@ -31,7 +31,7 @@ def build(base: FixedBase, prefix: str) -> SubsystemModel:
         ["gravity"],
         [name for name, _ in KINEMATIC_BUFFERS],
     )
-    model = SubsystemModel(base.name, "fixed_base")
+    model = ModelBuilder(base.name, "fixed_base")
     model.params.append(
         Param("gravity", tuple(base.gravity), "m/s^2", "gravitational acceleration, base frame")
     )
@@ -43,7 +43,7 @@ def build(base: FixedBase, prefix: str) -> SubsystemModel:
             tuple(ref_buffer(base.name, name, size) for name, size in KINEMATIC_BUFFERS),
         )
     )
-    return model
+    return model.freeze()
 
 
 def ledger(ctx, node):

@@ -16,6 +16,7 @@ from pydantic import Field, field_validator
 from vdc_compose.kinds.fixed_base import KINEMATIC_BUFFERS
 from vdc_compose.kinds.model import (
     Kernel,
+    ModelBuilder,
     Param,
     Signal,
     SubsystemModel,
@@ -66,7 +67,7 @@ PLAUSIBLE_POSE = (1.0e5, 1.0e5, 1.0e5, math.pi / 2, math.pi / 2, 1.0e3)  # m; ro
 
 def build(base: FloatingBase, prefix: str) -> SubsystemModel:
     name = base.name
-    model = SubsystemModel(name, "floating_base")
+    model = ModelBuilder(name, "floating_base")
     model.params.append(Param("gravity", tuple(base.gravity), "m/s^2", "gravitational acceleration, inertial frame"))
     units_v = ("m/s",) * 3 + ("rad/s",) * 3
     units_a = ("m/s^2",) * 3 + ("rad/s^2",) * 3
@@ -98,7 +99,7 @@ def build(base: FloatingBase, prefix: str) -> SubsystemModel:
         (ref_buffer(name, "velocity", 6), ref_buffer(name, "acceleration", 6), ref_buffer(name, "pose", 6),
          ref_param(name, "gravity", 3)),
         tuple(ref_buffer(name, n, size) for n, size in KINEMATIC_BUFFERS)))  # fmt: skip
-    return model
+    return model.freeze()
 
 
 def ledger(ctx, node):

@@ -13,6 +13,7 @@ from vdc_compose.kinds.model import (
     POSITIVE,
     SWITCH,
     Kernel,
+    ModelBuilder,
     OutputCopy,
     Param,
     Signal,
@@ -58,7 +59,7 @@ def build_linear(actuator: SeriesElasticActuator, link: Link, prefix: str, dt: f
     the load pressure of the asymmetric cylinder (P-V assumes a symmetric one).
     """
     name, joint, spec = actuator.name, actuator.joint, actuator.linear
-    model = SubsystemModel(name, "hsea_linear")
+    model = ModelBuilder(name, "hsea_linear")
     omega = 2 * math.pi * spec.contact_frequency_hz
     mass_d = spec.contact_stiffness / omega**2  # P-V eq. 21
     damping_d = spec.contact_damping * 2 * math.sqrt(spec.contact_stiffness * mass_d)  # P-V eq. 22
@@ -133,7 +134,7 @@ def build_linear(actuator: SeriesElasticActuator, link: Link, prefix: str, dt: f
         OutputCopy(Signal(f"f_e.{joint}", "N", f"contact force of joint {joint} estimated from the spring "
                           "compression (P-VI eq. 33)"), ref_buffer(name, "f_e")),
     ]  # fmt: skip
-    return model
+    return model.freeze()
 
 
 def _build(variant, ctx: BuildContext) -> SubsystemModel:

@@ -127,8 +127,7 @@ def build(actuator: HydraulicMotorActuator, ctx: BuildContext) -> SubsystemModel
         "cylinder", (1.0 / m.bulk_modulus, flow_area(m), flow_area(m)), actuator.control.cylinder_adaptation,
         ctx.dt, "1/Pa, m^3/rad", "motor parameters [1/beta, D/eta_v, D/eta_v] (flow per radian)")  # fmt: skip
     replaced = {p.name: p for p in flow}
-    model.params = [replaced.get(p.name, p) for p in model.params]
-    return model
+    return model.replace(params=tuple(replaced.get(p.name, p) for p in model.params))
 
 
 def ledger(ctx, node):

@@ -9,13 +9,14 @@ a particular kind.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Literal
 
 import casadi as ca
 
 # The subsystem that owns the reference laws and the required joint velocities they write
-# (kinds/references.py); a name variants may not use (variant/names.py).
+# (kinds/references/); a name variants may not use (variant/names.py).
 REFERENCES_SUBSYSTEM = "references"
 
 # "adaptive" reads the adapted estimate ``state.<field>_hat`` when the 0/1 parameter
@@ -164,9 +165,52 @@ class Copy:
     source_index: int = 0
 
 
-@dataclass
+# The parts of a subsystem's contribution, in field order (SubsystemModel and ModelBuilder).
+PARTS = ("params", "state", "sensors", "references", "outputs", "kernels", "flags", "commits", "gathers", "scatters")
+
+
+@dataclass(frozen=True)
 class SubsystemModel:
-    """Everything one subsystem contributes to the generated controller."""
+    """Everything one subsystem contributes to the generated controller (immutable: a stage
+    that changes a model makes a new one with ``replace``)."""
+
+    name: str
+    kind: str
+    params: tuple[Param, ...] = ()
+    state: tuple[StateVar, ...] = ()
+    sensors: tuple[Signal, ...] = ()
+    references: tuple[Signal, ...] = ()
+    outputs: tuple[OutputCopy, ...] = ()
+    kernels: tuple[Kernel, ...] = ()
+    flags: tuple[StatusFlag, ...] = ()
+    commits: tuple[StateCommit, ...] = ()
+    gathers: tuple[tuple[Ref, tuple[Ref, ...]], ...] = ()  # before its kernels
+    scatters: tuple[tuple[Ref, Ref, int], ...] = ()  # after its kernels
+
+    def __post_init__(self) -> None:
+        for part in PARTS:  # any sequence given (a builder's lists) is stored as a tuple
+            object.__setattr__(self, part, tuple(getattr(self, part)))
+        object.__setattr__(self, "gathers", tuple((target, tuple(sources)) for target, sources in self.gathers))
+
+    def param(self, name: str) -> Param:
+        return next(p for p in self.params if p.name == name)
+
+    def replace(self, **changes) -> SubsystemModel:
+        """A copy with ``changes`` (``dataclasses.replace``)."""
+        return dataclasses.replace(self, **changes)
+
+    @property
+    def bounds(self) -> list[Bounds]:
+        """The projection groups: every ``X`` with parameters ``X_lower`` and ``X_upper``
+        (adaptation.adaptation_params and the backlash inverse name them so)."""
+        names = {p.name for p in self.params}
+        return [Bounds(p.name, f"{p.name}_lower", f"{p.name}_upper") for p in self.params
+                if f"{p.name}_lower" in names and f"{p.name}_upper" in names]  # fmt: skip
+
+
+@dataclass
+class ModelBuilder:
+    """A kind's ``build`` fills one of these and returns ``freeze()``: the mutable half of a model."""
 
     name: str
     kind: str
@@ -178,19 +222,16 @@ class SubsystemModel:
     kernels: list[Kernel] = field(default_factory=list)
     flags: list[StatusFlag] = field(default_factory=list)
     commits: list[StateCommit] = field(default_factory=list)
-    gathers: list[tuple[Ref, list[Ref]]] = field(default_factory=list)  # before its kernels
-    scatters: list[tuple[Ref, Ref, int]] = field(default_factory=list)  # after its kernels
+    gathers: list[tuple[Ref, list[Ref]]] = field(default_factory=list)
+    scatters: list[tuple[Ref, Ref, int]] = field(default_factory=list)
 
-    def param(self, name: str) -> Param:
-        return next(p for p in self.params if p.name == name)
+    def freeze(self) -> SubsystemModel:
+        return SubsystemModel(self.name, self.kind, *(getattr(self, part) for part in PARTS))
 
-    @property
-    def bounds(self) -> list[Bounds]:
-        """The projection groups: every ``X`` with parameters ``X_lower`` and ``X_upper``
-        (adaptation.adaptation_params and the backlash inverse name them so)."""
-        names = {p.name for p in self.params}
-        return [Bounds(p.name, f"{p.name}_lower", f"{p.name}_upper") for p in self.params
-                if f"{p.name}_lower" in names and f"{p.name}_upper" in names]  # fmt: skip
+    def merge(self, part: SubsystemModel) -> None:
+        """Append a fragment another kind contributes (its parts, in order) to this builder."""
+        for name in PARTS:
+            getattr(self, name).extend(getattr(part, name))
 
 
 def ref_param(owner: str, name: str, size: int = 1) -> Ref:

@@ -17,7 +17,7 @@ import dataclasses
 
 import casadi as ca
 
-from vdc_compose.kinds.model import Kernel, kernel_function, ref_buffer
+from vdc_compose.kinds.model import Kernel, SubsystemModel, kernel_function, ref_buffer
 from vdc_compose.kinds.protocol import EntryError
 
 
@@ -115,23 +115,27 @@ def kernel(chain, link_models, tool_model, prefix: str) -> Kernel:
     return Kernel("passive_chain", function, tuple(r for _, _, r in inputs), results)
 
 
-def attach(variant, links, link_models, tool_model, prefix: str) -> None:
-    """Insert each chain's constraint solve before its first link's forward kernel and
-    wire the passive links' ``ddq_r`` to it (in place)."""
+def attach(variant, links, link_models, tool_model, prefix: str) -> dict[str, SubsystemModel]:
+    """The link models that change: each chain's constraint solve inserted before its first
+    link's forward kernel and the passive links' ``ddq_r`` wired to it (new models)."""
     models = {m.name: m for m in link_models}
+    changed: dict[str, SubsystemModel] = {}
     for chain in chains(variant, links):
         tool = tool_model if tool_model is not None and variant.tool.parent == chain[-1].name else None
-        solve = kernel(chain, link_models, tool, prefix)
+        solve = kernel(chain, [models[m.name] for m in link_models], tool, prefix)
         for link in chain:
             model = models[link.name]
-            index = next(i for i, k in enumerate(model.kernels) if k.role == "forward")
-            forward = model.kernels[index]
+            kernels = list(model.kernels)
+            index = next(i for i, k in enumerate(kernels) if k.role == "forward")
+            forward = kernels[index]
             names = [forward.function.name_in(i) for i in range(forward.function.n_in())]
             args = list(forward.args)
             args[names.index("ddq_r")] = ref_buffer(chain[0].name, f"ddq_r_{link.joint.name}")
-            model.kernels[index] = dataclasses.replace(forward, args=tuple(args))
-        first = models[chain[0].name]
-        first.kernels.insert(next(i for i, k in enumerate(first.kernels) if k.role == "forward"), solve)
+            kernels[index] = dataclasses.replace(forward, args=tuple(args))
+            if link.name == chain[0].name:
+                kernels.insert(index, solve)
+            models[link.name] = changed[link.name] = model.replace(kernels=tuple(kernels))
+    return changed
 
 
 def _named_symbols(inputs, tag: str) -> dict[str, ca.SX]:

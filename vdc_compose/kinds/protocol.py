@@ -119,8 +119,10 @@ class Kind:
     check_variant: Callable[[Any], None] | None = None  # a controller kind's whole-variant check
     extra_nodes: Callable[[Any, Any], list[ExtraNode]] | None = None  # (entry, driven link) -> nodes
     plant: Callable[[Any, PlantMath], PlantPart] | None = None  # (entry, math) -> its plant part
-    joint_reference: Callable[[Any, Any, Any, BuildContext], bool] | None = None
-    finish: Callable[[dict[str, SubsystemModel], BuildContext], None] | None = None  # after every build
+    # (link, entry, ctx) -> the part of the reference subsystem for its joint (merged by the law), or None
+    joint_reference: Callable[[Any, Any, BuildContext], SubsystemModel | None] | None = None
+    # after every build: (models, ctx) -> the models it replaces (cross-node wiring; models are frozen)
+    finish: Callable[[dict[str, SubsystemModel], BuildContext], dict[str, SubsystemModel]] | None = None
     assumptions: tuple[str, ...] = ()  # stated in the certificate before the ledgers' own
     closing_assumptions: Callable[[Any], tuple[str, ...]] | None = None  # (variant) -> after them
     shared_sensors: tuple[Signal, ...] = ()  # variant-wide sensors it needs (supply, tank pressure)

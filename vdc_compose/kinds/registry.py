@@ -15,13 +15,13 @@ from vdc_compose.kinds import (
     hydraulic_motor,
     linear_cylinder,
     rack_and_pinion,
-    references,
     rigid_link,
     series_elastic,
     tool_object,
     triangle_cylinder,
 )
 from vdc_compose.kinds.protocol import Kind
+from vdc_compose.kinds.references import cartesian_pose, cartesian_tcp, joint_space
 
 KINDS: tuple[Kind, ...] = (
     fixed_base.KIND,
@@ -35,9 +35,9 @@ KINDS: tuple[Kind, ...] = (
     series_elastic.KIND,
     hydraulic_motor.KIND,
     series_elastic.ENVIRONMENT_KIND,
-    references.JOINT_SPACE,
-    references.CARTESIAN_TCP,
-    references.CARTESIAN_POSE,
+    joint_space.KIND,
+    cartesian_tcp.KIND,
+    cartesian_pose.KIND,
     hsea_linear.KIND,
 )
 

@@ -21,6 +21,7 @@ from vdc_compose.kinds.model import (
     REFERENCES_SUBSYSTEM,
     ROTATION,
     Kernel,
+    ModelBuilder,
     OutputCopy,
     Param,
     Ref,
@@ -61,7 +62,7 @@ class Link(Model):
     inertial: Inertial
     control: LinkControl = LinkControl()
 
-REFERENCES = REFERENCES_SUBSYSTEM  # owner of the required joint velocities (references.py); a reserved name
+REFERENCES = REFERENCES_SUBSYSTEM  # owner of the required joint velocities (kinds/references/); a reserved name
 
 
 def joint_units(link: Link) -> tuple[str, str, str, str]:
@@ -119,7 +120,7 @@ def velocity_range(link: Link) -> tuple[float, float] | None:
 def build(link: Link, parent: str, prefix: str, dt: float) -> SubsystemModel:
     name, joint = link.name, link.joint.name
     q_unit, dq_unit, ddq_unit, effort_unit = joint_units(link)
-    model = SubsystemModel(name, "rigid_link")
+    model = ModelBuilder(name, "rigid_link")
 
     theta_nominal = inertial_parameters(link.inertial.mass, link.inertial.com, link.inertial.inertia)
     rotation0 = np.array(rot_rpy(ca.DM(link.joint.origin.rpy)).full())  # fixed placement
@@ -152,7 +153,7 @@ def build(link: Link, parent: str, prefix: str, dt: float) -> SubsystemModel:
             OutputCopy(Signal(f"theta_hat.{name}.{pname}", "SI", f"adapted {pname} of {name}"),
                        ref_buffer(name, "theta_next", 13), i)
         )  # fmt: skip
-    return model
+    return model.freeze()
 
 
 def _forward_kernel(link: Link, parent: str, prefix: str) -> Kernel:
@@ -177,7 +178,7 @@ def _forward_kernel(link: Link, parent: str, prefix: str) -> Kernel:
 
     velocity = to_body(velocity_to_child(placement, pos0, v_p)) + z * dq
     # dq_r, ddq_r: the joint's required velocity and its derivative, from the variant's
-    # reference law (references.py), so that this kernel is the same whatever commands it.
+    # reference law (kinds/references/), so that this kernel is the same whatever commands it.
     required_j = velocity_to_child(placement, pos0, vr_p)
     required = to_body(required_j) + z * dq_r
     # Analytic dV_r/dt: the fixed placement commutes with d/dt; the joint motion is
@@ -220,7 +221,7 @@ def required_joint_motion(link: Link, dq_r: ca.SX, ddq_r: ca.SX):
     torque vanish, P-I eq. 46, solved in passive_chain.py): the port
     is then zero whatever ``tau_r``, and the chain passes the tip's velocity error through
     to the tool. The anti-sway law of P-I eq. 30 acts in the arm's required velocities
-    instead (references.py), where it cannot break a port.
+    instead (kinds/references/), where it cannot break a port.
     """
     joint = link.joint.name
     if link.joint.passive:
@@ -465,11 +466,11 @@ def _build(link: Link, ctx: BuildContext) -> SubsystemModel:
     return build(link, link.parent, ctx.prefix, ctx.dt)
 
 
-def _attach_passive_chains(models: dict[str, SubsystemModel], ctx: BuildContext) -> None:
-    """Each chain of passive joints gets its constraint solve (passive_chain.py)."""
+def _attach_passive_chains(models: dict[str, SubsystemModel], ctx: BuildContext) -> dict[str, SubsystemModel]:
+    """Each chain of passive joints gets its constraint solve (passive_chain.py): the new link models."""
     variant, links = ctx.variant, ctx.sog.links_root_to_leaf()
     tool = models.get(variant.tool.name) if variant.tool is not None else None
-    passive_chain.attach(variant, links, [models[link.name] for link in links], tool, ctx.prefix)
+    return passive_chain.attach(variant, links, [models[link.name] for link in links], tool, ctx.prefix)
 
 
 def _closing_assumptions(variant) -> tuple[str, ...]:

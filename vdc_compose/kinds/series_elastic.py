@@ -38,6 +38,7 @@ from vdc_compose.kinds.model import (
     NONNEGATIVE,
     POSITIVE,
     Kernel,
+    ModelBuilder,
     OutputCopy,
     Param,
     Ref,
@@ -207,10 +208,11 @@ def spring_values(spring: SeriesSpring) -> tuple[float, ...]:
 # -- the impedance law: the load joint's required velocity (P-VI eq. 37) -----------------
 
 
-def add_impedance_reference(model: SubsystemModel, link: Link, actuator: SeriesElasticActuator,
-                            prefix: str) -> None:
-    """Reference law of the load joint: ``xdot_lr`` of P-VI eq. 37 and its time derivative."""
+def impedance_reference(link: Link, actuator: SeriesElasticActuator, prefix: str) -> SubsystemModel:
+    """Reference law of the load joint: ``xdot_lr`` of P-VI eq. 37 and its time derivative (the
+    part of the reference subsystem this actuator contributes; the reference law merges it)."""
     joint, spec = link.joint.name, actuator.impedance
+    model = ModelBuilder(REFERENCES, "joint_reference")
     model.references += [
         Signal(f"q_d.{joint}", "m", f"desired load position x_dl of joint {joint}"),
         Signal(f"dq_d.{joint}", "m/s", f"desired load velocity of joint {joint}"),
@@ -250,6 +252,7 @@ def add_impedance_reference(model: SubsystemModel, link: Link, actuator: SeriesE
     model.outputs.append(OutputCopy(Signal(f"f_e.{joint}", "N", f"contact force of joint {joint} estimated "
                                            "from the spring compression (P-VI eq. 33)"),
                                     ref_buffer(REFERENCES, f"f_e_{joint}")))  # fmt: skip
+    return model.freeze()
 
 
 # -- the environment cut {G} at the load ------------------------------------------------
@@ -258,7 +261,7 @@ def add_impedance_reference(model: SubsystemModel, link: Link, actuator: SeriesE
 def build_environment(actuator: SeriesElasticActuator, link: Link, prefix: str) -> SubsystemModel:
     """``^G F_r = z f_d`` in contact, 0 in free space; {G} at the load frame (``^O U_G = I``)."""
     name = environment_name(link.name)
-    model = SubsystemModel(name, "environment")  # its ledger's and manifest's kind: the cut's role
+    model = ModelBuilder(name, "environment")  # its ledger's and manifest's kind: the cut's role
     model.params.append(Param("desired_force", (actuator.impedance.desired_force,), "N",
                               "f_d: force the load should exert on the environment (P-VI eq. 35)"))  # fmt: skip
     f_d = ca.SX.sym("desired_force")
@@ -268,7 +271,7 @@ def build_environment(actuator: SeriesElasticActuator, link: Link, prefix: str) 
                                ["F_r", "to_parent"])  # fmt: skip
     model.kernels.append(Kernel("backward", function, (ref_param(name, "desired_force"),),
                                 (ref_buffer(name, "F_r", 6), ref_buffer(name, "to_parent", 6))))  # fmt: skip
-    return model
+    return model.freeze()
 
 
 # -- the actuator: spring, piston body, cylinder (VDC inner loop) ----------------------
@@ -276,7 +279,7 @@ def build_environment(actuator: SeriesElasticActuator, link: Link, prefix: str) 
 
 def build(actuator: SeriesElasticActuator, link: Link, prefix: str, dt: float, filter_hz: float) -> SubsystemModel:
     name, joint = actuator.name, actuator.joint
-    model = SubsystemModel(name, actuator.kind)
+    model = ModelBuilder(name, actuator.kind)
     control = actuator.control
     model.params += [
         Param("offset", (actuator.offset,), "m", "piston position at load coordinate 0 and no compression"),
@@ -365,7 +368,7 @@ def build(actuator: SeriesElasticActuator, link: Link, prefix: str, dt: float, f
         for i, pname in enumerate(names):
             model.outputs.append(OutputCopy(Signal(f"theta_hat.{name}.{pname}", unit, f"adapted {group} {pname}"),
                                             ref_buffer(name, f"{group}_next", len(names)), i))  # fmt: skip
-    return model
+    return model.freeze()
 
 
 def _filtered_derivative(value, previous, previous_rate, sym):
@@ -610,10 +613,9 @@ def _check(variant, k: int, actuator: SeriesElasticActuator, link: Link) -> None
     cylinder_actuator.check_valve_capacity(variant, k, actuator, link, 1.0)
 
 
-def _joint_reference(model: SubsystemModel, link: Link, actuator, ctx: BuildContext) -> bool:
+def _joint_reference(link: Link, actuator, ctx: BuildContext) -> SubsystemModel:
     """The load joint's reference is the impedance law (P-VI eq. 37)."""
-    add_impedance_reference(model, link, actuator, ctx.prefix)
-    return True
+    return impedance_reference(link, actuator, ctx.prefix)
 
 
 def _build(actuator: SeriesElasticActuator, ctx: BuildContext) -> SubsystemModel:

@@ -21,6 +21,7 @@ from vdc_compose.kinds.model import (
     POSITIVE,
     ROTATION,
     Kernel,
+    ModelBuilder,
     OutputCopy,
     Param,
     Ref,
@@ -80,7 +81,7 @@ def environment_force(tool: Tool) -> ca.SX:
 
 def build(tool: Tool, prefix: str, dt: float) -> SubsystemModel:
     name = tool.name
-    model = SubsystemModel(name, "tool_object")
+    model = ModelBuilder(name, "tool_object")
     mass, com, inertia = tool.total_inertial()
     theta_nominal = inertial_parameters(mass, com, inertia)
     rotation0 = np.array(rot_rpy(ca.DM(tool.origin.rpy)).full())
@@ -101,7 +102,7 @@ def build(tool: Tool, prefix: str, dt: float) -> SubsystemModel:
     for i, pname in enumerate(INERTIAL_PARAMETER_NAMES):
         model.outputs.append(OutputCopy(Signal(f"theta_hat.{name}.{pname}", "SI", f"adapted {pname} of {name}"),
                                         ref_buffer(name, "theta_next", N_INERTIAL), i))  # fmt: skip
-    return model
+    return model.freeze()
 
 
 def _forward_kernel(tool: Tool, prefix: str) -> Kernel:

@@ -242,9 +242,9 @@ MOVED_TO_KINDS = {
     "FixedBase": "fixed_base",
     "BASE_SIGNAL_GROUPS": "floating_base",
     "FloatingBase": "floating_base",
-    "JointSpaceReference": "references",
-    "CartesianTcpReference": "references",
-    "CartesianPoseReference": "references",
+    "JointSpaceReference": "references.joint_space",
+    "CartesianTcpReference": "references.cartesian_tcp",
+    "CartesianPoseReference": "references.cartesian_pose",
     "Payload": "tool_object",
     "Tool": "tool_object",
 }
