@@ -2,7 +2,7 @@
 
 Each subsystem kind states, in its own module, the terms its accompanying function's
 derivative produces (its *port ledger*) and the identities and sufficient conditions
-that justify them. ``prove.py`` checks them and the graph-level cancellation.
+that justify them. ``prove/`` checks them and the graph-level cancellation.
 """
 
 from __future__ import annotations

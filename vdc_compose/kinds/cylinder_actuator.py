@@ -280,7 +280,7 @@ def ledger(ctx, node):
           for group in ("friction", "cylinder")],
     ]
     # k_f, k_x, valve coefficients > 0 and both projection bounds: the parameters'
-    # requirements, which init() checks too (prove.py adds them).
+    # requirements, which init() checks too (the prover adds them).
     return book
 
 

@@ -334,7 +334,7 @@ def add_rigid_body_checks(ctx, book, body, model, gain_label: str) -> None:
         _adaptation_law_identity(ctx, body),
         ctx.projection_identity(body.name, "adapt", "theta", "theta_next"),
     ]
-    # K positive definite and the theta bounds: the parameters' requirements (prove.py).
+    # K positive definite and the theta bounds: the parameters' requirements (the prover).
 
 
 def _force_pass_identity(ctx, link: Link):

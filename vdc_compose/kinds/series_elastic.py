@@ -434,7 +434,7 @@ def ledger(ctx, node):
     ]  # fmt: skip
     # Spring stiffnesses, lambda_s, K_p, the stiffness floor, k_f, k_x, valve coefficients
     # > 0, D_d >= 0 (reference law) and the projection bounds: the parameters' requirements,
-    # which init() checks too (prove.py adds them).
+    # which init() checks too (the prover adds them).
     return book
 
 

@@ -71,7 +71,7 @@ class SOG:
 
 
 # The certificate checks each valve inverse over tank + margin < p_a, p_b < supply - margin
-# (prove.py), so the supply must exceed the tank by two margins.
+# (the prover), so the supply must exceed the tank by two margins.
 PRESSURE_MARGIN = 1.0e6  # Pa
 # (The valve-capacity check of every actuator is its kind's: kinds/cylinder_actuator.py.)
 

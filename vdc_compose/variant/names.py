@@ -13,7 +13,7 @@ import keyword
 
 from vdc_compose.kinds.model import REFERENCES_SUBSYSTEM
 from vdc_compose.kinds.protocol import EntryError
-from vdc_compose.kinds.series_elastic import SeriesElasticActuator
+from vdc_compose.kinds.registry import kind_of
 from vdc_compose.variant.format import Variant
 
 # C99 and C11 keywords (C23's lower-case ones too) and common compiler keywords: a name is
@@ -83,18 +83,18 @@ def _problem(name: str, what: str) -> str | None:
 
 
 def _check_environment_names(variant: Variant) -> None:
-    """A series elastic actuator's load gets an environment node ``<load>_environment``."""
+    """A node an actuator's kind adds to the SOG (a series elastic actuator's load environment,
+    ``<load>_environment``) must not take the name of a subsystem of the variant."""
     joints = {link.joint.name: link for link in variant.links}
     taken = {name: path for path, name, what in name_fields(variant) if what == "subsystem"}
     for actuator in variant.actuators:
-        link = joints.get(actuator.joint)
-        if not isinstance(actuator, SeriesElasticActuator) or link is None:
+        link, kind = joints.get(actuator.joint), kind_of(actuator)
+        if kind.extra_nodes is None or link is None:
             continue
-        made = link.name + ENVIRONMENT_SUFFIX
-        if made in taken:
-            raise EntryError(taken[made], f"'{made}' is the name of the environment node that the "
-                                f"series elastic actuator '{actuator.name}' adds at its load '{link.name}'; "
-                                "choose another name")  # fmt: skip
+        for node in kind.extra_nodes(actuator, link):
+            if node.name in taken:
+                raise EntryError(taken[node.name], f"'{node.name}' is the name of the node that the actuator "
+                                 f"'{actuator.name}' adds at its load '{link.name}'; choose another name")  # fmt: skip
 
 
 __all__ = ["C_HEADER_STEMS", "C_KEYWORDS", "RESERVED_SUBSYSTEM_NAMES", "check_names", "name_fields"]

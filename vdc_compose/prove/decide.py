@@ -1,0 +1,67 @@
+"""Deciding one identity: exactly (structural zero, randomized over prime fields, per branch,
+refutation by intervals) where it can be, else by a floating-point test on random points.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from vdc_compose import exact
+from vdc_compose.proof_terms import Identity
+from vdc_compose.prove.certificate import IdentityResult
+
+SAMPLES = 200
+
+
+def check_identity(identity: Identity, subsystem: str, rng: np.random.Generator) -> IdentityResult:
+    if _structurally_zero(identity.function):
+        return IdentityResult(subsystem, identity.name, "exact (structural zero)", 0.0, True, "structural")
+    samples = [identity.sample(rng) for _ in range(SAMPLES)]
+    seed = int(rng.integers(2**62))
+    if identity.inexact:
+        verdict = exact.Verdict("undecided", reason=identity.inexact)
+    else:
+        verdict = exact.decide(identity.function, samples, seed=seed)
+    if verdict.kind == "structural":
+        return IdentityResult(subsystem, identity.name, "exact (structural zero)", 0.0, True, "structural")
+    if verdict.kind in ("randomized", "branches"):
+        return IdentityResult(subsystem, identity.name, exact.describe(verdict), 0.0, True, verdict.kind,
+                              verdict.log2_bound)  # fmt: skip
+    if verdict.kind == "refuted":  # the floating-point residual too, for the record
+        return IdentityResult(subsystem, identity.name, exact.describe(verdict), _float_test(identity, samples)[0],
+                              False, "refuted", witness=verdict.witness)  # fmt: skip
+    worst, failing = _float_test(identity, samples)
+    if worst > identity.tolerance:
+        # refute exactly where possible: an interval enclosure of the residual that excludes 0
+        for index in failing[:FAILING_SAMPLES_TRIED]:
+            witness = exact.refute_by_intervals(identity.function, samples[index])
+            if witness:
+                method = f"exact refutation by interval arithmetic at a sample point ({verdict.reason})"
+                return IdentityResult(subsystem, identity.name, method, worst, False, "refuted", witness=witness)
+    method = (f"floating-point test ({verdict.reason}): randomized, {SAMPLES} points, "
+              f"relative tolerance {identity.tolerance:g}")  # fmt: skip
+    return IdentityResult(subsystem, identity.name, method, worst, worst <= identity.tolerance, "float",
+                          reason=verdict.reason)  # fmt: skip
+
+
+FAILING_SAMPLES_TRIED = 5
+
+
+def _float_test(identity: Identity, samples: list[list[np.ndarray]]) -> tuple[float, list[int]]:
+    """Worst relative residual over the samples (today's test, kept where no exact one
+    applies), and the samples that exceed the tolerance, worst first."""
+    stacked = [np.column_stack([np.atleast_1d(sample[i]) for sample in samples])
+               for i in range(identity.function.n_in())]  # fmt: skip
+    residual, magnitude = identity.function.map(SAMPLES)(*stacked)
+    residual, magnitude = np.abs(np.array(residual)), np.abs(np.array(magnitude))
+    denominator = np.maximum(magnitude, 1e-300) if identity.tolerance > 0 else np.ones_like(magnitude)
+    relative = np.where(np.isfinite(residual), residual / denominator, np.inf).max(axis=0)
+    failing = [int(i) for i in np.argsort(-relative, kind="stable") if relative[i] > identity.tolerance]
+    return float(relative.max()), failing
+
+
+def _structurally_zero(function: ca.Function) -> bool:
+    """True when CasADi reduces the residual to a structural zero (an exact proof)."""
+    residual = function.call(function.sx_in())[0]
+    return bool(ca.simplify(residual).is_zero())
