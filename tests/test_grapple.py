@@ -209,14 +209,16 @@ def _rewire(derivation, subsystem, role, argument, ref):
     names = [kernel.function.name_in(i) for i in range(kernel.function.n_in())]
     args = list(kernel.args)
     args[names.index(argument)] = ref
-    model.kernels[index] = dataclasses.replace(kernel, args=tuple(args))
+    kernels = list(model.kernels)
+    kernels[index] = dataclasses.replace(kernel, args=tuple(args))
+    return derivation.with_subsystem(model.replace(kernels=tuple(kernels)))
 
 
 def test_refutes_passive_joint_with_non_zero_required_torque(derivation):
     """P-I eq. 31 as printed: the passive link's own V_r takes the anti-sway rate, so its
     port (qdot_r - qdot)(tau_r - 0) carries the required torque z^T F_r, which no actuator
     can deliver. The checker must refuse, naming the passive cut."""
-    _rewire(derivation, "grapple_link1", "forward", "dq_r", Ref("buffer", "references", "dq_r_sway_1"))
+    derivation = _rewire(derivation, "grapple_link1", "forward", "dq_r", Ref("buffer", "references", "dq_r_sway_1"))
     text = failures(prove(derivation))
     assert "cut vcp_sway_1" in text and "passive joint sway_1" in text
     assert "vcp_sway_2" not in text
@@ -225,13 +227,13 @@ def test_refutes_passive_joint_with_non_zero_required_torque(derivation):
 def test_refutes_tool_with_environment_force_in_free_space(derivation):
     """A non-zero ^G F_r on a tool declared free-space has no assumption to stand on."""
     push = ca.DM([0.0, -200.0, 0.0, 0.0, 0.0, 0.0])
-    rewrite_output(derivation, "gripper", "backward", "F_r", lambda o, s: o["F_r"] + push)
+    derivation = rewrite_output(derivation, "gripper", "backward", "F_r", lambda o, s: o["F_r"] + push)
     text = failures(prove(derivation))
     assert "gripper: identity refuted: gripper: environment cut G_gripper is free space" in text
 
 
 def test_refutes_dropped_placement_of_the_tool(derivation):
-    rewrite_output(derivation, "gripper", "backward", "to_parent", lambda o, s: o["F_r"])
+    derivation = rewrite_output(derivation, "gripper", "backward", "to_parent", lambda o, s: o["F_r"])
     assert "cut vcp_gripper" in failures(prove(derivation))
 
 

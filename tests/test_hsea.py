@@ -173,14 +173,14 @@ def test_hsea_is_checked_with_the_contact_assumption(derivation):
 
 def test_refutes_spring_force_with_flipped_sign_in_the_transmission(derivation):
     # the spring pushes the piston forward instead of holding it back: f_cr = -f_sr + F*_r
-    rewrite_output(derivation, "hsea", "control", "f_pr", lambda o, s: o["f_pr"] - 2 * s["tau_r"])
+    derivation = rewrite_output(derivation, "hsea", "control", "f_pr", lambda o, s: o["f_pr"] - 2 * s["tau_r"])
     text = failures(prove(derivation))
     assert "hsea: piston force pass" in text
     assert "spring required velocity" not in text
 
 
 def test_refutes_spring_law_with_flipped_force_error(derivation):
-    rewrite_output(derivation, "hsea", "control", "dx_r",
+    derivation = rewrite_output(derivation, "hsea", "control", "dx_r",
                    lambda o, s: 2 * s["dq_r"] - o["dx_r"])  # fmt: skip
     assert "hsea: spring required velocity" in failures(prove(derivation))
 
@@ -195,7 +195,7 @@ def test_refutes_environment_force_without_the_declared_assumption():
 
     derivation = derive(build_sog(free))
     assert not prove(derivation).refuted
-    rewrite_output(derivation, "load_environment", "backward", "F_r",
+    derivation = rewrite_output(derivation, "load_environment", "backward", "F_r",
                    lambda o, s: ca.vertcat(1000.0, ca.DM.zeros(5)))  # fmt: skip
     text = failures(prove(derivation))
     assert "load_environment: environment cut G_load declared free space" in text
@@ -204,7 +204,7 @@ def test_refutes_environment_force_without_the_declared_assumption():
 def test_refutes_negative_spring_gain(derivation):
     from test_prove import set_default
 
-    set_default(derivation, "hsea", "spring_gain", (-30.0,))
+    derivation = set_default(derivation, "hsea", "spring_gain", (-30.0,))
     assert "hsea: lambda_s > 0" in failures(prove(derivation))
 
 

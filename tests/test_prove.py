@@ -24,11 +24,11 @@ from vdc_compose.sog.graph import Cut, Node
 
 @pytest.fixture
 def derivation():
-    return derive_variant(FLAGSHIP)  # fresh per test: mutations edit it in place
+    return derive_variant(FLAGSHIP)  # a mutation returns a new derivation (the models are frozen)
 
 
 def rewrite_output(derivation, subsystem, role, output, change):
-    """Replace ``output`` of a kernel by ``change(outputs, inputs)`` (a seeded fault)."""
+    """The derivation with ``output`` of a kernel replaced by ``change(outputs, inputs)`` (a seeded fault)."""
     model = derivation.subsystem(subsystem)
     index = next(i for i, k in enumerate(model.kernels) if k.role == role)
     kernel = model.kernels[index]
@@ -39,13 +39,17 @@ def rewrite_output(derivation, subsystem, role, output, change):
     names_in = [f.name_in(i) for i in range(f.n_in())]
     names_out = [f.name_out(i) for i in range(f.n_out())]
     mutant = ca.Function(f.name(), [sym[n] for n in names_in], [out[n] for n in names_out], names_in, names_out)
-    model.kernels[index] = dataclasses.replace(kernel, function=mutant)
+    kernels = list(model.kernels)
+    kernels[index] = dataclasses.replace(kernel, function=mutant)
+    return derivation.with_subsystem(model.replace(kernels=tuple(kernels)))
 
 
 def set_default(derivation, subsystem, name, value):
     model = derivation.subsystem(subsystem)
     i = next(i for i, p in enumerate(model.params) if p.name == name)
-    model.params[i] = dataclasses.replace(model.params[i], default=tuple(value))  # keeps what init requires
+    params = list(model.params)
+    params[i] = dataclasses.replace(params[i], default=tuple(value))  # keeps what init requires
+    return derivation.with_subsystem(model.replace(params=tuple(params)))
 
 
 def failures(certificate):
@@ -81,14 +85,14 @@ def test_proof_md_names_every_cut_with_two_partners(arm_generated):
 
 
 def test_refutes_flipped_sign_in_force_propagation(derivation):
-    rewrite_output(derivation, "lift_boom", "backward", "to_parent", lambda o, s: -o["to_parent"])
+    derivation = rewrite_output(derivation, "lift_boom", "backward", "to_parent", lambda o, s: -o["to_parent"])
     text = failures(prove(derivation))
     assert "cut vcp_lift" in text and "p[vcp_lift]" in text
     assert "vcp_tilt" not in text
 
 
 def test_refutes_dropped_u_transform(derivation):
-    rewrite_output(derivation, "tilt_boom", "backward", "to_parent", lambda o, s: o["F_r"])
+    derivation = rewrite_output(derivation, "tilt_boom", "backward", "to_parent", lambda o, s: o["F_r"])
     assert "cut vcp_tilt" in failures(prove(derivation))
 
 
@@ -100,59 +104,59 @@ def test_refutes_wrong_frame_at_one_cut(derivation):
         wrong_origin = s["origin_translation"] + ca.DM([0.2, 0.0, 0.0])
         return force_to_parent(ca.reshape(s["origin_rotation"], 3, 3), wrong_origin, in_joint_frame)
 
-    rewrite_output(derivation, "tilt_boom", "backward", "to_parent", shifted)
+    derivation = rewrite_output(derivation, "tilt_boom", "backward", "to_parent", shifted)
     text = failures(prove(derivation))
     assert "cut vcp_tilt" in text and "vcp_lift" not in text
 
 
 def test_refutes_negative_gain_on_one_body(derivation):
-    set_default(derivation, "lift_boom", "velocity_gain", (5.0, 5.0, -5.0, 5.0, 5.0, 5.0))
+    derivation = set_default(derivation, "lift_boom", "velocity_gain", (5.0, 5.0, -5.0, 5.0, 5.0, 5.0))
     assert "lift_boom: K_A positive definite" in failures(prove(derivation))
 
 
 def test_refutes_inverted_adaptation_bounds(derivation):
     model = derivation.subsystem("tilt_boom")
     lower, upper = model.param("theta_lower").default, model.param("theta_upper").default
-    set_default(derivation, "tilt_boom", "theta_lower", upper)
-    set_default(derivation, "tilt_boom", "theta_upper", lower)
+    derivation = set_default(derivation, "tilt_boom", "theta_lower", upper)
+    derivation = set_default(derivation, "tilt_boom", "theta_upper", lower)
     assert "tilt_boom: theta projection bounds" in failures(prove(derivation))
 
 
 def test_refutes_inverted_friction_bounds(derivation):
     model = derivation.subsystem("lift_cylinder")
     lower, upper = model.param("friction_lower").default, model.param("friction_upper").default
-    set_default(derivation, "lift_cylinder", "friction_lower", upper)
-    set_default(derivation, "lift_cylinder", "friction_upper", lower)
+    derivation = set_default(derivation, "lift_cylinder", "friction_lower", upper)
+    derivation = set_default(derivation, "lift_cylinder", "friction_upper", lower)
     assert "lift_cylinder: friction projection bounds" in failures(prove(derivation))
 
 
 def test_refutes_missing_velocity_feedback_in_required_force(derivation):
-    rewrite_output(derivation, "column", "forward", "F_star_r",
+    derivation = rewrite_output(derivation, "column", "forward", "F_star_r",
                    lambda o, s: o["F_star_r"] - s["velocity_gain"] * (o["V_r"] - o["V"]))  # fmt: skip
     assert "column: F*_r = Y theta_hat + K (V_r - V)" in failures(prove(derivation))
 
 
 def test_refutes_wrong_sign_of_adaptation_law(derivation):
-    rewrite_output(derivation, "lift_boom", "adapt", "theta_next",
+    derivation = rewrite_output(derivation, "lift_boom", "adapt", "theta_next",
                    lambda o, s: 2 * s["theta"] - o["theta_next"])  # fmt: skip
     assert "lift_boom: adaptation s = Y^T (V_r - V)" in failures(prove(derivation))
 
 
 def test_refutes_adaptation_without_projection(derivation):
-    rewrite_output(derivation, "lift_cylinder", "adapt_cylinder", "theta_next",
+    derivation = rewrite_output(derivation, "lift_cylinder", "adapt_cylinder", "theta_next",
                    lambda o, s: s["theta"] + s["rate_dt"] * 1e3)  # fmt: skip
     assert "lift_cylinder: projection keeps cylinder within its bounds" in failures(prove(derivation))
 
 
 def test_refutes_transmission_that_is_not_power_preserving(derivation):
     # f_cr = tau J instead of tau / J: the port no longer equals the piston power
-    rewrite_output(derivation, "lift_cylinder", "control", "f_pr",
+    derivation = rewrite_output(derivation, "lift_cylinder", "control", "f_pr",
                    lambda o, s: o["f_pr"] * 1.05)  # fmt: skip
     assert "lift_cylinder: transmission is power preserving" in failures(prove(derivation))
 
 
 def test_refutes_wrong_valve_inverse(derivation):
-    rewrite_output(derivation, "tilt_cylinder", "control", "u", lambda o, s: 0.8 * o["u"])
+    derivation = rewrite_output(derivation, "tilt_cylinder", "control", "u", lambda o, s: 0.8 * o["u"])
     assert "tilt_cylinder: valve inverse realises u_fd" in failures(prove(derivation))
 
 
@@ -241,7 +245,7 @@ def test_cli_prove_exit_codes(tmp_path):
 
 
 def test_refuted_certificate_renders_its_failures(derivation):
-    set_default(derivation, "lift_boom", "velocity_gain", (-1.0,) * 6)
+    derivation = set_default(derivation, "lift_boom", "velocity_gain", (-1.0,) * 6)
     text = render_certificate(prove(derivation))
     assert "REFUTED" in text and "## Failures" in text and "K_A positive definite" in text
 
@@ -272,7 +276,7 @@ def test_flagship_identities_are_all_decided_exactly_below_2_to_the_minus_100():
 ])  # fmt: skip
 def test_refutes_a_residual_planted_at_1e_12_relative(derivation, subsystem, role, output, identity):
     # today's relative tolerance of 1e-9 passes this; the exact decision does not
-    rewrite_output(derivation, subsystem, role, output, lambda o, s: o[output] * (1 + 1e-12))
+    derivation = rewrite_output(derivation, subsystem, role, output, lambda o, s: o[output] * (1 + 1e-12))
     certificate = prove(derivation)
     text = failures(certificate)
     assert identity in text and "nonzero over Q" in text

@@ -186,7 +186,7 @@ def test_wrist_variant_is_proven_in_under_ten_seconds(derivation):
 
 def test_refutes_helical_transmission_that_is_not_power_preserving(derivation):
     # torque to piston force as tau u instead of tau / u (the helix read the wrong way round)
-    rewrite_output(derivation, "wrist_pitch_actuator", "control", "f_pr",
+    derivation = rewrite_output(derivation, "wrist_pitch_actuator", "control", "f_pr",
                    lambda o, s: o["f_pr"] + s["tau_r"] * (s["gear_ratio"] - 1 / s["gear_ratio"]))  # fmt: skip
     text = failures(prove(derivation))
     assert "wrist_pitch_actuator: transmission is power preserving, port[port_wrist_pitch]" in text
@@ -195,7 +195,7 @@ def test_refutes_helical_transmission_that_is_not_power_preserving(derivation):
 
 def test_refutes_helical_velocity_map_that_disagrees_with_the_force_map(derivation):
     # xdot_r = 2 u qdot_r with f_cr = tau_r / u: the port is no longer the piston power
-    rewrite_output(derivation, "wrist_roll_actuator", "control", "dx_r", lambda o, s: 2 * o["dx_r"])
+    derivation = rewrite_output(derivation, "wrist_roll_actuator", "control", "dx_r", lambda o, s: 2 * o["dx_r"])
     assert "wrist_roll_actuator: transmission is power preserving, port[port_wrist_roll]" in failures(prove(derivation))
 
 

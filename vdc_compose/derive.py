@@ -39,6 +39,15 @@ class Derivation:
     def subsystem(self, name: str) -> SubsystemModel:
         return next(s for s in self.subsystems if s.name == name)
 
+    def with_subsystem(self, model: SubsystemModel) -> Derivation:
+        """A copy with ``model`` in place of the subsystem of its name, its kernels in the plan too
+        (the models are frozen: a stage or a test that changes one makes a new derivation)."""
+        old = self.subsystem(model.name)
+        swap = {id(a): b for a, b in zip(old.kernels, model.kernels, strict=True)}
+        plan = tuple(swap.get(id(step), step) for step in self.plan)
+        subsystems = tuple(model if s.name == model.name else s for s in self.subsystems)
+        return dataclasses.replace(self, subsystems=subsystems, plan=plan)
+
     @property
     def kernels(self) -> tuple[Kernel, ...]:
         return tuple(step for step in self.plan if isinstance(step, Kernel))
