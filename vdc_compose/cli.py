@@ -9,7 +9,6 @@ from __future__ import annotations
 import errno
 import json
 import logging
-import os
 import sys
 import time
 from collections.abc import Callable
@@ -183,13 +182,6 @@ def _os_error_text(exc: OSError) -> str:
     return f"{path}: {exc.strerror or exc}"
 
 
-def _write_text_atomically(path: Path, text: str) -> None:
-    """Write beside ``path`` and rename it over (codegen.writer: fsynced, the user's umask)."""
-    from vdc_compose.codegen.writer import write_file_atomically
-
-    write_file_atomically(path, text.encode())
-
-
 @app.command()
 def compose(
     variant: VariantArg,
@@ -299,6 +291,7 @@ def graph(
     """
 
     def run() -> None:
+        from vdc_compose.codegen.writer import write_file_atomically
         from vdc_compose.sog import build_sog
         from vdc_compose.sog.picture import to_dot, to_svg
         from vdc_compose.variant import load_variant
@@ -309,29 +302,20 @@ def graph(
             _fail(EXIT_BAD_INPUT, f"{output}: the picture must end in .dot, .svg, .png or .pdf")
         sog = build_sog(load_variant(variant))
         if suffix in writers:
-            _write_text_atomically(output, writers[suffix](sog))
+            content = writers[suffix](sog).encode()
         else:
             try:
                 import matplotlib  # noqa: F401
             except ImportError:
                 _fail(EXIT_BAD_INPUT, f"{output}: PNG and PDF pictures need matplotlib "
                       "(pip install 'vdc-compose[sim]'); .svg and .dot need nothing")  # fmt: skip
-            _write_image_atomically(output, sog)
+            from vdc_compose.sog.picture import image_bytes
+
+            content = image_bytes(sog, suffix)
+        write_file_atomically(output, content)
         typer.echo(f"wrote {output}")
 
     _guarded(run)
-
-
-def _write_image_atomically(path: Path, sog) -> None:
-    from vdc_compose.sog.picture import write_image
-
-    path.parent.mkdir(parents=True, exist_ok=True)
-    partial = path.with_name(f".{path.name}.partial{path.suffix}")
-    try:
-        write_image(sog, partial)
-        os.replace(partial, path)
-    finally:
-        partial.unlink(missing_ok=True)
 
 
 @app.command()
@@ -345,13 +329,14 @@ def urdf(
     """
 
     def run() -> None:
+        from vdc_compose.codegen.writer import write_file_atomically
         from vdc_compose.sog import build_sog
         from vdc_compose.urdf import to_urdf
         from vdc_compose.variant import load_variant
 
         model = load_variant(variant)
         build_sog(model)  # refuse graphs that are not trees before exporting them
-        _write_text_atomically(output, to_urdf(model))
+        write_file_atomically(output, to_urdf(model).encode())
         typer.echo(f"wrote {output}")
 
     _guarded(run)
@@ -373,11 +358,12 @@ def from_urdf(
             import yourdfpy  # noqa: F401
         except ImportError:
             _fail(EXIT_BAD_INPUT, 'from-urdf reads URDF with yourdfpy: pip install "vdc-compose[urdf]"')
+        from vdc_compose.codegen.writer import write_file_atomically
         from vdc_compose.urdf_import import read_urdf, skeleton_yaml
 
         if not urdf_file.is_file():
             _fail(EXIT_BAD_INPUT, f"{urdf_file}: no such file")
-        _write_text_atomically(output, skeleton_yaml(read_urdf(urdf_file)))
+        write_file_atomically(output, skeleton_yaml(read_urdf(urdf_file)).encode())
         typer.echo(f"wrote {output} (add the actuators listed at its top before composing)")
 
     _guarded(run)

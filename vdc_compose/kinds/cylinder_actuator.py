@@ -173,6 +173,27 @@ def check_direct_stroke(variant, k: int, actuator, link) -> None:
             )  # fmt: skip
 
 
+def check_mid_stroke(k: int, actuator, link, moving: str) -> None:
+    """A geared transmission with zero angle at mid-stroke, ``x = stroke/2 + gear_ratio q``: the
+    ``moving`` part (the piston, the rack) must stay strictly inside the stroke over the joint range."""
+    limits, stroke = link.joint.limits, actuator.cylinder.stroke
+    for bound in (limits.lower, limits.upper):
+        x = stroke / 2 + actuator.gear_ratio * bound
+        if not 0.0 < x < stroke:
+            raise EntryError(
+                ("actuators", k, "gear_ratio"),
+                f"at {link.joint.name} = {bound:g} rad the {moving} is at x = {x:.4g} m, "
+                f"outside the stroke (0, {stroke:g}) m; reduce the gear ratio or the limits "
+                f"(zero angle at mid-stroke)",
+            )  # fmt: skip
+
+
+def mid_stroke_plant(actuator, lib) -> PlantPart:
+    """The plant's ``q -> (x, dx/dq)`` of an ideal gear with zero angle at mid-stroke."""
+    mid, ratio = actuator.cylinder.stroke / 2, actuator.gear_ratio
+    return plant_part(actuator, lambda q: (mid + ratio * q, lib.constant(ratio)))
+
+
 def build(actuator, link: Link, prefix: str, dt: float, filter_hz: float,
           transmission: Transmission) -> SubsystemModel:  # fmt: skip
     name, joint = actuator.name, actuator.joint

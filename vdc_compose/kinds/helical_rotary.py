@@ -12,7 +12,6 @@ from vdc_compose.kinds.backlash import BacklashInverse
 from vdc_compose.kinds.cylinder_actuator import CylinderActuatorBase, Transmission
 from vdc_compose.kinds.hydraulic_cylinder import PistonMotion
 from vdc_compose.kinds.model import POSITIVE, Param
-from vdc_compose.kinds.protocol import EntryError
 from vdc_compose.variant.schema import Positive
 
 
@@ -47,26 +46,11 @@ def motion(sym: dict[str, ca.SX]) -> PistonMotion:
 
 def check(variant, k: int, actuator: HelicalRotaryActuator, link) -> None:
     """Zero angle at mid-stroke: the piston must stay strictly inside the stroke over the range."""
-    limits, stroke = link.joint.limits, actuator.cylinder.stroke
-    for bound in (limits.lower, limits.upper):
-        x = stroke / 2 + actuator.gear_ratio * bound
-        if not 0.0 < x < stroke:
-            raise EntryError(
-                ("actuators", k, "gear_ratio"),
-                f"at {link.joint.name} = {bound:g} rad the piston is at x = {x:.4g} m, "
-                f"outside the stroke (0, {stroke:g}) m; reduce the gear ratio or the limits "
-                f"(zero angle at mid-stroke)",
-            )  # fmt: skip
-
-
-def plant(actuator: HelicalRotaryActuator, lib):
-    """The plant's ``q -> (x, dx/dq)``: ideal gear, zero angle at mid-stroke."""
-    mid, ratio = actuator.cylinder.stroke / 2, actuator.gear_ratio
-    return cylinder_actuator.plant_part(actuator, lambda q: (mid + ratio * q, lib.constant(ratio)))
+    cylinder_actuator.check_mid_stroke(k, actuator, link, "piston")
 
 
 KIND = cylinder_actuator.kind(
     "helical_rotary", HelicalRotaryActuator, Transmission(params, motion),
     "helical-gear hydraulic rotary actuator on a revolute joint (P-IV wrist), optional backlash inverse",
-    "revolute", check, plant, lambda actuator, link: actuator.gear_ratio,
+    "revolute", check, cylinder_actuator.mid_stroke_plant, lambda actuator, link: actuator.gear_ratio,
 )  # fmt: skip

@@ -15,7 +15,6 @@ from vdc_compose.kinds.backlash import BacklashInverse
 from vdc_compose.kinds.cylinder_actuator import CylinderActuatorBase, Transmission
 from vdc_compose.kinds.hydraulic_cylinder import PistonMotion
 from vdc_compose.kinds.model import NONNEGATIVE, POSITIVE, Param
-from vdc_compose.kinds.protocol import EntryError
 from vdc_compose.variant.schema import NonNegative, Positive
 
 
@@ -53,26 +52,11 @@ def motion(sym: dict[str, ca.SX]) -> PistonMotion:
 
 def check(variant, k: int, actuator: RackAndPinionActuator, link) -> None:
     """Zero angle at mid-stroke: the rack must stay strictly inside the stroke over the range."""
-    limits, stroke = link.joint.limits, actuator.cylinder.stroke
-    for bound in (limits.lower, limits.upper):
-        x = stroke / 2 + actuator.gear_ratio * bound
-        if not 0.0 < x < stroke:
-            raise EntryError(
-                ("actuators", k, "gear_ratio"),
-                f"at {link.joint.name} = {bound:g} rad the rack is at x = {x:.4g} m, "
-                f"outside the stroke (0, {stroke:g}) m; reduce the gear ratio or the limits "
-                f"(zero angle at mid-stroke)",
-            )  # fmt: skip
-
-
-def plant(actuator: RackAndPinionActuator, lib):
-    """The plant's ``q -> (x, dx/dq)``: ideal gear, zero angle at mid-stroke."""
-    mid, ratio = actuator.cylinder.stroke / 2, actuator.gear_ratio
-    return cylinder_actuator.plant_part(actuator, lambda q: (mid + ratio * q, lib.constant(ratio)))
+    cylinder_actuator.check_mid_stroke(k, actuator, link, "rack")
 
 
 KIND = cylinder_actuator.kind(
     "rack_and_pinion", RackAndPinionActuator, Transmission(params, motion),
     "rack and pinion with a hydraulic rack on a revolute joint (slew), optional adaptive backlash inverse",
-    "revolute", check, plant, lambda actuator, link: actuator.gear_ratio,
+    "revolute", check, cylinder_actuator.mid_stroke_plant, lambda actuator, link: actuator.gear_ratio,
 )  # fmt: skip

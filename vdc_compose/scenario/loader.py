@@ -14,10 +14,10 @@ from vdc_compose.variant.loader import (
     Location,
     SourceMap,
     VariantError,
-    _Builder,
     _describe_pydantic_error,
-    _independent_errors,
+    first_problem,
     format_path,
+    read_located,
 )
 
 
@@ -32,22 +32,14 @@ def shipped_scenarios() -> dict[str, Path]:
 
 def load_scenario(path: str | Path) -> Scenario:
     """Load and validate a scenario file; raise ScenarioError naming file, line and field."""
-    file = Path(path)
-    source = SourceMap(root_file=file)
-    try:
-        data = _Builder(source).load_file(file, (), (), Location(file, 1))
-    except VariantError as error:
-        raise ScenarioError(error.location, error.field_path, error.message) from None
-    if not isinstance(data, dict):
-        raise ScenarioError(source.locate(()), "", "a scenario file must hold a mapping at top level")
+    data, source = read_located(path, "scenario", ScenarioError)
     try:
         scenario = Scenario.model_validate(data)
     except ValidationError as exc:
-        errors = _independent_errors(exc.errors())
-        first = errors[0]
+        first, others = first_problem(exc)
         loc = tuple(part for part in first["loc"] if not (isinstance(part, str) and ("-" in part or "[" in part)))
         loc = tuple(part for part in loc if part not in ("vdc", "p_baseline") or loc[:1] != ("controllers",))
-        more = f" ({len(errors) - 1} more problem(s) after this one)" if len(errors) > 1 else ""
+        more = f" ({len(others)} more problem(s) after this one)" if others else ""
         text = _describe_pydantic_error(first, Scenario.model_json_schema(), loc) + more
         raise ScenarioError(source.locate(loc), format_path(loc), text) from None
     _check(scenario, source)

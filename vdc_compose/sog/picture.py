@@ -356,11 +356,20 @@ def draw(sog: SOG):
     return fig
 
 
+def image_bytes(sog: SOG, suffix: str) -> bytes:
+    """The picture as PNG or PDF (``suffix`` ``.png`` or ``.pdf``); the same SOG gives the same bytes."""
+    import io
+
+    buffer = io.BytesIO()
+    draw(sog).savefig(buffer, format=suffix.lstrip(".").lower(), metadata=_metadata(suffix))
+    return buffer.getvalue()
+
+
 def write_image(sog: SOG, path: Path) -> None:
     """Render PNG or PDF by the file's suffix."""
-    draw(sog).savefig(path, format=path.suffix.lstrip(".").lower(), metadata=_metadata(path))
+    Path(path).write_bytes(image_bytes(sog, Path(path).suffix))
 
 
-def _metadata(path: Path) -> dict:
+def _metadata(suffix: str) -> dict:
     # no creation date, so the same SOG gives the same bytes
-    return {"Software": None} if path.suffix.lower() == ".png" else {"CreationDate": None, "Producer": None}
+    return {"Software": None} if suffix.lower() == ".png" else {"CreationDate": None, "Producer": None}

@@ -18,13 +18,11 @@ from vdc_compose.sweep.schema import DISTRIBUTIONS, Normal, Sweep, Uniform
 from vdc_compose.variant import load_variant
 from vdc_compose.variant.format import Variant
 from vdc_compose.variant.loader import (
-    Location,
-    SourceMap,
     VariantError,
-    _Builder,
     _describe_pydantic_error,
-    _independent_errors,
+    first_problem,
     format_path,
+    read_located,
 )
 
 
@@ -54,18 +52,11 @@ class SweepPlan:
 def load_sweep(path: str | Path) -> SweepPlan:
     """Load and check a sweep file; SweepError (or the variant's or scenario's own error)."""
     file = Path(path)
-    source = SourceMap(root_file=file)
-    try:
-        data = _Builder(source).load_file(file, (), (), Location(file, 1))
-    except VariantError as error:
-        raise SweepError(error.location, error.field_path, error.message) from None
-    if not isinstance(data, dict):
-        raise SweepError(source.locate(()), "", "a sweep file must hold a mapping at top level")
+    data, source = read_located(file, "sweep", SweepError)
     try:
         sweep = Sweep.model_validate(data)
     except ValidationError as exc:
-        errors = _independent_errors(exc.errors())
-        first = errors[0]
+        first, others = first_problem(exc)
         loc = tuple(first["loc"])
         if loc[:1] == ("perturb",):
             loc = loc[:2]
@@ -73,7 +64,7 @@ def load_sweep(path: str | Path) -> SweepPlan:
         text = _describe_pydantic_error(first)
         if first["type"] == "string_pattern_mismatch" and loc[:1] == ("perturb",):
             text = "a parameter path is dotted lower-case names, e.g. links.lift_boom.mass or plant.friction_scale"
-        more = f" ({len(errors) - 1} more problem(s) after this one)" if len(errors) > 1 else ""
+        more = f" ({len(others)} more problem(s) after this one)" if others else ""
         raise SweepError(source.locate(loc), format_path(loc), text + more) from None
     plan = SweepPlan(sweep, file)
 

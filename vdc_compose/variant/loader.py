@@ -415,25 +415,42 @@ def _tags() -> frozenset[str]:
     return frozenset(_union_tags(Variant))
 
 
+def read_located(path: str | Path, what: str, error: type[VariantError] = VariantError) -> tuple[dict, SourceMap]:
+    """A YAML file (variant, scenario, sweep) as the variant loader reads it: includes followed,
+    every value located; its top-level mapping and source map. A mistake raises ``error``
+    naming file, line and field (``what`` names the file in the message)."""
+    file = Path(path)
+    source = SourceMap(root_file=file)
+    try:
+        data = _Builder(source).load_file(file, (), (), Location(file, 1))
+    except VariantError as exc:
+        if type(exc) is error:
+            raise
+        raise error(exc.location, exc.field_path, exc.message) from None
+    if not isinstance(data, dict):
+        raise error(source.locate(()), "", f"a {what} file must hold a mapping at top level")
+    return data, source
+
+
+def first_problem(exc: ValidationError) -> tuple[dict, list[dict]]:
+    """The first of pydantic's independent errors, and the others (for "N more problem(s)")."""
+    errors = _independent_errors(exc.errors())
+    return errors[0], errors[1:]
+
+
 def load_variant(path: str | Path, strict: bool = False) -> Variant:
     """Load, merge and validate a variant; raise VariantError naming file, line and field.
     Values outside their plausible range are logged as warnings (errors when ``strict``)."""
-    file = Path(path)
-    source = SourceMap(root_file=file)
-    builder = _Builder(source)
-    data = builder.load_file(file, (), (), Location(file, 1))
-    if not isinstance(data, dict):
-        raise VariantError(source.locate(()), "", "a variant file must hold a mapping at top level")
+    data, source = read_located(path, "variant")
     try:
         variant = Variant.model_validate(data)
     except ValidationError as exc:
-        errors = _independent_errors(exc.errors())
-        first = errors[0]
+        first, others = first_problem(exc)
         loc = _clean_loc(first["loc"])
         if first["type"] in ("union_tag_invalid", "union_tag_not_found"):
             loc = (*loc, "kind")  # the discriminator field itself is what is wrong
         text = _describe_pydantic_error(first, Variant.model_json_schema(), loc)
-        raise VariantError(source.locate(loc), format_path(loc), text + _more(errors[1:], source)) from None
+        raise VariantError(source.locate(loc), format_path(loc), text + _more(others, source)) from None
     variant._source = source
     try:
         check_names(variant)
