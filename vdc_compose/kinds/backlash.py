@@ -105,11 +105,18 @@ def add_backlash(model: ModelBuilder, joint: str, spec, prefix: str, dt: float) 
     width, offset, selective, jump = switch[0], switch[1], switch[2], switch[3]
     v_bc, y_bc = backlash_inverse(u_tr, du_tr, theta, width, offset)
     on_line = v_bc - u_tr * theta[0]
-    theta_bv = ca.vertcat(theta[0] * _eta_s(on_line - theta[1], selective),
-                          theta[0] * _eta_s(on_line - theta[2], selective),
-                          _eta_s(on_line - theta[2], selective), _eta_s(on_line - theta[1], selective))  # eq. 61
-    y_bv = ca.horzcat(du_tr * _eta_c(du_tr, width, offset), du_tr * _eta_c(-du_tr, width, offset),
-                      jump * _eta_c(du_tr, width, offset), -jump * _eta_c(-du_tr, width, offset))  # eq. 60
+    theta_bv = ca.vertcat(
+        theta[0] * _eta_s(on_line - theta[1], selective),
+        theta[0] * _eta_s(on_line - theta[2], selective),
+        _eta_s(on_line - theta[2], selective),
+        _eta_s(on_line - theta[1], selective),
+    )  # eq. 61
+    y_bv = ca.horzcat(
+        du_tr * _eta_c(du_tr, width, offset),
+        du_tr * _eta_c(-du_tr, width, offset),
+        jump * _eta_c(du_tr, width, offset),
+        -jump * _eta_c(-du_tr, width, offset),
+    )  # eq. 60
     dq_r = y_bv @ theta_bv + lam * (v_bc - q)  # P-II eq. 62
     ddq_r = ca.jtimes(dq_r, ca.vertcat(q, u_tr, du_tr), ca.vertcat(dq, du_tr, ddu_tr))
     s_bc = y_bc.T @ (du_tr - dq)  # P-II eq. 57
@@ -145,8 +152,13 @@ def projection_identities(ctx, model) -> list:
         name = kernel.function.name()
         if name.endswith("_backlash"):
             group = "backlash_" + name[: -len("_backlash")].rsplit(f"{REFERENCES}_", 1)[1]
-            aliases = {"theta": group, "lower": f"{group}_lower", "upper": f"{group}_upper",
-                       "switch": f"{group}_switch", "lambda": f"lambda_{group[len('backlash_'):]}"}
+            aliases = {
+                "theta": group,
+                "lower": f"{group}_lower",
+                "upper": f"{group}_upper",
+                "switch": f"{group}_switch",
+                "lambda": f"lambda_{group[len('backlash_') :]}",
+            }
             found.append(ctx.projection_identity_of(kernel.function, model.name, group, "theta_next",
                                                     "lower", "upper", aliases))  # fmt: skip
     return found

@@ -1,5 +1,4 @@
-"""The certificate: what was checked, how each identity was decided, and its text and JSON forms.
-"""
+"""The certificate: what was checked, how each identity was decided, and its text and JSON forms."""
 
 from __future__ import annotations
 

@@ -53,8 +53,16 @@ class LedgerContext:
         return self.projection_identity_of(self.kernel(owner, role), owner, group, output,
                                            f"{group}_lower", f"{group}_upper")  # fmt: skip
 
-    def projection_identity_of(self, kernel: ca.Function, owner: str, group: str, output: str,
-                               lower_name: str, upper_name: str, aliases: dict | None = None) -> Identity:
+    def projection_identity_of(
+        self,
+        kernel: ca.Function,
+        owner: str,
+        group: str,
+        output: str,
+        lower_name: str,
+        upper_name: str,
+        aliases: dict | None = None,
+    ) -> Identity:
         """As projection_identity, for any kernel; ``aliases`` maps its input names to the
         owner's parameter names (for the sampler)."""
         sym = symbols_for(kernel, owner)
@@ -67,15 +75,23 @@ class LedgerContext:
         return Identity(f"{owner}: projection keeps {group} within its bounds", fn, sampler, tolerance=0.0)
 
     # -- random samples -----------------------------------------------------------------
-    def sampler(self, free: list[ca.SX], owner: str, extreme: bool = False, adapt: bool = False,
-                overrides: dict | None = None, aliases: dict | None = None):
+    def sampler(
+        self,
+        free: list[ca.SX],
+        owner: str,
+        extreme: bool = False,
+        adapt: bool = False,
+        overrides: dict | None = None,
+        aliases: dict | None = None,
+    ):
         """Random values for ``free`` symbols, drawn by input name (``sampling.draw``) with the
         owner's nominal parameters (``aliases``: kernel input name -> parameter) and joint range."""
         params = {p.name: np.array(p.default) for p in self.model(owner).params}
         for name, param in (aliases or {}).items():
             params[name] = params[param]
-        return sampling.sampler(free, params, self.joint_range(owner), self.variant.hydraulics, extreme, adapt,
-                                overrides)
+        return sampling.sampler(
+            free, params, self.joint_range(owner), self.variant.hydraulics, extreme, adapt, overrides
+        )
 
     # -- graph queries ------------------------------------------------------------------
     def joint_range(self, owner: str) -> tuple[float, float]:

@@ -1,5 +1,4 @@
-"""The global checks: the SOG is a tree rooted at the base, and every VPF and port term cancels.
-"""
+"""The global checks: the SOG is a tree rooted at the base, and every VPF and port term cancels."""
 
 from __future__ import annotations
 
@@ -36,7 +35,7 @@ def check_graph(sog: SOG) -> list[str]:
         while current != sog.root and incoming[current]:
             current = incoming[current][0].driving
             if current in seen:
-                failures.append(f"loop in the SOG: {' -> '.join([*seen[seen.index(current):], current])}")
+                failures.append(f"loop in the SOG: {' -> '.join([*seen[seen.index(current) :], current])}")
                 break
             seen.append(current)
     ports: dict[str, list[Cut]] = defaultdict(list)

@@ -1,5 +1,4 @@
-"""The prover: each subsystem's ledger checked against its own kernels, then the graph (stage 4).
-"""
+"""The prover: each subsystem's ledger checked against its own kernels, then the graph (stage 4)."""
 
 from __future__ import annotations
 

@@ -10,8 +10,15 @@ import casadi as ca
 import numpy as np
 
 
-def sampler(free: list[ca.SX], params: dict[str, np.ndarray], limits: tuple[float, float], hydraulics,
-            extreme: bool = False, adapt: bool = False, overrides: dict | None = None):
+def sampler(
+    free: list[ca.SX],
+    params: dict[str, np.ndarray],
+    limits: tuple[float, float],
+    hydraulics,
+    extreme: bool = False,
+    adapt: bool = False,
+    overrides: dict | None = None,
+):
     """A function ``rng -> values`` of random values for ``free`` symbols, drawn by input name
     (``draw``): ``params`` the owner's nominal parameters, ``limits`` its joint range."""
     specs = [(symbol_name(s).split(".", 1)[-1], s.numel()) for s in free]

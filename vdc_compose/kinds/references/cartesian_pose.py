@@ -24,8 +24,8 @@ from vdc_compose.kinds.model import (
     ref_signal,
 )
 from vdc_compose.kinds.protocol import BuildContext, EntryError, Kind
-from vdc_compose.kinds.references.joint_space import add_joint_references, ledger
-from vdc_compose.kinds.references.tcp import AXES, add_tcp_kernel, carrier_path, tcp_pose
+from vdc_compose.kinds.references.joint_space import ledger
+from vdc_compose.kinds.references.tcp import AXES, add_tcp_kernel, build_on_path, carrier_path, tcp_pose
 from vdc_compose.kinds.rigid_link import REFERENCES, Link
 from vdc_compose.symbolic.spatial import rot_rpy, skew
 from vdc_compose.variant.schema import Model, Name, Positive, Vec3
@@ -55,12 +55,7 @@ POSE_JOINTS = 6
 
 def build(reference: CartesianPoseReference, ctx: BuildContext) -> SubsystemModel:
     """The law on the joints of the TCP path; the joints off it stay joint space."""
-    variant, links = ctx.variant, ctx.sog.links_root_to_leaf()
-    path = _pose_path(variant, links)
-    model = ModelBuilder(REFERENCES, "cartesian_pose_reference")
-    _add_pose(model, variant, reference, path, ctx.prefix)
-    add_joint_references(model, [link for link in links if link not in path], ctx)
-    return model.freeze()
+    return build_on_path(reference, ctx, "cartesian_pose_reference", _pose_path, _add_pose)
 
 
 def _pose_path(variant, links: tuple[Link, ...]) -> list[Link]:
@@ -87,8 +82,7 @@ def orientation_error(rotation: ca.SX, desired: ca.SX) -> ca.SX:
     return _vee(desired @ rotation.T)
 
 
-def _add_pose(model: ModelBuilder, variant, reference: CartesianPoseReference,
-              path: list[Link], prefix: str) -> None:
+def _add_pose(model: ModelBuilder, variant, reference: CartesianPoseReference, path: list[Link], prefix: str) -> None:
     n = len(path)
     joints = [link.joint.name for link in path]
     tool = variant.tool if variant.tool is not None and reference.tcp_link == variant.tool.name else None

@@ -25,8 +25,8 @@ from vdc_compose.kinds.model import (
     ref_signal,
 )
 from vdc_compose.kinds.protocol import BuildContext, EntryError, Kind
-from vdc_compose.kinds.references.joint_space import add_joint_references, ledger
-from vdc_compose.kinds.references.tcp import AXES, add_tcp_kernel, adjugate3, carrier_path, tcp_position
+from vdc_compose.kinds.references.joint_space import ledger
+from vdc_compose.kinds.references.tcp import AXES, add_tcp_kernel, adjugate3, build_on_path, carrier_path, tcp_position
 from vdc_compose.kinds.rigid_link import REFERENCES, Link
 from vdc_compose.symbolic.spatial import rot_rpy, skew
 from vdc_compose.variant.schema import Model, Name, Positive, Vec3
@@ -47,23 +47,17 @@ class CartesianTcpReference(Model):
     weights: dict[Name, Positive] = Field(
         default_factory=dict, description="joint name -> weight in W (default 1); heavier moves less"
     )
-    singularity_floor: Positive = Field(
-        1.0e-8, description="smallest det(J W^-1 J^T) used in the inverse [m^6]"
-    )
+    singularity_floor: Positive = Field(1.0e-8, description="smallest det(J W^-1 J^T) used in the inverse [m^6]")
     sway_gain: Positive = Field(
-        13.0, description="anti-sway lambda of P-I eq. 30 (lambda_61 = lambda_63 = 13) for passive joints "
-        "on the TCP path, on the tool's horizontal offset from the vertical through the first one [1/s]"
+        13.0,
+        description="anti-sway lambda of P-I eq. 30 (lambda_61 = lambda_63 = 13) for passive joints "
+        "on the TCP path, on the tool's horizontal offset from the vertical through the first one [1/s]",
     )
 
 
 def build(reference: CartesianTcpReference, ctx: BuildContext) -> SubsystemModel:
     """The law on the joints of the TCP path; the joints off it stay joint space."""
-    variant, links = ctx.variant, ctx.sog.links_root_to_leaf()
-    path = _tcp_path(variant, links)
-    model = ModelBuilder(REFERENCES, "cartesian_tcp_reference")
-    _add_tcp(model, variant, reference, path, ctx.prefix)
-    add_joint_references(model, [link for link in links if link not in path], ctx)
-    return model.freeze()
+    return build_on_path(reference, ctx, "cartesian_tcp_reference", _tcp_path, _add_tcp)
 
 
 def _tcp_path(variant, links: tuple[Link, ...]) -> list[Link]:
@@ -85,8 +79,7 @@ def _tcp_path(variant, links: tuple[Link, ...]) -> list[Link]:
     return path
 
 
-def _add_tcp(model: ModelBuilder, variant, reference: CartesianTcpReference,
-             path: list[Link], prefix: str) -> None:
+def _add_tcp(model: ModelBuilder, variant, reference: CartesianTcpReference, path: list[Link], prefix: str) -> None:
     n = len(path)
     joints = [link.joint.name for link in path]
     active = [i for i, link in enumerate(path) if not link.joint.passive]

@@ -1,7 +1,8 @@
-"""The geometry the TCP laws share: the carrier's path, the TCP pose, the scatter of ``qdot_r``.
-"""
+"""The geometry the TCP laws share: the carrier's path, the TCP pose, the scatter of ``qdot_r``."""
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 import casadi as ca
 
@@ -9,9 +10,11 @@ from vdc_compose.kinds.model import (
     Kernel,
     ModelBuilder,
     StatusFlag,
+    SubsystemModel,
     ref_buffer,
 )
-from vdc_compose.kinds.protocol import EntryError
+from vdc_compose.kinds.protocol import BuildContext, EntryError
+from vdc_compose.kinds.references.joint_space import add_joint_references
 from vdc_compose.kinds.rigid_link import REFERENCES, Link, joint_transform
 
 AXES = ("x", "y", "z")
@@ -36,8 +39,14 @@ def carrier_path(variant, links: tuple[Link, ...]) -> list[Link]:
     return path
 
 
-def tcp_pose(path: list[Link], q: ca.SX, rotations: list[ca.SX], translations: list[ca.SX],
-             offset: ca.SX, tail: tuple[ca.SX, ca.SX] | None = None) -> tuple[ca.SX, ca.SX]:
+def tcp_pose(
+    path: list[Link],
+    q: ca.SX,
+    rotations: list[ca.SX],
+    translations: list[ca.SX],
+    offset: ca.SX,
+    tail: tuple[ca.SX, ca.SX] | None = None,
+) -> tuple[ca.SX, ca.SX]:
     """TCP rotation and position in the base frame by chaining the joint transforms (URDF
     convention); ``tail`` is a fixed placement (rotation, translation) after the last joint (the tool)."""
     rotation, position = ca.SX.eye(3), ca.SX.zeros(3)
@@ -51,8 +60,14 @@ def tcp_pose(path: list[Link], q: ca.SX, rotations: list[ca.SX], translations: l
     return rotation, position + rotation @ offset
 
 
-def tcp_position(path: list[Link], q: ca.SX, rotations: list[ca.SX], translations: list[ca.SX],
-                 offset: ca.SX, tail: tuple[ca.SX, ca.SX] | None = None) -> ca.SX:
+def tcp_position(
+    path: list[Link],
+    q: ca.SX,
+    rotations: list[ca.SX],
+    translations: list[ca.SX],
+    offset: ca.SX,
+    tail: tuple[ca.SX, ca.SX] | None = None,
+) -> ca.SX:
     """TCP position in the base frame by chaining the joint transforms (URDF convention);
     ``tail`` is a fixed placement (rotation, translation) after the last joint (the tool)."""
     return tcp_pose(path, q, rotations, translations, offset, tail)[1]
@@ -77,3 +92,13 @@ def adjugate3(a: ca.SX) -> ca.SX:
     c = [[a[(i + 1) % 3, (j + 1) % 3] * a[(i + 2) % 3, (j + 2) % 3]
           - a[(i + 1) % 3, (j + 2) % 3] * a[(i + 2) % 3, (j + 1) % 3] for j in range(3)] for i in range(3)]  # fmt: skip
     return ca.vertcat(*[ca.horzcat(*[c[j][i] for j in range(3)]) for i in range(3)])
+
+
+def build_on_path(reference, ctx: BuildContext, kind: str, path_of: Callable, add_law: Callable) -> SubsystemModel:
+    """A TCP law's model: ``add_law`` on the joints of the path ``path_of`` finds, joint space off it."""
+    variant, links = ctx.variant, ctx.sog.links_root_to_leaf()
+    path = path_of(variant, links)
+    model = ModelBuilder(REFERENCES, kind)
+    add_law(model, variant, reference, path, ctx.prefix)
+    add_joint_references(model, [link for link in links if link not in path], ctx)
+    return model.freeze()
