@@ -2,11 +2,21 @@
 
 from __future__ import annotations
 
-import casadi as ca
+from typing import Literal
 
-from vdc_compose.kinds.model import Kernel, Param, SubsystemModel, kernel_function, ref_buffer, ref_param
+import casadi as ca
+from pydantic import Field
+
+from vdc_compose.kinds.model import Kernel, ModelBuilder, Param, SubsystemModel, kernel_function, ref_buffer, ref_param
 from vdc_compose.kinds.protocol import Kind
-from vdc_compose.variant.schema import FixedBase
+from vdc_compose.variant.schema import Model, Name, Vec3
+
+
+class FixedBase(Model):
+    kind: Literal["fixed"] = "fixed"
+    name: Name = "base"
+    gravity: Vec3 = Field((0.0, 0.0, -9.81), description="gravitational acceleration, base frame [m/s^2]")
+
 
 KINEMATIC_BUFFERS = (("V", 6), ("V_r", 6), ("dV_r", 6), ("g_up", 3))
 
@@ -21,7 +31,7 @@ def build(base: FixedBase, prefix: str) -> SubsystemModel:
         ["gravity"],
         [name for name, _ in KINEMATIC_BUFFERS],
     )
-    model = SubsystemModel(base.name, "fixed_base")
+    model = ModelBuilder(base.name, "fixed_base")
     model.params.append(
         Param("gravity", tuple(base.gravity), "m/s^2", "gravitational acceleration, base frame")
     )
@@ -33,7 +43,7 @@ def build(base: FixedBase, prefix: str) -> SubsystemModel:
             tuple(ref_buffer(base.name, name, size) for name, size in KINEMATIC_BUFFERS),
         )
     )
-    return model
+    return model.freeze()
 
 
 def ledger(ctx, node):

@@ -13,6 +13,7 @@ from vdc_compose.kinds.model import (
     POSITIVE,
     SWITCH,
     Kernel,
+    ModelBuilder,
     OutputCopy,
     Param,
     Signal,
@@ -27,8 +28,15 @@ from vdc_compose.kinds.model import (
     ref_state,
 )
 from vdc_compose.kinds.protocol import BuildContext, EntryError, Kind
-from vdc_compose.kinds.series_elastic import SPRING, SPRING_RATE_LIMIT, compression_range, spring_force, spring_values
-from vdc_compose.variant.schema import Link, SeriesElasticActuator
+from vdc_compose.kinds.rigid_link import Link
+from vdc_compose.kinds.series_elastic import (
+    SPRING,
+    SPRING_RATE_LIMIT,
+    SeriesElasticActuator,
+    compression_range,
+    spring_force,
+    spring_values,
+)
 
 NO_CERTIFICATE = ("no stability certificate (linear P-V design): the linear full-state feedback of P-V "
                   "eq. 13 with the position-based impedance controller of eqs. 17-23 is tuned on a "
@@ -51,7 +59,7 @@ def build_linear(actuator: SeriesElasticActuator, link: Link, prefix: str, dt: f
     the load pressure of the asymmetric cylinder (P-V assumes a symmetric one).
     """
     name, joint, spec = actuator.name, actuator.joint, actuator.linear
-    model = SubsystemModel(name, "hsea_linear")
+    model = ModelBuilder(name, "hsea_linear")
     omega = 2 * math.pi * spec.contact_frequency_hz
     mass_d = spec.contact_stiffness / omega**2  # P-V eq. 21
     damping_d = spec.contact_damping * 2 * math.sqrt(spec.contact_stiffness * mass_d)  # P-V eq. 22
@@ -126,7 +134,7 @@ def build_linear(actuator: SeriesElasticActuator, link: Link, prefix: str, dt: f
         OutputCopy(Signal(f"f_e.{joint}", "N", f"contact force of joint {joint} estimated from the spring "
                           "compression (P-VI eq. 33)"), ref_buffer(name, "f_e")),
     ]  # fmt: skip
-    return model
+    return model.freeze()
 
 
 def _build(variant, ctx: BuildContext) -> SubsystemModel:

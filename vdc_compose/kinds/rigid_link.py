@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import casadi as ca
 import numpy as np
+from pydantic import Field
 
 from vdc_compose.kinds import adaptation, passive_chain
 from vdc_compose.kinds.fixed_base import KINEMATIC_BUFFERS
@@ -20,6 +21,7 @@ from vdc_compose.kinds.model import (
     REFERENCES_SUBSYSTEM,
     ROTATION,
     Kernel,
+    ModelBuilder,
     OutputCopy,
     Param,
     Ref,
@@ -48,9 +50,19 @@ from vdc_compose.symbolic.spatial import (
     rot_z,
     velocity_to_child,
 )
-from vdc_compose.variant.schema import Link
+from vdc_compose.variant.schema import Inertial, Joint, LinkControl, Model, Name
 
-REFERENCES = REFERENCES_SUBSYSTEM  # owner of the required joint velocities (references.py); a reserved name
+
+class Link(Model):
+    """A rigid body hung on a joint from its parent (the base or another link)."""
+
+    name: Name
+    parent: Name = Field(description="name of the parent link, or of the base")
+    joint: Joint
+    inertial: Inertial
+    control: LinkControl = LinkControl()
+
+REFERENCES = REFERENCES_SUBSYSTEM  # owner of the required joint velocities (kinds/references/); a reserved name
 
 
 def joint_units(link: Link) -> tuple[str, str, str, str]:
@@ -108,7 +120,7 @@ def velocity_range(link: Link) -> tuple[float, float] | None:
 def build(link: Link, parent: str, prefix: str, dt: float) -> SubsystemModel:
     name, joint = link.name, link.joint.name
     q_unit, dq_unit, ddq_unit, effort_unit = joint_units(link)
-    model = SubsystemModel(name, "rigid_link")
+    model = ModelBuilder(name, "rigid_link")
 
     theta_nominal = inertial_parameters(link.inertial.mass, link.inertial.com, link.inertial.inertia)
     rotation0 = np.array(rot_rpy(ca.DM(link.joint.origin.rpy)).full())  # fixed placement
@@ -141,7 +153,7 @@ def build(link: Link, parent: str, prefix: str, dt: float) -> SubsystemModel:
             OutputCopy(Signal(f"theta_hat.{name}.{pname}", "SI", f"adapted {pname} of {name}"),
                        ref_buffer(name, "theta_next", 13), i)
         )  # fmt: skip
-    return model
+    return model.freeze()
 
 
 def _forward_kernel(link: Link, parent: str, prefix: str) -> Kernel:
@@ -166,7 +178,7 @@ def _forward_kernel(link: Link, parent: str, prefix: str) -> Kernel:
 
     velocity = to_body(velocity_to_child(placement, pos0, v_p)) + z * dq
     # dq_r, ddq_r: the joint's required velocity and its derivative, from the variant's
-    # reference law (references.py), so that this kernel is the same whatever commands it.
+    # reference law (kinds/references/), so that this kernel is the same whatever commands it.
     required_j = velocity_to_child(placement, pos0, vr_p)
     required = to_body(required_j) + z * dq_r
     # Analytic dV_r/dt: the fixed placement commutes with d/dt; the joint motion is
@@ -209,7 +221,7 @@ def required_joint_motion(link: Link, dq_r: ca.SX, ddq_r: ca.SX):
     torque vanish, P-I eq. 46, solved in passive_chain.py): the port
     is then zero whatever ``tau_r``, and the chain passes the tip's velocity error through
     to the tool. The anti-sway law of P-I eq. 30 acts in the arm's required velocities
-    instead (references.py), where it cannot break a port.
+    instead (kinds/references/), where it cannot break a port.
     """
     joint = link.joint.name
     if link.joint.passive:
@@ -322,7 +334,7 @@ def add_rigid_body_checks(ctx, book, body, model, gain_label: str) -> None:
         _adaptation_law_identity(ctx, body),
         ctx.projection_identity(body.name, "adapt", "theta", "theta_next"),
     ]
-    # K positive definite and the theta bounds: the parameters' requirements (prove.py).
+    # K positive definite and the theta bounds: the parameters' requirements (the prover).
 
 
 def _force_pass_identity(ctx, link: Link):
@@ -423,6 +435,7 @@ def joint_cut_identity(ctx, cut):
         name = f"cut {cut.name}: e^T U (F_r - F) = p[{cut.name}] - port[port_{cut.joint}]"
     return Identity(name, fn, ctx.sampler(free, child))
 
+
 def _wired_to_measured_velocity(ctx, link: str) -> bool:
     kernel = next(k for k in ctx.model(link).kernels if k.role == "forward")
     names = [kernel.function.name_in(i) for i in range(kernel.function.n_in())]
@@ -453,11 +466,11 @@ def _build(link: Link, ctx: BuildContext) -> SubsystemModel:
     return build(link, link.parent, ctx.prefix, ctx.dt)
 
 
-def _attach_passive_chains(models: dict[str, SubsystemModel], ctx: BuildContext) -> None:
-    """Each chain of passive joints gets its constraint solve (passive_chain.py)."""
+def _attach_passive_chains(models: dict[str, SubsystemModel], ctx: BuildContext) -> dict[str, SubsystemModel]:
+    """Each chain of passive joints gets its constraint solve (passive_chain.py): the new link models."""
     variant, links = ctx.variant, ctx.sog.links_root_to_leaf()
     tool = models.get(variant.tool.name) if variant.tool is not None else None
-    passive_chain.attach(variant, links, [models[link.name] for link in links], tool, ctx.prefix)
+    return passive_chain.attach(variant, links, [models[link.name] for link in links], tool, ctx.prefix)
 
 
 def _closing_assumptions(variant) -> tuple[str, ...]:
