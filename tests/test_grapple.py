@@ -312,9 +312,11 @@ def test_anti_sway_matches_golden_and_settles_at_least_twice_as_fast(tmp_path, s
     )  # fmt: skip
     assert result.returncode == 0, result.stderr
     metrics = json.loads((tmp_path / "out" / "summary.json").read_text())["metrics"]
+    # P-I: anti-sway settles about 2.5x faster than the P tip baseline; the file's acceptance
+    # (required by --check) holds the figures against P-I's 3 s / 7.5 s and 4 s / 10.5 s
     assert metrics["settling_time_s.anti_sway"] is not None
-    assert metrics["speedup"] >= 2.0
-    assert metrics["sway_peak_deg.anti_sway"] < metrics["sway_peak_deg.baseline"]
+    assert metrics["speedup"] >= 2.0 and metrics["speedup_is_lower_bound"] == 0.0
+    assert metrics["settling_time_s.anti_sway"] < metrics["settling_time_s.anti_sway_pi_gain"]
 
 
 def test_golden_comparison_of_a_metric_that_did_not_happen():

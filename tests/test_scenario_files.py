@@ -496,3 +496,17 @@ def test_absolute_tcp_waypoints_keep_what_is_not_given(tmp_path):
     start, hold, last = plan.absolute(x0)
     assert start.tolist() == hold.tolist() == [3.0, 0.5, 1.0] and last.tolist() == [3.0, 0.5, 0.1]
     assert plan.moves(2, x0) == (1.0, pytest.approx(-0.9), 0.1) and plan.moves(0, x0) is None
+
+
+def test_the_tip_baseline_needs_tcp_waypoints_and_a_cartesian_variant(tmp_path):
+    """P-I's tip baseline (kind p_tip_baseline) on joint waypoints, or on a variant without a
+    Cartesian TCP, is refused at bind time with file, line and field."""
+    text = BASE.replace("controllers: [vdc, p_baseline]", "controllers: [vdc, {kind: p_tip_baseline, name: tip}]")
+    text += "duration_s: 8.0\n"
+    assert text != BASE
+    with pytest.raises(ScenarioError, match=r"controllers\[1\]: run 'tip': the tip baseline follows TCP waypoints"):
+        _bind(text, REPO / "variants" / "hiab033_arm.yaml", tmp_path)
+    text = TCP_BASE + "tcp: {link: tilt_boom, offset: [1.6, 0.0, 0.0]}\n"
+    text = text.replace("controllers: [vdc]", "controllers: [vdc, {kind: p_tip_baseline, name: tip}]")
+    with pytest.raises(ScenarioError, match=r"run 'tip': the tip baseline takes its TCP from a Cartesian reference"):
+        _bind(text, REPO / "variants" / "hiab033_arm.yaml", tmp_path)

@@ -192,21 +192,38 @@ class ProportionalBaseline(Model):
     plant: PlantOptions | None = None
 
 
+class TipBaseline(Model):
+    """P-I's baseline: proportional control of the arm tip (the pivot of the passive chain, or
+    the TCP), blind to the sway; the tip error goes to the actuated joints by the weighted
+    pseudo-inverse (P-I eqs. 27-29) and to each valve by u = sat(k_p e_q). Follows TCP waypoints."""
+
+    kind: Literal["p_tip_baseline"] = "p_tip_baseline"
+    name: Name
+    gains: dict[Name, Positive] = Field(default_factory=dict, description="k_p per joint [1/rad or 1/m]")
+    default_gain: Positive = Field(5.0, description="k_p of the joints not listed in gains")
+    plant: PlantOptions | None = None
+
+
+CONTROLLER_KINDS = ("vdc", "p_baseline", "p_tip_baseline")
+
+
 def _controller_tag(value) -> str | None:
     if isinstance(value, str):
         return "controller-name"
     kind = value.get("kind") if isinstance(value, dict) else getattr(value, "kind", None)
-    return kind if kind in ("vdc", "p_baseline") else None
+    return kind if kind in CONTROLLER_KINDS else None
 
 
 Controller = Annotated[
     Annotated[Name, Tag("controller-name")]
     | Annotated[Vdc, Tag("vdc")]
-    | Annotated[ProportionalBaseline, Tag("p_baseline")],
+    | Annotated[ProportionalBaseline, Tag("p_baseline")]
+    | Annotated[TipBaseline, Tag("p_tip_baseline")],
     Discriminator(
         _controller_tag,
         custom_error_type="unknown_controller",
-        custom_error_message="a controller is 'vdc', 'p_baseline' or a mapping with kind: vdc or p_baseline and a name",
+        custom_error_message="a controller is 'vdc', 'p_baseline' or a mapping with kind (vdc, p_baseline, "
+        "p_tip_baseline) and a name",
     ),
 ]
 SHORTHANDS = {"vdc": {"kind": "vdc", "name": "vdc"}, "p_baseline": {"kind": "p_baseline", "name": "p_baseline"}}
@@ -337,7 +354,7 @@ class Scenario(Model):
     )
     notes: tuple[str, ...] = Field((), description="lines copied into the result")
 
-    def runs(self) -> list[Vdc | ProportionalBaseline]:
+    def runs(self) -> list[Vdc | ProportionalBaseline | TipBaseline]:
         """The controllers with shorthands expanded ('vdc', 'p_baseline')."""
         kinds = {"vdc": Vdc, "p_baseline": ProportionalBaseline}
         return [kinds[c](**SHORTHANDS[c]) if isinstance(c, str) else c for c in self.controllers]

@@ -18,6 +18,7 @@ from vdc_compose.scenario.schema import (
     Scenario,
     Settling,
     Speedup,
+    TipBaseline,
     Vdc,
     Worst,
 )
@@ -135,9 +136,15 @@ def bind(scenario: Scenario, variant: Variant) -> Bound:
     for k, sine in enumerate(references.sines):
         known(sine.joint, ("references", "sines", k, "joint"))
     for i, run_spec in enumerate(scenario.runs()):
-        if isinstance(run_spec, ProportionalBaseline):
+        if isinstance(run_spec, ProportionalBaseline | TipBaseline):
             for name in run_spec.gains:
                 known(name, ("controllers", i, "gains", name))
+        if isinstance(run_spec, TipBaseline) and references.tcp_waypoints is None:
+            raise scenario_error(scenario, ("controllers", i), f"run '{run_spec.name}': the tip baseline "
+                                 "follows TCP waypoints; give references.tcp_waypoints")  # fmt: skip
+        if isinstance(run_spec, TipBaseline) and getattr(variant.reference, "kind", None) != "cartesian_tcp":
+            raise scenario_error(scenario, ("controllers", i), f"run '{run_spec.name}': the tip baseline takes "
+                                 f"its TCP from a Cartesian reference; variant '{variant.name}' has none")  # fmt: skip
     for i, metric in enumerate(scenario.metrics):
         if isinstance(metric, Worst):
             for name in metric.joints:
@@ -272,6 +279,8 @@ def machine_variant(scenario: Scenario, variant: Variant) -> Variant:
 
 def _controller(spec, generated: Path, variant: Variant, scenario: Scenario, index: int, joints: list[str],
                 measured: Variant, tick: TickSignals):  # fmt: skip
+    if isinstance(spec, TipBaseline):
+        return _TipLoop(variant, spec, scenario, index, tick)
     if isinstance(spec, ProportionalBaseline):
         joint_of = [joints.index(a.joint) for a in variant.actuators]
         gains = [spec.gains.get(a.joint, spec.default_gain) for a in variant.actuators]
@@ -296,6 +305,35 @@ def _controller(spec, generated: Path, variant: Variant, scenario: Scenario, ind
     hydraulics = measured.hydraulics  # p_s and p_t are sensors: they read the plant's pressures
     return VdcLoopController(controller, joints, [a.name for a in variant.actuators], hydraulics.supply_pressure,
                              hydraulics.tank_pressure, tick)  # fmt: skip
+
+
+class _TipLoop:
+    """P-I's tip baseline in the loop: it reads the TCP references that ``on_tick`` puts in
+    ``tick`` (a Cartesian controller, like a composed VDC with TCP references)."""
+
+    reference_names = tuple(f"x_d.tcp.{axis}" for axis in AXES)
+
+    def __init__(self, variant: Variant, spec: TipBaseline, scenario: Scenario, index: int, tick: TickSignals):
+        from vdc_compose.sim.tip_baseline import TipProportionalController
+
+        self.spec, self.tick, self.variant = spec, tick, variant
+        self.scenario, self.index = scenario, index
+        self.controller = self  # what _cartesian looks at
+        self.tip: TipProportionalController | None = None
+
+    def start(self, rest_q: np.ndarray) -> None:
+        """The tip's offset from the TCP is taken at the start pose (the load hanging at rest)."""
+        from vdc_compose.sim.tip_baseline import TipProportionalController
+
+        try:
+            self.tip = TipProportionalController(self.variant, rest_q, self.spec.gains, self.spec.default_gain)
+        except ValueError as error:
+            raise scenario_error(self.scenario, ("controllers", self.index), str(error)) from None
+
+    def __call__(self, q, dq, pressures, q_d, dq_d, ddq_d):
+        refs = self.tick.references
+        x_d = [refs[f"x_d.tcp.{axis}"] for axis in AXES]
+        return self.tip(q, dq, pressures, x_d, None, None)
 
 
 def _cartesian(controller) -> bool:
@@ -382,6 +420,8 @@ def run_scenario(scenario: Scenario, variant: Variant, generated: Path, progress
         elif _cartesian(controller):
             raise scenario_error(scenario, ("references", "joint_waypoints"), f"run '{spec.name}': the composed "
                                  "controller takes TCP references (x_d.tcp.*); give tcp_waypoints")  # fmt: skip
+        if isinstance(controller, _TipLoop):  # bind checked it has TCP waypoints
+            controller.start(bound.q0)
         on_tick = _imu_and_tcp(plant, controller, spec, tick, tcp_reference if _cartesian(controller) else None)
         trace = run(plant, controller, reference, duration, bound.q0, sensor_options, seed=sensors.seed + i,
                     progress=report, on_tick=on_tick)  # fmt: skip
@@ -432,9 +472,10 @@ def _imu_and_tcp(plant, controller, spec, tick: TickSignals, tcp_reference):
 
 def _legend(spec, scenario: Scenario) -> str:
     """One line saying what a run is, for the plots' legends."""
-    if isinstance(spec, ProportionalBaseline):
+    if isinstance(spec, ProportionalBaseline | TipBaseline):
         gains = ", ".join(f"{j} {g:g}" for j, g in spec.gains.items()) or f"{spec.default_gain:g} each"
-        return f"{spec.name}: joint P control, k_p {gains}"
+        what = "tip P control (P-I's baseline)" if isinstance(spec, TipBaseline) else "joint P control"
+        return f"{spec.name}: {what}, k_p {gains}"
     parts = ["composed VDC"]
     if spec.adapt:
         parts.append("adaptation on")
