@@ -2,11 +2,21 @@
 CasADi function, generated to C, built with the system compiler and called through ctypes.
 
 Same equations as ``ArmPlant`` (sim/plant.py): the hydraulics of ``ArmPlant.cylinder``
-written with ``if_else`` (spool saturation, orifice branches, end stops), the three
+written with ``if_else`` (spool saturation, orifice branches, end stops), the kinds'
 transmissions in symbolic form, passive-joint viscous friction, and rigid-body forward
 dynamics derived in ``sim/forward_dynamics.py`` (RNEA + mass matrix + Cholesky, checked
-against Pinocchio's ABA). The library is cached by the hash of its C source under
-``VDC_COMPOSE_CACHE``, like the controllers (runtime/build.py).
+against Pinocchio's ABA).
+
+One library per topology: every physical number (link masses, first moments, inertias,
+joint placements, gravity, cylinder, valve and friction constants, supply and tank
+pressure, the ``PlantOptions`` values) is an entry of the run-time parameter vector ``p``
+that a ``Tape`` packs per plant instance, without CasADi. The C depends only on what the
+tape cannot vary: joint kinds and axes, the tree, the actuator kinds and the joints they
+drive, the substeps, the plant model, and which numbers are exactly zero or infinite
+(those fold into the expressions). The library is found by ``topology_key`` (a digest of
+that description, of the plant generator's own sources, the CasADi version and the
+compiler), first in this process, then in the build cache (runtime/build.py): a second
+sample of a topology loads it without a graph, codegen or compile.
 
 Benchmark, both plants side by side in one run:
     python -m vdc_compose.sim.compiled_plant --bench variants/hiab033_arm.yaml
@@ -16,6 +26,7 @@ from __future__ import annotations
 
 import ctypes
 import hashlib
+import json
 import logging
 import math
 import subprocess
@@ -23,11 +34,12 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from types import SimpleNamespace
 
 import casadi as ca
 import numpy as np
 
-from vdc_compose.kinds.protocol import CASADI_MATH
+from vdc_compose.kinds.protocol import CASADI_MATH, PYTHON_MATH
 from vdc_compose.kinds.registry import kind_of
 from vdc_compose.runtime.build import CompileError, cached_library, compiler
 from vdc_compose.sim.forward_dynamics import TreeDynamics
@@ -37,17 +49,90 @@ log = logging.getLogger(__name__)
 
 COMPILE_FLAGS = ("-O2", "-fPIC", "-shared")
 _LIBRARIES: dict[Path, ctypes.CDLL] = {}  # loaded once per process
+_BY_TOPOLOGY: dict[str, _Library] = {}  # topology key -> its loaded library, per process
+COMPILES = {"count": 0}  # plant libraries compiled by this process (tests, sweeps, benchmarks)
+FUNCTIONS = ("plant_derivatives", "plant_step")
 
 
-def transmission(actuator):
-    """Symbolic ``q -> (x, dx/dq)`` of ``actuator``: its kind's plant part, in CasADi."""
+class PlantBuildError(RuntimeError):
+    """The compiled plant cannot be built for this variant (no silent Python fallback)."""
+
+
+class Tape:
+    """The plant's physical numbers in the order the model reads them: each one a symbol of
+    the parameter vector (``symbolic``) or its float (packing); zeros are constants of the
+    expressions and part of the layout, i.e. of the topology; non-finite values are refused."""
+
+    def __init__(self, symbolic: bool):
+        self.symbolic = symbolic
+        self.layout: list[tuple] = []  # (path, "p" or the constant's repr), in read order
+        self.values: list[float] = []
+        self.symbols: list = []
+        self._entries: dict[tuple, object] = {}
+
+    def __call__(self, path: tuple, value: float):
+        if path in self._entries:
+            return self._entries[path]
+        value = float(value)
+        if not math.isfinite(value):
+            raise PlantBuildError(f"compiled plant: parameter {'.'.join(map(str, path))} is {value}; the "
+                                  "compiled plant takes finite numbers (use --plant python)")  # fmt: skip
+        if value == 0.0:
+            self.layout.append((path, repr(value)))
+            out = ca.SX(value) if self.symbolic else value
+        else:
+            self.layout.append((path, "p"))
+            self.values.append(value)
+            out = value
+            if self.symbolic:
+                out = ca.SX.sym(f"p_{len(self.values) - 1}")
+                self.symbols.append(out)
+        self._entries[path] = out
+        return out
+
+    @property
+    def math(self):
+        """The functions the kinds' plant parts compute with on this tape."""
+        return CASADI_MATH if self.symbolic else PYTHON_MATH
+
+    def vector(self) -> ca.SX:
+        return ca.vertcat(*self.symbols) if self.symbols else ca.SX(0, 1)
+
+
+class _Fields:
+    """A read-only view of a model object whose numbers are read through a ``Tape``."""
+
+    def __init__(self, obj, tape: Tape, path: tuple):
+        self._obj, self._tape, self._path = obj, tape, path
+
+    def __getattr__(self, name: str):
+        return _through(getattr(self._obj, name), self._tape, (*self._path, name))
+
+
+def _through(value, tape: Tape, path: tuple):
+    if value is None or isinstance(value, (bool, str)):
+        return value
+    if isinstance(value, (int, float)):
+        return tape(path, value)
+    if isinstance(value, (tuple, list)):
+        return type(value)(_through(v, tape, (*path, i)) for i, v in enumerate(value))
+    if isinstance(value, np.ndarray):
+        return [_through(float(v), tape, (*path, i)) for i, v in enumerate(value.ravel())]
+    return _Fields(value, tape, path)
+
+
+def transmission(actuator, tape: Tape | None = None):
+    """``q -> (x, dx/dq)`` of ``actuator``: its kind's plant part on ``tape`` (its numbers
+    as parameters), in CasADi when ``tape`` is None or symbolic."""
     plant = _plant_part(actuator)
     if plant is None:
-        raise NotImplementedError(
+        raise PlantBuildError(
             f"compiled plant: no symbolic transmission for actuator '{actuator.name}' of kind "
-            f"'{actuator.kind}'; use the Python plant (ArmPlant) for this variant"
+            f"'{actuator.kind}'; simulate with --plant python (the Python reference plant)"
         )
-    return plant(actuator, CASADI_MATH).position
+    if tape is None:
+        return plant(actuator, CASADI_MATH).position
+    return plant(_Fields(actuator, tape, ("spec",)), tape.math).position
 
 
 def _plant_part(actuator):
@@ -62,26 +147,176 @@ def _root(dp):
     return ca.sign(dp) * ca.sqrt(ca.fabs(dp))
 
 
+def symbolic_valve(command, spool, spool_rate, omega, zeta, coefficient, p_a, p_b, supply, tank):
+    """``sim.plant.valve_flows`` in CasADi: ``(q_a, q_b, spool rate, spool acceleration)``."""
+    spool_acc = omega**2 * (command - spool) - 2 * zeta * omega * spool_rate
+    held = ca.logic_or(ca.logic_and(spool >= 1, spool_acc > 0), ca.logic_and(spool <= -1, spool_acc < 0))
+    spool_acc = ca.if_else(held, 0.0, spool_acc)
+    spool_rate = ca.if_else(held, 0.0, spool_rate)
+    u = ca.fmin(ca.fmax(spool, -1.0), 1.0)
+    c = coefficient
+    opening = u >= 0
+    q_a = ca.if_else(opening, c * u * _root(supply - p_a), c * u * _root(p_a - tank))
+    q_b = ca.if_else(opening, -c * u * _root(p_b - tank), -c * u * _root(supply - p_b))
+    return q_a, q_b, spool_rate, spool_acc
+
+
+def symbolic_end_stop(x, v, stroke, o):
+    """``sim.plant.end_stop_force`` in CasADi (``o``: the options' stiffness and damping)."""
+    return ca.if_else(
+        x < 0,
+        o.end_stop_stiffness * (-x) - o.end_stop_damping * ca.fmin(v, 0.0),
+        ca.if_else(x > stroke, -o.end_stop_stiffness * (x - stroke) - o.end_stop_damping * ca.fmax(v, 0.0), 0.0),
+    )
+
+
+def _generator_digest() -> str:
+    """sha256 of the plant generator's own sources (sim/ plants, forward dynamics, the kinds'
+    plant parts), the CasADi version, the compiler and its flags: part of every topology key."""
+    if "generator" not in _DIGESTS:
+        root = Path(__file__).resolve().parent
+        digest = hashlib.sha256()
+        files = sorted([*root.glob("compiled_*.py"), root / "forward_dynamics.py", root / "plant.py",
+                        *root.parent.joinpath("kinds").glob("*.py")])  # fmt: skip
+        for path in files:
+            digest.update(path.name.encode())
+            digest.update(path.read_bytes())
+        cc = compiler()
+        try:
+            version = subprocess.run([cc, "--version"], capture_output=True, text=True, timeout=30).stdout
+        except (OSError, subprocess.SubprocessError):
+            version = ""
+        digest.update(json.dumps([ca.__version__, cc, version, COMPILE_FLAGS]).encode())
+        _DIGESTS["generator"] = digest.hexdigest()
+    return _DIGESTS["generator"]
+
+
+_DIGESTS: dict[str, str] = {}
+
+
+def topology_key(description: dict, layout: list) -> str:
+    """The library's name: sha256 of the topology ``description``, the parameter ``layout``
+    (which number goes where, which are constants) and the generator digest."""
+    text = json.dumps([description, [[list(map(str, path)), kind] for path, kind in layout], _generator_digest()])
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
 @dataclass
-class CompiledArmPlant(ArmPlant):
+class _Library:
+    path: Path
+    cdll: ctypes.CDLL
+    compiled_now: bool  # compiled when first loaded in this process (False: build-cache hit)
+    parameters: int
+
+    def sizes(self, name: str) -> tuple[int, int, int, int]:
+        """``(sz_arg, sz_res, sz_iw, sz_w)`` of ``name`` from its generated ``_work`` function."""
+        out = [ctypes.c_longlong() for _ in range(4)]
+        work = getattr(self.cdll, f"{name}_work")
+        work.restype = ctypes.c_int
+        if work(*[ctypes.byref(v) for v in out]) != 0:
+            raise RuntimeError(f"compiled plant: {name}_work failed")
+        return tuple(v.value for v in out)
+
+
+def _library(key: str, generate, parameters: int, stem: str) -> tuple[_Library, bool]:
+    """The library of topology ``key``; ``generate()`` writes its C source, called only when
+    neither this process nor the build cache has it. Returns it and whether it was new here."""
+    found = _BY_TOPOLOGY.get(key)
+    if found is not None:
+        return found, False
+    cc = compiler()
+
+    def build(out: Path) -> None:
+        source = generate()
+        c_file = out.with_name("plant.c")
+        c_file.write_text(source)
+        result = subprocess.run([cc, *COMPILE_FLAGS, str(c_file), "-o", str(out), "-lm"], capture_output=True,
+                                text=True)  # fmt: skip
+        if result.returncode != 0:
+            raise CompileError(f"compiling the plant of {stem} failed:\n{result.stderr.strip()}")
+        COMPILES["count"] += 1
+
+    path, built = cached_library("plants", f"plant-{key[:32]}.so", build)
+    cdll = _LIBRARIES.get(path)
+    if cdll is None:
+        cdll = _LIBRARIES[path] = ctypes.CDLL(str(path))
+    library = _BY_TOPOLOGY[key] = _Library(path, cdll, built, parameters)
+    return library, True
+
+
+class CompiledMixin:
+    """The part every compiled plant shares: pack the parameters, find or build the library
+    of the topology, call its functions. A plant defines ``read_parameters(tape)`` (every
+    number the model uses, read through the tape), ``topology()``, ``plant_functions(p)``
+    (the CasADi functions with ``p`` as their last input) and ``state_size()``."""
+
+    timed = True  # plant_derivatives takes the time (prescribed motion) before p
+
+    def _attach(self, commands: int) -> None:
+        start = time.perf_counter()
+        self.nx = self.state_size()
+        tape = Tape(symbolic=False)
+        self.read_parameters(tape)
+        self.parameters = np.array(tape.values, dtype=float)
+        self._layout = tape.layout
+        self.topology_key = topology_key(self.topology(), tape.layout)
+        stem = self.variant.name
+        try:
+            library, _ = _library(self.topology_key, self._generate_source, len(tape.values), stem)
+        except CompileError as error:
+            raise PlantBuildError(f"{error}\nsimulate with --plant python to use the Python reference plant") from None
+        self.library_path, self.compiled_now = library.path, library.compiled_now
+        self.build_seconds = time.perf_counter() - start  # pack + (codegen + compile, or cache lookup)
+        self._library = library.cdll
+        self._sizes = {name: library.sizes(name) for name in self.library_functions()}
+        n_p = max(len(tape.values), 1)
+        self._step_call = _Call(library.cdll, "plant_step", self._sizes["plant_step"],
+                                [self.nx, commands, 1, 1, n_p], [self.nx])  # fmt: skip
+        inputs = [self.nx, commands, 1, n_p] if self.timed else [self.nx, commands, n_p]
+        self._derivative_call = _Call(library.cdll, "plant_derivatives", self._sizes["plant_derivatives"], inputs,
+                                      [self.nx])  # fmt: skip
+        self._set_parameters()
+
+    def library_functions(self) -> tuple[str, ...]:
+        return FUNCTIONS
+
+    def _set_parameters(self) -> None:
+        for call in (self._step_call, self._derivative_call, *self._extra_calls()):
+            call.inputs[-1][: self.parameters.size] = self.parameters
+
+    def _extra_calls(self) -> list:
+        return []
+
+    def repack(self) -> None:
+        """Read the parameters again (after a field of the plant was changed in place)."""
+        tape = Tape(symbolic=False)
+        self.read_parameters(tape)
+        if tape.layout != self._layout:
+            raise PlantBuildError(f"compiled plant {self.variant.name}: the change alters the topology "
+                                  "(a number became zero or non-finite); build a new plant")  # fmt: skip
+        self.parameters = np.array(tape.values, dtype=float)
+        self._set_parameters()
+
+    def _generate_source(self) -> str:
+        tape = Tape(symbolic=True)
+        self._sym = self.read_parameters(tape)
+        if tape.layout != self._layout:
+            raise PlantBuildError(f"compiled plant {self.variant.name}: the parameter layout depends on the mode "
+                                  "(a defect of read_parameters)")  # fmt: skip
+        functions = self.plant_functions(tape.vector())
+        gen = ca.CodeGenerator("plant.c", {"casadi_int": "long long int", "casadi_real": "double"})
+        for fn in functions:
+            gen.add(fn)
+        return gen.dump()
+
+
+@dataclass
+class CompiledArmPlant(CompiledMixin, ArmPlant):
     """``ArmPlant`` whose ``step`` and ``derivatives`` run as compiled C (same state layout)."""
 
     def __post_init__(self):
         super().__post_init__()
-        self._transmissions = [transmission(a) for a in self.variant.actuators]
-        self.nx = self.state_size()
-        start = time.perf_counter()
-        source = self._generate_source()
-        self.library_path, self.compiled_now = _build(source, self.variant.name)
-        self.build_seconds = time.perf_counter() - start  # codegen + compile (or cache hit)
-        lib = _LIBRARIES.get(self.library_path)
-        if lib is None:
-            lib = _LIBRARIES[self.library_path] = ctypes.CDLL(str(self.library_path))
-        self._library = lib
-        m = len(self.actuators)
-        self._step_call = _Call(lib, "plant_step", self._sizes["plant_step"], [self.nx, m, 1, 1], [self.nx])
-        self._derivative_call = _Call(lib, "plant_derivatives", self._sizes["plant_derivatives"], [self.nx, m, 1],
-                                      [self.nx])  # fmt: skip
+        self._attach(len(self.actuators))
 
     def state_size(self) -> int:
         return 2 * self.n + 4 * len(self.actuators)
@@ -89,48 +324,75 @@ class CompiledArmPlant(ArmPlant):
     def state_layout(self) -> str:
         return f"[q, dq, (p_a, p_b, spool, spool_rate) x {len(self.actuators)}]"
 
+    # -- parameters and topology --------------------------------------------------------
+    def read_parameters(self, tape: Tape) -> dict:
+        """Every number the symbolic model uses, through ``tape``."""
+        o = self.options
+        options = SimpleNamespace(**{name: tape(("options", name), getattr(o, name)) for name in (
+            "stribeck_ratio", "stribeck_velocity", "friction_smoothing", "end_stop_stiffness", "end_stop_damping")})  # fmt: skip
+        actuators = []
+        for k, (a, spec) in enumerate(zip(self.actuators, self.variant.actuators)):
+            fields = {name: tape(("actuator", k, name), getattr(a, name)) for name in (
+                "area_a", "area_b", "flow_area_a", "flow_area_b", "stroke", "dead_volume_a", "dead_volume_b",
+                "bulk_modulus", "leakage", "valve_coefficient", "spool_omega", "spool_zeta", "coulomb",
+                "viscous")}  # fmt: skip
+            position = transmission(spec, _Scoped(tape, ("actuator", k)))
+            position(tape.math.constant(0.0))  # its numbers are read on the tape now, in both modes
+            actuators.append(SimpleNamespace(joint_index=a.joint_index, position=position, **fields))
+        return {
+            "tree": TreeDynamics(self.model, tape),
+            "supply": tape(("supply",), self.supply),
+            "tank": tape(("tank",), self.tank),
+            "options": options,
+            "actuators": actuators,
+            "passive": [(j, tape(("passive", j), damping)) for j, damping in self._passive_friction],
+        }
+
+    def topology(self) -> dict:
+        """What the C depends on besides the parameter layout."""
+        return {"plant": f"{type(self).__module__}.{type(self).__qualname__}", "n": self.n, "nx": self.nx,
+                "substeps": self.options.substeps, "order": list(map(int, self._index)),
+                "joints": TreeDynamics(self.model).topology(),
+                "actuators": [(spec.kind, a.joint_index) for a, spec in zip(self.actuators, self.variant.actuators)]}  # fmt: skip
+
     # -- symbolic model ---------------------------------------------------------------
     def symbolic_base(self, time: ca.SX):
         """Base motion at ``time`` as ``TreeDynamics.rnea`` takes it; None: fixed base."""
         return None
+
+    def symbolic_forward_dynamics(self, q, dq, tau, time):
+        """Joint accelerations in the variant's joint order (Pinocchio's may differ: permuted)."""
+        n, order = self.n, self._index
+        q_p, dq_p, tau_p = ([None] * n for _ in range(3))
+        for j, i in enumerate(order):
+            q_p[i], dq_p[i], tau_p[i] = q[j], dq[j], tau[j]
+        ddq_p = self._sym["tree"].forward_dynamics(ca.vertcat(*q_p), ca.vertcat(*dq_p), ca.vertcat(*tau_p),
+                                                   self.symbolic_base(time))  # fmt: skip
+        return ca.vertcat(*[ddq_p[i] for i in order])
 
     def symbolic_derivatives(self, state: ca.SX, command: ca.SX, time: ca.SX) -> ca.SX:
         n = self.n
         q, dq = state[:n], state[n : 2 * n]
         tau = [ca.SX(0)] * n
         rates = []
-        for k, a in enumerate(self.actuators):
-            x, jac = self._transmissions[k](q[a.joint_index])
+        for k, a in enumerate(self._sym["actuators"]):
+            x, jac = a.position(q[a.joint_index])
             v = jac * dq[a.joint_index]
             force, d_hyd = self.symbolic_cylinder(k, state, command[k], x, v)
             tau[a.joint_index] = tau[a.joint_index] + jac * force
             rates += d_hyd
-        for j, damping in self._passive_friction:
+        for j, damping in self._sym["passive"]:
             tau[j] = tau[j] - damping * dq[j]
-        # Pinocchio's joint order may differ from the variant's: permute in and out
-        order = self._index
-        q_p, dq_p, tau_p = ([None] * n for _ in range(3))
-        for j, i in enumerate(order):
-            q_p[i], dq_p[i], tau_p[i] = q[j], dq[j], tau[j]
-        ddq_p = TreeDynamics(self.model).forward_dynamics(ca.vertcat(*q_p), ca.vertcat(*dq_p), ca.vertcat(*tau_p),
-                                                          self.symbolic_base(time))  # fmt: skip
-        ddq = ca.vertcat(*[ddq_p[i] for i in order])
-        return ca.vertcat(dq, ddq, *rates)
+        return ca.vertcat(dq, self.symbolic_forward_dynamics(q, dq, tau, time), *rates)
 
     def symbolic_cylinder(self, k: int, state: ca.SX, command, x, v):
         """``ArmPlant.cylinder`` in CasADi: piston force and the four hydraulic rates."""
-        a, o = self.actuators[k], self.options
+        a, o = self._sym["actuators"][k], self._sym["options"]
+        supply, tank = self._sym["supply"], self._sym["tank"]
         base = 2 * self.n + 4 * k
         p_a, p_b, spool, spool_rate = (state[base + i] for i in range(4))
-        spool_acc = a.spool_omega**2 * (command - spool) - 2 * a.spool_zeta * a.spool_omega * spool_rate
-        held = ca.logic_or(ca.logic_and(spool >= 1, spool_acc > 0), ca.logic_and(spool <= -1, spool_acc < 0))
-        spool_acc = ca.if_else(held, 0.0, spool_acc)
-        spool_rate = ca.if_else(held, 0.0, spool_rate)
-        u = ca.fmin(ca.fmax(spool, -1.0), 1.0)
-        c = a.valve_coefficient
-        opening = u >= 0
-        q_a = ca.if_else(opening, c * u * _root(self.supply - p_a), c * u * _root(p_a - self.tank))
-        q_b = ca.if_else(opening, -c * u * _root(p_b - self.tank), -c * u * _root(self.supply - p_b))
+        q_a, q_b, spool_rate, spool_acc = symbolic_valve(command, spool, spool_rate, a.spool_omega, a.spool_zeta,
+                                                         a.valve_coefficient, p_a, p_b, supply, tank)  # fmt: skip
         leak = a.leakage * (p_a - p_b)
         x_in = ca.fmin(ca.fmax(x, 0.0), a.stroke)
         volume_a = a.dead_volume_a + a.flow_area_a * x_in
@@ -139,57 +401,25 @@ class CompiledArmPlant(ArmPlant):
         dp_b = a.bulk_modulus / volume_b * (q_b + a.flow_area_b * v + leak)
         stribeck = a.coulomb * (1 + (o.stribeck_ratio - 1) * ca.exp(-((v / o.stribeck_velocity) ** 2)))
         friction = stribeck * ca.tanh(v / o.friction_smoothing) + a.viscous * v
-        stop = ca.if_else(
-            x < 0,
-            o.end_stop_stiffness * (-x) - o.end_stop_damping * ca.fmin(v, 0.0),
-            ca.if_else(x > a.stroke, -o.end_stop_stiffness * (x - a.stroke) - o.end_stop_damping * ca.fmax(v, 0.0),
-                       0.0),
-        )  # fmt: skip
+        stop = symbolic_end_stop(x, v, a.stroke, o)
         force = a.area_a * p_a - a.area_b * p_b - friction + stop
         return force, [dp_a, dp_b, spool_rate, spool_acc]
 
-    def _clamped(self, state: ca.SX) -> ca.SX:
+    def clamped(self, state: ca.SX) -> ca.SX:
+        """The pressure clamp after every substep (``ArmPlant._clamp_pressures``)."""
         out = [state[i] for i in range(self.nx)]
         for k in range(len(self.actuators)):
             for j in (0, 1):
                 i = 2 * self.n + 4 * k + j
-                out[i] = ca.fmin(ca.fmax(out[i], 1.0e4), 1.2 * self.supply)
+                out[i] = ca.fmin(ca.fmax(out[i], 1.0e4), 1.2 * self._sym["supply"])
         return ca.vertcat(*out)
 
-    def extra_functions(self) -> list[ca.Function]:
+    def extra_functions(self, p: ca.SX) -> list[ca.Function]:
         """More functions for the same library (subclasses: e.g. the platform's twist)."""
         return []
 
-    def _functions(self) -> list[ca.Function]:
-        x, u, t = ca.SX.sym("state", self.nx), ca.SX.sym("command", len(self.actuators)), ca.SX.sym("time")
-        f = ca.Function("plant_derivatives", [x, u, t], [self.symbolic_derivatives(x, u, t)],
-                        ["state", "command", "time"], ["rate"], {"cse": True})  # fmt: skip
-        # one RK4 substep + clamp as an SX function; the period calls it `substeps` times
-        # (codegen emits it once: the C stays the size of one substep). Stage times as in
-        # ArmPlant.step, for plants with prescribed motion.
-        h = ca.SX.sym("h")
-        k1 = f(x, u, t)
-        k2 = f(x + 0.5 * h * k1, u, t + 0.5 * h)
-        k3 = f(x + 0.5 * h * k2, u, t + 0.5 * h)
-        k4 = f(x + h * k3, u, t + h)
-        substep = ca.Function("plant_substep", [x, u, h, t],
-                              [self._clamped(x + (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4))], {"cse": True})  # fmt: skip
-        xm, um = ca.MX.sym("state", self.nx), ca.MX.sym("command", len(self.actuators))
-        pm, start = ca.MX.sym("period"), ca.MX.sym("start")
-        state, hm = xm, pm / self.options.substeps
-        for i in range(self.options.substeps):
-            state = substep(state, um, hm, start + i * hm)
-        step = ca.Function("plant_step", [xm, um, pm, start], [state], ["state", "command", "period", "start"],
-                           ["next_state"])  # fmt: skip
-        return [f, step, *self.extra_functions()]
-
-    def _generate_source(self) -> str:
-        functions = self._functions()
-        self._sizes = {fn.name(): (fn.sz_arg(), fn.sz_res(), fn.sz_iw(), fn.sz_w()) for fn in functions}
-        gen = ca.CodeGenerator("plant.c", {"casadi_int": "long long int", "casadi_real": "double"})
-        for fn in functions:
-            gen.add(fn)
-        return gen.dump()
+    def plant_functions(self, p: ca.SX) -> list[ca.Function]:
+        return rk4_functions(self, p, len(self.actuators), timed=self.timed) + self.extra_functions(p)
 
     # -- ArmPlant interface -----------------------------------------------------------
     def _checked(self, state, command) -> tuple[np.ndarray, np.ndarray]:
@@ -205,15 +435,57 @@ class CompiledArmPlant(ArmPlant):
 
     def derivatives(self, state: np.ndarray, command: np.ndarray) -> np.ndarray:
         state, command = self._checked(state, command)
-        return self._derivative_call(state, command, np.array([self.time])).copy()
+        return self._derivative_call(state, command, (self.time,)).copy()
 
     def step(self, state: np.ndarray, command: np.ndarray, period: float) -> np.ndarray:
         """Advance one control period: ``substeps`` RK4 steps with pressure clamps, in C."""
         state, command = self._checked(state, command)
         start = self.time
-        out = self._step_call(state, command, np.array([float(period)]), np.array([start])).copy()
+        out = self._step_call(state, command, (float(period),), (start,)).copy()
         self.time = start + period
         return out
+
+
+class _Scoped:
+    """A tape whose paths are prefixed (an actuator's transmission numbers under its index)."""
+
+    def __init__(self, tape: Tape, prefix: tuple):
+        self._tape, self._prefix = tape, prefix
+        self.symbolic, self.math = tape.symbolic, tape.math
+
+    def __call__(self, path: tuple, value: float):
+        return self._tape((*self._prefix, *path), value)
+
+
+def rk4_functions(plant, p: ca.SX, commands: int, timed: bool) -> list[ca.Function]:
+    """``plant_derivatives(state, command, [time,] p)`` and ``plant_step(state, command, period,
+    start, p)``: ``substeps`` RK4 substeps with ``plant.clamped`` after each, stage times as in
+    ``ArmPlant.step`` (for plants with prescribed motion)."""
+    x, u, t = ca.SX.sym("state", plant.nx), ca.SX.sym("command", commands), ca.SX.sym("time")
+    inputs, names = ([x, u, t, p], ["state", "command", "time", "p"]) if timed else ([x, u, p], ["state", "command", "p"])
+    f = ca.Function("plant_derivatives", inputs, [plant.symbolic_derivatives(x, u, t)], names, ["rate"],
+                    {"cse": True})  # fmt: skip
+
+    def rate(state, stage):
+        return f(state, u, stage, p) if timed else f(state, u, p)
+
+    # one RK4 substep + clamp as an SX function; the period calls it `substeps` times
+    # (codegen emits it once: the C stays the size of one substep)
+    h = ca.SX.sym("h")
+    k1 = rate(x, t)
+    k2 = rate(x + 0.5 * h * k1, t + 0.5 * h)
+    k3 = rate(x + 0.5 * h * k2, t + 0.5 * h)
+    k4 = rate(x + h * k3, t + h)
+    substep = ca.Function("plant_substep", [x, u, h, t, p], [plant.clamped(x + (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4))],
+                          {"cse": True})  # fmt: skip
+    xm, um, pm = ca.MX.sym("state", plant.nx), ca.MX.sym("command", commands), ca.MX.sym("p", p.shape[0])
+    period, start = ca.MX.sym("period"), ca.MX.sym("start")
+    state, hm = xm, period / plant.options.substeps
+    for i in range(plant.options.substeps):
+        state = substep(state, um, hm, start + i * hm, pm)
+    step = ca.Function("plant_step", [xm, um, period, start, pm], [state], ["state", "command", "period", "start", "p"],
+                       ["next_state"])  # fmt: skip
+    return [f, step]
 
 
 class _Call:
@@ -230,47 +502,27 @@ class _Call:
         self.iw = (ctypes.c_longlong * max(sz_iw, 1))()
         self.w = (ctypes.c_double * max(sz_w, 1))()
         self.fn.argtypes = [ctypes.c_void_p] * 4 + [ctypes.c_int]
+        self._args = (self.arg, self.res, self.iw, self.w, 0)
         self.name = name
 
-    def __call__(self, *values: np.ndarray) -> np.ndarray:
+    def __call__(self, *values) -> np.ndarray:
         for buffer, value in zip(self.inputs, values):
             buffer[:] = value
-        if self.fn(self.arg, self.res, self.iw, self.w, 0) != 0:
+        if self.fn(*self._args) != 0:
             raise RuntimeError(f"compiled plant: {self.name} returned an error")
         return self.outputs[0]
 
 
-def _build(source: str, stem: str) -> tuple[Path, bool]:
-    """Compile ``source`` to a shared library cached by the hash of source, compiler and
-    flags; returns the path to load and whether it was compiled now (False: cache hit)."""
-    cc = compiler()
-    digest = hashlib.sha256()
-    digest.update(cc.encode())
-    digest.update(" ".join(COMPILE_FLAGS).encode())
-    digest.update(source.encode())
-
-    def build(out: Path) -> None:
-        c_file = out.with_name("plant.c")
-        c_file.write_text(source)
-        result = subprocess.run([cc, *COMPILE_FLAGS, str(c_file), "-o", str(out), "-lm"], capture_output=True,
-                                text=True)  # fmt: skip
-        if result.returncode != 0:
-            raise CompileError(f"compiling the plant of {stem} failed:\n{result.stderr.strip()}")
-
-    return cached_library("plants", f"{stem}-plant-{digest.hexdigest()[:24]}.so", build)
-
-
 # plant model -> (Python class, compiled class) as "module:Class", and what "auto" picks:
-# compiled where the golden traces pass with it unchanged (arm_tracking and
-# floating_base_waves give byte-identical traces), Python for the gear gap: there a
-# rounding-level difference crosses an encoder count at 7.49 s of backlash_3s and the
-# hunting limit cycle in the gap grows it to 3.4e-4 rad, beyond the golden Q_ATOL.
+# compiled for every model. The Python classes are the reference the compiled ones are
+# tested against (tests/test_compiled_plant.py) and what --plant python runs.
 PLANTS = {
     "arm": ("vdc_compose.sim.plant:ArmPlant", "vdc_compose.sim.compiled_plant:CompiledArmPlant", "compiled"),
     "platform": ("vdc_compose.sim.platform:PlatformArmPlant",
                  "vdc_compose.sim.compiled_platform:CompiledPlatformArmPlant", "compiled"),
     "gear_backlash": ("vdc_compose.sim.gear_backlash:GearBacklashPlant",
-                      "vdc_compose.sim.compiled_gear_backlash:CompiledGearBacklashPlant", "python"),
+                      "vdc_compose.sim.compiled_gear_backlash:CompiledGearBacklashPlant", "compiled"),
+    "hsea": ("vdc_compose.sim.hsea_plant:HseaPlant", "vdc_compose.sim.compiled_hsea:CompiledHseaPlant", "compiled"),
 }  # fmt: skip
 PLANT_KINDS = ("auto", "compiled", "python")
 
@@ -282,19 +534,21 @@ def _load(path: str):
     return getattr(importlib.import_module(module), name)
 
 
-def make_arm_plant(variant, options=None, kind: str = "compiled", model: str = "arm", **fields) -> ArmPlant:
-    """The plant ``model`` ("arm", "platform" with ``motion=``, "gear_backlash"), compiled
-    when ``kind`` is "compiled" (or "auto" and ``PLANTS`` says so) and the variant can be
-    compiled, else in Python: a variant with an actuator kind the compiled plant does not
-    know falls back to the Python plant, and so does a machine without a C compiler (with
-    a note on stderr)."""
-    from vdc_compose.sim.plant import PlantOptions
-
-    options = options or PlantOptions()
+def make_arm_plant(variant, options=None, kind: str = "compiled", model: str = "arm", **fields):
+    """The plant ``model`` ("arm", "platform" with ``motion=``, "gear_backlash", "hsea" with
+    ``HseaPlantOptions``), compiled when ``kind`` is "compiled" or "auto", in Python when it is
+    "python". A compiled plant that cannot be built raises ``PlantBuildError`` naming
+    ``--plant python``; there is no silent fallback."""
     if kind not in PLANT_KINDS:
         raise ValueError(f"plant kind must be one of {', '.join(PLANT_KINDS)}, not '{kind}'")
     if model not in PLANTS:
         raise ValueError(f"unknown plant model '{model}'; known: {', '.join(PLANTS)}")
+    if options is None:
+        if model == "hsea":
+            from vdc_compose.sim.hsea_plant import HseaPlantOptions as Options
+        else:
+            from vdc_compose.sim.plant import PlantOptions as Options
+        options = Options()
     if kind == "auto":
         kind = PLANTS[model][2]
     python, compiled = (_load(path) for path in PLANTS[model][:2])
@@ -302,9 +556,8 @@ def make_arm_plant(variant, options=None, kind: str = "compiled", model: str = "
         return python(variant, options, **fields)
     try:
         return compiled(variant, options, **fields)
-    except (NotImplementedError, CompileError) as error:
-        log.warning("%s; falling back to the Python plant", error)
-        return python(variant, options, **fields)
+    except NotImplementedError as error:
+        raise PlantBuildError(f"{variant.name}: {error}; simulate with --plant python (the Python reference plant)") from None
 
 
 # -- benchmark --------------------------------------------------------------------------

@@ -11,11 +11,12 @@ acceleration with gravity rotated into the base frame (``TreeDynamics.rnea``), w
 from __future__ import annotations
 
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import casadi as ca
 import numpy as np
 
-from vdc_compose.sim.compiled_plant import CompiledArmPlant, _Call
+from vdc_compose.sim.compiled_plant import FUNCTIONS, CompiledArmPlant, Tape, _Call, _Fields
 from vdc_compose.sim.platform import PlatformArmPlant, PlatformMotion
 
 
@@ -50,33 +51,52 @@ def _twist(motion: PlatformMotion, t) -> ca.SX:
 
 @dataclass
 class CompiledPlatformArmPlant(CompiledArmPlant, PlatformArmPlant):
-    """``PlatformArmPlant`` (same state, ``base_twist``, ``tcp_inertial``) stepped in C."""
+    """``PlatformArmPlant`` (same state, ``base_twist``, ``tcp_inertial``) stepped in C; the
+    motion's amplitudes and frequencies and the gravity are run-time parameters."""
 
     def __post_init__(self):
         super().__post_init__()
-        self._twist_call = _Call(self._library, "platform_base_twist", self._sizes["platform_base_twist"], [1], [12])
+        n_p = max(self.parameters.size, 1)
+        self._twist_call = _Call(self._library, "platform_base_twist", self._sizes["platform_base_twist"], [1, n_p],
+                                 [12])  # fmt: skip
+        self._set_parameters()
+
+    def library_functions(self) -> tuple[str, ...]:
+        return (*FUNCTIONS, "platform_base_twist")
+
+    def _extra_calls(self) -> list:
+        call = self.__dict__.get("_twist_call")
+        return [call] if call is not None else []
+
+    def read_parameters(self, tape: Tape) -> dict:
+        out = super().read_parameters(tape)
+        motion = _Fields(self.motion, tape, ("motion",))
+        out["motion"] = SimpleNamespace(roll=motion.roll, pitch=motion.pitch, heave=motion.heave)  # read now
+        out["gravity"] = [tape(("platform_gravity", k), float(g)) for k, g in enumerate(self.full.gravity.linear)]
+        return out
 
     def base_twist(self, t: float):
         """``PlatformArmPlant.base_twist`` from the C: twist [v; w] and its rate at ``t``."""
-        out = self._twist_call(np.array([t]))
+        out = self._twist_call((t,))
         return out[:6].copy(), out[6:].copy()
 
-    def extra_functions(self) -> list[ca.Function]:
+    def extra_functions(self, p) -> list[ca.Function]:
         t = ca.SX.sym("time")
         twist, twist_rate = self.symbolic_twist(t)
-        return [ca.Function("platform_base_twist", [t], [ca.vertcat(twist, twist_rate)], {"cse": True})]
+        return [ca.Function("platform_base_twist", [t, p], [ca.vertcat(twist, twist_rate)], {"cse": True})]
 
     def symbolic_twist(self, time):
         """``PlatformArmPlant._base_twist``: the twist and its rate by central differences."""
         h = 1e-4
-        twist_rate = (_twist(self.motion, time + h) - _twist(self.motion, time - h)) / (2 * h)
-        return _twist(self.motion, time), twist_rate
+        motion = self._sym["motion"]
+        twist_rate = (_twist(motion, time + h) - _twist(motion, time - h)) / (2 * h)
+        return _twist(motion, time), twist_rate
 
     def symbolic_base(self, time):
         twist, twist_rate = self.symbolic_twist(time)
         v, w = twist[:3], twist[3:]
-        rotation = symbolic_rotation(symbolic_pose(self.motion, time)[3:])
-        gravity = ca.DM(self.full.gravity.linear)
+        rotation = symbolic_rotation(symbolic_pose(self._sym["motion"], time)[3:])
+        gravity = ca.vertcat(*[ca.SX(g) for g in self._sym["gravity"]])
         # classical linear acceleration of the base origin (spatial + w x v), gravity as an
         # upward acceleration in base coordinates
         return w, twist_rate[3:], twist_rate[:3] + ca.cross(w, v) - rotation.T @ gravity

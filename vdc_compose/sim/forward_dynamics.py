@@ -35,6 +35,18 @@ def _joint_kind(joint) -> tuple[bool, np.ndarray]:
     raise NotImplementedError(f"compiled plant: no symbolic model for Pinocchio joint {name}")
 
 
+def _constant(path, value: float) -> float:
+    """The tape of a tree with its numbers as constants."""
+    return float(value)
+
+
+def _sx(values) -> ca.SX:
+    """A vector (list) or matrix (list of rows) of floats and SX scalars as one SX."""
+    if isinstance(values[0], list):
+        return ca.vertcat(*[ca.horzcat(*[ca.SX(v) for v in row]) for row in values])
+    return ca.vertcat(*[ca.SX(v) for v in values])
+
+
 def _skew(v) -> ca.SX:
     return ca.vertcat(ca.horzcat(0, -v[2], v[1]), ca.horzcat(v[2], 0, -v[0]), ca.horzcat(-v[1], v[0], 0))
 
@@ -48,11 +60,15 @@ def _axis_rotation(axis: np.ndarray, angle: ca.SX) -> ca.SX:
 class TreeDynamics:
     """The tree of a Pinocchio ``Model`` (one-DOF joints only) as symbolic RNEA / ABA-equivalent."""
 
-    def __init__(self, model):
+    def __init__(self, model, tape=None):
+        """Read the tree of ``model``; its numbers (masses, first moments, inertias, joint
+        placements, gravity) through ``tape`` (sim/compiled_plant.py ``Tape``: symbols of the
+        plant's parameter vector, or floats), as constants when ``tape`` is None."""
+        tape = tape or _constant
         self.nv = model.nv
         if model.nq != model.nv:
             raise NotImplementedError("compiled plant: joints with nq != nv (free-flyer, spherical) are not modelled")
-        self.gravity = np.array(model.gravity.linear)
+        self.gravity = [tape(("gravity", k), float(g)) for k, g in enumerate(model.gravity.linear)]
         self.joints = []
         for i in range(1, model.njoints):
             joint = model.joints[i]
@@ -64,16 +80,27 @@ class TreeDynamics:
             c = np.array(inertia.lever)
             m = float(inertia.mass)
             inertia_origin = np.array(inertia.inertia) - m * (np.array(_skew(ca.DM(c))) @ np.array(_skew(ca.DM(c))))
+            body = ("body", i)
+            rotation = np.array(placement.rotation)
             self.joints.append({
                 "parent": int(model.parents[i]) - 1, "index": joint.idx_v, "revolute": revolute, "axis": axis,
-                "rotation": np.array(placement.rotation), "translation": np.array(placement.translation),
-                "mass": m, "first_moment": m * c, "inertia_origin": inertia_origin,
+                "rotation": [[tape((*body, "rotation", r, k), rotation[r, k]) for k in range(3)] for r in range(3)],
+                "translation": [tape((*body, "translation", k), v) for k, v in enumerate(placement.translation)],
+                "mass": tape((*body, "mass"), m),
+                "first_moment": [tape((*body, "first_moment", k), v) for k, v in enumerate(m * c)],
+                "inertia_origin": [[tape((*body, "inertia_origin", min(r, k), max(r, k)), inertia_origin[min(r, k), max(r, k)])
+                                    for k in range(3)] for r in range(3)],
             })  # fmt: skip
+
+    def topology(self) -> list:
+        """What the expressions' structure depends on besides the numbers: per joint its
+        parent, velocity index, kind and axis."""
+        return [(j["parent"], j["index"], j["revolute"], [float(a) for a in j["axis"]]) for j in self.joints]
 
     def fixed_base(self) -> tuple[ca.SX, ca.SX, ca.SX]:
         """Base angular velocity, angular and linear acceleration of a fixed base, with
         gravity as an upward acceleration of the base."""
-        return ca.SX.zeros(3), ca.SX.zeros(3), ca.SX(ca.DM(-self.gravity))
+        return ca.SX.zeros(3), ca.SX.zeros(3), -_sx(self.gravity)
 
     def rnea(self, q, dq, ddq, base=None) -> ca.SX:
         """Joint forces ``tau = M(q) ddq + C(q, dq) dq + g(q)`` (Pinocchio's ``rnea``) with
@@ -86,11 +113,11 @@ class TreeDynamics:
             w_p, al_p, a_p = (w_0, al_0, a_0) if p_id < 0 else (w_[p_id], al_[p_id], a_[p_id])
             i = body["index"]
             axis = ca.DM(body["axis"])
-            r0, p0 = ca.DM(body["rotation"]), ca.DM(body["translation"])
+            r0, p0 = _sx(body["rotation"]), _sx(body["translation"])
             if body["revolute"]:
-                r, p = r0 @ _axis_rotation(body["axis"], q[i]), ca.SX(p0)
+                r, p = r0 @ _axis_rotation(body["axis"], q[i]), p0
             else:
-                r, p = ca.SX(r0), p0 + r0 @ axis * q[i]
+                r, p = r0, p0 + r0 @ axis * q[i]
             w = r.T @ w_p
             al = r.T @ al_p
             a = r.T @ (a_p + ca.cross(al_p, p) + ca.cross(w_p, ca.cross(w_p, p)))
@@ -99,7 +126,7 @@ class TreeDynamics:
                 w = w + axis * dq[i]
             else:
                 a = a + 2 * ca.cross(w, axis * dq[i]) + axis * ddq[i]
-            m, mc, io = body["mass"], ca.DM(body["first_moment"]), ca.DM(body["inertia_origin"])
+            m, mc, io = ca.SX(body["mass"]), _sx(body["first_moment"]), _sx(body["inertia_origin"])
             w_.append(w)
             al_.append(al)
             a_.append(a)
