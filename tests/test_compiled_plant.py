@@ -28,7 +28,12 @@ pytest.importorskip("pinocchio")
 
 from conftest import VARIANTS  # noqa: E402
 
-from vdc_compose.sim.compiled_plant import CompiledArmPlant, make_arm_plant, transmission  # noqa: E402
+from vdc_compose.sim.compiled_plant import (  # noqa: E402
+    CompiledArmPlant,
+    PlantBuildError,
+    make_arm_plant,
+    transmission,
+)
 from vdc_compose.sim.plant import ArmPlant, PlantOptions  # noqa: E402
 
 Q0 = [0.0, 0.3, -1.2]
@@ -164,31 +169,43 @@ def test_wrong_sizes_are_refused(arm_plants):
         compiled.derivatives(state, np.zeros(4))
 
 
-def test_unknown_actuator_kind_is_refused_and_falls_back(arm_variant, monkeypatch):
+def test_unknown_actuator_kind_is_refused_without_fallback(arm_variant, monkeypatch):
     import vdc_compose.sim.compiled_plant as compiled_plant
 
     class Helical:
         name, kind = "wrist_rotator", "helical"
 
-    with pytest.raises(NotImplementedError, match="kind 'helical'.*Python plant"):
+    with pytest.raises(PlantBuildError, match="kind 'helical'.*--plant python"):
         transmission(Helical())
-    monkeypatch.setattr(compiled_plant, "transmission", lambda actuator: transmission(Helical()))
-    with pytest.raises(NotImplementedError):
-        CompiledArmPlant(arm_variant)
-    assert type(make_arm_plant(arm_variant, PlantOptions(), "compiled")) is ArmPlant  # the fallback
+    monkeypatch.setattr(compiled_plant, "transmission", lambda actuator, tape=None: transmission(Helical()))
+    with pytest.raises(PlantBuildError, match="--plant python"):
+        make_arm_plant(arm_variant, PlantOptions(), "compiled")
+    with pytest.raises(PlantBuildError, match="--plant python"):
+        make_arm_plant(arm_variant, PlantOptions(), "auto")
     assert type(make_arm_plant(arm_variant, PlantOptions(), "python")) is ArmPlant
     with pytest.raises(ValueError, match="auto, compiled, python"):
         make_arm_plant(arm_variant, PlantOptions(), "fortran")
 
 
-def test_options_reach_the_compiled_code(arm_variant):
-    """Mismatch factors and substeps are baked into the C: a different plant, a different library."""
+def test_a_failing_compiler_is_an_error_naming_the_python_plant(arm_variant, monkeypatch, tmp_path):
+    """No silent fallback: a topology that must be compiled with a broken compiler raises."""
+    monkeypatch.setenv("VDC_COMPOSE_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setenv("CC", "false")
+    with pytest.raises(PlantBuildError, match="--plant python"):
+        make_arm_plant(arm_variant, PlantOptions(substeps=7), "compiled")
+
+
+def test_options_are_run_time_parameters(arm_variant):
+    """Mismatch factors are parameters: the same library, a different parameter vector, and
+    the step of the Python plant with the same options."""
     nominal = CompiledArmPlant(arm_variant)
     heavy = CompiledArmPlant(arm_variant, PlantOptions(mass_scale=1.1, valve_scale=1.05))
-    assert heavy.library_path != nominal.library_path
+    assert heavy.library_path == nominal.library_path and heavy.topology_key == nominal.topology_key
+    assert not np.array_equal(heavy.parameters, nominal.parameters)
     python = ArmPlant(arm_variant, PlantOptions(mass_scale=1.1, valve_scale=1.05))
     state = python.initial_state(Q0)
     assert_states_close(python.step(state, sine_commands(0.2), 1e-3), heavy.step(state, sine_commands(0.2), 1e-3), 3)
+    assert np.abs(nominal.step(state, sine_commands(0.2), 1e-3) - heavy.step(state, sine_commands(0.2), 1e-3)).max() > 1
 
 
 def test_short_arm_tracking_run_is_the_same_with_both_plants(arm_variant, arm_generated):
@@ -317,10 +334,15 @@ def test_gear_backlash_open_loop_matches_and_records_deflections(gear_plants):
     assert np.allclose(python.deflections, compiled.deflections, rtol=0, atol=1e-10)
 
 
-def test_auto_compiles_the_arm_and_keeps_the_gear_gap_in_python(arm_variant):
-    from vdc_compose.sim.gear_backlash import GearBacklashPlant
+def test_auto_compiles_every_plant_model(arm_variant):
+    from vdc_compose.sim.compiled_gear_backlash import CompiledGearBacklashPlant
+    from vdc_compose.sim.compiled_hsea import CompiledHseaPlant
+    from vdc_compose.sim.hsea_plant import HseaPlant
     from vdc_compose.variant import load_variant
 
     assert isinstance(make_arm_plant(arm_variant, PlantOptions(), "auto"), CompiledArmPlant)
     geared = make_arm_plant(load_variant(VARIANTS / "hiab033_backlash.yaml"), PlantOptions(), "auto", "gear_backlash")
-    assert type(geared) is GearBacklashPlant
+    assert type(geared) is CompiledGearBacklashPlant
+    hsea = load_variant(VARIANTS / "hsea_1dof.yaml")
+    assert type(make_arm_plant(hsea, None, "auto", "hsea")) is CompiledHseaPlant
+    assert type(make_arm_plant(hsea, None, "python", "hsea")) is HseaPlant

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import ctypes
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -32,8 +34,53 @@ class VdcLoopController:
         self.controller = recorded(controller)  # itself, unless a test-bench recording is active
         self.joints, self.actuators = joint_names, actuator_names
         self.supply, self.tank = supply, tank
+        self._fast = self._fast_path()
+
+    def _fast_path(self):
+        """Preallocated C structs with NumPy views and the index maps between the loop's arrays
+        and the manifest's signal order: no dict, no struct per step (the profile's largest
+        Python cost). None when the dict path must run (a recording, single precision, or
+        sensors this loop does not provide: the dict path then names them)."""
+        from vdc_compose.runtime.controller import Controller
+
+        c = self.controller
+        if type(c) is not Controller or c.real != "double":
+            return None
+        given = ["p_s", "p_t", *[f"q.{j}" for j in self.joints], *[f"dq.{j}" for j in self.joints],
+                 *[f"p_{side}.{a}" for a in self.actuators for side in "ab"]]  # fmt: skip
+        references = [f"{kind}.{j}" for kind in ("q_d", "dq_d", "ddq_d") for j in self.joints]
+        if sorted(given) != sorted(c.sensor_names) or sorted(references) != sorted(c.reference_names):
+            return None
+        sensors, refs, out = c._Sensors(), c._References(), c._Outputs()
+        views = [np.frombuffer(x, dtype=np.float64, count=k) for x, k in
+                 ((sensors, len(given)), (refs, len(references)), (out, len(c.output_names)))]  # fmt: skip
+        sensor_index = np.array([c.sensor_names.index(name) for name in given])
+        reference_index = np.array([c.reference_names.index(name) for name in references])
+        u_index = np.array([c.output_names.index(f"u.{a}") for a in self.actuators])
+        views[0][sensor_index[:2]] = self.supply, self.tank
+        args = (c._state, ctypes.byref(c.params), ctypes.byref(sensors), ctypes.byref(refs), ctypes.byref(out))
+        return SimpleNamespace(views=views, sensors=sensor_index[2:], references=reference_index, u=u_index,
+                               out=out, args=args, step=c._step)  # fmt: skip
 
     def __call__(self, q, dq, pressures, q_d, dq_d, ddq_d):
+        f = self._fast
+        if f is None:
+            return self._dict_step(q, dq, pressures, q_d, dq_d, ddq_d)
+        sensors, references, outputs = f.views
+        sensors[f.sensors] = np.concatenate((q, dq, pressures))
+        references[f.references] = np.concatenate((q_d, dq_d, ddq_d))
+        f.step(*f.args)
+        return outputs[f.u].copy(), int(f.out.status)
+
+    @property
+    def last_outputs(self) -> dict:
+        """Every output of the latest step by signal name, plus ``status`` (diagnostics)."""
+        if self._fast is None:
+            return self._last_outputs
+        names = self.controller.output_names
+        return {**dict(zip(names, self._fast.views[2].tolist())), "status": int(self._fast.out.status)}
+
+    def _dict_step(self, q, dq, pressures, q_d, dq_d, ddq_d):
         sensors = {"p_s": self.supply, "p_t": self.tank}
         references = {}
         for j, name in enumerate(self.joints):
@@ -42,7 +89,7 @@ class VdcLoopController:
         for k, name in enumerate(self.actuators):
             sensors[f"p_a.{name}"], sensors[f"p_b.{name}"] = pressures[2 * k], pressures[2 * k + 1]
         out = self.controller.step(sensors, references)
-        self.last_outputs = out  # diagnostics (adapted parameters) of the latest step
+        self._last_outputs = out  # diagnostics (adapted parameters) of the latest step
         return np.array([out[f"u.{name}"] for name in self.actuators]), out["status"]
 
 

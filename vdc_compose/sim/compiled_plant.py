@@ -47,7 +47,7 @@ from vdc_compose.sim.plant import ArmPlant
 
 log = logging.getLogger(__name__)
 
-COMPILE_FLAGS = ("-O2", "-fPIC", "-shared")
+COMPILE_FLAGS = ("-O2", "-fno-math-errno", "-fPIC", "-shared")
 _LIBRARIES: dict[Path, ctypes.CDLL] = {}  # loaded once per process
 _BY_TOPOLOGY: dict[str, _Library] = {}  # topology key -> its loaded library, per process
 COMPILES = {"count": 0}  # plant libraries compiled by this process (tests, sweeps, benchmarks)
@@ -328,8 +328,8 @@ class CompiledArmPlant(CompiledMixin, ArmPlant):
     def read_parameters(self, tape: Tape) -> dict:
         """Every number the symbolic model uses, through ``tape``."""
         o = self.options
-        options = SimpleNamespace(**{name: tape(("options", name), getattr(o, name)) for name in (
-            "stribeck_ratio", "stribeck_velocity", "friction_smoothing", "end_stop_stiffness", "end_stop_damping")})  # fmt: skip
+        names = ("stribeck_ratio", "stribeck_velocity", "friction_smoothing", "end_stop_stiffness", "end_stop_damping")
+        options = SimpleNamespace(**{name: tape(("options", name), getattr(o, name)) for name in names})
         actuators = []
         for k, (a, spec) in enumerate(zip(self.actuators, self.variant.actuators)):
             fields = {name: tape(("actuator", k, name), getattr(a, name)) for name in (
@@ -353,7 +353,8 @@ class CompiledArmPlant(CompiledMixin, ArmPlant):
         return {"plant": f"{type(self).__module__}.{type(self).__qualname__}", "n": self.n, "nx": self.nx,
                 "substeps": self.options.substeps, "order": list(map(int, self._index)),
                 "joints": TreeDynamics(self.model).topology(),
-                "actuators": [(spec.kind, a.joint_index) for a, spec in zip(self.actuators, self.variant.actuators)]}  # fmt: skip
+                "actuators": [(spec.kind, a.joint_index)
+                              for a, spec in zip(self.actuators, self.variant.actuators)]}  # fmt: skip
 
     # -- symbolic model ---------------------------------------------------------------
     def symbolic_base(self, time: ca.SX):
@@ -462,7 +463,9 @@ def rk4_functions(plant, p: ca.SX, commands: int, timed: bool) -> list[ca.Functi
     start, p)``: ``substeps`` RK4 substeps with ``plant.clamped`` after each, stage times as in
     ``ArmPlant.step`` (for plants with prescribed motion)."""
     x, u, t = ca.SX.sym("state", plant.nx), ca.SX.sym("command", commands), ca.SX.sym("time")
-    inputs, names = ([x, u, t, p], ["state", "command", "time", "p"]) if timed else ([x, u, p], ["state", "command", "p"])
+    inputs, names = [x, u, t, p], ["state", "command", "time", "p"]
+    if not timed:
+        inputs, names = [x, u, p], ["state", "command", "p"]
     f = ca.Function("plant_derivatives", inputs, [plant.symbolic_derivatives(x, u, t)], names, ["rate"],
                     {"cse": True})  # fmt: skip
 
@@ -557,7 +560,8 @@ def make_arm_plant(variant, options=None, kind: str = "compiled", model: str = "
     try:
         return compiled(variant, options, **fields)
     except NotImplementedError as error:
-        raise PlantBuildError(f"{variant.name}: {error}; simulate with --plant python (the Python reference plant)") from None
+        message = f"{variant.name}: {error}; simulate with --plant python (the Python reference plant)"
+        raise PlantBuildError(message) from None
 
 
 # -- benchmark --------------------------------------------------------------------------

@@ -14,7 +14,6 @@ from dataclasses import dataclass
 from types import SimpleNamespace
 
 import casadi as ca
-import numpy as np
 
 from vdc_compose.sim.compiled_plant import FUNCTIONS, CompiledArmPlant, Tape, _Call, _Fields
 from vdc_compose.sim.platform import PlatformArmPlant, PlatformMotion

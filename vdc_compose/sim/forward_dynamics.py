@@ -88,7 +88,7 @@ class TreeDynamics:
                 "translation": [tape((*body, "translation", k), v) for k, v in enumerate(placement.translation)],
                 "mass": tape((*body, "mass"), m),
                 "first_moment": [tape((*body, "first_moment", k), v) for k, v in enumerate(m * c)],
-                "inertia_origin": [[tape((*body, "inertia_origin", min(r, k), max(r, k)), inertia_origin[min(r, k), max(r, k)])
+                "inertia_origin": [[tape((*body, "inertia_origin", *sorted((r, k))), inertia_origin[r, k])
                                     for k in range(3)] for r in range(3)],
             })  # fmt: skip
 

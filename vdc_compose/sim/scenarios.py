@@ -629,7 +629,7 @@ def hsea_contact(generated: Path, variant: Variant, contact, progress=None, dura
     """Quintic load move 0.10 -> 0.32 m into an obstacle at 0.30 m, hold, back (P-VI Figs. 5-9);
     VDC + impedance vs VDC without it (D_d = 0) vs the P-V linear controller with PBIC
     (``companions["linear"]``: its generated folder, see ``pipeline.run_scenario``)."""
-    from vdc_compose.sim.hsea_plant import HseaPlant, HseaPlantOptions
+    from vdc_compose.sim.hsea_plant import HseaPlantOptions
 
     companions = companions or {}
     if "linear" in runs and "linear" not in companions:
@@ -645,7 +645,7 @@ def hsea_contact(generated: Path, variant: Variant, contact, progress=None, dura
     }
     result = ScenarioResult("", variant.name)
     for i, name in enumerate(runs):
-        plant = HseaPlant(variant, HseaPlantOptions(contact=contact))
+        plant = arm_plant(variant, HseaPlantOptions(contact=contact), "hsea")
 
         def report(t, i=i):
             if progress:
