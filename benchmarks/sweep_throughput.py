@@ -1,13 +1,14 @@
 """Sweep throughput: runs/s of a plain sequential loop, of Dask with 1 worker and with 2
-workers, side by side in one run; memory per worker; the plant rebuild a variant
-perturbation costs (the compiled plant bakes the physical parameters into its C).
+workers, side by side in one run; memory per worker; the plant libraries compiled and
+loaded (one per topology: the physical parameters are run-time inputs of the C).
 
     python benchmarks/sweep_throughput.py --runs 16 --duration 2
     python benchmarks/sweep_throughput.py --runs 200 --duration 8 --variants 4   # the issue's figure
 
-Runs perturb sensors.seed only (the same compiled plant for every run of a variant), so the
-figures measure the sweep machinery and the closed loop, not the C compiler. Caches (the
-composed controllers, the compiled plants) are warmed first in this process.
+Runs perturb the lift boom's mass, the supply pressure and the sensor seed; the four variants
+differ in mass and pressure too, and all share one topology, so one plant library serves
+every run. Caches (the composed controllers, the compiled plant) are warmed first in this
+process; the workers load the plant from the build cache, once each.
 """
 
 from __future__ import annotations
@@ -61,6 +62,7 @@ def _files(folder: Path, runs: int, duration: float, variants: int) -> Path:
     (folder / "sweep.yaml").write_text(
         f"name: bench\nvariants: [{', '.join(names)}]\nscenarios: [bench_move.yaml]\nsamples: {samples}\n"
         "seed: 1\ntraces: true\nperturb:\n  sensors.seed: {integers: [1, 100000]}\n"
+        "  links.lift_boom.mass: {uniform: [300.0, 420.0]}\n  hydraulics.supply_pressure: {uniform: [18.0e6, 21.0e6]}\n"
     )
     return folder / "sweep.yaml"
 
@@ -105,8 +107,9 @@ def main(argv: list[str] | None = None) -> int:
         sequential = time.perf_counter() - start
         assert not any(r.get("error_type") for r in rows), [r["error"] for r in rows if r.get("error_type")]
         simulated = sum(r["simulated_s"] for r in rows)
+        compiled, loaded = sum(r["plants_compiled"] for r in rows), sum(r["plants_loaded"] for r in rows)
         print(f"sequential loop      : {sequential:7.1f} s  {len(every) / sequential:6.2f} runs/s  "
-              f"({simulated / sequential:.1f}x real time)")  # fmt: skip
+              f"({simulated / sequential:.1f}x real time; plants compiled {compiled}, loaded {loaded})")  # fmt: skip
         figures = {"sequential": len(every) / sequential}
         for n in args.workers:
             up = time.perf_counter()
@@ -116,27 +119,27 @@ def main(argv: list[str] | None = None) -> int:
                     done = run_sweep(plan, root / f"out_{n}", scheduler=cluster.scheduler_address)
                     memory = _worker_memory(client)
             assert done.ran == len(every) and done.failed == 0
+            import pyarrow.parquet as pq
+
+            table = pq.read_table(done.results, columns=["plants_compiled", "plants_loaded"]).to_pydict()
+            plants = f"plants compiled {sum(table['plants_compiled'])}, loaded {sum(table['plants_loaded'])}"
             rate = len(every) / done.wall_s
             figures[n] = rate
             rss = ", ".join(f"{v / 2**20:.0f}" for v in memory.values())
             print(f"dask, {n} worker(s)   : {done.wall_s:7.1f} s  {rate:6.2f} runs/s  (cluster start {started:.1f} s "
-                  f"not included; worker RSS after the sweep: {rss} MiB)")  # fmt: skip
+                  f"not included; worker RSS after the sweep: {rss} MiB; {plants})")  # fmt: skip
         if 1 in figures and 2 in figures:
             print(f"speed-up 1 -> 2 workers: {figures[2] / figures[1]:.2f}x; 2 workers / sequential: "
                   f"{figures[2] / figures['sequential']:.2f}x")  # fmt: skip
 
-        # a variant perturbation changes the plant's C: measure the rebuild
+        # a perturbed variant is another parameter vector of the same library: no rebuild
         variant = load_variant(root / "crane_0.yaml")
-        heavier = sampling.perturbed_variant(variant, {"links.lift_boom.mass": 351.25})
-        builds = []
-        for v in (heavier, heavier):
-            plant = CompiledArmPlant(v, PlantOptions())
-            builds.append((plant.build_seconds, plant.compiled_now))
-        print(f"plant for a perturbed lift boom mass: {builds[0][0]:.2f} s (compiled now: {builds[0][1]}); "
-              f"the same again: {builds[1][0]:.2f} s (compiled now: {builds[1][1]})")  # fmt: skip
-        per_run = sequential / len(every)
-        print(f"so a sweep that perturbs the variant pays ~{builds[0][0]:.1f} s per sample on top of "
-              f"~{per_run:.2f} s per run")  # fmt: skip
+        for mass in (351.25, 377.5):
+            start = time.perf_counter()
+            heavier = sampling.perturbed_variant(variant, {"links.lift_boom.mass": mass})
+            plant = CompiledArmPlant(heavier, PlantOptions())
+            print(f"plant for lift boom mass {mass} kg: ready in {time.perf_counter() - start:.3f} s "
+                  f"(compiled now: {plant.compiled_now}, {plant.library_path.name})")  # fmt: skip
     return 0
 
 

@@ -262,10 +262,11 @@ class CompiledMixin:
         self.topology_key = topology_key(self.topology(), tape.layout)
         stem = self.variant.name
         try:
-            library, _ = _library(self.topology_key, self._generate_source, len(tape.values), stem)
+            library, new = _library(self.topology_key, self._generate_source, len(tape.values), stem)
         except CompileError as error:
             raise PlantBuildError(f"{error}\nsimulate with --plant python to use the Python reference plant") from None
-        self.library_path, self.compiled_now = library.path, library.compiled_now
+        self.library_path = library.path
+        self.compiled_now = new and library.compiled_now  # this plant compiled it (False: loaded, or in memory)
         self.build_seconds = time.perf_counter() - start  # pack + (codegen + compile, or cache lookup)
         self._library = library.cdll
         self._sizes = {name: library.sizes(name) for name in self.library_functions()}
