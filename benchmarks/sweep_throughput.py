@@ -107,9 +107,9 @@ def main(argv: list[str] | None = None) -> int:
         sequential = time.perf_counter() - start
         assert not any(r.get("error_type") for r in rows), [r["error"] for r in rows if r.get("error_type")]
         simulated = sum(r["simulated_s"] for r in rows)
-        compiled, loaded = sum(r["plants_compiled"] for r in rows), sum(r["plants_loaded"] for r in rows)
+        loaded = sum(r["plants_loaded"] for r in rows)
         print(f"sequential loop      : {sequential:7.1f} s  {len(every) / sequential:6.2f} runs/s  "
-              f"({simulated / sequential:.1f}x real time; plants compiled {compiled}, loaded {loaded})")  # fmt: skip
+              f"({simulated / sequential:.1f}x real time; plant libraries loaded {loaded})")  # fmt: skip
         figures = {"sequential": len(every) / sequential}
         for n in args.workers:
             up = time.perf_counter()
@@ -121,8 +121,8 @@ def main(argv: list[str] | None = None) -> int:
             assert done.ran == len(every) and done.failed == 0
             import pyarrow.parquet as pq
 
-            table = pq.read_table(done.results, columns=["plants_compiled", "plants_loaded"]).to_pydict()
-            plants = f"plants compiled {sum(table['plants_compiled'])}, loaded {sum(table['plants_loaded'])}"
+            table = pq.read_table(done.results, columns=["plants_loaded"]).to_pydict()
+            plants = f"plant libraries loaded {sum(table['plants_loaded'])}"
             rate = len(every) / done.wall_s
             figures[n] = rate
             rss = ", ".join(f"{v / 2**20:.0f}" for v in memory.values())

@@ -52,11 +52,15 @@ def test_samples_share_one_plant_library_per_topology(tmp_path, monkeypatch):
     (tmp_path / "ten.yaml").write_text(SCENARIO.format(name="ten", substeps=10))
     (tmp_path / "twelve.yaml").write_text(SCENARIO.format(name="twelve", substeps=12))
     (tmp_path / "sweep.yaml").write_text(SWEEP)
-    rows = [execute_run(task)[0] for task in tasks(load_sweep(tmp_path / "sweep.yaml"))]
+    rows = []
+    for task in tasks(load_sweep(tmp_path / "sweep.yaml")):
+        before = compiled_plant.COMPILES["count"]
+        row, _ = execute_run(task)
+        rows.append({**row, "plants_compiled": compiled_plant.COMPILES["count"] - before})
     assert len(rows) == 6 and not [row["error"] for row in rows if row.get("error_type")]
     for scenario in ("ten", "twelve"):
         mine = [row for row in rows if row["scenario"] == scenario]
-        assert sum(row["plants_compiled"] for row in mine) == 1  # the first sample compiles, the others load
+        assert [row["plants_compiled"] for row in mine] == [1, 0, 0]  # the first sample compiles, the others load
         assert [row["plants_loaded"] for row in mine] == [1, 0, 0]
         assert len({row["metric.rmse_deg.vdc.lift"] for row in mine}) == 3  # the parameters reach the plant
     assert len(compiled_plant._BY_TOPOLOGY) == 2

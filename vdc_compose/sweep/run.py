@@ -137,7 +137,7 @@ def execute_run(task: RunTask) -> tuple[dict, object]:
            "casadi_version": casadi.__version__, "worker": f"{socket.gethostname()}:{os.getpid()}"}  # fmt: skip
     row.update({f"param.{path}": value for path, value in sample.values.items()})
     trace = None
-    loaded, compiled = len(compiled_plant._LIBRARIES), compiled_plant.COMPILES["count"]
+    loaded = len(compiled_plant._LIBRARIES)
     try:
         plant_variant = sampling.perturbed_variant(task.variant, sample.values)
         scenario = sampling.perturbed_scenario(task.scenario, sample.values)
@@ -159,9 +159,7 @@ def execute_run(task: RunTask) -> tuple[dict, object]:
     except Exception as error:  # a failing run is data: recorded, the sweep goes on
         row["error_type"] = type(error).__name__
         row["error"] = _message(error)
-    # one plant library per topology and worker: the samples' parameters are run-time inputs
     row["plants_loaded"] = len(compiled_plant._LIBRARIES) - loaded
-    row["plants_compiled"] = compiled_plant.COMPILES["count"] - compiled
     row["wall_s"] = time.perf_counter() - start
     return row, trace
 

@@ -27,7 +27,7 @@ FIXED = {  # column -> type; metric.<key> are float64, param.<path> as drawn
     "variant_hash": pa.string(), "plant_hash": pa.string(), "scenario_hash": pa.string(),
     "controller_hash": pa.string(), "controller": pa.string(), "vdc_compose_version": pa.string(),
     "casadi_version": pa.string(), "seed": pa.int64(), "sensor_seed": pa.int64(), "simulated_s": pa.float64(),
-    "wall_s": pa.float64(), "worker": pa.string(), "plants_loaded": pa.int64(), "plants_compiled": pa.int64(),
+    "wall_s": pa.float64(), "worker": pa.string(), "plants_loaded": pa.int64(),
 }  # fmt: skip
 
 

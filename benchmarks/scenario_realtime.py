@@ -1,0 +1,93 @@
+"""Real-time factor of every shipped scenario on the compiled plant, and where the time goes.
+
+Each scenario runs once through ``pipeline.simulate`` (compose cached; the time spent
+finding or building plant libraries is subtracted). Wall time is split into the plant's C (every
+call of a compiled plant function, including its buffer copies), the generated controller
+(the loop's controller call: the C step and its array or dict marshalling) and the rest:
+the Python loop (sensors, references, traces, metrics).
+
+    nice python benchmarks/scenario_realtime.py                 # every shipped scenario
+    nice python benchmarks/scenario_realtime.py arm_tracking    # some of them
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+
+SHIPPED = {  # scenario -> variant it is written for
+    "arm_tracking": "hiab033_arm",
+    "floating_base_waves": "hiab033_floating",
+    "anti_sway_1_8s": "hiab033_grapple",
+    "anti_sway_1_6s": "hiab033_grapple",
+    "backlash_6s": "hiab033_backlash",
+    "backlash_3s": "hiab033_backlash",
+    "wrist_fixed_tip": "hiab033_wrist",
+    "wrist_moving_tip": "hiab033_wrist",
+    "hsea_stiff_contact": "hsea_1dof",
+    "hsea_soft_contact": "hsea_1dof",
+}
+
+
+class _Clock:
+    """Accumulated seconds of the outermost calls of the wrapped functions."""
+
+    def __init__(self):
+        self.seconds, self.depth = 0.0, 0
+
+    def wrap(self, owner, name: str) -> None:
+        original = getattr(owner, name)
+        clock = self
+
+        def timed(*args, **kwargs):
+            if clock.depth:
+                return original(*args, **kwargs)
+            clock.depth += 1
+            start = time.perf_counter()
+            try:
+                return original(*args, **kwargs)
+            finally:
+                clock.seconds += time.perf_counter() - start
+                clock.depth -= 1
+
+        setattr(owner, name, timed)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("scenarios", nargs="*", default=list(SHIPPED))
+    parser.add_argument("--plant", default="auto", choices=["auto", "compiled", "python"])
+    args = parser.parse_args(argv)
+
+    from vdc_compose import pipeline
+    from vdc_compose.runtime.controller import Controller
+    from vdc_compose.sim import closed_loop, compiled_plant
+
+    plant_clock, controller_clock, build_clock = _Clock(), _Clock(), _Clock()
+    build_clock.wrap(compiled_plant, "_library")  # finding or building a plant library: not simulation
+    plant_clock.wrap(compiled_plant._Call, "__call__")
+    controller_clock.wrap(closed_loop.VdcLoopController, "__call__")
+    controller_clock.wrap(Controller, "step")
+    load = os.getloadavg()
+    print(f"{os.cpu_count()} cores, load average {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f}; plant {args.plant}")
+    print(f"{'scenario':22s} {'simulated':>9s} {'wall':>7s} {'x real':>7s}   {'plant C':>7s} {'control':>7s} "
+          f"{'Python':>7s}   (seconds)")  # fmt: skip
+    for name in args.scenarios:
+        variant = REPO / "variants" / f"{SHIPPED[name]}.yaml"
+        plant_clock.seconds = controller_clock.seconds = build_clock.seconds = 0.0
+        result = pipeline.simulate(variant, name, plant=args.plant)
+        wall = result.wall_s - build_clock.seconds  # the run, without compose and plant builds
+        simulated = result.simulated_s
+        rest = wall - plant_clock.seconds - controller_clock.seconds
+        print(f"{name:22s} {simulated:8.1f}s {wall:6.1f}s {simulated / wall:6.1f}x   {plant_clock.seconds:7.1f} "
+              f"{controller_clock.seconds:7.1f} {rest:7.1f}", flush=True)  # fmt: skip
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
