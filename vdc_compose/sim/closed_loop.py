@@ -35,6 +35,7 @@ class VdcLoopController:
         self.joints, self.actuators = joint_names, actuator_names
         self.supply, self.tank = supply, tank
         self._fast = self._fast_path()
+        self._named = None
 
     def _fast_path(self):
         """Preallocated C structs with NumPy views and the index maps between the loop's arrays
@@ -70,6 +71,7 @@ class VdcLoopController:
         sensors[f.sensors] = np.concatenate((q, dq, pressures))
         references[f.references] = np.concatenate((q_d, dq_d, ddq_d))
         f.step(*f.args)
+        self._named = None  # last_outputs of this step: built when asked for
         return outputs[f.u].copy(), int(f.out.status)
 
     @property
@@ -77,8 +79,10 @@ class VdcLoopController:
         """Every output of the latest step by signal name, plus ``status`` (diagnostics)."""
         if self._fast is None:
             return self._last_outputs
-        names = self.controller.output_names
-        return {**dict(zip(names, self._fast.views[2].tolist())), "status": int(self._fast.out.status)}
+        if self._named is None:
+            names = self.controller.output_names
+            self._named = {**dict(zip(names, self._fast.views[2].tolist())), "status": int(self._fast.out.status)}
+        return self._named
 
     def _dict_step(self, q, dq, pressures, q_d, dq_d, ddq_d):
         sensors = {"p_s": self.supply, "p_t": self.tank}
