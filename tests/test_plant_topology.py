@@ -243,3 +243,22 @@ def test_a_changed_topology_gets_another_library():
 def test_a_non_finite_parameter_is_refused(arm_variant):
     with pytest.raises(compiled_plant.PlantBuildError, match="options.end_stop_stiffness is inf.*--plant python"):
         make_arm_plant(arm_variant, PlantOptions(end_stop_stiffness=math.inf), "compiled")
+
+
+@pytest.mark.slow
+def test_simulate_without_a_working_compiler_exits_1_naming_the_python_plant(tmp_path):
+    """The command line: a clean message (no traceback), exit 1, nothing written."""
+    import os
+    import subprocess
+    import sys
+
+    from conftest import FLAGSHIP, REPO
+
+    env = {**os.environ, "CC": "false", "VDC_COMPOSE_CACHE": str(tmp_path / "cache")}
+    result = subprocess.run([sys.executable, "-m", "vdc_compose", "simulate", str(FLAGSHIP), "--scenario",
+                             "arm_tracking", "-o", str(tmp_path / "out")], cwd=REPO, env=env, capture_output=True,
+                            text=True, timeout=600)  # fmt: skip
+    flat = " ".join(result.stderr.replace("│", " ").split())
+    assert result.returncode == 1, result.stderr
+    assert "--plant python" in flat and "Traceback" not in result.stderr
+    assert not (tmp_path / "out").exists()

@@ -564,7 +564,7 @@ def simulate(
     plant: Annotated[
         PlantChoice,
         typer.Option(
-            help="auto: compiled C where it reproduces the golden traces (arm, platform), Python for the gear gap"
+            help="auto and compiled: the plant compiled to C (one library per topology); python: the reference plant"
         ),
     ] = PlantChoice.auto,
     as_json: Annotated[bool, _flag("--json", help="print summary.json to stdout instead of the table")] = False,

@@ -54,8 +54,9 @@ COMPILES = {"count": 0}  # plant libraries compiled by this process (tests, swee
 FUNCTIONS = ("plant_derivatives", "plant_step")
 
 
-class PlantBuildError(RuntimeError):
-    """The compiled plant cannot be built for this variant (no silent Python fallback)."""
+class PlantBuildError(CompileError):
+    """The compiled plant cannot be built for this variant (no silent Python fallback); the
+    command line reports it as a compile error (exit 1), the message names --plant python."""
 
 
 class Tape:
@@ -259,10 +260,12 @@ class CompiledMixin:
         self.read_parameters(tape)
         self.parameters = np.array(tape.values, dtype=float)
         self._layout = tape.layout
-        self.topology_key = topology_key(self.topology(), tape.layout)
         stem = self.variant.name
         try:
+            self.topology_key = topology_key(self.topology(), tape.layout)
             library, new = _library(self.topology_key, self._generate_source, len(tape.values), stem)
+        except PlantBuildError:
+            raise
         except CompileError as error:
             raise PlantBuildError(f"{error}\nsimulate with --plant python to use the Python reference plant") from None
         self.library_path = library.path
