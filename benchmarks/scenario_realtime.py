@@ -1,7 +1,7 @@
 """Real-time factor of every shipped scenario on the compiled plant, and where the time goes.
 
 Each scenario runs once through ``pipeline.simulate`` (compose cached; the time spent
-finding or building plant libraries is subtracted). Wall time is split into the plant's C (every
+finding or building plant and controller libraries is subtracted). Wall time is split into the plant's C (every
 call of a compiled plant function, including its buffer copies), the generated controller
 (the loop's controller call: the C step and its array or dict marshalling) and the rest:
 the Python loop (sensors, references, traces, metrics).
@@ -70,6 +70,9 @@ def main(argv: list[str] | None = None) -> int:
 
     plant_clock, controller_clock, build_clock = _Clock(), _Clock(), _Clock()
     build_clock.wrap(compiled_plant, "_library")  # finding or building a plant library: not simulation
+    from vdc_compose.runtime import controller as controller_module
+
+    build_clock.wrap(controller_module, "build_shared_library")  # nor compiling a controller
     plant_clock.wrap(compiled_plant._Call, "__call__")
     controller_clock.wrap(closed_loop.VdcLoopController, "__call__")
     controller_clock.wrap(Controller, "step")
