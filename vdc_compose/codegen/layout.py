@@ -77,8 +77,13 @@ class Call:
     comment: str
     args: tuple[str, ...]
     results: tuple[str, ...]
-    condition: str | None = None  # run only when true, else copy ``otherwise``
-    otherwise: tuple[str, str, int] | None = None
+    condition: str | None = None  # run only when true (an adaptation switch)
+    # Where this call's argument and result pointers start in the state's tables (``arg``,
+    # ``res``): set once by bind_tables, except the ``dynamic`` arguments (an estimate or
+    # its nominal value, by a live switch), which the step sets on every tick.
+    arg_offset: int = 0
+    res_offset: int = 0
+    dynamic: tuple[bool, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -106,10 +111,17 @@ class CLayout:
     outputs: list[Signal] = field(default_factory=list)
     steps: list[Call | Add | Assign] = field(default_factory=list)
     zero_buffers: list[tuple[str, int]] = field(default_factory=list)
-    output_copies: list[tuple[str, str]] = field(default_factory=list)
+    # (C field, source, switch, nominal source): with a switch, the output reads the next
+    # estimate while the group adapts and its nominal parameter while it does not
+    output_copies: list[tuple[str, str, str | None, str | None]] = field(default_factory=list)
     flag_checks: list[tuple[str, str]] = field(default_factory=list)
-    finite_checks: list[tuple[str, int]] = field(default_factory=list)
-    commits: list[tuple[str, str, int]] = field(default_factory=list)
+    finite_checks: list[tuple[str, int, str | None, str | None]] = field(default_factory=list)
+    commits: list[tuple[str, str, int, str | None]] = field(default_factory=list)  # state, buffer, size, switch
+    # (index, switch, estimate, nominal, size) per switched adaptation group: on the tick the
+    # switch turns on, the estimate restarts from the nominal value (glue.adapting[index])
+    adapt_switches: list[tuple[int, str, str, str, int]] = field(default_factory=list)
+    output_blocks: list[tuple[str | None, list[tuple[str, str, str | None]]]] = field(default_factory=list)
+    probe_values: list[str] = field(default_factory=list)  # scalars the end check needs finite
     # C tests of the step's end, true when all is well: each committed buffer within its
     # documented range (estimates within their bounds, other states within +-VDC_STATE_LIMIT,
     # which implies finite), every other buffer an output reads finite. On a failure the
@@ -142,10 +154,10 @@ def c_real(value: float) -> str:
 
 def _expr(ref: Ref, derivation: Derivation) -> str:
     """C pointer expression for a kernel argument or result."""
-    if ref.source == "sensor":
-        return f"&in->{ref.field.replace('.', '_')}"
+    if ref.source == "sensor":  # the step's copy of the inputs: every pointer is into the state or params
+        return f"&s->glue.sensors.{ref.field.replace('.', '_')}"
     if ref.source == "reference":
-        return f"&ref->{ref.field.replace('.', '_')}"
+        return f"&s->glue.references.{ref.field.replace('.', '_')}"
     if ref.source == "param":
         return _pointer(f"p->{ref.owner}.{ref.field}", ref.size)
     if ref.source == "state":
@@ -229,6 +241,16 @@ def build_layout(derivation: Derivation) -> CLayout:
     layout.status_bits = [(name.upper(), i, text) for i, (name, text) in enumerate(STATUS_BITS)]
     buffers: dict[str, dict[str, int]] = {}
     written: set[tuple[str, str]] = set()
+    # Buffers a switched-off kernel would leave unwritten: (owner, field) -> (switch, nominal).
+    # The step reads the nominal parameter in their place instead of copying it every tick.
+    switched: dict[tuple[str, str], tuple[str, str]] = {}
+    for step in derivation.plan:
+        if isinstance(step, Kernel) and step.enabled_by is not None:
+            target, source = step.otherwise
+            if target.source != "buffer" or source.source != "adaptive" or target.size != source.size:
+                raise ValueError(f"{step.function.name()}: a switched kernel must replace a buffer by a nominal value")
+            switch = f"p->{step.enabled_by.owner}.{step.enabled_by.field} > {layout.upper}_HALF"
+            switched[(target.owner, target.field)] = (switch, f"p->{source.owner}.{source.field}")
 
     for model in derivation.subsystems:
         layout.subsystem_files.append(f"{prefix}_{model.name}")
@@ -253,24 +275,29 @@ def build_layout(derivation: Derivation) -> CLayout:
         for out in model.outputs:
             layout.outputs.append(out.signal)
             src = f"s->buffers.{out.ref.owner}.{out.ref.field}"
-            if out.ref.size > 1:
-                src += f"[{out.index}]"
-            layout.output_copies.append((out.signal.c_name, src))
+            suffix = f"[{out.index}]" if out.ref.size > 1 else ""
+            switch, nominal = switched.get((out.ref.owner, out.ref.field), (None, None))
+            layout.output_copies.append((out.signal.c_name, src + suffix, switch,
+                                         nominal + suffix if nominal else None))  # fmt: skip
         for flag in model.flags:
             layout.flag_checks.append((_lvalue(flag.ref, flag.index), flag.bit.upper()))
         for commit in model.commits:
             state = f"s->{commit.state.owner}.{commit.state.field}"
             buf = f"s->buffers.{commit.buffer.owner}.{commit.buffer.field}"
-            layout.commits.append((state, buf, commit.state.size))
+            switch, nominal = switched.get((commit.buffer.owner, commit.buffer.field), (None, None))
+            layout.commits.append((state, buf, commit.state.size, switch))
             group = next((b for b in model.bounds if f"{b.nominal}_hat" == commit.state.field), None)
             size = commit.state.size
-            if group is not None:  # a switched-off group commits its nominal value: nothing to check
+            if switch is not None:
+                layout.adapt_switches.append((len(layout.adapt_switches), switch, state, nominal, size))
+            if group is not None:
                 lower, upper = (_pointer(f"p->{model.name}.{n}", size) for n in (group.lower, group.upper))
-                switch = f"p->{model.name}.{group.nominal}_adapt > {layout.upper}_HALF"
                 within = f"all_within({_pointer(buf, size)}, {lower}, {upper}, {size})"
-                if any(p.name == f"{group.nominal}_adapt" for p in model.params):
-                    within = f"({switch} ? {within} : all_finite({_pointer(buf, size)}, {size}))"
+                if switch is not None:  # switched off: the step probes the nominal value it outputs
+                    within = f"(!({switch}) || {within})"
                 layout.end_checks.append(within)
+            elif switch is not None:
+                raise ValueError(f"{model.name}: a switched state {commit.state.field} needs projection bounds")
             else:
                 layout.end_checks.append(f"all_bounded({_pointer(buf, size)}, {size})")
                 layout.init_helpers.add("all_bounded")
@@ -296,17 +323,18 @@ def build_layout(derivation: Derivation) -> CLayout:
             for i in range(f.n_out()):  # the glue copies whole buffers: no compressed outputs
                 if not f.sparsity_out(i).is_dense():
                     raise ValueError(f"{f.name()}: output {f.name_out(i)} is sparse; use kernel_function")
-            condition = otherwise = None
+            condition = None
             if step.enabled_by is not None:
                 condition = f"p->{step.enabled_by.owner}.{step.enabled_by.field} > {layout.upper}_HALF"
-                target, source = step.otherwise
-                otherwise = (_expr(target, derivation), _expr(source, derivation), target.size)
+            # each call owns sz_arg/sz_res entries of the tables (CasADi uses those past its
+            # inputs and outputs as scratch for nested calls)
             layout.steps.append(Call(
                 f.name(), f"{step.role} kernel of {f.name()[len(prefix) + 1:]}",
                 tuple(_expr(r, derivation) for r in step.args),
-                tuple(_expr(r, derivation) for r in step.results), condition, otherwise))  # fmt: skip
-            layout.sz_arg = max(layout.sz_arg, f.sz_arg())
-            layout.sz_res = max(layout.sz_res, f.sz_res())
+                tuple(_expr(r, derivation) for r in step.results), condition,
+                layout.sz_arg, layout.sz_res, tuple(r.source == "adaptive" for r in step.args)))  # fmt: skip
+            layout.sz_arg += max(f.sz_arg(), 1)
+            layout.sz_res += max(f.sz_res(), 1)
             layout.sz_iw = max(layout.sz_iw, f.sz_iw())
             layout.sz_w = max(layout.sz_w, f.sz_w())
         elif isinstance(step, Copy):
@@ -324,13 +352,25 @@ def build_layout(derivation: Derivation) -> CLayout:
     _init_checks(layout, derivation)
     # Everything the commit or the outputs read must be finite before it is used; each
     # buffer is checked once, whole.
-    checked: dict[str, int] = {buf: size for _, buf, size in layout.commits}
+    checked: dict[str, tuple[int, str | None]] = {buf: (size, switch) for _, buf, size, switch in layout.commits}
     for model in derivation.subsystems:
         for out in model.outputs:
             buffer = f"s->buffers.{out.ref.owner}.{out.ref.field}"
             if buffer not in checked:
-                checked[buffer] = out.ref.size
+                switch, nominal = switched.get((out.ref.owner, out.ref.field), (None, None))
+                checked[buffer] = (out.ref.size, switch)
                 size = out.ref.size
-                layout.end_checks.append(f"VDC_ISFINITE({buffer})" if size == 1 else f"all_finite({buffer}, {size})")
-    layout.finite_checks = list(checked.items())
+                if switch is not None:  # switched off, the output copies probe the nominal value
+                    layout.end_checks.append(f"(!({switch}) || all_finite({_pointer(buffer, size)}, {size}))")
+                elif size == 1:
+                    layout.probe_values.append(buffer)
+                else:
+                    layout.probe_values += [f"{buffer}[{i}]" for i in range(size)]
+    for name, source, switch, nominal in layout.output_copies:
+        if layout.output_blocks and layout.output_blocks[-1][0] == switch:
+            layout.output_blocks[-1][1].append((name, source, nominal))
+        else:
+            layout.output_blocks.append((switch, [(name, source, nominal)]))
+    nominal_of = {f"s->buffers.{o}.{f}": n for (o, f), (_, n) in switched.items()}
+    layout.finite_checks = [(buf, size, switch, nominal_of.get(buf)) for buf, (size, switch) in checked.items()]
     return layout

@@ -45,7 +45,12 @@ def struct_sizes(layout: CLayout, precision: str) -> dict:
     state = _struct("state", [
         ("initialized", ctypes.c_uint32), ("primed", real),
         *[(s.member, _struct(s.c_type, _fields(s, real))) for s in layout.state_structs],
-        ("buffers", buffers), *work,
+        ("buffers", buffers), ("glue", _struct("glue", [
+            ("bound_state", ctypes.c_void_p), ("bound_params", ctypes.c_void_p),
+            ("sensors", _struct("sensors", signals["sensors"])),
+            ("references", _struct("references", signals["references"])),
+            ("adapting", ctypes.c_ubyte * max(len(layout.adapt_switches), 1))])),
+        *work,
     ])  # fmt: skip
     work_bytes = {name: ctypes.sizeof(ctype) for name, ctype in work}
     return {
