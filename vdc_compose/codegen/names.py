@@ -67,7 +67,9 @@ def check_generated_names(derivation: Derivation, layout, headers: dict[str, str
 
 
 def _label(owner: str) -> str:
-    return {"glue": "the controller glue", "bench": "the bench's RNEA"}.get(owner, f"subsystem '{owner}'")
+    return {"glue": "the controller glue", "bench": "the bench's RNEA", "folded": "the folded kernels"}.get(
+        owner, f"subsystem '{owner}'"
+    )
 
 
 def _blame(variant, prefix: str, text: str, message: str):

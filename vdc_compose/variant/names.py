@@ -36,7 +36,7 @@ C_HEADER_STEMS = frozenset(
 # subsystem name would collide with (``<variant>_config.h``, the state struct's members).
 # tests/test_names.py checks these against every committed generated folder, so they
 # cannot go stale silently.
-GLUE_FILE_STEMS = frozenset({"config", "rnea"})  # <variant>_config.h, bench/<variant>_rnea.c
+GLUE_FILE_STEMS = frozenset({"config", "rnea", "folded"})  # <variant>_config.h, bench/<variant>_rnea.c, _folded.c
 GLUE_STATE_MEMBERS = frozenset({"initialized", "primed", "buffers", "glue", "arg", "res", "iw", "w"})
 RESERVED_SUBSYSTEM_NAMES = frozenset({REFERENCES_SUBSYSTEM}) | GLUE_FILE_STEMS | GLUE_STATE_MEMBERS
 ENVIRONMENT_SUFFIX = "_environment"  # kinds/series_elastic.environment_name: the load's environment node
