@@ -181,6 +181,15 @@ def _lvalue(ref: Ref, index: int) -> str:
     raise ValueError(f"cannot copy {ref.source} values")
 
 
+def _within_unrolled(values: str, lower: str, upper: str, size: int) -> str:
+    """C test that every element is in [lower, upper], written out (no loop on the step's
+    path; a NaN compares false): ``&`` of the comparisons, evaluated without branches."""
+    index = (lambda name, i: f"{name}[{i}]") if size > 1 else (lambda name, i: name.lstrip("&"))
+    terms = [f"({index(values, i)} >= {index(lower, i)}) & ({index(values, i)} <= {index(upper, i)})"
+             for i in range(size)]  # fmt: skip
+    return "(" + " &\n        ".join(terms) + ")"
+
+
 def _pointer(lvalue: str, size: int) -> str:
     return lvalue if size > 1 else f"&{lvalue}"
 
@@ -292,7 +301,7 @@ def build_layout(derivation: Derivation) -> CLayout:
                 layout.adapt_switches.append((len(layout.adapt_switches), switch, state, nominal, size))
             if group is not None:
                 lower, upper = (_pointer(f"p->{model.name}.{n}", size) for n in (group.lower, group.upper))
-                within = f"all_within({_pointer(buf, size)}, {lower}, {upper}, {size})"
+                within = _within_unrolled(buf, lower, upper, size)
                 if switch is not None:  # switched off: the step probes the nominal value it outputs
                     within = f"(!({switch}) || {within})"
                 layout.end_checks.append(within)
