@@ -19,7 +19,8 @@ import pytest
 from vdc_compose.codegen.emit import kernel_bodies, shared_code
 
 GENERATED = Path(__file__).resolve().parents[1] / "generated"
-CALL = re.compile(r"^  (\w+)\(s->arg, s->res, s->iw, s->w, 0\);$", re.M)
+# a kernel call of the step: its slice of the state's pointer tables (bind_tables)
+CALL = re.compile(r"^  (\w+)\(s->arg \+ \d+, s->res \+ \d+, s->iw, s->w, 0\);$", re.M)
 
 
 def _manifest(name: str) -> dict:
@@ -33,7 +34,8 @@ def test_the_step_calls_what_the_manifest_says(name):
     called = CALL.findall(glue)
     runs = {k: v for s in manifest["subsystems"] for k, v in s["step_runs_code_of"].items()}
     kernels = [k for s in manifest["subsystems"] for k in s["kernels"]]
-    expected = [runs.get(k, k) for k in kernels]
+    folded = {f["specialises"]: f["name"] for f in manifest["folded_kernels"]}  # codegen/folding.py
+    expected = [folded.get(k) or runs.get(k, k) for k in kernels]
     assert sorted(called) == sorted(expected)
     assert not set(runs) & set(called), "a shared kernel is still called by its own name"
     assert all(v not in runs for v in runs.values()), "sharing must point at a kernel that runs its own code"

@@ -19,9 +19,10 @@ from vdc_compose.variant.names import name_fields
 
 # What the glue (<variant>.h/.c and a test bench) defines after "<variant>_"; checked
 # against the committed generated folders by tests/test_names.py.
-GLUE_IDENTIFIERS = ("params_t", "sensors_t", "references_t", "outputs_t", "buffers_t", "state_t", "default_params",
-                    "init", "step", "check_params", "sizeof_state", "sizeof_params", "testbench_t", "testbench_begin",
-                    "testbench_tick", "testbench_run", "testbench_ticks", "testbench_signal_name")  # fmt: skip
+GLUE_IDENTIFIERS = ("params_t", "sensors_t", "references_t", "outputs_t", "buffers_t", "glue_t", "state_t",
+                    "default_params", "init", "step", "check_params", "sizeof_state", "sizeof_params", "testbench_t",
+                    "testbench_begin", "testbench_tick", "testbench_run", "testbench_ticks",
+                    "testbench_signal_name")  # fmt: skip
 _DECLARED_FUNCTION = re.compile(r"^[A-Za-z_][\w\s\*]*?\b(\w+)\(", re.M)
 _DEFINED_MACRO = re.compile(r"^#define\s+(\w+)", re.M)
 
