@@ -23,6 +23,7 @@ add_library(chain_06 STATIC
   chain_06_cylinder_04.c
   chain_06_cylinder_05.c
   chain_06_cylinder_06.c
+  chain_06_folded.c
   chain_06_link_01.c
   chain_06_link_02.c
   chain_06_link_03.c

@@ -5,7 +5,7 @@
 CC ?= cc
 VDC_REAL ?= double
 CFLAGS ?= -O2 -std=c99 -Wall -Wextra -Werror -pedantic
-SOURCES = chain_06.c chain_06_base.c chain_06_cylinder_01.c chain_06_cylinder_02.c chain_06_cylinder_03.c chain_06_cylinder_04.c chain_06_cylinder_05.c chain_06_cylinder_06.c chain_06_link_01.c chain_06_link_02.c chain_06_link_03.c chain_06_link_04.c chain_06_link_05.c chain_06_link_06.c chain_06_references.c
+SOURCES = chain_06.c chain_06_base.c chain_06_cylinder_01.c chain_06_cylinder_02.c chain_06_cylinder_03.c chain_06_cylinder_04.c chain_06_cylinder_05.c chain_06_cylinder_06.c chain_06_folded.c chain_06_link_01.c chain_06_link_02.c chain_06_link_03.c chain_06_link_04.c chain_06_link_05.c chain_06_link_06.c chain_06_references.c
 OBJECTS = $(SOURCES:.c=.o)
 
 all: libchain_06.a libchain_06.so

@@ -22,6 +22,7 @@
 #include "chain_06_cylinder_04.h"
 #include "chain_06_cylinder_05.h"
 #include "chain_06_cylinder_06.h"
+#include "chain_06_folded.h"
 
 #define CHAIN_06_STATE_MAGIC 1447314225u
 #define CHAIN_06_HALF ((VDC_REAL)0.5) /* threshold of 0/1 switches and flags */
@@ -994,8 +995,684 @@ static void reset_state(const chain_06_params_t *p, chain_06_state_t *s) {
   copy_values(s->cylinder_06.cylinder_hat, p->cylinder_06.cylinder, 3);
   s->cylinder_06.f_pr_previous = 0;
   s->cylinder_06.df_pr_previous = 0;
+  s->glue.adapting[0] = 0;
+  s->glue.adapting[1] = 0;
+  s->glue.adapting[2] = 0;
+  s->glue.adapting[3] = 0;
+  s->glue.adapting[4] = 0;
+  s->glue.adapting[5] = 0;
+  s->glue.adapting[6] = 0;
+  s->glue.adapting[7] = 0;
+  s->glue.adapting[8] = 0;
+  s->glue.adapting[9] = 0;
+  s->glue.adapting[10] = 0;
+  s->glue.adapting[11] = 0;
+  s->glue.adapting[12] = 0;
+  s->glue.adapting[13] = 0;
+  s->glue.adapting[14] = 0;
+  s->glue.adapting[15] = 0;
+  s->glue.adapting[16] = 0;
+  s->glue.adapting[17] = 0;
   (void)p;
   s->primed = 0;
+}
+
+/* The kernels' argument and result pointers, one slice of s->arg and s->res per call:
+ * they point into the state (buffers, estimates, the step's copy of the inputs) and into
+ * the parameters, so they change only with the address of either. The step calls this
+ * when one has moved (init, a copied state, another params struct) and sets the few
+ * pointers a live switch selects (an estimate or its nominal value) itself. */
+static void bind_tables(chain_06_state_t *s, const chain_06_params_t *p) {
+  /* forward kernel of base_forward */
+  s->arg[0] = p->base.gravity;
+  s->res[0] = s->buffers.base.V;
+  s->res[1] = s->buffers.base.V_r;
+  s->res[2] = s->buffers.base.dV_r;
+  s->res[3] = s->buffers.base.g_up;
+  /* reference kernel of references_joint_01 */
+  s->arg[1] = &s->glue.sensors.q_joint_01;
+  s->arg[2] = &s->glue.sensors.dq_joint_01;
+  s->arg[3] = &s->glue.references.q_d_joint_01;
+  s->arg[4] = &s->glue.references.dq_d_joint_01;
+  s->arg[5] = &s->glue.references.ddq_d_joint_01;
+  s->arg[6] = &p->references.lambda_joint_01;
+  s->res[4] = &s->buffers.references.dq_r_joint_01;
+  s->res[5] = &s->buffers.references.ddq_r_joint_01;
+  /* reference kernel of references_joint_02, running references_joint_01's code (identical C) */
+  s->arg[7] = &s->glue.sensors.q_joint_02;
+  s->arg[8] = &s->glue.sensors.dq_joint_02;
+  s->arg[9] = &s->glue.references.q_d_joint_02;
+  s->arg[10] = &s->glue.references.dq_d_joint_02;
+  s->arg[11] = &s->glue.references.ddq_d_joint_02;
+  s->arg[12] = &p->references.lambda_joint_02;
+  s->res[6] = &s->buffers.references.dq_r_joint_02;
+  s->res[7] = &s->buffers.references.ddq_r_joint_02;
+  /* reference kernel of references_joint_03, running references_joint_01's code (identical C) */
+  s->arg[13] = &s->glue.sensors.q_joint_03;
+  s->arg[14] = &s->glue.sensors.dq_joint_03;
+  s->arg[15] = &s->glue.references.q_d_joint_03;
+  s->arg[16] = &s->glue.references.dq_d_joint_03;
+  s->arg[17] = &s->glue.references.ddq_d_joint_03;
+  s->arg[18] = &p->references.lambda_joint_03;
+  s->res[8] = &s->buffers.references.dq_r_joint_03;
+  s->res[9] = &s->buffers.references.ddq_r_joint_03;
+  /* reference kernel of references_joint_04, running references_joint_01's code (identical C) */
+  s->arg[19] = &s->glue.sensors.q_joint_04;
+  s->arg[20] = &s->glue.sensors.dq_joint_04;
+  s->arg[21] = &s->glue.references.q_d_joint_04;
+  s->arg[22] = &s->glue.references.dq_d_joint_04;
+  s->arg[23] = &s->glue.references.ddq_d_joint_04;
+  s->arg[24] = &p->references.lambda_joint_04;
+  s->res[10] = &s->buffers.references.dq_r_joint_04;
+  s->res[11] = &s->buffers.references.ddq_r_joint_04;
+  /* reference kernel of references_joint_05, running references_joint_01's code (identical C) */
+  s->arg[25] = &s->glue.sensors.q_joint_05;
+  s->arg[26] = &s->glue.sensors.dq_joint_05;
+  s->arg[27] = &s->glue.references.q_d_joint_05;
+  s->arg[28] = &s->glue.references.dq_d_joint_05;
+  s->arg[29] = &s->glue.references.ddq_d_joint_05;
+  s->arg[30] = &p->references.lambda_joint_05;
+  s->res[12] = &s->buffers.references.dq_r_joint_05;
+  s->res[13] = &s->buffers.references.ddq_r_joint_05;
+  /* reference kernel of references_joint_06, running references_joint_01's code (identical C) */
+  s->arg[31] = &s->glue.sensors.q_joint_06;
+  s->arg[32] = &s->glue.sensors.dq_joint_06;
+  s->arg[33] = &s->glue.references.q_d_joint_06;
+  s->arg[34] = &s->glue.references.dq_d_joint_06;
+  s->arg[35] = &s->glue.references.ddq_d_joint_06;
+  s->arg[36] = &p->references.lambda_joint_06;
+  s->res[14] = &s->buffers.references.dq_r_joint_06;
+  s->res[15] = &s->buffers.references.ddq_r_joint_06;
+  /* forward kernel of link_01_forward_folded */
+  s->arg[37] = s->buffers.base.V;
+  s->arg[38] = s->buffers.base.V_r;
+  s->arg[39] = s->buffers.base.dV_r;
+  s->arg[40] = s->buffers.base.g_up;
+  s->arg[41] = &s->glue.sensors.q_joint_01;
+  s->arg[42] = &s->glue.sensors.dq_joint_01;
+  s->arg[43] = &s->buffers.references.dq_r_joint_01;
+  s->arg[44] = &s->buffers.references.ddq_r_joint_01;
+  s->arg[45] = p->link_01.origin_rotation;
+  s->arg[46] = p->link_01.origin_translation;
+  s->arg[47] = p->link_01.velocity_gain;
+  s->res[16] = s->buffers.link_01.V;
+  s->res[17] = s->buffers.link_01.V_r;
+  s->res[18] = s->buffers.link_01.dV_r;
+  s->res[19] = s->buffers.link_01.g_up;
+  s->res[20] = s->buffers.link_01.F_star_r;
+  s->res[21] = s->buffers.link_01.joint_rotation;
+  /* forward kernel of link_02_forward, running link_01_forward's code (identical C) */
+  s->arg[49] = s->buffers.link_01.V;
+  s->arg[50] = s->buffers.link_01.V_r;
+  s->arg[51] = s->buffers.link_01.dV_r;
+  s->arg[52] = s->buffers.link_01.g_up;
+  s->arg[53] = &s->glue.sensors.q_joint_02;
+  s->arg[54] = &s->glue.sensors.dq_joint_02;
+  s->arg[55] = &s->buffers.references.dq_r_joint_02;
+  s->arg[56] = &s->buffers.references.ddq_r_joint_02;
+  s->arg[57] = p->link_02.origin_rotation;
+  s->arg[58] = p->link_02.origin_translation;
+  s->arg[59] = p->link_02.velocity_gain;
+  s->res[22] = s->buffers.link_02.V;
+  s->res[23] = s->buffers.link_02.V_r;
+  s->res[24] = s->buffers.link_02.dV_r;
+  s->res[25] = s->buffers.link_02.g_up;
+  s->res[26] = s->buffers.link_02.F_star_r;
+  s->res[27] = s->buffers.link_02.joint_rotation;
+  /* forward kernel of link_03_forward, running link_01_forward's code (identical C) */
+  s->arg[61] = s->buffers.link_02.V;
+  s->arg[62] = s->buffers.link_02.V_r;
+  s->arg[63] = s->buffers.link_02.dV_r;
+  s->arg[64] = s->buffers.link_02.g_up;
+  s->arg[65] = &s->glue.sensors.q_joint_03;
+  s->arg[66] = &s->glue.sensors.dq_joint_03;
+  s->arg[67] = &s->buffers.references.dq_r_joint_03;
+  s->arg[68] = &s->buffers.references.ddq_r_joint_03;
+  s->arg[69] = p->link_03.origin_rotation;
+  s->arg[70] = p->link_03.origin_translation;
+  s->arg[71] = p->link_03.velocity_gain;
+  s->res[28] = s->buffers.link_03.V;
+  s->res[29] = s->buffers.link_03.V_r;
+  s->res[30] = s->buffers.link_03.dV_r;
+  s->res[31] = s->buffers.link_03.g_up;
+  s->res[32] = s->buffers.link_03.F_star_r;
+  s->res[33] = s->buffers.link_03.joint_rotation;
+  /* forward kernel of link_04_forward, running link_01_forward's code (identical C) */
+  s->arg[73] = s->buffers.link_03.V;
+  s->arg[74] = s->buffers.link_03.V_r;
+  s->arg[75] = s->buffers.link_03.dV_r;
+  s->arg[76] = s->buffers.link_03.g_up;
+  s->arg[77] = &s->glue.sensors.q_joint_04;
+  s->arg[78] = &s->glue.sensors.dq_joint_04;
+  s->arg[79] = &s->buffers.references.dq_r_joint_04;
+  s->arg[80] = &s->buffers.references.ddq_r_joint_04;
+  s->arg[81] = p->link_04.origin_rotation;
+  s->arg[82] = p->link_04.origin_translation;
+  s->arg[83] = p->link_04.velocity_gain;
+  s->res[34] = s->buffers.link_04.V;
+  s->res[35] = s->buffers.link_04.V_r;
+  s->res[36] = s->buffers.link_04.dV_r;
+  s->res[37] = s->buffers.link_04.g_up;
+  s->res[38] = s->buffers.link_04.F_star_r;
+  s->res[39] = s->buffers.link_04.joint_rotation;
+  /* forward kernel of link_05_forward, running link_01_forward's code (identical C) */
+  s->arg[85] = s->buffers.link_04.V;
+  s->arg[86] = s->buffers.link_04.V_r;
+  s->arg[87] = s->buffers.link_04.dV_r;
+  s->arg[88] = s->buffers.link_04.g_up;
+  s->arg[89] = &s->glue.sensors.q_joint_05;
+  s->arg[90] = &s->glue.sensors.dq_joint_05;
+  s->arg[91] = &s->buffers.references.dq_r_joint_05;
+  s->arg[92] = &s->buffers.references.ddq_r_joint_05;
+  s->arg[93] = p->link_05.origin_rotation;
+  s->arg[94] = p->link_05.origin_translation;
+  s->arg[95] = p->link_05.velocity_gain;
+  s->res[40] = s->buffers.link_05.V;
+  s->res[41] = s->buffers.link_05.V_r;
+  s->res[42] = s->buffers.link_05.dV_r;
+  s->res[43] = s->buffers.link_05.g_up;
+  s->res[44] = s->buffers.link_05.F_star_r;
+  s->res[45] = s->buffers.link_05.joint_rotation;
+  /* forward kernel of link_06_forward, running link_01_forward's code (identical C) */
+  s->arg[97] = s->buffers.link_05.V;
+  s->arg[98] = s->buffers.link_05.V_r;
+  s->arg[99] = s->buffers.link_05.dV_r;
+  s->arg[100] = s->buffers.link_05.g_up;
+  s->arg[101] = &s->glue.sensors.q_joint_06;
+  s->arg[102] = &s->glue.sensors.dq_joint_06;
+  s->arg[103] = &s->buffers.references.dq_r_joint_06;
+  s->arg[104] = &s->buffers.references.ddq_r_joint_06;
+  s->arg[105] = p->link_06.origin_rotation;
+  s->arg[106] = p->link_06.origin_translation;
+  s->arg[107] = p->link_06.velocity_gain;
+  s->res[46] = s->buffers.link_06.V;
+  s->res[47] = s->buffers.link_06.V_r;
+  s->res[48] = s->buffers.link_06.dV_r;
+  s->res[49] = s->buffers.link_06.g_up;
+  s->res[50] = s->buffers.link_06.F_star_r;
+  s->res[51] = s->buffers.link_06.joint_rotation;
+  /* adapt kernel of link_01_adapt */
+  s->arg[109] = s->buffers.link_01.V;
+  s->arg[110] = s->buffers.link_01.V_r;
+  s->arg[111] = s->buffers.link_01.dV_r;
+  s->arg[112] = s->buffers.link_01.g_up;
+  s->arg[114] = p->link_01.theta_rate_dt;
+  s->arg[115] = p->link_01.theta_lower;
+  s->arg[116] = p->link_01.theta_upper;
+  s->res[52] = s->buffers.link_01.theta_next;
+  /* adapt kernel of link_02_adapt, running link_01_adapt's code (identical C) */
+  s->arg[117] = s->buffers.link_02.V;
+  s->arg[118] = s->buffers.link_02.V_r;
+  s->arg[119] = s->buffers.link_02.dV_r;
+  s->arg[120] = s->buffers.link_02.g_up;
+  s->arg[122] = p->link_02.theta_rate_dt;
+  s->arg[123] = p->link_02.theta_lower;
+  s->arg[124] = p->link_02.theta_upper;
+  s->res[53] = s->buffers.link_02.theta_next;
+  /* adapt kernel of link_03_adapt, running link_01_adapt's code (identical C) */
+  s->arg[125] = s->buffers.link_03.V;
+  s->arg[126] = s->buffers.link_03.V_r;
+  s->arg[127] = s->buffers.link_03.dV_r;
+  s->arg[128] = s->buffers.link_03.g_up;
+  s->arg[130] = p->link_03.theta_rate_dt;
+  s->arg[131] = p->link_03.theta_lower;
+  s->arg[132] = p->link_03.theta_upper;
+  s->res[54] = s->buffers.link_03.theta_next;
+  /* adapt kernel of link_04_adapt, running link_01_adapt's code (identical C) */
+  s->arg[133] = s->buffers.link_04.V;
+  s->arg[134] = s->buffers.link_04.V_r;
+  s->arg[135] = s->buffers.link_04.dV_r;
+  s->arg[136] = s->buffers.link_04.g_up;
+  s->arg[138] = p->link_04.theta_rate_dt;
+  s->arg[139] = p->link_04.theta_lower;
+  s->arg[140] = p->link_04.theta_upper;
+  s->res[55] = s->buffers.link_04.theta_next;
+  /* adapt kernel of link_05_adapt, running link_01_adapt's code (identical C) */
+  s->arg[141] = s->buffers.link_05.V;
+  s->arg[142] = s->buffers.link_05.V_r;
+  s->arg[143] = s->buffers.link_05.dV_r;
+  s->arg[144] = s->buffers.link_05.g_up;
+  s->arg[146] = p->link_05.theta_rate_dt;
+  s->arg[147] = p->link_05.theta_lower;
+  s->arg[148] = p->link_05.theta_upper;
+  s->res[56] = s->buffers.link_05.theta_next;
+  /* adapt kernel of link_06_adapt, running link_01_adapt's code (identical C) */
+  s->arg[149] = s->buffers.link_06.V;
+  s->arg[150] = s->buffers.link_06.V_r;
+  s->arg[151] = s->buffers.link_06.dV_r;
+  s->arg[152] = s->buffers.link_06.g_up;
+  s->arg[154] = p->link_06.theta_rate_dt;
+  s->arg[155] = p->link_06.theta_lower;
+  s->arg[156] = p->link_06.theta_upper;
+  s->res[57] = s->buffers.link_06.theta_next;
+  /* backward kernel of link_06_backward_folded */
+  s->arg[157] = s->buffers.link_06.joint_rotation;
+  s->arg[158] = s->buffers.link_06.F_star_r;
+  s->arg[159] = s->buffers.link_06.child_sum;
+  s->arg[160] = p->link_06.origin_rotation;
+  s->arg[161] = p->link_06.origin_translation;
+  s->res[58] = s->buffers.link_06.F_r;
+  s->res[59] = &s->buffers.link_06.tau_r;
+  s->res[60] = s->buffers.link_06.to_parent;
+  /* backward kernel of link_05_backward, running link_01_backward's code (identical C) */
+  s->arg[162] = s->buffers.link_05.joint_rotation;
+  s->arg[163] = s->buffers.link_05.F_star_r;
+  s->arg[164] = s->buffers.link_05.child_sum;
+  s->arg[165] = p->link_05.origin_rotation;
+  s->arg[166] = p->link_05.origin_translation;
+  s->res[61] = s->buffers.link_05.F_r;
+  s->res[62] = &s->buffers.link_05.tau_r;
+  s->res[63] = s->buffers.link_05.to_parent;
+  /* backward kernel of link_04_backward, running link_01_backward's code (identical C) */
+  s->arg[167] = s->buffers.link_04.joint_rotation;
+  s->arg[168] = s->buffers.link_04.F_star_r;
+  s->arg[169] = s->buffers.link_04.child_sum;
+  s->arg[170] = p->link_04.origin_rotation;
+  s->arg[171] = p->link_04.origin_translation;
+  s->res[64] = s->buffers.link_04.F_r;
+  s->res[65] = &s->buffers.link_04.tau_r;
+  s->res[66] = s->buffers.link_04.to_parent;
+  /* backward kernel of link_03_backward, running link_01_backward's code (identical C) */
+  s->arg[172] = s->buffers.link_03.joint_rotation;
+  s->arg[173] = s->buffers.link_03.F_star_r;
+  s->arg[174] = s->buffers.link_03.child_sum;
+  s->arg[175] = p->link_03.origin_rotation;
+  s->arg[176] = p->link_03.origin_translation;
+  s->res[67] = s->buffers.link_03.F_r;
+  s->res[68] = &s->buffers.link_03.tau_r;
+  s->res[69] = s->buffers.link_03.to_parent;
+  /* backward kernel of link_02_backward, running link_01_backward's code (identical C) */
+  s->arg[177] = s->buffers.link_02.joint_rotation;
+  s->arg[178] = s->buffers.link_02.F_star_r;
+  s->arg[179] = s->buffers.link_02.child_sum;
+  s->arg[180] = p->link_02.origin_rotation;
+  s->arg[181] = p->link_02.origin_translation;
+  s->res[70] = s->buffers.link_02.F_r;
+  s->res[71] = &s->buffers.link_02.tau_r;
+  s->res[72] = s->buffers.link_02.to_parent;
+  /* backward kernel of link_01_backward */
+  s->arg[182] = s->buffers.link_01.joint_rotation;
+  s->arg[183] = s->buffers.link_01.F_star_r;
+  s->arg[184] = s->buffers.link_01.child_sum;
+  s->arg[185] = p->link_01.origin_rotation;
+  s->arg[186] = p->link_01.origin_translation;
+  s->res[73] = s->buffers.link_01.F_r;
+  s->res[74] = &s->buffers.link_01.tau_r;
+  s->res[75] = s->buffers.link_01.to_parent;
+  /* control kernel of cylinder_01_control */
+  s->arg[187] = &s->glue.sensors.q_joint_01;
+  s->arg[188] = &s->glue.sensors.dq_joint_01;
+  s->arg[189] = &s->buffers.references.dq_r_joint_01;
+  s->arg[190] = &s->buffers.references.ddq_r_joint_01;
+  s->arg[191] = &s->buffers.link_01.tau_r;
+  s->arg[192] = &s->glue.sensors.p_a_cylinder_01;
+  s->arg[193] = &s->glue.sensors.p_b_cylinder_01;
+  s->arg[194] = &s->glue.sensors.p_s;
+  s->arg[195] = &s->glue.sensors.p_t;
+  s->arg[196] = &s->primed;
+  s->arg[197] = &s->cylinder_01.f_pr_previous;
+  s->arg[198] = &s->cylinder_01.df_pr_previous;
+  s->arg[199] = &p->cylinder_01.mount_a;
+  s->arg[200] = &p->cylinder_01.mount_b;
+  s->arg[201] = &p->cylinder_01.mount_phi0;
+  s->arg[202] = &p->cylinder_01.closed_length;
+  s->arg[203] = &p->cylinder_01.jacobian_sign;
+  s->arg[204] = &p->cylinder_01.jacobian_min;
+  s->arg[205] = &p->cylinder_01.area_a;
+  s->arg[206] = &p->cylinder_01.area_b;
+  s->arg[207] = &p->cylinder_01.stroke;
+  s->arg[208] = &p->cylinder_01.dead_volume_a;
+  s->arg[209] = &p->cylinder_01.dead_volume_b;
+  s->arg[210] = p->cylinder_01.valve_coefficients;
+  s->arg[211] = &p->cylinder_01.force_gain;
+  s->arg[212] = &p->cylinder_01.velocity_gain;
+  s->arg[213] = &p->cylinder_01.friction_smoothing;
+  s->arg[215] = &p->cylinder_01.friction_adapt;
+  s->arg[216] = p->cylinder_01.friction_rate_dt;
+  s->arg[217] = p->cylinder_01.friction_lower;
+  s->arg[218] = p->cylinder_01.friction_upper;
+  s->arg[220] = &p->cylinder_01.cylinder_adapt;
+  s->arg[221] = p->cylinder_01.cylinder_rate_dt;
+  s->arg[222] = p->cylinder_01.cylinder_lower;
+  s->arg[223] = p->cylinder_01.cylinder_upper;
+  s->arg[224] = &p->cylinder_01.sample_time;
+  s->arg[225] = &p->cylinder_01.derivative_filter;
+  s->arg[226] = &p->cylinder_01.pressure_margin;
+  s->arg[227] = &p->cylinder_01.stroke_margin;
+  s->res[76] = &s->buffers.cylinder_01.u;
+  s->res[77] = &s->buffers.cylinder_01.f_pr;
+  s->res[78] = &s->buffers.cylinder_01.f_p;
+  s->res[79] = &s->buffers.cylinder_01.x;
+  s->res[80] = &s->buffers.cylinder_01.dx_r;
+  s->res[81] = s->buffers.cylinder_01.flags;
+  s->res[82] = &s->buffers.cylinder_01.f_pr_next;
+  s->res[83] = &s->buffers.cylinder_01.df_pr_next;
+  s->res[84] = s->buffers.cylinder_01.s_friction;
+  s->res[85] = s->buffers.cylinder_01.s_cylinder;
+  /* control kernel of cylinder_02_control, running cylinder_01_control's code (identical C) */
+  s->arg[228] = &s->glue.sensors.q_joint_02;
+  s->arg[229] = &s->glue.sensors.dq_joint_02;
+  s->arg[230] = &s->buffers.references.dq_r_joint_02;
+  s->arg[231] = &s->buffers.references.ddq_r_joint_02;
+  s->arg[232] = &s->buffers.link_02.tau_r;
+  s->arg[233] = &s->glue.sensors.p_a_cylinder_02;
+  s->arg[234] = &s->glue.sensors.p_b_cylinder_02;
+  s->arg[235] = &s->glue.sensors.p_s;
+  s->arg[236] = &s->glue.sensors.p_t;
+  s->arg[237] = &s->primed;
+  s->arg[238] = &s->cylinder_02.f_pr_previous;
+  s->arg[239] = &s->cylinder_02.df_pr_previous;
+  s->arg[240] = &p->cylinder_02.mount_a;
+  s->arg[241] = &p->cylinder_02.mount_b;
+  s->arg[242] = &p->cylinder_02.mount_phi0;
+  s->arg[243] = &p->cylinder_02.closed_length;
+  s->arg[244] = &p->cylinder_02.jacobian_sign;
+  s->arg[245] = &p->cylinder_02.jacobian_min;
+  s->arg[246] = &p->cylinder_02.area_a;
+  s->arg[247] = &p->cylinder_02.area_b;
+  s->arg[248] = &p->cylinder_02.stroke;
+  s->arg[249] = &p->cylinder_02.dead_volume_a;
+  s->arg[250] = &p->cylinder_02.dead_volume_b;
+  s->arg[251] = p->cylinder_02.valve_coefficients;
+  s->arg[252] = &p->cylinder_02.force_gain;
+  s->arg[253] = &p->cylinder_02.velocity_gain;
+  s->arg[254] = &p->cylinder_02.friction_smoothing;
+  s->arg[256] = &p->cylinder_02.friction_adapt;
+  s->arg[257] = p->cylinder_02.friction_rate_dt;
+  s->arg[258] = p->cylinder_02.friction_lower;
+  s->arg[259] = p->cylinder_02.friction_upper;
+  s->arg[261] = &p->cylinder_02.cylinder_adapt;
+  s->arg[262] = p->cylinder_02.cylinder_rate_dt;
+  s->arg[263] = p->cylinder_02.cylinder_lower;
+  s->arg[264] = p->cylinder_02.cylinder_upper;
+  s->arg[265] = &p->cylinder_02.sample_time;
+  s->arg[266] = &p->cylinder_02.derivative_filter;
+  s->arg[267] = &p->cylinder_02.pressure_margin;
+  s->arg[268] = &p->cylinder_02.stroke_margin;
+  s->res[86] = &s->buffers.cylinder_02.u;
+  s->res[87] = &s->buffers.cylinder_02.f_pr;
+  s->res[88] = &s->buffers.cylinder_02.f_p;
+  s->res[89] = &s->buffers.cylinder_02.x;
+  s->res[90] = &s->buffers.cylinder_02.dx_r;
+  s->res[91] = s->buffers.cylinder_02.flags;
+  s->res[92] = &s->buffers.cylinder_02.f_pr_next;
+  s->res[93] = &s->buffers.cylinder_02.df_pr_next;
+  s->res[94] = s->buffers.cylinder_02.s_friction;
+  s->res[95] = s->buffers.cylinder_02.s_cylinder;
+  /* control kernel of cylinder_03_control, running cylinder_01_control's code (identical C) */
+  s->arg[269] = &s->glue.sensors.q_joint_03;
+  s->arg[270] = &s->glue.sensors.dq_joint_03;
+  s->arg[271] = &s->buffers.references.dq_r_joint_03;
+  s->arg[272] = &s->buffers.references.ddq_r_joint_03;
+  s->arg[273] = &s->buffers.link_03.tau_r;
+  s->arg[274] = &s->glue.sensors.p_a_cylinder_03;
+  s->arg[275] = &s->glue.sensors.p_b_cylinder_03;
+  s->arg[276] = &s->glue.sensors.p_s;
+  s->arg[277] = &s->glue.sensors.p_t;
+  s->arg[278] = &s->primed;
+  s->arg[279] = &s->cylinder_03.f_pr_previous;
+  s->arg[280] = &s->cylinder_03.df_pr_previous;
+  s->arg[281] = &p->cylinder_03.mount_a;
+  s->arg[282] = &p->cylinder_03.mount_b;
+  s->arg[283] = &p->cylinder_03.mount_phi0;
+  s->arg[284] = &p->cylinder_03.closed_length;
+  s->arg[285] = &p->cylinder_03.jacobian_sign;
+  s->arg[286] = &p->cylinder_03.jacobian_min;
+  s->arg[287] = &p->cylinder_03.area_a;
+  s->arg[288] = &p->cylinder_03.area_b;
+  s->arg[289] = &p->cylinder_03.stroke;
+  s->arg[290] = &p->cylinder_03.dead_volume_a;
+  s->arg[291] = &p->cylinder_03.dead_volume_b;
+  s->arg[292] = p->cylinder_03.valve_coefficients;
+  s->arg[293] = &p->cylinder_03.force_gain;
+  s->arg[294] = &p->cylinder_03.velocity_gain;
+  s->arg[295] = &p->cylinder_03.friction_smoothing;
+  s->arg[297] = &p->cylinder_03.friction_adapt;
+  s->arg[298] = p->cylinder_03.friction_rate_dt;
+  s->arg[299] = p->cylinder_03.friction_lower;
+  s->arg[300] = p->cylinder_03.friction_upper;
+  s->arg[302] = &p->cylinder_03.cylinder_adapt;
+  s->arg[303] = p->cylinder_03.cylinder_rate_dt;
+  s->arg[304] = p->cylinder_03.cylinder_lower;
+  s->arg[305] = p->cylinder_03.cylinder_upper;
+  s->arg[306] = &p->cylinder_03.sample_time;
+  s->arg[307] = &p->cylinder_03.derivative_filter;
+  s->arg[308] = &p->cylinder_03.pressure_margin;
+  s->arg[309] = &p->cylinder_03.stroke_margin;
+  s->res[96] = &s->buffers.cylinder_03.u;
+  s->res[97] = &s->buffers.cylinder_03.f_pr;
+  s->res[98] = &s->buffers.cylinder_03.f_p;
+  s->res[99] = &s->buffers.cylinder_03.x;
+  s->res[100] = &s->buffers.cylinder_03.dx_r;
+  s->res[101] = s->buffers.cylinder_03.flags;
+  s->res[102] = &s->buffers.cylinder_03.f_pr_next;
+  s->res[103] = &s->buffers.cylinder_03.df_pr_next;
+  s->res[104] = s->buffers.cylinder_03.s_friction;
+  s->res[105] = s->buffers.cylinder_03.s_cylinder;
+  /* control kernel of cylinder_04_control, running cylinder_01_control's code (identical C) */
+  s->arg[310] = &s->glue.sensors.q_joint_04;
+  s->arg[311] = &s->glue.sensors.dq_joint_04;
+  s->arg[312] = &s->buffers.references.dq_r_joint_04;
+  s->arg[313] = &s->buffers.references.ddq_r_joint_04;
+  s->arg[314] = &s->buffers.link_04.tau_r;
+  s->arg[315] = &s->glue.sensors.p_a_cylinder_04;
+  s->arg[316] = &s->glue.sensors.p_b_cylinder_04;
+  s->arg[317] = &s->glue.sensors.p_s;
+  s->arg[318] = &s->glue.sensors.p_t;
+  s->arg[319] = &s->primed;
+  s->arg[320] = &s->cylinder_04.f_pr_previous;
+  s->arg[321] = &s->cylinder_04.df_pr_previous;
+  s->arg[322] = &p->cylinder_04.mount_a;
+  s->arg[323] = &p->cylinder_04.mount_b;
+  s->arg[324] = &p->cylinder_04.mount_phi0;
+  s->arg[325] = &p->cylinder_04.closed_length;
+  s->arg[326] = &p->cylinder_04.jacobian_sign;
+  s->arg[327] = &p->cylinder_04.jacobian_min;
+  s->arg[328] = &p->cylinder_04.area_a;
+  s->arg[329] = &p->cylinder_04.area_b;
+  s->arg[330] = &p->cylinder_04.stroke;
+  s->arg[331] = &p->cylinder_04.dead_volume_a;
+  s->arg[332] = &p->cylinder_04.dead_volume_b;
+  s->arg[333] = p->cylinder_04.valve_coefficients;
+  s->arg[334] = &p->cylinder_04.force_gain;
+  s->arg[335] = &p->cylinder_04.velocity_gain;
+  s->arg[336] = &p->cylinder_04.friction_smoothing;
+  s->arg[338] = &p->cylinder_04.friction_adapt;
+  s->arg[339] = p->cylinder_04.friction_rate_dt;
+  s->arg[340] = p->cylinder_04.friction_lower;
+  s->arg[341] = p->cylinder_04.friction_upper;
+  s->arg[343] = &p->cylinder_04.cylinder_adapt;
+  s->arg[344] = p->cylinder_04.cylinder_rate_dt;
+  s->arg[345] = p->cylinder_04.cylinder_lower;
+  s->arg[346] = p->cylinder_04.cylinder_upper;
+  s->arg[347] = &p->cylinder_04.sample_time;
+  s->arg[348] = &p->cylinder_04.derivative_filter;
+  s->arg[349] = &p->cylinder_04.pressure_margin;
+  s->arg[350] = &p->cylinder_04.stroke_margin;
+  s->res[106] = &s->buffers.cylinder_04.u;
+  s->res[107] = &s->buffers.cylinder_04.f_pr;
+  s->res[108] = &s->buffers.cylinder_04.f_p;
+  s->res[109] = &s->buffers.cylinder_04.x;
+  s->res[110] = &s->buffers.cylinder_04.dx_r;
+  s->res[111] = s->buffers.cylinder_04.flags;
+  s->res[112] = &s->buffers.cylinder_04.f_pr_next;
+  s->res[113] = &s->buffers.cylinder_04.df_pr_next;
+  s->res[114] = s->buffers.cylinder_04.s_friction;
+  s->res[115] = s->buffers.cylinder_04.s_cylinder;
+  /* control kernel of cylinder_05_control, running cylinder_01_control's code (identical C) */
+  s->arg[351] = &s->glue.sensors.q_joint_05;
+  s->arg[352] = &s->glue.sensors.dq_joint_05;
+  s->arg[353] = &s->buffers.references.dq_r_joint_05;
+  s->arg[354] = &s->buffers.references.ddq_r_joint_05;
+  s->arg[355] = &s->buffers.link_05.tau_r;
+  s->arg[356] = &s->glue.sensors.p_a_cylinder_05;
+  s->arg[357] = &s->glue.sensors.p_b_cylinder_05;
+  s->arg[358] = &s->glue.sensors.p_s;
+  s->arg[359] = &s->glue.sensors.p_t;
+  s->arg[360] = &s->primed;
+  s->arg[361] = &s->cylinder_05.f_pr_previous;
+  s->arg[362] = &s->cylinder_05.df_pr_previous;
+  s->arg[363] = &p->cylinder_05.mount_a;
+  s->arg[364] = &p->cylinder_05.mount_b;
+  s->arg[365] = &p->cylinder_05.mount_phi0;
+  s->arg[366] = &p->cylinder_05.closed_length;
+  s->arg[367] = &p->cylinder_05.jacobian_sign;
+  s->arg[368] = &p->cylinder_05.jacobian_min;
+  s->arg[369] = &p->cylinder_05.area_a;
+  s->arg[370] = &p->cylinder_05.area_b;
+  s->arg[371] = &p->cylinder_05.stroke;
+  s->arg[372] = &p->cylinder_05.dead_volume_a;
+  s->arg[373] = &p->cylinder_05.dead_volume_b;
+  s->arg[374] = p->cylinder_05.valve_coefficients;
+  s->arg[375] = &p->cylinder_05.force_gain;
+  s->arg[376] = &p->cylinder_05.velocity_gain;
+  s->arg[377] = &p->cylinder_05.friction_smoothing;
+  s->arg[379] = &p->cylinder_05.friction_adapt;
+  s->arg[380] = p->cylinder_05.friction_rate_dt;
+  s->arg[381] = p->cylinder_05.friction_lower;
+  s->arg[382] = p->cylinder_05.friction_upper;
+  s->arg[384] = &p->cylinder_05.cylinder_adapt;
+  s->arg[385] = p->cylinder_05.cylinder_rate_dt;
+  s->arg[386] = p->cylinder_05.cylinder_lower;
+  s->arg[387] = p->cylinder_05.cylinder_upper;
+  s->arg[388] = &p->cylinder_05.sample_time;
+  s->arg[389] = &p->cylinder_05.derivative_filter;
+  s->arg[390] = &p->cylinder_05.pressure_margin;
+  s->arg[391] = &p->cylinder_05.stroke_margin;
+  s->res[116] = &s->buffers.cylinder_05.u;
+  s->res[117] = &s->buffers.cylinder_05.f_pr;
+  s->res[118] = &s->buffers.cylinder_05.f_p;
+  s->res[119] = &s->buffers.cylinder_05.x;
+  s->res[120] = &s->buffers.cylinder_05.dx_r;
+  s->res[121] = s->buffers.cylinder_05.flags;
+  s->res[122] = &s->buffers.cylinder_05.f_pr_next;
+  s->res[123] = &s->buffers.cylinder_05.df_pr_next;
+  s->res[124] = s->buffers.cylinder_05.s_friction;
+  s->res[125] = s->buffers.cylinder_05.s_cylinder;
+  /* control kernel of cylinder_06_control, running cylinder_01_control's code (identical C) */
+  s->arg[392] = &s->glue.sensors.q_joint_06;
+  s->arg[393] = &s->glue.sensors.dq_joint_06;
+  s->arg[394] = &s->buffers.references.dq_r_joint_06;
+  s->arg[395] = &s->buffers.references.ddq_r_joint_06;
+  s->arg[396] = &s->buffers.link_06.tau_r;
+  s->arg[397] = &s->glue.sensors.p_a_cylinder_06;
+  s->arg[398] = &s->glue.sensors.p_b_cylinder_06;
+  s->arg[399] = &s->glue.sensors.p_s;
+  s->arg[400] = &s->glue.sensors.p_t;
+  s->arg[401] = &s->primed;
+  s->arg[402] = &s->cylinder_06.f_pr_previous;
+  s->arg[403] = &s->cylinder_06.df_pr_previous;
+  s->arg[404] = &p->cylinder_06.mount_a;
+  s->arg[405] = &p->cylinder_06.mount_b;
+  s->arg[406] = &p->cylinder_06.mount_phi0;
+  s->arg[407] = &p->cylinder_06.closed_length;
+  s->arg[408] = &p->cylinder_06.jacobian_sign;
+  s->arg[409] = &p->cylinder_06.jacobian_min;
+  s->arg[410] = &p->cylinder_06.area_a;
+  s->arg[411] = &p->cylinder_06.area_b;
+  s->arg[412] = &p->cylinder_06.stroke;
+  s->arg[413] = &p->cylinder_06.dead_volume_a;
+  s->arg[414] = &p->cylinder_06.dead_volume_b;
+  s->arg[415] = p->cylinder_06.valve_coefficients;
+  s->arg[416] = &p->cylinder_06.force_gain;
+  s->arg[417] = &p->cylinder_06.velocity_gain;
+  s->arg[418] = &p->cylinder_06.friction_smoothing;
+  s->arg[420] = &p->cylinder_06.friction_adapt;
+  s->arg[421] = p->cylinder_06.friction_rate_dt;
+  s->arg[422] = p->cylinder_06.friction_lower;
+  s->arg[423] = p->cylinder_06.friction_upper;
+  s->arg[425] = &p->cylinder_06.cylinder_adapt;
+  s->arg[426] = p->cylinder_06.cylinder_rate_dt;
+  s->arg[427] = p->cylinder_06.cylinder_lower;
+  s->arg[428] = p->cylinder_06.cylinder_upper;
+  s->arg[429] = &p->cylinder_06.sample_time;
+  s->arg[430] = &p->cylinder_06.derivative_filter;
+  s->arg[431] = &p->cylinder_06.pressure_margin;
+  s->arg[432] = &p->cylinder_06.stroke_margin;
+  s->res[126] = &s->buffers.cylinder_06.u;
+  s->res[127] = &s->buffers.cylinder_06.f_pr;
+  s->res[128] = &s->buffers.cylinder_06.f_p;
+  s->res[129] = &s->buffers.cylinder_06.x;
+  s->res[130] = &s->buffers.cylinder_06.dx_r;
+  s->res[131] = s->buffers.cylinder_06.flags;
+  s->res[132] = &s->buffers.cylinder_06.f_pr_next;
+  s->res[133] = &s->buffers.cylinder_06.df_pr_next;
+  s->res[134] = s->buffers.cylinder_06.s_friction;
+  s->res[135] = s->buffers.cylinder_06.s_cylinder;
+  /* adapt_friction kernel of cylinder_01_adapt_friction */
+  s->arg[434] = s->buffers.cylinder_01.s_friction;
+  s->arg[435] = p->cylinder_01.friction_rate_dt;
+  s->arg[436] = p->cylinder_01.friction_lower;
+  s->arg[437] = p->cylinder_01.friction_upper;
+  s->res[136] = s->buffers.cylinder_01.friction_next;
+  /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
+  s->arg[439] = s->buffers.cylinder_01.s_cylinder;
+  s->arg[440] = p->cylinder_01.cylinder_rate_dt;
+  s->arg[441] = p->cylinder_01.cylinder_lower;
+  s->arg[442] = p->cylinder_01.cylinder_upper;
+  s->res[137] = s->buffers.cylinder_01.cylinder_next;
+  /* adapt_friction kernel of cylinder_02_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[444] = s->buffers.cylinder_02.s_friction;
+  s->arg[445] = p->cylinder_02.friction_rate_dt;
+  s->arg[446] = p->cylinder_02.friction_lower;
+  s->arg[447] = p->cylinder_02.friction_upper;
+  s->res[138] = s->buffers.cylinder_02.friction_next;
+  /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[449] = s->buffers.cylinder_02.s_cylinder;
+  s->arg[450] = p->cylinder_02.cylinder_rate_dt;
+  s->arg[451] = p->cylinder_02.cylinder_lower;
+  s->arg[452] = p->cylinder_02.cylinder_upper;
+  s->res[139] = s->buffers.cylinder_02.cylinder_next;
+  /* adapt_friction kernel of cylinder_03_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[454] = s->buffers.cylinder_03.s_friction;
+  s->arg[455] = p->cylinder_03.friction_rate_dt;
+  s->arg[456] = p->cylinder_03.friction_lower;
+  s->arg[457] = p->cylinder_03.friction_upper;
+  s->res[140] = s->buffers.cylinder_03.friction_next;
+  /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[459] = s->buffers.cylinder_03.s_cylinder;
+  s->arg[460] = p->cylinder_03.cylinder_rate_dt;
+  s->arg[461] = p->cylinder_03.cylinder_lower;
+  s->arg[462] = p->cylinder_03.cylinder_upper;
+  s->res[141] = s->buffers.cylinder_03.cylinder_next;
+  /* adapt_friction kernel of cylinder_04_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[464] = s->buffers.cylinder_04.s_friction;
+  s->arg[465] = p->cylinder_04.friction_rate_dt;
+  s->arg[466] = p->cylinder_04.friction_lower;
+  s->arg[467] = p->cylinder_04.friction_upper;
+  s->res[142] = s->buffers.cylinder_04.friction_next;
+  /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[469] = s->buffers.cylinder_04.s_cylinder;
+  s->arg[470] = p->cylinder_04.cylinder_rate_dt;
+  s->arg[471] = p->cylinder_04.cylinder_lower;
+  s->arg[472] = p->cylinder_04.cylinder_upper;
+  s->res[143] = s->buffers.cylinder_04.cylinder_next;
+  /* adapt_friction kernel of cylinder_05_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[474] = s->buffers.cylinder_05.s_friction;
+  s->arg[475] = p->cylinder_05.friction_rate_dt;
+  s->arg[476] = p->cylinder_05.friction_lower;
+  s->arg[477] = p->cylinder_05.friction_upper;
+  s->res[144] = s->buffers.cylinder_05.friction_next;
+  /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[479] = s->buffers.cylinder_05.s_cylinder;
+  s->arg[480] = p->cylinder_05.cylinder_rate_dt;
+  s->arg[481] = p->cylinder_05.cylinder_lower;
+  s->arg[482] = p->cylinder_05.cylinder_upper;
+  s->res[145] = s->buffers.cylinder_05.cylinder_next;
+  /* adapt_friction kernel of cylinder_06_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[484] = s->buffers.cylinder_06.s_friction;
+  s->arg[485] = p->cylinder_06.friction_rate_dt;
+  s->arg[486] = p->cylinder_06.friction_lower;
+  s->arg[487] = p->cylinder_06.friction_upper;
+  s->res[146] = s->buffers.cylinder_06.friction_next;
+  /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[489] = s->buffers.cylinder_06.s_cylinder;
+  s->arg[490] = p->cylinder_06.cylinder_rate_dt;
+  s->arg[491] = p->cylinder_06.cylinder_lower;
+  s->arg[492] = p->cylinder_06.cylinder_upper;
+  s->res[147] = s->buffers.cylinder_06.cylinder_next;
+  s->glue.bound_state = s;
+  s->glue.bound_params = p;
 }
 
 int chain_06_init(const chain_06_params_t *p, chain_06_state_t *s) {
@@ -1005,6 +1682,7 @@ int chain_06_init(const chain_06_params_t *p, chain_06_state_t *s) {
   code = chain_06_check_params(p);
   if (code != 0) return code;
   reset_state(p, s);
+  s->glue.bound_state = 0; /* bind_tables on the first step */
   s->initialized = CHAIN_06_STATE_MAGIC;
   return 0;
 }
@@ -1080,28 +1758,177 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
     }
     status |= CHAIN_06_STATUS_SENSOR_RANGE;
   }
-  if (
-      !VDC_ISFINITE(ref->q_d_joint_01) ||
-      !VDC_ISFINITE(ref->dq_d_joint_01) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_01) ||
-      !VDC_ISFINITE(ref->q_d_joint_02) ||
-      !VDC_ISFINITE(ref->dq_d_joint_02) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_02) ||
-      !VDC_ISFINITE(ref->q_d_joint_03) ||
-      !VDC_ISFINITE(ref->dq_d_joint_03) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_03) ||
-      !VDC_ISFINITE(ref->q_d_joint_04) ||
-      !VDC_ISFINITE(ref->dq_d_joint_04) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_04) ||
-      !VDC_ISFINITE(ref->q_d_joint_05) ||
-      !VDC_ISFINITE(ref->dq_d_joint_05) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_05) ||
-      !VDC_ISFINITE(ref->q_d_joint_06) ||
-      !VDC_ISFINITE(ref->dq_d_joint_06) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_06)
-  ) {
-    safe_outputs(out, CHAIN_06_STATUS_INPUT_NONFINITE);
-    return out->status;
+  {
+    VDC_REAL probe = 0; /* x - x is 0 for a finite x, NaN for NaN or an infinity */
+    probe += ref->q_d_joint_01 - ref->q_d_joint_01;
+    probe += ref->dq_d_joint_01 - ref->dq_d_joint_01;
+    probe += ref->ddq_d_joint_01 - ref->ddq_d_joint_01;
+    probe += ref->q_d_joint_02 - ref->q_d_joint_02;
+    probe += ref->dq_d_joint_02 - ref->dq_d_joint_02;
+    probe += ref->ddq_d_joint_02 - ref->ddq_d_joint_02;
+    probe += ref->q_d_joint_03 - ref->q_d_joint_03;
+    probe += ref->dq_d_joint_03 - ref->dq_d_joint_03;
+    probe += ref->ddq_d_joint_03 - ref->ddq_d_joint_03;
+    probe += ref->q_d_joint_04 - ref->q_d_joint_04;
+    probe += ref->dq_d_joint_04 - ref->dq_d_joint_04;
+    probe += ref->ddq_d_joint_04 - ref->ddq_d_joint_04;
+    probe += ref->q_d_joint_05 - ref->q_d_joint_05;
+    probe += ref->dq_d_joint_05 - ref->dq_d_joint_05;
+    probe += ref->ddq_d_joint_05 - ref->ddq_d_joint_05;
+    probe += ref->q_d_joint_06 - ref->q_d_joint_06;
+    probe += ref->dq_d_joint_06 - ref->dq_d_joint_06;
+    probe += ref->ddq_d_joint_06 - ref->ddq_d_joint_06;
+    if (!(probe == 0)) {
+      safe_outputs(out, CHAIN_06_STATUS_INPUT_NONFINITE);
+      return out->status;
+    }
+  }
+  if (s->glue.bound_state != (const void *)s || s->glue.bound_params != (const void *)p) bind_tables(s, p);
+  s->glue.sensors = *in;
+  s->glue.references = *ref;
+  if (p->link_01.theta_adapt > CHAIN_06_HALF) {
+    if (!s->glue.adapting[0]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_01.theta_hat[i] = p->link_01.theta[i]; }
+      s->glue.adapting[0] = 1;
+    }
+  } else {
+    s->glue.adapting[0] = 0;
+  }
+  if (p->link_02.theta_adapt > CHAIN_06_HALF) {
+    if (!s->glue.adapting[1]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_02.theta_hat[i] = p->link_02.theta[i]; }
+      s->glue.adapting[1] = 1;
+    }
+  } else {
+    s->glue.adapting[1] = 0;
+  }
+  if (p->link_03.theta_adapt > CHAIN_06_HALF) {
+    if (!s->glue.adapting[2]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_03.theta_hat[i] = p->link_03.theta[i]; }
+      s->glue.adapting[2] = 1;
+    }
+  } else {
+    s->glue.adapting[2] = 0;
+  }
+  if (p->link_04.theta_adapt > CHAIN_06_HALF) {
+    if (!s->glue.adapting[3]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_04.theta_hat[i] = p->link_04.theta[i]; }
+      s->glue.adapting[3] = 1;
+    }
+  } else {
+    s->glue.adapting[3] = 0;
+  }
+  if (p->link_05.theta_adapt > CHAIN_06_HALF) {
+    if (!s->glue.adapting[4]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_05.theta_hat[i] = p->link_05.theta[i]; }
+      s->glue.adapting[4] = 1;
+    }
+  } else {
+    s->glue.adapting[4] = 0;
+  }
+  if (p->link_06.theta_adapt > CHAIN_06_HALF) {
+    if (!s->glue.adapting[5]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_06.theta_hat[i] = p->link_06.theta[i]; }
+      s->glue.adapting[5] = 1;
+    }
+  } else {
+    s->glue.adapting[5] = 0;
+  }
+  if (p->cylinder_01.friction_adapt > CHAIN_06_HALF) {
+    if (!s->glue.adapting[6]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_01.friction_hat[i] = p->cylinder_01.friction[i]; }
+      s->glue.adapting[6] = 1;
+    }
+  } else {
+    s->glue.adapting[6] = 0;
+  }
+  if (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF) {
+    if (!s->glue.adapting[7]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_01.cylinder_hat[i] = p->cylinder_01.cylinder[i]; }
+      s->glue.adapting[7] = 1;
+    }
+  } else {
+    s->glue.adapting[7] = 0;
+  }
+  if (p->cylinder_02.friction_adapt > CHAIN_06_HALF) {
+    if (!s->glue.adapting[8]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_02.friction_hat[i] = p->cylinder_02.friction[i]; }
+      s->glue.adapting[8] = 1;
+    }
+  } else {
+    s->glue.adapting[8] = 0;
+  }
+  if (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF) {
+    if (!s->glue.adapting[9]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_02.cylinder_hat[i] = p->cylinder_02.cylinder[i]; }
+      s->glue.adapting[9] = 1;
+    }
+  } else {
+    s->glue.adapting[9] = 0;
+  }
+  if (p->cylinder_03.friction_adapt > CHAIN_06_HALF) {
+    if (!s->glue.adapting[10]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_03.friction_hat[i] = p->cylinder_03.friction[i]; }
+      s->glue.adapting[10] = 1;
+    }
+  } else {
+    s->glue.adapting[10] = 0;
+  }
+  if (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF) {
+    if (!s->glue.adapting[11]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_03.cylinder_hat[i] = p->cylinder_03.cylinder[i]; }
+      s->glue.adapting[11] = 1;
+    }
+  } else {
+    s->glue.adapting[11] = 0;
+  }
+  if (p->cylinder_04.friction_adapt > CHAIN_06_HALF) {
+    if (!s->glue.adapting[12]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_04.friction_hat[i] = p->cylinder_04.friction[i]; }
+      s->glue.adapting[12] = 1;
+    }
+  } else {
+    s->glue.adapting[12] = 0;
+  }
+  if (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF) {
+    if (!s->glue.adapting[13]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_04.cylinder_hat[i] = p->cylinder_04.cylinder[i]; }
+      s->glue.adapting[13] = 1;
+    }
+  } else {
+    s->glue.adapting[13] = 0;
+  }
+  if (p->cylinder_05.friction_adapt > CHAIN_06_HALF) {
+    if (!s->glue.adapting[14]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_05.friction_hat[i] = p->cylinder_05.friction[i]; }
+      s->glue.adapting[14] = 1;
+    }
+  } else {
+    s->glue.adapting[14] = 0;
+  }
+  if (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF) {
+    if (!s->glue.adapting[15]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_05.cylinder_hat[i] = p->cylinder_05.cylinder[i]; }
+      s->glue.adapting[15] = 1;
+    }
+  } else {
+    s->glue.adapting[15] = 0;
+  }
+  if (p->cylinder_06.friction_adapt > CHAIN_06_HALF) {
+    if (!s->glue.adapting[16]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_06.friction_hat[i] = p->cylinder_06.friction[i]; }
+      s->glue.adapting[16] = 1;
+    }
+  } else {
+    s->glue.adapting[16] = 0;
+  }
+  if (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF) {
+    if (!s->glue.adapting[17]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_06.cylinder_hat[i] = p->cylinder_06.cylinder[i]; }
+      s->glue.adapting[17] = 1;
+    }
+  } else {
+    s->glue.adapting[17] = 0;
   }
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_01.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_02.child_sum[i] = 0; }
@@ -1111,1021 +1938,823 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_06.child_sum[i] = 0; }
 
   /* forward kernel of base_forward */
-  s->arg[0] = p->base.gravity;
-  s->res[0] = s->buffers.base.V;
-  s->res[1] = s->buffers.base.V_r;
-  s->res[2] = s->buffers.base.dV_r;
-  s->res[3] = s->buffers.base.g_up;
-  chain_06_base_forward(s->arg, s->res, s->iw, s->w, 0);
+  chain_06_base_forward(s->arg + 0, s->res + 0, s->iw, s->w, 0);
   /* reference kernel of references_joint_01 */
-  s->arg[0] = &in->q_joint_01;
-  s->arg[1] = &in->dq_joint_01;
-  s->arg[2] = &ref->q_d_joint_01;
-  s->arg[3] = &ref->dq_d_joint_01;
-  s->arg[4] = &ref->ddq_d_joint_01;
-  s->arg[5] = &p->references.lambda_joint_01;
-  s->res[0] = &s->buffers.references.dq_r_joint_01;
-  s->res[1] = &s->buffers.references.ddq_r_joint_01;
-  chain_06_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_06_references_joint_01(s->arg + 1, s->res + 4, s->iw, s->w, 0);
   /* reference kernel of references_joint_02, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_02;
-  s->arg[1] = &in->dq_joint_02;
-  s->arg[2] = &ref->q_d_joint_02;
-  s->arg[3] = &ref->dq_d_joint_02;
-  s->arg[4] = &ref->ddq_d_joint_02;
-  s->arg[5] = &p->references.lambda_joint_02;
-  s->res[0] = &s->buffers.references.dq_r_joint_02;
-  s->res[1] = &s->buffers.references.ddq_r_joint_02;
-  chain_06_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_06_references_joint_01(s->arg + 7, s->res + 6, s->iw, s->w, 0);
   /* reference kernel of references_joint_03, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_03;
-  s->arg[1] = &in->dq_joint_03;
-  s->arg[2] = &ref->q_d_joint_03;
-  s->arg[3] = &ref->dq_d_joint_03;
-  s->arg[4] = &ref->ddq_d_joint_03;
-  s->arg[5] = &p->references.lambda_joint_03;
-  s->res[0] = &s->buffers.references.dq_r_joint_03;
-  s->res[1] = &s->buffers.references.ddq_r_joint_03;
-  chain_06_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_06_references_joint_01(s->arg + 13, s->res + 8, s->iw, s->w, 0);
   /* reference kernel of references_joint_04, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_04;
-  s->arg[1] = &in->dq_joint_04;
-  s->arg[2] = &ref->q_d_joint_04;
-  s->arg[3] = &ref->dq_d_joint_04;
-  s->arg[4] = &ref->ddq_d_joint_04;
-  s->arg[5] = &p->references.lambda_joint_04;
-  s->res[0] = &s->buffers.references.dq_r_joint_04;
-  s->res[1] = &s->buffers.references.ddq_r_joint_04;
-  chain_06_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_06_references_joint_01(s->arg + 19, s->res + 10, s->iw, s->w, 0);
   /* reference kernel of references_joint_05, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_05;
-  s->arg[1] = &in->dq_joint_05;
-  s->arg[2] = &ref->q_d_joint_05;
-  s->arg[3] = &ref->dq_d_joint_05;
-  s->arg[4] = &ref->ddq_d_joint_05;
-  s->arg[5] = &p->references.lambda_joint_05;
-  s->res[0] = &s->buffers.references.dq_r_joint_05;
-  s->res[1] = &s->buffers.references.ddq_r_joint_05;
-  chain_06_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_06_references_joint_01(s->arg + 25, s->res + 12, s->iw, s->w, 0);
   /* reference kernel of references_joint_06, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_06;
-  s->arg[1] = &in->dq_joint_06;
-  s->arg[2] = &ref->q_d_joint_06;
-  s->arg[3] = &ref->dq_d_joint_06;
-  s->arg[4] = &ref->ddq_d_joint_06;
-  s->arg[5] = &p->references.lambda_joint_06;
-  s->res[0] = &s->buffers.references.dq_r_joint_06;
-  s->res[1] = &s->buffers.references.ddq_r_joint_06;
-  chain_06_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_01_forward */
-  s->arg[0] = s->buffers.base.V;
-  s->arg[1] = s->buffers.base.V_r;
-  s->arg[2] = s->buffers.base.dV_r;
-  s->arg[3] = s->buffers.base.g_up;
-  s->arg[4] = &in->q_joint_01;
-  s->arg[5] = &in->dq_joint_01;
-  s->arg[6] = &s->buffers.references.dq_r_joint_01;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_01;
-  s->arg[8] = p->link_01.origin_rotation;
-  s->arg[9] = p->link_01.origin_translation;
-  s->arg[10] = p->link_01.velocity_gain;
-  s->arg[11] = (p->link_01.theta_adapt > CHAIN_06_HALF ? s->link_01.theta_hat : p->link_01.theta);
-  s->res[0] = s->buffers.link_01.V;
-  s->res[1] = s->buffers.link_01.V_r;
-  s->res[2] = s->buffers.link_01.dV_r;
-  s->res[3] = s->buffers.link_01.g_up;
-  s->res[4] = s->buffers.link_01.F_star_r;
-  s->res[5] = s->buffers.link_01.joint_rotation;
-  chain_06_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  chain_06_references_joint_01(s->arg + 31, s->res + 14, s->iw, s->w, 0);
+  /* forward kernel of link_01_forward_folded */
+  s->arg[48] = (p->link_01.theta_adapt > CHAIN_06_HALF ? s->link_01.theta_hat : p->link_01.theta);
+  chain_06_link_01_forward_folded(s->arg + 37, s->res + 16, s->iw, s->w, 0);
   /* forward kernel of link_02_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_01.V;
-  s->arg[1] = s->buffers.link_01.V_r;
-  s->arg[2] = s->buffers.link_01.dV_r;
-  s->arg[3] = s->buffers.link_01.g_up;
-  s->arg[4] = &in->q_joint_02;
-  s->arg[5] = &in->dq_joint_02;
-  s->arg[6] = &s->buffers.references.dq_r_joint_02;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_02;
-  s->arg[8] = p->link_02.origin_rotation;
-  s->arg[9] = p->link_02.origin_translation;
-  s->arg[10] = p->link_02.velocity_gain;
-  s->arg[11] = (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta);
-  s->res[0] = s->buffers.link_02.V;
-  s->res[1] = s->buffers.link_02.V_r;
-  s->res[2] = s->buffers.link_02.dV_r;
-  s->res[3] = s->buffers.link_02.g_up;
-  s->res[4] = s->buffers.link_02.F_star_r;
-  s->res[5] = s->buffers.link_02.joint_rotation;
-  chain_06_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[60] = (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta);
+  chain_06_link_01_forward(s->arg + 49, s->res + 22, s->iw, s->w, 0);
   /* forward kernel of link_03_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_02.V;
-  s->arg[1] = s->buffers.link_02.V_r;
-  s->arg[2] = s->buffers.link_02.dV_r;
-  s->arg[3] = s->buffers.link_02.g_up;
-  s->arg[4] = &in->q_joint_03;
-  s->arg[5] = &in->dq_joint_03;
-  s->arg[6] = &s->buffers.references.dq_r_joint_03;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_03;
-  s->arg[8] = p->link_03.origin_rotation;
-  s->arg[9] = p->link_03.origin_translation;
-  s->arg[10] = p->link_03.velocity_gain;
-  s->arg[11] = (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta);
-  s->res[0] = s->buffers.link_03.V;
-  s->res[1] = s->buffers.link_03.V_r;
-  s->res[2] = s->buffers.link_03.dV_r;
-  s->res[3] = s->buffers.link_03.g_up;
-  s->res[4] = s->buffers.link_03.F_star_r;
-  s->res[5] = s->buffers.link_03.joint_rotation;
-  chain_06_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[72] = (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta);
+  chain_06_link_01_forward(s->arg + 61, s->res + 28, s->iw, s->w, 0);
   /* forward kernel of link_04_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_03.V;
-  s->arg[1] = s->buffers.link_03.V_r;
-  s->arg[2] = s->buffers.link_03.dV_r;
-  s->arg[3] = s->buffers.link_03.g_up;
-  s->arg[4] = &in->q_joint_04;
-  s->arg[5] = &in->dq_joint_04;
-  s->arg[6] = &s->buffers.references.dq_r_joint_04;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_04;
-  s->arg[8] = p->link_04.origin_rotation;
-  s->arg[9] = p->link_04.origin_translation;
-  s->arg[10] = p->link_04.velocity_gain;
-  s->arg[11] = (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta);
-  s->res[0] = s->buffers.link_04.V;
-  s->res[1] = s->buffers.link_04.V_r;
-  s->res[2] = s->buffers.link_04.dV_r;
-  s->res[3] = s->buffers.link_04.g_up;
-  s->res[4] = s->buffers.link_04.F_star_r;
-  s->res[5] = s->buffers.link_04.joint_rotation;
-  chain_06_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[84] = (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta);
+  chain_06_link_01_forward(s->arg + 73, s->res + 34, s->iw, s->w, 0);
   /* forward kernel of link_05_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_04.V;
-  s->arg[1] = s->buffers.link_04.V_r;
-  s->arg[2] = s->buffers.link_04.dV_r;
-  s->arg[3] = s->buffers.link_04.g_up;
-  s->arg[4] = &in->q_joint_05;
-  s->arg[5] = &in->dq_joint_05;
-  s->arg[6] = &s->buffers.references.dq_r_joint_05;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_05;
-  s->arg[8] = p->link_05.origin_rotation;
-  s->arg[9] = p->link_05.origin_translation;
-  s->arg[10] = p->link_05.velocity_gain;
-  s->arg[11] = (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta);
-  s->res[0] = s->buffers.link_05.V;
-  s->res[1] = s->buffers.link_05.V_r;
-  s->res[2] = s->buffers.link_05.dV_r;
-  s->res[3] = s->buffers.link_05.g_up;
-  s->res[4] = s->buffers.link_05.F_star_r;
-  s->res[5] = s->buffers.link_05.joint_rotation;
-  chain_06_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[96] = (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta);
+  chain_06_link_01_forward(s->arg + 85, s->res + 40, s->iw, s->w, 0);
   /* forward kernel of link_06_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_05.V;
-  s->arg[1] = s->buffers.link_05.V_r;
-  s->arg[2] = s->buffers.link_05.dV_r;
-  s->arg[3] = s->buffers.link_05.g_up;
-  s->arg[4] = &in->q_joint_06;
-  s->arg[5] = &in->dq_joint_06;
-  s->arg[6] = &s->buffers.references.dq_r_joint_06;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_06;
-  s->arg[8] = p->link_06.origin_rotation;
-  s->arg[9] = p->link_06.origin_translation;
-  s->arg[10] = p->link_06.velocity_gain;
-  s->arg[11] = (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta);
-  s->res[0] = s->buffers.link_06.V;
-  s->res[1] = s->buffers.link_06.V_r;
-  s->res[2] = s->buffers.link_06.dV_r;
-  s->res[3] = s->buffers.link_06.g_up;
-  s->res[4] = s->buffers.link_06.F_star_r;
-  s->res[5] = s->buffers.link_06.joint_rotation;
-  chain_06_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[108] = (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta);
+  chain_06_link_01_forward(s->arg + 97, s->res + 46, s->iw, s->w, 0);
   /* adapt kernel of link_01_adapt */
   if (p->link_01.theta_adapt > CHAIN_06_HALF) {
-  s->arg[0] = s->buffers.link_01.V;
-  s->arg[1] = s->buffers.link_01.V_r;
-  s->arg[2] = s->buffers.link_01.dV_r;
-  s->arg[3] = s->buffers.link_01.g_up;
-  s->arg[4] = (p->link_01.theta_adapt > CHAIN_06_HALF ? s->link_01.theta_hat : p->link_01.theta);
-  s->arg[5] = p->link_01.theta_rate_dt;
-  s->arg[6] = p->link_01.theta_lower;
-  s->arg[7] = p->link_01.theta_upper;
-  s->res[0] = s->buffers.link_01.theta_next;
-  chain_06_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_01.theta_next[0] = (p->link_01.theta_adapt > CHAIN_06_HALF ? s->link_01.theta_hat : p->link_01.theta)[0];
-    s->buffers.link_01.theta_next[1] = (p->link_01.theta_adapt > CHAIN_06_HALF ? s->link_01.theta_hat : p->link_01.theta)[1];
-    s->buffers.link_01.theta_next[2] = (p->link_01.theta_adapt > CHAIN_06_HALF ? s->link_01.theta_hat : p->link_01.theta)[2];
-    s->buffers.link_01.theta_next[3] = (p->link_01.theta_adapt > CHAIN_06_HALF ? s->link_01.theta_hat : p->link_01.theta)[3];
-    s->buffers.link_01.theta_next[4] = (p->link_01.theta_adapt > CHAIN_06_HALF ? s->link_01.theta_hat : p->link_01.theta)[4];
-    s->buffers.link_01.theta_next[5] = (p->link_01.theta_adapt > CHAIN_06_HALF ? s->link_01.theta_hat : p->link_01.theta)[5];
-    s->buffers.link_01.theta_next[6] = (p->link_01.theta_adapt > CHAIN_06_HALF ? s->link_01.theta_hat : p->link_01.theta)[6];
-    s->buffers.link_01.theta_next[7] = (p->link_01.theta_adapt > CHAIN_06_HALF ? s->link_01.theta_hat : p->link_01.theta)[7];
-    s->buffers.link_01.theta_next[8] = (p->link_01.theta_adapt > CHAIN_06_HALF ? s->link_01.theta_hat : p->link_01.theta)[8];
-    s->buffers.link_01.theta_next[9] = (p->link_01.theta_adapt > CHAIN_06_HALF ? s->link_01.theta_hat : p->link_01.theta)[9];
-    s->buffers.link_01.theta_next[10] = (p->link_01.theta_adapt > CHAIN_06_HALF ? s->link_01.theta_hat : p->link_01.theta)[10];
-    s->buffers.link_01.theta_next[11] = (p->link_01.theta_adapt > CHAIN_06_HALF ? s->link_01.theta_hat : p->link_01.theta)[11];
-    s->buffers.link_01.theta_next[12] = (p->link_01.theta_adapt > CHAIN_06_HALF ? s->link_01.theta_hat : p->link_01.theta)[12];
+  s->arg[113] = (p->link_01.theta_adapt > CHAIN_06_HALF ? s->link_01.theta_hat : p->link_01.theta);
+  chain_06_link_01_adapt(s->arg + 109, s->res + 52, s->iw, s->w, 0);
   }
   /* adapt kernel of link_02_adapt, running link_01_adapt's code (identical C) */
   if (p->link_02.theta_adapt > CHAIN_06_HALF) {
-  s->arg[0] = s->buffers.link_02.V;
-  s->arg[1] = s->buffers.link_02.V_r;
-  s->arg[2] = s->buffers.link_02.dV_r;
-  s->arg[3] = s->buffers.link_02.g_up;
-  s->arg[4] = (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta);
-  s->arg[5] = p->link_02.theta_rate_dt;
-  s->arg[6] = p->link_02.theta_lower;
-  s->arg[7] = p->link_02.theta_upper;
-  s->res[0] = s->buffers.link_02.theta_next;
-  chain_06_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_02.theta_next[0] = (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta)[0];
-    s->buffers.link_02.theta_next[1] = (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta)[1];
-    s->buffers.link_02.theta_next[2] = (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta)[2];
-    s->buffers.link_02.theta_next[3] = (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta)[3];
-    s->buffers.link_02.theta_next[4] = (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta)[4];
-    s->buffers.link_02.theta_next[5] = (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta)[5];
-    s->buffers.link_02.theta_next[6] = (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta)[6];
-    s->buffers.link_02.theta_next[7] = (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta)[7];
-    s->buffers.link_02.theta_next[8] = (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta)[8];
-    s->buffers.link_02.theta_next[9] = (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta)[9];
-    s->buffers.link_02.theta_next[10] = (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta)[10];
-    s->buffers.link_02.theta_next[11] = (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta)[11];
-    s->buffers.link_02.theta_next[12] = (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta)[12];
+  s->arg[121] = (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta);
+  chain_06_link_01_adapt(s->arg + 117, s->res + 53, s->iw, s->w, 0);
   }
   /* adapt kernel of link_03_adapt, running link_01_adapt's code (identical C) */
   if (p->link_03.theta_adapt > CHAIN_06_HALF) {
-  s->arg[0] = s->buffers.link_03.V;
-  s->arg[1] = s->buffers.link_03.V_r;
-  s->arg[2] = s->buffers.link_03.dV_r;
-  s->arg[3] = s->buffers.link_03.g_up;
-  s->arg[4] = (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta);
-  s->arg[5] = p->link_03.theta_rate_dt;
-  s->arg[6] = p->link_03.theta_lower;
-  s->arg[7] = p->link_03.theta_upper;
-  s->res[0] = s->buffers.link_03.theta_next;
-  chain_06_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_03.theta_next[0] = (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta)[0];
-    s->buffers.link_03.theta_next[1] = (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta)[1];
-    s->buffers.link_03.theta_next[2] = (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta)[2];
-    s->buffers.link_03.theta_next[3] = (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta)[3];
-    s->buffers.link_03.theta_next[4] = (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta)[4];
-    s->buffers.link_03.theta_next[5] = (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta)[5];
-    s->buffers.link_03.theta_next[6] = (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta)[6];
-    s->buffers.link_03.theta_next[7] = (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta)[7];
-    s->buffers.link_03.theta_next[8] = (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta)[8];
-    s->buffers.link_03.theta_next[9] = (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta)[9];
-    s->buffers.link_03.theta_next[10] = (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta)[10];
-    s->buffers.link_03.theta_next[11] = (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta)[11];
-    s->buffers.link_03.theta_next[12] = (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta)[12];
+  s->arg[129] = (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta);
+  chain_06_link_01_adapt(s->arg + 125, s->res + 54, s->iw, s->w, 0);
   }
   /* adapt kernel of link_04_adapt, running link_01_adapt's code (identical C) */
   if (p->link_04.theta_adapt > CHAIN_06_HALF) {
-  s->arg[0] = s->buffers.link_04.V;
-  s->arg[1] = s->buffers.link_04.V_r;
-  s->arg[2] = s->buffers.link_04.dV_r;
-  s->arg[3] = s->buffers.link_04.g_up;
-  s->arg[4] = (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta);
-  s->arg[5] = p->link_04.theta_rate_dt;
-  s->arg[6] = p->link_04.theta_lower;
-  s->arg[7] = p->link_04.theta_upper;
-  s->res[0] = s->buffers.link_04.theta_next;
-  chain_06_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_04.theta_next[0] = (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta)[0];
-    s->buffers.link_04.theta_next[1] = (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta)[1];
-    s->buffers.link_04.theta_next[2] = (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta)[2];
-    s->buffers.link_04.theta_next[3] = (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta)[3];
-    s->buffers.link_04.theta_next[4] = (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta)[4];
-    s->buffers.link_04.theta_next[5] = (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta)[5];
-    s->buffers.link_04.theta_next[6] = (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta)[6];
-    s->buffers.link_04.theta_next[7] = (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta)[7];
-    s->buffers.link_04.theta_next[8] = (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta)[8];
-    s->buffers.link_04.theta_next[9] = (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta)[9];
-    s->buffers.link_04.theta_next[10] = (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta)[10];
-    s->buffers.link_04.theta_next[11] = (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta)[11];
-    s->buffers.link_04.theta_next[12] = (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta)[12];
+  s->arg[137] = (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta);
+  chain_06_link_01_adapt(s->arg + 133, s->res + 55, s->iw, s->w, 0);
   }
   /* adapt kernel of link_05_adapt, running link_01_adapt's code (identical C) */
   if (p->link_05.theta_adapt > CHAIN_06_HALF) {
-  s->arg[0] = s->buffers.link_05.V;
-  s->arg[1] = s->buffers.link_05.V_r;
-  s->arg[2] = s->buffers.link_05.dV_r;
-  s->arg[3] = s->buffers.link_05.g_up;
-  s->arg[4] = (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta);
-  s->arg[5] = p->link_05.theta_rate_dt;
-  s->arg[6] = p->link_05.theta_lower;
-  s->arg[7] = p->link_05.theta_upper;
-  s->res[0] = s->buffers.link_05.theta_next;
-  chain_06_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_05.theta_next[0] = (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta)[0];
-    s->buffers.link_05.theta_next[1] = (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta)[1];
-    s->buffers.link_05.theta_next[2] = (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta)[2];
-    s->buffers.link_05.theta_next[3] = (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta)[3];
-    s->buffers.link_05.theta_next[4] = (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta)[4];
-    s->buffers.link_05.theta_next[5] = (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta)[5];
-    s->buffers.link_05.theta_next[6] = (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta)[6];
-    s->buffers.link_05.theta_next[7] = (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta)[7];
-    s->buffers.link_05.theta_next[8] = (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta)[8];
-    s->buffers.link_05.theta_next[9] = (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta)[9];
-    s->buffers.link_05.theta_next[10] = (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta)[10];
-    s->buffers.link_05.theta_next[11] = (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta)[11];
-    s->buffers.link_05.theta_next[12] = (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta)[12];
+  s->arg[145] = (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta);
+  chain_06_link_01_adapt(s->arg + 141, s->res + 56, s->iw, s->w, 0);
   }
   /* adapt kernel of link_06_adapt, running link_01_adapt's code (identical C) */
   if (p->link_06.theta_adapt > CHAIN_06_HALF) {
-  s->arg[0] = s->buffers.link_06.V;
-  s->arg[1] = s->buffers.link_06.V_r;
-  s->arg[2] = s->buffers.link_06.dV_r;
-  s->arg[3] = s->buffers.link_06.g_up;
-  s->arg[4] = (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta);
-  s->arg[5] = p->link_06.theta_rate_dt;
-  s->arg[6] = p->link_06.theta_lower;
-  s->arg[7] = p->link_06.theta_upper;
-  s->res[0] = s->buffers.link_06.theta_next;
-  chain_06_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_06.theta_next[0] = (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta)[0];
-    s->buffers.link_06.theta_next[1] = (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta)[1];
-    s->buffers.link_06.theta_next[2] = (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta)[2];
-    s->buffers.link_06.theta_next[3] = (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta)[3];
-    s->buffers.link_06.theta_next[4] = (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta)[4];
-    s->buffers.link_06.theta_next[5] = (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta)[5];
-    s->buffers.link_06.theta_next[6] = (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta)[6];
-    s->buffers.link_06.theta_next[7] = (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta)[7];
-    s->buffers.link_06.theta_next[8] = (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta)[8];
-    s->buffers.link_06.theta_next[9] = (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta)[9];
-    s->buffers.link_06.theta_next[10] = (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta)[10];
-    s->buffers.link_06.theta_next[11] = (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta)[11];
-    s->buffers.link_06.theta_next[12] = (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta)[12];
+  s->arg[153] = (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta);
+  chain_06_link_01_adapt(s->arg + 149, s->res + 57, s->iw, s->w, 0);
   }
-  /* backward kernel of link_06_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_06.joint_rotation;
-  s->arg[1] = s->buffers.link_06.F_star_r;
-  s->arg[2] = s->buffers.link_06.child_sum;
-  s->arg[3] = p->link_06.origin_rotation;
-  s->arg[4] = p->link_06.origin_translation;
-  s->res[0] = s->buffers.link_06.F_r;
-  s->res[1] = &s->buffers.link_06.tau_r;
-  s->res[2] = s->buffers.link_06.to_parent;
-  chain_06_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  /* backward kernel of link_06_backward_folded */
+  chain_06_link_06_backward_folded(s->arg + 157, s->res + 58, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_05.child_sum[i] += s->buffers.link_06.to_parent[i]; }
   /* backward kernel of link_05_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_05.joint_rotation;
-  s->arg[1] = s->buffers.link_05.F_star_r;
-  s->arg[2] = s->buffers.link_05.child_sum;
-  s->arg[3] = p->link_05.origin_rotation;
-  s->arg[4] = p->link_05.origin_translation;
-  s->res[0] = s->buffers.link_05.F_r;
-  s->res[1] = &s->buffers.link_05.tau_r;
-  s->res[2] = s->buffers.link_05.to_parent;
-  chain_06_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_06_link_01_backward(s->arg + 162, s->res + 61, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_04.child_sum[i] += s->buffers.link_05.to_parent[i]; }
   /* backward kernel of link_04_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_04.joint_rotation;
-  s->arg[1] = s->buffers.link_04.F_star_r;
-  s->arg[2] = s->buffers.link_04.child_sum;
-  s->arg[3] = p->link_04.origin_rotation;
-  s->arg[4] = p->link_04.origin_translation;
-  s->res[0] = s->buffers.link_04.F_r;
-  s->res[1] = &s->buffers.link_04.tau_r;
-  s->res[2] = s->buffers.link_04.to_parent;
-  chain_06_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_06_link_01_backward(s->arg + 167, s->res + 64, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_03.child_sum[i] += s->buffers.link_04.to_parent[i]; }
   /* backward kernel of link_03_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_03.joint_rotation;
-  s->arg[1] = s->buffers.link_03.F_star_r;
-  s->arg[2] = s->buffers.link_03.child_sum;
-  s->arg[3] = p->link_03.origin_rotation;
-  s->arg[4] = p->link_03.origin_translation;
-  s->res[0] = s->buffers.link_03.F_r;
-  s->res[1] = &s->buffers.link_03.tau_r;
-  s->res[2] = s->buffers.link_03.to_parent;
-  chain_06_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_06_link_01_backward(s->arg + 172, s->res + 67, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_02.child_sum[i] += s->buffers.link_03.to_parent[i]; }
   /* backward kernel of link_02_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_02.joint_rotation;
-  s->arg[1] = s->buffers.link_02.F_star_r;
-  s->arg[2] = s->buffers.link_02.child_sum;
-  s->arg[3] = p->link_02.origin_rotation;
-  s->arg[4] = p->link_02.origin_translation;
-  s->res[0] = s->buffers.link_02.F_r;
-  s->res[1] = &s->buffers.link_02.tau_r;
-  s->res[2] = s->buffers.link_02.to_parent;
-  chain_06_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_06_link_01_backward(s->arg + 177, s->res + 70, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_01.child_sum[i] += s->buffers.link_02.to_parent[i]; }
   /* backward kernel of link_01_backward */
-  s->arg[0] = s->buffers.link_01.joint_rotation;
-  s->arg[1] = s->buffers.link_01.F_star_r;
-  s->arg[2] = s->buffers.link_01.child_sum;
-  s->arg[3] = p->link_01.origin_rotation;
-  s->arg[4] = p->link_01.origin_translation;
-  s->res[0] = s->buffers.link_01.F_r;
-  s->res[1] = &s->buffers.link_01.tau_r;
-  s->res[2] = s->buffers.link_01.to_parent;
-  chain_06_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_06_link_01_backward(s->arg + 182, s->res + 73, s->iw, s->w, 0);
   /* control kernel of cylinder_01_control */
-  s->arg[0] = &in->q_joint_01;
-  s->arg[1] = &in->dq_joint_01;
-  s->arg[2] = &s->buffers.references.dq_r_joint_01;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_01;
-  s->arg[4] = &s->buffers.link_01.tau_r;
-  s->arg[5] = &in->p_a_cylinder_01;
-  s->arg[6] = &in->p_b_cylinder_01;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_01.f_pr_previous;
-  s->arg[11] = &s->cylinder_01.df_pr_previous;
-  s->arg[12] = &p->cylinder_01.mount_a;
-  s->arg[13] = &p->cylinder_01.mount_b;
-  s->arg[14] = &p->cylinder_01.mount_phi0;
-  s->arg[15] = &p->cylinder_01.closed_length;
-  s->arg[16] = &p->cylinder_01.jacobian_sign;
-  s->arg[17] = &p->cylinder_01.jacobian_min;
-  s->arg[18] = &p->cylinder_01.area_a;
-  s->arg[19] = &p->cylinder_01.area_b;
-  s->arg[20] = &p->cylinder_01.stroke;
-  s->arg[21] = &p->cylinder_01.dead_volume_a;
-  s->arg[22] = &p->cylinder_01.dead_volume_b;
-  s->arg[23] = p->cylinder_01.valve_coefficients;
-  s->arg[24] = &p->cylinder_01.force_gain;
-  s->arg[25] = &p->cylinder_01.velocity_gain;
-  s->arg[26] = &p->cylinder_01.friction_smoothing;
-  s->arg[27] = (p->cylinder_01.friction_adapt > CHAIN_06_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
-  s->arg[28] = &p->cylinder_01.friction_adapt;
-  s->arg[29] = p->cylinder_01.friction_rate_dt;
-  s->arg[30] = p->cylinder_01.friction_lower;
-  s->arg[31] = p->cylinder_01.friction_upper;
-  s->arg[32] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
-  s->arg[33] = &p->cylinder_01.cylinder_adapt;
-  s->arg[34] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_01.cylinder_lower;
-  s->arg[36] = p->cylinder_01.cylinder_upper;
-  s->arg[37] = &p->cylinder_01.sample_time;
-  s->arg[38] = &p->cylinder_01.derivative_filter;
-  s->arg[39] = &p->cylinder_01.pressure_margin;
-  s->arg[40] = &p->cylinder_01.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_01.u;
-  s->res[1] = &s->buffers.cylinder_01.f_pr;
-  s->res[2] = &s->buffers.cylinder_01.f_p;
-  s->res[3] = &s->buffers.cylinder_01.x;
-  s->res[4] = &s->buffers.cylinder_01.dx_r;
-  s->res[5] = s->buffers.cylinder_01.flags;
-  s->res[6] = &s->buffers.cylinder_01.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_01.df_pr_next;
-  s->res[8] = s->buffers.cylinder_01.s_friction;
-  s->res[9] = s->buffers.cylinder_01.s_cylinder;
-  chain_06_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[214] = (p->cylinder_01.friction_adapt > CHAIN_06_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
+  s->arg[219] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  chain_06_cylinder_01_control(s->arg + 187, s->res + 76, s->iw, s->w, 0);
   /* control kernel of cylinder_02_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_02;
-  s->arg[1] = &in->dq_joint_02;
-  s->arg[2] = &s->buffers.references.dq_r_joint_02;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_02;
-  s->arg[4] = &s->buffers.link_02.tau_r;
-  s->arg[5] = &in->p_a_cylinder_02;
-  s->arg[6] = &in->p_b_cylinder_02;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_02.f_pr_previous;
-  s->arg[11] = &s->cylinder_02.df_pr_previous;
-  s->arg[12] = &p->cylinder_02.mount_a;
-  s->arg[13] = &p->cylinder_02.mount_b;
-  s->arg[14] = &p->cylinder_02.mount_phi0;
-  s->arg[15] = &p->cylinder_02.closed_length;
-  s->arg[16] = &p->cylinder_02.jacobian_sign;
-  s->arg[17] = &p->cylinder_02.jacobian_min;
-  s->arg[18] = &p->cylinder_02.area_a;
-  s->arg[19] = &p->cylinder_02.area_b;
-  s->arg[20] = &p->cylinder_02.stroke;
-  s->arg[21] = &p->cylinder_02.dead_volume_a;
-  s->arg[22] = &p->cylinder_02.dead_volume_b;
-  s->arg[23] = p->cylinder_02.valve_coefficients;
-  s->arg[24] = &p->cylinder_02.force_gain;
-  s->arg[25] = &p->cylinder_02.velocity_gain;
-  s->arg[26] = &p->cylinder_02.friction_smoothing;
-  s->arg[27] = (p->cylinder_02.friction_adapt > CHAIN_06_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
-  s->arg[28] = &p->cylinder_02.friction_adapt;
-  s->arg[29] = p->cylinder_02.friction_rate_dt;
-  s->arg[30] = p->cylinder_02.friction_lower;
-  s->arg[31] = p->cylinder_02.friction_upper;
-  s->arg[32] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
-  s->arg[33] = &p->cylinder_02.cylinder_adapt;
-  s->arg[34] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_02.cylinder_lower;
-  s->arg[36] = p->cylinder_02.cylinder_upper;
-  s->arg[37] = &p->cylinder_02.sample_time;
-  s->arg[38] = &p->cylinder_02.derivative_filter;
-  s->arg[39] = &p->cylinder_02.pressure_margin;
-  s->arg[40] = &p->cylinder_02.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_02.u;
-  s->res[1] = &s->buffers.cylinder_02.f_pr;
-  s->res[2] = &s->buffers.cylinder_02.f_p;
-  s->res[3] = &s->buffers.cylinder_02.x;
-  s->res[4] = &s->buffers.cylinder_02.dx_r;
-  s->res[5] = s->buffers.cylinder_02.flags;
-  s->res[6] = &s->buffers.cylinder_02.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_02.df_pr_next;
-  s->res[8] = s->buffers.cylinder_02.s_friction;
-  s->res[9] = s->buffers.cylinder_02.s_cylinder;
-  chain_06_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[255] = (p->cylinder_02.friction_adapt > CHAIN_06_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
+  s->arg[260] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  chain_06_cylinder_01_control(s->arg + 228, s->res + 86, s->iw, s->w, 0);
   /* control kernel of cylinder_03_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_03;
-  s->arg[1] = &in->dq_joint_03;
-  s->arg[2] = &s->buffers.references.dq_r_joint_03;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_03;
-  s->arg[4] = &s->buffers.link_03.tau_r;
-  s->arg[5] = &in->p_a_cylinder_03;
-  s->arg[6] = &in->p_b_cylinder_03;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_03.f_pr_previous;
-  s->arg[11] = &s->cylinder_03.df_pr_previous;
-  s->arg[12] = &p->cylinder_03.mount_a;
-  s->arg[13] = &p->cylinder_03.mount_b;
-  s->arg[14] = &p->cylinder_03.mount_phi0;
-  s->arg[15] = &p->cylinder_03.closed_length;
-  s->arg[16] = &p->cylinder_03.jacobian_sign;
-  s->arg[17] = &p->cylinder_03.jacobian_min;
-  s->arg[18] = &p->cylinder_03.area_a;
-  s->arg[19] = &p->cylinder_03.area_b;
-  s->arg[20] = &p->cylinder_03.stroke;
-  s->arg[21] = &p->cylinder_03.dead_volume_a;
-  s->arg[22] = &p->cylinder_03.dead_volume_b;
-  s->arg[23] = p->cylinder_03.valve_coefficients;
-  s->arg[24] = &p->cylinder_03.force_gain;
-  s->arg[25] = &p->cylinder_03.velocity_gain;
-  s->arg[26] = &p->cylinder_03.friction_smoothing;
-  s->arg[27] = (p->cylinder_03.friction_adapt > CHAIN_06_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
-  s->arg[28] = &p->cylinder_03.friction_adapt;
-  s->arg[29] = p->cylinder_03.friction_rate_dt;
-  s->arg[30] = p->cylinder_03.friction_lower;
-  s->arg[31] = p->cylinder_03.friction_upper;
-  s->arg[32] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
-  s->arg[33] = &p->cylinder_03.cylinder_adapt;
-  s->arg[34] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_03.cylinder_lower;
-  s->arg[36] = p->cylinder_03.cylinder_upper;
-  s->arg[37] = &p->cylinder_03.sample_time;
-  s->arg[38] = &p->cylinder_03.derivative_filter;
-  s->arg[39] = &p->cylinder_03.pressure_margin;
-  s->arg[40] = &p->cylinder_03.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_03.u;
-  s->res[1] = &s->buffers.cylinder_03.f_pr;
-  s->res[2] = &s->buffers.cylinder_03.f_p;
-  s->res[3] = &s->buffers.cylinder_03.x;
-  s->res[4] = &s->buffers.cylinder_03.dx_r;
-  s->res[5] = s->buffers.cylinder_03.flags;
-  s->res[6] = &s->buffers.cylinder_03.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_03.df_pr_next;
-  s->res[8] = s->buffers.cylinder_03.s_friction;
-  s->res[9] = s->buffers.cylinder_03.s_cylinder;
-  chain_06_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[296] = (p->cylinder_03.friction_adapt > CHAIN_06_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
+  s->arg[301] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  chain_06_cylinder_01_control(s->arg + 269, s->res + 96, s->iw, s->w, 0);
   /* control kernel of cylinder_04_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_04;
-  s->arg[1] = &in->dq_joint_04;
-  s->arg[2] = &s->buffers.references.dq_r_joint_04;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_04;
-  s->arg[4] = &s->buffers.link_04.tau_r;
-  s->arg[5] = &in->p_a_cylinder_04;
-  s->arg[6] = &in->p_b_cylinder_04;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_04.f_pr_previous;
-  s->arg[11] = &s->cylinder_04.df_pr_previous;
-  s->arg[12] = &p->cylinder_04.mount_a;
-  s->arg[13] = &p->cylinder_04.mount_b;
-  s->arg[14] = &p->cylinder_04.mount_phi0;
-  s->arg[15] = &p->cylinder_04.closed_length;
-  s->arg[16] = &p->cylinder_04.jacobian_sign;
-  s->arg[17] = &p->cylinder_04.jacobian_min;
-  s->arg[18] = &p->cylinder_04.area_a;
-  s->arg[19] = &p->cylinder_04.area_b;
-  s->arg[20] = &p->cylinder_04.stroke;
-  s->arg[21] = &p->cylinder_04.dead_volume_a;
-  s->arg[22] = &p->cylinder_04.dead_volume_b;
-  s->arg[23] = p->cylinder_04.valve_coefficients;
-  s->arg[24] = &p->cylinder_04.force_gain;
-  s->arg[25] = &p->cylinder_04.velocity_gain;
-  s->arg[26] = &p->cylinder_04.friction_smoothing;
-  s->arg[27] = (p->cylinder_04.friction_adapt > CHAIN_06_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
-  s->arg[28] = &p->cylinder_04.friction_adapt;
-  s->arg[29] = p->cylinder_04.friction_rate_dt;
-  s->arg[30] = p->cylinder_04.friction_lower;
-  s->arg[31] = p->cylinder_04.friction_upper;
-  s->arg[32] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
-  s->arg[33] = &p->cylinder_04.cylinder_adapt;
-  s->arg[34] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_04.cylinder_lower;
-  s->arg[36] = p->cylinder_04.cylinder_upper;
-  s->arg[37] = &p->cylinder_04.sample_time;
-  s->arg[38] = &p->cylinder_04.derivative_filter;
-  s->arg[39] = &p->cylinder_04.pressure_margin;
-  s->arg[40] = &p->cylinder_04.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_04.u;
-  s->res[1] = &s->buffers.cylinder_04.f_pr;
-  s->res[2] = &s->buffers.cylinder_04.f_p;
-  s->res[3] = &s->buffers.cylinder_04.x;
-  s->res[4] = &s->buffers.cylinder_04.dx_r;
-  s->res[5] = s->buffers.cylinder_04.flags;
-  s->res[6] = &s->buffers.cylinder_04.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_04.df_pr_next;
-  s->res[8] = s->buffers.cylinder_04.s_friction;
-  s->res[9] = s->buffers.cylinder_04.s_cylinder;
-  chain_06_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[337] = (p->cylinder_04.friction_adapt > CHAIN_06_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
+  s->arg[342] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  chain_06_cylinder_01_control(s->arg + 310, s->res + 106, s->iw, s->w, 0);
   /* control kernel of cylinder_05_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_05;
-  s->arg[1] = &in->dq_joint_05;
-  s->arg[2] = &s->buffers.references.dq_r_joint_05;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_05;
-  s->arg[4] = &s->buffers.link_05.tau_r;
-  s->arg[5] = &in->p_a_cylinder_05;
-  s->arg[6] = &in->p_b_cylinder_05;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_05.f_pr_previous;
-  s->arg[11] = &s->cylinder_05.df_pr_previous;
-  s->arg[12] = &p->cylinder_05.mount_a;
-  s->arg[13] = &p->cylinder_05.mount_b;
-  s->arg[14] = &p->cylinder_05.mount_phi0;
-  s->arg[15] = &p->cylinder_05.closed_length;
-  s->arg[16] = &p->cylinder_05.jacobian_sign;
-  s->arg[17] = &p->cylinder_05.jacobian_min;
-  s->arg[18] = &p->cylinder_05.area_a;
-  s->arg[19] = &p->cylinder_05.area_b;
-  s->arg[20] = &p->cylinder_05.stroke;
-  s->arg[21] = &p->cylinder_05.dead_volume_a;
-  s->arg[22] = &p->cylinder_05.dead_volume_b;
-  s->arg[23] = p->cylinder_05.valve_coefficients;
-  s->arg[24] = &p->cylinder_05.force_gain;
-  s->arg[25] = &p->cylinder_05.velocity_gain;
-  s->arg[26] = &p->cylinder_05.friction_smoothing;
-  s->arg[27] = (p->cylinder_05.friction_adapt > CHAIN_06_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
-  s->arg[28] = &p->cylinder_05.friction_adapt;
-  s->arg[29] = p->cylinder_05.friction_rate_dt;
-  s->arg[30] = p->cylinder_05.friction_lower;
-  s->arg[31] = p->cylinder_05.friction_upper;
-  s->arg[32] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
-  s->arg[33] = &p->cylinder_05.cylinder_adapt;
-  s->arg[34] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_05.cylinder_lower;
-  s->arg[36] = p->cylinder_05.cylinder_upper;
-  s->arg[37] = &p->cylinder_05.sample_time;
-  s->arg[38] = &p->cylinder_05.derivative_filter;
-  s->arg[39] = &p->cylinder_05.pressure_margin;
-  s->arg[40] = &p->cylinder_05.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_05.u;
-  s->res[1] = &s->buffers.cylinder_05.f_pr;
-  s->res[2] = &s->buffers.cylinder_05.f_p;
-  s->res[3] = &s->buffers.cylinder_05.x;
-  s->res[4] = &s->buffers.cylinder_05.dx_r;
-  s->res[5] = s->buffers.cylinder_05.flags;
-  s->res[6] = &s->buffers.cylinder_05.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_05.df_pr_next;
-  s->res[8] = s->buffers.cylinder_05.s_friction;
-  s->res[9] = s->buffers.cylinder_05.s_cylinder;
-  chain_06_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[378] = (p->cylinder_05.friction_adapt > CHAIN_06_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
+  s->arg[383] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  chain_06_cylinder_01_control(s->arg + 351, s->res + 116, s->iw, s->w, 0);
   /* control kernel of cylinder_06_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_06;
-  s->arg[1] = &in->dq_joint_06;
-  s->arg[2] = &s->buffers.references.dq_r_joint_06;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_06;
-  s->arg[4] = &s->buffers.link_06.tau_r;
-  s->arg[5] = &in->p_a_cylinder_06;
-  s->arg[6] = &in->p_b_cylinder_06;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_06.f_pr_previous;
-  s->arg[11] = &s->cylinder_06.df_pr_previous;
-  s->arg[12] = &p->cylinder_06.mount_a;
-  s->arg[13] = &p->cylinder_06.mount_b;
-  s->arg[14] = &p->cylinder_06.mount_phi0;
-  s->arg[15] = &p->cylinder_06.closed_length;
-  s->arg[16] = &p->cylinder_06.jacobian_sign;
-  s->arg[17] = &p->cylinder_06.jacobian_min;
-  s->arg[18] = &p->cylinder_06.area_a;
-  s->arg[19] = &p->cylinder_06.area_b;
-  s->arg[20] = &p->cylinder_06.stroke;
-  s->arg[21] = &p->cylinder_06.dead_volume_a;
-  s->arg[22] = &p->cylinder_06.dead_volume_b;
-  s->arg[23] = p->cylinder_06.valve_coefficients;
-  s->arg[24] = &p->cylinder_06.force_gain;
-  s->arg[25] = &p->cylinder_06.velocity_gain;
-  s->arg[26] = &p->cylinder_06.friction_smoothing;
-  s->arg[27] = (p->cylinder_06.friction_adapt > CHAIN_06_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
-  s->arg[28] = &p->cylinder_06.friction_adapt;
-  s->arg[29] = p->cylinder_06.friction_rate_dt;
-  s->arg[30] = p->cylinder_06.friction_lower;
-  s->arg[31] = p->cylinder_06.friction_upper;
-  s->arg[32] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
-  s->arg[33] = &p->cylinder_06.cylinder_adapt;
-  s->arg[34] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_06.cylinder_lower;
-  s->arg[36] = p->cylinder_06.cylinder_upper;
-  s->arg[37] = &p->cylinder_06.sample_time;
-  s->arg[38] = &p->cylinder_06.derivative_filter;
-  s->arg[39] = &p->cylinder_06.pressure_margin;
-  s->arg[40] = &p->cylinder_06.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_06.u;
-  s->res[1] = &s->buffers.cylinder_06.f_pr;
-  s->res[2] = &s->buffers.cylinder_06.f_p;
-  s->res[3] = &s->buffers.cylinder_06.x;
-  s->res[4] = &s->buffers.cylinder_06.dx_r;
-  s->res[5] = s->buffers.cylinder_06.flags;
-  s->res[6] = &s->buffers.cylinder_06.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_06.df_pr_next;
-  s->res[8] = s->buffers.cylinder_06.s_friction;
-  s->res[9] = s->buffers.cylinder_06.s_cylinder;
-  chain_06_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[419] = (p->cylinder_06.friction_adapt > CHAIN_06_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
+  s->arg[424] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  chain_06_cylinder_01_control(s->arg + 392, s->res + 126, s->iw, s->w, 0);
   /* adapt_friction kernel of cylinder_01_adapt_friction */
   if (p->cylinder_01.friction_adapt > CHAIN_06_HALF) {
-  s->arg[0] = (p->cylinder_01.friction_adapt > CHAIN_06_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
-  s->arg[1] = s->buffers.cylinder_01.s_friction;
-  s->arg[2] = p->cylinder_01.friction_rate_dt;
-  s->arg[3] = p->cylinder_01.friction_lower;
-  s->arg[4] = p->cylinder_01.friction_upper;
-  s->res[0] = s->buffers.cylinder_01.friction_next;
-  chain_06_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_01.friction_next[0] = (p->cylinder_01.friction_adapt > CHAIN_06_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction)[0];
-    s->buffers.cylinder_01.friction_next[1] = (p->cylinder_01.friction_adapt > CHAIN_06_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction)[1];
-    s->buffers.cylinder_01.friction_next[2] = (p->cylinder_01.friction_adapt > CHAIN_06_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction)[2];
-    s->buffers.cylinder_01.friction_next[3] = (p->cylinder_01.friction_adapt > CHAIN_06_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction)[3];
+  s->arg[433] = (p->cylinder_01.friction_adapt > CHAIN_06_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
+  chain_06_cylinder_01_adapt_friction(s->arg + 433, s->res + 136, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
   if (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF) {
-  s->arg[0] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
-  s->arg[1] = s->buffers.cylinder_01.s_cylinder;
-  s->arg[2] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_01.cylinder_lower;
-  s->arg[4] = p->cylinder_01.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_01.cylinder_next;
-  chain_06_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_01.cylinder_next[0] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder)[0];
-    s->buffers.cylinder_01.cylinder_next[1] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder)[1];
-    s->buffers.cylinder_01.cylinder_next[2] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder)[2];
+  s->arg[438] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  chain_06_cylinder_01_adapt_cylinder(s->arg + 438, s->res + 137, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_02_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_02.friction_adapt > CHAIN_06_HALF) {
-  s->arg[0] = (p->cylinder_02.friction_adapt > CHAIN_06_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
-  s->arg[1] = s->buffers.cylinder_02.s_friction;
-  s->arg[2] = p->cylinder_02.friction_rate_dt;
-  s->arg[3] = p->cylinder_02.friction_lower;
-  s->arg[4] = p->cylinder_02.friction_upper;
-  s->res[0] = s->buffers.cylinder_02.friction_next;
-  chain_06_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_02.friction_next[0] = (p->cylinder_02.friction_adapt > CHAIN_06_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction)[0];
-    s->buffers.cylinder_02.friction_next[1] = (p->cylinder_02.friction_adapt > CHAIN_06_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction)[1];
-    s->buffers.cylinder_02.friction_next[2] = (p->cylinder_02.friction_adapt > CHAIN_06_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction)[2];
-    s->buffers.cylinder_02.friction_next[3] = (p->cylinder_02.friction_adapt > CHAIN_06_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction)[3];
+  s->arg[443] = (p->cylinder_02.friction_adapt > CHAIN_06_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
+  chain_06_cylinder_01_adapt_friction(s->arg + 443, s->res + 138, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF) {
-  s->arg[0] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
-  s->arg[1] = s->buffers.cylinder_02.s_cylinder;
-  s->arg[2] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_02.cylinder_lower;
-  s->arg[4] = p->cylinder_02.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_02.cylinder_next;
-  chain_06_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_02.cylinder_next[0] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder)[0];
-    s->buffers.cylinder_02.cylinder_next[1] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder)[1];
-    s->buffers.cylinder_02.cylinder_next[2] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder)[2];
+  s->arg[448] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  chain_06_cylinder_01_adapt_cylinder(s->arg + 448, s->res + 139, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_03_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_03.friction_adapt > CHAIN_06_HALF) {
-  s->arg[0] = (p->cylinder_03.friction_adapt > CHAIN_06_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
-  s->arg[1] = s->buffers.cylinder_03.s_friction;
-  s->arg[2] = p->cylinder_03.friction_rate_dt;
-  s->arg[3] = p->cylinder_03.friction_lower;
-  s->arg[4] = p->cylinder_03.friction_upper;
-  s->res[0] = s->buffers.cylinder_03.friction_next;
-  chain_06_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_03.friction_next[0] = (p->cylinder_03.friction_adapt > CHAIN_06_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction)[0];
-    s->buffers.cylinder_03.friction_next[1] = (p->cylinder_03.friction_adapt > CHAIN_06_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction)[1];
-    s->buffers.cylinder_03.friction_next[2] = (p->cylinder_03.friction_adapt > CHAIN_06_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction)[2];
-    s->buffers.cylinder_03.friction_next[3] = (p->cylinder_03.friction_adapt > CHAIN_06_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction)[3];
+  s->arg[453] = (p->cylinder_03.friction_adapt > CHAIN_06_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
+  chain_06_cylinder_01_adapt_friction(s->arg + 453, s->res + 140, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF) {
-  s->arg[0] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
-  s->arg[1] = s->buffers.cylinder_03.s_cylinder;
-  s->arg[2] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_03.cylinder_lower;
-  s->arg[4] = p->cylinder_03.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_03.cylinder_next;
-  chain_06_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_03.cylinder_next[0] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder)[0];
-    s->buffers.cylinder_03.cylinder_next[1] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder)[1];
-    s->buffers.cylinder_03.cylinder_next[2] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder)[2];
+  s->arg[458] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  chain_06_cylinder_01_adapt_cylinder(s->arg + 458, s->res + 141, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_04_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_04.friction_adapt > CHAIN_06_HALF) {
-  s->arg[0] = (p->cylinder_04.friction_adapt > CHAIN_06_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
-  s->arg[1] = s->buffers.cylinder_04.s_friction;
-  s->arg[2] = p->cylinder_04.friction_rate_dt;
-  s->arg[3] = p->cylinder_04.friction_lower;
-  s->arg[4] = p->cylinder_04.friction_upper;
-  s->res[0] = s->buffers.cylinder_04.friction_next;
-  chain_06_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_04.friction_next[0] = (p->cylinder_04.friction_adapt > CHAIN_06_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction)[0];
-    s->buffers.cylinder_04.friction_next[1] = (p->cylinder_04.friction_adapt > CHAIN_06_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction)[1];
-    s->buffers.cylinder_04.friction_next[2] = (p->cylinder_04.friction_adapt > CHAIN_06_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction)[2];
-    s->buffers.cylinder_04.friction_next[3] = (p->cylinder_04.friction_adapt > CHAIN_06_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction)[3];
+  s->arg[463] = (p->cylinder_04.friction_adapt > CHAIN_06_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
+  chain_06_cylinder_01_adapt_friction(s->arg + 463, s->res + 142, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF) {
-  s->arg[0] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
-  s->arg[1] = s->buffers.cylinder_04.s_cylinder;
-  s->arg[2] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_04.cylinder_lower;
-  s->arg[4] = p->cylinder_04.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_04.cylinder_next;
-  chain_06_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_04.cylinder_next[0] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder)[0];
-    s->buffers.cylinder_04.cylinder_next[1] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder)[1];
-    s->buffers.cylinder_04.cylinder_next[2] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder)[2];
+  s->arg[468] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  chain_06_cylinder_01_adapt_cylinder(s->arg + 468, s->res + 143, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_05_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_05.friction_adapt > CHAIN_06_HALF) {
-  s->arg[0] = (p->cylinder_05.friction_adapt > CHAIN_06_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
-  s->arg[1] = s->buffers.cylinder_05.s_friction;
-  s->arg[2] = p->cylinder_05.friction_rate_dt;
-  s->arg[3] = p->cylinder_05.friction_lower;
-  s->arg[4] = p->cylinder_05.friction_upper;
-  s->res[0] = s->buffers.cylinder_05.friction_next;
-  chain_06_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_05.friction_next[0] = (p->cylinder_05.friction_adapt > CHAIN_06_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction)[0];
-    s->buffers.cylinder_05.friction_next[1] = (p->cylinder_05.friction_adapt > CHAIN_06_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction)[1];
-    s->buffers.cylinder_05.friction_next[2] = (p->cylinder_05.friction_adapt > CHAIN_06_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction)[2];
-    s->buffers.cylinder_05.friction_next[3] = (p->cylinder_05.friction_adapt > CHAIN_06_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction)[3];
+  s->arg[473] = (p->cylinder_05.friction_adapt > CHAIN_06_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
+  chain_06_cylinder_01_adapt_friction(s->arg + 473, s->res + 144, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF) {
-  s->arg[0] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
-  s->arg[1] = s->buffers.cylinder_05.s_cylinder;
-  s->arg[2] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_05.cylinder_lower;
-  s->arg[4] = p->cylinder_05.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_05.cylinder_next;
-  chain_06_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_05.cylinder_next[0] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder)[0];
-    s->buffers.cylinder_05.cylinder_next[1] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder)[1];
-    s->buffers.cylinder_05.cylinder_next[2] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder)[2];
+  s->arg[478] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  chain_06_cylinder_01_adapt_cylinder(s->arg + 478, s->res + 145, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_06_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_06.friction_adapt > CHAIN_06_HALF) {
-  s->arg[0] = (p->cylinder_06.friction_adapt > CHAIN_06_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
-  s->arg[1] = s->buffers.cylinder_06.s_friction;
-  s->arg[2] = p->cylinder_06.friction_rate_dt;
-  s->arg[3] = p->cylinder_06.friction_lower;
-  s->arg[4] = p->cylinder_06.friction_upper;
-  s->res[0] = s->buffers.cylinder_06.friction_next;
-  chain_06_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_06.friction_next[0] = (p->cylinder_06.friction_adapt > CHAIN_06_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction)[0];
-    s->buffers.cylinder_06.friction_next[1] = (p->cylinder_06.friction_adapt > CHAIN_06_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction)[1];
-    s->buffers.cylinder_06.friction_next[2] = (p->cylinder_06.friction_adapt > CHAIN_06_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction)[2];
-    s->buffers.cylinder_06.friction_next[3] = (p->cylinder_06.friction_adapt > CHAIN_06_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction)[3];
+  s->arg[483] = (p->cylinder_06.friction_adapt > CHAIN_06_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
+  chain_06_cylinder_01_adapt_friction(s->arg + 483, s->res + 146, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF) {
-  s->arg[0] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
-  s->arg[1] = s->buffers.cylinder_06.s_cylinder;
-  s->arg[2] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_06.cylinder_lower;
-  s->arg[4] = p->cylinder_06.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_06.cylinder_next;
-  chain_06_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_06.cylinder_next[0] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder)[0];
-    s->buffers.cylinder_06.cylinder_next[1] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder)[1];
-    s->buffers.cylinder_06.cylinder_next[2] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder)[2];
+  s->arg[488] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  chain_06_cylinder_01_adapt_cylinder(s->arg + 488, s->res + 147, s->iw, s->w, 0);
   }
 
-  if (s->buffers.cylinder_01.flags[0] > CHAIN_06_HALF) status |= CHAIN_06_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_01.flags[1] > CHAIN_06_HALF) status |= CHAIN_06_STATUS_END_STOP;
-  if (s->buffers.cylinder_01.flags[2] > CHAIN_06_HALF) status |= CHAIN_06_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_01.flags[3] > CHAIN_06_HALF) status |= CHAIN_06_STATUS_SATURATED;
-  if (s->buffers.cylinder_02.flags[0] > CHAIN_06_HALF) status |= CHAIN_06_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_02.flags[1] > CHAIN_06_HALF) status |= CHAIN_06_STATUS_END_STOP;
-  if (s->buffers.cylinder_02.flags[2] > CHAIN_06_HALF) status |= CHAIN_06_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_02.flags[3] > CHAIN_06_HALF) status |= CHAIN_06_STATUS_SATURATED;
-  if (s->buffers.cylinder_03.flags[0] > CHAIN_06_HALF) status |= CHAIN_06_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_03.flags[1] > CHAIN_06_HALF) status |= CHAIN_06_STATUS_END_STOP;
-  if (s->buffers.cylinder_03.flags[2] > CHAIN_06_HALF) status |= CHAIN_06_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_03.flags[3] > CHAIN_06_HALF) status |= CHAIN_06_STATUS_SATURATED;
-  if (s->buffers.cylinder_04.flags[0] > CHAIN_06_HALF) status |= CHAIN_06_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_04.flags[1] > CHAIN_06_HALF) status |= CHAIN_06_STATUS_END_STOP;
-  if (s->buffers.cylinder_04.flags[2] > CHAIN_06_HALF) status |= CHAIN_06_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_04.flags[3] > CHAIN_06_HALF) status |= CHAIN_06_STATUS_SATURATED;
-  if (s->buffers.cylinder_05.flags[0] > CHAIN_06_HALF) status |= CHAIN_06_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_05.flags[1] > CHAIN_06_HALF) status |= CHAIN_06_STATUS_END_STOP;
-  if (s->buffers.cylinder_05.flags[2] > CHAIN_06_HALF) status |= CHAIN_06_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_05.flags[3] > CHAIN_06_HALF) status |= CHAIN_06_STATUS_SATURATED;
-  if (s->buffers.cylinder_06.flags[0] > CHAIN_06_HALF) status |= CHAIN_06_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_06.flags[1] > CHAIN_06_HALF) status |= CHAIN_06_STATUS_END_STOP;
-  if (s->buffers.cylinder_06.flags[2] > CHAIN_06_HALF) status |= CHAIN_06_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_06.flags[3] > CHAIN_06_HALF) status |= CHAIN_06_STATUS_SATURATED;
+  status |= s->buffers.cylinder_01.flags[0] > CHAIN_06_HALF ? CHAIN_06_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_01.flags[1] > CHAIN_06_HALF ? CHAIN_06_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_01.flags[2] > CHAIN_06_HALF ? CHAIN_06_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_01.flags[3] > CHAIN_06_HALF ? CHAIN_06_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_02.flags[0] > CHAIN_06_HALF ? CHAIN_06_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_02.flags[1] > CHAIN_06_HALF ? CHAIN_06_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_02.flags[2] > CHAIN_06_HALF ? CHAIN_06_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_02.flags[3] > CHAIN_06_HALF ? CHAIN_06_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_03.flags[0] > CHAIN_06_HALF ? CHAIN_06_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_03.flags[1] > CHAIN_06_HALF ? CHAIN_06_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_03.flags[2] > CHAIN_06_HALF ? CHAIN_06_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_03.flags[3] > CHAIN_06_HALF ? CHAIN_06_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_04.flags[0] > CHAIN_06_HALF ? CHAIN_06_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_04.flags[1] > CHAIN_06_HALF ? CHAIN_06_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_04.flags[2] > CHAIN_06_HALF ? CHAIN_06_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_04.flags[3] > CHAIN_06_HALF ? CHAIN_06_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_05.flags[0] > CHAIN_06_HALF ? CHAIN_06_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_05.flags[1] > CHAIN_06_HALF ? CHAIN_06_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_05.flags[2] > CHAIN_06_HALF ? CHAIN_06_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_05.flags[3] > CHAIN_06_HALF ? CHAIN_06_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_06.flags[0] > CHAIN_06_HALF ? CHAIN_06_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_06.flags[1] > CHAIN_06_HALF ? CHAIN_06_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_06.flags[2] > CHAIN_06_HALF ? CHAIN_06_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_06.flags[3] > CHAIN_06_HALF ? CHAIN_06_STATUS_SATURATED : 0u;
+  {
+  /* The outputs first (safe_outputs overwrites them if a check fails); x - x is 0 for a
+   * finite x and NaN otherwise, so one sum tells whether every value read is finite. */
+  VDC_REAL probe = 0;
+  probe += s->buffers.link_01.tau_r - s->buffers.link_01.tau_r;
+  probe += s->buffers.link_02.tau_r - s->buffers.link_02.tau_r;
+  probe += s->buffers.link_03.tau_r - s->buffers.link_03.tau_r;
+  probe += s->buffers.link_04.tau_r - s->buffers.link_04.tau_r;
+  probe += s->buffers.link_05.tau_r - s->buffers.link_05.tau_r;
+  probe += s->buffers.link_06.tau_r - s->buffers.link_06.tau_r;
+  probe += s->buffers.cylinder_01.u - s->buffers.cylinder_01.u;
+  probe += s->buffers.cylinder_01.f_pr - s->buffers.cylinder_01.f_pr;
+  probe += s->buffers.cylinder_01.f_p - s->buffers.cylinder_01.f_p;
+  probe += s->buffers.cylinder_02.u - s->buffers.cylinder_02.u;
+  probe += s->buffers.cylinder_02.f_pr - s->buffers.cylinder_02.f_pr;
+  probe += s->buffers.cylinder_02.f_p - s->buffers.cylinder_02.f_p;
+  probe += s->buffers.cylinder_03.u - s->buffers.cylinder_03.u;
+  probe += s->buffers.cylinder_03.f_pr - s->buffers.cylinder_03.f_pr;
+  probe += s->buffers.cylinder_03.f_p - s->buffers.cylinder_03.f_p;
+  probe += s->buffers.cylinder_04.u - s->buffers.cylinder_04.u;
+  probe += s->buffers.cylinder_04.f_pr - s->buffers.cylinder_04.f_pr;
+  probe += s->buffers.cylinder_04.f_p - s->buffers.cylinder_04.f_p;
+  probe += s->buffers.cylinder_05.u - s->buffers.cylinder_05.u;
+  probe += s->buffers.cylinder_05.f_pr - s->buffers.cylinder_05.f_pr;
+  probe += s->buffers.cylinder_05.f_p - s->buffers.cylinder_05.f_p;
+  probe += s->buffers.cylinder_06.u - s->buffers.cylinder_06.u;
+  probe += s->buffers.cylinder_06.f_pr - s->buffers.cylinder_06.f_pr;
+  probe += s->buffers.cylinder_06.f_p - s->buffers.cylinder_06.f_p;
+  out->tau_r_joint_01 = s->buffers.link_01.tau_r;
+  if (p->link_01.theta_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_01_m = s->buffers.link_01.theta_next[0];
+    out->theta_hat_link_01_m_rx = s->buffers.link_01.theta_next[1];
+    out->theta_hat_link_01_m_ry = s->buffers.link_01.theta_next[2];
+    out->theta_hat_link_01_m_rz = s->buffers.link_01.theta_next[3];
+    out->theta_hat_link_01_m_rx2 = s->buffers.link_01.theta_next[4];
+    out->theta_hat_link_01_m_ry2 = s->buffers.link_01.theta_next[5];
+    out->theta_hat_link_01_m_rz2 = s->buffers.link_01.theta_next[6];
+    out->theta_hat_link_01_m_rxry_minus_Ixy = s->buffers.link_01.theta_next[7];
+    out->theta_hat_link_01_m_rxrz_minus_Ixz = s->buffers.link_01.theta_next[8];
+    out->theta_hat_link_01_m_ryrz_minus_Iyz = s->buffers.link_01.theta_next[9];
+    out->theta_hat_link_01_Ixx = s->buffers.link_01.theta_next[10];
+    out->theta_hat_link_01_Iyy = s->buffers.link_01.theta_next[11];
+    out->theta_hat_link_01_Izz = s->buffers.link_01.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_01_m = p->link_01.theta[0];
+    probe += out->theta_hat_link_01_m - out->theta_hat_link_01_m;
+    out->theta_hat_link_01_m_rx = p->link_01.theta[1];
+    probe += out->theta_hat_link_01_m_rx - out->theta_hat_link_01_m_rx;
+    out->theta_hat_link_01_m_ry = p->link_01.theta[2];
+    probe += out->theta_hat_link_01_m_ry - out->theta_hat_link_01_m_ry;
+    out->theta_hat_link_01_m_rz = p->link_01.theta[3];
+    probe += out->theta_hat_link_01_m_rz - out->theta_hat_link_01_m_rz;
+    out->theta_hat_link_01_m_rx2 = p->link_01.theta[4];
+    probe += out->theta_hat_link_01_m_rx2 - out->theta_hat_link_01_m_rx2;
+    out->theta_hat_link_01_m_ry2 = p->link_01.theta[5];
+    probe += out->theta_hat_link_01_m_ry2 - out->theta_hat_link_01_m_ry2;
+    out->theta_hat_link_01_m_rz2 = p->link_01.theta[6];
+    probe += out->theta_hat_link_01_m_rz2 - out->theta_hat_link_01_m_rz2;
+    out->theta_hat_link_01_m_rxry_minus_Ixy = p->link_01.theta[7];
+    probe += out->theta_hat_link_01_m_rxry_minus_Ixy - out->theta_hat_link_01_m_rxry_minus_Ixy;
+    out->theta_hat_link_01_m_rxrz_minus_Ixz = p->link_01.theta[8];
+    probe += out->theta_hat_link_01_m_rxrz_minus_Ixz - out->theta_hat_link_01_m_rxrz_minus_Ixz;
+    out->theta_hat_link_01_m_ryrz_minus_Iyz = p->link_01.theta[9];
+    probe += out->theta_hat_link_01_m_ryrz_minus_Iyz - out->theta_hat_link_01_m_ryrz_minus_Iyz;
+    out->theta_hat_link_01_Ixx = p->link_01.theta[10];
+    probe += out->theta_hat_link_01_Ixx - out->theta_hat_link_01_Ixx;
+    out->theta_hat_link_01_Iyy = p->link_01.theta[11];
+    probe += out->theta_hat_link_01_Iyy - out->theta_hat_link_01_Iyy;
+    out->theta_hat_link_01_Izz = p->link_01.theta[12];
+    probe += out->theta_hat_link_01_Izz - out->theta_hat_link_01_Izz;
+  }
+  out->tau_r_joint_02 = s->buffers.link_02.tau_r;
+  if (p->link_02.theta_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_02_m = s->buffers.link_02.theta_next[0];
+    out->theta_hat_link_02_m_rx = s->buffers.link_02.theta_next[1];
+    out->theta_hat_link_02_m_ry = s->buffers.link_02.theta_next[2];
+    out->theta_hat_link_02_m_rz = s->buffers.link_02.theta_next[3];
+    out->theta_hat_link_02_m_rx2 = s->buffers.link_02.theta_next[4];
+    out->theta_hat_link_02_m_ry2 = s->buffers.link_02.theta_next[5];
+    out->theta_hat_link_02_m_rz2 = s->buffers.link_02.theta_next[6];
+    out->theta_hat_link_02_m_rxry_minus_Ixy = s->buffers.link_02.theta_next[7];
+    out->theta_hat_link_02_m_rxrz_minus_Ixz = s->buffers.link_02.theta_next[8];
+    out->theta_hat_link_02_m_ryrz_minus_Iyz = s->buffers.link_02.theta_next[9];
+    out->theta_hat_link_02_Ixx = s->buffers.link_02.theta_next[10];
+    out->theta_hat_link_02_Iyy = s->buffers.link_02.theta_next[11];
+    out->theta_hat_link_02_Izz = s->buffers.link_02.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_02_m = p->link_02.theta[0];
+    probe += out->theta_hat_link_02_m - out->theta_hat_link_02_m;
+    out->theta_hat_link_02_m_rx = p->link_02.theta[1];
+    probe += out->theta_hat_link_02_m_rx - out->theta_hat_link_02_m_rx;
+    out->theta_hat_link_02_m_ry = p->link_02.theta[2];
+    probe += out->theta_hat_link_02_m_ry - out->theta_hat_link_02_m_ry;
+    out->theta_hat_link_02_m_rz = p->link_02.theta[3];
+    probe += out->theta_hat_link_02_m_rz - out->theta_hat_link_02_m_rz;
+    out->theta_hat_link_02_m_rx2 = p->link_02.theta[4];
+    probe += out->theta_hat_link_02_m_rx2 - out->theta_hat_link_02_m_rx2;
+    out->theta_hat_link_02_m_ry2 = p->link_02.theta[5];
+    probe += out->theta_hat_link_02_m_ry2 - out->theta_hat_link_02_m_ry2;
+    out->theta_hat_link_02_m_rz2 = p->link_02.theta[6];
+    probe += out->theta_hat_link_02_m_rz2 - out->theta_hat_link_02_m_rz2;
+    out->theta_hat_link_02_m_rxry_minus_Ixy = p->link_02.theta[7];
+    probe += out->theta_hat_link_02_m_rxry_minus_Ixy - out->theta_hat_link_02_m_rxry_minus_Ixy;
+    out->theta_hat_link_02_m_rxrz_minus_Ixz = p->link_02.theta[8];
+    probe += out->theta_hat_link_02_m_rxrz_minus_Ixz - out->theta_hat_link_02_m_rxrz_minus_Ixz;
+    out->theta_hat_link_02_m_ryrz_minus_Iyz = p->link_02.theta[9];
+    probe += out->theta_hat_link_02_m_ryrz_minus_Iyz - out->theta_hat_link_02_m_ryrz_minus_Iyz;
+    out->theta_hat_link_02_Ixx = p->link_02.theta[10];
+    probe += out->theta_hat_link_02_Ixx - out->theta_hat_link_02_Ixx;
+    out->theta_hat_link_02_Iyy = p->link_02.theta[11];
+    probe += out->theta_hat_link_02_Iyy - out->theta_hat_link_02_Iyy;
+    out->theta_hat_link_02_Izz = p->link_02.theta[12];
+    probe += out->theta_hat_link_02_Izz - out->theta_hat_link_02_Izz;
+  }
+  out->tau_r_joint_03 = s->buffers.link_03.tau_r;
+  if (p->link_03.theta_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_03_m = s->buffers.link_03.theta_next[0];
+    out->theta_hat_link_03_m_rx = s->buffers.link_03.theta_next[1];
+    out->theta_hat_link_03_m_ry = s->buffers.link_03.theta_next[2];
+    out->theta_hat_link_03_m_rz = s->buffers.link_03.theta_next[3];
+    out->theta_hat_link_03_m_rx2 = s->buffers.link_03.theta_next[4];
+    out->theta_hat_link_03_m_ry2 = s->buffers.link_03.theta_next[5];
+    out->theta_hat_link_03_m_rz2 = s->buffers.link_03.theta_next[6];
+    out->theta_hat_link_03_m_rxry_minus_Ixy = s->buffers.link_03.theta_next[7];
+    out->theta_hat_link_03_m_rxrz_minus_Ixz = s->buffers.link_03.theta_next[8];
+    out->theta_hat_link_03_m_ryrz_minus_Iyz = s->buffers.link_03.theta_next[9];
+    out->theta_hat_link_03_Ixx = s->buffers.link_03.theta_next[10];
+    out->theta_hat_link_03_Iyy = s->buffers.link_03.theta_next[11];
+    out->theta_hat_link_03_Izz = s->buffers.link_03.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_03_m = p->link_03.theta[0];
+    probe += out->theta_hat_link_03_m - out->theta_hat_link_03_m;
+    out->theta_hat_link_03_m_rx = p->link_03.theta[1];
+    probe += out->theta_hat_link_03_m_rx - out->theta_hat_link_03_m_rx;
+    out->theta_hat_link_03_m_ry = p->link_03.theta[2];
+    probe += out->theta_hat_link_03_m_ry - out->theta_hat_link_03_m_ry;
+    out->theta_hat_link_03_m_rz = p->link_03.theta[3];
+    probe += out->theta_hat_link_03_m_rz - out->theta_hat_link_03_m_rz;
+    out->theta_hat_link_03_m_rx2 = p->link_03.theta[4];
+    probe += out->theta_hat_link_03_m_rx2 - out->theta_hat_link_03_m_rx2;
+    out->theta_hat_link_03_m_ry2 = p->link_03.theta[5];
+    probe += out->theta_hat_link_03_m_ry2 - out->theta_hat_link_03_m_ry2;
+    out->theta_hat_link_03_m_rz2 = p->link_03.theta[6];
+    probe += out->theta_hat_link_03_m_rz2 - out->theta_hat_link_03_m_rz2;
+    out->theta_hat_link_03_m_rxry_minus_Ixy = p->link_03.theta[7];
+    probe += out->theta_hat_link_03_m_rxry_minus_Ixy - out->theta_hat_link_03_m_rxry_minus_Ixy;
+    out->theta_hat_link_03_m_rxrz_minus_Ixz = p->link_03.theta[8];
+    probe += out->theta_hat_link_03_m_rxrz_minus_Ixz - out->theta_hat_link_03_m_rxrz_minus_Ixz;
+    out->theta_hat_link_03_m_ryrz_minus_Iyz = p->link_03.theta[9];
+    probe += out->theta_hat_link_03_m_ryrz_minus_Iyz - out->theta_hat_link_03_m_ryrz_minus_Iyz;
+    out->theta_hat_link_03_Ixx = p->link_03.theta[10];
+    probe += out->theta_hat_link_03_Ixx - out->theta_hat_link_03_Ixx;
+    out->theta_hat_link_03_Iyy = p->link_03.theta[11];
+    probe += out->theta_hat_link_03_Iyy - out->theta_hat_link_03_Iyy;
+    out->theta_hat_link_03_Izz = p->link_03.theta[12];
+    probe += out->theta_hat_link_03_Izz - out->theta_hat_link_03_Izz;
+  }
+  out->tau_r_joint_04 = s->buffers.link_04.tau_r;
+  if (p->link_04.theta_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_04_m = s->buffers.link_04.theta_next[0];
+    out->theta_hat_link_04_m_rx = s->buffers.link_04.theta_next[1];
+    out->theta_hat_link_04_m_ry = s->buffers.link_04.theta_next[2];
+    out->theta_hat_link_04_m_rz = s->buffers.link_04.theta_next[3];
+    out->theta_hat_link_04_m_rx2 = s->buffers.link_04.theta_next[4];
+    out->theta_hat_link_04_m_ry2 = s->buffers.link_04.theta_next[5];
+    out->theta_hat_link_04_m_rz2 = s->buffers.link_04.theta_next[6];
+    out->theta_hat_link_04_m_rxry_minus_Ixy = s->buffers.link_04.theta_next[7];
+    out->theta_hat_link_04_m_rxrz_minus_Ixz = s->buffers.link_04.theta_next[8];
+    out->theta_hat_link_04_m_ryrz_minus_Iyz = s->buffers.link_04.theta_next[9];
+    out->theta_hat_link_04_Ixx = s->buffers.link_04.theta_next[10];
+    out->theta_hat_link_04_Iyy = s->buffers.link_04.theta_next[11];
+    out->theta_hat_link_04_Izz = s->buffers.link_04.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_04_m = p->link_04.theta[0];
+    probe += out->theta_hat_link_04_m - out->theta_hat_link_04_m;
+    out->theta_hat_link_04_m_rx = p->link_04.theta[1];
+    probe += out->theta_hat_link_04_m_rx - out->theta_hat_link_04_m_rx;
+    out->theta_hat_link_04_m_ry = p->link_04.theta[2];
+    probe += out->theta_hat_link_04_m_ry - out->theta_hat_link_04_m_ry;
+    out->theta_hat_link_04_m_rz = p->link_04.theta[3];
+    probe += out->theta_hat_link_04_m_rz - out->theta_hat_link_04_m_rz;
+    out->theta_hat_link_04_m_rx2 = p->link_04.theta[4];
+    probe += out->theta_hat_link_04_m_rx2 - out->theta_hat_link_04_m_rx2;
+    out->theta_hat_link_04_m_ry2 = p->link_04.theta[5];
+    probe += out->theta_hat_link_04_m_ry2 - out->theta_hat_link_04_m_ry2;
+    out->theta_hat_link_04_m_rz2 = p->link_04.theta[6];
+    probe += out->theta_hat_link_04_m_rz2 - out->theta_hat_link_04_m_rz2;
+    out->theta_hat_link_04_m_rxry_minus_Ixy = p->link_04.theta[7];
+    probe += out->theta_hat_link_04_m_rxry_minus_Ixy - out->theta_hat_link_04_m_rxry_minus_Ixy;
+    out->theta_hat_link_04_m_rxrz_minus_Ixz = p->link_04.theta[8];
+    probe += out->theta_hat_link_04_m_rxrz_minus_Ixz - out->theta_hat_link_04_m_rxrz_minus_Ixz;
+    out->theta_hat_link_04_m_ryrz_minus_Iyz = p->link_04.theta[9];
+    probe += out->theta_hat_link_04_m_ryrz_minus_Iyz - out->theta_hat_link_04_m_ryrz_minus_Iyz;
+    out->theta_hat_link_04_Ixx = p->link_04.theta[10];
+    probe += out->theta_hat_link_04_Ixx - out->theta_hat_link_04_Ixx;
+    out->theta_hat_link_04_Iyy = p->link_04.theta[11];
+    probe += out->theta_hat_link_04_Iyy - out->theta_hat_link_04_Iyy;
+    out->theta_hat_link_04_Izz = p->link_04.theta[12];
+    probe += out->theta_hat_link_04_Izz - out->theta_hat_link_04_Izz;
+  }
+  out->tau_r_joint_05 = s->buffers.link_05.tau_r;
+  if (p->link_05.theta_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_05_m = s->buffers.link_05.theta_next[0];
+    out->theta_hat_link_05_m_rx = s->buffers.link_05.theta_next[1];
+    out->theta_hat_link_05_m_ry = s->buffers.link_05.theta_next[2];
+    out->theta_hat_link_05_m_rz = s->buffers.link_05.theta_next[3];
+    out->theta_hat_link_05_m_rx2 = s->buffers.link_05.theta_next[4];
+    out->theta_hat_link_05_m_ry2 = s->buffers.link_05.theta_next[5];
+    out->theta_hat_link_05_m_rz2 = s->buffers.link_05.theta_next[6];
+    out->theta_hat_link_05_m_rxry_minus_Ixy = s->buffers.link_05.theta_next[7];
+    out->theta_hat_link_05_m_rxrz_minus_Ixz = s->buffers.link_05.theta_next[8];
+    out->theta_hat_link_05_m_ryrz_minus_Iyz = s->buffers.link_05.theta_next[9];
+    out->theta_hat_link_05_Ixx = s->buffers.link_05.theta_next[10];
+    out->theta_hat_link_05_Iyy = s->buffers.link_05.theta_next[11];
+    out->theta_hat_link_05_Izz = s->buffers.link_05.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_05_m = p->link_05.theta[0];
+    probe += out->theta_hat_link_05_m - out->theta_hat_link_05_m;
+    out->theta_hat_link_05_m_rx = p->link_05.theta[1];
+    probe += out->theta_hat_link_05_m_rx - out->theta_hat_link_05_m_rx;
+    out->theta_hat_link_05_m_ry = p->link_05.theta[2];
+    probe += out->theta_hat_link_05_m_ry - out->theta_hat_link_05_m_ry;
+    out->theta_hat_link_05_m_rz = p->link_05.theta[3];
+    probe += out->theta_hat_link_05_m_rz - out->theta_hat_link_05_m_rz;
+    out->theta_hat_link_05_m_rx2 = p->link_05.theta[4];
+    probe += out->theta_hat_link_05_m_rx2 - out->theta_hat_link_05_m_rx2;
+    out->theta_hat_link_05_m_ry2 = p->link_05.theta[5];
+    probe += out->theta_hat_link_05_m_ry2 - out->theta_hat_link_05_m_ry2;
+    out->theta_hat_link_05_m_rz2 = p->link_05.theta[6];
+    probe += out->theta_hat_link_05_m_rz2 - out->theta_hat_link_05_m_rz2;
+    out->theta_hat_link_05_m_rxry_minus_Ixy = p->link_05.theta[7];
+    probe += out->theta_hat_link_05_m_rxry_minus_Ixy - out->theta_hat_link_05_m_rxry_minus_Ixy;
+    out->theta_hat_link_05_m_rxrz_minus_Ixz = p->link_05.theta[8];
+    probe += out->theta_hat_link_05_m_rxrz_minus_Ixz - out->theta_hat_link_05_m_rxrz_minus_Ixz;
+    out->theta_hat_link_05_m_ryrz_minus_Iyz = p->link_05.theta[9];
+    probe += out->theta_hat_link_05_m_ryrz_minus_Iyz - out->theta_hat_link_05_m_ryrz_minus_Iyz;
+    out->theta_hat_link_05_Ixx = p->link_05.theta[10];
+    probe += out->theta_hat_link_05_Ixx - out->theta_hat_link_05_Ixx;
+    out->theta_hat_link_05_Iyy = p->link_05.theta[11];
+    probe += out->theta_hat_link_05_Iyy - out->theta_hat_link_05_Iyy;
+    out->theta_hat_link_05_Izz = p->link_05.theta[12];
+    probe += out->theta_hat_link_05_Izz - out->theta_hat_link_05_Izz;
+  }
+  out->tau_r_joint_06 = s->buffers.link_06.tau_r;
+  if (p->link_06.theta_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_06_m = s->buffers.link_06.theta_next[0];
+    out->theta_hat_link_06_m_rx = s->buffers.link_06.theta_next[1];
+    out->theta_hat_link_06_m_ry = s->buffers.link_06.theta_next[2];
+    out->theta_hat_link_06_m_rz = s->buffers.link_06.theta_next[3];
+    out->theta_hat_link_06_m_rx2 = s->buffers.link_06.theta_next[4];
+    out->theta_hat_link_06_m_ry2 = s->buffers.link_06.theta_next[5];
+    out->theta_hat_link_06_m_rz2 = s->buffers.link_06.theta_next[6];
+    out->theta_hat_link_06_m_rxry_minus_Ixy = s->buffers.link_06.theta_next[7];
+    out->theta_hat_link_06_m_rxrz_minus_Ixz = s->buffers.link_06.theta_next[8];
+    out->theta_hat_link_06_m_ryrz_minus_Iyz = s->buffers.link_06.theta_next[9];
+    out->theta_hat_link_06_Ixx = s->buffers.link_06.theta_next[10];
+    out->theta_hat_link_06_Iyy = s->buffers.link_06.theta_next[11];
+    out->theta_hat_link_06_Izz = s->buffers.link_06.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_06_m = p->link_06.theta[0];
+    probe += out->theta_hat_link_06_m - out->theta_hat_link_06_m;
+    out->theta_hat_link_06_m_rx = p->link_06.theta[1];
+    probe += out->theta_hat_link_06_m_rx - out->theta_hat_link_06_m_rx;
+    out->theta_hat_link_06_m_ry = p->link_06.theta[2];
+    probe += out->theta_hat_link_06_m_ry - out->theta_hat_link_06_m_ry;
+    out->theta_hat_link_06_m_rz = p->link_06.theta[3];
+    probe += out->theta_hat_link_06_m_rz - out->theta_hat_link_06_m_rz;
+    out->theta_hat_link_06_m_rx2 = p->link_06.theta[4];
+    probe += out->theta_hat_link_06_m_rx2 - out->theta_hat_link_06_m_rx2;
+    out->theta_hat_link_06_m_ry2 = p->link_06.theta[5];
+    probe += out->theta_hat_link_06_m_ry2 - out->theta_hat_link_06_m_ry2;
+    out->theta_hat_link_06_m_rz2 = p->link_06.theta[6];
+    probe += out->theta_hat_link_06_m_rz2 - out->theta_hat_link_06_m_rz2;
+    out->theta_hat_link_06_m_rxry_minus_Ixy = p->link_06.theta[7];
+    probe += out->theta_hat_link_06_m_rxry_minus_Ixy - out->theta_hat_link_06_m_rxry_minus_Ixy;
+    out->theta_hat_link_06_m_rxrz_minus_Ixz = p->link_06.theta[8];
+    probe += out->theta_hat_link_06_m_rxrz_minus_Ixz - out->theta_hat_link_06_m_rxrz_minus_Ixz;
+    out->theta_hat_link_06_m_ryrz_minus_Iyz = p->link_06.theta[9];
+    probe += out->theta_hat_link_06_m_ryrz_minus_Iyz - out->theta_hat_link_06_m_ryrz_minus_Iyz;
+    out->theta_hat_link_06_Ixx = p->link_06.theta[10];
+    probe += out->theta_hat_link_06_Ixx - out->theta_hat_link_06_Ixx;
+    out->theta_hat_link_06_Iyy = p->link_06.theta[11];
+    probe += out->theta_hat_link_06_Iyy - out->theta_hat_link_06_Iyy;
+    out->theta_hat_link_06_Izz = p->link_06.theta[12];
+    probe += out->theta_hat_link_06_Izz - out->theta_hat_link_06_Izz;
+  }
+  out->u_cylinder_01 = s->buffers.cylinder_01.u;
+  out->f_pr_cylinder_01 = s->buffers.cylinder_01.f_pr;
+  out->f_p_cylinder_01 = s->buffers.cylinder_01.f_p;
+  if (p->cylinder_01.friction_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_01_coulomb_positive = s->buffers.cylinder_01.friction_next[0];
+    out->theta_hat_cylinder_01_coulomb_negative = s->buffers.cylinder_01.friction_next[1];
+    out->theta_hat_cylinder_01_viscous_positive = s->buffers.cylinder_01.friction_next[2];
+    out->theta_hat_cylinder_01_viscous_negative = s->buffers.cylinder_01.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_01_coulomb_positive = p->cylinder_01.friction[0];
+    probe += out->theta_hat_cylinder_01_coulomb_positive - out->theta_hat_cylinder_01_coulomb_positive;
+    out->theta_hat_cylinder_01_coulomb_negative = p->cylinder_01.friction[1];
+    probe += out->theta_hat_cylinder_01_coulomb_negative - out->theta_hat_cylinder_01_coulomb_negative;
+    out->theta_hat_cylinder_01_viscous_positive = p->cylinder_01.friction[2];
+    probe += out->theta_hat_cylinder_01_viscous_positive - out->theta_hat_cylinder_01_viscous_positive;
+    out->theta_hat_cylinder_01_viscous_negative = p->cylinder_01.friction[3];
+    probe += out->theta_hat_cylinder_01_viscous_negative - out->theta_hat_cylinder_01_viscous_negative;
+  }
+  if (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_01_inverse_bulk_modulus = s->buffers.cylinder_01.cylinder_next[0];
+    out->theta_hat_cylinder_01_area_a = s->buffers.cylinder_01.cylinder_next[1];
+    out->theta_hat_cylinder_01_area_b = s->buffers.cylinder_01.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_01_inverse_bulk_modulus = p->cylinder_01.cylinder[0];
+    probe += out->theta_hat_cylinder_01_inverse_bulk_modulus - out->theta_hat_cylinder_01_inverse_bulk_modulus;
+    out->theta_hat_cylinder_01_area_a = p->cylinder_01.cylinder[1];
+    probe += out->theta_hat_cylinder_01_area_a - out->theta_hat_cylinder_01_area_a;
+    out->theta_hat_cylinder_01_area_b = p->cylinder_01.cylinder[2];
+    probe += out->theta_hat_cylinder_01_area_b - out->theta_hat_cylinder_01_area_b;
+  }
+  out->u_cylinder_02 = s->buffers.cylinder_02.u;
+  out->f_pr_cylinder_02 = s->buffers.cylinder_02.f_pr;
+  out->f_p_cylinder_02 = s->buffers.cylinder_02.f_p;
+  if (p->cylinder_02.friction_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_02_coulomb_positive = s->buffers.cylinder_02.friction_next[0];
+    out->theta_hat_cylinder_02_coulomb_negative = s->buffers.cylinder_02.friction_next[1];
+    out->theta_hat_cylinder_02_viscous_positive = s->buffers.cylinder_02.friction_next[2];
+    out->theta_hat_cylinder_02_viscous_negative = s->buffers.cylinder_02.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_02_coulomb_positive = p->cylinder_02.friction[0];
+    probe += out->theta_hat_cylinder_02_coulomb_positive - out->theta_hat_cylinder_02_coulomb_positive;
+    out->theta_hat_cylinder_02_coulomb_negative = p->cylinder_02.friction[1];
+    probe += out->theta_hat_cylinder_02_coulomb_negative - out->theta_hat_cylinder_02_coulomb_negative;
+    out->theta_hat_cylinder_02_viscous_positive = p->cylinder_02.friction[2];
+    probe += out->theta_hat_cylinder_02_viscous_positive - out->theta_hat_cylinder_02_viscous_positive;
+    out->theta_hat_cylinder_02_viscous_negative = p->cylinder_02.friction[3];
+    probe += out->theta_hat_cylinder_02_viscous_negative - out->theta_hat_cylinder_02_viscous_negative;
+  }
+  if (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_02_inverse_bulk_modulus = s->buffers.cylinder_02.cylinder_next[0];
+    out->theta_hat_cylinder_02_area_a = s->buffers.cylinder_02.cylinder_next[1];
+    out->theta_hat_cylinder_02_area_b = s->buffers.cylinder_02.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_02_inverse_bulk_modulus = p->cylinder_02.cylinder[0];
+    probe += out->theta_hat_cylinder_02_inverse_bulk_modulus - out->theta_hat_cylinder_02_inverse_bulk_modulus;
+    out->theta_hat_cylinder_02_area_a = p->cylinder_02.cylinder[1];
+    probe += out->theta_hat_cylinder_02_area_a - out->theta_hat_cylinder_02_area_a;
+    out->theta_hat_cylinder_02_area_b = p->cylinder_02.cylinder[2];
+    probe += out->theta_hat_cylinder_02_area_b - out->theta_hat_cylinder_02_area_b;
+  }
+  out->u_cylinder_03 = s->buffers.cylinder_03.u;
+  out->f_pr_cylinder_03 = s->buffers.cylinder_03.f_pr;
+  out->f_p_cylinder_03 = s->buffers.cylinder_03.f_p;
+  if (p->cylinder_03.friction_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_03_coulomb_positive = s->buffers.cylinder_03.friction_next[0];
+    out->theta_hat_cylinder_03_coulomb_negative = s->buffers.cylinder_03.friction_next[1];
+    out->theta_hat_cylinder_03_viscous_positive = s->buffers.cylinder_03.friction_next[2];
+    out->theta_hat_cylinder_03_viscous_negative = s->buffers.cylinder_03.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_03_coulomb_positive = p->cylinder_03.friction[0];
+    probe += out->theta_hat_cylinder_03_coulomb_positive - out->theta_hat_cylinder_03_coulomb_positive;
+    out->theta_hat_cylinder_03_coulomb_negative = p->cylinder_03.friction[1];
+    probe += out->theta_hat_cylinder_03_coulomb_negative - out->theta_hat_cylinder_03_coulomb_negative;
+    out->theta_hat_cylinder_03_viscous_positive = p->cylinder_03.friction[2];
+    probe += out->theta_hat_cylinder_03_viscous_positive - out->theta_hat_cylinder_03_viscous_positive;
+    out->theta_hat_cylinder_03_viscous_negative = p->cylinder_03.friction[3];
+    probe += out->theta_hat_cylinder_03_viscous_negative - out->theta_hat_cylinder_03_viscous_negative;
+  }
+  if (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_03_inverse_bulk_modulus = s->buffers.cylinder_03.cylinder_next[0];
+    out->theta_hat_cylinder_03_area_a = s->buffers.cylinder_03.cylinder_next[1];
+    out->theta_hat_cylinder_03_area_b = s->buffers.cylinder_03.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_03_inverse_bulk_modulus = p->cylinder_03.cylinder[0];
+    probe += out->theta_hat_cylinder_03_inverse_bulk_modulus - out->theta_hat_cylinder_03_inverse_bulk_modulus;
+    out->theta_hat_cylinder_03_area_a = p->cylinder_03.cylinder[1];
+    probe += out->theta_hat_cylinder_03_area_a - out->theta_hat_cylinder_03_area_a;
+    out->theta_hat_cylinder_03_area_b = p->cylinder_03.cylinder[2];
+    probe += out->theta_hat_cylinder_03_area_b - out->theta_hat_cylinder_03_area_b;
+  }
+  out->u_cylinder_04 = s->buffers.cylinder_04.u;
+  out->f_pr_cylinder_04 = s->buffers.cylinder_04.f_pr;
+  out->f_p_cylinder_04 = s->buffers.cylinder_04.f_p;
+  if (p->cylinder_04.friction_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_04_coulomb_positive = s->buffers.cylinder_04.friction_next[0];
+    out->theta_hat_cylinder_04_coulomb_negative = s->buffers.cylinder_04.friction_next[1];
+    out->theta_hat_cylinder_04_viscous_positive = s->buffers.cylinder_04.friction_next[2];
+    out->theta_hat_cylinder_04_viscous_negative = s->buffers.cylinder_04.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_04_coulomb_positive = p->cylinder_04.friction[0];
+    probe += out->theta_hat_cylinder_04_coulomb_positive - out->theta_hat_cylinder_04_coulomb_positive;
+    out->theta_hat_cylinder_04_coulomb_negative = p->cylinder_04.friction[1];
+    probe += out->theta_hat_cylinder_04_coulomb_negative - out->theta_hat_cylinder_04_coulomb_negative;
+    out->theta_hat_cylinder_04_viscous_positive = p->cylinder_04.friction[2];
+    probe += out->theta_hat_cylinder_04_viscous_positive - out->theta_hat_cylinder_04_viscous_positive;
+    out->theta_hat_cylinder_04_viscous_negative = p->cylinder_04.friction[3];
+    probe += out->theta_hat_cylinder_04_viscous_negative - out->theta_hat_cylinder_04_viscous_negative;
+  }
+  if (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_04_inverse_bulk_modulus = s->buffers.cylinder_04.cylinder_next[0];
+    out->theta_hat_cylinder_04_area_a = s->buffers.cylinder_04.cylinder_next[1];
+    out->theta_hat_cylinder_04_area_b = s->buffers.cylinder_04.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_04_inverse_bulk_modulus = p->cylinder_04.cylinder[0];
+    probe += out->theta_hat_cylinder_04_inverse_bulk_modulus - out->theta_hat_cylinder_04_inverse_bulk_modulus;
+    out->theta_hat_cylinder_04_area_a = p->cylinder_04.cylinder[1];
+    probe += out->theta_hat_cylinder_04_area_a - out->theta_hat_cylinder_04_area_a;
+    out->theta_hat_cylinder_04_area_b = p->cylinder_04.cylinder[2];
+    probe += out->theta_hat_cylinder_04_area_b - out->theta_hat_cylinder_04_area_b;
+  }
+  out->u_cylinder_05 = s->buffers.cylinder_05.u;
+  out->f_pr_cylinder_05 = s->buffers.cylinder_05.f_pr;
+  out->f_p_cylinder_05 = s->buffers.cylinder_05.f_p;
+  if (p->cylinder_05.friction_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_05_coulomb_positive = s->buffers.cylinder_05.friction_next[0];
+    out->theta_hat_cylinder_05_coulomb_negative = s->buffers.cylinder_05.friction_next[1];
+    out->theta_hat_cylinder_05_viscous_positive = s->buffers.cylinder_05.friction_next[2];
+    out->theta_hat_cylinder_05_viscous_negative = s->buffers.cylinder_05.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_05_coulomb_positive = p->cylinder_05.friction[0];
+    probe += out->theta_hat_cylinder_05_coulomb_positive - out->theta_hat_cylinder_05_coulomb_positive;
+    out->theta_hat_cylinder_05_coulomb_negative = p->cylinder_05.friction[1];
+    probe += out->theta_hat_cylinder_05_coulomb_negative - out->theta_hat_cylinder_05_coulomb_negative;
+    out->theta_hat_cylinder_05_viscous_positive = p->cylinder_05.friction[2];
+    probe += out->theta_hat_cylinder_05_viscous_positive - out->theta_hat_cylinder_05_viscous_positive;
+    out->theta_hat_cylinder_05_viscous_negative = p->cylinder_05.friction[3];
+    probe += out->theta_hat_cylinder_05_viscous_negative - out->theta_hat_cylinder_05_viscous_negative;
+  }
+  if (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_05_inverse_bulk_modulus = s->buffers.cylinder_05.cylinder_next[0];
+    out->theta_hat_cylinder_05_area_a = s->buffers.cylinder_05.cylinder_next[1];
+    out->theta_hat_cylinder_05_area_b = s->buffers.cylinder_05.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_05_inverse_bulk_modulus = p->cylinder_05.cylinder[0];
+    probe += out->theta_hat_cylinder_05_inverse_bulk_modulus - out->theta_hat_cylinder_05_inverse_bulk_modulus;
+    out->theta_hat_cylinder_05_area_a = p->cylinder_05.cylinder[1];
+    probe += out->theta_hat_cylinder_05_area_a - out->theta_hat_cylinder_05_area_a;
+    out->theta_hat_cylinder_05_area_b = p->cylinder_05.cylinder[2];
+    probe += out->theta_hat_cylinder_05_area_b - out->theta_hat_cylinder_05_area_b;
+  }
+  out->u_cylinder_06 = s->buffers.cylinder_06.u;
+  out->f_pr_cylinder_06 = s->buffers.cylinder_06.f_pr;
+  out->f_p_cylinder_06 = s->buffers.cylinder_06.f_p;
+  if (p->cylinder_06.friction_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_06_coulomb_positive = s->buffers.cylinder_06.friction_next[0];
+    out->theta_hat_cylinder_06_coulomb_negative = s->buffers.cylinder_06.friction_next[1];
+    out->theta_hat_cylinder_06_viscous_positive = s->buffers.cylinder_06.friction_next[2];
+    out->theta_hat_cylinder_06_viscous_negative = s->buffers.cylinder_06.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_06_coulomb_positive = p->cylinder_06.friction[0];
+    probe += out->theta_hat_cylinder_06_coulomb_positive - out->theta_hat_cylinder_06_coulomb_positive;
+    out->theta_hat_cylinder_06_coulomb_negative = p->cylinder_06.friction[1];
+    probe += out->theta_hat_cylinder_06_coulomb_negative - out->theta_hat_cylinder_06_coulomb_negative;
+    out->theta_hat_cylinder_06_viscous_positive = p->cylinder_06.friction[2];
+    probe += out->theta_hat_cylinder_06_viscous_positive - out->theta_hat_cylinder_06_viscous_positive;
+    out->theta_hat_cylinder_06_viscous_negative = p->cylinder_06.friction[3];
+    probe += out->theta_hat_cylinder_06_viscous_negative - out->theta_hat_cylinder_06_viscous_negative;
+  }
+  if (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_06_inverse_bulk_modulus = s->buffers.cylinder_06.cylinder_next[0];
+    out->theta_hat_cylinder_06_area_a = s->buffers.cylinder_06.cylinder_next[1];
+    out->theta_hat_cylinder_06_area_b = s->buffers.cylinder_06.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_06_inverse_bulk_modulus = p->cylinder_06.cylinder[0];
+    probe += out->theta_hat_cylinder_06_inverse_bulk_modulus - out->theta_hat_cylinder_06_inverse_bulk_modulus;
+    out->theta_hat_cylinder_06_area_a = p->cylinder_06.cylinder[1];
+    probe += out->theta_hat_cylinder_06_area_a - out->theta_hat_cylinder_06_area_a;
+    out->theta_hat_cylinder_06_area_b = p->cylinder_06.cylinder[2];
+    probe += out->theta_hat_cylinder_06_area_b - out->theta_hat_cylinder_06_area_b;
+  }
   if (
-      !(p->link_01.theta_adapt > CHAIN_06_HALF ? all_within(s->buffers.link_01.theta_next, p->link_01.theta_lower, p->link_01.theta_upper, 13) : all_finite(s->buffers.link_01.theta_next, 13)) ||
-      !(p->link_02.theta_adapt > CHAIN_06_HALF ? all_within(s->buffers.link_02.theta_next, p->link_02.theta_lower, p->link_02.theta_upper, 13) : all_finite(s->buffers.link_02.theta_next, 13)) ||
-      !(p->link_03.theta_adapt > CHAIN_06_HALF ? all_within(s->buffers.link_03.theta_next, p->link_03.theta_lower, p->link_03.theta_upper, 13) : all_finite(s->buffers.link_03.theta_next, 13)) ||
-      !(p->link_04.theta_adapt > CHAIN_06_HALF ? all_within(s->buffers.link_04.theta_next, p->link_04.theta_lower, p->link_04.theta_upper, 13) : all_finite(s->buffers.link_04.theta_next, 13)) ||
-      !(p->link_05.theta_adapt > CHAIN_06_HALF ? all_within(s->buffers.link_05.theta_next, p->link_05.theta_lower, p->link_05.theta_upper, 13) : all_finite(s->buffers.link_05.theta_next, 13)) ||
-      !(p->link_06.theta_adapt > CHAIN_06_HALF ? all_within(s->buffers.link_06.theta_next, p->link_06.theta_lower, p->link_06.theta_upper, 13) : all_finite(s->buffers.link_06.theta_next, 13)) ||
-      !(p->cylinder_01.friction_adapt > CHAIN_06_HALF ? all_within(s->buffers.cylinder_01.friction_next, p->cylinder_01.friction_lower, p->cylinder_01.friction_upper, 4) : all_finite(s->buffers.cylinder_01.friction_next, 4)) ||
-      !(p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? all_within(s->buffers.cylinder_01.cylinder_next, p->cylinder_01.cylinder_lower, p->cylinder_01.cylinder_upper, 3) : all_finite(s->buffers.cylinder_01.cylinder_next, 3)) ||
+      !(probe == 0) ||
+      !(!(p->link_01.theta_adapt > CHAIN_06_HALF) || ((s->buffers.link_01.theta_next[0] >= p->link_01.theta_lower[0]) & (s->buffers.link_01.theta_next[0] <= p->link_01.theta_upper[0]) &
+        (s->buffers.link_01.theta_next[1] >= p->link_01.theta_lower[1]) & (s->buffers.link_01.theta_next[1] <= p->link_01.theta_upper[1]) &
+        (s->buffers.link_01.theta_next[2] >= p->link_01.theta_lower[2]) & (s->buffers.link_01.theta_next[2] <= p->link_01.theta_upper[2]) &
+        (s->buffers.link_01.theta_next[3] >= p->link_01.theta_lower[3]) & (s->buffers.link_01.theta_next[3] <= p->link_01.theta_upper[3]) &
+        (s->buffers.link_01.theta_next[4] >= p->link_01.theta_lower[4]) & (s->buffers.link_01.theta_next[4] <= p->link_01.theta_upper[4]) &
+        (s->buffers.link_01.theta_next[5] >= p->link_01.theta_lower[5]) & (s->buffers.link_01.theta_next[5] <= p->link_01.theta_upper[5]) &
+        (s->buffers.link_01.theta_next[6] >= p->link_01.theta_lower[6]) & (s->buffers.link_01.theta_next[6] <= p->link_01.theta_upper[6]) &
+        (s->buffers.link_01.theta_next[7] >= p->link_01.theta_lower[7]) & (s->buffers.link_01.theta_next[7] <= p->link_01.theta_upper[7]) &
+        (s->buffers.link_01.theta_next[8] >= p->link_01.theta_lower[8]) & (s->buffers.link_01.theta_next[8] <= p->link_01.theta_upper[8]) &
+        (s->buffers.link_01.theta_next[9] >= p->link_01.theta_lower[9]) & (s->buffers.link_01.theta_next[9] <= p->link_01.theta_upper[9]) &
+        (s->buffers.link_01.theta_next[10] >= p->link_01.theta_lower[10]) & (s->buffers.link_01.theta_next[10] <= p->link_01.theta_upper[10]) &
+        (s->buffers.link_01.theta_next[11] >= p->link_01.theta_lower[11]) & (s->buffers.link_01.theta_next[11] <= p->link_01.theta_upper[11]) &
+        (s->buffers.link_01.theta_next[12] >= p->link_01.theta_lower[12]) & (s->buffers.link_01.theta_next[12] <= p->link_01.theta_upper[12]))) ||
+      !(!(p->link_02.theta_adapt > CHAIN_06_HALF) || ((s->buffers.link_02.theta_next[0] >= p->link_02.theta_lower[0]) & (s->buffers.link_02.theta_next[0] <= p->link_02.theta_upper[0]) &
+        (s->buffers.link_02.theta_next[1] >= p->link_02.theta_lower[1]) & (s->buffers.link_02.theta_next[1] <= p->link_02.theta_upper[1]) &
+        (s->buffers.link_02.theta_next[2] >= p->link_02.theta_lower[2]) & (s->buffers.link_02.theta_next[2] <= p->link_02.theta_upper[2]) &
+        (s->buffers.link_02.theta_next[3] >= p->link_02.theta_lower[3]) & (s->buffers.link_02.theta_next[3] <= p->link_02.theta_upper[3]) &
+        (s->buffers.link_02.theta_next[4] >= p->link_02.theta_lower[4]) & (s->buffers.link_02.theta_next[4] <= p->link_02.theta_upper[4]) &
+        (s->buffers.link_02.theta_next[5] >= p->link_02.theta_lower[5]) & (s->buffers.link_02.theta_next[5] <= p->link_02.theta_upper[5]) &
+        (s->buffers.link_02.theta_next[6] >= p->link_02.theta_lower[6]) & (s->buffers.link_02.theta_next[6] <= p->link_02.theta_upper[6]) &
+        (s->buffers.link_02.theta_next[7] >= p->link_02.theta_lower[7]) & (s->buffers.link_02.theta_next[7] <= p->link_02.theta_upper[7]) &
+        (s->buffers.link_02.theta_next[8] >= p->link_02.theta_lower[8]) & (s->buffers.link_02.theta_next[8] <= p->link_02.theta_upper[8]) &
+        (s->buffers.link_02.theta_next[9] >= p->link_02.theta_lower[9]) & (s->buffers.link_02.theta_next[9] <= p->link_02.theta_upper[9]) &
+        (s->buffers.link_02.theta_next[10] >= p->link_02.theta_lower[10]) & (s->buffers.link_02.theta_next[10] <= p->link_02.theta_upper[10]) &
+        (s->buffers.link_02.theta_next[11] >= p->link_02.theta_lower[11]) & (s->buffers.link_02.theta_next[11] <= p->link_02.theta_upper[11]) &
+        (s->buffers.link_02.theta_next[12] >= p->link_02.theta_lower[12]) & (s->buffers.link_02.theta_next[12] <= p->link_02.theta_upper[12]))) ||
+      !(!(p->link_03.theta_adapt > CHAIN_06_HALF) || ((s->buffers.link_03.theta_next[0] >= p->link_03.theta_lower[0]) & (s->buffers.link_03.theta_next[0] <= p->link_03.theta_upper[0]) &
+        (s->buffers.link_03.theta_next[1] >= p->link_03.theta_lower[1]) & (s->buffers.link_03.theta_next[1] <= p->link_03.theta_upper[1]) &
+        (s->buffers.link_03.theta_next[2] >= p->link_03.theta_lower[2]) & (s->buffers.link_03.theta_next[2] <= p->link_03.theta_upper[2]) &
+        (s->buffers.link_03.theta_next[3] >= p->link_03.theta_lower[3]) & (s->buffers.link_03.theta_next[3] <= p->link_03.theta_upper[3]) &
+        (s->buffers.link_03.theta_next[4] >= p->link_03.theta_lower[4]) & (s->buffers.link_03.theta_next[4] <= p->link_03.theta_upper[4]) &
+        (s->buffers.link_03.theta_next[5] >= p->link_03.theta_lower[5]) & (s->buffers.link_03.theta_next[5] <= p->link_03.theta_upper[5]) &
+        (s->buffers.link_03.theta_next[6] >= p->link_03.theta_lower[6]) & (s->buffers.link_03.theta_next[6] <= p->link_03.theta_upper[6]) &
+        (s->buffers.link_03.theta_next[7] >= p->link_03.theta_lower[7]) & (s->buffers.link_03.theta_next[7] <= p->link_03.theta_upper[7]) &
+        (s->buffers.link_03.theta_next[8] >= p->link_03.theta_lower[8]) & (s->buffers.link_03.theta_next[8] <= p->link_03.theta_upper[8]) &
+        (s->buffers.link_03.theta_next[9] >= p->link_03.theta_lower[9]) & (s->buffers.link_03.theta_next[9] <= p->link_03.theta_upper[9]) &
+        (s->buffers.link_03.theta_next[10] >= p->link_03.theta_lower[10]) & (s->buffers.link_03.theta_next[10] <= p->link_03.theta_upper[10]) &
+        (s->buffers.link_03.theta_next[11] >= p->link_03.theta_lower[11]) & (s->buffers.link_03.theta_next[11] <= p->link_03.theta_upper[11]) &
+        (s->buffers.link_03.theta_next[12] >= p->link_03.theta_lower[12]) & (s->buffers.link_03.theta_next[12] <= p->link_03.theta_upper[12]))) ||
+      !(!(p->link_04.theta_adapt > CHAIN_06_HALF) || ((s->buffers.link_04.theta_next[0] >= p->link_04.theta_lower[0]) & (s->buffers.link_04.theta_next[0] <= p->link_04.theta_upper[0]) &
+        (s->buffers.link_04.theta_next[1] >= p->link_04.theta_lower[1]) & (s->buffers.link_04.theta_next[1] <= p->link_04.theta_upper[1]) &
+        (s->buffers.link_04.theta_next[2] >= p->link_04.theta_lower[2]) & (s->buffers.link_04.theta_next[2] <= p->link_04.theta_upper[2]) &
+        (s->buffers.link_04.theta_next[3] >= p->link_04.theta_lower[3]) & (s->buffers.link_04.theta_next[3] <= p->link_04.theta_upper[3]) &
+        (s->buffers.link_04.theta_next[4] >= p->link_04.theta_lower[4]) & (s->buffers.link_04.theta_next[4] <= p->link_04.theta_upper[4]) &
+        (s->buffers.link_04.theta_next[5] >= p->link_04.theta_lower[5]) & (s->buffers.link_04.theta_next[5] <= p->link_04.theta_upper[5]) &
+        (s->buffers.link_04.theta_next[6] >= p->link_04.theta_lower[6]) & (s->buffers.link_04.theta_next[6] <= p->link_04.theta_upper[6]) &
+        (s->buffers.link_04.theta_next[7] >= p->link_04.theta_lower[7]) & (s->buffers.link_04.theta_next[7] <= p->link_04.theta_upper[7]) &
+        (s->buffers.link_04.theta_next[8] >= p->link_04.theta_lower[8]) & (s->buffers.link_04.theta_next[8] <= p->link_04.theta_upper[8]) &
+        (s->buffers.link_04.theta_next[9] >= p->link_04.theta_lower[9]) & (s->buffers.link_04.theta_next[9] <= p->link_04.theta_upper[9]) &
+        (s->buffers.link_04.theta_next[10] >= p->link_04.theta_lower[10]) & (s->buffers.link_04.theta_next[10] <= p->link_04.theta_upper[10]) &
+        (s->buffers.link_04.theta_next[11] >= p->link_04.theta_lower[11]) & (s->buffers.link_04.theta_next[11] <= p->link_04.theta_upper[11]) &
+        (s->buffers.link_04.theta_next[12] >= p->link_04.theta_lower[12]) & (s->buffers.link_04.theta_next[12] <= p->link_04.theta_upper[12]))) ||
+      !(!(p->link_05.theta_adapt > CHAIN_06_HALF) || ((s->buffers.link_05.theta_next[0] >= p->link_05.theta_lower[0]) & (s->buffers.link_05.theta_next[0] <= p->link_05.theta_upper[0]) &
+        (s->buffers.link_05.theta_next[1] >= p->link_05.theta_lower[1]) & (s->buffers.link_05.theta_next[1] <= p->link_05.theta_upper[1]) &
+        (s->buffers.link_05.theta_next[2] >= p->link_05.theta_lower[2]) & (s->buffers.link_05.theta_next[2] <= p->link_05.theta_upper[2]) &
+        (s->buffers.link_05.theta_next[3] >= p->link_05.theta_lower[3]) & (s->buffers.link_05.theta_next[3] <= p->link_05.theta_upper[3]) &
+        (s->buffers.link_05.theta_next[4] >= p->link_05.theta_lower[4]) & (s->buffers.link_05.theta_next[4] <= p->link_05.theta_upper[4]) &
+        (s->buffers.link_05.theta_next[5] >= p->link_05.theta_lower[5]) & (s->buffers.link_05.theta_next[5] <= p->link_05.theta_upper[5]) &
+        (s->buffers.link_05.theta_next[6] >= p->link_05.theta_lower[6]) & (s->buffers.link_05.theta_next[6] <= p->link_05.theta_upper[6]) &
+        (s->buffers.link_05.theta_next[7] >= p->link_05.theta_lower[7]) & (s->buffers.link_05.theta_next[7] <= p->link_05.theta_upper[7]) &
+        (s->buffers.link_05.theta_next[8] >= p->link_05.theta_lower[8]) & (s->buffers.link_05.theta_next[8] <= p->link_05.theta_upper[8]) &
+        (s->buffers.link_05.theta_next[9] >= p->link_05.theta_lower[9]) & (s->buffers.link_05.theta_next[9] <= p->link_05.theta_upper[9]) &
+        (s->buffers.link_05.theta_next[10] >= p->link_05.theta_lower[10]) & (s->buffers.link_05.theta_next[10] <= p->link_05.theta_upper[10]) &
+        (s->buffers.link_05.theta_next[11] >= p->link_05.theta_lower[11]) & (s->buffers.link_05.theta_next[11] <= p->link_05.theta_upper[11]) &
+        (s->buffers.link_05.theta_next[12] >= p->link_05.theta_lower[12]) & (s->buffers.link_05.theta_next[12] <= p->link_05.theta_upper[12]))) ||
+      !(!(p->link_06.theta_adapt > CHAIN_06_HALF) || ((s->buffers.link_06.theta_next[0] >= p->link_06.theta_lower[0]) & (s->buffers.link_06.theta_next[0] <= p->link_06.theta_upper[0]) &
+        (s->buffers.link_06.theta_next[1] >= p->link_06.theta_lower[1]) & (s->buffers.link_06.theta_next[1] <= p->link_06.theta_upper[1]) &
+        (s->buffers.link_06.theta_next[2] >= p->link_06.theta_lower[2]) & (s->buffers.link_06.theta_next[2] <= p->link_06.theta_upper[2]) &
+        (s->buffers.link_06.theta_next[3] >= p->link_06.theta_lower[3]) & (s->buffers.link_06.theta_next[3] <= p->link_06.theta_upper[3]) &
+        (s->buffers.link_06.theta_next[4] >= p->link_06.theta_lower[4]) & (s->buffers.link_06.theta_next[4] <= p->link_06.theta_upper[4]) &
+        (s->buffers.link_06.theta_next[5] >= p->link_06.theta_lower[5]) & (s->buffers.link_06.theta_next[5] <= p->link_06.theta_upper[5]) &
+        (s->buffers.link_06.theta_next[6] >= p->link_06.theta_lower[6]) & (s->buffers.link_06.theta_next[6] <= p->link_06.theta_upper[6]) &
+        (s->buffers.link_06.theta_next[7] >= p->link_06.theta_lower[7]) & (s->buffers.link_06.theta_next[7] <= p->link_06.theta_upper[7]) &
+        (s->buffers.link_06.theta_next[8] >= p->link_06.theta_lower[8]) & (s->buffers.link_06.theta_next[8] <= p->link_06.theta_upper[8]) &
+        (s->buffers.link_06.theta_next[9] >= p->link_06.theta_lower[9]) & (s->buffers.link_06.theta_next[9] <= p->link_06.theta_upper[9]) &
+        (s->buffers.link_06.theta_next[10] >= p->link_06.theta_lower[10]) & (s->buffers.link_06.theta_next[10] <= p->link_06.theta_upper[10]) &
+        (s->buffers.link_06.theta_next[11] >= p->link_06.theta_lower[11]) & (s->buffers.link_06.theta_next[11] <= p->link_06.theta_upper[11]) &
+        (s->buffers.link_06.theta_next[12] >= p->link_06.theta_lower[12]) & (s->buffers.link_06.theta_next[12] <= p->link_06.theta_upper[12]))) ||
+      !(!(p->cylinder_01.friction_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_01.friction_next[0] >= p->cylinder_01.friction_lower[0]) & (s->buffers.cylinder_01.friction_next[0] <= p->cylinder_01.friction_upper[0]) &
+        (s->buffers.cylinder_01.friction_next[1] >= p->cylinder_01.friction_lower[1]) & (s->buffers.cylinder_01.friction_next[1] <= p->cylinder_01.friction_upper[1]) &
+        (s->buffers.cylinder_01.friction_next[2] >= p->cylinder_01.friction_lower[2]) & (s->buffers.cylinder_01.friction_next[2] <= p->cylinder_01.friction_upper[2]) &
+        (s->buffers.cylinder_01.friction_next[3] >= p->cylinder_01.friction_lower[3]) & (s->buffers.cylinder_01.friction_next[3] <= p->cylinder_01.friction_upper[3]))) ||
+      !(!(p->cylinder_01.cylinder_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_01.cylinder_next[0] >= p->cylinder_01.cylinder_lower[0]) & (s->buffers.cylinder_01.cylinder_next[0] <= p->cylinder_01.cylinder_upper[0]) &
+        (s->buffers.cylinder_01.cylinder_next[1] >= p->cylinder_01.cylinder_lower[1]) & (s->buffers.cylinder_01.cylinder_next[1] <= p->cylinder_01.cylinder_upper[1]) &
+        (s->buffers.cylinder_01.cylinder_next[2] >= p->cylinder_01.cylinder_lower[2]) & (s->buffers.cylinder_01.cylinder_next[2] <= p->cylinder_01.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_01.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_01.df_pr_next, 1) ||
-      !(p->cylinder_02.friction_adapt > CHAIN_06_HALF ? all_within(s->buffers.cylinder_02.friction_next, p->cylinder_02.friction_lower, p->cylinder_02.friction_upper, 4) : all_finite(s->buffers.cylinder_02.friction_next, 4)) ||
-      !(p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? all_within(s->buffers.cylinder_02.cylinder_next, p->cylinder_02.cylinder_lower, p->cylinder_02.cylinder_upper, 3) : all_finite(s->buffers.cylinder_02.cylinder_next, 3)) ||
+      !(!(p->cylinder_02.friction_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_02.friction_next[0] >= p->cylinder_02.friction_lower[0]) & (s->buffers.cylinder_02.friction_next[0] <= p->cylinder_02.friction_upper[0]) &
+        (s->buffers.cylinder_02.friction_next[1] >= p->cylinder_02.friction_lower[1]) & (s->buffers.cylinder_02.friction_next[1] <= p->cylinder_02.friction_upper[1]) &
+        (s->buffers.cylinder_02.friction_next[2] >= p->cylinder_02.friction_lower[2]) & (s->buffers.cylinder_02.friction_next[2] <= p->cylinder_02.friction_upper[2]) &
+        (s->buffers.cylinder_02.friction_next[3] >= p->cylinder_02.friction_lower[3]) & (s->buffers.cylinder_02.friction_next[3] <= p->cylinder_02.friction_upper[3]))) ||
+      !(!(p->cylinder_02.cylinder_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_02.cylinder_next[0] >= p->cylinder_02.cylinder_lower[0]) & (s->buffers.cylinder_02.cylinder_next[0] <= p->cylinder_02.cylinder_upper[0]) &
+        (s->buffers.cylinder_02.cylinder_next[1] >= p->cylinder_02.cylinder_lower[1]) & (s->buffers.cylinder_02.cylinder_next[1] <= p->cylinder_02.cylinder_upper[1]) &
+        (s->buffers.cylinder_02.cylinder_next[2] >= p->cylinder_02.cylinder_lower[2]) & (s->buffers.cylinder_02.cylinder_next[2] <= p->cylinder_02.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_02.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_02.df_pr_next, 1) ||
-      !(p->cylinder_03.friction_adapt > CHAIN_06_HALF ? all_within(s->buffers.cylinder_03.friction_next, p->cylinder_03.friction_lower, p->cylinder_03.friction_upper, 4) : all_finite(s->buffers.cylinder_03.friction_next, 4)) ||
-      !(p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? all_within(s->buffers.cylinder_03.cylinder_next, p->cylinder_03.cylinder_lower, p->cylinder_03.cylinder_upper, 3) : all_finite(s->buffers.cylinder_03.cylinder_next, 3)) ||
+      !(!(p->cylinder_03.friction_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_03.friction_next[0] >= p->cylinder_03.friction_lower[0]) & (s->buffers.cylinder_03.friction_next[0] <= p->cylinder_03.friction_upper[0]) &
+        (s->buffers.cylinder_03.friction_next[1] >= p->cylinder_03.friction_lower[1]) & (s->buffers.cylinder_03.friction_next[1] <= p->cylinder_03.friction_upper[1]) &
+        (s->buffers.cylinder_03.friction_next[2] >= p->cylinder_03.friction_lower[2]) & (s->buffers.cylinder_03.friction_next[2] <= p->cylinder_03.friction_upper[2]) &
+        (s->buffers.cylinder_03.friction_next[3] >= p->cylinder_03.friction_lower[3]) & (s->buffers.cylinder_03.friction_next[3] <= p->cylinder_03.friction_upper[3]))) ||
+      !(!(p->cylinder_03.cylinder_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_03.cylinder_next[0] >= p->cylinder_03.cylinder_lower[0]) & (s->buffers.cylinder_03.cylinder_next[0] <= p->cylinder_03.cylinder_upper[0]) &
+        (s->buffers.cylinder_03.cylinder_next[1] >= p->cylinder_03.cylinder_lower[1]) & (s->buffers.cylinder_03.cylinder_next[1] <= p->cylinder_03.cylinder_upper[1]) &
+        (s->buffers.cylinder_03.cylinder_next[2] >= p->cylinder_03.cylinder_lower[2]) & (s->buffers.cylinder_03.cylinder_next[2] <= p->cylinder_03.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_03.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_03.df_pr_next, 1) ||
-      !(p->cylinder_04.friction_adapt > CHAIN_06_HALF ? all_within(s->buffers.cylinder_04.friction_next, p->cylinder_04.friction_lower, p->cylinder_04.friction_upper, 4) : all_finite(s->buffers.cylinder_04.friction_next, 4)) ||
-      !(p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? all_within(s->buffers.cylinder_04.cylinder_next, p->cylinder_04.cylinder_lower, p->cylinder_04.cylinder_upper, 3) : all_finite(s->buffers.cylinder_04.cylinder_next, 3)) ||
+      !(!(p->cylinder_04.friction_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_04.friction_next[0] >= p->cylinder_04.friction_lower[0]) & (s->buffers.cylinder_04.friction_next[0] <= p->cylinder_04.friction_upper[0]) &
+        (s->buffers.cylinder_04.friction_next[1] >= p->cylinder_04.friction_lower[1]) & (s->buffers.cylinder_04.friction_next[1] <= p->cylinder_04.friction_upper[1]) &
+        (s->buffers.cylinder_04.friction_next[2] >= p->cylinder_04.friction_lower[2]) & (s->buffers.cylinder_04.friction_next[2] <= p->cylinder_04.friction_upper[2]) &
+        (s->buffers.cylinder_04.friction_next[3] >= p->cylinder_04.friction_lower[3]) & (s->buffers.cylinder_04.friction_next[3] <= p->cylinder_04.friction_upper[3]))) ||
+      !(!(p->cylinder_04.cylinder_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_04.cylinder_next[0] >= p->cylinder_04.cylinder_lower[0]) & (s->buffers.cylinder_04.cylinder_next[0] <= p->cylinder_04.cylinder_upper[0]) &
+        (s->buffers.cylinder_04.cylinder_next[1] >= p->cylinder_04.cylinder_lower[1]) & (s->buffers.cylinder_04.cylinder_next[1] <= p->cylinder_04.cylinder_upper[1]) &
+        (s->buffers.cylinder_04.cylinder_next[2] >= p->cylinder_04.cylinder_lower[2]) & (s->buffers.cylinder_04.cylinder_next[2] <= p->cylinder_04.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_04.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_04.df_pr_next, 1) ||
-      !(p->cylinder_05.friction_adapt > CHAIN_06_HALF ? all_within(s->buffers.cylinder_05.friction_next, p->cylinder_05.friction_lower, p->cylinder_05.friction_upper, 4) : all_finite(s->buffers.cylinder_05.friction_next, 4)) ||
-      !(p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? all_within(s->buffers.cylinder_05.cylinder_next, p->cylinder_05.cylinder_lower, p->cylinder_05.cylinder_upper, 3) : all_finite(s->buffers.cylinder_05.cylinder_next, 3)) ||
+      !(!(p->cylinder_05.friction_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_05.friction_next[0] >= p->cylinder_05.friction_lower[0]) & (s->buffers.cylinder_05.friction_next[0] <= p->cylinder_05.friction_upper[0]) &
+        (s->buffers.cylinder_05.friction_next[1] >= p->cylinder_05.friction_lower[1]) & (s->buffers.cylinder_05.friction_next[1] <= p->cylinder_05.friction_upper[1]) &
+        (s->buffers.cylinder_05.friction_next[2] >= p->cylinder_05.friction_lower[2]) & (s->buffers.cylinder_05.friction_next[2] <= p->cylinder_05.friction_upper[2]) &
+        (s->buffers.cylinder_05.friction_next[3] >= p->cylinder_05.friction_lower[3]) & (s->buffers.cylinder_05.friction_next[3] <= p->cylinder_05.friction_upper[3]))) ||
+      !(!(p->cylinder_05.cylinder_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_05.cylinder_next[0] >= p->cylinder_05.cylinder_lower[0]) & (s->buffers.cylinder_05.cylinder_next[0] <= p->cylinder_05.cylinder_upper[0]) &
+        (s->buffers.cylinder_05.cylinder_next[1] >= p->cylinder_05.cylinder_lower[1]) & (s->buffers.cylinder_05.cylinder_next[1] <= p->cylinder_05.cylinder_upper[1]) &
+        (s->buffers.cylinder_05.cylinder_next[2] >= p->cylinder_05.cylinder_lower[2]) & (s->buffers.cylinder_05.cylinder_next[2] <= p->cylinder_05.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_05.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_05.df_pr_next, 1) ||
-      !(p->cylinder_06.friction_adapt > CHAIN_06_HALF ? all_within(s->buffers.cylinder_06.friction_next, p->cylinder_06.friction_lower, p->cylinder_06.friction_upper, 4) : all_finite(s->buffers.cylinder_06.friction_next, 4)) ||
-      !(p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? all_within(s->buffers.cylinder_06.cylinder_next, p->cylinder_06.cylinder_lower, p->cylinder_06.cylinder_upper, 3) : all_finite(s->buffers.cylinder_06.cylinder_next, 3)) ||
+      !(!(p->cylinder_06.friction_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_06.friction_next[0] >= p->cylinder_06.friction_lower[0]) & (s->buffers.cylinder_06.friction_next[0] <= p->cylinder_06.friction_upper[0]) &
+        (s->buffers.cylinder_06.friction_next[1] >= p->cylinder_06.friction_lower[1]) & (s->buffers.cylinder_06.friction_next[1] <= p->cylinder_06.friction_upper[1]) &
+        (s->buffers.cylinder_06.friction_next[2] >= p->cylinder_06.friction_lower[2]) & (s->buffers.cylinder_06.friction_next[2] <= p->cylinder_06.friction_upper[2]) &
+        (s->buffers.cylinder_06.friction_next[3] >= p->cylinder_06.friction_lower[3]) & (s->buffers.cylinder_06.friction_next[3] <= p->cylinder_06.friction_upper[3]))) ||
+      !(!(p->cylinder_06.cylinder_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_06.cylinder_next[0] >= p->cylinder_06.cylinder_lower[0]) & (s->buffers.cylinder_06.cylinder_next[0] <= p->cylinder_06.cylinder_upper[0]) &
+        (s->buffers.cylinder_06.cylinder_next[1] >= p->cylinder_06.cylinder_lower[1]) & (s->buffers.cylinder_06.cylinder_next[1] <= p->cylinder_06.cylinder_upper[1]) &
+        (s->buffers.cylinder_06.cylinder_next[2] >= p->cylinder_06.cylinder_lower[2]) & (s->buffers.cylinder_06.cylinder_next[2] <= p->cylinder_06.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_06.f_pr_next, 1) ||
-      !all_bounded(&s->buffers.cylinder_06.df_pr_next, 1) ||
-      !VDC_ISFINITE(s->buffers.link_01.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_02.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_03.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_04.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_05.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_06.tau_r) ||
-      !VDC_ISFINITE(s->buffers.cylinder_01.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_01.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_01.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_02.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_02.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_02.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_03.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_03.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_03.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_04.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_04.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_04.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_05.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_05.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_05.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_06.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_06.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_06.f_p)
+      !all_bounded(&s->buffers.cylinder_06.df_pr_next, 1)
   ) {
     int finite = 1;
-    finite = finite && all_finite(s->buffers.link_01.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_02.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_03.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_04.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_05.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_06.theta_next, 13);
-    finite = finite && all_finite(s->buffers.cylinder_01.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_01.cylinder_next, 3);
+    finite = finite && (p->link_01.theta_adapt > CHAIN_06_HALF ? all_finite(s->buffers.link_01.theta_next, 13) : all_finite(p->link_01.theta, 13));
+    finite = finite && (p->link_02.theta_adapt > CHAIN_06_HALF ? all_finite(s->buffers.link_02.theta_next, 13) : all_finite(p->link_02.theta, 13));
+    finite = finite && (p->link_03.theta_adapt > CHAIN_06_HALF ? all_finite(s->buffers.link_03.theta_next, 13) : all_finite(p->link_03.theta, 13));
+    finite = finite && (p->link_04.theta_adapt > CHAIN_06_HALF ? all_finite(s->buffers.link_04.theta_next, 13) : all_finite(p->link_04.theta, 13));
+    finite = finite && (p->link_05.theta_adapt > CHAIN_06_HALF ? all_finite(s->buffers.link_05.theta_next, 13) : all_finite(p->link_05.theta, 13));
+    finite = finite && (p->link_06.theta_adapt > CHAIN_06_HALF ? all_finite(s->buffers.link_06.theta_next, 13) : all_finite(p->link_06.theta, 13));
+    finite = finite && (p->cylinder_01.friction_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_01.friction_next, 4) : all_finite(p->cylinder_01.friction, 4));
+    finite = finite && (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_01.cylinder_next, 3) : all_finite(p->cylinder_01.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_02.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_02.cylinder_next, 3);
+    finite = finite && (p->cylinder_02.friction_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_02.friction_next, 4) : all_finite(p->cylinder_02.friction, 4));
+    finite = finite && (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_02.cylinder_next, 3) : all_finite(p->cylinder_02.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_03.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_03.cylinder_next, 3);
+    finite = finite && (p->cylinder_03.friction_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_03.friction_next, 4) : all_finite(p->cylinder_03.friction, 4));
+    finite = finite && (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_03.cylinder_next, 3) : all_finite(p->cylinder_03.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_04.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_04.cylinder_next, 3);
+    finite = finite && (p->cylinder_04.friction_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_04.friction_next, 4) : all_finite(p->cylinder_04.friction, 4));
+    finite = finite && (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_04.cylinder_next, 3) : all_finite(p->cylinder_04.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_05.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_05.cylinder_next, 3);
+    finite = finite && (p->cylinder_05.friction_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_05.friction_next, 4) : all_finite(p->cylinder_05.friction, 4));
+    finite = finite && (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_05.cylinder_next, 3) : all_finite(p->cylinder_05.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_06.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_06.cylinder_next, 3);
+    finite = finite && (p->cylinder_06.friction_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_06.friction_next, 4) : all_finite(p->cylinder_06.friction, 4));
+    finite = finite && (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_06.cylinder_next, 3) : all_finite(p->cylinder_06.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.df_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.link_01.tau_r);
@@ -2156,150 +2785,8 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
     safe_outputs(out, status | (finite ? CHAIN_06_STATUS_STATE_RANGE : CHAIN_06_STATUS_OUTPUT_NONFINITE));
     return out->status;
   }
-  out->tau_r_joint_01 = s->buffers.link_01.tau_r;
-  out->theta_hat_link_01_m = s->buffers.link_01.theta_next[0];
-  out->theta_hat_link_01_m_rx = s->buffers.link_01.theta_next[1];
-  out->theta_hat_link_01_m_ry = s->buffers.link_01.theta_next[2];
-  out->theta_hat_link_01_m_rz = s->buffers.link_01.theta_next[3];
-  out->theta_hat_link_01_m_rx2 = s->buffers.link_01.theta_next[4];
-  out->theta_hat_link_01_m_ry2 = s->buffers.link_01.theta_next[5];
-  out->theta_hat_link_01_m_rz2 = s->buffers.link_01.theta_next[6];
-  out->theta_hat_link_01_m_rxry_minus_Ixy = s->buffers.link_01.theta_next[7];
-  out->theta_hat_link_01_m_rxrz_minus_Ixz = s->buffers.link_01.theta_next[8];
-  out->theta_hat_link_01_m_ryrz_minus_Iyz = s->buffers.link_01.theta_next[9];
-  out->theta_hat_link_01_Ixx = s->buffers.link_01.theta_next[10];
-  out->theta_hat_link_01_Iyy = s->buffers.link_01.theta_next[11];
-  out->theta_hat_link_01_Izz = s->buffers.link_01.theta_next[12];
-  out->tau_r_joint_02 = s->buffers.link_02.tau_r;
-  out->theta_hat_link_02_m = s->buffers.link_02.theta_next[0];
-  out->theta_hat_link_02_m_rx = s->buffers.link_02.theta_next[1];
-  out->theta_hat_link_02_m_ry = s->buffers.link_02.theta_next[2];
-  out->theta_hat_link_02_m_rz = s->buffers.link_02.theta_next[3];
-  out->theta_hat_link_02_m_rx2 = s->buffers.link_02.theta_next[4];
-  out->theta_hat_link_02_m_ry2 = s->buffers.link_02.theta_next[5];
-  out->theta_hat_link_02_m_rz2 = s->buffers.link_02.theta_next[6];
-  out->theta_hat_link_02_m_rxry_minus_Ixy = s->buffers.link_02.theta_next[7];
-  out->theta_hat_link_02_m_rxrz_minus_Ixz = s->buffers.link_02.theta_next[8];
-  out->theta_hat_link_02_m_ryrz_minus_Iyz = s->buffers.link_02.theta_next[9];
-  out->theta_hat_link_02_Ixx = s->buffers.link_02.theta_next[10];
-  out->theta_hat_link_02_Iyy = s->buffers.link_02.theta_next[11];
-  out->theta_hat_link_02_Izz = s->buffers.link_02.theta_next[12];
-  out->tau_r_joint_03 = s->buffers.link_03.tau_r;
-  out->theta_hat_link_03_m = s->buffers.link_03.theta_next[0];
-  out->theta_hat_link_03_m_rx = s->buffers.link_03.theta_next[1];
-  out->theta_hat_link_03_m_ry = s->buffers.link_03.theta_next[2];
-  out->theta_hat_link_03_m_rz = s->buffers.link_03.theta_next[3];
-  out->theta_hat_link_03_m_rx2 = s->buffers.link_03.theta_next[4];
-  out->theta_hat_link_03_m_ry2 = s->buffers.link_03.theta_next[5];
-  out->theta_hat_link_03_m_rz2 = s->buffers.link_03.theta_next[6];
-  out->theta_hat_link_03_m_rxry_minus_Ixy = s->buffers.link_03.theta_next[7];
-  out->theta_hat_link_03_m_rxrz_minus_Ixz = s->buffers.link_03.theta_next[8];
-  out->theta_hat_link_03_m_ryrz_minus_Iyz = s->buffers.link_03.theta_next[9];
-  out->theta_hat_link_03_Ixx = s->buffers.link_03.theta_next[10];
-  out->theta_hat_link_03_Iyy = s->buffers.link_03.theta_next[11];
-  out->theta_hat_link_03_Izz = s->buffers.link_03.theta_next[12];
-  out->tau_r_joint_04 = s->buffers.link_04.tau_r;
-  out->theta_hat_link_04_m = s->buffers.link_04.theta_next[0];
-  out->theta_hat_link_04_m_rx = s->buffers.link_04.theta_next[1];
-  out->theta_hat_link_04_m_ry = s->buffers.link_04.theta_next[2];
-  out->theta_hat_link_04_m_rz = s->buffers.link_04.theta_next[3];
-  out->theta_hat_link_04_m_rx2 = s->buffers.link_04.theta_next[4];
-  out->theta_hat_link_04_m_ry2 = s->buffers.link_04.theta_next[5];
-  out->theta_hat_link_04_m_rz2 = s->buffers.link_04.theta_next[6];
-  out->theta_hat_link_04_m_rxry_minus_Ixy = s->buffers.link_04.theta_next[7];
-  out->theta_hat_link_04_m_rxrz_minus_Ixz = s->buffers.link_04.theta_next[8];
-  out->theta_hat_link_04_m_ryrz_minus_Iyz = s->buffers.link_04.theta_next[9];
-  out->theta_hat_link_04_Ixx = s->buffers.link_04.theta_next[10];
-  out->theta_hat_link_04_Iyy = s->buffers.link_04.theta_next[11];
-  out->theta_hat_link_04_Izz = s->buffers.link_04.theta_next[12];
-  out->tau_r_joint_05 = s->buffers.link_05.tau_r;
-  out->theta_hat_link_05_m = s->buffers.link_05.theta_next[0];
-  out->theta_hat_link_05_m_rx = s->buffers.link_05.theta_next[1];
-  out->theta_hat_link_05_m_ry = s->buffers.link_05.theta_next[2];
-  out->theta_hat_link_05_m_rz = s->buffers.link_05.theta_next[3];
-  out->theta_hat_link_05_m_rx2 = s->buffers.link_05.theta_next[4];
-  out->theta_hat_link_05_m_ry2 = s->buffers.link_05.theta_next[5];
-  out->theta_hat_link_05_m_rz2 = s->buffers.link_05.theta_next[6];
-  out->theta_hat_link_05_m_rxry_minus_Ixy = s->buffers.link_05.theta_next[7];
-  out->theta_hat_link_05_m_rxrz_minus_Ixz = s->buffers.link_05.theta_next[8];
-  out->theta_hat_link_05_m_ryrz_minus_Iyz = s->buffers.link_05.theta_next[9];
-  out->theta_hat_link_05_Ixx = s->buffers.link_05.theta_next[10];
-  out->theta_hat_link_05_Iyy = s->buffers.link_05.theta_next[11];
-  out->theta_hat_link_05_Izz = s->buffers.link_05.theta_next[12];
-  out->tau_r_joint_06 = s->buffers.link_06.tau_r;
-  out->theta_hat_link_06_m = s->buffers.link_06.theta_next[0];
-  out->theta_hat_link_06_m_rx = s->buffers.link_06.theta_next[1];
-  out->theta_hat_link_06_m_ry = s->buffers.link_06.theta_next[2];
-  out->theta_hat_link_06_m_rz = s->buffers.link_06.theta_next[3];
-  out->theta_hat_link_06_m_rx2 = s->buffers.link_06.theta_next[4];
-  out->theta_hat_link_06_m_ry2 = s->buffers.link_06.theta_next[5];
-  out->theta_hat_link_06_m_rz2 = s->buffers.link_06.theta_next[6];
-  out->theta_hat_link_06_m_rxry_minus_Ixy = s->buffers.link_06.theta_next[7];
-  out->theta_hat_link_06_m_rxrz_minus_Ixz = s->buffers.link_06.theta_next[8];
-  out->theta_hat_link_06_m_ryrz_minus_Iyz = s->buffers.link_06.theta_next[9];
-  out->theta_hat_link_06_Ixx = s->buffers.link_06.theta_next[10];
-  out->theta_hat_link_06_Iyy = s->buffers.link_06.theta_next[11];
-  out->theta_hat_link_06_Izz = s->buffers.link_06.theta_next[12];
-  out->u_cylinder_01 = s->buffers.cylinder_01.u;
-  out->f_pr_cylinder_01 = s->buffers.cylinder_01.f_pr;
-  out->f_p_cylinder_01 = s->buffers.cylinder_01.f_p;
-  out->theta_hat_cylinder_01_coulomb_positive = s->buffers.cylinder_01.friction_next[0];
-  out->theta_hat_cylinder_01_coulomb_negative = s->buffers.cylinder_01.friction_next[1];
-  out->theta_hat_cylinder_01_viscous_positive = s->buffers.cylinder_01.friction_next[2];
-  out->theta_hat_cylinder_01_viscous_negative = s->buffers.cylinder_01.friction_next[3];
-  out->theta_hat_cylinder_01_inverse_bulk_modulus = s->buffers.cylinder_01.cylinder_next[0];
-  out->theta_hat_cylinder_01_area_a = s->buffers.cylinder_01.cylinder_next[1];
-  out->theta_hat_cylinder_01_area_b = s->buffers.cylinder_01.cylinder_next[2];
-  out->u_cylinder_02 = s->buffers.cylinder_02.u;
-  out->f_pr_cylinder_02 = s->buffers.cylinder_02.f_pr;
-  out->f_p_cylinder_02 = s->buffers.cylinder_02.f_p;
-  out->theta_hat_cylinder_02_coulomb_positive = s->buffers.cylinder_02.friction_next[0];
-  out->theta_hat_cylinder_02_coulomb_negative = s->buffers.cylinder_02.friction_next[1];
-  out->theta_hat_cylinder_02_viscous_positive = s->buffers.cylinder_02.friction_next[2];
-  out->theta_hat_cylinder_02_viscous_negative = s->buffers.cylinder_02.friction_next[3];
-  out->theta_hat_cylinder_02_inverse_bulk_modulus = s->buffers.cylinder_02.cylinder_next[0];
-  out->theta_hat_cylinder_02_area_a = s->buffers.cylinder_02.cylinder_next[1];
-  out->theta_hat_cylinder_02_area_b = s->buffers.cylinder_02.cylinder_next[2];
-  out->u_cylinder_03 = s->buffers.cylinder_03.u;
-  out->f_pr_cylinder_03 = s->buffers.cylinder_03.f_pr;
-  out->f_p_cylinder_03 = s->buffers.cylinder_03.f_p;
-  out->theta_hat_cylinder_03_coulomb_positive = s->buffers.cylinder_03.friction_next[0];
-  out->theta_hat_cylinder_03_coulomb_negative = s->buffers.cylinder_03.friction_next[1];
-  out->theta_hat_cylinder_03_viscous_positive = s->buffers.cylinder_03.friction_next[2];
-  out->theta_hat_cylinder_03_viscous_negative = s->buffers.cylinder_03.friction_next[3];
-  out->theta_hat_cylinder_03_inverse_bulk_modulus = s->buffers.cylinder_03.cylinder_next[0];
-  out->theta_hat_cylinder_03_area_a = s->buffers.cylinder_03.cylinder_next[1];
-  out->theta_hat_cylinder_03_area_b = s->buffers.cylinder_03.cylinder_next[2];
-  out->u_cylinder_04 = s->buffers.cylinder_04.u;
-  out->f_pr_cylinder_04 = s->buffers.cylinder_04.f_pr;
-  out->f_p_cylinder_04 = s->buffers.cylinder_04.f_p;
-  out->theta_hat_cylinder_04_coulomb_positive = s->buffers.cylinder_04.friction_next[0];
-  out->theta_hat_cylinder_04_coulomb_negative = s->buffers.cylinder_04.friction_next[1];
-  out->theta_hat_cylinder_04_viscous_positive = s->buffers.cylinder_04.friction_next[2];
-  out->theta_hat_cylinder_04_viscous_negative = s->buffers.cylinder_04.friction_next[3];
-  out->theta_hat_cylinder_04_inverse_bulk_modulus = s->buffers.cylinder_04.cylinder_next[0];
-  out->theta_hat_cylinder_04_area_a = s->buffers.cylinder_04.cylinder_next[1];
-  out->theta_hat_cylinder_04_area_b = s->buffers.cylinder_04.cylinder_next[2];
-  out->u_cylinder_05 = s->buffers.cylinder_05.u;
-  out->f_pr_cylinder_05 = s->buffers.cylinder_05.f_pr;
-  out->f_p_cylinder_05 = s->buffers.cylinder_05.f_p;
-  out->theta_hat_cylinder_05_coulomb_positive = s->buffers.cylinder_05.friction_next[0];
-  out->theta_hat_cylinder_05_coulomb_negative = s->buffers.cylinder_05.friction_next[1];
-  out->theta_hat_cylinder_05_viscous_positive = s->buffers.cylinder_05.friction_next[2];
-  out->theta_hat_cylinder_05_viscous_negative = s->buffers.cylinder_05.friction_next[3];
-  out->theta_hat_cylinder_05_inverse_bulk_modulus = s->buffers.cylinder_05.cylinder_next[0];
-  out->theta_hat_cylinder_05_area_a = s->buffers.cylinder_05.cylinder_next[1];
-  out->theta_hat_cylinder_05_area_b = s->buffers.cylinder_05.cylinder_next[2];
-  out->u_cylinder_06 = s->buffers.cylinder_06.u;
-  out->f_pr_cylinder_06 = s->buffers.cylinder_06.f_pr;
-  out->f_p_cylinder_06 = s->buffers.cylinder_06.f_p;
-  out->theta_hat_cylinder_06_coulomb_positive = s->buffers.cylinder_06.friction_next[0];
-  out->theta_hat_cylinder_06_coulomb_negative = s->buffers.cylinder_06.friction_next[1];
-  out->theta_hat_cylinder_06_viscous_positive = s->buffers.cylinder_06.friction_next[2];
-  out->theta_hat_cylinder_06_viscous_negative = s->buffers.cylinder_06.friction_next[3];
-  out->theta_hat_cylinder_06_inverse_bulk_modulus = s->buffers.cylinder_06.cylinder_next[0];
-  out->theta_hat_cylinder_06_area_a = s->buffers.cylinder_06.cylinder_next[1];
-  out->theta_hat_cylinder_06_area_b = s->buffers.cylinder_06.cylinder_next[2];
+  }
+  if (p->link_01.theta_adapt > CHAIN_06_HALF) {
   s->link_01.theta_hat[0] = s->buffers.link_01.theta_next[0];
   s->link_01.theta_hat[1] = s->buffers.link_01.theta_next[1];
   s->link_01.theta_hat[2] = s->buffers.link_01.theta_next[2];
@@ -2313,6 +2800,8 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->link_01.theta_hat[10] = s->buffers.link_01.theta_next[10];
   s->link_01.theta_hat[11] = s->buffers.link_01.theta_next[11];
   s->link_01.theta_hat[12] = s->buffers.link_01.theta_next[12];
+  }
+  if (p->link_02.theta_adapt > CHAIN_06_HALF) {
   s->link_02.theta_hat[0] = s->buffers.link_02.theta_next[0];
   s->link_02.theta_hat[1] = s->buffers.link_02.theta_next[1];
   s->link_02.theta_hat[2] = s->buffers.link_02.theta_next[2];
@@ -2326,6 +2815,8 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->link_02.theta_hat[10] = s->buffers.link_02.theta_next[10];
   s->link_02.theta_hat[11] = s->buffers.link_02.theta_next[11];
   s->link_02.theta_hat[12] = s->buffers.link_02.theta_next[12];
+  }
+  if (p->link_03.theta_adapt > CHAIN_06_HALF) {
   s->link_03.theta_hat[0] = s->buffers.link_03.theta_next[0];
   s->link_03.theta_hat[1] = s->buffers.link_03.theta_next[1];
   s->link_03.theta_hat[2] = s->buffers.link_03.theta_next[2];
@@ -2339,6 +2830,8 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->link_03.theta_hat[10] = s->buffers.link_03.theta_next[10];
   s->link_03.theta_hat[11] = s->buffers.link_03.theta_next[11];
   s->link_03.theta_hat[12] = s->buffers.link_03.theta_next[12];
+  }
+  if (p->link_04.theta_adapt > CHAIN_06_HALF) {
   s->link_04.theta_hat[0] = s->buffers.link_04.theta_next[0];
   s->link_04.theta_hat[1] = s->buffers.link_04.theta_next[1];
   s->link_04.theta_hat[2] = s->buffers.link_04.theta_next[2];
@@ -2352,6 +2845,8 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->link_04.theta_hat[10] = s->buffers.link_04.theta_next[10];
   s->link_04.theta_hat[11] = s->buffers.link_04.theta_next[11];
   s->link_04.theta_hat[12] = s->buffers.link_04.theta_next[12];
+  }
+  if (p->link_05.theta_adapt > CHAIN_06_HALF) {
   s->link_05.theta_hat[0] = s->buffers.link_05.theta_next[0];
   s->link_05.theta_hat[1] = s->buffers.link_05.theta_next[1];
   s->link_05.theta_hat[2] = s->buffers.link_05.theta_next[2];
@@ -2365,6 +2860,8 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->link_05.theta_hat[10] = s->buffers.link_05.theta_next[10];
   s->link_05.theta_hat[11] = s->buffers.link_05.theta_next[11];
   s->link_05.theta_hat[12] = s->buffers.link_05.theta_next[12];
+  }
+  if (p->link_06.theta_adapt > CHAIN_06_HALF) {
   s->link_06.theta_hat[0] = s->buffers.link_06.theta_next[0];
   s->link_06.theta_hat[1] = s->buffers.link_06.theta_next[1];
   s->link_06.theta_hat[2] = s->buffers.link_06.theta_next[2];
@@ -2378,58 +2875,83 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->link_06.theta_hat[10] = s->buffers.link_06.theta_next[10];
   s->link_06.theta_hat[11] = s->buffers.link_06.theta_next[11];
   s->link_06.theta_hat[12] = s->buffers.link_06.theta_next[12];
+  }
+  if (p->cylinder_01.friction_adapt > CHAIN_06_HALF) {
   s->cylinder_01.friction_hat[0] = s->buffers.cylinder_01.friction_next[0];
   s->cylinder_01.friction_hat[1] = s->buffers.cylinder_01.friction_next[1];
   s->cylinder_01.friction_hat[2] = s->buffers.cylinder_01.friction_next[2];
   s->cylinder_01.friction_hat[3] = s->buffers.cylinder_01.friction_next[3];
+  }
+  if (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF) {
   s->cylinder_01.cylinder_hat[0] = s->buffers.cylinder_01.cylinder_next[0];
   s->cylinder_01.cylinder_hat[1] = s->buffers.cylinder_01.cylinder_next[1];
   s->cylinder_01.cylinder_hat[2] = s->buffers.cylinder_01.cylinder_next[2];
+  }
   s->cylinder_01.f_pr_previous = s->buffers.cylinder_01.f_pr_next;
   s->cylinder_01.df_pr_previous = s->buffers.cylinder_01.df_pr_next;
+  if (p->cylinder_02.friction_adapt > CHAIN_06_HALF) {
   s->cylinder_02.friction_hat[0] = s->buffers.cylinder_02.friction_next[0];
   s->cylinder_02.friction_hat[1] = s->buffers.cylinder_02.friction_next[1];
   s->cylinder_02.friction_hat[2] = s->buffers.cylinder_02.friction_next[2];
   s->cylinder_02.friction_hat[3] = s->buffers.cylinder_02.friction_next[3];
+  }
+  if (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF) {
   s->cylinder_02.cylinder_hat[0] = s->buffers.cylinder_02.cylinder_next[0];
   s->cylinder_02.cylinder_hat[1] = s->buffers.cylinder_02.cylinder_next[1];
   s->cylinder_02.cylinder_hat[2] = s->buffers.cylinder_02.cylinder_next[2];
+  }
   s->cylinder_02.f_pr_previous = s->buffers.cylinder_02.f_pr_next;
   s->cylinder_02.df_pr_previous = s->buffers.cylinder_02.df_pr_next;
+  if (p->cylinder_03.friction_adapt > CHAIN_06_HALF) {
   s->cylinder_03.friction_hat[0] = s->buffers.cylinder_03.friction_next[0];
   s->cylinder_03.friction_hat[1] = s->buffers.cylinder_03.friction_next[1];
   s->cylinder_03.friction_hat[2] = s->buffers.cylinder_03.friction_next[2];
   s->cylinder_03.friction_hat[3] = s->buffers.cylinder_03.friction_next[3];
+  }
+  if (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF) {
   s->cylinder_03.cylinder_hat[0] = s->buffers.cylinder_03.cylinder_next[0];
   s->cylinder_03.cylinder_hat[1] = s->buffers.cylinder_03.cylinder_next[1];
   s->cylinder_03.cylinder_hat[2] = s->buffers.cylinder_03.cylinder_next[2];
+  }
   s->cylinder_03.f_pr_previous = s->buffers.cylinder_03.f_pr_next;
   s->cylinder_03.df_pr_previous = s->buffers.cylinder_03.df_pr_next;
+  if (p->cylinder_04.friction_adapt > CHAIN_06_HALF) {
   s->cylinder_04.friction_hat[0] = s->buffers.cylinder_04.friction_next[0];
   s->cylinder_04.friction_hat[1] = s->buffers.cylinder_04.friction_next[1];
   s->cylinder_04.friction_hat[2] = s->buffers.cylinder_04.friction_next[2];
   s->cylinder_04.friction_hat[3] = s->buffers.cylinder_04.friction_next[3];
+  }
+  if (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF) {
   s->cylinder_04.cylinder_hat[0] = s->buffers.cylinder_04.cylinder_next[0];
   s->cylinder_04.cylinder_hat[1] = s->buffers.cylinder_04.cylinder_next[1];
   s->cylinder_04.cylinder_hat[2] = s->buffers.cylinder_04.cylinder_next[2];
+  }
   s->cylinder_04.f_pr_previous = s->buffers.cylinder_04.f_pr_next;
   s->cylinder_04.df_pr_previous = s->buffers.cylinder_04.df_pr_next;
+  if (p->cylinder_05.friction_adapt > CHAIN_06_HALF) {
   s->cylinder_05.friction_hat[0] = s->buffers.cylinder_05.friction_next[0];
   s->cylinder_05.friction_hat[1] = s->buffers.cylinder_05.friction_next[1];
   s->cylinder_05.friction_hat[2] = s->buffers.cylinder_05.friction_next[2];
   s->cylinder_05.friction_hat[3] = s->buffers.cylinder_05.friction_next[3];
+  }
+  if (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF) {
   s->cylinder_05.cylinder_hat[0] = s->buffers.cylinder_05.cylinder_next[0];
   s->cylinder_05.cylinder_hat[1] = s->buffers.cylinder_05.cylinder_next[1];
   s->cylinder_05.cylinder_hat[2] = s->buffers.cylinder_05.cylinder_next[2];
+  }
   s->cylinder_05.f_pr_previous = s->buffers.cylinder_05.f_pr_next;
   s->cylinder_05.df_pr_previous = s->buffers.cylinder_05.df_pr_next;
+  if (p->cylinder_06.friction_adapt > CHAIN_06_HALF) {
   s->cylinder_06.friction_hat[0] = s->buffers.cylinder_06.friction_next[0];
   s->cylinder_06.friction_hat[1] = s->buffers.cylinder_06.friction_next[1];
   s->cylinder_06.friction_hat[2] = s->buffers.cylinder_06.friction_next[2];
   s->cylinder_06.friction_hat[3] = s->buffers.cylinder_06.friction_next[3];
+  }
+  if (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF) {
   s->cylinder_06.cylinder_hat[0] = s->buffers.cylinder_06.cylinder_next[0];
   s->cylinder_06.cylinder_hat[1] = s->buffers.cylinder_06.cylinder_next[1];
   s->cylinder_06.cylinder_hat[2] = s->buffers.cylinder_06.cylinder_next[2];
+  }
   s->cylinder_06.f_pr_previous = s->buffers.cylinder_06.f_pr_next;
   s->cylinder_06.df_pr_previous = s->buffers.cylinder_06.df_pr_next;
   s->primed = 1;

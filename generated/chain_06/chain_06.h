@@ -827,6 +827,15 @@ typedef struct {
   chain_06_cylinder_06_buffers_t cylinder_06;
 } chain_06_buffers_t;
 
+/* The step's own bookkeeping (part of the state). */
+typedef struct {
+  const void *bound_state; /* the addresses the kernels' pointer tables (arg, res) were set up for */
+  const void *bound_params;
+  chain_06_sensors_t sensors; /* this step's inputs, as the kernels read them */
+  chain_06_references_t references;
+  unsigned char adapting[18]; /* per switched adaptation group: on at the last step */
+} chain_06_glue_t;
+
 /* Controller state of one instance: adapted parameters, filters, work buffers. Treat
  * it as opaque; it is sized statically from the kernels' work sizes. */
 typedef struct {
@@ -845,8 +854,9 @@ typedef struct {
   chain_06_cylinder_05_state_t cylinder_05;
   chain_06_cylinder_06_state_t cylinder_06;
   chain_06_buffers_t buffers;
-  const VDC_REAL *arg[41];
-  VDC_REAL *res[10];
+  chain_06_glue_t glue;
+  const VDC_REAL *arg[493]; /* every kernel call's argument pointers (bind_tables) */
+  VDC_REAL *res[148];
   int iw[1];
   VDC_REAL w[48];
 } chain_06_state_t;

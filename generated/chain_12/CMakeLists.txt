@@ -29,6 +29,7 @@ add_library(chain_12 STATIC
   chain_12_cylinder_10.c
   chain_12_cylinder_11.c
   chain_12_cylinder_12.c
+  chain_12_folded.c
   chain_12_link_01.c
   chain_12_link_02.c
   chain_12_link_03.c

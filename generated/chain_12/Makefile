@@ -5,7 +5,7 @@
 CC ?= cc
 VDC_REAL ?= double
 CFLAGS ?= -O2 -std=c99 -Wall -Wextra -Werror -pedantic
-SOURCES = chain_12.c chain_12_base.c chain_12_cylinder_01.c chain_12_cylinder_02.c chain_12_cylinder_03.c chain_12_cylinder_04.c chain_12_cylinder_05.c chain_12_cylinder_06.c chain_12_cylinder_07.c chain_12_cylinder_08.c chain_12_cylinder_09.c chain_12_cylinder_10.c chain_12_cylinder_11.c chain_12_cylinder_12.c chain_12_link_01.c chain_12_link_02.c chain_12_link_03.c chain_12_link_04.c chain_12_link_05.c chain_12_link_06.c chain_12_link_07.c chain_12_link_08.c chain_12_link_09.c chain_12_link_10.c chain_12_link_11.c chain_12_link_12.c chain_12_references.c
+SOURCES = chain_12.c chain_12_base.c chain_12_cylinder_01.c chain_12_cylinder_02.c chain_12_cylinder_03.c chain_12_cylinder_04.c chain_12_cylinder_05.c chain_12_cylinder_06.c chain_12_cylinder_07.c chain_12_cylinder_08.c chain_12_cylinder_09.c chain_12_cylinder_10.c chain_12_cylinder_11.c chain_12_cylinder_12.c chain_12_folded.c chain_12_link_01.c chain_12_link_02.c chain_12_link_03.c chain_12_link_04.c chain_12_link_05.c chain_12_link_06.c chain_12_link_07.c chain_12_link_08.c chain_12_link_09.c chain_12_link_10.c chain_12_link_11.c chain_12_link_12.c chain_12_references.c
 OBJECTS = $(SOURCES:.c=.o)
 
 all: libchain_12.a libchain_12.so

@@ -34,6 +34,7 @@
 #include "chain_12_cylinder_10.h"
 #include "chain_12_cylinder_11.h"
 #include "chain_12_cylinder_12.h"
+#include "chain_12_folded.h"
 
 #define CHAIN_12_STATE_MAGIC 1447314225u
 #define CHAIN_12_HALF ((VDC_REAL)0.5) /* threshold of 0/1 switches and flags */
@@ -1858,8 +1859,1344 @@ static void reset_state(const chain_12_params_t *p, chain_12_state_t *s) {
   copy_values(s->cylinder_12.cylinder_hat, p->cylinder_12.cylinder, 3);
   s->cylinder_12.f_pr_previous = 0;
   s->cylinder_12.df_pr_previous = 0;
+  s->glue.adapting[0] = 0;
+  s->glue.adapting[1] = 0;
+  s->glue.adapting[2] = 0;
+  s->glue.adapting[3] = 0;
+  s->glue.adapting[4] = 0;
+  s->glue.adapting[5] = 0;
+  s->glue.adapting[6] = 0;
+  s->glue.adapting[7] = 0;
+  s->glue.adapting[8] = 0;
+  s->glue.adapting[9] = 0;
+  s->glue.adapting[10] = 0;
+  s->glue.adapting[11] = 0;
+  s->glue.adapting[12] = 0;
+  s->glue.adapting[13] = 0;
+  s->glue.adapting[14] = 0;
+  s->glue.adapting[15] = 0;
+  s->glue.adapting[16] = 0;
+  s->glue.adapting[17] = 0;
+  s->glue.adapting[18] = 0;
+  s->glue.adapting[19] = 0;
+  s->glue.adapting[20] = 0;
+  s->glue.adapting[21] = 0;
+  s->glue.adapting[22] = 0;
+  s->glue.adapting[23] = 0;
+  s->glue.adapting[24] = 0;
+  s->glue.adapting[25] = 0;
+  s->glue.adapting[26] = 0;
+  s->glue.adapting[27] = 0;
+  s->glue.adapting[28] = 0;
+  s->glue.adapting[29] = 0;
+  s->glue.adapting[30] = 0;
+  s->glue.adapting[31] = 0;
+  s->glue.adapting[32] = 0;
+  s->glue.adapting[33] = 0;
+  s->glue.adapting[34] = 0;
+  s->glue.adapting[35] = 0;
   (void)p;
   s->primed = 0;
+}
+
+/* The kernels' argument and result pointers, one slice of s->arg and s->res per call:
+ * they point into the state (buffers, estimates, the step's copy of the inputs) and into
+ * the parameters, so they change only with the address of either. The step calls this
+ * when one has moved (init, a copied state, another params struct) and sets the few
+ * pointers a live switch selects (an estimate or its nominal value) itself. */
+static void bind_tables(chain_12_state_t *s, const chain_12_params_t *p) {
+  /* forward kernel of base_forward */
+  s->arg[0] = p->base.gravity;
+  s->res[0] = s->buffers.base.V;
+  s->res[1] = s->buffers.base.V_r;
+  s->res[2] = s->buffers.base.dV_r;
+  s->res[3] = s->buffers.base.g_up;
+  /* reference kernel of references_joint_01 */
+  s->arg[1] = &s->glue.sensors.q_joint_01;
+  s->arg[2] = &s->glue.sensors.dq_joint_01;
+  s->arg[3] = &s->glue.references.q_d_joint_01;
+  s->arg[4] = &s->glue.references.dq_d_joint_01;
+  s->arg[5] = &s->glue.references.ddq_d_joint_01;
+  s->arg[6] = &p->references.lambda_joint_01;
+  s->res[4] = &s->buffers.references.dq_r_joint_01;
+  s->res[5] = &s->buffers.references.ddq_r_joint_01;
+  /* reference kernel of references_joint_02, running references_joint_01's code (identical C) */
+  s->arg[7] = &s->glue.sensors.q_joint_02;
+  s->arg[8] = &s->glue.sensors.dq_joint_02;
+  s->arg[9] = &s->glue.references.q_d_joint_02;
+  s->arg[10] = &s->glue.references.dq_d_joint_02;
+  s->arg[11] = &s->glue.references.ddq_d_joint_02;
+  s->arg[12] = &p->references.lambda_joint_02;
+  s->res[6] = &s->buffers.references.dq_r_joint_02;
+  s->res[7] = &s->buffers.references.ddq_r_joint_02;
+  /* reference kernel of references_joint_03, running references_joint_01's code (identical C) */
+  s->arg[13] = &s->glue.sensors.q_joint_03;
+  s->arg[14] = &s->glue.sensors.dq_joint_03;
+  s->arg[15] = &s->glue.references.q_d_joint_03;
+  s->arg[16] = &s->glue.references.dq_d_joint_03;
+  s->arg[17] = &s->glue.references.ddq_d_joint_03;
+  s->arg[18] = &p->references.lambda_joint_03;
+  s->res[8] = &s->buffers.references.dq_r_joint_03;
+  s->res[9] = &s->buffers.references.ddq_r_joint_03;
+  /* reference kernel of references_joint_04, running references_joint_01's code (identical C) */
+  s->arg[19] = &s->glue.sensors.q_joint_04;
+  s->arg[20] = &s->glue.sensors.dq_joint_04;
+  s->arg[21] = &s->glue.references.q_d_joint_04;
+  s->arg[22] = &s->glue.references.dq_d_joint_04;
+  s->arg[23] = &s->glue.references.ddq_d_joint_04;
+  s->arg[24] = &p->references.lambda_joint_04;
+  s->res[10] = &s->buffers.references.dq_r_joint_04;
+  s->res[11] = &s->buffers.references.ddq_r_joint_04;
+  /* reference kernel of references_joint_05, running references_joint_01's code (identical C) */
+  s->arg[25] = &s->glue.sensors.q_joint_05;
+  s->arg[26] = &s->glue.sensors.dq_joint_05;
+  s->arg[27] = &s->glue.references.q_d_joint_05;
+  s->arg[28] = &s->glue.references.dq_d_joint_05;
+  s->arg[29] = &s->glue.references.ddq_d_joint_05;
+  s->arg[30] = &p->references.lambda_joint_05;
+  s->res[12] = &s->buffers.references.dq_r_joint_05;
+  s->res[13] = &s->buffers.references.ddq_r_joint_05;
+  /* reference kernel of references_joint_06, running references_joint_01's code (identical C) */
+  s->arg[31] = &s->glue.sensors.q_joint_06;
+  s->arg[32] = &s->glue.sensors.dq_joint_06;
+  s->arg[33] = &s->glue.references.q_d_joint_06;
+  s->arg[34] = &s->glue.references.dq_d_joint_06;
+  s->arg[35] = &s->glue.references.ddq_d_joint_06;
+  s->arg[36] = &p->references.lambda_joint_06;
+  s->res[14] = &s->buffers.references.dq_r_joint_06;
+  s->res[15] = &s->buffers.references.ddq_r_joint_06;
+  /* reference kernel of references_joint_07, running references_joint_01's code (identical C) */
+  s->arg[37] = &s->glue.sensors.q_joint_07;
+  s->arg[38] = &s->glue.sensors.dq_joint_07;
+  s->arg[39] = &s->glue.references.q_d_joint_07;
+  s->arg[40] = &s->glue.references.dq_d_joint_07;
+  s->arg[41] = &s->glue.references.ddq_d_joint_07;
+  s->arg[42] = &p->references.lambda_joint_07;
+  s->res[16] = &s->buffers.references.dq_r_joint_07;
+  s->res[17] = &s->buffers.references.ddq_r_joint_07;
+  /* reference kernel of references_joint_08, running references_joint_01's code (identical C) */
+  s->arg[43] = &s->glue.sensors.q_joint_08;
+  s->arg[44] = &s->glue.sensors.dq_joint_08;
+  s->arg[45] = &s->glue.references.q_d_joint_08;
+  s->arg[46] = &s->glue.references.dq_d_joint_08;
+  s->arg[47] = &s->glue.references.ddq_d_joint_08;
+  s->arg[48] = &p->references.lambda_joint_08;
+  s->res[18] = &s->buffers.references.dq_r_joint_08;
+  s->res[19] = &s->buffers.references.ddq_r_joint_08;
+  /* reference kernel of references_joint_09, running references_joint_01's code (identical C) */
+  s->arg[49] = &s->glue.sensors.q_joint_09;
+  s->arg[50] = &s->glue.sensors.dq_joint_09;
+  s->arg[51] = &s->glue.references.q_d_joint_09;
+  s->arg[52] = &s->glue.references.dq_d_joint_09;
+  s->arg[53] = &s->glue.references.ddq_d_joint_09;
+  s->arg[54] = &p->references.lambda_joint_09;
+  s->res[20] = &s->buffers.references.dq_r_joint_09;
+  s->res[21] = &s->buffers.references.ddq_r_joint_09;
+  /* reference kernel of references_joint_10, running references_joint_01's code (identical C) */
+  s->arg[55] = &s->glue.sensors.q_joint_10;
+  s->arg[56] = &s->glue.sensors.dq_joint_10;
+  s->arg[57] = &s->glue.references.q_d_joint_10;
+  s->arg[58] = &s->glue.references.dq_d_joint_10;
+  s->arg[59] = &s->glue.references.ddq_d_joint_10;
+  s->arg[60] = &p->references.lambda_joint_10;
+  s->res[22] = &s->buffers.references.dq_r_joint_10;
+  s->res[23] = &s->buffers.references.ddq_r_joint_10;
+  /* reference kernel of references_joint_11, running references_joint_01's code (identical C) */
+  s->arg[61] = &s->glue.sensors.q_joint_11;
+  s->arg[62] = &s->glue.sensors.dq_joint_11;
+  s->arg[63] = &s->glue.references.q_d_joint_11;
+  s->arg[64] = &s->glue.references.dq_d_joint_11;
+  s->arg[65] = &s->glue.references.ddq_d_joint_11;
+  s->arg[66] = &p->references.lambda_joint_11;
+  s->res[24] = &s->buffers.references.dq_r_joint_11;
+  s->res[25] = &s->buffers.references.ddq_r_joint_11;
+  /* reference kernel of references_joint_12, running references_joint_01's code (identical C) */
+  s->arg[67] = &s->glue.sensors.q_joint_12;
+  s->arg[68] = &s->glue.sensors.dq_joint_12;
+  s->arg[69] = &s->glue.references.q_d_joint_12;
+  s->arg[70] = &s->glue.references.dq_d_joint_12;
+  s->arg[71] = &s->glue.references.ddq_d_joint_12;
+  s->arg[72] = &p->references.lambda_joint_12;
+  s->res[26] = &s->buffers.references.dq_r_joint_12;
+  s->res[27] = &s->buffers.references.ddq_r_joint_12;
+  /* forward kernel of link_01_forward_folded */
+  s->arg[73] = s->buffers.base.V;
+  s->arg[74] = s->buffers.base.V_r;
+  s->arg[75] = s->buffers.base.dV_r;
+  s->arg[76] = s->buffers.base.g_up;
+  s->arg[77] = &s->glue.sensors.q_joint_01;
+  s->arg[78] = &s->glue.sensors.dq_joint_01;
+  s->arg[79] = &s->buffers.references.dq_r_joint_01;
+  s->arg[80] = &s->buffers.references.ddq_r_joint_01;
+  s->arg[81] = p->link_01.origin_rotation;
+  s->arg[82] = p->link_01.origin_translation;
+  s->arg[83] = p->link_01.velocity_gain;
+  s->res[28] = s->buffers.link_01.V;
+  s->res[29] = s->buffers.link_01.V_r;
+  s->res[30] = s->buffers.link_01.dV_r;
+  s->res[31] = s->buffers.link_01.g_up;
+  s->res[32] = s->buffers.link_01.F_star_r;
+  s->res[33] = s->buffers.link_01.joint_rotation;
+  /* forward kernel of link_02_forward, running link_01_forward's code (identical C) */
+  s->arg[85] = s->buffers.link_01.V;
+  s->arg[86] = s->buffers.link_01.V_r;
+  s->arg[87] = s->buffers.link_01.dV_r;
+  s->arg[88] = s->buffers.link_01.g_up;
+  s->arg[89] = &s->glue.sensors.q_joint_02;
+  s->arg[90] = &s->glue.sensors.dq_joint_02;
+  s->arg[91] = &s->buffers.references.dq_r_joint_02;
+  s->arg[92] = &s->buffers.references.ddq_r_joint_02;
+  s->arg[93] = p->link_02.origin_rotation;
+  s->arg[94] = p->link_02.origin_translation;
+  s->arg[95] = p->link_02.velocity_gain;
+  s->res[34] = s->buffers.link_02.V;
+  s->res[35] = s->buffers.link_02.V_r;
+  s->res[36] = s->buffers.link_02.dV_r;
+  s->res[37] = s->buffers.link_02.g_up;
+  s->res[38] = s->buffers.link_02.F_star_r;
+  s->res[39] = s->buffers.link_02.joint_rotation;
+  /* forward kernel of link_03_forward, running link_01_forward's code (identical C) */
+  s->arg[97] = s->buffers.link_02.V;
+  s->arg[98] = s->buffers.link_02.V_r;
+  s->arg[99] = s->buffers.link_02.dV_r;
+  s->arg[100] = s->buffers.link_02.g_up;
+  s->arg[101] = &s->glue.sensors.q_joint_03;
+  s->arg[102] = &s->glue.sensors.dq_joint_03;
+  s->arg[103] = &s->buffers.references.dq_r_joint_03;
+  s->arg[104] = &s->buffers.references.ddq_r_joint_03;
+  s->arg[105] = p->link_03.origin_rotation;
+  s->arg[106] = p->link_03.origin_translation;
+  s->arg[107] = p->link_03.velocity_gain;
+  s->res[40] = s->buffers.link_03.V;
+  s->res[41] = s->buffers.link_03.V_r;
+  s->res[42] = s->buffers.link_03.dV_r;
+  s->res[43] = s->buffers.link_03.g_up;
+  s->res[44] = s->buffers.link_03.F_star_r;
+  s->res[45] = s->buffers.link_03.joint_rotation;
+  /* forward kernel of link_04_forward, running link_01_forward's code (identical C) */
+  s->arg[109] = s->buffers.link_03.V;
+  s->arg[110] = s->buffers.link_03.V_r;
+  s->arg[111] = s->buffers.link_03.dV_r;
+  s->arg[112] = s->buffers.link_03.g_up;
+  s->arg[113] = &s->glue.sensors.q_joint_04;
+  s->arg[114] = &s->glue.sensors.dq_joint_04;
+  s->arg[115] = &s->buffers.references.dq_r_joint_04;
+  s->arg[116] = &s->buffers.references.ddq_r_joint_04;
+  s->arg[117] = p->link_04.origin_rotation;
+  s->arg[118] = p->link_04.origin_translation;
+  s->arg[119] = p->link_04.velocity_gain;
+  s->res[46] = s->buffers.link_04.V;
+  s->res[47] = s->buffers.link_04.V_r;
+  s->res[48] = s->buffers.link_04.dV_r;
+  s->res[49] = s->buffers.link_04.g_up;
+  s->res[50] = s->buffers.link_04.F_star_r;
+  s->res[51] = s->buffers.link_04.joint_rotation;
+  /* forward kernel of link_05_forward, running link_01_forward's code (identical C) */
+  s->arg[121] = s->buffers.link_04.V;
+  s->arg[122] = s->buffers.link_04.V_r;
+  s->arg[123] = s->buffers.link_04.dV_r;
+  s->arg[124] = s->buffers.link_04.g_up;
+  s->arg[125] = &s->glue.sensors.q_joint_05;
+  s->arg[126] = &s->glue.sensors.dq_joint_05;
+  s->arg[127] = &s->buffers.references.dq_r_joint_05;
+  s->arg[128] = &s->buffers.references.ddq_r_joint_05;
+  s->arg[129] = p->link_05.origin_rotation;
+  s->arg[130] = p->link_05.origin_translation;
+  s->arg[131] = p->link_05.velocity_gain;
+  s->res[52] = s->buffers.link_05.V;
+  s->res[53] = s->buffers.link_05.V_r;
+  s->res[54] = s->buffers.link_05.dV_r;
+  s->res[55] = s->buffers.link_05.g_up;
+  s->res[56] = s->buffers.link_05.F_star_r;
+  s->res[57] = s->buffers.link_05.joint_rotation;
+  /* forward kernel of link_06_forward, running link_01_forward's code (identical C) */
+  s->arg[133] = s->buffers.link_05.V;
+  s->arg[134] = s->buffers.link_05.V_r;
+  s->arg[135] = s->buffers.link_05.dV_r;
+  s->arg[136] = s->buffers.link_05.g_up;
+  s->arg[137] = &s->glue.sensors.q_joint_06;
+  s->arg[138] = &s->glue.sensors.dq_joint_06;
+  s->arg[139] = &s->buffers.references.dq_r_joint_06;
+  s->arg[140] = &s->buffers.references.ddq_r_joint_06;
+  s->arg[141] = p->link_06.origin_rotation;
+  s->arg[142] = p->link_06.origin_translation;
+  s->arg[143] = p->link_06.velocity_gain;
+  s->res[58] = s->buffers.link_06.V;
+  s->res[59] = s->buffers.link_06.V_r;
+  s->res[60] = s->buffers.link_06.dV_r;
+  s->res[61] = s->buffers.link_06.g_up;
+  s->res[62] = s->buffers.link_06.F_star_r;
+  s->res[63] = s->buffers.link_06.joint_rotation;
+  /* forward kernel of link_07_forward, running link_01_forward's code (identical C) */
+  s->arg[145] = s->buffers.link_06.V;
+  s->arg[146] = s->buffers.link_06.V_r;
+  s->arg[147] = s->buffers.link_06.dV_r;
+  s->arg[148] = s->buffers.link_06.g_up;
+  s->arg[149] = &s->glue.sensors.q_joint_07;
+  s->arg[150] = &s->glue.sensors.dq_joint_07;
+  s->arg[151] = &s->buffers.references.dq_r_joint_07;
+  s->arg[152] = &s->buffers.references.ddq_r_joint_07;
+  s->arg[153] = p->link_07.origin_rotation;
+  s->arg[154] = p->link_07.origin_translation;
+  s->arg[155] = p->link_07.velocity_gain;
+  s->res[64] = s->buffers.link_07.V;
+  s->res[65] = s->buffers.link_07.V_r;
+  s->res[66] = s->buffers.link_07.dV_r;
+  s->res[67] = s->buffers.link_07.g_up;
+  s->res[68] = s->buffers.link_07.F_star_r;
+  s->res[69] = s->buffers.link_07.joint_rotation;
+  /* forward kernel of link_08_forward, running link_01_forward's code (identical C) */
+  s->arg[157] = s->buffers.link_07.V;
+  s->arg[158] = s->buffers.link_07.V_r;
+  s->arg[159] = s->buffers.link_07.dV_r;
+  s->arg[160] = s->buffers.link_07.g_up;
+  s->arg[161] = &s->glue.sensors.q_joint_08;
+  s->arg[162] = &s->glue.sensors.dq_joint_08;
+  s->arg[163] = &s->buffers.references.dq_r_joint_08;
+  s->arg[164] = &s->buffers.references.ddq_r_joint_08;
+  s->arg[165] = p->link_08.origin_rotation;
+  s->arg[166] = p->link_08.origin_translation;
+  s->arg[167] = p->link_08.velocity_gain;
+  s->res[70] = s->buffers.link_08.V;
+  s->res[71] = s->buffers.link_08.V_r;
+  s->res[72] = s->buffers.link_08.dV_r;
+  s->res[73] = s->buffers.link_08.g_up;
+  s->res[74] = s->buffers.link_08.F_star_r;
+  s->res[75] = s->buffers.link_08.joint_rotation;
+  /* forward kernel of link_09_forward, running link_01_forward's code (identical C) */
+  s->arg[169] = s->buffers.link_08.V;
+  s->arg[170] = s->buffers.link_08.V_r;
+  s->arg[171] = s->buffers.link_08.dV_r;
+  s->arg[172] = s->buffers.link_08.g_up;
+  s->arg[173] = &s->glue.sensors.q_joint_09;
+  s->arg[174] = &s->glue.sensors.dq_joint_09;
+  s->arg[175] = &s->buffers.references.dq_r_joint_09;
+  s->arg[176] = &s->buffers.references.ddq_r_joint_09;
+  s->arg[177] = p->link_09.origin_rotation;
+  s->arg[178] = p->link_09.origin_translation;
+  s->arg[179] = p->link_09.velocity_gain;
+  s->res[76] = s->buffers.link_09.V;
+  s->res[77] = s->buffers.link_09.V_r;
+  s->res[78] = s->buffers.link_09.dV_r;
+  s->res[79] = s->buffers.link_09.g_up;
+  s->res[80] = s->buffers.link_09.F_star_r;
+  s->res[81] = s->buffers.link_09.joint_rotation;
+  /* forward kernel of link_10_forward, running link_01_forward's code (identical C) */
+  s->arg[181] = s->buffers.link_09.V;
+  s->arg[182] = s->buffers.link_09.V_r;
+  s->arg[183] = s->buffers.link_09.dV_r;
+  s->arg[184] = s->buffers.link_09.g_up;
+  s->arg[185] = &s->glue.sensors.q_joint_10;
+  s->arg[186] = &s->glue.sensors.dq_joint_10;
+  s->arg[187] = &s->buffers.references.dq_r_joint_10;
+  s->arg[188] = &s->buffers.references.ddq_r_joint_10;
+  s->arg[189] = p->link_10.origin_rotation;
+  s->arg[190] = p->link_10.origin_translation;
+  s->arg[191] = p->link_10.velocity_gain;
+  s->res[82] = s->buffers.link_10.V;
+  s->res[83] = s->buffers.link_10.V_r;
+  s->res[84] = s->buffers.link_10.dV_r;
+  s->res[85] = s->buffers.link_10.g_up;
+  s->res[86] = s->buffers.link_10.F_star_r;
+  s->res[87] = s->buffers.link_10.joint_rotation;
+  /* forward kernel of link_11_forward, running link_01_forward's code (identical C) */
+  s->arg[193] = s->buffers.link_10.V;
+  s->arg[194] = s->buffers.link_10.V_r;
+  s->arg[195] = s->buffers.link_10.dV_r;
+  s->arg[196] = s->buffers.link_10.g_up;
+  s->arg[197] = &s->glue.sensors.q_joint_11;
+  s->arg[198] = &s->glue.sensors.dq_joint_11;
+  s->arg[199] = &s->buffers.references.dq_r_joint_11;
+  s->arg[200] = &s->buffers.references.ddq_r_joint_11;
+  s->arg[201] = p->link_11.origin_rotation;
+  s->arg[202] = p->link_11.origin_translation;
+  s->arg[203] = p->link_11.velocity_gain;
+  s->res[88] = s->buffers.link_11.V;
+  s->res[89] = s->buffers.link_11.V_r;
+  s->res[90] = s->buffers.link_11.dV_r;
+  s->res[91] = s->buffers.link_11.g_up;
+  s->res[92] = s->buffers.link_11.F_star_r;
+  s->res[93] = s->buffers.link_11.joint_rotation;
+  /* forward kernel of link_12_forward, running link_01_forward's code (identical C) */
+  s->arg[205] = s->buffers.link_11.V;
+  s->arg[206] = s->buffers.link_11.V_r;
+  s->arg[207] = s->buffers.link_11.dV_r;
+  s->arg[208] = s->buffers.link_11.g_up;
+  s->arg[209] = &s->glue.sensors.q_joint_12;
+  s->arg[210] = &s->glue.sensors.dq_joint_12;
+  s->arg[211] = &s->buffers.references.dq_r_joint_12;
+  s->arg[212] = &s->buffers.references.ddq_r_joint_12;
+  s->arg[213] = p->link_12.origin_rotation;
+  s->arg[214] = p->link_12.origin_translation;
+  s->arg[215] = p->link_12.velocity_gain;
+  s->res[94] = s->buffers.link_12.V;
+  s->res[95] = s->buffers.link_12.V_r;
+  s->res[96] = s->buffers.link_12.dV_r;
+  s->res[97] = s->buffers.link_12.g_up;
+  s->res[98] = s->buffers.link_12.F_star_r;
+  s->res[99] = s->buffers.link_12.joint_rotation;
+  /* adapt kernel of link_01_adapt */
+  s->arg[217] = s->buffers.link_01.V;
+  s->arg[218] = s->buffers.link_01.V_r;
+  s->arg[219] = s->buffers.link_01.dV_r;
+  s->arg[220] = s->buffers.link_01.g_up;
+  s->arg[222] = p->link_01.theta_rate_dt;
+  s->arg[223] = p->link_01.theta_lower;
+  s->arg[224] = p->link_01.theta_upper;
+  s->res[100] = s->buffers.link_01.theta_next;
+  /* adapt kernel of link_02_adapt, running link_01_adapt's code (identical C) */
+  s->arg[225] = s->buffers.link_02.V;
+  s->arg[226] = s->buffers.link_02.V_r;
+  s->arg[227] = s->buffers.link_02.dV_r;
+  s->arg[228] = s->buffers.link_02.g_up;
+  s->arg[230] = p->link_02.theta_rate_dt;
+  s->arg[231] = p->link_02.theta_lower;
+  s->arg[232] = p->link_02.theta_upper;
+  s->res[101] = s->buffers.link_02.theta_next;
+  /* adapt kernel of link_03_adapt, running link_01_adapt's code (identical C) */
+  s->arg[233] = s->buffers.link_03.V;
+  s->arg[234] = s->buffers.link_03.V_r;
+  s->arg[235] = s->buffers.link_03.dV_r;
+  s->arg[236] = s->buffers.link_03.g_up;
+  s->arg[238] = p->link_03.theta_rate_dt;
+  s->arg[239] = p->link_03.theta_lower;
+  s->arg[240] = p->link_03.theta_upper;
+  s->res[102] = s->buffers.link_03.theta_next;
+  /* adapt kernel of link_04_adapt, running link_01_adapt's code (identical C) */
+  s->arg[241] = s->buffers.link_04.V;
+  s->arg[242] = s->buffers.link_04.V_r;
+  s->arg[243] = s->buffers.link_04.dV_r;
+  s->arg[244] = s->buffers.link_04.g_up;
+  s->arg[246] = p->link_04.theta_rate_dt;
+  s->arg[247] = p->link_04.theta_lower;
+  s->arg[248] = p->link_04.theta_upper;
+  s->res[103] = s->buffers.link_04.theta_next;
+  /* adapt kernel of link_05_adapt, running link_01_adapt's code (identical C) */
+  s->arg[249] = s->buffers.link_05.V;
+  s->arg[250] = s->buffers.link_05.V_r;
+  s->arg[251] = s->buffers.link_05.dV_r;
+  s->arg[252] = s->buffers.link_05.g_up;
+  s->arg[254] = p->link_05.theta_rate_dt;
+  s->arg[255] = p->link_05.theta_lower;
+  s->arg[256] = p->link_05.theta_upper;
+  s->res[104] = s->buffers.link_05.theta_next;
+  /* adapt kernel of link_06_adapt, running link_01_adapt's code (identical C) */
+  s->arg[257] = s->buffers.link_06.V;
+  s->arg[258] = s->buffers.link_06.V_r;
+  s->arg[259] = s->buffers.link_06.dV_r;
+  s->arg[260] = s->buffers.link_06.g_up;
+  s->arg[262] = p->link_06.theta_rate_dt;
+  s->arg[263] = p->link_06.theta_lower;
+  s->arg[264] = p->link_06.theta_upper;
+  s->res[105] = s->buffers.link_06.theta_next;
+  /* adapt kernel of link_07_adapt, running link_01_adapt's code (identical C) */
+  s->arg[265] = s->buffers.link_07.V;
+  s->arg[266] = s->buffers.link_07.V_r;
+  s->arg[267] = s->buffers.link_07.dV_r;
+  s->arg[268] = s->buffers.link_07.g_up;
+  s->arg[270] = p->link_07.theta_rate_dt;
+  s->arg[271] = p->link_07.theta_lower;
+  s->arg[272] = p->link_07.theta_upper;
+  s->res[106] = s->buffers.link_07.theta_next;
+  /* adapt kernel of link_08_adapt, running link_01_adapt's code (identical C) */
+  s->arg[273] = s->buffers.link_08.V;
+  s->arg[274] = s->buffers.link_08.V_r;
+  s->arg[275] = s->buffers.link_08.dV_r;
+  s->arg[276] = s->buffers.link_08.g_up;
+  s->arg[278] = p->link_08.theta_rate_dt;
+  s->arg[279] = p->link_08.theta_lower;
+  s->arg[280] = p->link_08.theta_upper;
+  s->res[107] = s->buffers.link_08.theta_next;
+  /* adapt kernel of link_09_adapt, running link_01_adapt's code (identical C) */
+  s->arg[281] = s->buffers.link_09.V;
+  s->arg[282] = s->buffers.link_09.V_r;
+  s->arg[283] = s->buffers.link_09.dV_r;
+  s->arg[284] = s->buffers.link_09.g_up;
+  s->arg[286] = p->link_09.theta_rate_dt;
+  s->arg[287] = p->link_09.theta_lower;
+  s->arg[288] = p->link_09.theta_upper;
+  s->res[108] = s->buffers.link_09.theta_next;
+  /* adapt kernel of link_10_adapt, running link_01_adapt's code (identical C) */
+  s->arg[289] = s->buffers.link_10.V;
+  s->arg[290] = s->buffers.link_10.V_r;
+  s->arg[291] = s->buffers.link_10.dV_r;
+  s->arg[292] = s->buffers.link_10.g_up;
+  s->arg[294] = p->link_10.theta_rate_dt;
+  s->arg[295] = p->link_10.theta_lower;
+  s->arg[296] = p->link_10.theta_upper;
+  s->res[109] = s->buffers.link_10.theta_next;
+  /* adapt kernel of link_11_adapt, running link_01_adapt's code (identical C) */
+  s->arg[297] = s->buffers.link_11.V;
+  s->arg[298] = s->buffers.link_11.V_r;
+  s->arg[299] = s->buffers.link_11.dV_r;
+  s->arg[300] = s->buffers.link_11.g_up;
+  s->arg[302] = p->link_11.theta_rate_dt;
+  s->arg[303] = p->link_11.theta_lower;
+  s->arg[304] = p->link_11.theta_upper;
+  s->res[110] = s->buffers.link_11.theta_next;
+  /* adapt kernel of link_12_adapt, running link_01_adapt's code (identical C) */
+  s->arg[305] = s->buffers.link_12.V;
+  s->arg[306] = s->buffers.link_12.V_r;
+  s->arg[307] = s->buffers.link_12.dV_r;
+  s->arg[308] = s->buffers.link_12.g_up;
+  s->arg[310] = p->link_12.theta_rate_dt;
+  s->arg[311] = p->link_12.theta_lower;
+  s->arg[312] = p->link_12.theta_upper;
+  s->res[111] = s->buffers.link_12.theta_next;
+  /* backward kernel of link_12_backward_folded */
+  s->arg[313] = s->buffers.link_12.joint_rotation;
+  s->arg[314] = s->buffers.link_12.F_star_r;
+  s->arg[315] = s->buffers.link_12.child_sum;
+  s->arg[316] = p->link_12.origin_rotation;
+  s->arg[317] = p->link_12.origin_translation;
+  s->res[112] = s->buffers.link_12.F_r;
+  s->res[113] = &s->buffers.link_12.tau_r;
+  s->res[114] = s->buffers.link_12.to_parent;
+  /* backward kernel of link_11_backward, running link_01_backward's code (identical C) */
+  s->arg[318] = s->buffers.link_11.joint_rotation;
+  s->arg[319] = s->buffers.link_11.F_star_r;
+  s->arg[320] = s->buffers.link_11.child_sum;
+  s->arg[321] = p->link_11.origin_rotation;
+  s->arg[322] = p->link_11.origin_translation;
+  s->res[115] = s->buffers.link_11.F_r;
+  s->res[116] = &s->buffers.link_11.tau_r;
+  s->res[117] = s->buffers.link_11.to_parent;
+  /* backward kernel of link_10_backward, running link_01_backward's code (identical C) */
+  s->arg[323] = s->buffers.link_10.joint_rotation;
+  s->arg[324] = s->buffers.link_10.F_star_r;
+  s->arg[325] = s->buffers.link_10.child_sum;
+  s->arg[326] = p->link_10.origin_rotation;
+  s->arg[327] = p->link_10.origin_translation;
+  s->res[118] = s->buffers.link_10.F_r;
+  s->res[119] = &s->buffers.link_10.tau_r;
+  s->res[120] = s->buffers.link_10.to_parent;
+  /* backward kernel of link_09_backward, running link_01_backward's code (identical C) */
+  s->arg[328] = s->buffers.link_09.joint_rotation;
+  s->arg[329] = s->buffers.link_09.F_star_r;
+  s->arg[330] = s->buffers.link_09.child_sum;
+  s->arg[331] = p->link_09.origin_rotation;
+  s->arg[332] = p->link_09.origin_translation;
+  s->res[121] = s->buffers.link_09.F_r;
+  s->res[122] = &s->buffers.link_09.tau_r;
+  s->res[123] = s->buffers.link_09.to_parent;
+  /* backward kernel of link_08_backward, running link_01_backward's code (identical C) */
+  s->arg[333] = s->buffers.link_08.joint_rotation;
+  s->arg[334] = s->buffers.link_08.F_star_r;
+  s->arg[335] = s->buffers.link_08.child_sum;
+  s->arg[336] = p->link_08.origin_rotation;
+  s->arg[337] = p->link_08.origin_translation;
+  s->res[124] = s->buffers.link_08.F_r;
+  s->res[125] = &s->buffers.link_08.tau_r;
+  s->res[126] = s->buffers.link_08.to_parent;
+  /* backward kernel of link_07_backward, running link_01_backward's code (identical C) */
+  s->arg[338] = s->buffers.link_07.joint_rotation;
+  s->arg[339] = s->buffers.link_07.F_star_r;
+  s->arg[340] = s->buffers.link_07.child_sum;
+  s->arg[341] = p->link_07.origin_rotation;
+  s->arg[342] = p->link_07.origin_translation;
+  s->res[127] = s->buffers.link_07.F_r;
+  s->res[128] = &s->buffers.link_07.tau_r;
+  s->res[129] = s->buffers.link_07.to_parent;
+  /* backward kernel of link_06_backward, running link_01_backward's code (identical C) */
+  s->arg[343] = s->buffers.link_06.joint_rotation;
+  s->arg[344] = s->buffers.link_06.F_star_r;
+  s->arg[345] = s->buffers.link_06.child_sum;
+  s->arg[346] = p->link_06.origin_rotation;
+  s->arg[347] = p->link_06.origin_translation;
+  s->res[130] = s->buffers.link_06.F_r;
+  s->res[131] = &s->buffers.link_06.tau_r;
+  s->res[132] = s->buffers.link_06.to_parent;
+  /* backward kernel of link_05_backward, running link_01_backward's code (identical C) */
+  s->arg[348] = s->buffers.link_05.joint_rotation;
+  s->arg[349] = s->buffers.link_05.F_star_r;
+  s->arg[350] = s->buffers.link_05.child_sum;
+  s->arg[351] = p->link_05.origin_rotation;
+  s->arg[352] = p->link_05.origin_translation;
+  s->res[133] = s->buffers.link_05.F_r;
+  s->res[134] = &s->buffers.link_05.tau_r;
+  s->res[135] = s->buffers.link_05.to_parent;
+  /* backward kernel of link_04_backward, running link_01_backward's code (identical C) */
+  s->arg[353] = s->buffers.link_04.joint_rotation;
+  s->arg[354] = s->buffers.link_04.F_star_r;
+  s->arg[355] = s->buffers.link_04.child_sum;
+  s->arg[356] = p->link_04.origin_rotation;
+  s->arg[357] = p->link_04.origin_translation;
+  s->res[136] = s->buffers.link_04.F_r;
+  s->res[137] = &s->buffers.link_04.tau_r;
+  s->res[138] = s->buffers.link_04.to_parent;
+  /* backward kernel of link_03_backward, running link_01_backward's code (identical C) */
+  s->arg[358] = s->buffers.link_03.joint_rotation;
+  s->arg[359] = s->buffers.link_03.F_star_r;
+  s->arg[360] = s->buffers.link_03.child_sum;
+  s->arg[361] = p->link_03.origin_rotation;
+  s->arg[362] = p->link_03.origin_translation;
+  s->res[139] = s->buffers.link_03.F_r;
+  s->res[140] = &s->buffers.link_03.tau_r;
+  s->res[141] = s->buffers.link_03.to_parent;
+  /* backward kernel of link_02_backward, running link_01_backward's code (identical C) */
+  s->arg[363] = s->buffers.link_02.joint_rotation;
+  s->arg[364] = s->buffers.link_02.F_star_r;
+  s->arg[365] = s->buffers.link_02.child_sum;
+  s->arg[366] = p->link_02.origin_rotation;
+  s->arg[367] = p->link_02.origin_translation;
+  s->res[142] = s->buffers.link_02.F_r;
+  s->res[143] = &s->buffers.link_02.tau_r;
+  s->res[144] = s->buffers.link_02.to_parent;
+  /* backward kernel of link_01_backward */
+  s->arg[368] = s->buffers.link_01.joint_rotation;
+  s->arg[369] = s->buffers.link_01.F_star_r;
+  s->arg[370] = s->buffers.link_01.child_sum;
+  s->arg[371] = p->link_01.origin_rotation;
+  s->arg[372] = p->link_01.origin_translation;
+  s->res[145] = s->buffers.link_01.F_r;
+  s->res[146] = &s->buffers.link_01.tau_r;
+  s->res[147] = s->buffers.link_01.to_parent;
+  /* control kernel of cylinder_01_control */
+  s->arg[373] = &s->glue.sensors.q_joint_01;
+  s->arg[374] = &s->glue.sensors.dq_joint_01;
+  s->arg[375] = &s->buffers.references.dq_r_joint_01;
+  s->arg[376] = &s->buffers.references.ddq_r_joint_01;
+  s->arg[377] = &s->buffers.link_01.tau_r;
+  s->arg[378] = &s->glue.sensors.p_a_cylinder_01;
+  s->arg[379] = &s->glue.sensors.p_b_cylinder_01;
+  s->arg[380] = &s->glue.sensors.p_s;
+  s->arg[381] = &s->glue.sensors.p_t;
+  s->arg[382] = &s->primed;
+  s->arg[383] = &s->cylinder_01.f_pr_previous;
+  s->arg[384] = &s->cylinder_01.df_pr_previous;
+  s->arg[385] = &p->cylinder_01.mount_a;
+  s->arg[386] = &p->cylinder_01.mount_b;
+  s->arg[387] = &p->cylinder_01.mount_phi0;
+  s->arg[388] = &p->cylinder_01.closed_length;
+  s->arg[389] = &p->cylinder_01.jacobian_sign;
+  s->arg[390] = &p->cylinder_01.jacobian_min;
+  s->arg[391] = &p->cylinder_01.area_a;
+  s->arg[392] = &p->cylinder_01.area_b;
+  s->arg[393] = &p->cylinder_01.stroke;
+  s->arg[394] = &p->cylinder_01.dead_volume_a;
+  s->arg[395] = &p->cylinder_01.dead_volume_b;
+  s->arg[396] = p->cylinder_01.valve_coefficients;
+  s->arg[397] = &p->cylinder_01.force_gain;
+  s->arg[398] = &p->cylinder_01.velocity_gain;
+  s->arg[399] = &p->cylinder_01.friction_smoothing;
+  s->arg[401] = &p->cylinder_01.friction_adapt;
+  s->arg[402] = p->cylinder_01.friction_rate_dt;
+  s->arg[403] = p->cylinder_01.friction_lower;
+  s->arg[404] = p->cylinder_01.friction_upper;
+  s->arg[406] = &p->cylinder_01.cylinder_adapt;
+  s->arg[407] = p->cylinder_01.cylinder_rate_dt;
+  s->arg[408] = p->cylinder_01.cylinder_lower;
+  s->arg[409] = p->cylinder_01.cylinder_upper;
+  s->arg[410] = &p->cylinder_01.sample_time;
+  s->arg[411] = &p->cylinder_01.derivative_filter;
+  s->arg[412] = &p->cylinder_01.pressure_margin;
+  s->arg[413] = &p->cylinder_01.stroke_margin;
+  s->res[148] = &s->buffers.cylinder_01.u;
+  s->res[149] = &s->buffers.cylinder_01.f_pr;
+  s->res[150] = &s->buffers.cylinder_01.f_p;
+  s->res[151] = &s->buffers.cylinder_01.x;
+  s->res[152] = &s->buffers.cylinder_01.dx_r;
+  s->res[153] = s->buffers.cylinder_01.flags;
+  s->res[154] = &s->buffers.cylinder_01.f_pr_next;
+  s->res[155] = &s->buffers.cylinder_01.df_pr_next;
+  s->res[156] = s->buffers.cylinder_01.s_friction;
+  s->res[157] = s->buffers.cylinder_01.s_cylinder;
+  /* control kernel of cylinder_02_control, running cylinder_01_control's code (identical C) */
+  s->arg[414] = &s->glue.sensors.q_joint_02;
+  s->arg[415] = &s->glue.sensors.dq_joint_02;
+  s->arg[416] = &s->buffers.references.dq_r_joint_02;
+  s->arg[417] = &s->buffers.references.ddq_r_joint_02;
+  s->arg[418] = &s->buffers.link_02.tau_r;
+  s->arg[419] = &s->glue.sensors.p_a_cylinder_02;
+  s->arg[420] = &s->glue.sensors.p_b_cylinder_02;
+  s->arg[421] = &s->glue.sensors.p_s;
+  s->arg[422] = &s->glue.sensors.p_t;
+  s->arg[423] = &s->primed;
+  s->arg[424] = &s->cylinder_02.f_pr_previous;
+  s->arg[425] = &s->cylinder_02.df_pr_previous;
+  s->arg[426] = &p->cylinder_02.mount_a;
+  s->arg[427] = &p->cylinder_02.mount_b;
+  s->arg[428] = &p->cylinder_02.mount_phi0;
+  s->arg[429] = &p->cylinder_02.closed_length;
+  s->arg[430] = &p->cylinder_02.jacobian_sign;
+  s->arg[431] = &p->cylinder_02.jacobian_min;
+  s->arg[432] = &p->cylinder_02.area_a;
+  s->arg[433] = &p->cylinder_02.area_b;
+  s->arg[434] = &p->cylinder_02.stroke;
+  s->arg[435] = &p->cylinder_02.dead_volume_a;
+  s->arg[436] = &p->cylinder_02.dead_volume_b;
+  s->arg[437] = p->cylinder_02.valve_coefficients;
+  s->arg[438] = &p->cylinder_02.force_gain;
+  s->arg[439] = &p->cylinder_02.velocity_gain;
+  s->arg[440] = &p->cylinder_02.friction_smoothing;
+  s->arg[442] = &p->cylinder_02.friction_adapt;
+  s->arg[443] = p->cylinder_02.friction_rate_dt;
+  s->arg[444] = p->cylinder_02.friction_lower;
+  s->arg[445] = p->cylinder_02.friction_upper;
+  s->arg[447] = &p->cylinder_02.cylinder_adapt;
+  s->arg[448] = p->cylinder_02.cylinder_rate_dt;
+  s->arg[449] = p->cylinder_02.cylinder_lower;
+  s->arg[450] = p->cylinder_02.cylinder_upper;
+  s->arg[451] = &p->cylinder_02.sample_time;
+  s->arg[452] = &p->cylinder_02.derivative_filter;
+  s->arg[453] = &p->cylinder_02.pressure_margin;
+  s->arg[454] = &p->cylinder_02.stroke_margin;
+  s->res[158] = &s->buffers.cylinder_02.u;
+  s->res[159] = &s->buffers.cylinder_02.f_pr;
+  s->res[160] = &s->buffers.cylinder_02.f_p;
+  s->res[161] = &s->buffers.cylinder_02.x;
+  s->res[162] = &s->buffers.cylinder_02.dx_r;
+  s->res[163] = s->buffers.cylinder_02.flags;
+  s->res[164] = &s->buffers.cylinder_02.f_pr_next;
+  s->res[165] = &s->buffers.cylinder_02.df_pr_next;
+  s->res[166] = s->buffers.cylinder_02.s_friction;
+  s->res[167] = s->buffers.cylinder_02.s_cylinder;
+  /* control kernel of cylinder_03_control, running cylinder_01_control's code (identical C) */
+  s->arg[455] = &s->glue.sensors.q_joint_03;
+  s->arg[456] = &s->glue.sensors.dq_joint_03;
+  s->arg[457] = &s->buffers.references.dq_r_joint_03;
+  s->arg[458] = &s->buffers.references.ddq_r_joint_03;
+  s->arg[459] = &s->buffers.link_03.tau_r;
+  s->arg[460] = &s->glue.sensors.p_a_cylinder_03;
+  s->arg[461] = &s->glue.sensors.p_b_cylinder_03;
+  s->arg[462] = &s->glue.sensors.p_s;
+  s->arg[463] = &s->glue.sensors.p_t;
+  s->arg[464] = &s->primed;
+  s->arg[465] = &s->cylinder_03.f_pr_previous;
+  s->arg[466] = &s->cylinder_03.df_pr_previous;
+  s->arg[467] = &p->cylinder_03.mount_a;
+  s->arg[468] = &p->cylinder_03.mount_b;
+  s->arg[469] = &p->cylinder_03.mount_phi0;
+  s->arg[470] = &p->cylinder_03.closed_length;
+  s->arg[471] = &p->cylinder_03.jacobian_sign;
+  s->arg[472] = &p->cylinder_03.jacobian_min;
+  s->arg[473] = &p->cylinder_03.area_a;
+  s->arg[474] = &p->cylinder_03.area_b;
+  s->arg[475] = &p->cylinder_03.stroke;
+  s->arg[476] = &p->cylinder_03.dead_volume_a;
+  s->arg[477] = &p->cylinder_03.dead_volume_b;
+  s->arg[478] = p->cylinder_03.valve_coefficients;
+  s->arg[479] = &p->cylinder_03.force_gain;
+  s->arg[480] = &p->cylinder_03.velocity_gain;
+  s->arg[481] = &p->cylinder_03.friction_smoothing;
+  s->arg[483] = &p->cylinder_03.friction_adapt;
+  s->arg[484] = p->cylinder_03.friction_rate_dt;
+  s->arg[485] = p->cylinder_03.friction_lower;
+  s->arg[486] = p->cylinder_03.friction_upper;
+  s->arg[488] = &p->cylinder_03.cylinder_adapt;
+  s->arg[489] = p->cylinder_03.cylinder_rate_dt;
+  s->arg[490] = p->cylinder_03.cylinder_lower;
+  s->arg[491] = p->cylinder_03.cylinder_upper;
+  s->arg[492] = &p->cylinder_03.sample_time;
+  s->arg[493] = &p->cylinder_03.derivative_filter;
+  s->arg[494] = &p->cylinder_03.pressure_margin;
+  s->arg[495] = &p->cylinder_03.stroke_margin;
+  s->res[168] = &s->buffers.cylinder_03.u;
+  s->res[169] = &s->buffers.cylinder_03.f_pr;
+  s->res[170] = &s->buffers.cylinder_03.f_p;
+  s->res[171] = &s->buffers.cylinder_03.x;
+  s->res[172] = &s->buffers.cylinder_03.dx_r;
+  s->res[173] = s->buffers.cylinder_03.flags;
+  s->res[174] = &s->buffers.cylinder_03.f_pr_next;
+  s->res[175] = &s->buffers.cylinder_03.df_pr_next;
+  s->res[176] = s->buffers.cylinder_03.s_friction;
+  s->res[177] = s->buffers.cylinder_03.s_cylinder;
+  /* control kernel of cylinder_04_control, running cylinder_01_control's code (identical C) */
+  s->arg[496] = &s->glue.sensors.q_joint_04;
+  s->arg[497] = &s->glue.sensors.dq_joint_04;
+  s->arg[498] = &s->buffers.references.dq_r_joint_04;
+  s->arg[499] = &s->buffers.references.ddq_r_joint_04;
+  s->arg[500] = &s->buffers.link_04.tau_r;
+  s->arg[501] = &s->glue.sensors.p_a_cylinder_04;
+  s->arg[502] = &s->glue.sensors.p_b_cylinder_04;
+  s->arg[503] = &s->glue.sensors.p_s;
+  s->arg[504] = &s->glue.sensors.p_t;
+  s->arg[505] = &s->primed;
+  s->arg[506] = &s->cylinder_04.f_pr_previous;
+  s->arg[507] = &s->cylinder_04.df_pr_previous;
+  s->arg[508] = &p->cylinder_04.mount_a;
+  s->arg[509] = &p->cylinder_04.mount_b;
+  s->arg[510] = &p->cylinder_04.mount_phi0;
+  s->arg[511] = &p->cylinder_04.closed_length;
+  s->arg[512] = &p->cylinder_04.jacobian_sign;
+  s->arg[513] = &p->cylinder_04.jacobian_min;
+  s->arg[514] = &p->cylinder_04.area_a;
+  s->arg[515] = &p->cylinder_04.area_b;
+  s->arg[516] = &p->cylinder_04.stroke;
+  s->arg[517] = &p->cylinder_04.dead_volume_a;
+  s->arg[518] = &p->cylinder_04.dead_volume_b;
+  s->arg[519] = p->cylinder_04.valve_coefficients;
+  s->arg[520] = &p->cylinder_04.force_gain;
+  s->arg[521] = &p->cylinder_04.velocity_gain;
+  s->arg[522] = &p->cylinder_04.friction_smoothing;
+  s->arg[524] = &p->cylinder_04.friction_adapt;
+  s->arg[525] = p->cylinder_04.friction_rate_dt;
+  s->arg[526] = p->cylinder_04.friction_lower;
+  s->arg[527] = p->cylinder_04.friction_upper;
+  s->arg[529] = &p->cylinder_04.cylinder_adapt;
+  s->arg[530] = p->cylinder_04.cylinder_rate_dt;
+  s->arg[531] = p->cylinder_04.cylinder_lower;
+  s->arg[532] = p->cylinder_04.cylinder_upper;
+  s->arg[533] = &p->cylinder_04.sample_time;
+  s->arg[534] = &p->cylinder_04.derivative_filter;
+  s->arg[535] = &p->cylinder_04.pressure_margin;
+  s->arg[536] = &p->cylinder_04.stroke_margin;
+  s->res[178] = &s->buffers.cylinder_04.u;
+  s->res[179] = &s->buffers.cylinder_04.f_pr;
+  s->res[180] = &s->buffers.cylinder_04.f_p;
+  s->res[181] = &s->buffers.cylinder_04.x;
+  s->res[182] = &s->buffers.cylinder_04.dx_r;
+  s->res[183] = s->buffers.cylinder_04.flags;
+  s->res[184] = &s->buffers.cylinder_04.f_pr_next;
+  s->res[185] = &s->buffers.cylinder_04.df_pr_next;
+  s->res[186] = s->buffers.cylinder_04.s_friction;
+  s->res[187] = s->buffers.cylinder_04.s_cylinder;
+  /* control kernel of cylinder_05_control, running cylinder_01_control's code (identical C) */
+  s->arg[537] = &s->glue.sensors.q_joint_05;
+  s->arg[538] = &s->glue.sensors.dq_joint_05;
+  s->arg[539] = &s->buffers.references.dq_r_joint_05;
+  s->arg[540] = &s->buffers.references.ddq_r_joint_05;
+  s->arg[541] = &s->buffers.link_05.tau_r;
+  s->arg[542] = &s->glue.sensors.p_a_cylinder_05;
+  s->arg[543] = &s->glue.sensors.p_b_cylinder_05;
+  s->arg[544] = &s->glue.sensors.p_s;
+  s->arg[545] = &s->glue.sensors.p_t;
+  s->arg[546] = &s->primed;
+  s->arg[547] = &s->cylinder_05.f_pr_previous;
+  s->arg[548] = &s->cylinder_05.df_pr_previous;
+  s->arg[549] = &p->cylinder_05.mount_a;
+  s->arg[550] = &p->cylinder_05.mount_b;
+  s->arg[551] = &p->cylinder_05.mount_phi0;
+  s->arg[552] = &p->cylinder_05.closed_length;
+  s->arg[553] = &p->cylinder_05.jacobian_sign;
+  s->arg[554] = &p->cylinder_05.jacobian_min;
+  s->arg[555] = &p->cylinder_05.area_a;
+  s->arg[556] = &p->cylinder_05.area_b;
+  s->arg[557] = &p->cylinder_05.stroke;
+  s->arg[558] = &p->cylinder_05.dead_volume_a;
+  s->arg[559] = &p->cylinder_05.dead_volume_b;
+  s->arg[560] = p->cylinder_05.valve_coefficients;
+  s->arg[561] = &p->cylinder_05.force_gain;
+  s->arg[562] = &p->cylinder_05.velocity_gain;
+  s->arg[563] = &p->cylinder_05.friction_smoothing;
+  s->arg[565] = &p->cylinder_05.friction_adapt;
+  s->arg[566] = p->cylinder_05.friction_rate_dt;
+  s->arg[567] = p->cylinder_05.friction_lower;
+  s->arg[568] = p->cylinder_05.friction_upper;
+  s->arg[570] = &p->cylinder_05.cylinder_adapt;
+  s->arg[571] = p->cylinder_05.cylinder_rate_dt;
+  s->arg[572] = p->cylinder_05.cylinder_lower;
+  s->arg[573] = p->cylinder_05.cylinder_upper;
+  s->arg[574] = &p->cylinder_05.sample_time;
+  s->arg[575] = &p->cylinder_05.derivative_filter;
+  s->arg[576] = &p->cylinder_05.pressure_margin;
+  s->arg[577] = &p->cylinder_05.stroke_margin;
+  s->res[188] = &s->buffers.cylinder_05.u;
+  s->res[189] = &s->buffers.cylinder_05.f_pr;
+  s->res[190] = &s->buffers.cylinder_05.f_p;
+  s->res[191] = &s->buffers.cylinder_05.x;
+  s->res[192] = &s->buffers.cylinder_05.dx_r;
+  s->res[193] = s->buffers.cylinder_05.flags;
+  s->res[194] = &s->buffers.cylinder_05.f_pr_next;
+  s->res[195] = &s->buffers.cylinder_05.df_pr_next;
+  s->res[196] = s->buffers.cylinder_05.s_friction;
+  s->res[197] = s->buffers.cylinder_05.s_cylinder;
+  /* control kernel of cylinder_06_control, running cylinder_01_control's code (identical C) */
+  s->arg[578] = &s->glue.sensors.q_joint_06;
+  s->arg[579] = &s->glue.sensors.dq_joint_06;
+  s->arg[580] = &s->buffers.references.dq_r_joint_06;
+  s->arg[581] = &s->buffers.references.ddq_r_joint_06;
+  s->arg[582] = &s->buffers.link_06.tau_r;
+  s->arg[583] = &s->glue.sensors.p_a_cylinder_06;
+  s->arg[584] = &s->glue.sensors.p_b_cylinder_06;
+  s->arg[585] = &s->glue.sensors.p_s;
+  s->arg[586] = &s->glue.sensors.p_t;
+  s->arg[587] = &s->primed;
+  s->arg[588] = &s->cylinder_06.f_pr_previous;
+  s->arg[589] = &s->cylinder_06.df_pr_previous;
+  s->arg[590] = &p->cylinder_06.mount_a;
+  s->arg[591] = &p->cylinder_06.mount_b;
+  s->arg[592] = &p->cylinder_06.mount_phi0;
+  s->arg[593] = &p->cylinder_06.closed_length;
+  s->arg[594] = &p->cylinder_06.jacobian_sign;
+  s->arg[595] = &p->cylinder_06.jacobian_min;
+  s->arg[596] = &p->cylinder_06.area_a;
+  s->arg[597] = &p->cylinder_06.area_b;
+  s->arg[598] = &p->cylinder_06.stroke;
+  s->arg[599] = &p->cylinder_06.dead_volume_a;
+  s->arg[600] = &p->cylinder_06.dead_volume_b;
+  s->arg[601] = p->cylinder_06.valve_coefficients;
+  s->arg[602] = &p->cylinder_06.force_gain;
+  s->arg[603] = &p->cylinder_06.velocity_gain;
+  s->arg[604] = &p->cylinder_06.friction_smoothing;
+  s->arg[606] = &p->cylinder_06.friction_adapt;
+  s->arg[607] = p->cylinder_06.friction_rate_dt;
+  s->arg[608] = p->cylinder_06.friction_lower;
+  s->arg[609] = p->cylinder_06.friction_upper;
+  s->arg[611] = &p->cylinder_06.cylinder_adapt;
+  s->arg[612] = p->cylinder_06.cylinder_rate_dt;
+  s->arg[613] = p->cylinder_06.cylinder_lower;
+  s->arg[614] = p->cylinder_06.cylinder_upper;
+  s->arg[615] = &p->cylinder_06.sample_time;
+  s->arg[616] = &p->cylinder_06.derivative_filter;
+  s->arg[617] = &p->cylinder_06.pressure_margin;
+  s->arg[618] = &p->cylinder_06.stroke_margin;
+  s->res[198] = &s->buffers.cylinder_06.u;
+  s->res[199] = &s->buffers.cylinder_06.f_pr;
+  s->res[200] = &s->buffers.cylinder_06.f_p;
+  s->res[201] = &s->buffers.cylinder_06.x;
+  s->res[202] = &s->buffers.cylinder_06.dx_r;
+  s->res[203] = s->buffers.cylinder_06.flags;
+  s->res[204] = &s->buffers.cylinder_06.f_pr_next;
+  s->res[205] = &s->buffers.cylinder_06.df_pr_next;
+  s->res[206] = s->buffers.cylinder_06.s_friction;
+  s->res[207] = s->buffers.cylinder_06.s_cylinder;
+  /* control kernel of cylinder_07_control, running cylinder_01_control's code (identical C) */
+  s->arg[619] = &s->glue.sensors.q_joint_07;
+  s->arg[620] = &s->glue.sensors.dq_joint_07;
+  s->arg[621] = &s->buffers.references.dq_r_joint_07;
+  s->arg[622] = &s->buffers.references.ddq_r_joint_07;
+  s->arg[623] = &s->buffers.link_07.tau_r;
+  s->arg[624] = &s->glue.sensors.p_a_cylinder_07;
+  s->arg[625] = &s->glue.sensors.p_b_cylinder_07;
+  s->arg[626] = &s->glue.sensors.p_s;
+  s->arg[627] = &s->glue.sensors.p_t;
+  s->arg[628] = &s->primed;
+  s->arg[629] = &s->cylinder_07.f_pr_previous;
+  s->arg[630] = &s->cylinder_07.df_pr_previous;
+  s->arg[631] = &p->cylinder_07.mount_a;
+  s->arg[632] = &p->cylinder_07.mount_b;
+  s->arg[633] = &p->cylinder_07.mount_phi0;
+  s->arg[634] = &p->cylinder_07.closed_length;
+  s->arg[635] = &p->cylinder_07.jacobian_sign;
+  s->arg[636] = &p->cylinder_07.jacobian_min;
+  s->arg[637] = &p->cylinder_07.area_a;
+  s->arg[638] = &p->cylinder_07.area_b;
+  s->arg[639] = &p->cylinder_07.stroke;
+  s->arg[640] = &p->cylinder_07.dead_volume_a;
+  s->arg[641] = &p->cylinder_07.dead_volume_b;
+  s->arg[642] = p->cylinder_07.valve_coefficients;
+  s->arg[643] = &p->cylinder_07.force_gain;
+  s->arg[644] = &p->cylinder_07.velocity_gain;
+  s->arg[645] = &p->cylinder_07.friction_smoothing;
+  s->arg[647] = &p->cylinder_07.friction_adapt;
+  s->arg[648] = p->cylinder_07.friction_rate_dt;
+  s->arg[649] = p->cylinder_07.friction_lower;
+  s->arg[650] = p->cylinder_07.friction_upper;
+  s->arg[652] = &p->cylinder_07.cylinder_adapt;
+  s->arg[653] = p->cylinder_07.cylinder_rate_dt;
+  s->arg[654] = p->cylinder_07.cylinder_lower;
+  s->arg[655] = p->cylinder_07.cylinder_upper;
+  s->arg[656] = &p->cylinder_07.sample_time;
+  s->arg[657] = &p->cylinder_07.derivative_filter;
+  s->arg[658] = &p->cylinder_07.pressure_margin;
+  s->arg[659] = &p->cylinder_07.stroke_margin;
+  s->res[208] = &s->buffers.cylinder_07.u;
+  s->res[209] = &s->buffers.cylinder_07.f_pr;
+  s->res[210] = &s->buffers.cylinder_07.f_p;
+  s->res[211] = &s->buffers.cylinder_07.x;
+  s->res[212] = &s->buffers.cylinder_07.dx_r;
+  s->res[213] = s->buffers.cylinder_07.flags;
+  s->res[214] = &s->buffers.cylinder_07.f_pr_next;
+  s->res[215] = &s->buffers.cylinder_07.df_pr_next;
+  s->res[216] = s->buffers.cylinder_07.s_friction;
+  s->res[217] = s->buffers.cylinder_07.s_cylinder;
+  /* control kernel of cylinder_08_control, running cylinder_01_control's code (identical C) */
+  s->arg[660] = &s->glue.sensors.q_joint_08;
+  s->arg[661] = &s->glue.sensors.dq_joint_08;
+  s->arg[662] = &s->buffers.references.dq_r_joint_08;
+  s->arg[663] = &s->buffers.references.ddq_r_joint_08;
+  s->arg[664] = &s->buffers.link_08.tau_r;
+  s->arg[665] = &s->glue.sensors.p_a_cylinder_08;
+  s->arg[666] = &s->glue.sensors.p_b_cylinder_08;
+  s->arg[667] = &s->glue.sensors.p_s;
+  s->arg[668] = &s->glue.sensors.p_t;
+  s->arg[669] = &s->primed;
+  s->arg[670] = &s->cylinder_08.f_pr_previous;
+  s->arg[671] = &s->cylinder_08.df_pr_previous;
+  s->arg[672] = &p->cylinder_08.mount_a;
+  s->arg[673] = &p->cylinder_08.mount_b;
+  s->arg[674] = &p->cylinder_08.mount_phi0;
+  s->arg[675] = &p->cylinder_08.closed_length;
+  s->arg[676] = &p->cylinder_08.jacobian_sign;
+  s->arg[677] = &p->cylinder_08.jacobian_min;
+  s->arg[678] = &p->cylinder_08.area_a;
+  s->arg[679] = &p->cylinder_08.area_b;
+  s->arg[680] = &p->cylinder_08.stroke;
+  s->arg[681] = &p->cylinder_08.dead_volume_a;
+  s->arg[682] = &p->cylinder_08.dead_volume_b;
+  s->arg[683] = p->cylinder_08.valve_coefficients;
+  s->arg[684] = &p->cylinder_08.force_gain;
+  s->arg[685] = &p->cylinder_08.velocity_gain;
+  s->arg[686] = &p->cylinder_08.friction_smoothing;
+  s->arg[688] = &p->cylinder_08.friction_adapt;
+  s->arg[689] = p->cylinder_08.friction_rate_dt;
+  s->arg[690] = p->cylinder_08.friction_lower;
+  s->arg[691] = p->cylinder_08.friction_upper;
+  s->arg[693] = &p->cylinder_08.cylinder_adapt;
+  s->arg[694] = p->cylinder_08.cylinder_rate_dt;
+  s->arg[695] = p->cylinder_08.cylinder_lower;
+  s->arg[696] = p->cylinder_08.cylinder_upper;
+  s->arg[697] = &p->cylinder_08.sample_time;
+  s->arg[698] = &p->cylinder_08.derivative_filter;
+  s->arg[699] = &p->cylinder_08.pressure_margin;
+  s->arg[700] = &p->cylinder_08.stroke_margin;
+  s->res[218] = &s->buffers.cylinder_08.u;
+  s->res[219] = &s->buffers.cylinder_08.f_pr;
+  s->res[220] = &s->buffers.cylinder_08.f_p;
+  s->res[221] = &s->buffers.cylinder_08.x;
+  s->res[222] = &s->buffers.cylinder_08.dx_r;
+  s->res[223] = s->buffers.cylinder_08.flags;
+  s->res[224] = &s->buffers.cylinder_08.f_pr_next;
+  s->res[225] = &s->buffers.cylinder_08.df_pr_next;
+  s->res[226] = s->buffers.cylinder_08.s_friction;
+  s->res[227] = s->buffers.cylinder_08.s_cylinder;
+  /* control kernel of cylinder_09_control, running cylinder_01_control's code (identical C) */
+  s->arg[701] = &s->glue.sensors.q_joint_09;
+  s->arg[702] = &s->glue.sensors.dq_joint_09;
+  s->arg[703] = &s->buffers.references.dq_r_joint_09;
+  s->arg[704] = &s->buffers.references.ddq_r_joint_09;
+  s->arg[705] = &s->buffers.link_09.tau_r;
+  s->arg[706] = &s->glue.sensors.p_a_cylinder_09;
+  s->arg[707] = &s->glue.sensors.p_b_cylinder_09;
+  s->arg[708] = &s->glue.sensors.p_s;
+  s->arg[709] = &s->glue.sensors.p_t;
+  s->arg[710] = &s->primed;
+  s->arg[711] = &s->cylinder_09.f_pr_previous;
+  s->arg[712] = &s->cylinder_09.df_pr_previous;
+  s->arg[713] = &p->cylinder_09.mount_a;
+  s->arg[714] = &p->cylinder_09.mount_b;
+  s->arg[715] = &p->cylinder_09.mount_phi0;
+  s->arg[716] = &p->cylinder_09.closed_length;
+  s->arg[717] = &p->cylinder_09.jacobian_sign;
+  s->arg[718] = &p->cylinder_09.jacobian_min;
+  s->arg[719] = &p->cylinder_09.area_a;
+  s->arg[720] = &p->cylinder_09.area_b;
+  s->arg[721] = &p->cylinder_09.stroke;
+  s->arg[722] = &p->cylinder_09.dead_volume_a;
+  s->arg[723] = &p->cylinder_09.dead_volume_b;
+  s->arg[724] = p->cylinder_09.valve_coefficients;
+  s->arg[725] = &p->cylinder_09.force_gain;
+  s->arg[726] = &p->cylinder_09.velocity_gain;
+  s->arg[727] = &p->cylinder_09.friction_smoothing;
+  s->arg[729] = &p->cylinder_09.friction_adapt;
+  s->arg[730] = p->cylinder_09.friction_rate_dt;
+  s->arg[731] = p->cylinder_09.friction_lower;
+  s->arg[732] = p->cylinder_09.friction_upper;
+  s->arg[734] = &p->cylinder_09.cylinder_adapt;
+  s->arg[735] = p->cylinder_09.cylinder_rate_dt;
+  s->arg[736] = p->cylinder_09.cylinder_lower;
+  s->arg[737] = p->cylinder_09.cylinder_upper;
+  s->arg[738] = &p->cylinder_09.sample_time;
+  s->arg[739] = &p->cylinder_09.derivative_filter;
+  s->arg[740] = &p->cylinder_09.pressure_margin;
+  s->arg[741] = &p->cylinder_09.stroke_margin;
+  s->res[228] = &s->buffers.cylinder_09.u;
+  s->res[229] = &s->buffers.cylinder_09.f_pr;
+  s->res[230] = &s->buffers.cylinder_09.f_p;
+  s->res[231] = &s->buffers.cylinder_09.x;
+  s->res[232] = &s->buffers.cylinder_09.dx_r;
+  s->res[233] = s->buffers.cylinder_09.flags;
+  s->res[234] = &s->buffers.cylinder_09.f_pr_next;
+  s->res[235] = &s->buffers.cylinder_09.df_pr_next;
+  s->res[236] = s->buffers.cylinder_09.s_friction;
+  s->res[237] = s->buffers.cylinder_09.s_cylinder;
+  /* control kernel of cylinder_10_control, running cylinder_01_control's code (identical C) */
+  s->arg[742] = &s->glue.sensors.q_joint_10;
+  s->arg[743] = &s->glue.sensors.dq_joint_10;
+  s->arg[744] = &s->buffers.references.dq_r_joint_10;
+  s->arg[745] = &s->buffers.references.ddq_r_joint_10;
+  s->arg[746] = &s->buffers.link_10.tau_r;
+  s->arg[747] = &s->glue.sensors.p_a_cylinder_10;
+  s->arg[748] = &s->glue.sensors.p_b_cylinder_10;
+  s->arg[749] = &s->glue.sensors.p_s;
+  s->arg[750] = &s->glue.sensors.p_t;
+  s->arg[751] = &s->primed;
+  s->arg[752] = &s->cylinder_10.f_pr_previous;
+  s->arg[753] = &s->cylinder_10.df_pr_previous;
+  s->arg[754] = &p->cylinder_10.mount_a;
+  s->arg[755] = &p->cylinder_10.mount_b;
+  s->arg[756] = &p->cylinder_10.mount_phi0;
+  s->arg[757] = &p->cylinder_10.closed_length;
+  s->arg[758] = &p->cylinder_10.jacobian_sign;
+  s->arg[759] = &p->cylinder_10.jacobian_min;
+  s->arg[760] = &p->cylinder_10.area_a;
+  s->arg[761] = &p->cylinder_10.area_b;
+  s->arg[762] = &p->cylinder_10.stroke;
+  s->arg[763] = &p->cylinder_10.dead_volume_a;
+  s->arg[764] = &p->cylinder_10.dead_volume_b;
+  s->arg[765] = p->cylinder_10.valve_coefficients;
+  s->arg[766] = &p->cylinder_10.force_gain;
+  s->arg[767] = &p->cylinder_10.velocity_gain;
+  s->arg[768] = &p->cylinder_10.friction_smoothing;
+  s->arg[770] = &p->cylinder_10.friction_adapt;
+  s->arg[771] = p->cylinder_10.friction_rate_dt;
+  s->arg[772] = p->cylinder_10.friction_lower;
+  s->arg[773] = p->cylinder_10.friction_upper;
+  s->arg[775] = &p->cylinder_10.cylinder_adapt;
+  s->arg[776] = p->cylinder_10.cylinder_rate_dt;
+  s->arg[777] = p->cylinder_10.cylinder_lower;
+  s->arg[778] = p->cylinder_10.cylinder_upper;
+  s->arg[779] = &p->cylinder_10.sample_time;
+  s->arg[780] = &p->cylinder_10.derivative_filter;
+  s->arg[781] = &p->cylinder_10.pressure_margin;
+  s->arg[782] = &p->cylinder_10.stroke_margin;
+  s->res[238] = &s->buffers.cylinder_10.u;
+  s->res[239] = &s->buffers.cylinder_10.f_pr;
+  s->res[240] = &s->buffers.cylinder_10.f_p;
+  s->res[241] = &s->buffers.cylinder_10.x;
+  s->res[242] = &s->buffers.cylinder_10.dx_r;
+  s->res[243] = s->buffers.cylinder_10.flags;
+  s->res[244] = &s->buffers.cylinder_10.f_pr_next;
+  s->res[245] = &s->buffers.cylinder_10.df_pr_next;
+  s->res[246] = s->buffers.cylinder_10.s_friction;
+  s->res[247] = s->buffers.cylinder_10.s_cylinder;
+  /* control kernel of cylinder_11_control, running cylinder_01_control's code (identical C) */
+  s->arg[783] = &s->glue.sensors.q_joint_11;
+  s->arg[784] = &s->glue.sensors.dq_joint_11;
+  s->arg[785] = &s->buffers.references.dq_r_joint_11;
+  s->arg[786] = &s->buffers.references.ddq_r_joint_11;
+  s->arg[787] = &s->buffers.link_11.tau_r;
+  s->arg[788] = &s->glue.sensors.p_a_cylinder_11;
+  s->arg[789] = &s->glue.sensors.p_b_cylinder_11;
+  s->arg[790] = &s->glue.sensors.p_s;
+  s->arg[791] = &s->glue.sensors.p_t;
+  s->arg[792] = &s->primed;
+  s->arg[793] = &s->cylinder_11.f_pr_previous;
+  s->arg[794] = &s->cylinder_11.df_pr_previous;
+  s->arg[795] = &p->cylinder_11.mount_a;
+  s->arg[796] = &p->cylinder_11.mount_b;
+  s->arg[797] = &p->cylinder_11.mount_phi0;
+  s->arg[798] = &p->cylinder_11.closed_length;
+  s->arg[799] = &p->cylinder_11.jacobian_sign;
+  s->arg[800] = &p->cylinder_11.jacobian_min;
+  s->arg[801] = &p->cylinder_11.area_a;
+  s->arg[802] = &p->cylinder_11.area_b;
+  s->arg[803] = &p->cylinder_11.stroke;
+  s->arg[804] = &p->cylinder_11.dead_volume_a;
+  s->arg[805] = &p->cylinder_11.dead_volume_b;
+  s->arg[806] = p->cylinder_11.valve_coefficients;
+  s->arg[807] = &p->cylinder_11.force_gain;
+  s->arg[808] = &p->cylinder_11.velocity_gain;
+  s->arg[809] = &p->cylinder_11.friction_smoothing;
+  s->arg[811] = &p->cylinder_11.friction_adapt;
+  s->arg[812] = p->cylinder_11.friction_rate_dt;
+  s->arg[813] = p->cylinder_11.friction_lower;
+  s->arg[814] = p->cylinder_11.friction_upper;
+  s->arg[816] = &p->cylinder_11.cylinder_adapt;
+  s->arg[817] = p->cylinder_11.cylinder_rate_dt;
+  s->arg[818] = p->cylinder_11.cylinder_lower;
+  s->arg[819] = p->cylinder_11.cylinder_upper;
+  s->arg[820] = &p->cylinder_11.sample_time;
+  s->arg[821] = &p->cylinder_11.derivative_filter;
+  s->arg[822] = &p->cylinder_11.pressure_margin;
+  s->arg[823] = &p->cylinder_11.stroke_margin;
+  s->res[248] = &s->buffers.cylinder_11.u;
+  s->res[249] = &s->buffers.cylinder_11.f_pr;
+  s->res[250] = &s->buffers.cylinder_11.f_p;
+  s->res[251] = &s->buffers.cylinder_11.x;
+  s->res[252] = &s->buffers.cylinder_11.dx_r;
+  s->res[253] = s->buffers.cylinder_11.flags;
+  s->res[254] = &s->buffers.cylinder_11.f_pr_next;
+  s->res[255] = &s->buffers.cylinder_11.df_pr_next;
+  s->res[256] = s->buffers.cylinder_11.s_friction;
+  s->res[257] = s->buffers.cylinder_11.s_cylinder;
+  /* control kernel of cylinder_12_control, running cylinder_01_control's code (identical C) */
+  s->arg[824] = &s->glue.sensors.q_joint_12;
+  s->arg[825] = &s->glue.sensors.dq_joint_12;
+  s->arg[826] = &s->buffers.references.dq_r_joint_12;
+  s->arg[827] = &s->buffers.references.ddq_r_joint_12;
+  s->arg[828] = &s->buffers.link_12.tau_r;
+  s->arg[829] = &s->glue.sensors.p_a_cylinder_12;
+  s->arg[830] = &s->glue.sensors.p_b_cylinder_12;
+  s->arg[831] = &s->glue.sensors.p_s;
+  s->arg[832] = &s->glue.sensors.p_t;
+  s->arg[833] = &s->primed;
+  s->arg[834] = &s->cylinder_12.f_pr_previous;
+  s->arg[835] = &s->cylinder_12.df_pr_previous;
+  s->arg[836] = &p->cylinder_12.mount_a;
+  s->arg[837] = &p->cylinder_12.mount_b;
+  s->arg[838] = &p->cylinder_12.mount_phi0;
+  s->arg[839] = &p->cylinder_12.closed_length;
+  s->arg[840] = &p->cylinder_12.jacobian_sign;
+  s->arg[841] = &p->cylinder_12.jacobian_min;
+  s->arg[842] = &p->cylinder_12.area_a;
+  s->arg[843] = &p->cylinder_12.area_b;
+  s->arg[844] = &p->cylinder_12.stroke;
+  s->arg[845] = &p->cylinder_12.dead_volume_a;
+  s->arg[846] = &p->cylinder_12.dead_volume_b;
+  s->arg[847] = p->cylinder_12.valve_coefficients;
+  s->arg[848] = &p->cylinder_12.force_gain;
+  s->arg[849] = &p->cylinder_12.velocity_gain;
+  s->arg[850] = &p->cylinder_12.friction_smoothing;
+  s->arg[852] = &p->cylinder_12.friction_adapt;
+  s->arg[853] = p->cylinder_12.friction_rate_dt;
+  s->arg[854] = p->cylinder_12.friction_lower;
+  s->arg[855] = p->cylinder_12.friction_upper;
+  s->arg[857] = &p->cylinder_12.cylinder_adapt;
+  s->arg[858] = p->cylinder_12.cylinder_rate_dt;
+  s->arg[859] = p->cylinder_12.cylinder_lower;
+  s->arg[860] = p->cylinder_12.cylinder_upper;
+  s->arg[861] = &p->cylinder_12.sample_time;
+  s->arg[862] = &p->cylinder_12.derivative_filter;
+  s->arg[863] = &p->cylinder_12.pressure_margin;
+  s->arg[864] = &p->cylinder_12.stroke_margin;
+  s->res[258] = &s->buffers.cylinder_12.u;
+  s->res[259] = &s->buffers.cylinder_12.f_pr;
+  s->res[260] = &s->buffers.cylinder_12.f_p;
+  s->res[261] = &s->buffers.cylinder_12.x;
+  s->res[262] = &s->buffers.cylinder_12.dx_r;
+  s->res[263] = s->buffers.cylinder_12.flags;
+  s->res[264] = &s->buffers.cylinder_12.f_pr_next;
+  s->res[265] = &s->buffers.cylinder_12.df_pr_next;
+  s->res[266] = s->buffers.cylinder_12.s_friction;
+  s->res[267] = s->buffers.cylinder_12.s_cylinder;
+  /* adapt_friction kernel of cylinder_01_adapt_friction */
+  s->arg[866] = s->buffers.cylinder_01.s_friction;
+  s->arg[867] = p->cylinder_01.friction_rate_dt;
+  s->arg[868] = p->cylinder_01.friction_lower;
+  s->arg[869] = p->cylinder_01.friction_upper;
+  s->res[268] = s->buffers.cylinder_01.friction_next;
+  /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
+  s->arg[871] = s->buffers.cylinder_01.s_cylinder;
+  s->arg[872] = p->cylinder_01.cylinder_rate_dt;
+  s->arg[873] = p->cylinder_01.cylinder_lower;
+  s->arg[874] = p->cylinder_01.cylinder_upper;
+  s->res[269] = s->buffers.cylinder_01.cylinder_next;
+  /* adapt_friction kernel of cylinder_02_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[876] = s->buffers.cylinder_02.s_friction;
+  s->arg[877] = p->cylinder_02.friction_rate_dt;
+  s->arg[878] = p->cylinder_02.friction_lower;
+  s->arg[879] = p->cylinder_02.friction_upper;
+  s->res[270] = s->buffers.cylinder_02.friction_next;
+  /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[881] = s->buffers.cylinder_02.s_cylinder;
+  s->arg[882] = p->cylinder_02.cylinder_rate_dt;
+  s->arg[883] = p->cylinder_02.cylinder_lower;
+  s->arg[884] = p->cylinder_02.cylinder_upper;
+  s->res[271] = s->buffers.cylinder_02.cylinder_next;
+  /* adapt_friction kernel of cylinder_03_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[886] = s->buffers.cylinder_03.s_friction;
+  s->arg[887] = p->cylinder_03.friction_rate_dt;
+  s->arg[888] = p->cylinder_03.friction_lower;
+  s->arg[889] = p->cylinder_03.friction_upper;
+  s->res[272] = s->buffers.cylinder_03.friction_next;
+  /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[891] = s->buffers.cylinder_03.s_cylinder;
+  s->arg[892] = p->cylinder_03.cylinder_rate_dt;
+  s->arg[893] = p->cylinder_03.cylinder_lower;
+  s->arg[894] = p->cylinder_03.cylinder_upper;
+  s->res[273] = s->buffers.cylinder_03.cylinder_next;
+  /* adapt_friction kernel of cylinder_04_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[896] = s->buffers.cylinder_04.s_friction;
+  s->arg[897] = p->cylinder_04.friction_rate_dt;
+  s->arg[898] = p->cylinder_04.friction_lower;
+  s->arg[899] = p->cylinder_04.friction_upper;
+  s->res[274] = s->buffers.cylinder_04.friction_next;
+  /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[901] = s->buffers.cylinder_04.s_cylinder;
+  s->arg[902] = p->cylinder_04.cylinder_rate_dt;
+  s->arg[903] = p->cylinder_04.cylinder_lower;
+  s->arg[904] = p->cylinder_04.cylinder_upper;
+  s->res[275] = s->buffers.cylinder_04.cylinder_next;
+  /* adapt_friction kernel of cylinder_05_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[906] = s->buffers.cylinder_05.s_friction;
+  s->arg[907] = p->cylinder_05.friction_rate_dt;
+  s->arg[908] = p->cylinder_05.friction_lower;
+  s->arg[909] = p->cylinder_05.friction_upper;
+  s->res[276] = s->buffers.cylinder_05.friction_next;
+  /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[911] = s->buffers.cylinder_05.s_cylinder;
+  s->arg[912] = p->cylinder_05.cylinder_rate_dt;
+  s->arg[913] = p->cylinder_05.cylinder_lower;
+  s->arg[914] = p->cylinder_05.cylinder_upper;
+  s->res[277] = s->buffers.cylinder_05.cylinder_next;
+  /* adapt_friction kernel of cylinder_06_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[916] = s->buffers.cylinder_06.s_friction;
+  s->arg[917] = p->cylinder_06.friction_rate_dt;
+  s->arg[918] = p->cylinder_06.friction_lower;
+  s->arg[919] = p->cylinder_06.friction_upper;
+  s->res[278] = s->buffers.cylinder_06.friction_next;
+  /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[921] = s->buffers.cylinder_06.s_cylinder;
+  s->arg[922] = p->cylinder_06.cylinder_rate_dt;
+  s->arg[923] = p->cylinder_06.cylinder_lower;
+  s->arg[924] = p->cylinder_06.cylinder_upper;
+  s->res[279] = s->buffers.cylinder_06.cylinder_next;
+  /* adapt_friction kernel of cylinder_07_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[926] = s->buffers.cylinder_07.s_friction;
+  s->arg[927] = p->cylinder_07.friction_rate_dt;
+  s->arg[928] = p->cylinder_07.friction_lower;
+  s->arg[929] = p->cylinder_07.friction_upper;
+  s->res[280] = s->buffers.cylinder_07.friction_next;
+  /* adapt_cylinder kernel of cylinder_07_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[931] = s->buffers.cylinder_07.s_cylinder;
+  s->arg[932] = p->cylinder_07.cylinder_rate_dt;
+  s->arg[933] = p->cylinder_07.cylinder_lower;
+  s->arg[934] = p->cylinder_07.cylinder_upper;
+  s->res[281] = s->buffers.cylinder_07.cylinder_next;
+  /* adapt_friction kernel of cylinder_08_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[936] = s->buffers.cylinder_08.s_friction;
+  s->arg[937] = p->cylinder_08.friction_rate_dt;
+  s->arg[938] = p->cylinder_08.friction_lower;
+  s->arg[939] = p->cylinder_08.friction_upper;
+  s->res[282] = s->buffers.cylinder_08.friction_next;
+  /* adapt_cylinder kernel of cylinder_08_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[941] = s->buffers.cylinder_08.s_cylinder;
+  s->arg[942] = p->cylinder_08.cylinder_rate_dt;
+  s->arg[943] = p->cylinder_08.cylinder_lower;
+  s->arg[944] = p->cylinder_08.cylinder_upper;
+  s->res[283] = s->buffers.cylinder_08.cylinder_next;
+  /* adapt_friction kernel of cylinder_09_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[946] = s->buffers.cylinder_09.s_friction;
+  s->arg[947] = p->cylinder_09.friction_rate_dt;
+  s->arg[948] = p->cylinder_09.friction_lower;
+  s->arg[949] = p->cylinder_09.friction_upper;
+  s->res[284] = s->buffers.cylinder_09.friction_next;
+  /* adapt_cylinder kernel of cylinder_09_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[951] = s->buffers.cylinder_09.s_cylinder;
+  s->arg[952] = p->cylinder_09.cylinder_rate_dt;
+  s->arg[953] = p->cylinder_09.cylinder_lower;
+  s->arg[954] = p->cylinder_09.cylinder_upper;
+  s->res[285] = s->buffers.cylinder_09.cylinder_next;
+  /* adapt_friction kernel of cylinder_10_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[956] = s->buffers.cylinder_10.s_friction;
+  s->arg[957] = p->cylinder_10.friction_rate_dt;
+  s->arg[958] = p->cylinder_10.friction_lower;
+  s->arg[959] = p->cylinder_10.friction_upper;
+  s->res[286] = s->buffers.cylinder_10.friction_next;
+  /* adapt_cylinder kernel of cylinder_10_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[961] = s->buffers.cylinder_10.s_cylinder;
+  s->arg[962] = p->cylinder_10.cylinder_rate_dt;
+  s->arg[963] = p->cylinder_10.cylinder_lower;
+  s->arg[964] = p->cylinder_10.cylinder_upper;
+  s->res[287] = s->buffers.cylinder_10.cylinder_next;
+  /* adapt_friction kernel of cylinder_11_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[966] = s->buffers.cylinder_11.s_friction;
+  s->arg[967] = p->cylinder_11.friction_rate_dt;
+  s->arg[968] = p->cylinder_11.friction_lower;
+  s->arg[969] = p->cylinder_11.friction_upper;
+  s->res[288] = s->buffers.cylinder_11.friction_next;
+  /* adapt_cylinder kernel of cylinder_11_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[971] = s->buffers.cylinder_11.s_cylinder;
+  s->arg[972] = p->cylinder_11.cylinder_rate_dt;
+  s->arg[973] = p->cylinder_11.cylinder_lower;
+  s->arg[974] = p->cylinder_11.cylinder_upper;
+  s->res[289] = s->buffers.cylinder_11.cylinder_next;
+  /* adapt_friction kernel of cylinder_12_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[976] = s->buffers.cylinder_12.s_friction;
+  s->arg[977] = p->cylinder_12.friction_rate_dt;
+  s->arg[978] = p->cylinder_12.friction_lower;
+  s->arg[979] = p->cylinder_12.friction_upper;
+  s->res[290] = s->buffers.cylinder_12.friction_next;
+  /* adapt_cylinder kernel of cylinder_12_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[981] = s->buffers.cylinder_12.s_cylinder;
+  s->arg[982] = p->cylinder_12.cylinder_rate_dt;
+  s->arg[983] = p->cylinder_12.cylinder_lower;
+  s->arg[984] = p->cylinder_12.cylinder_upper;
+  s->res[291] = s->buffers.cylinder_12.cylinder_next;
+  s->glue.bound_state = s;
+  s->glue.bound_params = p;
 }
 
 int chain_12_init(const chain_12_params_t *p, chain_12_state_t *s) {
@@ -1869,6 +3206,7 @@ int chain_12_init(const chain_12_params_t *p, chain_12_state_t *s) {
   code = chain_12_check_params(p);
   if (code != 0) return code;
   reset_state(p, s);
+  s->glue.bound_state = 0; /* bind_tables on the first step */
   s->initialized = CHAIN_12_STATE_MAGIC;
   return 0;
 }
@@ -1992,46 +3330,339 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     }
     status |= CHAIN_12_STATUS_SENSOR_RANGE;
   }
-  if (
-      !VDC_ISFINITE(ref->q_d_joint_01) ||
-      !VDC_ISFINITE(ref->dq_d_joint_01) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_01) ||
-      !VDC_ISFINITE(ref->q_d_joint_02) ||
-      !VDC_ISFINITE(ref->dq_d_joint_02) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_02) ||
-      !VDC_ISFINITE(ref->q_d_joint_03) ||
-      !VDC_ISFINITE(ref->dq_d_joint_03) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_03) ||
-      !VDC_ISFINITE(ref->q_d_joint_04) ||
-      !VDC_ISFINITE(ref->dq_d_joint_04) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_04) ||
-      !VDC_ISFINITE(ref->q_d_joint_05) ||
-      !VDC_ISFINITE(ref->dq_d_joint_05) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_05) ||
-      !VDC_ISFINITE(ref->q_d_joint_06) ||
-      !VDC_ISFINITE(ref->dq_d_joint_06) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_06) ||
-      !VDC_ISFINITE(ref->q_d_joint_07) ||
-      !VDC_ISFINITE(ref->dq_d_joint_07) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_07) ||
-      !VDC_ISFINITE(ref->q_d_joint_08) ||
-      !VDC_ISFINITE(ref->dq_d_joint_08) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_08) ||
-      !VDC_ISFINITE(ref->q_d_joint_09) ||
-      !VDC_ISFINITE(ref->dq_d_joint_09) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_09) ||
-      !VDC_ISFINITE(ref->q_d_joint_10) ||
-      !VDC_ISFINITE(ref->dq_d_joint_10) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_10) ||
-      !VDC_ISFINITE(ref->q_d_joint_11) ||
-      !VDC_ISFINITE(ref->dq_d_joint_11) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_11) ||
-      !VDC_ISFINITE(ref->q_d_joint_12) ||
-      !VDC_ISFINITE(ref->dq_d_joint_12) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_12)
-  ) {
-    safe_outputs(out, CHAIN_12_STATUS_INPUT_NONFINITE);
-    return out->status;
+  {
+    VDC_REAL probe = 0; /* x - x is 0 for a finite x, NaN for NaN or an infinity */
+    probe += ref->q_d_joint_01 - ref->q_d_joint_01;
+    probe += ref->dq_d_joint_01 - ref->dq_d_joint_01;
+    probe += ref->ddq_d_joint_01 - ref->ddq_d_joint_01;
+    probe += ref->q_d_joint_02 - ref->q_d_joint_02;
+    probe += ref->dq_d_joint_02 - ref->dq_d_joint_02;
+    probe += ref->ddq_d_joint_02 - ref->ddq_d_joint_02;
+    probe += ref->q_d_joint_03 - ref->q_d_joint_03;
+    probe += ref->dq_d_joint_03 - ref->dq_d_joint_03;
+    probe += ref->ddq_d_joint_03 - ref->ddq_d_joint_03;
+    probe += ref->q_d_joint_04 - ref->q_d_joint_04;
+    probe += ref->dq_d_joint_04 - ref->dq_d_joint_04;
+    probe += ref->ddq_d_joint_04 - ref->ddq_d_joint_04;
+    probe += ref->q_d_joint_05 - ref->q_d_joint_05;
+    probe += ref->dq_d_joint_05 - ref->dq_d_joint_05;
+    probe += ref->ddq_d_joint_05 - ref->ddq_d_joint_05;
+    probe += ref->q_d_joint_06 - ref->q_d_joint_06;
+    probe += ref->dq_d_joint_06 - ref->dq_d_joint_06;
+    probe += ref->ddq_d_joint_06 - ref->ddq_d_joint_06;
+    probe += ref->q_d_joint_07 - ref->q_d_joint_07;
+    probe += ref->dq_d_joint_07 - ref->dq_d_joint_07;
+    probe += ref->ddq_d_joint_07 - ref->ddq_d_joint_07;
+    probe += ref->q_d_joint_08 - ref->q_d_joint_08;
+    probe += ref->dq_d_joint_08 - ref->dq_d_joint_08;
+    probe += ref->ddq_d_joint_08 - ref->ddq_d_joint_08;
+    probe += ref->q_d_joint_09 - ref->q_d_joint_09;
+    probe += ref->dq_d_joint_09 - ref->dq_d_joint_09;
+    probe += ref->ddq_d_joint_09 - ref->ddq_d_joint_09;
+    probe += ref->q_d_joint_10 - ref->q_d_joint_10;
+    probe += ref->dq_d_joint_10 - ref->dq_d_joint_10;
+    probe += ref->ddq_d_joint_10 - ref->ddq_d_joint_10;
+    probe += ref->q_d_joint_11 - ref->q_d_joint_11;
+    probe += ref->dq_d_joint_11 - ref->dq_d_joint_11;
+    probe += ref->ddq_d_joint_11 - ref->ddq_d_joint_11;
+    probe += ref->q_d_joint_12 - ref->q_d_joint_12;
+    probe += ref->dq_d_joint_12 - ref->dq_d_joint_12;
+    probe += ref->ddq_d_joint_12 - ref->ddq_d_joint_12;
+    if (!(probe == 0)) {
+      safe_outputs(out, CHAIN_12_STATUS_INPUT_NONFINITE);
+      return out->status;
+    }
+  }
+  if (s->glue.bound_state != (const void *)s || s->glue.bound_params != (const void *)p) bind_tables(s, p);
+  s->glue.sensors = *in;
+  s->glue.references = *ref;
+  if (p->link_01.theta_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[0]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_01.theta_hat[i] = p->link_01.theta[i]; }
+      s->glue.adapting[0] = 1;
+    }
+  } else {
+    s->glue.adapting[0] = 0;
+  }
+  if (p->link_02.theta_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[1]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_02.theta_hat[i] = p->link_02.theta[i]; }
+      s->glue.adapting[1] = 1;
+    }
+  } else {
+    s->glue.adapting[1] = 0;
+  }
+  if (p->link_03.theta_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[2]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_03.theta_hat[i] = p->link_03.theta[i]; }
+      s->glue.adapting[2] = 1;
+    }
+  } else {
+    s->glue.adapting[2] = 0;
+  }
+  if (p->link_04.theta_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[3]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_04.theta_hat[i] = p->link_04.theta[i]; }
+      s->glue.adapting[3] = 1;
+    }
+  } else {
+    s->glue.adapting[3] = 0;
+  }
+  if (p->link_05.theta_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[4]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_05.theta_hat[i] = p->link_05.theta[i]; }
+      s->glue.adapting[4] = 1;
+    }
+  } else {
+    s->glue.adapting[4] = 0;
+  }
+  if (p->link_06.theta_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[5]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_06.theta_hat[i] = p->link_06.theta[i]; }
+      s->glue.adapting[5] = 1;
+    }
+  } else {
+    s->glue.adapting[5] = 0;
+  }
+  if (p->link_07.theta_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[6]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_07.theta_hat[i] = p->link_07.theta[i]; }
+      s->glue.adapting[6] = 1;
+    }
+  } else {
+    s->glue.adapting[6] = 0;
+  }
+  if (p->link_08.theta_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[7]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_08.theta_hat[i] = p->link_08.theta[i]; }
+      s->glue.adapting[7] = 1;
+    }
+  } else {
+    s->glue.adapting[7] = 0;
+  }
+  if (p->link_09.theta_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[8]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_09.theta_hat[i] = p->link_09.theta[i]; }
+      s->glue.adapting[8] = 1;
+    }
+  } else {
+    s->glue.adapting[8] = 0;
+  }
+  if (p->link_10.theta_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[9]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_10.theta_hat[i] = p->link_10.theta[i]; }
+      s->glue.adapting[9] = 1;
+    }
+  } else {
+    s->glue.adapting[9] = 0;
+  }
+  if (p->link_11.theta_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[10]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_11.theta_hat[i] = p->link_11.theta[i]; }
+      s->glue.adapting[10] = 1;
+    }
+  } else {
+    s->glue.adapting[10] = 0;
+  }
+  if (p->link_12.theta_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[11]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_12.theta_hat[i] = p->link_12.theta[i]; }
+      s->glue.adapting[11] = 1;
+    }
+  } else {
+    s->glue.adapting[11] = 0;
+  }
+  if (p->cylinder_01.friction_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[12]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_01.friction_hat[i] = p->cylinder_01.friction[i]; }
+      s->glue.adapting[12] = 1;
+    }
+  } else {
+    s->glue.adapting[12] = 0;
+  }
+  if (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[13]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_01.cylinder_hat[i] = p->cylinder_01.cylinder[i]; }
+      s->glue.adapting[13] = 1;
+    }
+  } else {
+    s->glue.adapting[13] = 0;
+  }
+  if (p->cylinder_02.friction_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[14]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_02.friction_hat[i] = p->cylinder_02.friction[i]; }
+      s->glue.adapting[14] = 1;
+    }
+  } else {
+    s->glue.adapting[14] = 0;
+  }
+  if (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[15]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_02.cylinder_hat[i] = p->cylinder_02.cylinder[i]; }
+      s->glue.adapting[15] = 1;
+    }
+  } else {
+    s->glue.adapting[15] = 0;
+  }
+  if (p->cylinder_03.friction_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[16]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_03.friction_hat[i] = p->cylinder_03.friction[i]; }
+      s->glue.adapting[16] = 1;
+    }
+  } else {
+    s->glue.adapting[16] = 0;
+  }
+  if (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[17]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_03.cylinder_hat[i] = p->cylinder_03.cylinder[i]; }
+      s->glue.adapting[17] = 1;
+    }
+  } else {
+    s->glue.adapting[17] = 0;
+  }
+  if (p->cylinder_04.friction_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[18]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_04.friction_hat[i] = p->cylinder_04.friction[i]; }
+      s->glue.adapting[18] = 1;
+    }
+  } else {
+    s->glue.adapting[18] = 0;
+  }
+  if (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[19]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_04.cylinder_hat[i] = p->cylinder_04.cylinder[i]; }
+      s->glue.adapting[19] = 1;
+    }
+  } else {
+    s->glue.adapting[19] = 0;
+  }
+  if (p->cylinder_05.friction_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[20]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_05.friction_hat[i] = p->cylinder_05.friction[i]; }
+      s->glue.adapting[20] = 1;
+    }
+  } else {
+    s->glue.adapting[20] = 0;
+  }
+  if (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[21]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_05.cylinder_hat[i] = p->cylinder_05.cylinder[i]; }
+      s->glue.adapting[21] = 1;
+    }
+  } else {
+    s->glue.adapting[21] = 0;
+  }
+  if (p->cylinder_06.friction_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[22]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_06.friction_hat[i] = p->cylinder_06.friction[i]; }
+      s->glue.adapting[22] = 1;
+    }
+  } else {
+    s->glue.adapting[22] = 0;
+  }
+  if (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[23]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_06.cylinder_hat[i] = p->cylinder_06.cylinder[i]; }
+      s->glue.adapting[23] = 1;
+    }
+  } else {
+    s->glue.adapting[23] = 0;
+  }
+  if (p->cylinder_07.friction_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[24]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_07.friction_hat[i] = p->cylinder_07.friction[i]; }
+      s->glue.adapting[24] = 1;
+    }
+  } else {
+    s->glue.adapting[24] = 0;
+  }
+  if (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[25]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_07.cylinder_hat[i] = p->cylinder_07.cylinder[i]; }
+      s->glue.adapting[25] = 1;
+    }
+  } else {
+    s->glue.adapting[25] = 0;
+  }
+  if (p->cylinder_08.friction_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[26]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_08.friction_hat[i] = p->cylinder_08.friction[i]; }
+      s->glue.adapting[26] = 1;
+    }
+  } else {
+    s->glue.adapting[26] = 0;
+  }
+  if (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[27]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_08.cylinder_hat[i] = p->cylinder_08.cylinder[i]; }
+      s->glue.adapting[27] = 1;
+    }
+  } else {
+    s->glue.adapting[27] = 0;
+  }
+  if (p->cylinder_09.friction_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[28]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_09.friction_hat[i] = p->cylinder_09.friction[i]; }
+      s->glue.adapting[28] = 1;
+    }
+  } else {
+    s->glue.adapting[28] = 0;
+  }
+  if (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[29]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_09.cylinder_hat[i] = p->cylinder_09.cylinder[i]; }
+      s->glue.adapting[29] = 1;
+    }
+  } else {
+    s->glue.adapting[29] = 0;
+  }
+  if (p->cylinder_10.friction_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[30]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_10.friction_hat[i] = p->cylinder_10.friction[i]; }
+      s->glue.adapting[30] = 1;
+    }
+  } else {
+    s->glue.adapting[30] = 0;
+  }
+  if (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[31]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_10.cylinder_hat[i] = p->cylinder_10.cylinder[i]; }
+      s->glue.adapting[31] = 1;
+    }
+  } else {
+    s->glue.adapting[31] = 0;
+  }
+  if (p->cylinder_11.friction_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[32]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_11.friction_hat[i] = p->cylinder_11.friction[i]; }
+      s->glue.adapting[32] = 1;
+    }
+  } else {
+    s->glue.adapting[32] = 0;
+  }
+  if (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[33]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_11.cylinder_hat[i] = p->cylinder_11.cylinder[i]; }
+      s->glue.adapting[33] = 1;
+    }
+  } else {
+    s->glue.adapting[33] = 0;
+  }
+  if (p->cylinder_12.friction_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[34]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_12.friction_hat[i] = p->cylinder_12.friction[i]; }
+      s->glue.adapting[34] = 1;
+    }
+  } else {
+    s->glue.adapting[34] = 0;
+  }
+  if (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[35]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_12.cylinder_hat[i] = p->cylinder_12.cylinder[i]; }
+      s->glue.adapting[35] = 1;
+    }
+  } else {
+    s->glue.adapting[35] = 0;
   }
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_01.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_02.child_sum[i] = 0; }
@@ -2047,2029 +3678,1633 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_12.child_sum[i] = 0; }
 
   /* forward kernel of base_forward */
-  s->arg[0] = p->base.gravity;
-  s->res[0] = s->buffers.base.V;
-  s->res[1] = s->buffers.base.V_r;
-  s->res[2] = s->buffers.base.dV_r;
-  s->res[3] = s->buffers.base.g_up;
-  chain_12_base_forward(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_base_forward(s->arg + 0, s->res + 0, s->iw, s->w, 0);
   /* reference kernel of references_joint_01 */
-  s->arg[0] = &in->q_joint_01;
-  s->arg[1] = &in->dq_joint_01;
-  s->arg[2] = &ref->q_d_joint_01;
-  s->arg[3] = &ref->dq_d_joint_01;
-  s->arg[4] = &ref->ddq_d_joint_01;
-  s->arg[5] = &p->references.lambda_joint_01;
-  s->res[0] = &s->buffers.references.dq_r_joint_01;
-  s->res[1] = &s->buffers.references.ddq_r_joint_01;
-  chain_12_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_references_joint_01(s->arg + 1, s->res + 4, s->iw, s->w, 0);
   /* reference kernel of references_joint_02, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_02;
-  s->arg[1] = &in->dq_joint_02;
-  s->arg[2] = &ref->q_d_joint_02;
-  s->arg[3] = &ref->dq_d_joint_02;
-  s->arg[4] = &ref->ddq_d_joint_02;
-  s->arg[5] = &p->references.lambda_joint_02;
-  s->res[0] = &s->buffers.references.dq_r_joint_02;
-  s->res[1] = &s->buffers.references.ddq_r_joint_02;
-  chain_12_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_references_joint_01(s->arg + 7, s->res + 6, s->iw, s->w, 0);
   /* reference kernel of references_joint_03, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_03;
-  s->arg[1] = &in->dq_joint_03;
-  s->arg[2] = &ref->q_d_joint_03;
-  s->arg[3] = &ref->dq_d_joint_03;
-  s->arg[4] = &ref->ddq_d_joint_03;
-  s->arg[5] = &p->references.lambda_joint_03;
-  s->res[0] = &s->buffers.references.dq_r_joint_03;
-  s->res[1] = &s->buffers.references.ddq_r_joint_03;
-  chain_12_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_references_joint_01(s->arg + 13, s->res + 8, s->iw, s->w, 0);
   /* reference kernel of references_joint_04, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_04;
-  s->arg[1] = &in->dq_joint_04;
-  s->arg[2] = &ref->q_d_joint_04;
-  s->arg[3] = &ref->dq_d_joint_04;
-  s->arg[4] = &ref->ddq_d_joint_04;
-  s->arg[5] = &p->references.lambda_joint_04;
-  s->res[0] = &s->buffers.references.dq_r_joint_04;
-  s->res[1] = &s->buffers.references.ddq_r_joint_04;
-  chain_12_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_references_joint_01(s->arg + 19, s->res + 10, s->iw, s->w, 0);
   /* reference kernel of references_joint_05, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_05;
-  s->arg[1] = &in->dq_joint_05;
-  s->arg[2] = &ref->q_d_joint_05;
-  s->arg[3] = &ref->dq_d_joint_05;
-  s->arg[4] = &ref->ddq_d_joint_05;
-  s->arg[5] = &p->references.lambda_joint_05;
-  s->res[0] = &s->buffers.references.dq_r_joint_05;
-  s->res[1] = &s->buffers.references.ddq_r_joint_05;
-  chain_12_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_references_joint_01(s->arg + 25, s->res + 12, s->iw, s->w, 0);
   /* reference kernel of references_joint_06, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_06;
-  s->arg[1] = &in->dq_joint_06;
-  s->arg[2] = &ref->q_d_joint_06;
-  s->arg[3] = &ref->dq_d_joint_06;
-  s->arg[4] = &ref->ddq_d_joint_06;
-  s->arg[5] = &p->references.lambda_joint_06;
-  s->res[0] = &s->buffers.references.dq_r_joint_06;
-  s->res[1] = &s->buffers.references.ddq_r_joint_06;
-  chain_12_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_references_joint_01(s->arg + 31, s->res + 14, s->iw, s->w, 0);
   /* reference kernel of references_joint_07, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_07;
-  s->arg[1] = &in->dq_joint_07;
-  s->arg[2] = &ref->q_d_joint_07;
-  s->arg[3] = &ref->dq_d_joint_07;
-  s->arg[4] = &ref->ddq_d_joint_07;
-  s->arg[5] = &p->references.lambda_joint_07;
-  s->res[0] = &s->buffers.references.dq_r_joint_07;
-  s->res[1] = &s->buffers.references.ddq_r_joint_07;
-  chain_12_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_references_joint_01(s->arg + 37, s->res + 16, s->iw, s->w, 0);
   /* reference kernel of references_joint_08, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_08;
-  s->arg[1] = &in->dq_joint_08;
-  s->arg[2] = &ref->q_d_joint_08;
-  s->arg[3] = &ref->dq_d_joint_08;
-  s->arg[4] = &ref->ddq_d_joint_08;
-  s->arg[5] = &p->references.lambda_joint_08;
-  s->res[0] = &s->buffers.references.dq_r_joint_08;
-  s->res[1] = &s->buffers.references.ddq_r_joint_08;
-  chain_12_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_references_joint_01(s->arg + 43, s->res + 18, s->iw, s->w, 0);
   /* reference kernel of references_joint_09, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_09;
-  s->arg[1] = &in->dq_joint_09;
-  s->arg[2] = &ref->q_d_joint_09;
-  s->arg[3] = &ref->dq_d_joint_09;
-  s->arg[4] = &ref->ddq_d_joint_09;
-  s->arg[5] = &p->references.lambda_joint_09;
-  s->res[0] = &s->buffers.references.dq_r_joint_09;
-  s->res[1] = &s->buffers.references.ddq_r_joint_09;
-  chain_12_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_references_joint_01(s->arg + 49, s->res + 20, s->iw, s->w, 0);
   /* reference kernel of references_joint_10, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_10;
-  s->arg[1] = &in->dq_joint_10;
-  s->arg[2] = &ref->q_d_joint_10;
-  s->arg[3] = &ref->dq_d_joint_10;
-  s->arg[4] = &ref->ddq_d_joint_10;
-  s->arg[5] = &p->references.lambda_joint_10;
-  s->res[0] = &s->buffers.references.dq_r_joint_10;
-  s->res[1] = &s->buffers.references.ddq_r_joint_10;
-  chain_12_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_references_joint_01(s->arg + 55, s->res + 22, s->iw, s->w, 0);
   /* reference kernel of references_joint_11, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_11;
-  s->arg[1] = &in->dq_joint_11;
-  s->arg[2] = &ref->q_d_joint_11;
-  s->arg[3] = &ref->dq_d_joint_11;
-  s->arg[4] = &ref->ddq_d_joint_11;
-  s->arg[5] = &p->references.lambda_joint_11;
-  s->res[0] = &s->buffers.references.dq_r_joint_11;
-  s->res[1] = &s->buffers.references.ddq_r_joint_11;
-  chain_12_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_references_joint_01(s->arg + 61, s->res + 24, s->iw, s->w, 0);
   /* reference kernel of references_joint_12, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_12;
-  s->arg[1] = &in->dq_joint_12;
-  s->arg[2] = &ref->q_d_joint_12;
-  s->arg[3] = &ref->dq_d_joint_12;
-  s->arg[4] = &ref->ddq_d_joint_12;
-  s->arg[5] = &p->references.lambda_joint_12;
-  s->res[0] = &s->buffers.references.dq_r_joint_12;
-  s->res[1] = &s->buffers.references.ddq_r_joint_12;
-  chain_12_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_01_forward */
-  s->arg[0] = s->buffers.base.V;
-  s->arg[1] = s->buffers.base.V_r;
-  s->arg[2] = s->buffers.base.dV_r;
-  s->arg[3] = s->buffers.base.g_up;
-  s->arg[4] = &in->q_joint_01;
-  s->arg[5] = &in->dq_joint_01;
-  s->arg[6] = &s->buffers.references.dq_r_joint_01;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_01;
-  s->arg[8] = p->link_01.origin_rotation;
-  s->arg[9] = p->link_01.origin_translation;
-  s->arg[10] = p->link_01.velocity_gain;
-  s->arg[11] = (p->link_01.theta_adapt > CHAIN_12_HALF ? s->link_01.theta_hat : p->link_01.theta);
-  s->res[0] = s->buffers.link_01.V;
-  s->res[1] = s->buffers.link_01.V_r;
-  s->res[2] = s->buffers.link_01.dV_r;
-  s->res[3] = s->buffers.link_01.g_up;
-  s->res[4] = s->buffers.link_01.F_star_r;
-  s->res[5] = s->buffers.link_01.joint_rotation;
-  chain_12_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_references_joint_01(s->arg + 67, s->res + 26, s->iw, s->w, 0);
+  /* forward kernel of link_01_forward_folded */
+  s->arg[84] = (p->link_01.theta_adapt > CHAIN_12_HALF ? s->link_01.theta_hat : p->link_01.theta);
+  chain_12_link_01_forward_folded(s->arg + 73, s->res + 28, s->iw, s->w, 0);
   /* forward kernel of link_02_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_01.V;
-  s->arg[1] = s->buffers.link_01.V_r;
-  s->arg[2] = s->buffers.link_01.dV_r;
-  s->arg[3] = s->buffers.link_01.g_up;
-  s->arg[4] = &in->q_joint_02;
-  s->arg[5] = &in->dq_joint_02;
-  s->arg[6] = &s->buffers.references.dq_r_joint_02;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_02;
-  s->arg[8] = p->link_02.origin_rotation;
-  s->arg[9] = p->link_02.origin_translation;
-  s->arg[10] = p->link_02.velocity_gain;
-  s->arg[11] = (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta);
-  s->res[0] = s->buffers.link_02.V;
-  s->res[1] = s->buffers.link_02.V_r;
-  s->res[2] = s->buffers.link_02.dV_r;
-  s->res[3] = s->buffers.link_02.g_up;
-  s->res[4] = s->buffers.link_02.F_star_r;
-  s->res[5] = s->buffers.link_02.joint_rotation;
-  chain_12_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[96] = (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta);
+  chain_12_link_01_forward(s->arg + 85, s->res + 34, s->iw, s->w, 0);
   /* forward kernel of link_03_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_02.V;
-  s->arg[1] = s->buffers.link_02.V_r;
-  s->arg[2] = s->buffers.link_02.dV_r;
-  s->arg[3] = s->buffers.link_02.g_up;
-  s->arg[4] = &in->q_joint_03;
-  s->arg[5] = &in->dq_joint_03;
-  s->arg[6] = &s->buffers.references.dq_r_joint_03;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_03;
-  s->arg[8] = p->link_03.origin_rotation;
-  s->arg[9] = p->link_03.origin_translation;
-  s->arg[10] = p->link_03.velocity_gain;
-  s->arg[11] = (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta);
-  s->res[0] = s->buffers.link_03.V;
-  s->res[1] = s->buffers.link_03.V_r;
-  s->res[2] = s->buffers.link_03.dV_r;
-  s->res[3] = s->buffers.link_03.g_up;
-  s->res[4] = s->buffers.link_03.F_star_r;
-  s->res[5] = s->buffers.link_03.joint_rotation;
-  chain_12_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[108] = (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta);
+  chain_12_link_01_forward(s->arg + 97, s->res + 40, s->iw, s->w, 0);
   /* forward kernel of link_04_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_03.V;
-  s->arg[1] = s->buffers.link_03.V_r;
-  s->arg[2] = s->buffers.link_03.dV_r;
-  s->arg[3] = s->buffers.link_03.g_up;
-  s->arg[4] = &in->q_joint_04;
-  s->arg[5] = &in->dq_joint_04;
-  s->arg[6] = &s->buffers.references.dq_r_joint_04;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_04;
-  s->arg[8] = p->link_04.origin_rotation;
-  s->arg[9] = p->link_04.origin_translation;
-  s->arg[10] = p->link_04.velocity_gain;
-  s->arg[11] = (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta);
-  s->res[0] = s->buffers.link_04.V;
-  s->res[1] = s->buffers.link_04.V_r;
-  s->res[2] = s->buffers.link_04.dV_r;
-  s->res[3] = s->buffers.link_04.g_up;
-  s->res[4] = s->buffers.link_04.F_star_r;
-  s->res[5] = s->buffers.link_04.joint_rotation;
-  chain_12_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[120] = (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta);
+  chain_12_link_01_forward(s->arg + 109, s->res + 46, s->iw, s->w, 0);
   /* forward kernel of link_05_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_04.V;
-  s->arg[1] = s->buffers.link_04.V_r;
-  s->arg[2] = s->buffers.link_04.dV_r;
-  s->arg[3] = s->buffers.link_04.g_up;
-  s->arg[4] = &in->q_joint_05;
-  s->arg[5] = &in->dq_joint_05;
-  s->arg[6] = &s->buffers.references.dq_r_joint_05;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_05;
-  s->arg[8] = p->link_05.origin_rotation;
-  s->arg[9] = p->link_05.origin_translation;
-  s->arg[10] = p->link_05.velocity_gain;
-  s->arg[11] = (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta);
-  s->res[0] = s->buffers.link_05.V;
-  s->res[1] = s->buffers.link_05.V_r;
-  s->res[2] = s->buffers.link_05.dV_r;
-  s->res[3] = s->buffers.link_05.g_up;
-  s->res[4] = s->buffers.link_05.F_star_r;
-  s->res[5] = s->buffers.link_05.joint_rotation;
-  chain_12_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[132] = (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta);
+  chain_12_link_01_forward(s->arg + 121, s->res + 52, s->iw, s->w, 0);
   /* forward kernel of link_06_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_05.V;
-  s->arg[1] = s->buffers.link_05.V_r;
-  s->arg[2] = s->buffers.link_05.dV_r;
-  s->arg[3] = s->buffers.link_05.g_up;
-  s->arg[4] = &in->q_joint_06;
-  s->arg[5] = &in->dq_joint_06;
-  s->arg[6] = &s->buffers.references.dq_r_joint_06;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_06;
-  s->arg[8] = p->link_06.origin_rotation;
-  s->arg[9] = p->link_06.origin_translation;
-  s->arg[10] = p->link_06.velocity_gain;
-  s->arg[11] = (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta);
-  s->res[0] = s->buffers.link_06.V;
-  s->res[1] = s->buffers.link_06.V_r;
-  s->res[2] = s->buffers.link_06.dV_r;
-  s->res[3] = s->buffers.link_06.g_up;
-  s->res[4] = s->buffers.link_06.F_star_r;
-  s->res[5] = s->buffers.link_06.joint_rotation;
-  chain_12_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[144] = (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta);
+  chain_12_link_01_forward(s->arg + 133, s->res + 58, s->iw, s->w, 0);
   /* forward kernel of link_07_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_06.V;
-  s->arg[1] = s->buffers.link_06.V_r;
-  s->arg[2] = s->buffers.link_06.dV_r;
-  s->arg[3] = s->buffers.link_06.g_up;
-  s->arg[4] = &in->q_joint_07;
-  s->arg[5] = &in->dq_joint_07;
-  s->arg[6] = &s->buffers.references.dq_r_joint_07;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_07;
-  s->arg[8] = p->link_07.origin_rotation;
-  s->arg[9] = p->link_07.origin_translation;
-  s->arg[10] = p->link_07.velocity_gain;
-  s->arg[11] = (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta);
-  s->res[0] = s->buffers.link_07.V;
-  s->res[1] = s->buffers.link_07.V_r;
-  s->res[2] = s->buffers.link_07.dV_r;
-  s->res[3] = s->buffers.link_07.g_up;
-  s->res[4] = s->buffers.link_07.F_star_r;
-  s->res[5] = s->buffers.link_07.joint_rotation;
-  chain_12_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[156] = (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta);
+  chain_12_link_01_forward(s->arg + 145, s->res + 64, s->iw, s->w, 0);
   /* forward kernel of link_08_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_07.V;
-  s->arg[1] = s->buffers.link_07.V_r;
-  s->arg[2] = s->buffers.link_07.dV_r;
-  s->arg[3] = s->buffers.link_07.g_up;
-  s->arg[4] = &in->q_joint_08;
-  s->arg[5] = &in->dq_joint_08;
-  s->arg[6] = &s->buffers.references.dq_r_joint_08;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_08;
-  s->arg[8] = p->link_08.origin_rotation;
-  s->arg[9] = p->link_08.origin_translation;
-  s->arg[10] = p->link_08.velocity_gain;
-  s->arg[11] = (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta);
-  s->res[0] = s->buffers.link_08.V;
-  s->res[1] = s->buffers.link_08.V_r;
-  s->res[2] = s->buffers.link_08.dV_r;
-  s->res[3] = s->buffers.link_08.g_up;
-  s->res[4] = s->buffers.link_08.F_star_r;
-  s->res[5] = s->buffers.link_08.joint_rotation;
-  chain_12_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[168] = (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta);
+  chain_12_link_01_forward(s->arg + 157, s->res + 70, s->iw, s->w, 0);
   /* forward kernel of link_09_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_08.V;
-  s->arg[1] = s->buffers.link_08.V_r;
-  s->arg[2] = s->buffers.link_08.dV_r;
-  s->arg[3] = s->buffers.link_08.g_up;
-  s->arg[4] = &in->q_joint_09;
-  s->arg[5] = &in->dq_joint_09;
-  s->arg[6] = &s->buffers.references.dq_r_joint_09;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_09;
-  s->arg[8] = p->link_09.origin_rotation;
-  s->arg[9] = p->link_09.origin_translation;
-  s->arg[10] = p->link_09.velocity_gain;
-  s->arg[11] = (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta);
-  s->res[0] = s->buffers.link_09.V;
-  s->res[1] = s->buffers.link_09.V_r;
-  s->res[2] = s->buffers.link_09.dV_r;
-  s->res[3] = s->buffers.link_09.g_up;
-  s->res[4] = s->buffers.link_09.F_star_r;
-  s->res[5] = s->buffers.link_09.joint_rotation;
-  chain_12_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[180] = (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta);
+  chain_12_link_01_forward(s->arg + 169, s->res + 76, s->iw, s->w, 0);
   /* forward kernel of link_10_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_09.V;
-  s->arg[1] = s->buffers.link_09.V_r;
-  s->arg[2] = s->buffers.link_09.dV_r;
-  s->arg[3] = s->buffers.link_09.g_up;
-  s->arg[4] = &in->q_joint_10;
-  s->arg[5] = &in->dq_joint_10;
-  s->arg[6] = &s->buffers.references.dq_r_joint_10;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_10;
-  s->arg[8] = p->link_10.origin_rotation;
-  s->arg[9] = p->link_10.origin_translation;
-  s->arg[10] = p->link_10.velocity_gain;
-  s->arg[11] = (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta);
-  s->res[0] = s->buffers.link_10.V;
-  s->res[1] = s->buffers.link_10.V_r;
-  s->res[2] = s->buffers.link_10.dV_r;
-  s->res[3] = s->buffers.link_10.g_up;
-  s->res[4] = s->buffers.link_10.F_star_r;
-  s->res[5] = s->buffers.link_10.joint_rotation;
-  chain_12_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[192] = (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta);
+  chain_12_link_01_forward(s->arg + 181, s->res + 82, s->iw, s->w, 0);
   /* forward kernel of link_11_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_10.V;
-  s->arg[1] = s->buffers.link_10.V_r;
-  s->arg[2] = s->buffers.link_10.dV_r;
-  s->arg[3] = s->buffers.link_10.g_up;
-  s->arg[4] = &in->q_joint_11;
-  s->arg[5] = &in->dq_joint_11;
-  s->arg[6] = &s->buffers.references.dq_r_joint_11;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_11;
-  s->arg[8] = p->link_11.origin_rotation;
-  s->arg[9] = p->link_11.origin_translation;
-  s->arg[10] = p->link_11.velocity_gain;
-  s->arg[11] = (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta);
-  s->res[0] = s->buffers.link_11.V;
-  s->res[1] = s->buffers.link_11.V_r;
-  s->res[2] = s->buffers.link_11.dV_r;
-  s->res[3] = s->buffers.link_11.g_up;
-  s->res[4] = s->buffers.link_11.F_star_r;
-  s->res[5] = s->buffers.link_11.joint_rotation;
-  chain_12_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[204] = (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta);
+  chain_12_link_01_forward(s->arg + 193, s->res + 88, s->iw, s->w, 0);
   /* forward kernel of link_12_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_11.V;
-  s->arg[1] = s->buffers.link_11.V_r;
-  s->arg[2] = s->buffers.link_11.dV_r;
-  s->arg[3] = s->buffers.link_11.g_up;
-  s->arg[4] = &in->q_joint_12;
-  s->arg[5] = &in->dq_joint_12;
-  s->arg[6] = &s->buffers.references.dq_r_joint_12;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_12;
-  s->arg[8] = p->link_12.origin_rotation;
-  s->arg[9] = p->link_12.origin_translation;
-  s->arg[10] = p->link_12.velocity_gain;
-  s->arg[11] = (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta);
-  s->res[0] = s->buffers.link_12.V;
-  s->res[1] = s->buffers.link_12.V_r;
-  s->res[2] = s->buffers.link_12.dV_r;
-  s->res[3] = s->buffers.link_12.g_up;
-  s->res[4] = s->buffers.link_12.F_star_r;
-  s->res[5] = s->buffers.link_12.joint_rotation;
-  chain_12_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[216] = (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta);
+  chain_12_link_01_forward(s->arg + 205, s->res + 94, s->iw, s->w, 0);
   /* adapt kernel of link_01_adapt */
   if (p->link_01.theta_adapt > CHAIN_12_HALF) {
-  s->arg[0] = s->buffers.link_01.V;
-  s->arg[1] = s->buffers.link_01.V_r;
-  s->arg[2] = s->buffers.link_01.dV_r;
-  s->arg[3] = s->buffers.link_01.g_up;
-  s->arg[4] = (p->link_01.theta_adapt > CHAIN_12_HALF ? s->link_01.theta_hat : p->link_01.theta);
-  s->arg[5] = p->link_01.theta_rate_dt;
-  s->arg[6] = p->link_01.theta_lower;
-  s->arg[7] = p->link_01.theta_upper;
-  s->res[0] = s->buffers.link_01.theta_next;
-  chain_12_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_01.theta_next[0] = (p->link_01.theta_adapt > CHAIN_12_HALF ? s->link_01.theta_hat : p->link_01.theta)[0];
-    s->buffers.link_01.theta_next[1] = (p->link_01.theta_adapt > CHAIN_12_HALF ? s->link_01.theta_hat : p->link_01.theta)[1];
-    s->buffers.link_01.theta_next[2] = (p->link_01.theta_adapt > CHAIN_12_HALF ? s->link_01.theta_hat : p->link_01.theta)[2];
-    s->buffers.link_01.theta_next[3] = (p->link_01.theta_adapt > CHAIN_12_HALF ? s->link_01.theta_hat : p->link_01.theta)[3];
-    s->buffers.link_01.theta_next[4] = (p->link_01.theta_adapt > CHAIN_12_HALF ? s->link_01.theta_hat : p->link_01.theta)[4];
-    s->buffers.link_01.theta_next[5] = (p->link_01.theta_adapt > CHAIN_12_HALF ? s->link_01.theta_hat : p->link_01.theta)[5];
-    s->buffers.link_01.theta_next[6] = (p->link_01.theta_adapt > CHAIN_12_HALF ? s->link_01.theta_hat : p->link_01.theta)[6];
-    s->buffers.link_01.theta_next[7] = (p->link_01.theta_adapt > CHAIN_12_HALF ? s->link_01.theta_hat : p->link_01.theta)[7];
-    s->buffers.link_01.theta_next[8] = (p->link_01.theta_adapt > CHAIN_12_HALF ? s->link_01.theta_hat : p->link_01.theta)[8];
-    s->buffers.link_01.theta_next[9] = (p->link_01.theta_adapt > CHAIN_12_HALF ? s->link_01.theta_hat : p->link_01.theta)[9];
-    s->buffers.link_01.theta_next[10] = (p->link_01.theta_adapt > CHAIN_12_HALF ? s->link_01.theta_hat : p->link_01.theta)[10];
-    s->buffers.link_01.theta_next[11] = (p->link_01.theta_adapt > CHAIN_12_HALF ? s->link_01.theta_hat : p->link_01.theta)[11];
-    s->buffers.link_01.theta_next[12] = (p->link_01.theta_adapt > CHAIN_12_HALF ? s->link_01.theta_hat : p->link_01.theta)[12];
+  s->arg[221] = (p->link_01.theta_adapt > CHAIN_12_HALF ? s->link_01.theta_hat : p->link_01.theta);
+  chain_12_link_01_adapt(s->arg + 217, s->res + 100, s->iw, s->w, 0);
   }
   /* adapt kernel of link_02_adapt, running link_01_adapt's code (identical C) */
   if (p->link_02.theta_adapt > CHAIN_12_HALF) {
-  s->arg[0] = s->buffers.link_02.V;
-  s->arg[1] = s->buffers.link_02.V_r;
-  s->arg[2] = s->buffers.link_02.dV_r;
-  s->arg[3] = s->buffers.link_02.g_up;
-  s->arg[4] = (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta);
-  s->arg[5] = p->link_02.theta_rate_dt;
-  s->arg[6] = p->link_02.theta_lower;
-  s->arg[7] = p->link_02.theta_upper;
-  s->res[0] = s->buffers.link_02.theta_next;
-  chain_12_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_02.theta_next[0] = (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta)[0];
-    s->buffers.link_02.theta_next[1] = (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta)[1];
-    s->buffers.link_02.theta_next[2] = (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta)[2];
-    s->buffers.link_02.theta_next[3] = (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta)[3];
-    s->buffers.link_02.theta_next[4] = (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta)[4];
-    s->buffers.link_02.theta_next[5] = (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta)[5];
-    s->buffers.link_02.theta_next[6] = (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta)[6];
-    s->buffers.link_02.theta_next[7] = (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta)[7];
-    s->buffers.link_02.theta_next[8] = (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta)[8];
-    s->buffers.link_02.theta_next[9] = (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta)[9];
-    s->buffers.link_02.theta_next[10] = (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta)[10];
-    s->buffers.link_02.theta_next[11] = (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta)[11];
-    s->buffers.link_02.theta_next[12] = (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta)[12];
+  s->arg[229] = (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta);
+  chain_12_link_01_adapt(s->arg + 225, s->res + 101, s->iw, s->w, 0);
   }
   /* adapt kernel of link_03_adapt, running link_01_adapt's code (identical C) */
   if (p->link_03.theta_adapt > CHAIN_12_HALF) {
-  s->arg[0] = s->buffers.link_03.V;
-  s->arg[1] = s->buffers.link_03.V_r;
-  s->arg[2] = s->buffers.link_03.dV_r;
-  s->arg[3] = s->buffers.link_03.g_up;
-  s->arg[4] = (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta);
-  s->arg[5] = p->link_03.theta_rate_dt;
-  s->arg[6] = p->link_03.theta_lower;
-  s->arg[7] = p->link_03.theta_upper;
-  s->res[0] = s->buffers.link_03.theta_next;
-  chain_12_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_03.theta_next[0] = (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta)[0];
-    s->buffers.link_03.theta_next[1] = (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta)[1];
-    s->buffers.link_03.theta_next[2] = (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta)[2];
-    s->buffers.link_03.theta_next[3] = (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta)[3];
-    s->buffers.link_03.theta_next[4] = (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta)[4];
-    s->buffers.link_03.theta_next[5] = (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta)[5];
-    s->buffers.link_03.theta_next[6] = (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta)[6];
-    s->buffers.link_03.theta_next[7] = (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta)[7];
-    s->buffers.link_03.theta_next[8] = (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta)[8];
-    s->buffers.link_03.theta_next[9] = (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta)[9];
-    s->buffers.link_03.theta_next[10] = (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta)[10];
-    s->buffers.link_03.theta_next[11] = (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta)[11];
-    s->buffers.link_03.theta_next[12] = (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta)[12];
+  s->arg[237] = (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta);
+  chain_12_link_01_adapt(s->arg + 233, s->res + 102, s->iw, s->w, 0);
   }
   /* adapt kernel of link_04_adapt, running link_01_adapt's code (identical C) */
   if (p->link_04.theta_adapt > CHAIN_12_HALF) {
-  s->arg[0] = s->buffers.link_04.V;
-  s->arg[1] = s->buffers.link_04.V_r;
-  s->arg[2] = s->buffers.link_04.dV_r;
-  s->arg[3] = s->buffers.link_04.g_up;
-  s->arg[4] = (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta);
-  s->arg[5] = p->link_04.theta_rate_dt;
-  s->arg[6] = p->link_04.theta_lower;
-  s->arg[7] = p->link_04.theta_upper;
-  s->res[0] = s->buffers.link_04.theta_next;
-  chain_12_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_04.theta_next[0] = (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta)[0];
-    s->buffers.link_04.theta_next[1] = (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta)[1];
-    s->buffers.link_04.theta_next[2] = (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta)[2];
-    s->buffers.link_04.theta_next[3] = (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta)[3];
-    s->buffers.link_04.theta_next[4] = (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta)[4];
-    s->buffers.link_04.theta_next[5] = (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta)[5];
-    s->buffers.link_04.theta_next[6] = (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta)[6];
-    s->buffers.link_04.theta_next[7] = (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta)[7];
-    s->buffers.link_04.theta_next[8] = (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta)[8];
-    s->buffers.link_04.theta_next[9] = (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta)[9];
-    s->buffers.link_04.theta_next[10] = (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta)[10];
-    s->buffers.link_04.theta_next[11] = (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta)[11];
-    s->buffers.link_04.theta_next[12] = (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta)[12];
+  s->arg[245] = (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta);
+  chain_12_link_01_adapt(s->arg + 241, s->res + 103, s->iw, s->w, 0);
   }
   /* adapt kernel of link_05_adapt, running link_01_adapt's code (identical C) */
   if (p->link_05.theta_adapt > CHAIN_12_HALF) {
-  s->arg[0] = s->buffers.link_05.V;
-  s->arg[1] = s->buffers.link_05.V_r;
-  s->arg[2] = s->buffers.link_05.dV_r;
-  s->arg[3] = s->buffers.link_05.g_up;
-  s->arg[4] = (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta);
-  s->arg[5] = p->link_05.theta_rate_dt;
-  s->arg[6] = p->link_05.theta_lower;
-  s->arg[7] = p->link_05.theta_upper;
-  s->res[0] = s->buffers.link_05.theta_next;
-  chain_12_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_05.theta_next[0] = (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta)[0];
-    s->buffers.link_05.theta_next[1] = (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta)[1];
-    s->buffers.link_05.theta_next[2] = (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta)[2];
-    s->buffers.link_05.theta_next[3] = (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta)[3];
-    s->buffers.link_05.theta_next[4] = (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta)[4];
-    s->buffers.link_05.theta_next[5] = (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta)[5];
-    s->buffers.link_05.theta_next[6] = (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta)[6];
-    s->buffers.link_05.theta_next[7] = (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta)[7];
-    s->buffers.link_05.theta_next[8] = (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta)[8];
-    s->buffers.link_05.theta_next[9] = (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta)[9];
-    s->buffers.link_05.theta_next[10] = (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta)[10];
-    s->buffers.link_05.theta_next[11] = (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta)[11];
-    s->buffers.link_05.theta_next[12] = (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta)[12];
+  s->arg[253] = (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta);
+  chain_12_link_01_adapt(s->arg + 249, s->res + 104, s->iw, s->w, 0);
   }
   /* adapt kernel of link_06_adapt, running link_01_adapt's code (identical C) */
   if (p->link_06.theta_adapt > CHAIN_12_HALF) {
-  s->arg[0] = s->buffers.link_06.V;
-  s->arg[1] = s->buffers.link_06.V_r;
-  s->arg[2] = s->buffers.link_06.dV_r;
-  s->arg[3] = s->buffers.link_06.g_up;
-  s->arg[4] = (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta);
-  s->arg[5] = p->link_06.theta_rate_dt;
-  s->arg[6] = p->link_06.theta_lower;
-  s->arg[7] = p->link_06.theta_upper;
-  s->res[0] = s->buffers.link_06.theta_next;
-  chain_12_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_06.theta_next[0] = (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta)[0];
-    s->buffers.link_06.theta_next[1] = (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta)[1];
-    s->buffers.link_06.theta_next[2] = (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta)[2];
-    s->buffers.link_06.theta_next[3] = (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta)[3];
-    s->buffers.link_06.theta_next[4] = (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta)[4];
-    s->buffers.link_06.theta_next[5] = (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta)[5];
-    s->buffers.link_06.theta_next[6] = (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta)[6];
-    s->buffers.link_06.theta_next[7] = (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta)[7];
-    s->buffers.link_06.theta_next[8] = (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta)[8];
-    s->buffers.link_06.theta_next[9] = (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta)[9];
-    s->buffers.link_06.theta_next[10] = (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta)[10];
-    s->buffers.link_06.theta_next[11] = (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta)[11];
-    s->buffers.link_06.theta_next[12] = (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta)[12];
+  s->arg[261] = (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta);
+  chain_12_link_01_adapt(s->arg + 257, s->res + 105, s->iw, s->w, 0);
   }
   /* adapt kernel of link_07_adapt, running link_01_adapt's code (identical C) */
   if (p->link_07.theta_adapt > CHAIN_12_HALF) {
-  s->arg[0] = s->buffers.link_07.V;
-  s->arg[1] = s->buffers.link_07.V_r;
-  s->arg[2] = s->buffers.link_07.dV_r;
-  s->arg[3] = s->buffers.link_07.g_up;
-  s->arg[4] = (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta);
-  s->arg[5] = p->link_07.theta_rate_dt;
-  s->arg[6] = p->link_07.theta_lower;
-  s->arg[7] = p->link_07.theta_upper;
-  s->res[0] = s->buffers.link_07.theta_next;
-  chain_12_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_07.theta_next[0] = (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta)[0];
-    s->buffers.link_07.theta_next[1] = (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta)[1];
-    s->buffers.link_07.theta_next[2] = (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta)[2];
-    s->buffers.link_07.theta_next[3] = (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta)[3];
-    s->buffers.link_07.theta_next[4] = (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta)[4];
-    s->buffers.link_07.theta_next[5] = (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta)[5];
-    s->buffers.link_07.theta_next[6] = (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta)[6];
-    s->buffers.link_07.theta_next[7] = (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta)[7];
-    s->buffers.link_07.theta_next[8] = (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta)[8];
-    s->buffers.link_07.theta_next[9] = (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta)[9];
-    s->buffers.link_07.theta_next[10] = (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta)[10];
-    s->buffers.link_07.theta_next[11] = (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta)[11];
-    s->buffers.link_07.theta_next[12] = (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta)[12];
+  s->arg[269] = (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta);
+  chain_12_link_01_adapt(s->arg + 265, s->res + 106, s->iw, s->w, 0);
   }
   /* adapt kernel of link_08_adapt, running link_01_adapt's code (identical C) */
   if (p->link_08.theta_adapt > CHAIN_12_HALF) {
-  s->arg[0] = s->buffers.link_08.V;
-  s->arg[1] = s->buffers.link_08.V_r;
-  s->arg[2] = s->buffers.link_08.dV_r;
-  s->arg[3] = s->buffers.link_08.g_up;
-  s->arg[4] = (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta);
-  s->arg[5] = p->link_08.theta_rate_dt;
-  s->arg[6] = p->link_08.theta_lower;
-  s->arg[7] = p->link_08.theta_upper;
-  s->res[0] = s->buffers.link_08.theta_next;
-  chain_12_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_08.theta_next[0] = (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta)[0];
-    s->buffers.link_08.theta_next[1] = (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta)[1];
-    s->buffers.link_08.theta_next[2] = (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta)[2];
-    s->buffers.link_08.theta_next[3] = (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta)[3];
-    s->buffers.link_08.theta_next[4] = (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta)[4];
-    s->buffers.link_08.theta_next[5] = (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta)[5];
-    s->buffers.link_08.theta_next[6] = (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta)[6];
-    s->buffers.link_08.theta_next[7] = (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta)[7];
-    s->buffers.link_08.theta_next[8] = (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta)[8];
-    s->buffers.link_08.theta_next[9] = (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta)[9];
-    s->buffers.link_08.theta_next[10] = (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta)[10];
-    s->buffers.link_08.theta_next[11] = (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta)[11];
-    s->buffers.link_08.theta_next[12] = (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta)[12];
+  s->arg[277] = (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta);
+  chain_12_link_01_adapt(s->arg + 273, s->res + 107, s->iw, s->w, 0);
   }
   /* adapt kernel of link_09_adapt, running link_01_adapt's code (identical C) */
   if (p->link_09.theta_adapt > CHAIN_12_HALF) {
-  s->arg[0] = s->buffers.link_09.V;
-  s->arg[1] = s->buffers.link_09.V_r;
-  s->arg[2] = s->buffers.link_09.dV_r;
-  s->arg[3] = s->buffers.link_09.g_up;
-  s->arg[4] = (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta);
-  s->arg[5] = p->link_09.theta_rate_dt;
-  s->arg[6] = p->link_09.theta_lower;
-  s->arg[7] = p->link_09.theta_upper;
-  s->res[0] = s->buffers.link_09.theta_next;
-  chain_12_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_09.theta_next[0] = (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta)[0];
-    s->buffers.link_09.theta_next[1] = (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta)[1];
-    s->buffers.link_09.theta_next[2] = (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta)[2];
-    s->buffers.link_09.theta_next[3] = (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta)[3];
-    s->buffers.link_09.theta_next[4] = (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta)[4];
-    s->buffers.link_09.theta_next[5] = (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta)[5];
-    s->buffers.link_09.theta_next[6] = (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta)[6];
-    s->buffers.link_09.theta_next[7] = (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta)[7];
-    s->buffers.link_09.theta_next[8] = (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta)[8];
-    s->buffers.link_09.theta_next[9] = (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta)[9];
-    s->buffers.link_09.theta_next[10] = (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta)[10];
-    s->buffers.link_09.theta_next[11] = (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta)[11];
-    s->buffers.link_09.theta_next[12] = (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta)[12];
+  s->arg[285] = (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta);
+  chain_12_link_01_adapt(s->arg + 281, s->res + 108, s->iw, s->w, 0);
   }
   /* adapt kernel of link_10_adapt, running link_01_adapt's code (identical C) */
   if (p->link_10.theta_adapt > CHAIN_12_HALF) {
-  s->arg[0] = s->buffers.link_10.V;
-  s->arg[1] = s->buffers.link_10.V_r;
-  s->arg[2] = s->buffers.link_10.dV_r;
-  s->arg[3] = s->buffers.link_10.g_up;
-  s->arg[4] = (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta);
-  s->arg[5] = p->link_10.theta_rate_dt;
-  s->arg[6] = p->link_10.theta_lower;
-  s->arg[7] = p->link_10.theta_upper;
-  s->res[0] = s->buffers.link_10.theta_next;
-  chain_12_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_10.theta_next[0] = (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta)[0];
-    s->buffers.link_10.theta_next[1] = (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta)[1];
-    s->buffers.link_10.theta_next[2] = (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta)[2];
-    s->buffers.link_10.theta_next[3] = (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta)[3];
-    s->buffers.link_10.theta_next[4] = (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta)[4];
-    s->buffers.link_10.theta_next[5] = (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta)[5];
-    s->buffers.link_10.theta_next[6] = (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta)[6];
-    s->buffers.link_10.theta_next[7] = (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta)[7];
-    s->buffers.link_10.theta_next[8] = (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta)[8];
-    s->buffers.link_10.theta_next[9] = (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta)[9];
-    s->buffers.link_10.theta_next[10] = (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta)[10];
-    s->buffers.link_10.theta_next[11] = (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta)[11];
-    s->buffers.link_10.theta_next[12] = (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta)[12];
+  s->arg[293] = (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta);
+  chain_12_link_01_adapt(s->arg + 289, s->res + 109, s->iw, s->w, 0);
   }
   /* adapt kernel of link_11_adapt, running link_01_adapt's code (identical C) */
   if (p->link_11.theta_adapt > CHAIN_12_HALF) {
-  s->arg[0] = s->buffers.link_11.V;
-  s->arg[1] = s->buffers.link_11.V_r;
-  s->arg[2] = s->buffers.link_11.dV_r;
-  s->arg[3] = s->buffers.link_11.g_up;
-  s->arg[4] = (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta);
-  s->arg[5] = p->link_11.theta_rate_dt;
-  s->arg[6] = p->link_11.theta_lower;
-  s->arg[7] = p->link_11.theta_upper;
-  s->res[0] = s->buffers.link_11.theta_next;
-  chain_12_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_11.theta_next[0] = (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta)[0];
-    s->buffers.link_11.theta_next[1] = (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta)[1];
-    s->buffers.link_11.theta_next[2] = (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta)[2];
-    s->buffers.link_11.theta_next[3] = (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta)[3];
-    s->buffers.link_11.theta_next[4] = (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta)[4];
-    s->buffers.link_11.theta_next[5] = (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta)[5];
-    s->buffers.link_11.theta_next[6] = (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta)[6];
-    s->buffers.link_11.theta_next[7] = (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta)[7];
-    s->buffers.link_11.theta_next[8] = (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta)[8];
-    s->buffers.link_11.theta_next[9] = (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta)[9];
-    s->buffers.link_11.theta_next[10] = (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta)[10];
-    s->buffers.link_11.theta_next[11] = (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta)[11];
-    s->buffers.link_11.theta_next[12] = (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta)[12];
+  s->arg[301] = (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta);
+  chain_12_link_01_adapt(s->arg + 297, s->res + 110, s->iw, s->w, 0);
   }
   /* adapt kernel of link_12_adapt, running link_01_adapt's code (identical C) */
   if (p->link_12.theta_adapt > CHAIN_12_HALF) {
-  s->arg[0] = s->buffers.link_12.V;
-  s->arg[1] = s->buffers.link_12.V_r;
-  s->arg[2] = s->buffers.link_12.dV_r;
-  s->arg[3] = s->buffers.link_12.g_up;
-  s->arg[4] = (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta);
-  s->arg[5] = p->link_12.theta_rate_dt;
-  s->arg[6] = p->link_12.theta_lower;
-  s->arg[7] = p->link_12.theta_upper;
-  s->res[0] = s->buffers.link_12.theta_next;
-  chain_12_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_12.theta_next[0] = (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta)[0];
-    s->buffers.link_12.theta_next[1] = (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta)[1];
-    s->buffers.link_12.theta_next[2] = (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta)[2];
-    s->buffers.link_12.theta_next[3] = (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta)[3];
-    s->buffers.link_12.theta_next[4] = (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta)[4];
-    s->buffers.link_12.theta_next[5] = (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta)[5];
-    s->buffers.link_12.theta_next[6] = (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta)[6];
-    s->buffers.link_12.theta_next[7] = (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta)[7];
-    s->buffers.link_12.theta_next[8] = (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta)[8];
-    s->buffers.link_12.theta_next[9] = (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta)[9];
-    s->buffers.link_12.theta_next[10] = (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta)[10];
-    s->buffers.link_12.theta_next[11] = (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta)[11];
-    s->buffers.link_12.theta_next[12] = (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta)[12];
+  s->arg[309] = (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta);
+  chain_12_link_01_adapt(s->arg + 305, s->res + 111, s->iw, s->w, 0);
   }
-  /* backward kernel of link_12_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_12.joint_rotation;
-  s->arg[1] = s->buffers.link_12.F_star_r;
-  s->arg[2] = s->buffers.link_12.child_sum;
-  s->arg[3] = p->link_12.origin_rotation;
-  s->arg[4] = p->link_12.origin_translation;
-  s->res[0] = s->buffers.link_12.F_r;
-  s->res[1] = &s->buffers.link_12.tau_r;
-  s->res[2] = s->buffers.link_12.to_parent;
-  chain_12_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  /* backward kernel of link_12_backward_folded */
+  chain_12_link_12_backward_folded(s->arg + 313, s->res + 112, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_11.child_sum[i] += s->buffers.link_12.to_parent[i]; }
   /* backward kernel of link_11_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_11.joint_rotation;
-  s->arg[1] = s->buffers.link_11.F_star_r;
-  s->arg[2] = s->buffers.link_11.child_sum;
-  s->arg[3] = p->link_11.origin_rotation;
-  s->arg[4] = p->link_11.origin_translation;
-  s->res[0] = s->buffers.link_11.F_r;
-  s->res[1] = &s->buffers.link_11.tau_r;
-  s->res[2] = s->buffers.link_11.to_parent;
-  chain_12_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_link_01_backward(s->arg + 318, s->res + 115, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_10.child_sum[i] += s->buffers.link_11.to_parent[i]; }
   /* backward kernel of link_10_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_10.joint_rotation;
-  s->arg[1] = s->buffers.link_10.F_star_r;
-  s->arg[2] = s->buffers.link_10.child_sum;
-  s->arg[3] = p->link_10.origin_rotation;
-  s->arg[4] = p->link_10.origin_translation;
-  s->res[0] = s->buffers.link_10.F_r;
-  s->res[1] = &s->buffers.link_10.tau_r;
-  s->res[2] = s->buffers.link_10.to_parent;
-  chain_12_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_link_01_backward(s->arg + 323, s->res + 118, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_09.child_sum[i] += s->buffers.link_10.to_parent[i]; }
   /* backward kernel of link_09_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_09.joint_rotation;
-  s->arg[1] = s->buffers.link_09.F_star_r;
-  s->arg[2] = s->buffers.link_09.child_sum;
-  s->arg[3] = p->link_09.origin_rotation;
-  s->arg[4] = p->link_09.origin_translation;
-  s->res[0] = s->buffers.link_09.F_r;
-  s->res[1] = &s->buffers.link_09.tau_r;
-  s->res[2] = s->buffers.link_09.to_parent;
-  chain_12_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_link_01_backward(s->arg + 328, s->res + 121, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_08.child_sum[i] += s->buffers.link_09.to_parent[i]; }
   /* backward kernel of link_08_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_08.joint_rotation;
-  s->arg[1] = s->buffers.link_08.F_star_r;
-  s->arg[2] = s->buffers.link_08.child_sum;
-  s->arg[3] = p->link_08.origin_rotation;
-  s->arg[4] = p->link_08.origin_translation;
-  s->res[0] = s->buffers.link_08.F_r;
-  s->res[1] = &s->buffers.link_08.tau_r;
-  s->res[2] = s->buffers.link_08.to_parent;
-  chain_12_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_link_01_backward(s->arg + 333, s->res + 124, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_07.child_sum[i] += s->buffers.link_08.to_parent[i]; }
   /* backward kernel of link_07_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_07.joint_rotation;
-  s->arg[1] = s->buffers.link_07.F_star_r;
-  s->arg[2] = s->buffers.link_07.child_sum;
-  s->arg[3] = p->link_07.origin_rotation;
-  s->arg[4] = p->link_07.origin_translation;
-  s->res[0] = s->buffers.link_07.F_r;
-  s->res[1] = &s->buffers.link_07.tau_r;
-  s->res[2] = s->buffers.link_07.to_parent;
-  chain_12_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_link_01_backward(s->arg + 338, s->res + 127, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_06.child_sum[i] += s->buffers.link_07.to_parent[i]; }
   /* backward kernel of link_06_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_06.joint_rotation;
-  s->arg[1] = s->buffers.link_06.F_star_r;
-  s->arg[2] = s->buffers.link_06.child_sum;
-  s->arg[3] = p->link_06.origin_rotation;
-  s->arg[4] = p->link_06.origin_translation;
-  s->res[0] = s->buffers.link_06.F_r;
-  s->res[1] = &s->buffers.link_06.tau_r;
-  s->res[2] = s->buffers.link_06.to_parent;
-  chain_12_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_link_01_backward(s->arg + 343, s->res + 130, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_05.child_sum[i] += s->buffers.link_06.to_parent[i]; }
   /* backward kernel of link_05_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_05.joint_rotation;
-  s->arg[1] = s->buffers.link_05.F_star_r;
-  s->arg[2] = s->buffers.link_05.child_sum;
-  s->arg[3] = p->link_05.origin_rotation;
-  s->arg[4] = p->link_05.origin_translation;
-  s->res[0] = s->buffers.link_05.F_r;
-  s->res[1] = &s->buffers.link_05.tau_r;
-  s->res[2] = s->buffers.link_05.to_parent;
-  chain_12_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_link_01_backward(s->arg + 348, s->res + 133, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_04.child_sum[i] += s->buffers.link_05.to_parent[i]; }
   /* backward kernel of link_04_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_04.joint_rotation;
-  s->arg[1] = s->buffers.link_04.F_star_r;
-  s->arg[2] = s->buffers.link_04.child_sum;
-  s->arg[3] = p->link_04.origin_rotation;
-  s->arg[4] = p->link_04.origin_translation;
-  s->res[0] = s->buffers.link_04.F_r;
-  s->res[1] = &s->buffers.link_04.tau_r;
-  s->res[2] = s->buffers.link_04.to_parent;
-  chain_12_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_link_01_backward(s->arg + 353, s->res + 136, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_03.child_sum[i] += s->buffers.link_04.to_parent[i]; }
   /* backward kernel of link_03_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_03.joint_rotation;
-  s->arg[1] = s->buffers.link_03.F_star_r;
-  s->arg[2] = s->buffers.link_03.child_sum;
-  s->arg[3] = p->link_03.origin_rotation;
-  s->arg[4] = p->link_03.origin_translation;
-  s->res[0] = s->buffers.link_03.F_r;
-  s->res[1] = &s->buffers.link_03.tau_r;
-  s->res[2] = s->buffers.link_03.to_parent;
-  chain_12_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_link_01_backward(s->arg + 358, s->res + 139, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_02.child_sum[i] += s->buffers.link_03.to_parent[i]; }
   /* backward kernel of link_02_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_02.joint_rotation;
-  s->arg[1] = s->buffers.link_02.F_star_r;
-  s->arg[2] = s->buffers.link_02.child_sum;
-  s->arg[3] = p->link_02.origin_rotation;
-  s->arg[4] = p->link_02.origin_translation;
-  s->res[0] = s->buffers.link_02.F_r;
-  s->res[1] = &s->buffers.link_02.tau_r;
-  s->res[2] = s->buffers.link_02.to_parent;
-  chain_12_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_link_01_backward(s->arg + 363, s->res + 142, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_01.child_sum[i] += s->buffers.link_02.to_parent[i]; }
   /* backward kernel of link_01_backward */
-  s->arg[0] = s->buffers.link_01.joint_rotation;
-  s->arg[1] = s->buffers.link_01.F_star_r;
-  s->arg[2] = s->buffers.link_01.child_sum;
-  s->arg[3] = p->link_01.origin_rotation;
-  s->arg[4] = p->link_01.origin_translation;
-  s->res[0] = s->buffers.link_01.F_r;
-  s->res[1] = &s->buffers.link_01.tau_r;
-  s->res[2] = s->buffers.link_01.to_parent;
-  chain_12_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_12_link_01_backward(s->arg + 368, s->res + 145, s->iw, s->w, 0);
   /* control kernel of cylinder_01_control */
-  s->arg[0] = &in->q_joint_01;
-  s->arg[1] = &in->dq_joint_01;
-  s->arg[2] = &s->buffers.references.dq_r_joint_01;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_01;
-  s->arg[4] = &s->buffers.link_01.tau_r;
-  s->arg[5] = &in->p_a_cylinder_01;
-  s->arg[6] = &in->p_b_cylinder_01;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_01.f_pr_previous;
-  s->arg[11] = &s->cylinder_01.df_pr_previous;
-  s->arg[12] = &p->cylinder_01.mount_a;
-  s->arg[13] = &p->cylinder_01.mount_b;
-  s->arg[14] = &p->cylinder_01.mount_phi0;
-  s->arg[15] = &p->cylinder_01.closed_length;
-  s->arg[16] = &p->cylinder_01.jacobian_sign;
-  s->arg[17] = &p->cylinder_01.jacobian_min;
-  s->arg[18] = &p->cylinder_01.area_a;
-  s->arg[19] = &p->cylinder_01.area_b;
-  s->arg[20] = &p->cylinder_01.stroke;
-  s->arg[21] = &p->cylinder_01.dead_volume_a;
-  s->arg[22] = &p->cylinder_01.dead_volume_b;
-  s->arg[23] = p->cylinder_01.valve_coefficients;
-  s->arg[24] = &p->cylinder_01.force_gain;
-  s->arg[25] = &p->cylinder_01.velocity_gain;
-  s->arg[26] = &p->cylinder_01.friction_smoothing;
-  s->arg[27] = (p->cylinder_01.friction_adapt > CHAIN_12_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
-  s->arg[28] = &p->cylinder_01.friction_adapt;
-  s->arg[29] = p->cylinder_01.friction_rate_dt;
-  s->arg[30] = p->cylinder_01.friction_lower;
-  s->arg[31] = p->cylinder_01.friction_upper;
-  s->arg[32] = (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
-  s->arg[33] = &p->cylinder_01.cylinder_adapt;
-  s->arg[34] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_01.cylinder_lower;
-  s->arg[36] = p->cylinder_01.cylinder_upper;
-  s->arg[37] = &p->cylinder_01.sample_time;
-  s->arg[38] = &p->cylinder_01.derivative_filter;
-  s->arg[39] = &p->cylinder_01.pressure_margin;
-  s->arg[40] = &p->cylinder_01.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_01.u;
-  s->res[1] = &s->buffers.cylinder_01.f_pr;
-  s->res[2] = &s->buffers.cylinder_01.f_p;
-  s->res[3] = &s->buffers.cylinder_01.x;
-  s->res[4] = &s->buffers.cylinder_01.dx_r;
-  s->res[5] = s->buffers.cylinder_01.flags;
-  s->res[6] = &s->buffers.cylinder_01.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_01.df_pr_next;
-  s->res[8] = s->buffers.cylinder_01.s_friction;
-  s->res[9] = s->buffers.cylinder_01.s_cylinder;
-  chain_12_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[400] = (p->cylinder_01.friction_adapt > CHAIN_12_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
+  s->arg[405] = (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  chain_12_cylinder_01_control(s->arg + 373, s->res + 148, s->iw, s->w, 0);
   /* control kernel of cylinder_02_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_02;
-  s->arg[1] = &in->dq_joint_02;
-  s->arg[2] = &s->buffers.references.dq_r_joint_02;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_02;
-  s->arg[4] = &s->buffers.link_02.tau_r;
-  s->arg[5] = &in->p_a_cylinder_02;
-  s->arg[6] = &in->p_b_cylinder_02;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_02.f_pr_previous;
-  s->arg[11] = &s->cylinder_02.df_pr_previous;
-  s->arg[12] = &p->cylinder_02.mount_a;
-  s->arg[13] = &p->cylinder_02.mount_b;
-  s->arg[14] = &p->cylinder_02.mount_phi0;
-  s->arg[15] = &p->cylinder_02.closed_length;
-  s->arg[16] = &p->cylinder_02.jacobian_sign;
-  s->arg[17] = &p->cylinder_02.jacobian_min;
-  s->arg[18] = &p->cylinder_02.area_a;
-  s->arg[19] = &p->cylinder_02.area_b;
-  s->arg[20] = &p->cylinder_02.stroke;
-  s->arg[21] = &p->cylinder_02.dead_volume_a;
-  s->arg[22] = &p->cylinder_02.dead_volume_b;
-  s->arg[23] = p->cylinder_02.valve_coefficients;
-  s->arg[24] = &p->cylinder_02.force_gain;
-  s->arg[25] = &p->cylinder_02.velocity_gain;
-  s->arg[26] = &p->cylinder_02.friction_smoothing;
-  s->arg[27] = (p->cylinder_02.friction_adapt > CHAIN_12_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
-  s->arg[28] = &p->cylinder_02.friction_adapt;
-  s->arg[29] = p->cylinder_02.friction_rate_dt;
-  s->arg[30] = p->cylinder_02.friction_lower;
-  s->arg[31] = p->cylinder_02.friction_upper;
-  s->arg[32] = (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
-  s->arg[33] = &p->cylinder_02.cylinder_adapt;
-  s->arg[34] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_02.cylinder_lower;
-  s->arg[36] = p->cylinder_02.cylinder_upper;
-  s->arg[37] = &p->cylinder_02.sample_time;
-  s->arg[38] = &p->cylinder_02.derivative_filter;
-  s->arg[39] = &p->cylinder_02.pressure_margin;
-  s->arg[40] = &p->cylinder_02.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_02.u;
-  s->res[1] = &s->buffers.cylinder_02.f_pr;
-  s->res[2] = &s->buffers.cylinder_02.f_p;
-  s->res[3] = &s->buffers.cylinder_02.x;
-  s->res[4] = &s->buffers.cylinder_02.dx_r;
-  s->res[5] = s->buffers.cylinder_02.flags;
-  s->res[6] = &s->buffers.cylinder_02.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_02.df_pr_next;
-  s->res[8] = s->buffers.cylinder_02.s_friction;
-  s->res[9] = s->buffers.cylinder_02.s_cylinder;
-  chain_12_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[441] = (p->cylinder_02.friction_adapt > CHAIN_12_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
+  s->arg[446] = (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  chain_12_cylinder_01_control(s->arg + 414, s->res + 158, s->iw, s->w, 0);
   /* control kernel of cylinder_03_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_03;
-  s->arg[1] = &in->dq_joint_03;
-  s->arg[2] = &s->buffers.references.dq_r_joint_03;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_03;
-  s->arg[4] = &s->buffers.link_03.tau_r;
-  s->arg[5] = &in->p_a_cylinder_03;
-  s->arg[6] = &in->p_b_cylinder_03;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_03.f_pr_previous;
-  s->arg[11] = &s->cylinder_03.df_pr_previous;
-  s->arg[12] = &p->cylinder_03.mount_a;
-  s->arg[13] = &p->cylinder_03.mount_b;
-  s->arg[14] = &p->cylinder_03.mount_phi0;
-  s->arg[15] = &p->cylinder_03.closed_length;
-  s->arg[16] = &p->cylinder_03.jacobian_sign;
-  s->arg[17] = &p->cylinder_03.jacobian_min;
-  s->arg[18] = &p->cylinder_03.area_a;
-  s->arg[19] = &p->cylinder_03.area_b;
-  s->arg[20] = &p->cylinder_03.stroke;
-  s->arg[21] = &p->cylinder_03.dead_volume_a;
-  s->arg[22] = &p->cylinder_03.dead_volume_b;
-  s->arg[23] = p->cylinder_03.valve_coefficients;
-  s->arg[24] = &p->cylinder_03.force_gain;
-  s->arg[25] = &p->cylinder_03.velocity_gain;
-  s->arg[26] = &p->cylinder_03.friction_smoothing;
-  s->arg[27] = (p->cylinder_03.friction_adapt > CHAIN_12_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
-  s->arg[28] = &p->cylinder_03.friction_adapt;
-  s->arg[29] = p->cylinder_03.friction_rate_dt;
-  s->arg[30] = p->cylinder_03.friction_lower;
-  s->arg[31] = p->cylinder_03.friction_upper;
-  s->arg[32] = (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
-  s->arg[33] = &p->cylinder_03.cylinder_adapt;
-  s->arg[34] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_03.cylinder_lower;
-  s->arg[36] = p->cylinder_03.cylinder_upper;
-  s->arg[37] = &p->cylinder_03.sample_time;
-  s->arg[38] = &p->cylinder_03.derivative_filter;
-  s->arg[39] = &p->cylinder_03.pressure_margin;
-  s->arg[40] = &p->cylinder_03.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_03.u;
-  s->res[1] = &s->buffers.cylinder_03.f_pr;
-  s->res[2] = &s->buffers.cylinder_03.f_p;
-  s->res[3] = &s->buffers.cylinder_03.x;
-  s->res[4] = &s->buffers.cylinder_03.dx_r;
-  s->res[5] = s->buffers.cylinder_03.flags;
-  s->res[6] = &s->buffers.cylinder_03.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_03.df_pr_next;
-  s->res[8] = s->buffers.cylinder_03.s_friction;
-  s->res[9] = s->buffers.cylinder_03.s_cylinder;
-  chain_12_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[482] = (p->cylinder_03.friction_adapt > CHAIN_12_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
+  s->arg[487] = (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  chain_12_cylinder_01_control(s->arg + 455, s->res + 168, s->iw, s->w, 0);
   /* control kernel of cylinder_04_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_04;
-  s->arg[1] = &in->dq_joint_04;
-  s->arg[2] = &s->buffers.references.dq_r_joint_04;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_04;
-  s->arg[4] = &s->buffers.link_04.tau_r;
-  s->arg[5] = &in->p_a_cylinder_04;
-  s->arg[6] = &in->p_b_cylinder_04;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_04.f_pr_previous;
-  s->arg[11] = &s->cylinder_04.df_pr_previous;
-  s->arg[12] = &p->cylinder_04.mount_a;
-  s->arg[13] = &p->cylinder_04.mount_b;
-  s->arg[14] = &p->cylinder_04.mount_phi0;
-  s->arg[15] = &p->cylinder_04.closed_length;
-  s->arg[16] = &p->cylinder_04.jacobian_sign;
-  s->arg[17] = &p->cylinder_04.jacobian_min;
-  s->arg[18] = &p->cylinder_04.area_a;
-  s->arg[19] = &p->cylinder_04.area_b;
-  s->arg[20] = &p->cylinder_04.stroke;
-  s->arg[21] = &p->cylinder_04.dead_volume_a;
-  s->arg[22] = &p->cylinder_04.dead_volume_b;
-  s->arg[23] = p->cylinder_04.valve_coefficients;
-  s->arg[24] = &p->cylinder_04.force_gain;
-  s->arg[25] = &p->cylinder_04.velocity_gain;
-  s->arg[26] = &p->cylinder_04.friction_smoothing;
-  s->arg[27] = (p->cylinder_04.friction_adapt > CHAIN_12_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
-  s->arg[28] = &p->cylinder_04.friction_adapt;
-  s->arg[29] = p->cylinder_04.friction_rate_dt;
-  s->arg[30] = p->cylinder_04.friction_lower;
-  s->arg[31] = p->cylinder_04.friction_upper;
-  s->arg[32] = (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
-  s->arg[33] = &p->cylinder_04.cylinder_adapt;
-  s->arg[34] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_04.cylinder_lower;
-  s->arg[36] = p->cylinder_04.cylinder_upper;
-  s->arg[37] = &p->cylinder_04.sample_time;
-  s->arg[38] = &p->cylinder_04.derivative_filter;
-  s->arg[39] = &p->cylinder_04.pressure_margin;
-  s->arg[40] = &p->cylinder_04.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_04.u;
-  s->res[1] = &s->buffers.cylinder_04.f_pr;
-  s->res[2] = &s->buffers.cylinder_04.f_p;
-  s->res[3] = &s->buffers.cylinder_04.x;
-  s->res[4] = &s->buffers.cylinder_04.dx_r;
-  s->res[5] = s->buffers.cylinder_04.flags;
-  s->res[6] = &s->buffers.cylinder_04.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_04.df_pr_next;
-  s->res[8] = s->buffers.cylinder_04.s_friction;
-  s->res[9] = s->buffers.cylinder_04.s_cylinder;
-  chain_12_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[523] = (p->cylinder_04.friction_adapt > CHAIN_12_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
+  s->arg[528] = (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  chain_12_cylinder_01_control(s->arg + 496, s->res + 178, s->iw, s->w, 0);
   /* control kernel of cylinder_05_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_05;
-  s->arg[1] = &in->dq_joint_05;
-  s->arg[2] = &s->buffers.references.dq_r_joint_05;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_05;
-  s->arg[4] = &s->buffers.link_05.tau_r;
-  s->arg[5] = &in->p_a_cylinder_05;
-  s->arg[6] = &in->p_b_cylinder_05;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_05.f_pr_previous;
-  s->arg[11] = &s->cylinder_05.df_pr_previous;
-  s->arg[12] = &p->cylinder_05.mount_a;
-  s->arg[13] = &p->cylinder_05.mount_b;
-  s->arg[14] = &p->cylinder_05.mount_phi0;
-  s->arg[15] = &p->cylinder_05.closed_length;
-  s->arg[16] = &p->cylinder_05.jacobian_sign;
-  s->arg[17] = &p->cylinder_05.jacobian_min;
-  s->arg[18] = &p->cylinder_05.area_a;
-  s->arg[19] = &p->cylinder_05.area_b;
-  s->arg[20] = &p->cylinder_05.stroke;
-  s->arg[21] = &p->cylinder_05.dead_volume_a;
-  s->arg[22] = &p->cylinder_05.dead_volume_b;
-  s->arg[23] = p->cylinder_05.valve_coefficients;
-  s->arg[24] = &p->cylinder_05.force_gain;
-  s->arg[25] = &p->cylinder_05.velocity_gain;
-  s->arg[26] = &p->cylinder_05.friction_smoothing;
-  s->arg[27] = (p->cylinder_05.friction_adapt > CHAIN_12_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
-  s->arg[28] = &p->cylinder_05.friction_adapt;
-  s->arg[29] = p->cylinder_05.friction_rate_dt;
-  s->arg[30] = p->cylinder_05.friction_lower;
-  s->arg[31] = p->cylinder_05.friction_upper;
-  s->arg[32] = (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
-  s->arg[33] = &p->cylinder_05.cylinder_adapt;
-  s->arg[34] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_05.cylinder_lower;
-  s->arg[36] = p->cylinder_05.cylinder_upper;
-  s->arg[37] = &p->cylinder_05.sample_time;
-  s->arg[38] = &p->cylinder_05.derivative_filter;
-  s->arg[39] = &p->cylinder_05.pressure_margin;
-  s->arg[40] = &p->cylinder_05.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_05.u;
-  s->res[1] = &s->buffers.cylinder_05.f_pr;
-  s->res[2] = &s->buffers.cylinder_05.f_p;
-  s->res[3] = &s->buffers.cylinder_05.x;
-  s->res[4] = &s->buffers.cylinder_05.dx_r;
-  s->res[5] = s->buffers.cylinder_05.flags;
-  s->res[6] = &s->buffers.cylinder_05.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_05.df_pr_next;
-  s->res[8] = s->buffers.cylinder_05.s_friction;
-  s->res[9] = s->buffers.cylinder_05.s_cylinder;
-  chain_12_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[564] = (p->cylinder_05.friction_adapt > CHAIN_12_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
+  s->arg[569] = (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  chain_12_cylinder_01_control(s->arg + 537, s->res + 188, s->iw, s->w, 0);
   /* control kernel of cylinder_06_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_06;
-  s->arg[1] = &in->dq_joint_06;
-  s->arg[2] = &s->buffers.references.dq_r_joint_06;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_06;
-  s->arg[4] = &s->buffers.link_06.tau_r;
-  s->arg[5] = &in->p_a_cylinder_06;
-  s->arg[6] = &in->p_b_cylinder_06;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_06.f_pr_previous;
-  s->arg[11] = &s->cylinder_06.df_pr_previous;
-  s->arg[12] = &p->cylinder_06.mount_a;
-  s->arg[13] = &p->cylinder_06.mount_b;
-  s->arg[14] = &p->cylinder_06.mount_phi0;
-  s->arg[15] = &p->cylinder_06.closed_length;
-  s->arg[16] = &p->cylinder_06.jacobian_sign;
-  s->arg[17] = &p->cylinder_06.jacobian_min;
-  s->arg[18] = &p->cylinder_06.area_a;
-  s->arg[19] = &p->cylinder_06.area_b;
-  s->arg[20] = &p->cylinder_06.stroke;
-  s->arg[21] = &p->cylinder_06.dead_volume_a;
-  s->arg[22] = &p->cylinder_06.dead_volume_b;
-  s->arg[23] = p->cylinder_06.valve_coefficients;
-  s->arg[24] = &p->cylinder_06.force_gain;
-  s->arg[25] = &p->cylinder_06.velocity_gain;
-  s->arg[26] = &p->cylinder_06.friction_smoothing;
-  s->arg[27] = (p->cylinder_06.friction_adapt > CHAIN_12_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
-  s->arg[28] = &p->cylinder_06.friction_adapt;
-  s->arg[29] = p->cylinder_06.friction_rate_dt;
-  s->arg[30] = p->cylinder_06.friction_lower;
-  s->arg[31] = p->cylinder_06.friction_upper;
-  s->arg[32] = (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
-  s->arg[33] = &p->cylinder_06.cylinder_adapt;
-  s->arg[34] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_06.cylinder_lower;
-  s->arg[36] = p->cylinder_06.cylinder_upper;
-  s->arg[37] = &p->cylinder_06.sample_time;
-  s->arg[38] = &p->cylinder_06.derivative_filter;
-  s->arg[39] = &p->cylinder_06.pressure_margin;
-  s->arg[40] = &p->cylinder_06.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_06.u;
-  s->res[1] = &s->buffers.cylinder_06.f_pr;
-  s->res[2] = &s->buffers.cylinder_06.f_p;
-  s->res[3] = &s->buffers.cylinder_06.x;
-  s->res[4] = &s->buffers.cylinder_06.dx_r;
-  s->res[5] = s->buffers.cylinder_06.flags;
-  s->res[6] = &s->buffers.cylinder_06.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_06.df_pr_next;
-  s->res[8] = s->buffers.cylinder_06.s_friction;
-  s->res[9] = s->buffers.cylinder_06.s_cylinder;
-  chain_12_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[605] = (p->cylinder_06.friction_adapt > CHAIN_12_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
+  s->arg[610] = (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  chain_12_cylinder_01_control(s->arg + 578, s->res + 198, s->iw, s->w, 0);
   /* control kernel of cylinder_07_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_07;
-  s->arg[1] = &in->dq_joint_07;
-  s->arg[2] = &s->buffers.references.dq_r_joint_07;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_07;
-  s->arg[4] = &s->buffers.link_07.tau_r;
-  s->arg[5] = &in->p_a_cylinder_07;
-  s->arg[6] = &in->p_b_cylinder_07;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_07.f_pr_previous;
-  s->arg[11] = &s->cylinder_07.df_pr_previous;
-  s->arg[12] = &p->cylinder_07.mount_a;
-  s->arg[13] = &p->cylinder_07.mount_b;
-  s->arg[14] = &p->cylinder_07.mount_phi0;
-  s->arg[15] = &p->cylinder_07.closed_length;
-  s->arg[16] = &p->cylinder_07.jacobian_sign;
-  s->arg[17] = &p->cylinder_07.jacobian_min;
-  s->arg[18] = &p->cylinder_07.area_a;
-  s->arg[19] = &p->cylinder_07.area_b;
-  s->arg[20] = &p->cylinder_07.stroke;
-  s->arg[21] = &p->cylinder_07.dead_volume_a;
-  s->arg[22] = &p->cylinder_07.dead_volume_b;
-  s->arg[23] = p->cylinder_07.valve_coefficients;
-  s->arg[24] = &p->cylinder_07.force_gain;
-  s->arg[25] = &p->cylinder_07.velocity_gain;
-  s->arg[26] = &p->cylinder_07.friction_smoothing;
-  s->arg[27] = (p->cylinder_07.friction_adapt > CHAIN_12_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction);
-  s->arg[28] = &p->cylinder_07.friction_adapt;
-  s->arg[29] = p->cylinder_07.friction_rate_dt;
-  s->arg[30] = p->cylinder_07.friction_lower;
-  s->arg[31] = p->cylinder_07.friction_upper;
-  s->arg[32] = (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
-  s->arg[33] = &p->cylinder_07.cylinder_adapt;
-  s->arg[34] = p->cylinder_07.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_07.cylinder_lower;
-  s->arg[36] = p->cylinder_07.cylinder_upper;
-  s->arg[37] = &p->cylinder_07.sample_time;
-  s->arg[38] = &p->cylinder_07.derivative_filter;
-  s->arg[39] = &p->cylinder_07.pressure_margin;
-  s->arg[40] = &p->cylinder_07.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_07.u;
-  s->res[1] = &s->buffers.cylinder_07.f_pr;
-  s->res[2] = &s->buffers.cylinder_07.f_p;
-  s->res[3] = &s->buffers.cylinder_07.x;
-  s->res[4] = &s->buffers.cylinder_07.dx_r;
-  s->res[5] = s->buffers.cylinder_07.flags;
-  s->res[6] = &s->buffers.cylinder_07.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_07.df_pr_next;
-  s->res[8] = s->buffers.cylinder_07.s_friction;
-  s->res[9] = s->buffers.cylinder_07.s_cylinder;
-  chain_12_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[646] = (p->cylinder_07.friction_adapt > CHAIN_12_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction);
+  s->arg[651] = (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
+  chain_12_cylinder_01_control(s->arg + 619, s->res + 208, s->iw, s->w, 0);
   /* control kernel of cylinder_08_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_08;
-  s->arg[1] = &in->dq_joint_08;
-  s->arg[2] = &s->buffers.references.dq_r_joint_08;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_08;
-  s->arg[4] = &s->buffers.link_08.tau_r;
-  s->arg[5] = &in->p_a_cylinder_08;
-  s->arg[6] = &in->p_b_cylinder_08;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_08.f_pr_previous;
-  s->arg[11] = &s->cylinder_08.df_pr_previous;
-  s->arg[12] = &p->cylinder_08.mount_a;
-  s->arg[13] = &p->cylinder_08.mount_b;
-  s->arg[14] = &p->cylinder_08.mount_phi0;
-  s->arg[15] = &p->cylinder_08.closed_length;
-  s->arg[16] = &p->cylinder_08.jacobian_sign;
-  s->arg[17] = &p->cylinder_08.jacobian_min;
-  s->arg[18] = &p->cylinder_08.area_a;
-  s->arg[19] = &p->cylinder_08.area_b;
-  s->arg[20] = &p->cylinder_08.stroke;
-  s->arg[21] = &p->cylinder_08.dead_volume_a;
-  s->arg[22] = &p->cylinder_08.dead_volume_b;
-  s->arg[23] = p->cylinder_08.valve_coefficients;
-  s->arg[24] = &p->cylinder_08.force_gain;
-  s->arg[25] = &p->cylinder_08.velocity_gain;
-  s->arg[26] = &p->cylinder_08.friction_smoothing;
-  s->arg[27] = (p->cylinder_08.friction_adapt > CHAIN_12_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction);
-  s->arg[28] = &p->cylinder_08.friction_adapt;
-  s->arg[29] = p->cylinder_08.friction_rate_dt;
-  s->arg[30] = p->cylinder_08.friction_lower;
-  s->arg[31] = p->cylinder_08.friction_upper;
-  s->arg[32] = (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
-  s->arg[33] = &p->cylinder_08.cylinder_adapt;
-  s->arg[34] = p->cylinder_08.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_08.cylinder_lower;
-  s->arg[36] = p->cylinder_08.cylinder_upper;
-  s->arg[37] = &p->cylinder_08.sample_time;
-  s->arg[38] = &p->cylinder_08.derivative_filter;
-  s->arg[39] = &p->cylinder_08.pressure_margin;
-  s->arg[40] = &p->cylinder_08.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_08.u;
-  s->res[1] = &s->buffers.cylinder_08.f_pr;
-  s->res[2] = &s->buffers.cylinder_08.f_p;
-  s->res[3] = &s->buffers.cylinder_08.x;
-  s->res[4] = &s->buffers.cylinder_08.dx_r;
-  s->res[5] = s->buffers.cylinder_08.flags;
-  s->res[6] = &s->buffers.cylinder_08.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_08.df_pr_next;
-  s->res[8] = s->buffers.cylinder_08.s_friction;
-  s->res[9] = s->buffers.cylinder_08.s_cylinder;
-  chain_12_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[687] = (p->cylinder_08.friction_adapt > CHAIN_12_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction);
+  s->arg[692] = (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
+  chain_12_cylinder_01_control(s->arg + 660, s->res + 218, s->iw, s->w, 0);
   /* control kernel of cylinder_09_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_09;
-  s->arg[1] = &in->dq_joint_09;
-  s->arg[2] = &s->buffers.references.dq_r_joint_09;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_09;
-  s->arg[4] = &s->buffers.link_09.tau_r;
-  s->arg[5] = &in->p_a_cylinder_09;
-  s->arg[6] = &in->p_b_cylinder_09;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_09.f_pr_previous;
-  s->arg[11] = &s->cylinder_09.df_pr_previous;
-  s->arg[12] = &p->cylinder_09.mount_a;
-  s->arg[13] = &p->cylinder_09.mount_b;
-  s->arg[14] = &p->cylinder_09.mount_phi0;
-  s->arg[15] = &p->cylinder_09.closed_length;
-  s->arg[16] = &p->cylinder_09.jacobian_sign;
-  s->arg[17] = &p->cylinder_09.jacobian_min;
-  s->arg[18] = &p->cylinder_09.area_a;
-  s->arg[19] = &p->cylinder_09.area_b;
-  s->arg[20] = &p->cylinder_09.stroke;
-  s->arg[21] = &p->cylinder_09.dead_volume_a;
-  s->arg[22] = &p->cylinder_09.dead_volume_b;
-  s->arg[23] = p->cylinder_09.valve_coefficients;
-  s->arg[24] = &p->cylinder_09.force_gain;
-  s->arg[25] = &p->cylinder_09.velocity_gain;
-  s->arg[26] = &p->cylinder_09.friction_smoothing;
-  s->arg[27] = (p->cylinder_09.friction_adapt > CHAIN_12_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction);
-  s->arg[28] = &p->cylinder_09.friction_adapt;
-  s->arg[29] = p->cylinder_09.friction_rate_dt;
-  s->arg[30] = p->cylinder_09.friction_lower;
-  s->arg[31] = p->cylinder_09.friction_upper;
-  s->arg[32] = (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
-  s->arg[33] = &p->cylinder_09.cylinder_adapt;
-  s->arg[34] = p->cylinder_09.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_09.cylinder_lower;
-  s->arg[36] = p->cylinder_09.cylinder_upper;
-  s->arg[37] = &p->cylinder_09.sample_time;
-  s->arg[38] = &p->cylinder_09.derivative_filter;
-  s->arg[39] = &p->cylinder_09.pressure_margin;
-  s->arg[40] = &p->cylinder_09.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_09.u;
-  s->res[1] = &s->buffers.cylinder_09.f_pr;
-  s->res[2] = &s->buffers.cylinder_09.f_p;
-  s->res[3] = &s->buffers.cylinder_09.x;
-  s->res[4] = &s->buffers.cylinder_09.dx_r;
-  s->res[5] = s->buffers.cylinder_09.flags;
-  s->res[6] = &s->buffers.cylinder_09.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_09.df_pr_next;
-  s->res[8] = s->buffers.cylinder_09.s_friction;
-  s->res[9] = s->buffers.cylinder_09.s_cylinder;
-  chain_12_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[728] = (p->cylinder_09.friction_adapt > CHAIN_12_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction);
+  s->arg[733] = (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
+  chain_12_cylinder_01_control(s->arg + 701, s->res + 228, s->iw, s->w, 0);
   /* control kernel of cylinder_10_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_10;
-  s->arg[1] = &in->dq_joint_10;
-  s->arg[2] = &s->buffers.references.dq_r_joint_10;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_10;
-  s->arg[4] = &s->buffers.link_10.tau_r;
-  s->arg[5] = &in->p_a_cylinder_10;
-  s->arg[6] = &in->p_b_cylinder_10;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_10.f_pr_previous;
-  s->arg[11] = &s->cylinder_10.df_pr_previous;
-  s->arg[12] = &p->cylinder_10.mount_a;
-  s->arg[13] = &p->cylinder_10.mount_b;
-  s->arg[14] = &p->cylinder_10.mount_phi0;
-  s->arg[15] = &p->cylinder_10.closed_length;
-  s->arg[16] = &p->cylinder_10.jacobian_sign;
-  s->arg[17] = &p->cylinder_10.jacobian_min;
-  s->arg[18] = &p->cylinder_10.area_a;
-  s->arg[19] = &p->cylinder_10.area_b;
-  s->arg[20] = &p->cylinder_10.stroke;
-  s->arg[21] = &p->cylinder_10.dead_volume_a;
-  s->arg[22] = &p->cylinder_10.dead_volume_b;
-  s->arg[23] = p->cylinder_10.valve_coefficients;
-  s->arg[24] = &p->cylinder_10.force_gain;
-  s->arg[25] = &p->cylinder_10.velocity_gain;
-  s->arg[26] = &p->cylinder_10.friction_smoothing;
-  s->arg[27] = (p->cylinder_10.friction_adapt > CHAIN_12_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction);
-  s->arg[28] = &p->cylinder_10.friction_adapt;
-  s->arg[29] = p->cylinder_10.friction_rate_dt;
-  s->arg[30] = p->cylinder_10.friction_lower;
-  s->arg[31] = p->cylinder_10.friction_upper;
-  s->arg[32] = (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
-  s->arg[33] = &p->cylinder_10.cylinder_adapt;
-  s->arg[34] = p->cylinder_10.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_10.cylinder_lower;
-  s->arg[36] = p->cylinder_10.cylinder_upper;
-  s->arg[37] = &p->cylinder_10.sample_time;
-  s->arg[38] = &p->cylinder_10.derivative_filter;
-  s->arg[39] = &p->cylinder_10.pressure_margin;
-  s->arg[40] = &p->cylinder_10.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_10.u;
-  s->res[1] = &s->buffers.cylinder_10.f_pr;
-  s->res[2] = &s->buffers.cylinder_10.f_p;
-  s->res[3] = &s->buffers.cylinder_10.x;
-  s->res[4] = &s->buffers.cylinder_10.dx_r;
-  s->res[5] = s->buffers.cylinder_10.flags;
-  s->res[6] = &s->buffers.cylinder_10.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_10.df_pr_next;
-  s->res[8] = s->buffers.cylinder_10.s_friction;
-  s->res[9] = s->buffers.cylinder_10.s_cylinder;
-  chain_12_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[769] = (p->cylinder_10.friction_adapt > CHAIN_12_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction);
+  s->arg[774] = (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
+  chain_12_cylinder_01_control(s->arg + 742, s->res + 238, s->iw, s->w, 0);
   /* control kernel of cylinder_11_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_11;
-  s->arg[1] = &in->dq_joint_11;
-  s->arg[2] = &s->buffers.references.dq_r_joint_11;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_11;
-  s->arg[4] = &s->buffers.link_11.tau_r;
-  s->arg[5] = &in->p_a_cylinder_11;
-  s->arg[6] = &in->p_b_cylinder_11;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_11.f_pr_previous;
-  s->arg[11] = &s->cylinder_11.df_pr_previous;
-  s->arg[12] = &p->cylinder_11.mount_a;
-  s->arg[13] = &p->cylinder_11.mount_b;
-  s->arg[14] = &p->cylinder_11.mount_phi0;
-  s->arg[15] = &p->cylinder_11.closed_length;
-  s->arg[16] = &p->cylinder_11.jacobian_sign;
-  s->arg[17] = &p->cylinder_11.jacobian_min;
-  s->arg[18] = &p->cylinder_11.area_a;
-  s->arg[19] = &p->cylinder_11.area_b;
-  s->arg[20] = &p->cylinder_11.stroke;
-  s->arg[21] = &p->cylinder_11.dead_volume_a;
-  s->arg[22] = &p->cylinder_11.dead_volume_b;
-  s->arg[23] = p->cylinder_11.valve_coefficients;
-  s->arg[24] = &p->cylinder_11.force_gain;
-  s->arg[25] = &p->cylinder_11.velocity_gain;
-  s->arg[26] = &p->cylinder_11.friction_smoothing;
-  s->arg[27] = (p->cylinder_11.friction_adapt > CHAIN_12_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction);
-  s->arg[28] = &p->cylinder_11.friction_adapt;
-  s->arg[29] = p->cylinder_11.friction_rate_dt;
-  s->arg[30] = p->cylinder_11.friction_lower;
-  s->arg[31] = p->cylinder_11.friction_upper;
-  s->arg[32] = (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
-  s->arg[33] = &p->cylinder_11.cylinder_adapt;
-  s->arg[34] = p->cylinder_11.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_11.cylinder_lower;
-  s->arg[36] = p->cylinder_11.cylinder_upper;
-  s->arg[37] = &p->cylinder_11.sample_time;
-  s->arg[38] = &p->cylinder_11.derivative_filter;
-  s->arg[39] = &p->cylinder_11.pressure_margin;
-  s->arg[40] = &p->cylinder_11.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_11.u;
-  s->res[1] = &s->buffers.cylinder_11.f_pr;
-  s->res[2] = &s->buffers.cylinder_11.f_p;
-  s->res[3] = &s->buffers.cylinder_11.x;
-  s->res[4] = &s->buffers.cylinder_11.dx_r;
-  s->res[5] = s->buffers.cylinder_11.flags;
-  s->res[6] = &s->buffers.cylinder_11.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_11.df_pr_next;
-  s->res[8] = s->buffers.cylinder_11.s_friction;
-  s->res[9] = s->buffers.cylinder_11.s_cylinder;
-  chain_12_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[810] = (p->cylinder_11.friction_adapt > CHAIN_12_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction);
+  s->arg[815] = (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
+  chain_12_cylinder_01_control(s->arg + 783, s->res + 248, s->iw, s->w, 0);
   /* control kernel of cylinder_12_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_12;
-  s->arg[1] = &in->dq_joint_12;
-  s->arg[2] = &s->buffers.references.dq_r_joint_12;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_12;
-  s->arg[4] = &s->buffers.link_12.tau_r;
-  s->arg[5] = &in->p_a_cylinder_12;
-  s->arg[6] = &in->p_b_cylinder_12;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_12.f_pr_previous;
-  s->arg[11] = &s->cylinder_12.df_pr_previous;
-  s->arg[12] = &p->cylinder_12.mount_a;
-  s->arg[13] = &p->cylinder_12.mount_b;
-  s->arg[14] = &p->cylinder_12.mount_phi0;
-  s->arg[15] = &p->cylinder_12.closed_length;
-  s->arg[16] = &p->cylinder_12.jacobian_sign;
-  s->arg[17] = &p->cylinder_12.jacobian_min;
-  s->arg[18] = &p->cylinder_12.area_a;
-  s->arg[19] = &p->cylinder_12.area_b;
-  s->arg[20] = &p->cylinder_12.stroke;
-  s->arg[21] = &p->cylinder_12.dead_volume_a;
-  s->arg[22] = &p->cylinder_12.dead_volume_b;
-  s->arg[23] = p->cylinder_12.valve_coefficients;
-  s->arg[24] = &p->cylinder_12.force_gain;
-  s->arg[25] = &p->cylinder_12.velocity_gain;
-  s->arg[26] = &p->cylinder_12.friction_smoothing;
-  s->arg[27] = (p->cylinder_12.friction_adapt > CHAIN_12_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction);
-  s->arg[28] = &p->cylinder_12.friction_adapt;
-  s->arg[29] = p->cylinder_12.friction_rate_dt;
-  s->arg[30] = p->cylinder_12.friction_lower;
-  s->arg[31] = p->cylinder_12.friction_upper;
-  s->arg[32] = (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
-  s->arg[33] = &p->cylinder_12.cylinder_adapt;
-  s->arg[34] = p->cylinder_12.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_12.cylinder_lower;
-  s->arg[36] = p->cylinder_12.cylinder_upper;
-  s->arg[37] = &p->cylinder_12.sample_time;
-  s->arg[38] = &p->cylinder_12.derivative_filter;
-  s->arg[39] = &p->cylinder_12.pressure_margin;
-  s->arg[40] = &p->cylinder_12.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_12.u;
-  s->res[1] = &s->buffers.cylinder_12.f_pr;
-  s->res[2] = &s->buffers.cylinder_12.f_p;
-  s->res[3] = &s->buffers.cylinder_12.x;
-  s->res[4] = &s->buffers.cylinder_12.dx_r;
-  s->res[5] = s->buffers.cylinder_12.flags;
-  s->res[6] = &s->buffers.cylinder_12.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_12.df_pr_next;
-  s->res[8] = s->buffers.cylinder_12.s_friction;
-  s->res[9] = s->buffers.cylinder_12.s_cylinder;
-  chain_12_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[851] = (p->cylinder_12.friction_adapt > CHAIN_12_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction);
+  s->arg[856] = (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
+  chain_12_cylinder_01_control(s->arg + 824, s->res + 258, s->iw, s->w, 0);
   /* adapt_friction kernel of cylinder_01_adapt_friction */
   if (p->cylinder_01.friction_adapt > CHAIN_12_HALF) {
-  s->arg[0] = (p->cylinder_01.friction_adapt > CHAIN_12_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
-  s->arg[1] = s->buffers.cylinder_01.s_friction;
-  s->arg[2] = p->cylinder_01.friction_rate_dt;
-  s->arg[3] = p->cylinder_01.friction_lower;
-  s->arg[4] = p->cylinder_01.friction_upper;
-  s->res[0] = s->buffers.cylinder_01.friction_next;
-  chain_12_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_01.friction_next[0] = (p->cylinder_01.friction_adapt > CHAIN_12_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction)[0];
-    s->buffers.cylinder_01.friction_next[1] = (p->cylinder_01.friction_adapt > CHAIN_12_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction)[1];
-    s->buffers.cylinder_01.friction_next[2] = (p->cylinder_01.friction_adapt > CHAIN_12_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction)[2];
-    s->buffers.cylinder_01.friction_next[3] = (p->cylinder_01.friction_adapt > CHAIN_12_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction)[3];
+  s->arg[865] = (p->cylinder_01.friction_adapt > CHAIN_12_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
+  chain_12_cylinder_01_adapt_friction(s->arg + 865, s->res + 268, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
   if (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[0] = (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
-  s->arg[1] = s->buffers.cylinder_01.s_cylinder;
-  s->arg[2] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_01.cylinder_lower;
-  s->arg[4] = p->cylinder_01.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_01.cylinder_next;
-  chain_12_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_01.cylinder_next[0] = (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder)[0];
-    s->buffers.cylinder_01.cylinder_next[1] = (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder)[1];
-    s->buffers.cylinder_01.cylinder_next[2] = (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder)[2];
+  s->arg[870] = (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 870, s->res + 269, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_02_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_02.friction_adapt > CHAIN_12_HALF) {
-  s->arg[0] = (p->cylinder_02.friction_adapt > CHAIN_12_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
-  s->arg[1] = s->buffers.cylinder_02.s_friction;
-  s->arg[2] = p->cylinder_02.friction_rate_dt;
-  s->arg[3] = p->cylinder_02.friction_lower;
-  s->arg[4] = p->cylinder_02.friction_upper;
-  s->res[0] = s->buffers.cylinder_02.friction_next;
-  chain_12_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_02.friction_next[0] = (p->cylinder_02.friction_adapt > CHAIN_12_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction)[0];
-    s->buffers.cylinder_02.friction_next[1] = (p->cylinder_02.friction_adapt > CHAIN_12_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction)[1];
-    s->buffers.cylinder_02.friction_next[2] = (p->cylinder_02.friction_adapt > CHAIN_12_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction)[2];
-    s->buffers.cylinder_02.friction_next[3] = (p->cylinder_02.friction_adapt > CHAIN_12_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction)[3];
+  s->arg[875] = (p->cylinder_02.friction_adapt > CHAIN_12_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
+  chain_12_cylinder_01_adapt_friction(s->arg + 875, s->res + 270, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[0] = (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
-  s->arg[1] = s->buffers.cylinder_02.s_cylinder;
-  s->arg[2] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_02.cylinder_lower;
-  s->arg[4] = p->cylinder_02.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_02.cylinder_next;
-  chain_12_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_02.cylinder_next[0] = (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder)[0];
-    s->buffers.cylinder_02.cylinder_next[1] = (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder)[1];
-    s->buffers.cylinder_02.cylinder_next[2] = (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder)[2];
+  s->arg[880] = (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 880, s->res + 271, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_03_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_03.friction_adapt > CHAIN_12_HALF) {
-  s->arg[0] = (p->cylinder_03.friction_adapt > CHAIN_12_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
-  s->arg[1] = s->buffers.cylinder_03.s_friction;
-  s->arg[2] = p->cylinder_03.friction_rate_dt;
-  s->arg[3] = p->cylinder_03.friction_lower;
-  s->arg[4] = p->cylinder_03.friction_upper;
-  s->res[0] = s->buffers.cylinder_03.friction_next;
-  chain_12_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_03.friction_next[0] = (p->cylinder_03.friction_adapt > CHAIN_12_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction)[0];
-    s->buffers.cylinder_03.friction_next[1] = (p->cylinder_03.friction_adapt > CHAIN_12_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction)[1];
-    s->buffers.cylinder_03.friction_next[2] = (p->cylinder_03.friction_adapt > CHAIN_12_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction)[2];
-    s->buffers.cylinder_03.friction_next[3] = (p->cylinder_03.friction_adapt > CHAIN_12_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction)[3];
+  s->arg[885] = (p->cylinder_03.friction_adapt > CHAIN_12_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
+  chain_12_cylinder_01_adapt_friction(s->arg + 885, s->res + 272, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[0] = (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
-  s->arg[1] = s->buffers.cylinder_03.s_cylinder;
-  s->arg[2] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_03.cylinder_lower;
-  s->arg[4] = p->cylinder_03.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_03.cylinder_next;
-  chain_12_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_03.cylinder_next[0] = (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder)[0];
-    s->buffers.cylinder_03.cylinder_next[1] = (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder)[1];
-    s->buffers.cylinder_03.cylinder_next[2] = (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder)[2];
+  s->arg[890] = (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 890, s->res + 273, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_04_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_04.friction_adapt > CHAIN_12_HALF) {
-  s->arg[0] = (p->cylinder_04.friction_adapt > CHAIN_12_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
-  s->arg[1] = s->buffers.cylinder_04.s_friction;
-  s->arg[2] = p->cylinder_04.friction_rate_dt;
-  s->arg[3] = p->cylinder_04.friction_lower;
-  s->arg[4] = p->cylinder_04.friction_upper;
-  s->res[0] = s->buffers.cylinder_04.friction_next;
-  chain_12_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_04.friction_next[0] = (p->cylinder_04.friction_adapt > CHAIN_12_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction)[0];
-    s->buffers.cylinder_04.friction_next[1] = (p->cylinder_04.friction_adapt > CHAIN_12_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction)[1];
-    s->buffers.cylinder_04.friction_next[2] = (p->cylinder_04.friction_adapt > CHAIN_12_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction)[2];
-    s->buffers.cylinder_04.friction_next[3] = (p->cylinder_04.friction_adapt > CHAIN_12_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction)[3];
+  s->arg[895] = (p->cylinder_04.friction_adapt > CHAIN_12_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
+  chain_12_cylinder_01_adapt_friction(s->arg + 895, s->res + 274, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[0] = (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
-  s->arg[1] = s->buffers.cylinder_04.s_cylinder;
-  s->arg[2] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_04.cylinder_lower;
-  s->arg[4] = p->cylinder_04.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_04.cylinder_next;
-  chain_12_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_04.cylinder_next[0] = (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder)[0];
-    s->buffers.cylinder_04.cylinder_next[1] = (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder)[1];
-    s->buffers.cylinder_04.cylinder_next[2] = (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder)[2];
+  s->arg[900] = (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 900, s->res + 275, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_05_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_05.friction_adapt > CHAIN_12_HALF) {
-  s->arg[0] = (p->cylinder_05.friction_adapt > CHAIN_12_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
-  s->arg[1] = s->buffers.cylinder_05.s_friction;
-  s->arg[2] = p->cylinder_05.friction_rate_dt;
-  s->arg[3] = p->cylinder_05.friction_lower;
-  s->arg[4] = p->cylinder_05.friction_upper;
-  s->res[0] = s->buffers.cylinder_05.friction_next;
-  chain_12_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_05.friction_next[0] = (p->cylinder_05.friction_adapt > CHAIN_12_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction)[0];
-    s->buffers.cylinder_05.friction_next[1] = (p->cylinder_05.friction_adapt > CHAIN_12_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction)[1];
-    s->buffers.cylinder_05.friction_next[2] = (p->cylinder_05.friction_adapt > CHAIN_12_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction)[2];
-    s->buffers.cylinder_05.friction_next[3] = (p->cylinder_05.friction_adapt > CHAIN_12_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction)[3];
+  s->arg[905] = (p->cylinder_05.friction_adapt > CHAIN_12_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
+  chain_12_cylinder_01_adapt_friction(s->arg + 905, s->res + 276, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[0] = (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
-  s->arg[1] = s->buffers.cylinder_05.s_cylinder;
-  s->arg[2] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_05.cylinder_lower;
-  s->arg[4] = p->cylinder_05.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_05.cylinder_next;
-  chain_12_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_05.cylinder_next[0] = (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder)[0];
-    s->buffers.cylinder_05.cylinder_next[1] = (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder)[1];
-    s->buffers.cylinder_05.cylinder_next[2] = (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder)[2];
+  s->arg[910] = (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 910, s->res + 277, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_06_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_06.friction_adapt > CHAIN_12_HALF) {
-  s->arg[0] = (p->cylinder_06.friction_adapt > CHAIN_12_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
-  s->arg[1] = s->buffers.cylinder_06.s_friction;
-  s->arg[2] = p->cylinder_06.friction_rate_dt;
-  s->arg[3] = p->cylinder_06.friction_lower;
-  s->arg[4] = p->cylinder_06.friction_upper;
-  s->res[0] = s->buffers.cylinder_06.friction_next;
-  chain_12_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_06.friction_next[0] = (p->cylinder_06.friction_adapt > CHAIN_12_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction)[0];
-    s->buffers.cylinder_06.friction_next[1] = (p->cylinder_06.friction_adapt > CHAIN_12_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction)[1];
-    s->buffers.cylinder_06.friction_next[2] = (p->cylinder_06.friction_adapt > CHAIN_12_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction)[2];
-    s->buffers.cylinder_06.friction_next[3] = (p->cylinder_06.friction_adapt > CHAIN_12_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction)[3];
+  s->arg[915] = (p->cylinder_06.friction_adapt > CHAIN_12_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
+  chain_12_cylinder_01_adapt_friction(s->arg + 915, s->res + 278, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[0] = (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
-  s->arg[1] = s->buffers.cylinder_06.s_cylinder;
-  s->arg[2] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_06.cylinder_lower;
-  s->arg[4] = p->cylinder_06.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_06.cylinder_next;
-  chain_12_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_06.cylinder_next[0] = (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder)[0];
-    s->buffers.cylinder_06.cylinder_next[1] = (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder)[1];
-    s->buffers.cylinder_06.cylinder_next[2] = (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder)[2];
+  s->arg[920] = (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 920, s->res + 279, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_07_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_07.friction_adapt > CHAIN_12_HALF) {
-  s->arg[0] = (p->cylinder_07.friction_adapt > CHAIN_12_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction);
-  s->arg[1] = s->buffers.cylinder_07.s_friction;
-  s->arg[2] = p->cylinder_07.friction_rate_dt;
-  s->arg[3] = p->cylinder_07.friction_lower;
-  s->arg[4] = p->cylinder_07.friction_upper;
-  s->res[0] = s->buffers.cylinder_07.friction_next;
-  chain_12_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_07.friction_next[0] = (p->cylinder_07.friction_adapt > CHAIN_12_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction)[0];
-    s->buffers.cylinder_07.friction_next[1] = (p->cylinder_07.friction_adapt > CHAIN_12_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction)[1];
-    s->buffers.cylinder_07.friction_next[2] = (p->cylinder_07.friction_adapt > CHAIN_12_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction)[2];
-    s->buffers.cylinder_07.friction_next[3] = (p->cylinder_07.friction_adapt > CHAIN_12_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction)[3];
+  s->arg[925] = (p->cylinder_07.friction_adapt > CHAIN_12_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction);
+  chain_12_cylinder_01_adapt_friction(s->arg + 925, s->res + 280, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_07_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[0] = (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
-  s->arg[1] = s->buffers.cylinder_07.s_cylinder;
-  s->arg[2] = p->cylinder_07.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_07.cylinder_lower;
-  s->arg[4] = p->cylinder_07.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_07.cylinder_next;
-  chain_12_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_07.cylinder_next[0] = (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder)[0];
-    s->buffers.cylinder_07.cylinder_next[1] = (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder)[1];
-    s->buffers.cylinder_07.cylinder_next[2] = (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder)[2];
+  s->arg[930] = (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 930, s->res + 281, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_08_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_08.friction_adapt > CHAIN_12_HALF) {
-  s->arg[0] = (p->cylinder_08.friction_adapt > CHAIN_12_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction);
-  s->arg[1] = s->buffers.cylinder_08.s_friction;
-  s->arg[2] = p->cylinder_08.friction_rate_dt;
-  s->arg[3] = p->cylinder_08.friction_lower;
-  s->arg[4] = p->cylinder_08.friction_upper;
-  s->res[0] = s->buffers.cylinder_08.friction_next;
-  chain_12_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_08.friction_next[0] = (p->cylinder_08.friction_adapt > CHAIN_12_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction)[0];
-    s->buffers.cylinder_08.friction_next[1] = (p->cylinder_08.friction_adapt > CHAIN_12_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction)[1];
-    s->buffers.cylinder_08.friction_next[2] = (p->cylinder_08.friction_adapt > CHAIN_12_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction)[2];
-    s->buffers.cylinder_08.friction_next[3] = (p->cylinder_08.friction_adapt > CHAIN_12_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction)[3];
+  s->arg[935] = (p->cylinder_08.friction_adapt > CHAIN_12_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction);
+  chain_12_cylinder_01_adapt_friction(s->arg + 935, s->res + 282, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_08_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[0] = (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
-  s->arg[1] = s->buffers.cylinder_08.s_cylinder;
-  s->arg[2] = p->cylinder_08.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_08.cylinder_lower;
-  s->arg[4] = p->cylinder_08.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_08.cylinder_next;
-  chain_12_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_08.cylinder_next[0] = (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder)[0];
-    s->buffers.cylinder_08.cylinder_next[1] = (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder)[1];
-    s->buffers.cylinder_08.cylinder_next[2] = (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder)[2];
+  s->arg[940] = (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 940, s->res + 283, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_09_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_09.friction_adapt > CHAIN_12_HALF) {
-  s->arg[0] = (p->cylinder_09.friction_adapt > CHAIN_12_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction);
-  s->arg[1] = s->buffers.cylinder_09.s_friction;
-  s->arg[2] = p->cylinder_09.friction_rate_dt;
-  s->arg[3] = p->cylinder_09.friction_lower;
-  s->arg[4] = p->cylinder_09.friction_upper;
-  s->res[0] = s->buffers.cylinder_09.friction_next;
-  chain_12_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_09.friction_next[0] = (p->cylinder_09.friction_adapt > CHAIN_12_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction)[0];
-    s->buffers.cylinder_09.friction_next[1] = (p->cylinder_09.friction_adapt > CHAIN_12_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction)[1];
-    s->buffers.cylinder_09.friction_next[2] = (p->cylinder_09.friction_adapt > CHAIN_12_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction)[2];
-    s->buffers.cylinder_09.friction_next[3] = (p->cylinder_09.friction_adapt > CHAIN_12_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction)[3];
+  s->arg[945] = (p->cylinder_09.friction_adapt > CHAIN_12_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction);
+  chain_12_cylinder_01_adapt_friction(s->arg + 945, s->res + 284, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_09_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[0] = (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
-  s->arg[1] = s->buffers.cylinder_09.s_cylinder;
-  s->arg[2] = p->cylinder_09.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_09.cylinder_lower;
-  s->arg[4] = p->cylinder_09.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_09.cylinder_next;
-  chain_12_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_09.cylinder_next[0] = (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder)[0];
-    s->buffers.cylinder_09.cylinder_next[1] = (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder)[1];
-    s->buffers.cylinder_09.cylinder_next[2] = (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder)[2];
+  s->arg[950] = (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 950, s->res + 285, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_10_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_10.friction_adapt > CHAIN_12_HALF) {
-  s->arg[0] = (p->cylinder_10.friction_adapt > CHAIN_12_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction);
-  s->arg[1] = s->buffers.cylinder_10.s_friction;
-  s->arg[2] = p->cylinder_10.friction_rate_dt;
-  s->arg[3] = p->cylinder_10.friction_lower;
-  s->arg[4] = p->cylinder_10.friction_upper;
-  s->res[0] = s->buffers.cylinder_10.friction_next;
-  chain_12_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_10.friction_next[0] = (p->cylinder_10.friction_adapt > CHAIN_12_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction)[0];
-    s->buffers.cylinder_10.friction_next[1] = (p->cylinder_10.friction_adapt > CHAIN_12_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction)[1];
-    s->buffers.cylinder_10.friction_next[2] = (p->cylinder_10.friction_adapt > CHAIN_12_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction)[2];
-    s->buffers.cylinder_10.friction_next[3] = (p->cylinder_10.friction_adapt > CHAIN_12_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction)[3];
+  s->arg[955] = (p->cylinder_10.friction_adapt > CHAIN_12_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction);
+  chain_12_cylinder_01_adapt_friction(s->arg + 955, s->res + 286, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_10_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[0] = (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
-  s->arg[1] = s->buffers.cylinder_10.s_cylinder;
-  s->arg[2] = p->cylinder_10.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_10.cylinder_lower;
-  s->arg[4] = p->cylinder_10.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_10.cylinder_next;
-  chain_12_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_10.cylinder_next[0] = (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder)[0];
-    s->buffers.cylinder_10.cylinder_next[1] = (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder)[1];
-    s->buffers.cylinder_10.cylinder_next[2] = (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder)[2];
+  s->arg[960] = (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 960, s->res + 287, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_11_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_11.friction_adapt > CHAIN_12_HALF) {
-  s->arg[0] = (p->cylinder_11.friction_adapt > CHAIN_12_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction);
-  s->arg[1] = s->buffers.cylinder_11.s_friction;
-  s->arg[2] = p->cylinder_11.friction_rate_dt;
-  s->arg[3] = p->cylinder_11.friction_lower;
-  s->arg[4] = p->cylinder_11.friction_upper;
-  s->res[0] = s->buffers.cylinder_11.friction_next;
-  chain_12_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_11.friction_next[0] = (p->cylinder_11.friction_adapt > CHAIN_12_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction)[0];
-    s->buffers.cylinder_11.friction_next[1] = (p->cylinder_11.friction_adapt > CHAIN_12_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction)[1];
-    s->buffers.cylinder_11.friction_next[2] = (p->cylinder_11.friction_adapt > CHAIN_12_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction)[2];
-    s->buffers.cylinder_11.friction_next[3] = (p->cylinder_11.friction_adapt > CHAIN_12_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction)[3];
+  s->arg[965] = (p->cylinder_11.friction_adapt > CHAIN_12_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction);
+  chain_12_cylinder_01_adapt_friction(s->arg + 965, s->res + 288, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_11_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[0] = (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
-  s->arg[1] = s->buffers.cylinder_11.s_cylinder;
-  s->arg[2] = p->cylinder_11.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_11.cylinder_lower;
-  s->arg[4] = p->cylinder_11.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_11.cylinder_next;
-  chain_12_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_11.cylinder_next[0] = (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder)[0];
-    s->buffers.cylinder_11.cylinder_next[1] = (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder)[1];
-    s->buffers.cylinder_11.cylinder_next[2] = (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder)[2];
+  s->arg[970] = (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 970, s->res + 289, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_12_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_12.friction_adapt > CHAIN_12_HALF) {
-  s->arg[0] = (p->cylinder_12.friction_adapt > CHAIN_12_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction);
-  s->arg[1] = s->buffers.cylinder_12.s_friction;
-  s->arg[2] = p->cylinder_12.friction_rate_dt;
-  s->arg[3] = p->cylinder_12.friction_lower;
-  s->arg[4] = p->cylinder_12.friction_upper;
-  s->res[0] = s->buffers.cylinder_12.friction_next;
-  chain_12_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_12.friction_next[0] = (p->cylinder_12.friction_adapt > CHAIN_12_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction)[0];
-    s->buffers.cylinder_12.friction_next[1] = (p->cylinder_12.friction_adapt > CHAIN_12_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction)[1];
-    s->buffers.cylinder_12.friction_next[2] = (p->cylinder_12.friction_adapt > CHAIN_12_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction)[2];
-    s->buffers.cylinder_12.friction_next[3] = (p->cylinder_12.friction_adapt > CHAIN_12_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction)[3];
+  s->arg[975] = (p->cylinder_12.friction_adapt > CHAIN_12_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction);
+  chain_12_cylinder_01_adapt_friction(s->arg + 975, s->res + 290, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_12_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[0] = (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
-  s->arg[1] = s->buffers.cylinder_12.s_cylinder;
-  s->arg[2] = p->cylinder_12.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_12.cylinder_lower;
-  s->arg[4] = p->cylinder_12.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_12.cylinder_next;
-  chain_12_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_12.cylinder_next[0] = (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder)[0];
-    s->buffers.cylinder_12.cylinder_next[1] = (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder)[1];
-    s->buffers.cylinder_12.cylinder_next[2] = (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder)[2];
+  s->arg[980] = (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 980, s->res + 291, s->iw, s->w, 0);
   }
 
-  if (s->buffers.cylinder_01.flags[0] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_01.flags[1] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_END_STOP;
-  if (s->buffers.cylinder_01.flags[2] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_01.flags[3] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_SATURATED;
-  if (s->buffers.cylinder_02.flags[0] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_02.flags[1] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_END_STOP;
-  if (s->buffers.cylinder_02.flags[2] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_02.flags[3] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_SATURATED;
-  if (s->buffers.cylinder_03.flags[0] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_03.flags[1] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_END_STOP;
-  if (s->buffers.cylinder_03.flags[2] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_03.flags[3] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_SATURATED;
-  if (s->buffers.cylinder_04.flags[0] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_04.flags[1] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_END_STOP;
-  if (s->buffers.cylinder_04.flags[2] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_04.flags[3] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_SATURATED;
-  if (s->buffers.cylinder_05.flags[0] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_05.flags[1] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_END_STOP;
-  if (s->buffers.cylinder_05.flags[2] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_05.flags[3] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_SATURATED;
-  if (s->buffers.cylinder_06.flags[0] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_06.flags[1] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_END_STOP;
-  if (s->buffers.cylinder_06.flags[2] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_06.flags[3] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_SATURATED;
-  if (s->buffers.cylinder_07.flags[0] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_07.flags[1] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_END_STOP;
-  if (s->buffers.cylinder_07.flags[2] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_07.flags[3] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_SATURATED;
-  if (s->buffers.cylinder_08.flags[0] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_08.flags[1] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_END_STOP;
-  if (s->buffers.cylinder_08.flags[2] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_08.flags[3] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_SATURATED;
-  if (s->buffers.cylinder_09.flags[0] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_09.flags[1] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_END_STOP;
-  if (s->buffers.cylinder_09.flags[2] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_09.flags[3] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_SATURATED;
-  if (s->buffers.cylinder_10.flags[0] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_10.flags[1] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_END_STOP;
-  if (s->buffers.cylinder_10.flags[2] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_10.flags[3] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_SATURATED;
-  if (s->buffers.cylinder_11.flags[0] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_11.flags[1] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_END_STOP;
-  if (s->buffers.cylinder_11.flags[2] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_11.flags[3] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_SATURATED;
-  if (s->buffers.cylinder_12.flags[0] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_12.flags[1] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_END_STOP;
-  if (s->buffers.cylinder_12.flags[2] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_12.flags[3] > CHAIN_12_HALF) status |= CHAIN_12_STATUS_SATURATED;
+  status |= s->buffers.cylinder_01.flags[0] > CHAIN_12_HALF ? CHAIN_12_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_01.flags[1] > CHAIN_12_HALF ? CHAIN_12_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_01.flags[2] > CHAIN_12_HALF ? CHAIN_12_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_01.flags[3] > CHAIN_12_HALF ? CHAIN_12_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_02.flags[0] > CHAIN_12_HALF ? CHAIN_12_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_02.flags[1] > CHAIN_12_HALF ? CHAIN_12_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_02.flags[2] > CHAIN_12_HALF ? CHAIN_12_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_02.flags[3] > CHAIN_12_HALF ? CHAIN_12_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_03.flags[0] > CHAIN_12_HALF ? CHAIN_12_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_03.flags[1] > CHAIN_12_HALF ? CHAIN_12_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_03.flags[2] > CHAIN_12_HALF ? CHAIN_12_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_03.flags[3] > CHAIN_12_HALF ? CHAIN_12_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_04.flags[0] > CHAIN_12_HALF ? CHAIN_12_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_04.flags[1] > CHAIN_12_HALF ? CHAIN_12_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_04.flags[2] > CHAIN_12_HALF ? CHAIN_12_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_04.flags[3] > CHAIN_12_HALF ? CHAIN_12_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_05.flags[0] > CHAIN_12_HALF ? CHAIN_12_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_05.flags[1] > CHAIN_12_HALF ? CHAIN_12_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_05.flags[2] > CHAIN_12_HALF ? CHAIN_12_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_05.flags[3] > CHAIN_12_HALF ? CHAIN_12_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_06.flags[0] > CHAIN_12_HALF ? CHAIN_12_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_06.flags[1] > CHAIN_12_HALF ? CHAIN_12_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_06.flags[2] > CHAIN_12_HALF ? CHAIN_12_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_06.flags[3] > CHAIN_12_HALF ? CHAIN_12_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_07.flags[0] > CHAIN_12_HALF ? CHAIN_12_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_07.flags[1] > CHAIN_12_HALF ? CHAIN_12_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_07.flags[2] > CHAIN_12_HALF ? CHAIN_12_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_07.flags[3] > CHAIN_12_HALF ? CHAIN_12_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_08.flags[0] > CHAIN_12_HALF ? CHAIN_12_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_08.flags[1] > CHAIN_12_HALF ? CHAIN_12_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_08.flags[2] > CHAIN_12_HALF ? CHAIN_12_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_08.flags[3] > CHAIN_12_HALF ? CHAIN_12_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_09.flags[0] > CHAIN_12_HALF ? CHAIN_12_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_09.flags[1] > CHAIN_12_HALF ? CHAIN_12_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_09.flags[2] > CHAIN_12_HALF ? CHAIN_12_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_09.flags[3] > CHAIN_12_HALF ? CHAIN_12_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_10.flags[0] > CHAIN_12_HALF ? CHAIN_12_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_10.flags[1] > CHAIN_12_HALF ? CHAIN_12_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_10.flags[2] > CHAIN_12_HALF ? CHAIN_12_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_10.flags[3] > CHAIN_12_HALF ? CHAIN_12_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_11.flags[0] > CHAIN_12_HALF ? CHAIN_12_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_11.flags[1] > CHAIN_12_HALF ? CHAIN_12_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_11.flags[2] > CHAIN_12_HALF ? CHAIN_12_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_11.flags[3] > CHAIN_12_HALF ? CHAIN_12_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_12.flags[0] > CHAIN_12_HALF ? CHAIN_12_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_12.flags[1] > CHAIN_12_HALF ? CHAIN_12_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_12.flags[2] > CHAIN_12_HALF ? CHAIN_12_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_12.flags[3] > CHAIN_12_HALF ? CHAIN_12_STATUS_SATURATED : 0u;
+  {
+  /* The outputs first (safe_outputs overwrites them if a check fails); x - x is 0 for a
+   * finite x and NaN otherwise, so one sum tells whether every value read is finite. */
+  VDC_REAL probe = 0;
+  probe += s->buffers.link_01.tau_r - s->buffers.link_01.tau_r;
+  probe += s->buffers.link_02.tau_r - s->buffers.link_02.tau_r;
+  probe += s->buffers.link_03.tau_r - s->buffers.link_03.tau_r;
+  probe += s->buffers.link_04.tau_r - s->buffers.link_04.tau_r;
+  probe += s->buffers.link_05.tau_r - s->buffers.link_05.tau_r;
+  probe += s->buffers.link_06.tau_r - s->buffers.link_06.tau_r;
+  probe += s->buffers.link_07.tau_r - s->buffers.link_07.tau_r;
+  probe += s->buffers.link_08.tau_r - s->buffers.link_08.tau_r;
+  probe += s->buffers.link_09.tau_r - s->buffers.link_09.tau_r;
+  probe += s->buffers.link_10.tau_r - s->buffers.link_10.tau_r;
+  probe += s->buffers.link_11.tau_r - s->buffers.link_11.tau_r;
+  probe += s->buffers.link_12.tau_r - s->buffers.link_12.tau_r;
+  probe += s->buffers.cylinder_01.u - s->buffers.cylinder_01.u;
+  probe += s->buffers.cylinder_01.f_pr - s->buffers.cylinder_01.f_pr;
+  probe += s->buffers.cylinder_01.f_p - s->buffers.cylinder_01.f_p;
+  probe += s->buffers.cylinder_02.u - s->buffers.cylinder_02.u;
+  probe += s->buffers.cylinder_02.f_pr - s->buffers.cylinder_02.f_pr;
+  probe += s->buffers.cylinder_02.f_p - s->buffers.cylinder_02.f_p;
+  probe += s->buffers.cylinder_03.u - s->buffers.cylinder_03.u;
+  probe += s->buffers.cylinder_03.f_pr - s->buffers.cylinder_03.f_pr;
+  probe += s->buffers.cylinder_03.f_p - s->buffers.cylinder_03.f_p;
+  probe += s->buffers.cylinder_04.u - s->buffers.cylinder_04.u;
+  probe += s->buffers.cylinder_04.f_pr - s->buffers.cylinder_04.f_pr;
+  probe += s->buffers.cylinder_04.f_p - s->buffers.cylinder_04.f_p;
+  probe += s->buffers.cylinder_05.u - s->buffers.cylinder_05.u;
+  probe += s->buffers.cylinder_05.f_pr - s->buffers.cylinder_05.f_pr;
+  probe += s->buffers.cylinder_05.f_p - s->buffers.cylinder_05.f_p;
+  probe += s->buffers.cylinder_06.u - s->buffers.cylinder_06.u;
+  probe += s->buffers.cylinder_06.f_pr - s->buffers.cylinder_06.f_pr;
+  probe += s->buffers.cylinder_06.f_p - s->buffers.cylinder_06.f_p;
+  probe += s->buffers.cylinder_07.u - s->buffers.cylinder_07.u;
+  probe += s->buffers.cylinder_07.f_pr - s->buffers.cylinder_07.f_pr;
+  probe += s->buffers.cylinder_07.f_p - s->buffers.cylinder_07.f_p;
+  probe += s->buffers.cylinder_08.u - s->buffers.cylinder_08.u;
+  probe += s->buffers.cylinder_08.f_pr - s->buffers.cylinder_08.f_pr;
+  probe += s->buffers.cylinder_08.f_p - s->buffers.cylinder_08.f_p;
+  probe += s->buffers.cylinder_09.u - s->buffers.cylinder_09.u;
+  probe += s->buffers.cylinder_09.f_pr - s->buffers.cylinder_09.f_pr;
+  probe += s->buffers.cylinder_09.f_p - s->buffers.cylinder_09.f_p;
+  probe += s->buffers.cylinder_10.u - s->buffers.cylinder_10.u;
+  probe += s->buffers.cylinder_10.f_pr - s->buffers.cylinder_10.f_pr;
+  probe += s->buffers.cylinder_10.f_p - s->buffers.cylinder_10.f_p;
+  probe += s->buffers.cylinder_11.u - s->buffers.cylinder_11.u;
+  probe += s->buffers.cylinder_11.f_pr - s->buffers.cylinder_11.f_pr;
+  probe += s->buffers.cylinder_11.f_p - s->buffers.cylinder_11.f_p;
+  probe += s->buffers.cylinder_12.u - s->buffers.cylinder_12.u;
+  probe += s->buffers.cylinder_12.f_pr - s->buffers.cylinder_12.f_pr;
+  probe += s->buffers.cylinder_12.f_p - s->buffers.cylinder_12.f_p;
+  out->tau_r_joint_01 = s->buffers.link_01.tau_r;
+  if (p->link_01.theta_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_01_m = s->buffers.link_01.theta_next[0];
+    out->theta_hat_link_01_m_rx = s->buffers.link_01.theta_next[1];
+    out->theta_hat_link_01_m_ry = s->buffers.link_01.theta_next[2];
+    out->theta_hat_link_01_m_rz = s->buffers.link_01.theta_next[3];
+    out->theta_hat_link_01_m_rx2 = s->buffers.link_01.theta_next[4];
+    out->theta_hat_link_01_m_ry2 = s->buffers.link_01.theta_next[5];
+    out->theta_hat_link_01_m_rz2 = s->buffers.link_01.theta_next[6];
+    out->theta_hat_link_01_m_rxry_minus_Ixy = s->buffers.link_01.theta_next[7];
+    out->theta_hat_link_01_m_rxrz_minus_Ixz = s->buffers.link_01.theta_next[8];
+    out->theta_hat_link_01_m_ryrz_minus_Iyz = s->buffers.link_01.theta_next[9];
+    out->theta_hat_link_01_Ixx = s->buffers.link_01.theta_next[10];
+    out->theta_hat_link_01_Iyy = s->buffers.link_01.theta_next[11];
+    out->theta_hat_link_01_Izz = s->buffers.link_01.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_01_m = p->link_01.theta[0];
+    probe += out->theta_hat_link_01_m - out->theta_hat_link_01_m;
+    out->theta_hat_link_01_m_rx = p->link_01.theta[1];
+    probe += out->theta_hat_link_01_m_rx - out->theta_hat_link_01_m_rx;
+    out->theta_hat_link_01_m_ry = p->link_01.theta[2];
+    probe += out->theta_hat_link_01_m_ry - out->theta_hat_link_01_m_ry;
+    out->theta_hat_link_01_m_rz = p->link_01.theta[3];
+    probe += out->theta_hat_link_01_m_rz - out->theta_hat_link_01_m_rz;
+    out->theta_hat_link_01_m_rx2 = p->link_01.theta[4];
+    probe += out->theta_hat_link_01_m_rx2 - out->theta_hat_link_01_m_rx2;
+    out->theta_hat_link_01_m_ry2 = p->link_01.theta[5];
+    probe += out->theta_hat_link_01_m_ry2 - out->theta_hat_link_01_m_ry2;
+    out->theta_hat_link_01_m_rz2 = p->link_01.theta[6];
+    probe += out->theta_hat_link_01_m_rz2 - out->theta_hat_link_01_m_rz2;
+    out->theta_hat_link_01_m_rxry_minus_Ixy = p->link_01.theta[7];
+    probe += out->theta_hat_link_01_m_rxry_minus_Ixy - out->theta_hat_link_01_m_rxry_minus_Ixy;
+    out->theta_hat_link_01_m_rxrz_minus_Ixz = p->link_01.theta[8];
+    probe += out->theta_hat_link_01_m_rxrz_minus_Ixz - out->theta_hat_link_01_m_rxrz_minus_Ixz;
+    out->theta_hat_link_01_m_ryrz_minus_Iyz = p->link_01.theta[9];
+    probe += out->theta_hat_link_01_m_ryrz_minus_Iyz - out->theta_hat_link_01_m_ryrz_minus_Iyz;
+    out->theta_hat_link_01_Ixx = p->link_01.theta[10];
+    probe += out->theta_hat_link_01_Ixx - out->theta_hat_link_01_Ixx;
+    out->theta_hat_link_01_Iyy = p->link_01.theta[11];
+    probe += out->theta_hat_link_01_Iyy - out->theta_hat_link_01_Iyy;
+    out->theta_hat_link_01_Izz = p->link_01.theta[12];
+    probe += out->theta_hat_link_01_Izz - out->theta_hat_link_01_Izz;
+  }
+  out->tau_r_joint_02 = s->buffers.link_02.tau_r;
+  if (p->link_02.theta_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_02_m = s->buffers.link_02.theta_next[0];
+    out->theta_hat_link_02_m_rx = s->buffers.link_02.theta_next[1];
+    out->theta_hat_link_02_m_ry = s->buffers.link_02.theta_next[2];
+    out->theta_hat_link_02_m_rz = s->buffers.link_02.theta_next[3];
+    out->theta_hat_link_02_m_rx2 = s->buffers.link_02.theta_next[4];
+    out->theta_hat_link_02_m_ry2 = s->buffers.link_02.theta_next[5];
+    out->theta_hat_link_02_m_rz2 = s->buffers.link_02.theta_next[6];
+    out->theta_hat_link_02_m_rxry_minus_Ixy = s->buffers.link_02.theta_next[7];
+    out->theta_hat_link_02_m_rxrz_minus_Ixz = s->buffers.link_02.theta_next[8];
+    out->theta_hat_link_02_m_ryrz_minus_Iyz = s->buffers.link_02.theta_next[9];
+    out->theta_hat_link_02_Ixx = s->buffers.link_02.theta_next[10];
+    out->theta_hat_link_02_Iyy = s->buffers.link_02.theta_next[11];
+    out->theta_hat_link_02_Izz = s->buffers.link_02.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_02_m = p->link_02.theta[0];
+    probe += out->theta_hat_link_02_m - out->theta_hat_link_02_m;
+    out->theta_hat_link_02_m_rx = p->link_02.theta[1];
+    probe += out->theta_hat_link_02_m_rx - out->theta_hat_link_02_m_rx;
+    out->theta_hat_link_02_m_ry = p->link_02.theta[2];
+    probe += out->theta_hat_link_02_m_ry - out->theta_hat_link_02_m_ry;
+    out->theta_hat_link_02_m_rz = p->link_02.theta[3];
+    probe += out->theta_hat_link_02_m_rz - out->theta_hat_link_02_m_rz;
+    out->theta_hat_link_02_m_rx2 = p->link_02.theta[4];
+    probe += out->theta_hat_link_02_m_rx2 - out->theta_hat_link_02_m_rx2;
+    out->theta_hat_link_02_m_ry2 = p->link_02.theta[5];
+    probe += out->theta_hat_link_02_m_ry2 - out->theta_hat_link_02_m_ry2;
+    out->theta_hat_link_02_m_rz2 = p->link_02.theta[6];
+    probe += out->theta_hat_link_02_m_rz2 - out->theta_hat_link_02_m_rz2;
+    out->theta_hat_link_02_m_rxry_minus_Ixy = p->link_02.theta[7];
+    probe += out->theta_hat_link_02_m_rxry_minus_Ixy - out->theta_hat_link_02_m_rxry_minus_Ixy;
+    out->theta_hat_link_02_m_rxrz_minus_Ixz = p->link_02.theta[8];
+    probe += out->theta_hat_link_02_m_rxrz_minus_Ixz - out->theta_hat_link_02_m_rxrz_minus_Ixz;
+    out->theta_hat_link_02_m_ryrz_minus_Iyz = p->link_02.theta[9];
+    probe += out->theta_hat_link_02_m_ryrz_minus_Iyz - out->theta_hat_link_02_m_ryrz_minus_Iyz;
+    out->theta_hat_link_02_Ixx = p->link_02.theta[10];
+    probe += out->theta_hat_link_02_Ixx - out->theta_hat_link_02_Ixx;
+    out->theta_hat_link_02_Iyy = p->link_02.theta[11];
+    probe += out->theta_hat_link_02_Iyy - out->theta_hat_link_02_Iyy;
+    out->theta_hat_link_02_Izz = p->link_02.theta[12];
+    probe += out->theta_hat_link_02_Izz - out->theta_hat_link_02_Izz;
+  }
+  out->tau_r_joint_03 = s->buffers.link_03.tau_r;
+  if (p->link_03.theta_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_03_m = s->buffers.link_03.theta_next[0];
+    out->theta_hat_link_03_m_rx = s->buffers.link_03.theta_next[1];
+    out->theta_hat_link_03_m_ry = s->buffers.link_03.theta_next[2];
+    out->theta_hat_link_03_m_rz = s->buffers.link_03.theta_next[3];
+    out->theta_hat_link_03_m_rx2 = s->buffers.link_03.theta_next[4];
+    out->theta_hat_link_03_m_ry2 = s->buffers.link_03.theta_next[5];
+    out->theta_hat_link_03_m_rz2 = s->buffers.link_03.theta_next[6];
+    out->theta_hat_link_03_m_rxry_minus_Ixy = s->buffers.link_03.theta_next[7];
+    out->theta_hat_link_03_m_rxrz_minus_Ixz = s->buffers.link_03.theta_next[8];
+    out->theta_hat_link_03_m_ryrz_minus_Iyz = s->buffers.link_03.theta_next[9];
+    out->theta_hat_link_03_Ixx = s->buffers.link_03.theta_next[10];
+    out->theta_hat_link_03_Iyy = s->buffers.link_03.theta_next[11];
+    out->theta_hat_link_03_Izz = s->buffers.link_03.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_03_m = p->link_03.theta[0];
+    probe += out->theta_hat_link_03_m - out->theta_hat_link_03_m;
+    out->theta_hat_link_03_m_rx = p->link_03.theta[1];
+    probe += out->theta_hat_link_03_m_rx - out->theta_hat_link_03_m_rx;
+    out->theta_hat_link_03_m_ry = p->link_03.theta[2];
+    probe += out->theta_hat_link_03_m_ry - out->theta_hat_link_03_m_ry;
+    out->theta_hat_link_03_m_rz = p->link_03.theta[3];
+    probe += out->theta_hat_link_03_m_rz - out->theta_hat_link_03_m_rz;
+    out->theta_hat_link_03_m_rx2 = p->link_03.theta[4];
+    probe += out->theta_hat_link_03_m_rx2 - out->theta_hat_link_03_m_rx2;
+    out->theta_hat_link_03_m_ry2 = p->link_03.theta[5];
+    probe += out->theta_hat_link_03_m_ry2 - out->theta_hat_link_03_m_ry2;
+    out->theta_hat_link_03_m_rz2 = p->link_03.theta[6];
+    probe += out->theta_hat_link_03_m_rz2 - out->theta_hat_link_03_m_rz2;
+    out->theta_hat_link_03_m_rxry_minus_Ixy = p->link_03.theta[7];
+    probe += out->theta_hat_link_03_m_rxry_minus_Ixy - out->theta_hat_link_03_m_rxry_minus_Ixy;
+    out->theta_hat_link_03_m_rxrz_minus_Ixz = p->link_03.theta[8];
+    probe += out->theta_hat_link_03_m_rxrz_minus_Ixz - out->theta_hat_link_03_m_rxrz_minus_Ixz;
+    out->theta_hat_link_03_m_ryrz_minus_Iyz = p->link_03.theta[9];
+    probe += out->theta_hat_link_03_m_ryrz_minus_Iyz - out->theta_hat_link_03_m_ryrz_minus_Iyz;
+    out->theta_hat_link_03_Ixx = p->link_03.theta[10];
+    probe += out->theta_hat_link_03_Ixx - out->theta_hat_link_03_Ixx;
+    out->theta_hat_link_03_Iyy = p->link_03.theta[11];
+    probe += out->theta_hat_link_03_Iyy - out->theta_hat_link_03_Iyy;
+    out->theta_hat_link_03_Izz = p->link_03.theta[12];
+    probe += out->theta_hat_link_03_Izz - out->theta_hat_link_03_Izz;
+  }
+  out->tau_r_joint_04 = s->buffers.link_04.tau_r;
+  if (p->link_04.theta_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_04_m = s->buffers.link_04.theta_next[0];
+    out->theta_hat_link_04_m_rx = s->buffers.link_04.theta_next[1];
+    out->theta_hat_link_04_m_ry = s->buffers.link_04.theta_next[2];
+    out->theta_hat_link_04_m_rz = s->buffers.link_04.theta_next[3];
+    out->theta_hat_link_04_m_rx2 = s->buffers.link_04.theta_next[4];
+    out->theta_hat_link_04_m_ry2 = s->buffers.link_04.theta_next[5];
+    out->theta_hat_link_04_m_rz2 = s->buffers.link_04.theta_next[6];
+    out->theta_hat_link_04_m_rxry_minus_Ixy = s->buffers.link_04.theta_next[7];
+    out->theta_hat_link_04_m_rxrz_minus_Ixz = s->buffers.link_04.theta_next[8];
+    out->theta_hat_link_04_m_ryrz_minus_Iyz = s->buffers.link_04.theta_next[9];
+    out->theta_hat_link_04_Ixx = s->buffers.link_04.theta_next[10];
+    out->theta_hat_link_04_Iyy = s->buffers.link_04.theta_next[11];
+    out->theta_hat_link_04_Izz = s->buffers.link_04.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_04_m = p->link_04.theta[0];
+    probe += out->theta_hat_link_04_m - out->theta_hat_link_04_m;
+    out->theta_hat_link_04_m_rx = p->link_04.theta[1];
+    probe += out->theta_hat_link_04_m_rx - out->theta_hat_link_04_m_rx;
+    out->theta_hat_link_04_m_ry = p->link_04.theta[2];
+    probe += out->theta_hat_link_04_m_ry - out->theta_hat_link_04_m_ry;
+    out->theta_hat_link_04_m_rz = p->link_04.theta[3];
+    probe += out->theta_hat_link_04_m_rz - out->theta_hat_link_04_m_rz;
+    out->theta_hat_link_04_m_rx2 = p->link_04.theta[4];
+    probe += out->theta_hat_link_04_m_rx2 - out->theta_hat_link_04_m_rx2;
+    out->theta_hat_link_04_m_ry2 = p->link_04.theta[5];
+    probe += out->theta_hat_link_04_m_ry2 - out->theta_hat_link_04_m_ry2;
+    out->theta_hat_link_04_m_rz2 = p->link_04.theta[6];
+    probe += out->theta_hat_link_04_m_rz2 - out->theta_hat_link_04_m_rz2;
+    out->theta_hat_link_04_m_rxry_minus_Ixy = p->link_04.theta[7];
+    probe += out->theta_hat_link_04_m_rxry_minus_Ixy - out->theta_hat_link_04_m_rxry_minus_Ixy;
+    out->theta_hat_link_04_m_rxrz_minus_Ixz = p->link_04.theta[8];
+    probe += out->theta_hat_link_04_m_rxrz_minus_Ixz - out->theta_hat_link_04_m_rxrz_minus_Ixz;
+    out->theta_hat_link_04_m_ryrz_minus_Iyz = p->link_04.theta[9];
+    probe += out->theta_hat_link_04_m_ryrz_minus_Iyz - out->theta_hat_link_04_m_ryrz_minus_Iyz;
+    out->theta_hat_link_04_Ixx = p->link_04.theta[10];
+    probe += out->theta_hat_link_04_Ixx - out->theta_hat_link_04_Ixx;
+    out->theta_hat_link_04_Iyy = p->link_04.theta[11];
+    probe += out->theta_hat_link_04_Iyy - out->theta_hat_link_04_Iyy;
+    out->theta_hat_link_04_Izz = p->link_04.theta[12];
+    probe += out->theta_hat_link_04_Izz - out->theta_hat_link_04_Izz;
+  }
+  out->tau_r_joint_05 = s->buffers.link_05.tau_r;
+  if (p->link_05.theta_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_05_m = s->buffers.link_05.theta_next[0];
+    out->theta_hat_link_05_m_rx = s->buffers.link_05.theta_next[1];
+    out->theta_hat_link_05_m_ry = s->buffers.link_05.theta_next[2];
+    out->theta_hat_link_05_m_rz = s->buffers.link_05.theta_next[3];
+    out->theta_hat_link_05_m_rx2 = s->buffers.link_05.theta_next[4];
+    out->theta_hat_link_05_m_ry2 = s->buffers.link_05.theta_next[5];
+    out->theta_hat_link_05_m_rz2 = s->buffers.link_05.theta_next[6];
+    out->theta_hat_link_05_m_rxry_minus_Ixy = s->buffers.link_05.theta_next[7];
+    out->theta_hat_link_05_m_rxrz_minus_Ixz = s->buffers.link_05.theta_next[8];
+    out->theta_hat_link_05_m_ryrz_minus_Iyz = s->buffers.link_05.theta_next[9];
+    out->theta_hat_link_05_Ixx = s->buffers.link_05.theta_next[10];
+    out->theta_hat_link_05_Iyy = s->buffers.link_05.theta_next[11];
+    out->theta_hat_link_05_Izz = s->buffers.link_05.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_05_m = p->link_05.theta[0];
+    probe += out->theta_hat_link_05_m - out->theta_hat_link_05_m;
+    out->theta_hat_link_05_m_rx = p->link_05.theta[1];
+    probe += out->theta_hat_link_05_m_rx - out->theta_hat_link_05_m_rx;
+    out->theta_hat_link_05_m_ry = p->link_05.theta[2];
+    probe += out->theta_hat_link_05_m_ry - out->theta_hat_link_05_m_ry;
+    out->theta_hat_link_05_m_rz = p->link_05.theta[3];
+    probe += out->theta_hat_link_05_m_rz - out->theta_hat_link_05_m_rz;
+    out->theta_hat_link_05_m_rx2 = p->link_05.theta[4];
+    probe += out->theta_hat_link_05_m_rx2 - out->theta_hat_link_05_m_rx2;
+    out->theta_hat_link_05_m_ry2 = p->link_05.theta[5];
+    probe += out->theta_hat_link_05_m_ry2 - out->theta_hat_link_05_m_ry2;
+    out->theta_hat_link_05_m_rz2 = p->link_05.theta[6];
+    probe += out->theta_hat_link_05_m_rz2 - out->theta_hat_link_05_m_rz2;
+    out->theta_hat_link_05_m_rxry_minus_Ixy = p->link_05.theta[7];
+    probe += out->theta_hat_link_05_m_rxry_minus_Ixy - out->theta_hat_link_05_m_rxry_minus_Ixy;
+    out->theta_hat_link_05_m_rxrz_minus_Ixz = p->link_05.theta[8];
+    probe += out->theta_hat_link_05_m_rxrz_minus_Ixz - out->theta_hat_link_05_m_rxrz_minus_Ixz;
+    out->theta_hat_link_05_m_ryrz_minus_Iyz = p->link_05.theta[9];
+    probe += out->theta_hat_link_05_m_ryrz_minus_Iyz - out->theta_hat_link_05_m_ryrz_minus_Iyz;
+    out->theta_hat_link_05_Ixx = p->link_05.theta[10];
+    probe += out->theta_hat_link_05_Ixx - out->theta_hat_link_05_Ixx;
+    out->theta_hat_link_05_Iyy = p->link_05.theta[11];
+    probe += out->theta_hat_link_05_Iyy - out->theta_hat_link_05_Iyy;
+    out->theta_hat_link_05_Izz = p->link_05.theta[12];
+    probe += out->theta_hat_link_05_Izz - out->theta_hat_link_05_Izz;
+  }
+  out->tau_r_joint_06 = s->buffers.link_06.tau_r;
+  if (p->link_06.theta_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_06_m = s->buffers.link_06.theta_next[0];
+    out->theta_hat_link_06_m_rx = s->buffers.link_06.theta_next[1];
+    out->theta_hat_link_06_m_ry = s->buffers.link_06.theta_next[2];
+    out->theta_hat_link_06_m_rz = s->buffers.link_06.theta_next[3];
+    out->theta_hat_link_06_m_rx2 = s->buffers.link_06.theta_next[4];
+    out->theta_hat_link_06_m_ry2 = s->buffers.link_06.theta_next[5];
+    out->theta_hat_link_06_m_rz2 = s->buffers.link_06.theta_next[6];
+    out->theta_hat_link_06_m_rxry_minus_Ixy = s->buffers.link_06.theta_next[7];
+    out->theta_hat_link_06_m_rxrz_minus_Ixz = s->buffers.link_06.theta_next[8];
+    out->theta_hat_link_06_m_ryrz_minus_Iyz = s->buffers.link_06.theta_next[9];
+    out->theta_hat_link_06_Ixx = s->buffers.link_06.theta_next[10];
+    out->theta_hat_link_06_Iyy = s->buffers.link_06.theta_next[11];
+    out->theta_hat_link_06_Izz = s->buffers.link_06.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_06_m = p->link_06.theta[0];
+    probe += out->theta_hat_link_06_m - out->theta_hat_link_06_m;
+    out->theta_hat_link_06_m_rx = p->link_06.theta[1];
+    probe += out->theta_hat_link_06_m_rx - out->theta_hat_link_06_m_rx;
+    out->theta_hat_link_06_m_ry = p->link_06.theta[2];
+    probe += out->theta_hat_link_06_m_ry - out->theta_hat_link_06_m_ry;
+    out->theta_hat_link_06_m_rz = p->link_06.theta[3];
+    probe += out->theta_hat_link_06_m_rz - out->theta_hat_link_06_m_rz;
+    out->theta_hat_link_06_m_rx2 = p->link_06.theta[4];
+    probe += out->theta_hat_link_06_m_rx2 - out->theta_hat_link_06_m_rx2;
+    out->theta_hat_link_06_m_ry2 = p->link_06.theta[5];
+    probe += out->theta_hat_link_06_m_ry2 - out->theta_hat_link_06_m_ry2;
+    out->theta_hat_link_06_m_rz2 = p->link_06.theta[6];
+    probe += out->theta_hat_link_06_m_rz2 - out->theta_hat_link_06_m_rz2;
+    out->theta_hat_link_06_m_rxry_minus_Ixy = p->link_06.theta[7];
+    probe += out->theta_hat_link_06_m_rxry_minus_Ixy - out->theta_hat_link_06_m_rxry_minus_Ixy;
+    out->theta_hat_link_06_m_rxrz_minus_Ixz = p->link_06.theta[8];
+    probe += out->theta_hat_link_06_m_rxrz_minus_Ixz - out->theta_hat_link_06_m_rxrz_minus_Ixz;
+    out->theta_hat_link_06_m_ryrz_minus_Iyz = p->link_06.theta[9];
+    probe += out->theta_hat_link_06_m_ryrz_minus_Iyz - out->theta_hat_link_06_m_ryrz_minus_Iyz;
+    out->theta_hat_link_06_Ixx = p->link_06.theta[10];
+    probe += out->theta_hat_link_06_Ixx - out->theta_hat_link_06_Ixx;
+    out->theta_hat_link_06_Iyy = p->link_06.theta[11];
+    probe += out->theta_hat_link_06_Iyy - out->theta_hat_link_06_Iyy;
+    out->theta_hat_link_06_Izz = p->link_06.theta[12];
+    probe += out->theta_hat_link_06_Izz - out->theta_hat_link_06_Izz;
+  }
+  out->tau_r_joint_07 = s->buffers.link_07.tau_r;
+  if (p->link_07.theta_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_07_m = s->buffers.link_07.theta_next[0];
+    out->theta_hat_link_07_m_rx = s->buffers.link_07.theta_next[1];
+    out->theta_hat_link_07_m_ry = s->buffers.link_07.theta_next[2];
+    out->theta_hat_link_07_m_rz = s->buffers.link_07.theta_next[3];
+    out->theta_hat_link_07_m_rx2 = s->buffers.link_07.theta_next[4];
+    out->theta_hat_link_07_m_ry2 = s->buffers.link_07.theta_next[5];
+    out->theta_hat_link_07_m_rz2 = s->buffers.link_07.theta_next[6];
+    out->theta_hat_link_07_m_rxry_minus_Ixy = s->buffers.link_07.theta_next[7];
+    out->theta_hat_link_07_m_rxrz_minus_Ixz = s->buffers.link_07.theta_next[8];
+    out->theta_hat_link_07_m_ryrz_minus_Iyz = s->buffers.link_07.theta_next[9];
+    out->theta_hat_link_07_Ixx = s->buffers.link_07.theta_next[10];
+    out->theta_hat_link_07_Iyy = s->buffers.link_07.theta_next[11];
+    out->theta_hat_link_07_Izz = s->buffers.link_07.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_07_m = p->link_07.theta[0];
+    probe += out->theta_hat_link_07_m - out->theta_hat_link_07_m;
+    out->theta_hat_link_07_m_rx = p->link_07.theta[1];
+    probe += out->theta_hat_link_07_m_rx - out->theta_hat_link_07_m_rx;
+    out->theta_hat_link_07_m_ry = p->link_07.theta[2];
+    probe += out->theta_hat_link_07_m_ry - out->theta_hat_link_07_m_ry;
+    out->theta_hat_link_07_m_rz = p->link_07.theta[3];
+    probe += out->theta_hat_link_07_m_rz - out->theta_hat_link_07_m_rz;
+    out->theta_hat_link_07_m_rx2 = p->link_07.theta[4];
+    probe += out->theta_hat_link_07_m_rx2 - out->theta_hat_link_07_m_rx2;
+    out->theta_hat_link_07_m_ry2 = p->link_07.theta[5];
+    probe += out->theta_hat_link_07_m_ry2 - out->theta_hat_link_07_m_ry2;
+    out->theta_hat_link_07_m_rz2 = p->link_07.theta[6];
+    probe += out->theta_hat_link_07_m_rz2 - out->theta_hat_link_07_m_rz2;
+    out->theta_hat_link_07_m_rxry_minus_Ixy = p->link_07.theta[7];
+    probe += out->theta_hat_link_07_m_rxry_minus_Ixy - out->theta_hat_link_07_m_rxry_minus_Ixy;
+    out->theta_hat_link_07_m_rxrz_minus_Ixz = p->link_07.theta[8];
+    probe += out->theta_hat_link_07_m_rxrz_minus_Ixz - out->theta_hat_link_07_m_rxrz_minus_Ixz;
+    out->theta_hat_link_07_m_ryrz_minus_Iyz = p->link_07.theta[9];
+    probe += out->theta_hat_link_07_m_ryrz_minus_Iyz - out->theta_hat_link_07_m_ryrz_minus_Iyz;
+    out->theta_hat_link_07_Ixx = p->link_07.theta[10];
+    probe += out->theta_hat_link_07_Ixx - out->theta_hat_link_07_Ixx;
+    out->theta_hat_link_07_Iyy = p->link_07.theta[11];
+    probe += out->theta_hat_link_07_Iyy - out->theta_hat_link_07_Iyy;
+    out->theta_hat_link_07_Izz = p->link_07.theta[12];
+    probe += out->theta_hat_link_07_Izz - out->theta_hat_link_07_Izz;
+  }
+  out->tau_r_joint_08 = s->buffers.link_08.tau_r;
+  if (p->link_08.theta_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_08_m = s->buffers.link_08.theta_next[0];
+    out->theta_hat_link_08_m_rx = s->buffers.link_08.theta_next[1];
+    out->theta_hat_link_08_m_ry = s->buffers.link_08.theta_next[2];
+    out->theta_hat_link_08_m_rz = s->buffers.link_08.theta_next[3];
+    out->theta_hat_link_08_m_rx2 = s->buffers.link_08.theta_next[4];
+    out->theta_hat_link_08_m_ry2 = s->buffers.link_08.theta_next[5];
+    out->theta_hat_link_08_m_rz2 = s->buffers.link_08.theta_next[6];
+    out->theta_hat_link_08_m_rxry_minus_Ixy = s->buffers.link_08.theta_next[7];
+    out->theta_hat_link_08_m_rxrz_minus_Ixz = s->buffers.link_08.theta_next[8];
+    out->theta_hat_link_08_m_ryrz_minus_Iyz = s->buffers.link_08.theta_next[9];
+    out->theta_hat_link_08_Ixx = s->buffers.link_08.theta_next[10];
+    out->theta_hat_link_08_Iyy = s->buffers.link_08.theta_next[11];
+    out->theta_hat_link_08_Izz = s->buffers.link_08.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_08_m = p->link_08.theta[0];
+    probe += out->theta_hat_link_08_m - out->theta_hat_link_08_m;
+    out->theta_hat_link_08_m_rx = p->link_08.theta[1];
+    probe += out->theta_hat_link_08_m_rx - out->theta_hat_link_08_m_rx;
+    out->theta_hat_link_08_m_ry = p->link_08.theta[2];
+    probe += out->theta_hat_link_08_m_ry - out->theta_hat_link_08_m_ry;
+    out->theta_hat_link_08_m_rz = p->link_08.theta[3];
+    probe += out->theta_hat_link_08_m_rz - out->theta_hat_link_08_m_rz;
+    out->theta_hat_link_08_m_rx2 = p->link_08.theta[4];
+    probe += out->theta_hat_link_08_m_rx2 - out->theta_hat_link_08_m_rx2;
+    out->theta_hat_link_08_m_ry2 = p->link_08.theta[5];
+    probe += out->theta_hat_link_08_m_ry2 - out->theta_hat_link_08_m_ry2;
+    out->theta_hat_link_08_m_rz2 = p->link_08.theta[6];
+    probe += out->theta_hat_link_08_m_rz2 - out->theta_hat_link_08_m_rz2;
+    out->theta_hat_link_08_m_rxry_minus_Ixy = p->link_08.theta[7];
+    probe += out->theta_hat_link_08_m_rxry_minus_Ixy - out->theta_hat_link_08_m_rxry_minus_Ixy;
+    out->theta_hat_link_08_m_rxrz_minus_Ixz = p->link_08.theta[8];
+    probe += out->theta_hat_link_08_m_rxrz_minus_Ixz - out->theta_hat_link_08_m_rxrz_minus_Ixz;
+    out->theta_hat_link_08_m_ryrz_minus_Iyz = p->link_08.theta[9];
+    probe += out->theta_hat_link_08_m_ryrz_minus_Iyz - out->theta_hat_link_08_m_ryrz_minus_Iyz;
+    out->theta_hat_link_08_Ixx = p->link_08.theta[10];
+    probe += out->theta_hat_link_08_Ixx - out->theta_hat_link_08_Ixx;
+    out->theta_hat_link_08_Iyy = p->link_08.theta[11];
+    probe += out->theta_hat_link_08_Iyy - out->theta_hat_link_08_Iyy;
+    out->theta_hat_link_08_Izz = p->link_08.theta[12];
+    probe += out->theta_hat_link_08_Izz - out->theta_hat_link_08_Izz;
+  }
+  out->tau_r_joint_09 = s->buffers.link_09.tau_r;
+  if (p->link_09.theta_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_09_m = s->buffers.link_09.theta_next[0];
+    out->theta_hat_link_09_m_rx = s->buffers.link_09.theta_next[1];
+    out->theta_hat_link_09_m_ry = s->buffers.link_09.theta_next[2];
+    out->theta_hat_link_09_m_rz = s->buffers.link_09.theta_next[3];
+    out->theta_hat_link_09_m_rx2 = s->buffers.link_09.theta_next[4];
+    out->theta_hat_link_09_m_ry2 = s->buffers.link_09.theta_next[5];
+    out->theta_hat_link_09_m_rz2 = s->buffers.link_09.theta_next[6];
+    out->theta_hat_link_09_m_rxry_minus_Ixy = s->buffers.link_09.theta_next[7];
+    out->theta_hat_link_09_m_rxrz_minus_Ixz = s->buffers.link_09.theta_next[8];
+    out->theta_hat_link_09_m_ryrz_minus_Iyz = s->buffers.link_09.theta_next[9];
+    out->theta_hat_link_09_Ixx = s->buffers.link_09.theta_next[10];
+    out->theta_hat_link_09_Iyy = s->buffers.link_09.theta_next[11];
+    out->theta_hat_link_09_Izz = s->buffers.link_09.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_09_m = p->link_09.theta[0];
+    probe += out->theta_hat_link_09_m - out->theta_hat_link_09_m;
+    out->theta_hat_link_09_m_rx = p->link_09.theta[1];
+    probe += out->theta_hat_link_09_m_rx - out->theta_hat_link_09_m_rx;
+    out->theta_hat_link_09_m_ry = p->link_09.theta[2];
+    probe += out->theta_hat_link_09_m_ry - out->theta_hat_link_09_m_ry;
+    out->theta_hat_link_09_m_rz = p->link_09.theta[3];
+    probe += out->theta_hat_link_09_m_rz - out->theta_hat_link_09_m_rz;
+    out->theta_hat_link_09_m_rx2 = p->link_09.theta[4];
+    probe += out->theta_hat_link_09_m_rx2 - out->theta_hat_link_09_m_rx2;
+    out->theta_hat_link_09_m_ry2 = p->link_09.theta[5];
+    probe += out->theta_hat_link_09_m_ry2 - out->theta_hat_link_09_m_ry2;
+    out->theta_hat_link_09_m_rz2 = p->link_09.theta[6];
+    probe += out->theta_hat_link_09_m_rz2 - out->theta_hat_link_09_m_rz2;
+    out->theta_hat_link_09_m_rxry_minus_Ixy = p->link_09.theta[7];
+    probe += out->theta_hat_link_09_m_rxry_minus_Ixy - out->theta_hat_link_09_m_rxry_minus_Ixy;
+    out->theta_hat_link_09_m_rxrz_minus_Ixz = p->link_09.theta[8];
+    probe += out->theta_hat_link_09_m_rxrz_minus_Ixz - out->theta_hat_link_09_m_rxrz_minus_Ixz;
+    out->theta_hat_link_09_m_ryrz_minus_Iyz = p->link_09.theta[9];
+    probe += out->theta_hat_link_09_m_ryrz_minus_Iyz - out->theta_hat_link_09_m_ryrz_minus_Iyz;
+    out->theta_hat_link_09_Ixx = p->link_09.theta[10];
+    probe += out->theta_hat_link_09_Ixx - out->theta_hat_link_09_Ixx;
+    out->theta_hat_link_09_Iyy = p->link_09.theta[11];
+    probe += out->theta_hat_link_09_Iyy - out->theta_hat_link_09_Iyy;
+    out->theta_hat_link_09_Izz = p->link_09.theta[12];
+    probe += out->theta_hat_link_09_Izz - out->theta_hat_link_09_Izz;
+  }
+  out->tau_r_joint_10 = s->buffers.link_10.tau_r;
+  if (p->link_10.theta_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_10_m = s->buffers.link_10.theta_next[0];
+    out->theta_hat_link_10_m_rx = s->buffers.link_10.theta_next[1];
+    out->theta_hat_link_10_m_ry = s->buffers.link_10.theta_next[2];
+    out->theta_hat_link_10_m_rz = s->buffers.link_10.theta_next[3];
+    out->theta_hat_link_10_m_rx2 = s->buffers.link_10.theta_next[4];
+    out->theta_hat_link_10_m_ry2 = s->buffers.link_10.theta_next[5];
+    out->theta_hat_link_10_m_rz2 = s->buffers.link_10.theta_next[6];
+    out->theta_hat_link_10_m_rxry_minus_Ixy = s->buffers.link_10.theta_next[7];
+    out->theta_hat_link_10_m_rxrz_minus_Ixz = s->buffers.link_10.theta_next[8];
+    out->theta_hat_link_10_m_ryrz_minus_Iyz = s->buffers.link_10.theta_next[9];
+    out->theta_hat_link_10_Ixx = s->buffers.link_10.theta_next[10];
+    out->theta_hat_link_10_Iyy = s->buffers.link_10.theta_next[11];
+    out->theta_hat_link_10_Izz = s->buffers.link_10.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_10_m = p->link_10.theta[0];
+    probe += out->theta_hat_link_10_m - out->theta_hat_link_10_m;
+    out->theta_hat_link_10_m_rx = p->link_10.theta[1];
+    probe += out->theta_hat_link_10_m_rx - out->theta_hat_link_10_m_rx;
+    out->theta_hat_link_10_m_ry = p->link_10.theta[2];
+    probe += out->theta_hat_link_10_m_ry - out->theta_hat_link_10_m_ry;
+    out->theta_hat_link_10_m_rz = p->link_10.theta[3];
+    probe += out->theta_hat_link_10_m_rz - out->theta_hat_link_10_m_rz;
+    out->theta_hat_link_10_m_rx2 = p->link_10.theta[4];
+    probe += out->theta_hat_link_10_m_rx2 - out->theta_hat_link_10_m_rx2;
+    out->theta_hat_link_10_m_ry2 = p->link_10.theta[5];
+    probe += out->theta_hat_link_10_m_ry2 - out->theta_hat_link_10_m_ry2;
+    out->theta_hat_link_10_m_rz2 = p->link_10.theta[6];
+    probe += out->theta_hat_link_10_m_rz2 - out->theta_hat_link_10_m_rz2;
+    out->theta_hat_link_10_m_rxry_minus_Ixy = p->link_10.theta[7];
+    probe += out->theta_hat_link_10_m_rxry_minus_Ixy - out->theta_hat_link_10_m_rxry_minus_Ixy;
+    out->theta_hat_link_10_m_rxrz_minus_Ixz = p->link_10.theta[8];
+    probe += out->theta_hat_link_10_m_rxrz_minus_Ixz - out->theta_hat_link_10_m_rxrz_minus_Ixz;
+    out->theta_hat_link_10_m_ryrz_minus_Iyz = p->link_10.theta[9];
+    probe += out->theta_hat_link_10_m_ryrz_minus_Iyz - out->theta_hat_link_10_m_ryrz_minus_Iyz;
+    out->theta_hat_link_10_Ixx = p->link_10.theta[10];
+    probe += out->theta_hat_link_10_Ixx - out->theta_hat_link_10_Ixx;
+    out->theta_hat_link_10_Iyy = p->link_10.theta[11];
+    probe += out->theta_hat_link_10_Iyy - out->theta_hat_link_10_Iyy;
+    out->theta_hat_link_10_Izz = p->link_10.theta[12];
+    probe += out->theta_hat_link_10_Izz - out->theta_hat_link_10_Izz;
+  }
+  out->tau_r_joint_11 = s->buffers.link_11.tau_r;
+  if (p->link_11.theta_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_11_m = s->buffers.link_11.theta_next[0];
+    out->theta_hat_link_11_m_rx = s->buffers.link_11.theta_next[1];
+    out->theta_hat_link_11_m_ry = s->buffers.link_11.theta_next[2];
+    out->theta_hat_link_11_m_rz = s->buffers.link_11.theta_next[3];
+    out->theta_hat_link_11_m_rx2 = s->buffers.link_11.theta_next[4];
+    out->theta_hat_link_11_m_ry2 = s->buffers.link_11.theta_next[5];
+    out->theta_hat_link_11_m_rz2 = s->buffers.link_11.theta_next[6];
+    out->theta_hat_link_11_m_rxry_minus_Ixy = s->buffers.link_11.theta_next[7];
+    out->theta_hat_link_11_m_rxrz_minus_Ixz = s->buffers.link_11.theta_next[8];
+    out->theta_hat_link_11_m_ryrz_minus_Iyz = s->buffers.link_11.theta_next[9];
+    out->theta_hat_link_11_Ixx = s->buffers.link_11.theta_next[10];
+    out->theta_hat_link_11_Iyy = s->buffers.link_11.theta_next[11];
+    out->theta_hat_link_11_Izz = s->buffers.link_11.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_11_m = p->link_11.theta[0];
+    probe += out->theta_hat_link_11_m - out->theta_hat_link_11_m;
+    out->theta_hat_link_11_m_rx = p->link_11.theta[1];
+    probe += out->theta_hat_link_11_m_rx - out->theta_hat_link_11_m_rx;
+    out->theta_hat_link_11_m_ry = p->link_11.theta[2];
+    probe += out->theta_hat_link_11_m_ry - out->theta_hat_link_11_m_ry;
+    out->theta_hat_link_11_m_rz = p->link_11.theta[3];
+    probe += out->theta_hat_link_11_m_rz - out->theta_hat_link_11_m_rz;
+    out->theta_hat_link_11_m_rx2 = p->link_11.theta[4];
+    probe += out->theta_hat_link_11_m_rx2 - out->theta_hat_link_11_m_rx2;
+    out->theta_hat_link_11_m_ry2 = p->link_11.theta[5];
+    probe += out->theta_hat_link_11_m_ry2 - out->theta_hat_link_11_m_ry2;
+    out->theta_hat_link_11_m_rz2 = p->link_11.theta[6];
+    probe += out->theta_hat_link_11_m_rz2 - out->theta_hat_link_11_m_rz2;
+    out->theta_hat_link_11_m_rxry_minus_Ixy = p->link_11.theta[7];
+    probe += out->theta_hat_link_11_m_rxry_minus_Ixy - out->theta_hat_link_11_m_rxry_minus_Ixy;
+    out->theta_hat_link_11_m_rxrz_minus_Ixz = p->link_11.theta[8];
+    probe += out->theta_hat_link_11_m_rxrz_minus_Ixz - out->theta_hat_link_11_m_rxrz_minus_Ixz;
+    out->theta_hat_link_11_m_ryrz_minus_Iyz = p->link_11.theta[9];
+    probe += out->theta_hat_link_11_m_ryrz_minus_Iyz - out->theta_hat_link_11_m_ryrz_minus_Iyz;
+    out->theta_hat_link_11_Ixx = p->link_11.theta[10];
+    probe += out->theta_hat_link_11_Ixx - out->theta_hat_link_11_Ixx;
+    out->theta_hat_link_11_Iyy = p->link_11.theta[11];
+    probe += out->theta_hat_link_11_Iyy - out->theta_hat_link_11_Iyy;
+    out->theta_hat_link_11_Izz = p->link_11.theta[12];
+    probe += out->theta_hat_link_11_Izz - out->theta_hat_link_11_Izz;
+  }
+  out->tau_r_joint_12 = s->buffers.link_12.tau_r;
+  if (p->link_12.theta_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_12_m = s->buffers.link_12.theta_next[0];
+    out->theta_hat_link_12_m_rx = s->buffers.link_12.theta_next[1];
+    out->theta_hat_link_12_m_ry = s->buffers.link_12.theta_next[2];
+    out->theta_hat_link_12_m_rz = s->buffers.link_12.theta_next[3];
+    out->theta_hat_link_12_m_rx2 = s->buffers.link_12.theta_next[4];
+    out->theta_hat_link_12_m_ry2 = s->buffers.link_12.theta_next[5];
+    out->theta_hat_link_12_m_rz2 = s->buffers.link_12.theta_next[6];
+    out->theta_hat_link_12_m_rxry_minus_Ixy = s->buffers.link_12.theta_next[7];
+    out->theta_hat_link_12_m_rxrz_minus_Ixz = s->buffers.link_12.theta_next[8];
+    out->theta_hat_link_12_m_ryrz_minus_Iyz = s->buffers.link_12.theta_next[9];
+    out->theta_hat_link_12_Ixx = s->buffers.link_12.theta_next[10];
+    out->theta_hat_link_12_Iyy = s->buffers.link_12.theta_next[11];
+    out->theta_hat_link_12_Izz = s->buffers.link_12.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_12_m = p->link_12.theta[0];
+    probe += out->theta_hat_link_12_m - out->theta_hat_link_12_m;
+    out->theta_hat_link_12_m_rx = p->link_12.theta[1];
+    probe += out->theta_hat_link_12_m_rx - out->theta_hat_link_12_m_rx;
+    out->theta_hat_link_12_m_ry = p->link_12.theta[2];
+    probe += out->theta_hat_link_12_m_ry - out->theta_hat_link_12_m_ry;
+    out->theta_hat_link_12_m_rz = p->link_12.theta[3];
+    probe += out->theta_hat_link_12_m_rz - out->theta_hat_link_12_m_rz;
+    out->theta_hat_link_12_m_rx2 = p->link_12.theta[4];
+    probe += out->theta_hat_link_12_m_rx2 - out->theta_hat_link_12_m_rx2;
+    out->theta_hat_link_12_m_ry2 = p->link_12.theta[5];
+    probe += out->theta_hat_link_12_m_ry2 - out->theta_hat_link_12_m_ry2;
+    out->theta_hat_link_12_m_rz2 = p->link_12.theta[6];
+    probe += out->theta_hat_link_12_m_rz2 - out->theta_hat_link_12_m_rz2;
+    out->theta_hat_link_12_m_rxry_minus_Ixy = p->link_12.theta[7];
+    probe += out->theta_hat_link_12_m_rxry_minus_Ixy - out->theta_hat_link_12_m_rxry_minus_Ixy;
+    out->theta_hat_link_12_m_rxrz_minus_Ixz = p->link_12.theta[8];
+    probe += out->theta_hat_link_12_m_rxrz_minus_Ixz - out->theta_hat_link_12_m_rxrz_minus_Ixz;
+    out->theta_hat_link_12_m_ryrz_minus_Iyz = p->link_12.theta[9];
+    probe += out->theta_hat_link_12_m_ryrz_minus_Iyz - out->theta_hat_link_12_m_ryrz_minus_Iyz;
+    out->theta_hat_link_12_Ixx = p->link_12.theta[10];
+    probe += out->theta_hat_link_12_Ixx - out->theta_hat_link_12_Ixx;
+    out->theta_hat_link_12_Iyy = p->link_12.theta[11];
+    probe += out->theta_hat_link_12_Iyy - out->theta_hat_link_12_Iyy;
+    out->theta_hat_link_12_Izz = p->link_12.theta[12];
+    probe += out->theta_hat_link_12_Izz - out->theta_hat_link_12_Izz;
+  }
+  out->u_cylinder_01 = s->buffers.cylinder_01.u;
+  out->f_pr_cylinder_01 = s->buffers.cylinder_01.f_pr;
+  out->f_p_cylinder_01 = s->buffers.cylinder_01.f_p;
+  if (p->cylinder_01.friction_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_01_coulomb_positive = s->buffers.cylinder_01.friction_next[0];
+    out->theta_hat_cylinder_01_coulomb_negative = s->buffers.cylinder_01.friction_next[1];
+    out->theta_hat_cylinder_01_viscous_positive = s->buffers.cylinder_01.friction_next[2];
+    out->theta_hat_cylinder_01_viscous_negative = s->buffers.cylinder_01.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_01_coulomb_positive = p->cylinder_01.friction[0];
+    probe += out->theta_hat_cylinder_01_coulomb_positive - out->theta_hat_cylinder_01_coulomb_positive;
+    out->theta_hat_cylinder_01_coulomb_negative = p->cylinder_01.friction[1];
+    probe += out->theta_hat_cylinder_01_coulomb_negative - out->theta_hat_cylinder_01_coulomb_negative;
+    out->theta_hat_cylinder_01_viscous_positive = p->cylinder_01.friction[2];
+    probe += out->theta_hat_cylinder_01_viscous_positive - out->theta_hat_cylinder_01_viscous_positive;
+    out->theta_hat_cylinder_01_viscous_negative = p->cylinder_01.friction[3];
+    probe += out->theta_hat_cylinder_01_viscous_negative - out->theta_hat_cylinder_01_viscous_negative;
+  }
+  if (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_01_inverse_bulk_modulus = s->buffers.cylinder_01.cylinder_next[0];
+    out->theta_hat_cylinder_01_area_a = s->buffers.cylinder_01.cylinder_next[1];
+    out->theta_hat_cylinder_01_area_b = s->buffers.cylinder_01.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_01_inverse_bulk_modulus = p->cylinder_01.cylinder[0];
+    probe += out->theta_hat_cylinder_01_inverse_bulk_modulus - out->theta_hat_cylinder_01_inverse_bulk_modulus;
+    out->theta_hat_cylinder_01_area_a = p->cylinder_01.cylinder[1];
+    probe += out->theta_hat_cylinder_01_area_a - out->theta_hat_cylinder_01_area_a;
+    out->theta_hat_cylinder_01_area_b = p->cylinder_01.cylinder[2];
+    probe += out->theta_hat_cylinder_01_area_b - out->theta_hat_cylinder_01_area_b;
+  }
+  out->u_cylinder_02 = s->buffers.cylinder_02.u;
+  out->f_pr_cylinder_02 = s->buffers.cylinder_02.f_pr;
+  out->f_p_cylinder_02 = s->buffers.cylinder_02.f_p;
+  if (p->cylinder_02.friction_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_02_coulomb_positive = s->buffers.cylinder_02.friction_next[0];
+    out->theta_hat_cylinder_02_coulomb_negative = s->buffers.cylinder_02.friction_next[1];
+    out->theta_hat_cylinder_02_viscous_positive = s->buffers.cylinder_02.friction_next[2];
+    out->theta_hat_cylinder_02_viscous_negative = s->buffers.cylinder_02.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_02_coulomb_positive = p->cylinder_02.friction[0];
+    probe += out->theta_hat_cylinder_02_coulomb_positive - out->theta_hat_cylinder_02_coulomb_positive;
+    out->theta_hat_cylinder_02_coulomb_negative = p->cylinder_02.friction[1];
+    probe += out->theta_hat_cylinder_02_coulomb_negative - out->theta_hat_cylinder_02_coulomb_negative;
+    out->theta_hat_cylinder_02_viscous_positive = p->cylinder_02.friction[2];
+    probe += out->theta_hat_cylinder_02_viscous_positive - out->theta_hat_cylinder_02_viscous_positive;
+    out->theta_hat_cylinder_02_viscous_negative = p->cylinder_02.friction[3];
+    probe += out->theta_hat_cylinder_02_viscous_negative - out->theta_hat_cylinder_02_viscous_negative;
+  }
+  if (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_02_inverse_bulk_modulus = s->buffers.cylinder_02.cylinder_next[0];
+    out->theta_hat_cylinder_02_area_a = s->buffers.cylinder_02.cylinder_next[1];
+    out->theta_hat_cylinder_02_area_b = s->buffers.cylinder_02.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_02_inverse_bulk_modulus = p->cylinder_02.cylinder[0];
+    probe += out->theta_hat_cylinder_02_inverse_bulk_modulus - out->theta_hat_cylinder_02_inverse_bulk_modulus;
+    out->theta_hat_cylinder_02_area_a = p->cylinder_02.cylinder[1];
+    probe += out->theta_hat_cylinder_02_area_a - out->theta_hat_cylinder_02_area_a;
+    out->theta_hat_cylinder_02_area_b = p->cylinder_02.cylinder[2];
+    probe += out->theta_hat_cylinder_02_area_b - out->theta_hat_cylinder_02_area_b;
+  }
+  out->u_cylinder_03 = s->buffers.cylinder_03.u;
+  out->f_pr_cylinder_03 = s->buffers.cylinder_03.f_pr;
+  out->f_p_cylinder_03 = s->buffers.cylinder_03.f_p;
+  if (p->cylinder_03.friction_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_03_coulomb_positive = s->buffers.cylinder_03.friction_next[0];
+    out->theta_hat_cylinder_03_coulomb_negative = s->buffers.cylinder_03.friction_next[1];
+    out->theta_hat_cylinder_03_viscous_positive = s->buffers.cylinder_03.friction_next[2];
+    out->theta_hat_cylinder_03_viscous_negative = s->buffers.cylinder_03.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_03_coulomb_positive = p->cylinder_03.friction[0];
+    probe += out->theta_hat_cylinder_03_coulomb_positive - out->theta_hat_cylinder_03_coulomb_positive;
+    out->theta_hat_cylinder_03_coulomb_negative = p->cylinder_03.friction[1];
+    probe += out->theta_hat_cylinder_03_coulomb_negative - out->theta_hat_cylinder_03_coulomb_negative;
+    out->theta_hat_cylinder_03_viscous_positive = p->cylinder_03.friction[2];
+    probe += out->theta_hat_cylinder_03_viscous_positive - out->theta_hat_cylinder_03_viscous_positive;
+    out->theta_hat_cylinder_03_viscous_negative = p->cylinder_03.friction[3];
+    probe += out->theta_hat_cylinder_03_viscous_negative - out->theta_hat_cylinder_03_viscous_negative;
+  }
+  if (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_03_inverse_bulk_modulus = s->buffers.cylinder_03.cylinder_next[0];
+    out->theta_hat_cylinder_03_area_a = s->buffers.cylinder_03.cylinder_next[1];
+    out->theta_hat_cylinder_03_area_b = s->buffers.cylinder_03.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_03_inverse_bulk_modulus = p->cylinder_03.cylinder[0];
+    probe += out->theta_hat_cylinder_03_inverse_bulk_modulus - out->theta_hat_cylinder_03_inverse_bulk_modulus;
+    out->theta_hat_cylinder_03_area_a = p->cylinder_03.cylinder[1];
+    probe += out->theta_hat_cylinder_03_area_a - out->theta_hat_cylinder_03_area_a;
+    out->theta_hat_cylinder_03_area_b = p->cylinder_03.cylinder[2];
+    probe += out->theta_hat_cylinder_03_area_b - out->theta_hat_cylinder_03_area_b;
+  }
+  out->u_cylinder_04 = s->buffers.cylinder_04.u;
+  out->f_pr_cylinder_04 = s->buffers.cylinder_04.f_pr;
+  out->f_p_cylinder_04 = s->buffers.cylinder_04.f_p;
+  if (p->cylinder_04.friction_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_04_coulomb_positive = s->buffers.cylinder_04.friction_next[0];
+    out->theta_hat_cylinder_04_coulomb_negative = s->buffers.cylinder_04.friction_next[1];
+    out->theta_hat_cylinder_04_viscous_positive = s->buffers.cylinder_04.friction_next[2];
+    out->theta_hat_cylinder_04_viscous_negative = s->buffers.cylinder_04.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_04_coulomb_positive = p->cylinder_04.friction[0];
+    probe += out->theta_hat_cylinder_04_coulomb_positive - out->theta_hat_cylinder_04_coulomb_positive;
+    out->theta_hat_cylinder_04_coulomb_negative = p->cylinder_04.friction[1];
+    probe += out->theta_hat_cylinder_04_coulomb_negative - out->theta_hat_cylinder_04_coulomb_negative;
+    out->theta_hat_cylinder_04_viscous_positive = p->cylinder_04.friction[2];
+    probe += out->theta_hat_cylinder_04_viscous_positive - out->theta_hat_cylinder_04_viscous_positive;
+    out->theta_hat_cylinder_04_viscous_negative = p->cylinder_04.friction[3];
+    probe += out->theta_hat_cylinder_04_viscous_negative - out->theta_hat_cylinder_04_viscous_negative;
+  }
+  if (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_04_inverse_bulk_modulus = s->buffers.cylinder_04.cylinder_next[0];
+    out->theta_hat_cylinder_04_area_a = s->buffers.cylinder_04.cylinder_next[1];
+    out->theta_hat_cylinder_04_area_b = s->buffers.cylinder_04.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_04_inverse_bulk_modulus = p->cylinder_04.cylinder[0];
+    probe += out->theta_hat_cylinder_04_inverse_bulk_modulus - out->theta_hat_cylinder_04_inverse_bulk_modulus;
+    out->theta_hat_cylinder_04_area_a = p->cylinder_04.cylinder[1];
+    probe += out->theta_hat_cylinder_04_area_a - out->theta_hat_cylinder_04_area_a;
+    out->theta_hat_cylinder_04_area_b = p->cylinder_04.cylinder[2];
+    probe += out->theta_hat_cylinder_04_area_b - out->theta_hat_cylinder_04_area_b;
+  }
+  out->u_cylinder_05 = s->buffers.cylinder_05.u;
+  out->f_pr_cylinder_05 = s->buffers.cylinder_05.f_pr;
+  out->f_p_cylinder_05 = s->buffers.cylinder_05.f_p;
+  if (p->cylinder_05.friction_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_05_coulomb_positive = s->buffers.cylinder_05.friction_next[0];
+    out->theta_hat_cylinder_05_coulomb_negative = s->buffers.cylinder_05.friction_next[1];
+    out->theta_hat_cylinder_05_viscous_positive = s->buffers.cylinder_05.friction_next[2];
+    out->theta_hat_cylinder_05_viscous_negative = s->buffers.cylinder_05.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_05_coulomb_positive = p->cylinder_05.friction[0];
+    probe += out->theta_hat_cylinder_05_coulomb_positive - out->theta_hat_cylinder_05_coulomb_positive;
+    out->theta_hat_cylinder_05_coulomb_negative = p->cylinder_05.friction[1];
+    probe += out->theta_hat_cylinder_05_coulomb_negative - out->theta_hat_cylinder_05_coulomb_negative;
+    out->theta_hat_cylinder_05_viscous_positive = p->cylinder_05.friction[2];
+    probe += out->theta_hat_cylinder_05_viscous_positive - out->theta_hat_cylinder_05_viscous_positive;
+    out->theta_hat_cylinder_05_viscous_negative = p->cylinder_05.friction[3];
+    probe += out->theta_hat_cylinder_05_viscous_negative - out->theta_hat_cylinder_05_viscous_negative;
+  }
+  if (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_05_inverse_bulk_modulus = s->buffers.cylinder_05.cylinder_next[0];
+    out->theta_hat_cylinder_05_area_a = s->buffers.cylinder_05.cylinder_next[1];
+    out->theta_hat_cylinder_05_area_b = s->buffers.cylinder_05.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_05_inverse_bulk_modulus = p->cylinder_05.cylinder[0];
+    probe += out->theta_hat_cylinder_05_inverse_bulk_modulus - out->theta_hat_cylinder_05_inverse_bulk_modulus;
+    out->theta_hat_cylinder_05_area_a = p->cylinder_05.cylinder[1];
+    probe += out->theta_hat_cylinder_05_area_a - out->theta_hat_cylinder_05_area_a;
+    out->theta_hat_cylinder_05_area_b = p->cylinder_05.cylinder[2];
+    probe += out->theta_hat_cylinder_05_area_b - out->theta_hat_cylinder_05_area_b;
+  }
+  out->u_cylinder_06 = s->buffers.cylinder_06.u;
+  out->f_pr_cylinder_06 = s->buffers.cylinder_06.f_pr;
+  out->f_p_cylinder_06 = s->buffers.cylinder_06.f_p;
+  if (p->cylinder_06.friction_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_06_coulomb_positive = s->buffers.cylinder_06.friction_next[0];
+    out->theta_hat_cylinder_06_coulomb_negative = s->buffers.cylinder_06.friction_next[1];
+    out->theta_hat_cylinder_06_viscous_positive = s->buffers.cylinder_06.friction_next[2];
+    out->theta_hat_cylinder_06_viscous_negative = s->buffers.cylinder_06.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_06_coulomb_positive = p->cylinder_06.friction[0];
+    probe += out->theta_hat_cylinder_06_coulomb_positive - out->theta_hat_cylinder_06_coulomb_positive;
+    out->theta_hat_cylinder_06_coulomb_negative = p->cylinder_06.friction[1];
+    probe += out->theta_hat_cylinder_06_coulomb_negative - out->theta_hat_cylinder_06_coulomb_negative;
+    out->theta_hat_cylinder_06_viscous_positive = p->cylinder_06.friction[2];
+    probe += out->theta_hat_cylinder_06_viscous_positive - out->theta_hat_cylinder_06_viscous_positive;
+    out->theta_hat_cylinder_06_viscous_negative = p->cylinder_06.friction[3];
+    probe += out->theta_hat_cylinder_06_viscous_negative - out->theta_hat_cylinder_06_viscous_negative;
+  }
+  if (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_06_inverse_bulk_modulus = s->buffers.cylinder_06.cylinder_next[0];
+    out->theta_hat_cylinder_06_area_a = s->buffers.cylinder_06.cylinder_next[1];
+    out->theta_hat_cylinder_06_area_b = s->buffers.cylinder_06.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_06_inverse_bulk_modulus = p->cylinder_06.cylinder[0];
+    probe += out->theta_hat_cylinder_06_inverse_bulk_modulus - out->theta_hat_cylinder_06_inverse_bulk_modulus;
+    out->theta_hat_cylinder_06_area_a = p->cylinder_06.cylinder[1];
+    probe += out->theta_hat_cylinder_06_area_a - out->theta_hat_cylinder_06_area_a;
+    out->theta_hat_cylinder_06_area_b = p->cylinder_06.cylinder[2];
+    probe += out->theta_hat_cylinder_06_area_b - out->theta_hat_cylinder_06_area_b;
+  }
+  out->u_cylinder_07 = s->buffers.cylinder_07.u;
+  out->f_pr_cylinder_07 = s->buffers.cylinder_07.f_pr;
+  out->f_p_cylinder_07 = s->buffers.cylinder_07.f_p;
+  if (p->cylinder_07.friction_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_07_coulomb_positive = s->buffers.cylinder_07.friction_next[0];
+    out->theta_hat_cylinder_07_coulomb_negative = s->buffers.cylinder_07.friction_next[1];
+    out->theta_hat_cylinder_07_viscous_positive = s->buffers.cylinder_07.friction_next[2];
+    out->theta_hat_cylinder_07_viscous_negative = s->buffers.cylinder_07.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_07_coulomb_positive = p->cylinder_07.friction[0];
+    probe += out->theta_hat_cylinder_07_coulomb_positive - out->theta_hat_cylinder_07_coulomb_positive;
+    out->theta_hat_cylinder_07_coulomb_negative = p->cylinder_07.friction[1];
+    probe += out->theta_hat_cylinder_07_coulomb_negative - out->theta_hat_cylinder_07_coulomb_negative;
+    out->theta_hat_cylinder_07_viscous_positive = p->cylinder_07.friction[2];
+    probe += out->theta_hat_cylinder_07_viscous_positive - out->theta_hat_cylinder_07_viscous_positive;
+    out->theta_hat_cylinder_07_viscous_negative = p->cylinder_07.friction[3];
+    probe += out->theta_hat_cylinder_07_viscous_negative - out->theta_hat_cylinder_07_viscous_negative;
+  }
+  if (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_07_inverse_bulk_modulus = s->buffers.cylinder_07.cylinder_next[0];
+    out->theta_hat_cylinder_07_area_a = s->buffers.cylinder_07.cylinder_next[1];
+    out->theta_hat_cylinder_07_area_b = s->buffers.cylinder_07.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_07_inverse_bulk_modulus = p->cylinder_07.cylinder[0];
+    probe += out->theta_hat_cylinder_07_inverse_bulk_modulus - out->theta_hat_cylinder_07_inverse_bulk_modulus;
+    out->theta_hat_cylinder_07_area_a = p->cylinder_07.cylinder[1];
+    probe += out->theta_hat_cylinder_07_area_a - out->theta_hat_cylinder_07_area_a;
+    out->theta_hat_cylinder_07_area_b = p->cylinder_07.cylinder[2];
+    probe += out->theta_hat_cylinder_07_area_b - out->theta_hat_cylinder_07_area_b;
+  }
+  out->u_cylinder_08 = s->buffers.cylinder_08.u;
+  out->f_pr_cylinder_08 = s->buffers.cylinder_08.f_pr;
+  out->f_p_cylinder_08 = s->buffers.cylinder_08.f_p;
+  if (p->cylinder_08.friction_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_08_coulomb_positive = s->buffers.cylinder_08.friction_next[0];
+    out->theta_hat_cylinder_08_coulomb_negative = s->buffers.cylinder_08.friction_next[1];
+    out->theta_hat_cylinder_08_viscous_positive = s->buffers.cylinder_08.friction_next[2];
+    out->theta_hat_cylinder_08_viscous_negative = s->buffers.cylinder_08.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_08_coulomb_positive = p->cylinder_08.friction[0];
+    probe += out->theta_hat_cylinder_08_coulomb_positive - out->theta_hat_cylinder_08_coulomb_positive;
+    out->theta_hat_cylinder_08_coulomb_negative = p->cylinder_08.friction[1];
+    probe += out->theta_hat_cylinder_08_coulomb_negative - out->theta_hat_cylinder_08_coulomb_negative;
+    out->theta_hat_cylinder_08_viscous_positive = p->cylinder_08.friction[2];
+    probe += out->theta_hat_cylinder_08_viscous_positive - out->theta_hat_cylinder_08_viscous_positive;
+    out->theta_hat_cylinder_08_viscous_negative = p->cylinder_08.friction[3];
+    probe += out->theta_hat_cylinder_08_viscous_negative - out->theta_hat_cylinder_08_viscous_negative;
+  }
+  if (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_08_inverse_bulk_modulus = s->buffers.cylinder_08.cylinder_next[0];
+    out->theta_hat_cylinder_08_area_a = s->buffers.cylinder_08.cylinder_next[1];
+    out->theta_hat_cylinder_08_area_b = s->buffers.cylinder_08.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_08_inverse_bulk_modulus = p->cylinder_08.cylinder[0];
+    probe += out->theta_hat_cylinder_08_inverse_bulk_modulus - out->theta_hat_cylinder_08_inverse_bulk_modulus;
+    out->theta_hat_cylinder_08_area_a = p->cylinder_08.cylinder[1];
+    probe += out->theta_hat_cylinder_08_area_a - out->theta_hat_cylinder_08_area_a;
+    out->theta_hat_cylinder_08_area_b = p->cylinder_08.cylinder[2];
+    probe += out->theta_hat_cylinder_08_area_b - out->theta_hat_cylinder_08_area_b;
+  }
+  out->u_cylinder_09 = s->buffers.cylinder_09.u;
+  out->f_pr_cylinder_09 = s->buffers.cylinder_09.f_pr;
+  out->f_p_cylinder_09 = s->buffers.cylinder_09.f_p;
+  if (p->cylinder_09.friction_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_09_coulomb_positive = s->buffers.cylinder_09.friction_next[0];
+    out->theta_hat_cylinder_09_coulomb_negative = s->buffers.cylinder_09.friction_next[1];
+    out->theta_hat_cylinder_09_viscous_positive = s->buffers.cylinder_09.friction_next[2];
+    out->theta_hat_cylinder_09_viscous_negative = s->buffers.cylinder_09.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_09_coulomb_positive = p->cylinder_09.friction[0];
+    probe += out->theta_hat_cylinder_09_coulomb_positive - out->theta_hat_cylinder_09_coulomb_positive;
+    out->theta_hat_cylinder_09_coulomb_negative = p->cylinder_09.friction[1];
+    probe += out->theta_hat_cylinder_09_coulomb_negative - out->theta_hat_cylinder_09_coulomb_negative;
+    out->theta_hat_cylinder_09_viscous_positive = p->cylinder_09.friction[2];
+    probe += out->theta_hat_cylinder_09_viscous_positive - out->theta_hat_cylinder_09_viscous_positive;
+    out->theta_hat_cylinder_09_viscous_negative = p->cylinder_09.friction[3];
+    probe += out->theta_hat_cylinder_09_viscous_negative - out->theta_hat_cylinder_09_viscous_negative;
+  }
+  if (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_09_inverse_bulk_modulus = s->buffers.cylinder_09.cylinder_next[0];
+    out->theta_hat_cylinder_09_area_a = s->buffers.cylinder_09.cylinder_next[1];
+    out->theta_hat_cylinder_09_area_b = s->buffers.cylinder_09.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_09_inverse_bulk_modulus = p->cylinder_09.cylinder[0];
+    probe += out->theta_hat_cylinder_09_inverse_bulk_modulus - out->theta_hat_cylinder_09_inverse_bulk_modulus;
+    out->theta_hat_cylinder_09_area_a = p->cylinder_09.cylinder[1];
+    probe += out->theta_hat_cylinder_09_area_a - out->theta_hat_cylinder_09_area_a;
+    out->theta_hat_cylinder_09_area_b = p->cylinder_09.cylinder[2];
+    probe += out->theta_hat_cylinder_09_area_b - out->theta_hat_cylinder_09_area_b;
+  }
+  out->u_cylinder_10 = s->buffers.cylinder_10.u;
+  out->f_pr_cylinder_10 = s->buffers.cylinder_10.f_pr;
+  out->f_p_cylinder_10 = s->buffers.cylinder_10.f_p;
+  if (p->cylinder_10.friction_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_10_coulomb_positive = s->buffers.cylinder_10.friction_next[0];
+    out->theta_hat_cylinder_10_coulomb_negative = s->buffers.cylinder_10.friction_next[1];
+    out->theta_hat_cylinder_10_viscous_positive = s->buffers.cylinder_10.friction_next[2];
+    out->theta_hat_cylinder_10_viscous_negative = s->buffers.cylinder_10.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_10_coulomb_positive = p->cylinder_10.friction[0];
+    probe += out->theta_hat_cylinder_10_coulomb_positive - out->theta_hat_cylinder_10_coulomb_positive;
+    out->theta_hat_cylinder_10_coulomb_negative = p->cylinder_10.friction[1];
+    probe += out->theta_hat_cylinder_10_coulomb_negative - out->theta_hat_cylinder_10_coulomb_negative;
+    out->theta_hat_cylinder_10_viscous_positive = p->cylinder_10.friction[2];
+    probe += out->theta_hat_cylinder_10_viscous_positive - out->theta_hat_cylinder_10_viscous_positive;
+    out->theta_hat_cylinder_10_viscous_negative = p->cylinder_10.friction[3];
+    probe += out->theta_hat_cylinder_10_viscous_negative - out->theta_hat_cylinder_10_viscous_negative;
+  }
+  if (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_10_inverse_bulk_modulus = s->buffers.cylinder_10.cylinder_next[0];
+    out->theta_hat_cylinder_10_area_a = s->buffers.cylinder_10.cylinder_next[1];
+    out->theta_hat_cylinder_10_area_b = s->buffers.cylinder_10.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_10_inverse_bulk_modulus = p->cylinder_10.cylinder[0];
+    probe += out->theta_hat_cylinder_10_inverse_bulk_modulus - out->theta_hat_cylinder_10_inverse_bulk_modulus;
+    out->theta_hat_cylinder_10_area_a = p->cylinder_10.cylinder[1];
+    probe += out->theta_hat_cylinder_10_area_a - out->theta_hat_cylinder_10_area_a;
+    out->theta_hat_cylinder_10_area_b = p->cylinder_10.cylinder[2];
+    probe += out->theta_hat_cylinder_10_area_b - out->theta_hat_cylinder_10_area_b;
+  }
+  out->u_cylinder_11 = s->buffers.cylinder_11.u;
+  out->f_pr_cylinder_11 = s->buffers.cylinder_11.f_pr;
+  out->f_p_cylinder_11 = s->buffers.cylinder_11.f_p;
+  if (p->cylinder_11.friction_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_11_coulomb_positive = s->buffers.cylinder_11.friction_next[0];
+    out->theta_hat_cylinder_11_coulomb_negative = s->buffers.cylinder_11.friction_next[1];
+    out->theta_hat_cylinder_11_viscous_positive = s->buffers.cylinder_11.friction_next[2];
+    out->theta_hat_cylinder_11_viscous_negative = s->buffers.cylinder_11.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_11_coulomb_positive = p->cylinder_11.friction[0];
+    probe += out->theta_hat_cylinder_11_coulomb_positive - out->theta_hat_cylinder_11_coulomb_positive;
+    out->theta_hat_cylinder_11_coulomb_negative = p->cylinder_11.friction[1];
+    probe += out->theta_hat_cylinder_11_coulomb_negative - out->theta_hat_cylinder_11_coulomb_negative;
+    out->theta_hat_cylinder_11_viscous_positive = p->cylinder_11.friction[2];
+    probe += out->theta_hat_cylinder_11_viscous_positive - out->theta_hat_cylinder_11_viscous_positive;
+    out->theta_hat_cylinder_11_viscous_negative = p->cylinder_11.friction[3];
+    probe += out->theta_hat_cylinder_11_viscous_negative - out->theta_hat_cylinder_11_viscous_negative;
+  }
+  if (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_11_inverse_bulk_modulus = s->buffers.cylinder_11.cylinder_next[0];
+    out->theta_hat_cylinder_11_area_a = s->buffers.cylinder_11.cylinder_next[1];
+    out->theta_hat_cylinder_11_area_b = s->buffers.cylinder_11.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_11_inverse_bulk_modulus = p->cylinder_11.cylinder[0];
+    probe += out->theta_hat_cylinder_11_inverse_bulk_modulus - out->theta_hat_cylinder_11_inverse_bulk_modulus;
+    out->theta_hat_cylinder_11_area_a = p->cylinder_11.cylinder[1];
+    probe += out->theta_hat_cylinder_11_area_a - out->theta_hat_cylinder_11_area_a;
+    out->theta_hat_cylinder_11_area_b = p->cylinder_11.cylinder[2];
+    probe += out->theta_hat_cylinder_11_area_b - out->theta_hat_cylinder_11_area_b;
+  }
+  out->u_cylinder_12 = s->buffers.cylinder_12.u;
+  out->f_pr_cylinder_12 = s->buffers.cylinder_12.f_pr;
+  out->f_p_cylinder_12 = s->buffers.cylinder_12.f_p;
+  if (p->cylinder_12.friction_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_12_coulomb_positive = s->buffers.cylinder_12.friction_next[0];
+    out->theta_hat_cylinder_12_coulomb_negative = s->buffers.cylinder_12.friction_next[1];
+    out->theta_hat_cylinder_12_viscous_positive = s->buffers.cylinder_12.friction_next[2];
+    out->theta_hat_cylinder_12_viscous_negative = s->buffers.cylinder_12.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_12_coulomb_positive = p->cylinder_12.friction[0];
+    probe += out->theta_hat_cylinder_12_coulomb_positive - out->theta_hat_cylinder_12_coulomb_positive;
+    out->theta_hat_cylinder_12_coulomb_negative = p->cylinder_12.friction[1];
+    probe += out->theta_hat_cylinder_12_coulomb_negative - out->theta_hat_cylinder_12_coulomb_negative;
+    out->theta_hat_cylinder_12_viscous_positive = p->cylinder_12.friction[2];
+    probe += out->theta_hat_cylinder_12_viscous_positive - out->theta_hat_cylinder_12_viscous_positive;
+    out->theta_hat_cylinder_12_viscous_negative = p->cylinder_12.friction[3];
+    probe += out->theta_hat_cylinder_12_viscous_negative - out->theta_hat_cylinder_12_viscous_negative;
+  }
+  if (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_12_inverse_bulk_modulus = s->buffers.cylinder_12.cylinder_next[0];
+    out->theta_hat_cylinder_12_area_a = s->buffers.cylinder_12.cylinder_next[1];
+    out->theta_hat_cylinder_12_area_b = s->buffers.cylinder_12.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_12_inverse_bulk_modulus = p->cylinder_12.cylinder[0];
+    probe += out->theta_hat_cylinder_12_inverse_bulk_modulus - out->theta_hat_cylinder_12_inverse_bulk_modulus;
+    out->theta_hat_cylinder_12_area_a = p->cylinder_12.cylinder[1];
+    probe += out->theta_hat_cylinder_12_area_a - out->theta_hat_cylinder_12_area_a;
+    out->theta_hat_cylinder_12_area_b = p->cylinder_12.cylinder[2];
+    probe += out->theta_hat_cylinder_12_area_b - out->theta_hat_cylinder_12_area_b;
+  }
   if (
-      !(p->link_01.theta_adapt > CHAIN_12_HALF ? all_within(s->buffers.link_01.theta_next, p->link_01.theta_lower, p->link_01.theta_upper, 13) : all_finite(s->buffers.link_01.theta_next, 13)) ||
-      !(p->link_02.theta_adapt > CHAIN_12_HALF ? all_within(s->buffers.link_02.theta_next, p->link_02.theta_lower, p->link_02.theta_upper, 13) : all_finite(s->buffers.link_02.theta_next, 13)) ||
-      !(p->link_03.theta_adapt > CHAIN_12_HALF ? all_within(s->buffers.link_03.theta_next, p->link_03.theta_lower, p->link_03.theta_upper, 13) : all_finite(s->buffers.link_03.theta_next, 13)) ||
-      !(p->link_04.theta_adapt > CHAIN_12_HALF ? all_within(s->buffers.link_04.theta_next, p->link_04.theta_lower, p->link_04.theta_upper, 13) : all_finite(s->buffers.link_04.theta_next, 13)) ||
-      !(p->link_05.theta_adapt > CHAIN_12_HALF ? all_within(s->buffers.link_05.theta_next, p->link_05.theta_lower, p->link_05.theta_upper, 13) : all_finite(s->buffers.link_05.theta_next, 13)) ||
-      !(p->link_06.theta_adapt > CHAIN_12_HALF ? all_within(s->buffers.link_06.theta_next, p->link_06.theta_lower, p->link_06.theta_upper, 13) : all_finite(s->buffers.link_06.theta_next, 13)) ||
-      !(p->link_07.theta_adapt > CHAIN_12_HALF ? all_within(s->buffers.link_07.theta_next, p->link_07.theta_lower, p->link_07.theta_upper, 13) : all_finite(s->buffers.link_07.theta_next, 13)) ||
-      !(p->link_08.theta_adapt > CHAIN_12_HALF ? all_within(s->buffers.link_08.theta_next, p->link_08.theta_lower, p->link_08.theta_upper, 13) : all_finite(s->buffers.link_08.theta_next, 13)) ||
-      !(p->link_09.theta_adapt > CHAIN_12_HALF ? all_within(s->buffers.link_09.theta_next, p->link_09.theta_lower, p->link_09.theta_upper, 13) : all_finite(s->buffers.link_09.theta_next, 13)) ||
-      !(p->link_10.theta_adapt > CHAIN_12_HALF ? all_within(s->buffers.link_10.theta_next, p->link_10.theta_lower, p->link_10.theta_upper, 13) : all_finite(s->buffers.link_10.theta_next, 13)) ||
-      !(p->link_11.theta_adapt > CHAIN_12_HALF ? all_within(s->buffers.link_11.theta_next, p->link_11.theta_lower, p->link_11.theta_upper, 13) : all_finite(s->buffers.link_11.theta_next, 13)) ||
-      !(p->link_12.theta_adapt > CHAIN_12_HALF ? all_within(s->buffers.link_12.theta_next, p->link_12.theta_lower, p->link_12.theta_upper, 13) : all_finite(s->buffers.link_12.theta_next, 13)) ||
-      !(p->cylinder_01.friction_adapt > CHAIN_12_HALF ? all_within(s->buffers.cylinder_01.friction_next, p->cylinder_01.friction_lower, p->cylinder_01.friction_upper, 4) : all_finite(s->buffers.cylinder_01.friction_next, 4)) ||
-      !(p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? all_within(s->buffers.cylinder_01.cylinder_next, p->cylinder_01.cylinder_lower, p->cylinder_01.cylinder_upper, 3) : all_finite(s->buffers.cylinder_01.cylinder_next, 3)) ||
+      !(probe == 0) ||
+      !(!(p->link_01.theta_adapt > CHAIN_12_HALF) || ((s->buffers.link_01.theta_next[0] >= p->link_01.theta_lower[0]) & (s->buffers.link_01.theta_next[0] <= p->link_01.theta_upper[0]) &
+        (s->buffers.link_01.theta_next[1] >= p->link_01.theta_lower[1]) & (s->buffers.link_01.theta_next[1] <= p->link_01.theta_upper[1]) &
+        (s->buffers.link_01.theta_next[2] >= p->link_01.theta_lower[2]) & (s->buffers.link_01.theta_next[2] <= p->link_01.theta_upper[2]) &
+        (s->buffers.link_01.theta_next[3] >= p->link_01.theta_lower[3]) & (s->buffers.link_01.theta_next[3] <= p->link_01.theta_upper[3]) &
+        (s->buffers.link_01.theta_next[4] >= p->link_01.theta_lower[4]) & (s->buffers.link_01.theta_next[4] <= p->link_01.theta_upper[4]) &
+        (s->buffers.link_01.theta_next[5] >= p->link_01.theta_lower[5]) & (s->buffers.link_01.theta_next[5] <= p->link_01.theta_upper[5]) &
+        (s->buffers.link_01.theta_next[6] >= p->link_01.theta_lower[6]) & (s->buffers.link_01.theta_next[6] <= p->link_01.theta_upper[6]) &
+        (s->buffers.link_01.theta_next[7] >= p->link_01.theta_lower[7]) & (s->buffers.link_01.theta_next[7] <= p->link_01.theta_upper[7]) &
+        (s->buffers.link_01.theta_next[8] >= p->link_01.theta_lower[8]) & (s->buffers.link_01.theta_next[8] <= p->link_01.theta_upper[8]) &
+        (s->buffers.link_01.theta_next[9] >= p->link_01.theta_lower[9]) & (s->buffers.link_01.theta_next[9] <= p->link_01.theta_upper[9]) &
+        (s->buffers.link_01.theta_next[10] >= p->link_01.theta_lower[10]) & (s->buffers.link_01.theta_next[10] <= p->link_01.theta_upper[10]) &
+        (s->buffers.link_01.theta_next[11] >= p->link_01.theta_lower[11]) & (s->buffers.link_01.theta_next[11] <= p->link_01.theta_upper[11]) &
+        (s->buffers.link_01.theta_next[12] >= p->link_01.theta_lower[12]) & (s->buffers.link_01.theta_next[12] <= p->link_01.theta_upper[12]))) ||
+      !(!(p->link_02.theta_adapt > CHAIN_12_HALF) || ((s->buffers.link_02.theta_next[0] >= p->link_02.theta_lower[0]) & (s->buffers.link_02.theta_next[0] <= p->link_02.theta_upper[0]) &
+        (s->buffers.link_02.theta_next[1] >= p->link_02.theta_lower[1]) & (s->buffers.link_02.theta_next[1] <= p->link_02.theta_upper[1]) &
+        (s->buffers.link_02.theta_next[2] >= p->link_02.theta_lower[2]) & (s->buffers.link_02.theta_next[2] <= p->link_02.theta_upper[2]) &
+        (s->buffers.link_02.theta_next[3] >= p->link_02.theta_lower[3]) & (s->buffers.link_02.theta_next[3] <= p->link_02.theta_upper[3]) &
+        (s->buffers.link_02.theta_next[4] >= p->link_02.theta_lower[4]) & (s->buffers.link_02.theta_next[4] <= p->link_02.theta_upper[4]) &
+        (s->buffers.link_02.theta_next[5] >= p->link_02.theta_lower[5]) & (s->buffers.link_02.theta_next[5] <= p->link_02.theta_upper[5]) &
+        (s->buffers.link_02.theta_next[6] >= p->link_02.theta_lower[6]) & (s->buffers.link_02.theta_next[6] <= p->link_02.theta_upper[6]) &
+        (s->buffers.link_02.theta_next[7] >= p->link_02.theta_lower[7]) & (s->buffers.link_02.theta_next[7] <= p->link_02.theta_upper[7]) &
+        (s->buffers.link_02.theta_next[8] >= p->link_02.theta_lower[8]) & (s->buffers.link_02.theta_next[8] <= p->link_02.theta_upper[8]) &
+        (s->buffers.link_02.theta_next[9] >= p->link_02.theta_lower[9]) & (s->buffers.link_02.theta_next[9] <= p->link_02.theta_upper[9]) &
+        (s->buffers.link_02.theta_next[10] >= p->link_02.theta_lower[10]) & (s->buffers.link_02.theta_next[10] <= p->link_02.theta_upper[10]) &
+        (s->buffers.link_02.theta_next[11] >= p->link_02.theta_lower[11]) & (s->buffers.link_02.theta_next[11] <= p->link_02.theta_upper[11]) &
+        (s->buffers.link_02.theta_next[12] >= p->link_02.theta_lower[12]) & (s->buffers.link_02.theta_next[12] <= p->link_02.theta_upper[12]))) ||
+      !(!(p->link_03.theta_adapt > CHAIN_12_HALF) || ((s->buffers.link_03.theta_next[0] >= p->link_03.theta_lower[0]) & (s->buffers.link_03.theta_next[0] <= p->link_03.theta_upper[0]) &
+        (s->buffers.link_03.theta_next[1] >= p->link_03.theta_lower[1]) & (s->buffers.link_03.theta_next[1] <= p->link_03.theta_upper[1]) &
+        (s->buffers.link_03.theta_next[2] >= p->link_03.theta_lower[2]) & (s->buffers.link_03.theta_next[2] <= p->link_03.theta_upper[2]) &
+        (s->buffers.link_03.theta_next[3] >= p->link_03.theta_lower[3]) & (s->buffers.link_03.theta_next[3] <= p->link_03.theta_upper[3]) &
+        (s->buffers.link_03.theta_next[4] >= p->link_03.theta_lower[4]) & (s->buffers.link_03.theta_next[4] <= p->link_03.theta_upper[4]) &
+        (s->buffers.link_03.theta_next[5] >= p->link_03.theta_lower[5]) & (s->buffers.link_03.theta_next[5] <= p->link_03.theta_upper[5]) &
+        (s->buffers.link_03.theta_next[6] >= p->link_03.theta_lower[6]) & (s->buffers.link_03.theta_next[6] <= p->link_03.theta_upper[6]) &
+        (s->buffers.link_03.theta_next[7] >= p->link_03.theta_lower[7]) & (s->buffers.link_03.theta_next[7] <= p->link_03.theta_upper[7]) &
+        (s->buffers.link_03.theta_next[8] >= p->link_03.theta_lower[8]) & (s->buffers.link_03.theta_next[8] <= p->link_03.theta_upper[8]) &
+        (s->buffers.link_03.theta_next[9] >= p->link_03.theta_lower[9]) & (s->buffers.link_03.theta_next[9] <= p->link_03.theta_upper[9]) &
+        (s->buffers.link_03.theta_next[10] >= p->link_03.theta_lower[10]) & (s->buffers.link_03.theta_next[10] <= p->link_03.theta_upper[10]) &
+        (s->buffers.link_03.theta_next[11] >= p->link_03.theta_lower[11]) & (s->buffers.link_03.theta_next[11] <= p->link_03.theta_upper[11]) &
+        (s->buffers.link_03.theta_next[12] >= p->link_03.theta_lower[12]) & (s->buffers.link_03.theta_next[12] <= p->link_03.theta_upper[12]))) ||
+      !(!(p->link_04.theta_adapt > CHAIN_12_HALF) || ((s->buffers.link_04.theta_next[0] >= p->link_04.theta_lower[0]) & (s->buffers.link_04.theta_next[0] <= p->link_04.theta_upper[0]) &
+        (s->buffers.link_04.theta_next[1] >= p->link_04.theta_lower[1]) & (s->buffers.link_04.theta_next[1] <= p->link_04.theta_upper[1]) &
+        (s->buffers.link_04.theta_next[2] >= p->link_04.theta_lower[2]) & (s->buffers.link_04.theta_next[2] <= p->link_04.theta_upper[2]) &
+        (s->buffers.link_04.theta_next[3] >= p->link_04.theta_lower[3]) & (s->buffers.link_04.theta_next[3] <= p->link_04.theta_upper[3]) &
+        (s->buffers.link_04.theta_next[4] >= p->link_04.theta_lower[4]) & (s->buffers.link_04.theta_next[4] <= p->link_04.theta_upper[4]) &
+        (s->buffers.link_04.theta_next[5] >= p->link_04.theta_lower[5]) & (s->buffers.link_04.theta_next[5] <= p->link_04.theta_upper[5]) &
+        (s->buffers.link_04.theta_next[6] >= p->link_04.theta_lower[6]) & (s->buffers.link_04.theta_next[6] <= p->link_04.theta_upper[6]) &
+        (s->buffers.link_04.theta_next[7] >= p->link_04.theta_lower[7]) & (s->buffers.link_04.theta_next[7] <= p->link_04.theta_upper[7]) &
+        (s->buffers.link_04.theta_next[8] >= p->link_04.theta_lower[8]) & (s->buffers.link_04.theta_next[8] <= p->link_04.theta_upper[8]) &
+        (s->buffers.link_04.theta_next[9] >= p->link_04.theta_lower[9]) & (s->buffers.link_04.theta_next[9] <= p->link_04.theta_upper[9]) &
+        (s->buffers.link_04.theta_next[10] >= p->link_04.theta_lower[10]) & (s->buffers.link_04.theta_next[10] <= p->link_04.theta_upper[10]) &
+        (s->buffers.link_04.theta_next[11] >= p->link_04.theta_lower[11]) & (s->buffers.link_04.theta_next[11] <= p->link_04.theta_upper[11]) &
+        (s->buffers.link_04.theta_next[12] >= p->link_04.theta_lower[12]) & (s->buffers.link_04.theta_next[12] <= p->link_04.theta_upper[12]))) ||
+      !(!(p->link_05.theta_adapt > CHAIN_12_HALF) || ((s->buffers.link_05.theta_next[0] >= p->link_05.theta_lower[0]) & (s->buffers.link_05.theta_next[0] <= p->link_05.theta_upper[0]) &
+        (s->buffers.link_05.theta_next[1] >= p->link_05.theta_lower[1]) & (s->buffers.link_05.theta_next[1] <= p->link_05.theta_upper[1]) &
+        (s->buffers.link_05.theta_next[2] >= p->link_05.theta_lower[2]) & (s->buffers.link_05.theta_next[2] <= p->link_05.theta_upper[2]) &
+        (s->buffers.link_05.theta_next[3] >= p->link_05.theta_lower[3]) & (s->buffers.link_05.theta_next[3] <= p->link_05.theta_upper[3]) &
+        (s->buffers.link_05.theta_next[4] >= p->link_05.theta_lower[4]) & (s->buffers.link_05.theta_next[4] <= p->link_05.theta_upper[4]) &
+        (s->buffers.link_05.theta_next[5] >= p->link_05.theta_lower[5]) & (s->buffers.link_05.theta_next[5] <= p->link_05.theta_upper[5]) &
+        (s->buffers.link_05.theta_next[6] >= p->link_05.theta_lower[6]) & (s->buffers.link_05.theta_next[6] <= p->link_05.theta_upper[6]) &
+        (s->buffers.link_05.theta_next[7] >= p->link_05.theta_lower[7]) & (s->buffers.link_05.theta_next[7] <= p->link_05.theta_upper[7]) &
+        (s->buffers.link_05.theta_next[8] >= p->link_05.theta_lower[8]) & (s->buffers.link_05.theta_next[8] <= p->link_05.theta_upper[8]) &
+        (s->buffers.link_05.theta_next[9] >= p->link_05.theta_lower[9]) & (s->buffers.link_05.theta_next[9] <= p->link_05.theta_upper[9]) &
+        (s->buffers.link_05.theta_next[10] >= p->link_05.theta_lower[10]) & (s->buffers.link_05.theta_next[10] <= p->link_05.theta_upper[10]) &
+        (s->buffers.link_05.theta_next[11] >= p->link_05.theta_lower[11]) & (s->buffers.link_05.theta_next[11] <= p->link_05.theta_upper[11]) &
+        (s->buffers.link_05.theta_next[12] >= p->link_05.theta_lower[12]) & (s->buffers.link_05.theta_next[12] <= p->link_05.theta_upper[12]))) ||
+      !(!(p->link_06.theta_adapt > CHAIN_12_HALF) || ((s->buffers.link_06.theta_next[0] >= p->link_06.theta_lower[0]) & (s->buffers.link_06.theta_next[0] <= p->link_06.theta_upper[0]) &
+        (s->buffers.link_06.theta_next[1] >= p->link_06.theta_lower[1]) & (s->buffers.link_06.theta_next[1] <= p->link_06.theta_upper[1]) &
+        (s->buffers.link_06.theta_next[2] >= p->link_06.theta_lower[2]) & (s->buffers.link_06.theta_next[2] <= p->link_06.theta_upper[2]) &
+        (s->buffers.link_06.theta_next[3] >= p->link_06.theta_lower[3]) & (s->buffers.link_06.theta_next[3] <= p->link_06.theta_upper[3]) &
+        (s->buffers.link_06.theta_next[4] >= p->link_06.theta_lower[4]) & (s->buffers.link_06.theta_next[4] <= p->link_06.theta_upper[4]) &
+        (s->buffers.link_06.theta_next[5] >= p->link_06.theta_lower[5]) & (s->buffers.link_06.theta_next[5] <= p->link_06.theta_upper[5]) &
+        (s->buffers.link_06.theta_next[6] >= p->link_06.theta_lower[6]) & (s->buffers.link_06.theta_next[6] <= p->link_06.theta_upper[6]) &
+        (s->buffers.link_06.theta_next[7] >= p->link_06.theta_lower[7]) & (s->buffers.link_06.theta_next[7] <= p->link_06.theta_upper[7]) &
+        (s->buffers.link_06.theta_next[8] >= p->link_06.theta_lower[8]) & (s->buffers.link_06.theta_next[8] <= p->link_06.theta_upper[8]) &
+        (s->buffers.link_06.theta_next[9] >= p->link_06.theta_lower[9]) & (s->buffers.link_06.theta_next[9] <= p->link_06.theta_upper[9]) &
+        (s->buffers.link_06.theta_next[10] >= p->link_06.theta_lower[10]) & (s->buffers.link_06.theta_next[10] <= p->link_06.theta_upper[10]) &
+        (s->buffers.link_06.theta_next[11] >= p->link_06.theta_lower[11]) & (s->buffers.link_06.theta_next[11] <= p->link_06.theta_upper[11]) &
+        (s->buffers.link_06.theta_next[12] >= p->link_06.theta_lower[12]) & (s->buffers.link_06.theta_next[12] <= p->link_06.theta_upper[12]))) ||
+      !(!(p->link_07.theta_adapt > CHAIN_12_HALF) || ((s->buffers.link_07.theta_next[0] >= p->link_07.theta_lower[0]) & (s->buffers.link_07.theta_next[0] <= p->link_07.theta_upper[0]) &
+        (s->buffers.link_07.theta_next[1] >= p->link_07.theta_lower[1]) & (s->buffers.link_07.theta_next[1] <= p->link_07.theta_upper[1]) &
+        (s->buffers.link_07.theta_next[2] >= p->link_07.theta_lower[2]) & (s->buffers.link_07.theta_next[2] <= p->link_07.theta_upper[2]) &
+        (s->buffers.link_07.theta_next[3] >= p->link_07.theta_lower[3]) & (s->buffers.link_07.theta_next[3] <= p->link_07.theta_upper[3]) &
+        (s->buffers.link_07.theta_next[4] >= p->link_07.theta_lower[4]) & (s->buffers.link_07.theta_next[4] <= p->link_07.theta_upper[4]) &
+        (s->buffers.link_07.theta_next[5] >= p->link_07.theta_lower[5]) & (s->buffers.link_07.theta_next[5] <= p->link_07.theta_upper[5]) &
+        (s->buffers.link_07.theta_next[6] >= p->link_07.theta_lower[6]) & (s->buffers.link_07.theta_next[6] <= p->link_07.theta_upper[6]) &
+        (s->buffers.link_07.theta_next[7] >= p->link_07.theta_lower[7]) & (s->buffers.link_07.theta_next[7] <= p->link_07.theta_upper[7]) &
+        (s->buffers.link_07.theta_next[8] >= p->link_07.theta_lower[8]) & (s->buffers.link_07.theta_next[8] <= p->link_07.theta_upper[8]) &
+        (s->buffers.link_07.theta_next[9] >= p->link_07.theta_lower[9]) & (s->buffers.link_07.theta_next[9] <= p->link_07.theta_upper[9]) &
+        (s->buffers.link_07.theta_next[10] >= p->link_07.theta_lower[10]) & (s->buffers.link_07.theta_next[10] <= p->link_07.theta_upper[10]) &
+        (s->buffers.link_07.theta_next[11] >= p->link_07.theta_lower[11]) & (s->buffers.link_07.theta_next[11] <= p->link_07.theta_upper[11]) &
+        (s->buffers.link_07.theta_next[12] >= p->link_07.theta_lower[12]) & (s->buffers.link_07.theta_next[12] <= p->link_07.theta_upper[12]))) ||
+      !(!(p->link_08.theta_adapt > CHAIN_12_HALF) || ((s->buffers.link_08.theta_next[0] >= p->link_08.theta_lower[0]) & (s->buffers.link_08.theta_next[0] <= p->link_08.theta_upper[0]) &
+        (s->buffers.link_08.theta_next[1] >= p->link_08.theta_lower[1]) & (s->buffers.link_08.theta_next[1] <= p->link_08.theta_upper[1]) &
+        (s->buffers.link_08.theta_next[2] >= p->link_08.theta_lower[2]) & (s->buffers.link_08.theta_next[2] <= p->link_08.theta_upper[2]) &
+        (s->buffers.link_08.theta_next[3] >= p->link_08.theta_lower[3]) & (s->buffers.link_08.theta_next[3] <= p->link_08.theta_upper[3]) &
+        (s->buffers.link_08.theta_next[4] >= p->link_08.theta_lower[4]) & (s->buffers.link_08.theta_next[4] <= p->link_08.theta_upper[4]) &
+        (s->buffers.link_08.theta_next[5] >= p->link_08.theta_lower[5]) & (s->buffers.link_08.theta_next[5] <= p->link_08.theta_upper[5]) &
+        (s->buffers.link_08.theta_next[6] >= p->link_08.theta_lower[6]) & (s->buffers.link_08.theta_next[6] <= p->link_08.theta_upper[6]) &
+        (s->buffers.link_08.theta_next[7] >= p->link_08.theta_lower[7]) & (s->buffers.link_08.theta_next[7] <= p->link_08.theta_upper[7]) &
+        (s->buffers.link_08.theta_next[8] >= p->link_08.theta_lower[8]) & (s->buffers.link_08.theta_next[8] <= p->link_08.theta_upper[8]) &
+        (s->buffers.link_08.theta_next[9] >= p->link_08.theta_lower[9]) & (s->buffers.link_08.theta_next[9] <= p->link_08.theta_upper[9]) &
+        (s->buffers.link_08.theta_next[10] >= p->link_08.theta_lower[10]) & (s->buffers.link_08.theta_next[10] <= p->link_08.theta_upper[10]) &
+        (s->buffers.link_08.theta_next[11] >= p->link_08.theta_lower[11]) & (s->buffers.link_08.theta_next[11] <= p->link_08.theta_upper[11]) &
+        (s->buffers.link_08.theta_next[12] >= p->link_08.theta_lower[12]) & (s->buffers.link_08.theta_next[12] <= p->link_08.theta_upper[12]))) ||
+      !(!(p->link_09.theta_adapt > CHAIN_12_HALF) || ((s->buffers.link_09.theta_next[0] >= p->link_09.theta_lower[0]) & (s->buffers.link_09.theta_next[0] <= p->link_09.theta_upper[0]) &
+        (s->buffers.link_09.theta_next[1] >= p->link_09.theta_lower[1]) & (s->buffers.link_09.theta_next[1] <= p->link_09.theta_upper[1]) &
+        (s->buffers.link_09.theta_next[2] >= p->link_09.theta_lower[2]) & (s->buffers.link_09.theta_next[2] <= p->link_09.theta_upper[2]) &
+        (s->buffers.link_09.theta_next[3] >= p->link_09.theta_lower[3]) & (s->buffers.link_09.theta_next[3] <= p->link_09.theta_upper[3]) &
+        (s->buffers.link_09.theta_next[4] >= p->link_09.theta_lower[4]) & (s->buffers.link_09.theta_next[4] <= p->link_09.theta_upper[4]) &
+        (s->buffers.link_09.theta_next[5] >= p->link_09.theta_lower[5]) & (s->buffers.link_09.theta_next[5] <= p->link_09.theta_upper[5]) &
+        (s->buffers.link_09.theta_next[6] >= p->link_09.theta_lower[6]) & (s->buffers.link_09.theta_next[6] <= p->link_09.theta_upper[6]) &
+        (s->buffers.link_09.theta_next[7] >= p->link_09.theta_lower[7]) & (s->buffers.link_09.theta_next[7] <= p->link_09.theta_upper[7]) &
+        (s->buffers.link_09.theta_next[8] >= p->link_09.theta_lower[8]) & (s->buffers.link_09.theta_next[8] <= p->link_09.theta_upper[8]) &
+        (s->buffers.link_09.theta_next[9] >= p->link_09.theta_lower[9]) & (s->buffers.link_09.theta_next[9] <= p->link_09.theta_upper[9]) &
+        (s->buffers.link_09.theta_next[10] >= p->link_09.theta_lower[10]) & (s->buffers.link_09.theta_next[10] <= p->link_09.theta_upper[10]) &
+        (s->buffers.link_09.theta_next[11] >= p->link_09.theta_lower[11]) & (s->buffers.link_09.theta_next[11] <= p->link_09.theta_upper[11]) &
+        (s->buffers.link_09.theta_next[12] >= p->link_09.theta_lower[12]) & (s->buffers.link_09.theta_next[12] <= p->link_09.theta_upper[12]))) ||
+      !(!(p->link_10.theta_adapt > CHAIN_12_HALF) || ((s->buffers.link_10.theta_next[0] >= p->link_10.theta_lower[0]) & (s->buffers.link_10.theta_next[0] <= p->link_10.theta_upper[0]) &
+        (s->buffers.link_10.theta_next[1] >= p->link_10.theta_lower[1]) & (s->buffers.link_10.theta_next[1] <= p->link_10.theta_upper[1]) &
+        (s->buffers.link_10.theta_next[2] >= p->link_10.theta_lower[2]) & (s->buffers.link_10.theta_next[2] <= p->link_10.theta_upper[2]) &
+        (s->buffers.link_10.theta_next[3] >= p->link_10.theta_lower[3]) & (s->buffers.link_10.theta_next[3] <= p->link_10.theta_upper[3]) &
+        (s->buffers.link_10.theta_next[4] >= p->link_10.theta_lower[4]) & (s->buffers.link_10.theta_next[4] <= p->link_10.theta_upper[4]) &
+        (s->buffers.link_10.theta_next[5] >= p->link_10.theta_lower[5]) & (s->buffers.link_10.theta_next[5] <= p->link_10.theta_upper[5]) &
+        (s->buffers.link_10.theta_next[6] >= p->link_10.theta_lower[6]) & (s->buffers.link_10.theta_next[6] <= p->link_10.theta_upper[6]) &
+        (s->buffers.link_10.theta_next[7] >= p->link_10.theta_lower[7]) & (s->buffers.link_10.theta_next[7] <= p->link_10.theta_upper[7]) &
+        (s->buffers.link_10.theta_next[8] >= p->link_10.theta_lower[8]) & (s->buffers.link_10.theta_next[8] <= p->link_10.theta_upper[8]) &
+        (s->buffers.link_10.theta_next[9] >= p->link_10.theta_lower[9]) & (s->buffers.link_10.theta_next[9] <= p->link_10.theta_upper[9]) &
+        (s->buffers.link_10.theta_next[10] >= p->link_10.theta_lower[10]) & (s->buffers.link_10.theta_next[10] <= p->link_10.theta_upper[10]) &
+        (s->buffers.link_10.theta_next[11] >= p->link_10.theta_lower[11]) & (s->buffers.link_10.theta_next[11] <= p->link_10.theta_upper[11]) &
+        (s->buffers.link_10.theta_next[12] >= p->link_10.theta_lower[12]) & (s->buffers.link_10.theta_next[12] <= p->link_10.theta_upper[12]))) ||
+      !(!(p->link_11.theta_adapt > CHAIN_12_HALF) || ((s->buffers.link_11.theta_next[0] >= p->link_11.theta_lower[0]) & (s->buffers.link_11.theta_next[0] <= p->link_11.theta_upper[0]) &
+        (s->buffers.link_11.theta_next[1] >= p->link_11.theta_lower[1]) & (s->buffers.link_11.theta_next[1] <= p->link_11.theta_upper[1]) &
+        (s->buffers.link_11.theta_next[2] >= p->link_11.theta_lower[2]) & (s->buffers.link_11.theta_next[2] <= p->link_11.theta_upper[2]) &
+        (s->buffers.link_11.theta_next[3] >= p->link_11.theta_lower[3]) & (s->buffers.link_11.theta_next[3] <= p->link_11.theta_upper[3]) &
+        (s->buffers.link_11.theta_next[4] >= p->link_11.theta_lower[4]) & (s->buffers.link_11.theta_next[4] <= p->link_11.theta_upper[4]) &
+        (s->buffers.link_11.theta_next[5] >= p->link_11.theta_lower[5]) & (s->buffers.link_11.theta_next[5] <= p->link_11.theta_upper[5]) &
+        (s->buffers.link_11.theta_next[6] >= p->link_11.theta_lower[6]) & (s->buffers.link_11.theta_next[6] <= p->link_11.theta_upper[6]) &
+        (s->buffers.link_11.theta_next[7] >= p->link_11.theta_lower[7]) & (s->buffers.link_11.theta_next[7] <= p->link_11.theta_upper[7]) &
+        (s->buffers.link_11.theta_next[8] >= p->link_11.theta_lower[8]) & (s->buffers.link_11.theta_next[8] <= p->link_11.theta_upper[8]) &
+        (s->buffers.link_11.theta_next[9] >= p->link_11.theta_lower[9]) & (s->buffers.link_11.theta_next[9] <= p->link_11.theta_upper[9]) &
+        (s->buffers.link_11.theta_next[10] >= p->link_11.theta_lower[10]) & (s->buffers.link_11.theta_next[10] <= p->link_11.theta_upper[10]) &
+        (s->buffers.link_11.theta_next[11] >= p->link_11.theta_lower[11]) & (s->buffers.link_11.theta_next[11] <= p->link_11.theta_upper[11]) &
+        (s->buffers.link_11.theta_next[12] >= p->link_11.theta_lower[12]) & (s->buffers.link_11.theta_next[12] <= p->link_11.theta_upper[12]))) ||
+      !(!(p->link_12.theta_adapt > CHAIN_12_HALF) || ((s->buffers.link_12.theta_next[0] >= p->link_12.theta_lower[0]) & (s->buffers.link_12.theta_next[0] <= p->link_12.theta_upper[0]) &
+        (s->buffers.link_12.theta_next[1] >= p->link_12.theta_lower[1]) & (s->buffers.link_12.theta_next[1] <= p->link_12.theta_upper[1]) &
+        (s->buffers.link_12.theta_next[2] >= p->link_12.theta_lower[2]) & (s->buffers.link_12.theta_next[2] <= p->link_12.theta_upper[2]) &
+        (s->buffers.link_12.theta_next[3] >= p->link_12.theta_lower[3]) & (s->buffers.link_12.theta_next[3] <= p->link_12.theta_upper[3]) &
+        (s->buffers.link_12.theta_next[4] >= p->link_12.theta_lower[4]) & (s->buffers.link_12.theta_next[4] <= p->link_12.theta_upper[4]) &
+        (s->buffers.link_12.theta_next[5] >= p->link_12.theta_lower[5]) & (s->buffers.link_12.theta_next[5] <= p->link_12.theta_upper[5]) &
+        (s->buffers.link_12.theta_next[6] >= p->link_12.theta_lower[6]) & (s->buffers.link_12.theta_next[6] <= p->link_12.theta_upper[6]) &
+        (s->buffers.link_12.theta_next[7] >= p->link_12.theta_lower[7]) & (s->buffers.link_12.theta_next[7] <= p->link_12.theta_upper[7]) &
+        (s->buffers.link_12.theta_next[8] >= p->link_12.theta_lower[8]) & (s->buffers.link_12.theta_next[8] <= p->link_12.theta_upper[8]) &
+        (s->buffers.link_12.theta_next[9] >= p->link_12.theta_lower[9]) & (s->buffers.link_12.theta_next[9] <= p->link_12.theta_upper[9]) &
+        (s->buffers.link_12.theta_next[10] >= p->link_12.theta_lower[10]) & (s->buffers.link_12.theta_next[10] <= p->link_12.theta_upper[10]) &
+        (s->buffers.link_12.theta_next[11] >= p->link_12.theta_lower[11]) & (s->buffers.link_12.theta_next[11] <= p->link_12.theta_upper[11]) &
+        (s->buffers.link_12.theta_next[12] >= p->link_12.theta_lower[12]) & (s->buffers.link_12.theta_next[12] <= p->link_12.theta_upper[12]))) ||
+      !(!(p->cylinder_01.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_01.friction_next[0] >= p->cylinder_01.friction_lower[0]) & (s->buffers.cylinder_01.friction_next[0] <= p->cylinder_01.friction_upper[0]) &
+        (s->buffers.cylinder_01.friction_next[1] >= p->cylinder_01.friction_lower[1]) & (s->buffers.cylinder_01.friction_next[1] <= p->cylinder_01.friction_upper[1]) &
+        (s->buffers.cylinder_01.friction_next[2] >= p->cylinder_01.friction_lower[2]) & (s->buffers.cylinder_01.friction_next[2] <= p->cylinder_01.friction_upper[2]) &
+        (s->buffers.cylinder_01.friction_next[3] >= p->cylinder_01.friction_lower[3]) & (s->buffers.cylinder_01.friction_next[3] <= p->cylinder_01.friction_upper[3]))) ||
+      !(!(p->cylinder_01.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_01.cylinder_next[0] >= p->cylinder_01.cylinder_lower[0]) & (s->buffers.cylinder_01.cylinder_next[0] <= p->cylinder_01.cylinder_upper[0]) &
+        (s->buffers.cylinder_01.cylinder_next[1] >= p->cylinder_01.cylinder_lower[1]) & (s->buffers.cylinder_01.cylinder_next[1] <= p->cylinder_01.cylinder_upper[1]) &
+        (s->buffers.cylinder_01.cylinder_next[2] >= p->cylinder_01.cylinder_lower[2]) & (s->buffers.cylinder_01.cylinder_next[2] <= p->cylinder_01.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_01.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_01.df_pr_next, 1) ||
-      !(p->cylinder_02.friction_adapt > CHAIN_12_HALF ? all_within(s->buffers.cylinder_02.friction_next, p->cylinder_02.friction_lower, p->cylinder_02.friction_upper, 4) : all_finite(s->buffers.cylinder_02.friction_next, 4)) ||
-      !(p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? all_within(s->buffers.cylinder_02.cylinder_next, p->cylinder_02.cylinder_lower, p->cylinder_02.cylinder_upper, 3) : all_finite(s->buffers.cylinder_02.cylinder_next, 3)) ||
+      !(!(p->cylinder_02.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_02.friction_next[0] >= p->cylinder_02.friction_lower[0]) & (s->buffers.cylinder_02.friction_next[0] <= p->cylinder_02.friction_upper[0]) &
+        (s->buffers.cylinder_02.friction_next[1] >= p->cylinder_02.friction_lower[1]) & (s->buffers.cylinder_02.friction_next[1] <= p->cylinder_02.friction_upper[1]) &
+        (s->buffers.cylinder_02.friction_next[2] >= p->cylinder_02.friction_lower[2]) & (s->buffers.cylinder_02.friction_next[2] <= p->cylinder_02.friction_upper[2]) &
+        (s->buffers.cylinder_02.friction_next[3] >= p->cylinder_02.friction_lower[3]) & (s->buffers.cylinder_02.friction_next[3] <= p->cylinder_02.friction_upper[3]))) ||
+      !(!(p->cylinder_02.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_02.cylinder_next[0] >= p->cylinder_02.cylinder_lower[0]) & (s->buffers.cylinder_02.cylinder_next[0] <= p->cylinder_02.cylinder_upper[0]) &
+        (s->buffers.cylinder_02.cylinder_next[1] >= p->cylinder_02.cylinder_lower[1]) & (s->buffers.cylinder_02.cylinder_next[1] <= p->cylinder_02.cylinder_upper[1]) &
+        (s->buffers.cylinder_02.cylinder_next[2] >= p->cylinder_02.cylinder_lower[2]) & (s->buffers.cylinder_02.cylinder_next[2] <= p->cylinder_02.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_02.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_02.df_pr_next, 1) ||
-      !(p->cylinder_03.friction_adapt > CHAIN_12_HALF ? all_within(s->buffers.cylinder_03.friction_next, p->cylinder_03.friction_lower, p->cylinder_03.friction_upper, 4) : all_finite(s->buffers.cylinder_03.friction_next, 4)) ||
-      !(p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? all_within(s->buffers.cylinder_03.cylinder_next, p->cylinder_03.cylinder_lower, p->cylinder_03.cylinder_upper, 3) : all_finite(s->buffers.cylinder_03.cylinder_next, 3)) ||
+      !(!(p->cylinder_03.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_03.friction_next[0] >= p->cylinder_03.friction_lower[0]) & (s->buffers.cylinder_03.friction_next[0] <= p->cylinder_03.friction_upper[0]) &
+        (s->buffers.cylinder_03.friction_next[1] >= p->cylinder_03.friction_lower[1]) & (s->buffers.cylinder_03.friction_next[1] <= p->cylinder_03.friction_upper[1]) &
+        (s->buffers.cylinder_03.friction_next[2] >= p->cylinder_03.friction_lower[2]) & (s->buffers.cylinder_03.friction_next[2] <= p->cylinder_03.friction_upper[2]) &
+        (s->buffers.cylinder_03.friction_next[3] >= p->cylinder_03.friction_lower[3]) & (s->buffers.cylinder_03.friction_next[3] <= p->cylinder_03.friction_upper[3]))) ||
+      !(!(p->cylinder_03.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_03.cylinder_next[0] >= p->cylinder_03.cylinder_lower[0]) & (s->buffers.cylinder_03.cylinder_next[0] <= p->cylinder_03.cylinder_upper[0]) &
+        (s->buffers.cylinder_03.cylinder_next[1] >= p->cylinder_03.cylinder_lower[1]) & (s->buffers.cylinder_03.cylinder_next[1] <= p->cylinder_03.cylinder_upper[1]) &
+        (s->buffers.cylinder_03.cylinder_next[2] >= p->cylinder_03.cylinder_lower[2]) & (s->buffers.cylinder_03.cylinder_next[2] <= p->cylinder_03.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_03.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_03.df_pr_next, 1) ||
-      !(p->cylinder_04.friction_adapt > CHAIN_12_HALF ? all_within(s->buffers.cylinder_04.friction_next, p->cylinder_04.friction_lower, p->cylinder_04.friction_upper, 4) : all_finite(s->buffers.cylinder_04.friction_next, 4)) ||
-      !(p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? all_within(s->buffers.cylinder_04.cylinder_next, p->cylinder_04.cylinder_lower, p->cylinder_04.cylinder_upper, 3) : all_finite(s->buffers.cylinder_04.cylinder_next, 3)) ||
+      !(!(p->cylinder_04.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_04.friction_next[0] >= p->cylinder_04.friction_lower[0]) & (s->buffers.cylinder_04.friction_next[0] <= p->cylinder_04.friction_upper[0]) &
+        (s->buffers.cylinder_04.friction_next[1] >= p->cylinder_04.friction_lower[1]) & (s->buffers.cylinder_04.friction_next[1] <= p->cylinder_04.friction_upper[1]) &
+        (s->buffers.cylinder_04.friction_next[2] >= p->cylinder_04.friction_lower[2]) & (s->buffers.cylinder_04.friction_next[2] <= p->cylinder_04.friction_upper[2]) &
+        (s->buffers.cylinder_04.friction_next[3] >= p->cylinder_04.friction_lower[3]) & (s->buffers.cylinder_04.friction_next[3] <= p->cylinder_04.friction_upper[3]))) ||
+      !(!(p->cylinder_04.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_04.cylinder_next[0] >= p->cylinder_04.cylinder_lower[0]) & (s->buffers.cylinder_04.cylinder_next[0] <= p->cylinder_04.cylinder_upper[0]) &
+        (s->buffers.cylinder_04.cylinder_next[1] >= p->cylinder_04.cylinder_lower[1]) & (s->buffers.cylinder_04.cylinder_next[1] <= p->cylinder_04.cylinder_upper[1]) &
+        (s->buffers.cylinder_04.cylinder_next[2] >= p->cylinder_04.cylinder_lower[2]) & (s->buffers.cylinder_04.cylinder_next[2] <= p->cylinder_04.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_04.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_04.df_pr_next, 1) ||
-      !(p->cylinder_05.friction_adapt > CHAIN_12_HALF ? all_within(s->buffers.cylinder_05.friction_next, p->cylinder_05.friction_lower, p->cylinder_05.friction_upper, 4) : all_finite(s->buffers.cylinder_05.friction_next, 4)) ||
-      !(p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? all_within(s->buffers.cylinder_05.cylinder_next, p->cylinder_05.cylinder_lower, p->cylinder_05.cylinder_upper, 3) : all_finite(s->buffers.cylinder_05.cylinder_next, 3)) ||
+      !(!(p->cylinder_05.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_05.friction_next[0] >= p->cylinder_05.friction_lower[0]) & (s->buffers.cylinder_05.friction_next[0] <= p->cylinder_05.friction_upper[0]) &
+        (s->buffers.cylinder_05.friction_next[1] >= p->cylinder_05.friction_lower[1]) & (s->buffers.cylinder_05.friction_next[1] <= p->cylinder_05.friction_upper[1]) &
+        (s->buffers.cylinder_05.friction_next[2] >= p->cylinder_05.friction_lower[2]) & (s->buffers.cylinder_05.friction_next[2] <= p->cylinder_05.friction_upper[2]) &
+        (s->buffers.cylinder_05.friction_next[3] >= p->cylinder_05.friction_lower[3]) & (s->buffers.cylinder_05.friction_next[3] <= p->cylinder_05.friction_upper[3]))) ||
+      !(!(p->cylinder_05.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_05.cylinder_next[0] >= p->cylinder_05.cylinder_lower[0]) & (s->buffers.cylinder_05.cylinder_next[0] <= p->cylinder_05.cylinder_upper[0]) &
+        (s->buffers.cylinder_05.cylinder_next[1] >= p->cylinder_05.cylinder_lower[1]) & (s->buffers.cylinder_05.cylinder_next[1] <= p->cylinder_05.cylinder_upper[1]) &
+        (s->buffers.cylinder_05.cylinder_next[2] >= p->cylinder_05.cylinder_lower[2]) & (s->buffers.cylinder_05.cylinder_next[2] <= p->cylinder_05.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_05.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_05.df_pr_next, 1) ||
-      !(p->cylinder_06.friction_adapt > CHAIN_12_HALF ? all_within(s->buffers.cylinder_06.friction_next, p->cylinder_06.friction_lower, p->cylinder_06.friction_upper, 4) : all_finite(s->buffers.cylinder_06.friction_next, 4)) ||
-      !(p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? all_within(s->buffers.cylinder_06.cylinder_next, p->cylinder_06.cylinder_lower, p->cylinder_06.cylinder_upper, 3) : all_finite(s->buffers.cylinder_06.cylinder_next, 3)) ||
+      !(!(p->cylinder_06.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_06.friction_next[0] >= p->cylinder_06.friction_lower[0]) & (s->buffers.cylinder_06.friction_next[0] <= p->cylinder_06.friction_upper[0]) &
+        (s->buffers.cylinder_06.friction_next[1] >= p->cylinder_06.friction_lower[1]) & (s->buffers.cylinder_06.friction_next[1] <= p->cylinder_06.friction_upper[1]) &
+        (s->buffers.cylinder_06.friction_next[2] >= p->cylinder_06.friction_lower[2]) & (s->buffers.cylinder_06.friction_next[2] <= p->cylinder_06.friction_upper[2]) &
+        (s->buffers.cylinder_06.friction_next[3] >= p->cylinder_06.friction_lower[3]) & (s->buffers.cylinder_06.friction_next[3] <= p->cylinder_06.friction_upper[3]))) ||
+      !(!(p->cylinder_06.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_06.cylinder_next[0] >= p->cylinder_06.cylinder_lower[0]) & (s->buffers.cylinder_06.cylinder_next[0] <= p->cylinder_06.cylinder_upper[0]) &
+        (s->buffers.cylinder_06.cylinder_next[1] >= p->cylinder_06.cylinder_lower[1]) & (s->buffers.cylinder_06.cylinder_next[1] <= p->cylinder_06.cylinder_upper[1]) &
+        (s->buffers.cylinder_06.cylinder_next[2] >= p->cylinder_06.cylinder_lower[2]) & (s->buffers.cylinder_06.cylinder_next[2] <= p->cylinder_06.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_06.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_06.df_pr_next, 1) ||
-      !(p->cylinder_07.friction_adapt > CHAIN_12_HALF ? all_within(s->buffers.cylinder_07.friction_next, p->cylinder_07.friction_lower, p->cylinder_07.friction_upper, 4) : all_finite(s->buffers.cylinder_07.friction_next, 4)) ||
-      !(p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? all_within(s->buffers.cylinder_07.cylinder_next, p->cylinder_07.cylinder_lower, p->cylinder_07.cylinder_upper, 3) : all_finite(s->buffers.cylinder_07.cylinder_next, 3)) ||
+      !(!(p->cylinder_07.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_07.friction_next[0] >= p->cylinder_07.friction_lower[0]) & (s->buffers.cylinder_07.friction_next[0] <= p->cylinder_07.friction_upper[0]) &
+        (s->buffers.cylinder_07.friction_next[1] >= p->cylinder_07.friction_lower[1]) & (s->buffers.cylinder_07.friction_next[1] <= p->cylinder_07.friction_upper[1]) &
+        (s->buffers.cylinder_07.friction_next[2] >= p->cylinder_07.friction_lower[2]) & (s->buffers.cylinder_07.friction_next[2] <= p->cylinder_07.friction_upper[2]) &
+        (s->buffers.cylinder_07.friction_next[3] >= p->cylinder_07.friction_lower[3]) & (s->buffers.cylinder_07.friction_next[3] <= p->cylinder_07.friction_upper[3]))) ||
+      !(!(p->cylinder_07.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_07.cylinder_next[0] >= p->cylinder_07.cylinder_lower[0]) & (s->buffers.cylinder_07.cylinder_next[0] <= p->cylinder_07.cylinder_upper[0]) &
+        (s->buffers.cylinder_07.cylinder_next[1] >= p->cylinder_07.cylinder_lower[1]) & (s->buffers.cylinder_07.cylinder_next[1] <= p->cylinder_07.cylinder_upper[1]) &
+        (s->buffers.cylinder_07.cylinder_next[2] >= p->cylinder_07.cylinder_lower[2]) & (s->buffers.cylinder_07.cylinder_next[2] <= p->cylinder_07.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_07.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_07.df_pr_next, 1) ||
-      !(p->cylinder_08.friction_adapt > CHAIN_12_HALF ? all_within(s->buffers.cylinder_08.friction_next, p->cylinder_08.friction_lower, p->cylinder_08.friction_upper, 4) : all_finite(s->buffers.cylinder_08.friction_next, 4)) ||
-      !(p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? all_within(s->buffers.cylinder_08.cylinder_next, p->cylinder_08.cylinder_lower, p->cylinder_08.cylinder_upper, 3) : all_finite(s->buffers.cylinder_08.cylinder_next, 3)) ||
+      !(!(p->cylinder_08.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_08.friction_next[0] >= p->cylinder_08.friction_lower[0]) & (s->buffers.cylinder_08.friction_next[0] <= p->cylinder_08.friction_upper[0]) &
+        (s->buffers.cylinder_08.friction_next[1] >= p->cylinder_08.friction_lower[1]) & (s->buffers.cylinder_08.friction_next[1] <= p->cylinder_08.friction_upper[1]) &
+        (s->buffers.cylinder_08.friction_next[2] >= p->cylinder_08.friction_lower[2]) & (s->buffers.cylinder_08.friction_next[2] <= p->cylinder_08.friction_upper[2]) &
+        (s->buffers.cylinder_08.friction_next[3] >= p->cylinder_08.friction_lower[3]) & (s->buffers.cylinder_08.friction_next[3] <= p->cylinder_08.friction_upper[3]))) ||
+      !(!(p->cylinder_08.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_08.cylinder_next[0] >= p->cylinder_08.cylinder_lower[0]) & (s->buffers.cylinder_08.cylinder_next[0] <= p->cylinder_08.cylinder_upper[0]) &
+        (s->buffers.cylinder_08.cylinder_next[1] >= p->cylinder_08.cylinder_lower[1]) & (s->buffers.cylinder_08.cylinder_next[1] <= p->cylinder_08.cylinder_upper[1]) &
+        (s->buffers.cylinder_08.cylinder_next[2] >= p->cylinder_08.cylinder_lower[2]) & (s->buffers.cylinder_08.cylinder_next[2] <= p->cylinder_08.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_08.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_08.df_pr_next, 1) ||
-      !(p->cylinder_09.friction_adapt > CHAIN_12_HALF ? all_within(s->buffers.cylinder_09.friction_next, p->cylinder_09.friction_lower, p->cylinder_09.friction_upper, 4) : all_finite(s->buffers.cylinder_09.friction_next, 4)) ||
-      !(p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? all_within(s->buffers.cylinder_09.cylinder_next, p->cylinder_09.cylinder_lower, p->cylinder_09.cylinder_upper, 3) : all_finite(s->buffers.cylinder_09.cylinder_next, 3)) ||
+      !(!(p->cylinder_09.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_09.friction_next[0] >= p->cylinder_09.friction_lower[0]) & (s->buffers.cylinder_09.friction_next[0] <= p->cylinder_09.friction_upper[0]) &
+        (s->buffers.cylinder_09.friction_next[1] >= p->cylinder_09.friction_lower[1]) & (s->buffers.cylinder_09.friction_next[1] <= p->cylinder_09.friction_upper[1]) &
+        (s->buffers.cylinder_09.friction_next[2] >= p->cylinder_09.friction_lower[2]) & (s->buffers.cylinder_09.friction_next[2] <= p->cylinder_09.friction_upper[2]) &
+        (s->buffers.cylinder_09.friction_next[3] >= p->cylinder_09.friction_lower[3]) & (s->buffers.cylinder_09.friction_next[3] <= p->cylinder_09.friction_upper[3]))) ||
+      !(!(p->cylinder_09.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_09.cylinder_next[0] >= p->cylinder_09.cylinder_lower[0]) & (s->buffers.cylinder_09.cylinder_next[0] <= p->cylinder_09.cylinder_upper[0]) &
+        (s->buffers.cylinder_09.cylinder_next[1] >= p->cylinder_09.cylinder_lower[1]) & (s->buffers.cylinder_09.cylinder_next[1] <= p->cylinder_09.cylinder_upper[1]) &
+        (s->buffers.cylinder_09.cylinder_next[2] >= p->cylinder_09.cylinder_lower[2]) & (s->buffers.cylinder_09.cylinder_next[2] <= p->cylinder_09.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_09.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_09.df_pr_next, 1) ||
-      !(p->cylinder_10.friction_adapt > CHAIN_12_HALF ? all_within(s->buffers.cylinder_10.friction_next, p->cylinder_10.friction_lower, p->cylinder_10.friction_upper, 4) : all_finite(s->buffers.cylinder_10.friction_next, 4)) ||
-      !(p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? all_within(s->buffers.cylinder_10.cylinder_next, p->cylinder_10.cylinder_lower, p->cylinder_10.cylinder_upper, 3) : all_finite(s->buffers.cylinder_10.cylinder_next, 3)) ||
+      !(!(p->cylinder_10.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_10.friction_next[0] >= p->cylinder_10.friction_lower[0]) & (s->buffers.cylinder_10.friction_next[0] <= p->cylinder_10.friction_upper[0]) &
+        (s->buffers.cylinder_10.friction_next[1] >= p->cylinder_10.friction_lower[1]) & (s->buffers.cylinder_10.friction_next[1] <= p->cylinder_10.friction_upper[1]) &
+        (s->buffers.cylinder_10.friction_next[2] >= p->cylinder_10.friction_lower[2]) & (s->buffers.cylinder_10.friction_next[2] <= p->cylinder_10.friction_upper[2]) &
+        (s->buffers.cylinder_10.friction_next[3] >= p->cylinder_10.friction_lower[3]) & (s->buffers.cylinder_10.friction_next[3] <= p->cylinder_10.friction_upper[3]))) ||
+      !(!(p->cylinder_10.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_10.cylinder_next[0] >= p->cylinder_10.cylinder_lower[0]) & (s->buffers.cylinder_10.cylinder_next[0] <= p->cylinder_10.cylinder_upper[0]) &
+        (s->buffers.cylinder_10.cylinder_next[1] >= p->cylinder_10.cylinder_lower[1]) & (s->buffers.cylinder_10.cylinder_next[1] <= p->cylinder_10.cylinder_upper[1]) &
+        (s->buffers.cylinder_10.cylinder_next[2] >= p->cylinder_10.cylinder_lower[2]) & (s->buffers.cylinder_10.cylinder_next[2] <= p->cylinder_10.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_10.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_10.df_pr_next, 1) ||
-      !(p->cylinder_11.friction_adapt > CHAIN_12_HALF ? all_within(s->buffers.cylinder_11.friction_next, p->cylinder_11.friction_lower, p->cylinder_11.friction_upper, 4) : all_finite(s->buffers.cylinder_11.friction_next, 4)) ||
-      !(p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? all_within(s->buffers.cylinder_11.cylinder_next, p->cylinder_11.cylinder_lower, p->cylinder_11.cylinder_upper, 3) : all_finite(s->buffers.cylinder_11.cylinder_next, 3)) ||
+      !(!(p->cylinder_11.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_11.friction_next[0] >= p->cylinder_11.friction_lower[0]) & (s->buffers.cylinder_11.friction_next[0] <= p->cylinder_11.friction_upper[0]) &
+        (s->buffers.cylinder_11.friction_next[1] >= p->cylinder_11.friction_lower[1]) & (s->buffers.cylinder_11.friction_next[1] <= p->cylinder_11.friction_upper[1]) &
+        (s->buffers.cylinder_11.friction_next[2] >= p->cylinder_11.friction_lower[2]) & (s->buffers.cylinder_11.friction_next[2] <= p->cylinder_11.friction_upper[2]) &
+        (s->buffers.cylinder_11.friction_next[3] >= p->cylinder_11.friction_lower[3]) & (s->buffers.cylinder_11.friction_next[3] <= p->cylinder_11.friction_upper[3]))) ||
+      !(!(p->cylinder_11.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_11.cylinder_next[0] >= p->cylinder_11.cylinder_lower[0]) & (s->buffers.cylinder_11.cylinder_next[0] <= p->cylinder_11.cylinder_upper[0]) &
+        (s->buffers.cylinder_11.cylinder_next[1] >= p->cylinder_11.cylinder_lower[1]) & (s->buffers.cylinder_11.cylinder_next[1] <= p->cylinder_11.cylinder_upper[1]) &
+        (s->buffers.cylinder_11.cylinder_next[2] >= p->cylinder_11.cylinder_lower[2]) & (s->buffers.cylinder_11.cylinder_next[2] <= p->cylinder_11.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_11.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_11.df_pr_next, 1) ||
-      !(p->cylinder_12.friction_adapt > CHAIN_12_HALF ? all_within(s->buffers.cylinder_12.friction_next, p->cylinder_12.friction_lower, p->cylinder_12.friction_upper, 4) : all_finite(s->buffers.cylinder_12.friction_next, 4)) ||
-      !(p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? all_within(s->buffers.cylinder_12.cylinder_next, p->cylinder_12.cylinder_lower, p->cylinder_12.cylinder_upper, 3) : all_finite(s->buffers.cylinder_12.cylinder_next, 3)) ||
+      !(!(p->cylinder_12.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_12.friction_next[0] >= p->cylinder_12.friction_lower[0]) & (s->buffers.cylinder_12.friction_next[0] <= p->cylinder_12.friction_upper[0]) &
+        (s->buffers.cylinder_12.friction_next[1] >= p->cylinder_12.friction_lower[1]) & (s->buffers.cylinder_12.friction_next[1] <= p->cylinder_12.friction_upper[1]) &
+        (s->buffers.cylinder_12.friction_next[2] >= p->cylinder_12.friction_lower[2]) & (s->buffers.cylinder_12.friction_next[2] <= p->cylinder_12.friction_upper[2]) &
+        (s->buffers.cylinder_12.friction_next[3] >= p->cylinder_12.friction_lower[3]) & (s->buffers.cylinder_12.friction_next[3] <= p->cylinder_12.friction_upper[3]))) ||
+      !(!(p->cylinder_12.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_12.cylinder_next[0] >= p->cylinder_12.cylinder_lower[0]) & (s->buffers.cylinder_12.cylinder_next[0] <= p->cylinder_12.cylinder_upper[0]) &
+        (s->buffers.cylinder_12.cylinder_next[1] >= p->cylinder_12.cylinder_lower[1]) & (s->buffers.cylinder_12.cylinder_next[1] <= p->cylinder_12.cylinder_upper[1]) &
+        (s->buffers.cylinder_12.cylinder_next[2] >= p->cylinder_12.cylinder_lower[2]) & (s->buffers.cylinder_12.cylinder_next[2] <= p->cylinder_12.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_12.f_pr_next, 1) ||
-      !all_bounded(&s->buffers.cylinder_12.df_pr_next, 1) ||
-      !VDC_ISFINITE(s->buffers.link_01.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_02.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_03.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_04.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_05.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_06.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_07.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_08.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_09.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_10.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_11.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_12.tau_r) ||
-      !VDC_ISFINITE(s->buffers.cylinder_01.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_01.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_01.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_02.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_02.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_02.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_03.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_03.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_03.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_04.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_04.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_04.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_05.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_05.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_05.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_06.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_06.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_06.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_07.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_07.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_07.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_08.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_08.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_08.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_09.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_09.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_09.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_10.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_10.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_10.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_11.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_11.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_11.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_12.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_12.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_12.f_p)
+      !all_bounded(&s->buffers.cylinder_12.df_pr_next, 1)
   ) {
     int finite = 1;
-    finite = finite && all_finite(s->buffers.link_01.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_02.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_03.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_04.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_05.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_06.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_07.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_08.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_09.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_10.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_11.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_12.theta_next, 13);
-    finite = finite && all_finite(s->buffers.cylinder_01.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_01.cylinder_next, 3);
+    finite = finite && (p->link_01.theta_adapt > CHAIN_12_HALF ? all_finite(s->buffers.link_01.theta_next, 13) : all_finite(p->link_01.theta, 13));
+    finite = finite && (p->link_02.theta_adapt > CHAIN_12_HALF ? all_finite(s->buffers.link_02.theta_next, 13) : all_finite(p->link_02.theta, 13));
+    finite = finite && (p->link_03.theta_adapt > CHAIN_12_HALF ? all_finite(s->buffers.link_03.theta_next, 13) : all_finite(p->link_03.theta, 13));
+    finite = finite && (p->link_04.theta_adapt > CHAIN_12_HALF ? all_finite(s->buffers.link_04.theta_next, 13) : all_finite(p->link_04.theta, 13));
+    finite = finite && (p->link_05.theta_adapt > CHAIN_12_HALF ? all_finite(s->buffers.link_05.theta_next, 13) : all_finite(p->link_05.theta, 13));
+    finite = finite && (p->link_06.theta_adapt > CHAIN_12_HALF ? all_finite(s->buffers.link_06.theta_next, 13) : all_finite(p->link_06.theta, 13));
+    finite = finite && (p->link_07.theta_adapt > CHAIN_12_HALF ? all_finite(s->buffers.link_07.theta_next, 13) : all_finite(p->link_07.theta, 13));
+    finite = finite && (p->link_08.theta_adapt > CHAIN_12_HALF ? all_finite(s->buffers.link_08.theta_next, 13) : all_finite(p->link_08.theta, 13));
+    finite = finite && (p->link_09.theta_adapt > CHAIN_12_HALF ? all_finite(s->buffers.link_09.theta_next, 13) : all_finite(p->link_09.theta, 13));
+    finite = finite && (p->link_10.theta_adapt > CHAIN_12_HALF ? all_finite(s->buffers.link_10.theta_next, 13) : all_finite(p->link_10.theta, 13));
+    finite = finite && (p->link_11.theta_adapt > CHAIN_12_HALF ? all_finite(s->buffers.link_11.theta_next, 13) : all_finite(p->link_11.theta, 13));
+    finite = finite && (p->link_12.theta_adapt > CHAIN_12_HALF ? all_finite(s->buffers.link_12.theta_next, 13) : all_finite(p->link_12.theta, 13));
+    finite = finite && (p->cylinder_01.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_01.friction_next, 4) : all_finite(p->cylinder_01.friction, 4));
+    finite = finite && (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_01.cylinder_next, 3) : all_finite(p->cylinder_01.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_02.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_02.cylinder_next, 3);
+    finite = finite && (p->cylinder_02.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_02.friction_next, 4) : all_finite(p->cylinder_02.friction, 4));
+    finite = finite && (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_02.cylinder_next, 3) : all_finite(p->cylinder_02.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_03.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_03.cylinder_next, 3);
+    finite = finite && (p->cylinder_03.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_03.friction_next, 4) : all_finite(p->cylinder_03.friction, 4));
+    finite = finite && (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_03.cylinder_next, 3) : all_finite(p->cylinder_03.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_04.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_04.cylinder_next, 3);
+    finite = finite && (p->cylinder_04.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_04.friction_next, 4) : all_finite(p->cylinder_04.friction, 4));
+    finite = finite && (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_04.cylinder_next, 3) : all_finite(p->cylinder_04.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_05.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_05.cylinder_next, 3);
+    finite = finite && (p->cylinder_05.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_05.friction_next, 4) : all_finite(p->cylinder_05.friction, 4));
+    finite = finite && (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_05.cylinder_next, 3) : all_finite(p->cylinder_05.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_06.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_06.cylinder_next, 3);
+    finite = finite && (p->cylinder_06.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_06.friction_next, 4) : all_finite(p->cylinder_06.friction, 4));
+    finite = finite && (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_06.cylinder_next, 3) : all_finite(p->cylinder_06.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_07.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_07.cylinder_next, 3);
+    finite = finite && (p->cylinder_07.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_07.friction_next, 4) : all_finite(p->cylinder_07.friction, 4));
+    finite = finite && (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_07.cylinder_next, 3) : all_finite(p->cylinder_07.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_07.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_07.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_08.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_08.cylinder_next, 3);
+    finite = finite && (p->cylinder_08.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_08.friction_next, 4) : all_finite(p->cylinder_08.friction, 4));
+    finite = finite && (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_08.cylinder_next, 3) : all_finite(p->cylinder_08.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_08.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_08.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_09.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_09.cylinder_next, 3);
+    finite = finite && (p->cylinder_09.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_09.friction_next, 4) : all_finite(p->cylinder_09.friction, 4));
+    finite = finite && (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_09.cylinder_next, 3) : all_finite(p->cylinder_09.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_09.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_09.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_10.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_10.cylinder_next, 3);
+    finite = finite && (p->cylinder_10.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_10.friction_next, 4) : all_finite(p->cylinder_10.friction, 4));
+    finite = finite && (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_10.cylinder_next, 3) : all_finite(p->cylinder_10.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_10.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_10.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_11.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_11.cylinder_next, 3);
+    finite = finite && (p->cylinder_11.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_11.friction_next, 4) : all_finite(p->cylinder_11.friction, 4));
+    finite = finite && (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_11.cylinder_next, 3) : all_finite(p->cylinder_11.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_11.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_11.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_12.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_12.cylinder_next, 3);
+    finite = finite && (p->cylinder_12.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_12.friction_next, 4) : all_finite(p->cylinder_12.friction, 4));
+    finite = finite && (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_12.cylinder_next, 3) : all_finite(p->cylinder_12.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_12.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_12.df_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.link_01.tau_r);
@@ -4124,294 +5359,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     safe_outputs(out, status | (finite ? CHAIN_12_STATUS_STATE_RANGE : CHAIN_12_STATUS_OUTPUT_NONFINITE));
     return out->status;
   }
-  out->tau_r_joint_01 = s->buffers.link_01.tau_r;
-  out->theta_hat_link_01_m = s->buffers.link_01.theta_next[0];
-  out->theta_hat_link_01_m_rx = s->buffers.link_01.theta_next[1];
-  out->theta_hat_link_01_m_ry = s->buffers.link_01.theta_next[2];
-  out->theta_hat_link_01_m_rz = s->buffers.link_01.theta_next[3];
-  out->theta_hat_link_01_m_rx2 = s->buffers.link_01.theta_next[4];
-  out->theta_hat_link_01_m_ry2 = s->buffers.link_01.theta_next[5];
-  out->theta_hat_link_01_m_rz2 = s->buffers.link_01.theta_next[6];
-  out->theta_hat_link_01_m_rxry_minus_Ixy = s->buffers.link_01.theta_next[7];
-  out->theta_hat_link_01_m_rxrz_minus_Ixz = s->buffers.link_01.theta_next[8];
-  out->theta_hat_link_01_m_ryrz_minus_Iyz = s->buffers.link_01.theta_next[9];
-  out->theta_hat_link_01_Ixx = s->buffers.link_01.theta_next[10];
-  out->theta_hat_link_01_Iyy = s->buffers.link_01.theta_next[11];
-  out->theta_hat_link_01_Izz = s->buffers.link_01.theta_next[12];
-  out->tau_r_joint_02 = s->buffers.link_02.tau_r;
-  out->theta_hat_link_02_m = s->buffers.link_02.theta_next[0];
-  out->theta_hat_link_02_m_rx = s->buffers.link_02.theta_next[1];
-  out->theta_hat_link_02_m_ry = s->buffers.link_02.theta_next[2];
-  out->theta_hat_link_02_m_rz = s->buffers.link_02.theta_next[3];
-  out->theta_hat_link_02_m_rx2 = s->buffers.link_02.theta_next[4];
-  out->theta_hat_link_02_m_ry2 = s->buffers.link_02.theta_next[5];
-  out->theta_hat_link_02_m_rz2 = s->buffers.link_02.theta_next[6];
-  out->theta_hat_link_02_m_rxry_minus_Ixy = s->buffers.link_02.theta_next[7];
-  out->theta_hat_link_02_m_rxrz_minus_Ixz = s->buffers.link_02.theta_next[8];
-  out->theta_hat_link_02_m_ryrz_minus_Iyz = s->buffers.link_02.theta_next[9];
-  out->theta_hat_link_02_Ixx = s->buffers.link_02.theta_next[10];
-  out->theta_hat_link_02_Iyy = s->buffers.link_02.theta_next[11];
-  out->theta_hat_link_02_Izz = s->buffers.link_02.theta_next[12];
-  out->tau_r_joint_03 = s->buffers.link_03.tau_r;
-  out->theta_hat_link_03_m = s->buffers.link_03.theta_next[0];
-  out->theta_hat_link_03_m_rx = s->buffers.link_03.theta_next[1];
-  out->theta_hat_link_03_m_ry = s->buffers.link_03.theta_next[2];
-  out->theta_hat_link_03_m_rz = s->buffers.link_03.theta_next[3];
-  out->theta_hat_link_03_m_rx2 = s->buffers.link_03.theta_next[4];
-  out->theta_hat_link_03_m_ry2 = s->buffers.link_03.theta_next[5];
-  out->theta_hat_link_03_m_rz2 = s->buffers.link_03.theta_next[6];
-  out->theta_hat_link_03_m_rxry_minus_Ixy = s->buffers.link_03.theta_next[7];
-  out->theta_hat_link_03_m_rxrz_minus_Ixz = s->buffers.link_03.theta_next[8];
-  out->theta_hat_link_03_m_ryrz_minus_Iyz = s->buffers.link_03.theta_next[9];
-  out->theta_hat_link_03_Ixx = s->buffers.link_03.theta_next[10];
-  out->theta_hat_link_03_Iyy = s->buffers.link_03.theta_next[11];
-  out->theta_hat_link_03_Izz = s->buffers.link_03.theta_next[12];
-  out->tau_r_joint_04 = s->buffers.link_04.tau_r;
-  out->theta_hat_link_04_m = s->buffers.link_04.theta_next[0];
-  out->theta_hat_link_04_m_rx = s->buffers.link_04.theta_next[1];
-  out->theta_hat_link_04_m_ry = s->buffers.link_04.theta_next[2];
-  out->theta_hat_link_04_m_rz = s->buffers.link_04.theta_next[3];
-  out->theta_hat_link_04_m_rx2 = s->buffers.link_04.theta_next[4];
-  out->theta_hat_link_04_m_ry2 = s->buffers.link_04.theta_next[5];
-  out->theta_hat_link_04_m_rz2 = s->buffers.link_04.theta_next[6];
-  out->theta_hat_link_04_m_rxry_minus_Ixy = s->buffers.link_04.theta_next[7];
-  out->theta_hat_link_04_m_rxrz_minus_Ixz = s->buffers.link_04.theta_next[8];
-  out->theta_hat_link_04_m_ryrz_minus_Iyz = s->buffers.link_04.theta_next[9];
-  out->theta_hat_link_04_Ixx = s->buffers.link_04.theta_next[10];
-  out->theta_hat_link_04_Iyy = s->buffers.link_04.theta_next[11];
-  out->theta_hat_link_04_Izz = s->buffers.link_04.theta_next[12];
-  out->tau_r_joint_05 = s->buffers.link_05.tau_r;
-  out->theta_hat_link_05_m = s->buffers.link_05.theta_next[0];
-  out->theta_hat_link_05_m_rx = s->buffers.link_05.theta_next[1];
-  out->theta_hat_link_05_m_ry = s->buffers.link_05.theta_next[2];
-  out->theta_hat_link_05_m_rz = s->buffers.link_05.theta_next[3];
-  out->theta_hat_link_05_m_rx2 = s->buffers.link_05.theta_next[4];
-  out->theta_hat_link_05_m_ry2 = s->buffers.link_05.theta_next[5];
-  out->theta_hat_link_05_m_rz2 = s->buffers.link_05.theta_next[6];
-  out->theta_hat_link_05_m_rxry_minus_Ixy = s->buffers.link_05.theta_next[7];
-  out->theta_hat_link_05_m_rxrz_minus_Ixz = s->buffers.link_05.theta_next[8];
-  out->theta_hat_link_05_m_ryrz_minus_Iyz = s->buffers.link_05.theta_next[9];
-  out->theta_hat_link_05_Ixx = s->buffers.link_05.theta_next[10];
-  out->theta_hat_link_05_Iyy = s->buffers.link_05.theta_next[11];
-  out->theta_hat_link_05_Izz = s->buffers.link_05.theta_next[12];
-  out->tau_r_joint_06 = s->buffers.link_06.tau_r;
-  out->theta_hat_link_06_m = s->buffers.link_06.theta_next[0];
-  out->theta_hat_link_06_m_rx = s->buffers.link_06.theta_next[1];
-  out->theta_hat_link_06_m_ry = s->buffers.link_06.theta_next[2];
-  out->theta_hat_link_06_m_rz = s->buffers.link_06.theta_next[3];
-  out->theta_hat_link_06_m_rx2 = s->buffers.link_06.theta_next[4];
-  out->theta_hat_link_06_m_ry2 = s->buffers.link_06.theta_next[5];
-  out->theta_hat_link_06_m_rz2 = s->buffers.link_06.theta_next[6];
-  out->theta_hat_link_06_m_rxry_minus_Ixy = s->buffers.link_06.theta_next[7];
-  out->theta_hat_link_06_m_rxrz_minus_Ixz = s->buffers.link_06.theta_next[8];
-  out->theta_hat_link_06_m_ryrz_minus_Iyz = s->buffers.link_06.theta_next[9];
-  out->theta_hat_link_06_Ixx = s->buffers.link_06.theta_next[10];
-  out->theta_hat_link_06_Iyy = s->buffers.link_06.theta_next[11];
-  out->theta_hat_link_06_Izz = s->buffers.link_06.theta_next[12];
-  out->tau_r_joint_07 = s->buffers.link_07.tau_r;
-  out->theta_hat_link_07_m = s->buffers.link_07.theta_next[0];
-  out->theta_hat_link_07_m_rx = s->buffers.link_07.theta_next[1];
-  out->theta_hat_link_07_m_ry = s->buffers.link_07.theta_next[2];
-  out->theta_hat_link_07_m_rz = s->buffers.link_07.theta_next[3];
-  out->theta_hat_link_07_m_rx2 = s->buffers.link_07.theta_next[4];
-  out->theta_hat_link_07_m_ry2 = s->buffers.link_07.theta_next[5];
-  out->theta_hat_link_07_m_rz2 = s->buffers.link_07.theta_next[6];
-  out->theta_hat_link_07_m_rxry_minus_Ixy = s->buffers.link_07.theta_next[7];
-  out->theta_hat_link_07_m_rxrz_minus_Ixz = s->buffers.link_07.theta_next[8];
-  out->theta_hat_link_07_m_ryrz_minus_Iyz = s->buffers.link_07.theta_next[9];
-  out->theta_hat_link_07_Ixx = s->buffers.link_07.theta_next[10];
-  out->theta_hat_link_07_Iyy = s->buffers.link_07.theta_next[11];
-  out->theta_hat_link_07_Izz = s->buffers.link_07.theta_next[12];
-  out->tau_r_joint_08 = s->buffers.link_08.tau_r;
-  out->theta_hat_link_08_m = s->buffers.link_08.theta_next[0];
-  out->theta_hat_link_08_m_rx = s->buffers.link_08.theta_next[1];
-  out->theta_hat_link_08_m_ry = s->buffers.link_08.theta_next[2];
-  out->theta_hat_link_08_m_rz = s->buffers.link_08.theta_next[3];
-  out->theta_hat_link_08_m_rx2 = s->buffers.link_08.theta_next[4];
-  out->theta_hat_link_08_m_ry2 = s->buffers.link_08.theta_next[5];
-  out->theta_hat_link_08_m_rz2 = s->buffers.link_08.theta_next[6];
-  out->theta_hat_link_08_m_rxry_minus_Ixy = s->buffers.link_08.theta_next[7];
-  out->theta_hat_link_08_m_rxrz_minus_Ixz = s->buffers.link_08.theta_next[8];
-  out->theta_hat_link_08_m_ryrz_minus_Iyz = s->buffers.link_08.theta_next[9];
-  out->theta_hat_link_08_Ixx = s->buffers.link_08.theta_next[10];
-  out->theta_hat_link_08_Iyy = s->buffers.link_08.theta_next[11];
-  out->theta_hat_link_08_Izz = s->buffers.link_08.theta_next[12];
-  out->tau_r_joint_09 = s->buffers.link_09.tau_r;
-  out->theta_hat_link_09_m = s->buffers.link_09.theta_next[0];
-  out->theta_hat_link_09_m_rx = s->buffers.link_09.theta_next[1];
-  out->theta_hat_link_09_m_ry = s->buffers.link_09.theta_next[2];
-  out->theta_hat_link_09_m_rz = s->buffers.link_09.theta_next[3];
-  out->theta_hat_link_09_m_rx2 = s->buffers.link_09.theta_next[4];
-  out->theta_hat_link_09_m_ry2 = s->buffers.link_09.theta_next[5];
-  out->theta_hat_link_09_m_rz2 = s->buffers.link_09.theta_next[6];
-  out->theta_hat_link_09_m_rxry_minus_Ixy = s->buffers.link_09.theta_next[7];
-  out->theta_hat_link_09_m_rxrz_minus_Ixz = s->buffers.link_09.theta_next[8];
-  out->theta_hat_link_09_m_ryrz_minus_Iyz = s->buffers.link_09.theta_next[9];
-  out->theta_hat_link_09_Ixx = s->buffers.link_09.theta_next[10];
-  out->theta_hat_link_09_Iyy = s->buffers.link_09.theta_next[11];
-  out->theta_hat_link_09_Izz = s->buffers.link_09.theta_next[12];
-  out->tau_r_joint_10 = s->buffers.link_10.tau_r;
-  out->theta_hat_link_10_m = s->buffers.link_10.theta_next[0];
-  out->theta_hat_link_10_m_rx = s->buffers.link_10.theta_next[1];
-  out->theta_hat_link_10_m_ry = s->buffers.link_10.theta_next[2];
-  out->theta_hat_link_10_m_rz = s->buffers.link_10.theta_next[3];
-  out->theta_hat_link_10_m_rx2 = s->buffers.link_10.theta_next[4];
-  out->theta_hat_link_10_m_ry2 = s->buffers.link_10.theta_next[5];
-  out->theta_hat_link_10_m_rz2 = s->buffers.link_10.theta_next[6];
-  out->theta_hat_link_10_m_rxry_minus_Ixy = s->buffers.link_10.theta_next[7];
-  out->theta_hat_link_10_m_rxrz_minus_Ixz = s->buffers.link_10.theta_next[8];
-  out->theta_hat_link_10_m_ryrz_minus_Iyz = s->buffers.link_10.theta_next[9];
-  out->theta_hat_link_10_Ixx = s->buffers.link_10.theta_next[10];
-  out->theta_hat_link_10_Iyy = s->buffers.link_10.theta_next[11];
-  out->theta_hat_link_10_Izz = s->buffers.link_10.theta_next[12];
-  out->tau_r_joint_11 = s->buffers.link_11.tau_r;
-  out->theta_hat_link_11_m = s->buffers.link_11.theta_next[0];
-  out->theta_hat_link_11_m_rx = s->buffers.link_11.theta_next[1];
-  out->theta_hat_link_11_m_ry = s->buffers.link_11.theta_next[2];
-  out->theta_hat_link_11_m_rz = s->buffers.link_11.theta_next[3];
-  out->theta_hat_link_11_m_rx2 = s->buffers.link_11.theta_next[4];
-  out->theta_hat_link_11_m_ry2 = s->buffers.link_11.theta_next[5];
-  out->theta_hat_link_11_m_rz2 = s->buffers.link_11.theta_next[6];
-  out->theta_hat_link_11_m_rxry_minus_Ixy = s->buffers.link_11.theta_next[7];
-  out->theta_hat_link_11_m_rxrz_minus_Ixz = s->buffers.link_11.theta_next[8];
-  out->theta_hat_link_11_m_ryrz_minus_Iyz = s->buffers.link_11.theta_next[9];
-  out->theta_hat_link_11_Ixx = s->buffers.link_11.theta_next[10];
-  out->theta_hat_link_11_Iyy = s->buffers.link_11.theta_next[11];
-  out->theta_hat_link_11_Izz = s->buffers.link_11.theta_next[12];
-  out->tau_r_joint_12 = s->buffers.link_12.tau_r;
-  out->theta_hat_link_12_m = s->buffers.link_12.theta_next[0];
-  out->theta_hat_link_12_m_rx = s->buffers.link_12.theta_next[1];
-  out->theta_hat_link_12_m_ry = s->buffers.link_12.theta_next[2];
-  out->theta_hat_link_12_m_rz = s->buffers.link_12.theta_next[3];
-  out->theta_hat_link_12_m_rx2 = s->buffers.link_12.theta_next[4];
-  out->theta_hat_link_12_m_ry2 = s->buffers.link_12.theta_next[5];
-  out->theta_hat_link_12_m_rz2 = s->buffers.link_12.theta_next[6];
-  out->theta_hat_link_12_m_rxry_minus_Ixy = s->buffers.link_12.theta_next[7];
-  out->theta_hat_link_12_m_rxrz_minus_Ixz = s->buffers.link_12.theta_next[8];
-  out->theta_hat_link_12_m_ryrz_minus_Iyz = s->buffers.link_12.theta_next[9];
-  out->theta_hat_link_12_Ixx = s->buffers.link_12.theta_next[10];
-  out->theta_hat_link_12_Iyy = s->buffers.link_12.theta_next[11];
-  out->theta_hat_link_12_Izz = s->buffers.link_12.theta_next[12];
-  out->u_cylinder_01 = s->buffers.cylinder_01.u;
-  out->f_pr_cylinder_01 = s->buffers.cylinder_01.f_pr;
-  out->f_p_cylinder_01 = s->buffers.cylinder_01.f_p;
-  out->theta_hat_cylinder_01_coulomb_positive = s->buffers.cylinder_01.friction_next[0];
-  out->theta_hat_cylinder_01_coulomb_negative = s->buffers.cylinder_01.friction_next[1];
-  out->theta_hat_cylinder_01_viscous_positive = s->buffers.cylinder_01.friction_next[2];
-  out->theta_hat_cylinder_01_viscous_negative = s->buffers.cylinder_01.friction_next[3];
-  out->theta_hat_cylinder_01_inverse_bulk_modulus = s->buffers.cylinder_01.cylinder_next[0];
-  out->theta_hat_cylinder_01_area_a = s->buffers.cylinder_01.cylinder_next[1];
-  out->theta_hat_cylinder_01_area_b = s->buffers.cylinder_01.cylinder_next[2];
-  out->u_cylinder_02 = s->buffers.cylinder_02.u;
-  out->f_pr_cylinder_02 = s->buffers.cylinder_02.f_pr;
-  out->f_p_cylinder_02 = s->buffers.cylinder_02.f_p;
-  out->theta_hat_cylinder_02_coulomb_positive = s->buffers.cylinder_02.friction_next[0];
-  out->theta_hat_cylinder_02_coulomb_negative = s->buffers.cylinder_02.friction_next[1];
-  out->theta_hat_cylinder_02_viscous_positive = s->buffers.cylinder_02.friction_next[2];
-  out->theta_hat_cylinder_02_viscous_negative = s->buffers.cylinder_02.friction_next[3];
-  out->theta_hat_cylinder_02_inverse_bulk_modulus = s->buffers.cylinder_02.cylinder_next[0];
-  out->theta_hat_cylinder_02_area_a = s->buffers.cylinder_02.cylinder_next[1];
-  out->theta_hat_cylinder_02_area_b = s->buffers.cylinder_02.cylinder_next[2];
-  out->u_cylinder_03 = s->buffers.cylinder_03.u;
-  out->f_pr_cylinder_03 = s->buffers.cylinder_03.f_pr;
-  out->f_p_cylinder_03 = s->buffers.cylinder_03.f_p;
-  out->theta_hat_cylinder_03_coulomb_positive = s->buffers.cylinder_03.friction_next[0];
-  out->theta_hat_cylinder_03_coulomb_negative = s->buffers.cylinder_03.friction_next[1];
-  out->theta_hat_cylinder_03_viscous_positive = s->buffers.cylinder_03.friction_next[2];
-  out->theta_hat_cylinder_03_viscous_negative = s->buffers.cylinder_03.friction_next[3];
-  out->theta_hat_cylinder_03_inverse_bulk_modulus = s->buffers.cylinder_03.cylinder_next[0];
-  out->theta_hat_cylinder_03_area_a = s->buffers.cylinder_03.cylinder_next[1];
-  out->theta_hat_cylinder_03_area_b = s->buffers.cylinder_03.cylinder_next[2];
-  out->u_cylinder_04 = s->buffers.cylinder_04.u;
-  out->f_pr_cylinder_04 = s->buffers.cylinder_04.f_pr;
-  out->f_p_cylinder_04 = s->buffers.cylinder_04.f_p;
-  out->theta_hat_cylinder_04_coulomb_positive = s->buffers.cylinder_04.friction_next[0];
-  out->theta_hat_cylinder_04_coulomb_negative = s->buffers.cylinder_04.friction_next[1];
-  out->theta_hat_cylinder_04_viscous_positive = s->buffers.cylinder_04.friction_next[2];
-  out->theta_hat_cylinder_04_viscous_negative = s->buffers.cylinder_04.friction_next[3];
-  out->theta_hat_cylinder_04_inverse_bulk_modulus = s->buffers.cylinder_04.cylinder_next[0];
-  out->theta_hat_cylinder_04_area_a = s->buffers.cylinder_04.cylinder_next[1];
-  out->theta_hat_cylinder_04_area_b = s->buffers.cylinder_04.cylinder_next[2];
-  out->u_cylinder_05 = s->buffers.cylinder_05.u;
-  out->f_pr_cylinder_05 = s->buffers.cylinder_05.f_pr;
-  out->f_p_cylinder_05 = s->buffers.cylinder_05.f_p;
-  out->theta_hat_cylinder_05_coulomb_positive = s->buffers.cylinder_05.friction_next[0];
-  out->theta_hat_cylinder_05_coulomb_negative = s->buffers.cylinder_05.friction_next[1];
-  out->theta_hat_cylinder_05_viscous_positive = s->buffers.cylinder_05.friction_next[2];
-  out->theta_hat_cylinder_05_viscous_negative = s->buffers.cylinder_05.friction_next[3];
-  out->theta_hat_cylinder_05_inverse_bulk_modulus = s->buffers.cylinder_05.cylinder_next[0];
-  out->theta_hat_cylinder_05_area_a = s->buffers.cylinder_05.cylinder_next[1];
-  out->theta_hat_cylinder_05_area_b = s->buffers.cylinder_05.cylinder_next[2];
-  out->u_cylinder_06 = s->buffers.cylinder_06.u;
-  out->f_pr_cylinder_06 = s->buffers.cylinder_06.f_pr;
-  out->f_p_cylinder_06 = s->buffers.cylinder_06.f_p;
-  out->theta_hat_cylinder_06_coulomb_positive = s->buffers.cylinder_06.friction_next[0];
-  out->theta_hat_cylinder_06_coulomb_negative = s->buffers.cylinder_06.friction_next[1];
-  out->theta_hat_cylinder_06_viscous_positive = s->buffers.cylinder_06.friction_next[2];
-  out->theta_hat_cylinder_06_viscous_negative = s->buffers.cylinder_06.friction_next[3];
-  out->theta_hat_cylinder_06_inverse_bulk_modulus = s->buffers.cylinder_06.cylinder_next[0];
-  out->theta_hat_cylinder_06_area_a = s->buffers.cylinder_06.cylinder_next[1];
-  out->theta_hat_cylinder_06_area_b = s->buffers.cylinder_06.cylinder_next[2];
-  out->u_cylinder_07 = s->buffers.cylinder_07.u;
-  out->f_pr_cylinder_07 = s->buffers.cylinder_07.f_pr;
-  out->f_p_cylinder_07 = s->buffers.cylinder_07.f_p;
-  out->theta_hat_cylinder_07_coulomb_positive = s->buffers.cylinder_07.friction_next[0];
-  out->theta_hat_cylinder_07_coulomb_negative = s->buffers.cylinder_07.friction_next[1];
-  out->theta_hat_cylinder_07_viscous_positive = s->buffers.cylinder_07.friction_next[2];
-  out->theta_hat_cylinder_07_viscous_negative = s->buffers.cylinder_07.friction_next[3];
-  out->theta_hat_cylinder_07_inverse_bulk_modulus = s->buffers.cylinder_07.cylinder_next[0];
-  out->theta_hat_cylinder_07_area_a = s->buffers.cylinder_07.cylinder_next[1];
-  out->theta_hat_cylinder_07_area_b = s->buffers.cylinder_07.cylinder_next[2];
-  out->u_cylinder_08 = s->buffers.cylinder_08.u;
-  out->f_pr_cylinder_08 = s->buffers.cylinder_08.f_pr;
-  out->f_p_cylinder_08 = s->buffers.cylinder_08.f_p;
-  out->theta_hat_cylinder_08_coulomb_positive = s->buffers.cylinder_08.friction_next[0];
-  out->theta_hat_cylinder_08_coulomb_negative = s->buffers.cylinder_08.friction_next[1];
-  out->theta_hat_cylinder_08_viscous_positive = s->buffers.cylinder_08.friction_next[2];
-  out->theta_hat_cylinder_08_viscous_negative = s->buffers.cylinder_08.friction_next[3];
-  out->theta_hat_cylinder_08_inverse_bulk_modulus = s->buffers.cylinder_08.cylinder_next[0];
-  out->theta_hat_cylinder_08_area_a = s->buffers.cylinder_08.cylinder_next[1];
-  out->theta_hat_cylinder_08_area_b = s->buffers.cylinder_08.cylinder_next[2];
-  out->u_cylinder_09 = s->buffers.cylinder_09.u;
-  out->f_pr_cylinder_09 = s->buffers.cylinder_09.f_pr;
-  out->f_p_cylinder_09 = s->buffers.cylinder_09.f_p;
-  out->theta_hat_cylinder_09_coulomb_positive = s->buffers.cylinder_09.friction_next[0];
-  out->theta_hat_cylinder_09_coulomb_negative = s->buffers.cylinder_09.friction_next[1];
-  out->theta_hat_cylinder_09_viscous_positive = s->buffers.cylinder_09.friction_next[2];
-  out->theta_hat_cylinder_09_viscous_negative = s->buffers.cylinder_09.friction_next[3];
-  out->theta_hat_cylinder_09_inverse_bulk_modulus = s->buffers.cylinder_09.cylinder_next[0];
-  out->theta_hat_cylinder_09_area_a = s->buffers.cylinder_09.cylinder_next[1];
-  out->theta_hat_cylinder_09_area_b = s->buffers.cylinder_09.cylinder_next[2];
-  out->u_cylinder_10 = s->buffers.cylinder_10.u;
-  out->f_pr_cylinder_10 = s->buffers.cylinder_10.f_pr;
-  out->f_p_cylinder_10 = s->buffers.cylinder_10.f_p;
-  out->theta_hat_cylinder_10_coulomb_positive = s->buffers.cylinder_10.friction_next[0];
-  out->theta_hat_cylinder_10_coulomb_negative = s->buffers.cylinder_10.friction_next[1];
-  out->theta_hat_cylinder_10_viscous_positive = s->buffers.cylinder_10.friction_next[2];
-  out->theta_hat_cylinder_10_viscous_negative = s->buffers.cylinder_10.friction_next[3];
-  out->theta_hat_cylinder_10_inverse_bulk_modulus = s->buffers.cylinder_10.cylinder_next[0];
-  out->theta_hat_cylinder_10_area_a = s->buffers.cylinder_10.cylinder_next[1];
-  out->theta_hat_cylinder_10_area_b = s->buffers.cylinder_10.cylinder_next[2];
-  out->u_cylinder_11 = s->buffers.cylinder_11.u;
-  out->f_pr_cylinder_11 = s->buffers.cylinder_11.f_pr;
-  out->f_p_cylinder_11 = s->buffers.cylinder_11.f_p;
-  out->theta_hat_cylinder_11_coulomb_positive = s->buffers.cylinder_11.friction_next[0];
-  out->theta_hat_cylinder_11_coulomb_negative = s->buffers.cylinder_11.friction_next[1];
-  out->theta_hat_cylinder_11_viscous_positive = s->buffers.cylinder_11.friction_next[2];
-  out->theta_hat_cylinder_11_viscous_negative = s->buffers.cylinder_11.friction_next[3];
-  out->theta_hat_cylinder_11_inverse_bulk_modulus = s->buffers.cylinder_11.cylinder_next[0];
-  out->theta_hat_cylinder_11_area_a = s->buffers.cylinder_11.cylinder_next[1];
-  out->theta_hat_cylinder_11_area_b = s->buffers.cylinder_11.cylinder_next[2];
-  out->u_cylinder_12 = s->buffers.cylinder_12.u;
-  out->f_pr_cylinder_12 = s->buffers.cylinder_12.f_pr;
-  out->f_p_cylinder_12 = s->buffers.cylinder_12.f_p;
-  out->theta_hat_cylinder_12_coulomb_positive = s->buffers.cylinder_12.friction_next[0];
-  out->theta_hat_cylinder_12_coulomb_negative = s->buffers.cylinder_12.friction_next[1];
-  out->theta_hat_cylinder_12_viscous_positive = s->buffers.cylinder_12.friction_next[2];
-  out->theta_hat_cylinder_12_viscous_negative = s->buffers.cylinder_12.friction_next[3];
-  out->theta_hat_cylinder_12_inverse_bulk_modulus = s->buffers.cylinder_12.cylinder_next[0];
-  out->theta_hat_cylinder_12_area_a = s->buffers.cylinder_12.cylinder_next[1];
-  out->theta_hat_cylinder_12_area_b = s->buffers.cylinder_12.cylinder_next[2];
+  }
+  if (p->link_01.theta_adapt > CHAIN_12_HALF) {
   s->link_01.theta_hat[0] = s->buffers.link_01.theta_next[0];
   s->link_01.theta_hat[1] = s->buffers.link_01.theta_next[1];
   s->link_01.theta_hat[2] = s->buffers.link_01.theta_next[2];
@@ -4425,6 +5374,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->link_01.theta_hat[10] = s->buffers.link_01.theta_next[10];
   s->link_01.theta_hat[11] = s->buffers.link_01.theta_next[11];
   s->link_01.theta_hat[12] = s->buffers.link_01.theta_next[12];
+  }
+  if (p->link_02.theta_adapt > CHAIN_12_HALF) {
   s->link_02.theta_hat[0] = s->buffers.link_02.theta_next[0];
   s->link_02.theta_hat[1] = s->buffers.link_02.theta_next[1];
   s->link_02.theta_hat[2] = s->buffers.link_02.theta_next[2];
@@ -4438,6 +5389,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->link_02.theta_hat[10] = s->buffers.link_02.theta_next[10];
   s->link_02.theta_hat[11] = s->buffers.link_02.theta_next[11];
   s->link_02.theta_hat[12] = s->buffers.link_02.theta_next[12];
+  }
+  if (p->link_03.theta_adapt > CHAIN_12_HALF) {
   s->link_03.theta_hat[0] = s->buffers.link_03.theta_next[0];
   s->link_03.theta_hat[1] = s->buffers.link_03.theta_next[1];
   s->link_03.theta_hat[2] = s->buffers.link_03.theta_next[2];
@@ -4451,6 +5404,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->link_03.theta_hat[10] = s->buffers.link_03.theta_next[10];
   s->link_03.theta_hat[11] = s->buffers.link_03.theta_next[11];
   s->link_03.theta_hat[12] = s->buffers.link_03.theta_next[12];
+  }
+  if (p->link_04.theta_adapt > CHAIN_12_HALF) {
   s->link_04.theta_hat[0] = s->buffers.link_04.theta_next[0];
   s->link_04.theta_hat[1] = s->buffers.link_04.theta_next[1];
   s->link_04.theta_hat[2] = s->buffers.link_04.theta_next[2];
@@ -4464,6 +5419,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->link_04.theta_hat[10] = s->buffers.link_04.theta_next[10];
   s->link_04.theta_hat[11] = s->buffers.link_04.theta_next[11];
   s->link_04.theta_hat[12] = s->buffers.link_04.theta_next[12];
+  }
+  if (p->link_05.theta_adapt > CHAIN_12_HALF) {
   s->link_05.theta_hat[0] = s->buffers.link_05.theta_next[0];
   s->link_05.theta_hat[1] = s->buffers.link_05.theta_next[1];
   s->link_05.theta_hat[2] = s->buffers.link_05.theta_next[2];
@@ -4477,6 +5434,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->link_05.theta_hat[10] = s->buffers.link_05.theta_next[10];
   s->link_05.theta_hat[11] = s->buffers.link_05.theta_next[11];
   s->link_05.theta_hat[12] = s->buffers.link_05.theta_next[12];
+  }
+  if (p->link_06.theta_adapt > CHAIN_12_HALF) {
   s->link_06.theta_hat[0] = s->buffers.link_06.theta_next[0];
   s->link_06.theta_hat[1] = s->buffers.link_06.theta_next[1];
   s->link_06.theta_hat[2] = s->buffers.link_06.theta_next[2];
@@ -4490,6 +5449,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->link_06.theta_hat[10] = s->buffers.link_06.theta_next[10];
   s->link_06.theta_hat[11] = s->buffers.link_06.theta_next[11];
   s->link_06.theta_hat[12] = s->buffers.link_06.theta_next[12];
+  }
+  if (p->link_07.theta_adapt > CHAIN_12_HALF) {
   s->link_07.theta_hat[0] = s->buffers.link_07.theta_next[0];
   s->link_07.theta_hat[1] = s->buffers.link_07.theta_next[1];
   s->link_07.theta_hat[2] = s->buffers.link_07.theta_next[2];
@@ -4503,6 +5464,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->link_07.theta_hat[10] = s->buffers.link_07.theta_next[10];
   s->link_07.theta_hat[11] = s->buffers.link_07.theta_next[11];
   s->link_07.theta_hat[12] = s->buffers.link_07.theta_next[12];
+  }
+  if (p->link_08.theta_adapt > CHAIN_12_HALF) {
   s->link_08.theta_hat[0] = s->buffers.link_08.theta_next[0];
   s->link_08.theta_hat[1] = s->buffers.link_08.theta_next[1];
   s->link_08.theta_hat[2] = s->buffers.link_08.theta_next[2];
@@ -4516,6 +5479,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->link_08.theta_hat[10] = s->buffers.link_08.theta_next[10];
   s->link_08.theta_hat[11] = s->buffers.link_08.theta_next[11];
   s->link_08.theta_hat[12] = s->buffers.link_08.theta_next[12];
+  }
+  if (p->link_09.theta_adapt > CHAIN_12_HALF) {
   s->link_09.theta_hat[0] = s->buffers.link_09.theta_next[0];
   s->link_09.theta_hat[1] = s->buffers.link_09.theta_next[1];
   s->link_09.theta_hat[2] = s->buffers.link_09.theta_next[2];
@@ -4529,6 +5494,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->link_09.theta_hat[10] = s->buffers.link_09.theta_next[10];
   s->link_09.theta_hat[11] = s->buffers.link_09.theta_next[11];
   s->link_09.theta_hat[12] = s->buffers.link_09.theta_next[12];
+  }
+  if (p->link_10.theta_adapt > CHAIN_12_HALF) {
   s->link_10.theta_hat[0] = s->buffers.link_10.theta_next[0];
   s->link_10.theta_hat[1] = s->buffers.link_10.theta_next[1];
   s->link_10.theta_hat[2] = s->buffers.link_10.theta_next[2];
@@ -4542,6 +5509,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->link_10.theta_hat[10] = s->buffers.link_10.theta_next[10];
   s->link_10.theta_hat[11] = s->buffers.link_10.theta_next[11];
   s->link_10.theta_hat[12] = s->buffers.link_10.theta_next[12];
+  }
+  if (p->link_11.theta_adapt > CHAIN_12_HALF) {
   s->link_11.theta_hat[0] = s->buffers.link_11.theta_next[0];
   s->link_11.theta_hat[1] = s->buffers.link_11.theta_next[1];
   s->link_11.theta_hat[2] = s->buffers.link_11.theta_next[2];
@@ -4555,6 +5524,8 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->link_11.theta_hat[10] = s->buffers.link_11.theta_next[10];
   s->link_11.theta_hat[11] = s->buffers.link_11.theta_next[11];
   s->link_11.theta_hat[12] = s->buffers.link_11.theta_next[12];
+  }
+  if (p->link_12.theta_adapt > CHAIN_12_HALF) {
   s->link_12.theta_hat[0] = s->buffers.link_12.theta_next[0];
   s->link_12.theta_hat[1] = s->buffers.link_12.theta_next[1];
   s->link_12.theta_hat[2] = s->buffers.link_12.theta_next[2];
@@ -4568,112 +5539,161 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->link_12.theta_hat[10] = s->buffers.link_12.theta_next[10];
   s->link_12.theta_hat[11] = s->buffers.link_12.theta_next[11];
   s->link_12.theta_hat[12] = s->buffers.link_12.theta_next[12];
+  }
+  if (p->cylinder_01.friction_adapt > CHAIN_12_HALF) {
   s->cylinder_01.friction_hat[0] = s->buffers.cylinder_01.friction_next[0];
   s->cylinder_01.friction_hat[1] = s->buffers.cylinder_01.friction_next[1];
   s->cylinder_01.friction_hat[2] = s->buffers.cylinder_01.friction_next[2];
   s->cylinder_01.friction_hat[3] = s->buffers.cylinder_01.friction_next[3];
+  }
+  if (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF) {
   s->cylinder_01.cylinder_hat[0] = s->buffers.cylinder_01.cylinder_next[0];
   s->cylinder_01.cylinder_hat[1] = s->buffers.cylinder_01.cylinder_next[1];
   s->cylinder_01.cylinder_hat[2] = s->buffers.cylinder_01.cylinder_next[2];
+  }
   s->cylinder_01.f_pr_previous = s->buffers.cylinder_01.f_pr_next;
   s->cylinder_01.df_pr_previous = s->buffers.cylinder_01.df_pr_next;
+  if (p->cylinder_02.friction_adapt > CHAIN_12_HALF) {
   s->cylinder_02.friction_hat[0] = s->buffers.cylinder_02.friction_next[0];
   s->cylinder_02.friction_hat[1] = s->buffers.cylinder_02.friction_next[1];
   s->cylinder_02.friction_hat[2] = s->buffers.cylinder_02.friction_next[2];
   s->cylinder_02.friction_hat[3] = s->buffers.cylinder_02.friction_next[3];
+  }
+  if (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF) {
   s->cylinder_02.cylinder_hat[0] = s->buffers.cylinder_02.cylinder_next[0];
   s->cylinder_02.cylinder_hat[1] = s->buffers.cylinder_02.cylinder_next[1];
   s->cylinder_02.cylinder_hat[2] = s->buffers.cylinder_02.cylinder_next[2];
+  }
   s->cylinder_02.f_pr_previous = s->buffers.cylinder_02.f_pr_next;
   s->cylinder_02.df_pr_previous = s->buffers.cylinder_02.df_pr_next;
+  if (p->cylinder_03.friction_adapt > CHAIN_12_HALF) {
   s->cylinder_03.friction_hat[0] = s->buffers.cylinder_03.friction_next[0];
   s->cylinder_03.friction_hat[1] = s->buffers.cylinder_03.friction_next[1];
   s->cylinder_03.friction_hat[2] = s->buffers.cylinder_03.friction_next[2];
   s->cylinder_03.friction_hat[3] = s->buffers.cylinder_03.friction_next[3];
+  }
+  if (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF) {
   s->cylinder_03.cylinder_hat[0] = s->buffers.cylinder_03.cylinder_next[0];
   s->cylinder_03.cylinder_hat[1] = s->buffers.cylinder_03.cylinder_next[1];
   s->cylinder_03.cylinder_hat[2] = s->buffers.cylinder_03.cylinder_next[2];
+  }
   s->cylinder_03.f_pr_previous = s->buffers.cylinder_03.f_pr_next;
   s->cylinder_03.df_pr_previous = s->buffers.cylinder_03.df_pr_next;
+  if (p->cylinder_04.friction_adapt > CHAIN_12_HALF) {
   s->cylinder_04.friction_hat[0] = s->buffers.cylinder_04.friction_next[0];
   s->cylinder_04.friction_hat[1] = s->buffers.cylinder_04.friction_next[1];
   s->cylinder_04.friction_hat[2] = s->buffers.cylinder_04.friction_next[2];
   s->cylinder_04.friction_hat[3] = s->buffers.cylinder_04.friction_next[3];
+  }
+  if (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF) {
   s->cylinder_04.cylinder_hat[0] = s->buffers.cylinder_04.cylinder_next[0];
   s->cylinder_04.cylinder_hat[1] = s->buffers.cylinder_04.cylinder_next[1];
   s->cylinder_04.cylinder_hat[2] = s->buffers.cylinder_04.cylinder_next[2];
+  }
   s->cylinder_04.f_pr_previous = s->buffers.cylinder_04.f_pr_next;
   s->cylinder_04.df_pr_previous = s->buffers.cylinder_04.df_pr_next;
+  if (p->cylinder_05.friction_adapt > CHAIN_12_HALF) {
   s->cylinder_05.friction_hat[0] = s->buffers.cylinder_05.friction_next[0];
   s->cylinder_05.friction_hat[1] = s->buffers.cylinder_05.friction_next[1];
   s->cylinder_05.friction_hat[2] = s->buffers.cylinder_05.friction_next[2];
   s->cylinder_05.friction_hat[3] = s->buffers.cylinder_05.friction_next[3];
+  }
+  if (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF) {
   s->cylinder_05.cylinder_hat[0] = s->buffers.cylinder_05.cylinder_next[0];
   s->cylinder_05.cylinder_hat[1] = s->buffers.cylinder_05.cylinder_next[1];
   s->cylinder_05.cylinder_hat[2] = s->buffers.cylinder_05.cylinder_next[2];
+  }
   s->cylinder_05.f_pr_previous = s->buffers.cylinder_05.f_pr_next;
   s->cylinder_05.df_pr_previous = s->buffers.cylinder_05.df_pr_next;
+  if (p->cylinder_06.friction_adapt > CHAIN_12_HALF) {
   s->cylinder_06.friction_hat[0] = s->buffers.cylinder_06.friction_next[0];
   s->cylinder_06.friction_hat[1] = s->buffers.cylinder_06.friction_next[1];
   s->cylinder_06.friction_hat[2] = s->buffers.cylinder_06.friction_next[2];
   s->cylinder_06.friction_hat[3] = s->buffers.cylinder_06.friction_next[3];
+  }
+  if (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF) {
   s->cylinder_06.cylinder_hat[0] = s->buffers.cylinder_06.cylinder_next[0];
   s->cylinder_06.cylinder_hat[1] = s->buffers.cylinder_06.cylinder_next[1];
   s->cylinder_06.cylinder_hat[2] = s->buffers.cylinder_06.cylinder_next[2];
+  }
   s->cylinder_06.f_pr_previous = s->buffers.cylinder_06.f_pr_next;
   s->cylinder_06.df_pr_previous = s->buffers.cylinder_06.df_pr_next;
+  if (p->cylinder_07.friction_adapt > CHAIN_12_HALF) {
   s->cylinder_07.friction_hat[0] = s->buffers.cylinder_07.friction_next[0];
   s->cylinder_07.friction_hat[1] = s->buffers.cylinder_07.friction_next[1];
   s->cylinder_07.friction_hat[2] = s->buffers.cylinder_07.friction_next[2];
   s->cylinder_07.friction_hat[3] = s->buffers.cylinder_07.friction_next[3];
+  }
+  if (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF) {
   s->cylinder_07.cylinder_hat[0] = s->buffers.cylinder_07.cylinder_next[0];
   s->cylinder_07.cylinder_hat[1] = s->buffers.cylinder_07.cylinder_next[1];
   s->cylinder_07.cylinder_hat[2] = s->buffers.cylinder_07.cylinder_next[2];
+  }
   s->cylinder_07.f_pr_previous = s->buffers.cylinder_07.f_pr_next;
   s->cylinder_07.df_pr_previous = s->buffers.cylinder_07.df_pr_next;
+  if (p->cylinder_08.friction_adapt > CHAIN_12_HALF) {
   s->cylinder_08.friction_hat[0] = s->buffers.cylinder_08.friction_next[0];
   s->cylinder_08.friction_hat[1] = s->buffers.cylinder_08.friction_next[1];
   s->cylinder_08.friction_hat[2] = s->buffers.cylinder_08.friction_next[2];
   s->cylinder_08.friction_hat[3] = s->buffers.cylinder_08.friction_next[3];
+  }
+  if (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF) {
   s->cylinder_08.cylinder_hat[0] = s->buffers.cylinder_08.cylinder_next[0];
   s->cylinder_08.cylinder_hat[1] = s->buffers.cylinder_08.cylinder_next[1];
   s->cylinder_08.cylinder_hat[2] = s->buffers.cylinder_08.cylinder_next[2];
+  }
   s->cylinder_08.f_pr_previous = s->buffers.cylinder_08.f_pr_next;
   s->cylinder_08.df_pr_previous = s->buffers.cylinder_08.df_pr_next;
+  if (p->cylinder_09.friction_adapt > CHAIN_12_HALF) {
   s->cylinder_09.friction_hat[0] = s->buffers.cylinder_09.friction_next[0];
   s->cylinder_09.friction_hat[1] = s->buffers.cylinder_09.friction_next[1];
   s->cylinder_09.friction_hat[2] = s->buffers.cylinder_09.friction_next[2];
   s->cylinder_09.friction_hat[3] = s->buffers.cylinder_09.friction_next[3];
+  }
+  if (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF) {
   s->cylinder_09.cylinder_hat[0] = s->buffers.cylinder_09.cylinder_next[0];
   s->cylinder_09.cylinder_hat[1] = s->buffers.cylinder_09.cylinder_next[1];
   s->cylinder_09.cylinder_hat[2] = s->buffers.cylinder_09.cylinder_next[2];
+  }
   s->cylinder_09.f_pr_previous = s->buffers.cylinder_09.f_pr_next;
   s->cylinder_09.df_pr_previous = s->buffers.cylinder_09.df_pr_next;
+  if (p->cylinder_10.friction_adapt > CHAIN_12_HALF) {
   s->cylinder_10.friction_hat[0] = s->buffers.cylinder_10.friction_next[0];
   s->cylinder_10.friction_hat[1] = s->buffers.cylinder_10.friction_next[1];
   s->cylinder_10.friction_hat[2] = s->buffers.cylinder_10.friction_next[2];
   s->cylinder_10.friction_hat[3] = s->buffers.cylinder_10.friction_next[3];
+  }
+  if (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF) {
   s->cylinder_10.cylinder_hat[0] = s->buffers.cylinder_10.cylinder_next[0];
   s->cylinder_10.cylinder_hat[1] = s->buffers.cylinder_10.cylinder_next[1];
   s->cylinder_10.cylinder_hat[2] = s->buffers.cylinder_10.cylinder_next[2];
+  }
   s->cylinder_10.f_pr_previous = s->buffers.cylinder_10.f_pr_next;
   s->cylinder_10.df_pr_previous = s->buffers.cylinder_10.df_pr_next;
+  if (p->cylinder_11.friction_adapt > CHAIN_12_HALF) {
   s->cylinder_11.friction_hat[0] = s->buffers.cylinder_11.friction_next[0];
   s->cylinder_11.friction_hat[1] = s->buffers.cylinder_11.friction_next[1];
   s->cylinder_11.friction_hat[2] = s->buffers.cylinder_11.friction_next[2];
   s->cylinder_11.friction_hat[3] = s->buffers.cylinder_11.friction_next[3];
+  }
+  if (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF) {
   s->cylinder_11.cylinder_hat[0] = s->buffers.cylinder_11.cylinder_next[0];
   s->cylinder_11.cylinder_hat[1] = s->buffers.cylinder_11.cylinder_next[1];
   s->cylinder_11.cylinder_hat[2] = s->buffers.cylinder_11.cylinder_next[2];
+  }
   s->cylinder_11.f_pr_previous = s->buffers.cylinder_11.f_pr_next;
   s->cylinder_11.df_pr_previous = s->buffers.cylinder_11.df_pr_next;
+  if (p->cylinder_12.friction_adapt > CHAIN_12_HALF) {
   s->cylinder_12.friction_hat[0] = s->buffers.cylinder_12.friction_next[0];
   s->cylinder_12.friction_hat[1] = s->buffers.cylinder_12.friction_next[1];
   s->cylinder_12.friction_hat[2] = s->buffers.cylinder_12.friction_next[2];
   s->cylinder_12.friction_hat[3] = s->buffers.cylinder_12.friction_next[3];
+  }
+  if (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF) {
   s->cylinder_12.cylinder_hat[0] = s->buffers.cylinder_12.cylinder_next[0];
   s->cylinder_12.cylinder_hat[1] = s->buffers.cylinder_12.cylinder_next[1];
   s->cylinder_12.cylinder_hat[2] = s->buffers.cylinder_12.cylinder_next[2];
+  }
   s->cylinder_12.f_pr_previous = s->buffers.cylinder_12.f_pr_next;
   s->cylinder_12.df_pr_previous = s->buffers.cylinder_12.df_pr_next;
   s->primed = 1;

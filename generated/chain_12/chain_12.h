@@ -1565,6 +1565,15 @@ typedef struct {
   chain_12_cylinder_12_buffers_t cylinder_12;
 } chain_12_buffers_t;
 
+/* The step's own bookkeeping (part of the state). */
+typedef struct {
+  const void *bound_state; /* the addresses the kernels' pointer tables (arg, res) were set up for */
+  const void *bound_params;
+  chain_12_sensors_t sensors; /* this step's inputs, as the kernels read them */
+  chain_12_references_t references;
+  unsigned char adapting[36]; /* per switched adaptation group: on at the last step */
+} chain_12_glue_t;
+
 /* Controller state of one instance: adapted parameters, filters, work buffers. Treat
  * it as opaque; it is sized statically from the kernels' work sizes. */
 typedef struct {
@@ -1595,8 +1604,9 @@ typedef struct {
   chain_12_cylinder_11_state_t cylinder_11;
   chain_12_cylinder_12_state_t cylinder_12;
   chain_12_buffers_t buffers;
-  const VDC_REAL *arg[41];
-  VDC_REAL *res[10];
+  chain_12_glue_t glue;
+  const VDC_REAL *arg[985]; /* every kernel call's argument pointers (bind_tables) */
+  VDC_REAL *res[292];
   int iw[1];
   VDC_REAL w[48];
 } chain_12_state_t;

@@ -41,6 +41,7 @@ add_library(chain_24 STATIC
   chain_24_cylinder_22.c
   chain_24_cylinder_23.c
   chain_24_cylinder_24.c
+  chain_24_folded.c
   chain_24_link_01.c
   chain_24_link_02.c
   chain_24_link_03.c

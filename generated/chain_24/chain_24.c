@@ -58,6 +58,7 @@
 #include "chain_24_cylinder_22.h"
 #include "chain_24_cylinder_23.h"
 #include "chain_24_cylinder_24.h"
+#include "chain_24_folded.h"
 
 #define CHAIN_24_STATE_MAGIC 1447314225u
 #define CHAIN_24_HALF ((VDC_REAL)0.5) /* threshold of 0/1 switches and flags */
@@ -3586,8 +3587,2664 @@ static void reset_state(const chain_24_params_t *p, chain_24_state_t *s) {
   copy_values(s->cylinder_24.cylinder_hat, p->cylinder_24.cylinder, 3);
   s->cylinder_24.f_pr_previous = 0;
   s->cylinder_24.df_pr_previous = 0;
+  s->glue.adapting[0] = 0;
+  s->glue.adapting[1] = 0;
+  s->glue.adapting[2] = 0;
+  s->glue.adapting[3] = 0;
+  s->glue.adapting[4] = 0;
+  s->glue.adapting[5] = 0;
+  s->glue.adapting[6] = 0;
+  s->glue.adapting[7] = 0;
+  s->glue.adapting[8] = 0;
+  s->glue.adapting[9] = 0;
+  s->glue.adapting[10] = 0;
+  s->glue.adapting[11] = 0;
+  s->glue.adapting[12] = 0;
+  s->glue.adapting[13] = 0;
+  s->glue.adapting[14] = 0;
+  s->glue.adapting[15] = 0;
+  s->glue.adapting[16] = 0;
+  s->glue.adapting[17] = 0;
+  s->glue.adapting[18] = 0;
+  s->glue.adapting[19] = 0;
+  s->glue.adapting[20] = 0;
+  s->glue.adapting[21] = 0;
+  s->glue.adapting[22] = 0;
+  s->glue.adapting[23] = 0;
+  s->glue.adapting[24] = 0;
+  s->glue.adapting[25] = 0;
+  s->glue.adapting[26] = 0;
+  s->glue.adapting[27] = 0;
+  s->glue.adapting[28] = 0;
+  s->glue.adapting[29] = 0;
+  s->glue.adapting[30] = 0;
+  s->glue.adapting[31] = 0;
+  s->glue.adapting[32] = 0;
+  s->glue.adapting[33] = 0;
+  s->glue.adapting[34] = 0;
+  s->glue.adapting[35] = 0;
+  s->glue.adapting[36] = 0;
+  s->glue.adapting[37] = 0;
+  s->glue.adapting[38] = 0;
+  s->glue.adapting[39] = 0;
+  s->glue.adapting[40] = 0;
+  s->glue.adapting[41] = 0;
+  s->glue.adapting[42] = 0;
+  s->glue.adapting[43] = 0;
+  s->glue.adapting[44] = 0;
+  s->glue.adapting[45] = 0;
+  s->glue.adapting[46] = 0;
+  s->glue.adapting[47] = 0;
+  s->glue.adapting[48] = 0;
+  s->glue.adapting[49] = 0;
+  s->glue.adapting[50] = 0;
+  s->glue.adapting[51] = 0;
+  s->glue.adapting[52] = 0;
+  s->glue.adapting[53] = 0;
+  s->glue.adapting[54] = 0;
+  s->glue.adapting[55] = 0;
+  s->glue.adapting[56] = 0;
+  s->glue.adapting[57] = 0;
+  s->glue.adapting[58] = 0;
+  s->glue.adapting[59] = 0;
+  s->glue.adapting[60] = 0;
+  s->glue.adapting[61] = 0;
+  s->glue.adapting[62] = 0;
+  s->glue.adapting[63] = 0;
+  s->glue.adapting[64] = 0;
+  s->glue.adapting[65] = 0;
+  s->glue.adapting[66] = 0;
+  s->glue.adapting[67] = 0;
+  s->glue.adapting[68] = 0;
+  s->glue.adapting[69] = 0;
+  s->glue.adapting[70] = 0;
+  s->glue.adapting[71] = 0;
   (void)p;
   s->primed = 0;
+}
+
+/* The kernels' argument and result pointers, one slice of s->arg and s->res per call:
+ * they point into the state (buffers, estimates, the step's copy of the inputs) and into
+ * the parameters, so they change only with the address of either. The step calls this
+ * when one has moved (init, a copied state, another params struct) and sets the few
+ * pointers a live switch selects (an estimate or its nominal value) itself. */
+static void bind_tables(chain_24_state_t *s, const chain_24_params_t *p) {
+  /* forward kernel of base_forward */
+  s->arg[0] = p->base.gravity;
+  s->res[0] = s->buffers.base.V;
+  s->res[1] = s->buffers.base.V_r;
+  s->res[2] = s->buffers.base.dV_r;
+  s->res[3] = s->buffers.base.g_up;
+  /* reference kernel of references_joint_01 */
+  s->arg[1] = &s->glue.sensors.q_joint_01;
+  s->arg[2] = &s->glue.sensors.dq_joint_01;
+  s->arg[3] = &s->glue.references.q_d_joint_01;
+  s->arg[4] = &s->glue.references.dq_d_joint_01;
+  s->arg[5] = &s->glue.references.ddq_d_joint_01;
+  s->arg[6] = &p->references.lambda_joint_01;
+  s->res[4] = &s->buffers.references.dq_r_joint_01;
+  s->res[5] = &s->buffers.references.ddq_r_joint_01;
+  /* reference kernel of references_joint_02, running references_joint_01's code (identical C) */
+  s->arg[7] = &s->glue.sensors.q_joint_02;
+  s->arg[8] = &s->glue.sensors.dq_joint_02;
+  s->arg[9] = &s->glue.references.q_d_joint_02;
+  s->arg[10] = &s->glue.references.dq_d_joint_02;
+  s->arg[11] = &s->glue.references.ddq_d_joint_02;
+  s->arg[12] = &p->references.lambda_joint_02;
+  s->res[6] = &s->buffers.references.dq_r_joint_02;
+  s->res[7] = &s->buffers.references.ddq_r_joint_02;
+  /* reference kernel of references_joint_03, running references_joint_01's code (identical C) */
+  s->arg[13] = &s->glue.sensors.q_joint_03;
+  s->arg[14] = &s->glue.sensors.dq_joint_03;
+  s->arg[15] = &s->glue.references.q_d_joint_03;
+  s->arg[16] = &s->glue.references.dq_d_joint_03;
+  s->arg[17] = &s->glue.references.ddq_d_joint_03;
+  s->arg[18] = &p->references.lambda_joint_03;
+  s->res[8] = &s->buffers.references.dq_r_joint_03;
+  s->res[9] = &s->buffers.references.ddq_r_joint_03;
+  /* reference kernel of references_joint_04, running references_joint_01's code (identical C) */
+  s->arg[19] = &s->glue.sensors.q_joint_04;
+  s->arg[20] = &s->glue.sensors.dq_joint_04;
+  s->arg[21] = &s->glue.references.q_d_joint_04;
+  s->arg[22] = &s->glue.references.dq_d_joint_04;
+  s->arg[23] = &s->glue.references.ddq_d_joint_04;
+  s->arg[24] = &p->references.lambda_joint_04;
+  s->res[10] = &s->buffers.references.dq_r_joint_04;
+  s->res[11] = &s->buffers.references.ddq_r_joint_04;
+  /* reference kernel of references_joint_05, running references_joint_01's code (identical C) */
+  s->arg[25] = &s->glue.sensors.q_joint_05;
+  s->arg[26] = &s->glue.sensors.dq_joint_05;
+  s->arg[27] = &s->glue.references.q_d_joint_05;
+  s->arg[28] = &s->glue.references.dq_d_joint_05;
+  s->arg[29] = &s->glue.references.ddq_d_joint_05;
+  s->arg[30] = &p->references.lambda_joint_05;
+  s->res[12] = &s->buffers.references.dq_r_joint_05;
+  s->res[13] = &s->buffers.references.ddq_r_joint_05;
+  /* reference kernel of references_joint_06, running references_joint_01's code (identical C) */
+  s->arg[31] = &s->glue.sensors.q_joint_06;
+  s->arg[32] = &s->glue.sensors.dq_joint_06;
+  s->arg[33] = &s->glue.references.q_d_joint_06;
+  s->arg[34] = &s->glue.references.dq_d_joint_06;
+  s->arg[35] = &s->glue.references.ddq_d_joint_06;
+  s->arg[36] = &p->references.lambda_joint_06;
+  s->res[14] = &s->buffers.references.dq_r_joint_06;
+  s->res[15] = &s->buffers.references.ddq_r_joint_06;
+  /* reference kernel of references_joint_07, running references_joint_01's code (identical C) */
+  s->arg[37] = &s->glue.sensors.q_joint_07;
+  s->arg[38] = &s->glue.sensors.dq_joint_07;
+  s->arg[39] = &s->glue.references.q_d_joint_07;
+  s->arg[40] = &s->glue.references.dq_d_joint_07;
+  s->arg[41] = &s->glue.references.ddq_d_joint_07;
+  s->arg[42] = &p->references.lambda_joint_07;
+  s->res[16] = &s->buffers.references.dq_r_joint_07;
+  s->res[17] = &s->buffers.references.ddq_r_joint_07;
+  /* reference kernel of references_joint_08, running references_joint_01's code (identical C) */
+  s->arg[43] = &s->glue.sensors.q_joint_08;
+  s->arg[44] = &s->glue.sensors.dq_joint_08;
+  s->arg[45] = &s->glue.references.q_d_joint_08;
+  s->arg[46] = &s->glue.references.dq_d_joint_08;
+  s->arg[47] = &s->glue.references.ddq_d_joint_08;
+  s->arg[48] = &p->references.lambda_joint_08;
+  s->res[18] = &s->buffers.references.dq_r_joint_08;
+  s->res[19] = &s->buffers.references.ddq_r_joint_08;
+  /* reference kernel of references_joint_09, running references_joint_01's code (identical C) */
+  s->arg[49] = &s->glue.sensors.q_joint_09;
+  s->arg[50] = &s->glue.sensors.dq_joint_09;
+  s->arg[51] = &s->glue.references.q_d_joint_09;
+  s->arg[52] = &s->glue.references.dq_d_joint_09;
+  s->arg[53] = &s->glue.references.ddq_d_joint_09;
+  s->arg[54] = &p->references.lambda_joint_09;
+  s->res[20] = &s->buffers.references.dq_r_joint_09;
+  s->res[21] = &s->buffers.references.ddq_r_joint_09;
+  /* reference kernel of references_joint_10, running references_joint_01's code (identical C) */
+  s->arg[55] = &s->glue.sensors.q_joint_10;
+  s->arg[56] = &s->glue.sensors.dq_joint_10;
+  s->arg[57] = &s->glue.references.q_d_joint_10;
+  s->arg[58] = &s->glue.references.dq_d_joint_10;
+  s->arg[59] = &s->glue.references.ddq_d_joint_10;
+  s->arg[60] = &p->references.lambda_joint_10;
+  s->res[22] = &s->buffers.references.dq_r_joint_10;
+  s->res[23] = &s->buffers.references.ddq_r_joint_10;
+  /* reference kernel of references_joint_11, running references_joint_01's code (identical C) */
+  s->arg[61] = &s->glue.sensors.q_joint_11;
+  s->arg[62] = &s->glue.sensors.dq_joint_11;
+  s->arg[63] = &s->glue.references.q_d_joint_11;
+  s->arg[64] = &s->glue.references.dq_d_joint_11;
+  s->arg[65] = &s->glue.references.ddq_d_joint_11;
+  s->arg[66] = &p->references.lambda_joint_11;
+  s->res[24] = &s->buffers.references.dq_r_joint_11;
+  s->res[25] = &s->buffers.references.ddq_r_joint_11;
+  /* reference kernel of references_joint_12, running references_joint_01's code (identical C) */
+  s->arg[67] = &s->glue.sensors.q_joint_12;
+  s->arg[68] = &s->glue.sensors.dq_joint_12;
+  s->arg[69] = &s->glue.references.q_d_joint_12;
+  s->arg[70] = &s->glue.references.dq_d_joint_12;
+  s->arg[71] = &s->glue.references.ddq_d_joint_12;
+  s->arg[72] = &p->references.lambda_joint_12;
+  s->res[26] = &s->buffers.references.dq_r_joint_12;
+  s->res[27] = &s->buffers.references.ddq_r_joint_12;
+  /* reference kernel of references_joint_13, running references_joint_01's code (identical C) */
+  s->arg[73] = &s->glue.sensors.q_joint_13;
+  s->arg[74] = &s->glue.sensors.dq_joint_13;
+  s->arg[75] = &s->glue.references.q_d_joint_13;
+  s->arg[76] = &s->glue.references.dq_d_joint_13;
+  s->arg[77] = &s->glue.references.ddq_d_joint_13;
+  s->arg[78] = &p->references.lambda_joint_13;
+  s->res[28] = &s->buffers.references.dq_r_joint_13;
+  s->res[29] = &s->buffers.references.ddq_r_joint_13;
+  /* reference kernel of references_joint_14, running references_joint_01's code (identical C) */
+  s->arg[79] = &s->glue.sensors.q_joint_14;
+  s->arg[80] = &s->glue.sensors.dq_joint_14;
+  s->arg[81] = &s->glue.references.q_d_joint_14;
+  s->arg[82] = &s->glue.references.dq_d_joint_14;
+  s->arg[83] = &s->glue.references.ddq_d_joint_14;
+  s->arg[84] = &p->references.lambda_joint_14;
+  s->res[30] = &s->buffers.references.dq_r_joint_14;
+  s->res[31] = &s->buffers.references.ddq_r_joint_14;
+  /* reference kernel of references_joint_15, running references_joint_01's code (identical C) */
+  s->arg[85] = &s->glue.sensors.q_joint_15;
+  s->arg[86] = &s->glue.sensors.dq_joint_15;
+  s->arg[87] = &s->glue.references.q_d_joint_15;
+  s->arg[88] = &s->glue.references.dq_d_joint_15;
+  s->arg[89] = &s->glue.references.ddq_d_joint_15;
+  s->arg[90] = &p->references.lambda_joint_15;
+  s->res[32] = &s->buffers.references.dq_r_joint_15;
+  s->res[33] = &s->buffers.references.ddq_r_joint_15;
+  /* reference kernel of references_joint_16, running references_joint_01's code (identical C) */
+  s->arg[91] = &s->glue.sensors.q_joint_16;
+  s->arg[92] = &s->glue.sensors.dq_joint_16;
+  s->arg[93] = &s->glue.references.q_d_joint_16;
+  s->arg[94] = &s->glue.references.dq_d_joint_16;
+  s->arg[95] = &s->glue.references.ddq_d_joint_16;
+  s->arg[96] = &p->references.lambda_joint_16;
+  s->res[34] = &s->buffers.references.dq_r_joint_16;
+  s->res[35] = &s->buffers.references.ddq_r_joint_16;
+  /* reference kernel of references_joint_17, running references_joint_01's code (identical C) */
+  s->arg[97] = &s->glue.sensors.q_joint_17;
+  s->arg[98] = &s->glue.sensors.dq_joint_17;
+  s->arg[99] = &s->glue.references.q_d_joint_17;
+  s->arg[100] = &s->glue.references.dq_d_joint_17;
+  s->arg[101] = &s->glue.references.ddq_d_joint_17;
+  s->arg[102] = &p->references.lambda_joint_17;
+  s->res[36] = &s->buffers.references.dq_r_joint_17;
+  s->res[37] = &s->buffers.references.ddq_r_joint_17;
+  /* reference kernel of references_joint_18, running references_joint_01's code (identical C) */
+  s->arg[103] = &s->glue.sensors.q_joint_18;
+  s->arg[104] = &s->glue.sensors.dq_joint_18;
+  s->arg[105] = &s->glue.references.q_d_joint_18;
+  s->arg[106] = &s->glue.references.dq_d_joint_18;
+  s->arg[107] = &s->glue.references.ddq_d_joint_18;
+  s->arg[108] = &p->references.lambda_joint_18;
+  s->res[38] = &s->buffers.references.dq_r_joint_18;
+  s->res[39] = &s->buffers.references.ddq_r_joint_18;
+  /* reference kernel of references_joint_19, running references_joint_01's code (identical C) */
+  s->arg[109] = &s->glue.sensors.q_joint_19;
+  s->arg[110] = &s->glue.sensors.dq_joint_19;
+  s->arg[111] = &s->glue.references.q_d_joint_19;
+  s->arg[112] = &s->glue.references.dq_d_joint_19;
+  s->arg[113] = &s->glue.references.ddq_d_joint_19;
+  s->arg[114] = &p->references.lambda_joint_19;
+  s->res[40] = &s->buffers.references.dq_r_joint_19;
+  s->res[41] = &s->buffers.references.ddq_r_joint_19;
+  /* reference kernel of references_joint_20, running references_joint_01's code (identical C) */
+  s->arg[115] = &s->glue.sensors.q_joint_20;
+  s->arg[116] = &s->glue.sensors.dq_joint_20;
+  s->arg[117] = &s->glue.references.q_d_joint_20;
+  s->arg[118] = &s->glue.references.dq_d_joint_20;
+  s->arg[119] = &s->glue.references.ddq_d_joint_20;
+  s->arg[120] = &p->references.lambda_joint_20;
+  s->res[42] = &s->buffers.references.dq_r_joint_20;
+  s->res[43] = &s->buffers.references.ddq_r_joint_20;
+  /* reference kernel of references_joint_21, running references_joint_01's code (identical C) */
+  s->arg[121] = &s->glue.sensors.q_joint_21;
+  s->arg[122] = &s->glue.sensors.dq_joint_21;
+  s->arg[123] = &s->glue.references.q_d_joint_21;
+  s->arg[124] = &s->glue.references.dq_d_joint_21;
+  s->arg[125] = &s->glue.references.ddq_d_joint_21;
+  s->arg[126] = &p->references.lambda_joint_21;
+  s->res[44] = &s->buffers.references.dq_r_joint_21;
+  s->res[45] = &s->buffers.references.ddq_r_joint_21;
+  /* reference kernel of references_joint_22, running references_joint_01's code (identical C) */
+  s->arg[127] = &s->glue.sensors.q_joint_22;
+  s->arg[128] = &s->glue.sensors.dq_joint_22;
+  s->arg[129] = &s->glue.references.q_d_joint_22;
+  s->arg[130] = &s->glue.references.dq_d_joint_22;
+  s->arg[131] = &s->glue.references.ddq_d_joint_22;
+  s->arg[132] = &p->references.lambda_joint_22;
+  s->res[46] = &s->buffers.references.dq_r_joint_22;
+  s->res[47] = &s->buffers.references.ddq_r_joint_22;
+  /* reference kernel of references_joint_23, running references_joint_01's code (identical C) */
+  s->arg[133] = &s->glue.sensors.q_joint_23;
+  s->arg[134] = &s->glue.sensors.dq_joint_23;
+  s->arg[135] = &s->glue.references.q_d_joint_23;
+  s->arg[136] = &s->glue.references.dq_d_joint_23;
+  s->arg[137] = &s->glue.references.ddq_d_joint_23;
+  s->arg[138] = &p->references.lambda_joint_23;
+  s->res[48] = &s->buffers.references.dq_r_joint_23;
+  s->res[49] = &s->buffers.references.ddq_r_joint_23;
+  /* reference kernel of references_joint_24, running references_joint_01's code (identical C) */
+  s->arg[139] = &s->glue.sensors.q_joint_24;
+  s->arg[140] = &s->glue.sensors.dq_joint_24;
+  s->arg[141] = &s->glue.references.q_d_joint_24;
+  s->arg[142] = &s->glue.references.dq_d_joint_24;
+  s->arg[143] = &s->glue.references.ddq_d_joint_24;
+  s->arg[144] = &p->references.lambda_joint_24;
+  s->res[50] = &s->buffers.references.dq_r_joint_24;
+  s->res[51] = &s->buffers.references.ddq_r_joint_24;
+  /* forward kernel of link_01_forward_folded */
+  s->arg[145] = s->buffers.base.V;
+  s->arg[146] = s->buffers.base.V_r;
+  s->arg[147] = s->buffers.base.dV_r;
+  s->arg[148] = s->buffers.base.g_up;
+  s->arg[149] = &s->glue.sensors.q_joint_01;
+  s->arg[150] = &s->glue.sensors.dq_joint_01;
+  s->arg[151] = &s->buffers.references.dq_r_joint_01;
+  s->arg[152] = &s->buffers.references.ddq_r_joint_01;
+  s->arg[153] = p->link_01.origin_rotation;
+  s->arg[154] = p->link_01.origin_translation;
+  s->arg[155] = p->link_01.velocity_gain;
+  s->res[52] = s->buffers.link_01.V;
+  s->res[53] = s->buffers.link_01.V_r;
+  s->res[54] = s->buffers.link_01.dV_r;
+  s->res[55] = s->buffers.link_01.g_up;
+  s->res[56] = s->buffers.link_01.F_star_r;
+  s->res[57] = s->buffers.link_01.joint_rotation;
+  /* forward kernel of link_02_forward, running link_01_forward's code (identical C) */
+  s->arg[157] = s->buffers.link_01.V;
+  s->arg[158] = s->buffers.link_01.V_r;
+  s->arg[159] = s->buffers.link_01.dV_r;
+  s->arg[160] = s->buffers.link_01.g_up;
+  s->arg[161] = &s->glue.sensors.q_joint_02;
+  s->arg[162] = &s->glue.sensors.dq_joint_02;
+  s->arg[163] = &s->buffers.references.dq_r_joint_02;
+  s->arg[164] = &s->buffers.references.ddq_r_joint_02;
+  s->arg[165] = p->link_02.origin_rotation;
+  s->arg[166] = p->link_02.origin_translation;
+  s->arg[167] = p->link_02.velocity_gain;
+  s->res[58] = s->buffers.link_02.V;
+  s->res[59] = s->buffers.link_02.V_r;
+  s->res[60] = s->buffers.link_02.dV_r;
+  s->res[61] = s->buffers.link_02.g_up;
+  s->res[62] = s->buffers.link_02.F_star_r;
+  s->res[63] = s->buffers.link_02.joint_rotation;
+  /* forward kernel of link_03_forward, running link_01_forward's code (identical C) */
+  s->arg[169] = s->buffers.link_02.V;
+  s->arg[170] = s->buffers.link_02.V_r;
+  s->arg[171] = s->buffers.link_02.dV_r;
+  s->arg[172] = s->buffers.link_02.g_up;
+  s->arg[173] = &s->glue.sensors.q_joint_03;
+  s->arg[174] = &s->glue.sensors.dq_joint_03;
+  s->arg[175] = &s->buffers.references.dq_r_joint_03;
+  s->arg[176] = &s->buffers.references.ddq_r_joint_03;
+  s->arg[177] = p->link_03.origin_rotation;
+  s->arg[178] = p->link_03.origin_translation;
+  s->arg[179] = p->link_03.velocity_gain;
+  s->res[64] = s->buffers.link_03.V;
+  s->res[65] = s->buffers.link_03.V_r;
+  s->res[66] = s->buffers.link_03.dV_r;
+  s->res[67] = s->buffers.link_03.g_up;
+  s->res[68] = s->buffers.link_03.F_star_r;
+  s->res[69] = s->buffers.link_03.joint_rotation;
+  /* forward kernel of link_04_forward, running link_01_forward's code (identical C) */
+  s->arg[181] = s->buffers.link_03.V;
+  s->arg[182] = s->buffers.link_03.V_r;
+  s->arg[183] = s->buffers.link_03.dV_r;
+  s->arg[184] = s->buffers.link_03.g_up;
+  s->arg[185] = &s->glue.sensors.q_joint_04;
+  s->arg[186] = &s->glue.sensors.dq_joint_04;
+  s->arg[187] = &s->buffers.references.dq_r_joint_04;
+  s->arg[188] = &s->buffers.references.ddq_r_joint_04;
+  s->arg[189] = p->link_04.origin_rotation;
+  s->arg[190] = p->link_04.origin_translation;
+  s->arg[191] = p->link_04.velocity_gain;
+  s->res[70] = s->buffers.link_04.V;
+  s->res[71] = s->buffers.link_04.V_r;
+  s->res[72] = s->buffers.link_04.dV_r;
+  s->res[73] = s->buffers.link_04.g_up;
+  s->res[74] = s->buffers.link_04.F_star_r;
+  s->res[75] = s->buffers.link_04.joint_rotation;
+  /* forward kernel of link_05_forward, running link_01_forward's code (identical C) */
+  s->arg[193] = s->buffers.link_04.V;
+  s->arg[194] = s->buffers.link_04.V_r;
+  s->arg[195] = s->buffers.link_04.dV_r;
+  s->arg[196] = s->buffers.link_04.g_up;
+  s->arg[197] = &s->glue.sensors.q_joint_05;
+  s->arg[198] = &s->glue.sensors.dq_joint_05;
+  s->arg[199] = &s->buffers.references.dq_r_joint_05;
+  s->arg[200] = &s->buffers.references.ddq_r_joint_05;
+  s->arg[201] = p->link_05.origin_rotation;
+  s->arg[202] = p->link_05.origin_translation;
+  s->arg[203] = p->link_05.velocity_gain;
+  s->res[76] = s->buffers.link_05.V;
+  s->res[77] = s->buffers.link_05.V_r;
+  s->res[78] = s->buffers.link_05.dV_r;
+  s->res[79] = s->buffers.link_05.g_up;
+  s->res[80] = s->buffers.link_05.F_star_r;
+  s->res[81] = s->buffers.link_05.joint_rotation;
+  /* forward kernel of link_06_forward, running link_01_forward's code (identical C) */
+  s->arg[205] = s->buffers.link_05.V;
+  s->arg[206] = s->buffers.link_05.V_r;
+  s->arg[207] = s->buffers.link_05.dV_r;
+  s->arg[208] = s->buffers.link_05.g_up;
+  s->arg[209] = &s->glue.sensors.q_joint_06;
+  s->arg[210] = &s->glue.sensors.dq_joint_06;
+  s->arg[211] = &s->buffers.references.dq_r_joint_06;
+  s->arg[212] = &s->buffers.references.ddq_r_joint_06;
+  s->arg[213] = p->link_06.origin_rotation;
+  s->arg[214] = p->link_06.origin_translation;
+  s->arg[215] = p->link_06.velocity_gain;
+  s->res[82] = s->buffers.link_06.V;
+  s->res[83] = s->buffers.link_06.V_r;
+  s->res[84] = s->buffers.link_06.dV_r;
+  s->res[85] = s->buffers.link_06.g_up;
+  s->res[86] = s->buffers.link_06.F_star_r;
+  s->res[87] = s->buffers.link_06.joint_rotation;
+  /* forward kernel of link_07_forward, running link_01_forward's code (identical C) */
+  s->arg[217] = s->buffers.link_06.V;
+  s->arg[218] = s->buffers.link_06.V_r;
+  s->arg[219] = s->buffers.link_06.dV_r;
+  s->arg[220] = s->buffers.link_06.g_up;
+  s->arg[221] = &s->glue.sensors.q_joint_07;
+  s->arg[222] = &s->glue.sensors.dq_joint_07;
+  s->arg[223] = &s->buffers.references.dq_r_joint_07;
+  s->arg[224] = &s->buffers.references.ddq_r_joint_07;
+  s->arg[225] = p->link_07.origin_rotation;
+  s->arg[226] = p->link_07.origin_translation;
+  s->arg[227] = p->link_07.velocity_gain;
+  s->res[88] = s->buffers.link_07.V;
+  s->res[89] = s->buffers.link_07.V_r;
+  s->res[90] = s->buffers.link_07.dV_r;
+  s->res[91] = s->buffers.link_07.g_up;
+  s->res[92] = s->buffers.link_07.F_star_r;
+  s->res[93] = s->buffers.link_07.joint_rotation;
+  /* forward kernel of link_08_forward, running link_01_forward's code (identical C) */
+  s->arg[229] = s->buffers.link_07.V;
+  s->arg[230] = s->buffers.link_07.V_r;
+  s->arg[231] = s->buffers.link_07.dV_r;
+  s->arg[232] = s->buffers.link_07.g_up;
+  s->arg[233] = &s->glue.sensors.q_joint_08;
+  s->arg[234] = &s->glue.sensors.dq_joint_08;
+  s->arg[235] = &s->buffers.references.dq_r_joint_08;
+  s->arg[236] = &s->buffers.references.ddq_r_joint_08;
+  s->arg[237] = p->link_08.origin_rotation;
+  s->arg[238] = p->link_08.origin_translation;
+  s->arg[239] = p->link_08.velocity_gain;
+  s->res[94] = s->buffers.link_08.V;
+  s->res[95] = s->buffers.link_08.V_r;
+  s->res[96] = s->buffers.link_08.dV_r;
+  s->res[97] = s->buffers.link_08.g_up;
+  s->res[98] = s->buffers.link_08.F_star_r;
+  s->res[99] = s->buffers.link_08.joint_rotation;
+  /* forward kernel of link_09_forward, running link_01_forward's code (identical C) */
+  s->arg[241] = s->buffers.link_08.V;
+  s->arg[242] = s->buffers.link_08.V_r;
+  s->arg[243] = s->buffers.link_08.dV_r;
+  s->arg[244] = s->buffers.link_08.g_up;
+  s->arg[245] = &s->glue.sensors.q_joint_09;
+  s->arg[246] = &s->glue.sensors.dq_joint_09;
+  s->arg[247] = &s->buffers.references.dq_r_joint_09;
+  s->arg[248] = &s->buffers.references.ddq_r_joint_09;
+  s->arg[249] = p->link_09.origin_rotation;
+  s->arg[250] = p->link_09.origin_translation;
+  s->arg[251] = p->link_09.velocity_gain;
+  s->res[100] = s->buffers.link_09.V;
+  s->res[101] = s->buffers.link_09.V_r;
+  s->res[102] = s->buffers.link_09.dV_r;
+  s->res[103] = s->buffers.link_09.g_up;
+  s->res[104] = s->buffers.link_09.F_star_r;
+  s->res[105] = s->buffers.link_09.joint_rotation;
+  /* forward kernel of link_10_forward, running link_01_forward's code (identical C) */
+  s->arg[253] = s->buffers.link_09.V;
+  s->arg[254] = s->buffers.link_09.V_r;
+  s->arg[255] = s->buffers.link_09.dV_r;
+  s->arg[256] = s->buffers.link_09.g_up;
+  s->arg[257] = &s->glue.sensors.q_joint_10;
+  s->arg[258] = &s->glue.sensors.dq_joint_10;
+  s->arg[259] = &s->buffers.references.dq_r_joint_10;
+  s->arg[260] = &s->buffers.references.ddq_r_joint_10;
+  s->arg[261] = p->link_10.origin_rotation;
+  s->arg[262] = p->link_10.origin_translation;
+  s->arg[263] = p->link_10.velocity_gain;
+  s->res[106] = s->buffers.link_10.V;
+  s->res[107] = s->buffers.link_10.V_r;
+  s->res[108] = s->buffers.link_10.dV_r;
+  s->res[109] = s->buffers.link_10.g_up;
+  s->res[110] = s->buffers.link_10.F_star_r;
+  s->res[111] = s->buffers.link_10.joint_rotation;
+  /* forward kernel of link_11_forward, running link_01_forward's code (identical C) */
+  s->arg[265] = s->buffers.link_10.V;
+  s->arg[266] = s->buffers.link_10.V_r;
+  s->arg[267] = s->buffers.link_10.dV_r;
+  s->arg[268] = s->buffers.link_10.g_up;
+  s->arg[269] = &s->glue.sensors.q_joint_11;
+  s->arg[270] = &s->glue.sensors.dq_joint_11;
+  s->arg[271] = &s->buffers.references.dq_r_joint_11;
+  s->arg[272] = &s->buffers.references.ddq_r_joint_11;
+  s->arg[273] = p->link_11.origin_rotation;
+  s->arg[274] = p->link_11.origin_translation;
+  s->arg[275] = p->link_11.velocity_gain;
+  s->res[112] = s->buffers.link_11.V;
+  s->res[113] = s->buffers.link_11.V_r;
+  s->res[114] = s->buffers.link_11.dV_r;
+  s->res[115] = s->buffers.link_11.g_up;
+  s->res[116] = s->buffers.link_11.F_star_r;
+  s->res[117] = s->buffers.link_11.joint_rotation;
+  /* forward kernel of link_12_forward, running link_01_forward's code (identical C) */
+  s->arg[277] = s->buffers.link_11.V;
+  s->arg[278] = s->buffers.link_11.V_r;
+  s->arg[279] = s->buffers.link_11.dV_r;
+  s->arg[280] = s->buffers.link_11.g_up;
+  s->arg[281] = &s->glue.sensors.q_joint_12;
+  s->arg[282] = &s->glue.sensors.dq_joint_12;
+  s->arg[283] = &s->buffers.references.dq_r_joint_12;
+  s->arg[284] = &s->buffers.references.ddq_r_joint_12;
+  s->arg[285] = p->link_12.origin_rotation;
+  s->arg[286] = p->link_12.origin_translation;
+  s->arg[287] = p->link_12.velocity_gain;
+  s->res[118] = s->buffers.link_12.V;
+  s->res[119] = s->buffers.link_12.V_r;
+  s->res[120] = s->buffers.link_12.dV_r;
+  s->res[121] = s->buffers.link_12.g_up;
+  s->res[122] = s->buffers.link_12.F_star_r;
+  s->res[123] = s->buffers.link_12.joint_rotation;
+  /* forward kernel of link_13_forward, running link_01_forward's code (identical C) */
+  s->arg[289] = s->buffers.link_12.V;
+  s->arg[290] = s->buffers.link_12.V_r;
+  s->arg[291] = s->buffers.link_12.dV_r;
+  s->arg[292] = s->buffers.link_12.g_up;
+  s->arg[293] = &s->glue.sensors.q_joint_13;
+  s->arg[294] = &s->glue.sensors.dq_joint_13;
+  s->arg[295] = &s->buffers.references.dq_r_joint_13;
+  s->arg[296] = &s->buffers.references.ddq_r_joint_13;
+  s->arg[297] = p->link_13.origin_rotation;
+  s->arg[298] = p->link_13.origin_translation;
+  s->arg[299] = p->link_13.velocity_gain;
+  s->res[124] = s->buffers.link_13.V;
+  s->res[125] = s->buffers.link_13.V_r;
+  s->res[126] = s->buffers.link_13.dV_r;
+  s->res[127] = s->buffers.link_13.g_up;
+  s->res[128] = s->buffers.link_13.F_star_r;
+  s->res[129] = s->buffers.link_13.joint_rotation;
+  /* forward kernel of link_14_forward, running link_01_forward's code (identical C) */
+  s->arg[301] = s->buffers.link_13.V;
+  s->arg[302] = s->buffers.link_13.V_r;
+  s->arg[303] = s->buffers.link_13.dV_r;
+  s->arg[304] = s->buffers.link_13.g_up;
+  s->arg[305] = &s->glue.sensors.q_joint_14;
+  s->arg[306] = &s->glue.sensors.dq_joint_14;
+  s->arg[307] = &s->buffers.references.dq_r_joint_14;
+  s->arg[308] = &s->buffers.references.ddq_r_joint_14;
+  s->arg[309] = p->link_14.origin_rotation;
+  s->arg[310] = p->link_14.origin_translation;
+  s->arg[311] = p->link_14.velocity_gain;
+  s->res[130] = s->buffers.link_14.V;
+  s->res[131] = s->buffers.link_14.V_r;
+  s->res[132] = s->buffers.link_14.dV_r;
+  s->res[133] = s->buffers.link_14.g_up;
+  s->res[134] = s->buffers.link_14.F_star_r;
+  s->res[135] = s->buffers.link_14.joint_rotation;
+  /* forward kernel of link_15_forward, running link_01_forward's code (identical C) */
+  s->arg[313] = s->buffers.link_14.V;
+  s->arg[314] = s->buffers.link_14.V_r;
+  s->arg[315] = s->buffers.link_14.dV_r;
+  s->arg[316] = s->buffers.link_14.g_up;
+  s->arg[317] = &s->glue.sensors.q_joint_15;
+  s->arg[318] = &s->glue.sensors.dq_joint_15;
+  s->arg[319] = &s->buffers.references.dq_r_joint_15;
+  s->arg[320] = &s->buffers.references.ddq_r_joint_15;
+  s->arg[321] = p->link_15.origin_rotation;
+  s->arg[322] = p->link_15.origin_translation;
+  s->arg[323] = p->link_15.velocity_gain;
+  s->res[136] = s->buffers.link_15.V;
+  s->res[137] = s->buffers.link_15.V_r;
+  s->res[138] = s->buffers.link_15.dV_r;
+  s->res[139] = s->buffers.link_15.g_up;
+  s->res[140] = s->buffers.link_15.F_star_r;
+  s->res[141] = s->buffers.link_15.joint_rotation;
+  /* forward kernel of link_16_forward, running link_01_forward's code (identical C) */
+  s->arg[325] = s->buffers.link_15.V;
+  s->arg[326] = s->buffers.link_15.V_r;
+  s->arg[327] = s->buffers.link_15.dV_r;
+  s->arg[328] = s->buffers.link_15.g_up;
+  s->arg[329] = &s->glue.sensors.q_joint_16;
+  s->arg[330] = &s->glue.sensors.dq_joint_16;
+  s->arg[331] = &s->buffers.references.dq_r_joint_16;
+  s->arg[332] = &s->buffers.references.ddq_r_joint_16;
+  s->arg[333] = p->link_16.origin_rotation;
+  s->arg[334] = p->link_16.origin_translation;
+  s->arg[335] = p->link_16.velocity_gain;
+  s->res[142] = s->buffers.link_16.V;
+  s->res[143] = s->buffers.link_16.V_r;
+  s->res[144] = s->buffers.link_16.dV_r;
+  s->res[145] = s->buffers.link_16.g_up;
+  s->res[146] = s->buffers.link_16.F_star_r;
+  s->res[147] = s->buffers.link_16.joint_rotation;
+  /* forward kernel of link_17_forward, running link_01_forward's code (identical C) */
+  s->arg[337] = s->buffers.link_16.V;
+  s->arg[338] = s->buffers.link_16.V_r;
+  s->arg[339] = s->buffers.link_16.dV_r;
+  s->arg[340] = s->buffers.link_16.g_up;
+  s->arg[341] = &s->glue.sensors.q_joint_17;
+  s->arg[342] = &s->glue.sensors.dq_joint_17;
+  s->arg[343] = &s->buffers.references.dq_r_joint_17;
+  s->arg[344] = &s->buffers.references.ddq_r_joint_17;
+  s->arg[345] = p->link_17.origin_rotation;
+  s->arg[346] = p->link_17.origin_translation;
+  s->arg[347] = p->link_17.velocity_gain;
+  s->res[148] = s->buffers.link_17.V;
+  s->res[149] = s->buffers.link_17.V_r;
+  s->res[150] = s->buffers.link_17.dV_r;
+  s->res[151] = s->buffers.link_17.g_up;
+  s->res[152] = s->buffers.link_17.F_star_r;
+  s->res[153] = s->buffers.link_17.joint_rotation;
+  /* forward kernel of link_18_forward, running link_01_forward's code (identical C) */
+  s->arg[349] = s->buffers.link_17.V;
+  s->arg[350] = s->buffers.link_17.V_r;
+  s->arg[351] = s->buffers.link_17.dV_r;
+  s->arg[352] = s->buffers.link_17.g_up;
+  s->arg[353] = &s->glue.sensors.q_joint_18;
+  s->arg[354] = &s->glue.sensors.dq_joint_18;
+  s->arg[355] = &s->buffers.references.dq_r_joint_18;
+  s->arg[356] = &s->buffers.references.ddq_r_joint_18;
+  s->arg[357] = p->link_18.origin_rotation;
+  s->arg[358] = p->link_18.origin_translation;
+  s->arg[359] = p->link_18.velocity_gain;
+  s->res[154] = s->buffers.link_18.V;
+  s->res[155] = s->buffers.link_18.V_r;
+  s->res[156] = s->buffers.link_18.dV_r;
+  s->res[157] = s->buffers.link_18.g_up;
+  s->res[158] = s->buffers.link_18.F_star_r;
+  s->res[159] = s->buffers.link_18.joint_rotation;
+  /* forward kernel of link_19_forward, running link_01_forward's code (identical C) */
+  s->arg[361] = s->buffers.link_18.V;
+  s->arg[362] = s->buffers.link_18.V_r;
+  s->arg[363] = s->buffers.link_18.dV_r;
+  s->arg[364] = s->buffers.link_18.g_up;
+  s->arg[365] = &s->glue.sensors.q_joint_19;
+  s->arg[366] = &s->glue.sensors.dq_joint_19;
+  s->arg[367] = &s->buffers.references.dq_r_joint_19;
+  s->arg[368] = &s->buffers.references.ddq_r_joint_19;
+  s->arg[369] = p->link_19.origin_rotation;
+  s->arg[370] = p->link_19.origin_translation;
+  s->arg[371] = p->link_19.velocity_gain;
+  s->res[160] = s->buffers.link_19.V;
+  s->res[161] = s->buffers.link_19.V_r;
+  s->res[162] = s->buffers.link_19.dV_r;
+  s->res[163] = s->buffers.link_19.g_up;
+  s->res[164] = s->buffers.link_19.F_star_r;
+  s->res[165] = s->buffers.link_19.joint_rotation;
+  /* forward kernel of link_20_forward, running link_01_forward's code (identical C) */
+  s->arg[373] = s->buffers.link_19.V;
+  s->arg[374] = s->buffers.link_19.V_r;
+  s->arg[375] = s->buffers.link_19.dV_r;
+  s->arg[376] = s->buffers.link_19.g_up;
+  s->arg[377] = &s->glue.sensors.q_joint_20;
+  s->arg[378] = &s->glue.sensors.dq_joint_20;
+  s->arg[379] = &s->buffers.references.dq_r_joint_20;
+  s->arg[380] = &s->buffers.references.ddq_r_joint_20;
+  s->arg[381] = p->link_20.origin_rotation;
+  s->arg[382] = p->link_20.origin_translation;
+  s->arg[383] = p->link_20.velocity_gain;
+  s->res[166] = s->buffers.link_20.V;
+  s->res[167] = s->buffers.link_20.V_r;
+  s->res[168] = s->buffers.link_20.dV_r;
+  s->res[169] = s->buffers.link_20.g_up;
+  s->res[170] = s->buffers.link_20.F_star_r;
+  s->res[171] = s->buffers.link_20.joint_rotation;
+  /* forward kernel of link_21_forward, running link_01_forward's code (identical C) */
+  s->arg[385] = s->buffers.link_20.V;
+  s->arg[386] = s->buffers.link_20.V_r;
+  s->arg[387] = s->buffers.link_20.dV_r;
+  s->arg[388] = s->buffers.link_20.g_up;
+  s->arg[389] = &s->glue.sensors.q_joint_21;
+  s->arg[390] = &s->glue.sensors.dq_joint_21;
+  s->arg[391] = &s->buffers.references.dq_r_joint_21;
+  s->arg[392] = &s->buffers.references.ddq_r_joint_21;
+  s->arg[393] = p->link_21.origin_rotation;
+  s->arg[394] = p->link_21.origin_translation;
+  s->arg[395] = p->link_21.velocity_gain;
+  s->res[172] = s->buffers.link_21.V;
+  s->res[173] = s->buffers.link_21.V_r;
+  s->res[174] = s->buffers.link_21.dV_r;
+  s->res[175] = s->buffers.link_21.g_up;
+  s->res[176] = s->buffers.link_21.F_star_r;
+  s->res[177] = s->buffers.link_21.joint_rotation;
+  /* forward kernel of link_22_forward, running link_01_forward's code (identical C) */
+  s->arg[397] = s->buffers.link_21.V;
+  s->arg[398] = s->buffers.link_21.V_r;
+  s->arg[399] = s->buffers.link_21.dV_r;
+  s->arg[400] = s->buffers.link_21.g_up;
+  s->arg[401] = &s->glue.sensors.q_joint_22;
+  s->arg[402] = &s->glue.sensors.dq_joint_22;
+  s->arg[403] = &s->buffers.references.dq_r_joint_22;
+  s->arg[404] = &s->buffers.references.ddq_r_joint_22;
+  s->arg[405] = p->link_22.origin_rotation;
+  s->arg[406] = p->link_22.origin_translation;
+  s->arg[407] = p->link_22.velocity_gain;
+  s->res[178] = s->buffers.link_22.V;
+  s->res[179] = s->buffers.link_22.V_r;
+  s->res[180] = s->buffers.link_22.dV_r;
+  s->res[181] = s->buffers.link_22.g_up;
+  s->res[182] = s->buffers.link_22.F_star_r;
+  s->res[183] = s->buffers.link_22.joint_rotation;
+  /* forward kernel of link_23_forward, running link_01_forward's code (identical C) */
+  s->arg[409] = s->buffers.link_22.V;
+  s->arg[410] = s->buffers.link_22.V_r;
+  s->arg[411] = s->buffers.link_22.dV_r;
+  s->arg[412] = s->buffers.link_22.g_up;
+  s->arg[413] = &s->glue.sensors.q_joint_23;
+  s->arg[414] = &s->glue.sensors.dq_joint_23;
+  s->arg[415] = &s->buffers.references.dq_r_joint_23;
+  s->arg[416] = &s->buffers.references.ddq_r_joint_23;
+  s->arg[417] = p->link_23.origin_rotation;
+  s->arg[418] = p->link_23.origin_translation;
+  s->arg[419] = p->link_23.velocity_gain;
+  s->res[184] = s->buffers.link_23.V;
+  s->res[185] = s->buffers.link_23.V_r;
+  s->res[186] = s->buffers.link_23.dV_r;
+  s->res[187] = s->buffers.link_23.g_up;
+  s->res[188] = s->buffers.link_23.F_star_r;
+  s->res[189] = s->buffers.link_23.joint_rotation;
+  /* forward kernel of link_24_forward, running link_01_forward's code (identical C) */
+  s->arg[421] = s->buffers.link_23.V;
+  s->arg[422] = s->buffers.link_23.V_r;
+  s->arg[423] = s->buffers.link_23.dV_r;
+  s->arg[424] = s->buffers.link_23.g_up;
+  s->arg[425] = &s->glue.sensors.q_joint_24;
+  s->arg[426] = &s->glue.sensors.dq_joint_24;
+  s->arg[427] = &s->buffers.references.dq_r_joint_24;
+  s->arg[428] = &s->buffers.references.ddq_r_joint_24;
+  s->arg[429] = p->link_24.origin_rotation;
+  s->arg[430] = p->link_24.origin_translation;
+  s->arg[431] = p->link_24.velocity_gain;
+  s->res[190] = s->buffers.link_24.V;
+  s->res[191] = s->buffers.link_24.V_r;
+  s->res[192] = s->buffers.link_24.dV_r;
+  s->res[193] = s->buffers.link_24.g_up;
+  s->res[194] = s->buffers.link_24.F_star_r;
+  s->res[195] = s->buffers.link_24.joint_rotation;
+  /* adapt kernel of link_01_adapt */
+  s->arg[433] = s->buffers.link_01.V;
+  s->arg[434] = s->buffers.link_01.V_r;
+  s->arg[435] = s->buffers.link_01.dV_r;
+  s->arg[436] = s->buffers.link_01.g_up;
+  s->arg[438] = p->link_01.theta_rate_dt;
+  s->arg[439] = p->link_01.theta_lower;
+  s->arg[440] = p->link_01.theta_upper;
+  s->res[196] = s->buffers.link_01.theta_next;
+  /* adapt kernel of link_02_adapt, running link_01_adapt's code (identical C) */
+  s->arg[441] = s->buffers.link_02.V;
+  s->arg[442] = s->buffers.link_02.V_r;
+  s->arg[443] = s->buffers.link_02.dV_r;
+  s->arg[444] = s->buffers.link_02.g_up;
+  s->arg[446] = p->link_02.theta_rate_dt;
+  s->arg[447] = p->link_02.theta_lower;
+  s->arg[448] = p->link_02.theta_upper;
+  s->res[197] = s->buffers.link_02.theta_next;
+  /* adapt kernel of link_03_adapt, running link_01_adapt's code (identical C) */
+  s->arg[449] = s->buffers.link_03.V;
+  s->arg[450] = s->buffers.link_03.V_r;
+  s->arg[451] = s->buffers.link_03.dV_r;
+  s->arg[452] = s->buffers.link_03.g_up;
+  s->arg[454] = p->link_03.theta_rate_dt;
+  s->arg[455] = p->link_03.theta_lower;
+  s->arg[456] = p->link_03.theta_upper;
+  s->res[198] = s->buffers.link_03.theta_next;
+  /* adapt kernel of link_04_adapt, running link_01_adapt's code (identical C) */
+  s->arg[457] = s->buffers.link_04.V;
+  s->arg[458] = s->buffers.link_04.V_r;
+  s->arg[459] = s->buffers.link_04.dV_r;
+  s->arg[460] = s->buffers.link_04.g_up;
+  s->arg[462] = p->link_04.theta_rate_dt;
+  s->arg[463] = p->link_04.theta_lower;
+  s->arg[464] = p->link_04.theta_upper;
+  s->res[199] = s->buffers.link_04.theta_next;
+  /* adapt kernel of link_05_adapt, running link_01_adapt's code (identical C) */
+  s->arg[465] = s->buffers.link_05.V;
+  s->arg[466] = s->buffers.link_05.V_r;
+  s->arg[467] = s->buffers.link_05.dV_r;
+  s->arg[468] = s->buffers.link_05.g_up;
+  s->arg[470] = p->link_05.theta_rate_dt;
+  s->arg[471] = p->link_05.theta_lower;
+  s->arg[472] = p->link_05.theta_upper;
+  s->res[200] = s->buffers.link_05.theta_next;
+  /* adapt kernel of link_06_adapt, running link_01_adapt's code (identical C) */
+  s->arg[473] = s->buffers.link_06.V;
+  s->arg[474] = s->buffers.link_06.V_r;
+  s->arg[475] = s->buffers.link_06.dV_r;
+  s->arg[476] = s->buffers.link_06.g_up;
+  s->arg[478] = p->link_06.theta_rate_dt;
+  s->arg[479] = p->link_06.theta_lower;
+  s->arg[480] = p->link_06.theta_upper;
+  s->res[201] = s->buffers.link_06.theta_next;
+  /* adapt kernel of link_07_adapt, running link_01_adapt's code (identical C) */
+  s->arg[481] = s->buffers.link_07.V;
+  s->arg[482] = s->buffers.link_07.V_r;
+  s->arg[483] = s->buffers.link_07.dV_r;
+  s->arg[484] = s->buffers.link_07.g_up;
+  s->arg[486] = p->link_07.theta_rate_dt;
+  s->arg[487] = p->link_07.theta_lower;
+  s->arg[488] = p->link_07.theta_upper;
+  s->res[202] = s->buffers.link_07.theta_next;
+  /* adapt kernel of link_08_adapt, running link_01_adapt's code (identical C) */
+  s->arg[489] = s->buffers.link_08.V;
+  s->arg[490] = s->buffers.link_08.V_r;
+  s->arg[491] = s->buffers.link_08.dV_r;
+  s->arg[492] = s->buffers.link_08.g_up;
+  s->arg[494] = p->link_08.theta_rate_dt;
+  s->arg[495] = p->link_08.theta_lower;
+  s->arg[496] = p->link_08.theta_upper;
+  s->res[203] = s->buffers.link_08.theta_next;
+  /* adapt kernel of link_09_adapt, running link_01_adapt's code (identical C) */
+  s->arg[497] = s->buffers.link_09.V;
+  s->arg[498] = s->buffers.link_09.V_r;
+  s->arg[499] = s->buffers.link_09.dV_r;
+  s->arg[500] = s->buffers.link_09.g_up;
+  s->arg[502] = p->link_09.theta_rate_dt;
+  s->arg[503] = p->link_09.theta_lower;
+  s->arg[504] = p->link_09.theta_upper;
+  s->res[204] = s->buffers.link_09.theta_next;
+  /* adapt kernel of link_10_adapt, running link_01_adapt's code (identical C) */
+  s->arg[505] = s->buffers.link_10.V;
+  s->arg[506] = s->buffers.link_10.V_r;
+  s->arg[507] = s->buffers.link_10.dV_r;
+  s->arg[508] = s->buffers.link_10.g_up;
+  s->arg[510] = p->link_10.theta_rate_dt;
+  s->arg[511] = p->link_10.theta_lower;
+  s->arg[512] = p->link_10.theta_upper;
+  s->res[205] = s->buffers.link_10.theta_next;
+  /* adapt kernel of link_11_adapt, running link_01_adapt's code (identical C) */
+  s->arg[513] = s->buffers.link_11.V;
+  s->arg[514] = s->buffers.link_11.V_r;
+  s->arg[515] = s->buffers.link_11.dV_r;
+  s->arg[516] = s->buffers.link_11.g_up;
+  s->arg[518] = p->link_11.theta_rate_dt;
+  s->arg[519] = p->link_11.theta_lower;
+  s->arg[520] = p->link_11.theta_upper;
+  s->res[206] = s->buffers.link_11.theta_next;
+  /* adapt kernel of link_12_adapt, running link_01_adapt's code (identical C) */
+  s->arg[521] = s->buffers.link_12.V;
+  s->arg[522] = s->buffers.link_12.V_r;
+  s->arg[523] = s->buffers.link_12.dV_r;
+  s->arg[524] = s->buffers.link_12.g_up;
+  s->arg[526] = p->link_12.theta_rate_dt;
+  s->arg[527] = p->link_12.theta_lower;
+  s->arg[528] = p->link_12.theta_upper;
+  s->res[207] = s->buffers.link_12.theta_next;
+  /* adapt kernel of link_13_adapt, running link_01_adapt's code (identical C) */
+  s->arg[529] = s->buffers.link_13.V;
+  s->arg[530] = s->buffers.link_13.V_r;
+  s->arg[531] = s->buffers.link_13.dV_r;
+  s->arg[532] = s->buffers.link_13.g_up;
+  s->arg[534] = p->link_13.theta_rate_dt;
+  s->arg[535] = p->link_13.theta_lower;
+  s->arg[536] = p->link_13.theta_upper;
+  s->res[208] = s->buffers.link_13.theta_next;
+  /* adapt kernel of link_14_adapt, running link_01_adapt's code (identical C) */
+  s->arg[537] = s->buffers.link_14.V;
+  s->arg[538] = s->buffers.link_14.V_r;
+  s->arg[539] = s->buffers.link_14.dV_r;
+  s->arg[540] = s->buffers.link_14.g_up;
+  s->arg[542] = p->link_14.theta_rate_dt;
+  s->arg[543] = p->link_14.theta_lower;
+  s->arg[544] = p->link_14.theta_upper;
+  s->res[209] = s->buffers.link_14.theta_next;
+  /* adapt kernel of link_15_adapt, running link_01_adapt's code (identical C) */
+  s->arg[545] = s->buffers.link_15.V;
+  s->arg[546] = s->buffers.link_15.V_r;
+  s->arg[547] = s->buffers.link_15.dV_r;
+  s->arg[548] = s->buffers.link_15.g_up;
+  s->arg[550] = p->link_15.theta_rate_dt;
+  s->arg[551] = p->link_15.theta_lower;
+  s->arg[552] = p->link_15.theta_upper;
+  s->res[210] = s->buffers.link_15.theta_next;
+  /* adapt kernel of link_16_adapt, running link_01_adapt's code (identical C) */
+  s->arg[553] = s->buffers.link_16.V;
+  s->arg[554] = s->buffers.link_16.V_r;
+  s->arg[555] = s->buffers.link_16.dV_r;
+  s->arg[556] = s->buffers.link_16.g_up;
+  s->arg[558] = p->link_16.theta_rate_dt;
+  s->arg[559] = p->link_16.theta_lower;
+  s->arg[560] = p->link_16.theta_upper;
+  s->res[211] = s->buffers.link_16.theta_next;
+  /* adapt kernel of link_17_adapt, running link_01_adapt's code (identical C) */
+  s->arg[561] = s->buffers.link_17.V;
+  s->arg[562] = s->buffers.link_17.V_r;
+  s->arg[563] = s->buffers.link_17.dV_r;
+  s->arg[564] = s->buffers.link_17.g_up;
+  s->arg[566] = p->link_17.theta_rate_dt;
+  s->arg[567] = p->link_17.theta_lower;
+  s->arg[568] = p->link_17.theta_upper;
+  s->res[212] = s->buffers.link_17.theta_next;
+  /* adapt kernel of link_18_adapt, running link_01_adapt's code (identical C) */
+  s->arg[569] = s->buffers.link_18.V;
+  s->arg[570] = s->buffers.link_18.V_r;
+  s->arg[571] = s->buffers.link_18.dV_r;
+  s->arg[572] = s->buffers.link_18.g_up;
+  s->arg[574] = p->link_18.theta_rate_dt;
+  s->arg[575] = p->link_18.theta_lower;
+  s->arg[576] = p->link_18.theta_upper;
+  s->res[213] = s->buffers.link_18.theta_next;
+  /* adapt kernel of link_19_adapt, running link_01_adapt's code (identical C) */
+  s->arg[577] = s->buffers.link_19.V;
+  s->arg[578] = s->buffers.link_19.V_r;
+  s->arg[579] = s->buffers.link_19.dV_r;
+  s->arg[580] = s->buffers.link_19.g_up;
+  s->arg[582] = p->link_19.theta_rate_dt;
+  s->arg[583] = p->link_19.theta_lower;
+  s->arg[584] = p->link_19.theta_upper;
+  s->res[214] = s->buffers.link_19.theta_next;
+  /* adapt kernel of link_20_adapt, running link_01_adapt's code (identical C) */
+  s->arg[585] = s->buffers.link_20.V;
+  s->arg[586] = s->buffers.link_20.V_r;
+  s->arg[587] = s->buffers.link_20.dV_r;
+  s->arg[588] = s->buffers.link_20.g_up;
+  s->arg[590] = p->link_20.theta_rate_dt;
+  s->arg[591] = p->link_20.theta_lower;
+  s->arg[592] = p->link_20.theta_upper;
+  s->res[215] = s->buffers.link_20.theta_next;
+  /* adapt kernel of link_21_adapt, running link_01_adapt's code (identical C) */
+  s->arg[593] = s->buffers.link_21.V;
+  s->arg[594] = s->buffers.link_21.V_r;
+  s->arg[595] = s->buffers.link_21.dV_r;
+  s->arg[596] = s->buffers.link_21.g_up;
+  s->arg[598] = p->link_21.theta_rate_dt;
+  s->arg[599] = p->link_21.theta_lower;
+  s->arg[600] = p->link_21.theta_upper;
+  s->res[216] = s->buffers.link_21.theta_next;
+  /* adapt kernel of link_22_adapt, running link_01_adapt's code (identical C) */
+  s->arg[601] = s->buffers.link_22.V;
+  s->arg[602] = s->buffers.link_22.V_r;
+  s->arg[603] = s->buffers.link_22.dV_r;
+  s->arg[604] = s->buffers.link_22.g_up;
+  s->arg[606] = p->link_22.theta_rate_dt;
+  s->arg[607] = p->link_22.theta_lower;
+  s->arg[608] = p->link_22.theta_upper;
+  s->res[217] = s->buffers.link_22.theta_next;
+  /* adapt kernel of link_23_adapt, running link_01_adapt's code (identical C) */
+  s->arg[609] = s->buffers.link_23.V;
+  s->arg[610] = s->buffers.link_23.V_r;
+  s->arg[611] = s->buffers.link_23.dV_r;
+  s->arg[612] = s->buffers.link_23.g_up;
+  s->arg[614] = p->link_23.theta_rate_dt;
+  s->arg[615] = p->link_23.theta_lower;
+  s->arg[616] = p->link_23.theta_upper;
+  s->res[218] = s->buffers.link_23.theta_next;
+  /* adapt kernel of link_24_adapt, running link_01_adapt's code (identical C) */
+  s->arg[617] = s->buffers.link_24.V;
+  s->arg[618] = s->buffers.link_24.V_r;
+  s->arg[619] = s->buffers.link_24.dV_r;
+  s->arg[620] = s->buffers.link_24.g_up;
+  s->arg[622] = p->link_24.theta_rate_dt;
+  s->arg[623] = p->link_24.theta_lower;
+  s->arg[624] = p->link_24.theta_upper;
+  s->res[219] = s->buffers.link_24.theta_next;
+  /* backward kernel of link_24_backward_folded */
+  s->arg[625] = s->buffers.link_24.joint_rotation;
+  s->arg[626] = s->buffers.link_24.F_star_r;
+  s->arg[627] = s->buffers.link_24.child_sum;
+  s->arg[628] = p->link_24.origin_rotation;
+  s->arg[629] = p->link_24.origin_translation;
+  s->res[220] = s->buffers.link_24.F_r;
+  s->res[221] = &s->buffers.link_24.tau_r;
+  s->res[222] = s->buffers.link_24.to_parent;
+  /* backward kernel of link_23_backward, running link_01_backward's code (identical C) */
+  s->arg[630] = s->buffers.link_23.joint_rotation;
+  s->arg[631] = s->buffers.link_23.F_star_r;
+  s->arg[632] = s->buffers.link_23.child_sum;
+  s->arg[633] = p->link_23.origin_rotation;
+  s->arg[634] = p->link_23.origin_translation;
+  s->res[223] = s->buffers.link_23.F_r;
+  s->res[224] = &s->buffers.link_23.tau_r;
+  s->res[225] = s->buffers.link_23.to_parent;
+  /* backward kernel of link_22_backward, running link_01_backward's code (identical C) */
+  s->arg[635] = s->buffers.link_22.joint_rotation;
+  s->arg[636] = s->buffers.link_22.F_star_r;
+  s->arg[637] = s->buffers.link_22.child_sum;
+  s->arg[638] = p->link_22.origin_rotation;
+  s->arg[639] = p->link_22.origin_translation;
+  s->res[226] = s->buffers.link_22.F_r;
+  s->res[227] = &s->buffers.link_22.tau_r;
+  s->res[228] = s->buffers.link_22.to_parent;
+  /* backward kernel of link_21_backward, running link_01_backward's code (identical C) */
+  s->arg[640] = s->buffers.link_21.joint_rotation;
+  s->arg[641] = s->buffers.link_21.F_star_r;
+  s->arg[642] = s->buffers.link_21.child_sum;
+  s->arg[643] = p->link_21.origin_rotation;
+  s->arg[644] = p->link_21.origin_translation;
+  s->res[229] = s->buffers.link_21.F_r;
+  s->res[230] = &s->buffers.link_21.tau_r;
+  s->res[231] = s->buffers.link_21.to_parent;
+  /* backward kernel of link_20_backward, running link_01_backward's code (identical C) */
+  s->arg[645] = s->buffers.link_20.joint_rotation;
+  s->arg[646] = s->buffers.link_20.F_star_r;
+  s->arg[647] = s->buffers.link_20.child_sum;
+  s->arg[648] = p->link_20.origin_rotation;
+  s->arg[649] = p->link_20.origin_translation;
+  s->res[232] = s->buffers.link_20.F_r;
+  s->res[233] = &s->buffers.link_20.tau_r;
+  s->res[234] = s->buffers.link_20.to_parent;
+  /* backward kernel of link_19_backward, running link_01_backward's code (identical C) */
+  s->arg[650] = s->buffers.link_19.joint_rotation;
+  s->arg[651] = s->buffers.link_19.F_star_r;
+  s->arg[652] = s->buffers.link_19.child_sum;
+  s->arg[653] = p->link_19.origin_rotation;
+  s->arg[654] = p->link_19.origin_translation;
+  s->res[235] = s->buffers.link_19.F_r;
+  s->res[236] = &s->buffers.link_19.tau_r;
+  s->res[237] = s->buffers.link_19.to_parent;
+  /* backward kernel of link_18_backward, running link_01_backward's code (identical C) */
+  s->arg[655] = s->buffers.link_18.joint_rotation;
+  s->arg[656] = s->buffers.link_18.F_star_r;
+  s->arg[657] = s->buffers.link_18.child_sum;
+  s->arg[658] = p->link_18.origin_rotation;
+  s->arg[659] = p->link_18.origin_translation;
+  s->res[238] = s->buffers.link_18.F_r;
+  s->res[239] = &s->buffers.link_18.tau_r;
+  s->res[240] = s->buffers.link_18.to_parent;
+  /* backward kernel of link_17_backward, running link_01_backward's code (identical C) */
+  s->arg[660] = s->buffers.link_17.joint_rotation;
+  s->arg[661] = s->buffers.link_17.F_star_r;
+  s->arg[662] = s->buffers.link_17.child_sum;
+  s->arg[663] = p->link_17.origin_rotation;
+  s->arg[664] = p->link_17.origin_translation;
+  s->res[241] = s->buffers.link_17.F_r;
+  s->res[242] = &s->buffers.link_17.tau_r;
+  s->res[243] = s->buffers.link_17.to_parent;
+  /* backward kernel of link_16_backward, running link_01_backward's code (identical C) */
+  s->arg[665] = s->buffers.link_16.joint_rotation;
+  s->arg[666] = s->buffers.link_16.F_star_r;
+  s->arg[667] = s->buffers.link_16.child_sum;
+  s->arg[668] = p->link_16.origin_rotation;
+  s->arg[669] = p->link_16.origin_translation;
+  s->res[244] = s->buffers.link_16.F_r;
+  s->res[245] = &s->buffers.link_16.tau_r;
+  s->res[246] = s->buffers.link_16.to_parent;
+  /* backward kernel of link_15_backward, running link_01_backward's code (identical C) */
+  s->arg[670] = s->buffers.link_15.joint_rotation;
+  s->arg[671] = s->buffers.link_15.F_star_r;
+  s->arg[672] = s->buffers.link_15.child_sum;
+  s->arg[673] = p->link_15.origin_rotation;
+  s->arg[674] = p->link_15.origin_translation;
+  s->res[247] = s->buffers.link_15.F_r;
+  s->res[248] = &s->buffers.link_15.tau_r;
+  s->res[249] = s->buffers.link_15.to_parent;
+  /* backward kernel of link_14_backward, running link_01_backward's code (identical C) */
+  s->arg[675] = s->buffers.link_14.joint_rotation;
+  s->arg[676] = s->buffers.link_14.F_star_r;
+  s->arg[677] = s->buffers.link_14.child_sum;
+  s->arg[678] = p->link_14.origin_rotation;
+  s->arg[679] = p->link_14.origin_translation;
+  s->res[250] = s->buffers.link_14.F_r;
+  s->res[251] = &s->buffers.link_14.tau_r;
+  s->res[252] = s->buffers.link_14.to_parent;
+  /* backward kernel of link_13_backward, running link_01_backward's code (identical C) */
+  s->arg[680] = s->buffers.link_13.joint_rotation;
+  s->arg[681] = s->buffers.link_13.F_star_r;
+  s->arg[682] = s->buffers.link_13.child_sum;
+  s->arg[683] = p->link_13.origin_rotation;
+  s->arg[684] = p->link_13.origin_translation;
+  s->res[253] = s->buffers.link_13.F_r;
+  s->res[254] = &s->buffers.link_13.tau_r;
+  s->res[255] = s->buffers.link_13.to_parent;
+  /* backward kernel of link_12_backward, running link_01_backward's code (identical C) */
+  s->arg[685] = s->buffers.link_12.joint_rotation;
+  s->arg[686] = s->buffers.link_12.F_star_r;
+  s->arg[687] = s->buffers.link_12.child_sum;
+  s->arg[688] = p->link_12.origin_rotation;
+  s->arg[689] = p->link_12.origin_translation;
+  s->res[256] = s->buffers.link_12.F_r;
+  s->res[257] = &s->buffers.link_12.tau_r;
+  s->res[258] = s->buffers.link_12.to_parent;
+  /* backward kernel of link_11_backward, running link_01_backward's code (identical C) */
+  s->arg[690] = s->buffers.link_11.joint_rotation;
+  s->arg[691] = s->buffers.link_11.F_star_r;
+  s->arg[692] = s->buffers.link_11.child_sum;
+  s->arg[693] = p->link_11.origin_rotation;
+  s->arg[694] = p->link_11.origin_translation;
+  s->res[259] = s->buffers.link_11.F_r;
+  s->res[260] = &s->buffers.link_11.tau_r;
+  s->res[261] = s->buffers.link_11.to_parent;
+  /* backward kernel of link_10_backward, running link_01_backward's code (identical C) */
+  s->arg[695] = s->buffers.link_10.joint_rotation;
+  s->arg[696] = s->buffers.link_10.F_star_r;
+  s->arg[697] = s->buffers.link_10.child_sum;
+  s->arg[698] = p->link_10.origin_rotation;
+  s->arg[699] = p->link_10.origin_translation;
+  s->res[262] = s->buffers.link_10.F_r;
+  s->res[263] = &s->buffers.link_10.tau_r;
+  s->res[264] = s->buffers.link_10.to_parent;
+  /* backward kernel of link_09_backward, running link_01_backward's code (identical C) */
+  s->arg[700] = s->buffers.link_09.joint_rotation;
+  s->arg[701] = s->buffers.link_09.F_star_r;
+  s->arg[702] = s->buffers.link_09.child_sum;
+  s->arg[703] = p->link_09.origin_rotation;
+  s->arg[704] = p->link_09.origin_translation;
+  s->res[265] = s->buffers.link_09.F_r;
+  s->res[266] = &s->buffers.link_09.tau_r;
+  s->res[267] = s->buffers.link_09.to_parent;
+  /* backward kernel of link_08_backward, running link_01_backward's code (identical C) */
+  s->arg[705] = s->buffers.link_08.joint_rotation;
+  s->arg[706] = s->buffers.link_08.F_star_r;
+  s->arg[707] = s->buffers.link_08.child_sum;
+  s->arg[708] = p->link_08.origin_rotation;
+  s->arg[709] = p->link_08.origin_translation;
+  s->res[268] = s->buffers.link_08.F_r;
+  s->res[269] = &s->buffers.link_08.tau_r;
+  s->res[270] = s->buffers.link_08.to_parent;
+  /* backward kernel of link_07_backward, running link_01_backward's code (identical C) */
+  s->arg[710] = s->buffers.link_07.joint_rotation;
+  s->arg[711] = s->buffers.link_07.F_star_r;
+  s->arg[712] = s->buffers.link_07.child_sum;
+  s->arg[713] = p->link_07.origin_rotation;
+  s->arg[714] = p->link_07.origin_translation;
+  s->res[271] = s->buffers.link_07.F_r;
+  s->res[272] = &s->buffers.link_07.tau_r;
+  s->res[273] = s->buffers.link_07.to_parent;
+  /* backward kernel of link_06_backward, running link_01_backward's code (identical C) */
+  s->arg[715] = s->buffers.link_06.joint_rotation;
+  s->arg[716] = s->buffers.link_06.F_star_r;
+  s->arg[717] = s->buffers.link_06.child_sum;
+  s->arg[718] = p->link_06.origin_rotation;
+  s->arg[719] = p->link_06.origin_translation;
+  s->res[274] = s->buffers.link_06.F_r;
+  s->res[275] = &s->buffers.link_06.tau_r;
+  s->res[276] = s->buffers.link_06.to_parent;
+  /* backward kernel of link_05_backward, running link_01_backward's code (identical C) */
+  s->arg[720] = s->buffers.link_05.joint_rotation;
+  s->arg[721] = s->buffers.link_05.F_star_r;
+  s->arg[722] = s->buffers.link_05.child_sum;
+  s->arg[723] = p->link_05.origin_rotation;
+  s->arg[724] = p->link_05.origin_translation;
+  s->res[277] = s->buffers.link_05.F_r;
+  s->res[278] = &s->buffers.link_05.tau_r;
+  s->res[279] = s->buffers.link_05.to_parent;
+  /* backward kernel of link_04_backward, running link_01_backward's code (identical C) */
+  s->arg[725] = s->buffers.link_04.joint_rotation;
+  s->arg[726] = s->buffers.link_04.F_star_r;
+  s->arg[727] = s->buffers.link_04.child_sum;
+  s->arg[728] = p->link_04.origin_rotation;
+  s->arg[729] = p->link_04.origin_translation;
+  s->res[280] = s->buffers.link_04.F_r;
+  s->res[281] = &s->buffers.link_04.tau_r;
+  s->res[282] = s->buffers.link_04.to_parent;
+  /* backward kernel of link_03_backward, running link_01_backward's code (identical C) */
+  s->arg[730] = s->buffers.link_03.joint_rotation;
+  s->arg[731] = s->buffers.link_03.F_star_r;
+  s->arg[732] = s->buffers.link_03.child_sum;
+  s->arg[733] = p->link_03.origin_rotation;
+  s->arg[734] = p->link_03.origin_translation;
+  s->res[283] = s->buffers.link_03.F_r;
+  s->res[284] = &s->buffers.link_03.tau_r;
+  s->res[285] = s->buffers.link_03.to_parent;
+  /* backward kernel of link_02_backward, running link_01_backward's code (identical C) */
+  s->arg[735] = s->buffers.link_02.joint_rotation;
+  s->arg[736] = s->buffers.link_02.F_star_r;
+  s->arg[737] = s->buffers.link_02.child_sum;
+  s->arg[738] = p->link_02.origin_rotation;
+  s->arg[739] = p->link_02.origin_translation;
+  s->res[286] = s->buffers.link_02.F_r;
+  s->res[287] = &s->buffers.link_02.tau_r;
+  s->res[288] = s->buffers.link_02.to_parent;
+  /* backward kernel of link_01_backward */
+  s->arg[740] = s->buffers.link_01.joint_rotation;
+  s->arg[741] = s->buffers.link_01.F_star_r;
+  s->arg[742] = s->buffers.link_01.child_sum;
+  s->arg[743] = p->link_01.origin_rotation;
+  s->arg[744] = p->link_01.origin_translation;
+  s->res[289] = s->buffers.link_01.F_r;
+  s->res[290] = &s->buffers.link_01.tau_r;
+  s->res[291] = s->buffers.link_01.to_parent;
+  /* control kernel of cylinder_01_control */
+  s->arg[745] = &s->glue.sensors.q_joint_01;
+  s->arg[746] = &s->glue.sensors.dq_joint_01;
+  s->arg[747] = &s->buffers.references.dq_r_joint_01;
+  s->arg[748] = &s->buffers.references.ddq_r_joint_01;
+  s->arg[749] = &s->buffers.link_01.tau_r;
+  s->arg[750] = &s->glue.sensors.p_a_cylinder_01;
+  s->arg[751] = &s->glue.sensors.p_b_cylinder_01;
+  s->arg[752] = &s->glue.sensors.p_s;
+  s->arg[753] = &s->glue.sensors.p_t;
+  s->arg[754] = &s->primed;
+  s->arg[755] = &s->cylinder_01.f_pr_previous;
+  s->arg[756] = &s->cylinder_01.df_pr_previous;
+  s->arg[757] = &p->cylinder_01.mount_a;
+  s->arg[758] = &p->cylinder_01.mount_b;
+  s->arg[759] = &p->cylinder_01.mount_phi0;
+  s->arg[760] = &p->cylinder_01.closed_length;
+  s->arg[761] = &p->cylinder_01.jacobian_sign;
+  s->arg[762] = &p->cylinder_01.jacobian_min;
+  s->arg[763] = &p->cylinder_01.area_a;
+  s->arg[764] = &p->cylinder_01.area_b;
+  s->arg[765] = &p->cylinder_01.stroke;
+  s->arg[766] = &p->cylinder_01.dead_volume_a;
+  s->arg[767] = &p->cylinder_01.dead_volume_b;
+  s->arg[768] = p->cylinder_01.valve_coefficients;
+  s->arg[769] = &p->cylinder_01.force_gain;
+  s->arg[770] = &p->cylinder_01.velocity_gain;
+  s->arg[771] = &p->cylinder_01.friction_smoothing;
+  s->arg[773] = &p->cylinder_01.friction_adapt;
+  s->arg[774] = p->cylinder_01.friction_rate_dt;
+  s->arg[775] = p->cylinder_01.friction_lower;
+  s->arg[776] = p->cylinder_01.friction_upper;
+  s->arg[778] = &p->cylinder_01.cylinder_adapt;
+  s->arg[779] = p->cylinder_01.cylinder_rate_dt;
+  s->arg[780] = p->cylinder_01.cylinder_lower;
+  s->arg[781] = p->cylinder_01.cylinder_upper;
+  s->arg[782] = &p->cylinder_01.sample_time;
+  s->arg[783] = &p->cylinder_01.derivative_filter;
+  s->arg[784] = &p->cylinder_01.pressure_margin;
+  s->arg[785] = &p->cylinder_01.stroke_margin;
+  s->res[292] = &s->buffers.cylinder_01.u;
+  s->res[293] = &s->buffers.cylinder_01.f_pr;
+  s->res[294] = &s->buffers.cylinder_01.f_p;
+  s->res[295] = &s->buffers.cylinder_01.x;
+  s->res[296] = &s->buffers.cylinder_01.dx_r;
+  s->res[297] = s->buffers.cylinder_01.flags;
+  s->res[298] = &s->buffers.cylinder_01.f_pr_next;
+  s->res[299] = &s->buffers.cylinder_01.df_pr_next;
+  s->res[300] = s->buffers.cylinder_01.s_friction;
+  s->res[301] = s->buffers.cylinder_01.s_cylinder;
+  /* control kernel of cylinder_02_control, running cylinder_01_control's code (identical C) */
+  s->arg[786] = &s->glue.sensors.q_joint_02;
+  s->arg[787] = &s->glue.sensors.dq_joint_02;
+  s->arg[788] = &s->buffers.references.dq_r_joint_02;
+  s->arg[789] = &s->buffers.references.ddq_r_joint_02;
+  s->arg[790] = &s->buffers.link_02.tau_r;
+  s->arg[791] = &s->glue.sensors.p_a_cylinder_02;
+  s->arg[792] = &s->glue.sensors.p_b_cylinder_02;
+  s->arg[793] = &s->glue.sensors.p_s;
+  s->arg[794] = &s->glue.sensors.p_t;
+  s->arg[795] = &s->primed;
+  s->arg[796] = &s->cylinder_02.f_pr_previous;
+  s->arg[797] = &s->cylinder_02.df_pr_previous;
+  s->arg[798] = &p->cylinder_02.mount_a;
+  s->arg[799] = &p->cylinder_02.mount_b;
+  s->arg[800] = &p->cylinder_02.mount_phi0;
+  s->arg[801] = &p->cylinder_02.closed_length;
+  s->arg[802] = &p->cylinder_02.jacobian_sign;
+  s->arg[803] = &p->cylinder_02.jacobian_min;
+  s->arg[804] = &p->cylinder_02.area_a;
+  s->arg[805] = &p->cylinder_02.area_b;
+  s->arg[806] = &p->cylinder_02.stroke;
+  s->arg[807] = &p->cylinder_02.dead_volume_a;
+  s->arg[808] = &p->cylinder_02.dead_volume_b;
+  s->arg[809] = p->cylinder_02.valve_coefficients;
+  s->arg[810] = &p->cylinder_02.force_gain;
+  s->arg[811] = &p->cylinder_02.velocity_gain;
+  s->arg[812] = &p->cylinder_02.friction_smoothing;
+  s->arg[814] = &p->cylinder_02.friction_adapt;
+  s->arg[815] = p->cylinder_02.friction_rate_dt;
+  s->arg[816] = p->cylinder_02.friction_lower;
+  s->arg[817] = p->cylinder_02.friction_upper;
+  s->arg[819] = &p->cylinder_02.cylinder_adapt;
+  s->arg[820] = p->cylinder_02.cylinder_rate_dt;
+  s->arg[821] = p->cylinder_02.cylinder_lower;
+  s->arg[822] = p->cylinder_02.cylinder_upper;
+  s->arg[823] = &p->cylinder_02.sample_time;
+  s->arg[824] = &p->cylinder_02.derivative_filter;
+  s->arg[825] = &p->cylinder_02.pressure_margin;
+  s->arg[826] = &p->cylinder_02.stroke_margin;
+  s->res[302] = &s->buffers.cylinder_02.u;
+  s->res[303] = &s->buffers.cylinder_02.f_pr;
+  s->res[304] = &s->buffers.cylinder_02.f_p;
+  s->res[305] = &s->buffers.cylinder_02.x;
+  s->res[306] = &s->buffers.cylinder_02.dx_r;
+  s->res[307] = s->buffers.cylinder_02.flags;
+  s->res[308] = &s->buffers.cylinder_02.f_pr_next;
+  s->res[309] = &s->buffers.cylinder_02.df_pr_next;
+  s->res[310] = s->buffers.cylinder_02.s_friction;
+  s->res[311] = s->buffers.cylinder_02.s_cylinder;
+  /* control kernel of cylinder_03_control, running cylinder_01_control's code (identical C) */
+  s->arg[827] = &s->glue.sensors.q_joint_03;
+  s->arg[828] = &s->glue.sensors.dq_joint_03;
+  s->arg[829] = &s->buffers.references.dq_r_joint_03;
+  s->arg[830] = &s->buffers.references.ddq_r_joint_03;
+  s->arg[831] = &s->buffers.link_03.tau_r;
+  s->arg[832] = &s->glue.sensors.p_a_cylinder_03;
+  s->arg[833] = &s->glue.sensors.p_b_cylinder_03;
+  s->arg[834] = &s->glue.sensors.p_s;
+  s->arg[835] = &s->glue.sensors.p_t;
+  s->arg[836] = &s->primed;
+  s->arg[837] = &s->cylinder_03.f_pr_previous;
+  s->arg[838] = &s->cylinder_03.df_pr_previous;
+  s->arg[839] = &p->cylinder_03.mount_a;
+  s->arg[840] = &p->cylinder_03.mount_b;
+  s->arg[841] = &p->cylinder_03.mount_phi0;
+  s->arg[842] = &p->cylinder_03.closed_length;
+  s->arg[843] = &p->cylinder_03.jacobian_sign;
+  s->arg[844] = &p->cylinder_03.jacobian_min;
+  s->arg[845] = &p->cylinder_03.area_a;
+  s->arg[846] = &p->cylinder_03.area_b;
+  s->arg[847] = &p->cylinder_03.stroke;
+  s->arg[848] = &p->cylinder_03.dead_volume_a;
+  s->arg[849] = &p->cylinder_03.dead_volume_b;
+  s->arg[850] = p->cylinder_03.valve_coefficients;
+  s->arg[851] = &p->cylinder_03.force_gain;
+  s->arg[852] = &p->cylinder_03.velocity_gain;
+  s->arg[853] = &p->cylinder_03.friction_smoothing;
+  s->arg[855] = &p->cylinder_03.friction_adapt;
+  s->arg[856] = p->cylinder_03.friction_rate_dt;
+  s->arg[857] = p->cylinder_03.friction_lower;
+  s->arg[858] = p->cylinder_03.friction_upper;
+  s->arg[860] = &p->cylinder_03.cylinder_adapt;
+  s->arg[861] = p->cylinder_03.cylinder_rate_dt;
+  s->arg[862] = p->cylinder_03.cylinder_lower;
+  s->arg[863] = p->cylinder_03.cylinder_upper;
+  s->arg[864] = &p->cylinder_03.sample_time;
+  s->arg[865] = &p->cylinder_03.derivative_filter;
+  s->arg[866] = &p->cylinder_03.pressure_margin;
+  s->arg[867] = &p->cylinder_03.stroke_margin;
+  s->res[312] = &s->buffers.cylinder_03.u;
+  s->res[313] = &s->buffers.cylinder_03.f_pr;
+  s->res[314] = &s->buffers.cylinder_03.f_p;
+  s->res[315] = &s->buffers.cylinder_03.x;
+  s->res[316] = &s->buffers.cylinder_03.dx_r;
+  s->res[317] = s->buffers.cylinder_03.flags;
+  s->res[318] = &s->buffers.cylinder_03.f_pr_next;
+  s->res[319] = &s->buffers.cylinder_03.df_pr_next;
+  s->res[320] = s->buffers.cylinder_03.s_friction;
+  s->res[321] = s->buffers.cylinder_03.s_cylinder;
+  /* control kernel of cylinder_04_control, running cylinder_01_control's code (identical C) */
+  s->arg[868] = &s->glue.sensors.q_joint_04;
+  s->arg[869] = &s->glue.sensors.dq_joint_04;
+  s->arg[870] = &s->buffers.references.dq_r_joint_04;
+  s->arg[871] = &s->buffers.references.ddq_r_joint_04;
+  s->arg[872] = &s->buffers.link_04.tau_r;
+  s->arg[873] = &s->glue.sensors.p_a_cylinder_04;
+  s->arg[874] = &s->glue.sensors.p_b_cylinder_04;
+  s->arg[875] = &s->glue.sensors.p_s;
+  s->arg[876] = &s->glue.sensors.p_t;
+  s->arg[877] = &s->primed;
+  s->arg[878] = &s->cylinder_04.f_pr_previous;
+  s->arg[879] = &s->cylinder_04.df_pr_previous;
+  s->arg[880] = &p->cylinder_04.mount_a;
+  s->arg[881] = &p->cylinder_04.mount_b;
+  s->arg[882] = &p->cylinder_04.mount_phi0;
+  s->arg[883] = &p->cylinder_04.closed_length;
+  s->arg[884] = &p->cylinder_04.jacobian_sign;
+  s->arg[885] = &p->cylinder_04.jacobian_min;
+  s->arg[886] = &p->cylinder_04.area_a;
+  s->arg[887] = &p->cylinder_04.area_b;
+  s->arg[888] = &p->cylinder_04.stroke;
+  s->arg[889] = &p->cylinder_04.dead_volume_a;
+  s->arg[890] = &p->cylinder_04.dead_volume_b;
+  s->arg[891] = p->cylinder_04.valve_coefficients;
+  s->arg[892] = &p->cylinder_04.force_gain;
+  s->arg[893] = &p->cylinder_04.velocity_gain;
+  s->arg[894] = &p->cylinder_04.friction_smoothing;
+  s->arg[896] = &p->cylinder_04.friction_adapt;
+  s->arg[897] = p->cylinder_04.friction_rate_dt;
+  s->arg[898] = p->cylinder_04.friction_lower;
+  s->arg[899] = p->cylinder_04.friction_upper;
+  s->arg[901] = &p->cylinder_04.cylinder_adapt;
+  s->arg[902] = p->cylinder_04.cylinder_rate_dt;
+  s->arg[903] = p->cylinder_04.cylinder_lower;
+  s->arg[904] = p->cylinder_04.cylinder_upper;
+  s->arg[905] = &p->cylinder_04.sample_time;
+  s->arg[906] = &p->cylinder_04.derivative_filter;
+  s->arg[907] = &p->cylinder_04.pressure_margin;
+  s->arg[908] = &p->cylinder_04.stroke_margin;
+  s->res[322] = &s->buffers.cylinder_04.u;
+  s->res[323] = &s->buffers.cylinder_04.f_pr;
+  s->res[324] = &s->buffers.cylinder_04.f_p;
+  s->res[325] = &s->buffers.cylinder_04.x;
+  s->res[326] = &s->buffers.cylinder_04.dx_r;
+  s->res[327] = s->buffers.cylinder_04.flags;
+  s->res[328] = &s->buffers.cylinder_04.f_pr_next;
+  s->res[329] = &s->buffers.cylinder_04.df_pr_next;
+  s->res[330] = s->buffers.cylinder_04.s_friction;
+  s->res[331] = s->buffers.cylinder_04.s_cylinder;
+  /* control kernel of cylinder_05_control, running cylinder_01_control's code (identical C) */
+  s->arg[909] = &s->glue.sensors.q_joint_05;
+  s->arg[910] = &s->glue.sensors.dq_joint_05;
+  s->arg[911] = &s->buffers.references.dq_r_joint_05;
+  s->arg[912] = &s->buffers.references.ddq_r_joint_05;
+  s->arg[913] = &s->buffers.link_05.tau_r;
+  s->arg[914] = &s->glue.sensors.p_a_cylinder_05;
+  s->arg[915] = &s->glue.sensors.p_b_cylinder_05;
+  s->arg[916] = &s->glue.sensors.p_s;
+  s->arg[917] = &s->glue.sensors.p_t;
+  s->arg[918] = &s->primed;
+  s->arg[919] = &s->cylinder_05.f_pr_previous;
+  s->arg[920] = &s->cylinder_05.df_pr_previous;
+  s->arg[921] = &p->cylinder_05.mount_a;
+  s->arg[922] = &p->cylinder_05.mount_b;
+  s->arg[923] = &p->cylinder_05.mount_phi0;
+  s->arg[924] = &p->cylinder_05.closed_length;
+  s->arg[925] = &p->cylinder_05.jacobian_sign;
+  s->arg[926] = &p->cylinder_05.jacobian_min;
+  s->arg[927] = &p->cylinder_05.area_a;
+  s->arg[928] = &p->cylinder_05.area_b;
+  s->arg[929] = &p->cylinder_05.stroke;
+  s->arg[930] = &p->cylinder_05.dead_volume_a;
+  s->arg[931] = &p->cylinder_05.dead_volume_b;
+  s->arg[932] = p->cylinder_05.valve_coefficients;
+  s->arg[933] = &p->cylinder_05.force_gain;
+  s->arg[934] = &p->cylinder_05.velocity_gain;
+  s->arg[935] = &p->cylinder_05.friction_smoothing;
+  s->arg[937] = &p->cylinder_05.friction_adapt;
+  s->arg[938] = p->cylinder_05.friction_rate_dt;
+  s->arg[939] = p->cylinder_05.friction_lower;
+  s->arg[940] = p->cylinder_05.friction_upper;
+  s->arg[942] = &p->cylinder_05.cylinder_adapt;
+  s->arg[943] = p->cylinder_05.cylinder_rate_dt;
+  s->arg[944] = p->cylinder_05.cylinder_lower;
+  s->arg[945] = p->cylinder_05.cylinder_upper;
+  s->arg[946] = &p->cylinder_05.sample_time;
+  s->arg[947] = &p->cylinder_05.derivative_filter;
+  s->arg[948] = &p->cylinder_05.pressure_margin;
+  s->arg[949] = &p->cylinder_05.stroke_margin;
+  s->res[332] = &s->buffers.cylinder_05.u;
+  s->res[333] = &s->buffers.cylinder_05.f_pr;
+  s->res[334] = &s->buffers.cylinder_05.f_p;
+  s->res[335] = &s->buffers.cylinder_05.x;
+  s->res[336] = &s->buffers.cylinder_05.dx_r;
+  s->res[337] = s->buffers.cylinder_05.flags;
+  s->res[338] = &s->buffers.cylinder_05.f_pr_next;
+  s->res[339] = &s->buffers.cylinder_05.df_pr_next;
+  s->res[340] = s->buffers.cylinder_05.s_friction;
+  s->res[341] = s->buffers.cylinder_05.s_cylinder;
+  /* control kernel of cylinder_06_control, running cylinder_01_control's code (identical C) */
+  s->arg[950] = &s->glue.sensors.q_joint_06;
+  s->arg[951] = &s->glue.sensors.dq_joint_06;
+  s->arg[952] = &s->buffers.references.dq_r_joint_06;
+  s->arg[953] = &s->buffers.references.ddq_r_joint_06;
+  s->arg[954] = &s->buffers.link_06.tau_r;
+  s->arg[955] = &s->glue.sensors.p_a_cylinder_06;
+  s->arg[956] = &s->glue.sensors.p_b_cylinder_06;
+  s->arg[957] = &s->glue.sensors.p_s;
+  s->arg[958] = &s->glue.sensors.p_t;
+  s->arg[959] = &s->primed;
+  s->arg[960] = &s->cylinder_06.f_pr_previous;
+  s->arg[961] = &s->cylinder_06.df_pr_previous;
+  s->arg[962] = &p->cylinder_06.mount_a;
+  s->arg[963] = &p->cylinder_06.mount_b;
+  s->arg[964] = &p->cylinder_06.mount_phi0;
+  s->arg[965] = &p->cylinder_06.closed_length;
+  s->arg[966] = &p->cylinder_06.jacobian_sign;
+  s->arg[967] = &p->cylinder_06.jacobian_min;
+  s->arg[968] = &p->cylinder_06.area_a;
+  s->arg[969] = &p->cylinder_06.area_b;
+  s->arg[970] = &p->cylinder_06.stroke;
+  s->arg[971] = &p->cylinder_06.dead_volume_a;
+  s->arg[972] = &p->cylinder_06.dead_volume_b;
+  s->arg[973] = p->cylinder_06.valve_coefficients;
+  s->arg[974] = &p->cylinder_06.force_gain;
+  s->arg[975] = &p->cylinder_06.velocity_gain;
+  s->arg[976] = &p->cylinder_06.friction_smoothing;
+  s->arg[978] = &p->cylinder_06.friction_adapt;
+  s->arg[979] = p->cylinder_06.friction_rate_dt;
+  s->arg[980] = p->cylinder_06.friction_lower;
+  s->arg[981] = p->cylinder_06.friction_upper;
+  s->arg[983] = &p->cylinder_06.cylinder_adapt;
+  s->arg[984] = p->cylinder_06.cylinder_rate_dt;
+  s->arg[985] = p->cylinder_06.cylinder_lower;
+  s->arg[986] = p->cylinder_06.cylinder_upper;
+  s->arg[987] = &p->cylinder_06.sample_time;
+  s->arg[988] = &p->cylinder_06.derivative_filter;
+  s->arg[989] = &p->cylinder_06.pressure_margin;
+  s->arg[990] = &p->cylinder_06.stroke_margin;
+  s->res[342] = &s->buffers.cylinder_06.u;
+  s->res[343] = &s->buffers.cylinder_06.f_pr;
+  s->res[344] = &s->buffers.cylinder_06.f_p;
+  s->res[345] = &s->buffers.cylinder_06.x;
+  s->res[346] = &s->buffers.cylinder_06.dx_r;
+  s->res[347] = s->buffers.cylinder_06.flags;
+  s->res[348] = &s->buffers.cylinder_06.f_pr_next;
+  s->res[349] = &s->buffers.cylinder_06.df_pr_next;
+  s->res[350] = s->buffers.cylinder_06.s_friction;
+  s->res[351] = s->buffers.cylinder_06.s_cylinder;
+  /* control kernel of cylinder_07_control, running cylinder_01_control's code (identical C) */
+  s->arg[991] = &s->glue.sensors.q_joint_07;
+  s->arg[992] = &s->glue.sensors.dq_joint_07;
+  s->arg[993] = &s->buffers.references.dq_r_joint_07;
+  s->arg[994] = &s->buffers.references.ddq_r_joint_07;
+  s->arg[995] = &s->buffers.link_07.tau_r;
+  s->arg[996] = &s->glue.sensors.p_a_cylinder_07;
+  s->arg[997] = &s->glue.sensors.p_b_cylinder_07;
+  s->arg[998] = &s->glue.sensors.p_s;
+  s->arg[999] = &s->glue.sensors.p_t;
+  s->arg[1000] = &s->primed;
+  s->arg[1001] = &s->cylinder_07.f_pr_previous;
+  s->arg[1002] = &s->cylinder_07.df_pr_previous;
+  s->arg[1003] = &p->cylinder_07.mount_a;
+  s->arg[1004] = &p->cylinder_07.mount_b;
+  s->arg[1005] = &p->cylinder_07.mount_phi0;
+  s->arg[1006] = &p->cylinder_07.closed_length;
+  s->arg[1007] = &p->cylinder_07.jacobian_sign;
+  s->arg[1008] = &p->cylinder_07.jacobian_min;
+  s->arg[1009] = &p->cylinder_07.area_a;
+  s->arg[1010] = &p->cylinder_07.area_b;
+  s->arg[1011] = &p->cylinder_07.stroke;
+  s->arg[1012] = &p->cylinder_07.dead_volume_a;
+  s->arg[1013] = &p->cylinder_07.dead_volume_b;
+  s->arg[1014] = p->cylinder_07.valve_coefficients;
+  s->arg[1015] = &p->cylinder_07.force_gain;
+  s->arg[1016] = &p->cylinder_07.velocity_gain;
+  s->arg[1017] = &p->cylinder_07.friction_smoothing;
+  s->arg[1019] = &p->cylinder_07.friction_adapt;
+  s->arg[1020] = p->cylinder_07.friction_rate_dt;
+  s->arg[1021] = p->cylinder_07.friction_lower;
+  s->arg[1022] = p->cylinder_07.friction_upper;
+  s->arg[1024] = &p->cylinder_07.cylinder_adapt;
+  s->arg[1025] = p->cylinder_07.cylinder_rate_dt;
+  s->arg[1026] = p->cylinder_07.cylinder_lower;
+  s->arg[1027] = p->cylinder_07.cylinder_upper;
+  s->arg[1028] = &p->cylinder_07.sample_time;
+  s->arg[1029] = &p->cylinder_07.derivative_filter;
+  s->arg[1030] = &p->cylinder_07.pressure_margin;
+  s->arg[1031] = &p->cylinder_07.stroke_margin;
+  s->res[352] = &s->buffers.cylinder_07.u;
+  s->res[353] = &s->buffers.cylinder_07.f_pr;
+  s->res[354] = &s->buffers.cylinder_07.f_p;
+  s->res[355] = &s->buffers.cylinder_07.x;
+  s->res[356] = &s->buffers.cylinder_07.dx_r;
+  s->res[357] = s->buffers.cylinder_07.flags;
+  s->res[358] = &s->buffers.cylinder_07.f_pr_next;
+  s->res[359] = &s->buffers.cylinder_07.df_pr_next;
+  s->res[360] = s->buffers.cylinder_07.s_friction;
+  s->res[361] = s->buffers.cylinder_07.s_cylinder;
+  /* control kernel of cylinder_08_control, running cylinder_01_control's code (identical C) */
+  s->arg[1032] = &s->glue.sensors.q_joint_08;
+  s->arg[1033] = &s->glue.sensors.dq_joint_08;
+  s->arg[1034] = &s->buffers.references.dq_r_joint_08;
+  s->arg[1035] = &s->buffers.references.ddq_r_joint_08;
+  s->arg[1036] = &s->buffers.link_08.tau_r;
+  s->arg[1037] = &s->glue.sensors.p_a_cylinder_08;
+  s->arg[1038] = &s->glue.sensors.p_b_cylinder_08;
+  s->arg[1039] = &s->glue.sensors.p_s;
+  s->arg[1040] = &s->glue.sensors.p_t;
+  s->arg[1041] = &s->primed;
+  s->arg[1042] = &s->cylinder_08.f_pr_previous;
+  s->arg[1043] = &s->cylinder_08.df_pr_previous;
+  s->arg[1044] = &p->cylinder_08.mount_a;
+  s->arg[1045] = &p->cylinder_08.mount_b;
+  s->arg[1046] = &p->cylinder_08.mount_phi0;
+  s->arg[1047] = &p->cylinder_08.closed_length;
+  s->arg[1048] = &p->cylinder_08.jacobian_sign;
+  s->arg[1049] = &p->cylinder_08.jacobian_min;
+  s->arg[1050] = &p->cylinder_08.area_a;
+  s->arg[1051] = &p->cylinder_08.area_b;
+  s->arg[1052] = &p->cylinder_08.stroke;
+  s->arg[1053] = &p->cylinder_08.dead_volume_a;
+  s->arg[1054] = &p->cylinder_08.dead_volume_b;
+  s->arg[1055] = p->cylinder_08.valve_coefficients;
+  s->arg[1056] = &p->cylinder_08.force_gain;
+  s->arg[1057] = &p->cylinder_08.velocity_gain;
+  s->arg[1058] = &p->cylinder_08.friction_smoothing;
+  s->arg[1060] = &p->cylinder_08.friction_adapt;
+  s->arg[1061] = p->cylinder_08.friction_rate_dt;
+  s->arg[1062] = p->cylinder_08.friction_lower;
+  s->arg[1063] = p->cylinder_08.friction_upper;
+  s->arg[1065] = &p->cylinder_08.cylinder_adapt;
+  s->arg[1066] = p->cylinder_08.cylinder_rate_dt;
+  s->arg[1067] = p->cylinder_08.cylinder_lower;
+  s->arg[1068] = p->cylinder_08.cylinder_upper;
+  s->arg[1069] = &p->cylinder_08.sample_time;
+  s->arg[1070] = &p->cylinder_08.derivative_filter;
+  s->arg[1071] = &p->cylinder_08.pressure_margin;
+  s->arg[1072] = &p->cylinder_08.stroke_margin;
+  s->res[362] = &s->buffers.cylinder_08.u;
+  s->res[363] = &s->buffers.cylinder_08.f_pr;
+  s->res[364] = &s->buffers.cylinder_08.f_p;
+  s->res[365] = &s->buffers.cylinder_08.x;
+  s->res[366] = &s->buffers.cylinder_08.dx_r;
+  s->res[367] = s->buffers.cylinder_08.flags;
+  s->res[368] = &s->buffers.cylinder_08.f_pr_next;
+  s->res[369] = &s->buffers.cylinder_08.df_pr_next;
+  s->res[370] = s->buffers.cylinder_08.s_friction;
+  s->res[371] = s->buffers.cylinder_08.s_cylinder;
+  /* control kernel of cylinder_09_control, running cylinder_01_control's code (identical C) */
+  s->arg[1073] = &s->glue.sensors.q_joint_09;
+  s->arg[1074] = &s->glue.sensors.dq_joint_09;
+  s->arg[1075] = &s->buffers.references.dq_r_joint_09;
+  s->arg[1076] = &s->buffers.references.ddq_r_joint_09;
+  s->arg[1077] = &s->buffers.link_09.tau_r;
+  s->arg[1078] = &s->glue.sensors.p_a_cylinder_09;
+  s->arg[1079] = &s->glue.sensors.p_b_cylinder_09;
+  s->arg[1080] = &s->glue.sensors.p_s;
+  s->arg[1081] = &s->glue.sensors.p_t;
+  s->arg[1082] = &s->primed;
+  s->arg[1083] = &s->cylinder_09.f_pr_previous;
+  s->arg[1084] = &s->cylinder_09.df_pr_previous;
+  s->arg[1085] = &p->cylinder_09.mount_a;
+  s->arg[1086] = &p->cylinder_09.mount_b;
+  s->arg[1087] = &p->cylinder_09.mount_phi0;
+  s->arg[1088] = &p->cylinder_09.closed_length;
+  s->arg[1089] = &p->cylinder_09.jacobian_sign;
+  s->arg[1090] = &p->cylinder_09.jacobian_min;
+  s->arg[1091] = &p->cylinder_09.area_a;
+  s->arg[1092] = &p->cylinder_09.area_b;
+  s->arg[1093] = &p->cylinder_09.stroke;
+  s->arg[1094] = &p->cylinder_09.dead_volume_a;
+  s->arg[1095] = &p->cylinder_09.dead_volume_b;
+  s->arg[1096] = p->cylinder_09.valve_coefficients;
+  s->arg[1097] = &p->cylinder_09.force_gain;
+  s->arg[1098] = &p->cylinder_09.velocity_gain;
+  s->arg[1099] = &p->cylinder_09.friction_smoothing;
+  s->arg[1101] = &p->cylinder_09.friction_adapt;
+  s->arg[1102] = p->cylinder_09.friction_rate_dt;
+  s->arg[1103] = p->cylinder_09.friction_lower;
+  s->arg[1104] = p->cylinder_09.friction_upper;
+  s->arg[1106] = &p->cylinder_09.cylinder_adapt;
+  s->arg[1107] = p->cylinder_09.cylinder_rate_dt;
+  s->arg[1108] = p->cylinder_09.cylinder_lower;
+  s->arg[1109] = p->cylinder_09.cylinder_upper;
+  s->arg[1110] = &p->cylinder_09.sample_time;
+  s->arg[1111] = &p->cylinder_09.derivative_filter;
+  s->arg[1112] = &p->cylinder_09.pressure_margin;
+  s->arg[1113] = &p->cylinder_09.stroke_margin;
+  s->res[372] = &s->buffers.cylinder_09.u;
+  s->res[373] = &s->buffers.cylinder_09.f_pr;
+  s->res[374] = &s->buffers.cylinder_09.f_p;
+  s->res[375] = &s->buffers.cylinder_09.x;
+  s->res[376] = &s->buffers.cylinder_09.dx_r;
+  s->res[377] = s->buffers.cylinder_09.flags;
+  s->res[378] = &s->buffers.cylinder_09.f_pr_next;
+  s->res[379] = &s->buffers.cylinder_09.df_pr_next;
+  s->res[380] = s->buffers.cylinder_09.s_friction;
+  s->res[381] = s->buffers.cylinder_09.s_cylinder;
+  /* control kernel of cylinder_10_control, running cylinder_01_control's code (identical C) */
+  s->arg[1114] = &s->glue.sensors.q_joint_10;
+  s->arg[1115] = &s->glue.sensors.dq_joint_10;
+  s->arg[1116] = &s->buffers.references.dq_r_joint_10;
+  s->arg[1117] = &s->buffers.references.ddq_r_joint_10;
+  s->arg[1118] = &s->buffers.link_10.tau_r;
+  s->arg[1119] = &s->glue.sensors.p_a_cylinder_10;
+  s->arg[1120] = &s->glue.sensors.p_b_cylinder_10;
+  s->arg[1121] = &s->glue.sensors.p_s;
+  s->arg[1122] = &s->glue.sensors.p_t;
+  s->arg[1123] = &s->primed;
+  s->arg[1124] = &s->cylinder_10.f_pr_previous;
+  s->arg[1125] = &s->cylinder_10.df_pr_previous;
+  s->arg[1126] = &p->cylinder_10.mount_a;
+  s->arg[1127] = &p->cylinder_10.mount_b;
+  s->arg[1128] = &p->cylinder_10.mount_phi0;
+  s->arg[1129] = &p->cylinder_10.closed_length;
+  s->arg[1130] = &p->cylinder_10.jacobian_sign;
+  s->arg[1131] = &p->cylinder_10.jacobian_min;
+  s->arg[1132] = &p->cylinder_10.area_a;
+  s->arg[1133] = &p->cylinder_10.area_b;
+  s->arg[1134] = &p->cylinder_10.stroke;
+  s->arg[1135] = &p->cylinder_10.dead_volume_a;
+  s->arg[1136] = &p->cylinder_10.dead_volume_b;
+  s->arg[1137] = p->cylinder_10.valve_coefficients;
+  s->arg[1138] = &p->cylinder_10.force_gain;
+  s->arg[1139] = &p->cylinder_10.velocity_gain;
+  s->arg[1140] = &p->cylinder_10.friction_smoothing;
+  s->arg[1142] = &p->cylinder_10.friction_adapt;
+  s->arg[1143] = p->cylinder_10.friction_rate_dt;
+  s->arg[1144] = p->cylinder_10.friction_lower;
+  s->arg[1145] = p->cylinder_10.friction_upper;
+  s->arg[1147] = &p->cylinder_10.cylinder_adapt;
+  s->arg[1148] = p->cylinder_10.cylinder_rate_dt;
+  s->arg[1149] = p->cylinder_10.cylinder_lower;
+  s->arg[1150] = p->cylinder_10.cylinder_upper;
+  s->arg[1151] = &p->cylinder_10.sample_time;
+  s->arg[1152] = &p->cylinder_10.derivative_filter;
+  s->arg[1153] = &p->cylinder_10.pressure_margin;
+  s->arg[1154] = &p->cylinder_10.stroke_margin;
+  s->res[382] = &s->buffers.cylinder_10.u;
+  s->res[383] = &s->buffers.cylinder_10.f_pr;
+  s->res[384] = &s->buffers.cylinder_10.f_p;
+  s->res[385] = &s->buffers.cylinder_10.x;
+  s->res[386] = &s->buffers.cylinder_10.dx_r;
+  s->res[387] = s->buffers.cylinder_10.flags;
+  s->res[388] = &s->buffers.cylinder_10.f_pr_next;
+  s->res[389] = &s->buffers.cylinder_10.df_pr_next;
+  s->res[390] = s->buffers.cylinder_10.s_friction;
+  s->res[391] = s->buffers.cylinder_10.s_cylinder;
+  /* control kernel of cylinder_11_control, running cylinder_01_control's code (identical C) */
+  s->arg[1155] = &s->glue.sensors.q_joint_11;
+  s->arg[1156] = &s->glue.sensors.dq_joint_11;
+  s->arg[1157] = &s->buffers.references.dq_r_joint_11;
+  s->arg[1158] = &s->buffers.references.ddq_r_joint_11;
+  s->arg[1159] = &s->buffers.link_11.tau_r;
+  s->arg[1160] = &s->glue.sensors.p_a_cylinder_11;
+  s->arg[1161] = &s->glue.sensors.p_b_cylinder_11;
+  s->arg[1162] = &s->glue.sensors.p_s;
+  s->arg[1163] = &s->glue.sensors.p_t;
+  s->arg[1164] = &s->primed;
+  s->arg[1165] = &s->cylinder_11.f_pr_previous;
+  s->arg[1166] = &s->cylinder_11.df_pr_previous;
+  s->arg[1167] = &p->cylinder_11.mount_a;
+  s->arg[1168] = &p->cylinder_11.mount_b;
+  s->arg[1169] = &p->cylinder_11.mount_phi0;
+  s->arg[1170] = &p->cylinder_11.closed_length;
+  s->arg[1171] = &p->cylinder_11.jacobian_sign;
+  s->arg[1172] = &p->cylinder_11.jacobian_min;
+  s->arg[1173] = &p->cylinder_11.area_a;
+  s->arg[1174] = &p->cylinder_11.area_b;
+  s->arg[1175] = &p->cylinder_11.stroke;
+  s->arg[1176] = &p->cylinder_11.dead_volume_a;
+  s->arg[1177] = &p->cylinder_11.dead_volume_b;
+  s->arg[1178] = p->cylinder_11.valve_coefficients;
+  s->arg[1179] = &p->cylinder_11.force_gain;
+  s->arg[1180] = &p->cylinder_11.velocity_gain;
+  s->arg[1181] = &p->cylinder_11.friction_smoothing;
+  s->arg[1183] = &p->cylinder_11.friction_adapt;
+  s->arg[1184] = p->cylinder_11.friction_rate_dt;
+  s->arg[1185] = p->cylinder_11.friction_lower;
+  s->arg[1186] = p->cylinder_11.friction_upper;
+  s->arg[1188] = &p->cylinder_11.cylinder_adapt;
+  s->arg[1189] = p->cylinder_11.cylinder_rate_dt;
+  s->arg[1190] = p->cylinder_11.cylinder_lower;
+  s->arg[1191] = p->cylinder_11.cylinder_upper;
+  s->arg[1192] = &p->cylinder_11.sample_time;
+  s->arg[1193] = &p->cylinder_11.derivative_filter;
+  s->arg[1194] = &p->cylinder_11.pressure_margin;
+  s->arg[1195] = &p->cylinder_11.stroke_margin;
+  s->res[392] = &s->buffers.cylinder_11.u;
+  s->res[393] = &s->buffers.cylinder_11.f_pr;
+  s->res[394] = &s->buffers.cylinder_11.f_p;
+  s->res[395] = &s->buffers.cylinder_11.x;
+  s->res[396] = &s->buffers.cylinder_11.dx_r;
+  s->res[397] = s->buffers.cylinder_11.flags;
+  s->res[398] = &s->buffers.cylinder_11.f_pr_next;
+  s->res[399] = &s->buffers.cylinder_11.df_pr_next;
+  s->res[400] = s->buffers.cylinder_11.s_friction;
+  s->res[401] = s->buffers.cylinder_11.s_cylinder;
+  /* control kernel of cylinder_12_control, running cylinder_01_control's code (identical C) */
+  s->arg[1196] = &s->glue.sensors.q_joint_12;
+  s->arg[1197] = &s->glue.sensors.dq_joint_12;
+  s->arg[1198] = &s->buffers.references.dq_r_joint_12;
+  s->arg[1199] = &s->buffers.references.ddq_r_joint_12;
+  s->arg[1200] = &s->buffers.link_12.tau_r;
+  s->arg[1201] = &s->glue.sensors.p_a_cylinder_12;
+  s->arg[1202] = &s->glue.sensors.p_b_cylinder_12;
+  s->arg[1203] = &s->glue.sensors.p_s;
+  s->arg[1204] = &s->glue.sensors.p_t;
+  s->arg[1205] = &s->primed;
+  s->arg[1206] = &s->cylinder_12.f_pr_previous;
+  s->arg[1207] = &s->cylinder_12.df_pr_previous;
+  s->arg[1208] = &p->cylinder_12.mount_a;
+  s->arg[1209] = &p->cylinder_12.mount_b;
+  s->arg[1210] = &p->cylinder_12.mount_phi0;
+  s->arg[1211] = &p->cylinder_12.closed_length;
+  s->arg[1212] = &p->cylinder_12.jacobian_sign;
+  s->arg[1213] = &p->cylinder_12.jacobian_min;
+  s->arg[1214] = &p->cylinder_12.area_a;
+  s->arg[1215] = &p->cylinder_12.area_b;
+  s->arg[1216] = &p->cylinder_12.stroke;
+  s->arg[1217] = &p->cylinder_12.dead_volume_a;
+  s->arg[1218] = &p->cylinder_12.dead_volume_b;
+  s->arg[1219] = p->cylinder_12.valve_coefficients;
+  s->arg[1220] = &p->cylinder_12.force_gain;
+  s->arg[1221] = &p->cylinder_12.velocity_gain;
+  s->arg[1222] = &p->cylinder_12.friction_smoothing;
+  s->arg[1224] = &p->cylinder_12.friction_adapt;
+  s->arg[1225] = p->cylinder_12.friction_rate_dt;
+  s->arg[1226] = p->cylinder_12.friction_lower;
+  s->arg[1227] = p->cylinder_12.friction_upper;
+  s->arg[1229] = &p->cylinder_12.cylinder_adapt;
+  s->arg[1230] = p->cylinder_12.cylinder_rate_dt;
+  s->arg[1231] = p->cylinder_12.cylinder_lower;
+  s->arg[1232] = p->cylinder_12.cylinder_upper;
+  s->arg[1233] = &p->cylinder_12.sample_time;
+  s->arg[1234] = &p->cylinder_12.derivative_filter;
+  s->arg[1235] = &p->cylinder_12.pressure_margin;
+  s->arg[1236] = &p->cylinder_12.stroke_margin;
+  s->res[402] = &s->buffers.cylinder_12.u;
+  s->res[403] = &s->buffers.cylinder_12.f_pr;
+  s->res[404] = &s->buffers.cylinder_12.f_p;
+  s->res[405] = &s->buffers.cylinder_12.x;
+  s->res[406] = &s->buffers.cylinder_12.dx_r;
+  s->res[407] = s->buffers.cylinder_12.flags;
+  s->res[408] = &s->buffers.cylinder_12.f_pr_next;
+  s->res[409] = &s->buffers.cylinder_12.df_pr_next;
+  s->res[410] = s->buffers.cylinder_12.s_friction;
+  s->res[411] = s->buffers.cylinder_12.s_cylinder;
+  /* control kernel of cylinder_13_control, running cylinder_01_control's code (identical C) */
+  s->arg[1237] = &s->glue.sensors.q_joint_13;
+  s->arg[1238] = &s->glue.sensors.dq_joint_13;
+  s->arg[1239] = &s->buffers.references.dq_r_joint_13;
+  s->arg[1240] = &s->buffers.references.ddq_r_joint_13;
+  s->arg[1241] = &s->buffers.link_13.tau_r;
+  s->arg[1242] = &s->glue.sensors.p_a_cylinder_13;
+  s->arg[1243] = &s->glue.sensors.p_b_cylinder_13;
+  s->arg[1244] = &s->glue.sensors.p_s;
+  s->arg[1245] = &s->glue.sensors.p_t;
+  s->arg[1246] = &s->primed;
+  s->arg[1247] = &s->cylinder_13.f_pr_previous;
+  s->arg[1248] = &s->cylinder_13.df_pr_previous;
+  s->arg[1249] = &p->cylinder_13.mount_a;
+  s->arg[1250] = &p->cylinder_13.mount_b;
+  s->arg[1251] = &p->cylinder_13.mount_phi0;
+  s->arg[1252] = &p->cylinder_13.closed_length;
+  s->arg[1253] = &p->cylinder_13.jacobian_sign;
+  s->arg[1254] = &p->cylinder_13.jacobian_min;
+  s->arg[1255] = &p->cylinder_13.area_a;
+  s->arg[1256] = &p->cylinder_13.area_b;
+  s->arg[1257] = &p->cylinder_13.stroke;
+  s->arg[1258] = &p->cylinder_13.dead_volume_a;
+  s->arg[1259] = &p->cylinder_13.dead_volume_b;
+  s->arg[1260] = p->cylinder_13.valve_coefficients;
+  s->arg[1261] = &p->cylinder_13.force_gain;
+  s->arg[1262] = &p->cylinder_13.velocity_gain;
+  s->arg[1263] = &p->cylinder_13.friction_smoothing;
+  s->arg[1265] = &p->cylinder_13.friction_adapt;
+  s->arg[1266] = p->cylinder_13.friction_rate_dt;
+  s->arg[1267] = p->cylinder_13.friction_lower;
+  s->arg[1268] = p->cylinder_13.friction_upper;
+  s->arg[1270] = &p->cylinder_13.cylinder_adapt;
+  s->arg[1271] = p->cylinder_13.cylinder_rate_dt;
+  s->arg[1272] = p->cylinder_13.cylinder_lower;
+  s->arg[1273] = p->cylinder_13.cylinder_upper;
+  s->arg[1274] = &p->cylinder_13.sample_time;
+  s->arg[1275] = &p->cylinder_13.derivative_filter;
+  s->arg[1276] = &p->cylinder_13.pressure_margin;
+  s->arg[1277] = &p->cylinder_13.stroke_margin;
+  s->res[412] = &s->buffers.cylinder_13.u;
+  s->res[413] = &s->buffers.cylinder_13.f_pr;
+  s->res[414] = &s->buffers.cylinder_13.f_p;
+  s->res[415] = &s->buffers.cylinder_13.x;
+  s->res[416] = &s->buffers.cylinder_13.dx_r;
+  s->res[417] = s->buffers.cylinder_13.flags;
+  s->res[418] = &s->buffers.cylinder_13.f_pr_next;
+  s->res[419] = &s->buffers.cylinder_13.df_pr_next;
+  s->res[420] = s->buffers.cylinder_13.s_friction;
+  s->res[421] = s->buffers.cylinder_13.s_cylinder;
+  /* control kernel of cylinder_14_control, running cylinder_01_control's code (identical C) */
+  s->arg[1278] = &s->glue.sensors.q_joint_14;
+  s->arg[1279] = &s->glue.sensors.dq_joint_14;
+  s->arg[1280] = &s->buffers.references.dq_r_joint_14;
+  s->arg[1281] = &s->buffers.references.ddq_r_joint_14;
+  s->arg[1282] = &s->buffers.link_14.tau_r;
+  s->arg[1283] = &s->glue.sensors.p_a_cylinder_14;
+  s->arg[1284] = &s->glue.sensors.p_b_cylinder_14;
+  s->arg[1285] = &s->glue.sensors.p_s;
+  s->arg[1286] = &s->glue.sensors.p_t;
+  s->arg[1287] = &s->primed;
+  s->arg[1288] = &s->cylinder_14.f_pr_previous;
+  s->arg[1289] = &s->cylinder_14.df_pr_previous;
+  s->arg[1290] = &p->cylinder_14.mount_a;
+  s->arg[1291] = &p->cylinder_14.mount_b;
+  s->arg[1292] = &p->cylinder_14.mount_phi0;
+  s->arg[1293] = &p->cylinder_14.closed_length;
+  s->arg[1294] = &p->cylinder_14.jacobian_sign;
+  s->arg[1295] = &p->cylinder_14.jacobian_min;
+  s->arg[1296] = &p->cylinder_14.area_a;
+  s->arg[1297] = &p->cylinder_14.area_b;
+  s->arg[1298] = &p->cylinder_14.stroke;
+  s->arg[1299] = &p->cylinder_14.dead_volume_a;
+  s->arg[1300] = &p->cylinder_14.dead_volume_b;
+  s->arg[1301] = p->cylinder_14.valve_coefficients;
+  s->arg[1302] = &p->cylinder_14.force_gain;
+  s->arg[1303] = &p->cylinder_14.velocity_gain;
+  s->arg[1304] = &p->cylinder_14.friction_smoothing;
+  s->arg[1306] = &p->cylinder_14.friction_adapt;
+  s->arg[1307] = p->cylinder_14.friction_rate_dt;
+  s->arg[1308] = p->cylinder_14.friction_lower;
+  s->arg[1309] = p->cylinder_14.friction_upper;
+  s->arg[1311] = &p->cylinder_14.cylinder_adapt;
+  s->arg[1312] = p->cylinder_14.cylinder_rate_dt;
+  s->arg[1313] = p->cylinder_14.cylinder_lower;
+  s->arg[1314] = p->cylinder_14.cylinder_upper;
+  s->arg[1315] = &p->cylinder_14.sample_time;
+  s->arg[1316] = &p->cylinder_14.derivative_filter;
+  s->arg[1317] = &p->cylinder_14.pressure_margin;
+  s->arg[1318] = &p->cylinder_14.stroke_margin;
+  s->res[422] = &s->buffers.cylinder_14.u;
+  s->res[423] = &s->buffers.cylinder_14.f_pr;
+  s->res[424] = &s->buffers.cylinder_14.f_p;
+  s->res[425] = &s->buffers.cylinder_14.x;
+  s->res[426] = &s->buffers.cylinder_14.dx_r;
+  s->res[427] = s->buffers.cylinder_14.flags;
+  s->res[428] = &s->buffers.cylinder_14.f_pr_next;
+  s->res[429] = &s->buffers.cylinder_14.df_pr_next;
+  s->res[430] = s->buffers.cylinder_14.s_friction;
+  s->res[431] = s->buffers.cylinder_14.s_cylinder;
+  /* control kernel of cylinder_15_control, running cylinder_01_control's code (identical C) */
+  s->arg[1319] = &s->glue.sensors.q_joint_15;
+  s->arg[1320] = &s->glue.sensors.dq_joint_15;
+  s->arg[1321] = &s->buffers.references.dq_r_joint_15;
+  s->arg[1322] = &s->buffers.references.ddq_r_joint_15;
+  s->arg[1323] = &s->buffers.link_15.tau_r;
+  s->arg[1324] = &s->glue.sensors.p_a_cylinder_15;
+  s->arg[1325] = &s->glue.sensors.p_b_cylinder_15;
+  s->arg[1326] = &s->glue.sensors.p_s;
+  s->arg[1327] = &s->glue.sensors.p_t;
+  s->arg[1328] = &s->primed;
+  s->arg[1329] = &s->cylinder_15.f_pr_previous;
+  s->arg[1330] = &s->cylinder_15.df_pr_previous;
+  s->arg[1331] = &p->cylinder_15.mount_a;
+  s->arg[1332] = &p->cylinder_15.mount_b;
+  s->arg[1333] = &p->cylinder_15.mount_phi0;
+  s->arg[1334] = &p->cylinder_15.closed_length;
+  s->arg[1335] = &p->cylinder_15.jacobian_sign;
+  s->arg[1336] = &p->cylinder_15.jacobian_min;
+  s->arg[1337] = &p->cylinder_15.area_a;
+  s->arg[1338] = &p->cylinder_15.area_b;
+  s->arg[1339] = &p->cylinder_15.stroke;
+  s->arg[1340] = &p->cylinder_15.dead_volume_a;
+  s->arg[1341] = &p->cylinder_15.dead_volume_b;
+  s->arg[1342] = p->cylinder_15.valve_coefficients;
+  s->arg[1343] = &p->cylinder_15.force_gain;
+  s->arg[1344] = &p->cylinder_15.velocity_gain;
+  s->arg[1345] = &p->cylinder_15.friction_smoothing;
+  s->arg[1347] = &p->cylinder_15.friction_adapt;
+  s->arg[1348] = p->cylinder_15.friction_rate_dt;
+  s->arg[1349] = p->cylinder_15.friction_lower;
+  s->arg[1350] = p->cylinder_15.friction_upper;
+  s->arg[1352] = &p->cylinder_15.cylinder_adapt;
+  s->arg[1353] = p->cylinder_15.cylinder_rate_dt;
+  s->arg[1354] = p->cylinder_15.cylinder_lower;
+  s->arg[1355] = p->cylinder_15.cylinder_upper;
+  s->arg[1356] = &p->cylinder_15.sample_time;
+  s->arg[1357] = &p->cylinder_15.derivative_filter;
+  s->arg[1358] = &p->cylinder_15.pressure_margin;
+  s->arg[1359] = &p->cylinder_15.stroke_margin;
+  s->res[432] = &s->buffers.cylinder_15.u;
+  s->res[433] = &s->buffers.cylinder_15.f_pr;
+  s->res[434] = &s->buffers.cylinder_15.f_p;
+  s->res[435] = &s->buffers.cylinder_15.x;
+  s->res[436] = &s->buffers.cylinder_15.dx_r;
+  s->res[437] = s->buffers.cylinder_15.flags;
+  s->res[438] = &s->buffers.cylinder_15.f_pr_next;
+  s->res[439] = &s->buffers.cylinder_15.df_pr_next;
+  s->res[440] = s->buffers.cylinder_15.s_friction;
+  s->res[441] = s->buffers.cylinder_15.s_cylinder;
+  /* control kernel of cylinder_16_control, running cylinder_01_control's code (identical C) */
+  s->arg[1360] = &s->glue.sensors.q_joint_16;
+  s->arg[1361] = &s->glue.sensors.dq_joint_16;
+  s->arg[1362] = &s->buffers.references.dq_r_joint_16;
+  s->arg[1363] = &s->buffers.references.ddq_r_joint_16;
+  s->arg[1364] = &s->buffers.link_16.tau_r;
+  s->arg[1365] = &s->glue.sensors.p_a_cylinder_16;
+  s->arg[1366] = &s->glue.sensors.p_b_cylinder_16;
+  s->arg[1367] = &s->glue.sensors.p_s;
+  s->arg[1368] = &s->glue.sensors.p_t;
+  s->arg[1369] = &s->primed;
+  s->arg[1370] = &s->cylinder_16.f_pr_previous;
+  s->arg[1371] = &s->cylinder_16.df_pr_previous;
+  s->arg[1372] = &p->cylinder_16.mount_a;
+  s->arg[1373] = &p->cylinder_16.mount_b;
+  s->arg[1374] = &p->cylinder_16.mount_phi0;
+  s->arg[1375] = &p->cylinder_16.closed_length;
+  s->arg[1376] = &p->cylinder_16.jacobian_sign;
+  s->arg[1377] = &p->cylinder_16.jacobian_min;
+  s->arg[1378] = &p->cylinder_16.area_a;
+  s->arg[1379] = &p->cylinder_16.area_b;
+  s->arg[1380] = &p->cylinder_16.stroke;
+  s->arg[1381] = &p->cylinder_16.dead_volume_a;
+  s->arg[1382] = &p->cylinder_16.dead_volume_b;
+  s->arg[1383] = p->cylinder_16.valve_coefficients;
+  s->arg[1384] = &p->cylinder_16.force_gain;
+  s->arg[1385] = &p->cylinder_16.velocity_gain;
+  s->arg[1386] = &p->cylinder_16.friction_smoothing;
+  s->arg[1388] = &p->cylinder_16.friction_adapt;
+  s->arg[1389] = p->cylinder_16.friction_rate_dt;
+  s->arg[1390] = p->cylinder_16.friction_lower;
+  s->arg[1391] = p->cylinder_16.friction_upper;
+  s->arg[1393] = &p->cylinder_16.cylinder_adapt;
+  s->arg[1394] = p->cylinder_16.cylinder_rate_dt;
+  s->arg[1395] = p->cylinder_16.cylinder_lower;
+  s->arg[1396] = p->cylinder_16.cylinder_upper;
+  s->arg[1397] = &p->cylinder_16.sample_time;
+  s->arg[1398] = &p->cylinder_16.derivative_filter;
+  s->arg[1399] = &p->cylinder_16.pressure_margin;
+  s->arg[1400] = &p->cylinder_16.stroke_margin;
+  s->res[442] = &s->buffers.cylinder_16.u;
+  s->res[443] = &s->buffers.cylinder_16.f_pr;
+  s->res[444] = &s->buffers.cylinder_16.f_p;
+  s->res[445] = &s->buffers.cylinder_16.x;
+  s->res[446] = &s->buffers.cylinder_16.dx_r;
+  s->res[447] = s->buffers.cylinder_16.flags;
+  s->res[448] = &s->buffers.cylinder_16.f_pr_next;
+  s->res[449] = &s->buffers.cylinder_16.df_pr_next;
+  s->res[450] = s->buffers.cylinder_16.s_friction;
+  s->res[451] = s->buffers.cylinder_16.s_cylinder;
+  /* control kernel of cylinder_17_control, running cylinder_01_control's code (identical C) */
+  s->arg[1401] = &s->glue.sensors.q_joint_17;
+  s->arg[1402] = &s->glue.sensors.dq_joint_17;
+  s->arg[1403] = &s->buffers.references.dq_r_joint_17;
+  s->arg[1404] = &s->buffers.references.ddq_r_joint_17;
+  s->arg[1405] = &s->buffers.link_17.tau_r;
+  s->arg[1406] = &s->glue.sensors.p_a_cylinder_17;
+  s->arg[1407] = &s->glue.sensors.p_b_cylinder_17;
+  s->arg[1408] = &s->glue.sensors.p_s;
+  s->arg[1409] = &s->glue.sensors.p_t;
+  s->arg[1410] = &s->primed;
+  s->arg[1411] = &s->cylinder_17.f_pr_previous;
+  s->arg[1412] = &s->cylinder_17.df_pr_previous;
+  s->arg[1413] = &p->cylinder_17.mount_a;
+  s->arg[1414] = &p->cylinder_17.mount_b;
+  s->arg[1415] = &p->cylinder_17.mount_phi0;
+  s->arg[1416] = &p->cylinder_17.closed_length;
+  s->arg[1417] = &p->cylinder_17.jacobian_sign;
+  s->arg[1418] = &p->cylinder_17.jacobian_min;
+  s->arg[1419] = &p->cylinder_17.area_a;
+  s->arg[1420] = &p->cylinder_17.area_b;
+  s->arg[1421] = &p->cylinder_17.stroke;
+  s->arg[1422] = &p->cylinder_17.dead_volume_a;
+  s->arg[1423] = &p->cylinder_17.dead_volume_b;
+  s->arg[1424] = p->cylinder_17.valve_coefficients;
+  s->arg[1425] = &p->cylinder_17.force_gain;
+  s->arg[1426] = &p->cylinder_17.velocity_gain;
+  s->arg[1427] = &p->cylinder_17.friction_smoothing;
+  s->arg[1429] = &p->cylinder_17.friction_adapt;
+  s->arg[1430] = p->cylinder_17.friction_rate_dt;
+  s->arg[1431] = p->cylinder_17.friction_lower;
+  s->arg[1432] = p->cylinder_17.friction_upper;
+  s->arg[1434] = &p->cylinder_17.cylinder_adapt;
+  s->arg[1435] = p->cylinder_17.cylinder_rate_dt;
+  s->arg[1436] = p->cylinder_17.cylinder_lower;
+  s->arg[1437] = p->cylinder_17.cylinder_upper;
+  s->arg[1438] = &p->cylinder_17.sample_time;
+  s->arg[1439] = &p->cylinder_17.derivative_filter;
+  s->arg[1440] = &p->cylinder_17.pressure_margin;
+  s->arg[1441] = &p->cylinder_17.stroke_margin;
+  s->res[452] = &s->buffers.cylinder_17.u;
+  s->res[453] = &s->buffers.cylinder_17.f_pr;
+  s->res[454] = &s->buffers.cylinder_17.f_p;
+  s->res[455] = &s->buffers.cylinder_17.x;
+  s->res[456] = &s->buffers.cylinder_17.dx_r;
+  s->res[457] = s->buffers.cylinder_17.flags;
+  s->res[458] = &s->buffers.cylinder_17.f_pr_next;
+  s->res[459] = &s->buffers.cylinder_17.df_pr_next;
+  s->res[460] = s->buffers.cylinder_17.s_friction;
+  s->res[461] = s->buffers.cylinder_17.s_cylinder;
+  /* control kernel of cylinder_18_control, running cylinder_01_control's code (identical C) */
+  s->arg[1442] = &s->glue.sensors.q_joint_18;
+  s->arg[1443] = &s->glue.sensors.dq_joint_18;
+  s->arg[1444] = &s->buffers.references.dq_r_joint_18;
+  s->arg[1445] = &s->buffers.references.ddq_r_joint_18;
+  s->arg[1446] = &s->buffers.link_18.tau_r;
+  s->arg[1447] = &s->glue.sensors.p_a_cylinder_18;
+  s->arg[1448] = &s->glue.sensors.p_b_cylinder_18;
+  s->arg[1449] = &s->glue.sensors.p_s;
+  s->arg[1450] = &s->glue.sensors.p_t;
+  s->arg[1451] = &s->primed;
+  s->arg[1452] = &s->cylinder_18.f_pr_previous;
+  s->arg[1453] = &s->cylinder_18.df_pr_previous;
+  s->arg[1454] = &p->cylinder_18.mount_a;
+  s->arg[1455] = &p->cylinder_18.mount_b;
+  s->arg[1456] = &p->cylinder_18.mount_phi0;
+  s->arg[1457] = &p->cylinder_18.closed_length;
+  s->arg[1458] = &p->cylinder_18.jacobian_sign;
+  s->arg[1459] = &p->cylinder_18.jacobian_min;
+  s->arg[1460] = &p->cylinder_18.area_a;
+  s->arg[1461] = &p->cylinder_18.area_b;
+  s->arg[1462] = &p->cylinder_18.stroke;
+  s->arg[1463] = &p->cylinder_18.dead_volume_a;
+  s->arg[1464] = &p->cylinder_18.dead_volume_b;
+  s->arg[1465] = p->cylinder_18.valve_coefficients;
+  s->arg[1466] = &p->cylinder_18.force_gain;
+  s->arg[1467] = &p->cylinder_18.velocity_gain;
+  s->arg[1468] = &p->cylinder_18.friction_smoothing;
+  s->arg[1470] = &p->cylinder_18.friction_adapt;
+  s->arg[1471] = p->cylinder_18.friction_rate_dt;
+  s->arg[1472] = p->cylinder_18.friction_lower;
+  s->arg[1473] = p->cylinder_18.friction_upper;
+  s->arg[1475] = &p->cylinder_18.cylinder_adapt;
+  s->arg[1476] = p->cylinder_18.cylinder_rate_dt;
+  s->arg[1477] = p->cylinder_18.cylinder_lower;
+  s->arg[1478] = p->cylinder_18.cylinder_upper;
+  s->arg[1479] = &p->cylinder_18.sample_time;
+  s->arg[1480] = &p->cylinder_18.derivative_filter;
+  s->arg[1481] = &p->cylinder_18.pressure_margin;
+  s->arg[1482] = &p->cylinder_18.stroke_margin;
+  s->res[462] = &s->buffers.cylinder_18.u;
+  s->res[463] = &s->buffers.cylinder_18.f_pr;
+  s->res[464] = &s->buffers.cylinder_18.f_p;
+  s->res[465] = &s->buffers.cylinder_18.x;
+  s->res[466] = &s->buffers.cylinder_18.dx_r;
+  s->res[467] = s->buffers.cylinder_18.flags;
+  s->res[468] = &s->buffers.cylinder_18.f_pr_next;
+  s->res[469] = &s->buffers.cylinder_18.df_pr_next;
+  s->res[470] = s->buffers.cylinder_18.s_friction;
+  s->res[471] = s->buffers.cylinder_18.s_cylinder;
+  /* control kernel of cylinder_19_control, running cylinder_01_control's code (identical C) */
+  s->arg[1483] = &s->glue.sensors.q_joint_19;
+  s->arg[1484] = &s->glue.sensors.dq_joint_19;
+  s->arg[1485] = &s->buffers.references.dq_r_joint_19;
+  s->arg[1486] = &s->buffers.references.ddq_r_joint_19;
+  s->arg[1487] = &s->buffers.link_19.tau_r;
+  s->arg[1488] = &s->glue.sensors.p_a_cylinder_19;
+  s->arg[1489] = &s->glue.sensors.p_b_cylinder_19;
+  s->arg[1490] = &s->glue.sensors.p_s;
+  s->arg[1491] = &s->glue.sensors.p_t;
+  s->arg[1492] = &s->primed;
+  s->arg[1493] = &s->cylinder_19.f_pr_previous;
+  s->arg[1494] = &s->cylinder_19.df_pr_previous;
+  s->arg[1495] = &p->cylinder_19.mount_a;
+  s->arg[1496] = &p->cylinder_19.mount_b;
+  s->arg[1497] = &p->cylinder_19.mount_phi0;
+  s->arg[1498] = &p->cylinder_19.closed_length;
+  s->arg[1499] = &p->cylinder_19.jacobian_sign;
+  s->arg[1500] = &p->cylinder_19.jacobian_min;
+  s->arg[1501] = &p->cylinder_19.area_a;
+  s->arg[1502] = &p->cylinder_19.area_b;
+  s->arg[1503] = &p->cylinder_19.stroke;
+  s->arg[1504] = &p->cylinder_19.dead_volume_a;
+  s->arg[1505] = &p->cylinder_19.dead_volume_b;
+  s->arg[1506] = p->cylinder_19.valve_coefficients;
+  s->arg[1507] = &p->cylinder_19.force_gain;
+  s->arg[1508] = &p->cylinder_19.velocity_gain;
+  s->arg[1509] = &p->cylinder_19.friction_smoothing;
+  s->arg[1511] = &p->cylinder_19.friction_adapt;
+  s->arg[1512] = p->cylinder_19.friction_rate_dt;
+  s->arg[1513] = p->cylinder_19.friction_lower;
+  s->arg[1514] = p->cylinder_19.friction_upper;
+  s->arg[1516] = &p->cylinder_19.cylinder_adapt;
+  s->arg[1517] = p->cylinder_19.cylinder_rate_dt;
+  s->arg[1518] = p->cylinder_19.cylinder_lower;
+  s->arg[1519] = p->cylinder_19.cylinder_upper;
+  s->arg[1520] = &p->cylinder_19.sample_time;
+  s->arg[1521] = &p->cylinder_19.derivative_filter;
+  s->arg[1522] = &p->cylinder_19.pressure_margin;
+  s->arg[1523] = &p->cylinder_19.stroke_margin;
+  s->res[472] = &s->buffers.cylinder_19.u;
+  s->res[473] = &s->buffers.cylinder_19.f_pr;
+  s->res[474] = &s->buffers.cylinder_19.f_p;
+  s->res[475] = &s->buffers.cylinder_19.x;
+  s->res[476] = &s->buffers.cylinder_19.dx_r;
+  s->res[477] = s->buffers.cylinder_19.flags;
+  s->res[478] = &s->buffers.cylinder_19.f_pr_next;
+  s->res[479] = &s->buffers.cylinder_19.df_pr_next;
+  s->res[480] = s->buffers.cylinder_19.s_friction;
+  s->res[481] = s->buffers.cylinder_19.s_cylinder;
+  /* control kernel of cylinder_20_control, running cylinder_01_control's code (identical C) */
+  s->arg[1524] = &s->glue.sensors.q_joint_20;
+  s->arg[1525] = &s->glue.sensors.dq_joint_20;
+  s->arg[1526] = &s->buffers.references.dq_r_joint_20;
+  s->arg[1527] = &s->buffers.references.ddq_r_joint_20;
+  s->arg[1528] = &s->buffers.link_20.tau_r;
+  s->arg[1529] = &s->glue.sensors.p_a_cylinder_20;
+  s->arg[1530] = &s->glue.sensors.p_b_cylinder_20;
+  s->arg[1531] = &s->glue.sensors.p_s;
+  s->arg[1532] = &s->glue.sensors.p_t;
+  s->arg[1533] = &s->primed;
+  s->arg[1534] = &s->cylinder_20.f_pr_previous;
+  s->arg[1535] = &s->cylinder_20.df_pr_previous;
+  s->arg[1536] = &p->cylinder_20.mount_a;
+  s->arg[1537] = &p->cylinder_20.mount_b;
+  s->arg[1538] = &p->cylinder_20.mount_phi0;
+  s->arg[1539] = &p->cylinder_20.closed_length;
+  s->arg[1540] = &p->cylinder_20.jacobian_sign;
+  s->arg[1541] = &p->cylinder_20.jacobian_min;
+  s->arg[1542] = &p->cylinder_20.area_a;
+  s->arg[1543] = &p->cylinder_20.area_b;
+  s->arg[1544] = &p->cylinder_20.stroke;
+  s->arg[1545] = &p->cylinder_20.dead_volume_a;
+  s->arg[1546] = &p->cylinder_20.dead_volume_b;
+  s->arg[1547] = p->cylinder_20.valve_coefficients;
+  s->arg[1548] = &p->cylinder_20.force_gain;
+  s->arg[1549] = &p->cylinder_20.velocity_gain;
+  s->arg[1550] = &p->cylinder_20.friction_smoothing;
+  s->arg[1552] = &p->cylinder_20.friction_adapt;
+  s->arg[1553] = p->cylinder_20.friction_rate_dt;
+  s->arg[1554] = p->cylinder_20.friction_lower;
+  s->arg[1555] = p->cylinder_20.friction_upper;
+  s->arg[1557] = &p->cylinder_20.cylinder_adapt;
+  s->arg[1558] = p->cylinder_20.cylinder_rate_dt;
+  s->arg[1559] = p->cylinder_20.cylinder_lower;
+  s->arg[1560] = p->cylinder_20.cylinder_upper;
+  s->arg[1561] = &p->cylinder_20.sample_time;
+  s->arg[1562] = &p->cylinder_20.derivative_filter;
+  s->arg[1563] = &p->cylinder_20.pressure_margin;
+  s->arg[1564] = &p->cylinder_20.stroke_margin;
+  s->res[482] = &s->buffers.cylinder_20.u;
+  s->res[483] = &s->buffers.cylinder_20.f_pr;
+  s->res[484] = &s->buffers.cylinder_20.f_p;
+  s->res[485] = &s->buffers.cylinder_20.x;
+  s->res[486] = &s->buffers.cylinder_20.dx_r;
+  s->res[487] = s->buffers.cylinder_20.flags;
+  s->res[488] = &s->buffers.cylinder_20.f_pr_next;
+  s->res[489] = &s->buffers.cylinder_20.df_pr_next;
+  s->res[490] = s->buffers.cylinder_20.s_friction;
+  s->res[491] = s->buffers.cylinder_20.s_cylinder;
+  /* control kernel of cylinder_21_control, running cylinder_01_control's code (identical C) */
+  s->arg[1565] = &s->glue.sensors.q_joint_21;
+  s->arg[1566] = &s->glue.sensors.dq_joint_21;
+  s->arg[1567] = &s->buffers.references.dq_r_joint_21;
+  s->arg[1568] = &s->buffers.references.ddq_r_joint_21;
+  s->arg[1569] = &s->buffers.link_21.tau_r;
+  s->arg[1570] = &s->glue.sensors.p_a_cylinder_21;
+  s->arg[1571] = &s->glue.sensors.p_b_cylinder_21;
+  s->arg[1572] = &s->glue.sensors.p_s;
+  s->arg[1573] = &s->glue.sensors.p_t;
+  s->arg[1574] = &s->primed;
+  s->arg[1575] = &s->cylinder_21.f_pr_previous;
+  s->arg[1576] = &s->cylinder_21.df_pr_previous;
+  s->arg[1577] = &p->cylinder_21.mount_a;
+  s->arg[1578] = &p->cylinder_21.mount_b;
+  s->arg[1579] = &p->cylinder_21.mount_phi0;
+  s->arg[1580] = &p->cylinder_21.closed_length;
+  s->arg[1581] = &p->cylinder_21.jacobian_sign;
+  s->arg[1582] = &p->cylinder_21.jacobian_min;
+  s->arg[1583] = &p->cylinder_21.area_a;
+  s->arg[1584] = &p->cylinder_21.area_b;
+  s->arg[1585] = &p->cylinder_21.stroke;
+  s->arg[1586] = &p->cylinder_21.dead_volume_a;
+  s->arg[1587] = &p->cylinder_21.dead_volume_b;
+  s->arg[1588] = p->cylinder_21.valve_coefficients;
+  s->arg[1589] = &p->cylinder_21.force_gain;
+  s->arg[1590] = &p->cylinder_21.velocity_gain;
+  s->arg[1591] = &p->cylinder_21.friction_smoothing;
+  s->arg[1593] = &p->cylinder_21.friction_adapt;
+  s->arg[1594] = p->cylinder_21.friction_rate_dt;
+  s->arg[1595] = p->cylinder_21.friction_lower;
+  s->arg[1596] = p->cylinder_21.friction_upper;
+  s->arg[1598] = &p->cylinder_21.cylinder_adapt;
+  s->arg[1599] = p->cylinder_21.cylinder_rate_dt;
+  s->arg[1600] = p->cylinder_21.cylinder_lower;
+  s->arg[1601] = p->cylinder_21.cylinder_upper;
+  s->arg[1602] = &p->cylinder_21.sample_time;
+  s->arg[1603] = &p->cylinder_21.derivative_filter;
+  s->arg[1604] = &p->cylinder_21.pressure_margin;
+  s->arg[1605] = &p->cylinder_21.stroke_margin;
+  s->res[492] = &s->buffers.cylinder_21.u;
+  s->res[493] = &s->buffers.cylinder_21.f_pr;
+  s->res[494] = &s->buffers.cylinder_21.f_p;
+  s->res[495] = &s->buffers.cylinder_21.x;
+  s->res[496] = &s->buffers.cylinder_21.dx_r;
+  s->res[497] = s->buffers.cylinder_21.flags;
+  s->res[498] = &s->buffers.cylinder_21.f_pr_next;
+  s->res[499] = &s->buffers.cylinder_21.df_pr_next;
+  s->res[500] = s->buffers.cylinder_21.s_friction;
+  s->res[501] = s->buffers.cylinder_21.s_cylinder;
+  /* control kernel of cylinder_22_control, running cylinder_01_control's code (identical C) */
+  s->arg[1606] = &s->glue.sensors.q_joint_22;
+  s->arg[1607] = &s->glue.sensors.dq_joint_22;
+  s->arg[1608] = &s->buffers.references.dq_r_joint_22;
+  s->arg[1609] = &s->buffers.references.ddq_r_joint_22;
+  s->arg[1610] = &s->buffers.link_22.tau_r;
+  s->arg[1611] = &s->glue.sensors.p_a_cylinder_22;
+  s->arg[1612] = &s->glue.sensors.p_b_cylinder_22;
+  s->arg[1613] = &s->glue.sensors.p_s;
+  s->arg[1614] = &s->glue.sensors.p_t;
+  s->arg[1615] = &s->primed;
+  s->arg[1616] = &s->cylinder_22.f_pr_previous;
+  s->arg[1617] = &s->cylinder_22.df_pr_previous;
+  s->arg[1618] = &p->cylinder_22.mount_a;
+  s->arg[1619] = &p->cylinder_22.mount_b;
+  s->arg[1620] = &p->cylinder_22.mount_phi0;
+  s->arg[1621] = &p->cylinder_22.closed_length;
+  s->arg[1622] = &p->cylinder_22.jacobian_sign;
+  s->arg[1623] = &p->cylinder_22.jacobian_min;
+  s->arg[1624] = &p->cylinder_22.area_a;
+  s->arg[1625] = &p->cylinder_22.area_b;
+  s->arg[1626] = &p->cylinder_22.stroke;
+  s->arg[1627] = &p->cylinder_22.dead_volume_a;
+  s->arg[1628] = &p->cylinder_22.dead_volume_b;
+  s->arg[1629] = p->cylinder_22.valve_coefficients;
+  s->arg[1630] = &p->cylinder_22.force_gain;
+  s->arg[1631] = &p->cylinder_22.velocity_gain;
+  s->arg[1632] = &p->cylinder_22.friction_smoothing;
+  s->arg[1634] = &p->cylinder_22.friction_adapt;
+  s->arg[1635] = p->cylinder_22.friction_rate_dt;
+  s->arg[1636] = p->cylinder_22.friction_lower;
+  s->arg[1637] = p->cylinder_22.friction_upper;
+  s->arg[1639] = &p->cylinder_22.cylinder_adapt;
+  s->arg[1640] = p->cylinder_22.cylinder_rate_dt;
+  s->arg[1641] = p->cylinder_22.cylinder_lower;
+  s->arg[1642] = p->cylinder_22.cylinder_upper;
+  s->arg[1643] = &p->cylinder_22.sample_time;
+  s->arg[1644] = &p->cylinder_22.derivative_filter;
+  s->arg[1645] = &p->cylinder_22.pressure_margin;
+  s->arg[1646] = &p->cylinder_22.stroke_margin;
+  s->res[502] = &s->buffers.cylinder_22.u;
+  s->res[503] = &s->buffers.cylinder_22.f_pr;
+  s->res[504] = &s->buffers.cylinder_22.f_p;
+  s->res[505] = &s->buffers.cylinder_22.x;
+  s->res[506] = &s->buffers.cylinder_22.dx_r;
+  s->res[507] = s->buffers.cylinder_22.flags;
+  s->res[508] = &s->buffers.cylinder_22.f_pr_next;
+  s->res[509] = &s->buffers.cylinder_22.df_pr_next;
+  s->res[510] = s->buffers.cylinder_22.s_friction;
+  s->res[511] = s->buffers.cylinder_22.s_cylinder;
+  /* control kernel of cylinder_23_control, running cylinder_01_control's code (identical C) */
+  s->arg[1647] = &s->glue.sensors.q_joint_23;
+  s->arg[1648] = &s->glue.sensors.dq_joint_23;
+  s->arg[1649] = &s->buffers.references.dq_r_joint_23;
+  s->arg[1650] = &s->buffers.references.ddq_r_joint_23;
+  s->arg[1651] = &s->buffers.link_23.tau_r;
+  s->arg[1652] = &s->glue.sensors.p_a_cylinder_23;
+  s->arg[1653] = &s->glue.sensors.p_b_cylinder_23;
+  s->arg[1654] = &s->glue.sensors.p_s;
+  s->arg[1655] = &s->glue.sensors.p_t;
+  s->arg[1656] = &s->primed;
+  s->arg[1657] = &s->cylinder_23.f_pr_previous;
+  s->arg[1658] = &s->cylinder_23.df_pr_previous;
+  s->arg[1659] = &p->cylinder_23.mount_a;
+  s->arg[1660] = &p->cylinder_23.mount_b;
+  s->arg[1661] = &p->cylinder_23.mount_phi0;
+  s->arg[1662] = &p->cylinder_23.closed_length;
+  s->arg[1663] = &p->cylinder_23.jacobian_sign;
+  s->arg[1664] = &p->cylinder_23.jacobian_min;
+  s->arg[1665] = &p->cylinder_23.area_a;
+  s->arg[1666] = &p->cylinder_23.area_b;
+  s->arg[1667] = &p->cylinder_23.stroke;
+  s->arg[1668] = &p->cylinder_23.dead_volume_a;
+  s->arg[1669] = &p->cylinder_23.dead_volume_b;
+  s->arg[1670] = p->cylinder_23.valve_coefficients;
+  s->arg[1671] = &p->cylinder_23.force_gain;
+  s->arg[1672] = &p->cylinder_23.velocity_gain;
+  s->arg[1673] = &p->cylinder_23.friction_smoothing;
+  s->arg[1675] = &p->cylinder_23.friction_adapt;
+  s->arg[1676] = p->cylinder_23.friction_rate_dt;
+  s->arg[1677] = p->cylinder_23.friction_lower;
+  s->arg[1678] = p->cylinder_23.friction_upper;
+  s->arg[1680] = &p->cylinder_23.cylinder_adapt;
+  s->arg[1681] = p->cylinder_23.cylinder_rate_dt;
+  s->arg[1682] = p->cylinder_23.cylinder_lower;
+  s->arg[1683] = p->cylinder_23.cylinder_upper;
+  s->arg[1684] = &p->cylinder_23.sample_time;
+  s->arg[1685] = &p->cylinder_23.derivative_filter;
+  s->arg[1686] = &p->cylinder_23.pressure_margin;
+  s->arg[1687] = &p->cylinder_23.stroke_margin;
+  s->res[512] = &s->buffers.cylinder_23.u;
+  s->res[513] = &s->buffers.cylinder_23.f_pr;
+  s->res[514] = &s->buffers.cylinder_23.f_p;
+  s->res[515] = &s->buffers.cylinder_23.x;
+  s->res[516] = &s->buffers.cylinder_23.dx_r;
+  s->res[517] = s->buffers.cylinder_23.flags;
+  s->res[518] = &s->buffers.cylinder_23.f_pr_next;
+  s->res[519] = &s->buffers.cylinder_23.df_pr_next;
+  s->res[520] = s->buffers.cylinder_23.s_friction;
+  s->res[521] = s->buffers.cylinder_23.s_cylinder;
+  /* control kernel of cylinder_24_control, running cylinder_01_control's code (identical C) */
+  s->arg[1688] = &s->glue.sensors.q_joint_24;
+  s->arg[1689] = &s->glue.sensors.dq_joint_24;
+  s->arg[1690] = &s->buffers.references.dq_r_joint_24;
+  s->arg[1691] = &s->buffers.references.ddq_r_joint_24;
+  s->arg[1692] = &s->buffers.link_24.tau_r;
+  s->arg[1693] = &s->glue.sensors.p_a_cylinder_24;
+  s->arg[1694] = &s->glue.sensors.p_b_cylinder_24;
+  s->arg[1695] = &s->glue.sensors.p_s;
+  s->arg[1696] = &s->glue.sensors.p_t;
+  s->arg[1697] = &s->primed;
+  s->arg[1698] = &s->cylinder_24.f_pr_previous;
+  s->arg[1699] = &s->cylinder_24.df_pr_previous;
+  s->arg[1700] = &p->cylinder_24.mount_a;
+  s->arg[1701] = &p->cylinder_24.mount_b;
+  s->arg[1702] = &p->cylinder_24.mount_phi0;
+  s->arg[1703] = &p->cylinder_24.closed_length;
+  s->arg[1704] = &p->cylinder_24.jacobian_sign;
+  s->arg[1705] = &p->cylinder_24.jacobian_min;
+  s->arg[1706] = &p->cylinder_24.area_a;
+  s->arg[1707] = &p->cylinder_24.area_b;
+  s->arg[1708] = &p->cylinder_24.stroke;
+  s->arg[1709] = &p->cylinder_24.dead_volume_a;
+  s->arg[1710] = &p->cylinder_24.dead_volume_b;
+  s->arg[1711] = p->cylinder_24.valve_coefficients;
+  s->arg[1712] = &p->cylinder_24.force_gain;
+  s->arg[1713] = &p->cylinder_24.velocity_gain;
+  s->arg[1714] = &p->cylinder_24.friction_smoothing;
+  s->arg[1716] = &p->cylinder_24.friction_adapt;
+  s->arg[1717] = p->cylinder_24.friction_rate_dt;
+  s->arg[1718] = p->cylinder_24.friction_lower;
+  s->arg[1719] = p->cylinder_24.friction_upper;
+  s->arg[1721] = &p->cylinder_24.cylinder_adapt;
+  s->arg[1722] = p->cylinder_24.cylinder_rate_dt;
+  s->arg[1723] = p->cylinder_24.cylinder_lower;
+  s->arg[1724] = p->cylinder_24.cylinder_upper;
+  s->arg[1725] = &p->cylinder_24.sample_time;
+  s->arg[1726] = &p->cylinder_24.derivative_filter;
+  s->arg[1727] = &p->cylinder_24.pressure_margin;
+  s->arg[1728] = &p->cylinder_24.stroke_margin;
+  s->res[522] = &s->buffers.cylinder_24.u;
+  s->res[523] = &s->buffers.cylinder_24.f_pr;
+  s->res[524] = &s->buffers.cylinder_24.f_p;
+  s->res[525] = &s->buffers.cylinder_24.x;
+  s->res[526] = &s->buffers.cylinder_24.dx_r;
+  s->res[527] = s->buffers.cylinder_24.flags;
+  s->res[528] = &s->buffers.cylinder_24.f_pr_next;
+  s->res[529] = &s->buffers.cylinder_24.df_pr_next;
+  s->res[530] = s->buffers.cylinder_24.s_friction;
+  s->res[531] = s->buffers.cylinder_24.s_cylinder;
+  /* adapt_friction kernel of cylinder_01_adapt_friction */
+  s->arg[1730] = s->buffers.cylinder_01.s_friction;
+  s->arg[1731] = p->cylinder_01.friction_rate_dt;
+  s->arg[1732] = p->cylinder_01.friction_lower;
+  s->arg[1733] = p->cylinder_01.friction_upper;
+  s->res[532] = s->buffers.cylinder_01.friction_next;
+  /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
+  s->arg[1735] = s->buffers.cylinder_01.s_cylinder;
+  s->arg[1736] = p->cylinder_01.cylinder_rate_dt;
+  s->arg[1737] = p->cylinder_01.cylinder_lower;
+  s->arg[1738] = p->cylinder_01.cylinder_upper;
+  s->res[533] = s->buffers.cylinder_01.cylinder_next;
+  /* adapt_friction kernel of cylinder_02_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1740] = s->buffers.cylinder_02.s_friction;
+  s->arg[1741] = p->cylinder_02.friction_rate_dt;
+  s->arg[1742] = p->cylinder_02.friction_lower;
+  s->arg[1743] = p->cylinder_02.friction_upper;
+  s->res[534] = s->buffers.cylinder_02.friction_next;
+  /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[1745] = s->buffers.cylinder_02.s_cylinder;
+  s->arg[1746] = p->cylinder_02.cylinder_rate_dt;
+  s->arg[1747] = p->cylinder_02.cylinder_lower;
+  s->arg[1748] = p->cylinder_02.cylinder_upper;
+  s->res[535] = s->buffers.cylinder_02.cylinder_next;
+  /* adapt_friction kernel of cylinder_03_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1750] = s->buffers.cylinder_03.s_friction;
+  s->arg[1751] = p->cylinder_03.friction_rate_dt;
+  s->arg[1752] = p->cylinder_03.friction_lower;
+  s->arg[1753] = p->cylinder_03.friction_upper;
+  s->res[536] = s->buffers.cylinder_03.friction_next;
+  /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[1755] = s->buffers.cylinder_03.s_cylinder;
+  s->arg[1756] = p->cylinder_03.cylinder_rate_dt;
+  s->arg[1757] = p->cylinder_03.cylinder_lower;
+  s->arg[1758] = p->cylinder_03.cylinder_upper;
+  s->res[537] = s->buffers.cylinder_03.cylinder_next;
+  /* adapt_friction kernel of cylinder_04_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1760] = s->buffers.cylinder_04.s_friction;
+  s->arg[1761] = p->cylinder_04.friction_rate_dt;
+  s->arg[1762] = p->cylinder_04.friction_lower;
+  s->arg[1763] = p->cylinder_04.friction_upper;
+  s->res[538] = s->buffers.cylinder_04.friction_next;
+  /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[1765] = s->buffers.cylinder_04.s_cylinder;
+  s->arg[1766] = p->cylinder_04.cylinder_rate_dt;
+  s->arg[1767] = p->cylinder_04.cylinder_lower;
+  s->arg[1768] = p->cylinder_04.cylinder_upper;
+  s->res[539] = s->buffers.cylinder_04.cylinder_next;
+  /* adapt_friction kernel of cylinder_05_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1770] = s->buffers.cylinder_05.s_friction;
+  s->arg[1771] = p->cylinder_05.friction_rate_dt;
+  s->arg[1772] = p->cylinder_05.friction_lower;
+  s->arg[1773] = p->cylinder_05.friction_upper;
+  s->res[540] = s->buffers.cylinder_05.friction_next;
+  /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[1775] = s->buffers.cylinder_05.s_cylinder;
+  s->arg[1776] = p->cylinder_05.cylinder_rate_dt;
+  s->arg[1777] = p->cylinder_05.cylinder_lower;
+  s->arg[1778] = p->cylinder_05.cylinder_upper;
+  s->res[541] = s->buffers.cylinder_05.cylinder_next;
+  /* adapt_friction kernel of cylinder_06_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1780] = s->buffers.cylinder_06.s_friction;
+  s->arg[1781] = p->cylinder_06.friction_rate_dt;
+  s->arg[1782] = p->cylinder_06.friction_lower;
+  s->arg[1783] = p->cylinder_06.friction_upper;
+  s->res[542] = s->buffers.cylinder_06.friction_next;
+  /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[1785] = s->buffers.cylinder_06.s_cylinder;
+  s->arg[1786] = p->cylinder_06.cylinder_rate_dt;
+  s->arg[1787] = p->cylinder_06.cylinder_lower;
+  s->arg[1788] = p->cylinder_06.cylinder_upper;
+  s->res[543] = s->buffers.cylinder_06.cylinder_next;
+  /* adapt_friction kernel of cylinder_07_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1790] = s->buffers.cylinder_07.s_friction;
+  s->arg[1791] = p->cylinder_07.friction_rate_dt;
+  s->arg[1792] = p->cylinder_07.friction_lower;
+  s->arg[1793] = p->cylinder_07.friction_upper;
+  s->res[544] = s->buffers.cylinder_07.friction_next;
+  /* adapt_cylinder kernel of cylinder_07_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[1795] = s->buffers.cylinder_07.s_cylinder;
+  s->arg[1796] = p->cylinder_07.cylinder_rate_dt;
+  s->arg[1797] = p->cylinder_07.cylinder_lower;
+  s->arg[1798] = p->cylinder_07.cylinder_upper;
+  s->res[545] = s->buffers.cylinder_07.cylinder_next;
+  /* adapt_friction kernel of cylinder_08_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1800] = s->buffers.cylinder_08.s_friction;
+  s->arg[1801] = p->cylinder_08.friction_rate_dt;
+  s->arg[1802] = p->cylinder_08.friction_lower;
+  s->arg[1803] = p->cylinder_08.friction_upper;
+  s->res[546] = s->buffers.cylinder_08.friction_next;
+  /* adapt_cylinder kernel of cylinder_08_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[1805] = s->buffers.cylinder_08.s_cylinder;
+  s->arg[1806] = p->cylinder_08.cylinder_rate_dt;
+  s->arg[1807] = p->cylinder_08.cylinder_lower;
+  s->arg[1808] = p->cylinder_08.cylinder_upper;
+  s->res[547] = s->buffers.cylinder_08.cylinder_next;
+  /* adapt_friction kernel of cylinder_09_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1810] = s->buffers.cylinder_09.s_friction;
+  s->arg[1811] = p->cylinder_09.friction_rate_dt;
+  s->arg[1812] = p->cylinder_09.friction_lower;
+  s->arg[1813] = p->cylinder_09.friction_upper;
+  s->res[548] = s->buffers.cylinder_09.friction_next;
+  /* adapt_cylinder kernel of cylinder_09_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[1815] = s->buffers.cylinder_09.s_cylinder;
+  s->arg[1816] = p->cylinder_09.cylinder_rate_dt;
+  s->arg[1817] = p->cylinder_09.cylinder_lower;
+  s->arg[1818] = p->cylinder_09.cylinder_upper;
+  s->res[549] = s->buffers.cylinder_09.cylinder_next;
+  /* adapt_friction kernel of cylinder_10_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1820] = s->buffers.cylinder_10.s_friction;
+  s->arg[1821] = p->cylinder_10.friction_rate_dt;
+  s->arg[1822] = p->cylinder_10.friction_lower;
+  s->arg[1823] = p->cylinder_10.friction_upper;
+  s->res[550] = s->buffers.cylinder_10.friction_next;
+  /* adapt_cylinder kernel of cylinder_10_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[1825] = s->buffers.cylinder_10.s_cylinder;
+  s->arg[1826] = p->cylinder_10.cylinder_rate_dt;
+  s->arg[1827] = p->cylinder_10.cylinder_lower;
+  s->arg[1828] = p->cylinder_10.cylinder_upper;
+  s->res[551] = s->buffers.cylinder_10.cylinder_next;
+  /* adapt_friction kernel of cylinder_11_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1830] = s->buffers.cylinder_11.s_friction;
+  s->arg[1831] = p->cylinder_11.friction_rate_dt;
+  s->arg[1832] = p->cylinder_11.friction_lower;
+  s->arg[1833] = p->cylinder_11.friction_upper;
+  s->res[552] = s->buffers.cylinder_11.friction_next;
+  /* adapt_cylinder kernel of cylinder_11_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[1835] = s->buffers.cylinder_11.s_cylinder;
+  s->arg[1836] = p->cylinder_11.cylinder_rate_dt;
+  s->arg[1837] = p->cylinder_11.cylinder_lower;
+  s->arg[1838] = p->cylinder_11.cylinder_upper;
+  s->res[553] = s->buffers.cylinder_11.cylinder_next;
+  /* adapt_friction kernel of cylinder_12_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1840] = s->buffers.cylinder_12.s_friction;
+  s->arg[1841] = p->cylinder_12.friction_rate_dt;
+  s->arg[1842] = p->cylinder_12.friction_lower;
+  s->arg[1843] = p->cylinder_12.friction_upper;
+  s->res[554] = s->buffers.cylinder_12.friction_next;
+  /* adapt_cylinder kernel of cylinder_12_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[1845] = s->buffers.cylinder_12.s_cylinder;
+  s->arg[1846] = p->cylinder_12.cylinder_rate_dt;
+  s->arg[1847] = p->cylinder_12.cylinder_lower;
+  s->arg[1848] = p->cylinder_12.cylinder_upper;
+  s->res[555] = s->buffers.cylinder_12.cylinder_next;
+  /* adapt_friction kernel of cylinder_13_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1850] = s->buffers.cylinder_13.s_friction;
+  s->arg[1851] = p->cylinder_13.friction_rate_dt;
+  s->arg[1852] = p->cylinder_13.friction_lower;
+  s->arg[1853] = p->cylinder_13.friction_upper;
+  s->res[556] = s->buffers.cylinder_13.friction_next;
+  /* adapt_cylinder kernel of cylinder_13_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[1855] = s->buffers.cylinder_13.s_cylinder;
+  s->arg[1856] = p->cylinder_13.cylinder_rate_dt;
+  s->arg[1857] = p->cylinder_13.cylinder_lower;
+  s->arg[1858] = p->cylinder_13.cylinder_upper;
+  s->res[557] = s->buffers.cylinder_13.cylinder_next;
+  /* adapt_friction kernel of cylinder_14_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1860] = s->buffers.cylinder_14.s_friction;
+  s->arg[1861] = p->cylinder_14.friction_rate_dt;
+  s->arg[1862] = p->cylinder_14.friction_lower;
+  s->arg[1863] = p->cylinder_14.friction_upper;
+  s->res[558] = s->buffers.cylinder_14.friction_next;
+  /* adapt_cylinder kernel of cylinder_14_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[1865] = s->buffers.cylinder_14.s_cylinder;
+  s->arg[1866] = p->cylinder_14.cylinder_rate_dt;
+  s->arg[1867] = p->cylinder_14.cylinder_lower;
+  s->arg[1868] = p->cylinder_14.cylinder_upper;
+  s->res[559] = s->buffers.cylinder_14.cylinder_next;
+  /* adapt_friction kernel of cylinder_15_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1870] = s->buffers.cylinder_15.s_friction;
+  s->arg[1871] = p->cylinder_15.friction_rate_dt;
+  s->arg[1872] = p->cylinder_15.friction_lower;
+  s->arg[1873] = p->cylinder_15.friction_upper;
+  s->res[560] = s->buffers.cylinder_15.friction_next;
+  /* adapt_cylinder kernel of cylinder_15_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[1875] = s->buffers.cylinder_15.s_cylinder;
+  s->arg[1876] = p->cylinder_15.cylinder_rate_dt;
+  s->arg[1877] = p->cylinder_15.cylinder_lower;
+  s->arg[1878] = p->cylinder_15.cylinder_upper;
+  s->res[561] = s->buffers.cylinder_15.cylinder_next;
+  /* adapt_friction kernel of cylinder_16_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1880] = s->buffers.cylinder_16.s_friction;
+  s->arg[1881] = p->cylinder_16.friction_rate_dt;
+  s->arg[1882] = p->cylinder_16.friction_lower;
+  s->arg[1883] = p->cylinder_16.friction_upper;
+  s->res[562] = s->buffers.cylinder_16.friction_next;
+  /* adapt_cylinder kernel of cylinder_16_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[1885] = s->buffers.cylinder_16.s_cylinder;
+  s->arg[1886] = p->cylinder_16.cylinder_rate_dt;
+  s->arg[1887] = p->cylinder_16.cylinder_lower;
+  s->arg[1888] = p->cylinder_16.cylinder_upper;
+  s->res[563] = s->buffers.cylinder_16.cylinder_next;
+  /* adapt_friction kernel of cylinder_17_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1890] = s->buffers.cylinder_17.s_friction;
+  s->arg[1891] = p->cylinder_17.friction_rate_dt;
+  s->arg[1892] = p->cylinder_17.friction_lower;
+  s->arg[1893] = p->cylinder_17.friction_upper;
+  s->res[564] = s->buffers.cylinder_17.friction_next;
+  /* adapt_cylinder kernel of cylinder_17_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[1895] = s->buffers.cylinder_17.s_cylinder;
+  s->arg[1896] = p->cylinder_17.cylinder_rate_dt;
+  s->arg[1897] = p->cylinder_17.cylinder_lower;
+  s->arg[1898] = p->cylinder_17.cylinder_upper;
+  s->res[565] = s->buffers.cylinder_17.cylinder_next;
+  /* adapt_friction kernel of cylinder_18_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1900] = s->buffers.cylinder_18.s_friction;
+  s->arg[1901] = p->cylinder_18.friction_rate_dt;
+  s->arg[1902] = p->cylinder_18.friction_lower;
+  s->arg[1903] = p->cylinder_18.friction_upper;
+  s->res[566] = s->buffers.cylinder_18.friction_next;
+  /* adapt_cylinder kernel of cylinder_18_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[1905] = s->buffers.cylinder_18.s_cylinder;
+  s->arg[1906] = p->cylinder_18.cylinder_rate_dt;
+  s->arg[1907] = p->cylinder_18.cylinder_lower;
+  s->arg[1908] = p->cylinder_18.cylinder_upper;
+  s->res[567] = s->buffers.cylinder_18.cylinder_next;
+  /* adapt_friction kernel of cylinder_19_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1910] = s->buffers.cylinder_19.s_friction;
+  s->arg[1911] = p->cylinder_19.friction_rate_dt;
+  s->arg[1912] = p->cylinder_19.friction_lower;
+  s->arg[1913] = p->cylinder_19.friction_upper;
+  s->res[568] = s->buffers.cylinder_19.friction_next;
+  /* adapt_cylinder kernel of cylinder_19_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[1915] = s->buffers.cylinder_19.s_cylinder;
+  s->arg[1916] = p->cylinder_19.cylinder_rate_dt;
+  s->arg[1917] = p->cylinder_19.cylinder_lower;
+  s->arg[1918] = p->cylinder_19.cylinder_upper;
+  s->res[569] = s->buffers.cylinder_19.cylinder_next;
+  /* adapt_friction kernel of cylinder_20_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1920] = s->buffers.cylinder_20.s_friction;
+  s->arg[1921] = p->cylinder_20.friction_rate_dt;
+  s->arg[1922] = p->cylinder_20.friction_lower;
+  s->arg[1923] = p->cylinder_20.friction_upper;
+  s->res[570] = s->buffers.cylinder_20.friction_next;
+  /* adapt_cylinder kernel of cylinder_20_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[1925] = s->buffers.cylinder_20.s_cylinder;
+  s->arg[1926] = p->cylinder_20.cylinder_rate_dt;
+  s->arg[1927] = p->cylinder_20.cylinder_lower;
+  s->arg[1928] = p->cylinder_20.cylinder_upper;
+  s->res[571] = s->buffers.cylinder_20.cylinder_next;
+  /* adapt_friction kernel of cylinder_21_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1930] = s->buffers.cylinder_21.s_friction;
+  s->arg[1931] = p->cylinder_21.friction_rate_dt;
+  s->arg[1932] = p->cylinder_21.friction_lower;
+  s->arg[1933] = p->cylinder_21.friction_upper;
+  s->res[572] = s->buffers.cylinder_21.friction_next;
+  /* adapt_cylinder kernel of cylinder_21_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[1935] = s->buffers.cylinder_21.s_cylinder;
+  s->arg[1936] = p->cylinder_21.cylinder_rate_dt;
+  s->arg[1937] = p->cylinder_21.cylinder_lower;
+  s->arg[1938] = p->cylinder_21.cylinder_upper;
+  s->res[573] = s->buffers.cylinder_21.cylinder_next;
+  /* adapt_friction kernel of cylinder_22_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1940] = s->buffers.cylinder_22.s_friction;
+  s->arg[1941] = p->cylinder_22.friction_rate_dt;
+  s->arg[1942] = p->cylinder_22.friction_lower;
+  s->arg[1943] = p->cylinder_22.friction_upper;
+  s->res[574] = s->buffers.cylinder_22.friction_next;
+  /* adapt_cylinder kernel of cylinder_22_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[1945] = s->buffers.cylinder_22.s_cylinder;
+  s->arg[1946] = p->cylinder_22.cylinder_rate_dt;
+  s->arg[1947] = p->cylinder_22.cylinder_lower;
+  s->arg[1948] = p->cylinder_22.cylinder_upper;
+  s->res[575] = s->buffers.cylinder_22.cylinder_next;
+  /* adapt_friction kernel of cylinder_23_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1950] = s->buffers.cylinder_23.s_friction;
+  s->arg[1951] = p->cylinder_23.friction_rate_dt;
+  s->arg[1952] = p->cylinder_23.friction_lower;
+  s->arg[1953] = p->cylinder_23.friction_upper;
+  s->res[576] = s->buffers.cylinder_23.friction_next;
+  /* adapt_cylinder kernel of cylinder_23_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[1955] = s->buffers.cylinder_23.s_cylinder;
+  s->arg[1956] = p->cylinder_23.cylinder_rate_dt;
+  s->arg[1957] = p->cylinder_23.cylinder_lower;
+  s->arg[1958] = p->cylinder_23.cylinder_upper;
+  s->res[577] = s->buffers.cylinder_23.cylinder_next;
+  /* adapt_friction kernel of cylinder_24_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1960] = s->buffers.cylinder_24.s_friction;
+  s->arg[1961] = p->cylinder_24.friction_rate_dt;
+  s->arg[1962] = p->cylinder_24.friction_lower;
+  s->arg[1963] = p->cylinder_24.friction_upper;
+  s->res[578] = s->buffers.cylinder_24.friction_next;
+  /* adapt_cylinder kernel of cylinder_24_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[1965] = s->buffers.cylinder_24.s_cylinder;
+  s->arg[1966] = p->cylinder_24.cylinder_rate_dt;
+  s->arg[1967] = p->cylinder_24.cylinder_lower;
+  s->arg[1968] = p->cylinder_24.cylinder_upper;
+  s->res[579] = s->buffers.cylinder_24.cylinder_next;
+  s->glue.bound_state = s;
+  s->glue.bound_params = p;
 }
 
 int chain_24_init(const chain_24_params_t *p, chain_24_state_t *s) {
@@ -3597,6 +6254,7 @@ int chain_24_init(const chain_24_params_t *p, chain_24_state_t *s) {
   code = chain_24_check_params(p);
   if (code != 0) return code;
   reset_state(p, s);
+  s->glue.bound_state = 0; /* bind_tables on the first step */
   s->initialized = CHAIN_24_STATE_MAGIC;
   return 0;
 }
@@ -3816,82 +6474,663 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     }
     status |= CHAIN_24_STATUS_SENSOR_RANGE;
   }
-  if (
-      !VDC_ISFINITE(ref->q_d_joint_01) ||
-      !VDC_ISFINITE(ref->dq_d_joint_01) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_01) ||
-      !VDC_ISFINITE(ref->q_d_joint_02) ||
-      !VDC_ISFINITE(ref->dq_d_joint_02) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_02) ||
-      !VDC_ISFINITE(ref->q_d_joint_03) ||
-      !VDC_ISFINITE(ref->dq_d_joint_03) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_03) ||
-      !VDC_ISFINITE(ref->q_d_joint_04) ||
-      !VDC_ISFINITE(ref->dq_d_joint_04) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_04) ||
-      !VDC_ISFINITE(ref->q_d_joint_05) ||
-      !VDC_ISFINITE(ref->dq_d_joint_05) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_05) ||
-      !VDC_ISFINITE(ref->q_d_joint_06) ||
-      !VDC_ISFINITE(ref->dq_d_joint_06) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_06) ||
-      !VDC_ISFINITE(ref->q_d_joint_07) ||
-      !VDC_ISFINITE(ref->dq_d_joint_07) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_07) ||
-      !VDC_ISFINITE(ref->q_d_joint_08) ||
-      !VDC_ISFINITE(ref->dq_d_joint_08) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_08) ||
-      !VDC_ISFINITE(ref->q_d_joint_09) ||
-      !VDC_ISFINITE(ref->dq_d_joint_09) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_09) ||
-      !VDC_ISFINITE(ref->q_d_joint_10) ||
-      !VDC_ISFINITE(ref->dq_d_joint_10) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_10) ||
-      !VDC_ISFINITE(ref->q_d_joint_11) ||
-      !VDC_ISFINITE(ref->dq_d_joint_11) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_11) ||
-      !VDC_ISFINITE(ref->q_d_joint_12) ||
-      !VDC_ISFINITE(ref->dq_d_joint_12) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_12) ||
-      !VDC_ISFINITE(ref->q_d_joint_13) ||
-      !VDC_ISFINITE(ref->dq_d_joint_13) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_13) ||
-      !VDC_ISFINITE(ref->q_d_joint_14) ||
-      !VDC_ISFINITE(ref->dq_d_joint_14) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_14) ||
-      !VDC_ISFINITE(ref->q_d_joint_15) ||
-      !VDC_ISFINITE(ref->dq_d_joint_15) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_15) ||
-      !VDC_ISFINITE(ref->q_d_joint_16) ||
-      !VDC_ISFINITE(ref->dq_d_joint_16) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_16) ||
-      !VDC_ISFINITE(ref->q_d_joint_17) ||
-      !VDC_ISFINITE(ref->dq_d_joint_17) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_17) ||
-      !VDC_ISFINITE(ref->q_d_joint_18) ||
-      !VDC_ISFINITE(ref->dq_d_joint_18) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_18) ||
-      !VDC_ISFINITE(ref->q_d_joint_19) ||
-      !VDC_ISFINITE(ref->dq_d_joint_19) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_19) ||
-      !VDC_ISFINITE(ref->q_d_joint_20) ||
-      !VDC_ISFINITE(ref->dq_d_joint_20) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_20) ||
-      !VDC_ISFINITE(ref->q_d_joint_21) ||
-      !VDC_ISFINITE(ref->dq_d_joint_21) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_21) ||
-      !VDC_ISFINITE(ref->q_d_joint_22) ||
-      !VDC_ISFINITE(ref->dq_d_joint_22) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_22) ||
-      !VDC_ISFINITE(ref->q_d_joint_23) ||
-      !VDC_ISFINITE(ref->dq_d_joint_23) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_23) ||
-      !VDC_ISFINITE(ref->q_d_joint_24) ||
-      !VDC_ISFINITE(ref->dq_d_joint_24) ||
-      !VDC_ISFINITE(ref->ddq_d_joint_24)
-  ) {
-    safe_outputs(out, CHAIN_24_STATUS_INPUT_NONFINITE);
-    return out->status;
+  {
+    VDC_REAL probe = 0; /* x - x is 0 for a finite x, NaN for NaN or an infinity */
+    probe += ref->q_d_joint_01 - ref->q_d_joint_01;
+    probe += ref->dq_d_joint_01 - ref->dq_d_joint_01;
+    probe += ref->ddq_d_joint_01 - ref->ddq_d_joint_01;
+    probe += ref->q_d_joint_02 - ref->q_d_joint_02;
+    probe += ref->dq_d_joint_02 - ref->dq_d_joint_02;
+    probe += ref->ddq_d_joint_02 - ref->ddq_d_joint_02;
+    probe += ref->q_d_joint_03 - ref->q_d_joint_03;
+    probe += ref->dq_d_joint_03 - ref->dq_d_joint_03;
+    probe += ref->ddq_d_joint_03 - ref->ddq_d_joint_03;
+    probe += ref->q_d_joint_04 - ref->q_d_joint_04;
+    probe += ref->dq_d_joint_04 - ref->dq_d_joint_04;
+    probe += ref->ddq_d_joint_04 - ref->ddq_d_joint_04;
+    probe += ref->q_d_joint_05 - ref->q_d_joint_05;
+    probe += ref->dq_d_joint_05 - ref->dq_d_joint_05;
+    probe += ref->ddq_d_joint_05 - ref->ddq_d_joint_05;
+    probe += ref->q_d_joint_06 - ref->q_d_joint_06;
+    probe += ref->dq_d_joint_06 - ref->dq_d_joint_06;
+    probe += ref->ddq_d_joint_06 - ref->ddq_d_joint_06;
+    probe += ref->q_d_joint_07 - ref->q_d_joint_07;
+    probe += ref->dq_d_joint_07 - ref->dq_d_joint_07;
+    probe += ref->ddq_d_joint_07 - ref->ddq_d_joint_07;
+    probe += ref->q_d_joint_08 - ref->q_d_joint_08;
+    probe += ref->dq_d_joint_08 - ref->dq_d_joint_08;
+    probe += ref->ddq_d_joint_08 - ref->ddq_d_joint_08;
+    probe += ref->q_d_joint_09 - ref->q_d_joint_09;
+    probe += ref->dq_d_joint_09 - ref->dq_d_joint_09;
+    probe += ref->ddq_d_joint_09 - ref->ddq_d_joint_09;
+    probe += ref->q_d_joint_10 - ref->q_d_joint_10;
+    probe += ref->dq_d_joint_10 - ref->dq_d_joint_10;
+    probe += ref->ddq_d_joint_10 - ref->ddq_d_joint_10;
+    probe += ref->q_d_joint_11 - ref->q_d_joint_11;
+    probe += ref->dq_d_joint_11 - ref->dq_d_joint_11;
+    probe += ref->ddq_d_joint_11 - ref->ddq_d_joint_11;
+    probe += ref->q_d_joint_12 - ref->q_d_joint_12;
+    probe += ref->dq_d_joint_12 - ref->dq_d_joint_12;
+    probe += ref->ddq_d_joint_12 - ref->ddq_d_joint_12;
+    probe += ref->q_d_joint_13 - ref->q_d_joint_13;
+    probe += ref->dq_d_joint_13 - ref->dq_d_joint_13;
+    probe += ref->ddq_d_joint_13 - ref->ddq_d_joint_13;
+    probe += ref->q_d_joint_14 - ref->q_d_joint_14;
+    probe += ref->dq_d_joint_14 - ref->dq_d_joint_14;
+    probe += ref->ddq_d_joint_14 - ref->ddq_d_joint_14;
+    probe += ref->q_d_joint_15 - ref->q_d_joint_15;
+    probe += ref->dq_d_joint_15 - ref->dq_d_joint_15;
+    probe += ref->ddq_d_joint_15 - ref->ddq_d_joint_15;
+    probe += ref->q_d_joint_16 - ref->q_d_joint_16;
+    probe += ref->dq_d_joint_16 - ref->dq_d_joint_16;
+    probe += ref->ddq_d_joint_16 - ref->ddq_d_joint_16;
+    probe += ref->q_d_joint_17 - ref->q_d_joint_17;
+    probe += ref->dq_d_joint_17 - ref->dq_d_joint_17;
+    probe += ref->ddq_d_joint_17 - ref->ddq_d_joint_17;
+    probe += ref->q_d_joint_18 - ref->q_d_joint_18;
+    probe += ref->dq_d_joint_18 - ref->dq_d_joint_18;
+    probe += ref->ddq_d_joint_18 - ref->ddq_d_joint_18;
+    probe += ref->q_d_joint_19 - ref->q_d_joint_19;
+    probe += ref->dq_d_joint_19 - ref->dq_d_joint_19;
+    probe += ref->ddq_d_joint_19 - ref->ddq_d_joint_19;
+    probe += ref->q_d_joint_20 - ref->q_d_joint_20;
+    probe += ref->dq_d_joint_20 - ref->dq_d_joint_20;
+    probe += ref->ddq_d_joint_20 - ref->ddq_d_joint_20;
+    probe += ref->q_d_joint_21 - ref->q_d_joint_21;
+    probe += ref->dq_d_joint_21 - ref->dq_d_joint_21;
+    probe += ref->ddq_d_joint_21 - ref->ddq_d_joint_21;
+    probe += ref->q_d_joint_22 - ref->q_d_joint_22;
+    probe += ref->dq_d_joint_22 - ref->dq_d_joint_22;
+    probe += ref->ddq_d_joint_22 - ref->ddq_d_joint_22;
+    probe += ref->q_d_joint_23 - ref->q_d_joint_23;
+    probe += ref->dq_d_joint_23 - ref->dq_d_joint_23;
+    probe += ref->ddq_d_joint_23 - ref->ddq_d_joint_23;
+    probe += ref->q_d_joint_24 - ref->q_d_joint_24;
+    probe += ref->dq_d_joint_24 - ref->dq_d_joint_24;
+    probe += ref->ddq_d_joint_24 - ref->ddq_d_joint_24;
+    if (!(probe == 0)) {
+      safe_outputs(out, CHAIN_24_STATUS_INPUT_NONFINITE);
+      return out->status;
+    }
+  }
+  if (s->glue.bound_state != (const void *)s || s->glue.bound_params != (const void *)p) bind_tables(s, p);
+  s->glue.sensors = *in;
+  s->glue.references = *ref;
+  if (p->link_01.theta_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[0]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_01.theta_hat[i] = p->link_01.theta[i]; }
+      s->glue.adapting[0] = 1;
+    }
+  } else {
+    s->glue.adapting[0] = 0;
+  }
+  if (p->link_02.theta_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[1]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_02.theta_hat[i] = p->link_02.theta[i]; }
+      s->glue.adapting[1] = 1;
+    }
+  } else {
+    s->glue.adapting[1] = 0;
+  }
+  if (p->link_03.theta_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[2]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_03.theta_hat[i] = p->link_03.theta[i]; }
+      s->glue.adapting[2] = 1;
+    }
+  } else {
+    s->glue.adapting[2] = 0;
+  }
+  if (p->link_04.theta_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[3]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_04.theta_hat[i] = p->link_04.theta[i]; }
+      s->glue.adapting[3] = 1;
+    }
+  } else {
+    s->glue.adapting[3] = 0;
+  }
+  if (p->link_05.theta_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[4]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_05.theta_hat[i] = p->link_05.theta[i]; }
+      s->glue.adapting[4] = 1;
+    }
+  } else {
+    s->glue.adapting[4] = 0;
+  }
+  if (p->link_06.theta_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[5]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_06.theta_hat[i] = p->link_06.theta[i]; }
+      s->glue.adapting[5] = 1;
+    }
+  } else {
+    s->glue.adapting[5] = 0;
+  }
+  if (p->link_07.theta_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[6]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_07.theta_hat[i] = p->link_07.theta[i]; }
+      s->glue.adapting[6] = 1;
+    }
+  } else {
+    s->glue.adapting[6] = 0;
+  }
+  if (p->link_08.theta_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[7]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_08.theta_hat[i] = p->link_08.theta[i]; }
+      s->glue.adapting[7] = 1;
+    }
+  } else {
+    s->glue.adapting[7] = 0;
+  }
+  if (p->link_09.theta_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[8]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_09.theta_hat[i] = p->link_09.theta[i]; }
+      s->glue.adapting[8] = 1;
+    }
+  } else {
+    s->glue.adapting[8] = 0;
+  }
+  if (p->link_10.theta_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[9]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_10.theta_hat[i] = p->link_10.theta[i]; }
+      s->glue.adapting[9] = 1;
+    }
+  } else {
+    s->glue.adapting[9] = 0;
+  }
+  if (p->link_11.theta_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[10]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_11.theta_hat[i] = p->link_11.theta[i]; }
+      s->glue.adapting[10] = 1;
+    }
+  } else {
+    s->glue.adapting[10] = 0;
+  }
+  if (p->link_12.theta_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[11]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_12.theta_hat[i] = p->link_12.theta[i]; }
+      s->glue.adapting[11] = 1;
+    }
+  } else {
+    s->glue.adapting[11] = 0;
+  }
+  if (p->link_13.theta_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[12]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_13.theta_hat[i] = p->link_13.theta[i]; }
+      s->glue.adapting[12] = 1;
+    }
+  } else {
+    s->glue.adapting[12] = 0;
+  }
+  if (p->link_14.theta_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[13]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_14.theta_hat[i] = p->link_14.theta[i]; }
+      s->glue.adapting[13] = 1;
+    }
+  } else {
+    s->glue.adapting[13] = 0;
+  }
+  if (p->link_15.theta_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[14]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_15.theta_hat[i] = p->link_15.theta[i]; }
+      s->glue.adapting[14] = 1;
+    }
+  } else {
+    s->glue.adapting[14] = 0;
+  }
+  if (p->link_16.theta_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[15]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_16.theta_hat[i] = p->link_16.theta[i]; }
+      s->glue.adapting[15] = 1;
+    }
+  } else {
+    s->glue.adapting[15] = 0;
+  }
+  if (p->link_17.theta_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[16]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_17.theta_hat[i] = p->link_17.theta[i]; }
+      s->glue.adapting[16] = 1;
+    }
+  } else {
+    s->glue.adapting[16] = 0;
+  }
+  if (p->link_18.theta_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[17]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_18.theta_hat[i] = p->link_18.theta[i]; }
+      s->glue.adapting[17] = 1;
+    }
+  } else {
+    s->glue.adapting[17] = 0;
+  }
+  if (p->link_19.theta_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[18]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_19.theta_hat[i] = p->link_19.theta[i]; }
+      s->glue.adapting[18] = 1;
+    }
+  } else {
+    s->glue.adapting[18] = 0;
+  }
+  if (p->link_20.theta_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[19]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_20.theta_hat[i] = p->link_20.theta[i]; }
+      s->glue.adapting[19] = 1;
+    }
+  } else {
+    s->glue.adapting[19] = 0;
+  }
+  if (p->link_21.theta_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[20]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_21.theta_hat[i] = p->link_21.theta[i]; }
+      s->glue.adapting[20] = 1;
+    }
+  } else {
+    s->glue.adapting[20] = 0;
+  }
+  if (p->link_22.theta_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[21]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_22.theta_hat[i] = p->link_22.theta[i]; }
+      s->glue.adapting[21] = 1;
+    }
+  } else {
+    s->glue.adapting[21] = 0;
+  }
+  if (p->link_23.theta_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[22]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_23.theta_hat[i] = p->link_23.theta[i]; }
+      s->glue.adapting[22] = 1;
+    }
+  } else {
+    s->glue.adapting[22] = 0;
+  }
+  if (p->link_24.theta_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[23]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->link_24.theta_hat[i] = p->link_24.theta[i]; }
+      s->glue.adapting[23] = 1;
+    }
+  } else {
+    s->glue.adapting[23] = 0;
+  }
+  if (p->cylinder_01.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[24]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_01.friction_hat[i] = p->cylinder_01.friction[i]; }
+      s->glue.adapting[24] = 1;
+    }
+  } else {
+    s->glue.adapting[24] = 0;
+  }
+  if (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[25]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_01.cylinder_hat[i] = p->cylinder_01.cylinder[i]; }
+      s->glue.adapting[25] = 1;
+    }
+  } else {
+    s->glue.adapting[25] = 0;
+  }
+  if (p->cylinder_02.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[26]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_02.friction_hat[i] = p->cylinder_02.friction[i]; }
+      s->glue.adapting[26] = 1;
+    }
+  } else {
+    s->glue.adapting[26] = 0;
+  }
+  if (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[27]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_02.cylinder_hat[i] = p->cylinder_02.cylinder[i]; }
+      s->glue.adapting[27] = 1;
+    }
+  } else {
+    s->glue.adapting[27] = 0;
+  }
+  if (p->cylinder_03.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[28]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_03.friction_hat[i] = p->cylinder_03.friction[i]; }
+      s->glue.adapting[28] = 1;
+    }
+  } else {
+    s->glue.adapting[28] = 0;
+  }
+  if (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[29]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_03.cylinder_hat[i] = p->cylinder_03.cylinder[i]; }
+      s->glue.adapting[29] = 1;
+    }
+  } else {
+    s->glue.adapting[29] = 0;
+  }
+  if (p->cylinder_04.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[30]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_04.friction_hat[i] = p->cylinder_04.friction[i]; }
+      s->glue.adapting[30] = 1;
+    }
+  } else {
+    s->glue.adapting[30] = 0;
+  }
+  if (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[31]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_04.cylinder_hat[i] = p->cylinder_04.cylinder[i]; }
+      s->glue.adapting[31] = 1;
+    }
+  } else {
+    s->glue.adapting[31] = 0;
+  }
+  if (p->cylinder_05.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[32]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_05.friction_hat[i] = p->cylinder_05.friction[i]; }
+      s->glue.adapting[32] = 1;
+    }
+  } else {
+    s->glue.adapting[32] = 0;
+  }
+  if (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[33]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_05.cylinder_hat[i] = p->cylinder_05.cylinder[i]; }
+      s->glue.adapting[33] = 1;
+    }
+  } else {
+    s->glue.adapting[33] = 0;
+  }
+  if (p->cylinder_06.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[34]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_06.friction_hat[i] = p->cylinder_06.friction[i]; }
+      s->glue.adapting[34] = 1;
+    }
+  } else {
+    s->glue.adapting[34] = 0;
+  }
+  if (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[35]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_06.cylinder_hat[i] = p->cylinder_06.cylinder[i]; }
+      s->glue.adapting[35] = 1;
+    }
+  } else {
+    s->glue.adapting[35] = 0;
+  }
+  if (p->cylinder_07.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[36]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_07.friction_hat[i] = p->cylinder_07.friction[i]; }
+      s->glue.adapting[36] = 1;
+    }
+  } else {
+    s->glue.adapting[36] = 0;
+  }
+  if (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[37]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_07.cylinder_hat[i] = p->cylinder_07.cylinder[i]; }
+      s->glue.adapting[37] = 1;
+    }
+  } else {
+    s->glue.adapting[37] = 0;
+  }
+  if (p->cylinder_08.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[38]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_08.friction_hat[i] = p->cylinder_08.friction[i]; }
+      s->glue.adapting[38] = 1;
+    }
+  } else {
+    s->glue.adapting[38] = 0;
+  }
+  if (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[39]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_08.cylinder_hat[i] = p->cylinder_08.cylinder[i]; }
+      s->glue.adapting[39] = 1;
+    }
+  } else {
+    s->glue.adapting[39] = 0;
+  }
+  if (p->cylinder_09.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[40]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_09.friction_hat[i] = p->cylinder_09.friction[i]; }
+      s->glue.adapting[40] = 1;
+    }
+  } else {
+    s->glue.adapting[40] = 0;
+  }
+  if (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[41]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_09.cylinder_hat[i] = p->cylinder_09.cylinder[i]; }
+      s->glue.adapting[41] = 1;
+    }
+  } else {
+    s->glue.adapting[41] = 0;
+  }
+  if (p->cylinder_10.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[42]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_10.friction_hat[i] = p->cylinder_10.friction[i]; }
+      s->glue.adapting[42] = 1;
+    }
+  } else {
+    s->glue.adapting[42] = 0;
+  }
+  if (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[43]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_10.cylinder_hat[i] = p->cylinder_10.cylinder[i]; }
+      s->glue.adapting[43] = 1;
+    }
+  } else {
+    s->glue.adapting[43] = 0;
+  }
+  if (p->cylinder_11.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[44]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_11.friction_hat[i] = p->cylinder_11.friction[i]; }
+      s->glue.adapting[44] = 1;
+    }
+  } else {
+    s->glue.adapting[44] = 0;
+  }
+  if (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[45]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_11.cylinder_hat[i] = p->cylinder_11.cylinder[i]; }
+      s->glue.adapting[45] = 1;
+    }
+  } else {
+    s->glue.adapting[45] = 0;
+  }
+  if (p->cylinder_12.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[46]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_12.friction_hat[i] = p->cylinder_12.friction[i]; }
+      s->glue.adapting[46] = 1;
+    }
+  } else {
+    s->glue.adapting[46] = 0;
+  }
+  if (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[47]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_12.cylinder_hat[i] = p->cylinder_12.cylinder[i]; }
+      s->glue.adapting[47] = 1;
+    }
+  } else {
+    s->glue.adapting[47] = 0;
+  }
+  if (p->cylinder_13.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[48]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_13.friction_hat[i] = p->cylinder_13.friction[i]; }
+      s->glue.adapting[48] = 1;
+    }
+  } else {
+    s->glue.adapting[48] = 0;
+  }
+  if (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[49]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_13.cylinder_hat[i] = p->cylinder_13.cylinder[i]; }
+      s->glue.adapting[49] = 1;
+    }
+  } else {
+    s->glue.adapting[49] = 0;
+  }
+  if (p->cylinder_14.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[50]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_14.friction_hat[i] = p->cylinder_14.friction[i]; }
+      s->glue.adapting[50] = 1;
+    }
+  } else {
+    s->glue.adapting[50] = 0;
+  }
+  if (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[51]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_14.cylinder_hat[i] = p->cylinder_14.cylinder[i]; }
+      s->glue.adapting[51] = 1;
+    }
+  } else {
+    s->glue.adapting[51] = 0;
+  }
+  if (p->cylinder_15.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[52]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_15.friction_hat[i] = p->cylinder_15.friction[i]; }
+      s->glue.adapting[52] = 1;
+    }
+  } else {
+    s->glue.adapting[52] = 0;
+  }
+  if (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[53]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_15.cylinder_hat[i] = p->cylinder_15.cylinder[i]; }
+      s->glue.adapting[53] = 1;
+    }
+  } else {
+    s->glue.adapting[53] = 0;
+  }
+  if (p->cylinder_16.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[54]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_16.friction_hat[i] = p->cylinder_16.friction[i]; }
+      s->glue.adapting[54] = 1;
+    }
+  } else {
+    s->glue.adapting[54] = 0;
+  }
+  if (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[55]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_16.cylinder_hat[i] = p->cylinder_16.cylinder[i]; }
+      s->glue.adapting[55] = 1;
+    }
+  } else {
+    s->glue.adapting[55] = 0;
+  }
+  if (p->cylinder_17.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[56]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_17.friction_hat[i] = p->cylinder_17.friction[i]; }
+      s->glue.adapting[56] = 1;
+    }
+  } else {
+    s->glue.adapting[56] = 0;
+  }
+  if (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[57]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_17.cylinder_hat[i] = p->cylinder_17.cylinder[i]; }
+      s->glue.adapting[57] = 1;
+    }
+  } else {
+    s->glue.adapting[57] = 0;
+  }
+  if (p->cylinder_18.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[58]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_18.friction_hat[i] = p->cylinder_18.friction[i]; }
+      s->glue.adapting[58] = 1;
+    }
+  } else {
+    s->glue.adapting[58] = 0;
+  }
+  if (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[59]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_18.cylinder_hat[i] = p->cylinder_18.cylinder[i]; }
+      s->glue.adapting[59] = 1;
+    }
+  } else {
+    s->glue.adapting[59] = 0;
+  }
+  if (p->cylinder_19.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[60]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_19.friction_hat[i] = p->cylinder_19.friction[i]; }
+      s->glue.adapting[60] = 1;
+    }
+  } else {
+    s->glue.adapting[60] = 0;
+  }
+  if (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[61]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_19.cylinder_hat[i] = p->cylinder_19.cylinder[i]; }
+      s->glue.adapting[61] = 1;
+    }
+  } else {
+    s->glue.adapting[61] = 0;
+  }
+  if (p->cylinder_20.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[62]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_20.friction_hat[i] = p->cylinder_20.friction[i]; }
+      s->glue.adapting[62] = 1;
+    }
+  } else {
+    s->glue.adapting[62] = 0;
+  }
+  if (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[63]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_20.cylinder_hat[i] = p->cylinder_20.cylinder[i]; }
+      s->glue.adapting[63] = 1;
+    }
+  } else {
+    s->glue.adapting[63] = 0;
+  }
+  if (p->cylinder_21.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[64]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_21.friction_hat[i] = p->cylinder_21.friction[i]; }
+      s->glue.adapting[64] = 1;
+    }
+  } else {
+    s->glue.adapting[64] = 0;
+  }
+  if (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[65]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_21.cylinder_hat[i] = p->cylinder_21.cylinder[i]; }
+      s->glue.adapting[65] = 1;
+    }
+  } else {
+    s->glue.adapting[65] = 0;
+  }
+  if (p->cylinder_22.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[66]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_22.friction_hat[i] = p->cylinder_22.friction[i]; }
+      s->glue.adapting[66] = 1;
+    }
+  } else {
+    s->glue.adapting[66] = 0;
+  }
+  if (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[67]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_22.cylinder_hat[i] = p->cylinder_22.cylinder[i]; }
+      s->glue.adapting[67] = 1;
+    }
+  } else {
+    s->glue.adapting[67] = 0;
+  }
+  if (p->cylinder_23.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[68]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_23.friction_hat[i] = p->cylinder_23.friction[i]; }
+      s->glue.adapting[68] = 1;
+    }
+  } else {
+    s->glue.adapting[68] = 0;
+  }
+  if (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[69]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_23.cylinder_hat[i] = p->cylinder_23.cylinder[i]; }
+      s->glue.adapting[69] = 1;
+    }
+  } else {
+    s->glue.adapting[69] = 0;
+  }
+  if (p->cylinder_24.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[70]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_24.friction_hat[i] = p->cylinder_24.friction[i]; }
+      s->glue.adapting[70] = 1;
+    }
+  } else {
+    s->glue.adapting[70] = 0;
+  }
+  if (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[71]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_24.cylinder_hat[i] = p->cylinder_24.cylinder[i]; }
+      s->glue.adapting[71] = 1;
+    }
+  } else {
+    s->glue.adapting[71] = 0;
   }
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_01.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_02.child_sum[i] = 0; }
@@ -3919,4045 +7158,3253 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_24.child_sum[i] = 0; }
 
   /* forward kernel of base_forward */
-  s->arg[0] = p->base.gravity;
-  s->res[0] = s->buffers.base.V;
-  s->res[1] = s->buffers.base.V_r;
-  s->res[2] = s->buffers.base.dV_r;
-  s->res[3] = s->buffers.base.g_up;
-  chain_24_base_forward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_base_forward(s->arg + 0, s->res + 0, s->iw, s->w, 0);
   /* reference kernel of references_joint_01 */
-  s->arg[0] = &in->q_joint_01;
-  s->arg[1] = &in->dq_joint_01;
-  s->arg[2] = &ref->q_d_joint_01;
-  s->arg[3] = &ref->dq_d_joint_01;
-  s->arg[4] = &ref->ddq_d_joint_01;
-  s->arg[5] = &p->references.lambda_joint_01;
-  s->res[0] = &s->buffers.references.dq_r_joint_01;
-  s->res[1] = &s->buffers.references.ddq_r_joint_01;
-  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_references_joint_01(s->arg + 1, s->res + 4, s->iw, s->w, 0);
   /* reference kernel of references_joint_02, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_02;
-  s->arg[1] = &in->dq_joint_02;
-  s->arg[2] = &ref->q_d_joint_02;
-  s->arg[3] = &ref->dq_d_joint_02;
-  s->arg[4] = &ref->ddq_d_joint_02;
-  s->arg[5] = &p->references.lambda_joint_02;
-  s->res[0] = &s->buffers.references.dq_r_joint_02;
-  s->res[1] = &s->buffers.references.ddq_r_joint_02;
-  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_references_joint_01(s->arg + 7, s->res + 6, s->iw, s->w, 0);
   /* reference kernel of references_joint_03, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_03;
-  s->arg[1] = &in->dq_joint_03;
-  s->arg[2] = &ref->q_d_joint_03;
-  s->arg[3] = &ref->dq_d_joint_03;
-  s->arg[4] = &ref->ddq_d_joint_03;
-  s->arg[5] = &p->references.lambda_joint_03;
-  s->res[0] = &s->buffers.references.dq_r_joint_03;
-  s->res[1] = &s->buffers.references.ddq_r_joint_03;
-  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_references_joint_01(s->arg + 13, s->res + 8, s->iw, s->w, 0);
   /* reference kernel of references_joint_04, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_04;
-  s->arg[1] = &in->dq_joint_04;
-  s->arg[2] = &ref->q_d_joint_04;
-  s->arg[3] = &ref->dq_d_joint_04;
-  s->arg[4] = &ref->ddq_d_joint_04;
-  s->arg[5] = &p->references.lambda_joint_04;
-  s->res[0] = &s->buffers.references.dq_r_joint_04;
-  s->res[1] = &s->buffers.references.ddq_r_joint_04;
-  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_references_joint_01(s->arg + 19, s->res + 10, s->iw, s->w, 0);
   /* reference kernel of references_joint_05, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_05;
-  s->arg[1] = &in->dq_joint_05;
-  s->arg[2] = &ref->q_d_joint_05;
-  s->arg[3] = &ref->dq_d_joint_05;
-  s->arg[4] = &ref->ddq_d_joint_05;
-  s->arg[5] = &p->references.lambda_joint_05;
-  s->res[0] = &s->buffers.references.dq_r_joint_05;
-  s->res[1] = &s->buffers.references.ddq_r_joint_05;
-  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_references_joint_01(s->arg + 25, s->res + 12, s->iw, s->w, 0);
   /* reference kernel of references_joint_06, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_06;
-  s->arg[1] = &in->dq_joint_06;
-  s->arg[2] = &ref->q_d_joint_06;
-  s->arg[3] = &ref->dq_d_joint_06;
-  s->arg[4] = &ref->ddq_d_joint_06;
-  s->arg[5] = &p->references.lambda_joint_06;
-  s->res[0] = &s->buffers.references.dq_r_joint_06;
-  s->res[1] = &s->buffers.references.ddq_r_joint_06;
-  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_references_joint_01(s->arg + 31, s->res + 14, s->iw, s->w, 0);
   /* reference kernel of references_joint_07, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_07;
-  s->arg[1] = &in->dq_joint_07;
-  s->arg[2] = &ref->q_d_joint_07;
-  s->arg[3] = &ref->dq_d_joint_07;
-  s->arg[4] = &ref->ddq_d_joint_07;
-  s->arg[5] = &p->references.lambda_joint_07;
-  s->res[0] = &s->buffers.references.dq_r_joint_07;
-  s->res[1] = &s->buffers.references.ddq_r_joint_07;
-  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_references_joint_01(s->arg + 37, s->res + 16, s->iw, s->w, 0);
   /* reference kernel of references_joint_08, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_08;
-  s->arg[1] = &in->dq_joint_08;
-  s->arg[2] = &ref->q_d_joint_08;
-  s->arg[3] = &ref->dq_d_joint_08;
-  s->arg[4] = &ref->ddq_d_joint_08;
-  s->arg[5] = &p->references.lambda_joint_08;
-  s->res[0] = &s->buffers.references.dq_r_joint_08;
-  s->res[1] = &s->buffers.references.ddq_r_joint_08;
-  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_references_joint_01(s->arg + 43, s->res + 18, s->iw, s->w, 0);
   /* reference kernel of references_joint_09, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_09;
-  s->arg[1] = &in->dq_joint_09;
-  s->arg[2] = &ref->q_d_joint_09;
-  s->arg[3] = &ref->dq_d_joint_09;
-  s->arg[4] = &ref->ddq_d_joint_09;
-  s->arg[5] = &p->references.lambda_joint_09;
-  s->res[0] = &s->buffers.references.dq_r_joint_09;
-  s->res[1] = &s->buffers.references.ddq_r_joint_09;
-  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_references_joint_01(s->arg + 49, s->res + 20, s->iw, s->w, 0);
   /* reference kernel of references_joint_10, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_10;
-  s->arg[1] = &in->dq_joint_10;
-  s->arg[2] = &ref->q_d_joint_10;
-  s->arg[3] = &ref->dq_d_joint_10;
-  s->arg[4] = &ref->ddq_d_joint_10;
-  s->arg[5] = &p->references.lambda_joint_10;
-  s->res[0] = &s->buffers.references.dq_r_joint_10;
-  s->res[1] = &s->buffers.references.ddq_r_joint_10;
-  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_references_joint_01(s->arg + 55, s->res + 22, s->iw, s->w, 0);
   /* reference kernel of references_joint_11, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_11;
-  s->arg[1] = &in->dq_joint_11;
-  s->arg[2] = &ref->q_d_joint_11;
-  s->arg[3] = &ref->dq_d_joint_11;
-  s->arg[4] = &ref->ddq_d_joint_11;
-  s->arg[5] = &p->references.lambda_joint_11;
-  s->res[0] = &s->buffers.references.dq_r_joint_11;
-  s->res[1] = &s->buffers.references.ddq_r_joint_11;
-  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_references_joint_01(s->arg + 61, s->res + 24, s->iw, s->w, 0);
   /* reference kernel of references_joint_12, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_12;
-  s->arg[1] = &in->dq_joint_12;
-  s->arg[2] = &ref->q_d_joint_12;
-  s->arg[3] = &ref->dq_d_joint_12;
-  s->arg[4] = &ref->ddq_d_joint_12;
-  s->arg[5] = &p->references.lambda_joint_12;
-  s->res[0] = &s->buffers.references.dq_r_joint_12;
-  s->res[1] = &s->buffers.references.ddq_r_joint_12;
-  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_references_joint_01(s->arg + 67, s->res + 26, s->iw, s->w, 0);
   /* reference kernel of references_joint_13, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_13;
-  s->arg[1] = &in->dq_joint_13;
-  s->arg[2] = &ref->q_d_joint_13;
-  s->arg[3] = &ref->dq_d_joint_13;
-  s->arg[4] = &ref->ddq_d_joint_13;
-  s->arg[5] = &p->references.lambda_joint_13;
-  s->res[0] = &s->buffers.references.dq_r_joint_13;
-  s->res[1] = &s->buffers.references.ddq_r_joint_13;
-  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_references_joint_01(s->arg + 73, s->res + 28, s->iw, s->w, 0);
   /* reference kernel of references_joint_14, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_14;
-  s->arg[1] = &in->dq_joint_14;
-  s->arg[2] = &ref->q_d_joint_14;
-  s->arg[3] = &ref->dq_d_joint_14;
-  s->arg[4] = &ref->ddq_d_joint_14;
-  s->arg[5] = &p->references.lambda_joint_14;
-  s->res[0] = &s->buffers.references.dq_r_joint_14;
-  s->res[1] = &s->buffers.references.ddq_r_joint_14;
-  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_references_joint_01(s->arg + 79, s->res + 30, s->iw, s->w, 0);
   /* reference kernel of references_joint_15, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_15;
-  s->arg[1] = &in->dq_joint_15;
-  s->arg[2] = &ref->q_d_joint_15;
-  s->arg[3] = &ref->dq_d_joint_15;
-  s->arg[4] = &ref->ddq_d_joint_15;
-  s->arg[5] = &p->references.lambda_joint_15;
-  s->res[0] = &s->buffers.references.dq_r_joint_15;
-  s->res[1] = &s->buffers.references.ddq_r_joint_15;
-  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_references_joint_01(s->arg + 85, s->res + 32, s->iw, s->w, 0);
   /* reference kernel of references_joint_16, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_16;
-  s->arg[1] = &in->dq_joint_16;
-  s->arg[2] = &ref->q_d_joint_16;
-  s->arg[3] = &ref->dq_d_joint_16;
-  s->arg[4] = &ref->ddq_d_joint_16;
-  s->arg[5] = &p->references.lambda_joint_16;
-  s->res[0] = &s->buffers.references.dq_r_joint_16;
-  s->res[1] = &s->buffers.references.ddq_r_joint_16;
-  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_references_joint_01(s->arg + 91, s->res + 34, s->iw, s->w, 0);
   /* reference kernel of references_joint_17, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_17;
-  s->arg[1] = &in->dq_joint_17;
-  s->arg[2] = &ref->q_d_joint_17;
-  s->arg[3] = &ref->dq_d_joint_17;
-  s->arg[4] = &ref->ddq_d_joint_17;
-  s->arg[5] = &p->references.lambda_joint_17;
-  s->res[0] = &s->buffers.references.dq_r_joint_17;
-  s->res[1] = &s->buffers.references.ddq_r_joint_17;
-  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_references_joint_01(s->arg + 97, s->res + 36, s->iw, s->w, 0);
   /* reference kernel of references_joint_18, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_18;
-  s->arg[1] = &in->dq_joint_18;
-  s->arg[2] = &ref->q_d_joint_18;
-  s->arg[3] = &ref->dq_d_joint_18;
-  s->arg[4] = &ref->ddq_d_joint_18;
-  s->arg[5] = &p->references.lambda_joint_18;
-  s->res[0] = &s->buffers.references.dq_r_joint_18;
-  s->res[1] = &s->buffers.references.ddq_r_joint_18;
-  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_references_joint_01(s->arg + 103, s->res + 38, s->iw, s->w, 0);
   /* reference kernel of references_joint_19, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_19;
-  s->arg[1] = &in->dq_joint_19;
-  s->arg[2] = &ref->q_d_joint_19;
-  s->arg[3] = &ref->dq_d_joint_19;
-  s->arg[4] = &ref->ddq_d_joint_19;
-  s->arg[5] = &p->references.lambda_joint_19;
-  s->res[0] = &s->buffers.references.dq_r_joint_19;
-  s->res[1] = &s->buffers.references.ddq_r_joint_19;
-  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_references_joint_01(s->arg + 109, s->res + 40, s->iw, s->w, 0);
   /* reference kernel of references_joint_20, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_20;
-  s->arg[1] = &in->dq_joint_20;
-  s->arg[2] = &ref->q_d_joint_20;
-  s->arg[3] = &ref->dq_d_joint_20;
-  s->arg[4] = &ref->ddq_d_joint_20;
-  s->arg[5] = &p->references.lambda_joint_20;
-  s->res[0] = &s->buffers.references.dq_r_joint_20;
-  s->res[1] = &s->buffers.references.ddq_r_joint_20;
-  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_references_joint_01(s->arg + 115, s->res + 42, s->iw, s->w, 0);
   /* reference kernel of references_joint_21, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_21;
-  s->arg[1] = &in->dq_joint_21;
-  s->arg[2] = &ref->q_d_joint_21;
-  s->arg[3] = &ref->dq_d_joint_21;
-  s->arg[4] = &ref->ddq_d_joint_21;
-  s->arg[5] = &p->references.lambda_joint_21;
-  s->res[0] = &s->buffers.references.dq_r_joint_21;
-  s->res[1] = &s->buffers.references.ddq_r_joint_21;
-  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_references_joint_01(s->arg + 121, s->res + 44, s->iw, s->w, 0);
   /* reference kernel of references_joint_22, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_22;
-  s->arg[1] = &in->dq_joint_22;
-  s->arg[2] = &ref->q_d_joint_22;
-  s->arg[3] = &ref->dq_d_joint_22;
-  s->arg[4] = &ref->ddq_d_joint_22;
-  s->arg[5] = &p->references.lambda_joint_22;
-  s->res[0] = &s->buffers.references.dq_r_joint_22;
-  s->res[1] = &s->buffers.references.ddq_r_joint_22;
-  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_references_joint_01(s->arg + 127, s->res + 46, s->iw, s->w, 0);
   /* reference kernel of references_joint_23, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_23;
-  s->arg[1] = &in->dq_joint_23;
-  s->arg[2] = &ref->q_d_joint_23;
-  s->arg[3] = &ref->dq_d_joint_23;
-  s->arg[4] = &ref->ddq_d_joint_23;
-  s->arg[5] = &p->references.lambda_joint_23;
-  s->res[0] = &s->buffers.references.dq_r_joint_23;
-  s->res[1] = &s->buffers.references.ddq_r_joint_23;
-  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_references_joint_01(s->arg + 133, s->res + 48, s->iw, s->w, 0);
   /* reference kernel of references_joint_24, running references_joint_01's code (identical C) */
-  s->arg[0] = &in->q_joint_24;
-  s->arg[1] = &in->dq_joint_24;
-  s->arg[2] = &ref->q_d_joint_24;
-  s->arg[3] = &ref->dq_d_joint_24;
-  s->arg[4] = &ref->ddq_d_joint_24;
-  s->arg[5] = &p->references.lambda_joint_24;
-  s->res[0] = &s->buffers.references.dq_r_joint_24;
-  s->res[1] = &s->buffers.references.ddq_r_joint_24;
-  chain_24_references_joint_01(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of link_01_forward */
-  s->arg[0] = s->buffers.base.V;
-  s->arg[1] = s->buffers.base.V_r;
-  s->arg[2] = s->buffers.base.dV_r;
-  s->arg[3] = s->buffers.base.g_up;
-  s->arg[4] = &in->q_joint_01;
-  s->arg[5] = &in->dq_joint_01;
-  s->arg[6] = &s->buffers.references.dq_r_joint_01;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_01;
-  s->arg[8] = p->link_01.origin_rotation;
-  s->arg[9] = p->link_01.origin_translation;
-  s->arg[10] = p->link_01.velocity_gain;
-  s->arg[11] = (p->link_01.theta_adapt > CHAIN_24_HALF ? s->link_01.theta_hat : p->link_01.theta);
-  s->res[0] = s->buffers.link_01.V;
-  s->res[1] = s->buffers.link_01.V_r;
-  s->res[2] = s->buffers.link_01.dV_r;
-  s->res[3] = s->buffers.link_01.g_up;
-  s->res[4] = s->buffers.link_01.F_star_r;
-  s->res[5] = s->buffers.link_01.joint_rotation;
-  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_references_joint_01(s->arg + 139, s->res + 50, s->iw, s->w, 0);
+  /* forward kernel of link_01_forward_folded */
+  s->arg[156] = (p->link_01.theta_adapt > CHAIN_24_HALF ? s->link_01.theta_hat : p->link_01.theta);
+  chain_24_link_01_forward_folded(s->arg + 145, s->res + 52, s->iw, s->w, 0);
   /* forward kernel of link_02_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_01.V;
-  s->arg[1] = s->buffers.link_01.V_r;
-  s->arg[2] = s->buffers.link_01.dV_r;
-  s->arg[3] = s->buffers.link_01.g_up;
-  s->arg[4] = &in->q_joint_02;
-  s->arg[5] = &in->dq_joint_02;
-  s->arg[6] = &s->buffers.references.dq_r_joint_02;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_02;
-  s->arg[8] = p->link_02.origin_rotation;
-  s->arg[9] = p->link_02.origin_translation;
-  s->arg[10] = p->link_02.velocity_gain;
-  s->arg[11] = (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta);
-  s->res[0] = s->buffers.link_02.V;
-  s->res[1] = s->buffers.link_02.V_r;
-  s->res[2] = s->buffers.link_02.dV_r;
-  s->res[3] = s->buffers.link_02.g_up;
-  s->res[4] = s->buffers.link_02.F_star_r;
-  s->res[5] = s->buffers.link_02.joint_rotation;
-  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[168] = (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta);
+  chain_24_link_01_forward(s->arg + 157, s->res + 58, s->iw, s->w, 0);
   /* forward kernel of link_03_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_02.V;
-  s->arg[1] = s->buffers.link_02.V_r;
-  s->arg[2] = s->buffers.link_02.dV_r;
-  s->arg[3] = s->buffers.link_02.g_up;
-  s->arg[4] = &in->q_joint_03;
-  s->arg[5] = &in->dq_joint_03;
-  s->arg[6] = &s->buffers.references.dq_r_joint_03;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_03;
-  s->arg[8] = p->link_03.origin_rotation;
-  s->arg[9] = p->link_03.origin_translation;
-  s->arg[10] = p->link_03.velocity_gain;
-  s->arg[11] = (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta);
-  s->res[0] = s->buffers.link_03.V;
-  s->res[1] = s->buffers.link_03.V_r;
-  s->res[2] = s->buffers.link_03.dV_r;
-  s->res[3] = s->buffers.link_03.g_up;
-  s->res[4] = s->buffers.link_03.F_star_r;
-  s->res[5] = s->buffers.link_03.joint_rotation;
-  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[180] = (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta);
+  chain_24_link_01_forward(s->arg + 169, s->res + 64, s->iw, s->w, 0);
   /* forward kernel of link_04_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_03.V;
-  s->arg[1] = s->buffers.link_03.V_r;
-  s->arg[2] = s->buffers.link_03.dV_r;
-  s->arg[3] = s->buffers.link_03.g_up;
-  s->arg[4] = &in->q_joint_04;
-  s->arg[5] = &in->dq_joint_04;
-  s->arg[6] = &s->buffers.references.dq_r_joint_04;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_04;
-  s->arg[8] = p->link_04.origin_rotation;
-  s->arg[9] = p->link_04.origin_translation;
-  s->arg[10] = p->link_04.velocity_gain;
-  s->arg[11] = (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta);
-  s->res[0] = s->buffers.link_04.V;
-  s->res[1] = s->buffers.link_04.V_r;
-  s->res[2] = s->buffers.link_04.dV_r;
-  s->res[3] = s->buffers.link_04.g_up;
-  s->res[4] = s->buffers.link_04.F_star_r;
-  s->res[5] = s->buffers.link_04.joint_rotation;
-  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[192] = (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta);
+  chain_24_link_01_forward(s->arg + 181, s->res + 70, s->iw, s->w, 0);
   /* forward kernel of link_05_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_04.V;
-  s->arg[1] = s->buffers.link_04.V_r;
-  s->arg[2] = s->buffers.link_04.dV_r;
-  s->arg[3] = s->buffers.link_04.g_up;
-  s->arg[4] = &in->q_joint_05;
-  s->arg[5] = &in->dq_joint_05;
-  s->arg[6] = &s->buffers.references.dq_r_joint_05;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_05;
-  s->arg[8] = p->link_05.origin_rotation;
-  s->arg[9] = p->link_05.origin_translation;
-  s->arg[10] = p->link_05.velocity_gain;
-  s->arg[11] = (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta);
-  s->res[0] = s->buffers.link_05.V;
-  s->res[1] = s->buffers.link_05.V_r;
-  s->res[2] = s->buffers.link_05.dV_r;
-  s->res[3] = s->buffers.link_05.g_up;
-  s->res[4] = s->buffers.link_05.F_star_r;
-  s->res[5] = s->buffers.link_05.joint_rotation;
-  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[204] = (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta);
+  chain_24_link_01_forward(s->arg + 193, s->res + 76, s->iw, s->w, 0);
   /* forward kernel of link_06_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_05.V;
-  s->arg[1] = s->buffers.link_05.V_r;
-  s->arg[2] = s->buffers.link_05.dV_r;
-  s->arg[3] = s->buffers.link_05.g_up;
-  s->arg[4] = &in->q_joint_06;
-  s->arg[5] = &in->dq_joint_06;
-  s->arg[6] = &s->buffers.references.dq_r_joint_06;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_06;
-  s->arg[8] = p->link_06.origin_rotation;
-  s->arg[9] = p->link_06.origin_translation;
-  s->arg[10] = p->link_06.velocity_gain;
-  s->arg[11] = (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta);
-  s->res[0] = s->buffers.link_06.V;
-  s->res[1] = s->buffers.link_06.V_r;
-  s->res[2] = s->buffers.link_06.dV_r;
-  s->res[3] = s->buffers.link_06.g_up;
-  s->res[4] = s->buffers.link_06.F_star_r;
-  s->res[5] = s->buffers.link_06.joint_rotation;
-  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[216] = (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta);
+  chain_24_link_01_forward(s->arg + 205, s->res + 82, s->iw, s->w, 0);
   /* forward kernel of link_07_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_06.V;
-  s->arg[1] = s->buffers.link_06.V_r;
-  s->arg[2] = s->buffers.link_06.dV_r;
-  s->arg[3] = s->buffers.link_06.g_up;
-  s->arg[4] = &in->q_joint_07;
-  s->arg[5] = &in->dq_joint_07;
-  s->arg[6] = &s->buffers.references.dq_r_joint_07;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_07;
-  s->arg[8] = p->link_07.origin_rotation;
-  s->arg[9] = p->link_07.origin_translation;
-  s->arg[10] = p->link_07.velocity_gain;
-  s->arg[11] = (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta);
-  s->res[0] = s->buffers.link_07.V;
-  s->res[1] = s->buffers.link_07.V_r;
-  s->res[2] = s->buffers.link_07.dV_r;
-  s->res[3] = s->buffers.link_07.g_up;
-  s->res[4] = s->buffers.link_07.F_star_r;
-  s->res[5] = s->buffers.link_07.joint_rotation;
-  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[228] = (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta);
+  chain_24_link_01_forward(s->arg + 217, s->res + 88, s->iw, s->w, 0);
   /* forward kernel of link_08_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_07.V;
-  s->arg[1] = s->buffers.link_07.V_r;
-  s->arg[2] = s->buffers.link_07.dV_r;
-  s->arg[3] = s->buffers.link_07.g_up;
-  s->arg[4] = &in->q_joint_08;
-  s->arg[5] = &in->dq_joint_08;
-  s->arg[6] = &s->buffers.references.dq_r_joint_08;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_08;
-  s->arg[8] = p->link_08.origin_rotation;
-  s->arg[9] = p->link_08.origin_translation;
-  s->arg[10] = p->link_08.velocity_gain;
-  s->arg[11] = (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta);
-  s->res[0] = s->buffers.link_08.V;
-  s->res[1] = s->buffers.link_08.V_r;
-  s->res[2] = s->buffers.link_08.dV_r;
-  s->res[3] = s->buffers.link_08.g_up;
-  s->res[4] = s->buffers.link_08.F_star_r;
-  s->res[5] = s->buffers.link_08.joint_rotation;
-  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[240] = (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta);
+  chain_24_link_01_forward(s->arg + 229, s->res + 94, s->iw, s->w, 0);
   /* forward kernel of link_09_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_08.V;
-  s->arg[1] = s->buffers.link_08.V_r;
-  s->arg[2] = s->buffers.link_08.dV_r;
-  s->arg[3] = s->buffers.link_08.g_up;
-  s->arg[4] = &in->q_joint_09;
-  s->arg[5] = &in->dq_joint_09;
-  s->arg[6] = &s->buffers.references.dq_r_joint_09;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_09;
-  s->arg[8] = p->link_09.origin_rotation;
-  s->arg[9] = p->link_09.origin_translation;
-  s->arg[10] = p->link_09.velocity_gain;
-  s->arg[11] = (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta);
-  s->res[0] = s->buffers.link_09.V;
-  s->res[1] = s->buffers.link_09.V_r;
-  s->res[2] = s->buffers.link_09.dV_r;
-  s->res[3] = s->buffers.link_09.g_up;
-  s->res[4] = s->buffers.link_09.F_star_r;
-  s->res[5] = s->buffers.link_09.joint_rotation;
-  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[252] = (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta);
+  chain_24_link_01_forward(s->arg + 241, s->res + 100, s->iw, s->w, 0);
   /* forward kernel of link_10_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_09.V;
-  s->arg[1] = s->buffers.link_09.V_r;
-  s->arg[2] = s->buffers.link_09.dV_r;
-  s->arg[3] = s->buffers.link_09.g_up;
-  s->arg[4] = &in->q_joint_10;
-  s->arg[5] = &in->dq_joint_10;
-  s->arg[6] = &s->buffers.references.dq_r_joint_10;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_10;
-  s->arg[8] = p->link_10.origin_rotation;
-  s->arg[9] = p->link_10.origin_translation;
-  s->arg[10] = p->link_10.velocity_gain;
-  s->arg[11] = (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta);
-  s->res[0] = s->buffers.link_10.V;
-  s->res[1] = s->buffers.link_10.V_r;
-  s->res[2] = s->buffers.link_10.dV_r;
-  s->res[3] = s->buffers.link_10.g_up;
-  s->res[4] = s->buffers.link_10.F_star_r;
-  s->res[5] = s->buffers.link_10.joint_rotation;
-  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[264] = (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta);
+  chain_24_link_01_forward(s->arg + 253, s->res + 106, s->iw, s->w, 0);
   /* forward kernel of link_11_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_10.V;
-  s->arg[1] = s->buffers.link_10.V_r;
-  s->arg[2] = s->buffers.link_10.dV_r;
-  s->arg[3] = s->buffers.link_10.g_up;
-  s->arg[4] = &in->q_joint_11;
-  s->arg[5] = &in->dq_joint_11;
-  s->arg[6] = &s->buffers.references.dq_r_joint_11;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_11;
-  s->arg[8] = p->link_11.origin_rotation;
-  s->arg[9] = p->link_11.origin_translation;
-  s->arg[10] = p->link_11.velocity_gain;
-  s->arg[11] = (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta);
-  s->res[0] = s->buffers.link_11.V;
-  s->res[1] = s->buffers.link_11.V_r;
-  s->res[2] = s->buffers.link_11.dV_r;
-  s->res[3] = s->buffers.link_11.g_up;
-  s->res[4] = s->buffers.link_11.F_star_r;
-  s->res[5] = s->buffers.link_11.joint_rotation;
-  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[276] = (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta);
+  chain_24_link_01_forward(s->arg + 265, s->res + 112, s->iw, s->w, 0);
   /* forward kernel of link_12_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_11.V;
-  s->arg[1] = s->buffers.link_11.V_r;
-  s->arg[2] = s->buffers.link_11.dV_r;
-  s->arg[3] = s->buffers.link_11.g_up;
-  s->arg[4] = &in->q_joint_12;
-  s->arg[5] = &in->dq_joint_12;
-  s->arg[6] = &s->buffers.references.dq_r_joint_12;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_12;
-  s->arg[8] = p->link_12.origin_rotation;
-  s->arg[9] = p->link_12.origin_translation;
-  s->arg[10] = p->link_12.velocity_gain;
-  s->arg[11] = (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta);
-  s->res[0] = s->buffers.link_12.V;
-  s->res[1] = s->buffers.link_12.V_r;
-  s->res[2] = s->buffers.link_12.dV_r;
-  s->res[3] = s->buffers.link_12.g_up;
-  s->res[4] = s->buffers.link_12.F_star_r;
-  s->res[5] = s->buffers.link_12.joint_rotation;
-  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[288] = (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta);
+  chain_24_link_01_forward(s->arg + 277, s->res + 118, s->iw, s->w, 0);
   /* forward kernel of link_13_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_12.V;
-  s->arg[1] = s->buffers.link_12.V_r;
-  s->arg[2] = s->buffers.link_12.dV_r;
-  s->arg[3] = s->buffers.link_12.g_up;
-  s->arg[4] = &in->q_joint_13;
-  s->arg[5] = &in->dq_joint_13;
-  s->arg[6] = &s->buffers.references.dq_r_joint_13;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_13;
-  s->arg[8] = p->link_13.origin_rotation;
-  s->arg[9] = p->link_13.origin_translation;
-  s->arg[10] = p->link_13.velocity_gain;
-  s->arg[11] = (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta);
-  s->res[0] = s->buffers.link_13.V;
-  s->res[1] = s->buffers.link_13.V_r;
-  s->res[2] = s->buffers.link_13.dV_r;
-  s->res[3] = s->buffers.link_13.g_up;
-  s->res[4] = s->buffers.link_13.F_star_r;
-  s->res[5] = s->buffers.link_13.joint_rotation;
-  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[300] = (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta);
+  chain_24_link_01_forward(s->arg + 289, s->res + 124, s->iw, s->w, 0);
   /* forward kernel of link_14_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_13.V;
-  s->arg[1] = s->buffers.link_13.V_r;
-  s->arg[2] = s->buffers.link_13.dV_r;
-  s->arg[3] = s->buffers.link_13.g_up;
-  s->arg[4] = &in->q_joint_14;
-  s->arg[5] = &in->dq_joint_14;
-  s->arg[6] = &s->buffers.references.dq_r_joint_14;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_14;
-  s->arg[8] = p->link_14.origin_rotation;
-  s->arg[9] = p->link_14.origin_translation;
-  s->arg[10] = p->link_14.velocity_gain;
-  s->arg[11] = (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta);
-  s->res[0] = s->buffers.link_14.V;
-  s->res[1] = s->buffers.link_14.V_r;
-  s->res[2] = s->buffers.link_14.dV_r;
-  s->res[3] = s->buffers.link_14.g_up;
-  s->res[4] = s->buffers.link_14.F_star_r;
-  s->res[5] = s->buffers.link_14.joint_rotation;
-  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[312] = (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta);
+  chain_24_link_01_forward(s->arg + 301, s->res + 130, s->iw, s->w, 0);
   /* forward kernel of link_15_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_14.V;
-  s->arg[1] = s->buffers.link_14.V_r;
-  s->arg[2] = s->buffers.link_14.dV_r;
-  s->arg[3] = s->buffers.link_14.g_up;
-  s->arg[4] = &in->q_joint_15;
-  s->arg[5] = &in->dq_joint_15;
-  s->arg[6] = &s->buffers.references.dq_r_joint_15;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_15;
-  s->arg[8] = p->link_15.origin_rotation;
-  s->arg[9] = p->link_15.origin_translation;
-  s->arg[10] = p->link_15.velocity_gain;
-  s->arg[11] = (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta);
-  s->res[0] = s->buffers.link_15.V;
-  s->res[1] = s->buffers.link_15.V_r;
-  s->res[2] = s->buffers.link_15.dV_r;
-  s->res[3] = s->buffers.link_15.g_up;
-  s->res[4] = s->buffers.link_15.F_star_r;
-  s->res[5] = s->buffers.link_15.joint_rotation;
-  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[324] = (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta);
+  chain_24_link_01_forward(s->arg + 313, s->res + 136, s->iw, s->w, 0);
   /* forward kernel of link_16_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_15.V;
-  s->arg[1] = s->buffers.link_15.V_r;
-  s->arg[2] = s->buffers.link_15.dV_r;
-  s->arg[3] = s->buffers.link_15.g_up;
-  s->arg[4] = &in->q_joint_16;
-  s->arg[5] = &in->dq_joint_16;
-  s->arg[6] = &s->buffers.references.dq_r_joint_16;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_16;
-  s->arg[8] = p->link_16.origin_rotation;
-  s->arg[9] = p->link_16.origin_translation;
-  s->arg[10] = p->link_16.velocity_gain;
-  s->arg[11] = (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta);
-  s->res[0] = s->buffers.link_16.V;
-  s->res[1] = s->buffers.link_16.V_r;
-  s->res[2] = s->buffers.link_16.dV_r;
-  s->res[3] = s->buffers.link_16.g_up;
-  s->res[4] = s->buffers.link_16.F_star_r;
-  s->res[5] = s->buffers.link_16.joint_rotation;
-  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[336] = (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta);
+  chain_24_link_01_forward(s->arg + 325, s->res + 142, s->iw, s->w, 0);
   /* forward kernel of link_17_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_16.V;
-  s->arg[1] = s->buffers.link_16.V_r;
-  s->arg[2] = s->buffers.link_16.dV_r;
-  s->arg[3] = s->buffers.link_16.g_up;
-  s->arg[4] = &in->q_joint_17;
-  s->arg[5] = &in->dq_joint_17;
-  s->arg[6] = &s->buffers.references.dq_r_joint_17;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_17;
-  s->arg[8] = p->link_17.origin_rotation;
-  s->arg[9] = p->link_17.origin_translation;
-  s->arg[10] = p->link_17.velocity_gain;
-  s->arg[11] = (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta);
-  s->res[0] = s->buffers.link_17.V;
-  s->res[1] = s->buffers.link_17.V_r;
-  s->res[2] = s->buffers.link_17.dV_r;
-  s->res[3] = s->buffers.link_17.g_up;
-  s->res[4] = s->buffers.link_17.F_star_r;
-  s->res[5] = s->buffers.link_17.joint_rotation;
-  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[348] = (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta);
+  chain_24_link_01_forward(s->arg + 337, s->res + 148, s->iw, s->w, 0);
   /* forward kernel of link_18_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_17.V;
-  s->arg[1] = s->buffers.link_17.V_r;
-  s->arg[2] = s->buffers.link_17.dV_r;
-  s->arg[3] = s->buffers.link_17.g_up;
-  s->arg[4] = &in->q_joint_18;
-  s->arg[5] = &in->dq_joint_18;
-  s->arg[6] = &s->buffers.references.dq_r_joint_18;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_18;
-  s->arg[8] = p->link_18.origin_rotation;
-  s->arg[9] = p->link_18.origin_translation;
-  s->arg[10] = p->link_18.velocity_gain;
-  s->arg[11] = (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta);
-  s->res[0] = s->buffers.link_18.V;
-  s->res[1] = s->buffers.link_18.V_r;
-  s->res[2] = s->buffers.link_18.dV_r;
-  s->res[3] = s->buffers.link_18.g_up;
-  s->res[4] = s->buffers.link_18.F_star_r;
-  s->res[5] = s->buffers.link_18.joint_rotation;
-  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[360] = (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta);
+  chain_24_link_01_forward(s->arg + 349, s->res + 154, s->iw, s->w, 0);
   /* forward kernel of link_19_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_18.V;
-  s->arg[1] = s->buffers.link_18.V_r;
-  s->arg[2] = s->buffers.link_18.dV_r;
-  s->arg[3] = s->buffers.link_18.g_up;
-  s->arg[4] = &in->q_joint_19;
-  s->arg[5] = &in->dq_joint_19;
-  s->arg[6] = &s->buffers.references.dq_r_joint_19;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_19;
-  s->arg[8] = p->link_19.origin_rotation;
-  s->arg[9] = p->link_19.origin_translation;
-  s->arg[10] = p->link_19.velocity_gain;
-  s->arg[11] = (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta);
-  s->res[0] = s->buffers.link_19.V;
-  s->res[1] = s->buffers.link_19.V_r;
-  s->res[2] = s->buffers.link_19.dV_r;
-  s->res[3] = s->buffers.link_19.g_up;
-  s->res[4] = s->buffers.link_19.F_star_r;
-  s->res[5] = s->buffers.link_19.joint_rotation;
-  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[372] = (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta);
+  chain_24_link_01_forward(s->arg + 361, s->res + 160, s->iw, s->w, 0);
   /* forward kernel of link_20_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_19.V;
-  s->arg[1] = s->buffers.link_19.V_r;
-  s->arg[2] = s->buffers.link_19.dV_r;
-  s->arg[3] = s->buffers.link_19.g_up;
-  s->arg[4] = &in->q_joint_20;
-  s->arg[5] = &in->dq_joint_20;
-  s->arg[6] = &s->buffers.references.dq_r_joint_20;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_20;
-  s->arg[8] = p->link_20.origin_rotation;
-  s->arg[9] = p->link_20.origin_translation;
-  s->arg[10] = p->link_20.velocity_gain;
-  s->arg[11] = (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta);
-  s->res[0] = s->buffers.link_20.V;
-  s->res[1] = s->buffers.link_20.V_r;
-  s->res[2] = s->buffers.link_20.dV_r;
-  s->res[3] = s->buffers.link_20.g_up;
-  s->res[4] = s->buffers.link_20.F_star_r;
-  s->res[5] = s->buffers.link_20.joint_rotation;
-  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[384] = (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta);
+  chain_24_link_01_forward(s->arg + 373, s->res + 166, s->iw, s->w, 0);
   /* forward kernel of link_21_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_20.V;
-  s->arg[1] = s->buffers.link_20.V_r;
-  s->arg[2] = s->buffers.link_20.dV_r;
-  s->arg[3] = s->buffers.link_20.g_up;
-  s->arg[4] = &in->q_joint_21;
-  s->arg[5] = &in->dq_joint_21;
-  s->arg[6] = &s->buffers.references.dq_r_joint_21;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_21;
-  s->arg[8] = p->link_21.origin_rotation;
-  s->arg[9] = p->link_21.origin_translation;
-  s->arg[10] = p->link_21.velocity_gain;
-  s->arg[11] = (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta);
-  s->res[0] = s->buffers.link_21.V;
-  s->res[1] = s->buffers.link_21.V_r;
-  s->res[2] = s->buffers.link_21.dV_r;
-  s->res[3] = s->buffers.link_21.g_up;
-  s->res[4] = s->buffers.link_21.F_star_r;
-  s->res[5] = s->buffers.link_21.joint_rotation;
-  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[396] = (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta);
+  chain_24_link_01_forward(s->arg + 385, s->res + 172, s->iw, s->w, 0);
   /* forward kernel of link_22_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_21.V;
-  s->arg[1] = s->buffers.link_21.V_r;
-  s->arg[2] = s->buffers.link_21.dV_r;
-  s->arg[3] = s->buffers.link_21.g_up;
-  s->arg[4] = &in->q_joint_22;
-  s->arg[5] = &in->dq_joint_22;
-  s->arg[6] = &s->buffers.references.dq_r_joint_22;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_22;
-  s->arg[8] = p->link_22.origin_rotation;
-  s->arg[9] = p->link_22.origin_translation;
-  s->arg[10] = p->link_22.velocity_gain;
-  s->arg[11] = (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta);
-  s->res[0] = s->buffers.link_22.V;
-  s->res[1] = s->buffers.link_22.V_r;
-  s->res[2] = s->buffers.link_22.dV_r;
-  s->res[3] = s->buffers.link_22.g_up;
-  s->res[4] = s->buffers.link_22.F_star_r;
-  s->res[5] = s->buffers.link_22.joint_rotation;
-  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[408] = (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta);
+  chain_24_link_01_forward(s->arg + 397, s->res + 178, s->iw, s->w, 0);
   /* forward kernel of link_23_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_22.V;
-  s->arg[1] = s->buffers.link_22.V_r;
-  s->arg[2] = s->buffers.link_22.dV_r;
-  s->arg[3] = s->buffers.link_22.g_up;
-  s->arg[4] = &in->q_joint_23;
-  s->arg[5] = &in->dq_joint_23;
-  s->arg[6] = &s->buffers.references.dq_r_joint_23;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_23;
-  s->arg[8] = p->link_23.origin_rotation;
-  s->arg[9] = p->link_23.origin_translation;
-  s->arg[10] = p->link_23.velocity_gain;
-  s->arg[11] = (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta);
-  s->res[0] = s->buffers.link_23.V;
-  s->res[1] = s->buffers.link_23.V_r;
-  s->res[2] = s->buffers.link_23.dV_r;
-  s->res[3] = s->buffers.link_23.g_up;
-  s->res[4] = s->buffers.link_23.F_star_r;
-  s->res[5] = s->buffers.link_23.joint_rotation;
-  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[420] = (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta);
+  chain_24_link_01_forward(s->arg + 409, s->res + 184, s->iw, s->w, 0);
   /* forward kernel of link_24_forward, running link_01_forward's code (identical C) */
-  s->arg[0] = s->buffers.link_23.V;
-  s->arg[1] = s->buffers.link_23.V_r;
-  s->arg[2] = s->buffers.link_23.dV_r;
-  s->arg[3] = s->buffers.link_23.g_up;
-  s->arg[4] = &in->q_joint_24;
-  s->arg[5] = &in->dq_joint_24;
-  s->arg[6] = &s->buffers.references.dq_r_joint_24;
-  s->arg[7] = &s->buffers.references.ddq_r_joint_24;
-  s->arg[8] = p->link_24.origin_rotation;
-  s->arg[9] = p->link_24.origin_translation;
-  s->arg[10] = p->link_24.velocity_gain;
-  s->arg[11] = (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta);
-  s->res[0] = s->buffers.link_24.V;
-  s->res[1] = s->buffers.link_24.V_r;
-  s->res[2] = s->buffers.link_24.dV_r;
-  s->res[3] = s->buffers.link_24.g_up;
-  s->res[4] = s->buffers.link_24.F_star_r;
-  s->res[5] = s->buffers.link_24.joint_rotation;
-  chain_24_link_01_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[432] = (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta);
+  chain_24_link_01_forward(s->arg + 421, s->res + 190, s->iw, s->w, 0);
   /* adapt kernel of link_01_adapt */
   if (p->link_01.theta_adapt > CHAIN_24_HALF) {
-  s->arg[0] = s->buffers.link_01.V;
-  s->arg[1] = s->buffers.link_01.V_r;
-  s->arg[2] = s->buffers.link_01.dV_r;
-  s->arg[3] = s->buffers.link_01.g_up;
-  s->arg[4] = (p->link_01.theta_adapt > CHAIN_24_HALF ? s->link_01.theta_hat : p->link_01.theta);
-  s->arg[5] = p->link_01.theta_rate_dt;
-  s->arg[6] = p->link_01.theta_lower;
-  s->arg[7] = p->link_01.theta_upper;
-  s->res[0] = s->buffers.link_01.theta_next;
-  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_01.theta_next[0] = (p->link_01.theta_adapt > CHAIN_24_HALF ? s->link_01.theta_hat : p->link_01.theta)[0];
-    s->buffers.link_01.theta_next[1] = (p->link_01.theta_adapt > CHAIN_24_HALF ? s->link_01.theta_hat : p->link_01.theta)[1];
-    s->buffers.link_01.theta_next[2] = (p->link_01.theta_adapt > CHAIN_24_HALF ? s->link_01.theta_hat : p->link_01.theta)[2];
-    s->buffers.link_01.theta_next[3] = (p->link_01.theta_adapt > CHAIN_24_HALF ? s->link_01.theta_hat : p->link_01.theta)[3];
-    s->buffers.link_01.theta_next[4] = (p->link_01.theta_adapt > CHAIN_24_HALF ? s->link_01.theta_hat : p->link_01.theta)[4];
-    s->buffers.link_01.theta_next[5] = (p->link_01.theta_adapt > CHAIN_24_HALF ? s->link_01.theta_hat : p->link_01.theta)[5];
-    s->buffers.link_01.theta_next[6] = (p->link_01.theta_adapt > CHAIN_24_HALF ? s->link_01.theta_hat : p->link_01.theta)[6];
-    s->buffers.link_01.theta_next[7] = (p->link_01.theta_adapt > CHAIN_24_HALF ? s->link_01.theta_hat : p->link_01.theta)[7];
-    s->buffers.link_01.theta_next[8] = (p->link_01.theta_adapt > CHAIN_24_HALF ? s->link_01.theta_hat : p->link_01.theta)[8];
-    s->buffers.link_01.theta_next[9] = (p->link_01.theta_adapt > CHAIN_24_HALF ? s->link_01.theta_hat : p->link_01.theta)[9];
-    s->buffers.link_01.theta_next[10] = (p->link_01.theta_adapt > CHAIN_24_HALF ? s->link_01.theta_hat : p->link_01.theta)[10];
-    s->buffers.link_01.theta_next[11] = (p->link_01.theta_adapt > CHAIN_24_HALF ? s->link_01.theta_hat : p->link_01.theta)[11];
-    s->buffers.link_01.theta_next[12] = (p->link_01.theta_adapt > CHAIN_24_HALF ? s->link_01.theta_hat : p->link_01.theta)[12];
+  s->arg[437] = (p->link_01.theta_adapt > CHAIN_24_HALF ? s->link_01.theta_hat : p->link_01.theta);
+  chain_24_link_01_adapt(s->arg + 433, s->res + 196, s->iw, s->w, 0);
   }
   /* adapt kernel of link_02_adapt, running link_01_adapt's code (identical C) */
   if (p->link_02.theta_adapt > CHAIN_24_HALF) {
-  s->arg[0] = s->buffers.link_02.V;
-  s->arg[1] = s->buffers.link_02.V_r;
-  s->arg[2] = s->buffers.link_02.dV_r;
-  s->arg[3] = s->buffers.link_02.g_up;
-  s->arg[4] = (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta);
-  s->arg[5] = p->link_02.theta_rate_dt;
-  s->arg[6] = p->link_02.theta_lower;
-  s->arg[7] = p->link_02.theta_upper;
-  s->res[0] = s->buffers.link_02.theta_next;
-  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_02.theta_next[0] = (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta)[0];
-    s->buffers.link_02.theta_next[1] = (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta)[1];
-    s->buffers.link_02.theta_next[2] = (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta)[2];
-    s->buffers.link_02.theta_next[3] = (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta)[3];
-    s->buffers.link_02.theta_next[4] = (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta)[4];
-    s->buffers.link_02.theta_next[5] = (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta)[5];
-    s->buffers.link_02.theta_next[6] = (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta)[6];
-    s->buffers.link_02.theta_next[7] = (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta)[7];
-    s->buffers.link_02.theta_next[8] = (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta)[8];
-    s->buffers.link_02.theta_next[9] = (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta)[9];
-    s->buffers.link_02.theta_next[10] = (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta)[10];
-    s->buffers.link_02.theta_next[11] = (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta)[11];
-    s->buffers.link_02.theta_next[12] = (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta)[12];
+  s->arg[445] = (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta);
+  chain_24_link_01_adapt(s->arg + 441, s->res + 197, s->iw, s->w, 0);
   }
   /* adapt kernel of link_03_adapt, running link_01_adapt's code (identical C) */
   if (p->link_03.theta_adapt > CHAIN_24_HALF) {
-  s->arg[0] = s->buffers.link_03.V;
-  s->arg[1] = s->buffers.link_03.V_r;
-  s->arg[2] = s->buffers.link_03.dV_r;
-  s->arg[3] = s->buffers.link_03.g_up;
-  s->arg[4] = (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta);
-  s->arg[5] = p->link_03.theta_rate_dt;
-  s->arg[6] = p->link_03.theta_lower;
-  s->arg[7] = p->link_03.theta_upper;
-  s->res[0] = s->buffers.link_03.theta_next;
-  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_03.theta_next[0] = (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta)[0];
-    s->buffers.link_03.theta_next[1] = (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta)[1];
-    s->buffers.link_03.theta_next[2] = (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta)[2];
-    s->buffers.link_03.theta_next[3] = (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta)[3];
-    s->buffers.link_03.theta_next[4] = (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta)[4];
-    s->buffers.link_03.theta_next[5] = (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta)[5];
-    s->buffers.link_03.theta_next[6] = (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta)[6];
-    s->buffers.link_03.theta_next[7] = (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta)[7];
-    s->buffers.link_03.theta_next[8] = (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta)[8];
-    s->buffers.link_03.theta_next[9] = (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta)[9];
-    s->buffers.link_03.theta_next[10] = (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta)[10];
-    s->buffers.link_03.theta_next[11] = (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta)[11];
-    s->buffers.link_03.theta_next[12] = (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta)[12];
+  s->arg[453] = (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta);
+  chain_24_link_01_adapt(s->arg + 449, s->res + 198, s->iw, s->w, 0);
   }
   /* adapt kernel of link_04_adapt, running link_01_adapt's code (identical C) */
   if (p->link_04.theta_adapt > CHAIN_24_HALF) {
-  s->arg[0] = s->buffers.link_04.V;
-  s->arg[1] = s->buffers.link_04.V_r;
-  s->arg[2] = s->buffers.link_04.dV_r;
-  s->arg[3] = s->buffers.link_04.g_up;
-  s->arg[4] = (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta);
-  s->arg[5] = p->link_04.theta_rate_dt;
-  s->arg[6] = p->link_04.theta_lower;
-  s->arg[7] = p->link_04.theta_upper;
-  s->res[0] = s->buffers.link_04.theta_next;
-  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_04.theta_next[0] = (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta)[0];
-    s->buffers.link_04.theta_next[1] = (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta)[1];
-    s->buffers.link_04.theta_next[2] = (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta)[2];
-    s->buffers.link_04.theta_next[3] = (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta)[3];
-    s->buffers.link_04.theta_next[4] = (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta)[4];
-    s->buffers.link_04.theta_next[5] = (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta)[5];
-    s->buffers.link_04.theta_next[6] = (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta)[6];
-    s->buffers.link_04.theta_next[7] = (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta)[7];
-    s->buffers.link_04.theta_next[8] = (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta)[8];
-    s->buffers.link_04.theta_next[9] = (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta)[9];
-    s->buffers.link_04.theta_next[10] = (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta)[10];
-    s->buffers.link_04.theta_next[11] = (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta)[11];
-    s->buffers.link_04.theta_next[12] = (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta)[12];
+  s->arg[461] = (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta);
+  chain_24_link_01_adapt(s->arg + 457, s->res + 199, s->iw, s->w, 0);
   }
   /* adapt kernel of link_05_adapt, running link_01_adapt's code (identical C) */
   if (p->link_05.theta_adapt > CHAIN_24_HALF) {
-  s->arg[0] = s->buffers.link_05.V;
-  s->arg[1] = s->buffers.link_05.V_r;
-  s->arg[2] = s->buffers.link_05.dV_r;
-  s->arg[3] = s->buffers.link_05.g_up;
-  s->arg[4] = (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta);
-  s->arg[5] = p->link_05.theta_rate_dt;
-  s->arg[6] = p->link_05.theta_lower;
-  s->arg[7] = p->link_05.theta_upper;
-  s->res[0] = s->buffers.link_05.theta_next;
-  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_05.theta_next[0] = (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta)[0];
-    s->buffers.link_05.theta_next[1] = (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta)[1];
-    s->buffers.link_05.theta_next[2] = (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta)[2];
-    s->buffers.link_05.theta_next[3] = (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta)[3];
-    s->buffers.link_05.theta_next[4] = (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta)[4];
-    s->buffers.link_05.theta_next[5] = (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta)[5];
-    s->buffers.link_05.theta_next[6] = (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta)[6];
-    s->buffers.link_05.theta_next[7] = (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta)[7];
-    s->buffers.link_05.theta_next[8] = (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta)[8];
-    s->buffers.link_05.theta_next[9] = (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta)[9];
-    s->buffers.link_05.theta_next[10] = (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta)[10];
-    s->buffers.link_05.theta_next[11] = (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta)[11];
-    s->buffers.link_05.theta_next[12] = (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta)[12];
+  s->arg[469] = (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta);
+  chain_24_link_01_adapt(s->arg + 465, s->res + 200, s->iw, s->w, 0);
   }
   /* adapt kernel of link_06_adapt, running link_01_adapt's code (identical C) */
   if (p->link_06.theta_adapt > CHAIN_24_HALF) {
-  s->arg[0] = s->buffers.link_06.V;
-  s->arg[1] = s->buffers.link_06.V_r;
-  s->arg[2] = s->buffers.link_06.dV_r;
-  s->arg[3] = s->buffers.link_06.g_up;
-  s->arg[4] = (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta);
-  s->arg[5] = p->link_06.theta_rate_dt;
-  s->arg[6] = p->link_06.theta_lower;
-  s->arg[7] = p->link_06.theta_upper;
-  s->res[0] = s->buffers.link_06.theta_next;
-  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_06.theta_next[0] = (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta)[0];
-    s->buffers.link_06.theta_next[1] = (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta)[1];
-    s->buffers.link_06.theta_next[2] = (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta)[2];
-    s->buffers.link_06.theta_next[3] = (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta)[3];
-    s->buffers.link_06.theta_next[4] = (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta)[4];
-    s->buffers.link_06.theta_next[5] = (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta)[5];
-    s->buffers.link_06.theta_next[6] = (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta)[6];
-    s->buffers.link_06.theta_next[7] = (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta)[7];
-    s->buffers.link_06.theta_next[8] = (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta)[8];
-    s->buffers.link_06.theta_next[9] = (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta)[9];
-    s->buffers.link_06.theta_next[10] = (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta)[10];
-    s->buffers.link_06.theta_next[11] = (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta)[11];
-    s->buffers.link_06.theta_next[12] = (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta)[12];
+  s->arg[477] = (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta);
+  chain_24_link_01_adapt(s->arg + 473, s->res + 201, s->iw, s->w, 0);
   }
   /* adapt kernel of link_07_adapt, running link_01_adapt's code (identical C) */
   if (p->link_07.theta_adapt > CHAIN_24_HALF) {
-  s->arg[0] = s->buffers.link_07.V;
-  s->arg[1] = s->buffers.link_07.V_r;
-  s->arg[2] = s->buffers.link_07.dV_r;
-  s->arg[3] = s->buffers.link_07.g_up;
-  s->arg[4] = (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta);
-  s->arg[5] = p->link_07.theta_rate_dt;
-  s->arg[6] = p->link_07.theta_lower;
-  s->arg[7] = p->link_07.theta_upper;
-  s->res[0] = s->buffers.link_07.theta_next;
-  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_07.theta_next[0] = (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta)[0];
-    s->buffers.link_07.theta_next[1] = (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta)[1];
-    s->buffers.link_07.theta_next[2] = (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta)[2];
-    s->buffers.link_07.theta_next[3] = (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta)[3];
-    s->buffers.link_07.theta_next[4] = (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta)[4];
-    s->buffers.link_07.theta_next[5] = (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta)[5];
-    s->buffers.link_07.theta_next[6] = (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta)[6];
-    s->buffers.link_07.theta_next[7] = (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta)[7];
-    s->buffers.link_07.theta_next[8] = (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta)[8];
-    s->buffers.link_07.theta_next[9] = (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta)[9];
-    s->buffers.link_07.theta_next[10] = (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta)[10];
-    s->buffers.link_07.theta_next[11] = (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta)[11];
-    s->buffers.link_07.theta_next[12] = (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta)[12];
+  s->arg[485] = (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta);
+  chain_24_link_01_adapt(s->arg + 481, s->res + 202, s->iw, s->w, 0);
   }
   /* adapt kernel of link_08_adapt, running link_01_adapt's code (identical C) */
   if (p->link_08.theta_adapt > CHAIN_24_HALF) {
-  s->arg[0] = s->buffers.link_08.V;
-  s->arg[1] = s->buffers.link_08.V_r;
-  s->arg[2] = s->buffers.link_08.dV_r;
-  s->arg[3] = s->buffers.link_08.g_up;
-  s->arg[4] = (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta);
-  s->arg[5] = p->link_08.theta_rate_dt;
-  s->arg[6] = p->link_08.theta_lower;
-  s->arg[7] = p->link_08.theta_upper;
-  s->res[0] = s->buffers.link_08.theta_next;
-  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_08.theta_next[0] = (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta)[0];
-    s->buffers.link_08.theta_next[1] = (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta)[1];
-    s->buffers.link_08.theta_next[2] = (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta)[2];
-    s->buffers.link_08.theta_next[3] = (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta)[3];
-    s->buffers.link_08.theta_next[4] = (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta)[4];
-    s->buffers.link_08.theta_next[5] = (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta)[5];
-    s->buffers.link_08.theta_next[6] = (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta)[6];
-    s->buffers.link_08.theta_next[7] = (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta)[7];
-    s->buffers.link_08.theta_next[8] = (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta)[8];
-    s->buffers.link_08.theta_next[9] = (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta)[9];
-    s->buffers.link_08.theta_next[10] = (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta)[10];
-    s->buffers.link_08.theta_next[11] = (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta)[11];
-    s->buffers.link_08.theta_next[12] = (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta)[12];
+  s->arg[493] = (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta);
+  chain_24_link_01_adapt(s->arg + 489, s->res + 203, s->iw, s->w, 0);
   }
   /* adapt kernel of link_09_adapt, running link_01_adapt's code (identical C) */
   if (p->link_09.theta_adapt > CHAIN_24_HALF) {
-  s->arg[0] = s->buffers.link_09.V;
-  s->arg[1] = s->buffers.link_09.V_r;
-  s->arg[2] = s->buffers.link_09.dV_r;
-  s->arg[3] = s->buffers.link_09.g_up;
-  s->arg[4] = (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta);
-  s->arg[5] = p->link_09.theta_rate_dt;
-  s->arg[6] = p->link_09.theta_lower;
-  s->arg[7] = p->link_09.theta_upper;
-  s->res[0] = s->buffers.link_09.theta_next;
-  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_09.theta_next[0] = (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta)[0];
-    s->buffers.link_09.theta_next[1] = (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta)[1];
-    s->buffers.link_09.theta_next[2] = (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta)[2];
-    s->buffers.link_09.theta_next[3] = (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta)[3];
-    s->buffers.link_09.theta_next[4] = (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta)[4];
-    s->buffers.link_09.theta_next[5] = (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta)[5];
-    s->buffers.link_09.theta_next[6] = (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta)[6];
-    s->buffers.link_09.theta_next[7] = (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta)[7];
-    s->buffers.link_09.theta_next[8] = (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta)[8];
-    s->buffers.link_09.theta_next[9] = (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta)[9];
-    s->buffers.link_09.theta_next[10] = (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta)[10];
-    s->buffers.link_09.theta_next[11] = (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta)[11];
-    s->buffers.link_09.theta_next[12] = (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta)[12];
+  s->arg[501] = (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta);
+  chain_24_link_01_adapt(s->arg + 497, s->res + 204, s->iw, s->w, 0);
   }
   /* adapt kernel of link_10_adapt, running link_01_adapt's code (identical C) */
   if (p->link_10.theta_adapt > CHAIN_24_HALF) {
-  s->arg[0] = s->buffers.link_10.V;
-  s->arg[1] = s->buffers.link_10.V_r;
-  s->arg[2] = s->buffers.link_10.dV_r;
-  s->arg[3] = s->buffers.link_10.g_up;
-  s->arg[4] = (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta);
-  s->arg[5] = p->link_10.theta_rate_dt;
-  s->arg[6] = p->link_10.theta_lower;
-  s->arg[7] = p->link_10.theta_upper;
-  s->res[0] = s->buffers.link_10.theta_next;
-  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_10.theta_next[0] = (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta)[0];
-    s->buffers.link_10.theta_next[1] = (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta)[1];
-    s->buffers.link_10.theta_next[2] = (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta)[2];
-    s->buffers.link_10.theta_next[3] = (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta)[3];
-    s->buffers.link_10.theta_next[4] = (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta)[4];
-    s->buffers.link_10.theta_next[5] = (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta)[5];
-    s->buffers.link_10.theta_next[6] = (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta)[6];
-    s->buffers.link_10.theta_next[7] = (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta)[7];
-    s->buffers.link_10.theta_next[8] = (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta)[8];
-    s->buffers.link_10.theta_next[9] = (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta)[9];
-    s->buffers.link_10.theta_next[10] = (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta)[10];
-    s->buffers.link_10.theta_next[11] = (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta)[11];
-    s->buffers.link_10.theta_next[12] = (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta)[12];
+  s->arg[509] = (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta);
+  chain_24_link_01_adapt(s->arg + 505, s->res + 205, s->iw, s->w, 0);
   }
   /* adapt kernel of link_11_adapt, running link_01_adapt's code (identical C) */
   if (p->link_11.theta_adapt > CHAIN_24_HALF) {
-  s->arg[0] = s->buffers.link_11.V;
-  s->arg[1] = s->buffers.link_11.V_r;
-  s->arg[2] = s->buffers.link_11.dV_r;
-  s->arg[3] = s->buffers.link_11.g_up;
-  s->arg[4] = (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta);
-  s->arg[5] = p->link_11.theta_rate_dt;
-  s->arg[6] = p->link_11.theta_lower;
-  s->arg[7] = p->link_11.theta_upper;
-  s->res[0] = s->buffers.link_11.theta_next;
-  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_11.theta_next[0] = (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta)[0];
-    s->buffers.link_11.theta_next[1] = (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta)[1];
-    s->buffers.link_11.theta_next[2] = (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta)[2];
-    s->buffers.link_11.theta_next[3] = (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta)[3];
-    s->buffers.link_11.theta_next[4] = (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta)[4];
-    s->buffers.link_11.theta_next[5] = (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta)[5];
-    s->buffers.link_11.theta_next[6] = (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta)[6];
-    s->buffers.link_11.theta_next[7] = (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta)[7];
-    s->buffers.link_11.theta_next[8] = (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta)[8];
-    s->buffers.link_11.theta_next[9] = (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta)[9];
-    s->buffers.link_11.theta_next[10] = (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta)[10];
-    s->buffers.link_11.theta_next[11] = (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta)[11];
-    s->buffers.link_11.theta_next[12] = (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta)[12];
+  s->arg[517] = (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta);
+  chain_24_link_01_adapt(s->arg + 513, s->res + 206, s->iw, s->w, 0);
   }
   /* adapt kernel of link_12_adapt, running link_01_adapt's code (identical C) */
   if (p->link_12.theta_adapt > CHAIN_24_HALF) {
-  s->arg[0] = s->buffers.link_12.V;
-  s->arg[1] = s->buffers.link_12.V_r;
-  s->arg[2] = s->buffers.link_12.dV_r;
-  s->arg[3] = s->buffers.link_12.g_up;
-  s->arg[4] = (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta);
-  s->arg[5] = p->link_12.theta_rate_dt;
-  s->arg[6] = p->link_12.theta_lower;
-  s->arg[7] = p->link_12.theta_upper;
-  s->res[0] = s->buffers.link_12.theta_next;
-  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_12.theta_next[0] = (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta)[0];
-    s->buffers.link_12.theta_next[1] = (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta)[1];
-    s->buffers.link_12.theta_next[2] = (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta)[2];
-    s->buffers.link_12.theta_next[3] = (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta)[3];
-    s->buffers.link_12.theta_next[4] = (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta)[4];
-    s->buffers.link_12.theta_next[5] = (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta)[5];
-    s->buffers.link_12.theta_next[6] = (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta)[6];
-    s->buffers.link_12.theta_next[7] = (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta)[7];
-    s->buffers.link_12.theta_next[8] = (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta)[8];
-    s->buffers.link_12.theta_next[9] = (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta)[9];
-    s->buffers.link_12.theta_next[10] = (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta)[10];
-    s->buffers.link_12.theta_next[11] = (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta)[11];
-    s->buffers.link_12.theta_next[12] = (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta)[12];
+  s->arg[525] = (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta);
+  chain_24_link_01_adapt(s->arg + 521, s->res + 207, s->iw, s->w, 0);
   }
   /* adapt kernel of link_13_adapt, running link_01_adapt's code (identical C) */
   if (p->link_13.theta_adapt > CHAIN_24_HALF) {
-  s->arg[0] = s->buffers.link_13.V;
-  s->arg[1] = s->buffers.link_13.V_r;
-  s->arg[2] = s->buffers.link_13.dV_r;
-  s->arg[3] = s->buffers.link_13.g_up;
-  s->arg[4] = (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta);
-  s->arg[5] = p->link_13.theta_rate_dt;
-  s->arg[6] = p->link_13.theta_lower;
-  s->arg[7] = p->link_13.theta_upper;
-  s->res[0] = s->buffers.link_13.theta_next;
-  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_13.theta_next[0] = (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta)[0];
-    s->buffers.link_13.theta_next[1] = (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta)[1];
-    s->buffers.link_13.theta_next[2] = (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta)[2];
-    s->buffers.link_13.theta_next[3] = (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta)[3];
-    s->buffers.link_13.theta_next[4] = (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta)[4];
-    s->buffers.link_13.theta_next[5] = (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta)[5];
-    s->buffers.link_13.theta_next[6] = (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta)[6];
-    s->buffers.link_13.theta_next[7] = (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta)[7];
-    s->buffers.link_13.theta_next[8] = (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta)[8];
-    s->buffers.link_13.theta_next[9] = (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta)[9];
-    s->buffers.link_13.theta_next[10] = (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta)[10];
-    s->buffers.link_13.theta_next[11] = (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta)[11];
-    s->buffers.link_13.theta_next[12] = (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta)[12];
+  s->arg[533] = (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta);
+  chain_24_link_01_adapt(s->arg + 529, s->res + 208, s->iw, s->w, 0);
   }
   /* adapt kernel of link_14_adapt, running link_01_adapt's code (identical C) */
   if (p->link_14.theta_adapt > CHAIN_24_HALF) {
-  s->arg[0] = s->buffers.link_14.V;
-  s->arg[1] = s->buffers.link_14.V_r;
-  s->arg[2] = s->buffers.link_14.dV_r;
-  s->arg[3] = s->buffers.link_14.g_up;
-  s->arg[4] = (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta);
-  s->arg[5] = p->link_14.theta_rate_dt;
-  s->arg[6] = p->link_14.theta_lower;
-  s->arg[7] = p->link_14.theta_upper;
-  s->res[0] = s->buffers.link_14.theta_next;
-  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_14.theta_next[0] = (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta)[0];
-    s->buffers.link_14.theta_next[1] = (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta)[1];
-    s->buffers.link_14.theta_next[2] = (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta)[2];
-    s->buffers.link_14.theta_next[3] = (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta)[3];
-    s->buffers.link_14.theta_next[4] = (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta)[4];
-    s->buffers.link_14.theta_next[5] = (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta)[5];
-    s->buffers.link_14.theta_next[6] = (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta)[6];
-    s->buffers.link_14.theta_next[7] = (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta)[7];
-    s->buffers.link_14.theta_next[8] = (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta)[8];
-    s->buffers.link_14.theta_next[9] = (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta)[9];
-    s->buffers.link_14.theta_next[10] = (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta)[10];
-    s->buffers.link_14.theta_next[11] = (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta)[11];
-    s->buffers.link_14.theta_next[12] = (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta)[12];
+  s->arg[541] = (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta);
+  chain_24_link_01_adapt(s->arg + 537, s->res + 209, s->iw, s->w, 0);
   }
   /* adapt kernel of link_15_adapt, running link_01_adapt's code (identical C) */
   if (p->link_15.theta_adapt > CHAIN_24_HALF) {
-  s->arg[0] = s->buffers.link_15.V;
-  s->arg[1] = s->buffers.link_15.V_r;
-  s->arg[2] = s->buffers.link_15.dV_r;
-  s->arg[3] = s->buffers.link_15.g_up;
-  s->arg[4] = (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta);
-  s->arg[5] = p->link_15.theta_rate_dt;
-  s->arg[6] = p->link_15.theta_lower;
-  s->arg[7] = p->link_15.theta_upper;
-  s->res[0] = s->buffers.link_15.theta_next;
-  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_15.theta_next[0] = (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta)[0];
-    s->buffers.link_15.theta_next[1] = (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta)[1];
-    s->buffers.link_15.theta_next[2] = (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta)[2];
-    s->buffers.link_15.theta_next[3] = (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta)[3];
-    s->buffers.link_15.theta_next[4] = (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta)[4];
-    s->buffers.link_15.theta_next[5] = (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta)[5];
-    s->buffers.link_15.theta_next[6] = (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta)[6];
-    s->buffers.link_15.theta_next[7] = (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta)[7];
-    s->buffers.link_15.theta_next[8] = (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta)[8];
-    s->buffers.link_15.theta_next[9] = (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta)[9];
-    s->buffers.link_15.theta_next[10] = (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta)[10];
-    s->buffers.link_15.theta_next[11] = (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta)[11];
-    s->buffers.link_15.theta_next[12] = (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta)[12];
+  s->arg[549] = (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta);
+  chain_24_link_01_adapt(s->arg + 545, s->res + 210, s->iw, s->w, 0);
   }
   /* adapt kernel of link_16_adapt, running link_01_adapt's code (identical C) */
   if (p->link_16.theta_adapt > CHAIN_24_HALF) {
-  s->arg[0] = s->buffers.link_16.V;
-  s->arg[1] = s->buffers.link_16.V_r;
-  s->arg[2] = s->buffers.link_16.dV_r;
-  s->arg[3] = s->buffers.link_16.g_up;
-  s->arg[4] = (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta);
-  s->arg[5] = p->link_16.theta_rate_dt;
-  s->arg[6] = p->link_16.theta_lower;
-  s->arg[7] = p->link_16.theta_upper;
-  s->res[0] = s->buffers.link_16.theta_next;
-  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_16.theta_next[0] = (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta)[0];
-    s->buffers.link_16.theta_next[1] = (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta)[1];
-    s->buffers.link_16.theta_next[2] = (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta)[2];
-    s->buffers.link_16.theta_next[3] = (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta)[3];
-    s->buffers.link_16.theta_next[4] = (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta)[4];
-    s->buffers.link_16.theta_next[5] = (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta)[5];
-    s->buffers.link_16.theta_next[6] = (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta)[6];
-    s->buffers.link_16.theta_next[7] = (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta)[7];
-    s->buffers.link_16.theta_next[8] = (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta)[8];
-    s->buffers.link_16.theta_next[9] = (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta)[9];
-    s->buffers.link_16.theta_next[10] = (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta)[10];
-    s->buffers.link_16.theta_next[11] = (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta)[11];
-    s->buffers.link_16.theta_next[12] = (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta)[12];
+  s->arg[557] = (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta);
+  chain_24_link_01_adapt(s->arg + 553, s->res + 211, s->iw, s->w, 0);
   }
   /* adapt kernel of link_17_adapt, running link_01_adapt's code (identical C) */
   if (p->link_17.theta_adapt > CHAIN_24_HALF) {
-  s->arg[0] = s->buffers.link_17.V;
-  s->arg[1] = s->buffers.link_17.V_r;
-  s->arg[2] = s->buffers.link_17.dV_r;
-  s->arg[3] = s->buffers.link_17.g_up;
-  s->arg[4] = (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta);
-  s->arg[5] = p->link_17.theta_rate_dt;
-  s->arg[6] = p->link_17.theta_lower;
-  s->arg[7] = p->link_17.theta_upper;
-  s->res[0] = s->buffers.link_17.theta_next;
-  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_17.theta_next[0] = (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta)[0];
-    s->buffers.link_17.theta_next[1] = (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta)[1];
-    s->buffers.link_17.theta_next[2] = (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta)[2];
-    s->buffers.link_17.theta_next[3] = (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta)[3];
-    s->buffers.link_17.theta_next[4] = (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta)[4];
-    s->buffers.link_17.theta_next[5] = (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta)[5];
-    s->buffers.link_17.theta_next[6] = (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta)[6];
-    s->buffers.link_17.theta_next[7] = (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta)[7];
-    s->buffers.link_17.theta_next[8] = (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta)[8];
-    s->buffers.link_17.theta_next[9] = (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta)[9];
-    s->buffers.link_17.theta_next[10] = (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta)[10];
-    s->buffers.link_17.theta_next[11] = (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta)[11];
-    s->buffers.link_17.theta_next[12] = (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta)[12];
+  s->arg[565] = (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta);
+  chain_24_link_01_adapt(s->arg + 561, s->res + 212, s->iw, s->w, 0);
   }
   /* adapt kernel of link_18_adapt, running link_01_adapt's code (identical C) */
   if (p->link_18.theta_adapt > CHAIN_24_HALF) {
-  s->arg[0] = s->buffers.link_18.V;
-  s->arg[1] = s->buffers.link_18.V_r;
-  s->arg[2] = s->buffers.link_18.dV_r;
-  s->arg[3] = s->buffers.link_18.g_up;
-  s->arg[4] = (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta);
-  s->arg[5] = p->link_18.theta_rate_dt;
-  s->arg[6] = p->link_18.theta_lower;
-  s->arg[7] = p->link_18.theta_upper;
-  s->res[0] = s->buffers.link_18.theta_next;
-  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_18.theta_next[0] = (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta)[0];
-    s->buffers.link_18.theta_next[1] = (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta)[1];
-    s->buffers.link_18.theta_next[2] = (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta)[2];
-    s->buffers.link_18.theta_next[3] = (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta)[3];
-    s->buffers.link_18.theta_next[4] = (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta)[4];
-    s->buffers.link_18.theta_next[5] = (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta)[5];
-    s->buffers.link_18.theta_next[6] = (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta)[6];
-    s->buffers.link_18.theta_next[7] = (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta)[7];
-    s->buffers.link_18.theta_next[8] = (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta)[8];
-    s->buffers.link_18.theta_next[9] = (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta)[9];
-    s->buffers.link_18.theta_next[10] = (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta)[10];
-    s->buffers.link_18.theta_next[11] = (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta)[11];
-    s->buffers.link_18.theta_next[12] = (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta)[12];
+  s->arg[573] = (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta);
+  chain_24_link_01_adapt(s->arg + 569, s->res + 213, s->iw, s->w, 0);
   }
   /* adapt kernel of link_19_adapt, running link_01_adapt's code (identical C) */
   if (p->link_19.theta_adapt > CHAIN_24_HALF) {
-  s->arg[0] = s->buffers.link_19.V;
-  s->arg[1] = s->buffers.link_19.V_r;
-  s->arg[2] = s->buffers.link_19.dV_r;
-  s->arg[3] = s->buffers.link_19.g_up;
-  s->arg[4] = (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta);
-  s->arg[5] = p->link_19.theta_rate_dt;
-  s->arg[6] = p->link_19.theta_lower;
-  s->arg[7] = p->link_19.theta_upper;
-  s->res[0] = s->buffers.link_19.theta_next;
-  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_19.theta_next[0] = (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta)[0];
-    s->buffers.link_19.theta_next[1] = (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta)[1];
-    s->buffers.link_19.theta_next[2] = (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta)[2];
-    s->buffers.link_19.theta_next[3] = (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta)[3];
-    s->buffers.link_19.theta_next[4] = (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta)[4];
-    s->buffers.link_19.theta_next[5] = (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta)[5];
-    s->buffers.link_19.theta_next[6] = (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta)[6];
-    s->buffers.link_19.theta_next[7] = (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta)[7];
-    s->buffers.link_19.theta_next[8] = (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta)[8];
-    s->buffers.link_19.theta_next[9] = (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta)[9];
-    s->buffers.link_19.theta_next[10] = (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta)[10];
-    s->buffers.link_19.theta_next[11] = (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta)[11];
-    s->buffers.link_19.theta_next[12] = (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta)[12];
+  s->arg[581] = (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta);
+  chain_24_link_01_adapt(s->arg + 577, s->res + 214, s->iw, s->w, 0);
   }
   /* adapt kernel of link_20_adapt, running link_01_adapt's code (identical C) */
   if (p->link_20.theta_adapt > CHAIN_24_HALF) {
-  s->arg[0] = s->buffers.link_20.V;
-  s->arg[1] = s->buffers.link_20.V_r;
-  s->arg[2] = s->buffers.link_20.dV_r;
-  s->arg[3] = s->buffers.link_20.g_up;
-  s->arg[4] = (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta);
-  s->arg[5] = p->link_20.theta_rate_dt;
-  s->arg[6] = p->link_20.theta_lower;
-  s->arg[7] = p->link_20.theta_upper;
-  s->res[0] = s->buffers.link_20.theta_next;
-  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_20.theta_next[0] = (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta)[0];
-    s->buffers.link_20.theta_next[1] = (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta)[1];
-    s->buffers.link_20.theta_next[2] = (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta)[2];
-    s->buffers.link_20.theta_next[3] = (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta)[3];
-    s->buffers.link_20.theta_next[4] = (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta)[4];
-    s->buffers.link_20.theta_next[5] = (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta)[5];
-    s->buffers.link_20.theta_next[6] = (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta)[6];
-    s->buffers.link_20.theta_next[7] = (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta)[7];
-    s->buffers.link_20.theta_next[8] = (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta)[8];
-    s->buffers.link_20.theta_next[9] = (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta)[9];
-    s->buffers.link_20.theta_next[10] = (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta)[10];
-    s->buffers.link_20.theta_next[11] = (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta)[11];
-    s->buffers.link_20.theta_next[12] = (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta)[12];
+  s->arg[589] = (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta);
+  chain_24_link_01_adapt(s->arg + 585, s->res + 215, s->iw, s->w, 0);
   }
   /* adapt kernel of link_21_adapt, running link_01_adapt's code (identical C) */
   if (p->link_21.theta_adapt > CHAIN_24_HALF) {
-  s->arg[0] = s->buffers.link_21.V;
-  s->arg[1] = s->buffers.link_21.V_r;
-  s->arg[2] = s->buffers.link_21.dV_r;
-  s->arg[3] = s->buffers.link_21.g_up;
-  s->arg[4] = (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta);
-  s->arg[5] = p->link_21.theta_rate_dt;
-  s->arg[6] = p->link_21.theta_lower;
-  s->arg[7] = p->link_21.theta_upper;
-  s->res[0] = s->buffers.link_21.theta_next;
-  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_21.theta_next[0] = (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta)[0];
-    s->buffers.link_21.theta_next[1] = (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta)[1];
-    s->buffers.link_21.theta_next[2] = (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta)[2];
-    s->buffers.link_21.theta_next[3] = (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta)[3];
-    s->buffers.link_21.theta_next[4] = (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta)[4];
-    s->buffers.link_21.theta_next[5] = (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta)[5];
-    s->buffers.link_21.theta_next[6] = (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta)[6];
-    s->buffers.link_21.theta_next[7] = (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta)[7];
-    s->buffers.link_21.theta_next[8] = (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta)[8];
-    s->buffers.link_21.theta_next[9] = (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta)[9];
-    s->buffers.link_21.theta_next[10] = (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta)[10];
-    s->buffers.link_21.theta_next[11] = (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta)[11];
-    s->buffers.link_21.theta_next[12] = (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta)[12];
+  s->arg[597] = (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta);
+  chain_24_link_01_adapt(s->arg + 593, s->res + 216, s->iw, s->w, 0);
   }
   /* adapt kernel of link_22_adapt, running link_01_adapt's code (identical C) */
   if (p->link_22.theta_adapt > CHAIN_24_HALF) {
-  s->arg[0] = s->buffers.link_22.V;
-  s->arg[1] = s->buffers.link_22.V_r;
-  s->arg[2] = s->buffers.link_22.dV_r;
-  s->arg[3] = s->buffers.link_22.g_up;
-  s->arg[4] = (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta);
-  s->arg[5] = p->link_22.theta_rate_dt;
-  s->arg[6] = p->link_22.theta_lower;
-  s->arg[7] = p->link_22.theta_upper;
-  s->res[0] = s->buffers.link_22.theta_next;
-  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_22.theta_next[0] = (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta)[0];
-    s->buffers.link_22.theta_next[1] = (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta)[1];
-    s->buffers.link_22.theta_next[2] = (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta)[2];
-    s->buffers.link_22.theta_next[3] = (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta)[3];
-    s->buffers.link_22.theta_next[4] = (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta)[4];
-    s->buffers.link_22.theta_next[5] = (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta)[5];
-    s->buffers.link_22.theta_next[6] = (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta)[6];
-    s->buffers.link_22.theta_next[7] = (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta)[7];
-    s->buffers.link_22.theta_next[8] = (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta)[8];
-    s->buffers.link_22.theta_next[9] = (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta)[9];
-    s->buffers.link_22.theta_next[10] = (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta)[10];
-    s->buffers.link_22.theta_next[11] = (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta)[11];
-    s->buffers.link_22.theta_next[12] = (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta)[12];
+  s->arg[605] = (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta);
+  chain_24_link_01_adapt(s->arg + 601, s->res + 217, s->iw, s->w, 0);
   }
   /* adapt kernel of link_23_adapt, running link_01_adapt's code (identical C) */
   if (p->link_23.theta_adapt > CHAIN_24_HALF) {
-  s->arg[0] = s->buffers.link_23.V;
-  s->arg[1] = s->buffers.link_23.V_r;
-  s->arg[2] = s->buffers.link_23.dV_r;
-  s->arg[3] = s->buffers.link_23.g_up;
-  s->arg[4] = (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta);
-  s->arg[5] = p->link_23.theta_rate_dt;
-  s->arg[6] = p->link_23.theta_lower;
-  s->arg[7] = p->link_23.theta_upper;
-  s->res[0] = s->buffers.link_23.theta_next;
-  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_23.theta_next[0] = (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta)[0];
-    s->buffers.link_23.theta_next[1] = (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta)[1];
-    s->buffers.link_23.theta_next[2] = (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta)[2];
-    s->buffers.link_23.theta_next[3] = (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta)[3];
-    s->buffers.link_23.theta_next[4] = (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta)[4];
-    s->buffers.link_23.theta_next[5] = (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta)[5];
-    s->buffers.link_23.theta_next[6] = (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta)[6];
-    s->buffers.link_23.theta_next[7] = (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta)[7];
-    s->buffers.link_23.theta_next[8] = (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta)[8];
-    s->buffers.link_23.theta_next[9] = (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta)[9];
-    s->buffers.link_23.theta_next[10] = (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta)[10];
-    s->buffers.link_23.theta_next[11] = (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta)[11];
-    s->buffers.link_23.theta_next[12] = (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta)[12];
+  s->arg[613] = (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta);
+  chain_24_link_01_adapt(s->arg + 609, s->res + 218, s->iw, s->w, 0);
   }
   /* adapt kernel of link_24_adapt, running link_01_adapt's code (identical C) */
   if (p->link_24.theta_adapt > CHAIN_24_HALF) {
-  s->arg[0] = s->buffers.link_24.V;
-  s->arg[1] = s->buffers.link_24.V_r;
-  s->arg[2] = s->buffers.link_24.dV_r;
-  s->arg[3] = s->buffers.link_24.g_up;
-  s->arg[4] = (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta);
-  s->arg[5] = p->link_24.theta_rate_dt;
-  s->arg[6] = p->link_24.theta_lower;
-  s->arg[7] = p->link_24.theta_upper;
-  s->res[0] = s->buffers.link_24.theta_next;
-  chain_24_link_01_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.link_24.theta_next[0] = (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta)[0];
-    s->buffers.link_24.theta_next[1] = (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta)[1];
-    s->buffers.link_24.theta_next[2] = (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta)[2];
-    s->buffers.link_24.theta_next[3] = (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta)[3];
-    s->buffers.link_24.theta_next[4] = (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta)[4];
-    s->buffers.link_24.theta_next[5] = (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta)[5];
-    s->buffers.link_24.theta_next[6] = (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta)[6];
-    s->buffers.link_24.theta_next[7] = (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta)[7];
-    s->buffers.link_24.theta_next[8] = (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta)[8];
-    s->buffers.link_24.theta_next[9] = (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta)[9];
-    s->buffers.link_24.theta_next[10] = (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta)[10];
-    s->buffers.link_24.theta_next[11] = (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta)[11];
-    s->buffers.link_24.theta_next[12] = (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta)[12];
+  s->arg[621] = (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta);
+  chain_24_link_01_adapt(s->arg + 617, s->res + 219, s->iw, s->w, 0);
   }
-  /* backward kernel of link_24_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_24.joint_rotation;
-  s->arg[1] = s->buffers.link_24.F_star_r;
-  s->arg[2] = s->buffers.link_24.child_sum;
-  s->arg[3] = p->link_24.origin_rotation;
-  s->arg[4] = p->link_24.origin_translation;
-  s->res[0] = s->buffers.link_24.F_r;
-  s->res[1] = &s->buffers.link_24.tau_r;
-  s->res[2] = s->buffers.link_24.to_parent;
-  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  /* backward kernel of link_24_backward_folded */
+  chain_24_link_24_backward_folded(s->arg + 625, s->res + 220, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_23.child_sum[i] += s->buffers.link_24.to_parent[i]; }
   /* backward kernel of link_23_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_23.joint_rotation;
-  s->arg[1] = s->buffers.link_23.F_star_r;
-  s->arg[2] = s->buffers.link_23.child_sum;
-  s->arg[3] = p->link_23.origin_rotation;
-  s->arg[4] = p->link_23.origin_translation;
-  s->res[0] = s->buffers.link_23.F_r;
-  s->res[1] = &s->buffers.link_23.tau_r;
-  s->res[2] = s->buffers.link_23.to_parent;
-  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 630, s->res + 223, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_22.child_sum[i] += s->buffers.link_23.to_parent[i]; }
   /* backward kernel of link_22_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_22.joint_rotation;
-  s->arg[1] = s->buffers.link_22.F_star_r;
-  s->arg[2] = s->buffers.link_22.child_sum;
-  s->arg[3] = p->link_22.origin_rotation;
-  s->arg[4] = p->link_22.origin_translation;
-  s->res[0] = s->buffers.link_22.F_r;
-  s->res[1] = &s->buffers.link_22.tau_r;
-  s->res[2] = s->buffers.link_22.to_parent;
-  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 635, s->res + 226, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_21.child_sum[i] += s->buffers.link_22.to_parent[i]; }
   /* backward kernel of link_21_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_21.joint_rotation;
-  s->arg[1] = s->buffers.link_21.F_star_r;
-  s->arg[2] = s->buffers.link_21.child_sum;
-  s->arg[3] = p->link_21.origin_rotation;
-  s->arg[4] = p->link_21.origin_translation;
-  s->res[0] = s->buffers.link_21.F_r;
-  s->res[1] = &s->buffers.link_21.tau_r;
-  s->res[2] = s->buffers.link_21.to_parent;
-  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 640, s->res + 229, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_20.child_sum[i] += s->buffers.link_21.to_parent[i]; }
   /* backward kernel of link_20_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_20.joint_rotation;
-  s->arg[1] = s->buffers.link_20.F_star_r;
-  s->arg[2] = s->buffers.link_20.child_sum;
-  s->arg[3] = p->link_20.origin_rotation;
-  s->arg[4] = p->link_20.origin_translation;
-  s->res[0] = s->buffers.link_20.F_r;
-  s->res[1] = &s->buffers.link_20.tau_r;
-  s->res[2] = s->buffers.link_20.to_parent;
-  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 645, s->res + 232, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_19.child_sum[i] += s->buffers.link_20.to_parent[i]; }
   /* backward kernel of link_19_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_19.joint_rotation;
-  s->arg[1] = s->buffers.link_19.F_star_r;
-  s->arg[2] = s->buffers.link_19.child_sum;
-  s->arg[3] = p->link_19.origin_rotation;
-  s->arg[4] = p->link_19.origin_translation;
-  s->res[0] = s->buffers.link_19.F_r;
-  s->res[1] = &s->buffers.link_19.tau_r;
-  s->res[2] = s->buffers.link_19.to_parent;
-  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 650, s->res + 235, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_18.child_sum[i] += s->buffers.link_19.to_parent[i]; }
   /* backward kernel of link_18_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_18.joint_rotation;
-  s->arg[1] = s->buffers.link_18.F_star_r;
-  s->arg[2] = s->buffers.link_18.child_sum;
-  s->arg[3] = p->link_18.origin_rotation;
-  s->arg[4] = p->link_18.origin_translation;
-  s->res[0] = s->buffers.link_18.F_r;
-  s->res[1] = &s->buffers.link_18.tau_r;
-  s->res[2] = s->buffers.link_18.to_parent;
-  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 655, s->res + 238, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_17.child_sum[i] += s->buffers.link_18.to_parent[i]; }
   /* backward kernel of link_17_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_17.joint_rotation;
-  s->arg[1] = s->buffers.link_17.F_star_r;
-  s->arg[2] = s->buffers.link_17.child_sum;
-  s->arg[3] = p->link_17.origin_rotation;
-  s->arg[4] = p->link_17.origin_translation;
-  s->res[0] = s->buffers.link_17.F_r;
-  s->res[1] = &s->buffers.link_17.tau_r;
-  s->res[2] = s->buffers.link_17.to_parent;
-  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 660, s->res + 241, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_16.child_sum[i] += s->buffers.link_17.to_parent[i]; }
   /* backward kernel of link_16_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_16.joint_rotation;
-  s->arg[1] = s->buffers.link_16.F_star_r;
-  s->arg[2] = s->buffers.link_16.child_sum;
-  s->arg[3] = p->link_16.origin_rotation;
-  s->arg[4] = p->link_16.origin_translation;
-  s->res[0] = s->buffers.link_16.F_r;
-  s->res[1] = &s->buffers.link_16.tau_r;
-  s->res[2] = s->buffers.link_16.to_parent;
-  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 665, s->res + 244, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_15.child_sum[i] += s->buffers.link_16.to_parent[i]; }
   /* backward kernel of link_15_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_15.joint_rotation;
-  s->arg[1] = s->buffers.link_15.F_star_r;
-  s->arg[2] = s->buffers.link_15.child_sum;
-  s->arg[3] = p->link_15.origin_rotation;
-  s->arg[4] = p->link_15.origin_translation;
-  s->res[0] = s->buffers.link_15.F_r;
-  s->res[1] = &s->buffers.link_15.tau_r;
-  s->res[2] = s->buffers.link_15.to_parent;
-  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 670, s->res + 247, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_14.child_sum[i] += s->buffers.link_15.to_parent[i]; }
   /* backward kernel of link_14_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_14.joint_rotation;
-  s->arg[1] = s->buffers.link_14.F_star_r;
-  s->arg[2] = s->buffers.link_14.child_sum;
-  s->arg[3] = p->link_14.origin_rotation;
-  s->arg[4] = p->link_14.origin_translation;
-  s->res[0] = s->buffers.link_14.F_r;
-  s->res[1] = &s->buffers.link_14.tau_r;
-  s->res[2] = s->buffers.link_14.to_parent;
-  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 675, s->res + 250, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_13.child_sum[i] += s->buffers.link_14.to_parent[i]; }
   /* backward kernel of link_13_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_13.joint_rotation;
-  s->arg[1] = s->buffers.link_13.F_star_r;
-  s->arg[2] = s->buffers.link_13.child_sum;
-  s->arg[3] = p->link_13.origin_rotation;
-  s->arg[4] = p->link_13.origin_translation;
-  s->res[0] = s->buffers.link_13.F_r;
-  s->res[1] = &s->buffers.link_13.tau_r;
-  s->res[2] = s->buffers.link_13.to_parent;
-  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 680, s->res + 253, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_12.child_sum[i] += s->buffers.link_13.to_parent[i]; }
   /* backward kernel of link_12_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_12.joint_rotation;
-  s->arg[1] = s->buffers.link_12.F_star_r;
-  s->arg[2] = s->buffers.link_12.child_sum;
-  s->arg[3] = p->link_12.origin_rotation;
-  s->arg[4] = p->link_12.origin_translation;
-  s->res[0] = s->buffers.link_12.F_r;
-  s->res[1] = &s->buffers.link_12.tau_r;
-  s->res[2] = s->buffers.link_12.to_parent;
-  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 685, s->res + 256, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_11.child_sum[i] += s->buffers.link_12.to_parent[i]; }
   /* backward kernel of link_11_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_11.joint_rotation;
-  s->arg[1] = s->buffers.link_11.F_star_r;
-  s->arg[2] = s->buffers.link_11.child_sum;
-  s->arg[3] = p->link_11.origin_rotation;
-  s->arg[4] = p->link_11.origin_translation;
-  s->res[0] = s->buffers.link_11.F_r;
-  s->res[1] = &s->buffers.link_11.tau_r;
-  s->res[2] = s->buffers.link_11.to_parent;
-  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 690, s->res + 259, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_10.child_sum[i] += s->buffers.link_11.to_parent[i]; }
   /* backward kernel of link_10_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_10.joint_rotation;
-  s->arg[1] = s->buffers.link_10.F_star_r;
-  s->arg[2] = s->buffers.link_10.child_sum;
-  s->arg[3] = p->link_10.origin_rotation;
-  s->arg[4] = p->link_10.origin_translation;
-  s->res[0] = s->buffers.link_10.F_r;
-  s->res[1] = &s->buffers.link_10.tau_r;
-  s->res[2] = s->buffers.link_10.to_parent;
-  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 695, s->res + 262, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_09.child_sum[i] += s->buffers.link_10.to_parent[i]; }
   /* backward kernel of link_09_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_09.joint_rotation;
-  s->arg[1] = s->buffers.link_09.F_star_r;
-  s->arg[2] = s->buffers.link_09.child_sum;
-  s->arg[3] = p->link_09.origin_rotation;
-  s->arg[4] = p->link_09.origin_translation;
-  s->res[0] = s->buffers.link_09.F_r;
-  s->res[1] = &s->buffers.link_09.tau_r;
-  s->res[2] = s->buffers.link_09.to_parent;
-  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 700, s->res + 265, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_08.child_sum[i] += s->buffers.link_09.to_parent[i]; }
   /* backward kernel of link_08_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_08.joint_rotation;
-  s->arg[1] = s->buffers.link_08.F_star_r;
-  s->arg[2] = s->buffers.link_08.child_sum;
-  s->arg[3] = p->link_08.origin_rotation;
-  s->arg[4] = p->link_08.origin_translation;
-  s->res[0] = s->buffers.link_08.F_r;
-  s->res[1] = &s->buffers.link_08.tau_r;
-  s->res[2] = s->buffers.link_08.to_parent;
-  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 705, s->res + 268, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_07.child_sum[i] += s->buffers.link_08.to_parent[i]; }
   /* backward kernel of link_07_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_07.joint_rotation;
-  s->arg[1] = s->buffers.link_07.F_star_r;
-  s->arg[2] = s->buffers.link_07.child_sum;
-  s->arg[3] = p->link_07.origin_rotation;
-  s->arg[4] = p->link_07.origin_translation;
-  s->res[0] = s->buffers.link_07.F_r;
-  s->res[1] = &s->buffers.link_07.tau_r;
-  s->res[2] = s->buffers.link_07.to_parent;
-  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 710, s->res + 271, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_06.child_sum[i] += s->buffers.link_07.to_parent[i]; }
   /* backward kernel of link_06_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_06.joint_rotation;
-  s->arg[1] = s->buffers.link_06.F_star_r;
-  s->arg[2] = s->buffers.link_06.child_sum;
-  s->arg[3] = p->link_06.origin_rotation;
-  s->arg[4] = p->link_06.origin_translation;
-  s->res[0] = s->buffers.link_06.F_r;
-  s->res[1] = &s->buffers.link_06.tau_r;
-  s->res[2] = s->buffers.link_06.to_parent;
-  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 715, s->res + 274, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_05.child_sum[i] += s->buffers.link_06.to_parent[i]; }
   /* backward kernel of link_05_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_05.joint_rotation;
-  s->arg[1] = s->buffers.link_05.F_star_r;
-  s->arg[2] = s->buffers.link_05.child_sum;
-  s->arg[3] = p->link_05.origin_rotation;
-  s->arg[4] = p->link_05.origin_translation;
-  s->res[0] = s->buffers.link_05.F_r;
-  s->res[1] = &s->buffers.link_05.tau_r;
-  s->res[2] = s->buffers.link_05.to_parent;
-  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 720, s->res + 277, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_04.child_sum[i] += s->buffers.link_05.to_parent[i]; }
   /* backward kernel of link_04_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_04.joint_rotation;
-  s->arg[1] = s->buffers.link_04.F_star_r;
-  s->arg[2] = s->buffers.link_04.child_sum;
-  s->arg[3] = p->link_04.origin_rotation;
-  s->arg[4] = p->link_04.origin_translation;
-  s->res[0] = s->buffers.link_04.F_r;
-  s->res[1] = &s->buffers.link_04.tau_r;
-  s->res[2] = s->buffers.link_04.to_parent;
-  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 725, s->res + 280, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_03.child_sum[i] += s->buffers.link_04.to_parent[i]; }
   /* backward kernel of link_03_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_03.joint_rotation;
-  s->arg[1] = s->buffers.link_03.F_star_r;
-  s->arg[2] = s->buffers.link_03.child_sum;
-  s->arg[3] = p->link_03.origin_rotation;
-  s->arg[4] = p->link_03.origin_translation;
-  s->res[0] = s->buffers.link_03.F_r;
-  s->res[1] = &s->buffers.link_03.tau_r;
-  s->res[2] = s->buffers.link_03.to_parent;
-  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 730, s->res + 283, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_02.child_sum[i] += s->buffers.link_03.to_parent[i]; }
   /* backward kernel of link_02_backward, running link_01_backward's code (identical C) */
-  s->arg[0] = s->buffers.link_02.joint_rotation;
-  s->arg[1] = s->buffers.link_02.F_star_r;
-  s->arg[2] = s->buffers.link_02.child_sum;
-  s->arg[3] = p->link_02.origin_rotation;
-  s->arg[4] = p->link_02.origin_translation;
-  s->res[0] = s->buffers.link_02.F_r;
-  s->res[1] = &s->buffers.link_02.tau_r;
-  s->res[2] = s->buffers.link_02.to_parent;
-  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 735, s->res + 286, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_01.child_sum[i] += s->buffers.link_02.to_parent[i]; }
   /* backward kernel of link_01_backward */
-  s->arg[0] = s->buffers.link_01.joint_rotation;
-  s->arg[1] = s->buffers.link_01.F_star_r;
-  s->arg[2] = s->buffers.link_01.child_sum;
-  s->arg[3] = p->link_01.origin_rotation;
-  s->arg[4] = p->link_01.origin_translation;
-  s->res[0] = s->buffers.link_01.F_r;
-  s->res[1] = &s->buffers.link_01.tau_r;
-  s->res[2] = s->buffers.link_01.to_parent;
-  chain_24_link_01_backward(s->arg, s->res, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 740, s->res + 289, s->iw, s->w, 0);
   /* control kernel of cylinder_01_control */
-  s->arg[0] = &in->q_joint_01;
-  s->arg[1] = &in->dq_joint_01;
-  s->arg[2] = &s->buffers.references.dq_r_joint_01;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_01;
-  s->arg[4] = &s->buffers.link_01.tau_r;
-  s->arg[5] = &in->p_a_cylinder_01;
-  s->arg[6] = &in->p_b_cylinder_01;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_01.f_pr_previous;
-  s->arg[11] = &s->cylinder_01.df_pr_previous;
-  s->arg[12] = &p->cylinder_01.mount_a;
-  s->arg[13] = &p->cylinder_01.mount_b;
-  s->arg[14] = &p->cylinder_01.mount_phi0;
-  s->arg[15] = &p->cylinder_01.closed_length;
-  s->arg[16] = &p->cylinder_01.jacobian_sign;
-  s->arg[17] = &p->cylinder_01.jacobian_min;
-  s->arg[18] = &p->cylinder_01.area_a;
-  s->arg[19] = &p->cylinder_01.area_b;
-  s->arg[20] = &p->cylinder_01.stroke;
-  s->arg[21] = &p->cylinder_01.dead_volume_a;
-  s->arg[22] = &p->cylinder_01.dead_volume_b;
-  s->arg[23] = p->cylinder_01.valve_coefficients;
-  s->arg[24] = &p->cylinder_01.force_gain;
-  s->arg[25] = &p->cylinder_01.velocity_gain;
-  s->arg[26] = &p->cylinder_01.friction_smoothing;
-  s->arg[27] = (p->cylinder_01.friction_adapt > CHAIN_24_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
-  s->arg[28] = &p->cylinder_01.friction_adapt;
-  s->arg[29] = p->cylinder_01.friction_rate_dt;
-  s->arg[30] = p->cylinder_01.friction_lower;
-  s->arg[31] = p->cylinder_01.friction_upper;
-  s->arg[32] = (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
-  s->arg[33] = &p->cylinder_01.cylinder_adapt;
-  s->arg[34] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_01.cylinder_lower;
-  s->arg[36] = p->cylinder_01.cylinder_upper;
-  s->arg[37] = &p->cylinder_01.sample_time;
-  s->arg[38] = &p->cylinder_01.derivative_filter;
-  s->arg[39] = &p->cylinder_01.pressure_margin;
-  s->arg[40] = &p->cylinder_01.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_01.u;
-  s->res[1] = &s->buffers.cylinder_01.f_pr;
-  s->res[2] = &s->buffers.cylinder_01.f_p;
-  s->res[3] = &s->buffers.cylinder_01.x;
-  s->res[4] = &s->buffers.cylinder_01.dx_r;
-  s->res[5] = s->buffers.cylinder_01.flags;
-  s->res[6] = &s->buffers.cylinder_01.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_01.df_pr_next;
-  s->res[8] = s->buffers.cylinder_01.s_friction;
-  s->res[9] = s->buffers.cylinder_01.s_cylinder;
-  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[772] = (p->cylinder_01.friction_adapt > CHAIN_24_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
+  s->arg[777] = (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  chain_24_cylinder_01_control(s->arg + 745, s->res + 292, s->iw, s->w, 0);
   /* control kernel of cylinder_02_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_02;
-  s->arg[1] = &in->dq_joint_02;
-  s->arg[2] = &s->buffers.references.dq_r_joint_02;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_02;
-  s->arg[4] = &s->buffers.link_02.tau_r;
-  s->arg[5] = &in->p_a_cylinder_02;
-  s->arg[6] = &in->p_b_cylinder_02;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_02.f_pr_previous;
-  s->arg[11] = &s->cylinder_02.df_pr_previous;
-  s->arg[12] = &p->cylinder_02.mount_a;
-  s->arg[13] = &p->cylinder_02.mount_b;
-  s->arg[14] = &p->cylinder_02.mount_phi0;
-  s->arg[15] = &p->cylinder_02.closed_length;
-  s->arg[16] = &p->cylinder_02.jacobian_sign;
-  s->arg[17] = &p->cylinder_02.jacobian_min;
-  s->arg[18] = &p->cylinder_02.area_a;
-  s->arg[19] = &p->cylinder_02.area_b;
-  s->arg[20] = &p->cylinder_02.stroke;
-  s->arg[21] = &p->cylinder_02.dead_volume_a;
-  s->arg[22] = &p->cylinder_02.dead_volume_b;
-  s->arg[23] = p->cylinder_02.valve_coefficients;
-  s->arg[24] = &p->cylinder_02.force_gain;
-  s->arg[25] = &p->cylinder_02.velocity_gain;
-  s->arg[26] = &p->cylinder_02.friction_smoothing;
-  s->arg[27] = (p->cylinder_02.friction_adapt > CHAIN_24_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
-  s->arg[28] = &p->cylinder_02.friction_adapt;
-  s->arg[29] = p->cylinder_02.friction_rate_dt;
-  s->arg[30] = p->cylinder_02.friction_lower;
-  s->arg[31] = p->cylinder_02.friction_upper;
-  s->arg[32] = (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
-  s->arg[33] = &p->cylinder_02.cylinder_adapt;
-  s->arg[34] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_02.cylinder_lower;
-  s->arg[36] = p->cylinder_02.cylinder_upper;
-  s->arg[37] = &p->cylinder_02.sample_time;
-  s->arg[38] = &p->cylinder_02.derivative_filter;
-  s->arg[39] = &p->cylinder_02.pressure_margin;
-  s->arg[40] = &p->cylinder_02.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_02.u;
-  s->res[1] = &s->buffers.cylinder_02.f_pr;
-  s->res[2] = &s->buffers.cylinder_02.f_p;
-  s->res[3] = &s->buffers.cylinder_02.x;
-  s->res[4] = &s->buffers.cylinder_02.dx_r;
-  s->res[5] = s->buffers.cylinder_02.flags;
-  s->res[6] = &s->buffers.cylinder_02.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_02.df_pr_next;
-  s->res[8] = s->buffers.cylinder_02.s_friction;
-  s->res[9] = s->buffers.cylinder_02.s_cylinder;
-  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[813] = (p->cylinder_02.friction_adapt > CHAIN_24_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
+  s->arg[818] = (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  chain_24_cylinder_01_control(s->arg + 786, s->res + 302, s->iw, s->w, 0);
   /* control kernel of cylinder_03_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_03;
-  s->arg[1] = &in->dq_joint_03;
-  s->arg[2] = &s->buffers.references.dq_r_joint_03;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_03;
-  s->arg[4] = &s->buffers.link_03.tau_r;
-  s->arg[5] = &in->p_a_cylinder_03;
-  s->arg[6] = &in->p_b_cylinder_03;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_03.f_pr_previous;
-  s->arg[11] = &s->cylinder_03.df_pr_previous;
-  s->arg[12] = &p->cylinder_03.mount_a;
-  s->arg[13] = &p->cylinder_03.mount_b;
-  s->arg[14] = &p->cylinder_03.mount_phi0;
-  s->arg[15] = &p->cylinder_03.closed_length;
-  s->arg[16] = &p->cylinder_03.jacobian_sign;
-  s->arg[17] = &p->cylinder_03.jacobian_min;
-  s->arg[18] = &p->cylinder_03.area_a;
-  s->arg[19] = &p->cylinder_03.area_b;
-  s->arg[20] = &p->cylinder_03.stroke;
-  s->arg[21] = &p->cylinder_03.dead_volume_a;
-  s->arg[22] = &p->cylinder_03.dead_volume_b;
-  s->arg[23] = p->cylinder_03.valve_coefficients;
-  s->arg[24] = &p->cylinder_03.force_gain;
-  s->arg[25] = &p->cylinder_03.velocity_gain;
-  s->arg[26] = &p->cylinder_03.friction_smoothing;
-  s->arg[27] = (p->cylinder_03.friction_adapt > CHAIN_24_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
-  s->arg[28] = &p->cylinder_03.friction_adapt;
-  s->arg[29] = p->cylinder_03.friction_rate_dt;
-  s->arg[30] = p->cylinder_03.friction_lower;
-  s->arg[31] = p->cylinder_03.friction_upper;
-  s->arg[32] = (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
-  s->arg[33] = &p->cylinder_03.cylinder_adapt;
-  s->arg[34] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_03.cylinder_lower;
-  s->arg[36] = p->cylinder_03.cylinder_upper;
-  s->arg[37] = &p->cylinder_03.sample_time;
-  s->arg[38] = &p->cylinder_03.derivative_filter;
-  s->arg[39] = &p->cylinder_03.pressure_margin;
-  s->arg[40] = &p->cylinder_03.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_03.u;
-  s->res[1] = &s->buffers.cylinder_03.f_pr;
-  s->res[2] = &s->buffers.cylinder_03.f_p;
-  s->res[3] = &s->buffers.cylinder_03.x;
-  s->res[4] = &s->buffers.cylinder_03.dx_r;
-  s->res[5] = s->buffers.cylinder_03.flags;
-  s->res[6] = &s->buffers.cylinder_03.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_03.df_pr_next;
-  s->res[8] = s->buffers.cylinder_03.s_friction;
-  s->res[9] = s->buffers.cylinder_03.s_cylinder;
-  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[854] = (p->cylinder_03.friction_adapt > CHAIN_24_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
+  s->arg[859] = (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  chain_24_cylinder_01_control(s->arg + 827, s->res + 312, s->iw, s->w, 0);
   /* control kernel of cylinder_04_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_04;
-  s->arg[1] = &in->dq_joint_04;
-  s->arg[2] = &s->buffers.references.dq_r_joint_04;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_04;
-  s->arg[4] = &s->buffers.link_04.tau_r;
-  s->arg[5] = &in->p_a_cylinder_04;
-  s->arg[6] = &in->p_b_cylinder_04;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_04.f_pr_previous;
-  s->arg[11] = &s->cylinder_04.df_pr_previous;
-  s->arg[12] = &p->cylinder_04.mount_a;
-  s->arg[13] = &p->cylinder_04.mount_b;
-  s->arg[14] = &p->cylinder_04.mount_phi0;
-  s->arg[15] = &p->cylinder_04.closed_length;
-  s->arg[16] = &p->cylinder_04.jacobian_sign;
-  s->arg[17] = &p->cylinder_04.jacobian_min;
-  s->arg[18] = &p->cylinder_04.area_a;
-  s->arg[19] = &p->cylinder_04.area_b;
-  s->arg[20] = &p->cylinder_04.stroke;
-  s->arg[21] = &p->cylinder_04.dead_volume_a;
-  s->arg[22] = &p->cylinder_04.dead_volume_b;
-  s->arg[23] = p->cylinder_04.valve_coefficients;
-  s->arg[24] = &p->cylinder_04.force_gain;
-  s->arg[25] = &p->cylinder_04.velocity_gain;
-  s->arg[26] = &p->cylinder_04.friction_smoothing;
-  s->arg[27] = (p->cylinder_04.friction_adapt > CHAIN_24_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
-  s->arg[28] = &p->cylinder_04.friction_adapt;
-  s->arg[29] = p->cylinder_04.friction_rate_dt;
-  s->arg[30] = p->cylinder_04.friction_lower;
-  s->arg[31] = p->cylinder_04.friction_upper;
-  s->arg[32] = (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
-  s->arg[33] = &p->cylinder_04.cylinder_adapt;
-  s->arg[34] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_04.cylinder_lower;
-  s->arg[36] = p->cylinder_04.cylinder_upper;
-  s->arg[37] = &p->cylinder_04.sample_time;
-  s->arg[38] = &p->cylinder_04.derivative_filter;
-  s->arg[39] = &p->cylinder_04.pressure_margin;
-  s->arg[40] = &p->cylinder_04.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_04.u;
-  s->res[1] = &s->buffers.cylinder_04.f_pr;
-  s->res[2] = &s->buffers.cylinder_04.f_p;
-  s->res[3] = &s->buffers.cylinder_04.x;
-  s->res[4] = &s->buffers.cylinder_04.dx_r;
-  s->res[5] = s->buffers.cylinder_04.flags;
-  s->res[6] = &s->buffers.cylinder_04.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_04.df_pr_next;
-  s->res[8] = s->buffers.cylinder_04.s_friction;
-  s->res[9] = s->buffers.cylinder_04.s_cylinder;
-  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[895] = (p->cylinder_04.friction_adapt > CHAIN_24_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
+  s->arg[900] = (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  chain_24_cylinder_01_control(s->arg + 868, s->res + 322, s->iw, s->w, 0);
   /* control kernel of cylinder_05_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_05;
-  s->arg[1] = &in->dq_joint_05;
-  s->arg[2] = &s->buffers.references.dq_r_joint_05;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_05;
-  s->arg[4] = &s->buffers.link_05.tau_r;
-  s->arg[5] = &in->p_a_cylinder_05;
-  s->arg[6] = &in->p_b_cylinder_05;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_05.f_pr_previous;
-  s->arg[11] = &s->cylinder_05.df_pr_previous;
-  s->arg[12] = &p->cylinder_05.mount_a;
-  s->arg[13] = &p->cylinder_05.mount_b;
-  s->arg[14] = &p->cylinder_05.mount_phi0;
-  s->arg[15] = &p->cylinder_05.closed_length;
-  s->arg[16] = &p->cylinder_05.jacobian_sign;
-  s->arg[17] = &p->cylinder_05.jacobian_min;
-  s->arg[18] = &p->cylinder_05.area_a;
-  s->arg[19] = &p->cylinder_05.area_b;
-  s->arg[20] = &p->cylinder_05.stroke;
-  s->arg[21] = &p->cylinder_05.dead_volume_a;
-  s->arg[22] = &p->cylinder_05.dead_volume_b;
-  s->arg[23] = p->cylinder_05.valve_coefficients;
-  s->arg[24] = &p->cylinder_05.force_gain;
-  s->arg[25] = &p->cylinder_05.velocity_gain;
-  s->arg[26] = &p->cylinder_05.friction_smoothing;
-  s->arg[27] = (p->cylinder_05.friction_adapt > CHAIN_24_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
-  s->arg[28] = &p->cylinder_05.friction_adapt;
-  s->arg[29] = p->cylinder_05.friction_rate_dt;
-  s->arg[30] = p->cylinder_05.friction_lower;
-  s->arg[31] = p->cylinder_05.friction_upper;
-  s->arg[32] = (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
-  s->arg[33] = &p->cylinder_05.cylinder_adapt;
-  s->arg[34] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_05.cylinder_lower;
-  s->arg[36] = p->cylinder_05.cylinder_upper;
-  s->arg[37] = &p->cylinder_05.sample_time;
-  s->arg[38] = &p->cylinder_05.derivative_filter;
-  s->arg[39] = &p->cylinder_05.pressure_margin;
-  s->arg[40] = &p->cylinder_05.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_05.u;
-  s->res[1] = &s->buffers.cylinder_05.f_pr;
-  s->res[2] = &s->buffers.cylinder_05.f_p;
-  s->res[3] = &s->buffers.cylinder_05.x;
-  s->res[4] = &s->buffers.cylinder_05.dx_r;
-  s->res[5] = s->buffers.cylinder_05.flags;
-  s->res[6] = &s->buffers.cylinder_05.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_05.df_pr_next;
-  s->res[8] = s->buffers.cylinder_05.s_friction;
-  s->res[9] = s->buffers.cylinder_05.s_cylinder;
-  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[936] = (p->cylinder_05.friction_adapt > CHAIN_24_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
+  s->arg[941] = (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  chain_24_cylinder_01_control(s->arg + 909, s->res + 332, s->iw, s->w, 0);
   /* control kernel of cylinder_06_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_06;
-  s->arg[1] = &in->dq_joint_06;
-  s->arg[2] = &s->buffers.references.dq_r_joint_06;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_06;
-  s->arg[4] = &s->buffers.link_06.tau_r;
-  s->arg[5] = &in->p_a_cylinder_06;
-  s->arg[6] = &in->p_b_cylinder_06;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_06.f_pr_previous;
-  s->arg[11] = &s->cylinder_06.df_pr_previous;
-  s->arg[12] = &p->cylinder_06.mount_a;
-  s->arg[13] = &p->cylinder_06.mount_b;
-  s->arg[14] = &p->cylinder_06.mount_phi0;
-  s->arg[15] = &p->cylinder_06.closed_length;
-  s->arg[16] = &p->cylinder_06.jacobian_sign;
-  s->arg[17] = &p->cylinder_06.jacobian_min;
-  s->arg[18] = &p->cylinder_06.area_a;
-  s->arg[19] = &p->cylinder_06.area_b;
-  s->arg[20] = &p->cylinder_06.stroke;
-  s->arg[21] = &p->cylinder_06.dead_volume_a;
-  s->arg[22] = &p->cylinder_06.dead_volume_b;
-  s->arg[23] = p->cylinder_06.valve_coefficients;
-  s->arg[24] = &p->cylinder_06.force_gain;
-  s->arg[25] = &p->cylinder_06.velocity_gain;
-  s->arg[26] = &p->cylinder_06.friction_smoothing;
-  s->arg[27] = (p->cylinder_06.friction_adapt > CHAIN_24_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
-  s->arg[28] = &p->cylinder_06.friction_adapt;
-  s->arg[29] = p->cylinder_06.friction_rate_dt;
-  s->arg[30] = p->cylinder_06.friction_lower;
-  s->arg[31] = p->cylinder_06.friction_upper;
-  s->arg[32] = (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
-  s->arg[33] = &p->cylinder_06.cylinder_adapt;
-  s->arg[34] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_06.cylinder_lower;
-  s->arg[36] = p->cylinder_06.cylinder_upper;
-  s->arg[37] = &p->cylinder_06.sample_time;
-  s->arg[38] = &p->cylinder_06.derivative_filter;
-  s->arg[39] = &p->cylinder_06.pressure_margin;
-  s->arg[40] = &p->cylinder_06.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_06.u;
-  s->res[1] = &s->buffers.cylinder_06.f_pr;
-  s->res[2] = &s->buffers.cylinder_06.f_p;
-  s->res[3] = &s->buffers.cylinder_06.x;
-  s->res[4] = &s->buffers.cylinder_06.dx_r;
-  s->res[5] = s->buffers.cylinder_06.flags;
-  s->res[6] = &s->buffers.cylinder_06.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_06.df_pr_next;
-  s->res[8] = s->buffers.cylinder_06.s_friction;
-  s->res[9] = s->buffers.cylinder_06.s_cylinder;
-  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[977] = (p->cylinder_06.friction_adapt > CHAIN_24_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
+  s->arg[982] = (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  chain_24_cylinder_01_control(s->arg + 950, s->res + 342, s->iw, s->w, 0);
   /* control kernel of cylinder_07_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_07;
-  s->arg[1] = &in->dq_joint_07;
-  s->arg[2] = &s->buffers.references.dq_r_joint_07;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_07;
-  s->arg[4] = &s->buffers.link_07.tau_r;
-  s->arg[5] = &in->p_a_cylinder_07;
-  s->arg[6] = &in->p_b_cylinder_07;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_07.f_pr_previous;
-  s->arg[11] = &s->cylinder_07.df_pr_previous;
-  s->arg[12] = &p->cylinder_07.mount_a;
-  s->arg[13] = &p->cylinder_07.mount_b;
-  s->arg[14] = &p->cylinder_07.mount_phi0;
-  s->arg[15] = &p->cylinder_07.closed_length;
-  s->arg[16] = &p->cylinder_07.jacobian_sign;
-  s->arg[17] = &p->cylinder_07.jacobian_min;
-  s->arg[18] = &p->cylinder_07.area_a;
-  s->arg[19] = &p->cylinder_07.area_b;
-  s->arg[20] = &p->cylinder_07.stroke;
-  s->arg[21] = &p->cylinder_07.dead_volume_a;
-  s->arg[22] = &p->cylinder_07.dead_volume_b;
-  s->arg[23] = p->cylinder_07.valve_coefficients;
-  s->arg[24] = &p->cylinder_07.force_gain;
-  s->arg[25] = &p->cylinder_07.velocity_gain;
-  s->arg[26] = &p->cylinder_07.friction_smoothing;
-  s->arg[27] = (p->cylinder_07.friction_adapt > CHAIN_24_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction);
-  s->arg[28] = &p->cylinder_07.friction_adapt;
-  s->arg[29] = p->cylinder_07.friction_rate_dt;
-  s->arg[30] = p->cylinder_07.friction_lower;
-  s->arg[31] = p->cylinder_07.friction_upper;
-  s->arg[32] = (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
-  s->arg[33] = &p->cylinder_07.cylinder_adapt;
-  s->arg[34] = p->cylinder_07.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_07.cylinder_lower;
-  s->arg[36] = p->cylinder_07.cylinder_upper;
-  s->arg[37] = &p->cylinder_07.sample_time;
-  s->arg[38] = &p->cylinder_07.derivative_filter;
-  s->arg[39] = &p->cylinder_07.pressure_margin;
-  s->arg[40] = &p->cylinder_07.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_07.u;
-  s->res[1] = &s->buffers.cylinder_07.f_pr;
-  s->res[2] = &s->buffers.cylinder_07.f_p;
-  s->res[3] = &s->buffers.cylinder_07.x;
-  s->res[4] = &s->buffers.cylinder_07.dx_r;
-  s->res[5] = s->buffers.cylinder_07.flags;
-  s->res[6] = &s->buffers.cylinder_07.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_07.df_pr_next;
-  s->res[8] = s->buffers.cylinder_07.s_friction;
-  s->res[9] = s->buffers.cylinder_07.s_cylinder;
-  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[1018] = (p->cylinder_07.friction_adapt > CHAIN_24_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction);
+  s->arg[1023] = (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
+  chain_24_cylinder_01_control(s->arg + 991, s->res + 352, s->iw, s->w, 0);
   /* control kernel of cylinder_08_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_08;
-  s->arg[1] = &in->dq_joint_08;
-  s->arg[2] = &s->buffers.references.dq_r_joint_08;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_08;
-  s->arg[4] = &s->buffers.link_08.tau_r;
-  s->arg[5] = &in->p_a_cylinder_08;
-  s->arg[6] = &in->p_b_cylinder_08;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_08.f_pr_previous;
-  s->arg[11] = &s->cylinder_08.df_pr_previous;
-  s->arg[12] = &p->cylinder_08.mount_a;
-  s->arg[13] = &p->cylinder_08.mount_b;
-  s->arg[14] = &p->cylinder_08.mount_phi0;
-  s->arg[15] = &p->cylinder_08.closed_length;
-  s->arg[16] = &p->cylinder_08.jacobian_sign;
-  s->arg[17] = &p->cylinder_08.jacobian_min;
-  s->arg[18] = &p->cylinder_08.area_a;
-  s->arg[19] = &p->cylinder_08.area_b;
-  s->arg[20] = &p->cylinder_08.stroke;
-  s->arg[21] = &p->cylinder_08.dead_volume_a;
-  s->arg[22] = &p->cylinder_08.dead_volume_b;
-  s->arg[23] = p->cylinder_08.valve_coefficients;
-  s->arg[24] = &p->cylinder_08.force_gain;
-  s->arg[25] = &p->cylinder_08.velocity_gain;
-  s->arg[26] = &p->cylinder_08.friction_smoothing;
-  s->arg[27] = (p->cylinder_08.friction_adapt > CHAIN_24_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction);
-  s->arg[28] = &p->cylinder_08.friction_adapt;
-  s->arg[29] = p->cylinder_08.friction_rate_dt;
-  s->arg[30] = p->cylinder_08.friction_lower;
-  s->arg[31] = p->cylinder_08.friction_upper;
-  s->arg[32] = (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
-  s->arg[33] = &p->cylinder_08.cylinder_adapt;
-  s->arg[34] = p->cylinder_08.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_08.cylinder_lower;
-  s->arg[36] = p->cylinder_08.cylinder_upper;
-  s->arg[37] = &p->cylinder_08.sample_time;
-  s->arg[38] = &p->cylinder_08.derivative_filter;
-  s->arg[39] = &p->cylinder_08.pressure_margin;
-  s->arg[40] = &p->cylinder_08.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_08.u;
-  s->res[1] = &s->buffers.cylinder_08.f_pr;
-  s->res[2] = &s->buffers.cylinder_08.f_p;
-  s->res[3] = &s->buffers.cylinder_08.x;
-  s->res[4] = &s->buffers.cylinder_08.dx_r;
-  s->res[5] = s->buffers.cylinder_08.flags;
-  s->res[6] = &s->buffers.cylinder_08.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_08.df_pr_next;
-  s->res[8] = s->buffers.cylinder_08.s_friction;
-  s->res[9] = s->buffers.cylinder_08.s_cylinder;
-  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[1059] = (p->cylinder_08.friction_adapt > CHAIN_24_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction);
+  s->arg[1064] = (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1032, s->res + 362, s->iw, s->w, 0);
   /* control kernel of cylinder_09_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_09;
-  s->arg[1] = &in->dq_joint_09;
-  s->arg[2] = &s->buffers.references.dq_r_joint_09;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_09;
-  s->arg[4] = &s->buffers.link_09.tau_r;
-  s->arg[5] = &in->p_a_cylinder_09;
-  s->arg[6] = &in->p_b_cylinder_09;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_09.f_pr_previous;
-  s->arg[11] = &s->cylinder_09.df_pr_previous;
-  s->arg[12] = &p->cylinder_09.mount_a;
-  s->arg[13] = &p->cylinder_09.mount_b;
-  s->arg[14] = &p->cylinder_09.mount_phi0;
-  s->arg[15] = &p->cylinder_09.closed_length;
-  s->arg[16] = &p->cylinder_09.jacobian_sign;
-  s->arg[17] = &p->cylinder_09.jacobian_min;
-  s->arg[18] = &p->cylinder_09.area_a;
-  s->arg[19] = &p->cylinder_09.area_b;
-  s->arg[20] = &p->cylinder_09.stroke;
-  s->arg[21] = &p->cylinder_09.dead_volume_a;
-  s->arg[22] = &p->cylinder_09.dead_volume_b;
-  s->arg[23] = p->cylinder_09.valve_coefficients;
-  s->arg[24] = &p->cylinder_09.force_gain;
-  s->arg[25] = &p->cylinder_09.velocity_gain;
-  s->arg[26] = &p->cylinder_09.friction_smoothing;
-  s->arg[27] = (p->cylinder_09.friction_adapt > CHAIN_24_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction);
-  s->arg[28] = &p->cylinder_09.friction_adapt;
-  s->arg[29] = p->cylinder_09.friction_rate_dt;
-  s->arg[30] = p->cylinder_09.friction_lower;
-  s->arg[31] = p->cylinder_09.friction_upper;
-  s->arg[32] = (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
-  s->arg[33] = &p->cylinder_09.cylinder_adapt;
-  s->arg[34] = p->cylinder_09.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_09.cylinder_lower;
-  s->arg[36] = p->cylinder_09.cylinder_upper;
-  s->arg[37] = &p->cylinder_09.sample_time;
-  s->arg[38] = &p->cylinder_09.derivative_filter;
-  s->arg[39] = &p->cylinder_09.pressure_margin;
-  s->arg[40] = &p->cylinder_09.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_09.u;
-  s->res[1] = &s->buffers.cylinder_09.f_pr;
-  s->res[2] = &s->buffers.cylinder_09.f_p;
-  s->res[3] = &s->buffers.cylinder_09.x;
-  s->res[4] = &s->buffers.cylinder_09.dx_r;
-  s->res[5] = s->buffers.cylinder_09.flags;
-  s->res[6] = &s->buffers.cylinder_09.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_09.df_pr_next;
-  s->res[8] = s->buffers.cylinder_09.s_friction;
-  s->res[9] = s->buffers.cylinder_09.s_cylinder;
-  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[1100] = (p->cylinder_09.friction_adapt > CHAIN_24_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction);
+  s->arg[1105] = (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1073, s->res + 372, s->iw, s->w, 0);
   /* control kernel of cylinder_10_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_10;
-  s->arg[1] = &in->dq_joint_10;
-  s->arg[2] = &s->buffers.references.dq_r_joint_10;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_10;
-  s->arg[4] = &s->buffers.link_10.tau_r;
-  s->arg[5] = &in->p_a_cylinder_10;
-  s->arg[6] = &in->p_b_cylinder_10;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_10.f_pr_previous;
-  s->arg[11] = &s->cylinder_10.df_pr_previous;
-  s->arg[12] = &p->cylinder_10.mount_a;
-  s->arg[13] = &p->cylinder_10.mount_b;
-  s->arg[14] = &p->cylinder_10.mount_phi0;
-  s->arg[15] = &p->cylinder_10.closed_length;
-  s->arg[16] = &p->cylinder_10.jacobian_sign;
-  s->arg[17] = &p->cylinder_10.jacobian_min;
-  s->arg[18] = &p->cylinder_10.area_a;
-  s->arg[19] = &p->cylinder_10.area_b;
-  s->arg[20] = &p->cylinder_10.stroke;
-  s->arg[21] = &p->cylinder_10.dead_volume_a;
-  s->arg[22] = &p->cylinder_10.dead_volume_b;
-  s->arg[23] = p->cylinder_10.valve_coefficients;
-  s->arg[24] = &p->cylinder_10.force_gain;
-  s->arg[25] = &p->cylinder_10.velocity_gain;
-  s->arg[26] = &p->cylinder_10.friction_smoothing;
-  s->arg[27] = (p->cylinder_10.friction_adapt > CHAIN_24_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction);
-  s->arg[28] = &p->cylinder_10.friction_adapt;
-  s->arg[29] = p->cylinder_10.friction_rate_dt;
-  s->arg[30] = p->cylinder_10.friction_lower;
-  s->arg[31] = p->cylinder_10.friction_upper;
-  s->arg[32] = (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
-  s->arg[33] = &p->cylinder_10.cylinder_adapt;
-  s->arg[34] = p->cylinder_10.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_10.cylinder_lower;
-  s->arg[36] = p->cylinder_10.cylinder_upper;
-  s->arg[37] = &p->cylinder_10.sample_time;
-  s->arg[38] = &p->cylinder_10.derivative_filter;
-  s->arg[39] = &p->cylinder_10.pressure_margin;
-  s->arg[40] = &p->cylinder_10.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_10.u;
-  s->res[1] = &s->buffers.cylinder_10.f_pr;
-  s->res[2] = &s->buffers.cylinder_10.f_p;
-  s->res[3] = &s->buffers.cylinder_10.x;
-  s->res[4] = &s->buffers.cylinder_10.dx_r;
-  s->res[5] = s->buffers.cylinder_10.flags;
-  s->res[6] = &s->buffers.cylinder_10.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_10.df_pr_next;
-  s->res[8] = s->buffers.cylinder_10.s_friction;
-  s->res[9] = s->buffers.cylinder_10.s_cylinder;
-  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[1141] = (p->cylinder_10.friction_adapt > CHAIN_24_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction);
+  s->arg[1146] = (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1114, s->res + 382, s->iw, s->w, 0);
   /* control kernel of cylinder_11_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_11;
-  s->arg[1] = &in->dq_joint_11;
-  s->arg[2] = &s->buffers.references.dq_r_joint_11;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_11;
-  s->arg[4] = &s->buffers.link_11.tau_r;
-  s->arg[5] = &in->p_a_cylinder_11;
-  s->arg[6] = &in->p_b_cylinder_11;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_11.f_pr_previous;
-  s->arg[11] = &s->cylinder_11.df_pr_previous;
-  s->arg[12] = &p->cylinder_11.mount_a;
-  s->arg[13] = &p->cylinder_11.mount_b;
-  s->arg[14] = &p->cylinder_11.mount_phi0;
-  s->arg[15] = &p->cylinder_11.closed_length;
-  s->arg[16] = &p->cylinder_11.jacobian_sign;
-  s->arg[17] = &p->cylinder_11.jacobian_min;
-  s->arg[18] = &p->cylinder_11.area_a;
-  s->arg[19] = &p->cylinder_11.area_b;
-  s->arg[20] = &p->cylinder_11.stroke;
-  s->arg[21] = &p->cylinder_11.dead_volume_a;
-  s->arg[22] = &p->cylinder_11.dead_volume_b;
-  s->arg[23] = p->cylinder_11.valve_coefficients;
-  s->arg[24] = &p->cylinder_11.force_gain;
-  s->arg[25] = &p->cylinder_11.velocity_gain;
-  s->arg[26] = &p->cylinder_11.friction_smoothing;
-  s->arg[27] = (p->cylinder_11.friction_adapt > CHAIN_24_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction);
-  s->arg[28] = &p->cylinder_11.friction_adapt;
-  s->arg[29] = p->cylinder_11.friction_rate_dt;
-  s->arg[30] = p->cylinder_11.friction_lower;
-  s->arg[31] = p->cylinder_11.friction_upper;
-  s->arg[32] = (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
-  s->arg[33] = &p->cylinder_11.cylinder_adapt;
-  s->arg[34] = p->cylinder_11.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_11.cylinder_lower;
-  s->arg[36] = p->cylinder_11.cylinder_upper;
-  s->arg[37] = &p->cylinder_11.sample_time;
-  s->arg[38] = &p->cylinder_11.derivative_filter;
-  s->arg[39] = &p->cylinder_11.pressure_margin;
-  s->arg[40] = &p->cylinder_11.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_11.u;
-  s->res[1] = &s->buffers.cylinder_11.f_pr;
-  s->res[2] = &s->buffers.cylinder_11.f_p;
-  s->res[3] = &s->buffers.cylinder_11.x;
-  s->res[4] = &s->buffers.cylinder_11.dx_r;
-  s->res[5] = s->buffers.cylinder_11.flags;
-  s->res[6] = &s->buffers.cylinder_11.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_11.df_pr_next;
-  s->res[8] = s->buffers.cylinder_11.s_friction;
-  s->res[9] = s->buffers.cylinder_11.s_cylinder;
-  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[1182] = (p->cylinder_11.friction_adapt > CHAIN_24_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction);
+  s->arg[1187] = (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1155, s->res + 392, s->iw, s->w, 0);
   /* control kernel of cylinder_12_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_12;
-  s->arg[1] = &in->dq_joint_12;
-  s->arg[2] = &s->buffers.references.dq_r_joint_12;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_12;
-  s->arg[4] = &s->buffers.link_12.tau_r;
-  s->arg[5] = &in->p_a_cylinder_12;
-  s->arg[6] = &in->p_b_cylinder_12;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_12.f_pr_previous;
-  s->arg[11] = &s->cylinder_12.df_pr_previous;
-  s->arg[12] = &p->cylinder_12.mount_a;
-  s->arg[13] = &p->cylinder_12.mount_b;
-  s->arg[14] = &p->cylinder_12.mount_phi0;
-  s->arg[15] = &p->cylinder_12.closed_length;
-  s->arg[16] = &p->cylinder_12.jacobian_sign;
-  s->arg[17] = &p->cylinder_12.jacobian_min;
-  s->arg[18] = &p->cylinder_12.area_a;
-  s->arg[19] = &p->cylinder_12.area_b;
-  s->arg[20] = &p->cylinder_12.stroke;
-  s->arg[21] = &p->cylinder_12.dead_volume_a;
-  s->arg[22] = &p->cylinder_12.dead_volume_b;
-  s->arg[23] = p->cylinder_12.valve_coefficients;
-  s->arg[24] = &p->cylinder_12.force_gain;
-  s->arg[25] = &p->cylinder_12.velocity_gain;
-  s->arg[26] = &p->cylinder_12.friction_smoothing;
-  s->arg[27] = (p->cylinder_12.friction_adapt > CHAIN_24_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction);
-  s->arg[28] = &p->cylinder_12.friction_adapt;
-  s->arg[29] = p->cylinder_12.friction_rate_dt;
-  s->arg[30] = p->cylinder_12.friction_lower;
-  s->arg[31] = p->cylinder_12.friction_upper;
-  s->arg[32] = (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
-  s->arg[33] = &p->cylinder_12.cylinder_adapt;
-  s->arg[34] = p->cylinder_12.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_12.cylinder_lower;
-  s->arg[36] = p->cylinder_12.cylinder_upper;
-  s->arg[37] = &p->cylinder_12.sample_time;
-  s->arg[38] = &p->cylinder_12.derivative_filter;
-  s->arg[39] = &p->cylinder_12.pressure_margin;
-  s->arg[40] = &p->cylinder_12.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_12.u;
-  s->res[1] = &s->buffers.cylinder_12.f_pr;
-  s->res[2] = &s->buffers.cylinder_12.f_p;
-  s->res[3] = &s->buffers.cylinder_12.x;
-  s->res[4] = &s->buffers.cylinder_12.dx_r;
-  s->res[5] = s->buffers.cylinder_12.flags;
-  s->res[6] = &s->buffers.cylinder_12.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_12.df_pr_next;
-  s->res[8] = s->buffers.cylinder_12.s_friction;
-  s->res[9] = s->buffers.cylinder_12.s_cylinder;
-  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[1223] = (p->cylinder_12.friction_adapt > CHAIN_24_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction);
+  s->arg[1228] = (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1196, s->res + 402, s->iw, s->w, 0);
   /* control kernel of cylinder_13_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_13;
-  s->arg[1] = &in->dq_joint_13;
-  s->arg[2] = &s->buffers.references.dq_r_joint_13;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_13;
-  s->arg[4] = &s->buffers.link_13.tau_r;
-  s->arg[5] = &in->p_a_cylinder_13;
-  s->arg[6] = &in->p_b_cylinder_13;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_13.f_pr_previous;
-  s->arg[11] = &s->cylinder_13.df_pr_previous;
-  s->arg[12] = &p->cylinder_13.mount_a;
-  s->arg[13] = &p->cylinder_13.mount_b;
-  s->arg[14] = &p->cylinder_13.mount_phi0;
-  s->arg[15] = &p->cylinder_13.closed_length;
-  s->arg[16] = &p->cylinder_13.jacobian_sign;
-  s->arg[17] = &p->cylinder_13.jacobian_min;
-  s->arg[18] = &p->cylinder_13.area_a;
-  s->arg[19] = &p->cylinder_13.area_b;
-  s->arg[20] = &p->cylinder_13.stroke;
-  s->arg[21] = &p->cylinder_13.dead_volume_a;
-  s->arg[22] = &p->cylinder_13.dead_volume_b;
-  s->arg[23] = p->cylinder_13.valve_coefficients;
-  s->arg[24] = &p->cylinder_13.force_gain;
-  s->arg[25] = &p->cylinder_13.velocity_gain;
-  s->arg[26] = &p->cylinder_13.friction_smoothing;
-  s->arg[27] = (p->cylinder_13.friction_adapt > CHAIN_24_HALF ? s->cylinder_13.friction_hat : p->cylinder_13.friction);
-  s->arg[28] = &p->cylinder_13.friction_adapt;
-  s->arg[29] = p->cylinder_13.friction_rate_dt;
-  s->arg[30] = p->cylinder_13.friction_lower;
-  s->arg[31] = p->cylinder_13.friction_upper;
-  s->arg[32] = (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_13.cylinder_hat : p->cylinder_13.cylinder);
-  s->arg[33] = &p->cylinder_13.cylinder_adapt;
-  s->arg[34] = p->cylinder_13.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_13.cylinder_lower;
-  s->arg[36] = p->cylinder_13.cylinder_upper;
-  s->arg[37] = &p->cylinder_13.sample_time;
-  s->arg[38] = &p->cylinder_13.derivative_filter;
-  s->arg[39] = &p->cylinder_13.pressure_margin;
-  s->arg[40] = &p->cylinder_13.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_13.u;
-  s->res[1] = &s->buffers.cylinder_13.f_pr;
-  s->res[2] = &s->buffers.cylinder_13.f_p;
-  s->res[3] = &s->buffers.cylinder_13.x;
-  s->res[4] = &s->buffers.cylinder_13.dx_r;
-  s->res[5] = s->buffers.cylinder_13.flags;
-  s->res[6] = &s->buffers.cylinder_13.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_13.df_pr_next;
-  s->res[8] = s->buffers.cylinder_13.s_friction;
-  s->res[9] = s->buffers.cylinder_13.s_cylinder;
-  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[1264] = (p->cylinder_13.friction_adapt > CHAIN_24_HALF ? s->cylinder_13.friction_hat : p->cylinder_13.friction);
+  s->arg[1269] = (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_13.cylinder_hat : p->cylinder_13.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1237, s->res + 412, s->iw, s->w, 0);
   /* control kernel of cylinder_14_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_14;
-  s->arg[1] = &in->dq_joint_14;
-  s->arg[2] = &s->buffers.references.dq_r_joint_14;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_14;
-  s->arg[4] = &s->buffers.link_14.tau_r;
-  s->arg[5] = &in->p_a_cylinder_14;
-  s->arg[6] = &in->p_b_cylinder_14;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_14.f_pr_previous;
-  s->arg[11] = &s->cylinder_14.df_pr_previous;
-  s->arg[12] = &p->cylinder_14.mount_a;
-  s->arg[13] = &p->cylinder_14.mount_b;
-  s->arg[14] = &p->cylinder_14.mount_phi0;
-  s->arg[15] = &p->cylinder_14.closed_length;
-  s->arg[16] = &p->cylinder_14.jacobian_sign;
-  s->arg[17] = &p->cylinder_14.jacobian_min;
-  s->arg[18] = &p->cylinder_14.area_a;
-  s->arg[19] = &p->cylinder_14.area_b;
-  s->arg[20] = &p->cylinder_14.stroke;
-  s->arg[21] = &p->cylinder_14.dead_volume_a;
-  s->arg[22] = &p->cylinder_14.dead_volume_b;
-  s->arg[23] = p->cylinder_14.valve_coefficients;
-  s->arg[24] = &p->cylinder_14.force_gain;
-  s->arg[25] = &p->cylinder_14.velocity_gain;
-  s->arg[26] = &p->cylinder_14.friction_smoothing;
-  s->arg[27] = (p->cylinder_14.friction_adapt > CHAIN_24_HALF ? s->cylinder_14.friction_hat : p->cylinder_14.friction);
-  s->arg[28] = &p->cylinder_14.friction_adapt;
-  s->arg[29] = p->cylinder_14.friction_rate_dt;
-  s->arg[30] = p->cylinder_14.friction_lower;
-  s->arg[31] = p->cylinder_14.friction_upper;
-  s->arg[32] = (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_14.cylinder_hat : p->cylinder_14.cylinder);
-  s->arg[33] = &p->cylinder_14.cylinder_adapt;
-  s->arg[34] = p->cylinder_14.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_14.cylinder_lower;
-  s->arg[36] = p->cylinder_14.cylinder_upper;
-  s->arg[37] = &p->cylinder_14.sample_time;
-  s->arg[38] = &p->cylinder_14.derivative_filter;
-  s->arg[39] = &p->cylinder_14.pressure_margin;
-  s->arg[40] = &p->cylinder_14.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_14.u;
-  s->res[1] = &s->buffers.cylinder_14.f_pr;
-  s->res[2] = &s->buffers.cylinder_14.f_p;
-  s->res[3] = &s->buffers.cylinder_14.x;
-  s->res[4] = &s->buffers.cylinder_14.dx_r;
-  s->res[5] = s->buffers.cylinder_14.flags;
-  s->res[6] = &s->buffers.cylinder_14.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_14.df_pr_next;
-  s->res[8] = s->buffers.cylinder_14.s_friction;
-  s->res[9] = s->buffers.cylinder_14.s_cylinder;
-  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[1305] = (p->cylinder_14.friction_adapt > CHAIN_24_HALF ? s->cylinder_14.friction_hat : p->cylinder_14.friction);
+  s->arg[1310] = (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_14.cylinder_hat : p->cylinder_14.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1278, s->res + 422, s->iw, s->w, 0);
   /* control kernel of cylinder_15_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_15;
-  s->arg[1] = &in->dq_joint_15;
-  s->arg[2] = &s->buffers.references.dq_r_joint_15;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_15;
-  s->arg[4] = &s->buffers.link_15.tau_r;
-  s->arg[5] = &in->p_a_cylinder_15;
-  s->arg[6] = &in->p_b_cylinder_15;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_15.f_pr_previous;
-  s->arg[11] = &s->cylinder_15.df_pr_previous;
-  s->arg[12] = &p->cylinder_15.mount_a;
-  s->arg[13] = &p->cylinder_15.mount_b;
-  s->arg[14] = &p->cylinder_15.mount_phi0;
-  s->arg[15] = &p->cylinder_15.closed_length;
-  s->arg[16] = &p->cylinder_15.jacobian_sign;
-  s->arg[17] = &p->cylinder_15.jacobian_min;
-  s->arg[18] = &p->cylinder_15.area_a;
-  s->arg[19] = &p->cylinder_15.area_b;
-  s->arg[20] = &p->cylinder_15.stroke;
-  s->arg[21] = &p->cylinder_15.dead_volume_a;
-  s->arg[22] = &p->cylinder_15.dead_volume_b;
-  s->arg[23] = p->cylinder_15.valve_coefficients;
-  s->arg[24] = &p->cylinder_15.force_gain;
-  s->arg[25] = &p->cylinder_15.velocity_gain;
-  s->arg[26] = &p->cylinder_15.friction_smoothing;
-  s->arg[27] = (p->cylinder_15.friction_adapt > CHAIN_24_HALF ? s->cylinder_15.friction_hat : p->cylinder_15.friction);
-  s->arg[28] = &p->cylinder_15.friction_adapt;
-  s->arg[29] = p->cylinder_15.friction_rate_dt;
-  s->arg[30] = p->cylinder_15.friction_lower;
-  s->arg[31] = p->cylinder_15.friction_upper;
-  s->arg[32] = (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_15.cylinder_hat : p->cylinder_15.cylinder);
-  s->arg[33] = &p->cylinder_15.cylinder_adapt;
-  s->arg[34] = p->cylinder_15.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_15.cylinder_lower;
-  s->arg[36] = p->cylinder_15.cylinder_upper;
-  s->arg[37] = &p->cylinder_15.sample_time;
-  s->arg[38] = &p->cylinder_15.derivative_filter;
-  s->arg[39] = &p->cylinder_15.pressure_margin;
-  s->arg[40] = &p->cylinder_15.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_15.u;
-  s->res[1] = &s->buffers.cylinder_15.f_pr;
-  s->res[2] = &s->buffers.cylinder_15.f_p;
-  s->res[3] = &s->buffers.cylinder_15.x;
-  s->res[4] = &s->buffers.cylinder_15.dx_r;
-  s->res[5] = s->buffers.cylinder_15.flags;
-  s->res[6] = &s->buffers.cylinder_15.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_15.df_pr_next;
-  s->res[8] = s->buffers.cylinder_15.s_friction;
-  s->res[9] = s->buffers.cylinder_15.s_cylinder;
-  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[1346] = (p->cylinder_15.friction_adapt > CHAIN_24_HALF ? s->cylinder_15.friction_hat : p->cylinder_15.friction);
+  s->arg[1351] = (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_15.cylinder_hat : p->cylinder_15.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1319, s->res + 432, s->iw, s->w, 0);
   /* control kernel of cylinder_16_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_16;
-  s->arg[1] = &in->dq_joint_16;
-  s->arg[2] = &s->buffers.references.dq_r_joint_16;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_16;
-  s->arg[4] = &s->buffers.link_16.tau_r;
-  s->arg[5] = &in->p_a_cylinder_16;
-  s->arg[6] = &in->p_b_cylinder_16;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_16.f_pr_previous;
-  s->arg[11] = &s->cylinder_16.df_pr_previous;
-  s->arg[12] = &p->cylinder_16.mount_a;
-  s->arg[13] = &p->cylinder_16.mount_b;
-  s->arg[14] = &p->cylinder_16.mount_phi0;
-  s->arg[15] = &p->cylinder_16.closed_length;
-  s->arg[16] = &p->cylinder_16.jacobian_sign;
-  s->arg[17] = &p->cylinder_16.jacobian_min;
-  s->arg[18] = &p->cylinder_16.area_a;
-  s->arg[19] = &p->cylinder_16.area_b;
-  s->arg[20] = &p->cylinder_16.stroke;
-  s->arg[21] = &p->cylinder_16.dead_volume_a;
-  s->arg[22] = &p->cylinder_16.dead_volume_b;
-  s->arg[23] = p->cylinder_16.valve_coefficients;
-  s->arg[24] = &p->cylinder_16.force_gain;
-  s->arg[25] = &p->cylinder_16.velocity_gain;
-  s->arg[26] = &p->cylinder_16.friction_smoothing;
-  s->arg[27] = (p->cylinder_16.friction_adapt > CHAIN_24_HALF ? s->cylinder_16.friction_hat : p->cylinder_16.friction);
-  s->arg[28] = &p->cylinder_16.friction_adapt;
-  s->arg[29] = p->cylinder_16.friction_rate_dt;
-  s->arg[30] = p->cylinder_16.friction_lower;
-  s->arg[31] = p->cylinder_16.friction_upper;
-  s->arg[32] = (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_16.cylinder_hat : p->cylinder_16.cylinder);
-  s->arg[33] = &p->cylinder_16.cylinder_adapt;
-  s->arg[34] = p->cylinder_16.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_16.cylinder_lower;
-  s->arg[36] = p->cylinder_16.cylinder_upper;
-  s->arg[37] = &p->cylinder_16.sample_time;
-  s->arg[38] = &p->cylinder_16.derivative_filter;
-  s->arg[39] = &p->cylinder_16.pressure_margin;
-  s->arg[40] = &p->cylinder_16.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_16.u;
-  s->res[1] = &s->buffers.cylinder_16.f_pr;
-  s->res[2] = &s->buffers.cylinder_16.f_p;
-  s->res[3] = &s->buffers.cylinder_16.x;
-  s->res[4] = &s->buffers.cylinder_16.dx_r;
-  s->res[5] = s->buffers.cylinder_16.flags;
-  s->res[6] = &s->buffers.cylinder_16.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_16.df_pr_next;
-  s->res[8] = s->buffers.cylinder_16.s_friction;
-  s->res[9] = s->buffers.cylinder_16.s_cylinder;
-  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[1387] = (p->cylinder_16.friction_adapt > CHAIN_24_HALF ? s->cylinder_16.friction_hat : p->cylinder_16.friction);
+  s->arg[1392] = (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_16.cylinder_hat : p->cylinder_16.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1360, s->res + 442, s->iw, s->w, 0);
   /* control kernel of cylinder_17_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_17;
-  s->arg[1] = &in->dq_joint_17;
-  s->arg[2] = &s->buffers.references.dq_r_joint_17;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_17;
-  s->arg[4] = &s->buffers.link_17.tau_r;
-  s->arg[5] = &in->p_a_cylinder_17;
-  s->arg[6] = &in->p_b_cylinder_17;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_17.f_pr_previous;
-  s->arg[11] = &s->cylinder_17.df_pr_previous;
-  s->arg[12] = &p->cylinder_17.mount_a;
-  s->arg[13] = &p->cylinder_17.mount_b;
-  s->arg[14] = &p->cylinder_17.mount_phi0;
-  s->arg[15] = &p->cylinder_17.closed_length;
-  s->arg[16] = &p->cylinder_17.jacobian_sign;
-  s->arg[17] = &p->cylinder_17.jacobian_min;
-  s->arg[18] = &p->cylinder_17.area_a;
-  s->arg[19] = &p->cylinder_17.area_b;
-  s->arg[20] = &p->cylinder_17.stroke;
-  s->arg[21] = &p->cylinder_17.dead_volume_a;
-  s->arg[22] = &p->cylinder_17.dead_volume_b;
-  s->arg[23] = p->cylinder_17.valve_coefficients;
-  s->arg[24] = &p->cylinder_17.force_gain;
-  s->arg[25] = &p->cylinder_17.velocity_gain;
-  s->arg[26] = &p->cylinder_17.friction_smoothing;
-  s->arg[27] = (p->cylinder_17.friction_adapt > CHAIN_24_HALF ? s->cylinder_17.friction_hat : p->cylinder_17.friction);
-  s->arg[28] = &p->cylinder_17.friction_adapt;
-  s->arg[29] = p->cylinder_17.friction_rate_dt;
-  s->arg[30] = p->cylinder_17.friction_lower;
-  s->arg[31] = p->cylinder_17.friction_upper;
-  s->arg[32] = (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_17.cylinder_hat : p->cylinder_17.cylinder);
-  s->arg[33] = &p->cylinder_17.cylinder_adapt;
-  s->arg[34] = p->cylinder_17.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_17.cylinder_lower;
-  s->arg[36] = p->cylinder_17.cylinder_upper;
-  s->arg[37] = &p->cylinder_17.sample_time;
-  s->arg[38] = &p->cylinder_17.derivative_filter;
-  s->arg[39] = &p->cylinder_17.pressure_margin;
-  s->arg[40] = &p->cylinder_17.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_17.u;
-  s->res[1] = &s->buffers.cylinder_17.f_pr;
-  s->res[2] = &s->buffers.cylinder_17.f_p;
-  s->res[3] = &s->buffers.cylinder_17.x;
-  s->res[4] = &s->buffers.cylinder_17.dx_r;
-  s->res[5] = s->buffers.cylinder_17.flags;
-  s->res[6] = &s->buffers.cylinder_17.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_17.df_pr_next;
-  s->res[8] = s->buffers.cylinder_17.s_friction;
-  s->res[9] = s->buffers.cylinder_17.s_cylinder;
-  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[1428] = (p->cylinder_17.friction_adapt > CHAIN_24_HALF ? s->cylinder_17.friction_hat : p->cylinder_17.friction);
+  s->arg[1433] = (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_17.cylinder_hat : p->cylinder_17.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1401, s->res + 452, s->iw, s->w, 0);
   /* control kernel of cylinder_18_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_18;
-  s->arg[1] = &in->dq_joint_18;
-  s->arg[2] = &s->buffers.references.dq_r_joint_18;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_18;
-  s->arg[4] = &s->buffers.link_18.tau_r;
-  s->arg[5] = &in->p_a_cylinder_18;
-  s->arg[6] = &in->p_b_cylinder_18;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_18.f_pr_previous;
-  s->arg[11] = &s->cylinder_18.df_pr_previous;
-  s->arg[12] = &p->cylinder_18.mount_a;
-  s->arg[13] = &p->cylinder_18.mount_b;
-  s->arg[14] = &p->cylinder_18.mount_phi0;
-  s->arg[15] = &p->cylinder_18.closed_length;
-  s->arg[16] = &p->cylinder_18.jacobian_sign;
-  s->arg[17] = &p->cylinder_18.jacobian_min;
-  s->arg[18] = &p->cylinder_18.area_a;
-  s->arg[19] = &p->cylinder_18.area_b;
-  s->arg[20] = &p->cylinder_18.stroke;
-  s->arg[21] = &p->cylinder_18.dead_volume_a;
-  s->arg[22] = &p->cylinder_18.dead_volume_b;
-  s->arg[23] = p->cylinder_18.valve_coefficients;
-  s->arg[24] = &p->cylinder_18.force_gain;
-  s->arg[25] = &p->cylinder_18.velocity_gain;
-  s->arg[26] = &p->cylinder_18.friction_smoothing;
-  s->arg[27] = (p->cylinder_18.friction_adapt > CHAIN_24_HALF ? s->cylinder_18.friction_hat : p->cylinder_18.friction);
-  s->arg[28] = &p->cylinder_18.friction_adapt;
-  s->arg[29] = p->cylinder_18.friction_rate_dt;
-  s->arg[30] = p->cylinder_18.friction_lower;
-  s->arg[31] = p->cylinder_18.friction_upper;
-  s->arg[32] = (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_18.cylinder_hat : p->cylinder_18.cylinder);
-  s->arg[33] = &p->cylinder_18.cylinder_adapt;
-  s->arg[34] = p->cylinder_18.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_18.cylinder_lower;
-  s->arg[36] = p->cylinder_18.cylinder_upper;
-  s->arg[37] = &p->cylinder_18.sample_time;
-  s->arg[38] = &p->cylinder_18.derivative_filter;
-  s->arg[39] = &p->cylinder_18.pressure_margin;
-  s->arg[40] = &p->cylinder_18.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_18.u;
-  s->res[1] = &s->buffers.cylinder_18.f_pr;
-  s->res[2] = &s->buffers.cylinder_18.f_p;
-  s->res[3] = &s->buffers.cylinder_18.x;
-  s->res[4] = &s->buffers.cylinder_18.dx_r;
-  s->res[5] = s->buffers.cylinder_18.flags;
-  s->res[6] = &s->buffers.cylinder_18.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_18.df_pr_next;
-  s->res[8] = s->buffers.cylinder_18.s_friction;
-  s->res[9] = s->buffers.cylinder_18.s_cylinder;
-  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[1469] = (p->cylinder_18.friction_adapt > CHAIN_24_HALF ? s->cylinder_18.friction_hat : p->cylinder_18.friction);
+  s->arg[1474] = (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_18.cylinder_hat : p->cylinder_18.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1442, s->res + 462, s->iw, s->w, 0);
   /* control kernel of cylinder_19_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_19;
-  s->arg[1] = &in->dq_joint_19;
-  s->arg[2] = &s->buffers.references.dq_r_joint_19;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_19;
-  s->arg[4] = &s->buffers.link_19.tau_r;
-  s->arg[5] = &in->p_a_cylinder_19;
-  s->arg[6] = &in->p_b_cylinder_19;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_19.f_pr_previous;
-  s->arg[11] = &s->cylinder_19.df_pr_previous;
-  s->arg[12] = &p->cylinder_19.mount_a;
-  s->arg[13] = &p->cylinder_19.mount_b;
-  s->arg[14] = &p->cylinder_19.mount_phi0;
-  s->arg[15] = &p->cylinder_19.closed_length;
-  s->arg[16] = &p->cylinder_19.jacobian_sign;
-  s->arg[17] = &p->cylinder_19.jacobian_min;
-  s->arg[18] = &p->cylinder_19.area_a;
-  s->arg[19] = &p->cylinder_19.area_b;
-  s->arg[20] = &p->cylinder_19.stroke;
-  s->arg[21] = &p->cylinder_19.dead_volume_a;
-  s->arg[22] = &p->cylinder_19.dead_volume_b;
-  s->arg[23] = p->cylinder_19.valve_coefficients;
-  s->arg[24] = &p->cylinder_19.force_gain;
-  s->arg[25] = &p->cylinder_19.velocity_gain;
-  s->arg[26] = &p->cylinder_19.friction_smoothing;
-  s->arg[27] = (p->cylinder_19.friction_adapt > CHAIN_24_HALF ? s->cylinder_19.friction_hat : p->cylinder_19.friction);
-  s->arg[28] = &p->cylinder_19.friction_adapt;
-  s->arg[29] = p->cylinder_19.friction_rate_dt;
-  s->arg[30] = p->cylinder_19.friction_lower;
-  s->arg[31] = p->cylinder_19.friction_upper;
-  s->arg[32] = (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_19.cylinder_hat : p->cylinder_19.cylinder);
-  s->arg[33] = &p->cylinder_19.cylinder_adapt;
-  s->arg[34] = p->cylinder_19.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_19.cylinder_lower;
-  s->arg[36] = p->cylinder_19.cylinder_upper;
-  s->arg[37] = &p->cylinder_19.sample_time;
-  s->arg[38] = &p->cylinder_19.derivative_filter;
-  s->arg[39] = &p->cylinder_19.pressure_margin;
-  s->arg[40] = &p->cylinder_19.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_19.u;
-  s->res[1] = &s->buffers.cylinder_19.f_pr;
-  s->res[2] = &s->buffers.cylinder_19.f_p;
-  s->res[3] = &s->buffers.cylinder_19.x;
-  s->res[4] = &s->buffers.cylinder_19.dx_r;
-  s->res[5] = s->buffers.cylinder_19.flags;
-  s->res[6] = &s->buffers.cylinder_19.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_19.df_pr_next;
-  s->res[8] = s->buffers.cylinder_19.s_friction;
-  s->res[9] = s->buffers.cylinder_19.s_cylinder;
-  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[1510] = (p->cylinder_19.friction_adapt > CHAIN_24_HALF ? s->cylinder_19.friction_hat : p->cylinder_19.friction);
+  s->arg[1515] = (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_19.cylinder_hat : p->cylinder_19.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1483, s->res + 472, s->iw, s->w, 0);
   /* control kernel of cylinder_20_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_20;
-  s->arg[1] = &in->dq_joint_20;
-  s->arg[2] = &s->buffers.references.dq_r_joint_20;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_20;
-  s->arg[4] = &s->buffers.link_20.tau_r;
-  s->arg[5] = &in->p_a_cylinder_20;
-  s->arg[6] = &in->p_b_cylinder_20;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_20.f_pr_previous;
-  s->arg[11] = &s->cylinder_20.df_pr_previous;
-  s->arg[12] = &p->cylinder_20.mount_a;
-  s->arg[13] = &p->cylinder_20.mount_b;
-  s->arg[14] = &p->cylinder_20.mount_phi0;
-  s->arg[15] = &p->cylinder_20.closed_length;
-  s->arg[16] = &p->cylinder_20.jacobian_sign;
-  s->arg[17] = &p->cylinder_20.jacobian_min;
-  s->arg[18] = &p->cylinder_20.area_a;
-  s->arg[19] = &p->cylinder_20.area_b;
-  s->arg[20] = &p->cylinder_20.stroke;
-  s->arg[21] = &p->cylinder_20.dead_volume_a;
-  s->arg[22] = &p->cylinder_20.dead_volume_b;
-  s->arg[23] = p->cylinder_20.valve_coefficients;
-  s->arg[24] = &p->cylinder_20.force_gain;
-  s->arg[25] = &p->cylinder_20.velocity_gain;
-  s->arg[26] = &p->cylinder_20.friction_smoothing;
-  s->arg[27] = (p->cylinder_20.friction_adapt > CHAIN_24_HALF ? s->cylinder_20.friction_hat : p->cylinder_20.friction);
-  s->arg[28] = &p->cylinder_20.friction_adapt;
-  s->arg[29] = p->cylinder_20.friction_rate_dt;
-  s->arg[30] = p->cylinder_20.friction_lower;
-  s->arg[31] = p->cylinder_20.friction_upper;
-  s->arg[32] = (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_20.cylinder_hat : p->cylinder_20.cylinder);
-  s->arg[33] = &p->cylinder_20.cylinder_adapt;
-  s->arg[34] = p->cylinder_20.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_20.cylinder_lower;
-  s->arg[36] = p->cylinder_20.cylinder_upper;
-  s->arg[37] = &p->cylinder_20.sample_time;
-  s->arg[38] = &p->cylinder_20.derivative_filter;
-  s->arg[39] = &p->cylinder_20.pressure_margin;
-  s->arg[40] = &p->cylinder_20.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_20.u;
-  s->res[1] = &s->buffers.cylinder_20.f_pr;
-  s->res[2] = &s->buffers.cylinder_20.f_p;
-  s->res[3] = &s->buffers.cylinder_20.x;
-  s->res[4] = &s->buffers.cylinder_20.dx_r;
-  s->res[5] = s->buffers.cylinder_20.flags;
-  s->res[6] = &s->buffers.cylinder_20.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_20.df_pr_next;
-  s->res[8] = s->buffers.cylinder_20.s_friction;
-  s->res[9] = s->buffers.cylinder_20.s_cylinder;
-  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[1551] = (p->cylinder_20.friction_adapt > CHAIN_24_HALF ? s->cylinder_20.friction_hat : p->cylinder_20.friction);
+  s->arg[1556] = (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_20.cylinder_hat : p->cylinder_20.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1524, s->res + 482, s->iw, s->w, 0);
   /* control kernel of cylinder_21_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_21;
-  s->arg[1] = &in->dq_joint_21;
-  s->arg[2] = &s->buffers.references.dq_r_joint_21;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_21;
-  s->arg[4] = &s->buffers.link_21.tau_r;
-  s->arg[5] = &in->p_a_cylinder_21;
-  s->arg[6] = &in->p_b_cylinder_21;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_21.f_pr_previous;
-  s->arg[11] = &s->cylinder_21.df_pr_previous;
-  s->arg[12] = &p->cylinder_21.mount_a;
-  s->arg[13] = &p->cylinder_21.mount_b;
-  s->arg[14] = &p->cylinder_21.mount_phi0;
-  s->arg[15] = &p->cylinder_21.closed_length;
-  s->arg[16] = &p->cylinder_21.jacobian_sign;
-  s->arg[17] = &p->cylinder_21.jacobian_min;
-  s->arg[18] = &p->cylinder_21.area_a;
-  s->arg[19] = &p->cylinder_21.area_b;
-  s->arg[20] = &p->cylinder_21.stroke;
-  s->arg[21] = &p->cylinder_21.dead_volume_a;
-  s->arg[22] = &p->cylinder_21.dead_volume_b;
-  s->arg[23] = p->cylinder_21.valve_coefficients;
-  s->arg[24] = &p->cylinder_21.force_gain;
-  s->arg[25] = &p->cylinder_21.velocity_gain;
-  s->arg[26] = &p->cylinder_21.friction_smoothing;
-  s->arg[27] = (p->cylinder_21.friction_adapt > CHAIN_24_HALF ? s->cylinder_21.friction_hat : p->cylinder_21.friction);
-  s->arg[28] = &p->cylinder_21.friction_adapt;
-  s->arg[29] = p->cylinder_21.friction_rate_dt;
-  s->arg[30] = p->cylinder_21.friction_lower;
-  s->arg[31] = p->cylinder_21.friction_upper;
-  s->arg[32] = (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_21.cylinder_hat : p->cylinder_21.cylinder);
-  s->arg[33] = &p->cylinder_21.cylinder_adapt;
-  s->arg[34] = p->cylinder_21.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_21.cylinder_lower;
-  s->arg[36] = p->cylinder_21.cylinder_upper;
-  s->arg[37] = &p->cylinder_21.sample_time;
-  s->arg[38] = &p->cylinder_21.derivative_filter;
-  s->arg[39] = &p->cylinder_21.pressure_margin;
-  s->arg[40] = &p->cylinder_21.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_21.u;
-  s->res[1] = &s->buffers.cylinder_21.f_pr;
-  s->res[2] = &s->buffers.cylinder_21.f_p;
-  s->res[3] = &s->buffers.cylinder_21.x;
-  s->res[4] = &s->buffers.cylinder_21.dx_r;
-  s->res[5] = s->buffers.cylinder_21.flags;
-  s->res[6] = &s->buffers.cylinder_21.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_21.df_pr_next;
-  s->res[8] = s->buffers.cylinder_21.s_friction;
-  s->res[9] = s->buffers.cylinder_21.s_cylinder;
-  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[1592] = (p->cylinder_21.friction_adapt > CHAIN_24_HALF ? s->cylinder_21.friction_hat : p->cylinder_21.friction);
+  s->arg[1597] = (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_21.cylinder_hat : p->cylinder_21.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1565, s->res + 492, s->iw, s->w, 0);
   /* control kernel of cylinder_22_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_22;
-  s->arg[1] = &in->dq_joint_22;
-  s->arg[2] = &s->buffers.references.dq_r_joint_22;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_22;
-  s->arg[4] = &s->buffers.link_22.tau_r;
-  s->arg[5] = &in->p_a_cylinder_22;
-  s->arg[6] = &in->p_b_cylinder_22;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_22.f_pr_previous;
-  s->arg[11] = &s->cylinder_22.df_pr_previous;
-  s->arg[12] = &p->cylinder_22.mount_a;
-  s->arg[13] = &p->cylinder_22.mount_b;
-  s->arg[14] = &p->cylinder_22.mount_phi0;
-  s->arg[15] = &p->cylinder_22.closed_length;
-  s->arg[16] = &p->cylinder_22.jacobian_sign;
-  s->arg[17] = &p->cylinder_22.jacobian_min;
-  s->arg[18] = &p->cylinder_22.area_a;
-  s->arg[19] = &p->cylinder_22.area_b;
-  s->arg[20] = &p->cylinder_22.stroke;
-  s->arg[21] = &p->cylinder_22.dead_volume_a;
-  s->arg[22] = &p->cylinder_22.dead_volume_b;
-  s->arg[23] = p->cylinder_22.valve_coefficients;
-  s->arg[24] = &p->cylinder_22.force_gain;
-  s->arg[25] = &p->cylinder_22.velocity_gain;
-  s->arg[26] = &p->cylinder_22.friction_smoothing;
-  s->arg[27] = (p->cylinder_22.friction_adapt > CHAIN_24_HALF ? s->cylinder_22.friction_hat : p->cylinder_22.friction);
-  s->arg[28] = &p->cylinder_22.friction_adapt;
-  s->arg[29] = p->cylinder_22.friction_rate_dt;
-  s->arg[30] = p->cylinder_22.friction_lower;
-  s->arg[31] = p->cylinder_22.friction_upper;
-  s->arg[32] = (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_22.cylinder_hat : p->cylinder_22.cylinder);
-  s->arg[33] = &p->cylinder_22.cylinder_adapt;
-  s->arg[34] = p->cylinder_22.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_22.cylinder_lower;
-  s->arg[36] = p->cylinder_22.cylinder_upper;
-  s->arg[37] = &p->cylinder_22.sample_time;
-  s->arg[38] = &p->cylinder_22.derivative_filter;
-  s->arg[39] = &p->cylinder_22.pressure_margin;
-  s->arg[40] = &p->cylinder_22.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_22.u;
-  s->res[1] = &s->buffers.cylinder_22.f_pr;
-  s->res[2] = &s->buffers.cylinder_22.f_p;
-  s->res[3] = &s->buffers.cylinder_22.x;
-  s->res[4] = &s->buffers.cylinder_22.dx_r;
-  s->res[5] = s->buffers.cylinder_22.flags;
-  s->res[6] = &s->buffers.cylinder_22.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_22.df_pr_next;
-  s->res[8] = s->buffers.cylinder_22.s_friction;
-  s->res[9] = s->buffers.cylinder_22.s_cylinder;
-  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[1633] = (p->cylinder_22.friction_adapt > CHAIN_24_HALF ? s->cylinder_22.friction_hat : p->cylinder_22.friction);
+  s->arg[1638] = (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_22.cylinder_hat : p->cylinder_22.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1606, s->res + 502, s->iw, s->w, 0);
   /* control kernel of cylinder_23_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_23;
-  s->arg[1] = &in->dq_joint_23;
-  s->arg[2] = &s->buffers.references.dq_r_joint_23;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_23;
-  s->arg[4] = &s->buffers.link_23.tau_r;
-  s->arg[5] = &in->p_a_cylinder_23;
-  s->arg[6] = &in->p_b_cylinder_23;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_23.f_pr_previous;
-  s->arg[11] = &s->cylinder_23.df_pr_previous;
-  s->arg[12] = &p->cylinder_23.mount_a;
-  s->arg[13] = &p->cylinder_23.mount_b;
-  s->arg[14] = &p->cylinder_23.mount_phi0;
-  s->arg[15] = &p->cylinder_23.closed_length;
-  s->arg[16] = &p->cylinder_23.jacobian_sign;
-  s->arg[17] = &p->cylinder_23.jacobian_min;
-  s->arg[18] = &p->cylinder_23.area_a;
-  s->arg[19] = &p->cylinder_23.area_b;
-  s->arg[20] = &p->cylinder_23.stroke;
-  s->arg[21] = &p->cylinder_23.dead_volume_a;
-  s->arg[22] = &p->cylinder_23.dead_volume_b;
-  s->arg[23] = p->cylinder_23.valve_coefficients;
-  s->arg[24] = &p->cylinder_23.force_gain;
-  s->arg[25] = &p->cylinder_23.velocity_gain;
-  s->arg[26] = &p->cylinder_23.friction_smoothing;
-  s->arg[27] = (p->cylinder_23.friction_adapt > CHAIN_24_HALF ? s->cylinder_23.friction_hat : p->cylinder_23.friction);
-  s->arg[28] = &p->cylinder_23.friction_adapt;
-  s->arg[29] = p->cylinder_23.friction_rate_dt;
-  s->arg[30] = p->cylinder_23.friction_lower;
-  s->arg[31] = p->cylinder_23.friction_upper;
-  s->arg[32] = (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_23.cylinder_hat : p->cylinder_23.cylinder);
-  s->arg[33] = &p->cylinder_23.cylinder_adapt;
-  s->arg[34] = p->cylinder_23.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_23.cylinder_lower;
-  s->arg[36] = p->cylinder_23.cylinder_upper;
-  s->arg[37] = &p->cylinder_23.sample_time;
-  s->arg[38] = &p->cylinder_23.derivative_filter;
-  s->arg[39] = &p->cylinder_23.pressure_margin;
-  s->arg[40] = &p->cylinder_23.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_23.u;
-  s->res[1] = &s->buffers.cylinder_23.f_pr;
-  s->res[2] = &s->buffers.cylinder_23.f_p;
-  s->res[3] = &s->buffers.cylinder_23.x;
-  s->res[4] = &s->buffers.cylinder_23.dx_r;
-  s->res[5] = s->buffers.cylinder_23.flags;
-  s->res[6] = &s->buffers.cylinder_23.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_23.df_pr_next;
-  s->res[8] = s->buffers.cylinder_23.s_friction;
-  s->res[9] = s->buffers.cylinder_23.s_cylinder;
-  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[1674] = (p->cylinder_23.friction_adapt > CHAIN_24_HALF ? s->cylinder_23.friction_hat : p->cylinder_23.friction);
+  s->arg[1679] = (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_23.cylinder_hat : p->cylinder_23.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1647, s->res + 512, s->iw, s->w, 0);
   /* control kernel of cylinder_24_control, running cylinder_01_control's code (identical C) */
-  s->arg[0] = &in->q_joint_24;
-  s->arg[1] = &in->dq_joint_24;
-  s->arg[2] = &s->buffers.references.dq_r_joint_24;
-  s->arg[3] = &s->buffers.references.ddq_r_joint_24;
-  s->arg[4] = &s->buffers.link_24.tau_r;
-  s->arg[5] = &in->p_a_cylinder_24;
-  s->arg[6] = &in->p_b_cylinder_24;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->cylinder_24.f_pr_previous;
-  s->arg[11] = &s->cylinder_24.df_pr_previous;
-  s->arg[12] = &p->cylinder_24.mount_a;
-  s->arg[13] = &p->cylinder_24.mount_b;
-  s->arg[14] = &p->cylinder_24.mount_phi0;
-  s->arg[15] = &p->cylinder_24.closed_length;
-  s->arg[16] = &p->cylinder_24.jacobian_sign;
-  s->arg[17] = &p->cylinder_24.jacobian_min;
-  s->arg[18] = &p->cylinder_24.area_a;
-  s->arg[19] = &p->cylinder_24.area_b;
-  s->arg[20] = &p->cylinder_24.stroke;
-  s->arg[21] = &p->cylinder_24.dead_volume_a;
-  s->arg[22] = &p->cylinder_24.dead_volume_b;
-  s->arg[23] = p->cylinder_24.valve_coefficients;
-  s->arg[24] = &p->cylinder_24.force_gain;
-  s->arg[25] = &p->cylinder_24.velocity_gain;
-  s->arg[26] = &p->cylinder_24.friction_smoothing;
-  s->arg[27] = (p->cylinder_24.friction_adapt > CHAIN_24_HALF ? s->cylinder_24.friction_hat : p->cylinder_24.friction);
-  s->arg[28] = &p->cylinder_24.friction_adapt;
-  s->arg[29] = p->cylinder_24.friction_rate_dt;
-  s->arg[30] = p->cylinder_24.friction_lower;
-  s->arg[31] = p->cylinder_24.friction_upper;
-  s->arg[32] = (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_24.cylinder_hat : p->cylinder_24.cylinder);
-  s->arg[33] = &p->cylinder_24.cylinder_adapt;
-  s->arg[34] = p->cylinder_24.cylinder_rate_dt;
-  s->arg[35] = p->cylinder_24.cylinder_lower;
-  s->arg[36] = p->cylinder_24.cylinder_upper;
-  s->arg[37] = &p->cylinder_24.sample_time;
-  s->arg[38] = &p->cylinder_24.derivative_filter;
-  s->arg[39] = &p->cylinder_24.pressure_margin;
-  s->arg[40] = &p->cylinder_24.stroke_margin;
-  s->res[0] = &s->buffers.cylinder_24.u;
-  s->res[1] = &s->buffers.cylinder_24.f_pr;
-  s->res[2] = &s->buffers.cylinder_24.f_p;
-  s->res[3] = &s->buffers.cylinder_24.x;
-  s->res[4] = &s->buffers.cylinder_24.dx_r;
-  s->res[5] = s->buffers.cylinder_24.flags;
-  s->res[6] = &s->buffers.cylinder_24.f_pr_next;
-  s->res[7] = &s->buffers.cylinder_24.df_pr_next;
-  s->res[8] = s->buffers.cylinder_24.s_friction;
-  s->res[9] = s->buffers.cylinder_24.s_cylinder;
-  chain_24_cylinder_01_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[1715] = (p->cylinder_24.friction_adapt > CHAIN_24_HALF ? s->cylinder_24.friction_hat : p->cylinder_24.friction);
+  s->arg[1720] = (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_24.cylinder_hat : p->cylinder_24.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1688, s->res + 522, s->iw, s->w, 0);
   /* adapt_friction kernel of cylinder_01_adapt_friction */
   if (p->cylinder_01.friction_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_01.friction_adapt > CHAIN_24_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
-  s->arg[1] = s->buffers.cylinder_01.s_friction;
-  s->arg[2] = p->cylinder_01.friction_rate_dt;
-  s->arg[3] = p->cylinder_01.friction_lower;
-  s->arg[4] = p->cylinder_01.friction_upper;
-  s->res[0] = s->buffers.cylinder_01.friction_next;
-  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_01.friction_next[0] = (p->cylinder_01.friction_adapt > CHAIN_24_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction)[0];
-    s->buffers.cylinder_01.friction_next[1] = (p->cylinder_01.friction_adapt > CHAIN_24_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction)[1];
-    s->buffers.cylinder_01.friction_next[2] = (p->cylinder_01.friction_adapt > CHAIN_24_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction)[2];
-    s->buffers.cylinder_01.friction_next[3] = (p->cylinder_01.friction_adapt > CHAIN_24_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction)[3];
+  s->arg[1729] = (p->cylinder_01.friction_adapt > CHAIN_24_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1729, s->res + 532, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
   if (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
-  s->arg[1] = s->buffers.cylinder_01.s_cylinder;
-  s->arg[2] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_01.cylinder_lower;
-  s->arg[4] = p->cylinder_01.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_01.cylinder_next;
-  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_01.cylinder_next[0] = (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder)[0];
-    s->buffers.cylinder_01.cylinder_next[1] = (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder)[1];
-    s->buffers.cylinder_01.cylinder_next[2] = (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder)[2];
+  s->arg[1734] = (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 1734, s->res + 533, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_02_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_02.friction_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_02.friction_adapt > CHAIN_24_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
-  s->arg[1] = s->buffers.cylinder_02.s_friction;
-  s->arg[2] = p->cylinder_02.friction_rate_dt;
-  s->arg[3] = p->cylinder_02.friction_lower;
-  s->arg[4] = p->cylinder_02.friction_upper;
-  s->res[0] = s->buffers.cylinder_02.friction_next;
-  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_02.friction_next[0] = (p->cylinder_02.friction_adapt > CHAIN_24_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction)[0];
-    s->buffers.cylinder_02.friction_next[1] = (p->cylinder_02.friction_adapt > CHAIN_24_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction)[1];
-    s->buffers.cylinder_02.friction_next[2] = (p->cylinder_02.friction_adapt > CHAIN_24_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction)[2];
-    s->buffers.cylinder_02.friction_next[3] = (p->cylinder_02.friction_adapt > CHAIN_24_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction)[3];
+  s->arg[1739] = (p->cylinder_02.friction_adapt > CHAIN_24_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1739, s->res + 534, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
-  s->arg[1] = s->buffers.cylinder_02.s_cylinder;
-  s->arg[2] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_02.cylinder_lower;
-  s->arg[4] = p->cylinder_02.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_02.cylinder_next;
-  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_02.cylinder_next[0] = (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder)[0];
-    s->buffers.cylinder_02.cylinder_next[1] = (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder)[1];
-    s->buffers.cylinder_02.cylinder_next[2] = (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder)[2];
+  s->arg[1744] = (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 1744, s->res + 535, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_03_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_03.friction_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_03.friction_adapt > CHAIN_24_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
-  s->arg[1] = s->buffers.cylinder_03.s_friction;
-  s->arg[2] = p->cylinder_03.friction_rate_dt;
-  s->arg[3] = p->cylinder_03.friction_lower;
-  s->arg[4] = p->cylinder_03.friction_upper;
-  s->res[0] = s->buffers.cylinder_03.friction_next;
-  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_03.friction_next[0] = (p->cylinder_03.friction_adapt > CHAIN_24_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction)[0];
-    s->buffers.cylinder_03.friction_next[1] = (p->cylinder_03.friction_adapt > CHAIN_24_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction)[1];
-    s->buffers.cylinder_03.friction_next[2] = (p->cylinder_03.friction_adapt > CHAIN_24_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction)[2];
-    s->buffers.cylinder_03.friction_next[3] = (p->cylinder_03.friction_adapt > CHAIN_24_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction)[3];
+  s->arg[1749] = (p->cylinder_03.friction_adapt > CHAIN_24_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1749, s->res + 536, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
-  s->arg[1] = s->buffers.cylinder_03.s_cylinder;
-  s->arg[2] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_03.cylinder_lower;
-  s->arg[4] = p->cylinder_03.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_03.cylinder_next;
-  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_03.cylinder_next[0] = (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder)[0];
-    s->buffers.cylinder_03.cylinder_next[1] = (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder)[1];
-    s->buffers.cylinder_03.cylinder_next[2] = (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder)[2];
+  s->arg[1754] = (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 1754, s->res + 537, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_04_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_04.friction_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_04.friction_adapt > CHAIN_24_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
-  s->arg[1] = s->buffers.cylinder_04.s_friction;
-  s->arg[2] = p->cylinder_04.friction_rate_dt;
-  s->arg[3] = p->cylinder_04.friction_lower;
-  s->arg[4] = p->cylinder_04.friction_upper;
-  s->res[0] = s->buffers.cylinder_04.friction_next;
-  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_04.friction_next[0] = (p->cylinder_04.friction_adapt > CHAIN_24_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction)[0];
-    s->buffers.cylinder_04.friction_next[1] = (p->cylinder_04.friction_adapt > CHAIN_24_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction)[1];
-    s->buffers.cylinder_04.friction_next[2] = (p->cylinder_04.friction_adapt > CHAIN_24_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction)[2];
-    s->buffers.cylinder_04.friction_next[3] = (p->cylinder_04.friction_adapt > CHAIN_24_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction)[3];
+  s->arg[1759] = (p->cylinder_04.friction_adapt > CHAIN_24_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1759, s->res + 538, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
-  s->arg[1] = s->buffers.cylinder_04.s_cylinder;
-  s->arg[2] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_04.cylinder_lower;
-  s->arg[4] = p->cylinder_04.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_04.cylinder_next;
-  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_04.cylinder_next[0] = (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder)[0];
-    s->buffers.cylinder_04.cylinder_next[1] = (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder)[1];
-    s->buffers.cylinder_04.cylinder_next[2] = (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder)[2];
+  s->arg[1764] = (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 1764, s->res + 539, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_05_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_05.friction_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_05.friction_adapt > CHAIN_24_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
-  s->arg[1] = s->buffers.cylinder_05.s_friction;
-  s->arg[2] = p->cylinder_05.friction_rate_dt;
-  s->arg[3] = p->cylinder_05.friction_lower;
-  s->arg[4] = p->cylinder_05.friction_upper;
-  s->res[0] = s->buffers.cylinder_05.friction_next;
-  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_05.friction_next[0] = (p->cylinder_05.friction_adapt > CHAIN_24_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction)[0];
-    s->buffers.cylinder_05.friction_next[1] = (p->cylinder_05.friction_adapt > CHAIN_24_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction)[1];
-    s->buffers.cylinder_05.friction_next[2] = (p->cylinder_05.friction_adapt > CHAIN_24_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction)[2];
-    s->buffers.cylinder_05.friction_next[3] = (p->cylinder_05.friction_adapt > CHAIN_24_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction)[3];
+  s->arg[1769] = (p->cylinder_05.friction_adapt > CHAIN_24_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1769, s->res + 540, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
-  s->arg[1] = s->buffers.cylinder_05.s_cylinder;
-  s->arg[2] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_05.cylinder_lower;
-  s->arg[4] = p->cylinder_05.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_05.cylinder_next;
-  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_05.cylinder_next[0] = (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder)[0];
-    s->buffers.cylinder_05.cylinder_next[1] = (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder)[1];
-    s->buffers.cylinder_05.cylinder_next[2] = (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder)[2];
+  s->arg[1774] = (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 1774, s->res + 541, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_06_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_06.friction_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_06.friction_adapt > CHAIN_24_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
-  s->arg[1] = s->buffers.cylinder_06.s_friction;
-  s->arg[2] = p->cylinder_06.friction_rate_dt;
-  s->arg[3] = p->cylinder_06.friction_lower;
-  s->arg[4] = p->cylinder_06.friction_upper;
-  s->res[0] = s->buffers.cylinder_06.friction_next;
-  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_06.friction_next[0] = (p->cylinder_06.friction_adapt > CHAIN_24_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction)[0];
-    s->buffers.cylinder_06.friction_next[1] = (p->cylinder_06.friction_adapt > CHAIN_24_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction)[1];
-    s->buffers.cylinder_06.friction_next[2] = (p->cylinder_06.friction_adapt > CHAIN_24_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction)[2];
-    s->buffers.cylinder_06.friction_next[3] = (p->cylinder_06.friction_adapt > CHAIN_24_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction)[3];
+  s->arg[1779] = (p->cylinder_06.friction_adapt > CHAIN_24_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1779, s->res + 542, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
-  s->arg[1] = s->buffers.cylinder_06.s_cylinder;
-  s->arg[2] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_06.cylinder_lower;
-  s->arg[4] = p->cylinder_06.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_06.cylinder_next;
-  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_06.cylinder_next[0] = (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder)[0];
-    s->buffers.cylinder_06.cylinder_next[1] = (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder)[1];
-    s->buffers.cylinder_06.cylinder_next[2] = (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder)[2];
+  s->arg[1784] = (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 1784, s->res + 543, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_07_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_07.friction_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_07.friction_adapt > CHAIN_24_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction);
-  s->arg[1] = s->buffers.cylinder_07.s_friction;
-  s->arg[2] = p->cylinder_07.friction_rate_dt;
-  s->arg[3] = p->cylinder_07.friction_lower;
-  s->arg[4] = p->cylinder_07.friction_upper;
-  s->res[0] = s->buffers.cylinder_07.friction_next;
-  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_07.friction_next[0] = (p->cylinder_07.friction_adapt > CHAIN_24_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction)[0];
-    s->buffers.cylinder_07.friction_next[1] = (p->cylinder_07.friction_adapt > CHAIN_24_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction)[1];
-    s->buffers.cylinder_07.friction_next[2] = (p->cylinder_07.friction_adapt > CHAIN_24_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction)[2];
-    s->buffers.cylinder_07.friction_next[3] = (p->cylinder_07.friction_adapt > CHAIN_24_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction)[3];
+  s->arg[1789] = (p->cylinder_07.friction_adapt > CHAIN_24_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1789, s->res + 544, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_07_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
-  s->arg[1] = s->buffers.cylinder_07.s_cylinder;
-  s->arg[2] = p->cylinder_07.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_07.cylinder_lower;
-  s->arg[4] = p->cylinder_07.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_07.cylinder_next;
-  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_07.cylinder_next[0] = (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder)[0];
-    s->buffers.cylinder_07.cylinder_next[1] = (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder)[1];
-    s->buffers.cylinder_07.cylinder_next[2] = (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder)[2];
+  s->arg[1794] = (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 1794, s->res + 545, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_08_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_08.friction_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_08.friction_adapt > CHAIN_24_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction);
-  s->arg[1] = s->buffers.cylinder_08.s_friction;
-  s->arg[2] = p->cylinder_08.friction_rate_dt;
-  s->arg[3] = p->cylinder_08.friction_lower;
-  s->arg[4] = p->cylinder_08.friction_upper;
-  s->res[0] = s->buffers.cylinder_08.friction_next;
-  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_08.friction_next[0] = (p->cylinder_08.friction_adapt > CHAIN_24_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction)[0];
-    s->buffers.cylinder_08.friction_next[1] = (p->cylinder_08.friction_adapt > CHAIN_24_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction)[1];
-    s->buffers.cylinder_08.friction_next[2] = (p->cylinder_08.friction_adapt > CHAIN_24_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction)[2];
-    s->buffers.cylinder_08.friction_next[3] = (p->cylinder_08.friction_adapt > CHAIN_24_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction)[3];
+  s->arg[1799] = (p->cylinder_08.friction_adapt > CHAIN_24_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1799, s->res + 546, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_08_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
-  s->arg[1] = s->buffers.cylinder_08.s_cylinder;
-  s->arg[2] = p->cylinder_08.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_08.cylinder_lower;
-  s->arg[4] = p->cylinder_08.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_08.cylinder_next;
-  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_08.cylinder_next[0] = (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder)[0];
-    s->buffers.cylinder_08.cylinder_next[1] = (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder)[1];
-    s->buffers.cylinder_08.cylinder_next[2] = (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder)[2];
+  s->arg[1804] = (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 1804, s->res + 547, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_09_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_09.friction_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_09.friction_adapt > CHAIN_24_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction);
-  s->arg[1] = s->buffers.cylinder_09.s_friction;
-  s->arg[2] = p->cylinder_09.friction_rate_dt;
-  s->arg[3] = p->cylinder_09.friction_lower;
-  s->arg[4] = p->cylinder_09.friction_upper;
-  s->res[0] = s->buffers.cylinder_09.friction_next;
-  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_09.friction_next[0] = (p->cylinder_09.friction_adapt > CHAIN_24_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction)[0];
-    s->buffers.cylinder_09.friction_next[1] = (p->cylinder_09.friction_adapt > CHAIN_24_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction)[1];
-    s->buffers.cylinder_09.friction_next[2] = (p->cylinder_09.friction_adapt > CHAIN_24_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction)[2];
-    s->buffers.cylinder_09.friction_next[3] = (p->cylinder_09.friction_adapt > CHAIN_24_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction)[3];
+  s->arg[1809] = (p->cylinder_09.friction_adapt > CHAIN_24_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1809, s->res + 548, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_09_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
-  s->arg[1] = s->buffers.cylinder_09.s_cylinder;
-  s->arg[2] = p->cylinder_09.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_09.cylinder_lower;
-  s->arg[4] = p->cylinder_09.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_09.cylinder_next;
-  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_09.cylinder_next[0] = (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder)[0];
-    s->buffers.cylinder_09.cylinder_next[1] = (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder)[1];
-    s->buffers.cylinder_09.cylinder_next[2] = (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder)[2];
+  s->arg[1814] = (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 1814, s->res + 549, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_10_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_10.friction_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_10.friction_adapt > CHAIN_24_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction);
-  s->arg[1] = s->buffers.cylinder_10.s_friction;
-  s->arg[2] = p->cylinder_10.friction_rate_dt;
-  s->arg[3] = p->cylinder_10.friction_lower;
-  s->arg[4] = p->cylinder_10.friction_upper;
-  s->res[0] = s->buffers.cylinder_10.friction_next;
-  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_10.friction_next[0] = (p->cylinder_10.friction_adapt > CHAIN_24_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction)[0];
-    s->buffers.cylinder_10.friction_next[1] = (p->cylinder_10.friction_adapt > CHAIN_24_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction)[1];
-    s->buffers.cylinder_10.friction_next[2] = (p->cylinder_10.friction_adapt > CHAIN_24_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction)[2];
-    s->buffers.cylinder_10.friction_next[3] = (p->cylinder_10.friction_adapt > CHAIN_24_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction)[3];
+  s->arg[1819] = (p->cylinder_10.friction_adapt > CHAIN_24_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1819, s->res + 550, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_10_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
-  s->arg[1] = s->buffers.cylinder_10.s_cylinder;
-  s->arg[2] = p->cylinder_10.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_10.cylinder_lower;
-  s->arg[4] = p->cylinder_10.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_10.cylinder_next;
-  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_10.cylinder_next[0] = (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder)[0];
-    s->buffers.cylinder_10.cylinder_next[1] = (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder)[1];
-    s->buffers.cylinder_10.cylinder_next[2] = (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder)[2];
+  s->arg[1824] = (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 1824, s->res + 551, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_11_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_11.friction_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_11.friction_adapt > CHAIN_24_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction);
-  s->arg[1] = s->buffers.cylinder_11.s_friction;
-  s->arg[2] = p->cylinder_11.friction_rate_dt;
-  s->arg[3] = p->cylinder_11.friction_lower;
-  s->arg[4] = p->cylinder_11.friction_upper;
-  s->res[0] = s->buffers.cylinder_11.friction_next;
-  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_11.friction_next[0] = (p->cylinder_11.friction_adapt > CHAIN_24_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction)[0];
-    s->buffers.cylinder_11.friction_next[1] = (p->cylinder_11.friction_adapt > CHAIN_24_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction)[1];
-    s->buffers.cylinder_11.friction_next[2] = (p->cylinder_11.friction_adapt > CHAIN_24_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction)[2];
-    s->buffers.cylinder_11.friction_next[3] = (p->cylinder_11.friction_adapt > CHAIN_24_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction)[3];
+  s->arg[1829] = (p->cylinder_11.friction_adapt > CHAIN_24_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1829, s->res + 552, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_11_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
-  s->arg[1] = s->buffers.cylinder_11.s_cylinder;
-  s->arg[2] = p->cylinder_11.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_11.cylinder_lower;
-  s->arg[4] = p->cylinder_11.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_11.cylinder_next;
-  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_11.cylinder_next[0] = (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder)[0];
-    s->buffers.cylinder_11.cylinder_next[1] = (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder)[1];
-    s->buffers.cylinder_11.cylinder_next[2] = (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder)[2];
+  s->arg[1834] = (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 1834, s->res + 553, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_12_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_12.friction_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_12.friction_adapt > CHAIN_24_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction);
-  s->arg[1] = s->buffers.cylinder_12.s_friction;
-  s->arg[2] = p->cylinder_12.friction_rate_dt;
-  s->arg[3] = p->cylinder_12.friction_lower;
-  s->arg[4] = p->cylinder_12.friction_upper;
-  s->res[0] = s->buffers.cylinder_12.friction_next;
-  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_12.friction_next[0] = (p->cylinder_12.friction_adapt > CHAIN_24_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction)[0];
-    s->buffers.cylinder_12.friction_next[1] = (p->cylinder_12.friction_adapt > CHAIN_24_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction)[1];
-    s->buffers.cylinder_12.friction_next[2] = (p->cylinder_12.friction_adapt > CHAIN_24_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction)[2];
-    s->buffers.cylinder_12.friction_next[3] = (p->cylinder_12.friction_adapt > CHAIN_24_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction)[3];
+  s->arg[1839] = (p->cylinder_12.friction_adapt > CHAIN_24_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1839, s->res + 554, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_12_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
-  s->arg[1] = s->buffers.cylinder_12.s_cylinder;
-  s->arg[2] = p->cylinder_12.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_12.cylinder_lower;
-  s->arg[4] = p->cylinder_12.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_12.cylinder_next;
-  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_12.cylinder_next[0] = (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder)[0];
-    s->buffers.cylinder_12.cylinder_next[1] = (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder)[1];
-    s->buffers.cylinder_12.cylinder_next[2] = (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder)[2];
+  s->arg[1844] = (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 1844, s->res + 555, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_13_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_13.friction_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_13.friction_adapt > CHAIN_24_HALF ? s->cylinder_13.friction_hat : p->cylinder_13.friction);
-  s->arg[1] = s->buffers.cylinder_13.s_friction;
-  s->arg[2] = p->cylinder_13.friction_rate_dt;
-  s->arg[3] = p->cylinder_13.friction_lower;
-  s->arg[4] = p->cylinder_13.friction_upper;
-  s->res[0] = s->buffers.cylinder_13.friction_next;
-  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_13.friction_next[0] = (p->cylinder_13.friction_adapt > CHAIN_24_HALF ? s->cylinder_13.friction_hat : p->cylinder_13.friction)[0];
-    s->buffers.cylinder_13.friction_next[1] = (p->cylinder_13.friction_adapt > CHAIN_24_HALF ? s->cylinder_13.friction_hat : p->cylinder_13.friction)[1];
-    s->buffers.cylinder_13.friction_next[2] = (p->cylinder_13.friction_adapt > CHAIN_24_HALF ? s->cylinder_13.friction_hat : p->cylinder_13.friction)[2];
-    s->buffers.cylinder_13.friction_next[3] = (p->cylinder_13.friction_adapt > CHAIN_24_HALF ? s->cylinder_13.friction_hat : p->cylinder_13.friction)[3];
+  s->arg[1849] = (p->cylinder_13.friction_adapt > CHAIN_24_HALF ? s->cylinder_13.friction_hat : p->cylinder_13.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1849, s->res + 556, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_13_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_13.cylinder_hat : p->cylinder_13.cylinder);
-  s->arg[1] = s->buffers.cylinder_13.s_cylinder;
-  s->arg[2] = p->cylinder_13.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_13.cylinder_lower;
-  s->arg[4] = p->cylinder_13.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_13.cylinder_next;
-  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_13.cylinder_next[0] = (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_13.cylinder_hat : p->cylinder_13.cylinder)[0];
-    s->buffers.cylinder_13.cylinder_next[1] = (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_13.cylinder_hat : p->cylinder_13.cylinder)[1];
-    s->buffers.cylinder_13.cylinder_next[2] = (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_13.cylinder_hat : p->cylinder_13.cylinder)[2];
+  s->arg[1854] = (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_13.cylinder_hat : p->cylinder_13.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 1854, s->res + 557, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_14_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_14.friction_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_14.friction_adapt > CHAIN_24_HALF ? s->cylinder_14.friction_hat : p->cylinder_14.friction);
-  s->arg[1] = s->buffers.cylinder_14.s_friction;
-  s->arg[2] = p->cylinder_14.friction_rate_dt;
-  s->arg[3] = p->cylinder_14.friction_lower;
-  s->arg[4] = p->cylinder_14.friction_upper;
-  s->res[0] = s->buffers.cylinder_14.friction_next;
-  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_14.friction_next[0] = (p->cylinder_14.friction_adapt > CHAIN_24_HALF ? s->cylinder_14.friction_hat : p->cylinder_14.friction)[0];
-    s->buffers.cylinder_14.friction_next[1] = (p->cylinder_14.friction_adapt > CHAIN_24_HALF ? s->cylinder_14.friction_hat : p->cylinder_14.friction)[1];
-    s->buffers.cylinder_14.friction_next[2] = (p->cylinder_14.friction_adapt > CHAIN_24_HALF ? s->cylinder_14.friction_hat : p->cylinder_14.friction)[2];
-    s->buffers.cylinder_14.friction_next[3] = (p->cylinder_14.friction_adapt > CHAIN_24_HALF ? s->cylinder_14.friction_hat : p->cylinder_14.friction)[3];
+  s->arg[1859] = (p->cylinder_14.friction_adapt > CHAIN_24_HALF ? s->cylinder_14.friction_hat : p->cylinder_14.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1859, s->res + 558, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_14_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_14.cylinder_hat : p->cylinder_14.cylinder);
-  s->arg[1] = s->buffers.cylinder_14.s_cylinder;
-  s->arg[2] = p->cylinder_14.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_14.cylinder_lower;
-  s->arg[4] = p->cylinder_14.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_14.cylinder_next;
-  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_14.cylinder_next[0] = (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_14.cylinder_hat : p->cylinder_14.cylinder)[0];
-    s->buffers.cylinder_14.cylinder_next[1] = (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_14.cylinder_hat : p->cylinder_14.cylinder)[1];
-    s->buffers.cylinder_14.cylinder_next[2] = (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_14.cylinder_hat : p->cylinder_14.cylinder)[2];
+  s->arg[1864] = (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_14.cylinder_hat : p->cylinder_14.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 1864, s->res + 559, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_15_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_15.friction_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_15.friction_adapt > CHAIN_24_HALF ? s->cylinder_15.friction_hat : p->cylinder_15.friction);
-  s->arg[1] = s->buffers.cylinder_15.s_friction;
-  s->arg[2] = p->cylinder_15.friction_rate_dt;
-  s->arg[3] = p->cylinder_15.friction_lower;
-  s->arg[4] = p->cylinder_15.friction_upper;
-  s->res[0] = s->buffers.cylinder_15.friction_next;
-  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_15.friction_next[0] = (p->cylinder_15.friction_adapt > CHAIN_24_HALF ? s->cylinder_15.friction_hat : p->cylinder_15.friction)[0];
-    s->buffers.cylinder_15.friction_next[1] = (p->cylinder_15.friction_adapt > CHAIN_24_HALF ? s->cylinder_15.friction_hat : p->cylinder_15.friction)[1];
-    s->buffers.cylinder_15.friction_next[2] = (p->cylinder_15.friction_adapt > CHAIN_24_HALF ? s->cylinder_15.friction_hat : p->cylinder_15.friction)[2];
-    s->buffers.cylinder_15.friction_next[3] = (p->cylinder_15.friction_adapt > CHAIN_24_HALF ? s->cylinder_15.friction_hat : p->cylinder_15.friction)[3];
+  s->arg[1869] = (p->cylinder_15.friction_adapt > CHAIN_24_HALF ? s->cylinder_15.friction_hat : p->cylinder_15.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1869, s->res + 560, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_15_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_15.cylinder_hat : p->cylinder_15.cylinder);
-  s->arg[1] = s->buffers.cylinder_15.s_cylinder;
-  s->arg[2] = p->cylinder_15.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_15.cylinder_lower;
-  s->arg[4] = p->cylinder_15.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_15.cylinder_next;
-  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_15.cylinder_next[0] = (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_15.cylinder_hat : p->cylinder_15.cylinder)[0];
-    s->buffers.cylinder_15.cylinder_next[1] = (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_15.cylinder_hat : p->cylinder_15.cylinder)[1];
-    s->buffers.cylinder_15.cylinder_next[2] = (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_15.cylinder_hat : p->cylinder_15.cylinder)[2];
+  s->arg[1874] = (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_15.cylinder_hat : p->cylinder_15.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 1874, s->res + 561, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_16_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_16.friction_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_16.friction_adapt > CHAIN_24_HALF ? s->cylinder_16.friction_hat : p->cylinder_16.friction);
-  s->arg[1] = s->buffers.cylinder_16.s_friction;
-  s->arg[2] = p->cylinder_16.friction_rate_dt;
-  s->arg[3] = p->cylinder_16.friction_lower;
-  s->arg[4] = p->cylinder_16.friction_upper;
-  s->res[0] = s->buffers.cylinder_16.friction_next;
-  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_16.friction_next[0] = (p->cylinder_16.friction_adapt > CHAIN_24_HALF ? s->cylinder_16.friction_hat : p->cylinder_16.friction)[0];
-    s->buffers.cylinder_16.friction_next[1] = (p->cylinder_16.friction_adapt > CHAIN_24_HALF ? s->cylinder_16.friction_hat : p->cylinder_16.friction)[1];
-    s->buffers.cylinder_16.friction_next[2] = (p->cylinder_16.friction_adapt > CHAIN_24_HALF ? s->cylinder_16.friction_hat : p->cylinder_16.friction)[2];
-    s->buffers.cylinder_16.friction_next[3] = (p->cylinder_16.friction_adapt > CHAIN_24_HALF ? s->cylinder_16.friction_hat : p->cylinder_16.friction)[3];
+  s->arg[1879] = (p->cylinder_16.friction_adapt > CHAIN_24_HALF ? s->cylinder_16.friction_hat : p->cylinder_16.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1879, s->res + 562, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_16_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_16.cylinder_hat : p->cylinder_16.cylinder);
-  s->arg[1] = s->buffers.cylinder_16.s_cylinder;
-  s->arg[2] = p->cylinder_16.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_16.cylinder_lower;
-  s->arg[4] = p->cylinder_16.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_16.cylinder_next;
-  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_16.cylinder_next[0] = (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_16.cylinder_hat : p->cylinder_16.cylinder)[0];
-    s->buffers.cylinder_16.cylinder_next[1] = (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_16.cylinder_hat : p->cylinder_16.cylinder)[1];
-    s->buffers.cylinder_16.cylinder_next[2] = (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_16.cylinder_hat : p->cylinder_16.cylinder)[2];
+  s->arg[1884] = (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_16.cylinder_hat : p->cylinder_16.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 1884, s->res + 563, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_17_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_17.friction_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_17.friction_adapt > CHAIN_24_HALF ? s->cylinder_17.friction_hat : p->cylinder_17.friction);
-  s->arg[1] = s->buffers.cylinder_17.s_friction;
-  s->arg[2] = p->cylinder_17.friction_rate_dt;
-  s->arg[3] = p->cylinder_17.friction_lower;
-  s->arg[4] = p->cylinder_17.friction_upper;
-  s->res[0] = s->buffers.cylinder_17.friction_next;
-  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_17.friction_next[0] = (p->cylinder_17.friction_adapt > CHAIN_24_HALF ? s->cylinder_17.friction_hat : p->cylinder_17.friction)[0];
-    s->buffers.cylinder_17.friction_next[1] = (p->cylinder_17.friction_adapt > CHAIN_24_HALF ? s->cylinder_17.friction_hat : p->cylinder_17.friction)[1];
-    s->buffers.cylinder_17.friction_next[2] = (p->cylinder_17.friction_adapt > CHAIN_24_HALF ? s->cylinder_17.friction_hat : p->cylinder_17.friction)[2];
-    s->buffers.cylinder_17.friction_next[3] = (p->cylinder_17.friction_adapt > CHAIN_24_HALF ? s->cylinder_17.friction_hat : p->cylinder_17.friction)[3];
+  s->arg[1889] = (p->cylinder_17.friction_adapt > CHAIN_24_HALF ? s->cylinder_17.friction_hat : p->cylinder_17.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1889, s->res + 564, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_17_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_17.cylinder_hat : p->cylinder_17.cylinder);
-  s->arg[1] = s->buffers.cylinder_17.s_cylinder;
-  s->arg[2] = p->cylinder_17.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_17.cylinder_lower;
-  s->arg[4] = p->cylinder_17.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_17.cylinder_next;
-  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_17.cylinder_next[0] = (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_17.cylinder_hat : p->cylinder_17.cylinder)[0];
-    s->buffers.cylinder_17.cylinder_next[1] = (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_17.cylinder_hat : p->cylinder_17.cylinder)[1];
-    s->buffers.cylinder_17.cylinder_next[2] = (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_17.cylinder_hat : p->cylinder_17.cylinder)[2];
+  s->arg[1894] = (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_17.cylinder_hat : p->cylinder_17.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 1894, s->res + 565, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_18_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_18.friction_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_18.friction_adapt > CHAIN_24_HALF ? s->cylinder_18.friction_hat : p->cylinder_18.friction);
-  s->arg[1] = s->buffers.cylinder_18.s_friction;
-  s->arg[2] = p->cylinder_18.friction_rate_dt;
-  s->arg[3] = p->cylinder_18.friction_lower;
-  s->arg[4] = p->cylinder_18.friction_upper;
-  s->res[0] = s->buffers.cylinder_18.friction_next;
-  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_18.friction_next[0] = (p->cylinder_18.friction_adapt > CHAIN_24_HALF ? s->cylinder_18.friction_hat : p->cylinder_18.friction)[0];
-    s->buffers.cylinder_18.friction_next[1] = (p->cylinder_18.friction_adapt > CHAIN_24_HALF ? s->cylinder_18.friction_hat : p->cylinder_18.friction)[1];
-    s->buffers.cylinder_18.friction_next[2] = (p->cylinder_18.friction_adapt > CHAIN_24_HALF ? s->cylinder_18.friction_hat : p->cylinder_18.friction)[2];
-    s->buffers.cylinder_18.friction_next[3] = (p->cylinder_18.friction_adapt > CHAIN_24_HALF ? s->cylinder_18.friction_hat : p->cylinder_18.friction)[3];
+  s->arg[1899] = (p->cylinder_18.friction_adapt > CHAIN_24_HALF ? s->cylinder_18.friction_hat : p->cylinder_18.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1899, s->res + 566, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_18_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_18.cylinder_hat : p->cylinder_18.cylinder);
-  s->arg[1] = s->buffers.cylinder_18.s_cylinder;
-  s->arg[2] = p->cylinder_18.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_18.cylinder_lower;
-  s->arg[4] = p->cylinder_18.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_18.cylinder_next;
-  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_18.cylinder_next[0] = (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_18.cylinder_hat : p->cylinder_18.cylinder)[0];
-    s->buffers.cylinder_18.cylinder_next[1] = (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_18.cylinder_hat : p->cylinder_18.cylinder)[1];
-    s->buffers.cylinder_18.cylinder_next[2] = (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_18.cylinder_hat : p->cylinder_18.cylinder)[2];
+  s->arg[1904] = (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_18.cylinder_hat : p->cylinder_18.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 1904, s->res + 567, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_19_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_19.friction_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_19.friction_adapt > CHAIN_24_HALF ? s->cylinder_19.friction_hat : p->cylinder_19.friction);
-  s->arg[1] = s->buffers.cylinder_19.s_friction;
-  s->arg[2] = p->cylinder_19.friction_rate_dt;
-  s->arg[3] = p->cylinder_19.friction_lower;
-  s->arg[4] = p->cylinder_19.friction_upper;
-  s->res[0] = s->buffers.cylinder_19.friction_next;
-  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_19.friction_next[0] = (p->cylinder_19.friction_adapt > CHAIN_24_HALF ? s->cylinder_19.friction_hat : p->cylinder_19.friction)[0];
-    s->buffers.cylinder_19.friction_next[1] = (p->cylinder_19.friction_adapt > CHAIN_24_HALF ? s->cylinder_19.friction_hat : p->cylinder_19.friction)[1];
-    s->buffers.cylinder_19.friction_next[2] = (p->cylinder_19.friction_adapt > CHAIN_24_HALF ? s->cylinder_19.friction_hat : p->cylinder_19.friction)[2];
-    s->buffers.cylinder_19.friction_next[3] = (p->cylinder_19.friction_adapt > CHAIN_24_HALF ? s->cylinder_19.friction_hat : p->cylinder_19.friction)[3];
+  s->arg[1909] = (p->cylinder_19.friction_adapt > CHAIN_24_HALF ? s->cylinder_19.friction_hat : p->cylinder_19.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1909, s->res + 568, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_19_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_19.cylinder_hat : p->cylinder_19.cylinder);
-  s->arg[1] = s->buffers.cylinder_19.s_cylinder;
-  s->arg[2] = p->cylinder_19.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_19.cylinder_lower;
-  s->arg[4] = p->cylinder_19.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_19.cylinder_next;
-  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_19.cylinder_next[0] = (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_19.cylinder_hat : p->cylinder_19.cylinder)[0];
-    s->buffers.cylinder_19.cylinder_next[1] = (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_19.cylinder_hat : p->cylinder_19.cylinder)[1];
-    s->buffers.cylinder_19.cylinder_next[2] = (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_19.cylinder_hat : p->cylinder_19.cylinder)[2];
+  s->arg[1914] = (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_19.cylinder_hat : p->cylinder_19.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 1914, s->res + 569, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_20_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_20.friction_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_20.friction_adapt > CHAIN_24_HALF ? s->cylinder_20.friction_hat : p->cylinder_20.friction);
-  s->arg[1] = s->buffers.cylinder_20.s_friction;
-  s->arg[2] = p->cylinder_20.friction_rate_dt;
-  s->arg[3] = p->cylinder_20.friction_lower;
-  s->arg[4] = p->cylinder_20.friction_upper;
-  s->res[0] = s->buffers.cylinder_20.friction_next;
-  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_20.friction_next[0] = (p->cylinder_20.friction_adapt > CHAIN_24_HALF ? s->cylinder_20.friction_hat : p->cylinder_20.friction)[0];
-    s->buffers.cylinder_20.friction_next[1] = (p->cylinder_20.friction_adapt > CHAIN_24_HALF ? s->cylinder_20.friction_hat : p->cylinder_20.friction)[1];
-    s->buffers.cylinder_20.friction_next[2] = (p->cylinder_20.friction_adapt > CHAIN_24_HALF ? s->cylinder_20.friction_hat : p->cylinder_20.friction)[2];
-    s->buffers.cylinder_20.friction_next[3] = (p->cylinder_20.friction_adapt > CHAIN_24_HALF ? s->cylinder_20.friction_hat : p->cylinder_20.friction)[3];
+  s->arg[1919] = (p->cylinder_20.friction_adapt > CHAIN_24_HALF ? s->cylinder_20.friction_hat : p->cylinder_20.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1919, s->res + 570, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_20_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_20.cylinder_hat : p->cylinder_20.cylinder);
-  s->arg[1] = s->buffers.cylinder_20.s_cylinder;
-  s->arg[2] = p->cylinder_20.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_20.cylinder_lower;
-  s->arg[4] = p->cylinder_20.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_20.cylinder_next;
-  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_20.cylinder_next[0] = (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_20.cylinder_hat : p->cylinder_20.cylinder)[0];
-    s->buffers.cylinder_20.cylinder_next[1] = (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_20.cylinder_hat : p->cylinder_20.cylinder)[1];
-    s->buffers.cylinder_20.cylinder_next[2] = (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_20.cylinder_hat : p->cylinder_20.cylinder)[2];
+  s->arg[1924] = (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_20.cylinder_hat : p->cylinder_20.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 1924, s->res + 571, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_21_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_21.friction_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_21.friction_adapt > CHAIN_24_HALF ? s->cylinder_21.friction_hat : p->cylinder_21.friction);
-  s->arg[1] = s->buffers.cylinder_21.s_friction;
-  s->arg[2] = p->cylinder_21.friction_rate_dt;
-  s->arg[3] = p->cylinder_21.friction_lower;
-  s->arg[4] = p->cylinder_21.friction_upper;
-  s->res[0] = s->buffers.cylinder_21.friction_next;
-  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_21.friction_next[0] = (p->cylinder_21.friction_adapt > CHAIN_24_HALF ? s->cylinder_21.friction_hat : p->cylinder_21.friction)[0];
-    s->buffers.cylinder_21.friction_next[1] = (p->cylinder_21.friction_adapt > CHAIN_24_HALF ? s->cylinder_21.friction_hat : p->cylinder_21.friction)[1];
-    s->buffers.cylinder_21.friction_next[2] = (p->cylinder_21.friction_adapt > CHAIN_24_HALF ? s->cylinder_21.friction_hat : p->cylinder_21.friction)[2];
-    s->buffers.cylinder_21.friction_next[3] = (p->cylinder_21.friction_adapt > CHAIN_24_HALF ? s->cylinder_21.friction_hat : p->cylinder_21.friction)[3];
+  s->arg[1929] = (p->cylinder_21.friction_adapt > CHAIN_24_HALF ? s->cylinder_21.friction_hat : p->cylinder_21.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1929, s->res + 572, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_21_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_21.cylinder_hat : p->cylinder_21.cylinder);
-  s->arg[1] = s->buffers.cylinder_21.s_cylinder;
-  s->arg[2] = p->cylinder_21.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_21.cylinder_lower;
-  s->arg[4] = p->cylinder_21.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_21.cylinder_next;
-  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_21.cylinder_next[0] = (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_21.cylinder_hat : p->cylinder_21.cylinder)[0];
-    s->buffers.cylinder_21.cylinder_next[1] = (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_21.cylinder_hat : p->cylinder_21.cylinder)[1];
-    s->buffers.cylinder_21.cylinder_next[2] = (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_21.cylinder_hat : p->cylinder_21.cylinder)[2];
+  s->arg[1934] = (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_21.cylinder_hat : p->cylinder_21.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 1934, s->res + 573, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_22_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_22.friction_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_22.friction_adapt > CHAIN_24_HALF ? s->cylinder_22.friction_hat : p->cylinder_22.friction);
-  s->arg[1] = s->buffers.cylinder_22.s_friction;
-  s->arg[2] = p->cylinder_22.friction_rate_dt;
-  s->arg[3] = p->cylinder_22.friction_lower;
-  s->arg[4] = p->cylinder_22.friction_upper;
-  s->res[0] = s->buffers.cylinder_22.friction_next;
-  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_22.friction_next[0] = (p->cylinder_22.friction_adapt > CHAIN_24_HALF ? s->cylinder_22.friction_hat : p->cylinder_22.friction)[0];
-    s->buffers.cylinder_22.friction_next[1] = (p->cylinder_22.friction_adapt > CHAIN_24_HALF ? s->cylinder_22.friction_hat : p->cylinder_22.friction)[1];
-    s->buffers.cylinder_22.friction_next[2] = (p->cylinder_22.friction_adapt > CHAIN_24_HALF ? s->cylinder_22.friction_hat : p->cylinder_22.friction)[2];
-    s->buffers.cylinder_22.friction_next[3] = (p->cylinder_22.friction_adapt > CHAIN_24_HALF ? s->cylinder_22.friction_hat : p->cylinder_22.friction)[3];
+  s->arg[1939] = (p->cylinder_22.friction_adapt > CHAIN_24_HALF ? s->cylinder_22.friction_hat : p->cylinder_22.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1939, s->res + 574, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_22_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_22.cylinder_hat : p->cylinder_22.cylinder);
-  s->arg[1] = s->buffers.cylinder_22.s_cylinder;
-  s->arg[2] = p->cylinder_22.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_22.cylinder_lower;
-  s->arg[4] = p->cylinder_22.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_22.cylinder_next;
-  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_22.cylinder_next[0] = (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_22.cylinder_hat : p->cylinder_22.cylinder)[0];
-    s->buffers.cylinder_22.cylinder_next[1] = (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_22.cylinder_hat : p->cylinder_22.cylinder)[1];
-    s->buffers.cylinder_22.cylinder_next[2] = (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_22.cylinder_hat : p->cylinder_22.cylinder)[2];
+  s->arg[1944] = (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_22.cylinder_hat : p->cylinder_22.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 1944, s->res + 575, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_23_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_23.friction_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_23.friction_adapt > CHAIN_24_HALF ? s->cylinder_23.friction_hat : p->cylinder_23.friction);
-  s->arg[1] = s->buffers.cylinder_23.s_friction;
-  s->arg[2] = p->cylinder_23.friction_rate_dt;
-  s->arg[3] = p->cylinder_23.friction_lower;
-  s->arg[4] = p->cylinder_23.friction_upper;
-  s->res[0] = s->buffers.cylinder_23.friction_next;
-  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_23.friction_next[0] = (p->cylinder_23.friction_adapt > CHAIN_24_HALF ? s->cylinder_23.friction_hat : p->cylinder_23.friction)[0];
-    s->buffers.cylinder_23.friction_next[1] = (p->cylinder_23.friction_adapt > CHAIN_24_HALF ? s->cylinder_23.friction_hat : p->cylinder_23.friction)[1];
-    s->buffers.cylinder_23.friction_next[2] = (p->cylinder_23.friction_adapt > CHAIN_24_HALF ? s->cylinder_23.friction_hat : p->cylinder_23.friction)[2];
-    s->buffers.cylinder_23.friction_next[3] = (p->cylinder_23.friction_adapt > CHAIN_24_HALF ? s->cylinder_23.friction_hat : p->cylinder_23.friction)[3];
+  s->arg[1949] = (p->cylinder_23.friction_adapt > CHAIN_24_HALF ? s->cylinder_23.friction_hat : p->cylinder_23.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1949, s->res + 576, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_23_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_23.cylinder_hat : p->cylinder_23.cylinder);
-  s->arg[1] = s->buffers.cylinder_23.s_cylinder;
-  s->arg[2] = p->cylinder_23.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_23.cylinder_lower;
-  s->arg[4] = p->cylinder_23.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_23.cylinder_next;
-  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_23.cylinder_next[0] = (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_23.cylinder_hat : p->cylinder_23.cylinder)[0];
-    s->buffers.cylinder_23.cylinder_next[1] = (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_23.cylinder_hat : p->cylinder_23.cylinder)[1];
-    s->buffers.cylinder_23.cylinder_next[2] = (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_23.cylinder_hat : p->cylinder_23.cylinder)[2];
+  s->arg[1954] = (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_23.cylinder_hat : p->cylinder_23.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 1954, s->res + 577, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_24_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_24.friction_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_24.friction_adapt > CHAIN_24_HALF ? s->cylinder_24.friction_hat : p->cylinder_24.friction);
-  s->arg[1] = s->buffers.cylinder_24.s_friction;
-  s->arg[2] = p->cylinder_24.friction_rate_dt;
-  s->arg[3] = p->cylinder_24.friction_lower;
-  s->arg[4] = p->cylinder_24.friction_upper;
-  s->res[0] = s->buffers.cylinder_24.friction_next;
-  chain_24_cylinder_01_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_24.friction_next[0] = (p->cylinder_24.friction_adapt > CHAIN_24_HALF ? s->cylinder_24.friction_hat : p->cylinder_24.friction)[0];
-    s->buffers.cylinder_24.friction_next[1] = (p->cylinder_24.friction_adapt > CHAIN_24_HALF ? s->cylinder_24.friction_hat : p->cylinder_24.friction)[1];
-    s->buffers.cylinder_24.friction_next[2] = (p->cylinder_24.friction_adapt > CHAIN_24_HALF ? s->cylinder_24.friction_hat : p->cylinder_24.friction)[2];
-    s->buffers.cylinder_24.friction_next[3] = (p->cylinder_24.friction_adapt > CHAIN_24_HALF ? s->cylinder_24.friction_hat : p->cylinder_24.friction)[3];
+  s->arg[1959] = (p->cylinder_24.friction_adapt > CHAIN_24_HALF ? s->cylinder_24.friction_hat : p->cylinder_24.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1959, s->res + 578, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_24_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[0] = (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_24.cylinder_hat : p->cylinder_24.cylinder);
-  s->arg[1] = s->buffers.cylinder_24.s_cylinder;
-  s->arg[2] = p->cylinder_24.cylinder_rate_dt;
-  s->arg[3] = p->cylinder_24.cylinder_lower;
-  s->arg[4] = p->cylinder_24.cylinder_upper;
-  s->res[0] = s->buffers.cylinder_24.cylinder_next;
-  chain_24_cylinder_01_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.cylinder_24.cylinder_next[0] = (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_24.cylinder_hat : p->cylinder_24.cylinder)[0];
-    s->buffers.cylinder_24.cylinder_next[1] = (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_24.cylinder_hat : p->cylinder_24.cylinder)[1];
-    s->buffers.cylinder_24.cylinder_next[2] = (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_24.cylinder_hat : p->cylinder_24.cylinder)[2];
+  s->arg[1964] = (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_24.cylinder_hat : p->cylinder_24.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 1964, s->res + 579, s->iw, s->w, 0);
   }
 
-  if (s->buffers.cylinder_01.flags[0] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_01.flags[1] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_END_STOP;
-  if (s->buffers.cylinder_01.flags[2] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_01.flags[3] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_SATURATED;
-  if (s->buffers.cylinder_02.flags[0] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_02.flags[1] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_END_STOP;
-  if (s->buffers.cylinder_02.flags[2] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_02.flags[3] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_SATURATED;
-  if (s->buffers.cylinder_03.flags[0] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_03.flags[1] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_END_STOP;
-  if (s->buffers.cylinder_03.flags[2] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_03.flags[3] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_SATURATED;
-  if (s->buffers.cylinder_04.flags[0] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_04.flags[1] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_END_STOP;
-  if (s->buffers.cylinder_04.flags[2] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_04.flags[3] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_SATURATED;
-  if (s->buffers.cylinder_05.flags[0] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_05.flags[1] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_END_STOP;
-  if (s->buffers.cylinder_05.flags[2] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_05.flags[3] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_SATURATED;
-  if (s->buffers.cylinder_06.flags[0] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_06.flags[1] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_END_STOP;
-  if (s->buffers.cylinder_06.flags[2] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_06.flags[3] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_SATURATED;
-  if (s->buffers.cylinder_07.flags[0] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_07.flags[1] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_END_STOP;
-  if (s->buffers.cylinder_07.flags[2] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_07.flags[3] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_SATURATED;
-  if (s->buffers.cylinder_08.flags[0] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_08.flags[1] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_END_STOP;
-  if (s->buffers.cylinder_08.flags[2] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_08.flags[3] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_SATURATED;
-  if (s->buffers.cylinder_09.flags[0] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_09.flags[1] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_END_STOP;
-  if (s->buffers.cylinder_09.flags[2] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_09.flags[3] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_SATURATED;
-  if (s->buffers.cylinder_10.flags[0] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_10.flags[1] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_END_STOP;
-  if (s->buffers.cylinder_10.flags[2] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_10.flags[3] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_SATURATED;
-  if (s->buffers.cylinder_11.flags[0] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_11.flags[1] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_END_STOP;
-  if (s->buffers.cylinder_11.flags[2] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_11.flags[3] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_SATURATED;
-  if (s->buffers.cylinder_12.flags[0] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_12.flags[1] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_END_STOP;
-  if (s->buffers.cylinder_12.flags[2] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_12.flags[3] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_SATURATED;
-  if (s->buffers.cylinder_13.flags[0] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_13.flags[1] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_END_STOP;
-  if (s->buffers.cylinder_13.flags[2] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_13.flags[3] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_SATURATED;
-  if (s->buffers.cylinder_14.flags[0] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_14.flags[1] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_END_STOP;
-  if (s->buffers.cylinder_14.flags[2] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_14.flags[3] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_SATURATED;
-  if (s->buffers.cylinder_15.flags[0] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_15.flags[1] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_END_STOP;
-  if (s->buffers.cylinder_15.flags[2] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_15.flags[3] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_SATURATED;
-  if (s->buffers.cylinder_16.flags[0] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_16.flags[1] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_END_STOP;
-  if (s->buffers.cylinder_16.flags[2] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_16.flags[3] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_SATURATED;
-  if (s->buffers.cylinder_17.flags[0] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_17.flags[1] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_END_STOP;
-  if (s->buffers.cylinder_17.flags[2] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_17.flags[3] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_SATURATED;
-  if (s->buffers.cylinder_18.flags[0] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_18.flags[1] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_END_STOP;
-  if (s->buffers.cylinder_18.flags[2] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_18.flags[3] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_SATURATED;
-  if (s->buffers.cylinder_19.flags[0] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_19.flags[1] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_END_STOP;
-  if (s->buffers.cylinder_19.flags[2] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_19.flags[3] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_SATURATED;
-  if (s->buffers.cylinder_20.flags[0] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_20.flags[1] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_END_STOP;
-  if (s->buffers.cylinder_20.flags[2] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_20.flags[3] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_SATURATED;
-  if (s->buffers.cylinder_21.flags[0] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_21.flags[1] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_END_STOP;
-  if (s->buffers.cylinder_21.flags[2] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_21.flags[3] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_SATURATED;
-  if (s->buffers.cylinder_22.flags[0] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_22.flags[1] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_END_STOP;
-  if (s->buffers.cylinder_22.flags[2] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_22.flags[3] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_SATURATED;
-  if (s->buffers.cylinder_23.flags[0] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_23.flags[1] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_END_STOP;
-  if (s->buffers.cylinder_23.flags[2] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_23.flags[3] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_SATURATED;
-  if (s->buffers.cylinder_24.flags[0] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_PRESSURE_RANGE;
-  if (s->buffers.cylinder_24.flags[1] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_END_STOP;
-  if (s->buffers.cylinder_24.flags[2] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_DENOMINATOR;
-  if (s->buffers.cylinder_24.flags[3] > CHAIN_24_HALF) status |= CHAIN_24_STATUS_SATURATED;
+  status |= s->buffers.cylinder_01.flags[0] > CHAIN_24_HALF ? CHAIN_24_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_01.flags[1] > CHAIN_24_HALF ? CHAIN_24_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_01.flags[2] > CHAIN_24_HALF ? CHAIN_24_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_01.flags[3] > CHAIN_24_HALF ? CHAIN_24_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_02.flags[0] > CHAIN_24_HALF ? CHAIN_24_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_02.flags[1] > CHAIN_24_HALF ? CHAIN_24_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_02.flags[2] > CHAIN_24_HALF ? CHAIN_24_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_02.flags[3] > CHAIN_24_HALF ? CHAIN_24_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_03.flags[0] > CHAIN_24_HALF ? CHAIN_24_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_03.flags[1] > CHAIN_24_HALF ? CHAIN_24_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_03.flags[2] > CHAIN_24_HALF ? CHAIN_24_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_03.flags[3] > CHAIN_24_HALF ? CHAIN_24_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_04.flags[0] > CHAIN_24_HALF ? CHAIN_24_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_04.flags[1] > CHAIN_24_HALF ? CHAIN_24_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_04.flags[2] > CHAIN_24_HALF ? CHAIN_24_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_04.flags[3] > CHAIN_24_HALF ? CHAIN_24_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_05.flags[0] > CHAIN_24_HALF ? CHAIN_24_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_05.flags[1] > CHAIN_24_HALF ? CHAIN_24_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_05.flags[2] > CHAIN_24_HALF ? CHAIN_24_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_05.flags[3] > CHAIN_24_HALF ? CHAIN_24_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_06.flags[0] > CHAIN_24_HALF ? CHAIN_24_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_06.flags[1] > CHAIN_24_HALF ? CHAIN_24_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_06.flags[2] > CHAIN_24_HALF ? CHAIN_24_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_06.flags[3] > CHAIN_24_HALF ? CHAIN_24_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_07.flags[0] > CHAIN_24_HALF ? CHAIN_24_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_07.flags[1] > CHAIN_24_HALF ? CHAIN_24_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_07.flags[2] > CHAIN_24_HALF ? CHAIN_24_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_07.flags[3] > CHAIN_24_HALF ? CHAIN_24_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_08.flags[0] > CHAIN_24_HALF ? CHAIN_24_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_08.flags[1] > CHAIN_24_HALF ? CHAIN_24_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_08.flags[2] > CHAIN_24_HALF ? CHAIN_24_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_08.flags[3] > CHAIN_24_HALF ? CHAIN_24_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_09.flags[0] > CHAIN_24_HALF ? CHAIN_24_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_09.flags[1] > CHAIN_24_HALF ? CHAIN_24_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_09.flags[2] > CHAIN_24_HALF ? CHAIN_24_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_09.flags[3] > CHAIN_24_HALF ? CHAIN_24_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_10.flags[0] > CHAIN_24_HALF ? CHAIN_24_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_10.flags[1] > CHAIN_24_HALF ? CHAIN_24_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_10.flags[2] > CHAIN_24_HALF ? CHAIN_24_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_10.flags[3] > CHAIN_24_HALF ? CHAIN_24_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_11.flags[0] > CHAIN_24_HALF ? CHAIN_24_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_11.flags[1] > CHAIN_24_HALF ? CHAIN_24_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_11.flags[2] > CHAIN_24_HALF ? CHAIN_24_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_11.flags[3] > CHAIN_24_HALF ? CHAIN_24_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_12.flags[0] > CHAIN_24_HALF ? CHAIN_24_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_12.flags[1] > CHAIN_24_HALF ? CHAIN_24_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_12.flags[2] > CHAIN_24_HALF ? CHAIN_24_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_12.flags[3] > CHAIN_24_HALF ? CHAIN_24_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_13.flags[0] > CHAIN_24_HALF ? CHAIN_24_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_13.flags[1] > CHAIN_24_HALF ? CHAIN_24_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_13.flags[2] > CHAIN_24_HALF ? CHAIN_24_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_13.flags[3] > CHAIN_24_HALF ? CHAIN_24_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_14.flags[0] > CHAIN_24_HALF ? CHAIN_24_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_14.flags[1] > CHAIN_24_HALF ? CHAIN_24_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_14.flags[2] > CHAIN_24_HALF ? CHAIN_24_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_14.flags[3] > CHAIN_24_HALF ? CHAIN_24_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_15.flags[0] > CHAIN_24_HALF ? CHAIN_24_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_15.flags[1] > CHAIN_24_HALF ? CHAIN_24_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_15.flags[2] > CHAIN_24_HALF ? CHAIN_24_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_15.flags[3] > CHAIN_24_HALF ? CHAIN_24_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_16.flags[0] > CHAIN_24_HALF ? CHAIN_24_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_16.flags[1] > CHAIN_24_HALF ? CHAIN_24_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_16.flags[2] > CHAIN_24_HALF ? CHAIN_24_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_16.flags[3] > CHAIN_24_HALF ? CHAIN_24_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_17.flags[0] > CHAIN_24_HALF ? CHAIN_24_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_17.flags[1] > CHAIN_24_HALF ? CHAIN_24_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_17.flags[2] > CHAIN_24_HALF ? CHAIN_24_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_17.flags[3] > CHAIN_24_HALF ? CHAIN_24_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_18.flags[0] > CHAIN_24_HALF ? CHAIN_24_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_18.flags[1] > CHAIN_24_HALF ? CHAIN_24_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_18.flags[2] > CHAIN_24_HALF ? CHAIN_24_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_18.flags[3] > CHAIN_24_HALF ? CHAIN_24_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_19.flags[0] > CHAIN_24_HALF ? CHAIN_24_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_19.flags[1] > CHAIN_24_HALF ? CHAIN_24_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_19.flags[2] > CHAIN_24_HALF ? CHAIN_24_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_19.flags[3] > CHAIN_24_HALF ? CHAIN_24_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_20.flags[0] > CHAIN_24_HALF ? CHAIN_24_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_20.flags[1] > CHAIN_24_HALF ? CHAIN_24_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_20.flags[2] > CHAIN_24_HALF ? CHAIN_24_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_20.flags[3] > CHAIN_24_HALF ? CHAIN_24_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_21.flags[0] > CHAIN_24_HALF ? CHAIN_24_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_21.flags[1] > CHAIN_24_HALF ? CHAIN_24_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_21.flags[2] > CHAIN_24_HALF ? CHAIN_24_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_21.flags[3] > CHAIN_24_HALF ? CHAIN_24_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_22.flags[0] > CHAIN_24_HALF ? CHAIN_24_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_22.flags[1] > CHAIN_24_HALF ? CHAIN_24_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_22.flags[2] > CHAIN_24_HALF ? CHAIN_24_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_22.flags[3] > CHAIN_24_HALF ? CHAIN_24_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_23.flags[0] > CHAIN_24_HALF ? CHAIN_24_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_23.flags[1] > CHAIN_24_HALF ? CHAIN_24_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_23.flags[2] > CHAIN_24_HALF ? CHAIN_24_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_23.flags[3] > CHAIN_24_HALF ? CHAIN_24_STATUS_SATURATED : 0u;
+  status |= s->buffers.cylinder_24.flags[0] > CHAIN_24_HALF ? CHAIN_24_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.cylinder_24.flags[1] > CHAIN_24_HALF ? CHAIN_24_STATUS_END_STOP : 0u;
+  status |= s->buffers.cylinder_24.flags[2] > CHAIN_24_HALF ? CHAIN_24_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.cylinder_24.flags[3] > CHAIN_24_HALF ? CHAIN_24_STATUS_SATURATED : 0u;
+  {
+  /* The outputs first (safe_outputs overwrites them if a check fails); x - x is 0 for a
+   * finite x and NaN otherwise, so one sum tells whether every value read is finite. */
+  VDC_REAL probe = 0;
+  probe += s->buffers.link_01.tau_r - s->buffers.link_01.tau_r;
+  probe += s->buffers.link_02.tau_r - s->buffers.link_02.tau_r;
+  probe += s->buffers.link_03.tau_r - s->buffers.link_03.tau_r;
+  probe += s->buffers.link_04.tau_r - s->buffers.link_04.tau_r;
+  probe += s->buffers.link_05.tau_r - s->buffers.link_05.tau_r;
+  probe += s->buffers.link_06.tau_r - s->buffers.link_06.tau_r;
+  probe += s->buffers.link_07.tau_r - s->buffers.link_07.tau_r;
+  probe += s->buffers.link_08.tau_r - s->buffers.link_08.tau_r;
+  probe += s->buffers.link_09.tau_r - s->buffers.link_09.tau_r;
+  probe += s->buffers.link_10.tau_r - s->buffers.link_10.tau_r;
+  probe += s->buffers.link_11.tau_r - s->buffers.link_11.tau_r;
+  probe += s->buffers.link_12.tau_r - s->buffers.link_12.tau_r;
+  probe += s->buffers.link_13.tau_r - s->buffers.link_13.tau_r;
+  probe += s->buffers.link_14.tau_r - s->buffers.link_14.tau_r;
+  probe += s->buffers.link_15.tau_r - s->buffers.link_15.tau_r;
+  probe += s->buffers.link_16.tau_r - s->buffers.link_16.tau_r;
+  probe += s->buffers.link_17.tau_r - s->buffers.link_17.tau_r;
+  probe += s->buffers.link_18.tau_r - s->buffers.link_18.tau_r;
+  probe += s->buffers.link_19.tau_r - s->buffers.link_19.tau_r;
+  probe += s->buffers.link_20.tau_r - s->buffers.link_20.tau_r;
+  probe += s->buffers.link_21.tau_r - s->buffers.link_21.tau_r;
+  probe += s->buffers.link_22.tau_r - s->buffers.link_22.tau_r;
+  probe += s->buffers.link_23.tau_r - s->buffers.link_23.tau_r;
+  probe += s->buffers.link_24.tau_r - s->buffers.link_24.tau_r;
+  probe += s->buffers.cylinder_01.u - s->buffers.cylinder_01.u;
+  probe += s->buffers.cylinder_01.f_pr - s->buffers.cylinder_01.f_pr;
+  probe += s->buffers.cylinder_01.f_p - s->buffers.cylinder_01.f_p;
+  probe += s->buffers.cylinder_02.u - s->buffers.cylinder_02.u;
+  probe += s->buffers.cylinder_02.f_pr - s->buffers.cylinder_02.f_pr;
+  probe += s->buffers.cylinder_02.f_p - s->buffers.cylinder_02.f_p;
+  probe += s->buffers.cylinder_03.u - s->buffers.cylinder_03.u;
+  probe += s->buffers.cylinder_03.f_pr - s->buffers.cylinder_03.f_pr;
+  probe += s->buffers.cylinder_03.f_p - s->buffers.cylinder_03.f_p;
+  probe += s->buffers.cylinder_04.u - s->buffers.cylinder_04.u;
+  probe += s->buffers.cylinder_04.f_pr - s->buffers.cylinder_04.f_pr;
+  probe += s->buffers.cylinder_04.f_p - s->buffers.cylinder_04.f_p;
+  probe += s->buffers.cylinder_05.u - s->buffers.cylinder_05.u;
+  probe += s->buffers.cylinder_05.f_pr - s->buffers.cylinder_05.f_pr;
+  probe += s->buffers.cylinder_05.f_p - s->buffers.cylinder_05.f_p;
+  probe += s->buffers.cylinder_06.u - s->buffers.cylinder_06.u;
+  probe += s->buffers.cylinder_06.f_pr - s->buffers.cylinder_06.f_pr;
+  probe += s->buffers.cylinder_06.f_p - s->buffers.cylinder_06.f_p;
+  probe += s->buffers.cylinder_07.u - s->buffers.cylinder_07.u;
+  probe += s->buffers.cylinder_07.f_pr - s->buffers.cylinder_07.f_pr;
+  probe += s->buffers.cylinder_07.f_p - s->buffers.cylinder_07.f_p;
+  probe += s->buffers.cylinder_08.u - s->buffers.cylinder_08.u;
+  probe += s->buffers.cylinder_08.f_pr - s->buffers.cylinder_08.f_pr;
+  probe += s->buffers.cylinder_08.f_p - s->buffers.cylinder_08.f_p;
+  probe += s->buffers.cylinder_09.u - s->buffers.cylinder_09.u;
+  probe += s->buffers.cylinder_09.f_pr - s->buffers.cylinder_09.f_pr;
+  probe += s->buffers.cylinder_09.f_p - s->buffers.cylinder_09.f_p;
+  probe += s->buffers.cylinder_10.u - s->buffers.cylinder_10.u;
+  probe += s->buffers.cylinder_10.f_pr - s->buffers.cylinder_10.f_pr;
+  probe += s->buffers.cylinder_10.f_p - s->buffers.cylinder_10.f_p;
+  probe += s->buffers.cylinder_11.u - s->buffers.cylinder_11.u;
+  probe += s->buffers.cylinder_11.f_pr - s->buffers.cylinder_11.f_pr;
+  probe += s->buffers.cylinder_11.f_p - s->buffers.cylinder_11.f_p;
+  probe += s->buffers.cylinder_12.u - s->buffers.cylinder_12.u;
+  probe += s->buffers.cylinder_12.f_pr - s->buffers.cylinder_12.f_pr;
+  probe += s->buffers.cylinder_12.f_p - s->buffers.cylinder_12.f_p;
+  probe += s->buffers.cylinder_13.u - s->buffers.cylinder_13.u;
+  probe += s->buffers.cylinder_13.f_pr - s->buffers.cylinder_13.f_pr;
+  probe += s->buffers.cylinder_13.f_p - s->buffers.cylinder_13.f_p;
+  probe += s->buffers.cylinder_14.u - s->buffers.cylinder_14.u;
+  probe += s->buffers.cylinder_14.f_pr - s->buffers.cylinder_14.f_pr;
+  probe += s->buffers.cylinder_14.f_p - s->buffers.cylinder_14.f_p;
+  probe += s->buffers.cylinder_15.u - s->buffers.cylinder_15.u;
+  probe += s->buffers.cylinder_15.f_pr - s->buffers.cylinder_15.f_pr;
+  probe += s->buffers.cylinder_15.f_p - s->buffers.cylinder_15.f_p;
+  probe += s->buffers.cylinder_16.u - s->buffers.cylinder_16.u;
+  probe += s->buffers.cylinder_16.f_pr - s->buffers.cylinder_16.f_pr;
+  probe += s->buffers.cylinder_16.f_p - s->buffers.cylinder_16.f_p;
+  probe += s->buffers.cylinder_17.u - s->buffers.cylinder_17.u;
+  probe += s->buffers.cylinder_17.f_pr - s->buffers.cylinder_17.f_pr;
+  probe += s->buffers.cylinder_17.f_p - s->buffers.cylinder_17.f_p;
+  probe += s->buffers.cylinder_18.u - s->buffers.cylinder_18.u;
+  probe += s->buffers.cylinder_18.f_pr - s->buffers.cylinder_18.f_pr;
+  probe += s->buffers.cylinder_18.f_p - s->buffers.cylinder_18.f_p;
+  probe += s->buffers.cylinder_19.u - s->buffers.cylinder_19.u;
+  probe += s->buffers.cylinder_19.f_pr - s->buffers.cylinder_19.f_pr;
+  probe += s->buffers.cylinder_19.f_p - s->buffers.cylinder_19.f_p;
+  probe += s->buffers.cylinder_20.u - s->buffers.cylinder_20.u;
+  probe += s->buffers.cylinder_20.f_pr - s->buffers.cylinder_20.f_pr;
+  probe += s->buffers.cylinder_20.f_p - s->buffers.cylinder_20.f_p;
+  probe += s->buffers.cylinder_21.u - s->buffers.cylinder_21.u;
+  probe += s->buffers.cylinder_21.f_pr - s->buffers.cylinder_21.f_pr;
+  probe += s->buffers.cylinder_21.f_p - s->buffers.cylinder_21.f_p;
+  probe += s->buffers.cylinder_22.u - s->buffers.cylinder_22.u;
+  probe += s->buffers.cylinder_22.f_pr - s->buffers.cylinder_22.f_pr;
+  probe += s->buffers.cylinder_22.f_p - s->buffers.cylinder_22.f_p;
+  probe += s->buffers.cylinder_23.u - s->buffers.cylinder_23.u;
+  probe += s->buffers.cylinder_23.f_pr - s->buffers.cylinder_23.f_pr;
+  probe += s->buffers.cylinder_23.f_p - s->buffers.cylinder_23.f_p;
+  probe += s->buffers.cylinder_24.u - s->buffers.cylinder_24.u;
+  probe += s->buffers.cylinder_24.f_pr - s->buffers.cylinder_24.f_pr;
+  probe += s->buffers.cylinder_24.f_p - s->buffers.cylinder_24.f_p;
+  out->tau_r_joint_01 = s->buffers.link_01.tau_r;
+  if (p->link_01.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_01_m = s->buffers.link_01.theta_next[0];
+    out->theta_hat_link_01_m_rx = s->buffers.link_01.theta_next[1];
+    out->theta_hat_link_01_m_ry = s->buffers.link_01.theta_next[2];
+    out->theta_hat_link_01_m_rz = s->buffers.link_01.theta_next[3];
+    out->theta_hat_link_01_m_rx2 = s->buffers.link_01.theta_next[4];
+    out->theta_hat_link_01_m_ry2 = s->buffers.link_01.theta_next[5];
+    out->theta_hat_link_01_m_rz2 = s->buffers.link_01.theta_next[6];
+    out->theta_hat_link_01_m_rxry_minus_Ixy = s->buffers.link_01.theta_next[7];
+    out->theta_hat_link_01_m_rxrz_minus_Ixz = s->buffers.link_01.theta_next[8];
+    out->theta_hat_link_01_m_ryrz_minus_Iyz = s->buffers.link_01.theta_next[9];
+    out->theta_hat_link_01_Ixx = s->buffers.link_01.theta_next[10];
+    out->theta_hat_link_01_Iyy = s->buffers.link_01.theta_next[11];
+    out->theta_hat_link_01_Izz = s->buffers.link_01.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_01_m = p->link_01.theta[0];
+    probe += out->theta_hat_link_01_m - out->theta_hat_link_01_m;
+    out->theta_hat_link_01_m_rx = p->link_01.theta[1];
+    probe += out->theta_hat_link_01_m_rx - out->theta_hat_link_01_m_rx;
+    out->theta_hat_link_01_m_ry = p->link_01.theta[2];
+    probe += out->theta_hat_link_01_m_ry - out->theta_hat_link_01_m_ry;
+    out->theta_hat_link_01_m_rz = p->link_01.theta[3];
+    probe += out->theta_hat_link_01_m_rz - out->theta_hat_link_01_m_rz;
+    out->theta_hat_link_01_m_rx2 = p->link_01.theta[4];
+    probe += out->theta_hat_link_01_m_rx2 - out->theta_hat_link_01_m_rx2;
+    out->theta_hat_link_01_m_ry2 = p->link_01.theta[5];
+    probe += out->theta_hat_link_01_m_ry2 - out->theta_hat_link_01_m_ry2;
+    out->theta_hat_link_01_m_rz2 = p->link_01.theta[6];
+    probe += out->theta_hat_link_01_m_rz2 - out->theta_hat_link_01_m_rz2;
+    out->theta_hat_link_01_m_rxry_minus_Ixy = p->link_01.theta[7];
+    probe += out->theta_hat_link_01_m_rxry_minus_Ixy - out->theta_hat_link_01_m_rxry_minus_Ixy;
+    out->theta_hat_link_01_m_rxrz_minus_Ixz = p->link_01.theta[8];
+    probe += out->theta_hat_link_01_m_rxrz_minus_Ixz - out->theta_hat_link_01_m_rxrz_minus_Ixz;
+    out->theta_hat_link_01_m_ryrz_minus_Iyz = p->link_01.theta[9];
+    probe += out->theta_hat_link_01_m_ryrz_minus_Iyz - out->theta_hat_link_01_m_ryrz_minus_Iyz;
+    out->theta_hat_link_01_Ixx = p->link_01.theta[10];
+    probe += out->theta_hat_link_01_Ixx - out->theta_hat_link_01_Ixx;
+    out->theta_hat_link_01_Iyy = p->link_01.theta[11];
+    probe += out->theta_hat_link_01_Iyy - out->theta_hat_link_01_Iyy;
+    out->theta_hat_link_01_Izz = p->link_01.theta[12];
+    probe += out->theta_hat_link_01_Izz - out->theta_hat_link_01_Izz;
+  }
+  out->tau_r_joint_02 = s->buffers.link_02.tau_r;
+  if (p->link_02.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_02_m = s->buffers.link_02.theta_next[0];
+    out->theta_hat_link_02_m_rx = s->buffers.link_02.theta_next[1];
+    out->theta_hat_link_02_m_ry = s->buffers.link_02.theta_next[2];
+    out->theta_hat_link_02_m_rz = s->buffers.link_02.theta_next[3];
+    out->theta_hat_link_02_m_rx2 = s->buffers.link_02.theta_next[4];
+    out->theta_hat_link_02_m_ry2 = s->buffers.link_02.theta_next[5];
+    out->theta_hat_link_02_m_rz2 = s->buffers.link_02.theta_next[6];
+    out->theta_hat_link_02_m_rxry_minus_Ixy = s->buffers.link_02.theta_next[7];
+    out->theta_hat_link_02_m_rxrz_minus_Ixz = s->buffers.link_02.theta_next[8];
+    out->theta_hat_link_02_m_ryrz_minus_Iyz = s->buffers.link_02.theta_next[9];
+    out->theta_hat_link_02_Ixx = s->buffers.link_02.theta_next[10];
+    out->theta_hat_link_02_Iyy = s->buffers.link_02.theta_next[11];
+    out->theta_hat_link_02_Izz = s->buffers.link_02.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_02_m = p->link_02.theta[0];
+    probe += out->theta_hat_link_02_m - out->theta_hat_link_02_m;
+    out->theta_hat_link_02_m_rx = p->link_02.theta[1];
+    probe += out->theta_hat_link_02_m_rx - out->theta_hat_link_02_m_rx;
+    out->theta_hat_link_02_m_ry = p->link_02.theta[2];
+    probe += out->theta_hat_link_02_m_ry - out->theta_hat_link_02_m_ry;
+    out->theta_hat_link_02_m_rz = p->link_02.theta[3];
+    probe += out->theta_hat_link_02_m_rz - out->theta_hat_link_02_m_rz;
+    out->theta_hat_link_02_m_rx2 = p->link_02.theta[4];
+    probe += out->theta_hat_link_02_m_rx2 - out->theta_hat_link_02_m_rx2;
+    out->theta_hat_link_02_m_ry2 = p->link_02.theta[5];
+    probe += out->theta_hat_link_02_m_ry2 - out->theta_hat_link_02_m_ry2;
+    out->theta_hat_link_02_m_rz2 = p->link_02.theta[6];
+    probe += out->theta_hat_link_02_m_rz2 - out->theta_hat_link_02_m_rz2;
+    out->theta_hat_link_02_m_rxry_minus_Ixy = p->link_02.theta[7];
+    probe += out->theta_hat_link_02_m_rxry_minus_Ixy - out->theta_hat_link_02_m_rxry_minus_Ixy;
+    out->theta_hat_link_02_m_rxrz_minus_Ixz = p->link_02.theta[8];
+    probe += out->theta_hat_link_02_m_rxrz_minus_Ixz - out->theta_hat_link_02_m_rxrz_minus_Ixz;
+    out->theta_hat_link_02_m_ryrz_minus_Iyz = p->link_02.theta[9];
+    probe += out->theta_hat_link_02_m_ryrz_minus_Iyz - out->theta_hat_link_02_m_ryrz_minus_Iyz;
+    out->theta_hat_link_02_Ixx = p->link_02.theta[10];
+    probe += out->theta_hat_link_02_Ixx - out->theta_hat_link_02_Ixx;
+    out->theta_hat_link_02_Iyy = p->link_02.theta[11];
+    probe += out->theta_hat_link_02_Iyy - out->theta_hat_link_02_Iyy;
+    out->theta_hat_link_02_Izz = p->link_02.theta[12];
+    probe += out->theta_hat_link_02_Izz - out->theta_hat_link_02_Izz;
+  }
+  out->tau_r_joint_03 = s->buffers.link_03.tau_r;
+  if (p->link_03.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_03_m = s->buffers.link_03.theta_next[0];
+    out->theta_hat_link_03_m_rx = s->buffers.link_03.theta_next[1];
+    out->theta_hat_link_03_m_ry = s->buffers.link_03.theta_next[2];
+    out->theta_hat_link_03_m_rz = s->buffers.link_03.theta_next[3];
+    out->theta_hat_link_03_m_rx2 = s->buffers.link_03.theta_next[4];
+    out->theta_hat_link_03_m_ry2 = s->buffers.link_03.theta_next[5];
+    out->theta_hat_link_03_m_rz2 = s->buffers.link_03.theta_next[6];
+    out->theta_hat_link_03_m_rxry_minus_Ixy = s->buffers.link_03.theta_next[7];
+    out->theta_hat_link_03_m_rxrz_minus_Ixz = s->buffers.link_03.theta_next[8];
+    out->theta_hat_link_03_m_ryrz_minus_Iyz = s->buffers.link_03.theta_next[9];
+    out->theta_hat_link_03_Ixx = s->buffers.link_03.theta_next[10];
+    out->theta_hat_link_03_Iyy = s->buffers.link_03.theta_next[11];
+    out->theta_hat_link_03_Izz = s->buffers.link_03.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_03_m = p->link_03.theta[0];
+    probe += out->theta_hat_link_03_m - out->theta_hat_link_03_m;
+    out->theta_hat_link_03_m_rx = p->link_03.theta[1];
+    probe += out->theta_hat_link_03_m_rx - out->theta_hat_link_03_m_rx;
+    out->theta_hat_link_03_m_ry = p->link_03.theta[2];
+    probe += out->theta_hat_link_03_m_ry - out->theta_hat_link_03_m_ry;
+    out->theta_hat_link_03_m_rz = p->link_03.theta[3];
+    probe += out->theta_hat_link_03_m_rz - out->theta_hat_link_03_m_rz;
+    out->theta_hat_link_03_m_rx2 = p->link_03.theta[4];
+    probe += out->theta_hat_link_03_m_rx2 - out->theta_hat_link_03_m_rx2;
+    out->theta_hat_link_03_m_ry2 = p->link_03.theta[5];
+    probe += out->theta_hat_link_03_m_ry2 - out->theta_hat_link_03_m_ry2;
+    out->theta_hat_link_03_m_rz2 = p->link_03.theta[6];
+    probe += out->theta_hat_link_03_m_rz2 - out->theta_hat_link_03_m_rz2;
+    out->theta_hat_link_03_m_rxry_minus_Ixy = p->link_03.theta[7];
+    probe += out->theta_hat_link_03_m_rxry_minus_Ixy - out->theta_hat_link_03_m_rxry_minus_Ixy;
+    out->theta_hat_link_03_m_rxrz_minus_Ixz = p->link_03.theta[8];
+    probe += out->theta_hat_link_03_m_rxrz_minus_Ixz - out->theta_hat_link_03_m_rxrz_minus_Ixz;
+    out->theta_hat_link_03_m_ryrz_minus_Iyz = p->link_03.theta[9];
+    probe += out->theta_hat_link_03_m_ryrz_minus_Iyz - out->theta_hat_link_03_m_ryrz_minus_Iyz;
+    out->theta_hat_link_03_Ixx = p->link_03.theta[10];
+    probe += out->theta_hat_link_03_Ixx - out->theta_hat_link_03_Ixx;
+    out->theta_hat_link_03_Iyy = p->link_03.theta[11];
+    probe += out->theta_hat_link_03_Iyy - out->theta_hat_link_03_Iyy;
+    out->theta_hat_link_03_Izz = p->link_03.theta[12];
+    probe += out->theta_hat_link_03_Izz - out->theta_hat_link_03_Izz;
+  }
+  out->tau_r_joint_04 = s->buffers.link_04.tau_r;
+  if (p->link_04.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_04_m = s->buffers.link_04.theta_next[0];
+    out->theta_hat_link_04_m_rx = s->buffers.link_04.theta_next[1];
+    out->theta_hat_link_04_m_ry = s->buffers.link_04.theta_next[2];
+    out->theta_hat_link_04_m_rz = s->buffers.link_04.theta_next[3];
+    out->theta_hat_link_04_m_rx2 = s->buffers.link_04.theta_next[4];
+    out->theta_hat_link_04_m_ry2 = s->buffers.link_04.theta_next[5];
+    out->theta_hat_link_04_m_rz2 = s->buffers.link_04.theta_next[6];
+    out->theta_hat_link_04_m_rxry_minus_Ixy = s->buffers.link_04.theta_next[7];
+    out->theta_hat_link_04_m_rxrz_minus_Ixz = s->buffers.link_04.theta_next[8];
+    out->theta_hat_link_04_m_ryrz_minus_Iyz = s->buffers.link_04.theta_next[9];
+    out->theta_hat_link_04_Ixx = s->buffers.link_04.theta_next[10];
+    out->theta_hat_link_04_Iyy = s->buffers.link_04.theta_next[11];
+    out->theta_hat_link_04_Izz = s->buffers.link_04.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_04_m = p->link_04.theta[0];
+    probe += out->theta_hat_link_04_m - out->theta_hat_link_04_m;
+    out->theta_hat_link_04_m_rx = p->link_04.theta[1];
+    probe += out->theta_hat_link_04_m_rx - out->theta_hat_link_04_m_rx;
+    out->theta_hat_link_04_m_ry = p->link_04.theta[2];
+    probe += out->theta_hat_link_04_m_ry - out->theta_hat_link_04_m_ry;
+    out->theta_hat_link_04_m_rz = p->link_04.theta[3];
+    probe += out->theta_hat_link_04_m_rz - out->theta_hat_link_04_m_rz;
+    out->theta_hat_link_04_m_rx2 = p->link_04.theta[4];
+    probe += out->theta_hat_link_04_m_rx2 - out->theta_hat_link_04_m_rx2;
+    out->theta_hat_link_04_m_ry2 = p->link_04.theta[5];
+    probe += out->theta_hat_link_04_m_ry2 - out->theta_hat_link_04_m_ry2;
+    out->theta_hat_link_04_m_rz2 = p->link_04.theta[6];
+    probe += out->theta_hat_link_04_m_rz2 - out->theta_hat_link_04_m_rz2;
+    out->theta_hat_link_04_m_rxry_minus_Ixy = p->link_04.theta[7];
+    probe += out->theta_hat_link_04_m_rxry_minus_Ixy - out->theta_hat_link_04_m_rxry_minus_Ixy;
+    out->theta_hat_link_04_m_rxrz_minus_Ixz = p->link_04.theta[8];
+    probe += out->theta_hat_link_04_m_rxrz_minus_Ixz - out->theta_hat_link_04_m_rxrz_minus_Ixz;
+    out->theta_hat_link_04_m_ryrz_minus_Iyz = p->link_04.theta[9];
+    probe += out->theta_hat_link_04_m_ryrz_minus_Iyz - out->theta_hat_link_04_m_ryrz_minus_Iyz;
+    out->theta_hat_link_04_Ixx = p->link_04.theta[10];
+    probe += out->theta_hat_link_04_Ixx - out->theta_hat_link_04_Ixx;
+    out->theta_hat_link_04_Iyy = p->link_04.theta[11];
+    probe += out->theta_hat_link_04_Iyy - out->theta_hat_link_04_Iyy;
+    out->theta_hat_link_04_Izz = p->link_04.theta[12];
+    probe += out->theta_hat_link_04_Izz - out->theta_hat_link_04_Izz;
+  }
+  out->tau_r_joint_05 = s->buffers.link_05.tau_r;
+  if (p->link_05.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_05_m = s->buffers.link_05.theta_next[0];
+    out->theta_hat_link_05_m_rx = s->buffers.link_05.theta_next[1];
+    out->theta_hat_link_05_m_ry = s->buffers.link_05.theta_next[2];
+    out->theta_hat_link_05_m_rz = s->buffers.link_05.theta_next[3];
+    out->theta_hat_link_05_m_rx2 = s->buffers.link_05.theta_next[4];
+    out->theta_hat_link_05_m_ry2 = s->buffers.link_05.theta_next[5];
+    out->theta_hat_link_05_m_rz2 = s->buffers.link_05.theta_next[6];
+    out->theta_hat_link_05_m_rxry_minus_Ixy = s->buffers.link_05.theta_next[7];
+    out->theta_hat_link_05_m_rxrz_minus_Ixz = s->buffers.link_05.theta_next[8];
+    out->theta_hat_link_05_m_ryrz_minus_Iyz = s->buffers.link_05.theta_next[9];
+    out->theta_hat_link_05_Ixx = s->buffers.link_05.theta_next[10];
+    out->theta_hat_link_05_Iyy = s->buffers.link_05.theta_next[11];
+    out->theta_hat_link_05_Izz = s->buffers.link_05.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_05_m = p->link_05.theta[0];
+    probe += out->theta_hat_link_05_m - out->theta_hat_link_05_m;
+    out->theta_hat_link_05_m_rx = p->link_05.theta[1];
+    probe += out->theta_hat_link_05_m_rx - out->theta_hat_link_05_m_rx;
+    out->theta_hat_link_05_m_ry = p->link_05.theta[2];
+    probe += out->theta_hat_link_05_m_ry - out->theta_hat_link_05_m_ry;
+    out->theta_hat_link_05_m_rz = p->link_05.theta[3];
+    probe += out->theta_hat_link_05_m_rz - out->theta_hat_link_05_m_rz;
+    out->theta_hat_link_05_m_rx2 = p->link_05.theta[4];
+    probe += out->theta_hat_link_05_m_rx2 - out->theta_hat_link_05_m_rx2;
+    out->theta_hat_link_05_m_ry2 = p->link_05.theta[5];
+    probe += out->theta_hat_link_05_m_ry2 - out->theta_hat_link_05_m_ry2;
+    out->theta_hat_link_05_m_rz2 = p->link_05.theta[6];
+    probe += out->theta_hat_link_05_m_rz2 - out->theta_hat_link_05_m_rz2;
+    out->theta_hat_link_05_m_rxry_minus_Ixy = p->link_05.theta[7];
+    probe += out->theta_hat_link_05_m_rxry_minus_Ixy - out->theta_hat_link_05_m_rxry_minus_Ixy;
+    out->theta_hat_link_05_m_rxrz_minus_Ixz = p->link_05.theta[8];
+    probe += out->theta_hat_link_05_m_rxrz_minus_Ixz - out->theta_hat_link_05_m_rxrz_minus_Ixz;
+    out->theta_hat_link_05_m_ryrz_minus_Iyz = p->link_05.theta[9];
+    probe += out->theta_hat_link_05_m_ryrz_minus_Iyz - out->theta_hat_link_05_m_ryrz_minus_Iyz;
+    out->theta_hat_link_05_Ixx = p->link_05.theta[10];
+    probe += out->theta_hat_link_05_Ixx - out->theta_hat_link_05_Ixx;
+    out->theta_hat_link_05_Iyy = p->link_05.theta[11];
+    probe += out->theta_hat_link_05_Iyy - out->theta_hat_link_05_Iyy;
+    out->theta_hat_link_05_Izz = p->link_05.theta[12];
+    probe += out->theta_hat_link_05_Izz - out->theta_hat_link_05_Izz;
+  }
+  out->tau_r_joint_06 = s->buffers.link_06.tau_r;
+  if (p->link_06.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_06_m = s->buffers.link_06.theta_next[0];
+    out->theta_hat_link_06_m_rx = s->buffers.link_06.theta_next[1];
+    out->theta_hat_link_06_m_ry = s->buffers.link_06.theta_next[2];
+    out->theta_hat_link_06_m_rz = s->buffers.link_06.theta_next[3];
+    out->theta_hat_link_06_m_rx2 = s->buffers.link_06.theta_next[4];
+    out->theta_hat_link_06_m_ry2 = s->buffers.link_06.theta_next[5];
+    out->theta_hat_link_06_m_rz2 = s->buffers.link_06.theta_next[6];
+    out->theta_hat_link_06_m_rxry_minus_Ixy = s->buffers.link_06.theta_next[7];
+    out->theta_hat_link_06_m_rxrz_minus_Ixz = s->buffers.link_06.theta_next[8];
+    out->theta_hat_link_06_m_ryrz_minus_Iyz = s->buffers.link_06.theta_next[9];
+    out->theta_hat_link_06_Ixx = s->buffers.link_06.theta_next[10];
+    out->theta_hat_link_06_Iyy = s->buffers.link_06.theta_next[11];
+    out->theta_hat_link_06_Izz = s->buffers.link_06.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_06_m = p->link_06.theta[0];
+    probe += out->theta_hat_link_06_m - out->theta_hat_link_06_m;
+    out->theta_hat_link_06_m_rx = p->link_06.theta[1];
+    probe += out->theta_hat_link_06_m_rx - out->theta_hat_link_06_m_rx;
+    out->theta_hat_link_06_m_ry = p->link_06.theta[2];
+    probe += out->theta_hat_link_06_m_ry - out->theta_hat_link_06_m_ry;
+    out->theta_hat_link_06_m_rz = p->link_06.theta[3];
+    probe += out->theta_hat_link_06_m_rz - out->theta_hat_link_06_m_rz;
+    out->theta_hat_link_06_m_rx2 = p->link_06.theta[4];
+    probe += out->theta_hat_link_06_m_rx2 - out->theta_hat_link_06_m_rx2;
+    out->theta_hat_link_06_m_ry2 = p->link_06.theta[5];
+    probe += out->theta_hat_link_06_m_ry2 - out->theta_hat_link_06_m_ry2;
+    out->theta_hat_link_06_m_rz2 = p->link_06.theta[6];
+    probe += out->theta_hat_link_06_m_rz2 - out->theta_hat_link_06_m_rz2;
+    out->theta_hat_link_06_m_rxry_minus_Ixy = p->link_06.theta[7];
+    probe += out->theta_hat_link_06_m_rxry_minus_Ixy - out->theta_hat_link_06_m_rxry_minus_Ixy;
+    out->theta_hat_link_06_m_rxrz_minus_Ixz = p->link_06.theta[8];
+    probe += out->theta_hat_link_06_m_rxrz_minus_Ixz - out->theta_hat_link_06_m_rxrz_minus_Ixz;
+    out->theta_hat_link_06_m_ryrz_minus_Iyz = p->link_06.theta[9];
+    probe += out->theta_hat_link_06_m_ryrz_minus_Iyz - out->theta_hat_link_06_m_ryrz_minus_Iyz;
+    out->theta_hat_link_06_Ixx = p->link_06.theta[10];
+    probe += out->theta_hat_link_06_Ixx - out->theta_hat_link_06_Ixx;
+    out->theta_hat_link_06_Iyy = p->link_06.theta[11];
+    probe += out->theta_hat_link_06_Iyy - out->theta_hat_link_06_Iyy;
+    out->theta_hat_link_06_Izz = p->link_06.theta[12];
+    probe += out->theta_hat_link_06_Izz - out->theta_hat_link_06_Izz;
+  }
+  out->tau_r_joint_07 = s->buffers.link_07.tau_r;
+  if (p->link_07.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_07_m = s->buffers.link_07.theta_next[0];
+    out->theta_hat_link_07_m_rx = s->buffers.link_07.theta_next[1];
+    out->theta_hat_link_07_m_ry = s->buffers.link_07.theta_next[2];
+    out->theta_hat_link_07_m_rz = s->buffers.link_07.theta_next[3];
+    out->theta_hat_link_07_m_rx2 = s->buffers.link_07.theta_next[4];
+    out->theta_hat_link_07_m_ry2 = s->buffers.link_07.theta_next[5];
+    out->theta_hat_link_07_m_rz2 = s->buffers.link_07.theta_next[6];
+    out->theta_hat_link_07_m_rxry_minus_Ixy = s->buffers.link_07.theta_next[7];
+    out->theta_hat_link_07_m_rxrz_minus_Ixz = s->buffers.link_07.theta_next[8];
+    out->theta_hat_link_07_m_ryrz_minus_Iyz = s->buffers.link_07.theta_next[9];
+    out->theta_hat_link_07_Ixx = s->buffers.link_07.theta_next[10];
+    out->theta_hat_link_07_Iyy = s->buffers.link_07.theta_next[11];
+    out->theta_hat_link_07_Izz = s->buffers.link_07.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_07_m = p->link_07.theta[0];
+    probe += out->theta_hat_link_07_m - out->theta_hat_link_07_m;
+    out->theta_hat_link_07_m_rx = p->link_07.theta[1];
+    probe += out->theta_hat_link_07_m_rx - out->theta_hat_link_07_m_rx;
+    out->theta_hat_link_07_m_ry = p->link_07.theta[2];
+    probe += out->theta_hat_link_07_m_ry - out->theta_hat_link_07_m_ry;
+    out->theta_hat_link_07_m_rz = p->link_07.theta[3];
+    probe += out->theta_hat_link_07_m_rz - out->theta_hat_link_07_m_rz;
+    out->theta_hat_link_07_m_rx2 = p->link_07.theta[4];
+    probe += out->theta_hat_link_07_m_rx2 - out->theta_hat_link_07_m_rx2;
+    out->theta_hat_link_07_m_ry2 = p->link_07.theta[5];
+    probe += out->theta_hat_link_07_m_ry2 - out->theta_hat_link_07_m_ry2;
+    out->theta_hat_link_07_m_rz2 = p->link_07.theta[6];
+    probe += out->theta_hat_link_07_m_rz2 - out->theta_hat_link_07_m_rz2;
+    out->theta_hat_link_07_m_rxry_minus_Ixy = p->link_07.theta[7];
+    probe += out->theta_hat_link_07_m_rxry_minus_Ixy - out->theta_hat_link_07_m_rxry_minus_Ixy;
+    out->theta_hat_link_07_m_rxrz_minus_Ixz = p->link_07.theta[8];
+    probe += out->theta_hat_link_07_m_rxrz_minus_Ixz - out->theta_hat_link_07_m_rxrz_minus_Ixz;
+    out->theta_hat_link_07_m_ryrz_minus_Iyz = p->link_07.theta[9];
+    probe += out->theta_hat_link_07_m_ryrz_minus_Iyz - out->theta_hat_link_07_m_ryrz_minus_Iyz;
+    out->theta_hat_link_07_Ixx = p->link_07.theta[10];
+    probe += out->theta_hat_link_07_Ixx - out->theta_hat_link_07_Ixx;
+    out->theta_hat_link_07_Iyy = p->link_07.theta[11];
+    probe += out->theta_hat_link_07_Iyy - out->theta_hat_link_07_Iyy;
+    out->theta_hat_link_07_Izz = p->link_07.theta[12];
+    probe += out->theta_hat_link_07_Izz - out->theta_hat_link_07_Izz;
+  }
+  out->tau_r_joint_08 = s->buffers.link_08.tau_r;
+  if (p->link_08.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_08_m = s->buffers.link_08.theta_next[0];
+    out->theta_hat_link_08_m_rx = s->buffers.link_08.theta_next[1];
+    out->theta_hat_link_08_m_ry = s->buffers.link_08.theta_next[2];
+    out->theta_hat_link_08_m_rz = s->buffers.link_08.theta_next[3];
+    out->theta_hat_link_08_m_rx2 = s->buffers.link_08.theta_next[4];
+    out->theta_hat_link_08_m_ry2 = s->buffers.link_08.theta_next[5];
+    out->theta_hat_link_08_m_rz2 = s->buffers.link_08.theta_next[6];
+    out->theta_hat_link_08_m_rxry_minus_Ixy = s->buffers.link_08.theta_next[7];
+    out->theta_hat_link_08_m_rxrz_minus_Ixz = s->buffers.link_08.theta_next[8];
+    out->theta_hat_link_08_m_ryrz_minus_Iyz = s->buffers.link_08.theta_next[9];
+    out->theta_hat_link_08_Ixx = s->buffers.link_08.theta_next[10];
+    out->theta_hat_link_08_Iyy = s->buffers.link_08.theta_next[11];
+    out->theta_hat_link_08_Izz = s->buffers.link_08.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_08_m = p->link_08.theta[0];
+    probe += out->theta_hat_link_08_m - out->theta_hat_link_08_m;
+    out->theta_hat_link_08_m_rx = p->link_08.theta[1];
+    probe += out->theta_hat_link_08_m_rx - out->theta_hat_link_08_m_rx;
+    out->theta_hat_link_08_m_ry = p->link_08.theta[2];
+    probe += out->theta_hat_link_08_m_ry - out->theta_hat_link_08_m_ry;
+    out->theta_hat_link_08_m_rz = p->link_08.theta[3];
+    probe += out->theta_hat_link_08_m_rz - out->theta_hat_link_08_m_rz;
+    out->theta_hat_link_08_m_rx2 = p->link_08.theta[4];
+    probe += out->theta_hat_link_08_m_rx2 - out->theta_hat_link_08_m_rx2;
+    out->theta_hat_link_08_m_ry2 = p->link_08.theta[5];
+    probe += out->theta_hat_link_08_m_ry2 - out->theta_hat_link_08_m_ry2;
+    out->theta_hat_link_08_m_rz2 = p->link_08.theta[6];
+    probe += out->theta_hat_link_08_m_rz2 - out->theta_hat_link_08_m_rz2;
+    out->theta_hat_link_08_m_rxry_minus_Ixy = p->link_08.theta[7];
+    probe += out->theta_hat_link_08_m_rxry_minus_Ixy - out->theta_hat_link_08_m_rxry_minus_Ixy;
+    out->theta_hat_link_08_m_rxrz_minus_Ixz = p->link_08.theta[8];
+    probe += out->theta_hat_link_08_m_rxrz_minus_Ixz - out->theta_hat_link_08_m_rxrz_minus_Ixz;
+    out->theta_hat_link_08_m_ryrz_minus_Iyz = p->link_08.theta[9];
+    probe += out->theta_hat_link_08_m_ryrz_minus_Iyz - out->theta_hat_link_08_m_ryrz_minus_Iyz;
+    out->theta_hat_link_08_Ixx = p->link_08.theta[10];
+    probe += out->theta_hat_link_08_Ixx - out->theta_hat_link_08_Ixx;
+    out->theta_hat_link_08_Iyy = p->link_08.theta[11];
+    probe += out->theta_hat_link_08_Iyy - out->theta_hat_link_08_Iyy;
+    out->theta_hat_link_08_Izz = p->link_08.theta[12];
+    probe += out->theta_hat_link_08_Izz - out->theta_hat_link_08_Izz;
+  }
+  out->tau_r_joint_09 = s->buffers.link_09.tau_r;
+  if (p->link_09.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_09_m = s->buffers.link_09.theta_next[0];
+    out->theta_hat_link_09_m_rx = s->buffers.link_09.theta_next[1];
+    out->theta_hat_link_09_m_ry = s->buffers.link_09.theta_next[2];
+    out->theta_hat_link_09_m_rz = s->buffers.link_09.theta_next[3];
+    out->theta_hat_link_09_m_rx2 = s->buffers.link_09.theta_next[4];
+    out->theta_hat_link_09_m_ry2 = s->buffers.link_09.theta_next[5];
+    out->theta_hat_link_09_m_rz2 = s->buffers.link_09.theta_next[6];
+    out->theta_hat_link_09_m_rxry_minus_Ixy = s->buffers.link_09.theta_next[7];
+    out->theta_hat_link_09_m_rxrz_minus_Ixz = s->buffers.link_09.theta_next[8];
+    out->theta_hat_link_09_m_ryrz_minus_Iyz = s->buffers.link_09.theta_next[9];
+    out->theta_hat_link_09_Ixx = s->buffers.link_09.theta_next[10];
+    out->theta_hat_link_09_Iyy = s->buffers.link_09.theta_next[11];
+    out->theta_hat_link_09_Izz = s->buffers.link_09.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_09_m = p->link_09.theta[0];
+    probe += out->theta_hat_link_09_m - out->theta_hat_link_09_m;
+    out->theta_hat_link_09_m_rx = p->link_09.theta[1];
+    probe += out->theta_hat_link_09_m_rx - out->theta_hat_link_09_m_rx;
+    out->theta_hat_link_09_m_ry = p->link_09.theta[2];
+    probe += out->theta_hat_link_09_m_ry - out->theta_hat_link_09_m_ry;
+    out->theta_hat_link_09_m_rz = p->link_09.theta[3];
+    probe += out->theta_hat_link_09_m_rz - out->theta_hat_link_09_m_rz;
+    out->theta_hat_link_09_m_rx2 = p->link_09.theta[4];
+    probe += out->theta_hat_link_09_m_rx2 - out->theta_hat_link_09_m_rx2;
+    out->theta_hat_link_09_m_ry2 = p->link_09.theta[5];
+    probe += out->theta_hat_link_09_m_ry2 - out->theta_hat_link_09_m_ry2;
+    out->theta_hat_link_09_m_rz2 = p->link_09.theta[6];
+    probe += out->theta_hat_link_09_m_rz2 - out->theta_hat_link_09_m_rz2;
+    out->theta_hat_link_09_m_rxry_minus_Ixy = p->link_09.theta[7];
+    probe += out->theta_hat_link_09_m_rxry_minus_Ixy - out->theta_hat_link_09_m_rxry_minus_Ixy;
+    out->theta_hat_link_09_m_rxrz_minus_Ixz = p->link_09.theta[8];
+    probe += out->theta_hat_link_09_m_rxrz_minus_Ixz - out->theta_hat_link_09_m_rxrz_minus_Ixz;
+    out->theta_hat_link_09_m_ryrz_minus_Iyz = p->link_09.theta[9];
+    probe += out->theta_hat_link_09_m_ryrz_minus_Iyz - out->theta_hat_link_09_m_ryrz_minus_Iyz;
+    out->theta_hat_link_09_Ixx = p->link_09.theta[10];
+    probe += out->theta_hat_link_09_Ixx - out->theta_hat_link_09_Ixx;
+    out->theta_hat_link_09_Iyy = p->link_09.theta[11];
+    probe += out->theta_hat_link_09_Iyy - out->theta_hat_link_09_Iyy;
+    out->theta_hat_link_09_Izz = p->link_09.theta[12];
+    probe += out->theta_hat_link_09_Izz - out->theta_hat_link_09_Izz;
+  }
+  out->tau_r_joint_10 = s->buffers.link_10.tau_r;
+  if (p->link_10.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_10_m = s->buffers.link_10.theta_next[0];
+    out->theta_hat_link_10_m_rx = s->buffers.link_10.theta_next[1];
+    out->theta_hat_link_10_m_ry = s->buffers.link_10.theta_next[2];
+    out->theta_hat_link_10_m_rz = s->buffers.link_10.theta_next[3];
+    out->theta_hat_link_10_m_rx2 = s->buffers.link_10.theta_next[4];
+    out->theta_hat_link_10_m_ry2 = s->buffers.link_10.theta_next[5];
+    out->theta_hat_link_10_m_rz2 = s->buffers.link_10.theta_next[6];
+    out->theta_hat_link_10_m_rxry_minus_Ixy = s->buffers.link_10.theta_next[7];
+    out->theta_hat_link_10_m_rxrz_minus_Ixz = s->buffers.link_10.theta_next[8];
+    out->theta_hat_link_10_m_ryrz_minus_Iyz = s->buffers.link_10.theta_next[9];
+    out->theta_hat_link_10_Ixx = s->buffers.link_10.theta_next[10];
+    out->theta_hat_link_10_Iyy = s->buffers.link_10.theta_next[11];
+    out->theta_hat_link_10_Izz = s->buffers.link_10.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_10_m = p->link_10.theta[0];
+    probe += out->theta_hat_link_10_m - out->theta_hat_link_10_m;
+    out->theta_hat_link_10_m_rx = p->link_10.theta[1];
+    probe += out->theta_hat_link_10_m_rx - out->theta_hat_link_10_m_rx;
+    out->theta_hat_link_10_m_ry = p->link_10.theta[2];
+    probe += out->theta_hat_link_10_m_ry - out->theta_hat_link_10_m_ry;
+    out->theta_hat_link_10_m_rz = p->link_10.theta[3];
+    probe += out->theta_hat_link_10_m_rz - out->theta_hat_link_10_m_rz;
+    out->theta_hat_link_10_m_rx2 = p->link_10.theta[4];
+    probe += out->theta_hat_link_10_m_rx2 - out->theta_hat_link_10_m_rx2;
+    out->theta_hat_link_10_m_ry2 = p->link_10.theta[5];
+    probe += out->theta_hat_link_10_m_ry2 - out->theta_hat_link_10_m_ry2;
+    out->theta_hat_link_10_m_rz2 = p->link_10.theta[6];
+    probe += out->theta_hat_link_10_m_rz2 - out->theta_hat_link_10_m_rz2;
+    out->theta_hat_link_10_m_rxry_minus_Ixy = p->link_10.theta[7];
+    probe += out->theta_hat_link_10_m_rxry_minus_Ixy - out->theta_hat_link_10_m_rxry_minus_Ixy;
+    out->theta_hat_link_10_m_rxrz_minus_Ixz = p->link_10.theta[8];
+    probe += out->theta_hat_link_10_m_rxrz_minus_Ixz - out->theta_hat_link_10_m_rxrz_minus_Ixz;
+    out->theta_hat_link_10_m_ryrz_minus_Iyz = p->link_10.theta[9];
+    probe += out->theta_hat_link_10_m_ryrz_minus_Iyz - out->theta_hat_link_10_m_ryrz_minus_Iyz;
+    out->theta_hat_link_10_Ixx = p->link_10.theta[10];
+    probe += out->theta_hat_link_10_Ixx - out->theta_hat_link_10_Ixx;
+    out->theta_hat_link_10_Iyy = p->link_10.theta[11];
+    probe += out->theta_hat_link_10_Iyy - out->theta_hat_link_10_Iyy;
+    out->theta_hat_link_10_Izz = p->link_10.theta[12];
+    probe += out->theta_hat_link_10_Izz - out->theta_hat_link_10_Izz;
+  }
+  out->tau_r_joint_11 = s->buffers.link_11.tau_r;
+  if (p->link_11.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_11_m = s->buffers.link_11.theta_next[0];
+    out->theta_hat_link_11_m_rx = s->buffers.link_11.theta_next[1];
+    out->theta_hat_link_11_m_ry = s->buffers.link_11.theta_next[2];
+    out->theta_hat_link_11_m_rz = s->buffers.link_11.theta_next[3];
+    out->theta_hat_link_11_m_rx2 = s->buffers.link_11.theta_next[4];
+    out->theta_hat_link_11_m_ry2 = s->buffers.link_11.theta_next[5];
+    out->theta_hat_link_11_m_rz2 = s->buffers.link_11.theta_next[6];
+    out->theta_hat_link_11_m_rxry_minus_Ixy = s->buffers.link_11.theta_next[7];
+    out->theta_hat_link_11_m_rxrz_minus_Ixz = s->buffers.link_11.theta_next[8];
+    out->theta_hat_link_11_m_ryrz_minus_Iyz = s->buffers.link_11.theta_next[9];
+    out->theta_hat_link_11_Ixx = s->buffers.link_11.theta_next[10];
+    out->theta_hat_link_11_Iyy = s->buffers.link_11.theta_next[11];
+    out->theta_hat_link_11_Izz = s->buffers.link_11.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_11_m = p->link_11.theta[0];
+    probe += out->theta_hat_link_11_m - out->theta_hat_link_11_m;
+    out->theta_hat_link_11_m_rx = p->link_11.theta[1];
+    probe += out->theta_hat_link_11_m_rx - out->theta_hat_link_11_m_rx;
+    out->theta_hat_link_11_m_ry = p->link_11.theta[2];
+    probe += out->theta_hat_link_11_m_ry - out->theta_hat_link_11_m_ry;
+    out->theta_hat_link_11_m_rz = p->link_11.theta[3];
+    probe += out->theta_hat_link_11_m_rz - out->theta_hat_link_11_m_rz;
+    out->theta_hat_link_11_m_rx2 = p->link_11.theta[4];
+    probe += out->theta_hat_link_11_m_rx2 - out->theta_hat_link_11_m_rx2;
+    out->theta_hat_link_11_m_ry2 = p->link_11.theta[5];
+    probe += out->theta_hat_link_11_m_ry2 - out->theta_hat_link_11_m_ry2;
+    out->theta_hat_link_11_m_rz2 = p->link_11.theta[6];
+    probe += out->theta_hat_link_11_m_rz2 - out->theta_hat_link_11_m_rz2;
+    out->theta_hat_link_11_m_rxry_minus_Ixy = p->link_11.theta[7];
+    probe += out->theta_hat_link_11_m_rxry_minus_Ixy - out->theta_hat_link_11_m_rxry_minus_Ixy;
+    out->theta_hat_link_11_m_rxrz_minus_Ixz = p->link_11.theta[8];
+    probe += out->theta_hat_link_11_m_rxrz_minus_Ixz - out->theta_hat_link_11_m_rxrz_minus_Ixz;
+    out->theta_hat_link_11_m_ryrz_minus_Iyz = p->link_11.theta[9];
+    probe += out->theta_hat_link_11_m_ryrz_minus_Iyz - out->theta_hat_link_11_m_ryrz_minus_Iyz;
+    out->theta_hat_link_11_Ixx = p->link_11.theta[10];
+    probe += out->theta_hat_link_11_Ixx - out->theta_hat_link_11_Ixx;
+    out->theta_hat_link_11_Iyy = p->link_11.theta[11];
+    probe += out->theta_hat_link_11_Iyy - out->theta_hat_link_11_Iyy;
+    out->theta_hat_link_11_Izz = p->link_11.theta[12];
+    probe += out->theta_hat_link_11_Izz - out->theta_hat_link_11_Izz;
+  }
+  out->tau_r_joint_12 = s->buffers.link_12.tau_r;
+  if (p->link_12.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_12_m = s->buffers.link_12.theta_next[0];
+    out->theta_hat_link_12_m_rx = s->buffers.link_12.theta_next[1];
+    out->theta_hat_link_12_m_ry = s->buffers.link_12.theta_next[2];
+    out->theta_hat_link_12_m_rz = s->buffers.link_12.theta_next[3];
+    out->theta_hat_link_12_m_rx2 = s->buffers.link_12.theta_next[4];
+    out->theta_hat_link_12_m_ry2 = s->buffers.link_12.theta_next[5];
+    out->theta_hat_link_12_m_rz2 = s->buffers.link_12.theta_next[6];
+    out->theta_hat_link_12_m_rxry_minus_Ixy = s->buffers.link_12.theta_next[7];
+    out->theta_hat_link_12_m_rxrz_minus_Ixz = s->buffers.link_12.theta_next[8];
+    out->theta_hat_link_12_m_ryrz_minus_Iyz = s->buffers.link_12.theta_next[9];
+    out->theta_hat_link_12_Ixx = s->buffers.link_12.theta_next[10];
+    out->theta_hat_link_12_Iyy = s->buffers.link_12.theta_next[11];
+    out->theta_hat_link_12_Izz = s->buffers.link_12.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_12_m = p->link_12.theta[0];
+    probe += out->theta_hat_link_12_m - out->theta_hat_link_12_m;
+    out->theta_hat_link_12_m_rx = p->link_12.theta[1];
+    probe += out->theta_hat_link_12_m_rx - out->theta_hat_link_12_m_rx;
+    out->theta_hat_link_12_m_ry = p->link_12.theta[2];
+    probe += out->theta_hat_link_12_m_ry - out->theta_hat_link_12_m_ry;
+    out->theta_hat_link_12_m_rz = p->link_12.theta[3];
+    probe += out->theta_hat_link_12_m_rz - out->theta_hat_link_12_m_rz;
+    out->theta_hat_link_12_m_rx2 = p->link_12.theta[4];
+    probe += out->theta_hat_link_12_m_rx2 - out->theta_hat_link_12_m_rx2;
+    out->theta_hat_link_12_m_ry2 = p->link_12.theta[5];
+    probe += out->theta_hat_link_12_m_ry2 - out->theta_hat_link_12_m_ry2;
+    out->theta_hat_link_12_m_rz2 = p->link_12.theta[6];
+    probe += out->theta_hat_link_12_m_rz2 - out->theta_hat_link_12_m_rz2;
+    out->theta_hat_link_12_m_rxry_minus_Ixy = p->link_12.theta[7];
+    probe += out->theta_hat_link_12_m_rxry_minus_Ixy - out->theta_hat_link_12_m_rxry_minus_Ixy;
+    out->theta_hat_link_12_m_rxrz_minus_Ixz = p->link_12.theta[8];
+    probe += out->theta_hat_link_12_m_rxrz_minus_Ixz - out->theta_hat_link_12_m_rxrz_minus_Ixz;
+    out->theta_hat_link_12_m_ryrz_minus_Iyz = p->link_12.theta[9];
+    probe += out->theta_hat_link_12_m_ryrz_minus_Iyz - out->theta_hat_link_12_m_ryrz_minus_Iyz;
+    out->theta_hat_link_12_Ixx = p->link_12.theta[10];
+    probe += out->theta_hat_link_12_Ixx - out->theta_hat_link_12_Ixx;
+    out->theta_hat_link_12_Iyy = p->link_12.theta[11];
+    probe += out->theta_hat_link_12_Iyy - out->theta_hat_link_12_Iyy;
+    out->theta_hat_link_12_Izz = p->link_12.theta[12];
+    probe += out->theta_hat_link_12_Izz - out->theta_hat_link_12_Izz;
+  }
+  out->tau_r_joint_13 = s->buffers.link_13.tau_r;
+  if (p->link_13.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_13_m = s->buffers.link_13.theta_next[0];
+    out->theta_hat_link_13_m_rx = s->buffers.link_13.theta_next[1];
+    out->theta_hat_link_13_m_ry = s->buffers.link_13.theta_next[2];
+    out->theta_hat_link_13_m_rz = s->buffers.link_13.theta_next[3];
+    out->theta_hat_link_13_m_rx2 = s->buffers.link_13.theta_next[4];
+    out->theta_hat_link_13_m_ry2 = s->buffers.link_13.theta_next[5];
+    out->theta_hat_link_13_m_rz2 = s->buffers.link_13.theta_next[6];
+    out->theta_hat_link_13_m_rxry_minus_Ixy = s->buffers.link_13.theta_next[7];
+    out->theta_hat_link_13_m_rxrz_minus_Ixz = s->buffers.link_13.theta_next[8];
+    out->theta_hat_link_13_m_ryrz_minus_Iyz = s->buffers.link_13.theta_next[9];
+    out->theta_hat_link_13_Ixx = s->buffers.link_13.theta_next[10];
+    out->theta_hat_link_13_Iyy = s->buffers.link_13.theta_next[11];
+    out->theta_hat_link_13_Izz = s->buffers.link_13.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_13_m = p->link_13.theta[0];
+    probe += out->theta_hat_link_13_m - out->theta_hat_link_13_m;
+    out->theta_hat_link_13_m_rx = p->link_13.theta[1];
+    probe += out->theta_hat_link_13_m_rx - out->theta_hat_link_13_m_rx;
+    out->theta_hat_link_13_m_ry = p->link_13.theta[2];
+    probe += out->theta_hat_link_13_m_ry - out->theta_hat_link_13_m_ry;
+    out->theta_hat_link_13_m_rz = p->link_13.theta[3];
+    probe += out->theta_hat_link_13_m_rz - out->theta_hat_link_13_m_rz;
+    out->theta_hat_link_13_m_rx2 = p->link_13.theta[4];
+    probe += out->theta_hat_link_13_m_rx2 - out->theta_hat_link_13_m_rx2;
+    out->theta_hat_link_13_m_ry2 = p->link_13.theta[5];
+    probe += out->theta_hat_link_13_m_ry2 - out->theta_hat_link_13_m_ry2;
+    out->theta_hat_link_13_m_rz2 = p->link_13.theta[6];
+    probe += out->theta_hat_link_13_m_rz2 - out->theta_hat_link_13_m_rz2;
+    out->theta_hat_link_13_m_rxry_minus_Ixy = p->link_13.theta[7];
+    probe += out->theta_hat_link_13_m_rxry_minus_Ixy - out->theta_hat_link_13_m_rxry_minus_Ixy;
+    out->theta_hat_link_13_m_rxrz_minus_Ixz = p->link_13.theta[8];
+    probe += out->theta_hat_link_13_m_rxrz_minus_Ixz - out->theta_hat_link_13_m_rxrz_minus_Ixz;
+    out->theta_hat_link_13_m_ryrz_minus_Iyz = p->link_13.theta[9];
+    probe += out->theta_hat_link_13_m_ryrz_minus_Iyz - out->theta_hat_link_13_m_ryrz_minus_Iyz;
+    out->theta_hat_link_13_Ixx = p->link_13.theta[10];
+    probe += out->theta_hat_link_13_Ixx - out->theta_hat_link_13_Ixx;
+    out->theta_hat_link_13_Iyy = p->link_13.theta[11];
+    probe += out->theta_hat_link_13_Iyy - out->theta_hat_link_13_Iyy;
+    out->theta_hat_link_13_Izz = p->link_13.theta[12];
+    probe += out->theta_hat_link_13_Izz - out->theta_hat_link_13_Izz;
+  }
+  out->tau_r_joint_14 = s->buffers.link_14.tau_r;
+  if (p->link_14.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_14_m = s->buffers.link_14.theta_next[0];
+    out->theta_hat_link_14_m_rx = s->buffers.link_14.theta_next[1];
+    out->theta_hat_link_14_m_ry = s->buffers.link_14.theta_next[2];
+    out->theta_hat_link_14_m_rz = s->buffers.link_14.theta_next[3];
+    out->theta_hat_link_14_m_rx2 = s->buffers.link_14.theta_next[4];
+    out->theta_hat_link_14_m_ry2 = s->buffers.link_14.theta_next[5];
+    out->theta_hat_link_14_m_rz2 = s->buffers.link_14.theta_next[6];
+    out->theta_hat_link_14_m_rxry_minus_Ixy = s->buffers.link_14.theta_next[7];
+    out->theta_hat_link_14_m_rxrz_minus_Ixz = s->buffers.link_14.theta_next[8];
+    out->theta_hat_link_14_m_ryrz_minus_Iyz = s->buffers.link_14.theta_next[9];
+    out->theta_hat_link_14_Ixx = s->buffers.link_14.theta_next[10];
+    out->theta_hat_link_14_Iyy = s->buffers.link_14.theta_next[11];
+    out->theta_hat_link_14_Izz = s->buffers.link_14.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_14_m = p->link_14.theta[0];
+    probe += out->theta_hat_link_14_m - out->theta_hat_link_14_m;
+    out->theta_hat_link_14_m_rx = p->link_14.theta[1];
+    probe += out->theta_hat_link_14_m_rx - out->theta_hat_link_14_m_rx;
+    out->theta_hat_link_14_m_ry = p->link_14.theta[2];
+    probe += out->theta_hat_link_14_m_ry - out->theta_hat_link_14_m_ry;
+    out->theta_hat_link_14_m_rz = p->link_14.theta[3];
+    probe += out->theta_hat_link_14_m_rz - out->theta_hat_link_14_m_rz;
+    out->theta_hat_link_14_m_rx2 = p->link_14.theta[4];
+    probe += out->theta_hat_link_14_m_rx2 - out->theta_hat_link_14_m_rx2;
+    out->theta_hat_link_14_m_ry2 = p->link_14.theta[5];
+    probe += out->theta_hat_link_14_m_ry2 - out->theta_hat_link_14_m_ry2;
+    out->theta_hat_link_14_m_rz2 = p->link_14.theta[6];
+    probe += out->theta_hat_link_14_m_rz2 - out->theta_hat_link_14_m_rz2;
+    out->theta_hat_link_14_m_rxry_minus_Ixy = p->link_14.theta[7];
+    probe += out->theta_hat_link_14_m_rxry_minus_Ixy - out->theta_hat_link_14_m_rxry_minus_Ixy;
+    out->theta_hat_link_14_m_rxrz_minus_Ixz = p->link_14.theta[8];
+    probe += out->theta_hat_link_14_m_rxrz_minus_Ixz - out->theta_hat_link_14_m_rxrz_minus_Ixz;
+    out->theta_hat_link_14_m_ryrz_minus_Iyz = p->link_14.theta[9];
+    probe += out->theta_hat_link_14_m_ryrz_minus_Iyz - out->theta_hat_link_14_m_ryrz_minus_Iyz;
+    out->theta_hat_link_14_Ixx = p->link_14.theta[10];
+    probe += out->theta_hat_link_14_Ixx - out->theta_hat_link_14_Ixx;
+    out->theta_hat_link_14_Iyy = p->link_14.theta[11];
+    probe += out->theta_hat_link_14_Iyy - out->theta_hat_link_14_Iyy;
+    out->theta_hat_link_14_Izz = p->link_14.theta[12];
+    probe += out->theta_hat_link_14_Izz - out->theta_hat_link_14_Izz;
+  }
+  out->tau_r_joint_15 = s->buffers.link_15.tau_r;
+  if (p->link_15.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_15_m = s->buffers.link_15.theta_next[0];
+    out->theta_hat_link_15_m_rx = s->buffers.link_15.theta_next[1];
+    out->theta_hat_link_15_m_ry = s->buffers.link_15.theta_next[2];
+    out->theta_hat_link_15_m_rz = s->buffers.link_15.theta_next[3];
+    out->theta_hat_link_15_m_rx2 = s->buffers.link_15.theta_next[4];
+    out->theta_hat_link_15_m_ry2 = s->buffers.link_15.theta_next[5];
+    out->theta_hat_link_15_m_rz2 = s->buffers.link_15.theta_next[6];
+    out->theta_hat_link_15_m_rxry_minus_Ixy = s->buffers.link_15.theta_next[7];
+    out->theta_hat_link_15_m_rxrz_minus_Ixz = s->buffers.link_15.theta_next[8];
+    out->theta_hat_link_15_m_ryrz_minus_Iyz = s->buffers.link_15.theta_next[9];
+    out->theta_hat_link_15_Ixx = s->buffers.link_15.theta_next[10];
+    out->theta_hat_link_15_Iyy = s->buffers.link_15.theta_next[11];
+    out->theta_hat_link_15_Izz = s->buffers.link_15.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_15_m = p->link_15.theta[0];
+    probe += out->theta_hat_link_15_m - out->theta_hat_link_15_m;
+    out->theta_hat_link_15_m_rx = p->link_15.theta[1];
+    probe += out->theta_hat_link_15_m_rx - out->theta_hat_link_15_m_rx;
+    out->theta_hat_link_15_m_ry = p->link_15.theta[2];
+    probe += out->theta_hat_link_15_m_ry - out->theta_hat_link_15_m_ry;
+    out->theta_hat_link_15_m_rz = p->link_15.theta[3];
+    probe += out->theta_hat_link_15_m_rz - out->theta_hat_link_15_m_rz;
+    out->theta_hat_link_15_m_rx2 = p->link_15.theta[4];
+    probe += out->theta_hat_link_15_m_rx2 - out->theta_hat_link_15_m_rx2;
+    out->theta_hat_link_15_m_ry2 = p->link_15.theta[5];
+    probe += out->theta_hat_link_15_m_ry2 - out->theta_hat_link_15_m_ry2;
+    out->theta_hat_link_15_m_rz2 = p->link_15.theta[6];
+    probe += out->theta_hat_link_15_m_rz2 - out->theta_hat_link_15_m_rz2;
+    out->theta_hat_link_15_m_rxry_minus_Ixy = p->link_15.theta[7];
+    probe += out->theta_hat_link_15_m_rxry_minus_Ixy - out->theta_hat_link_15_m_rxry_minus_Ixy;
+    out->theta_hat_link_15_m_rxrz_minus_Ixz = p->link_15.theta[8];
+    probe += out->theta_hat_link_15_m_rxrz_minus_Ixz - out->theta_hat_link_15_m_rxrz_minus_Ixz;
+    out->theta_hat_link_15_m_ryrz_minus_Iyz = p->link_15.theta[9];
+    probe += out->theta_hat_link_15_m_ryrz_minus_Iyz - out->theta_hat_link_15_m_ryrz_minus_Iyz;
+    out->theta_hat_link_15_Ixx = p->link_15.theta[10];
+    probe += out->theta_hat_link_15_Ixx - out->theta_hat_link_15_Ixx;
+    out->theta_hat_link_15_Iyy = p->link_15.theta[11];
+    probe += out->theta_hat_link_15_Iyy - out->theta_hat_link_15_Iyy;
+    out->theta_hat_link_15_Izz = p->link_15.theta[12];
+    probe += out->theta_hat_link_15_Izz - out->theta_hat_link_15_Izz;
+  }
+  out->tau_r_joint_16 = s->buffers.link_16.tau_r;
+  if (p->link_16.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_16_m = s->buffers.link_16.theta_next[0];
+    out->theta_hat_link_16_m_rx = s->buffers.link_16.theta_next[1];
+    out->theta_hat_link_16_m_ry = s->buffers.link_16.theta_next[2];
+    out->theta_hat_link_16_m_rz = s->buffers.link_16.theta_next[3];
+    out->theta_hat_link_16_m_rx2 = s->buffers.link_16.theta_next[4];
+    out->theta_hat_link_16_m_ry2 = s->buffers.link_16.theta_next[5];
+    out->theta_hat_link_16_m_rz2 = s->buffers.link_16.theta_next[6];
+    out->theta_hat_link_16_m_rxry_minus_Ixy = s->buffers.link_16.theta_next[7];
+    out->theta_hat_link_16_m_rxrz_minus_Ixz = s->buffers.link_16.theta_next[8];
+    out->theta_hat_link_16_m_ryrz_minus_Iyz = s->buffers.link_16.theta_next[9];
+    out->theta_hat_link_16_Ixx = s->buffers.link_16.theta_next[10];
+    out->theta_hat_link_16_Iyy = s->buffers.link_16.theta_next[11];
+    out->theta_hat_link_16_Izz = s->buffers.link_16.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_16_m = p->link_16.theta[0];
+    probe += out->theta_hat_link_16_m - out->theta_hat_link_16_m;
+    out->theta_hat_link_16_m_rx = p->link_16.theta[1];
+    probe += out->theta_hat_link_16_m_rx - out->theta_hat_link_16_m_rx;
+    out->theta_hat_link_16_m_ry = p->link_16.theta[2];
+    probe += out->theta_hat_link_16_m_ry - out->theta_hat_link_16_m_ry;
+    out->theta_hat_link_16_m_rz = p->link_16.theta[3];
+    probe += out->theta_hat_link_16_m_rz - out->theta_hat_link_16_m_rz;
+    out->theta_hat_link_16_m_rx2 = p->link_16.theta[4];
+    probe += out->theta_hat_link_16_m_rx2 - out->theta_hat_link_16_m_rx2;
+    out->theta_hat_link_16_m_ry2 = p->link_16.theta[5];
+    probe += out->theta_hat_link_16_m_ry2 - out->theta_hat_link_16_m_ry2;
+    out->theta_hat_link_16_m_rz2 = p->link_16.theta[6];
+    probe += out->theta_hat_link_16_m_rz2 - out->theta_hat_link_16_m_rz2;
+    out->theta_hat_link_16_m_rxry_minus_Ixy = p->link_16.theta[7];
+    probe += out->theta_hat_link_16_m_rxry_minus_Ixy - out->theta_hat_link_16_m_rxry_minus_Ixy;
+    out->theta_hat_link_16_m_rxrz_minus_Ixz = p->link_16.theta[8];
+    probe += out->theta_hat_link_16_m_rxrz_minus_Ixz - out->theta_hat_link_16_m_rxrz_minus_Ixz;
+    out->theta_hat_link_16_m_ryrz_minus_Iyz = p->link_16.theta[9];
+    probe += out->theta_hat_link_16_m_ryrz_minus_Iyz - out->theta_hat_link_16_m_ryrz_minus_Iyz;
+    out->theta_hat_link_16_Ixx = p->link_16.theta[10];
+    probe += out->theta_hat_link_16_Ixx - out->theta_hat_link_16_Ixx;
+    out->theta_hat_link_16_Iyy = p->link_16.theta[11];
+    probe += out->theta_hat_link_16_Iyy - out->theta_hat_link_16_Iyy;
+    out->theta_hat_link_16_Izz = p->link_16.theta[12];
+    probe += out->theta_hat_link_16_Izz - out->theta_hat_link_16_Izz;
+  }
+  out->tau_r_joint_17 = s->buffers.link_17.tau_r;
+  if (p->link_17.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_17_m = s->buffers.link_17.theta_next[0];
+    out->theta_hat_link_17_m_rx = s->buffers.link_17.theta_next[1];
+    out->theta_hat_link_17_m_ry = s->buffers.link_17.theta_next[2];
+    out->theta_hat_link_17_m_rz = s->buffers.link_17.theta_next[3];
+    out->theta_hat_link_17_m_rx2 = s->buffers.link_17.theta_next[4];
+    out->theta_hat_link_17_m_ry2 = s->buffers.link_17.theta_next[5];
+    out->theta_hat_link_17_m_rz2 = s->buffers.link_17.theta_next[6];
+    out->theta_hat_link_17_m_rxry_minus_Ixy = s->buffers.link_17.theta_next[7];
+    out->theta_hat_link_17_m_rxrz_minus_Ixz = s->buffers.link_17.theta_next[8];
+    out->theta_hat_link_17_m_ryrz_minus_Iyz = s->buffers.link_17.theta_next[9];
+    out->theta_hat_link_17_Ixx = s->buffers.link_17.theta_next[10];
+    out->theta_hat_link_17_Iyy = s->buffers.link_17.theta_next[11];
+    out->theta_hat_link_17_Izz = s->buffers.link_17.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_17_m = p->link_17.theta[0];
+    probe += out->theta_hat_link_17_m - out->theta_hat_link_17_m;
+    out->theta_hat_link_17_m_rx = p->link_17.theta[1];
+    probe += out->theta_hat_link_17_m_rx - out->theta_hat_link_17_m_rx;
+    out->theta_hat_link_17_m_ry = p->link_17.theta[2];
+    probe += out->theta_hat_link_17_m_ry - out->theta_hat_link_17_m_ry;
+    out->theta_hat_link_17_m_rz = p->link_17.theta[3];
+    probe += out->theta_hat_link_17_m_rz - out->theta_hat_link_17_m_rz;
+    out->theta_hat_link_17_m_rx2 = p->link_17.theta[4];
+    probe += out->theta_hat_link_17_m_rx2 - out->theta_hat_link_17_m_rx2;
+    out->theta_hat_link_17_m_ry2 = p->link_17.theta[5];
+    probe += out->theta_hat_link_17_m_ry2 - out->theta_hat_link_17_m_ry2;
+    out->theta_hat_link_17_m_rz2 = p->link_17.theta[6];
+    probe += out->theta_hat_link_17_m_rz2 - out->theta_hat_link_17_m_rz2;
+    out->theta_hat_link_17_m_rxry_minus_Ixy = p->link_17.theta[7];
+    probe += out->theta_hat_link_17_m_rxry_minus_Ixy - out->theta_hat_link_17_m_rxry_minus_Ixy;
+    out->theta_hat_link_17_m_rxrz_minus_Ixz = p->link_17.theta[8];
+    probe += out->theta_hat_link_17_m_rxrz_minus_Ixz - out->theta_hat_link_17_m_rxrz_minus_Ixz;
+    out->theta_hat_link_17_m_ryrz_minus_Iyz = p->link_17.theta[9];
+    probe += out->theta_hat_link_17_m_ryrz_minus_Iyz - out->theta_hat_link_17_m_ryrz_minus_Iyz;
+    out->theta_hat_link_17_Ixx = p->link_17.theta[10];
+    probe += out->theta_hat_link_17_Ixx - out->theta_hat_link_17_Ixx;
+    out->theta_hat_link_17_Iyy = p->link_17.theta[11];
+    probe += out->theta_hat_link_17_Iyy - out->theta_hat_link_17_Iyy;
+    out->theta_hat_link_17_Izz = p->link_17.theta[12];
+    probe += out->theta_hat_link_17_Izz - out->theta_hat_link_17_Izz;
+  }
+  out->tau_r_joint_18 = s->buffers.link_18.tau_r;
+  if (p->link_18.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_18_m = s->buffers.link_18.theta_next[0];
+    out->theta_hat_link_18_m_rx = s->buffers.link_18.theta_next[1];
+    out->theta_hat_link_18_m_ry = s->buffers.link_18.theta_next[2];
+    out->theta_hat_link_18_m_rz = s->buffers.link_18.theta_next[3];
+    out->theta_hat_link_18_m_rx2 = s->buffers.link_18.theta_next[4];
+    out->theta_hat_link_18_m_ry2 = s->buffers.link_18.theta_next[5];
+    out->theta_hat_link_18_m_rz2 = s->buffers.link_18.theta_next[6];
+    out->theta_hat_link_18_m_rxry_minus_Ixy = s->buffers.link_18.theta_next[7];
+    out->theta_hat_link_18_m_rxrz_minus_Ixz = s->buffers.link_18.theta_next[8];
+    out->theta_hat_link_18_m_ryrz_minus_Iyz = s->buffers.link_18.theta_next[9];
+    out->theta_hat_link_18_Ixx = s->buffers.link_18.theta_next[10];
+    out->theta_hat_link_18_Iyy = s->buffers.link_18.theta_next[11];
+    out->theta_hat_link_18_Izz = s->buffers.link_18.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_18_m = p->link_18.theta[0];
+    probe += out->theta_hat_link_18_m - out->theta_hat_link_18_m;
+    out->theta_hat_link_18_m_rx = p->link_18.theta[1];
+    probe += out->theta_hat_link_18_m_rx - out->theta_hat_link_18_m_rx;
+    out->theta_hat_link_18_m_ry = p->link_18.theta[2];
+    probe += out->theta_hat_link_18_m_ry - out->theta_hat_link_18_m_ry;
+    out->theta_hat_link_18_m_rz = p->link_18.theta[3];
+    probe += out->theta_hat_link_18_m_rz - out->theta_hat_link_18_m_rz;
+    out->theta_hat_link_18_m_rx2 = p->link_18.theta[4];
+    probe += out->theta_hat_link_18_m_rx2 - out->theta_hat_link_18_m_rx2;
+    out->theta_hat_link_18_m_ry2 = p->link_18.theta[5];
+    probe += out->theta_hat_link_18_m_ry2 - out->theta_hat_link_18_m_ry2;
+    out->theta_hat_link_18_m_rz2 = p->link_18.theta[6];
+    probe += out->theta_hat_link_18_m_rz2 - out->theta_hat_link_18_m_rz2;
+    out->theta_hat_link_18_m_rxry_minus_Ixy = p->link_18.theta[7];
+    probe += out->theta_hat_link_18_m_rxry_minus_Ixy - out->theta_hat_link_18_m_rxry_minus_Ixy;
+    out->theta_hat_link_18_m_rxrz_minus_Ixz = p->link_18.theta[8];
+    probe += out->theta_hat_link_18_m_rxrz_minus_Ixz - out->theta_hat_link_18_m_rxrz_minus_Ixz;
+    out->theta_hat_link_18_m_ryrz_minus_Iyz = p->link_18.theta[9];
+    probe += out->theta_hat_link_18_m_ryrz_minus_Iyz - out->theta_hat_link_18_m_ryrz_minus_Iyz;
+    out->theta_hat_link_18_Ixx = p->link_18.theta[10];
+    probe += out->theta_hat_link_18_Ixx - out->theta_hat_link_18_Ixx;
+    out->theta_hat_link_18_Iyy = p->link_18.theta[11];
+    probe += out->theta_hat_link_18_Iyy - out->theta_hat_link_18_Iyy;
+    out->theta_hat_link_18_Izz = p->link_18.theta[12];
+    probe += out->theta_hat_link_18_Izz - out->theta_hat_link_18_Izz;
+  }
+  out->tau_r_joint_19 = s->buffers.link_19.tau_r;
+  if (p->link_19.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_19_m = s->buffers.link_19.theta_next[0];
+    out->theta_hat_link_19_m_rx = s->buffers.link_19.theta_next[1];
+    out->theta_hat_link_19_m_ry = s->buffers.link_19.theta_next[2];
+    out->theta_hat_link_19_m_rz = s->buffers.link_19.theta_next[3];
+    out->theta_hat_link_19_m_rx2 = s->buffers.link_19.theta_next[4];
+    out->theta_hat_link_19_m_ry2 = s->buffers.link_19.theta_next[5];
+    out->theta_hat_link_19_m_rz2 = s->buffers.link_19.theta_next[6];
+    out->theta_hat_link_19_m_rxry_minus_Ixy = s->buffers.link_19.theta_next[7];
+    out->theta_hat_link_19_m_rxrz_minus_Ixz = s->buffers.link_19.theta_next[8];
+    out->theta_hat_link_19_m_ryrz_minus_Iyz = s->buffers.link_19.theta_next[9];
+    out->theta_hat_link_19_Ixx = s->buffers.link_19.theta_next[10];
+    out->theta_hat_link_19_Iyy = s->buffers.link_19.theta_next[11];
+    out->theta_hat_link_19_Izz = s->buffers.link_19.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_19_m = p->link_19.theta[0];
+    probe += out->theta_hat_link_19_m - out->theta_hat_link_19_m;
+    out->theta_hat_link_19_m_rx = p->link_19.theta[1];
+    probe += out->theta_hat_link_19_m_rx - out->theta_hat_link_19_m_rx;
+    out->theta_hat_link_19_m_ry = p->link_19.theta[2];
+    probe += out->theta_hat_link_19_m_ry - out->theta_hat_link_19_m_ry;
+    out->theta_hat_link_19_m_rz = p->link_19.theta[3];
+    probe += out->theta_hat_link_19_m_rz - out->theta_hat_link_19_m_rz;
+    out->theta_hat_link_19_m_rx2 = p->link_19.theta[4];
+    probe += out->theta_hat_link_19_m_rx2 - out->theta_hat_link_19_m_rx2;
+    out->theta_hat_link_19_m_ry2 = p->link_19.theta[5];
+    probe += out->theta_hat_link_19_m_ry2 - out->theta_hat_link_19_m_ry2;
+    out->theta_hat_link_19_m_rz2 = p->link_19.theta[6];
+    probe += out->theta_hat_link_19_m_rz2 - out->theta_hat_link_19_m_rz2;
+    out->theta_hat_link_19_m_rxry_minus_Ixy = p->link_19.theta[7];
+    probe += out->theta_hat_link_19_m_rxry_minus_Ixy - out->theta_hat_link_19_m_rxry_minus_Ixy;
+    out->theta_hat_link_19_m_rxrz_minus_Ixz = p->link_19.theta[8];
+    probe += out->theta_hat_link_19_m_rxrz_minus_Ixz - out->theta_hat_link_19_m_rxrz_minus_Ixz;
+    out->theta_hat_link_19_m_ryrz_minus_Iyz = p->link_19.theta[9];
+    probe += out->theta_hat_link_19_m_ryrz_minus_Iyz - out->theta_hat_link_19_m_ryrz_minus_Iyz;
+    out->theta_hat_link_19_Ixx = p->link_19.theta[10];
+    probe += out->theta_hat_link_19_Ixx - out->theta_hat_link_19_Ixx;
+    out->theta_hat_link_19_Iyy = p->link_19.theta[11];
+    probe += out->theta_hat_link_19_Iyy - out->theta_hat_link_19_Iyy;
+    out->theta_hat_link_19_Izz = p->link_19.theta[12];
+    probe += out->theta_hat_link_19_Izz - out->theta_hat_link_19_Izz;
+  }
+  out->tau_r_joint_20 = s->buffers.link_20.tau_r;
+  if (p->link_20.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_20_m = s->buffers.link_20.theta_next[0];
+    out->theta_hat_link_20_m_rx = s->buffers.link_20.theta_next[1];
+    out->theta_hat_link_20_m_ry = s->buffers.link_20.theta_next[2];
+    out->theta_hat_link_20_m_rz = s->buffers.link_20.theta_next[3];
+    out->theta_hat_link_20_m_rx2 = s->buffers.link_20.theta_next[4];
+    out->theta_hat_link_20_m_ry2 = s->buffers.link_20.theta_next[5];
+    out->theta_hat_link_20_m_rz2 = s->buffers.link_20.theta_next[6];
+    out->theta_hat_link_20_m_rxry_minus_Ixy = s->buffers.link_20.theta_next[7];
+    out->theta_hat_link_20_m_rxrz_minus_Ixz = s->buffers.link_20.theta_next[8];
+    out->theta_hat_link_20_m_ryrz_minus_Iyz = s->buffers.link_20.theta_next[9];
+    out->theta_hat_link_20_Ixx = s->buffers.link_20.theta_next[10];
+    out->theta_hat_link_20_Iyy = s->buffers.link_20.theta_next[11];
+    out->theta_hat_link_20_Izz = s->buffers.link_20.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_20_m = p->link_20.theta[0];
+    probe += out->theta_hat_link_20_m - out->theta_hat_link_20_m;
+    out->theta_hat_link_20_m_rx = p->link_20.theta[1];
+    probe += out->theta_hat_link_20_m_rx - out->theta_hat_link_20_m_rx;
+    out->theta_hat_link_20_m_ry = p->link_20.theta[2];
+    probe += out->theta_hat_link_20_m_ry - out->theta_hat_link_20_m_ry;
+    out->theta_hat_link_20_m_rz = p->link_20.theta[3];
+    probe += out->theta_hat_link_20_m_rz - out->theta_hat_link_20_m_rz;
+    out->theta_hat_link_20_m_rx2 = p->link_20.theta[4];
+    probe += out->theta_hat_link_20_m_rx2 - out->theta_hat_link_20_m_rx2;
+    out->theta_hat_link_20_m_ry2 = p->link_20.theta[5];
+    probe += out->theta_hat_link_20_m_ry2 - out->theta_hat_link_20_m_ry2;
+    out->theta_hat_link_20_m_rz2 = p->link_20.theta[6];
+    probe += out->theta_hat_link_20_m_rz2 - out->theta_hat_link_20_m_rz2;
+    out->theta_hat_link_20_m_rxry_minus_Ixy = p->link_20.theta[7];
+    probe += out->theta_hat_link_20_m_rxry_minus_Ixy - out->theta_hat_link_20_m_rxry_minus_Ixy;
+    out->theta_hat_link_20_m_rxrz_minus_Ixz = p->link_20.theta[8];
+    probe += out->theta_hat_link_20_m_rxrz_minus_Ixz - out->theta_hat_link_20_m_rxrz_minus_Ixz;
+    out->theta_hat_link_20_m_ryrz_minus_Iyz = p->link_20.theta[9];
+    probe += out->theta_hat_link_20_m_ryrz_minus_Iyz - out->theta_hat_link_20_m_ryrz_minus_Iyz;
+    out->theta_hat_link_20_Ixx = p->link_20.theta[10];
+    probe += out->theta_hat_link_20_Ixx - out->theta_hat_link_20_Ixx;
+    out->theta_hat_link_20_Iyy = p->link_20.theta[11];
+    probe += out->theta_hat_link_20_Iyy - out->theta_hat_link_20_Iyy;
+    out->theta_hat_link_20_Izz = p->link_20.theta[12];
+    probe += out->theta_hat_link_20_Izz - out->theta_hat_link_20_Izz;
+  }
+  out->tau_r_joint_21 = s->buffers.link_21.tau_r;
+  if (p->link_21.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_21_m = s->buffers.link_21.theta_next[0];
+    out->theta_hat_link_21_m_rx = s->buffers.link_21.theta_next[1];
+    out->theta_hat_link_21_m_ry = s->buffers.link_21.theta_next[2];
+    out->theta_hat_link_21_m_rz = s->buffers.link_21.theta_next[3];
+    out->theta_hat_link_21_m_rx2 = s->buffers.link_21.theta_next[4];
+    out->theta_hat_link_21_m_ry2 = s->buffers.link_21.theta_next[5];
+    out->theta_hat_link_21_m_rz2 = s->buffers.link_21.theta_next[6];
+    out->theta_hat_link_21_m_rxry_minus_Ixy = s->buffers.link_21.theta_next[7];
+    out->theta_hat_link_21_m_rxrz_minus_Ixz = s->buffers.link_21.theta_next[8];
+    out->theta_hat_link_21_m_ryrz_minus_Iyz = s->buffers.link_21.theta_next[9];
+    out->theta_hat_link_21_Ixx = s->buffers.link_21.theta_next[10];
+    out->theta_hat_link_21_Iyy = s->buffers.link_21.theta_next[11];
+    out->theta_hat_link_21_Izz = s->buffers.link_21.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_21_m = p->link_21.theta[0];
+    probe += out->theta_hat_link_21_m - out->theta_hat_link_21_m;
+    out->theta_hat_link_21_m_rx = p->link_21.theta[1];
+    probe += out->theta_hat_link_21_m_rx - out->theta_hat_link_21_m_rx;
+    out->theta_hat_link_21_m_ry = p->link_21.theta[2];
+    probe += out->theta_hat_link_21_m_ry - out->theta_hat_link_21_m_ry;
+    out->theta_hat_link_21_m_rz = p->link_21.theta[3];
+    probe += out->theta_hat_link_21_m_rz - out->theta_hat_link_21_m_rz;
+    out->theta_hat_link_21_m_rx2 = p->link_21.theta[4];
+    probe += out->theta_hat_link_21_m_rx2 - out->theta_hat_link_21_m_rx2;
+    out->theta_hat_link_21_m_ry2 = p->link_21.theta[5];
+    probe += out->theta_hat_link_21_m_ry2 - out->theta_hat_link_21_m_ry2;
+    out->theta_hat_link_21_m_rz2 = p->link_21.theta[6];
+    probe += out->theta_hat_link_21_m_rz2 - out->theta_hat_link_21_m_rz2;
+    out->theta_hat_link_21_m_rxry_minus_Ixy = p->link_21.theta[7];
+    probe += out->theta_hat_link_21_m_rxry_minus_Ixy - out->theta_hat_link_21_m_rxry_minus_Ixy;
+    out->theta_hat_link_21_m_rxrz_minus_Ixz = p->link_21.theta[8];
+    probe += out->theta_hat_link_21_m_rxrz_minus_Ixz - out->theta_hat_link_21_m_rxrz_minus_Ixz;
+    out->theta_hat_link_21_m_ryrz_minus_Iyz = p->link_21.theta[9];
+    probe += out->theta_hat_link_21_m_ryrz_minus_Iyz - out->theta_hat_link_21_m_ryrz_minus_Iyz;
+    out->theta_hat_link_21_Ixx = p->link_21.theta[10];
+    probe += out->theta_hat_link_21_Ixx - out->theta_hat_link_21_Ixx;
+    out->theta_hat_link_21_Iyy = p->link_21.theta[11];
+    probe += out->theta_hat_link_21_Iyy - out->theta_hat_link_21_Iyy;
+    out->theta_hat_link_21_Izz = p->link_21.theta[12];
+    probe += out->theta_hat_link_21_Izz - out->theta_hat_link_21_Izz;
+  }
+  out->tau_r_joint_22 = s->buffers.link_22.tau_r;
+  if (p->link_22.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_22_m = s->buffers.link_22.theta_next[0];
+    out->theta_hat_link_22_m_rx = s->buffers.link_22.theta_next[1];
+    out->theta_hat_link_22_m_ry = s->buffers.link_22.theta_next[2];
+    out->theta_hat_link_22_m_rz = s->buffers.link_22.theta_next[3];
+    out->theta_hat_link_22_m_rx2 = s->buffers.link_22.theta_next[4];
+    out->theta_hat_link_22_m_ry2 = s->buffers.link_22.theta_next[5];
+    out->theta_hat_link_22_m_rz2 = s->buffers.link_22.theta_next[6];
+    out->theta_hat_link_22_m_rxry_minus_Ixy = s->buffers.link_22.theta_next[7];
+    out->theta_hat_link_22_m_rxrz_minus_Ixz = s->buffers.link_22.theta_next[8];
+    out->theta_hat_link_22_m_ryrz_minus_Iyz = s->buffers.link_22.theta_next[9];
+    out->theta_hat_link_22_Ixx = s->buffers.link_22.theta_next[10];
+    out->theta_hat_link_22_Iyy = s->buffers.link_22.theta_next[11];
+    out->theta_hat_link_22_Izz = s->buffers.link_22.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_22_m = p->link_22.theta[0];
+    probe += out->theta_hat_link_22_m - out->theta_hat_link_22_m;
+    out->theta_hat_link_22_m_rx = p->link_22.theta[1];
+    probe += out->theta_hat_link_22_m_rx - out->theta_hat_link_22_m_rx;
+    out->theta_hat_link_22_m_ry = p->link_22.theta[2];
+    probe += out->theta_hat_link_22_m_ry - out->theta_hat_link_22_m_ry;
+    out->theta_hat_link_22_m_rz = p->link_22.theta[3];
+    probe += out->theta_hat_link_22_m_rz - out->theta_hat_link_22_m_rz;
+    out->theta_hat_link_22_m_rx2 = p->link_22.theta[4];
+    probe += out->theta_hat_link_22_m_rx2 - out->theta_hat_link_22_m_rx2;
+    out->theta_hat_link_22_m_ry2 = p->link_22.theta[5];
+    probe += out->theta_hat_link_22_m_ry2 - out->theta_hat_link_22_m_ry2;
+    out->theta_hat_link_22_m_rz2 = p->link_22.theta[6];
+    probe += out->theta_hat_link_22_m_rz2 - out->theta_hat_link_22_m_rz2;
+    out->theta_hat_link_22_m_rxry_minus_Ixy = p->link_22.theta[7];
+    probe += out->theta_hat_link_22_m_rxry_minus_Ixy - out->theta_hat_link_22_m_rxry_minus_Ixy;
+    out->theta_hat_link_22_m_rxrz_minus_Ixz = p->link_22.theta[8];
+    probe += out->theta_hat_link_22_m_rxrz_minus_Ixz - out->theta_hat_link_22_m_rxrz_minus_Ixz;
+    out->theta_hat_link_22_m_ryrz_minus_Iyz = p->link_22.theta[9];
+    probe += out->theta_hat_link_22_m_ryrz_minus_Iyz - out->theta_hat_link_22_m_ryrz_minus_Iyz;
+    out->theta_hat_link_22_Ixx = p->link_22.theta[10];
+    probe += out->theta_hat_link_22_Ixx - out->theta_hat_link_22_Ixx;
+    out->theta_hat_link_22_Iyy = p->link_22.theta[11];
+    probe += out->theta_hat_link_22_Iyy - out->theta_hat_link_22_Iyy;
+    out->theta_hat_link_22_Izz = p->link_22.theta[12];
+    probe += out->theta_hat_link_22_Izz - out->theta_hat_link_22_Izz;
+  }
+  out->tau_r_joint_23 = s->buffers.link_23.tau_r;
+  if (p->link_23.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_23_m = s->buffers.link_23.theta_next[0];
+    out->theta_hat_link_23_m_rx = s->buffers.link_23.theta_next[1];
+    out->theta_hat_link_23_m_ry = s->buffers.link_23.theta_next[2];
+    out->theta_hat_link_23_m_rz = s->buffers.link_23.theta_next[3];
+    out->theta_hat_link_23_m_rx2 = s->buffers.link_23.theta_next[4];
+    out->theta_hat_link_23_m_ry2 = s->buffers.link_23.theta_next[5];
+    out->theta_hat_link_23_m_rz2 = s->buffers.link_23.theta_next[6];
+    out->theta_hat_link_23_m_rxry_minus_Ixy = s->buffers.link_23.theta_next[7];
+    out->theta_hat_link_23_m_rxrz_minus_Ixz = s->buffers.link_23.theta_next[8];
+    out->theta_hat_link_23_m_ryrz_minus_Iyz = s->buffers.link_23.theta_next[9];
+    out->theta_hat_link_23_Ixx = s->buffers.link_23.theta_next[10];
+    out->theta_hat_link_23_Iyy = s->buffers.link_23.theta_next[11];
+    out->theta_hat_link_23_Izz = s->buffers.link_23.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_23_m = p->link_23.theta[0];
+    probe += out->theta_hat_link_23_m - out->theta_hat_link_23_m;
+    out->theta_hat_link_23_m_rx = p->link_23.theta[1];
+    probe += out->theta_hat_link_23_m_rx - out->theta_hat_link_23_m_rx;
+    out->theta_hat_link_23_m_ry = p->link_23.theta[2];
+    probe += out->theta_hat_link_23_m_ry - out->theta_hat_link_23_m_ry;
+    out->theta_hat_link_23_m_rz = p->link_23.theta[3];
+    probe += out->theta_hat_link_23_m_rz - out->theta_hat_link_23_m_rz;
+    out->theta_hat_link_23_m_rx2 = p->link_23.theta[4];
+    probe += out->theta_hat_link_23_m_rx2 - out->theta_hat_link_23_m_rx2;
+    out->theta_hat_link_23_m_ry2 = p->link_23.theta[5];
+    probe += out->theta_hat_link_23_m_ry2 - out->theta_hat_link_23_m_ry2;
+    out->theta_hat_link_23_m_rz2 = p->link_23.theta[6];
+    probe += out->theta_hat_link_23_m_rz2 - out->theta_hat_link_23_m_rz2;
+    out->theta_hat_link_23_m_rxry_minus_Ixy = p->link_23.theta[7];
+    probe += out->theta_hat_link_23_m_rxry_minus_Ixy - out->theta_hat_link_23_m_rxry_minus_Ixy;
+    out->theta_hat_link_23_m_rxrz_minus_Ixz = p->link_23.theta[8];
+    probe += out->theta_hat_link_23_m_rxrz_minus_Ixz - out->theta_hat_link_23_m_rxrz_minus_Ixz;
+    out->theta_hat_link_23_m_ryrz_minus_Iyz = p->link_23.theta[9];
+    probe += out->theta_hat_link_23_m_ryrz_minus_Iyz - out->theta_hat_link_23_m_ryrz_minus_Iyz;
+    out->theta_hat_link_23_Ixx = p->link_23.theta[10];
+    probe += out->theta_hat_link_23_Ixx - out->theta_hat_link_23_Ixx;
+    out->theta_hat_link_23_Iyy = p->link_23.theta[11];
+    probe += out->theta_hat_link_23_Iyy - out->theta_hat_link_23_Iyy;
+    out->theta_hat_link_23_Izz = p->link_23.theta[12];
+    probe += out->theta_hat_link_23_Izz - out->theta_hat_link_23_Izz;
+  }
+  out->tau_r_joint_24 = s->buffers.link_24.tau_r;
+  if (p->link_24.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_link_24_m = s->buffers.link_24.theta_next[0];
+    out->theta_hat_link_24_m_rx = s->buffers.link_24.theta_next[1];
+    out->theta_hat_link_24_m_ry = s->buffers.link_24.theta_next[2];
+    out->theta_hat_link_24_m_rz = s->buffers.link_24.theta_next[3];
+    out->theta_hat_link_24_m_rx2 = s->buffers.link_24.theta_next[4];
+    out->theta_hat_link_24_m_ry2 = s->buffers.link_24.theta_next[5];
+    out->theta_hat_link_24_m_rz2 = s->buffers.link_24.theta_next[6];
+    out->theta_hat_link_24_m_rxry_minus_Ixy = s->buffers.link_24.theta_next[7];
+    out->theta_hat_link_24_m_rxrz_minus_Ixz = s->buffers.link_24.theta_next[8];
+    out->theta_hat_link_24_m_ryrz_minus_Iyz = s->buffers.link_24.theta_next[9];
+    out->theta_hat_link_24_Ixx = s->buffers.link_24.theta_next[10];
+    out->theta_hat_link_24_Iyy = s->buffers.link_24.theta_next[11];
+    out->theta_hat_link_24_Izz = s->buffers.link_24.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_24_m = p->link_24.theta[0];
+    probe += out->theta_hat_link_24_m - out->theta_hat_link_24_m;
+    out->theta_hat_link_24_m_rx = p->link_24.theta[1];
+    probe += out->theta_hat_link_24_m_rx - out->theta_hat_link_24_m_rx;
+    out->theta_hat_link_24_m_ry = p->link_24.theta[2];
+    probe += out->theta_hat_link_24_m_ry - out->theta_hat_link_24_m_ry;
+    out->theta_hat_link_24_m_rz = p->link_24.theta[3];
+    probe += out->theta_hat_link_24_m_rz - out->theta_hat_link_24_m_rz;
+    out->theta_hat_link_24_m_rx2 = p->link_24.theta[4];
+    probe += out->theta_hat_link_24_m_rx2 - out->theta_hat_link_24_m_rx2;
+    out->theta_hat_link_24_m_ry2 = p->link_24.theta[5];
+    probe += out->theta_hat_link_24_m_ry2 - out->theta_hat_link_24_m_ry2;
+    out->theta_hat_link_24_m_rz2 = p->link_24.theta[6];
+    probe += out->theta_hat_link_24_m_rz2 - out->theta_hat_link_24_m_rz2;
+    out->theta_hat_link_24_m_rxry_minus_Ixy = p->link_24.theta[7];
+    probe += out->theta_hat_link_24_m_rxry_minus_Ixy - out->theta_hat_link_24_m_rxry_minus_Ixy;
+    out->theta_hat_link_24_m_rxrz_minus_Ixz = p->link_24.theta[8];
+    probe += out->theta_hat_link_24_m_rxrz_minus_Ixz - out->theta_hat_link_24_m_rxrz_minus_Ixz;
+    out->theta_hat_link_24_m_ryrz_minus_Iyz = p->link_24.theta[9];
+    probe += out->theta_hat_link_24_m_ryrz_minus_Iyz - out->theta_hat_link_24_m_ryrz_minus_Iyz;
+    out->theta_hat_link_24_Ixx = p->link_24.theta[10];
+    probe += out->theta_hat_link_24_Ixx - out->theta_hat_link_24_Ixx;
+    out->theta_hat_link_24_Iyy = p->link_24.theta[11];
+    probe += out->theta_hat_link_24_Iyy - out->theta_hat_link_24_Iyy;
+    out->theta_hat_link_24_Izz = p->link_24.theta[12];
+    probe += out->theta_hat_link_24_Izz - out->theta_hat_link_24_Izz;
+  }
+  out->u_cylinder_01 = s->buffers.cylinder_01.u;
+  out->f_pr_cylinder_01 = s->buffers.cylinder_01.f_pr;
+  out->f_p_cylinder_01 = s->buffers.cylinder_01.f_p;
+  if (p->cylinder_01.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_01_coulomb_positive = s->buffers.cylinder_01.friction_next[0];
+    out->theta_hat_cylinder_01_coulomb_negative = s->buffers.cylinder_01.friction_next[1];
+    out->theta_hat_cylinder_01_viscous_positive = s->buffers.cylinder_01.friction_next[2];
+    out->theta_hat_cylinder_01_viscous_negative = s->buffers.cylinder_01.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_01_coulomb_positive = p->cylinder_01.friction[0];
+    probe += out->theta_hat_cylinder_01_coulomb_positive - out->theta_hat_cylinder_01_coulomb_positive;
+    out->theta_hat_cylinder_01_coulomb_negative = p->cylinder_01.friction[1];
+    probe += out->theta_hat_cylinder_01_coulomb_negative - out->theta_hat_cylinder_01_coulomb_negative;
+    out->theta_hat_cylinder_01_viscous_positive = p->cylinder_01.friction[2];
+    probe += out->theta_hat_cylinder_01_viscous_positive - out->theta_hat_cylinder_01_viscous_positive;
+    out->theta_hat_cylinder_01_viscous_negative = p->cylinder_01.friction[3];
+    probe += out->theta_hat_cylinder_01_viscous_negative - out->theta_hat_cylinder_01_viscous_negative;
+  }
+  if (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_01_inverse_bulk_modulus = s->buffers.cylinder_01.cylinder_next[0];
+    out->theta_hat_cylinder_01_area_a = s->buffers.cylinder_01.cylinder_next[1];
+    out->theta_hat_cylinder_01_area_b = s->buffers.cylinder_01.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_01_inverse_bulk_modulus = p->cylinder_01.cylinder[0];
+    probe += out->theta_hat_cylinder_01_inverse_bulk_modulus - out->theta_hat_cylinder_01_inverse_bulk_modulus;
+    out->theta_hat_cylinder_01_area_a = p->cylinder_01.cylinder[1];
+    probe += out->theta_hat_cylinder_01_area_a - out->theta_hat_cylinder_01_area_a;
+    out->theta_hat_cylinder_01_area_b = p->cylinder_01.cylinder[2];
+    probe += out->theta_hat_cylinder_01_area_b - out->theta_hat_cylinder_01_area_b;
+  }
+  out->u_cylinder_02 = s->buffers.cylinder_02.u;
+  out->f_pr_cylinder_02 = s->buffers.cylinder_02.f_pr;
+  out->f_p_cylinder_02 = s->buffers.cylinder_02.f_p;
+  if (p->cylinder_02.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_02_coulomb_positive = s->buffers.cylinder_02.friction_next[0];
+    out->theta_hat_cylinder_02_coulomb_negative = s->buffers.cylinder_02.friction_next[1];
+    out->theta_hat_cylinder_02_viscous_positive = s->buffers.cylinder_02.friction_next[2];
+    out->theta_hat_cylinder_02_viscous_negative = s->buffers.cylinder_02.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_02_coulomb_positive = p->cylinder_02.friction[0];
+    probe += out->theta_hat_cylinder_02_coulomb_positive - out->theta_hat_cylinder_02_coulomb_positive;
+    out->theta_hat_cylinder_02_coulomb_negative = p->cylinder_02.friction[1];
+    probe += out->theta_hat_cylinder_02_coulomb_negative - out->theta_hat_cylinder_02_coulomb_negative;
+    out->theta_hat_cylinder_02_viscous_positive = p->cylinder_02.friction[2];
+    probe += out->theta_hat_cylinder_02_viscous_positive - out->theta_hat_cylinder_02_viscous_positive;
+    out->theta_hat_cylinder_02_viscous_negative = p->cylinder_02.friction[3];
+    probe += out->theta_hat_cylinder_02_viscous_negative - out->theta_hat_cylinder_02_viscous_negative;
+  }
+  if (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_02_inverse_bulk_modulus = s->buffers.cylinder_02.cylinder_next[0];
+    out->theta_hat_cylinder_02_area_a = s->buffers.cylinder_02.cylinder_next[1];
+    out->theta_hat_cylinder_02_area_b = s->buffers.cylinder_02.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_02_inverse_bulk_modulus = p->cylinder_02.cylinder[0];
+    probe += out->theta_hat_cylinder_02_inverse_bulk_modulus - out->theta_hat_cylinder_02_inverse_bulk_modulus;
+    out->theta_hat_cylinder_02_area_a = p->cylinder_02.cylinder[1];
+    probe += out->theta_hat_cylinder_02_area_a - out->theta_hat_cylinder_02_area_a;
+    out->theta_hat_cylinder_02_area_b = p->cylinder_02.cylinder[2];
+    probe += out->theta_hat_cylinder_02_area_b - out->theta_hat_cylinder_02_area_b;
+  }
+  out->u_cylinder_03 = s->buffers.cylinder_03.u;
+  out->f_pr_cylinder_03 = s->buffers.cylinder_03.f_pr;
+  out->f_p_cylinder_03 = s->buffers.cylinder_03.f_p;
+  if (p->cylinder_03.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_03_coulomb_positive = s->buffers.cylinder_03.friction_next[0];
+    out->theta_hat_cylinder_03_coulomb_negative = s->buffers.cylinder_03.friction_next[1];
+    out->theta_hat_cylinder_03_viscous_positive = s->buffers.cylinder_03.friction_next[2];
+    out->theta_hat_cylinder_03_viscous_negative = s->buffers.cylinder_03.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_03_coulomb_positive = p->cylinder_03.friction[0];
+    probe += out->theta_hat_cylinder_03_coulomb_positive - out->theta_hat_cylinder_03_coulomb_positive;
+    out->theta_hat_cylinder_03_coulomb_negative = p->cylinder_03.friction[1];
+    probe += out->theta_hat_cylinder_03_coulomb_negative - out->theta_hat_cylinder_03_coulomb_negative;
+    out->theta_hat_cylinder_03_viscous_positive = p->cylinder_03.friction[2];
+    probe += out->theta_hat_cylinder_03_viscous_positive - out->theta_hat_cylinder_03_viscous_positive;
+    out->theta_hat_cylinder_03_viscous_negative = p->cylinder_03.friction[3];
+    probe += out->theta_hat_cylinder_03_viscous_negative - out->theta_hat_cylinder_03_viscous_negative;
+  }
+  if (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_03_inverse_bulk_modulus = s->buffers.cylinder_03.cylinder_next[0];
+    out->theta_hat_cylinder_03_area_a = s->buffers.cylinder_03.cylinder_next[1];
+    out->theta_hat_cylinder_03_area_b = s->buffers.cylinder_03.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_03_inverse_bulk_modulus = p->cylinder_03.cylinder[0];
+    probe += out->theta_hat_cylinder_03_inverse_bulk_modulus - out->theta_hat_cylinder_03_inverse_bulk_modulus;
+    out->theta_hat_cylinder_03_area_a = p->cylinder_03.cylinder[1];
+    probe += out->theta_hat_cylinder_03_area_a - out->theta_hat_cylinder_03_area_a;
+    out->theta_hat_cylinder_03_area_b = p->cylinder_03.cylinder[2];
+    probe += out->theta_hat_cylinder_03_area_b - out->theta_hat_cylinder_03_area_b;
+  }
+  out->u_cylinder_04 = s->buffers.cylinder_04.u;
+  out->f_pr_cylinder_04 = s->buffers.cylinder_04.f_pr;
+  out->f_p_cylinder_04 = s->buffers.cylinder_04.f_p;
+  if (p->cylinder_04.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_04_coulomb_positive = s->buffers.cylinder_04.friction_next[0];
+    out->theta_hat_cylinder_04_coulomb_negative = s->buffers.cylinder_04.friction_next[1];
+    out->theta_hat_cylinder_04_viscous_positive = s->buffers.cylinder_04.friction_next[2];
+    out->theta_hat_cylinder_04_viscous_negative = s->buffers.cylinder_04.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_04_coulomb_positive = p->cylinder_04.friction[0];
+    probe += out->theta_hat_cylinder_04_coulomb_positive - out->theta_hat_cylinder_04_coulomb_positive;
+    out->theta_hat_cylinder_04_coulomb_negative = p->cylinder_04.friction[1];
+    probe += out->theta_hat_cylinder_04_coulomb_negative - out->theta_hat_cylinder_04_coulomb_negative;
+    out->theta_hat_cylinder_04_viscous_positive = p->cylinder_04.friction[2];
+    probe += out->theta_hat_cylinder_04_viscous_positive - out->theta_hat_cylinder_04_viscous_positive;
+    out->theta_hat_cylinder_04_viscous_negative = p->cylinder_04.friction[3];
+    probe += out->theta_hat_cylinder_04_viscous_negative - out->theta_hat_cylinder_04_viscous_negative;
+  }
+  if (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_04_inverse_bulk_modulus = s->buffers.cylinder_04.cylinder_next[0];
+    out->theta_hat_cylinder_04_area_a = s->buffers.cylinder_04.cylinder_next[1];
+    out->theta_hat_cylinder_04_area_b = s->buffers.cylinder_04.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_04_inverse_bulk_modulus = p->cylinder_04.cylinder[0];
+    probe += out->theta_hat_cylinder_04_inverse_bulk_modulus - out->theta_hat_cylinder_04_inverse_bulk_modulus;
+    out->theta_hat_cylinder_04_area_a = p->cylinder_04.cylinder[1];
+    probe += out->theta_hat_cylinder_04_area_a - out->theta_hat_cylinder_04_area_a;
+    out->theta_hat_cylinder_04_area_b = p->cylinder_04.cylinder[2];
+    probe += out->theta_hat_cylinder_04_area_b - out->theta_hat_cylinder_04_area_b;
+  }
+  out->u_cylinder_05 = s->buffers.cylinder_05.u;
+  out->f_pr_cylinder_05 = s->buffers.cylinder_05.f_pr;
+  out->f_p_cylinder_05 = s->buffers.cylinder_05.f_p;
+  if (p->cylinder_05.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_05_coulomb_positive = s->buffers.cylinder_05.friction_next[0];
+    out->theta_hat_cylinder_05_coulomb_negative = s->buffers.cylinder_05.friction_next[1];
+    out->theta_hat_cylinder_05_viscous_positive = s->buffers.cylinder_05.friction_next[2];
+    out->theta_hat_cylinder_05_viscous_negative = s->buffers.cylinder_05.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_05_coulomb_positive = p->cylinder_05.friction[0];
+    probe += out->theta_hat_cylinder_05_coulomb_positive - out->theta_hat_cylinder_05_coulomb_positive;
+    out->theta_hat_cylinder_05_coulomb_negative = p->cylinder_05.friction[1];
+    probe += out->theta_hat_cylinder_05_coulomb_negative - out->theta_hat_cylinder_05_coulomb_negative;
+    out->theta_hat_cylinder_05_viscous_positive = p->cylinder_05.friction[2];
+    probe += out->theta_hat_cylinder_05_viscous_positive - out->theta_hat_cylinder_05_viscous_positive;
+    out->theta_hat_cylinder_05_viscous_negative = p->cylinder_05.friction[3];
+    probe += out->theta_hat_cylinder_05_viscous_negative - out->theta_hat_cylinder_05_viscous_negative;
+  }
+  if (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_05_inverse_bulk_modulus = s->buffers.cylinder_05.cylinder_next[0];
+    out->theta_hat_cylinder_05_area_a = s->buffers.cylinder_05.cylinder_next[1];
+    out->theta_hat_cylinder_05_area_b = s->buffers.cylinder_05.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_05_inverse_bulk_modulus = p->cylinder_05.cylinder[0];
+    probe += out->theta_hat_cylinder_05_inverse_bulk_modulus - out->theta_hat_cylinder_05_inverse_bulk_modulus;
+    out->theta_hat_cylinder_05_area_a = p->cylinder_05.cylinder[1];
+    probe += out->theta_hat_cylinder_05_area_a - out->theta_hat_cylinder_05_area_a;
+    out->theta_hat_cylinder_05_area_b = p->cylinder_05.cylinder[2];
+    probe += out->theta_hat_cylinder_05_area_b - out->theta_hat_cylinder_05_area_b;
+  }
+  out->u_cylinder_06 = s->buffers.cylinder_06.u;
+  out->f_pr_cylinder_06 = s->buffers.cylinder_06.f_pr;
+  out->f_p_cylinder_06 = s->buffers.cylinder_06.f_p;
+  if (p->cylinder_06.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_06_coulomb_positive = s->buffers.cylinder_06.friction_next[0];
+    out->theta_hat_cylinder_06_coulomb_negative = s->buffers.cylinder_06.friction_next[1];
+    out->theta_hat_cylinder_06_viscous_positive = s->buffers.cylinder_06.friction_next[2];
+    out->theta_hat_cylinder_06_viscous_negative = s->buffers.cylinder_06.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_06_coulomb_positive = p->cylinder_06.friction[0];
+    probe += out->theta_hat_cylinder_06_coulomb_positive - out->theta_hat_cylinder_06_coulomb_positive;
+    out->theta_hat_cylinder_06_coulomb_negative = p->cylinder_06.friction[1];
+    probe += out->theta_hat_cylinder_06_coulomb_negative - out->theta_hat_cylinder_06_coulomb_negative;
+    out->theta_hat_cylinder_06_viscous_positive = p->cylinder_06.friction[2];
+    probe += out->theta_hat_cylinder_06_viscous_positive - out->theta_hat_cylinder_06_viscous_positive;
+    out->theta_hat_cylinder_06_viscous_negative = p->cylinder_06.friction[3];
+    probe += out->theta_hat_cylinder_06_viscous_negative - out->theta_hat_cylinder_06_viscous_negative;
+  }
+  if (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_06_inverse_bulk_modulus = s->buffers.cylinder_06.cylinder_next[0];
+    out->theta_hat_cylinder_06_area_a = s->buffers.cylinder_06.cylinder_next[1];
+    out->theta_hat_cylinder_06_area_b = s->buffers.cylinder_06.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_06_inverse_bulk_modulus = p->cylinder_06.cylinder[0];
+    probe += out->theta_hat_cylinder_06_inverse_bulk_modulus - out->theta_hat_cylinder_06_inverse_bulk_modulus;
+    out->theta_hat_cylinder_06_area_a = p->cylinder_06.cylinder[1];
+    probe += out->theta_hat_cylinder_06_area_a - out->theta_hat_cylinder_06_area_a;
+    out->theta_hat_cylinder_06_area_b = p->cylinder_06.cylinder[2];
+    probe += out->theta_hat_cylinder_06_area_b - out->theta_hat_cylinder_06_area_b;
+  }
+  out->u_cylinder_07 = s->buffers.cylinder_07.u;
+  out->f_pr_cylinder_07 = s->buffers.cylinder_07.f_pr;
+  out->f_p_cylinder_07 = s->buffers.cylinder_07.f_p;
+  if (p->cylinder_07.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_07_coulomb_positive = s->buffers.cylinder_07.friction_next[0];
+    out->theta_hat_cylinder_07_coulomb_negative = s->buffers.cylinder_07.friction_next[1];
+    out->theta_hat_cylinder_07_viscous_positive = s->buffers.cylinder_07.friction_next[2];
+    out->theta_hat_cylinder_07_viscous_negative = s->buffers.cylinder_07.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_07_coulomb_positive = p->cylinder_07.friction[0];
+    probe += out->theta_hat_cylinder_07_coulomb_positive - out->theta_hat_cylinder_07_coulomb_positive;
+    out->theta_hat_cylinder_07_coulomb_negative = p->cylinder_07.friction[1];
+    probe += out->theta_hat_cylinder_07_coulomb_negative - out->theta_hat_cylinder_07_coulomb_negative;
+    out->theta_hat_cylinder_07_viscous_positive = p->cylinder_07.friction[2];
+    probe += out->theta_hat_cylinder_07_viscous_positive - out->theta_hat_cylinder_07_viscous_positive;
+    out->theta_hat_cylinder_07_viscous_negative = p->cylinder_07.friction[3];
+    probe += out->theta_hat_cylinder_07_viscous_negative - out->theta_hat_cylinder_07_viscous_negative;
+  }
+  if (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_07_inverse_bulk_modulus = s->buffers.cylinder_07.cylinder_next[0];
+    out->theta_hat_cylinder_07_area_a = s->buffers.cylinder_07.cylinder_next[1];
+    out->theta_hat_cylinder_07_area_b = s->buffers.cylinder_07.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_07_inverse_bulk_modulus = p->cylinder_07.cylinder[0];
+    probe += out->theta_hat_cylinder_07_inverse_bulk_modulus - out->theta_hat_cylinder_07_inverse_bulk_modulus;
+    out->theta_hat_cylinder_07_area_a = p->cylinder_07.cylinder[1];
+    probe += out->theta_hat_cylinder_07_area_a - out->theta_hat_cylinder_07_area_a;
+    out->theta_hat_cylinder_07_area_b = p->cylinder_07.cylinder[2];
+    probe += out->theta_hat_cylinder_07_area_b - out->theta_hat_cylinder_07_area_b;
+  }
+  out->u_cylinder_08 = s->buffers.cylinder_08.u;
+  out->f_pr_cylinder_08 = s->buffers.cylinder_08.f_pr;
+  out->f_p_cylinder_08 = s->buffers.cylinder_08.f_p;
+  if (p->cylinder_08.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_08_coulomb_positive = s->buffers.cylinder_08.friction_next[0];
+    out->theta_hat_cylinder_08_coulomb_negative = s->buffers.cylinder_08.friction_next[1];
+    out->theta_hat_cylinder_08_viscous_positive = s->buffers.cylinder_08.friction_next[2];
+    out->theta_hat_cylinder_08_viscous_negative = s->buffers.cylinder_08.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_08_coulomb_positive = p->cylinder_08.friction[0];
+    probe += out->theta_hat_cylinder_08_coulomb_positive - out->theta_hat_cylinder_08_coulomb_positive;
+    out->theta_hat_cylinder_08_coulomb_negative = p->cylinder_08.friction[1];
+    probe += out->theta_hat_cylinder_08_coulomb_negative - out->theta_hat_cylinder_08_coulomb_negative;
+    out->theta_hat_cylinder_08_viscous_positive = p->cylinder_08.friction[2];
+    probe += out->theta_hat_cylinder_08_viscous_positive - out->theta_hat_cylinder_08_viscous_positive;
+    out->theta_hat_cylinder_08_viscous_negative = p->cylinder_08.friction[3];
+    probe += out->theta_hat_cylinder_08_viscous_negative - out->theta_hat_cylinder_08_viscous_negative;
+  }
+  if (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_08_inverse_bulk_modulus = s->buffers.cylinder_08.cylinder_next[0];
+    out->theta_hat_cylinder_08_area_a = s->buffers.cylinder_08.cylinder_next[1];
+    out->theta_hat_cylinder_08_area_b = s->buffers.cylinder_08.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_08_inverse_bulk_modulus = p->cylinder_08.cylinder[0];
+    probe += out->theta_hat_cylinder_08_inverse_bulk_modulus - out->theta_hat_cylinder_08_inverse_bulk_modulus;
+    out->theta_hat_cylinder_08_area_a = p->cylinder_08.cylinder[1];
+    probe += out->theta_hat_cylinder_08_area_a - out->theta_hat_cylinder_08_area_a;
+    out->theta_hat_cylinder_08_area_b = p->cylinder_08.cylinder[2];
+    probe += out->theta_hat_cylinder_08_area_b - out->theta_hat_cylinder_08_area_b;
+  }
+  out->u_cylinder_09 = s->buffers.cylinder_09.u;
+  out->f_pr_cylinder_09 = s->buffers.cylinder_09.f_pr;
+  out->f_p_cylinder_09 = s->buffers.cylinder_09.f_p;
+  if (p->cylinder_09.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_09_coulomb_positive = s->buffers.cylinder_09.friction_next[0];
+    out->theta_hat_cylinder_09_coulomb_negative = s->buffers.cylinder_09.friction_next[1];
+    out->theta_hat_cylinder_09_viscous_positive = s->buffers.cylinder_09.friction_next[2];
+    out->theta_hat_cylinder_09_viscous_negative = s->buffers.cylinder_09.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_09_coulomb_positive = p->cylinder_09.friction[0];
+    probe += out->theta_hat_cylinder_09_coulomb_positive - out->theta_hat_cylinder_09_coulomb_positive;
+    out->theta_hat_cylinder_09_coulomb_negative = p->cylinder_09.friction[1];
+    probe += out->theta_hat_cylinder_09_coulomb_negative - out->theta_hat_cylinder_09_coulomb_negative;
+    out->theta_hat_cylinder_09_viscous_positive = p->cylinder_09.friction[2];
+    probe += out->theta_hat_cylinder_09_viscous_positive - out->theta_hat_cylinder_09_viscous_positive;
+    out->theta_hat_cylinder_09_viscous_negative = p->cylinder_09.friction[3];
+    probe += out->theta_hat_cylinder_09_viscous_negative - out->theta_hat_cylinder_09_viscous_negative;
+  }
+  if (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_09_inverse_bulk_modulus = s->buffers.cylinder_09.cylinder_next[0];
+    out->theta_hat_cylinder_09_area_a = s->buffers.cylinder_09.cylinder_next[1];
+    out->theta_hat_cylinder_09_area_b = s->buffers.cylinder_09.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_09_inverse_bulk_modulus = p->cylinder_09.cylinder[0];
+    probe += out->theta_hat_cylinder_09_inverse_bulk_modulus - out->theta_hat_cylinder_09_inverse_bulk_modulus;
+    out->theta_hat_cylinder_09_area_a = p->cylinder_09.cylinder[1];
+    probe += out->theta_hat_cylinder_09_area_a - out->theta_hat_cylinder_09_area_a;
+    out->theta_hat_cylinder_09_area_b = p->cylinder_09.cylinder[2];
+    probe += out->theta_hat_cylinder_09_area_b - out->theta_hat_cylinder_09_area_b;
+  }
+  out->u_cylinder_10 = s->buffers.cylinder_10.u;
+  out->f_pr_cylinder_10 = s->buffers.cylinder_10.f_pr;
+  out->f_p_cylinder_10 = s->buffers.cylinder_10.f_p;
+  if (p->cylinder_10.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_10_coulomb_positive = s->buffers.cylinder_10.friction_next[0];
+    out->theta_hat_cylinder_10_coulomb_negative = s->buffers.cylinder_10.friction_next[1];
+    out->theta_hat_cylinder_10_viscous_positive = s->buffers.cylinder_10.friction_next[2];
+    out->theta_hat_cylinder_10_viscous_negative = s->buffers.cylinder_10.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_10_coulomb_positive = p->cylinder_10.friction[0];
+    probe += out->theta_hat_cylinder_10_coulomb_positive - out->theta_hat_cylinder_10_coulomb_positive;
+    out->theta_hat_cylinder_10_coulomb_negative = p->cylinder_10.friction[1];
+    probe += out->theta_hat_cylinder_10_coulomb_negative - out->theta_hat_cylinder_10_coulomb_negative;
+    out->theta_hat_cylinder_10_viscous_positive = p->cylinder_10.friction[2];
+    probe += out->theta_hat_cylinder_10_viscous_positive - out->theta_hat_cylinder_10_viscous_positive;
+    out->theta_hat_cylinder_10_viscous_negative = p->cylinder_10.friction[3];
+    probe += out->theta_hat_cylinder_10_viscous_negative - out->theta_hat_cylinder_10_viscous_negative;
+  }
+  if (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_10_inverse_bulk_modulus = s->buffers.cylinder_10.cylinder_next[0];
+    out->theta_hat_cylinder_10_area_a = s->buffers.cylinder_10.cylinder_next[1];
+    out->theta_hat_cylinder_10_area_b = s->buffers.cylinder_10.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_10_inverse_bulk_modulus = p->cylinder_10.cylinder[0];
+    probe += out->theta_hat_cylinder_10_inverse_bulk_modulus - out->theta_hat_cylinder_10_inverse_bulk_modulus;
+    out->theta_hat_cylinder_10_area_a = p->cylinder_10.cylinder[1];
+    probe += out->theta_hat_cylinder_10_area_a - out->theta_hat_cylinder_10_area_a;
+    out->theta_hat_cylinder_10_area_b = p->cylinder_10.cylinder[2];
+    probe += out->theta_hat_cylinder_10_area_b - out->theta_hat_cylinder_10_area_b;
+  }
+  out->u_cylinder_11 = s->buffers.cylinder_11.u;
+  out->f_pr_cylinder_11 = s->buffers.cylinder_11.f_pr;
+  out->f_p_cylinder_11 = s->buffers.cylinder_11.f_p;
+  if (p->cylinder_11.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_11_coulomb_positive = s->buffers.cylinder_11.friction_next[0];
+    out->theta_hat_cylinder_11_coulomb_negative = s->buffers.cylinder_11.friction_next[1];
+    out->theta_hat_cylinder_11_viscous_positive = s->buffers.cylinder_11.friction_next[2];
+    out->theta_hat_cylinder_11_viscous_negative = s->buffers.cylinder_11.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_11_coulomb_positive = p->cylinder_11.friction[0];
+    probe += out->theta_hat_cylinder_11_coulomb_positive - out->theta_hat_cylinder_11_coulomb_positive;
+    out->theta_hat_cylinder_11_coulomb_negative = p->cylinder_11.friction[1];
+    probe += out->theta_hat_cylinder_11_coulomb_negative - out->theta_hat_cylinder_11_coulomb_negative;
+    out->theta_hat_cylinder_11_viscous_positive = p->cylinder_11.friction[2];
+    probe += out->theta_hat_cylinder_11_viscous_positive - out->theta_hat_cylinder_11_viscous_positive;
+    out->theta_hat_cylinder_11_viscous_negative = p->cylinder_11.friction[3];
+    probe += out->theta_hat_cylinder_11_viscous_negative - out->theta_hat_cylinder_11_viscous_negative;
+  }
+  if (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_11_inverse_bulk_modulus = s->buffers.cylinder_11.cylinder_next[0];
+    out->theta_hat_cylinder_11_area_a = s->buffers.cylinder_11.cylinder_next[1];
+    out->theta_hat_cylinder_11_area_b = s->buffers.cylinder_11.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_11_inverse_bulk_modulus = p->cylinder_11.cylinder[0];
+    probe += out->theta_hat_cylinder_11_inverse_bulk_modulus - out->theta_hat_cylinder_11_inverse_bulk_modulus;
+    out->theta_hat_cylinder_11_area_a = p->cylinder_11.cylinder[1];
+    probe += out->theta_hat_cylinder_11_area_a - out->theta_hat_cylinder_11_area_a;
+    out->theta_hat_cylinder_11_area_b = p->cylinder_11.cylinder[2];
+    probe += out->theta_hat_cylinder_11_area_b - out->theta_hat_cylinder_11_area_b;
+  }
+  out->u_cylinder_12 = s->buffers.cylinder_12.u;
+  out->f_pr_cylinder_12 = s->buffers.cylinder_12.f_pr;
+  out->f_p_cylinder_12 = s->buffers.cylinder_12.f_p;
+  if (p->cylinder_12.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_12_coulomb_positive = s->buffers.cylinder_12.friction_next[0];
+    out->theta_hat_cylinder_12_coulomb_negative = s->buffers.cylinder_12.friction_next[1];
+    out->theta_hat_cylinder_12_viscous_positive = s->buffers.cylinder_12.friction_next[2];
+    out->theta_hat_cylinder_12_viscous_negative = s->buffers.cylinder_12.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_12_coulomb_positive = p->cylinder_12.friction[0];
+    probe += out->theta_hat_cylinder_12_coulomb_positive - out->theta_hat_cylinder_12_coulomb_positive;
+    out->theta_hat_cylinder_12_coulomb_negative = p->cylinder_12.friction[1];
+    probe += out->theta_hat_cylinder_12_coulomb_negative - out->theta_hat_cylinder_12_coulomb_negative;
+    out->theta_hat_cylinder_12_viscous_positive = p->cylinder_12.friction[2];
+    probe += out->theta_hat_cylinder_12_viscous_positive - out->theta_hat_cylinder_12_viscous_positive;
+    out->theta_hat_cylinder_12_viscous_negative = p->cylinder_12.friction[3];
+    probe += out->theta_hat_cylinder_12_viscous_negative - out->theta_hat_cylinder_12_viscous_negative;
+  }
+  if (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_12_inverse_bulk_modulus = s->buffers.cylinder_12.cylinder_next[0];
+    out->theta_hat_cylinder_12_area_a = s->buffers.cylinder_12.cylinder_next[1];
+    out->theta_hat_cylinder_12_area_b = s->buffers.cylinder_12.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_12_inverse_bulk_modulus = p->cylinder_12.cylinder[0];
+    probe += out->theta_hat_cylinder_12_inverse_bulk_modulus - out->theta_hat_cylinder_12_inverse_bulk_modulus;
+    out->theta_hat_cylinder_12_area_a = p->cylinder_12.cylinder[1];
+    probe += out->theta_hat_cylinder_12_area_a - out->theta_hat_cylinder_12_area_a;
+    out->theta_hat_cylinder_12_area_b = p->cylinder_12.cylinder[2];
+    probe += out->theta_hat_cylinder_12_area_b - out->theta_hat_cylinder_12_area_b;
+  }
+  out->u_cylinder_13 = s->buffers.cylinder_13.u;
+  out->f_pr_cylinder_13 = s->buffers.cylinder_13.f_pr;
+  out->f_p_cylinder_13 = s->buffers.cylinder_13.f_p;
+  if (p->cylinder_13.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_13_coulomb_positive = s->buffers.cylinder_13.friction_next[0];
+    out->theta_hat_cylinder_13_coulomb_negative = s->buffers.cylinder_13.friction_next[1];
+    out->theta_hat_cylinder_13_viscous_positive = s->buffers.cylinder_13.friction_next[2];
+    out->theta_hat_cylinder_13_viscous_negative = s->buffers.cylinder_13.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_13_coulomb_positive = p->cylinder_13.friction[0];
+    probe += out->theta_hat_cylinder_13_coulomb_positive - out->theta_hat_cylinder_13_coulomb_positive;
+    out->theta_hat_cylinder_13_coulomb_negative = p->cylinder_13.friction[1];
+    probe += out->theta_hat_cylinder_13_coulomb_negative - out->theta_hat_cylinder_13_coulomb_negative;
+    out->theta_hat_cylinder_13_viscous_positive = p->cylinder_13.friction[2];
+    probe += out->theta_hat_cylinder_13_viscous_positive - out->theta_hat_cylinder_13_viscous_positive;
+    out->theta_hat_cylinder_13_viscous_negative = p->cylinder_13.friction[3];
+    probe += out->theta_hat_cylinder_13_viscous_negative - out->theta_hat_cylinder_13_viscous_negative;
+  }
+  if (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_13_inverse_bulk_modulus = s->buffers.cylinder_13.cylinder_next[0];
+    out->theta_hat_cylinder_13_area_a = s->buffers.cylinder_13.cylinder_next[1];
+    out->theta_hat_cylinder_13_area_b = s->buffers.cylinder_13.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_13_inverse_bulk_modulus = p->cylinder_13.cylinder[0];
+    probe += out->theta_hat_cylinder_13_inverse_bulk_modulus - out->theta_hat_cylinder_13_inverse_bulk_modulus;
+    out->theta_hat_cylinder_13_area_a = p->cylinder_13.cylinder[1];
+    probe += out->theta_hat_cylinder_13_area_a - out->theta_hat_cylinder_13_area_a;
+    out->theta_hat_cylinder_13_area_b = p->cylinder_13.cylinder[2];
+    probe += out->theta_hat_cylinder_13_area_b - out->theta_hat_cylinder_13_area_b;
+  }
+  out->u_cylinder_14 = s->buffers.cylinder_14.u;
+  out->f_pr_cylinder_14 = s->buffers.cylinder_14.f_pr;
+  out->f_p_cylinder_14 = s->buffers.cylinder_14.f_p;
+  if (p->cylinder_14.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_14_coulomb_positive = s->buffers.cylinder_14.friction_next[0];
+    out->theta_hat_cylinder_14_coulomb_negative = s->buffers.cylinder_14.friction_next[1];
+    out->theta_hat_cylinder_14_viscous_positive = s->buffers.cylinder_14.friction_next[2];
+    out->theta_hat_cylinder_14_viscous_negative = s->buffers.cylinder_14.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_14_coulomb_positive = p->cylinder_14.friction[0];
+    probe += out->theta_hat_cylinder_14_coulomb_positive - out->theta_hat_cylinder_14_coulomb_positive;
+    out->theta_hat_cylinder_14_coulomb_negative = p->cylinder_14.friction[1];
+    probe += out->theta_hat_cylinder_14_coulomb_negative - out->theta_hat_cylinder_14_coulomb_negative;
+    out->theta_hat_cylinder_14_viscous_positive = p->cylinder_14.friction[2];
+    probe += out->theta_hat_cylinder_14_viscous_positive - out->theta_hat_cylinder_14_viscous_positive;
+    out->theta_hat_cylinder_14_viscous_negative = p->cylinder_14.friction[3];
+    probe += out->theta_hat_cylinder_14_viscous_negative - out->theta_hat_cylinder_14_viscous_negative;
+  }
+  if (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_14_inverse_bulk_modulus = s->buffers.cylinder_14.cylinder_next[0];
+    out->theta_hat_cylinder_14_area_a = s->buffers.cylinder_14.cylinder_next[1];
+    out->theta_hat_cylinder_14_area_b = s->buffers.cylinder_14.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_14_inverse_bulk_modulus = p->cylinder_14.cylinder[0];
+    probe += out->theta_hat_cylinder_14_inverse_bulk_modulus - out->theta_hat_cylinder_14_inverse_bulk_modulus;
+    out->theta_hat_cylinder_14_area_a = p->cylinder_14.cylinder[1];
+    probe += out->theta_hat_cylinder_14_area_a - out->theta_hat_cylinder_14_area_a;
+    out->theta_hat_cylinder_14_area_b = p->cylinder_14.cylinder[2];
+    probe += out->theta_hat_cylinder_14_area_b - out->theta_hat_cylinder_14_area_b;
+  }
+  out->u_cylinder_15 = s->buffers.cylinder_15.u;
+  out->f_pr_cylinder_15 = s->buffers.cylinder_15.f_pr;
+  out->f_p_cylinder_15 = s->buffers.cylinder_15.f_p;
+  if (p->cylinder_15.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_15_coulomb_positive = s->buffers.cylinder_15.friction_next[0];
+    out->theta_hat_cylinder_15_coulomb_negative = s->buffers.cylinder_15.friction_next[1];
+    out->theta_hat_cylinder_15_viscous_positive = s->buffers.cylinder_15.friction_next[2];
+    out->theta_hat_cylinder_15_viscous_negative = s->buffers.cylinder_15.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_15_coulomb_positive = p->cylinder_15.friction[0];
+    probe += out->theta_hat_cylinder_15_coulomb_positive - out->theta_hat_cylinder_15_coulomb_positive;
+    out->theta_hat_cylinder_15_coulomb_negative = p->cylinder_15.friction[1];
+    probe += out->theta_hat_cylinder_15_coulomb_negative - out->theta_hat_cylinder_15_coulomb_negative;
+    out->theta_hat_cylinder_15_viscous_positive = p->cylinder_15.friction[2];
+    probe += out->theta_hat_cylinder_15_viscous_positive - out->theta_hat_cylinder_15_viscous_positive;
+    out->theta_hat_cylinder_15_viscous_negative = p->cylinder_15.friction[3];
+    probe += out->theta_hat_cylinder_15_viscous_negative - out->theta_hat_cylinder_15_viscous_negative;
+  }
+  if (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_15_inverse_bulk_modulus = s->buffers.cylinder_15.cylinder_next[0];
+    out->theta_hat_cylinder_15_area_a = s->buffers.cylinder_15.cylinder_next[1];
+    out->theta_hat_cylinder_15_area_b = s->buffers.cylinder_15.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_15_inverse_bulk_modulus = p->cylinder_15.cylinder[0];
+    probe += out->theta_hat_cylinder_15_inverse_bulk_modulus - out->theta_hat_cylinder_15_inverse_bulk_modulus;
+    out->theta_hat_cylinder_15_area_a = p->cylinder_15.cylinder[1];
+    probe += out->theta_hat_cylinder_15_area_a - out->theta_hat_cylinder_15_area_a;
+    out->theta_hat_cylinder_15_area_b = p->cylinder_15.cylinder[2];
+    probe += out->theta_hat_cylinder_15_area_b - out->theta_hat_cylinder_15_area_b;
+  }
+  out->u_cylinder_16 = s->buffers.cylinder_16.u;
+  out->f_pr_cylinder_16 = s->buffers.cylinder_16.f_pr;
+  out->f_p_cylinder_16 = s->buffers.cylinder_16.f_p;
+  if (p->cylinder_16.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_16_coulomb_positive = s->buffers.cylinder_16.friction_next[0];
+    out->theta_hat_cylinder_16_coulomb_negative = s->buffers.cylinder_16.friction_next[1];
+    out->theta_hat_cylinder_16_viscous_positive = s->buffers.cylinder_16.friction_next[2];
+    out->theta_hat_cylinder_16_viscous_negative = s->buffers.cylinder_16.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_16_coulomb_positive = p->cylinder_16.friction[0];
+    probe += out->theta_hat_cylinder_16_coulomb_positive - out->theta_hat_cylinder_16_coulomb_positive;
+    out->theta_hat_cylinder_16_coulomb_negative = p->cylinder_16.friction[1];
+    probe += out->theta_hat_cylinder_16_coulomb_negative - out->theta_hat_cylinder_16_coulomb_negative;
+    out->theta_hat_cylinder_16_viscous_positive = p->cylinder_16.friction[2];
+    probe += out->theta_hat_cylinder_16_viscous_positive - out->theta_hat_cylinder_16_viscous_positive;
+    out->theta_hat_cylinder_16_viscous_negative = p->cylinder_16.friction[3];
+    probe += out->theta_hat_cylinder_16_viscous_negative - out->theta_hat_cylinder_16_viscous_negative;
+  }
+  if (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_16_inverse_bulk_modulus = s->buffers.cylinder_16.cylinder_next[0];
+    out->theta_hat_cylinder_16_area_a = s->buffers.cylinder_16.cylinder_next[1];
+    out->theta_hat_cylinder_16_area_b = s->buffers.cylinder_16.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_16_inverse_bulk_modulus = p->cylinder_16.cylinder[0];
+    probe += out->theta_hat_cylinder_16_inverse_bulk_modulus - out->theta_hat_cylinder_16_inverse_bulk_modulus;
+    out->theta_hat_cylinder_16_area_a = p->cylinder_16.cylinder[1];
+    probe += out->theta_hat_cylinder_16_area_a - out->theta_hat_cylinder_16_area_a;
+    out->theta_hat_cylinder_16_area_b = p->cylinder_16.cylinder[2];
+    probe += out->theta_hat_cylinder_16_area_b - out->theta_hat_cylinder_16_area_b;
+  }
+  out->u_cylinder_17 = s->buffers.cylinder_17.u;
+  out->f_pr_cylinder_17 = s->buffers.cylinder_17.f_pr;
+  out->f_p_cylinder_17 = s->buffers.cylinder_17.f_p;
+  if (p->cylinder_17.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_17_coulomb_positive = s->buffers.cylinder_17.friction_next[0];
+    out->theta_hat_cylinder_17_coulomb_negative = s->buffers.cylinder_17.friction_next[1];
+    out->theta_hat_cylinder_17_viscous_positive = s->buffers.cylinder_17.friction_next[2];
+    out->theta_hat_cylinder_17_viscous_negative = s->buffers.cylinder_17.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_17_coulomb_positive = p->cylinder_17.friction[0];
+    probe += out->theta_hat_cylinder_17_coulomb_positive - out->theta_hat_cylinder_17_coulomb_positive;
+    out->theta_hat_cylinder_17_coulomb_negative = p->cylinder_17.friction[1];
+    probe += out->theta_hat_cylinder_17_coulomb_negative - out->theta_hat_cylinder_17_coulomb_negative;
+    out->theta_hat_cylinder_17_viscous_positive = p->cylinder_17.friction[2];
+    probe += out->theta_hat_cylinder_17_viscous_positive - out->theta_hat_cylinder_17_viscous_positive;
+    out->theta_hat_cylinder_17_viscous_negative = p->cylinder_17.friction[3];
+    probe += out->theta_hat_cylinder_17_viscous_negative - out->theta_hat_cylinder_17_viscous_negative;
+  }
+  if (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_17_inverse_bulk_modulus = s->buffers.cylinder_17.cylinder_next[0];
+    out->theta_hat_cylinder_17_area_a = s->buffers.cylinder_17.cylinder_next[1];
+    out->theta_hat_cylinder_17_area_b = s->buffers.cylinder_17.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_17_inverse_bulk_modulus = p->cylinder_17.cylinder[0];
+    probe += out->theta_hat_cylinder_17_inverse_bulk_modulus - out->theta_hat_cylinder_17_inverse_bulk_modulus;
+    out->theta_hat_cylinder_17_area_a = p->cylinder_17.cylinder[1];
+    probe += out->theta_hat_cylinder_17_area_a - out->theta_hat_cylinder_17_area_a;
+    out->theta_hat_cylinder_17_area_b = p->cylinder_17.cylinder[2];
+    probe += out->theta_hat_cylinder_17_area_b - out->theta_hat_cylinder_17_area_b;
+  }
+  out->u_cylinder_18 = s->buffers.cylinder_18.u;
+  out->f_pr_cylinder_18 = s->buffers.cylinder_18.f_pr;
+  out->f_p_cylinder_18 = s->buffers.cylinder_18.f_p;
+  if (p->cylinder_18.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_18_coulomb_positive = s->buffers.cylinder_18.friction_next[0];
+    out->theta_hat_cylinder_18_coulomb_negative = s->buffers.cylinder_18.friction_next[1];
+    out->theta_hat_cylinder_18_viscous_positive = s->buffers.cylinder_18.friction_next[2];
+    out->theta_hat_cylinder_18_viscous_negative = s->buffers.cylinder_18.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_18_coulomb_positive = p->cylinder_18.friction[0];
+    probe += out->theta_hat_cylinder_18_coulomb_positive - out->theta_hat_cylinder_18_coulomb_positive;
+    out->theta_hat_cylinder_18_coulomb_negative = p->cylinder_18.friction[1];
+    probe += out->theta_hat_cylinder_18_coulomb_negative - out->theta_hat_cylinder_18_coulomb_negative;
+    out->theta_hat_cylinder_18_viscous_positive = p->cylinder_18.friction[2];
+    probe += out->theta_hat_cylinder_18_viscous_positive - out->theta_hat_cylinder_18_viscous_positive;
+    out->theta_hat_cylinder_18_viscous_negative = p->cylinder_18.friction[3];
+    probe += out->theta_hat_cylinder_18_viscous_negative - out->theta_hat_cylinder_18_viscous_negative;
+  }
+  if (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_18_inverse_bulk_modulus = s->buffers.cylinder_18.cylinder_next[0];
+    out->theta_hat_cylinder_18_area_a = s->buffers.cylinder_18.cylinder_next[1];
+    out->theta_hat_cylinder_18_area_b = s->buffers.cylinder_18.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_18_inverse_bulk_modulus = p->cylinder_18.cylinder[0];
+    probe += out->theta_hat_cylinder_18_inverse_bulk_modulus - out->theta_hat_cylinder_18_inverse_bulk_modulus;
+    out->theta_hat_cylinder_18_area_a = p->cylinder_18.cylinder[1];
+    probe += out->theta_hat_cylinder_18_area_a - out->theta_hat_cylinder_18_area_a;
+    out->theta_hat_cylinder_18_area_b = p->cylinder_18.cylinder[2];
+    probe += out->theta_hat_cylinder_18_area_b - out->theta_hat_cylinder_18_area_b;
+  }
+  out->u_cylinder_19 = s->buffers.cylinder_19.u;
+  out->f_pr_cylinder_19 = s->buffers.cylinder_19.f_pr;
+  out->f_p_cylinder_19 = s->buffers.cylinder_19.f_p;
+  if (p->cylinder_19.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_19_coulomb_positive = s->buffers.cylinder_19.friction_next[0];
+    out->theta_hat_cylinder_19_coulomb_negative = s->buffers.cylinder_19.friction_next[1];
+    out->theta_hat_cylinder_19_viscous_positive = s->buffers.cylinder_19.friction_next[2];
+    out->theta_hat_cylinder_19_viscous_negative = s->buffers.cylinder_19.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_19_coulomb_positive = p->cylinder_19.friction[0];
+    probe += out->theta_hat_cylinder_19_coulomb_positive - out->theta_hat_cylinder_19_coulomb_positive;
+    out->theta_hat_cylinder_19_coulomb_negative = p->cylinder_19.friction[1];
+    probe += out->theta_hat_cylinder_19_coulomb_negative - out->theta_hat_cylinder_19_coulomb_negative;
+    out->theta_hat_cylinder_19_viscous_positive = p->cylinder_19.friction[2];
+    probe += out->theta_hat_cylinder_19_viscous_positive - out->theta_hat_cylinder_19_viscous_positive;
+    out->theta_hat_cylinder_19_viscous_negative = p->cylinder_19.friction[3];
+    probe += out->theta_hat_cylinder_19_viscous_negative - out->theta_hat_cylinder_19_viscous_negative;
+  }
+  if (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_19_inverse_bulk_modulus = s->buffers.cylinder_19.cylinder_next[0];
+    out->theta_hat_cylinder_19_area_a = s->buffers.cylinder_19.cylinder_next[1];
+    out->theta_hat_cylinder_19_area_b = s->buffers.cylinder_19.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_19_inverse_bulk_modulus = p->cylinder_19.cylinder[0];
+    probe += out->theta_hat_cylinder_19_inverse_bulk_modulus - out->theta_hat_cylinder_19_inverse_bulk_modulus;
+    out->theta_hat_cylinder_19_area_a = p->cylinder_19.cylinder[1];
+    probe += out->theta_hat_cylinder_19_area_a - out->theta_hat_cylinder_19_area_a;
+    out->theta_hat_cylinder_19_area_b = p->cylinder_19.cylinder[2];
+    probe += out->theta_hat_cylinder_19_area_b - out->theta_hat_cylinder_19_area_b;
+  }
+  out->u_cylinder_20 = s->buffers.cylinder_20.u;
+  out->f_pr_cylinder_20 = s->buffers.cylinder_20.f_pr;
+  out->f_p_cylinder_20 = s->buffers.cylinder_20.f_p;
+  if (p->cylinder_20.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_20_coulomb_positive = s->buffers.cylinder_20.friction_next[0];
+    out->theta_hat_cylinder_20_coulomb_negative = s->buffers.cylinder_20.friction_next[1];
+    out->theta_hat_cylinder_20_viscous_positive = s->buffers.cylinder_20.friction_next[2];
+    out->theta_hat_cylinder_20_viscous_negative = s->buffers.cylinder_20.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_20_coulomb_positive = p->cylinder_20.friction[0];
+    probe += out->theta_hat_cylinder_20_coulomb_positive - out->theta_hat_cylinder_20_coulomb_positive;
+    out->theta_hat_cylinder_20_coulomb_negative = p->cylinder_20.friction[1];
+    probe += out->theta_hat_cylinder_20_coulomb_negative - out->theta_hat_cylinder_20_coulomb_negative;
+    out->theta_hat_cylinder_20_viscous_positive = p->cylinder_20.friction[2];
+    probe += out->theta_hat_cylinder_20_viscous_positive - out->theta_hat_cylinder_20_viscous_positive;
+    out->theta_hat_cylinder_20_viscous_negative = p->cylinder_20.friction[3];
+    probe += out->theta_hat_cylinder_20_viscous_negative - out->theta_hat_cylinder_20_viscous_negative;
+  }
+  if (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_20_inverse_bulk_modulus = s->buffers.cylinder_20.cylinder_next[0];
+    out->theta_hat_cylinder_20_area_a = s->buffers.cylinder_20.cylinder_next[1];
+    out->theta_hat_cylinder_20_area_b = s->buffers.cylinder_20.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_20_inverse_bulk_modulus = p->cylinder_20.cylinder[0];
+    probe += out->theta_hat_cylinder_20_inverse_bulk_modulus - out->theta_hat_cylinder_20_inverse_bulk_modulus;
+    out->theta_hat_cylinder_20_area_a = p->cylinder_20.cylinder[1];
+    probe += out->theta_hat_cylinder_20_area_a - out->theta_hat_cylinder_20_area_a;
+    out->theta_hat_cylinder_20_area_b = p->cylinder_20.cylinder[2];
+    probe += out->theta_hat_cylinder_20_area_b - out->theta_hat_cylinder_20_area_b;
+  }
+  out->u_cylinder_21 = s->buffers.cylinder_21.u;
+  out->f_pr_cylinder_21 = s->buffers.cylinder_21.f_pr;
+  out->f_p_cylinder_21 = s->buffers.cylinder_21.f_p;
+  if (p->cylinder_21.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_21_coulomb_positive = s->buffers.cylinder_21.friction_next[0];
+    out->theta_hat_cylinder_21_coulomb_negative = s->buffers.cylinder_21.friction_next[1];
+    out->theta_hat_cylinder_21_viscous_positive = s->buffers.cylinder_21.friction_next[2];
+    out->theta_hat_cylinder_21_viscous_negative = s->buffers.cylinder_21.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_21_coulomb_positive = p->cylinder_21.friction[0];
+    probe += out->theta_hat_cylinder_21_coulomb_positive - out->theta_hat_cylinder_21_coulomb_positive;
+    out->theta_hat_cylinder_21_coulomb_negative = p->cylinder_21.friction[1];
+    probe += out->theta_hat_cylinder_21_coulomb_negative - out->theta_hat_cylinder_21_coulomb_negative;
+    out->theta_hat_cylinder_21_viscous_positive = p->cylinder_21.friction[2];
+    probe += out->theta_hat_cylinder_21_viscous_positive - out->theta_hat_cylinder_21_viscous_positive;
+    out->theta_hat_cylinder_21_viscous_negative = p->cylinder_21.friction[3];
+    probe += out->theta_hat_cylinder_21_viscous_negative - out->theta_hat_cylinder_21_viscous_negative;
+  }
+  if (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_21_inverse_bulk_modulus = s->buffers.cylinder_21.cylinder_next[0];
+    out->theta_hat_cylinder_21_area_a = s->buffers.cylinder_21.cylinder_next[1];
+    out->theta_hat_cylinder_21_area_b = s->buffers.cylinder_21.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_21_inverse_bulk_modulus = p->cylinder_21.cylinder[0];
+    probe += out->theta_hat_cylinder_21_inverse_bulk_modulus - out->theta_hat_cylinder_21_inverse_bulk_modulus;
+    out->theta_hat_cylinder_21_area_a = p->cylinder_21.cylinder[1];
+    probe += out->theta_hat_cylinder_21_area_a - out->theta_hat_cylinder_21_area_a;
+    out->theta_hat_cylinder_21_area_b = p->cylinder_21.cylinder[2];
+    probe += out->theta_hat_cylinder_21_area_b - out->theta_hat_cylinder_21_area_b;
+  }
+  out->u_cylinder_22 = s->buffers.cylinder_22.u;
+  out->f_pr_cylinder_22 = s->buffers.cylinder_22.f_pr;
+  out->f_p_cylinder_22 = s->buffers.cylinder_22.f_p;
+  if (p->cylinder_22.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_22_coulomb_positive = s->buffers.cylinder_22.friction_next[0];
+    out->theta_hat_cylinder_22_coulomb_negative = s->buffers.cylinder_22.friction_next[1];
+    out->theta_hat_cylinder_22_viscous_positive = s->buffers.cylinder_22.friction_next[2];
+    out->theta_hat_cylinder_22_viscous_negative = s->buffers.cylinder_22.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_22_coulomb_positive = p->cylinder_22.friction[0];
+    probe += out->theta_hat_cylinder_22_coulomb_positive - out->theta_hat_cylinder_22_coulomb_positive;
+    out->theta_hat_cylinder_22_coulomb_negative = p->cylinder_22.friction[1];
+    probe += out->theta_hat_cylinder_22_coulomb_negative - out->theta_hat_cylinder_22_coulomb_negative;
+    out->theta_hat_cylinder_22_viscous_positive = p->cylinder_22.friction[2];
+    probe += out->theta_hat_cylinder_22_viscous_positive - out->theta_hat_cylinder_22_viscous_positive;
+    out->theta_hat_cylinder_22_viscous_negative = p->cylinder_22.friction[3];
+    probe += out->theta_hat_cylinder_22_viscous_negative - out->theta_hat_cylinder_22_viscous_negative;
+  }
+  if (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_22_inverse_bulk_modulus = s->buffers.cylinder_22.cylinder_next[0];
+    out->theta_hat_cylinder_22_area_a = s->buffers.cylinder_22.cylinder_next[1];
+    out->theta_hat_cylinder_22_area_b = s->buffers.cylinder_22.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_22_inverse_bulk_modulus = p->cylinder_22.cylinder[0];
+    probe += out->theta_hat_cylinder_22_inverse_bulk_modulus - out->theta_hat_cylinder_22_inverse_bulk_modulus;
+    out->theta_hat_cylinder_22_area_a = p->cylinder_22.cylinder[1];
+    probe += out->theta_hat_cylinder_22_area_a - out->theta_hat_cylinder_22_area_a;
+    out->theta_hat_cylinder_22_area_b = p->cylinder_22.cylinder[2];
+    probe += out->theta_hat_cylinder_22_area_b - out->theta_hat_cylinder_22_area_b;
+  }
+  out->u_cylinder_23 = s->buffers.cylinder_23.u;
+  out->f_pr_cylinder_23 = s->buffers.cylinder_23.f_pr;
+  out->f_p_cylinder_23 = s->buffers.cylinder_23.f_p;
+  if (p->cylinder_23.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_23_coulomb_positive = s->buffers.cylinder_23.friction_next[0];
+    out->theta_hat_cylinder_23_coulomb_negative = s->buffers.cylinder_23.friction_next[1];
+    out->theta_hat_cylinder_23_viscous_positive = s->buffers.cylinder_23.friction_next[2];
+    out->theta_hat_cylinder_23_viscous_negative = s->buffers.cylinder_23.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_23_coulomb_positive = p->cylinder_23.friction[0];
+    probe += out->theta_hat_cylinder_23_coulomb_positive - out->theta_hat_cylinder_23_coulomb_positive;
+    out->theta_hat_cylinder_23_coulomb_negative = p->cylinder_23.friction[1];
+    probe += out->theta_hat_cylinder_23_coulomb_negative - out->theta_hat_cylinder_23_coulomb_negative;
+    out->theta_hat_cylinder_23_viscous_positive = p->cylinder_23.friction[2];
+    probe += out->theta_hat_cylinder_23_viscous_positive - out->theta_hat_cylinder_23_viscous_positive;
+    out->theta_hat_cylinder_23_viscous_negative = p->cylinder_23.friction[3];
+    probe += out->theta_hat_cylinder_23_viscous_negative - out->theta_hat_cylinder_23_viscous_negative;
+  }
+  if (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_23_inverse_bulk_modulus = s->buffers.cylinder_23.cylinder_next[0];
+    out->theta_hat_cylinder_23_area_a = s->buffers.cylinder_23.cylinder_next[1];
+    out->theta_hat_cylinder_23_area_b = s->buffers.cylinder_23.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_23_inverse_bulk_modulus = p->cylinder_23.cylinder[0];
+    probe += out->theta_hat_cylinder_23_inverse_bulk_modulus - out->theta_hat_cylinder_23_inverse_bulk_modulus;
+    out->theta_hat_cylinder_23_area_a = p->cylinder_23.cylinder[1];
+    probe += out->theta_hat_cylinder_23_area_a - out->theta_hat_cylinder_23_area_a;
+    out->theta_hat_cylinder_23_area_b = p->cylinder_23.cylinder[2];
+    probe += out->theta_hat_cylinder_23_area_b - out->theta_hat_cylinder_23_area_b;
+  }
+  out->u_cylinder_24 = s->buffers.cylinder_24.u;
+  out->f_pr_cylinder_24 = s->buffers.cylinder_24.f_pr;
+  out->f_p_cylinder_24 = s->buffers.cylinder_24.f_p;
+  if (p->cylinder_24.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_24_coulomb_positive = s->buffers.cylinder_24.friction_next[0];
+    out->theta_hat_cylinder_24_coulomb_negative = s->buffers.cylinder_24.friction_next[1];
+    out->theta_hat_cylinder_24_viscous_positive = s->buffers.cylinder_24.friction_next[2];
+    out->theta_hat_cylinder_24_viscous_negative = s->buffers.cylinder_24.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_24_coulomb_positive = p->cylinder_24.friction[0];
+    probe += out->theta_hat_cylinder_24_coulomb_positive - out->theta_hat_cylinder_24_coulomb_positive;
+    out->theta_hat_cylinder_24_coulomb_negative = p->cylinder_24.friction[1];
+    probe += out->theta_hat_cylinder_24_coulomb_negative - out->theta_hat_cylinder_24_coulomb_negative;
+    out->theta_hat_cylinder_24_viscous_positive = p->cylinder_24.friction[2];
+    probe += out->theta_hat_cylinder_24_viscous_positive - out->theta_hat_cylinder_24_viscous_positive;
+    out->theta_hat_cylinder_24_viscous_negative = p->cylinder_24.friction[3];
+    probe += out->theta_hat_cylinder_24_viscous_negative - out->theta_hat_cylinder_24_viscous_negative;
+  }
+  if (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_24_inverse_bulk_modulus = s->buffers.cylinder_24.cylinder_next[0];
+    out->theta_hat_cylinder_24_area_a = s->buffers.cylinder_24.cylinder_next[1];
+    out->theta_hat_cylinder_24_area_b = s->buffers.cylinder_24.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_24_inverse_bulk_modulus = p->cylinder_24.cylinder[0];
+    probe += out->theta_hat_cylinder_24_inverse_bulk_modulus - out->theta_hat_cylinder_24_inverse_bulk_modulus;
+    out->theta_hat_cylinder_24_area_a = p->cylinder_24.cylinder[1];
+    probe += out->theta_hat_cylinder_24_area_a - out->theta_hat_cylinder_24_area_a;
+    out->theta_hat_cylinder_24_area_b = p->cylinder_24.cylinder[2];
+    probe += out->theta_hat_cylinder_24_area_b - out->theta_hat_cylinder_24_area_b;
+  }
   if (
-      !(p->link_01.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_01.theta_next, p->link_01.theta_lower, p->link_01.theta_upper, 13) : all_finite(s->buffers.link_01.theta_next, 13)) ||
-      !(p->link_02.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_02.theta_next, p->link_02.theta_lower, p->link_02.theta_upper, 13) : all_finite(s->buffers.link_02.theta_next, 13)) ||
-      !(p->link_03.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_03.theta_next, p->link_03.theta_lower, p->link_03.theta_upper, 13) : all_finite(s->buffers.link_03.theta_next, 13)) ||
-      !(p->link_04.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_04.theta_next, p->link_04.theta_lower, p->link_04.theta_upper, 13) : all_finite(s->buffers.link_04.theta_next, 13)) ||
-      !(p->link_05.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_05.theta_next, p->link_05.theta_lower, p->link_05.theta_upper, 13) : all_finite(s->buffers.link_05.theta_next, 13)) ||
-      !(p->link_06.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_06.theta_next, p->link_06.theta_lower, p->link_06.theta_upper, 13) : all_finite(s->buffers.link_06.theta_next, 13)) ||
-      !(p->link_07.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_07.theta_next, p->link_07.theta_lower, p->link_07.theta_upper, 13) : all_finite(s->buffers.link_07.theta_next, 13)) ||
-      !(p->link_08.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_08.theta_next, p->link_08.theta_lower, p->link_08.theta_upper, 13) : all_finite(s->buffers.link_08.theta_next, 13)) ||
-      !(p->link_09.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_09.theta_next, p->link_09.theta_lower, p->link_09.theta_upper, 13) : all_finite(s->buffers.link_09.theta_next, 13)) ||
-      !(p->link_10.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_10.theta_next, p->link_10.theta_lower, p->link_10.theta_upper, 13) : all_finite(s->buffers.link_10.theta_next, 13)) ||
-      !(p->link_11.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_11.theta_next, p->link_11.theta_lower, p->link_11.theta_upper, 13) : all_finite(s->buffers.link_11.theta_next, 13)) ||
-      !(p->link_12.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_12.theta_next, p->link_12.theta_lower, p->link_12.theta_upper, 13) : all_finite(s->buffers.link_12.theta_next, 13)) ||
-      !(p->link_13.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_13.theta_next, p->link_13.theta_lower, p->link_13.theta_upper, 13) : all_finite(s->buffers.link_13.theta_next, 13)) ||
-      !(p->link_14.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_14.theta_next, p->link_14.theta_lower, p->link_14.theta_upper, 13) : all_finite(s->buffers.link_14.theta_next, 13)) ||
-      !(p->link_15.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_15.theta_next, p->link_15.theta_lower, p->link_15.theta_upper, 13) : all_finite(s->buffers.link_15.theta_next, 13)) ||
-      !(p->link_16.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_16.theta_next, p->link_16.theta_lower, p->link_16.theta_upper, 13) : all_finite(s->buffers.link_16.theta_next, 13)) ||
-      !(p->link_17.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_17.theta_next, p->link_17.theta_lower, p->link_17.theta_upper, 13) : all_finite(s->buffers.link_17.theta_next, 13)) ||
-      !(p->link_18.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_18.theta_next, p->link_18.theta_lower, p->link_18.theta_upper, 13) : all_finite(s->buffers.link_18.theta_next, 13)) ||
-      !(p->link_19.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_19.theta_next, p->link_19.theta_lower, p->link_19.theta_upper, 13) : all_finite(s->buffers.link_19.theta_next, 13)) ||
-      !(p->link_20.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_20.theta_next, p->link_20.theta_lower, p->link_20.theta_upper, 13) : all_finite(s->buffers.link_20.theta_next, 13)) ||
-      !(p->link_21.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_21.theta_next, p->link_21.theta_lower, p->link_21.theta_upper, 13) : all_finite(s->buffers.link_21.theta_next, 13)) ||
-      !(p->link_22.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_22.theta_next, p->link_22.theta_lower, p->link_22.theta_upper, 13) : all_finite(s->buffers.link_22.theta_next, 13)) ||
-      !(p->link_23.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_23.theta_next, p->link_23.theta_lower, p->link_23.theta_upper, 13) : all_finite(s->buffers.link_23.theta_next, 13)) ||
-      !(p->link_24.theta_adapt > CHAIN_24_HALF ? all_within(s->buffers.link_24.theta_next, p->link_24.theta_lower, p->link_24.theta_upper, 13) : all_finite(s->buffers.link_24.theta_next, 13)) ||
-      !(p->cylinder_01.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_01.friction_next, p->cylinder_01.friction_lower, p->cylinder_01.friction_upper, 4) : all_finite(s->buffers.cylinder_01.friction_next, 4)) ||
-      !(p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_01.cylinder_next, p->cylinder_01.cylinder_lower, p->cylinder_01.cylinder_upper, 3) : all_finite(s->buffers.cylinder_01.cylinder_next, 3)) ||
+      !(probe == 0) ||
+      !(!(p->link_01.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_01.theta_next[0] >= p->link_01.theta_lower[0]) & (s->buffers.link_01.theta_next[0] <= p->link_01.theta_upper[0]) &
+        (s->buffers.link_01.theta_next[1] >= p->link_01.theta_lower[1]) & (s->buffers.link_01.theta_next[1] <= p->link_01.theta_upper[1]) &
+        (s->buffers.link_01.theta_next[2] >= p->link_01.theta_lower[2]) & (s->buffers.link_01.theta_next[2] <= p->link_01.theta_upper[2]) &
+        (s->buffers.link_01.theta_next[3] >= p->link_01.theta_lower[3]) & (s->buffers.link_01.theta_next[3] <= p->link_01.theta_upper[3]) &
+        (s->buffers.link_01.theta_next[4] >= p->link_01.theta_lower[4]) & (s->buffers.link_01.theta_next[4] <= p->link_01.theta_upper[4]) &
+        (s->buffers.link_01.theta_next[5] >= p->link_01.theta_lower[5]) & (s->buffers.link_01.theta_next[5] <= p->link_01.theta_upper[5]) &
+        (s->buffers.link_01.theta_next[6] >= p->link_01.theta_lower[6]) & (s->buffers.link_01.theta_next[6] <= p->link_01.theta_upper[6]) &
+        (s->buffers.link_01.theta_next[7] >= p->link_01.theta_lower[7]) & (s->buffers.link_01.theta_next[7] <= p->link_01.theta_upper[7]) &
+        (s->buffers.link_01.theta_next[8] >= p->link_01.theta_lower[8]) & (s->buffers.link_01.theta_next[8] <= p->link_01.theta_upper[8]) &
+        (s->buffers.link_01.theta_next[9] >= p->link_01.theta_lower[9]) & (s->buffers.link_01.theta_next[9] <= p->link_01.theta_upper[9]) &
+        (s->buffers.link_01.theta_next[10] >= p->link_01.theta_lower[10]) & (s->buffers.link_01.theta_next[10] <= p->link_01.theta_upper[10]) &
+        (s->buffers.link_01.theta_next[11] >= p->link_01.theta_lower[11]) & (s->buffers.link_01.theta_next[11] <= p->link_01.theta_upper[11]) &
+        (s->buffers.link_01.theta_next[12] >= p->link_01.theta_lower[12]) & (s->buffers.link_01.theta_next[12] <= p->link_01.theta_upper[12]))) ||
+      !(!(p->link_02.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_02.theta_next[0] >= p->link_02.theta_lower[0]) & (s->buffers.link_02.theta_next[0] <= p->link_02.theta_upper[0]) &
+        (s->buffers.link_02.theta_next[1] >= p->link_02.theta_lower[1]) & (s->buffers.link_02.theta_next[1] <= p->link_02.theta_upper[1]) &
+        (s->buffers.link_02.theta_next[2] >= p->link_02.theta_lower[2]) & (s->buffers.link_02.theta_next[2] <= p->link_02.theta_upper[2]) &
+        (s->buffers.link_02.theta_next[3] >= p->link_02.theta_lower[3]) & (s->buffers.link_02.theta_next[3] <= p->link_02.theta_upper[3]) &
+        (s->buffers.link_02.theta_next[4] >= p->link_02.theta_lower[4]) & (s->buffers.link_02.theta_next[4] <= p->link_02.theta_upper[4]) &
+        (s->buffers.link_02.theta_next[5] >= p->link_02.theta_lower[5]) & (s->buffers.link_02.theta_next[5] <= p->link_02.theta_upper[5]) &
+        (s->buffers.link_02.theta_next[6] >= p->link_02.theta_lower[6]) & (s->buffers.link_02.theta_next[6] <= p->link_02.theta_upper[6]) &
+        (s->buffers.link_02.theta_next[7] >= p->link_02.theta_lower[7]) & (s->buffers.link_02.theta_next[7] <= p->link_02.theta_upper[7]) &
+        (s->buffers.link_02.theta_next[8] >= p->link_02.theta_lower[8]) & (s->buffers.link_02.theta_next[8] <= p->link_02.theta_upper[8]) &
+        (s->buffers.link_02.theta_next[9] >= p->link_02.theta_lower[9]) & (s->buffers.link_02.theta_next[9] <= p->link_02.theta_upper[9]) &
+        (s->buffers.link_02.theta_next[10] >= p->link_02.theta_lower[10]) & (s->buffers.link_02.theta_next[10] <= p->link_02.theta_upper[10]) &
+        (s->buffers.link_02.theta_next[11] >= p->link_02.theta_lower[11]) & (s->buffers.link_02.theta_next[11] <= p->link_02.theta_upper[11]) &
+        (s->buffers.link_02.theta_next[12] >= p->link_02.theta_lower[12]) & (s->buffers.link_02.theta_next[12] <= p->link_02.theta_upper[12]))) ||
+      !(!(p->link_03.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_03.theta_next[0] >= p->link_03.theta_lower[0]) & (s->buffers.link_03.theta_next[0] <= p->link_03.theta_upper[0]) &
+        (s->buffers.link_03.theta_next[1] >= p->link_03.theta_lower[1]) & (s->buffers.link_03.theta_next[1] <= p->link_03.theta_upper[1]) &
+        (s->buffers.link_03.theta_next[2] >= p->link_03.theta_lower[2]) & (s->buffers.link_03.theta_next[2] <= p->link_03.theta_upper[2]) &
+        (s->buffers.link_03.theta_next[3] >= p->link_03.theta_lower[3]) & (s->buffers.link_03.theta_next[3] <= p->link_03.theta_upper[3]) &
+        (s->buffers.link_03.theta_next[4] >= p->link_03.theta_lower[4]) & (s->buffers.link_03.theta_next[4] <= p->link_03.theta_upper[4]) &
+        (s->buffers.link_03.theta_next[5] >= p->link_03.theta_lower[5]) & (s->buffers.link_03.theta_next[5] <= p->link_03.theta_upper[5]) &
+        (s->buffers.link_03.theta_next[6] >= p->link_03.theta_lower[6]) & (s->buffers.link_03.theta_next[6] <= p->link_03.theta_upper[6]) &
+        (s->buffers.link_03.theta_next[7] >= p->link_03.theta_lower[7]) & (s->buffers.link_03.theta_next[7] <= p->link_03.theta_upper[7]) &
+        (s->buffers.link_03.theta_next[8] >= p->link_03.theta_lower[8]) & (s->buffers.link_03.theta_next[8] <= p->link_03.theta_upper[8]) &
+        (s->buffers.link_03.theta_next[9] >= p->link_03.theta_lower[9]) & (s->buffers.link_03.theta_next[9] <= p->link_03.theta_upper[9]) &
+        (s->buffers.link_03.theta_next[10] >= p->link_03.theta_lower[10]) & (s->buffers.link_03.theta_next[10] <= p->link_03.theta_upper[10]) &
+        (s->buffers.link_03.theta_next[11] >= p->link_03.theta_lower[11]) & (s->buffers.link_03.theta_next[11] <= p->link_03.theta_upper[11]) &
+        (s->buffers.link_03.theta_next[12] >= p->link_03.theta_lower[12]) & (s->buffers.link_03.theta_next[12] <= p->link_03.theta_upper[12]))) ||
+      !(!(p->link_04.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_04.theta_next[0] >= p->link_04.theta_lower[0]) & (s->buffers.link_04.theta_next[0] <= p->link_04.theta_upper[0]) &
+        (s->buffers.link_04.theta_next[1] >= p->link_04.theta_lower[1]) & (s->buffers.link_04.theta_next[1] <= p->link_04.theta_upper[1]) &
+        (s->buffers.link_04.theta_next[2] >= p->link_04.theta_lower[2]) & (s->buffers.link_04.theta_next[2] <= p->link_04.theta_upper[2]) &
+        (s->buffers.link_04.theta_next[3] >= p->link_04.theta_lower[3]) & (s->buffers.link_04.theta_next[3] <= p->link_04.theta_upper[3]) &
+        (s->buffers.link_04.theta_next[4] >= p->link_04.theta_lower[4]) & (s->buffers.link_04.theta_next[4] <= p->link_04.theta_upper[4]) &
+        (s->buffers.link_04.theta_next[5] >= p->link_04.theta_lower[5]) & (s->buffers.link_04.theta_next[5] <= p->link_04.theta_upper[5]) &
+        (s->buffers.link_04.theta_next[6] >= p->link_04.theta_lower[6]) & (s->buffers.link_04.theta_next[6] <= p->link_04.theta_upper[6]) &
+        (s->buffers.link_04.theta_next[7] >= p->link_04.theta_lower[7]) & (s->buffers.link_04.theta_next[7] <= p->link_04.theta_upper[7]) &
+        (s->buffers.link_04.theta_next[8] >= p->link_04.theta_lower[8]) & (s->buffers.link_04.theta_next[8] <= p->link_04.theta_upper[8]) &
+        (s->buffers.link_04.theta_next[9] >= p->link_04.theta_lower[9]) & (s->buffers.link_04.theta_next[9] <= p->link_04.theta_upper[9]) &
+        (s->buffers.link_04.theta_next[10] >= p->link_04.theta_lower[10]) & (s->buffers.link_04.theta_next[10] <= p->link_04.theta_upper[10]) &
+        (s->buffers.link_04.theta_next[11] >= p->link_04.theta_lower[11]) & (s->buffers.link_04.theta_next[11] <= p->link_04.theta_upper[11]) &
+        (s->buffers.link_04.theta_next[12] >= p->link_04.theta_lower[12]) & (s->buffers.link_04.theta_next[12] <= p->link_04.theta_upper[12]))) ||
+      !(!(p->link_05.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_05.theta_next[0] >= p->link_05.theta_lower[0]) & (s->buffers.link_05.theta_next[0] <= p->link_05.theta_upper[0]) &
+        (s->buffers.link_05.theta_next[1] >= p->link_05.theta_lower[1]) & (s->buffers.link_05.theta_next[1] <= p->link_05.theta_upper[1]) &
+        (s->buffers.link_05.theta_next[2] >= p->link_05.theta_lower[2]) & (s->buffers.link_05.theta_next[2] <= p->link_05.theta_upper[2]) &
+        (s->buffers.link_05.theta_next[3] >= p->link_05.theta_lower[3]) & (s->buffers.link_05.theta_next[3] <= p->link_05.theta_upper[3]) &
+        (s->buffers.link_05.theta_next[4] >= p->link_05.theta_lower[4]) & (s->buffers.link_05.theta_next[4] <= p->link_05.theta_upper[4]) &
+        (s->buffers.link_05.theta_next[5] >= p->link_05.theta_lower[5]) & (s->buffers.link_05.theta_next[5] <= p->link_05.theta_upper[5]) &
+        (s->buffers.link_05.theta_next[6] >= p->link_05.theta_lower[6]) & (s->buffers.link_05.theta_next[6] <= p->link_05.theta_upper[6]) &
+        (s->buffers.link_05.theta_next[7] >= p->link_05.theta_lower[7]) & (s->buffers.link_05.theta_next[7] <= p->link_05.theta_upper[7]) &
+        (s->buffers.link_05.theta_next[8] >= p->link_05.theta_lower[8]) & (s->buffers.link_05.theta_next[8] <= p->link_05.theta_upper[8]) &
+        (s->buffers.link_05.theta_next[9] >= p->link_05.theta_lower[9]) & (s->buffers.link_05.theta_next[9] <= p->link_05.theta_upper[9]) &
+        (s->buffers.link_05.theta_next[10] >= p->link_05.theta_lower[10]) & (s->buffers.link_05.theta_next[10] <= p->link_05.theta_upper[10]) &
+        (s->buffers.link_05.theta_next[11] >= p->link_05.theta_lower[11]) & (s->buffers.link_05.theta_next[11] <= p->link_05.theta_upper[11]) &
+        (s->buffers.link_05.theta_next[12] >= p->link_05.theta_lower[12]) & (s->buffers.link_05.theta_next[12] <= p->link_05.theta_upper[12]))) ||
+      !(!(p->link_06.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_06.theta_next[0] >= p->link_06.theta_lower[0]) & (s->buffers.link_06.theta_next[0] <= p->link_06.theta_upper[0]) &
+        (s->buffers.link_06.theta_next[1] >= p->link_06.theta_lower[1]) & (s->buffers.link_06.theta_next[1] <= p->link_06.theta_upper[1]) &
+        (s->buffers.link_06.theta_next[2] >= p->link_06.theta_lower[2]) & (s->buffers.link_06.theta_next[2] <= p->link_06.theta_upper[2]) &
+        (s->buffers.link_06.theta_next[3] >= p->link_06.theta_lower[3]) & (s->buffers.link_06.theta_next[3] <= p->link_06.theta_upper[3]) &
+        (s->buffers.link_06.theta_next[4] >= p->link_06.theta_lower[4]) & (s->buffers.link_06.theta_next[4] <= p->link_06.theta_upper[4]) &
+        (s->buffers.link_06.theta_next[5] >= p->link_06.theta_lower[5]) & (s->buffers.link_06.theta_next[5] <= p->link_06.theta_upper[5]) &
+        (s->buffers.link_06.theta_next[6] >= p->link_06.theta_lower[6]) & (s->buffers.link_06.theta_next[6] <= p->link_06.theta_upper[6]) &
+        (s->buffers.link_06.theta_next[7] >= p->link_06.theta_lower[7]) & (s->buffers.link_06.theta_next[7] <= p->link_06.theta_upper[7]) &
+        (s->buffers.link_06.theta_next[8] >= p->link_06.theta_lower[8]) & (s->buffers.link_06.theta_next[8] <= p->link_06.theta_upper[8]) &
+        (s->buffers.link_06.theta_next[9] >= p->link_06.theta_lower[9]) & (s->buffers.link_06.theta_next[9] <= p->link_06.theta_upper[9]) &
+        (s->buffers.link_06.theta_next[10] >= p->link_06.theta_lower[10]) & (s->buffers.link_06.theta_next[10] <= p->link_06.theta_upper[10]) &
+        (s->buffers.link_06.theta_next[11] >= p->link_06.theta_lower[11]) & (s->buffers.link_06.theta_next[11] <= p->link_06.theta_upper[11]) &
+        (s->buffers.link_06.theta_next[12] >= p->link_06.theta_lower[12]) & (s->buffers.link_06.theta_next[12] <= p->link_06.theta_upper[12]))) ||
+      !(!(p->link_07.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_07.theta_next[0] >= p->link_07.theta_lower[0]) & (s->buffers.link_07.theta_next[0] <= p->link_07.theta_upper[0]) &
+        (s->buffers.link_07.theta_next[1] >= p->link_07.theta_lower[1]) & (s->buffers.link_07.theta_next[1] <= p->link_07.theta_upper[1]) &
+        (s->buffers.link_07.theta_next[2] >= p->link_07.theta_lower[2]) & (s->buffers.link_07.theta_next[2] <= p->link_07.theta_upper[2]) &
+        (s->buffers.link_07.theta_next[3] >= p->link_07.theta_lower[3]) & (s->buffers.link_07.theta_next[3] <= p->link_07.theta_upper[3]) &
+        (s->buffers.link_07.theta_next[4] >= p->link_07.theta_lower[4]) & (s->buffers.link_07.theta_next[4] <= p->link_07.theta_upper[4]) &
+        (s->buffers.link_07.theta_next[5] >= p->link_07.theta_lower[5]) & (s->buffers.link_07.theta_next[5] <= p->link_07.theta_upper[5]) &
+        (s->buffers.link_07.theta_next[6] >= p->link_07.theta_lower[6]) & (s->buffers.link_07.theta_next[6] <= p->link_07.theta_upper[6]) &
+        (s->buffers.link_07.theta_next[7] >= p->link_07.theta_lower[7]) & (s->buffers.link_07.theta_next[7] <= p->link_07.theta_upper[7]) &
+        (s->buffers.link_07.theta_next[8] >= p->link_07.theta_lower[8]) & (s->buffers.link_07.theta_next[8] <= p->link_07.theta_upper[8]) &
+        (s->buffers.link_07.theta_next[9] >= p->link_07.theta_lower[9]) & (s->buffers.link_07.theta_next[9] <= p->link_07.theta_upper[9]) &
+        (s->buffers.link_07.theta_next[10] >= p->link_07.theta_lower[10]) & (s->buffers.link_07.theta_next[10] <= p->link_07.theta_upper[10]) &
+        (s->buffers.link_07.theta_next[11] >= p->link_07.theta_lower[11]) & (s->buffers.link_07.theta_next[11] <= p->link_07.theta_upper[11]) &
+        (s->buffers.link_07.theta_next[12] >= p->link_07.theta_lower[12]) & (s->buffers.link_07.theta_next[12] <= p->link_07.theta_upper[12]))) ||
+      !(!(p->link_08.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_08.theta_next[0] >= p->link_08.theta_lower[0]) & (s->buffers.link_08.theta_next[0] <= p->link_08.theta_upper[0]) &
+        (s->buffers.link_08.theta_next[1] >= p->link_08.theta_lower[1]) & (s->buffers.link_08.theta_next[1] <= p->link_08.theta_upper[1]) &
+        (s->buffers.link_08.theta_next[2] >= p->link_08.theta_lower[2]) & (s->buffers.link_08.theta_next[2] <= p->link_08.theta_upper[2]) &
+        (s->buffers.link_08.theta_next[3] >= p->link_08.theta_lower[3]) & (s->buffers.link_08.theta_next[3] <= p->link_08.theta_upper[3]) &
+        (s->buffers.link_08.theta_next[4] >= p->link_08.theta_lower[4]) & (s->buffers.link_08.theta_next[4] <= p->link_08.theta_upper[4]) &
+        (s->buffers.link_08.theta_next[5] >= p->link_08.theta_lower[5]) & (s->buffers.link_08.theta_next[5] <= p->link_08.theta_upper[5]) &
+        (s->buffers.link_08.theta_next[6] >= p->link_08.theta_lower[6]) & (s->buffers.link_08.theta_next[6] <= p->link_08.theta_upper[6]) &
+        (s->buffers.link_08.theta_next[7] >= p->link_08.theta_lower[7]) & (s->buffers.link_08.theta_next[7] <= p->link_08.theta_upper[7]) &
+        (s->buffers.link_08.theta_next[8] >= p->link_08.theta_lower[8]) & (s->buffers.link_08.theta_next[8] <= p->link_08.theta_upper[8]) &
+        (s->buffers.link_08.theta_next[9] >= p->link_08.theta_lower[9]) & (s->buffers.link_08.theta_next[9] <= p->link_08.theta_upper[9]) &
+        (s->buffers.link_08.theta_next[10] >= p->link_08.theta_lower[10]) & (s->buffers.link_08.theta_next[10] <= p->link_08.theta_upper[10]) &
+        (s->buffers.link_08.theta_next[11] >= p->link_08.theta_lower[11]) & (s->buffers.link_08.theta_next[11] <= p->link_08.theta_upper[11]) &
+        (s->buffers.link_08.theta_next[12] >= p->link_08.theta_lower[12]) & (s->buffers.link_08.theta_next[12] <= p->link_08.theta_upper[12]))) ||
+      !(!(p->link_09.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_09.theta_next[0] >= p->link_09.theta_lower[0]) & (s->buffers.link_09.theta_next[0] <= p->link_09.theta_upper[0]) &
+        (s->buffers.link_09.theta_next[1] >= p->link_09.theta_lower[1]) & (s->buffers.link_09.theta_next[1] <= p->link_09.theta_upper[1]) &
+        (s->buffers.link_09.theta_next[2] >= p->link_09.theta_lower[2]) & (s->buffers.link_09.theta_next[2] <= p->link_09.theta_upper[2]) &
+        (s->buffers.link_09.theta_next[3] >= p->link_09.theta_lower[3]) & (s->buffers.link_09.theta_next[3] <= p->link_09.theta_upper[3]) &
+        (s->buffers.link_09.theta_next[4] >= p->link_09.theta_lower[4]) & (s->buffers.link_09.theta_next[4] <= p->link_09.theta_upper[4]) &
+        (s->buffers.link_09.theta_next[5] >= p->link_09.theta_lower[5]) & (s->buffers.link_09.theta_next[5] <= p->link_09.theta_upper[5]) &
+        (s->buffers.link_09.theta_next[6] >= p->link_09.theta_lower[6]) & (s->buffers.link_09.theta_next[6] <= p->link_09.theta_upper[6]) &
+        (s->buffers.link_09.theta_next[7] >= p->link_09.theta_lower[7]) & (s->buffers.link_09.theta_next[7] <= p->link_09.theta_upper[7]) &
+        (s->buffers.link_09.theta_next[8] >= p->link_09.theta_lower[8]) & (s->buffers.link_09.theta_next[8] <= p->link_09.theta_upper[8]) &
+        (s->buffers.link_09.theta_next[9] >= p->link_09.theta_lower[9]) & (s->buffers.link_09.theta_next[9] <= p->link_09.theta_upper[9]) &
+        (s->buffers.link_09.theta_next[10] >= p->link_09.theta_lower[10]) & (s->buffers.link_09.theta_next[10] <= p->link_09.theta_upper[10]) &
+        (s->buffers.link_09.theta_next[11] >= p->link_09.theta_lower[11]) & (s->buffers.link_09.theta_next[11] <= p->link_09.theta_upper[11]) &
+        (s->buffers.link_09.theta_next[12] >= p->link_09.theta_lower[12]) & (s->buffers.link_09.theta_next[12] <= p->link_09.theta_upper[12]))) ||
+      !(!(p->link_10.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_10.theta_next[0] >= p->link_10.theta_lower[0]) & (s->buffers.link_10.theta_next[0] <= p->link_10.theta_upper[0]) &
+        (s->buffers.link_10.theta_next[1] >= p->link_10.theta_lower[1]) & (s->buffers.link_10.theta_next[1] <= p->link_10.theta_upper[1]) &
+        (s->buffers.link_10.theta_next[2] >= p->link_10.theta_lower[2]) & (s->buffers.link_10.theta_next[2] <= p->link_10.theta_upper[2]) &
+        (s->buffers.link_10.theta_next[3] >= p->link_10.theta_lower[3]) & (s->buffers.link_10.theta_next[3] <= p->link_10.theta_upper[3]) &
+        (s->buffers.link_10.theta_next[4] >= p->link_10.theta_lower[4]) & (s->buffers.link_10.theta_next[4] <= p->link_10.theta_upper[4]) &
+        (s->buffers.link_10.theta_next[5] >= p->link_10.theta_lower[5]) & (s->buffers.link_10.theta_next[5] <= p->link_10.theta_upper[5]) &
+        (s->buffers.link_10.theta_next[6] >= p->link_10.theta_lower[6]) & (s->buffers.link_10.theta_next[6] <= p->link_10.theta_upper[6]) &
+        (s->buffers.link_10.theta_next[7] >= p->link_10.theta_lower[7]) & (s->buffers.link_10.theta_next[7] <= p->link_10.theta_upper[7]) &
+        (s->buffers.link_10.theta_next[8] >= p->link_10.theta_lower[8]) & (s->buffers.link_10.theta_next[8] <= p->link_10.theta_upper[8]) &
+        (s->buffers.link_10.theta_next[9] >= p->link_10.theta_lower[9]) & (s->buffers.link_10.theta_next[9] <= p->link_10.theta_upper[9]) &
+        (s->buffers.link_10.theta_next[10] >= p->link_10.theta_lower[10]) & (s->buffers.link_10.theta_next[10] <= p->link_10.theta_upper[10]) &
+        (s->buffers.link_10.theta_next[11] >= p->link_10.theta_lower[11]) & (s->buffers.link_10.theta_next[11] <= p->link_10.theta_upper[11]) &
+        (s->buffers.link_10.theta_next[12] >= p->link_10.theta_lower[12]) & (s->buffers.link_10.theta_next[12] <= p->link_10.theta_upper[12]))) ||
+      !(!(p->link_11.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_11.theta_next[0] >= p->link_11.theta_lower[0]) & (s->buffers.link_11.theta_next[0] <= p->link_11.theta_upper[0]) &
+        (s->buffers.link_11.theta_next[1] >= p->link_11.theta_lower[1]) & (s->buffers.link_11.theta_next[1] <= p->link_11.theta_upper[1]) &
+        (s->buffers.link_11.theta_next[2] >= p->link_11.theta_lower[2]) & (s->buffers.link_11.theta_next[2] <= p->link_11.theta_upper[2]) &
+        (s->buffers.link_11.theta_next[3] >= p->link_11.theta_lower[3]) & (s->buffers.link_11.theta_next[3] <= p->link_11.theta_upper[3]) &
+        (s->buffers.link_11.theta_next[4] >= p->link_11.theta_lower[4]) & (s->buffers.link_11.theta_next[4] <= p->link_11.theta_upper[4]) &
+        (s->buffers.link_11.theta_next[5] >= p->link_11.theta_lower[5]) & (s->buffers.link_11.theta_next[5] <= p->link_11.theta_upper[5]) &
+        (s->buffers.link_11.theta_next[6] >= p->link_11.theta_lower[6]) & (s->buffers.link_11.theta_next[6] <= p->link_11.theta_upper[6]) &
+        (s->buffers.link_11.theta_next[7] >= p->link_11.theta_lower[7]) & (s->buffers.link_11.theta_next[7] <= p->link_11.theta_upper[7]) &
+        (s->buffers.link_11.theta_next[8] >= p->link_11.theta_lower[8]) & (s->buffers.link_11.theta_next[8] <= p->link_11.theta_upper[8]) &
+        (s->buffers.link_11.theta_next[9] >= p->link_11.theta_lower[9]) & (s->buffers.link_11.theta_next[9] <= p->link_11.theta_upper[9]) &
+        (s->buffers.link_11.theta_next[10] >= p->link_11.theta_lower[10]) & (s->buffers.link_11.theta_next[10] <= p->link_11.theta_upper[10]) &
+        (s->buffers.link_11.theta_next[11] >= p->link_11.theta_lower[11]) & (s->buffers.link_11.theta_next[11] <= p->link_11.theta_upper[11]) &
+        (s->buffers.link_11.theta_next[12] >= p->link_11.theta_lower[12]) & (s->buffers.link_11.theta_next[12] <= p->link_11.theta_upper[12]))) ||
+      !(!(p->link_12.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_12.theta_next[0] >= p->link_12.theta_lower[0]) & (s->buffers.link_12.theta_next[0] <= p->link_12.theta_upper[0]) &
+        (s->buffers.link_12.theta_next[1] >= p->link_12.theta_lower[1]) & (s->buffers.link_12.theta_next[1] <= p->link_12.theta_upper[1]) &
+        (s->buffers.link_12.theta_next[2] >= p->link_12.theta_lower[2]) & (s->buffers.link_12.theta_next[2] <= p->link_12.theta_upper[2]) &
+        (s->buffers.link_12.theta_next[3] >= p->link_12.theta_lower[3]) & (s->buffers.link_12.theta_next[3] <= p->link_12.theta_upper[3]) &
+        (s->buffers.link_12.theta_next[4] >= p->link_12.theta_lower[4]) & (s->buffers.link_12.theta_next[4] <= p->link_12.theta_upper[4]) &
+        (s->buffers.link_12.theta_next[5] >= p->link_12.theta_lower[5]) & (s->buffers.link_12.theta_next[5] <= p->link_12.theta_upper[5]) &
+        (s->buffers.link_12.theta_next[6] >= p->link_12.theta_lower[6]) & (s->buffers.link_12.theta_next[6] <= p->link_12.theta_upper[6]) &
+        (s->buffers.link_12.theta_next[7] >= p->link_12.theta_lower[7]) & (s->buffers.link_12.theta_next[7] <= p->link_12.theta_upper[7]) &
+        (s->buffers.link_12.theta_next[8] >= p->link_12.theta_lower[8]) & (s->buffers.link_12.theta_next[8] <= p->link_12.theta_upper[8]) &
+        (s->buffers.link_12.theta_next[9] >= p->link_12.theta_lower[9]) & (s->buffers.link_12.theta_next[9] <= p->link_12.theta_upper[9]) &
+        (s->buffers.link_12.theta_next[10] >= p->link_12.theta_lower[10]) & (s->buffers.link_12.theta_next[10] <= p->link_12.theta_upper[10]) &
+        (s->buffers.link_12.theta_next[11] >= p->link_12.theta_lower[11]) & (s->buffers.link_12.theta_next[11] <= p->link_12.theta_upper[11]) &
+        (s->buffers.link_12.theta_next[12] >= p->link_12.theta_lower[12]) & (s->buffers.link_12.theta_next[12] <= p->link_12.theta_upper[12]))) ||
+      !(!(p->link_13.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_13.theta_next[0] >= p->link_13.theta_lower[0]) & (s->buffers.link_13.theta_next[0] <= p->link_13.theta_upper[0]) &
+        (s->buffers.link_13.theta_next[1] >= p->link_13.theta_lower[1]) & (s->buffers.link_13.theta_next[1] <= p->link_13.theta_upper[1]) &
+        (s->buffers.link_13.theta_next[2] >= p->link_13.theta_lower[2]) & (s->buffers.link_13.theta_next[2] <= p->link_13.theta_upper[2]) &
+        (s->buffers.link_13.theta_next[3] >= p->link_13.theta_lower[3]) & (s->buffers.link_13.theta_next[3] <= p->link_13.theta_upper[3]) &
+        (s->buffers.link_13.theta_next[4] >= p->link_13.theta_lower[4]) & (s->buffers.link_13.theta_next[4] <= p->link_13.theta_upper[4]) &
+        (s->buffers.link_13.theta_next[5] >= p->link_13.theta_lower[5]) & (s->buffers.link_13.theta_next[5] <= p->link_13.theta_upper[5]) &
+        (s->buffers.link_13.theta_next[6] >= p->link_13.theta_lower[6]) & (s->buffers.link_13.theta_next[6] <= p->link_13.theta_upper[6]) &
+        (s->buffers.link_13.theta_next[7] >= p->link_13.theta_lower[7]) & (s->buffers.link_13.theta_next[7] <= p->link_13.theta_upper[7]) &
+        (s->buffers.link_13.theta_next[8] >= p->link_13.theta_lower[8]) & (s->buffers.link_13.theta_next[8] <= p->link_13.theta_upper[8]) &
+        (s->buffers.link_13.theta_next[9] >= p->link_13.theta_lower[9]) & (s->buffers.link_13.theta_next[9] <= p->link_13.theta_upper[9]) &
+        (s->buffers.link_13.theta_next[10] >= p->link_13.theta_lower[10]) & (s->buffers.link_13.theta_next[10] <= p->link_13.theta_upper[10]) &
+        (s->buffers.link_13.theta_next[11] >= p->link_13.theta_lower[11]) & (s->buffers.link_13.theta_next[11] <= p->link_13.theta_upper[11]) &
+        (s->buffers.link_13.theta_next[12] >= p->link_13.theta_lower[12]) & (s->buffers.link_13.theta_next[12] <= p->link_13.theta_upper[12]))) ||
+      !(!(p->link_14.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_14.theta_next[0] >= p->link_14.theta_lower[0]) & (s->buffers.link_14.theta_next[0] <= p->link_14.theta_upper[0]) &
+        (s->buffers.link_14.theta_next[1] >= p->link_14.theta_lower[1]) & (s->buffers.link_14.theta_next[1] <= p->link_14.theta_upper[1]) &
+        (s->buffers.link_14.theta_next[2] >= p->link_14.theta_lower[2]) & (s->buffers.link_14.theta_next[2] <= p->link_14.theta_upper[2]) &
+        (s->buffers.link_14.theta_next[3] >= p->link_14.theta_lower[3]) & (s->buffers.link_14.theta_next[3] <= p->link_14.theta_upper[3]) &
+        (s->buffers.link_14.theta_next[4] >= p->link_14.theta_lower[4]) & (s->buffers.link_14.theta_next[4] <= p->link_14.theta_upper[4]) &
+        (s->buffers.link_14.theta_next[5] >= p->link_14.theta_lower[5]) & (s->buffers.link_14.theta_next[5] <= p->link_14.theta_upper[5]) &
+        (s->buffers.link_14.theta_next[6] >= p->link_14.theta_lower[6]) & (s->buffers.link_14.theta_next[6] <= p->link_14.theta_upper[6]) &
+        (s->buffers.link_14.theta_next[7] >= p->link_14.theta_lower[7]) & (s->buffers.link_14.theta_next[7] <= p->link_14.theta_upper[7]) &
+        (s->buffers.link_14.theta_next[8] >= p->link_14.theta_lower[8]) & (s->buffers.link_14.theta_next[8] <= p->link_14.theta_upper[8]) &
+        (s->buffers.link_14.theta_next[9] >= p->link_14.theta_lower[9]) & (s->buffers.link_14.theta_next[9] <= p->link_14.theta_upper[9]) &
+        (s->buffers.link_14.theta_next[10] >= p->link_14.theta_lower[10]) & (s->buffers.link_14.theta_next[10] <= p->link_14.theta_upper[10]) &
+        (s->buffers.link_14.theta_next[11] >= p->link_14.theta_lower[11]) & (s->buffers.link_14.theta_next[11] <= p->link_14.theta_upper[11]) &
+        (s->buffers.link_14.theta_next[12] >= p->link_14.theta_lower[12]) & (s->buffers.link_14.theta_next[12] <= p->link_14.theta_upper[12]))) ||
+      !(!(p->link_15.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_15.theta_next[0] >= p->link_15.theta_lower[0]) & (s->buffers.link_15.theta_next[0] <= p->link_15.theta_upper[0]) &
+        (s->buffers.link_15.theta_next[1] >= p->link_15.theta_lower[1]) & (s->buffers.link_15.theta_next[1] <= p->link_15.theta_upper[1]) &
+        (s->buffers.link_15.theta_next[2] >= p->link_15.theta_lower[2]) & (s->buffers.link_15.theta_next[2] <= p->link_15.theta_upper[2]) &
+        (s->buffers.link_15.theta_next[3] >= p->link_15.theta_lower[3]) & (s->buffers.link_15.theta_next[3] <= p->link_15.theta_upper[3]) &
+        (s->buffers.link_15.theta_next[4] >= p->link_15.theta_lower[4]) & (s->buffers.link_15.theta_next[4] <= p->link_15.theta_upper[4]) &
+        (s->buffers.link_15.theta_next[5] >= p->link_15.theta_lower[5]) & (s->buffers.link_15.theta_next[5] <= p->link_15.theta_upper[5]) &
+        (s->buffers.link_15.theta_next[6] >= p->link_15.theta_lower[6]) & (s->buffers.link_15.theta_next[6] <= p->link_15.theta_upper[6]) &
+        (s->buffers.link_15.theta_next[7] >= p->link_15.theta_lower[7]) & (s->buffers.link_15.theta_next[7] <= p->link_15.theta_upper[7]) &
+        (s->buffers.link_15.theta_next[8] >= p->link_15.theta_lower[8]) & (s->buffers.link_15.theta_next[8] <= p->link_15.theta_upper[8]) &
+        (s->buffers.link_15.theta_next[9] >= p->link_15.theta_lower[9]) & (s->buffers.link_15.theta_next[9] <= p->link_15.theta_upper[9]) &
+        (s->buffers.link_15.theta_next[10] >= p->link_15.theta_lower[10]) & (s->buffers.link_15.theta_next[10] <= p->link_15.theta_upper[10]) &
+        (s->buffers.link_15.theta_next[11] >= p->link_15.theta_lower[11]) & (s->buffers.link_15.theta_next[11] <= p->link_15.theta_upper[11]) &
+        (s->buffers.link_15.theta_next[12] >= p->link_15.theta_lower[12]) & (s->buffers.link_15.theta_next[12] <= p->link_15.theta_upper[12]))) ||
+      !(!(p->link_16.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_16.theta_next[0] >= p->link_16.theta_lower[0]) & (s->buffers.link_16.theta_next[0] <= p->link_16.theta_upper[0]) &
+        (s->buffers.link_16.theta_next[1] >= p->link_16.theta_lower[1]) & (s->buffers.link_16.theta_next[1] <= p->link_16.theta_upper[1]) &
+        (s->buffers.link_16.theta_next[2] >= p->link_16.theta_lower[2]) & (s->buffers.link_16.theta_next[2] <= p->link_16.theta_upper[2]) &
+        (s->buffers.link_16.theta_next[3] >= p->link_16.theta_lower[3]) & (s->buffers.link_16.theta_next[3] <= p->link_16.theta_upper[3]) &
+        (s->buffers.link_16.theta_next[4] >= p->link_16.theta_lower[4]) & (s->buffers.link_16.theta_next[4] <= p->link_16.theta_upper[4]) &
+        (s->buffers.link_16.theta_next[5] >= p->link_16.theta_lower[5]) & (s->buffers.link_16.theta_next[5] <= p->link_16.theta_upper[5]) &
+        (s->buffers.link_16.theta_next[6] >= p->link_16.theta_lower[6]) & (s->buffers.link_16.theta_next[6] <= p->link_16.theta_upper[6]) &
+        (s->buffers.link_16.theta_next[7] >= p->link_16.theta_lower[7]) & (s->buffers.link_16.theta_next[7] <= p->link_16.theta_upper[7]) &
+        (s->buffers.link_16.theta_next[8] >= p->link_16.theta_lower[8]) & (s->buffers.link_16.theta_next[8] <= p->link_16.theta_upper[8]) &
+        (s->buffers.link_16.theta_next[9] >= p->link_16.theta_lower[9]) & (s->buffers.link_16.theta_next[9] <= p->link_16.theta_upper[9]) &
+        (s->buffers.link_16.theta_next[10] >= p->link_16.theta_lower[10]) & (s->buffers.link_16.theta_next[10] <= p->link_16.theta_upper[10]) &
+        (s->buffers.link_16.theta_next[11] >= p->link_16.theta_lower[11]) & (s->buffers.link_16.theta_next[11] <= p->link_16.theta_upper[11]) &
+        (s->buffers.link_16.theta_next[12] >= p->link_16.theta_lower[12]) & (s->buffers.link_16.theta_next[12] <= p->link_16.theta_upper[12]))) ||
+      !(!(p->link_17.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_17.theta_next[0] >= p->link_17.theta_lower[0]) & (s->buffers.link_17.theta_next[0] <= p->link_17.theta_upper[0]) &
+        (s->buffers.link_17.theta_next[1] >= p->link_17.theta_lower[1]) & (s->buffers.link_17.theta_next[1] <= p->link_17.theta_upper[1]) &
+        (s->buffers.link_17.theta_next[2] >= p->link_17.theta_lower[2]) & (s->buffers.link_17.theta_next[2] <= p->link_17.theta_upper[2]) &
+        (s->buffers.link_17.theta_next[3] >= p->link_17.theta_lower[3]) & (s->buffers.link_17.theta_next[3] <= p->link_17.theta_upper[3]) &
+        (s->buffers.link_17.theta_next[4] >= p->link_17.theta_lower[4]) & (s->buffers.link_17.theta_next[4] <= p->link_17.theta_upper[4]) &
+        (s->buffers.link_17.theta_next[5] >= p->link_17.theta_lower[5]) & (s->buffers.link_17.theta_next[5] <= p->link_17.theta_upper[5]) &
+        (s->buffers.link_17.theta_next[6] >= p->link_17.theta_lower[6]) & (s->buffers.link_17.theta_next[6] <= p->link_17.theta_upper[6]) &
+        (s->buffers.link_17.theta_next[7] >= p->link_17.theta_lower[7]) & (s->buffers.link_17.theta_next[7] <= p->link_17.theta_upper[7]) &
+        (s->buffers.link_17.theta_next[8] >= p->link_17.theta_lower[8]) & (s->buffers.link_17.theta_next[8] <= p->link_17.theta_upper[8]) &
+        (s->buffers.link_17.theta_next[9] >= p->link_17.theta_lower[9]) & (s->buffers.link_17.theta_next[9] <= p->link_17.theta_upper[9]) &
+        (s->buffers.link_17.theta_next[10] >= p->link_17.theta_lower[10]) & (s->buffers.link_17.theta_next[10] <= p->link_17.theta_upper[10]) &
+        (s->buffers.link_17.theta_next[11] >= p->link_17.theta_lower[11]) & (s->buffers.link_17.theta_next[11] <= p->link_17.theta_upper[11]) &
+        (s->buffers.link_17.theta_next[12] >= p->link_17.theta_lower[12]) & (s->buffers.link_17.theta_next[12] <= p->link_17.theta_upper[12]))) ||
+      !(!(p->link_18.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_18.theta_next[0] >= p->link_18.theta_lower[0]) & (s->buffers.link_18.theta_next[0] <= p->link_18.theta_upper[0]) &
+        (s->buffers.link_18.theta_next[1] >= p->link_18.theta_lower[1]) & (s->buffers.link_18.theta_next[1] <= p->link_18.theta_upper[1]) &
+        (s->buffers.link_18.theta_next[2] >= p->link_18.theta_lower[2]) & (s->buffers.link_18.theta_next[2] <= p->link_18.theta_upper[2]) &
+        (s->buffers.link_18.theta_next[3] >= p->link_18.theta_lower[3]) & (s->buffers.link_18.theta_next[3] <= p->link_18.theta_upper[3]) &
+        (s->buffers.link_18.theta_next[4] >= p->link_18.theta_lower[4]) & (s->buffers.link_18.theta_next[4] <= p->link_18.theta_upper[4]) &
+        (s->buffers.link_18.theta_next[5] >= p->link_18.theta_lower[5]) & (s->buffers.link_18.theta_next[5] <= p->link_18.theta_upper[5]) &
+        (s->buffers.link_18.theta_next[6] >= p->link_18.theta_lower[6]) & (s->buffers.link_18.theta_next[6] <= p->link_18.theta_upper[6]) &
+        (s->buffers.link_18.theta_next[7] >= p->link_18.theta_lower[7]) & (s->buffers.link_18.theta_next[7] <= p->link_18.theta_upper[7]) &
+        (s->buffers.link_18.theta_next[8] >= p->link_18.theta_lower[8]) & (s->buffers.link_18.theta_next[8] <= p->link_18.theta_upper[8]) &
+        (s->buffers.link_18.theta_next[9] >= p->link_18.theta_lower[9]) & (s->buffers.link_18.theta_next[9] <= p->link_18.theta_upper[9]) &
+        (s->buffers.link_18.theta_next[10] >= p->link_18.theta_lower[10]) & (s->buffers.link_18.theta_next[10] <= p->link_18.theta_upper[10]) &
+        (s->buffers.link_18.theta_next[11] >= p->link_18.theta_lower[11]) & (s->buffers.link_18.theta_next[11] <= p->link_18.theta_upper[11]) &
+        (s->buffers.link_18.theta_next[12] >= p->link_18.theta_lower[12]) & (s->buffers.link_18.theta_next[12] <= p->link_18.theta_upper[12]))) ||
+      !(!(p->link_19.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_19.theta_next[0] >= p->link_19.theta_lower[0]) & (s->buffers.link_19.theta_next[0] <= p->link_19.theta_upper[0]) &
+        (s->buffers.link_19.theta_next[1] >= p->link_19.theta_lower[1]) & (s->buffers.link_19.theta_next[1] <= p->link_19.theta_upper[1]) &
+        (s->buffers.link_19.theta_next[2] >= p->link_19.theta_lower[2]) & (s->buffers.link_19.theta_next[2] <= p->link_19.theta_upper[2]) &
+        (s->buffers.link_19.theta_next[3] >= p->link_19.theta_lower[3]) & (s->buffers.link_19.theta_next[3] <= p->link_19.theta_upper[3]) &
+        (s->buffers.link_19.theta_next[4] >= p->link_19.theta_lower[4]) & (s->buffers.link_19.theta_next[4] <= p->link_19.theta_upper[4]) &
+        (s->buffers.link_19.theta_next[5] >= p->link_19.theta_lower[5]) & (s->buffers.link_19.theta_next[5] <= p->link_19.theta_upper[5]) &
+        (s->buffers.link_19.theta_next[6] >= p->link_19.theta_lower[6]) & (s->buffers.link_19.theta_next[6] <= p->link_19.theta_upper[6]) &
+        (s->buffers.link_19.theta_next[7] >= p->link_19.theta_lower[7]) & (s->buffers.link_19.theta_next[7] <= p->link_19.theta_upper[7]) &
+        (s->buffers.link_19.theta_next[8] >= p->link_19.theta_lower[8]) & (s->buffers.link_19.theta_next[8] <= p->link_19.theta_upper[8]) &
+        (s->buffers.link_19.theta_next[9] >= p->link_19.theta_lower[9]) & (s->buffers.link_19.theta_next[9] <= p->link_19.theta_upper[9]) &
+        (s->buffers.link_19.theta_next[10] >= p->link_19.theta_lower[10]) & (s->buffers.link_19.theta_next[10] <= p->link_19.theta_upper[10]) &
+        (s->buffers.link_19.theta_next[11] >= p->link_19.theta_lower[11]) & (s->buffers.link_19.theta_next[11] <= p->link_19.theta_upper[11]) &
+        (s->buffers.link_19.theta_next[12] >= p->link_19.theta_lower[12]) & (s->buffers.link_19.theta_next[12] <= p->link_19.theta_upper[12]))) ||
+      !(!(p->link_20.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_20.theta_next[0] >= p->link_20.theta_lower[0]) & (s->buffers.link_20.theta_next[0] <= p->link_20.theta_upper[0]) &
+        (s->buffers.link_20.theta_next[1] >= p->link_20.theta_lower[1]) & (s->buffers.link_20.theta_next[1] <= p->link_20.theta_upper[1]) &
+        (s->buffers.link_20.theta_next[2] >= p->link_20.theta_lower[2]) & (s->buffers.link_20.theta_next[2] <= p->link_20.theta_upper[2]) &
+        (s->buffers.link_20.theta_next[3] >= p->link_20.theta_lower[3]) & (s->buffers.link_20.theta_next[3] <= p->link_20.theta_upper[3]) &
+        (s->buffers.link_20.theta_next[4] >= p->link_20.theta_lower[4]) & (s->buffers.link_20.theta_next[4] <= p->link_20.theta_upper[4]) &
+        (s->buffers.link_20.theta_next[5] >= p->link_20.theta_lower[5]) & (s->buffers.link_20.theta_next[5] <= p->link_20.theta_upper[5]) &
+        (s->buffers.link_20.theta_next[6] >= p->link_20.theta_lower[6]) & (s->buffers.link_20.theta_next[6] <= p->link_20.theta_upper[6]) &
+        (s->buffers.link_20.theta_next[7] >= p->link_20.theta_lower[7]) & (s->buffers.link_20.theta_next[7] <= p->link_20.theta_upper[7]) &
+        (s->buffers.link_20.theta_next[8] >= p->link_20.theta_lower[8]) & (s->buffers.link_20.theta_next[8] <= p->link_20.theta_upper[8]) &
+        (s->buffers.link_20.theta_next[9] >= p->link_20.theta_lower[9]) & (s->buffers.link_20.theta_next[9] <= p->link_20.theta_upper[9]) &
+        (s->buffers.link_20.theta_next[10] >= p->link_20.theta_lower[10]) & (s->buffers.link_20.theta_next[10] <= p->link_20.theta_upper[10]) &
+        (s->buffers.link_20.theta_next[11] >= p->link_20.theta_lower[11]) & (s->buffers.link_20.theta_next[11] <= p->link_20.theta_upper[11]) &
+        (s->buffers.link_20.theta_next[12] >= p->link_20.theta_lower[12]) & (s->buffers.link_20.theta_next[12] <= p->link_20.theta_upper[12]))) ||
+      !(!(p->link_21.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_21.theta_next[0] >= p->link_21.theta_lower[0]) & (s->buffers.link_21.theta_next[0] <= p->link_21.theta_upper[0]) &
+        (s->buffers.link_21.theta_next[1] >= p->link_21.theta_lower[1]) & (s->buffers.link_21.theta_next[1] <= p->link_21.theta_upper[1]) &
+        (s->buffers.link_21.theta_next[2] >= p->link_21.theta_lower[2]) & (s->buffers.link_21.theta_next[2] <= p->link_21.theta_upper[2]) &
+        (s->buffers.link_21.theta_next[3] >= p->link_21.theta_lower[3]) & (s->buffers.link_21.theta_next[3] <= p->link_21.theta_upper[3]) &
+        (s->buffers.link_21.theta_next[4] >= p->link_21.theta_lower[4]) & (s->buffers.link_21.theta_next[4] <= p->link_21.theta_upper[4]) &
+        (s->buffers.link_21.theta_next[5] >= p->link_21.theta_lower[5]) & (s->buffers.link_21.theta_next[5] <= p->link_21.theta_upper[5]) &
+        (s->buffers.link_21.theta_next[6] >= p->link_21.theta_lower[6]) & (s->buffers.link_21.theta_next[6] <= p->link_21.theta_upper[6]) &
+        (s->buffers.link_21.theta_next[7] >= p->link_21.theta_lower[7]) & (s->buffers.link_21.theta_next[7] <= p->link_21.theta_upper[7]) &
+        (s->buffers.link_21.theta_next[8] >= p->link_21.theta_lower[8]) & (s->buffers.link_21.theta_next[8] <= p->link_21.theta_upper[8]) &
+        (s->buffers.link_21.theta_next[9] >= p->link_21.theta_lower[9]) & (s->buffers.link_21.theta_next[9] <= p->link_21.theta_upper[9]) &
+        (s->buffers.link_21.theta_next[10] >= p->link_21.theta_lower[10]) & (s->buffers.link_21.theta_next[10] <= p->link_21.theta_upper[10]) &
+        (s->buffers.link_21.theta_next[11] >= p->link_21.theta_lower[11]) & (s->buffers.link_21.theta_next[11] <= p->link_21.theta_upper[11]) &
+        (s->buffers.link_21.theta_next[12] >= p->link_21.theta_lower[12]) & (s->buffers.link_21.theta_next[12] <= p->link_21.theta_upper[12]))) ||
+      !(!(p->link_22.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_22.theta_next[0] >= p->link_22.theta_lower[0]) & (s->buffers.link_22.theta_next[0] <= p->link_22.theta_upper[0]) &
+        (s->buffers.link_22.theta_next[1] >= p->link_22.theta_lower[1]) & (s->buffers.link_22.theta_next[1] <= p->link_22.theta_upper[1]) &
+        (s->buffers.link_22.theta_next[2] >= p->link_22.theta_lower[2]) & (s->buffers.link_22.theta_next[2] <= p->link_22.theta_upper[2]) &
+        (s->buffers.link_22.theta_next[3] >= p->link_22.theta_lower[3]) & (s->buffers.link_22.theta_next[3] <= p->link_22.theta_upper[3]) &
+        (s->buffers.link_22.theta_next[4] >= p->link_22.theta_lower[4]) & (s->buffers.link_22.theta_next[4] <= p->link_22.theta_upper[4]) &
+        (s->buffers.link_22.theta_next[5] >= p->link_22.theta_lower[5]) & (s->buffers.link_22.theta_next[5] <= p->link_22.theta_upper[5]) &
+        (s->buffers.link_22.theta_next[6] >= p->link_22.theta_lower[6]) & (s->buffers.link_22.theta_next[6] <= p->link_22.theta_upper[6]) &
+        (s->buffers.link_22.theta_next[7] >= p->link_22.theta_lower[7]) & (s->buffers.link_22.theta_next[7] <= p->link_22.theta_upper[7]) &
+        (s->buffers.link_22.theta_next[8] >= p->link_22.theta_lower[8]) & (s->buffers.link_22.theta_next[8] <= p->link_22.theta_upper[8]) &
+        (s->buffers.link_22.theta_next[9] >= p->link_22.theta_lower[9]) & (s->buffers.link_22.theta_next[9] <= p->link_22.theta_upper[9]) &
+        (s->buffers.link_22.theta_next[10] >= p->link_22.theta_lower[10]) & (s->buffers.link_22.theta_next[10] <= p->link_22.theta_upper[10]) &
+        (s->buffers.link_22.theta_next[11] >= p->link_22.theta_lower[11]) & (s->buffers.link_22.theta_next[11] <= p->link_22.theta_upper[11]) &
+        (s->buffers.link_22.theta_next[12] >= p->link_22.theta_lower[12]) & (s->buffers.link_22.theta_next[12] <= p->link_22.theta_upper[12]))) ||
+      !(!(p->link_23.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_23.theta_next[0] >= p->link_23.theta_lower[0]) & (s->buffers.link_23.theta_next[0] <= p->link_23.theta_upper[0]) &
+        (s->buffers.link_23.theta_next[1] >= p->link_23.theta_lower[1]) & (s->buffers.link_23.theta_next[1] <= p->link_23.theta_upper[1]) &
+        (s->buffers.link_23.theta_next[2] >= p->link_23.theta_lower[2]) & (s->buffers.link_23.theta_next[2] <= p->link_23.theta_upper[2]) &
+        (s->buffers.link_23.theta_next[3] >= p->link_23.theta_lower[3]) & (s->buffers.link_23.theta_next[3] <= p->link_23.theta_upper[3]) &
+        (s->buffers.link_23.theta_next[4] >= p->link_23.theta_lower[4]) & (s->buffers.link_23.theta_next[4] <= p->link_23.theta_upper[4]) &
+        (s->buffers.link_23.theta_next[5] >= p->link_23.theta_lower[5]) & (s->buffers.link_23.theta_next[5] <= p->link_23.theta_upper[5]) &
+        (s->buffers.link_23.theta_next[6] >= p->link_23.theta_lower[6]) & (s->buffers.link_23.theta_next[6] <= p->link_23.theta_upper[6]) &
+        (s->buffers.link_23.theta_next[7] >= p->link_23.theta_lower[7]) & (s->buffers.link_23.theta_next[7] <= p->link_23.theta_upper[7]) &
+        (s->buffers.link_23.theta_next[8] >= p->link_23.theta_lower[8]) & (s->buffers.link_23.theta_next[8] <= p->link_23.theta_upper[8]) &
+        (s->buffers.link_23.theta_next[9] >= p->link_23.theta_lower[9]) & (s->buffers.link_23.theta_next[9] <= p->link_23.theta_upper[9]) &
+        (s->buffers.link_23.theta_next[10] >= p->link_23.theta_lower[10]) & (s->buffers.link_23.theta_next[10] <= p->link_23.theta_upper[10]) &
+        (s->buffers.link_23.theta_next[11] >= p->link_23.theta_lower[11]) & (s->buffers.link_23.theta_next[11] <= p->link_23.theta_upper[11]) &
+        (s->buffers.link_23.theta_next[12] >= p->link_23.theta_lower[12]) & (s->buffers.link_23.theta_next[12] <= p->link_23.theta_upper[12]))) ||
+      !(!(p->link_24.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_24.theta_next[0] >= p->link_24.theta_lower[0]) & (s->buffers.link_24.theta_next[0] <= p->link_24.theta_upper[0]) &
+        (s->buffers.link_24.theta_next[1] >= p->link_24.theta_lower[1]) & (s->buffers.link_24.theta_next[1] <= p->link_24.theta_upper[1]) &
+        (s->buffers.link_24.theta_next[2] >= p->link_24.theta_lower[2]) & (s->buffers.link_24.theta_next[2] <= p->link_24.theta_upper[2]) &
+        (s->buffers.link_24.theta_next[3] >= p->link_24.theta_lower[3]) & (s->buffers.link_24.theta_next[3] <= p->link_24.theta_upper[3]) &
+        (s->buffers.link_24.theta_next[4] >= p->link_24.theta_lower[4]) & (s->buffers.link_24.theta_next[4] <= p->link_24.theta_upper[4]) &
+        (s->buffers.link_24.theta_next[5] >= p->link_24.theta_lower[5]) & (s->buffers.link_24.theta_next[5] <= p->link_24.theta_upper[5]) &
+        (s->buffers.link_24.theta_next[6] >= p->link_24.theta_lower[6]) & (s->buffers.link_24.theta_next[6] <= p->link_24.theta_upper[6]) &
+        (s->buffers.link_24.theta_next[7] >= p->link_24.theta_lower[7]) & (s->buffers.link_24.theta_next[7] <= p->link_24.theta_upper[7]) &
+        (s->buffers.link_24.theta_next[8] >= p->link_24.theta_lower[8]) & (s->buffers.link_24.theta_next[8] <= p->link_24.theta_upper[8]) &
+        (s->buffers.link_24.theta_next[9] >= p->link_24.theta_lower[9]) & (s->buffers.link_24.theta_next[9] <= p->link_24.theta_upper[9]) &
+        (s->buffers.link_24.theta_next[10] >= p->link_24.theta_lower[10]) & (s->buffers.link_24.theta_next[10] <= p->link_24.theta_upper[10]) &
+        (s->buffers.link_24.theta_next[11] >= p->link_24.theta_lower[11]) & (s->buffers.link_24.theta_next[11] <= p->link_24.theta_upper[11]) &
+        (s->buffers.link_24.theta_next[12] >= p->link_24.theta_lower[12]) & (s->buffers.link_24.theta_next[12] <= p->link_24.theta_upper[12]))) ||
+      !(!(p->cylinder_01.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_01.friction_next[0] >= p->cylinder_01.friction_lower[0]) & (s->buffers.cylinder_01.friction_next[0] <= p->cylinder_01.friction_upper[0]) &
+        (s->buffers.cylinder_01.friction_next[1] >= p->cylinder_01.friction_lower[1]) & (s->buffers.cylinder_01.friction_next[1] <= p->cylinder_01.friction_upper[1]) &
+        (s->buffers.cylinder_01.friction_next[2] >= p->cylinder_01.friction_lower[2]) & (s->buffers.cylinder_01.friction_next[2] <= p->cylinder_01.friction_upper[2]) &
+        (s->buffers.cylinder_01.friction_next[3] >= p->cylinder_01.friction_lower[3]) & (s->buffers.cylinder_01.friction_next[3] <= p->cylinder_01.friction_upper[3]))) ||
+      !(!(p->cylinder_01.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_01.cylinder_next[0] >= p->cylinder_01.cylinder_lower[0]) & (s->buffers.cylinder_01.cylinder_next[0] <= p->cylinder_01.cylinder_upper[0]) &
+        (s->buffers.cylinder_01.cylinder_next[1] >= p->cylinder_01.cylinder_lower[1]) & (s->buffers.cylinder_01.cylinder_next[1] <= p->cylinder_01.cylinder_upper[1]) &
+        (s->buffers.cylinder_01.cylinder_next[2] >= p->cylinder_01.cylinder_lower[2]) & (s->buffers.cylinder_01.cylinder_next[2] <= p->cylinder_01.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_01.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_01.df_pr_next, 1) ||
-      !(p->cylinder_02.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_02.friction_next, p->cylinder_02.friction_lower, p->cylinder_02.friction_upper, 4) : all_finite(s->buffers.cylinder_02.friction_next, 4)) ||
-      !(p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_02.cylinder_next, p->cylinder_02.cylinder_lower, p->cylinder_02.cylinder_upper, 3) : all_finite(s->buffers.cylinder_02.cylinder_next, 3)) ||
+      !(!(p->cylinder_02.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_02.friction_next[0] >= p->cylinder_02.friction_lower[0]) & (s->buffers.cylinder_02.friction_next[0] <= p->cylinder_02.friction_upper[0]) &
+        (s->buffers.cylinder_02.friction_next[1] >= p->cylinder_02.friction_lower[1]) & (s->buffers.cylinder_02.friction_next[1] <= p->cylinder_02.friction_upper[1]) &
+        (s->buffers.cylinder_02.friction_next[2] >= p->cylinder_02.friction_lower[2]) & (s->buffers.cylinder_02.friction_next[2] <= p->cylinder_02.friction_upper[2]) &
+        (s->buffers.cylinder_02.friction_next[3] >= p->cylinder_02.friction_lower[3]) & (s->buffers.cylinder_02.friction_next[3] <= p->cylinder_02.friction_upper[3]))) ||
+      !(!(p->cylinder_02.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_02.cylinder_next[0] >= p->cylinder_02.cylinder_lower[0]) & (s->buffers.cylinder_02.cylinder_next[0] <= p->cylinder_02.cylinder_upper[0]) &
+        (s->buffers.cylinder_02.cylinder_next[1] >= p->cylinder_02.cylinder_lower[1]) & (s->buffers.cylinder_02.cylinder_next[1] <= p->cylinder_02.cylinder_upper[1]) &
+        (s->buffers.cylinder_02.cylinder_next[2] >= p->cylinder_02.cylinder_lower[2]) & (s->buffers.cylinder_02.cylinder_next[2] <= p->cylinder_02.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_02.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_02.df_pr_next, 1) ||
-      !(p->cylinder_03.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_03.friction_next, p->cylinder_03.friction_lower, p->cylinder_03.friction_upper, 4) : all_finite(s->buffers.cylinder_03.friction_next, 4)) ||
-      !(p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_03.cylinder_next, p->cylinder_03.cylinder_lower, p->cylinder_03.cylinder_upper, 3) : all_finite(s->buffers.cylinder_03.cylinder_next, 3)) ||
+      !(!(p->cylinder_03.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_03.friction_next[0] >= p->cylinder_03.friction_lower[0]) & (s->buffers.cylinder_03.friction_next[0] <= p->cylinder_03.friction_upper[0]) &
+        (s->buffers.cylinder_03.friction_next[1] >= p->cylinder_03.friction_lower[1]) & (s->buffers.cylinder_03.friction_next[1] <= p->cylinder_03.friction_upper[1]) &
+        (s->buffers.cylinder_03.friction_next[2] >= p->cylinder_03.friction_lower[2]) & (s->buffers.cylinder_03.friction_next[2] <= p->cylinder_03.friction_upper[2]) &
+        (s->buffers.cylinder_03.friction_next[3] >= p->cylinder_03.friction_lower[3]) & (s->buffers.cylinder_03.friction_next[3] <= p->cylinder_03.friction_upper[3]))) ||
+      !(!(p->cylinder_03.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_03.cylinder_next[0] >= p->cylinder_03.cylinder_lower[0]) & (s->buffers.cylinder_03.cylinder_next[0] <= p->cylinder_03.cylinder_upper[0]) &
+        (s->buffers.cylinder_03.cylinder_next[1] >= p->cylinder_03.cylinder_lower[1]) & (s->buffers.cylinder_03.cylinder_next[1] <= p->cylinder_03.cylinder_upper[1]) &
+        (s->buffers.cylinder_03.cylinder_next[2] >= p->cylinder_03.cylinder_lower[2]) & (s->buffers.cylinder_03.cylinder_next[2] <= p->cylinder_03.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_03.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_03.df_pr_next, 1) ||
-      !(p->cylinder_04.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_04.friction_next, p->cylinder_04.friction_lower, p->cylinder_04.friction_upper, 4) : all_finite(s->buffers.cylinder_04.friction_next, 4)) ||
-      !(p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_04.cylinder_next, p->cylinder_04.cylinder_lower, p->cylinder_04.cylinder_upper, 3) : all_finite(s->buffers.cylinder_04.cylinder_next, 3)) ||
+      !(!(p->cylinder_04.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_04.friction_next[0] >= p->cylinder_04.friction_lower[0]) & (s->buffers.cylinder_04.friction_next[0] <= p->cylinder_04.friction_upper[0]) &
+        (s->buffers.cylinder_04.friction_next[1] >= p->cylinder_04.friction_lower[1]) & (s->buffers.cylinder_04.friction_next[1] <= p->cylinder_04.friction_upper[1]) &
+        (s->buffers.cylinder_04.friction_next[2] >= p->cylinder_04.friction_lower[2]) & (s->buffers.cylinder_04.friction_next[2] <= p->cylinder_04.friction_upper[2]) &
+        (s->buffers.cylinder_04.friction_next[3] >= p->cylinder_04.friction_lower[3]) & (s->buffers.cylinder_04.friction_next[3] <= p->cylinder_04.friction_upper[3]))) ||
+      !(!(p->cylinder_04.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_04.cylinder_next[0] >= p->cylinder_04.cylinder_lower[0]) & (s->buffers.cylinder_04.cylinder_next[0] <= p->cylinder_04.cylinder_upper[0]) &
+        (s->buffers.cylinder_04.cylinder_next[1] >= p->cylinder_04.cylinder_lower[1]) & (s->buffers.cylinder_04.cylinder_next[1] <= p->cylinder_04.cylinder_upper[1]) &
+        (s->buffers.cylinder_04.cylinder_next[2] >= p->cylinder_04.cylinder_lower[2]) & (s->buffers.cylinder_04.cylinder_next[2] <= p->cylinder_04.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_04.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_04.df_pr_next, 1) ||
-      !(p->cylinder_05.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_05.friction_next, p->cylinder_05.friction_lower, p->cylinder_05.friction_upper, 4) : all_finite(s->buffers.cylinder_05.friction_next, 4)) ||
-      !(p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_05.cylinder_next, p->cylinder_05.cylinder_lower, p->cylinder_05.cylinder_upper, 3) : all_finite(s->buffers.cylinder_05.cylinder_next, 3)) ||
+      !(!(p->cylinder_05.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_05.friction_next[0] >= p->cylinder_05.friction_lower[0]) & (s->buffers.cylinder_05.friction_next[0] <= p->cylinder_05.friction_upper[0]) &
+        (s->buffers.cylinder_05.friction_next[1] >= p->cylinder_05.friction_lower[1]) & (s->buffers.cylinder_05.friction_next[1] <= p->cylinder_05.friction_upper[1]) &
+        (s->buffers.cylinder_05.friction_next[2] >= p->cylinder_05.friction_lower[2]) & (s->buffers.cylinder_05.friction_next[2] <= p->cylinder_05.friction_upper[2]) &
+        (s->buffers.cylinder_05.friction_next[3] >= p->cylinder_05.friction_lower[3]) & (s->buffers.cylinder_05.friction_next[3] <= p->cylinder_05.friction_upper[3]))) ||
+      !(!(p->cylinder_05.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_05.cylinder_next[0] >= p->cylinder_05.cylinder_lower[0]) & (s->buffers.cylinder_05.cylinder_next[0] <= p->cylinder_05.cylinder_upper[0]) &
+        (s->buffers.cylinder_05.cylinder_next[1] >= p->cylinder_05.cylinder_lower[1]) & (s->buffers.cylinder_05.cylinder_next[1] <= p->cylinder_05.cylinder_upper[1]) &
+        (s->buffers.cylinder_05.cylinder_next[2] >= p->cylinder_05.cylinder_lower[2]) & (s->buffers.cylinder_05.cylinder_next[2] <= p->cylinder_05.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_05.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_05.df_pr_next, 1) ||
-      !(p->cylinder_06.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_06.friction_next, p->cylinder_06.friction_lower, p->cylinder_06.friction_upper, 4) : all_finite(s->buffers.cylinder_06.friction_next, 4)) ||
-      !(p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_06.cylinder_next, p->cylinder_06.cylinder_lower, p->cylinder_06.cylinder_upper, 3) : all_finite(s->buffers.cylinder_06.cylinder_next, 3)) ||
+      !(!(p->cylinder_06.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_06.friction_next[0] >= p->cylinder_06.friction_lower[0]) & (s->buffers.cylinder_06.friction_next[0] <= p->cylinder_06.friction_upper[0]) &
+        (s->buffers.cylinder_06.friction_next[1] >= p->cylinder_06.friction_lower[1]) & (s->buffers.cylinder_06.friction_next[1] <= p->cylinder_06.friction_upper[1]) &
+        (s->buffers.cylinder_06.friction_next[2] >= p->cylinder_06.friction_lower[2]) & (s->buffers.cylinder_06.friction_next[2] <= p->cylinder_06.friction_upper[2]) &
+        (s->buffers.cylinder_06.friction_next[3] >= p->cylinder_06.friction_lower[3]) & (s->buffers.cylinder_06.friction_next[3] <= p->cylinder_06.friction_upper[3]))) ||
+      !(!(p->cylinder_06.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_06.cylinder_next[0] >= p->cylinder_06.cylinder_lower[0]) & (s->buffers.cylinder_06.cylinder_next[0] <= p->cylinder_06.cylinder_upper[0]) &
+        (s->buffers.cylinder_06.cylinder_next[1] >= p->cylinder_06.cylinder_lower[1]) & (s->buffers.cylinder_06.cylinder_next[1] <= p->cylinder_06.cylinder_upper[1]) &
+        (s->buffers.cylinder_06.cylinder_next[2] >= p->cylinder_06.cylinder_lower[2]) & (s->buffers.cylinder_06.cylinder_next[2] <= p->cylinder_06.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_06.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_06.df_pr_next, 1) ||
-      !(p->cylinder_07.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_07.friction_next, p->cylinder_07.friction_lower, p->cylinder_07.friction_upper, 4) : all_finite(s->buffers.cylinder_07.friction_next, 4)) ||
-      !(p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_07.cylinder_next, p->cylinder_07.cylinder_lower, p->cylinder_07.cylinder_upper, 3) : all_finite(s->buffers.cylinder_07.cylinder_next, 3)) ||
+      !(!(p->cylinder_07.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_07.friction_next[0] >= p->cylinder_07.friction_lower[0]) & (s->buffers.cylinder_07.friction_next[0] <= p->cylinder_07.friction_upper[0]) &
+        (s->buffers.cylinder_07.friction_next[1] >= p->cylinder_07.friction_lower[1]) & (s->buffers.cylinder_07.friction_next[1] <= p->cylinder_07.friction_upper[1]) &
+        (s->buffers.cylinder_07.friction_next[2] >= p->cylinder_07.friction_lower[2]) & (s->buffers.cylinder_07.friction_next[2] <= p->cylinder_07.friction_upper[2]) &
+        (s->buffers.cylinder_07.friction_next[3] >= p->cylinder_07.friction_lower[3]) & (s->buffers.cylinder_07.friction_next[3] <= p->cylinder_07.friction_upper[3]))) ||
+      !(!(p->cylinder_07.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_07.cylinder_next[0] >= p->cylinder_07.cylinder_lower[0]) & (s->buffers.cylinder_07.cylinder_next[0] <= p->cylinder_07.cylinder_upper[0]) &
+        (s->buffers.cylinder_07.cylinder_next[1] >= p->cylinder_07.cylinder_lower[1]) & (s->buffers.cylinder_07.cylinder_next[1] <= p->cylinder_07.cylinder_upper[1]) &
+        (s->buffers.cylinder_07.cylinder_next[2] >= p->cylinder_07.cylinder_lower[2]) & (s->buffers.cylinder_07.cylinder_next[2] <= p->cylinder_07.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_07.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_07.df_pr_next, 1) ||
-      !(p->cylinder_08.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_08.friction_next, p->cylinder_08.friction_lower, p->cylinder_08.friction_upper, 4) : all_finite(s->buffers.cylinder_08.friction_next, 4)) ||
-      !(p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_08.cylinder_next, p->cylinder_08.cylinder_lower, p->cylinder_08.cylinder_upper, 3) : all_finite(s->buffers.cylinder_08.cylinder_next, 3)) ||
+      !(!(p->cylinder_08.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_08.friction_next[0] >= p->cylinder_08.friction_lower[0]) & (s->buffers.cylinder_08.friction_next[0] <= p->cylinder_08.friction_upper[0]) &
+        (s->buffers.cylinder_08.friction_next[1] >= p->cylinder_08.friction_lower[1]) & (s->buffers.cylinder_08.friction_next[1] <= p->cylinder_08.friction_upper[1]) &
+        (s->buffers.cylinder_08.friction_next[2] >= p->cylinder_08.friction_lower[2]) & (s->buffers.cylinder_08.friction_next[2] <= p->cylinder_08.friction_upper[2]) &
+        (s->buffers.cylinder_08.friction_next[3] >= p->cylinder_08.friction_lower[3]) & (s->buffers.cylinder_08.friction_next[3] <= p->cylinder_08.friction_upper[3]))) ||
+      !(!(p->cylinder_08.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_08.cylinder_next[0] >= p->cylinder_08.cylinder_lower[0]) & (s->buffers.cylinder_08.cylinder_next[0] <= p->cylinder_08.cylinder_upper[0]) &
+        (s->buffers.cylinder_08.cylinder_next[1] >= p->cylinder_08.cylinder_lower[1]) & (s->buffers.cylinder_08.cylinder_next[1] <= p->cylinder_08.cylinder_upper[1]) &
+        (s->buffers.cylinder_08.cylinder_next[2] >= p->cylinder_08.cylinder_lower[2]) & (s->buffers.cylinder_08.cylinder_next[2] <= p->cylinder_08.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_08.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_08.df_pr_next, 1) ||
-      !(p->cylinder_09.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_09.friction_next, p->cylinder_09.friction_lower, p->cylinder_09.friction_upper, 4) : all_finite(s->buffers.cylinder_09.friction_next, 4)) ||
-      !(p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_09.cylinder_next, p->cylinder_09.cylinder_lower, p->cylinder_09.cylinder_upper, 3) : all_finite(s->buffers.cylinder_09.cylinder_next, 3)) ||
+      !(!(p->cylinder_09.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_09.friction_next[0] >= p->cylinder_09.friction_lower[0]) & (s->buffers.cylinder_09.friction_next[0] <= p->cylinder_09.friction_upper[0]) &
+        (s->buffers.cylinder_09.friction_next[1] >= p->cylinder_09.friction_lower[1]) & (s->buffers.cylinder_09.friction_next[1] <= p->cylinder_09.friction_upper[1]) &
+        (s->buffers.cylinder_09.friction_next[2] >= p->cylinder_09.friction_lower[2]) & (s->buffers.cylinder_09.friction_next[2] <= p->cylinder_09.friction_upper[2]) &
+        (s->buffers.cylinder_09.friction_next[3] >= p->cylinder_09.friction_lower[3]) & (s->buffers.cylinder_09.friction_next[3] <= p->cylinder_09.friction_upper[3]))) ||
+      !(!(p->cylinder_09.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_09.cylinder_next[0] >= p->cylinder_09.cylinder_lower[0]) & (s->buffers.cylinder_09.cylinder_next[0] <= p->cylinder_09.cylinder_upper[0]) &
+        (s->buffers.cylinder_09.cylinder_next[1] >= p->cylinder_09.cylinder_lower[1]) & (s->buffers.cylinder_09.cylinder_next[1] <= p->cylinder_09.cylinder_upper[1]) &
+        (s->buffers.cylinder_09.cylinder_next[2] >= p->cylinder_09.cylinder_lower[2]) & (s->buffers.cylinder_09.cylinder_next[2] <= p->cylinder_09.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_09.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_09.df_pr_next, 1) ||
-      !(p->cylinder_10.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_10.friction_next, p->cylinder_10.friction_lower, p->cylinder_10.friction_upper, 4) : all_finite(s->buffers.cylinder_10.friction_next, 4)) ||
-      !(p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_10.cylinder_next, p->cylinder_10.cylinder_lower, p->cylinder_10.cylinder_upper, 3) : all_finite(s->buffers.cylinder_10.cylinder_next, 3)) ||
+      !(!(p->cylinder_10.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_10.friction_next[0] >= p->cylinder_10.friction_lower[0]) & (s->buffers.cylinder_10.friction_next[0] <= p->cylinder_10.friction_upper[0]) &
+        (s->buffers.cylinder_10.friction_next[1] >= p->cylinder_10.friction_lower[1]) & (s->buffers.cylinder_10.friction_next[1] <= p->cylinder_10.friction_upper[1]) &
+        (s->buffers.cylinder_10.friction_next[2] >= p->cylinder_10.friction_lower[2]) & (s->buffers.cylinder_10.friction_next[2] <= p->cylinder_10.friction_upper[2]) &
+        (s->buffers.cylinder_10.friction_next[3] >= p->cylinder_10.friction_lower[3]) & (s->buffers.cylinder_10.friction_next[3] <= p->cylinder_10.friction_upper[3]))) ||
+      !(!(p->cylinder_10.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_10.cylinder_next[0] >= p->cylinder_10.cylinder_lower[0]) & (s->buffers.cylinder_10.cylinder_next[0] <= p->cylinder_10.cylinder_upper[0]) &
+        (s->buffers.cylinder_10.cylinder_next[1] >= p->cylinder_10.cylinder_lower[1]) & (s->buffers.cylinder_10.cylinder_next[1] <= p->cylinder_10.cylinder_upper[1]) &
+        (s->buffers.cylinder_10.cylinder_next[2] >= p->cylinder_10.cylinder_lower[2]) & (s->buffers.cylinder_10.cylinder_next[2] <= p->cylinder_10.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_10.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_10.df_pr_next, 1) ||
-      !(p->cylinder_11.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_11.friction_next, p->cylinder_11.friction_lower, p->cylinder_11.friction_upper, 4) : all_finite(s->buffers.cylinder_11.friction_next, 4)) ||
-      !(p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_11.cylinder_next, p->cylinder_11.cylinder_lower, p->cylinder_11.cylinder_upper, 3) : all_finite(s->buffers.cylinder_11.cylinder_next, 3)) ||
+      !(!(p->cylinder_11.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_11.friction_next[0] >= p->cylinder_11.friction_lower[0]) & (s->buffers.cylinder_11.friction_next[0] <= p->cylinder_11.friction_upper[0]) &
+        (s->buffers.cylinder_11.friction_next[1] >= p->cylinder_11.friction_lower[1]) & (s->buffers.cylinder_11.friction_next[1] <= p->cylinder_11.friction_upper[1]) &
+        (s->buffers.cylinder_11.friction_next[2] >= p->cylinder_11.friction_lower[2]) & (s->buffers.cylinder_11.friction_next[2] <= p->cylinder_11.friction_upper[2]) &
+        (s->buffers.cylinder_11.friction_next[3] >= p->cylinder_11.friction_lower[3]) & (s->buffers.cylinder_11.friction_next[3] <= p->cylinder_11.friction_upper[3]))) ||
+      !(!(p->cylinder_11.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_11.cylinder_next[0] >= p->cylinder_11.cylinder_lower[0]) & (s->buffers.cylinder_11.cylinder_next[0] <= p->cylinder_11.cylinder_upper[0]) &
+        (s->buffers.cylinder_11.cylinder_next[1] >= p->cylinder_11.cylinder_lower[1]) & (s->buffers.cylinder_11.cylinder_next[1] <= p->cylinder_11.cylinder_upper[1]) &
+        (s->buffers.cylinder_11.cylinder_next[2] >= p->cylinder_11.cylinder_lower[2]) & (s->buffers.cylinder_11.cylinder_next[2] <= p->cylinder_11.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_11.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_11.df_pr_next, 1) ||
-      !(p->cylinder_12.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_12.friction_next, p->cylinder_12.friction_lower, p->cylinder_12.friction_upper, 4) : all_finite(s->buffers.cylinder_12.friction_next, 4)) ||
-      !(p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_12.cylinder_next, p->cylinder_12.cylinder_lower, p->cylinder_12.cylinder_upper, 3) : all_finite(s->buffers.cylinder_12.cylinder_next, 3)) ||
+      !(!(p->cylinder_12.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_12.friction_next[0] >= p->cylinder_12.friction_lower[0]) & (s->buffers.cylinder_12.friction_next[0] <= p->cylinder_12.friction_upper[0]) &
+        (s->buffers.cylinder_12.friction_next[1] >= p->cylinder_12.friction_lower[1]) & (s->buffers.cylinder_12.friction_next[1] <= p->cylinder_12.friction_upper[1]) &
+        (s->buffers.cylinder_12.friction_next[2] >= p->cylinder_12.friction_lower[2]) & (s->buffers.cylinder_12.friction_next[2] <= p->cylinder_12.friction_upper[2]) &
+        (s->buffers.cylinder_12.friction_next[3] >= p->cylinder_12.friction_lower[3]) & (s->buffers.cylinder_12.friction_next[3] <= p->cylinder_12.friction_upper[3]))) ||
+      !(!(p->cylinder_12.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_12.cylinder_next[0] >= p->cylinder_12.cylinder_lower[0]) & (s->buffers.cylinder_12.cylinder_next[0] <= p->cylinder_12.cylinder_upper[0]) &
+        (s->buffers.cylinder_12.cylinder_next[1] >= p->cylinder_12.cylinder_lower[1]) & (s->buffers.cylinder_12.cylinder_next[1] <= p->cylinder_12.cylinder_upper[1]) &
+        (s->buffers.cylinder_12.cylinder_next[2] >= p->cylinder_12.cylinder_lower[2]) & (s->buffers.cylinder_12.cylinder_next[2] <= p->cylinder_12.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_12.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_12.df_pr_next, 1) ||
-      !(p->cylinder_13.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_13.friction_next, p->cylinder_13.friction_lower, p->cylinder_13.friction_upper, 4) : all_finite(s->buffers.cylinder_13.friction_next, 4)) ||
-      !(p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_13.cylinder_next, p->cylinder_13.cylinder_lower, p->cylinder_13.cylinder_upper, 3) : all_finite(s->buffers.cylinder_13.cylinder_next, 3)) ||
+      !(!(p->cylinder_13.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_13.friction_next[0] >= p->cylinder_13.friction_lower[0]) & (s->buffers.cylinder_13.friction_next[0] <= p->cylinder_13.friction_upper[0]) &
+        (s->buffers.cylinder_13.friction_next[1] >= p->cylinder_13.friction_lower[1]) & (s->buffers.cylinder_13.friction_next[1] <= p->cylinder_13.friction_upper[1]) &
+        (s->buffers.cylinder_13.friction_next[2] >= p->cylinder_13.friction_lower[2]) & (s->buffers.cylinder_13.friction_next[2] <= p->cylinder_13.friction_upper[2]) &
+        (s->buffers.cylinder_13.friction_next[3] >= p->cylinder_13.friction_lower[3]) & (s->buffers.cylinder_13.friction_next[3] <= p->cylinder_13.friction_upper[3]))) ||
+      !(!(p->cylinder_13.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_13.cylinder_next[0] >= p->cylinder_13.cylinder_lower[0]) & (s->buffers.cylinder_13.cylinder_next[0] <= p->cylinder_13.cylinder_upper[0]) &
+        (s->buffers.cylinder_13.cylinder_next[1] >= p->cylinder_13.cylinder_lower[1]) & (s->buffers.cylinder_13.cylinder_next[1] <= p->cylinder_13.cylinder_upper[1]) &
+        (s->buffers.cylinder_13.cylinder_next[2] >= p->cylinder_13.cylinder_lower[2]) & (s->buffers.cylinder_13.cylinder_next[2] <= p->cylinder_13.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_13.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_13.df_pr_next, 1) ||
-      !(p->cylinder_14.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_14.friction_next, p->cylinder_14.friction_lower, p->cylinder_14.friction_upper, 4) : all_finite(s->buffers.cylinder_14.friction_next, 4)) ||
-      !(p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_14.cylinder_next, p->cylinder_14.cylinder_lower, p->cylinder_14.cylinder_upper, 3) : all_finite(s->buffers.cylinder_14.cylinder_next, 3)) ||
+      !(!(p->cylinder_14.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_14.friction_next[0] >= p->cylinder_14.friction_lower[0]) & (s->buffers.cylinder_14.friction_next[0] <= p->cylinder_14.friction_upper[0]) &
+        (s->buffers.cylinder_14.friction_next[1] >= p->cylinder_14.friction_lower[1]) & (s->buffers.cylinder_14.friction_next[1] <= p->cylinder_14.friction_upper[1]) &
+        (s->buffers.cylinder_14.friction_next[2] >= p->cylinder_14.friction_lower[2]) & (s->buffers.cylinder_14.friction_next[2] <= p->cylinder_14.friction_upper[2]) &
+        (s->buffers.cylinder_14.friction_next[3] >= p->cylinder_14.friction_lower[3]) & (s->buffers.cylinder_14.friction_next[3] <= p->cylinder_14.friction_upper[3]))) ||
+      !(!(p->cylinder_14.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_14.cylinder_next[0] >= p->cylinder_14.cylinder_lower[0]) & (s->buffers.cylinder_14.cylinder_next[0] <= p->cylinder_14.cylinder_upper[0]) &
+        (s->buffers.cylinder_14.cylinder_next[1] >= p->cylinder_14.cylinder_lower[1]) & (s->buffers.cylinder_14.cylinder_next[1] <= p->cylinder_14.cylinder_upper[1]) &
+        (s->buffers.cylinder_14.cylinder_next[2] >= p->cylinder_14.cylinder_lower[2]) & (s->buffers.cylinder_14.cylinder_next[2] <= p->cylinder_14.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_14.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_14.df_pr_next, 1) ||
-      !(p->cylinder_15.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_15.friction_next, p->cylinder_15.friction_lower, p->cylinder_15.friction_upper, 4) : all_finite(s->buffers.cylinder_15.friction_next, 4)) ||
-      !(p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_15.cylinder_next, p->cylinder_15.cylinder_lower, p->cylinder_15.cylinder_upper, 3) : all_finite(s->buffers.cylinder_15.cylinder_next, 3)) ||
+      !(!(p->cylinder_15.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_15.friction_next[0] >= p->cylinder_15.friction_lower[0]) & (s->buffers.cylinder_15.friction_next[0] <= p->cylinder_15.friction_upper[0]) &
+        (s->buffers.cylinder_15.friction_next[1] >= p->cylinder_15.friction_lower[1]) & (s->buffers.cylinder_15.friction_next[1] <= p->cylinder_15.friction_upper[1]) &
+        (s->buffers.cylinder_15.friction_next[2] >= p->cylinder_15.friction_lower[2]) & (s->buffers.cylinder_15.friction_next[2] <= p->cylinder_15.friction_upper[2]) &
+        (s->buffers.cylinder_15.friction_next[3] >= p->cylinder_15.friction_lower[3]) & (s->buffers.cylinder_15.friction_next[3] <= p->cylinder_15.friction_upper[3]))) ||
+      !(!(p->cylinder_15.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_15.cylinder_next[0] >= p->cylinder_15.cylinder_lower[0]) & (s->buffers.cylinder_15.cylinder_next[0] <= p->cylinder_15.cylinder_upper[0]) &
+        (s->buffers.cylinder_15.cylinder_next[1] >= p->cylinder_15.cylinder_lower[1]) & (s->buffers.cylinder_15.cylinder_next[1] <= p->cylinder_15.cylinder_upper[1]) &
+        (s->buffers.cylinder_15.cylinder_next[2] >= p->cylinder_15.cylinder_lower[2]) & (s->buffers.cylinder_15.cylinder_next[2] <= p->cylinder_15.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_15.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_15.df_pr_next, 1) ||
-      !(p->cylinder_16.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_16.friction_next, p->cylinder_16.friction_lower, p->cylinder_16.friction_upper, 4) : all_finite(s->buffers.cylinder_16.friction_next, 4)) ||
-      !(p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_16.cylinder_next, p->cylinder_16.cylinder_lower, p->cylinder_16.cylinder_upper, 3) : all_finite(s->buffers.cylinder_16.cylinder_next, 3)) ||
+      !(!(p->cylinder_16.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_16.friction_next[0] >= p->cylinder_16.friction_lower[0]) & (s->buffers.cylinder_16.friction_next[0] <= p->cylinder_16.friction_upper[0]) &
+        (s->buffers.cylinder_16.friction_next[1] >= p->cylinder_16.friction_lower[1]) & (s->buffers.cylinder_16.friction_next[1] <= p->cylinder_16.friction_upper[1]) &
+        (s->buffers.cylinder_16.friction_next[2] >= p->cylinder_16.friction_lower[2]) & (s->buffers.cylinder_16.friction_next[2] <= p->cylinder_16.friction_upper[2]) &
+        (s->buffers.cylinder_16.friction_next[3] >= p->cylinder_16.friction_lower[3]) & (s->buffers.cylinder_16.friction_next[3] <= p->cylinder_16.friction_upper[3]))) ||
+      !(!(p->cylinder_16.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_16.cylinder_next[0] >= p->cylinder_16.cylinder_lower[0]) & (s->buffers.cylinder_16.cylinder_next[0] <= p->cylinder_16.cylinder_upper[0]) &
+        (s->buffers.cylinder_16.cylinder_next[1] >= p->cylinder_16.cylinder_lower[1]) & (s->buffers.cylinder_16.cylinder_next[1] <= p->cylinder_16.cylinder_upper[1]) &
+        (s->buffers.cylinder_16.cylinder_next[2] >= p->cylinder_16.cylinder_lower[2]) & (s->buffers.cylinder_16.cylinder_next[2] <= p->cylinder_16.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_16.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_16.df_pr_next, 1) ||
-      !(p->cylinder_17.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_17.friction_next, p->cylinder_17.friction_lower, p->cylinder_17.friction_upper, 4) : all_finite(s->buffers.cylinder_17.friction_next, 4)) ||
-      !(p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_17.cylinder_next, p->cylinder_17.cylinder_lower, p->cylinder_17.cylinder_upper, 3) : all_finite(s->buffers.cylinder_17.cylinder_next, 3)) ||
+      !(!(p->cylinder_17.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_17.friction_next[0] >= p->cylinder_17.friction_lower[0]) & (s->buffers.cylinder_17.friction_next[0] <= p->cylinder_17.friction_upper[0]) &
+        (s->buffers.cylinder_17.friction_next[1] >= p->cylinder_17.friction_lower[1]) & (s->buffers.cylinder_17.friction_next[1] <= p->cylinder_17.friction_upper[1]) &
+        (s->buffers.cylinder_17.friction_next[2] >= p->cylinder_17.friction_lower[2]) & (s->buffers.cylinder_17.friction_next[2] <= p->cylinder_17.friction_upper[2]) &
+        (s->buffers.cylinder_17.friction_next[3] >= p->cylinder_17.friction_lower[3]) & (s->buffers.cylinder_17.friction_next[3] <= p->cylinder_17.friction_upper[3]))) ||
+      !(!(p->cylinder_17.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_17.cylinder_next[0] >= p->cylinder_17.cylinder_lower[0]) & (s->buffers.cylinder_17.cylinder_next[0] <= p->cylinder_17.cylinder_upper[0]) &
+        (s->buffers.cylinder_17.cylinder_next[1] >= p->cylinder_17.cylinder_lower[1]) & (s->buffers.cylinder_17.cylinder_next[1] <= p->cylinder_17.cylinder_upper[1]) &
+        (s->buffers.cylinder_17.cylinder_next[2] >= p->cylinder_17.cylinder_lower[2]) & (s->buffers.cylinder_17.cylinder_next[2] <= p->cylinder_17.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_17.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_17.df_pr_next, 1) ||
-      !(p->cylinder_18.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_18.friction_next, p->cylinder_18.friction_lower, p->cylinder_18.friction_upper, 4) : all_finite(s->buffers.cylinder_18.friction_next, 4)) ||
-      !(p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_18.cylinder_next, p->cylinder_18.cylinder_lower, p->cylinder_18.cylinder_upper, 3) : all_finite(s->buffers.cylinder_18.cylinder_next, 3)) ||
+      !(!(p->cylinder_18.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_18.friction_next[0] >= p->cylinder_18.friction_lower[0]) & (s->buffers.cylinder_18.friction_next[0] <= p->cylinder_18.friction_upper[0]) &
+        (s->buffers.cylinder_18.friction_next[1] >= p->cylinder_18.friction_lower[1]) & (s->buffers.cylinder_18.friction_next[1] <= p->cylinder_18.friction_upper[1]) &
+        (s->buffers.cylinder_18.friction_next[2] >= p->cylinder_18.friction_lower[2]) & (s->buffers.cylinder_18.friction_next[2] <= p->cylinder_18.friction_upper[2]) &
+        (s->buffers.cylinder_18.friction_next[3] >= p->cylinder_18.friction_lower[3]) & (s->buffers.cylinder_18.friction_next[3] <= p->cylinder_18.friction_upper[3]))) ||
+      !(!(p->cylinder_18.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_18.cylinder_next[0] >= p->cylinder_18.cylinder_lower[0]) & (s->buffers.cylinder_18.cylinder_next[0] <= p->cylinder_18.cylinder_upper[0]) &
+        (s->buffers.cylinder_18.cylinder_next[1] >= p->cylinder_18.cylinder_lower[1]) & (s->buffers.cylinder_18.cylinder_next[1] <= p->cylinder_18.cylinder_upper[1]) &
+        (s->buffers.cylinder_18.cylinder_next[2] >= p->cylinder_18.cylinder_lower[2]) & (s->buffers.cylinder_18.cylinder_next[2] <= p->cylinder_18.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_18.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_18.df_pr_next, 1) ||
-      !(p->cylinder_19.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_19.friction_next, p->cylinder_19.friction_lower, p->cylinder_19.friction_upper, 4) : all_finite(s->buffers.cylinder_19.friction_next, 4)) ||
-      !(p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_19.cylinder_next, p->cylinder_19.cylinder_lower, p->cylinder_19.cylinder_upper, 3) : all_finite(s->buffers.cylinder_19.cylinder_next, 3)) ||
+      !(!(p->cylinder_19.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_19.friction_next[0] >= p->cylinder_19.friction_lower[0]) & (s->buffers.cylinder_19.friction_next[0] <= p->cylinder_19.friction_upper[0]) &
+        (s->buffers.cylinder_19.friction_next[1] >= p->cylinder_19.friction_lower[1]) & (s->buffers.cylinder_19.friction_next[1] <= p->cylinder_19.friction_upper[1]) &
+        (s->buffers.cylinder_19.friction_next[2] >= p->cylinder_19.friction_lower[2]) & (s->buffers.cylinder_19.friction_next[2] <= p->cylinder_19.friction_upper[2]) &
+        (s->buffers.cylinder_19.friction_next[3] >= p->cylinder_19.friction_lower[3]) & (s->buffers.cylinder_19.friction_next[3] <= p->cylinder_19.friction_upper[3]))) ||
+      !(!(p->cylinder_19.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_19.cylinder_next[0] >= p->cylinder_19.cylinder_lower[0]) & (s->buffers.cylinder_19.cylinder_next[0] <= p->cylinder_19.cylinder_upper[0]) &
+        (s->buffers.cylinder_19.cylinder_next[1] >= p->cylinder_19.cylinder_lower[1]) & (s->buffers.cylinder_19.cylinder_next[1] <= p->cylinder_19.cylinder_upper[1]) &
+        (s->buffers.cylinder_19.cylinder_next[2] >= p->cylinder_19.cylinder_lower[2]) & (s->buffers.cylinder_19.cylinder_next[2] <= p->cylinder_19.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_19.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_19.df_pr_next, 1) ||
-      !(p->cylinder_20.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_20.friction_next, p->cylinder_20.friction_lower, p->cylinder_20.friction_upper, 4) : all_finite(s->buffers.cylinder_20.friction_next, 4)) ||
-      !(p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_20.cylinder_next, p->cylinder_20.cylinder_lower, p->cylinder_20.cylinder_upper, 3) : all_finite(s->buffers.cylinder_20.cylinder_next, 3)) ||
+      !(!(p->cylinder_20.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_20.friction_next[0] >= p->cylinder_20.friction_lower[0]) & (s->buffers.cylinder_20.friction_next[0] <= p->cylinder_20.friction_upper[0]) &
+        (s->buffers.cylinder_20.friction_next[1] >= p->cylinder_20.friction_lower[1]) & (s->buffers.cylinder_20.friction_next[1] <= p->cylinder_20.friction_upper[1]) &
+        (s->buffers.cylinder_20.friction_next[2] >= p->cylinder_20.friction_lower[2]) & (s->buffers.cylinder_20.friction_next[2] <= p->cylinder_20.friction_upper[2]) &
+        (s->buffers.cylinder_20.friction_next[3] >= p->cylinder_20.friction_lower[3]) & (s->buffers.cylinder_20.friction_next[3] <= p->cylinder_20.friction_upper[3]))) ||
+      !(!(p->cylinder_20.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_20.cylinder_next[0] >= p->cylinder_20.cylinder_lower[0]) & (s->buffers.cylinder_20.cylinder_next[0] <= p->cylinder_20.cylinder_upper[0]) &
+        (s->buffers.cylinder_20.cylinder_next[1] >= p->cylinder_20.cylinder_lower[1]) & (s->buffers.cylinder_20.cylinder_next[1] <= p->cylinder_20.cylinder_upper[1]) &
+        (s->buffers.cylinder_20.cylinder_next[2] >= p->cylinder_20.cylinder_lower[2]) & (s->buffers.cylinder_20.cylinder_next[2] <= p->cylinder_20.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_20.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_20.df_pr_next, 1) ||
-      !(p->cylinder_21.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_21.friction_next, p->cylinder_21.friction_lower, p->cylinder_21.friction_upper, 4) : all_finite(s->buffers.cylinder_21.friction_next, 4)) ||
-      !(p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_21.cylinder_next, p->cylinder_21.cylinder_lower, p->cylinder_21.cylinder_upper, 3) : all_finite(s->buffers.cylinder_21.cylinder_next, 3)) ||
+      !(!(p->cylinder_21.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_21.friction_next[0] >= p->cylinder_21.friction_lower[0]) & (s->buffers.cylinder_21.friction_next[0] <= p->cylinder_21.friction_upper[0]) &
+        (s->buffers.cylinder_21.friction_next[1] >= p->cylinder_21.friction_lower[1]) & (s->buffers.cylinder_21.friction_next[1] <= p->cylinder_21.friction_upper[1]) &
+        (s->buffers.cylinder_21.friction_next[2] >= p->cylinder_21.friction_lower[2]) & (s->buffers.cylinder_21.friction_next[2] <= p->cylinder_21.friction_upper[2]) &
+        (s->buffers.cylinder_21.friction_next[3] >= p->cylinder_21.friction_lower[3]) & (s->buffers.cylinder_21.friction_next[3] <= p->cylinder_21.friction_upper[3]))) ||
+      !(!(p->cylinder_21.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_21.cylinder_next[0] >= p->cylinder_21.cylinder_lower[0]) & (s->buffers.cylinder_21.cylinder_next[0] <= p->cylinder_21.cylinder_upper[0]) &
+        (s->buffers.cylinder_21.cylinder_next[1] >= p->cylinder_21.cylinder_lower[1]) & (s->buffers.cylinder_21.cylinder_next[1] <= p->cylinder_21.cylinder_upper[1]) &
+        (s->buffers.cylinder_21.cylinder_next[2] >= p->cylinder_21.cylinder_lower[2]) & (s->buffers.cylinder_21.cylinder_next[2] <= p->cylinder_21.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_21.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_21.df_pr_next, 1) ||
-      !(p->cylinder_22.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_22.friction_next, p->cylinder_22.friction_lower, p->cylinder_22.friction_upper, 4) : all_finite(s->buffers.cylinder_22.friction_next, 4)) ||
-      !(p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_22.cylinder_next, p->cylinder_22.cylinder_lower, p->cylinder_22.cylinder_upper, 3) : all_finite(s->buffers.cylinder_22.cylinder_next, 3)) ||
+      !(!(p->cylinder_22.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_22.friction_next[0] >= p->cylinder_22.friction_lower[0]) & (s->buffers.cylinder_22.friction_next[0] <= p->cylinder_22.friction_upper[0]) &
+        (s->buffers.cylinder_22.friction_next[1] >= p->cylinder_22.friction_lower[1]) & (s->buffers.cylinder_22.friction_next[1] <= p->cylinder_22.friction_upper[1]) &
+        (s->buffers.cylinder_22.friction_next[2] >= p->cylinder_22.friction_lower[2]) & (s->buffers.cylinder_22.friction_next[2] <= p->cylinder_22.friction_upper[2]) &
+        (s->buffers.cylinder_22.friction_next[3] >= p->cylinder_22.friction_lower[3]) & (s->buffers.cylinder_22.friction_next[3] <= p->cylinder_22.friction_upper[3]))) ||
+      !(!(p->cylinder_22.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_22.cylinder_next[0] >= p->cylinder_22.cylinder_lower[0]) & (s->buffers.cylinder_22.cylinder_next[0] <= p->cylinder_22.cylinder_upper[0]) &
+        (s->buffers.cylinder_22.cylinder_next[1] >= p->cylinder_22.cylinder_lower[1]) & (s->buffers.cylinder_22.cylinder_next[1] <= p->cylinder_22.cylinder_upper[1]) &
+        (s->buffers.cylinder_22.cylinder_next[2] >= p->cylinder_22.cylinder_lower[2]) & (s->buffers.cylinder_22.cylinder_next[2] <= p->cylinder_22.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_22.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_22.df_pr_next, 1) ||
-      !(p->cylinder_23.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_23.friction_next, p->cylinder_23.friction_lower, p->cylinder_23.friction_upper, 4) : all_finite(s->buffers.cylinder_23.friction_next, 4)) ||
-      !(p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_23.cylinder_next, p->cylinder_23.cylinder_lower, p->cylinder_23.cylinder_upper, 3) : all_finite(s->buffers.cylinder_23.cylinder_next, 3)) ||
+      !(!(p->cylinder_23.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_23.friction_next[0] >= p->cylinder_23.friction_lower[0]) & (s->buffers.cylinder_23.friction_next[0] <= p->cylinder_23.friction_upper[0]) &
+        (s->buffers.cylinder_23.friction_next[1] >= p->cylinder_23.friction_lower[1]) & (s->buffers.cylinder_23.friction_next[1] <= p->cylinder_23.friction_upper[1]) &
+        (s->buffers.cylinder_23.friction_next[2] >= p->cylinder_23.friction_lower[2]) & (s->buffers.cylinder_23.friction_next[2] <= p->cylinder_23.friction_upper[2]) &
+        (s->buffers.cylinder_23.friction_next[3] >= p->cylinder_23.friction_lower[3]) & (s->buffers.cylinder_23.friction_next[3] <= p->cylinder_23.friction_upper[3]))) ||
+      !(!(p->cylinder_23.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_23.cylinder_next[0] >= p->cylinder_23.cylinder_lower[0]) & (s->buffers.cylinder_23.cylinder_next[0] <= p->cylinder_23.cylinder_upper[0]) &
+        (s->buffers.cylinder_23.cylinder_next[1] >= p->cylinder_23.cylinder_lower[1]) & (s->buffers.cylinder_23.cylinder_next[1] <= p->cylinder_23.cylinder_upper[1]) &
+        (s->buffers.cylinder_23.cylinder_next[2] >= p->cylinder_23.cylinder_lower[2]) & (s->buffers.cylinder_23.cylinder_next[2] <= p->cylinder_23.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_23.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_23.df_pr_next, 1) ||
-      !(p->cylinder_24.friction_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_24.friction_next, p->cylinder_24.friction_lower, p->cylinder_24.friction_upper, 4) : all_finite(s->buffers.cylinder_24.friction_next, 4)) ||
-      !(p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? all_within(s->buffers.cylinder_24.cylinder_next, p->cylinder_24.cylinder_lower, p->cylinder_24.cylinder_upper, 3) : all_finite(s->buffers.cylinder_24.cylinder_next, 3)) ||
+      !(!(p->cylinder_24.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_24.friction_next[0] >= p->cylinder_24.friction_lower[0]) & (s->buffers.cylinder_24.friction_next[0] <= p->cylinder_24.friction_upper[0]) &
+        (s->buffers.cylinder_24.friction_next[1] >= p->cylinder_24.friction_lower[1]) & (s->buffers.cylinder_24.friction_next[1] <= p->cylinder_24.friction_upper[1]) &
+        (s->buffers.cylinder_24.friction_next[2] >= p->cylinder_24.friction_lower[2]) & (s->buffers.cylinder_24.friction_next[2] <= p->cylinder_24.friction_upper[2]) &
+        (s->buffers.cylinder_24.friction_next[3] >= p->cylinder_24.friction_lower[3]) & (s->buffers.cylinder_24.friction_next[3] <= p->cylinder_24.friction_upper[3]))) ||
+      !(!(p->cylinder_24.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_24.cylinder_next[0] >= p->cylinder_24.cylinder_lower[0]) & (s->buffers.cylinder_24.cylinder_next[0] <= p->cylinder_24.cylinder_upper[0]) &
+        (s->buffers.cylinder_24.cylinder_next[1] >= p->cylinder_24.cylinder_lower[1]) & (s->buffers.cylinder_24.cylinder_next[1] <= p->cylinder_24.cylinder_upper[1]) &
+        (s->buffers.cylinder_24.cylinder_next[2] >= p->cylinder_24.cylinder_lower[2]) & (s->buffers.cylinder_24.cylinder_next[2] <= p->cylinder_24.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.cylinder_24.f_pr_next, 1) ||
-      !all_bounded(&s->buffers.cylinder_24.df_pr_next, 1) ||
-      !VDC_ISFINITE(s->buffers.link_01.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_02.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_03.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_04.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_05.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_06.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_07.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_08.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_09.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_10.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_11.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_12.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_13.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_14.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_15.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_16.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_17.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_18.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_19.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_20.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_21.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_22.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_23.tau_r) ||
-      !VDC_ISFINITE(s->buffers.link_24.tau_r) ||
-      !VDC_ISFINITE(s->buffers.cylinder_01.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_01.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_01.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_02.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_02.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_02.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_03.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_03.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_03.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_04.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_04.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_04.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_05.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_05.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_05.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_06.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_06.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_06.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_07.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_07.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_07.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_08.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_08.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_08.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_09.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_09.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_09.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_10.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_10.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_10.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_11.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_11.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_11.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_12.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_12.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_12.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_13.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_13.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_13.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_14.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_14.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_14.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_15.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_15.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_15.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_16.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_16.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_16.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_17.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_17.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_17.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_18.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_18.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_18.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_19.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_19.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_19.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_20.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_20.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_20.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_21.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_21.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_21.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_22.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_22.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_22.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_23.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_23.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_23.f_p) ||
-      !VDC_ISFINITE(s->buffers.cylinder_24.u) ||
-      !VDC_ISFINITE(s->buffers.cylinder_24.f_pr) ||
-      !VDC_ISFINITE(s->buffers.cylinder_24.f_p)
+      !all_bounded(&s->buffers.cylinder_24.df_pr_next, 1)
   ) {
     int finite = 1;
-    finite = finite && all_finite(s->buffers.link_01.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_02.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_03.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_04.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_05.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_06.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_07.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_08.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_09.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_10.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_11.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_12.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_13.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_14.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_15.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_16.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_17.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_18.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_19.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_20.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_21.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_22.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_23.theta_next, 13);
-    finite = finite && all_finite(s->buffers.link_24.theta_next, 13);
-    finite = finite && all_finite(s->buffers.cylinder_01.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_01.cylinder_next, 3);
+    finite = finite && (p->link_01.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_01.theta_next, 13) : all_finite(p->link_01.theta, 13));
+    finite = finite && (p->link_02.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_02.theta_next, 13) : all_finite(p->link_02.theta, 13));
+    finite = finite && (p->link_03.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_03.theta_next, 13) : all_finite(p->link_03.theta, 13));
+    finite = finite && (p->link_04.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_04.theta_next, 13) : all_finite(p->link_04.theta, 13));
+    finite = finite && (p->link_05.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_05.theta_next, 13) : all_finite(p->link_05.theta, 13));
+    finite = finite && (p->link_06.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_06.theta_next, 13) : all_finite(p->link_06.theta, 13));
+    finite = finite && (p->link_07.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_07.theta_next, 13) : all_finite(p->link_07.theta, 13));
+    finite = finite && (p->link_08.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_08.theta_next, 13) : all_finite(p->link_08.theta, 13));
+    finite = finite && (p->link_09.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_09.theta_next, 13) : all_finite(p->link_09.theta, 13));
+    finite = finite && (p->link_10.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_10.theta_next, 13) : all_finite(p->link_10.theta, 13));
+    finite = finite && (p->link_11.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_11.theta_next, 13) : all_finite(p->link_11.theta, 13));
+    finite = finite && (p->link_12.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_12.theta_next, 13) : all_finite(p->link_12.theta, 13));
+    finite = finite && (p->link_13.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_13.theta_next, 13) : all_finite(p->link_13.theta, 13));
+    finite = finite && (p->link_14.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_14.theta_next, 13) : all_finite(p->link_14.theta, 13));
+    finite = finite && (p->link_15.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_15.theta_next, 13) : all_finite(p->link_15.theta, 13));
+    finite = finite && (p->link_16.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_16.theta_next, 13) : all_finite(p->link_16.theta, 13));
+    finite = finite && (p->link_17.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_17.theta_next, 13) : all_finite(p->link_17.theta, 13));
+    finite = finite && (p->link_18.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_18.theta_next, 13) : all_finite(p->link_18.theta, 13));
+    finite = finite && (p->link_19.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_19.theta_next, 13) : all_finite(p->link_19.theta, 13));
+    finite = finite && (p->link_20.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_20.theta_next, 13) : all_finite(p->link_20.theta, 13));
+    finite = finite && (p->link_21.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_21.theta_next, 13) : all_finite(p->link_21.theta, 13));
+    finite = finite && (p->link_22.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_22.theta_next, 13) : all_finite(p->link_22.theta, 13));
+    finite = finite && (p->link_23.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_23.theta_next, 13) : all_finite(p->link_23.theta, 13));
+    finite = finite && (p->link_24.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_24.theta_next, 13) : all_finite(p->link_24.theta, 13));
+    finite = finite && (p->cylinder_01.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_01.friction_next, 4) : all_finite(p->cylinder_01.friction, 4));
+    finite = finite && (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_01.cylinder_next, 3) : all_finite(p->cylinder_01.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_02.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_02.cylinder_next, 3);
+    finite = finite && (p->cylinder_02.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_02.friction_next, 4) : all_finite(p->cylinder_02.friction, 4));
+    finite = finite && (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_02.cylinder_next, 3) : all_finite(p->cylinder_02.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_03.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_03.cylinder_next, 3);
+    finite = finite && (p->cylinder_03.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_03.friction_next, 4) : all_finite(p->cylinder_03.friction, 4));
+    finite = finite && (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_03.cylinder_next, 3) : all_finite(p->cylinder_03.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_04.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_04.cylinder_next, 3);
+    finite = finite && (p->cylinder_04.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_04.friction_next, 4) : all_finite(p->cylinder_04.friction, 4));
+    finite = finite && (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_04.cylinder_next, 3) : all_finite(p->cylinder_04.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_05.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_05.cylinder_next, 3);
+    finite = finite && (p->cylinder_05.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_05.friction_next, 4) : all_finite(p->cylinder_05.friction, 4));
+    finite = finite && (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_05.cylinder_next, 3) : all_finite(p->cylinder_05.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_06.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_06.cylinder_next, 3);
+    finite = finite && (p->cylinder_06.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_06.friction_next, 4) : all_finite(p->cylinder_06.friction, 4));
+    finite = finite && (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_06.cylinder_next, 3) : all_finite(p->cylinder_06.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_07.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_07.cylinder_next, 3);
+    finite = finite && (p->cylinder_07.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_07.friction_next, 4) : all_finite(p->cylinder_07.friction, 4));
+    finite = finite && (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_07.cylinder_next, 3) : all_finite(p->cylinder_07.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_07.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_07.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_08.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_08.cylinder_next, 3);
+    finite = finite && (p->cylinder_08.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_08.friction_next, 4) : all_finite(p->cylinder_08.friction, 4));
+    finite = finite && (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_08.cylinder_next, 3) : all_finite(p->cylinder_08.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_08.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_08.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_09.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_09.cylinder_next, 3);
+    finite = finite && (p->cylinder_09.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_09.friction_next, 4) : all_finite(p->cylinder_09.friction, 4));
+    finite = finite && (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_09.cylinder_next, 3) : all_finite(p->cylinder_09.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_09.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_09.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_10.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_10.cylinder_next, 3);
+    finite = finite && (p->cylinder_10.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_10.friction_next, 4) : all_finite(p->cylinder_10.friction, 4));
+    finite = finite && (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_10.cylinder_next, 3) : all_finite(p->cylinder_10.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_10.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_10.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_11.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_11.cylinder_next, 3);
+    finite = finite && (p->cylinder_11.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_11.friction_next, 4) : all_finite(p->cylinder_11.friction, 4));
+    finite = finite && (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_11.cylinder_next, 3) : all_finite(p->cylinder_11.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_11.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_11.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_12.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_12.cylinder_next, 3);
+    finite = finite && (p->cylinder_12.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_12.friction_next, 4) : all_finite(p->cylinder_12.friction, 4));
+    finite = finite && (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_12.cylinder_next, 3) : all_finite(p->cylinder_12.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_12.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_12.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_13.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_13.cylinder_next, 3);
+    finite = finite && (p->cylinder_13.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_13.friction_next, 4) : all_finite(p->cylinder_13.friction, 4));
+    finite = finite && (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_13.cylinder_next, 3) : all_finite(p->cylinder_13.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_13.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_13.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_14.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_14.cylinder_next, 3);
+    finite = finite && (p->cylinder_14.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_14.friction_next, 4) : all_finite(p->cylinder_14.friction, 4));
+    finite = finite && (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_14.cylinder_next, 3) : all_finite(p->cylinder_14.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_14.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_14.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_15.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_15.cylinder_next, 3);
+    finite = finite && (p->cylinder_15.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_15.friction_next, 4) : all_finite(p->cylinder_15.friction, 4));
+    finite = finite && (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_15.cylinder_next, 3) : all_finite(p->cylinder_15.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_15.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_15.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_16.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_16.cylinder_next, 3);
+    finite = finite && (p->cylinder_16.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_16.friction_next, 4) : all_finite(p->cylinder_16.friction, 4));
+    finite = finite && (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_16.cylinder_next, 3) : all_finite(p->cylinder_16.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_16.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_16.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_17.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_17.cylinder_next, 3);
+    finite = finite && (p->cylinder_17.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_17.friction_next, 4) : all_finite(p->cylinder_17.friction, 4));
+    finite = finite && (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_17.cylinder_next, 3) : all_finite(p->cylinder_17.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_17.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_17.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_18.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_18.cylinder_next, 3);
+    finite = finite && (p->cylinder_18.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_18.friction_next, 4) : all_finite(p->cylinder_18.friction, 4));
+    finite = finite && (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_18.cylinder_next, 3) : all_finite(p->cylinder_18.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_18.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_18.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_19.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_19.cylinder_next, 3);
+    finite = finite && (p->cylinder_19.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_19.friction_next, 4) : all_finite(p->cylinder_19.friction, 4));
+    finite = finite && (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_19.cylinder_next, 3) : all_finite(p->cylinder_19.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_19.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_19.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_20.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_20.cylinder_next, 3);
+    finite = finite && (p->cylinder_20.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_20.friction_next, 4) : all_finite(p->cylinder_20.friction, 4));
+    finite = finite && (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_20.cylinder_next, 3) : all_finite(p->cylinder_20.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_20.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_20.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_21.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_21.cylinder_next, 3);
+    finite = finite && (p->cylinder_21.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_21.friction_next, 4) : all_finite(p->cylinder_21.friction, 4));
+    finite = finite && (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_21.cylinder_next, 3) : all_finite(p->cylinder_21.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_21.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_21.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_22.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_22.cylinder_next, 3);
+    finite = finite && (p->cylinder_22.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_22.friction_next, 4) : all_finite(p->cylinder_22.friction, 4));
+    finite = finite && (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_22.cylinder_next, 3) : all_finite(p->cylinder_22.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_22.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_22.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_23.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_23.cylinder_next, 3);
+    finite = finite && (p->cylinder_23.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_23.friction_next, 4) : all_finite(p->cylinder_23.friction, 4));
+    finite = finite && (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_23.cylinder_next, 3) : all_finite(p->cylinder_23.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_23.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_23.df_pr_next);
-    finite = finite && all_finite(s->buffers.cylinder_24.friction_next, 4);
-    finite = finite && all_finite(s->buffers.cylinder_24.cylinder_next, 3);
+    finite = finite && (p->cylinder_24.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_24.friction_next, 4) : all_finite(p->cylinder_24.friction, 4));
+    finite = finite && (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_24.cylinder_next, 3) : all_finite(p->cylinder_24.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_24.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_24.df_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.link_01.tau_r);
@@ -8060,582 +10507,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     safe_outputs(out, status | (finite ? CHAIN_24_STATUS_STATE_RANGE : CHAIN_24_STATUS_OUTPUT_NONFINITE));
     return out->status;
   }
-  out->tau_r_joint_01 = s->buffers.link_01.tau_r;
-  out->theta_hat_link_01_m = s->buffers.link_01.theta_next[0];
-  out->theta_hat_link_01_m_rx = s->buffers.link_01.theta_next[1];
-  out->theta_hat_link_01_m_ry = s->buffers.link_01.theta_next[2];
-  out->theta_hat_link_01_m_rz = s->buffers.link_01.theta_next[3];
-  out->theta_hat_link_01_m_rx2 = s->buffers.link_01.theta_next[4];
-  out->theta_hat_link_01_m_ry2 = s->buffers.link_01.theta_next[5];
-  out->theta_hat_link_01_m_rz2 = s->buffers.link_01.theta_next[6];
-  out->theta_hat_link_01_m_rxry_minus_Ixy = s->buffers.link_01.theta_next[7];
-  out->theta_hat_link_01_m_rxrz_minus_Ixz = s->buffers.link_01.theta_next[8];
-  out->theta_hat_link_01_m_ryrz_minus_Iyz = s->buffers.link_01.theta_next[9];
-  out->theta_hat_link_01_Ixx = s->buffers.link_01.theta_next[10];
-  out->theta_hat_link_01_Iyy = s->buffers.link_01.theta_next[11];
-  out->theta_hat_link_01_Izz = s->buffers.link_01.theta_next[12];
-  out->tau_r_joint_02 = s->buffers.link_02.tau_r;
-  out->theta_hat_link_02_m = s->buffers.link_02.theta_next[0];
-  out->theta_hat_link_02_m_rx = s->buffers.link_02.theta_next[1];
-  out->theta_hat_link_02_m_ry = s->buffers.link_02.theta_next[2];
-  out->theta_hat_link_02_m_rz = s->buffers.link_02.theta_next[3];
-  out->theta_hat_link_02_m_rx2 = s->buffers.link_02.theta_next[4];
-  out->theta_hat_link_02_m_ry2 = s->buffers.link_02.theta_next[5];
-  out->theta_hat_link_02_m_rz2 = s->buffers.link_02.theta_next[6];
-  out->theta_hat_link_02_m_rxry_minus_Ixy = s->buffers.link_02.theta_next[7];
-  out->theta_hat_link_02_m_rxrz_minus_Ixz = s->buffers.link_02.theta_next[8];
-  out->theta_hat_link_02_m_ryrz_minus_Iyz = s->buffers.link_02.theta_next[9];
-  out->theta_hat_link_02_Ixx = s->buffers.link_02.theta_next[10];
-  out->theta_hat_link_02_Iyy = s->buffers.link_02.theta_next[11];
-  out->theta_hat_link_02_Izz = s->buffers.link_02.theta_next[12];
-  out->tau_r_joint_03 = s->buffers.link_03.tau_r;
-  out->theta_hat_link_03_m = s->buffers.link_03.theta_next[0];
-  out->theta_hat_link_03_m_rx = s->buffers.link_03.theta_next[1];
-  out->theta_hat_link_03_m_ry = s->buffers.link_03.theta_next[2];
-  out->theta_hat_link_03_m_rz = s->buffers.link_03.theta_next[3];
-  out->theta_hat_link_03_m_rx2 = s->buffers.link_03.theta_next[4];
-  out->theta_hat_link_03_m_ry2 = s->buffers.link_03.theta_next[5];
-  out->theta_hat_link_03_m_rz2 = s->buffers.link_03.theta_next[6];
-  out->theta_hat_link_03_m_rxry_minus_Ixy = s->buffers.link_03.theta_next[7];
-  out->theta_hat_link_03_m_rxrz_minus_Ixz = s->buffers.link_03.theta_next[8];
-  out->theta_hat_link_03_m_ryrz_minus_Iyz = s->buffers.link_03.theta_next[9];
-  out->theta_hat_link_03_Ixx = s->buffers.link_03.theta_next[10];
-  out->theta_hat_link_03_Iyy = s->buffers.link_03.theta_next[11];
-  out->theta_hat_link_03_Izz = s->buffers.link_03.theta_next[12];
-  out->tau_r_joint_04 = s->buffers.link_04.tau_r;
-  out->theta_hat_link_04_m = s->buffers.link_04.theta_next[0];
-  out->theta_hat_link_04_m_rx = s->buffers.link_04.theta_next[1];
-  out->theta_hat_link_04_m_ry = s->buffers.link_04.theta_next[2];
-  out->theta_hat_link_04_m_rz = s->buffers.link_04.theta_next[3];
-  out->theta_hat_link_04_m_rx2 = s->buffers.link_04.theta_next[4];
-  out->theta_hat_link_04_m_ry2 = s->buffers.link_04.theta_next[5];
-  out->theta_hat_link_04_m_rz2 = s->buffers.link_04.theta_next[6];
-  out->theta_hat_link_04_m_rxry_minus_Ixy = s->buffers.link_04.theta_next[7];
-  out->theta_hat_link_04_m_rxrz_minus_Ixz = s->buffers.link_04.theta_next[8];
-  out->theta_hat_link_04_m_ryrz_minus_Iyz = s->buffers.link_04.theta_next[9];
-  out->theta_hat_link_04_Ixx = s->buffers.link_04.theta_next[10];
-  out->theta_hat_link_04_Iyy = s->buffers.link_04.theta_next[11];
-  out->theta_hat_link_04_Izz = s->buffers.link_04.theta_next[12];
-  out->tau_r_joint_05 = s->buffers.link_05.tau_r;
-  out->theta_hat_link_05_m = s->buffers.link_05.theta_next[0];
-  out->theta_hat_link_05_m_rx = s->buffers.link_05.theta_next[1];
-  out->theta_hat_link_05_m_ry = s->buffers.link_05.theta_next[2];
-  out->theta_hat_link_05_m_rz = s->buffers.link_05.theta_next[3];
-  out->theta_hat_link_05_m_rx2 = s->buffers.link_05.theta_next[4];
-  out->theta_hat_link_05_m_ry2 = s->buffers.link_05.theta_next[5];
-  out->theta_hat_link_05_m_rz2 = s->buffers.link_05.theta_next[6];
-  out->theta_hat_link_05_m_rxry_minus_Ixy = s->buffers.link_05.theta_next[7];
-  out->theta_hat_link_05_m_rxrz_minus_Ixz = s->buffers.link_05.theta_next[8];
-  out->theta_hat_link_05_m_ryrz_minus_Iyz = s->buffers.link_05.theta_next[9];
-  out->theta_hat_link_05_Ixx = s->buffers.link_05.theta_next[10];
-  out->theta_hat_link_05_Iyy = s->buffers.link_05.theta_next[11];
-  out->theta_hat_link_05_Izz = s->buffers.link_05.theta_next[12];
-  out->tau_r_joint_06 = s->buffers.link_06.tau_r;
-  out->theta_hat_link_06_m = s->buffers.link_06.theta_next[0];
-  out->theta_hat_link_06_m_rx = s->buffers.link_06.theta_next[1];
-  out->theta_hat_link_06_m_ry = s->buffers.link_06.theta_next[2];
-  out->theta_hat_link_06_m_rz = s->buffers.link_06.theta_next[3];
-  out->theta_hat_link_06_m_rx2 = s->buffers.link_06.theta_next[4];
-  out->theta_hat_link_06_m_ry2 = s->buffers.link_06.theta_next[5];
-  out->theta_hat_link_06_m_rz2 = s->buffers.link_06.theta_next[6];
-  out->theta_hat_link_06_m_rxry_minus_Ixy = s->buffers.link_06.theta_next[7];
-  out->theta_hat_link_06_m_rxrz_minus_Ixz = s->buffers.link_06.theta_next[8];
-  out->theta_hat_link_06_m_ryrz_minus_Iyz = s->buffers.link_06.theta_next[9];
-  out->theta_hat_link_06_Ixx = s->buffers.link_06.theta_next[10];
-  out->theta_hat_link_06_Iyy = s->buffers.link_06.theta_next[11];
-  out->theta_hat_link_06_Izz = s->buffers.link_06.theta_next[12];
-  out->tau_r_joint_07 = s->buffers.link_07.tau_r;
-  out->theta_hat_link_07_m = s->buffers.link_07.theta_next[0];
-  out->theta_hat_link_07_m_rx = s->buffers.link_07.theta_next[1];
-  out->theta_hat_link_07_m_ry = s->buffers.link_07.theta_next[2];
-  out->theta_hat_link_07_m_rz = s->buffers.link_07.theta_next[3];
-  out->theta_hat_link_07_m_rx2 = s->buffers.link_07.theta_next[4];
-  out->theta_hat_link_07_m_ry2 = s->buffers.link_07.theta_next[5];
-  out->theta_hat_link_07_m_rz2 = s->buffers.link_07.theta_next[6];
-  out->theta_hat_link_07_m_rxry_minus_Ixy = s->buffers.link_07.theta_next[7];
-  out->theta_hat_link_07_m_rxrz_minus_Ixz = s->buffers.link_07.theta_next[8];
-  out->theta_hat_link_07_m_ryrz_minus_Iyz = s->buffers.link_07.theta_next[9];
-  out->theta_hat_link_07_Ixx = s->buffers.link_07.theta_next[10];
-  out->theta_hat_link_07_Iyy = s->buffers.link_07.theta_next[11];
-  out->theta_hat_link_07_Izz = s->buffers.link_07.theta_next[12];
-  out->tau_r_joint_08 = s->buffers.link_08.tau_r;
-  out->theta_hat_link_08_m = s->buffers.link_08.theta_next[0];
-  out->theta_hat_link_08_m_rx = s->buffers.link_08.theta_next[1];
-  out->theta_hat_link_08_m_ry = s->buffers.link_08.theta_next[2];
-  out->theta_hat_link_08_m_rz = s->buffers.link_08.theta_next[3];
-  out->theta_hat_link_08_m_rx2 = s->buffers.link_08.theta_next[4];
-  out->theta_hat_link_08_m_ry2 = s->buffers.link_08.theta_next[5];
-  out->theta_hat_link_08_m_rz2 = s->buffers.link_08.theta_next[6];
-  out->theta_hat_link_08_m_rxry_minus_Ixy = s->buffers.link_08.theta_next[7];
-  out->theta_hat_link_08_m_rxrz_minus_Ixz = s->buffers.link_08.theta_next[8];
-  out->theta_hat_link_08_m_ryrz_minus_Iyz = s->buffers.link_08.theta_next[9];
-  out->theta_hat_link_08_Ixx = s->buffers.link_08.theta_next[10];
-  out->theta_hat_link_08_Iyy = s->buffers.link_08.theta_next[11];
-  out->theta_hat_link_08_Izz = s->buffers.link_08.theta_next[12];
-  out->tau_r_joint_09 = s->buffers.link_09.tau_r;
-  out->theta_hat_link_09_m = s->buffers.link_09.theta_next[0];
-  out->theta_hat_link_09_m_rx = s->buffers.link_09.theta_next[1];
-  out->theta_hat_link_09_m_ry = s->buffers.link_09.theta_next[2];
-  out->theta_hat_link_09_m_rz = s->buffers.link_09.theta_next[3];
-  out->theta_hat_link_09_m_rx2 = s->buffers.link_09.theta_next[4];
-  out->theta_hat_link_09_m_ry2 = s->buffers.link_09.theta_next[5];
-  out->theta_hat_link_09_m_rz2 = s->buffers.link_09.theta_next[6];
-  out->theta_hat_link_09_m_rxry_minus_Ixy = s->buffers.link_09.theta_next[7];
-  out->theta_hat_link_09_m_rxrz_minus_Ixz = s->buffers.link_09.theta_next[8];
-  out->theta_hat_link_09_m_ryrz_minus_Iyz = s->buffers.link_09.theta_next[9];
-  out->theta_hat_link_09_Ixx = s->buffers.link_09.theta_next[10];
-  out->theta_hat_link_09_Iyy = s->buffers.link_09.theta_next[11];
-  out->theta_hat_link_09_Izz = s->buffers.link_09.theta_next[12];
-  out->tau_r_joint_10 = s->buffers.link_10.tau_r;
-  out->theta_hat_link_10_m = s->buffers.link_10.theta_next[0];
-  out->theta_hat_link_10_m_rx = s->buffers.link_10.theta_next[1];
-  out->theta_hat_link_10_m_ry = s->buffers.link_10.theta_next[2];
-  out->theta_hat_link_10_m_rz = s->buffers.link_10.theta_next[3];
-  out->theta_hat_link_10_m_rx2 = s->buffers.link_10.theta_next[4];
-  out->theta_hat_link_10_m_ry2 = s->buffers.link_10.theta_next[5];
-  out->theta_hat_link_10_m_rz2 = s->buffers.link_10.theta_next[6];
-  out->theta_hat_link_10_m_rxry_minus_Ixy = s->buffers.link_10.theta_next[7];
-  out->theta_hat_link_10_m_rxrz_minus_Ixz = s->buffers.link_10.theta_next[8];
-  out->theta_hat_link_10_m_ryrz_minus_Iyz = s->buffers.link_10.theta_next[9];
-  out->theta_hat_link_10_Ixx = s->buffers.link_10.theta_next[10];
-  out->theta_hat_link_10_Iyy = s->buffers.link_10.theta_next[11];
-  out->theta_hat_link_10_Izz = s->buffers.link_10.theta_next[12];
-  out->tau_r_joint_11 = s->buffers.link_11.tau_r;
-  out->theta_hat_link_11_m = s->buffers.link_11.theta_next[0];
-  out->theta_hat_link_11_m_rx = s->buffers.link_11.theta_next[1];
-  out->theta_hat_link_11_m_ry = s->buffers.link_11.theta_next[2];
-  out->theta_hat_link_11_m_rz = s->buffers.link_11.theta_next[3];
-  out->theta_hat_link_11_m_rx2 = s->buffers.link_11.theta_next[4];
-  out->theta_hat_link_11_m_ry2 = s->buffers.link_11.theta_next[5];
-  out->theta_hat_link_11_m_rz2 = s->buffers.link_11.theta_next[6];
-  out->theta_hat_link_11_m_rxry_minus_Ixy = s->buffers.link_11.theta_next[7];
-  out->theta_hat_link_11_m_rxrz_minus_Ixz = s->buffers.link_11.theta_next[8];
-  out->theta_hat_link_11_m_ryrz_minus_Iyz = s->buffers.link_11.theta_next[9];
-  out->theta_hat_link_11_Ixx = s->buffers.link_11.theta_next[10];
-  out->theta_hat_link_11_Iyy = s->buffers.link_11.theta_next[11];
-  out->theta_hat_link_11_Izz = s->buffers.link_11.theta_next[12];
-  out->tau_r_joint_12 = s->buffers.link_12.tau_r;
-  out->theta_hat_link_12_m = s->buffers.link_12.theta_next[0];
-  out->theta_hat_link_12_m_rx = s->buffers.link_12.theta_next[1];
-  out->theta_hat_link_12_m_ry = s->buffers.link_12.theta_next[2];
-  out->theta_hat_link_12_m_rz = s->buffers.link_12.theta_next[3];
-  out->theta_hat_link_12_m_rx2 = s->buffers.link_12.theta_next[4];
-  out->theta_hat_link_12_m_ry2 = s->buffers.link_12.theta_next[5];
-  out->theta_hat_link_12_m_rz2 = s->buffers.link_12.theta_next[6];
-  out->theta_hat_link_12_m_rxry_minus_Ixy = s->buffers.link_12.theta_next[7];
-  out->theta_hat_link_12_m_rxrz_minus_Ixz = s->buffers.link_12.theta_next[8];
-  out->theta_hat_link_12_m_ryrz_minus_Iyz = s->buffers.link_12.theta_next[9];
-  out->theta_hat_link_12_Ixx = s->buffers.link_12.theta_next[10];
-  out->theta_hat_link_12_Iyy = s->buffers.link_12.theta_next[11];
-  out->theta_hat_link_12_Izz = s->buffers.link_12.theta_next[12];
-  out->tau_r_joint_13 = s->buffers.link_13.tau_r;
-  out->theta_hat_link_13_m = s->buffers.link_13.theta_next[0];
-  out->theta_hat_link_13_m_rx = s->buffers.link_13.theta_next[1];
-  out->theta_hat_link_13_m_ry = s->buffers.link_13.theta_next[2];
-  out->theta_hat_link_13_m_rz = s->buffers.link_13.theta_next[3];
-  out->theta_hat_link_13_m_rx2 = s->buffers.link_13.theta_next[4];
-  out->theta_hat_link_13_m_ry2 = s->buffers.link_13.theta_next[5];
-  out->theta_hat_link_13_m_rz2 = s->buffers.link_13.theta_next[6];
-  out->theta_hat_link_13_m_rxry_minus_Ixy = s->buffers.link_13.theta_next[7];
-  out->theta_hat_link_13_m_rxrz_minus_Ixz = s->buffers.link_13.theta_next[8];
-  out->theta_hat_link_13_m_ryrz_minus_Iyz = s->buffers.link_13.theta_next[9];
-  out->theta_hat_link_13_Ixx = s->buffers.link_13.theta_next[10];
-  out->theta_hat_link_13_Iyy = s->buffers.link_13.theta_next[11];
-  out->theta_hat_link_13_Izz = s->buffers.link_13.theta_next[12];
-  out->tau_r_joint_14 = s->buffers.link_14.tau_r;
-  out->theta_hat_link_14_m = s->buffers.link_14.theta_next[0];
-  out->theta_hat_link_14_m_rx = s->buffers.link_14.theta_next[1];
-  out->theta_hat_link_14_m_ry = s->buffers.link_14.theta_next[2];
-  out->theta_hat_link_14_m_rz = s->buffers.link_14.theta_next[3];
-  out->theta_hat_link_14_m_rx2 = s->buffers.link_14.theta_next[4];
-  out->theta_hat_link_14_m_ry2 = s->buffers.link_14.theta_next[5];
-  out->theta_hat_link_14_m_rz2 = s->buffers.link_14.theta_next[6];
-  out->theta_hat_link_14_m_rxry_minus_Ixy = s->buffers.link_14.theta_next[7];
-  out->theta_hat_link_14_m_rxrz_minus_Ixz = s->buffers.link_14.theta_next[8];
-  out->theta_hat_link_14_m_ryrz_minus_Iyz = s->buffers.link_14.theta_next[9];
-  out->theta_hat_link_14_Ixx = s->buffers.link_14.theta_next[10];
-  out->theta_hat_link_14_Iyy = s->buffers.link_14.theta_next[11];
-  out->theta_hat_link_14_Izz = s->buffers.link_14.theta_next[12];
-  out->tau_r_joint_15 = s->buffers.link_15.tau_r;
-  out->theta_hat_link_15_m = s->buffers.link_15.theta_next[0];
-  out->theta_hat_link_15_m_rx = s->buffers.link_15.theta_next[1];
-  out->theta_hat_link_15_m_ry = s->buffers.link_15.theta_next[2];
-  out->theta_hat_link_15_m_rz = s->buffers.link_15.theta_next[3];
-  out->theta_hat_link_15_m_rx2 = s->buffers.link_15.theta_next[4];
-  out->theta_hat_link_15_m_ry2 = s->buffers.link_15.theta_next[5];
-  out->theta_hat_link_15_m_rz2 = s->buffers.link_15.theta_next[6];
-  out->theta_hat_link_15_m_rxry_minus_Ixy = s->buffers.link_15.theta_next[7];
-  out->theta_hat_link_15_m_rxrz_minus_Ixz = s->buffers.link_15.theta_next[8];
-  out->theta_hat_link_15_m_ryrz_minus_Iyz = s->buffers.link_15.theta_next[9];
-  out->theta_hat_link_15_Ixx = s->buffers.link_15.theta_next[10];
-  out->theta_hat_link_15_Iyy = s->buffers.link_15.theta_next[11];
-  out->theta_hat_link_15_Izz = s->buffers.link_15.theta_next[12];
-  out->tau_r_joint_16 = s->buffers.link_16.tau_r;
-  out->theta_hat_link_16_m = s->buffers.link_16.theta_next[0];
-  out->theta_hat_link_16_m_rx = s->buffers.link_16.theta_next[1];
-  out->theta_hat_link_16_m_ry = s->buffers.link_16.theta_next[2];
-  out->theta_hat_link_16_m_rz = s->buffers.link_16.theta_next[3];
-  out->theta_hat_link_16_m_rx2 = s->buffers.link_16.theta_next[4];
-  out->theta_hat_link_16_m_ry2 = s->buffers.link_16.theta_next[5];
-  out->theta_hat_link_16_m_rz2 = s->buffers.link_16.theta_next[6];
-  out->theta_hat_link_16_m_rxry_minus_Ixy = s->buffers.link_16.theta_next[7];
-  out->theta_hat_link_16_m_rxrz_minus_Ixz = s->buffers.link_16.theta_next[8];
-  out->theta_hat_link_16_m_ryrz_minus_Iyz = s->buffers.link_16.theta_next[9];
-  out->theta_hat_link_16_Ixx = s->buffers.link_16.theta_next[10];
-  out->theta_hat_link_16_Iyy = s->buffers.link_16.theta_next[11];
-  out->theta_hat_link_16_Izz = s->buffers.link_16.theta_next[12];
-  out->tau_r_joint_17 = s->buffers.link_17.tau_r;
-  out->theta_hat_link_17_m = s->buffers.link_17.theta_next[0];
-  out->theta_hat_link_17_m_rx = s->buffers.link_17.theta_next[1];
-  out->theta_hat_link_17_m_ry = s->buffers.link_17.theta_next[2];
-  out->theta_hat_link_17_m_rz = s->buffers.link_17.theta_next[3];
-  out->theta_hat_link_17_m_rx2 = s->buffers.link_17.theta_next[4];
-  out->theta_hat_link_17_m_ry2 = s->buffers.link_17.theta_next[5];
-  out->theta_hat_link_17_m_rz2 = s->buffers.link_17.theta_next[6];
-  out->theta_hat_link_17_m_rxry_minus_Ixy = s->buffers.link_17.theta_next[7];
-  out->theta_hat_link_17_m_rxrz_minus_Ixz = s->buffers.link_17.theta_next[8];
-  out->theta_hat_link_17_m_ryrz_minus_Iyz = s->buffers.link_17.theta_next[9];
-  out->theta_hat_link_17_Ixx = s->buffers.link_17.theta_next[10];
-  out->theta_hat_link_17_Iyy = s->buffers.link_17.theta_next[11];
-  out->theta_hat_link_17_Izz = s->buffers.link_17.theta_next[12];
-  out->tau_r_joint_18 = s->buffers.link_18.tau_r;
-  out->theta_hat_link_18_m = s->buffers.link_18.theta_next[0];
-  out->theta_hat_link_18_m_rx = s->buffers.link_18.theta_next[1];
-  out->theta_hat_link_18_m_ry = s->buffers.link_18.theta_next[2];
-  out->theta_hat_link_18_m_rz = s->buffers.link_18.theta_next[3];
-  out->theta_hat_link_18_m_rx2 = s->buffers.link_18.theta_next[4];
-  out->theta_hat_link_18_m_ry2 = s->buffers.link_18.theta_next[5];
-  out->theta_hat_link_18_m_rz2 = s->buffers.link_18.theta_next[6];
-  out->theta_hat_link_18_m_rxry_minus_Ixy = s->buffers.link_18.theta_next[7];
-  out->theta_hat_link_18_m_rxrz_minus_Ixz = s->buffers.link_18.theta_next[8];
-  out->theta_hat_link_18_m_ryrz_minus_Iyz = s->buffers.link_18.theta_next[9];
-  out->theta_hat_link_18_Ixx = s->buffers.link_18.theta_next[10];
-  out->theta_hat_link_18_Iyy = s->buffers.link_18.theta_next[11];
-  out->theta_hat_link_18_Izz = s->buffers.link_18.theta_next[12];
-  out->tau_r_joint_19 = s->buffers.link_19.tau_r;
-  out->theta_hat_link_19_m = s->buffers.link_19.theta_next[0];
-  out->theta_hat_link_19_m_rx = s->buffers.link_19.theta_next[1];
-  out->theta_hat_link_19_m_ry = s->buffers.link_19.theta_next[2];
-  out->theta_hat_link_19_m_rz = s->buffers.link_19.theta_next[3];
-  out->theta_hat_link_19_m_rx2 = s->buffers.link_19.theta_next[4];
-  out->theta_hat_link_19_m_ry2 = s->buffers.link_19.theta_next[5];
-  out->theta_hat_link_19_m_rz2 = s->buffers.link_19.theta_next[6];
-  out->theta_hat_link_19_m_rxry_minus_Ixy = s->buffers.link_19.theta_next[7];
-  out->theta_hat_link_19_m_rxrz_minus_Ixz = s->buffers.link_19.theta_next[8];
-  out->theta_hat_link_19_m_ryrz_minus_Iyz = s->buffers.link_19.theta_next[9];
-  out->theta_hat_link_19_Ixx = s->buffers.link_19.theta_next[10];
-  out->theta_hat_link_19_Iyy = s->buffers.link_19.theta_next[11];
-  out->theta_hat_link_19_Izz = s->buffers.link_19.theta_next[12];
-  out->tau_r_joint_20 = s->buffers.link_20.tau_r;
-  out->theta_hat_link_20_m = s->buffers.link_20.theta_next[0];
-  out->theta_hat_link_20_m_rx = s->buffers.link_20.theta_next[1];
-  out->theta_hat_link_20_m_ry = s->buffers.link_20.theta_next[2];
-  out->theta_hat_link_20_m_rz = s->buffers.link_20.theta_next[3];
-  out->theta_hat_link_20_m_rx2 = s->buffers.link_20.theta_next[4];
-  out->theta_hat_link_20_m_ry2 = s->buffers.link_20.theta_next[5];
-  out->theta_hat_link_20_m_rz2 = s->buffers.link_20.theta_next[6];
-  out->theta_hat_link_20_m_rxry_minus_Ixy = s->buffers.link_20.theta_next[7];
-  out->theta_hat_link_20_m_rxrz_minus_Ixz = s->buffers.link_20.theta_next[8];
-  out->theta_hat_link_20_m_ryrz_minus_Iyz = s->buffers.link_20.theta_next[9];
-  out->theta_hat_link_20_Ixx = s->buffers.link_20.theta_next[10];
-  out->theta_hat_link_20_Iyy = s->buffers.link_20.theta_next[11];
-  out->theta_hat_link_20_Izz = s->buffers.link_20.theta_next[12];
-  out->tau_r_joint_21 = s->buffers.link_21.tau_r;
-  out->theta_hat_link_21_m = s->buffers.link_21.theta_next[0];
-  out->theta_hat_link_21_m_rx = s->buffers.link_21.theta_next[1];
-  out->theta_hat_link_21_m_ry = s->buffers.link_21.theta_next[2];
-  out->theta_hat_link_21_m_rz = s->buffers.link_21.theta_next[3];
-  out->theta_hat_link_21_m_rx2 = s->buffers.link_21.theta_next[4];
-  out->theta_hat_link_21_m_ry2 = s->buffers.link_21.theta_next[5];
-  out->theta_hat_link_21_m_rz2 = s->buffers.link_21.theta_next[6];
-  out->theta_hat_link_21_m_rxry_minus_Ixy = s->buffers.link_21.theta_next[7];
-  out->theta_hat_link_21_m_rxrz_minus_Ixz = s->buffers.link_21.theta_next[8];
-  out->theta_hat_link_21_m_ryrz_minus_Iyz = s->buffers.link_21.theta_next[9];
-  out->theta_hat_link_21_Ixx = s->buffers.link_21.theta_next[10];
-  out->theta_hat_link_21_Iyy = s->buffers.link_21.theta_next[11];
-  out->theta_hat_link_21_Izz = s->buffers.link_21.theta_next[12];
-  out->tau_r_joint_22 = s->buffers.link_22.tau_r;
-  out->theta_hat_link_22_m = s->buffers.link_22.theta_next[0];
-  out->theta_hat_link_22_m_rx = s->buffers.link_22.theta_next[1];
-  out->theta_hat_link_22_m_ry = s->buffers.link_22.theta_next[2];
-  out->theta_hat_link_22_m_rz = s->buffers.link_22.theta_next[3];
-  out->theta_hat_link_22_m_rx2 = s->buffers.link_22.theta_next[4];
-  out->theta_hat_link_22_m_ry2 = s->buffers.link_22.theta_next[5];
-  out->theta_hat_link_22_m_rz2 = s->buffers.link_22.theta_next[6];
-  out->theta_hat_link_22_m_rxry_minus_Ixy = s->buffers.link_22.theta_next[7];
-  out->theta_hat_link_22_m_rxrz_minus_Ixz = s->buffers.link_22.theta_next[8];
-  out->theta_hat_link_22_m_ryrz_minus_Iyz = s->buffers.link_22.theta_next[9];
-  out->theta_hat_link_22_Ixx = s->buffers.link_22.theta_next[10];
-  out->theta_hat_link_22_Iyy = s->buffers.link_22.theta_next[11];
-  out->theta_hat_link_22_Izz = s->buffers.link_22.theta_next[12];
-  out->tau_r_joint_23 = s->buffers.link_23.tau_r;
-  out->theta_hat_link_23_m = s->buffers.link_23.theta_next[0];
-  out->theta_hat_link_23_m_rx = s->buffers.link_23.theta_next[1];
-  out->theta_hat_link_23_m_ry = s->buffers.link_23.theta_next[2];
-  out->theta_hat_link_23_m_rz = s->buffers.link_23.theta_next[3];
-  out->theta_hat_link_23_m_rx2 = s->buffers.link_23.theta_next[4];
-  out->theta_hat_link_23_m_ry2 = s->buffers.link_23.theta_next[5];
-  out->theta_hat_link_23_m_rz2 = s->buffers.link_23.theta_next[6];
-  out->theta_hat_link_23_m_rxry_minus_Ixy = s->buffers.link_23.theta_next[7];
-  out->theta_hat_link_23_m_rxrz_minus_Ixz = s->buffers.link_23.theta_next[8];
-  out->theta_hat_link_23_m_ryrz_minus_Iyz = s->buffers.link_23.theta_next[9];
-  out->theta_hat_link_23_Ixx = s->buffers.link_23.theta_next[10];
-  out->theta_hat_link_23_Iyy = s->buffers.link_23.theta_next[11];
-  out->theta_hat_link_23_Izz = s->buffers.link_23.theta_next[12];
-  out->tau_r_joint_24 = s->buffers.link_24.tau_r;
-  out->theta_hat_link_24_m = s->buffers.link_24.theta_next[0];
-  out->theta_hat_link_24_m_rx = s->buffers.link_24.theta_next[1];
-  out->theta_hat_link_24_m_ry = s->buffers.link_24.theta_next[2];
-  out->theta_hat_link_24_m_rz = s->buffers.link_24.theta_next[3];
-  out->theta_hat_link_24_m_rx2 = s->buffers.link_24.theta_next[4];
-  out->theta_hat_link_24_m_ry2 = s->buffers.link_24.theta_next[5];
-  out->theta_hat_link_24_m_rz2 = s->buffers.link_24.theta_next[6];
-  out->theta_hat_link_24_m_rxry_minus_Ixy = s->buffers.link_24.theta_next[7];
-  out->theta_hat_link_24_m_rxrz_minus_Ixz = s->buffers.link_24.theta_next[8];
-  out->theta_hat_link_24_m_ryrz_minus_Iyz = s->buffers.link_24.theta_next[9];
-  out->theta_hat_link_24_Ixx = s->buffers.link_24.theta_next[10];
-  out->theta_hat_link_24_Iyy = s->buffers.link_24.theta_next[11];
-  out->theta_hat_link_24_Izz = s->buffers.link_24.theta_next[12];
-  out->u_cylinder_01 = s->buffers.cylinder_01.u;
-  out->f_pr_cylinder_01 = s->buffers.cylinder_01.f_pr;
-  out->f_p_cylinder_01 = s->buffers.cylinder_01.f_p;
-  out->theta_hat_cylinder_01_coulomb_positive = s->buffers.cylinder_01.friction_next[0];
-  out->theta_hat_cylinder_01_coulomb_negative = s->buffers.cylinder_01.friction_next[1];
-  out->theta_hat_cylinder_01_viscous_positive = s->buffers.cylinder_01.friction_next[2];
-  out->theta_hat_cylinder_01_viscous_negative = s->buffers.cylinder_01.friction_next[3];
-  out->theta_hat_cylinder_01_inverse_bulk_modulus = s->buffers.cylinder_01.cylinder_next[0];
-  out->theta_hat_cylinder_01_area_a = s->buffers.cylinder_01.cylinder_next[1];
-  out->theta_hat_cylinder_01_area_b = s->buffers.cylinder_01.cylinder_next[2];
-  out->u_cylinder_02 = s->buffers.cylinder_02.u;
-  out->f_pr_cylinder_02 = s->buffers.cylinder_02.f_pr;
-  out->f_p_cylinder_02 = s->buffers.cylinder_02.f_p;
-  out->theta_hat_cylinder_02_coulomb_positive = s->buffers.cylinder_02.friction_next[0];
-  out->theta_hat_cylinder_02_coulomb_negative = s->buffers.cylinder_02.friction_next[1];
-  out->theta_hat_cylinder_02_viscous_positive = s->buffers.cylinder_02.friction_next[2];
-  out->theta_hat_cylinder_02_viscous_negative = s->buffers.cylinder_02.friction_next[3];
-  out->theta_hat_cylinder_02_inverse_bulk_modulus = s->buffers.cylinder_02.cylinder_next[0];
-  out->theta_hat_cylinder_02_area_a = s->buffers.cylinder_02.cylinder_next[1];
-  out->theta_hat_cylinder_02_area_b = s->buffers.cylinder_02.cylinder_next[2];
-  out->u_cylinder_03 = s->buffers.cylinder_03.u;
-  out->f_pr_cylinder_03 = s->buffers.cylinder_03.f_pr;
-  out->f_p_cylinder_03 = s->buffers.cylinder_03.f_p;
-  out->theta_hat_cylinder_03_coulomb_positive = s->buffers.cylinder_03.friction_next[0];
-  out->theta_hat_cylinder_03_coulomb_negative = s->buffers.cylinder_03.friction_next[1];
-  out->theta_hat_cylinder_03_viscous_positive = s->buffers.cylinder_03.friction_next[2];
-  out->theta_hat_cylinder_03_viscous_negative = s->buffers.cylinder_03.friction_next[3];
-  out->theta_hat_cylinder_03_inverse_bulk_modulus = s->buffers.cylinder_03.cylinder_next[0];
-  out->theta_hat_cylinder_03_area_a = s->buffers.cylinder_03.cylinder_next[1];
-  out->theta_hat_cylinder_03_area_b = s->buffers.cylinder_03.cylinder_next[2];
-  out->u_cylinder_04 = s->buffers.cylinder_04.u;
-  out->f_pr_cylinder_04 = s->buffers.cylinder_04.f_pr;
-  out->f_p_cylinder_04 = s->buffers.cylinder_04.f_p;
-  out->theta_hat_cylinder_04_coulomb_positive = s->buffers.cylinder_04.friction_next[0];
-  out->theta_hat_cylinder_04_coulomb_negative = s->buffers.cylinder_04.friction_next[1];
-  out->theta_hat_cylinder_04_viscous_positive = s->buffers.cylinder_04.friction_next[2];
-  out->theta_hat_cylinder_04_viscous_negative = s->buffers.cylinder_04.friction_next[3];
-  out->theta_hat_cylinder_04_inverse_bulk_modulus = s->buffers.cylinder_04.cylinder_next[0];
-  out->theta_hat_cylinder_04_area_a = s->buffers.cylinder_04.cylinder_next[1];
-  out->theta_hat_cylinder_04_area_b = s->buffers.cylinder_04.cylinder_next[2];
-  out->u_cylinder_05 = s->buffers.cylinder_05.u;
-  out->f_pr_cylinder_05 = s->buffers.cylinder_05.f_pr;
-  out->f_p_cylinder_05 = s->buffers.cylinder_05.f_p;
-  out->theta_hat_cylinder_05_coulomb_positive = s->buffers.cylinder_05.friction_next[0];
-  out->theta_hat_cylinder_05_coulomb_negative = s->buffers.cylinder_05.friction_next[1];
-  out->theta_hat_cylinder_05_viscous_positive = s->buffers.cylinder_05.friction_next[2];
-  out->theta_hat_cylinder_05_viscous_negative = s->buffers.cylinder_05.friction_next[3];
-  out->theta_hat_cylinder_05_inverse_bulk_modulus = s->buffers.cylinder_05.cylinder_next[0];
-  out->theta_hat_cylinder_05_area_a = s->buffers.cylinder_05.cylinder_next[1];
-  out->theta_hat_cylinder_05_area_b = s->buffers.cylinder_05.cylinder_next[2];
-  out->u_cylinder_06 = s->buffers.cylinder_06.u;
-  out->f_pr_cylinder_06 = s->buffers.cylinder_06.f_pr;
-  out->f_p_cylinder_06 = s->buffers.cylinder_06.f_p;
-  out->theta_hat_cylinder_06_coulomb_positive = s->buffers.cylinder_06.friction_next[0];
-  out->theta_hat_cylinder_06_coulomb_negative = s->buffers.cylinder_06.friction_next[1];
-  out->theta_hat_cylinder_06_viscous_positive = s->buffers.cylinder_06.friction_next[2];
-  out->theta_hat_cylinder_06_viscous_negative = s->buffers.cylinder_06.friction_next[3];
-  out->theta_hat_cylinder_06_inverse_bulk_modulus = s->buffers.cylinder_06.cylinder_next[0];
-  out->theta_hat_cylinder_06_area_a = s->buffers.cylinder_06.cylinder_next[1];
-  out->theta_hat_cylinder_06_area_b = s->buffers.cylinder_06.cylinder_next[2];
-  out->u_cylinder_07 = s->buffers.cylinder_07.u;
-  out->f_pr_cylinder_07 = s->buffers.cylinder_07.f_pr;
-  out->f_p_cylinder_07 = s->buffers.cylinder_07.f_p;
-  out->theta_hat_cylinder_07_coulomb_positive = s->buffers.cylinder_07.friction_next[0];
-  out->theta_hat_cylinder_07_coulomb_negative = s->buffers.cylinder_07.friction_next[1];
-  out->theta_hat_cylinder_07_viscous_positive = s->buffers.cylinder_07.friction_next[2];
-  out->theta_hat_cylinder_07_viscous_negative = s->buffers.cylinder_07.friction_next[3];
-  out->theta_hat_cylinder_07_inverse_bulk_modulus = s->buffers.cylinder_07.cylinder_next[0];
-  out->theta_hat_cylinder_07_area_a = s->buffers.cylinder_07.cylinder_next[1];
-  out->theta_hat_cylinder_07_area_b = s->buffers.cylinder_07.cylinder_next[2];
-  out->u_cylinder_08 = s->buffers.cylinder_08.u;
-  out->f_pr_cylinder_08 = s->buffers.cylinder_08.f_pr;
-  out->f_p_cylinder_08 = s->buffers.cylinder_08.f_p;
-  out->theta_hat_cylinder_08_coulomb_positive = s->buffers.cylinder_08.friction_next[0];
-  out->theta_hat_cylinder_08_coulomb_negative = s->buffers.cylinder_08.friction_next[1];
-  out->theta_hat_cylinder_08_viscous_positive = s->buffers.cylinder_08.friction_next[2];
-  out->theta_hat_cylinder_08_viscous_negative = s->buffers.cylinder_08.friction_next[3];
-  out->theta_hat_cylinder_08_inverse_bulk_modulus = s->buffers.cylinder_08.cylinder_next[0];
-  out->theta_hat_cylinder_08_area_a = s->buffers.cylinder_08.cylinder_next[1];
-  out->theta_hat_cylinder_08_area_b = s->buffers.cylinder_08.cylinder_next[2];
-  out->u_cylinder_09 = s->buffers.cylinder_09.u;
-  out->f_pr_cylinder_09 = s->buffers.cylinder_09.f_pr;
-  out->f_p_cylinder_09 = s->buffers.cylinder_09.f_p;
-  out->theta_hat_cylinder_09_coulomb_positive = s->buffers.cylinder_09.friction_next[0];
-  out->theta_hat_cylinder_09_coulomb_negative = s->buffers.cylinder_09.friction_next[1];
-  out->theta_hat_cylinder_09_viscous_positive = s->buffers.cylinder_09.friction_next[2];
-  out->theta_hat_cylinder_09_viscous_negative = s->buffers.cylinder_09.friction_next[3];
-  out->theta_hat_cylinder_09_inverse_bulk_modulus = s->buffers.cylinder_09.cylinder_next[0];
-  out->theta_hat_cylinder_09_area_a = s->buffers.cylinder_09.cylinder_next[1];
-  out->theta_hat_cylinder_09_area_b = s->buffers.cylinder_09.cylinder_next[2];
-  out->u_cylinder_10 = s->buffers.cylinder_10.u;
-  out->f_pr_cylinder_10 = s->buffers.cylinder_10.f_pr;
-  out->f_p_cylinder_10 = s->buffers.cylinder_10.f_p;
-  out->theta_hat_cylinder_10_coulomb_positive = s->buffers.cylinder_10.friction_next[0];
-  out->theta_hat_cylinder_10_coulomb_negative = s->buffers.cylinder_10.friction_next[1];
-  out->theta_hat_cylinder_10_viscous_positive = s->buffers.cylinder_10.friction_next[2];
-  out->theta_hat_cylinder_10_viscous_negative = s->buffers.cylinder_10.friction_next[3];
-  out->theta_hat_cylinder_10_inverse_bulk_modulus = s->buffers.cylinder_10.cylinder_next[0];
-  out->theta_hat_cylinder_10_area_a = s->buffers.cylinder_10.cylinder_next[1];
-  out->theta_hat_cylinder_10_area_b = s->buffers.cylinder_10.cylinder_next[2];
-  out->u_cylinder_11 = s->buffers.cylinder_11.u;
-  out->f_pr_cylinder_11 = s->buffers.cylinder_11.f_pr;
-  out->f_p_cylinder_11 = s->buffers.cylinder_11.f_p;
-  out->theta_hat_cylinder_11_coulomb_positive = s->buffers.cylinder_11.friction_next[0];
-  out->theta_hat_cylinder_11_coulomb_negative = s->buffers.cylinder_11.friction_next[1];
-  out->theta_hat_cylinder_11_viscous_positive = s->buffers.cylinder_11.friction_next[2];
-  out->theta_hat_cylinder_11_viscous_negative = s->buffers.cylinder_11.friction_next[3];
-  out->theta_hat_cylinder_11_inverse_bulk_modulus = s->buffers.cylinder_11.cylinder_next[0];
-  out->theta_hat_cylinder_11_area_a = s->buffers.cylinder_11.cylinder_next[1];
-  out->theta_hat_cylinder_11_area_b = s->buffers.cylinder_11.cylinder_next[2];
-  out->u_cylinder_12 = s->buffers.cylinder_12.u;
-  out->f_pr_cylinder_12 = s->buffers.cylinder_12.f_pr;
-  out->f_p_cylinder_12 = s->buffers.cylinder_12.f_p;
-  out->theta_hat_cylinder_12_coulomb_positive = s->buffers.cylinder_12.friction_next[0];
-  out->theta_hat_cylinder_12_coulomb_negative = s->buffers.cylinder_12.friction_next[1];
-  out->theta_hat_cylinder_12_viscous_positive = s->buffers.cylinder_12.friction_next[2];
-  out->theta_hat_cylinder_12_viscous_negative = s->buffers.cylinder_12.friction_next[3];
-  out->theta_hat_cylinder_12_inverse_bulk_modulus = s->buffers.cylinder_12.cylinder_next[0];
-  out->theta_hat_cylinder_12_area_a = s->buffers.cylinder_12.cylinder_next[1];
-  out->theta_hat_cylinder_12_area_b = s->buffers.cylinder_12.cylinder_next[2];
-  out->u_cylinder_13 = s->buffers.cylinder_13.u;
-  out->f_pr_cylinder_13 = s->buffers.cylinder_13.f_pr;
-  out->f_p_cylinder_13 = s->buffers.cylinder_13.f_p;
-  out->theta_hat_cylinder_13_coulomb_positive = s->buffers.cylinder_13.friction_next[0];
-  out->theta_hat_cylinder_13_coulomb_negative = s->buffers.cylinder_13.friction_next[1];
-  out->theta_hat_cylinder_13_viscous_positive = s->buffers.cylinder_13.friction_next[2];
-  out->theta_hat_cylinder_13_viscous_negative = s->buffers.cylinder_13.friction_next[3];
-  out->theta_hat_cylinder_13_inverse_bulk_modulus = s->buffers.cylinder_13.cylinder_next[0];
-  out->theta_hat_cylinder_13_area_a = s->buffers.cylinder_13.cylinder_next[1];
-  out->theta_hat_cylinder_13_area_b = s->buffers.cylinder_13.cylinder_next[2];
-  out->u_cylinder_14 = s->buffers.cylinder_14.u;
-  out->f_pr_cylinder_14 = s->buffers.cylinder_14.f_pr;
-  out->f_p_cylinder_14 = s->buffers.cylinder_14.f_p;
-  out->theta_hat_cylinder_14_coulomb_positive = s->buffers.cylinder_14.friction_next[0];
-  out->theta_hat_cylinder_14_coulomb_negative = s->buffers.cylinder_14.friction_next[1];
-  out->theta_hat_cylinder_14_viscous_positive = s->buffers.cylinder_14.friction_next[2];
-  out->theta_hat_cylinder_14_viscous_negative = s->buffers.cylinder_14.friction_next[3];
-  out->theta_hat_cylinder_14_inverse_bulk_modulus = s->buffers.cylinder_14.cylinder_next[0];
-  out->theta_hat_cylinder_14_area_a = s->buffers.cylinder_14.cylinder_next[1];
-  out->theta_hat_cylinder_14_area_b = s->buffers.cylinder_14.cylinder_next[2];
-  out->u_cylinder_15 = s->buffers.cylinder_15.u;
-  out->f_pr_cylinder_15 = s->buffers.cylinder_15.f_pr;
-  out->f_p_cylinder_15 = s->buffers.cylinder_15.f_p;
-  out->theta_hat_cylinder_15_coulomb_positive = s->buffers.cylinder_15.friction_next[0];
-  out->theta_hat_cylinder_15_coulomb_negative = s->buffers.cylinder_15.friction_next[1];
-  out->theta_hat_cylinder_15_viscous_positive = s->buffers.cylinder_15.friction_next[2];
-  out->theta_hat_cylinder_15_viscous_negative = s->buffers.cylinder_15.friction_next[3];
-  out->theta_hat_cylinder_15_inverse_bulk_modulus = s->buffers.cylinder_15.cylinder_next[0];
-  out->theta_hat_cylinder_15_area_a = s->buffers.cylinder_15.cylinder_next[1];
-  out->theta_hat_cylinder_15_area_b = s->buffers.cylinder_15.cylinder_next[2];
-  out->u_cylinder_16 = s->buffers.cylinder_16.u;
-  out->f_pr_cylinder_16 = s->buffers.cylinder_16.f_pr;
-  out->f_p_cylinder_16 = s->buffers.cylinder_16.f_p;
-  out->theta_hat_cylinder_16_coulomb_positive = s->buffers.cylinder_16.friction_next[0];
-  out->theta_hat_cylinder_16_coulomb_negative = s->buffers.cylinder_16.friction_next[1];
-  out->theta_hat_cylinder_16_viscous_positive = s->buffers.cylinder_16.friction_next[2];
-  out->theta_hat_cylinder_16_viscous_negative = s->buffers.cylinder_16.friction_next[3];
-  out->theta_hat_cylinder_16_inverse_bulk_modulus = s->buffers.cylinder_16.cylinder_next[0];
-  out->theta_hat_cylinder_16_area_a = s->buffers.cylinder_16.cylinder_next[1];
-  out->theta_hat_cylinder_16_area_b = s->buffers.cylinder_16.cylinder_next[2];
-  out->u_cylinder_17 = s->buffers.cylinder_17.u;
-  out->f_pr_cylinder_17 = s->buffers.cylinder_17.f_pr;
-  out->f_p_cylinder_17 = s->buffers.cylinder_17.f_p;
-  out->theta_hat_cylinder_17_coulomb_positive = s->buffers.cylinder_17.friction_next[0];
-  out->theta_hat_cylinder_17_coulomb_negative = s->buffers.cylinder_17.friction_next[1];
-  out->theta_hat_cylinder_17_viscous_positive = s->buffers.cylinder_17.friction_next[2];
-  out->theta_hat_cylinder_17_viscous_negative = s->buffers.cylinder_17.friction_next[3];
-  out->theta_hat_cylinder_17_inverse_bulk_modulus = s->buffers.cylinder_17.cylinder_next[0];
-  out->theta_hat_cylinder_17_area_a = s->buffers.cylinder_17.cylinder_next[1];
-  out->theta_hat_cylinder_17_area_b = s->buffers.cylinder_17.cylinder_next[2];
-  out->u_cylinder_18 = s->buffers.cylinder_18.u;
-  out->f_pr_cylinder_18 = s->buffers.cylinder_18.f_pr;
-  out->f_p_cylinder_18 = s->buffers.cylinder_18.f_p;
-  out->theta_hat_cylinder_18_coulomb_positive = s->buffers.cylinder_18.friction_next[0];
-  out->theta_hat_cylinder_18_coulomb_negative = s->buffers.cylinder_18.friction_next[1];
-  out->theta_hat_cylinder_18_viscous_positive = s->buffers.cylinder_18.friction_next[2];
-  out->theta_hat_cylinder_18_viscous_negative = s->buffers.cylinder_18.friction_next[3];
-  out->theta_hat_cylinder_18_inverse_bulk_modulus = s->buffers.cylinder_18.cylinder_next[0];
-  out->theta_hat_cylinder_18_area_a = s->buffers.cylinder_18.cylinder_next[1];
-  out->theta_hat_cylinder_18_area_b = s->buffers.cylinder_18.cylinder_next[2];
-  out->u_cylinder_19 = s->buffers.cylinder_19.u;
-  out->f_pr_cylinder_19 = s->buffers.cylinder_19.f_pr;
-  out->f_p_cylinder_19 = s->buffers.cylinder_19.f_p;
-  out->theta_hat_cylinder_19_coulomb_positive = s->buffers.cylinder_19.friction_next[0];
-  out->theta_hat_cylinder_19_coulomb_negative = s->buffers.cylinder_19.friction_next[1];
-  out->theta_hat_cylinder_19_viscous_positive = s->buffers.cylinder_19.friction_next[2];
-  out->theta_hat_cylinder_19_viscous_negative = s->buffers.cylinder_19.friction_next[3];
-  out->theta_hat_cylinder_19_inverse_bulk_modulus = s->buffers.cylinder_19.cylinder_next[0];
-  out->theta_hat_cylinder_19_area_a = s->buffers.cylinder_19.cylinder_next[1];
-  out->theta_hat_cylinder_19_area_b = s->buffers.cylinder_19.cylinder_next[2];
-  out->u_cylinder_20 = s->buffers.cylinder_20.u;
-  out->f_pr_cylinder_20 = s->buffers.cylinder_20.f_pr;
-  out->f_p_cylinder_20 = s->buffers.cylinder_20.f_p;
-  out->theta_hat_cylinder_20_coulomb_positive = s->buffers.cylinder_20.friction_next[0];
-  out->theta_hat_cylinder_20_coulomb_negative = s->buffers.cylinder_20.friction_next[1];
-  out->theta_hat_cylinder_20_viscous_positive = s->buffers.cylinder_20.friction_next[2];
-  out->theta_hat_cylinder_20_viscous_negative = s->buffers.cylinder_20.friction_next[3];
-  out->theta_hat_cylinder_20_inverse_bulk_modulus = s->buffers.cylinder_20.cylinder_next[0];
-  out->theta_hat_cylinder_20_area_a = s->buffers.cylinder_20.cylinder_next[1];
-  out->theta_hat_cylinder_20_area_b = s->buffers.cylinder_20.cylinder_next[2];
-  out->u_cylinder_21 = s->buffers.cylinder_21.u;
-  out->f_pr_cylinder_21 = s->buffers.cylinder_21.f_pr;
-  out->f_p_cylinder_21 = s->buffers.cylinder_21.f_p;
-  out->theta_hat_cylinder_21_coulomb_positive = s->buffers.cylinder_21.friction_next[0];
-  out->theta_hat_cylinder_21_coulomb_negative = s->buffers.cylinder_21.friction_next[1];
-  out->theta_hat_cylinder_21_viscous_positive = s->buffers.cylinder_21.friction_next[2];
-  out->theta_hat_cylinder_21_viscous_negative = s->buffers.cylinder_21.friction_next[3];
-  out->theta_hat_cylinder_21_inverse_bulk_modulus = s->buffers.cylinder_21.cylinder_next[0];
-  out->theta_hat_cylinder_21_area_a = s->buffers.cylinder_21.cylinder_next[1];
-  out->theta_hat_cylinder_21_area_b = s->buffers.cylinder_21.cylinder_next[2];
-  out->u_cylinder_22 = s->buffers.cylinder_22.u;
-  out->f_pr_cylinder_22 = s->buffers.cylinder_22.f_pr;
-  out->f_p_cylinder_22 = s->buffers.cylinder_22.f_p;
-  out->theta_hat_cylinder_22_coulomb_positive = s->buffers.cylinder_22.friction_next[0];
-  out->theta_hat_cylinder_22_coulomb_negative = s->buffers.cylinder_22.friction_next[1];
-  out->theta_hat_cylinder_22_viscous_positive = s->buffers.cylinder_22.friction_next[2];
-  out->theta_hat_cylinder_22_viscous_negative = s->buffers.cylinder_22.friction_next[3];
-  out->theta_hat_cylinder_22_inverse_bulk_modulus = s->buffers.cylinder_22.cylinder_next[0];
-  out->theta_hat_cylinder_22_area_a = s->buffers.cylinder_22.cylinder_next[1];
-  out->theta_hat_cylinder_22_area_b = s->buffers.cylinder_22.cylinder_next[2];
-  out->u_cylinder_23 = s->buffers.cylinder_23.u;
-  out->f_pr_cylinder_23 = s->buffers.cylinder_23.f_pr;
-  out->f_p_cylinder_23 = s->buffers.cylinder_23.f_p;
-  out->theta_hat_cylinder_23_coulomb_positive = s->buffers.cylinder_23.friction_next[0];
-  out->theta_hat_cylinder_23_coulomb_negative = s->buffers.cylinder_23.friction_next[1];
-  out->theta_hat_cylinder_23_viscous_positive = s->buffers.cylinder_23.friction_next[2];
-  out->theta_hat_cylinder_23_viscous_negative = s->buffers.cylinder_23.friction_next[3];
-  out->theta_hat_cylinder_23_inverse_bulk_modulus = s->buffers.cylinder_23.cylinder_next[0];
-  out->theta_hat_cylinder_23_area_a = s->buffers.cylinder_23.cylinder_next[1];
-  out->theta_hat_cylinder_23_area_b = s->buffers.cylinder_23.cylinder_next[2];
-  out->u_cylinder_24 = s->buffers.cylinder_24.u;
-  out->f_pr_cylinder_24 = s->buffers.cylinder_24.f_pr;
-  out->f_p_cylinder_24 = s->buffers.cylinder_24.f_p;
-  out->theta_hat_cylinder_24_coulomb_positive = s->buffers.cylinder_24.friction_next[0];
-  out->theta_hat_cylinder_24_coulomb_negative = s->buffers.cylinder_24.friction_next[1];
-  out->theta_hat_cylinder_24_viscous_positive = s->buffers.cylinder_24.friction_next[2];
-  out->theta_hat_cylinder_24_viscous_negative = s->buffers.cylinder_24.friction_next[3];
-  out->theta_hat_cylinder_24_inverse_bulk_modulus = s->buffers.cylinder_24.cylinder_next[0];
-  out->theta_hat_cylinder_24_area_a = s->buffers.cylinder_24.cylinder_next[1];
-  out->theta_hat_cylinder_24_area_b = s->buffers.cylinder_24.cylinder_next[2];
+  }
+  if (p->link_01.theta_adapt > CHAIN_24_HALF) {
   s->link_01.theta_hat[0] = s->buffers.link_01.theta_next[0];
   s->link_01.theta_hat[1] = s->buffers.link_01.theta_next[1];
   s->link_01.theta_hat[2] = s->buffers.link_01.theta_next[2];
@@ -8649,6 +10522,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_01.theta_hat[10] = s->buffers.link_01.theta_next[10];
   s->link_01.theta_hat[11] = s->buffers.link_01.theta_next[11];
   s->link_01.theta_hat[12] = s->buffers.link_01.theta_next[12];
+  }
+  if (p->link_02.theta_adapt > CHAIN_24_HALF) {
   s->link_02.theta_hat[0] = s->buffers.link_02.theta_next[0];
   s->link_02.theta_hat[1] = s->buffers.link_02.theta_next[1];
   s->link_02.theta_hat[2] = s->buffers.link_02.theta_next[2];
@@ -8662,6 +10537,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_02.theta_hat[10] = s->buffers.link_02.theta_next[10];
   s->link_02.theta_hat[11] = s->buffers.link_02.theta_next[11];
   s->link_02.theta_hat[12] = s->buffers.link_02.theta_next[12];
+  }
+  if (p->link_03.theta_adapt > CHAIN_24_HALF) {
   s->link_03.theta_hat[0] = s->buffers.link_03.theta_next[0];
   s->link_03.theta_hat[1] = s->buffers.link_03.theta_next[1];
   s->link_03.theta_hat[2] = s->buffers.link_03.theta_next[2];
@@ -8675,6 +10552,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_03.theta_hat[10] = s->buffers.link_03.theta_next[10];
   s->link_03.theta_hat[11] = s->buffers.link_03.theta_next[11];
   s->link_03.theta_hat[12] = s->buffers.link_03.theta_next[12];
+  }
+  if (p->link_04.theta_adapt > CHAIN_24_HALF) {
   s->link_04.theta_hat[0] = s->buffers.link_04.theta_next[0];
   s->link_04.theta_hat[1] = s->buffers.link_04.theta_next[1];
   s->link_04.theta_hat[2] = s->buffers.link_04.theta_next[2];
@@ -8688,6 +10567,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_04.theta_hat[10] = s->buffers.link_04.theta_next[10];
   s->link_04.theta_hat[11] = s->buffers.link_04.theta_next[11];
   s->link_04.theta_hat[12] = s->buffers.link_04.theta_next[12];
+  }
+  if (p->link_05.theta_adapt > CHAIN_24_HALF) {
   s->link_05.theta_hat[0] = s->buffers.link_05.theta_next[0];
   s->link_05.theta_hat[1] = s->buffers.link_05.theta_next[1];
   s->link_05.theta_hat[2] = s->buffers.link_05.theta_next[2];
@@ -8701,6 +10582,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_05.theta_hat[10] = s->buffers.link_05.theta_next[10];
   s->link_05.theta_hat[11] = s->buffers.link_05.theta_next[11];
   s->link_05.theta_hat[12] = s->buffers.link_05.theta_next[12];
+  }
+  if (p->link_06.theta_adapt > CHAIN_24_HALF) {
   s->link_06.theta_hat[0] = s->buffers.link_06.theta_next[0];
   s->link_06.theta_hat[1] = s->buffers.link_06.theta_next[1];
   s->link_06.theta_hat[2] = s->buffers.link_06.theta_next[2];
@@ -8714,6 +10597,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_06.theta_hat[10] = s->buffers.link_06.theta_next[10];
   s->link_06.theta_hat[11] = s->buffers.link_06.theta_next[11];
   s->link_06.theta_hat[12] = s->buffers.link_06.theta_next[12];
+  }
+  if (p->link_07.theta_adapt > CHAIN_24_HALF) {
   s->link_07.theta_hat[0] = s->buffers.link_07.theta_next[0];
   s->link_07.theta_hat[1] = s->buffers.link_07.theta_next[1];
   s->link_07.theta_hat[2] = s->buffers.link_07.theta_next[2];
@@ -8727,6 +10612,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_07.theta_hat[10] = s->buffers.link_07.theta_next[10];
   s->link_07.theta_hat[11] = s->buffers.link_07.theta_next[11];
   s->link_07.theta_hat[12] = s->buffers.link_07.theta_next[12];
+  }
+  if (p->link_08.theta_adapt > CHAIN_24_HALF) {
   s->link_08.theta_hat[0] = s->buffers.link_08.theta_next[0];
   s->link_08.theta_hat[1] = s->buffers.link_08.theta_next[1];
   s->link_08.theta_hat[2] = s->buffers.link_08.theta_next[2];
@@ -8740,6 +10627,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_08.theta_hat[10] = s->buffers.link_08.theta_next[10];
   s->link_08.theta_hat[11] = s->buffers.link_08.theta_next[11];
   s->link_08.theta_hat[12] = s->buffers.link_08.theta_next[12];
+  }
+  if (p->link_09.theta_adapt > CHAIN_24_HALF) {
   s->link_09.theta_hat[0] = s->buffers.link_09.theta_next[0];
   s->link_09.theta_hat[1] = s->buffers.link_09.theta_next[1];
   s->link_09.theta_hat[2] = s->buffers.link_09.theta_next[2];
@@ -8753,6 +10642,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_09.theta_hat[10] = s->buffers.link_09.theta_next[10];
   s->link_09.theta_hat[11] = s->buffers.link_09.theta_next[11];
   s->link_09.theta_hat[12] = s->buffers.link_09.theta_next[12];
+  }
+  if (p->link_10.theta_adapt > CHAIN_24_HALF) {
   s->link_10.theta_hat[0] = s->buffers.link_10.theta_next[0];
   s->link_10.theta_hat[1] = s->buffers.link_10.theta_next[1];
   s->link_10.theta_hat[2] = s->buffers.link_10.theta_next[2];
@@ -8766,6 +10657,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_10.theta_hat[10] = s->buffers.link_10.theta_next[10];
   s->link_10.theta_hat[11] = s->buffers.link_10.theta_next[11];
   s->link_10.theta_hat[12] = s->buffers.link_10.theta_next[12];
+  }
+  if (p->link_11.theta_adapt > CHAIN_24_HALF) {
   s->link_11.theta_hat[0] = s->buffers.link_11.theta_next[0];
   s->link_11.theta_hat[1] = s->buffers.link_11.theta_next[1];
   s->link_11.theta_hat[2] = s->buffers.link_11.theta_next[2];
@@ -8779,6 +10672,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_11.theta_hat[10] = s->buffers.link_11.theta_next[10];
   s->link_11.theta_hat[11] = s->buffers.link_11.theta_next[11];
   s->link_11.theta_hat[12] = s->buffers.link_11.theta_next[12];
+  }
+  if (p->link_12.theta_adapt > CHAIN_24_HALF) {
   s->link_12.theta_hat[0] = s->buffers.link_12.theta_next[0];
   s->link_12.theta_hat[1] = s->buffers.link_12.theta_next[1];
   s->link_12.theta_hat[2] = s->buffers.link_12.theta_next[2];
@@ -8792,6 +10687,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_12.theta_hat[10] = s->buffers.link_12.theta_next[10];
   s->link_12.theta_hat[11] = s->buffers.link_12.theta_next[11];
   s->link_12.theta_hat[12] = s->buffers.link_12.theta_next[12];
+  }
+  if (p->link_13.theta_adapt > CHAIN_24_HALF) {
   s->link_13.theta_hat[0] = s->buffers.link_13.theta_next[0];
   s->link_13.theta_hat[1] = s->buffers.link_13.theta_next[1];
   s->link_13.theta_hat[2] = s->buffers.link_13.theta_next[2];
@@ -8805,6 +10702,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_13.theta_hat[10] = s->buffers.link_13.theta_next[10];
   s->link_13.theta_hat[11] = s->buffers.link_13.theta_next[11];
   s->link_13.theta_hat[12] = s->buffers.link_13.theta_next[12];
+  }
+  if (p->link_14.theta_adapt > CHAIN_24_HALF) {
   s->link_14.theta_hat[0] = s->buffers.link_14.theta_next[0];
   s->link_14.theta_hat[1] = s->buffers.link_14.theta_next[1];
   s->link_14.theta_hat[2] = s->buffers.link_14.theta_next[2];
@@ -8818,6 +10717,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_14.theta_hat[10] = s->buffers.link_14.theta_next[10];
   s->link_14.theta_hat[11] = s->buffers.link_14.theta_next[11];
   s->link_14.theta_hat[12] = s->buffers.link_14.theta_next[12];
+  }
+  if (p->link_15.theta_adapt > CHAIN_24_HALF) {
   s->link_15.theta_hat[0] = s->buffers.link_15.theta_next[0];
   s->link_15.theta_hat[1] = s->buffers.link_15.theta_next[1];
   s->link_15.theta_hat[2] = s->buffers.link_15.theta_next[2];
@@ -8831,6 +10732,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_15.theta_hat[10] = s->buffers.link_15.theta_next[10];
   s->link_15.theta_hat[11] = s->buffers.link_15.theta_next[11];
   s->link_15.theta_hat[12] = s->buffers.link_15.theta_next[12];
+  }
+  if (p->link_16.theta_adapt > CHAIN_24_HALF) {
   s->link_16.theta_hat[0] = s->buffers.link_16.theta_next[0];
   s->link_16.theta_hat[1] = s->buffers.link_16.theta_next[1];
   s->link_16.theta_hat[2] = s->buffers.link_16.theta_next[2];
@@ -8844,6 +10747,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_16.theta_hat[10] = s->buffers.link_16.theta_next[10];
   s->link_16.theta_hat[11] = s->buffers.link_16.theta_next[11];
   s->link_16.theta_hat[12] = s->buffers.link_16.theta_next[12];
+  }
+  if (p->link_17.theta_adapt > CHAIN_24_HALF) {
   s->link_17.theta_hat[0] = s->buffers.link_17.theta_next[0];
   s->link_17.theta_hat[1] = s->buffers.link_17.theta_next[1];
   s->link_17.theta_hat[2] = s->buffers.link_17.theta_next[2];
@@ -8857,6 +10762,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_17.theta_hat[10] = s->buffers.link_17.theta_next[10];
   s->link_17.theta_hat[11] = s->buffers.link_17.theta_next[11];
   s->link_17.theta_hat[12] = s->buffers.link_17.theta_next[12];
+  }
+  if (p->link_18.theta_adapt > CHAIN_24_HALF) {
   s->link_18.theta_hat[0] = s->buffers.link_18.theta_next[0];
   s->link_18.theta_hat[1] = s->buffers.link_18.theta_next[1];
   s->link_18.theta_hat[2] = s->buffers.link_18.theta_next[2];
@@ -8870,6 +10777,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_18.theta_hat[10] = s->buffers.link_18.theta_next[10];
   s->link_18.theta_hat[11] = s->buffers.link_18.theta_next[11];
   s->link_18.theta_hat[12] = s->buffers.link_18.theta_next[12];
+  }
+  if (p->link_19.theta_adapt > CHAIN_24_HALF) {
   s->link_19.theta_hat[0] = s->buffers.link_19.theta_next[0];
   s->link_19.theta_hat[1] = s->buffers.link_19.theta_next[1];
   s->link_19.theta_hat[2] = s->buffers.link_19.theta_next[2];
@@ -8883,6 +10792,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_19.theta_hat[10] = s->buffers.link_19.theta_next[10];
   s->link_19.theta_hat[11] = s->buffers.link_19.theta_next[11];
   s->link_19.theta_hat[12] = s->buffers.link_19.theta_next[12];
+  }
+  if (p->link_20.theta_adapt > CHAIN_24_HALF) {
   s->link_20.theta_hat[0] = s->buffers.link_20.theta_next[0];
   s->link_20.theta_hat[1] = s->buffers.link_20.theta_next[1];
   s->link_20.theta_hat[2] = s->buffers.link_20.theta_next[2];
@@ -8896,6 +10807,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_20.theta_hat[10] = s->buffers.link_20.theta_next[10];
   s->link_20.theta_hat[11] = s->buffers.link_20.theta_next[11];
   s->link_20.theta_hat[12] = s->buffers.link_20.theta_next[12];
+  }
+  if (p->link_21.theta_adapt > CHAIN_24_HALF) {
   s->link_21.theta_hat[0] = s->buffers.link_21.theta_next[0];
   s->link_21.theta_hat[1] = s->buffers.link_21.theta_next[1];
   s->link_21.theta_hat[2] = s->buffers.link_21.theta_next[2];
@@ -8909,6 +10822,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_21.theta_hat[10] = s->buffers.link_21.theta_next[10];
   s->link_21.theta_hat[11] = s->buffers.link_21.theta_next[11];
   s->link_21.theta_hat[12] = s->buffers.link_21.theta_next[12];
+  }
+  if (p->link_22.theta_adapt > CHAIN_24_HALF) {
   s->link_22.theta_hat[0] = s->buffers.link_22.theta_next[0];
   s->link_22.theta_hat[1] = s->buffers.link_22.theta_next[1];
   s->link_22.theta_hat[2] = s->buffers.link_22.theta_next[2];
@@ -8922,6 +10837,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_22.theta_hat[10] = s->buffers.link_22.theta_next[10];
   s->link_22.theta_hat[11] = s->buffers.link_22.theta_next[11];
   s->link_22.theta_hat[12] = s->buffers.link_22.theta_next[12];
+  }
+  if (p->link_23.theta_adapt > CHAIN_24_HALF) {
   s->link_23.theta_hat[0] = s->buffers.link_23.theta_next[0];
   s->link_23.theta_hat[1] = s->buffers.link_23.theta_next[1];
   s->link_23.theta_hat[2] = s->buffers.link_23.theta_next[2];
@@ -8935,6 +10852,8 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_23.theta_hat[10] = s->buffers.link_23.theta_next[10];
   s->link_23.theta_hat[11] = s->buffers.link_23.theta_next[11];
   s->link_23.theta_hat[12] = s->buffers.link_23.theta_next[12];
+  }
+  if (p->link_24.theta_adapt > CHAIN_24_HALF) {
   s->link_24.theta_hat[0] = s->buffers.link_24.theta_next[0];
   s->link_24.theta_hat[1] = s->buffers.link_24.theta_next[1];
   s->link_24.theta_hat[2] = s->buffers.link_24.theta_next[2];
@@ -8948,220 +10867,317 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_24.theta_hat[10] = s->buffers.link_24.theta_next[10];
   s->link_24.theta_hat[11] = s->buffers.link_24.theta_next[11];
   s->link_24.theta_hat[12] = s->buffers.link_24.theta_next[12];
+  }
+  if (p->cylinder_01.friction_adapt > CHAIN_24_HALF) {
   s->cylinder_01.friction_hat[0] = s->buffers.cylinder_01.friction_next[0];
   s->cylinder_01.friction_hat[1] = s->buffers.cylinder_01.friction_next[1];
   s->cylinder_01.friction_hat[2] = s->buffers.cylinder_01.friction_next[2];
   s->cylinder_01.friction_hat[3] = s->buffers.cylinder_01.friction_next[3];
+  }
+  if (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF) {
   s->cylinder_01.cylinder_hat[0] = s->buffers.cylinder_01.cylinder_next[0];
   s->cylinder_01.cylinder_hat[1] = s->buffers.cylinder_01.cylinder_next[1];
   s->cylinder_01.cylinder_hat[2] = s->buffers.cylinder_01.cylinder_next[2];
+  }
   s->cylinder_01.f_pr_previous = s->buffers.cylinder_01.f_pr_next;
   s->cylinder_01.df_pr_previous = s->buffers.cylinder_01.df_pr_next;
+  if (p->cylinder_02.friction_adapt > CHAIN_24_HALF) {
   s->cylinder_02.friction_hat[0] = s->buffers.cylinder_02.friction_next[0];
   s->cylinder_02.friction_hat[1] = s->buffers.cylinder_02.friction_next[1];
   s->cylinder_02.friction_hat[2] = s->buffers.cylinder_02.friction_next[2];
   s->cylinder_02.friction_hat[3] = s->buffers.cylinder_02.friction_next[3];
+  }
+  if (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF) {
   s->cylinder_02.cylinder_hat[0] = s->buffers.cylinder_02.cylinder_next[0];
   s->cylinder_02.cylinder_hat[1] = s->buffers.cylinder_02.cylinder_next[1];
   s->cylinder_02.cylinder_hat[2] = s->buffers.cylinder_02.cylinder_next[2];
+  }
   s->cylinder_02.f_pr_previous = s->buffers.cylinder_02.f_pr_next;
   s->cylinder_02.df_pr_previous = s->buffers.cylinder_02.df_pr_next;
+  if (p->cylinder_03.friction_adapt > CHAIN_24_HALF) {
   s->cylinder_03.friction_hat[0] = s->buffers.cylinder_03.friction_next[0];
   s->cylinder_03.friction_hat[1] = s->buffers.cylinder_03.friction_next[1];
   s->cylinder_03.friction_hat[2] = s->buffers.cylinder_03.friction_next[2];
   s->cylinder_03.friction_hat[3] = s->buffers.cylinder_03.friction_next[3];
+  }
+  if (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF) {
   s->cylinder_03.cylinder_hat[0] = s->buffers.cylinder_03.cylinder_next[0];
   s->cylinder_03.cylinder_hat[1] = s->buffers.cylinder_03.cylinder_next[1];
   s->cylinder_03.cylinder_hat[2] = s->buffers.cylinder_03.cylinder_next[2];
+  }
   s->cylinder_03.f_pr_previous = s->buffers.cylinder_03.f_pr_next;
   s->cylinder_03.df_pr_previous = s->buffers.cylinder_03.df_pr_next;
+  if (p->cylinder_04.friction_adapt > CHAIN_24_HALF) {
   s->cylinder_04.friction_hat[0] = s->buffers.cylinder_04.friction_next[0];
   s->cylinder_04.friction_hat[1] = s->buffers.cylinder_04.friction_next[1];
   s->cylinder_04.friction_hat[2] = s->buffers.cylinder_04.friction_next[2];
   s->cylinder_04.friction_hat[3] = s->buffers.cylinder_04.friction_next[3];
+  }
+  if (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF) {
   s->cylinder_04.cylinder_hat[0] = s->buffers.cylinder_04.cylinder_next[0];
   s->cylinder_04.cylinder_hat[1] = s->buffers.cylinder_04.cylinder_next[1];
   s->cylinder_04.cylinder_hat[2] = s->buffers.cylinder_04.cylinder_next[2];
+  }
   s->cylinder_04.f_pr_previous = s->buffers.cylinder_04.f_pr_next;
   s->cylinder_04.df_pr_previous = s->buffers.cylinder_04.df_pr_next;
+  if (p->cylinder_05.friction_adapt > CHAIN_24_HALF) {
   s->cylinder_05.friction_hat[0] = s->buffers.cylinder_05.friction_next[0];
   s->cylinder_05.friction_hat[1] = s->buffers.cylinder_05.friction_next[1];
   s->cylinder_05.friction_hat[2] = s->buffers.cylinder_05.friction_next[2];
   s->cylinder_05.friction_hat[3] = s->buffers.cylinder_05.friction_next[3];
+  }
+  if (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF) {
   s->cylinder_05.cylinder_hat[0] = s->buffers.cylinder_05.cylinder_next[0];
   s->cylinder_05.cylinder_hat[1] = s->buffers.cylinder_05.cylinder_next[1];
   s->cylinder_05.cylinder_hat[2] = s->buffers.cylinder_05.cylinder_next[2];
+  }
   s->cylinder_05.f_pr_previous = s->buffers.cylinder_05.f_pr_next;
   s->cylinder_05.df_pr_previous = s->buffers.cylinder_05.df_pr_next;
+  if (p->cylinder_06.friction_adapt > CHAIN_24_HALF) {
   s->cylinder_06.friction_hat[0] = s->buffers.cylinder_06.friction_next[0];
   s->cylinder_06.friction_hat[1] = s->buffers.cylinder_06.friction_next[1];
   s->cylinder_06.friction_hat[2] = s->buffers.cylinder_06.friction_next[2];
   s->cylinder_06.friction_hat[3] = s->buffers.cylinder_06.friction_next[3];
+  }
+  if (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF) {
   s->cylinder_06.cylinder_hat[0] = s->buffers.cylinder_06.cylinder_next[0];
   s->cylinder_06.cylinder_hat[1] = s->buffers.cylinder_06.cylinder_next[1];
   s->cylinder_06.cylinder_hat[2] = s->buffers.cylinder_06.cylinder_next[2];
+  }
   s->cylinder_06.f_pr_previous = s->buffers.cylinder_06.f_pr_next;
   s->cylinder_06.df_pr_previous = s->buffers.cylinder_06.df_pr_next;
+  if (p->cylinder_07.friction_adapt > CHAIN_24_HALF) {
   s->cylinder_07.friction_hat[0] = s->buffers.cylinder_07.friction_next[0];
   s->cylinder_07.friction_hat[1] = s->buffers.cylinder_07.friction_next[1];
   s->cylinder_07.friction_hat[2] = s->buffers.cylinder_07.friction_next[2];
   s->cylinder_07.friction_hat[3] = s->buffers.cylinder_07.friction_next[3];
+  }
+  if (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF) {
   s->cylinder_07.cylinder_hat[0] = s->buffers.cylinder_07.cylinder_next[0];
   s->cylinder_07.cylinder_hat[1] = s->buffers.cylinder_07.cylinder_next[1];
   s->cylinder_07.cylinder_hat[2] = s->buffers.cylinder_07.cylinder_next[2];
+  }
   s->cylinder_07.f_pr_previous = s->buffers.cylinder_07.f_pr_next;
   s->cylinder_07.df_pr_previous = s->buffers.cylinder_07.df_pr_next;
+  if (p->cylinder_08.friction_adapt > CHAIN_24_HALF) {
   s->cylinder_08.friction_hat[0] = s->buffers.cylinder_08.friction_next[0];
   s->cylinder_08.friction_hat[1] = s->buffers.cylinder_08.friction_next[1];
   s->cylinder_08.friction_hat[2] = s->buffers.cylinder_08.friction_next[2];
   s->cylinder_08.friction_hat[3] = s->buffers.cylinder_08.friction_next[3];
+  }
+  if (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF) {
   s->cylinder_08.cylinder_hat[0] = s->buffers.cylinder_08.cylinder_next[0];
   s->cylinder_08.cylinder_hat[1] = s->buffers.cylinder_08.cylinder_next[1];
   s->cylinder_08.cylinder_hat[2] = s->buffers.cylinder_08.cylinder_next[2];
+  }
   s->cylinder_08.f_pr_previous = s->buffers.cylinder_08.f_pr_next;
   s->cylinder_08.df_pr_previous = s->buffers.cylinder_08.df_pr_next;
+  if (p->cylinder_09.friction_adapt > CHAIN_24_HALF) {
   s->cylinder_09.friction_hat[0] = s->buffers.cylinder_09.friction_next[0];
   s->cylinder_09.friction_hat[1] = s->buffers.cylinder_09.friction_next[1];
   s->cylinder_09.friction_hat[2] = s->buffers.cylinder_09.friction_next[2];
   s->cylinder_09.friction_hat[3] = s->buffers.cylinder_09.friction_next[3];
+  }
+  if (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF) {
   s->cylinder_09.cylinder_hat[0] = s->buffers.cylinder_09.cylinder_next[0];
   s->cylinder_09.cylinder_hat[1] = s->buffers.cylinder_09.cylinder_next[1];
   s->cylinder_09.cylinder_hat[2] = s->buffers.cylinder_09.cylinder_next[2];
+  }
   s->cylinder_09.f_pr_previous = s->buffers.cylinder_09.f_pr_next;
   s->cylinder_09.df_pr_previous = s->buffers.cylinder_09.df_pr_next;
+  if (p->cylinder_10.friction_adapt > CHAIN_24_HALF) {
   s->cylinder_10.friction_hat[0] = s->buffers.cylinder_10.friction_next[0];
   s->cylinder_10.friction_hat[1] = s->buffers.cylinder_10.friction_next[1];
   s->cylinder_10.friction_hat[2] = s->buffers.cylinder_10.friction_next[2];
   s->cylinder_10.friction_hat[3] = s->buffers.cylinder_10.friction_next[3];
+  }
+  if (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF) {
   s->cylinder_10.cylinder_hat[0] = s->buffers.cylinder_10.cylinder_next[0];
   s->cylinder_10.cylinder_hat[1] = s->buffers.cylinder_10.cylinder_next[1];
   s->cylinder_10.cylinder_hat[2] = s->buffers.cylinder_10.cylinder_next[2];
+  }
   s->cylinder_10.f_pr_previous = s->buffers.cylinder_10.f_pr_next;
   s->cylinder_10.df_pr_previous = s->buffers.cylinder_10.df_pr_next;
+  if (p->cylinder_11.friction_adapt > CHAIN_24_HALF) {
   s->cylinder_11.friction_hat[0] = s->buffers.cylinder_11.friction_next[0];
   s->cylinder_11.friction_hat[1] = s->buffers.cylinder_11.friction_next[1];
   s->cylinder_11.friction_hat[2] = s->buffers.cylinder_11.friction_next[2];
   s->cylinder_11.friction_hat[3] = s->buffers.cylinder_11.friction_next[3];
+  }
+  if (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF) {
   s->cylinder_11.cylinder_hat[0] = s->buffers.cylinder_11.cylinder_next[0];
   s->cylinder_11.cylinder_hat[1] = s->buffers.cylinder_11.cylinder_next[1];
   s->cylinder_11.cylinder_hat[2] = s->buffers.cylinder_11.cylinder_next[2];
+  }
   s->cylinder_11.f_pr_previous = s->buffers.cylinder_11.f_pr_next;
   s->cylinder_11.df_pr_previous = s->buffers.cylinder_11.df_pr_next;
+  if (p->cylinder_12.friction_adapt > CHAIN_24_HALF) {
   s->cylinder_12.friction_hat[0] = s->buffers.cylinder_12.friction_next[0];
   s->cylinder_12.friction_hat[1] = s->buffers.cylinder_12.friction_next[1];
   s->cylinder_12.friction_hat[2] = s->buffers.cylinder_12.friction_next[2];
   s->cylinder_12.friction_hat[3] = s->buffers.cylinder_12.friction_next[3];
+  }
+  if (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF) {
   s->cylinder_12.cylinder_hat[0] = s->buffers.cylinder_12.cylinder_next[0];
   s->cylinder_12.cylinder_hat[1] = s->buffers.cylinder_12.cylinder_next[1];
   s->cylinder_12.cylinder_hat[2] = s->buffers.cylinder_12.cylinder_next[2];
+  }
   s->cylinder_12.f_pr_previous = s->buffers.cylinder_12.f_pr_next;
   s->cylinder_12.df_pr_previous = s->buffers.cylinder_12.df_pr_next;
+  if (p->cylinder_13.friction_adapt > CHAIN_24_HALF) {
   s->cylinder_13.friction_hat[0] = s->buffers.cylinder_13.friction_next[0];
   s->cylinder_13.friction_hat[1] = s->buffers.cylinder_13.friction_next[1];
   s->cylinder_13.friction_hat[2] = s->buffers.cylinder_13.friction_next[2];
   s->cylinder_13.friction_hat[3] = s->buffers.cylinder_13.friction_next[3];
+  }
+  if (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF) {
   s->cylinder_13.cylinder_hat[0] = s->buffers.cylinder_13.cylinder_next[0];
   s->cylinder_13.cylinder_hat[1] = s->buffers.cylinder_13.cylinder_next[1];
   s->cylinder_13.cylinder_hat[2] = s->buffers.cylinder_13.cylinder_next[2];
+  }
   s->cylinder_13.f_pr_previous = s->buffers.cylinder_13.f_pr_next;
   s->cylinder_13.df_pr_previous = s->buffers.cylinder_13.df_pr_next;
+  if (p->cylinder_14.friction_adapt > CHAIN_24_HALF) {
   s->cylinder_14.friction_hat[0] = s->buffers.cylinder_14.friction_next[0];
   s->cylinder_14.friction_hat[1] = s->buffers.cylinder_14.friction_next[1];
   s->cylinder_14.friction_hat[2] = s->buffers.cylinder_14.friction_next[2];
   s->cylinder_14.friction_hat[3] = s->buffers.cylinder_14.friction_next[3];
+  }
+  if (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF) {
   s->cylinder_14.cylinder_hat[0] = s->buffers.cylinder_14.cylinder_next[0];
   s->cylinder_14.cylinder_hat[1] = s->buffers.cylinder_14.cylinder_next[1];
   s->cylinder_14.cylinder_hat[2] = s->buffers.cylinder_14.cylinder_next[2];
+  }
   s->cylinder_14.f_pr_previous = s->buffers.cylinder_14.f_pr_next;
   s->cylinder_14.df_pr_previous = s->buffers.cylinder_14.df_pr_next;
+  if (p->cylinder_15.friction_adapt > CHAIN_24_HALF) {
   s->cylinder_15.friction_hat[0] = s->buffers.cylinder_15.friction_next[0];
   s->cylinder_15.friction_hat[1] = s->buffers.cylinder_15.friction_next[1];
   s->cylinder_15.friction_hat[2] = s->buffers.cylinder_15.friction_next[2];
   s->cylinder_15.friction_hat[3] = s->buffers.cylinder_15.friction_next[3];
+  }
+  if (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF) {
   s->cylinder_15.cylinder_hat[0] = s->buffers.cylinder_15.cylinder_next[0];
   s->cylinder_15.cylinder_hat[1] = s->buffers.cylinder_15.cylinder_next[1];
   s->cylinder_15.cylinder_hat[2] = s->buffers.cylinder_15.cylinder_next[2];
+  }
   s->cylinder_15.f_pr_previous = s->buffers.cylinder_15.f_pr_next;
   s->cylinder_15.df_pr_previous = s->buffers.cylinder_15.df_pr_next;
+  if (p->cylinder_16.friction_adapt > CHAIN_24_HALF) {
   s->cylinder_16.friction_hat[0] = s->buffers.cylinder_16.friction_next[0];
   s->cylinder_16.friction_hat[1] = s->buffers.cylinder_16.friction_next[1];
   s->cylinder_16.friction_hat[2] = s->buffers.cylinder_16.friction_next[2];
   s->cylinder_16.friction_hat[3] = s->buffers.cylinder_16.friction_next[3];
+  }
+  if (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF) {
   s->cylinder_16.cylinder_hat[0] = s->buffers.cylinder_16.cylinder_next[0];
   s->cylinder_16.cylinder_hat[1] = s->buffers.cylinder_16.cylinder_next[1];
   s->cylinder_16.cylinder_hat[2] = s->buffers.cylinder_16.cylinder_next[2];
+  }
   s->cylinder_16.f_pr_previous = s->buffers.cylinder_16.f_pr_next;
   s->cylinder_16.df_pr_previous = s->buffers.cylinder_16.df_pr_next;
+  if (p->cylinder_17.friction_adapt > CHAIN_24_HALF) {
   s->cylinder_17.friction_hat[0] = s->buffers.cylinder_17.friction_next[0];
   s->cylinder_17.friction_hat[1] = s->buffers.cylinder_17.friction_next[1];
   s->cylinder_17.friction_hat[2] = s->buffers.cylinder_17.friction_next[2];
   s->cylinder_17.friction_hat[3] = s->buffers.cylinder_17.friction_next[3];
+  }
+  if (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF) {
   s->cylinder_17.cylinder_hat[0] = s->buffers.cylinder_17.cylinder_next[0];
   s->cylinder_17.cylinder_hat[1] = s->buffers.cylinder_17.cylinder_next[1];
   s->cylinder_17.cylinder_hat[2] = s->buffers.cylinder_17.cylinder_next[2];
+  }
   s->cylinder_17.f_pr_previous = s->buffers.cylinder_17.f_pr_next;
   s->cylinder_17.df_pr_previous = s->buffers.cylinder_17.df_pr_next;
+  if (p->cylinder_18.friction_adapt > CHAIN_24_HALF) {
   s->cylinder_18.friction_hat[0] = s->buffers.cylinder_18.friction_next[0];
   s->cylinder_18.friction_hat[1] = s->buffers.cylinder_18.friction_next[1];
   s->cylinder_18.friction_hat[2] = s->buffers.cylinder_18.friction_next[2];
   s->cylinder_18.friction_hat[3] = s->buffers.cylinder_18.friction_next[3];
+  }
+  if (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF) {
   s->cylinder_18.cylinder_hat[0] = s->buffers.cylinder_18.cylinder_next[0];
   s->cylinder_18.cylinder_hat[1] = s->buffers.cylinder_18.cylinder_next[1];
   s->cylinder_18.cylinder_hat[2] = s->buffers.cylinder_18.cylinder_next[2];
+  }
   s->cylinder_18.f_pr_previous = s->buffers.cylinder_18.f_pr_next;
   s->cylinder_18.df_pr_previous = s->buffers.cylinder_18.df_pr_next;
+  if (p->cylinder_19.friction_adapt > CHAIN_24_HALF) {
   s->cylinder_19.friction_hat[0] = s->buffers.cylinder_19.friction_next[0];
   s->cylinder_19.friction_hat[1] = s->buffers.cylinder_19.friction_next[1];
   s->cylinder_19.friction_hat[2] = s->buffers.cylinder_19.friction_next[2];
   s->cylinder_19.friction_hat[3] = s->buffers.cylinder_19.friction_next[3];
+  }
+  if (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF) {
   s->cylinder_19.cylinder_hat[0] = s->buffers.cylinder_19.cylinder_next[0];
   s->cylinder_19.cylinder_hat[1] = s->buffers.cylinder_19.cylinder_next[1];
   s->cylinder_19.cylinder_hat[2] = s->buffers.cylinder_19.cylinder_next[2];
+  }
   s->cylinder_19.f_pr_previous = s->buffers.cylinder_19.f_pr_next;
   s->cylinder_19.df_pr_previous = s->buffers.cylinder_19.df_pr_next;
+  if (p->cylinder_20.friction_adapt > CHAIN_24_HALF) {
   s->cylinder_20.friction_hat[0] = s->buffers.cylinder_20.friction_next[0];
   s->cylinder_20.friction_hat[1] = s->buffers.cylinder_20.friction_next[1];
   s->cylinder_20.friction_hat[2] = s->buffers.cylinder_20.friction_next[2];
   s->cylinder_20.friction_hat[3] = s->buffers.cylinder_20.friction_next[3];
+  }
+  if (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF) {
   s->cylinder_20.cylinder_hat[0] = s->buffers.cylinder_20.cylinder_next[0];
   s->cylinder_20.cylinder_hat[1] = s->buffers.cylinder_20.cylinder_next[1];
   s->cylinder_20.cylinder_hat[2] = s->buffers.cylinder_20.cylinder_next[2];
+  }
   s->cylinder_20.f_pr_previous = s->buffers.cylinder_20.f_pr_next;
   s->cylinder_20.df_pr_previous = s->buffers.cylinder_20.df_pr_next;
+  if (p->cylinder_21.friction_adapt > CHAIN_24_HALF) {
   s->cylinder_21.friction_hat[0] = s->buffers.cylinder_21.friction_next[0];
   s->cylinder_21.friction_hat[1] = s->buffers.cylinder_21.friction_next[1];
   s->cylinder_21.friction_hat[2] = s->buffers.cylinder_21.friction_next[2];
   s->cylinder_21.friction_hat[3] = s->buffers.cylinder_21.friction_next[3];
+  }
+  if (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF) {
   s->cylinder_21.cylinder_hat[0] = s->buffers.cylinder_21.cylinder_next[0];
   s->cylinder_21.cylinder_hat[1] = s->buffers.cylinder_21.cylinder_next[1];
   s->cylinder_21.cylinder_hat[2] = s->buffers.cylinder_21.cylinder_next[2];
+  }
   s->cylinder_21.f_pr_previous = s->buffers.cylinder_21.f_pr_next;
   s->cylinder_21.df_pr_previous = s->buffers.cylinder_21.df_pr_next;
+  if (p->cylinder_22.friction_adapt > CHAIN_24_HALF) {
   s->cylinder_22.friction_hat[0] = s->buffers.cylinder_22.friction_next[0];
   s->cylinder_22.friction_hat[1] = s->buffers.cylinder_22.friction_next[1];
   s->cylinder_22.friction_hat[2] = s->buffers.cylinder_22.friction_next[2];
   s->cylinder_22.friction_hat[3] = s->buffers.cylinder_22.friction_next[3];
+  }
+  if (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF) {
   s->cylinder_22.cylinder_hat[0] = s->buffers.cylinder_22.cylinder_next[0];
   s->cylinder_22.cylinder_hat[1] = s->buffers.cylinder_22.cylinder_next[1];
   s->cylinder_22.cylinder_hat[2] = s->buffers.cylinder_22.cylinder_next[2];
+  }
   s->cylinder_22.f_pr_previous = s->buffers.cylinder_22.f_pr_next;
   s->cylinder_22.df_pr_previous = s->buffers.cylinder_22.df_pr_next;
+  if (p->cylinder_23.friction_adapt > CHAIN_24_HALF) {
   s->cylinder_23.friction_hat[0] = s->buffers.cylinder_23.friction_next[0];
   s->cylinder_23.friction_hat[1] = s->buffers.cylinder_23.friction_next[1];
   s->cylinder_23.friction_hat[2] = s->buffers.cylinder_23.friction_next[2];
   s->cylinder_23.friction_hat[3] = s->buffers.cylinder_23.friction_next[3];
+  }
+  if (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF) {
   s->cylinder_23.cylinder_hat[0] = s->buffers.cylinder_23.cylinder_next[0];
   s->cylinder_23.cylinder_hat[1] = s->buffers.cylinder_23.cylinder_next[1];
   s->cylinder_23.cylinder_hat[2] = s->buffers.cylinder_23.cylinder_next[2];
+  }
   s->cylinder_23.f_pr_previous = s->buffers.cylinder_23.f_pr_next;
   s->cylinder_23.df_pr_previous = s->buffers.cylinder_23.df_pr_next;
+  if (p->cylinder_24.friction_adapt > CHAIN_24_HALF) {
   s->cylinder_24.friction_hat[0] = s->buffers.cylinder_24.friction_next[0];
   s->cylinder_24.friction_hat[1] = s->buffers.cylinder_24.friction_next[1];
   s->cylinder_24.friction_hat[2] = s->buffers.cylinder_24.friction_next[2];
   s->cylinder_24.friction_hat[3] = s->buffers.cylinder_24.friction_next[3];
+  }
+  if (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF) {
   s->cylinder_24.cylinder_hat[0] = s->buffers.cylinder_24.cylinder_next[0];
   s->cylinder_24.cylinder_hat[1] = s->buffers.cylinder_24.cylinder_next[1];
   s->cylinder_24.cylinder_hat[2] = s->buffers.cylinder_24.cylinder_next[2];
+  }
   s->cylinder_24.f_pr_previous = s->buffers.cylinder_24.f_pr_next;
   s->cylinder_24.df_pr_previous = s->buffers.cylinder_24.df_pr_next;
   s->primed = 1;

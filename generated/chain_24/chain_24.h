@@ -3041,6 +3041,15 @@ typedef struct {
   chain_24_cylinder_24_buffers_t cylinder_24;
 } chain_24_buffers_t;
 
+/* The step's own bookkeeping (part of the state). */
+typedef struct {
+  const void *bound_state; /* the addresses the kernels' pointer tables (arg, res) were set up for */
+  const void *bound_params;
+  chain_24_sensors_t sensors; /* this step's inputs, as the kernels read them */
+  chain_24_references_t references;
+  unsigned char adapting[72]; /* per switched adaptation group: on at the last step */
+} chain_24_glue_t;
+
 /* Controller state of one instance: adapted parameters, filters, work buffers. Treat
  * it as opaque; it is sized statically from the kernels' work sizes. */
 typedef struct {
@@ -3095,8 +3104,9 @@ typedef struct {
   chain_24_cylinder_23_state_t cylinder_23;
   chain_24_cylinder_24_state_t cylinder_24;
   chain_24_buffers_t buffers;
-  const VDC_REAL *arg[41];
-  VDC_REAL *res[10];
+  chain_24_glue_t glue;
+  const VDC_REAL *arg[1969]; /* every kernel call's argument pointers (bind_tables) */
+  VDC_REAL *res[580];
   int iw[1];
   VDC_REAL w[48];
 } chain_24_state_t;

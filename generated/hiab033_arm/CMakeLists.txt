@@ -18,6 +18,7 @@ add_library(hiab033_arm STATIC
   hiab033_arm.c
   hiab033_arm_base.c
   hiab033_arm_column.c
+  hiab033_arm_folded.c
   hiab033_arm_lift_boom.c
   hiab033_arm_lift_cylinder.c
   hiab033_arm_references.c

@@ -5,7 +5,7 @@
 CC ?= cc
 VDC_REAL ?= double
 CFLAGS ?= -O2 -std=c99 -Wall -Wextra -Werror -pedantic
-SOURCES = hiab033_arm.c hiab033_arm_base.c hiab033_arm_column.c hiab033_arm_lift_boom.c hiab033_arm_lift_cylinder.c hiab033_arm_references.c hiab033_arm_slew_actuator.c hiab033_arm_tilt_boom.c hiab033_arm_tilt_cylinder.c
+SOURCES = hiab033_arm.c hiab033_arm_base.c hiab033_arm_column.c hiab033_arm_folded.c hiab033_arm_lift_boom.c hiab033_arm_lift_cylinder.c hiab033_arm_references.c hiab033_arm_slew_actuator.c hiab033_arm_tilt_boom.c hiab033_arm_tilt_cylinder.c
 OBJECTS = $(SOURCES:.c=.o)
 
 all: libhiab033_arm.a libhiab033_arm.so

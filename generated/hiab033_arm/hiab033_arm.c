@@ -16,6 +16,7 @@
 #include "hiab033_arm_slew_actuator.h"
 #include "hiab033_arm_lift_cylinder.h"
 #include "hiab033_arm_tilt_cylinder.h"
+#include "hiab033_arm_folded.h"
 
 #define HIAB033_ARM_STATE_MAGIC 1447314225u
 #define HIAB033_ARM_HALF ((VDC_REAL)0.5) /* threshold of 0/1 switches and flags */
@@ -554,8 +555,351 @@ static void reset_state(const hiab033_arm_params_t *p, hiab033_arm_state_t *s) {
   copy_values(s->tilt_cylinder.cylinder_hat, p->tilt_cylinder.cylinder, 3);
   s->tilt_cylinder.f_pr_previous = 0;
   s->tilt_cylinder.df_pr_previous = 0;
+  s->glue.adapting[0] = 0;
+  s->glue.adapting[1] = 0;
+  s->glue.adapting[2] = 0;
+  s->glue.adapting[3] = 0;
+  s->glue.adapting[4] = 0;
+  s->glue.adapting[5] = 0;
+  s->glue.adapting[6] = 0;
+  s->glue.adapting[7] = 0;
+  s->glue.adapting[8] = 0;
   (void)p;
   s->primed = 0;
+}
+
+/* The kernels' argument and result pointers, one slice of s->arg and s->res per call:
+ * they point into the state (buffers, estimates, the step's copy of the inputs) and into
+ * the parameters, so they change only with the address of either. The step calls this
+ * when one has moved (init, a copied state, another params struct) and sets the few
+ * pointers a live switch selects (an estimate or its nominal value) itself. */
+static void bind_tables(hiab033_arm_state_t *s, const hiab033_arm_params_t *p) {
+  /* forward kernel of base_forward */
+  s->arg[0] = p->base.gravity;
+  s->res[0] = s->buffers.base.V;
+  s->res[1] = s->buffers.base.V_r;
+  s->res[2] = s->buffers.base.dV_r;
+  s->res[3] = s->buffers.base.g_up;
+  /* reference kernel of references_slew */
+  s->arg[1] = &s->glue.sensors.q_slew;
+  s->arg[2] = &s->glue.sensors.dq_slew;
+  s->arg[3] = &s->glue.references.q_d_slew;
+  s->arg[4] = &s->glue.references.dq_d_slew;
+  s->arg[5] = &s->glue.references.ddq_d_slew;
+  s->arg[6] = &p->references.lambda_slew;
+  s->res[4] = &s->buffers.references.dq_r_slew;
+  s->res[5] = &s->buffers.references.ddq_r_slew;
+  /* reference kernel of references_lift, running references_slew's code (identical C) */
+  s->arg[7] = &s->glue.sensors.q_lift;
+  s->arg[8] = &s->glue.sensors.dq_lift;
+  s->arg[9] = &s->glue.references.q_d_lift;
+  s->arg[10] = &s->glue.references.dq_d_lift;
+  s->arg[11] = &s->glue.references.ddq_d_lift;
+  s->arg[12] = &p->references.lambda_lift;
+  s->res[6] = &s->buffers.references.dq_r_lift;
+  s->res[7] = &s->buffers.references.ddq_r_lift;
+  /* reference kernel of references_tilt, running references_slew's code (identical C) */
+  s->arg[13] = &s->glue.sensors.q_tilt;
+  s->arg[14] = &s->glue.sensors.dq_tilt;
+  s->arg[15] = &s->glue.references.q_d_tilt;
+  s->arg[16] = &s->glue.references.dq_d_tilt;
+  s->arg[17] = &s->glue.references.ddq_d_tilt;
+  s->arg[18] = &p->references.lambda_tilt;
+  s->res[8] = &s->buffers.references.dq_r_tilt;
+  s->res[9] = &s->buffers.references.ddq_r_tilt;
+  /* forward kernel of column_forward_folded */
+  s->arg[19] = s->buffers.base.V;
+  s->arg[20] = s->buffers.base.V_r;
+  s->arg[21] = s->buffers.base.dV_r;
+  s->arg[22] = s->buffers.base.g_up;
+  s->arg[23] = &s->glue.sensors.q_slew;
+  s->arg[24] = &s->glue.sensors.dq_slew;
+  s->arg[25] = &s->buffers.references.dq_r_slew;
+  s->arg[26] = &s->buffers.references.ddq_r_slew;
+  s->arg[27] = p->column.origin_rotation;
+  s->arg[28] = p->column.origin_translation;
+  s->arg[29] = p->column.velocity_gain;
+  s->res[10] = s->buffers.column.V;
+  s->res[11] = s->buffers.column.V_r;
+  s->res[12] = s->buffers.column.dV_r;
+  s->res[13] = s->buffers.column.g_up;
+  s->res[14] = s->buffers.column.F_star_r;
+  s->res[15] = s->buffers.column.joint_rotation;
+  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
+  s->arg[31] = s->buffers.column.V;
+  s->arg[32] = s->buffers.column.V_r;
+  s->arg[33] = s->buffers.column.dV_r;
+  s->arg[34] = s->buffers.column.g_up;
+  s->arg[35] = &s->glue.sensors.q_lift;
+  s->arg[36] = &s->glue.sensors.dq_lift;
+  s->arg[37] = &s->buffers.references.dq_r_lift;
+  s->arg[38] = &s->buffers.references.ddq_r_lift;
+  s->arg[39] = p->lift_boom.origin_rotation;
+  s->arg[40] = p->lift_boom.origin_translation;
+  s->arg[41] = p->lift_boom.velocity_gain;
+  s->res[16] = s->buffers.lift_boom.V;
+  s->res[17] = s->buffers.lift_boom.V_r;
+  s->res[18] = s->buffers.lift_boom.dV_r;
+  s->res[19] = s->buffers.lift_boom.g_up;
+  s->res[20] = s->buffers.lift_boom.F_star_r;
+  s->res[21] = s->buffers.lift_boom.joint_rotation;
+  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
+  s->arg[43] = s->buffers.lift_boom.V;
+  s->arg[44] = s->buffers.lift_boom.V_r;
+  s->arg[45] = s->buffers.lift_boom.dV_r;
+  s->arg[46] = s->buffers.lift_boom.g_up;
+  s->arg[47] = &s->glue.sensors.q_tilt;
+  s->arg[48] = &s->glue.sensors.dq_tilt;
+  s->arg[49] = &s->buffers.references.dq_r_tilt;
+  s->arg[50] = &s->buffers.references.ddq_r_tilt;
+  s->arg[51] = p->tilt_boom.origin_rotation;
+  s->arg[52] = p->tilt_boom.origin_translation;
+  s->arg[53] = p->tilt_boom.velocity_gain;
+  s->res[22] = s->buffers.tilt_boom.V;
+  s->res[23] = s->buffers.tilt_boom.V_r;
+  s->res[24] = s->buffers.tilt_boom.dV_r;
+  s->res[25] = s->buffers.tilt_boom.g_up;
+  s->res[26] = s->buffers.tilt_boom.F_star_r;
+  s->res[27] = s->buffers.tilt_boom.joint_rotation;
+  /* adapt kernel of column_adapt */
+  s->arg[55] = s->buffers.column.V;
+  s->arg[56] = s->buffers.column.V_r;
+  s->arg[57] = s->buffers.column.dV_r;
+  s->arg[58] = s->buffers.column.g_up;
+  s->arg[60] = p->column.theta_rate_dt;
+  s->arg[61] = p->column.theta_lower;
+  s->arg[62] = p->column.theta_upper;
+  s->res[28] = s->buffers.column.theta_next;
+  /* adapt kernel of lift_boom_adapt, running column_adapt's code (identical C) */
+  s->arg[63] = s->buffers.lift_boom.V;
+  s->arg[64] = s->buffers.lift_boom.V_r;
+  s->arg[65] = s->buffers.lift_boom.dV_r;
+  s->arg[66] = s->buffers.lift_boom.g_up;
+  s->arg[68] = p->lift_boom.theta_rate_dt;
+  s->arg[69] = p->lift_boom.theta_lower;
+  s->arg[70] = p->lift_boom.theta_upper;
+  s->res[29] = s->buffers.lift_boom.theta_next;
+  /* adapt kernel of tilt_boom_adapt, running column_adapt's code (identical C) */
+  s->arg[71] = s->buffers.tilt_boom.V;
+  s->arg[72] = s->buffers.tilt_boom.V_r;
+  s->arg[73] = s->buffers.tilt_boom.dV_r;
+  s->arg[74] = s->buffers.tilt_boom.g_up;
+  s->arg[76] = p->tilt_boom.theta_rate_dt;
+  s->arg[77] = p->tilt_boom.theta_lower;
+  s->arg[78] = p->tilt_boom.theta_upper;
+  s->res[30] = s->buffers.tilt_boom.theta_next;
+  /* backward kernel of tilt_boom_backward_folded */
+  s->arg[79] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[80] = s->buffers.tilt_boom.F_star_r;
+  s->arg[81] = s->buffers.tilt_boom.child_sum;
+  s->arg[82] = p->tilt_boom.origin_rotation;
+  s->arg[83] = p->tilt_boom.origin_translation;
+  s->res[31] = s->buffers.tilt_boom.F_r;
+  s->res[32] = &s->buffers.tilt_boom.tau_r;
+  s->res[33] = s->buffers.tilt_boom.to_parent;
+  /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
+  s->arg[84] = s->buffers.lift_boom.joint_rotation;
+  s->arg[85] = s->buffers.lift_boom.F_star_r;
+  s->arg[86] = s->buffers.lift_boom.child_sum;
+  s->arg[87] = p->lift_boom.origin_rotation;
+  s->arg[88] = p->lift_boom.origin_translation;
+  s->res[34] = s->buffers.lift_boom.F_r;
+  s->res[35] = &s->buffers.lift_boom.tau_r;
+  s->res[36] = s->buffers.lift_boom.to_parent;
+  /* backward kernel of column_backward */
+  s->arg[89] = s->buffers.column.joint_rotation;
+  s->arg[90] = s->buffers.column.F_star_r;
+  s->arg[91] = s->buffers.column.child_sum;
+  s->arg[92] = p->column.origin_rotation;
+  s->arg[93] = p->column.origin_translation;
+  s->res[37] = s->buffers.column.F_r;
+  s->res[38] = &s->buffers.column.tau_r;
+  s->res[39] = s->buffers.column.to_parent;
+  /* control kernel of slew_actuator_control */
+  s->arg[94] = &s->glue.sensors.q_slew;
+  s->arg[95] = &s->glue.sensors.dq_slew;
+  s->arg[96] = &s->buffers.references.dq_r_slew;
+  s->arg[97] = &s->buffers.references.ddq_r_slew;
+  s->arg[98] = &s->buffers.column.tau_r;
+  s->arg[99] = &s->glue.sensors.p_a_slew_actuator;
+  s->arg[100] = &s->glue.sensors.p_b_slew_actuator;
+  s->arg[101] = &s->glue.sensors.p_s;
+  s->arg[102] = &s->glue.sensors.p_t;
+  s->arg[103] = &s->primed;
+  s->arg[104] = &s->slew_actuator.f_pr_previous;
+  s->arg[105] = &s->slew_actuator.df_pr_previous;
+  s->arg[106] = &p->slew_actuator.gear_ratio;
+  s->arg[107] = &p->slew_actuator.rack_mass;
+  s->arg[108] = &p->slew_actuator.rack_velocity_gain;
+  s->arg[109] = &p->slew_actuator.area_a;
+  s->arg[110] = &p->slew_actuator.area_b;
+  s->arg[111] = &p->slew_actuator.stroke;
+  s->arg[112] = &p->slew_actuator.dead_volume_a;
+  s->arg[113] = &p->slew_actuator.dead_volume_b;
+  s->arg[114] = p->slew_actuator.valve_coefficients;
+  s->arg[115] = &p->slew_actuator.force_gain;
+  s->arg[116] = &p->slew_actuator.velocity_gain;
+  s->arg[117] = &p->slew_actuator.friction_smoothing;
+  s->arg[119] = &p->slew_actuator.friction_adapt;
+  s->arg[120] = p->slew_actuator.friction_rate_dt;
+  s->arg[121] = p->slew_actuator.friction_lower;
+  s->arg[122] = p->slew_actuator.friction_upper;
+  s->arg[124] = &p->slew_actuator.cylinder_adapt;
+  s->arg[125] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[126] = p->slew_actuator.cylinder_lower;
+  s->arg[127] = p->slew_actuator.cylinder_upper;
+  s->arg[128] = &p->slew_actuator.sample_time;
+  s->arg[129] = &p->slew_actuator.derivative_filter;
+  s->arg[130] = &p->slew_actuator.pressure_margin;
+  s->arg[131] = &p->slew_actuator.stroke_margin;
+  s->res[40] = &s->buffers.slew_actuator.u;
+  s->res[41] = &s->buffers.slew_actuator.f_pr;
+  s->res[42] = &s->buffers.slew_actuator.f_p;
+  s->res[43] = &s->buffers.slew_actuator.x;
+  s->res[44] = &s->buffers.slew_actuator.dx_r;
+  s->res[45] = s->buffers.slew_actuator.flags;
+  s->res[46] = &s->buffers.slew_actuator.f_pr_next;
+  s->res[47] = &s->buffers.slew_actuator.df_pr_next;
+  s->res[48] = s->buffers.slew_actuator.s_friction;
+  s->res[49] = s->buffers.slew_actuator.s_cylinder;
+  /* control kernel of lift_cylinder_control */
+  s->arg[132] = &s->glue.sensors.q_lift;
+  s->arg[133] = &s->glue.sensors.dq_lift;
+  s->arg[134] = &s->buffers.references.dq_r_lift;
+  s->arg[135] = &s->buffers.references.ddq_r_lift;
+  s->arg[136] = &s->buffers.lift_boom.tau_r;
+  s->arg[137] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[138] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[139] = &s->glue.sensors.p_s;
+  s->arg[140] = &s->glue.sensors.p_t;
+  s->arg[141] = &s->primed;
+  s->arg[142] = &s->lift_cylinder.f_pr_previous;
+  s->arg[143] = &s->lift_cylinder.df_pr_previous;
+  s->arg[144] = &p->lift_cylinder.mount_a;
+  s->arg[145] = &p->lift_cylinder.mount_b;
+  s->arg[146] = &p->lift_cylinder.mount_phi0;
+  s->arg[147] = &p->lift_cylinder.closed_length;
+  s->arg[148] = &p->lift_cylinder.jacobian_sign;
+  s->arg[149] = &p->lift_cylinder.jacobian_min;
+  s->arg[150] = &p->lift_cylinder.area_a;
+  s->arg[151] = &p->lift_cylinder.area_b;
+  s->arg[152] = &p->lift_cylinder.stroke;
+  s->arg[153] = &p->lift_cylinder.dead_volume_a;
+  s->arg[154] = &p->lift_cylinder.dead_volume_b;
+  s->arg[155] = p->lift_cylinder.valve_coefficients;
+  s->arg[156] = &p->lift_cylinder.force_gain;
+  s->arg[157] = &p->lift_cylinder.velocity_gain;
+  s->arg[158] = &p->lift_cylinder.friction_smoothing;
+  s->arg[160] = &p->lift_cylinder.friction_adapt;
+  s->arg[161] = p->lift_cylinder.friction_rate_dt;
+  s->arg[162] = p->lift_cylinder.friction_lower;
+  s->arg[163] = p->lift_cylinder.friction_upper;
+  s->arg[165] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[166] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[167] = p->lift_cylinder.cylinder_lower;
+  s->arg[168] = p->lift_cylinder.cylinder_upper;
+  s->arg[169] = &p->lift_cylinder.sample_time;
+  s->arg[170] = &p->lift_cylinder.derivative_filter;
+  s->arg[171] = &p->lift_cylinder.pressure_margin;
+  s->arg[172] = &p->lift_cylinder.stroke_margin;
+  s->res[50] = &s->buffers.lift_cylinder.u;
+  s->res[51] = &s->buffers.lift_cylinder.f_pr;
+  s->res[52] = &s->buffers.lift_cylinder.f_p;
+  s->res[53] = &s->buffers.lift_cylinder.x;
+  s->res[54] = &s->buffers.lift_cylinder.dx_r;
+  s->res[55] = s->buffers.lift_cylinder.flags;
+  s->res[56] = &s->buffers.lift_cylinder.f_pr_next;
+  s->res[57] = &s->buffers.lift_cylinder.df_pr_next;
+  s->res[58] = s->buffers.lift_cylinder.s_friction;
+  s->res[59] = s->buffers.lift_cylinder.s_cylinder;
+  /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
+  s->arg[173] = &s->glue.sensors.q_tilt;
+  s->arg[174] = &s->glue.sensors.dq_tilt;
+  s->arg[175] = &s->buffers.references.dq_r_tilt;
+  s->arg[176] = &s->buffers.references.ddq_r_tilt;
+  s->arg[177] = &s->buffers.tilt_boom.tau_r;
+  s->arg[178] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[179] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[180] = &s->glue.sensors.p_s;
+  s->arg[181] = &s->glue.sensors.p_t;
+  s->arg[182] = &s->primed;
+  s->arg[183] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[184] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[185] = &p->tilt_cylinder.mount_a;
+  s->arg[186] = &p->tilt_cylinder.mount_b;
+  s->arg[187] = &p->tilt_cylinder.mount_phi0;
+  s->arg[188] = &p->tilt_cylinder.closed_length;
+  s->arg[189] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[190] = &p->tilt_cylinder.jacobian_min;
+  s->arg[191] = &p->tilt_cylinder.area_a;
+  s->arg[192] = &p->tilt_cylinder.area_b;
+  s->arg[193] = &p->tilt_cylinder.stroke;
+  s->arg[194] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[195] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[196] = p->tilt_cylinder.valve_coefficients;
+  s->arg[197] = &p->tilt_cylinder.force_gain;
+  s->arg[198] = &p->tilt_cylinder.velocity_gain;
+  s->arg[199] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[201] = &p->tilt_cylinder.friction_adapt;
+  s->arg[202] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[203] = p->tilt_cylinder.friction_lower;
+  s->arg[204] = p->tilt_cylinder.friction_upper;
+  s->arg[206] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[207] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[208] = p->tilt_cylinder.cylinder_lower;
+  s->arg[209] = p->tilt_cylinder.cylinder_upper;
+  s->arg[210] = &p->tilt_cylinder.sample_time;
+  s->arg[211] = &p->tilt_cylinder.derivative_filter;
+  s->arg[212] = &p->tilt_cylinder.pressure_margin;
+  s->arg[213] = &p->tilt_cylinder.stroke_margin;
+  s->res[60] = &s->buffers.tilt_cylinder.u;
+  s->res[61] = &s->buffers.tilt_cylinder.f_pr;
+  s->res[62] = &s->buffers.tilt_cylinder.f_p;
+  s->res[63] = &s->buffers.tilt_cylinder.x;
+  s->res[64] = &s->buffers.tilt_cylinder.dx_r;
+  s->res[65] = s->buffers.tilt_cylinder.flags;
+  s->res[66] = &s->buffers.tilt_cylinder.f_pr_next;
+  s->res[67] = &s->buffers.tilt_cylinder.df_pr_next;
+  s->res[68] = s->buffers.tilt_cylinder.s_friction;
+  s->res[69] = s->buffers.tilt_cylinder.s_cylinder;
+  /* adapt_friction kernel of slew_actuator_adapt_friction */
+  s->arg[215] = s->buffers.slew_actuator.s_friction;
+  s->arg[216] = p->slew_actuator.friction_rate_dt;
+  s->arg[217] = p->slew_actuator.friction_lower;
+  s->arg[218] = p->slew_actuator.friction_upper;
+  s->res[70] = s->buffers.slew_actuator.friction_next;
+  /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
+  s->arg[220] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[221] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[222] = p->slew_actuator.cylinder_lower;
+  s->arg[223] = p->slew_actuator.cylinder_upper;
+  s->res[71] = s->buffers.slew_actuator.cylinder_next;
+  /* adapt_friction kernel of lift_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[225] = s->buffers.lift_cylinder.s_friction;
+  s->arg[226] = p->lift_cylinder.friction_rate_dt;
+  s->arg[227] = p->lift_cylinder.friction_lower;
+  s->arg[228] = p->lift_cylinder.friction_upper;
+  s->res[72] = s->buffers.lift_cylinder.friction_next;
+  /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  s->arg[230] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[231] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[232] = p->lift_cylinder.cylinder_lower;
+  s->arg[233] = p->lift_cylinder.cylinder_upper;
+  s->res[73] = s->buffers.lift_cylinder.cylinder_next;
+  /* adapt_friction kernel of tilt_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[235] = s->buffers.tilt_cylinder.s_friction;
+  s->arg[236] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[237] = p->tilt_cylinder.friction_lower;
+  s->arg[238] = p->tilt_cylinder.friction_upper;
+  s->res[74] = s->buffers.tilt_cylinder.friction_next;
+  /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  s->arg[240] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[241] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[242] = p->tilt_cylinder.cylinder_lower;
+  s->arg[243] = p->tilt_cylinder.cylinder_upper;
+  s->res[75] = s->buffers.tilt_cylinder.cylinder_next;
+  s->glue.bound_state = s;
+  s->glue.bound_params = p;
 }
 
 int hiab033_arm_init(const hiab033_arm_params_t *p, hiab033_arm_state_t *s) {
@@ -565,6 +909,7 @@ int hiab033_arm_init(const hiab033_arm_params_t *p, hiab033_arm_state_t *s) {
   code = hiab033_arm_check_params(p);
   if (code != 0) return code;
   reset_state(p, s);
+  s->glue.bound_state = 0; /* bind_tables on the first step */
   s->initialized = HIAB033_ARM_STATE_MAGIC;
   return 0;
 }
@@ -616,533 +961,514 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
     }
     status |= HIAB033_ARM_STATUS_SENSOR_RANGE;
   }
-  if (
-      !VDC_ISFINITE(ref->q_d_slew) ||
-      !VDC_ISFINITE(ref->dq_d_slew) ||
-      !VDC_ISFINITE(ref->ddq_d_slew) ||
-      !VDC_ISFINITE(ref->q_d_lift) ||
-      !VDC_ISFINITE(ref->dq_d_lift) ||
-      !VDC_ISFINITE(ref->ddq_d_lift) ||
-      !VDC_ISFINITE(ref->q_d_tilt) ||
-      !VDC_ISFINITE(ref->dq_d_tilt) ||
-      !VDC_ISFINITE(ref->ddq_d_tilt)
-  ) {
-    safe_outputs(out, HIAB033_ARM_STATUS_INPUT_NONFINITE);
-    return out->status;
+  {
+    VDC_REAL probe = 0; /* x - x is 0 for a finite x, NaN for NaN or an infinity */
+    probe += ref->q_d_slew - ref->q_d_slew;
+    probe += ref->dq_d_slew - ref->dq_d_slew;
+    probe += ref->ddq_d_slew - ref->ddq_d_slew;
+    probe += ref->q_d_lift - ref->q_d_lift;
+    probe += ref->dq_d_lift - ref->dq_d_lift;
+    probe += ref->ddq_d_lift - ref->ddq_d_lift;
+    probe += ref->q_d_tilt - ref->q_d_tilt;
+    probe += ref->dq_d_tilt - ref->dq_d_tilt;
+    probe += ref->ddq_d_tilt - ref->ddq_d_tilt;
+    if (!(probe == 0)) {
+      safe_outputs(out, HIAB033_ARM_STATUS_INPUT_NONFINITE);
+      return out->status;
+    }
+  }
+  if (s->glue.bound_state != (const void *)s || s->glue.bound_params != (const void *)p) bind_tables(s, p);
+  s->glue.sensors = *in;
+  s->glue.references = *ref;
+  if (p->column.theta_adapt > HIAB033_ARM_HALF) {
+    if (!s->glue.adapting[0]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->column.theta_hat[i] = p->column.theta[i]; }
+      s->glue.adapting[0] = 1;
+    }
+  } else {
+    s->glue.adapting[0] = 0;
+  }
+  if (p->lift_boom.theta_adapt > HIAB033_ARM_HALF) {
+    if (!s->glue.adapting[1]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->lift_boom.theta_hat[i] = p->lift_boom.theta[i]; }
+      s->glue.adapting[1] = 1;
+    }
+  } else {
+    s->glue.adapting[1] = 0;
+  }
+  if (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF) {
+    if (!s->glue.adapting[2]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->tilt_boom.theta_hat[i] = p->tilt_boom.theta[i]; }
+      s->glue.adapting[2] = 1;
+    }
+  } else {
+    s->glue.adapting[2] = 0;
+  }
+  if (p->slew_actuator.friction_adapt > HIAB033_ARM_HALF) {
+    if (!s->glue.adapting[3]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->slew_actuator.friction_hat[i] = p->slew_actuator.friction[i]; }
+      s->glue.adapting[3] = 1;
+    }
+  } else {
+    s->glue.adapting[3] = 0;
+  }
+  if (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF) {
+    if (!s->glue.adapting[4]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->slew_actuator.cylinder_hat[i] = p->slew_actuator.cylinder[i]; }
+      s->glue.adapting[4] = 1;
+    }
+  } else {
+    s->glue.adapting[4] = 0;
+  }
+  if (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF) {
+    if (!s->glue.adapting[5]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->lift_cylinder.friction_hat[i] = p->lift_cylinder.friction[i]; }
+      s->glue.adapting[5] = 1;
+    }
+  } else {
+    s->glue.adapting[5] = 0;
+  }
+  if (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF) {
+    if (!s->glue.adapting[6]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->lift_cylinder.cylinder_hat[i] = p->lift_cylinder.cylinder[i]; }
+      s->glue.adapting[6] = 1;
+    }
+  } else {
+    s->glue.adapting[6] = 0;
+  }
+  if (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF) {
+    if (!s->glue.adapting[7]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->tilt_cylinder.friction_hat[i] = p->tilt_cylinder.friction[i]; }
+      s->glue.adapting[7] = 1;
+    }
+  } else {
+    s->glue.adapting[7] = 0;
+  }
+  if (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF) {
+    if (!s->glue.adapting[8]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->tilt_cylinder.cylinder_hat[i] = p->tilt_cylinder.cylinder[i]; }
+      s->glue.adapting[8] = 1;
+    }
+  } else {
+    s->glue.adapting[8] = 0;
   }
   { int i; for (i = 0; i < 6; ++i) s->buffers.column.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.lift_boom.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.tilt_boom.child_sum[i] = 0; }
 
   /* forward kernel of base_forward */
-  s->arg[0] = p->base.gravity;
-  s->res[0] = s->buffers.base.V;
-  s->res[1] = s->buffers.base.V_r;
-  s->res[2] = s->buffers.base.dV_r;
-  s->res[3] = s->buffers.base.g_up;
-  hiab033_arm_base_forward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_arm_base_forward(s->arg + 0, s->res + 0, s->iw, s->w, 0);
   /* reference kernel of references_slew */
-  s->arg[0] = &in->q_slew;
-  s->arg[1] = &in->dq_slew;
-  s->arg[2] = &ref->q_d_slew;
-  s->arg[3] = &ref->dq_d_slew;
-  s->arg[4] = &ref->ddq_d_slew;
-  s->arg[5] = &p->references.lambda_slew;
-  s->res[0] = &s->buffers.references.dq_r_slew;
-  s->res[1] = &s->buffers.references.ddq_r_slew;
-  hiab033_arm_references_slew(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_arm_references_slew(s->arg + 1, s->res + 4, s->iw, s->w, 0);
   /* reference kernel of references_lift, running references_slew's code (identical C) */
-  s->arg[0] = &in->q_lift;
-  s->arg[1] = &in->dq_lift;
-  s->arg[2] = &ref->q_d_lift;
-  s->arg[3] = &ref->dq_d_lift;
-  s->arg[4] = &ref->ddq_d_lift;
-  s->arg[5] = &p->references.lambda_lift;
-  s->res[0] = &s->buffers.references.dq_r_lift;
-  s->res[1] = &s->buffers.references.ddq_r_lift;
-  hiab033_arm_references_slew(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_arm_references_slew(s->arg + 7, s->res + 6, s->iw, s->w, 0);
   /* reference kernel of references_tilt, running references_slew's code (identical C) */
-  s->arg[0] = &in->q_tilt;
-  s->arg[1] = &in->dq_tilt;
-  s->arg[2] = &ref->q_d_tilt;
-  s->arg[3] = &ref->dq_d_tilt;
-  s->arg[4] = &ref->ddq_d_tilt;
-  s->arg[5] = &p->references.lambda_tilt;
-  s->res[0] = &s->buffers.references.dq_r_tilt;
-  s->res[1] = &s->buffers.references.ddq_r_tilt;
-  hiab033_arm_references_slew(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of column_forward */
-  s->arg[0] = s->buffers.base.V;
-  s->arg[1] = s->buffers.base.V_r;
-  s->arg[2] = s->buffers.base.dV_r;
-  s->arg[3] = s->buffers.base.g_up;
-  s->arg[4] = &in->q_slew;
-  s->arg[5] = &in->dq_slew;
-  s->arg[6] = &s->buffers.references.dq_r_slew;
-  s->arg[7] = &s->buffers.references.ddq_r_slew;
-  s->arg[8] = p->column.origin_rotation;
-  s->arg[9] = p->column.origin_translation;
-  s->arg[10] = p->column.velocity_gain;
-  s->arg[11] = (p->column.theta_adapt > HIAB033_ARM_HALF ? s->column.theta_hat : p->column.theta);
-  s->res[0] = s->buffers.column.V;
-  s->res[1] = s->buffers.column.V_r;
-  s->res[2] = s->buffers.column.dV_r;
-  s->res[3] = s->buffers.column.g_up;
-  s->res[4] = s->buffers.column.F_star_r;
-  s->res[5] = s->buffers.column.joint_rotation;
-  hiab033_arm_column_forward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_arm_references_slew(s->arg + 13, s->res + 8, s->iw, s->w, 0);
+  /* forward kernel of column_forward_folded */
+  s->arg[30] = (p->column.theta_adapt > HIAB033_ARM_HALF ? s->column.theta_hat : p->column.theta);
+  hiab033_arm_column_forward_folded(s->arg + 19, s->res + 10, s->iw, s->w, 0);
   /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
-  s->arg[0] = s->buffers.column.V;
-  s->arg[1] = s->buffers.column.V_r;
-  s->arg[2] = s->buffers.column.dV_r;
-  s->arg[3] = s->buffers.column.g_up;
-  s->arg[4] = &in->q_lift;
-  s->arg[5] = &in->dq_lift;
-  s->arg[6] = &s->buffers.references.dq_r_lift;
-  s->arg[7] = &s->buffers.references.ddq_r_lift;
-  s->arg[8] = p->lift_boom.origin_rotation;
-  s->arg[9] = p->lift_boom.origin_translation;
-  s->arg[10] = p->lift_boom.velocity_gain;
-  s->arg[11] = (p->lift_boom.theta_adapt > HIAB033_ARM_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
-  s->res[0] = s->buffers.lift_boom.V;
-  s->res[1] = s->buffers.lift_boom.V_r;
-  s->res[2] = s->buffers.lift_boom.dV_r;
-  s->res[3] = s->buffers.lift_boom.g_up;
-  s->res[4] = s->buffers.lift_boom.F_star_r;
-  s->res[5] = s->buffers.lift_boom.joint_rotation;
-  hiab033_arm_column_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[42] = (p->lift_boom.theta_adapt > HIAB033_ARM_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
+  hiab033_arm_column_forward(s->arg + 31, s->res + 16, s->iw, s->w, 0);
   /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
-  s->arg[0] = s->buffers.lift_boom.V;
-  s->arg[1] = s->buffers.lift_boom.V_r;
-  s->arg[2] = s->buffers.lift_boom.dV_r;
-  s->arg[3] = s->buffers.lift_boom.g_up;
-  s->arg[4] = &in->q_tilt;
-  s->arg[5] = &in->dq_tilt;
-  s->arg[6] = &s->buffers.references.dq_r_tilt;
-  s->arg[7] = &s->buffers.references.ddq_r_tilt;
-  s->arg[8] = p->tilt_boom.origin_rotation;
-  s->arg[9] = p->tilt_boom.origin_translation;
-  s->arg[10] = p->tilt_boom.velocity_gain;
-  s->arg[11] = (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
-  s->res[0] = s->buffers.tilt_boom.V;
-  s->res[1] = s->buffers.tilt_boom.V_r;
-  s->res[2] = s->buffers.tilt_boom.dV_r;
-  s->res[3] = s->buffers.tilt_boom.g_up;
-  s->res[4] = s->buffers.tilt_boom.F_star_r;
-  s->res[5] = s->buffers.tilt_boom.joint_rotation;
-  hiab033_arm_column_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[54] = (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
+  hiab033_arm_column_forward(s->arg + 43, s->res + 22, s->iw, s->w, 0);
   /* adapt kernel of column_adapt */
   if (p->column.theta_adapt > HIAB033_ARM_HALF) {
-  s->arg[0] = s->buffers.column.V;
-  s->arg[1] = s->buffers.column.V_r;
-  s->arg[2] = s->buffers.column.dV_r;
-  s->arg[3] = s->buffers.column.g_up;
-  s->arg[4] = (p->column.theta_adapt > HIAB033_ARM_HALF ? s->column.theta_hat : p->column.theta);
-  s->arg[5] = p->column.theta_rate_dt;
-  s->arg[6] = p->column.theta_lower;
-  s->arg[7] = p->column.theta_upper;
-  s->res[0] = s->buffers.column.theta_next;
-  hiab033_arm_column_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.column.theta_next[0] = (p->column.theta_adapt > HIAB033_ARM_HALF ? s->column.theta_hat : p->column.theta)[0];
-    s->buffers.column.theta_next[1] = (p->column.theta_adapt > HIAB033_ARM_HALF ? s->column.theta_hat : p->column.theta)[1];
-    s->buffers.column.theta_next[2] = (p->column.theta_adapt > HIAB033_ARM_HALF ? s->column.theta_hat : p->column.theta)[2];
-    s->buffers.column.theta_next[3] = (p->column.theta_adapt > HIAB033_ARM_HALF ? s->column.theta_hat : p->column.theta)[3];
-    s->buffers.column.theta_next[4] = (p->column.theta_adapt > HIAB033_ARM_HALF ? s->column.theta_hat : p->column.theta)[4];
-    s->buffers.column.theta_next[5] = (p->column.theta_adapt > HIAB033_ARM_HALF ? s->column.theta_hat : p->column.theta)[5];
-    s->buffers.column.theta_next[6] = (p->column.theta_adapt > HIAB033_ARM_HALF ? s->column.theta_hat : p->column.theta)[6];
-    s->buffers.column.theta_next[7] = (p->column.theta_adapt > HIAB033_ARM_HALF ? s->column.theta_hat : p->column.theta)[7];
-    s->buffers.column.theta_next[8] = (p->column.theta_adapt > HIAB033_ARM_HALF ? s->column.theta_hat : p->column.theta)[8];
-    s->buffers.column.theta_next[9] = (p->column.theta_adapt > HIAB033_ARM_HALF ? s->column.theta_hat : p->column.theta)[9];
-    s->buffers.column.theta_next[10] = (p->column.theta_adapt > HIAB033_ARM_HALF ? s->column.theta_hat : p->column.theta)[10];
-    s->buffers.column.theta_next[11] = (p->column.theta_adapt > HIAB033_ARM_HALF ? s->column.theta_hat : p->column.theta)[11];
-    s->buffers.column.theta_next[12] = (p->column.theta_adapt > HIAB033_ARM_HALF ? s->column.theta_hat : p->column.theta)[12];
+  s->arg[59] = (p->column.theta_adapt > HIAB033_ARM_HALF ? s->column.theta_hat : p->column.theta);
+  hiab033_arm_column_adapt(s->arg + 55, s->res + 28, s->iw, s->w, 0);
   }
   /* adapt kernel of lift_boom_adapt, running column_adapt's code (identical C) */
   if (p->lift_boom.theta_adapt > HIAB033_ARM_HALF) {
-  s->arg[0] = s->buffers.lift_boom.V;
-  s->arg[1] = s->buffers.lift_boom.V_r;
-  s->arg[2] = s->buffers.lift_boom.dV_r;
-  s->arg[3] = s->buffers.lift_boom.g_up;
-  s->arg[4] = (p->lift_boom.theta_adapt > HIAB033_ARM_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
-  s->arg[5] = p->lift_boom.theta_rate_dt;
-  s->arg[6] = p->lift_boom.theta_lower;
-  s->arg[7] = p->lift_boom.theta_upper;
-  s->res[0] = s->buffers.lift_boom.theta_next;
-  hiab033_arm_column_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.lift_boom.theta_next[0] = (p->lift_boom.theta_adapt > HIAB033_ARM_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[0];
-    s->buffers.lift_boom.theta_next[1] = (p->lift_boom.theta_adapt > HIAB033_ARM_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[1];
-    s->buffers.lift_boom.theta_next[2] = (p->lift_boom.theta_adapt > HIAB033_ARM_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[2];
-    s->buffers.lift_boom.theta_next[3] = (p->lift_boom.theta_adapt > HIAB033_ARM_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[3];
-    s->buffers.lift_boom.theta_next[4] = (p->lift_boom.theta_adapt > HIAB033_ARM_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[4];
-    s->buffers.lift_boom.theta_next[5] = (p->lift_boom.theta_adapt > HIAB033_ARM_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[5];
-    s->buffers.lift_boom.theta_next[6] = (p->lift_boom.theta_adapt > HIAB033_ARM_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[6];
-    s->buffers.lift_boom.theta_next[7] = (p->lift_boom.theta_adapt > HIAB033_ARM_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[7];
-    s->buffers.lift_boom.theta_next[8] = (p->lift_boom.theta_adapt > HIAB033_ARM_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[8];
-    s->buffers.lift_boom.theta_next[9] = (p->lift_boom.theta_adapt > HIAB033_ARM_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[9];
-    s->buffers.lift_boom.theta_next[10] = (p->lift_boom.theta_adapt > HIAB033_ARM_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[10];
-    s->buffers.lift_boom.theta_next[11] = (p->lift_boom.theta_adapt > HIAB033_ARM_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[11];
-    s->buffers.lift_boom.theta_next[12] = (p->lift_boom.theta_adapt > HIAB033_ARM_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[12];
+  s->arg[67] = (p->lift_boom.theta_adapt > HIAB033_ARM_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
+  hiab033_arm_column_adapt(s->arg + 63, s->res + 29, s->iw, s->w, 0);
   }
   /* adapt kernel of tilt_boom_adapt, running column_adapt's code (identical C) */
   if (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF) {
-  s->arg[0] = s->buffers.tilt_boom.V;
-  s->arg[1] = s->buffers.tilt_boom.V_r;
-  s->arg[2] = s->buffers.tilt_boom.dV_r;
-  s->arg[3] = s->buffers.tilt_boom.g_up;
-  s->arg[4] = (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
-  s->arg[5] = p->tilt_boom.theta_rate_dt;
-  s->arg[6] = p->tilt_boom.theta_lower;
-  s->arg[7] = p->tilt_boom.theta_upper;
-  s->res[0] = s->buffers.tilt_boom.theta_next;
-  hiab033_arm_column_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.tilt_boom.theta_next[0] = (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[0];
-    s->buffers.tilt_boom.theta_next[1] = (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[1];
-    s->buffers.tilt_boom.theta_next[2] = (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[2];
-    s->buffers.tilt_boom.theta_next[3] = (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[3];
-    s->buffers.tilt_boom.theta_next[4] = (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[4];
-    s->buffers.tilt_boom.theta_next[5] = (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[5];
-    s->buffers.tilt_boom.theta_next[6] = (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[6];
-    s->buffers.tilt_boom.theta_next[7] = (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[7];
-    s->buffers.tilt_boom.theta_next[8] = (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[8];
-    s->buffers.tilt_boom.theta_next[9] = (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[9];
-    s->buffers.tilt_boom.theta_next[10] = (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[10];
-    s->buffers.tilt_boom.theta_next[11] = (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[11];
-    s->buffers.tilt_boom.theta_next[12] = (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[12];
+  s->arg[75] = (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
+  hiab033_arm_column_adapt(s->arg + 71, s->res + 30, s->iw, s->w, 0);
   }
-  /* backward kernel of tilt_boom_backward, running column_backward's code (identical C) */
-  s->arg[0] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[1] = s->buffers.tilt_boom.F_star_r;
-  s->arg[2] = s->buffers.tilt_boom.child_sum;
-  s->arg[3] = p->tilt_boom.origin_rotation;
-  s->arg[4] = p->tilt_boom.origin_translation;
-  s->res[0] = s->buffers.tilt_boom.F_r;
-  s->res[1] = &s->buffers.tilt_boom.tau_r;
-  s->res[2] = s->buffers.tilt_boom.to_parent;
-  hiab033_arm_column_backward(s->arg, s->res, s->iw, s->w, 0);
+  /* backward kernel of tilt_boom_backward_folded */
+  hiab033_arm_tilt_boom_backward_folded(s->arg + 79, s->res + 31, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.lift_boom.child_sum[i] += s->buffers.tilt_boom.to_parent[i]; }
   /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
-  s->arg[0] = s->buffers.lift_boom.joint_rotation;
-  s->arg[1] = s->buffers.lift_boom.F_star_r;
-  s->arg[2] = s->buffers.lift_boom.child_sum;
-  s->arg[3] = p->lift_boom.origin_rotation;
-  s->arg[4] = p->lift_boom.origin_translation;
-  s->res[0] = s->buffers.lift_boom.F_r;
-  s->res[1] = &s->buffers.lift_boom.tau_r;
-  s->res[2] = s->buffers.lift_boom.to_parent;
-  hiab033_arm_column_backward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_arm_column_backward(s->arg + 84, s->res + 34, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.column.child_sum[i] += s->buffers.lift_boom.to_parent[i]; }
   /* backward kernel of column_backward */
-  s->arg[0] = s->buffers.column.joint_rotation;
-  s->arg[1] = s->buffers.column.F_star_r;
-  s->arg[2] = s->buffers.column.child_sum;
-  s->arg[3] = p->column.origin_rotation;
-  s->arg[4] = p->column.origin_translation;
-  s->res[0] = s->buffers.column.F_r;
-  s->res[1] = &s->buffers.column.tau_r;
-  s->res[2] = s->buffers.column.to_parent;
-  hiab033_arm_column_backward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_arm_column_backward(s->arg + 89, s->res + 37, s->iw, s->w, 0);
   /* control kernel of slew_actuator_control */
-  s->arg[0] = &in->q_slew;
-  s->arg[1] = &in->dq_slew;
-  s->arg[2] = &s->buffers.references.dq_r_slew;
-  s->arg[3] = &s->buffers.references.ddq_r_slew;
-  s->arg[4] = &s->buffers.column.tau_r;
-  s->arg[5] = &in->p_a_slew_actuator;
-  s->arg[6] = &in->p_b_slew_actuator;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->slew_actuator.f_pr_previous;
-  s->arg[11] = &s->slew_actuator.df_pr_previous;
-  s->arg[12] = &p->slew_actuator.gear_ratio;
-  s->arg[13] = &p->slew_actuator.rack_mass;
-  s->arg[14] = &p->slew_actuator.rack_velocity_gain;
-  s->arg[15] = &p->slew_actuator.area_a;
-  s->arg[16] = &p->slew_actuator.area_b;
-  s->arg[17] = &p->slew_actuator.stroke;
-  s->arg[18] = &p->slew_actuator.dead_volume_a;
-  s->arg[19] = &p->slew_actuator.dead_volume_b;
-  s->arg[20] = p->slew_actuator.valve_coefficients;
-  s->arg[21] = &p->slew_actuator.force_gain;
-  s->arg[22] = &p->slew_actuator.velocity_gain;
-  s->arg[23] = &p->slew_actuator.friction_smoothing;
-  s->arg[24] = (p->slew_actuator.friction_adapt > HIAB033_ARM_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
-  s->arg[25] = &p->slew_actuator.friction_adapt;
-  s->arg[26] = p->slew_actuator.friction_rate_dt;
-  s->arg[27] = p->slew_actuator.friction_lower;
-  s->arg[28] = p->slew_actuator.friction_upper;
-  s->arg[29] = (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  s->arg[30] = &p->slew_actuator.cylinder_adapt;
-  s->arg[31] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[32] = p->slew_actuator.cylinder_lower;
-  s->arg[33] = p->slew_actuator.cylinder_upper;
-  s->arg[34] = &p->slew_actuator.sample_time;
-  s->arg[35] = &p->slew_actuator.derivative_filter;
-  s->arg[36] = &p->slew_actuator.pressure_margin;
-  s->arg[37] = &p->slew_actuator.stroke_margin;
-  s->res[0] = &s->buffers.slew_actuator.u;
-  s->res[1] = &s->buffers.slew_actuator.f_pr;
-  s->res[2] = &s->buffers.slew_actuator.f_p;
-  s->res[3] = &s->buffers.slew_actuator.x;
-  s->res[4] = &s->buffers.slew_actuator.dx_r;
-  s->res[5] = s->buffers.slew_actuator.flags;
-  s->res[6] = &s->buffers.slew_actuator.f_pr_next;
-  s->res[7] = &s->buffers.slew_actuator.df_pr_next;
-  s->res[8] = s->buffers.slew_actuator.s_friction;
-  s->res[9] = s->buffers.slew_actuator.s_cylinder;
-  hiab033_arm_slew_actuator_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[118] = (p->slew_actuator.friction_adapt > HIAB033_ARM_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
+  s->arg[123] = (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_arm_slew_actuator_control(s->arg + 94, s->res + 40, s->iw, s->w, 0);
   /* control kernel of lift_cylinder_control */
-  s->arg[0] = &in->q_lift;
-  s->arg[1] = &in->dq_lift;
-  s->arg[2] = &s->buffers.references.dq_r_lift;
-  s->arg[3] = &s->buffers.references.ddq_r_lift;
-  s->arg[4] = &s->buffers.lift_boom.tau_r;
-  s->arg[5] = &in->p_a_lift_cylinder;
-  s->arg[6] = &in->p_b_lift_cylinder;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->lift_cylinder.f_pr_previous;
-  s->arg[11] = &s->lift_cylinder.df_pr_previous;
-  s->arg[12] = &p->lift_cylinder.mount_a;
-  s->arg[13] = &p->lift_cylinder.mount_b;
-  s->arg[14] = &p->lift_cylinder.mount_phi0;
-  s->arg[15] = &p->lift_cylinder.closed_length;
-  s->arg[16] = &p->lift_cylinder.jacobian_sign;
-  s->arg[17] = &p->lift_cylinder.jacobian_min;
-  s->arg[18] = &p->lift_cylinder.area_a;
-  s->arg[19] = &p->lift_cylinder.area_b;
-  s->arg[20] = &p->lift_cylinder.stroke;
-  s->arg[21] = &p->lift_cylinder.dead_volume_a;
-  s->arg[22] = &p->lift_cylinder.dead_volume_b;
-  s->arg[23] = p->lift_cylinder.valve_coefficients;
-  s->arg[24] = &p->lift_cylinder.force_gain;
-  s->arg[25] = &p->lift_cylinder.velocity_gain;
-  s->arg[26] = &p->lift_cylinder.friction_smoothing;
-  s->arg[27] = (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
-  s->arg[28] = &p->lift_cylinder.friction_adapt;
-  s->arg[29] = p->lift_cylinder.friction_rate_dt;
-  s->arg[30] = p->lift_cylinder.friction_lower;
-  s->arg[31] = p->lift_cylinder.friction_upper;
-  s->arg[32] = (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  s->arg[33] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[34] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[35] = p->lift_cylinder.cylinder_lower;
-  s->arg[36] = p->lift_cylinder.cylinder_upper;
-  s->arg[37] = &p->lift_cylinder.sample_time;
-  s->arg[38] = &p->lift_cylinder.derivative_filter;
-  s->arg[39] = &p->lift_cylinder.pressure_margin;
-  s->arg[40] = &p->lift_cylinder.stroke_margin;
-  s->res[0] = &s->buffers.lift_cylinder.u;
-  s->res[1] = &s->buffers.lift_cylinder.f_pr;
-  s->res[2] = &s->buffers.lift_cylinder.f_p;
-  s->res[3] = &s->buffers.lift_cylinder.x;
-  s->res[4] = &s->buffers.lift_cylinder.dx_r;
-  s->res[5] = s->buffers.lift_cylinder.flags;
-  s->res[6] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[7] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[8] = s->buffers.lift_cylinder.s_friction;
-  s->res[9] = s->buffers.lift_cylinder.s_cylinder;
-  hiab033_arm_lift_cylinder_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[159] = (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
+  s->arg[164] = (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_arm_lift_cylinder_control(s->arg + 132, s->res + 50, s->iw, s->w, 0);
   /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[0] = &in->q_tilt;
-  s->arg[1] = &in->dq_tilt;
-  s->arg[2] = &s->buffers.references.dq_r_tilt;
-  s->arg[3] = &s->buffers.references.ddq_r_tilt;
-  s->arg[4] = &s->buffers.tilt_boom.tau_r;
-  s->arg[5] = &in->p_a_tilt_cylinder;
-  s->arg[6] = &in->p_b_tilt_cylinder;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[11] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[12] = &p->tilt_cylinder.mount_a;
-  s->arg[13] = &p->tilt_cylinder.mount_b;
-  s->arg[14] = &p->tilt_cylinder.mount_phi0;
-  s->arg[15] = &p->tilt_cylinder.closed_length;
-  s->arg[16] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[17] = &p->tilt_cylinder.jacobian_min;
-  s->arg[18] = &p->tilt_cylinder.area_a;
-  s->arg[19] = &p->tilt_cylinder.area_b;
-  s->arg[20] = &p->tilt_cylinder.stroke;
-  s->arg[21] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[22] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[23] = p->tilt_cylinder.valve_coefficients;
-  s->arg[24] = &p->tilt_cylinder.force_gain;
-  s->arg[25] = &p->tilt_cylinder.velocity_gain;
-  s->arg[26] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[27] = (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
-  s->arg[28] = &p->tilt_cylinder.friction_adapt;
-  s->arg[29] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[30] = p->tilt_cylinder.friction_lower;
-  s->arg[31] = p->tilt_cylinder.friction_upper;
-  s->arg[32] = (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  s->arg[33] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[34] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[35] = p->tilt_cylinder.cylinder_lower;
-  s->arg[36] = p->tilt_cylinder.cylinder_upper;
-  s->arg[37] = &p->tilt_cylinder.sample_time;
-  s->arg[38] = &p->tilt_cylinder.derivative_filter;
-  s->arg[39] = &p->tilt_cylinder.pressure_margin;
-  s->arg[40] = &p->tilt_cylinder.stroke_margin;
-  s->res[0] = &s->buffers.tilt_cylinder.u;
-  s->res[1] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[2] = &s->buffers.tilt_cylinder.f_p;
-  s->res[3] = &s->buffers.tilt_cylinder.x;
-  s->res[4] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[5] = s->buffers.tilt_cylinder.flags;
-  s->res[6] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[7] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[8] = s->buffers.tilt_cylinder.s_friction;
-  s->res[9] = s->buffers.tilt_cylinder.s_cylinder;
-  hiab033_arm_lift_cylinder_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[200] = (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
+  s->arg[205] = (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_arm_lift_cylinder_control(s->arg + 173, s->res + 60, s->iw, s->w, 0);
   /* adapt_friction kernel of slew_actuator_adapt_friction */
   if (p->slew_actuator.friction_adapt > HIAB033_ARM_HALF) {
-  s->arg[0] = (p->slew_actuator.friction_adapt > HIAB033_ARM_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
-  s->arg[1] = s->buffers.slew_actuator.s_friction;
-  s->arg[2] = p->slew_actuator.friction_rate_dt;
-  s->arg[3] = p->slew_actuator.friction_lower;
-  s->arg[4] = p->slew_actuator.friction_upper;
-  s->res[0] = s->buffers.slew_actuator.friction_next;
-  hiab033_arm_slew_actuator_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.slew_actuator.friction_next[0] = (p->slew_actuator.friction_adapt > HIAB033_ARM_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction)[0];
-    s->buffers.slew_actuator.friction_next[1] = (p->slew_actuator.friction_adapt > HIAB033_ARM_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction)[1];
-    s->buffers.slew_actuator.friction_next[2] = (p->slew_actuator.friction_adapt > HIAB033_ARM_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction)[2];
-    s->buffers.slew_actuator.friction_next[3] = (p->slew_actuator.friction_adapt > HIAB033_ARM_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction)[3];
+  s->arg[214] = (p->slew_actuator.friction_adapt > HIAB033_ARM_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
+  hiab033_arm_slew_actuator_adapt_friction(s->arg + 214, s->res + 70, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
   if (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF) {
-  s->arg[0] = (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  s->arg[1] = s->buffers.slew_actuator.s_cylinder;
-  s->arg[2] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[3] = p->slew_actuator.cylinder_lower;
-  s->arg[4] = p->slew_actuator.cylinder_upper;
-  s->res[0] = s->buffers.slew_actuator.cylinder_next;
-  hiab033_arm_slew_actuator_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.slew_actuator.cylinder_next[0] = (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder)[0];
-    s->buffers.slew_actuator.cylinder_next[1] = (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder)[1];
-    s->buffers.slew_actuator.cylinder_next[2] = (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder)[2];
+  s->arg[219] = (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_arm_slew_actuator_adapt_cylinder(s->arg + 219, s->res + 71, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of lift_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF) {
-  s->arg[0] = (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
-  s->arg[1] = s->buffers.lift_cylinder.s_friction;
-  s->arg[2] = p->lift_cylinder.friction_rate_dt;
-  s->arg[3] = p->lift_cylinder.friction_lower;
-  s->arg[4] = p->lift_cylinder.friction_upper;
-  s->res[0] = s->buffers.lift_cylinder.friction_next;
-  hiab033_arm_slew_actuator_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.lift_cylinder.friction_next[0] = (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction)[0];
-    s->buffers.lift_cylinder.friction_next[1] = (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction)[1];
-    s->buffers.lift_cylinder.friction_next[2] = (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction)[2];
-    s->buffers.lift_cylinder.friction_next[3] = (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction)[3];
+  s->arg[224] = (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
+  hiab033_arm_slew_actuator_adapt_friction(s->arg + 224, s->res + 72, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF) {
-  s->arg[0] = (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  s->arg[1] = s->buffers.lift_cylinder.s_cylinder;
-  s->arg[2] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[3] = p->lift_cylinder.cylinder_lower;
-  s->arg[4] = p->lift_cylinder.cylinder_upper;
-  s->res[0] = s->buffers.lift_cylinder.cylinder_next;
-  hiab033_arm_slew_actuator_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.lift_cylinder.cylinder_next[0] = (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder)[0];
-    s->buffers.lift_cylinder.cylinder_next[1] = (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder)[1];
-    s->buffers.lift_cylinder.cylinder_next[2] = (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder)[2];
+  s->arg[229] = (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_arm_slew_actuator_adapt_cylinder(s->arg + 229, s->res + 73, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of tilt_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF) {
-  s->arg[0] = (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
-  s->arg[1] = s->buffers.tilt_cylinder.s_friction;
-  s->arg[2] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[3] = p->tilt_cylinder.friction_lower;
-  s->arg[4] = p->tilt_cylinder.friction_upper;
-  s->res[0] = s->buffers.tilt_cylinder.friction_next;
-  hiab033_arm_slew_actuator_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.tilt_cylinder.friction_next[0] = (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction)[0];
-    s->buffers.tilt_cylinder.friction_next[1] = (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction)[1];
-    s->buffers.tilt_cylinder.friction_next[2] = (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction)[2];
-    s->buffers.tilt_cylinder.friction_next[3] = (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction)[3];
+  s->arg[234] = (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
+  hiab033_arm_slew_actuator_adapt_friction(s->arg + 234, s->res + 74, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF) {
-  s->arg[0] = (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  s->arg[1] = s->buffers.tilt_cylinder.s_cylinder;
-  s->arg[2] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[3] = p->tilt_cylinder.cylinder_lower;
-  s->arg[4] = p->tilt_cylinder.cylinder_upper;
-  s->res[0] = s->buffers.tilt_cylinder.cylinder_next;
-  hiab033_arm_slew_actuator_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.tilt_cylinder.cylinder_next[0] = (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder)[0];
-    s->buffers.tilt_cylinder.cylinder_next[1] = (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder)[1];
-    s->buffers.tilt_cylinder.cylinder_next[2] = (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder)[2];
+  s->arg[239] = (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_arm_slew_actuator_adapt_cylinder(s->arg + 239, s->res + 75, s->iw, s->w, 0);
   }
 
-  if (s->buffers.slew_actuator.flags[0] > HIAB033_ARM_HALF) status |= HIAB033_ARM_STATUS_PRESSURE_RANGE;
-  if (s->buffers.slew_actuator.flags[1] > HIAB033_ARM_HALF) status |= HIAB033_ARM_STATUS_END_STOP;
-  if (s->buffers.slew_actuator.flags[2] > HIAB033_ARM_HALF) status |= HIAB033_ARM_STATUS_DENOMINATOR;
-  if (s->buffers.slew_actuator.flags[3] > HIAB033_ARM_HALF) status |= HIAB033_ARM_STATUS_SATURATED;
-  if (s->buffers.lift_cylinder.flags[0] > HIAB033_ARM_HALF) status |= HIAB033_ARM_STATUS_PRESSURE_RANGE;
-  if (s->buffers.lift_cylinder.flags[1] > HIAB033_ARM_HALF) status |= HIAB033_ARM_STATUS_END_STOP;
-  if (s->buffers.lift_cylinder.flags[2] > HIAB033_ARM_HALF) status |= HIAB033_ARM_STATUS_DENOMINATOR;
-  if (s->buffers.lift_cylinder.flags[3] > HIAB033_ARM_HALF) status |= HIAB033_ARM_STATUS_SATURATED;
-  if (s->buffers.tilt_cylinder.flags[0] > HIAB033_ARM_HALF) status |= HIAB033_ARM_STATUS_PRESSURE_RANGE;
-  if (s->buffers.tilt_cylinder.flags[1] > HIAB033_ARM_HALF) status |= HIAB033_ARM_STATUS_END_STOP;
-  if (s->buffers.tilt_cylinder.flags[2] > HIAB033_ARM_HALF) status |= HIAB033_ARM_STATUS_DENOMINATOR;
-  if (s->buffers.tilt_cylinder.flags[3] > HIAB033_ARM_HALF) status |= HIAB033_ARM_STATUS_SATURATED;
+  status |= s->buffers.slew_actuator.flags[0] > HIAB033_ARM_HALF ? HIAB033_ARM_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.slew_actuator.flags[1] > HIAB033_ARM_HALF ? HIAB033_ARM_STATUS_END_STOP : 0u;
+  status |= s->buffers.slew_actuator.flags[2] > HIAB033_ARM_HALF ? HIAB033_ARM_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.slew_actuator.flags[3] > HIAB033_ARM_HALF ? HIAB033_ARM_STATUS_SATURATED : 0u;
+  status |= s->buffers.lift_cylinder.flags[0] > HIAB033_ARM_HALF ? HIAB033_ARM_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.lift_cylinder.flags[1] > HIAB033_ARM_HALF ? HIAB033_ARM_STATUS_END_STOP : 0u;
+  status |= s->buffers.lift_cylinder.flags[2] > HIAB033_ARM_HALF ? HIAB033_ARM_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.lift_cylinder.flags[3] > HIAB033_ARM_HALF ? HIAB033_ARM_STATUS_SATURATED : 0u;
+  status |= s->buffers.tilt_cylinder.flags[0] > HIAB033_ARM_HALF ? HIAB033_ARM_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.tilt_cylinder.flags[1] > HIAB033_ARM_HALF ? HIAB033_ARM_STATUS_END_STOP : 0u;
+  status |= s->buffers.tilt_cylinder.flags[2] > HIAB033_ARM_HALF ? HIAB033_ARM_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.tilt_cylinder.flags[3] > HIAB033_ARM_HALF ? HIAB033_ARM_STATUS_SATURATED : 0u;
+  {
+  /* The outputs first (safe_outputs overwrites them if a check fails); x - x is 0 for a
+   * finite x and NaN otherwise, so one sum tells whether every value read is finite. */
+  VDC_REAL probe = 0;
+  probe += s->buffers.column.tau_r - s->buffers.column.tau_r;
+  probe += s->buffers.lift_boom.tau_r - s->buffers.lift_boom.tau_r;
+  probe += s->buffers.tilt_boom.tau_r - s->buffers.tilt_boom.tau_r;
+  probe += s->buffers.slew_actuator.u - s->buffers.slew_actuator.u;
+  probe += s->buffers.slew_actuator.f_pr - s->buffers.slew_actuator.f_pr;
+  probe += s->buffers.slew_actuator.f_p - s->buffers.slew_actuator.f_p;
+  probe += s->buffers.lift_cylinder.u - s->buffers.lift_cylinder.u;
+  probe += s->buffers.lift_cylinder.f_pr - s->buffers.lift_cylinder.f_pr;
+  probe += s->buffers.lift_cylinder.f_p - s->buffers.lift_cylinder.f_p;
+  probe += s->buffers.tilt_cylinder.u - s->buffers.tilt_cylinder.u;
+  probe += s->buffers.tilt_cylinder.f_pr - s->buffers.tilt_cylinder.f_pr;
+  probe += s->buffers.tilt_cylinder.f_p - s->buffers.tilt_cylinder.f_p;
+  out->tau_r_slew = s->buffers.column.tau_r;
+  if (p->column.theta_adapt > HIAB033_ARM_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_column_m = s->buffers.column.theta_next[0];
+    out->theta_hat_column_m_rx = s->buffers.column.theta_next[1];
+    out->theta_hat_column_m_ry = s->buffers.column.theta_next[2];
+    out->theta_hat_column_m_rz = s->buffers.column.theta_next[3];
+    out->theta_hat_column_m_rx2 = s->buffers.column.theta_next[4];
+    out->theta_hat_column_m_ry2 = s->buffers.column.theta_next[5];
+    out->theta_hat_column_m_rz2 = s->buffers.column.theta_next[6];
+    out->theta_hat_column_m_rxry_minus_Ixy = s->buffers.column.theta_next[7];
+    out->theta_hat_column_m_rxrz_minus_Ixz = s->buffers.column.theta_next[8];
+    out->theta_hat_column_m_ryrz_minus_Iyz = s->buffers.column.theta_next[9];
+    out->theta_hat_column_Ixx = s->buffers.column.theta_next[10];
+    out->theta_hat_column_Iyy = s->buffers.column.theta_next[11];
+    out->theta_hat_column_Izz = s->buffers.column.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_column_m = p->column.theta[0];
+    probe += out->theta_hat_column_m - out->theta_hat_column_m;
+    out->theta_hat_column_m_rx = p->column.theta[1];
+    probe += out->theta_hat_column_m_rx - out->theta_hat_column_m_rx;
+    out->theta_hat_column_m_ry = p->column.theta[2];
+    probe += out->theta_hat_column_m_ry - out->theta_hat_column_m_ry;
+    out->theta_hat_column_m_rz = p->column.theta[3];
+    probe += out->theta_hat_column_m_rz - out->theta_hat_column_m_rz;
+    out->theta_hat_column_m_rx2 = p->column.theta[4];
+    probe += out->theta_hat_column_m_rx2 - out->theta_hat_column_m_rx2;
+    out->theta_hat_column_m_ry2 = p->column.theta[5];
+    probe += out->theta_hat_column_m_ry2 - out->theta_hat_column_m_ry2;
+    out->theta_hat_column_m_rz2 = p->column.theta[6];
+    probe += out->theta_hat_column_m_rz2 - out->theta_hat_column_m_rz2;
+    out->theta_hat_column_m_rxry_minus_Ixy = p->column.theta[7];
+    probe += out->theta_hat_column_m_rxry_minus_Ixy - out->theta_hat_column_m_rxry_minus_Ixy;
+    out->theta_hat_column_m_rxrz_minus_Ixz = p->column.theta[8];
+    probe += out->theta_hat_column_m_rxrz_minus_Ixz - out->theta_hat_column_m_rxrz_minus_Ixz;
+    out->theta_hat_column_m_ryrz_minus_Iyz = p->column.theta[9];
+    probe += out->theta_hat_column_m_ryrz_minus_Iyz - out->theta_hat_column_m_ryrz_minus_Iyz;
+    out->theta_hat_column_Ixx = p->column.theta[10];
+    probe += out->theta_hat_column_Ixx - out->theta_hat_column_Ixx;
+    out->theta_hat_column_Iyy = p->column.theta[11];
+    probe += out->theta_hat_column_Iyy - out->theta_hat_column_Iyy;
+    out->theta_hat_column_Izz = p->column.theta[12];
+    probe += out->theta_hat_column_Izz - out->theta_hat_column_Izz;
+  }
+  out->tau_r_lift = s->buffers.lift_boom.tau_r;
+  if (p->lift_boom.theta_adapt > HIAB033_ARM_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_lift_boom_m = s->buffers.lift_boom.theta_next[0];
+    out->theta_hat_lift_boom_m_rx = s->buffers.lift_boom.theta_next[1];
+    out->theta_hat_lift_boom_m_ry = s->buffers.lift_boom.theta_next[2];
+    out->theta_hat_lift_boom_m_rz = s->buffers.lift_boom.theta_next[3];
+    out->theta_hat_lift_boom_m_rx2 = s->buffers.lift_boom.theta_next[4];
+    out->theta_hat_lift_boom_m_ry2 = s->buffers.lift_boom.theta_next[5];
+    out->theta_hat_lift_boom_m_rz2 = s->buffers.lift_boom.theta_next[6];
+    out->theta_hat_lift_boom_m_rxry_minus_Ixy = s->buffers.lift_boom.theta_next[7];
+    out->theta_hat_lift_boom_m_rxrz_minus_Ixz = s->buffers.lift_boom.theta_next[8];
+    out->theta_hat_lift_boom_m_ryrz_minus_Iyz = s->buffers.lift_boom.theta_next[9];
+    out->theta_hat_lift_boom_Ixx = s->buffers.lift_boom.theta_next[10];
+    out->theta_hat_lift_boom_Iyy = s->buffers.lift_boom.theta_next[11];
+    out->theta_hat_lift_boom_Izz = s->buffers.lift_boom.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_lift_boom_m = p->lift_boom.theta[0];
+    probe += out->theta_hat_lift_boom_m - out->theta_hat_lift_boom_m;
+    out->theta_hat_lift_boom_m_rx = p->lift_boom.theta[1];
+    probe += out->theta_hat_lift_boom_m_rx - out->theta_hat_lift_boom_m_rx;
+    out->theta_hat_lift_boom_m_ry = p->lift_boom.theta[2];
+    probe += out->theta_hat_lift_boom_m_ry - out->theta_hat_lift_boom_m_ry;
+    out->theta_hat_lift_boom_m_rz = p->lift_boom.theta[3];
+    probe += out->theta_hat_lift_boom_m_rz - out->theta_hat_lift_boom_m_rz;
+    out->theta_hat_lift_boom_m_rx2 = p->lift_boom.theta[4];
+    probe += out->theta_hat_lift_boom_m_rx2 - out->theta_hat_lift_boom_m_rx2;
+    out->theta_hat_lift_boom_m_ry2 = p->lift_boom.theta[5];
+    probe += out->theta_hat_lift_boom_m_ry2 - out->theta_hat_lift_boom_m_ry2;
+    out->theta_hat_lift_boom_m_rz2 = p->lift_boom.theta[6];
+    probe += out->theta_hat_lift_boom_m_rz2 - out->theta_hat_lift_boom_m_rz2;
+    out->theta_hat_lift_boom_m_rxry_minus_Ixy = p->lift_boom.theta[7];
+    probe += out->theta_hat_lift_boom_m_rxry_minus_Ixy - out->theta_hat_lift_boom_m_rxry_minus_Ixy;
+    out->theta_hat_lift_boom_m_rxrz_minus_Ixz = p->lift_boom.theta[8];
+    probe += out->theta_hat_lift_boom_m_rxrz_minus_Ixz - out->theta_hat_lift_boom_m_rxrz_minus_Ixz;
+    out->theta_hat_lift_boom_m_ryrz_minus_Iyz = p->lift_boom.theta[9];
+    probe += out->theta_hat_lift_boom_m_ryrz_minus_Iyz - out->theta_hat_lift_boom_m_ryrz_minus_Iyz;
+    out->theta_hat_lift_boom_Ixx = p->lift_boom.theta[10];
+    probe += out->theta_hat_lift_boom_Ixx - out->theta_hat_lift_boom_Ixx;
+    out->theta_hat_lift_boom_Iyy = p->lift_boom.theta[11];
+    probe += out->theta_hat_lift_boom_Iyy - out->theta_hat_lift_boom_Iyy;
+    out->theta_hat_lift_boom_Izz = p->lift_boom.theta[12];
+    probe += out->theta_hat_lift_boom_Izz - out->theta_hat_lift_boom_Izz;
+  }
+  out->tau_r_tilt = s->buffers.tilt_boom.tau_r;
+  if (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_tilt_boom_m = s->buffers.tilt_boom.theta_next[0];
+    out->theta_hat_tilt_boom_m_rx = s->buffers.tilt_boom.theta_next[1];
+    out->theta_hat_tilt_boom_m_ry = s->buffers.tilt_boom.theta_next[2];
+    out->theta_hat_tilt_boom_m_rz = s->buffers.tilt_boom.theta_next[3];
+    out->theta_hat_tilt_boom_m_rx2 = s->buffers.tilt_boom.theta_next[4];
+    out->theta_hat_tilt_boom_m_ry2 = s->buffers.tilt_boom.theta_next[5];
+    out->theta_hat_tilt_boom_m_rz2 = s->buffers.tilt_boom.theta_next[6];
+    out->theta_hat_tilt_boom_m_rxry_minus_Ixy = s->buffers.tilt_boom.theta_next[7];
+    out->theta_hat_tilt_boom_m_rxrz_minus_Ixz = s->buffers.tilt_boom.theta_next[8];
+    out->theta_hat_tilt_boom_m_ryrz_minus_Iyz = s->buffers.tilt_boom.theta_next[9];
+    out->theta_hat_tilt_boom_Ixx = s->buffers.tilt_boom.theta_next[10];
+    out->theta_hat_tilt_boom_Iyy = s->buffers.tilt_boom.theta_next[11];
+    out->theta_hat_tilt_boom_Izz = s->buffers.tilt_boom.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_tilt_boom_m = p->tilt_boom.theta[0];
+    probe += out->theta_hat_tilt_boom_m - out->theta_hat_tilt_boom_m;
+    out->theta_hat_tilt_boom_m_rx = p->tilt_boom.theta[1];
+    probe += out->theta_hat_tilt_boom_m_rx - out->theta_hat_tilt_boom_m_rx;
+    out->theta_hat_tilt_boom_m_ry = p->tilt_boom.theta[2];
+    probe += out->theta_hat_tilt_boom_m_ry - out->theta_hat_tilt_boom_m_ry;
+    out->theta_hat_tilt_boom_m_rz = p->tilt_boom.theta[3];
+    probe += out->theta_hat_tilt_boom_m_rz - out->theta_hat_tilt_boom_m_rz;
+    out->theta_hat_tilt_boom_m_rx2 = p->tilt_boom.theta[4];
+    probe += out->theta_hat_tilt_boom_m_rx2 - out->theta_hat_tilt_boom_m_rx2;
+    out->theta_hat_tilt_boom_m_ry2 = p->tilt_boom.theta[5];
+    probe += out->theta_hat_tilt_boom_m_ry2 - out->theta_hat_tilt_boom_m_ry2;
+    out->theta_hat_tilt_boom_m_rz2 = p->tilt_boom.theta[6];
+    probe += out->theta_hat_tilt_boom_m_rz2 - out->theta_hat_tilt_boom_m_rz2;
+    out->theta_hat_tilt_boom_m_rxry_minus_Ixy = p->tilt_boom.theta[7];
+    probe += out->theta_hat_tilt_boom_m_rxry_minus_Ixy - out->theta_hat_tilt_boom_m_rxry_minus_Ixy;
+    out->theta_hat_tilt_boom_m_rxrz_minus_Ixz = p->tilt_boom.theta[8];
+    probe += out->theta_hat_tilt_boom_m_rxrz_minus_Ixz - out->theta_hat_tilt_boom_m_rxrz_minus_Ixz;
+    out->theta_hat_tilt_boom_m_ryrz_minus_Iyz = p->tilt_boom.theta[9];
+    probe += out->theta_hat_tilt_boom_m_ryrz_minus_Iyz - out->theta_hat_tilt_boom_m_ryrz_minus_Iyz;
+    out->theta_hat_tilt_boom_Ixx = p->tilt_boom.theta[10];
+    probe += out->theta_hat_tilt_boom_Ixx - out->theta_hat_tilt_boom_Ixx;
+    out->theta_hat_tilt_boom_Iyy = p->tilt_boom.theta[11];
+    probe += out->theta_hat_tilt_boom_Iyy - out->theta_hat_tilt_boom_Iyy;
+    out->theta_hat_tilt_boom_Izz = p->tilt_boom.theta[12];
+    probe += out->theta_hat_tilt_boom_Izz - out->theta_hat_tilt_boom_Izz;
+  }
+  out->u_slew_actuator = s->buffers.slew_actuator.u;
+  out->f_pr_slew_actuator = s->buffers.slew_actuator.f_pr;
+  out->f_p_slew_actuator = s->buffers.slew_actuator.f_p;
+  if (p->slew_actuator.friction_adapt > HIAB033_ARM_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_slew_actuator_coulomb_positive = s->buffers.slew_actuator.friction_next[0];
+    out->theta_hat_slew_actuator_coulomb_negative = s->buffers.slew_actuator.friction_next[1];
+    out->theta_hat_slew_actuator_viscous_positive = s->buffers.slew_actuator.friction_next[2];
+    out->theta_hat_slew_actuator_viscous_negative = s->buffers.slew_actuator.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_slew_actuator_coulomb_positive = p->slew_actuator.friction[0];
+    probe += out->theta_hat_slew_actuator_coulomb_positive - out->theta_hat_slew_actuator_coulomb_positive;
+    out->theta_hat_slew_actuator_coulomb_negative = p->slew_actuator.friction[1];
+    probe += out->theta_hat_slew_actuator_coulomb_negative - out->theta_hat_slew_actuator_coulomb_negative;
+    out->theta_hat_slew_actuator_viscous_positive = p->slew_actuator.friction[2];
+    probe += out->theta_hat_slew_actuator_viscous_positive - out->theta_hat_slew_actuator_viscous_positive;
+    out->theta_hat_slew_actuator_viscous_negative = p->slew_actuator.friction[3];
+    probe += out->theta_hat_slew_actuator_viscous_negative - out->theta_hat_slew_actuator_viscous_negative;
+  }
+  if (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_slew_actuator_inverse_bulk_modulus = s->buffers.slew_actuator.cylinder_next[0];
+    out->theta_hat_slew_actuator_area_a = s->buffers.slew_actuator.cylinder_next[1];
+    out->theta_hat_slew_actuator_area_b = s->buffers.slew_actuator.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_slew_actuator_inverse_bulk_modulus = p->slew_actuator.cylinder[0];
+    probe += out->theta_hat_slew_actuator_inverse_bulk_modulus - out->theta_hat_slew_actuator_inverse_bulk_modulus;
+    out->theta_hat_slew_actuator_area_a = p->slew_actuator.cylinder[1];
+    probe += out->theta_hat_slew_actuator_area_a - out->theta_hat_slew_actuator_area_a;
+    out->theta_hat_slew_actuator_area_b = p->slew_actuator.cylinder[2];
+    probe += out->theta_hat_slew_actuator_area_b - out->theta_hat_slew_actuator_area_b;
+  }
+  out->u_lift_cylinder = s->buffers.lift_cylinder.u;
+  out->f_pr_lift_cylinder = s->buffers.lift_cylinder.f_pr;
+  out->f_p_lift_cylinder = s->buffers.lift_cylinder.f_p;
+  if (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_lift_cylinder_coulomb_positive = s->buffers.lift_cylinder.friction_next[0];
+    out->theta_hat_lift_cylinder_coulomb_negative = s->buffers.lift_cylinder.friction_next[1];
+    out->theta_hat_lift_cylinder_viscous_positive = s->buffers.lift_cylinder.friction_next[2];
+    out->theta_hat_lift_cylinder_viscous_negative = s->buffers.lift_cylinder.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_lift_cylinder_coulomb_positive = p->lift_cylinder.friction[0];
+    probe += out->theta_hat_lift_cylinder_coulomb_positive - out->theta_hat_lift_cylinder_coulomb_positive;
+    out->theta_hat_lift_cylinder_coulomb_negative = p->lift_cylinder.friction[1];
+    probe += out->theta_hat_lift_cylinder_coulomb_negative - out->theta_hat_lift_cylinder_coulomb_negative;
+    out->theta_hat_lift_cylinder_viscous_positive = p->lift_cylinder.friction[2];
+    probe += out->theta_hat_lift_cylinder_viscous_positive - out->theta_hat_lift_cylinder_viscous_positive;
+    out->theta_hat_lift_cylinder_viscous_negative = p->lift_cylinder.friction[3];
+    probe += out->theta_hat_lift_cylinder_viscous_negative - out->theta_hat_lift_cylinder_viscous_negative;
+  }
+  if (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_lift_cylinder_inverse_bulk_modulus = s->buffers.lift_cylinder.cylinder_next[0];
+    out->theta_hat_lift_cylinder_area_a = s->buffers.lift_cylinder.cylinder_next[1];
+    out->theta_hat_lift_cylinder_area_b = s->buffers.lift_cylinder.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_lift_cylinder_inverse_bulk_modulus = p->lift_cylinder.cylinder[0];
+    probe += out->theta_hat_lift_cylinder_inverse_bulk_modulus - out->theta_hat_lift_cylinder_inverse_bulk_modulus;
+    out->theta_hat_lift_cylinder_area_a = p->lift_cylinder.cylinder[1];
+    probe += out->theta_hat_lift_cylinder_area_a - out->theta_hat_lift_cylinder_area_a;
+    out->theta_hat_lift_cylinder_area_b = p->lift_cylinder.cylinder[2];
+    probe += out->theta_hat_lift_cylinder_area_b - out->theta_hat_lift_cylinder_area_b;
+  }
+  out->u_tilt_cylinder = s->buffers.tilt_cylinder.u;
+  out->f_pr_tilt_cylinder = s->buffers.tilt_cylinder.f_pr;
+  out->f_p_tilt_cylinder = s->buffers.tilt_cylinder.f_p;
+  if (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_tilt_cylinder_coulomb_positive = s->buffers.tilt_cylinder.friction_next[0];
+    out->theta_hat_tilt_cylinder_coulomb_negative = s->buffers.tilt_cylinder.friction_next[1];
+    out->theta_hat_tilt_cylinder_viscous_positive = s->buffers.tilt_cylinder.friction_next[2];
+    out->theta_hat_tilt_cylinder_viscous_negative = s->buffers.tilt_cylinder.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_tilt_cylinder_coulomb_positive = p->tilt_cylinder.friction[0];
+    probe += out->theta_hat_tilt_cylinder_coulomb_positive - out->theta_hat_tilt_cylinder_coulomb_positive;
+    out->theta_hat_tilt_cylinder_coulomb_negative = p->tilt_cylinder.friction[1];
+    probe += out->theta_hat_tilt_cylinder_coulomb_negative - out->theta_hat_tilt_cylinder_coulomb_negative;
+    out->theta_hat_tilt_cylinder_viscous_positive = p->tilt_cylinder.friction[2];
+    probe += out->theta_hat_tilt_cylinder_viscous_positive - out->theta_hat_tilt_cylinder_viscous_positive;
+    out->theta_hat_tilt_cylinder_viscous_negative = p->tilt_cylinder.friction[3];
+    probe += out->theta_hat_tilt_cylinder_viscous_negative - out->theta_hat_tilt_cylinder_viscous_negative;
+  }
+  if (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_tilt_cylinder_inverse_bulk_modulus = s->buffers.tilt_cylinder.cylinder_next[0];
+    out->theta_hat_tilt_cylinder_area_a = s->buffers.tilt_cylinder.cylinder_next[1];
+    out->theta_hat_tilt_cylinder_area_b = s->buffers.tilt_cylinder.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_tilt_cylinder_inverse_bulk_modulus = p->tilt_cylinder.cylinder[0];
+    probe += out->theta_hat_tilt_cylinder_inverse_bulk_modulus - out->theta_hat_tilt_cylinder_inverse_bulk_modulus;
+    out->theta_hat_tilt_cylinder_area_a = p->tilt_cylinder.cylinder[1];
+    probe += out->theta_hat_tilt_cylinder_area_a - out->theta_hat_tilt_cylinder_area_a;
+    out->theta_hat_tilt_cylinder_area_b = p->tilt_cylinder.cylinder[2];
+    probe += out->theta_hat_tilt_cylinder_area_b - out->theta_hat_tilt_cylinder_area_b;
+  }
   if (
-      !(p->column.theta_adapt > HIAB033_ARM_HALF ? all_within(s->buffers.column.theta_next, p->column.theta_lower, p->column.theta_upper, 13) : all_finite(s->buffers.column.theta_next, 13)) ||
-      !(p->lift_boom.theta_adapt > HIAB033_ARM_HALF ? all_within(s->buffers.lift_boom.theta_next, p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13) : all_finite(s->buffers.lift_boom.theta_next, 13)) ||
-      !(p->tilt_boom.theta_adapt > HIAB033_ARM_HALF ? all_within(s->buffers.tilt_boom.theta_next, p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13) : all_finite(s->buffers.tilt_boom.theta_next, 13)) ||
-      !(p->slew_actuator.friction_adapt > HIAB033_ARM_HALF ? all_within(s->buffers.slew_actuator.friction_next, p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4) : all_finite(s->buffers.slew_actuator.friction_next, 4)) ||
-      !(p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF ? all_within(s->buffers.slew_actuator.cylinder_next, p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3) : all_finite(s->buffers.slew_actuator.cylinder_next, 3)) ||
+      !(probe == 0) ||
+      !(!(p->column.theta_adapt > HIAB033_ARM_HALF) || ((s->buffers.column.theta_next[0] >= p->column.theta_lower[0]) & (s->buffers.column.theta_next[0] <= p->column.theta_upper[0]) &
+        (s->buffers.column.theta_next[1] >= p->column.theta_lower[1]) & (s->buffers.column.theta_next[1] <= p->column.theta_upper[1]) &
+        (s->buffers.column.theta_next[2] >= p->column.theta_lower[2]) & (s->buffers.column.theta_next[2] <= p->column.theta_upper[2]) &
+        (s->buffers.column.theta_next[3] >= p->column.theta_lower[3]) & (s->buffers.column.theta_next[3] <= p->column.theta_upper[3]) &
+        (s->buffers.column.theta_next[4] >= p->column.theta_lower[4]) & (s->buffers.column.theta_next[4] <= p->column.theta_upper[4]) &
+        (s->buffers.column.theta_next[5] >= p->column.theta_lower[5]) & (s->buffers.column.theta_next[5] <= p->column.theta_upper[5]) &
+        (s->buffers.column.theta_next[6] >= p->column.theta_lower[6]) & (s->buffers.column.theta_next[6] <= p->column.theta_upper[6]) &
+        (s->buffers.column.theta_next[7] >= p->column.theta_lower[7]) & (s->buffers.column.theta_next[7] <= p->column.theta_upper[7]) &
+        (s->buffers.column.theta_next[8] >= p->column.theta_lower[8]) & (s->buffers.column.theta_next[8] <= p->column.theta_upper[8]) &
+        (s->buffers.column.theta_next[9] >= p->column.theta_lower[9]) & (s->buffers.column.theta_next[9] <= p->column.theta_upper[9]) &
+        (s->buffers.column.theta_next[10] >= p->column.theta_lower[10]) & (s->buffers.column.theta_next[10] <= p->column.theta_upper[10]) &
+        (s->buffers.column.theta_next[11] >= p->column.theta_lower[11]) & (s->buffers.column.theta_next[11] <= p->column.theta_upper[11]) &
+        (s->buffers.column.theta_next[12] >= p->column.theta_lower[12]) & (s->buffers.column.theta_next[12] <= p->column.theta_upper[12]))) ||
+      !(!(p->lift_boom.theta_adapt > HIAB033_ARM_HALF) || ((s->buffers.lift_boom.theta_next[0] >= p->lift_boom.theta_lower[0]) & (s->buffers.lift_boom.theta_next[0] <= p->lift_boom.theta_upper[0]) &
+        (s->buffers.lift_boom.theta_next[1] >= p->lift_boom.theta_lower[1]) & (s->buffers.lift_boom.theta_next[1] <= p->lift_boom.theta_upper[1]) &
+        (s->buffers.lift_boom.theta_next[2] >= p->lift_boom.theta_lower[2]) & (s->buffers.lift_boom.theta_next[2] <= p->lift_boom.theta_upper[2]) &
+        (s->buffers.lift_boom.theta_next[3] >= p->lift_boom.theta_lower[3]) & (s->buffers.lift_boom.theta_next[3] <= p->lift_boom.theta_upper[3]) &
+        (s->buffers.lift_boom.theta_next[4] >= p->lift_boom.theta_lower[4]) & (s->buffers.lift_boom.theta_next[4] <= p->lift_boom.theta_upper[4]) &
+        (s->buffers.lift_boom.theta_next[5] >= p->lift_boom.theta_lower[5]) & (s->buffers.lift_boom.theta_next[5] <= p->lift_boom.theta_upper[5]) &
+        (s->buffers.lift_boom.theta_next[6] >= p->lift_boom.theta_lower[6]) & (s->buffers.lift_boom.theta_next[6] <= p->lift_boom.theta_upper[6]) &
+        (s->buffers.lift_boom.theta_next[7] >= p->lift_boom.theta_lower[7]) & (s->buffers.lift_boom.theta_next[7] <= p->lift_boom.theta_upper[7]) &
+        (s->buffers.lift_boom.theta_next[8] >= p->lift_boom.theta_lower[8]) & (s->buffers.lift_boom.theta_next[8] <= p->lift_boom.theta_upper[8]) &
+        (s->buffers.lift_boom.theta_next[9] >= p->lift_boom.theta_lower[9]) & (s->buffers.lift_boom.theta_next[9] <= p->lift_boom.theta_upper[9]) &
+        (s->buffers.lift_boom.theta_next[10] >= p->lift_boom.theta_lower[10]) & (s->buffers.lift_boom.theta_next[10] <= p->lift_boom.theta_upper[10]) &
+        (s->buffers.lift_boom.theta_next[11] >= p->lift_boom.theta_lower[11]) & (s->buffers.lift_boom.theta_next[11] <= p->lift_boom.theta_upper[11]) &
+        (s->buffers.lift_boom.theta_next[12] >= p->lift_boom.theta_lower[12]) & (s->buffers.lift_boom.theta_next[12] <= p->lift_boom.theta_upper[12]))) ||
+      !(!(p->tilt_boom.theta_adapt > HIAB033_ARM_HALF) || ((s->buffers.tilt_boom.theta_next[0] >= p->tilt_boom.theta_lower[0]) & (s->buffers.tilt_boom.theta_next[0] <= p->tilt_boom.theta_upper[0]) &
+        (s->buffers.tilt_boom.theta_next[1] >= p->tilt_boom.theta_lower[1]) & (s->buffers.tilt_boom.theta_next[1] <= p->tilt_boom.theta_upper[1]) &
+        (s->buffers.tilt_boom.theta_next[2] >= p->tilt_boom.theta_lower[2]) & (s->buffers.tilt_boom.theta_next[2] <= p->tilt_boom.theta_upper[2]) &
+        (s->buffers.tilt_boom.theta_next[3] >= p->tilt_boom.theta_lower[3]) & (s->buffers.tilt_boom.theta_next[3] <= p->tilt_boom.theta_upper[3]) &
+        (s->buffers.tilt_boom.theta_next[4] >= p->tilt_boom.theta_lower[4]) & (s->buffers.tilt_boom.theta_next[4] <= p->tilt_boom.theta_upper[4]) &
+        (s->buffers.tilt_boom.theta_next[5] >= p->tilt_boom.theta_lower[5]) & (s->buffers.tilt_boom.theta_next[5] <= p->tilt_boom.theta_upper[5]) &
+        (s->buffers.tilt_boom.theta_next[6] >= p->tilt_boom.theta_lower[6]) & (s->buffers.tilt_boom.theta_next[6] <= p->tilt_boom.theta_upper[6]) &
+        (s->buffers.tilt_boom.theta_next[7] >= p->tilt_boom.theta_lower[7]) & (s->buffers.tilt_boom.theta_next[7] <= p->tilt_boom.theta_upper[7]) &
+        (s->buffers.tilt_boom.theta_next[8] >= p->tilt_boom.theta_lower[8]) & (s->buffers.tilt_boom.theta_next[8] <= p->tilt_boom.theta_upper[8]) &
+        (s->buffers.tilt_boom.theta_next[9] >= p->tilt_boom.theta_lower[9]) & (s->buffers.tilt_boom.theta_next[9] <= p->tilt_boom.theta_upper[9]) &
+        (s->buffers.tilt_boom.theta_next[10] >= p->tilt_boom.theta_lower[10]) & (s->buffers.tilt_boom.theta_next[10] <= p->tilt_boom.theta_upper[10]) &
+        (s->buffers.tilt_boom.theta_next[11] >= p->tilt_boom.theta_lower[11]) & (s->buffers.tilt_boom.theta_next[11] <= p->tilt_boom.theta_upper[11]) &
+        (s->buffers.tilt_boom.theta_next[12] >= p->tilt_boom.theta_lower[12]) & (s->buffers.tilt_boom.theta_next[12] <= p->tilt_boom.theta_upper[12]))) ||
+      !(!(p->slew_actuator.friction_adapt > HIAB033_ARM_HALF) || ((s->buffers.slew_actuator.friction_next[0] >= p->slew_actuator.friction_lower[0]) & (s->buffers.slew_actuator.friction_next[0] <= p->slew_actuator.friction_upper[0]) &
+        (s->buffers.slew_actuator.friction_next[1] >= p->slew_actuator.friction_lower[1]) & (s->buffers.slew_actuator.friction_next[1] <= p->slew_actuator.friction_upper[1]) &
+        (s->buffers.slew_actuator.friction_next[2] >= p->slew_actuator.friction_lower[2]) & (s->buffers.slew_actuator.friction_next[2] <= p->slew_actuator.friction_upper[2]) &
+        (s->buffers.slew_actuator.friction_next[3] >= p->slew_actuator.friction_lower[3]) & (s->buffers.slew_actuator.friction_next[3] <= p->slew_actuator.friction_upper[3]))) ||
+      !(!(p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF) || ((s->buffers.slew_actuator.cylinder_next[0] >= p->slew_actuator.cylinder_lower[0]) & (s->buffers.slew_actuator.cylinder_next[0] <= p->slew_actuator.cylinder_upper[0]) &
+        (s->buffers.slew_actuator.cylinder_next[1] >= p->slew_actuator.cylinder_lower[1]) & (s->buffers.slew_actuator.cylinder_next[1] <= p->slew_actuator.cylinder_upper[1]) &
+        (s->buffers.slew_actuator.cylinder_next[2] >= p->slew_actuator.cylinder_lower[2]) & (s->buffers.slew_actuator.cylinder_next[2] <= p->slew_actuator.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.slew_actuator.f_pr_next, 1) ||
       !all_bounded(&s->buffers.slew_actuator.df_pr_next, 1) ||
-      !(p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF ? all_within(s->buffers.lift_cylinder.friction_next, p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4) : all_finite(s->buffers.lift_cylinder.friction_next, 4)) ||
-      !(p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? all_within(s->buffers.lift_cylinder.cylinder_next, p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3) : all_finite(s->buffers.lift_cylinder.cylinder_next, 3)) ||
+      !(!(p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF) || ((s->buffers.lift_cylinder.friction_next[0] >= p->lift_cylinder.friction_lower[0]) & (s->buffers.lift_cylinder.friction_next[0] <= p->lift_cylinder.friction_upper[0]) &
+        (s->buffers.lift_cylinder.friction_next[1] >= p->lift_cylinder.friction_lower[1]) & (s->buffers.lift_cylinder.friction_next[1] <= p->lift_cylinder.friction_upper[1]) &
+        (s->buffers.lift_cylinder.friction_next[2] >= p->lift_cylinder.friction_lower[2]) & (s->buffers.lift_cylinder.friction_next[2] <= p->lift_cylinder.friction_upper[2]) &
+        (s->buffers.lift_cylinder.friction_next[3] >= p->lift_cylinder.friction_lower[3]) & (s->buffers.lift_cylinder.friction_next[3] <= p->lift_cylinder.friction_upper[3]))) ||
+      !(!(p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF) || ((s->buffers.lift_cylinder.cylinder_next[0] >= p->lift_cylinder.cylinder_lower[0]) & (s->buffers.lift_cylinder.cylinder_next[0] <= p->lift_cylinder.cylinder_upper[0]) &
+        (s->buffers.lift_cylinder.cylinder_next[1] >= p->lift_cylinder.cylinder_lower[1]) & (s->buffers.lift_cylinder.cylinder_next[1] <= p->lift_cylinder.cylinder_upper[1]) &
+        (s->buffers.lift_cylinder.cylinder_next[2] >= p->lift_cylinder.cylinder_lower[2]) & (s->buffers.lift_cylinder.cylinder_next[2] <= p->lift_cylinder.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.lift_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.lift_cylinder.df_pr_next, 1) ||
-      !(p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF ? all_within(s->buffers.tilt_cylinder.friction_next, p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4) : all_finite(s->buffers.tilt_cylinder.friction_next, 4)) ||
-      !(p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? all_within(s->buffers.tilt_cylinder.cylinder_next, p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3) : all_finite(s->buffers.tilt_cylinder.cylinder_next, 3)) ||
+      !(!(p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF) || ((s->buffers.tilt_cylinder.friction_next[0] >= p->tilt_cylinder.friction_lower[0]) & (s->buffers.tilt_cylinder.friction_next[0] <= p->tilt_cylinder.friction_upper[0]) &
+        (s->buffers.tilt_cylinder.friction_next[1] >= p->tilt_cylinder.friction_lower[1]) & (s->buffers.tilt_cylinder.friction_next[1] <= p->tilt_cylinder.friction_upper[1]) &
+        (s->buffers.tilt_cylinder.friction_next[2] >= p->tilt_cylinder.friction_lower[2]) & (s->buffers.tilt_cylinder.friction_next[2] <= p->tilt_cylinder.friction_upper[2]) &
+        (s->buffers.tilt_cylinder.friction_next[3] >= p->tilt_cylinder.friction_lower[3]) & (s->buffers.tilt_cylinder.friction_next[3] <= p->tilt_cylinder.friction_upper[3]))) ||
+      !(!(p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF) || ((s->buffers.tilt_cylinder.cylinder_next[0] >= p->tilt_cylinder.cylinder_lower[0]) & (s->buffers.tilt_cylinder.cylinder_next[0] <= p->tilt_cylinder.cylinder_upper[0]) &
+        (s->buffers.tilt_cylinder.cylinder_next[1] >= p->tilt_cylinder.cylinder_lower[1]) & (s->buffers.tilt_cylinder.cylinder_next[1] <= p->tilt_cylinder.cylinder_upper[1]) &
+        (s->buffers.tilt_cylinder.cylinder_next[2] >= p->tilt_cylinder.cylinder_lower[2]) & (s->buffers.tilt_cylinder.cylinder_next[2] <= p->tilt_cylinder.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.tilt_cylinder.f_pr_next, 1) ||
-      !all_bounded(&s->buffers.tilt_cylinder.df_pr_next, 1) ||
-      !VDC_ISFINITE(s->buffers.column.tau_r) ||
-      !VDC_ISFINITE(s->buffers.lift_boom.tau_r) ||
-      !VDC_ISFINITE(s->buffers.tilt_boom.tau_r) ||
-      !VDC_ISFINITE(s->buffers.slew_actuator.u) ||
-      !VDC_ISFINITE(s->buffers.slew_actuator.f_pr) ||
-      !VDC_ISFINITE(s->buffers.slew_actuator.f_p) ||
-      !VDC_ISFINITE(s->buffers.lift_cylinder.u) ||
-      !VDC_ISFINITE(s->buffers.lift_cylinder.f_pr) ||
-      !VDC_ISFINITE(s->buffers.lift_cylinder.f_p) ||
-      !VDC_ISFINITE(s->buffers.tilt_cylinder.u) ||
-      !VDC_ISFINITE(s->buffers.tilt_cylinder.f_pr) ||
-      !VDC_ISFINITE(s->buffers.tilt_cylinder.f_p)
+      !all_bounded(&s->buffers.tilt_cylinder.df_pr_next, 1)
   ) {
     int finite = 1;
-    finite = finite && all_finite(s->buffers.column.theta_next, 13);
-    finite = finite && all_finite(s->buffers.lift_boom.theta_next, 13);
-    finite = finite && all_finite(s->buffers.tilt_boom.theta_next, 13);
-    finite = finite && all_finite(s->buffers.slew_actuator.friction_next, 4);
-    finite = finite && all_finite(s->buffers.slew_actuator.cylinder_next, 3);
+    finite = finite && (p->column.theta_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.column.theta_next, 13) : all_finite(p->column.theta, 13));
+    finite = finite && (p->lift_boom.theta_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.lift_boom.theta_next, 13) : all_finite(p->lift_boom.theta, 13));
+    finite = finite && (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.tilt_boom.theta_next, 13) : all_finite(p->tilt_boom.theta, 13));
+    finite = finite && (p->slew_actuator.friction_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.slew_actuator.friction_next, 4) : all_finite(p->slew_actuator.friction, 4));
+    finite = finite && (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.slew_actuator.cylinder_next, 3) : all_finite(p->slew_actuator.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.df_pr_next);
-    finite = finite && all_finite(s->buffers.lift_cylinder.friction_next, 4);
-    finite = finite && all_finite(s->buffers.lift_cylinder.cylinder_next, 3);
+    finite = finite && (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.lift_cylinder.friction_next, 4) : all_finite(p->lift_cylinder.friction, 4));
+    finite = finite && (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.lift_cylinder.cylinder_next, 3) : all_finite(p->lift_cylinder.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.df_pr_next);
-    finite = finite && all_finite(s->buffers.tilt_cylinder.friction_next, 4);
-    finite = finite && all_finite(s->buffers.tilt_cylinder.cylinder_next, 3);
+    finite = finite && (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.tilt_cylinder.friction_next, 4) : all_finite(p->tilt_cylinder.friction, 4));
+    finite = finite && (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.tilt_cylinder.cylinder_next, 3) : all_finite(p->tilt_cylinder.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.df_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.column.tau_r);
@@ -1161,78 +1487,8 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
     safe_outputs(out, status | (finite ? HIAB033_ARM_STATUS_STATE_RANGE : HIAB033_ARM_STATUS_OUTPUT_NONFINITE));
     return out->status;
   }
-  out->tau_r_slew = s->buffers.column.tau_r;
-  out->theta_hat_column_m = s->buffers.column.theta_next[0];
-  out->theta_hat_column_m_rx = s->buffers.column.theta_next[1];
-  out->theta_hat_column_m_ry = s->buffers.column.theta_next[2];
-  out->theta_hat_column_m_rz = s->buffers.column.theta_next[3];
-  out->theta_hat_column_m_rx2 = s->buffers.column.theta_next[4];
-  out->theta_hat_column_m_ry2 = s->buffers.column.theta_next[5];
-  out->theta_hat_column_m_rz2 = s->buffers.column.theta_next[6];
-  out->theta_hat_column_m_rxry_minus_Ixy = s->buffers.column.theta_next[7];
-  out->theta_hat_column_m_rxrz_minus_Ixz = s->buffers.column.theta_next[8];
-  out->theta_hat_column_m_ryrz_minus_Iyz = s->buffers.column.theta_next[9];
-  out->theta_hat_column_Ixx = s->buffers.column.theta_next[10];
-  out->theta_hat_column_Iyy = s->buffers.column.theta_next[11];
-  out->theta_hat_column_Izz = s->buffers.column.theta_next[12];
-  out->tau_r_lift = s->buffers.lift_boom.tau_r;
-  out->theta_hat_lift_boom_m = s->buffers.lift_boom.theta_next[0];
-  out->theta_hat_lift_boom_m_rx = s->buffers.lift_boom.theta_next[1];
-  out->theta_hat_lift_boom_m_ry = s->buffers.lift_boom.theta_next[2];
-  out->theta_hat_lift_boom_m_rz = s->buffers.lift_boom.theta_next[3];
-  out->theta_hat_lift_boom_m_rx2 = s->buffers.lift_boom.theta_next[4];
-  out->theta_hat_lift_boom_m_ry2 = s->buffers.lift_boom.theta_next[5];
-  out->theta_hat_lift_boom_m_rz2 = s->buffers.lift_boom.theta_next[6];
-  out->theta_hat_lift_boom_m_rxry_minus_Ixy = s->buffers.lift_boom.theta_next[7];
-  out->theta_hat_lift_boom_m_rxrz_minus_Ixz = s->buffers.lift_boom.theta_next[8];
-  out->theta_hat_lift_boom_m_ryrz_minus_Iyz = s->buffers.lift_boom.theta_next[9];
-  out->theta_hat_lift_boom_Ixx = s->buffers.lift_boom.theta_next[10];
-  out->theta_hat_lift_boom_Iyy = s->buffers.lift_boom.theta_next[11];
-  out->theta_hat_lift_boom_Izz = s->buffers.lift_boom.theta_next[12];
-  out->tau_r_tilt = s->buffers.tilt_boom.tau_r;
-  out->theta_hat_tilt_boom_m = s->buffers.tilt_boom.theta_next[0];
-  out->theta_hat_tilt_boom_m_rx = s->buffers.tilt_boom.theta_next[1];
-  out->theta_hat_tilt_boom_m_ry = s->buffers.tilt_boom.theta_next[2];
-  out->theta_hat_tilt_boom_m_rz = s->buffers.tilt_boom.theta_next[3];
-  out->theta_hat_tilt_boom_m_rx2 = s->buffers.tilt_boom.theta_next[4];
-  out->theta_hat_tilt_boom_m_ry2 = s->buffers.tilt_boom.theta_next[5];
-  out->theta_hat_tilt_boom_m_rz2 = s->buffers.tilt_boom.theta_next[6];
-  out->theta_hat_tilt_boom_m_rxry_minus_Ixy = s->buffers.tilt_boom.theta_next[7];
-  out->theta_hat_tilt_boom_m_rxrz_minus_Ixz = s->buffers.tilt_boom.theta_next[8];
-  out->theta_hat_tilt_boom_m_ryrz_minus_Iyz = s->buffers.tilt_boom.theta_next[9];
-  out->theta_hat_tilt_boom_Ixx = s->buffers.tilt_boom.theta_next[10];
-  out->theta_hat_tilt_boom_Iyy = s->buffers.tilt_boom.theta_next[11];
-  out->theta_hat_tilt_boom_Izz = s->buffers.tilt_boom.theta_next[12];
-  out->u_slew_actuator = s->buffers.slew_actuator.u;
-  out->f_pr_slew_actuator = s->buffers.slew_actuator.f_pr;
-  out->f_p_slew_actuator = s->buffers.slew_actuator.f_p;
-  out->theta_hat_slew_actuator_coulomb_positive = s->buffers.slew_actuator.friction_next[0];
-  out->theta_hat_slew_actuator_coulomb_negative = s->buffers.slew_actuator.friction_next[1];
-  out->theta_hat_slew_actuator_viscous_positive = s->buffers.slew_actuator.friction_next[2];
-  out->theta_hat_slew_actuator_viscous_negative = s->buffers.slew_actuator.friction_next[3];
-  out->theta_hat_slew_actuator_inverse_bulk_modulus = s->buffers.slew_actuator.cylinder_next[0];
-  out->theta_hat_slew_actuator_area_a = s->buffers.slew_actuator.cylinder_next[1];
-  out->theta_hat_slew_actuator_area_b = s->buffers.slew_actuator.cylinder_next[2];
-  out->u_lift_cylinder = s->buffers.lift_cylinder.u;
-  out->f_pr_lift_cylinder = s->buffers.lift_cylinder.f_pr;
-  out->f_p_lift_cylinder = s->buffers.lift_cylinder.f_p;
-  out->theta_hat_lift_cylinder_coulomb_positive = s->buffers.lift_cylinder.friction_next[0];
-  out->theta_hat_lift_cylinder_coulomb_negative = s->buffers.lift_cylinder.friction_next[1];
-  out->theta_hat_lift_cylinder_viscous_positive = s->buffers.lift_cylinder.friction_next[2];
-  out->theta_hat_lift_cylinder_viscous_negative = s->buffers.lift_cylinder.friction_next[3];
-  out->theta_hat_lift_cylinder_inverse_bulk_modulus = s->buffers.lift_cylinder.cylinder_next[0];
-  out->theta_hat_lift_cylinder_area_a = s->buffers.lift_cylinder.cylinder_next[1];
-  out->theta_hat_lift_cylinder_area_b = s->buffers.lift_cylinder.cylinder_next[2];
-  out->u_tilt_cylinder = s->buffers.tilt_cylinder.u;
-  out->f_pr_tilt_cylinder = s->buffers.tilt_cylinder.f_pr;
-  out->f_p_tilt_cylinder = s->buffers.tilt_cylinder.f_p;
-  out->theta_hat_tilt_cylinder_coulomb_positive = s->buffers.tilt_cylinder.friction_next[0];
-  out->theta_hat_tilt_cylinder_coulomb_negative = s->buffers.tilt_cylinder.friction_next[1];
-  out->theta_hat_tilt_cylinder_viscous_positive = s->buffers.tilt_cylinder.friction_next[2];
-  out->theta_hat_tilt_cylinder_viscous_negative = s->buffers.tilt_cylinder.friction_next[3];
-  out->theta_hat_tilt_cylinder_inverse_bulk_modulus = s->buffers.tilt_cylinder.cylinder_next[0];
-  out->theta_hat_tilt_cylinder_area_a = s->buffers.tilt_cylinder.cylinder_next[1];
-  out->theta_hat_tilt_cylinder_area_b = s->buffers.tilt_cylinder.cylinder_next[2];
+  }
+  if (p->column.theta_adapt > HIAB033_ARM_HALF) {
   s->column.theta_hat[0] = s->buffers.column.theta_next[0];
   s->column.theta_hat[1] = s->buffers.column.theta_next[1];
   s->column.theta_hat[2] = s->buffers.column.theta_next[2];
@@ -1246,6 +1502,8 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   s->column.theta_hat[10] = s->buffers.column.theta_next[10];
   s->column.theta_hat[11] = s->buffers.column.theta_next[11];
   s->column.theta_hat[12] = s->buffers.column.theta_next[12];
+  }
+  if (p->lift_boom.theta_adapt > HIAB033_ARM_HALF) {
   s->lift_boom.theta_hat[0] = s->buffers.lift_boom.theta_next[0];
   s->lift_boom.theta_hat[1] = s->buffers.lift_boom.theta_next[1];
   s->lift_boom.theta_hat[2] = s->buffers.lift_boom.theta_next[2];
@@ -1259,6 +1517,8 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   s->lift_boom.theta_hat[10] = s->buffers.lift_boom.theta_next[10];
   s->lift_boom.theta_hat[11] = s->buffers.lift_boom.theta_next[11];
   s->lift_boom.theta_hat[12] = s->buffers.lift_boom.theta_next[12];
+  }
+  if (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF) {
   s->tilt_boom.theta_hat[0] = s->buffers.tilt_boom.theta_next[0];
   s->tilt_boom.theta_hat[1] = s->buffers.tilt_boom.theta_next[1];
   s->tilt_boom.theta_hat[2] = s->buffers.tilt_boom.theta_next[2];
@@ -1272,31 +1532,44 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   s->tilt_boom.theta_hat[10] = s->buffers.tilt_boom.theta_next[10];
   s->tilt_boom.theta_hat[11] = s->buffers.tilt_boom.theta_next[11];
   s->tilt_boom.theta_hat[12] = s->buffers.tilt_boom.theta_next[12];
+  }
+  if (p->slew_actuator.friction_adapt > HIAB033_ARM_HALF) {
   s->slew_actuator.friction_hat[0] = s->buffers.slew_actuator.friction_next[0];
   s->slew_actuator.friction_hat[1] = s->buffers.slew_actuator.friction_next[1];
   s->slew_actuator.friction_hat[2] = s->buffers.slew_actuator.friction_next[2];
   s->slew_actuator.friction_hat[3] = s->buffers.slew_actuator.friction_next[3];
+  }
+  if (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF) {
   s->slew_actuator.cylinder_hat[0] = s->buffers.slew_actuator.cylinder_next[0];
   s->slew_actuator.cylinder_hat[1] = s->buffers.slew_actuator.cylinder_next[1];
   s->slew_actuator.cylinder_hat[2] = s->buffers.slew_actuator.cylinder_next[2];
+  }
   s->slew_actuator.f_pr_previous = s->buffers.slew_actuator.f_pr_next;
   s->slew_actuator.df_pr_previous = s->buffers.slew_actuator.df_pr_next;
+  if (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF) {
   s->lift_cylinder.friction_hat[0] = s->buffers.lift_cylinder.friction_next[0];
   s->lift_cylinder.friction_hat[1] = s->buffers.lift_cylinder.friction_next[1];
   s->lift_cylinder.friction_hat[2] = s->buffers.lift_cylinder.friction_next[2];
   s->lift_cylinder.friction_hat[3] = s->buffers.lift_cylinder.friction_next[3];
+  }
+  if (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF) {
   s->lift_cylinder.cylinder_hat[0] = s->buffers.lift_cylinder.cylinder_next[0];
   s->lift_cylinder.cylinder_hat[1] = s->buffers.lift_cylinder.cylinder_next[1];
   s->lift_cylinder.cylinder_hat[2] = s->buffers.lift_cylinder.cylinder_next[2];
+  }
   s->lift_cylinder.f_pr_previous = s->buffers.lift_cylinder.f_pr_next;
   s->lift_cylinder.df_pr_previous = s->buffers.lift_cylinder.df_pr_next;
+  if (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF) {
   s->tilt_cylinder.friction_hat[0] = s->buffers.tilt_cylinder.friction_next[0];
   s->tilt_cylinder.friction_hat[1] = s->buffers.tilt_cylinder.friction_next[1];
   s->tilt_cylinder.friction_hat[2] = s->buffers.tilt_cylinder.friction_next[2];
   s->tilt_cylinder.friction_hat[3] = s->buffers.tilt_cylinder.friction_next[3];
+  }
+  if (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF) {
   s->tilt_cylinder.cylinder_hat[0] = s->buffers.tilt_cylinder.cylinder_next[0];
   s->tilt_cylinder.cylinder_hat[1] = s->buffers.tilt_cylinder.cylinder_next[1];
   s->tilt_cylinder.cylinder_hat[2] = s->buffers.tilt_cylinder.cylinder_next[2];
+  }
   s->tilt_cylinder.f_pr_previous = s->buffers.tilt_cylinder.f_pr_next;
   s->tilt_cylinder.df_pr_previous = s->buffers.tilt_cylinder.df_pr_next;
   s->primed = 1;

@@ -18,6 +18,7 @@ add_library(hiab033_floating STATIC
   hiab033_floating.c
   hiab033_floating_base.c
   hiab033_floating_column.c
+  hiab033_floating_folded.c
   hiab033_floating_lift_boom.c
   hiab033_floating_lift_cylinder.c
   hiab033_floating_references.c

@@ -5,7 +5,7 @@
 CC ?= cc
 VDC_REAL ?= double
 CFLAGS ?= -O2 -std=c99 -Wall -Wextra -Werror -pedantic
-SOURCES = hiab033_floating.c hiab033_floating_base.c hiab033_floating_column.c hiab033_floating_lift_boom.c hiab033_floating_lift_cylinder.c hiab033_floating_references.c hiab033_floating_slew_actuator.c hiab033_floating_tilt_boom.c hiab033_floating_tilt_cylinder.c
+SOURCES = hiab033_floating.c hiab033_floating_base.c hiab033_floating_column.c hiab033_floating_folded.c hiab033_floating_lift_boom.c hiab033_floating_lift_cylinder.c hiab033_floating_references.c hiab033_floating_slew_actuator.c hiab033_floating_tilt_boom.c hiab033_floating_tilt_cylinder.c
 OBJECTS = $(SOURCES:.c=.o)
 
 all: libhiab033_floating.a libhiab033_floating.so

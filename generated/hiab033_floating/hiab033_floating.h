@@ -489,6 +489,15 @@ typedef struct {
   hiab033_floating_tilt_cylinder_buffers_t tilt_cylinder;
 } hiab033_floating_buffers_t;
 
+/* The step's own bookkeeping (part of the state). */
+typedef struct {
+  const void *bound_state; /* the addresses the kernels' pointer tables (arg, res) were set up for */
+  const void *bound_params;
+  hiab033_floating_sensors_t sensors; /* this step's inputs, as the kernels read them */
+  hiab033_floating_references_t references;
+  unsigned char adapting[9]; /* per switched adaptation group: on at the last step */
+} hiab033_floating_glue_t;
+
 /* Controller state of one instance: adapted parameters, filters, work buffers. Treat
  * it as opaque; it is sized statically from the kernels' work sizes. */
 typedef struct {
@@ -501,8 +510,9 @@ typedef struct {
   hiab033_floating_lift_cylinder_state_t lift_cylinder;
   hiab033_floating_tilt_cylinder_state_t tilt_cylinder;
   hiab033_floating_buffers_t buffers;
-  const VDC_REAL *arg[41];
-  VDC_REAL *res[10];
+  hiab033_floating_glue_t glue;
+  const VDC_REAL *arg[247]; /* every kernel call's argument pointers (bind_tables) */
+  VDC_REAL *res[74];
   int iw[1];
   VDC_REAL w[179];
 } hiab033_floating_state_t;

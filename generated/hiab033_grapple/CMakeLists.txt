@@ -20,6 +20,7 @@ add_library(hiab033_grapple STATIC
   hiab033_grapple_column.c
   hiab033_grapple_extension.c
   hiab033_grapple_extension_cylinder.c
+  hiab033_grapple_folded.c
   hiab033_grapple_grapple_link1.c
   hiab033_grapple_grapple_link2.c
   hiab033_grapple_gripper.c

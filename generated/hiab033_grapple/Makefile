@@ -5,7 +5,7 @@
 CC ?= cc
 VDC_REAL ?= double
 CFLAGS ?= -O2 -std=c99 -Wall -Wextra -Werror -pedantic
-SOURCES = hiab033_grapple.c hiab033_grapple_base.c hiab033_grapple_column.c hiab033_grapple_extension.c hiab033_grapple_extension_cylinder.c hiab033_grapple_grapple_link1.c hiab033_grapple_grapple_link2.c hiab033_grapple_gripper.c hiab033_grapple_lift_boom.c hiab033_grapple_lift_cylinder.c hiab033_grapple_references.c hiab033_grapple_slew_actuator.c hiab033_grapple_tilt_boom.c hiab033_grapple_tilt_cylinder.c
+SOURCES = hiab033_grapple.c hiab033_grapple_base.c hiab033_grapple_column.c hiab033_grapple_extension.c hiab033_grapple_extension_cylinder.c hiab033_grapple_folded.c hiab033_grapple_grapple_link1.c hiab033_grapple_grapple_link2.c hiab033_grapple_gripper.c hiab033_grapple_lift_boom.c hiab033_grapple_lift_cylinder.c hiab033_grapple_references.c hiab033_grapple_slew_actuator.c hiab033_grapple_tilt_boom.c hiab033_grapple_tilt_cylinder.c
 OBJECTS = $(SOURCES:.c=.o)
 
 all: libhiab033_grapple.a libhiab033_grapple.so

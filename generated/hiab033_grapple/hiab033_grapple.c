@@ -21,6 +21,7 @@
 #include "hiab033_grapple_lift_cylinder.h"
 #include "hiab033_grapple_tilt_cylinder.h"
 #include "hiab033_grapple_extension_cylinder.h"
+#include "hiab033_grapple_folded.h"
 
 #define HIAB033_GRAPPLE_STATE_MAGIC 1447314225u
 #define HIAB033_GRAPPLE_HALF ((VDC_REAL)0.5) /* threshold of 0/1 switches and flags */
@@ -807,8 +808,574 @@ static void reset_state(const hiab033_grapple_params_t *p, hiab033_grapple_state
   copy_values(s->extension_cylinder.cylinder_hat, p->extension_cylinder.cylinder, 3);
   s->extension_cylinder.f_pr_previous = 0;
   s->extension_cylinder.df_pr_previous = 0;
+  s->glue.adapting[0] = 0;
+  s->glue.adapting[1] = 0;
+  s->glue.adapting[2] = 0;
+  s->glue.adapting[3] = 0;
+  s->glue.adapting[4] = 0;
+  s->glue.adapting[5] = 0;
+  s->glue.adapting[6] = 0;
+  s->glue.adapting[7] = 0;
+  s->glue.adapting[8] = 0;
+  s->glue.adapting[9] = 0;
+  s->glue.adapting[10] = 0;
+  s->glue.adapting[11] = 0;
+  s->glue.adapting[12] = 0;
+  s->glue.adapting[13] = 0;
+  s->glue.adapting[14] = 0;
   (void)p;
   s->primed = 0;
+}
+
+/* The kernels' argument and result pointers, one slice of s->arg and s->res per call:
+ * they point into the state (buffers, estimates, the step's copy of the inputs) and into
+ * the parameters, so they change only with the address of either. The step calls this
+ * when one has moved (init, a copied state, another params struct) and sets the few
+ * pointers a live switch selects (an estimate or its nominal value) itself. */
+static void bind_tables(hiab033_grapple_state_t *s, const hiab033_grapple_params_t *p) {
+  /* forward kernel of base_forward */
+  s->arg[0] = p->base.gravity;
+  s->res[0] = s->buffers.base.V;
+  s->res[1] = s->buffers.base.V_r;
+  s->res[2] = s->buffers.base.dV_r;
+  s->res[3] = s->buffers.base.g_up;
+  /* reference kernel of references_tcp */
+  s->arg[1] = s->buffers.references.tcp_q;
+  s->arg[2] = s->buffers.references.tcp_dq;
+  s->arg[3] = s->buffers.references.tcp_x_d;
+  s->arg[4] = s->buffers.references.tcp_dx_d;
+  s->arg[5] = s->buffers.references.tcp_ddx_d;
+  s->arg[6] = p->column.origin_rotation;
+  s->arg[7] = p->lift_boom.origin_rotation;
+  s->arg[8] = p->tilt_boom.origin_rotation;
+  s->arg[9] = p->extension.origin_rotation;
+  s->arg[10] = p->grapple_link1.origin_rotation;
+  s->arg[11] = p->grapple_link2.origin_rotation;
+  s->arg[12] = p->column.origin_translation;
+  s->arg[13] = p->lift_boom.origin_translation;
+  s->arg[14] = p->tilt_boom.origin_translation;
+  s->arg[15] = p->extension.origin_translation;
+  s->arg[16] = p->grapple_link1.origin_translation;
+  s->arg[17] = p->grapple_link2.origin_translation;
+  s->arg[18] = &p->references.tcp_gain;
+  s->arg[19] = p->references.tcp_weights;
+  s->arg[20] = p->references.tcp_offset;
+  s->arg[21] = &p->references.tcp_singularity_floor;
+  s->arg[22] = p->gripper.origin_rotation;
+  s->arg[23] = p->gripper.origin_translation;
+  s->arg[24] = &p->references.tcp_sway_gain;
+  s->arg[25] = p->base.gravity;
+  s->res[4] = s->buffers.references.tcp_dq_r;
+  s->res[5] = s->buffers.references.tcp_ddq_r;
+  s->res[6] = s->buffers.references.tcp_position;
+  s->res[7] = &s->buffers.references.tcp_singular;
+  /* forward kernel of column_forward_folded */
+  s->arg[26] = s->buffers.base.V;
+  s->arg[27] = s->buffers.base.V_r;
+  s->arg[28] = s->buffers.base.dV_r;
+  s->arg[29] = s->buffers.base.g_up;
+  s->arg[30] = &s->glue.sensors.q_slew;
+  s->arg[31] = &s->glue.sensors.dq_slew;
+  s->arg[32] = &s->buffers.references.dq_r_slew;
+  s->arg[33] = &s->buffers.references.ddq_r_slew;
+  s->arg[34] = p->column.origin_rotation;
+  s->arg[35] = p->column.origin_translation;
+  s->arg[36] = p->column.velocity_gain;
+  s->res[8] = s->buffers.column.V;
+  s->res[9] = s->buffers.column.V_r;
+  s->res[10] = s->buffers.column.dV_r;
+  s->res[11] = s->buffers.column.g_up;
+  s->res[12] = s->buffers.column.F_star_r;
+  s->res[13] = s->buffers.column.joint_rotation;
+  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
+  s->arg[38] = s->buffers.column.V;
+  s->arg[39] = s->buffers.column.V_r;
+  s->arg[40] = s->buffers.column.dV_r;
+  s->arg[41] = s->buffers.column.g_up;
+  s->arg[42] = &s->glue.sensors.q_lift;
+  s->arg[43] = &s->glue.sensors.dq_lift;
+  s->arg[44] = &s->buffers.references.dq_r_lift;
+  s->arg[45] = &s->buffers.references.ddq_r_lift;
+  s->arg[46] = p->lift_boom.origin_rotation;
+  s->arg[47] = p->lift_boom.origin_translation;
+  s->arg[48] = p->lift_boom.velocity_gain;
+  s->res[14] = s->buffers.lift_boom.V;
+  s->res[15] = s->buffers.lift_boom.V_r;
+  s->res[16] = s->buffers.lift_boom.dV_r;
+  s->res[17] = s->buffers.lift_boom.g_up;
+  s->res[18] = s->buffers.lift_boom.F_star_r;
+  s->res[19] = s->buffers.lift_boom.joint_rotation;
+  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
+  s->arg[50] = s->buffers.lift_boom.V;
+  s->arg[51] = s->buffers.lift_boom.V_r;
+  s->arg[52] = s->buffers.lift_boom.dV_r;
+  s->arg[53] = s->buffers.lift_boom.g_up;
+  s->arg[54] = &s->glue.sensors.q_tilt;
+  s->arg[55] = &s->glue.sensors.dq_tilt;
+  s->arg[56] = &s->buffers.references.dq_r_tilt;
+  s->arg[57] = &s->buffers.references.ddq_r_tilt;
+  s->arg[58] = p->tilt_boom.origin_rotation;
+  s->arg[59] = p->tilt_boom.origin_translation;
+  s->arg[60] = p->tilt_boom.velocity_gain;
+  s->res[20] = s->buffers.tilt_boom.V;
+  s->res[21] = s->buffers.tilt_boom.V_r;
+  s->res[22] = s->buffers.tilt_boom.dV_r;
+  s->res[23] = s->buffers.tilt_boom.g_up;
+  s->res[24] = s->buffers.tilt_boom.F_star_r;
+  s->res[25] = s->buffers.tilt_boom.joint_rotation;
+  /* forward kernel of extension_forward */
+  s->arg[62] = s->buffers.tilt_boom.V;
+  s->arg[63] = s->buffers.tilt_boom.V_r;
+  s->arg[64] = s->buffers.tilt_boom.dV_r;
+  s->arg[65] = s->buffers.tilt_boom.g_up;
+  s->arg[66] = &s->glue.sensors.q_telescope;
+  s->arg[67] = &s->glue.sensors.dq_telescope;
+  s->arg[68] = &s->buffers.references.dq_r_telescope;
+  s->arg[69] = &s->buffers.references.ddq_r_telescope;
+  s->arg[70] = p->extension.origin_rotation;
+  s->arg[71] = p->extension.origin_translation;
+  s->arg[72] = p->extension.velocity_gain;
+  s->res[26] = s->buffers.extension.V;
+  s->res[27] = s->buffers.extension.V_r;
+  s->res[28] = s->buffers.extension.dV_r;
+  s->res[29] = s->buffers.extension.g_up;
+  s->res[30] = s->buffers.extension.F_star_r;
+  s->res[31] = s->buffers.extension.joint_rotation;
+  /* passive_chain kernel of grapple_link1_passive_chain */
+  s->arg[74] = s->buffers.extension.V;
+  s->arg[75] = s->buffers.extension.V_r;
+  s->arg[76] = s->buffers.extension.dV_r;
+  s->arg[77] = s->buffers.extension.g_up;
+  s->arg[78] = &s->glue.sensors.q_sway_1;
+  s->arg[79] = &s->glue.sensors.dq_sway_1;
+  s->arg[80] = p->grapple_link1.origin_rotation;
+  s->arg[81] = p->grapple_link1.origin_translation;
+  s->arg[82] = p->grapple_link1.velocity_gain;
+  s->arg[84] = &s->glue.sensors.q_sway_2;
+  s->arg[85] = &s->glue.sensors.dq_sway_2;
+  s->arg[86] = p->grapple_link2.origin_rotation;
+  s->arg[87] = p->grapple_link2.origin_translation;
+  s->arg[88] = p->grapple_link2.velocity_gain;
+  s->arg[90] = p->gripper.origin_rotation;
+  s->arg[91] = p->gripper.origin_translation;
+  s->arg[92] = p->gripper.velocity_gain;
+  s->res[32] = &s->buffers.grapple_link1.ddq_r_sway_1;
+  s->res[33] = &s->buffers.grapple_link1.ddq_r_sway_2;
+  /* forward kernel of grapple_link1_forward, running column_forward's code (identical C) */
+  s->arg[94] = s->buffers.extension.V;
+  s->arg[95] = s->buffers.extension.V_r;
+  s->arg[96] = s->buffers.extension.dV_r;
+  s->arg[97] = s->buffers.extension.g_up;
+  s->arg[98] = &s->glue.sensors.q_sway_1;
+  s->arg[99] = &s->glue.sensors.dq_sway_1;
+  s->arg[100] = &s->glue.sensors.dq_sway_1;
+  s->arg[101] = &s->buffers.grapple_link1.ddq_r_sway_1;
+  s->arg[102] = p->grapple_link1.origin_rotation;
+  s->arg[103] = p->grapple_link1.origin_translation;
+  s->arg[104] = p->grapple_link1.velocity_gain;
+  s->res[34] = s->buffers.grapple_link1.V;
+  s->res[35] = s->buffers.grapple_link1.V_r;
+  s->res[36] = s->buffers.grapple_link1.dV_r;
+  s->res[37] = s->buffers.grapple_link1.g_up;
+  s->res[38] = s->buffers.grapple_link1.F_star_r;
+  s->res[39] = s->buffers.grapple_link1.joint_rotation;
+  /* forward kernel of grapple_link2_forward */
+  s->arg[106] = s->buffers.grapple_link1.V;
+  s->arg[107] = s->buffers.grapple_link1.V_r;
+  s->arg[108] = s->buffers.grapple_link1.dV_r;
+  s->arg[109] = s->buffers.grapple_link1.g_up;
+  s->arg[110] = &s->glue.sensors.q_sway_2;
+  s->arg[111] = &s->glue.sensors.dq_sway_2;
+  s->arg[112] = &s->glue.sensors.dq_sway_2;
+  s->arg[113] = &s->buffers.grapple_link1.ddq_r_sway_2;
+  s->arg[114] = p->grapple_link2.origin_rotation;
+  s->arg[115] = p->grapple_link2.origin_translation;
+  s->arg[116] = p->grapple_link2.velocity_gain;
+  s->res[40] = s->buffers.grapple_link2.V;
+  s->res[41] = s->buffers.grapple_link2.V_r;
+  s->res[42] = s->buffers.grapple_link2.dV_r;
+  s->res[43] = s->buffers.grapple_link2.g_up;
+  s->res[44] = s->buffers.grapple_link2.F_star_r;
+  s->res[45] = s->buffers.grapple_link2.joint_rotation;
+  /* forward kernel of gripper_forward */
+  s->arg[118] = s->buffers.grapple_link2.V;
+  s->arg[119] = s->buffers.grapple_link2.V_r;
+  s->arg[120] = s->buffers.grapple_link2.dV_r;
+  s->arg[121] = s->buffers.grapple_link2.g_up;
+  s->arg[122] = p->gripper.origin_rotation;
+  s->arg[123] = p->gripper.origin_translation;
+  s->arg[124] = p->gripper.velocity_gain;
+  s->res[46] = s->buffers.gripper.V;
+  s->res[47] = s->buffers.gripper.V_r;
+  s->res[48] = s->buffers.gripper.dV_r;
+  s->res[49] = s->buffers.gripper.g_up;
+  s->res[50] = s->buffers.gripper.F_star_r;
+  /* adapt kernel of column_adapt */
+  s->arg[126] = s->buffers.column.V;
+  s->arg[127] = s->buffers.column.V_r;
+  s->arg[128] = s->buffers.column.dV_r;
+  s->arg[129] = s->buffers.column.g_up;
+  s->arg[131] = p->column.theta_rate_dt;
+  s->arg[132] = p->column.theta_lower;
+  s->arg[133] = p->column.theta_upper;
+  s->res[51] = s->buffers.column.theta_next;
+  /* adapt kernel of lift_boom_adapt, running column_adapt's code (identical C) */
+  s->arg[134] = s->buffers.lift_boom.V;
+  s->arg[135] = s->buffers.lift_boom.V_r;
+  s->arg[136] = s->buffers.lift_boom.dV_r;
+  s->arg[137] = s->buffers.lift_boom.g_up;
+  s->arg[139] = p->lift_boom.theta_rate_dt;
+  s->arg[140] = p->lift_boom.theta_lower;
+  s->arg[141] = p->lift_boom.theta_upper;
+  s->res[52] = s->buffers.lift_boom.theta_next;
+  /* adapt kernel of tilt_boom_adapt, running column_adapt's code (identical C) */
+  s->arg[142] = s->buffers.tilt_boom.V;
+  s->arg[143] = s->buffers.tilt_boom.V_r;
+  s->arg[144] = s->buffers.tilt_boom.dV_r;
+  s->arg[145] = s->buffers.tilt_boom.g_up;
+  s->arg[147] = p->tilt_boom.theta_rate_dt;
+  s->arg[148] = p->tilt_boom.theta_lower;
+  s->arg[149] = p->tilt_boom.theta_upper;
+  s->res[53] = s->buffers.tilt_boom.theta_next;
+  /* adapt kernel of extension_adapt, running column_adapt's code (identical C) */
+  s->arg[150] = s->buffers.extension.V;
+  s->arg[151] = s->buffers.extension.V_r;
+  s->arg[152] = s->buffers.extension.dV_r;
+  s->arg[153] = s->buffers.extension.g_up;
+  s->arg[155] = p->extension.theta_rate_dt;
+  s->arg[156] = p->extension.theta_lower;
+  s->arg[157] = p->extension.theta_upper;
+  s->res[54] = s->buffers.extension.theta_next;
+  /* adapt kernel of grapple_link1_adapt, running column_adapt's code (identical C) */
+  s->arg[158] = s->buffers.grapple_link1.V;
+  s->arg[159] = s->buffers.grapple_link1.V_r;
+  s->arg[160] = s->buffers.grapple_link1.dV_r;
+  s->arg[161] = s->buffers.grapple_link1.g_up;
+  s->arg[163] = p->grapple_link1.theta_rate_dt;
+  s->arg[164] = p->grapple_link1.theta_lower;
+  s->arg[165] = p->grapple_link1.theta_upper;
+  s->res[55] = s->buffers.grapple_link1.theta_next;
+  /* adapt kernel of grapple_link2_adapt, running column_adapt's code (identical C) */
+  s->arg[166] = s->buffers.grapple_link2.V;
+  s->arg[167] = s->buffers.grapple_link2.V_r;
+  s->arg[168] = s->buffers.grapple_link2.dV_r;
+  s->arg[169] = s->buffers.grapple_link2.g_up;
+  s->arg[171] = p->grapple_link2.theta_rate_dt;
+  s->arg[172] = p->grapple_link2.theta_lower;
+  s->arg[173] = p->grapple_link2.theta_upper;
+  s->res[56] = s->buffers.grapple_link2.theta_next;
+  /* adapt kernel of gripper_adapt, running column_adapt's code (identical C) */
+  s->arg[174] = s->buffers.gripper.V;
+  s->arg[175] = s->buffers.gripper.V_r;
+  s->arg[176] = s->buffers.gripper.dV_r;
+  s->arg[177] = s->buffers.gripper.g_up;
+  s->arg[179] = p->gripper.theta_rate_dt;
+  s->arg[180] = p->gripper.theta_lower;
+  s->arg[181] = p->gripper.theta_upper;
+  s->res[57] = s->buffers.gripper.theta_next;
+  /* backward kernel of gripper_backward */
+  s->arg[182] = s->buffers.gripper.F_star_r;
+  s->arg[183] = p->gripper.origin_rotation;
+  s->arg[184] = p->gripper.origin_translation;
+  s->res[58] = s->buffers.gripper.F_r;
+  s->res[59] = s->buffers.gripper.to_parent;
+  /* backward kernel of grapple_link2_backward */
+  s->arg[185] = s->buffers.grapple_link2.joint_rotation;
+  s->arg[186] = s->buffers.grapple_link2.F_star_r;
+  s->arg[187] = s->buffers.grapple_link2.child_sum;
+  s->arg[188] = p->grapple_link2.origin_rotation;
+  s->arg[189] = p->grapple_link2.origin_translation;
+  s->res[60] = s->buffers.grapple_link2.F_r;
+  s->res[61] = &s->buffers.grapple_link2.tau_r;
+  s->res[62] = s->buffers.grapple_link2.to_parent;
+  /* backward kernel of grapple_link1_backward, running column_backward's code (identical C) */
+  s->arg[190] = s->buffers.grapple_link1.joint_rotation;
+  s->arg[191] = s->buffers.grapple_link1.F_star_r;
+  s->arg[192] = s->buffers.grapple_link1.child_sum;
+  s->arg[193] = p->grapple_link1.origin_rotation;
+  s->arg[194] = p->grapple_link1.origin_translation;
+  s->res[63] = s->buffers.grapple_link1.F_r;
+  s->res[64] = &s->buffers.grapple_link1.tau_r;
+  s->res[65] = s->buffers.grapple_link1.to_parent;
+  /* backward kernel of extension_backward_folded */
+  s->arg[195] = &s->glue.sensors.q_telescope;
+  s->arg[196] = s->buffers.extension.joint_rotation;
+  s->arg[197] = s->buffers.extension.F_star_r;
+  s->arg[198] = s->buffers.extension.child_sum;
+  s->arg[199] = p->extension.origin_rotation;
+  s->arg[200] = p->extension.origin_translation;
+  s->res[66] = s->buffers.extension.F_r;
+  s->res[67] = &s->buffers.extension.tau_r;
+  s->res[68] = s->buffers.extension.to_parent;
+  /* backward kernel of tilt_boom_backward, running column_backward's code (identical C) */
+  s->arg[201] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[202] = s->buffers.tilt_boom.F_star_r;
+  s->arg[203] = s->buffers.tilt_boom.child_sum;
+  s->arg[204] = p->tilt_boom.origin_rotation;
+  s->arg[205] = p->tilt_boom.origin_translation;
+  s->res[69] = s->buffers.tilt_boom.F_r;
+  s->res[70] = &s->buffers.tilt_boom.tau_r;
+  s->res[71] = s->buffers.tilt_boom.to_parent;
+  /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
+  s->arg[206] = s->buffers.lift_boom.joint_rotation;
+  s->arg[207] = s->buffers.lift_boom.F_star_r;
+  s->arg[208] = s->buffers.lift_boom.child_sum;
+  s->arg[209] = p->lift_boom.origin_rotation;
+  s->arg[210] = p->lift_boom.origin_translation;
+  s->res[72] = s->buffers.lift_boom.F_r;
+  s->res[73] = &s->buffers.lift_boom.tau_r;
+  s->res[74] = s->buffers.lift_boom.to_parent;
+  /* backward kernel of column_backward */
+  s->arg[211] = s->buffers.column.joint_rotation;
+  s->arg[212] = s->buffers.column.F_star_r;
+  s->arg[213] = s->buffers.column.child_sum;
+  s->arg[214] = p->column.origin_rotation;
+  s->arg[215] = p->column.origin_translation;
+  s->res[75] = s->buffers.column.F_r;
+  s->res[76] = &s->buffers.column.tau_r;
+  s->res[77] = s->buffers.column.to_parent;
+  /* control kernel of slew_actuator_control */
+  s->arg[216] = &s->glue.sensors.q_slew;
+  s->arg[217] = &s->glue.sensors.dq_slew;
+  s->arg[218] = &s->buffers.references.dq_r_slew;
+  s->arg[219] = &s->buffers.references.ddq_r_slew;
+  s->arg[220] = &s->buffers.column.tau_r;
+  s->arg[221] = &s->glue.sensors.p_a_slew_actuator;
+  s->arg[222] = &s->glue.sensors.p_b_slew_actuator;
+  s->arg[223] = &s->glue.sensors.p_s;
+  s->arg[224] = &s->glue.sensors.p_t;
+  s->arg[225] = &s->primed;
+  s->arg[226] = &s->slew_actuator.f_pr_previous;
+  s->arg[227] = &s->slew_actuator.df_pr_previous;
+  s->arg[228] = &p->slew_actuator.gear_ratio;
+  s->arg[229] = &p->slew_actuator.rack_mass;
+  s->arg[230] = &p->slew_actuator.rack_velocity_gain;
+  s->arg[231] = &p->slew_actuator.area_a;
+  s->arg[232] = &p->slew_actuator.area_b;
+  s->arg[233] = &p->slew_actuator.stroke;
+  s->arg[234] = &p->slew_actuator.dead_volume_a;
+  s->arg[235] = &p->slew_actuator.dead_volume_b;
+  s->arg[236] = p->slew_actuator.valve_coefficients;
+  s->arg[237] = &p->slew_actuator.force_gain;
+  s->arg[238] = &p->slew_actuator.velocity_gain;
+  s->arg[239] = &p->slew_actuator.friction_smoothing;
+  s->arg[241] = &p->slew_actuator.friction_adapt;
+  s->arg[242] = p->slew_actuator.friction_rate_dt;
+  s->arg[243] = p->slew_actuator.friction_lower;
+  s->arg[244] = p->slew_actuator.friction_upper;
+  s->arg[246] = &p->slew_actuator.cylinder_adapt;
+  s->arg[247] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[248] = p->slew_actuator.cylinder_lower;
+  s->arg[249] = p->slew_actuator.cylinder_upper;
+  s->arg[250] = &p->slew_actuator.sample_time;
+  s->arg[251] = &p->slew_actuator.derivative_filter;
+  s->arg[252] = &p->slew_actuator.pressure_margin;
+  s->arg[253] = &p->slew_actuator.stroke_margin;
+  s->res[78] = &s->buffers.slew_actuator.u;
+  s->res[79] = &s->buffers.slew_actuator.f_pr;
+  s->res[80] = &s->buffers.slew_actuator.f_p;
+  s->res[81] = &s->buffers.slew_actuator.x;
+  s->res[82] = &s->buffers.slew_actuator.dx_r;
+  s->res[83] = s->buffers.slew_actuator.flags;
+  s->res[84] = &s->buffers.slew_actuator.f_pr_next;
+  s->res[85] = &s->buffers.slew_actuator.df_pr_next;
+  s->res[86] = s->buffers.slew_actuator.s_friction;
+  s->res[87] = s->buffers.slew_actuator.s_cylinder;
+  /* control kernel of lift_cylinder_control */
+  s->arg[254] = &s->glue.sensors.q_lift;
+  s->arg[255] = &s->glue.sensors.dq_lift;
+  s->arg[256] = &s->buffers.references.dq_r_lift;
+  s->arg[257] = &s->buffers.references.ddq_r_lift;
+  s->arg[258] = &s->buffers.lift_boom.tau_r;
+  s->arg[259] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[260] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[261] = &s->glue.sensors.p_s;
+  s->arg[262] = &s->glue.sensors.p_t;
+  s->arg[263] = &s->primed;
+  s->arg[264] = &s->lift_cylinder.f_pr_previous;
+  s->arg[265] = &s->lift_cylinder.df_pr_previous;
+  s->arg[266] = &p->lift_cylinder.mount_a;
+  s->arg[267] = &p->lift_cylinder.mount_b;
+  s->arg[268] = &p->lift_cylinder.mount_phi0;
+  s->arg[269] = &p->lift_cylinder.closed_length;
+  s->arg[270] = &p->lift_cylinder.jacobian_sign;
+  s->arg[271] = &p->lift_cylinder.jacobian_min;
+  s->arg[272] = &p->lift_cylinder.area_a;
+  s->arg[273] = &p->lift_cylinder.area_b;
+  s->arg[274] = &p->lift_cylinder.stroke;
+  s->arg[275] = &p->lift_cylinder.dead_volume_a;
+  s->arg[276] = &p->lift_cylinder.dead_volume_b;
+  s->arg[277] = p->lift_cylinder.valve_coefficients;
+  s->arg[278] = &p->lift_cylinder.force_gain;
+  s->arg[279] = &p->lift_cylinder.velocity_gain;
+  s->arg[280] = &p->lift_cylinder.friction_smoothing;
+  s->arg[282] = &p->lift_cylinder.friction_adapt;
+  s->arg[283] = p->lift_cylinder.friction_rate_dt;
+  s->arg[284] = p->lift_cylinder.friction_lower;
+  s->arg[285] = p->lift_cylinder.friction_upper;
+  s->arg[287] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[288] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[289] = p->lift_cylinder.cylinder_lower;
+  s->arg[290] = p->lift_cylinder.cylinder_upper;
+  s->arg[291] = &p->lift_cylinder.sample_time;
+  s->arg[292] = &p->lift_cylinder.derivative_filter;
+  s->arg[293] = &p->lift_cylinder.pressure_margin;
+  s->arg[294] = &p->lift_cylinder.stroke_margin;
+  s->res[88] = &s->buffers.lift_cylinder.u;
+  s->res[89] = &s->buffers.lift_cylinder.f_pr;
+  s->res[90] = &s->buffers.lift_cylinder.f_p;
+  s->res[91] = &s->buffers.lift_cylinder.x;
+  s->res[92] = &s->buffers.lift_cylinder.dx_r;
+  s->res[93] = s->buffers.lift_cylinder.flags;
+  s->res[94] = &s->buffers.lift_cylinder.f_pr_next;
+  s->res[95] = &s->buffers.lift_cylinder.df_pr_next;
+  s->res[96] = s->buffers.lift_cylinder.s_friction;
+  s->res[97] = s->buffers.lift_cylinder.s_cylinder;
+  /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
+  s->arg[295] = &s->glue.sensors.q_tilt;
+  s->arg[296] = &s->glue.sensors.dq_tilt;
+  s->arg[297] = &s->buffers.references.dq_r_tilt;
+  s->arg[298] = &s->buffers.references.ddq_r_tilt;
+  s->arg[299] = &s->buffers.tilt_boom.tau_r;
+  s->arg[300] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[301] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[302] = &s->glue.sensors.p_s;
+  s->arg[303] = &s->glue.sensors.p_t;
+  s->arg[304] = &s->primed;
+  s->arg[305] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[306] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[307] = &p->tilt_cylinder.mount_a;
+  s->arg[308] = &p->tilt_cylinder.mount_b;
+  s->arg[309] = &p->tilt_cylinder.mount_phi0;
+  s->arg[310] = &p->tilt_cylinder.closed_length;
+  s->arg[311] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[312] = &p->tilt_cylinder.jacobian_min;
+  s->arg[313] = &p->tilt_cylinder.area_a;
+  s->arg[314] = &p->tilt_cylinder.area_b;
+  s->arg[315] = &p->tilt_cylinder.stroke;
+  s->arg[316] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[317] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[318] = p->tilt_cylinder.valve_coefficients;
+  s->arg[319] = &p->tilt_cylinder.force_gain;
+  s->arg[320] = &p->tilt_cylinder.velocity_gain;
+  s->arg[321] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[323] = &p->tilt_cylinder.friction_adapt;
+  s->arg[324] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[325] = p->tilt_cylinder.friction_lower;
+  s->arg[326] = p->tilt_cylinder.friction_upper;
+  s->arg[328] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[329] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[330] = p->tilt_cylinder.cylinder_lower;
+  s->arg[331] = p->tilt_cylinder.cylinder_upper;
+  s->arg[332] = &p->tilt_cylinder.sample_time;
+  s->arg[333] = &p->tilt_cylinder.derivative_filter;
+  s->arg[334] = &p->tilt_cylinder.pressure_margin;
+  s->arg[335] = &p->tilt_cylinder.stroke_margin;
+  s->res[98] = &s->buffers.tilt_cylinder.u;
+  s->res[99] = &s->buffers.tilt_cylinder.f_pr;
+  s->res[100] = &s->buffers.tilt_cylinder.f_p;
+  s->res[101] = &s->buffers.tilt_cylinder.x;
+  s->res[102] = &s->buffers.tilt_cylinder.dx_r;
+  s->res[103] = s->buffers.tilt_cylinder.flags;
+  s->res[104] = &s->buffers.tilt_cylinder.f_pr_next;
+  s->res[105] = &s->buffers.tilt_cylinder.df_pr_next;
+  s->res[106] = s->buffers.tilt_cylinder.s_friction;
+  s->res[107] = s->buffers.tilt_cylinder.s_cylinder;
+  /* control kernel of extension_cylinder_control */
+  s->arg[336] = &s->glue.sensors.q_telescope;
+  s->arg[337] = &s->glue.sensors.dq_telescope;
+  s->arg[338] = &s->buffers.references.dq_r_telescope;
+  s->arg[339] = &s->buffers.references.ddq_r_telescope;
+  s->arg[340] = &s->buffers.extension.tau_r;
+  s->arg[341] = &s->glue.sensors.p_a_extension_cylinder;
+  s->arg[342] = &s->glue.sensors.p_b_extension_cylinder;
+  s->arg[343] = &s->glue.sensors.p_s;
+  s->arg[344] = &s->glue.sensors.p_t;
+  s->arg[345] = &s->primed;
+  s->arg[346] = &s->extension_cylinder.f_pr_previous;
+  s->arg[347] = &s->extension_cylinder.df_pr_previous;
+  s->arg[348] = &p->extension_cylinder.offset;
+  s->arg[349] = &p->extension_cylinder.area_a;
+  s->arg[350] = &p->extension_cylinder.area_b;
+  s->arg[351] = &p->extension_cylinder.stroke;
+  s->arg[352] = &p->extension_cylinder.dead_volume_a;
+  s->arg[353] = &p->extension_cylinder.dead_volume_b;
+  s->arg[354] = p->extension_cylinder.valve_coefficients;
+  s->arg[355] = &p->extension_cylinder.force_gain;
+  s->arg[356] = &p->extension_cylinder.velocity_gain;
+  s->arg[357] = &p->extension_cylinder.friction_smoothing;
+  s->arg[359] = &p->extension_cylinder.friction_adapt;
+  s->arg[360] = p->extension_cylinder.friction_rate_dt;
+  s->arg[361] = p->extension_cylinder.friction_lower;
+  s->arg[362] = p->extension_cylinder.friction_upper;
+  s->arg[364] = &p->extension_cylinder.cylinder_adapt;
+  s->arg[365] = p->extension_cylinder.cylinder_rate_dt;
+  s->arg[366] = p->extension_cylinder.cylinder_lower;
+  s->arg[367] = p->extension_cylinder.cylinder_upper;
+  s->arg[368] = &p->extension_cylinder.sample_time;
+  s->arg[369] = &p->extension_cylinder.derivative_filter;
+  s->arg[370] = &p->extension_cylinder.pressure_margin;
+  s->arg[371] = &p->extension_cylinder.stroke_margin;
+  s->res[108] = &s->buffers.extension_cylinder.u;
+  s->res[109] = &s->buffers.extension_cylinder.f_pr;
+  s->res[110] = &s->buffers.extension_cylinder.f_p;
+  s->res[111] = &s->buffers.extension_cylinder.x;
+  s->res[112] = &s->buffers.extension_cylinder.dx_r;
+  s->res[113] = s->buffers.extension_cylinder.flags;
+  s->res[114] = &s->buffers.extension_cylinder.f_pr_next;
+  s->res[115] = &s->buffers.extension_cylinder.df_pr_next;
+  s->res[116] = s->buffers.extension_cylinder.s_friction;
+  s->res[117] = s->buffers.extension_cylinder.s_cylinder;
+  /* adapt_friction kernel of slew_actuator_adapt_friction */
+  s->arg[373] = s->buffers.slew_actuator.s_friction;
+  s->arg[374] = p->slew_actuator.friction_rate_dt;
+  s->arg[375] = p->slew_actuator.friction_lower;
+  s->arg[376] = p->slew_actuator.friction_upper;
+  s->res[118] = s->buffers.slew_actuator.friction_next;
+  /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
+  s->arg[378] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[379] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[380] = p->slew_actuator.cylinder_lower;
+  s->arg[381] = p->slew_actuator.cylinder_upper;
+  s->res[119] = s->buffers.slew_actuator.cylinder_next;
+  /* adapt_friction kernel of lift_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[383] = s->buffers.lift_cylinder.s_friction;
+  s->arg[384] = p->lift_cylinder.friction_rate_dt;
+  s->arg[385] = p->lift_cylinder.friction_lower;
+  s->arg[386] = p->lift_cylinder.friction_upper;
+  s->res[120] = s->buffers.lift_cylinder.friction_next;
+  /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  s->arg[388] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[389] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[390] = p->lift_cylinder.cylinder_lower;
+  s->arg[391] = p->lift_cylinder.cylinder_upper;
+  s->res[121] = s->buffers.lift_cylinder.cylinder_next;
+  /* adapt_friction kernel of tilt_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[393] = s->buffers.tilt_cylinder.s_friction;
+  s->arg[394] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[395] = p->tilt_cylinder.friction_lower;
+  s->arg[396] = p->tilt_cylinder.friction_upper;
+  s->res[122] = s->buffers.tilt_cylinder.friction_next;
+  /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  s->arg[398] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[399] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[400] = p->tilt_cylinder.cylinder_lower;
+  s->arg[401] = p->tilt_cylinder.cylinder_upper;
+  s->res[123] = s->buffers.tilt_cylinder.cylinder_next;
+  /* adapt_friction kernel of extension_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[403] = s->buffers.extension_cylinder.s_friction;
+  s->arg[404] = p->extension_cylinder.friction_rate_dt;
+  s->arg[405] = p->extension_cylinder.friction_lower;
+  s->arg[406] = p->extension_cylinder.friction_upper;
+  s->res[124] = s->buffers.extension_cylinder.friction_next;
+  /* adapt_cylinder kernel of extension_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  s->arg[408] = s->buffers.extension_cylinder.s_cylinder;
+  s->arg[409] = p->extension_cylinder.cylinder_rate_dt;
+  s->arg[410] = p->extension_cylinder.cylinder_lower;
+  s->arg[411] = p->extension_cylinder.cylinder_upper;
+  s->res[125] = s->buffers.extension_cylinder.cylinder_next;
+  s->glue.bound_state = s;
+  s->glue.bound_params = p;
 }
 
 int hiab033_grapple_init(const hiab033_grapple_params_t *p, hiab033_grapple_state_t *s) {
@@ -818,6 +1385,7 @@ int hiab033_grapple_init(const hiab033_grapple_params_t *p, hiab033_grapple_stat
   code = hiab033_grapple_check_params(p);
   if (code != 0) return code;
   reset_state(p, s);
+  s->glue.bound_state = 0; /* bind_tables on the first step */
   s->initialized = HIAB033_GRAPPLE_STATE_MAGIC;
   return 0;
 }
@@ -885,19 +1453,144 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
     }
     status |= HIAB033_GRAPPLE_STATUS_SENSOR_RANGE;
   }
-  if (
-      !VDC_ISFINITE(ref->x_d_tcp_x) ||
-      !VDC_ISFINITE(ref->dx_d_tcp_x) ||
-      !VDC_ISFINITE(ref->ddx_d_tcp_x) ||
-      !VDC_ISFINITE(ref->x_d_tcp_y) ||
-      !VDC_ISFINITE(ref->dx_d_tcp_y) ||
-      !VDC_ISFINITE(ref->ddx_d_tcp_y) ||
-      !VDC_ISFINITE(ref->x_d_tcp_z) ||
-      !VDC_ISFINITE(ref->dx_d_tcp_z) ||
-      !VDC_ISFINITE(ref->ddx_d_tcp_z)
-  ) {
-    safe_outputs(out, HIAB033_GRAPPLE_STATUS_INPUT_NONFINITE);
-    return out->status;
+  {
+    VDC_REAL probe = 0; /* x - x is 0 for a finite x, NaN for NaN or an infinity */
+    probe += ref->x_d_tcp_x - ref->x_d_tcp_x;
+    probe += ref->dx_d_tcp_x - ref->dx_d_tcp_x;
+    probe += ref->ddx_d_tcp_x - ref->ddx_d_tcp_x;
+    probe += ref->x_d_tcp_y - ref->x_d_tcp_y;
+    probe += ref->dx_d_tcp_y - ref->dx_d_tcp_y;
+    probe += ref->ddx_d_tcp_y - ref->ddx_d_tcp_y;
+    probe += ref->x_d_tcp_z - ref->x_d_tcp_z;
+    probe += ref->dx_d_tcp_z - ref->dx_d_tcp_z;
+    probe += ref->ddx_d_tcp_z - ref->ddx_d_tcp_z;
+    if (!(probe == 0)) {
+      safe_outputs(out, HIAB033_GRAPPLE_STATUS_INPUT_NONFINITE);
+      return out->status;
+    }
+  }
+  if (s->glue.bound_state != (const void *)s || s->glue.bound_params != (const void *)p) bind_tables(s, p);
+  s->glue.sensors = *in;
+  s->glue.references = *ref;
+  if (p->column.theta_adapt > HIAB033_GRAPPLE_HALF) {
+    if (!s->glue.adapting[0]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->column.theta_hat[i] = p->column.theta[i]; }
+      s->glue.adapting[0] = 1;
+    }
+  } else {
+    s->glue.adapting[0] = 0;
+  }
+  if (p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF) {
+    if (!s->glue.adapting[1]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->lift_boom.theta_hat[i] = p->lift_boom.theta[i]; }
+      s->glue.adapting[1] = 1;
+    }
+  } else {
+    s->glue.adapting[1] = 0;
+  }
+  if (p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF) {
+    if (!s->glue.adapting[2]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->tilt_boom.theta_hat[i] = p->tilt_boom.theta[i]; }
+      s->glue.adapting[2] = 1;
+    }
+  } else {
+    s->glue.adapting[2] = 0;
+  }
+  if (p->extension.theta_adapt > HIAB033_GRAPPLE_HALF) {
+    if (!s->glue.adapting[3]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->extension.theta_hat[i] = p->extension.theta[i]; }
+      s->glue.adapting[3] = 1;
+    }
+  } else {
+    s->glue.adapting[3] = 0;
+  }
+  if (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF) {
+    if (!s->glue.adapting[4]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->grapple_link1.theta_hat[i] = p->grapple_link1.theta[i]; }
+      s->glue.adapting[4] = 1;
+    }
+  } else {
+    s->glue.adapting[4] = 0;
+  }
+  if (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF) {
+    if (!s->glue.adapting[5]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->grapple_link2.theta_hat[i] = p->grapple_link2.theta[i]; }
+      s->glue.adapting[5] = 1;
+    }
+  } else {
+    s->glue.adapting[5] = 0;
+  }
+  if (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF) {
+    if (!s->glue.adapting[6]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->gripper.theta_hat[i] = p->gripper.theta[i]; }
+      s->glue.adapting[6] = 1;
+    }
+  } else {
+    s->glue.adapting[6] = 0;
+  }
+  if (p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF) {
+    if (!s->glue.adapting[7]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->slew_actuator.friction_hat[i] = p->slew_actuator.friction[i]; }
+      s->glue.adapting[7] = 1;
+    }
+  } else {
+    s->glue.adapting[7] = 0;
+  }
+  if (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
+    if (!s->glue.adapting[8]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->slew_actuator.cylinder_hat[i] = p->slew_actuator.cylinder[i]; }
+      s->glue.adapting[8] = 1;
+    }
+  } else {
+    s->glue.adapting[8] = 0;
+  }
+  if (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
+    if (!s->glue.adapting[9]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->lift_cylinder.friction_hat[i] = p->lift_cylinder.friction[i]; }
+      s->glue.adapting[9] = 1;
+    }
+  } else {
+    s->glue.adapting[9] = 0;
+  }
+  if (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
+    if (!s->glue.adapting[10]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->lift_cylinder.cylinder_hat[i] = p->lift_cylinder.cylinder[i]; }
+      s->glue.adapting[10] = 1;
+    }
+  } else {
+    s->glue.adapting[10] = 0;
+  }
+  if (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
+    if (!s->glue.adapting[11]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->tilt_cylinder.friction_hat[i] = p->tilt_cylinder.friction[i]; }
+      s->glue.adapting[11] = 1;
+    }
+  } else {
+    s->glue.adapting[11] = 0;
+  }
+  if (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
+    if (!s->glue.adapting[12]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->tilt_cylinder.cylinder_hat[i] = p->tilt_cylinder.cylinder[i]; }
+      s->glue.adapting[12] = 1;
+    }
+  } else {
+    s->glue.adapting[12] = 0;
+  }
+  if (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
+    if (!s->glue.adapting[13]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->extension_cylinder.friction_hat[i] = p->extension_cylinder.friction[i]; }
+      s->glue.adapting[13] = 1;
+    }
+  } else {
+    s->glue.adapting[13] = 0;
+  }
+  if (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
+    if (!s->glue.adapting[14]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->extension_cylinder.cylinder_hat[i] = p->extension_cylinder.cylinder[i]; }
+      s->glue.adapting[14] = 1;
+    }
+  } else {
+    s->glue.adapting[14] = 0;
   }
   { int i; for (i = 0; i < 6; ++i) s->buffers.column.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.lift_boom.child_sum[i] = 0; }
@@ -907,12 +1600,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   { int i; for (i = 0; i < 6; ++i) s->buffers.grapple_link2.child_sum[i] = 0; }
 
   /* forward kernel of base_forward */
-  s->arg[0] = p->base.gravity;
-  s->res[0] = s->buffers.base.V;
-  s->res[1] = s->buffers.base.V_r;
-  s->res[2] = s->buffers.base.dV_r;
-  s->res[3] = s->buffers.base.g_up;
-  hiab033_grapple_base_forward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_grapple_base_forward(s->arg + 0, s->res + 0, s->iw, s->w, 0);
   s->buffers.references.tcp_q[0] = in->q_slew;
   s->buffers.references.tcp_q[1] = in->q_lift;
   s->buffers.references.tcp_q[2] = in->q_tilt;
@@ -935,36 +1623,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->buffers.references.tcp_ddx_d[1] = ref->ddx_d_tcp_y;
   s->buffers.references.tcp_ddx_d[2] = ref->ddx_d_tcp_z;
   /* reference kernel of references_tcp */
-  s->arg[0] = s->buffers.references.tcp_q;
-  s->arg[1] = s->buffers.references.tcp_dq;
-  s->arg[2] = s->buffers.references.tcp_x_d;
-  s->arg[3] = s->buffers.references.tcp_dx_d;
-  s->arg[4] = s->buffers.references.tcp_ddx_d;
-  s->arg[5] = p->column.origin_rotation;
-  s->arg[6] = p->lift_boom.origin_rotation;
-  s->arg[7] = p->tilt_boom.origin_rotation;
-  s->arg[8] = p->extension.origin_rotation;
-  s->arg[9] = p->grapple_link1.origin_rotation;
-  s->arg[10] = p->grapple_link2.origin_rotation;
-  s->arg[11] = p->column.origin_translation;
-  s->arg[12] = p->lift_boom.origin_translation;
-  s->arg[13] = p->tilt_boom.origin_translation;
-  s->arg[14] = p->extension.origin_translation;
-  s->arg[15] = p->grapple_link1.origin_translation;
-  s->arg[16] = p->grapple_link2.origin_translation;
-  s->arg[17] = &p->references.tcp_gain;
-  s->arg[18] = p->references.tcp_weights;
-  s->arg[19] = p->references.tcp_offset;
-  s->arg[20] = &p->references.tcp_singularity_floor;
-  s->arg[21] = p->gripper.origin_rotation;
-  s->arg[22] = p->gripper.origin_translation;
-  s->arg[23] = &p->references.tcp_sway_gain;
-  s->arg[24] = p->base.gravity;
-  s->res[0] = s->buffers.references.tcp_dq_r;
-  s->res[1] = s->buffers.references.tcp_ddq_r;
-  s->res[2] = s->buffers.references.tcp_position;
-  s->res[3] = &s->buffers.references.tcp_singular;
-  hiab033_grapple_references_tcp(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_grapple_references_tcp(s->arg + 1, s->res + 4, s->iw, s->w, 0);
   s->buffers.references.dq_r_slew = s->buffers.references.tcp_dq_r[0];
   s->buffers.references.dq_r_lift = s->buffers.references.tcp_dq_r[1];
   s->buffers.references.dq_r_tilt = s->buffers.references.tcp_dq_r[2];
@@ -973,832 +1632,761 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->buffers.references.ddq_r_lift = s->buffers.references.tcp_ddq_r[1];
   s->buffers.references.ddq_r_tilt = s->buffers.references.tcp_ddq_r[2];
   s->buffers.references.ddq_r_telescope = s->buffers.references.tcp_ddq_r[3];
-  /* forward kernel of column_forward */
-  s->arg[0] = s->buffers.base.V;
-  s->arg[1] = s->buffers.base.V_r;
-  s->arg[2] = s->buffers.base.dV_r;
-  s->arg[3] = s->buffers.base.g_up;
-  s->arg[4] = &in->q_slew;
-  s->arg[5] = &in->dq_slew;
-  s->arg[6] = &s->buffers.references.dq_r_slew;
-  s->arg[7] = &s->buffers.references.ddq_r_slew;
-  s->arg[8] = p->column.origin_rotation;
-  s->arg[9] = p->column.origin_translation;
-  s->arg[10] = p->column.velocity_gain;
-  s->arg[11] = (p->column.theta_adapt > HIAB033_GRAPPLE_HALF ? s->column.theta_hat : p->column.theta);
-  s->res[0] = s->buffers.column.V;
-  s->res[1] = s->buffers.column.V_r;
-  s->res[2] = s->buffers.column.dV_r;
-  s->res[3] = s->buffers.column.g_up;
-  s->res[4] = s->buffers.column.F_star_r;
-  s->res[5] = s->buffers.column.joint_rotation;
-  hiab033_grapple_column_forward(s->arg, s->res, s->iw, s->w, 0);
+  /* forward kernel of column_forward_folded */
+  s->arg[37] = (p->column.theta_adapt > HIAB033_GRAPPLE_HALF ? s->column.theta_hat : p->column.theta);
+  hiab033_grapple_column_forward_folded(s->arg + 26, s->res + 8, s->iw, s->w, 0);
   /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
-  s->arg[0] = s->buffers.column.V;
-  s->arg[1] = s->buffers.column.V_r;
-  s->arg[2] = s->buffers.column.dV_r;
-  s->arg[3] = s->buffers.column.g_up;
-  s->arg[4] = &in->q_lift;
-  s->arg[5] = &in->dq_lift;
-  s->arg[6] = &s->buffers.references.dq_r_lift;
-  s->arg[7] = &s->buffers.references.ddq_r_lift;
-  s->arg[8] = p->lift_boom.origin_rotation;
-  s->arg[9] = p->lift_boom.origin_translation;
-  s->arg[10] = p->lift_boom.velocity_gain;
-  s->arg[11] = (p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
-  s->res[0] = s->buffers.lift_boom.V;
-  s->res[1] = s->buffers.lift_boom.V_r;
-  s->res[2] = s->buffers.lift_boom.dV_r;
-  s->res[3] = s->buffers.lift_boom.g_up;
-  s->res[4] = s->buffers.lift_boom.F_star_r;
-  s->res[5] = s->buffers.lift_boom.joint_rotation;
-  hiab033_grapple_column_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[49] = (p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
+  hiab033_grapple_column_forward(s->arg + 38, s->res + 14, s->iw, s->w, 0);
   /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
-  s->arg[0] = s->buffers.lift_boom.V;
-  s->arg[1] = s->buffers.lift_boom.V_r;
-  s->arg[2] = s->buffers.lift_boom.dV_r;
-  s->arg[3] = s->buffers.lift_boom.g_up;
-  s->arg[4] = &in->q_tilt;
-  s->arg[5] = &in->dq_tilt;
-  s->arg[6] = &s->buffers.references.dq_r_tilt;
-  s->arg[7] = &s->buffers.references.ddq_r_tilt;
-  s->arg[8] = p->tilt_boom.origin_rotation;
-  s->arg[9] = p->tilt_boom.origin_translation;
-  s->arg[10] = p->tilt_boom.velocity_gain;
-  s->arg[11] = (p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
-  s->res[0] = s->buffers.tilt_boom.V;
-  s->res[1] = s->buffers.tilt_boom.V_r;
-  s->res[2] = s->buffers.tilt_boom.dV_r;
-  s->res[3] = s->buffers.tilt_boom.g_up;
-  s->res[4] = s->buffers.tilt_boom.F_star_r;
-  s->res[5] = s->buffers.tilt_boom.joint_rotation;
-  hiab033_grapple_column_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[61] = (p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
+  hiab033_grapple_column_forward(s->arg + 50, s->res + 20, s->iw, s->w, 0);
   /* forward kernel of extension_forward */
-  s->arg[0] = s->buffers.tilt_boom.V;
-  s->arg[1] = s->buffers.tilt_boom.V_r;
-  s->arg[2] = s->buffers.tilt_boom.dV_r;
-  s->arg[3] = s->buffers.tilt_boom.g_up;
-  s->arg[4] = &in->q_telescope;
-  s->arg[5] = &in->dq_telescope;
-  s->arg[6] = &s->buffers.references.dq_r_telescope;
-  s->arg[7] = &s->buffers.references.ddq_r_telescope;
-  s->arg[8] = p->extension.origin_rotation;
-  s->arg[9] = p->extension.origin_translation;
-  s->arg[10] = p->extension.velocity_gain;
-  s->arg[11] = (p->extension.theta_adapt > HIAB033_GRAPPLE_HALF ? s->extension.theta_hat : p->extension.theta);
-  s->res[0] = s->buffers.extension.V;
-  s->res[1] = s->buffers.extension.V_r;
-  s->res[2] = s->buffers.extension.dV_r;
-  s->res[3] = s->buffers.extension.g_up;
-  s->res[4] = s->buffers.extension.F_star_r;
-  s->res[5] = s->buffers.extension.joint_rotation;
-  hiab033_grapple_extension_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[73] = (p->extension.theta_adapt > HIAB033_GRAPPLE_HALF ? s->extension.theta_hat : p->extension.theta);
+  hiab033_grapple_extension_forward(s->arg + 62, s->res + 26, s->iw, s->w, 0);
   /* passive_chain kernel of grapple_link1_passive_chain */
-  s->arg[0] = s->buffers.extension.V;
-  s->arg[1] = s->buffers.extension.V_r;
-  s->arg[2] = s->buffers.extension.dV_r;
-  s->arg[3] = s->buffers.extension.g_up;
-  s->arg[4] = &in->q_sway_1;
-  s->arg[5] = &in->dq_sway_1;
-  s->arg[6] = p->grapple_link1.origin_rotation;
-  s->arg[7] = p->grapple_link1.origin_translation;
-  s->arg[8] = p->grapple_link1.velocity_gain;
-  s->arg[9] = (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link1.theta_hat : p->grapple_link1.theta);
-  s->arg[10] = &in->q_sway_2;
-  s->arg[11] = &in->dq_sway_2;
-  s->arg[12] = p->grapple_link2.origin_rotation;
-  s->arg[13] = p->grapple_link2.origin_translation;
-  s->arg[14] = p->grapple_link2.velocity_gain;
-  s->arg[15] = (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link2.theta_hat : p->grapple_link2.theta);
-  s->arg[16] = p->gripper.origin_rotation;
-  s->arg[17] = p->gripper.origin_translation;
-  s->arg[18] = p->gripper.velocity_gain;
-  s->arg[19] = (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF ? s->gripper.theta_hat : p->gripper.theta);
-  s->res[0] = &s->buffers.grapple_link1.ddq_r_sway_1;
-  s->res[1] = &s->buffers.grapple_link1.ddq_r_sway_2;
-  hiab033_grapple_grapple_link1_passive_chain(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[83] = (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link1.theta_hat : p->grapple_link1.theta);
+  s->arg[89] = (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link2.theta_hat : p->grapple_link2.theta);
+  s->arg[93] = (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF ? s->gripper.theta_hat : p->gripper.theta);
+  hiab033_grapple_grapple_link1_passive_chain(s->arg + 74, s->res + 32, s->iw, s->w, 0);
   /* forward kernel of grapple_link1_forward, running column_forward's code (identical C) */
-  s->arg[0] = s->buffers.extension.V;
-  s->arg[1] = s->buffers.extension.V_r;
-  s->arg[2] = s->buffers.extension.dV_r;
-  s->arg[3] = s->buffers.extension.g_up;
-  s->arg[4] = &in->q_sway_1;
-  s->arg[5] = &in->dq_sway_1;
-  s->arg[6] = &in->dq_sway_1;
-  s->arg[7] = &s->buffers.grapple_link1.ddq_r_sway_1;
-  s->arg[8] = p->grapple_link1.origin_rotation;
-  s->arg[9] = p->grapple_link1.origin_translation;
-  s->arg[10] = p->grapple_link1.velocity_gain;
-  s->arg[11] = (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link1.theta_hat : p->grapple_link1.theta);
-  s->res[0] = s->buffers.grapple_link1.V;
-  s->res[1] = s->buffers.grapple_link1.V_r;
-  s->res[2] = s->buffers.grapple_link1.dV_r;
-  s->res[3] = s->buffers.grapple_link1.g_up;
-  s->res[4] = s->buffers.grapple_link1.F_star_r;
-  s->res[5] = s->buffers.grapple_link1.joint_rotation;
-  hiab033_grapple_column_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[105] = (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link1.theta_hat : p->grapple_link1.theta);
+  hiab033_grapple_column_forward(s->arg + 94, s->res + 34, s->iw, s->w, 0);
   /* forward kernel of grapple_link2_forward */
-  s->arg[0] = s->buffers.grapple_link1.V;
-  s->arg[1] = s->buffers.grapple_link1.V_r;
-  s->arg[2] = s->buffers.grapple_link1.dV_r;
-  s->arg[3] = s->buffers.grapple_link1.g_up;
-  s->arg[4] = &in->q_sway_2;
-  s->arg[5] = &in->dq_sway_2;
-  s->arg[6] = &in->dq_sway_2;
-  s->arg[7] = &s->buffers.grapple_link1.ddq_r_sway_2;
-  s->arg[8] = p->grapple_link2.origin_rotation;
-  s->arg[9] = p->grapple_link2.origin_translation;
-  s->arg[10] = p->grapple_link2.velocity_gain;
-  s->arg[11] = (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link2.theta_hat : p->grapple_link2.theta);
-  s->res[0] = s->buffers.grapple_link2.V;
-  s->res[1] = s->buffers.grapple_link2.V_r;
-  s->res[2] = s->buffers.grapple_link2.dV_r;
-  s->res[3] = s->buffers.grapple_link2.g_up;
-  s->res[4] = s->buffers.grapple_link2.F_star_r;
-  s->res[5] = s->buffers.grapple_link2.joint_rotation;
-  hiab033_grapple_grapple_link2_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[117] = (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link2.theta_hat : p->grapple_link2.theta);
+  hiab033_grapple_grapple_link2_forward(s->arg + 106, s->res + 40, s->iw, s->w, 0);
   /* forward kernel of gripper_forward */
-  s->arg[0] = s->buffers.grapple_link2.V;
-  s->arg[1] = s->buffers.grapple_link2.V_r;
-  s->arg[2] = s->buffers.grapple_link2.dV_r;
-  s->arg[3] = s->buffers.grapple_link2.g_up;
-  s->arg[4] = p->gripper.origin_rotation;
-  s->arg[5] = p->gripper.origin_translation;
-  s->arg[6] = p->gripper.velocity_gain;
-  s->arg[7] = (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF ? s->gripper.theta_hat : p->gripper.theta);
-  s->res[0] = s->buffers.gripper.V;
-  s->res[1] = s->buffers.gripper.V_r;
-  s->res[2] = s->buffers.gripper.dV_r;
-  s->res[3] = s->buffers.gripper.g_up;
-  s->res[4] = s->buffers.gripper.F_star_r;
-  hiab033_grapple_gripper_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[125] = (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF ? s->gripper.theta_hat : p->gripper.theta);
+  hiab033_grapple_gripper_forward(s->arg + 118, s->res + 46, s->iw, s->w, 0);
   /* adapt kernel of column_adapt */
   if (p->column.theta_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[0] = s->buffers.column.V;
-  s->arg[1] = s->buffers.column.V_r;
-  s->arg[2] = s->buffers.column.dV_r;
-  s->arg[3] = s->buffers.column.g_up;
-  s->arg[4] = (p->column.theta_adapt > HIAB033_GRAPPLE_HALF ? s->column.theta_hat : p->column.theta);
-  s->arg[5] = p->column.theta_rate_dt;
-  s->arg[6] = p->column.theta_lower;
-  s->arg[7] = p->column.theta_upper;
-  s->res[0] = s->buffers.column.theta_next;
-  hiab033_grapple_column_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.column.theta_next[0] = (p->column.theta_adapt > HIAB033_GRAPPLE_HALF ? s->column.theta_hat : p->column.theta)[0];
-    s->buffers.column.theta_next[1] = (p->column.theta_adapt > HIAB033_GRAPPLE_HALF ? s->column.theta_hat : p->column.theta)[1];
-    s->buffers.column.theta_next[2] = (p->column.theta_adapt > HIAB033_GRAPPLE_HALF ? s->column.theta_hat : p->column.theta)[2];
-    s->buffers.column.theta_next[3] = (p->column.theta_adapt > HIAB033_GRAPPLE_HALF ? s->column.theta_hat : p->column.theta)[3];
-    s->buffers.column.theta_next[4] = (p->column.theta_adapt > HIAB033_GRAPPLE_HALF ? s->column.theta_hat : p->column.theta)[4];
-    s->buffers.column.theta_next[5] = (p->column.theta_adapt > HIAB033_GRAPPLE_HALF ? s->column.theta_hat : p->column.theta)[5];
-    s->buffers.column.theta_next[6] = (p->column.theta_adapt > HIAB033_GRAPPLE_HALF ? s->column.theta_hat : p->column.theta)[6];
-    s->buffers.column.theta_next[7] = (p->column.theta_adapt > HIAB033_GRAPPLE_HALF ? s->column.theta_hat : p->column.theta)[7];
-    s->buffers.column.theta_next[8] = (p->column.theta_adapt > HIAB033_GRAPPLE_HALF ? s->column.theta_hat : p->column.theta)[8];
-    s->buffers.column.theta_next[9] = (p->column.theta_adapt > HIAB033_GRAPPLE_HALF ? s->column.theta_hat : p->column.theta)[9];
-    s->buffers.column.theta_next[10] = (p->column.theta_adapt > HIAB033_GRAPPLE_HALF ? s->column.theta_hat : p->column.theta)[10];
-    s->buffers.column.theta_next[11] = (p->column.theta_adapt > HIAB033_GRAPPLE_HALF ? s->column.theta_hat : p->column.theta)[11];
-    s->buffers.column.theta_next[12] = (p->column.theta_adapt > HIAB033_GRAPPLE_HALF ? s->column.theta_hat : p->column.theta)[12];
+  s->arg[130] = (p->column.theta_adapt > HIAB033_GRAPPLE_HALF ? s->column.theta_hat : p->column.theta);
+  hiab033_grapple_column_adapt(s->arg + 126, s->res + 51, s->iw, s->w, 0);
   }
   /* adapt kernel of lift_boom_adapt, running column_adapt's code (identical C) */
   if (p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[0] = s->buffers.lift_boom.V;
-  s->arg[1] = s->buffers.lift_boom.V_r;
-  s->arg[2] = s->buffers.lift_boom.dV_r;
-  s->arg[3] = s->buffers.lift_boom.g_up;
-  s->arg[4] = (p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
-  s->arg[5] = p->lift_boom.theta_rate_dt;
-  s->arg[6] = p->lift_boom.theta_lower;
-  s->arg[7] = p->lift_boom.theta_upper;
-  s->res[0] = s->buffers.lift_boom.theta_next;
-  hiab033_grapple_column_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.lift_boom.theta_next[0] = (p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[0];
-    s->buffers.lift_boom.theta_next[1] = (p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[1];
-    s->buffers.lift_boom.theta_next[2] = (p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[2];
-    s->buffers.lift_boom.theta_next[3] = (p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[3];
-    s->buffers.lift_boom.theta_next[4] = (p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[4];
-    s->buffers.lift_boom.theta_next[5] = (p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[5];
-    s->buffers.lift_boom.theta_next[6] = (p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[6];
-    s->buffers.lift_boom.theta_next[7] = (p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[7];
-    s->buffers.lift_boom.theta_next[8] = (p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[8];
-    s->buffers.lift_boom.theta_next[9] = (p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[9];
-    s->buffers.lift_boom.theta_next[10] = (p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[10];
-    s->buffers.lift_boom.theta_next[11] = (p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[11];
-    s->buffers.lift_boom.theta_next[12] = (p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[12];
+  s->arg[138] = (p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
+  hiab033_grapple_column_adapt(s->arg + 134, s->res + 52, s->iw, s->w, 0);
   }
   /* adapt kernel of tilt_boom_adapt, running column_adapt's code (identical C) */
   if (p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[0] = s->buffers.tilt_boom.V;
-  s->arg[1] = s->buffers.tilt_boom.V_r;
-  s->arg[2] = s->buffers.tilt_boom.dV_r;
-  s->arg[3] = s->buffers.tilt_boom.g_up;
-  s->arg[4] = (p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
-  s->arg[5] = p->tilt_boom.theta_rate_dt;
-  s->arg[6] = p->tilt_boom.theta_lower;
-  s->arg[7] = p->tilt_boom.theta_upper;
-  s->res[0] = s->buffers.tilt_boom.theta_next;
-  hiab033_grapple_column_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.tilt_boom.theta_next[0] = (p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[0];
-    s->buffers.tilt_boom.theta_next[1] = (p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[1];
-    s->buffers.tilt_boom.theta_next[2] = (p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[2];
-    s->buffers.tilt_boom.theta_next[3] = (p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[3];
-    s->buffers.tilt_boom.theta_next[4] = (p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[4];
-    s->buffers.tilt_boom.theta_next[5] = (p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[5];
-    s->buffers.tilt_boom.theta_next[6] = (p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[6];
-    s->buffers.tilt_boom.theta_next[7] = (p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[7];
-    s->buffers.tilt_boom.theta_next[8] = (p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[8];
-    s->buffers.tilt_boom.theta_next[9] = (p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[9];
-    s->buffers.tilt_boom.theta_next[10] = (p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[10];
-    s->buffers.tilt_boom.theta_next[11] = (p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[11];
-    s->buffers.tilt_boom.theta_next[12] = (p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[12];
+  s->arg[146] = (p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
+  hiab033_grapple_column_adapt(s->arg + 142, s->res + 53, s->iw, s->w, 0);
   }
   /* adapt kernel of extension_adapt, running column_adapt's code (identical C) */
   if (p->extension.theta_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[0] = s->buffers.extension.V;
-  s->arg[1] = s->buffers.extension.V_r;
-  s->arg[2] = s->buffers.extension.dV_r;
-  s->arg[3] = s->buffers.extension.g_up;
-  s->arg[4] = (p->extension.theta_adapt > HIAB033_GRAPPLE_HALF ? s->extension.theta_hat : p->extension.theta);
-  s->arg[5] = p->extension.theta_rate_dt;
-  s->arg[6] = p->extension.theta_lower;
-  s->arg[7] = p->extension.theta_upper;
-  s->res[0] = s->buffers.extension.theta_next;
-  hiab033_grapple_column_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.extension.theta_next[0] = (p->extension.theta_adapt > HIAB033_GRAPPLE_HALF ? s->extension.theta_hat : p->extension.theta)[0];
-    s->buffers.extension.theta_next[1] = (p->extension.theta_adapt > HIAB033_GRAPPLE_HALF ? s->extension.theta_hat : p->extension.theta)[1];
-    s->buffers.extension.theta_next[2] = (p->extension.theta_adapt > HIAB033_GRAPPLE_HALF ? s->extension.theta_hat : p->extension.theta)[2];
-    s->buffers.extension.theta_next[3] = (p->extension.theta_adapt > HIAB033_GRAPPLE_HALF ? s->extension.theta_hat : p->extension.theta)[3];
-    s->buffers.extension.theta_next[4] = (p->extension.theta_adapt > HIAB033_GRAPPLE_HALF ? s->extension.theta_hat : p->extension.theta)[4];
-    s->buffers.extension.theta_next[5] = (p->extension.theta_adapt > HIAB033_GRAPPLE_HALF ? s->extension.theta_hat : p->extension.theta)[5];
-    s->buffers.extension.theta_next[6] = (p->extension.theta_adapt > HIAB033_GRAPPLE_HALF ? s->extension.theta_hat : p->extension.theta)[6];
-    s->buffers.extension.theta_next[7] = (p->extension.theta_adapt > HIAB033_GRAPPLE_HALF ? s->extension.theta_hat : p->extension.theta)[7];
-    s->buffers.extension.theta_next[8] = (p->extension.theta_adapt > HIAB033_GRAPPLE_HALF ? s->extension.theta_hat : p->extension.theta)[8];
-    s->buffers.extension.theta_next[9] = (p->extension.theta_adapt > HIAB033_GRAPPLE_HALF ? s->extension.theta_hat : p->extension.theta)[9];
-    s->buffers.extension.theta_next[10] = (p->extension.theta_adapt > HIAB033_GRAPPLE_HALF ? s->extension.theta_hat : p->extension.theta)[10];
-    s->buffers.extension.theta_next[11] = (p->extension.theta_adapt > HIAB033_GRAPPLE_HALF ? s->extension.theta_hat : p->extension.theta)[11];
-    s->buffers.extension.theta_next[12] = (p->extension.theta_adapt > HIAB033_GRAPPLE_HALF ? s->extension.theta_hat : p->extension.theta)[12];
+  s->arg[154] = (p->extension.theta_adapt > HIAB033_GRAPPLE_HALF ? s->extension.theta_hat : p->extension.theta);
+  hiab033_grapple_column_adapt(s->arg + 150, s->res + 54, s->iw, s->w, 0);
   }
   /* adapt kernel of grapple_link1_adapt, running column_adapt's code (identical C) */
   if (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[0] = s->buffers.grapple_link1.V;
-  s->arg[1] = s->buffers.grapple_link1.V_r;
-  s->arg[2] = s->buffers.grapple_link1.dV_r;
-  s->arg[3] = s->buffers.grapple_link1.g_up;
-  s->arg[4] = (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link1.theta_hat : p->grapple_link1.theta);
-  s->arg[5] = p->grapple_link1.theta_rate_dt;
-  s->arg[6] = p->grapple_link1.theta_lower;
-  s->arg[7] = p->grapple_link1.theta_upper;
-  s->res[0] = s->buffers.grapple_link1.theta_next;
-  hiab033_grapple_column_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.grapple_link1.theta_next[0] = (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link1.theta_hat : p->grapple_link1.theta)[0];
-    s->buffers.grapple_link1.theta_next[1] = (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link1.theta_hat : p->grapple_link1.theta)[1];
-    s->buffers.grapple_link1.theta_next[2] = (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link1.theta_hat : p->grapple_link1.theta)[2];
-    s->buffers.grapple_link1.theta_next[3] = (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link1.theta_hat : p->grapple_link1.theta)[3];
-    s->buffers.grapple_link1.theta_next[4] = (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link1.theta_hat : p->grapple_link1.theta)[4];
-    s->buffers.grapple_link1.theta_next[5] = (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link1.theta_hat : p->grapple_link1.theta)[5];
-    s->buffers.grapple_link1.theta_next[6] = (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link1.theta_hat : p->grapple_link1.theta)[6];
-    s->buffers.grapple_link1.theta_next[7] = (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link1.theta_hat : p->grapple_link1.theta)[7];
-    s->buffers.grapple_link1.theta_next[8] = (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link1.theta_hat : p->grapple_link1.theta)[8];
-    s->buffers.grapple_link1.theta_next[9] = (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link1.theta_hat : p->grapple_link1.theta)[9];
-    s->buffers.grapple_link1.theta_next[10] = (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link1.theta_hat : p->grapple_link1.theta)[10];
-    s->buffers.grapple_link1.theta_next[11] = (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link1.theta_hat : p->grapple_link1.theta)[11];
-    s->buffers.grapple_link1.theta_next[12] = (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link1.theta_hat : p->grapple_link1.theta)[12];
+  s->arg[162] = (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link1.theta_hat : p->grapple_link1.theta);
+  hiab033_grapple_column_adapt(s->arg + 158, s->res + 55, s->iw, s->w, 0);
   }
   /* adapt kernel of grapple_link2_adapt, running column_adapt's code (identical C) */
   if (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[0] = s->buffers.grapple_link2.V;
-  s->arg[1] = s->buffers.grapple_link2.V_r;
-  s->arg[2] = s->buffers.grapple_link2.dV_r;
-  s->arg[3] = s->buffers.grapple_link2.g_up;
-  s->arg[4] = (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link2.theta_hat : p->grapple_link2.theta);
-  s->arg[5] = p->grapple_link2.theta_rate_dt;
-  s->arg[6] = p->grapple_link2.theta_lower;
-  s->arg[7] = p->grapple_link2.theta_upper;
-  s->res[0] = s->buffers.grapple_link2.theta_next;
-  hiab033_grapple_column_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.grapple_link2.theta_next[0] = (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link2.theta_hat : p->grapple_link2.theta)[0];
-    s->buffers.grapple_link2.theta_next[1] = (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link2.theta_hat : p->grapple_link2.theta)[1];
-    s->buffers.grapple_link2.theta_next[2] = (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link2.theta_hat : p->grapple_link2.theta)[2];
-    s->buffers.grapple_link2.theta_next[3] = (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link2.theta_hat : p->grapple_link2.theta)[3];
-    s->buffers.grapple_link2.theta_next[4] = (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link2.theta_hat : p->grapple_link2.theta)[4];
-    s->buffers.grapple_link2.theta_next[5] = (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link2.theta_hat : p->grapple_link2.theta)[5];
-    s->buffers.grapple_link2.theta_next[6] = (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link2.theta_hat : p->grapple_link2.theta)[6];
-    s->buffers.grapple_link2.theta_next[7] = (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link2.theta_hat : p->grapple_link2.theta)[7];
-    s->buffers.grapple_link2.theta_next[8] = (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link2.theta_hat : p->grapple_link2.theta)[8];
-    s->buffers.grapple_link2.theta_next[9] = (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link2.theta_hat : p->grapple_link2.theta)[9];
-    s->buffers.grapple_link2.theta_next[10] = (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link2.theta_hat : p->grapple_link2.theta)[10];
-    s->buffers.grapple_link2.theta_next[11] = (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link2.theta_hat : p->grapple_link2.theta)[11];
-    s->buffers.grapple_link2.theta_next[12] = (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link2.theta_hat : p->grapple_link2.theta)[12];
+  s->arg[170] = (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link2.theta_hat : p->grapple_link2.theta);
+  hiab033_grapple_column_adapt(s->arg + 166, s->res + 56, s->iw, s->w, 0);
   }
   /* adapt kernel of gripper_adapt, running column_adapt's code (identical C) */
   if (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[0] = s->buffers.gripper.V;
-  s->arg[1] = s->buffers.gripper.V_r;
-  s->arg[2] = s->buffers.gripper.dV_r;
-  s->arg[3] = s->buffers.gripper.g_up;
-  s->arg[4] = (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF ? s->gripper.theta_hat : p->gripper.theta);
-  s->arg[5] = p->gripper.theta_rate_dt;
-  s->arg[6] = p->gripper.theta_lower;
-  s->arg[7] = p->gripper.theta_upper;
-  s->res[0] = s->buffers.gripper.theta_next;
-  hiab033_grapple_column_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.gripper.theta_next[0] = (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF ? s->gripper.theta_hat : p->gripper.theta)[0];
-    s->buffers.gripper.theta_next[1] = (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF ? s->gripper.theta_hat : p->gripper.theta)[1];
-    s->buffers.gripper.theta_next[2] = (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF ? s->gripper.theta_hat : p->gripper.theta)[2];
-    s->buffers.gripper.theta_next[3] = (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF ? s->gripper.theta_hat : p->gripper.theta)[3];
-    s->buffers.gripper.theta_next[4] = (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF ? s->gripper.theta_hat : p->gripper.theta)[4];
-    s->buffers.gripper.theta_next[5] = (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF ? s->gripper.theta_hat : p->gripper.theta)[5];
-    s->buffers.gripper.theta_next[6] = (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF ? s->gripper.theta_hat : p->gripper.theta)[6];
-    s->buffers.gripper.theta_next[7] = (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF ? s->gripper.theta_hat : p->gripper.theta)[7];
-    s->buffers.gripper.theta_next[8] = (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF ? s->gripper.theta_hat : p->gripper.theta)[8];
-    s->buffers.gripper.theta_next[9] = (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF ? s->gripper.theta_hat : p->gripper.theta)[9];
-    s->buffers.gripper.theta_next[10] = (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF ? s->gripper.theta_hat : p->gripper.theta)[10];
-    s->buffers.gripper.theta_next[11] = (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF ? s->gripper.theta_hat : p->gripper.theta)[11];
-    s->buffers.gripper.theta_next[12] = (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF ? s->gripper.theta_hat : p->gripper.theta)[12];
+  s->arg[178] = (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF ? s->gripper.theta_hat : p->gripper.theta);
+  hiab033_grapple_column_adapt(s->arg + 174, s->res + 57, s->iw, s->w, 0);
   }
   /* backward kernel of gripper_backward */
-  s->arg[0] = s->buffers.gripper.F_star_r;
-  s->arg[1] = p->gripper.origin_rotation;
-  s->arg[2] = p->gripper.origin_translation;
-  s->res[0] = s->buffers.gripper.F_r;
-  s->res[1] = s->buffers.gripper.to_parent;
-  hiab033_grapple_gripper_backward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_grapple_gripper_backward(s->arg + 182, s->res + 58, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.grapple_link2.child_sum[i] += s->buffers.gripper.to_parent[i]; }
   /* backward kernel of grapple_link2_backward */
-  s->arg[0] = s->buffers.grapple_link2.joint_rotation;
-  s->arg[1] = s->buffers.grapple_link2.F_star_r;
-  s->arg[2] = s->buffers.grapple_link2.child_sum;
-  s->arg[3] = p->grapple_link2.origin_rotation;
-  s->arg[4] = p->grapple_link2.origin_translation;
-  s->res[0] = s->buffers.grapple_link2.F_r;
-  s->res[1] = &s->buffers.grapple_link2.tau_r;
-  s->res[2] = s->buffers.grapple_link2.to_parent;
-  hiab033_grapple_grapple_link2_backward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_grapple_grapple_link2_backward(s->arg + 185, s->res + 60, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.grapple_link1.child_sum[i] += s->buffers.grapple_link2.to_parent[i]; }
   /* backward kernel of grapple_link1_backward, running column_backward's code (identical C) */
-  s->arg[0] = s->buffers.grapple_link1.joint_rotation;
-  s->arg[1] = s->buffers.grapple_link1.F_star_r;
-  s->arg[2] = s->buffers.grapple_link1.child_sum;
-  s->arg[3] = p->grapple_link1.origin_rotation;
-  s->arg[4] = p->grapple_link1.origin_translation;
-  s->res[0] = s->buffers.grapple_link1.F_r;
-  s->res[1] = &s->buffers.grapple_link1.tau_r;
-  s->res[2] = s->buffers.grapple_link1.to_parent;
-  hiab033_grapple_column_backward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_grapple_column_backward(s->arg + 190, s->res + 63, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.extension.child_sum[i] += s->buffers.grapple_link1.to_parent[i]; }
-  /* backward kernel of extension_backward */
-  s->arg[0] = &in->q_telescope;
-  s->arg[1] = s->buffers.extension.joint_rotation;
-  s->arg[2] = s->buffers.extension.F_star_r;
-  s->arg[3] = s->buffers.extension.child_sum;
-  s->arg[4] = p->extension.origin_rotation;
-  s->arg[5] = p->extension.origin_translation;
-  s->res[0] = s->buffers.extension.F_r;
-  s->res[1] = &s->buffers.extension.tau_r;
-  s->res[2] = s->buffers.extension.to_parent;
-  hiab033_grapple_extension_backward(s->arg, s->res, s->iw, s->w, 0);
+  /* backward kernel of extension_backward_folded */
+  hiab033_grapple_extension_backward_folded(s->arg + 195, s->res + 66, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.tilt_boom.child_sum[i] += s->buffers.extension.to_parent[i]; }
   /* backward kernel of tilt_boom_backward, running column_backward's code (identical C) */
-  s->arg[0] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[1] = s->buffers.tilt_boom.F_star_r;
-  s->arg[2] = s->buffers.tilt_boom.child_sum;
-  s->arg[3] = p->tilt_boom.origin_rotation;
-  s->arg[4] = p->tilt_boom.origin_translation;
-  s->res[0] = s->buffers.tilt_boom.F_r;
-  s->res[1] = &s->buffers.tilt_boom.tau_r;
-  s->res[2] = s->buffers.tilt_boom.to_parent;
-  hiab033_grapple_column_backward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_grapple_column_backward(s->arg + 201, s->res + 69, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.lift_boom.child_sum[i] += s->buffers.tilt_boom.to_parent[i]; }
   /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
-  s->arg[0] = s->buffers.lift_boom.joint_rotation;
-  s->arg[1] = s->buffers.lift_boom.F_star_r;
-  s->arg[2] = s->buffers.lift_boom.child_sum;
-  s->arg[3] = p->lift_boom.origin_rotation;
-  s->arg[4] = p->lift_boom.origin_translation;
-  s->res[0] = s->buffers.lift_boom.F_r;
-  s->res[1] = &s->buffers.lift_boom.tau_r;
-  s->res[2] = s->buffers.lift_boom.to_parent;
-  hiab033_grapple_column_backward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_grapple_column_backward(s->arg + 206, s->res + 72, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.column.child_sum[i] += s->buffers.lift_boom.to_parent[i]; }
   /* backward kernel of column_backward */
-  s->arg[0] = s->buffers.column.joint_rotation;
-  s->arg[1] = s->buffers.column.F_star_r;
-  s->arg[2] = s->buffers.column.child_sum;
-  s->arg[3] = p->column.origin_rotation;
-  s->arg[4] = p->column.origin_translation;
-  s->res[0] = s->buffers.column.F_r;
-  s->res[1] = &s->buffers.column.tau_r;
-  s->res[2] = s->buffers.column.to_parent;
-  hiab033_grapple_column_backward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_grapple_column_backward(s->arg + 211, s->res + 75, s->iw, s->w, 0);
   /* control kernel of slew_actuator_control */
-  s->arg[0] = &in->q_slew;
-  s->arg[1] = &in->dq_slew;
-  s->arg[2] = &s->buffers.references.dq_r_slew;
-  s->arg[3] = &s->buffers.references.ddq_r_slew;
-  s->arg[4] = &s->buffers.column.tau_r;
-  s->arg[5] = &in->p_a_slew_actuator;
-  s->arg[6] = &in->p_b_slew_actuator;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->slew_actuator.f_pr_previous;
-  s->arg[11] = &s->slew_actuator.df_pr_previous;
-  s->arg[12] = &p->slew_actuator.gear_ratio;
-  s->arg[13] = &p->slew_actuator.rack_mass;
-  s->arg[14] = &p->slew_actuator.rack_velocity_gain;
-  s->arg[15] = &p->slew_actuator.area_a;
-  s->arg[16] = &p->slew_actuator.area_b;
-  s->arg[17] = &p->slew_actuator.stroke;
-  s->arg[18] = &p->slew_actuator.dead_volume_a;
-  s->arg[19] = &p->slew_actuator.dead_volume_b;
-  s->arg[20] = p->slew_actuator.valve_coefficients;
-  s->arg[21] = &p->slew_actuator.force_gain;
-  s->arg[22] = &p->slew_actuator.velocity_gain;
-  s->arg[23] = &p->slew_actuator.friction_smoothing;
-  s->arg[24] = (p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
-  s->arg[25] = &p->slew_actuator.friction_adapt;
-  s->arg[26] = p->slew_actuator.friction_rate_dt;
-  s->arg[27] = p->slew_actuator.friction_lower;
-  s->arg[28] = p->slew_actuator.friction_upper;
-  s->arg[29] = (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  s->arg[30] = &p->slew_actuator.cylinder_adapt;
-  s->arg[31] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[32] = p->slew_actuator.cylinder_lower;
-  s->arg[33] = p->slew_actuator.cylinder_upper;
-  s->arg[34] = &p->slew_actuator.sample_time;
-  s->arg[35] = &p->slew_actuator.derivative_filter;
-  s->arg[36] = &p->slew_actuator.pressure_margin;
-  s->arg[37] = &p->slew_actuator.stroke_margin;
-  s->res[0] = &s->buffers.slew_actuator.u;
-  s->res[1] = &s->buffers.slew_actuator.f_pr;
-  s->res[2] = &s->buffers.slew_actuator.f_p;
-  s->res[3] = &s->buffers.slew_actuator.x;
-  s->res[4] = &s->buffers.slew_actuator.dx_r;
-  s->res[5] = s->buffers.slew_actuator.flags;
-  s->res[6] = &s->buffers.slew_actuator.f_pr_next;
-  s->res[7] = &s->buffers.slew_actuator.df_pr_next;
-  s->res[8] = s->buffers.slew_actuator.s_friction;
-  s->res[9] = s->buffers.slew_actuator.s_cylinder;
-  hiab033_grapple_slew_actuator_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[240] = (p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
+  s->arg[245] = (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_grapple_slew_actuator_control(s->arg + 216, s->res + 78, s->iw, s->w, 0);
   /* control kernel of lift_cylinder_control */
-  s->arg[0] = &in->q_lift;
-  s->arg[1] = &in->dq_lift;
-  s->arg[2] = &s->buffers.references.dq_r_lift;
-  s->arg[3] = &s->buffers.references.ddq_r_lift;
-  s->arg[4] = &s->buffers.lift_boom.tau_r;
-  s->arg[5] = &in->p_a_lift_cylinder;
-  s->arg[6] = &in->p_b_lift_cylinder;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->lift_cylinder.f_pr_previous;
-  s->arg[11] = &s->lift_cylinder.df_pr_previous;
-  s->arg[12] = &p->lift_cylinder.mount_a;
-  s->arg[13] = &p->lift_cylinder.mount_b;
-  s->arg[14] = &p->lift_cylinder.mount_phi0;
-  s->arg[15] = &p->lift_cylinder.closed_length;
-  s->arg[16] = &p->lift_cylinder.jacobian_sign;
-  s->arg[17] = &p->lift_cylinder.jacobian_min;
-  s->arg[18] = &p->lift_cylinder.area_a;
-  s->arg[19] = &p->lift_cylinder.area_b;
-  s->arg[20] = &p->lift_cylinder.stroke;
-  s->arg[21] = &p->lift_cylinder.dead_volume_a;
-  s->arg[22] = &p->lift_cylinder.dead_volume_b;
-  s->arg[23] = p->lift_cylinder.valve_coefficients;
-  s->arg[24] = &p->lift_cylinder.force_gain;
-  s->arg[25] = &p->lift_cylinder.velocity_gain;
-  s->arg[26] = &p->lift_cylinder.friction_smoothing;
-  s->arg[27] = (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
-  s->arg[28] = &p->lift_cylinder.friction_adapt;
-  s->arg[29] = p->lift_cylinder.friction_rate_dt;
-  s->arg[30] = p->lift_cylinder.friction_lower;
-  s->arg[31] = p->lift_cylinder.friction_upper;
-  s->arg[32] = (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  s->arg[33] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[34] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[35] = p->lift_cylinder.cylinder_lower;
-  s->arg[36] = p->lift_cylinder.cylinder_upper;
-  s->arg[37] = &p->lift_cylinder.sample_time;
-  s->arg[38] = &p->lift_cylinder.derivative_filter;
-  s->arg[39] = &p->lift_cylinder.pressure_margin;
-  s->arg[40] = &p->lift_cylinder.stroke_margin;
-  s->res[0] = &s->buffers.lift_cylinder.u;
-  s->res[1] = &s->buffers.lift_cylinder.f_pr;
-  s->res[2] = &s->buffers.lift_cylinder.f_p;
-  s->res[3] = &s->buffers.lift_cylinder.x;
-  s->res[4] = &s->buffers.lift_cylinder.dx_r;
-  s->res[5] = s->buffers.lift_cylinder.flags;
-  s->res[6] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[7] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[8] = s->buffers.lift_cylinder.s_friction;
-  s->res[9] = s->buffers.lift_cylinder.s_cylinder;
-  hiab033_grapple_lift_cylinder_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[281] = (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
+  s->arg[286] = (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_grapple_lift_cylinder_control(s->arg + 254, s->res + 88, s->iw, s->w, 0);
   /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[0] = &in->q_tilt;
-  s->arg[1] = &in->dq_tilt;
-  s->arg[2] = &s->buffers.references.dq_r_tilt;
-  s->arg[3] = &s->buffers.references.ddq_r_tilt;
-  s->arg[4] = &s->buffers.tilt_boom.tau_r;
-  s->arg[5] = &in->p_a_tilt_cylinder;
-  s->arg[6] = &in->p_b_tilt_cylinder;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[11] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[12] = &p->tilt_cylinder.mount_a;
-  s->arg[13] = &p->tilt_cylinder.mount_b;
-  s->arg[14] = &p->tilt_cylinder.mount_phi0;
-  s->arg[15] = &p->tilt_cylinder.closed_length;
-  s->arg[16] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[17] = &p->tilt_cylinder.jacobian_min;
-  s->arg[18] = &p->tilt_cylinder.area_a;
-  s->arg[19] = &p->tilt_cylinder.area_b;
-  s->arg[20] = &p->tilt_cylinder.stroke;
-  s->arg[21] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[22] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[23] = p->tilt_cylinder.valve_coefficients;
-  s->arg[24] = &p->tilt_cylinder.force_gain;
-  s->arg[25] = &p->tilt_cylinder.velocity_gain;
-  s->arg[26] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[27] = (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
-  s->arg[28] = &p->tilt_cylinder.friction_adapt;
-  s->arg[29] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[30] = p->tilt_cylinder.friction_lower;
-  s->arg[31] = p->tilt_cylinder.friction_upper;
-  s->arg[32] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  s->arg[33] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[34] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[35] = p->tilt_cylinder.cylinder_lower;
-  s->arg[36] = p->tilt_cylinder.cylinder_upper;
-  s->arg[37] = &p->tilt_cylinder.sample_time;
-  s->arg[38] = &p->tilt_cylinder.derivative_filter;
-  s->arg[39] = &p->tilt_cylinder.pressure_margin;
-  s->arg[40] = &p->tilt_cylinder.stroke_margin;
-  s->res[0] = &s->buffers.tilt_cylinder.u;
-  s->res[1] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[2] = &s->buffers.tilt_cylinder.f_p;
-  s->res[3] = &s->buffers.tilt_cylinder.x;
-  s->res[4] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[5] = s->buffers.tilt_cylinder.flags;
-  s->res[6] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[7] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[8] = s->buffers.tilt_cylinder.s_friction;
-  s->res[9] = s->buffers.tilt_cylinder.s_cylinder;
-  hiab033_grapple_lift_cylinder_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[322] = (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
+  s->arg[327] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_grapple_lift_cylinder_control(s->arg + 295, s->res + 98, s->iw, s->w, 0);
   /* control kernel of extension_cylinder_control */
-  s->arg[0] = &in->q_telescope;
-  s->arg[1] = &in->dq_telescope;
-  s->arg[2] = &s->buffers.references.dq_r_telescope;
-  s->arg[3] = &s->buffers.references.ddq_r_telescope;
-  s->arg[4] = &s->buffers.extension.tau_r;
-  s->arg[5] = &in->p_a_extension_cylinder;
-  s->arg[6] = &in->p_b_extension_cylinder;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->extension_cylinder.f_pr_previous;
-  s->arg[11] = &s->extension_cylinder.df_pr_previous;
-  s->arg[12] = &p->extension_cylinder.offset;
-  s->arg[13] = &p->extension_cylinder.area_a;
-  s->arg[14] = &p->extension_cylinder.area_b;
-  s->arg[15] = &p->extension_cylinder.stroke;
-  s->arg[16] = &p->extension_cylinder.dead_volume_a;
-  s->arg[17] = &p->extension_cylinder.dead_volume_b;
-  s->arg[18] = p->extension_cylinder.valve_coefficients;
-  s->arg[19] = &p->extension_cylinder.force_gain;
-  s->arg[20] = &p->extension_cylinder.velocity_gain;
-  s->arg[21] = &p->extension_cylinder.friction_smoothing;
-  s->arg[22] = (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.friction_hat : p->extension_cylinder.friction);
-  s->arg[23] = &p->extension_cylinder.friction_adapt;
-  s->arg[24] = p->extension_cylinder.friction_rate_dt;
-  s->arg[25] = p->extension_cylinder.friction_lower;
-  s->arg[26] = p->extension_cylinder.friction_upper;
-  s->arg[27] = (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
-  s->arg[28] = &p->extension_cylinder.cylinder_adapt;
-  s->arg[29] = p->extension_cylinder.cylinder_rate_dt;
-  s->arg[30] = p->extension_cylinder.cylinder_lower;
-  s->arg[31] = p->extension_cylinder.cylinder_upper;
-  s->arg[32] = &p->extension_cylinder.sample_time;
-  s->arg[33] = &p->extension_cylinder.derivative_filter;
-  s->arg[34] = &p->extension_cylinder.pressure_margin;
-  s->arg[35] = &p->extension_cylinder.stroke_margin;
-  s->res[0] = &s->buffers.extension_cylinder.u;
-  s->res[1] = &s->buffers.extension_cylinder.f_pr;
-  s->res[2] = &s->buffers.extension_cylinder.f_p;
-  s->res[3] = &s->buffers.extension_cylinder.x;
-  s->res[4] = &s->buffers.extension_cylinder.dx_r;
-  s->res[5] = s->buffers.extension_cylinder.flags;
-  s->res[6] = &s->buffers.extension_cylinder.f_pr_next;
-  s->res[7] = &s->buffers.extension_cylinder.df_pr_next;
-  s->res[8] = s->buffers.extension_cylinder.s_friction;
-  s->res[9] = s->buffers.extension_cylinder.s_cylinder;
-  hiab033_grapple_extension_cylinder_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[358] = (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.friction_hat : p->extension_cylinder.friction);
+  s->arg[363] = (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
+  hiab033_grapple_extension_cylinder_control(s->arg + 336, s->res + 108, s->iw, s->w, 0);
   /* adapt_friction kernel of slew_actuator_adapt_friction */
   if (p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[0] = (p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
-  s->arg[1] = s->buffers.slew_actuator.s_friction;
-  s->arg[2] = p->slew_actuator.friction_rate_dt;
-  s->arg[3] = p->slew_actuator.friction_lower;
-  s->arg[4] = p->slew_actuator.friction_upper;
-  s->res[0] = s->buffers.slew_actuator.friction_next;
-  hiab033_grapple_slew_actuator_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.slew_actuator.friction_next[0] = (p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction)[0];
-    s->buffers.slew_actuator.friction_next[1] = (p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction)[1];
-    s->buffers.slew_actuator.friction_next[2] = (p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction)[2];
-    s->buffers.slew_actuator.friction_next[3] = (p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction)[3];
+  s->arg[372] = (p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
+  hiab033_grapple_slew_actuator_adapt_friction(s->arg + 372, s->res + 118, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
   if (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[0] = (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  s->arg[1] = s->buffers.slew_actuator.s_cylinder;
-  s->arg[2] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[3] = p->slew_actuator.cylinder_lower;
-  s->arg[4] = p->slew_actuator.cylinder_upper;
-  s->res[0] = s->buffers.slew_actuator.cylinder_next;
-  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.slew_actuator.cylinder_next[0] = (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder)[0];
-    s->buffers.slew_actuator.cylinder_next[1] = (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder)[1];
-    s->buffers.slew_actuator.cylinder_next[2] = (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder)[2];
+  s->arg[377] = (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 377, s->res + 119, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of lift_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[0] = (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
-  s->arg[1] = s->buffers.lift_cylinder.s_friction;
-  s->arg[2] = p->lift_cylinder.friction_rate_dt;
-  s->arg[3] = p->lift_cylinder.friction_lower;
-  s->arg[4] = p->lift_cylinder.friction_upper;
-  s->res[0] = s->buffers.lift_cylinder.friction_next;
-  hiab033_grapple_slew_actuator_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.lift_cylinder.friction_next[0] = (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction)[0];
-    s->buffers.lift_cylinder.friction_next[1] = (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction)[1];
-    s->buffers.lift_cylinder.friction_next[2] = (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction)[2];
-    s->buffers.lift_cylinder.friction_next[3] = (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction)[3];
+  s->arg[382] = (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
+  hiab033_grapple_slew_actuator_adapt_friction(s->arg + 382, s->res + 120, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[0] = (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  s->arg[1] = s->buffers.lift_cylinder.s_cylinder;
-  s->arg[2] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[3] = p->lift_cylinder.cylinder_lower;
-  s->arg[4] = p->lift_cylinder.cylinder_upper;
-  s->res[0] = s->buffers.lift_cylinder.cylinder_next;
-  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.lift_cylinder.cylinder_next[0] = (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder)[0];
-    s->buffers.lift_cylinder.cylinder_next[1] = (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder)[1];
-    s->buffers.lift_cylinder.cylinder_next[2] = (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder)[2];
+  s->arg[387] = (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 387, s->res + 121, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of tilt_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[0] = (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
-  s->arg[1] = s->buffers.tilt_cylinder.s_friction;
-  s->arg[2] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[3] = p->tilt_cylinder.friction_lower;
-  s->arg[4] = p->tilt_cylinder.friction_upper;
-  s->res[0] = s->buffers.tilt_cylinder.friction_next;
-  hiab033_grapple_slew_actuator_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.tilt_cylinder.friction_next[0] = (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction)[0];
-    s->buffers.tilt_cylinder.friction_next[1] = (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction)[1];
-    s->buffers.tilt_cylinder.friction_next[2] = (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction)[2];
-    s->buffers.tilt_cylinder.friction_next[3] = (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction)[3];
+  s->arg[392] = (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
+  hiab033_grapple_slew_actuator_adapt_friction(s->arg + 392, s->res + 122, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[0] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  s->arg[1] = s->buffers.tilt_cylinder.s_cylinder;
-  s->arg[2] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[3] = p->tilt_cylinder.cylinder_lower;
-  s->arg[4] = p->tilt_cylinder.cylinder_upper;
-  s->res[0] = s->buffers.tilt_cylinder.cylinder_next;
-  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.tilt_cylinder.cylinder_next[0] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder)[0];
-    s->buffers.tilt_cylinder.cylinder_next[1] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder)[1];
-    s->buffers.tilt_cylinder.cylinder_next[2] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder)[2];
+  s->arg[397] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 397, s->res + 123, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of extension_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[0] = (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.friction_hat : p->extension_cylinder.friction);
-  s->arg[1] = s->buffers.extension_cylinder.s_friction;
-  s->arg[2] = p->extension_cylinder.friction_rate_dt;
-  s->arg[3] = p->extension_cylinder.friction_lower;
-  s->arg[4] = p->extension_cylinder.friction_upper;
-  s->res[0] = s->buffers.extension_cylinder.friction_next;
-  hiab033_grapple_slew_actuator_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.extension_cylinder.friction_next[0] = (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.friction_hat : p->extension_cylinder.friction)[0];
-    s->buffers.extension_cylinder.friction_next[1] = (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.friction_hat : p->extension_cylinder.friction)[1];
-    s->buffers.extension_cylinder.friction_next[2] = (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.friction_hat : p->extension_cylinder.friction)[2];
-    s->buffers.extension_cylinder.friction_next[3] = (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.friction_hat : p->extension_cylinder.friction)[3];
+  s->arg[402] = (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.friction_hat : p->extension_cylinder.friction);
+  hiab033_grapple_slew_actuator_adapt_friction(s->arg + 402, s->res + 124, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of extension_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[0] = (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
-  s->arg[1] = s->buffers.extension_cylinder.s_cylinder;
-  s->arg[2] = p->extension_cylinder.cylinder_rate_dt;
-  s->arg[3] = p->extension_cylinder.cylinder_lower;
-  s->arg[4] = p->extension_cylinder.cylinder_upper;
-  s->res[0] = s->buffers.extension_cylinder.cylinder_next;
-  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.extension_cylinder.cylinder_next[0] = (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder)[0];
-    s->buffers.extension_cylinder.cylinder_next[1] = (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder)[1];
-    s->buffers.extension_cylinder.cylinder_next[2] = (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder)[2];
+  s->arg[407] = (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
+  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 407, s->res + 125, s->iw, s->w, 0);
   }
 
-  if (s->buffers.references.tcp_singular > HIAB033_GRAPPLE_HALF) status |= HIAB033_GRAPPLE_STATUS_DENOMINATOR;
-  if (s->buffers.slew_actuator.flags[0] > HIAB033_GRAPPLE_HALF) status |= HIAB033_GRAPPLE_STATUS_PRESSURE_RANGE;
-  if (s->buffers.slew_actuator.flags[1] > HIAB033_GRAPPLE_HALF) status |= HIAB033_GRAPPLE_STATUS_END_STOP;
-  if (s->buffers.slew_actuator.flags[2] > HIAB033_GRAPPLE_HALF) status |= HIAB033_GRAPPLE_STATUS_DENOMINATOR;
-  if (s->buffers.slew_actuator.flags[3] > HIAB033_GRAPPLE_HALF) status |= HIAB033_GRAPPLE_STATUS_SATURATED;
-  if (s->buffers.lift_cylinder.flags[0] > HIAB033_GRAPPLE_HALF) status |= HIAB033_GRAPPLE_STATUS_PRESSURE_RANGE;
-  if (s->buffers.lift_cylinder.flags[1] > HIAB033_GRAPPLE_HALF) status |= HIAB033_GRAPPLE_STATUS_END_STOP;
-  if (s->buffers.lift_cylinder.flags[2] > HIAB033_GRAPPLE_HALF) status |= HIAB033_GRAPPLE_STATUS_DENOMINATOR;
-  if (s->buffers.lift_cylinder.flags[3] > HIAB033_GRAPPLE_HALF) status |= HIAB033_GRAPPLE_STATUS_SATURATED;
-  if (s->buffers.tilt_cylinder.flags[0] > HIAB033_GRAPPLE_HALF) status |= HIAB033_GRAPPLE_STATUS_PRESSURE_RANGE;
-  if (s->buffers.tilt_cylinder.flags[1] > HIAB033_GRAPPLE_HALF) status |= HIAB033_GRAPPLE_STATUS_END_STOP;
-  if (s->buffers.tilt_cylinder.flags[2] > HIAB033_GRAPPLE_HALF) status |= HIAB033_GRAPPLE_STATUS_DENOMINATOR;
-  if (s->buffers.tilt_cylinder.flags[3] > HIAB033_GRAPPLE_HALF) status |= HIAB033_GRAPPLE_STATUS_SATURATED;
-  if (s->buffers.extension_cylinder.flags[0] > HIAB033_GRAPPLE_HALF) status |= HIAB033_GRAPPLE_STATUS_PRESSURE_RANGE;
-  if (s->buffers.extension_cylinder.flags[1] > HIAB033_GRAPPLE_HALF) status |= HIAB033_GRAPPLE_STATUS_END_STOP;
-  if (s->buffers.extension_cylinder.flags[2] > HIAB033_GRAPPLE_HALF) status |= HIAB033_GRAPPLE_STATUS_DENOMINATOR;
-  if (s->buffers.extension_cylinder.flags[3] > HIAB033_GRAPPLE_HALF) status |= HIAB033_GRAPPLE_STATUS_SATURATED;
+  status |= s->buffers.references.tcp_singular > HIAB033_GRAPPLE_HALF ? HIAB033_GRAPPLE_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.slew_actuator.flags[0] > HIAB033_GRAPPLE_HALF ? HIAB033_GRAPPLE_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.slew_actuator.flags[1] > HIAB033_GRAPPLE_HALF ? HIAB033_GRAPPLE_STATUS_END_STOP : 0u;
+  status |= s->buffers.slew_actuator.flags[2] > HIAB033_GRAPPLE_HALF ? HIAB033_GRAPPLE_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.slew_actuator.flags[3] > HIAB033_GRAPPLE_HALF ? HIAB033_GRAPPLE_STATUS_SATURATED : 0u;
+  status |= s->buffers.lift_cylinder.flags[0] > HIAB033_GRAPPLE_HALF ? HIAB033_GRAPPLE_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.lift_cylinder.flags[1] > HIAB033_GRAPPLE_HALF ? HIAB033_GRAPPLE_STATUS_END_STOP : 0u;
+  status |= s->buffers.lift_cylinder.flags[2] > HIAB033_GRAPPLE_HALF ? HIAB033_GRAPPLE_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.lift_cylinder.flags[3] > HIAB033_GRAPPLE_HALF ? HIAB033_GRAPPLE_STATUS_SATURATED : 0u;
+  status |= s->buffers.tilt_cylinder.flags[0] > HIAB033_GRAPPLE_HALF ? HIAB033_GRAPPLE_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.tilt_cylinder.flags[1] > HIAB033_GRAPPLE_HALF ? HIAB033_GRAPPLE_STATUS_END_STOP : 0u;
+  status |= s->buffers.tilt_cylinder.flags[2] > HIAB033_GRAPPLE_HALF ? HIAB033_GRAPPLE_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.tilt_cylinder.flags[3] > HIAB033_GRAPPLE_HALF ? HIAB033_GRAPPLE_STATUS_SATURATED : 0u;
+  status |= s->buffers.extension_cylinder.flags[0] > HIAB033_GRAPPLE_HALF ? HIAB033_GRAPPLE_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.extension_cylinder.flags[1] > HIAB033_GRAPPLE_HALF ? HIAB033_GRAPPLE_STATUS_END_STOP : 0u;
+  status |= s->buffers.extension_cylinder.flags[2] > HIAB033_GRAPPLE_HALF ? HIAB033_GRAPPLE_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.extension_cylinder.flags[3] > HIAB033_GRAPPLE_HALF ? HIAB033_GRAPPLE_STATUS_SATURATED : 0u;
+  {
+  /* The outputs first (safe_outputs overwrites them if a check fails); x - x is 0 for a
+   * finite x and NaN otherwise, so one sum tells whether every value read is finite. */
+  VDC_REAL probe = 0;
+  probe += s->buffers.references.tcp_position[0] - s->buffers.references.tcp_position[0];
+  probe += s->buffers.references.tcp_position[1] - s->buffers.references.tcp_position[1];
+  probe += s->buffers.references.tcp_position[2] - s->buffers.references.tcp_position[2];
+  probe += s->buffers.column.tau_r - s->buffers.column.tau_r;
+  probe += s->buffers.lift_boom.tau_r - s->buffers.lift_boom.tau_r;
+  probe += s->buffers.tilt_boom.tau_r - s->buffers.tilt_boom.tau_r;
+  probe += s->buffers.extension.tau_r - s->buffers.extension.tau_r;
+  probe += s->buffers.grapple_link1.tau_r - s->buffers.grapple_link1.tau_r;
+  probe += s->buffers.grapple_link2.tau_r - s->buffers.grapple_link2.tau_r;
+  probe += s->buffers.slew_actuator.u - s->buffers.slew_actuator.u;
+  probe += s->buffers.slew_actuator.f_pr - s->buffers.slew_actuator.f_pr;
+  probe += s->buffers.slew_actuator.f_p - s->buffers.slew_actuator.f_p;
+  probe += s->buffers.lift_cylinder.u - s->buffers.lift_cylinder.u;
+  probe += s->buffers.lift_cylinder.f_pr - s->buffers.lift_cylinder.f_pr;
+  probe += s->buffers.lift_cylinder.f_p - s->buffers.lift_cylinder.f_p;
+  probe += s->buffers.tilt_cylinder.u - s->buffers.tilt_cylinder.u;
+  probe += s->buffers.tilt_cylinder.f_pr - s->buffers.tilt_cylinder.f_pr;
+  probe += s->buffers.tilt_cylinder.f_p - s->buffers.tilt_cylinder.f_p;
+  probe += s->buffers.extension_cylinder.u - s->buffers.extension_cylinder.u;
+  probe += s->buffers.extension_cylinder.f_pr - s->buffers.extension_cylinder.f_pr;
+  probe += s->buffers.extension_cylinder.f_p - s->buffers.extension_cylinder.f_p;
+  out->x_tcp_x = s->buffers.references.tcp_position[0];
+  out->x_tcp_y = s->buffers.references.tcp_position[1];
+  out->x_tcp_z = s->buffers.references.tcp_position[2];
+  out->tau_r_slew = s->buffers.column.tau_r;
+  if (p->column.theta_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_column_m = s->buffers.column.theta_next[0];
+    out->theta_hat_column_m_rx = s->buffers.column.theta_next[1];
+    out->theta_hat_column_m_ry = s->buffers.column.theta_next[2];
+    out->theta_hat_column_m_rz = s->buffers.column.theta_next[3];
+    out->theta_hat_column_m_rx2 = s->buffers.column.theta_next[4];
+    out->theta_hat_column_m_ry2 = s->buffers.column.theta_next[5];
+    out->theta_hat_column_m_rz2 = s->buffers.column.theta_next[6];
+    out->theta_hat_column_m_rxry_minus_Ixy = s->buffers.column.theta_next[7];
+    out->theta_hat_column_m_rxrz_minus_Ixz = s->buffers.column.theta_next[8];
+    out->theta_hat_column_m_ryrz_minus_Iyz = s->buffers.column.theta_next[9];
+    out->theta_hat_column_Ixx = s->buffers.column.theta_next[10];
+    out->theta_hat_column_Iyy = s->buffers.column.theta_next[11];
+    out->theta_hat_column_Izz = s->buffers.column.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_column_m = p->column.theta[0];
+    probe += out->theta_hat_column_m - out->theta_hat_column_m;
+    out->theta_hat_column_m_rx = p->column.theta[1];
+    probe += out->theta_hat_column_m_rx - out->theta_hat_column_m_rx;
+    out->theta_hat_column_m_ry = p->column.theta[2];
+    probe += out->theta_hat_column_m_ry - out->theta_hat_column_m_ry;
+    out->theta_hat_column_m_rz = p->column.theta[3];
+    probe += out->theta_hat_column_m_rz - out->theta_hat_column_m_rz;
+    out->theta_hat_column_m_rx2 = p->column.theta[4];
+    probe += out->theta_hat_column_m_rx2 - out->theta_hat_column_m_rx2;
+    out->theta_hat_column_m_ry2 = p->column.theta[5];
+    probe += out->theta_hat_column_m_ry2 - out->theta_hat_column_m_ry2;
+    out->theta_hat_column_m_rz2 = p->column.theta[6];
+    probe += out->theta_hat_column_m_rz2 - out->theta_hat_column_m_rz2;
+    out->theta_hat_column_m_rxry_minus_Ixy = p->column.theta[7];
+    probe += out->theta_hat_column_m_rxry_minus_Ixy - out->theta_hat_column_m_rxry_minus_Ixy;
+    out->theta_hat_column_m_rxrz_minus_Ixz = p->column.theta[8];
+    probe += out->theta_hat_column_m_rxrz_minus_Ixz - out->theta_hat_column_m_rxrz_minus_Ixz;
+    out->theta_hat_column_m_ryrz_minus_Iyz = p->column.theta[9];
+    probe += out->theta_hat_column_m_ryrz_minus_Iyz - out->theta_hat_column_m_ryrz_minus_Iyz;
+    out->theta_hat_column_Ixx = p->column.theta[10];
+    probe += out->theta_hat_column_Ixx - out->theta_hat_column_Ixx;
+    out->theta_hat_column_Iyy = p->column.theta[11];
+    probe += out->theta_hat_column_Iyy - out->theta_hat_column_Iyy;
+    out->theta_hat_column_Izz = p->column.theta[12];
+    probe += out->theta_hat_column_Izz - out->theta_hat_column_Izz;
+  }
+  out->tau_r_lift = s->buffers.lift_boom.tau_r;
+  if (p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_lift_boom_m = s->buffers.lift_boom.theta_next[0];
+    out->theta_hat_lift_boom_m_rx = s->buffers.lift_boom.theta_next[1];
+    out->theta_hat_lift_boom_m_ry = s->buffers.lift_boom.theta_next[2];
+    out->theta_hat_lift_boom_m_rz = s->buffers.lift_boom.theta_next[3];
+    out->theta_hat_lift_boom_m_rx2 = s->buffers.lift_boom.theta_next[4];
+    out->theta_hat_lift_boom_m_ry2 = s->buffers.lift_boom.theta_next[5];
+    out->theta_hat_lift_boom_m_rz2 = s->buffers.lift_boom.theta_next[6];
+    out->theta_hat_lift_boom_m_rxry_minus_Ixy = s->buffers.lift_boom.theta_next[7];
+    out->theta_hat_lift_boom_m_rxrz_minus_Ixz = s->buffers.lift_boom.theta_next[8];
+    out->theta_hat_lift_boom_m_ryrz_minus_Iyz = s->buffers.lift_boom.theta_next[9];
+    out->theta_hat_lift_boom_Ixx = s->buffers.lift_boom.theta_next[10];
+    out->theta_hat_lift_boom_Iyy = s->buffers.lift_boom.theta_next[11];
+    out->theta_hat_lift_boom_Izz = s->buffers.lift_boom.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_lift_boom_m = p->lift_boom.theta[0];
+    probe += out->theta_hat_lift_boom_m - out->theta_hat_lift_boom_m;
+    out->theta_hat_lift_boom_m_rx = p->lift_boom.theta[1];
+    probe += out->theta_hat_lift_boom_m_rx - out->theta_hat_lift_boom_m_rx;
+    out->theta_hat_lift_boom_m_ry = p->lift_boom.theta[2];
+    probe += out->theta_hat_lift_boom_m_ry - out->theta_hat_lift_boom_m_ry;
+    out->theta_hat_lift_boom_m_rz = p->lift_boom.theta[3];
+    probe += out->theta_hat_lift_boom_m_rz - out->theta_hat_lift_boom_m_rz;
+    out->theta_hat_lift_boom_m_rx2 = p->lift_boom.theta[4];
+    probe += out->theta_hat_lift_boom_m_rx2 - out->theta_hat_lift_boom_m_rx2;
+    out->theta_hat_lift_boom_m_ry2 = p->lift_boom.theta[5];
+    probe += out->theta_hat_lift_boom_m_ry2 - out->theta_hat_lift_boom_m_ry2;
+    out->theta_hat_lift_boom_m_rz2 = p->lift_boom.theta[6];
+    probe += out->theta_hat_lift_boom_m_rz2 - out->theta_hat_lift_boom_m_rz2;
+    out->theta_hat_lift_boom_m_rxry_minus_Ixy = p->lift_boom.theta[7];
+    probe += out->theta_hat_lift_boom_m_rxry_minus_Ixy - out->theta_hat_lift_boom_m_rxry_minus_Ixy;
+    out->theta_hat_lift_boom_m_rxrz_minus_Ixz = p->lift_boom.theta[8];
+    probe += out->theta_hat_lift_boom_m_rxrz_minus_Ixz - out->theta_hat_lift_boom_m_rxrz_minus_Ixz;
+    out->theta_hat_lift_boom_m_ryrz_minus_Iyz = p->lift_boom.theta[9];
+    probe += out->theta_hat_lift_boom_m_ryrz_minus_Iyz - out->theta_hat_lift_boom_m_ryrz_minus_Iyz;
+    out->theta_hat_lift_boom_Ixx = p->lift_boom.theta[10];
+    probe += out->theta_hat_lift_boom_Ixx - out->theta_hat_lift_boom_Ixx;
+    out->theta_hat_lift_boom_Iyy = p->lift_boom.theta[11];
+    probe += out->theta_hat_lift_boom_Iyy - out->theta_hat_lift_boom_Iyy;
+    out->theta_hat_lift_boom_Izz = p->lift_boom.theta[12];
+    probe += out->theta_hat_lift_boom_Izz - out->theta_hat_lift_boom_Izz;
+  }
+  out->tau_r_tilt = s->buffers.tilt_boom.tau_r;
+  if (p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_tilt_boom_m = s->buffers.tilt_boom.theta_next[0];
+    out->theta_hat_tilt_boom_m_rx = s->buffers.tilt_boom.theta_next[1];
+    out->theta_hat_tilt_boom_m_ry = s->buffers.tilt_boom.theta_next[2];
+    out->theta_hat_tilt_boom_m_rz = s->buffers.tilt_boom.theta_next[3];
+    out->theta_hat_tilt_boom_m_rx2 = s->buffers.tilt_boom.theta_next[4];
+    out->theta_hat_tilt_boom_m_ry2 = s->buffers.tilt_boom.theta_next[5];
+    out->theta_hat_tilt_boom_m_rz2 = s->buffers.tilt_boom.theta_next[6];
+    out->theta_hat_tilt_boom_m_rxry_minus_Ixy = s->buffers.tilt_boom.theta_next[7];
+    out->theta_hat_tilt_boom_m_rxrz_minus_Ixz = s->buffers.tilt_boom.theta_next[8];
+    out->theta_hat_tilt_boom_m_ryrz_minus_Iyz = s->buffers.tilt_boom.theta_next[9];
+    out->theta_hat_tilt_boom_Ixx = s->buffers.tilt_boom.theta_next[10];
+    out->theta_hat_tilt_boom_Iyy = s->buffers.tilt_boom.theta_next[11];
+    out->theta_hat_tilt_boom_Izz = s->buffers.tilt_boom.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_tilt_boom_m = p->tilt_boom.theta[0];
+    probe += out->theta_hat_tilt_boom_m - out->theta_hat_tilt_boom_m;
+    out->theta_hat_tilt_boom_m_rx = p->tilt_boom.theta[1];
+    probe += out->theta_hat_tilt_boom_m_rx - out->theta_hat_tilt_boom_m_rx;
+    out->theta_hat_tilt_boom_m_ry = p->tilt_boom.theta[2];
+    probe += out->theta_hat_tilt_boom_m_ry - out->theta_hat_tilt_boom_m_ry;
+    out->theta_hat_tilt_boom_m_rz = p->tilt_boom.theta[3];
+    probe += out->theta_hat_tilt_boom_m_rz - out->theta_hat_tilt_boom_m_rz;
+    out->theta_hat_tilt_boom_m_rx2 = p->tilt_boom.theta[4];
+    probe += out->theta_hat_tilt_boom_m_rx2 - out->theta_hat_tilt_boom_m_rx2;
+    out->theta_hat_tilt_boom_m_ry2 = p->tilt_boom.theta[5];
+    probe += out->theta_hat_tilt_boom_m_ry2 - out->theta_hat_tilt_boom_m_ry2;
+    out->theta_hat_tilt_boom_m_rz2 = p->tilt_boom.theta[6];
+    probe += out->theta_hat_tilt_boom_m_rz2 - out->theta_hat_tilt_boom_m_rz2;
+    out->theta_hat_tilt_boom_m_rxry_minus_Ixy = p->tilt_boom.theta[7];
+    probe += out->theta_hat_tilt_boom_m_rxry_minus_Ixy - out->theta_hat_tilt_boom_m_rxry_minus_Ixy;
+    out->theta_hat_tilt_boom_m_rxrz_minus_Ixz = p->tilt_boom.theta[8];
+    probe += out->theta_hat_tilt_boom_m_rxrz_minus_Ixz - out->theta_hat_tilt_boom_m_rxrz_minus_Ixz;
+    out->theta_hat_tilt_boom_m_ryrz_minus_Iyz = p->tilt_boom.theta[9];
+    probe += out->theta_hat_tilt_boom_m_ryrz_minus_Iyz - out->theta_hat_tilt_boom_m_ryrz_minus_Iyz;
+    out->theta_hat_tilt_boom_Ixx = p->tilt_boom.theta[10];
+    probe += out->theta_hat_tilt_boom_Ixx - out->theta_hat_tilt_boom_Ixx;
+    out->theta_hat_tilt_boom_Iyy = p->tilt_boom.theta[11];
+    probe += out->theta_hat_tilt_boom_Iyy - out->theta_hat_tilt_boom_Iyy;
+    out->theta_hat_tilt_boom_Izz = p->tilt_boom.theta[12];
+    probe += out->theta_hat_tilt_boom_Izz - out->theta_hat_tilt_boom_Izz;
+  }
+  out->tau_r_telescope = s->buffers.extension.tau_r;
+  if (p->extension.theta_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_extension_m = s->buffers.extension.theta_next[0];
+    out->theta_hat_extension_m_rx = s->buffers.extension.theta_next[1];
+    out->theta_hat_extension_m_ry = s->buffers.extension.theta_next[2];
+    out->theta_hat_extension_m_rz = s->buffers.extension.theta_next[3];
+    out->theta_hat_extension_m_rx2 = s->buffers.extension.theta_next[4];
+    out->theta_hat_extension_m_ry2 = s->buffers.extension.theta_next[5];
+    out->theta_hat_extension_m_rz2 = s->buffers.extension.theta_next[6];
+    out->theta_hat_extension_m_rxry_minus_Ixy = s->buffers.extension.theta_next[7];
+    out->theta_hat_extension_m_rxrz_minus_Ixz = s->buffers.extension.theta_next[8];
+    out->theta_hat_extension_m_ryrz_minus_Iyz = s->buffers.extension.theta_next[9];
+    out->theta_hat_extension_Ixx = s->buffers.extension.theta_next[10];
+    out->theta_hat_extension_Iyy = s->buffers.extension.theta_next[11];
+    out->theta_hat_extension_Izz = s->buffers.extension.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_extension_m = p->extension.theta[0];
+    probe += out->theta_hat_extension_m - out->theta_hat_extension_m;
+    out->theta_hat_extension_m_rx = p->extension.theta[1];
+    probe += out->theta_hat_extension_m_rx - out->theta_hat_extension_m_rx;
+    out->theta_hat_extension_m_ry = p->extension.theta[2];
+    probe += out->theta_hat_extension_m_ry - out->theta_hat_extension_m_ry;
+    out->theta_hat_extension_m_rz = p->extension.theta[3];
+    probe += out->theta_hat_extension_m_rz - out->theta_hat_extension_m_rz;
+    out->theta_hat_extension_m_rx2 = p->extension.theta[4];
+    probe += out->theta_hat_extension_m_rx2 - out->theta_hat_extension_m_rx2;
+    out->theta_hat_extension_m_ry2 = p->extension.theta[5];
+    probe += out->theta_hat_extension_m_ry2 - out->theta_hat_extension_m_ry2;
+    out->theta_hat_extension_m_rz2 = p->extension.theta[6];
+    probe += out->theta_hat_extension_m_rz2 - out->theta_hat_extension_m_rz2;
+    out->theta_hat_extension_m_rxry_minus_Ixy = p->extension.theta[7];
+    probe += out->theta_hat_extension_m_rxry_minus_Ixy - out->theta_hat_extension_m_rxry_minus_Ixy;
+    out->theta_hat_extension_m_rxrz_minus_Ixz = p->extension.theta[8];
+    probe += out->theta_hat_extension_m_rxrz_minus_Ixz - out->theta_hat_extension_m_rxrz_minus_Ixz;
+    out->theta_hat_extension_m_ryrz_minus_Iyz = p->extension.theta[9];
+    probe += out->theta_hat_extension_m_ryrz_minus_Iyz - out->theta_hat_extension_m_ryrz_minus_Iyz;
+    out->theta_hat_extension_Ixx = p->extension.theta[10];
+    probe += out->theta_hat_extension_Ixx - out->theta_hat_extension_Ixx;
+    out->theta_hat_extension_Iyy = p->extension.theta[11];
+    probe += out->theta_hat_extension_Iyy - out->theta_hat_extension_Iyy;
+    out->theta_hat_extension_Izz = p->extension.theta[12];
+    probe += out->theta_hat_extension_Izz - out->theta_hat_extension_Izz;
+  }
+  out->tau_r_sway_1 = s->buffers.grapple_link1.tau_r;
+  if (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_grapple_link1_m = s->buffers.grapple_link1.theta_next[0];
+    out->theta_hat_grapple_link1_m_rx = s->buffers.grapple_link1.theta_next[1];
+    out->theta_hat_grapple_link1_m_ry = s->buffers.grapple_link1.theta_next[2];
+    out->theta_hat_grapple_link1_m_rz = s->buffers.grapple_link1.theta_next[3];
+    out->theta_hat_grapple_link1_m_rx2 = s->buffers.grapple_link1.theta_next[4];
+    out->theta_hat_grapple_link1_m_ry2 = s->buffers.grapple_link1.theta_next[5];
+    out->theta_hat_grapple_link1_m_rz2 = s->buffers.grapple_link1.theta_next[6];
+    out->theta_hat_grapple_link1_m_rxry_minus_Ixy = s->buffers.grapple_link1.theta_next[7];
+    out->theta_hat_grapple_link1_m_rxrz_minus_Ixz = s->buffers.grapple_link1.theta_next[8];
+    out->theta_hat_grapple_link1_m_ryrz_minus_Iyz = s->buffers.grapple_link1.theta_next[9];
+    out->theta_hat_grapple_link1_Ixx = s->buffers.grapple_link1.theta_next[10];
+    out->theta_hat_grapple_link1_Iyy = s->buffers.grapple_link1.theta_next[11];
+    out->theta_hat_grapple_link1_Izz = s->buffers.grapple_link1.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_grapple_link1_m = p->grapple_link1.theta[0];
+    probe += out->theta_hat_grapple_link1_m - out->theta_hat_grapple_link1_m;
+    out->theta_hat_grapple_link1_m_rx = p->grapple_link1.theta[1];
+    probe += out->theta_hat_grapple_link1_m_rx - out->theta_hat_grapple_link1_m_rx;
+    out->theta_hat_grapple_link1_m_ry = p->grapple_link1.theta[2];
+    probe += out->theta_hat_grapple_link1_m_ry - out->theta_hat_grapple_link1_m_ry;
+    out->theta_hat_grapple_link1_m_rz = p->grapple_link1.theta[3];
+    probe += out->theta_hat_grapple_link1_m_rz - out->theta_hat_grapple_link1_m_rz;
+    out->theta_hat_grapple_link1_m_rx2 = p->grapple_link1.theta[4];
+    probe += out->theta_hat_grapple_link1_m_rx2 - out->theta_hat_grapple_link1_m_rx2;
+    out->theta_hat_grapple_link1_m_ry2 = p->grapple_link1.theta[5];
+    probe += out->theta_hat_grapple_link1_m_ry2 - out->theta_hat_grapple_link1_m_ry2;
+    out->theta_hat_grapple_link1_m_rz2 = p->grapple_link1.theta[6];
+    probe += out->theta_hat_grapple_link1_m_rz2 - out->theta_hat_grapple_link1_m_rz2;
+    out->theta_hat_grapple_link1_m_rxry_minus_Ixy = p->grapple_link1.theta[7];
+    probe += out->theta_hat_grapple_link1_m_rxry_minus_Ixy - out->theta_hat_grapple_link1_m_rxry_minus_Ixy;
+    out->theta_hat_grapple_link1_m_rxrz_minus_Ixz = p->grapple_link1.theta[8];
+    probe += out->theta_hat_grapple_link1_m_rxrz_minus_Ixz - out->theta_hat_grapple_link1_m_rxrz_minus_Ixz;
+    out->theta_hat_grapple_link1_m_ryrz_minus_Iyz = p->grapple_link1.theta[9];
+    probe += out->theta_hat_grapple_link1_m_ryrz_minus_Iyz - out->theta_hat_grapple_link1_m_ryrz_minus_Iyz;
+    out->theta_hat_grapple_link1_Ixx = p->grapple_link1.theta[10];
+    probe += out->theta_hat_grapple_link1_Ixx - out->theta_hat_grapple_link1_Ixx;
+    out->theta_hat_grapple_link1_Iyy = p->grapple_link1.theta[11];
+    probe += out->theta_hat_grapple_link1_Iyy - out->theta_hat_grapple_link1_Iyy;
+    out->theta_hat_grapple_link1_Izz = p->grapple_link1.theta[12];
+    probe += out->theta_hat_grapple_link1_Izz - out->theta_hat_grapple_link1_Izz;
+  }
+  out->tau_r_sway_2 = s->buffers.grapple_link2.tau_r;
+  if (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_grapple_link2_m = s->buffers.grapple_link2.theta_next[0];
+    out->theta_hat_grapple_link2_m_rx = s->buffers.grapple_link2.theta_next[1];
+    out->theta_hat_grapple_link2_m_ry = s->buffers.grapple_link2.theta_next[2];
+    out->theta_hat_grapple_link2_m_rz = s->buffers.grapple_link2.theta_next[3];
+    out->theta_hat_grapple_link2_m_rx2 = s->buffers.grapple_link2.theta_next[4];
+    out->theta_hat_grapple_link2_m_ry2 = s->buffers.grapple_link2.theta_next[5];
+    out->theta_hat_grapple_link2_m_rz2 = s->buffers.grapple_link2.theta_next[6];
+    out->theta_hat_grapple_link2_m_rxry_minus_Ixy = s->buffers.grapple_link2.theta_next[7];
+    out->theta_hat_grapple_link2_m_rxrz_minus_Ixz = s->buffers.grapple_link2.theta_next[8];
+    out->theta_hat_grapple_link2_m_ryrz_minus_Iyz = s->buffers.grapple_link2.theta_next[9];
+    out->theta_hat_grapple_link2_Ixx = s->buffers.grapple_link2.theta_next[10];
+    out->theta_hat_grapple_link2_Iyy = s->buffers.grapple_link2.theta_next[11];
+    out->theta_hat_grapple_link2_Izz = s->buffers.grapple_link2.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_grapple_link2_m = p->grapple_link2.theta[0];
+    probe += out->theta_hat_grapple_link2_m - out->theta_hat_grapple_link2_m;
+    out->theta_hat_grapple_link2_m_rx = p->grapple_link2.theta[1];
+    probe += out->theta_hat_grapple_link2_m_rx - out->theta_hat_grapple_link2_m_rx;
+    out->theta_hat_grapple_link2_m_ry = p->grapple_link2.theta[2];
+    probe += out->theta_hat_grapple_link2_m_ry - out->theta_hat_grapple_link2_m_ry;
+    out->theta_hat_grapple_link2_m_rz = p->grapple_link2.theta[3];
+    probe += out->theta_hat_grapple_link2_m_rz - out->theta_hat_grapple_link2_m_rz;
+    out->theta_hat_grapple_link2_m_rx2 = p->grapple_link2.theta[4];
+    probe += out->theta_hat_grapple_link2_m_rx2 - out->theta_hat_grapple_link2_m_rx2;
+    out->theta_hat_grapple_link2_m_ry2 = p->grapple_link2.theta[5];
+    probe += out->theta_hat_grapple_link2_m_ry2 - out->theta_hat_grapple_link2_m_ry2;
+    out->theta_hat_grapple_link2_m_rz2 = p->grapple_link2.theta[6];
+    probe += out->theta_hat_grapple_link2_m_rz2 - out->theta_hat_grapple_link2_m_rz2;
+    out->theta_hat_grapple_link2_m_rxry_minus_Ixy = p->grapple_link2.theta[7];
+    probe += out->theta_hat_grapple_link2_m_rxry_minus_Ixy - out->theta_hat_grapple_link2_m_rxry_minus_Ixy;
+    out->theta_hat_grapple_link2_m_rxrz_minus_Ixz = p->grapple_link2.theta[8];
+    probe += out->theta_hat_grapple_link2_m_rxrz_minus_Ixz - out->theta_hat_grapple_link2_m_rxrz_minus_Ixz;
+    out->theta_hat_grapple_link2_m_ryrz_minus_Iyz = p->grapple_link2.theta[9];
+    probe += out->theta_hat_grapple_link2_m_ryrz_minus_Iyz - out->theta_hat_grapple_link2_m_ryrz_minus_Iyz;
+    out->theta_hat_grapple_link2_Ixx = p->grapple_link2.theta[10];
+    probe += out->theta_hat_grapple_link2_Ixx - out->theta_hat_grapple_link2_Ixx;
+    out->theta_hat_grapple_link2_Iyy = p->grapple_link2.theta[11];
+    probe += out->theta_hat_grapple_link2_Iyy - out->theta_hat_grapple_link2_Iyy;
+    out->theta_hat_grapple_link2_Izz = p->grapple_link2.theta[12];
+    probe += out->theta_hat_grapple_link2_Izz - out->theta_hat_grapple_link2_Izz;
+  }
+  if (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_gripper_m = s->buffers.gripper.theta_next[0];
+    out->theta_hat_gripper_m_rx = s->buffers.gripper.theta_next[1];
+    out->theta_hat_gripper_m_ry = s->buffers.gripper.theta_next[2];
+    out->theta_hat_gripper_m_rz = s->buffers.gripper.theta_next[3];
+    out->theta_hat_gripper_m_rx2 = s->buffers.gripper.theta_next[4];
+    out->theta_hat_gripper_m_ry2 = s->buffers.gripper.theta_next[5];
+    out->theta_hat_gripper_m_rz2 = s->buffers.gripper.theta_next[6];
+    out->theta_hat_gripper_m_rxry_minus_Ixy = s->buffers.gripper.theta_next[7];
+    out->theta_hat_gripper_m_rxrz_minus_Ixz = s->buffers.gripper.theta_next[8];
+    out->theta_hat_gripper_m_ryrz_minus_Iyz = s->buffers.gripper.theta_next[9];
+    out->theta_hat_gripper_Ixx = s->buffers.gripper.theta_next[10];
+    out->theta_hat_gripper_Iyy = s->buffers.gripper.theta_next[11];
+    out->theta_hat_gripper_Izz = s->buffers.gripper.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_gripper_m = p->gripper.theta[0];
+    probe += out->theta_hat_gripper_m - out->theta_hat_gripper_m;
+    out->theta_hat_gripper_m_rx = p->gripper.theta[1];
+    probe += out->theta_hat_gripper_m_rx - out->theta_hat_gripper_m_rx;
+    out->theta_hat_gripper_m_ry = p->gripper.theta[2];
+    probe += out->theta_hat_gripper_m_ry - out->theta_hat_gripper_m_ry;
+    out->theta_hat_gripper_m_rz = p->gripper.theta[3];
+    probe += out->theta_hat_gripper_m_rz - out->theta_hat_gripper_m_rz;
+    out->theta_hat_gripper_m_rx2 = p->gripper.theta[4];
+    probe += out->theta_hat_gripper_m_rx2 - out->theta_hat_gripper_m_rx2;
+    out->theta_hat_gripper_m_ry2 = p->gripper.theta[5];
+    probe += out->theta_hat_gripper_m_ry2 - out->theta_hat_gripper_m_ry2;
+    out->theta_hat_gripper_m_rz2 = p->gripper.theta[6];
+    probe += out->theta_hat_gripper_m_rz2 - out->theta_hat_gripper_m_rz2;
+    out->theta_hat_gripper_m_rxry_minus_Ixy = p->gripper.theta[7];
+    probe += out->theta_hat_gripper_m_rxry_minus_Ixy - out->theta_hat_gripper_m_rxry_minus_Ixy;
+    out->theta_hat_gripper_m_rxrz_minus_Ixz = p->gripper.theta[8];
+    probe += out->theta_hat_gripper_m_rxrz_minus_Ixz - out->theta_hat_gripper_m_rxrz_minus_Ixz;
+    out->theta_hat_gripper_m_ryrz_minus_Iyz = p->gripper.theta[9];
+    probe += out->theta_hat_gripper_m_ryrz_minus_Iyz - out->theta_hat_gripper_m_ryrz_minus_Iyz;
+    out->theta_hat_gripper_Ixx = p->gripper.theta[10];
+    probe += out->theta_hat_gripper_Ixx - out->theta_hat_gripper_Ixx;
+    out->theta_hat_gripper_Iyy = p->gripper.theta[11];
+    probe += out->theta_hat_gripper_Iyy - out->theta_hat_gripper_Iyy;
+    out->theta_hat_gripper_Izz = p->gripper.theta[12];
+    probe += out->theta_hat_gripper_Izz - out->theta_hat_gripper_Izz;
+  }
+  out->u_slew_actuator = s->buffers.slew_actuator.u;
+  out->f_pr_slew_actuator = s->buffers.slew_actuator.f_pr;
+  out->f_p_slew_actuator = s->buffers.slew_actuator.f_p;
+  if (p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_slew_actuator_coulomb_positive = s->buffers.slew_actuator.friction_next[0];
+    out->theta_hat_slew_actuator_coulomb_negative = s->buffers.slew_actuator.friction_next[1];
+    out->theta_hat_slew_actuator_viscous_positive = s->buffers.slew_actuator.friction_next[2];
+    out->theta_hat_slew_actuator_viscous_negative = s->buffers.slew_actuator.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_slew_actuator_coulomb_positive = p->slew_actuator.friction[0];
+    probe += out->theta_hat_slew_actuator_coulomb_positive - out->theta_hat_slew_actuator_coulomb_positive;
+    out->theta_hat_slew_actuator_coulomb_negative = p->slew_actuator.friction[1];
+    probe += out->theta_hat_slew_actuator_coulomb_negative - out->theta_hat_slew_actuator_coulomb_negative;
+    out->theta_hat_slew_actuator_viscous_positive = p->slew_actuator.friction[2];
+    probe += out->theta_hat_slew_actuator_viscous_positive - out->theta_hat_slew_actuator_viscous_positive;
+    out->theta_hat_slew_actuator_viscous_negative = p->slew_actuator.friction[3];
+    probe += out->theta_hat_slew_actuator_viscous_negative - out->theta_hat_slew_actuator_viscous_negative;
+  }
+  if (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_slew_actuator_inverse_bulk_modulus = s->buffers.slew_actuator.cylinder_next[0];
+    out->theta_hat_slew_actuator_area_a = s->buffers.slew_actuator.cylinder_next[1];
+    out->theta_hat_slew_actuator_area_b = s->buffers.slew_actuator.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_slew_actuator_inverse_bulk_modulus = p->slew_actuator.cylinder[0];
+    probe += out->theta_hat_slew_actuator_inverse_bulk_modulus - out->theta_hat_slew_actuator_inverse_bulk_modulus;
+    out->theta_hat_slew_actuator_area_a = p->slew_actuator.cylinder[1];
+    probe += out->theta_hat_slew_actuator_area_a - out->theta_hat_slew_actuator_area_a;
+    out->theta_hat_slew_actuator_area_b = p->slew_actuator.cylinder[2];
+    probe += out->theta_hat_slew_actuator_area_b - out->theta_hat_slew_actuator_area_b;
+  }
+  out->u_lift_cylinder = s->buffers.lift_cylinder.u;
+  out->f_pr_lift_cylinder = s->buffers.lift_cylinder.f_pr;
+  out->f_p_lift_cylinder = s->buffers.lift_cylinder.f_p;
+  if (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_lift_cylinder_coulomb_positive = s->buffers.lift_cylinder.friction_next[0];
+    out->theta_hat_lift_cylinder_coulomb_negative = s->buffers.lift_cylinder.friction_next[1];
+    out->theta_hat_lift_cylinder_viscous_positive = s->buffers.lift_cylinder.friction_next[2];
+    out->theta_hat_lift_cylinder_viscous_negative = s->buffers.lift_cylinder.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_lift_cylinder_coulomb_positive = p->lift_cylinder.friction[0];
+    probe += out->theta_hat_lift_cylinder_coulomb_positive - out->theta_hat_lift_cylinder_coulomb_positive;
+    out->theta_hat_lift_cylinder_coulomb_negative = p->lift_cylinder.friction[1];
+    probe += out->theta_hat_lift_cylinder_coulomb_negative - out->theta_hat_lift_cylinder_coulomb_negative;
+    out->theta_hat_lift_cylinder_viscous_positive = p->lift_cylinder.friction[2];
+    probe += out->theta_hat_lift_cylinder_viscous_positive - out->theta_hat_lift_cylinder_viscous_positive;
+    out->theta_hat_lift_cylinder_viscous_negative = p->lift_cylinder.friction[3];
+    probe += out->theta_hat_lift_cylinder_viscous_negative - out->theta_hat_lift_cylinder_viscous_negative;
+  }
+  if (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_lift_cylinder_inverse_bulk_modulus = s->buffers.lift_cylinder.cylinder_next[0];
+    out->theta_hat_lift_cylinder_area_a = s->buffers.lift_cylinder.cylinder_next[1];
+    out->theta_hat_lift_cylinder_area_b = s->buffers.lift_cylinder.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_lift_cylinder_inverse_bulk_modulus = p->lift_cylinder.cylinder[0];
+    probe += out->theta_hat_lift_cylinder_inverse_bulk_modulus - out->theta_hat_lift_cylinder_inverse_bulk_modulus;
+    out->theta_hat_lift_cylinder_area_a = p->lift_cylinder.cylinder[1];
+    probe += out->theta_hat_lift_cylinder_area_a - out->theta_hat_lift_cylinder_area_a;
+    out->theta_hat_lift_cylinder_area_b = p->lift_cylinder.cylinder[2];
+    probe += out->theta_hat_lift_cylinder_area_b - out->theta_hat_lift_cylinder_area_b;
+  }
+  out->u_tilt_cylinder = s->buffers.tilt_cylinder.u;
+  out->f_pr_tilt_cylinder = s->buffers.tilt_cylinder.f_pr;
+  out->f_p_tilt_cylinder = s->buffers.tilt_cylinder.f_p;
+  if (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_tilt_cylinder_coulomb_positive = s->buffers.tilt_cylinder.friction_next[0];
+    out->theta_hat_tilt_cylinder_coulomb_negative = s->buffers.tilt_cylinder.friction_next[1];
+    out->theta_hat_tilt_cylinder_viscous_positive = s->buffers.tilt_cylinder.friction_next[2];
+    out->theta_hat_tilt_cylinder_viscous_negative = s->buffers.tilt_cylinder.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_tilt_cylinder_coulomb_positive = p->tilt_cylinder.friction[0];
+    probe += out->theta_hat_tilt_cylinder_coulomb_positive - out->theta_hat_tilt_cylinder_coulomb_positive;
+    out->theta_hat_tilt_cylinder_coulomb_negative = p->tilt_cylinder.friction[1];
+    probe += out->theta_hat_tilt_cylinder_coulomb_negative - out->theta_hat_tilt_cylinder_coulomb_negative;
+    out->theta_hat_tilt_cylinder_viscous_positive = p->tilt_cylinder.friction[2];
+    probe += out->theta_hat_tilt_cylinder_viscous_positive - out->theta_hat_tilt_cylinder_viscous_positive;
+    out->theta_hat_tilt_cylinder_viscous_negative = p->tilt_cylinder.friction[3];
+    probe += out->theta_hat_tilt_cylinder_viscous_negative - out->theta_hat_tilt_cylinder_viscous_negative;
+  }
+  if (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_tilt_cylinder_inverse_bulk_modulus = s->buffers.tilt_cylinder.cylinder_next[0];
+    out->theta_hat_tilt_cylinder_area_a = s->buffers.tilt_cylinder.cylinder_next[1];
+    out->theta_hat_tilt_cylinder_area_b = s->buffers.tilt_cylinder.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_tilt_cylinder_inverse_bulk_modulus = p->tilt_cylinder.cylinder[0];
+    probe += out->theta_hat_tilt_cylinder_inverse_bulk_modulus - out->theta_hat_tilt_cylinder_inverse_bulk_modulus;
+    out->theta_hat_tilt_cylinder_area_a = p->tilt_cylinder.cylinder[1];
+    probe += out->theta_hat_tilt_cylinder_area_a - out->theta_hat_tilt_cylinder_area_a;
+    out->theta_hat_tilt_cylinder_area_b = p->tilt_cylinder.cylinder[2];
+    probe += out->theta_hat_tilt_cylinder_area_b - out->theta_hat_tilt_cylinder_area_b;
+  }
+  out->u_extension_cylinder = s->buffers.extension_cylinder.u;
+  out->f_pr_extension_cylinder = s->buffers.extension_cylinder.f_pr;
+  out->f_p_extension_cylinder = s->buffers.extension_cylinder.f_p;
+  if (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_extension_cylinder_coulomb_positive = s->buffers.extension_cylinder.friction_next[0];
+    out->theta_hat_extension_cylinder_coulomb_negative = s->buffers.extension_cylinder.friction_next[1];
+    out->theta_hat_extension_cylinder_viscous_positive = s->buffers.extension_cylinder.friction_next[2];
+    out->theta_hat_extension_cylinder_viscous_negative = s->buffers.extension_cylinder.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_extension_cylinder_coulomb_positive = p->extension_cylinder.friction[0];
+    probe += out->theta_hat_extension_cylinder_coulomb_positive - out->theta_hat_extension_cylinder_coulomb_positive;
+    out->theta_hat_extension_cylinder_coulomb_negative = p->extension_cylinder.friction[1];
+    probe += out->theta_hat_extension_cylinder_coulomb_negative - out->theta_hat_extension_cylinder_coulomb_negative;
+    out->theta_hat_extension_cylinder_viscous_positive = p->extension_cylinder.friction[2];
+    probe += out->theta_hat_extension_cylinder_viscous_positive - out->theta_hat_extension_cylinder_viscous_positive;
+    out->theta_hat_extension_cylinder_viscous_negative = p->extension_cylinder.friction[3];
+    probe += out->theta_hat_extension_cylinder_viscous_negative - out->theta_hat_extension_cylinder_viscous_negative;
+  }
+  if (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_extension_cylinder_inverse_bulk_modulus = s->buffers.extension_cylinder.cylinder_next[0];
+    out->theta_hat_extension_cylinder_area_a = s->buffers.extension_cylinder.cylinder_next[1];
+    out->theta_hat_extension_cylinder_area_b = s->buffers.extension_cylinder.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_extension_cylinder_inverse_bulk_modulus = p->extension_cylinder.cylinder[0];
+    probe += out->theta_hat_extension_cylinder_inverse_bulk_modulus - out->theta_hat_extension_cylinder_inverse_bulk_modulus;
+    out->theta_hat_extension_cylinder_area_a = p->extension_cylinder.cylinder[1];
+    probe += out->theta_hat_extension_cylinder_area_a - out->theta_hat_extension_cylinder_area_a;
+    out->theta_hat_extension_cylinder_area_b = p->extension_cylinder.cylinder[2];
+    probe += out->theta_hat_extension_cylinder_area_b - out->theta_hat_extension_cylinder_area_b;
+  }
   if (
-      !(p->column.theta_adapt > HIAB033_GRAPPLE_HALF ? all_within(s->buffers.column.theta_next, p->column.theta_lower, p->column.theta_upper, 13) : all_finite(s->buffers.column.theta_next, 13)) ||
-      !(p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? all_within(s->buffers.lift_boom.theta_next, p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13) : all_finite(s->buffers.lift_boom.theta_next, 13)) ||
-      !(p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? all_within(s->buffers.tilt_boom.theta_next, p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13) : all_finite(s->buffers.tilt_boom.theta_next, 13)) ||
-      !(p->extension.theta_adapt > HIAB033_GRAPPLE_HALF ? all_within(s->buffers.extension.theta_next, p->extension.theta_lower, p->extension.theta_upper, 13) : all_finite(s->buffers.extension.theta_next, 13)) ||
-      !(p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF ? all_within(s->buffers.grapple_link1.theta_next, p->grapple_link1.theta_lower, p->grapple_link1.theta_upper, 13) : all_finite(s->buffers.grapple_link1.theta_next, 13)) ||
-      !(p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF ? all_within(s->buffers.grapple_link2.theta_next, p->grapple_link2.theta_lower, p->grapple_link2.theta_upper, 13) : all_finite(s->buffers.grapple_link2.theta_next, 13)) ||
-      !(p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF ? all_within(s->buffers.gripper.theta_next, p->gripper.theta_lower, p->gripper.theta_upper, 13) : all_finite(s->buffers.gripper.theta_next, 13)) ||
-      !(p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF ? all_within(s->buffers.slew_actuator.friction_next, p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4) : all_finite(s->buffers.slew_actuator.friction_next, 4)) ||
-      !(p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? all_within(s->buffers.slew_actuator.cylinder_next, p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3) : all_finite(s->buffers.slew_actuator.cylinder_next, 3)) ||
+      !(probe == 0) ||
+      !(!(p->column.theta_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.column.theta_next[0] >= p->column.theta_lower[0]) & (s->buffers.column.theta_next[0] <= p->column.theta_upper[0]) &
+        (s->buffers.column.theta_next[1] >= p->column.theta_lower[1]) & (s->buffers.column.theta_next[1] <= p->column.theta_upper[1]) &
+        (s->buffers.column.theta_next[2] >= p->column.theta_lower[2]) & (s->buffers.column.theta_next[2] <= p->column.theta_upper[2]) &
+        (s->buffers.column.theta_next[3] >= p->column.theta_lower[3]) & (s->buffers.column.theta_next[3] <= p->column.theta_upper[3]) &
+        (s->buffers.column.theta_next[4] >= p->column.theta_lower[4]) & (s->buffers.column.theta_next[4] <= p->column.theta_upper[4]) &
+        (s->buffers.column.theta_next[5] >= p->column.theta_lower[5]) & (s->buffers.column.theta_next[5] <= p->column.theta_upper[5]) &
+        (s->buffers.column.theta_next[6] >= p->column.theta_lower[6]) & (s->buffers.column.theta_next[6] <= p->column.theta_upper[6]) &
+        (s->buffers.column.theta_next[7] >= p->column.theta_lower[7]) & (s->buffers.column.theta_next[7] <= p->column.theta_upper[7]) &
+        (s->buffers.column.theta_next[8] >= p->column.theta_lower[8]) & (s->buffers.column.theta_next[8] <= p->column.theta_upper[8]) &
+        (s->buffers.column.theta_next[9] >= p->column.theta_lower[9]) & (s->buffers.column.theta_next[9] <= p->column.theta_upper[9]) &
+        (s->buffers.column.theta_next[10] >= p->column.theta_lower[10]) & (s->buffers.column.theta_next[10] <= p->column.theta_upper[10]) &
+        (s->buffers.column.theta_next[11] >= p->column.theta_lower[11]) & (s->buffers.column.theta_next[11] <= p->column.theta_upper[11]) &
+        (s->buffers.column.theta_next[12] >= p->column.theta_lower[12]) & (s->buffers.column.theta_next[12] <= p->column.theta_upper[12]))) ||
+      !(!(p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.lift_boom.theta_next[0] >= p->lift_boom.theta_lower[0]) & (s->buffers.lift_boom.theta_next[0] <= p->lift_boom.theta_upper[0]) &
+        (s->buffers.lift_boom.theta_next[1] >= p->lift_boom.theta_lower[1]) & (s->buffers.lift_boom.theta_next[1] <= p->lift_boom.theta_upper[1]) &
+        (s->buffers.lift_boom.theta_next[2] >= p->lift_boom.theta_lower[2]) & (s->buffers.lift_boom.theta_next[2] <= p->lift_boom.theta_upper[2]) &
+        (s->buffers.lift_boom.theta_next[3] >= p->lift_boom.theta_lower[3]) & (s->buffers.lift_boom.theta_next[3] <= p->lift_boom.theta_upper[3]) &
+        (s->buffers.lift_boom.theta_next[4] >= p->lift_boom.theta_lower[4]) & (s->buffers.lift_boom.theta_next[4] <= p->lift_boom.theta_upper[4]) &
+        (s->buffers.lift_boom.theta_next[5] >= p->lift_boom.theta_lower[5]) & (s->buffers.lift_boom.theta_next[5] <= p->lift_boom.theta_upper[5]) &
+        (s->buffers.lift_boom.theta_next[6] >= p->lift_boom.theta_lower[6]) & (s->buffers.lift_boom.theta_next[6] <= p->lift_boom.theta_upper[6]) &
+        (s->buffers.lift_boom.theta_next[7] >= p->lift_boom.theta_lower[7]) & (s->buffers.lift_boom.theta_next[7] <= p->lift_boom.theta_upper[7]) &
+        (s->buffers.lift_boom.theta_next[8] >= p->lift_boom.theta_lower[8]) & (s->buffers.lift_boom.theta_next[8] <= p->lift_boom.theta_upper[8]) &
+        (s->buffers.lift_boom.theta_next[9] >= p->lift_boom.theta_lower[9]) & (s->buffers.lift_boom.theta_next[9] <= p->lift_boom.theta_upper[9]) &
+        (s->buffers.lift_boom.theta_next[10] >= p->lift_boom.theta_lower[10]) & (s->buffers.lift_boom.theta_next[10] <= p->lift_boom.theta_upper[10]) &
+        (s->buffers.lift_boom.theta_next[11] >= p->lift_boom.theta_lower[11]) & (s->buffers.lift_boom.theta_next[11] <= p->lift_boom.theta_upper[11]) &
+        (s->buffers.lift_boom.theta_next[12] >= p->lift_boom.theta_lower[12]) & (s->buffers.lift_boom.theta_next[12] <= p->lift_boom.theta_upper[12]))) ||
+      !(!(p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.tilt_boom.theta_next[0] >= p->tilt_boom.theta_lower[0]) & (s->buffers.tilt_boom.theta_next[0] <= p->tilt_boom.theta_upper[0]) &
+        (s->buffers.tilt_boom.theta_next[1] >= p->tilt_boom.theta_lower[1]) & (s->buffers.tilt_boom.theta_next[1] <= p->tilt_boom.theta_upper[1]) &
+        (s->buffers.tilt_boom.theta_next[2] >= p->tilt_boom.theta_lower[2]) & (s->buffers.tilt_boom.theta_next[2] <= p->tilt_boom.theta_upper[2]) &
+        (s->buffers.tilt_boom.theta_next[3] >= p->tilt_boom.theta_lower[3]) & (s->buffers.tilt_boom.theta_next[3] <= p->tilt_boom.theta_upper[3]) &
+        (s->buffers.tilt_boom.theta_next[4] >= p->tilt_boom.theta_lower[4]) & (s->buffers.tilt_boom.theta_next[4] <= p->tilt_boom.theta_upper[4]) &
+        (s->buffers.tilt_boom.theta_next[5] >= p->tilt_boom.theta_lower[5]) & (s->buffers.tilt_boom.theta_next[5] <= p->tilt_boom.theta_upper[5]) &
+        (s->buffers.tilt_boom.theta_next[6] >= p->tilt_boom.theta_lower[6]) & (s->buffers.tilt_boom.theta_next[6] <= p->tilt_boom.theta_upper[6]) &
+        (s->buffers.tilt_boom.theta_next[7] >= p->tilt_boom.theta_lower[7]) & (s->buffers.tilt_boom.theta_next[7] <= p->tilt_boom.theta_upper[7]) &
+        (s->buffers.tilt_boom.theta_next[8] >= p->tilt_boom.theta_lower[8]) & (s->buffers.tilt_boom.theta_next[8] <= p->tilt_boom.theta_upper[8]) &
+        (s->buffers.tilt_boom.theta_next[9] >= p->tilt_boom.theta_lower[9]) & (s->buffers.tilt_boom.theta_next[9] <= p->tilt_boom.theta_upper[9]) &
+        (s->buffers.tilt_boom.theta_next[10] >= p->tilt_boom.theta_lower[10]) & (s->buffers.tilt_boom.theta_next[10] <= p->tilt_boom.theta_upper[10]) &
+        (s->buffers.tilt_boom.theta_next[11] >= p->tilt_boom.theta_lower[11]) & (s->buffers.tilt_boom.theta_next[11] <= p->tilt_boom.theta_upper[11]) &
+        (s->buffers.tilt_boom.theta_next[12] >= p->tilt_boom.theta_lower[12]) & (s->buffers.tilt_boom.theta_next[12] <= p->tilt_boom.theta_upper[12]))) ||
+      !(!(p->extension.theta_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.extension.theta_next[0] >= p->extension.theta_lower[0]) & (s->buffers.extension.theta_next[0] <= p->extension.theta_upper[0]) &
+        (s->buffers.extension.theta_next[1] >= p->extension.theta_lower[1]) & (s->buffers.extension.theta_next[1] <= p->extension.theta_upper[1]) &
+        (s->buffers.extension.theta_next[2] >= p->extension.theta_lower[2]) & (s->buffers.extension.theta_next[2] <= p->extension.theta_upper[2]) &
+        (s->buffers.extension.theta_next[3] >= p->extension.theta_lower[3]) & (s->buffers.extension.theta_next[3] <= p->extension.theta_upper[3]) &
+        (s->buffers.extension.theta_next[4] >= p->extension.theta_lower[4]) & (s->buffers.extension.theta_next[4] <= p->extension.theta_upper[4]) &
+        (s->buffers.extension.theta_next[5] >= p->extension.theta_lower[5]) & (s->buffers.extension.theta_next[5] <= p->extension.theta_upper[5]) &
+        (s->buffers.extension.theta_next[6] >= p->extension.theta_lower[6]) & (s->buffers.extension.theta_next[6] <= p->extension.theta_upper[6]) &
+        (s->buffers.extension.theta_next[7] >= p->extension.theta_lower[7]) & (s->buffers.extension.theta_next[7] <= p->extension.theta_upper[7]) &
+        (s->buffers.extension.theta_next[8] >= p->extension.theta_lower[8]) & (s->buffers.extension.theta_next[8] <= p->extension.theta_upper[8]) &
+        (s->buffers.extension.theta_next[9] >= p->extension.theta_lower[9]) & (s->buffers.extension.theta_next[9] <= p->extension.theta_upper[9]) &
+        (s->buffers.extension.theta_next[10] >= p->extension.theta_lower[10]) & (s->buffers.extension.theta_next[10] <= p->extension.theta_upper[10]) &
+        (s->buffers.extension.theta_next[11] >= p->extension.theta_lower[11]) & (s->buffers.extension.theta_next[11] <= p->extension.theta_upper[11]) &
+        (s->buffers.extension.theta_next[12] >= p->extension.theta_lower[12]) & (s->buffers.extension.theta_next[12] <= p->extension.theta_upper[12]))) ||
+      !(!(p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.grapple_link1.theta_next[0] >= p->grapple_link1.theta_lower[0]) & (s->buffers.grapple_link1.theta_next[0] <= p->grapple_link1.theta_upper[0]) &
+        (s->buffers.grapple_link1.theta_next[1] >= p->grapple_link1.theta_lower[1]) & (s->buffers.grapple_link1.theta_next[1] <= p->grapple_link1.theta_upper[1]) &
+        (s->buffers.grapple_link1.theta_next[2] >= p->grapple_link1.theta_lower[2]) & (s->buffers.grapple_link1.theta_next[2] <= p->grapple_link1.theta_upper[2]) &
+        (s->buffers.grapple_link1.theta_next[3] >= p->grapple_link1.theta_lower[3]) & (s->buffers.grapple_link1.theta_next[3] <= p->grapple_link1.theta_upper[3]) &
+        (s->buffers.grapple_link1.theta_next[4] >= p->grapple_link1.theta_lower[4]) & (s->buffers.grapple_link1.theta_next[4] <= p->grapple_link1.theta_upper[4]) &
+        (s->buffers.grapple_link1.theta_next[5] >= p->grapple_link1.theta_lower[5]) & (s->buffers.grapple_link1.theta_next[5] <= p->grapple_link1.theta_upper[5]) &
+        (s->buffers.grapple_link1.theta_next[6] >= p->grapple_link1.theta_lower[6]) & (s->buffers.grapple_link1.theta_next[6] <= p->grapple_link1.theta_upper[6]) &
+        (s->buffers.grapple_link1.theta_next[7] >= p->grapple_link1.theta_lower[7]) & (s->buffers.grapple_link1.theta_next[7] <= p->grapple_link1.theta_upper[7]) &
+        (s->buffers.grapple_link1.theta_next[8] >= p->grapple_link1.theta_lower[8]) & (s->buffers.grapple_link1.theta_next[8] <= p->grapple_link1.theta_upper[8]) &
+        (s->buffers.grapple_link1.theta_next[9] >= p->grapple_link1.theta_lower[9]) & (s->buffers.grapple_link1.theta_next[9] <= p->grapple_link1.theta_upper[9]) &
+        (s->buffers.grapple_link1.theta_next[10] >= p->grapple_link1.theta_lower[10]) & (s->buffers.grapple_link1.theta_next[10] <= p->grapple_link1.theta_upper[10]) &
+        (s->buffers.grapple_link1.theta_next[11] >= p->grapple_link1.theta_lower[11]) & (s->buffers.grapple_link1.theta_next[11] <= p->grapple_link1.theta_upper[11]) &
+        (s->buffers.grapple_link1.theta_next[12] >= p->grapple_link1.theta_lower[12]) & (s->buffers.grapple_link1.theta_next[12] <= p->grapple_link1.theta_upper[12]))) ||
+      !(!(p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.grapple_link2.theta_next[0] >= p->grapple_link2.theta_lower[0]) & (s->buffers.grapple_link2.theta_next[0] <= p->grapple_link2.theta_upper[0]) &
+        (s->buffers.grapple_link2.theta_next[1] >= p->grapple_link2.theta_lower[1]) & (s->buffers.grapple_link2.theta_next[1] <= p->grapple_link2.theta_upper[1]) &
+        (s->buffers.grapple_link2.theta_next[2] >= p->grapple_link2.theta_lower[2]) & (s->buffers.grapple_link2.theta_next[2] <= p->grapple_link2.theta_upper[2]) &
+        (s->buffers.grapple_link2.theta_next[3] >= p->grapple_link2.theta_lower[3]) & (s->buffers.grapple_link2.theta_next[3] <= p->grapple_link2.theta_upper[3]) &
+        (s->buffers.grapple_link2.theta_next[4] >= p->grapple_link2.theta_lower[4]) & (s->buffers.grapple_link2.theta_next[4] <= p->grapple_link2.theta_upper[4]) &
+        (s->buffers.grapple_link2.theta_next[5] >= p->grapple_link2.theta_lower[5]) & (s->buffers.grapple_link2.theta_next[5] <= p->grapple_link2.theta_upper[5]) &
+        (s->buffers.grapple_link2.theta_next[6] >= p->grapple_link2.theta_lower[6]) & (s->buffers.grapple_link2.theta_next[6] <= p->grapple_link2.theta_upper[6]) &
+        (s->buffers.grapple_link2.theta_next[7] >= p->grapple_link2.theta_lower[7]) & (s->buffers.grapple_link2.theta_next[7] <= p->grapple_link2.theta_upper[7]) &
+        (s->buffers.grapple_link2.theta_next[8] >= p->grapple_link2.theta_lower[8]) & (s->buffers.grapple_link2.theta_next[8] <= p->grapple_link2.theta_upper[8]) &
+        (s->buffers.grapple_link2.theta_next[9] >= p->grapple_link2.theta_lower[9]) & (s->buffers.grapple_link2.theta_next[9] <= p->grapple_link2.theta_upper[9]) &
+        (s->buffers.grapple_link2.theta_next[10] >= p->grapple_link2.theta_lower[10]) & (s->buffers.grapple_link2.theta_next[10] <= p->grapple_link2.theta_upper[10]) &
+        (s->buffers.grapple_link2.theta_next[11] >= p->grapple_link2.theta_lower[11]) & (s->buffers.grapple_link2.theta_next[11] <= p->grapple_link2.theta_upper[11]) &
+        (s->buffers.grapple_link2.theta_next[12] >= p->grapple_link2.theta_lower[12]) & (s->buffers.grapple_link2.theta_next[12] <= p->grapple_link2.theta_upper[12]))) ||
+      !(!(p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.gripper.theta_next[0] >= p->gripper.theta_lower[0]) & (s->buffers.gripper.theta_next[0] <= p->gripper.theta_upper[0]) &
+        (s->buffers.gripper.theta_next[1] >= p->gripper.theta_lower[1]) & (s->buffers.gripper.theta_next[1] <= p->gripper.theta_upper[1]) &
+        (s->buffers.gripper.theta_next[2] >= p->gripper.theta_lower[2]) & (s->buffers.gripper.theta_next[2] <= p->gripper.theta_upper[2]) &
+        (s->buffers.gripper.theta_next[3] >= p->gripper.theta_lower[3]) & (s->buffers.gripper.theta_next[3] <= p->gripper.theta_upper[3]) &
+        (s->buffers.gripper.theta_next[4] >= p->gripper.theta_lower[4]) & (s->buffers.gripper.theta_next[4] <= p->gripper.theta_upper[4]) &
+        (s->buffers.gripper.theta_next[5] >= p->gripper.theta_lower[5]) & (s->buffers.gripper.theta_next[5] <= p->gripper.theta_upper[5]) &
+        (s->buffers.gripper.theta_next[6] >= p->gripper.theta_lower[6]) & (s->buffers.gripper.theta_next[6] <= p->gripper.theta_upper[6]) &
+        (s->buffers.gripper.theta_next[7] >= p->gripper.theta_lower[7]) & (s->buffers.gripper.theta_next[7] <= p->gripper.theta_upper[7]) &
+        (s->buffers.gripper.theta_next[8] >= p->gripper.theta_lower[8]) & (s->buffers.gripper.theta_next[8] <= p->gripper.theta_upper[8]) &
+        (s->buffers.gripper.theta_next[9] >= p->gripper.theta_lower[9]) & (s->buffers.gripper.theta_next[9] <= p->gripper.theta_upper[9]) &
+        (s->buffers.gripper.theta_next[10] >= p->gripper.theta_lower[10]) & (s->buffers.gripper.theta_next[10] <= p->gripper.theta_upper[10]) &
+        (s->buffers.gripper.theta_next[11] >= p->gripper.theta_lower[11]) & (s->buffers.gripper.theta_next[11] <= p->gripper.theta_upper[11]) &
+        (s->buffers.gripper.theta_next[12] >= p->gripper.theta_lower[12]) & (s->buffers.gripper.theta_next[12] <= p->gripper.theta_upper[12]))) ||
+      !(!(p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.slew_actuator.friction_next[0] >= p->slew_actuator.friction_lower[0]) & (s->buffers.slew_actuator.friction_next[0] <= p->slew_actuator.friction_upper[0]) &
+        (s->buffers.slew_actuator.friction_next[1] >= p->slew_actuator.friction_lower[1]) & (s->buffers.slew_actuator.friction_next[1] <= p->slew_actuator.friction_upper[1]) &
+        (s->buffers.slew_actuator.friction_next[2] >= p->slew_actuator.friction_lower[2]) & (s->buffers.slew_actuator.friction_next[2] <= p->slew_actuator.friction_upper[2]) &
+        (s->buffers.slew_actuator.friction_next[3] >= p->slew_actuator.friction_lower[3]) & (s->buffers.slew_actuator.friction_next[3] <= p->slew_actuator.friction_upper[3]))) ||
+      !(!(p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.slew_actuator.cylinder_next[0] >= p->slew_actuator.cylinder_lower[0]) & (s->buffers.slew_actuator.cylinder_next[0] <= p->slew_actuator.cylinder_upper[0]) &
+        (s->buffers.slew_actuator.cylinder_next[1] >= p->slew_actuator.cylinder_lower[1]) & (s->buffers.slew_actuator.cylinder_next[1] <= p->slew_actuator.cylinder_upper[1]) &
+        (s->buffers.slew_actuator.cylinder_next[2] >= p->slew_actuator.cylinder_lower[2]) & (s->buffers.slew_actuator.cylinder_next[2] <= p->slew_actuator.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.slew_actuator.f_pr_next, 1) ||
       !all_bounded(&s->buffers.slew_actuator.df_pr_next, 1) ||
-      !(p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? all_within(s->buffers.lift_cylinder.friction_next, p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4) : all_finite(s->buffers.lift_cylinder.friction_next, 4)) ||
-      !(p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? all_within(s->buffers.lift_cylinder.cylinder_next, p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3) : all_finite(s->buffers.lift_cylinder.cylinder_next, 3)) ||
+      !(!(p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.lift_cylinder.friction_next[0] >= p->lift_cylinder.friction_lower[0]) & (s->buffers.lift_cylinder.friction_next[0] <= p->lift_cylinder.friction_upper[0]) &
+        (s->buffers.lift_cylinder.friction_next[1] >= p->lift_cylinder.friction_lower[1]) & (s->buffers.lift_cylinder.friction_next[1] <= p->lift_cylinder.friction_upper[1]) &
+        (s->buffers.lift_cylinder.friction_next[2] >= p->lift_cylinder.friction_lower[2]) & (s->buffers.lift_cylinder.friction_next[2] <= p->lift_cylinder.friction_upper[2]) &
+        (s->buffers.lift_cylinder.friction_next[3] >= p->lift_cylinder.friction_lower[3]) & (s->buffers.lift_cylinder.friction_next[3] <= p->lift_cylinder.friction_upper[3]))) ||
+      !(!(p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.lift_cylinder.cylinder_next[0] >= p->lift_cylinder.cylinder_lower[0]) & (s->buffers.lift_cylinder.cylinder_next[0] <= p->lift_cylinder.cylinder_upper[0]) &
+        (s->buffers.lift_cylinder.cylinder_next[1] >= p->lift_cylinder.cylinder_lower[1]) & (s->buffers.lift_cylinder.cylinder_next[1] <= p->lift_cylinder.cylinder_upper[1]) &
+        (s->buffers.lift_cylinder.cylinder_next[2] >= p->lift_cylinder.cylinder_lower[2]) & (s->buffers.lift_cylinder.cylinder_next[2] <= p->lift_cylinder.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.lift_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.lift_cylinder.df_pr_next, 1) ||
-      !(p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? all_within(s->buffers.tilt_cylinder.friction_next, p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4) : all_finite(s->buffers.tilt_cylinder.friction_next, 4)) ||
-      !(p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? all_within(s->buffers.tilt_cylinder.cylinder_next, p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3) : all_finite(s->buffers.tilt_cylinder.cylinder_next, 3)) ||
+      !(!(p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.tilt_cylinder.friction_next[0] >= p->tilt_cylinder.friction_lower[0]) & (s->buffers.tilt_cylinder.friction_next[0] <= p->tilt_cylinder.friction_upper[0]) &
+        (s->buffers.tilt_cylinder.friction_next[1] >= p->tilt_cylinder.friction_lower[1]) & (s->buffers.tilt_cylinder.friction_next[1] <= p->tilt_cylinder.friction_upper[1]) &
+        (s->buffers.tilt_cylinder.friction_next[2] >= p->tilt_cylinder.friction_lower[2]) & (s->buffers.tilt_cylinder.friction_next[2] <= p->tilt_cylinder.friction_upper[2]) &
+        (s->buffers.tilt_cylinder.friction_next[3] >= p->tilt_cylinder.friction_lower[3]) & (s->buffers.tilt_cylinder.friction_next[3] <= p->tilt_cylinder.friction_upper[3]))) ||
+      !(!(p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.tilt_cylinder.cylinder_next[0] >= p->tilt_cylinder.cylinder_lower[0]) & (s->buffers.tilt_cylinder.cylinder_next[0] <= p->tilt_cylinder.cylinder_upper[0]) &
+        (s->buffers.tilt_cylinder.cylinder_next[1] >= p->tilt_cylinder.cylinder_lower[1]) & (s->buffers.tilt_cylinder.cylinder_next[1] <= p->tilt_cylinder.cylinder_upper[1]) &
+        (s->buffers.tilt_cylinder.cylinder_next[2] >= p->tilt_cylinder.cylinder_lower[2]) & (s->buffers.tilt_cylinder.cylinder_next[2] <= p->tilt_cylinder.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.tilt_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.tilt_cylinder.df_pr_next, 1) ||
-      !(p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? all_within(s->buffers.extension_cylinder.friction_next, p->extension_cylinder.friction_lower, p->extension_cylinder.friction_upper, 4) : all_finite(s->buffers.extension_cylinder.friction_next, 4)) ||
-      !(p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? all_within(s->buffers.extension_cylinder.cylinder_next, p->extension_cylinder.cylinder_lower, p->extension_cylinder.cylinder_upper, 3) : all_finite(s->buffers.extension_cylinder.cylinder_next, 3)) ||
+      !(!(p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.extension_cylinder.friction_next[0] >= p->extension_cylinder.friction_lower[0]) & (s->buffers.extension_cylinder.friction_next[0] <= p->extension_cylinder.friction_upper[0]) &
+        (s->buffers.extension_cylinder.friction_next[1] >= p->extension_cylinder.friction_lower[1]) & (s->buffers.extension_cylinder.friction_next[1] <= p->extension_cylinder.friction_upper[1]) &
+        (s->buffers.extension_cylinder.friction_next[2] >= p->extension_cylinder.friction_lower[2]) & (s->buffers.extension_cylinder.friction_next[2] <= p->extension_cylinder.friction_upper[2]) &
+        (s->buffers.extension_cylinder.friction_next[3] >= p->extension_cylinder.friction_lower[3]) & (s->buffers.extension_cylinder.friction_next[3] <= p->extension_cylinder.friction_upper[3]))) ||
+      !(!(p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.extension_cylinder.cylinder_next[0] >= p->extension_cylinder.cylinder_lower[0]) & (s->buffers.extension_cylinder.cylinder_next[0] <= p->extension_cylinder.cylinder_upper[0]) &
+        (s->buffers.extension_cylinder.cylinder_next[1] >= p->extension_cylinder.cylinder_lower[1]) & (s->buffers.extension_cylinder.cylinder_next[1] <= p->extension_cylinder.cylinder_upper[1]) &
+        (s->buffers.extension_cylinder.cylinder_next[2] >= p->extension_cylinder.cylinder_lower[2]) & (s->buffers.extension_cylinder.cylinder_next[2] <= p->extension_cylinder.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.extension_cylinder.f_pr_next, 1) ||
-      !all_bounded(&s->buffers.extension_cylinder.df_pr_next, 1) ||
-      !all_finite(s->buffers.references.tcp_position, 3) ||
-      !VDC_ISFINITE(s->buffers.column.tau_r) ||
-      !VDC_ISFINITE(s->buffers.lift_boom.tau_r) ||
-      !VDC_ISFINITE(s->buffers.tilt_boom.tau_r) ||
-      !VDC_ISFINITE(s->buffers.extension.tau_r) ||
-      !VDC_ISFINITE(s->buffers.grapple_link1.tau_r) ||
-      !VDC_ISFINITE(s->buffers.grapple_link2.tau_r) ||
-      !VDC_ISFINITE(s->buffers.slew_actuator.u) ||
-      !VDC_ISFINITE(s->buffers.slew_actuator.f_pr) ||
-      !VDC_ISFINITE(s->buffers.slew_actuator.f_p) ||
-      !VDC_ISFINITE(s->buffers.lift_cylinder.u) ||
-      !VDC_ISFINITE(s->buffers.lift_cylinder.f_pr) ||
-      !VDC_ISFINITE(s->buffers.lift_cylinder.f_p) ||
-      !VDC_ISFINITE(s->buffers.tilt_cylinder.u) ||
-      !VDC_ISFINITE(s->buffers.tilt_cylinder.f_pr) ||
-      !VDC_ISFINITE(s->buffers.tilt_cylinder.f_p) ||
-      !VDC_ISFINITE(s->buffers.extension_cylinder.u) ||
-      !VDC_ISFINITE(s->buffers.extension_cylinder.f_pr) ||
-      !VDC_ISFINITE(s->buffers.extension_cylinder.f_p)
+      !all_bounded(&s->buffers.extension_cylinder.df_pr_next, 1)
   ) {
     int finite = 1;
-    finite = finite && all_finite(s->buffers.column.theta_next, 13);
-    finite = finite && all_finite(s->buffers.lift_boom.theta_next, 13);
-    finite = finite && all_finite(s->buffers.tilt_boom.theta_next, 13);
-    finite = finite && all_finite(s->buffers.extension.theta_next, 13);
-    finite = finite && all_finite(s->buffers.grapple_link1.theta_next, 13);
-    finite = finite && all_finite(s->buffers.grapple_link2.theta_next, 13);
-    finite = finite && all_finite(s->buffers.gripper.theta_next, 13);
-    finite = finite && all_finite(s->buffers.slew_actuator.friction_next, 4);
-    finite = finite && all_finite(s->buffers.slew_actuator.cylinder_next, 3);
+    finite = finite && (p->column.theta_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.column.theta_next, 13) : all_finite(p->column.theta, 13));
+    finite = finite && (p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.lift_boom.theta_next, 13) : all_finite(p->lift_boom.theta, 13));
+    finite = finite && (p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.tilt_boom.theta_next, 13) : all_finite(p->tilt_boom.theta, 13));
+    finite = finite && (p->extension.theta_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.extension.theta_next, 13) : all_finite(p->extension.theta, 13));
+    finite = finite && (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.grapple_link1.theta_next, 13) : all_finite(p->grapple_link1.theta, 13));
+    finite = finite && (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.grapple_link2.theta_next, 13) : all_finite(p->grapple_link2.theta, 13));
+    finite = finite && (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.gripper.theta_next, 13) : all_finite(p->gripper.theta, 13));
+    finite = finite && (p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.slew_actuator.friction_next, 4) : all_finite(p->slew_actuator.friction, 4));
+    finite = finite && (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.slew_actuator.cylinder_next, 3) : all_finite(p->slew_actuator.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.df_pr_next);
-    finite = finite && all_finite(s->buffers.lift_cylinder.friction_next, 4);
-    finite = finite && all_finite(s->buffers.lift_cylinder.cylinder_next, 3);
+    finite = finite && (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.lift_cylinder.friction_next, 4) : all_finite(p->lift_cylinder.friction, 4));
+    finite = finite && (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.lift_cylinder.cylinder_next, 3) : all_finite(p->lift_cylinder.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.df_pr_next);
-    finite = finite && all_finite(s->buffers.tilt_cylinder.friction_next, 4);
-    finite = finite && all_finite(s->buffers.tilt_cylinder.cylinder_next, 3);
+    finite = finite && (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.tilt_cylinder.friction_next, 4) : all_finite(p->tilt_cylinder.friction, 4));
+    finite = finite && (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.tilt_cylinder.cylinder_next, 3) : all_finite(p->tilt_cylinder.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.df_pr_next);
-    finite = finite && all_finite(s->buffers.extension_cylinder.friction_next, 4);
-    finite = finite && all_finite(s->buffers.extension_cylinder.cylinder_next, 3);
+    finite = finite && (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.extension_cylinder.friction_next, 4) : all_finite(p->extension_cylinder.friction, 4));
+    finite = finite && (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.extension_cylinder.cylinder_next, 3) : all_finite(p->extension_cylinder.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.extension_cylinder.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.extension_cylinder.df_pr_next);
     finite = finite && all_finite(s->buffers.references.tcp_position, 3);
@@ -1824,146 +2412,8 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
     safe_outputs(out, status | (finite ? HIAB033_GRAPPLE_STATUS_STATE_RANGE : HIAB033_GRAPPLE_STATUS_OUTPUT_NONFINITE));
     return out->status;
   }
-  out->x_tcp_x = s->buffers.references.tcp_position[0];
-  out->x_tcp_y = s->buffers.references.tcp_position[1];
-  out->x_tcp_z = s->buffers.references.tcp_position[2];
-  out->tau_r_slew = s->buffers.column.tau_r;
-  out->theta_hat_column_m = s->buffers.column.theta_next[0];
-  out->theta_hat_column_m_rx = s->buffers.column.theta_next[1];
-  out->theta_hat_column_m_ry = s->buffers.column.theta_next[2];
-  out->theta_hat_column_m_rz = s->buffers.column.theta_next[3];
-  out->theta_hat_column_m_rx2 = s->buffers.column.theta_next[4];
-  out->theta_hat_column_m_ry2 = s->buffers.column.theta_next[5];
-  out->theta_hat_column_m_rz2 = s->buffers.column.theta_next[6];
-  out->theta_hat_column_m_rxry_minus_Ixy = s->buffers.column.theta_next[7];
-  out->theta_hat_column_m_rxrz_minus_Ixz = s->buffers.column.theta_next[8];
-  out->theta_hat_column_m_ryrz_minus_Iyz = s->buffers.column.theta_next[9];
-  out->theta_hat_column_Ixx = s->buffers.column.theta_next[10];
-  out->theta_hat_column_Iyy = s->buffers.column.theta_next[11];
-  out->theta_hat_column_Izz = s->buffers.column.theta_next[12];
-  out->tau_r_lift = s->buffers.lift_boom.tau_r;
-  out->theta_hat_lift_boom_m = s->buffers.lift_boom.theta_next[0];
-  out->theta_hat_lift_boom_m_rx = s->buffers.lift_boom.theta_next[1];
-  out->theta_hat_lift_boom_m_ry = s->buffers.lift_boom.theta_next[2];
-  out->theta_hat_lift_boom_m_rz = s->buffers.lift_boom.theta_next[3];
-  out->theta_hat_lift_boom_m_rx2 = s->buffers.lift_boom.theta_next[4];
-  out->theta_hat_lift_boom_m_ry2 = s->buffers.lift_boom.theta_next[5];
-  out->theta_hat_lift_boom_m_rz2 = s->buffers.lift_boom.theta_next[6];
-  out->theta_hat_lift_boom_m_rxry_minus_Ixy = s->buffers.lift_boom.theta_next[7];
-  out->theta_hat_lift_boom_m_rxrz_minus_Ixz = s->buffers.lift_boom.theta_next[8];
-  out->theta_hat_lift_boom_m_ryrz_minus_Iyz = s->buffers.lift_boom.theta_next[9];
-  out->theta_hat_lift_boom_Ixx = s->buffers.lift_boom.theta_next[10];
-  out->theta_hat_lift_boom_Iyy = s->buffers.lift_boom.theta_next[11];
-  out->theta_hat_lift_boom_Izz = s->buffers.lift_boom.theta_next[12];
-  out->tau_r_tilt = s->buffers.tilt_boom.tau_r;
-  out->theta_hat_tilt_boom_m = s->buffers.tilt_boom.theta_next[0];
-  out->theta_hat_tilt_boom_m_rx = s->buffers.tilt_boom.theta_next[1];
-  out->theta_hat_tilt_boom_m_ry = s->buffers.tilt_boom.theta_next[2];
-  out->theta_hat_tilt_boom_m_rz = s->buffers.tilt_boom.theta_next[3];
-  out->theta_hat_tilt_boom_m_rx2 = s->buffers.tilt_boom.theta_next[4];
-  out->theta_hat_tilt_boom_m_ry2 = s->buffers.tilt_boom.theta_next[5];
-  out->theta_hat_tilt_boom_m_rz2 = s->buffers.tilt_boom.theta_next[6];
-  out->theta_hat_tilt_boom_m_rxry_minus_Ixy = s->buffers.tilt_boom.theta_next[7];
-  out->theta_hat_tilt_boom_m_rxrz_minus_Ixz = s->buffers.tilt_boom.theta_next[8];
-  out->theta_hat_tilt_boom_m_ryrz_minus_Iyz = s->buffers.tilt_boom.theta_next[9];
-  out->theta_hat_tilt_boom_Ixx = s->buffers.tilt_boom.theta_next[10];
-  out->theta_hat_tilt_boom_Iyy = s->buffers.tilt_boom.theta_next[11];
-  out->theta_hat_tilt_boom_Izz = s->buffers.tilt_boom.theta_next[12];
-  out->tau_r_telescope = s->buffers.extension.tau_r;
-  out->theta_hat_extension_m = s->buffers.extension.theta_next[0];
-  out->theta_hat_extension_m_rx = s->buffers.extension.theta_next[1];
-  out->theta_hat_extension_m_ry = s->buffers.extension.theta_next[2];
-  out->theta_hat_extension_m_rz = s->buffers.extension.theta_next[3];
-  out->theta_hat_extension_m_rx2 = s->buffers.extension.theta_next[4];
-  out->theta_hat_extension_m_ry2 = s->buffers.extension.theta_next[5];
-  out->theta_hat_extension_m_rz2 = s->buffers.extension.theta_next[6];
-  out->theta_hat_extension_m_rxry_minus_Ixy = s->buffers.extension.theta_next[7];
-  out->theta_hat_extension_m_rxrz_minus_Ixz = s->buffers.extension.theta_next[8];
-  out->theta_hat_extension_m_ryrz_minus_Iyz = s->buffers.extension.theta_next[9];
-  out->theta_hat_extension_Ixx = s->buffers.extension.theta_next[10];
-  out->theta_hat_extension_Iyy = s->buffers.extension.theta_next[11];
-  out->theta_hat_extension_Izz = s->buffers.extension.theta_next[12];
-  out->tau_r_sway_1 = s->buffers.grapple_link1.tau_r;
-  out->theta_hat_grapple_link1_m = s->buffers.grapple_link1.theta_next[0];
-  out->theta_hat_grapple_link1_m_rx = s->buffers.grapple_link1.theta_next[1];
-  out->theta_hat_grapple_link1_m_ry = s->buffers.grapple_link1.theta_next[2];
-  out->theta_hat_grapple_link1_m_rz = s->buffers.grapple_link1.theta_next[3];
-  out->theta_hat_grapple_link1_m_rx2 = s->buffers.grapple_link1.theta_next[4];
-  out->theta_hat_grapple_link1_m_ry2 = s->buffers.grapple_link1.theta_next[5];
-  out->theta_hat_grapple_link1_m_rz2 = s->buffers.grapple_link1.theta_next[6];
-  out->theta_hat_grapple_link1_m_rxry_minus_Ixy = s->buffers.grapple_link1.theta_next[7];
-  out->theta_hat_grapple_link1_m_rxrz_minus_Ixz = s->buffers.grapple_link1.theta_next[8];
-  out->theta_hat_grapple_link1_m_ryrz_minus_Iyz = s->buffers.grapple_link1.theta_next[9];
-  out->theta_hat_grapple_link1_Ixx = s->buffers.grapple_link1.theta_next[10];
-  out->theta_hat_grapple_link1_Iyy = s->buffers.grapple_link1.theta_next[11];
-  out->theta_hat_grapple_link1_Izz = s->buffers.grapple_link1.theta_next[12];
-  out->tau_r_sway_2 = s->buffers.grapple_link2.tau_r;
-  out->theta_hat_grapple_link2_m = s->buffers.grapple_link2.theta_next[0];
-  out->theta_hat_grapple_link2_m_rx = s->buffers.grapple_link2.theta_next[1];
-  out->theta_hat_grapple_link2_m_ry = s->buffers.grapple_link2.theta_next[2];
-  out->theta_hat_grapple_link2_m_rz = s->buffers.grapple_link2.theta_next[3];
-  out->theta_hat_grapple_link2_m_rx2 = s->buffers.grapple_link2.theta_next[4];
-  out->theta_hat_grapple_link2_m_ry2 = s->buffers.grapple_link2.theta_next[5];
-  out->theta_hat_grapple_link2_m_rz2 = s->buffers.grapple_link2.theta_next[6];
-  out->theta_hat_grapple_link2_m_rxry_minus_Ixy = s->buffers.grapple_link2.theta_next[7];
-  out->theta_hat_grapple_link2_m_rxrz_minus_Ixz = s->buffers.grapple_link2.theta_next[8];
-  out->theta_hat_grapple_link2_m_ryrz_minus_Iyz = s->buffers.grapple_link2.theta_next[9];
-  out->theta_hat_grapple_link2_Ixx = s->buffers.grapple_link2.theta_next[10];
-  out->theta_hat_grapple_link2_Iyy = s->buffers.grapple_link2.theta_next[11];
-  out->theta_hat_grapple_link2_Izz = s->buffers.grapple_link2.theta_next[12];
-  out->theta_hat_gripper_m = s->buffers.gripper.theta_next[0];
-  out->theta_hat_gripper_m_rx = s->buffers.gripper.theta_next[1];
-  out->theta_hat_gripper_m_ry = s->buffers.gripper.theta_next[2];
-  out->theta_hat_gripper_m_rz = s->buffers.gripper.theta_next[3];
-  out->theta_hat_gripper_m_rx2 = s->buffers.gripper.theta_next[4];
-  out->theta_hat_gripper_m_ry2 = s->buffers.gripper.theta_next[5];
-  out->theta_hat_gripper_m_rz2 = s->buffers.gripper.theta_next[6];
-  out->theta_hat_gripper_m_rxry_minus_Ixy = s->buffers.gripper.theta_next[7];
-  out->theta_hat_gripper_m_rxrz_minus_Ixz = s->buffers.gripper.theta_next[8];
-  out->theta_hat_gripper_m_ryrz_minus_Iyz = s->buffers.gripper.theta_next[9];
-  out->theta_hat_gripper_Ixx = s->buffers.gripper.theta_next[10];
-  out->theta_hat_gripper_Iyy = s->buffers.gripper.theta_next[11];
-  out->theta_hat_gripper_Izz = s->buffers.gripper.theta_next[12];
-  out->u_slew_actuator = s->buffers.slew_actuator.u;
-  out->f_pr_slew_actuator = s->buffers.slew_actuator.f_pr;
-  out->f_p_slew_actuator = s->buffers.slew_actuator.f_p;
-  out->theta_hat_slew_actuator_coulomb_positive = s->buffers.slew_actuator.friction_next[0];
-  out->theta_hat_slew_actuator_coulomb_negative = s->buffers.slew_actuator.friction_next[1];
-  out->theta_hat_slew_actuator_viscous_positive = s->buffers.slew_actuator.friction_next[2];
-  out->theta_hat_slew_actuator_viscous_negative = s->buffers.slew_actuator.friction_next[3];
-  out->theta_hat_slew_actuator_inverse_bulk_modulus = s->buffers.slew_actuator.cylinder_next[0];
-  out->theta_hat_slew_actuator_area_a = s->buffers.slew_actuator.cylinder_next[1];
-  out->theta_hat_slew_actuator_area_b = s->buffers.slew_actuator.cylinder_next[2];
-  out->u_lift_cylinder = s->buffers.lift_cylinder.u;
-  out->f_pr_lift_cylinder = s->buffers.lift_cylinder.f_pr;
-  out->f_p_lift_cylinder = s->buffers.lift_cylinder.f_p;
-  out->theta_hat_lift_cylinder_coulomb_positive = s->buffers.lift_cylinder.friction_next[0];
-  out->theta_hat_lift_cylinder_coulomb_negative = s->buffers.lift_cylinder.friction_next[1];
-  out->theta_hat_lift_cylinder_viscous_positive = s->buffers.lift_cylinder.friction_next[2];
-  out->theta_hat_lift_cylinder_viscous_negative = s->buffers.lift_cylinder.friction_next[3];
-  out->theta_hat_lift_cylinder_inverse_bulk_modulus = s->buffers.lift_cylinder.cylinder_next[0];
-  out->theta_hat_lift_cylinder_area_a = s->buffers.lift_cylinder.cylinder_next[1];
-  out->theta_hat_lift_cylinder_area_b = s->buffers.lift_cylinder.cylinder_next[2];
-  out->u_tilt_cylinder = s->buffers.tilt_cylinder.u;
-  out->f_pr_tilt_cylinder = s->buffers.tilt_cylinder.f_pr;
-  out->f_p_tilt_cylinder = s->buffers.tilt_cylinder.f_p;
-  out->theta_hat_tilt_cylinder_coulomb_positive = s->buffers.tilt_cylinder.friction_next[0];
-  out->theta_hat_tilt_cylinder_coulomb_negative = s->buffers.tilt_cylinder.friction_next[1];
-  out->theta_hat_tilt_cylinder_viscous_positive = s->buffers.tilt_cylinder.friction_next[2];
-  out->theta_hat_tilt_cylinder_viscous_negative = s->buffers.tilt_cylinder.friction_next[3];
-  out->theta_hat_tilt_cylinder_inverse_bulk_modulus = s->buffers.tilt_cylinder.cylinder_next[0];
-  out->theta_hat_tilt_cylinder_area_a = s->buffers.tilt_cylinder.cylinder_next[1];
-  out->theta_hat_tilt_cylinder_area_b = s->buffers.tilt_cylinder.cylinder_next[2];
-  out->u_extension_cylinder = s->buffers.extension_cylinder.u;
-  out->f_pr_extension_cylinder = s->buffers.extension_cylinder.f_pr;
-  out->f_p_extension_cylinder = s->buffers.extension_cylinder.f_p;
-  out->theta_hat_extension_cylinder_coulomb_positive = s->buffers.extension_cylinder.friction_next[0];
-  out->theta_hat_extension_cylinder_coulomb_negative = s->buffers.extension_cylinder.friction_next[1];
-  out->theta_hat_extension_cylinder_viscous_positive = s->buffers.extension_cylinder.friction_next[2];
-  out->theta_hat_extension_cylinder_viscous_negative = s->buffers.extension_cylinder.friction_next[3];
-  out->theta_hat_extension_cylinder_inverse_bulk_modulus = s->buffers.extension_cylinder.cylinder_next[0];
-  out->theta_hat_extension_cylinder_area_a = s->buffers.extension_cylinder.cylinder_next[1];
-  out->theta_hat_extension_cylinder_area_b = s->buffers.extension_cylinder.cylinder_next[2];
+  }
+  if (p->column.theta_adapt > HIAB033_GRAPPLE_HALF) {
   s->column.theta_hat[0] = s->buffers.column.theta_next[0];
   s->column.theta_hat[1] = s->buffers.column.theta_next[1];
   s->column.theta_hat[2] = s->buffers.column.theta_next[2];
@@ -1977,6 +2427,8 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->column.theta_hat[10] = s->buffers.column.theta_next[10];
   s->column.theta_hat[11] = s->buffers.column.theta_next[11];
   s->column.theta_hat[12] = s->buffers.column.theta_next[12];
+  }
+  if (p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF) {
   s->lift_boom.theta_hat[0] = s->buffers.lift_boom.theta_next[0];
   s->lift_boom.theta_hat[1] = s->buffers.lift_boom.theta_next[1];
   s->lift_boom.theta_hat[2] = s->buffers.lift_boom.theta_next[2];
@@ -1990,6 +2442,8 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->lift_boom.theta_hat[10] = s->buffers.lift_boom.theta_next[10];
   s->lift_boom.theta_hat[11] = s->buffers.lift_boom.theta_next[11];
   s->lift_boom.theta_hat[12] = s->buffers.lift_boom.theta_next[12];
+  }
+  if (p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF) {
   s->tilt_boom.theta_hat[0] = s->buffers.tilt_boom.theta_next[0];
   s->tilt_boom.theta_hat[1] = s->buffers.tilt_boom.theta_next[1];
   s->tilt_boom.theta_hat[2] = s->buffers.tilt_boom.theta_next[2];
@@ -2003,6 +2457,8 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->tilt_boom.theta_hat[10] = s->buffers.tilt_boom.theta_next[10];
   s->tilt_boom.theta_hat[11] = s->buffers.tilt_boom.theta_next[11];
   s->tilt_boom.theta_hat[12] = s->buffers.tilt_boom.theta_next[12];
+  }
+  if (p->extension.theta_adapt > HIAB033_GRAPPLE_HALF) {
   s->extension.theta_hat[0] = s->buffers.extension.theta_next[0];
   s->extension.theta_hat[1] = s->buffers.extension.theta_next[1];
   s->extension.theta_hat[2] = s->buffers.extension.theta_next[2];
@@ -2016,6 +2472,8 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->extension.theta_hat[10] = s->buffers.extension.theta_next[10];
   s->extension.theta_hat[11] = s->buffers.extension.theta_next[11];
   s->extension.theta_hat[12] = s->buffers.extension.theta_next[12];
+  }
+  if (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF) {
   s->grapple_link1.theta_hat[0] = s->buffers.grapple_link1.theta_next[0];
   s->grapple_link1.theta_hat[1] = s->buffers.grapple_link1.theta_next[1];
   s->grapple_link1.theta_hat[2] = s->buffers.grapple_link1.theta_next[2];
@@ -2029,6 +2487,8 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->grapple_link1.theta_hat[10] = s->buffers.grapple_link1.theta_next[10];
   s->grapple_link1.theta_hat[11] = s->buffers.grapple_link1.theta_next[11];
   s->grapple_link1.theta_hat[12] = s->buffers.grapple_link1.theta_next[12];
+  }
+  if (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF) {
   s->grapple_link2.theta_hat[0] = s->buffers.grapple_link2.theta_next[0];
   s->grapple_link2.theta_hat[1] = s->buffers.grapple_link2.theta_next[1];
   s->grapple_link2.theta_hat[2] = s->buffers.grapple_link2.theta_next[2];
@@ -2042,6 +2502,8 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->grapple_link2.theta_hat[10] = s->buffers.grapple_link2.theta_next[10];
   s->grapple_link2.theta_hat[11] = s->buffers.grapple_link2.theta_next[11];
   s->grapple_link2.theta_hat[12] = s->buffers.grapple_link2.theta_next[12];
+  }
+  if (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF) {
   s->gripper.theta_hat[0] = s->buffers.gripper.theta_next[0];
   s->gripper.theta_hat[1] = s->buffers.gripper.theta_next[1];
   s->gripper.theta_hat[2] = s->buffers.gripper.theta_next[2];
@@ -2055,40 +2517,57 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->gripper.theta_hat[10] = s->buffers.gripper.theta_next[10];
   s->gripper.theta_hat[11] = s->buffers.gripper.theta_next[11];
   s->gripper.theta_hat[12] = s->buffers.gripper.theta_next[12];
+  }
+  if (p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF) {
   s->slew_actuator.friction_hat[0] = s->buffers.slew_actuator.friction_next[0];
   s->slew_actuator.friction_hat[1] = s->buffers.slew_actuator.friction_next[1];
   s->slew_actuator.friction_hat[2] = s->buffers.slew_actuator.friction_next[2];
   s->slew_actuator.friction_hat[3] = s->buffers.slew_actuator.friction_next[3];
+  }
+  if (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
   s->slew_actuator.cylinder_hat[0] = s->buffers.slew_actuator.cylinder_next[0];
   s->slew_actuator.cylinder_hat[1] = s->buffers.slew_actuator.cylinder_next[1];
   s->slew_actuator.cylinder_hat[2] = s->buffers.slew_actuator.cylinder_next[2];
+  }
   s->slew_actuator.f_pr_previous = s->buffers.slew_actuator.f_pr_next;
   s->slew_actuator.df_pr_previous = s->buffers.slew_actuator.df_pr_next;
+  if (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
   s->lift_cylinder.friction_hat[0] = s->buffers.lift_cylinder.friction_next[0];
   s->lift_cylinder.friction_hat[1] = s->buffers.lift_cylinder.friction_next[1];
   s->lift_cylinder.friction_hat[2] = s->buffers.lift_cylinder.friction_next[2];
   s->lift_cylinder.friction_hat[3] = s->buffers.lift_cylinder.friction_next[3];
+  }
+  if (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
   s->lift_cylinder.cylinder_hat[0] = s->buffers.lift_cylinder.cylinder_next[0];
   s->lift_cylinder.cylinder_hat[1] = s->buffers.lift_cylinder.cylinder_next[1];
   s->lift_cylinder.cylinder_hat[2] = s->buffers.lift_cylinder.cylinder_next[2];
+  }
   s->lift_cylinder.f_pr_previous = s->buffers.lift_cylinder.f_pr_next;
   s->lift_cylinder.df_pr_previous = s->buffers.lift_cylinder.df_pr_next;
+  if (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
   s->tilt_cylinder.friction_hat[0] = s->buffers.tilt_cylinder.friction_next[0];
   s->tilt_cylinder.friction_hat[1] = s->buffers.tilt_cylinder.friction_next[1];
   s->tilt_cylinder.friction_hat[2] = s->buffers.tilt_cylinder.friction_next[2];
   s->tilt_cylinder.friction_hat[3] = s->buffers.tilt_cylinder.friction_next[3];
+  }
+  if (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
   s->tilt_cylinder.cylinder_hat[0] = s->buffers.tilt_cylinder.cylinder_next[0];
   s->tilt_cylinder.cylinder_hat[1] = s->buffers.tilt_cylinder.cylinder_next[1];
   s->tilt_cylinder.cylinder_hat[2] = s->buffers.tilt_cylinder.cylinder_next[2];
+  }
   s->tilt_cylinder.f_pr_previous = s->buffers.tilt_cylinder.f_pr_next;
   s->tilt_cylinder.df_pr_previous = s->buffers.tilt_cylinder.df_pr_next;
+  if (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
   s->extension_cylinder.friction_hat[0] = s->buffers.extension_cylinder.friction_next[0];
   s->extension_cylinder.friction_hat[1] = s->buffers.extension_cylinder.friction_next[1];
   s->extension_cylinder.friction_hat[2] = s->buffers.extension_cylinder.friction_next[2];
   s->extension_cylinder.friction_hat[3] = s->buffers.extension_cylinder.friction_next[3];
+  }
+  if (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
   s->extension_cylinder.cylinder_hat[0] = s->buffers.extension_cylinder.cylinder_next[0];
   s->extension_cylinder.cylinder_hat[1] = s->buffers.extension_cylinder.cylinder_next[1];
   s->extension_cylinder.cylinder_hat[2] = s->buffers.extension_cylinder.cylinder_next[2];
+  }
   s->extension_cylinder.f_pr_previous = s->buffers.extension_cylinder.f_pr_next;
   s->extension_cylinder.df_pr_previous = s->buffers.extension_cylinder.df_pr_next;
   s->primed = 1;

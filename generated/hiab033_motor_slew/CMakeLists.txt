@@ -18,6 +18,7 @@ add_library(hiab033_motor_slew STATIC
   hiab033_motor_slew.c
   hiab033_motor_slew_base.c
   hiab033_motor_slew_column.c
+  hiab033_motor_slew_folded.c
   hiab033_motor_slew_lift_boom.c
   hiab033_motor_slew_lift_cylinder.c
   hiab033_motor_slew_references.c

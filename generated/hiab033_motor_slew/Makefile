@@ -5,7 +5,7 @@
 CC ?= cc
 VDC_REAL ?= double
 CFLAGS ?= -O2 -std=c99 -Wall -Wextra -Werror -pedantic
-SOURCES = hiab033_motor_slew.c hiab033_motor_slew_base.c hiab033_motor_slew_column.c hiab033_motor_slew_lift_boom.c hiab033_motor_slew_lift_cylinder.c hiab033_motor_slew_references.c hiab033_motor_slew_slew_actuator.c hiab033_motor_slew_tilt_boom.c hiab033_motor_slew_tilt_cylinder.c
+SOURCES = hiab033_motor_slew.c hiab033_motor_slew_base.c hiab033_motor_slew_column.c hiab033_motor_slew_folded.c hiab033_motor_slew_lift_boom.c hiab033_motor_slew_lift_cylinder.c hiab033_motor_slew_references.c hiab033_motor_slew_slew_actuator.c hiab033_motor_slew_tilt_boom.c hiab033_motor_slew_tilt_cylinder.c
 OBJECTS = $(SOURCES:.c=.o)
 
 all: libhiab033_motor_slew.a libhiab033_motor_slew.so

@@ -20,6 +20,7 @@ add_library(hiab033_telescope STATIC
   hiab033_telescope_column.c
   hiab033_telescope_extension.c
   hiab033_telescope_extension_cylinder.c
+  hiab033_telescope_folded.c
   hiab033_telescope_lift_boom.c
   hiab033_telescope_lift_cylinder.c
   hiab033_telescope_references.c

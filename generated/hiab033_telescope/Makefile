@@ -5,7 +5,7 @@
 CC ?= cc
 VDC_REAL ?= double
 CFLAGS ?= -O2 -std=c99 -Wall -Wextra -Werror -pedantic
-SOURCES = hiab033_telescope.c hiab033_telescope_base.c hiab033_telescope_column.c hiab033_telescope_extension.c hiab033_telescope_extension_cylinder.c hiab033_telescope_lift_boom.c hiab033_telescope_lift_cylinder.c hiab033_telescope_references.c hiab033_telescope_slew_actuator.c hiab033_telescope_tilt_boom.c hiab033_telescope_tilt_cylinder.c
+SOURCES = hiab033_telescope.c hiab033_telescope_base.c hiab033_telescope_column.c hiab033_telescope_extension.c hiab033_telescope_extension_cylinder.c hiab033_telescope_folded.c hiab033_telescope_lift_boom.c hiab033_telescope_lift_cylinder.c hiab033_telescope_references.c hiab033_telescope_slew_actuator.c hiab033_telescope_tilt_boom.c hiab033_telescope_tilt_cylinder.c
 OBJECTS = $(SOURCES:.c=.o)
 
 all: libhiab033_telescope.a libhiab033_telescope.so

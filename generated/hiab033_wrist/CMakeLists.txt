@@ -18,6 +18,7 @@ add_library(hiab033_wrist STATIC
   hiab033_wrist.c
   hiab033_wrist_base.c
   hiab033_wrist_column.c
+  hiab033_wrist_folded.c
   hiab033_wrist_gripper.c
   hiab033_wrist_lift_boom.c
   hiab033_wrist_lift_cylinder.c

@@ -5,7 +5,7 @@
 CC ?= cc
 VDC_REAL ?= double
 CFLAGS ?= -O2 -std=c99 -Wall -Wextra -Werror -pedantic
-SOURCES = hiab033_wrist.c hiab033_wrist_base.c hiab033_wrist_column.c hiab033_wrist_gripper.c hiab033_wrist_lift_boom.c hiab033_wrist_lift_cylinder.c hiab033_wrist_references.c hiab033_wrist_slew_actuator.c hiab033_wrist_tilt_boom.c hiab033_wrist_tilt_cylinder.c hiab033_wrist_wrist_link1.c hiab033_wrist_wrist_link2.c hiab033_wrist_wrist_link3.c hiab033_wrist_wrist_pitch_actuator.c hiab033_wrist_wrist_roll_actuator.c hiab033_wrist_wrist_rotate_actuator.c
+SOURCES = hiab033_wrist.c hiab033_wrist_base.c hiab033_wrist_column.c hiab033_wrist_folded.c hiab033_wrist_gripper.c hiab033_wrist_lift_boom.c hiab033_wrist_lift_cylinder.c hiab033_wrist_references.c hiab033_wrist_slew_actuator.c hiab033_wrist_tilt_boom.c hiab033_wrist_tilt_cylinder.c hiab033_wrist_wrist_link1.c hiab033_wrist_wrist_link2.c hiab033_wrist_wrist_link3.c hiab033_wrist_wrist_pitch_actuator.c hiab033_wrist_wrist_roll_actuator.c hiab033_wrist_wrist_rotate_actuator.c
 OBJECTS = $(SOURCES:.c=.o)
 
 all: libhiab033_wrist.a libhiab033_wrist.so

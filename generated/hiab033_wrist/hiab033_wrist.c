@@ -23,6 +23,7 @@
 #include "hiab033_wrist_wrist_roll_actuator.h"
 #include "hiab033_wrist_wrist_pitch_actuator.h"
 #include "hiab033_wrist_wrist_rotate_actuator.h"
+#include "hiab033_wrist_folded.h"
 
 #define HIAB033_WRIST_STATE_MAGIC 1447314225u
 #define HIAB033_WRIST_HALF ((VDC_REAL)0.5) /* threshold of 0/1 switches and flags */
@@ -983,8 +984,695 @@ static void reset_state(const hiab033_wrist_params_t *p, hiab033_wrist_state_t *
   copy_values(s->wrist_rotate_actuator.cylinder_hat, p->wrist_rotate_actuator.cylinder, 3);
   s->wrist_rotate_actuator.f_pr_previous = 0;
   s->wrist_rotate_actuator.df_pr_previous = 0;
+  s->glue.adapting[0] = 0;
+  s->glue.adapting[1] = 0;
+  s->glue.adapting[2] = 0;
+  s->glue.adapting[3] = 0;
+  s->glue.adapting[4] = 0;
+  s->glue.adapting[5] = 0;
+  s->glue.adapting[6] = 0;
+  s->glue.adapting[7] = 0;
+  s->glue.adapting[8] = 0;
+  s->glue.adapting[9] = 0;
+  s->glue.adapting[10] = 0;
+  s->glue.adapting[11] = 0;
+  s->glue.adapting[12] = 0;
+  s->glue.adapting[13] = 0;
+  s->glue.adapting[14] = 0;
+  s->glue.adapting[15] = 0;
+  s->glue.adapting[16] = 0;
+  s->glue.adapting[17] = 0;
+  s->glue.adapting[18] = 0;
   (void)p;
   s->primed = 0;
+}
+
+/* The kernels' argument and result pointers, one slice of s->arg and s->res per call:
+ * they point into the state (buffers, estimates, the step's copy of the inputs) and into
+ * the parameters, so they change only with the address of either. The step calls this
+ * when one has moved (init, a copied state, another params struct) and sets the few
+ * pointers a live switch selects (an estimate or its nominal value) itself. */
+static void bind_tables(hiab033_wrist_state_t *s, const hiab033_wrist_params_t *p) {
+  /* forward kernel of base_forward */
+  s->arg[0] = p->base.gravity;
+  s->res[0] = s->buffers.base.V;
+  s->res[1] = s->buffers.base.V_r;
+  s->res[2] = s->buffers.base.dV_r;
+  s->res[3] = s->buffers.base.g_up;
+  /* reference kernel of references_slew */
+  s->arg[1] = &s->glue.sensors.q_slew;
+  s->arg[2] = &s->glue.sensors.dq_slew;
+  s->arg[3] = &s->glue.references.q_d_slew;
+  s->arg[4] = &s->glue.references.dq_d_slew;
+  s->arg[5] = &s->glue.references.ddq_d_slew;
+  s->arg[6] = &p->references.lambda_slew;
+  s->res[4] = &s->buffers.references.dq_r_slew;
+  s->res[5] = &s->buffers.references.ddq_r_slew;
+  /* reference kernel of references_lift, running references_slew's code (identical C) */
+  s->arg[7] = &s->glue.sensors.q_lift;
+  s->arg[8] = &s->glue.sensors.dq_lift;
+  s->arg[9] = &s->glue.references.q_d_lift;
+  s->arg[10] = &s->glue.references.dq_d_lift;
+  s->arg[11] = &s->glue.references.ddq_d_lift;
+  s->arg[12] = &p->references.lambda_lift;
+  s->res[6] = &s->buffers.references.dq_r_lift;
+  s->res[7] = &s->buffers.references.ddq_r_lift;
+  /* reference kernel of references_tilt, running references_slew's code (identical C) */
+  s->arg[13] = &s->glue.sensors.q_tilt;
+  s->arg[14] = &s->glue.sensors.dq_tilt;
+  s->arg[15] = &s->glue.references.q_d_tilt;
+  s->arg[16] = &s->glue.references.dq_d_tilt;
+  s->arg[17] = &s->glue.references.ddq_d_tilt;
+  s->arg[18] = &p->references.lambda_tilt;
+  s->res[8] = &s->buffers.references.dq_r_tilt;
+  s->res[9] = &s->buffers.references.ddq_r_tilt;
+  /* reference kernel of references_wrist_roll, running references_slew's code (identical C) */
+  s->arg[19] = &s->glue.sensors.q_wrist_roll;
+  s->arg[20] = &s->glue.sensors.dq_wrist_roll;
+  s->arg[21] = &s->glue.references.q_d_wrist_roll;
+  s->arg[22] = &s->glue.references.dq_d_wrist_roll;
+  s->arg[23] = &s->glue.references.ddq_d_wrist_roll;
+  s->arg[24] = &p->references.lambda_wrist_roll;
+  s->res[10] = &s->buffers.references.dq_r_wrist_roll;
+  s->res[11] = &s->buffers.references.ddq_r_wrist_roll;
+  /* reference kernel of references_wrist_pitch, running references_slew's code (identical C) */
+  s->arg[25] = &s->glue.sensors.q_wrist_pitch;
+  s->arg[26] = &s->glue.sensors.dq_wrist_pitch;
+  s->arg[27] = &s->glue.references.q_d_wrist_pitch;
+  s->arg[28] = &s->glue.references.dq_d_wrist_pitch;
+  s->arg[29] = &s->glue.references.ddq_d_wrist_pitch;
+  s->arg[30] = &p->references.lambda_wrist_pitch;
+  s->res[12] = &s->buffers.references.dq_r_wrist_pitch;
+  s->res[13] = &s->buffers.references.ddq_r_wrist_pitch;
+  /* reference kernel of references_wrist_rotate, running references_slew's code (identical C) */
+  s->arg[31] = &s->glue.sensors.q_wrist_rotate;
+  s->arg[32] = &s->glue.sensors.dq_wrist_rotate;
+  s->arg[33] = &s->glue.references.q_d_wrist_rotate;
+  s->arg[34] = &s->glue.references.dq_d_wrist_rotate;
+  s->arg[35] = &s->glue.references.ddq_d_wrist_rotate;
+  s->arg[36] = &p->references.lambda_wrist_rotate;
+  s->res[14] = &s->buffers.references.dq_r_wrist_rotate;
+  s->res[15] = &s->buffers.references.ddq_r_wrist_rotate;
+  /* forward kernel of column_forward_folded */
+  s->arg[37] = s->buffers.base.V;
+  s->arg[38] = s->buffers.base.V_r;
+  s->arg[39] = s->buffers.base.dV_r;
+  s->arg[40] = s->buffers.base.g_up;
+  s->arg[41] = &s->glue.sensors.q_slew;
+  s->arg[42] = &s->glue.sensors.dq_slew;
+  s->arg[43] = &s->buffers.references.dq_r_slew;
+  s->arg[44] = &s->buffers.references.ddq_r_slew;
+  s->arg[45] = p->column.origin_rotation;
+  s->arg[46] = p->column.origin_translation;
+  s->arg[47] = p->column.velocity_gain;
+  s->res[16] = s->buffers.column.V;
+  s->res[17] = s->buffers.column.V_r;
+  s->res[18] = s->buffers.column.dV_r;
+  s->res[19] = s->buffers.column.g_up;
+  s->res[20] = s->buffers.column.F_star_r;
+  s->res[21] = s->buffers.column.joint_rotation;
+  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
+  s->arg[49] = s->buffers.column.V;
+  s->arg[50] = s->buffers.column.V_r;
+  s->arg[51] = s->buffers.column.dV_r;
+  s->arg[52] = s->buffers.column.g_up;
+  s->arg[53] = &s->glue.sensors.q_lift;
+  s->arg[54] = &s->glue.sensors.dq_lift;
+  s->arg[55] = &s->buffers.references.dq_r_lift;
+  s->arg[56] = &s->buffers.references.ddq_r_lift;
+  s->arg[57] = p->lift_boom.origin_rotation;
+  s->arg[58] = p->lift_boom.origin_translation;
+  s->arg[59] = p->lift_boom.velocity_gain;
+  s->res[22] = s->buffers.lift_boom.V;
+  s->res[23] = s->buffers.lift_boom.V_r;
+  s->res[24] = s->buffers.lift_boom.dV_r;
+  s->res[25] = s->buffers.lift_boom.g_up;
+  s->res[26] = s->buffers.lift_boom.F_star_r;
+  s->res[27] = s->buffers.lift_boom.joint_rotation;
+  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
+  s->arg[61] = s->buffers.lift_boom.V;
+  s->arg[62] = s->buffers.lift_boom.V_r;
+  s->arg[63] = s->buffers.lift_boom.dV_r;
+  s->arg[64] = s->buffers.lift_boom.g_up;
+  s->arg[65] = &s->glue.sensors.q_tilt;
+  s->arg[66] = &s->glue.sensors.dq_tilt;
+  s->arg[67] = &s->buffers.references.dq_r_tilt;
+  s->arg[68] = &s->buffers.references.ddq_r_tilt;
+  s->arg[69] = p->tilt_boom.origin_rotation;
+  s->arg[70] = p->tilt_boom.origin_translation;
+  s->arg[71] = p->tilt_boom.velocity_gain;
+  s->res[28] = s->buffers.tilt_boom.V;
+  s->res[29] = s->buffers.tilt_boom.V_r;
+  s->res[30] = s->buffers.tilt_boom.dV_r;
+  s->res[31] = s->buffers.tilt_boom.g_up;
+  s->res[32] = s->buffers.tilt_boom.F_star_r;
+  s->res[33] = s->buffers.tilt_boom.joint_rotation;
+  /* forward kernel of wrist_link1_forward */
+  s->arg[73] = s->buffers.tilt_boom.V;
+  s->arg[74] = s->buffers.tilt_boom.V_r;
+  s->arg[75] = s->buffers.tilt_boom.dV_r;
+  s->arg[76] = s->buffers.tilt_boom.g_up;
+  s->arg[77] = &s->glue.sensors.q_wrist_roll;
+  s->arg[78] = &s->glue.sensors.dq_wrist_roll;
+  s->arg[79] = &s->buffers.references.dq_r_wrist_roll;
+  s->arg[80] = &s->buffers.references.ddq_r_wrist_roll;
+  s->arg[81] = p->wrist_link1.origin_rotation;
+  s->arg[82] = p->wrist_link1.origin_translation;
+  s->arg[83] = p->wrist_link1.velocity_gain;
+  s->res[34] = s->buffers.wrist_link1.V;
+  s->res[35] = s->buffers.wrist_link1.V_r;
+  s->res[36] = s->buffers.wrist_link1.dV_r;
+  s->res[37] = s->buffers.wrist_link1.g_up;
+  s->res[38] = s->buffers.wrist_link1.F_star_r;
+  s->res[39] = s->buffers.wrist_link1.joint_rotation;
+  /* forward kernel of wrist_link2_forward, running column_forward's code (identical C) */
+  s->arg[85] = s->buffers.wrist_link1.V;
+  s->arg[86] = s->buffers.wrist_link1.V_r;
+  s->arg[87] = s->buffers.wrist_link1.dV_r;
+  s->arg[88] = s->buffers.wrist_link1.g_up;
+  s->arg[89] = &s->glue.sensors.q_wrist_pitch;
+  s->arg[90] = &s->glue.sensors.dq_wrist_pitch;
+  s->arg[91] = &s->buffers.references.dq_r_wrist_pitch;
+  s->arg[92] = &s->buffers.references.ddq_r_wrist_pitch;
+  s->arg[93] = p->wrist_link2.origin_rotation;
+  s->arg[94] = p->wrist_link2.origin_translation;
+  s->arg[95] = p->wrist_link2.velocity_gain;
+  s->res[40] = s->buffers.wrist_link2.V;
+  s->res[41] = s->buffers.wrist_link2.V_r;
+  s->res[42] = s->buffers.wrist_link2.dV_r;
+  s->res[43] = s->buffers.wrist_link2.g_up;
+  s->res[44] = s->buffers.wrist_link2.F_star_r;
+  s->res[45] = s->buffers.wrist_link2.joint_rotation;
+  /* forward kernel of wrist_link3_forward, running wrist_link1_forward's code (identical C) */
+  s->arg[97] = s->buffers.wrist_link2.V;
+  s->arg[98] = s->buffers.wrist_link2.V_r;
+  s->arg[99] = s->buffers.wrist_link2.dV_r;
+  s->arg[100] = s->buffers.wrist_link2.g_up;
+  s->arg[101] = &s->glue.sensors.q_wrist_rotate;
+  s->arg[102] = &s->glue.sensors.dq_wrist_rotate;
+  s->arg[103] = &s->buffers.references.dq_r_wrist_rotate;
+  s->arg[104] = &s->buffers.references.ddq_r_wrist_rotate;
+  s->arg[105] = p->wrist_link3.origin_rotation;
+  s->arg[106] = p->wrist_link3.origin_translation;
+  s->arg[107] = p->wrist_link3.velocity_gain;
+  s->res[46] = s->buffers.wrist_link3.V;
+  s->res[47] = s->buffers.wrist_link3.V_r;
+  s->res[48] = s->buffers.wrist_link3.dV_r;
+  s->res[49] = s->buffers.wrist_link3.g_up;
+  s->res[50] = s->buffers.wrist_link3.F_star_r;
+  s->res[51] = s->buffers.wrist_link3.joint_rotation;
+  /* forward kernel of gripper_forward */
+  s->arg[109] = s->buffers.wrist_link3.V;
+  s->arg[110] = s->buffers.wrist_link3.V_r;
+  s->arg[111] = s->buffers.wrist_link3.dV_r;
+  s->arg[112] = s->buffers.wrist_link3.g_up;
+  s->arg[113] = p->gripper.origin_rotation;
+  s->arg[114] = p->gripper.origin_translation;
+  s->arg[115] = p->gripper.velocity_gain;
+  s->res[52] = s->buffers.gripper.V;
+  s->res[53] = s->buffers.gripper.V_r;
+  s->res[54] = s->buffers.gripper.dV_r;
+  s->res[55] = s->buffers.gripper.g_up;
+  s->res[56] = s->buffers.gripper.F_star_r;
+  /* adapt kernel of column_adapt */
+  s->arg[117] = s->buffers.column.V;
+  s->arg[118] = s->buffers.column.V_r;
+  s->arg[119] = s->buffers.column.dV_r;
+  s->arg[120] = s->buffers.column.g_up;
+  s->arg[122] = p->column.theta_rate_dt;
+  s->arg[123] = p->column.theta_lower;
+  s->arg[124] = p->column.theta_upper;
+  s->res[57] = s->buffers.column.theta_next;
+  /* adapt kernel of lift_boom_adapt, running column_adapt's code (identical C) */
+  s->arg[125] = s->buffers.lift_boom.V;
+  s->arg[126] = s->buffers.lift_boom.V_r;
+  s->arg[127] = s->buffers.lift_boom.dV_r;
+  s->arg[128] = s->buffers.lift_boom.g_up;
+  s->arg[130] = p->lift_boom.theta_rate_dt;
+  s->arg[131] = p->lift_boom.theta_lower;
+  s->arg[132] = p->lift_boom.theta_upper;
+  s->res[58] = s->buffers.lift_boom.theta_next;
+  /* adapt kernel of tilt_boom_adapt, running column_adapt's code (identical C) */
+  s->arg[133] = s->buffers.tilt_boom.V;
+  s->arg[134] = s->buffers.tilt_boom.V_r;
+  s->arg[135] = s->buffers.tilt_boom.dV_r;
+  s->arg[136] = s->buffers.tilt_boom.g_up;
+  s->arg[138] = p->tilt_boom.theta_rate_dt;
+  s->arg[139] = p->tilt_boom.theta_lower;
+  s->arg[140] = p->tilt_boom.theta_upper;
+  s->res[59] = s->buffers.tilt_boom.theta_next;
+  /* adapt kernel of wrist_link1_adapt, running column_adapt's code (identical C) */
+  s->arg[141] = s->buffers.wrist_link1.V;
+  s->arg[142] = s->buffers.wrist_link1.V_r;
+  s->arg[143] = s->buffers.wrist_link1.dV_r;
+  s->arg[144] = s->buffers.wrist_link1.g_up;
+  s->arg[146] = p->wrist_link1.theta_rate_dt;
+  s->arg[147] = p->wrist_link1.theta_lower;
+  s->arg[148] = p->wrist_link1.theta_upper;
+  s->res[60] = s->buffers.wrist_link1.theta_next;
+  /* adapt kernel of wrist_link2_adapt, running column_adapt's code (identical C) */
+  s->arg[149] = s->buffers.wrist_link2.V;
+  s->arg[150] = s->buffers.wrist_link2.V_r;
+  s->arg[151] = s->buffers.wrist_link2.dV_r;
+  s->arg[152] = s->buffers.wrist_link2.g_up;
+  s->arg[154] = p->wrist_link2.theta_rate_dt;
+  s->arg[155] = p->wrist_link2.theta_lower;
+  s->arg[156] = p->wrist_link2.theta_upper;
+  s->res[61] = s->buffers.wrist_link2.theta_next;
+  /* adapt kernel of wrist_link3_adapt, running column_adapt's code (identical C) */
+  s->arg[157] = s->buffers.wrist_link3.V;
+  s->arg[158] = s->buffers.wrist_link3.V_r;
+  s->arg[159] = s->buffers.wrist_link3.dV_r;
+  s->arg[160] = s->buffers.wrist_link3.g_up;
+  s->arg[162] = p->wrist_link3.theta_rate_dt;
+  s->arg[163] = p->wrist_link3.theta_lower;
+  s->arg[164] = p->wrist_link3.theta_upper;
+  s->res[62] = s->buffers.wrist_link3.theta_next;
+  /* adapt kernel of gripper_adapt, running column_adapt's code (identical C) */
+  s->arg[165] = s->buffers.gripper.V;
+  s->arg[166] = s->buffers.gripper.V_r;
+  s->arg[167] = s->buffers.gripper.dV_r;
+  s->arg[168] = s->buffers.gripper.g_up;
+  s->arg[170] = p->gripper.theta_rate_dt;
+  s->arg[171] = p->gripper.theta_lower;
+  s->arg[172] = p->gripper.theta_upper;
+  s->res[63] = s->buffers.gripper.theta_next;
+  /* backward kernel of gripper_backward */
+  s->arg[173] = s->buffers.gripper.F_star_r;
+  s->arg[174] = p->gripper.origin_rotation;
+  s->arg[175] = p->gripper.origin_translation;
+  s->res[64] = s->buffers.gripper.F_r;
+  s->res[65] = s->buffers.gripper.to_parent;
+  /* backward kernel of wrist_link3_backward, running wrist_link1_backward's code (identical C) */
+  s->arg[176] = s->buffers.wrist_link3.joint_rotation;
+  s->arg[177] = s->buffers.wrist_link3.F_star_r;
+  s->arg[178] = s->buffers.wrist_link3.child_sum;
+  s->arg[179] = p->wrist_link3.origin_rotation;
+  s->arg[180] = p->wrist_link3.origin_translation;
+  s->res[66] = s->buffers.wrist_link3.F_r;
+  s->res[67] = &s->buffers.wrist_link3.tau_r;
+  s->res[68] = s->buffers.wrist_link3.to_parent;
+  /* backward kernel of wrist_link2_backward, running column_backward's code (identical C) */
+  s->arg[181] = s->buffers.wrist_link2.joint_rotation;
+  s->arg[182] = s->buffers.wrist_link2.F_star_r;
+  s->arg[183] = s->buffers.wrist_link2.child_sum;
+  s->arg[184] = p->wrist_link2.origin_rotation;
+  s->arg[185] = p->wrist_link2.origin_translation;
+  s->res[69] = s->buffers.wrist_link2.F_r;
+  s->res[70] = &s->buffers.wrist_link2.tau_r;
+  s->res[71] = s->buffers.wrist_link2.to_parent;
+  /* backward kernel of wrist_link1_backward */
+  s->arg[186] = s->buffers.wrist_link1.joint_rotation;
+  s->arg[187] = s->buffers.wrist_link1.F_star_r;
+  s->arg[188] = s->buffers.wrist_link1.child_sum;
+  s->arg[189] = p->wrist_link1.origin_rotation;
+  s->arg[190] = p->wrist_link1.origin_translation;
+  s->res[72] = s->buffers.wrist_link1.F_r;
+  s->res[73] = &s->buffers.wrist_link1.tau_r;
+  s->res[74] = s->buffers.wrist_link1.to_parent;
+  /* backward kernel of tilt_boom_backward, running column_backward's code (identical C) */
+  s->arg[191] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[192] = s->buffers.tilt_boom.F_star_r;
+  s->arg[193] = s->buffers.tilt_boom.child_sum;
+  s->arg[194] = p->tilt_boom.origin_rotation;
+  s->arg[195] = p->tilt_boom.origin_translation;
+  s->res[75] = s->buffers.tilt_boom.F_r;
+  s->res[76] = &s->buffers.tilt_boom.tau_r;
+  s->res[77] = s->buffers.tilt_boom.to_parent;
+  /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
+  s->arg[196] = s->buffers.lift_boom.joint_rotation;
+  s->arg[197] = s->buffers.lift_boom.F_star_r;
+  s->arg[198] = s->buffers.lift_boom.child_sum;
+  s->arg[199] = p->lift_boom.origin_rotation;
+  s->arg[200] = p->lift_boom.origin_translation;
+  s->res[78] = s->buffers.lift_boom.F_r;
+  s->res[79] = &s->buffers.lift_boom.tau_r;
+  s->res[80] = s->buffers.lift_boom.to_parent;
+  /* backward kernel of column_backward */
+  s->arg[201] = s->buffers.column.joint_rotation;
+  s->arg[202] = s->buffers.column.F_star_r;
+  s->arg[203] = s->buffers.column.child_sum;
+  s->arg[204] = p->column.origin_rotation;
+  s->arg[205] = p->column.origin_translation;
+  s->res[81] = s->buffers.column.F_r;
+  s->res[82] = &s->buffers.column.tau_r;
+  s->res[83] = s->buffers.column.to_parent;
+  /* control kernel of slew_actuator_control */
+  s->arg[206] = &s->glue.sensors.q_slew;
+  s->arg[207] = &s->glue.sensors.dq_slew;
+  s->arg[208] = &s->buffers.references.dq_r_slew;
+  s->arg[209] = &s->buffers.references.ddq_r_slew;
+  s->arg[210] = &s->buffers.column.tau_r;
+  s->arg[211] = &s->glue.sensors.p_a_slew_actuator;
+  s->arg[212] = &s->glue.sensors.p_b_slew_actuator;
+  s->arg[213] = &s->glue.sensors.p_s;
+  s->arg[214] = &s->glue.sensors.p_t;
+  s->arg[215] = &s->primed;
+  s->arg[216] = &s->slew_actuator.f_pr_previous;
+  s->arg[217] = &s->slew_actuator.df_pr_previous;
+  s->arg[218] = &p->slew_actuator.gear_ratio;
+  s->arg[219] = &p->slew_actuator.rack_mass;
+  s->arg[220] = &p->slew_actuator.rack_velocity_gain;
+  s->arg[221] = &p->slew_actuator.area_a;
+  s->arg[222] = &p->slew_actuator.area_b;
+  s->arg[223] = &p->slew_actuator.stroke;
+  s->arg[224] = &p->slew_actuator.dead_volume_a;
+  s->arg[225] = &p->slew_actuator.dead_volume_b;
+  s->arg[226] = p->slew_actuator.valve_coefficients;
+  s->arg[227] = &p->slew_actuator.force_gain;
+  s->arg[228] = &p->slew_actuator.velocity_gain;
+  s->arg[229] = &p->slew_actuator.friction_smoothing;
+  s->arg[231] = &p->slew_actuator.friction_adapt;
+  s->arg[232] = p->slew_actuator.friction_rate_dt;
+  s->arg[233] = p->slew_actuator.friction_lower;
+  s->arg[234] = p->slew_actuator.friction_upper;
+  s->arg[236] = &p->slew_actuator.cylinder_adapt;
+  s->arg[237] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[238] = p->slew_actuator.cylinder_lower;
+  s->arg[239] = p->slew_actuator.cylinder_upper;
+  s->arg[240] = &p->slew_actuator.sample_time;
+  s->arg[241] = &p->slew_actuator.derivative_filter;
+  s->arg[242] = &p->slew_actuator.pressure_margin;
+  s->arg[243] = &p->slew_actuator.stroke_margin;
+  s->res[84] = &s->buffers.slew_actuator.u;
+  s->res[85] = &s->buffers.slew_actuator.f_pr;
+  s->res[86] = &s->buffers.slew_actuator.f_p;
+  s->res[87] = &s->buffers.slew_actuator.x;
+  s->res[88] = &s->buffers.slew_actuator.dx_r;
+  s->res[89] = s->buffers.slew_actuator.flags;
+  s->res[90] = &s->buffers.slew_actuator.f_pr_next;
+  s->res[91] = &s->buffers.slew_actuator.df_pr_next;
+  s->res[92] = s->buffers.slew_actuator.s_friction;
+  s->res[93] = s->buffers.slew_actuator.s_cylinder;
+  /* control kernel of lift_cylinder_control */
+  s->arg[244] = &s->glue.sensors.q_lift;
+  s->arg[245] = &s->glue.sensors.dq_lift;
+  s->arg[246] = &s->buffers.references.dq_r_lift;
+  s->arg[247] = &s->buffers.references.ddq_r_lift;
+  s->arg[248] = &s->buffers.lift_boom.tau_r;
+  s->arg[249] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[250] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[251] = &s->glue.sensors.p_s;
+  s->arg[252] = &s->glue.sensors.p_t;
+  s->arg[253] = &s->primed;
+  s->arg[254] = &s->lift_cylinder.f_pr_previous;
+  s->arg[255] = &s->lift_cylinder.df_pr_previous;
+  s->arg[256] = &p->lift_cylinder.mount_a;
+  s->arg[257] = &p->lift_cylinder.mount_b;
+  s->arg[258] = &p->lift_cylinder.mount_phi0;
+  s->arg[259] = &p->lift_cylinder.closed_length;
+  s->arg[260] = &p->lift_cylinder.jacobian_sign;
+  s->arg[261] = &p->lift_cylinder.jacobian_min;
+  s->arg[262] = &p->lift_cylinder.area_a;
+  s->arg[263] = &p->lift_cylinder.area_b;
+  s->arg[264] = &p->lift_cylinder.stroke;
+  s->arg[265] = &p->lift_cylinder.dead_volume_a;
+  s->arg[266] = &p->lift_cylinder.dead_volume_b;
+  s->arg[267] = p->lift_cylinder.valve_coefficients;
+  s->arg[268] = &p->lift_cylinder.force_gain;
+  s->arg[269] = &p->lift_cylinder.velocity_gain;
+  s->arg[270] = &p->lift_cylinder.friction_smoothing;
+  s->arg[272] = &p->lift_cylinder.friction_adapt;
+  s->arg[273] = p->lift_cylinder.friction_rate_dt;
+  s->arg[274] = p->lift_cylinder.friction_lower;
+  s->arg[275] = p->lift_cylinder.friction_upper;
+  s->arg[277] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[278] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[279] = p->lift_cylinder.cylinder_lower;
+  s->arg[280] = p->lift_cylinder.cylinder_upper;
+  s->arg[281] = &p->lift_cylinder.sample_time;
+  s->arg[282] = &p->lift_cylinder.derivative_filter;
+  s->arg[283] = &p->lift_cylinder.pressure_margin;
+  s->arg[284] = &p->lift_cylinder.stroke_margin;
+  s->res[94] = &s->buffers.lift_cylinder.u;
+  s->res[95] = &s->buffers.lift_cylinder.f_pr;
+  s->res[96] = &s->buffers.lift_cylinder.f_p;
+  s->res[97] = &s->buffers.lift_cylinder.x;
+  s->res[98] = &s->buffers.lift_cylinder.dx_r;
+  s->res[99] = s->buffers.lift_cylinder.flags;
+  s->res[100] = &s->buffers.lift_cylinder.f_pr_next;
+  s->res[101] = &s->buffers.lift_cylinder.df_pr_next;
+  s->res[102] = s->buffers.lift_cylinder.s_friction;
+  s->res[103] = s->buffers.lift_cylinder.s_cylinder;
+  /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
+  s->arg[285] = &s->glue.sensors.q_tilt;
+  s->arg[286] = &s->glue.sensors.dq_tilt;
+  s->arg[287] = &s->buffers.references.dq_r_tilt;
+  s->arg[288] = &s->buffers.references.ddq_r_tilt;
+  s->arg[289] = &s->buffers.tilt_boom.tau_r;
+  s->arg[290] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[291] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[292] = &s->glue.sensors.p_s;
+  s->arg[293] = &s->glue.sensors.p_t;
+  s->arg[294] = &s->primed;
+  s->arg[295] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[296] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[297] = &p->tilt_cylinder.mount_a;
+  s->arg[298] = &p->tilt_cylinder.mount_b;
+  s->arg[299] = &p->tilt_cylinder.mount_phi0;
+  s->arg[300] = &p->tilt_cylinder.closed_length;
+  s->arg[301] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[302] = &p->tilt_cylinder.jacobian_min;
+  s->arg[303] = &p->tilt_cylinder.area_a;
+  s->arg[304] = &p->tilt_cylinder.area_b;
+  s->arg[305] = &p->tilt_cylinder.stroke;
+  s->arg[306] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[307] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[308] = p->tilt_cylinder.valve_coefficients;
+  s->arg[309] = &p->tilt_cylinder.force_gain;
+  s->arg[310] = &p->tilt_cylinder.velocity_gain;
+  s->arg[311] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[313] = &p->tilt_cylinder.friction_adapt;
+  s->arg[314] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[315] = p->tilt_cylinder.friction_lower;
+  s->arg[316] = p->tilt_cylinder.friction_upper;
+  s->arg[318] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[319] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[320] = p->tilt_cylinder.cylinder_lower;
+  s->arg[321] = p->tilt_cylinder.cylinder_upper;
+  s->arg[322] = &p->tilt_cylinder.sample_time;
+  s->arg[323] = &p->tilt_cylinder.derivative_filter;
+  s->arg[324] = &p->tilt_cylinder.pressure_margin;
+  s->arg[325] = &p->tilt_cylinder.stroke_margin;
+  s->res[104] = &s->buffers.tilt_cylinder.u;
+  s->res[105] = &s->buffers.tilt_cylinder.f_pr;
+  s->res[106] = &s->buffers.tilt_cylinder.f_p;
+  s->res[107] = &s->buffers.tilt_cylinder.x;
+  s->res[108] = &s->buffers.tilt_cylinder.dx_r;
+  s->res[109] = s->buffers.tilt_cylinder.flags;
+  s->res[110] = &s->buffers.tilt_cylinder.f_pr_next;
+  s->res[111] = &s->buffers.tilt_cylinder.df_pr_next;
+  s->res[112] = s->buffers.tilt_cylinder.s_friction;
+  s->res[113] = s->buffers.tilt_cylinder.s_cylinder;
+  /* control kernel of wrist_roll_actuator_control */
+  s->arg[326] = &s->glue.sensors.q_wrist_roll;
+  s->arg[327] = &s->glue.sensors.dq_wrist_roll;
+  s->arg[328] = &s->buffers.references.dq_r_wrist_roll;
+  s->arg[329] = &s->buffers.references.ddq_r_wrist_roll;
+  s->arg[330] = &s->buffers.wrist_link1.tau_r;
+  s->arg[331] = &s->glue.sensors.p_a_wrist_roll_actuator;
+  s->arg[332] = &s->glue.sensors.p_b_wrist_roll_actuator;
+  s->arg[333] = &s->glue.sensors.p_s;
+  s->arg[334] = &s->glue.sensors.p_t;
+  s->arg[335] = &s->primed;
+  s->arg[336] = &s->wrist_roll_actuator.f_pr_previous;
+  s->arg[337] = &s->wrist_roll_actuator.df_pr_previous;
+  s->arg[338] = &p->wrist_roll_actuator.gear_ratio;
+  s->arg[339] = &p->wrist_roll_actuator.area_a;
+  s->arg[340] = &p->wrist_roll_actuator.area_b;
+  s->arg[341] = &p->wrist_roll_actuator.stroke;
+  s->arg[342] = &p->wrist_roll_actuator.dead_volume_a;
+  s->arg[343] = &p->wrist_roll_actuator.dead_volume_b;
+  s->arg[344] = p->wrist_roll_actuator.valve_coefficients;
+  s->arg[345] = &p->wrist_roll_actuator.force_gain;
+  s->arg[346] = &p->wrist_roll_actuator.velocity_gain;
+  s->arg[347] = &p->wrist_roll_actuator.friction_smoothing;
+  s->arg[349] = &p->wrist_roll_actuator.friction_adapt;
+  s->arg[350] = p->wrist_roll_actuator.friction_rate_dt;
+  s->arg[351] = p->wrist_roll_actuator.friction_lower;
+  s->arg[352] = p->wrist_roll_actuator.friction_upper;
+  s->arg[354] = &p->wrist_roll_actuator.cylinder_adapt;
+  s->arg[355] = p->wrist_roll_actuator.cylinder_rate_dt;
+  s->arg[356] = p->wrist_roll_actuator.cylinder_lower;
+  s->arg[357] = p->wrist_roll_actuator.cylinder_upper;
+  s->arg[358] = &p->wrist_roll_actuator.sample_time;
+  s->arg[359] = &p->wrist_roll_actuator.derivative_filter;
+  s->arg[360] = &p->wrist_roll_actuator.pressure_margin;
+  s->arg[361] = &p->wrist_roll_actuator.stroke_margin;
+  s->res[114] = &s->buffers.wrist_roll_actuator.u;
+  s->res[115] = &s->buffers.wrist_roll_actuator.f_pr;
+  s->res[116] = &s->buffers.wrist_roll_actuator.f_p;
+  s->res[117] = &s->buffers.wrist_roll_actuator.x;
+  s->res[118] = &s->buffers.wrist_roll_actuator.dx_r;
+  s->res[119] = s->buffers.wrist_roll_actuator.flags;
+  s->res[120] = &s->buffers.wrist_roll_actuator.f_pr_next;
+  s->res[121] = &s->buffers.wrist_roll_actuator.df_pr_next;
+  s->res[122] = s->buffers.wrist_roll_actuator.s_friction;
+  s->res[123] = s->buffers.wrist_roll_actuator.s_cylinder;
+  /* control kernel of wrist_pitch_actuator_control, running wrist_roll_actuator_control's code (identical C) */
+  s->arg[362] = &s->glue.sensors.q_wrist_pitch;
+  s->arg[363] = &s->glue.sensors.dq_wrist_pitch;
+  s->arg[364] = &s->buffers.references.dq_r_wrist_pitch;
+  s->arg[365] = &s->buffers.references.ddq_r_wrist_pitch;
+  s->arg[366] = &s->buffers.wrist_link2.tau_r;
+  s->arg[367] = &s->glue.sensors.p_a_wrist_pitch_actuator;
+  s->arg[368] = &s->glue.sensors.p_b_wrist_pitch_actuator;
+  s->arg[369] = &s->glue.sensors.p_s;
+  s->arg[370] = &s->glue.sensors.p_t;
+  s->arg[371] = &s->primed;
+  s->arg[372] = &s->wrist_pitch_actuator.f_pr_previous;
+  s->arg[373] = &s->wrist_pitch_actuator.df_pr_previous;
+  s->arg[374] = &p->wrist_pitch_actuator.gear_ratio;
+  s->arg[375] = &p->wrist_pitch_actuator.area_a;
+  s->arg[376] = &p->wrist_pitch_actuator.area_b;
+  s->arg[377] = &p->wrist_pitch_actuator.stroke;
+  s->arg[378] = &p->wrist_pitch_actuator.dead_volume_a;
+  s->arg[379] = &p->wrist_pitch_actuator.dead_volume_b;
+  s->arg[380] = p->wrist_pitch_actuator.valve_coefficients;
+  s->arg[381] = &p->wrist_pitch_actuator.force_gain;
+  s->arg[382] = &p->wrist_pitch_actuator.velocity_gain;
+  s->arg[383] = &p->wrist_pitch_actuator.friction_smoothing;
+  s->arg[385] = &p->wrist_pitch_actuator.friction_adapt;
+  s->arg[386] = p->wrist_pitch_actuator.friction_rate_dt;
+  s->arg[387] = p->wrist_pitch_actuator.friction_lower;
+  s->arg[388] = p->wrist_pitch_actuator.friction_upper;
+  s->arg[390] = &p->wrist_pitch_actuator.cylinder_adapt;
+  s->arg[391] = p->wrist_pitch_actuator.cylinder_rate_dt;
+  s->arg[392] = p->wrist_pitch_actuator.cylinder_lower;
+  s->arg[393] = p->wrist_pitch_actuator.cylinder_upper;
+  s->arg[394] = &p->wrist_pitch_actuator.sample_time;
+  s->arg[395] = &p->wrist_pitch_actuator.derivative_filter;
+  s->arg[396] = &p->wrist_pitch_actuator.pressure_margin;
+  s->arg[397] = &p->wrist_pitch_actuator.stroke_margin;
+  s->res[124] = &s->buffers.wrist_pitch_actuator.u;
+  s->res[125] = &s->buffers.wrist_pitch_actuator.f_pr;
+  s->res[126] = &s->buffers.wrist_pitch_actuator.f_p;
+  s->res[127] = &s->buffers.wrist_pitch_actuator.x;
+  s->res[128] = &s->buffers.wrist_pitch_actuator.dx_r;
+  s->res[129] = s->buffers.wrist_pitch_actuator.flags;
+  s->res[130] = &s->buffers.wrist_pitch_actuator.f_pr_next;
+  s->res[131] = &s->buffers.wrist_pitch_actuator.df_pr_next;
+  s->res[132] = s->buffers.wrist_pitch_actuator.s_friction;
+  s->res[133] = s->buffers.wrist_pitch_actuator.s_cylinder;
+  /* control kernel of wrist_rotate_actuator_control, running wrist_roll_actuator_control's code (identical C) */
+  s->arg[398] = &s->glue.sensors.q_wrist_rotate;
+  s->arg[399] = &s->glue.sensors.dq_wrist_rotate;
+  s->arg[400] = &s->buffers.references.dq_r_wrist_rotate;
+  s->arg[401] = &s->buffers.references.ddq_r_wrist_rotate;
+  s->arg[402] = &s->buffers.wrist_link3.tau_r;
+  s->arg[403] = &s->glue.sensors.p_a_wrist_rotate_actuator;
+  s->arg[404] = &s->glue.sensors.p_b_wrist_rotate_actuator;
+  s->arg[405] = &s->glue.sensors.p_s;
+  s->arg[406] = &s->glue.sensors.p_t;
+  s->arg[407] = &s->primed;
+  s->arg[408] = &s->wrist_rotate_actuator.f_pr_previous;
+  s->arg[409] = &s->wrist_rotate_actuator.df_pr_previous;
+  s->arg[410] = &p->wrist_rotate_actuator.gear_ratio;
+  s->arg[411] = &p->wrist_rotate_actuator.area_a;
+  s->arg[412] = &p->wrist_rotate_actuator.area_b;
+  s->arg[413] = &p->wrist_rotate_actuator.stroke;
+  s->arg[414] = &p->wrist_rotate_actuator.dead_volume_a;
+  s->arg[415] = &p->wrist_rotate_actuator.dead_volume_b;
+  s->arg[416] = p->wrist_rotate_actuator.valve_coefficients;
+  s->arg[417] = &p->wrist_rotate_actuator.force_gain;
+  s->arg[418] = &p->wrist_rotate_actuator.velocity_gain;
+  s->arg[419] = &p->wrist_rotate_actuator.friction_smoothing;
+  s->arg[421] = &p->wrist_rotate_actuator.friction_adapt;
+  s->arg[422] = p->wrist_rotate_actuator.friction_rate_dt;
+  s->arg[423] = p->wrist_rotate_actuator.friction_lower;
+  s->arg[424] = p->wrist_rotate_actuator.friction_upper;
+  s->arg[426] = &p->wrist_rotate_actuator.cylinder_adapt;
+  s->arg[427] = p->wrist_rotate_actuator.cylinder_rate_dt;
+  s->arg[428] = p->wrist_rotate_actuator.cylinder_lower;
+  s->arg[429] = p->wrist_rotate_actuator.cylinder_upper;
+  s->arg[430] = &p->wrist_rotate_actuator.sample_time;
+  s->arg[431] = &p->wrist_rotate_actuator.derivative_filter;
+  s->arg[432] = &p->wrist_rotate_actuator.pressure_margin;
+  s->arg[433] = &p->wrist_rotate_actuator.stroke_margin;
+  s->res[134] = &s->buffers.wrist_rotate_actuator.u;
+  s->res[135] = &s->buffers.wrist_rotate_actuator.f_pr;
+  s->res[136] = &s->buffers.wrist_rotate_actuator.f_p;
+  s->res[137] = &s->buffers.wrist_rotate_actuator.x;
+  s->res[138] = &s->buffers.wrist_rotate_actuator.dx_r;
+  s->res[139] = s->buffers.wrist_rotate_actuator.flags;
+  s->res[140] = &s->buffers.wrist_rotate_actuator.f_pr_next;
+  s->res[141] = &s->buffers.wrist_rotate_actuator.df_pr_next;
+  s->res[142] = s->buffers.wrist_rotate_actuator.s_friction;
+  s->res[143] = s->buffers.wrist_rotate_actuator.s_cylinder;
+  /* adapt_friction kernel of slew_actuator_adapt_friction */
+  s->arg[435] = s->buffers.slew_actuator.s_friction;
+  s->arg[436] = p->slew_actuator.friction_rate_dt;
+  s->arg[437] = p->slew_actuator.friction_lower;
+  s->arg[438] = p->slew_actuator.friction_upper;
+  s->res[144] = s->buffers.slew_actuator.friction_next;
+  /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
+  s->arg[440] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[441] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[442] = p->slew_actuator.cylinder_lower;
+  s->arg[443] = p->slew_actuator.cylinder_upper;
+  s->res[145] = s->buffers.slew_actuator.cylinder_next;
+  /* adapt_friction kernel of lift_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[445] = s->buffers.lift_cylinder.s_friction;
+  s->arg[446] = p->lift_cylinder.friction_rate_dt;
+  s->arg[447] = p->lift_cylinder.friction_lower;
+  s->arg[448] = p->lift_cylinder.friction_upper;
+  s->res[146] = s->buffers.lift_cylinder.friction_next;
+  /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  s->arg[450] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[451] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[452] = p->lift_cylinder.cylinder_lower;
+  s->arg[453] = p->lift_cylinder.cylinder_upper;
+  s->res[147] = s->buffers.lift_cylinder.cylinder_next;
+  /* adapt_friction kernel of tilt_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[455] = s->buffers.tilt_cylinder.s_friction;
+  s->arg[456] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[457] = p->tilt_cylinder.friction_lower;
+  s->arg[458] = p->tilt_cylinder.friction_upper;
+  s->res[148] = s->buffers.tilt_cylinder.friction_next;
+  /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  s->arg[460] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[461] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[462] = p->tilt_cylinder.cylinder_lower;
+  s->arg[463] = p->tilt_cylinder.cylinder_upper;
+  s->res[149] = s->buffers.tilt_cylinder.cylinder_next;
+  /* adapt_friction kernel of wrist_roll_actuator_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[465] = s->buffers.wrist_roll_actuator.s_friction;
+  s->arg[466] = p->wrist_roll_actuator.friction_rate_dt;
+  s->arg[467] = p->wrist_roll_actuator.friction_lower;
+  s->arg[468] = p->wrist_roll_actuator.friction_upper;
+  s->res[150] = s->buffers.wrist_roll_actuator.friction_next;
+  /* adapt_cylinder kernel of wrist_roll_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  s->arg[470] = s->buffers.wrist_roll_actuator.s_cylinder;
+  s->arg[471] = p->wrist_roll_actuator.cylinder_rate_dt;
+  s->arg[472] = p->wrist_roll_actuator.cylinder_lower;
+  s->arg[473] = p->wrist_roll_actuator.cylinder_upper;
+  s->res[151] = s->buffers.wrist_roll_actuator.cylinder_next;
+  /* adapt_friction kernel of wrist_pitch_actuator_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[475] = s->buffers.wrist_pitch_actuator.s_friction;
+  s->arg[476] = p->wrist_pitch_actuator.friction_rate_dt;
+  s->arg[477] = p->wrist_pitch_actuator.friction_lower;
+  s->arg[478] = p->wrist_pitch_actuator.friction_upper;
+  s->res[152] = s->buffers.wrist_pitch_actuator.friction_next;
+  /* adapt_cylinder kernel of wrist_pitch_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  s->arg[480] = s->buffers.wrist_pitch_actuator.s_cylinder;
+  s->arg[481] = p->wrist_pitch_actuator.cylinder_rate_dt;
+  s->arg[482] = p->wrist_pitch_actuator.cylinder_lower;
+  s->arg[483] = p->wrist_pitch_actuator.cylinder_upper;
+  s->res[153] = s->buffers.wrist_pitch_actuator.cylinder_next;
+  /* adapt_friction kernel of wrist_rotate_actuator_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[485] = s->buffers.wrist_rotate_actuator.s_friction;
+  s->arg[486] = p->wrist_rotate_actuator.friction_rate_dt;
+  s->arg[487] = p->wrist_rotate_actuator.friction_lower;
+  s->arg[488] = p->wrist_rotate_actuator.friction_upper;
+  s->res[154] = s->buffers.wrist_rotate_actuator.friction_next;
+  /* adapt_cylinder kernel of wrist_rotate_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  s->arg[490] = s->buffers.wrist_rotate_actuator.s_cylinder;
+  s->arg[491] = p->wrist_rotate_actuator.cylinder_rate_dt;
+  s->arg[492] = p->wrist_rotate_actuator.cylinder_lower;
+  s->arg[493] = p->wrist_rotate_actuator.cylinder_upper;
+  s->res[155] = s->buffers.wrist_rotate_actuator.cylinder_next;
+  s->glue.bound_state = s;
+  s->glue.bound_params = p;
 }
 
 int hiab033_wrist_init(const hiab033_wrist_params_t *p, hiab033_wrist_state_t *s) {
@@ -994,6 +1682,7 @@ int hiab033_wrist_init(const hiab033_wrist_params_t *p, hiab033_wrist_state_t *s
   code = hiab033_wrist_check_params(p);
   if (code != 0) return code;
   reset_state(p, s);
+  s->glue.bound_state = 0; /* bind_tables on the first step */
   s->initialized = HIAB033_WRIST_STATE_MAGIC;
   return 0;
 }
@@ -1069,28 +1758,185 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
     }
     status |= HIAB033_WRIST_STATUS_SENSOR_RANGE;
   }
-  if (
-      !VDC_ISFINITE(ref->q_d_slew) ||
-      !VDC_ISFINITE(ref->dq_d_slew) ||
-      !VDC_ISFINITE(ref->ddq_d_slew) ||
-      !VDC_ISFINITE(ref->q_d_lift) ||
-      !VDC_ISFINITE(ref->dq_d_lift) ||
-      !VDC_ISFINITE(ref->ddq_d_lift) ||
-      !VDC_ISFINITE(ref->q_d_tilt) ||
-      !VDC_ISFINITE(ref->dq_d_tilt) ||
-      !VDC_ISFINITE(ref->ddq_d_tilt) ||
-      !VDC_ISFINITE(ref->q_d_wrist_roll) ||
-      !VDC_ISFINITE(ref->dq_d_wrist_roll) ||
-      !VDC_ISFINITE(ref->ddq_d_wrist_roll) ||
-      !VDC_ISFINITE(ref->q_d_wrist_pitch) ||
-      !VDC_ISFINITE(ref->dq_d_wrist_pitch) ||
-      !VDC_ISFINITE(ref->ddq_d_wrist_pitch) ||
-      !VDC_ISFINITE(ref->q_d_wrist_rotate) ||
-      !VDC_ISFINITE(ref->dq_d_wrist_rotate) ||
-      !VDC_ISFINITE(ref->ddq_d_wrist_rotate)
-  ) {
-    safe_outputs(out, HIAB033_WRIST_STATUS_INPUT_NONFINITE);
-    return out->status;
+  {
+    VDC_REAL probe = 0; /* x - x is 0 for a finite x, NaN for NaN or an infinity */
+    probe += ref->q_d_slew - ref->q_d_slew;
+    probe += ref->dq_d_slew - ref->dq_d_slew;
+    probe += ref->ddq_d_slew - ref->ddq_d_slew;
+    probe += ref->q_d_lift - ref->q_d_lift;
+    probe += ref->dq_d_lift - ref->dq_d_lift;
+    probe += ref->ddq_d_lift - ref->ddq_d_lift;
+    probe += ref->q_d_tilt - ref->q_d_tilt;
+    probe += ref->dq_d_tilt - ref->dq_d_tilt;
+    probe += ref->ddq_d_tilt - ref->ddq_d_tilt;
+    probe += ref->q_d_wrist_roll - ref->q_d_wrist_roll;
+    probe += ref->dq_d_wrist_roll - ref->dq_d_wrist_roll;
+    probe += ref->ddq_d_wrist_roll - ref->ddq_d_wrist_roll;
+    probe += ref->q_d_wrist_pitch - ref->q_d_wrist_pitch;
+    probe += ref->dq_d_wrist_pitch - ref->dq_d_wrist_pitch;
+    probe += ref->ddq_d_wrist_pitch - ref->ddq_d_wrist_pitch;
+    probe += ref->q_d_wrist_rotate - ref->q_d_wrist_rotate;
+    probe += ref->dq_d_wrist_rotate - ref->dq_d_wrist_rotate;
+    probe += ref->ddq_d_wrist_rotate - ref->ddq_d_wrist_rotate;
+    if (!(probe == 0)) {
+      safe_outputs(out, HIAB033_WRIST_STATUS_INPUT_NONFINITE);
+      return out->status;
+    }
+  }
+  if (s->glue.bound_state != (const void *)s || s->glue.bound_params != (const void *)p) bind_tables(s, p);
+  s->glue.sensors = *in;
+  s->glue.references = *ref;
+  if (p->column.theta_adapt > HIAB033_WRIST_HALF) {
+    if (!s->glue.adapting[0]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->column.theta_hat[i] = p->column.theta[i]; }
+      s->glue.adapting[0] = 1;
+    }
+  } else {
+    s->glue.adapting[0] = 0;
+  }
+  if (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF) {
+    if (!s->glue.adapting[1]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->lift_boom.theta_hat[i] = p->lift_boom.theta[i]; }
+      s->glue.adapting[1] = 1;
+    }
+  } else {
+    s->glue.adapting[1] = 0;
+  }
+  if (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF) {
+    if (!s->glue.adapting[2]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->tilt_boom.theta_hat[i] = p->tilt_boom.theta[i]; }
+      s->glue.adapting[2] = 1;
+    }
+  } else {
+    s->glue.adapting[2] = 0;
+  }
+  if (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF) {
+    if (!s->glue.adapting[3]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->wrist_link1.theta_hat[i] = p->wrist_link1.theta[i]; }
+      s->glue.adapting[3] = 1;
+    }
+  } else {
+    s->glue.adapting[3] = 0;
+  }
+  if (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF) {
+    if (!s->glue.adapting[4]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->wrist_link2.theta_hat[i] = p->wrist_link2.theta[i]; }
+      s->glue.adapting[4] = 1;
+    }
+  } else {
+    s->glue.adapting[4] = 0;
+  }
+  if (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF) {
+    if (!s->glue.adapting[5]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->wrist_link3.theta_hat[i] = p->wrist_link3.theta[i]; }
+      s->glue.adapting[5] = 1;
+    }
+  } else {
+    s->glue.adapting[5] = 0;
+  }
+  if (p->gripper.theta_adapt > HIAB033_WRIST_HALF) {
+    if (!s->glue.adapting[6]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->gripper.theta_hat[i] = p->gripper.theta[i]; }
+      s->glue.adapting[6] = 1;
+    }
+  } else {
+    s->glue.adapting[6] = 0;
+  }
+  if (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF) {
+    if (!s->glue.adapting[7]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->slew_actuator.friction_hat[i] = p->slew_actuator.friction[i]; }
+      s->glue.adapting[7] = 1;
+    }
+  } else {
+    s->glue.adapting[7] = 0;
+  }
+  if (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
+    if (!s->glue.adapting[8]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->slew_actuator.cylinder_hat[i] = p->slew_actuator.cylinder[i]; }
+      s->glue.adapting[8] = 1;
+    }
+  } else {
+    s->glue.adapting[8] = 0;
+  }
+  if (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
+    if (!s->glue.adapting[9]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->lift_cylinder.friction_hat[i] = p->lift_cylinder.friction[i]; }
+      s->glue.adapting[9] = 1;
+    }
+  } else {
+    s->glue.adapting[9] = 0;
+  }
+  if (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) {
+    if (!s->glue.adapting[10]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->lift_cylinder.cylinder_hat[i] = p->lift_cylinder.cylinder[i]; }
+      s->glue.adapting[10] = 1;
+    }
+  } else {
+    s->glue.adapting[10] = 0;
+  }
+  if (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
+    if (!s->glue.adapting[11]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->tilt_cylinder.friction_hat[i] = p->tilt_cylinder.friction[i]; }
+      s->glue.adapting[11] = 1;
+    }
+  } else {
+    s->glue.adapting[11] = 0;
+  }
+  if (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) {
+    if (!s->glue.adapting[12]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->tilt_cylinder.cylinder_hat[i] = p->tilt_cylinder.cylinder[i]; }
+      s->glue.adapting[12] = 1;
+    }
+  } else {
+    s->glue.adapting[12] = 0;
+  }
+  if (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF) {
+    if (!s->glue.adapting[13]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->wrist_roll_actuator.friction_hat[i] = p->wrist_roll_actuator.friction[i]; }
+      s->glue.adapting[13] = 1;
+    }
+  } else {
+    s->glue.adapting[13] = 0;
+  }
+  if (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
+    if (!s->glue.adapting[14]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->wrist_roll_actuator.cylinder_hat[i] = p->wrist_roll_actuator.cylinder[i]; }
+      s->glue.adapting[14] = 1;
+    }
+  } else {
+    s->glue.adapting[14] = 0;
+  }
+  if (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF) {
+    if (!s->glue.adapting[15]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->wrist_pitch_actuator.friction_hat[i] = p->wrist_pitch_actuator.friction[i]; }
+      s->glue.adapting[15] = 1;
+    }
+  } else {
+    s->glue.adapting[15] = 0;
+  }
+  if (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
+    if (!s->glue.adapting[16]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->wrist_pitch_actuator.cylinder_hat[i] = p->wrist_pitch_actuator.cylinder[i]; }
+      s->glue.adapting[16] = 1;
+    }
+  } else {
+    s->glue.adapting[16] = 0;
+  }
+  if (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF) {
+    if (!s->glue.adapting[17]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->wrist_rotate_actuator.friction_hat[i] = p->wrist_rotate_actuator.friction[i]; }
+      s->glue.adapting[17] = 1;
+    }
+  } else {
+    s->glue.adapting[17] = 0;
+  }
+  if (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
+    if (!s->glue.adapting[18]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->wrist_rotate_actuator.cylinder_hat[i] = p->wrist_rotate_actuator.cylinder[i]; }
+      s->glue.adapting[18] = 1;
+    }
+  } else {
+    s->glue.adapting[18] = 0;
   }
   { int i; for (i = 0; i < 6; ++i) s->buffers.column.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.lift_boom.child_sum[i] = 0; }
@@ -1100,1055 +1946,890 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   { int i; for (i = 0; i < 6; ++i) s->buffers.wrist_link3.child_sum[i] = 0; }
 
   /* forward kernel of base_forward */
-  s->arg[0] = p->base.gravity;
-  s->res[0] = s->buffers.base.V;
-  s->res[1] = s->buffers.base.V_r;
-  s->res[2] = s->buffers.base.dV_r;
-  s->res[3] = s->buffers.base.g_up;
-  hiab033_wrist_base_forward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_base_forward(s->arg + 0, s->res + 0, s->iw, s->w, 0);
   /* reference kernel of references_slew */
-  s->arg[0] = &in->q_slew;
-  s->arg[1] = &in->dq_slew;
-  s->arg[2] = &ref->q_d_slew;
-  s->arg[3] = &ref->dq_d_slew;
-  s->arg[4] = &ref->ddq_d_slew;
-  s->arg[5] = &p->references.lambda_slew;
-  s->res[0] = &s->buffers.references.dq_r_slew;
-  s->res[1] = &s->buffers.references.ddq_r_slew;
-  hiab033_wrist_references_slew(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_references_slew(s->arg + 1, s->res + 4, s->iw, s->w, 0);
   /* reference kernel of references_lift, running references_slew's code (identical C) */
-  s->arg[0] = &in->q_lift;
-  s->arg[1] = &in->dq_lift;
-  s->arg[2] = &ref->q_d_lift;
-  s->arg[3] = &ref->dq_d_lift;
-  s->arg[4] = &ref->ddq_d_lift;
-  s->arg[5] = &p->references.lambda_lift;
-  s->res[0] = &s->buffers.references.dq_r_lift;
-  s->res[1] = &s->buffers.references.ddq_r_lift;
-  hiab033_wrist_references_slew(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_references_slew(s->arg + 7, s->res + 6, s->iw, s->w, 0);
   /* reference kernel of references_tilt, running references_slew's code (identical C) */
-  s->arg[0] = &in->q_tilt;
-  s->arg[1] = &in->dq_tilt;
-  s->arg[2] = &ref->q_d_tilt;
-  s->arg[3] = &ref->dq_d_tilt;
-  s->arg[4] = &ref->ddq_d_tilt;
-  s->arg[5] = &p->references.lambda_tilt;
-  s->res[0] = &s->buffers.references.dq_r_tilt;
-  s->res[1] = &s->buffers.references.ddq_r_tilt;
-  hiab033_wrist_references_slew(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_references_slew(s->arg + 13, s->res + 8, s->iw, s->w, 0);
   /* reference kernel of references_wrist_roll, running references_slew's code (identical C) */
-  s->arg[0] = &in->q_wrist_roll;
-  s->arg[1] = &in->dq_wrist_roll;
-  s->arg[2] = &ref->q_d_wrist_roll;
-  s->arg[3] = &ref->dq_d_wrist_roll;
-  s->arg[4] = &ref->ddq_d_wrist_roll;
-  s->arg[5] = &p->references.lambda_wrist_roll;
-  s->res[0] = &s->buffers.references.dq_r_wrist_roll;
-  s->res[1] = &s->buffers.references.ddq_r_wrist_roll;
-  hiab033_wrist_references_slew(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_references_slew(s->arg + 19, s->res + 10, s->iw, s->w, 0);
   /* reference kernel of references_wrist_pitch, running references_slew's code (identical C) */
-  s->arg[0] = &in->q_wrist_pitch;
-  s->arg[1] = &in->dq_wrist_pitch;
-  s->arg[2] = &ref->q_d_wrist_pitch;
-  s->arg[3] = &ref->dq_d_wrist_pitch;
-  s->arg[4] = &ref->ddq_d_wrist_pitch;
-  s->arg[5] = &p->references.lambda_wrist_pitch;
-  s->res[0] = &s->buffers.references.dq_r_wrist_pitch;
-  s->res[1] = &s->buffers.references.ddq_r_wrist_pitch;
-  hiab033_wrist_references_slew(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_references_slew(s->arg + 25, s->res + 12, s->iw, s->w, 0);
   /* reference kernel of references_wrist_rotate, running references_slew's code (identical C) */
-  s->arg[0] = &in->q_wrist_rotate;
-  s->arg[1] = &in->dq_wrist_rotate;
-  s->arg[2] = &ref->q_d_wrist_rotate;
-  s->arg[3] = &ref->dq_d_wrist_rotate;
-  s->arg[4] = &ref->ddq_d_wrist_rotate;
-  s->arg[5] = &p->references.lambda_wrist_rotate;
-  s->res[0] = &s->buffers.references.dq_r_wrist_rotate;
-  s->res[1] = &s->buffers.references.ddq_r_wrist_rotate;
-  hiab033_wrist_references_slew(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of column_forward */
-  s->arg[0] = s->buffers.base.V;
-  s->arg[1] = s->buffers.base.V_r;
-  s->arg[2] = s->buffers.base.dV_r;
-  s->arg[3] = s->buffers.base.g_up;
-  s->arg[4] = &in->q_slew;
-  s->arg[5] = &in->dq_slew;
-  s->arg[6] = &s->buffers.references.dq_r_slew;
-  s->arg[7] = &s->buffers.references.ddq_r_slew;
-  s->arg[8] = p->column.origin_rotation;
-  s->arg[9] = p->column.origin_translation;
-  s->arg[10] = p->column.velocity_gain;
-  s->arg[11] = (p->column.theta_adapt > HIAB033_WRIST_HALF ? s->column.theta_hat : p->column.theta);
-  s->res[0] = s->buffers.column.V;
-  s->res[1] = s->buffers.column.V_r;
-  s->res[2] = s->buffers.column.dV_r;
-  s->res[3] = s->buffers.column.g_up;
-  s->res[4] = s->buffers.column.F_star_r;
-  s->res[5] = s->buffers.column.joint_rotation;
-  hiab033_wrist_column_forward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_references_slew(s->arg + 31, s->res + 14, s->iw, s->w, 0);
+  /* forward kernel of column_forward_folded */
+  s->arg[48] = (p->column.theta_adapt > HIAB033_WRIST_HALF ? s->column.theta_hat : p->column.theta);
+  hiab033_wrist_column_forward_folded(s->arg + 37, s->res + 16, s->iw, s->w, 0);
   /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
-  s->arg[0] = s->buffers.column.V;
-  s->arg[1] = s->buffers.column.V_r;
-  s->arg[2] = s->buffers.column.dV_r;
-  s->arg[3] = s->buffers.column.g_up;
-  s->arg[4] = &in->q_lift;
-  s->arg[5] = &in->dq_lift;
-  s->arg[6] = &s->buffers.references.dq_r_lift;
-  s->arg[7] = &s->buffers.references.ddq_r_lift;
-  s->arg[8] = p->lift_boom.origin_rotation;
-  s->arg[9] = p->lift_boom.origin_translation;
-  s->arg[10] = p->lift_boom.velocity_gain;
-  s->arg[11] = (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
-  s->res[0] = s->buffers.lift_boom.V;
-  s->res[1] = s->buffers.lift_boom.V_r;
-  s->res[2] = s->buffers.lift_boom.dV_r;
-  s->res[3] = s->buffers.lift_boom.g_up;
-  s->res[4] = s->buffers.lift_boom.F_star_r;
-  s->res[5] = s->buffers.lift_boom.joint_rotation;
-  hiab033_wrist_column_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[60] = (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
+  hiab033_wrist_column_forward(s->arg + 49, s->res + 22, s->iw, s->w, 0);
   /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
-  s->arg[0] = s->buffers.lift_boom.V;
-  s->arg[1] = s->buffers.lift_boom.V_r;
-  s->arg[2] = s->buffers.lift_boom.dV_r;
-  s->arg[3] = s->buffers.lift_boom.g_up;
-  s->arg[4] = &in->q_tilt;
-  s->arg[5] = &in->dq_tilt;
-  s->arg[6] = &s->buffers.references.dq_r_tilt;
-  s->arg[7] = &s->buffers.references.ddq_r_tilt;
-  s->arg[8] = p->tilt_boom.origin_rotation;
-  s->arg[9] = p->tilt_boom.origin_translation;
-  s->arg[10] = p->tilt_boom.velocity_gain;
-  s->arg[11] = (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
-  s->res[0] = s->buffers.tilt_boom.V;
-  s->res[1] = s->buffers.tilt_boom.V_r;
-  s->res[2] = s->buffers.tilt_boom.dV_r;
-  s->res[3] = s->buffers.tilt_boom.g_up;
-  s->res[4] = s->buffers.tilt_boom.F_star_r;
-  s->res[5] = s->buffers.tilt_boom.joint_rotation;
-  hiab033_wrist_column_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[72] = (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
+  hiab033_wrist_column_forward(s->arg + 61, s->res + 28, s->iw, s->w, 0);
   /* forward kernel of wrist_link1_forward */
-  s->arg[0] = s->buffers.tilt_boom.V;
-  s->arg[1] = s->buffers.tilt_boom.V_r;
-  s->arg[2] = s->buffers.tilt_boom.dV_r;
-  s->arg[3] = s->buffers.tilt_boom.g_up;
-  s->arg[4] = &in->q_wrist_roll;
-  s->arg[5] = &in->dq_wrist_roll;
-  s->arg[6] = &s->buffers.references.dq_r_wrist_roll;
-  s->arg[7] = &s->buffers.references.ddq_r_wrist_roll;
-  s->arg[8] = p->wrist_link1.origin_rotation;
-  s->arg[9] = p->wrist_link1.origin_translation;
-  s->arg[10] = p->wrist_link1.velocity_gain;
-  s->arg[11] = (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link1.theta_hat : p->wrist_link1.theta);
-  s->res[0] = s->buffers.wrist_link1.V;
-  s->res[1] = s->buffers.wrist_link1.V_r;
-  s->res[2] = s->buffers.wrist_link1.dV_r;
-  s->res[3] = s->buffers.wrist_link1.g_up;
-  s->res[4] = s->buffers.wrist_link1.F_star_r;
-  s->res[5] = s->buffers.wrist_link1.joint_rotation;
-  hiab033_wrist_wrist_link1_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[84] = (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link1.theta_hat : p->wrist_link1.theta);
+  hiab033_wrist_wrist_link1_forward(s->arg + 73, s->res + 34, s->iw, s->w, 0);
   /* forward kernel of wrist_link2_forward, running column_forward's code (identical C) */
-  s->arg[0] = s->buffers.wrist_link1.V;
-  s->arg[1] = s->buffers.wrist_link1.V_r;
-  s->arg[2] = s->buffers.wrist_link1.dV_r;
-  s->arg[3] = s->buffers.wrist_link1.g_up;
-  s->arg[4] = &in->q_wrist_pitch;
-  s->arg[5] = &in->dq_wrist_pitch;
-  s->arg[6] = &s->buffers.references.dq_r_wrist_pitch;
-  s->arg[7] = &s->buffers.references.ddq_r_wrist_pitch;
-  s->arg[8] = p->wrist_link2.origin_rotation;
-  s->arg[9] = p->wrist_link2.origin_translation;
-  s->arg[10] = p->wrist_link2.velocity_gain;
-  s->arg[11] = (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link2.theta_hat : p->wrist_link2.theta);
-  s->res[0] = s->buffers.wrist_link2.V;
-  s->res[1] = s->buffers.wrist_link2.V_r;
-  s->res[2] = s->buffers.wrist_link2.dV_r;
-  s->res[3] = s->buffers.wrist_link2.g_up;
-  s->res[4] = s->buffers.wrist_link2.F_star_r;
-  s->res[5] = s->buffers.wrist_link2.joint_rotation;
-  hiab033_wrist_column_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[96] = (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link2.theta_hat : p->wrist_link2.theta);
+  hiab033_wrist_column_forward(s->arg + 85, s->res + 40, s->iw, s->w, 0);
   /* forward kernel of wrist_link3_forward, running wrist_link1_forward's code (identical C) */
-  s->arg[0] = s->buffers.wrist_link2.V;
-  s->arg[1] = s->buffers.wrist_link2.V_r;
-  s->arg[2] = s->buffers.wrist_link2.dV_r;
-  s->arg[3] = s->buffers.wrist_link2.g_up;
-  s->arg[4] = &in->q_wrist_rotate;
-  s->arg[5] = &in->dq_wrist_rotate;
-  s->arg[6] = &s->buffers.references.dq_r_wrist_rotate;
-  s->arg[7] = &s->buffers.references.ddq_r_wrist_rotate;
-  s->arg[8] = p->wrist_link3.origin_rotation;
-  s->arg[9] = p->wrist_link3.origin_translation;
-  s->arg[10] = p->wrist_link3.velocity_gain;
-  s->arg[11] = (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link3.theta_hat : p->wrist_link3.theta);
-  s->res[0] = s->buffers.wrist_link3.V;
-  s->res[1] = s->buffers.wrist_link3.V_r;
-  s->res[2] = s->buffers.wrist_link3.dV_r;
-  s->res[3] = s->buffers.wrist_link3.g_up;
-  s->res[4] = s->buffers.wrist_link3.F_star_r;
-  s->res[5] = s->buffers.wrist_link3.joint_rotation;
-  hiab033_wrist_wrist_link1_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[108] = (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link3.theta_hat : p->wrist_link3.theta);
+  hiab033_wrist_wrist_link1_forward(s->arg + 97, s->res + 46, s->iw, s->w, 0);
   /* forward kernel of gripper_forward */
-  s->arg[0] = s->buffers.wrist_link3.V;
-  s->arg[1] = s->buffers.wrist_link3.V_r;
-  s->arg[2] = s->buffers.wrist_link3.dV_r;
-  s->arg[3] = s->buffers.wrist_link3.g_up;
-  s->arg[4] = p->gripper.origin_rotation;
-  s->arg[5] = p->gripper.origin_translation;
-  s->arg[6] = p->gripper.velocity_gain;
-  s->arg[7] = (p->gripper.theta_adapt > HIAB033_WRIST_HALF ? s->gripper.theta_hat : p->gripper.theta);
-  s->res[0] = s->buffers.gripper.V;
-  s->res[1] = s->buffers.gripper.V_r;
-  s->res[2] = s->buffers.gripper.dV_r;
-  s->res[3] = s->buffers.gripper.g_up;
-  s->res[4] = s->buffers.gripper.F_star_r;
-  hiab033_wrist_gripper_forward(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[116] = (p->gripper.theta_adapt > HIAB033_WRIST_HALF ? s->gripper.theta_hat : p->gripper.theta);
+  hiab033_wrist_gripper_forward(s->arg + 109, s->res + 52, s->iw, s->w, 0);
   /* adapt kernel of column_adapt */
   if (p->column.theta_adapt > HIAB033_WRIST_HALF) {
-  s->arg[0] = s->buffers.column.V;
-  s->arg[1] = s->buffers.column.V_r;
-  s->arg[2] = s->buffers.column.dV_r;
-  s->arg[3] = s->buffers.column.g_up;
-  s->arg[4] = (p->column.theta_adapt > HIAB033_WRIST_HALF ? s->column.theta_hat : p->column.theta);
-  s->arg[5] = p->column.theta_rate_dt;
-  s->arg[6] = p->column.theta_lower;
-  s->arg[7] = p->column.theta_upper;
-  s->res[0] = s->buffers.column.theta_next;
-  hiab033_wrist_column_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.column.theta_next[0] = (p->column.theta_adapt > HIAB033_WRIST_HALF ? s->column.theta_hat : p->column.theta)[0];
-    s->buffers.column.theta_next[1] = (p->column.theta_adapt > HIAB033_WRIST_HALF ? s->column.theta_hat : p->column.theta)[1];
-    s->buffers.column.theta_next[2] = (p->column.theta_adapt > HIAB033_WRIST_HALF ? s->column.theta_hat : p->column.theta)[2];
-    s->buffers.column.theta_next[3] = (p->column.theta_adapt > HIAB033_WRIST_HALF ? s->column.theta_hat : p->column.theta)[3];
-    s->buffers.column.theta_next[4] = (p->column.theta_adapt > HIAB033_WRIST_HALF ? s->column.theta_hat : p->column.theta)[4];
-    s->buffers.column.theta_next[5] = (p->column.theta_adapt > HIAB033_WRIST_HALF ? s->column.theta_hat : p->column.theta)[5];
-    s->buffers.column.theta_next[6] = (p->column.theta_adapt > HIAB033_WRIST_HALF ? s->column.theta_hat : p->column.theta)[6];
-    s->buffers.column.theta_next[7] = (p->column.theta_adapt > HIAB033_WRIST_HALF ? s->column.theta_hat : p->column.theta)[7];
-    s->buffers.column.theta_next[8] = (p->column.theta_adapt > HIAB033_WRIST_HALF ? s->column.theta_hat : p->column.theta)[8];
-    s->buffers.column.theta_next[9] = (p->column.theta_adapt > HIAB033_WRIST_HALF ? s->column.theta_hat : p->column.theta)[9];
-    s->buffers.column.theta_next[10] = (p->column.theta_adapt > HIAB033_WRIST_HALF ? s->column.theta_hat : p->column.theta)[10];
-    s->buffers.column.theta_next[11] = (p->column.theta_adapt > HIAB033_WRIST_HALF ? s->column.theta_hat : p->column.theta)[11];
-    s->buffers.column.theta_next[12] = (p->column.theta_adapt > HIAB033_WRIST_HALF ? s->column.theta_hat : p->column.theta)[12];
+  s->arg[121] = (p->column.theta_adapt > HIAB033_WRIST_HALF ? s->column.theta_hat : p->column.theta);
+  hiab033_wrist_column_adapt(s->arg + 117, s->res + 57, s->iw, s->w, 0);
   }
   /* adapt kernel of lift_boom_adapt, running column_adapt's code (identical C) */
   if (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF) {
-  s->arg[0] = s->buffers.lift_boom.V;
-  s->arg[1] = s->buffers.lift_boom.V_r;
-  s->arg[2] = s->buffers.lift_boom.dV_r;
-  s->arg[3] = s->buffers.lift_boom.g_up;
-  s->arg[4] = (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
-  s->arg[5] = p->lift_boom.theta_rate_dt;
-  s->arg[6] = p->lift_boom.theta_lower;
-  s->arg[7] = p->lift_boom.theta_upper;
-  s->res[0] = s->buffers.lift_boom.theta_next;
-  hiab033_wrist_column_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.lift_boom.theta_next[0] = (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[0];
-    s->buffers.lift_boom.theta_next[1] = (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[1];
-    s->buffers.lift_boom.theta_next[2] = (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[2];
-    s->buffers.lift_boom.theta_next[3] = (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[3];
-    s->buffers.lift_boom.theta_next[4] = (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[4];
-    s->buffers.lift_boom.theta_next[5] = (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[5];
-    s->buffers.lift_boom.theta_next[6] = (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[6];
-    s->buffers.lift_boom.theta_next[7] = (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[7];
-    s->buffers.lift_boom.theta_next[8] = (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[8];
-    s->buffers.lift_boom.theta_next[9] = (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[9];
-    s->buffers.lift_boom.theta_next[10] = (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[10];
-    s->buffers.lift_boom.theta_next[11] = (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[11];
-    s->buffers.lift_boom.theta_next[12] = (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta)[12];
+  s->arg[129] = (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
+  hiab033_wrist_column_adapt(s->arg + 125, s->res + 58, s->iw, s->w, 0);
   }
   /* adapt kernel of tilt_boom_adapt, running column_adapt's code (identical C) */
   if (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF) {
-  s->arg[0] = s->buffers.tilt_boom.V;
-  s->arg[1] = s->buffers.tilt_boom.V_r;
-  s->arg[2] = s->buffers.tilt_boom.dV_r;
-  s->arg[3] = s->buffers.tilt_boom.g_up;
-  s->arg[4] = (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
-  s->arg[5] = p->tilt_boom.theta_rate_dt;
-  s->arg[6] = p->tilt_boom.theta_lower;
-  s->arg[7] = p->tilt_boom.theta_upper;
-  s->res[0] = s->buffers.tilt_boom.theta_next;
-  hiab033_wrist_column_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.tilt_boom.theta_next[0] = (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[0];
-    s->buffers.tilt_boom.theta_next[1] = (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[1];
-    s->buffers.tilt_boom.theta_next[2] = (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[2];
-    s->buffers.tilt_boom.theta_next[3] = (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[3];
-    s->buffers.tilt_boom.theta_next[4] = (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[4];
-    s->buffers.tilt_boom.theta_next[5] = (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[5];
-    s->buffers.tilt_boom.theta_next[6] = (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[6];
-    s->buffers.tilt_boom.theta_next[7] = (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[7];
-    s->buffers.tilt_boom.theta_next[8] = (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[8];
-    s->buffers.tilt_boom.theta_next[9] = (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[9];
-    s->buffers.tilt_boom.theta_next[10] = (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[10];
-    s->buffers.tilt_boom.theta_next[11] = (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[11];
-    s->buffers.tilt_boom.theta_next[12] = (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta)[12];
+  s->arg[137] = (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
+  hiab033_wrist_column_adapt(s->arg + 133, s->res + 59, s->iw, s->w, 0);
   }
   /* adapt kernel of wrist_link1_adapt, running column_adapt's code (identical C) */
   if (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF) {
-  s->arg[0] = s->buffers.wrist_link1.V;
-  s->arg[1] = s->buffers.wrist_link1.V_r;
-  s->arg[2] = s->buffers.wrist_link1.dV_r;
-  s->arg[3] = s->buffers.wrist_link1.g_up;
-  s->arg[4] = (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link1.theta_hat : p->wrist_link1.theta);
-  s->arg[5] = p->wrist_link1.theta_rate_dt;
-  s->arg[6] = p->wrist_link1.theta_lower;
-  s->arg[7] = p->wrist_link1.theta_upper;
-  s->res[0] = s->buffers.wrist_link1.theta_next;
-  hiab033_wrist_column_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.wrist_link1.theta_next[0] = (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link1.theta_hat : p->wrist_link1.theta)[0];
-    s->buffers.wrist_link1.theta_next[1] = (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link1.theta_hat : p->wrist_link1.theta)[1];
-    s->buffers.wrist_link1.theta_next[2] = (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link1.theta_hat : p->wrist_link1.theta)[2];
-    s->buffers.wrist_link1.theta_next[3] = (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link1.theta_hat : p->wrist_link1.theta)[3];
-    s->buffers.wrist_link1.theta_next[4] = (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link1.theta_hat : p->wrist_link1.theta)[4];
-    s->buffers.wrist_link1.theta_next[5] = (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link1.theta_hat : p->wrist_link1.theta)[5];
-    s->buffers.wrist_link1.theta_next[6] = (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link1.theta_hat : p->wrist_link1.theta)[6];
-    s->buffers.wrist_link1.theta_next[7] = (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link1.theta_hat : p->wrist_link1.theta)[7];
-    s->buffers.wrist_link1.theta_next[8] = (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link1.theta_hat : p->wrist_link1.theta)[8];
-    s->buffers.wrist_link1.theta_next[9] = (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link1.theta_hat : p->wrist_link1.theta)[9];
-    s->buffers.wrist_link1.theta_next[10] = (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link1.theta_hat : p->wrist_link1.theta)[10];
-    s->buffers.wrist_link1.theta_next[11] = (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link1.theta_hat : p->wrist_link1.theta)[11];
-    s->buffers.wrist_link1.theta_next[12] = (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link1.theta_hat : p->wrist_link1.theta)[12];
+  s->arg[145] = (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link1.theta_hat : p->wrist_link1.theta);
+  hiab033_wrist_column_adapt(s->arg + 141, s->res + 60, s->iw, s->w, 0);
   }
   /* adapt kernel of wrist_link2_adapt, running column_adapt's code (identical C) */
   if (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF) {
-  s->arg[0] = s->buffers.wrist_link2.V;
-  s->arg[1] = s->buffers.wrist_link2.V_r;
-  s->arg[2] = s->buffers.wrist_link2.dV_r;
-  s->arg[3] = s->buffers.wrist_link2.g_up;
-  s->arg[4] = (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link2.theta_hat : p->wrist_link2.theta);
-  s->arg[5] = p->wrist_link2.theta_rate_dt;
-  s->arg[6] = p->wrist_link2.theta_lower;
-  s->arg[7] = p->wrist_link2.theta_upper;
-  s->res[0] = s->buffers.wrist_link2.theta_next;
-  hiab033_wrist_column_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.wrist_link2.theta_next[0] = (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link2.theta_hat : p->wrist_link2.theta)[0];
-    s->buffers.wrist_link2.theta_next[1] = (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link2.theta_hat : p->wrist_link2.theta)[1];
-    s->buffers.wrist_link2.theta_next[2] = (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link2.theta_hat : p->wrist_link2.theta)[2];
-    s->buffers.wrist_link2.theta_next[3] = (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link2.theta_hat : p->wrist_link2.theta)[3];
-    s->buffers.wrist_link2.theta_next[4] = (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link2.theta_hat : p->wrist_link2.theta)[4];
-    s->buffers.wrist_link2.theta_next[5] = (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link2.theta_hat : p->wrist_link2.theta)[5];
-    s->buffers.wrist_link2.theta_next[6] = (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link2.theta_hat : p->wrist_link2.theta)[6];
-    s->buffers.wrist_link2.theta_next[7] = (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link2.theta_hat : p->wrist_link2.theta)[7];
-    s->buffers.wrist_link2.theta_next[8] = (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link2.theta_hat : p->wrist_link2.theta)[8];
-    s->buffers.wrist_link2.theta_next[9] = (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link2.theta_hat : p->wrist_link2.theta)[9];
-    s->buffers.wrist_link2.theta_next[10] = (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link2.theta_hat : p->wrist_link2.theta)[10];
-    s->buffers.wrist_link2.theta_next[11] = (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link2.theta_hat : p->wrist_link2.theta)[11];
-    s->buffers.wrist_link2.theta_next[12] = (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link2.theta_hat : p->wrist_link2.theta)[12];
+  s->arg[153] = (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link2.theta_hat : p->wrist_link2.theta);
+  hiab033_wrist_column_adapt(s->arg + 149, s->res + 61, s->iw, s->w, 0);
   }
   /* adapt kernel of wrist_link3_adapt, running column_adapt's code (identical C) */
   if (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF) {
-  s->arg[0] = s->buffers.wrist_link3.V;
-  s->arg[1] = s->buffers.wrist_link3.V_r;
-  s->arg[2] = s->buffers.wrist_link3.dV_r;
-  s->arg[3] = s->buffers.wrist_link3.g_up;
-  s->arg[4] = (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link3.theta_hat : p->wrist_link3.theta);
-  s->arg[5] = p->wrist_link3.theta_rate_dt;
-  s->arg[6] = p->wrist_link3.theta_lower;
-  s->arg[7] = p->wrist_link3.theta_upper;
-  s->res[0] = s->buffers.wrist_link3.theta_next;
-  hiab033_wrist_column_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.wrist_link3.theta_next[0] = (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link3.theta_hat : p->wrist_link3.theta)[0];
-    s->buffers.wrist_link3.theta_next[1] = (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link3.theta_hat : p->wrist_link3.theta)[1];
-    s->buffers.wrist_link3.theta_next[2] = (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link3.theta_hat : p->wrist_link3.theta)[2];
-    s->buffers.wrist_link3.theta_next[3] = (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link3.theta_hat : p->wrist_link3.theta)[3];
-    s->buffers.wrist_link3.theta_next[4] = (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link3.theta_hat : p->wrist_link3.theta)[4];
-    s->buffers.wrist_link3.theta_next[5] = (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link3.theta_hat : p->wrist_link3.theta)[5];
-    s->buffers.wrist_link3.theta_next[6] = (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link3.theta_hat : p->wrist_link3.theta)[6];
-    s->buffers.wrist_link3.theta_next[7] = (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link3.theta_hat : p->wrist_link3.theta)[7];
-    s->buffers.wrist_link3.theta_next[8] = (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link3.theta_hat : p->wrist_link3.theta)[8];
-    s->buffers.wrist_link3.theta_next[9] = (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link3.theta_hat : p->wrist_link3.theta)[9];
-    s->buffers.wrist_link3.theta_next[10] = (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link3.theta_hat : p->wrist_link3.theta)[10];
-    s->buffers.wrist_link3.theta_next[11] = (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link3.theta_hat : p->wrist_link3.theta)[11];
-    s->buffers.wrist_link3.theta_next[12] = (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link3.theta_hat : p->wrist_link3.theta)[12];
+  s->arg[161] = (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link3.theta_hat : p->wrist_link3.theta);
+  hiab033_wrist_column_adapt(s->arg + 157, s->res + 62, s->iw, s->w, 0);
   }
   /* adapt kernel of gripper_adapt, running column_adapt's code (identical C) */
   if (p->gripper.theta_adapt > HIAB033_WRIST_HALF) {
-  s->arg[0] = s->buffers.gripper.V;
-  s->arg[1] = s->buffers.gripper.V_r;
-  s->arg[2] = s->buffers.gripper.dV_r;
-  s->arg[3] = s->buffers.gripper.g_up;
-  s->arg[4] = (p->gripper.theta_adapt > HIAB033_WRIST_HALF ? s->gripper.theta_hat : p->gripper.theta);
-  s->arg[5] = p->gripper.theta_rate_dt;
-  s->arg[6] = p->gripper.theta_lower;
-  s->arg[7] = p->gripper.theta_upper;
-  s->res[0] = s->buffers.gripper.theta_next;
-  hiab033_wrist_column_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.gripper.theta_next[0] = (p->gripper.theta_adapt > HIAB033_WRIST_HALF ? s->gripper.theta_hat : p->gripper.theta)[0];
-    s->buffers.gripper.theta_next[1] = (p->gripper.theta_adapt > HIAB033_WRIST_HALF ? s->gripper.theta_hat : p->gripper.theta)[1];
-    s->buffers.gripper.theta_next[2] = (p->gripper.theta_adapt > HIAB033_WRIST_HALF ? s->gripper.theta_hat : p->gripper.theta)[2];
-    s->buffers.gripper.theta_next[3] = (p->gripper.theta_adapt > HIAB033_WRIST_HALF ? s->gripper.theta_hat : p->gripper.theta)[3];
-    s->buffers.gripper.theta_next[4] = (p->gripper.theta_adapt > HIAB033_WRIST_HALF ? s->gripper.theta_hat : p->gripper.theta)[4];
-    s->buffers.gripper.theta_next[5] = (p->gripper.theta_adapt > HIAB033_WRIST_HALF ? s->gripper.theta_hat : p->gripper.theta)[5];
-    s->buffers.gripper.theta_next[6] = (p->gripper.theta_adapt > HIAB033_WRIST_HALF ? s->gripper.theta_hat : p->gripper.theta)[6];
-    s->buffers.gripper.theta_next[7] = (p->gripper.theta_adapt > HIAB033_WRIST_HALF ? s->gripper.theta_hat : p->gripper.theta)[7];
-    s->buffers.gripper.theta_next[8] = (p->gripper.theta_adapt > HIAB033_WRIST_HALF ? s->gripper.theta_hat : p->gripper.theta)[8];
-    s->buffers.gripper.theta_next[9] = (p->gripper.theta_adapt > HIAB033_WRIST_HALF ? s->gripper.theta_hat : p->gripper.theta)[9];
-    s->buffers.gripper.theta_next[10] = (p->gripper.theta_adapt > HIAB033_WRIST_HALF ? s->gripper.theta_hat : p->gripper.theta)[10];
-    s->buffers.gripper.theta_next[11] = (p->gripper.theta_adapt > HIAB033_WRIST_HALF ? s->gripper.theta_hat : p->gripper.theta)[11];
-    s->buffers.gripper.theta_next[12] = (p->gripper.theta_adapt > HIAB033_WRIST_HALF ? s->gripper.theta_hat : p->gripper.theta)[12];
+  s->arg[169] = (p->gripper.theta_adapt > HIAB033_WRIST_HALF ? s->gripper.theta_hat : p->gripper.theta);
+  hiab033_wrist_column_adapt(s->arg + 165, s->res + 63, s->iw, s->w, 0);
   }
   /* backward kernel of gripper_backward */
-  s->arg[0] = s->buffers.gripper.F_star_r;
-  s->arg[1] = p->gripper.origin_rotation;
-  s->arg[2] = p->gripper.origin_translation;
-  s->res[0] = s->buffers.gripper.F_r;
-  s->res[1] = s->buffers.gripper.to_parent;
-  hiab033_wrist_gripper_backward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_gripper_backward(s->arg + 173, s->res + 64, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.wrist_link3.child_sum[i] += s->buffers.gripper.to_parent[i]; }
   /* backward kernel of wrist_link3_backward, running wrist_link1_backward's code (identical C) */
-  s->arg[0] = s->buffers.wrist_link3.joint_rotation;
-  s->arg[1] = s->buffers.wrist_link3.F_star_r;
-  s->arg[2] = s->buffers.wrist_link3.child_sum;
-  s->arg[3] = p->wrist_link3.origin_rotation;
-  s->arg[4] = p->wrist_link3.origin_translation;
-  s->res[0] = s->buffers.wrist_link3.F_r;
-  s->res[1] = &s->buffers.wrist_link3.tau_r;
-  s->res[2] = s->buffers.wrist_link3.to_parent;
-  hiab033_wrist_wrist_link1_backward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_wrist_link1_backward(s->arg + 176, s->res + 66, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.wrist_link2.child_sum[i] += s->buffers.wrist_link3.to_parent[i]; }
   /* backward kernel of wrist_link2_backward, running column_backward's code (identical C) */
-  s->arg[0] = s->buffers.wrist_link2.joint_rotation;
-  s->arg[1] = s->buffers.wrist_link2.F_star_r;
-  s->arg[2] = s->buffers.wrist_link2.child_sum;
-  s->arg[3] = p->wrist_link2.origin_rotation;
-  s->arg[4] = p->wrist_link2.origin_translation;
-  s->res[0] = s->buffers.wrist_link2.F_r;
-  s->res[1] = &s->buffers.wrist_link2.tau_r;
-  s->res[2] = s->buffers.wrist_link2.to_parent;
-  hiab033_wrist_column_backward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_column_backward(s->arg + 181, s->res + 69, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.wrist_link1.child_sum[i] += s->buffers.wrist_link2.to_parent[i]; }
   /* backward kernel of wrist_link1_backward */
-  s->arg[0] = s->buffers.wrist_link1.joint_rotation;
-  s->arg[1] = s->buffers.wrist_link1.F_star_r;
-  s->arg[2] = s->buffers.wrist_link1.child_sum;
-  s->arg[3] = p->wrist_link1.origin_rotation;
-  s->arg[4] = p->wrist_link1.origin_translation;
-  s->res[0] = s->buffers.wrist_link1.F_r;
-  s->res[1] = &s->buffers.wrist_link1.tau_r;
-  s->res[2] = s->buffers.wrist_link1.to_parent;
-  hiab033_wrist_wrist_link1_backward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_wrist_link1_backward(s->arg + 186, s->res + 72, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.tilt_boom.child_sum[i] += s->buffers.wrist_link1.to_parent[i]; }
   /* backward kernel of tilt_boom_backward, running column_backward's code (identical C) */
-  s->arg[0] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[1] = s->buffers.tilt_boom.F_star_r;
-  s->arg[2] = s->buffers.tilt_boom.child_sum;
-  s->arg[3] = p->tilt_boom.origin_rotation;
-  s->arg[4] = p->tilt_boom.origin_translation;
-  s->res[0] = s->buffers.tilt_boom.F_r;
-  s->res[1] = &s->buffers.tilt_boom.tau_r;
-  s->res[2] = s->buffers.tilt_boom.to_parent;
-  hiab033_wrist_column_backward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_column_backward(s->arg + 191, s->res + 75, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.lift_boom.child_sum[i] += s->buffers.tilt_boom.to_parent[i]; }
   /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
-  s->arg[0] = s->buffers.lift_boom.joint_rotation;
-  s->arg[1] = s->buffers.lift_boom.F_star_r;
-  s->arg[2] = s->buffers.lift_boom.child_sum;
-  s->arg[3] = p->lift_boom.origin_rotation;
-  s->arg[4] = p->lift_boom.origin_translation;
-  s->res[0] = s->buffers.lift_boom.F_r;
-  s->res[1] = &s->buffers.lift_boom.tau_r;
-  s->res[2] = s->buffers.lift_boom.to_parent;
-  hiab033_wrist_column_backward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_column_backward(s->arg + 196, s->res + 78, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.column.child_sum[i] += s->buffers.lift_boom.to_parent[i]; }
   /* backward kernel of column_backward */
-  s->arg[0] = s->buffers.column.joint_rotation;
-  s->arg[1] = s->buffers.column.F_star_r;
-  s->arg[2] = s->buffers.column.child_sum;
-  s->arg[3] = p->column.origin_rotation;
-  s->arg[4] = p->column.origin_translation;
-  s->res[0] = s->buffers.column.F_r;
-  s->res[1] = &s->buffers.column.tau_r;
-  s->res[2] = s->buffers.column.to_parent;
-  hiab033_wrist_column_backward(s->arg, s->res, s->iw, s->w, 0);
+  hiab033_wrist_column_backward(s->arg + 201, s->res + 81, s->iw, s->w, 0);
   /* control kernel of slew_actuator_control */
-  s->arg[0] = &in->q_slew;
-  s->arg[1] = &in->dq_slew;
-  s->arg[2] = &s->buffers.references.dq_r_slew;
-  s->arg[3] = &s->buffers.references.ddq_r_slew;
-  s->arg[4] = &s->buffers.column.tau_r;
-  s->arg[5] = &in->p_a_slew_actuator;
-  s->arg[6] = &in->p_b_slew_actuator;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->slew_actuator.f_pr_previous;
-  s->arg[11] = &s->slew_actuator.df_pr_previous;
-  s->arg[12] = &p->slew_actuator.gear_ratio;
-  s->arg[13] = &p->slew_actuator.rack_mass;
-  s->arg[14] = &p->slew_actuator.rack_velocity_gain;
-  s->arg[15] = &p->slew_actuator.area_a;
-  s->arg[16] = &p->slew_actuator.area_b;
-  s->arg[17] = &p->slew_actuator.stroke;
-  s->arg[18] = &p->slew_actuator.dead_volume_a;
-  s->arg[19] = &p->slew_actuator.dead_volume_b;
-  s->arg[20] = p->slew_actuator.valve_coefficients;
-  s->arg[21] = &p->slew_actuator.force_gain;
-  s->arg[22] = &p->slew_actuator.velocity_gain;
-  s->arg[23] = &p->slew_actuator.friction_smoothing;
-  s->arg[24] = (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
-  s->arg[25] = &p->slew_actuator.friction_adapt;
-  s->arg[26] = p->slew_actuator.friction_rate_dt;
-  s->arg[27] = p->slew_actuator.friction_lower;
-  s->arg[28] = p->slew_actuator.friction_upper;
-  s->arg[29] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  s->arg[30] = &p->slew_actuator.cylinder_adapt;
-  s->arg[31] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[32] = p->slew_actuator.cylinder_lower;
-  s->arg[33] = p->slew_actuator.cylinder_upper;
-  s->arg[34] = &p->slew_actuator.sample_time;
-  s->arg[35] = &p->slew_actuator.derivative_filter;
-  s->arg[36] = &p->slew_actuator.pressure_margin;
-  s->arg[37] = &p->slew_actuator.stroke_margin;
-  s->res[0] = &s->buffers.slew_actuator.u;
-  s->res[1] = &s->buffers.slew_actuator.f_pr;
-  s->res[2] = &s->buffers.slew_actuator.f_p;
-  s->res[3] = &s->buffers.slew_actuator.x;
-  s->res[4] = &s->buffers.slew_actuator.dx_r;
-  s->res[5] = s->buffers.slew_actuator.flags;
-  s->res[6] = &s->buffers.slew_actuator.f_pr_next;
-  s->res[7] = &s->buffers.slew_actuator.df_pr_next;
-  s->res[8] = s->buffers.slew_actuator.s_friction;
-  s->res[9] = s->buffers.slew_actuator.s_cylinder;
-  hiab033_wrist_slew_actuator_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[230] = (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
+  s->arg[235] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_wrist_slew_actuator_control(s->arg + 206, s->res + 84, s->iw, s->w, 0);
   /* control kernel of lift_cylinder_control */
-  s->arg[0] = &in->q_lift;
-  s->arg[1] = &in->dq_lift;
-  s->arg[2] = &s->buffers.references.dq_r_lift;
-  s->arg[3] = &s->buffers.references.ddq_r_lift;
-  s->arg[4] = &s->buffers.lift_boom.tau_r;
-  s->arg[5] = &in->p_a_lift_cylinder;
-  s->arg[6] = &in->p_b_lift_cylinder;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->lift_cylinder.f_pr_previous;
-  s->arg[11] = &s->lift_cylinder.df_pr_previous;
-  s->arg[12] = &p->lift_cylinder.mount_a;
-  s->arg[13] = &p->lift_cylinder.mount_b;
-  s->arg[14] = &p->lift_cylinder.mount_phi0;
-  s->arg[15] = &p->lift_cylinder.closed_length;
-  s->arg[16] = &p->lift_cylinder.jacobian_sign;
-  s->arg[17] = &p->lift_cylinder.jacobian_min;
-  s->arg[18] = &p->lift_cylinder.area_a;
-  s->arg[19] = &p->lift_cylinder.area_b;
-  s->arg[20] = &p->lift_cylinder.stroke;
-  s->arg[21] = &p->lift_cylinder.dead_volume_a;
-  s->arg[22] = &p->lift_cylinder.dead_volume_b;
-  s->arg[23] = p->lift_cylinder.valve_coefficients;
-  s->arg[24] = &p->lift_cylinder.force_gain;
-  s->arg[25] = &p->lift_cylinder.velocity_gain;
-  s->arg[26] = &p->lift_cylinder.friction_smoothing;
-  s->arg[27] = (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
-  s->arg[28] = &p->lift_cylinder.friction_adapt;
-  s->arg[29] = p->lift_cylinder.friction_rate_dt;
-  s->arg[30] = p->lift_cylinder.friction_lower;
-  s->arg[31] = p->lift_cylinder.friction_upper;
-  s->arg[32] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  s->arg[33] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[34] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[35] = p->lift_cylinder.cylinder_lower;
-  s->arg[36] = p->lift_cylinder.cylinder_upper;
-  s->arg[37] = &p->lift_cylinder.sample_time;
-  s->arg[38] = &p->lift_cylinder.derivative_filter;
-  s->arg[39] = &p->lift_cylinder.pressure_margin;
-  s->arg[40] = &p->lift_cylinder.stroke_margin;
-  s->res[0] = &s->buffers.lift_cylinder.u;
-  s->res[1] = &s->buffers.lift_cylinder.f_pr;
-  s->res[2] = &s->buffers.lift_cylinder.f_p;
-  s->res[3] = &s->buffers.lift_cylinder.x;
-  s->res[4] = &s->buffers.lift_cylinder.dx_r;
-  s->res[5] = s->buffers.lift_cylinder.flags;
-  s->res[6] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[7] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[8] = s->buffers.lift_cylinder.s_friction;
-  s->res[9] = s->buffers.lift_cylinder.s_cylinder;
-  hiab033_wrist_lift_cylinder_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[271] = (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
+  s->arg[276] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_wrist_lift_cylinder_control(s->arg + 244, s->res + 94, s->iw, s->w, 0);
   /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[0] = &in->q_tilt;
-  s->arg[1] = &in->dq_tilt;
-  s->arg[2] = &s->buffers.references.dq_r_tilt;
-  s->arg[3] = &s->buffers.references.ddq_r_tilt;
-  s->arg[4] = &s->buffers.tilt_boom.tau_r;
-  s->arg[5] = &in->p_a_tilt_cylinder;
-  s->arg[6] = &in->p_b_tilt_cylinder;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[11] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[12] = &p->tilt_cylinder.mount_a;
-  s->arg[13] = &p->tilt_cylinder.mount_b;
-  s->arg[14] = &p->tilt_cylinder.mount_phi0;
-  s->arg[15] = &p->tilt_cylinder.closed_length;
-  s->arg[16] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[17] = &p->tilt_cylinder.jacobian_min;
-  s->arg[18] = &p->tilt_cylinder.area_a;
-  s->arg[19] = &p->tilt_cylinder.area_b;
-  s->arg[20] = &p->tilt_cylinder.stroke;
-  s->arg[21] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[22] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[23] = p->tilt_cylinder.valve_coefficients;
-  s->arg[24] = &p->tilt_cylinder.force_gain;
-  s->arg[25] = &p->tilt_cylinder.velocity_gain;
-  s->arg[26] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[27] = (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
-  s->arg[28] = &p->tilt_cylinder.friction_adapt;
-  s->arg[29] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[30] = p->tilt_cylinder.friction_lower;
-  s->arg[31] = p->tilt_cylinder.friction_upper;
-  s->arg[32] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  s->arg[33] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[34] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[35] = p->tilt_cylinder.cylinder_lower;
-  s->arg[36] = p->tilt_cylinder.cylinder_upper;
-  s->arg[37] = &p->tilt_cylinder.sample_time;
-  s->arg[38] = &p->tilt_cylinder.derivative_filter;
-  s->arg[39] = &p->tilt_cylinder.pressure_margin;
-  s->arg[40] = &p->tilt_cylinder.stroke_margin;
-  s->res[0] = &s->buffers.tilt_cylinder.u;
-  s->res[1] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[2] = &s->buffers.tilt_cylinder.f_p;
-  s->res[3] = &s->buffers.tilt_cylinder.x;
-  s->res[4] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[5] = s->buffers.tilt_cylinder.flags;
-  s->res[6] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[7] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[8] = s->buffers.tilt_cylinder.s_friction;
-  s->res[9] = s->buffers.tilt_cylinder.s_cylinder;
-  hiab033_wrist_lift_cylinder_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[312] = (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
+  s->arg[317] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_wrist_lift_cylinder_control(s->arg + 285, s->res + 104, s->iw, s->w, 0);
   /* control kernel of wrist_roll_actuator_control */
-  s->arg[0] = &in->q_wrist_roll;
-  s->arg[1] = &in->dq_wrist_roll;
-  s->arg[2] = &s->buffers.references.dq_r_wrist_roll;
-  s->arg[3] = &s->buffers.references.ddq_r_wrist_roll;
-  s->arg[4] = &s->buffers.wrist_link1.tau_r;
-  s->arg[5] = &in->p_a_wrist_roll_actuator;
-  s->arg[6] = &in->p_b_wrist_roll_actuator;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->wrist_roll_actuator.f_pr_previous;
-  s->arg[11] = &s->wrist_roll_actuator.df_pr_previous;
-  s->arg[12] = &p->wrist_roll_actuator.gear_ratio;
-  s->arg[13] = &p->wrist_roll_actuator.area_a;
-  s->arg[14] = &p->wrist_roll_actuator.area_b;
-  s->arg[15] = &p->wrist_roll_actuator.stroke;
-  s->arg[16] = &p->wrist_roll_actuator.dead_volume_a;
-  s->arg[17] = &p->wrist_roll_actuator.dead_volume_b;
-  s->arg[18] = p->wrist_roll_actuator.valve_coefficients;
-  s->arg[19] = &p->wrist_roll_actuator.force_gain;
-  s->arg[20] = &p->wrist_roll_actuator.velocity_gain;
-  s->arg[21] = &p->wrist_roll_actuator.friction_smoothing;
-  s->arg[22] = (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.friction_hat : p->wrist_roll_actuator.friction);
-  s->arg[23] = &p->wrist_roll_actuator.friction_adapt;
-  s->arg[24] = p->wrist_roll_actuator.friction_rate_dt;
-  s->arg[25] = p->wrist_roll_actuator.friction_lower;
-  s->arg[26] = p->wrist_roll_actuator.friction_upper;
-  s->arg[27] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
-  s->arg[28] = &p->wrist_roll_actuator.cylinder_adapt;
-  s->arg[29] = p->wrist_roll_actuator.cylinder_rate_dt;
-  s->arg[30] = p->wrist_roll_actuator.cylinder_lower;
-  s->arg[31] = p->wrist_roll_actuator.cylinder_upper;
-  s->arg[32] = &p->wrist_roll_actuator.sample_time;
-  s->arg[33] = &p->wrist_roll_actuator.derivative_filter;
-  s->arg[34] = &p->wrist_roll_actuator.pressure_margin;
-  s->arg[35] = &p->wrist_roll_actuator.stroke_margin;
-  s->res[0] = &s->buffers.wrist_roll_actuator.u;
-  s->res[1] = &s->buffers.wrist_roll_actuator.f_pr;
-  s->res[2] = &s->buffers.wrist_roll_actuator.f_p;
-  s->res[3] = &s->buffers.wrist_roll_actuator.x;
-  s->res[4] = &s->buffers.wrist_roll_actuator.dx_r;
-  s->res[5] = s->buffers.wrist_roll_actuator.flags;
-  s->res[6] = &s->buffers.wrist_roll_actuator.f_pr_next;
-  s->res[7] = &s->buffers.wrist_roll_actuator.df_pr_next;
-  s->res[8] = s->buffers.wrist_roll_actuator.s_friction;
-  s->res[9] = s->buffers.wrist_roll_actuator.s_cylinder;
-  hiab033_wrist_wrist_roll_actuator_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[348] = (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.friction_hat : p->wrist_roll_actuator.friction);
+  s->arg[353] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
+  hiab033_wrist_wrist_roll_actuator_control(s->arg + 326, s->res + 114, s->iw, s->w, 0);
   /* control kernel of wrist_pitch_actuator_control, running wrist_roll_actuator_control's code (identical C) */
-  s->arg[0] = &in->q_wrist_pitch;
-  s->arg[1] = &in->dq_wrist_pitch;
-  s->arg[2] = &s->buffers.references.dq_r_wrist_pitch;
-  s->arg[3] = &s->buffers.references.ddq_r_wrist_pitch;
-  s->arg[4] = &s->buffers.wrist_link2.tau_r;
-  s->arg[5] = &in->p_a_wrist_pitch_actuator;
-  s->arg[6] = &in->p_b_wrist_pitch_actuator;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->wrist_pitch_actuator.f_pr_previous;
-  s->arg[11] = &s->wrist_pitch_actuator.df_pr_previous;
-  s->arg[12] = &p->wrist_pitch_actuator.gear_ratio;
-  s->arg[13] = &p->wrist_pitch_actuator.area_a;
-  s->arg[14] = &p->wrist_pitch_actuator.area_b;
-  s->arg[15] = &p->wrist_pitch_actuator.stroke;
-  s->arg[16] = &p->wrist_pitch_actuator.dead_volume_a;
-  s->arg[17] = &p->wrist_pitch_actuator.dead_volume_b;
-  s->arg[18] = p->wrist_pitch_actuator.valve_coefficients;
-  s->arg[19] = &p->wrist_pitch_actuator.force_gain;
-  s->arg[20] = &p->wrist_pitch_actuator.velocity_gain;
-  s->arg[21] = &p->wrist_pitch_actuator.friction_smoothing;
-  s->arg[22] = (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.friction_hat : p->wrist_pitch_actuator.friction);
-  s->arg[23] = &p->wrist_pitch_actuator.friction_adapt;
-  s->arg[24] = p->wrist_pitch_actuator.friction_rate_dt;
-  s->arg[25] = p->wrist_pitch_actuator.friction_lower;
-  s->arg[26] = p->wrist_pitch_actuator.friction_upper;
-  s->arg[27] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
-  s->arg[28] = &p->wrist_pitch_actuator.cylinder_adapt;
-  s->arg[29] = p->wrist_pitch_actuator.cylinder_rate_dt;
-  s->arg[30] = p->wrist_pitch_actuator.cylinder_lower;
-  s->arg[31] = p->wrist_pitch_actuator.cylinder_upper;
-  s->arg[32] = &p->wrist_pitch_actuator.sample_time;
-  s->arg[33] = &p->wrist_pitch_actuator.derivative_filter;
-  s->arg[34] = &p->wrist_pitch_actuator.pressure_margin;
-  s->arg[35] = &p->wrist_pitch_actuator.stroke_margin;
-  s->res[0] = &s->buffers.wrist_pitch_actuator.u;
-  s->res[1] = &s->buffers.wrist_pitch_actuator.f_pr;
-  s->res[2] = &s->buffers.wrist_pitch_actuator.f_p;
-  s->res[3] = &s->buffers.wrist_pitch_actuator.x;
-  s->res[4] = &s->buffers.wrist_pitch_actuator.dx_r;
-  s->res[5] = s->buffers.wrist_pitch_actuator.flags;
-  s->res[6] = &s->buffers.wrist_pitch_actuator.f_pr_next;
-  s->res[7] = &s->buffers.wrist_pitch_actuator.df_pr_next;
-  s->res[8] = s->buffers.wrist_pitch_actuator.s_friction;
-  s->res[9] = s->buffers.wrist_pitch_actuator.s_cylinder;
-  hiab033_wrist_wrist_roll_actuator_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[384] = (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.friction_hat : p->wrist_pitch_actuator.friction);
+  s->arg[389] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
+  hiab033_wrist_wrist_roll_actuator_control(s->arg + 362, s->res + 124, s->iw, s->w, 0);
   /* control kernel of wrist_rotate_actuator_control, running wrist_roll_actuator_control's code (identical C) */
-  s->arg[0] = &in->q_wrist_rotate;
-  s->arg[1] = &in->dq_wrist_rotate;
-  s->arg[2] = &s->buffers.references.dq_r_wrist_rotate;
-  s->arg[3] = &s->buffers.references.ddq_r_wrist_rotate;
-  s->arg[4] = &s->buffers.wrist_link3.tau_r;
-  s->arg[5] = &in->p_a_wrist_rotate_actuator;
-  s->arg[6] = &in->p_b_wrist_rotate_actuator;
-  s->arg[7] = &in->p_s;
-  s->arg[8] = &in->p_t;
-  s->arg[9] = &s->primed;
-  s->arg[10] = &s->wrist_rotate_actuator.f_pr_previous;
-  s->arg[11] = &s->wrist_rotate_actuator.df_pr_previous;
-  s->arg[12] = &p->wrist_rotate_actuator.gear_ratio;
-  s->arg[13] = &p->wrist_rotate_actuator.area_a;
-  s->arg[14] = &p->wrist_rotate_actuator.area_b;
-  s->arg[15] = &p->wrist_rotate_actuator.stroke;
-  s->arg[16] = &p->wrist_rotate_actuator.dead_volume_a;
-  s->arg[17] = &p->wrist_rotate_actuator.dead_volume_b;
-  s->arg[18] = p->wrist_rotate_actuator.valve_coefficients;
-  s->arg[19] = &p->wrist_rotate_actuator.force_gain;
-  s->arg[20] = &p->wrist_rotate_actuator.velocity_gain;
-  s->arg[21] = &p->wrist_rotate_actuator.friction_smoothing;
-  s->arg[22] = (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.friction_hat : p->wrist_rotate_actuator.friction);
-  s->arg[23] = &p->wrist_rotate_actuator.friction_adapt;
-  s->arg[24] = p->wrist_rotate_actuator.friction_rate_dt;
-  s->arg[25] = p->wrist_rotate_actuator.friction_lower;
-  s->arg[26] = p->wrist_rotate_actuator.friction_upper;
-  s->arg[27] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
-  s->arg[28] = &p->wrist_rotate_actuator.cylinder_adapt;
-  s->arg[29] = p->wrist_rotate_actuator.cylinder_rate_dt;
-  s->arg[30] = p->wrist_rotate_actuator.cylinder_lower;
-  s->arg[31] = p->wrist_rotate_actuator.cylinder_upper;
-  s->arg[32] = &p->wrist_rotate_actuator.sample_time;
-  s->arg[33] = &p->wrist_rotate_actuator.derivative_filter;
-  s->arg[34] = &p->wrist_rotate_actuator.pressure_margin;
-  s->arg[35] = &p->wrist_rotate_actuator.stroke_margin;
-  s->res[0] = &s->buffers.wrist_rotate_actuator.u;
-  s->res[1] = &s->buffers.wrist_rotate_actuator.f_pr;
-  s->res[2] = &s->buffers.wrist_rotate_actuator.f_p;
-  s->res[3] = &s->buffers.wrist_rotate_actuator.x;
-  s->res[4] = &s->buffers.wrist_rotate_actuator.dx_r;
-  s->res[5] = s->buffers.wrist_rotate_actuator.flags;
-  s->res[6] = &s->buffers.wrist_rotate_actuator.f_pr_next;
-  s->res[7] = &s->buffers.wrist_rotate_actuator.df_pr_next;
-  s->res[8] = s->buffers.wrist_rotate_actuator.s_friction;
-  s->res[9] = s->buffers.wrist_rotate_actuator.s_cylinder;
-  hiab033_wrist_wrist_roll_actuator_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[420] = (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.friction_hat : p->wrist_rotate_actuator.friction);
+  s->arg[425] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
+  hiab033_wrist_wrist_roll_actuator_control(s->arg + 398, s->res + 134, s->iw, s->w, 0);
   /* adapt_friction kernel of slew_actuator_adapt_friction */
   if (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[0] = (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
-  s->arg[1] = s->buffers.slew_actuator.s_friction;
-  s->arg[2] = p->slew_actuator.friction_rate_dt;
-  s->arg[3] = p->slew_actuator.friction_lower;
-  s->arg[4] = p->slew_actuator.friction_upper;
-  s->res[0] = s->buffers.slew_actuator.friction_next;
-  hiab033_wrist_slew_actuator_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.slew_actuator.friction_next[0] = (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction)[0];
-    s->buffers.slew_actuator.friction_next[1] = (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction)[1];
-    s->buffers.slew_actuator.friction_next[2] = (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction)[2];
-    s->buffers.slew_actuator.friction_next[3] = (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction)[3];
+  s->arg[434] = (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
+  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 434, s->res + 144, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
   if (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[0] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  s->arg[1] = s->buffers.slew_actuator.s_cylinder;
-  s->arg[2] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[3] = p->slew_actuator.cylinder_lower;
-  s->arg[4] = p->slew_actuator.cylinder_upper;
-  s->res[0] = s->buffers.slew_actuator.cylinder_next;
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.slew_actuator.cylinder_next[0] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder)[0];
-    s->buffers.slew_actuator.cylinder_next[1] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder)[1];
-    s->buffers.slew_actuator.cylinder_next[2] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder)[2];
+  s->arg[439] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 439, s->res + 145, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of lift_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[0] = (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
-  s->arg[1] = s->buffers.lift_cylinder.s_friction;
-  s->arg[2] = p->lift_cylinder.friction_rate_dt;
-  s->arg[3] = p->lift_cylinder.friction_lower;
-  s->arg[4] = p->lift_cylinder.friction_upper;
-  s->res[0] = s->buffers.lift_cylinder.friction_next;
-  hiab033_wrist_slew_actuator_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.lift_cylinder.friction_next[0] = (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction)[0];
-    s->buffers.lift_cylinder.friction_next[1] = (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction)[1];
-    s->buffers.lift_cylinder.friction_next[2] = (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction)[2];
-    s->buffers.lift_cylinder.friction_next[3] = (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction)[3];
+  s->arg[444] = (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
+  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 444, s->res + 146, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[0] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  s->arg[1] = s->buffers.lift_cylinder.s_cylinder;
-  s->arg[2] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[3] = p->lift_cylinder.cylinder_lower;
-  s->arg[4] = p->lift_cylinder.cylinder_upper;
-  s->res[0] = s->buffers.lift_cylinder.cylinder_next;
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.lift_cylinder.cylinder_next[0] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder)[0];
-    s->buffers.lift_cylinder.cylinder_next[1] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder)[1];
-    s->buffers.lift_cylinder.cylinder_next[2] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder)[2];
+  s->arg[449] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 449, s->res + 147, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of tilt_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[0] = (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
-  s->arg[1] = s->buffers.tilt_cylinder.s_friction;
-  s->arg[2] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[3] = p->tilt_cylinder.friction_lower;
-  s->arg[4] = p->tilt_cylinder.friction_upper;
-  s->res[0] = s->buffers.tilt_cylinder.friction_next;
-  hiab033_wrist_slew_actuator_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.tilt_cylinder.friction_next[0] = (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction)[0];
-    s->buffers.tilt_cylinder.friction_next[1] = (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction)[1];
-    s->buffers.tilt_cylinder.friction_next[2] = (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction)[2];
-    s->buffers.tilt_cylinder.friction_next[3] = (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction)[3];
+  s->arg[454] = (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
+  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 454, s->res + 148, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[0] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  s->arg[1] = s->buffers.tilt_cylinder.s_cylinder;
-  s->arg[2] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[3] = p->tilt_cylinder.cylinder_lower;
-  s->arg[4] = p->tilt_cylinder.cylinder_upper;
-  s->res[0] = s->buffers.tilt_cylinder.cylinder_next;
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.tilt_cylinder.cylinder_next[0] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder)[0];
-    s->buffers.tilt_cylinder.cylinder_next[1] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder)[1];
-    s->buffers.tilt_cylinder.cylinder_next[2] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder)[2];
+  s->arg[459] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 459, s->res + 149, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of wrist_roll_actuator_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[0] = (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.friction_hat : p->wrist_roll_actuator.friction);
-  s->arg[1] = s->buffers.wrist_roll_actuator.s_friction;
-  s->arg[2] = p->wrist_roll_actuator.friction_rate_dt;
-  s->arg[3] = p->wrist_roll_actuator.friction_lower;
-  s->arg[4] = p->wrist_roll_actuator.friction_upper;
-  s->res[0] = s->buffers.wrist_roll_actuator.friction_next;
-  hiab033_wrist_slew_actuator_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.wrist_roll_actuator.friction_next[0] = (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.friction_hat : p->wrist_roll_actuator.friction)[0];
-    s->buffers.wrist_roll_actuator.friction_next[1] = (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.friction_hat : p->wrist_roll_actuator.friction)[1];
-    s->buffers.wrist_roll_actuator.friction_next[2] = (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.friction_hat : p->wrist_roll_actuator.friction)[2];
-    s->buffers.wrist_roll_actuator.friction_next[3] = (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.friction_hat : p->wrist_roll_actuator.friction)[3];
+  s->arg[464] = (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.friction_hat : p->wrist_roll_actuator.friction);
+  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 464, s->res + 150, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of wrist_roll_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[0] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
-  s->arg[1] = s->buffers.wrist_roll_actuator.s_cylinder;
-  s->arg[2] = p->wrist_roll_actuator.cylinder_rate_dt;
-  s->arg[3] = p->wrist_roll_actuator.cylinder_lower;
-  s->arg[4] = p->wrist_roll_actuator.cylinder_upper;
-  s->res[0] = s->buffers.wrist_roll_actuator.cylinder_next;
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.wrist_roll_actuator.cylinder_next[0] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder)[0];
-    s->buffers.wrist_roll_actuator.cylinder_next[1] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder)[1];
-    s->buffers.wrist_roll_actuator.cylinder_next[2] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder)[2];
+  s->arg[469] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 469, s->res + 151, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of wrist_pitch_actuator_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[0] = (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.friction_hat : p->wrist_pitch_actuator.friction);
-  s->arg[1] = s->buffers.wrist_pitch_actuator.s_friction;
-  s->arg[2] = p->wrist_pitch_actuator.friction_rate_dt;
-  s->arg[3] = p->wrist_pitch_actuator.friction_lower;
-  s->arg[4] = p->wrist_pitch_actuator.friction_upper;
-  s->res[0] = s->buffers.wrist_pitch_actuator.friction_next;
-  hiab033_wrist_slew_actuator_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.wrist_pitch_actuator.friction_next[0] = (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.friction_hat : p->wrist_pitch_actuator.friction)[0];
-    s->buffers.wrist_pitch_actuator.friction_next[1] = (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.friction_hat : p->wrist_pitch_actuator.friction)[1];
-    s->buffers.wrist_pitch_actuator.friction_next[2] = (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.friction_hat : p->wrist_pitch_actuator.friction)[2];
-    s->buffers.wrist_pitch_actuator.friction_next[3] = (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.friction_hat : p->wrist_pitch_actuator.friction)[3];
+  s->arg[474] = (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.friction_hat : p->wrist_pitch_actuator.friction);
+  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 474, s->res + 152, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of wrist_pitch_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[0] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
-  s->arg[1] = s->buffers.wrist_pitch_actuator.s_cylinder;
-  s->arg[2] = p->wrist_pitch_actuator.cylinder_rate_dt;
-  s->arg[3] = p->wrist_pitch_actuator.cylinder_lower;
-  s->arg[4] = p->wrist_pitch_actuator.cylinder_upper;
-  s->res[0] = s->buffers.wrist_pitch_actuator.cylinder_next;
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.wrist_pitch_actuator.cylinder_next[0] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder)[0];
-    s->buffers.wrist_pitch_actuator.cylinder_next[1] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder)[1];
-    s->buffers.wrist_pitch_actuator.cylinder_next[2] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder)[2];
+  s->arg[479] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 479, s->res + 153, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of wrist_rotate_actuator_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[0] = (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.friction_hat : p->wrist_rotate_actuator.friction);
-  s->arg[1] = s->buffers.wrist_rotate_actuator.s_friction;
-  s->arg[2] = p->wrist_rotate_actuator.friction_rate_dt;
-  s->arg[3] = p->wrist_rotate_actuator.friction_lower;
-  s->arg[4] = p->wrist_rotate_actuator.friction_upper;
-  s->res[0] = s->buffers.wrist_rotate_actuator.friction_next;
-  hiab033_wrist_slew_actuator_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.wrist_rotate_actuator.friction_next[0] = (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.friction_hat : p->wrist_rotate_actuator.friction)[0];
-    s->buffers.wrist_rotate_actuator.friction_next[1] = (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.friction_hat : p->wrist_rotate_actuator.friction)[1];
-    s->buffers.wrist_rotate_actuator.friction_next[2] = (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.friction_hat : p->wrist_rotate_actuator.friction)[2];
-    s->buffers.wrist_rotate_actuator.friction_next[3] = (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.friction_hat : p->wrist_rotate_actuator.friction)[3];
+  s->arg[484] = (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.friction_hat : p->wrist_rotate_actuator.friction);
+  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 484, s->res + 154, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of wrist_rotate_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[0] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
-  s->arg[1] = s->buffers.wrist_rotate_actuator.s_cylinder;
-  s->arg[2] = p->wrist_rotate_actuator.cylinder_rate_dt;
-  s->arg[3] = p->wrist_rotate_actuator.cylinder_lower;
-  s->arg[4] = p->wrist_rotate_actuator.cylinder_upper;
-  s->res[0] = s->buffers.wrist_rotate_actuator.cylinder_next;
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.wrist_rotate_actuator.cylinder_next[0] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder)[0];
-    s->buffers.wrist_rotate_actuator.cylinder_next[1] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder)[1];
-    s->buffers.wrist_rotate_actuator.cylinder_next[2] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder)[2];
+  s->arg[489] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 489, s->res + 155, s->iw, s->w, 0);
   }
 
-  if (s->buffers.slew_actuator.flags[0] > HIAB033_WRIST_HALF) status |= HIAB033_WRIST_STATUS_PRESSURE_RANGE;
-  if (s->buffers.slew_actuator.flags[1] > HIAB033_WRIST_HALF) status |= HIAB033_WRIST_STATUS_END_STOP;
-  if (s->buffers.slew_actuator.flags[2] > HIAB033_WRIST_HALF) status |= HIAB033_WRIST_STATUS_DENOMINATOR;
-  if (s->buffers.slew_actuator.flags[3] > HIAB033_WRIST_HALF) status |= HIAB033_WRIST_STATUS_SATURATED;
-  if (s->buffers.lift_cylinder.flags[0] > HIAB033_WRIST_HALF) status |= HIAB033_WRIST_STATUS_PRESSURE_RANGE;
-  if (s->buffers.lift_cylinder.flags[1] > HIAB033_WRIST_HALF) status |= HIAB033_WRIST_STATUS_END_STOP;
-  if (s->buffers.lift_cylinder.flags[2] > HIAB033_WRIST_HALF) status |= HIAB033_WRIST_STATUS_DENOMINATOR;
-  if (s->buffers.lift_cylinder.flags[3] > HIAB033_WRIST_HALF) status |= HIAB033_WRIST_STATUS_SATURATED;
-  if (s->buffers.tilt_cylinder.flags[0] > HIAB033_WRIST_HALF) status |= HIAB033_WRIST_STATUS_PRESSURE_RANGE;
-  if (s->buffers.tilt_cylinder.flags[1] > HIAB033_WRIST_HALF) status |= HIAB033_WRIST_STATUS_END_STOP;
-  if (s->buffers.tilt_cylinder.flags[2] > HIAB033_WRIST_HALF) status |= HIAB033_WRIST_STATUS_DENOMINATOR;
-  if (s->buffers.tilt_cylinder.flags[3] > HIAB033_WRIST_HALF) status |= HIAB033_WRIST_STATUS_SATURATED;
-  if (s->buffers.wrist_roll_actuator.flags[0] > HIAB033_WRIST_HALF) status |= HIAB033_WRIST_STATUS_PRESSURE_RANGE;
-  if (s->buffers.wrist_roll_actuator.flags[1] > HIAB033_WRIST_HALF) status |= HIAB033_WRIST_STATUS_END_STOP;
-  if (s->buffers.wrist_roll_actuator.flags[2] > HIAB033_WRIST_HALF) status |= HIAB033_WRIST_STATUS_DENOMINATOR;
-  if (s->buffers.wrist_roll_actuator.flags[3] > HIAB033_WRIST_HALF) status |= HIAB033_WRIST_STATUS_SATURATED;
-  if (s->buffers.wrist_pitch_actuator.flags[0] > HIAB033_WRIST_HALF) status |= HIAB033_WRIST_STATUS_PRESSURE_RANGE;
-  if (s->buffers.wrist_pitch_actuator.flags[1] > HIAB033_WRIST_HALF) status |= HIAB033_WRIST_STATUS_END_STOP;
-  if (s->buffers.wrist_pitch_actuator.flags[2] > HIAB033_WRIST_HALF) status |= HIAB033_WRIST_STATUS_DENOMINATOR;
-  if (s->buffers.wrist_pitch_actuator.flags[3] > HIAB033_WRIST_HALF) status |= HIAB033_WRIST_STATUS_SATURATED;
-  if (s->buffers.wrist_rotate_actuator.flags[0] > HIAB033_WRIST_HALF) status |= HIAB033_WRIST_STATUS_PRESSURE_RANGE;
-  if (s->buffers.wrist_rotate_actuator.flags[1] > HIAB033_WRIST_HALF) status |= HIAB033_WRIST_STATUS_END_STOP;
-  if (s->buffers.wrist_rotate_actuator.flags[2] > HIAB033_WRIST_HALF) status |= HIAB033_WRIST_STATUS_DENOMINATOR;
-  if (s->buffers.wrist_rotate_actuator.flags[3] > HIAB033_WRIST_HALF) status |= HIAB033_WRIST_STATUS_SATURATED;
+  status |= s->buffers.slew_actuator.flags[0] > HIAB033_WRIST_HALF ? HIAB033_WRIST_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.slew_actuator.flags[1] > HIAB033_WRIST_HALF ? HIAB033_WRIST_STATUS_END_STOP : 0u;
+  status |= s->buffers.slew_actuator.flags[2] > HIAB033_WRIST_HALF ? HIAB033_WRIST_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.slew_actuator.flags[3] > HIAB033_WRIST_HALF ? HIAB033_WRIST_STATUS_SATURATED : 0u;
+  status |= s->buffers.lift_cylinder.flags[0] > HIAB033_WRIST_HALF ? HIAB033_WRIST_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.lift_cylinder.flags[1] > HIAB033_WRIST_HALF ? HIAB033_WRIST_STATUS_END_STOP : 0u;
+  status |= s->buffers.lift_cylinder.flags[2] > HIAB033_WRIST_HALF ? HIAB033_WRIST_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.lift_cylinder.flags[3] > HIAB033_WRIST_HALF ? HIAB033_WRIST_STATUS_SATURATED : 0u;
+  status |= s->buffers.tilt_cylinder.flags[0] > HIAB033_WRIST_HALF ? HIAB033_WRIST_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.tilt_cylinder.flags[1] > HIAB033_WRIST_HALF ? HIAB033_WRIST_STATUS_END_STOP : 0u;
+  status |= s->buffers.tilt_cylinder.flags[2] > HIAB033_WRIST_HALF ? HIAB033_WRIST_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.tilt_cylinder.flags[3] > HIAB033_WRIST_HALF ? HIAB033_WRIST_STATUS_SATURATED : 0u;
+  status |= s->buffers.wrist_roll_actuator.flags[0] > HIAB033_WRIST_HALF ? HIAB033_WRIST_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.wrist_roll_actuator.flags[1] > HIAB033_WRIST_HALF ? HIAB033_WRIST_STATUS_END_STOP : 0u;
+  status |= s->buffers.wrist_roll_actuator.flags[2] > HIAB033_WRIST_HALF ? HIAB033_WRIST_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.wrist_roll_actuator.flags[3] > HIAB033_WRIST_HALF ? HIAB033_WRIST_STATUS_SATURATED : 0u;
+  status |= s->buffers.wrist_pitch_actuator.flags[0] > HIAB033_WRIST_HALF ? HIAB033_WRIST_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.wrist_pitch_actuator.flags[1] > HIAB033_WRIST_HALF ? HIAB033_WRIST_STATUS_END_STOP : 0u;
+  status |= s->buffers.wrist_pitch_actuator.flags[2] > HIAB033_WRIST_HALF ? HIAB033_WRIST_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.wrist_pitch_actuator.flags[3] > HIAB033_WRIST_HALF ? HIAB033_WRIST_STATUS_SATURATED : 0u;
+  status |= s->buffers.wrist_rotate_actuator.flags[0] > HIAB033_WRIST_HALF ? HIAB033_WRIST_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.wrist_rotate_actuator.flags[1] > HIAB033_WRIST_HALF ? HIAB033_WRIST_STATUS_END_STOP : 0u;
+  status |= s->buffers.wrist_rotate_actuator.flags[2] > HIAB033_WRIST_HALF ? HIAB033_WRIST_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.wrist_rotate_actuator.flags[3] > HIAB033_WRIST_HALF ? HIAB033_WRIST_STATUS_SATURATED : 0u;
+  {
+  /* The outputs first (safe_outputs overwrites them if a check fails); x - x is 0 for a
+   * finite x and NaN otherwise, so one sum tells whether every value read is finite. */
+  VDC_REAL probe = 0;
+  probe += s->buffers.column.tau_r - s->buffers.column.tau_r;
+  probe += s->buffers.lift_boom.tau_r - s->buffers.lift_boom.tau_r;
+  probe += s->buffers.tilt_boom.tau_r - s->buffers.tilt_boom.tau_r;
+  probe += s->buffers.wrist_link1.tau_r - s->buffers.wrist_link1.tau_r;
+  probe += s->buffers.wrist_link2.tau_r - s->buffers.wrist_link2.tau_r;
+  probe += s->buffers.wrist_link3.tau_r - s->buffers.wrist_link3.tau_r;
+  probe += s->buffers.slew_actuator.u - s->buffers.slew_actuator.u;
+  probe += s->buffers.slew_actuator.f_pr - s->buffers.slew_actuator.f_pr;
+  probe += s->buffers.slew_actuator.f_p - s->buffers.slew_actuator.f_p;
+  probe += s->buffers.lift_cylinder.u - s->buffers.lift_cylinder.u;
+  probe += s->buffers.lift_cylinder.f_pr - s->buffers.lift_cylinder.f_pr;
+  probe += s->buffers.lift_cylinder.f_p - s->buffers.lift_cylinder.f_p;
+  probe += s->buffers.tilt_cylinder.u - s->buffers.tilt_cylinder.u;
+  probe += s->buffers.tilt_cylinder.f_pr - s->buffers.tilt_cylinder.f_pr;
+  probe += s->buffers.tilt_cylinder.f_p - s->buffers.tilt_cylinder.f_p;
+  probe += s->buffers.wrist_roll_actuator.u - s->buffers.wrist_roll_actuator.u;
+  probe += s->buffers.wrist_roll_actuator.f_pr - s->buffers.wrist_roll_actuator.f_pr;
+  probe += s->buffers.wrist_roll_actuator.f_p - s->buffers.wrist_roll_actuator.f_p;
+  probe += s->buffers.wrist_pitch_actuator.u - s->buffers.wrist_pitch_actuator.u;
+  probe += s->buffers.wrist_pitch_actuator.f_pr - s->buffers.wrist_pitch_actuator.f_pr;
+  probe += s->buffers.wrist_pitch_actuator.f_p - s->buffers.wrist_pitch_actuator.f_p;
+  probe += s->buffers.wrist_rotate_actuator.u - s->buffers.wrist_rotate_actuator.u;
+  probe += s->buffers.wrist_rotate_actuator.f_pr - s->buffers.wrist_rotate_actuator.f_pr;
+  probe += s->buffers.wrist_rotate_actuator.f_p - s->buffers.wrist_rotate_actuator.f_p;
+  out->tau_r_slew = s->buffers.column.tau_r;
+  if (p->column.theta_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_column_m = s->buffers.column.theta_next[0];
+    out->theta_hat_column_m_rx = s->buffers.column.theta_next[1];
+    out->theta_hat_column_m_ry = s->buffers.column.theta_next[2];
+    out->theta_hat_column_m_rz = s->buffers.column.theta_next[3];
+    out->theta_hat_column_m_rx2 = s->buffers.column.theta_next[4];
+    out->theta_hat_column_m_ry2 = s->buffers.column.theta_next[5];
+    out->theta_hat_column_m_rz2 = s->buffers.column.theta_next[6];
+    out->theta_hat_column_m_rxry_minus_Ixy = s->buffers.column.theta_next[7];
+    out->theta_hat_column_m_rxrz_minus_Ixz = s->buffers.column.theta_next[8];
+    out->theta_hat_column_m_ryrz_minus_Iyz = s->buffers.column.theta_next[9];
+    out->theta_hat_column_Ixx = s->buffers.column.theta_next[10];
+    out->theta_hat_column_Iyy = s->buffers.column.theta_next[11];
+    out->theta_hat_column_Izz = s->buffers.column.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_column_m = p->column.theta[0];
+    probe += out->theta_hat_column_m - out->theta_hat_column_m;
+    out->theta_hat_column_m_rx = p->column.theta[1];
+    probe += out->theta_hat_column_m_rx - out->theta_hat_column_m_rx;
+    out->theta_hat_column_m_ry = p->column.theta[2];
+    probe += out->theta_hat_column_m_ry - out->theta_hat_column_m_ry;
+    out->theta_hat_column_m_rz = p->column.theta[3];
+    probe += out->theta_hat_column_m_rz - out->theta_hat_column_m_rz;
+    out->theta_hat_column_m_rx2 = p->column.theta[4];
+    probe += out->theta_hat_column_m_rx2 - out->theta_hat_column_m_rx2;
+    out->theta_hat_column_m_ry2 = p->column.theta[5];
+    probe += out->theta_hat_column_m_ry2 - out->theta_hat_column_m_ry2;
+    out->theta_hat_column_m_rz2 = p->column.theta[6];
+    probe += out->theta_hat_column_m_rz2 - out->theta_hat_column_m_rz2;
+    out->theta_hat_column_m_rxry_minus_Ixy = p->column.theta[7];
+    probe += out->theta_hat_column_m_rxry_minus_Ixy - out->theta_hat_column_m_rxry_minus_Ixy;
+    out->theta_hat_column_m_rxrz_minus_Ixz = p->column.theta[8];
+    probe += out->theta_hat_column_m_rxrz_minus_Ixz - out->theta_hat_column_m_rxrz_minus_Ixz;
+    out->theta_hat_column_m_ryrz_minus_Iyz = p->column.theta[9];
+    probe += out->theta_hat_column_m_ryrz_minus_Iyz - out->theta_hat_column_m_ryrz_minus_Iyz;
+    out->theta_hat_column_Ixx = p->column.theta[10];
+    probe += out->theta_hat_column_Ixx - out->theta_hat_column_Ixx;
+    out->theta_hat_column_Iyy = p->column.theta[11];
+    probe += out->theta_hat_column_Iyy - out->theta_hat_column_Iyy;
+    out->theta_hat_column_Izz = p->column.theta[12];
+    probe += out->theta_hat_column_Izz - out->theta_hat_column_Izz;
+  }
+  out->tau_r_lift = s->buffers.lift_boom.tau_r;
+  if (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_lift_boom_m = s->buffers.lift_boom.theta_next[0];
+    out->theta_hat_lift_boom_m_rx = s->buffers.lift_boom.theta_next[1];
+    out->theta_hat_lift_boom_m_ry = s->buffers.lift_boom.theta_next[2];
+    out->theta_hat_lift_boom_m_rz = s->buffers.lift_boom.theta_next[3];
+    out->theta_hat_lift_boom_m_rx2 = s->buffers.lift_boom.theta_next[4];
+    out->theta_hat_lift_boom_m_ry2 = s->buffers.lift_boom.theta_next[5];
+    out->theta_hat_lift_boom_m_rz2 = s->buffers.lift_boom.theta_next[6];
+    out->theta_hat_lift_boom_m_rxry_minus_Ixy = s->buffers.lift_boom.theta_next[7];
+    out->theta_hat_lift_boom_m_rxrz_minus_Ixz = s->buffers.lift_boom.theta_next[8];
+    out->theta_hat_lift_boom_m_ryrz_minus_Iyz = s->buffers.lift_boom.theta_next[9];
+    out->theta_hat_lift_boom_Ixx = s->buffers.lift_boom.theta_next[10];
+    out->theta_hat_lift_boom_Iyy = s->buffers.lift_boom.theta_next[11];
+    out->theta_hat_lift_boom_Izz = s->buffers.lift_boom.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_lift_boom_m = p->lift_boom.theta[0];
+    probe += out->theta_hat_lift_boom_m - out->theta_hat_lift_boom_m;
+    out->theta_hat_lift_boom_m_rx = p->lift_boom.theta[1];
+    probe += out->theta_hat_lift_boom_m_rx - out->theta_hat_lift_boom_m_rx;
+    out->theta_hat_lift_boom_m_ry = p->lift_boom.theta[2];
+    probe += out->theta_hat_lift_boom_m_ry - out->theta_hat_lift_boom_m_ry;
+    out->theta_hat_lift_boom_m_rz = p->lift_boom.theta[3];
+    probe += out->theta_hat_lift_boom_m_rz - out->theta_hat_lift_boom_m_rz;
+    out->theta_hat_lift_boom_m_rx2 = p->lift_boom.theta[4];
+    probe += out->theta_hat_lift_boom_m_rx2 - out->theta_hat_lift_boom_m_rx2;
+    out->theta_hat_lift_boom_m_ry2 = p->lift_boom.theta[5];
+    probe += out->theta_hat_lift_boom_m_ry2 - out->theta_hat_lift_boom_m_ry2;
+    out->theta_hat_lift_boom_m_rz2 = p->lift_boom.theta[6];
+    probe += out->theta_hat_lift_boom_m_rz2 - out->theta_hat_lift_boom_m_rz2;
+    out->theta_hat_lift_boom_m_rxry_minus_Ixy = p->lift_boom.theta[7];
+    probe += out->theta_hat_lift_boom_m_rxry_minus_Ixy - out->theta_hat_lift_boom_m_rxry_minus_Ixy;
+    out->theta_hat_lift_boom_m_rxrz_minus_Ixz = p->lift_boom.theta[8];
+    probe += out->theta_hat_lift_boom_m_rxrz_minus_Ixz - out->theta_hat_lift_boom_m_rxrz_minus_Ixz;
+    out->theta_hat_lift_boom_m_ryrz_minus_Iyz = p->lift_boom.theta[9];
+    probe += out->theta_hat_lift_boom_m_ryrz_minus_Iyz - out->theta_hat_lift_boom_m_ryrz_minus_Iyz;
+    out->theta_hat_lift_boom_Ixx = p->lift_boom.theta[10];
+    probe += out->theta_hat_lift_boom_Ixx - out->theta_hat_lift_boom_Ixx;
+    out->theta_hat_lift_boom_Iyy = p->lift_boom.theta[11];
+    probe += out->theta_hat_lift_boom_Iyy - out->theta_hat_lift_boom_Iyy;
+    out->theta_hat_lift_boom_Izz = p->lift_boom.theta[12];
+    probe += out->theta_hat_lift_boom_Izz - out->theta_hat_lift_boom_Izz;
+  }
+  out->tau_r_tilt = s->buffers.tilt_boom.tau_r;
+  if (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_tilt_boom_m = s->buffers.tilt_boom.theta_next[0];
+    out->theta_hat_tilt_boom_m_rx = s->buffers.tilt_boom.theta_next[1];
+    out->theta_hat_tilt_boom_m_ry = s->buffers.tilt_boom.theta_next[2];
+    out->theta_hat_tilt_boom_m_rz = s->buffers.tilt_boom.theta_next[3];
+    out->theta_hat_tilt_boom_m_rx2 = s->buffers.tilt_boom.theta_next[4];
+    out->theta_hat_tilt_boom_m_ry2 = s->buffers.tilt_boom.theta_next[5];
+    out->theta_hat_tilt_boom_m_rz2 = s->buffers.tilt_boom.theta_next[6];
+    out->theta_hat_tilt_boom_m_rxry_minus_Ixy = s->buffers.tilt_boom.theta_next[7];
+    out->theta_hat_tilt_boom_m_rxrz_minus_Ixz = s->buffers.tilt_boom.theta_next[8];
+    out->theta_hat_tilt_boom_m_ryrz_minus_Iyz = s->buffers.tilt_boom.theta_next[9];
+    out->theta_hat_tilt_boom_Ixx = s->buffers.tilt_boom.theta_next[10];
+    out->theta_hat_tilt_boom_Iyy = s->buffers.tilt_boom.theta_next[11];
+    out->theta_hat_tilt_boom_Izz = s->buffers.tilt_boom.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_tilt_boom_m = p->tilt_boom.theta[0];
+    probe += out->theta_hat_tilt_boom_m - out->theta_hat_tilt_boom_m;
+    out->theta_hat_tilt_boom_m_rx = p->tilt_boom.theta[1];
+    probe += out->theta_hat_tilt_boom_m_rx - out->theta_hat_tilt_boom_m_rx;
+    out->theta_hat_tilt_boom_m_ry = p->tilt_boom.theta[2];
+    probe += out->theta_hat_tilt_boom_m_ry - out->theta_hat_tilt_boom_m_ry;
+    out->theta_hat_tilt_boom_m_rz = p->tilt_boom.theta[3];
+    probe += out->theta_hat_tilt_boom_m_rz - out->theta_hat_tilt_boom_m_rz;
+    out->theta_hat_tilt_boom_m_rx2 = p->tilt_boom.theta[4];
+    probe += out->theta_hat_tilt_boom_m_rx2 - out->theta_hat_tilt_boom_m_rx2;
+    out->theta_hat_tilt_boom_m_ry2 = p->tilt_boom.theta[5];
+    probe += out->theta_hat_tilt_boom_m_ry2 - out->theta_hat_tilt_boom_m_ry2;
+    out->theta_hat_tilt_boom_m_rz2 = p->tilt_boom.theta[6];
+    probe += out->theta_hat_tilt_boom_m_rz2 - out->theta_hat_tilt_boom_m_rz2;
+    out->theta_hat_tilt_boom_m_rxry_minus_Ixy = p->tilt_boom.theta[7];
+    probe += out->theta_hat_tilt_boom_m_rxry_minus_Ixy - out->theta_hat_tilt_boom_m_rxry_minus_Ixy;
+    out->theta_hat_tilt_boom_m_rxrz_minus_Ixz = p->tilt_boom.theta[8];
+    probe += out->theta_hat_tilt_boom_m_rxrz_minus_Ixz - out->theta_hat_tilt_boom_m_rxrz_minus_Ixz;
+    out->theta_hat_tilt_boom_m_ryrz_minus_Iyz = p->tilt_boom.theta[9];
+    probe += out->theta_hat_tilt_boom_m_ryrz_minus_Iyz - out->theta_hat_tilt_boom_m_ryrz_minus_Iyz;
+    out->theta_hat_tilt_boom_Ixx = p->tilt_boom.theta[10];
+    probe += out->theta_hat_tilt_boom_Ixx - out->theta_hat_tilt_boom_Ixx;
+    out->theta_hat_tilt_boom_Iyy = p->tilt_boom.theta[11];
+    probe += out->theta_hat_tilt_boom_Iyy - out->theta_hat_tilt_boom_Iyy;
+    out->theta_hat_tilt_boom_Izz = p->tilt_boom.theta[12];
+    probe += out->theta_hat_tilt_boom_Izz - out->theta_hat_tilt_boom_Izz;
+  }
+  out->tau_r_wrist_roll = s->buffers.wrist_link1.tau_r;
+  if (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_wrist_link1_m = s->buffers.wrist_link1.theta_next[0];
+    out->theta_hat_wrist_link1_m_rx = s->buffers.wrist_link1.theta_next[1];
+    out->theta_hat_wrist_link1_m_ry = s->buffers.wrist_link1.theta_next[2];
+    out->theta_hat_wrist_link1_m_rz = s->buffers.wrist_link1.theta_next[3];
+    out->theta_hat_wrist_link1_m_rx2 = s->buffers.wrist_link1.theta_next[4];
+    out->theta_hat_wrist_link1_m_ry2 = s->buffers.wrist_link1.theta_next[5];
+    out->theta_hat_wrist_link1_m_rz2 = s->buffers.wrist_link1.theta_next[6];
+    out->theta_hat_wrist_link1_m_rxry_minus_Ixy = s->buffers.wrist_link1.theta_next[7];
+    out->theta_hat_wrist_link1_m_rxrz_minus_Ixz = s->buffers.wrist_link1.theta_next[8];
+    out->theta_hat_wrist_link1_m_ryrz_minus_Iyz = s->buffers.wrist_link1.theta_next[9];
+    out->theta_hat_wrist_link1_Ixx = s->buffers.wrist_link1.theta_next[10];
+    out->theta_hat_wrist_link1_Iyy = s->buffers.wrist_link1.theta_next[11];
+    out->theta_hat_wrist_link1_Izz = s->buffers.wrist_link1.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_wrist_link1_m = p->wrist_link1.theta[0];
+    probe += out->theta_hat_wrist_link1_m - out->theta_hat_wrist_link1_m;
+    out->theta_hat_wrist_link1_m_rx = p->wrist_link1.theta[1];
+    probe += out->theta_hat_wrist_link1_m_rx - out->theta_hat_wrist_link1_m_rx;
+    out->theta_hat_wrist_link1_m_ry = p->wrist_link1.theta[2];
+    probe += out->theta_hat_wrist_link1_m_ry - out->theta_hat_wrist_link1_m_ry;
+    out->theta_hat_wrist_link1_m_rz = p->wrist_link1.theta[3];
+    probe += out->theta_hat_wrist_link1_m_rz - out->theta_hat_wrist_link1_m_rz;
+    out->theta_hat_wrist_link1_m_rx2 = p->wrist_link1.theta[4];
+    probe += out->theta_hat_wrist_link1_m_rx2 - out->theta_hat_wrist_link1_m_rx2;
+    out->theta_hat_wrist_link1_m_ry2 = p->wrist_link1.theta[5];
+    probe += out->theta_hat_wrist_link1_m_ry2 - out->theta_hat_wrist_link1_m_ry2;
+    out->theta_hat_wrist_link1_m_rz2 = p->wrist_link1.theta[6];
+    probe += out->theta_hat_wrist_link1_m_rz2 - out->theta_hat_wrist_link1_m_rz2;
+    out->theta_hat_wrist_link1_m_rxry_minus_Ixy = p->wrist_link1.theta[7];
+    probe += out->theta_hat_wrist_link1_m_rxry_minus_Ixy - out->theta_hat_wrist_link1_m_rxry_minus_Ixy;
+    out->theta_hat_wrist_link1_m_rxrz_minus_Ixz = p->wrist_link1.theta[8];
+    probe += out->theta_hat_wrist_link1_m_rxrz_minus_Ixz - out->theta_hat_wrist_link1_m_rxrz_minus_Ixz;
+    out->theta_hat_wrist_link1_m_ryrz_minus_Iyz = p->wrist_link1.theta[9];
+    probe += out->theta_hat_wrist_link1_m_ryrz_minus_Iyz - out->theta_hat_wrist_link1_m_ryrz_minus_Iyz;
+    out->theta_hat_wrist_link1_Ixx = p->wrist_link1.theta[10];
+    probe += out->theta_hat_wrist_link1_Ixx - out->theta_hat_wrist_link1_Ixx;
+    out->theta_hat_wrist_link1_Iyy = p->wrist_link1.theta[11];
+    probe += out->theta_hat_wrist_link1_Iyy - out->theta_hat_wrist_link1_Iyy;
+    out->theta_hat_wrist_link1_Izz = p->wrist_link1.theta[12];
+    probe += out->theta_hat_wrist_link1_Izz - out->theta_hat_wrist_link1_Izz;
+  }
+  out->tau_r_wrist_pitch = s->buffers.wrist_link2.tau_r;
+  if (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_wrist_link2_m = s->buffers.wrist_link2.theta_next[0];
+    out->theta_hat_wrist_link2_m_rx = s->buffers.wrist_link2.theta_next[1];
+    out->theta_hat_wrist_link2_m_ry = s->buffers.wrist_link2.theta_next[2];
+    out->theta_hat_wrist_link2_m_rz = s->buffers.wrist_link2.theta_next[3];
+    out->theta_hat_wrist_link2_m_rx2 = s->buffers.wrist_link2.theta_next[4];
+    out->theta_hat_wrist_link2_m_ry2 = s->buffers.wrist_link2.theta_next[5];
+    out->theta_hat_wrist_link2_m_rz2 = s->buffers.wrist_link2.theta_next[6];
+    out->theta_hat_wrist_link2_m_rxry_minus_Ixy = s->buffers.wrist_link2.theta_next[7];
+    out->theta_hat_wrist_link2_m_rxrz_minus_Ixz = s->buffers.wrist_link2.theta_next[8];
+    out->theta_hat_wrist_link2_m_ryrz_minus_Iyz = s->buffers.wrist_link2.theta_next[9];
+    out->theta_hat_wrist_link2_Ixx = s->buffers.wrist_link2.theta_next[10];
+    out->theta_hat_wrist_link2_Iyy = s->buffers.wrist_link2.theta_next[11];
+    out->theta_hat_wrist_link2_Izz = s->buffers.wrist_link2.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_wrist_link2_m = p->wrist_link2.theta[0];
+    probe += out->theta_hat_wrist_link2_m - out->theta_hat_wrist_link2_m;
+    out->theta_hat_wrist_link2_m_rx = p->wrist_link2.theta[1];
+    probe += out->theta_hat_wrist_link2_m_rx - out->theta_hat_wrist_link2_m_rx;
+    out->theta_hat_wrist_link2_m_ry = p->wrist_link2.theta[2];
+    probe += out->theta_hat_wrist_link2_m_ry - out->theta_hat_wrist_link2_m_ry;
+    out->theta_hat_wrist_link2_m_rz = p->wrist_link2.theta[3];
+    probe += out->theta_hat_wrist_link2_m_rz - out->theta_hat_wrist_link2_m_rz;
+    out->theta_hat_wrist_link2_m_rx2 = p->wrist_link2.theta[4];
+    probe += out->theta_hat_wrist_link2_m_rx2 - out->theta_hat_wrist_link2_m_rx2;
+    out->theta_hat_wrist_link2_m_ry2 = p->wrist_link2.theta[5];
+    probe += out->theta_hat_wrist_link2_m_ry2 - out->theta_hat_wrist_link2_m_ry2;
+    out->theta_hat_wrist_link2_m_rz2 = p->wrist_link2.theta[6];
+    probe += out->theta_hat_wrist_link2_m_rz2 - out->theta_hat_wrist_link2_m_rz2;
+    out->theta_hat_wrist_link2_m_rxry_minus_Ixy = p->wrist_link2.theta[7];
+    probe += out->theta_hat_wrist_link2_m_rxry_minus_Ixy - out->theta_hat_wrist_link2_m_rxry_minus_Ixy;
+    out->theta_hat_wrist_link2_m_rxrz_minus_Ixz = p->wrist_link2.theta[8];
+    probe += out->theta_hat_wrist_link2_m_rxrz_minus_Ixz - out->theta_hat_wrist_link2_m_rxrz_minus_Ixz;
+    out->theta_hat_wrist_link2_m_ryrz_minus_Iyz = p->wrist_link2.theta[9];
+    probe += out->theta_hat_wrist_link2_m_ryrz_minus_Iyz - out->theta_hat_wrist_link2_m_ryrz_minus_Iyz;
+    out->theta_hat_wrist_link2_Ixx = p->wrist_link2.theta[10];
+    probe += out->theta_hat_wrist_link2_Ixx - out->theta_hat_wrist_link2_Ixx;
+    out->theta_hat_wrist_link2_Iyy = p->wrist_link2.theta[11];
+    probe += out->theta_hat_wrist_link2_Iyy - out->theta_hat_wrist_link2_Iyy;
+    out->theta_hat_wrist_link2_Izz = p->wrist_link2.theta[12];
+    probe += out->theta_hat_wrist_link2_Izz - out->theta_hat_wrist_link2_Izz;
+  }
+  out->tau_r_wrist_rotate = s->buffers.wrist_link3.tau_r;
+  if (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_wrist_link3_m = s->buffers.wrist_link3.theta_next[0];
+    out->theta_hat_wrist_link3_m_rx = s->buffers.wrist_link3.theta_next[1];
+    out->theta_hat_wrist_link3_m_ry = s->buffers.wrist_link3.theta_next[2];
+    out->theta_hat_wrist_link3_m_rz = s->buffers.wrist_link3.theta_next[3];
+    out->theta_hat_wrist_link3_m_rx2 = s->buffers.wrist_link3.theta_next[4];
+    out->theta_hat_wrist_link3_m_ry2 = s->buffers.wrist_link3.theta_next[5];
+    out->theta_hat_wrist_link3_m_rz2 = s->buffers.wrist_link3.theta_next[6];
+    out->theta_hat_wrist_link3_m_rxry_minus_Ixy = s->buffers.wrist_link3.theta_next[7];
+    out->theta_hat_wrist_link3_m_rxrz_minus_Ixz = s->buffers.wrist_link3.theta_next[8];
+    out->theta_hat_wrist_link3_m_ryrz_minus_Iyz = s->buffers.wrist_link3.theta_next[9];
+    out->theta_hat_wrist_link3_Ixx = s->buffers.wrist_link3.theta_next[10];
+    out->theta_hat_wrist_link3_Iyy = s->buffers.wrist_link3.theta_next[11];
+    out->theta_hat_wrist_link3_Izz = s->buffers.wrist_link3.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_wrist_link3_m = p->wrist_link3.theta[0];
+    probe += out->theta_hat_wrist_link3_m - out->theta_hat_wrist_link3_m;
+    out->theta_hat_wrist_link3_m_rx = p->wrist_link3.theta[1];
+    probe += out->theta_hat_wrist_link3_m_rx - out->theta_hat_wrist_link3_m_rx;
+    out->theta_hat_wrist_link3_m_ry = p->wrist_link3.theta[2];
+    probe += out->theta_hat_wrist_link3_m_ry - out->theta_hat_wrist_link3_m_ry;
+    out->theta_hat_wrist_link3_m_rz = p->wrist_link3.theta[3];
+    probe += out->theta_hat_wrist_link3_m_rz - out->theta_hat_wrist_link3_m_rz;
+    out->theta_hat_wrist_link3_m_rx2 = p->wrist_link3.theta[4];
+    probe += out->theta_hat_wrist_link3_m_rx2 - out->theta_hat_wrist_link3_m_rx2;
+    out->theta_hat_wrist_link3_m_ry2 = p->wrist_link3.theta[5];
+    probe += out->theta_hat_wrist_link3_m_ry2 - out->theta_hat_wrist_link3_m_ry2;
+    out->theta_hat_wrist_link3_m_rz2 = p->wrist_link3.theta[6];
+    probe += out->theta_hat_wrist_link3_m_rz2 - out->theta_hat_wrist_link3_m_rz2;
+    out->theta_hat_wrist_link3_m_rxry_minus_Ixy = p->wrist_link3.theta[7];
+    probe += out->theta_hat_wrist_link3_m_rxry_minus_Ixy - out->theta_hat_wrist_link3_m_rxry_minus_Ixy;
+    out->theta_hat_wrist_link3_m_rxrz_minus_Ixz = p->wrist_link3.theta[8];
+    probe += out->theta_hat_wrist_link3_m_rxrz_minus_Ixz - out->theta_hat_wrist_link3_m_rxrz_minus_Ixz;
+    out->theta_hat_wrist_link3_m_ryrz_minus_Iyz = p->wrist_link3.theta[9];
+    probe += out->theta_hat_wrist_link3_m_ryrz_minus_Iyz - out->theta_hat_wrist_link3_m_ryrz_minus_Iyz;
+    out->theta_hat_wrist_link3_Ixx = p->wrist_link3.theta[10];
+    probe += out->theta_hat_wrist_link3_Ixx - out->theta_hat_wrist_link3_Ixx;
+    out->theta_hat_wrist_link3_Iyy = p->wrist_link3.theta[11];
+    probe += out->theta_hat_wrist_link3_Iyy - out->theta_hat_wrist_link3_Iyy;
+    out->theta_hat_wrist_link3_Izz = p->wrist_link3.theta[12];
+    probe += out->theta_hat_wrist_link3_Izz - out->theta_hat_wrist_link3_Izz;
+  }
+  if (p->gripper.theta_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_gripper_m = s->buffers.gripper.theta_next[0];
+    out->theta_hat_gripper_m_rx = s->buffers.gripper.theta_next[1];
+    out->theta_hat_gripper_m_ry = s->buffers.gripper.theta_next[2];
+    out->theta_hat_gripper_m_rz = s->buffers.gripper.theta_next[3];
+    out->theta_hat_gripper_m_rx2 = s->buffers.gripper.theta_next[4];
+    out->theta_hat_gripper_m_ry2 = s->buffers.gripper.theta_next[5];
+    out->theta_hat_gripper_m_rz2 = s->buffers.gripper.theta_next[6];
+    out->theta_hat_gripper_m_rxry_minus_Ixy = s->buffers.gripper.theta_next[7];
+    out->theta_hat_gripper_m_rxrz_minus_Ixz = s->buffers.gripper.theta_next[8];
+    out->theta_hat_gripper_m_ryrz_minus_Iyz = s->buffers.gripper.theta_next[9];
+    out->theta_hat_gripper_Ixx = s->buffers.gripper.theta_next[10];
+    out->theta_hat_gripper_Iyy = s->buffers.gripper.theta_next[11];
+    out->theta_hat_gripper_Izz = s->buffers.gripper.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_gripper_m = p->gripper.theta[0];
+    probe += out->theta_hat_gripper_m - out->theta_hat_gripper_m;
+    out->theta_hat_gripper_m_rx = p->gripper.theta[1];
+    probe += out->theta_hat_gripper_m_rx - out->theta_hat_gripper_m_rx;
+    out->theta_hat_gripper_m_ry = p->gripper.theta[2];
+    probe += out->theta_hat_gripper_m_ry - out->theta_hat_gripper_m_ry;
+    out->theta_hat_gripper_m_rz = p->gripper.theta[3];
+    probe += out->theta_hat_gripper_m_rz - out->theta_hat_gripper_m_rz;
+    out->theta_hat_gripper_m_rx2 = p->gripper.theta[4];
+    probe += out->theta_hat_gripper_m_rx2 - out->theta_hat_gripper_m_rx2;
+    out->theta_hat_gripper_m_ry2 = p->gripper.theta[5];
+    probe += out->theta_hat_gripper_m_ry2 - out->theta_hat_gripper_m_ry2;
+    out->theta_hat_gripper_m_rz2 = p->gripper.theta[6];
+    probe += out->theta_hat_gripper_m_rz2 - out->theta_hat_gripper_m_rz2;
+    out->theta_hat_gripper_m_rxry_minus_Ixy = p->gripper.theta[7];
+    probe += out->theta_hat_gripper_m_rxry_minus_Ixy - out->theta_hat_gripper_m_rxry_minus_Ixy;
+    out->theta_hat_gripper_m_rxrz_minus_Ixz = p->gripper.theta[8];
+    probe += out->theta_hat_gripper_m_rxrz_minus_Ixz - out->theta_hat_gripper_m_rxrz_minus_Ixz;
+    out->theta_hat_gripper_m_ryrz_minus_Iyz = p->gripper.theta[9];
+    probe += out->theta_hat_gripper_m_ryrz_minus_Iyz - out->theta_hat_gripper_m_ryrz_minus_Iyz;
+    out->theta_hat_gripper_Ixx = p->gripper.theta[10];
+    probe += out->theta_hat_gripper_Ixx - out->theta_hat_gripper_Ixx;
+    out->theta_hat_gripper_Iyy = p->gripper.theta[11];
+    probe += out->theta_hat_gripper_Iyy - out->theta_hat_gripper_Iyy;
+    out->theta_hat_gripper_Izz = p->gripper.theta[12];
+    probe += out->theta_hat_gripper_Izz - out->theta_hat_gripper_Izz;
+  }
+  out->u_slew_actuator = s->buffers.slew_actuator.u;
+  out->f_pr_slew_actuator = s->buffers.slew_actuator.f_pr;
+  out->f_p_slew_actuator = s->buffers.slew_actuator.f_p;
+  if (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_slew_actuator_coulomb_positive = s->buffers.slew_actuator.friction_next[0];
+    out->theta_hat_slew_actuator_coulomb_negative = s->buffers.slew_actuator.friction_next[1];
+    out->theta_hat_slew_actuator_viscous_positive = s->buffers.slew_actuator.friction_next[2];
+    out->theta_hat_slew_actuator_viscous_negative = s->buffers.slew_actuator.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_slew_actuator_coulomb_positive = p->slew_actuator.friction[0];
+    probe += out->theta_hat_slew_actuator_coulomb_positive - out->theta_hat_slew_actuator_coulomb_positive;
+    out->theta_hat_slew_actuator_coulomb_negative = p->slew_actuator.friction[1];
+    probe += out->theta_hat_slew_actuator_coulomb_negative - out->theta_hat_slew_actuator_coulomb_negative;
+    out->theta_hat_slew_actuator_viscous_positive = p->slew_actuator.friction[2];
+    probe += out->theta_hat_slew_actuator_viscous_positive - out->theta_hat_slew_actuator_viscous_positive;
+    out->theta_hat_slew_actuator_viscous_negative = p->slew_actuator.friction[3];
+    probe += out->theta_hat_slew_actuator_viscous_negative - out->theta_hat_slew_actuator_viscous_negative;
+  }
+  if (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_slew_actuator_inverse_bulk_modulus = s->buffers.slew_actuator.cylinder_next[0];
+    out->theta_hat_slew_actuator_area_a = s->buffers.slew_actuator.cylinder_next[1];
+    out->theta_hat_slew_actuator_area_b = s->buffers.slew_actuator.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_slew_actuator_inverse_bulk_modulus = p->slew_actuator.cylinder[0];
+    probe += out->theta_hat_slew_actuator_inverse_bulk_modulus - out->theta_hat_slew_actuator_inverse_bulk_modulus;
+    out->theta_hat_slew_actuator_area_a = p->slew_actuator.cylinder[1];
+    probe += out->theta_hat_slew_actuator_area_a - out->theta_hat_slew_actuator_area_a;
+    out->theta_hat_slew_actuator_area_b = p->slew_actuator.cylinder[2];
+    probe += out->theta_hat_slew_actuator_area_b - out->theta_hat_slew_actuator_area_b;
+  }
+  out->u_lift_cylinder = s->buffers.lift_cylinder.u;
+  out->f_pr_lift_cylinder = s->buffers.lift_cylinder.f_pr;
+  out->f_p_lift_cylinder = s->buffers.lift_cylinder.f_p;
+  if (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_lift_cylinder_coulomb_positive = s->buffers.lift_cylinder.friction_next[0];
+    out->theta_hat_lift_cylinder_coulomb_negative = s->buffers.lift_cylinder.friction_next[1];
+    out->theta_hat_lift_cylinder_viscous_positive = s->buffers.lift_cylinder.friction_next[2];
+    out->theta_hat_lift_cylinder_viscous_negative = s->buffers.lift_cylinder.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_lift_cylinder_coulomb_positive = p->lift_cylinder.friction[0];
+    probe += out->theta_hat_lift_cylinder_coulomb_positive - out->theta_hat_lift_cylinder_coulomb_positive;
+    out->theta_hat_lift_cylinder_coulomb_negative = p->lift_cylinder.friction[1];
+    probe += out->theta_hat_lift_cylinder_coulomb_negative - out->theta_hat_lift_cylinder_coulomb_negative;
+    out->theta_hat_lift_cylinder_viscous_positive = p->lift_cylinder.friction[2];
+    probe += out->theta_hat_lift_cylinder_viscous_positive - out->theta_hat_lift_cylinder_viscous_positive;
+    out->theta_hat_lift_cylinder_viscous_negative = p->lift_cylinder.friction[3];
+    probe += out->theta_hat_lift_cylinder_viscous_negative - out->theta_hat_lift_cylinder_viscous_negative;
+  }
+  if (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_lift_cylinder_inverse_bulk_modulus = s->buffers.lift_cylinder.cylinder_next[0];
+    out->theta_hat_lift_cylinder_area_a = s->buffers.lift_cylinder.cylinder_next[1];
+    out->theta_hat_lift_cylinder_area_b = s->buffers.lift_cylinder.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_lift_cylinder_inverse_bulk_modulus = p->lift_cylinder.cylinder[0];
+    probe += out->theta_hat_lift_cylinder_inverse_bulk_modulus - out->theta_hat_lift_cylinder_inverse_bulk_modulus;
+    out->theta_hat_lift_cylinder_area_a = p->lift_cylinder.cylinder[1];
+    probe += out->theta_hat_lift_cylinder_area_a - out->theta_hat_lift_cylinder_area_a;
+    out->theta_hat_lift_cylinder_area_b = p->lift_cylinder.cylinder[2];
+    probe += out->theta_hat_lift_cylinder_area_b - out->theta_hat_lift_cylinder_area_b;
+  }
+  out->u_tilt_cylinder = s->buffers.tilt_cylinder.u;
+  out->f_pr_tilt_cylinder = s->buffers.tilt_cylinder.f_pr;
+  out->f_p_tilt_cylinder = s->buffers.tilt_cylinder.f_p;
+  if (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_tilt_cylinder_coulomb_positive = s->buffers.tilt_cylinder.friction_next[0];
+    out->theta_hat_tilt_cylinder_coulomb_negative = s->buffers.tilt_cylinder.friction_next[1];
+    out->theta_hat_tilt_cylinder_viscous_positive = s->buffers.tilt_cylinder.friction_next[2];
+    out->theta_hat_tilt_cylinder_viscous_negative = s->buffers.tilt_cylinder.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_tilt_cylinder_coulomb_positive = p->tilt_cylinder.friction[0];
+    probe += out->theta_hat_tilt_cylinder_coulomb_positive - out->theta_hat_tilt_cylinder_coulomb_positive;
+    out->theta_hat_tilt_cylinder_coulomb_negative = p->tilt_cylinder.friction[1];
+    probe += out->theta_hat_tilt_cylinder_coulomb_negative - out->theta_hat_tilt_cylinder_coulomb_negative;
+    out->theta_hat_tilt_cylinder_viscous_positive = p->tilt_cylinder.friction[2];
+    probe += out->theta_hat_tilt_cylinder_viscous_positive - out->theta_hat_tilt_cylinder_viscous_positive;
+    out->theta_hat_tilt_cylinder_viscous_negative = p->tilt_cylinder.friction[3];
+    probe += out->theta_hat_tilt_cylinder_viscous_negative - out->theta_hat_tilt_cylinder_viscous_negative;
+  }
+  if (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_tilt_cylinder_inverse_bulk_modulus = s->buffers.tilt_cylinder.cylinder_next[0];
+    out->theta_hat_tilt_cylinder_area_a = s->buffers.tilt_cylinder.cylinder_next[1];
+    out->theta_hat_tilt_cylinder_area_b = s->buffers.tilt_cylinder.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_tilt_cylinder_inverse_bulk_modulus = p->tilt_cylinder.cylinder[0];
+    probe += out->theta_hat_tilt_cylinder_inverse_bulk_modulus - out->theta_hat_tilt_cylinder_inverse_bulk_modulus;
+    out->theta_hat_tilt_cylinder_area_a = p->tilt_cylinder.cylinder[1];
+    probe += out->theta_hat_tilt_cylinder_area_a - out->theta_hat_tilt_cylinder_area_a;
+    out->theta_hat_tilt_cylinder_area_b = p->tilt_cylinder.cylinder[2];
+    probe += out->theta_hat_tilt_cylinder_area_b - out->theta_hat_tilt_cylinder_area_b;
+  }
+  out->u_wrist_roll_actuator = s->buffers.wrist_roll_actuator.u;
+  out->f_pr_wrist_roll_actuator = s->buffers.wrist_roll_actuator.f_pr;
+  out->f_p_wrist_roll_actuator = s->buffers.wrist_roll_actuator.f_p;
+  if (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_wrist_roll_actuator_coulomb_positive = s->buffers.wrist_roll_actuator.friction_next[0];
+    out->theta_hat_wrist_roll_actuator_coulomb_negative = s->buffers.wrist_roll_actuator.friction_next[1];
+    out->theta_hat_wrist_roll_actuator_viscous_positive = s->buffers.wrist_roll_actuator.friction_next[2];
+    out->theta_hat_wrist_roll_actuator_viscous_negative = s->buffers.wrist_roll_actuator.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_wrist_roll_actuator_coulomb_positive = p->wrist_roll_actuator.friction[0];
+    probe += out->theta_hat_wrist_roll_actuator_coulomb_positive - out->theta_hat_wrist_roll_actuator_coulomb_positive;
+    out->theta_hat_wrist_roll_actuator_coulomb_negative = p->wrist_roll_actuator.friction[1];
+    probe += out->theta_hat_wrist_roll_actuator_coulomb_negative - out->theta_hat_wrist_roll_actuator_coulomb_negative;
+    out->theta_hat_wrist_roll_actuator_viscous_positive = p->wrist_roll_actuator.friction[2];
+    probe += out->theta_hat_wrist_roll_actuator_viscous_positive - out->theta_hat_wrist_roll_actuator_viscous_positive;
+    out->theta_hat_wrist_roll_actuator_viscous_negative = p->wrist_roll_actuator.friction[3];
+    probe += out->theta_hat_wrist_roll_actuator_viscous_negative - out->theta_hat_wrist_roll_actuator_viscous_negative;
+  }
+  if (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_wrist_roll_actuator_inverse_bulk_modulus = s->buffers.wrist_roll_actuator.cylinder_next[0];
+    out->theta_hat_wrist_roll_actuator_area_a = s->buffers.wrist_roll_actuator.cylinder_next[1];
+    out->theta_hat_wrist_roll_actuator_area_b = s->buffers.wrist_roll_actuator.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_wrist_roll_actuator_inverse_bulk_modulus = p->wrist_roll_actuator.cylinder[0];
+    probe += out->theta_hat_wrist_roll_actuator_inverse_bulk_modulus - out->theta_hat_wrist_roll_actuator_inverse_bulk_modulus;
+    out->theta_hat_wrist_roll_actuator_area_a = p->wrist_roll_actuator.cylinder[1];
+    probe += out->theta_hat_wrist_roll_actuator_area_a - out->theta_hat_wrist_roll_actuator_area_a;
+    out->theta_hat_wrist_roll_actuator_area_b = p->wrist_roll_actuator.cylinder[2];
+    probe += out->theta_hat_wrist_roll_actuator_area_b - out->theta_hat_wrist_roll_actuator_area_b;
+  }
+  out->u_wrist_pitch_actuator = s->buffers.wrist_pitch_actuator.u;
+  out->f_pr_wrist_pitch_actuator = s->buffers.wrist_pitch_actuator.f_pr;
+  out->f_p_wrist_pitch_actuator = s->buffers.wrist_pitch_actuator.f_p;
+  if (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_wrist_pitch_actuator_coulomb_positive = s->buffers.wrist_pitch_actuator.friction_next[0];
+    out->theta_hat_wrist_pitch_actuator_coulomb_negative = s->buffers.wrist_pitch_actuator.friction_next[1];
+    out->theta_hat_wrist_pitch_actuator_viscous_positive = s->buffers.wrist_pitch_actuator.friction_next[2];
+    out->theta_hat_wrist_pitch_actuator_viscous_negative = s->buffers.wrist_pitch_actuator.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_wrist_pitch_actuator_coulomb_positive = p->wrist_pitch_actuator.friction[0];
+    probe += out->theta_hat_wrist_pitch_actuator_coulomb_positive - out->theta_hat_wrist_pitch_actuator_coulomb_positive;
+    out->theta_hat_wrist_pitch_actuator_coulomb_negative = p->wrist_pitch_actuator.friction[1];
+    probe += out->theta_hat_wrist_pitch_actuator_coulomb_negative - out->theta_hat_wrist_pitch_actuator_coulomb_negative;
+    out->theta_hat_wrist_pitch_actuator_viscous_positive = p->wrist_pitch_actuator.friction[2];
+    probe += out->theta_hat_wrist_pitch_actuator_viscous_positive - out->theta_hat_wrist_pitch_actuator_viscous_positive;
+    out->theta_hat_wrist_pitch_actuator_viscous_negative = p->wrist_pitch_actuator.friction[3];
+    probe += out->theta_hat_wrist_pitch_actuator_viscous_negative - out->theta_hat_wrist_pitch_actuator_viscous_negative;
+  }
+  if (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_wrist_pitch_actuator_inverse_bulk_modulus = s->buffers.wrist_pitch_actuator.cylinder_next[0];
+    out->theta_hat_wrist_pitch_actuator_area_a = s->buffers.wrist_pitch_actuator.cylinder_next[1];
+    out->theta_hat_wrist_pitch_actuator_area_b = s->buffers.wrist_pitch_actuator.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_wrist_pitch_actuator_inverse_bulk_modulus = p->wrist_pitch_actuator.cylinder[0];
+    probe += out->theta_hat_wrist_pitch_actuator_inverse_bulk_modulus - out->theta_hat_wrist_pitch_actuator_inverse_bulk_modulus;
+    out->theta_hat_wrist_pitch_actuator_area_a = p->wrist_pitch_actuator.cylinder[1];
+    probe += out->theta_hat_wrist_pitch_actuator_area_a - out->theta_hat_wrist_pitch_actuator_area_a;
+    out->theta_hat_wrist_pitch_actuator_area_b = p->wrist_pitch_actuator.cylinder[2];
+    probe += out->theta_hat_wrist_pitch_actuator_area_b - out->theta_hat_wrist_pitch_actuator_area_b;
+  }
+  out->u_wrist_rotate_actuator = s->buffers.wrist_rotate_actuator.u;
+  out->f_pr_wrist_rotate_actuator = s->buffers.wrist_rotate_actuator.f_pr;
+  out->f_p_wrist_rotate_actuator = s->buffers.wrist_rotate_actuator.f_p;
+  if (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_wrist_rotate_actuator_coulomb_positive = s->buffers.wrist_rotate_actuator.friction_next[0];
+    out->theta_hat_wrist_rotate_actuator_coulomb_negative = s->buffers.wrist_rotate_actuator.friction_next[1];
+    out->theta_hat_wrist_rotate_actuator_viscous_positive = s->buffers.wrist_rotate_actuator.friction_next[2];
+    out->theta_hat_wrist_rotate_actuator_viscous_negative = s->buffers.wrist_rotate_actuator.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_wrist_rotate_actuator_coulomb_positive = p->wrist_rotate_actuator.friction[0];
+    probe += out->theta_hat_wrist_rotate_actuator_coulomb_positive - out->theta_hat_wrist_rotate_actuator_coulomb_positive;
+    out->theta_hat_wrist_rotate_actuator_coulomb_negative = p->wrist_rotate_actuator.friction[1];
+    probe += out->theta_hat_wrist_rotate_actuator_coulomb_negative - out->theta_hat_wrist_rotate_actuator_coulomb_negative;
+    out->theta_hat_wrist_rotate_actuator_viscous_positive = p->wrist_rotate_actuator.friction[2];
+    probe += out->theta_hat_wrist_rotate_actuator_viscous_positive - out->theta_hat_wrist_rotate_actuator_viscous_positive;
+    out->theta_hat_wrist_rotate_actuator_viscous_negative = p->wrist_rotate_actuator.friction[3];
+    probe += out->theta_hat_wrist_rotate_actuator_viscous_negative - out->theta_hat_wrist_rotate_actuator_viscous_negative;
+  }
+  if (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_wrist_rotate_actuator_inverse_bulk_modulus = s->buffers.wrist_rotate_actuator.cylinder_next[0];
+    out->theta_hat_wrist_rotate_actuator_area_a = s->buffers.wrist_rotate_actuator.cylinder_next[1];
+    out->theta_hat_wrist_rotate_actuator_area_b = s->buffers.wrist_rotate_actuator.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_wrist_rotate_actuator_inverse_bulk_modulus = p->wrist_rotate_actuator.cylinder[0];
+    probe += out->theta_hat_wrist_rotate_actuator_inverse_bulk_modulus - out->theta_hat_wrist_rotate_actuator_inverse_bulk_modulus;
+    out->theta_hat_wrist_rotate_actuator_area_a = p->wrist_rotate_actuator.cylinder[1];
+    probe += out->theta_hat_wrist_rotate_actuator_area_a - out->theta_hat_wrist_rotate_actuator_area_a;
+    out->theta_hat_wrist_rotate_actuator_area_b = p->wrist_rotate_actuator.cylinder[2];
+    probe += out->theta_hat_wrist_rotate_actuator_area_b - out->theta_hat_wrist_rotate_actuator_area_b;
+  }
   if (
-      !(p->column.theta_adapt > HIAB033_WRIST_HALF ? all_within(s->buffers.column.theta_next, p->column.theta_lower, p->column.theta_upper, 13) : all_finite(s->buffers.column.theta_next, 13)) ||
-      !(p->lift_boom.theta_adapt > HIAB033_WRIST_HALF ? all_within(s->buffers.lift_boom.theta_next, p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13) : all_finite(s->buffers.lift_boom.theta_next, 13)) ||
-      !(p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF ? all_within(s->buffers.tilt_boom.theta_next, p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13) : all_finite(s->buffers.tilt_boom.theta_next, 13)) ||
-      !(p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF ? all_within(s->buffers.wrist_link1.theta_next, p->wrist_link1.theta_lower, p->wrist_link1.theta_upper, 13) : all_finite(s->buffers.wrist_link1.theta_next, 13)) ||
-      !(p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF ? all_within(s->buffers.wrist_link2.theta_next, p->wrist_link2.theta_lower, p->wrist_link2.theta_upper, 13) : all_finite(s->buffers.wrist_link2.theta_next, 13)) ||
-      !(p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF ? all_within(s->buffers.wrist_link3.theta_next, p->wrist_link3.theta_lower, p->wrist_link3.theta_upper, 13) : all_finite(s->buffers.wrist_link3.theta_next, 13)) ||
-      !(p->gripper.theta_adapt > HIAB033_WRIST_HALF ? all_within(s->buffers.gripper.theta_next, p->gripper.theta_lower, p->gripper.theta_upper, 13) : all_finite(s->buffers.gripper.theta_next, 13)) ||
-      !(p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF ? all_within(s->buffers.slew_actuator.friction_next, p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4) : all_finite(s->buffers.slew_actuator.friction_next, 4)) ||
-      !(p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? all_within(s->buffers.slew_actuator.cylinder_next, p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3) : all_finite(s->buffers.slew_actuator.cylinder_next, 3)) ||
+      !(probe == 0) ||
+      !(!(p->column.theta_adapt > HIAB033_WRIST_HALF) || ((s->buffers.column.theta_next[0] >= p->column.theta_lower[0]) & (s->buffers.column.theta_next[0] <= p->column.theta_upper[0]) &
+        (s->buffers.column.theta_next[1] >= p->column.theta_lower[1]) & (s->buffers.column.theta_next[1] <= p->column.theta_upper[1]) &
+        (s->buffers.column.theta_next[2] >= p->column.theta_lower[2]) & (s->buffers.column.theta_next[2] <= p->column.theta_upper[2]) &
+        (s->buffers.column.theta_next[3] >= p->column.theta_lower[3]) & (s->buffers.column.theta_next[3] <= p->column.theta_upper[3]) &
+        (s->buffers.column.theta_next[4] >= p->column.theta_lower[4]) & (s->buffers.column.theta_next[4] <= p->column.theta_upper[4]) &
+        (s->buffers.column.theta_next[5] >= p->column.theta_lower[5]) & (s->buffers.column.theta_next[5] <= p->column.theta_upper[5]) &
+        (s->buffers.column.theta_next[6] >= p->column.theta_lower[6]) & (s->buffers.column.theta_next[6] <= p->column.theta_upper[6]) &
+        (s->buffers.column.theta_next[7] >= p->column.theta_lower[7]) & (s->buffers.column.theta_next[7] <= p->column.theta_upper[7]) &
+        (s->buffers.column.theta_next[8] >= p->column.theta_lower[8]) & (s->buffers.column.theta_next[8] <= p->column.theta_upper[8]) &
+        (s->buffers.column.theta_next[9] >= p->column.theta_lower[9]) & (s->buffers.column.theta_next[9] <= p->column.theta_upper[9]) &
+        (s->buffers.column.theta_next[10] >= p->column.theta_lower[10]) & (s->buffers.column.theta_next[10] <= p->column.theta_upper[10]) &
+        (s->buffers.column.theta_next[11] >= p->column.theta_lower[11]) & (s->buffers.column.theta_next[11] <= p->column.theta_upper[11]) &
+        (s->buffers.column.theta_next[12] >= p->column.theta_lower[12]) & (s->buffers.column.theta_next[12] <= p->column.theta_upper[12]))) ||
+      !(!(p->lift_boom.theta_adapt > HIAB033_WRIST_HALF) || ((s->buffers.lift_boom.theta_next[0] >= p->lift_boom.theta_lower[0]) & (s->buffers.lift_boom.theta_next[0] <= p->lift_boom.theta_upper[0]) &
+        (s->buffers.lift_boom.theta_next[1] >= p->lift_boom.theta_lower[1]) & (s->buffers.lift_boom.theta_next[1] <= p->lift_boom.theta_upper[1]) &
+        (s->buffers.lift_boom.theta_next[2] >= p->lift_boom.theta_lower[2]) & (s->buffers.lift_boom.theta_next[2] <= p->lift_boom.theta_upper[2]) &
+        (s->buffers.lift_boom.theta_next[3] >= p->lift_boom.theta_lower[3]) & (s->buffers.lift_boom.theta_next[3] <= p->lift_boom.theta_upper[3]) &
+        (s->buffers.lift_boom.theta_next[4] >= p->lift_boom.theta_lower[4]) & (s->buffers.lift_boom.theta_next[4] <= p->lift_boom.theta_upper[4]) &
+        (s->buffers.lift_boom.theta_next[5] >= p->lift_boom.theta_lower[5]) & (s->buffers.lift_boom.theta_next[5] <= p->lift_boom.theta_upper[5]) &
+        (s->buffers.lift_boom.theta_next[6] >= p->lift_boom.theta_lower[6]) & (s->buffers.lift_boom.theta_next[6] <= p->lift_boom.theta_upper[6]) &
+        (s->buffers.lift_boom.theta_next[7] >= p->lift_boom.theta_lower[7]) & (s->buffers.lift_boom.theta_next[7] <= p->lift_boom.theta_upper[7]) &
+        (s->buffers.lift_boom.theta_next[8] >= p->lift_boom.theta_lower[8]) & (s->buffers.lift_boom.theta_next[8] <= p->lift_boom.theta_upper[8]) &
+        (s->buffers.lift_boom.theta_next[9] >= p->lift_boom.theta_lower[9]) & (s->buffers.lift_boom.theta_next[9] <= p->lift_boom.theta_upper[9]) &
+        (s->buffers.lift_boom.theta_next[10] >= p->lift_boom.theta_lower[10]) & (s->buffers.lift_boom.theta_next[10] <= p->lift_boom.theta_upper[10]) &
+        (s->buffers.lift_boom.theta_next[11] >= p->lift_boom.theta_lower[11]) & (s->buffers.lift_boom.theta_next[11] <= p->lift_boom.theta_upper[11]) &
+        (s->buffers.lift_boom.theta_next[12] >= p->lift_boom.theta_lower[12]) & (s->buffers.lift_boom.theta_next[12] <= p->lift_boom.theta_upper[12]))) ||
+      !(!(p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF) || ((s->buffers.tilt_boom.theta_next[0] >= p->tilt_boom.theta_lower[0]) & (s->buffers.tilt_boom.theta_next[0] <= p->tilt_boom.theta_upper[0]) &
+        (s->buffers.tilt_boom.theta_next[1] >= p->tilt_boom.theta_lower[1]) & (s->buffers.tilt_boom.theta_next[1] <= p->tilt_boom.theta_upper[1]) &
+        (s->buffers.tilt_boom.theta_next[2] >= p->tilt_boom.theta_lower[2]) & (s->buffers.tilt_boom.theta_next[2] <= p->tilt_boom.theta_upper[2]) &
+        (s->buffers.tilt_boom.theta_next[3] >= p->tilt_boom.theta_lower[3]) & (s->buffers.tilt_boom.theta_next[3] <= p->tilt_boom.theta_upper[3]) &
+        (s->buffers.tilt_boom.theta_next[4] >= p->tilt_boom.theta_lower[4]) & (s->buffers.tilt_boom.theta_next[4] <= p->tilt_boom.theta_upper[4]) &
+        (s->buffers.tilt_boom.theta_next[5] >= p->tilt_boom.theta_lower[5]) & (s->buffers.tilt_boom.theta_next[5] <= p->tilt_boom.theta_upper[5]) &
+        (s->buffers.tilt_boom.theta_next[6] >= p->tilt_boom.theta_lower[6]) & (s->buffers.tilt_boom.theta_next[6] <= p->tilt_boom.theta_upper[6]) &
+        (s->buffers.tilt_boom.theta_next[7] >= p->tilt_boom.theta_lower[7]) & (s->buffers.tilt_boom.theta_next[7] <= p->tilt_boom.theta_upper[7]) &
+        (s->buffers.tilt_boom.theta_next[8] >= p->tilt_boom.theta_lower[8]) & (s->buffers.tilt_boom.theta_next[8] <= p->tilt_boom.theta_upper[8]) &
+        (s->buffers.tilt_boom.theta_next[9] >= p->tilt_boom.theta_lower[9]) & (s->buffers.tilt_boom.theta_next[9] <= p->tilt_boom.theta_upper[9]) &
+        (s->buffers.tilt_boom.theta_next[10] >= p->tilt_boom.theta_lower[10]) & (s->buffers.tilt_boom.theta_next[10] <= p->tilt_boom.theta_upper[10]) &
+        (s->buffers.tilt_boom.theta_next[11] >= p->tilt_boom.theta_lower[11]) & (s->buffers.tilt_boom.theta_next[11] <= p->tilt_boom.theta_upper[11]) &
+        (s->buffers.tilt_boom.theta_next[12] >= p->tilt_boom.theta_lower[12]) & (s->buffers.tilt_boom.theta_next[12] <= p->tilt_boom.theta_upper[12]))) ||
+      !(!(p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_link1.theta_next[0] >= p->wrist_link1.theta_lower[0]) & (s->buffers.wrist_link1.theta_next[0] <= p->wrist_link1.theta_upper[0]) &
+        (s->buffers.wrist_link1.theta_next[1] >= p->wrist_link1.theta_lower[1]) & (s->buffers.wrist_link1.theta_next[1] <= p->wrist_link1.theta_upper[1]) &
+        (s->buffers.wrist_link1.theta_next[2] >= p->wrist_link1.theta_lower[2]) & (s->buffers.wrist_link1.theta_next[2] <= p->wrist_link1.theta_upper[2]) &
+        (s->buffers.wrist_link1.theta_next[3] >= p->wrist_link1.theta_lower[3]) & (s->buffers.wrist_link1.theta_next[3] <= p->wrist_link1.theta_upper[3]) &
+        (s->buffers.wrist_link1.theta_next[4] >= p->wrist_link1.theta_lower[4]) & (s->buffers.wrist_link1.theta_next[4] <= p->wrist_link1.theta_upper[4]) &
+        (s->buffers.wrist_link1.theta_next[5] >= p->wrist_link1.theta_lower[5]) & (s->buffers.wrist_link1.theta_next[5] <= p->wrist_link1.theta_upper[5]) &
+        (s->buffers.wrist_link1.theta_next[6] >= p->wrist_link1.theta_lower[6]) & (s->buffers.wrist_link1.theta_next[6] <= p->wrist_link1.theta_upper[6]) &
+        (s->buffers.wrist_link1.theta_next[7] >= p->wrist_link1.theta_lower[7]) & (s->buffers.wrist_link1.theta_next[7] <= p->wrist_link1.theta_upper[7]) &
+        (s->buffers.wrist_link1.theta_next[8] >= p->wrist_link1.theta_lower[8]) & (s->buffers.wrist_link1.theta_next[8] <= p->wrist_link1.theta_upper[8]) &
+        (s->buffers.wrist_link1.theta_next[9] >= p->wrist_link1.theta_lower[9]) & (s->buffers.wrist_link1.theta_next[9] <= p->wrist_link1.theta_upper[9]) &
+        (s->buffers.wrist_link1.theta_next[10] >= p->wrist_link1.theta_lower[10]) & (s->buffers.wrist_link1.theta_next[10] <= p->wrist_link1.theta_upper[10]) &
+        (s->buffers.wrist_link1.theta_next[11] >= p->wrist_link1.theta_lower[11]) & (s->buffers.wrist_link1.theta_next[11] <= p->wrist_link1.theta_upper[11]) &
+        (s->buffers.wrist_link1.theta_next[12] >= p->wrist_link1.theta_lower[12]) & (s->buffers.wrist_link1.theta_next[12] <= p->wrist_link1.theta_upper[12]))) ||
+      !(!(p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_link2.theta_next[0] >= p->wrist_link2.theta_lower[0]) & (s->buffers.wrist_link2.theta_next[0] <= p->wrist_link2.theta_upper[0]) &
+        (s->buffers.wrist_link2.theta_next[1] >= p->wrist_link2.theta_lower[1]) & (s->buffers.wrist_link2.theta_next[1] <= p->wrist_link2.theta_upper[1]) &
+        (s->buffers.wrist_link2.theta_next[2] >= p->wrist_link2.theta_lower[2]) & (s->buffers.wrist_link2.theta_next[2] <= p->wrist_link2.theta_upper[2]) &
+        (s->buffers.wrist_link2.theta_next[3] >= p->wrist_link2.theta_lower[3]) & (s->buffers.wrist_link2.theta_next[3] <= p->wrist_link2.theta_upper[3]) &
+        (s->buffers.wrist_link2.theta_next[4] >= p->wrist_link2.theta_lower[4]) & (s->buffers.wrist_link2.theta_next[4] <= p->wrist_link2.theta_upper[4]) &
+        (s->buffers.wrist_link2.theta_next[5] >= p->wrist_link2.theta_lower[5]) & (s->buffers.wrist_link2.theta_next[5] <= p->wrist_link2.theta_upper[5]) &
+        (s->buffers.wrist_link2.theta_next[6] >= p->wrist_link2.theta_lower[6]) & (s->buffers.wrist_link2.theta_next[6] <= p->wrist_link2.theta_upper[6]) &
+        (s->buffers.wrist_link2.theta_next[7] >= p->wrist_link2.theta_lower[7]) & (s->buffers.wrist_link2.theta_next[7] <= p->wrist_link2.theta_upper[7]) &
+        (s->buffers.wrist_link2.theta_next[8] >= p->wrist_link2.theta_lower[8]) & (s->buffers.wrist_link2.theta_next[8] <= p->wrist_link2.theta_upper[8]) &
+        (s->buffers.wrist_link2.theta_next[9] >= p->wrist_link2.theta_lower[9]) & (s->buffers.wrist_link2.theta_next[9] <= p->wrist_link2.theta_upper[9]) &
+        (s->buffers.wrist_link2.theta_next[10] >= p->wrist_link2.theta_lower[10]) & (s->buffers.wrist_link2.theta_next[10] <= p->wrist_link2.theta_upper[10]) &
+        (s->buffers.wrist_link2.theta_next[11] >= p->wrist_link2.theta_lower[11]) & (s->buffers.wrist_link2.theta_next[11] <= p->wrist_link2.theta_upper[11]) &
+        (s->buffers.wrist_link2.theta_next[12] >= p->wrist_link2.theta_lower[12]) & (s->buffers.wrist_link2.theta_next[12] <= p->wrist_link2.theta_upper[12]))) ||
+      !(!(p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_link3.theta_next[0] >= p->wrist_link3.theta_lower[0]) & (s->buffers.wrist_link3.theta_next[0] <= p->wrist_link3.theta_upper[0]) &
+        (s->buffers.wrist_link3.theta_next[1] >= p->wrist_link3.theta_lower[1]) & (s->buffers.wrist_link3.theta_next[1] <= p->wrist_link3.theta_upper[1]) &
+        (s->buffers.wrist_link3.theta_next[2] >= p->wrist_link3.theta_lower[2]) & (s->buffers.wrist_link3.theta_next[2] <= p->wrist_link3.theta_upper[2]) &
+        (s->buffers.wrist_link3.theta_next[3] >= p->wrist_link3.theta_lower[3]) & (s->buffers.wrist_link3.theta_next[3] <= p->wrist_link3.theta_upper[3]) &
+        (s->buffers.wrist_link3.theta_next[4] >= p->wrist_link3.theta_lower[4]) & (s->buffers.wrist_link3.theta_next[4] <= p->wrist_link3.theta_upper[4]) &
+        (s->buffers.wrist_link3.theta_next[5] >= p->wrist_link3.theta_lower[5]) & (s->buffers.wrist_link3.theta_next[5] <= p->wrist_link3.theta_upper[5]) &
+        (s->buffers.wrist_link3.theta_next[6] >= p->wrist_link3.theta_lower[6]) & (s->buffers.wrist_link3.theta_next[6] <= p->wrist_link3.theta_upper[6]) &
+        (s->buffers.wrist_link3.theta_next[7] >= p->wrist_link3.theta_lower[7]) & (s->buffers.wrist_link3.theta_next[7] <= p->wrist_link3.theta_upper[7]) &
+        (s->buffers.wrist_link3.theta_next[8] >= p->wrist_link3.theta_lower[8]) & (s->buffers.wrist_link3.theta_next[8] <= p->wrist_link3.theta_upper[8]) &
+        (s->buffers.wrist_link3.theta_next[9] >= p->wrist_link3.theta_lower[9]) & (s->buffers.wrist_link3.theta_next[9] <= p->wrist_link3.theta_upper[9]) &
+        (s->buffers.wrist_link3.theta_next[10] >= p->wrist_link3.theta_lower[10]) & (s->buffers.wrist_link3.theta_next[10] <= p->wrist_link3.theta_upper[10]) &
+        (s->buffers.wrist_link3.theta_next[11] >= p->wrist_link3.theta_lower[11]) & (s->buffers.wrist_link3.theta_next[11] <= p->wrist_link3.theta_upper[11]) &
+        (s->buffers.wrist_link3.theta_next[12] >= p->wrist_link3.theta_lower[12]) & (s->buffers.wrist_link3.theta_next[12] <= p->wrist_link3.theta_upper[12]))) ||
+      !(!(p->gripper.theta_adapt > HIAB033_WRIST_HALF) || ((s->buffers.gripper.theta_next[0] >= p->gripper.theta_lower[0]) & (s->buffers.gripper.theta_next[0] <= p->gripper.theta_upper[0]) &
+        (s->buffers.gripper.theta_next[1] >= p->gripper.theta_lower[1]) & (s->buffers.gripper.theta_next[1] <= p->gripper.theta_upper[1]) &
+        (s->buffers.gripper.theta_next[2] >= p->gripper.theta_lower[2]) & (s->buffers.gripper.theta_next[2] <= p->gripper.theta_upper[2]) &
+        (s->buffers.gripper.theta_next[3] >= p->gripper.theta_lower[3]) & (s->buffers.gripper.theta_next[3] <= p->gripper.theta_upper[3]) &
+        (s->buffers.gripper.theta_next[4] >= p->gripper.theta_lower[4]) & (s->buffers.gripper.theta_next[4] <= p->gripper.theta_upper[4]) &
+        (s->buffers.gripper.theta_next[5] >= p->gripper.theta_lower[5]) & (s->buffers.gripper.theta_next[5] <= p->gripper.theta_upper[5]) &
+        (s->buffers.gripper.theta_next[6] >= p->gripper.theta_lower[6]) & (s->buffers.gripper.theta_next[6] <= p->gripper.theta_upper[6]) &
+        (s->buffers.gripper.theta_next[7] >= p->gripper.theta_lower[7]) & (s->buffers.gripper.theta_next[7] <= p->gripper.theta_upper[7]) &
+        (s->buffers.gripper.theta_next[8] >= p->gripper.theta_lower[8]) & (s->buffers.gripper.theta_next[8] <= p->gripper.theta_upper[8]) &
+        (s->buffers.gripper.theta_next[9] >= p->gripper.theta_lower[9]) & (s->buffers.gripper.theta_next[9] <= p->gripper.theta_upper[9]) &
+        (s->buffers.gripper.theta_next[10] >= p->gripper.theta_lower[10]) & (s->buffers.gripper.theta_next[10] <= p->gripper.theta_upper[10]) &
+        (s->buffers.gripper.theta_next[11] >= p->gripper.theta_lower[11]) & (s->buffers.gripper.theta_next[11] <= p->gripper.theta_upper[11]) &
+        (s->buffers.gripper.theta_next[12] >= p->gripper.theta_lower[12]) & (s->buffers.gripper.theta_next[12] <= p->gripper.theta_upper[12]))) ||
+      !(!(p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF) || ((s->buffers.slew_actuator.friction_next[0] >= p->slew_actuator.friction_lower[0]) & (s->buffers.slew_actuator.friction_next[0] <= p->slew_actuator.friction_upper[0]) &
+        (s->buffers.slew_actuator.friction_next[1] >= p->slew_actuator.friction_lower[1]) & (s->buffers.slew_actuator.friction_next[1] <= p->slew_actuator.friction_upper[1]) &
+        (s->buffers.slew_actuator.friction_next[2] >= p->slew_actuator.friction_lower[2]) & (s->buffers.slew_actuator.friction_next[2] <= p->slew_actuator.friction_upper[2]) &
+        (s->buffers.slew_actuator.friction_next[3] >= p->slew_actuator.friction_lower[3]) & (s->buffers.slew_actuator.friction_next[3] <= p->slew_actuator.friction_upper[3]))) ||
+      !(!(p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF) || ((s->buffers.slew_actuator.cylinder_next[0] >= p->slew_actuator.cylinder_lower[0]) & (s->buffers.slew_actuator.cylinder_next[0] <= p->slew_actuator.cylinder_upper[0]) &
+        (s->buffers.slew_actuator.cylinder_next[1] >= p->slew_actuator.cylinder_lower[1]) & (s->buffers.slew_actuator.cylinder_next[1] <= p->slew_actuator.cylinder_upper[1]) &
+        (s->buffers.slew_actuator.cylinder_next[2] >= p->slew_actuator.cylinder_lower[2]) & (s->buffers.slew_actuator.cylinder_next[2] <= p->slew_actuator.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.slew_actuator.f_pr_next, 1) ||
       !all_bounded(&s->buffers.slew_actuator.df_pr_next, 1) ||
-      !(p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF ? all_within(s->buffers.lift_cylinder.friction_next, p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4) : all_finite(s->buffers.lift_cylinder.friction_next, 4)) ||
-      !(p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? all_within(s->buffers.lift_cylinder.cylinder_next, p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3) : all_finite(s->buffers.lift_cylinder.cylinder_next, 3)) ||
+      !(!(p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF) || ((s->buffers.lift_cylinder.friction_next[0] >= p->lift_cylinder.friction_lower[0]) & (s->buffers.lift_cylinder.friction_next[0] <= p->lift_cylinder.friction_upper[0]) &
+        (s->buffers.lift_cylinder.friction_next[1] >= p->lift_cylinder.friction_lower[1]) & (s->buffers.lift_cylinder.friction_next[1] <= p->lift_cylinder.friction_upper[1]) &
+        (s->buffers.lift_cylinder.friction_next[2] >= p->lift_cylinder.friction_lower[2]) & (s->buffers.lift_cylinder.friction_next[2] <= p->lift_cylinder.friction_upper[2]) &
+        (s->buffers.lift_cylinder.friction_next[3] >= p->lift_cylinder.friction_lower[3]) & (s->buffers.lift_cylinder.friction_next[3] <= p->lift_cylinder.friction_upper[3]))) ||
+      !(!(p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) || ((s->buffers.lift_cylinder.cylinder_next[0] >= p->lift_cylinder.cylinder_lower[0]) & (s->buffers.lift_cylinder.cylinder_next[0] <= p->lift_cylinder.cylinder_upper[0]) &
+        (s->buffers.lift_cylinder.cylinder_next[1] >= p->lift_cylinder.cylinder_lower[1]) & (s->buffers.lift_cylinder.cylinder_next[1] <= p->lift_cylinder.cylinder_upper[1]) &
+        (s->buffers.lift_cylinder.cylinder_next[2] >= p->lift_cylinder.cylinder_lower[2]) & (s->buffers.lift_cylinder.cylinder_next[2] <= p->lift_cylinder.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.lift_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.lift_cylinder.df_pr_next, 1) ||
-      !(p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF ? all_within(s->buffers.tilt_cylinder.friction_next, p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4) : all_finite(s->buffers.tilt_cylinder.friction_next, 4)) ||
-      !(p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? all_within(s->buffers.tilt_cylinder.cylinder_next, p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3) : all_finite(s->buffers.tilt_cylinder.cylinder_next, 3)) ||
+      !(!(p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF) || ((s->buffers.tilt_cylinder.friction_next[0] >= p->tilt_cylinder.friction_lower[0]) & (s->buffers.tilt_cylinder.friction_next[0] <= p->tilt_cylinder.friction_upper[0]) &
+        (s->buffers.tilt_cylinder.friction_next[1] >= p->tilt_cylinder.friction_lower[1]) & (s->buffers.tilt_cylinder.friction_next[1] <= p->tilt_cylinder.friction_upper[1]) &
+        (s->buffers.tilt_cylinder.friction_next[2] >= p->tilt_cylinder.friction_lower[2]) & (s->buffers.tilt_cylinder.friction_next[2] <= p->tilt_cylinder.friction_upper[2]) &
+        (s->buffers.tilt_cylinder.friction_next[3] >= p->tilt_cylinder.friction_lower[3]) & (s->buffers.tilt_cylinder.friction_next[3] <= p->tilt_cylinder.friction_upper[3]))) ||
+      !(!(p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) || ((s->buffers.tilt_cylinder.cylinder_next[0] >= p->tilt_cylinder.cylinder_lower[0]) & (s->buffers.tilt_cylinder.cylinder_next[0] <= p->tilt_cylinder.cylinder_upper[0]) &
+        (s->buffers.tilt_cylinder.cylinder_next[1] >= p->tilt_cylinder.cylinder_lower[1]) & (s->buffers.tilt_cylinder.cylinder_next[1] <= p->tilt_cylinder.cylinder_upper[1]) &
+        (s->buffers.tilt_cylinder.cylinder_next[2] >= p->tilt_cylinder.cylinder_lower[2]) & (s->buffers.tilt_cylinder.cylinder_next[2] <= p->tilt_cylinder.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.tilt_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.tilt_cylinder.df_pr_next, 1) ||
-      !(p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF ? all_within(s->buffers.wrist_roll_actuator.friction_next, p->wrist_roll_actuator.friction_lower, p->wrist_roll_actuator.friction_upper, 4) : all_finite(s->buffers.wrist_roll_actuator.friction_next, 4)) ||
-      !(p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? all_within(s->buffers.wrist_roll_actuator.cylinder_next, p->wrist_roll_actuator.cylinder_lower, p->wrist_roll_actuator.cylinder_upper, 3) : all_finite(s->buffers.wrist_roll_actuator.cylinder_next, 3)) ||
+      !(!(p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_roll_actuator.friction_next[0] >= p->wrist_roll_actuator.friction_lower[0]) & (s->buffers.wrist_roll_actuator.friction_next[0] <= p->wrist_roll_actuator.friction_upper[0]) &
+        (s->buffers.wrist_roll_actuator.friction_next[1] >= p->wrist_roll_actuator.friction_lower[1]) & (s->buffers.wrist_roll_actuator.friction_next[1] <= p->wrist_roll_actuator.friction_upper[1]) &
+        (s->buffers.wrist_roll_actuator.friction_next[2] >= p->wrist_roll_actuator.friction_lower[2]) & (s->buffers.wrist_roll_actuator.friction_next[2] <= p->wrist_roll_actuator.friction_upper[2]) &
+        (s->buffers.wrist_roll_actuator.friction_next[3] >= p->wrist_roll_actuator.friction_lower[3]) & (s->buffers.wrist_roll_actuator.friction_next[3] <= p->wrist_roll_actuator.friction_upper[3]))) ||
+      !(!(p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_roll_actuator.cylinder_next[0] >= p->wrist_roll_actuator.cylinder_lower[0]) & (s->buffers.wrist_roll_actuator.cylinder_next[0] <= p->wrist_roll_actuator.cylinder_upper[0]) &
+        (s->buffers.wrist_roll_actuator.cylinder_next[1] >= p->wrist_roll_actuator.cylinder_lower[1]) & (s->buffers.wrist_roll_actuator.cylinder_next[1] <= p->wrist_roll_actuator.cylinder_upper[1]) &
+        (s->buffers.wrist_roll_actuator.cylinder_next[2] >= p->wrist_roll_actuator.cylinder_lower[2]) & (s->buffers.wrist_roll_actuator.cylinder_next[2] <= p->wrist_roll_actuator.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.wrist_roll_actuator.f_pr_next, 1) ||
       !all_bounded(&s->buffers.wrist_roll_actuator.df_pr_next, 1) ||
-      !(p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF ? all_within(s->buffers.wrist_pitch_actuator.friction_next, p->wrist_pitch_actuator.friction_lower, p->wrist_pitch_actuator.friction_upper, 4) : all_finite(s->buffers.wrist_pitch_actuator.friction_next, 4)) ||
-      !(p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? all_within(s->buffers.wrist_pitch_actuator.cylinder_next, p->wrist_pitch_actuator.cylinder_lower, p->wrist_pitch_actuator.cylinder_upper, 3) : all_finite(s->buffers.wrist_pitch_actuator.cylinder_next, 3)) ||
+      !(!(p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_pitch_actuator.friction_next[0] >= p->wrist_pitch_actuator.friction_lower[0]) & (s->buffers.wrist_pitch_actuator.friction_next[0] <= p->wrist_pitch_actuator.friction_upper[0]) &
+        (s->buffers.wrist_pitch_actuator.friction_next[1] >= p->wrist_pitch_actuator.friction_lower[1]) & (s->buffers.wrist_pitch_actuator.friction_next[1] <= p->wrist_pitch_actuator.friction_upper[1]) &
+        (s->buffers.wrist_pitch_actuator.friction_next[2] >= p->wrist_pitch_actuator.friction_lower[2]) & (s->buffers.wrist_pitch_actuator.friction_next[2] <= p->wrist_pitch_actuator.friction_upper[2]) &
+        (s->buffers.wrist_pitch_actuator.friction_next[3] >= p->wrist_pitch_actuator.friction_lower[3]) & (s->buffers.wrist_pitch_actuator.friction_next[3] <= p->wrist_pitch_actuator.friction_upper[3]))) ||
+      !(!(p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_pitch_actuator.cylinder_next[0] >= p->wrist_pitch_actuator.cylinder_lower[0]) & (s->buffers.wrist_pitch_actuator.cylinder_next[0] <= p->wrist_pitch_actuator.cylinder_upper[0]) &
+        (s->buffers.wrist_pitch_actuator.cylinder_next[1] >= p->wrist_pitch_actuator.cylinder_lower[1]) & (s->buffers.wrist_pitch_actuator.cylinder_next[1] <= p->wrist_pitch_actuator.cylinder_upper[1]) &
+        (s->buffers.wrist_pitch_actuator.cylinder_next[2] >= p->wrist_pitch_actuator.cylinder_lower[2]) & (s->buffers.wrist_pitch_actuator.cylinder_next[2] <= p->wrist_pitch_actuator.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.wrist_pitch_actuator.f_pr_next, 1) ||
       !all_bounded(&s->buffers.wrist_pitch_actuator.df_pr_next, 1) ||
-      !(p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF ? all_within(s->buffers.wrist_rotate_actuator.friction_next, p->wrist_rotate_actuator.friction_lower, p->wrist_rotate_actuator.friction_upper, 4) : all_finite(s->buffers.wrist_rotate_actuator.friction_next, 4)) ||
-      !(p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? all_within(s->buffers.wrist_rotate_actuator.cylinder_next, p->wrist_rotate_actuator.cylinder_lower, p->wrist_rotate_actuator.cylinder_upper, 3) : all_finite(s->buffers.wrist_rotate_actuator.cylinder_next, 3)) ||
+      !(!(p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_rotate_actuator.friction_next[0] >= p->wrist_rotate_actuator.friction_lower[0]) & (s->buffers.wrist_rotate_actuator.friction_next[0] <= p->wrist_rotate_actuator.friction_upper[0]) &
+        (s->buffers.wrist_rotate_actuator.friction_next[1] >= p->wrist_rotate_actuator.friction_lower[1]) & (s->buffers.wrist_rotate_actuator.friction_next[1] <= p->wrist_rotate_actuator.friction_upper[1]) &
+        (s->buffers.wrist_rotate_actuator.friction_next[2] >= p->wrist_rotate_actuator.friction_lower[2]) & (s->buffers.wrist_rotate_actuator.friction_next[2] <= p->wrist_rotate_actuator.friction_upper[2]) &
+        (s->buffers.wrist_rotate_actuator.friction_next[3] >= p->wrist_rotate_actuator.friction_lower[3]) & (s->buffers.wrist_rotate_actuator.friction_next[3] <= p->wrist_rotate_actuator.friction_upper[3]))) ||
+      !(!(p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_rotate_actuator.cylinder_next[0] >= p->wrist_rotate_actuator.cylinder_lower[0]) & (s->buffers.wrist_rotate_actuator.cylinder_next[0] <= p->wrist_rotate_actuator.cylinder_upper[0]) &
+        (s->buffers.wrist_rotate_actuator.cylinder_next[1] >= p->wrist_rotate_actuator.cylinder_lower[1]) & (s->buffers.wrist_rotate_actuator.cylinder_next[1] <= p->wrist_rotate_actuator.cylinder_upper[1]) &
+        (s->buffers.wrist_rotate_actuator.cylinder_next[2] >= p->wrist_rotate_actuator.cylinder_lower[2]) & (s->buffers.wrist_rotate_actuator.cylinder_next[2] <= p->wrist_rotate_actuator.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.wrist_rotate_actuator.f_pr_next, 1) ||
-      !all_bounded(&s->buffers.wrist_rotate_actuator.df_pr_next, 1) ||
-      !VDC_ISFINITE(s->buffers.column.tau_r) ||
-      !VDC_ISFINITE(s->buffers.lift_boom.tau_r) ||
-      !VDC_ISFINITE(s->buffers.tilt_boom.tau_r) ||
-      !VDC_ISFINITE(s->buffers.wrist_link1.tau_r) ||
-      !VDC_ISFINITE(s->buffers.wrist_link2.tau_r) ||
-      !VDC_ISFINITE(s->buffers.wrist_link3.tau_r) ||
-      !VDC_ISFINITE(s->buffers.slew_actuator.u) ||
-      !VDC_ISFINITE(s->buffers.slew_actuator.f_pr) ||
-      !VDC_ISFINITE(s->buffers.slew_actuator.f_p) ||
-      !VDC_ISFINITE(s->buffers.lift_cylinder.u) ||
-      !VDC_ISFINITE(s->buffers.lift_cylinder.f_pr) ||
-      !VDC_ISFINITE(s->buffers.lift_cylinder.f_p) ||
-      !VDC_ISFINITE(s->buffers.tilt_cylinder.u) ||
-      !VDC_ISFINITE(s->buffers.tilt_cylinder.f_pr) ||
-      !VDC_ISFINITE(s->buffers.tilt_cylinder.f_p) ||
-      !VDC_ISFINITE(s->buffers.wrist_roll_actuator.u) ||
-      !VDC_ISFINITE(s->buffers.wrist_roll_actuator.f_pr) ||
-      !VDC_ISFINITE(s->buffers.wrist_roll_actuator.f_p) ||
-      !VDC_ISFINITE(s->buffers.wrist_pitch_actuator.u) ||
-      !VDC_ISFINITE(s->buffers.wrist_pitch_actuator.f_pr) ||
-      !VDC_ISFINITE(s->buffers.wrist_pitch_actuator.f_p) ||
-      !VDC_ISFINITE(s->buffers.wrist_rotate_actuator.u) ||
-      !VDC_ISFINITE(s->buffers.wrist_rotate_actuator.f_pr) ||
-      !VDC_ISFINITE(s->buffers.wrist_rotate_actuator.f_p)
+      !all_bounded(&s->buffers.wrist_rotate_actuator.df_pr_next, 1)
   ) {
     int finite = 1;
-    finite = finite && all_finite(s->buffers.column.theta_next, 13);
-    finite = finite && all_finite(s->buffers.lift_boom.theta_next, 13);
-    finite = finite && all_finite(s->buffers.tilt_boom.theta_next, 13);
-    finite = finite && all_finite(s->buffers.wrist_link1.theta_next, 13);
-    finite = finite && all_finite(s->buffers.wrist_link2.theta_next, 13);
-    finite = finite && all_finite(s->buffers.wrist_link3.theta_next, 13);
-    finite = finite && all_finite(s->buffers.gripper.theta_next, 13);
-    finite = finite && all_finite(s->buffers.slew_actuator.friction_next, 4);
-    finite = finite && all_finite(s->buffers.slew_actuator.cylinder_next, 3);
+    finite = finite && (p->column.theta_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.column.theta_next, 13) : all_finite(p->column.theta, 13));
+    finite = finite && (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.lift_boom.theta_next, 13) : all_finite(p->lift_boom.theta, 13));
+    finite = finite && (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.tilt_boom.theta_next, 13) : all_finite(p->tilt_boom.theta, 13));
+    finite = finite && (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_link1.theta_next, 13) : all_finite(p->wrist_link1.theta, 13));
+    finite = finite && (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_link2.theta_next, 13) : all_finite(p->wrist_link2.theta, 13));
+    finite = finite && (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_link3.theta_next, 13) : all_finite(p->wrist_link3.theta, 13));
+    finite = finite && (p->gripper.theta_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.gripper.theta_next, 13) : all_finite(p->gripper.theta, 13));
+    finite = finite && (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.slew_actuator.friction_next, 4) : all_finite(p->slew_actuator.friction, 4));
+    finite = finite && (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.slew_actuator.cylinder_next, 3) : all_finite(p->slew_actuator.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.df_pr_next);
-    finite = finite && all_finite(s->buffers.lift_cylinder.friction_next, 4);
-    finite = finite && all_finite(s->buffers.lift_cylinder.cylinder_next, 3);
+    finite = finite && (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.lift_cylinder.friction_next, 4) : all_finite(p->lift_cylinder.friction, 4));
+    finite = finite && (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.lift_cylinder.cylinder_next, 3) : all_finite(p->lift_cylinder.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.df_pr_next);
-    finite = finite && all_finite(s->buffers.tilt_cylinder.friction_next, 4);
-    finite = finite && all_finite(s->buffers.tilt_cylinder.cylinder_next, 3);
+    finite = finite && (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.tilt_cylinder.friction_next, 4) : all_finite(p->tilt_cylinder.friction, 4));
+    finite = finite && (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.tilt_cylinder.cylinder_next, 3) : all_finite(p->tilt_cylinder.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.df_pr_next);
-    finite = finite && all_finite(s->buffers.wrist_roll_actuator.friction_next, 4);
-    finite = finite && all_finite(s->buffers.wrist_roll_actuator.cylinder_next, 3);
+    finite = finite && (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_roll_actuator.friction_next, 4) : all_finite(p->wrist_roll_actuator.friction, 4));
+    finite = finite && (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_roll_actuator.cylinder_next, 3) : all_finite(p->wrist_roll_actuator.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.wrist_roll_actuator.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.wrist_roll_actuator.df_pr_next);
-    finite = finite && all_finite(s->buffers.wrist_pitch_actuator.friction_next, 4);
-    finite = finite && all_finite(s->buffers.wrist_pitch_actuator.cylinder_next, 3);
+    finite = finite && (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_pitch_actuator.friction_next, 4) : all_finite(p->wrist_pitch_actuator.friction, 4));
+    finite = finite && (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_pitch_actuator.cylinder_next, 3) : all_finite(p->wrist_pitch_actuator.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.wrist_pitch_actuator.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.wrist_pitch_actuator.df_pr_next);
-    finite = finite && all_finite(s->buffers.wrist_rotate_actuator.friction_next, 4);
-    finite = finite && all_finite(s->buffers.wrist_rotate_actuator.cylinder_next, 3);
+    finite = finite && (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_rotate_actuator.friction_next, 4) : all_finite(p->wrist_rotate_actuator.friction, 4));
+    finite = finite && (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_rotate_actuator.cylinder_next, 3) : all_finite(p->wrist_rotate_actuator.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.wrist_rotate_actuator.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.wrist_rotate_actuator.df_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.column.tau_r);
@@ -2179,163 +2860,8 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
     safe_outputs(out, status | (finite ? HIAB033_WRIST_STATUS_STATE_RANGE : HIAB033_WRIST_STATUS_OUTPUT_NONFINITE));
     return out->status;
   }
-  out->tau_r_slew = s->buffers.column.tau_r;
-  out->theta_hat_column_m = s->buffers.column.theta_next[0];
-  out->theta_hat_column_m_rx = s->buffers.column.theta_next[1];
-  out->theta_hat_column_m_ry = s->buffers.column.theta_next[2];
-  out->theta_hat_column_m_rz = s->buffers.column.theta_next[3];
-  out->theta_hat_column_m_rx2 = s->buffers.column.theta_next[4];
-  out->theta_hat_column_m_ry2 = s->buffers.column.theta_next[5];
-  out->theta_hat_column_m_rz2 = s->buffers.column.theta_next[6];
-  out->theta_hat_column_m_rxry_minus_Ixy = s->buffers.column.theta_next[7];
-  out->theta_hat_column_m_rxrz_minus_Ixz = s->buffers.column.theta_next[8];
-  out->theta_hat_column_m_ryrz_minus_Iyz = s->buffers.column.theta_next[9];
-  out->theta_hat_column_Ixx = s->buffers.column.theta_next[10];
-  out->theta_hat_column_Iyy = s->buffers.column.theta_next[11];
-  out->theta_hat_column_Izz = s->buffers.column.theta_next[12];
-  out->tau_r_lift = s->buffers.lift_boom.tau_r;
-  out->theta_hat_lift_boom_m = s->buffers.lift_boom.theta_next[0];
-  out->theta_hat_lift_boom_m_rx = s->buffers.lift_boom.theta_next[1];
-  out->theta_hat_lift_boom_m_ry = s->buffers.lift_boom.theta_next[2];
-  out->theta_hat_lift_boom_m_rz = s->buffers.lift_boom.theta_next[3];
-  out->theta_hat_lift_boom_m_rx2 = s->buffers.lift_boom.theta_next[4];
-  out->theta_hat_lift_boom_m_ry2 = s->buffers.lift_boom.theta_next[5];
-  out->theta_hat_lift_boom_m_rz2 = s->buffers.lift_boom.theta_next[6];
-  out->theta_hat_lift_boom_m_rxry_minus_Ixy = s->buffers.lift_boom.theta_next[7];
-  out->theta_hat_lift_boom_m_rxrz_minus_Ixz = s->buffers.lift_boom.theta_next[8];
-  out->theta_hat_lift_boom_m_ryrz_minus_Iyz = s->buffers.lift_boom.theta_next[9];
-  out->theta_hat_lift_boom_Ixx = s->buffers.lift_boom.theta_next[10];
-  out->theta_hat_lift_boom_Iyy = s->buffers.lift_boom.theta_next[11];
-  out->theta_hat_lift_boom_Izz = s->buffers.lift_boom.theta_next[12];
-  out->tau_r_tilt = s->buffers.tilt_boom.tau_r;
-  out->theta_hat_tilt_boom_m = s->buffers.tilt_boom.theta_next[0];
-  out->theta_hat_tilt_boom_m_rx = s->buffers.tilt_boom.theta_next[1];
-  out->theta_hat_tilt_boom_m_ry = s->buffers.tilt_boom.theta_next[2];
-  out->theta_hat_tilt_boom_m_rz = s->buffers.tilt_boom.theta_next[3];
-  out->theta_hat_tilt_boom_m_rx2 = s->buffers.tilt_boom.theta_next[4];
-  out->theta_hat_tilt_boom_m_ry2 = s->buffers.tilt_boom.theta_next[5];
-  out->theta_hat_tilt_boom_m_rz2 = s->buffers.tilt_boom.theta_next[6];
-  out->theta_hat_tilt_boom_m_rxry_minus_Ixy = s->buffers.tilt_boom.theta_next[7];
-  out->theta_hat_tilt_boom_m_rxrz_minus_Ixz = s->buffers.tilt_boom.theta_next[8];
-  out->theta_hat_tilt_boom_m_ryrz_minus_Iyz = s->buffers.tilt_boom.theta_next[9];
-  out->theta_hat_tilt_boom_Ixx = s->buffers.tilt_boom.theta_next[10];
-  out->theta_hat_tilt_boom_Iyy = s->buffers.tilt_boom.theta_next[11];
-  out->theta_hat_tilt_boom_Izz = s->buffers.tilt_boom.theta_next[12];
-  out->tau_r_wrist_roll = s->buffers.wrist_link1.tau_r;
-  out->theta_hat_wrist_link1_m = s->buffers.wrist_link1.theta_next[0];
-  out->theta_hat_wrist_link1_m_rx = s->buffers.wrist_link1.theta_next[1];
-  out->theta_hat_wrist_link1_m_ry = s->buffers.wrist_link1.theta_next[2];
-  out->theta_hat_wrist_link1_m_rz = s->buffers.wrist_link1.theta_next[3];
-  out->theta_hat_wrist_link1_m_rx2 = s->buffers.wrist_link1.theta_next[4];
-  out->theta_hat_wrist_link1_m_ry2 = s->buffers.wrist_link1.theta_next[5];
-  out->theta_hat_wrist_link1_m_rz2 = s->buffers.wrist_link1.theta_next[6];
-  out->theta_hat_wrist_link1_m_rxry_minus_Ixy = s->buffers.wrist_link1.theta_next[7];
-  out->theta_hat_wrist_link1_m_rxrz_minus_Ixz = s->buffers.wrist_link1.theta_next[8];
-  out->theta_hat_wrist_link1_m_ryrz_minus_Iyz = s->buffers.wrist_link1.theta_next[9];
-  out->theta_hat_wrist_link1_Ixx = s->buffers.wrist_link1.theta_next[10];
-  out->theta_hat_wrist_link1_Iyy = s->buffers.wrist_link1.theta_next[11];
-  out->theta_hat_wrist_link1_Izz = s->buffers.wrist_link1.theta_next[12];
-  out->tau_r_wrist_pitch = s->buffers.wrist_link2.tau_r;
-  out->theta_hat_wrist_link2_m = s->buffers.wrist_link2.theta_next[0];
-  out->theta_hat_wrist_link2_m_rx = s->buffers.wrist_link2.theta_next[1];
-  out->theta_hat_wrist_link2_m_ry = s->buffers.wrist_link2.theta_next[2];
-  out->theta_hat_wrist_link2_m_rz = s->buffers.wrist_link2.theta_next[3];
-  out->theta_hat_wrist_link2_m_rx2 = s->buffers.wrist_link2.theta_next[4];
-  out->theta_hat_wrist_link2_m_ry2 = s->buffers.wrist_link2.theta_next[5];
-  out->theta_hat_wrist_link2_m_rz2 = s->buffers.wrist_link2.theta_next[6];
-  out->theta_hat_wrist_link2_m_rxry_minus_Ixy = s->buffers.wrist_link2.theta_next[7];
-  out->theta_hat_wrist_link2_m_rxrz_minus_Ixz = s->buffers.wrist_link2.theta_next[8];
-  out->theta_hat_wrist_link2_m_ryrz_minus_Iyz = s->buffers.wrist_link2.theta_next[9];
-  out->theta_hat_wrist_link2_Ixx = s->buffers.wrist_link2.theta_next[10];
-  out->theta_hat_wrist_link2_Iyy = s->buffers.wrist_link2.theta_next[11];
-  out->theta_hat_wrist_link2_Izz = s->buffers.wrist_link2.theta_next[12];
-  out->tau_r_wrist_rotate = s->buffers.wrist_link3.tau_r;
-  out->theta_hat_wrist_link3_m = s->buffers.wrist_link3.theta_next[0];
-  out->theta_hat_wrist_link3_m_rx = s->buffers.wrist_link3.theta_next[1];
-  out->theta_hat_wrist_link3_m_ry = s->buffers.wrist_link3.theta_next[2];
-  out->theta_hat_wrist_link3_m_rz = s->buffers.wrist_link3.theta_next[3];
-  out->theta_hat_wrist_link3_m_rx2 = s->buffers.wrist_link3.theta_next[4];
-  out->theta_hat_wrist_link3_m_ry2 = s->buffers.wrist_link3.theta_next[5];
-  out->theta_hat_wrist_link3_m_rz2 = s->buffers.wrist_link3.theta_next[6];
-  out->theta_hat_wrist_link3_m_rxry_minus_Ixy = s->buffers.wrist_link3.theta_next[7];
-  out->theta_hat_wrist_link3_m_rxrz_minus_Ixz = s->buffers.wrist_link3.theta_next[8];
-  out->theta_hat_wrist_link3_m_ryrz_minus_Iyz = s->buffers.wrist_link3.theta_next[9];
-  out->theta_hat_wrist_link3_Ixx = s->buffers.wrist_link3.theta_next[10];
-  out->theta_hat_wrist_link3_Iyy = s->buffers.wrist_link3.theta_next[11];
-  out->theta_hat_wrist_link3_Izz = s->buffers.wrist_link3.theta_next[12];
-  out->theta_hat_gripper_m = s->buffers.gripper.theta_next[0];
-  out->theta_hat_gripper_m_rx = s->buffers.gripper.theta_next[1];
-  out->theta_hat_gripper_m_ry = s->buffers.gripper.theta_next[2];
-  out->theta_hat_gripper_m_rz = s->buffers.gripper.theta_next[3];
-  out->theta_hat_gripper_m_rx2 = s->buffers.gripper.theta_next[4];
-  out->theta_hat_gripper_m_ry2 = s->buffers.gripper.theta_next[5];
-  out->theta_hat_gripper_m_rz2 = s->buffers.gripper.theta_next[6];
-  out->theta_hat_gripper_m_rxry_minus_Ixy = s->buffers.gripper.theta_next[7];
-  out->theta_hat_gripper_m_rxrz_minus_Ixz = s->buffers.gripper.theta_next[8];
-  out->theta_hat_gripper_m_ryrz_minus_Iyz = s->buffers.gripper.theta_next[9];
-  out->theta_hat_gripper_Ixx = s->buffers.gripper.theta_next[10];
-  out->theta_hat_gripper_Iyy = s->buffers.gripper.theta_next[11];
-  out->theta_hat_gripper_Izz = s->buffers.gripper.theta_next[12];
-  out->u_slew_actuator = s->buffers.slew_actuator.u;
-  out->f_pr_slew_actuator = s->buffers.slew_actuator.f_pr;
-  out->f_p_slew_actuator = s->buffers.slew_actuator.f_p;
-  out->theta_hat_slew_actuator_coulomb_positive = s->buffers.slew_actuator.friction_next[0];
-  out->theta_hat_slew_actuator_coulomb_negative = s->buffers.slew_actuator.friction_next[1];
-  out->theta_hat_slew_actuator_viscous_positive = s->buffers.slew_actuator.friction_next[2];
-  out->theta_hat_slew_actuator_viscous_negative = s->buffers.slew_actuator.friction_next[3];
-  out->theta_hat_slew_actuator_inverse_bulk_modulus = s->buffers.slew_actuator.cylinder_next[0];
-  out->theta_hat_slew_actuator_area_a = s->buffers.slew_actuator.cylinder_next[1];
-  out->theta_hat_slew_actuator_area_b = s->buffers.slew_actuator.cylinder_next[2];
-  out->u_lift_cylinder = s->buffers.lift_cylinder.u;
-  out->f_pr_lift_cylinder = s->buffers.lift_cylinder.f_pr;
-  out->f_p_lift_cylinder = s->buffers.lift_cylinder.f_p;
-  out->theta_hat_lift_cylinder_coulomb_positive = s->buffers.lift_cylinder.friction_next[0];
-  out->theta_hat_lift_cylinder_coulomb_negative = s->buffers.lift_cylinder.friction_next[1];
-  out->theta_hat_lift_cylinder_viscous_positive = s->buffers.lift_cylinder.friction_next[2];
-  out->theta_hat_lift_cylinder_viscous_negative = s->buffers.lift_cylinder.friction_next[3];
-  out->theta_hat_lift_cylinder_inverse_bulk_modulus = s->buffers.lift_cylinder.cylinder_next[0];
-  out->theta_hat_lift_cylinder_area_a = s->buffers.lift_cylinder.cylinder_next[1];
-  out->theta_hat_lift_cylinder_area_b = s->buffers.lift_cylinder.cylinder_next[2];
-  out->u_tilt_cylinder = s->buffers.tilt_cylinder.u;
-  out->f_pr_tilt_cylinder = s->buffers.tilt_cylinder.f_pr;
-  out->f_p_tilt_cylinder = s->buffers.tilt_cylinder.f_p;
-  out->theta_hat_tilt_cylinder_coulomb_positive = s->buffers.tilt_cylinder.friction_next[0];
-  out->theta_hat_tilt_cylinder_coulomb_negative = s->buffers.tilt_cylinder.friction_next[1];
-  out->theta_hat_tilt_cylinder_viscous_positive = s->buffers.tilt_cylinder.friction_next[2];
-  out->theta_hat_tilt_cylinder_viscous_negative = s->buffers.tilt_cylinder.friction_next[3];
-  out->theta_hat_tilt_cylinder_inverse_bulk_modulus = s->buffers.tilt_cylinder.cylinder_next[0];
-  out->theta_hat_tilt_cylinder_area_a = s->buffers.tilt_cylinder.cylinder_next[1];
-  out->theta_hat_tilt_cylinder_area_b = s->buffers.tilt_cylinder.cylinder_next[2];
-  out->u_wrist_roll_actuator = s->buffers.wrist_roll_actuator.u;
-  out->f_pr_wrist_roll_actuator = s->buffers.wrist_roll_actuator.f_pr;
-  out->f_p_wrist_roll_actuator = s->buffers.wrist_roll_actuator.f_p;
-  out->theta_hat_wrist_roll_actuator_coulomb_positive = s->buffers.wrist_roll_actuator.friction_next[0];
-  out->theta_hat_wrist_roll_actuator_coulomb_negative = s->buffers.wrist_roll_actuator.friction_next[1];
-  out->theta_hat_wrist_roll_actuator_viscous_positive = s->buffers.wrist_roll_actuator.friction_next[2];
-  out->theta_hat_wrist_roll_actuator_viscous_negative = s->buffers.wrist_roll_actuator.friction_next[3];
-  out->theta_hat_wrist_roll_actuator_inverse_bulk_modulus = s->buffers.wrist_roll_actuator.cylinder_next[0];
-  out->theta_hat_wrist_roll_actuator_area_a = s->buffers.wrist_roll_actuator.cylinder_next[1];
-  out->theta_hat_wrist_roll_actuator_area_b = s->buffers.wrist_roll_actuator.cylinder_next[2];
-  out->u_wrist_pitch_actuator = s->buffers.wrist_pitch_actuator.u;
-  out->f_pr_wrist_pitch_actuator = s->buffers.wrist_pitch_actuator.f_pr;
-  out->f_p_wrist_pitch_actuator = s->buffers.wrist_pitch_actuator.f_p;
-  out->theta_hat_wrist_pitch_actuator_coulomb_positive = s->buffers.wrist_pitch_actuator.friction_next[0];
-  out->theta_hat_wrist_pitch_actuator_coulomb_negative = s->buffers.wrist_pitch_actuator.friction_next[1];
-  out->theta_hat_wrist_pitch_actuator_viscous_positive = s->buffers.wrist_pitch_actuator.friction_next[2];
-  out->theta_hat_wrist_pitch_actuator_viscous_negative = s->buffers.wrist_pitch_actuator.friction_next[3];
-  out->theta_hat_wrist_pitch_actuator_inverse_bulk_modulus = s->buffers.wrist_pitch_actuator.cylinder_next[0];
-  out->theta_hat_wrist_pitch_actuator_area_a = s->buffers.wrist_pitch_actuator.cylinder_next[1];
-  out->theta_hat_wrist_pitch_actuator_area_b = s->buffers.wrist_pitch_actuator.cylinder_next[2];
-  out->u_wrist_rotate_actuator = s->buffers.wrist_rotate_actuator.u;
-  out->f_pr_wrist_rotate_actuator = s->buffers.wrist_rotate_actuator.f_pr;
-  out->f_p_wrist_rotate_actuator = s->buffers.wrist_rotate_actuator.f_p;
-  out->theta_hat_wrist_rotate_actuator_coulomb_positive = s->buffers.wrist_rotate_actuator.friction_next[0];
-  out->theta_hat_wrist_rotate_actuator_coulomb_negative = s->buffers.wrist_rotate_actuator.friction_next[1];
-  out->theta_hat_wrist_rotate_actuator_viscous_positive = s->buffers.wrist_rotate_actuator.friction_next[2];
-  out->theta_hat_wrist_rotate_actuator_viscous_negative = s->buffers.wrist_rotate_actuator.friction_next[3];
-  out->theta_hat_wrist_rotate_actuator_inverse_bulk_modulus = s->buffers.wrist_rotate_actuator.cylinder_next[0];
-  out->theta_hat_wrist_rotate_actuator_area_a = s->buffers.wrist_rotate_actuator.cylinder_next[1];
-  out->theta_hat_wrist_rotate_actuator_area_b = s->buffers.wrist_rotate_actuator.cylinder_next[2];
+  }
+  if (p->column.theta_adapt > HIAB033_WRIST_HALF) {
   s->column.theta_hat[0] = s->buffers.column.theta_next[0];
   s->column.theta_hat[1] = s->buffers.column.theta_next[1];
   s->column.theta_hat[2] = s->buffers.column.theta_next[2];
@@ -2349,6 +2875,8 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->column.theta_hat[10] = s->buffers.column.theta_next[10];
   s->column.theta_hat[11] = s->buffers.column.theta_next[11];
   s->column.theta_hat[12] = s->buffers.column.theta_next[12];
+  }
+  if (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF) {
   s->lift_boom.theta_hat[0] = s->buffers.lift_boom.theta_next[0];
   s->lift_boom.theta_hat[1] = s->buffers.lift_boom.theta_next[1];
   s->lift_boom.theta_hat[2] = s->buffers.lift_boom.theta_next[2];
@@ -2362,6 +2890,8 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->lift_boom.theta_hat[10] = s->buffers.lift_boom.theta_next[10];
   s->lift_boom.theta_hat[11] = s->buffers.lift_boom.theta_next[11];
   s->lift_boom.theta_hat[12] = s->buffers.lift_boom.theta_next[12];
+  }
+  if (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF) {
   s->tilt_boom.theta_hat[0] = s->buffers.tilt_boom.theta_next[0];
   s->tilt_boom.theta_hat[1] = s->buffers.tilt_boom.theta_next[1];
   s->tilt_boom.theta_hat[2] = s->buffers.tilt_boom.theta_next[2];
@@ -2375,6 +2905,8 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->tilt_boom.theta_hat[10] = s->buffers.tilt_boom.theta_next[10];
   s->tilt_boom.theta_hat[11] = s->buffers.tilt_boom.theta_next[11];
   s->tilt_boom.theta_hat[12] = s->buffers.tilt_boom.theta_next[12];
+  }
+  if (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF) {
   s->wrist_link1.theta_hat[0] = s->buffers.wrist_link1.theta_next[0];
   s->wrist_link1.theta_hat[1] = s->buffers.wrist_link1.theta_next[1];
   s->wrist_link1.theta_hat[2] = s->buffers.wrist_link1.theta_next[2];
@@ -2388,6 +2920,8 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->wrist_link1.theta_hat[10] = s->buffers.wrist_link1.theta_next[10];
   s->wrist_link1.theta_hat[11] = s->buffers.wrist_link1.theta_next[11];
   s->wrist_link1.theta_hat[12] = s->buffers.wrist_link1.theta_next[12];
+  }
+  if (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF) {
   s->wrist_link2.theta_hat[0] = s->buffers.wrist_link2.theta_next[0];
   s->wrist_link2.theta_hat[1] = s->buffers.wrist_link2.theta_next[1];
   s->wrist_link2.theta_hat[2] = s->buffers.wrist_link2.theta_next[2];
@@ -2401,6 +2935,8 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->wrist_link2.theta_hat[10] = s->buffers.wrist_link2.theta_next[10];
   s->wrist_link2.theta_hat[11] = s->buffers.wrist_link2.theta_next[11];
   s->wrist_link2.theta_hat[12] = s->buffers.wrist_link2.theta_next[12];
+  }
+  if (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF) {
   s->wrist_link3.theta_hat[0] = s->buffers.wrist_link3.theta_next[0];
   s->wrist_link3.theta_hat[1] = s->buffers.wrist_link3.theta_next[1];
   s->wrist_link3.theta_hat[2] = s->buffers.wrist_link3.theta_next[2];
@@ -2414,6 +2950,8 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->wrist_link3.theta_hat[10] = s->buffers.wrist_link3.theta_next[10];
   s->wrist_link3.theta_hat[11] = s->buffers.wrist_link3.theta_next[11];
   s->wrist_link3.theta_hat[12] = s->buffers.wrist_link3.theta_next[12];
+  }
+  if (p->gripper.theta_adapt > HIAB033_WRIST_HALF) {
   s->gripper.theta_hat[0] = s->buffers.gripper.theta_next[0];
   s->gripper.theta_hat[1] = s->buffers.gripper.theta_next[1];
   s->gripper.theta_hat[2] = s->buffers.gripper.theta_next[2];
@@ -2427,58 +2965,83 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->gripper.theta_hat[10] = s->buffers.gripper.theta_next[10];
   s->gripper.theta_hat[11] = s->buffers.gripper.theta_next[11];
   s->gripper.theta_hat[12] = s->buffers.gripper.theta_next[12];
+  }
+  if (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF) {
   s->slew_actuator.friction_hat[0] = s->buffers.slew_actuator.friction_next[0];
   s->slew_actuator.friction_hat[1] = s->buffers.slew_actuator.friction_next[1];
   s->slew_actuator.friction_hat[2] = s->buffers.slew_actuator.friction_next[2];
   s->slew_actuator.friction_hat[3] = s->buffers.slew_actuator.friction_next[3];
+  }
+  if (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
   s->slew_actuator.cylinder_hat[0] = s->buffers.slew_actuator.cylinder_next[0];
   s->slew_actuator.cylinder_hat[1] = s->buffers.slew_actuator.cylinder_next[1];
   s->slew_actuator.cylinder_hat[2] = s->buffers.slew_actuator.cylinder_next[2];
+  }
   s->slew_actuator.f_pr_previous = s->buffers.slew_actuator.f_pr_next;
   s->slew_actuator.df_pr_previous = s->buffers.slew_actuator.df_pr_next;
+  if (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
   s->lift_cylinder.friction_hat[0] = s->buffers.lift_cylinder.friction_next[0];
   s->lift_cylinder.friction_hat[1] = s->buffers.lift_cylinder.friction_next[1];
   s->lift_cylinder.friction_hat[2] = s->buffers.lift_cylinder.friction_next[2];
   s->lift_cylinder.friction_hat[3] = s->buffers.lift_cylinder.friction_next[3];
+  }
+  if (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) {
   s->lift_cylinder.cylinder_hat[0] = s->buffers.lift_cylinder.cylinder_next[0];
   s->lift_cylinder.cylinder_hat[1] = s->buffers.lift_cylinder.cylinder_next[1];
   s->lift_cylinder.cylinder_hat[2] = s->buffers.lift_cylinder.cylinder_next[2];
+  }
   s->lift_cylinder.f_pr_previous = s->buffers.lift_cylinder.f_pr_next;
   s->lift_cylinder.df_pr_previous = s->buffers.lift_cylinder.df_pr_next;
+  if (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
   s->tilt_cylinder.friction_hat[0] = s->buffers.tilt_cylinder.friction_next[0];
   s->tilt_cylinder.friction_hat[1] = s->buffers.tilt_cylinder.friction_next[1];
   s->tilt_cylinder.friction_hat[2] = s->buffers.tilt_cylinder.friction_next[2];
   s->tilt_cylinder.friction_hat[3] = s->buffers.tilt_cylinder.friction_next[3];
+  }
+  if (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) {
   s->tilt_cylinder.cylinder_hat[0] = s->buffers.tilt_cylinder.cylinder_next[0];
   s->tilt_cylinder.cylinder_hat[1] = s->buffers.tilt_cylinder.cylinder_next[1];
   s->tilt_cylinder.cylinder_hat[2] = s->buffers.tilt_cylinder.cylinder_next[2];
+  }
   s->tilt_cylinder.f_pr_previous = s->buffers.tilt_cylinder.f_pr_next;
   s->tilt_cylinder.df_pr_previous = s->buffers.tilt_cylinder.df_pr_next;
+  if (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF) {
   s->wrist_roll_actuator.friction_hat[0] = s->buffers.wrist_roll_actuator.friction_next[0];
   s->wrist_roll_actuator.friction_hat[1] = s->buffers.wrist_roll_actuator.friction_next[1];
   s->wrist_roll_actuator.friction_hat[2] = s->buffers.wrist_roll_actuator.friction_next[2];
   s->wrist_roll_actuator.friction_hat[3] = s->buffers.wrist_roll_actuator.friction_next[3];
+  }
+  if (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
   s->wrist_roll_actuator.cylinder_hat[0] = s->buffers.wrist_roll_actuator.cylinder_next[0];
   s->wrist_roll_actuator.cylinder_hat[1] = s->buffers.wrist_roll_actuator.cylinder_next[1];
   s->wrist_roll_actuator.cylinder_hat[2] = s->buffers.wrist_roll_actuator.cylinder_next[2];
+  }
   s->wrist_roll_actuator.f_pr_previous = s->buffers.wrist_roll_actuator.f_pr_next;
   s->wrist_roll_actuator.df_pr_previous = s->buffers.wrist_roll_actuator.df_pr_next;
+  if (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF) {
   s->wrist_pitch_actuator.friction_hat[0] = s->buffers.wrist_pitch_actuator.friction_next[0];
   s->wrist_pitch_actuator.friction_hat[1] = s->buffers.wrist_pitch_actuator.friction_next[1];
   s->wrist_pitch_actuator.friction_hat[2] = s->buffers.wrist_pitch_actuator.friction_next[2];
   s->wrist_pitch_actuator.friction_hat[3] = s->buffers.wrist_pitch_actuator.friction_next[3];
+  }
+  if (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
   s->wrist_pitch_actuator.cylinder_hat[0] = s->buffers.wrist_pitch_actuator.cylinder_next[0];
   s->wrist_pitch_actuator.cylinder_hat[1] = s->buffers.wrist_pitch_actuator.cylinder_next[1];
   s->wrist_pitch_actuator.cylinder_hat[2] = s->buffers.wrist_pitch_actuator.cylinder_next[2];
+  }
   s->wrist_pitch_actuator.f_pr_previous = s->buffers.wrist_pitch_actuator.f_pr_next;
   s->wrist_pitch_actuator.df_pr_previous = s->buffers.wrist_pitch_actuator.df_pr_next;
+  if (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF) {
   s->wrist_rotate_actuator.friction_hat[0] = s->buffers.wrist_rotate_actuator.friction_next[0];
   s->wrist_rotate_actuator.friction_hat[1] = s->buffers.wrist_rotate_actuator.friction_next[1];
   s->wrist_rotate_actuator.friction_hat[2] = s->buffers.wrist_rotate_actuator.friction_next[2];
   s->wrist_rotate_actuator.friction_hat[3] = s->buffers.wrist_rotate_actuator.friction_next[3];
+  }
+  if (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
   s->wrist_rotate_actuator.cylinder_hat[0] = s->buffers.wrist_rotate_actuator.cylinder_next[0];
   s->wrist_rotate_actuator.cylinder_hat[1] = s->buffers.wrist_rotate_actuator.cylinder_next[1];
   s->wrist_rotate_actuator.cylinder_hat[2] = s->buffers.wrist_rotate_actuator.cylinder_next[2];
+  }
   s->wrist_rotate_actuator.f_pr_previous = s->buffers.wrist_rotate_actuator.f_pr_next;
   s->wrist_rotate_actuator.df_pr_previous = s->buffers.wrist_rotate_actuator.df_pr_next;
   s->primed = 1;

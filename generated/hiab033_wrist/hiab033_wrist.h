@@ -851,6 +851,15 @@ typedef struct {
   hiab033_wrist_wrist_rotate_actuator_buffers_t wrist_rotate_actuator;
 } hiab033_wrist_buffers_t;
 
+/* The step's own bookkeeping (part of the state). */
+typedef struct {
+  const void *bound_state; /* the addresses the kernels' pointer tables (arg, res) were set up for */
+  const void *bound_params;
+  hiab033_wrist_sensors_t sensors; /* this step's inputs, as the kernels read them */
+  hiab033_wrist_references_t references;
+  unsigned char adapting[19]; /* per switched adaptation group: on at the last step */
+} hiab033_wrist_glue_t;
+
 /* Controller state of one instance: adapted parameters, filters, work buffers. Treat
  * it as opaque; it is sized statically from the kernels' work sizes. */
 typedef struct {
@@ -870,8 +879,9 @@ typedef struct {
   hiab033_wrist_wrist_pitch_actuator_state_t wrist_pitch_actuator;
   hiab033_wrist_wrist_rotate_actuator_state_t wrist_rotate_actuator;
   hiab033_wrist_buffers_t buffers;
-  const VDC_REAL *arg[41];
-  VDC_REAL *res[10];
+  hiab033_wrist_glue_t glue;
+  const VDC_REAL *arg[494]; /* every kernel call's argument pointers (bind_tables) */
+  VDC_REAL *res[156];
   int iw[1];
   VDC_REAL w[48];
 } hiab033_wrist_state_t;

@@ -17,6 +17,7 @@ endif()
 add_library(hsea_1dof STATIC
   hsea_1dof.c
   hsea_1dof_base.c
+  hsea_1dof_folded.c
   hsea_1dof_hsea.c
   hsea_1dof_load.c
   hsea_1dof_load_environment.c

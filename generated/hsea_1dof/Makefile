@@ -5,7 +5,7 @@
 CC ?= cc
 VDC_REAL ?= double
 CFLAGS ?= -O2 -std=c99 -Wall -Wextra -Werror -pedantic
-SOURCES = hsea_1dof.c hsea_1dof_base.c hsea_1dof_hsea.c hsea_1dof_load.c hsea_1dof_load_environment.c hsea_1dof_references.c
+SOURCES = hsea_1dof.c hsea_1dof_base.c hsea_1dof_folded.c hsea_1dof_hsea.c hsea_1dof_load.c hsea_1dof_load_environment.c hsea_1dof_references.c
 OBJECTS = $(SOURCES:.c=.o)
 
 all: libhsea_1dof.a libhsea_1dof.so

@@ -13,6 +13,7 @@
 #include "hsea_1dof_load.h"
 #include "hsea_1dof_load_environment.h"
 #include "hsea_1dof_hsea.h"
+#include "hsea_1dof_folded.h"
 
 #define HSEA_1DOF_STATE_MAGIC 1447314225u
 #define HSEA_1DOF_HALF ((VDC_REAL)0.5) /* threshold of 0/1 switches and flags */
@@ -288,8 +289,158 @@ static void reset_state(const hsea_1dof_params_t *p, hsea_1dof_state_t *s) {
   s->hsea.df_sr_previous = 0;
   s->hsea.dx_cr_previous = 0;
   s->hsea.ddx_cr_previous = 0;
+  s->glue.adapting[0] = 0;
+  s->glue.adapting[1] = 0;
+  s->glue.adapting[2] = 0;
   (void)p;
   s->primed = 0;
+}
+
+/* The kernels' argument and result pointers, one slice of s->arg and s->res per call:
+ * they point into the state (buffers, estimates, the step's copy of the inputs) and into
+ * the parameters, so they change only with the address of either. The step calls this
+ * when one has moved (init, a copied state, another params struct) and sets the few
+ * pointers a live switch selects (an estimate or its nominal value) itself. */
+static void bind_tables(hsea_1dof_state_t *s, const hsea_1dof_params_t *p) {
+  /* forward kernel of base_forward */
+  s->arg[0] = p->base.gravity;
+  s->res[0] = s->buffers.base.V;
+  s->res[1] = s->buffers.base.V_r;
+  s->res[2] = s->buffers.base.dV_r;
+  s->res[3] = s->buffers.base.g_up;
+  /* reference kernel of references_load_impedance */
+  s->arg[1] = &s->glue.sensors.q_load;
+  s->arg[2] = &s->glue.sensors.dq_load;
+  s->arg[3] = &s->glue.references.q_d_load;
+  s->arg[4] = &s->glue.references.dq_d_load;
+  s->arg[5] = &s->glue.references.ddq_d_load;
+  s->arg[6] = &s->glue.sensors.x_sp_hsea;
+  s->arg[7] = &s->glue.sensors.dx_sp_hsea;
+  s->arg[8] = &p->references.lambda_load;
+  s->arg[9] = &p->references.impedance_load;
+  s->arg[10] = &p->load_environment.desired_force;
+  s->arg[11] = p->hsea.spring;
+  s->res[4] = &s->buffers.references.dq_r_load;
+  s->res[5] = &s->buffers.references.ddq_r_load;
+  s->res[6] = &s->buffers.references.f_e_load;
+  /* forward kernel of load_forward_folded */
+  s->arg[12] = s->buffers.base.V;
+  s->arg[13] = s->buffers.base.V_r;
+  s->arg[14] = s->buffers.base.dV_r;
+  s->arg[15] = s->buffers.base.g_up;
+  s->arg[16] = &s->glue.sensors.q_load;
+  s->arg[17] = &s->glue.sensors.dq_load;
+  s->arg[18] = &s->buffers.references.dq_r_load;
+  s->arg[19] = &s->buffers.references.ddq_r_load;
+  s->arg[20] = p->load.origin_rotation;
+  s->arg[21] = p->load.origin_translation;
+  s->arg[22] = p->load.velocity_gain;
+  s->res[7] = s->buffers.load.V;
+  s->res[8] = s->buffers.load.V_r;
+  s->res[9] = s->buffers.load.dV_r;
+  s->res[10] = s->buffers.load.g_up;
+  s->res[11] = s->buffers.load.F_star_r;
+  s->res[12] = s->buffers.load.joint_rotation;
+  /* adapt kernel of load_adapt */
+  s->arg[24] = s->buffers.load.V;
+  s->arg[25] = s->buffers.load.V_r;
+  s->arg[26] = s->buffers.load.dV_r;
+  s->arg[27] = s->buffers.load.g_up;
+  s->arg[29] = p->load.theta_rate_dt;
+  s->arg[30] = p->load.theta_lower;
+  s->arg[31] = p->load.theta_upper;
+  s->res[13] = s->buffers.load.theta_next;
+  /* backward kernel of load_environment_backward */
+  s->arg[32] = &p->load_environment.desired_force;
+  s->res[14] = s->buffers.load_environment.F_r;
+  s->res[15] = s->buffers.load_environment.to_parent;
+  /* backward kernel of load_backward_folded */
+  s->arg[33] = &s->glue.sensors.q_load;
+  s->arg[34] = s->buffers.load.joint_rotation;
+  s->arg[35] = s->buffers.load.F_star_r;
+  s->arg[36] = s->buffers.load.child_sum;
+  s->arg[37] = p->load.origin_rotation;
+  s->arg[38] = p->load.origin_translation;
+  s->res[16] = s->buffers.load.F_r;
+  s->res[17] = &s->buffers.load.tau_r;
+  s->res[18] = s->buffers.load.to_parent;
+  /* control kernel of hsea_control */
+  s->arg[39] = &s->glue.sensors.q_load;
+  s->arg[40] = &s->glue.sensors.dq_load;
+  s->arg[41] = &s->buffers.references.dq_r_load;
+  s->arg[42] = &s->buffers.load.tau_r;
+  s->arg[43] = &s->glue.sensors.x_sp_hsea;
+  s->arg[44] = &s->glue.sensors.dx_sp_hsea;
+  s->arg[45] = &s->glue.sensors.p_a_hsea;
+  s->arg[46] = &s->glue.sensors.p_b_hsea;
+  s->arg[47] = &s->glue.sensors.p_s;
+  s->arg[48] = &s->glue.sensors.p_t;
+  s->arg[49] = &s->primed;
+  s->arg[50] = &s->hsea.f_pr_previous;
+  s->arg[51] = &s->hsea.df_pr_previous;
+  s->arg[52] = &s->hsea.f_sr_previous;
+  s->arg[53] = &s->hsea.df_sr_previous;
+  s->arg[54] = &s->hsea.dx_cr_previous;
+  s->arg[55] = &s->hsea.ddx_cr_previous;
+  s->arg[56] = &p->hsea.offset;
+  s->arg[57] = p->hsea.spring;
+  s->arg[58] = &p->hsea.stiffness_floor;
+  s->arg[59] = &p->hsea.spring_gain;
+  s->arg[60] = &p->hsea.piston_mass;
+  s->arg[61] = &p->hsea.piston_velocity_gain;
+  s->arg[62] = &p->hsea.leakage;
+  s->arg[63] = &p->hsea.area_a;
+  s->arg[64] = &p->hsea.area_b;
+  s->arg[65] = &p->hsea.stroke;
+  s->arg[66] = &p->hsea.dead_volume_a;
+  s->arg[67] = &p->hsea.dead_volume_b;
+  s->arg[68] = p->hsea.valve_coefficients;
+  s->arg[69] = &p->hsea.force_gain;
+  s->arg[70] = &p->hsea.velocity_gain;
+  s->arg[71] = &p->hsea.friction_smoothing;
+  s->arg[73] = &p->hsea.friction_adapt;
+  s->arg[74] = p->hsea.friction_rate_dt;
+  s->arg[75] = p->hsea.friction_lower;
+  s->arg[76] = p->hsea.friction_upper;
+  s->arg[78] = &p->hsea.cylinder_adapt;
+  s->arg[79] = p->hsea.cylinder_rate_dt;
+  s->arg[80] = p->hsea.cylinder_lower;
+  s->arg[81] = p->hsea.cylinder_upper;
+  s->arg[82] = &p->hsea.sample_time;
+  s->arg[83] = &p->hsea.derivative_filter;
+  s->arg[84] = &p->hsea.pressure_margin;
+  s->arg[85] = &p->hsea.stroke_margin;
+  s->res[19] = &s->buffers.hsea.u;
+  s->res[20] = &s->buffers.hsea.f_pr;
+  s->res[21] = &s->buffers.hsea.f_p;
+  s->res[22] = &s->buffers.hsea.x;
+  s->res[23] = &s->buffers.hsea.dx_r;
+  s->res[24] = s->buffers.hsea.flags;
+  s->res[25] = &s->buffers.hsea.f_pr_next;
+  s->res[26] = &s->buffers.hsea.df_pr_next;
+  s->res[27] = s->buffers.hsea.s_friction;
+  s->res[28] = s->buffers.hsea.s_cylinder;
+  s->res[29] = &s->buffers.hsea.dx;
+  s->res[30] = &s->buffers.hsea.f_s;
+  s->res[31] = &s->buffers.hsea.f_sr;
+  s->res[32] = &s->buffers.hsea.f_sr_next;
+  s->res[33] = &s->buffers.hsea.df_sr_next;
+  s->res[34] = &s->buffers.hsea.dx_cr_next;
+  s->res[35] = &s->buffers.hsea.ddx_cr_next;
+  /* adapt_friction kernel of hsea_adapt_friction */
+  s->arg[87] = s->buffers.hsea.s_friction;
+  s->arg[88] = p->hsea.friction_rate_dt;
+  s->arg[89] = p->hsea.friction_lower;
+  s->arg[90] = p->hsea.friction_upper;
+  s->res[36] = s->buffers.hsea.friction_next;
+  /* adapt_cylinder kernel of hsea_adapt_cylinder */
+  s->arg[92] = s->buffers.hsea.s_cylinder;
+  s->arg[93] = p->hsea.cylinder_rate_dt;
+  s->arg[94] = p->hsea.cylinder_lower;
+  s->arg[95] = p->hsea.cylinder_upper;
+  s->res[37] = s->buffers.hsea.cylinder_next;
+  s->glue.bound_state = s;
+  s->glue.bound_params = p;
 }
 
 int hsea_1dof_init(const hsea_1dof_params_t *p, hsea_1dof_state_t *s) {
@@ -299,6 +450,7 @@ int hsea_1dof_init(const hsea_1dof_params_t *p, hsea_1dof_state_t *s) {
   code = hsea_1dof_check_params(p);
   if (code != 0) return code;
   reset_state(p, s);
+  s->glue.bound_state = 0; /* bind_tables on the first step */
   s->initialized = HSEA_1DOF_STATE_MAGIC;
   return 0;
 }
@@ -338,225 +490,201 @@ uint32_t hsea_1dof_step(hsea_1dof_state_t *s, const hsea_1dof_params_t *p,
     }
     status |= HSEA_1DOF_STATUS_SENSOR_RANGE;
   }
-  if (
-      !VDC_ISFINITE(ref->q_d_load) ||
-      !VDC_ISFINITE(ref->dq_d_load) ||
-      !VDC_ISFINITE(ref->ddq_d_load)
-  ) {
-    safe_outputs(out, HSEA_1DOF_STATUS_INPUT_NONFINITE);
-    return out->status;
+  {
+    VDC_REAL probe = 0; /* x - x is 0 for a finite x, NaN for NaN or an infinity */
+    probe += ref->q_d_load - ref->q_d_load;
+    probe += ref->dq_d_load - ref->dq_d_load;
+    probe += ref->ddq_d_load - ref->ddq_d_load;
+    if (!(probe == 0)) {
+      safe_outputs(out, HSEA_1DOF_STATUS_INPUT_NONFINITE);
+      return out->status;
+    }
+  }
+  if (s->glue.bound_state != (const void *)s || s->glue.bound_params != (const void *)p) bind_tables(s, p);
+  s->glue.sensors = *in;
+  s->glue.references = *ref;
+  if (p->load.theta_adapt > HSEA_1DOF_HALF) {
+    if (!s->glue.adapting[0]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 13; ++i) s->load.theta_hat[i] = p->load.theta[i]; }
+      s->glue.adapting[0] = 1;
+    }
+  } else {
+    s->glue.adapting[0] = 0;
+  }
+  if (p->hsea.friction_adapt > HSEA_1DOF_HALF) {
+    if (!s->glue.adapting[1]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->hsea.friction_hat[i] = p->hsea.friction[i]; }
+      s->glue.adapting[1] = 1;
+    }
+  } else {
+    s->glue.adapting[1] = 0;
+  }
+  if (p->hsea.cylinder_adapt > HSEA_1DOF_HALF) {
+    if (!s->glue.adapting[2]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->hsea.cylinder_hat[i] = p->hsea.cylinder[i]; }
+      s->glue.adapting[2] = 1;
+    }
+  } else {
+    s->glue.adapting[2] = 0;
   }
   { int i; for (i = 0; i < 6; ++i) s->buffers.load.child_sum[i] = 0; }
 
   /* forward kernel of base_forward */
-  s->arg[0] = p->base.gravity;
-  s->res[0] = s->buffers.base.V;
-  s->res[1] = s->buffers.base.V_r;
-  s->res[2] = s->buffers.base.dV_r;
-  s->res[3] = s->buffers.base.g_up;
-  hsea_1dof_base_forward(s->arg, s->res, s->iw, s->w, 0);
+  hsea_1dof_base_forward(s->arg + 0, s->res + 0, s->iw, s->w, 0);
   /* reference kernel of references_load_impedance */
-  s->arg[0] = &in->q_load;
-  s->arg[1] = &in->dq_load;
-  s->arg[2] = &ref->q_d_load;
-  s->arg[3] = &ref->dq_d_load;
-  s->arg[4] = &ref->ddq_d_load;
-  s->arg[5] = &in->x_sp_hsea;
-  s->arg[6] = &in->dx_sp_hsea;
-  s->arg[7] = &p->references.lambda_load;
-  s->arg[8] = &p->references.impedance_load;
-  s->arg[9] = &p->load_environment.desired_force;
-  s->arg[10] = p->hsea.spring;
-  s->res[0] = &s->buffers.references.dq_r_load;
-  s->res[1] = &s->buffers.references.ddq_r_load;
-  s->res[2] = &s->buffers.references.f_e_load;
-  hsea_1dof_references_load_impedance(s->arg, s->res, s->iw, s->w, 0);
-  /* forward kernel of load_forward */
-  s->arg[0] = s->buffers.base.V;
-  s->arg[1] = s->buffers.base.V_r;
-  s->arg[2] = s->buffers.base.dV_r;
-  s->arg[3] = s->buffers.base.g_up;
-  s->arg[4] = &in->q_load;
-  s->arg[5] = &in->dq_load;
-  s->arg[6] = &s->buffers.references.dq_r_load;
-  s->arg[7] = &s->buffers.references.ddq_r_load;
-  s->arg[8] = p->load.origin_rotation;
-  s->arg[9] = p->load.origin_translation;
-  s->arg[10] = p->load.velocity_gain;
-  s->arg[11] = (p->load.theta_adapt > HSEA_1DOF_HALF ? s->load.theta_hat : p->load.theta);
-  s->res[0] = s->buffers.load.V;
-  s->res[1] = s->buffers.load.V_r;
-  s->res[2] = s->buffers.load.dV_r;
-  s->res[3] = s->buffers.load.g_up;
-  s->res[4] = s->buffers.load.F_star_r;
-  s->res[5] = s->buffers.load.joint_rotation;
-  hsea_1dof_load_forward(s->arg, s->res, s->iw, s->w, 0);
+  hsea_1dof_references_load_impedance(s->arg + 1, s->res + 4, s->iw, s->w, 0);
+  /* forward kernel of load_forward_folded */
+  s->arg[23] = (p->load.theta_adapt > HSEA_1DOF_HALF ? s->load.theta_hat : p->load.theta);
+  hsea_1dof_load_forward_folded(s->arg + 12, s->res + 7, s->iw, s->w, 0);
   /* adapt kernel of load_adapt */
   if (p->load.theta_adapt > HSEA_1DOF_HALF) {
-  s->arg[0] = s->buffers.load.V;
-  s->arg[1] = s->buffers.load.V_r;
-  s->arg[2] = s->buffers.load.dV_r;
-  s->arg[3] = s->buffers.load.g_up;
-  s->arg[4] = (p->load.theta_adapt > HSEA_1DOF_HALF ? s->load.theta_hat : p->load.theta);
-  s->arg[5] = p->load.theta_rate_dt;
-  s->arg[6] = p->load.theta_lower;
-  s->arg[7] = p->load.theta_upper;
-  s->res[0] = s->buffers.load.theta_next;
-  hsea_1dof_load_adapt(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.load.theta_next[0] = (p->load.theta_adapt > HSEA_1DOF_HALF ? s->load.theta_hat : p->load.theta)[0];
-    s->buffers.load.theta_next[1] = (p->load.theta_adapt > HSEA_1DOF_HALF ? s->load.theta_hat : p->load.theta)[1];
-    s->buffers.load.theta_next[2] = (p->load.theta_adapt > HSEA_1DOF_HALF ? s->load.theta_hat : p->load.theta)[2];
-    s->buffers.load.theta_next[3] = (p->load.theta_adapt > HSEA_1DOF_HALF ? s->load.theta_hat : p->load.theta)[3];
-    s->buffers.load.theta_next[4] = (p->load.theta_adapt > HSEA_1DOF_HALF ? s->load.theta_hat : p->load.theta)[4];
-    s->buffers.load.theta_next[5] = (p->load.theta_adapt > HSEA_1DOF_HALF ? s->load.theta_hat : p->load.theta)[5];
-    s->buffers.load.theta_next[6] = (p->load.theta_adapt > HSEA_1DOF_HALF ? s->load.theta_hat : p->load.theta)[6];
-    s->buffers.load.theta_next[7] = (p->load.theta_adapt > HSEA_1DOF_HALF ? s->load.theta_hat : p->load.theta)[7];
-    s->buffers.load.theta_next[8] = (p->load.theta_adapt > HSEA_1DOF_HALF ? s->load.theta_hat : p->load.theta)[8];
-    s->buffers.load.theta_next[9] = (p->load.theta_adapt > HSEA_1DOF_HALF ? s->load.theta_hat : p->load.theta)[9];
-    s->buffers.load.theta_next[10] = (p->load.theta_adapt > HSEA_1DOF_HALF ? s->load.theta_hat : p->load.theta)[10];
-    s->buffers.load.theta_next[11] = (p->load.theta_adapt > HSEA_1DOF_HALF ? s->load.theta_hat : p->load.theta)[11];
-    s->buffers.load.theta_next[12] = (p->load.theta_adapt > HSEA_1DOF_HALF ? s->load.theta_hat : p->load.theta)[12];
+  s->arg[28] = (p->load.theta_adapt > HSEA_1DOF_HALF ? s->load.theta_hat : p->load.theta);
+  hsea_1dof_load_adapt(s->arg + 24, s->res + 13, s->iw, s->w, 0);
   }
   /* backward kernel of load_environment_backward */
-  s->arg[0] = &p->load_environment.desired_force;
-  s->res[0] = s->buffers.load_environment.F_r;
-  s->res[1] = s->buffers.load_environment.to_parent;
-  hsea_1dof_load_environment_backward(s->arg, s->res, s->iw, s->w, 0);
+  hsea_1dof_load_environment_backward(s->arg + 32, s->res + 14, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.load.child_sum[i] += s->buffers.load_environment.to_parent[i]; }
-  /* backward kernel of load_backward */
-  s->arg[0] = &in->q_load;
-  s->arg[1] = s->buffers.load.joint_rotation;
-  s->arg[2] = s->buffers.load.F_star_r;
-  s->arg[3] = s->buffers.load.child_sum;
-  s->arg[4] = p->load.origin_rotation;
-  s->arg[5] = p->load.origin_translation;
-  s->res[0] = s->buffers.load.F_r;
-  s->res[1] = &s->buffers.load.tau_r;
-  s->res[2] = s->buffers.load.to_parent;
-  hsea_1dof_load_backward(s->arg, s->res, s->iw, s->w, 0);
+  /* backward kernel of load_backward_folded */
+  hsea_1dof_load_backward_folded(s->arg + 33, s->res + 16, s->iw, s->w, 0);
   /* control kernel of hsea_control */
-  s->arg[0] = &in->q_load;
-  s->arg[1] = &in->dq_load;
-  s->arg[2] = &s->buffers.references.dq_r_load;
-  s->arg[3] = &s->buffers.load.tau_r;
-  s->arg[4] = &in->x_sp_hsea;
-  s->arg[5] = &in->dx_sp_hsea;
-  s->arg[6] = &in->p_a_hsea;
-  s->arg[7] = &in->p_b_hsea;
-  s->arg[8] = &in->p_s;
-  s->arg[9] = &in->p_t;
-  s->arg[10] = &s->primed;
-  s->arg[11] = &s->hsea.f_pr_previous;
-  s->arg[12] = &s->hsea.df_pr_previous;
-  s->arg[13] = &s->hsea.f_sr_previous;
-  s->arg[14] = &s->hsea.df_sr_previous;
-  s->arg[15] = &s->hsea.dx_cr_previous;
-  s->arg[16] = &s->hsea.ddx_cr_previous;
-  s->arg[17] = &p->hsea.offset;
-  s->arg[18] = p->hsea.spring;
-  s->arg[19] = &p->hsea.stiffness_floor;
-  s->arg[20] = &p->hsea.spring_gain;
-  s->arg[21] = &p->hsea.piston_mass;
-  s->arg[22] = &p->hsea.piston_velocity_gain;
-  s->arg[23] = &p->hsea.leakage;
-  s->arg[24] = &p->hsea.area_a;
-  s->arg[25] = &p->hsea.area_b;
-  s->arg[26] = &p->hsea.stroke;
-  s->arg[27] = &p->hsea.dead_volume_a;
-  s->arg[28] = &p->hsea.dead_volume_b;
-  s->arg[29] = p->hsea.valve_coefficients;
-  s->arg[30] = &p->hsea.force_gain;
-  s->arg[31] = &p->hsea.velocity_gain;
-  s->arg[32] = &p->hsea.friction_smoothing;
-  s->arg[33] = (p->hsea.friction_adapt > HSEA_1DOF_HALF ? s->hsea.friction_hat : p->hsea.friction);
-  s->arg[34] = &p->hsea.friction_adapt;
-  s->arg[35] = p->hsea.friction_rate_dt;
-  s->arg[36] = p->hsea.friction_lower;
-  s->arg[37] = p->hsea.friction_upper;
-  s->arg[38] = (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? s->hsea.cylinder_hat : p->hsea.cylinder);
-  s->arg[39] = &p->hsea.cylinder_adapt;
-  s->arg[40] = p->hsea.cylinder_rate_dt;
-  s->arg[41] = p->hsea.cylinder_lower;
-  s->arg[42] = p->hsea.cylinder_upper;
-  s->arg[43] = &p->hsea.sample_time;
-  s->arg[44] = &p->hsea.derivative_filter;
-  s->arg[45] = &p->hsea.pressure_margin;
-  s->arg[46] = &p->hsea.stroke_margin;
-  s->res[0] = &s->buffers.hsea.u;
-  s->res[1] = &s->buffers.hsea.f_pr;
-  s->res[2] = &s->buffers.hsea.f_p;
-  s->res[3] = &s->buffers.hsea.x;
-  s->res[4] = &s->buffers.hsea.dx_r;
-  s->res[5] = s->buffers.hsea.flags;
-  s->res[6] = &s->buffers.hsea.f_pr_next;
-  s->res[7] = &s->buffers.hsea.df_pr_next;
-  s->res[8] = s->buffers.hsea.s_friction;
-  s->res[9] = s->buffers.hsea.s_cylinder;
-  s->res[10] = &s->buffers.hsea.dx;
-  s->res[11] = &s->buffers.hsea.f_s;
-  s->res[12] = &s->buffers.hsea.f_sr;
-  s->res[13] = &s->buffers.hsea.f_sr_next;
-  s->res[14] = &s->buffers.hsea.df_sr_next;
-  s->res[15] = &s->buffers.hsea.dx_cr_next;
-  s->res[16] = &s->buffers.hsea.ddx_cr_next;
-  hsea_1dof_hsea_control(s->arg, s->res, s->iw, s->w, 0);
+  s->arg[72] = (p->hsea.friction_adapt > HSEA_1DOF_HALF ? s->hsea.friction_hat : p->hsea.friction);
+  s->arg[77] = (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? s->hsea.cylinder_hat : p->hsea.cylinder);
+  hsea_1dof_hsea_control(s->arg + 39, s->res + 19, s->iw, s->w, 0);
   /* adapt_friction kernel of hsea_adapt_friction */
   if (p->hsea.friction_adapt > HSEA_1DOF_HALF) {
-  s->arg[0] = (p->hsea.friction_adapt > HSEA_1DOF_HALF ? s->hsea.friction_hat : p->hsea.friction);
-  s->arg[1] = s->buffers.hsea.s_friction;
-  s->arg[2] = p->hsea.friction_rate_dt;
-  s->arg[3] = p->hsea.friction_lower;
-  s->arg[4] = p->hsea.friction_upper;
-  s->res[0] = s->buffers.hsea.friction_next;
-  hsea_1dof_hsea_adapt_friction(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.hsea.friction_next[0] = (p->hsea.friction_adapt > HSEA_1DOF_HALF ? s->hsea.friction_hat : p->hsea.friction)[0];
-    s->buffers.hsea.friction_next[1] = (p->hsea.friction_adapt > HSEA_1DOF_HALF ? s->hsea.friction_hat : p->hsea.friction)[1];
-    s->buffers.hsea.friction_next[2] = (p->hsea.friction_adapt > HSEA_1DOF_HALF ? s->hsea.friction_hat : p->hsea.friction)[2];
-    s->buffers.hsea.friction_next[3] = (p->hsea.friction_adapt > HSEA_1DOF_HALF ? s->hsea.friction_hat : p->hsea.friction)[3];
+  s->arg[86] = (p->hsea.friction_adapt > HSEA_1DOF_HALF ? s->hsea.friction_hat : p->hsea.friction);
+  hsea_1dof_hsea_adapt_friction(s->arg + 86, s->res + 36, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of hsea_adapt_cylinder */
   if (p->hsea.cylinder_adapt > HSEA_1DOF_HALF) {
-  s->arg[0] = (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? s->hsea.cylinder_hat : p->hsea.cylinder);
-  s->arg[1] = s->buffers.hsea.s_cylinder;
-  s->arg[2] = p->hsea.cylinder_rate_dt;
-  s->arg[3] = p->hsea.cylinder_lower;
-  s->arg[4] = p->hsea.cylinder_upper;
-  s->res[0] = s->buffers.hsea.cylinder_next;
-  hsea_1dof_hsea_adapt_cylinder(s->arg, s->res, s->iw, s->w, 0);
-  } else {
-    s->buffers.hsea.cylinder_next[0] = (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? s->hsea.cylinder_hat : p->hsea.cylinder)[0];
-    s->buffers.hsea.cylinder_next[1] = (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? s->hsea.cylinder_hat : p->hsea.cylinder)[1];
-    s->buffers.hsea.cylinder_next[2] = (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? s->hsea.cylinder_hat : p->hsea.cylinder)[2];
+  s->arg[91] = (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? s->hsea.cylinder_hat : p->hsea.cylinder);
+  hsea_1dof_hsea_adapt_cylinder(s->arg + 91, s->res + 37, s->iw, s->w, 0);
   }
 
-  if (s->buffers.hsea.flags[0] > HSEA_1DOF_HALF) status |= HSEA_1DOF_STATUS_PRESSURE_RANGE;
-  if (s->buffers.hsea.flags[1] > HSEA_1DOF_HALF) status |= HSEA_1DOF_STATUS_END_STOP;
-  if (s->buffers.hsea.flags[2] > HSEA_1DOF_HALF) status |= HSEA_1DOF_STATUS_DENOMINATOR;
-  if (s->buffers.hsea.flags[3] > HSEA_1DOF_HALF) status |= HSEA_1DOF_STATUS_SATURATED;
+  status |= s->buffers.hsea.flags[0] > HSEA_1DOF_HALF ? HSEA_1DOF_STATUS_PRESSURE_RANGE : 0u;
+  status |= s->buffers.hsea.flags[1] > HSEA_1DOF_HALF ? HSEA_1DOF_STATUS_END_STOP : 0u;
+  status |= s->buffers.hsea.flags[2] > HSEA_1DOF_HALF ? HSEA_1DOF_STATUS_DENOMINATOR : 0u;
+  status |= s->buffers.hsea.flags[3] > HSEA_1DOF_HALF ? HSEA_1DOF_STATUS_SATURATED : 0u;
+  {
+  /* The outputs first (safe_outputs overwrites them if a check fails); x - x is 0 for a
+   * finite x and NaN otherwise, so one sum tells whether every value read is finite. */
+  VDC_REAL probe = 0;
+  probe += s->buffers.references.f_e_load - s->buffers.references.f_e_load;
+  probe += s->buffers.load.tau_r - s->buffers.load.tau_r;
+  probe += s->buffers.hsea.u - s->buffers.hsea.u;
+  probe += s->buffers.hsea.f_pr - s->buffers.hsea.f_pr;
+  probe += s->buffers.hsea.f_p - s->buffers.hsea.f_p;
+  probe += s->buffers.hsea.f_s - s->buffers.hsea.f_s;
+  probe += s->buffers.hsea.dx_r - s->buffers.hsea.dx_r;
+  out->f_e_load = s->buffers.references.f_e_load;
+  out->tau_r_load = s->buffers.load.tau_r;
+  if (p->load.theta_adapt > HSEA_1DOF_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_load_m = s->buffers.load.theta_next[0];
+    out->theta_hat_load_m_rx = s->buffers.load.theta_next[1];
+    out->theta_hat_load_m_ry = s->buffers.load.theta_next[2];
+    out->theta_hat_load_m_rz = s->buffers.load.theta_next[3];
+    out->theta_hat_load_m_rx2 = s->buffers.load.theta_next[4];
+    out->theta_hat_load_m_ry2 = s->buffers.load.theta_next[5];
+    out->theta_hat_load_m_rz2 = s->buffers.load.theta_next[6];
+    out->theta_hat_load_m_rxry_minus_Ixy = s->buffers.load.theta_next[7];
+    out->theta_hat_load_m_rxrz_minus_Ixz = s->buffers.load.theta_next[8];
+    out->theta_hat_load_m_ryrz_minus_Iyz = s->buffers.load.theta_next[9];
+    out->theta_hat_load_Ixx = s->buffers.load.theta_next[10];
+    out->theta_hat_load_Iyy = s->buffers.load.theta_next[11];
+    out->theta_hat_load_Izz = s->buffers.load.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_load_m = p->load.theta[0];
+    probe += out->theta_hat_load_m - out->theta_hat_load_m;
+    out->theta_hat_load_m_rx = p->load.theta[1];
+    probe += out->theta_hat_load_m_rx - out->theta_hat_load_m_rx;
+    out->theta_hat_load_m_ry = p->load.theta[2];
+    probe += out->theta_hat_load_m_ry - out->theta_hat_load_m_ry;
+    out->theta_hat_load_m_rz = p->load.theta[3];
+    probe += out->theta_hat_load_m_rz - out->theta_hat_load_m_rz;
+    out->theta_hat_load_m_rx2 = p->load.theta[4];
+    probe += out->theta_hat_load_m_rx2 - out->theta_hat_load_m_rx2;
+    out->theta_hat_load_m_ry2 = p->load.theta[5];
+    probe += out->theta_hat_load_m_ry2 - out->theta_hat_load_m_ry2;
+    out->theta_hat_load_m_rz2 = p->load.theta[6];
+    probe += out->theta_hat_load_m_rz2 - out->theta_hat_load_m_rz2;
+    out->theta_hat_load_m_rxry_minus_Ixy = p->load.theta[7];
+    probe += out->theta_hat_load_m_rxry_minus_Ixy - out->theta_hat_load_m_rxry_minus_Ixy;
+    out->theta_hat_load_m_rxrz_minus_Ixz = p->load.theta[8];
+    probe += out->theta_hat_load_m_rxrz_minus_Ixz - out->theta_hat_load_m_rxrz_minus_Ixz;
+    out->theta_hat_load_m_ryrz_minus_Iyz = p->load.theta[9];
+    probe += out->theta_hat_load_m_ryrz_minus_Iyz - out->theta_hat_load_m_ryrz_minus_Iyz;
+    out->theta_hat_load_Ixx = p->load.theta[10];
+    probe += out->theta_hat_load_Ixx - out->theta_hat_load_Ixx;
+    out->theta_hat_load_Iyy = p->load.theta[11];
+    probe += out->theta_hat_load_Iyy - out->theta_hat_load_Iyy;
+    out->theta_hat_load_Izz = p->load.theta[12];
+    probe += out->theta_hat_load_Izz - out->theta_hat_load_Izz;
+  }
+  out->u_hsea = s->buffers.hsea.u;
+  out->f_pr_hsea = s->buffers.hsea.f_pr;
+  out->f_p_hsea = s->buffers.hsea.f_p;
+  out->f_s_hsea = s->buffers.hsea.f_s;
+  out->dx_cr_hsea = s->buffers.hsea.dx_r;
+  if (p->hsea.friction_adapt > HSEA_1DOF_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_hsea_coulomb_positive = s->buffers.hsea.friction_next[0];
+    out->theta_hat_hsea_coulomb_negative = s->buffers.hsea.friction_next[1];
+    out->theta_hat_hsea_viscous_positive = s->buffers.hsea.friction_next[2];
+    out->theta_hat_hsea_viscous_negative = s->buffers.hsea.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_hsea_coulomb_positive = p->hsea.friction[0];
+    probe += out->theta_hat_hsea_coulomb_positive - out->theta_hat_hsea_coulomb_positive;
+    out->theta_hat_hsea_coulomb_negative = p->hsea.friction[1];
+    probe += out->theta_hat_hsea_coulomb_negative - out->theta_hat_hsea_coulomb_negative;
+    out->theta_hat_hsea_viscous_positive = p->hsea.friction[2];
+    probe += out->theta_hat_hsea_viscous_positive - out->theta_hat_hsea_viscous_positive;
+    out->theta_hat_hsea_viscous_negative = p->hsea.friction[3];
+    probe += out->theta_hat_hsea_viscous_negative - out->theta_hat_hsea_viscous_negative;
+  }
+  if (p->hsea.cylinder_adapt > HSEA_1DOF_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_hsea_inverse_bulk_modulus = s->buffers.hsea.cylinder_next[0];
+    out->theta_hat_hsea_area_a = s->buffers.hsea.cylinder_next[1];
+    out->theta_hat_hsea_area_b = s->buffers.hsea.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_hsea_inverse_bulk_modulus = p->hsea.cylinder[0];
+    probe += out->theta_hat_hsea_inverse_bulk_modulus - out->theta_hat_hsea_inverse_bulk_modulus;
+    out->theta_hat_hsea_area_a = p->hsea.cylinder[1];
+    probe += out->theta_hat_hsea_area_a - out->theta_hat_hsea_area_a;
+    out->theta_hat_hsea_area_b = p->hsea.cylinder[2];
+    probe += out->theta_hat_hsea_area_b - out->theta_hat_hsea_area_b;
+  }
   if (
-      !(p->load.theta_adapt > HSEA_1DOF_HALF ? all_within(s->buffers.load.theta_next, p->load.theta_lower, p->load.theta_upper, 13) : all_finite(s->buffers.load.theta_next, 13)) ||
-      !(p->hsea.friction_adapt > HSEA_1DOF_HALF ? all_within(s->buffers.hsea.friction_next, p->hsea.friction_lower, p->hsea.friction_upper, 4) : all_finite(s->buffers.hsea.friction_next, 4)) ||
-      !(p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? all_within(s->buffers.hsea.cylinder_next, p->hsea.cylinder_lower, p->hsea.cylinder_upper, 3) : all_finite(s->buffers.hsea.cylinder_next, 3)) ||
+      !(probe == 0) ||
+      !(!(p->load.theta_adapt > HSEA_1DOF_HALF) || ((s->buffers.load.theta_next[0] >= p->load.theta_lower[0]) & (s->buffers.load.theta_next[0] <= p->load.theta_upper[0]) &
+        (s->buffers.load.theta_next[1] >= p->load.theta_lower[1]) & (s->buffers.load.theta_next[1] <= p->load.theta_upper[1]) &
+        (s->buffers.load.theta_next[2] >= p->load.theta_lower[2]) & (s->buffers.load.theta_next[2] <= p->load.theta_upper[2]) &
+        (s->buffers.load.theta_next[3] >= p->load.theta_lower[3]) & (s->buffers.load.theta_next[3] <= p->load.theta_upper[3]) &
+        (s->buffers.load.theta_next[4] >= p->load.theta_lower[4]) & (s->buffers.load.theta_next[4] <= p->load.theta_upper[4]) &
+        (s->buffers.load.theta_next[5] >= p->load.theta_lower[5]) & (s->buffers.load.theta_next[5] <= p->load.theta_upper[5]) &
+        (s->buffers.load.theta_next[6] >= p->load.theta_lower[6]) & (s->buffers.load.theta_next[6] <= p->load.theta_upper[6]) &
+        (s->buffers.load.theta_next[7] >= p->load.theta_lower[7]) & (s->buffers.load.theta_next[7] <= p->load.theta_upper[7]) &
+        (s->buffers.load.theta_next[8] >= p->load.theta_lower[8]) & (s->buffers.load.theta_next[8] <= p->load.theta_upper[8]) &
+        (s->buffers.load.theta_next[9] >= p->load.theta_lower[9]) & (s->buffers.load.theta_next[9] <= p->load.theta_upper[9]) &
+        (s->buffers.load.theta_next[10] >= p->load.theta_lower[10]) & (s->buffers.load.theta_next[10] <= p->load.theta_upper[10]) &
+        (s->buffers.load.theta_next[11] >= p->load.theta_lower[11]) & (s->buffers.load.theta_next[11] <= p->load.theta_upper[11]) &
+        (s->buffers.load.theta_next[12] >= p->load.theta_lower[12]) & (s->buffers.load.theta_next[12] <= p->load.theta_upper[12]))) ||
+      !(!(p->hsea.friction_adapt > HSEA_1DOF_HALF) || ((s->buffers.hsea.friction_next[0] >= p->hsea.friction_lower[0]) & (s->buffers.hsea.friction_next[0] <= p->hsea.friction_upper[0]) &
+        (s->buffers.hsea.friction_next[1] >= p->hsea.friction_lower[1]) & (s->buffers.hsea.friction_next[1] <= p->hsea.friction_upper[1]) &
+        (s->buffers.hsea.friction_next[2] >= p->hsea.friction_lower[2]) & (s->buffers.hsea.friction_next[2] <= p->hsea.friction_upper[2]) &
+        (s->buffers.hsea.friction_next[3] >= p->hsea.friction_lower[3]) & (s->buffers.hsea.friction_next[3] <= p->hsea.friction_upper[3]))) ||
+      !(!(p->hsea.cylinder_adapt > HSEA_1DOF_HALF) || ((s->buffers.hsea.cylinder_next[0] >= p->hsea.cylinder_lower[0]) & (s->buffers.hsea.cylinder_next[0] <= p->hsea.cylinder_upper[0]) &
+        (s->buffers.hsea.cylinder_next[1] >= p->hsea.cylinder_lower[1]) & (s->buffers.hsea.cylinder_next[1] <= p->hsea.cylinder_upper[1]) &
+        (s->buffers.hsea.cylinder_next[2] >= p->hsea.cylinder_lower[2]) & (s->buffers.hsea.cylinder_next[2] <= p->hsea.cylinder_upper[2]))) ||
       !all_bounded(&s->buffers.hsea.f_pr_next, 1) ||
       !all_bounded(&s->buffers.hsea.df_pr_next, 1) ||
       !all_bounded(&s->buffers.hsea.f_sr_next, 1) ||
       !all_bounded(&s->buffers.hsea.df_sr_next, 1) ||
       !all_bounded(&s->buffers.hsea.dx_cr_next, 1) ||
-      !all_bounded(&s->buffers.hsea.ddx_cr_next, 1) ||
-      !VDC_ISFINITE(s->buffers.references.f_e_load) ||
-      !VDC_ISFINITE(s->buffers.load.tau_r) ||
-      !VDC_ISFINITE(s->buffers.hsea.u) ||
-      !VDC_ISFINITE(s->buffers.hsea.f_pr) ||
-      !VDC_ISFINITE(s->buffers.hsea.f_p) ||
-      !VDC_ISFINITE(s->buffers.hsea.f_s) ||
-      !VDC_ISFINITE(s->buffers.hsea.dx_r)
+      !all_bounded(&s->buffers.hsea.ddx_cr_next, 1)
   ) {
     int finite = 1;
-    finite = finite && all_finite(s->buffers.load.theta_next, 13);
-    finite = finite && all_finite(s->buffers.hsea.friction_next, 4);
-    finite = finite && all_finite(s->buffers.hsea.cylinder_next, 3);
+    finite = finite && (p->load.theta_adapt > HSEA_1DOF_HALF ? all_finite(s->buffers.load.theta_next, 13) : all_finite(p->load.theta, 13));
+    finite = finite && (p->hsea.friction_adapt > HSEA_1DOF_HALF ? all_finite(s->buffers.hsea.friction_next, 4) : all_finite(p->hsea.friction, 4));
+    finite = finite && (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? all_finite(s->buffers.hsea.cylinder_next, 3) : all_finite(p->hsea.cylinder, 3));
     finite = finite && VDC_ISFINITE(s->buffers.hsea.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.hsea.df_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.hsea.f_sr_next);
@@ -574,33 +702,8 @@ uint32_t hsea_1dof_step(hsea_1dof_state_t *s, const hsea_1dof_params_t *p,
     safe_outputs(out, status | (finite ? HSEA_1DOF_STATUS_STATE_RANGE : HSEA_1DOF_STATUS_OUTPUT_NONFINITE));
     return out->status;
   }
-  out->f_e_load = s->buffers.references.f_e_load;
-  out->tau_r_load = s->buffers.load.tau_r;
-  out->theta_hat_load_m = s->buffers.load.theta_next[0];
-  out->theta_hat_load_m_rx = s->buffers.load.theta_next[1];
-  out->theta_hat_load_m_ry = s->buffers.load.theta_next[2];
-  out->theta_hat_load_m_rz = s->buffers.load.theta_next[3];
-  out->theta_hat_load_m_rx2 = s->buffers.load.theta_next[4];
-  out->theta_hat_load_m_ry2 = s->buffers.load.theta_next[5];
-  out->theta_hat_load_m_rz2 = s->buffers.load.theta_next[6];
-  out->theta_hat_load_m_rxry_minus_Ixy = s->buffers.load.theta_next[7];
-  out->theta_hat_load_m_rxrz_minus_Ixz = s->buffers.load.theta_next[8];
-  out->theta_hat_load_m_ryrz_minus_Iyz = s->buffers.load.theta_next[9];
-  out->theta_hat_load_Ixx = s->buffers.load.theta_next[10];
-  out->theta_hat_load_Iyy = s->buffers.load.theta_next[11];
-  out->theta_hat_load_Izz = s->buffers.load.theta_next[12];
-  out->u_hsea = s->buffers.hsea.u;
-  out->f_pr_hsea = s->buffers.hsea.f_pr;
-  out->f_p_hsea = s->buffers.hsea.f_p;
-  out->f_s_hsea = s->buffers.hsea.f_s;
-  out->dx_cr_hsea = s->buffers.hsea.dx_r;
-  out->theta_hat_hsea_coulomb_positive = s->buffers.hsea.friction_next[0];
-  out->theta_hat_hsea_coulomb_negative = s->buffers.hsea.friction_next[1];
-  out->theta_hat_hsea_viscous_positive = s->buffers.hsea.friction_next[2];
-  out->theta_hat_hsea_viscous_negative = s->buffers.hsea.friction_next[3];
-  out->theta_hat_hsea_inverse_bulk_modulus = s->buffers.hsea.cylinder_next[0];
-  out->theta_hat_hsea_area_a = s->buffers.hsea.cylinder_next[1];
-  out->theta_hat_hsea_area_b = s->buffers.hsea.cylinder_next[2];
+  }
+  if (p->load.theta_adapt > HSEA_1DOF_HALF) {
   s->load.theta_hat[0] = s->buffers.load.theta_next[0];
   s->load.theta_hat[1] = s->buffers.load.theta_next[1];
   s->load.theta_hat[2] = s->buffers.load.theta_next[2];
@@ -614,13 +717,18 @@ uint32_t hsea_1dof_step(hsea_1dof_state_t *s, const hsea_1dof_params_t *p,
   s->load.theta_hat[10] = s->buffers.load.theta_next[10];
   s->load.theta_hat[11] = s->buffers.load.theta_next[11];
   s->load.theta_hat[12] = s->buffers.load.theta_next[12];
+  }
+  if (p->hsea.friction_adapt > HSEA_1DOF_HALF) {
   s->hsea.friction_hat[0] = s->buffers.hsea.friction_next[0];
   s->hsea.friction_hat[1] = s->buffers.hsea.friction_next[1];
   s->hsea.friction_hat[2] = s->buffers.hsea.friction_next[2];
   s->hsea.friction_hat[3] = s->buffers.hsea.friction_next[3];
+  }
+  if (p->hsea.cylinder_adapt > HSEA_1DOF_HALF) {
   s->hsea.cylinder_hat[0] = s->buffers.hsea.cylinder_next[0];
   s->hsea.cylinder_hat[1] = s->buffers.hsea.cylinder_next[1];
   s->hsea.cylinder_hat[2] = s->buffers.hsea.cylinder_next[2];
+  }
   s->hsea.f_pr_previous = s->buffers.hsea.f_pr_next;
   s->hsea.df_pr_previous = s->buffers.hsea.df_pr_next;
   s->hsea.f_sr_previous = s->buffers.hsea.f_sr_next;

@@ -243,6 +243,15 @@ typedef struct {
   hsea_1dof_hsea_buffers_t hsea;
 } hsea_1dof_buffers_t;
 
+/* The step's own bookkeeping (part of the state). */
+typedef struct {
+  const void *bound_state; /* the addresses the kernels' pointer tables (arg, res) were set up for */
+  const void *bound_params;
+  hsea_1dof_sensors_t sensors; /* this step's inputs, as the kernels read them */
+  hsea_1dof_references_t references;
+  unsigned char adapting[3]; /* per switched adaptation group: on at the last step */
+} hsea_1dof_glue_t;
+
 /* Controller state of one instance: adapted parameters, filters, work buffers. Treat
  * it as opaque; it is sized statically from the kernels' work sizes. */
 typedef struct {
@@ -251,10 +260,11 @@ typedef struct {
   hsea_1dof_load_state_t load;
   hsea_1dof_hsea_state_t hsea;
   hsea_1dof_buffers_t buffers;
-  const VDC_REAL *arg[47];
-  VDC_REAL *res[17];
+  hsea_1dof_glue_t glue;
+  const VDC_REAL *arg[96]; /* every kernel call's argument pointers (bind_tables) */
+  VDC_REAL *res[38];
   int iw[1];
-  VDC_REAL w[46];
+  VDC_REAL w[42];
 } hsea_1dof_state_t;
 
 /* Default parameters, from the variant file (constant data). */

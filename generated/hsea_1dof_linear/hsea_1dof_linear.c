@@ -108,6 +108,39 @@ static void reset_state(const hsea_1dof_linear_params_t *p, hsea_1dof_linear_sta
   s->primed = 0;
 }
 
+/* The kernels' argument and result pointers, one slice of s->arg and s->res per call:
+ * they point into the state (buffers, estimates, the step's copy of the inputs) and into
+ * the parameters, so they change only with the address of either. The step calls this
+ * when one has moved (init, a copied state, another params struct) and sets the few
+ * pointers a live switch selects (an estimate or its nominal value) itself. */
+static void bind_tables(hsea_1dof_linear_state_t *s, const hsea_1dof_linear_params_t *p) {
+  /* control kernel of hsea_linear */
+  s->arg[0] = &s->glue.sensors.q_load;
+  s->arg[1] = &s->glue.sensors.dq_load;
+  s->arg[2] = &s->glue.sensors.x_sp_hsea;
+  s->arg[3] = &s->glue.sensors.dx_sp_hsea;
+  s->arg[4] = &s->glue.sensors.p_a_hsea;
+  s->arg[5] = &s->glue.sensors.p_b_hsea;
+  s->arg[6] = &s->glue.references.q_d_load;
+  s->arg[7] = &s->hsea.x_e;
+  s->arg[8] = &s->hsea.dx_e;
+  s->arg[9] = p->hsea.gains;
+  s->arg[10] = p->hsea.contact;
+  s->arg[11] = &p->hsea.desired_force;
+  s->arg[12] = &p->hsea.impedance_on;
+  s->arg[13] = p->hsea.spring;
+  s->arg[14] = &p->hsea.area_ratio;
+  s->arg[15] = &p->hsea.sample_time;
+  s->res[0] = &s->buffers.hsea.u;
+  s->res[1] = &s->buffers.hsea.x_e_next;
+  s->res[2] = &s->buffers.hsea.dx_e_next;
+  s->res[3] = &s->buffers.hsea.x_ref;
+  s->res[4] = &s->buffers.hsea.f_e;
+  s->res[5] = s->buffers.hsea.flags;
+  s->glue.bound_state = s;
+  s->glue.bound_params = p;
+}
+
 int hsea_1dof_linear_init(const hsea_1dof_linear_params_t *p, hsea_1dof_linear_state_t *s) {
   int code;
   if (s == 0) return -1;
@@ -115,6 +148,7 @@ int hsea_1dof_linear_init(const hsea_1dof_linear_params_t *p, hsea_1dof_linear_s
   code = hsea_1dof_linear_check_params(p);
   if (code != 0) return code;
   reset_state(p, s);
+  s->glue.bound_state = 0; /* bind_tables on the first step */
   s->initialized = HSEA_1DOF_LINEAR_STATE_MAGIC;
   return 0;
 }
@@ -150,49 +184,40 @@ uint32_t hsea_1dof_linear_step(hsea_1dof_linear_state_t *s, const hsea_1dof_line
     }
     status |= HSEA_1DOF_LINEAR_STATUS_SENSOR_RANGE;
   }
-  if (
-      !VDC_ISFINITE(in->q_load) ||
-      !VDC_ISFINITE(in->dq_load) ||
-      !VDC_ISFINITE(ref->q_d_load) ||
-      !VDC_ISFINITE(ref->dq_d_load) ||
-      !VDC_ISFINITE(ref->ddq_d_load)
-  ) {
-    safe_outputs(out, HSEA_1DOF_LINEAR_STATUS_INPUT_NONFINITE);
-    return out->status;
+  {
+    VDC_REAL probe = 0; /* x - x is 0 for a finite x, NaN for NaN or an infinity */
+    probe += in->q_load - in->q_load;
+    probe += in->dq_load - in->dq_load;
+    probe += ref->q_d_load - ref->q_d_load;
+    probe += ref->dq_d_load - ref->dq_d_load;
+    probe += ref->ddq_d_load - ref->ddq_d_load;
+    if (!(probe == 0)) {
+      safe_outputs(out, HSEA_1DOF_LINEAR_STATUS_INPUT_NONFINITE);
+      return out->status;
+    }
   }
+  if (s->glue.bound_state != (const void *)s || s->glue.bound_params != (const void *)p) bind_tables(s, p);
+  s->glue.sensors = *in;
+  s->glue.references = *ref;
 
   /* control kernel of hsea_linear */
-  s->arg[0] = &in->q_load;
-  s->arg[1] = &in->dq_load;
-  s->arg[2] = &in->x_sp_hsea;
-  s->arg[3] = &in->dx_sp_hsea;
-  s->arg[4] = &in->p_a_hsea;
-  s->arg[5] = &in->p_b_hsea;
-  s->arg[6] = &ref->q_d_load;
-  s->arg[7] = &s->hsea.x_e;
-  s->arg[8] = &s->hsea.dx_e;
-  s->arg[9] = p->hsea.gains;
-  s->arg[10] = p->hsea.contact;
-  s->arg[11] = &p->hsea.desired_force;
-  s->arg[12] = &p->hsea.impedance_on;
-  s->arg[13] = p->hsea.spring;
-  s->arg[14] = &p->hsea.area_ratio;
-  s->arg[15] = &p->hsea.sample_time;
-  s->res[0] = &s->buffers.hsea.u;
-  s->res[1] = &s->buffers.hsea.x_e_next;
-  s->res[2] = &s->buffers.hsea.dx_e_next;
-  s->res[3] = &s->buffers.hsea.x_ref;
-  s->res[4] = &s->buffers.hsea.f_e;
-  s->res[5] = s->buffers.hsea.flags;
-  hsea_1dof_linear_hsea_linear(s->arg, s->res, s->iw, s->w, 0);
+  hsea_1dof_linear_hsea_linear(s->arg + 0, s->res + 0, s->iw, s->w, 0);
 
-  if (s->buffers.hsea.flags[3] > HSEA_1DOF_LINEAR_HALF) status |= HSEA_1DOF_LINEAR_STATUS_SATURATED;
+  status |= s->buffers.hsea.flags[3] > HSEA_1DOF_LINEAR_HALF ? HSEA_1DOF_LINEAR_STATUS_SATURATED : 0u;
+  {
+  /* The outputs first (safe_outputs overwrites them if a check fails); x - x is 0 for a
+   * finite x and NaN otherwise, so one sum tells whether every value read is finite. */
+  VDC_REAL probe = 0;
+  probe += s->buffers.hsea.u - s->buffers.hsea.u;
+  probe += s->buffers.hsea.x_ref - s->buffers.hsea.x_ref;
+  probe += s->buffers.hsea.f_e - s->buffers.hsea.f_e;
+  out->u_hsea = s->buffers.hsea.u;
+  out->x_ref_hsea = s->buffers.hsea.x_ref;
+  out->f_e_load = s->buffers.hsea.f_e;
   if (
+      !(probe == 0) ||
       !all_bounded(&s->buffers.hsea.x_e_next, 1) ||
-      !all_bounded(&s->buffers.hsea.dx_e_next, 1) ||
-      !VDC_ISFINITE(s->buffers.hsea.u) ||
-      !VDC_ISFINITE(s->buffers.hsea.x_ref) ||
-      !VDC_ISFINITE(s->buffers.hsea.f_e)
+      !all_bounded(&s->buffers.hsea.dx_e_next, 1)
   ) {
     int finite = 1;
     finite = finite && VDC_ISFINITE(s->buffers.hsea.x_e_next);
@@ -204,9 +229,7 @@ uint32_t hsea_1dof_linear_step(hsea_1dof_linear_state_t *s, const hsea_1dof_line
     safe_outputs(out, status | (finite ? HSEA_1DOF_LINEAR_STATUS_STATE_RANGE : HSEA_1DOF_LINEAR_STATUS_OUTPUT_NONFINITE));
     return out->status;
   }
-  out->u_hsea = s->buffers.hsea.u;
-  out->x_ref_hsea = s->buffers.hsea.x_ref;
-  out->f_e_load = s->buffers.hsea.f_e;
+  }
   s->hsea.x_e = s->buffers.hsea.x_e_next;
   s->hsea.dx_e = s->buffers.hsea.dx_e_next;
   s->primed = 1;

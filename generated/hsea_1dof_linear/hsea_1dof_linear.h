@@ -105,6 +105,15 @@ typedef struct {
   hsea_1dof_linear_hsea_buffers_t hsea;
 } hsea_1dof_linear_buffers_t;
 
+/* The step's own bookkeeping (part of the state). */
+typedef struct {
+  const void *bound_state; /* the addresses the kernels' pointer tables (arg, res) were set up for */
+  const void *bound_params;
+  hsea_1dof_linear_sensors_t sensors; /* this step's inputs, as the kernels read them */
+  hsea_1dof_linear_references_t references;
+  unsigned char adapting[1]; /* per switched adaptation group: on at the last step */
+} hsea_1dof_linear_glue_t;
+
 /* Controller state of one instance: adapted parameters, filters, work buffers. Treat
  * it as opaque; it is sized statically from the kernels' work sizes. */
 typedef struct {
@@ -112,7 +121,8 @@ typedef struct {
   VDC_REAL primed; /* 0 until the first valid step (derivative filters start then) */
   hsea_1dof_linear_hsea_state_t hsea;
   hsea_1dof_linear_buffers_t buffers;
-  const VDC_REAL *arg[16];
+  hsea_1dof_linear_glue_t glue;
+  const VDC_REAL *arg[16]; /* every kernel call's argument pointers (bind_tables) */
   VDC_REAL *res[6];
   int iw[1];
   VDC_REAL w[19];
