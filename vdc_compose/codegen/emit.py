@@ -328,7 +328,8 @@ def _manifest(emission: Emission, stack: StackReport, testbench: TestbenchFiles 
         "sizes_bytes": {
             "abi": sizes.abi(),
             "note": "struct sizes of one instance; the CasADi work arrays (arg, res, iw, w) are members "
-            "of the state struct, sized by the largest kernel's sz_* (work_sizes)",
+            "of the state struct: arg and res hold every kernel call's pointer table, iw and w are sized "
+            "by the largest kernel (work_sizes)",
             "double": sizes.struct_sizes(layout, "double"),
             "float": sizes.struct_sizes(layout, "float"),
         },

@@ -1,9 +1,9 @@
 """Sizes in bytes of the generated structs, laid out by the host C ABI (ctypes).
 
 The structures mirror templates/controller.h.j2 field by field; the CasADi work arrays
-(``arg``, ``res``, ``iw``, ``w``, each sized by the largest kernel's ``sz_*``) are members
-of the state struct, so every instance reserves them statically and no kernel needs a
-work array on the stack.
+are members of the state struct (``arg`` and ``res``: one slice per kernel call, set up by
+bind_tables; ``iw`` and ``w``: sized by the largest kernel's ``sz_*``), so every instance
+reserves them statically and no kernel needs a work array on the stack.
 """
 
 from __future__ import annotations

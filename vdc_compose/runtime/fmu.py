@@ -119,6 +119,8 @@ def controller_files(folder: Path, manifest: dict) -> list[str]:
     names = {*manifest["sources"], manifest["header"], f"{prefix}_config.h"}
     for subsystem in manifest["subsystems"]:
         names.update(subsystem["kernel_files"])
+    for folded in manifest.get("folded_kernels", []):  # the glue's folded kernels (codegen/folding.py)
+        names.update((folded["file"], folded["file"][: -len(".c")] + ".h"))
     missing = sorted(n for n in names if not (folder / n).is_file())
     if missing:
         raise GeneratedFolderError(f"{folder}: missing {', '.join(missing)}; recompose the variant")
