@@ -93,8 +93,9 @@ def _check_environment_names(variant: Variant) -> None:
             continue
         for node in kind.extra_nodes(actuator, link):
             if node.name in taken:
-                raise EntryError(taken[node.name], f"'{node.name}' is the name of the node that the actuator "
-                                 f"'{actuator.name}' adds at its load '{link.name}'; choose another name")  # fmt: skip
+                who = "this actuator" if node.name == actuator.name else f"the actuator '{actuator.name}'"
+                raise EntryError(taken[node.name], f"'{node.name}' is the name of the {node.kind} node that {who} "
+                                 f"adds at its load '{link.name}'; choose another name")  # fmt: skip
 
 
 __all__ = ["C_HEADER_STEMS", "C_KEYWORDS", "RESERVED_SUBSYSTEM_NAMES", "check_names", "name_fields"]
