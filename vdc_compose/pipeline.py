@@ -201,6 +201,7 @@ def simulate(variant_path: str | Path, scenario: str | Path, plant: str = "auto"
     from vdc_compose.runtime.build import cache_dir
     from vdc_compose.scenario import ScenarioError
     from vdc_compose.sim.scenario_run import bind, run_scenario
+    from vdc_compose.sim.scenario_run import companions as scenario_companions
     from vdc_compose.sim.scenarios import PLANT_KIND
     from vdc_compose.variant.loader import Location
 
@@ -212,11 +213,15 @@ def simulate(variant_path: str | Path, scenario: str | Path, plant: str = "auto"
     if kind == "file":
         bind(spec, variant)  # every name the scenario uses exists in the variant, before any work
     generated = compose(variant_path, cache_dir() / "generated").target
+    folders = {}
+    if kind == "file":  # the controllers a run composes from the variant (the linear baseline)
+        folders = {name: compose(other, cache_dir() / "generated").target
+                   for name, other in scenario_companions(spec, variant).items()}  # fmt: skip
     token = PLANT_KIND.set(plant)
     start = time.perf_counter()
     try:
         if kind == "file":
-            result = run_scenario(spec, variant, generated, progress)
+            result = run_scenario(spec, variant, generated, progress, companions=folders)
         else:
             result = run_python_scenario(spec.name, variant, generated, progress)
     finally:

@@ -9,6 +9,7 @@ from pydantic import ValidationError
 
 from vdc_compose.package_data import scenarios_dir
 from vdc_compose.scenario import expressions
+from vdc_compose.scenario.contact_backlash import ForceMetric, Learned, SteadyStateError
 from vdc_compose.scenario.schema import SHORTHANDS, Ratio, Scenario
 from vdc_compose.variant.loader import (
     Location,
@@ -46,7 +47,7 @@ def load_scenario(path: str | Path) -> Scenario:
         errors = _independent_errors(exc.errors())
         first = errors[0]
         loc = tuple(part for part in first["loc"] if not (isinstance(part, str) and ("-" in part or "[" in part)))
-        loc = tuple(part for part in loc if part not in ("vdc", "p_baseline") or loc[:1] != ("controllers",))
+        loc = tuple(part for part in loc if part not in ("vdc", "p_baseline", "linear") or loc[:1] != ("controllers",))
         more = f" ({len(errors) - 1} more problem(s) after this one)" if len(errors) > 1 else ""
         text = _describe_pydantic_error(first, Scenario.model_json_schema(), loc) + more
         raise ScenarioError(source.locate(loc), format_path(loc), text) from None
@@ -91,8 +92,39 @@ def _check(scenario: Scenario, source: SourceMap) -> None:
                 if getattr(metric, field) not in names:
                     fail(("metrics", i, field), f"'{getattr(metric, field)}' is not a run of this scenario "
                          f"(runs: {', '.join(names)})")  # fmt: skip
+        if isinstance(metric, Learned) and metric.run not in names:
+            fail(("metrics", i, "run"), f"'{metric.run}' is not a run of this scenario (runs: {', '.join(names)})")
+    _check_ratios(scenario, fail)
+    _check_plant(scenario, fail)
     for i, text in enumerate(scenario.acceptance):
         try:
             expressions.parse(text)
         except expressions.ExpressionError as error:
             fail(("acceptance", i), str(error))
+
+
+def _check_ratios(scenario: Scenario, fail) -> None:
+    """A ratio compares a per-joint library metric or a one-value-per-run metric of this file."""
+    scalars = set()
+    for metric in scenario.metrics:
+        if isinstance(metric, SteadyStateError):
+            scalars |= {metric.label} if metric.label else {"steady_state_error_deg", "steady_state_error_mm"}
+        elif isinstance(metric, ForceMetric):
+            scalars.add(metric.label or f"{metric.statistic}_{metric.force}_force_n")
+    known = {"rmse_deg", "max_error_deg", *scalars}
+    for i, metric in enumerate(scenario.metrics):
+        if isinstance(metric, Ratio) and metric.ratio not in known:
+            fail(("metrics", i, "ratio"), f"'{metric.ratio}' is not a metric a ratio can compare here "
+                 f"({', '.join(sorted(known))})")  # fmt: skip
+
+
+def _check_plant(scenario: Scenario, fail) -> None:
+    """The gear gap belongs to the gear_backlash plant, the wall to the hsea plant."""
+    plant = scenario.plant
+    if plant.backlash is not None and plant.model != "gear_backlash":
+        fail(("plant", "backlash"), f"a gear gap needs plant model gear_backlash, not {plant.model}")
+    if plant.wall is not None and plant.model != "hsea":
+        fail(("plant", "wall"), f"a contact wall needs plant model hsea, not {plant.model}")
+    if "backlash_true" in scenario.metrics and plant.model != "gear_backlash":
+        fail(("metrics", scenario.metrics.index("backlash_true")), "backlash_true is the gap of the "
+             f"gear_backlash plant; this scenario's plant is {plant.model}")  # fmt: skip

@@ -11,6 +11,18 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, StrictBool, StrictFloat, StrictInt, Tag
 
+from vdc_compose.scenario.contact_backlash import (
+    PLANT_VALUES,
+    WINDOW_METRIC_KEYS,
+    ContactWall,
+    ForceMetric,
+    FreeSpaceError,
+    GearBacklash,
+    Learned,
+    LinearBaseline,
+    SteadyStateError,
+)
+
 Name = Annotated[str, Field(pattern=r"^[a-z][a-z0-9_]*$", max_length=40)]
 Real = StrictFloat | StrictInt
 Positive = Annotated[Real, Field(gt=0)]
@@ -70,9 +82,16 @@ class SensorOptions(Model):
 class Plant(Model):
     """The simulated machine."""
 
-    model: Literal["arm"] = Field("arm", description="arm: rigid-body dynamics of the variant with its hydraulics")
+    model: Literal["arm", "gear_backlash", "hsea"] = Field(
+        "arm",
+        description="arm: rigid-body dynamics of the variant with its hydraulics; gear_backlash: the arm "
+        "with a true gap in every rack-and-pinion gear; hsea: the series elastic actuator rig (load, "
+        "spring, piston) with a contact wall",
+    )
     options: PlantOptions = PlantOptions()
     sensors: SensorOptions = SensorOptions()
+    backlash: GearBacklash | None = Field(None, description="the gear gap (model gear_backlash; default 2.7 mrad)")
+    wall: ContactWall | None = Field(None, description="the obstacle of the HSEA load (model hsea; default none)")
 
 
 class Vdc(Model):
@@ -86,6 +105,11 @@ class Vdc(Model):
     )
     plant: PlantOptions | None = Field(
         None, description="plant options of this run (model mismatch); default: the scenario's"
+    )
+    backlash_inverse: StrictBool = Field(
+        True,
+        description="false: every backlash inverse switched off (theta_bc held at [1, 0, 0], no adaptation, "
+        "no jump gain c_k): the law reduces to the joint-space one",
     )
 
 
@@ -104,17 +128,19 @@ def _controller_tag(value) -> str | None:
     if isinstance(value, str):
         return "controller-name"
     kind = value.get("kind") if isinstance(value, dict) else getattr(value, "kind", None)
-    return kind if kind in ("vdc", "p_baseline") else None
+    return kind if kind in ("vdc", "p_baseline", "linear") else None
 
 
 Controller = Annotated[
     Annotated[Name, Tag("controller-name")]
     | Annotated[Vdc, Tag("vdc")]
-    | Annotated[ProportionalBaseline, Tag("p_baseline")],
+    | Annotated[ProportionalBaseline, Tag("p_baseline")]
+    | Annotated[LinearBaseline, Tag("linear")],
     Discriminator(
         _controller_tag,
         custom_error_type="unknown_controller",
-        custom_error_message="a controller is 'vdc', 'p_baseline' or a mapping with kind: vdc or p_baseline and a name",
+        custom_error_message="a controller is 'vdc', 'p_baseline' or a mapping with kind: vdc, p_baseline "
+        "or linear and a name",
     ),
 ]
 SHORTHANDS = {"vdc": {"kind": "vdc", "name": "vdc"}, "p_baseline": {"kind": "p_baseline", "name": "p_baseline"}}
@@ -123,13 +149,17 @@ METRICS = {
     "rmse_deg": "root-mean-square tracking error per joint [deg, or mm for prismatic joints]",
     "max_error_deg": "largest tracking error per joint [deg, or mm]",
     "valve_saturation_s": "time each valve command spends at its limit (|u| >= 0.999) [s]",
+    **PLANT_VALUES,
 }
 
 
 class Ratio(Model):
     """A metric of one run divided by the same metric of another, per joint."""
 
-    ratio: Literal["rmse_deg", "max_error_deg"] = Field(description="the metric compared")
+    ratio: Name = Field(
+        description="the metric compared: rmse_deg, max_error_deg (per joint) or the label of a metric of one "
+        "value per run (steady_state_error, force)"
+    )
     of: Name = Field(description="the run in the numerator")
     over: Name = Field(description="the run in the denominator")
 
@@ -147,19 +177,29 @@ def _metric_tag(value) -> str | None:
         return "metric-name"
     if isinstance(value, Ratio | Worst):  # a validated model, when the scenario is dumped
         return "metric-ratio" if isinstance(value, Ratio) else "metric-worst"
+    if isinstance(value, SteadyStateError | ForceMetric | FreeSpaceError | Learned):
+        return next(tag for key, tag in WINDOW_METRIC_KEYS.items() if hasattr(value, key))
     keys = set(value) if isinstance(value, dict) else set()
+    for key, tag in WINDOW_METRIC_KEYS.items():
+        if key in keys:
+            return tag
     return "metric-ratio" if "ratio" in keys else ("metric-worst" if "worst" in keys else None)
 
 
 Metric = Annotated[
-    Annotated[Literal["rmse_deg", "max_error_deg", "valve_saturation_s"], Tag("metric-name")]
+    Annotated[Literal["rmse_deg", "max_error_deg", "valve_saturation_s", "backlash_true"], Tag("metric-name")]
     | Annotated[Ratio, Tag("metric-ratio")]
-    | Annotated[Worst, Tag("metric-worst")],
+    | Annotated[Worst, Tag("metric-worst")]
+    | Annotated[SteadyStateError, Tag("metric-steady-state")]
+    | Annotated[ForceMetric, Tag("metric-force")]
+    | Annotated[FreeSpaceError, Tag("metric-free-space")]
+    | Annotated[Learned, Tag("metric-learned")],
     Discriminator(
         _metric_tag,
         custom_error_type="unknown_metric",
-        custom_error_message="a metric is a library name (rmse_deg, max_error_deg, valve_saturation_s) "
-        "or a mapping with ratio: or worst:",
+        custom_error_message="a metric is a library name (rmse_deg, max_error_deg, valve_saturation_s, "
+        "backlash_true) or a mapping with ratio:, worst:, steady_state_error:, force:, free_space_error: "
+        "or learned:",
     ),
 ]
 
@@ -188,7 +228,7 @@ class Scenario(Model):
     )
     notes: tuple[str, ...] = Field((), description="lines copied into the result")
 
-    def runs(self) -> list[Vdc | ProportionalBaseline]:
+    def runs(self) -> list[Vdc | ProportionalBaseline | LinearBaseline]:
         """The controllers with shorthands expanded ('vdc', 'p_baseline')."""
         kinds = {"vdc": Vdc, "p_baseline": ProportionalBaseline}
         return [kinds[c](**SHORTHANDS[c]) if isinstance(c, str) else c for c in self.controllers]

@@ -40,7 +40,10 @@ def of_run(name: str, run: str, trace: Trace) -> dict[str, float]:
 
 
 def ratio(metrics: dict[str, float], metric: str, of: str, over: str, joints: list[str]) -> dict[str, float]:
-    """``ratio.<of>_over_<over>.<joint>`` = metric of one run / metric of the other."""
+    """``ratio.<of>_over_<over>.<joint>`` = metric of one run / metric of the other; for a metric
+    of one value per run (``<metric>.<run>``), ``ratio.<of>_over_<over>``."""
+    if f"{metric}.{of}" in metrics and f"{metric}.{over}" in metrics:
+        return {f"ratio.{of}_over_{over}": metrics[f"{metric}.{of}"] / metrics[f"{metric}.{over}"]}
     return {f"ratio.{of}_over_{over}.{j}": metrics[f"{metric}.{of}.{j}"] / metrics[f"{metric}.{over}.{j}"]
             for j in joints}  # fmt: skip
 

@@ -1,0 +1,112 @@
+"""Scenario fields of the gear-backlash and HSEA contact experiments (P-II, P-V, P-VI): the
+gear gap and the contact wall of the plant, the linear P-V controller as a named baseline,
+and the metrics over time windows (steady-state error, forces, free-space error, learned
+parameters). Joined into the scenario schema by ``scenario/schema.py``.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictFloat, StrictInt
+
+Name = Annotated[str, Field(pattern=r"^[a-z][a-z0-9_]*$", max_length=40)]
+Real = StrictFloat | StrictInt
+Positive = Annotated[Real, Field(gt=0)]
+NonNegative = Annotated[Real, Field(ge=0)]
+Window = tuple[NonNegative, NonNegative]
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class GearBacklash(_Model):
+    """The true gap of every rack-and-pinion gear (plant model gear_backlash): the rack is a body
+    of its own, meshing through a dead zone of this width as a stiff spring-damper."""
+
+    gap: NonNegative = Field(0.0027, description="whole gap at the joint [rad] (P-II Fig. 5: c_r - c_l = 2.7 mrad)")
+    stiffness: Positive = Field(1.5e6, description="tooth mesh stiffness at the joint [N m/rad]")
+    damping: NonNegative = Field(170.0, description="tooth mesh damping at the joint [N m s/rad]")
+
+
+class ContactWall(_Model):
+    """A unilateral spring-damper obstacle in the path of the HSEA load (plant model hsea): it
+    pushes back once the load passes ``position`` and never pulls."""
+
+    position: Real = Field(description="where the load touches the wall, in its joint coordinate [m]")
+    stiffness: Positive = Field(description="wall stiffness [N/m] (steel stop 2e7, rubber pad 2e5)")
+    damping: NonNegative = Field(0.0, description="wall damping [N s/m]")
+
+
+class LinearBaseline(_Model):
+    """The variant composed with ``controller: linear`` (the P-V linear state feedback with
+    position-based impedance control of the HSEA rig, no certificate), cached by input hash."""
+
+    kind: Literal["linear"] = "linear"
+    name: Name
+    params: dict[str, Real | list[Real]] = Field(
+        default_factory=dict, description="run-time parameters of the linear controller by manifest name"
+    )
+
+
+class SteadyStateError(_Model):
+    """Tracking error of one joint while the reference holds: the mean error in every window,
+    then the mean (or the largest) over the windows [deg, or mm for a prismatic joint]."""
+
+    steady_state_error: Name = Field(description="the joint")
+    windows: Literal["holds"] | tuple[Window, ...] = Field(
+        "holds",
+        description="holds: the last window_s of every hold after a move of the reference; "
+        "or a list of [t0, t1] (t0 <= t < t1) [s]",
+    )
+    window_s: Positive = Field(1.0, description="length of the window at the end of each hold [s]")
+    signed: StrictBool = Field(False, description="mean of the signed error q_d - q instead of its magnitude")
+    over_windows: Literal["mean", "max"] = Field("mean", description="how the windows' values are combined")
+    last: Annotated[StrictInt, Field(ge=1)] | None = Field(None, description="only the last N windows")
+    label: Name | None = Field(
+        None, description="result name <label>.<run>; default steady_state_error_deg (or _mm)"
+    )
+
+
+class ForceMetric(_Model):
+    """A force of the HSEA runs: the true force on the wall, the controller's spring estimate
+    of it (output f_e.<joint>), or the estimate's error |f_e - wall force| [N]."""
+
+    force: Literal["obstacle", "spring_estimate", "estimate_error"] = Field(description="which force")
+    statistic: Literal["peak", "mean"] = Field("peak", description="largest value, or the mean")
+    window: Window | None = Field(None, description="[t0, t1] (t0 <= t < t1) [s]; default: the whole run")
+    label: Name | None = Field(None, description="result name <label>.<run>; default <statistic>_<force>_force_n")
+
+
+class FreeSpaceError(_Model):
+    """Largest tracking error of the joint pushing into the wall while it is free of it: before
+    the first contact (<label>.<run>.positive) and on the return once the load and the reference
+    are off the wall, until settle_s after the last move (<label>.<run>.negative) [mm or deg]."""
+
+    free_space_error: Name = Field(description="the joint that meets the wall")
+    settle_s: NonNegative = Field(0.5, description="how long after the end of the last move the return counts [s]")
+    label: Name = Field("free_space_error_mm", description="result name")
+
+
+class Learned(_Model):
+    """The adapted parameters a run ends with: every controller output whose name starts with
+    ``learned.``, as <label>.<last part> (e.g. theta_hat.backlash_slew -> theta_bc_final.right_offset)."""
+
+    learned: str = Field(description="output name prefix, e.g. theta_hat.backlash_slew")
+    run: Name = Field(description="the run (a composed controller)")
+    label: Name = Field(description="result name prefix; also the stem of its plot")
+
+
+WINDOW_METRICS = (SteadyStateError, ForceMetric, FreeSpaceError, Learned)
+# the discriminating key of each mapping, for the metric union of scenario/schema.py
+WINDOW_METRIC_KEYS = {"steady_state_error": "metric-steady-state", "force": "metric-force",
+                      "free_space_error": "metric-free-space", "learned": "metric-learned"}  # fmt: skip
+PLANT_VALUES = {"backlash_true": "the plant's true gear gap [rad] (plant model gear_backlash)"}
+
+
+def default_label(metric: SteadyStateError | ForceMetric, prismatic: bool = False) -> str:
+    """The result name of a steady-state or force metric without a label."""
+    if isinstance(metric, ForceMetric):
+        return metric.label or f"{metric.statistic}_{metric.force}_force_n"
+    return metric.label or ("steady_state_error_mm" if prismatic else "steady_state_error_deg")
