@@ -1,6 +1,7 @@
 """The geared plant with a true backlash gap (sim/gear_backlash.py): the dead zone, the
 coasting joint inside an open gap, the rigid limit, RK4 convergence, and the
-backlash scenarios against the baseline without compensation."""
+backlash scenario files (scenarios/backlash_*.yaml) against the baseline without
+compensation, on the shipped variant and on one written here."""
 
 from __future__ import annotations
 
@@ -14,11 +15,11 @@ import pytest
 
 pytest.importorskip("pinocchio")
 
+import yaml  # noqa: E402
 from conftest import REPO, VARIANTS  # noqa: E402
 
-from vdc_compose.sim.gear_backlash import GearBacklashPlant  # noqa: E402
+from vdc_compose.sim.gear_backlash import BACKLASH_SUBSTEPS, GearBacklashPlant  # noqa: E402
 from vdc_compose.sim.plant import ArmPlant, PlantOptions  # noqa: E402
-from vdc_compose.sim.scenarios import BACKLASH_SUBSTEPS  # noqa: E402
 
 BACKLASH = VARIANTS / "hiab033_backlash.yaml"
 Q0 = [0.0, 0.3, -1.2]
@@ -122,25 +123,76 @@ def test_rk4_substeps_converge_with_backlash(variant):
     assert errors[40] < errors[BACKLASH_SUBSTEPS] / 4
 
 
-@pytest.fixture(scope="module")
-def short_run(variant, composed_variants):
-    """One move, 0 -> 10 deg (1.5 s ramp, 1.5 s hold, the last second of it measured), both runs."""
-    from vdc_compose.sim.scenarios import backlash_cycles
+MODULES = VARIANTS / "modules"
+# hiab033_backlash with names no shipped file uses: the slew joint is called swing, its drive swing_drive
+YARD_CRANE = f"""
+name: yard_crane_b2
+description: a test crane whose geared slew joint is called swing
+base: {{include: {MODULES}/base/fixed_z_up.yaml}}
+hydraulics: {{supply_pressure: 20.0e6, tank_pressure: 0.0}}
+control: {{rate_hz: 1000.0, force_derivative_filter_hz: 8.0}}
+links:
+  - include: {MODULES}/links/hiab033_column.yaml
+    joint: {{name: swing}}
+  - include: {MODULES}/links/hiab033_lift_boom.yaml
+  - include: {MODULES}/links/hiab033_tilt_boom.yaml
+actuators:
+  - include: {MODULES}/actuators/hiab033_slew_rack_and_pinion.yaml
+    name: swing_drive
+    joint: swing
+    backlash:
+      inverse_slope: 1.0
+      right_offset: 0.0
+      left_offset: 0.0
+      lower: [0.9, 0.0, -0.01]
+      upper: [1.1, 0.01, 0.0]
+      jump_gain: 0.0005
+      adaptation: {{enabled: true, rate: 1.0e-2}}
+  - include: {MODULES}/actuators/hiab033_lift_cylinder.yaml
+  - include: {MODULES}/actuators/hiab033_tilt_cylinder.yaml
+"""
 
-    generated = composed_variants["hiab033_backlash"]
-    return backlash_cycles(generated, variant, 1.5, "backlash_short", cycles=1, hold=1.5, cycle=(10.0,))
+
+def short_backlash_scenario(folder, joint: str = "swing"):
+    """scenarios/backlash_3s.yaml as shipped (plant, controllers, metrics, acceptance), its joint
+    renamed, cut to one move: 0 -> 10 deg in a 1.5 s ramp, a 1.5 s hold (the last second measured)."""
+    text = (REPO / "scenarios" / "backlash_3s.yaml").read_text().replace("slew", joint)
+    data = yaml.safe_load(text)
+    points = data["references"]["joint_waypoints"]["points"][:3]
+    points[2]["t"] = 2.0
+    data.update(name="backlash_short", duration_s=3.5)
+    data["references"]["joint_waypoints"]["points"] = points
+    path = folder / "backlash_short.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+@pytest.fixture(scope="module")
+def short_run(tmp_path_factory):
+    """The shortened backlash scenario file on the crane written here, through the pipeline."""
+    from vdc_compose.pipeline import simulate
+
+    folder = tmp_path_factory.mktemp("yard_crane")
+    (folder / "yard_crane_b2.yaml").write_text(YARD_CRANE)
+    return simulate(folder / "yard_crane_b2.yaml", short_backlash_scenario(folder)).result
 
 
 def test_backlash_short_run_measures_the_gap(short_run):
-    """The gap is felt: without compensation the slew hunts at rest by more than an encoder
-    count; the estimates stay within their projection bounds; the compensated run tracks."""
+    """The names bind on a variant written here (joint swing) and the file's acceptance holds:
+    without compensation the slew hunts at rest by more than an encoder count; the estimates
+    stay within their projection bounds; the compensated run tracks."""
     m = short_run.metrics
-    count_deg = 360 / 16384
-    assert m["steady_state_error_deg.baseline"] > count_deg
+    assert short_run.variant == "yard_crane_b2" and list(short_run.runs) == ["compensated", "baseline"]
+    assert len(short_run.acceptance) == 4 and all(short_run.acceptance.values()), short_run.acceptance
+    assert "baseline.steady_state_error_deg > 360 / 16384" in short_run.acceptance
+    assert m["steady_state_error_deg.baseline"] > 360 / 16384
     assert m["backlash_true"] == PlantOptions().backlash_true
     assert 0.9 <= m["theta_bc_final.inverse_slope"] <= 1.1
     assert 0.0 <= m["theta_bc_final.right_offset"] <= 0.01 and -0.01 <= m["theta_bc_final.left_offset"] <= 0.0
-    assert m["rmse_deg.compensated.slew"] < 0.2 and m["rmse_deg.baseline.slew"] < 0.2
+    assert m["rmse_deg.compensated.swing"] < 0.2 and m["rmse_deg.baseline.swing"] < 0.2
+    # switching the inverse off changes the run
+    assert m["steady_state_error_deg.compensated"] != m["steady_state_error_deg.baseline"]
+    assert {"gear_deflection", "theta_bc"} <= set(short_run.series)
 
 
 @pytest.mark.xfail(strict=True, reason="acceptance not met: the backlash inverse of P-II eq. 62 reduces to the "
@@ -165,5 +217,7 @@ def test_backlash_scenario_matches_golden(tmp_path, scenario):
     for name in ("steady_state_error_deg.compensated", "steady_state_error_deg.baseline", "backlash_true",
                  "theta_bc_final.right_offset"):  # fmt: skip
         assert name in metrics
-    for name in ("summary.json", "trace.csv", "error_slew.png", "theta_bc.png"):
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["accepted"] is True and len(summary["acceptance"]) == 4
+    for name in ("summary.json", "trace.csv", "error_slew.png", "theta_bc.png", "gear_deflection.png"):
         assert (tmp_path / "out" / name).is_file()

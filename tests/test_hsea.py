@@ -3,6 +3,7 @@ the certificate and its mutations, the linear controller kind, and short closed 
 
 from __future__ import annotations
 
+import json
 import math
 import subprocess
 import sys
@@ -11,6 +12,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 import pytest
+import yaml
 from conftest import REPO, VARIANTS
 from test_prove import failures, rewrite_output
 
@@ -287,25 +289,33 @@ def test_impedance_required_velocity_and_its_derivative(derivation, variant):
 
 
 def test_short_free_space_move_tracks(tmp_path, variant):
-    """Impedance controller, 2.5 s of the outward move in free space (no contact yet)."""
-    from vdc_compose.sim import scenarios
+    """Impedance controller, 2.5 s of the outward move in free space (no contact yet), through
+    the one closed loop with the rig's spring-compression sensor."""
+    from vdc_compose import Controller
+    from vdc_compose.sim.closed_loop import VdcLoopController, run
+    from vdc_compose.sim.sensors import SensorOptions
+    from vdc_compose.sim.series_elastic_rig import SeriesElasticRig
+    from vdc_compose.sim.trajectories import PointToPoint
 
-    generated = compose(HSEA, tmp_path).target
-    plant = HseaPlant(variant, HseaPlantOptions(contact=STIFF))
-    reference = scenarios.PointToPoint.through([[0.10], [0.32]], [scenarios.HSEA_MOVES[0]])
-    trace, extra = scenarios.hsea_run(plant, scenarios._hsea_controller(generated), reference, 2.5)
+    controller = Controller(compose(HSEA, tmp_path).target)
+    assert controller.reset() == 0
+    rig = SeriesElasticRig(HseaPlant(variant, HseaPlantOptions(contact=STIFF)))
+    loop = VdcLoopController(controller, ["load"], ["hsea"], rig.supply, rig.tank, rig.extra_sensors)
+    reference = PointToPoint.through([[0.10], [0.32]], [(0.5, 4.5)])
+    trace = run(rig, loop, reference, 2.5, [0.10], SensorOptions(prismatic_resolution=1e-6), seed=1,
+                probes={"wall": rig.wall_force}, outputs=("f_e.load",))  # fmt: skip
     error = (trace.q_d - trace.q)[:, 0]
-    assert np.all(extra["f_env"] == 0) and np.all(trace.status == 0)
+    assert np.all(trace.signals["wall"] == 0) and np.all(trace.status == 0)
     assert np.abs(error).max() < 0.015  # m; see README: the static position stiffness K_O D_x is low
     assert trace.q[-1, 0] > 0.2
+    assert np.abs(trace.signals["f_e.load"]).max() < 200.0  # N: free space, only the load's inertia
 
 
 @pytest.fixture(scope="module")
-def scenario_results(tmp_path_factory, variant):
-    from vdc_compose.pipeline import run_python_scenario
+def scenario_results():
+    from vdc_compose.pipeline import simulate
 
-    generated = compose(HSEA, tmp_path_factory.mktemp("hsea")).target
-    return {name: run_python_scenario(name, variant, generated) for name in ("hsea_stiff_contact", "hsea_soft_contact")}
+    return {name: simulate(HSEA, name).result for name in ("hsea_stiff_contact", "hsea_soft_contact")}
 
 
 @pytest.mark.slow
@@ -329,11 +339,74 @@ def test_impedance_lowers_the_static_contact_force(scenario_results, name):
     assert m["free_space_error_mm.impedance.positive"] < 10.0
 
 
-def test_scenarios_registered():
+def test_scenarios_are_shipped_files():
+    from vdc_compose.scenario import load_scenario, shipped_scenarios
     from vdc_compose.sim.scenarios import SCENARIOS
 
     for name in ("hsea_stiff_contact", "hsea_soft_contact"):
-        assert SCENARIOS[name].variant == "hsea_1dof"
+        scenario = load_scenario(shipped_scenarios()[name])
+        assert scenario.plant.model == "hsea" and scenario.plant.wall.position == 0.30
+        assert [run.name for run in scenario.runs()] == ["impedance", "baseline", "linear"]
+        assert name not in SCENARIOS  # no Python scenario of the same name left
+
+
+MODULES = VARIANTS / "modules"
+# hsea_1dof with names no shipped file uses: the load is a carriage, the actuator a ram
+PRESS_RIG = f"""
+name: press_rig_t1
+description: a test rig whose load is a carriage driven by a ram
+base: {{include: {MODULES}/base/fixed_z_up.yaml}}
+hydraulics: {{supply_pressure: 20.0e6, tank_pressure: 0.0}}
+control: {{rate_hz: 1000.0, force_derivative_filter_hz: 8.0}}
+links:
+  - include: {MODULES}/links/hsea_load.yaml
+    name: carriage
+    joint: {{name: carriage}}
+actuators:
+  - include: {MODULES}/actuators/hsea_series_elastic.yaml
+    name: ram
+    joint: carriage
+controller: vdc
+"""
+
+
+def short_contact_scenario(folder, name: str):
+    """A shipped contact scenario (wall, controllers, metrics, acceptance) with its joint renamed,
+    cut short: the wall at 0.13 m, a 1 s move 0.10 -> 0.15 m, held to 2 s (the last 0.3 s measured)."""
+    data = yaml.safe_load((REPO / "scenarios" / f"{name}.yaml").read_text().replace("load", "carriage"))
+    data.update(name=f"{name}_short", duration_s=2.0)
+    data["references"]["joint_waypoints"]["points"] = [{"t": 0.0, "q": {"carriage": 0.10}}, {"t": 0.1},
+                                                        {"t": 1.1, "q": {"carriage": 0.15}}]  # fmt: skip
+    data["plant"]["wall"]["position"] = 0.13
+    for metric in data["metrics"]:
+        metric.update({"window": [1.7, 2.0]} if "window" in metric else {})
+        metric.update({"windows": [[1.7, 2.0]]} if "windows" in metric else {})
+    path = folder / f"{name}_short.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def test_contact_scenario_runs_on_a_rig_written_here(tmp_path):
+    """The stiff-contact file binds to other joint and actuator names; the linear baseline is
+    composed from the rig on the fly; every metric and the file's acceptance are evaluated."""
+    from vdc_compose.pipeline import simulate
+
+    (tmp_path / "press_rig_t1.yaml").write_text(PRESS_RIG)
+    result = simulate(tmp_path / "press_rig_t1.yaml", short_contact_scenario(tmp_path, "hsea_stiff_contact")).result
+    m = result.metrics
+    assert result.variant == "press_rig_t1" and list(result.runs) == ["impedance", "baseline", "linear"]
+    assert len(result.acceptance) == 3 and all(result.acceptance.values()), result.acceptance
+    for run in ("impedance", "baseline", "linear"):
+        assert m[f"peak_contact_force_n.{run}"] > 1000.0  # every run hits the wall
+        assert m[f"static_contact_force_n.{run}"] > 100.0  # and is held against it
+        assert m[f"free_space_error_mm.{run}.positive"] < 10.0
+        assert math.isnan(m[f"free_space_error_mm.{run}.negative"])  # no return in this cut
+    peaks = m["peak_contact_force_n.impedance"], m["peak_contact_force_n.baseline"]
+    assert m["ratio.impedance_over_baseline"] == peaks[0] / peaks[1]
+    # the impedance law halves the held force; the linear P-V law holds the reference 2 cm inside the wall
+    assert m["static_contact_force_n.impedance"] < 0.6 * m["static_contact_force_n.baseline"]
+    assert m["static_contact_force_n.linear"] > m["static_contact_force_n.baseline"]
+    assert {"contact_force", "spring_compression"} <= set(result.series)
 
 
 def test_generated_folder_is_listed(variant):
@@ -353,5 +426,6 @@ def test_hsea_scenarios_match_golden(tmp_path, name):
     )  # fmt: skip
     assert result.returncode == 0, result.stderr
     assert "matches" in result.stdout
+    assert json.loads((tmp_path / "out" / "summary.json").read_text())["accepted"] is True
     for figure in ("summary.json", "trace.csv", "contact_force.png", "error_load.png"):
         assert (tmp_path / "out" / figure).is_file()

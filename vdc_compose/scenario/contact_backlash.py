@@ -64,9 +64,7 @@ class SteadyStateError(_Model):
     signed: StrictBool = Field(False, description="mean of the signed error q_d - q instead of its magnitude")
     over_windows: Literal["mean", "max"] = Field("mean", description="how the windows' values are combined")
     last: Annotated[StrictInt, Field(ge=1)] | None = Field(None, description="only the last N windows")
-    label: Name | None = Field(
-        None, description="result name <label>.<run>; default steady_state_error_deg (or _mm)"
-    )
+    label: Name | None = Field(None, description="result name <label>.<run>; default steady_state_error_deg (or _mm)")
 
 
 class ForceMetric(_Model):

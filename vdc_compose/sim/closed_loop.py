@@ -80,7 +80,8 @@ def sensed(plant, state: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray
 def run(plant: ArmPlant, controller: Callable, reference: Callable, duration: float, q0,
         sensor_options: SensorOptions | None = None, seed: int = 0,
         progress: Callable[[float], None] | None = None,
-        probes: Mapping[str, Callable[[np.ndarray], float]] | None = None, outputs: Sequence[str] = ()) -> Trace:  # fmt: skip
+        probes: Mapping[str, Callable[[np.ndarray], float]] | None = None,
+        outputs: Sequence[str] = ()) -> Trace:  # fmt: skip
     """Close the loop for ``duration``; ``probes`` (name -> function of the plant state) and the
     controller ``outputs`` named are recorded every tick in ``Trace.signals``."""
     sensor_options = sensor_options or SensorOptions()

@@ -271,7 +271,7 @@ PLANTS = {
                  "vdc_compose.sim.compiled_platform:CompiledPlatformArmPlant", "compiled"),
     "gear_backlash": ("vdc_compose.sim.gear_backlash:GearBacklashPlant",
                       "vdc_compose.sim.compiled_gear_backlash:CompiledGearBacklashPlant", "python"),
-    "hsea": ("vdc_compose.sim.hsea_plant:HseaPlant", "vdc_compose.sim.hsea_plant:HseaPlant", "python"),  # no compiled one yet
+    "hsea": ("vdc_compose.sim.hsea_plant:HseaPlant", "vdc_compose.sim.hsea_plant:HseaPlant", "python"),  # Python only
 }  # fmt: skip
 PLANT_KINDS = ("auto", "compiled", "python")
 

@@ -103,8 +103,9 @@ def _bind_plant_and_controllers(scenario: Scenario, variant: Variant) -> None:
     if plant.model == "hsea" or plant.wall is not None:
         path = ("plant", "wall") if plant.wall is not None else ("plant", "model")
         if hsea is None or joint_type.get(hsea.joint) != "prismatic" or len(variant.links) != 1:
-            raise scenario_error(scenario, path, f"the hsea plant and its wall need a 1-DOF variant whose actuator "
-                                 f"is a series elastic cylinder on a prismatic joint; '{variant.name}' has none")  # fmt: skip
+            raise scenario_error(scenario, path, "the hsea plant and its wall need a 1-DOF variant whose actuator "
+                                 "is a series elastic cylinder on a prismatic joint; "
+                                 f"'{variant.name}' has none")  # fmt: skip
         options = plant.options
         changed = [f for f in ("mass_scale", "friction_scale", "valve_scale", "bulk_modulus_scale", "stribeck_ratio")
                    if getattr(options, f) != type(options).model_fields[f].default]  # fmt: skip
@@ -217,7 +218,8 @@ def _backlash_off(controller, group: str) -> None:
 
 
 def run_scenario(scenario: Scenario, variant: Variant, generated: Path, progress=None,
-                 plant_variant: Variant | None = None, companions: Mapping[str, Path] | None = None) -> ScenarioResult:  # fmt: skip
+                 plant_variant: Variant | None = None,
+                 companions: Mapping[str, Path] | None = None) -> ScenarioResult:  # fmt: skip
     """Every run of the scenario on the variant, with metrics and acceptance. ``plant_variant``
     (same joints and actuators, other values) is the simulated machine when it differs from
     the controller's ``variant`` (model mismatch); its supply and tank pressures are measured.
@@ -247,7 +249,8 @@ def run_scenario(scenario: Scenario, variant: Variant, generated: Path, progress
                                  getattr(plant, "extra_sensors", ()), companions)  # fmt: skip
         outputs = _recorded_outputs(scenario, spec, controller) if isinstance(controller, VdcLoopController) else ()
         result.runs[spec.name] = run(plant, controller, bound.reference, duration, bound.q0, sensor_options,
-                                     seed=sensors.seed + i, progress=report, probes=probes, outputs=outputs)  # fmt: skip
+                                     seed=sensors.seed + i, progress=report, probes=probes,
+                                     outputs=outputs)  # fmt: skip
     for metric in scenario.metrics:
         if isinstance(metric, str) and metric == "backlash_true":
             result.metrics["backlash_true"] = _plant_options(runs[0], scenario).backlash_true
@@ -315,7 +318,8 @@ def _window_metric(metric, scenario: Scenario, variant: Variant, bound: Bound, r
             out[f"{default_label(metric, prismatic)}.{run_name}"] = value
         elif isinstance(metric, ForceMetric):
             out[f"{default_label(metric)}.{run_name}"] = window_metrics.force(
-                trace, metric.force, _estimate_output(variant), metric.statistic, metric.window)
+                trace, metric.force, _estimate_output(variant), metric.statistic, metric.window
+            )
         elif isinstance(metric, FreeSpaceError):
             joint = metric.free_space_error
             wall = scenario.plant.wall
