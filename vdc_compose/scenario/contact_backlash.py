@@ -88,15 +88,14 @@ class FreeSpaceError(_Model):
 
 
 class Learned(_Model):
-    """The adapted parameters a run ends with: every controller output whose name starts with
-    ``learned.``, as <label>.<last part> (e.g. theta_hat.backlash_slew -> theta_bc_final.right_offset)."""
+    """The adapted parameters a run ends with: every controller output ``<learned>.<name>`` as
+    ``<label>_final.<name>`` (theta_hat.backlash_slew.right_offset -> theta_bc_final.right_offset)."""
 
     learned: str = Field(description="output name prefix, e.g. theta_hat.backlash_slew")
     run: Name = Field(description="the run (a composed controller)")
     label: Name = Field(description="result name prefix; also the stem of its plot")
 
 
-WINDOW_METRICS = (SteadyStateError, ForceMetric, FreeSpaceError, Learned)
 # the discriminating key of each mapping, for the metric union of scenario/schema.py
 WINDOW_METRIC_KEYS = {"steady_state_error": "metric-steady-state", "force": "metric-force",
                       "free_space_error": "metric-free-space", "learned": "metric-learned"}  # fmt: skip
