@@ -134,6 +134,11 @@ AT_BIND = {
         HSEA, "load", "plant: {model: hsea, options: {mass_scale: 1.1}}\ncontrollers: [vdc]\nmetrics: [rmse_deg]\n",
         "plant.options.mass_scale", "the hsea plant has no such option",
     ),
+    "per_run_mismatch_on_the_rig": (
+        HSEA, "load", "plant: {model: hsea}\ncontrollers:\n  - vdc\n"
+        "  - {kind: vdc, name: heavy, plant: {mass_scale: 1.1}}\nmetrics: [rmse_deg]\n",
+        "controllers[1].plant", "the hsea plant takes no per-run plant options",
+    ),
 }  # fmt: skip
 
 

@@ -119,6 +119,9 @@ def _bind_plant_and_controllers(scenario: Scenario, variant: Variant) -> None:
         if isinstance(spec, LinearBaseline) and hsea is None:
             raise scenario_error(scenario, ("controllers", i), f"the linear baseline is the P-V controller of a "
                                  f"series elastic actuator; '{variant.name}' has none")  # fmt: skip
+        if plant.model == "hsea" and getattr(spec, "plant", None) is not None:
+            raise scenario_error(scenario, ("controllers", i, "plant"), "the hsea plant takes no per-run plant "
+                                 "options (mass, friction, valve and oil factors are arm plant options)")  # fmt: skip
         if isinstance(spec, Vdc) and not spec.backlash_inverse and not _backlash_joints(variant):
             raise scenario_error(scenario, ("controllers", i, "backlash_inverse"),
                                  f"'{variant.name}' has no backlash inverse to switch off")  # fmt: skip
