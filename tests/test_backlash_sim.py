@@ -167,6 +167,27 @@ def short_backlash_scenario(folder, joint: str = "swing"):
     return path
 
 
+@pytest.mark.parametrize("ramp", [3.0, 6.0])
+def test_the_shipped_files_write_out_the_p_ii_slew_cycles(ramp):
+    """scenarios/backlash_<ramp>s.yaml binds to the same reference, start and steady-state
+    windows as the cycles built in code (sim/backlash_cycles.py): four cycles of 0, 10, 0, -10 deg."""
+    from vdc_compose.scenario import load_scenario
+    from vdc_compose.sim.backlash_cycles import backlash_reference
+    from vdc_compose.sim.scenario_run import bind
+    from vdc_compose.sim.window_metrics import hold_windows
+    from vdc_compose.variant import load_variant
+
+    scenario = load_scenario(REPO / "scenarios" / f"backlash_{ramp:g}s.yaml")
+    bound = bind(scenario, load_variant(BACKLASH))
+    reference, duration, windows, q0 = backlash_reference(ramp, 4)
+    assert scenario.duration_s == duration and np.array_equal(bound.q0, q0)
+    assert len(bound.reference.segments) == len(reference.segments) == 16
+    for mine, theirs in zip(bound.reference.segments, reference.segments):
+        assert (mine.start, mine.end) == (theirs.start, theirs.end)
+        assert np.array_equal(mine.origin, theirs.origin) and np.array_equal(mine.target, theirs.target)
+    assert hold_windows(bound.reference.segments, scenario.duration_s, 1.0) == windows
+
+
 @pytest.fixture(scope="module")
 def short_run(tmp_path_factory):
     """The shortened backlash scenario file on the crane written here, through the pipeline."""

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from vdc_compose.sim.backlash_cycles import backlash_reference  # noqa: F401 (moved; benchmarks)
 from vdc_compose.sim.closed_loop import ProportionalController, Trace, VdcLoopController, run
 from vdc_compose.sim.gear_backlash import BACKLASH_SUBSTEPS  # noqa: F401 (tests/test_compiled_plant.py)
 from vdc_compose.sim.plant import ArmPlant, PlantOptions
