@@ -53,7 +53,7 @@ controllers:
   - {kind: vdc, name: compensated}
   - {kind: vdc, name: baseline, backlash_inverse: false}
 metrics:
-  - rmse_deg
+  - {metric: rmse_deg, joints: [slew]}
   # mean |error| over the last second of every hold, then over the holds (and the last cycle's four)
   - {steady_state_error: slew, windows: holds, window_s: 1.0}
   - {steady_state_error: slew, windows: holds, window_s: 1.0, last: 4, label: steady_state_error_deg_last_cycle}

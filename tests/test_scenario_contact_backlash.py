@@ -134,6 +134,10 @@ AT_BIND = {
         HSEA, "load", "plant: {model: hsea, options: {mass_scale: 1.1}}\ncontrollers: [vdc]\nmetrics: [rmse_deg]\n",
         "plant.options.mass_scale", "the hsea plant has no such option",
     ),
+    "library_metric_on_a_missing_joint": (
+        HSEA, "load", "plant: {model: hsea}\ncontrollers: [vdc]\nmetrics:\n  - {metric: rmse_deg, joints: [slew]}\n",
+        "metrics[0].joints[0]", "joint 'slew' is not a joint of variant 'hsea_1dof'",
+    ),
     "per_run_mismatch_on_the_rig": (
         HSEA, "load", "plant: {model: hsea}\ncontrollers:\n  - vdc\n"
         "  - {kind: vdc, name: heavy, plant: {mass_scale: 1.1}}\nmetrics: [rmse_deg]\n",

@@ -50,6 +50,13 @@ class LinearBaseline(_Model):
     )
 
 
+class OnJoints(_Model):
+    """A per-joint library metric on the listed joints only (the slew of the backlash runs)."""
+
+    metric: Literal["rmse_deg", "max_error_deg"] = Field(description="the library metric")
+    joints: tuple[Name, ...] = Field(min_length=1, description="the joints it is reported for")
+
+
 class SteadyStateError(_Model):
     """Tracking error of one joint while the reference holds: the mean error in every window,
     then the mean (or the largest) over the windows [deg, or mm for a prismatic joint]."""
@@ -98,7 +105,8 @@ class Learned(_Model):
 
 # the discriminating key of each mapping, for the metric union of scenario/schema.py
 WINDOW_METRIC_KEYS = {"steady_state_error": "metric-steady-state", "force": "metric-force",
-                      "free_space_error": "metric-free-space", "learned": "metric-learned"}  # fmt: skip
+                      "free_space_error": "metric-free-space", "learned": "metric-learned",
+                      "metric": "metric-on-joints"}  # fmt: skip
 PLANT_VALUES = {"backlash_true": "the plant's true gear gap [rad] (plant model gear_backlash)"}
 
 

@@ -20,6 +20,7 @@ from vdc_compose.scenario.contact_backlash import (
     GearBacklash,
     Learned,
     LinearBaseline,
+    OnJoints,
     SteadyStateError,
 )
 
@@ -177,7 +178,7 @@ def _metric_tag(value) -> str | None:
         return "metric-name"
     if isinstance(value, Ratio | Worst):  # a validated model, when the scenario is dumped
         return "metric-ratio" if isinstance(value, Ratio) else "metric-worst"
-    if isinstance(value, SteadyStateError | ForceMetric | FreeSpaceError | Learned):
+    if isinstance(value, SteadyStateError | ForceMetric | FreeSpaceError | Learned | OnJoints):
         return next(tag for key, tag in WINDOW_METRIC_KEYS.items() if hasattr(value, key))
     keys = set(value) if isinstance(value, dict) else set()
     for key, tag in WINDOW_METRIC_KEYS.items():
@@ -193,13 +194,14 @@ Metric = Annotated[
     | Annotated[SteadyStateError, Tag("metric-steady-state")]
     | Annotated[ForceMetric, Tag("metric-force")]
     | Annotated[FreeSpaceError, Tag("metric-free-space")]
-    | Annotated[Learned, Tag("metric-learned")],
+    | Annotated[Learned, Tag("metric-learned")]
+    | Annotated[OnJoints, Tag("metric-on-joints")],
     Discriminator(
         _metric_tag,
         custom_error_type="unknown_metric",
         custom_error_message="a metric is a library name (rmse_deg, max_error_deg, valve_saturation_s, "
-        "backlash_true) or a mapping with ratio:, worst:, steady_state_error:, force:, free_space_error: "
-        "or learned:",
+        "backlash_true) or a mapping with ratio:, worst:, metric: (with joints:), steady_state_error:, force:, "
+        "free_space_error: or learned:",
     ),
 ]
 

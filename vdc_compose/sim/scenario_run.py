@@ -16,6 +16,7 @@ from vdc_compose.scenario.contact_backlash import (
     FreeSpaceError,
     Learned,
     LinearBaseline,
+    OnJoints,
     SteadyStateError,
     default_label,
 )
@@ -67,6 +68,9 @@ def bind(scenario: Scenario, variant: Variant) -> Bound:
         if isinstance(metric, SteadyStateError | FreeSpaceError):
             key = "steady_state_error" if isinstance(metric, SteadyStateError) else "free_space_error"
             known(getattr(metric, key), ("metrics", i, key))
+        if isinstance(metric, OnJoints):
+            for k, name in enumerate(metric.joints):
+                known(name, ("metrics", i, "joints", k))
     _bind_plant_and_controllers(scenario, variant)
 
     # the reference starts at the first waypoint (joints it does not name: 0, kept inside
@@ -264,6 +268,11 @@ def run_scenario(scenario: Scenario, variant: Variant, generated: Path, progress
             result.metrics.update(library.ratio(result.metrics, metric.ratio, metric.of, metric.over, bound.joints))
         elif isinstance(metric, Worst):
             result.metrics.update(library.worst(result.metrics, metric.worst, metric.joints, metric.label))
+        elif isinstance(metric, OnJoints):
+            for name, trace in result.runs.items():
+                values = library.of_run(metric.metric, name, trace)
+                result.metrics.update({f"{metric.metric}.{name}.{j}": values[f"{metric.metric}.{name}.{j}"]
+                                       for j in metric.joints})  # fmt: skip
         else:
             result.metrics.update(_window_metric(metric, scenario, variant, bound, result))
     _contact_series(scenario, result)
