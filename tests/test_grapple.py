@@ -159,7 +159,7 @@ def test_anti_sway_is_zero_when_the_grapple_hangs_still(derivation):
 def test_anti_sway_moves_the_tip_towards_the_swinging_load(derivation):
     """Load swung ahead in the boom plane: the arm's required motion carries the tip after
     it (tip velocity along the load's horizontal offset), at the gain of P-I eq. 30."""
-    from vdc_compose.kinds.references import tcp_position  # noqa: F401  (documented helper)
+    from vdc_compose.kinds.references.tcp import tcp_position  # noqa: F401  (documented helper)
 
     names, q = _joint_positions(derivation)
     q = _hanging(q)
@@ -209,14 +209,16 @@ def _rewire(derivation, subsystem, role, argument, ref):
     names = [kernel.function.name_in(i) for i in range(kernel.function.n_in())]
     args = list(kernel.args)
     args[names.index(argument)] = ref
-    model.kernels[index] = dataclasses.replace(kernel, args=tuple(args))
+    kernels = list(model.kernels)
+    kernels[index] = dataclasses.replace(kernel, args=tuple(args))
+    return derivation.with_subsystem(model.replace(kernels=tuple(kernels)))
 
 
 def test_refutes_passive_joint_with_non_zero_required_torque(derivation):
     """P-I eq. 31 as printed: the passive link's own V_r takes the anti-sway rate, so its
     port (qdot_r - qdot)(tau_r - 0) carries the required torque z^T F_r, which no actuator
     can deliver. The checker must refuse, naming the passive cut."""
-    _rewire(derivation, "grapple_link1", "forward", "dq_r", Ref("buffer", "references", "dq_r_sway_1"))
+    derivation = _rewire(derivation, "grapple_link1", "forward", "dq_r", Ref("buffer", "references", "dq_r_sway_1"))
     text = failures(prove(derivation))
     assert "cut vcp_sway_1" in text and "passive joint sway_1" in text
     assert "vcp_sway_2" not in text
@@ -225,13 +227,13 @@ def test_refutes_passive_joint_with_non_zero_required_torque(derivation):
 def test_refutes_tool_with_environment_force_in_free_space(derivation):
     """A non-zero ^G F_r on a tool declared free-space has no assumption to stand on."""
     push = ca.DM([0.0, -200.0, 0.0, 0.0, 0.0, 0.0])
-    rewrite_output(derivation, "gripper", "backward", "F_r", lambda o, s: o["F_r"] + push)
+    derivation = rewrite_output(derivation, "gripper", "backward", "F_r", lambda o, s: o["F_r"] + push)
     text = failures(prove(derivation))
     assert "gripper: identity refuted: gripper: environment cut G_gripper is free space" in text
 
 
 def test_refutes_dropped_placement_of_the_tool(derivation):
-    rewrite_output(derivation, "gripper", "backward", "to_parent", lambda o, s: o["F_r"])
+    derivation = rewrite_output(derivation, "gripper", "backward", "to_parent", lambda o, s: o["F_r"])
     assert "cut vcp_gripper" in failures(prove(derivation))
 
 
@@ -280,11 +282,11 @@ def test_payload_mass_must_not_be_negative(tmp_path):
 def test_anti_sway_scenario_holds_still_before_the_move(tmp_path):
     """Short run: the hanging rest is an equilibrium of plant and controller (nothing moves
     before the ramp starts at 1 s), and the metrics are all there."""
-    from vdc_compose.sim.scenarios import anti_sway
+    from conftest import run_shipped_scenario
 
     variant = load_variant(GRAPPLE)
     target = compose(GRAPPLE, tmp_path).target
-    result = anti_sway(target, variant, duration=0.6)
+    result = run_shipped_scenario("anti_sway_1_8s", variant, target, duration_s=0.6)
     for name in ("anti_sway", "baseline"):
         trace = result.runs[name]
         assert np.max(np.abs(trace.q - trace.q[0])) < 2e-3
@@ -310,9 +312,11 @@ def test_anti_sway_matches_golden_and_settles_at_least_twice_as_fast(tmp_path, s
     )  # fmt: skip
     assert result.returncode == 0, result.stderr
     metrics = json.loads((tmp_path / "out" / "summary.json").read_text())["metrics"]
+    # P-I: anti-sway settles about 2.5x faster than the P tip baseline; the file's acceptance
+    # (required by --check) holds the figures against P-I's 3 s / 7.5 s and 4 s / 10.5 s
     assert metrics["settling_time_s.anti_sway"] is not None
-    assert metrics["speedup"] >= 2.0
-    assert metrics["sway_peak_deg.anti_sway"] < metrics["sway_peak_deg.baseline"]
+    assert metrics["speedup"] >= 2.0 and metrics["speedup_is_lower_bound"] == 0.0
+    assert metrics["settling_time_s.anti_sway"] < metrics["settling_time_s.anti_sway_pi_gain"]
 
 
 def test_golden_comparison_of_a_metric_that_did_not_happen():

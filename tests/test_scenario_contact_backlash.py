@@ -36,7 +36,7 @@ AT_LOAD = {
     "unknown_controller_kind": (
         "controllers:\n  - vdc\n  - {kind: linaer, name: lin}\nmetrics: [rmse_deg]\n",
         "controllers[1]",
-        "kind: vdc, p_baseline or linear",
+        "kind (vdc, p_baseline, p_tip_baseline, linear)",
     ),
     "wall_on_the_arm_plant": (
         "plant:\n  wall: {position: 0.3, stiffness: 2.0e7}\ncontrollers: [vdc]\nmetrics: [rmse_deg]\n",

@@ -66,7 +66,7 @@ def compose(variant_path: str | Path | Variant, out_dir: str | Path = "generated
     with ``strict``, implausible values (variant/plausible.py) are errors."""
     derivation = derive_variant(variant_path, strict=strict)
     if testbench is not None:
-        check_testbench_request(testbench, derivation.sog.variant.name)
+        testbench = check_testbench_request(testbench, derivation.sog.variant)
     target = Path(out_dir) / derivation.prefix
     digest = input_hash(derivation, testbench)
     writer.recover_swap(target)  # a swap cut short by a crash: the complete copy back in place
@@ -106,33 +106,44 @@ def _testbench(emission: Emission, files: dict[str, bytes], request: TestbenchRe
     return bench.render(request, recording, emission.layout, _environment(), emission.context, parameters)
 
 
-def _scenarios() -> dict:
-    from vdc_compose.sim.scenarios import SCENARIOS
+def scenarios_for(variant: Variant) -> list[str]:
+    """Names of the shipped scenarios that run on ``variant`` (every name they use exists in it)."""
+    from vdc_compose.scenario import ScenarioError, load_scenario, shipped_scenarios
+    from vdc_compose.sim.scenario_run import bind
 
-    return SCENARIOS
+    fitting = []
+    for name, path in shipped_scenarios().items():
+        try:
+            bind(load_scenario(path), variant)
+        except ScenarioError:
+            continue
+        fitting.append(name)
+    return fitting
 
 
-def scenarios_for(variant_name: str) -> list[str]:
-    """Names of the scenarios written for ``variant_name``."""
-    return [name for name, spec in _scenarios().items() if spec.variant == variant_name]
+def check_testbench_request(request: TestbenchRequest, variant: Variant) -> TestbenchRequest:
+    """The request with its scenario resolved (a file or a shipped name): ScenarioError for a
+    file that does not fit the variant, TestbenchError for an unknown name or a tick count < 1."""
+    import hashlib
 
+    from vdc_compose.scenario import ScenarioError
+    from vdc_compose.sim.scenario_run import bind
 
-def check_testbench_request(request: TestbenchRequest, variant_name: str) -> None:
-    """Refuse an unknown scenario, one written for another variant, or a tick count < 1."""
-    scenarios = _scenarios()
-    mine = scenarios_for(variant_name)
-    valid = (f"scenarios for {variant_name}: {', '.join(mine)}" if mine
-             else f"no scenario is written for {variant_name}")  # fmt: skip
-    every = ", ".join(f"{name} ({spec.variant})" for name, spec in scenarios.items())
-    if request.scenario not in scenarios:
-        raise TestbenchError(f"--testbench: unknown scenario '{request.scenario}'; {valid} "
-                             f"(all scenarios: {every})")  # fmt: skip
-    spec = scenarios[request.scenario]
-    if spec.variant != variant_name:
-        raise TestbenchError(f"--testbench: scenario '{request.scenario}' is written for variant "
-                             f"'{spec.variant}', not '{variant_name}'; {valid}")  # fmt: skip
     if request.ticks < 1:
         raise TestbenchError(f"--testbench-ticks must be at least 1, not {request.ticks}")
+    try:
+        spec = resolve_scenario(request.scenario)
+    except ScenarioError as error:
+        if error.location.file != Path(request.scenario):
+            raise
+        mine = scenarios_for(variant)
+        valid = f"scenarios for {variant.name}: {', '.join(mine)}" if mine else f"no scenario fits {variant.name}"
+        raise TestbenchError(f"--testbench: unknown scenario '{request.scenario}'; {valid}; or give a scenario "
+                             "file (FILE.yaml)") from None  # fmt: skip
+    bind(spec, variant)  # every name it uses exists in the variant (file, line and field if not)
+    source = spec.__dict__["_source"].root_file
+    digest = hashlib.sha256(Path(source).read_bytes()).hexdigest()
+    return TestbenchRequest(spec.name, request.ticks, str(source), digest)
 
 
 def _record(request: TestbenchRequest, variant: Variant, generated_folder: Path):
@@ -141,7 +152,7 @@ def _record(request: TestbenchRequest, variant: Variant, generated_folder: Path)
         from vdc_compose.sim.recording import record_first_controller
 
         with record_first_controller(request.ticks) as recording:
-            run_python_scenario(request.scenario, variant, generated_folder)
+            run_named_scenario(request.source or request.scenario, variant, generated_folder)
     except ImportError as exc:
         raise TestbenchError(f"the test bench records a simulation, which needs {exc.name or 'the simulator'}: "
                              "pip install 'vdc-compose[sim]'") from None  # fmt: skip
@@ -150,31 +161,35 @@ def _record(request: TestbenchRequest, variant: Variant, generated_folder: Path)
     return recording
 
 
-def run_python_scenario(name: str, variant: Variant, generated: Path, progress=None, **options):
-    """Run scenario ``name`` on the controller composed in ``generated``; the controllers of
-    its companion variants (``Scenario.companions``) are composed into the build cache first."""
+def _companions(scenario, variant: Variant) -> dict[str, Path]:
+    """The controllers a scenario's runs compose from the variant (the linear HSEA baseline),
+    through ``compose`` into the build cache (cached by input hash like any variant)."""
     from vdc_compose.runtime.build import cache_dir
+    from vdc_compose.sim.scenario_run import companions
 
-    spec = _scenarios()[name]
-    companions = {key: compose(make(variant), cache_dir() / "generated").target
-                  for key, make in spec.companions.items()}  # fmt: skip
-    if companions:
-        options["companions"] = companions
-    return spec.run(generated, variant, progress, **options)
+    return {name: compose(other, cache_dir() / "generated").target
+            for name, other in companions(scenario, variant).items()}  # fmt: skip
+
+
+def run_named_scenario(reference: str | Path, variant: Variant, generated: Path, progress=None):
+    """Run a scenario (file or shipped name) on the controller composed in ``generated``."""
+    from vdc_compose.sim.scenario_run import run_scenario
+
+    spec = resolve_scenario(reference)
+    return run_scenario(spec, variant, generated, progress, companions=_companions(spec, variant))
 
 
 @dataclass(frozen=True)
 class SimulationResult:
-    result: object  # sim.scenarios.ScenarioResult
+    result: object  # sim.result.ScenarioResult
     simulated_s: float
     wall_s: float
 
 
 def resolve_scenario(reference: str | Path):
-    """A scenario file (path), a shipped scenario file (name), or a Python scenario (name):
-    returns ``("file", Scenario)`` or ``("python", spec)``; ScenarioError when unknown."""
+    """A scenario file (path) or a shipped scenario (name) as a ``Scenario``; ScenarioError
+    (file, line, field) when it is unknown or broken."""
     from vdc_compose.scenario import ScenarioError, load_scenario, shipped_scenarios
-    from vdc_compose.sim.scenarios import SCENARIOS
     from vdc_compose.variant.loader import Location
 
     reference = str(reference)
@@ -182,48 +197,32 @@ def resolve_scenario(reference: str | Path):
     if reference.endswith((".yaml", ".yml")) or path.is_file():
         if not path.is_file():
             raise ScenarioError(Location(path, 1), "", "scenario file does not exist")
-        return "file", load_scenario(path)
+        return load_scenario(path)
     shipped = shipped_scenarios()
     if reference in shipped:
-        return "file", load_scenario(shipped[reference])
-    if reference in SCENARIOS:
-        return "python", SCENARIOS[reference]
-    names = sorted({*shipped, *SCENARIOS})
+        return load_scenario(shipped[reference])
     raise ScenarioError(Location(Path(reference), 1), "", f"unknown scenario '{reference}'; shipped scenarios: "
-                        f"{', '.join(names)}; or give a scenario file (FILE.yaml)")  # fmt: skip
+                        f"{', '.join(sorted(shipped))}; or give a scenario file (FILE.yaml)")  # fmt: skip
 
 
 def simulate(variant_path: str | Path, scenario: str | Path, plant: str = "auto", progress=None) -> SimulationResult:
-    """Compose the variant (cached by input hash) and run the scenario on it: a scenario file
-    runs on any variant with the names it uses; a Python scenario only on its own variant."""
+    """Compose the variant (cached by input hash) and run the scenario on it: a scenario runs
+    on any variant with the names it uses."""
     import time
 
     from vdc_compose.runtime.build import cache_dir
-    from vdc_compose.scenario import ScenarioError
+    from vdc_compose.sim.plant_choice import PLANT_KIND
     from vdc_compose.sim.scenario_run import bind, run_scenario
-    from vdc_compose.sim.scenario_run import companions as scenario_companions
-    from vdc_compose.sim.scenarios import PLANT_KIND
-    from vdc_compose.variant.loader import Location
 
-    kind, spec = resolve_scenario(scenario)
+    spec = resolve_scenario(scenario)
     variant = load_variant(variant_path)
-    if kind == "python" and variant.name != spec.variant:
-        raise ScenarioError(Location(Path(str(scenario)), 1), "", f"scenario '{spec.name}' is still Python code "
-                            f"written for variant '{spec.variant}', not '{variant.name}'")  # fmt: skip
-    if kind == "file":
-        bind(spec, variant)  # every name the scenario uses exists in the variant, before any work
+    bind(spec, variant)  # every name the scenario uses exists in the variant, before any work
     generated = compose(variant_path, cache_dir() / "generated").target
-    folders = {}
-    if kind == "file":  # the controllers a run composes from the variant (the linear baseline)
-        folders = {name: compose(other, cache_dir() / "generated").target
-                   for name, other in scenario_companions(spec, variant).items()}  # fmt: skip
+    folders = _companions(spec, variant)
     token = PLANT_KIND.set(plant)
     start = time.perf_counter()
     try:
-        if kind == "file":
-            result = run_scenario(spec, variant, generated, progress, companions=folders)
-        else:
-            result = run_python_scenario(spec.name, variant, generated, progress)
+        result = run_scenario(spec, variant, generated, progress, companions=folders)
     finally:
         PLANT_KIND.reset(token)
     wall = time.perf_counter() - start
@@ -232,5 +231,5 @@ def simulate(variant_path: str | Path, scenario: str | Path, plant: str = "auto"
 
 
 __all__ = ["ComposeResult", "ProofRefuted", "SimulationResult", "TestbenchError", "TestbenchRequest",
-           "check_testbench_request", "compose", "derive_variant", "resolve_scenario", "run_python_scenario",
+           "check_testbench_request", "compose", "derive_variant", "resolve_scenario", "run_named_scenario",
            "scenarios_for", "simulate"]  # fmt: skip

@@ -1,9 +1,9 @@
 """Sizes in bytes of the generated structs, laid out by the host C ABI (ctypes).
 
 The structures mirror templates/controller.h.j2 field by field; the CasADi work arrays
-(``arg``, ``res``, ``iw``, ``w``, each sized by the largest kernel's ``sz_*``) are members
-of the state struct, so every instance reserves them statically and no kernel needs a
-work array on the stack.
+are members of the state struct (``arg`` and ``res``: one slice per kernel call, set up by
+bind_tables; ``iw`` and ``w``: sized by the largest kernel's ``sz_*``), so every instance
+reserves them statically and no kernel needs a work array on the stack.
 """
 
 from __future__ import annotations
@@ -45,7 +45,12 @@ def struct_sizes(layout: CLayout, precision: str) -> dict:
     state = _struct("state", [
         ("initialized", ctypes.c_uint32), ("primed", real),
         *[(s.member, _struct(s.c_type, _fields(s, real))) for s in layout.state_structs],
-        ("buffers", buffers), *work,
+        ("buffers", buffers), ("glue", _struct("glue", [
+            ("bound_state", ctypes.c_void_p), ("bound_params", ctypes.c_void_p),
+            ("sensors", _struct("sensors", signals["sensors"])),
+            ("references", _struct("references", signals["references"])),
+            ("adapting", ctypes.c_ubyte * max(len(layout.adapt_switches), 1))])),
+        *work,
     ])  # fmt: skip
     work_bytes = {name: ctypes.sizeof(ctype) for name, ctype in work}
     return {

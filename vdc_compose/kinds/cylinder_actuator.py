@@ -13,11 +13,13 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import casadi as ca
+from pydantic import Field
 
 from vdc_compose.kinds import adaptation, hydraulic_cylinder
 from vdc_compose.kinds.hydraulic_cylinder import PistonMotion
 from vdc_compose.kinds.model import (
     Kernel,
+    ModelBuilder,
     OutputCopy,
     Param,
     Ref,
@@ -33,9 +35,20 @@ from vdc_compose.kinds.model import (
     ref_state,
 )
 from vdc_compose.kinds.protocol import BuildContext, EntryError, Kind, PlantPart
-from vdc_compose.kinds.rigid_link import REFERENCES
+from vdc_compose.kinds.rigid_link import REFERENCES, Link
 from vdc_compose.variant.plausible import range_for, slip_hint
-from vdc_compose.variant.schema import Link
+from vdc_compose.variant.schema import Cylinder, HydraulicControl, Model, Name, Valve
+
+
+class CylinderActuatorBase(Model):
+    """The fields of every valve-controlled cylinder actuator (its transmission kind adds the rest)."""
+
+    name: Name
+    joint: Name = Field(description="the joint this actuator drives")
+    cylinder: Cylinder
+    valve: Valve
+    control: HydraulicControl
+
 
 SHARED_SENSORS = (("p_s", "supply pressure"), ("p_t", "tank pressure"))
 # Physical range of every pressure sensor (Pa): a little vacuum below 0, and up to twice the
@@ -160,10 +173,31 @@ def check_direct_stroke(variant, k: int, actuator, link) -> None:
             )  # fmt: skip
 
 
+def check_mid_stroke(k: int, actuator, link, moving: str) -> None:
+    """A geared transmission with zero angle at mid-stroke, ``x = stroke/2 + gear_ratio q``: the
+    ``moving`` part (the piston, the rack) must stay strictly inside the stroke over the joint range."""
+    limits, stroke = link.joint.limits, actuator.cylinder.stroke
+    for bound in (limits.lower, limits.upper):
+        x = stroke / 2 + actuator.gear_ratio * bound
+        if not 0.0 < x < stroke:
+            raise EntryError(
+                ("actuators", k, "gear_ratio"),
+                f"at {link.joint.name} = {bound:g} rad the {moving} is at x = {x:.4g} m, "
+                f"outside the stroke (0, {stroke:g}) m; reduce the gear ratio or the limits "
+                f"(zero angle at mid-stroke)",
+            )  # fmt: skip
+
+
+def mid_stroke_plant(actuator, lib) -> PlantPart:
+    """The plant's ``q -> (x, dx/dq)`` of an ideal gear with zero angle at mid-stroke."""
+    mid, ratio = actuator.cylinder.stroke / 2, actuator.gear_ratio
+    return plant_part(actuator, lambda q: (mid + ratio * q, lib.constant(ratio)))
+
+
 def build(actuator, link: Link, prefix: str, dt: float, filter_hz: float,
           transmission: Transmission) -> SubsystemModel:  # fmt: skip
     name, joint = actuator.name, actuator.joint
-    model = SubsystemModel(name, actuator.kind)
+    model = ModelBuilder(name, actuator.kind)
     model.params += transmission.params(actuator)
     model.params += hydraulic_cylinder.parameters(actuator.cylinder, actuator.valve, actuator.control, dt, filter_hz)
     model.state += [
@@ -239,7 +273,7 @@ def build(actuator, link: Link, prefix: str, dt: float, filter_hz: float,
         model.outputs.append(OutputCopy(
             Signal(f"theta_hat.{name}.{pname}", "1/Pa, m^2", f"adapted cylinder {pname}"),
             ref_buffer(name, "cylinder_next", 3), i))  # fmt: skip
-    return model
+    return model.freeze()
 
 
 # -- stability ledger (P-II eqs. 74-75; VDC_NOTES sections 5, 6) -----------------------
@@ -267,7 +301,7 @@ def ledger(ctx, node):
           for group in ("friction", "cylinder")],
     ]
     # k_f, k_x, valve coefficients > 0 and both projection bounds: the parameters'
-    # requirements, which init() checks too (prove.py adds them).
+    # requirements, which init() checks too (the prover adds them).
     return book
 
 

@@ -10,15 +10,15 @@ from pydantic import ValidationError
 from vdc_compose.package_data import scenarios_dir
 from vdc_compose.scenario import expressions
 from vdc_compose.scenario.contact_backlash import ForceMetric, Learned, SteadyStateError
-from vdc_compose.scenario.schema import SHORTHANDS, Ratio, Scenario
+from vdc_compose.scenario.schema import SHORTHANDS, Ratio, Scenario, Settling, Speedup
 from vdc_compose.variant.loader import (
     Location,
     SourceMap,
     VariantError,
-    _Builder,
     _describe_pydantic_error,
-    _independent_errors,
+    first_problem,
     format_path,
+    read_located,
 )
 
 
@@ -33,22 +33,15 @@ def shipped_scenarios() -> dict[str, Path]:
 
 def load_scenario(path: str | Path) -> Scenario:
     """Load and validate a scenario file; raise ScenarioError naming file, line and field."""
-    file = Path(path)
-    source = SourceMap(root_file=file)
-    try:
-        data = _Builder(source).load_file(file, (), (), Location(file, 1))
-    except VariantError as error:
-        raise ScenarioError(error.location, error.field_path, error.message) from None
-    if not isinstance(data, dict):
-        raise ScenarioError(source.locate(()), "", "a scenario file must hold a mapping at top level")
+    data, source = read_located(path, "scenario", ScenarioError)
     try:
         scenario = Scenario.model_validate(data)
     except ValidationError as exc:
-        errors = _independent_errors(exc.errors())
-        first = errors[0]
+        first, others = first_problem(exc)
         loc = tuple(part for part in first["loc"] if not (isinstance(part, str) and ("-" in part or "[" in part)))
-        loc = tuple(part for part in loc if part not in ("vdc", "p_baseline", "linear") or loc[:1] != ("controllers",))
-        more = f" ({len(errors) - 1} more problem(s) after this one)" if len(errors) > 1 else ""
+        loc = tuple(part for part in loc
+                    if part not in ("vdc", "p_baseline", "p_tip_baseline", "linear") or loc[:1] != ("controllers",))
+        more = f" ({len(others)} more problem(s) after this one)" if others else ""
         text = _describe_pydantic_error(first, Scenario.model_json_schema(), loc) + more
         raise ScenarioError(source.locate(loc), format_path(loc), text) from None
     _check(scenario, source)
@@ -67,16 +60,32 @@ def _check(scenario: Scenario, source: SourceMap) -> None:
     def fail(path: tuple, message: str):
         raise ScenarioError(source.locate(path), format_path(path), message)
 
-    points = scenario.references.joint_waypoints.points
+    references = scenario.references
+    if (references.joint_waypoints is None) == (references.tcp_waypoints is None):
+        fail(("references",), "give either joint_waypoints or tcp_waypoints (one of them)")
+    waypoints = references.joint_waypoints or references.tcp_waypoints
+    key = "joint_waypoints" if references.joint_waypoints is not None else "tcp_waypoints"
+    points = waypoints.points
     for k in range(1, len(points)):
         if not points[k].t > points[k - 1].t:
-            fail(("references", "joint_waypoints", "points", k, "t"),
+            fail(("references", key, "points", k, "t"),
                  f"waypoint {k} at t = {points[k].t} s does not come after waypoint {k - 1} at "
                  f"t = {points[k - 1].t} s; waypoints must be in increasing time")  # fmt: skip
     if points[-1].t > scenario.duration_s:
-        fail(("references", "joint_waypoints", "points", len(points) - 1, "t"),
+        fail(("references", key, "points", len(points) - 1, "t"),
              f"the last waypoint (t = {points[-1].t} s) comes after the end of the run "
              f"(duration_s = {scenario.duration_s} s)")  # fmt: skip
+    if references.tcp_waypoints is not None and references.tcp_waypoints.solve:
+        spec = references.tcp_waypoints
+        moved = set(spec.axes) or {axis for point in points for axis in point.p}
+        if len(moved) != len(spec.solve):
+            fail(("references", "tcp_waypoints", "solve"),
+                 f"{len(spec.solve)} joint(s) to solve for {len(moved)} TCP coordinate(s) "
+                 f"({', '.join(sorted(moved))}); inverse kinematics needs as many joints as coordinates "
+                 "(axes: lists the coordinates it matches)")  # fmt: skip
+    if scenario.initial_tcp is not None and len(scenario.initial_tcp.p) != len(scenario.initial_tcp.solve):
+        fail(("initial_tcp", "solve"), f"{len(scenario.initial_tcp.solve)} joint(s) to solve for "
+             f"{len(scenario.initial_tcp.p)} TCP coordinate(s); give as many joints as coordinates")  # fmt: skip
     names = []
     for i, controller in enumerate(scenario.controllers):
         if isinstance(controller, str) and controller not in SHORTHANDS:
@@ -86,8 +95,13 @@ def _check(scenario: Scenario, source: SourceMap) -> None:
         if name in names:
             fail(("controllers", i), f"a second run named '{name}'; run names must differ")
         names.append(name)
+    settles = any(isinstance(metric, Settling) for metric in scenario.metrics)
     for i, metric in enumerate(scenario.metrics):
-        if isinstance(metric, Ratio):
+        if isinstance(metric, str) and metric.startswith("tcp_error") and references.tcp_waypoints is None:
+            fail(("metrics", i), f"{metric} measures the TCP against tcp_waypoints, which this scenario lacks")
+        if isinstance(metric, Speedup) and not settles:
+            fail(("metrics", i), "a speedup compares settling times: list a settling_time metric too")
+        if isinstance(metric, Ratio | Speedup):
             for field in ("of", "over"):
                 if getattr(metric, field) not in names:
                     fail(("metrics", i, field), f"'{getattr(metric, field)}' is not a run of this scenario "
@@ -111,7 +125,7 @@ def _check_ratios(scenario: Scenario, fail) -> None:
             scalars |= {metric.label} if metric.label else {"steady_state_error_deg", "steady_state_error_mm"}
         elif isinstance(metric, ForceMetric):
             scalars.add(metric.label or f"{metric.statistic}_{metric.force}_force_n")
-    known = {"rmse_deg", "max_error_deg", *scalars}
+    known = {"rmse_deg", "max_error_deg", "tcp_error_rms_mm", "tcp_error_max_mm", *scalars}
     for i, metric in enumerate(scenario.metrics):
         if isinstance(metric, Ratio) and metric.ratio not in known:
             fail(("metrics", i, "ratio"), f"'{metric.ratio}' is not a metric a ratio can compare here "

@@ -7,8 +7,10 @@ compression) says what its sensors see through ``sensed(state)`` and ``sensor_ty
 
 from __future__ import annotations
 
+import ctypes
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -31,16 +33,77 @@ class Trace:
     signals: dict[str, np.ndarray] = field(default_factory=dict)  # probes and recorded outputs, per tick
 
 
+@dataclass
+class TickSignals:
+    """Signals of the current tick beyond joints and pressures, set by ``run``'s ``on_tick``:
+    further sensors (e.g. the platform's IMU) and, for Cartesian controllers, the references
+    that replace the joint references."""
+
+    sensors: dict[str, float] = field(default_factory=dict)
+    references: dict[str, float] | None = None
+
+
 class VdcLoopController:
     """The generated controller behind the loop's array interface."""
 
-    def __init__(self, controller, joint_names, actuator_names, supply, tank, extra_sensors: Sequence[str] = ()):
+    def __init__(self, controller, joint_names, actuator_names, supply, tank, tick: TickSignals | None = None,
+                 extra_sensors: Sequence[str] = ()):  # fmt: skip
         self.controller = recorded(controller)  # itself, unless a test-bench recording is active
         self.joints, self.actuators = joint_names, actuator_names
         self.supply, self.tank = supply, tank
         self.extra = tuple(extra_sensors)  # position channels after the joints; their rates are d<name>
+        self.tick = tick  # extra sensors / TCP references: then the names differ and the dict path runs
+        self._fast = self._fast_path()
+        self._named = None
+
+    def _fast_path(self):
+        """Preallocated C structs with NumPy views and the index maps between the loop's arrays
+        and the manifest's signal order: no dict, no struct per step (the profile's largest
+        Python cost). None when the dict path must run (a recording, single precision, or
+        sensors this loop does not provide: the dict path then names them)."""
+        from vdc_compose.runtime.controller import Controller
+
+        c = self.controller
+        if type(c) is not Controller or c.real != "double":
+            return None
+        given = ["p_s", "p_t", *[f"q.{j}" for j in self.joints], *[f"dq.{j}" for j in self.joints],
+                 *[f"p_{side}.{a}" for a in self.actuators for side in "ab"]]  # fmt: skip
+        references = [f"{kind}.{j}" for kind in ("q_d", "dq_d", "ddq_d") for j in self.joints]
+        if sorted(given) != sorted(c.sensor_names) or sorted(references) != sorted(c.reference_names):
+            return None
+        sensors, refs, out = c._Sensors(), c._References(), c._Outputs()
+        views = [np.frombuffer(x, dtype=np.float64, count=k) for x, k in
+                 ((sensors, len(given)), (refs, len(references)), (out, len(c.output_names)))]  # fmt: skip
+        sensor_index = np.array([c.sensor_names.index(name) for name in given])
+        reference_index = np.array([c.reference_names.index(name) for name in references])
+        u_index = np.array([c.output_names.index(f"u.{a}") for a in self.actuators])
+        views[0][sensor_index[:2]] = self.supply, self.tank
+        args = (c._state, ctypes.byref(c.params), ctypes.byref(sensors), ctypes.byref(refs), ctypes.byref(out))
+        return SimpleNamespace(views=views, sensors=sensor_index[2:], references=reference_index, u=u_index,
+                               out=out, args=args, step=c._step)  # fmt: skip
 
     def __call__(self, q, dq, pressures, q_d, dq_d, ddq_d):
+        f = self._fast
+        if f is None:
+            return self._dict_step(q, dq, pressures, q_d, dq_d, ddq_d)
+        sensors, references, outputs = f.views
+        sensors[f.sensors] = np.concatenate((q, dq, pressures))
+        references[f.references] = np.concatenate((q_d, dq_d, ddq_d))
+        f.step(*f.args)
+        self._named = None  # last_outputs of this step: built when asked for
+        return outputs[f.u].copy(), int(f.out.status)
+
+    @property
+    def last_outputs(self) -> dict:
+        """Every output of the latest step by signal name, plus ``status`` (diagnostics)."""
+        if self._fast is None:
+            return self._last_outputs
+        if self._named is None:
+            names = self.controller.output_names
+            self._named = {**dict(zip(names, self._fast.views[2].tolist())), "status": int(self._fast.out.status)}
+        return self._named
+
+    def _dict_step(self, q, dq, pressures, q_d, dq_d, ddq_d):
         sensors = {"p_s": self.supply, "p_t": self.tank}
         references = {}
         for j, name in enumerate(self.joints):
@@ -50,8 +113,12 @@ class VdcLoopController:
             sensors[name], sensors[f"d{name}"] = q[e], dq[e]
         for k, name in enumerate(self.actuators):
             sensors[f"p_a.{name}"], sensors[f"p_b.{name}"] = pressures[2 * k], pressures[2 * k + 1]
+        if self.tick is not None:
+            sensors.update(self.tick.sensors)
+            if self.tick.references is not None:
+                references = self.tick.references
         out = self.controller.step(sensors, references)
-        self.last_outputs = out  # diagnostics (adapted parameters) of the latest step
+        self._last_outputs = out  # diagnostics (adapted parameters) of the latest step
         return np.array([out[f"u.{name}"] for name in self.actuators]), out["status"]
 
 
@@ -81,9 +148,12 @@ def run(plant: ArmPlant, controller: Callable, reference: Callable, duration: fl
         sensor_options: SensorOptions | None = None, seed: int = 0,
         progress: Callable[[float], None] | None = None,
         probes: Mapping[str, Callable[[np.ndarray], float]] | None = None,
-        outputs: Sequence[str] = ()) -> Trace:  # fmt: skip
-    """Close the loop for ``duration``; ``probes`` (name -> function of the plant state) and the
-    controller ``outputs`` named are recorded every tick in ``Trace.signals``."""
+        outputs: Sequence[str] = (),
+        on_tick: Callable[[float, np.ndarray], None] | None = None) -> Trace:  # fmt: skip
+    """Close the loop for ``duration`` s from ``q0``; ``probes`` (name -> function of the plant
+    state) and the controller ``outputs`` named are recorded every tick in ``Trace.signals``;
+    ``on_tick(t, state)`` is called at the start of every period (before the sensors are
+    read), e.g. to update ``TickSignals``."""
     sensor_options = sensor_options or SensorOptions()
     period = 1.0 / plant.variant.control.rate_hz
     steps = int(round(duration / period))
@@ -97,6 +167,8 @@ def run(plant: ArmPlant, controller: Callable, reference: Callable, duration: fl
     for k in range(steps):
         t = k * period
         q_d, dq_d, ddq_d = reference(t)
+        if on_tick is not None:
+            on_tick(t, state)
         positions, rates, pressures = sensed(plant, state)
         q_m, dq_m, p_m = sensors.measure(positions, rates, pressures)
         command, status = controller(q_m, dq_m, p_m, q_d, dq_d, ddq_d)
@@ -120,3 +192,20 @@ def run(plant: ArmPlant, controller: Callable, reference: Callable, duration: fl
                  np.array(out["p"]), np.array(out["status"]), plant.joint_names,
                  [a.name for a in plant.actuators], linear,
                  {name: np.array(out[name]) for name in (*probes, *outputs)})  # fmt: skip
+
+
+def vdc_loop(generated, variant, adapt: bool = False, real: str = "double") -> VdcLoopController:
+    """The controller composed in ``generated`` for ``variant`` in the loop, at its default
+    parameters (every adaptation group on when ``adapt``); for tests and benchmarks."""
+    from vdc_compose import Controller
+
+    controller = Controller(generated, real=real)
+    if adapt:
+        for p in controller.manifest["parameters"]:
+            if p["field"].endswith("_adapt"):
+                controller.set_param(p["name"], 1.0)
+    if controller.reset() != 0:
+        raise RuntimeError("the generated controller refused its parameters")
+    hyd = variant.hydraulics
+    return VdcLoopController(controller, [link.joint.name for link in variant.links],
+                             [a.name for a in variant.actuators], hyd.supply_pressure, hyd.tank_pressure)  # fmt: skip

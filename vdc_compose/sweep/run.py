@@ -125,8 +125,8 @@ def execute_run(task: RunTask) -> tuple[dict, object]:
     import casadi
 
     from vdc_compose.sim import compiled_plant
+    from vdc_compose.sim.plant_choice import PLANT_KIND
     from vdc_compose.sim.scenario_run import run_scenario
-    from vdc_compose.sim.scenarios import PLANT_KIND
 
     start = time.perf_counter()
     sample = task.sample
@@ -147,7 +147,10 @@ def execute_run(task: RunTask) -> tuple[dict, object]:
         generated, row["controller_hash"] = composed_controller(controller_variant, task.variant_file)
         token = PLANT_KIND.set(task.plant)
         try:
-            result = run_scenario(scenario, controller_variant, generated, plant_variant=plant_variant)
+            from vdc_compose.pipeline import _companions  # the linear HSEA baseline, composed once
+
+            result = run_scenario(scenario, controller_variant, generated, plant_variant=plant_variant,
+                                  companions=_companions(scenario, controller_variant))  # fmt: skip
         finally:
             PLANT_KIND.reset(token)
         row["simulated_s"] = float(sum(t.time[-1] + t.time[1] for t in result.runs.values()))

@@ -13,8 +13,8 @@ import keyword
 
 from vdc_compose.kinds.model import REFERENCES_SUBSYSTEM
 from vdc_compose.kinds.protocol import EntryError
+from vdc_compose.kinds.registry import kind_of
 from vdc_compose.variant.format import Variant
-from vdc_compose.variant.schema import SeriesElasticActuator
 
 # C99 and C11 keywords (C23's lower-case ones too) and common compiler keywords: a name is
 # a struct member or a whole identifier somewhere in the C.
@@ -36,8 +36,8 @@ C_HEADER_STEMS = frozenset(
 # subsystem name would collide with (``<variant>_config.h``, the state struct's members).
 # tests/test_names.py checks these against every committed generated folder, so they
 # cannot go stale silently.
-GLUE_FILE_STEMS = frozenset({"config", "rnea"})  # <variant>_config.h, bench/<variant>_rnea.c
-GLUE_STATE_MEMBERS = frozenset({"initialized", "primed", "buffers", "arg", "res", "iw", "w"})
+GLUE_FILE_STEMS = frozenset({"config", "rnea", "folded"})  # <variant>_config.h, bench/<variant>_rnea.c, _folded.c
+GLUE_STATE_MEMBERS = frozenset({"initialized", "primed", "buffers", "glue", "arg", "res", "iw", "w"})
 RESERVED_SUBSYSTEM_NAMES = frozenset({REFERENCES_SUBSYSTEM}) | GLUE_FILE_STEMS | GLUE_STATE_MEMBERS
 ENVIRONMENT_SUFFIX = "_environment"  # kinds/series_elastic.environment_name: the load's environment node
 
@@ -83,18 +83,18 @@ def _problem(name: str, what: str) -> str | None:
 
 
 def _check_environment_names(variant: Variant) -> None:
-    """A series elastic actuator's load gets an environment node ``<load>_environment``."""
+    """A node an actuator's kind adds to the SOG (a series elastic actuator's load environment,
+    ``<load>_environment``) must not take the name of a subsystem of the variant."""
     joints = {link.joint.name: link for link in variant.links}
     taken = {name: path for path, name, what in name_fields(variant) if what == "subsystem"}
     for actuator in variant.actuators:
-        link = joints.get(actuator.joint)
-        if not isinstance(actuator, SeriesElasticActuator) or link is None:
+        link, kind = joints.get(actuator.joint), kind_of(actuator)
+        if kind.extra_nodes is None or link is None:
             continue
-        made = link.name + ENVIRONMENT_SUFFIX
-        if made in taken:
-            raise EntryError(taken[made], f"'{made}' is the name of the environment node that the "
-                                f"series elastic actuator '{actuator.name}' adds at its load '{link.name}'; "
-                                "choose another name")  # fmt: skip
+        for node in kind.extra_nodes(actuator, link):
+            if node.name in taken:
+                raise EntryError(taken[node.name], f"'{node.name}' is the name of the node that the actuator "
+                                 f"'{actuator.name}' adds at its load '{link.name}'; choose another name")  # fmt: skip
 
 
 __all__ = ["C_HEADER_STEMS", "C_KEYWORDS", "RESERVED_SUBSYSTEM_NAMES", "check_names", "name_fields"]
