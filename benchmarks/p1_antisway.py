@@ -9,7 +9,7 @@ value, counted from the start of the ramp.
     python benchmarks/p1_antisway.py --sweep-sway-lambda 4 8 13 20
 
 Runs today's code: the start pose, the TCP kinematics and the settling time of the
-``anti_sway`` scenario (sim/scenarios.py), the compiled plant, closed_loop.run. The pin
+anti-sway scenario files (scenarios/anti_sway_*.yaml), the compiled plant, closed_loop.run. The pin
 friction and the gains are passed as parameters (a variant copy, controller.set_param).
 """
 

@@ -210,7 +210,7 @@ def test_options_are_run_time_parameters(arm_variant):
 
 def test_short_arm_tracking_run_is_the_same_with_both_plants(arm_variant, arm_generated):
     from vdc_compose.sim.closed_loop import run
-    from vdc_compose.sim.scenarios import _vdc
+    from vdc_compose.sim.closed_loop import vdc_loop as _vdc
     from vdc_compose.sim.trajectories import PointToPoint
 
     q0, q1 = np.array(Q0), np.array([0.4, 0.7, -0.7])
@@ -291,7 +291,7 @@ def test_simulate_refuses_an_unknown_plant_kind(tmp_path):
 def gear_plants():
     from vdc_compose.sim.compiled_gear_backlash import CompiledGearBacklashPlant
     from vdc_compose.sim.gear_backlash import GearBacklashPlant
-    from vdc_compose.sim.scenarios import BACKLASH_SUBSTEPS
+    from vdc_compose.sim.gear_backlash import BACKLASH_SUBSTEPS
     from vdc_compose.variant import load_variant
 
     variant = load_variant(VARIANTS / "hiab033_backlash.yaml")

@@ -444,12 +444,13 @@ def test_machine_values_change_the_plant_only(tmp_path):
 
 
 def test_every_shipped_scenario_is_a_file_and_the_python_copies_are_gone():
-    from vdc_compose.sim import scenarios
+    import importlib.util
 
-    assert {"floating_base_waves", "anti_sway_1_8s", "anti_sway_1_6s"} <= set(shipped_scenarios())
-    for name in ("arm_tracking", "wrist_fixed_tip", "wrist_moving_tip", "floating_base_waves", "anti_sway_1_8s",
-                 "anti_sway_1_6s"):  # fmt: skip
-        assert name not in scenarios.SCENARIOS and not hasattr(scenarios, name)
+    every = {"arm_tracking", "wrist_fixed_tip", "wrist_moving_tip", "lift_and_slew", "floating_base_waves",
+             "anti_sway_1_8s", "anti_sway_1_6s", "backlash_3s", "backlash_6s", "hsea_stiff_contact",
+             "hsea_soft_contact"}  # fmt: skip
+    assert every <= set(shipped_scenarios())
+    assert importlib.util.find_spec("vdc_compose.sim.scenarios") is None  # no Python scenarios left
 
 
 def test_plots_show_the_vdc_error_on_a_log_scale_valves_pressures_and_what_each_run_is():

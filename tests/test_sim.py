@@ -107,7 +107,7 @@ def test_sensor_quantisation_and_filter():
 
 
 def test_same_scenario_twice_is_identical(arm_variant, arm_generated):
-    from vdc_compose.sim.scenarios import _vdc
+    from vdc_compose.sim.closed_loop import vdc_loop as _vdc
 
     reference = PointToPoint.through([np.array(Q0), np.array([0.1, 0.35, -1.1])], [(0.1, 0.6)])
     traces = [run(ArmPlant(arm_variant), _vdc(arm_generated, arm_variant, adapt=False), reference, 0.8, Q0, seed=4)
@@ -199,7 +199,8 @@ def test_floating_base_waves_matches_golden(tmp_path):
 def test_float_build_tracks_the_double_build_in_closed_loop(arm_variant, arm_generated):
     """Same plant, sensors and reference: the VDC_REAL=float controller stays within 0.05 deg
     of the double one and its RMSE within 10 % (issue 6 precision check)."""
-    from vdc_compose.sim.scenarios import _vdc, rmse_deg
+    from vdc_compose.sim.closed_loop import vdc_loop as _vdc
+    from vdc_compose.sim.metrics import rmse_deg
 
     q0 = np.array(Q0)
     reference = PointToPoint.through([q0, np.array([0.4, 0.7, -0.7])], [(0.5, 2.5)])

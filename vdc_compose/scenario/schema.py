@@ -11,6 +11,19 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, StrictBool, StrictFloat, StrictInt, Tag
 
+from vdc_compose.scenario.contact_backlash import (
+    PLANT_VALUES,
+    WINDOW_METRIC_KEYS,
+    ContactWall,
+    ForceMetric,
+    FreeSpaceError,
+    GearBacklash,
+    Learned,
+    LinearBaseline,
+    OnJoints,
+    SteadyStateError,
+)
+
 Name = Annotated[str, Field(pattern=r"^[a-z][a-z0-9_]*$", max_length=40)]
 Real = StrictFloat | StrictInt
 Positive = Annotated[Real, Field(gt=0)]
@@ -151,15 +164,18 @@ class Machine(Model):
 class Plant(Model):
     """The simulated machine."""
 
-    model: Literal["arm", "platform"] = Field(
+    model: Literal["arm", "platform", "gear_backlash", "hsea"] = Field(
         "arm",
         description="arm: rigid-body dynamics of the variant with its hydraulics; platform: the arm on a "
-        "moving base (platform_motion)",
+        "moving base (platform_motion); gear_backlash: the arm with a true gap in every rack-and-pinion "
+        "gear; hsea: the series elastic actuator rig (load, spring, piston) with a contact wall",
     )
     options: PlantOptions = PlantOptions()
     sensors: SensorOptions = SensorOptions()
     platform_motion: PlatformMotion = Field(PlatformMotion(), description="base motion of the platform model")
     machine: Machine = Machine()
+    backlash: GearBacklash | None = Field(None, description="the gear gap (model gear_backlash; default 2.7 mrad)")
+    wall: ContactWall | None = Field(None, description="the obstacle of the HSEA load (model hsea; default none)")
 
 
 class Vdc(Model):
@@ -178,6 +194,11 @@ class Vdc(Model):
     )
     base_motion: Literal["measured", "ignored"] = Field(
         "measured", description="ignored: the controller is told the base is still (v_base, dv_base, pose_base = 0)"
+    )
+    backlash_inverse: StrictBool = Field(
+        True,
+        description="false: every backlash inverse switched off (theta_bc held at [1, 0, 0], no adaptation, "
+        "no jump gain c_k): the law reduces to the joint-space one",
     )
 
 
@@ -204,7 +225,7 @@ class TipBaseline(Model):
     plant: PlantOptions | None = None
 
 
-CONTROLLER_KINDS = ("vdc", "p_baseline", "p_tip_baseline")
+CONTROLLER_KINDS = ("vdc", "p_baseline", "p_tip_baseline", "linear")
 
 
 def _controller_tag(value) -> str | None:
@@ -218,12 +239,13 @@ Controller = Annotated[
     Annotated[Name, Tag("controller-name")]
     | Annotated[Vdc, Tag("vdc")]
     | Annotated[ProportionalBaseline, Tag("p_baseline")]
-    | Annotated[TipBaseline, Tag("p_tip_baseline")],
+    | Annotated[TipBaseline, Tag("p_tip_baseline")]
+    | Annotated[LinearBaseline, Tag("linear")],
     Discriminator(
         _controller_tag,
         custom_error_type="unknown_controller",
         custom_error_message="a controller is 'vdc', 'p_baseline' or a mapping with kind (vdc, p_baseline, "
-        "p_tip_baseline) and a name",
+        "p_tip_baseline, linear) and a name",
     ),
 ]
 SHORTHANDS = {"vdc": {"kind": "vdc", "name": "vdc"}, "p_baseline": {"kind": "p_baseline", "name": "p_baseline"}}
@@ -235,16 +257,18 @@ METRICS = {
     "tcp_error_rms_mm": "root-mean-square distance of the TCP from its reference (tcp_waypoints) [mm]",
     "tcp_error_max_mm": "largest distance of the TCP from its reference (tcp_waypoints) [mm]",
     "sway_peak_deg": "largest swing of the passive joints away from their start [deg]",
+    **PLANT_VALUES,
 }
 LIBRARY = Literal["rmse_deg", "max_error_deg", "valve_saturation_s", "tcp_error_rms_mm", "tcp_error_max_mm",
-                  "sway_peak_deg"]  # fmt: skip
+                  "sway_peak_deg", "backlash_true"]  # fmt: skip
 
 
 class Ratio(Model):
     """A metric of one run divided by the same metric of another (per joint for per-joint metrics)."""
 
-    ratio: Literal["rmse_deg", "max_error_deg", "tcp_error_rms_mm", "tcp_error_max_mm"] = Field(
-        description="the metric compared"
+    ratio: Name = Field(
+        description="the metric compared: rmse_deg, max_error_deg (per joint), tcp_error_rms_mm, tcp_error_max_mm "
+        "or the label of a metric of one value per run (steady_state_error, force)"
     )
     of: Name = Field(description="the run in the numerator")
     over: Name = Field(description="the run in the denominator")
@@ -283,7 +307,10 @@ class Speedup(Model):
 _METRIC_TAGS = {"ratio": "metric-ratio", "worst": "metric-worst", "settling_time": "metric-settling",
                 "speedup": "metric-speedup"}  # fmt: skip
 _METRIC_MODELS = {"metric-ratio": Ratio, "metric-worst": Worst, "metric-settling": Settling,
-                  "metric-speedup": Speedup}  # fmt: skip
+                  "metric-speedup": Speedup, "metric-steady-state": SteadyStateError, "metric-force": ForceMetric,
+                  "metric-free-space": FreeSpaceError, "metric-learned": Learned,
+                  "metric-on-joints": OnJoints}  # fmt: skip
+_METRIC_TAGS.update(WINDOW_METRIC_KEYS)
 
 
 def _metric_tag(value) -> str | None:
@@ -301,12 +328,18 @@ Metric = Annotated[
     | Annotated[Ratio, Tag("metric-ratio")]
     | Annotated[Worst, Tag("metric-worst")]
     | Annotated[Settling, Tag("metric-settling")]
-    | Annotated[Speedup, Tag("metric-speedup")],
+    | Annotated[Speedup, Tag("metric-speedup")]
+    | Annotated[SteadyStateError, Tag("metric-steady-state")]
+    | Annotated[ForceMetric, Tag("metric-force")]
+    | Annotated[FreeSpaceError, Tag("metric-free-space")]
+    | Annotated[Learned, Tag("metric-learned")]
+    | Annotated[OnJoints, Tag("metric-on-joints")],
     Discriminator(
         _metric_tag,
         custom_error_type="unknown_metric",
-        custom_error_message=f"a metric is a library name ({', '.join(METRICS)}) "
-        "or a mapping with ratio:, worst:, settling_time: or speedup:",
+        custom_error_message=f"a metric is a library name ({', '.join(METRICS)}) or a mapping with ratio:, "
+        "worst:, settling_time:, speedup:, metric: (with joints:), steady_state_error:, force:, "
+        "free_space_error: or learned:",
     ),
 ]
 
@@ -354,7 +387,7 @@ class Scenario(Model):
     )
     notes: tuple[str, ...] = Field((), description="lines copied into the result")
 
-    def runs(self) -> list[Vdc | ProportionalBaseline | TipBaseline]:
+    def runs(self) -> list[Vdc | ProportionalBaseline | TipBaseline | LinearBaseline]:
         """The controllers with shorthands expanded ('vdc', 'p_baseline')."""
         kinds = {"vdc": Vdc, "p_baseline": ProportionalBaseline}
         return [kinds[c](**SHORTHANDS[c]) if isinstance(c, str) else c for c in self.controllers]

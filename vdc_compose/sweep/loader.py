@@ -106,15 +106,13 @@ def _scenario(reference: str, file: Path, at: tuple, fail) -> Scenario:
 
     local = file.parent / reference
     try:
-        kind, scenario = resolve_scenario(local if reference.endswith((".yaml", ".yml")) else reference)
+        scenario = resolve_scenario(local if reference.endswith((".yaml", ".yml")) else reference)
     except ScenarioError as error:
         if reference.endswith((".yaml", ".yml")) and not local.is_file():
             fail(at, f"scenario file '{reference}' does not exist (relative to {file.parent})")
         if error.location.file == Path(reference):  # an unknown name, not an error inside a file
             fail(at, error.message)
         raise
-    if kind != "file":
-        fail(at, f"scenario '{reference}' is Python code, not a scenario file; a sweep runs scenario files")
     return scenario
 
 

@@ -147,7 +147,10 @@ def execute_run(task: RunTask) -> tuple[dict, object]:
         generated, row["controller_hash"] = composed_controller(controller_variant, task.variant_file)
         token = PLANT_KIND.set(task.plant)
         try:
-            result = run_scenario(scenario, controller_variant, generated, plant_variant=plant_variant)
+            from vdc_compose.pipeline import _companions  # the linear HSEA baseline, composed once
+
+            result = run_scenario(scenario, controller_variant, generated, plant_variant=plant_variant,
+                                  companions=_companions(scenario, controller_variant))  # fmt: skip
         finally:
             PLANT_KIND.reset(token)
         row["simulated_s"] = float(sum(t.time[-1] + t.time[1] for t in result.runs.values()))
