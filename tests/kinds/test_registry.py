@@ -101,14 +101,15 @@ def test_variant_schema_holds_only_kind_independent_models():
         assert model not in {kind.schema for kind in KINDS}, f"{model.__name__} is a kind's schema"
 
 
-def test_old_schema_imports_resolve_to_the_kind_modules_classes():
-    """``from vdc_compose.variant.schema import SeriesElasticActuator`` (old code) is the kind's class."""
+def test_variant_schema_names_no_kind_model():
+    """The kinds' schema models are reached only through their kind modules: variant/schema.py
+    neither defines nor re-exports one (the transitional lazy re-export is gone)."""
     from vdc_compose.variant import schema
 
-    for name, module in schema.MOVED_TO_KINDS.items():
-        assert getattr(schema, name) is getattr(importlib.import_module(f"vdc_compose.kinds.{module}"), name)
-    with pytest.raises(AttributeError):
-        schema.NoSuchModel  # noqa: B018
+    for kind in KINDS:
+        if kind.schema is not None:
+            assert not hasattr(schema, kind.schema.__name__), f"variant/schema.py still offers {kind.schema.__name__}"
+    assert not hasattr(schema, "MOVED_TO_KINDS")
 
 
 def test_subsystem_models_are_frozen():

@@ -18,8 +18,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from vdc_compose.kinds.rack_and_pinion import RackAndPinionActuator
 from vdc_compose.sim.plant import ArmPlant
-from vdc_compose.variant.schema import RackAndPinionActuator
 
 BACKLASH_SUBSTEPS = 20  # RK4 substeps for the geared plant (0.05 ms; tests/test_backlash_sim.py)
 

@@ -20,9 +20,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from vdc_compose.kinds.series_elastic import SeriesElasticActuator
 from vdc_compose.sim.plant import end_stop_force, valve_flows
 from vdc_compose.variant.format import Variant
-from vdc_compose.variant.schema import SeriesElasticActuator
 
 
 @dataclass(frozen=True)

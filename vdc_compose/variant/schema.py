@@ -221,39 +221,3 @@ class ControlLoop(Model):
     force_derivative_filter_hz: Positive = Field(
         8.0, description="cut-off of the filtered numerical derivative of f_pr [Hz]"
     )
-
-
-# Transitional: the schema models of the kinds live in their kind modules (kinds/*.py). Old imports
-# of them from here (vdc_compose/sim/, other branches) still resolve, lazily, to the same classes;
-# new code imports them from the kind module. Remove once nothing imports them from here.
-MOVED_TO_KINDS = {
-    "Link": "rigid_link",
-    "TriangleMount": "triangle_cylinder",
-    "TriangleCylinderActuator": "triangle_cylinder",
-    "BacklashInverse": "backlash",
-    "RackAndPinionActuator": "rack_and_pinion",
-    "HelicalRotaryActuator": "helical_rotary",
-    "LinearCylinderActuator": "linear_cylinder",
-    "SeriesSpring": "series_elastic",
-    "Impedance": "series_elastic",
-    "SeriesElasticControl": "series_elastic",
-    "LinearHseaControl": "series_elastic",
-    "SeriesElasticActuator": "series_elastic",
-    "FixedBase": "fixed_base",
-    "BASE_SIGNAL_GROUPS": "floating_base",
-    "FloatingBase": "floating_base",
-    "JointSpaceReference": "references.joint_space",
-    "CartesianTcpReference": "references.cartesian_tcp",
-    "CartesianPoseReference": "references.cartesian_pose",
-    "Payload": "tool_object",
-    "Tool": "tool_object",
-}
-
-
-def __getattr__(name: str):
-    """A schema model that moved to its kind module (PEP 562), for old imports."""
-    if name in MOVED_TO_KINDS:
-        import importlib
-
-        return getattr(importlib.import_module(f"vdc_compose.kinds.{MOVED_TO_KINDS[name]}"), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
