@@ -300,7 +300,7 @@ def test_short_free_space_move_tracks(tmp_path, variant):
     controller = Controller(compose(HSEA, tmp_path).target)
     assert controller.reset() == 0
     rig = SeriesElasticRig(HseaPlant(variant, HseaPlantOptions(contact=STIFF)))
-    loop = VdcLoopController(controller, ["load"], ["hsea"], rig.supply, rig.tank, rig.extra_sensors)
+    loop = VdcLoopController(controller, ["load"], ["hsea"], rig.supply, rig.tank, extra_sensors=rig.extra_sensors)
     reference = PointToPoint.through([[0.10], [0.32]], [(0.5, 4.5)])
     trace = run(rig, loop, reference, 2.5, [0.10], SensorOptions(prismatic_resolution=1e-6), seed=1,
                 probes={"wall": rig.wall_force}, outputs=("f_e.load",))  # fmt: skip

@@ -673,13 +673,15 @@ def _legend(spec, scenario: Scenario) -> str:
         gains = ", ".join(f"{j} {g:g}" for j, g in spec.gains.items()) or f"{spec.default_gain:g} each"
         what = "tip P control (P-I's baseline)" if isinstance(spec, TipBaseline) else "joint P control"
         return f"{spec.name}: {what}, k_p {gains}"
-    parts = ["composed VDC"]
-    if spec.adapt:
+    parts = ["composed linear P-V controller (no certificate)" if isinstance(spec, LinearBaseline) else "composed VDC"]
+    if getattr(spec, "adapt", False):
         parts.append("adaptation on")
-    if spec.plant is not None:
+    if getattr(spec, "plant", None) is not None:
         parts.append("plant off nominal")
-    if spec.base_motion == "ignored":
+    if getattr(spec, "base_motion", "measured") == "ignored":
         parts.append("told the base is still")
+    if not getattr(spec, "backlash_inverse", True):
+        parts.append("backlash inverse off")
     if spec.params:
         parts.append(", ".join(f"{k.split('.')[-1]} = {v}" for k, v in spec.params.items()))
     return f"{spec.name}: {', '.join(parts)}"
