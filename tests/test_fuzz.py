@@ -26,8 +26,9 @@ GENERATED = REPO / "generated"
 # prismatic joint) and the backlash inverse (its own adaptation inside a reference law).
 # The linear P-V law (no estimates, no valve inverse) is fuzzed too: its clamp once turned a
 # NaN gain into a full valve command (issue 11).
-SHORT_RUNS = [("hiab033_arm", "double", 15), ("hiab033_telescope", "double", 10), ("hiab033_backlash", "double", 10),
-              ("hsea_1dof_linear", "double", 5)]  # fmt: skip
+# the default run: the flagship and the linear law (the sanitizer build is most of a run's time;
+# the telescope and backlash folders moved to the slow set with the others)
+SHORT_RUNS = [("hiab033_arm", "double", 15), ("hsea_1dof_linear", "double", 5)]
 # The linear law is one small kernel (no estimates, no valve inverse): 183 edges after 40 s.
 MIN_EDGES = {"hsea_1dof_linear": 120}
 SHIPPED = sorted(p.parent.name for p in GENERATED.glob("*/manifest.json"))
