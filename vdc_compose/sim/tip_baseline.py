@@ -16,10 +16,6 @@ import numpy as np
 from vdc_compose.variant.format import Variant
 
 
-def _skew(r: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
-
-
 class TipKinematics:
     """Positions and position Jacobians of the arm tip and of the TCP, from Pinocchio on the
     variant's URDF export; joints in the variant's order."""
@@ -72,7 +68,7 @@ class TipKinematics:
             jacobian = pin.getJointJacobian(self.model, self.data, joint, world)
             position = self.data.oMi[joint].translation.copy()
             lever = np.zeros(3)
-        linear = jacobian[:3] - _skew(lever) @ jacobian[3:]  # v_p = v_o + w x (p - o)
+        linear = jacobian[:3] + np.cross(jacobian[3:], lever, axisa=0, axisc=0)  # v_p = v_o + w x (p - o)
         return position, linear[:, self._v_index]
 
     def tip(self, q: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
