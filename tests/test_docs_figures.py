@@ -16,3 +16,14 @@ def test_plc_guide_stack_figures_match_the_manifest():
     step = json.loads((REPO / "generated/hiab033_arm/manifest.json").read_text())["stack_usage"]["entry_points"]
     step = step["hiab033_arm_step"]
     assert (int(found.group(1)), int(found.group(2))) == (step["frame_bytes"], step["worst_case_bytes"])
+
+
+def test_stack_table_matches_the_manifests():
+    """docs/generated-folder.md's stack table is the one benchmarks/stack_table.py writes."""
+    import subprocess
+    import sys
+
+    done = subprocess.run(
+        [sys.executable, str(REPO / "benchmarks" / "stack_table.py"), "--check"], capture_output=True, text=True
+    )
+    assert done.returncode == 0, done.stdout + done.stderr
