@@ -22,8 +22,8 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 def _run(plant, seconds: float, q0_shift: float = 0.0):
-    from vdc_compose.sim.closed_loop import run
     from vdc_compose.sim.backlash_cycles import backlash_reference
+    from vdc_compose.sim.closed_loop import run
     from vdc_compose.sim.closed_loop import vdc_loop as _vdc
     from vdc_compose.variant import load_variant
 

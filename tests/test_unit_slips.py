@@ -76,16 +76,17 @@ def test_strict_load_raises_at_the_field() -> None:
 
 def test_table_hints_only_name_a_unit_that_makes_the_value_plausible() -> None:
     from vdc_compose.variant.plausible import check_value, range_for
+    from vdc_compose.variant.schema import Cylinder, Hydraulics, Inertial
 
-    supply = range_for("Hydraulics", "supply_pressure")
+    supply = range_for(Hydraulics, "supply_pressure")
     assert check_value(supply, 20e6) is None
     assert "reads like bar (200 bar = 2e+07 Pa)" in check_value(supply, 200.0)
     assert "MPa" not in check_value(supply, 200.0)  # 200 MPa is implausible too
     assert "or MPa (20 MPa = 2e+07 Pa)" in check_value(supply, 20.0)
-    bore = range_for("Cylinder", "bore")
+    bore = range_for(Cylinder, "bore")
     assert "millimetres" in check_value(bore, 80.0) and "centimetres" not in check_value(bore, 80.0)
     assert check_value(bore, 1e4).endswith("machine class")  # no unit fits: no guess
-    mass = range_for("Inertial", "mass")
+    mass = range_for(Inertial, "mass")
     assert "0.05 kg is below the plausible 0.1 kg" in check_value(mass, 0.05)
     assert "reads like tonnes (0.05 t = 50 kg)" in check_value(mass, 0.05)
 
@@ -103,3 +104,45 @@ def test_valve_capacity_check_leaves_a_sane_bore_alone() -> None:
         build_sog(load_variant(path, strict=True))
     finally:
         path.unlink()
+
+
+def _models_reachable(root: type) -> set[type]:
+    """Every pydantic model a variant can contain: through fields, unions, tuples and Annotated."""
+    from typing import get_args
+
+    from pydantic import BaseModel
+
+    seen: set[type] = set()
+    todo: list = [root]
+    while todo:
+        item = todo.pop()
+        if isinstance(item, type) and issubclass(item, BaseModel):
+            if item in seen:
+                continue
+            seen.add(item)
+            todo.extend(f.annotation for f in item.model_fields.values())
+        else:
+            todo.extend(get_args(item))
+    return seen
+
+
+def test_every_declared_range_is_in_the_docs_table_and_kinds_declare_their_own() -> None:
+    """Ranges live on the fields of the model that declares them (a kind's module carries its
+    own, no table names a model); docs/input-files.md lists every declared field."""
+    import re
+
+    from vdc_compose.kinds.rack_and_pinion import RackAndPinionActuator
+    from vdc_compose.variant.format import Variant
+    from vdc_compose.variant.plausible import declared_ranges, range_for
+
+    assert range_for(RackAndPinionActuator, "gear_ratio").unit == "m/rad"
+    with pytest.raises(KeyError):
+        range_for(RackAndPinionActuator, "kind")
+    text = (Path(__file__).resolve().parents[1] / "docs" / "input-files.md").read_text()
+    table = text[text.index("## Plausible ranges") : text.index("## Replay CSV rules")]
+    documented = set(re.findall(r"([a-z_]+)`", table))
+    models = _models_reachable(Variant)
+    declared = {(m.__name__, field) for m in models for field, _ in declared_ranges(m)}
+    assert ("RackAndPinionActuator", "gear_ratio") in declared and ("Cylinder", "bore") in declared
+    missing = sorted(f"{m}.{f}" for m, f in declared if f not in documented)
+    assert not missing, f"ranges the docs table omits: {missing}"

@@ -146,10 +146,10 @@ def check_valve_capacity(variant, k: int, actuator, link, max_rate: float) -> No
     if piston_speed >= MIN_VALVE_SPEED_FRACTION * needed:
         return
     cylinder, valve = actuator.cylinder, actuator.valve
-    suspects = [(("cylinder", "bore"), slip_hint(range_for("Cylinder", "bore"), cylinder.bore)),
-                (("valve", "nominal_flow"), slip_hint(range_for("Valve", "nominal_flow"), valve.nominal_flow)),
+    suspects = [(("cylinder", "bore"), slip_hint(range_for(Cylinder, "bore"), cylinder.bore)),
+                (("valve", "nominal_flow"), slip_hint(range_for(Valve, "nominal_flow"), valve.nominal_flow)),
                 (("valve", "nominal_pressure_drop"),
-                 slip_hint(range_for("Valve", "nominal_pressure_drop"), valve.nominal_pressure_drop))]  # fmt: skip
+                 slip_hint(range_for(Valve, "nominal_pressure_drop"), valve.nominal_pressure_drop))]  # fmt: skip
     field, hint = next(((f, h) for f, h in suspects if h), (("cylinder", "bore"), ""))
     unit = "rad/s" if link.joint.type == "revolute" else "m/s"
     raise EntryError(

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 import casadi as ca
 from pydantic import Field
@@ -12,6 +12,7 @@ from vdc_compose.kinds.backlash import BacklashInverse
 from vdc_compose.kinds.cylinder_actuator import CylinderActuatorBase, Transmission
 from vdc_compose.kinds.hydraulic_cylinder import PistonMotion
 from vdc_compose.kinds.model import POSITIVE, Param
+from vdc_compose.variant.plausible import MM, PlausibleRange
 from vdc_compose.variant.schema import Positive
 
 
@@ -25,7 +26,9 @@ class HelicalRotaryActuator(CylinderActuatorBase):
     """
 
     kind: Literal["helical_rotary"]
-    gear_ratio: Positive = Field(description="u_i = helix lead / (2 pi): piston travel per output angle [m/rad]")
+    gear_ratio: Annotated[Positive, PlausibleRange(1.0e-3, 1.0, "m/rad", (MM,))] = Field(
+        description="u_i = helix lead / (2 pi): piston travel per output angle [m/rad]"
+    )
     backlash: BacklashInverse | None = Field(None, description="adaptive backlash inverse (P-IV sec. 4.5)")
 
 

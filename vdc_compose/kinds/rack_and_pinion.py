@@ -5,7 +5,7 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 import casadi as ca
 from pydantic import Field
@@ -15,6 +15,7 @@ from vdc_compose.kinds.backlash import BacklashInverse
 from vdc_compose.kinds.cylinder_actuator import CylinderActuatorBase, Transmission
 from vdc_compose.kinds.hydraulic_cylinder import PistonMotion
 from vdc_compose.kinds.model import NONNEGATIVE, POSITIVE, Param
+from vdc_compose.variant.plausible import GRAMS, MM, PlausibleRange
 from vdc_compose.variant.schema import NonNegative, Positive
 
 
@@ -22,8 +23,12 @@ class RackAndPinionActuator(CylinderActuatorBase):
     """Revolute joint driven by a rack-and-pinion with a hydraulic rack (P-II)."""
 
     kind: Literal["rack_and_pinion"]
-    gear_ratio: Positive = Field(description="u_p: rack travel per pinion angle [m/rad]")
-    rack_mass: NonNegative = Field(0.0, description="moving rack + piston mass [kg]")
+    gear_ratio: Annotated[Positive, PlausibleRange(1.0e-3, 1.0, "m/rad", (MM,))] = Field(
+        description="u_p: rack travel per pinion angle [m/rad]"
+    )
+    rack_mass: Annotated[NonNegative, PlausibleRange(0.0, 5_000.0, "kg", (GRAMS,))] = Field(
+        0.0, description="moving rack + piston mass [kg]"
+    )
     backlash: BacklashInverse | None = Field(None, description="adaptive backlash inverse (P-II)")
 
 

@@ -27,7 +27,7 @@ port[load]`` up to the term of the changing stiffness (listed as an assumption).
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 import casadi as ca
 from pydantic import Field, model_validator
@@ -55,6 +55,7 @@ from vdc_compose.kinds.model import (
 )
 from vdc_compose.kinds.protocol import BuildContext, ExtraNode, Kind
 from vdc_compose.kinds.rigid_link import REFERENCES, Link
+from vdc_compose.variant.plausible import GRAMS, N_PER_MM, PlausibleRange
 from vdc_compose.variant.schema import Flag, HydraulicControl, Model, NonNegative, Positive, Real
 
 
@@ -63,8 +64,12 @@ class SeriesSpring(Model):
     slope ``k_inner`` for ``|x_sp| <= pretension``, ``k_outer`` beyond, continuous force,
     smooth switches ``eta(x) = (tanh((x - x_o)/c) + 1)/2``."""
 
-    k_inner: Positive = Field(1.0e6, description="stiffness inside the pretension zone (1000 N/mm, P-VI) [N/m]")
-    k_outer: Positive = Field(5.0e5, description="stiffness beyond the pretension zone (500 N/mm, P-VI) [N/m]")
+    k_inner: Annotated[Positive, PlausibleRange(1.0e4, 1.0e10, "N/m", (N_PER_MM,))] = Field(
+        1.0e6, description="stiffness inside the pretension zone (1000 N/mm, P-VI) [N/m]"
+    )
+    k_outer: Annotated[Positive, PlausibleRange(1.0e4, 1.0e10, "N/m", (N_PER_MM,))] = Field(
+        5.0e5, description="stiffness beyond the pretension zone (500 N/mm, P-VI) [N/m]"
+    )
     pretension: Positive = Field(
         0.005, description="half-width x_pr of the pretension zone [m] (not printed in P-V/P-VI; our choice)"
     )
@@ -130,7 +135,9 @@ class SeriesElasticActuator(CylinderActuatorBase):
 
     kind: Literal["series_elastic_cylinder"]
     offset: Real = Field(0.0, description="piston position x_c at load coordinate 0 and no compression [m]")
-    piston_mass: Positive = Field(2.0, description="moving piston + rod mass (P-V Table 1: 2 kg) [kg]")
+    piston_mass: Annotated[Positive, PlausibleRange(0.1, 5_000.0, "kg", (GRAMS,))] = Field(
+        2.0, description="moving piston + rod mass (P-V Table 1: 2 kg) [kg]"
+    )
     spring: SeriesSpring = SeriesSpring()
     control: SeriesElasticControl
     impedance: Impedance = Impedance()

@@ -9,7 +9,7 @@ lumped into theta; the force pass ``^O F_r = ^O F*_r + ^O U_G ^G F_r`` (P-I eq. 
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 import casadi as ca
 import numpy as np
@@ -35,14 +35,19 @@ from vdc_compose.kinds.protocol import Kind
 from vdc_compose.kinds.rigid_link import _adapt_kernel, _kernel
 from vdc_compose.symbolic.rigid_body import INERTIAL_PARAMETER_NAMES, N_INERTIAL, inertial_parameters, regressor
 from vdc_compose.symbolic.spatial import force_to_parent, rot_rpy, velocity_to_child
+from vdc_compose.variant.plausible import CM, GRAMS, MM, PlausibleRange
 from vdc_compose.variant.schema import Inertial, LinkControl, Model, Name, NonNegative, Origin, Vec3
 
 
 class Payload(Model):
     """A load carried by the tool object, rigidly: a point mass by default."""
 
-    mass: NonNegative = Field(0.0, description="payload mass [kg]")
-    com: Vec3 = Field((0.0, 0.0, 0.0), description="payload centre of mass in the tool frame [m]")
+    mass: Annotated[NonNegative, PlausibleRange(0.0, 50_000.0, "kg", (GRAMS,))] = Field(
+        0.0, description="payload mass [kg]"
+    )
+    com: Annotated[Vec3, PlausibleRange(0.0, 50.0, "m", (MM, CM), measure="norm")] = Field(
+        (0.0, 0.0, 0.0), description="payload centre of mass in the tool frame [m]"
+    )
 
 
 class Tool(Model):

@@ -7,7 +7,7 @@ written once (``pin_distance``) for the controller, the SOG check and both plant
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Annotated, Literal
 
 import casadi as ca
 from pydantic import Field
@@ -17,6 +17,7 @@ from vdc_compose.kinds.cylinder_actuator import CylinderActuatorBase, Transmissi
 from vdc_compose.kinds.hydraulic_cylinder import PistonMotion
 from vdc_compose.kinds.model import POSITIVE, SIGN, Param
 from vdc_compose.kinds.protocol import PYTHON_MATH, EntryError
+from vdc_compose.variant.plausible import CM, MM, PlausibleRange
 from vdc_compose.variant.schema import Model, Positive, Real
 
 
@@ -26,8 +27,12 @@ class TriangleMount(Model):
     ``L(q) = sqrt(a^2 + b^2 - 2 a b cos(q + phi0))`` (VDC_NOTES section 6).
     """
 
-    a: Positive = Field(description="joint axis to the cylinder's base pin [m]")
-    b: Positive = Field(description="joint axis to the cylinder's rod pin [m]")
+    a: Annotated[Positive, PlausibleRange(0.01, 10.0, "m", (MM, CM))] = Field(
+        description="joint axis to the cylinder's base pin [m]"
+    )
+    b: Annotated[Positive, PlausibleRange(0.01, 10.0, "m", (MM, CM))] = Field(
+        description="joint axis to the cylinder's rod pin [m]"
+    )
     phi0: Real = Field(description="angle between the two pin arms at q = 0 [rad]")
 
 

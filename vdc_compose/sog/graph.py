@@ -16,6 +16,7 @@ from vdc_compose.kinds.registry import controller_kind, kind_named, kind_of
 from vdc_compose.variant.format import Link, Variant
 from vdc_compose.variant.loader import format_path, variant_error
 from vdc_compose.variant.plausible import range_for, slip_hint
+from vdc_compose.variant.schema import Hydraulics
 
 
 @dataclass(frozen=True)
@@ -213,7 +214,7 @@ def _check_pressures(variant: Variant) -> None:
     hyd = variant.hydraulics
     window = hyd.supply_pressure - hyd.tank_pressure
     if window <= 2 * PRESSURE_MARGIN:
-        hint = slip_hint(range_for("Hydraulics", "supply_pressure"), hyd.supply_pressure)
+        hint = slip_hint(range_for(Hydraulics, "supply_pressure"), hyd.supply_pressure)
         raise variant_error(
             variant, ("hydraulics", "supply_pressure"),
             f"supply_pressure ({hyd.supply_pressure:g} Pa) exceeds tank_pressure ({hyd.tank_pressure:g} Pa) by "

@@ -35,11 +35,14 @@ N_PER_MM = Slip("N/mm", "N/mm", 1e3)
 
 @dataclass(frozen=True)
 class PlausibleRange:
-    """``model.field`` should lie in [low, high] ``unit``; ``slips`` are the likely mistakes
-    (one is named when the converted value lands inside the range)."""
+    """A field should lie in [low, high] ``unit``; ``slips`` are the likely mistakes (one is
+    named when the converted value lands inside the range).
 
-    model: str  # schema class name, e.g. "Cylinder"
-    field: str
+    Written as metadata on the field it belongs to, in the model that declares the field
+    (``bore: Annotated[Positive, PlausibleRange(0.005, 0.5, "m", (MM, CM))]``), so a kind's
+    module carries its own ranges and this module names no model.
+    """
+
     low: float
     high: float
     unit: str
@@ -47,37 +50,9 @@ class PlausibleRange:
     measure: Literal["value", "norm"] = "value"  # of a number, or of a vector's length
 
 
-RANGES: tuple[PlausibleRange, ...] = (
-    PlausibleRange("Hydraulics", "supply_pressure", 1.0e6, 60.0e6, "Pa", (BAR, MPA)),
-    PlausibleRange("Hydraulics", "tank_pressure", 0.0, 5.0e6, "Pa"),
-    PlausibleRange("Valve", "nominal_pressure_drop", 1.0e5, 20.0e6, "Pa", (BAR, MPA)),
-    PlausibleRange("Valve", "nominal_flow", 1.0e-6, 0.05, "m^3/s", (LITRES_PER_MINUTE,)),
-    PlausibleRange("Cylinder", "bore", 0.005, 0.5, "m", (MM, CM)),
-    PlausibleRange("Cylinder", "rod", 0.0, 0.5, "m", (MM, CM)),
-    PlausibleRange("Cylinder", "stroke", 0.005, 10.0, "m", (MM, CM)),
-    PlausibleRange("Cylinder", "closed_length", 0.02, 15.0, "m", (MM, CM)),
-    PlausibleRange("Cylinder", "bulk_modulus", 1.0e8, 2.5e9, "Pa", (BAR, MPA)),
-    PlausibleRange("TriangleMount", "a", 0.01, 10.0, "m", (MM, CM)),
-    PlausibleRange("TriangleMount", "b", 0.01, 10.0, "m", (MM, CM)),
-    PlausibleRange("Origin", "xyz", 0.0, 50.0, "m", (MM, CM), measure="norm"),
-    PlausibleRange("Inertial", "com", 0.0, 50.0, "m", (MM, CM), measure="norm"),
-    PlausibleRange("Inertial", "mass", 0.1, 50_000.0, "kg", (GRAMS, TONNES)),
-    PlausibleRange("Payload", "mass", 0.0, 50_000.0, "kg", (GRAMS,)),
-    PlausibleRange("Payload", "com", 0.0, 50.0, "m", (MM, CM), measure="norm"),
-    PlausibleRange("RackAndPinionActuator", "gear_ratio", 1.0e-3, 1.0, "m/rad", (MM,)),
-    PlausibleRange("HelicalRotaryActuator", "gear_ratio", 1.0e-3, 1.0, "m/rad", (MM,)),
-    PlausibleRange("RackAndPinionActuator", "rack_mass", 0.0, 5_000.0, "kg", (GRAMS,)),
-    PlausibleRange("SeriesElasticActuator", "piston_mass", 0.1, 5_000.0, "kg", (GRAMS,)),
-    PlausibleRange("SeriesSpring", "k_inner", 1.0e4, 1.0e10, "N/m", (N_PER_MM,)),
-    PlausibleRange("SeriesSpring", "k_outer", 1.0e4, 1.0e10, "N/m", (N_PER_MM,)),
-    PlausibleRange("ControlLoop", "rate_hz", 50.0, 100_000.0, "Hz"),
-)
-# Joint limits depend on the joint type, so they are checked beside the table (on |limit|).
-REVOLUTE_LIMIT = PlausibleRange("Limits", "lower/upper", 0.0, 2 * math.pi, "rad", (DEGREES,))
-PRISMATIC_LIMIT = PlausibleRange("Limits", "lower/upper", 0.0, 50.0, "m", (MM, CM))
-_BY_MODEL: dict[str, list[PlausibleRange]] = {}
-for _entry in RANGES:
-    _BY_MODEL.setdefault(_entry.model, []).append(_entry)
+# Joint limits depend on the joint type, so they are checked beside the fields (on |limit|).
+REVOLUTE_LIMIT = PlausibleRange(0.0, 2 * math.pi, "rad", (DEGREES,))
+PRISMATIC_LIMIT = PlausibleRange(0.0, 50.0, "m", (MM, CM))
 
 
 @dataclass(frozen=True)
@@ -112,21 +87,31 @@ def slip_hint(entry: PlausibleRange, value: float) -> str:
     )
 
 
-def range_for(model: str, field: str) -> PlausibleRange:
-    """The table entry of ``model.field``."""
-    return next(e for e in _BY_MODEL[model] if e.field == field)
+def range_for(model: type[BaseModel], field: str) -> PlausibleRange:
+    """The plausible range declared on ``model.field`` (KeyError when it declares none)."""
+    found = [m for m in model.model_fields[field].metadata if isinstance(m, PlausibleRange)]
+    if not found:
+        raise KeyError(f"{model.__name__}.{field} declares no plausible range")
+    return found[0]
+
+
+def declared_ranges(model: type[BaseModel]) -> Iterator[tuple[str, PlausibleRange]]:
+    """Every ``(field, range)`` ``model`` declares, in field order."""
+    for field, info in model.model_fields.items():
+        for entry in info.metadata:
+            if isinstance(entry, PlausibleRange):
+                yield field, entry
 
 
 def _walk(model: BaseModel, path: tuple) -> Iterator[PlausibilityWarning]:
-    name = type(model).__name__
-    for entry in _BY_MODEL.get(name, ()):
-        value = getattr(model, entry.field)
+    for field, entry in declared_ranges(type(model)):
+        value = getattr(model, field)
         measured = math.sqrt(sum(v * v for v in value)) if entry.measure == "norm" else value
         reason = check_value(entry, measured)
         if reason:
             what = "its length " if entry.measure == "norm" else ""
-            yield PlausibilityWarning((*path, entry.field), what + reason)
-    if name == "Joint":
+            yield PlausibilityWarning((*path, field), what + reason)
+    if type(model).__name__ == "Joint":  # the variant schema's joint (imported by it, so named)
         entry = REVOLUTE_LIMIT if model.type == "revolute" else PRISMATIC_LIMIT
         for bound in ("lower", "upper"):
             reason = check_value(entry, abs(getattr(model.limits, bound)))

@@ -15,6 +15,8 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, Strict, field_validator, model_validator
 
+from vdc_compose.variant.plausible import BAR, CM, GRAMS, LITRES_PER_MINUTE, MM, MPA, TONNES, PlausibleRange
+
 NAME_PATTERN = r"^[a-z][a-z0-9_]*$"
 Name = Annotated[
     str,
@@ -46,7 +48,9 @@ def _finite_vector(values: tuple[float, ...], what: str) -> tuple[float, ...]:
 class Origin(Model):
     """Fixed placement of a joint frame in its parent's frame (URDF convention)."""
 
-    xyz: Vec3 = Field((0.0, 0.0, 0.0), description="translation in the parent frame [m]")
+    xyz: Annotated[Vec3, PlausibleRange(0.0, 50.0, "m", (MM, CM), measure="norm")] = Field(
+        (0.0, 0.0, 0.0), description="translation in the parent frame [m]"
+    )
     rpy: Vec3 = Field((0.0, 0.0, 0.0), description="roll, pitch, yaw about fixed x, y, z [rad]")
 
 
@@ -93,8 +97,10 @@ class Joint(Model):
 class Inertial(Model):
     """Rigid-body parameters in the link's body frame (the joint frame)."""
 
-    mass: Positive = Field(description="mass [kg]")
-    com: Vec3 = Field(description="centre of mass in the body frame [m]")
+    mass: Annotated[Positive, PlausibleRange(0.1, 50_000.0, "kg", (GRAMS, TONNES))] = Field(description="mass [kg]")
+    com: Annotated[Vec3, PlausibleRange(0.0, 50.0, "m", (MM, CM), measure="norm")] = Field(
+        description="centre of mass in the body frame [m]"
+    )
     inertia: tuple[Vec3, Vec3, Vec3] = Field(
         description="inertia tensor about the centre of mass, body axes [kg m^2]"
     )
@@ -153,13 +159,19 @@ class Friction(Model):
 class Cylinder(Model):
     """Double-acting hydraulic cylinder."""
 
-    bore: Positive = Field(description="piston diameter [m]")
-    rod: NonNegative = Field(description="rod diameter [m]; 0 for a symmetric rack cylinder")
-    stroke: Positive = Field(description="maximum stroke l0 [m]")
-    closed_length: Positive = Field(1.0, description="pin-to-pin length at x = 0 [m]")
+    bore: Annotated[Positive, PlausibleRange(0.005, 0.5, "m", (MM, CM))] = Field(description="piston diameter [m]")
+    rod: Annotated[NonNegative, PlausibleRange(0.0, 0.5, "m", (MM, CM))] = Field(
+        description="rod diameter [m]; 0 for a symmetric rack cylinder"
+    )
+    stroke: Annotated[Positive, PlausibleRange(0.005, 10.0, "m", (MM, CM))] = Field(description="maximum stroke l0 [m]")
+    closed_length: Annotated[Positive, PlausibleRange(0.02, 15.0, "m", (MM, CM))] = Field(
+        1.0, description="pin-to-pin length at x = 0 [m]"
+    )
     dead_volume_a: NonNegative = Field(0.0, description="hose + chamber dead volume, side A [m^3]")
     dead_volume_b: NonNegative = Field(0.0, description="hose + chamber dead volume, side B [m^3]")
-    bulk_modulus: Positive = Field(9.0e8, description="effective bulk modulus beta [Pa]")
+    bulk_modulus: Annotated[Positive, PlausibleRange(1.0e8, 2.5e9, "Pa", (BAR, MPA))] = Field(
+        9.0e8, description="effective bulk modulus beta [Pa]"
+    )
     leakage: NonNegative = Field(0.0, description="internal leakage c_l [m^5/(N s)] (plant)")
     friction: Friction = Friction()
 
@@ -182,8 +194,12 @@ class Cylinder(Model):
 class Valve(Model):
     """Servo valve, critically centred, four orifices with c = Q_N / sqrt(dp_N)."""
 
-    nominal_flow: Positive = Field(description="Q_N at full command per notch [m^3/s]")
-    nominal_pressure_drop: Positive = Field(3.5e6, description="dp_N per notch [Pa]")
+    nominal_flow: Annotated[Positive, PlausibleRange(1.0e-6, 0.05, "m^3/s", (LITRES_PER_MINUTE,))] = Field(
+        description="Q_N at full command per notch [m^3/s]"
+    )
+    nominal_pressure_drop: Annotated[Positive, PlausibleRange(1.0e5, 20.0e6, "Pa", (BAR, MPA))] = Field(
+        3.5e6, description="dp_N per notch [Pa]"
+    )
     natural_frequency: Positive = Field(30.0, description="spool dynamics (plant) [Hz]")
     damping: Positive = Field(0.707, description="spool damping ratio (plant)")
 
@@ -204,8 +220,10 @@ class HydraulicControl(Model):
 class Hydraulics(Model):
     """Nominal supply and tank pressures of the hydraulic circuit."""
 
-    supply_pressure: Positive = Field(20.0e6, description="p_s nominal [Pa]")
-    tank_pressure: NonNegative = Field(0.0, description="p_t nominal [Pa]")
+    supply_pressure: Annotated[Positive, PlausibleRange(1.0e6, 60.0e6, "Pa", (BAR, MPA))] = Field(
+        20.0e6, description="p_s nominal [Pa]"
+    )
+    tank_pressure: Annotated[NonNegative, PlausibleRange(0.0, 5.0e6, "Pa")] = Field(0.0, description="p_t nominal [Pa]")
 
     @model_validator(mode="after")
     def _ordered(self) -> Hydraulics:
@@ -217,7 +235,7 @@ class Hydraulics(Model):
 class ControlLoop(Model):
     """The control task: its rate and the filter of the required piston force derivative."""
 
-    rate_hz: Positive = Field(1000.0, description="control rate [Hz]")
+    rate_hz: Annotated[Positive, PlausibleRange(50.0, 100_000.0, "Hz")] = Field(1000.0, description="control rate [Hz]")
     force_derivative_filter_hz: Positive = Field(
         8.0, description="cut-off of the filtered numerical derivative of f_pr [Hz]"
     )
