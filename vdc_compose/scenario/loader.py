@@ -110,6 +110,7 @@ def _check(scenario: Scenario, source: SourceMap) -> None:
             fail(("metrics", i, "run"), f"'{metric.run}' is not a run of this scenario (runs: {', '.join(names)})")
     _check_ratios(scenario, fail)
     _check_plant(scenario, fail)
+    _check_payload(scenario, fail)
     for i, text in enumerate(scenario.acceptance):
         try:
             expressions.parse(text)
@@ -142,3 +143,20 @@ def _check_plant(scenario: Scenario, fail) -> None:
     if "backlash_true" in scenario.metrics and plant.model != "gear_backlash":
         fail(("metrics", scenario.metrics.index("backlash_true")), "backlash_true is the gap of the "
              f"gear_backlash plant; this scenario's plant is {plant.model}")  # fmt: skip
+
+
+def _check_payload(scenario: Scenario, fail) -> None:
+    """Payload events inside the run, in increasing time."""
+    if scenario.payload is None:
+        return
+    events = scenario.payload.events
+    for k, event in enumerate(events):
+        if event.t_s >= scenario.duration_s:
+            fail(("payload", "events", k, "t_s"), f"payload event {k} at t_s = {event.t_s} s is not inside the run "
+                 f"(duration_s = {scenario.duration_s} s)")  # fmt: skip
+        if k and not event.t_s > events[k - 1].t_s:
+            fail(("payload", "events", k, "t_s"), f"payload event {k} at t_s = {event.t_s} s does not come after "
+                 f"event {k - 1} at t_s = {events[k - 1].t_s} s; events must be in increasing time")  # fmt: skip
+    if scenario.plant.model == "hsea":
+        fail(("payload",), "a payload rides at the TCP of an arm; the hsea plant (a 1-DOF rig) has none: use plant "
+             "model arm, platform or gear_backlash")  # fmt: skip

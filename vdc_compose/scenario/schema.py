@@ -7,9 +7,20 @@ Units are SI (s, rad or m, Pa); metric names say their unit (``rmse_deg``).
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Discriminator, Field, StrictBool, StrictFloat, StrictInt, Tag
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Discriminator,
+    Field,
+    StrictBool,
+    StrictFloat,
+    StrictInt,
+    Tag,
+)
 
 from vdc_compose.scenario.contact_backlash import (
     PLANT_VALUES,
@@ -28,6 +39,17 @@ Name = Annotated[str, Field(pattern=r"^[a-z][a-z0-9_]*$", max_length=40)]
 Real = StrictFloat | StrictInt
 Positive = Annotated[Real, Field(gt=0)]
 NonNegative = Annotated[Real, Field(ge=0)]
+
+
+def _finite(value):
+    """NaN and infinity are refused before the bounds are checked (NaN would read as out of bounds)."""
+    if isinstance(value, float) and not math.isfinite(value):
+        raise ValueError(f"must be a finite number, not {value}")
+    return value
+
+
+FiniteNonNegative = Annotated[Real, Field(ge=0), BeforeValidator(_finite)]
+Finite = Annotated[Real, BeforeValidator(_finite)]
 
 
 class Model(BaseModel):
@@ -359,6 +381,25 @@ class InitialTcp(Model):
     solve: tuple[Name, ...] = Field(min_length=1, description="joints moved, as many as coordinates listed")
 
 
+class PayloadEvent(Model):
+    """From ``t_s`` on, the payload is a point mass of ``mass_kg`` (0: dropped) at ``offset_m``
+    from the TCP; the plant changes between two control periods, the controllers are not told."""
+
+    t_s: FiniteNonNegative = Field(description="time of the change [s]; 0 is a load from the start")
+    mass_kg: FiniteNonNegative = Field(description="payload mass from t_s on [kg]; 0 drops it")
+    offset_m: tuple[Finite, Finite, Finite] = Field(
+        (0.0, 0.0, 0.0), description="centre of mass of the payload from the TCP, in the TCP link's frame [m]"
+    )
+
+
+class Payload(Model):
+    """A payload picked up or dropped at given times: a point mass rigidly attached at the TCP
+    (the scenario's tcp:, else the variant's Cartesian reference TCP, else its tool frame)."""
+
+    at: Literal["tcp"] = Field("tcp", description="where the payload is carried: the TCP")
+    events: tuple[PayloadEvent, ...] = Field(min_length=1, description="changes of the payload, in increasing time")
+
+
 class Scenario(Model):
     """One closed-loop experiment: references, plant, the controllers compared, metrics and
     acceptance expressions."""
@@ -376,6 +417,9 @@ class Scenario(Model):
         None, description="the TCP of tcp_waypoints and the TCP metrics; default: the variant's Cartesian reference TCP"
     )
     initial_tcp: InitialTcp | None = Field(None, description="start pose by inverse kinematics of the TCP")
+    payload: Payload | None = Field(
+        None, description="a payload at the TCP picked up or dropped at given times (the plant's, not the model's)"
+    )
     controllers: tuple[Controller, ...] = Field(
         min_length=1, description="runs, in order: 'vdc', 'p_baseline' or a mapping with kind and name"
     )

@@ -149,11 +149,13 @@ def run(plant: ArmPlant, controller: Callable, reference: Callable, duration: fl
         progress: Callable[[float], None] | None = None,
         probes: Mapping[str, Callable[[np.ndarray], float]] | None = None,
         outputs: Sequence[str] = (),
-        on_tick: Callable[[float, np.ndarray], None] | None = None) -> Trace:  # fmt: skip
+        on_tick: Callable[[float, np.ndarray], None] | None = None,
+        events: Sequence[tuple[int, Callable[[], None]]] = ()) -> Trace:  # fmt: skip
     """Close the loop for ``duration`` s from ``q0``; ``probes`` (name -> function of the plant
     state) and the controller ``outputs`` named are recorded every tick in ``Trace.signals``;
     ``on_tick(t, state)`` is called at the start of every period (before the sensors are
-    read), e.g. to update ``TickSignals``."""
+    read), e.g. to update ``TickSignals``. ``events``: (tick k, action) pairs in increasing k;
+    the action (a plant parameter change, such as a payload) runs between periods k - 1 and k."""
     sensor_options = sensor_options or SensorOptions()
     period = 1.0 / plant.variant.control.rate_hz
     steps = int(round(duration / period))
@@ -164,8 +166,11 @@ def run(plant: ArmPlant, controller: Callable, reference: Callable, duration: fl
     sensors = SensorModel(joint_types, len(plant.actuators), period, sensor_options, seed, positions0, pressures0)
     probes = dict(probes or {})
     out = {key: [] for key in ("t", "q", "q_d", "u", "p", "status", *probes, *outputs)}
+    pending = list(events)
     for k in range(steps):
         t = k * period
+        while pending and pending[0][0] <= k:
+            pending.pop(0)[1]()
         q_d, dq_d, ddq_d = reference(t)
         if on_tick is not None:
             on_tick(t, state)

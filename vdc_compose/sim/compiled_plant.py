@@ -71,14 +71,16 @@ class Tape:
         self.symbols: list = []
         self._entries: dict[tuple, object] = {}
 
-    def __call__(self, path: tuple, value: float):
+    def __call__(self, path: tuple, value: float, varies: bool = False):
+        """The entry ``path`` at ``value``; ``varies``: a parameter even when zero (a value
+        that changes during a run, such as the payload mass)."""
         if path in self._entries:
             return self._entries[path]
         value = float(value)
         if not math.isfinite(value):
             raise PlantBuildError(f"compiled plant: parameter {'.'.join(map(str, path))} is {value}; the "
                                   "compiled plant takes finite numbers (use --plant python)")  # fmt: skip
-        if value == 0.0:
+        if value == 0.0 and not varies:
             self.layout.append((path, repr(value)))
             out = ca.SX(value) if self.symbolic else value
         else:
@@ -343,8 +345,12 @@ class CompiledArmPlant(CompiledMixin, ArmPlant):
             position = transmission(spec, _Scoped(tape, ("actuator", k)))
             position(tape.math.constant(0.0))  # its numbers are read on the tape now, in both modes
             actuators.append(SimpleNamespace(joint_index=a.joint_index, position=position, **fields))
+        payload = None
+        if self.payload_mount is not None:  # always parameters: set_payload changes them between periods
+            payload = (self.payload_joint - 1, tape(("payload", "mass"), self.payload_mass, varies=True),
+                       [tape(("payload", "point", k), v, varies=True) for k, v in enumerate(self.payload_point)])
         return {
-            "tree": TreeDynamics(self.model, tape),
+            "tree": TreeDynamics(self.model, tape, inertias=self._nominal_inertias, payload=payload),
             "supply": tape(("supply",), self.supply),
             "tank": tape(("tank",), self.tank),
             "options": options,
@@ -358,7 +364,19 @@ class CompiledArmPlant(CompiledMixin, ArmPlant):
                 "substeps": self.options.substeps, "order": list(map(int, self._index)),
                 "joints": TreeDynamics(self.model).topology(),
                 "actuators": [(spec.kind, a.joint_index)
-                              for a, spec in zip(self.actuators, self.variant.actuators)]}  # fmt: skip
+                              for a, spec in zip(self.actuators, self.variant.actuators)],
+                **({"payload_joint": self.payload_joint} if self.payload_mount is not None else {})}  # fmt: skip
+
+    def set_payload(self, mass_kg: float, offset_m=(0.0, 0.0, 0.0)) -> None:
+        """``ArmPlant.set_payload``: the payload entries of the parameter vector change (no recompile)."""
+        super().set_payload(mass_kg, offset_m)
+        slots = self.__dict__.get("_payload_slots")
+        if slots is None:
+            entries = [path for path, kind in self._layout if kind == "p"]
+            slots = self._payload_slots = [entries.index(("payload", "mass"))] + [
+                entries.index(("payload", "point", k)) for k in range(3)]  # fmt: skip
+        self.parameters[slots] = [self.payload_mass, *self.payload_point]
+        self._set_parameters()
 
     # -- symbolic model ---------------------------------------------------------------
     def symbolic_base(self, time: ca.SX):

@@ -60,11 +60,14 @@ def _axis_rotation(axis: np.ndarray, angle: ca.SX) -> ca.SX:
 class TreeDynamics:
     """The tree of a Pinocchio ``Model`` (one-DOF joints only) as symbolic RNEA / ABA-equivalent."""
 
-    def __init__(self, model, tape=None):
+    def __init__(self, model, tape=None, inertias=None, payload=None):
         """Read the tree of ``model``; its numbers (masses, first moments, inertias, joint
         placements, gravity) through ``tape`` (sim/compiled_plant.py ``Tape``: symbols of the
-        plant's parameter vector, or floats), as constants when ``tape`` is None."""
+        plant's parameter vector, or floats), as constants when ``tape`` is None. ``inertias``
+        replace the model's (per joint id); ``payload = (body, mass, point)`` adds a point mass
+        at ``point`` (the body's joint frame) to body ``body`` (joint id - 1)."""
         tape = tape or _constant
+        inertias = model.inertias if inertias is None else inertias
         self.nv = model.nv
         if model.nq != model.nv:
             raise NotImplementedError("compiled plant: joints with nq != nv (free-flyer, spherical) are not modelled")
@@ -76,7 +79,7 @@ class TreeDynamics:
                 raise NotImplementedError(f"compiled plant: joint {model.names[i]} has {joint.nv} DOF")
             revolute, axis = _joint_kind(joint)
             placement = model.jointPlacements[i]
-            inertia = model.inertias[i]
+            inertia = inertias[i]
             c = np.array(inertia.lever)
             m = float(inertia.mass)
             inertia_origin = np.array(inertia.inertia) - m * (np.array(_skew(ca.DM(c))) @ np.array(_skew(ca.DM(c))))
@@ -91,6 +94,18 @@ class TreeDynamics:
                 "inertia_origin": [[tape((*body, "inertia_origin", *sorted((r, k))), inertia_origin[r, k])
                                     for k in range(3)] for r in range(3)],
             })  # fmt: skip
+        if payload is not None:
+            self._carry(*payload)
+
+    def _carry(self, body_index: int, mass, point) -> None:
+        """A point mass ``mass`` at ``point`` on a body: its mass, first moment and inertia about
+        the joint origin grow by ``m``, ``m c`` and ``m (|c|^2 I - c c^T)``."""
+        body = self.joints[body_index]
+        body["mass"] = body["mass"] + mass
+        body["first_moment"] = [f + mass * c for f, c in zip(body["first_moment"], point)]
+        square = sum(c * c for c in point)
+        body["inertia_origin"] = [[value + mass * ((square if r == k else 0.0) - point[r] * point[k])
+                                   for k, value in enumerate(row)] for r, row in enumerate(body["inertia_origin"])]  # fmt: skip
 
     def topology(self) -> list:
         """What the expressions' structure depends on besides the numbers: per joint its

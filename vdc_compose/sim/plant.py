@@ -41,6 +41,14 @@ class PlantOptions:
     backlash_damping: float = 170.0  # N m s/rad at the joint (damping ratio 0.2 of the rack on the mesh)
 
 
+@dataclass(frozen=True)
+class PayloadMount:
+    """Where a payload rides: the point ``offset`` [m] in the frame of a link or of the tool (the TCP)."""
+
+    frame: str
+    offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
 @dataclass
 class ActuatorPlant:
     name: str
@@ -80,10 +88,12 @@ def _plant_part(actuator):
 
 @dataclass
 class ArmPlant:
-    """State ``[q, dq, (p_a, p_b, spool, spool_rate) per actuator]``."""
+    """State ``[q, dq, (p_a, p_b, spool, spool_rate) per actuator]``. With a ``payload_mount``
+    the plant carries a point mass there whose mass ``set_payload`` changes between periods."""
 
     variant: Variant
     options: PlantOptions = field(default_factory=PlantOptions)
+    payload_mount: PayloadMount | None = None
 
     def __post_init__(self):
         import pinocchio as pin
@@ -95,6 +105,7 @@ class ArmPlant:
             inertia.inertia = inertia.inertia * self.options.mass_scale
         self.model.gravity.linear = np.array(self.variant.base.gravity, dtype=float)
         self.data = self.model.createData()
+        self._mount_payload()
         names = [link.joint.name for link in self.variant.links]
         self.joint_names = names
         self._index = [self.model.joints[self.model.getJointId(n)].idx_q for n in names]
@@ -113,6 +124,47 @@ class ArmPlant:
         self.supply = self.variant.hydraulics.supply_pressure
         self.tank = self.variant.hydraulics.tank_pressure
         self.n = len(names)
+
+    # -- payload --------------------------------------------------------------------
+    def _mount_payload(self) -> None:
+        """The joint that carries the payload mount and the mount's placement in that joint's frame."""
+        self.payload_mass = 0.0  # kg
+        self.payload_point = np.zeros(3)  # m, in the frame of the carrying joint
+        self._nominal_inertias = [self._pin.Inertia(inertia) for inertia in self.model.inertias]
+        if self.payload_mount is None:
+            return
+        frame_id = self.model.getFrameId(self.payload_mount.frame)
+        if frame_id >= self.model.nframes:
+            raise ValueError(f"payload mount: '{self.payload_mount.frame}' is no link or tool of {self.variant.name}")
+        frame = self.model.frames[frame_id]
+        self.payload_joint = int(frame.parentJoint)  # Pinocchio joint id of the fixed-base model
+        self._mount_placement = self._pin.SE3(frame.placement)
+        self.payload_point = self._mount_placement.act(np.asarray(self.payload_mount.offset, dtype=float))
+
+    def set_payload(self, mass_kg: float, offset_m=(0.0, 0.0, 0.0)) -> None:
+        """From now on the payload is a point mass ``mass_kg`` at the mount point + ``offset_m``
+        (in the mount frame); 0 drops it. Called between control periods."""
+        if self.payload_mount is None:
+            raise ValueError(f"plant of {self.variant.name} was built without a payload_mount")
+        mass_kg = float(mass_kg)
+        if not (math.isfinite(mass_kg) and mass_kg >= 0):
+            raise ValueError(f"payload mass must be finite and >= 0, not {mass_kg}")
+        point = np.add(self.payload_mount.offset, np.asarray(offset_m, dtype=float))
+        self.payload_mass, self.payload_point = mass_kg, self._mount_placement.act(point)
+        for model, joint in self._payload_models():
+            self._carry(model, joint)
+
+    def _payload_models(self) -> list[tuple[object, int]]:
+        """The Pinocchio models the plant integrates and the payload's joint id in each."""
+        return [(self.model, self.payload_joint)]
+
+    def _carry(self, model, joint: int) -> None:
+        nominal = self._nominal_inertias[self.payload_joint]  # same body in every model
+        if self.payload_mass == 0.0:
+            model.inertias[joint] = self._pin.Inertia(nominal)
+        else:
+            point_mass = self._pin.Inertia(self.payload_mass, self.payload_point, np.zeros((3, 3)))
+            model.inertias[joint] = nominal + point_mass
 
     # -- state ----------------------------------------------------------------------
     def initial_state(self, q0) -> np.ndarray:

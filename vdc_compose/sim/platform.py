@@ -55,6 +55,11 @@ class PlatformArmPlant(ArmPlant):
         self.full_data = self.full.createData()
         self._v_index = [self.full.joints[self.full.getJointId(n)].idx_v for n in self.joint_names]
         self._q_index = [self.full.joints[self.full.getJointId(n)].idx_q for n in self.joint_names]
+        if self.payload_mount is not None:  # the free flyer comes first: one joint id more
+            self._full_payload_joint = int(self.full.frames[self.full.getFrameId(self.payload_mount.frame)].parentJoint)
+
+    def _payload_models(self) -> list[tuple[object, int]]:
+        return [*super()._payload_models(), (self.full, self._full_payload_joint)]
 
     def base_twist(self, t: float):
         """Base-frame twist [v; w] and its derivative, by central differences of the pose
@@ -104,8 +109,12 @@ class PlatformArmPlant(ArmPlant):
         return np.linalg.solve(mass[np.ix_(a, a)], rhs)
 
     def tcp_inertial(self, q, t, link: str, offset) -> np.ndarray:
+        """The point ``offset`` of the frame of ``link`` (a link or the tool) in the inertial frame."""
         pin = self._pin
         qq = self._configuration(q, t)
+        frame = self.full.getFrameId(link)
+        if frame >= self.full.nframes:
+            raise ValueError(f"'{link}' is no link or tool of {self.variant.name}")
         pin.forwardKinematics(self.full, self.full_data, qq)
-        joint = next(l.joint.name for l in self.variant.links if l.name == link)
-        return self.full_data.oMi[self.full.getJointId(joint)].act(np.asarray(offset, dtype=float))
+        pin.updateFramePlacement(self.full, self.full_data, frame)
+        return self.full_data.oMf[frame].act(np.asarray(offset, dtype=float))

@@ -36,7 +36,7 @@ from vdc_compose.sim import metrics as library
 from vdc_compose.sim import window_metrics
 from vdc_compose.sim.closed_loop import ProportionalController, TickSignals, VdcLoopController, run
 from vdc_compose.sim.kinematics import AXES, TcpKinematics
-from vdc_compose.sim.plant import PlantOptions
+from vdc_compose.sim.plant import PayloadMount, PlantOptions
 from vdc_compose.sim.plant_choice import arm_plant
 from vdc_compose.sim.result import ScenarioResult
 from vdc_compose.sim.sensors import SensorOptions
@@ -124,6 +124,34 @@ class Bound:
     tcp: TcpPlan | None = None
     sine_terms: tuple = ()
     joint_moves: dict[int, tuple[float, float]] = field(default_factory=dict)  # joint -> (start, step)
+    payload: PayloadPlan | None = None
+
+
+@dataclass(frozen=True)
+class PayloadPlan:
+    """The scenario's payload on this variant: where it rides and its changes (time [s], mass
+    [kg], offset from the TCP [m])."""
+
+    mount: PayloadMount
+    changes: tuple[tuple[float, float, tuple[float, float, float]], ...]
+
+    def events(self, plant, rate_hz: float) -> tuple[list, list]:
+        """``(at_start, later)``: the changes at t = 0 (applied before the run starts, so the
+        arm starts at rest under the load) and ``(tick, action)`` pairs for ``closed_loop.run``;
+        a change at ``t`` applies from the first period that starts at or after ``t``."""
+        at_start, later = [], []
+        for t, mass, offset in self.changes:
+            tick = math.ceil(t * rate_hz - 1e-9)
+            action = lambda mass=mass, offset=offset: plant.set_payload(mass, offset)  # noqa: E731
+            (at_start if tick == 0 else later).append(action if tick == 0 else (tick, action))
+        return at_start, later
+
+    def mass_series(self, time: np.ndarray) -> np.ndarray:
+        """The payload mass at every sample time [kg]."""
+        mass = np.zeros(time.size)
+        for t, value, _ in self.changes:
+            mass[time >= t - 1e-9] = value
+        return mass
 
 
 def bind(scenario: Scenario, variant: Variant) -> Bound:
@@ -212,7 +240,8 @@ def bind(scenario: Scenario, variant: Variant) -> Bound:
             points.append(current)
         plan = TcpPlan(points, [point.t for point in spec.points], spec.relative, spec.interpolation == "quintic",
                        [joints.index(name) for name in spec.solve], [AXES.index(a) for a in spec.axes])  # fmt: skip
-        return Bound(joints, q0, None, kinematics, plan, _sine_terms(scenario, joints))
+        return Bound(joints, q0, None, kinematics, plan, _sine_terms(scenario, joints),
+                     payload=_payload(scenario, variant))  # fmt: skip
 
     current = dict(start)
     values = [np.array([start[name] for name in joints], dtype=float)]
@@ -227,7 +256,33 @@ def bind(scenario: Scenario, variant: Variant) -> Bound:
         if first is not None:
             joint_moves[j] = (first.start, values[-1][j] - values[0][j])
     terms = _sine_terms(scenario, joints)
-    return Bound(joints, q0, Sines(reference, terms) if terms else reference, kinematics, None, terms, joint_moves)
+    return Bound(joints, q0, Sines(reference, terms) if terms else reference, kinematics, None, terms, joint_moves,
+                 _payload(scenario, variant))  # fmt: skip
+
+
+def _payload(scenario: Scenario, variant: Variant) -> PayloadPlan | None:
+    """Where the scenario's payload rides on ``variant``: the scenario's TCP, else the variant's
+    Cartesian reference TCP, else its tool frame; an error naming the field when it has none."""
+    if scenario.payload is None:
+        return None
+    frames = [link.name for link in variant.links] + ([variant.tool.name] if variant.tool is not None else [])
+    reference = variant.reference
+    if scenario.tcp is not None:
+        if scenario.tcp.link not in frames:
+            raise scenario_error(scenario, ("tcp", "link"), f"'{scenario.tcp.link}' is not a link or tool of variant "
+                                 f"'{variant.name}' (its links and tool: {', '.join(frames)})")  # fmt: skip
+        mount = PayloadMount(scenario.tcp.link, tuple(float(v) for v in scenario.tcp.offset))
+    elif getattr(reference, "tcp_link", None) is not None:
+        mount = PayloadMount(reference.tcp_link, tuple(float(v) for v in reference.tcp_offset))
+    elif variant.tool is not None:
+        mount = PayloadMount(variant.tool.name)
+    else:
+        raise scenario_error(scenario, ("payload", "at"), f"the payload rides at the TCP and variant '{variant.name}' "
+                             "has none (no Cartesian reference TCP, no tool); give tcp: {link: NAME, offset: "
+                             "[x, y, z]}")  # fmt: skip
+    changes = tuple((float(e.t_s), float(e.mass_kg), tuple(float(v) for v in e.offset_m))
+                    for e in scenario.payload.events)  # fmt: skip
+    return PayloadPlan(mount, changes)
 
 
 def _passive(variant: Variant) -> list[int]:
@@ -324,7 +379,8 @@ def _plant_options(spec, scenario: Scenario) -> PlantOptions:
 
 
 def _plant(spec, scenario: Scenario, variant: Variant, **fields):
-    """The run's plant, with the probes its metrics read (wall force, compression, gear deflection)."""
+    """The run's plant, with the probes its metrics read (wall force, compression, gear deflection);
+    ``payload_mount`` in ``fields`` for a scenario with a payload (not the hsea rig: the loader refuses it)."""
     model = scenario.plant.model
     if model == "hsea":
         from vdc_compose.sim.hsea_plant import Contact, HseaPlantOptions
@@ -516,7 +572,13 @@ def run_scenario(scenario: Scenario, variant: Variant, generated: Path, progress
             if progress:
                 progress((i * duration + t) / (len(runs) * duration))
 
-        plant, probes = _plant(spec, scenario, plant_variant, **fields)
+        mount = {"payload_mount": bound.payload.mount} if bound.payload is not None else {}
+        plant, probes = _plant(spec, scenario, plant_variant, **fields, **mount)
+        events = []
+        if bound.payload is not None:
+            at_start, events = bound.payload.events(plant, plant_variant.control.rate_hz)
+            for action in at_start:
+                action()
         tick = TickSignals()
         controller = _controller(spec, generated, variant, scenario, i, bound.joints, plant_variant, tick,
                                  getattr(plant, "extra_sensors", ()), companions)  # fmt: skip
@@ -543,7 +605,7 @@ def run_scenario(scenario: Scenario, variant: Variant, generated: Path, progress
             controller.start(bound.q0)
         on_tick = _imu_and_tcp(plant, controller, spec, tick, tcp_reference if _cartesian(controller) else None)
         trace = run(plant, controller, reference, duration, bound.q0, sensor_options, seed=sensors.seed + i,
-                    progress=report, on_tick=on_tick, probes=probes, outputs=outputs)  # fmt: skip
+                    progress=report, on_tick=on_tick, probes=probes, outputs=outputs, events=events)  # fmt: skip
         result.runs[spec.name] = trace
         if bound.kinematics is not None and (bound.tcp is not None or _uses_tcp(scenario)):
             paths[spec.name] = _tcp_path(plant, bound.kinematics, trace.time, trace.q)
@@ -551,6 +613,8 @@ def run_scenario(scenario: Scenario, variant: Variant, generated: Path, progress
                 references[spec.name] = np.array([tcp_reference(t)[0] for t in trace.time])
     _metrics(scenario, variant, bound, result, paths, references)
     _contact_series(scenario, result)
+    if bound.payload is not None:
+        _payload_series(bound.payload, result)
     result.notes.extend(scenario.notes)
     for i, text in enumerate(scenario.acceptance):
         try:
@@ -580,7 +644,7 @@ def _recorded_outputs(scenario: Scenario, spec, controller: VdcLoopController) -
 
 def _window_metric(metric, scenario: Scenario, variant: Variant, bound: Bound, result: ScenarioResult) -> dict:
     """The values of one windowed metric (contact_backlash.py) over the runs."""
-    segments = bound.reference.segments
+    segments = getattr(bound.reference, "segments", ())  # none for TCP waypoints (a learned metric needs none)
     joint_type = {link.joint.name: link.joint.type for link in variant.links}
     out = {}
     if isinstance(metric, Learned):
@@ -635,6 +699,15 @@ def _contact_series(scenario: Scenario, result: ScenarioResult) -> None:
             else:
                 continue
             result.series.setdefault(stem, (label, {}))[1][line] = (trace.time, shown)
+
+
+def _payload_series(plan: PayloadPlan, result: ScenarioResult) -> None:
+    """The payload's plot and a note saying where it rides and when it changes."""
+    time = next(iter(result.runs.values())).time
+    result.series["payload"] = ("payload mass at the TCP (the plant's; the controllers are not told) [kg]",
+                                {"plant": (time, plan.mass_series(time))})  # fmt: skip
+    changes = ", ".join(f"{mass:g} kg at t = {t:g} s" for t, mass, _ in plan.changes)
+    result.notes.append(f"payload at {plan.mount.frame} + {list(plan.mount.offset)} m: {changes}")
 
 
 def _uses_tcp(scenario: Scenario) -> bool:
