@@ -348,7 +348,7 @@ class CompiledArmPlant(CompiledMixin, ArmPlant):
         payload = None
         if self.payload_mount is not None:  # always parameters: set_payload changes them between periods
             payload = (self.payload_joint - 1, tape(("payload", "mass"), self.payload_mass, varies=True),
-                       [tape(("payload", "point", k), v, varies=True) for k, v in enumerate(self.payload_point)])
+                       [tape(("payload", "point", k), v, varies=True) for k, v in enumerate(self.payload_point)])  # fmt: skip
         return {
             "tree": TreeDynamics(self.model, tape, inertias=self._nominal_inertias, payload=payload),
             "supply": tape(("supply",), self.supply),

@@ -104,8 +104,9 @@ class TreeDynamics:
         body["mass"] = body["mass"] + mass
         body["first_moment"] = [f + mass * c for f, c in zip(body["first_moment"], point)]
         square = sum(c * c for c in point)
+        inertia = body["inertia_origin"]
         body["inertia_origin"] = [[value + mass * ((square if r == k else 0.0) - point[r] * point[k])
-                                   for k, value in enumerate(row)] for r, row in enumerate(body["inertia_origin"])]  # fmt: skip
+                                   for k, value in enumerate(row)] for r, row in enumerate(inertia)]  # fmt: skip
 
     def topology(self) -> list:
         """What the expressions' structure depends on besides the numbers: per joint its
