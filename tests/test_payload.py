@@ -375,3 +375,14 @@ def test_a_scenario_tcp_that_is_no_frame_of_the_variant_is_refused(crane_files, 
         bind(load_scenario(path), crane)
     path.write_text(HOOK_ON + "tcp: {link: outer_boom, offset: [1.6, 0.0, 0.0]}\n")
     assert bind(load_scenario(path), crane).payload.mount == PayloadMount("outer_boom", (1.6, 0.0, 0.0))
+
+
+@pytest.mark.slow
+def test_payload_pickup_matches_its_golden_and_acceptance(tmp_path):
+    """The shipped flagship scenario (hiab033_arm, 2 runs x 10 s) against tests/golden/payload_pickup."""
+    flagship = REPO / "variants" / "hiab033_arm.yaml"
+    result = subprocess.run([sys.executable, "-m", "vdc_compose", "simulate", str(flagship), "--scenario",
+                             "payload_pickup", "-o", str(tmp_path / "out"), "--check"], cwd=REPO, capture_output=True,
+                            text=True, timeout=1800)  # fmt: skip
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "matches" in result.stdout and (tmp_path / "out" / "payload.png").is_file()
