@@ -263,6 +263,30 @@ def test_the_platform_plant_carries_a_payload_and_finds_a_tool_tcp(crane):
                                pose[:3] + _rotation(pose[3:]) @ fixed, atol=1e-12)  # fmt: skip
 
 
+def test_the_gear_backlash_plant_carries_a_payload():
+    """The geared plant (a true gap in the rack and pinion) shares the arm's rigid body: the
+    payload is felt there too, the same in both plants."""
+    from vdc_compose.sim.compiled_plant import make_arm_plant
+    from vdc_compose.sim.gear_backlash import BACKLASH_SUBSTEPS
+    from vdc_compose.sim.plant import PlantOptions
+    from vdc_compose.variant import load_variant
+
+    variant = load_variant(REPO / "variants" / "hiab033_backlash.yaml")
+    mount = PayloadMount(variant.links[-1].name, (1.0, 0.0, 0.0))
+    options = PlantOptions(substeps=BACKLASH_SUBSTEPS)
+    python, compiled = (make_arm_plant(variant, options, kind, "gear_backlash", payload_mount=mount)
+                        for kind in ("python", "compiled"))  # fmt: skip
+    state = python.initial_state(np.clip(Q0, *zip(*[(l.joint.limits.lower, l.joint.limits.upper)
+                                                    for l in variant.links])))  # fmt: skip
+    command = np.full(len(python.actuators), 0.1)
+    before = python.derivatives(state, command)
+    for plant in (python, compiled):
+        plant.set_payload(120.0)
+    loaded = python.derivatives(state, command)
+    assert _block_error(loaded, compiled.derivatives(state, command), python.n) <= 1e-9
+    assert np.abs(loaded[python.n : 2 * python.n] - before[python.n : 2 * python.n]).max() > 0.1
+
+
 def test_run_applies_events_between_periods(plants):
     """closed_loop.run calls an event's action before period k's sensors are read."""
     from vdc_compose.sim.closed_loop import ProportionalController, run

@@ -36,7 +36,7 @@ from vdc_compose.sim import compiled_plant  # noqa: E402
 from vdc_compose.sim.compiled_plant import CompiledMixin, make_arm_plant  # noqa: E402
 from vdc_compose.sim.gear_backlash import BACKLASH_SUBSTEPS  # noqa: E402
 from vdc_compose.sim.hsea_plant import SOFT, STIFF, HseaPlantOptions  # noqa: E402
-from vdc_compose.sim.plant import PlantOptions  # noqa: E402
+from vdc_compose.sim.plant import PayloadMount, PlantOptions  # noqa: E402
 from vdc_compose.variant import load_variant  # noqa: E402
 
 DERIVATIVE_RTOL = 1e-9
@@ -60,6 +60,13 @@ SHIPPED = {
     "hsea_free": ("hsea_1dof", "hsea", HseaPlantOptions(), {}),
     "hsea_stiff_contact": ("hsea_1dof", "hsea", HseaPlantOptions(contact=STIFF), {}),
     "hsea_soft_contact": ("hsea_1dof", "hsea", HseaPlantOptions(contact=SOFT), {}),
+    # carrying its 150 kg (set after construction: the payload is a run-time parameter)
+    "payload_pickup": (
+        "hiab033_arm",
+        "arm",
+        PlantOptions(),
+        {"payload_mount": PayloadMount("tilt_boom", (1.6, 0.0, 0.0))},
+    ),
 }
 
 
@@ -74,6 +81,9 @@ def pair(request):
     python = make_arm_plant(variant, options, "python", model, **fields)
     compiled = make_arm_plant(variant, options, "compiled", model, **fields)
     assert isinstance(compiled, CompiledMixin)
+    if "payload_mount" in fields:
+        python.set_payload(150.0)
+        compiled.set_payload(150.0)
     return model, python, compiled
 
 
