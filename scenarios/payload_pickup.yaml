@@ -3,9 +3,11 @@
 # controllers are not told. The composed VDC with its adaptation off against the same
 # controller with every adaptation group on: the tilt boom's learned mass climbs toward the
 # load until its projection bound (1.5x nominal, 81.9 kg) and halves the loaded lift error.
-# After the drop the adaptive run still carries the learned mass and its lift joint goes into
-# a growing oscillation (max_error_deg.vdc_adapt.lift): a finding of this experiment, not a
-# defect of the plant (the non-adaptive run returns to its unloaded error).
+# After the drop the adaptive run's lift joint goes into a growing oscillation
+# (dropped_error_deg.vdc_adapt, max_error_deg.vdc_adapt.lift): a finding of this experiment.
+# It comes from the adaptation's dynamics, not from the learned values or the plant: the
+# non-adaptive VDC returns to its unloaded error, and a non-adaptive VDC given the learned
+# tilt-boom parameters holds the unloaded arm at 0.007 deg (measured, not a shipped run).
 name: payload_pickup
 description: hold a pose, 150 kg picked up at the TCP at 3 s and dropped at 8 s; VDC adaptation off vs on
 duration_s: 10.0

@@ -183,7 +183,8 @@ def test_the_scenario_schema_is_printed():
     result = _cli("schema", "--scenario", "--resolved")
     assert result.returncode == 0 and json.loads(result.stdout)["title"] == "Scenario"
     sections = set(json.loads(result.stdout)["$defs"])
-    assert {"TcpWaypoints", "Sine", "InitialTcp", "PlatformMotion", "Machine", "Settling", "Speedup"} <= sections
+    assert {"TcpWaypoints", "Sine", "InitialTcp", "PlatformMotion", "Machine", "Settling", "Speedup", "Payload",
+            "PayloadEvent"} <= sections  # fmt: skip
 
 
 # -- a variant whose names no shipped file uses -------------------------------------------
