@@ -321,7 +321,7 @@ def test_vdc_feels_the_pickup_and_adaptation_learns_it(crane_files, crane, tmp_p
     assert mass[799] == pytest.approx(20.0, abs=0.1)  # nothing to learn before the pickup
     assert metrics["hook_final.m"] > mass[799] + 1.0  # kg in 1.7 s (measured +2.1): toward the load
     assert np.all(np.diff(mass[800:]) > -1e-6)  # it only climbs while the load hangs there
-    assert result.series["payload"][1]["plant"][1][[799, 800]].tolist() == [0.0, 150.0]
+    assert result.series["payload"][1]["plant (not told to the controllers)"][1][[799, 800]].tolist() == [0.0, 150.0]
     assert any("payload at hook_block" in note for note in result.notes)
 
 

@@ -704,8 +704,8 @@ def _contact_series(scenario: Scenario, result: ScenarioResult) -> None:
 def _payload_series(plan: PayloadPlan, result: ScenarioResult) -> None:
     """The payload's plot and a note saying where it rides and when it changes."""
     time = next(iter(result.runs.values())).time
-    result.series["payload"] = ("payload mass at the TCP (the plant's; the controllers are not told) [kg]",
-                                {"plant": (time, plan.mass_series(time))})  # fmt: skip
+    result.series["payload"] = ("payload at the TCP [kg]", {"plant (not told to the controllers)":
+                                                          (time, plan.mass_series(time))})  # fmt: skip
     changes = ", ".join(f"{mass:g} kg at t = {t:g} s" for t, mass, _ in plan.changes)
     result.notes.append(f"payload at {plan.mount.frame} + {list(plan.mount.offset)} m: {changes}")
 
