@@ -305,24 +305,47 @@ def test_run_applies_events_between_periods(plants):
 # -- the scenario --------------------------------------------------------------------------
 
 
+def _feels_and_learns(result, learned: str, nominal: float, frame: str) -> None:
+    """The blind VDC's error on the second joint grows by more than 10x at the pickup (0.8 s);
+    with adaptation on, the learned mass only climbs from its nominal value after it."""
+    metrics = result.metrics
+    assert result.acceptance == {"loaded_deg.blind > 10 * before_deg.blind": True}
+    assert metrics["loaded_deg.learning"] < metrics["loaded_deg.blind"]
+    mass = result.runs["learning"].signals[f"theta_hat.{learned}.m"]
+    assert mass[799] == pytest.approx(nominal, rel=5e-3)  # nothing to learn before the pickup
+    assert metrics["hook_final.m"] > mass[799] + 1.0  # kg in 1.7 s: toward the load
+    assert np.all(np.diff(mass[800:]) > -1e-6)  # it only climbs while the load hangs there
+    assert result.series["payload"][1]["plant (not told to the controllers)"][1][[799, 800]].tolist() == [0.0, 150.0]
+    assert any(f"payload at {frame}" in note for note in result.notes)
+
+
+@pytest.mark.slow  # composing (proving) the crane written here is most of its 15-25 s
 def test_vdc_feels_the_pickup_and_adaptation_learns_it(crane_files, crane, tmp_path):
-    """The scenario written here on the crane written here: the blind VDC's luff error grows
-    by more than 10x at the pickup; with adaptation on, the hook block's learned mass climbs
-    from its nominal 20 kg toward the 150 kg load (its rate: 1e-2 of the squared band, 10 kg)."""
+    """The scenario written here on the crane written here: the payload rides at its tool (the
+    hook block), whose learned mass climbs from its nominal 20 kg (measured +2.1 kg in 1.7 s:
+    its rate is 1e-2 of the squared band, 10 kg)."""
     from vdc_compose.pipeline import compose
     from vdc_compose.sim.scenario_run import run_scenario
 
     generated = compose(crane_files["crane"], tmp_path).target
     result = run_scenario(load_scenario(crane_files["scenario"]), crane, generated)
-    metrics = result.metrics
-    assert result.acceptance == {"loaded_deg.blind > 10 * before_deg.blind": True}
-    assert metrics["loaded_deg.learning"] < metrics["loaded_deg.blind"]
-    mass = result.runs["learning"].signals["theta_hat.hook_block.m"]
-    assert mass[799] == pytest.approx(20.0, abs=0.1)  # nothing to learn before the pickup
-    assert metrics["hook_final.m"] > mass[799] + 1.0  # kg in 1.7 s (measured +2.1): toward the load
-    assert np.all(np.diff(mass[800:]) > -1e-6)  # it only climbs while the load hangs there
-    assert result.series["payload"][1]["plant (not told to the controllers)"][1][[799, 800]].tolist() == [0.0, 150.0]
-    assert any("payload at hook_block" in note for note in result.notes)
+    _feels_and_learns(result, "hook_block", 20.0, "hook_block")
+
+
+def test_vdc_on_the_flagship_feels_the_pickup_and_adaptation_learns_it(arm_variant, arm_generated, tmp_path):
+    """The same scenario renamed for the flagship (composed once per session), the payload at
+    the TCP the scenario names on the tilt boom: its learned mass climbs from 54.6 kg."""
+    from vdc_compose.sim.scenario_run import run_scenario
+
+    text = HOOK_ON.replace("yaw", "slew").replace("luff", "lift").replace("knuckle", "tilt")
+    text = (
+        text.replace("theta_hat.hook_block", "theta_hat.tilt_boom")
+        + "tcp: {link: tilt_boom, offset: [1.6, 0.0, 0.0]}\n"
+    )
+    path = tmp_path / "hook_on_flagship.yaml"
+    path.write_text(text)
+    result = run_scenario(load_scenario(path), arm_variant, arm_generated)
+    _feels_and_learns(result, "tilt_boom", 54.59, "tilt_boom")
 
 
 SCENARIO_MISTAKES = {
