@@ -347,8 +347,8 @@ class CompiledArmPlant(CompiledMixin, ArmPlant):
             actuators.append(SimpleNamespace(joint_index=a.joint_index, position=position, **fields))
         payload = None
         if self.payload_mount is not None:  # always parameters: set_payload changes them between periods
-            payload = (self.payload_joint - 1, tape(("payload", "mass"), self.payload_mass, varies=True),
-                       [tape(("payload", "point", k), v, varies=True) for k, v in enumerate(self.payload_point)])  # fmt: skip
+            point = [tape(("payload", "point", k), v, varies=True) for k, v in enumerate(self.payload_point)]
+            payload = (self.payload_joint - 1, tape(("payload", "mass"), self.payload_mass, varies=True), point)
         return {
             "tree": TreeDynamics(self.model, tape, inertias=self._nominal_inertias, payload=payload),
             "supply": tape(("supply",), self.supply),
