@@ -333,11 +333,16 @@ def test_vdc_feels_the_pickup_and_adaptation_learns_it(crane_files, crane, tmp_p
 
 
 def test_vdc_on_the_flagship_feels_the_pickup_and_adaptation_learns_it(arm_variant, arm_generated, tmp_path):
-    """The same scenario renamed for the flagship (composed once per session), the payload at
-    the TCP the scenario names on the tilt boom: its learned mass climbs from 54.6 kg."""
+    """The same scenario renamed for the flagship (composed once per session), holding its TCP,
+    the payload at the TCP the scenario names on the tilt boom: its learned mass climbs from 54.6 kg."""
     from vdc_compose.sim.scenario_run import run_scenario
 
     text = HOOK_ON.replace("yaw", "slew").replace("luff", "lift").replace("knuckle", "tilt")
+    # TCP waypoints (a hold): the learned metric once failed on a scenario without joint waypoints
+    text = text.replace("  joint_waypoints:\n    points:\n      - {t: 0.0, q: {slew: 0.0, lift: 0.3, tilt: -1.2}}\n",
+                        "  tcp_waypoints: {relative: true, solve: [lift, tilt], axes: [x, z], points: [{t: 0.0}]}\n"
+                        "initial_q: {slew: 0.0, lift: 0.3, tilt: -1.2}\n")  # fmt: skip
+    assert "tcp_waypoints" in text
     text = (
         text.replace("theta_hat.hook_block", "theta_hat.tilt_boom")
         + "tcp: {link: tilt_boom, offset: [1.6, 0.0, 0.0]}\n"
