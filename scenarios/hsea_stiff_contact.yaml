@@ -1,19 +1,25 @@
-# P-VI Figs. 5-9: the 200 kg load of the 1-DOF hydraulic series elastic actuator driven by a
-# quintic 0.10 -> 0.32 m into a stiff obstacle at 0.30 m (a steel stop on a frame, 20 000 N/mm),
-# held, and back. VDC with the impedance law of P-VI eq. 37, the same VDC without it (D_d = 0:
-# position control), and the P-V linear controller with position-based impedance control.
+# P-VI section VI, Figs. 5-8: the 200 kg load of the 1-DOF hydraulic series elastic actuator
+# driven by a quintic 0.10 -> 0.302 m that ends 2 mm past a stiff obstacle at 0.30 m (a steel
+# stop on a frame, 20 000 N/mm): the reference reaches the obstacle at about 4.1 s at 12 mm/s
+# on the quintic's slow end (P-VI: contact at 4 s; static error 1.5 mm in contact), is held
+# there for 7 s, and goes back. Compared, as P-VI Fig. 8, is the contact force the spring
+# measures (P-VI eq. 33, the controller's output f_e.load): its peak and its mean while held.
+# The force on the obstacle is reported apart: its impact peak is the load's momentum meeting
+# a 20 000 N/mm wall, which the spring does not see. Runs: VDC with the impedance law of P-VI
+# eq. 37 (P-VI's gains), the same VDC without it (D_d = 0: position control), and the P-V
+# linear controller with position-based impedance control. Figures: docs/results.md.
 name: hsea_stiff_contact
-description: HSEA load into a stiff obstacle (20 000 N/mm); impedance vs no impedance vs linear P-V
-duration_s: 13.0
+description: HSEA load 2 mm into a stiff obstacle (20 000 N/mm); impedance vs position control vs linear P-V
+duration_s: 16.5
 references:
   joint_waypoints:
     interpolation: quintic
     points:
       - {t: 0.0, q: {load: 0.10}}
       - {t: 0.5}
-      - {t: 4.5, q: {load: 0.32}}    # 2 cm past the wall
-      - {t: 8.0}
-      - {t: 12.0, q: {load: 0.10}}
+      - {t: 4.5, q: {load: 0.302}}   # 2 mm past the obstacle
+      - {t: 11.5}
+      - {t: 15.5, q: {load: 0.10}}
 plant:
   model: hsea
   wall: {position: 0.30, stiffness: 2.0e7, damping: 2.0e4}
@@ -24,21 +30,23 @@ controllers:
   - {kind: vdc, name: baseline, params: {references.impedance_load: 0.0}}
   - {kind: linear, name: linear}
 metrics:
-  - {force: obstacle, statistic: peak, label: peak_contact_force_n}
-  - {force: obstacle, statistic: mean, window: [7.0, 8.0], label: static_contact_force_n}
-  - {force: estimate_error, statistic: mean, window: [7.0, 8.0], label: force_estimate_error_n}
-  - {steady_state_error: load, windows: [[7.0, 8.0]], signed: true, label: static_error_mm}
+  - {force: spring_estimate, statistic: peak, label: peak_contact_force_n}
+  - {force: spring_estimate, statistic: mean, window: [10.0, 11.5], label: hold_contact_force_n}
+  - {force: obstacle, statistic: peak, label: impact_force_n}
+  - {force: obstacle, statistic: mean, window: [10.0, 11.5], label: hold_obstacle_force_n}
+  - {force: estimate_error, statistic: mean, window: [10.0, 11.5], label: force_estimate_error_n}
+  - {steady_state_error: load, windows: [[10.0, 11.5]], signed: true, label: static_error_mm}
   - {free_space_error: load, settle_s: 0.5}
   - {ratio: peak_contact_force_n, of: impedance, over: baseline}
   - {ratio: peak_contact_force_n, of: linear, over: baseline}
 acceptance:
-  # held against the obstacle the impedance law lowers the force (1 / (1 + K_O D_d) = 0.63 in the
-  # ideal cascade); the spring estimates the contact force; free-space tracking stays within 1 cm
-  - impedance.static_contact_force_n < 0.6 * baseline.static_contact_force_n
+  # P-VI Fig. 8: the impedance law lowers the contact force the spring measures, at its peak
+  # and held; the spring estimates the obstacle's force; free-space tracking within 6 mm.
+  # Not asserted (tests/test_hsea.py, strict xfail): P-VI's peak <= 0.5x (0.52 here) and its
+  # free-space errors of 1.4 / 1.8 mm (4.9 / 4.5 here; why: docs/results.md)
+  - impedance.peak_contact_force_n < 0.6 * baseline.peak_contact_force_n
+  - impedance.hold_contact_force_n < 0.5 * baseline.hold_contact_force_n
   - impedance.force_estimate_error_n < 5.0
-  - free_space_error_mm.impedance.positive < 10.0
-  # not asserted: the peak force with impedance is not <= 0.5 x the baseline's (P-VI's claim); the
-  # peak is the impact of the 200 kg load, which reaches the wall at the same speed under every
-  # controller (docs/simulation.md)
+  - free_space_error_mm.impedance.positive < 6.0 and free_space_error_mm.impedance.negative < 6.0
 notes:
-  - "obstacle at 0.3 m (2e+07 N/m, 20000 N s/m); static metrics over t in (7.0, 8.0) s; free-space errors before the first contact and on the return once the reference is left of the obstacle"
+  - "obstacle at 0.3 m (2e+07 N/m, 20000 N s/m), reference 2 mm past it; held metrics over t in (10.0, 11.5) s; peak_contact_force_n and hold_contact_force_n are the spring's estimate (P-VI eq. 33), impact_force_n the force on the obstacle; free-space errors before the first contact and on the return once the reference is left of the obstacle"

@@ -318,25 +318,49 @@ def scenario_results():
     return {name: simulate(HSEA, name).result for name in ("hsea_stiff_contact", "hsea_soft_contact")}
 
 
+CONTACT = ["hsea_stiff_contact", "hsea_soft_contact"]
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["hsea_stiff_contact", "hsea_soft_contact"])
-@pytest.mark.xfail(strict=True, reason="peak contact force with impedance is 1.06x (stiff) and 0.61x (soft) the "
-                   "baseline's, not <= 0.5x: the peak is the impact of the 200 kg load, which reaches the obstacle "
-                   "at the same speed under every controller (README, HSEA)")  # fmt: skip
-def test_acceptance_impedance_halves_the_peak_contact_force(scenario_results, name):
+@pytest.mark.parametrize("name", CONTACT)
+def test_impedance_lowers_the_spring_measured_contact_force(scenario_results, name):
+    """P-VI Fig. 8: with the impedance law the contact force the spring measures (eq. 33) is lower
+    than under position control (D_d = 0), at its peak and held; the estimate is the obstacle's
+    force; the obstacle's own impact peak is reported apart (above the spring's at the steel stop)."""
+    m = scenario_results[name].metrics
+    assert m["peak_contact_force_n.impedance"] < 0.6 * m["peak_contact_force_n.baseline"]
+    assert m["hold_contact_force_n.impedance"] < 0.5 * m["hold_contact_force_n.baseline"]
+    for run in ("impedance", "baseline", "linear"):
+        assert abs(m[f"hold_contact_force_n.{run}"] - m[f"hold_obstacle_force_n.{run}"]) < 5.0  # N
+        if name == "hsea_stiff_contact":  # the load's momentum meets 20 000 N/mm before the spring sees it
+            assert m[f"impact_force_n.{run}"] > 1.5 * m[f"peak_contact_force_n.{run}"]
+        assert 0.5 < m[f"static_error_mm.{run}"] < 2.0  # mm: held 2 mm short of the reference (P-VI: 1.5 mm)
+    assert all(scenario_results[name].acceptance.values()), scenario_results[name].acceptance
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", [
+    pytest.param("hsea_stiff_contact", marks=pytest.mark.xfail(strict=True, reason=(
+        "spring-measured peak with impedance is 0.52x the position control's (450 / 870 N), not <= 0.5x: "
+        "the impact of the 200 kg load compresses the spring before the force term acts (docs/results.md)"))),
+    "hsea_soft_contact",  # 0.49x (207 / 420 N)
+])  # fmt: skip
+def test_impedance_halves_the_peak_contact_force_as_p_vi(scenario_results, name):
+    """P-VI: the impedance controller "significantly decreases" the contact force; the half is our reading."""
     m = scenario_results[name].metrics
     assert m["peak_contact_force_n.impedance"] <= 0.5 * m["peak_contact_force_n.baseline"]
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["hsea_stiff_contact", "hsea_soft_contact"])
-def test_impedance_lowers_the_static_contact_force(scenario_results, name):
-    """Held against the obstacle, the impedance law roughly halves the force (1 / (1 + K_O D_d) = 0.63
-    in the ideal cascade; less thanks to the inner loop's own error)."""
-    m = scenario_results[name].metrics
-    assert m["static_contact_force_n.impedance"] < 0.6 * m["static_contact_force_n.baseline"]
-    assert m["force_estimate_error_n.impedance"] < 5.0  # N: the spring estimates the contact force
-    assert m["free_space_error_mm.impedance.positive"] < 10.0
+@pytest.mark.xfail(strict=True, reason=(
+    "free-space error with impedance 4.9 mm out / 4.5 mm back, not P-VI's 1.4 / 1.8 mm: the 24 Hz rate "
+    "filters, the 30 Hz spool, the unmodelled rail friction and the force term each add 1-2 mm through the "
+    "slow position gain D_x = 1.75 1/s (table in docs/results.md)"))  # fmt: skip
+def test_free_space_error_as_p_vi(scenario_results):
+    """P-VI: load position error without contact about 1.4 mm (positive) and 1.8 mm (negative)."""
+    m = scenario_results["hsea_stiff_contact"].metrics
+    assert abs(m["free_space_error_mm.impedance.positive"] - 1.4) <= 0.3
+    assert abs(m["free_space_error_mm.impedance.negative"] - 1.8) <= 0.3
 
 
 def test_scenarios_are_shipped_files():
@@ -370,40 +394,44 @@ controller: vdc
 
 def short_contact_scenario(folder, name: str):
     """A shipped contact scenario (wall, controllers, metrics, acceptance) with its joint renamed,
-    cut short: the wall at 0.13 m, a 1 s move 0.10 -> 0.15 m, held to 2 s (the last 0.3 s measured)."""
+    cut short as the file runs it: a 2 s quintic 0.10 -> 0.15 m ending 2 mm past the wall at
+    0.148 m, held to 3 s (0.5 s measured), back to 0.10 m by 5 s, 5.5 s in all."""
     data = yaml.safe_load((REPO / "scenarios" / f"{name}.yaml").read_text().replace("load", "carriage"))
-    data.update(name=f"{name}_short", duration_s=2.0)
-    data["references"]["joint_waypoints"]["points"] = [{"t": 0.0, "q": {"carriage": 0.10}}, {"t": 0.1},
-                                                        {"t": 1.1, "q": {"carriage": 0.15}}]  # fmt: skip
-    data["plant"]["wall"]["position"] = 0.13
+    data.update(name=f"{name}_short", duration_s=5.5)
+    data["references"]["joint_waypoints"]["points"] = [
+        {"t": 0.0, "q": {"carriage": 0.10}}, {"t": 0.1}, {"t": 2.1, "q": {"carriage": 0.15}}, {"t": 3.0},
+        {"t": 5.0, "q": {"carriage": 0.10}}]  # fmt: skip
+    data["plant"]["wall"]["position"] = 0.148
     for metric in data["metrics"]:
-        metric.update({"window": [1.7, 2.0]} if "window" in metric else {})
-        metric.update({"windows": [[1.7, 2.0]]} if "windows" in metric else {})
+        metric.update({"window": [2.5, 3.0]} if "window" in metric else {})
+        metric.update({"windows": [[2.5, 3.0]]} if "windows" in metric else {})
     path = folder / f"{name}_short.yaml"
     path.write_text(yaml.safe_dump(data, sort_keys=False))
     return path
 
 
-def test_contact_scenario_runs_on_a_rig_written_here(tmp_path):
-    """The stiff-contact file binds to other joint and actuator names; the linear baseline is
-    composed from the rig on the fly; every metric and the file's acceptance are evaluated."""
+@pytest.mark.parametrize("name", CONTACT)
+def test_contact_scenario_runs_on_a_rig_written_here(tmp_path, name):
+    """A contact file binds to other joint and actuator names; the linear baseline is composed
+    from the rig on the fly; every metric and the file's acceptance are evaluated; the short cut
+    shows P-VI's effect: the spring-measured force lower with impedance, peak and held."""
     from vdc_compose.pipeline import simulate
 
     (tmp_path / "press_rig_t1.yaml").write_text(PRESS_RIG)
-    result = simulate(tmp_path / "press_rig_t1.yaml", short_contact_scenario(tmp_path, "hsea_stiff_contact")).result
+    result = simulate(tmp_path / "press_rig_t1.yaml", short_contact_scenario(tmp_path, name)).result
     m = result.metrics
     assert result.variant == "press_rig_t1" and list(result.runs) == ["impedance", "baseline", "linear"]
-    assert len(result.acceptance) == 3 and all(result.acceptance.values()), result.acceptance
+    assert len(result.acceptance) == 4 and all(result.acceptance.values()), result.acceptance
     for run in ("impedance", "baseline", "linear"):
-        assert m[f"peak_contact_force_n.{run}"] > 1000.0  # every run hits the wall
-        assert m[f"static_contact_force_n.{run}"] > 100.0  # and is held against it
-        assert m[f"free_space_error_mm.{run}.positive"] < 10.0
-        assert math.isnan(m[f"free_space_error_mm.{run}.negative"])  # no return in this cut
+        assert m[f"peak_contact_force_n.{run}"] > 100.0  # every run meets the wall
+        assert m[f"hold_contact_force_n.{run}"] > 10.0  # and is held against it
+        assert abs(m[f"hold_contact_force_n.{run}"] - m[f"hold_obstacle_force_n.{run}"]) < 5.0
+        assert m[f"impact_force_n.{run}"] > 0.0
+        assert m[f"free_space_error_mm.{run}.negative"] < 20.0  # the return is measured
     peaks = m["peak_contact_force_n.impedance"], m["peak_contact_force_n.baseline"]
     assert m["ratio.impedance_over_baseline"] == peaks[0] / peaks[1]
-    # the impedance law halves the held force; the linear P-V law holds the reference 2 cm inside the wall
-    assert m["static_contact_force_n.impedance"] < 0.6 * m["static_contact_force_n.baseline"]
-    assert m["static_contact_force_n.linear"] > m["static_contact_force_n.baseline"]
+    # the P-V law's PBIC only shifts its reference by x_e: it holds the most force
+    assert m["hold_contact_force_n.linear"] > m["hold_contact_force_n.baseline"]
     assert {"contact_force", "spring_compression"} <= set(result.series)
 
 
