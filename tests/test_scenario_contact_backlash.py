@@ -60,6 +60,14 @@ AT_LOAD = {
         "metrics[1].ratio",
         "'peak_contact_force_n' is not a metric a ratio can compare here",
     ),
+    "two_ratios_of_the_same_runs": (
+        "plant: {model: hsea, wall: {position: 0.3, stiffness: 2.0e5}}\ncontrollers:\n  - vdc\n"
+        "  - {kind: vdc, name: stiff}\nmetrics:\n  - {force: obstacle, label: peak_force_n}\n"
+        "  - {force: obstacle, statistic: mean, label: mean_force_n}\n"
+        "  - {ratio: peak_force_n, of: vdc, over: stiff}\n  - {ratio: mean_force_n, of: vdc, over: stiff}\n",
+        "metrics[3]",
+        "a second ratio of 'vdc' over 'stiff' (metrics[2] is the first): both would be written as ratio.vdc_over_stiff",
+    ),
     "learned_of_a_missing_run": (
         "controllers: [vdc]\nmetrics:\n  - {learned: theta_hat.backlash_slew, run: compensated, label: theta_bc}\n",
         "metrics[0].run",

@@ -126,10 +126,17 @@ def _check_ratios(scenario: Scenario, fail) -> None:
         elif isinstance(metric, ForceMetric):
             scalars.add(metric.label or f"{metric.statistic}_{metric.force}_force_n")
     known = {"rmse_deg", "max_error_deg", "tcp_error_rms_mm", "tcp_error_max_mm", *scalars}
+    written: dict[tuple[str, str], int] = {}  # (of, over) -> the ratio that writes ratio.<of>_over_<over>
     for i, metric in enumerate(scenario.metrics):
         if isinstance(metric, Ratio) and metric.ratio not in known:
             fail(("metrics", i, "ratio"), f"'{metric.ratio}' is not a metric a ratio can compare here "
                  f"({', '.join(sorted(known))})")  # fmt: skip
+        if isinstance(metric, Ratio):
+            first = written.setdefault((metric.of, metric.over), i)
+            if first != i:
+                fail(("metrics", i), f"a second ratio of '{metric.of}' over '{metric.over}' (metrics[{first}] is "
+                     f"the first): both would be written as ratio.{metric.of}_over_{metric.over}; compare "
+                     f"{metric.ratio} in an acceptance expression instead")  # fmt: skip
 
 
 def _check_plant(scenario: Scenario, fail) -> None:
