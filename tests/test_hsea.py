@@ -455,3 +455,43 @@ def test_hsea_scenarios_match_golden(tmp_path, name):
     assert json.loads((tmp_path / "out" / "summary.json").read_text())["accepted"] is True
     for figure in ("summary.json", "trace.csv", "contact_force.png", "error_load.png"):
         assert (tmp_path / "out" / figure).is_file()
+
+
+def _p6_benchmark():
+    """benchmarks/p6_hsea.py as a module."""
+    import importlib.util
+
+    if "p6_hsea" not in sys.modules:
+        spec = importlib.util.spec_from_file_location("p6_hsea", REPO / "benchmarks" / "p6_hsea.py")
+        module = importlib.util.module_from_spec(spec)
+        sys.modules["p6_hsea"] = module
+        spec.loader.exec_module(module)
+    return sys.modules["p6_hsea"]
+
+
+def test_position_control_mode_grows_where_impedance_damps_it():
+    """docs/results.md: without the rail's friction, the D_d = 0 baseline's 11 Hz load-spring
+    mode grows from a 0.1 mm step at rest; P-VI's D_d = 5e-5 damps it (about 5 s)."""
+    bench = _p6_benchmark()
+    step = ([[bench.START], [bench.START + 1e-4]], [(0.5, 0.6)])
+    swings = {}
+    for name, d_d in (("impedance", 5e-5), ("position", 0.0)):
+        params = {"references.impedance_load": d_d}
+        trace, _ = bench.run(params=params, options=bench.NO_RAIL, points=step, duration=3.0)
+        force, t = trace.signals["f_e.load"], trace.time
+        swings[name] = [np.ptp(force[(t >= a) & (t < a + 0.5)]) for a in (1.0, 2.5)]
+    assert swings["impedance"][1] < 50.0  # N peak to peak: quiet
+    assert swings["position"][1] > 2 * swings["position"][0] > 1000.0  # N: growing
+
+
+@pytest.mark.slow
+def test_free_space_error_comes_from_the_terms_listed():
+    """docs/results.md: the five terms removed, the free-space error falls from about 4.9 mm to
+    a quarter of a millimetre; the rate filters alone give about 2 mm of it."""
+    bench = _p6_benchmark()
+    terms = bench._terms()
+    shipped = bench.free_space_mm()
+    none = bench.free_space_mm(**bench._merged(list(terms.values())))
+    sensors_only = bench.free_space_mm(**bench._merged([v for k, v in terms.items() if not k.startswith("24 Hz")]))
+    assert min(shipped) > 4.0 and max(none) < 0.5
+    assert 1.5 < min(sensors_only) and max(sensors_only) < 2.5
