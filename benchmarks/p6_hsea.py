@@ -2,7 +2,7 @@
 lag its reference (scenarios/hsea_*_contact.yaml: 4.9 / 4.5 mm out / back, P-VI 1.4 / 1.8 mm),
 and whether the position-control baseline (D_d = 0) is stable. Markdown tables.
 
-    python benchmarks/p6_hsea.py                      # every table (about a minute)
+    python benchmarks/p6_hsea.py                      # every table (1-2 minutes)
     python benchmarks/p6_hsea.py --table terms        # free-space error with one term removed at a time
     python benchmarks/p6_hsea.py --table sweep        # ... over the reference speed, D_x, K_O
     python benchmarks/p6_hsea.py --table stability    # the D_d = 0 baseline's 11 Hz mode at rest
