@@ -186,3 +186,46 @@ def test_a_bad_cylinder_parameter_gives_the_safe_state_or_a_flag(name, value, re
     after = controller.step(sensors, references)
     flagged = controller.status_bits["output_nonfinite"] | controller.status_bits["saturated"]
     assert after["status"] & flagged, f"u = {after['u.lift_cylinder']} with status {after['status']}"
+
+
+FAKE_FUZZER = """#!{python}
+import os, sys, time, pathlib
+args = sys.argv[1:]
+state = pathlib.Path({state!r})
+if not any(a.startswith("-max_total_time") for a in args):  # an artefact run alone
+    time.sleep({alone_s})
+    sys.exit({alone_rc})
+calls = int(state.read_text()) if state.exists() else 0
+state.write_text(str(calls + 1))
+prefix = next(a.split("=", 1)[1] for a in args if a.startswith("-artifact_prefix="))
+if calls == 0:  # the first campaign stops on a wall-clock timeout
+    pathlib.Path(prefix + "timeout-abc").write_bytes(b"x")
+    print("#100 NEW cov: 10 ft: 20 corp: 3/1b\\nstat::number_of_executed_units: 100")
+    sys.exit(70)
+print("#250 DONE cov: 12 ft: 25 corp: 4/1b\\nstat::number_of_executed_units: 150")
+"""
+
+
+@pytest.mark.parametrize(("alone_s", "alone_rc", "stall"), [(0.0, 0, True), (3.0, 0, False), (0.0, 1, False)])
+def test_a_timeout_that_does_not_reproduce_is_a_stall_and_fuzzing_goes_on(tmp_path, monkeypatch, alone_s, alone_rc,
+                                                                            stall):  # fmt: skip
+    """A wall-clock timeout whose input runs under the limit alone (a loaded machine starving the
+    process) is moved to stalls/ and the campaign continues; one that times out or fails again
+    alone stays a finding and ends the run."""
+    import sys
+
+    exe = tmp_path / "fake_fuzzer"
+    exe.write_text(FAKE_FUZZER.format(python=sys.executable, state=str(tmp_path / "calls"), alone_s=alone_s,
+                                      alone_rc=alone_rc))  # fmt: skip
+    exe.chmod(0o755)
+    monkeypatch.setattr(harness, "TIMEOUT_S", 1)
+    monkeypatch.setattr(harness, "write_seeds", lambda corpus: corpus.mkdir(parents=True, exist_ok=True))
+    work = tmp_path / "work"
+    work.mkdir()
+    outcome = harness.run(exe, work, seconds=30)
+    if stall:
+        assert (outcome.findings, outcome.stalls, outcome.executions) == (0, 1, 250)
+        assert (work / "stalls" / "timeout-abc").is_file() and not list(work.glob("timeout-*"))
+    else:
+        assert (outcome.findings, outcome.stalls, outcome.executions) == (1, 0, 100)
+        assert (work / "timeout-abc").is_file()

@@ -204,6 +204,9 @@ def write_seeds(corpus: Path) -> None:
         (corpus / name).write_bytes(data)
 
 
+TIMEOUT_S = 10  # libFuzzer's per-input limit (wall clock)
+
+
 @dataclass
 class FuzzRun:
     executions: int
@@ -214,35 +217,77 @@ class FuzzRun:
     findings: int
     seconds: float
     log: str
+    stalls: int = 0  # timeouts that did not reproduce (the machine, not the input; kept in stalls/)
+
+
+def _one(exe: Path, workdir: Path, seconds: int, seed: int, extra: tuple[str, ...], env: dict) -> tuple[int, str]:
+    corpus = workdir / "corpus"
+    cmd = [str(exe), f"-max_total_time={seconds}", f"-seed={seed}", "-max_len=4096", f"-timeout={TIMEOUT_S}",
+           "-rss_limit_mb=2048", "-print_final_stats=1", f"-artifact_prefix={workdir}/", *extra,
+           str(corpus)]  # fmt: skip
+    result = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=seconds + 120)
+    return result.returncode, result.stdout + result.stderr
+
+
+def reproduces(
+    exe: Path, artefact: Path, timeout_s: int | None = None, tries: int = 3, env: dict | None = None
+) -> bool:
+    """Whether a timeout input times out again when run alone (``tries`` times, each under
+    ``timeout_s``, libFuzzer's limit by default): a wall-clock timeout on a loaded machine can be
+    a stall of the process rather than of the input."""
+    limit = TIMEOUT_S if timeout_s is None else timeout_s
+    for _ in range(tries):
+        start = time.monotonic()
+        try:
+            done = subprocess.run([str(exe), f"-timeout={limit}", str(artefact)], capture_output=True, env=env,
+                                  timeout=3 * limit)  # fmt: skip
+        except subprocess.TimeoutExpired:
+            return True
+        if done.returncode != 0 or time.monotonic() - start > limit:
+            return True
+    return False
 
 
 def run(exe: Path, workdir: Path, seconds: int, seed: int = 1, extra: tuple[str, ...] = ()) -> FuzzRun:
-    """Fuzz for ``seconds`` from a seeded corpus in ``workdir/corpus``; findings go to ``workdir``."""
-    corpus = workdir / "corpus"
-    write_seeds(corpus)
+    """Fuzz for ``seconds`` from a seeded corpus in ``workdir/corpus``; findings go to ``workdir``.
+
+    A timeout whose input runs under the limit every time it is run alone again is a stall of
+    the shared machine (libFuzzer's limit is wall clock): it is moved to ``workdir/stalls``,
+    counted apart, and fuzzing goes on for the rest of the time. Crashes, out-of-memory and
+    timeouts that reproduce are findings and stop the run.
+    """
+    write_seeds(workdir / "corpus")
     env = dict(os.environ, ASAN_OPTIONS="detect_leaks=0:abort_on_error=1:symbolize=1",
                UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1")  # fmt: skip
-    cmd = [str(exe), f"-max_total_time={seconds}", f"-seed={seed}", "-max_len=4096", "-timeout=10",
-           "-rss_limit_mb=2048", "-print_final_stats=1", f"-artifact_prefix={workdir}/", *extra,
-           str(corpus)]  # fmt: skip
-    start = time.monotonic()
-    result = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=seconds + 120)
+    start, logs, executions, stalls, returncode = time.monotonic(), [], 0, 0, 0
+    while True:
+        left = seconds - int(time.monotonic() - start)
+        returncode, log = _one(exe, workdir, max(left, 1), seed + len(logs), extra, env)
+        logs.append(log)
+        found = re.findall(r"stat::number_of_executed_units:\s*(\d+)", log)
+        executions += int(found[-1]) if found else 0
+        timeouts = sorted(workdir.glob("timeout-*"))
+        others = list(workdir.glob("crash-*")) + list(workdir.glob("oom-*"))
+        if returncode == 0 or others or not timeouts or any(reproduces(exe, a, env=env) for a in timeouts):
+            break
+        (workdir / "stalls").mkdir(exist_ok=True)
+        for artefact in timeouts:
+            artefact.rename(workdir / "stalls" / artefact.name)
+            stalls += 1
+        if seconds - (time.monotonic() - start) < 5:
+            returncode = 0
+            break
     elapsed = time.monotonic() - start
-    log = result.stdout + result.stderr
-
-    def stat(name: str) -> int:
-        found = re.findall(rf"stat::{name}:\s*(\d+)", log)
-        return int(found[-1]) if found else -1
-
+    log = "\n".join(logs)
     progress = re.findall(r"#(\d+)\s+\w+\s+cov: (\d+) ft: (\d+) corp: (\d+)", log)
-    executions, coverage, features, corpus = (int(x) for x in progress[-1]) if progress else (-1, -1, -1, -1)
+    _, coverage, features, corpus = (int(x) for x in progress[-1]) if progress else (-1, -1, -1, -1)
     findings = (
         len(list(workdir.glob("crash-*"))) + len(list(workdir.glob("timeout-*"))) + len(list(workdir.glob("oom-*")))
     )
-    if result.returncode != 0 and findings == 0:
+    if returncode != 0 and findings == 0:
         findings = 1  # the fuzzer stopped on something without leaving an artefact
-    return FuzzRun(max(executions, stat("number_of_executed_units")), stat("average_exec_per_sec"), coverage,
-                   features, corpus, findings, elapsed, log)  # fmt: skip
+    rate = int(executions / elapsed) if elapsed > 0 else 0
+    return FuzzRun(executions, rate, coverage, features, corpus, findings, elapsed, log, stalls)
 
 
 def coverage(folder: Path, workdir: Path, real: str = "double") -> dict:
@@ -292,7 +337,8 @@ def main(argv: list[str] | None = None) -> int:
     print(json.dumps({"variant": args.folder.resolve().name, "real": args.real, "seconds": round(outcome.seconds, 1),
                       "executions": outcome.executions, "exec_per_second": outcome.exec_per_second,
                       "coverage_edges": outcome.coverage, "features": outcome.features,
-                      "corpus": outcome.corpus_size, "findings": outcome.findings}))  # fmt: skip
+                      "corpus": outcome.corpus_size, "findings": outcome.findings,
+                      "stalls_not_reproduced": outcome.stalls}))  # fmt: skip
     if args.coverage:
         print(json.dumps({"coverage_percent": coverage(args.folder, workdir, args.real)}))
     return 0 if outcome.findings == 0 else 1
