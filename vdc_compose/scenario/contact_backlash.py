@@ -21,13 +21,38 @@ class _Model(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
+class JointGap(_Model):
+    """The gear gap of one joint; a value not given is the backlash's own (gap, stiffness, damping)."""
+
+    gap: NonNegative | None = Field(None, description="whole gap at the joint [rad]")
+    stiffness: Positive | None = Field(None, description="tooth mesh stiffness at the joint [N m/rad]")
+    damping: NonNegative | None = Field(None, description="tooth mesh damping at the joint [N m s/rad]")
+    drive_inertia: Positive | None = Field(
+        None,
+        description="inertia of the gear's driving side (rack, piston, motor) at the joint [kg m^2]; "
+        "default rack_mass u_p^2 of a rack and pinion (other geared kinds need it)",
+    )
+
+
 class GearBacklash(_Model):
-    """The true gap of every rack-and-pinion gear (plant model gear_backlash): the rack is a body
-    of its own, meshing through a dead zone of this width as a stiff spring-damper."""
+    """The true gear gap (plant model gear_backlash): the gear's driving side is a body of its own,
+    meshing through a dead zone of this width as a stiff spring-damper. Without ``joints`` every
+    rack-and-pinion gear has it; with ``joints`` only the named joints' gears do."""
 
     gap: NonNegative = Field(0.0027, description="whole gap at the joint [rad] (P-II Fig. 5: c_r - c_l = 2.7 mrad)")
     stiffness: Positive = Field(1.5e6, description="tooth mesh stiffness at the joint [N m/rad]")
     damping: NonNegative = Field(170.0, description="tooth mesh damping at the joint [N m s/rad]")
+    joints: dict[Name, JointGap] = Field(
+        default_factory=dict,
+        description="joint name -> its gap: a gap on these joints' gears only (any geared actuator kind: rack "
+        "and pinion, helical rotary, hydraulic motor); empty: every rack and pinion",
+    )
+
+    def per_joint(self) -> tuple[tuple[str, float, float, float, float], ...]:
+        """``(joint, gap, stiffness, damping, drive inertia or 0)`` of every named joint."""
+        return tuple((joint, self.gap if g.gap is None else g.gap, g.stiffness or self.stiffness,
+                      self.damping if g.damping is None else g.damping, g.drive_inertia or 0.0)
+                     for joint, g in self.joints.items())  # fmt: skip
 
 
 class ContactWall(_Model):
@@ -107,7 +132,10 @@ class Learned(_Model):
 WINDOW_METRIC_KEYS = {"steady_state_error": "metric-steady-state", "force": "metric-force",
                       "free_space_error": "metric-free-space", "learned": "metric-learned",
                       "metric": "metric-on-joints"}  # fmt: skip
-PLANT_VALUES = {"backlash_true": "the plant's true gear gap [rad] (plant model gear_backlash)"}
+PLANT_VALUES = {
+    "backlash_true": "the plant's true gear gap [rad] (plant model gear_backlash; backlash_true.<joint> "
+    "per joint of backlash.joints)"
+}
 
 
 def default_label(metric: SteadyStateError | ForceMetric, prismatic: bool = False) -> str:

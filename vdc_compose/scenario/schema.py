@@ -168,7 +168,8 @@ class Plant(Model):
         "arm",
         description="arm: rigid-body dynamics of the variant with its hydraulics; platform: the arm on a "
         "moving base (platform_motion); gear_backlash: the arm with a true gap in every rack-and-pinion "
-        "gear; hsea: the series elastic actuator rig (load, spring, piston) with a contact wall",
+        "gear (or in the gears of the joints backlash.joints names); hsea: the series elastic actuator rig "
+        "(load, spring, piston) with a contact wall",
     )
     options: PlantOptions = PlantOptions()
     sensors: SensorOptions = SensorOptions()

@@ -1,6 +1,6 @@
 """The geared plant with a true backlash gap, compiled: ``GearBacklashPlant`` stepped in C.
 
-Same equations as sim/gear_backlash.py: every rack-and-pinion rack is a body of its own
+Same equations as sim/gear_backlash.py: the drive side of every gear with a gap is a body of its own
 (``theta_m``, ``dtheta_m`` at the joint), driven by its cylinder, coupled to the joint by
 the dead-zone mesh torque (zero in the gap, a spring-damper on the penetration that can
 push but never pull), written with ``if_else``.
@@ -20,7 +20,7 @@ from vdc_compose.sim.gear_backlash import GearBacklashPlant
 @dataclass
 class CompiledGearBacklashPlant(CompiledArmPlant, GearBacklashPlant):
     """``GearBacklashPlant`` (same state, ``rack_state``, ``deflections``) stepped in C; the
-    gap, the mesh stiffness and damping and the rack inertias are run-time parameters."""
+    gap, the mesh stiffness and damping and the drive inertia of every gear are run-time parameters."""
 
     def state_size(self) -> int:
         return 2 * self.n + 4 * len(self.actuators) + 2 * len(self.racks)
@@ -30,18 +30,17 @@ class CompiledGearBacklashPlant(CompiledArmPlant, GearBacklashPlant):
 
     def read_parameters(self, tape: Tape) -> dict:
         out = super().read_parameters(tape)
-        o = self.options
-        out["mesh"] = [tape(("options", name), getattr(o, name))
-                       for name in ("backlash_true", "backlash_stiffness", "backlash_damping")]  # fmt: skip
+        out["mesh"] = {k: [tape(("gear", k, name), value) for name, value in zip(("gap", "stiffness", "damping"), gear)]
+                       for k, gear in self.gears.items()}  # fmt: skip
         out["racks"] = {k: (i, tape(("rack", k, "inertia"), inertia)) for k, (i, inertia) in self.racks.items()}
         return out
 
     def topology(self) -> dict:
         return {**super().topology(), "racks": sorted((k, i) for k, (i, _) in self.racks.items())}
 
-    def symbolic_mesh_torque(self, delta, rate):
-        """``GearBacklashPlant.mesh_torque``: the dead zone of the tooth mesh."""
-        gap, stiffness, damping = self._sym["mesh"]
+    def symbolic_mesh_torque(self, delta, rate, k: int):
+        """``GearBacklashPlant.mesh_torque`` of gear ``k``: the dead zone of the tooth mesh."""
+        gap, stiffness, damping = self._sym["mesh"][k]
         half = 0.5 * gap
         push = ca.fmax(stiffness * (delta - half) + damping * rate, 0.0)
         pull = ca.fmin(stiffness * (delta + half) + damping * rate, 0.0)
@@ -60,7 +59,7 @@ class CompiledGearBacklashPlant(CompiledArmPlant, GearBacklashPlant):
                 theta, omega = state[i], state[i + 1]
                 x, jac = a.position(theta)
                 force, rates = self.symbolic_cylinder(k, state, command[k], x, jac * omega)
-                torque = self.symbolic_mesh_torque(theta - q[j], omega - dq[j])
+                torque = self.symbolic_mesh_torque(theta - q[j], omega - dq[j], k)
                 tau[j] = tau[j] + torque
                 d_rack += [omega, (jac * force - torque) / inertia]
             else:

@@ -1,10 +1,13 @@
-"""True gear backlash: the rack is a body of its own, coupled to the joint through a gap.
+"""True gear backlash: the drive side of a gear is a body of its own, coupled to the joint through a gap.
 
-For every rack-and-pinion actuator the rack (rack + piston) gets its own state, written
-as the pinion angle it would impose, ``theta_m = (x - stroke / 2) / u_p`` (rad at the
-joint), with inertia ``rack_mass u_p^2``. The tooth mesh transmits a torque only when
+For every rack-and-pinion actuator (or, with ``PlantOptions.backlash_joints``, the geared
+actuator of every joint named there: any kind with a ``gear_ratio``, e.g. rack and pinion,
+helical rotary, hydraulic motor) the drive side (rack + piston, helical piston, motor) gets
+its own state, written as the joint angle it would impose, ``theta_m`` (for a rack
+``(x - stroke / 2) / u_p``, rad at the joint), with inertia ``rack_mass u_p^2`` or the
+drive inertia given. The tooth mesh transmits a torque only when
 the deflection ``delta = theta_m - q`` is outside the gap ``[-b/2, b/2]`` (a dead zone
-of width ``b = backlash_true``), as a stiff spring-damper on the penetration that can push
+of width ``b``, ``backlash_true`` or the joint's gap), as a stiff spring-damper on the penetration that can push
 but never pull. Inside the gap the joint and the rack move independently: the joint
 coasts, the rack is driven by its chamber pressures against its own friction. This is
 the plant's backlash, not the controller's smooth model (P-II eq. 49 is its ideal
@@ -27,20 +30,18 @@ BACKLASH_SUBSTEPS = 20  # RK4 substeps for the geared plant (0.05 ms; tests/test
 @dataclass
 class GearBacklashPlant(ArmPlant):
     """State ``[q, dq, (p_a, p_b, spool, spool_rate) per actuator, (theta_m, dtheta_m) per
-    rack-and-pinion actuator]``; the joint encoder still measures ``q`` (load side)."""
+    gear with a gap]``; the joint encoder still measures ``q`` (load side)."""
 
     deflections: list | None = field(default=None)  # when a list: theta_m - q per rack, every period
 
     def __post_init__(self):
         super().__post_init__()
         self.racks: dict[int, tuple[int, float]] = {}  # actuator -> (state index, inertia at the joint)
+        self.gears: dict[int, tuple[float, float, float]] = {}  # actuator -> (gap, stiffness, damping)
         slot = 2 * self.n + 4 * len(self.actuators)
-        for k, spec in enumerate(self.variant.actuators):
-            if isinstance(spec, RackAndPinionActuator):
-                if spec.rack_mass <= 0:
-                    raise ValueError(f"{spec.name}: a gear with backlash needs rack_mass > 0")
-                self.racks[k] = (slot, spec.rack_mass * spec.gear_ratio**2)
-                slot += 2
+        for k, (_, gear) in gear_specs(self.variant, self.options).items():
+            self.racks[k], self.gears[k] = (slot, gear[3]), gear[:3]
+            slot += 2
 
     def initial_state(self, q0) -> np.ndarray:
         """At rest, every rack centred in its gap."""
@@ -55,15 +56,18 @@ class GearBacklashPlant(ArmPlant):
         i, _ = self.racks[k]
         return float(state[i]), float(state[i + 1])
 
-    def mesh_torque(self, delta: float, rate: float) -> float:
-        """Torque on the joint from the rack at deflection ``delta`` and its rate: zero in
-        the gap, a spring-damper on the penetration outside it, never pulling."""
+    def mesh_torque(self, delta: float, rate: float, k: int | None = None) -> float:
+        """Torque on the joint from gear ``k``'s drive side (default: the options' gap) at
+        deflection ``delta`` and its rate: zero in the gap, a spring-damper on the
+        penetration outside it, never pulling."""
         o = self.options
-        half = 0.5 * o.backlash_true
+        gap, stiffness, damping = (o.backlash_true, o.backlash_stiffness, o.backlash_damping) if k is None \
+            else self.gears[k]  # fmt: skip
+        half = 0.5 * gap
         if delta > half:
-            return max(o.backlash_stiffness * (delta - half) + o.backlash_damping * rate, 0.0)
+            return max(stiffness * (delta - half) + damping * rate, 0.0)
         if delta < -half:
-            return min(o.backlash_stiffness * (delta + half) + o.backlash_damping * rate, 0.0)
+            return min(stiffness * (delta + half) + damping * rate, 0.0)
         return 0.0
 
     def step(self, state: np.ndarray, command: np.ndarray, period: float) -> np.ndarray:
@@ -93,7 +97,7 @@ class GearBacklashPlant(ArmPlant):
                 theta, omega = state[i].item(), state[i + 1].item()
                 x, jac = a.position(theta)
                 force, rates = self.cylinder(k, state, command[k].item(), x, jac * omega)
-                torque = self.mesh_torque(theta - q[j], omega - dq[j])
+                torque = self.mesh_torque(theta - q[j], omega - dq[j], k)
                 tau[j] += torque
                 d_rack += [omega, (jac * force - torque) / inertia]
             else:
@@ -103,3 +107,38 @@ class GearBacklashPlant(ArmPlant):
             d_hyd += rates
         ddq = self.joint_acceleration(state[:n], state[n : 2 * n], tau)
         return np.concatenate([dq, ddq, d_hyd, d_rack])
+
+
+def gear_specs(variant, options) -> dict[int, tuple[object, tuple[float, float, float, float]]]:
+    """Actuator index -> (its entry, (gap, stiffness, damping, drive inertia at the joint)) of
+    every gear with a gap: the joints of ``options.backlash_joints``, or when it is empty every
+    rack and pinion with the options' gap. Raises ``ValueError`` naming a joint that has no
+    geared actuator (no ``gear_ratio``) or no drive inertia."""
+    named = {joint: values for joint, *values in options.backlash_joints}
+    driven = {spec.joint: k for k, spec in enumerate(variant.actuators)}
+    unknown = sorted(set(named) - set(driven))
+    if unknown:
+        raise ValueError(f"backlash on joint '{unknown[0]}': no actuator drives it (actuated joints: "
+                         f"{', '.join(driven)})")  # fmt: skip
+    out = {}
+    for k, spec in enumerate(variant.actuators):
+        if named:
+            if spec.joint not in named:
+                continue
+            gap, stiffness, damping, inertia = named[spec.joint]
+        elif isinstance(spec, RackAndPinionActuator):
+            gap, stiffness, damping, inertia = (options.backlash_true, options.backlash_stiffness,
+                                                options.backlash_damping, 0.0)  # fmt: skip
+        else:
+            continue
+        ratio = getattr(spec, "gear_ratio", None)
+        if ratio is None:
+            raise ValueError(f"backlash on joint '{spec.joint}': its actuator '{spec.name}' (kind {spec.kind}) "
+                             "has no gear")  # fmt: skip
+        if inertia <= 0:
+            inertia = getattr(spec, "rack_mass", 0.0) * ratio**2
+        if inertia <= 0:
+            raise ValueError(f"{spec.name}: a gear with backlash needs rack_mass > 0 or a drive_inertia "
+                             f"(the inertia of its driving side at joint '{spec.joint}')")  # fmt: skip
+        out[k] = (spec, (float(gap), float(stiffness), float(damping), float(inertia)))
+    return out

@@ -39,6 +39,9 @@ class PlantOptions:
     backlash_true: float = 0.0027  # rad at the joint, whole gap (P-II Fig. 5: c_r - c_l = 0.0013 + 0.0014)
     backlash_stiffness: float = 1.5e6  # N m/rad at the joint, tooth mesh (1.85e8 N/m at a 0.09 m/rad rack)
     backlash_damping: float = 170.0  # N m s/rad at the joint (damping ratio 0.2 of the rack on the mesh)
+    # A gap on named joints instead (GearBacklashPlant): (joint, gap, stiffness, damping, drive
+    # inertia at the joint, 0 for the rack's own rack_mass u_p^2); empty: every rack and pinion.
+    backlash_joints: tuple[tuple[str, float, float, float, float], ...] = ()
 
 
 @dataclass

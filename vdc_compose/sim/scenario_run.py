@@ -282,7 +282,15 @@ def _bind_plant_and_controllers(scenario: Scenario, variant: Variant) -> None:
         if changed:
             raise scenario_error(scenario, ("plant", "options", changed[0]),
                                  "the hsea plant has no such option (only substeps)")  # fmt: skip
-    if plant.model == "gear_backlash" and not any(getattr(a, "rack_mass", 0.0) > 0 for a in variant.actuators):
+    if plant.model == "gear_backlash" and plant.backlash is not None and plant.backlash.joints:
+        from vdc_compose.sim.gear_backlash import gear_specs
+
+        for joint, *values in plant.backlash.per_joint():
+            try:
+                gear_specs(variant, PlantOptions(backlash_joints=((joint, *values),)))
+            except ValueError as error:
+                raise scenario_error(scenario, ("plant", "backlash", "joints", joint), str(error)) from None
+    elif plant.model == "gear_backlash" and not any(getattr(a, "rack_mass", 0.0) > 0 for a in variant.actuators):
         raise scenario_error(scenario, ("plant", "model"), f"the gear_backlash plant needs a rack-and-pinion "
                              f"actuator with rack_mass > 0; '{variant.name}' has none")  # fmt: skip
     for i, spec in enumerate(scenario.runs()):
@@ -317,7 +325,8 @@ def _plant_options(spec, scenario: Scenario) -> PlantOptions:
     gap = scenario.plant.backlash
     extra = {}
     if scenario.plant.model == "gear_backlash" and gap is not None:
-        extra = {"backlash_true": gap.gap, "backlash_stiffness": gap.stiffness, "backlash_damping": gap.damping}
+        extra = {"backlash_true": gap.gap, "backlash_stiffness": gap.stiffness, "backlash_damping": gap.damping,
+                 "backlash_joints": gap.per_joint()}  # fmt: skip
     return PlantOptions(mass_scale=options.mass_scale, friction_scale=options.friction_scale,
                         valve_scale=options.valve_scale, bulk_modulus_scale=options.bulk_modulus_scale,
                         stribeck_ratio=options.stribeck_ratio, substeps=options.substeps, **extra)  # fmt: skip
@@ -709,7 +718,10 @@ def _metrics(scenario: Scenario, variant: Variant, bound: Bound, result: Scenari
                     {f"{name}.{trace.joint_names[j]}": (trace.time, np.degrees(trace.q[:, j] - bound.q0[j]))
                      for j in passive})  # fmt: skip
         elif metric == "backlash_true":
-            result.metrics["backlash_true"] = _plant_options(scenario.runs()[0], scenario).backlash_true
+            options = _plant_options(scenario.runs()[0], scenario)
+            result.metrics["backlash_true"] = options.backlash_true
+            for joint, gap, *_ in options.backlash_joints:
+                result.metrics[f"backlash_true.{joint}"] = gap
         elif isinstance(metric, str):
             for name, trace in result.runs.items():
                 result.metrics.update(library.of_run(metric, name, trace))
