@@ -255,13 +255,14 @@ METRICS = {
     "rmse_deg": "root-mean-square tracking error per joint [deg, or mm for prismatic joints]",
     "max_error_deg": "largest tracking error per joint [deg, or mm]",
     "valve_saturation_s": "time each valve command spends at its limit (|u| >= 0.999) [s]",
+    "valve_peak": "largest |u| of each valve command [1 = the whole command range]",
     "tcp_error_rms_mm": "root-mean-square distance of the TCP from its reference (tcp_waypoints) [mm]",
     "tcp_error_max_mm": "largest distance of the TCP from its reference (tcp_waypoints) [mm]",
     "sway_peak_deg": "largest swing of the passive joints away from their start [deg]",
     **PLANT_VALUES,
 }
-LIBRARY = Literal["rmse_deg", "max_error_deg", "valve_saturation_s", "tcp_error_rms_mm", "tcp_error_max_mm",
-                  "sway_peak_deg", "backlash_true"]  # fmt: skip
+LIBRARY = Literal["rmse_deg", "max_error_deg", "valve_saturation_s", "valve_peak", "tcp_error_rms_mm",
+                  "tcp_error_max_mm", "sway_peak_deg", "backlash_true"]  # fmt: skip
 
 
 class Ratio(Model):

@@ -30,8 +30,13 @@ def valve_saturation_s(trace: Trace) -> np.ndarray:
     return np.count_nonzero(np.abs(trace.u) >= SATURATED, axis=0) * period
 
 
+def valve_peak(trace: Trace) -> np.ndarray:
+    """Largest |u| of each valve command over the run [1: the whole command range]."""
+    return np.abs(trace.u).max(axis=0) if len(trace.time) else np.zeros(len(trace.actuator_names))
+
+
 PER_JOINT = {"rmse_deg": rmse_deg, "max_error_deg": max_error_deg}
-PER_ACTUATOR = {"valve_saturation_s": valve_saturation_s}
+PER_ACTUATOR = {"valve_saturation_s": valve_saturation_s, "valve_peak": valve_peak}
 
 
 def of_run(name: str, run: str, trace: Trace) -> dict[str, float]:
