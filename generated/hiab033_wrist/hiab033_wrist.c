@@ -38,8 +38,26 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     10.0, /* lambda_lift */
     10.0, /* lambda_tilt */
     10.0, /* lambda_wrist_roll */
+    {1.0, 0.0, 0.0}, /* backlash_wrist_roll */
+    1.0, /* backlash_wrist_roll_adapt */
+    {1.0000000000000007e-07, 2.5000000000000007e-10, 2.5000000000000007e-10}, /* backlash_wrist_roll_rate_dt */
+    {0.9, 0.0, -0.01}, /* backlash_wrist_roll_lower */
+    {1.1, 0.01, 0.0}, /* backlash_wrist_roll_upper */
+    {0.005, 0.0005, 1000.0, 0.0005}, /* backlash_wrist_roll_switch */
     10.0, /* lambda_wrist_pitch */
+    {1.0, 0.0, 0.0}, /* backlash_wrist_pitch */
+    1.0, /* backlash_wrist_pitch_adapt */
+    {1.0000000000000007e-07, 2.5000000000000007e-10, 2.5000000000000007e-10}, /* backlash_wrist_pitch_rate_dt */
+    {0.9, 0.0, -0.01}, /* backlash_wrist_pitch_lower */
+    {1.1, 0.01, 0.0}, /* backlash_wrist_pitch_upper */
+    {0.005, 0.0005, 1000.0, 0.0005}, /* backlash_wrist_pitch_switch */
     10.0, /* lambda_wrist_rotate */
+    {1.0, 0.0, 0.0}, /* backlash_wrist_rotate */
+    1.0, /* backlash_wrist_rotate_adapt */
+    {1.0000000000000007e-07, 2.5000000000000007e-10, 2.5000000000000007e-10}, /* backlash_wrist_rotate_rate_dt */
+    {0.9, 0.0, -0.01}, /* backlash_wrist_rotate_lower */
+    {1.1, 0.01, 0.0}, /* backlash_wrist_rotate_upper */
+    {0.005, 0.0005, 1000.0, 0.0005}, /* backlash_wrist_rotate_switch */
   },
   { /* column */
     {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0}, /* origin_rotation */
@@ -208,7 +226,7 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     0.31, /* stroke */
     0.001, /* dead_volume_a */
     0.001, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    {1.7817237953333685e-07, 1.7817237953333685e-07, 1.7817237953333685e-07, 1.7817237953333685e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.05, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -234,7 +252,7 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     0.16, /* stroke */
     0.001, /* dead_volume_a */
     0.001, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    {1.7817237953333685e-07, 1.7817237953333685e-07, 1.7817237953333685e-07, 1.7817237953333685e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.05, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -260,7 +278,7 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     0.31, /* stroke */
     0.001, /* dead_volume_a */
     0.001, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    {1.7817237953333685e-07, 1.7817237953333685e-07, 1.7817237953333685e-07, 1.7817237953333685e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.05, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -372,6 +390,15 @@ static void copy_values(VDC_REAL *target, const VDC_REAL *source, int count) {
 }
 
 static void safe_outputs(hiab033_wrist_outputs_t *out, uint32_t status) {
+  out->theta_hat_backlash_wrist_roll_inverse_slope = 0;
+  out->theta_hat_backlash_wrist_roll_right_offset = 0;
+  out->theta_hat_backlash_wrist_roll_left_offset = 0;
+  out->theta_hat_backlash_wrist_pitch_inverse_slope = 0;
+  out->theta_hat_backlash_wrist_pitch_right_offset = 0;
+  out->theta_hat_backlash_wrist_pitch_left_offset = 0;
+  out->theta_hat_backlash_wrist_rotate_inverse_slope = 0;
+  out->theta_hat_backlash_wrist_rotate_right_offset = 0;
+  out->theta_hat_backlash_wrist_rotate_left_offset = 0;
   out->tau_r_slew = 0;
   out->theta_hat_column_m = 0;
   out->theta_hat_column_m_rx = 0;
@@ -542,8 +569,26 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_finite(&p->references.lambda_lift, 1)) return 1;
   if (!all_finite(&p->references.lambda_tilt, 1)) return 1;
   if (!all_finite(&p->references.lambda_wrist_roll, 1)) return 1;
+  if (!all_finite(p->references.backlash_wrist_roll, 3)) return 1;
+  if (!all_finite(&p->references.backlash_wrist_roll_adapt, 1)) return 1;
+  if (!all_finite(p->references.backlash_wrist_roll_rate_dt, 3)) return 1;
+  if (!all_finite(p->references.backlash_wrist_roll_lower, 3)) return 1;
+  if (!all_finite(p->references.backlash_wrist_roll_upper, 3)) return 1;
+  if (!all_finite(p->references.backlash_wrist_roll_switch, 4)) return 1;
   if (!all_finite(&p->references.lambda_wrist_pitch, 1)) return 1;
+  if (!all_finite(p->references.backlash_wrist_pitch, 3)) return 1;
+  if (!all_finite(&p->references.backlash_wrist_pitch_adapt, 1)) return 1;
+  if (!all_finite(p->references.backlash_wrist_pitch_rate_dt, 3)) return 1;
+  if (!all_finite(p->references.backlash_wrist_pitch_lower, 3)) return 1;
+  if (!all_finite(p->references.backlash_wrist_pitch_upper, 3)) return 1;
+  if (!all_finite(p->references.backlash_wrist_pitch_switch, 4)) return 1;
   if (!all_finite(&p->references.lambda_wrist_rotate, 1)) return 1;
+  if (!all_finite(p->references.backlash_wrist_rotate, 3)) return 1;
+  if (!all_finite(&p->references.backlash_wrist_rotate_adapt, 1)) return 1;
+  if (!all_finite(p->references.backlash_wrist_rotate_rate_dt, 3)) return 1;
+  if (!all_finite(p->references.backlash_wrist_rotate_lower, 3)) return 1;
+  if (!all_finite(p->references.backlash_wrist_rotate_upper, 3)) return 1;
+  if (!all_finite(p->references.backlash_wrist_rotate_switch, 4)) return 1;
   if (!all_finite(p->column.origin_rotation, 9)) return 1;
   if (!all_finite(p->column.origin_translation, 3)) return 1;
   if (!all_finite(p->column.velocity_gain, 6)) return 1;
@@ -760,8 +805,14 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_positive(&p->references.lambda_lift, 1)) return 2;
   if (!all_positive(&p->references.lambda_tilt, 1)) return 2;
   if (!all_positive(&p->references.lambda_wrist_roll, 1)) return 2;
+  if (!all_positive(&p->references.backlash_wrist_roll_switch[0], 1)) return 2;
+  if (!all_positive(&p->references.backlash_wrist_roll_switch[2], 1)) return 2;
   if (!all_positive(&p->references.lambda_wrist_pitch, 1)) return 2;
+  if (!all_positive(&p->references.backlash_wrist_pitch_switch[0], 1)) return 2;
+  if (!all_positive(&p->references.backlash_wrist_pitch_switch[2], 1)) return 2;
   if (!all_positive(&p->references.lambda_wrist_rotate, 1)) return 2;
+  if (!all_positive(&p->references.backlash_wrist_rotate_switch[0], 1)) return 2;
+  if (!all_positive(&p->references.backlash_wrist_rotate_switch[2], 1)) return 2;
   if (!all_positive(p->column.velocity_gain, 6)) return 2;
   if (!all_positive(p->lift_boom.velocity_gain, 6)) return 2;
   if (!all_positive(p->tilt_boom.velocity_gain, 6)) return 2;
@@ -842,6 +893,15 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_positive(&p->wrist_rotate_actuator.sample_time, 1)) return 2;
   if (!all_positive(&p->wrist_rotate_actuator.pressure_margin, 1)) return 2;
   if (!all_positive(&p->wrist_rotate_actuator.stroke_margin, 1)) return 2;
+  if (!all_nonnegative(p->references.backlash_wrist_roll_rate_dt, 3)) return 3;
+  if (!all_nonnegative(&p->references.backlash_wrist_roll_switch[1], 1)) return 3;
+  if (!all_nonnegative(&p->references.backlash_wrist_roll_switch[3], 1)) return 3;
+  if (!all_nonnegative(p->references.backlash_wrist_pitch_rate_dt, 3)) return 3;
+  if (!all_nonnegative(&p->references.backlash_wrist_pitch_switch[1], 1)) return 3;
+  if (!all_nonnegative(&p->references.backlash_wrist_pitch_switch[3], 1)) return 3;
+  if (!all_nonnegative(p->references.backlash_wrist_rotate_rate_dt, 3)) return 3;
+  if (!all_nonnegative(&p->references.backlash_wrist_rotate_switch[1], 1)) return 3;
+  if (!all_nonnegative(&p->references.backlash_wrist_rotate_switch[3], 1)) return 3;
   if (!all_nonnegative(p->column.theta_rate_dt, 13)) return 3;
   if (!all_nonnegative(p->lift_boom.theta_rate_dt, 13)) return 3;
   if (!all_nonnegative(p->tilt_boom.theta_rate_dt, 13)) return 3;
@@ -874,6 +934,9 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_nonnegative(&p->wrist_rotate_actuator.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->wrist_rotate_actuator.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->wrist_rotate_actuator.cylinder_rate_dt, 3)) return 3;
+  if (!all_switches(&p->references.backlash_wrist_roll_adapt, 1)) return 4;
+  if (!all_switches(&p->references.backlash_wrist_pitch_adapt, 1)) return 4;
+  if (!all_switches(&p->references.backlash_wrist_rotate_adapt, 1)) return 4;
   if (!all_switches(&p->column.theta_adapt, 1)) return 4;
   if (!all_switches(&p->lift_boom.theta_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_boom.theta_adapt, 1)) return 4;
@@ -908,6 +971,9 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!is_rotation(p->wrist_link2.origin_rotation)) return 7;
   if (!is_rotation(p->wrist_link3.origin_rotation)) return 7;
   if (!is_rotation(p->gripper.origin_rotation)) return 7;
+  if (!bounds_ordered(p->references.backlash_wrist_roll_lower, p->references.backlash_wrist_roll_upper, 3)) return 8;
+  if (!bounds_ordered(p->references.backlash_wrist_pitch_lower, p->references.backlash_wrist_pitch_upper, 3)) return 8;
+  if (!bounds_ordered(p->references.backlash_wrist_rotate_lower, p->references.backlash_wrist_rotate_upper, 3)) return 8;
   if (!bounds_ordered(p->column.theta_lower, p->column.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13)) return 8;
@@ -927,6 +993,9 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!bounds_ordered(p->wrist_pitch_actuator.cylinder_lower, p->wrist_pitch_actuator.cylinder_upper, 3)) return 8;
   if (!bounds_ordered(p->wrist_rotate_actuator.friction_lower, p->wrist_rotate_actuator.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->wrist_rotate_actuator.cylinder_lower, p->wrist_rotate_actuator.cylinder_upper, 3)) return 8;
+  if (!all_within(p->references.backlash_wrist_roll, p->references.backlash_wrist_roll_lower, p->references.backlash_wrist_roll_upper, 3)) return 9;
+  if (!all_within(p->references.backlash_wrist_pitch, p->references.backlash_wrist_pitch_lower, p->references.backlash_wrist_pitch_upper, 3)) return 9;
+  if (!all_within(p->references.backlash_wrist_rotate, p->references.backlash_wrist_rotate_lower, p->references.backlash_wrist_rotate_upper, 3)) return 9;
   if (!all_within(p->column.theta, p->column.theta_lower, p->column.theta_upper, 13)) return 9;
   if (!all_within(p->lift_boom.theta, p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13)) return 9;
   if (!all_within(p->tilt_boom.theta, p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13)) return 9;
@@ -953,6 +1022,9 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
  * The step restarts from it after a computation that was not finite, so that no finite
  * but absurd state outlives the inputs or parameters that produced it. */
 static void reset_state(const hiab033_wrist_params_t *p, hiab033_wrist_state_t *s) {
+  copy_values(s->references.backlash_wrist_roll_hat, p->references.backlash_wrist_roll, 3);
+  copy_values(s->references.backlash_wrist_pitch_hat, p->references.backlash_wrist_pitch, 3);
+  copy_values(s->references.backlash_wrist_rotate_hat, p->references.backlash_wrist_rotate, 3);
   copy_values(s->column.theta_hat, p->column.theta, 13);
   copy_values(s->lift_boom.theta_hat, p->lift_boom.theta, 13);
   copy_values(s->tilt_boom.theta_hat, p->tilt_boom.theta, 13);
@@ -1046,631 +1118,652 @@ static void bind_tables(hiab033_wrist_state_t *s, const hiab033_wrist_params_t *
   s->arg[18] = &p->references.lambda_tilt;
   s->res[8] = &s->buffers.references.dq_r_tilt;
   s->res[9] = &s->buffers.references.ddq_r_tilt;
-  /* reference kernel of references_wrist_roll, running references_slew's code (identical C) */
+  /* reference kernel of references_wrist_roll_backlash */
   s->arg[19] = &s->glue.sensors.q_wrist_roll;
   s->arg[20] = &s->glue.sensors.dq_wrist_roll;
   s->arg[21] = &s->glue.references.q_d_wrist_roll;
   s->arg[22] = &s->glue.references.dq_d_wrist_roll;
   s->arg[23] = &s->glue.references.ddq_d_wrist_roll;
   s->arg[24] = &p->references.lambda_wrist_roll;
+  s->arg[26] = p->references.backlash_wrist_roll_switch;
+  s->arg[27] = &p->references.backlash_wrist_roll_adapt;
+  s->arg[28] = p->references.backlash_wrist_roll_rate_dt;
+  s->arg[29] = p->references.backlash_wrist_roll_lower;
+  s->arg[30] = p->references.backlash_wrist_roll_upper;
   s->res[10] = &s->buffers.references.dq_r_wrist_roll;
   s->res[11] = &s->buffers.references.ddq_r_wrist_roll;
-  /* reference kernel of references_wrist_pitch, running references_slew's code (identical C) */
-  s->arg[25] = &s->glue.sensors.q_wrist_pitch;
-  s->arg[26] = &s->glue.sensors.dq_wrist_pitch;
-  s->arg[27] = &s->glue.references.q_d_wrist_pitch;
-  s->arg[28] = &s->glue.references.dq_d_wrist_pitch;
-  s->arg[29] = &s->glue.references.ddq_d_wrist_pitch;
-  s->arg[30] = &p->references.lambda_wrist_pitch;
-  s->res[12] = &s->buffers.references.dq_r_wrist_pitch;
-  s->res[13] = &s->buffers.references.ddq_r_wrist_pitch;
-  /* reference kernel of references_wrist_rotate, running references_slew's code (identical C) */
-  s->arg[31] = &s->glue.sensors.q_wrist_rotate;
-  s->arg[32] = &s->glue.sensors.dq_wrist_rotate;
-  s->arg[33] = &s->glue.references.q_d_wrist_rotate;
-  s->arg[34] = &s->glue.references.dq_d_wrist_rotate;
-  s->arg[35] = &s->glue.references.ddq_d_wrist_rotate;
-  s->arg[36] = &p->references.lambda_wrist_rotate;
-  s->res[14] = &s->buffers.references.dq_r_wrist_rotate;
-  s->res[15] = &s->buffers.references.ddq_r_wrist_rotate;
+  s->res[12] = s->buffers.references.backlash_wrist_roll_next;
+  s->res[13] = &s->buffers.references.backlash_wrist_roll_v_bc;
+  /* reference kernel of references_wrist_pitch_backlash, running references_wrist_roll_backlash's code (identical C) */
+  s->arg[31] = &s->glue.sensors.q_wrist_pitch;
+  s->arg[32] = &s->glue.sensors.dq_wrist_pitch;
+  s->arg[33] = &s->glue.references.q_d_wrist_pitch;
+  s->arg[34] = &s->glue.references.dq_d_wrist_pitch;
+  s->arg[35] = &s->glue.references.ddq_d_wrist_pitch;
+  s->arg[36] = &p->references.lambda_wrist_pitch;
+  s->arg[38] = p->references.backlash_wrist_pitch_switch;
+  s->arg[39] = &p->references.backlash_wrist_pitch_adapt;
+  s->arg[40] = p->references.backlash_wrist_pitch_rate_dt;
+  s->arg[41] = p->references.backlash_wrist_pitch_lower;
+  s->arg[42] = p->references.backlash_wrist_pitch_upper;
+  s->res[14] = &s->buffers.references.dq_r_wrist_pitch;
+  s->res[15] = &s->buffers.references.ddq_r_wrist_pitch;
+  s->res[16] = s->buffers.references.backlash_wrist_pitch_next;
+  s->res[17] = &s->buffers.references.backlash_wrist_pitch_v_bc;
+  /* reference kernel of references_wrist_rotate_backlash, running references_wrist_roll_backlash's code (identical C) */
+  s->arg[43] = &s->glue.sensors.q_wrist_rotate;
+  s->arg[44] = &s->glue.sensors.dq_wrist_rotate;
+  s->arg[45] = &s->glue.references.q_d_wrist_rotate;
+  s->arg[46] = &s->glue.references.dq_d_wrist_rotate;
+  s->arg[47] = &s->glue.references.ddq_d_wrist_rotate;
+  s->arg[48] = &p->references.lambda_wrist_rotate;
+  s->arg[50] = p->references.backlash_wrist_rotate_switch;
+  s->arg[51] = &p->references.backlash_wrist_rotate_adapt;
+  s->arg[52] = p->references.backlash_wrist_rotate_rate_dt;
+  s->arg[53] = p->references.backlash_wrist_rotate_lower;
+  s->arg[54] = p->references.backlash_wrist_rotate_upper;
+  s->res[18] = &s->buffers.references.dq_r_wrist_rotate;
+  s->res[19] = &s->buffers.references.ddq_r_wrist_rotate;
+  s->res[20] = s->buffers.references.backlash_wrist_rotate_next;
+  s->res[21] = &s->buffers.references.backlash_wrist_rotate_v_bc;
   /* forward kernel of column_forward_folded */
-  s->arg[37] = s->buffers.base.V;
-  s->arg[38] = s->buffers.base.V_r;
-  s->arg[39] = s->buffers.base.dV_r;
-  s->arg[40] = s->buffers.base.g_up;
-  s->arg[41] = &s->glue.sensors.q_slew;
-  s->arg[42] = &s->glue.sensors.dq_slew;
-  s->arg[43] = &s->buffers.references.dq_r_slew;
-  s->arg[44] = &s->buffers.references.ddq_r_slew;
-  s->arg[45] = p->column.origin_rotation;
-  s->arg[46] = p->column.origin_translation;
-  s->arg[47] = p->column.velocity_gain;
-  s->res[16] = s->buffers.column.V;
-  s->res[17] = s->buffers.column.V_r;
-  s->res[18] = s->buffers.column.dV_r;
-  s->res[19] = s->buffers.column.g_up;
-  s->res[20] = s->buffers.column.F_star_r;
-  s->res[21] = s->buffers.column.joint_rotation;
+  s->arg[55] = s->buffers.base.V;
+  s->arg[56] = s->buffers.base.V_r;
+  s->arg[57] = s->buffers.base.dV_r;
+  s->arg[58] = s->buffers.base.g_up;
+  s->arg[59] = &s->glue.sensors.q_slew;
+  s->arg[60] = &s->glue.sensors.dq_slew;
+  s->arg[61] = &s->buffers.references.dq_r_slew;
+  s->arg[62] = &s->buffers.references.ddq_r_slew;
+  s->arg[63] = p->column.origin_rotation;
+  s->arg[64] = p->column.origin_translation;
+  s->arg[65] = p->column.velocity_gain;
+  s->res[22] = s->buffers.column.V;
+  s->res[23] = s->buffers.column.V_r;
+  s->res[24] = s->buffers.column.dV_r;
+  s->res[25] = s->buffers.column.g_up;
+  s->res[26] = s->buffers.column.F_star_r;
+  s->res[27] = s->buffers.column.joint_rotation;
   /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
-  s->arg[49] = s->buffers.column.V;
-  s->arg[50] = s->buffers.column.V_r;
-  s->arg[51] = s->buffers.column.dV_r;
-  s->arg[52] = s->buffers.column.g_up;
-  s->arg[53] = &s->glue.sensors.q_lift;
-  s->arg[54] = &s->glue.sensors.dq_lift;
-  s->arg[55] = &s->buffers.references.dq_r_lift;
-  s->arg[56] = &s->buffers.references.ddq_r_lift;
-  s->arg[57] = p->lift_boom.origin_rotation;
-  s->arg[58] = p->lift_boom.origin_translation;
-  s->arg[59] = p->lift_boom.velocity_gain;
-  s->res[22] = s->buffers.lift_boom.V;
-  s->res[23] = s->buffers.lift_boom.V_r;
-  s->res[24] = s->buffers.lift_boom.dV_r;
-  s->res[25] = s->buffers.lift_boom.g_up;
-  s->res[26] = s->buffers.lift_boom.F_star_r;
-  s->res[27] = s->buffers.lift_boom.joint_rotation;
+  s->arg[67] = s->buffers.column.V;
+  s->arg[68] = s->buffers.column.V_r;
+  s->arg[69] = s->buffers.column.dV_r;
+  s->arg[70] = s->buffers.column.g_up;
+  s->arg[71] = &s->glue.sensors.q_lift;
+  s->arg[72] = &s->glue.sensors.dq_lift;
+  s->arg[73] = &s->buffers.references.dq_r_lift;
+  s->arg[74] = &s->buffers.references.ddq_r_lift;
+  s->arg[75] = p->lift_boom.origin_rotation;
+  s->arg[76] = p->lift_boom.origin_translation;
+  s->arg[77] = p->lift_boom.velocity_gain;
+  s->res[28] = s->buffers.lift_boom.V;
+  s->res[29] = s->buffers.lift_boom.V_r;
+  s->res[30] = s->buffers.lift_boom.dV_r;
+  s->res[31] = s->buffers.lift_boom.g_up;
+  s->res[32] = s->buffers.lift_boom.F_star_r;
+  s->res[33] = s->buffers.lift_boom.joint_rotation;
   /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
-  s->arg[61] = s->buffers.lift_boom.V;
-  s->arg[62] = s->buffers.lift_boom.V_r;
-  s->arg[63] = s->buffers.lift_boom.dV_r;
-  s->arg[64] = s->buffers.lift_boom.g_up;
-  s->arg[65] = &s->glue.sensors.q_tilt;
-  s->arg[66] = &s->glue.sensors.dq_tilt;
-  s->arg[67] = &s->buffers.references.dq_r_tilt;
-  s->arg[68] = &s->buffers.references.ddq_r_tilt;
-  s->arg[69] = p->tilt_boom.origin_rotation;
-  s->arg[70] = p->tilt_boom.origin_translation;
-  s->arg[71] = p->tilt_boom.velocity_gain;
-  s->res[28] = s->buffers.tilt_boom.V;
-  s->res[29] = s->buffers.tilt_boom.V_r;
-  s->res[30] = s->buffers.tilt_boom.dV_r;
-  s->res[31] = s->buffers.tilt_boom.g_up;
-  s->res[32] = s->buffers.tilt_boom.F_star_r;
-  s->res[33] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[79] = s->buffers.lift_boom.V;
+  s->arg[80] = s->buffers.lift_boom.V_r;
+  s->arg[81] = s->buffers.lift_boom.dV_r;
+  s->arg[82] = s->buffers.lift_boom.g_up;
+  s->arg[83] = &s->glue.sensors.q_tilt;
+  s->arg[84] = &s->glue.sensors.dq_tilt;
+  s->arg[85] = &s->buffers.references.dq_r_tilt;
+  s->arg[86] = &s->buffers.references.ddq_r_tilt;
+  s->arg[87] = p->tilt_boom.origin_rotation;
+  s->arg[88] = p->tilt_boom.origin_translation;
+  s->arg[89] = p->tilt_boom.velocity_gain;
+  s->res[34] = s->buffers.tilt_boom.V;
+  s->res[35] = s->buffers.tilt_boom.V_r;
+  s->res[36] = s->buffers.tilt_boom.dV_r;
+  s->res[37] = s->buffers.tilt_boom.g_up;
+  s->res[38] = s->buffers.tilt_boom.F_star_r;
+  s->res[39] = s->buffers.tilt_boom.joint_rotation;
   /* forward kernel of wrist_link1_forward */
-  s->arg[73] = s->buffers.tilt_boom.V;
-  s->arg[74] = s->buffers.tilt_boom.V_r;
-  s->arg[75] = s->buffers.tilt_boom.dV_r;
-  s->arg[76] = s->buffers.tilt_boom.g_up;
-  s->arg[77] = &s->glue.sensors.q_wrist_roll;
-  s->arg[78] = &s->glue.sensors.dq_wrist_roll;
-  s->arg[79] = &s->buffers.references.dq_r_wrist_roll;
-  s->arg[80] = &s->buffers.references.ddq_r_wrist_roll;
-  s->arg[81] = p->wrist_link1.origin_rotation;
-  s->arg[82] = p->wrist_link1.origin_translation;
-  s->arg[83] = p->wrist_link1.velocity_gain;
-  s->res[34] = s->buffers.wrist_link1.V;
-  s->res[35] = s->buffers.wrist_link1.V_r;
-  s->res[36] = s->buffers.wrist_link1.dV_r;
-  s->res[37] = s->buffers.wrist_link1.g_up;
-  s->res[38] = s->buffers.wrist_link1.F_star_r;
-  s->res[39] = s->buffers.wrist_link1.joint_rotation;
+  s->arg[91] = s->buffers.tilt_boom.V;
+  s->arg[92] = s->buffers.tilt_boom.V_r;
+  s->arg[93] = s->buffers.tilt_boom.dV_r;
+  s->arg[94] = s->buffers.tilt_boom.g_up;
+  s->arg[95] = &s->glue.sensors.q_wrist_roll;
+  s->arg[96] = &s->glue.sensors.dq_wrist_roll;
+  s->arg[97] = &s->buffers.references.dq_r_wrist_roll;
+  s->arg[98] = &s->buffers.references.ddq_r_wrist_roll;
+  s->arg[99] = p->wrist_link1.origin_rotation;
+  s->arg[100] = p->wrist_link1.origin_translation;
+  s->arg[101] = p->wrist_link1.velocity_gain;
+  s->res[40] = s->buffers.wrist_link1.V;
+  s->res[41] = s->buffers.wrist_link1.V_r;
+  s->res[42] = s->buffers.wrist_link1.dV_r;
+  s->res[43] = s->buffers.wrist_link1.g_up;
+  s->res[44] = s->buffers.wrist_link1.F_star_r;
+  s->res[45] = s->buffers.wrist_link1.joint_rotation;
   /* forward kernel of wrist_link2_forward, running column_forward's code (identical C) */
-  s->arg[85] = s->buffers.wrist_link1.V;
-  s->arg[86] = s->buffers.wrist_link1.V_r;
-  s->arg[87] = s->buffers.wrist_link1.dV_r;
-  s->arg[88] = s->buffers.wrist_link1.g_up;
-  s->arg[89] = &s->glue.sensors.q_wrist_pitch;
-  s->arg[90] = &s->glue.sensors.dq_wrist_pitch;
-  s->arg[91] = &s->buffers.references.dq_r_wrist_pitch;
-  s->arg[92] = &s->buffers.references.ddq_r_wrist_pitch;
-  s->arg[93] = p->wrist_link2.origin_rotation;
-  s->arg[94] = p->wrist_link2.origin_translation;
-  s->arg[95] = p->wrist_link2.velocity_gain;
-  s->res[40] = s->buffers.wrist_link2.V;
-  s->res[41] = s->buffers.wrist_link2.V_r;
-  s->res[42] = s->buffers.wrist_link2.dV_r;
-  s->res[43] = s->buffers.wrist_link2.g_up;
-  s->res[44] = s->buffers.wrist_link2.F_star_r;
-  s->res[45] = s->buffers.wrist_link2.joint_rotation;
+  s->arg[103] = s->buffers.wrist_link1.V;
+  s->arg[104] = s->buffers.wrist_link1.V_r;
+  s->arg[105] = s->buffers.wrist_link1.dV_r;
+  s->arg[106] = s->buffers.wrist_link1.g_up;
+  s->arg[107] = &s->glue.sensors.q_wrist_pitch;
+  s->arg[108] = &s->glue.sensors.dq_wrist_pitch;
+  s->arg[109] = &s->buffers.references.dq_r_wrist_pitch;
+  s->arg[110] = &s->buffers.references.ddq_r_wrist_pitch;
+  s->arg[111] = p->wrist_link2.origin_rotation;
+  s->arg[112] = p->wrist_link2.origin_translation;
+  s->arg[113] = p->wrist_link2.velocity_gain;
+  s->res[46] = s->buffers.wrist_link2.V;
+  s->res[47] = s->buffers.wrist_link2.V_r;
+  s->res[48] = s->buffers.wrist_link2.dV_r;
+  s->res[49] = s->buffers.wrist_link2.g_up;
+  s->res[50] = s->buffers.wrist_link2.F_star_r;
+  s->res[51] = s->buffers.wrist_link2.joint_rotation;
   /* forward kernel of wrist_link3_forward, running wrist_link1_forward's code (identical C) */
-  s->arg[97] = s->buffers.wrist_link2.V;
-  s->arg[98] = s->buffers.wrist_link2.V_r;
-  s->arg[99] = s->buffers.wrist_link2.dV_r;
-  s->arg[100] = s->buffers.wrist_link2.g_up;
-  s->arg[101] = &s->glue.sensors.q_wrist_rotate;
-  s->arg[102] = &s->glue.sensors.dq_wrist_rotate;
-  s->arg[103] = &s->buffers.references.dq_r_wrist_rotate;
-  s->arg[104] = &s->buffers.references.ddq_r_wrist_rotate;
-  s->arg[105] = p->wrist_link3.origin_rotation;
-  s->arg[106] = p->wrist_link3.origin_translation;
-  s->arg[107] = p->wrist_link3.velocity_gain;
-  s->res[46] = s->buffers.wrist_link3.V;
-  s->res[47] = s->buffers.wrist_link3.V_r;
-  s->res[48] = s->buffers.wrist_link3.dV_r;
-  s->res[49] = s->buffers.wrist_link3.g_up;
-  s->res[50] = s->buffers.wrist_link3.F_star_r;
-  s->res[51] = s->buffers.wrist_link3.joint_rotation;
+  s->arg[115] = s->buffers.wrist_link2.V;
+  s->arg[116] = s->buffers.wrist_link2.V_r;
+  s->arg[117] = s->buffers.wrist_link2.dV_r;
+  s->arg[118] = s->buffers.wrist_link2.g_up;
+  s->arg[119] = &s->glue.sensors.q_wrist_rotate;
+  s->arg[120] = &s->glue.sensors.dq_wrist_rotate;
+  s->arg[121] = &s->buffers.references.dq_r_wrist_rotate;
+  s->arg[122] = &s->buffers.references.ddq_r_wrist_rotate;
+  s->arg[123] = p->wrist_link3.origin_rotation;
+  s->arg[124] = p->wrist_link3.origin_translation;
+  s->arg[125] = p->wrist_link3.velocity_gain;
+  s->res[52] = s->buffers.wrist_link3.V;
+  s->res[53] = s->buffers.wrist_link3.V_r;
+  s->res[54] = s->buffers.wrist_link3.dV_r;
+  s->res[55] = s->buffers.wrist_link3.g_up;
+  s->res[56] = s->buffers.wrist_link3.F_star_r;
+  s->res[57] = s->buffers.wrist_link3.joint_rotation;
   /* forward kernel of gripper_forward */
-  s->arg[109] = s->buffers.wrist_link3.V;
-  s->arg[110] = s->buffers.wrist_link3.V_r;
-  s->arg[111] = s->buffers.wrist_link3.dV_r;
-  s->arg[112] = s->buffers.wrist_link3.g_up;
-  s->arg[113] = p->gripper.origin_rotation;
-  s->arg[114] = p->gripper.origin_translation;
-  s->arg[115] = p->gripper.velocity_gain;
-  s->res[52] = s->buffers.gripper.V;
-  s->res[53] = s->buffers.gripper.V_r;
-  s->res[54] = s->buffers.gripper.dV_r;
-  s->res[55] = s->buffers.gripper.g_up;
-  s->res[56] = s->buffers.gripper.F_star_r;
+  s->arg[127] = s->buffers.wrist_link3.V;
+  s->arg[128] = s->buffers.wrist_link3.V_r;
+  s->arg[129] = s->buffers.wrist_link3.dV_r;
+  s->arg[130] = s->buffers.wrist_link3.g_up;
+  s->arg[131] = p->gripper.origin_rotation;
+  s->arg[132] = p->gripper.origin_translation;
+  s->arg[133] = p->gripper.velocity_gain;
+  s->res[58] = s->buffers.gripper.V;
+  s->res[59] = s->buffers.gripper.V_r;
+  s->res[60] = s->buffers.gripper.dV_r;
+  s->res[61] = s->buffers.gripper.g_up;
+  s->res[62] = s->buffers.gripper.F_star_r;
   /* adapt kernel of column_adapt */
-  s->arg[117] = s->buffers.column.V;
-  s->arg[118] = s->buffers.column.V_r;
-  s->arg[119] = s->buffers.column.dV_r;
-  s->arg[120] = s->buffers.column.g_up;
-  s->arg[122] = p->column.theta_rate_dt;
-  s->arg[123] = p->column.theta_lower;
-  s->arg[124] = p->column.theta_upper;
-  s->res[57] = s->buffers.column.theta_next;
+  s->arg[135] = s->buffers.column.V;
+  s->arg[136] = s->buffers.column.V_r;
+  s->arg[137] = s->buffers.column.dV_r;
+  s->arg[138] = s->buffers.column.g_up;
+  s->arg[140] = p->column.theta_rate_dt;
+  s->arg[141] = p->column.theta_lower;
+  s->arg[142] = p->column.theta_upper;
+  s->res[63] = s->buffers.column.theta_next;
   /* adapt kernel of lift_boom_adapt, running column_adapt's code (identical C) */
-  s->arg[125] = s->buffers.lift_boom.V;
-  s->arg[126] = s->buffers.lift_boom.V_r;
-  s->arg[127] = s->buffers.lift_boom.dV_r;
-  s->arg[128] = s->buffers.lift_boom.g_up;
-  s->arg[130] = p->lift_boom.theta_rate_dt;
-  s->arg[131] = p->lift_boom.theta_lower;
-  s->arg[132] = p->lift_boom.theta_upper;
-  s->res[58] = s->buffers.lift_boom.theta_next;
+  s->arg[143] = s->buffers.lift_boom.V;
+  s->arg[144] = s->buffers.lift_boom.V_r;
+  s->arg[145] = s->buffers.lift_boom.dV_r;
+  s->arg[146] = s->buffers.lift_boom.g_up;
+  s->arg[148] = p->lift_boom.theta_rate_dt;
+  s->arg[149] = p->lift_boom.theta_lower;
+  s->arg[150] = p->lift_boom.theta_upper;
+  s->res[64] = s->buffers.lift_boom.theta_next;
   /* adapt kernel of tilt_boom_adapt, running column_adapt's code (identical C) */
-  s->arg[133] = s->buffers.tilt_boom.V;
-  s->arg[134] = s->buffers.tilt_boom.V_r;
-  s->arg[135] = s->buffers.tilt_boom.dV_r;
-  s->arg[136] = s->buffers.tilt_boom.g_up;
-  s->arg[138] = p->tilt_boom.theta_rate_dt;
-  s->arg[139] = p->tilt_boom.theta_lower;
-  s->arg[140] = p->tilt_boom.theta_upper;
-  s->res[59] = s->buffers.tilt_boom.theta_next;
+  s->arg[151] = s->buffers.tilt_boom.V;
+  s->arg[152] = s->buffers.tilt_boom.V_r;
+  s->arg[153] = s->buffers.tilt_boom.dV_r;
+  s->arg[154] = s->buffers.tilt_boom.g_up;
+  s->arg[156] = p->tilt_boom.theta_rate_dt;
+  s->arg[157] = p->tilt_boom.theta_lower;
+  s->arg[158] = p->tilt_boom.theta_upper;
+  s->res[65] = s->buffers.tilt_boom.theta_next;
   /* adapt kernel of wrist_link1_adapt, running column_adapt's code (identical C) */
-  s->arg[141] = s->buffers.wrist_link1.V;
-  s->arg[142] = s->buffers.wrist_link1.V_r;
-  s->arg[143] = s->buffers.wrist_link1.dV_r;
-  s->arg[144] = s->buffers.wrist_link1.g_up;
-  s->arg[146] = p->wrist_link1.theta_rate_dt;
-  s->arg[147] = p->wrist_link1.theta_lower;
-  s->arg[148] = p->wrist_link1.theta_upper;
-  s->res[60] = s->buffers.wrist_link1.theta_next;
+  s->arg[159] = s->buffers.wrist_link1.V;
+  s->arg[160] = s->buffers.wrist_link1.V_r;
+  s->arg[161] = s->buffers.wrist_link1.dV_r;
+  s->arg[162] = s->buffers.wrist_link1.g_up;
+  s->arg[164] = p->wrist_link1.theta_rate_dt;
+  s->arg[165] = p->wrist_link1.theta_lower;
+  s->arg[166] = p->wrist_link1.theta_upper;
+  s->res[66] = s->buffers.wrist_link1.theta_next;
   /* adapt kernel of wrist_link2_adapt, running column_adapt's code (identical C) */
-  s->arg[149] = s->buffers.wrist_link2.V;
-  s->arg[150] = s->buffers.wrist_link2.V_r;
-  s->arg[151] = s->buffers.wrist_link2.dV_r;
-  s->arg[152] = s->buffers.wrist_link2.g_up;
-  s->arg[154] = p->wrist_link2.theta_rate_dt;
-  s->arg[155] = p->wrist_link2.theta_lower;
-  s->arg[156] = p->wrist_link2.theta_upper;
-  s->res[61] = s->buffers.wrist_link2.theta_next;
+  s->arg[167] = s->buffers.wrist_link2.V;
+  s->arg[168] = s->buffers.wrist_link2.V_r;
+  s->arg[169] = s->buffers.wrist_link2.dV_r;
+  s->arg[170] = s->buffers.wrist_link2.g_up;
+  s->arg[172] = p->wrist_link2.theta_rate_dt;
+  s->arg[173] = p->wrist_link2.theta_lower;
+  s->arg[174] = p->wrist_link2.theta_upper;
+  s->res[67] = s->buffers.wrist_link2.theta_next;
   /* adapt kernel of wrist_link3_adapt, running column_adapt's code (identical C) */
-  s->arg[157] = s->buffers.wrist_link3.V;
-  s->arg[158] = s->buffers.wrist_link3.V_r;
-  s->arg[159] = s->buffers.wrist_link3.dV_r;
-  s->arg[160] = s->buffers.wrist_link3.g_up;
-  s->arg[162] = p->wrist_link3.theta_rate_dt;
-  s->arg[163] = p->wrist_link3.theta_lower;
-  s->arg[164] = p->wrist_link3.theta_upper;
-  s->res[62] = s->buffers.wrist_link3.theta_next;
+  s->arg[175] = s->buffers.wrist_link3.V;
+  s->arg[176] = s->buffers.wrist_link3.V_r;
+  s->arg[177] = s->buffers.wrist_link3.dV_r;
+  s->arg[178] = s->buffers.wrist_link3.g_up;
+  s->arg[180] = p->wrist_link3.theta_rate_dt;
+  s->arg[181] = p->wrist_link3.theta_lower;
+  s->arg[182] = p->wrist_link3.theta_upper;
+  s->res[68] = s->buffers.wrist_link3.theta_next;
   /* adapt kernel of gripper_adapt, running column_adapt's code (identical C) */
-  s->arg[165] = s->buffers.gripper.V;
-  s->arg[166] = s->buffers.gripper.V_r;
-  s->arg[167] = s->buffers.gripper.dV_r;
-  s->arg[168] = s->buffers.gripper.g_up;
-  s->arg[170] = p->gripper.theta_rate_dt;
-  s->arg[171] = p->gripper.theta_lower;
-  s->arg[172] = p->gripper.theta_upper;
-  s->res[63] = s->buffers.gripper.theta_next;
+  s->arg[183] = s->buffers.gripper.V;
+  s->arg[184] = s->buffers.gripper.V_r;
+  s->arg[185] = s->buffers.gripper.dV_r;
+  s->arg[186] = s->buffers.gripper.g_up;
+  s->arg[188] = p->gripper.theta_rate_dt;
+  s->arg[189] = p->gripper.theta_lower;
+  s->arg[190] = p->gripper.theta_upper;
+  s->res[69] = s->buffers.gripper.theta_next;
   /* backward kernel of gripper_backward */
-  s->arg[173] = s->buffers.gripper.F_star_r;
-  s->arg[174] = p->gripper.origin_rotation;
-  s->arg[175] = p->gripper.origin_translation;
-  s->res[64] = s->buffers.gripper.F_r;
-  s->res[65] = s->buffers.gripper.to_parent;
+  s->arg[191] = s->buffers.gripper.F_star_r;
+  s->arg[192] = p->gripper.origin_rotation;
+  s->arg[193] = p->gripper.origin_translation;
+  s->res[70] = s->buffers.gripper.F_r;
+  s->res[71] = s->buffers.gripper.to_parent;
   /* backward kernel of wrist_link3_backward, running wrist_link1_backward's code (identical C) */
-  s->arg[176] = s->buffers.wrist_link3.joint_rotation;
-  s->arg[177] = s->buffers.wrist_link3.F_star_r;
-  s->arg[178] = s->buffers.wrist_link3.child_sum;
-  s->arg[179] = p->wrist_link3.origin_rotation;
-  s->arg[180] = p->wrist_link3.origin_translation;
-  s->res[66] = s->buffers.wrist_link3.F_r;
-  s->res[67] = &s->buffers.wrist_link3.tau_r;
-  s->res[68] = s->buffers.wrist_link3.to_parent;
+  s->arg[194] = s->buffers.wrist_link3.joint_rotation;
+  s->arg[195] = s->buffers.wrist_link3.F_star_r;
+  s->arg[196] = s->buffers.wrist_link3.child_sum;
+  s->arg[197] = p->wrist_link3.origin_rotation;
+  s->arg[198] = p->wrist_link3.origin_translation;
+  s->res[72] = s->buffers.wrist_link3.F_r;
+  s->res[73] = &s->buffers.wrist_link3.tau_r;
+  s->res[74] = s->buffers.wrist_link3.to_parent;
   /* backward kernel of wrist_link2_backward, running column_backward's code (identical C) */
-  s->arg[181] = s->buffers.wrist_link2.joint_rotation;
-  s->arg[182] = s->buffers.wrist_link2.F_star_r;
-  s->arg[183] = s->buffers.wrist_link2.child_sum;
-  s->arg[184] = p->wrist_link2.origin_rotation;
-  s->arg[185] = p->wrist_link2.origin_translation;
-  s->res[69] = s->buffers.wrist_link2.F_r;
-  s->res[70] = &s->buffers.wrist_link2.tau_r;
-  s->res[71] = s->buffers.wrist_link2.to_parent;
+  s->arg[199] = s->buffers.wrist_link2.joint_rotation;
+  s->arg[200] = s->buffers.wrist_link2.F_star_r;
+  s->arg[201] = s->buffers.wrist_link2.child_sum;
+  s->arg[202] = p->wrist_link2.origin_rotation;
+  s->arg[203] = p->wrist_link2.origin_translation;
+  s->res[75] = s->buffers.wrist_link2.F_r;
+  s->res[76] = &s->buffers.wrist_link2.tau_r;
+  s->res[77] = s->buffers.wrist_link2.to_parent;
   /* backward kernel of wrist_link1_backward */
-  s->arg[186] = s->buffers.wrist_link1.joint_rotation;
-  s->arg[187] = s->buffers.wrist_link1.F_star_r;
-  s->arg[188] = s->buffers.wrist_link1.child_sum;
-  s->arg[189] = p->wrist_link1.origin_rotation;
-  s->arg[190] = p->wrist_link1.origin_translation;
-  s->res[72] = s->buffers.wrist_link1.F_r;
-  s->res[73] = &s->buffers.wrist_link1.tau_r;
-  s->res[74] = s->buffers.wrist_link1.to_parent;
+  s->arg[204] = s->buffers.wrist_link1.joint_rotation;
+  s->arg[205] = s->buffers.wrist_link1.F_star_r;
+  s->arg[206] = s->buffers.wrist_link1.child_sum;
+  s->arg[207] = p->wrist_link1.origin_rotation;
+  s->arg[208] = p->wrist_link1.origin_translation;
+  s->res[78] = s->buffers.wrist_link1.F_r;
+  s->res[79] = &s->buffers.wrist_link1.tau_r;
+  s->res[80] = s->buffers.wrist_link1.to_parent;
   /* backward kernel of tilt_boom_backward, running column_backward's code (identical C) */
-  s->arg[191] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[192] = s->buffers.tilt_boom.F_star_r;
-  s->arg[193] = s->buffers.tilt_boom.child_sum;
-  s->arg[194] = p->tilt_boom.origin_rotation;
-  s->arg[195] = p->tilt_boom.origin_translation;
-  s->res[75] = s->buffers.tilt_boom.F_r;
-  s->res[76] = &s->buffers.tilt_boom.tau_r;
-  s->res[77] = s->buffers.tilt_boom.to_parent;
+  s->arg[209] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[210] = s->buffers.tilt_boom.F_star_r;
+  s->arg[211] = s->buffers.tilt_boom.child_sum;
+  s->arg[212] = p->tilt_boom.origin_rotation;
+  s->arg[213] = p->tilt_boom.origin_translation;
+  s->res[81] = s->buffers.tilt_boom.F_r;
+  s->res[82] = &s->buffers.tilt_boom.tau_r;
+  s->res[83] = s->buffers.tilt_boom.to_parent;
   /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
-  s->arg[196] = s->buffers.lift_boom.joint_rotation;
-  s->arg[197] = s->buffers.lift_boom.F_star_r;
-  s->arg[198] = s->buffers.lift_boom.child_sum;
-  s->arg[199] = p->lift_boom.origin_rotation;
-  s->arg[200] = p->lift_boom.origin_translation;
-  s->res[78] = s->buffers.lift_boom.F_r;
-  s->res[79] = &s->buffers.lift_boom.tau_r;
-  s->res[80] = s->buffers.lift_boom.to_parent;
+  s->arg[214] = s->buffers.lift_boom.joint_rotation;
+  s->arg[215] = s->buffers.lift_boom.F_star_r;
+  s->arg[216] = s->buffers.lift_boom.child_sum;
+  s->arg[217] = p->lift_boom.origin_rotation;
+  s->arg[218] = p->lift_boom.origin_translation;
+  s->res[84] = s->buffers.lift_boom.F_r;
+  s->res[85] = &s->buffers.lift_boom.tau_r;
+  s->res[86] = s->buffers.lift_boom.to_parent;
   /* backward kernel of column_backward */
-  s->arg[201] = s->buffers.column.joint_rotation;
-  s->arg[202] = s->buffers.column.F_star_r;
-  s->arg[203] = s->buffers.column.child_sum;
-  s->arg[204] = p->column.origin_rotation;
-  s->arg[205] = p->column.origin_translation;
-  s->res[81] = s->buffers.column.F_r;
-  s->res[82] = &s->buffers.column.tau_r;
-  s->res[83] = s->buffers.column.to_parent;
+  s->arg[219] = s->buffers.column.joint_rotation;
+  s->arg[220] = s->buffers.column.F_star_r;
+  s->arg[221] = s->buffers.column.child_sum;
+  s->arg[222] = p->column.origin_rotation;
+  s->arg[223] = p->column.origin_translation;
+  s->res[87] = s->buffers.column.F_r;
+  s->res[88] = &s->buffers.column.tau_r;
+  s->res[89] = s->buffers.column.to_parent;
   /* control kernel of slew_actuator_control */
-  s->arg[206] = &s->glue.sensors.q_slew;
-  s->arg[207] = &s->glue.sensors.dq_slew;
-  s->arg[208] = &s->buffers.references.dq_r_slew;
-  s->arg[209] = &s->buffers.references.ddq_r_slew;
-  s->arg[210] = &s->buffers.column.tau_r;
-  s->arg[211] = &s->glue.sensors.p_a_slew_actuator;
-  s->arg[212] = &s->glue.sensors.p_b_slew_actuator;
-  s->arg[213] = &s->glue.sensors.p_s;
-  s->arg[214] = &s->glue.sensors.p_t;
-  s->arg[215] = &s->primed;
-  s->arg[216] = &s->slew_actuator.f_pr_previous;
-  s->arg[217] = &s->slew_actuator.df_pr_previous;
-  s->arg[218] = &p->slew_actuator.gear_ratio;
-  s->arg[219] = &p->slew_actuator.rack_mass;
-  s->arg[220] = &p->slew_actuator.rack_velocity_gain;
-  s->arg[221] = &p->slew_actuator.area_a;
-  s->arg[222] = &p->slew_actuator.area_b;
-  s->arg[223] = &p->slew_actuator.stroke;
-  s->arg[224] = &p->slew_actuator.dead_volume_a;
-  s->arg[225] = &p->slew_actuator.dead_volume_b;
-  s->arg[226] = p->slew_actuator.valve_coefficients;
-  s->arg[227] = &p->slew_actuator.force_gain;
-  s->arg[228] = &p->slew_actuator.velocity_gain;
-  s->arg[229] = &p->slew_actuator.friction_smoothing;
-  s->arg[231] = &p->slew_actuator.friction_adapt;
-  s->arg[232] = p->slew_actuator.friction_rate_dt;
-  s->arg[233] = p->slew_actuator.friction_lower;
-  s->arg[234] = p->slew_actuator.friction_upper;
-  s->arg[236] = &p->slew_actuator.cylinder_adapt;
-  s->arg[237] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[238] = p->slew_actuator.cylinder_lower;
-  s->arg[239] = p->slew_actuator.cylinder_upper;
-  s->arg[240] = &p->slew_actuator.sample_time;
-  s->arg[241] = &p->slew_actuator.derivative_filter;
-  s->arg[242] = &p->slew_actuator.pressure_margin;
-  s->arg[243] = &p->slew_actuator.stroke_margin;
-  s->res[84] = &s->buffers.slew_actuator.u;
-  s->res[85] = &s->buffers.slew_actuator.f_pr;
-  s->res[86] = &s->buffers.slew_actuator.f_p;
-  s->res[87] = &s->buffers.slew_actuator.x;
-  s->res[88] = &s->buffers.slew_actuator.dx_r;
-  s->res[89] = s->buffers.slew_actuator.flags;
-  s->res[90] = &s->buffers.slew_actuator.f_pr_next;
-  s->res[91] = &s->buffers.slew_actuator.df_pr_next;
-  s->res[92] = s->buffers.slew_actuator.s_friction;
-  s->res[93] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[224] = &s->glue.sensors.q_slew;
+  s->arg[225] = &s->glue.sensors.dq_slew;
+  s->arg[226] = &s->buffers.references.dq_r_slew;
+  s->arg[227] = &s->buffers.references.ddq_r_slew;
+  s->arg[228] = &s->buffers.column.tau_r;
+  s->arg[229] = &s->glue.sensors.p_a_slew_actuator;
+  s->arg[230] = &s->glue.sensors.p_b_slew_actuator;
+  s->arg[231] = &s->glue.sensors.p_s;
+  s->arg[232] = &s->glue.sensors.p_t;
+  s->arg[233] = &s->primed;
+  s->arg[234] = &s->slew_actuator.f_pr_previous;
+  s->arg[235] = &s->slew_actuator.df_pr_previous;
+  s->arg[236] = &p->slew_actuator.gear_ratio;
+  s->arg[237] = &p->slew_actuator.rack_mass;
+  s->arg[238] = &p->slew_actuator.rack_velocity_gain;
+  s->arg[239] = &p->slew_actuator.area_a;
+  s->arg[240] = &p->slew_actuator.area_b;
+  s->arg[241] = &p->slew_actuator.stroke;
+  s->arg[242] = &p->slew_actuator.dead_volume_a;
+  s->arg[243] = &p->slew_actuator.dead_volume_b;
+  s->arg[244] = p->slew_actuator.valve_coefficients;
+  s->arg[245] = &p->slew_actuator.force_gain;
+  s->arg[246] = &p->slew_actuator.velocity_gain;
+  s->arg[247] = &p->slew_actuator.friction_smoothing;
+  s->arg[249] = &p->slew_actuator.friction_adapt;
+  s->arg[250] = p->slew_actuator.friction_rate_dt;
+  s->arg[251] = p->slew_actuator.friction_lower;
+  s->arg[252] = p->slew_actuator.friction_upper;
+  s->arg[254] = &p->slew_actuator.cylinder_adapt;
+  s->arg[255] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[256] = p->slew_actuator.cylinder_lower;
+  s->arg[257] = p->slew_actuator.cylinder_upper;
+  s->arg[258] = &p->slew_actuator.sample_time;
+  s->arg[259] = &p->slew_actuator.derivative_filter;
+  s->arg[260] = &p->slew_actuator.pressure_margin;
+  s->arg[261] = &p->slew_actuator.stroke_margin;
+  s->res[90] = &s->buffers.slew_actuator.u;
+  s->res[91] = &s->buffers.slew_actuator.f_pr;
+  s->res[92] = &s->buffers.slew_actuator.f_p;
+  s->res[93] = &s->buffers.slew_actuator.x;
+  s->res[94] = &s->buffers.slew_actuator.dx_r;
+  s->res[95] = s->buffers.slew_actuator.flags;
+  s->res[96] = &s->buffers.slew_actuator.f_pr_next;
+  s->res[97] = &s->buffers.slew_actuator.df_pr_next;
+  s->res[98] = s->buffers.slew_actuator.s_friction;
+  s->res[99] = s->buffers.slew_actuator.s_cylinder;
   /* control kernel of lift_cylinder_control */
-  s->arg[244] = &s->glue.sensors.q_lift;
-  s->arg[245] = &s->glue.sensors.dq_lift;
-  s->arg[246] = &s->buffers.references.dq_r_lift;
-  s->arg[247] = &s->buffers.references.ddq_r_lift;
-  s->arg[248] = &s->buffers.lift_boom.tau_r;
-  s->arg[249] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[250] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[251] = &s->glue.sensors.p_s;
-  s->arg[252] = &s->glue.sensors.p_t;
-  s->arg[253] = &s->primed;
-  s->arg[254] = &s->lift_cylinder.f_pr_previous;
-  s->arg[255] = &s->lift_cylinder.df_pr_previous;
-  s->arg[256] = &p->lift_cylinder.mount_a;
-  s->arg[257] = &p->lift_cylinder.mount_b;
-  s->arg[258] = &p->lift_cylinder.mount_phi0;
-  s->arg[259] = &p->lift_cylinder.closed_length;
-  s->arg[260] = &p->lift_cylinder.jacobian_sign;
-  s->arg[261] = &p->lift_cylinder.jacobian_min;
-  s->arg[262] = &p->lift_cylinder.area_a;
-  s->arg[263] = &p->lift_cylinder.area_b;
-  s->arg[264] = &p->lift_cylinder.stroke;
-  s->arg[265] = &p->lift_cylinder.dead_volume_a;
-  s->arg[266] = &p->lift_cylinder.dead_volume_b;
-  s->arg[267] = p->lift_cylinder.valve_coefficients;
-  s->arg[268] = &p->lift_cylinder.force_gain;
-  s->arg[269] = &p->lift_cylinder.velocity_gain;
-  s->arg[270] = &p->lift_cylinder.friction_smoothing;
-  s->arg[272] = &p->lift_cylinder.friction_adapt;
-  s->arg[273] = p->lift_cylinder.friction_rate_dt;
-  s->arg[274] = p->lift_cylinder.friction_lower;
-  s->arg[275] = p->lift_cylinder.friction_upper;
-  s->arg[277] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[278] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[279] = p->lift_cylinder.cylinder_lower;
-  s->arg[280] = p->lift_cylinder.cylinder_upper;
-  s->arg[281] = &p->lift_cylinder.sample_time;
-  s->arg[282] = &p->lift_cylinder.derivative_filter;
-  s->arg[283] = &p->lift_cylinder.pressure_margin;
-  s->arg[284] = &p->lift_cylinder.stroke_margin;
-  s->res[94] = &s->buffers.lift_cylinder.u;
-  s->res[95] = &s->buffers.lift_cylinder.f_pr;
-  s->res[96] = &s->buffers.lift_cylinder.f_p;
-  s->res[97] = &s->buffers.lift_cylinder.x;
-  s->res[98] = &s->buffers.lift_cylinder.dx_r;
-  s->res[99] = s->buffers.lift_cylinder.flags;
-  s->res[100] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[101] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[102] = s->buffers.lift_cylinder.s_friction;
-  s->res[103] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[262] = &s->glue.sensors.q_lift;
+  s->arg[263] = &s->glue.sensors.dq_lift;
+  s->arg[264] = &s->buffers.references.dq_r_lift;
+  s->arg[265] = &s->buffers.references.ddq_r_lift;
+  s->arg[266] = &s->buffers.lift_boom.tau_r;
+  s->arg[267] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[268] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[269] = &s->glue.sensors.p_s;
+  s->arg[270] = &s->glue.sensors.p_t;
+  s->arg[271] = &s->primed;
+  s->arg[272] = &s->lift_cylinder.f_pr_previous;
+  s->arg[273] = &s->lift_cylinder.df_pr_previous;
+  s->arg[274] = &p->lift_cylinder.mount_a;
+  s->arg[275] = &p->lift_cylinder.mount_b;
+  s->arg[276] = &p->lift_cylinder.mount_phi0;
+  s->arg[277] = &p->lift_cylinder.closed_length;
+  s->arg[278] = &p->lift_cylinder.jacobian_sign;
+  s->arg[279] = &p->lift_cylinder.jacobian_min;
+  s->arg[280] = &p->lift_cylinder.area_a;
+  s->arg[281] = &p->lift_cylinder.area_b;
+  s->arg[282] = &p->lift_cylinder.stroke;
+  s->arg[283] = &p->lift_cylinder.dead_volume_a;
+  s->arg[284] = &p->lift_cylinder.dead_volume_b;
+  s->arg[285] = p->lift_cylinder.valve_coefficients;
+  s->arg[286] = &p->lift_cylinder.force_gain;
+  s->arg[287] = &p->lift_cylinder.velocity_gain;
+  s->arg[288] = &p->lift_cylinder.friction_smoothing;
+  s->arg[290] = &p->lift_cylinder.friction_adapt;
+  s->arg[291] = p->lift_cylinder.friction_rate_dt;
+  s->arg[292] = p->lift_cylinder.friction_lower;
+  s->arg[293] = p->lift_cylinder.friction_upper;
+  s->arg[295] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[296] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[297] = p->lift_cylinder.cylinder_lower;
+  s->arg[298] = p->lift_cylinder.cylinder_upper;
+  s->arg[299] = &p->lift_cylinder.sample_time;
+  s->arg[300] = &p->lift_cylinder.derivative_filter;
+  s->arg[301] = &p->lift_cylinder.pressure_margin;
+  s->arg[302] = &p->lift_cylinder.stroke_margin;
+  s->res[100] = &s->buffers.lift_cylinder.u;
+  s->res[101] = &s->buffers.lift_cylinder.f_pr;
+  s->res[102] = &s->buffers.lift_cylinder.f_p;
+  s->res[103] = &s->buffers.lift_cylinder.x;
+  s->res[104] = &s->buffers.lift_cylinder.dx_r;
+  s->res[105] = s->buffers.lift_cylinder.flags;
+  s->res[106] = &s->buffers.lift_cylinder.f_pr_next;
+  s->res[107] = &s->buffers.lift_cylinder.df_pr_next;
+  s->res[108] = s->buffers.lift_cylinder.s_friction;
+  s->res[109] = s->buffers.lift_cylinder.s_cylinder;
   /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[285] = &s->glue.sensors.q_tilt;
-  s->arg[286] = &s->glue.sensors.dq_tilt;
-  s->arg[287] = &s->buffers.references.dq_r_tilt;
-  s->arg[288] = &s->buffers.references.ddq_r_tilt;
-  s->arg[289] = &s->buffers.tilt_boom.tau_r;
-  s->arg[290] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[291] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[292] = &s->glue.sensors.p_s;
-  s->arg[293] = &s->glue.sensors.p_t;
-  s->arg[294] = &s->primed;
-  s->arg[295] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[296] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[297] = &p->tilt_cylinder.mount_a;
-  s->arg[298] = &p->tilt_cylinder.mount_b;
-  s->arg[299] = &p->tilt_cylinder.mount_phi0;
-  s->arg[300] = &p->tilt_cylinder.closed_length;
-  s->arg[301] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[302] = &p->tilt_cylinder.jacobian_min;
-  s->arg[303] = &p->tilt_cylinder.area_a;
-  s->arg[304] = &p->tilt_cylinder.area_b;
-  s->arg[305] = &p->tilt_cylinder.stroke;
-  s->arg[306] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[307] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[308] = p->tilt_cylinder.valve_coefficients;
-  s->arg[309] = &p->tilt_cylinder.force_gain;
-  s->arg[310] = &p->tilt_cylinder.velocity_gain;
-  s->arg[311] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[313] = &p->tilt_cylinder.friction_adapt;
-  s->arg[314] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[315] = p->tilt_cylinder.friction_lower;
-  s->arg[316] = p->tilt_cylinder.friction_upper;
-  s->arg[318] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[319] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[320] = p->tilt_cylinder.cylinder_lower;
-  s->arg[321] = p->tilt_cylinder.cylinder_upper;
-  s->arg[322] = &p->tilt_cylinder.sample_time;
-  s->arg[323] = &p->tilt_cylinder.derivative_filter;
-  s->arg[324] = &p->tilt_cylinder.pressure_margin;
-  s->arg[325] = &p->tilt_cylinder.stroke_margin;
-  s->res[104] = &s->buffers.tilt_cylinder.u;
-  s->res[105] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[106] = &s->buffers.tilt_cylinder.f_p;
-  s->res[107] = &s->buffers.tilt_cylinder.x;
-  s->res[108] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[109] = s->buffers.tilt_cylinder.flags;
-  s->res[110] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[111] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[112] = s->buffers.tilt_cylinder.s_friction;
-  s->res[113] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[303] = &s->glue.sensors.q_tilt;
+  s->arg[304] = &s->glue.sensors.dq_tilt;
+  s->arg[305] = &s->buffers.references.dq_r_tilt;
+  s->arg[306] = &s->buffers.references.ddq_r_tilt;
+  s->arg[307] = &s->buffers.tilt_boom.tau_r;
+  s->arg[308] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[309] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[310] = &s->glue.sensors.p_s;
+  s->arg[311] = &s->glue.sensors.p_t;
+  s->arg[312] = &s->primed;
+  s->arg[313] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[314] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[315] = &p->tilt_cylinder.mount_a;
+  s->arg[316] = &p->tilt_cylinder.mount_b;
+  s->arg[317] = &p->tilt_cylinder.mount_phi0;
+  s->arg[318] = &p->tilt_cylinder.closed_length;
+  s->arg[319] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[320] = &p->tilt_cylinder.jacobian_min;
+  s->arg[321] = &p->tilt_cylinder.area_a;
+  s->arg[322] = &p->tilt_cylinder.area_b;
+  s->arg[323] = &p->tilt_cylinder.stroke;
+  s->arg[324] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[325] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[326] = p->tilt_cylinder.valve_coefficients;
+  s->arg[327] = &p->tilt_cylinder.force_gain;
+  s->arg[328] = &p->tilt_cylinder.velocity_gain;
+  s->arg[329] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[331] = &p->tilt_cylinder.friction_adapt;
+  s->arg[332] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[333] = p->tilt_cylinder.friction_lower;
+  s->arg[334] = p->tilt_cylinder.friction_upper;
+  s->arg[336] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[337] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[338] = p->tilt_cylinder.cylinder_lower;
+  s->arg[339] = p->tilt_cylinder.cylinder_upper;
+  s->arg[340] = &p->tilt_cylinder.sample_time;
+  s->arg[341] = &p->tilt_cylinder.derivative_filter;
+  s->arg[342] = &p->tilt_cylinder.pressure_margin;
+  s->arg[343] = &p->tilt_cylinder.stroke_margin;
+  s->res[110] = &s->buffers.tilt_cylinder.u;
+  s->res[111] = &s->buffers.tilt_cylinder.f_pr;
+  s->res[112] = &s->buffers.tilt_cylinder.f_p;
+  s->res[113] = &s->buffers.tilt_cylinder.x;
+  s->res[114] = &s->buffers.tilt_cylinder.dx_r;
+  s->res[115] = s->buffers.tilt_cylinder.flags;
+  s->res[116] = &s->buffers.tilt_cylinder.f_pr_next;
+  s->res[117] = &s->buffers.tilt_cylinder.df_pr_next;
+  s->res[118] = s->buffers.tilt_cylinder.s_friction;
+  s->res[119] = s->buffers.tilt_cylinder.s_cylinder;
   /* control kernel of wrist_roll_actuator_control */
-  s->arg[326] = &s->glue.sensors.q_wrist_roll;
-  s->arg[327] = &s->glue.sensors.dq_wrist_roll;
-  s->arg[328] = &s->buffers.references.dq_r_wrist_roll;
-  s->arg[329] = &s->buffers.references.ddq_r_wrist_roll;
-  s->arg[330] = &s->buffers.wrist_link1.tau_r;
-  s->arg[331] = &s->glue.sensors.p_a_wrist_roll_actuator;
-  s->arg[332] = &s->glue.sensors.p_b_wrist_roll_actuator;
-  s->arg[333] = &s->glue.sensors.p_s;
-  s->arg[334] = &s->glue.sensors.p_t;
-  s->arg[335] = &s->primed;
-  s->arg[336] = &s->wrist_roll_actuator.f_pr_previous;
-  s->arg[337] = &s->wrist_roll_actuator.df_pr_previous;
-  s->arg[338] = &p->wrist_roll_actuator.gear_ratio;
-  s->arg[339] = &p->wrist_roll_actuator.area_a;
-  s->arg[340] = &p->wrist_roll_actuator.area_b;
-  s->arg[341] = &p->wrist_roll_actuator.stroke;
-  s->arg[342] = &p->wrist_roll_actuator.dead_volume_a;
-  s->arg[343] = &p->wrist_roll_actuator.dead_volume_b;
-  s->arg[344] = p->wrist_roll_actuator.valve_coefficients;
-  s->arg[345] = &p->wrist_roll_actuator.force_gain;
-  s->arg[346] = &p->wrist_roll_actuator.velocity_gain;
-  s->arg[347] = &p->wrist_roll_actuator.friction_smoothing;
-  s->arg[349] = &p->wrist_roll_actuator.friction_adapt;
-  s->arg[350] = p->wrist_roll_actuator.friction_rate_dt;
-  s->arg[351] = p->wrist_roll_actuator.friction_lower;
-  s->arg[352] = p->wrist_roll_actuator.friction_upper;
-  s->arg[354] = &p->wrist_roll_actuator.cylinder_adapt;
-  s->arg[355] = p->wrist_roll_actuator.cylinder_rate_dt;
-  s->arg[356] = p->wrist_roll_actuator.cylinder_lower;
-  s->arg[357] = p->wrist_roll_actuator.cylinder_upper;
-  s->arg[358] = &p->wrist_roll_actuator.sample_time;
-  s->arg[359] = &p->wrist_roll_actuator.derivative_filter;
-  s->arg[360] = &p->wrist_roll_actuator.pressure_margin;
-  s->arg[361] = &p->wrist_roll_actuator.stroke_margin;
-  s->res[114] = &s->buffers.wrist_roll_actuator.u;
-  s->res[115] = &s->buffers.wrist_roll_actuator.f_pr;
-  s->res[116] = &s->buffers.wrist_roll_actuator.f_p;
-  s->res[117] = &s->buffers.wrist_roll_actuator.x;
-  s->res[118] = &s->buffers.wrist_roll_actuator.dx_r;
-  s->res[119] = s->buffers.wrist_roll_actuator.flags;
-  s->res[120] = &s->buffers.wrist_roll_actuator.f_pr_next;
-  s->res[121] = &s->buffers.wrist_roll_actuator.df_pr_next;
-  s->res[122] = s->buffers.wrist_roll_actuator.s_friction;
-  s->res[123] = s->buffers.wrist_roll_actuator.s_cylinder;
+  s->arg[344] = &s->glue.sensors.q_wrist_roll;
+  s->arg[345] = &s->glue.sensors.dq_wrist_roll;
+  s->arg[346] = &s->buffers.references.dq_r_wrist_roll;
+  s->arg[347] = &s->buffers.references.ddq_r_wrist_roll;
+  s->arg[348] = &s->buffers.wrist_link1.tau_r;
+  s->arg[349] = &s->glue.sensors.p_a_wrist_roll_actuator;
+  s->arg[350] = &s->glue.sensors.p_b_wrist_roll_actuator;
+  s->arg[351] = &s->glue.sensors.p_s;
+  s->arg[352] = &s->glue.sensors.p_t;
+  s->arg[353] = &s->primed;
+  s->arg[354] = &s->wrist_roll_actuator.f_pr_previous;
+  s->arg[355] = &s->wrist_roll_actuator.df_pr_previous;
+  s->arg[356] = &p->wrist_roll_actuator.gear_ratio;
+  s->arg[357] = &p->wrist_roll_actuator.area_a;
+  s->arg[358] = &p->wrist_roll_actuator.area_b;
+  s->arg[359] = &p->wrist_roll_actuator.stroke;
+  s->arg[360] = &p->wrist_roll_actuator.dead_volume_a;
+  s->arg[361] = &p->wrist_roll_actuator.dead_volume_b;
+  s->arg[362] = p->wrist_roll_actuator.valve_coefficients;
+  s->arg[363] = &p->wrist_roll_actuator.force_gain;
+  s->arg[364] = &p->wrist_roll_actuator.velocity_gain;
+  s->arg[365] = &p->wrist_roll_actuator.friction_smoothing;
+  s->arg[367] = &p->wrist_roll_actuator.friction_adapt;
+  s->arg[368] = p->wrist_roll_actuator.friction_rate_dt;
+  s->arg[369] = p->wrist_roll_actuator.friction_lower;
+  s->arg[370] = p->wrist_roll_actuator.friction_upper;
+  s->arg[372] = &p->wrist_roll_actuator.cylinder_adapt;
+  s->arg[373] = p->wrist_roll_actuator.cylinder_rate_dt;
+  s->arg[374] = p->wrist_roll_actuator.cylinder_lower;
+  s->arg[375] = p->wrist_roll_actuator.cylinder_upper;
+  s->arg[376] = &p->wrist_roll_actuator.sample_time;
+  s->arg[377] = &p->wrist_roll_actuator.derivative_filter;
+  s->arg[378] = &p->wrist_roll_actuator.pressure_margin;
+  s->arg[379] = &p->wrist_roll_actuator.stroke_margin;
+  s->res[120] = &s->buffers.wrist_roll_actuator.u;
+  s->res[121] = &s->buffers.wrist_roll_actuator.f_pr;
+  s->res[122] = &s->buffers.wrist_roll_actuator.f_p;
+  s->res[123] = &s->buffers.wrist_roll_actuator.x;
+  s->res[124] = &s->buffers.wrist_roll_actuator.dx_r;
+  s->res[125] = s->buffers.wrist_roll_actuator.flags;
+  s->res[126] = &s->buffers.wrist_roll_actuator.f_pr_next;
+  s->res[127] = &s->buffers.wrist_roll_actuator.df_pr_next;
+  s->res[128] = s->buffers.wrist_roll_actuator.s_friction;
+  s->res[129] = s->buffers.wrist_roll_actuator.s_cylinder;
   /* control kernel of wrist_pitch_actuator_control, running wrist_roll_actuator_control's code (identical C) */
-  s->arg[362] = &s->glue.sensors.q_wrist_pitch;
-  s->arg[363] = &s->glue.sensors.dq_wrist_pitch;
-  s->arg[364] = &s->buffers.references.dq_r_wrist_pitch;
-  s->arg[365] = &s->buffers.references.ddq_r_wrist_pitch;
-  s->arg[366] = &s->buffers.wrist_link2.tau_r;
-  s->arg[367] = &s->glue.sensors.p_a_wrist_pitch_actuator;
-  s->arg[368] = &s->glue.sensors.p_b_wrist_pitch_actuator;
-  s->arg[369] = &s->glue.sensors.p_s;
-  s->arg[370] = &s->glue.sensors.p_t;
-  s->arg[371] = &s->primed;
-  s->arg[372] = &s->wrist_pitch_actuator.f_pr_previous;
-  s->arg[373] = &s->wrist_pitch_actuator.df_pr_previous;
-  s->arg[374] = &p->wrist_pitch_actuator.gear_ratio;
-  s->arg[375] = &p->wrist_pitch_actuator.area_a;
-  s->arg[376] = &p->wrist_pitch_actuator.area_b;
-  s->arg[377] = &p->wrist_pitch_actuator.stroke;
-  s->arg[378] = &p->wrist_pitch_actuator.dead_volume_a;
-  s->arg[379] = &p->wrist_pitch_actuator.dead_volume_b;
-  s->arg[380] = p->wrist_pitch_actuator.valve_coefficients;
-  s->arg[381] = &p->wrist_pitch_actuator.force_gain;
-  s->arg[382] = &p->wrist_pitch_actuator.velocity_gain;
-  s->arg[383] = &p->wrist_pitch_actuator.friction_smoothing;
-  s->arg[385] = &p->wrist_pitch_actuator.friction_adapt;
-  s->arg[386] = p->wrist_pitch_actuator.friction_rate_dt;
-  s->arg[387] = p->wrist_pitch_actuator.friction_lower;
-  s->arg[388] = p->wrist_pitch_actuator.friction_upper;
-  s->arg[390] = &p->wrist_pitch_actuator.cylinder_adapt;
-  s->arg[391] = p->wrist_pitch_actuator.cylinder_rate_dt;
-  s->arg[392] = p->wrist_pitch_actuator.cylinder_lower;
-  s->arg[393] = p->wrist_pitch_actuator.cylinder_upper;
-  s->arg[394] = &p->wrist_pitch_actuator.sample_time;
-  s->arg[395] = &p->wrist_pitch_actuator.derivative_filter;
-  s->arg[396] = &p->wrist_pitch_actuator.pressure_margin;
-  s->arg[397] = &p->wrist_pitch_actuator.stroke_margin;
-  s->res[124] = &s->buffers.wrist_pitch_actuator.u;
-  s->res[125] = &s->buffers.wrist_pitch_actuator.f_pr;
-  s->res[126] = &s->buffers.wrist_pitch_actuator.f_p;
-  s->res[127] = &s->buffers.wrist_pitch_actuator.x;
-  s->res[128] = &s->buffers.wrist_pitch_actuator.dx_r;
-  s->res[129] = s->buffers.wrist_pitch_actuator.flags;
-  s->res[130] = &s->buffers.wrist_pitch_actuator.f_pr_next;
-  s->res[131] = &s->buffers.wrist_pitch_actuator.df_pr_next;
-  s->res[132] = s->buffers.wrist_pitch_actuator.s_friction;
-  s->res[133] = s->buffers.wrist_pitch_actuator.s_cylinder;
+  s->arg[380] = &s->glue.sensors.q_wrist_pitch;
+  s->arg[381] = &s->glue.sensors.dq_wrist_pitch;
+  s->arg[382] = &s->buffers.references.dq_r_wrist_pitch;
+  s->arg[383] = &s->buffers.references.ddq_r_wrist_pitch;
+  s->arg[384] = &s->buffers.wrist_link2.tau_r;
+  s->arg[385] = &s->glue.sensors.p_a_wrist_pitch_actuator;
+  s->arg[386] = &s->glue.sensors.p_b_wrist_pitch_actuator;
+  s->arg[387] = &s->glue.sensors.p_s;
+  s->arg[388] = &s->glue.sensors.p_t;
+  s->arg[389] = &s->primed;
+  s->arg[390] = &s->wrist_pitch_actuator.f_pr_previous;
+  s->arg[391] = &s->wrist_pitch_actuator.df_pr_previous;
+  s->arg[392] = &p->wrist_pitch_actuator.gear_ratio;
+  s->arg[393] = &p->wrist_pitch_actuator.area_a;
+  s->arg[394] = &p->wrist_pitch_actuator.area_b;
+  s->arg[395] = &p->wrist_pitch_actuator.stroke;
+  s->arg[396] = &p->wrist_pitch_actuator.dead_volume_a;
+  s->arg[397] = &p->wrist_pitch_actuator.dead_volume_b;
+  s->arg[398] = p->wrist_pitch_actuator.valve_coefficients;
+  s->arg[399] = &p->wrist_pitch_actuator.force_gain;
+  s->arg[400] = &p->wrist_pitch_actuator.velocity_gain;
+  s->arg[401] = &p->wrist_pitch_actuator.friction_smoothing;
+  s->arg[403] = &p->wrist_pitch_actuator.friction_adapt;
+  s->arg[404] = p->wrist_pitch_actuator.friction_rate_dt;
+  s->arg[405] = p->wrist_pitch_actuator.friction_lower;
+  s->arg[406] = p->wrist_pitch_actuator.friction_upper;
+  s->arg[408] = &p->wrist_pitch_actuator.cylinder_adapt;
+  s->arg[409] = p->wrist_pitch_actuator.cylinder_rate_dt;
+  s->arg[410] = p->wrist_pitch_actuator.cylinder_lower;
+  s->arg[411] = p->wrist_pitch_actuator.cylinder_upper;
+  s->arg[412] = &p->wrist_pitch_actuator.sample_time;
+  s->arg[413] = &p->wrist_pitch_actuator.derivative_filter;
+  s->arg[414] = &p->wrist_pitch_actuator.pressure_margin;
+  s->arg[415] = &p->wrist_pitch_actuator.stroke_margin;
+  s->res[130] = &s->buffers.wrist_pitch_actuator.u;
+  s->res[131] = &s->buffers.wrist_pitch_actuator.f_pr;
+  s->res[132] = &s->buffers.wrist_pitch_actuator.f_p;
+  s->res[133] = &s->buffers.wrist_pitch_actuator.x;
+  s->res[134] = &s->buffers.wrist_pitch_actuator.dx_r;
+  s->res[135] = s->buffers.wrist_pitch_actuator.flags;
+  s->res[136] = &s->buffers.wrist_pitch_actuator.f_pr_next;
+  s->res[137] = &s->buffers.wrist_pitch_actuator.df_pr_next;
+  s->res[138] = s->buffers.wrist_pitch_actuator.s_friction;
+  s->res[139] = s->buffers.wrist_pitch_actuator.s_cylinder;
   /* control kernel of wrist_rotate_actuator_control, running wrist_roll_actuator_control's code (identical C) */
-  s->arg[398] = &s->glue.sensors.q_wrist_rotate;
-  s->arg[399] = &s->glue.sensors.dq_wrist_rotate;
-  s->arg[400] = &s->buffers.references.dq_r_wrist_rotate;
-  s->arg[401] = &s->buffers.references.ddq_r_wrist_rotate;
-  s->arg[402] = &s->buffers.wrist_link3.tau_r;
-  s->arg[403] = &s->glue.sensors.p_a_wrist_rotate_actuator;
-  s->arg[404] = &s->glue.sensors.p_b_wrist_rotate_actuator;
-  s->arg[405] = &s->glue.sensors.p_s;
-  s->arg[406] = &s->glue.sensors.p_t;
-  s->arg[407] = &s->primed;
-  s->arg[408] = &s->wrist_rotate_actuator.f_pr_previous;
-  s->arg[409] = &s->wrist_rotate_actuator.df_pr_previous;
-  s->arg[410] = &p->wrist_rotate_actuator.gear_ratio;
-  s->arg[411] = &p->wrist_rotate_actuator.area_a;
-  s->arg[412] = &p->wrist_rotate_actuator.area_b;
-  s->arg[413] = &p->wrist_rotate_actuator.stroke;
-  s->arg[414] = &p->wrist_rotate_actuator.dead_volume_a;
-  s->arg[415] = &p->wrist_rotate_actuator.dead_volume_b;
-  s->arg[416] = p->wrist_rotate_actuator.valve_coefficients;
-  s->arg[417] = &p->wrist_rotate_actuator.force_gain;
-  s->arg[418] = &p->wrist_rotate_actuator.velocity_gain;
-  s->arg[419] = &p->wrist_rotate_actuator.friction_smoothing;
-  s->arg[421] = &p->wrist_rotate_actuator.friction_adapt;
-  s->arg[422] = p->wrist_rotate_actuator.friction_rate_dt;
-  s->arg[423] = p->wrist_rotate_actuator.friction_lower;
-  s->arg[424] = p->wrist_rotate_actuator.friction_upper;
-  s->arg[426] = &p->wrist_rotate_actuator.cylinder_adapt;
-  s->arg[427] = p->wrist_rotate_actuator.cylinder_rate_dt;
-  s->arg[428] = p->wrist_rotate_actuator.cylinder_lower;
-  s->arg[429] = p->wrist_rotate_actuator.cylinder_upper;
-  s->arg[430] = &p->wrist_rotate_actuator.sample_time;
-  s->arg[431] = &p->wrist_rotate_actuator.derivative_filter;
-  s->arg[432] = &p->wrist_rotate_actuator.pressure_margin;
-  s->arg[433] = &p->wrist_rotate_actuator.stroke_margin;
-  s->res[134] = &s->buffers.wrist_rotate_actuator.u;
-  s->res[135] = &s->buffers.wrist_rotate_actuator.f_pr;
-  s->res[136] = &s->buffers.wrist_rotate_actuator.f_p;
-  s->res[137] = &s->buffers.wrist_rotate_actuator.x;
-  s->res[138] = &s->buffers.wrist_rotate_actuator.dx_r;
-  s->res[139] = s->buffers.wrist_rotate_actuator.flags;
-  s->res[140] = &s->buffers.wrist_rotate_actuator.f_pr_next;
-  s->res[141] = &s->buffers.wrist_rotate_actuator.df_pr_next;
-  s->res[142] = s->buffers.wrist_rotate_actuator.s_friction;
-  s->res[143] = s->buffers.wrist_rotate_actuator.s_cylinder;
+  s->arg[416] = &s->glue.sensors.q_wrist_rotate;
+  s->arg[417] = &s->glue.sensors.dq_wrist_rotate;
+  s->arg[418] = &s->buffers.references.dq_r_wrist_rotate;
+  s->arg[419] = &s->buffers.references.ddq_r_wrist_rotate;
+  s->arg[420] = &s->buffers.wrist_link3.tau_r;
+  s->arg[421] = &s->glue.sensors.p_a_wrist_rotate_actuator;
+  s->arg[422] = &s->glue.sensors.p_b_wrist_rotate_actuator;
+  s->arg[423] = &s->glue.sensors.p_s;
+  s->arg[424] = &s->glue.sensors.p_t;
+  s->arg[425] = &s->primed;
+  s->arg[426] = &s->wrist_rotate_actuator.f_pr_previous;
+  s->arg[427] = &s->wrist_rotate_actuator.df_pr_previous;
+  s->arg[428] = &p->wrist_rotate_actuator.gear_ratio;
+  s->arg[429] = &p->wrist_rotate_actuator.area_a;
+  s->arg[430] = &p->wrist_rotate_actuator.area_b;
+  s->arg[431] = &p->wrist_rotate_actuator.stroke;
+  s->arg[432] = &p->wrist_rotate_actuator.dead_volume_a;
+  s->arg[433] = &p->wrist_rotate_actuator.dead_volume_b;
+  s->arg[434] = p->wrist_rotate_actuator.valve_coefficients;
+  s->arg[435] = &p->wrist_rotate_actuator.force_gain;
+  s->arg[436] = &p->wrist_rotate_actuator.velocity_gain;
+  s->arg[437] = &p->wrist_rotate_actuator.friction_smoothing;
+  s->arg[439] = &p->wrist_rotate_actuator.friction_adapt;
+  s->arg[440] = p->wrist_rotate_actuator.friction_rate_dt;
+  s->arg[441] = p->wrist_rotate_actuator.friction_lower;
+  s->arg[442] = p->wrist_rotate_actuator.friction_upper;
+  s->arg[444] = &p->wrist_rotate_actuator.cylinder_adapt;
+  s->arg[445] = p->wrist_rotate_actuator.cylinder_rate_dt;
+  s->arg[446] = p->wrist_rotate_actuator.cylinder_lower;
+  s->arg[447] = p->wrist_rotate_actuator.cylinder_upper;
+  s->arg[448] = &p->wrist_rotate_actuator.sample_time;
+  s->arg[449] = &p->wrist_rotate_actuator.derivative_filter;
+  s->arg[450] = &p->wrist_rotate_actuator.pressure_margin;
+  s->arg[451] = &p->wrist_rotate_actuator.stroke_margin;
+  s->res[140] = &s->buffers.wrist_rotate_actuator.u;
+  s->res[141] = &s->buffers.wrist_rotate_actuator.f_pr;
+  s->res[142] = &s->buffers.wrist_rotate_actuator.f_p;
+  s->res[143] = &s->buffers.wrist_rotate_actuator.x;
+  s->res[144] = &s->buffers.wrist_rotate_actuator.dx_r;
+  s->res[145] = s->buffers.wrist_rotate_actuator.flags;
+  s->res[146] = &s->buffers.wrist_rotate_actuator.f_pr_next;
+  s->res[147] = &s->buffers.wrist_rotate_actuator.df_pr_next;
+  s->res[148] = s->buffers.wrist_rotate_actuator.s_friction;
+  s->res[149] = s->buffers.wrist_rotate_actuator.s_cylinder;
   /* adapt_friction kernel of slew_actuator_adapt_friction */
-  s->arg[435] = s->buffers.slew_actuator.s_friction;
-  s->arg[436] = p->slew_actuator.friction_rate_dt;
-  s->arg[437] = p->slew_actuator.friction_lower;
-  s->arg[438] = p->slew_actuator.friction_upper;
-  s->res[144] = s->buffers.slew_actuator.friction_next;
+  s->arg[453] = s->buffers.slew_actuator.s_friction;
+  s->arg[454] = p->slew_actuator.friction_rate_dt;
+  s->arg[455] = p->slew_actuator.friction_lower;
+  s->arg[456] = p->slew_actuator.friction_upper;
+  s->res[150] = s->buffers.slew_actuator.friction_next;
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  s->arg[440] = s->buffers.slew_actuator.s_cylinder;
-  s->arg[441] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[442] = p->slew_actuator.cylinder_lower;
-  s->arg[443] = p->slew_actuator.cylinder_upper;
-  s->res[145] = s->buffers.slew_actuator.cylinder_next;
+  s->arg[458] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[459] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[460] = p->slew_actuator.cylinder_lower;
+  s->arg[461] = p->slew_actuator.cylinder_upper;
+  s->res[151] = s->buffers.slew_actuator.cylinder_next;
   /* adapt_friction kernel of lift_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[445] = s->buffers.lift_cylinder.s_friction;
-  s->arg[446] = p->lift_cylinder.friction_rate_dt;
-  s->arg[447] = p->lift_cylinder.friction_lower;
-  s->arg[448] = p->lift_cylinder.friction_upper;
-  s->res[146] = s->buffers.lift_cylinder.friction_next;
+  s->arg[463] = s->buffers.lift_cylinder.s_friction;
+  s->arg[464] = p->lift_cylinder.friction_rate_dt;
+  s->arg[465] = p->lift_cylinder.friction_lower;
+  s->arg[466] = p->lift_cylinder.friction_upper;
+  s->res[152] = s->buffers.lift_cylinder.friction_next;
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[450] = s->buffers.lift_cylinder.s_cylinder;
-  s->arg[451] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[452] = p->lift_cylinder.cylinder_lower;
-  s->arg[453] = p->lift_cylinder.cylinder_upper;
-  s->res[147] = s->buffers.lift_cylinder.cylinder_next;
+  s->arg[468] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[469] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[470] = p->lift_cylinder.cylinder_lower;
+  s->arg[471] = p->lift_cylinder.cylinder_upper;
+  s->res[153] = s->buffers.lift_cylinder.cylinder_next;
   /* adapt_friction kernel of tilt_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[455] = s->buffers.tilt_cylinder.s_friction;
-  s->arg[456] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[457] = p->tilt_cylinder.friction_lower;
-  s->arg[458] = p->tilt_cylinder.friction_upper;
-  s->res[148] = s->buffers.tilt_cylinder.friction_next;
+  s->arg[473] = s->buffers.tilt_cylinder.s_friction;
+  s->arg[474] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[475] = p->tilt_cylinder.friction_lower;
+  s->arg[476] = p->tilt_cylinder.friction_upper;
+  s->res[154] = s->buffers.tilt_cylinder.friction_next;
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[460] = s->buffers.tilt_cylinder.s_cylinder;
-  s->arg[461] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[462] = p->tilt_cylinder.cylinder_lower;
-  s->arg[463] = p->tilt_cylinder.cylinder_upper;
-  s->res[149] = s->buffers.tilt_cylinder.cylinder_next;
+  s->arg[478] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[479] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[480] = p->tilt_cylinder.cylinder_lower;
+  s->arg[481] = p->tilt_cylinder.cylinder_upper;
+  s->res[155] = s->buffers.tilt_cylinder.cylinder_next;
   /* adapt_friction kernel of wrist_roll_actuator_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[465] = s->buffers.wrist_roll_actuator.s_friction;
-  s->arg[466] = p->wrist_roll_actuator.friction_rate_dt;
-  s->arg[467] = p->wrist_roll_actuator.friction_lower;
-  s->arg[468] = p->wrist_roll_actuator.friction_upper;
-  s->res[150] = s->buffers.wrist_roll_actuator.friction_next;
+  s->arg[483] = s->buffers.wrist_roll_actuator.s_friction;
+  s->arg[484] = p->wrist_roll_actuator.friction_rate_dt;
+  s->arg[485] = p->wrist_roll_actuator.friction_lower;
+  s->arg[486] = p->wrist_roll_actuator.friction_upper;
+  s->res[156] = s->buffers.wrist_roll_actuator.friction_next;
   /* adapt_cylinder kernel of wrist_roll_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[470] = s->buffers.wrist_roll_actuator.s_cylinder;
-  s->arg[471] = p->wrist_roll_actuator.cylinder_rate_dt;
-  s->arg[472] = p->wrist_roll_actuator.cylinder_lower;
-  s->arg[473] = p->wrist_roll_actuator.cylinder_upper;
-  s->res[151] = s->buffers.wrist_roll_actuator.cylinder_next;
+  s->arg[488] = s->buffers.wrist_roll_actuator.s_cylinder;
+  s->arg[489] = p->wrist_roll_actuator.cylinder_rate_dt;
+  s->arg[490] = p->wrist_roll_actuator.cylinder_lower;
+  s->arg[491] = p->wrist_roll_actuator.cylinder_upper;
+  s->res[157] = s->buffers.wrist_roll_actuator.cylinder_next;
   /* adapt_friction kernel of wrist_pitch_actuator_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[475] = s->buffers.wrist_pitch_actuator.s_friction;
-  s->arg[476] = p->wrist_pitch_actuator.friction_rate_dt;
-  s->arg[477] = p->wrist_pitch_actuator.friction_lower;
-  s->arg[478] = p->wrist_pitch_actuator.friction_upper;
-  s->res[152] = s->buffers.wrist_pitch_actuator.friction_next;
+  s->arg[493] = s->buffers.wrist_pitch_actuator.s_friction;
+  s->arg[494] = p->wrist_pitch_actuator.friction_rate_dt;
+  s->arg[495] = p->wrist_pitch_actuator.friction_lower;
+  s->arg[496] = p->wrist_pitch_actuator.friction_upper;
+  s->res[158] = s->buffers.wrist_pitch_actuator.friction_next;
   /* adapt_cylinder kernel of wrist_pitch_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[480] = s->buffers.wrist_pitch_actuator.s_cylinder;
-  s->arg[481] = p->wrist_pitch_actuator.cylinder_rate_dt;
-  s->arg[482] = p->wrist_pitch_actuator.cylinder_lower;
-  s->arg[483] = p->wrist_pitch_actuator.cylinder_upper;
-  s->res[153] = s->buffers.wrist_pitch_actuator.cylinder_next;
+  s->arg[498] = s->buffers.wrist_pitch_actuator.s_cylinder;
+  s->arg[499] = p->wrist_pitch_actuator.cylinder_rate_dt;
+  s->arg[500] = p->wrist_pitch_actuator.cylinder_lower;
+  s->arg[501] = p->wrist_pitch_actuator.cylinder_upper;
+  s->res[159] = s->buffers.wrist_pitch_actuator.cylinder_next;
   /* adapt_friction kernel of wrist_rotate_actuator_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[485] = s->buffers.wrist_rotate_actuator.s_friction;
-  s->arg[486] = p->wrist_rotate_actuator.friction_rate_dt;
-  s->arg[487] = p->wrist_rotate_actuator.friction_lower;
-  s->arg[488] = p->wrist_rotate_actuator.friction_upper;
-  s->res[154] = s->buffers.wrist_rotate_actuator.friction_next;
+  s->arg[503] = s->buffers.wrist_rotate_actuator.s_friction;
+  s->arg[504] = p->wrist_rotate_actuator.friction_rate_dt;
+  s->arg[505] = p->wrist_rotate_actuator.friction_lower;
+  s->arg[506] = p->wrist_rotate_actuator.friction_upper;
+  s->res[160] = s->buffers.wrist_rotate_actuator.friction_next;
   /* adapt_cylinder kernel of wrist_rotate_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[490] = s->buffers.wrist_rotate_actuator.s_cylinder;
-  s->arg[491] = p->wrist_rotate_actuator.cylinder_rate_dt;
-  s->arg[492] = p->wrist_rotate_actuator.cylinder_lower;
-  s->arg[493] = p->wrist_rotate_actuator.cylinder_upper;
-  s->res[155] = s->buffers.wrist_rotate_actuator.cylinder_next;
+  s->arg[508] = s->buffers.wrist_rotate_actuator.s_cylinder;
+  s->arg[509] = p->wrist_rotate_actuator.cylinder_rate_dt;
+  s->arg[510] = p->wrist_rotate_actuator.cylinder_lower;
+  s->arg[511] = p->wrist_rotate_actuator.cylinder_upper;
+  s->res[161] = s->buffers.wrist_rotate_actuator.cylinder_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }
@@ -1953,171 +2046,174 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   hiab033_wrist_references_slew(s->arg + 7, s->res + 6, s->iw, s->w, 0);
   /* reference kernel of references_tilt, running references_slew's code (identical C) */
   hiab033_wrist_references_slew(s->arg + 13, s->res + 8, s->iw, s->w, 0);
-  /* reference kernel of references_wrist_roll, running references_slew's code (identical C) */
-  hiab033_wrist_references_slew(s->arg + 19, s->res + 10, s->iw, s->w, 0);
-  /* reference kernel of references_wrist_pitch, running references_slew's code (identical C) */
-  hiab033_wrist_references_slew(s->arg + 25, s->res + 12, s->iw, s->w, 0);
-  /* reference kernel of references_wrist_rotate, running references_slew's code (identical C) */
-  hiab033_wrist_references_slew(s->arg + 31, s->res + 14, s->iw, s->w, 0);
+  /* reference kernel of references_wrist_roll_backlash */
+  s->arg[25] = (p->references.backlash_wrist_roll_adapt > HIAB033_WRIST_HALF ? s->references.backlash_wrist_roll_hat : p->references.backlash_wrist_roll);
+  hiab033_wrist_references_wrist_roll_backlash(s->arg + 19, s->res + 10, s->iw, s->w, 0);
+  /* reference kernel of references_wrist_pitch_backlash, running references_wrist_roll_backlash's code (identical C) */
+  s->arg[37] = (p->references.backlash_wrist_pitch_adapt > HIAB033_WRIST_HALF ? s->references.backlash_wrist_pitch_hat : p->references.backlash_wrist_pitch);
+  hiab033_wrist_references_wrist_roll_backlash(s->arg + 31, s->res + 14, s->iw, s->w, 0);
+  /* reference kernel of references_wrist_rotate_backlash, running references_wrist_roll_backlash's code (identical C) */
+  s->arg[49] = (p->references.backlash_wrist_rotate_adapt > HIAB033_WRIST_HALF ? s->references.backlash_wrist_rotate_hat : p->references.backlash_wrist_rotate);
+  hiab033_wrist_references_wrist_roll_backlash(s->arg + 43, s->res + 18, s->iw, s->w, 0);
   /* forward kernel of column_forward_folded */
-  s->arg[48] = (p->column.theta_adapt > HIAB033_WRIST_HALF ? s->column.theta_hat : p->column.theta);
-  hiab033_wrist_column_forward_folded(s->arg + 37, s->res + 16, s->iw, s->w, 0);
+  s->arg[66] = (p->column.theta_adapt > HIAB033_WRIST_HALF ? s->column.theta_hat : p->column.theta);
+  hiab033_wrist_column_forward_folded(s->arg + 55, s->res + 22, s->iw, s->w, 0);
   /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
-  s->arg[60] = (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
-  hiab033_wrist_column_forward(s->arg + 49, s->res + 22, s->iw, s->w, 0);
+  s->arg[78] = (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
+  hiab033_wrist_column_forward(s->arg + 67, s->res + 28, s->iw, s->w, 0);
   /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
-  s->arg[72] = (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
-  hiab033_wrist_column_forward(s->arg + 61, s->res + 28, s->iw, s->w, 0);
+  s->arg[90] = (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
+  hiab033_wrist_column_forward(s->arg + 79, s->res + 34, s->iw, s->w, 0);
   /* forward kernel of wrist_link1_forward */
-  s->arg[84] = (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link1.theta_hat : p->wrist_link1.theta);
-  hiab033_wrist_wrist_link1_forward(s->arg + 73, s->res + 34, s->iw, s->w, 0);
+  s->arg[102] = (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link1.theta_hat : p->wrist_link1.theta);
+  hiab033_wrist_wrist_link1_forward(s->arg + 91, s->res + 40, s->iw, s->w, 0);
   /* forward kernel of wrist_link2_forward, running column_forward's code (identical C) */
-  s->arg[96] = (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link2.theta_hat : p->wrist_link2.theta);
-  hiab033_wrist_column_forward(s->arg + 85, s->res + 40, s->iw, s->w, 0);
+  s->arg[114] = (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link2.theta_hat : p->wrist_link2.theta);
+  hiab033_wrist_column_forward(s->arg + 103, s->res + 46, s->iw, s->w, 0);
   /* forward kernel of wrist_link3_forward, running wrist_link1_forward's code (identical C) */
-  s->arg[108] = (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link3.theta_hat : p->wrist_link3.theta);
-  hiab033_wrist_wrist_link1_forward(s->arg + 97, s->res + 46, s->iw, s->w, 0);
+  s->arg[126] = (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link3.theta_hat : p->wrist_link3.theta);
+  hiab033_wrist_wrist_link1_forward(s->arg + 115, s->res + 52, s->iw, s->w, 0);
   /* forward kernel of gripper_forward */
-  s->arg[116] = (p->gripper.theta_adapt > HIAB033_WRIST_HALF ? s->gripper.theta_hat : p->gripper.theta);
-  hiab033_wrist_gripper_forward(s->arg + 109, s->res + 52, s->iw, s->w, 0);
+  s->arg[134] = (p->gripper.theta_adapt > HIAB033_WRIST_HALF ? s->gripper.theta_hat : p->gripper.theta);
+  hiab033_wrist_gripper_forward(s->arg + 127, s->res + 58, s->iw, s->w, 0);
   /* adapt kernel of column_adapt */
   if (p->column.theta_adapt > HIAB033_WRIST_HALF) {
-  s->arg[121] = (p->column.theta_adapt > HIAB033_WRIST_HALF ? s->column.theta_hat : p->column.theta);
-  hiab033_wrist_column_adapt(s->arg + 117, s->res + 57, s->iw, s->w, 0);
+  s->arg[139] = (p->column.theta_adapt > HIAB033_WRIST_HALF ? s->column.theta_hat : p->column.theta);
+  hiab033_wrist_column_adapt(s->arg + 135, s->res + 63, s->iw, s->w, 0);
   }
   /* adapt kernel of lift_boom_adapt, running column_adapt's code (identical C) */
   if (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF) {
-  s->arg[129] = (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
-  hiab033_wrist_column_adapt(s->arg + 125, s->res + 58, s->iw, s->w, 0);
+  s->arg[147] = (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
+  hiab033_wrist_column_adapt(s->arg + 143, s->res + 64, s->iw, s->w, 0);
   }
   /* adapt kernel of tilt_boom_adapt, running column_adapt's code (identical C) */
   if (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF) {
-  s->arg[137] = (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
-  hiab033_wrist_column_adapt(s->arg + 133, s->res + 59, s->iw, s->w, 0);
+  s->arg[155] = (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
+  hiab033_wrist_column_adapt(s->arg + 151, s->res + 65, s->iw, s->w, 0);
   }
   /* adapt kernel of wrist_link1_adapt, running column_adapt's code (identical C) */
   if (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF) {
-  s->arg[145] = (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link1.theta_hat : p->wrist_link1.theta);
-  hiab033_wrist_column_adapt(s->arg + 141, s->res + 60, s->iw, s->w, 0);
+  s->arg[163] = (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link1.theta_hat : p->wrist_link1.theta);
+  hiab033_wrist_column_adapt(s->arg + 159, s->res + 66, s->iw, s->w, 0);
   }
   /* adapt kernel of wrist_link2_adapt, running column_adapt's code (identical C) */
   if (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF) {
-  s->arg[153] = (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link2.theta_hat : p->wrist_link2.theta);
-  hiab033_wrist_column_adapt(s->arg + 149, s->res + 61, s->iw, s->w, 0);
+  s->arg[171] = (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link2.theta_hat : p->wrist_link2.theta);
+  hiab033_wrist_column_adapt(s->arg + 167, s->res + 67, s->iw, s->w, 0);
   }
   /* adapt kernel of wrist_link3_adapt, running column_adapt's code (identical C) */
   if (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF) {
-  s->arg[161] = (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link3.theta_hat : p->wrist_link3.theta);
-  hiab033_wrist_column_adapt(s->arg + 157, s->res + 62, s->iw, s->w, 0);
+  s->arg[179] = (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link3.theta_hat : p->wrist_link3.theta);
+  hiab033_wrist_column_adapt(s->arg + 175, s->res + 68, s->iw, s->w, 0);
   }
   /* adapt kernel of gripper_adapt, running column_adapt's code (identical C) */
   if (p->gripper.theta_adapt > HIAB033_WRIST_HALF) {
-  s->arg[169] = (p->gripper.theta_adapt > HIAB033_WRIST_HALF ? s->gripper.theta_hat : p->gripper.theta);
-  hiab033_wrist_column_adapt(s->arg + 165, s->res + 63, s->iw, s->w, 0);
+  s->arg[187] = (p->gripper.theta_adapt > HIAB033_WRIST_HALF ? s->gripper.theta_hat : p->gripper.theta);
+  hiab033_wrist_column_adapt(s->arg + 183, s->res + 69, s->iw, s->w, 0);
   }
   /* backward kernel of gripper_backward */
-  hiab033_wrist_gripper_backward(s->arg + 173, s->res + 64, s->iw, s->w, 0);
+  hiab033_wrist_gripper_backward(s->arg + 191, s->res + 70, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.wrist_link3.child_sum[i] += s->buffers.gripper.to_parent[i]; }
   /* backward kernel of wrist_link3_backward, running wrist_link1_backward's code (identical C) */
-  hiab033_wrist_wrist_link1_backward(s->arg + 176, s->res + 66, s->iw, s->w, 0);
+  hiab033_wrist_wrist_link1_backward(s->arg + 194, s->res + 72, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.wrist_link2.child_sum[i] += s->buffers.wrist_link3.to_parent[i]; }
   /* backward kernel of wrist_link2_backward, running column_backward's code (identical C) */
-  hiab033_wrist_column_backward(s->arg + 181, s->res + 69, s->iw, s->w, 0);
+  hiab033_wrist_column_backward(s->arg + 199, s->res + 75, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.wrist_link1.child_sum[i] += s->buffers.wrist_link2.to_parent[i]; }
   /* backward kernel of wrist_link1_backward */
-  hiab033_wrist_wrist_link1_backward(s->arg + 186, s->res + 72, s->iw, s->w, 0);
+  hiab033_wrist_wrist_link1_backward(s->arg + 204, s->res + 78, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.tilt_boom.child_sum[i] += s->buffers.wrist_link1.to_parent[i]; }
   /* backward kernel of tilt_boom_backward, running column_backward's code (identical C) */
-  hiab033_wrist_column_backward(s->arg + 191, s->res + 75, s->iw, s->w, 0);
+  hiab033_wrist_column_backward(s->arg + 209, s->res + 81, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.lift_boom.child_sum[i] += s->buffers.tilt_boom.to_parent[i]; }
   /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
-  hiab033_wrist_column_backward(s->arg + 196, s->res + 78, s->iw, s->w, 0);
+  hiab033_wrist_column_backward(s->arg + 214, s->res + 84, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.column.child_sum[i] += s->buffers.lift_boom.to_parent[i]; }
   /* backward kernel of column_backward */
-  hiab033_wrist_column_backward(s->arg + 201, s->res + 81, s->iw, s->w, 0);
+  hiab033_wrist_column_backward(s->arg + 219, s->res + 87, s->iw, s->w, 0);
   /* control kernel of slew_actuator_control */
-  s->arg[230] = (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
-  s->arg[235] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_wrist_slew_actuator_control(s->arg + 206, s->res + 84, s->iw, s->w, 0);
+  s->arg[248] = (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
+  s->arg[253] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_wrist_slew_actuator_control(s->arg + 224, s->res + 90, s->iw, s->w, 0);
   /* control kernel of lift_cylinder_control */
-  s->arg[271] = (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
-  s->arg[276] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_wrist_lift_cylinder_control(s->arg + 244, s->res + 94, s->iw, s->w, 0);
+  s->arg[289] = (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
+  s->arg[294] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_wrist_lift_cylinder_control(s->arg + 262, s->res + 100, s->iw, s->w, 0);
   /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[312] = (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
-  s->arg[317] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_wrist_lift_cylinder_control(s->arg + 285, s->res + 104, s->iw, s->w, 0);
+  s->arg[330] = (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
+  s->arg[335] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_wrist_lift_cylinder_control(s->arg + 303, s->res + 110, s->iw, s->w, 0);
   /* control kernel of wrist_roll_actuator_control */
-  s->arg[348] = (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.friction_hat : p->wrist_roll_actuator.friction);
-  s->arg[353] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
-  hiab033_wrist_wrist_roll_actuator_control(s->arg + 326, s->res + 114, s->iw, s->w, 0);
+  s->arg[366] = (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.friction_hat : p->wrist_roll_actuator.friction);
+  s->arg[371] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
+  hiab033_wrist_wrist_roll_actuator_control(s->arg + 344, s->res + 120, s->iw, s->w, 0);
   /* control kernel of wrist_pitch_actuator_control, running wrist_roll_actuator_control's code (identical C) */
-  s->arg[384] = (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.friction_hat : p->wrist_pitch_actuator.friction);
-  s->arg[389] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
-  hiab033_wrist_wrist_roll_actuator_control(s->arg + 362, s->res + 124, s->iw, s->w, 0);
+  s->arg[402] = (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.friction_hat : p->wrist_pitch_actuator.friction);
+  s->arg[407] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
+  hiab033_wrist_wrist_roll_actuator_control(s->arg + 380, s->res + 130, s->iw, s->w, 0);
   /* control kernel of wrist_rotate_actuator_control, running wrist_roll_actuator_control's code (identical C) */
-  s->arg[420] = (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.friction_hat : p->wrist_rotate_actuator.friction);
-  s->arg[425] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
-  hiab033_wrist_wrist_roll_actuator_control(s->arg + 398, s->res + 134, s->iw, s->w, 0);
+  s->arg[438] = (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.friction_hat : p->wrist_rotate_actuator.friction);
+  s->arg[443] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
+  hiab033_wrist_wrist_roll_actuator_control(s->arg + 416, s->res + 140, s->iw, s->w, 0);
   /* adapt_friction kernel of slew_actuator_adapt_friction */
   if (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[434] = (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
-  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 434, s->res + 144, s->iw, s->w, 0);
+  s->arg[452] = (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
+  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 452, s->res + 150, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
   if (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[439] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 439, s->res + 145, s->iw, s->w, 0);
+  s->arg[457] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 457, s->res + 151, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of lift_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[444] = (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
-  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 444, s->res + 146, s->iw, s->w, 0);
+  s->arg[462] = (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
+  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 462, s->res + 152, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[449] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 449, s->res + 147, s->iw, s->w, 0);
+  s->arg[467] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 467, s->res + 153, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of tilt_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[454] = (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
-  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 454, s->res + 148, s->iw, s->w, 0);
+  s->arg[472] = (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
+  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 472, s->res + 154, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[459] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 459, s->res + 149, s->iw, s->w, 0);
+  s->arg[477] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 477, s->res + 155, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of wrist_roll_actuator_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[464] = (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.friction_hat : p->wrist_roll_actuator.friction);
-  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 464, s->res + 150, s->iw, s->w, 0);
+  s->arg[482] = (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.friction_hat : p->wrist_roll_actuator.friction);
+  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 482, s->res + 156, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of wrist_roll_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[469] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 469, s->res + 151, s->iw, s->w, 0);
+  s->arg[487] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 487, s->res + 157, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of wrist_pitch_actuator_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[474] = (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.friction_hat : p->wrist_pitch_actuator.friction);
-  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 474, s->res + 152, s->iw, s->w, 0);
+  s->arg[492] = (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.friction_hat : p->wrist_pitch_actuator.friction);
+  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 492, s->res + 158, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of wrist_pitch_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[479] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 479, s->res + 153, s->iw, s->w, 0);
+  s->arg[497] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 497, s->res + 159, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of wrist_rotate_actuator_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[484] = (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.friction_hat : p->wrist_rotate_actuator.friction);
-  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 484, s->res + 154, s->iw, s->w, 0);
+  s->arg[502] = (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.friction_hat : p->wrist_rotate_actuator.friction);
+  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 502, s->res + 160, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of wrist_rotate_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[489] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 489, s->res + 155, s->iw, s->w, 0);
+  s->arg[507] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 507, s->res + 161, s->iw, s->w, 0);
   }
 
   status |= s->buffers.slew_actuator.flags[0] > HIAB033_WRIST_HALF ? HIAB033_WRIST_STATUS_PRESSURE_RANGE : 0u;
@@ -2172,6 +2268,15 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   probe += s->buffers.wrist_rotate_actuator.u - s->buffers.wrist_rotate_actuator.u;
   probe += s->buffers.wrist_rotate_actuator.f_pr - s->buffers.wrist_rotate_actuator.f_pr;
   probe += s->buffers.wrist_rotate_actuator.f_p - s->buffers.wrist_rotate_actuator.f_p;
+  out->theta_hat_backlash_wrist_roll_inverse_slope = s->buffers.references.backlash_wrist_roll_next[0];
+  out->theta_hat_backlash_wrist_roll_right_offset = s->buffers.references.backlash_wrist_roll_next[1];
+  out->theta_hat_backlash_wrist_roll_left_offset = s->buffers.references.backlash_wrist_roll_next[2];
+  out->theta_hat_backlash_wrist_pitch_inverse_slope = s->buffers.references.backlash_wrist_pitch_next[0];
+  out->theta_hat_backlash_wrist_pitch_right_offset = s->buffers.references.backlash_wrist_pitch_next[1];
+  out->theta_hat_backlash_wrist_pitch_left_offset = s->buffers.references.backlash_wrist_pitch_next[2];
+  out->theta_hat_backlash_wrist_rotate_inverse_slope = s->buffers.references.backlash_wrist_rotate_next[0];
+  out->theta_hat_backlash_wrist_rotate_right_offset = s->buffers.references.backlash_wrist_rotate_next[1];
+  out->theta_hat_backlash_wrist_rotate_left_offset = s->buffers.references.backlash_wrist_rotate_next[2];
   out->tau_r_slew = s->buffers.column.tau_r;
   if (p->column.theta_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds below */
     out->theta_hat_column_m = s->buffers.column.theta_next[0];
@@ -2654,6 +2759,15 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   }
   if (
       !(probe == 0) ||
+      !((s->buffers.references.backlash_wrist_roll_next[0] >= p->references.backlash_wrist_roll_lower[0]) & (s->buffers.references.backlash_wrist_roll_next[0] <= p->references.backlash_wrist_roll_upper[0]) &
+        (s->buffers.references.backlash_wrist_roll_next[1] >= p->references.backlash_wrist_roll_lower[1]) & (s->buffers.references.backlash_wrist_roll_next[1] <= p->references.backlash_wrist_roll_upper[1]) &
+        (s->buffers.references.backlash_wrist_roll_next[2] >= p->references.backlash_wrist_roll_lower[2]) & (s->buffers.references.backlash_wrist_roll_next[2] <= p->references.backlash_wrist_roll_upper[2])) ||
+      !((s->buffers.references.backlash_wrist_pitch_next[0] >= p->references.backlash_wrist_pitch_lower[0]) & (s->buffers.references.backlash_wrist_pitch_next[0] <= p->references.backlash_wrist_pitch_upper[0]) &
+        (s->buffers.references.backlash_wrist_pitch_next[1] >= p->references.backlash_wrist_pitch_lower[1]) & (s->buffers.references.backlash_wrist_pitch_next[1] <= p->references.backlash_wrist_pitch_upper[1]) &
+        (s->buffers.references.backlash_wrist_pitch_next[2] >= p->references.backlash_wrist_pitch_lower[2]) & (s->buffers.references.backlash_wrist_pitch_next[2] <= p->references.backlash_wrist_pitch_upper[2])) ||
+      !((s->buffers.references.backlash_wrist_rotate_next[0] >= p->references.backlash_wrist_rotate_lower[0]) & (s->buffers.references.backlash_wrist_rotate_next[0] <= p->references.backlash_wrist_rotate_upper[0]) &
+        (s->buffers.references.backlash_wrist_rotate_next[1] >= p->references.backlash_wrist_rotate_lower[1]) & (s->buffers.references.backlash_wrist_rotate_next[1] <= p->references.backlash_wrist_rotate_upper[1]) &
+        (s->buffers.references.backlash_wrist_rotate_next[2] >= p->references.backlash_wrist_rotate_lower[2]) & (s->buffers.references.backlash_wrist_rotate_next[2] <= p->references.backlash_wrist_rotate_upper[2])) ||
       !(!(p->column.theta_adapt > HIAB033_WRIST_HALF) || ((s->buffers.column.theta_next[0] >= p->column.theta_lower[0]) & (s->buffers.column.theta_next[0] <= p->column.theta_upper[0]) &
         (s->buffers.column.theta_next[1] >= p->column.theta_lower[1]) & (s->buffers.column.theta_next[1] <= p->column.theta_upper[1]) &
         (s->buffers.column.theta_next[2] >= p->column.theta_lower[2]) & (s->buffers.column.theta_next[2] <= p->column.theta_upper[2]) &
@@ -2801,6 +2915,9 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
       !all_bounded(&s->buffers.wrist_rotate_actuator.df_pr_next, 1)
   ) {
     int finite = 1;
+    finite = finite && all_finite(s->buffers.references.backlash_wrist_roll_next, 3);
+    finite = finite && all_finite(s->buffers.references.backlash_wrist_pitch_next, 3);
+    finite = finite && all_finite(s->buffers.references.backlash_wrist_rotate_next, 3);
     finite = finite && (p->column.theta_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.column.theta_next, 13) : all_finite(p->column.theta, 13));
     finite = finite && (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.lift_boom.theta_next, 13) : all_finite(p->lift_boom.theta, 13));
     finite = finite && (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.tilt_boom.theta_next, 13) : all_finite(p->tilt_boom.theta, 13));
@@ -2861,6 +2978,15 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
     return out->status;
   }
   }
+  s->references.backlash_wrist_roll_hat[0] = s->buffers.references.backlash_wrist_roll_next[0];
+  s->references.backlash_wrist_roll_hat[1] = s->buffers.references.backlash_wrist_roll_next[1];
+  s->references.backlash_wrist_roll_hat[2] = s->buffers.references.backlash_wrist_roll_next[2];
+  s->references.backlash_wrist_pitch_hat[0] = s->buffers.references.backlash_wrist_pitch_next[0];
+  s->references.backlash_wrist_pitch_hat[1] = s->buffers.references.backlash_wrist_pitch_next[1];
+  s->references.backlash_wrist_pitch_hat[2] = s->buffers.references.backlash_wrist_pitch_next[2];
+  s->references.backlash_wrist_rotate_hat[0] = s->buffers.references.backlash_wrist_rotate_next[0];
+  s->references.backlash_wrist_rotate_hat[1] = s->buffers.references.backlash_wrist_rotate_next[1];
+  s->references.backlash_wrist_rotate_hat[2] = s->buffers.references.backlash_wrist_rotate_next[2];
   if (p->column.theta_adapt > HIAB033_WRIST_HALF) {
   s->column.theta_hat[0] = s->buffers.column.theta_next[0];
   s->column.theta_hat[1] = s->buffers.column.theta_next[1];

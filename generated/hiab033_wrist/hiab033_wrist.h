@@ -55,8 +55,26 @@ typedef struct {
   VDC_REAL lambda_lift; /* [1/s] lambda of joint lift: qdot_r = qdot_d + lambda (q_d - q) */
   VDC_REAL lambda_tilt; /* [1/s] lambda of joint tilt: qdot_r = qdot_d + lambda (q_d - q) */
   VDC_REAL lambda_wrist_roll; /* [1/s] lambda of joint wrist_roll: qdot_r = qdot_d + lambda (q_d - q) */
+  VDC_REAL backlash_wrist_roll[3]; /* [1, rad, rad] backlash inverse [1/m, c_r, c_l] of joint wrist_roll */
+  VDC_REAL backlash_wrist_roll_adapt; /* [1] 1 = adapt theta_bc */
+  VDC_REAL backlash_wrist_roll_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element */
+  VDC_REAL backlash_wrist_roll_lower[3]; /* [1, rad, rad] projection lower bounds */
+  VDC_REAL backlash_wrist_roll_upper[3]; /* [1, rad, rad] projection upper bounds */
+  VDC_REAL backlash_wrist_roll_switch[4]; /* [rad/s, rad/s, 1/rad, rad/s] c_eta_c, x_o, c_eta_s, c_k (P-II eqs. 52, 54, 60) */
   VDC_REAL lambda_wrist_pitch; /* [1/s] lambda of joint wrist_pitch: qdot_r = qdot_d + lambda (q_d - q) */
+  VDC_REAL backlash_wrist_pitch[3]; /* [1, rad, rad] backlash inverse [1/m, c_r, c_l] of joint wrist_pitch */
+  VDC_REAL backlash_wrist_pitch_adapt; /* [1] 1 = adapt theta_bc */
+  VDC_REAL backlash_wrist_pitch_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element */
+  VDC_REAL backlash_wrist_pitch_lower[3]; /* [1, rad, rad] projection lower bounds */
+  VDC_REAL backlash_wrist_pitch_upper[3]; /* [1, rad, rad] projection upper bounds */
+  VDC_REAL backlash_wrist_pitch_switch[4]; /* [rad/s, rad/s, 1/rad, rad/s] c_eta_c, x_o, c_eta_s, c_k (P-II eqs. 52, 54, 60) */
   VDC_REAL lambda_wrist_rotate; /* [1/s] lambda of joint wrist_rotate: qdot_r = qdot_d + lambda (q_d - q) */
+  VDC_REAL backlash_wrist_rotate[3]; /* [1, rad, rad] backlash inverse [1/m, c_r, c_l] of joint wrist_rotate */
+  VDC_REAL backlash_wrist_rotate_adapt; /* [1] 1 = adapt theta_bc */
+  VDC_REAL backlash_wrist_rotate_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element */
+  VDC_REAL backlash_wrist_rotate_lower[3]; /* [1, rad, rad] projection lower bounds */
+  VDC_REAL backlash_wrist_rotate_upper[3]; /* [1, rad, rad] projection upper bounds */
+  VDC_REAL backlash_wrist_rotate_switch[4]; /* [rad/s, rad/s, 1/rad, rad/s] c_eta_c, x_o, c_eta_s, c_k (P-II eqs. 52, 54, 60) */
 } hiab033_wrist_references_params_t;
 
 /* Parameters of subsystem column. */
@@ -396,6 +414,15 @@ typedef struct {
 
 /* Commands and diagnostics. */
 typedef struct {
+  VDC_REAL theta_hat_backlash_wrist_roll_inverse_slope; /* theta_hat.backlash_wrist_roll.inverse_slope [1] adapted backlash inverse_slope of joint wrist_roll */
+  VDC_REAL theta_hat_backlash_wrist_roll_right_offset; /* theta_hat.backlash_wrist_roll.right_offset [rad] adapted backlash right_offset of joint wrist_roll */
+  VDC_REAL theta_hat_backlash_wrist_roll_left_offset; /* theta_hat.backlash_wrist_roll.left_offset [rad] adapted backlash left_offset of joint wrist_roll */
+  VDC_REAL theta_hat_backlash_wrist_pitch_inverse_slope; /* theta_hat.backlash_wrist_pitch.inverse_slope [1] adapted backlash inverse_slope of joint wrist_pitch */
+  VDC_REAL theta_hat_backlash_wrist_pitch_right_offset; /* theta_hat.backlash_wrist_pitch.right_offset [rad] adapted backlash right_offset of joint wrist_pitch */
+  VDC_REAL theta_hat_backlash_wrist_pitch_left_offset; /* theta_hat.backlash_wrist_pitch.left_offset [rad] adapted backlash left_offset of joint wrist_pitch */
+  VDC_REAL theta_hat_backlash_wrist_rotate_inverse_slope; /* theta_hat.backlash_wrist_rotate.inverse_slope [1] adapted backlash inverse_slope of joint wrist_rotate */
+  VDC_REAL theta_hat_backlash_wrist_rotate_right_offset; /* theta_hat.backlash_wrist_rotate.right_offset [rad] adapted backlash right_offset of joint wrist_rotate */
+  VDC_REAL theta_hat_backlash_wrist_rotate_left_offset; /* theta_hat.backlash_wrist_rotate.left_offset [rad] adapted backlash left_offset of joint wrist_rotate */
   VDC_REAL tau_r_slew; /* tau_r.slew [N m] required torque/force of joint slew */
   VDC_REAL theta_hat_column_m; /* theta_hat.column.m [SI] adapted m of column */
   VDC_REAL theta_hat_column_m_rx; /* theta_hat.column.m_rx [SI] adapted m_rx of column */
@@ -557,6 +584,12 @@ typedef struct {
 } hiab033_wrist_outputs_t;
 
 typedef struct {
+  VDC_REAL backlash_wrist_roll_hat[3]; /* adapted backlash inverse of joint wrist_roll */
+  VDC_REAL backlash_wrist_pitch_hat[3]; /* adapted backlash inverse of joint wrist_pitch */
+  VDC_REAL backlash_wrist_rotate_hat[3]; /* adapted backlash inverse of joint wrist_rotate */
+} hiab033_wrist_references_state_t;
+
+typedef struct {
   VDC_REAL theta_hat[13]; /* adapted estimate of the 13 inertial parameters */
 } hiab033_wrist_column_state_t;
 
@@ -642,10 +675,16 @@ typedef struct {
   VDC_REAL ddq_r_tilt;
   VDC_REAL dq_r_wrist_roll;
   VDC_REAL ddq_r_wrist_roll;
+  VDC_REAL backlash_wrist_roll_next[3];
+  VDC_REAL backlash_wrist_roll_v_bc;
   VDC_REAL dq_r_wrist_pitch;
   VDC_REAL ddq_r_wrist_pitch;
+  VDC_REAL backlash_wrist_pitch_next[3];
+  VDC_REAL backlash_wrist_pitch_v_bc;
   VDC_REAL dq_r_wrist_rotate;
   VDC_REAL ddq_r_wrist_rotate;
+  VDC_REAL backlash_wrist_rotate_next[3];
+  VDC_REAL backlash_wrist_rotate_v_bc;
 } hiab033_wrist_references_buffers_t;
 
 typedef struct {
@@ -865,6 +904,7 @@ typedef struct {
 typedef struct {
   uint32_t initialized;
   VDC_REAL primed; /* 0 until the first valid step (derivative filters start then) */
+  hiab033_wrist_references_state_t references;
   hiab033_wrist_column_state_t column;
   hiab033_wrist_lift_boom_state_t lift_boom;
   hiab033_wrist_tilt_boom_state_t tilt_boom;
@@ -880,8 +920,8 @@ typedef struct {
   hiab033_wrist_wrist_rotate_actuator_state_t wrist_rotate_actuator;
   hiab033_wrist_buffers_t buffers;
   hiab033_wrist_glue_t glue;
-  const VDC_REAL *arg[494]; /* every kernel call's argument pointers (bind_tables) */
-  VDC_REAL *res[156];
+  const VDC_REAL *arg[512]; /* every kernel call's argument pointers (bind_tables) */
+  VDC_REAL *res[162];
   int iw[1];
   VDC_REAL w[48];
 } hiab033_wrist_state_t;

@@ -39,9 +39,30 @@ extern "C" {
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
 #define casadi_f5 CASADI_PREFIX(f5)
+#define casadi_fabs CASADI_PREFIX(fabs)
 #define casadi_s0 CASADI_PREFIX(s0)
+#define casadi_s1 CASADI_PREFIX(s1)
+#define casadi_s2 CASADI_PREFIX(s2)
+#define casadi_sign CASADI_PREFIX(sign)
+#define casadi_sq CASADI_PREFIX(sq)
+
+casadi_real casadi_fabs(casadi_real x) {
+  (void)x;
+/* Pre-c99 compatibility */
+#if __STDC_VERSION__ < 199901L
+  return x>0 ? x : -x;
+#else
+  return VDC_FABS(x);
+#endif
+}
+
+casadi_real casadi_sq(casadi_real x) { return x*x;}
+
+casadi_real casadi_sign(casadi_real x) { return x<0 ? -1 : x>0 ? 1 : x;}
 
 static const casadi_int casadi_s0[3] = {1, 1, 1};
+static const casadi_int casadi_s1[3] = {3, 1, 1};
+static const casadi_int casadi_s2[3] = {4, 1, 1};
 
 /* hiab033_wrist_references_slew:(q,dq,q_d,dq_d,ddq_d,lambda)->(dq_r,ddq_r) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
@@ -463,32 +484,201 @@ int hiab033_wrist_references_tilt_work_bytes(casadi_int *sz_arg, casadi_int* sz_
   return 0;
 }
 
-/* hiab033_wrist_references_wrist_roll:(q,dq,q_d,dq_d,ddq_d,lambda)->(dq_r,ddq_r) */
+/* hiab033_wrist_references_wrist_roll_backlash:(q,dq,q_d,dq_d,ddq_d,lambda,theta[3],switch[4],adapt,rate_dt[3],lower[3],upper[3])->(dq_r,ddq_r,theta_next[3],v_bc) */
 static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
   (void)w;
   (void)mem;
-  casadi_real a0, a1, a2, a3;
-  a0=arg[3][0];
-  a1=arg[5][0];
-  a2=arg[2][0];
-  a3=arg[0][0];
-  a2=(a2-a3);
-  a2=(a1*a2);
-  a2=(a0+a2);
-  res[0][0]=a2;
-  a2=arg[4][0];
-  a3=arg[1][0];
-  a0=(a0-a3);
-  a1=(a1*a0);
-  a2=(a2+a1);
-  res[1][0]=a2;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30;
+  a00=arg[3][0];
+  a01=arg[7][1];
+  a02=(a00-a01);
+  a03=arg[7][0];
+  a02=(a02/a03);
+  a02=VDC_TANH(a02);
+  a04=1.;
+  a05=(a02+a04);
+  a06=2.;
+  a05=(a05/a06);
+  a07=(a00*a05);
+  a08=arg[6][0];
+  a09=arg[7][2];
+  a10=arg[2][0];
+  a11=(a10*a08);
+  a12=arg[6][1];
+  a13=(a05*a12);
+  a13=(a11+a13);
+  a01=(a00+a01);
+  a01=(a01/a03);
+  a01=(-a01);
+  a01=VDC_TANH(a01);
+  a14=(a01+a04);
+  a14=(a14/a06);
+  a06=arg[6][2];
+  a15=(a14*a06);
+  a13=(a13+a15);
+  a11=(a13-a11);
+  a15=(a11-a12);
+  a16=casadi_fabs(a15);
+  a16=(a09*a16);
+  a16=VDC_TANH(a16);
+  a17=(a04-a16);
+  a18=(a08*a17);
+  a19=(a07*a18);
+  a20=(a00*a14);
+  a11=(a11-a06);
+  a21=casadi_fabs(a11);
+  a21=(a09*a21);
+  a21=VDC_TANH(a21);
+  a22=(a04-a21);
+  a23=(a08*a22);
+  a24=(a20*a23);
+  a19=(a19+a24);
+  a24=arg[7][3];
+  a25=(a24*a05);
+  a26=(a25*a22);
+  a19=(a19+a26);
+  a26=(a24*a14);
+  a27=(a26*a17);
+  a19=(a19-a27);
+  a27=arg[5][0];
+  a28=arg[0][0];
+  a28=(a13-a28);
+  a28=(a27*a28);
+  a19=(a19+a28);
+  res[0][0]=a19;
+  a19=arg[4][0];
+  a28=(a05*a19);
+  a29=5.0000000000000000e-01;
+  a02=casadi_sq(a02);
+  a02=(a04-a02);
+  a03=(a19/a03);
+  a02=(a02*a03);
+  a02=(a29*a02);
+  a30=(a00*a02);
+  a28=(a28+a30);
+  a18=(a18*a28);
+  a16=casadi_sq(a16);
+  a16=(a04-a16);
+  a15=casadi_sign(a15);
+  a28=(a08*a00);
+  a30=(a12*a02);
+  a30=(a28+a30);
+  a01=casadi_sq(a01);
+  a01=(a04-a01);
+  a01=(a01*a03);
+  a01=(a29*a01);
+  a03=(a06*a01);
+  a30=(a30-a03);
+  a28=(a30-a28);
+  a15=(a15*a28);
+  a15=(a09*a15);
+  a16=(a16*a15);
+  a15=(a08*a16);
+  a07=(a07*a15);
+  a18=(a18-a07);
+  a19=(a14*a19);
+  a07=(a00*a01);
+  a19=(a19-a07);
+  a23=(a23*a19);
+  a21=casadi_sq(a21);
+  a04=(a04-a21);
+  a11=casadi_sign(a11);
+  a11=(a11*a28);
+  a09=(a09*a11);
+  a04=(a04*a09);
+  a09=(a08*a04);
+  a20=(a20*a09);
+  a23=(a23-a20);
+  a18=(a18+a23);
+  a02=(a24*a02);
+  a22=(a22*a02);
+  a25=(a25*a04);
+  a22=(a22-a25);
+  a18=(a18+a22);
+  a24=(a24*a01);
+  a17=(a17*a24);
+  a26=(a26*a16);
+  a17=(a17+a26);
+  a18=(a18+a17);
+  a17=arg[1][0];
+  a30=(a30-a17);
+  a27=(a27*a30);
+  a18=(a18+a27);
+  res[1][0]=a18;
+  a18=arg[8][0];
+  a29=(a29<a18);
+  a18=arg[9][0];
+  a00=(a00-a17);
+  a10=(a10*a00);
+  a18=(a18*a10);
+  a18=(a08+a18);
+  a10=arg[10][0];
+  a17=(a18<a10);
+  a10=(a17?a10:0);
+  a17=(!a17);
+  a27=arg[11][0];
+  a30=(a27<a18);
+  a27=(a30?a27:0);
+  a30=(!a30);
+  a30=(a30?a18:0);
+  a27=(a27+a30);
+  a17=(a17?a27:0);
+  a10=(a10+a17);
+  a10=(a29?a10:0);
+  a17=(!a29);
+  a08=(a17?a08:0);
+  a10=(a10+a08);
+  res[2][0]=a10;
+  a10=arg[9][1];
+  a05=(a05*a00);
+  a10=(a10*a05);
+  a10=(a12+a10);
+  a05=arg[10][1];
+  a08=(a10<a05);
+  a05=(a08?a05:0);
+  a08=(!a08);
+  a27=arg[11][1];
+  a30=(a27<a10);
+  a27=(a30?a27:0);
+  a30=(!a30);
+  a30=(a30?a10:0);
+  a27=(a27+a30);
+  a08=(a08?a27:0);
+  a05=(a05+a08);
+  a05=(a29?a05:0);
+  a12=(a17?a12:0);
+  a05=(a05+a12);
+  res[2][1]=a05;
+  a05=arg[9][2];
+  a14=(a14*a00);
+  a05=(a05*a14);
+  a05=(a06+a05);
+  a14=arg[10][2];
+  a00=(a05<a14);
+  a14=(a00?a14:0);
+  a00=(!a00);
+  a12=arg[11][2];
+  a08=(a12<a05);
+  a12=(a08?a12:0);
+  a08=(!a08);
+  a08=(a08?a05:0);
+  a12=(a12+a08);
+  a00=(a00?a12:0);
+  a14=(a14+a00);
+  a29=(a29?a14:0);
+  a17=(a17?a06:0);
+  a29=(a29+a17);
+  res[2][2]=a29;
+  res[3][0]=a13;
   return 0;
 }
 
-int hiab033_wrist_references_wrist_roll(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int hiab033_wrist_references_wrist_roll_backlash(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg;
   (void)res;
   (void)iw;
@@ -497,45 +687,45 @@ int hiab033_wrist_references_wrist_roll(const casadi_real** arg, casadi_real** r
   return casadi_f3(arg, res, iw, w, mem);
 }
 
-int hiab033_wrist_references_wrist_roll_alloc_mem(void) {
+int hiab033_wrist_references_wrist_roll_backlash_alloc_mem(void) {
   return 0;
 }
 
-int hiab033_wrist_references_wrist_roll_init_mem(int mem) {
+int hiab033_wrist_references_wrist_roll_backlash_init_mem(int mem) {
   (void)mem;
   return 0;
 }
 
-void hiab033_wrist_references_wrist_roll_free_mem(int mem) {
+void hiab033_wrist_references_wrist_roll_backlash_free_mem(int mem) {
   (void)mem;
 }
 
-int hiab033_wrist_references_wrist_roll_checkout(void) {
+int hiab033_wrist_references_wrist_roll_backlash_checkout(void) {
   return 0;
 }
 
-void hiab033_wrist_references_wrist_roll_release(int mem) {
+void hiab033_wrist_references_wrist_roll_backlash_release(int mem) {
   (void)mem;
 }
 
-void hiab033_wrist_references_wrist_roll_incref(void) {
+void hiab033_wrist_references_wrist_roll_backlash_incref(void) {
 }
 
-void hiab033_wrist_references_wrist_roll_decref(void) {
+void hiab033_wrist_references_wrist_roll_backlash_decref(void) {
 }
 
-casadi_int hiab033_wrist_references_wrist_roll_n_in(void) { return 6;}
+casadi_int hiab033_wrist_references_wrist_roll_backlash_n_in(void) { return 12;}
 
-casadi_int hiab033_wrist_references_wrist_roll_n_out(void) { return 2;}
+casadi_int hiab033_wrist_references_wrist_roll_backlash_n_out(void) { return 4;}
 
-casadi_real hiab033_wrist_references_wrist_roll_default_in(casadi_int i) {
+casadi_real hiab033_wrist_references_wrist_roll_backlash_default_in(casadi_int i) {
   (void)i;
   switch (i) {
     default: return 0;
   }
 }
 
-const char* hiab033_wrist_references_wrist_roll_name_in(casadi_int i) {
+const char* hiab033_wrist_references_wrist_roll_backlash_name_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "q";
@@ -544,20 +734,28 @@ const char* hiab033_wrist_references_wrist_roll_name_in(casadi_int i) {
     case 3: return "dq_d";
     case 4: return "ddq_d";
     case 5: return "lambda";
+    case 6: return "theta";
+    case 7: return "switch";
+    case 8: return "adapt";
+    case 9: return "rate_dt";
+    case 10: return "lower";
+    case 11: return "upper";
     default: return 0;
   }
 }
 
-const char* hiab033_wrist_references_wrist_roll_name_out(casadi_int i) {
+const char* hiab033_wrist_references_wrist_roll_backlash_name_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "dq_r";
     case 1: return "ddq_r";
+    case 2: return "theta_next";
+    case 3: return "v_bc";
     default: return 0;
   }
 }
 
-const casadi_int* hiab033_wrist_references_wrist_roll_sparsity_in(casadi_int i) {
+const casadi_int* hiab033_wrist_references_wrist_roll_backlash_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s0;
@@ -566,69 +764,246 @@ const casadi_int* hiab033_wrist_references_wrist_roll_sparsity_in(casadi_int i) 
     case 3: return casadi_s0;
     case 4: return casadi_s0;
     case 5: return casadi_s0;
+    case 6: return casadi_s1;
+    case 7: return casadi_s2;
+    case 8: return casadi_s0;
+    case 9: return casadi_s1;
+    case 10: return casadi_s1;
+    case 11: return casadi_s1;
     default: return 0;
   }
 }
 
-const casadi_int* hiab033_wrist_references_wrist_roll_sparsity_out(casadi_int i) {
+const casadi_int* hiab033_wrist_references_wrist_roll_backlash_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
+    case 2: return casadi_s1;
+    case 3: return casadi_s0;
     default: return 0;
   }
 }
 
-int hiab033_wrist_references_wrist_roll_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int hiab033_wrist_references_wrist_roll_backlash_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 6;
-  if (sz_res) *sz_res = 2;
+  if (sz_arg) *sz_arg = 12;
+  if (sz_res) *sz_res = 4;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-int hiab033_wrist_references_wrist_roll_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int hiab033_wrist_references_wrist_roll_backlash_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 6*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_arg) *sz_arg = 12*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 4*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* hiab033_wrist_references_wrist_pitch:(q,dq,q_d,dq_d,ddq_d,lambda)->(dq_r,ddq_r) */
+/* hiab033_wrist_references_wrist_pitch_backlash:(q,dq,q_d,dq_d,ddq_d,lambda,theta[3],switch[4],adapt,rate_dt[3],lower[3],upper[3])->(dq_r,ddq_r,theta_next[3],v_bc) */
 static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
   (void)w;
   (void)mem;
-  casadi_real a0, a1, a2, a3;
-  a0=arg[3][0];
-  a1=arg[5][0];
-  a2=arg[2][0];
-  a3=arg[0][0];
-  a2=(a2-a3);
-  a2=(a1*a2);
-  a2=(a0+a2);
-  res[0][0]=a2;
-  a2=arg[4][0];
-  a3=arg[1][0];
-  a0=(a0-a3);
-  a1=(a1*a0);
-  a2=(a2+a1);
-  res[1][0]=a2;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30;
+  a00=arg[3][0];
+  a01=arg[7][1];
+  a02=(a00-a01);
+  a03=arg[7][0];
+  a02=(a02/a03);
+  a02=VDC_TANH(a02);
+  a04=1.;
+  a05=(a02+a04);
+  a06=2.;
+  a05=(a05/a06);
+  a07=(a00*a05);
+  a08=arg[6][0];
+  a09=arg[7][2];
+  a10=arg[2][0];
+  a11=(a10*a08);
+  a12=arg[6][1];
+  a13=(a05*a12);
+  a13=(a11+a13);
+  a01=(a00+a01);
+  a01=(a01/a03);
+  a01=(-a01);
+  a01=VDC_TANH(a01);
+  a14=(a01+a04);
+  a14=(a14/a06);
+  a06=arg[6][2];
+  a15=(a14*a06);
+  a13=(a13+a15);
+  a11=(a13-a11);
+  a15=(a11-a12);
+  a16=casadi_fabs(a15);
+  a16=(a09*a16);
+  a16=VDC_TANH(a16);
+  a17=(a04-a16);
+  a18=(a08*a17);
+  a19=(a07*a18);
+  a20=(a00*a14);
+  a11=(a11-a06);
+  a21=casadi_fabs(a11);
+  a21=(a09*a21);
+  a21=VDC_TANH(a21);
+  a22=(a04-a21);
+  a23=(a08*a22);
+  a24=(a20*a23);
+  a19=(a19+a24);
+  a24=arg[7][3];
+  a25=(a24*a05);
+  a26=(a25*a22);
+  a19=(a19+a26);
+  a26=(a24*a14);
+  a27=(a26*a17);
+  a19=(a19-a27);
+  a27=arg[5][0];
+  a28=arg[0][0];
+  a28=(a13-a28);
+  a28=(a27*a28);
+  a19=(a19+a28);
+  res[0][0]=a19;
+  a19=arg[4][0];
+  a28=(a05*a19);
+  a29=5.0000000000000000e-01;
+  a02=casadi_sq(a02);
+  a02=(a04-a02);
+  a03=(a19/a03);
+  a02=(a02*a03);
+  a02=(a29*a02);
+  a30=(a00*a02);
+  a28=(a28+a30);
+  a18=(a18*a28);
+  a16=casadi_sq(a16);
+  a16=(a04-a16);
+  a15=casadi_sign(a15);
+  a28=(a08*a00);
+  a30=(a12*a02);
+  a30=(a28+a30);
+  a01=casadi_sq(a01);
+  a01=(a04-a01);
+  a01=(a01*a03);
+  a01=(a29*a01);
+  a03=(a06*a01);
+  a30=(a30-a03);
+  a28=(a30-a28);
+  a15=(a15*a28);
+  a15=(a09*a15);
+  a16=(a16*a15);
+  a15=(a08*a16);
+  a07=(a07*a15);
+  a18=(a18-a07);
+  a19=(a14*a19);
+  a07=(a00*a01);
+  a19=(a19-a07);
+  a23=(a23*a19);
+  a21=casadi_sq(a21);
+  a04=(a04-a21);
+  a11=casadi_sign(a11);
+  a11=(a11*a28);
+  a09=(a09*a11);
+  a04=(a04*a09);
+  a09=(a08*a04);
+  a20=(a20*a09);
+  a23=(a23-a20);
+  a18=(a18+a23);
+  a02=(a24*a02);
+  a22=(a22*a02);
+  a25=(a25*a04);
+  a22=(a22-a25);
+  a18=(a18+a22);
+  a24=(a24*a01);
+  a17=(a17*a24);
+  a26=(a26*a16);
+  a17=(a17+a26);
+  a18=(a18+a17);
+  a17=arg[1][0];
+  a30=(a30-a17);
+  a27=(a27*a30);
+  a18=(a18+a27);
+  res[1][0]=a18;
+  a18=arg[8][0];
+  a29=(a29<a18);
+  a18=arg[9][0];
+  a00=(a00-a17);
+  a10=(a10*a00);
+  a18=(a18*a10);
+  a18=(a08+a18);
+  a10=arg[10][0];
+  a17=(a18<a10);
+  a10=(a17?a10:0);
+  a17=(!a17);
+  a27=arg[11][0];
+  a30=(a27<a18);
+  a27=(a30?a27:0);
+  a30=(!a30);
+  a30=(a30?a18:0);
+  a27=(a27+a30);
+  a17=(a17?a27:0);
+  a10=(a10+a17);
+  a10=(a29?a10:0);
+  a17=(!a29);
+  a08=(a17?a08:0);
+  a10=(a10+a08);
+  res[2][0]=a10;
+  a10=arg[9][1];
+  a05=(a05*a00);
+  a10=(a10*a05);
+  a10=(a12+a10);
+  a05=arg[10][1];
+  a08=(a10<a05);
+  a05=(a08?a05:0);
+  a08=(!a08);
+  a27=arg[11][1];
+  a30=(a27<a10);
+  a27=(a30?a27:0);
+  a30=(!a30);
+  a30=(a30?a10:0);
+  a27=(a27+a30);
+  a08=(a08?a27:0);
+  a05=(a05+a08);
+  a05=(a29?a05:0);
+  a12=(a17?a12:0);
+  a05=(a05+a12);
+  res[2][1]=a05;
+  a05=arg[9][2];
+  a14=(a14*a00);
+  a05=(a05*a14);
+  a05=(a06+a05);
+  a14=arg[10][2];
+  a00=(a05<a14);
+  a14=(a00?a14:0);
+  a00=(!a00);
+  a12=arg[11][2];
+  a08=(a12<a05);
+  a12=(a08?a12:0);
+  a08=(!a08);
+  a08=(a08?a05:0);
+  a12=(a12+a08);
+  a00=(a00?a12:0);
+  a14=(a14+a00);
+  a29=(a29?a14:0);
+  a17=(a17?a06:0);
+  a29=(a29+a17);
+  res[2][2]=a29;
+  res[3][0]=a13;
   return 0;
 }
 
-int hiab033_wrist_references_wrist_pitch(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int hiab033_wrist_references_wrist_pitch_backlash(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg;
   (void)res;
   (void)iw;
@@ -637,45 +1012,45 @@ int hiab033_wrist_references_wrist_pitch(const casadi_real** arg, casadi_real** 
   return casadi_f4(arg, res, iw, w, mem);
 }
 
-int hiab033_wrist_references_wrist_pitch_alloc_mem(void) {
+int hiab033_wrist_references_wrist_pitch_backlash_alloc_mem(void) {
   return 0;
 }
 
-int hiab033_wrist_references_wrist_pitch_init_mem(int mem) {
+int hiab033_wrist_references_wrist_pitch_backlash_init_mem(int mem) {
   (void)mem;
   return 0;
 }
 
-void hiab033_wrist_references_wrist_pitch_free_mem(int mem) {
+void hiab033_wrist_references_wrist_pitch_backlash_free_mem(int mem) {
   (void)mem;
 }
 
-int hiab033_wrist_references_wrist_pitch_checkout(void) {
+int hiab033_wrist_references_wrist_pitch_backlash_checkout(void) {
   return 0;
 }
 
-void hiab033_wrist_references_wrist_pitch_release(int mem) {
+void hiab033_wrist_references_wrist_pitch_backlash_release(int mem) {
   (void)mem;
 }
 
-void hiab033_wrist_references_wrist_pitch_incref(void) {
+void hiab033_wrist_references_wrist_pitch_backlash_incref(void) {
 }
 
-void hiab033_wrist_references_wrist_pitch_decref(void) {
+void hiab033_wrist_references_wrist_pitch_backlash_decref(void) {
 }
 
-casadi_int hiab033_wrist_references_wrist_pitch_n_in(void) { return 6;}
+casadi_int hiab033_wrist_references_wrist_pitch_backlash_n_in(void) { return 12;}
 
-casadi_int hiab033_wrist_references_wrist_pitch_n_out(void) { return 2;}
+casadi_int hiab033_wrist_references_wrist_pitch_backlash_n_out(void) { return 4;}
 
-casadi_real hiab033_wrist_references_wrist_pitch_default_in(casadi_int i) {
+casadi_real hiab033_wrist_references_wrist_pitch_backlash_default_in(casadi_int i) {
   (void)i;
   switch (i) {
     default: return 0;
   }
 }
 
-const char* hiab033_wrist_references_wrist_pitch_name_in(casadi_int i) {
+const char* hiab033_wrist_references_wrist_pitch_backlash_name_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "q";
@@ -684,20 +1059,28 @@ const char* hiab033_wrist_references_wrist_pitch_name_in(casadi_int i) {
     case 3: return "dq_d";
     case 4: return "ddq_d";
     case 5: return "lambda";
+    case 6: return "theta";
+    case 7: return "switch";
+    case 8: return "adapt";
+    case 9: return "rate_dt";
+    case 10: return "lower";
+    case 11: return "upper";
     default: return 0;
   }
 }
 
-const char* hiab033_wrist_references_wrist_pitch_name_out(casadi_int i) {
+const char* hiab033_wrist_references_wrist_pitch_backlash_name_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "dq_r";
     case 1: return "ddq_r";
+    case 2: return "theta_next";
+    case 3: return "v_bc";
     default: return 0;
   }
 }
 
-const casadi_int* hiab033_wrist_references_wrist_pitch_sparsity_in(casadi_int i) {
+const casadi_int* hiab033_wrist_references_wrist_pitch_backlash_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s0;
@@ -706,69 +1089,246 @@ const casadi_int* hiab033_wrist_references_wrist_pitch_sparsity_in(casadi_int i)
     case 3: return casadi_s0;
     case 4: return casadi_s0;
     case 5: return casadi_s0;
+    case 6: return casadi_s1;
+    case 7: return casadi_s2;
+    case 8: return casadi_s0;
+    case 9: return casadi_s1;
+    case 10: return casadi_s1;
+    case 11: return casadi_s1;
     default: return 0;
   }
 }
 
-const casadi_int* hiab033_wrist_references_wrist_pitch_sparsity_out(casadi_int i) {
+const casadi_int* hiab033_wrist_references_wrist_pitch_backlash_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
+    case 2: return casadi_s1;
+    case 3: return casadi_s0;
     default: return 0;
   }
 }
 
-int hiab033_wrist_references_wrist_pitch_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int hiab033_wrist_references_wrist_pitch_backlash_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 6;
-  if (sz_res) *sz_res = 2;
+  if (sz_arg) *sz_arg = 12;
+  if (sz_res) *sz_res = 4;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-int hiab033_wrist_references_wrist_pitch_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int hiab033_wrist_references_wrist_pitch_backlash_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 6*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_arg) *sz_arg = 12*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 4*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* hiab033_wrist_references_wrist_rotate:(q,dq,q_d,dq_d,ddq_d,lambda)->(dq_r,ddq_r) */
+/* hiab033_wrist_references_wrist_rotate_backlash:(q,dq,q_d,dq_d,ddq_d,lambda,theta[3],switch[4],adapt,rate_dt[3],lower[3],upper[3])->(dq_r,ddq_r,theta_next[3],v_bc) */
 static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
   (void)w;
   (void)mem;
-  casadi_real a0, a1, a2, a3;
-  a0=arg[3][0];
-  a1=arg[5][0];
-  a2=arg[2][0];
-  a3=arg[0][0];
-  a2=(a2-a3);
-  a2=(a1*a2);
-  a2=(a0+a2);
-  res[0][0]=a2;
-  a2=arg[4][0];
-  a3=arg[1][0];
-  a0=(a0-a3);
-  a1=(a1*a0);
-  a2=(a2+a1);
-  res[1][0]=a2;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30;
+  a00=arg[3][0];
+  a01=arg[7][1];
+  a02=(a00-a01);
+  a03=arg[7][0];
+  a02=(a02/a03);
+  a02=VDC_TANH(a02);
+  a04=1.;
+  a05=(a02+a04);
+  a06=2.;
+  a05=(a05/a06);
+  a07=(a00*a05);
+  a08=arg[6][0];
+  a09=arg[7][2];
+  a10=arg[2][0];
+  a11=(a10*a08);
+  a12=arg[6][1];
+  a13=(a05*a12);
+  a13=(a11+a13);
+  a01=(a00+a01);
+  a01=(a01/a03);
+  a01=(-a01);
+  a01=VDC_TANH(a01);
+  a14=(a01+a04);
+  a14=(a14/a06);
+  a06=arg[6][2];
+  a15=(a14*a06);
+  a13=(a13+a15);
+  a11=(a13-a11);
+  a15=(a11-a12);
+  a16=casadi_fabs(a15);
+  a16=(a09*a16);
+  a16=VDC_TANH(a16);
+  a17=(a04-a16);
+  a18=(a08*a17);
+  a19=(a07*a18);
+  a20=(a00*a14);
+  a11=(a11-a06);
+  a21=casadi_fabs(a11);
+  a21=(a09*a21);
+  a21=VDC_TANH(a21);
+  a22=(a04-a21);
+  a23=(a08*a22);
+  a24=(a20*a23);
+  a19=(a19+a24);
+  a24=arg[7][3];
+  a25=(a24*a05);
+  a26=(a25*a22);
+  a19=(a19+a26);
+  a26=(a24*a14);
+  a27=(a26*a17);
+  a19=(a19-a27);
+  a27=arg[5][0];
+  a28=arg[0][0];
+  a28=(a13-a28);
+  a28=(a27*a28);
+  a19=(a19+a28);
+  res[0][0]=a19;
+  a19=arg[4][0];
+  a28=(a05*a19);
+  a29=5.0000000000000000e-01;
+  a02=casadi_sq(a02);
+  a02=(a04-a02);
+  a03=(a19/a03);
+  a02=(a02*a03);
+  a02=(a29*a02);
+  a30=(a00*a02);
+  a28=(a28+a30);
+  a18=(a18*a28);
+  a16=casadi_sq(a16);
+  a16=(a04-a16);
+  a15=casadi_sign(a15);
+  a28=(a08*a00);
+  a30=(a12*a02);
+  a30=(a28+a30);
+  a01=casadi_sq(a01);
+  a01=(a04-a01);
+  a01=(a01*a03);
+  a01=(a29*a01);
+  a03=(a06*a01);
+  a30=(a30-a03);
+  a28=(a30-a28);
+  a15=(a15*a28);
+  a15=(a09*a15);
+  a16=(a16*a15);
+  a15=(a08*a16);
+  a07=(a07*a15);
+  a18=(a18-a07);
+  a19=(a14*a19);
+  a07=(a00*a01);
+  a19=(a19-a07);
+  a23=(a23*a19);
+  a21=casadi_sq(a21);
+  a04=(a04-a21);
+  a11=casadi_sign(a11);
+  a11=(a11*a28);
+  a09=(a09*a11);
+  a04=(a04*a09);
+  a09=(a08*a04);
+  a20=(a20*a09);
+  a23=(a23-a20);
+  a18=(a18+a23);
+  a02=(a24*a02);
+  a22=(a22*a02);
+  a25=(a25*a04);
+  a22=(a22-a25);
+  a18=(a18+a22);
+  a24=(a24*a01);
+  a17=(a17*a24);
+  a26=(a26*a16);
+  a17=(a17+a26);
+  a18=(a18+a17);
+  a17=arg[1][0];
+  a30=(a30-a17);
+  a27=(a27*a30);
+  a18=(a18+a27);
+  res[1][0]=a18;
+  a18=arg[8][0];
+  a29=(a29<a18);
+  a18=arg[9][0];
+  a00=(a00-a17);
+  a10=(a10*a00);
+  a18=(a18*a10);
+  a18=(a08+a18);
+  a10=arg[10][0];
+  a17=(a18<a10);
+  a10=(a17?a10:0);
+  a17=(!a17);
+  a27=arg[11][0];
+  a30=(a27<a18);
+  a27=(a30?a27:0);
+  a30=(!a30);
+  a30=(a30?a18:0);
+  a27=(a27+a30);
+  a17=(a17?a27:0);
+  a10=(a10+a17);
+  a10=(a29?a10:0);
+  a17=(!a29);
+  a08=(a17?a08:0);
+  a10=(a10+a08);
+  res[2][0]=a10;
+  a10=arg[9][1];
+  a05=(a05*a00);
+  a10=(a10*a05);
+  a10=(a12+a10);
+  a05=arg[10][1];
+  a08=(a10<a05);
+  a05=(a08?a05:0);
+  a08=(!a08);
+  a27=arg[11][1];
+  a30=(a27<a10);
+  a27=(a30?a27:0);
+  a30=(!a30);
+  a30=(a30?a10:0);
+  a27=(a27+a30);
+  a08=(a08?a27:0);
+  a05=(a05+a08);
+  a05=(a29?a05:0);
+  a12=(a17?a12:0);
+  a05=(a05+a12);
+  res[2][1]=a05;
+  a05=arg[9][2];
+  a14=(a14*a00);
+  a05=(a05*a14);
+  a05=(a06+a05);
+  a14=arg[10][2];
+  a00=(a05<a14);
+  a14=(a00?a14:0);
+  a00=(!a00);
+  a12=arg[11][2];
+  a08=(a12<a05);
+  a12=(a08?a12:0);
+  a08=(!a08);
+  a08=(a08?a05:0);
+  a12=(a12+a08);
+  a00=(a00?a12:0);
+  a14=(a14+a00);
+  a29=(a29?a14:0);
+  a17=(a17?a06:0);
+  a29=(a29+a17);
+  res[2][2]=a29;
+  res[3][0]=a13;
   return 0;
 }
 
-int hiab033_wrist_references_wrist_rotate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int hiab033_wrist_references_wrist_rotate_backlash(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg;
   (void)res;
   (void)iw;
@@ -777,45 +1337,45 @@ int hiab033_wrist_references_wrist_rotate(const casadi_real** arg, casadi_real**
   return casadi_f5(arg, res, iw, w, mem);
 }
 
-int hiab033_wrist_references_wrist_rotate_alloc_mem(void) {
+int hiab033_wrist_references_wrist_rotate_backlash_alloc_mem(void) {
   return 0;
 }
 
-int hiab033_wrist_references_wrist_rotate_init_mem(int mem) {
+int hiab033_wrist_references_wrist_rotate_backlash_init_mem(int mem) {
   (void)mem;
   return 0;
 }
 
-void hiab033_wrist_references_wrist_rotate_free_mem(int mem) {
+void hiab033_wrist_references_wrist_rotate_backlash_free_mem(int mem) {
   (void)mem;
 }
 
-int hiab033_wrist_references_wrist_rotate_checkout(void) {
+int hiab033_wrist_references_wrist_rotate_backlash_checkout(void) {
   return 0;
 }
 
-void hiab033_wrist_references_wrist_rotate_release(int mem) {
+void hiab033_wrist_references_wrist_rotate_backlash_release(int mem) {
   (void)mem;
 }
 
-void hiab033_wrist_references_wrist_rotate_incref(void) {
+void hiab033_wrist_references_wrist_rotate_backlash_incref(void) {
 }
 
-void hiab033_wrist_references_wrist_rotate_decref(void) {
+void hiab033_wrist_references_wrist_rotate_backlash_decref(void) {
 }
 
-casadi_int hiab033_wrist_references_wrist_rotate_n_in(void) { return 6;}
+casadi_int hiab033_wrist_references_wrist_rotate_backlash_n_in(void) { return 12;}
 
-casadi_int hiab033_wrist_references_wrist_rotate_n_out(void) { return 2;}
+casadi_int hiab033_wrist_references_wrist_rotate_backlash_n_out(void) { return 4;}
 
-casadi_real hiab033_wrist_references_wrist_rotate_default_in(casadi_int i) {
+casadi_real hiab033_wrist_references_wrist_rotate_backlash_default_in(casadi_int i) {
   (void)i;
   switch (i) {
     default: return 0;
   }
 }
 
-const char* hiab033_wrist_references_wrist_rotate_name_in(casadi_int i) {
+const char* hiab033_wrist_references_wrist_rotate_backlash_name_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "q";
@@ -824,20 +1384,28 @@ const char* hiab033_wrist_references_wrist_rotate_name_in(casadi_int i) {
     case 3: return "dq_d";
     case 4: return "ddq_d";
     case 5: return "lambda";
+    case 6: return "theta";
+    case 7: return "switch";
+    case 8: return "adapt";
+    case 9: return "rate_dt";
+    case 10: return "lower";
+    case 11: return "upper";
     default: return 0;
   }
 }
 
-const char* hiab033_wrist_references_wrist_rotate_name_out(casadi_int i) {
+const char* hiab033_wrist_references_wrist_rotate_backlash_name_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "dq_r";
     case 1: return "ddq_r";
+    case 2: return "theta_next";
+    case 3: return "v_bc";
     default: return 0;
   }
 }
 
-const casadi_int* hiab033_wrist_references_wrist_rotate_sparsity_in(casadi_int i) {
+const casadi_int* hiab033_wrist_references_wrist_rotate_backlash_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s0;
@@ -846,38 +1414,46 @@ const casadi_int* hiab033_wrist_references_wrist_rotate_sparsity_in(casadi_int i
     case 3: return casadi_s0;
     case 4: return casadi_s0;
     case 5: return casadi_s0;
+    case 6: return casadi_s1;
+    case 7: return casadi_s2;
+    case 8: return casadi_s0;
+    case 9: return casadi_s1;
+    case 10: return casadi_s1;
+    case 11: return casadi_s1;
     default: return 0;
   }
 }
 
-const casadi_int* hiab033_wrist_references_wrist_rotate_sparsity_out(casadi_int i) {
+const casadi_int* hiab033_wrist_references_wrist_rotate_backlash_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
+    case 2: return casadi_s1;
+    case 3: return casadi_s0;
     default: return 0;
   }
 }
 
-int hiab033_wrist_references_wrist_rotate_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int hiab033_wrist_references_wrist_rotate_backlash_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 6;
-  if (sz_res) *sz_res = 2;
+  if (sz_arg) *sz_arg = 12;
+  if (sz_res) *sz_res = 4;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-int hiab033_wrist_references_wrist_rotate_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int hiab033_wrist_references_wrist_rotate_backlash_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 6*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_arg) *sz_arg = 12*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 4*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;

@@ -82,69 +82,69 @@ int hiab033_wrist_references_tilt_work_bytes(casadi_int *sz_arg, casadi_int* sz_
 #define hiab033_wrist_references_tilt_SZ_RES 2
 #define hiab033_wrist_references_tilt_SZ_IW 0
 #define hiab033_wrist_references_tilt_SZ_W 0
-int hiab033_wrist_references_wrist_roll(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int hiab033_wrist_references_wrist_roll_alloc_mem(void);
-int hiab033_wrist_references_wrist_roll_init_mem(int mem);
-void hiab033_wrist_references_wrist_roll_free_mem(int mem);
-int hiab033_wrist_references_wrist_roll_checkout(void);
-void hiab033_wrist_references_wrist_roll_release(int mem);
-void hiab033_wrist_references_wrist_roll_incref(void);
-void hiab033_wrist_references_wrist_roll_decref(void);
-casadi_int hiab033_wrist_references_wrist_roll_n_in(void);
-casadi_int hiab033_wrist_references_wrist_roll_n_out(void);
-casadi_real hiab033_wrist_references_wrist_roll_default_in(casadi_int i);
-const char* hiab033_wrist_references_wrist_roll_name_in(casadi_int i);
-const char* hiab033_wrist_references_wrist_roll_name_out(casadi_int i);
-const casadi_int* hiab033_wrist_references_wrist_roll_sparsity_in(casadi_int i);
-const casadi_int* hiab033_wrist_references_wrist_roll_sparsity_out(casadi_int i);
-int hiab033_wrist_references_wrist_roll_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int hiab033_wrist_references_wrist_roll_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hiab033_wrist_references_wrist_roll_SZ_ARG 6
-#define hiab033_wrist_references_wrist_roll_SZ_RES 2
-#define hiab033_wrist_references_wrist_roll_SZ_IW 0
-#define hiab033_wrist_references_wrist_roll_SZ_W 0
-int hiab033_wrist_references_wrist_pitch(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int hiab033_wrist_references_wrist_pitch_alloc_mem(void);
-int hiab033_wrist_references_wrist_pitch_init_mem(int mem);
-void hiab033_wrist_references_wrist_pitch_free_mem(int mem);
-int hiab033_wrist_references_wrist_pitch_checkout(void);
-void hiab033_wrist_references_wrist_pitch_release(int mem);
-void hiab033_wrist_references_wrist_pitch_incref(void);
-void hiab033_wrist_references_wrist_pitch_decref(void);
-casadi_int hiab033_wrist_references_wrist_pitch_n_in(void);
-casadi_int hiab033_wrist_references_wrist_pitch_n_out(void);
-casadi_real hiab033_wrist_references_wrist_pitch_default_in(casadi_int i);
-const char* hiab033_wrist_references_wrist_pitch_name_in(casadi_int i);
-const char* hiab033_wrist_references_wrist_pitch_name_out(casadi_int i);
-const casadi_int* hiab033_wrist_references_wrist_pitch_sparsity_in(casadi_int i);
-const casadi_int* hiab033_wrist_references_wrist_pitch_sparsity_out(casadi_int i);
-int hiab033_wrist_references_wrist_pitch_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int hiab033_wrist_references_wrist_pitch_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hiab033_wrist_references_wrist_pitch_SZ_ARG 6
-#define hiab033_wrist_references_wrist_pitch_SZ_RES 2
-#define hiab033_wrist_references_wrist_pitch_SZ_IW 0
-#define hiab033_wrist_references_wrist_pitch_SZ_W 0
-int hiab033_wrist_references_wrist_rotate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int hiab033_wrist_references_wrist_rotate_alloc_mem(void);
-int hiab033_wrist_references_wrist_rotate_init_mem(int mem);
-void hiab033_wrist_references_wrist_rotate_free_mem(int mem);
-int hiab033_wrist_references_wrist_rotate_checkout(void);
-void hiab033_wrist_references_wrist_rotate_release(int mem);
-void hiab033_wrist_references_wrist_rotate_incref(void);
-void hiab033_wrist_references_wrist_rotate_decref(void);
-casadi_int hiab033_wrist_references_wrist_rotate_n_in(void);
-casadi_int hiab033_wrist_references_wrist_rotate_n_out(void);
-casadi_real hiab033_wrist_references_wrist_rotate_default_in(casadi_int i);
-const char* hiab033_wrist_references_wrist_rotate_name_in(casadi_int i);
-const char* hiab033_wrist_references_wrist_rotate_name_out(casadi_int i);
-const casadi_int* hiab033_wrist_references_wrist_rotate_sparsity_in(casadi_int i);
-const casadi_int* hiab033_wrist_references_wrist_rotate_sparsity_out(casadi_int i);
-int hiab033_wrist_references_wrist_rotate_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int hiab033_wrist_references_wrist_rotate_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hiab033_wrist_references_wrist_rotate_SZ_ARG 6
-#define hiab033_wrist_references_wrist_rotate_SZ_RES 2
-#define hiab033_wrist_references_wrist_rotate_SZ_IW 0
-#define hiab033_wrist_references_wrist_rotate_SZ_W 0
+int hiab033_wrist_references_wrist_roll_backlash(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int hiab033_wrist_references_wrist_roll_backlash_alloc_mem(void);
+int hiab033_wrist_references_wrist_roll_backlash_init_mem(int mem);
+void hiab033_wrist_references_wrist_roll_backlash_free_mem(int mem);
+int hiab033_wrist_references_wrist_roll_backlash_checkout(void);
+void hiab033_wrist_references_wrist_roll_backlash_release(int mem);
+void hiab033_wrist_references_wrist_roll_backlash_incref(void);
+void hiab033_wrist_references_wrist_roll_backlash_decref(void);
+casadi_int hiab033_wrist_references_wrist_roll_backlash_n_in(void);
+casadi_int hiab033_wrist_references_wrist_roll_backlash_n_out(void);
+casadi_real hiab033_wrist_references_wrist_roll_backlash_default_in(casadi_int i);
+const char* hiab033_wrist_references_wrist_roll_backlash_name_in(casadi_int i);
+const char* hiab033_wrist_references_wrist_roll_backlash_name_out(casadi_int i);
+const casadi_int* hiab033_wrist_references_wrist_roll_backlash_sparsity_in(casadi_int i);
+const casadi_int* hiab033_wrist_references_wrist_roll_backlash_sparsity_out(casadi_int i);
+int hiab033_wrist_references_wrist_roll_backlash_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int hiab033_wrist_references_wrist_roll_backlash_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define hiab033_wrist_references_wrist_roll_backlash_SZ_ARG 12
+#define hiab033_wrist_references_wrist_roll_backlash_SZ_RES 4
+#define hiab033_wrist_references_wrist_roll_backlash_SZ_IW 0
+#define hiab033_wrist_references_wrist_roll_backlash_SZ_W 0
+int hiab033_wrist_references_wrist_pitch_backlash(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int hiab033_wrist_references_wrist_pitch_backlash_alloc_mem(void);
+int hiab033_wrist_references_wrist_pitch_backlash_init_mem(int mem);
+void hiab033_wrist_references_wrist_pitch_backlash_free_mem(int mem);
+int hiab033_wrist_references_wrist_pitch_backlash_checkout(void);
+void hiab033_wrist_references_wrist_pitch_backlash_release(int mem);
+void hiab033_wrist_references_wrist_pitch_backlash_incref(void);
+void hiab033_wrist_references_wrist_pitch_backlash_decref(void);
+casadi_int hiab033_wrist_references_wrist_pitch_backlash_n_in(void);
+casadi_int hiab033_wrist_references_wrist_pitch_backlash_n_out(void);
+casadi_real hiab033_wrist_references_wrist_pitch_backlash_default_in(casadi_int i);
+const char* hiab033_wrist_references_wrist_pitch_backlash_name_in(casadi_int i);
+const char* hiab033_wrist_references_wrist_pitch_backlash_name_out(casadi_int i);
+const casadi_int* hiab033_wrist_references_wrist_pitch_backlash_sparsity_in(casadi_int i);
+const casadi_int* hiab033_wrist_references_wrist_pitch_backlash_sparsity_out(casadi_int i);
+int hiab033_wrist_references_wrist_pitch_backlash_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int hiab033_wrist_references_wrist_pitch_backlash_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define hiab033_wrist_references_wrist_pitch_backlash_SZ_ARG 12
+#define hiab033_wrist_references_wrist_pitch_backlash_SZ_RES 4
+#define hiab033_wrist_references_wrist_pitch_backlash_SZ_IW 0
+#define hiab033_wrist_references_wrist_pitch_backlash_SZ_W 0
+int hiab033_wrist_references_wrist_rotate_backlash(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int hiab033_wrist_references_wrist_rotate_backlash_alloc_mem(void);
+int hiab033_wrist_references_wrist_rotate_backlash_init_mem(int mem);
+void hiab033_wrist_references_wrist_rotate_backlash_free_mem(int mem);
+int hiab033_wrist_references_wrist_rotate_backlash_checkout(void);
+void hiab033_wrist_references_wrist_rotate_backlash_release(int mem);
+void hiab033_wrist_references_wrist_rotate_backlash_incref(void);
+void hiab033_wrist_references_wrist_rotate_backlash_decref(void);
+casadi_int hiab033_wrist_references_wrist_rotate_backlash_n_in(void);
+casadi_int hiab033_wrist_references_wrist_rotate_backlash_n_out(void);
+casadi_real hiab033_wrist_references_wrist_rotate_backlash_default_in(casadi_int i);
+const char* hiab033_wrist_references_wrist_rotate_backlash_name_in(casadi_int i);
+const char* hiab033_wrist_references_wrist_rotate_backlash_name_out(casadi_int i);
+const casadi_int* hiab033_wrist_references_wrist_rotate_backlash_sparsity_in(casadi_int i);
+const casadi_int* hiab033_wrist_references_wrist_rotate_backlash_sparsity_out(casadi_int i);
+int hiab033_wrist_references_wrist_rotate_backlash_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int hiab033_wrist_references_wrist_rotate_backlash_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define hiab033_wrist_references_wrist_rotate_backlash_SZ_ARG 12
+#define hiab033_wrist_references_wrist_rotate_backlash_SZ_RES 4
+#define hiab033_wrist_references_wrist_rotate_backlash_SZ_IW 0
+#define hiab033_wrist_references_wrist_rotate_backlash_SZ_W 0
 #ifdef __cplusplus
 } /* extern "C" */
 #endif

@@ -128,6 +128,9 @@ int main(int argc, char **argv) {
     references[k].ddq_d_wrist_rotate = ddq[k][5];
   }
   params = hiab033_wrist_default_params;
+  if (adapt) params.references.backlash_wrist_roll_adapt = 1;
+  if (adapt) params.references.backlash_wrist_pitch_adapt = 1;
+  if (adapt) params.references.backlash_wrist_rotate_adapt = 1;
   if (adapt) params.column.theta_adapt = 1;
   if (adapt) params.lift_boom.theta_adapt = 1;
   if (adapt) params.tilt_boom.theta_adapt = 1;
@@ -165,7 +168,7 @@ int main(int argc, char **argv) {
     t1 = now_ns();
     hiab033_wrist_rnea(rnea_arg, rnea_res, rnea_iw, rnea_w, 0);
     t2 = now_ns();
-    checksum += outputs.tau_r_slew + tau[0];
+    checksum += outputs.theta_hat_backlash_wrist_roll_inverse_slope + tau[0];
     rnea_arg[3] = theta; rnea_arg[4] = rotation; rnea_arg[5] = translation;
     rnea_arg[6] = gravity;
     t3 = now_ns();
