@@ -40,13 +40,6 @@ def derivation():
     return derive_variant(WRIST)  # fresh per test: mutations edit it in place
 
 
-def _variant_file(tmp_path, edit) -> Path:
-    text = WRIST.read_text().replace("include: modules/", f"include: {VARIANTS}/modules/")
-    path = tmp_path / "hiab033_wrist.yaml"
-    path.write_text(edit(text))
-    return path
-
-
 # -- the wrist chain against Pinocchio ----------------------------------------------------
 
 
@@ -199,24 +192,18 @@ def test_refutes_helical_velocity_map_that_disagrees_with_the_force_map(derivati
     assert "wrist_roll_actuator: transmission is power preserving, port[port_wrist_roll]" in failures(prove(derivation))
 
 
-def test_helical_actuator_with_backlash_inverse_reuses_p_ii_law(tmp_path):
-    """P-IV sec. 4.5 (eqs. 58-64): the backlash inverse of the rack and pinion, on a helical
-    joint, through the same reference kernel; still proven."""
-    block = ("  - include: " + f"{VARIANTS}/modules/actuators/hiab033_wrist_pitch_helical.yaml\n"
-             "    backlash: {lower: [0.9, 0.0, -0.01], upper: [1.1, 0.01, 0.0]}\n")  # fmt: skip
-
-    def edit(text):
-        line = f"  - include: {VARIANTS}/modules/actuators/hiab033_wrist_pitch_helical.yaml\n"
-        return text.replace(line, block)
-
-    derivation = derive_variant(_variant_file(tmp_path, edit))
+def test_helical_actuator_with_backlash_inverse_reuses_p_ii_law(derivation):
+    """P-IV sec. 4.5 (eqs. 58-64): the shipped wrist has the backlash inverse of the rack and
+    pinion on every helical joint, through the same reference kernel; still proven."""
     references = derivation.subsystem("references")
     names = [k.function.name() for k in references.kernels]
-    assert "hiab033_wrist_references_wrist_pitch_backlash" in names
-    assert "hiab033_wrist_references_wrist_roll" in names
+    for joint in WRIST_JOINTS:
+        assert f"hiab033_wrist_references_{joint}_backlash" in names
+    assert "hiab033_wrist_references_slew_backlash" not in names  # the arm's joints keep their law
     certificate = prove(derivation)
     assert certificate.proven, certificate.failures
-    assert any("backlash_wrist_pitch" in r.name for r in certificate.identities)
+    for joint in WRIST_JOINTS:
+        assert any(f"backlash_{joint}" in r.name for r in certificate.identities)
 
 
 # -- stack of the generated step (issue 6) --------------------------------------------------
@@ -263,22 +250,47 @@ def _wrist_ratios(result):
 
 
 def test_wrist_fixed_tip_short_run_beats_the_p_baseline(wrist_generated):
-    """The first 2.5 s of wrist_fixed_tip (the outward move at full speed): VDC's error on
-    every wrist joint is below the tuned P baseline's."""
+    """The first 2.5 s of wrist_fixed_tip (the outward move up to full speed, gear gaps on the
+    wrist), its VDC and P runs: VDC's error on every wrist joint is below the tuned P
+    baseline's; the wrist valves peak at about 70 % (P-IV) and never saturate; every wrist
+    gear opens its gap and loads its mesh (|theta_m - q| beyond half the 2.7 mrad gap)."""
     pytest.importorskip("pinocchio")
-    from conftest import run_shipped_scenario
+    from vdc_compose.scenario import load_scenario, shipped_scenarios
+    from vdc_compose.sim.scenario_run import run_scenario
 
-    result = run_shipped_scenario("wrist_fixed_tip", load_variant(WRIST), wrist_generated, duration_s=2.5)
+    scenario = load_scenario(shipped_scenarios()["wrist_fixed_tip"])
+    assert [c if isinstance(c, str) else c.name for c in scenario.controllers] == ["vdc", "uncompensated", "baseline"]
+    keep = [m for m in scenario.metrics if "uncompensated" not in str(m) and "theta_hat" not in str(m)]
+    short = scenario.model_copy(update={"duration_s": 2.5, "controllers": scenario.controllers[::2],
+                                        "metrics": tuple(keep), "acceptance": ()})  # fmt: skip
+    result = run_scenario(short, load_variant(WRIST), wrist_generated)
     ratios = _wrist_ratios(result)
-    assert all(np.isfinite(list(result.metrics.values())))
+    m = result.metrics
+    assert all(np.isfinite(list(m.values())))
     assert all(r < 1.0 for r in ratios.values()), ratios
+    assert 0.6 <= max(m["valve_peak.vdc.wrist_roll_actuator"], m["valve_peak.vdc.wrist_rotate_actuator"]) <= 0.8
+    assert all(m[f"valve_saturation_s.vdc.{a}"] == 0 for a in HELICAL)
+    deflection = result.series["gear_deflection"][1]  # theta_m - q [mrad], per run and gear
+    for actuator in HELICAL:
+        assert np.abs(deflection[f"vdc.{actuator}"][1]).max() > 1.35, actuator
+
+
+def test_valve_peak_is_the_largest_command_magnitude():
+    from vdc_compose.sim.closed_loop import Trace
+    from vdc_compose.sim.metrics import of_run
+
+    u = np.array([[0.1, -0.2], [-0.7, 0.3], [0.5, 0.05]])
+    trace = Trace(np.arange(3) * 1e-3, np.zeros((3, 1)), np.zeros((3, 1)), u, np.zeros((3, 4)), np.zeros(3),
+                  ["j"], ["a", "b"])  # fmt: skip
+    assert of_run("valve_peak", "vdc", trace) == {"valve_peak.vdc.a": 0.7, "valve_peak.vdc.b": 0.3}
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("scenario", ["wrist_fixed_tip", "wrist_moving_tip"])
 def test_wrist_scenarios_match_golden_and_half_the_baseline_error(tmp_path, scenario):
-    """Issue 5 acceptance: rmse_deg.vdc < 0.5 x rmse_deg.baseline on every wrist joint, and
-    the run matches tests/golden/<scenario> (``simulate --check``)."""
+    """Issue 5 acceptance: rmse_deg.vdc < 0.5 x rmse_deg.baseline on every wrist joint, the
+    file's acceptance (P-IV, issue 14) holds, and the run matches tests/golden/<scenario>
+    (``simulate --check``) on the plant with the wrist gear gaps."""
     import json
 
     result = subprocess.run(
@@ -287,9 +299,13 @@ def test_wrist_scenarios_match_golden_and_half_the_baseline_error(tmp_path, scen
         cwd=VARIANTS.parent, capture_output=True, text=True, timeout=1800,
     )  # fmt: skip
     assert result.returncode == 0, result.stderr
-    metrics = json.loads((tmp_path / "out" / "summary.json").read_text())["metrics"]
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    metrics = summary["metrics"]
+    assert summary["accepted"] is True  # incl. compensated below uncompensated, valve peaks
     for joint in WRIST_JOINTS:
         assert metrics[f"rmse_deg.vdc.{joint}"] < 0.5 * metrics[f"rmse_deg.baseline.{joint}"], joint
+        assert metrics[f"rmse_deg.vdc.{joint}"] < 0.1, joint  # P-IV: the error does not grow with speed
+    assert (tmp_path / "out" / "gear_deflection.png").is_file()
 
 
 # -- 6-DOF pose reference (cartesian_pose) -------------------------------------------------

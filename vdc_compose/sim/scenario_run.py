@@ -639,7 +639,7 @@ def _contact_series(scenario: Scenario, result: ScenarioResult) -> None:
             elif key == "spring_compression":
                 stem, label, shown = "spring_compression", "spring compression [mm]", 1e3 * values
             elif key in gears:
-                stem, label, shown = "gear_deflection", "rack minus joint angle, theta_m - q [mrad]", 1e3 * values
+                stem, label, shown = "gear_deflection", "gear drive side minus joint, theta_m - q [mrad]", 1e3 * values
                 line = f"{run_name}.{key.split('.', 1)[1]}" if len(gears) > 1 else run_name
             else:
                 continue
