@@ -42,6 +42,9 @@ from vdc_compose.variant import load_variant  # noqa: E402
 DERIVATIVE_RTOL = 1e-9
 PERIODS = 200
 
+# the wrist scenarios' gear gaps (scenarios/wrist_*.yaml): (joint, gap, stiffness, damping, drive inertia)
+WRIST_GAPS = PlantOptions(substeps=BACKLASH_SUBSTEPS, backlash_joints=tuple(
+    (j, 0.0027, 1.5e6, 245.0, 0.25) for j in ("wrist_roll", "wrist_pitch", "wrist_rotate")))  # fmt: skip
 # every shipped scenario's plant: (variant, plant model, options, fields)
 SHIPPED = {
     "arm_tracking": ("hiab033_arm", "arm", PlantOptions(), {}),
@@ -54,6 +57,7 @@ SHIPPED = {
     "telescope": ("hiab033_telescope", "arm", PlantOptions(), {}),
     "anti_sway": ("hiab033_grapple", "arm", PlantOptions(), {}),
     "wrist": ("hiab033_wrist", "arm", PlantOptions(), {}),
+    "wrist_gaps": ("hiab033_wrist", "gear_backlash", WRIST_GAPS, {"deflections": []}),
     "motor_slew": ("hiab033_motor_slew", "arm", PlantOptions(), {}),
     "floating_base_waves": ("hiab033_floating", "platform", PlantOptions(), {}),
     "backlash": ("hiab033_backlash", "gear_backlash", PlantOptions(substeps=BACKLASH_SUBSTEPS), {"deflections": []}),

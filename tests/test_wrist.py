@@ -45,7 +45,8 @@ def derivation():
 
 def test_wrist_chain_and_gripper_match_pinocchio_rnea(wrist_generated):
     """Joint-space references with q_d = q, dq_d = dq, ddq_d = ddq give V_r = V and
-    dV_r/dt = dV/dt, so tau_r of all six joints is the inverse dynamics of arm + wrist +
+    dV_r/dt = dV/dt (the wrist's backlash inverses at [1, 0, 0] without their switch offset and
+    jump, where P-II eq. 62 is the joint-space law), so tau_r of all six joints is the inverse dynamics of arm + wrist +
     gripper (Pinocchio RNEA on the URDF export, gravity included)."""
     pin = pytest.importorskip("pinocchio")
     from vdc_compose import Controller
@@ -53,6 +54,11 @@ def test_wrist_chain_and_gripper_match_pinocchio_rnea(wrist_generated):
 
     variant = load_variant(WRIST)
     controller = Controller(wrist_generated)
+    for joint in WRIST_JOINTS:  # the backlash inverse reduced exactly to the joint-space law:
+        group = f"references.backlash_{joint}"  # theta_bc = [1, 0, 0], x_o = 0, c_k = 0
+        width, _, selective, _ = controller.get_param(f"{group}_switch")
+        controller.set_param(f"{group}_switch", [width, 0.0, selective, 0.0])
+    assert controller.reset() == 0
     model = pin.buildModelFromXML(to_urdf(variant))
     data = model.createData()
     joints = [link.joint for link in variant.links]
