@@ -203,3 +203,19 @@ def test_the_scenario_fields_reach_the_plant(tmp_path, variant):
     scenario = _scenario(tmp_path, "{stiffness: 9.0e5, joints: {twist: {gap: 0.004, drive_inertia: 0.05}, turn: {}}}")
     options = _plant_options(scenario.runs()[0], scenario)
     assert options.backlash_joints == (("twist", 0.004, 9.0e5, 170.0, 0.05), ("turn", 0.0027, 9.0e5, 170.0, 0.0))
+
+
+def test_a_run_reports_every_named_gap(tmp_path, variant):
+    """backlash_true.<joint> per named joint, and the gear deflection of both gears, from a
+    0.05 s run of the composed controller on the turntable."""
+    from vdc_compose.pipeline import compose
+    from vdc_compose.sim.scenario_run import run_scenario
+
+    scenario = _scenario(tmp_path, "{joints: {twist: {gap: 0.004, drive_inertia: 0.05}, turn: {}}}")
+    scenario = scenario.model_copy(update={"duration_s": 0.05})
+    source = tmp_path / "turntable_twist.yaml"
+    source.write_text(TURNTABLE)
+    result = run_scenario(scenario, variant, compose(source, tmp_path / "generated").target)
+    m = result.metrics
+    assert (m["backlash_true"], m["backlash_true.twist"], m["backlash_true.turn"]) == (0.0027, 0.004, 0.0027)
+    assert sorted(result.series["gear_deflection"][1]) == ["vdc.turn_drive", "vdc.twist_drive"]
