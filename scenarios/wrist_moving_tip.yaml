@@ -18,7 +18,7 @@ plant:
   # P-IV's rig has gear backlash in the helical actuators and runs the backlash inverse on every
   # wrist joint (sec. 4.5). P-IV gives no gap: P-II's 2.7 mrad (0.15 deg) on each wrist gear.
   # Drive side (piston) 0.25 kg m^2 at the joint: lighter, its 6 kN friction band is stiffer
-  # than 20 RK4 substeps resolve (0.0114 kg m^2, a 5 kg piston, chatters by 0.2 deg even with
+  # than 20 RK4 substeps resolve (0.0114 kg m^2, a 5 kg piston, chatters by 0.1-0.2 deg RMS even with
   # no gap; docs/results.md, P-IV). Mesh damping ratio 0.2 on the drive side.
   model: gear_backlash
   options: {substeps: 20}
