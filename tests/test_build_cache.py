@@ -190,3 +190,37 @@ def test_a_loaded_private_copy_is_replaced_never_rewritten_in_place(private_cach
     assert path.stat().st_ino != inode
     assert controller.reset() == 0  # the mapped library is intact
     controller.step({n: 0.0 for n in controller.sensor_names}, {n: 0.0 for n in controller.reference_names})
+
+
+def test_a_folder_rewritten_while_it_compiles_cannot_put_other_sources_under_its_key(private_cache, tmp_path,
+                                                                                       monkeypatch):  # fmt: skip
+    """Another process composing into the same folder between the hash and the compile (seen with
+    the shared compose cache of simulate) must not store a library of the new sources under the
+    old sources' key: the compiler reads the bytes that were hashed."""
+    import ctypes
+
+    folder = tmp_path / "folder"
+    folder.mkdir()
+    (folder / "which.h").write_text("int which(void);\n")
+    (folder / "which.c").write_text('#include "which.h"\nint which(void) { return 1; }\n')
+    original = build.cached_library
+
+    def rewritten_meanwhile(kind, name, make):
+        (folder / "which.c").write_text('#include "which.h"\nint which(void) { return 2; }\n')
+        return original(kind, name, make)
+
+    monkeypatch.setattr(build, "cached_library", rewritten_meanwhile)
+    first = ctypes.CDLL(str(build.build_shared_library(folder, ["which.c"])))
+    assert first.which() == 1
+    monkeypatch.setattr(build, "cached_library", original)
+    second = ctypes.CDLL(str(build.build_shared_library(folder, ["which.c"])))  # the new bytes, a new key
+    assert second.which() == 2
+
+
+def test_a_compile_error_names_the_users_folder(private_cache, tmp_path):
+    folder = tmp_path / "broken"
+    folder.mkdir()
+    (folder / "bad.c").write_text("int f(void) { return }\n")
+    with pytest.raises(build.CompileError) as error:
+        build.build_shared_library(folder, ["bad.c"])
+    assert str(folder / "bad.c") in str(error.value) and "vdc-compose-src-" not in str(error.value)

@@ -196,7 +196,12 @@ def build_shared_library(
     extra_flags: tuple[str, ...] = (),
     extra_sources: tuple[Path, ...] = (),
 ) -> Path:
-    """Compile ``sources`` of ``folder`` (cached by their hash) and return a .so to load."""
+    """Compile ``sources`` of ``folder`` (cached by their hash) and return a .so to load.
+
+    The files are read once: the key is the hash of those bytes and the compiler reads a
+    private copy of the same bytes, so a folder rewritten meanwhile (another process composing
+    into it) cannot put a library of other sources under this key.
+    """
     if real not in ("double", "float"):
         raise ValueError("real must be 'double' or 'float'")
     cc = compiler()
@@ -205,17 +210,27 @@ def build_shared_library(
     digest = hashlib.sha256()
     digest.update(cc.encode())
     digest.update(" ".join(flags).encode())
-    files = sorted(folder.glob("*.h")) + [folder / s for s in sources] + list(extra_sources)
-    for path in files:
+    headers = sorted(folder.glob("*.h"))
+    snapshot: list[tuple[str, bytes]] = []  # (name in the snapshot, bytes), in hashing order
+    for path in [*headers, *(folder / s for s in sources), *extra_sources]:
+        data = path.read_bytes()
         digest.update(path.name.encode())
-        digest.update(path.read_bytes())
+        digest.update(data)
+        snapshot.append((path.name, data))
     key = digest.hexdigest()[:24]
+    compiled = [*(Path(s).name for s in sources), *(p.name for p in extra_sources)]
 
     def build(out: Path) -> None:
-        cmd = [cc, *flags, "-I", str(folder), *[str(folder / s) for s in sources],
-               *[str(s) for s in extra_sources], "-o", str(out), "-lm"]  # fmt: skip
-        result = subprocess.run(cmd, capture_output=True, text=True)
+        with tempfile.TemporaryDirectory(prefix="vdc-compose-src-") as private:
+            # headers and sources of the folder keep their names, so #include "..." finds them;
+            # extra sources are copied beside them (their own includes come from the folder too)
+            for name, data in snapshot:
+                (Path(private) / name).write_bytes(data)
+            includes = [f"-I{d}" for d in dict.fromkeys([private, *(str(p.parent) for p in extra_sources)])]
+            cmd = [cc, *flags, *includes, *[str(Path(private) / name) for name in compiled], "-o", str(out), "-lm"]
+            result = subprocess.run(cmd, capture_output=True, text=True)
         if result.returncode != 0:
-            raise CompileError(f"compiling {folder} failed:\n{result.stderr.strip()}")
+            message = result.stderr.strip().replace(private, str(folder))  # name the user's folder
+            raise CompileError(f"compiling {folder} failed:\n{message}")
 
     return cached_library("controllers", f"{folder.name}-{real}-{key}.so", build)[0]
