@@ -224,3 +224,29 @@ def test_a_compile_error_names_the_users_folder(private_cache, tmp_path):
     with pytest.raises(build.CompileError) as error:
         build.build_shared_library(folder, ["bad.c"])
     assert str(folder / "bad.c") in str(error.value) and "vdc-compose-src-" not in str(error.value)
+
+
+def test_two_versions_of_one_variant_never_share_a_compose_folder(private_cache, tmp_path, monkeypatch):
+    """simulate composes into the build cache one folder per input hash: a second version of a
+    variant of the same name (another checkout, an edit) leaves the first folder intact, and
+    only the newest KEPT_VERSIONS stay."""
+    from vdc_compose import pipeline
+
+    text = (REPO / "variants" / "hsea_1dof.yaml").read_text()
+    first_file, second_file = tmp_path / "a" / "hsea_1dof.yaml", tmp_path / "b" / "hsea_1dof.yaml"
+    for path, body in ((first_file, text), (second_file, text.replace("description: 1-DOF", "description: 1 DOF"))):
+        path.parent.mkdir()
+        path.write_text(body)
+    for name in ("modules",):  # the variant's module references resolve beside it
+        for parent in (first_file.parent, second_file.parent):
+            if (REPO / "variants" / name).exists():
+                (parent / name).symlink_to(REPO / "variants" / name)
+    first = pipeline.compose_cached(first_file)
+    manifest = (first / "manifest.json").read_bytes()
+    second = pipeline.compose_cached(second_file)
+    assert first != second and first.parent == second.parent
+    assert (first / "manifest.json").read_bytes() == manifest  # untouched by the second version
+    assert pipeline.compose_cached(first_file) == first  # a cache hit, same folder
+    monkeypatch.setattr(pipeline, "KEPT_VERSIONS", 1)
+    os.utime(first, (1, 1))
+    assert pipeline.compose_cached(second_file) == second and not first.exists()

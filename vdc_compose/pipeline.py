@@ -7,6 +7,8 @@ simulating a scenario, and a scenario that needs a second controller gets it com
 from __future__ import annotations
 
 import json
+import os
+import shutil
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -60,15 +62,18 @@ def _up_to_date(target: Path, digest: str) -> bool:
 
 
 def compose(variant_path: str | Path | Variant, out_dir: str | Path = "generated", force: bool = False,
-            testbench: TestbenchRequest | None = None, strict: bool = False) -> ComposeResult:  # fmt: skip
+            testbench: TestbenchRequest | None = None, strict: bool = False,
+            by_hash: bool = False) -> ComposeResult:  # fmt: skip
     """Write ``out_dir/<variant>/``; skip when its input hash is unchanged. With
     ``testbench``, also the C test bench of that scenario (recorded by simulating it);
-    with ``strict``, implausible values (variant/plausible.py) are errors."""
+    with ``strict``, implausible values (variant/plausible.py) are errors; with ``by_hash``,
+    into ``out_dir/<variant>-<input hash>/`` (the build cache: two versions of a variant of one
+    name, from two checkouts or two edits, never share a folder)."""
     derivation = derive_variant(variant_path, strict=strict)
     if testbench is not None:
         testbench = check_testbench_request(testbench, derivation.sog.variant)
-    target = Path(out_dir) / derivation.prefix
     digest = input_hash(derivation, testbench)
+    target = Path(out_dir) / (f"{derivation.prefix}-{digest[:16]}" if by_hash else derivation.prefix)
     writer.recover_swap(target)  # a swap cut short by a crash: the complete copy back in place
     writer.user_files(target, "compose")  # refuse a folder of the user's before any work
     if not force and _up_to_date(target, digest):
@@ -164,11 +169,34 @@ def _record(request: TestbenchRequest, variant: Variant, generated_folder: Path)
 def _companions(scenario, variant: Variant) -> dict[str, Path]:
     """The controllers a scenario's runs compose from the variant (the linear HSEA baseline),
     through ``compose`` into the build cache (cached by input hash like any variant)."""
-    from vdc_compose.runtime.build import cache_dir
     from vdc_compose.sim.scenario_run import companions
 
-    return {name: compose(other, cache_dir() / "generated").target
-            for name, other in companions(scenario, variant).items()}  # fmt: skip
+    return {name: compose_cached(other) for name, other in companions(scenario, variant).items()}
+
+
+KEPT_VERSIONS = 8  # composed versions of one variant kept in the build cache
+
+
+def compose_cached(variant: str | Path | Variant) -> Path:
+    """Compose into the build cache, one folder per input hash, and return the folder; older
+    versions of the same variant beyond the newest ``KEPT_VERSIONS`` are removed."""
+    from vdc_compose.runtime.build import cache_dir
+
+    root = cache_dir() / "generated"
+    target = compose(variant, root, by_hash=True).target
+    os.utime(target)  # in use: the newest
+    prefix = target.name.rsplit("-", 1)[0]
+    versions = []
+    for folder in root.glob(f"{prefix}-*"):
+        try:
+            if folder.is_dir() and folder.name.rsplit("-", 1)[0] == prefix and not folder.name.startswith("."):
+                versions.append((folder.stat().st_mtime, folder))
+        except OSError:
+            continue
+    for _, old in sorted(versions, reverse=True)[KEPT_VERSIONS:]:
+        if old != target:
+            shutil.rmtree(old, ignore_errors=True)
+    return target
 
 
 def run_named_scenario(reference: str | Path, variant: Variant, generated: Path, progress=None):
@@ -210,14 +238,13 @@ def simulate(variant_path: str | Path, scenario: str | Path, plant: str = "auto"
     on any variant with the names it uses."""
     import time
 
-    from vdc_compose.runtime.build import cache_dir
     from vdc_compose.sim.plant_choice import PLANT_KIND
     from vdc_compose.sim.scenario_run import bind, run_scenario
 
     spec = resolve_scenario(scenario)
     variant = load_variant(variant_path)
     bind(spec, variant)  # every name the scenario uses exists in the variant, before any work
-    generated = compose(variant_path, cache_dir() / "generated").target
+    generated = compose_cached(variant_path)
     folders = _companions(spec, variant)
     token = PLANT_KIND.set(plant)
     start = time.perf_counter()
