@@ -93,6 +93,7 @@ class _Program:
     cones: tuple[tuple[int, frozenset[int]], ...]  # per output element: the piecewise nodes it depends on
     nodes: ca.Function  # every instruction's value, for the floating-point sample points
     offsets: tuple[int, ...]  # first row of each input in the sample matrix
+    fingerprint: int  # hash of ops, the key under which identities share plans
 
 
 @dataclass
@@ -117,12 +118,15 @@ class _Pass:
         return self.rng.randrange(self.prime)
 
 
-def decide(function: ca.Function, samples: list[list[np.ndarray]], seed: int) -> Verdict:
+def decide(function: ca.Function, samples: list[list[np.ndarray]], seed: int, plans: dict | None = None) -> Verdict:
     """Decide ``function``'s first output (the residual) == 0 exactly, or say why not.
 
     ``samples`` are floating-point points (one array per input) that fix the branches of
-    piecewise nodes; ``seed`` makes the primes and points reproducible.
+    piecewise nodes; ``seed`` makes the primes and points reproducible. ``plans`` (any dict,
+    kept by the caller) lets identities with the same instruction list share the structure
+    of their passes (_plan); the verdict is the same with or without it.
     """
+    plans = {} if plans is None else plans
     residual = ca.Function("residual", function.sx_in(), [function.call(function.sx_in())[0]])
     if residual.nnz_out(0) == 0:
         return Verdict("structural", reason="no nonzero element")
@@ -131,13 +135,13 @@ def decide(function: ca.Function, samples: list[list[np.ndarray]], seed: int) ->
         program = _compile(residual)
         matrix = _sample_matrix(residual, samples) if samples else None
         choices = _choices(program, matrix) if program.piecewise else [{}]
-        verdict = _decide(program, choices, rng, {})
+        verdict = _decide(program, choices, rng, {}, plans)
         fixed = _constant_inputs(program, matrix)
         if verdict.holds or not fixed:
             return verdict
         # Some identities hold only at the parameter values the samples hold fixed (a sign
         # parameter of +-1, say): decide them there, as the floating-point test does.
-        again = _decide(program, choices, rng, fixed)
+        again = _decide(program, choices, rng, fixed, plans)
         if again.kind == "undecided":
             return Verdict("undecided", reason=verdict.reason or again.reason)
         names = _input_names(function)
@@ -205,10 +209,11 @@ def _compile(function: ca.Function) -> _Program:
         producer[out[0]] = k
     nodes = ca.Function("nodes", function.sx_in(), [function.instructions_sx()])
     offsets = tuple(int(v) for v in np.cumsum([0] + [function.numel_in(i) for i in range(function.n_in())]))
-    return _Program(tuple(ops), tuple(piecewise), tuple(cones), nodes, offsets)
+    ops = tuple(ops)
+    return _Program(ops, tuple(piecewise), tuple(cones), nodes, offsets, hash(ops))
 
 
-def _decide(program: _Program, choices: list[dict], rng: random.Random, fixed: dict) -> Verdict:
+def _decide(program: _Program, choices: list[dict], rng: random.Random, fixed: dict, plans: dict) -> Verdict:
     """Decide on each branch pattern the samples reach (one pattern when nothing is piecewise).
 
     A sample on a branch boundary (a tie) is tried as it fell and with its tied branches
@@ -226,7 +231,7 @@ def _decide(program: _Program, choices: list[dict], rng: random.Random, fixed: d
                           for index, nodes in program.cones}  # fmt: skip
             if all(signature in covered for signature in signatures.values()):
                 continue
-            verdict, decided = _decide_pattern(program, candidate, rng, fixed, target)
+            verdict, decided = _decide_pattern(program, candidate, rng, fixed, target, plans)
             if verdict.kind != "randomized":
                 return verdict
             new = {signatures[index] for index in decided} - covered
@@ -301,7 +306,7 @@ def _tie(difference: np.ndarray, *scale: np.ndarray) -> np.ndarray:
 
 
 def _decide_pattern(program: _Program, decisions: dict, rng: random.Random, fixed: dict,
-                    target: float) -> tuple[Verdict, set[int]]:  # fmt: skip
+                    target: float, plans: dict) -> tuple[Verdict, set[int]]:  # fmt: skip
     """Evaluate at random points of random prime fields until the bound is below target.
 
     Returns the verdict and the output elements it decides (all but those that are nonzero
@@ -310,12 +315,13 @@ def _decide_pattern(program: _Program, decisions: dict, rng: random.Random, fixe
     points, log2_sum, degree = 0, 0.0, 0
     substitutions: set[str] = set()
     decided: set[int] | None = None
+    plan = _shared_plan(program, decisions, fixed, plans)
     while points < MAX_POINTS:
         prime = random_prime(rng)
         for _ in range(MAX_RETRIES):
             state = _Pass(prime, rng)
             try:
-                outputs = _run(program, decisions, state, fixed)
+                outputs = _pass(program, plan, decisions, state, fixed)
                 break
             except ZeroDivision:
                 continue
@@ -356,8 +362,24 @@ def _decide_pattern(program: _Program, decisions: dict, rng: random.Random, fixe
     return Verdict("randomized", points, degree, log2_sum, 1, tuple(sorted(substitutions))), decided or set()
 
 
+def _shared_plan(program: _Program, decisions: dict, fixed: dict, plans: dict) -> _Plan | None:
+    """The plan of these decisions and fixed inputs, made once per distinct instruction list."""
+    key = (program.fingerprint, tuple(sorted(decisions.items())), tuple(sorted(fixed.items())))
+    if key in plans and plans[key][0] == program.ops:  # the whole list compared, not just its hash
+        return plans[key][1]
+    plan = _plan(program, decisions, fixed)
+    plans.setdefault(key, (program.ops, plan))
+    return plan
+
+
+def _pass(program: _Program, plan: _Plan | None, decisions: dict, state: _Pass, fixed: dict) -> dict[int, _Slot]:
+    """One pass: by the plan where there is one, else by _run."""
+    return _run(program, decisions, state, fixed) if plan is None else _evaluate(plan, state)
+
+
 def _run(program: _Program, decisions: dict, state: _Pass, fixed: dict) -> dict[int, _Slot]:
-    """One pass over the instruction list modulo ``state.prime``; {output element: slot}."""
+    """One pass over the instruction list modulo ``state.prime``; {output element: slot}.
+    The reference; _plan and _evaluate do the same pass faster."""
     p = state.prime
     work: list[_Slot | None] = [None] * len(program.ops)
     outputs: dict[int, _Slot] = {}
@@ -384,6 +406,255 @@ def _run(program: _Program, decisions: dict, state: _Pass, fixed: dict) -> dict[
             tied = a.tied or (b is not None and b.tied) or (branch[1] and not _harmless_tie(op, a, b))
             work[k] = dataclasses.replace(result, tied=True) if tied and not result.tied else result
     return outputs
+
+
+# -- the same pass with its structure precomputed ------------------------------------------
+#
+# Everything _run computes except the values mod p (structural keys, degrees, heights, ties,
+# which nodes draw a fresh value, the shortcuts x + 0 = x ...) depends only on the instruction
+# list, the branch decisions and the fixed inputs, not on the prime or the point. _plan walks
+# the list once and records the arithmetic left to do as register steps; _evaluate runs them
+# per point (the same draws from the same generator in the same order, so the same values).
+# A plan is a pure function of (instructions, decisions, fixed), so identities with the same
+# instruction list (the same kind in two places of a chain) share it by that key: only this
+# bookkeeping is shared, every identity is still evaluated at its own primes and points.
+
+_DRAW, _ADD, _SUB, _MUL, _NEG, _DIV, _SIN, _COS = range(8)
+_NO_TIES, _ALWAYS = frozenset(), frozenset({-1})  # -1: tied whatever the values
+
+
+@dataclass(frozen=True)
+class _Plan:
+    """One pass of _run without its values: register steps, and what _run learns of the structure."""
+
+    registers: int
+    constants: tuple[tuple[int, int, int], ...]  # (register, numerator, denominator)
+    steps: tuple[tuple[int, int, int, int], ...]  # (code, destination, argument, argument)
+    ties: tuple[tuple[int, int], ...]  # fmax/fmin at a boundary sample: tied unless these registers are equal
+    outputs: tuple[tuple[int, int, _Slot, frozenset[int]], ...]  # (element, register, slot, ties it depends on)
+    substitutions: frozenset[str]
+    faithful: bool
+    trig_arguments: frozenset[int]  # structural keys, as _run's state holds them (for the faithfulness test)
+    direct_uses: frozenset[int]
+    input_keys: frozenset[int]
+    divisor_degree: int
+
+
+class _Unplanned(Exception):
+    """A case _plan leaves to _run (a condition that is not a fixed 0 or 1)."""
+
+
+class _Planner:
+    """The walk of _plan: _run's logic on slots that carry a register instead of a value."""
+
+    def __init__(self) -> None:
+        self.keys: dict = {}
+        self.fresh: dict = {}  # fresh key -> register of its first draw
+        self.known: dict[int, Fraction] = {}  # register -> exact value, for constants
+        self.const_registers: dict[Fraction, int] = {}
+        self.constants: list[tuple[int, int, int]] = []
+        self.steps: list[tuple[int, int, int, int]] = []
+        self.ties: list[tuple[int, int]] = []
+        self.registers = 1  # register 0 receives the draws that a known fresh key discards
+        self.substitutions: set[str] = set()
+        self.trig_arguments: set[int] = set()
+        self.direct_uses: set[int] = set()
+        self.input_keys: set[int] = set()
+        self.faithful = True
+        self.divisor_degree = 0
+        self.zero = self.key("const", Fraction(0))
+        self.one = self.key("const", Fraction(1))
+
+    def key(self, *parts) -> int:
+        return self.keys.setdefault(parts, len(self.keys))
+
+    def register(self) -> int:
+        self.registers += 1
+        return self.registers - 1
+
+    def step(self, code: int, a: int = 0, b: int = 0) -> int:
+        destination = self.register()
+        self.steps.append((code, destination, a, b))
+        return destination
+
+    def draw(self, fresh_key) -> int:
+        """A draw of _Pass.draw, kept where the key is new (as fresh.setdefault does)."""
+        if fresh_key in self.fresh:
+            self.steps.append((_DRAW, 0, 0, 0))
+            return self.fresh[fresh_key]
+        self.fresh[fresh_key] = self.step(_DRAW)
+        return self.fresh[fresh_key]
+
+    def rational(self, exact: Fraction) -> _Slot:
+        if exact not in self.const_registers:
+            register = self.register()
+            self.const_registers[exact] = register
+            self.known[register] = exact
+            self.constants.append((register, exact.numerator, exact.denominator))
+        num, den = exact.numerator, exact.denominator
+        return _Slot(self.const_registers[exact], self.key("const", exact), 0, 0,
+                     math.log2(abs(num)) if num else 0.0, math.log2(den), den == 1)  # fmt: skip
+
+    def constant(self, value: float) -> _Slot:
+        return self.rational(Fraction(value))
+
+    def apply(self, op: int, a: _Slot, b: _Slot | None, decision) -> _Slot:  # mirrors _apply
+        if op in (ca.OP_ADD, ca.OP_SUB) and b.key == self.zero:
+            return a
+        if op == ca.OP_ADD and a.key == self.zero:
+            return b
+        if op == ca.OP_SUB and a.key == self.zero:
+            return self.negation(b)
+        if op == ca.OP_MUL and (a.key == self.one or b.key == self.one):
+            return b if a.key == self.one else a
+        if op in (ca.OP_ADD, ca.OP_SUB):
+            value = self.step(_ADD if op == ca.OP_ADD else _SUB, a.value, b.value)
+            if a.den_one and b.den_one:
+                return _Slot(value, self.key(op, a.key, b.key), max(a.num_degree, b.num_degree), 0,
+                             _log2_add(a.num_height, b.num_height), 0.0, True)  # fmt: skip
+            return _Slot(value, self.key(op, a.key, b.key),
+                         max(a.num_degree + b.den_degree, b.num_degree + a.den_degree), a.den_degree + b.den_degree,
+                         _log2_add(a.num_height + b.den_height, b.num_height + a.den_height),
+                         a.den_height + b.den_height, False)  # fmt: skip
+        if op == ca.OP_MUL:
+            return _product(a, b, self.step(_MUL, a.value, b.value), self.key(op, a.key, b.key))
+        if op == ca.OP_SQ:
+            return _product(a, a, self.step(_MUL, a.value, a.value), self.key(ca.OP_MUL, a.key, a.key))
+        if op == ca.OP_TWICE:
+            two = self.constant(2.0)
+            return _product(two, a, self.step(_MUL, two.value, a.value), self.key(ca.OP_MUL, two.key, a.key))
+        if op == ca.OP_NEG:
+            return self.negation(a)
+        if op in (ca.OP_DIV, ca.OP_INV):
+            if op == ca.OP_INV:
+                a, b = self.constant(1.0), a
+            self.divisor_degree += b.num_degree + b.den_degree
+            return _Slot(self.step(_DIV, a.value, b.value), self.key(ca.OP_DIV, a.key, b.key),
+                         a.num_degree + b.den_degree, a.den_degree + b.num_degree, a.num_height + b.den_height,
+                         a.den_height + b.num_height, False)  # fmt: skip
+        if op in (ca.OP_SIN, ca.OP_COS):
+            self.substitutions.add("sin/cos (tangent half-angle)")
+            self.trig_arguments.add(a.key)
+            t = self.draw(("tan_half", a.key))
+            self.divisor_degree += 2
+            if op == ca.OP_SIN:
+                return _Slot(self.step(_SIN, t), self.key(op, a.key), 1, 2, 1.0, 1.0, False)
+            return _Slot(self.step(_COS, t), self.key(op, a.key), 2, 2, 1.0, 1.0, False)
+        if op in _FREE:
+            self.substitutions.add(_FREE[op])
+            self.faithful = False
+            key = self.key(op, a.key, b.key if b is not None else None)
+            return _Slot(self.draw(("free", key)), key, 1, 0, 0.0, 0.0, True)
+        if op in _SELECTIONS:
+            return self.selection(op, a, b)
+        self.substitutions.add("branches of fmax/fmin/fabs/sign/comparisons")
+        choice, _ = decision
+        if op in (ca.OP_FMAX, ca.OP_FMIN):
+            return a if choice else b
+        if op == ca.OP_FABS:
+            return a if choice else self.negation(a)
+        return self.constant(float(choice))
+
+    def negation(self, a: _Slot) -> _Slot:
+        return _Slot(self.step(_NEG, a.value), self.key(ca.OP_NEG, a.key), a.num_degree, a.den_degree,
+                     a.num_height, a.den_height, a.den_one)  # fmt: skip
+
+    def selection(self, op: int, a: _Slot, b: _Slot | None) -> _Slot:  # mirrors _selection
+        truth = []
+        for condition in (a, b) if op in (ca.OP_AND, ca.OP_OR) else (a,):
+            if condition.num_degree or condition.den_degree or self.known.get(condition.value) not in (0, 1):
+                raise _Unplanned  # _run raises NotRational here (or meets a constant equal to 0 or 1 mod p)
+            truth.append(bool(self.known[condition.value]))
+        if op == ca.OP_IF_ELSE_ZERO:
+            return b if truth[0] else self.constant(0.0)
+        if op == ca.OP_NOT:
+            return self.constant(float(not truth[0]))
+        return self.constant(float(truth[0] and truth[1] if op == ca.OP_AND else truth[0] or truth[1]))
+
+    def tie(self, op: int, a: _Slot, b: _Slot | None) -> frozenset[int]:
+        """A node decided at a sample on its boundary: tied (_ALWAYS), or for fmax/fmin tied
+        where its arguments differ (_harmless_tie), which only the values tell."""
+        if op not in (ca.OP_FMAX, ca.OP_FMIN):
+            return _ALWAYS
+        if a.value == b.value:  # one register: equal at every point
+            return _NO_TIES
+        self.ties.append((a.value, b.value))
+        return frozenset({len(self.ties) - 1})
+
+
+def _plan(program: _Program, decisions: dict, fixed: dict) -> _Plan | None:
+    """The structure of _run's pass for these decisions and fixed inputs (None: leave it to _run)."""
+    planner = _Planner()
+    work: list[_Slot | None] = [None] * len(program.ops)
+    ties: list[frozenset[int]] = [_NO_TIES] * len(program.ops)  # _run's "tied" flags, as conditions
+    outputs: dict[int, tuple[_Slot, frozenset[int]]] = {}
+    try:
+        for k, (op, args, extra) in enumerate(program.ops):
+            if op == ca.OP_INPUT and extra in fixed:
+                work[k] = planner.rational(fixed[extra])
+            elif op == ca.OP_INPUT:
+                key = planner.key("input", *extra)
+                planner.input_keys.add(key)
+                work[k] = _Slot(planner.draw(key), key, 1, 0)
+            elif op == ca.OP_OUTPUT:
+                outputs[extra] = work[args[0]], ties[args[0]]
+            elif op == ca.OP_CONST:
+                work[k] = planner.constant(extra)
+            else:
+                a = work[args[0]]
+                b = work[args[1]] if len(args) > 1 else None
+                if op not in (ca.OP_SIN, ca.OP_COS):
+                    planner.direct_uses.add(a.key)
+                    if b is not None:
+                        planner.direct_uses.add(b.key)
+                branch = decisions.get(k, (None, False))
+                work[k] = planner.apply(op, a, b, branch)
+                ties[k] = ties[args[0]] | ties[args[1]] if len(args) > 1 else ties[args[0]]
+                if branch[1]:
+                    ties[k] = ties[k] | planner.tie(op, a, b)
+    except _Unplanned:
+        return None
+    return _Plan(planner.registers, tuple(planner.constants), tuple(planner.steps), tuple(planner.ties),
+                 tuple((index, slot.value, slot, tied) for index, (slot, tied) in outputs.items()),
+                 frozenset(planner.substitutions), planner.faithful, frozenset(planner.trig_arguments),
+                 frozenset(planner.direct_uses), frozenset(planner.input_keys), planner.divisor_degree)  # fmt: skip
+
+
+def _evaluate(plan: _Plan, state: _Pass) -> dict[int, _Slot]:
+    """The plan's pass modulo ``state.prime``: the outputs _run returns and the state it leaves
+    (ZeroDivision at the same draw as _run raises it)."""
+    p, rng = state.prime, state.rng
+    value = [0] * plan.registers
+    for register, num, den in plan.constants:
+        value[register] = num % p * pow(den, -1, p) % p
+    for code, destination, a, b in plan.steps:
+        if code == _MUL:
+            value[destination] = value[a] * value[b] % p
+        elif code == _ADD:
+            value[destination] = (value[a] + value[b]) % p
+        elif code == _SUB:
+            value[destination] = (value[a] - value[b]) % p
+        elif code == _DRAW:
+            value[destination] = rng.randrange(p)
+        elif code == _NEG:
+            value[destination] = -value[a] % p
+        elif code == _DIV:
+            if value[b] == 0:
+                raise ZeroDivision
+            value[destination] = value[a] * pow(value[b], -1, p) % p
+        else:  # _SIN, _COS: the tangent half-angle of t
+            t = value[a]
+            denominator = (1 + t * t) % p
+            if denominator == 0:
+                raise ZeroDivision
+            numerator = 2 * t if code == _SIN else 1 - t * t
+            value[destination] = numerator * pow(denominator, -1, p) % p
+    differ = [value[a] != value[b] for a, b in plan.ties]
+    state.substitutions, state.faithful = set(plan.substitutions), plan.faithful
+    state.trig_arguments, state.direct_uses = set(plan.trig_arguments), set(plan.direct_uses)
+    state.input_keys, state.divisor_degree = set(plan.input_keys), plan.divisor_degree
+    return {index: dataclasses.replace(slot, value=value[register], tied=any(i == -1 or differ[i] for i in tied))
+            for index, register, slot, tied in plan.outputs}  # fmt: skip
 
 
 def _constant(value: float, p: int, state: _Pass) -> _Slot:

@@ -14,7 +14,9 @@ from vdc_compose.prove.certificate import IdentityResult
 SAMPLES = 200
 
 
-def check_identity(identity: Identity, subsystem: str, rng: np.random.Generator) -> IdentityResult:
+def check_identity(identity: Identity, subsystem: str, rng: np.random.Generator,
+                   plans: dict | None = None) -> IdentityResult:  # fmt: skip
+    """Decide one identity; ``plans`` is shared by the identities of one proof (exact.decide)."""
     if _structurally_zero(identity.function):
         return IdentityResult(subsystem, identity.name, "exact (structural zero)", 0.0, True, "structural")
     samples = [identity.sample(rng) for _ in range(SAMPLES)]
@@ -22,7 +24,7 @@ def check_identity(identity: Identity, subsystem: str, rng: np.random.Generator)
     if identity.inexact:
         verdict = exact.Verdict("undecided", reason=identity.inexact)
     else:
-        verdict = exact.decide(identity.function, samples, seed=seed)
+        verdict = exact.decide(identity.function, samples, seed=seed, plans=plans)
     if verdict.kind == "structural":
         return IdentityResult(subsystem, identity.name, "exact (structural zero)", 0.0, True, "structural")
     if verdict.kind in ("randomized", "branches"):

@@ -35,19 +35,20 @@ def prove(derivation: Derivation, sog: SOG | None = None, seed: int = 20261214) 
         return certificate
     ctx = LedgerContext(derivation, sog)
     rng = np.random.default_rng(seed)
+    plans: dict = {}  # the structure of exact passes, shared by identities with the same instructions
     kinds = [kind_of_node(node) for node in sog.nodes]
     for node, kind in zip(sog.nodes, kinds):
         book = kind.ledger(ctx, node)
         certificate.ledgers.append(book)
         for identity in book.identities:
-            certificate.identities.append(check_identity(identity, book.subsystem, rng))
+            certificate.identities.append(check_identity(identity, book.subsystem, rng, plans))
     sog_names = {n.name for n in sog.nodes}
     for model in derivation.subsystems:  # reference laws, outside the SOG: conditions, no power terms
         if model.name not in sog_names and model.kind in BY_NAME and kind_named(model.kind).role == "reference":
             book = kind_named(model.kind).ledger(ctx, model)
             certificate.ledgers.append(book)
             for identity in book.identities:
-                certificate.identities.append(check_identity(identity, book.subsystem, rng))
+                certificate.identities.append(check_identity(identity, book.subsystem, rng, plans))
     _add_requirement_conditions(certificate, derivation)
     certificate.cuts = check_cancellation(certificate.ledgers, sog)
     kinds.append(kind_of(sog.variant.reference))
