@@ -90,8 +90,9 @@ class _Program:
 
     ops: tuple[tuple[int, tuple[int, ...], object], ...]  # (op, argument instructions, input/const/element)
     piecewise: tuple[int, ...]  # instructions fixed to a branch
-    cones: tuple[tuple[int, frozenset[int]], ...]  # per output element: the piecewise nodes it depends on
-    nodes: ca.Function  # every instruction's value, for the floating-point sample points
+    cones: tuple[tuple[int, tuple[int, ...]], ...]  # per output element: the piecewise nodes it depends on, sorted
+    nodes: ca.Function | None  # the values _choices reads (rows), at the floating-point sample points
+    rows: tuple[int, ...]  # the instructions nodes computes: arguments of piecewise nodes, comparisons
     offsets: tuple[int, ...]  # first row of each input in the sample matrix
     fingerprint: int  # hash of ops, the key under which identities share plans
 
@@ -126,6 +127,11 @@ def decide(function: ca.Function, samples: list[list[np.ndarray]], seed: int, pl
     kept by the caller) lets identities with the same instruction list share the structure
     of their passes (_plan); the verdict is the same with or without it.
     """
+    return decide_at(function, _sample_matrix(function, samples) if samples else None, seed, plans)
+
+
+def decide_at(function: ca.Function, matrix: np.ndarray | None, seed: int, plans: dict | None = None) -> Verdict:
+    """As ``decide``, the samples given as one matrix (input elements, inputs concatenated, x samples)."""
     plans = {} if plans is None else plans
     residual = ca.Function("residual", function.sx_in(), [function.call(function.sx_in())[0]])
     if residual.nnz_out(0) == 0:
@@ -133,7 +139,6 @@ def decide(function: ca.Function, samples: list[list[np.ndarray]], seed: int, pl
     rng = random.Random(seed)
     try:
         program = _compile(residual)
-        matrix = _sample_matrix(residual, samples) if samples else None
         choices = _choices(program, matrix) if program.piecewise else [{}]
         verdict = _decide(program, choices, rng, {}, plans)
         fixed = _constant_inputs(program, matrix)
@@ -189,7 +194,7 @@ def _compile(function: ca.Function) -> _Program:
             cone[k] = frozenset()
         elif op == ca.OP_OUTPUT:
             ops.append((op, (producer[args[0]],), out[1]))
-            cones.append((out[1], cone[producer[args[0]]]))
+            cones.append((out[1], tuple(sorted(cone[producer[args[0]]]))))
             continue
         elif op == ca.OP_CONST:
             value = function.instruction_constant(k)
@@ -207,10 +212,12 @@ def _compile(function: ca.Function) -> _Program:
                 piecewise.append(k)
                 cone[k] = cone[k] | {k}
         producer[out[0]] = k
-    nodes = ca.Function("nodes", function.sx_in(), [function.instructions_sx()])
+    read = {a for k in piecewise for a in ops[k][1]} | {k for k in piecewise if ops[k][0] not in _BY_ARGUMENTS}
+    rows = tuple(sorted(k for k in read if ops[k][0] != ca.OP_INPUT))  # inputs: read from the samples
+    nodes = ca.Function("nodes", function.sx_in(), [function.instructions_sx()[list(rows)]]) if rows else None
     offsets = tuple(int(v) for v in np.cumsum([0] + [function.numel_in(i) for i in range(function.n_in())]))
     ops = tuple(ops)
-    return _Program(ops, tuple(piecewise), tuple(cones), nodes, offsets, hash(ops))
+    return _Program(ops, tuple(piecewise), tuple(cones), nodes, rows, offsets, hash(ops))
 
 
 def _decide(program: _Program, choices: list[dict], rng: random.Random, fixed: dict, plans: dict) -> Verdict:
@@ -227,8 +234,7 @@ def _decide(program: _Program, choices: list[dict], rng: random.Random, fixed: d
     substitutions: set[str] = set()
     for decisions in choices:
         for candidate in _candidates(decisions):
-            signatures = {index: (index, tuple((k, candidate[k][0]) for k in sorted(nodes)))
-                          for index, nodes in program.cones}  # fmt: skip
+            signatures = {index: (index, tuple((k, candidate[k][0]) for k in nodes)) for index, nodes in program.cones}
             if all(signature in covered for signature in signatures.values()):
                 continue
             verdict, decided = _decide_pattern(program, candidate, rng, fixed, target, plans)
@@ -265,16 +271,26 @@ def _candidates(decisions: dict) -> list[dict]:
     return [decisions, flipped]
 
 
+def _node_values(program: _Program, matrix: np.ndarray) -> dict[int, np.ndarray]:
+    """{instruction: its value at each sample} for the instructions _choices reads."""
+    offsets = program.offsets
+    values = {}
+    if program.nodes is not None:
+        stacked = [matrix[offsets[i] : offsets[i + 1]] for i in range(program.nodes.n_in())]
+        values = dict(zip(program.rows, np.array(program.nodes.map(matrix.shape[1])(*stacked))))  # rows x samples
+    for k in program.piecewise:
+        for a in program.ops[k][1]:
+            op, _, extra = program.ops[a]
+            if op == ca.OP_INPUT:
+                values[a] = matrix[offsets[extra[0]] + extra[1]]
+    return values
+
+
 def _choices(program: _Program, matrix: np.ndarray | None) -> list[dict]:
     """The distinct {piecewise node: (branch taken, sample on its boundary)} of the samples."""
     if matrix is None:
         raise NotRational("piecewise operations and no sample point to fix their branches")
-    offsets = program.offsets
-    stacked = [matrix[offsets[i] : offsets[i + 1]] for i in range(program.nodes.n_in())]
-    values = np.array(program.nodes.map(matrix.shape[1])(*stacked))  # instructions x samples
-    for k, (op, _, extra) in enumerate(program.ops):
-        if op == ca.OP_INPUT:
-            values[k] = matrix[offsets[extra[0]] + extra[1]]
+    values = _node_values(program, matrix)
     choice_rows, tie_rows = [], []
     for k in program.piecewise:
         op, args, _ = program.ops[k]
@@ -791,6 +807,7 @@ def _selection(op: int, a: _Slot, b: _Slot | None, state: _Pass) -> _Slot:
 _NAMES = {getattr(ca, n): n[3:].lower() for n in dir(ca) if n.startswith("OP_")}
 _PIECEWISE = {ca.OP_FMAX, ca.OP_FMIN, ca.OP_FABS, ca.OP_SIGN, *_COMPARISONS}  # branch from the sample
 _SELECTIONS = {ca.OP_IF_ELSE_ZERO, ca.OP_NOT, ca.OP_AND, ca.OP_OR}  # computed from fixed conditions
+_BY_ARGUMENTS = {ca.OP_FMAX, ca.OP_FMIN, ca.OP_FABS}  # _choices reads their arguments only, not their value
 _KNOWN = {ca.OP_ADD, ca.OP_SUB, ca.OP_MUL, ca.OP_SQ, ca.OP_TWICE, ca.OP_NEG, ca.OP_DIV, ca.OP_INV,
           ca.OP_SIN, ca.OP_COS, *_FREE, *_PIECEWISE, *_SELECTIONS}  # fmt: skip
 

@@ -10,6 +10,7 @@ import numpy as np
 from vdc_compose import exact
 from vdc_compose.proof_terms import Identity
 from vdc_compose.prove.certificate import IdentityResult
+from vdc_compose.prove.sampling import Sampler
 
 SAMPLES = 200
 
@@ -19,12 +20,12 @@ def check_identity(identity: Identity, subsystem: str, rng: np.random.Generator,
     """Decide one identity; ``plans`` is shared by the identities of one proof (exact.decide)."""
     if _structurally_zero(identity.function):
         return IdentityResult(subsystem, identity.name, "exact (structural zero)", 0.0, True, "structural")
-    samples = [identity.sample(rng) for _ in range(SAMPLES)]
+    samples = _samples(identity, rng)
     seed = int(rng.integers(2**62))
     if identity.inexact:
         verdict = exact.Verdict("undecided", reason=identity.inexact)
     else:
-        verdict = exact.decide(identity.function, samples, seed=seed, plans=plans)
+        verdict = exact.decide_at(identity.function, samples, seed=seed, plans=plans)
     if verdict.kind == "structural":
         return IdentityResult(subsystem, identity.name, "exact (structural zero)", 0.0, True, "structural")
     if verdict.kind in ("randomized", "branches"):
@@ -37,7 +38,7 @@ def check_identity(identity: Identity, subsystem: str, rng: np.random.Generator,
     if worst > identity.tolerance:
         # refute exactly where possible: an interval enclosure of the residual that excludes 0
         for index in failing[:FAILING_SAMPLES_TRIED]:
-            witness = exact.refute_by_intervals(identity.function, samples[index])
+            witness = exact.refute_by_intervals(identity.function, _sample(identity.function, samples, index))
             if witness:
                 method = f"exact refutation by interval arithmetic at a sample point ({verdict.reason})"
                 return IdentityResult(subsystem, identity.name, method, worst, False, "refuted", witness=witness)
@@ -50,11 +51,30 @@ def check_identity(identity: Identity, subsystem: str, rng: np.random.Generator,
 FAILING_SAMPLES_TRIED = 5
 
 
-def _float_test(identity: Identity, samples: list[list[np.ndarray]]) -> tuple[float, list[int]]:
+def _samples(identity: Identity, rng: np.random.Generator) -> np.ndarray:
+    """SAMPLES random points, one column each (input elements, inputs concatenated, x samples)."""
+    if isinstance(identity.sample, Sampler):
+        return identity.sample.matrix(rng, SAMPLES)
+    samples = [identity.sample(rng) for _ in range(SAMPLES)]
+    return np.vstack([np.column_stack([np.ravel(np.asarray(sample[i], dtype=float)) for sample in samples])
+                      for i in range(identity.function.n_in())])  # fmt: skip
+
+
+def _inputs(function: ca.Function, samples: np.ndarray) -> list[np.ndarray]:
+    """The sample matrix cut into one block of rows per input of ``function``."""
+    offsets = np.cumsum([0] + [function.numel_in(i) for i in range(function.n_in())])
+    return [samples[offsets[i] : offsets[i + 1]] for i in range(function.n_in())]
+
+
+def _sample(function: ca.Function, samples: np.ndarray, index: int) -> list[np.ndarray]:
+    """Sample ``index`` as one array per input."""
+    return [block[:, index] for block in _inputs(function, samples)]
+
+
+def _float_test(identity: Identity, samples: np.ndarray) -> tuple[float, list[int]]:
     """Worst relative residual over the samples (today's test, kept where no exact one
     applies), and the samples that exceed the tolerance, worst first."""
-    stacked = [np.column_stack([np.atleast_1d(sample[i]) for sample in samples])
-               for i in range(identity.function.n_in())]  # fmt: skip
+    stacked = _inputs(identity.function, samples)
     residual, magnitude = identity.function.map(SAMPLES)(*stacked)
     residual, magnitude = np.abs(np.array(residual)), np.abs(np.array(magnitude))
     denominator = np.maximum(magnitude, 1e-300) if identity.tolerance > 0 else np.ones_like(magnitude)

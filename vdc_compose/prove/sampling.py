@@ -18,22 +18,53 @@ def sampler(
     extreme: bool = False,
     adapt: bool = False,
     overrides: dict | None = None,
-):
-    """A function ``rng -> values`` of random values for ``free`` symbols, drawn by input name
-    (``draw``): ``params`` the owner's nominal parameters, ``limits`` its joint range."""
-    specs = [(symbol_name(s).split(".", 1)[-1], s.numel()) for s in free]
-    overrides = overrides or {}
+) -> Sampler:
+    """Random values for ``free`` symbols, drawn by input name (``draw``): ``params`` the
+    owner's nominal parameters, ``limits`` its joint range."""
+    return Sampler(free, params, limits, hydraulics, extreme, adapt, overrides or {})
 
-    def sample(rng: np.random.Generator) -> list[np.ndarray]:
+
+class Sampler:
+    """``sampler(rng)``: one sample, a list of values for the free symbols; ``matrix(rng, n)``:
+    n samples at once (the same values from the same draws as n calls, one row per element)."""
+
+    def __init__(self, free, params, limits, hydraulics, extreme, adapt, overrides) -> None:
+        self.specs = [(symbol_name(s).split(".", 1)[-1], s.numel()) for s in free]
+        self.rules = [rule(name, size, params, limits, hydraulics, extreme, adapt) for name, size in self.specs]
+        self.overrides = overrides
+
+    def __call__(self, rng: np.random.Generator) -> list[np.ndarray]:
         values = {}
-        for name, size in specs:
-            values[name] = draw(name, size, rng, params, limits, hydraulics, extreme, adapt)
-        for name, fn in overrides.items():
+        for (name, size), how in zip(self.specs, self.rules):
+            values[name] = _drawn(how, size, rng)
+        for name, fn in self.overrides.items():
             if name in values:
                 values[name] = fn(rng, values)
-        return [values[name] for name, _ in specs]
+        return [values[name] for name, _ in self.specs]
 
-    return sample
+    def matrix(self, rng: np.random.Generator, count: int) -> np.ndarray:
+        names = [name for name, _ in self.specs]
+        ranges = [how[1] - how[0] for how in self.rules if isinstance(how, tuple)]
+        if any(name in self.overrides for name in names) or len(set(names)) < len(names) or \
+                not all(np.isfinite(r) and r >= 0 for r in ranges):  # fmt: skip
+            # overrides draw between the samples, a repeated name takes the last draw, a bad
+            # range raises in Generator.uniform: draw them one by one as the calls do
+            samples = [self(rng) for _ in range(count)]
+            return np.vstack([np.column_stack([np.ravel(np.asarray(sample[i], dtype=float)) for sample in samples])
+                              for i in range(len(self.specs))])  # fmt: skip
+        drawn = sum(size for (_, size), how in zip(self.specs, self.rules) if isinstance(how, tuple))
+        # one sample's draws are its uniform inputs in order: row j of this block is sample j
+        uniform = rng.random((count, drawn)) if drawn else np.empty((count, 0))
+        rows, column = [], 0
+        for (name, size), how in zip(self.specs, self.rules):
+            if isinstance(how, tuple):
+                low, high = how
+                block = uniform[:, column : column + size].T
+                rows.append(low + (high - low) * block)  # as Generator.uniform computes it
+                column += size
+            else:
+                rows.append(np.repeat(np.asarray(how, dtype=float).reshape(size, 1), count, axis=1))
+        return np.vstack(rows) if rows else np.empty((0, count))
 
 
 def symbol_name(symbol: ca.SX) -> str:
@@ -44,17 +75,28 @@ def symbol_name(symbol: ca.SX) -> str:
 
 def draw(name, size, rng, params, limits, hyd, extreme, adapt) -> np.ndarray:
     """Physically plausible random values, by the name of the kernel input."""
+    return _drawn(rule(name, size, params, limits, hyd, extreme, adapt), size, rng)
+
+
+def _drawn(how: tuple[float, float] | np.ndarray, size: int, rng: np.random.Generator) -> np.ndarray:
+    if isinstance(how, tuple):
+        return rng.uniform(how[0], how[1], size)
+    return how.copy()
+
+
+def rule(name, size, params, limits, hyd, extreme, adapt) -> tuple[float, float] | np.ndarray:
+    """How ``draw`` draws an input: uniformly in (low, high), or a fixed value."""
     if name == "adapt" or name.endswith("_adapt"):
         return np.ones(size) if adapt else np.zeros(size)
     if name == "rate_dt" or name.endswith("_rate_dt"):
-        return np.full(size, 1e3) if extreme else rng.uniform(1e-3, 1e-2, size)
+        return np.full(size, 1e3) if extreme else (1e-3, 1e-2)
     if name in params:
         return np.array(params[name], dtype=float).reshape(size)
     if name in ("q", "q_d"):
         lo, hi = limits
-        return rng.uniform(lo + 0.02 * (hi - lo), hi - 0.02 * (hi - lo), size)
+        return (lo + 0.02 * (hi - lo), hi - 0.02 * (hi - lo))
     if name in ("p_a", "p_b"):
-        return rng.uniform(hyd.tank_pressure + 1.0e6, hyd.supply_pressure - 1.0e6, size)
+        return (hyd.tank_pressure + 1.0e6, hyd.supply_pressure - 1.0e6)
     if name == "p_s":
         return np.full(size, hyd.supply_pressure)
     if name == "p_t":
@@ -65,4 +107,4 @@ def draw(name, size, rng, params, limits, hyd, extreme, adapt) -> np.ndarray:
              "child_sum": 1e3, "force_error": 1e3}.get(name, 1.0)  # fmt: skip
     if extreme:
         scale *= 1e6
-    return rng.uniform(-scale, scale, size)
+    return (-scale, scale)
