@@ -56,7 +56,7 @@ class Sampler:
         # one sample's draws are its uniform inputs in order: row j of this block is sample j
         uniform = rng.random((count, drawn)) if drawn else np.empty((count, 0))
         rows, column = [], 0
-        for (name, size), how in zip(self.specs, self.rules):
+        for (_, size), how in zip(self.specs, self.rules):
             if isinstance(how, tuple):
                 low, high = how
                 block = uniform[:, column : column + size].T
