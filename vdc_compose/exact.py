@@ -234,7 +234,8 @@ def _decide(program: _Program, choices: list[dict], rng: random.Random, fixed: d
     substitutions: set[str] = set()
     for decisions in choices:
         for candidate in _candidates(decisions):
-            signatures = {index: (index, tuple((k, candidate[k][0]) for k in nodes)) for index, nodes in program.cones}
+            # an element's region: the branches of the piecewise nodes it depends on (fixed per element)
+            signatures = {index: (index, tuple(candidate[k][0] for k in nodes)) for index, nodes in program.cones}
             if all(signature in covered for signature in signatures.values()):
                 continue
             verdict, decided = _decide_pattern(program, candidate, rng, fixed, target, plans)
@@ -308,11 +309,10 @@ def _choices(program: _Program, matrix: np.ndarray | None) -> list[dict]:
         tie_rows.append(tie)
     table = np.vstack([*choice_rows, *tie_rows]).T  # samples x (choices, ties)
     _, first = np.unique(table, axis=0, return_index=True)
-    kinds = [program.ops[k][0] for k in program.piecewise]
+    boolean = [program.ops[k][0] in (ca.OP_FMAX, ca.OP_FMIN, ca.OP_FABS) for k in program.piecewise]
     n = len(program.piecewise)
-    return [{k: (bool(row[i]) if kinds[i] in (ca.OP_FMAX, ca.OP_FMIN, ca.OP_FABS) else float(row[i]),
-                 bool(row[n + i])) for i, k in enumerate(program.piecewise)}
-            for row in table[np.sort(first)]]  # fmt: skip
+    return [{k: (bool(row[i]) if boolean[i] else row[i], bool(row[n + i])) for i, k in enumerate(program.piecewise)}
+            for row in table[np.sort(first)].tolist()]  # fmt: skip
 
 
 def _tie(difference: np.ndarray, *scale: np.ndarray) -> np.ndarray:
@@ -821,13 +821,16 @@ def _name(op: int) -> str:
 _WITNESSES = (2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37)  # deterministic for n < 3.3e24
 
 
+_SMALL_PRIMES = tuple(q for q in range(2, 1000) if all(q % f for f in range(2, math.isqrt(q) + 1)))
+_PRIMORIAL = math.prod(_SMALL_PRIMES)  # one gcd stands for trial division by every prime below 1000
+
+
 def is_prime(n: int) -> bool:
-    """Deterministic Miller-Rabin for n < 3.3e24."""
-    if n < 2:
+    """Deterministic Miller-Rabin for n < 3.3e24 (trial division by the primes below 1000 first)."""
+    if n < 1000:
+        return n in _SMALL_PRIMES
+    if math.gcd(n, _PRIMORIAL) != 1:
         return False
-    for q in _WITNESSES:
-        if n % q == 0:
-            return n == q
     d, r = n - 1, 0
     while d % 2 == 0:
         d, r = d // 2, r + 1

@@ -44,27 +44,44 @@ class Sampler:
 
     def matrix(self, rng: np.random.Generator, count: int) -> np.ndarray:
         names = [name for name, _ in self.specs]
-        ranges = [how[1] - how[0] for how in self.rules if isinstance(how, tuple)]
-        if any(name in self.overrides for name in names) or len(set(names)) < len(names) or \
-                not all(np.isfinite(r) and r >= 0 for r in ranges):  # fmt: skip
-            # overrides draw between the samples, a repeated name takes the last draw, a bad
-            # range raises in Generator.uniform: draw them one by one as the calls do
+        spans = [how[1] - how[0] for how in self.rules if isinstance(how, tuple)]
+        if len(set(names)) < len(names) or not all(np.isfinite(r) and r >= 0 for r in spans):
+            # a repeated name takes its last draw, a bad range raises in Generator.uniform: as the calls do
             samples = [self(rng) for _ in range(count)]
             return np.vstack([np.column_stack([np.ravel(np.asarray(sample[i], dtype=float)) for sample in samples])
                               for i in range(len(self.specs))])  # fmt: skip
-        drawn = sum(size for (_, size), how in zip(self.specs, self.rules) if isinstance(how, tuple))
-        # one sample's draws are its uniform inputs in order: row j of this block is sample j
-        uniform = rng.random((count, drawn)) if drawn else np.empty((count, 0))
-        rows, column = [], 0
-        for (_, size), how in zip(self.specs, self.rules):
+        # one sample's draws are its uniform elements in order, then its overrides' draws;
+        # low + span * u is how Generator.uniform computes each of them
+        offsets = np.cumsum([0] + [size for _, size in self.specs])
+        fixed = np.zeros(offsets[-1])
+        uniform, low, span = [], [], []
+        for i, ((_, size), how) in enumerate(zip(self.specs, self.rules)):
             if isinstance(how, tuple):
-                low, high = how
-                block = uniform[:, column : column + size].T
-                rows.append(low + (high - low) * block)  # as Generator.uniform computes it
-                column += size
+                uniform += range(offsets[i], offsets[i + 1])
+                low += [how[0]] * size
+                span += [how[1] - how[0]] * size
             else:
-                rows.append(np.repeat(np.asarray(how, dtype=float).reshape(size, 1), count, axis=1))
-        return np.vstack(rows) if rows else np.empty((0, count))
+                fixed[offsets[i] : offsets[i + 1]] = np.ravel(how)
+        uniform, low, span = np.array(uniform, dtype=int), np.array(low), np.array(span)
+        overridden = [(name, fn, offsets[names.index(name)], size) for name, fn in self.overrides.items()
+                      for index_name, size in self.specs if index_name == name]  # fmt: skip
+        if not overridden:
+            out = np.repeat(fixed[:, None], count, axis=1)
+            out[uniform, :] = low[:, None] + span[:, None] * rng.random((count, len(uniform))).T
+            return out
+        out = np.empty((offsets[-1], count))
+        for j in range(count):
+            drawn = fixed.copy()
+            drawn[uniform] = low + span * rng.random(len(uniform))
+            values = {name: drawn[offsets[i] : offsets[i + 1]] for i, (name, _) in enumerate(self.specs)}
+            column = drawn.copy()  # the views in values stay as drawn, as the calls' arrays do
+            for name, fn, start, size in overridden:
+                values[name] = fn(rng, values)
+                if np.size(values[name]) != size:
+                    raise ValueError(f"sampler override of {name}: {np.size(values[name])} values, {size} expected")
+                column[start : start + size] = np.ravel(values[name])
+            out[:, j] = column
+        return out
 
 
 def symbol_name(symbol: ca.SX) -> str:
