@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
 import random
+from fractions import Fraction
 
 import casadi as ca
 import numpy as np
@@ -99,7 +101,9 @@ def test_interval_refutation_encloses_a_transcendental_residual():
 
 
 @pytest.mark.parametrize(("n", "prime"), [(2**61 - 1, True), (2**64 - 59, True), (561, False),
-                                          (2**61 + 1, False), (3215031751, False)])  # fmt: skip
+                                          (2**61 + 1, False), (3215031751, False), (1, False), (2, True),
+                                          (997, True), (999, False), (1009, True), (1001, False),
+                                          (997 * 2**61 + 1, False), (991 * 997, False)])  # fmt: skip
 def test_miller_rabin(n, prime):
     assert exact.is_prime(n) is prime
 
@@ -108,3 +112,106 @@ def test_random_primes_are_61_bit_primes_and_reproducible():
     primes = [exact.random_prime(random.Random(s)) for s in range(5)]
     assert all(2**61 <= p < 2**62 and exact.is_prime(p) for p in primes)
     assert primes == [exact.random_prime(random.Random(s)) for s in range(5)]
+
+
+# -- the planned pass (exact._plan, exact._evaluate) against the reference pass (exact._run) ----
+
+
+class Scripted(random.Random):
+    """A generator whose draws below p are scripted (then random): to force zero divisors and ties."""
+
+    def __init__(self, seed, script=()):
+        super().__init__(seed)
+        self.script = list(script)
+        self.draws = 0
+
+    def randrange(self, *args):
+        self.draws += 1
+        return self.script.pop(0) if self.script else super().randrange(*args)
+
+
+def passes_agree(expression, inputs, points, script=(), fixed=None, seeds=range(6)):
+    """_run and the plan give the same outputs, state and draws on every branch pattern of the points."""
+    function = ca.Function("r", list(inputs), [expression])
+    program = exact._compile(function)
+    matrix = exact._sample_matrix(function, points)
+    fixed = exact._constant_inputs(program, matrix) if fixed is None else fixed
+    compared = 0
+    for decisions in exact._choices(program, matrix) if program.piecewise else [{}]:
+        for candidate in exact._candidates(decisions):
+            plan = exact._plan(program, candidate, fixed)
+            assert plan is not None
+            for seed in seeds:
+                prime = exact.random_prime(random.Random(seed))
+                results = []
+                for evaluate in (lambda s: exact._run(program, candidate, s, fixed), lambda s: exact._evaluate(plan, s)):
+                    rng = Scripted(seed, script)
+                    state = exact._Pass(prime, rng)
+                    try:
+                        outputs = {k: dataclasses.astuple(v)[:1] + dataclasses.astuple(v)[2:] for k, v in
+                                   evaluate(state).items()}  # fmt: skip
+                    except exact.ZeroDivision:
+                        outputs = "zero division"
+                    faithful = state.faithful and not (state.trig_arguments & state.direct_uses) and \
+                        state.trig_arguments <= state.input_keys  # fmt: skip
+                    results.append((outputs, rng.draws, rng.getstate(), faithful, state.substitutions,
+                                    state.divisor_degree))  # fmt: skip
+                assert results[0] == results[1]
+                compared += 1
+    return compared
+
+
+def test_a_planned_pass_is_the_reference_pass_on_every_kind_of_node():
+    a, b = ca.SX.sym("a", 2), ca.SX.sym("b")
+    pieces = [a[0] * b + a[1] / (b + 3) - a[0] ** 2 + 2 * a[1], -ca.cos(b) * ca.sin(b) + ca.sin(b) / a[0],
+              ca.sqrt(a[1] * a[1] + 1) * ca.tanh(b), ca.fmax(a[0], b) - ca.fmin(a[1], 0.25) + ca.fabs(b - a[1]),
+              ca.sign(a[0]) * ca.if_else(ca.logic_and(a[0] < b, ca.logic_not(a[1] >= 0.5)), a[0], b * b),
+              ca.if_else(ca.logic_or(a[0] == b, a[1] != 0), 1 / a[1], a[0]) + 0 * b + 1 * a[0] - (0 - b), -(a[0] * b)]
+    ops = {op for op, _, _ in exact._compile(ca.Function("r", [a, b], [ca.vertcat(*pieces)])).ops}
+    wanted = {ca.OP_ADD, ca.OP_SUB, ca.OP_MUL, ca.OP_SQ, ca.OP_NEG, ca.OP_DIV, ca.OP_INV, ca.OP_SIN,
+              ca.OP_COS, ca.OP_SQRT, ca.OP_TANH, ca.OP_FMAX, ca.OP_FMIN, ca.OP_FABS, ca.OP_SIGN, ca.OP_LT, ca.OP_LE,
+              ca.OP_EQ, ca.OP_NE, ca.OP_IF_ELSE_ZERO, ca.OP_AND, ca.OP_OR, ca.OP_NOT}  # fmt: skip
+    assert wanted - ops == set()  # (OP_TWICE: CasADi writes 2 x as a product here)
+    rng = np.random.default_rng(3)
+    points = [[rng.uniform(-1, 1, 2), rng.uniform(-1, 1, 1)] for _ in range(30)]
+    points += [[np.array([0.5, 0.5]), np.array([0.5])], [np.array([0.0, 0.0]), np.array([0.0])]]  # ties
+    assert passes_agree(ca.vertcat(*pieces), (a, b), points) > 30
+    # a fixed input (a parameter at its nominal value) enters as its rational constant
+    assert passes_agree(ca.vertcat(*pieces), (a, b), points, fixed={(0, 1): Fraction(3, 8)}) > 30
+
+
+def test_a_planned_pass_raises_a_zero_division_at_the_same_draw():
+    # x drawn 0: 1/x divides by zero; 1 + t^2 = 0 for t^2 = -1 mod p has no scripted analogue, so x only
+    for script in ([0], [5, 0], [0, 0, 7]):
+        assert passes_agree(ca.vertcat(1 / x + y, ca.sin(z) / (y - 1)), (x, y, z), samples(3), script=script)
+
+
+def test_a_tie_at_equal_values_is_harmless_in_the_plan_as_in_the_reference():
+    # fmax(x y, y x): two structures of one value, tied at every sample; fmax(x, y) tied at x = y
+    points = [[np.array([0.5]), np.array([0.5]), np.array([1.0])], [np.array([0.2]), np.array([0.7]), np.array([1.0])]]
+    assert passes_agree(ca.vertcat(ca.fmax(x * y, y * x) - x * y, ca.fmax(x, y) - y), (x, y, z), points)
+    # draws that make x = y mod p: the reference calls that tie harmless, and so must the plan
+    assert passes_agree(ca.vertcat(ca.fmax(x, y) - y), (x, y, z), points, script=[9, 9], seeds=[1])
+
+
+def test_identities_with_one_instruction_list_share_plans_and_keep_their_verdicts():
+    u, v = ca.SX.sym("link_02.q"), ca.SX.sym("link_02.dq")
+    first = residual(ca.fmax(x, y) * z - ca.fmax(y, x) * z)
+    second = ca.Function("r", [u, v, z], [ca.fmax(u, v) * z - ca.fmax(v, u) * z, 1])  # renamed symbols
+    points = samples()
+    plans = {}
+    alone = [exact.decide(f, points, seed=12) for f in (first, second)]
+    shared = [exact.decide(f, points, seed=12, plans=plans) for f in (first, second)]
+    assert shared == alone and shared[0].holds
+    count = len(plans)
+    exact.decide(second, points, seed=13, plans=plans)
+    assert len(plans) == count  # the renamed copy found the first one's plans
+
+
+def test_a_fault_in_one_of_two_identical_identities_is_refuted_with_shared_plans():
+    # same instruction list but one constant: a plan shared by name or shape alone would call it zero
+    good = residual(ca.sin(x) * y * z - z * y * ca.sin(x))
+    bad = residual(ca.sin(x) * y * z - z * y * ca.sin(x) * (1 + 1e-12))
+    plans = {}
+    assert exact.decide(good, samples(), seed=14, plans=plans).holds
+    assert exact.decide(bad, samples(), seed=14, plans=plans).kind == "refuted"

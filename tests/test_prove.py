@@ -287,14 +287,14 @@ def test_refutes_a_residual_planted_at_1e_12_relative(derivation, subsystem, rol
 def test_a_checked_certificate_composes_and_says_so(tmp_path, monkeypatch):
     import vdc_compose.exact as exact_module
 
-    original = exact_module.decide
+    original = exact_module.decide_at
 
-    def undecided_for_the_force_pass(function, samples, seed):
+    def undecided_for_the_force_pass(function, samples, seed, plans=None):
         if "force_pass" in function.name():
             return exact_module.Verdict("undecided", reason="planted: no exact method")
-        return original(function, samples, seed)
+        return original(function, samples, seed, plans)
 
-    monkeypatch.setattr(exact_module, "decide", undecided_for_the_force_pass)
+    monkeypatch.setattr(exact_module, "decide_at", undecided_for_the_force_pass)
     result = compose(FLAGSHIP, tmp_path, force=True)
     assert result.certificate.status == "CHECKED" and not result.certificate.refuted
     text = (result.target / "proof.md").read_text()
