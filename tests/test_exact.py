@@ -143,30 +143,39 @@ def passes_agree(expression, inputs, points, script=(), fixed=None, seeds=range(
             assert plan is not None
             for seed in seeds:
                 prime = exact.random_prime(random.Random(seed))
-                results = []
-                for evaluate in (lambda s: exact._run(program, candidate, s, fixed), lambda s: exact._evaluate(plan, s)):
-                    rng = Scripted(seed, script)
-                    state = exact._Pass(prime, rng)
-                    try:
-                        outputs = {k: dataclasses.astuple(v)[:1] + dataclasses.astuple(v)[2:] for k, v in
-                                   evaluate(state).items()}  # fmt: skip
-                    except exact.ZeroDivision:
-                        outputs = "zero division"
-                    faithful = state.faithful and not (state.trig_arguments & state.direct_uses) and \
-                        state.trig_arguments <= state.input_keys  # fmt: skip
-                    results.append((outputs, rng.draws, rng.getstate(), faithful, state.substitutions,
-                                    state.divisor_degree))  # fmt: skip
-                assert results[0] == results[1]
+                planned = _one_pass(exact._Pass(prime, Scripted(seed, script)), plan, None, candidate, fixed)
+                reference = _one_pass(exact._Pass(prime, Scripted(seed, script)), None, program, candidate, fixed)
+                assert planned == reference
                 compared += 1
     return compared
 
 
+def _one_pass(state, plan, program, decisions, fixed):
+    """What a pass gives _decide_pattern: outputs (or a zero division), draws, state."""
+    try:
+        if plan is not None:
+            outputs = exact._evaluate(plan, state)
+        else:
+            outputs = exact._run(program, decisions, state, fixed)
+        outputs = {k: dataclasses.astuple(v)[:1] + dataclasses.astuple(v)[2:] for k, v in outputs.items()}
+    except exact.ZeroDivision:
+        outputs = "zero division"
+    faithful = state.faithful and not (state.trig_arguments & state.direct_uses) and \
+        state.trig_arguments <= state.input_keys  # fmt: skip
+    return outputs, state.rng.draws, state.rng.getstate(), faithful, state.substitutions, state.divisor_degree
+
+
 def test_a_planned_pass_is_the_reference_pass_on_every_kind_of_node():
     a, b = ca.SX.sym("a", 2), ca.SX.sym("b")
-    pieces = [a[0] * b + a[1] / (b + 3) - a[0] ** 2 + 2 * a[1], -ca.cos(b) * ca.sin(b) + ca.sin(b) / a[0],
-              ca.sqrt(a[1] * a[1] + 1) * ca.tanh(b), ca.fmax(a[0], b) - ca.fmin(a[1], 0.25) + ca.fabs(b - a[1]),
-              ca.sign(a[0]) * ca.if_else(ca.logic_and(a[0] < b, ca.logic_not(a[1] >= 0.5)), a[0], b * b),
-              ca.if_else(ca.logic_or(a[0] == b, a[1] != 0), 1 / a[1], a[0]) + 0 * b + 1 * a[0] - (0 - b), -(a[0] * b)]
+    pieces = [
+        a[0] * b + a[1] / (b + 3) - a[0] ** 2 + 2 * a[1],
+        -ca.cos(b) * ca.sin(b) + ca.sin(b) / a[0],
+        ca.sqrt(a[1] * a[1] + 1) * ca.tanh(b),
+        ca.fmax(a[0], b) - ca.fmin(a[1], 0.25) + ca.fabs(b - a[1]),
+        ca.sign(a[0]) * ca.if_else(ca.logic_and(a[0] < b, ca.logic_not(a[1] >= 0.5)), a[0], b * b),
+        ca.if_else(ca.logic_or(a[0] == b, a[1] != 0), 1 / a[1], a[0]) + 0 * b + 1 * a[0] - (0 - b),
+        -(a[0] * b),
+    ]
     ops = {op for op, _, _ in exact._compile(ca.Function("r", [a, b], [ca.vertcat(*pieces)])).ops}
     wanted = {ca.OP_ADD, ca.OP_SUB, ca.OP_MUL, ca.OP_SQ, ca.OP_NEG, ca.OP_DIV, ca.OP_INV, ca.OP_SIN,
               ca.OP_COS, ca.OP_SQRT, ca.OP_TANH, ca.OP_FMAX, ca.OP_FMIN, ca.OP_FABS, ca.OP_SIGN, ca.OP_LT, ca.OP_LE,
@@ -209,9 +218,10 @@ def test_identities_with_one_instruction_list_share_plans_and_keep_their_verdict
 
 
 def test_a_fault_in_one_of_two_identical_identities_is_refuted_with_shared_plans():
-    # same instruction list but one constant: a plan shared by name or shape alone would call it zero
-    good = residual(ca.sin(x) * y * z - z * y * ca.sin(x))
-    bad = residual(ca.sin(x) * y * z - z * y * ca.sin(x) * (1 + 1e-12))
+    # the same instructions but one constant: a plan shared by name or shape alone would call it zero
+    good = residual(ca.sin(x) * y * z * 3 - z * y * ca.sin(x) * 1.5 * 2)
+    bad = residual(ca.sin(x) * y * z * 3 - z * y * ca.sin(x) * 1.5 * (2 + 4e-12))
+    assert [op for op, _, _ in exact._compile(good).ops] == [op for op, _, _ in exact._compile(bad).ops]
     plans = {}
     assert exact.decide(good, samples(), seed=14, plans=plans).holds
     assert exact.decide(bad, samples(), seed=14, plans=plans).kind == "refuted"

@@ -284,6 +284,19 @@ def test_refutes_a_residual_planted_at_1e_12_relative(derivation, subsystem, rol
     assert refuted.worst < 1e-9  # the floating-point residual is below today's tolerance
 
 
+def test_a_fault_in_one_of_24_identical_links_is_refuted_there_only():
+    # the prover shares the structure of exact passes between identities with the same
+    # instruction list (exact._plan); a planted 1e-12 in link_13 changes its list, so it is decided anew
+    chain = derive_variant(REPO / "variants" / "synthetic" / "chain_24.yaml")
+    chain = rewrite_output(chain, "link_13", "forward", "F_star_r", lambda o, s: o["F_star_r"] * (1 + 1e-12))
+    certificate = prove(chain)
+    text = failures(certificate)
+    (refuted,) = [r for r in certificate.identities if not r.passed]
+    assert refuted.subsystem == "link_13" and refuted.name.startswith("link_13: F*_r = Y theta_hat")
+    assert "nonzero over Q" in text
+    assert sum(1 for r in certificate.identities if r.name.endswith("(P-II eq. 27)")) == 24
+
+
 def test_a_checked_certificate_composes_and_says_so(tmp_path, monkeypatch):
     import vdc_compose.exact as exact_module
 
