@@ -225,3 +225,11 @@ def test_a_fault_in_one_of_two_identical_identities_is_refuted_with_shared_plans
     plans = {}
     assert exact.decide(good, samples(), seed=14, plans=plans).holds
     assert exact.decide(bad, samples(), seed=14, plans=plans).kind == "refuted"
+
+
+def test_a_selection_on_a_condition_that_is_not_a_comparison_is_left_to_the_reference_pass():
+    function = residual(ca.if_else(x, y, z) - y)  # the condition x is a variable, not a fixed 0 or 1
+    program = exact._compile(ca.Function("r", [x, y, z], [function.call([x, y, z])[0]]))
+    assert exact._plan(program, {}, {}) is None
+    verdict = exact.decide(function, samples(), seed=15)
+    assert verdict.kind == "undecided" and "not a comparison" in verdict.reason
