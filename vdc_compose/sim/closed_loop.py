@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import ctypes
 from collections.abc import Callable, Mapping, Sequence
+from contextvars import ContextVar
 from dataclasses import dataclass, field
 from types import SimpleNamespace
 
@@ -17,6 +18,10 @@ import numpy as np
 from vdc_compose.sim.plant import ArmPlant
 from vdc_compose.sim.recording import recorded
 from vdc_compose.sim.sensors import SensorModel, SensorOptions
+
+# "auto": blocks of periods in C where the run allows (sim/block_loop.py), else the Python
+# loop; "python": always the Python loop (the reference; ``simulate --python-loop``).
+LOOP_KIND: ContextVar[str] = ContextVar("loop_kind", default="auto")
 
 
 @dataclass
@@ -149,11 +154,16 @@ def run(plant: ArmPlant, controller: Callable, reference: Callable, duration: fl
         progress: Callable[[float], None] | None = None,
         probes: Mapping[str, Callable[[np.ndarray], float]] | None = None,
         outputs: Sequence[str] = (),
-        on_tick: Callable[[float, np.ndarray], None] | None = None) -> Trace:  # fmt: skip
+        on_tick: Callable[[float, np.ndarray], None] | None = None,
+        events: Mapping[int, Callable[[float, np.ndarray], None]] | None = None) -> Trace:  # fmt: skip
     """Close the loop for ``duration`` s from ``q0``; ``probes`` (name -> function of the plant
     state) and the controller ``outputs`` named are recorded every tick in ``Trace.signals``;
     ``on_tick(t, state)`` is called at the start of every period (before the sensors are
-    read), e.g. to update ``TickSignals``."""
+    read), e.g. to update ``TickSignals``; a hook with ``time_only = True`` reads only ``t``
+    (the block loop calls it ahead, with ``state`` None). ``events``: tick -> ``f(t, state)``
+    called between periods, before tick ``k`` (a plant parameter change: the state may be
+    changed in place). Runs in blocks of periods in C (sim/block_loop.py) where the plant,
+    the controller and the hook allow, else tick by tick in Python (``LOOP_KIND``)."""
     sensor_options = sensor_options or SensorOptions()
     period = 1.0 / plant.variant.control.rate_hz
     steps = int(round(duration / period))
@@ -163,9 +173,39 @@ def run(plant: ArmPlant, controller: Callable, reference: Callable, duration: fl
     joint_types = getattr(plant, "sensor_types", None) or [link.joint.type for link in plant.variant.links]
     sensors = SensorModel(joint_types, len(plant.actuators), period, sensor_options, seed, positions0, pressures0)
     probes = dict(probes or {})
+    events = dict(events or {})
+    fast = None
+    if LOOP_KIND.get() != "python":
+        from vdc_compose.sim import block_loop
+
+        fast = block_loop.plan(plant, controller, on_tick, probes, plant.joint_names)
+    if fast is not None:
+        rec = fast.run(state, steps, period, sensors, reference, on_tick, outputs, events, progress)
+        out = {"t": np.arange(steps) * period, "q": rec["state"][:, :n].copy(), "q_d": rec["q_d"],
+               "u": rec["u"], "p": rec["p"], "status": rec["status"]}  # fmt: skip
+        for name, probe in probes.items():
+            out[name] = np.array([probe(row) for row in rec["state"]])
+        for i, name in enumerate(outputs):
+            out[name] = rec["out"][:, i].copy()
+    else:
+        out = _python_loop(plant, controller, reference, steps, period, state, sensors, progress, probes, outputs,
+                           on_tick, events)  # fmt: skip
+    linear = tuple(link.joint.name for link in plant.variant.links if link.joint.type == "prismatic")
+    return Trace(np.asarray(out["t"]), np.asarray(out["q"]), np.asarray(out["q_d"]), np.asarray(out["u"]),
+                 np.asarray(out["p"]), np.asarray(out["status"]), plant.joint_names,
+                 [a.name for a in plant.actuators], linear,
+                 {name: np.asarray(out[name]) for name in (*probes, *outputs)})  # fmt: skip
+
+
+def _python_loop(plant, controller, reference, steps, period, state, sensors, progress, probes, outputs, on_tick,
+                 events) -> dict:  # fmt: skip
+    """The reference loop, tick by tick in Python: the records as arrays."""
+    n = plant.n
     out = {key: [] for key in ("t", "q", "q_d", "u", "p", "status", *probes, *outputs)}
     for k in range(steps):
         t = k * period
+        if k in events:
+            events[k](t, state)
         q_d, dq_d, ddq_d = reference(t)
         if on_tick is not None:
             on_tick(t, state)
@@ -187,11 +227,7 @@ def run(plant: ArmPlant, controller: Callable, reference: Callable, duration: fl
             raise FloatingPointError(f"the plant state became non-finite at t = {t:.3f} s")
         if progress is not None and k % 100 == 0:
             progress(t)
-    linear = tuple(link.joint.name for link in plant.variant.links if link.joint.type == "prismatic")
-    return Trace(np.array(out["t"]), np.array(out["q"]), np.array(out["q_d"]), np.array(out["u"]),
-                 np.array(out["p"]), np.array(out["status"]), plant.joint_names,
-                 [a.name for a in plant.actuators], linear,
-                 {name: np.array(out[name]) for name in (*probes, *outputs)})  # fmt: skip
+    return {key: np.array(values) for key, values in out.items()}
 
 
 def vdc_loop(generated, variant, adapt: bool = False, real: str = "double") -> VdcLoopController:

@@ -71,6 +71,10 @@ class CompiledGearBacklashPlant(CompiledArmPlant, GearBacklashPlant):
         # (GearBacklashPlant has no passive-joint friction term; neither has this)
         return ca.vertcat(dq, self.symbolic_forward_dynamics(q, dq, tau, time), *d_hyd, *d_rack)
 
+    def block_stepper(self):
+        """The C loop driver steps this plant unless it records its deflections in ``step``."""
+        return None if self.deflections is not None else super().block_stepper()
+
     def step(self, state: np.ndarray, command: np.ndarray, period: float) -> np.ndarray:
         state = CompiledArmPlant.step(self, state, command, period)
         if self.deflections is not None:

@@ -284,6 +284,12 @@ class CompiledMixin:
     def library_functions(self) -> tuple[str, ...]:
         return FUNCTIONS
 
+    def block_stepper(self):
+        """``(plant_step call, the plant whose ``time`` is the start input and advances, or
+        None: start 0)`` for the C loop driver (sim/block_loop.py); None when ``step`` does
+        more than the call."""
+        return self._step_call, (self if self.timed else None)
+
     def _set_parameters(self) -> None:
         for call in (self._step_call, self._derivative_call, *self._extra_calls()):
             call.inputs[-1][: self.parameters.size] = self.parameters

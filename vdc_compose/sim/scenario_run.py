@@ -664,6 +664,7 @@ def _imu_and_tcp(plant, controller, spec, tick: TickSignals, tcp_reference):
                 refs.update({f"x_d.tcp.{axis}": x_d[c], f"dx_d.tcp.{axis}": dx_d[c], f"ddx_d.tcp.{axis}": ddx_d[c]})
             tick.references = refs
 
+    on_tick.time_only = True  # reads only t: the block loop evaluates it ahead (closed_loop.run)
     return on_tick
 
 

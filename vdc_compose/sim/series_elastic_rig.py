@@ -30,6 +30,18 @@ class SeriesElasticRig:
         positions = np.array([state[0], self.plant.compression(state)])
         return positions, np.array([state[1], state[3] - state[1]]), state[4:6]
 
+    def sensed_channels(self):
+        """``sensed`` as state differences, for the C loop driver (sim/block_loop.py)."""
+        from vdc_compose.sim.block_loop import Channels
+
+        offset = float(self.plant.actuator.offset)  # compression = (x_c - offset) - x_l
+        return Channels(((0, -1, 0.0), (2, 0, offset)), ((1, -1, 0.0), (3, 1, 0.0)), ((4, -1, 0.0), (5, -1, 0.0)))
+
+    def block_stepper(self):
+        """The inner plant's period step (a compiled plant), or None."""
+        own = getattr(self.plant, "block_stepper", None)
+        return own() if own is not None else None
+
     def step(self, state: np.ndarray, command: np.ndarray, period: float) -> np.ndarray:
         return self.plant.step(state, float(np.asarray(command).reshape(-1)[0]), period)
 

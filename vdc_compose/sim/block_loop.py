@@ -1,0 +1,349 @@
+"""The closed loop run in blocks of control periods by a small C driver (``loop_block.c``).
+
+Python evaluates what depends only on time for a block of ticks ahead (the references, the
+pressure noise of the seeded stream, the signals of a time-only ``on_tick`` hook), then one
+C call runs the block: sensor model, the generated controller step (or the joint P
+baseline), the compiled plant's period step, and the records. The driver does exactly the
+operations of the Python loop (sim/closed_loop.run, the reference), in the same order, so
+the traces are equal to the last bit. Blocks end at event ticks (``run(events=...)``), where
+Python changes the plant or its parameters between two periods.
+
+``plan`` says whether a run can take this path: a compiled plant with a period step, a plant
+whose sensed channels are differences of state entries, the generated controller in double
+precision (or the joint P baseline), and no per-tick hook that reads the plant state. The
+driver library is built once and kept in the build cache beside the plants.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import json
+import subprocess
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from vdc_compose.runtime.build import CompileError, cached_library, compiler
+
+SOURCE = Path(__file__).with_name("loop_block.c")
+COMPILE_FLAGS = ("-O2", "-ffp-contract=off", "-fno-fast-math", "-fPIC", "-shared")
+BLOCK_TICKS = 2000  # periods per C call (the references of a block are evaluated ahead)
+MAX_CHANNELS = 64  # sensed positions, pressures and commands per plant (the driver's stack arrays)
+_LONG = np.dtype(f"i{ctypes.sizeof(ctypes.c_long)}")
+_DRIVER: dict[str, ctypes.CDLL] = {}
+
+_P, _L, _D = ctypes.c_void_p, ctypes.c_long, ctypes.c_double
+
+
+class _Block(ctypes.Structure):
+    """``loop_block`` of loop_block.c, field by field."""
+
+    _fields_ = [
+        *[(name, _L) for name in ("ticks", "nx", "n_pos", "n_pres", "m")],
+        *[(name, _P) for name in ("pos_i", "pos_j", "pos_c", "rate_i", "rate_j", "rate_c", "pres_i", "pres_j",
+                                  "pres_c")],  # fmt: skip
+        ("ideal", _L), ("period", _D), ("alpha", _D),
+        *[(name, _P) for name in ("resolution", "previous", "vel1", "vel2", "pres1", "pres2", "noise")],
+        ("kind", _L),
+        *[(name, _P) for name in ("step", "c_state", "c_params", "c_sensors", "c_refs", "c_outputs", "c_status",
+                                  "slot_q", "slot_dq", "slot_p")],  # fmt: skip
+        ("n_extra", _L), ("slot_extra", _P), ("extra", _P),
+        ("n_ref", _L), ("slot_ref", _P), ("refs", _P),
+        ("u_index", _P), ("n_rec", _L), ("rec_index", _P), ("gains", _P), ("joint_of", _P),
+        *[(name, _P) for name in ("plant", "arg", "res", "iw", "w")],
+        ("advance", _L), ("time", _D), ("state", _P),
+        *[(name, _P) for name in ("rec_state", "rec_pres", "rec_u", "rec_out", "rec_status")],
+        ("failed", _L),
+    ]  # fmt: skip
+
+
+def _driver_key() -> str:
+    cc = compiler()
+    try:
+        version = subprocess.run([cc, "--version"], capture_output=True, text=True, timeout=30).stdout
+    except (OSError, subprocess.SubprocessError):
+        version = ""
+    text = json.dumps([SOURCE.read_text(), cc, version, COMPILE_FLAGS])
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def driver() -> ctypes.CDLL:
+    """The driver library: loaded once per process, built once into the build cache."""
+    if "lib" in _DRIVER:
+        return _DRIVER["lib"]
+    cc = compiler()
+
+    def build(out: Path) -> None:
+        result = subprocess.run([cc, *COMPILE_FLAGS, str(SOURCE), "-o", str(out), "-lm"], capture_output=True,
+                                text=True)  # fmt: skip
+        if result.returncode != 0:
+            raise CompileError(f"compiling the loop driver failed:\n{result.stderr.strip()}")
+
+    path, _ = cached_library("plants", f"loop-{_driver_key()[:32]}.so", build)
+    lib = ctypes.CDLL(str(path))
+    lib.vdc_loop_block.restype = ctypes.c_long
+    lib.vdc_loop_block.argtypes = [ctypes.POINTER(_Block)]
+    _DRIVER["lib"] = lib
+    return lib
+
+
+@dataclass(frozen=True)
+class Channels:
+    """Sensed signals as ``(state[i] - c) - state[j]`` (``j = -1``: ``state[i] - c``), the
+    form of every plant's ``sensed``: positions, rates and chamber pressures."""
+
+    positions: tuple[tuple[int, int, float], ...]
+    rates: tuple[tuple[int, int, float], ...]
+    pressures: tuple[tuple[int, int, float], ...]
+
+    @staticmethod
+    def arm(n: int, actuators: int) -> Channels:
+        """The arm layout: joints, rates, then (p_a, p_b, spool, spool rate) per actuator."""
+        pressures = tuple((2 * n + 4 * k + side, -1, 0.0) for k in range(actuators) for side in (0, 1))
+        return Channels(tuple((i, -1, 0.0) for i in range(n)), tuple((n + i, -1, 0.0) for i in range(n)), pressures)
+
+    def arrays(self, which: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        rows = getattr(self, which)
+        return (np.array([r[0] for r in rows], dtype=_LONG), np.array([r[1] for r in rows], dtype=_LONG),
+                np.array([r[2] for r in rows], dtype=float))  # fmt: skip
+
+
+def channels_of(plant) -> Channels | None:
+    """The plant's sensed channels: its own ``sensed_channels()``, the arm layout for a plant
+    without its own ``sensed``, else None (the Python loop runs)."""
+    own = getattr(plant, "sensed_channels", None)
+    if own is not None:
+        return own()
+    if getattr(plant, "sensed", None) is not None:
+        return None
+    return Channels.arm(plant.n, len(plant.actuators))
+
+
+def _address(array: np.ndarray) -> int:
+    return array.ctypes.data
+
+
+class BlockLoop:
+    """One run's C driver: the buffers it writes and the maps from the loop's signals to the
+    controller's slots. ``None`` from ``plan`` when the run needs the Python loop."""
+
+    def __init__(self, plant, controller, channels: Channels, stepper, kind: int, hook_signals: bool):
+        self.plant, self.controller, self.channels = plant, controller, channels
+        self.stepper, self.kind, self.hook_signals = stepper, kind, hook_signals
+        self._keep: list = []  # arrays whose addresses the block struct holds
+
+    def _array(self, values, dtype=float) -> int:
+        array = np.ascontiguousarray(values, dtype=dtype)
+        self._keep.append(array)
+        return _address(array)
+
+    def run(self, state: np.ndarray, steps: int, period: float, sensors, reference: Callable,
+            on_tick: Callable | None, outputs: Sequence[str], events: Mapping[int, Callable],
+            progress: Callable[[float], None] | None) -> dict:  # fmt: skip
+        """Close the loop for ``steps`` periods; the records as arrays (closed_loop.run's ``out``)."""
+        lib = driver()
+        b, ch = _Block(), self.channels
+        nx, n_pos, n_pres = state.size, len(ch.positions), len(ch.pressures)
+        m = len(self.plant.actuators)
+        if max(n_pos, n_pres, m) > MAX_CHANNELS:
+            raise ValueError(f"the loop driver takes at most {MAX_CHANNELS} channels")
+        b.nx, b.n_pos, b.n_pres, b.m = nx, n_pos, n_pres, m
+        for which, prefix in (("positions", "pos"), ("rates", "rate"), ("pressures", "pres")):
+            for suffix, values in zip("ijc", ch.arrays(which)):
+                setattr(b, f"{prefix}_{suffix}", self._array(values, values.dtype))
+        b.ideal, b.period = int(sensors.options.ideal), period
+        b.alpha = sensors.velocity_filter.alpha
+        model = sensors  # its arrays are updated in place: the Python model stays in step
+        model.previous = np.ascontiguousarray(model.previous, dtype=float)
+        for f in (model.velocity_filter, model.pressure_filter):
+            f.stage1, f.stage2 = (np.ascontiguousarray(s, dtype=float).copy() for s in (f.stage1, f.stage2))
+        b.resolution = self._array(model.resolution)
+        b.previous = _address(model.previous)
+        b.vel1, b.vel2 = _address(model.velocity_filter.stage1), _address(model.velocity_filter.stage2)
+        b.pres1, b.pres2 = _address(model.pressure_filter.stage1), _address(model.pressure_filter.stage2)
+        b.kind = self.kind
+        joint_refs = 3 * self.plant.n
+        c_outputs = None
+        if self.kind == 0:
+            slots = self._controller_slots(b)
+            c_outputs = slots
+        else:
+            b.gains = self._array(self.controller.gains)
+            b.joint_of = self._array(self.controller.joint_of_actuator, _LONG)
+            b.n_ref = joint_refs
+        call, owner = self.stepper
+        advance = owner is not None
+        b.plant = ctypes.cast(call.fn, ctypes.c_void_p).value
+        b.arg, b.res = ctypes.addressof(call.arg), ctypes.addressof(call.res)
+        b.iw, b.w = ctypes.addressof(call.iw), ctypes.addressof(call.w)
+        b.advance = int(advance)
+        b.time = float(owner.time) if advance else 0.0
+        live = np.ascontiguousarray(state, dtype=float).copy()
+        b.state = _address(live)
+        n_rec = len(outputs)
+        rec = {"state": np.empty((steps, nx)), "p": np.empty((steps, n_pres)), "u": np.empty((steps, m)),
+               "out": np.empty((steps, max(n_rec, 1))), "status": np.empty(steps, dtype=np.int64),
+               "q_d": np.empty((steps, self.plant.n))}  # fmt: skip
+        if self.kind == 0:
+            names = self.controller.controller.output_names
+            b.n_rec = n_rec
+            b.rec_index = self._array([names.index(name) for name in outputs], _LONG)
+        noise_std = sensors.options.pressure_noise_std
+        starts = sorted({0, *[k for k in events if 0 < k < steps]})
+        bounds = []
+        for s, e in zip(starts, [*starts[1:], steps]):
+            bounds += [(k, min(k + BLOCK_TICKS, e)) for k in range(s, e, BLOCK_TICKS)]
+        for k0, k1 in bounds:
+            if k0 in events:
+                events[k0](k0 * period, live)
+            ticks = k1 - k0
+            refs, extra = self._ahead(k0, k1, period, reference, on_tick, rec["q_d"], b)
+            noise = (np.zeros((ticks, n_pres)) if sensors.options.ideal
+                     else sensors.rng.normal(0.0, noise_std, (ticks, n_pres)))  # fmt: skip
+            b.ticks = ticks
+            b.refs, b.extra, b.noise = _address(refs), _address(extra), _address(noise)
+            b.rec_state, b.rec_pres = _address(rec["state"][k0:]), _address(rec["p"][k0:])
+            b.rec_u, b.rec_out = _address(rec["u"][k0:]), _address(rec["out"][k0:])
+            b.rec_status = _address(rec["status"][k0:])
+            done = lib.vdc_loop_block(ctypes.byref(b))
+            if done < 0:
+                raise RuntimeError(f"the loop driver failed ({done}) at tick {k0}")
+            if b.failed >= 0:
+                t = (k0 + b.failed) * period
+                raise FloatingPointError(f"the plant state became non-finite at t = {t:.3f} s")
+            if progress is not None:
+                for k in range(k0 + (-k0) % 100, k1, 100):
+                    progress(k * period)
+        if advance:
+            owner.time = b.time
+        state[...] = live
+        if c_outputs is not None:
+            self._publish_last_outputs(c_outputs)
+        return rec
+
+    def _controller_slots(self, b: _Block):
+        """Sensor, reference and output slots of the generated controller in the driver."""
+        loop = self.controller
+        c = loop.controller
+        sensors, refs, out = c._Sensors(), c._References(), c._Outputs()
+        self._keep += [sensors, refs, out]
+        slots = self.slots
+        view = np.frombuffer(sensors, dtype=np.float64, count=len(c.sensor_names))
+        for name, value in slots["constants"].items():
+            view[c.sensor_names.index(name)] = value
+        b.step = ctypes.cast(c._step, ctypes.c_void_p).value
+        b.c_state, b.c_params = ctypes.addressof(c._state), ctypes.addressof(c.params)
+        b.c_sensors, b.c_refs, b.c_outputs = (ctypes.addressof(x) for x in (sensors, refs, out))
+        b.c_status = ctypes.addressof(out) + type(out).status.offset
+        b.slot_q, b.slot_dq = self._array(slots["q"], _LONG), self._array(slots["dq"], _LONG)
+        b.slot_p = self._array(slots["p"], _LONG)
+        b.n_extra, b.slot_extra = len(slots["extra"]), self._array(slots["extra"], _LONG)
+        b.n_ref, b.slot_ref = len(slots["refs"]), self._array(slots["refs"], _LONG)
+        b.u_index = self._array([c.output_names.index(f"u.{a}") for a in loop.actuators], _LONG)
+        return out
+
+    def _publish_last_outputs(self, out) -> None:
+        loop = self.controller
+        names = loop.controller.output_names
+        values = np.frombuffer(out, dtype=np.float64, count=len(names)).tolist()
+        loop._last_outputs = {**dict(zip(names, values)), "status": int(out.status)}
+        loop._named = loop._last_outputs if loop._fast is not None else None
+
+    def _ahead(self, k0: int, k1: int, period: float, reference: Callable, on_tick, q_d_out: np.ndarray,
+               b: _Block) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+        """The block's references and hook sensors, tick by tick as the Python loop has them."""
+        ticks = k1 - k0
+        joint_refs = np.empty((ticks, 3 * self.plant.n))
+        slots = getattr(self, "slots", None)
+        hook = slots is not None and (slots["extra_names"] or slots["ref_names"] is not None)
+        extra = np.empty((ticks, len(slots["extra_names"]) if slots else 0))
+        tick_refs = np.empty((ticks, len(slots["ref_names"]))) if slots and slots["ref_names"] else None
+        tick = getattr(self.controller, "tick", None)
+        for r, k in enumerate(range(k0, k1)):
+            t = k * period
+            q_d, dq_d, ddq_d = reference(t)
+            joint_refs[r] = np.concatenate((q_d, dq_d, ddq_d))
+            if on_tick is not None:
+                on_tick(t, None)
+            if hook:
+                extra[r] = [tick.sensors[name] for name in slots["extra_names"]]
+                if tick_refs is not None:
+                    tick_refs[r] = [tick.references[name] for name in slots["ref_names"]]
+        q_d_out[k0:k1] = joint_refs[:, : self.plant.n]
+        refs = tick_refs if tick_refs is not None else joint_refs
+        self._keep_block = (refs, extra)
+        return refs, extra
+
+
+def plan(plant, controller, on_tick, probes: Mapping, joint_names: Sequence[str]) -> BlockLoop | None:
+    """The C driver for this run, or None when it needs the Python loop (see the module text)."""
+    from vdc_compose.runtime.controller import Controller
+    from vdc_compose.sim.closed_loop import ProportionalController, VdcLoopController
+
+    if on_tick is not None and not getattr(on_tick, "time_only", False):
+        return None
+    stepper = getattr(plant, "block_stepper", None)
+    stepper = stepper() if stepper is not None else None
+    channels = channels_of(plant)
+    if stepper is None or channels is None:
+        return None
+    if type(controller) is ProportionalController:
+        if on_tick is not None:
+            return None
+        return BlockLoop(plant, controller, channels, stepper, 1, False)
+    if type(controller) is not VdcLoopController:
+        return None
+    c = controller.controller
+    if type(c) is not Controller or c.real != "double":
+        return None
+    slots = _slots(controller, channels, on_tick)
+    if slots is None:
+        return None
+    loop = BlockLoop(plant, controller, channels, stepper, 0, on_tick is not None)
+    loop.slots = slots
+    return loop
+
+
+def _slots(loop, channels: Channels, on_tick) -> dict | None:
+    """Where every sensor and reference of the generated controller comes from, as the dict
+    path of ``VdcLoopController`` names them; None when one has no source here."""
+    c = loop.controller
+    tick = loop.tick
+    hook_sensors: list[str] = []
+    hook_refs: list[str] | None = None
+    if on_tick is not None:
+        if tick is None:
+            return None
+        on_tick(0.0, None)  # the names it sets (a time-only hook: the same every tick)
+        hook_sensors = list(tick.sensors)
+        hook_refs = None if tick.references is None else list(tick.references)
+    positions = [f"q.{j}" for j in loop.joints] + list(loop.extra)
+    rates = [f"dq.{j}" for j in loop.joints] + [f"d{name}" for name in loop.extra]
+    pressures = [f"p_{side}.{a}" for a in loop.actuators for side in "ab"]
+    if len(positions) != len(channels.positions) or len(pressures) != len(channels.pressures):
+        return None
+    index = {name: i for i, name in enumerate(c.sensor_names)}
+    source = {**{n: ("q", i) for i, n in enumerate(positions)}, **{n: ("dq", i) for i, n in enumerate(rates)},
+              **{n: ("p", i) for i, n in enumerate(pressures)}, "p_s": ("const", loop.supply),
+              "p_t": ("const", loop.tank), **{n: ("extra", i) for i, n in enumerate(hook_sensors)}}  # fmt: skip
+    if set(index) != set(source):
+        return None
+    slots = {"q": [-1] * len(positions), "dq": [-1] * len(rates), "p": [-1] * len(pressures), "extra": [],
+             "constants": {}, "extra_names": hook_sensors, "ref_names": hook_refs}  # fmt: skip
+    for name, (where, i) in source.items():
+        if where == "const":
+            slots["constants"][name] = float(i)
+        elif where == "extra":
+            slots["extra"].append(index[name])
+        else:
+            slots[where][i] = index[name]
+    ref_names = hook_refs
+    if ref_names is None:
+        ref_names = [f"{kind}.{j}" for kind in ("q_d", "dq_d", "ddq_d") for j in loop.joints]
+    if sorted(ref_names) != sorted(c.reference_names):
+        return None
+    slots["refs"] = [c.reference_names.index(name) for name in ref_names]
+    return slots
