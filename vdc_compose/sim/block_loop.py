@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from vdc_compose.runtime.build import CompileError, cached_library, compiler
+from vdc_compose.sim.trajectories import reference_table
 
 SOURCE = Path(__file__).with_name("loop_block.c")
 COMPILE_FLAGS = ("-O2", "-ffp-contract=off", "-fno-fast-math", "-fPIC", "-shared")
@@ -256,22 +257,28 @@ class BlockLoop:
                b: _Block) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
         """The block's references and hook sensors, tick by tick as the Python loop has them."""
         ticks = k1 - k0
-        joint_refs = np.empty((ticks, 3 * self.plant.n))
+        times = np.arange(k0, k1) * period
+        joint_refs = np.concatenate(reference_table(reference, times), axis=1)
         slots = getattr(self, "slots", None)
-        hook = slots is not None and (slots["extra_names"] or slots["ref_names"] is not None)
-        extra = np.empty((ticks, len(slots["extra_names"]) if slots else 0))
-        tick_refs = np.empty((ticks, len(slots["ref_names"]))) if slots and slots["ref_names"] else None
-        tick = getattr(self.controller, "tick", None)
-        for r, k in enumerate(range(k0, k1)):
-            t = k * period
-            q_d, dq_d, ddq_d = reference(t)
-            joint_refs[r] = np.concatenate((q_d, dq_d, ddq_d))
-            if on_tick is not None:
+        extra_names = slots["extra_names"] if slots else []
+        ref_names = slots["ref_names"] if slots else None
+        extra, tick_refs = np.empty((ticks, len(extra_names))), None
+        if ref_names is not None:
+            tick_refs = np.empty((ticks, len(ref_names)))
+        table = getattr(on_tick, "table", None)
+        if on_tick is not None and table is not None:
+            sensors, refs = table(times)
+            for c, name in enumerate(extra_names):
+                extra[:, c] = sensors[name]
+            for c, name in enumerate(ref_names or ()):
+                tick_refs[:, c] = refs[name]
+        elif on_tick is not None:
+            tick = self.controller.tick
+            for r, t in enumerate(times.tolist()):
                 on_tick(t, None)
-            if hook:
-                extra[r] = [tick.sensors[name] for name in slots["extra_names"]]
+                extra[r] = [tick.sensors[name] for name in extra_names]
                 if tick_refs is not None:
-                    tick_refs[r] = [tick.references[name] for name in slots["ref_names"]]
+                    tick_refs[r] = [tick.references[name] for name in ref_names]
         q_d_out[k0:k1] = joint_refs[:, : self.plant.n]
         refs = tick_refs if tick_refs is not None else joint_refs
         self._keep_block = (refs, extra)

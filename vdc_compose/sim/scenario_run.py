@@ -40,7 +40,7 @@ from vdc_compose.sim.plant import PlantOptions
 from vdc_compose.sim.plant_choice import arm_plant
 from vdc_compose.sim.result import ScenarioResult
 from vdc_compose.sim.sensors import SensorOptions
-from vdc_compose.sim.trajectories import PointToPoint, Ramps
+from vdc_compose.sim.trajectories import PointToPoint, Ramps, reference_table
 from vdc_compose.variant.format import Variant
 
 IMU_AXES = (("v_base", ("vx", "vy", "vz", "wx", "wy", "wz")), ("dv_base", ("vx", "vy", "vz", "wx", "wy", "wz")),
@@ -78,6 +78,33 @@ class Sines:
                 dq[j] += amplitude * omega * math.cos(phase)
                 ddq[j] -= amplitude * omega**2 * math.sin(phase)
         return q, dq, ddq
+
+    def table(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The reference at every time of ``times`` (rows), equal to calling it at each."""
+        q, dq, ddq = reference_table(self.base, times)
+        for j, amplitude, omega, start in self.terms:
+            for r, t in enumerate(times.tolist()):
+                if t >= start:
+                    phase = omega * (t - start)
+                    q[r, j] += amplitude * math.sin(phase)
+                    dq[r, j] += amplitude * omega * math.cos(phase)
+                    ddq[r, j] -= amplitude * omega**2 * math.sin(phase)
+        return q, dq, ddq
+
+
+@dataclass(frozen=True)
+class Hold:
+    """A constant joint reference (a Cartesian controller's joint references: the start pose)."""
+
+    q: np.ndarray
+
+    def __call__(self, t: float):
+        return self.q, np.zeros_like(self.q), np.zeros_like(self.q)
+
+    def table(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        zeros = np.zeros((len(times), self.q.size))
+        return np.tile(self.q, (len(times), 1)), zeros, zeros.copy()
+
 
 
 @dataclass(frozen=True)
@@ -530,8 +557,7 @@ def run_scenario(scenario: Scenario, variant: Variant, generated: Path, progress
                 if bound.sine_terms:
                     raise scenario_error(scenario, ("references", "sines"), "sines add to joint references; "
                                          f"run '{spec.name}' takes TCP references")  # fmt: skip
-                q_hold = bound.q0.copy()
-                reference = lambda t, q_hold=q_hold: (q_hold, np.zeros_like(q_hold), np.zeros_like(q_hold))  # noqa: E731
+                reference = Hold(bound.q0.copy())
             else:
                 reference = _joint_reference_from_tcp(bound, scenario, x0)
                 if bound.sine_terms:
@@ -664,7 +690,24 @@ def _imu_and_tcp(plant, controller, spec, tick: TickSignals, tcp_reference):
                 refs.update({f"x_d.tcp.{axis}": x_d[c], f"dx_d.tcp.{axis}": dx_d[c], f"ddx_d.tcp.{axis}": ddx_d[c]})
             tick.references = refs
 
+    def table(times: np.ndarray) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray] | None]:
+        """What ``on_tick`` sets at every time of ``times``: sensors and references by name."""
+        sensors, refs = {}, None
+        if imu:
+            rows = [(*plant.base_twist(t), plant.motion.pose(t)) for t in times.tolist()]
+            for c, (signal, axes) in enumerate(IMU_AXES):
+                values = np.array([row[c] for row in rows]) if measured else np.zeros((len(times), len(axes)))
+                sensors.update({f"{signal}.{axis}": values[:, a] for a, axis in enumerate(axes)})
+        if tcp_reference is not None:
+            x_d, dx_d, ddx_d = reference_table(tcp_reference, times)
+            refs = {}
+            for c, axis in enumerate(AXES):
+                refs.update({f"x_d.tcp.{axis}": x_d[:, c], f"dx_d.tcp.{axis}": dx_d[:, c],
+                             f"ddx_d.tcp.{axis}": ddx_d[:, c]})  # fmt: skip
+        return sensors, refs
+
     on_tick.time_only = True  # reads only t: the block loop evaluates it ahead (closed_loop.run)
+    on_tick.table = table
     return on_tick
 
 
