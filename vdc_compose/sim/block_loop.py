@@ -250,8 +250,7 @@ class BlockLoop:
         loop = self.controller
         names = loop.controller.output_names
         values = np.frombuffer(out, dtype=np.float64, count=len(names)).tolist()
-        loop._last_outputs = {**dict(zip(names, values)), "status": int(out.status)}
-        loop._named = loop._last_outputs if loop._fast is not None else None
+        loop._named = {**dict(zip(names, values)), "status": int(out.status)}
 
     def _ahead(self, k0: int, k1: int, period: float, reference: Callable, on_tick, q_d_out: np.ndarray,
                b: _Block) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip

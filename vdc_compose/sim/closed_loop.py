@@ -59,7 +59,7 @@ class VdcLoopController:
         self.extra = tuple(extra_sensors)  # position channels after the joints; their rates are d<name>
         self.tick = tick  # extra sensors / TCP references: then the names differ and the dict path runs
         self._fast = self._fast_path()
-        self._named = None
+        self._named = None  # outputs of the latest step by name (None: built from the fast path's views)
 
     def _fast_path(self):
         """Preallocated C structs with NumPy views and the index maps between the loop's arrays
@@ -89,7 +89,8 @@ class VdcLoopController:
 
     def __call__(self, q, dq, pressures, q_d, dq_d, ddq_d):
         f = self._fast
-        if f is None:
+        tick = self.tick
+        if f is None or (tick is not None and (tick.sensors or tick.references is not None)):
             return self._dict_step(q, dq, pressures, q_d, dq_d, ddq_d)
         sensors, references, outputs = f.views
         sensors[f.sensors] = np.concatenate((q, dq, pressures))
@@ -101,8 +102,6 @@ class VdcLoopController:
     @property
     def last_outputs(self) -> dict:
         """Every output of the latest step by signal name, plus ``status`` (diagnostics)."""
-        if self._fast is None:
-            return self._last_outputs
         if self._named is None:
             names = self.controller.output_names
             self._named = {**dict(zip(names, self._fast.views[2].tolist())), "status": int(self._fast.out.status)}
@@ -123,7 +122,7 @@ class VdcLoopController:
             if self.tick.references is not None:
                 references = self.tick.references
         out = self.controller.step(sensors, references)
-        self._last_outputs = out  # diagnostics (adapted parameters) of the latest step
+        self._named = out  # diagnostics (adapted parameters) of the latest step
         return np.array([out[f"u.{name}"] for name in self.actuators]), out["status"]
 
 
