@@ -146,7 +146,8 @@ def test_an_event_between_periods_is_applied_at_its_tick_in_both_loops(harbour):
     plant, controller, reference = _loop(variant, generated)
     plain = run(plant, controller, reference, 2.0, np.array([0.0, 0.3, -0.9]), outputs=("tau_r.luff",))
     k = tick_of_change
-    assert np.array_equal(plain.u[: k + 1], blocks.u[: k + 1]) and not np.array_equal(plain.u[k + 1 :], blocks.u[k + 1 :])
+    assert np.array_equal(plain.u[: k + 1], blocks.u[: k + 1])
+    assert not np.array_equal(plain.u[k + 1 :], blocks.u[k + 1 :])
 
 
 def test_a_time_only_hook_without_a_table_is_called_ahead_and_matches(harbour):
@@ -212,3 +213,11 @@ def test_sine_and_hold_tables_equal_the_calls():
         calls = reference_table(lambda t, r=reference: r(t), times)
         for column in range(3):
             assert np.array_equal(table[column], calls[column])
+
+
+def test_platform_poses_equal_the_calls():
+    from vdc_compose.sim.platform import PlatformMotion
+
+    motion = PlatformMotion((math.radians(3.0), 0.3), (math.radians(2.0), 0.2), (0.05, 0.5))
+    times = np.arange(3000) * 1e-3
+    assert np.array_equal(motion.poses(times), np.array([motion.pose(t) for t in times.tolist()]))

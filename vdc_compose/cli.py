@@ -555,6 +555,14 @@ def simulate(
         ),
     ] = PlantChoice.auto,
     as_json: Annotated[bool, _flag("--json", help="print summary.json to stdout instead of the table")] = False,
+    python_loop: Annotated[
+        bool,
+        _flag(
+            "--python-loop",
+            help="run every period in the Python reference loop instead of C blocks (slower, "
+            "same traces; for debugging)",
+        ),
+    ] = False,
 ) -> None:
     """Close the loop around the generated controller on an independent plant.
 
@@ -571,7 +579,7 @@ def simulate(
 
         user_files(out, "simulate")  # refuse a folder of the user's before simulating
         with _Progress(Path(scenario).stem) as progress:
-            done = simulate_variant(variant, scenario, plant.value, progress)
+            done = simulate_variant(variant, scenario, plant.value, progress, "python" if python_loop else "auto")
         result = done.result
         if update_golden:
             user_files(golden / result.scenario, "golden")

@@ -209,7 +209,7 @@ class BlockLoop:
             b.rec_state, b.rec_pres = _address(rec["state"][k0:]), _address(rec["p"][k0:])
             b.rec_u, b.rec_out = _address(rec["u"][k0:]), _address(rec["out"][k0:])
             b.rec_status = _address(rec["status"][k0:])
-            done = lib.vdc_loop_block(ctypes.byref(b))
+            done = self._drive(lib, b)
             if done < 0:
                 raise RuntimeError(f"the loop driver failed ({done}) at tick {k0}")
             if b.failed >= 0:
@@ -224,6 +224,10 @@ class BlockLoop:
         if c_outputs is not None:
             self._publish_last_outputs(c_outputs)
         return rec
+
+    def _drive(self, lib: ctypes.CDLL, b: _Block) -> int:
+        """One C call: the block's periods (a method, so a benchmark can time it)."""
+        return lib.vdc_loop_block(ctypes.byref(b))
 
     def _controller_slots(self, b: _Block):
         """Sensor, reference and output slots of the generated controller in the driver."""

@@ -30,6 +30,12 @@ class PlatformMotion:
         return np.array([0.0, 0.0, az * math.sin(2 * math.pi * fz * t),
                          ar * math.sin(2 * math.pi * fr * t), ap * math.sin(2 * math.pi * fp * t), 0.0])  # fmt: skip
 
+    def poses(self, times: np.ndarray) -> np.ndarray:
+        """``pose`` at every time of ``times`` (rows), the same numbers as one call per time."""
+        (ar, fr), (ap, fp), (az, fz) = self.roll, self.pitch, self.heave
+        return np.array([[0.0, 0.0, az * math.sin(2 * math.pi * fz * t), ar * math.sin(2 * math.pi * fr * t),
+                          ap * math.sin(2 * math.pi * fp * t), 0.0] for t in times.tolist()])  # fmt: skip
+
 
 def _rotation(rpy) -> np.ndarray:
     r, p, y = rpy

@@ -106,7 +106,6 @@ class Hold:
         return np.tile(self.q, (len(times), 1)), zeros, zeros.copy()
 
 
-
 @dataclass(frozen=True)
 class TcpPlan:
     """The TCP waypoints of a scenario: per waypoint the coordinates given so far (axis index ->
@@ -574,7 +573,7 @@ def run_scenario(scenario: Scenario, variant: Variant, generated: Path, progress
         if bound.kinematics is not None and (bound.tcp is not None or _uses_tcp(scenario)):
             paths[spec.name] = _tcp_path(plant, bound.kinematics, trace.time, trace.q)
             if tcp_reference is not None:
-                references[spec.name] = np.array([tcp_reference(t)[0] for t in trace.time])
+                references[spec.name] = reference_table(tcp_reference, trace.time)[0]
     _metrics(scenario, variant, bound, result, paths, references)
     _contact_series(scenario, result)
     result.notes.extend(scenario.notes)
@@ -694,9 +693,12 @@ def _imu_and_tcp(plant, controller, spec, tick: TickSignals, tcp_reference):
         """What ``on_tick`` sets at every time of ``times``: sensors and references by name."""
         sensors, refs = {}, None
         if imu:
-            rows = [(*plant.base_twist(t), plant.motion.pose(t)) for t in times.tolist()]
+            if measured:
+                twists = [plant.base_twist(t) for t in times.tolist()]
+                columns = (np.array([w[0] for w in twists]), np.array([w[1] for w in twists]),
+                           plant.motion.poses(times))  # fmt: skip
             for c, (signal, axes) in enumerate(IMU_AXES):
-                values = np.array([row[c] for row in rows]) if measured else np.zeros((len(times), len(axes)))
+                values = columns[c] if measured else np.zeros((len(times), len(axes)))
                 sensors.update({f"{signal}.{axis}": values[:, a] for a, axis in enumerate(axes)})
         if tcp_reference is not None:
             x_d, dx_d, ddx_d = reference_table(tcp_reference, times)
