@@ -69,7 +69,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("scenarios", nargs="*", default=list(SHIPPED))
     parser.add_argument("--plant", default="auto", choices=["auto", "compiled", "python"])
     parser.add_argument("--loop", default="auto", choices=["auto", "python", "both"],
-                        help="auto: C blocks where allowed; python: the reference loop; both: side by side")  # fmt: skip
+                        help="auto: C blocks where allowed; python: the reference loop; both: both")  # fmt: skip
     args = parser.parse_args(argv)
 
     from vdc_compose import pipeline
