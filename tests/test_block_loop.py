@@ -186,9 +186,46 @@ def test_a_hook_that_reads_the_state_keeps_the_python_loop(harbour):
     plant, controller, _ = _loop(variant, generated)
     assert block_loop.plan(plant, controller, lambda t, state: None, {}, plant.joint_names) is None
     assert block_loop.plan(plant, controller, None, {}, plant.joint_names) is not None
+    assert block_loop.plan(plant, controller, None, {}, plant.joint_names).kind == 0  # the generated step in C
     recorder = type("Recorder", (VdcLoopController,), {})  # not the loop's own class: its step may differ
     controller.__class__ = recorder
-    assert block_loop.plan(plant, controller, None, {}, plant.joint_names) is None
+    assert block_loop.plan(plant, controller, None, {}, plant.joint_names).kind == 2  # called back from C
+
+
+class _DampedJointP:
+    """A controller in Python that reads a gain its time-only hook sets every tick (as the tip
+    baseline reads the TCP references)."""
+
+    def __init__(self, tick: dict):
+        self.tick = tick
+        self.calls = 0
+
+    def __call__(self, q, dq, pressures, q_d, dq_d, ddq_d):
+        self.calls += 1
+        u = self.tick["gain"] * (q_d - q) - 0.05 * dq + 1e-9 * (pressures[0] - pressures[1])
+        return np.clip(u, -1.0, 1.0), int(self.calls % 3)
+
+
+def test_a_controller_in_python_is_called_back_from_the_blocks_and_matches(harbour):
+    variant, generated, _ = harbour
+    from vdc_compose.sim.compiled_plant import make_arm_plant
+
+    reference = PointToPoint.through([np.array([0.0, 0.3, -0.9]), np.array([0.2, 0.45, -0.7])], [(0.1, 0.9)])
+
+    def simulate():
+        tick = {}
+
+        def hook(t, state):
+            tick["gain"] = 6.0 + math.sin(2.0 * t)
+
+        hook.time_only = True
+        plant = make_arm_plant(variant, kind="compiled")
+        return run(plant, _DampedJointP(tick), reference, 1.5, np.array([0.0, 0.3, -0.9]), on_tick=hook,
+                   events={777: lambda t, state: None})  # fmt: skip
+
+    python, blocks = _both(simulate)
+    _assert_same(python, blocks)
+    assert set(blocks.status.tolist()) == {0, 1, 2} and np.ptp(blocks.q[:, 1]) > 0.05
 
 
 @pytest.mark.parametrize("kind", [PointToPoint, Ramps])

@@ -54,6 +54,7 @@ class _Block(ctypes.Structure):
         ("n_extra", _L), ("slot_extra", _P), ("extra", _P),
         ("n_ref", _L), ("slot_ref", _P), ("refs", _P),
         ("u_index", _P), ("n_rec", _L), ("rec_index", _P), ("gains", _P), ("joint_of", _P),
+        *[(name, _P) for name in ("python", "py_q", "py_dq", "py_p", "py_u", "py_status")],
         *[(name, _P) for name in ("plant", "arg", "res", "iw", "w")],
         ("advance", _L), ("time", _D), ("state", _P),
         *[(name, _P) for name in ("rec_state", "rec_pres", "rec_u", "rec_out", "rec_status")],
@@ -169,12 +170,14 @@ class BlockLoop:
         joint_refs = 3 * self.plant.n
         c_outputs = None
         if self.kind == 0:
-            slots = self._controller_slots(b)
-            c_outputs = slots
-        else:
+            c_outputs = self._controller_slots(b)
+        elif self.kind == 1:
             b.gains = self._array(self.controller.gains)
             b.joint_of = self._array(self.controller.joint_of_actuator, _LONG)
             b.n_ref = joint_refs
+        else:
+            b.n_ref = joint_refs
+            callback = self._python_controller(b, n_pos, n_pres, m, period, on_tick, outputs)
         call, owner = self.stepper
         advance = owner is not None
         b.plant = ctypes.cast(call.fn, ctypes.c_void_p).value
@@ -185,9 +188,10 @@ class BlockLoop:
         live = np.ascontiguousarray(state, dtype=float).copy()
         b.state = _address(live)
         n_rec = len(outputs)
-        rec = {"state": np.empty((steps, nx)), "p": np.empty((steps, n_pres)), "u": np.empty((steps, m)),
-               "out": np.empty((steps, max(n_rec, 1))), "status": np.empty(steps, dtype=np.int64),
-               "q_d": np.empty((steps, self.plant.n))}  # fmt: skip
+        self._outputs = rec = {
+            "state": np.empty((steps, nx)), "p": np.empty((steps, n_pres)), "u": np.empty((steps, m)),
+            "out": np.empty((steps, max(n_rec, 1))), "status": np.empty(steps, dtype=np.int64),
+            "q_d": np.empty((steps, self.plant.n))}  # fmt: skip
         if self.kind == 0:
             names = self.controller.controller.output_names
             b.n_rec = n_rec
@@ -209,7 +213,10 @@ class BlockLoop:
             b.rec_state, b.rec_pres = _address(rec["state"][k0:]), _address(rec["p"][k0:])
             b.rec_u, b.rec_out = _address(rec["u"][k0:]), _address(rec["out"][k0:])
             b.rec_status = _address(rec["status"][k0:])
+            self._block = (k0, refs)
             done = self._drive(lib, b)
+            if self.kind == 2 and callback.error is not None:
+                raise callback.error
             if done < 0:
                 raise RuntimeError(f"the loop driver failed ({done}) at tick {k0}")
             if b.failed >= 0:
@@ -224,6 +231,41 @@ class BlockLoop:
         if c_outputs is not None:
             self._publish_last_outputs(c_outputs)
         return rec
+
+    def _python_controller(self, b: _Block, n_pos: int, n_pres: int, m: int, period: float, on_tick,
+                           outputs: Sequence[str]):  # fmt: skip
+        """The callback of a controller in Python: at tick ``k`` the hook (time only) sets
+        the tick's signals, the controller gets the measured signals and the references, as
+        in the Python loop, and its command goes back to the C."""
+        q, dq, p, u, status = np.zeros(n_pos), np.zeros(n_pos), np.zeros(n_pres), np.zeros(m), np.zeros(1, np.int64)
+        for name, array in (("py_q", q), ("py_dq", dq), ("py_p", p), ("py_u", u), ("py_status", status)):
+            self._keep.append(array)
+            setattr(b, name, _address(array))
+        controller, n = self.controller, self.plant.n
+
+        def call(k: int) -> int:
+            try:
+                k0, refs = self._block
+                tick = k0 + k
+                if on_tick is not None:
+                    on_tick(tick * period, None)
+                row = refs[k]
+                command, code = controller(q.copy(), dq.copy(), p.copy(), row[:n].copy(), row[n : 2 * n].copy(),
+                                           row[2 * n :].copy())  # fmt: skip
+                u[:] = command
+                status[0] = code
+                for c, name in enumerate(outputs):
+                    self._outputs["out"][tick, c] = controller.last_outputs[name]
+                return 0
+            except BaseException as error:  # noqa: BLE001 -- re-raised after the C call returns
+                call.error = error
+                return 1
+
+        call.error = None
+        function = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_long)(call)
+        self._keep.append(function)
+        b.python = ctypes.cast(function, ctypes.c_void_p).value
+        return call
 
     def _drive(self, lib: ctypes.CDLL, b: _Block) -> int:
         """One C call: the block's periods (a method, so a benchmark can time it)."""
@@ -269,13 +311,15 @@ class BlockLoop:
         if ref_names is not None:
             tick_refs = np.empty((ticks, len(ref_names)))
         table = getattr(on_tick, "table", None)
-        if on_tick is not None and table is not None:
+        if not (extra_names or ref_names):  # the hook sets nothing the C fills (a Python controller: called there)
+            pass
+        elif table is not None:
             sensors, refs = table(times)
             for c, name in enumerate(extra_names):
                 extra[:, c] = sensors[name]
             for c, name in enumerate(ref_names or ()):
                 tick_refs[:, c] = refs[name]
-        elif on_tick is not None:
+        else:
             tick = self.controller.tick
             for r, t in enumerate(times.tolist()):
                 on_tick(t, None)
@@ -300,18 +344,14 @@ def plan(plant, controller, on_tick, probes: Mapping, joint_names: Sequence[str]
     channels = channels_of(plant)
     if stepper is None or channels is None:
         return None
-    if type(controller) is ProportionalController:
-        if on_tick is not None:
-            return None
+    if type(controller) is ProportionalController and on_tick is None:
         return BlockLoop(plant, controller, channels, stepper, 1, False)
-    if type(controller) is not VdcLoopController:
-        return None
-    c = controller.controller
-    if type(c) is not Controller or c.real != "double":
-        return None
-    slots = _slots(controller, channels, on_tick)
-    if slots is None:
-        return None
+    c = getattr(controller, "controller", None)
+    slots = None
+    if type(controller) is VdcLoopController and type(c) is Controller and c.real == "double":
+        slots = _slots(controller, channels, on_tick)
+    if slots is None:  # a controller in Python (or one the C cannot fill): called back per period
+        return BlockLoop(plant, controller, channels, stepper, 2, on_tick is not None)
     loop = BlockLoop(plant, controller, channels, stepper, 0, on_tick is not None)
     loop.slots = slots
     return loop

@@ -4,15 +4,17 @@
  * record the state, read the sensed channels, apply the sensor model (quantised encoders,
  * backward-difference rates, pressure noise given per period, two first-order filter
  * stages), fill the controller's sensor and reference slots, call the generated step (or
- * the joint P baseline), record the valve commands, status and outputs, advance the plant
- * with its CasADi-generated period step, and stop at a non-finite state. Compiled without
- * contraction of multiplies and adds, so every double equals the Python loop's.
+ * the joint P baseline, or a controller in Python, called back), record the valve
+ * commands, status and outputs, advance the plant with its CasADi-generated period step,
+ * and stop at a non-finite state. Compiled without contraction of multiplies and adds, so
+ * every double equals the Python loop's.
  */
 #include <math.h>
 #include <stdint.h>
 
 typedef int (*plant_fn)(const double **arg, double **res, long long *iw, double *w, int mem);
 typedef uint32_t (*step_fn)(void *state, const void *params, const void *sensors, const void *refs, void *out);
+typedef int (*python_fn)(long tick);
 
 typedef struct {
     /* sizes */
@@ -27,7 +29,7 @@ typedef struct {
     double *previous, *vel1, *vel2;         /* n_pos, updated */
     double *pres1, *pres2;                  /* n_pres, updated */
     const double *noise;                    /* ticks x n_pres */
-    /* controller: kind 0 = generated step, 1 = joint P baseline */
+    /* controller: kind 0 = generated step, 1 = joint P baseline, 2 = a Python callable */
     long kind;
     step_fn step; void *c_state; const void *c_params;
     double *c_sensors, *c_refs, *c_outputs; const uint32_t *c_status;
@@ -37,6 +39,7 @@ typedef struct {
     const long *u_index;                    /* m */
     long n_rec; const long *rec_index;      /* outputs recorded every period */
     const double *gains; const long *joint_of;   /* P baseline, m */
+    python_fn python; double *py_q, *py_dq, *py_p, *py_u; int64_t *py_status;  /* kind 2 */
     /* plant */
     plant_fn plant; const double **arg; double **res; long long *iw; double *w;
     long advance; double time;              /* start time of the next period, updated */
@@ -97,6 +100,12 @@ long vdc_loop_block(loop_block *b) {
             for (i = 0; i < b->m; ++i) u[i] = b->c_outputs[b->u_index[i]];
             b->rec_status[k] = (int64_t)*b->c_status;
             for (i = 0; i < b->n_rec; ++i) b->rec_out[k * b->n_rec + i] = b->c_outputs[b->rec_index[i]];
+        } else if (b->kind == 2) { /* the measured signals to Python, the commands back */
+            for (i = 0; i < b->n_pos; ++i) { b->py_q[i] = q[i]; b->py_dq[i] = dq[i]; }
+            for (i = 0; i < b->n_pres; ++i) b->py_p[i] = p[i];
+            if (b->python(k) != 0) return -4;
+            for (i = 0; i < b->m; ++i) u[i] = b->py_u[i];
+            b->rec_status[k] = *b->py_status;
         } else { /* closed_loop.ProportionalController: u = clip(k_p (q_d - q)) */
             for (i = 0; i < b->m; ++i) {
                 long j = b->joint_of[i];
