@@ -100,7 +100,11 @@ def main(argv: list[str] | None = None) -> int:
         for loop in loops:
             for clock in clocks:
                 clock.seconds = 0.0
-            result = pipeline.simulate(variant, name, plant=args.plant, loop=loop)
+            token = closed_loop.LOOP_KIND.set(loop)
+            try:
+                result = pipeline.simulate(variant, name, plant=args.plant)
+            finally:
+                closed_loop.LOOP_KIND.reset(token)
             wall = result.wall_s - build_clock.seconds  # the run, without compose and library builds
             simulated = result.simulated_s
             factors[loop] = simulated / wall

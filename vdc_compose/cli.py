@@ -576,10 +576,15 @@ def simulate(
         from vdc_compose.pipeline import simulate as simulate_variant
         from vdc_compose.sim import golden as golden_files
         from vdc_compose.sim import report
+        from vdc_compose.sim.closed_loop import LOOP_KIND
 
         user_files(out, "simulate")  # refuse a folder of the user's before simulating
         with _Progress(Path(scenario).stem) as progress:
-            done = simulate_variant(variant, scenario, plant.value, progress, "python" if python_loop else "auto")
+            token = LOOP_KIND.set("python" if python_loop else "auto")  # not a compose input: set here
+            try:
+                done = simulate_variant(variant, scenario, plant.value, progress)
+            finally:
+                LOOP_KIND.reset(token)
         result = done.result
         if update_golden:
             user_files(golden / result.scenario, "golden")

@@ -205,15 +205,12 @@ def resolve_scenario(reference: str | Path):
                         f"{', '.join(sorted(shipped))}; or give a scenario file (FILE.yaml)")  # fmt: skip
 
 
-def simulate(variant_path: str | Path, scenario: str | Path, plant: str = "auto", progress=None,
-             loop: str = "auto") -> SimulationResult:  # fmt: skip
+def simulate(variant_path: str | Path, scenario: str | Path, plant: str = "auto", progress=None) -> SimulationResult:
     """Compose the variant (cached by input hash) and run the scenario on it: a scenario runs
-    on any variant with the names it uses. ``loop`` "python" runs the reference Python loop
-    instead of the C blocks (sim/block_loop.py)."""
+    on any variant with the names it uses."""
     import time
 
     from vdc_compose.runtime.build import cache_dir
-    from vdc_compose.sim.closed_loop import LOOP_KIND
     from vdc_compose.sim.plant_choice import PLANT_KIND
     from vdc_compose.sim.scenario_run import bind, run_scenario
 
@@ -222,13 +219,12 @@ def simulate(variant_path: str | Path, scenario: str | Path, plant: str = "auto"
     bind(spec, variant)  # every name the scenario uses exists in the variant, before any work
     generated = compose(variant_path, cache_dir() / "generated").target
     folders = _companions(spec, variant)
-    token, loop_token = PLANT_KIND.set(plant), LOOP_KIND.set(loop)
+    token = PLANT_KIND.set(plant)
     start = time.perf_counter()
     try:
         result = run_scenario(spec, variant, generated, progress, companions=folders)
     finally:
         PLANT_KIND.reset(token)
-        LOOP_KIND.reset(loop_token)
     wall = time.perf_counter() - start
     simulated = sum(trace.time[-1] + trace.time[1] for trace in result.runs.values())
     return SimulationResult(result, float(simulated), wall)
