@@ -64,11 +64,11 @@ class TipKinematics:
             jacobian = pin.getFrameJacobian(self.model, self.data, self._tcp_frame, world)
             position = placement.act(self._tcp_offset)
             lever = position - placement.translation
-        else:
+            linear = jacobian[:3] + np.cross(jacobian[3:], lever, axisa=0, axisc=0)  # v_p = v_o + w x (p - o)
+        else:  # a joint's own origin: no lever
             jacobian = pin.getJointJacobian(self.model, self.data, joint, world)
             position = self.data.oMi[joint].translation.copy()
-            lever = np.zeros(3)
-        linear = jacobian[:3] + np.cross(jacobian[3:], lever, axisa=0, axisc=0)  # v_p = v_o + w x (p - o)
+            linear = jacobian[:3]
         return position, linear[:, self._v_index]
 
     def tip(self, q: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
@@ -103,6 +103,7 @@ class TipProportionalController:
         self.gains = np.array([gains.get(a.joint, default_gain) for a in variant.actuators], dtype=float)
         weights = dict(variant.reference.weights if weights is None else weights)
         self.weights = np.array([weights.get(names[i], 1.0) for i in kin.active], dtype=float)
+        self._w_inv = np.diag(1.0 / self.weights)
         tip, _ = kin.tip(rest_q)
         self.tcp_from_tip = kin.tcp(rest_q) - tip
 
@@ -112,7 +113,7 @@ class TipProportionalController:
         error = np.asarray(x_d, dtype=float) - self.tcp_from_tip - tip
         active = self.kinematics.active
         j = jacobian[:, active]
-        w_inv = np.diag(1.0 / self.weights)
+        w_inv = self._w_inv
         # J_W^+ = W^-1 J^T (J W^-1 J^T)^-1; lstsq for arms with fewer than three actuated
         # joints on the tip's path (a rank-deficient J W^-1 J^T)
         solution = np.linalg.lstsq(j @ w_inv @ j.T, error, rcond=1e-12)[0]
