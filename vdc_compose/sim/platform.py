@@ -110,8 +110,17 @@ class PlatformArmPlant(ArmPlant):
         return np.linalg.solve(mass[np.ix_(a, a)], rhs)
 
     def tcp_inertial(self, q, t, link: str, offset) -> np.ndarray:
+        return self.tcp_inertial_path(np.asarray(q, dtype=float)[None, :], np.array([t]), link, offset)[0]
+
+    def tcp_inertial_path(self, qs: np.ndarray, times: np.ndarray, link: str, offset) -> np.ndarray:
+        """``tcp_inertial`` at every row of ``qs`` and time of ``times``: the TCP in the inertial frame."""
         pin = self._pin
-        qq = self._configuration(q, t)
-        pin.forwardKinematics(self.full, self.full_data, qq)
         joint = next(l.joint.name for l in self.variant.links if l.name == link)
-        return self.full_data.oMi[self.full.getJointId(joint)].act(np.asarray(offset, dtype=float))
+        placements = self.full_data.oMi
+        index = self.full.getJointId(joint)
+        offset = np.asarray(offset, dtype=float)
+        out = np.empty((len(qs), 3))
+        for k, (q, t) in enumerate(zip(qs, times.tolist())):
+            pin.forwardKinematics(self.full, self.full_data, self._configuration(q, t))
+            out[k] = placements[index].act(offset)
+        return out

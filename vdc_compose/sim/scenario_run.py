@@ -484,8 +484,8 @@ def _cartesian(controller) -> bool:
 
 def _tcp_path(plant, kinematics: TcpKinematics, time: np.ndarray, qs: np.ndarray) -> np.ndarray:
     """TCP positions along a run: inertial frame on a moving platform, else the base frame."""
-    if hasattr(plant, "tcp_inertial"):
-        return np.array([plant.tcp_inertial(q, t, kinematics.link, kinematics.offset) for t, q in zip(time, qs)])
+    if hasattr(plant, "tcp_inertial_path"):
+        return plant.tcp_inertial_path(qs, time, kinematics.link, kinematics.offset)
     return kinematics.positions(qs)
 
 
