@@ -184,12 +184,12 @@ def test_a_time_only_hook_without_a_table_is_called_ahead_and_matches(harbour):
 def test_a_hook_that_reads_the_state_keeps_the_python_loop(harbour):
     variant, generated, _ = harbour
     plant, controller, _ = _loop(variant, generated)
-    assert block_loop.plan(plant, controller, lambda t, state: None, {}, plant.joint_names) is None
-    assert block_loop.plan(plant, controller, None, {}, plant.joint_names) is not None
-    assert block_loop.plan(plant, controller, None, {}, plant.joint_names).kind == 0  # the generated step in C
+    kind = closed_loop._controller_kind
+    assert block_loop.plan(plant, controller, lambda t, state: None, kind(controller)) is None
+    assert block_loop.plan(plant, controller, None, kind(controller)).kind == 0  # the generated step in C
     recorder = type("Recorder", (VdcLoopController,), {})  # not the loop's own class: its step may differ
     controller.__class__ = recorder
-    assert block_loop.plan(plant, controller, None, {}, plant.joint_names).kind == 2  # called back from C
+    assert block_loop.plan(plant, controller, None, kind(controller)).kind == 2  # called back from C
 
 
 class _DampedJointP:

@@ -332,11 +332,11 @@ class BlockLoop:
         return refs, extra
 
 
-def plan(plant, controller, on_tick, probes: Mapping, joint_names: Sequence[str]) -> BlockLoop | None:
-    """The C driver for this run, or None when it needs the Python loop (see the module text)."""
-    from vdc_compose.runtime.controller import Controller
-    from vdc_compose.sim.closed_loop import ProportionalController, VdcLoopController
-
+def plan(plant, controller, on_tick, kind: int) -> BlockLoop | None:
+    """The C driver for this run, or None when it needs the Python loop (see the module text).
+    ``kind`` (closed_loop.run decides it): 0 the generated controller behind
+    ``VdcLoopController`` in double precision, 1 the joint P baseline, 2 another controller,
+    called back in Python every period."""
     if on_tick is not None and not getattr(on_tick, "time_only", False):
         return None
     stepper = getattr(plant, "block_stepper", None)
@@ -344,12 +344,9 @@ def plan(plant, controller, on_tick, probes: Mapping, joint_names: Sequence[str]
     channels = channels_of(plant)
     if stepper is None or channels is None:
         return None
-    if type(controller) is ProportionalController and on_tick is None:
+    if kind == 1 and on_tick is None:
         return BlockLoop(plant, controller, channels, stepper, 1, False)
-    c = getattr(controller, "controller", None)
-    slots = None
-    if type(controller) is VdcLoopController and type(c) is Controller and c.real == "double":
-        slots = _slots(controller, channels, on_tick)
+    slots = _slots(controller, channels, on_tick) if kind == 0 else None
     if slots is None:  # a controller in Python (or one the C cannot fill): called back per period
         return BlockLoop(plant, controller, channels, stepper, 2, on_tick is not None)
     loop = BlockLoop(plant, controller, channels, stepper, 0, on_tick is not None)

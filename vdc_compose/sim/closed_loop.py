@@ -177,7 +177,7 @@ def run(plant: ArmPlant, controller: Callable, reference: Callable, duration: fl
     if LOOP_KIND.get() != "python":
         from vdc_compose.sim import block_loop
 
-        fast = block_loop.plan(plant, controller, on_tick, probes, plant.joint_names)
+        fast = block_loop.plan(plant, controller, on_tick, _controller_kind(controller))
     if fast is not None:
         rec = fast.run(state, steps, period, sensors, reference, on_tick, outputs, events, progress)
         out = {"t": np.arange(steps) * period, "q": rec["state"][:, :n].copy(), "q_d": rec["q_d"],
@@ -194,6 +194,19 @@ def run(plant: ArmPlant, controller: Callable, reference: Callable, duration: fl
                  np.asarray(out["p"]), np.asarray(out["status"]), plant.joint_names,
                  [a.name for a in plant.actuators], linear,
                  {name: np.asarray(out[name]) for name in (*probes, *outputs)})  # fmt: skip
+
+
+def _controller_kind(controller) -> int:
+    """What the C blocks can do with ``controller``: 0 step the generated C, 1 the joint P
+    baseline, 2 call it back in Python (block_loop.plan)."""
+    from vdc_compose.runtime.controller import Controller
+
+    if type(controller) is ProportionalController:
+        return 1
+    inner = getattr(controller, "controller", None)
+    if type(controller) is VdcLoopController and type(inner) is Controller and inner.real == "double":
+        return 0
+    return 2
 
 
 def _python_loop(plant, controller, reference, steps, period, state, sensors, progress, probes, outputs, on_tick,
