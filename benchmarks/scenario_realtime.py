@@ -8,9 +8,9 @@ both`` runs each scenario in both, one after the other, and prints their ratio.
 Python loop: wall time split into the plant's C (every call of a compiled plant function,
 including its buffer copies), the generated controller (the loop's controller call: the C
 step and its array or dict marshalling) and the rest (sensors, references, traces, metrics).
-Block loop: the C blocks (sensor model, controller step, plant step, records), the
-references and hook signals evaluated ahead in Python, and the rest (set-up, probes,
-Python-controller runs such as the tip baseline, metrics and TCP paths).
+Block loop: the C blocks (sensor model, controller step, plant step, records), a controller
+in Python called back from them (the tip baseline: "control"), the references and hook
+signals evaluated ahead in Python, and the rest (set-up, probes, metrics, TCP paths).
 
     nice python benchmarks/scenario_realtime.py                       # every shipped scenario
     nice python benchmarks/scenario_realtime.py --loop both arm_tracking
@@ -86,6 +86,9 @@ def main(argv: list[str] | None = None) -> int:
     plant_clock.wrap(compiled_plant._Call, "__call__")
     controller_clock.wrap(closed_loop.VdcLoopController, "__call__")
     controller_clock.wrap(Controller, "step")
+    from vdc_compose.sim import scenario_run
+
+    controller_clock.wrap(scenario_run._TipLoop, "__call__")  # a controller in Python (called back from a block)
     block_clock.wrap(block_loop.BlockLoop, "_drive")
     ahead_clock.wrap(block_loop.BlockLoop, "_ahead")
     clocks = (plant_clock, controller_clock, build_clock, block_clock, ahead_clock)
@@ -108,6 +111,7 @@ def main(argv: list[str] | None = None) -> int:
             wall = result.wall_s - build_clock.seconds  # the run, without compose and library builds
             simulated = result.simulated_s
             factors[loop] = simulated / wall
+            block_clock.seconds -= controller_clock.seconds if loop != "python" else 0.0  # call-backs: control
             parts = (plant_clock, controller_clock, block_clock, ahead_clock)
             rest = wall - sum(clock.seconds for clock in parts)
             label = "python" if loop == "python" else "blocks"
