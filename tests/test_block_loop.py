@@ -258,3 +258,27 @@ def test_platform_poses_equal_the_calls():
     motion = PlatformMotion((math.radians(3.0), 0.3), (math.radians(2.0), 0.2), (0.05, 0.5))
     times = np.arange(3000) * 1e-3
     assert np.array_equal(motion.poses(times), np.array([motion.pose(t) for t in times.tolist()]))
+
+
+def test_simulate_python_loop_writes_the_same_files(harbour, tmp_path):
+    """``simulate --python-loop``: the reference loop from the command line, the same
+    summary metrics and trace as the default C blocks."""
+    import json
+    import subprocess
+    import sys
+
+    folder = tmp_path / "in"
+    folder.mkdir()
+    (folder / "harbour_crane_t3.yaml").write_text(HARBOUR)
+    (folder / "short.yaml").write_text(SCENARIO.replace("duration_s: 2.5", "duration_s: 0.6"))
+    outs = {}
+    for flag in ([], ["--python-loop"]):
+        out = tmp_path / ("python" if flag else "blocks")
+        result = subprocess.run([sys.executable, "-m", "vdc_compose", "simulate", folder / "harbour_crane_t3.yaml",
+                                 "--scenario", folder / "short.yaml", "-o", out, *flag], capture_output=True,
+                                text=True, cwd=REPO, timeout=600)  # fmt: skip
+        assert result.returncode == 0, result.stderr
+        outs[bool(flag)] = out
+    blocks, python = (json.loads((outs[k] / "summary.json").read_text()) for k in (False, True))
+    assert blocks["metrics"] == python["metrics"] and len(blocks["metrics"]) >= 6
+    assert (outs[False] / "trace.csv").read_bytes() == (outs[True] / "trace.csv").read_bytes()
