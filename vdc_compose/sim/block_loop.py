@@ -214,6 +214,8 @@ class BlockLoop:
             b.rec_u, b.rec_out = _address(rec["u"][k0:]), _address(rec["out"][k0:])
             b.rec_status = _address(rec["status"][k0:])
             self._block = (k0, refs)
+            if self.kind == 2 and callback.table is not None:
+                self._tick_table = callback.table(np.arange(k0, k1) * period)
             done = self._drive(lib, b)
             if self.kind == 2 and callback.error is not None:
                 raise callback.error
@@ -242,12 +244,19 @@ class BlockLoop:
             self._keep.append(array)
             setattr(b, name, _address(array))
         controller, n = self.controller, self.plant.n
+        signals = getattr(controller, "tick", None)  # the TickSignals the hook writes, by convention
+        table = getattr(on_tick, "table", None) if hasattr(signals, "references") else None
 
         def call(k: int) -> int:
             try:
                 k0, refs = self._block
                 tick = k0 + k
-                if on_tick is not None:
+                if table is not None:  # the hook's signals of this tick, from its table of the block
+                    sensors, references = self._tick_table
+                    signals.sensors.update({name: values[k] for name, values in sensors.items()})
+                    if references is not None:
+                        signals.references = {name: values[k] for name, values in references.items()}
+                elif on_tick is not None:
                     on_tick(tick * period, None)
                 row = refs[k]
                 command, code = controller(q.copy(), dq.copy(), p.copy(), row[:n].copy(), row[n : 2 * n].copy(),
@@ -262,6 +271,7 @@ class BlockLoop:
                 return 1
 
         call.error = None
+        call.table = table
         function = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_long)(call)
         self._keep.append(function)
         b.python = ctypes.cast(function, ctypes.c_void_p).value
