@@ -185,11 +185,11 @@ def test_a_hook_that_reads_the_state_keeps_the_python_loop(harbour):
     variant, generated, _ = harbour
     plant, controller, _ = _loop(variant, generated)
     kind = closed_loop._controller_kind
-    assert block_loop.plan(plant, controller, lambda t, state: None, kind(controller)) is None
-    assert block_loop.plan(plant, controller, None, kind(controller)).kind == 0  # the generated step in C
+    assert block_loop.plan(plant, controller, lambda t, state: None, kind(controller), 3) is None
+    assert block_loop.plan(plant, controller, None, kind(controller), 3).kind == 0  # the generated step in C
     recorder = type("Recorder", (VdcLoopController,), {})  # not the loop's own class: its step may differ
     controller.__class__ = recorder
-    assert block_loop.plan(plant, controller, None, kind(controller)).kind == 2  # called back from C
+    assert block_loop.plan(plant, controller, None, kind(controller), 3).kind == 2  # called back from C
 
 
 class _DampedJointP:
@@ -260,6 +260,26 @@ def test_platform_poses_equal_the_calls():
     assert np.array_equal(motion.poses(times), np.array([motion.pose(t) for t in times.tolist()]))
 
 
+def test_a_python_controller_may_take_a_reference_that_is_not_the_joints(harbour):
+    """The loop passes ``reference(t)`` to the controller as it is: a Python controller may
+    follow e.g. a TCP (P-I's tip baseline in benchmarks/p1_antisway.py), here two numbers."""
+    variant, generated, _ = harbour
+    from vdc_compose.sim.compiled_plant import make_arm_plant
+
+    target = Ramps.through([np.array([0.3, -0.9]), np.array([0.4, -0.7])], [(0.2, 1.0)])
+
+    def two_joints(q, dq, pressures, x_d, dx_d, ddx_d):
+        return np.clip([0.0, 8.0 * (x_d[0] - q[1]), 9.0 * (x_d[1] - q[2])], -1.0, 1.0), 0
+
+    def simulate():
+        plant = make_arm_plant(variant, kind="compiled")
+        return run(plant, two_joints, target, 1.2, np.array([0.0, 0.3, -0.9]))
+
+    python, blocks = _both(simulate)
+    _assert_same(python, blocks)
+    assert blocks.q_d.shape == (1200, 2) and blocks.q[-1, 1] > 0.33
+
+
 def test_simulate_python_loop_writes_the_same_files(harbour, tmp_path):
     """``simulate --python-loop``: the reference loop from the command line, the same
     summary metrics and trace as the default C blocks."""
@@ -270,7 +290,8 @@ def test_simulate_python_loop_writes_the_same_files(harbour, tmp_path):
     folder = tmp_path / "in"
     folder.mkdir()
     (folder / "harbour_crane_t3.yaml").write_text(HARBOUR)
-    (folder / "short.yaml").write_text(SCENARIO.replace("duration_s: 2.5", "duration_s: 0.6"))
+    short = SCENARIO.replace("duration_s: 2.5", "duration_s: 0.8").replace("t: 1.7", "t: 0.7")
+    (folder / "short.yaml").write_text(short)
     outs = {}
     for flag in ([], ["--python-loop"]):
         out = tmp_path / ("python" if flag else "blocks")

@@ -132,9 +132,10 @@ class BlockLoop:
     """One run's C driver: the buffers it writes and the maps from the loop's signals to the
     controller's slots. ``None`` from ``plan`` when the run needs the Python loop."""
 
-    def __init__(self, plant, controller, channels: Channels, stepper, kind: int, hook_signals: bool):
+    def __init__(self, plant, controller, channels: Channels, stepper, kind: int, hook_signals: bool, width: int):
         self.plant, self.controller, self.channels = plant, controller, channels
         self.stepper, self.kind, self.hook_signals = stepper, kind, hook_signals
+        self.width = width  # entries of q_d (the joints, or e.g. a TCP for a Python controller)
         self._keep: list = []  # arrays whose addresses the block struct holds
 
     def _array(self, values, dtype=float) -> int:
@@ -167,16 +168,15 @@ class BlockLoop:
         b.vel1, b.vel2 = _address(model.velocity_filter.stage1), _address(model.velocity_filter.stage2)
         b.pres1, b.pres2 = _address(model.pressure_filter.stage1), _address(model.pressure_filter.stage2)
         b.kind = self.kind
-        joint_refs = 3 * self.plant.n
         c_outputs = None
         if self.kind == 0:
             c_outputs = self._controller_slots(b)
         elif self.kind == 1:
             b.gains = self._array(self.controller.gains)
             b.joint_of = self._array(self.controller.joint_of_actuator, _LONG)
-            b.n_ref = joint_refs
+            b.n_ref = 3 * self.width
         else:
-            b.n_ref = joint_refs
+            b.n_ref = 3 * self.width
             callback = self._python_controller(b, n_pos, n_pres, m, period, on_tick, outputs)
         call, owner = self.stepper
         advance = owner is not None
@@ -191,7 +191,7 @@ class BlockLoop:
         self._outputs = rec = {
             "state": np.empty((steps, nx)), "p": np.empty((steps, n_pres)), "u": np.empty((steps, m)),
             "out": np.empty((steps, max(n_rec, 1))), "status": np.empty(steps, dtype=np.int64),
-            "q_d": np.empty((steps, self.plant.n))}  # fmt: skip
+            "q_d": np.empty((steps, self.width))}  # fmt: skip
         if self.kind == 0:
             names = self.controller.controller.output_names
             b.n_rec = n_rec
@@ -205,7 +205,7 @@ class BlockLoop:
             if k0 in events:
                 events[k0](k0 * period, live)
             ticks = k1 - k0
-            refs, extra = self._ahead(k0, k1, period, reference, on_tick, rec["q_d"], b)
+            refs, extra = self._ahead(k0, k1, period, reference, on_tick, rec["q_d"])
             noise = (np.zeros((ticks, n_pres)) if sensors.options.ideal
                      else sensors.rng.normal(0.0, noise_std, (ticks, n_pres)))  # fmt: skip
             b.ticks = ticks
@@ -243,7 +243,7 @@ class BlockLoop:
         for name, array in (("py_q", q), ("py_dq", dq), ("py_p", p), ("py_u", u), ("py_status", status)):
             self._keep.append(array)
             setattr(b, name, _address(array))
-        controller, n = self.controller, self.plant.n
+        controller, n = self.controller, self.width
         signals = getattr(controller, "tick", None)  # the TickSignals the hook writes, by convention
         table = getattr(on_tick, "table", None) if hasattr(signals, "references") else None
 
@@ -308,8 +308,8 @@ class BlockLoop:
         values = np.frombuffer(out, dtype=np.float64, count=len(names)).tolist()
         loop._named = {**dict(zip(names, values)), "status": int(out.status)}
 
-    def _ahead(self, k0: int, k1: int, period: float, reference: Callable, on_tick, q_d_out: np.ndarray,
-               b: _Block) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    def _ahead(self, k0: int, k1: int, period: float, reference: Callable, on_tick,
+               q_d_out: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
         """The block's references and hook sensors, tick by tick as the Python loop has them."""
         ticks = k1 - k0
         times = np.arange(k0, k1) * period
@@ -336,18 +336,18 @@ class BlockLoop:
                 extra[r] = [tick.sensors[name] for name in extra_names]
                 if tick_refs is not None:
                     tick_refs[r] = [tick.references[name] for name in ref_names]
-        q_d_out[k0:k1] = joint_refs[:, : self.plant.n]
-        refs = tick_refs if tick_refs is not None else joint_refs
-        self._keep_block = (refs, extra)
-        return refs, extra
+        q_d_out[k0:k1] = joint_refs[:, : self.width]
+        return (tick_refs if tick_refs is not None else joint_refs), extra
 
 
-def plan(plant, controller, on_tick, kind: int) -> BlockLoop | None:
+def plan(plant, controller, on_tick, kind: int, width: int) -> BlockLoop | None:
     """The C driver for this run, or None when it needs the Python loop (see the module text).
     ``kind`` (closed_loop.run decides it): 0 the generated controller behind
     ``VdcLoopController`` in double precision, 1 the joint P baseline, 2 another controller,
-    called back in Python every period."""
+    called back in Python every period; ``width``: entries of the reference's ``q_d``."""
     if on_tick is not None and not getattr(on_tick, "time_only", False):
+        return None
+    if width != plant.n and kind != 2:  # not joint references: only a Python controller reads them
         return None
     stepper = getattr(plant, "block_stepper", None)
     stepper = stepper() if stepper is not None else None
@@ -355,11 +355,11 @@ def plan(plant, controller, on_tick, kind: int) -> BlockLoop | None:
     if stepper is None or channels is None:
         return None
     if kind == 1 and on_tick is None:
-        return BlockLoop(plant, controller, channels, stepper, 1, False)
+        return BlockLoop(plant, controller, channels, stepper, 1, False, width)
     slots = _slots(controller, channels, on_tick) if kind == 0 else None
     if slots is None:  # a controller in Python (or one the C cannot fill): called back per period
-        return BlockLoop(plant, controller, channels, stepper, 2, on_tick is not None)
-    loop = BlockLoop(plant, controller, channels, stepper, 0, on_tick is not None)
+        return BlockLoop(plant, controller, channels, stepper, 2, on_tick is not None, width)
+    loop = BlockLoop(plant, controller, channels, stepper, 0, on_tick is not None, width)
     loop.slots = slots
     return loop
 

@@ -177,7 +177,8 @@ def run(plant: ArmPlant, controller: Callable, reference: Callable, duration: fl
     if LOOP_KIND.get() != "python":
         from vdc_compose.sim import block_loop
 
-        fast = block_loop.plan(plant, controller, on_tick, _controller_kind(controller))
+        width = np.size(reference(0.0)[0])  # a function of time: asking it ahead changes nothing
+        fast = block_loop.plan(plant, controller, on_tick, _controller_kind(controller), width)
     if fast is not None:
         rec = fast.run(state, steps, period, sensors, reference, on_tick, outputs, events, progress)
         out = {"t": np.arange(steps) * period, "q": rec["state"][:, :n].copy(), "q_d": rec["q_d"],
