@@ -9,9 +9,11 @@ the traces are equal to the last bit. Blocks end at event ticks (``run(events=..
 Python changes the plant or its parameters between two periods.
 
 ``plan`` says whether a run can take this path: a compiled plant with a period step, a plant
-whose sensed channels are differences of state entries, the generated controller in double
-precision (or the joint P baseline), and no per-tick hook that reads the plant state. The
-driver library is built once and kept in the build cache beside the plants.
+whose sensed channels are differences of state entries, and no per-tick hook that reads the
+plant state. The generated controller in double precision and the joint P baseline run in
+C; any other controller (the tip baseline, a test-bench recording) is called back from the
+C every period. The driver library is built once and kept in the build cache beside the
+plants.
 """
 
 from __future__ import annotations
