@@ -293,11 +293,11 @@ def test_run_applies_events_between_periods(plants):
 
     _, compiled = plants
     compiled.set_payload(0.0)
-    start, seen = compiled.time, []
+    seen = []
     controller = ProportionalController([5.0, 5.0, 5.0], [0, 1, 2])
     hold = lambda t: (np.array(Q0), np.zeros(3), np.zeros(3))  # noqa: E731
-    trace = run(compiled, controller, hold, 0.01, Q0, events=[(3, lambda: seen.append(compiled.time - start)),
-                                                              (7, lambda: compiled.set_payload(80.0))])  # fmt: skip
+    trace = run(compiled, controller, hold, 0.01, Q0, events={3: lambda t, state: seen.append(t),
+                                                              7: lambda t, state: compiled.set_payload(80.0)})  # fmt: skip
     assert seen == [pytest.approx(0.003)] and compiled.payload_mass == 80.0 and trace.time.size == 10
     compiled.set_payload(0.0)
 

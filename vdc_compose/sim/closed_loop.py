@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import ctypes
 from collections.abc import Callable, Mapping, Sequence
+from contextvars import ContextVar
 from dataclasses import dataclass, field
 from types import SimpleNamespace
 
@@ -17,6 +18,10 @@ import numpy as np
 from vdc_compose.sim.plant import ArmPlant
 from vdc_compose.sim.recording import recorded
 from vdc_compose.sim.sensors import SensorModel, SensorOptions
+
+# "auto": blocks of periods in C where the run allows (sim/block_loop.py), else the Python
+# loop; "python": always the Python loop (the reference; ``simulate --python-loop``).
+LOOP_KIND: ContextVar[str] = ContextVar("loop_kind", default="auto")
 
 
 @dataclass
@@ -54,7 +59,7 @@ class VdcLoopController:
         self.extra = tuple(extra_sensors)  # position channels after the joints; their rates are d<name>
         self.tick = tick  # extra sensors / TCP references: then the names differ and the dict path runs
         self._fast = self._fast_path()
-        self._named = None
+        self._named = None  # outputs of the latest step by name (None: built from the fast path's views)
 
     def _fast_path(self):
         """Preallocated C structs with NumPy views and the index maps between the loop's arrays
@@ -84,7 +89,8 @@ class VdcLoopController:
 
     def __call__(self, q, dq, pressures, q_d, dq_d, ddq_d):
         f = self._fast
-        if f is None:
+        tick = self.tick
+        if f is None or (tick is not None and (tick.sensors or tick.references is not None)):
             return self._dict_step(q, dq, pressures, q_d, dq_d, ddq_d)
         sensors, references, outputs = f.views
         sensors[f.sensors] = np.concatenate((q, dq, pressures))
@@ -96,8 +102,6 @@ class VdcLoopController:
     @property
     def last_outputs(self) -> dict:
         """Every output of the latest step by signal name, plus ``status`` (diagnostics)."""
-        if self._fast is None:
-            return self._last_outputs
         if self._named is None:
             names = self.controller.output_names
             self._named = {**dict(zip(names, self._fast.views[2].tolist())), "status": int(self._fast.out.status)}
@@ -118,7 +122,7 @@ class VdcLoopController:
             if self.tick.references is not None:
                 references = self.tick.references
         out = self.controller.step(sensors, references)
-        self._last_outputs = out  # diagnostics (adapted parameters) of the latest step
+        self._named = out  # diagnostics (adapted parameters) of the latest step
         return np.array([out[f"u.{name}"] for name in self.actuators]), out["status"]
 
 
@@ -150,12 +154,15 @@ def run(plant: ArmPlant, controller: Callable, reference: Callable, duration: fl
         probes: Mapping[str, Callable[[np.ndarray], float]] | None = None,
         outputs: Sequence[str] = (),
         on_tick: Callable[[float, np.ndarray], None] | None = None,
-        events: Sequence[tuple[int, Callable[[], None]]] = ()) -> Trace:  # fmt: skip
+        events: Mapping[int, Callable[[float, np.ndarray], None]] | None = None) -> Trace:  # fmt: skip
     """Close the loop for ``duration`` s from ``q0``; ``probes`` (name -> function of the plant
     state) and the controller ``outputs`` named are recorded every tick in ``Trace.signals``;
     ``on_tick(t, state)`` is called at the start of every period (before the sensors are
-    read), e.g. to update ``TickSignals``. ``events``: (tick k, action) pairs in increasing k;
-    the action (a plant parameter change, such as a payload) runs between periods k - 1 and k."""
+    read), e.g. to update ``TickSignals``; a hook with ``time_only = True`` reads only ``t``
+    (the block loop calls it ahead, with ``state`` None). ``events``: tick -> ``f(t, state)``
+    called between periods, before tick ``k`` (a plant parameter change: the state may be
+    changed in place). Runs in blocks of periods in C (sim/block_loop.py) where the plant,
+    the controller and the hook allow, else tick by tick in Python (``LOOP_KIND``)."""
     sensor_options = sensor_options or SensorOptions()
     period = 1.0 / plant.variant.control.rate_hz
     steps = int(round(duration / period))
@@ -165,12 +172,54 @@ def run(plant: ArmPlant, controller: Callable, reference: Callable, duration: fl
     joint_types = getattr(plant, "sensor_types", None) or [link.joint.type for link in plant.variant.links]
     sensors = SensorModel(joint_types, len(plant.actuators), period, sensor_options, seed, positions0, pressures0)
     probes = dict(probes or {})
+    events = dict(events or {})
+    fast = None
+    if LOOP_KIND.get() != "python":
+        from vdc_compose.sim import block_loop
+
+        width = np.size(reference(0.0)[0])  # a function of time: asking it ahead changes nothing
+        fast = block_loop.plan(plant, controller, on_tick, _controller_kind(controller), width)
+    if fast is not None:
+        rec = fast.run(state, steps, period, sensors, reference, on_tick, outputs, events, progress)
+        out = {"t": np.arange(steps) * period, "q": rec["state"][:, :n].copy(), "q_d": rec["q_d"],
+               "u": rec["u"], "p": rec["p"], "status": rec["status"]}  # fmt: skip
+        for name, probe in probes.items():
+            out[name] = np.array([probe(row) for row in rec["state"]])
+        for i, name in enumerate(outputs):
+            out[name] = rec["out"][:, i].copy()
+    else:
+        out = _python_loop(plant, controller, reference, steps, period, state, sensors, progress, probes, outputs,
+                           on_tick, events)  # fmt: skip
+    linear = tuple(link.joint.name for link in plant.variant.links if link.joint.type == "prismatic")
+    return Trace(np.asarray(out["t"]), np.asarray(out["q"]), np.asarray(out["q_d"]), np.asarray(out["u"]),
+                 np.asarray(out["p"]), np.asarray(out["status"]), plant.joint_names,
+                 [a.name for a in plant.actuators], linear,
+                 {name: np.asarray(out[name]) for name in (*probes, *outputs)})  # fmt: skip
+
+
+def _controller_kind(controller) -> int:
+    """What the C blocks can do with ``controller``: 0 step the generated C, 1 the joint P
+    baseline, 2 call it back in Python (block_loop.plan)."""
+    from vdc_compose.runtime.controller import Controller
+
+    if type(controller) is ProportionalController:
+        return 1
+    inner = getattr(controller, "controller", None)
+    if type(controller) is VdcLoopController and type(inner) is Controller and inner.real == "double":
+        return 0
+    return 2
+
+
+def _python_loop(plant, controller, reference, steps, period, state, sensors, progress, probes, outputs, on_tick,
+                 events) -> dict:  # fmt: skip
+    """The reference loop, tick by tick in Python: the records as arrays."""
+    n = plant.n
     out = {key: [] for key in ("t", "q", "q_d", "u", "p", "status", *probes, *outputs)}
     pending = list(events)
     for k in range(steps):
         t = k * period
-        while pending and pending[0][0] <= k:
-            pending.pop(0)[1]()
+        if k in events:
+            events[k](t, state)
         q_d, dq_d, ddq_d = reference(t)
         if on_tick is not None:
             on_tick(t, state)
@@ -192,11 +241,7 @@ def run(plant: ArmPlant, controller: Callable, reference: Callable, duration: fl
             raise FloatingPointError(f"the plant state became non-finite at t = {t:.3f} s")
         if progress is not None and k % 100 == 0:
             progress(t)
-    linear = tuple(link.joint.name for link in plant.variant.links if link.joint.type == "prismatic")
-    return Trace(np.array(out["t"]), np.array(out["q"]), np.array(out["q_d"]), np.array(out["u"]),
-                 np.array(out["p"]), np.array(out["status"]), plant.joint_names,
-                 [a.name for a in plant.actuators], linear,
-                 {name: np.array(out[name]) for name in (*probes, *outputs)})  # fmt: skip
+    return {key: np.array(values) for key, values in out.items()}
 
 
 def vdc_loop(generated, variant, adapt: bool = False, real: str = "double") -> VdcLoopController:

@@ -30,6 +30,12 @@ class PlatformMotion:
         return np.array([0.0, 0.0, az * math.sin(2 * math.pi * fz * t),
                          ar * math.sin(2 * math.pi * fr * t), ap * math.sin(2 * math.pi * fp * t), 0.0])  # fmt: skip
 
+    def poses(self, times: np.ndarray) -> np.ndarray:
+        """``pose`` at every time of ``times`` (rows), the same numbers as one call per time."""
+        (ar, fr), (ap, fp), (az, fz) = self.roll, self.pitch, self.heave
+        return np.array([[0.0, 0.0, az * math.sin(2 * math.pi * fz * t), ar * math.sin(2 * math.pi * fr * t),
+                          ap * math.sin(2 * math.pi * fp * t), 0.0] for t in times.tolist()])  # fmt: skip
+
 
 def _rotation(rpy) -> np.ndarray:
     r, p, y = rpy
@@ -109,12 +115,20 @@ class PlatformArmPlant(ArmPlant):
         return np.linalg.solve(mass[np.ix_(a, a)], rhs)
 
     def tcp_inertial(self, q, t, link: str, offset) -> np.ndarray:
-        """The point ``offset`` of the frame of ``link`` (a link or the tool) in the inertial frame."""
+        return self.tcp_inertial_path(np.asarray(q, dtype=float)[None, :], np.array([t]), link, offset)[0]
+
+    def tcp_inertial_path(self, qs: np.ndarray, times: np.ndarray, link: str, offset) -> np.ndarray:
+        """The point ``offset`` of the frame of ``link`` (a link or the tool) in the inertial
+        frame, at every row of ``qs`` and time of ``times``."""
         pin = self._pin
-        qq = self._configuration(q, t)
         frame = self.full.getFrameId(link)
         if frame >= self.full.nframes:
             raise ValueError(f"'{link}' is no link or tool of {self.variant.name}")
-        pin.forwardKinematics(self.full, self.full_data, qq)
-        pin.updateFramePlacement(self.full, self.full_data, frame)
-        return self.full_data.oMf[frame].act(np.asarray(offset, dtype=float))
+        placements = self.full_data.oMf
+        offset = np.asarray(offset, dtype=float)
+        out = np.empty((len(qs), 3))
+        for k, (q, t) in enumerate(zip(qs, times.tolist())):
+            pin.forwardKinematics(self.full, self.full_data, self._configuration(q, t))
+            pin.updateFramePlacement(self.full, self.full_data, frame)
+            out[k] = placements[frame].act(offset)
+        return out

@@ -40,7 +40,7 @@ from vdc_compose.sim.plant import PayloadMount, PlantOptions
 from vdc_compose.sim.plant_choice import arm_plant
 from vdc_compose.sim.result import ScenarioResult
 from vdc_compose.sim.sensors import SensorOptions
-from vdc_compose.sim.trajectories import PointToPoint, Ramps
+from vdc_compose.sim.trajectories import PointToPoint, Ramps, reference_table
 from vdc_compose.variant.format import Variant
 
 IMU_AXES = (("v_base", ("vx", "vy", "vz", "wx", "wy", "wz")), ("dv_base", ("vx", "vy", "vz", "wx", "wy", "wz")),
@@ -78,6 +78,32 @@ class Sines:
                 dq[j] += amplitude * omega * math.cos(phase)
                 ddq[j] -= amplitude * omega**2 * math.sin(phase)
         return q, dq, ddq
+
+    def table(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The reference at every time of ``times`` (rows), equal to calling it at each."""
+        q, dq, ddq = reference_table(self.base, times)
+        for j, amplitude, omega, start in self.terms:
+            for r, t in enumerate(times.tolist()):
+                if t >= start:
+                    phase = omega * (t - start)
+                    q[r, j] += amplitude * math.sin(phase)
+                    dq[r, j] += amplitude * omega * math.cos(phase)
+                    ddq[r, j] -= amplitude * omega**2 * math.sin(phase)
+        return q, dq, ddq
+
+
+@dataclass(frozen=True)
+class Hold:
+    """A constant joint reference (a Cartesian controller's joint references: the start pose)."""
+
+    q: np.ndarray
+
+    def __call__(self, t: float):
+        return self.q, np.zeros_like(self.q), np.zeros_like(self.q)
+
+    def table(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        zeros = np.zeros((len(times), self.q.size))
+        return np.tile(self.q, (len(times), 1)), zeros, zeros.copy()
 
 
 @dataclass(frozen=True)
@@ -135,15 +161,21 @@ class PayloadPlan:
     mount: PayloadMount
     changes: tuple[tuple[float, float, tuple[float, float, float]], ...]
 
-    def events(self, plant, rate_hz: float) -> tuple[list, list]:
+    def events(self, plant, rate_hz: float) -> tuple[list, dict]:
         """``(at_start, later)``: the changes at t = 0 (applied before the run starts, so the
-        arm starts at rest under the load) and ``(tick, action)`` pairs for ``closed_loop.run``;
-        a change at ``t`` applies from the first period that starts at or after ``t``."""
-        at_start, later = [], []
+        arm starts at rest under the load) and ``{tick: f(t, state)}`` for ``closed_loop.run``;
+        a change at ``t`` applies from the first period that starts at or after ``t`` (two
+        changes in one period: the later one wins, applied after the earlier)."""
+        at_start, later = [], {}
         for t, mass, offset in self.changes:
             tick = math.ceil(t * rate_hz - 1e-9)
             action = lambda mass=mass, offset=offset: plant.set_payload(mass, offset)  # noqa: E731
-            (at_start if tick == 0 else later).append(action if tick == 0 else (tick, action))
+            if tick == 0:
+                at_start.append(action)
+                continue
+            earlier = later.get(tick)
+            later[tick] = (lambda _t, _s, a=action: a()) if earlier is None else (
+                lambda t_, s_, a=action, e=earlier: (e(t_, s_), a()))  # fmt: skip
         return at_start, later
 
     def mass_series(self, time: np.ndarray) -> np.ndarray:
@@ -523,8 +555,8 @@ def _cartesian(controller) -> bool:
 
 def _tcp_path(plant, kinematics: TcpKinematics, time: np.ndarray, qs: np.ndarray) -> np.ndarray:
     """TCP positions along a run: inertial frame on a moving platform, else the base frame."""
-    if hasattr(plant, "tcp_inertial"):
-        return np.array([plant.tcp_inertial(q, t, kinematics.link, kinematics.offset) for t, q in zip(time, qs)])
+    if hasattr(plant, "tcp_inertial_path"):
+        return plant.tcp_inertial_path(qs, time, kinematics.link, kinematics.offset)
     return kinematics.positions(qs)
 
 
@@ -583,7 +615,7 @@ def run_scenario(scenario: Scenario, variant: Variant, generated: Path, progress
 
         mount = {"payload_mount": bound.payload.mount} if bound.payload is not None else {}
         plant, probes = _plant(spec, scenario, plant_variant, **fields, **mount)
-        events = []
+        events = {}
         if bound.payload is not None:
             at_start, events = bound.payload.events(plant, plant_variant.control.rate_hz)
             for action in at_start:
@@ -601,8 +633,7 @@ def run_scenario(scenario: Scenario, variant: Variant, generated: Path, progress
                 if bound.sine_terms:
                     raise scenario_error(scenario, ("references", "sines"), "sines add to joint references; "
                                          f"run '{spec.name}' takes TCP references")  # fmt: skip
-                q_hold = bound.q0.copy()
-                reference = lambda t, q_hold=q_hold: (q_hold, np.zeros_like(q_hold), np.zeros_like(q_hold))  # noqa: E731
+                reference = Hold(bound.q0.copy())
             else:
                 reference = _joint_reference_from_tcp(bound, scenario, x0)
                 if bound.sine_terms:
@@ -619,7 +650,7 @@ def run_scenario(scenario: Scenario, variant: Variant, generated: Path, progress
         if bound.kinematics is not None and (bound.tcp is not None or _uses_tcp(scenario)):
             paths[spec.name] = _tcp_path(plant, bound.kinematics, trace.time, trace.q)
             if tcp_reference is not None:
-                references[spec.name] = np.array([tcp_reference(t)[0] for t in trace.time])
+                references[spec.name] = reference_table(tcp_reference, trace.time)[0]
     _metrics(scenario, variant, bound, result, paths, references)
     _contact_series(scenario, result)
     if bound.payload is not None:
@@ -746,6 +777,27 @@ def _imu_and_tcp(plant, controller, spec, tick: TickSignals, tcp_reference):
                 refs.update({f"x_d.tcp.{axis}": x_d[c], f"dx_d.tcp.{axis}": dx_d[c], f"ddx_d.tcp.{axis}": ddx_d[c]})
             tick.references = refs
 
+    def table(times: np.ndarray) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray] | None]:
+        """What ``on_tick`` sets at every time of ``times``: sensors and references by name."""
+        sensors, refs = {}, None
+        if imu:
+            if measured:
+                twists = [plant.base_twist(t) for t in times.tolist()]
+                columns = (np.array([w[0] for w in twists]), np.array([w[1] for w in twists]),
+                           plant.motion.poses(times))  # fmt: skip
+            for c, (signal, axes) in enumerate(IMU_AXES):
+                values = columns[c] if measured else np.zeros((len(times), len(axes)))
+                sensors.update({f"{signal}.{axis}": values[:, a] for a, axis in enumerate(axes)})
+        if tcp_reference is not None:
+            x_d, dx_d, ddx_d = reference_table(tcp_reference, times)
+            refs = {}
+            for c, axis in enumerate(AXES):
+                refs.update({f"x_d.tcp.{axis}": x_d[:, c], f"dx_d.tcp.{axis}": dx_d[:, c],
+                             f"ddx_d.tcp.{axis}": ddx_d[:, c]})  # fmt: skip
+        return sensors, refs
+
+    on_tick.time_only = True  # reads only t: the block loop evaluates it ahead (closed_loop.run)
+    on_tick.table = table
     return on_tick
 
 
