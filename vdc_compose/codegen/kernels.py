@@ -15,6 +15,8 @@ from pathlib import Path
 
 import casadi as ca
 
+from vdc_compose.codegen.selects import fuse_selects
+
 CODEGEN_OPTIONS = {
     "with_header": True,
     "with_export": False,
@@ -75,6 +77,7 @@ def _strict(source: str, config_header: str) -> str:
     source, _ = _SIGNATURE.subn(mark_used, source)
     source = _ARG_READ.sub(r"arg[\1][\2]", source)
     source = _RES_GUARD.sub("", source)
+    source = fuse_selects(source)  # if_else as one C select (selects.py)
     source = _MATH_CALL.sub(lambda m: f"VDC_{m.group(1).upper()}(", source)
     if count == 0 or "casadi_f0" not in source:
         raise RuntimeError("unexpected CasADi code layout; check the pinned CasADi version")
