@@ -35,7 +35,11 @@ def test_the_step_calls_what_the_manifest_says(name):
     runs = {k: v for s in manifest["subsystems"] for k, v in s["step_runs_code_of"].items()}
     kernels = [k for s in manifest["subsystems"] for k in s["kernels"]]
     folded = {f["specialises"]: f["name"] for f in manifest["folded_kernels"]}  # codegen/folding.py
+    # codegen/fusion.py: a switched kernel fused into the one it reads runs only inside it
+    fused = manifest["fused_kernels"]
+    kernels = [k for k in kernels if k not in {f["fuses"][1] for f in fused}]
     expected = [folded.get(k) or runs.get(k, k) for k in kernels]
+    expected += [f["step_runs_code_of"] or f["name"] for f in fused]
     assert sorted(called) == sorted(expected)
     assert not set(runs) & set(called), "a shared kernel is still called by its own name"
     assert all(v not in runs for v in runs.values()), "sharing must point at a kernel that runs its own code"

@@ -16,9 +16,11 @@ from vdc_compose.kinds.model import Copy, Kernel
 from vdc_compose.pipeline import derive_variant
 
 
-def execute_plan(derivation, sensors: dict, references: dict) -> dict:
-    """Run the plan in Python; returns the buffers (state at its init values)."""
+def execute_plan(derivation, sensors: dict, references: dict, overrides: dict | None = None) -> dict:
+    """Run the plan in Python; returns the buffers (state at its init values). ``overrides``:
+    (subsystem, parameter) -> value instead of the default (an adaptation switch set)."""
     params = {(m.name, p.name): np.array(p.default, dtype=float) for m in derivation.subsystems for p in m.params}
+    params.update({key: np.atleast_1d(np.array(value, dtype=float)) for key, value in (overrides or {}).items()})
     buffers: dict = {}
 
     def value(ref):

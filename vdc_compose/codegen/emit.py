@@ -19,6 +19,7 @@ import jinja2
 from vdc_compose import __version__, escaping
 from vdc_compose.codegen import rnea, sizes, stack_usage
 from vdc_compose.codegen.folding import Folded, fold_plan
+from vdc_compose.codegen.fusion import Fused, fuse_adaptation
 from vdc_compose.codegen.kernels import MATH_FUNCTIONS, generate_subsystem_source
 from vdc_compose.codegen.layout import INIT_CODES, SAFE_BITS, Call, CLayout, build_layout, parameter_requirements
 from vdc_compose.codegen.names import check_generated_names
@@ -115,12 +116,14 @@ class Emission:
     sources: list[str]  # the .c files of the controller, as compiled by the Makefile
     shared: dict[str, str]  # kernel -> the kernel whose identical code the step runs for it
     folded: list[Folded] = dataclasses.field(default_factory=list)  # in <prefix>_folded.c
+    fused: list[Fused] = dataclasses.field(default_factory=list)  # in <prefix>_folded.c too (fusion.py)
 
 
 def render(derivation: Derivation) -> Emission:
     """Render the C sources, wrapper, pictures and bench harness (pure, in memory)."""
     prefix = derivation.prefix
     plan, folded = fold_plan(derivation)
+    plan, fused = fuse_adaptation(plan)
     layout = build_layout(dataclasses.replace(derivation, plan=plan))
     env = _environment()
     variant = derivation.sog.variant
@@ -148,30 +151,34 @@ def render(derivation: Derivation) -> Emission:
         files[f"{base}.c"], files[f"{base}.h"] = source, header
         kernel_files[model.name] = [f"{base}.c", f"{base}.h"]
         bodies.update(kernel_bodies(source))
-    if folded:  # the glue's own file: kernels specialised to their place in the plan (folding.py)
+    own = [k.function.name() for m in derivation.subsystems for k in m.kernels]
+    if folded or fused:  # the glue's own file: kernels specialised to their place in the plan (folding.py)
         base = f"{prefix}_folded"
-        source, header = generate_subsystem_source(base, [f.function for f in folded], f"{prefix}_config.h")
+        functions = [f.function for f in folded] + [f.function for f in fused]
+        source, header = generate_subsystem_source(base, functions, f"{prefix}_config.h")
         files[f"{base}.c"], files[f"{base}.h"] = source, header
         layout.subsystem_files.append(base)
-    shared = shared_code(bodies, [k.function.name() for m in derivation.subsystems for k in m.kernels])
+        bodies.update(kernel_bodies(source))
+    # fused kernels of one kind are identical too (never the folded ones: those are one of a kind)
+    shared = shared_code(bodies, own + [f.function.name() for f in fused])
     layout.steps = [_run_shared(step, shared, prefix) for step in layout.steps]
     context["steps"] = layout.steps
     files[f"{prefix}_config.h"] = env.get_template("config.h.j2").render(context)
     files[f"{prefix}.h"] = env.get_template("controller.h.j2").render(context)
     files[f"{prefix}.c"] = env.get_template("controller.c.j2").render(context)
     sources = sorted([f"{prefix}.c", *(f"{prefix}_{m.name}.c" for m in derivation.subsystems),
-                      *([f"{prefix}_folded.c"] if folded else [])])  # fmt: skip
+                      *([f"{prefix}_folded.c"] if folded or fused else [])])  # fmt: skip
     files[f"{prefix}.py"] = env.get_template("wrapper.py.j2").render(context)
     files["sog.dot"] = to_dot(derivation.sog)
     files["sog.svg"] = to_svg(derivation.sog)
     files.update(rnea.bench_files(derivation, env, context))
     headers = {model.name: files[f"{prefix}_{model.name}.h"] for model in derivation.subsystems}
-    if folded:
+    if folded or fused:
         headers["folded"] = files[f"{prefix}_folded.h"]
     headers["bench"] = "".join(text for name, text in files.items() if name.startswith("bench/") and ".h" in name)
     check_generated_names(derivation, layout, headers, {f"{prefix}{end}" for end in (".h", ".c", ".py", "_config.h")},
                           {file: name for name, owned in kernel_files.items() for file in owned})  # fmt: skip
-    return Emission(derivation, layout, context, files, kernel_files, sources, shared, folded)
+    return Emission(derivation, layout, context, files, kernel_files, sources, shared, folded, fused)
 
 
 # A public kernel of CasADi's file: ``int NAME(...){ (void)...; return casadi_fK(...); }``,
@@ -311,6 +318,11 @@ def _manifest(emission: Emission, stack: StackReport, testbench: TestbenchFiles 
             {"name": f.function.name(), "specialises": f.generic, "constant_arguments": f.constants,
              "file": f"{derivation.prefix}_folded.c"}
             for f in emission.folded
+        ],  # fmt: skip
+        "fused_kernels": [
+            {"name": f.function.name(), "fuses": list(f.kernels), "file": f"{derivation.prefix}_folded.c",
+             "step_runs_code_of": emission.shared.get(f.function.name())}
+            for f in emission.fused
         ],  # fmt: skip
         "sog": {
             "root": derivation.sog.root,

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from vdc_compose.codegen.fusion import Alternative
 from vdc_compose.derive import Derivation
 from vdc_compose.kinds.model import Copy, Kernel, Ref, Signal
 
@@ -254,6 +255,7 @@ def build_layout(derivation: Derivation) -> CLayout:
     # The step reads the nominal parameter in their place instead of copying it every tick.
     switched: dict[tuple[str, str], tuple[str, str]] = {}
     for step in derivation.plan:
+        step = step.adapting if isinstance(step, Alternative) else step
         if isinstance(step, Kernel) and step.enabled_by is not None:
             target, source = step.otherwise
             if target.source != "buffer" or source.source != "adaptive" or target.size != source.size:
@@ -326,26 +328,46 @@ def build_layout(derivation: Derivation) -> CLayout:
             if (owner, name) not in written:
                 layout.zero_buffers.append((f"s->buffers.{owner}.{name}", size))
 
+    def call(step: Kernel, condition: str | None, adapting: bool | None = None) -> None:
+        """One kernel call; ``adapting`` (one side of an Alternative) fixes the estimates or
+        nominal values its switch selects, so those pointers are bound once too."""
+        f = step.function
+        for i in range(f.n_out()):  # the glue copies whole buffers: no compressed outputs
+            if not f.sparsity_out(i).is_dense():
+                raise ValueError(f"{f.name()}: output {f.name_out(i)} is sparse; use kernel_function")
+        args, dynamic = [], []
+        for r in step.args:
+            fixed = adapting is not None and r.source == "adaptive" and switch_of == (r.owner, f"{r.field}_adapt")
+            if fixed:
+                where = f"s->{r.owner}.{r.field}_hat" if adapting else f"p->{r.owner}.{r.field}"
+                args.append(_pointer(where, r.size))
+            else:
+                args.append(_expr(r, derivation))
+            dynamic.append(r.source == "adaptive" and not fixed)
+        # each call owns sz_arg/sz_res entries of the tables (CasADi uses those past its
+        # inputs and outputs as scratch for nested calls)
+        layout.steps.append(Call(
+            f.name(), f"{step.role} kernel of {f.name()[len(prefix) + 1:]}", tuple(args),
+            tuple(_expr(r, derivation) for r in step.results), condition,
+            layout.sz_arg, layout.sz_res, tuple(dynamic)))  # fmt: skip
+        layout.sz_arg += max(f.sz_arg(), 1)
+        layout.sz_res += max(f.sz_res(), 1)
+        layout.sz_iw = max(layout.sz_iw, f.sz_iw())
+        layout.sz_w = max(layout.sz_w, f.sz_w())
+
+    switch_of: tuple[str, str] | None = None
     for step in derivation.plan:
-        if isinstance(step, Kernel):
-            f = step.function
-            for i in range(f.n_out()):  # the glue copies whole buffers: no compressed outputs
-                if not f.sparsity_out(i).is_dense():
-                    raise ValueError(f"{f.name()}: output {f.name_out(i)} is sparse; use kernel_function")
+        if isinstance(step, Alternative):  # codegen/fusion.py: fused while adapting, plain otherwise
+            switch_of = (step.adapting.enabled_by.owner, step.adapting.enabled_by.field)
+            condition = f"p->{switch_of[0]}.{switch_of[1]} > {layout.upper}_HALF"
+            call(step.adapting, condition, adapting=True)
+            call(step.plain, f"!({condition})", adapting=False)
+            switch_of = None
+        elif isinstance(step, Kernel):
             condition = None
             if step.enabled_by is not None:
                 condition = f"p->{step.enabled_by.owner}.{step.enabled_by.field} > {layout.upper}_HALF"
-            # each call owns sz_arg/sz_res entries of the tables (CasADi uses those past its
-            # inputs and outputs as scratch for nested calls)
-            layout.steps.append(Call(
-                f.name(), f"{step.role} kernel of {f.name()[len(prefix) + 1:]}",
-                tuple(_expr(r, derivation) for r in step.args),
-                tuple(_expr(r, derivation) for r in step.results), condition,
-                layout.sz_arg, layout.sz_res, tuple(r.source == "adaptive" for r in step.args)))  # fmt: skip
-            layout.sz_arg += max(f.sz_arg(), 1)
-            layout.sz_res += max(f.sz_res(), 1)
-            layout.sz_iw = max(layout.sz_iw, f.sz_iw())
-            layout.sz_w = max(layout.sz_w, f.sz_w())
+            call(step, condition)
         elif isinstance(step, Copy):
             layout.steps.append(Assign(_lvalue(step.target, step.target_index),
                                        _lvalue(step.source, step.source_index)))  # fmt: skip
