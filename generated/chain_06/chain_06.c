@@ -1083,7 +1083,7 @@ static void bind_tables(chain_06_state_t *s, const chain_06_params_t *p) {
   s->arg[36] = &p->references.lambda_joint_06;
   s->res[14] = &s->buffers.references.dq_r_joint_06;
   s->res[15] = &s->buffers.references.ddq_r_joint_06;
-  /* forward kernel of link_01_forward_folded */
+  /* forward+adapt kernel of link_01_forward_folded_adapting */
   s->arg[37] = s->buffers.base.V;
   s->arg[38] = s->buffers.base.V_r;
   s->arg[39] = s->buffers.base.dV_r;
@@ -1095,582 +1095,954 @@ static void bind_tables(chain_06_state_t *s, const chain_06_params_t *p) {
   s->arg[45] = p->link_01.origin_rotation;
   s->arg[46] = p->link_01.origin_translation;
   s->arg[47] = p->link_01.velocity_gain;
+  s->arg[48] = s->link_01.theta_hat;
+  s->arg[49] = p->link_01.theta_rate_dt;
+  s->arg[50] = p->link_01.theta_lower;
+  s->arg[51] = p->link_01.theta_upper;
   s->res[16] = s->buffers.link_01.V;
   s->res[17] = s->buffers.link_01.V_r;
   s->res[18] = s->buffers.link_01.dV_r;
   s->res[19] = s->buffers.link_01.g_up;
   s->res[20] = s->buffers.link_01.F_star_r;
   s->res[21] = s->buffers.link_01.joint_rotation;
+  s->res[22] = s->buffers.link_01.theta_next;
+  /* forward kernel of link_01_forward_folded */
+  s->arg[52] = s->buffers.base.V;
+  s->arg[53] = s->buffers.base.V_r;
+  s->arg[54] = s->buffers.base.dV_r;
+  s->arg[55] = s->buffers.base.g_up;
+  s->arg[56] = &s->glue.sensors.q_joint_01;
+  s->arg[57] = &s->glue.sensors.dq_joint_01;
+  s->arg[58] = &s->buffers.references.dq_r_joint_01;
+  s->arg[59] = &s->buffers.references.ddq_r_joint_01;
+  s->arg[60] = p->link_01.origin_rotation;
+  s->arg[61] = p->link_01.origin_translation;
+  s->arg[62] = p->link_01.velocity_gain;
+  s->arg[63] = p->link_01.theta;
+  s->res[23] = s->buffers.link_01.V;
+  s->res[24] = s->buffers.link_01.V_r;
+  s->res[25] = s->buffers.link_01.dV_r;
+  s->res[26] = s->buffers.link_01.g_up;
+  s->res[27] = s->buffers.link_01.F_star_r;
+  s->res[28] = s->buffers.link_01.joint_rotation;
+  /* forward+adapt kernel of link_02_forward_adapting */
+  s->arg[64] = s->buffers.link_01.V;
+  s->arg[65] = s->buffers.link_01.V_r;
+  s->arg[66] = s->buffers.link_01.dV_r;
+  s->arg[67] = s->buffers.link_01.g_up;
+  s->arg[68] = &s->glue.sensors.q_joint_02;
+  s->arg[69] = &s->glue.sensors.dq_joint_02;
+  s->arg[70] = &s->buffers.references.dq_r_joint_02;
+  s->arg[71] = &s->buffers.references.ddq_r_joint_02;
+  s->arg[72] = p->link_02.origin_rotation;
+  s->arg[73] = p->link_02.origin_translation;
+  s->arg[74] = p->link_02.velocity_gain;
+  s->arg[75] = s->link_02.theta_hat;
+  s->arg[76] = p->link_02.theta_rate_dt;
+  s->arg[77] = p->link_02.theta_lower;
+  s->arg[78] = p->link_02.theta_upper;
+  s->res[29] = s->buffers.link_02.V;
+  s->res[30] = s->buffers.link_02.V_r;
+  s->res[31] = s->buffers.link_02.dV_r;
+  s->res[32] = s->buffers.link_02.g_up;
+  s->res[33] = s->buffers.link_02.F_star_r;
+  s->res[34] = s->buffers.link_02.joint_rotation;
+  s->res[35] = s->buffers.link_02.theta_next;
   /* forward kernel of link_02_forward, running link_01_forward's code (identical C) */
-  s->arg[49] = s->buffers.link_01.V;
-  s->arg[50] = s->buffers.link_01.V_r;
-  s->arg[51] = s->buffers.link_01.dV_r;
-  s->arg[52] = s->buffers.link_01.g_up;
-  s->arg[53] = &s->glue.sensors.q_joint_02;
-  s->arg[54] = &s->glue.sensors.dq_joint_02;
-  s->arg[55] = &s->buffers.references.dq_r_joint_02;
-  s->arg[56] = &s->buffers.references.ddq_r_joint_02;
-  s->arg[57] = p->link_02.origin_rotation;
-  s->arg[58] = p->link_02.origin_translation;
-  s->arg[59] = p->link_02.velocity_gain;
-  s->res[22] = s->buffers.link_02.V;
-  s->res[23] = s->buffers.link_02.V_r;
-  s->res[24] = s->buffers.link_02.dV_r;
-  s->res[25] = s->buffers.link_02.g_up;
-  s->res[26] = s->buffers.link_02.F_star_r;
-  s->res[27] = s->buffers.link_02.joint_rotation;
+  s->arg[79] = s->buffers.link_01.V;
+  s->arg[80] = s->buffers.link_01.V_r;
+  s->arg[81] = s->buffers.link_01.dV_r;
+  s->arg[82] = s->buffers.link_01.g_up;
+  s->arg[83] = &s->glue.sensors.q_joint_02;
+  s->arg[84] = &s->glue.sensors.dq_joint_02;
+  s->arg[85] = &s->buffers.references.dq_r_joint_02;
+  s->arg[86] = &s->buffers.references.ddq_r_joint_02;
+  s->arg[87] = p->link_02.origin_rotation;
+  s->arg[88] = p->link_02.origin_translation;
+  s->arg[89] = p->link_02.velocity_gain;
+  s->arg[90] = p->link_02.theta;
+  s->res[36] = s->buffers.link_02.V;
+  s->res[37] = s->buffers.link_02.V_r;
+  s->res[38] = s->buffers.link_02.dV_r;
+  s->res[39] = s->buffers.link_02.g_up;
+  s->res[40] = s->buffers.link_02.F_star_r;
+  s->res[41] = s->buffers.link_02.joint_rotation;
+  /* forward+adapt kernel of link_03_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  s->arg[91] = s->buffers.link_02.V;
+  s->arg[92] = s->buffers.link_02.V_r;
+  s->arg[93] = s->buffers.link_02.dV_r;
+  s->arg[94] = s->buffers.link_02.g_up;
+  s->arg[95] = &s->glue.sensors.q_joint_03;
+  s->arg[96] = &s->glue.sensors.dq_joint_03;
+  s->arg[97] = &s->buffers.references.dq_r_joint_03;
+  s->arg[98] = &s->buffers.references.ddq_r_joint_03;
+  s->arg[99] = p->link_03.origin_rotation;
+  s->arg[100] = p->link_03.origin_translation;
+  s->arg[101] = p->link_03.velocity_gain;
+  s->arg[102] = s->link_03.theta_hat;
+  s->arg[103] = p->link_03.theta_rate_dt;
+  s->arg[104] = p->link_03.theta_lower;
+  s->arg[105] = p->link_03.theta_upper;
+  s->res[42] = s->buffers.link_03.V;
+  s->res[43] = s->buffers.link_03.V_r;
+  s->res[44] = s->buffers.link_03.dV_r;
+  s->res[45] = s->buffers.link_03.g_up;
+  s->res[46] = s->buffers.link_03.F_star_r;
+  s->res[47] = s->buffers.link_03.joint_rotation;
+  s->res[48] = s->buffers.link_03.theta_next;
   /* forward kernel of link_03_forward, running link_01_forward's code (identical C) */
-  s->arg[61] = s->buffers.link_02.V;
-  s->arg[62] = s->buffers.link_02.V_r;
-  s->arg[63] = s->buffers.link_02.dV_r;
-  s->arg[64] = s->buffers.link_02.g_up;
-  s->arg[65] = &s->glue.sensors.q_joint_03;
-  s->arg[66] = &s->glue.sensors.dq_joint_03;
-  s->arg[67] = &s->buffers.references.dq_r_joint_03;
-  s->arg[68] = &s->buffers.references.ddq_r_joint_03;
-  s->arg[69] = p->link_03.origin_rotation;
-  s->arg[70] = p->link_03.origin_translation;
-  s->arg[71] = p->link_03.velocity_gain;
-  s->res[28] = s->buffers.link_03.V;
-  s->res[29] = s->buffers.link_03.V_r;
-  s->res[30] = s->buffers.link_03.dV_r;
-  s->res[31] = s->buffers.link_03.g_up;
-  s->res[32] = s->buffers.link_03.F_star_r;
-  s->res[33] = s->buffers.link_03.joint_rotation;
+  s->arg[106] = s->buffers.link_02.V;
+  s->arg[107] = s->buffers.link_02.V_r;
+  s->arg[108] = s->buffers.link_02.dV_r;
+  s->arg[109] = s->buffers.link_02.g_up;
+  s->arg[110] = &s->glue.sensors.q_joint_03;
+  s->arg[111] = &s->glue.sensors.dq_joint_03;
+  s->arg[112] = &s->buffers.references.dq_r_joint_03;
+  s->arg[113] = &s->buffers.references.ddq_r_joint_03;
+  s->arg[114] = p->link_03.origin_rotation;
+  s->arg[115] = p->link_03.origin_translation;
+  s->arg[116] = p->link_03.velocity_gain;
+  s->arg[117] = p->link_03.theta;
+  s->res[49] = s->buffers.link_03.V;
+  s->res[50] = s->buffers.link_03.V_r;
+  s->res[51] = s->buffers.link_03.dV_r;
+  s->res[52] = s->buffers.link_03.g_up;
+  s->res[53] = s->buffers.link_03.F_star_r;
+  s->res[54] = s->buffers.link_03.joint_rotation;
+  /* forward+adapt kernel of link_04_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  s->arg[118] = s->buffers.link_03.V;
+  s->arg[119] = s->buffers.link_03.V_r;
+  s->arg[120] = s->buffers.link_03.dV_r;
+  s->arg[121] = s->buffers.link_03.g_up;
+  s->arg[122] = &s->glue.sensors.q_joint_04;
+  s->arg[123] = &s->glue.sensors.dq_joint_04;
+  s->arg[124] = &s->buffers.references.dq_r_joint_04;
+  s->arg[125] = &s->buffers.references.ddq_r_joint_04;
+  s->arg[126] = p->link_04.origin_rotation;
+  s->arg[127] = p->link_04.origin_translation;
+  s->arg[128] = p->link_04.velocity_gain;
+  s->arg[129] = s->link_04.theta_hat;
+  s->arg[130] = p->link_04.theta_rate_dt;
+  s->arg[131] = p->link_04.theta_lower;
+  s->arg[132] = p->link_04.theta_upper;
+  s->res[55] = s->buffers.link_04.V;
+  s->res[56] = s->buffers.link_04.V_r;
+  s->res[57] = s->buffers.link_04.dV_r;
+  s->res[58] = s->buffers.link_04.g_up;
+  s->res[59] = s->buffers.link_04.F_star_r;
+  s->res[60] = s->buffers.link_04.joint_rotation;
+  s->res[61] = s->buffers.link_04.theta_next;
   /* forward kernel of link_04_forward, running link_01_forward's code (identical C) */
-  s->arg[73] = s->buffers.link_03.V;
-  s->arg[74] = s->buffers.link_03.V_r;
-  s->arg[75] = s->buffers.link_03.dV_r;
-  s->arg[76] = s->buffers.link_03.g_up;
-  s->arg[77] = &s->glue.sensors.q_joint_04;
-  s->arg[78] = &s->glue.sensors.dq_joint_04;
-  s->arg[79] = &s->buffers.references.dq_r_joint_04;
-  s->arg[80] = &s->buffers.references.ddq_r_joint_04;
-  s->arg[81] = p->link_04.origin_rotation;
-  s->arg[82] = p->link_04.origin_translation;
-  s->arg[83] = p->link_04.velocity_gain;
-  s->res[34] = s->buffers.link_04.V;
-  s->res[35] = s->buffers.link_04.V_r;
-  s->res[36] = s->buffers.link_04.dV_r;
-  s->res[37] = s->buffers.link_04.g_up;
-  s->res[38] = s->buffers.link_04.F_star_r;
-  s->res[39] = s->buffers.link_04.joint_rotation;
+  s->arg[133] = s->buffers.link_03.V;
+  s->arg[134] = s->buffers.link_03.V_r;
+  s->arg[135] = s->buffers.link_03.dV_r;
+  s->arg[136] = s->buffers.link_03.g_up;
+  s->arg[137] = &s->glue.sensors.q_joint_04;
+  s->arg[138] = &s->glue.sensors.dq_joint_04;
+  s->arg[139] = &s->buffers.references.dq_r_joint_04;
+  s->arg[140] = &s->buffers.references.ddq_r_joint_04;
+  s->arg[141] = p->link_04.origin_rotation;
+  s->arg[142] = p->link_04.origin_translation;
+  s->arg[143] = p->link_04.velocity_gain;
+  s->arg[144] = p->link_04.theta;
+  s->res[62] = s->buffers.link_04.V;
+  s->res[63] = s->buffers.link_04.V_r;
+  s->res[64] = s->buffers.link_04.dV_r;
+  s->res[65] = s->buffers.link_04.g_up;
+  s->res[66] = s->buffers.link_04.F_star_r;
+  s->res[67] = s->buffers.link_04.joint_rotation;
+  /* forward+adapt kernel of link_05_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  s->arg[145] = s->buffers.link_04.V;
+  s->arg[146] = s->buffers.link_04.V_r;
+  s->arg[147] = s->buffers.link_04.dV_r;
+  s->arg[148] = s->buffers.link_04.g_up;
+  s->arg[149] = &s->glue.sensors.q_joint_05;
+  s->arg[150] = &s->glue.sensors.dq_joint_05;
+  s->arg[151] = &s->buffers.references.dq_r_joint_05;
+  s->arg[152] = &s->buffers.references.ddq_r_joint_05;
+  s->arg[153] = p->link_05.origin_rotation;
+  s->arg[154] = p->link_05.origin_translation;
+  s->arg[155] = p->link_05.velocity_gain;
+  s->arg[156] = s->link_05.theta_hat;
+  s->arg[157] = p->link_05.theta_rate_dt;
+  s->arg[158] = p->link_05.theta_lower;
+  s->arg[159] = p->link_05.theta_upper;
+  s->res[68] = s->buffers.link_05.V;
+  s->res[69] = s->buffers.link_05.V_r;
+  s->res[70] = s->buffers.link_05.dV_r;
+  s->res[71] = s->buffers.link_05.g_up;
+  s->res[72] = s->buffers.link_05.F_star_r;
+  s->res[73] = s->buffers.link_05.joint_rotation;
+  s->res[74] = s->buffers.link_05.theta_next;
   /* forward kernel of link_05_forward, running link_01_forward's code (identical C) */
-  s->arg[85] = s->buffers.link_04.V;
-  s->arg[86] = s->buffers.link_04.V_r;
-  s->arg[87] = s->buffers.link_04.dV_r;
-  s->arg[88] = s->buffers.link_04.g_up;
-  s->arg[89] = &s->glue.sensors.q_joint_05;
-  s->arg[90] = &s->glue.sensors.dq_joint_05;
-  s->arg[91] = &s->buffers.references.dq_r_joint_05;
-  s->arg[92] = &s->buffers.references.ddq_r_joint_05;
-  s->arg[93] = p->link_05.origin_rotation;
-  s->arg[94] = p->link_05.origin_translation;
-  s->arg[95] = p->link_05.velocity_gain;
-  s->res[40] = s->buffers.link_05.V;
-  s->res[41] = s->buffers.link_05.V_r;
-  s->res[42] = s->buffers.link_05.dV_r;
-  s->res[43] = s->buffers.link_05.g_up;
-  s->res[44] = s->buffers.link_05.F_star_r;
-  s->res[45] = s->buffers.link_05.joint_rotation;
+  s->arg[160] = s->buffers.link_04.V;
+  s->arg[161] = s->buffers.link_04.V_r;
+  s->arg[162] = s->buffers.link_04.dV_r;
+  s->arg[163] = s->buffers.link_04.g_up;
+  s->arg[164] = &s->glue.sensors.q_joint_05;
+  s->arg[165] = &s->glue.sensors.dq_joint_05;
+  s->arg[166] = &s->buffers.references.dq_r_joint_05;
+  s->arg[167] = &s->buffers.references.ddq_r_joint_05;
+  s->arg[168] = p->link_05.origin_rotation;
+  s->arg[169] = p->link_05.origin_translation;
+  s->arg[170] = p->link_05.velocity_gain;
+  s->arg[171] = p->link_05.theta;
+  s->res[75] = s->buffers.link_05.V;
+  s->res[76] = s->buffers.link_05.V_r;
+  s->res[77] = s->buffers.link_05.dV_r;
+  s->res[78] = s->buffers.link_05.g_up;
+  s->res[79] = s->buffers.link_05.F_star_r;
+  s->res[80] = s->buffers.link_05.joint_rotation;
+  /* forward+adapt kernel of link_06_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  s->arg[172] = s->buffers.link_05.V;
+  s->arg[173] = s->buffers.link_05.V_r;
+  s->arg[174] = s->buffers.link_05.dV_r;
+  s->arg[175] = s->buffers.link_05.g_up;
+  s->arg[176] = &s->glue.sensors.q_joint_06;
+  s->arg[177] = &s->glue.sensors.dq_joint_06;
+  s->arg[178] = &s->buffers.references.dq_r_joint_06;
+  s->arg[179] = &s->buffers.references.ddq_r_joint_06;
+  s->arg[180] = p->link_06.origin_rotation;
+  s->arg[181] = p->link_06.origin_translation;
+  s->arg[182] = p->link_06.velocity_gain;
+  s->arg[183] = s->link_06.theta_hat;
+  s->arg[184] = p->link_06.theta_rate_dt;
+  s->arg[185] = p->link_06.theta_lower;
+  s->arg[186] = p->link_06.theta_upper;
+  s->res[81] = s->buffers.link_06.V;
+  s->res[82] = s->buffers.link_06.V_r;
+  s->res[83] = s->buffers.link_06.dV_r;
+  s->res[84] = s->buffers.link_06.g_up;
+  s->res[85] = s->buffers.link_06.F_star_r;
+  s->res[86] = s->buffers.link_06.joint_rotation;
+  s->res[87] = s->buffers.link_06.theta_next;
   /* forward kernel of link_06_forward, running link_01_forward's code (identical C) */
-  s->arg[97] = s->buffers.link_05.V;
-  s->arg[98] = s->buffers.link_05.V_r;
-  s->arg[99] = s->buffers.link_05.dV_r;
-  s->arg[100] = s->buffers.link_05.g_up;
-  s->arg[101] = &s->glue.sensors.q_joint_06;
-  s->arg[102] = &s->glue.sensors.dq_joint_06;
-  s->arg[103] = &s->buffers.references.dq_r_joint_06;
-  s->arg[104] = &s->buffers.references.ddq_r_joint_06;
-  s->arg[105] = p->link_06.origin_rotation;
-  s->arg[106] = p->link_06.origin_translation;
-  s->arg[107] = p->link_06.velocity_gain;
-  s->res[46] = s->buffers.link_06.V;
-  s->res[47] = s->buffers.link_06.V_r;
-  s->res[48] = s->buffers.link_06.dV_r;
-  s->res[49] = s->buffers.link_06.g_up;
-  s->res[50] = s->buffers.link_06.F_star_r;
-  s->res[51] = s->buffers.link_06.joint_rotation;
-  /* adapt kernel of link_01_adapt */
-  s->arg[109] = s->buffers.link_01.V;
-  s->arg[110] = s->buffers.link_01.V_r;
-  s->arg[111] = s->buffers.link_01.dV_r;
-  s->arg[112] = s->buffers.link_01.g_up;
-  s->arg[114] = p->link_01.theta_rate_dt;
-  s->arg[115] = p->link_01.theta_lower;
-  s->arg[116] = p->link_01.theta_upper;
-  s->res[52] = s->buffers.link_01.theta_next;
-  /* adapt kernel of link_02_adapt, running link_01_adapt's code (identical C) */
-  s->arg[117] = s->buffers.link_02.V;
-  s->arg[118] = s->buffers.link_02.V_r;
-  s->arg[119] = s->buffers.link_02.dV_r;
-  s->arg[120] = s->buffers.link_02.g_up;
-  s->arg[122] = p->link_02.theta_rate_dt;
-  s->arg[123] = p->link_02.theta_lower;
-  s->arg[124] = p->link_02.theta_upper;
-  s->res[53] = s->buffers.link_02.theta_next;
-  /* adapt kernel of link_03_adapt, running link_01_adapt's code (identical C) */
-  s->arg[125] = s->buffers.link_03.V;
-  s->arg[126] = s->buffers.link_03.V_r;
-  s->arg[127] = s->buffers.link_03.dV_r;
-  s->arg[128] = s->buffers.link_03.g_up;
-  s->arg[130] = p->link_03.theta_rate_dt;
-  s->arg[131] = p->link_03.theta_lower;
-  s->arg[132] = p->link_03.theta_upper;
-  s->res[54] = s->buffers.link_03.theta_next;
-  /* adapt kernel of link_04_adapt, running link_01_adapt's code (identical C) */
-  s->arg[133] = s->buffers.link_04.V;
-  s->arg[134] = s->buffers.link_04.V_r;
-  s->arg[135] = s->buffers.link_04.dV_r;
-  s->arg[136] = s->buffers.link_04.g_up;
-  s->arg[138] = p->link_04.theta_rate_dt;
-  s->arg[139] = p->link_04.theta_lower;
-  s->arg[140] = p->link_04.theta_upper;
-  s->res[55] = s->buffers.link_04.theta_next;
-  /* adapt kernel of link_05_adapt, running link_01_adapt's code (identical C) */
-  s->arg[141] = s->buffers.link_05.V;
-  s->arg[142] = s->buffers.link_05.V_r;
-  s->arg[143] = s->buffers.link_05.dV_r;
-  s->arg[144] = s->buffers.link_05.g_up;
-  s->arg[146] = p->link_05.theta_rate_dt;
-  s->arg[147] = p->link_05.theta_lower;
-  s->arg[148] = p->link_05.theta_upper;
-  s->res[56] = s->buffers.link_05.theta_next;
-  /* adapt kernel of link_06_adapt, running link_01_adapt's code (identical C) */
-  s->arg[149] = s->buffers.link_06.V;
-  s->arg[150] = s->buffers.link_06.V_r;
-  s->arg[151] = s->buffers.link_06.dV_r;
-  s->arg[152] = s->buffers.link_06.g_up;
-  s->arg[154] = p->link_06.theta_rate_dt;
-  s->arg[155] = p->link_06.theta_lower;
-  s->arg[156] = p->link_06.theta_upper;
-  s->res[57] = s->buffers.link_06.theta_next;
+  s->arg[187] = s->buffers.link_05.V;
+  s->arg[188] = s->buffers.link_05.V_r;
+  s->arg[189] = s->buffers.link_05.dV_r;
+  s->arg[190] = s->buffers.link_05.g_up;
+  s->arg[191] = &s->glue.sensors.q_joint_06;
+  s->arg[192] = &s->glue.sensors.dq_joint_06;
+  s->arg[193] = &s->buffers.references.dq_r_joint_06;
+  s->arg[194] = &s->buffers.references.ddq_r_joint_06;
+  s->arg[195] = p->link_06.origin_rotation;
+  s->arg[196] = p->link_06.origin_translation;
+  s->arg[197] = p->link_06.velocity_gain;
+  s->arg[198] = p->link_06.theta;
+  s->res[88] = s->buffers.link_06.V;
+  s->res[89] = s->buffers.link_06.V_r;
+  s->res[90] = s->buffers.link_06.dV_r;
+  s->res[91] = s->buffers.link_06.g_up;
+  s->res[92] = s->buffers.link_06.F_star_r;
+  s->res[93] = s->buffers.link_06.joint_rotation;
   /* backward kernel of link_06_backward_folded */
-  s->arg[157] = s->buffers.link_06.joint_rotation;
-  s->arg[158] = s->buffers.link_06.F_star_r;
-  s->arg[159] = s->buffers.link_06.child_sum;
-  s->arg[160] = p->link_06.origin_rotation;
-  s->arg[161] = p->link_06.origin_translation;
-  s->res[58] = s->buffers.link_06.F_r;
-  s->res[59] = &s->buffers.link_06.tau_r;
-  s->res[60] = s->buffers.link_06.to_parent;
+  s->arg[199] = s->buffers.link_06.joint_rotation;
+  s->arg[200] = s->buffers.link_06.F_star_r;
+  s->arg[201] = s->buffers.link_06.child_sum;
+  s->arg[202] = p->link_06.origin_rotation;
+  s->arg[203] = p->link_06.origin_translation;
+  s->res[94] = s->buffers.link_06.F_r;
+  s->res[95] = &s->buffers.link_06.tau_r;
+  s->res[96] = s->buffers.link_06.to_parent;
   /* backward kernel of link_05_backward, running link_01_backward's code (identical C) */
-  s->arg[162] = s->buffers.link_05.joint_rotation;
-  s->arg[163] = s->buffers.link_05.F_star_r;
-  s->arg[164] = s->buffers.link_05.child_sum;
-  s->arg[165] = p->link_05.origin_rotation;
-  s->arg[166] = p->link_05.origin_translation;
-  s->res[61] = s->buffers.link_05.F_r;
-  s->res[62] = &s->buffers.link_05.tau_r;
-  s->res[63] = s->buffers.link_05.to_parent;
+  s->arg[204] = s->buffers.link_05.joint_rotation;
+  s->arg[205] = s->buffers.link_05.F_star_r;
+  s->arg[206] = s->buffers.link_05.child_sum;
+  s->arg[207] = p->link_05.origin_rotation;
+  s->arg[208] = p->link_05.origin_translation;
+  s->res[97] = s->buffers.link_05.F_r;
+  s->res[98] = &s->buffers.link_05.tau_r;
+  s->res[99] = s->buffers.link_05.to_parent;
   /* backward kernel of link_04_backward, running link_01_backward's code (identical C) */
-  s->arg[167] = s->buffers.link_04.joint_rotation;
-  s->arg[168] = s->buffers.link_04.F_star_r;
-  s->arg[169] = s->buffers.link_04.child_sum;
-  s->arg[170] = p->link_04.origin_rotation;
-  s->arg[171] = p->link_04.origin_translation;
-  s->res[64] = s->buffers.link_04.F_r;
-  s->res[65] = &s->buffers.link_04.tau_r;
-  s->res[66] = s->buffers.link_04.to_parent;
+  s->arg[209] = s->buffers.link_04.joint_rotation;
+  s->arg[210] = s->buffers.link_04.F_star_r;
+  s->arg[211] = s->buffers.link_04.child_sum;
+  s->arg[212] = p->link_04.origin_rotation;
+  s->arg[213] = p->link_04.origin_translation;
+  s->res[100] = s->buffers.link_04.F_r;
+  s->res[101] = &s->buffers.link_04.tau_r;
+  s->res[102] = s->buffers.link_04.to_parent;
   /* backward kernel of link_03_backward, running link_01_backward's code (identical C) */
-  s->arg[172] = s->buffers.link_03.joint_rotation;
-  s->arg[173] = s->buffers.link_03.F_star_r;
-  s->arg[174] = s->buffers.link_03.child_sum;
-  s->arg[175] = p->link_03.origin_rotation;
-  s->arg[176] = p->link_03.origin_translation;
-  s->res[67] = s->buffers.link_03.F_r;
-  s->res[68] = &s->buffers.link_03.tau_r;
-  s->res[69] = s->buffers.link_03.to_parent;
+  s->arg[214] = s->buffers.link_03.joint_rotation;
+  s->arg[215] = s->buffers.link_03.F_star_r;
+  s->arg[216] = s->buffers.link_03.child_sum;
+  s->arg[217] = p->link_03.origin_rotation;
+  s->arg[218] = p->link_03.origin_translation;
+  s->res[103] = s->buffers.link_03.F_r;
+  s->res[104] = &s->buffers.link_03.tau_r;
+  s->res[105] = s->buffers.link_03.to_parent;
   /* backward kernel of link_02_backward, running link_01_backward's code (identical C) */
-  s->arg[177] = s->buffers.link_02.joint_rotation;
-  s->arg[178] = s->buffers.link_02.F_star_r;
-  s->arg[179] = s->buffers.link_02.child_sum;
-  s->arg[180] = p->link_02.origin_rotation;
-  s->arg[181] = p->link_02.origin_translation;
-  s->res[70] = s->buffers.link_02.F_r;
-  s->res[71] = &s->buffers.link_02.tau_r;
-  s->res[72] = s->buffers.link_02.to_parent;
+  s->arg[219] = s->buffers.link_02.joint_rotation;
+  s->arg[220] = s->buffers.link_02.F_star_r;
+  s->arg[221] = s->buffers.link_02.child_sum;
+  s->arg[222] = p->link_02.origin_rotation;
+  s->arg[223] = p->link_02.origin_translation;
+  s->res[106] = s->buffers.link_02.F_r;
+  s->res[107] = &s->buffers.link_02.tau_r;
+  s->res[108] = s->buffers.link_02.to_parent;
   /* backward kernel of link_01_backward */
-  s->arg[182] = s->buffers.link_01.joint_rotation;
-  s->arg[183] = s->buffers.link_01.F_star_r;
-  s->arg[184] = s->buffers.link_01.child_sum;
-  s->arg[185] = p->link_01.origin_rotation;
-  s->arg[186] = p->link_01.origin_translation;
-  s->res[73] = s->buffers.link_01.F_r;
-  s->res[74] = &s->buffers.link_01.tau_r;
-  s->res[75] = s->buffers.link_01.to_parent;
+  s->arg[224] = s->buffers.link_01.joint_rotation;
+  s->arg[225] = s->buffers.link_01.F_star_r;
+  s->arg[226] = s->buffers.link_01.child_sum;
+  s->arg[227] = p->link_01.origin_rotation;
+  s->arg[228] = p->link_01.origin_translation;
+  s->res[109] = s->buffers.link_01.F_r;
+  s->res[110] = &s->buffers.link_01.tau_r;
+  s->res[111] = s->buffers.link_01.to_parent;
+  /* control+adapt_friction kernel of cylinder_01_control_adapting */
+  s->arg[229] = &s->glue.sensors.q_joint_01;
+  s->arg[230] = &s->glue.sensors.dq_joint_01;
+  s->arg[231] = &s->buffers.references.dq_r_joint_01;
+  s->arg[232] = &s->buffers.references.ddq_r_joint_01;
+  s->arg[233] = &s->buffers.link_01.tau_r;
+  s->arg[234] = &s->glue.sensors.p_a_cylinder_01;
+  s->arg[235] = &s->glue.sensors.p_b_cylinder_01;
+  s->arg[236] = &s->glue.sensors.p_s;
+  s->arg[237] = &s->glue.sensors.p_t;
+  s->arg[238] = &s->primed;
+  s->arg[239] = &s->cylinder_01.f_pr_previous;
+  s->arg[240] = &s->cylinder_01.df_pr_previous;
+  s->arg[241] = &p->cylinder_01.mount_a;
+  s->arg[242] = &p->cylinder_01.mount_b;
+  s->arg[243] = &p->cylinder_01.mount_phi0;
+  s->arg[244] = &p->cylinder_01.closed_length;
+  s->arg[245] = &p->cylinder_01.jacobian_sign;
+  s->arg[246] = &p->cylinder_01.jacobian_min;
+  s->arg[247] = &p->cylinder_01.area_a;
+  s->arg[248] = &p->cylinder_01.area_b;
+  s->arg[249] = &p->cylinder_01.stroke;
+  s->arg[250] = &p->cylinder_01.dead_volume_a;
+  s->arg[251] = &p->cylinder_01.dead_volume_b;
+  s->arg[252] = p->cylinder_01.valve_coefficients;
+  s->arg[253] = &p->cylinder_01.force_gain;
+  s->arg[254] = &p->cylinder_01.velocity_gain;
+  s->arg[255] = &p->cylinder_01.friction_smoothing;
+  s->arg[256] = s->cylinder_01.friction_hat;
+  s->arg[257] = &p->cylinder_01.friction_adapt;
+  s->arg[258] = p->cylinder_01.friction_rate_dt;
+  s->arg[259] = p->cylinder_01.friction_lower;
+  s->arg[260] = p->cylinder_01.friction_upper;
+  s->arg[262] = &p->cylinder_01.cylinder_adapt;
+  s->arg[263] = p->cylinder_01.cylinder_rate_dt;
+  s->arg[264] = p->cylinder_01.cylinder_lower;
+  s->arg[265] = p->cylinder_01.cylinder_upper;
+  s->arg[266] = &p->cylinder_01.sample_time;
+  s->arg[267] = &p->cylinder_01.derivative_filter;
+  s->arg[268] = &p->cylinder_01.pressure_margin;
+  s->arg[269] = &p->cylinder_01.stroke_margin;
+  s->res[112] = &s->buffers.cylinder_01.u;
+  s->res[113] = &s->buffers.cylinder_01.f_pr;
+  s->res[114] = &s->buffers.cylinder_01.f_p;
+  s->res[115] = &s->buffers.cylinder_01.x;
+  s->res[116] = &s->buffers.cylinder_01.dx_r;
+  s->res[117] = s->buffers.cylinder_01.flags;
+  s->res[118] = &s->buffers.cylinder_01.f_pr_next;
+  s->res[119] = &s->buffers.cylinder_01.df_pr_next;
+  s->res[120] = s->buffers.cylinder_01.s_friction;
+  s->res[121] = s->buffers.cylinder_01.s_cylinder;
+  s->res[122] = s->buffers.cylinder_01.friction_next;
   /* control kernel of cylinder_01_control */
-  s->arg[187] = &s->glue.sensors.q_joint_01;
-  s->arg[188] = &s->glue.sensors.dq_joint_01;
-  s->arg[189] = &s->buffers.references.dq_r_joint_01;
-  s->arg[190] = &s->buffers.references.ddq_r_joint_01;
-  s->arg[191] = &s->buffers.link_01.tau_r;
-  s->arg[192] = &s->glue.sensors.p_a_cylinder_01;
-  s->arg[193] = &s->glue.sensors.p_b_cylinder_01;
-  s->arg[194] = &s->glue.sensors.p_s;
-  s->arg[195] = &s->glue.sensors.p_t;
-  s->arg[196] = &s->primed;
-  s->arg[197] = &s->cylinder_01.f_pr_previous;
-  s->arg[198] = &s->cylinder_01.df_pr_previous;
-  s->arg[199] = &p->cylinder_01.mount_a;
-  s->arg[200] = &p->cylinder_01.mount_b;
-  s->arg[201] = &p->cylinder_01.mount_phi0;
-  s->arg[202] = &p->cylinder_01.closed_length;
-  s->arg[203] = &p->cylinder_01.jacobian_sign;
-  s->arg[204] = &p->cylinder_01.jacobian_min;
-  s->arg[205] = &p->cylinder_01.area_a;
-  s->arg[206] = &p->cylinder_01.area_b;
-  s->arg[207] = &p->cylinder_01.stroke;
-  s->arg[208] = &p->cylinder_01.dead_volume_a;
-  s->arg[209] = &p->cylinder_01.dead_volume_b;
-  s->arg[210] = p->cylinder_01.valve_coefficients;
-  s->arg[211] = &p->cylinder_01.force_gain;
-  s->arg[212] = &p->cylinder_01.velocity_gain;
-  s->arg[213] = &p->cylinder_01.friction_smoothing;
-  s->arg[215] = &p->cylinder_01.friction_adapt;
-  s->arg[216] = p->cylinder_01.friction_rate_dt;
-  s->arg[217] = p->cylinder_01.friction_lower;
-  s->arg[218] = p->cylinder_01.friction_upper;
-  s->arg[220] = &p->cylinder_01.cylinder_adapt;
-  s->arg[221] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[222] = p->cylinder_01.cylinder_lower;
-  s->arg[223] = p->cylinder_01.cylinder_upper;
-  s->arg[224] = &p->cylinder_01.sample_time;
-  s->arg[225] = &p->cylinder_01.derivative_filter;
-  s->arg[226] = &p->cylinder_01.pressure_margin;
-  s->arg[227] = &p->cylinder_01.stroke_margin;
-  s->res[76] = &s->buffers.cylinder_01.u;
-  s->res[77] = &s->buffers.cylinder_01.f_pr;
-  s->res[78] = &s->buffers.cylinder_01.f_p;
-  s->res[79] = &s->buffers.cylinder_01.x;
-  s->res[80] = &s->buffers.cylinder_01.dx_r;
-  s->res[81] = s->buffers.cylinder_01.flags;
-  s->res[82] = &s->buffers.cylinder_01.f_pr_next;
-  s->res[83] = &s->buffers.cylinder_01.df_pr_next;
-  s->res[84] = s->buffers.cylinder_01.s_friction;
-  s->res[85] = s->buffers.cylinder_01.s_cylinder;
+  s->arg[270] = &s->glue.sensors.q_joint_01;
+  s->arg[271] = &s->glue.sensors.dq_joint_01;
+  s->arg[272] = &s->buffers.references.dq_r_joint_01;
+  s->arg[273] = &s->buffers.references.ddq_r_joint_01;
+  s->arg[274] = &s->buffers.link_01.tau_r;
+  s->arg[275] = &s->glue.sensors.p_a_cylinder_01;
+  s->arg[276] = &s->glue.sensors.p_b_cylinder_01;
+  s->arg[277] = &s->glue.sensors.p_s;
+  s->arg[278] = &s->glue.sensors.p_t;
+  s->arg[279] = &s->primed;
+  s->arg[280] = &s->cylinder_01.f_pr_previous;
+  s->arg[281] = &s->cylinder_01.df_pr_previous;
+  s->arg[282] = &p->cylinder_01.mount_a;
+  s->arg[283] = &p->cylinder_01.mount_b;
+  s->arg[284] = &p->cylinder_01.mount_phi0;
+  s->arg[285] = &p->cylinder_01.closed_length;
+  s->arg[286] = &p->cylinder_01.jacobian_sign;
+  s->arg[287] = &p->cylinder_01.jacobian_min;
+  s->arg[288] = &p->cylinder_01.area_a;
+  s->arg[289] = &p->cylinder_01.area_b;
+  s->arg[290] = &p->cylinder_01.stroke;
+  s->arg[291] = &p->cylinder_01.dead_volume_a;
+  s->arg[292] = &p->cylinder_01.dead_volume_b;
+  s->arg[293] = p->cylinder_01.valve_coefficients;
+  s->arg[294] = &p->cylinder_01.force_gain;
+  s->arg[295] = &p->cylinder_01.velocity_gain;
+  s->arg[296] = &p->cylinder_01.friction_smoothing;
+  s->arg[297] = p->cylinder_01.friction;
+  s->arg[298] = &p->cylinder_01.friction_adapt;
+  s->arg[299] = p->cylinder_01.friction_rate_dt;
+  s->arg[300] = p->cylinder_01.friction_lower;
+  s->arg[301] = p->cylinder_01.friction_upper;
+  s->arg[303] = &p->cylinder_01.cylinder_adapt;
+  s->arg[304] = p->cylinder_01.cylinder_rate_dt;
+  s->arg[305] = p->cylinder_01.cylinder_lower;
+  s->arg[306] = p->cylinder_01.cylinder_upper;
+  s->arg[307] = &p->cylinder_01.sample_time;
+  s->arg[308] = &p->cylinder_01.derivative_filter;
+  s->arg[309] = &p->cylinder_01.pressure_margin;
+  s->arg[310] = &p->cylinder_01.stroke_margin;
+  s->res[123] = &s->buffers.cylinder_01.u;
+  s->res[124] = &s->buffers.cylinder_01.f_pr;
+  s->res[125] = &s->buffers.cylinder_01.f_p;
+  s->res[126] = &s->buffers.cylinder_01.x;
+  s->res[127] = &s->buffers.cylinder_01.dx_r;
+  s->res[128] = s->buffers.cylinder_01.flags;
+  s->res[129] = &s->buffers.cylinder_01.f_pr_next;
+  s->res[130] = &s->buffers.cylinder_01.df_pr_next;
+  s->res[131] = s->buffers.cylinder_01.s_friction;
+  s->res[132] = s->buffers.cylinder_01.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_02_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[311] = &s->glue.sensors.q_joint_02;
+  s->arg[312] = &s->glue.sensors.dq_joint_02;
+  s->arg[313] = &s->buffers.references.dq_r_joint_02;
+  s->arg[314] = &s->buffers.references.ddq_r_joint_02;
+  s->arg[315] = &s->buffers.link_02.tau_r;
+  s->arg[316] = &s->glue.sensors.p_a_cylinder_02;
+  s->arg[317] = &s->glue.sensors.p_b_cylinder_02;
+  s->arg[318] = &s->glue.sensors.p_s;
+  s->arg[319] = &s->glue.sensors.p_t;
+  s->arg[320] = &s->primed;
+  s->arg[321] = &s->cylinder_02.f_pr_previous;
+  s->arg[322] = &s->cylinder_02.df_pr_previous;
+  s->arg[323] = &p->cylinder_02.mount_a;
+  s->arg[324] = &p->cylinder_02.mount_b;
+  s->arg[325] = &p->cylinder_02.mount_phi0;
+  s->arg[326] = &p->cylinder_02.closed_length;
+  s->arg[327] = &p->cylinder_02.jacobian_sign;
+  s->arg[328] = &p->cylinder_02.jacobian_min;
+  s->arg[329] = &p->cylinder_02.area_a;
+  s->arg[330] = &p->cylinder_02.area_b;
+  s->arg[331] = &p->cylinder_02.stroke;
+  s->arg[332] = &p->cylinder_02.dead_volume_a;
+  s->arg[333] = &p->cylinder_02.dead_volume_b;
+  s->arg[334] = p->cylinder_02.valve_coefficients;
+  s->arg[335] = &p->cylinder_02.force_gain;
+  s->arg[336] = &p->cylinder_02.velocity_gain;
+  s->arg[337] = &p->cylinder_02.friction_smoothing;
+  s->arg[338] = s->cylinder_02.friction_hat;
+  s->arg[339] = &p->cylinder_02.friction_adapt;
+  s->arg[340] = p->cylinder_02.friction_rate_dt;
+  s->arg[341] = p->cylinder_02.friction_lower;
+  s->arg[342] = p->cylinder_02.friction_upper;
+  s->arg[344] = &p->cylinder_02.cylinder_adapt;
+  s->arg[345] = p->cylinder_02.cylinder_rate_dt;
+  s->arg[346] = p->cylinder_02.cylinder_lower;
+  s->arg[347] = p->cylinder_02.cylinder_upper;
+  s->arg[348] = &p->cylinder_02.sample_time;
+  s->arg[349] = &p->cylinder_02.derivative_filter;
+  s->arg[350] = &p->cylinder_02.pressure_margin;
+  s->arg[351] = &p->cylinder_02.stroke_margin;
+  s->res[133] = &s->buffers.cylinder_02.u;
+  s->res[134] = &s->buffers.cylinder_02.f_pr;
+  s->res[135] = &s->buffers.cylinder_02.f_p;
+  s->res[136] = &s->buffers.cylinder_02.x;
+  s->res[137] = &s->buffers.cylinder_02.dx_r;
+  s->res[138] = s->buffers.cylinder_02.flags;
+  s->res[139] = &s->buffers.cylinder_02.f_pr_next;
+  s->res[140] = &s->buffers.cylinder_02.df_pr_next;
+  s->res[141] = s->buffers.cylinder_02.s_friction;
+  s->res[142] = s->buffers.cylinder_02.s_cylinder;
+  s->res[143] = s->buffers.cylinder_02.friction_next;
   /* control kernel of cylinder_02_control, running cylinder_01_control's code (identical C) */
-  s->arg[228] = &s->glue.sensors.q_joint_02;
-  s->arg[229] = &s->glue.sensors.dq_joint_02;
-  s->arg[230] = &s->buffers.references.dq_r_joint_02;
-  s->arg[231] = &s->buffers.references.ddq_r_joint_02;
-  s->arg[232] = &s->buffers.link_02.tau_r;
-  s->arg[233] = &s->glue.sensors.p_a_cylinder_02;
-  s->arg[234] = &s->glue.sensors.p_b_cylinder_02;
-  s->arg[235] = &s->glue.sensors.p_s;
-  s->arg[236] = &s->glue.sensors.p_t;
-  s->arg[237] = &s->primed;
-  s->arg[238] = &s->cylinder_02.f_pr_previous;
-  s->arg[239] = &s->cylinder_02.df_pr_previous;
-  s->arg[240] = &p->cylinder_02.mount_a;
-  s->arg[241] = &p->cylinder_02.mount_b;
-  s->arg[242] = &p->cylinder_02.mount_phi0;
-  s->arg[243] = &p->cylinder_02.closed_length;
-  s->arg[244] = &p->cylinder_02.jacobian_sign;
-  s->arg[245] = &p->cylinder_02.jacobian_min;
-  s->arg[246] = &p->cylinder_02.area_a;
-  s->arg[247] = &p->cylinder_02.area_b;
-  s->arg[248] = &p->cylinder_02.stroke;
-  s->arg[249] = &p->cylinder_02.dead_volume_a;
-  s->arg[250] = &p->cylinder_02.dead_volume_b;
-  s->arg[251] = p->cylinder_02.valve_coefficients;
-  s->arg[252] = &p->cylinder_02.force_gain;
-  s->arg[253] = &p->cylinder_02.velocity_gain;
-  s->arg[254] = &p->cylinder_02.friction_smoothing;
-  s->arg[256] = &p->cylinder_02.friction_adapt;
-  s->arg[257] = p->cylinder_02.friction_rate_dt;
-  s->arg[258] = p->cylinder_02.friction_lower;
-  s->arg[259] = p->cylinder_02.friction_upper;
-  s->arg[261] = &p->cylinder_02.cylinder_adapt;
-  s->arg[262] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[263] = p->cylinder_02.cylinder_lower;
-  s->arg[264] = p->cylinder_02.cylinder_upper;
-  s->arg[265] = &p->cylinder_02.sample_time;
-  s->arg[266] = &p->cylinder_02.derivative_filter;
-  s->arg[267] = &p->cylinder_02.pressure_margin;
-  s->arg[268] = &p->cylinder_02.stroke_margin;
-  s->res[86] = &s->buffers.cylinder_02.u;
-  s->res[87] = &s->buffers.cylinder_02.f_pr;
-  s->res[88] = &s->buffers.cylinder_02.f_p;
-  s->res[89] = &s->buffers.cylinder_02.x;
-  s->res[90] = &s->buffers.cylinder_02.dx_r;
-  s->res[91] = s->buffers.cylinder_02.flags;
-  s->res[92] = &s->buffers.cylinder_02.f_pr_next;
-  s->res[93] = &s->buffers.cylinder_02.df_pr_next;
-  s->res[94] = s->buffers.cylinder_02.s_friction;
-  s->res[95] = s->buffers.cylinder_02.s_cylinder;
+  s->arg[352] = &s->glue.sensors.q_joint_02;
+  s->arg[353] = &s->glue.sensors.dq_joint_02;
+  s->arg[354] = &s->buffers.references.dq_r_joint_02;
+  s->arg[355] = &s->buffers.references.ddq_r_joint_02;
+  s->arg[356] = &s->buffers.link_02.tau_r;
+  s->arg[357] = &s->glue.sensors.p_a_cylinder_02;
+  s->arg[358] = &s->glue.sensors.p_b_cylinder_02;
+  s->arg[359] = &s->glue.sensors.p_s;
+  s->arg[360] = &s->glue.sensors.p_t;
+  s->arg[361] = &s->primed;
+  s->arg[362] = &s->cylinder_02.f_pr_previous;
+  s->arg[363] = &s->cylinder_02.df_pr_previous;
+  s->arg[364] = &p->cylinder_02.mount_a;
+  s->arg[365] = &p->cylinder_02.mount_b;
+  s->arg[366] = &p->cylinder_02.mount_phi0;
+  s->arg[367] = &p->cylinder_02.closed_length;
+  s->arg[368] = &p->cylinder_02.jacobian_sign;
+  s->arg[369] = &p->cylinder_02.jacobian_min;
+  s->arg[370] = &p->cylinder_02.area_a;
+  s->arg[371] = &p->cylinder_02.area_b;
+  s->arg[372] = &p->cylinder_02.stroke;
+  s->arg[373] = &p->cylinder_02.dead_volume_a;
+  s->arg[374] = &p->cylinder_02.dead_volume_b;
+  s->arg[375] = p->cylinder_02.valve_coefficients;
+  s->arg[376] = &p->cylinder_02.force_gain;
+  s->arg[377] = &p->cylinder_02.velocity_gain;
+  s->arg[378] = &p->cylinder_02.friction_smoothing;
+  s->arg[379] = p->cylinder_02.friction;
+  s->arg[380] = &p->cylinder_02.friction_adapt;
+  s->arg[381] = p->cylinder_02.friction_rate_dt;
+  s->arg[382] = p->cylinder_02.friction_lower;
+  s->arg[383] = p->cylinder_02.friction_upper;
+  s->arg[385] = &p->cylinder_02.cylinder_adapt;
+  s->arg[386] = p->cylinder_02.cylinder_rate_dt;
+  s->arg[387] = p->cylinder_02.cylinder_lower;
+  s->arg[388] = p->cylinder_02.cylinder_upper;
+  s->arg[389] = &p->cylinder_02.sample_time;
+  s->arg[390] = &p->cylinder_02.derivative_filter;
+  s->arg[391] = &p->cylinder_02.pressure_margin;
+  s->arg[392] = &p->cylinder_02.stroke_margin;
+  s->res[144] = &s->buffers.cylinder_02.u;
+  s->res[145] = &s->buffers.cylinder_02.f_pr;
+  s->res[146] = &s->buffers.cylinder_02.f_p;
+  s->res[147] = &s->buffers.cylinder_02.x;
+  s->res[148] = &s->buffers.cylinder_02.dx_r;
+  s->res[149] = s->buffers.cylinder_02.flags;
+  s->res[150] = &s->buffers.cylinder_02.f_pr_next;
+  s->res[151] = &s->buffers.cylinder_02.df_pr_next;
+  s->res[152] = s->buffers.cylinder_02.s_friction;
+  s->res[153] = s->buffers.cylinder_02.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_03_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[393] = &s->glue.sensors.q_joint_03;
+  s->arg[394] = &s->glue.sensors.dq_joint_03;
+  s->arg[395] = &s->buffers.references.dq_r_joint_03;
+  s->arg[396] = &s->buffers.references.ddq_r_joint_03;
+  s->arg[397] = &s->buffers.link_03.tau_r;
+  s->arg[398] = &s->glue.sensors.p_a_cylinder_03;
+  s->arg[399] = &s->glue.sensors.p_b_cylinder_03;
+  s->arg[400] = &s->glue.sensors.p_s;
+  s->arg[401] = &s->glue.sensors.p_t;
+  s->arg[402] = &s->primed;
+  s->arg[403] = &s->cylinder_03.f_pr_previous;
+  s->arg[404] = &s->cylinder_03.df_pr_previous;
+  s->arg[405] = &p->cylinder_03.mount_a;
+  s->arg[406] = &p->cylinder_03.mount_b;
+  s->arg[407] = &p->cylinder_03.mount_phi0;
+  s->arg[408] = &p->cylinder_03.closed_length;
+  s->arg[409] = &p->cylinder_03.jacobian_sign;
+  s->arg[410] = &p->cylinder_03.jacobian_min;
+  s->arg[411] = &p->cylinder_03.area_a;
+  s->arg[412] = &p->cylinder_03.area_b;
+  s->arg[413] = &p->cylinder_03.stroke;
+  s->arg[414] = &p->cylinder_03.dead_volume_a;
+  s->arg[415] = &p->cylinder_03.dead_volume_b;
+  s->arg[416] = p->cylinder_03.valve_coefficients;
+  s->arg[417] = &p->cylinder_03.force_gain;
+  s->arg[418] = &p->cylinder_03.velocity_gain;
+  s->arg[419] = &p->cylinder_03.friction_smoothing;
+  s->arg[420] = s->cylinder_03.friction_hat;
+  s->arg[421] = &p->cylinder_03.friction_adapt;
+  s->arg[422] = p->cylinder_03.friction_rate_dt;
+  s->arg[423] = p->cylinder_03.friction_lower;
+  s->arg[424] = p->cylinder_03.friction_upper;
+  s->arg[426] = &p->cylinder_03.cylinder_adapt;
+  s->arg[427] = p->cylinder_03.cylinder_rate_dt;
+  s->arg[428] = p->cylinder_03.cylinder_lower;
+  s->arg[429] = p->cylinder_03.cylinder_upper;
+  s->arg[430] = &p->cylinder_03.sample_time;
+  s->arg[431] = &p->cylinder_03.derivative_filter;
+  s->arg[432] = &p->cylinder_03.pressure_margin;
+  s->arg[433] = &p->cylinder_03.stroke_margin;
+  s->res[154] = &s->buffers.cylinder_03.u;
+  s->res[155] = &s->buffers.cylinder_03.f_pr;
+  s->res[156] = &s->buffers.cylinder_03.f_p;
+  s->res[157] = &s->buffers.cylinder_03.x;
+  s->res[158] = &s->buffers.cylinder_03.dx_r;
+  s->res[159] = s->buffers.cylinder_03.flags;
+  s->res[160] = &s->buffers.cylinder_03.f_pr_next;
+  s->res[161] = &s->buffers.cylinder_03.df_pr_next;
+  s->res[162] = s->buffers.cylinder_03.s_friction;
+  s->res[163] = s->buffers.cylinder_03.s_cylinder;
+  s->res[164] = s->buffers.cylinder_03.friction_next;
   /* control kernel of cylinder_03_control, running cylinder_01_control's code (identical C) */
-  s->arg[269] = &s->glue.sensors.q_joint_03;
-  s->arg[270] = &s->glue.sensors.dq_joint_03;
-  s->arg[271] = &s->buffers.references.dq_r_joint_03;
-  s->arg[272] = &s->buffers.references.ddq_r_joint_03;
-  s->arg[273] = &s->buffers.link_03.tau_r;
-  s->arg[274] = &s->glue.sensors.p_a_cylinder_03;
-  s->arg[275] = &s->glue.sensors.p_b_cylinder_03;
-  s->arg[276] = &s->glue.sensors.p_s;
-  s->arg[277] = &s->glue.sensors.p_t;
-  s->arg[278] = &s->primed;
-  s->arg[279] = &s->cylinder_03.f_pr_previous;
-  s->arg[280] = &s->cylinder_03.df_pr_previous;
-  s->arg[281] = &p->cylinder_03.mount_a;
-  s->arg[282] = &p->cylinder_03.mount_b;
-  s->arg[283] = &p->cylinder_03.mount_phi0;
-  s->arg[284] = &p->cylinder_03.closed_length;
-  s->arg[285] = &p->cylinder_03.jacobian_sign;
-  s->arg[286] = &p->cylinder_03.jacobian_min;
-  s->arg[287] = &p->cylinder_03.area_a;
-  s->arg[288] = &p->cylinder_03.area_b;
-  s->arg[289] = &p->cylinder_03.stroke;
-  s->arg[290] = &p->cylinder_03.dead_volume_a;
-  s->arg[291] = &p->cylinder_03.dead_volume_b;
-  s->arg[292] = p->cylinder_03.valve_coefficients;
-  s->arg[293] = &p->cylinder_03.force_gain;
-  s->arg[294] = &p->cylinder_03.velocity_gain;
-  s->arg[295] = &p->cylinder_03.friction_smoothing;
-  s->arg[297] = &p->cylinder_03.friction_adapt;
-  s->arg[298] = p->cylinder_03.friction_rate_dt;
-  s->arg[299] = p->cylinder_03.friction_lower;
-  s->arg[300] = p->cylinder_03.friction_upper;
-  s->arg[302] = &p->cylinder_03.cylinder_adapt;
-  s->arg[303] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[304] = p->cylinder_03.cylinder_lower;
-  s->arg[305] = p->cylinder_03.cylinder_upper;
-  s->arg[306] = &p->cylinder_03.sample_time;
-  s->arg[307] = &p->cylinder_03.derivative_filter;
-  s->arg[308] = &p->cylinder_03.pressure_margin;
-  s->arg[309] = &p->cylinder_03.stroke_margin;
-  s->res[96] = &s->buffers.cylinder_03.u;
-  s->res[97] = &s->buffers.cylinder_03.f_pr;
-  s->res[98] = &s->buffers.cylinder_03.f_p;
-  s->res[99] = &s->buffers.cylinder_03.x;
-  s->res[100] = &s->buffers.cylinder_03.dx_r;
-  s->res[101] = s->buffers.cylinder_03.flags;
-  s->res[102] = &s->buffers.cylinder_03.f_pr_next;
-  s->res[103] = &s->buffers.cylinder_03.df_pr_next;
-  s->res[104] = s->buffers.cylinder_03.s_friction;
-  s->res[105] = s->buffers.cylinder_03.s_cylinder;
+  s->arg[434] = &s->glue.sensors.q_joint_03;
+  s->arg[435] = &s->glue.sensors.dq_joint_03;
+  s->arg[436] = &s->buffers.references.dq_r_joint_03;
+  s->arg[437] = &s->buffers.references.ddq_r_joint_03;
+  s->arg[438] = &s->buffers.link_03.tau_r;
+  s->arg[439] = &s->glue.sensors.p_a_cylinder_03;
+  s->arg[440] = &s->glue.sensors.p_b_cylinder_03;
+  s->arg[441] = &s->glue.sensors.p_s;
+  s->arg[442] = &s->glue.sensors.p_t;
+  s->arg[443] = &s->primed;
+  s->arg[444] = &s->cylinder_03.f_pr_previous;
+  s->arg[445] = &s->cylinder_03.df_pr_previous;
+  s->arg[446] = &p->cylinder_03.mount_a;
+  s->arg[447] = &p->cylinder_03.mount_b;
+  s->arg[448] = &p->cylinder_03.mount_phi0;
+  s->arg[449] = &p->cylinder_03.closed_length;
+  s->arg[450] = &p->cylinder_03.jacobian_sign;
+  s->arg[451] = &p->cylinder_03.jacobian_min;
+  s->arg[452] = &p->cylinder_03.area_a;
+  s->arg[453] = &p->cylinder_03.area_b;
+  s->arg[454] = &p->cylinder_03.stroke;
+  s->arg[455] = &p->cylinder_03.dead_volume_a;
+  s->arg[456] = &p->cylinder_03.dead_volume_b;
+  s->arg[457] = p->cylinder_03.valve_coefficients;
+  s->arg[458] = &p->cylinder_03.force_gain;
+  s->arg[459] = &p->cylinder_03.velocity_gain;
+  s->arg[460] = &p->cylinder_03.friction_smoothing;
+  s->arg[461] = p->cylinder_03.friction;
+  s->arg[462] = &p->cylinder_03.friction_adapt;
+  s->arg[463] = p->cylinder_03.friction_rate_dt;
+  s->arg[464] = p->cylinder_03.friction_lower;
+  s->arg[465] = p->cylinder_03.friction_upper;
+  s->arg[467] = &p->cylinder_03.cylinder_adapt;
+  s->arg[468] = p->cylinder_03.cylinder_rate_dt;
+  s->arg[469] = p->cylinder_03.cylinder_lower;
+  s->arg[470] = p->cylinder_03.cylinder_upper;
+  s->arg[471] = &p->cylinder_03.sample_time;
+  s->arg[472] = &p->cylinder_03.derivative_filter;
+  s->arg[473] = &p->cylinder_03.pressure_margin;
+  s->arg[474] = &p->cylinder_03.stroke_margin;
+  s->res[165] = &s->buffers.cylinder_03.u;
+  s->res[166] = &s->buffers.cylinder_03.f_pr;
+  s->res[167] = &s->buffers.cylinder_03.f_p;
+  s->res[168] = &s->buffers.cylinder_03.x;
+  s->res[169] = &s->buffers.cylinder_03.dx_r;
+  s->res[170] = s->buffers.cylinder_03.flags;
+  s->res[171] = &s->buffers.cylinder_03.f_pr_next;
+  s->res[172] = &s->buffers.cylinder_03.df_pr_next;
+  s->res[173] = s->buffers.cylinder_03.s_friction;
+  s->res[174] = s->buffers.cylinder_03.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_04_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[475] = &s->glue.sensors.q_joint_04;
+  s->arg[476] = &s->glue.sensors.dq_joint_04;
+  s->arg[477] = &s->buffers.references.dq_r_joint_04;
+  s->arg[478] = &s->buffers.references.ddq_r_joint_04;
+  s->arg[479] = &s->buffers.link_04.tau_r;
+  s->arg[480] = &s->glue.sensors.p_a_cylinder_04;
+  s->arg[481] = &s->glue.sensors.p_b_cylinder_04;
+  s->arg[482] = &s->glue.sensors.p_s;
+  s->arg[483] = &s->glue.sensors.p_t;
+  s->arg[484] = &s->primed;
+  s->arg[485] = &s->cylinder_04.f_pr_previous;
+  s->arg[486] = &s->cylinder_04.df_pr_previous;
+  s->arg[487] = &p->cylinder_04.mount_a;
+  s->arg[488] = &p->cylinder_04.mount_b;
+  s->arg[489] = &p->cylinder_04.mount_phi0;
+  s->arg[490] = &p->cylinder_04.closed_length;
+  s->arg[491] = &p->cylinder_04.jacobian_sign;
+  s->arg[492] = &p->cylinder_04.jacobian_min;
+  s->arg[493] = &p->cylinder_04.area_a;
+  s->arg[494] = &p->cylinder_04.area_b;
+  s->arg[495] = &p->cylinder_04.stroke;
+  s->arg[496] = &p->cylinder_04.dead_volume_a;
+  s->arg[497] = &p->cylinder_04.dead_volume_b;
+  s->arg[498] = p->cylinder_04.valve_coefficients;
+  s->arg[499] = &p->cylinder_04.force_gain;
+  s->arg[500] = &p->cylinder_04.velocity_gain;
+  s->arg[501] = &p->cylinder_04.friction_smoothing;
+  s->arg[502] = s->cylinder_04.friction_hat;
+  s->arg[503] = &p->cylinder_04.friction_adapt;
+  s->arg[504] = p->cylinder_04.friction_rate_dt;
+  s->arg[505] = p->cylinder_04.friction_lower;
+  s->arg[506] = p->cylinder_04.friction_upper;
+  s->arg[508] = &p->cylinder_04.cylinder_adapt;
+  s->arg[509] = p->cylinder_04.cylinder_rate_dt;
+  s->arg[510] = p->cylinder_04.cylinder_lower;
+  s->arg[511] = p->cylinder_04.cylinder_upper;
+  s->arg[512] = &p->cylinder_04.sample_time;
+  s->arg[513] = &p->cylinder_04.derivative_filter;
+  s->arg[514] = &p->cylinder_04.pressure_margin;
+  s->arg[515] = &p->cylinder_04.stroke_margin;
+  s->res[175] = &s->buffers.cylinder_04.u;
+  s->res[176] = &s->buffers.cylinder_04.f_pr;
+  s->res[177] = &s->buffers.cylinder_04.f_p;
+  s->res[178] = &s->buffers.cylinder_04.x;
+  s->res[179] = &s->buffers.cylinder_04.dx_r;
+  s->res[180] = s->buffers.cylinder_04.flags;
+  s->res[181] = &s->buffers.cylinder_04.f_pr_next;
+  s->res[182] = &s->buffers.cylinder_04.df_pr_next;
+  s->res[183] = s->buffers.cylinder_04.s_friction;
+  s->res[184] = s->buffers.cylinder_04.s_cylinder;
+  s->res[185] = s->buffers.cylinder_04.friction_next;
   /* control kernel of cylinder_04_control, running cylinder_01_control's code (identical C) */
-  s->arg[310] = &s->glue.sensors.q_joint_04;
-  s->arg[311] = &s->glue.sensors.dq_joint_04;
-  s->arg[312] = &s->buffers.references.dq_r_joint_04;
-  s->arg[313] = &s->buffers.references.ddq_r_joint_04;
-  s->arg[314] = &s->buffers.link_04.tau_r;
-  s->arg[315] = &s->glue.sensors.p_a_cylinder_04;
-  s->arg[316] = &s->glue.sensors.p_b_cylinder_04;
-  s->arg[317] = &s->glue.sensors.p_s;
-  s->arg[318] = &s->glue.sensors.p_t;
-  s->arg[319] = &s->primed;
-  s->arg[320] = &s->cylinder_04.f_pr_previous;
-  s->arg[321] = &s->cylinder_04.df_pr_previous;
-  s->arg[322] = &p->cylinder_04.mount_a;
-  s->arg[323] = &p->cylinder_04.mount_b;
-  s->arg[324] = &p->cylinder_04.mount_phi0;
-  s->arg[325] = &p->cylinder_04.closed_length;
-  s->arg[326] = &p->cylinder_04.jacobian_sign;
-  s->arg[327] = &p->cylinder_04.jacobian_min;
-  s->arg[328] = &p->cylinder_04.area_a;
-  s->arg[329] = &p->cylinder_04.area_b;
-  s->arg[330] = &p->cylinder_04.stroke;
-  s->arg[331] = &p->cylinder_04.dead_volume_a;
-  s->arg[332] = &p->cylinder_04.dead_volume_b;
-  s->arg[333] = p->cylinder_04.valve_coefficients;
-  s->arg[334] = &p->cylinder_04.force_gain;
-  s->arg[335] = &p->cylinder_04.velocity_gain;
-  s->arg[336] = &p->cylinder_04.friction_smoothing;
-  s->arg[338] = &p->cylinder_04.friction_adapt;
-  s->arg[339] = p->cylinder_04.friction_rate_dt;
-  s->arg[340] = p->cylinder_04.friction_lower;
-  s->arg[341] = p->cylinder_04.friction_upper;
-  s->arg[343] = &p->cylinder_04.cylinder_adapt;
-  s->arg[344] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[345] = p->cylinder_04.cylinder_lower;
-  s->arg[346] = p->cylinder_04.cylinder_upper;
-  s->arg[347] = &p->cylinder_04.sample_time;
-  s->arg[348] = &p->cylinder_04.derivative_filter;
-  s->arg[349] = &p->cylinder_04.pressure_margin;
-  s->arg[350] = &p->cylinder_04.stroke_margin;
-  s->res[106] = &s->buffers.cylinder_04.u;
-  s->res[107] = &s->buffers.cylinder_04.f_pr;
-  s->res[108] = &s->buffers.cylinder_04.f_p;
-  s->res[109] = &s->buffers.cylinder_04.x;
-  s->res[110] = &s->buffers.cylinder_04.dx_r;
-  s->res[111] = s->buffers.cylinder_04.flags;
-  s->res[112] = &s->buffers.cylinder_04.f_pr_next;
-  s->res[113] = &s->buffers.cylinder_04.df_pr_next;
-  s->res[114] = s->buffers.cylinder_04.s_friction;
-  s->res[115] = s->buffers.cylinder_04.s_cylinder;
+  s->arg[516] = &s->glue.sensors.q_joint_04;
+  s->arg[517] = &s->glue.sensors.dq_joint_04;
+  s->arg[518] = &s->buffers.references.dq_r_joint_04;
+  s->arg[519] = &s->buffers.references.ddq_r_joint_04;
+  s->arg[520] = &s->buffers.link_04.tau_r;
+  s->arg[521] = &s->glue.sensors.p_a_cylinder_04;
+  s->arg[522] = &s->glue.sensors.p_b_cylinder_04;
+  s->arg[523] = &s->glue.sensors.p_s;
+  s->arg[524] = &s->glue.sensors.p_t;
+  s->arg[525] = &s->primed;
+  s->arg[526] = &s->cylinder_04.f_pr_previous;
+  s->arg[527] = &s->cylinder_04.df_pr_previous;
+  s->arg[528] = &p->cylinder_04.mount_a;
+  s->arg[529] = &p->cylinder_04.mount_b;
+  s->arg[530] = &p->cylinder_04.mount_phi0;
+  s->arg[531] = &p->cylinder_04.closed_length;
+  s->arg[532] = &p->cylinder_04.jacobian_sign;
+  s->arg[533] = &p->cylinder_04.jacobian_min;
+  s->arg[534] = &p->cylinder_04.area_a;
+  s->arg[535] = &p->cylinder_04.area_b;
+  s->arg[536] = &p->cylinder_04.stroke;
+  s->arg[537] = &p->cylinder_04.dead_volume_a;
+  s->arg[538] = &p->cylinder_04.dead_volume_b;
+  s->arg[539] = p->cylinder_04.valve_coefficients;
+  s->arg[540] = &p->cylinder_04.force_gain;
+  s->arg[541] = &p->cylinder_04.velocity_gain;
+  s->arg[542] = &p->cylinder_04.friction_smoothing;
+  s->arg[543] = p->cylinder_04.friction;
+  s->arg[544] = &p->cylinder_04.friction_adapt;
+  s->arg[545] = p->cylinder_04.friction_rate_dt;
+  s->arg[546] = p->cylinder_04.friction_lower;
+  s->arg[547] = p->cylinder_04.friction_upper;
+  s->arg[549] = &p->cylinder_04.cylinder_adapt;
+  s->arg[550] = p->cylinder_04.cylinder_rate_dt;
+  s->arg[551] = p->cylinder_04.cylinder_lower;
+  s->arg[552] = p->cylinder_04.cylinder_upper;
+  s->arg[553] = &p->cylinder_04.sample_time;
+  s->arg[554] = &p->cylinder_04.derivative_filter;
+  s->arg[555] = &p->cylinder_04.pressure_margin;
+  s->arg[556] = &p->cylinder_04.stroke_margin;
+  s->res[186] = &s->buffers.cylinder_04.u;
+  s->res[187] = &s->buffers.cylinder_04.f_pr;
+  s->res[188] = &s->buffers.cylinder_04.f_p;
+  s->res[189] = &s->buffers.cylinder_04.x;
+  s->res[190] = &s->buffers.cylinder_04.dx_r;
+  s->res[191] = s->buffers.cylinder_04.flags;
+  s->res[192] = &s->buffers.cylinder_04.f_pr_next;
+  s->res[193] = &s->buffers.cylinder_04.df_pr_next;
+  s->res[194] = s->buffers.cylinder_04.s_friction;
+  s->res[195] = s->buffers.cylinder_04.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_05_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[557] = &s->glue.sensors.q_joint_05;
+  s->arg[558] = &s->glue.sensors.dq_joint_05;
+  s->arg[559] = &s->buffers.references.dq_r_joint_05;
+  s->arg[560] = &s->buffers.references.ddq_r_joint_05;
+  s->arg[561] = &s->buffers.link_05.tau_r;
+  s->arg[562] = &s->glue.sensors.p_a_cylinder_05;
+  s->arg[563] = &s->glue.sensors.p_b_cylinder_05;
+  s->arg[564] = &s->glue.sensors.p_s;
+  s->arg[565] = &s->glue.sensors.p_t;
+  s->arg[566] = &s->primed;
+  s->arg[567] = &s->cylinder_05.f_pr_previous;
+  s->arg[568] = &s->cylinder_05.df_pr_previous;
+  s->arg[569] = &p->cylinder_05.mount_a;
+  s->arg[570] = &p->cylinder_05.mount_b;
+  s->arg[571] = &p->cylinder_05.mount_phi0;
+  s->arg[572] = &p->cylinder_05.closed_length;
+  s->arg[573] = &p->cylinder_05.jacobian_sign;
+  s->arg[574] = &p->cylinder_05.jacobian_min;
+  s->arg[575] = &p->cylinder_05.area_a;
+  s->arg[576] = &p->cylinder_05.area_b;
+  s->arg[577] = &p->cylinder_05.stroke;
+  s->arg[578] = &p->cylinder_05.dead_volume_a;
+  s->arg[579] = &p->cylinder_05.dead_volume_b;
+  s->arg[580] = p->cylinder_05.valve_coefficients;
+  s->arg[581] = &p->cylinder_05.force_gain;
+  s->arg[582] = &p->cylinder_05.velocity_gain;
+  s->arg[583] = &p->cylinder_05.friction_smoothing;
+  s->arg[584] = s->cylinder_05.friction_hat;
+  s->arg[585] = &p->cylinder_05.friction_adapt;
+  s->arg[586] = p->cylinder_05.friction_rate_dt;
+  s->arg[587] = p->cylinder_05.friction_lower;
+  s->arg[588] = p->cylinder_05.friction_upper;
+  s->arg[590] = &p->cylinder_05.cylinder_adapt;
+  s->arg[591] = p->cylinder_05.cylinder_rate_dt;
+  s->arg[592] = p->cylinder_05.cylinder_lower;
+  s->arg[593] = p->cylinder_05.cylinder_upper;
+  s->arg[594] = &p->cylinder_05.sample_time;
+  s->arg[595] = &p->cylinder_05.derivative_filter;
+  s->arg[596] = &p->cylinder_05.pressure_margin;
+  s->arg[597] = &p->cylinder_05.stroke_margin;
+  s->res[196] = &s->buffers.cylinder_05.u;
+  s->res[197] = &s->buffers.cylinder_05.f_pr;
+  s->res[198] = &s->buffers.cylinder_05.f_p;
+  s->res[199] = &s->buffers.cylinder_05.x;
+  s->res[200] = &s->buffers.cylinder_05.dx_r;
+  s->res[201] = s->buffers.cylinder_05.flags;
+  s->res[202] = &s->buffers.cylinder_05.f_pr_next;
+  s->res[203] = &s->buffers.cylinder_05.df_pr_next;
+  s->res[204] = s->buffers.cylinder_05.s_friction;
+  s->res[205] = s->buffers.cylinder_05.s_cylinder;
+  s->res[206] = s->buffers.cylinder_05.friction_next;
   /* control kernel of cylinder_05_control, running cylinder_01_control's code (identical C) */
-  s->arg[351] = &s->glue.sensors.q_joint_05;
-  s->arg[352] = &s->glue.sensors.dq_joint_05;
-  s->arg[353] = &s->buffers.references.dq_r_joint_05;
-  s->arg[354] = &s->buffers.references.ddq_r_joint_05;
-  s->arg[355] = &s->buffers.link_05.tau_r;
-  s->arg[356] = &s->glue.sensors.p_a_cylinder_05;
-  s->arg[357] = &s->glue.sensors.p_b_cylinder_05;
-  s->arg[358] = &s->glue.sensors.p_s;
-  s->arg[359] = &s->glue.sensors.p_t;
-  s->arg[360] = &s->primed;
-  s->arg[361] = &s->cylinder_05.f_pr_previous;
-  s->arg[362] = &s->cylinder_05.df_pr_previous;
-  s->arg[363] = &p->cylinder_05.mount_a;
-  s->arg[364] = &p->cylinder_05.mount_b;
-  s->arg[365] = &p->cylinder_05.mount_phi0;
-  s->arg[366] = &p->cylinder_05.closed_length;
-  s->arg[367] = &p->cylinder_05.jacobian_sign;
-  s->arg[368] = &p->cylinder_05.jacobian_min;
-  s->arg[369] = &p->cylinder_05.area_a;
-  s->arg[370] = &p->cylinder_05.area_b;
-  s->arg[371] = &p->cylinder_05.stroke;
-  s->arg[372] = &p->cylinder_05.dead_volume_a;
-  s->arg[373] = &p->cylinder_05.dead_volume_b;
-  s->arg[374] = p->cylinder_05.valve_coefficients;
-  s->arg[375] = &p->cylinder_05.force_gain;
-  s->arg[376] = &p->cylinder_05.velocity_gain;
-  s->arg[377] = &p->cylinder_05.friction_smoothing;
-  s->arg[379] = &p->cylinder_05.friction_adapt;
-  s->arg[380] = p->cylinder_05.friction_rate_dt;
-  s->arg[381] = p->cylinder_05.friction_lower;
-  s->arg[382] = p->cylinder_05.friction_upper;
-  s->arg[384] = &p->cylinder_05.cylinder_adapt;
-  s->arg[385] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[386] = p->cylinder_05.cylinder_lower;
-  s->arg[387] = p->cylinder_05.cylinder_upper;
-  s->arg[388] = &p->cylinder_05.sample_time;
-  s->arg[389] = &p->cylinder_05.derivative_filter;
-  s->arg[390] = &p->cylinder_05.pressure_margin;
-  s->arg[391] = &p->cylinder_05.stroke_margin;
-  s->res[116] = &s->buffers.cylinder_05.u;
-  s->res[117] = &s->buffers.cylinder_05.f_pr;
-  s->res[118] = &s->buffers.cylinder_05.f_p;
-  s->res[119] = &s->buffers.cylinder_05.x;
-  s->res[120] = &s->buffers.cylinder_05.dx_r;
-  s->res[121] = s->buffers.cylinder_05.flags;
-  s->res[122] = &s->buffers.cylinder_05.f_pr_next;
-  s->res[123] = &s->buffers.cylinder_05.df_pr_next;
-  s->res[124] = s->buffers.cylinder_05.s_friction;
-  s->res[125] = s->buffers.cylinder_05.s_cylinder;
+  s->arg[598] = &s->glue.sensors.q_joint_05;
+  s->arg[599] = &s->glue.sensors.dq_joint_05;
+  s->arg[600] = &s->buffers.references.dq_r_joint_05;
+  s->arg[601] = &s->buffers.references.ddq_r_joint_05;
+  s->arg[602] = &s->buffers.link_05.tau_r;
+  s->arg[603] = &s->glue.sensors.p_a_cylinder_05;
+  s->arg[604] = &s->glue.sensors.p_b_cylinder_05;
+  s->arg[605] = &s->glue.sensors.p_s;
+  s->arg[606] = &s->glue.sensors.p_t;
+  s->arg[607] = &s->primed;
+  s->arg[608] = &s->cylinder_05.f_pr_previous;
+  s->arg[609] = &s->cylinder_05.df_pr_previous;
+  s->arg[610] = &p->cylinder_05.mount_a;
+  s->arg[611] = &p->cylinder_05.mount_b;
+  s->arg[612] = &p->cylinder_05.mount_phi0;
+  s->arg[613] = &p->cylinder_05.closed_length;
+  s->arg[614] = &p->cylinder_05.jacobian_sign;
+  s->arg[615] = &p->cylinder_05.jacobian_min;
+  s->arg[616] = &p->cylinder_05.area_a;
+  s->arg[617] = &p->cylinder_05.area_b;
+  s->arg[618] = &p->cylinder_05.stroke;
+  s->arg[619] = &p->cylinder_05.dead_volume_a;
+  s->arg[620] = &p->cylinder_05.dead_volume_b;
+  s->arg[621] = p->cylinder_05.valve_coefficients;
+  s->arg[622] = &p->cylinder_05.force_gain;
+  s->arg[623] = &p->cylinder_05.velocity_gain;
+  s->arg[624] = &p->cylinder_05.friction_smoothing;
+  s->arg[625] = p->cylinder_05.friction;
+  s->arg[626] = &p->cylinder_05.friction_adapt;
+  s->arg[627] = p->cylinder_05.friction_rate_dt;
+  s->arg[628] = p->cylinder_05.friction_lower;
+  s->arg[629] = p->cylinder_05.friction_upper;
+  s->arg[631] = &p->cylinder_05.cylinder_adapt;
+  s->arg[632] = p->cylinder_05.cylinder_rate_dt;
+  s->arg[633] = p->cylinder_05.cylinder_lower;
+  s->arg[634] = p->cylinder_05.cylinder_upper;
+  s->arg[635] = &p->cylinder_05.sample_time;
+  s->arg[636] = &p->cylinder_05.derivative_filter;
+  s->arg[637] = &p->cylinder_05.pressure_margin;
+  s->arg[638] = &p->cylinder_05.stroke_margin;
+  s->res[207] = &s->buffers.cylinder_05.u;
+  s->res[208] = &s->buffers.cylinder_05.f_pr;
+  s->res[209] = &s->buffers.cylinder_05.f_p;
+  s->res[210] = &s->buffers.cylinder_05.x;
+  s->res[211] = &s->buffers.cylinder_05.dx_r;
+  s->res[212] = s->buffers.cylinder_05.flags;
+  s->res[213] = &s->buffers.cylinder_05.f_pr_next;
+  s->res[214] = &s->buffers.cylinder_05.df_pr_next;
+  s->res[215] = s->buffers.cylinder_05.s_friction;
+  s->res[216] = s->buffers.cylinder_05.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_06_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[639] = &s->glue.sensors.q_joint_06;
+  s->arg[640] = &s->glue.sensors.dq_joint_06;
+  s->arg[641] = &s->buffers.references.dq_r_joint_06;
+  s->arg[642] = &s->buffers.references.ddq_r_joint_06;
+  s->arg[643] = &s->buffers.link_06.tau_r;
+  s->arg[644] = &s->glue.sensors.p_a_cylinder_06;
+  s->arg[645] = &s->glue.sensors.p_b_cylinder_06;
+  s->arg[646] = &s->glue.sensors.p_s;
+  s->arg[647] = &s->glue.sensors.p_t;
+  s->arg[648] = &s->primed;
+  s->arg[649] = &s->cylinder_06.f_pr_previous;
+  s->arg[650] = &s->cylinder_06.df_pr_previous;
+  s->arg[651] = &p->cylinder_06.mount_a;
+  s->arg[652] = &p->cylinder_06.mount_b;
+  s->arg[653] = &p->cylinder_06.mount_phi0;
+  s->arg[654] = &p->cylinder_06.closed_length;
+  s->arg[655] = &p->cylinder_06.jacobian_sign;
+  s->arg[656] = &p->cylinder_06.jacobian_min;
+  s->arg[657] = &p->cylinder_06.area_a;
+  s->arg[658] = &p->cylinder_06.area_b;
+  s->arg[659] = &p->cylinder_06.stroke;
+  s->arg[660] = &p->cylinder_06.dead_volume_a;
+  s->arg[661] = &p->cylinder_06.dead_volume_b;
+  s->arg[662] = p->cylinder_06.valve_coefficients;
+  s->arg[663] = &p->cylinder_06.force_gain;
+  s->arg[664] = &p->cylinder_06.velocity_gain;
+  s->arg[665] = &p->cylinder_06.friction_smoothing;
+  s->arg[666] = s->cylinder_06.friction_hat;
+  s->arg[667] = &p->cylinder_06.friction_adapt;
+  s->arg[668] = p->cylinder_06.friction_rate_dt;
+  s->arg[669] = p->cylinder_06.friction_lower;
+  s->arg[670] = p->cylinder_06.friction_upper;
+  s->arg[672] = &p->cylinder_06.cylinder_adapt;
+  s->arg[673] = p->cylinder_06.cylinder_rate_dt;
+  s->arg[674] = p->cylinder_06.cylinder_lower;
+  s->arg[675] = p->cylinder_06.cylinder_upper;
+  s->arg[676] = &p->cylinder_06.sample_time;
+  s->arg[677] = &p->cylinder_06.derivative_filter;
+  s->arg[678] = &p->cylinder_06.pressure_margin;
+  s->arg[679] = &p->cylinder_06.stroke_margin;
+  s->res[217] = &s->buffers.cylinder_06.u;
+  s->res[218] = &s->buffers.cylinder_06.f_pr;
+  s->res[219] = &s->buffers.cylinder_06.f_p;
+  s->res[220] = &s->buffers.cylinder_06.x;
+  s->res[221] = &s->buffers.cylinder_06.dx_r;
+  s->res[222] = s->buffers.cylinder_06.flags;
+  s->res[223] = &s->buffers.cylinder_06.f_pr_next;
+  s->res[224] = &s->buffers.cylinder_06.df_pr_next;
+  s->res[225] = s->buffers.cylinder_06.s_friction;
+  s->res[226] = s->buffers.cylinder_06.s_cylinder;
+  s->res[227] = s->buffers.cylinder_06.friction_next;
   /* control kernel of cylinder_06_control, running cylinder_01_control's code (identical C) */
-  s->arg[392] = &s->glue.sensors.q_joint_06;
-  s->arg[393] = &s->glue.sensors.dq_joint_06;
-  s->arg[394] = &s->buffers.references.dq_r_joint_06;
-  s->arg[395] = &s->buffers.references.ddq_r_joint_06;
-  s->arg[396] = &s->buffers.link_06.tau_r;
-  s->arg[397] = &s->glue.sensors.p_a_cylinder_06;
-  s->arg[398] = &s->glue.sensors.p_b_cylinder_06;
-  s->arg[399] = &s->glue.sensors.p_s;
-  s->arg[400] = &s->glue.sensors.p_t;
-  s->arg[401] = &s->primed;
-  s->arg[402] = &s->cylinder_06.f_pr_previous;
-  s->arg[403] = &s->cylinder_06.df_pr_previous;
-  s->arg[404] = &p->cylinder_06.mount_a;
-  s->arg[405] = &p->cylinder_06.mount_b;
-  s->arg[406] = &p->cylinder_06.mount_phi0;
-  s->arg[407] = &p->cylinder_06.closed_length;
-  s->arg[408] = &p->cylinder_06.jacobian_sign;
-  s->arg[409] = &p->cylinder_06.jacobian_min;
-  s->arg[410] = &p->cylinder_06.area_a;
-  s->arg[411] = &p->cylinder_06.area_b;
-  s->arg[412] = &p->cylinder_06.stroke;
-  s->arg[413] = &p->cylinder_06.dead_volume_a;
-  s->arg[414] = &p->cylinder_06.dead_volume_b;
-  s->arg[415] = p->cylinder_06.valve_coefficients;
-  s->arg[416] = &p->cylinder_06.force_gain;
-  s->arg[417] = &p->cylinder_06.velocity_gain;
-  s->arg[418] = &p->cylinder_06.friction_smoothing;
-  s->arg[420] = &p->cylinder_06.friction_adapt;
-  s->arg[421] = p->cylinder_06.friction_rate_dt;
-  s->arg[422] = p->cylinder_06.friction_lower;
-  s->arg[423] = p->cylinder_06.friction_upper;
-  s->arg[425] = &p->cylinder_06.cylinder_adapt;
-  s->arg[426] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[427] = p->cylinder_06.cylinder_lower;
-  s->arg[428] = p->cylinder_06.cylinder_upper;
-  s->arg[429] = &p->cylinder_06.sample_time;
-  s->arg[430] = &p->cylinder_06.derivative_filter;
-  s->arg[431] = &p->cylinder_06.pressure_margin;
-  s->arg[432] = &p->cylinder_06.stroke_margin;
-  s->res[126] = &s->buffers.cylinder_06.u;
-  s->res[127] = &s->buffers.cylinder_06.f_pr;
-  s->res[128] = &s->buffers.cylinder_06.f_p;
-  s->res[129] = &s->buffers.cylinder_06.x;
-  s->res[130] = &s->buffers.cylinder_06.dx_r;
-  s->res[131] = s->buffers.cylinder_06.flags;
-  s->res[132] = &s->buffers.cylinder_06.f_pr_next;
-  s->res[133] = &s->buffers.cylinder_06.df_pr_next;
-  s->res[134] = s->buffers.cylinder_06.s_friction;
-  s->res[135] = s->buffers.cylinder_06.s_cylinder;
-  /* adapt_friction kernel of cylinder_01_adapt_friction */
-  s->arg[434] = s->buffers.cylinder_01.s_friction;
-  s->arg[435] = p->cylinder_01.friction_rate_dt;
-  s->arg[436] = p->cylinder_01.friction_lower;
-  s->arg[437] = p->cylinder_01.friction_upper;
-  s->res[136] = s->buffers.cylinder_01.friction_next;
+  s->arg[680] = &s->glue.sensors.q_joint_06;
+  s->arg[681] = &s->glue.sensors.dq_joint_06;
+  s->arg[682] = &s->buffers.references.dq_r_joint_06;
+  s->arg[683] = &s->buffers.references.ddq_r_joint_06;
+  s->arg[684] = &s->buffers.link_06.tau_r;
+  s->arg[685] = &s->glue.sensors.p_a_cylinder_06;
+  s->arg[686] = &s->glue.sensors.p_b_cylinder_06;
+  s->arg[687] = &s->glue.sensors.p_s;
+  s->arg[688] = &s->glue.sensors.p_t;
+  s->arg[689] = &s->primed;
+  s->arg[690] = &s->cylinder_06.f_pr_previous;
+  s->arg[691] = &s->cylinder_06.df_pr_previous;
+  s->arg[692] = &p->cylinder_06.mount_a;
+  s->arg[693] = &p->cylinder_06.mount_b;
+  s->arg[694] = &p->cylinder_06.mount_phi0;
+  s->arg[695] = &p->cylinder_06.closed_length;
+  s->arg[696] = &p->cylinder_06.jacobian_sign;
+  s->arg[697] = &p->cylinder_06.jacobian_min;
+  s->arg[698] = &p->cylinder_06.area_a;
+  s->arg[699] = &p->cylinder_06.area_b;
+  s->arg[700] = &p->cylinder_06.stroke;
+  s->arg[701] = &p->cylinder_06.dead_volume_a;
+  s->arg[702] = &p->cylinder_06.dead_volume_b;
+  s->arg[703] = p->cylinder_06.valve_coefficients;
+  s->arg[704] = &p->cylinder_06.force_gain;
+  s->arg[705] = &p->cylinder_06.velocity_gain;
+  s->arg[706] = &p->cylinder_06.friction_smoothing;
+  s->arg[707] = p->cylinder_06.friction;
+  s->arg[708] = &p->cylinder_06.friction_adapt;
+  s->arg[709] = p->cylinder_06.friction_rate_dt;
+  s->arg[710] = p->cylinder_06.friction_lower;
+  s->arg[711] = p->cylinder_06.friction_upper;
+  s->arg[713] = &p->cylinder_06.cylinder_adapt;
+  s->arg[714] = p->cylinder_06.cylinder_rate_dt;
+  s->arg[715] = p->cylinder_06.cylinder_lower;
+  s->arg[716] = p->cylinder_06.cylinder_upper;
+  s->arg[717] = &p->cylinder_06.sample_time;
+  s->arg[718] = &p->cylinder_06.derivative_filter;
+  s->arg[719] = &p->cylinder_06.pressure_margin;
+  s->arg[720] = &p->cylinder_06.stroke_margin;
+  s->res[228] = &s->buffers.cylinder_06.u;
+  s->res[229] = &s->buffers.cylinder_06.f_pr;
+  s->res[230] = &s->buffers.cylinder_06.f_p;
+  s->res[231] = &s->buffers.cylinder_06.x;
+  s->res[232] = &s->buffers.cylinder_06.dx_r;
+  s->res[233] = s->buffers.cylinder_06.flags;
+  s->res[234] = &s->buffers.cylinder_06.f_pr_next;
+  s->res[235] = &s->buffers.cylinder_06.df_pr_next;
+  s->res[236] = s->buffers.cylinder_06.s_friction;
+  s->res[237] = s->buffers.cylinder_06.s_cylinder;
   /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
-  s->arg[439] = s->buffers.cylinder_01.s_cylinder;
-  s->arg[440] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[441] = p->cylinder_01.cylinder_lower;
-  s->arg[442] = p->cylinder_01.cylinder_upper;
-  s->res[137] = s->buffers.cylinder_01.cylinder_next;
-  /* adapt_friction kernel of cylinder_02_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[444] = s->buffers.cylinder_02.s_friction;
-  s->arg[445] = p->cylinder_02.friction_rate_dt;
-  s->arg[446] = p->cylinder_02.friction_lower;
-  s->arg[447] = p->cylinder_02.friction_upper;
-  s->res[138] = s->buffers.cylinder_02.friction_next;
+  s->arg[722] = s->buffers.cylinder_01.s_cylinder;
+  s->arg[723] = p->cylinder_01.cylinder_rate_dt;
+  s->arg[724] = p->cylinder_01.cylinder_lower;
+  s->arg[725] = p->cylinder_01.cylinder_upper;
+  s->res[238] = s->buffers.cylinder_01.cylinder_next;
   /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[449] = s->buffers.cylinder_02.s_cylinder;
-  s->arg[450] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[451] = p->cylinder_02.cylinder_lower;
-  s->arg[452] = p->cylinder_02.cylinder_upper;
-  s->res[139] = s->buffers.cylinder_02.cylinder_next;
-  /* adapt_friction kernel of cylinder_03_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[454] = s->buffers.cylinder_03.s_friction;
-  s->arg[455] = p->cylinder_03.friction_rate_dt;
-  s->arg[456] = p->cylinder_03.friction_lower;
-  s->arg[457] = p->cylinder_03.friction_upper;
-  s->res[140] = s->buffers.cylinder_03.friction_next;
+  s->arg[727] = s->buffers.cylinder_02.s_cylinder;
+  s->arg[728] = p->cylinder_02.cylinder_rate_dt;
+  s->arg[729] = p->cylinder_02.cylinder_lower;
+  s->arg[730] = p->cylinder_02.cylinder_upper;
+  s->res[239] = s->buffers.cylinder_02.cylinder_next;
   /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[459] = s->buffers.cylinder_03.s_cylinder;
-  s->arg[460] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[461] = p->cylinder_03.cylinder_lower;
-  s->arg[462] = p->cylinder_03.cylinder_upper;
-  s->res[141] = s->buffers.cylinder_03.cylinder_next;
-  /* adapt_friction kernel of cylinder_04_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[464] = s->buffers.cylinder_04.s_friction;
-  s->arg[465] = p->cylinder_04.friction_rate_dt;
-  s->arg[466] = p->cylinder_04.friction_lower;
-  s->arg[467] = p->cylinder_04.friction_upper;
-  s->res[142] = s->buffers.cylinder_04.friction_next;
+  s->arg[732] = s->buffers.cylinder_03.s_cylinder;
+  s->arg[733] = p->cylinder_03.cylinder_rate_dt;
+  s->arg[734] = p->cylinder_03.cylinder_lower;
+  s->arg[735] = p->cylinder_03.cylinder_upper;
+  s->res[240] = s->buffers.cylinder_03.cylinder_next;
   /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[469] = s->buffers.cylinder_04.s_cylinder;
-  s->arg[470] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[471] = p->cylinder_04.cylinder_lower;
-  s->arg[472] = p->cylinder_04.cylinder_upper;
-  s->res[143] = s->buffers.cylinder_04.cylinder_next;
-  /* adapt_friction kernel of cylinder_05_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[474] = s->buffers.cylinder_05.s_friction;
-  s->arg[475] = p->cylinder_05.friction_rate_dt;
-  s->arg[476] = p->cylinder_05.friction_lower;
-  s->arg[477] = p->cylinder_05.friction_upper;
-  s->res[144] = s->buffers.cylinder_05.friction_next;
+  s->arg[737] = s->buffers.cylinder_04.s_cylinder;
+  s->arg[738] = p->cylinder_04.cylinder_rate_dt;
+  s->arg[739] = p->cylinder_04.cylinder_lower;
+  s->arg[740] = p->cylinder_04.cylinder_upper;
+  s->res[241] = s->buffers.cylinder_04.cylinder_next;
   /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[479] = s->buffers.cylinder_05.s_cylinder;
-  s->arg[480] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[481] = p->cylinder_05.cylinder_lower;
-  s->arg[482] = p->cylinder_05.cylinder_upper;
-  s->res[145] = s->buffers.cylinder_05.cylinder_next;
-  /* adapt_friction kernel of cylinder_06_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[484] = s->buffers.cylinder_06.s_friction;
-  s->arg[485] = p->cylinder_06.friction_rate_dt;
-  s->arg[486] = p->cylinder_06.friction_lower;
-  s->arg[487] = p->cylinder_06.friction_upper;
-  s->res[146] = s->buffers.cylinder_06.friction_next;
+  s->arg[742] = s->buffers.cylinder_05.s_cylinder;
+  s->arg[743] = p->cylinder_05.cylinder_rate_dt;
+  s->arg[744] = p->cylinder_05.cylinder_lower;
+  s->arg[745] = p->cylinder_05.cylinder_upper;
+  s->res[242] = s->buffers.cylinder_05.cylinder_next;
   /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[489] = s->buffers.cylinder_06.s_cylinder;
-  s->arg[490] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[491] = p->cylinder_06.cylinder_lower;
-  s->arg[492] = p->cylinder_06.cylinder_upper;
-  s->res[147] = s->buffers.cylinder_06.cylinder_next;
+  s->arg[747] = s->buffers.cylinder_06.s_cylinder;
+  s->arg[748] = p->cylinder_06.cylinder_rate_dt;
+  s->arg[749] = p->cylinder_06.cylinder_lower;
+  s->arg[750] = p->cylinder_06.cylinder_upper;
+  s->res[243] = s->buffers.cylinder_06.cylinder_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }
@@ -1951,154 +2323,160 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   chain_06_references_joint_01(s->arg + 25, s->res + 12, s->iw, s->w, 0);
   /* reference kernel of references_joint_06, running references_joint_01's code (identical C) */
   chain_06_references_joint_01(s->arg + 31, s->res + 14, s->iw, s->w, 0);
-  /* forward kernel of link_01_forward_folded */
-  s->arg[48] = (p->link_01.theta_adapt > CHAIN_06_HALF ? s->link_01.theta_hat : p->link_01.theta);
-  chain_06_link_01_forward_folded(s->arg + 37, s->res + 16, s->iw, s->w, 0);
-  /* forward kernel of link_02_forward, running link_01_forward's code (identical C) */
-  s->arg[60] = (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta);
-  chain_06_link_01_forward(s->arg + 49, s->res + 22, s->iw, s->w, 0);
-  /* forward kernel of link_03_forward, running link_01_forward's code (identical C) */
-  s->arg[72] = (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta);
-  chain_06_link_01_forward(s->arg + 61, s->res + 28, s->iw, s->w, 0);
-  /* forward kernel of link_04_forward, running link_01_forward's code (identical C) */
-  s->arg[84] = (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta);
-  chain_06_link_01_forward(s->arg + 73, s->res + 34, s->iw, s->w, 0);
-  /* forward kernel of link_05_forward, running link_01_forward's code (identical C) */
-  s->arg[96] = (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta);
-  chain_06_link_01_forward(s->arg + 85, s->res + 40, s->iw, s->w, 0);
-  /* forward kernel of link_06_forward, running link_01_forward's code (identical C) */
-  s->arg[108] = (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta);
-  chain_06_link_01_forward(s->arg + 97, s->res + 46, s->iw, s->w, 0);
-  /* adapt kernel of link_01_adapt */
+  /* forward+adapt kernel of link_01_forward_folded_adapting */
   if (p->link_01.theta_adapt > CHAIN_06_HALF) {
-  s->arg[113] = (p->link_01.theta_adapt > CHAIN_06_HALF ? s->link_01.theta_hat : p->link_01.theta);
-  chain_06_link_01_adapt(s->arg + 109, s->res + 52, s->iw, s->w, 0);
+  chain_06_link_01_forward_folded_adapting(s->arg + 37, s->res + 16, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_02_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_01_forward_folded */
+  if (!(p->link_01.theta_adapt > CHAIN_06_HALF)) {
+  chain_06_link_01_forward_folded(s->arg + 52, s->res + 23, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_02_forward_adapting */
   if (p->link_02.theta_adapt > CHAIN_06_HALF) {
-  s->arg[121] = (p->link_02.theta_adapt > CHAIN_06_HALF ? s->link_02.theta_hat : p->link_02.theta);
-  chain_06_link_01_adapt(s->arg + 117, s->res + 53, s->iw, s->w, 0);
+  chain_06_link_02_forward_adapting(s->arg + 64, s->res + 29, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_03_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_02_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_02.theta_adapt > CHAIN_06_HALF)) {
+  chain_06_link_01_forward(s->arg + 79, s->res + 36, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_03_forward_adapting, running link_02_forward_adapting's code (identical C) */
   if (p->link_03.theta_adapt > CHAIN_06_HALF) {
-  s->arg[129] = (p->link_03.theta_adapt > CHAIN_06_HALF ? s->link_03.theta_hat : p->link_03.theta);
-  chain_06_link_01_adapt(s->arg + 125, s->res + 54, s->iw, s->w, 0);
+  chain_06_link_02_forward_adapting(s->arg + 91, s->res + 42, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_04_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_03_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_03.theta_adapt > CHAIN_06_HALF)) {
+  chain_06_link_01_forward(s->arg + 106, s->res + 49, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_04_forward_adapting, running link_02_forward_adapting's code (identical C) */
   if (p->link_04.theta_adapt > CHAIN_06_HALF) {
-  s->arg[137] = (p->link_04.theta_adapt > CHAIN_06_HALF ? s->link_04.theta_hat : p->link_04.theta);
-  chain_06_link_01_adapt(s->arg + 133, s->res + 55, s->iw, s->w, 0);
+  chain_06_link_02_forward_adapting(s->arg + 118, s->res + 55, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_05_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_04_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_04.theta_adapt > CHAIN_06_HALF)) {
+  chain_06_link_01_forward(s->arg + 133, s->res + 62, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_05_forward_adapting, running link_02_forward_adapting's code (identical C) */
   if (p->link_05.theta_adapt > CHAIN_06_HALF) {
-  s->arg[145] = (p->link_05.theta_adapt > CHAIN_06_HALF ? s->link_05.theta_hat : p->link_05.theta);
-  chain_06_link_01_adapt(s->arg + 141, s->res + 56, s->iw, s->w, 0);
+  chain_06_link_02_forward_adapting(s->arg + 145, s->res + 68, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_06_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_05_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_05.theta_adapt > CHAIN_06_HALF)) {
+  chain_06_link_01_forward(s->arg + 160, s->res + 75, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_06_forward_adapting, running link_02_forward_adapting's code (identical C) */
   if (p->link_06.theta_adapt > CHAIN_06_HALF) {
-  s->arg[153] = (p->link_06.theta_adapt > CHAIN_06_HALF ? s->link_06.theta_hat : p->link_06.theta);
-  chain_06_link_01_adapt(s->arg + 149, s->res + 57, s->iw, s->w, 0);
+  chain_06_link_02_forward_adapting(s->arg + 172, s->res + 81, s->iw, s->w, 0);
+  }
+  /* forward kernel of link_06_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_06.theta_adapt > CHAIN_06_HALF)) {
+  chain_06_link_01_forward(s->arg + 187, s->res + 88, s->iw, s->w, 0);
   }
   /* backward kernel of link_06_backward_folded */
-  chain_06_link_06_backward_folded(s->arg + 157, s->res + 58, s->iw, s->w, 0);
+  chain_06_link_06_backward_folded(s->arg + 199, s->res + 94, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_05.child_sum[i] += s->buffers.link_06.to_parent[i]; }
   /* backward kernel of link_05_backward, running link_01_backward's code (identical C) */
-  chain_06_link_01_backward(s->arg + 162, s->res + 61, s->iw, s->w, 0);
+  chain_06_link_01_backward(s->arg + 204, s->res + 97, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_04.child_sum[i] += s->buffers.link_05.to_parent[i]; }
   /* backward kernel of link_04_backward, running link_01_backward's code (identical C) */
-  chain_06_link_01_backward(s->arg + 167, s->res + 64, s->iw, s->w, 0);
+  chain_06_link_01_backward(s->arg + 209, s->res + 100, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_03.child_sum[i] += s->buffers.link_04.to_parent[i]; }
   /* backward kernel of link_03_backward, running link_01_backward's code (identical C) */
-  chain_06_link_01_backward(s->arg + 172, s->res + 67, s->iw, s->w, 0);
+  chain_06_link_01_backward(s->arg + 214, s->res + 103, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_02.child_sum[i] += s->buffers.link_03.to_parent[i]; }
   /* backward kernel of link_02_backward, running link_01_backward's code (identical C) */
-  chain_06_link_01_backward(s->arg + 177, s->res + 70, s->iw, s->w, 0);
+  chain_06_link_01_backward(s->arg + 219, s->res + 106, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_01.child_sum[i] += s->buffers.link_02.to_parent[i]; }
   /* backward kernel of link_01_backward */
-  chain_06_link_01_backward(s->arg + 182, s->res + 73, s->iw, s->w, 0);
-  /* control kernel of cylinder_01_control */
-  s->arg[214] = (p->cylinder_01.friction_adapt > CHAIN_06_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
-  s->arg[219] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
-  chain_06_cylinder_01_control(s->arg + 187, s->res + 76, s->iw, s->w, 0);
-  /* control kernel of cylinder_02_control, running cylinder_01_control's code (identical C) */
-  s->arg[255] = (p->cylinder_02.friction_adapt > CHAIN_06_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
-  s->arg[260] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
-  chain_06_cylinder_01_control(s->arg + 228, s->res + 86, s->iw, s->w, 0);
-  /* control kernel of cylinder_03_control, running cylinder_01_control's code (identical C) */
-  s->arg[296] = (p->cylinder_03.friction_adapt > CHAIN_06_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
-  s->arg[301] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
-  chain_06_cylinder_01_control(s->arg + 269, s->res + 96, s->iw, s->w, 0);
-  /* control kernel of cylinder_04_control, running cylinder_01_control's code (identical C) */
-  s->arg[337] = (p->cylinder_04.friction_adapt > CHAIN_06_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
-  s->arg[342] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
-  chain_06_cylinder_01_control(s->arg + 310, s->res + 106, s->iw, s->w, 0);
-  /* control kernel of cylinder_05_control, running cylinder_01_control's code (identical C) */
-  s->arg[378] = (p->cylinder_05.friction_adapt > CHAIN_06_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
-  s->arg[383] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
-  chain_06_cylinder_01_control(s->arg + 351, s->res + 116, s->iw, s->w, 0);
-  /* control kernel of cylinder_06_control, running cylinder_01_control's code (identical C) */
-  s->arg[419] = (p->cylinder_06.friction_adapt > CHAIN_06_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
-  s->arg[424] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
-  chain_06_cylinder_01_control(s->arg + 392, s->res + 126, s->iw, s->w, 0);
-  /* adapt_friction kernel of cylinder_01_adapt_friction */
+  chain_06_link_01_backward(s->arg + 224, s->res + 109, s->iw, s->w, 0);
+  /* control+adapt_friction kernel of cylinder_01_control_adapting */
   if (p->cylinder_01.friction_adapt > CHAIN_06_HALF) {
-  s->arg[433] = (p->cylinder_01.friction_adapt > CHAIN_06_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
-  chain_06_cylinder_01_adapt_friction(s->arg + 433, s->res + 136, s->iw, s->w, 0);
+  s->arg[261] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  chain_06_cylinder_01_control_adapting(s->arg + 229, s->res + 112, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_01_control */
+  if (!(p->cylinder_01.friction_adapt > CHAIN_06_HALF)) {
+  s->arg[302] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  chain_06_cylinder_01_control(s->arg + 270, s->res + 123, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_02_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_02.friction_adapt > CHAIN_06_HALF) {
+  s->arg[343] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  chain_06_cylinder_01_control_adapting(s->arg + 311, s->res + 133, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_02_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_02.friction_adapt > CHAIN_06_HALF)) {
+  s->arg[384] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  chain_06_cylinder_01_control(s->arg + 352, s->res + 144, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_03_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_03.friction_adapt > CHAIN_06_HALF) {
+  s->arg[425] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  chain_06_cylinder_01_control_adapting(s->arg + 393, s->res + 154, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_03_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_03.friction_adapt > CHAIN_06_HALF)) {
+  s->arg[466] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  chain_06_cylinder_01_control(s->arg + 434, s->res + 165, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_04_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_04.friction_adapt > CHAIN_06_HALF) {
+  s->arg[507] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  chain_06_cylinder_01_control_adapting(s->arg + 475, s->res + 175, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_04_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_04.friction_adapt > CHAIN_06_HALF)) {
+  s->arg[548] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  chain_06_cylinder_01_control(s->arg + 516, s->res + 186, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_05_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_05.friction_adapt > CHAIN_06_HALF) {
+  s->arg[589] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  chain_06_cylinder_01_control_adapting(s->arg + 557, s->res + 196, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_05_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_05.friction_adapt > CHAIN_06_HALF)) {
+  s->arg[630] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  chain_06_cylinder_01_control(s->arg + 598, s->res + 207, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_06_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_06.friction_adapt > CHAIN_06_HALF) {
+  s->arg[671] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  chain_06_cylinder_01_control_adapting(s->arg + 639, s->res + 217, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_06_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_06.friction_adapt > CHAIN_06_HALF)) {
+  s->arg[712] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  chain_06_cylinder_01_control(s->arg + 680, s->res + 228, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
   if (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF) {
-  s->arg[438] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
-  chain_06_cylinder_01_adapt_cylinder(s->arg + 438, s->res + 137, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_02_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_02.friction_adapt > CHAIN_06_HALF) {
-  s->arg[443] = (p->cylinder_02.friction_adapt > CHAIN_06_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
-  chain_06_cylinder_01_adapt_friction(s->arg + 443, s->res + 138, s->iw, s->w, 0);
+  s->arg[721] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  chain_06_cylinder_01_adapt_cylinder(s->arg + 721, s->res + 238, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF) {
-  s->arg[448] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
-  chain_06_cylinder_01_adapt_cylinder(s->arg + 448, s->res + 139, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_03_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_03.friction_adapt > CHAIN_06_HALF) {
-  s->arg[453] = (p->cylinder_03.friction_adapt > CHAIN_06_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
-  chain_06_cylinder_01_adapt_friction(s->arg + 453, s->res + 140, s->iw, s->w, 0);
+  s->arg[726] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  chain_06_cylinder_01_adapt_cylinder(s->arg + 726, s->res + 239, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF) {
-  s->arg[458] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
-  chain_06_cylinder_01_adapt_cylinder(s->arg + 458, s->res + 141, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_04_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_04.friction_adapt > CHAIN_06_HALF) {
-  s->arg[463] = (p->cylinder_04.friction_adapt > CHAIN_06_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
-  chain_06_cylinder_01_adapt_friction(s->arg + 463, s->res + 142, s->iw, s->w, 0);
+  s->arg[731] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  chain_06_cylinder_01_adapt_cylinder(s->arg + 731, s->res + 240, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF) {
-  s->arg[468] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
-  chain_06_cylinder_01_adapt_cylinder(s->arg + 468, s->res + 143, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_05_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_05.friction_adapt > CHAIN_06_HALF) {
-  s->arg[473] = (p->cylinder_05.friction_adapt > CHAIN_06_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
-  chain_06_cylinder_01_adapt_friction(s->arg + 473, s->res + 144, s->iw, s->w, 0);
+  s->arg[736] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  chain_06_cylinder_01_adapt_cylinder(s->arg + 736, s->res + 241, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF) {
-  s->arg[478] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
-  chain_06_cylinder_01_adapt_cylinder(s->arg + 478, s->res + 145, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_06_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_06.friction_adapt > CHAIN_06_HALF) {
-  s->arg[483] = (p->cylinder_06.friction_adapt > CHAIN_06_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
-  chain_06_cylinder_01_adapt_friction(s->arg + 483, s->res + 146, s->iw, s->w, 0);
+  s->arg[741] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  chain_06_cylinder_01_adapt_cylinder(s->arg + 741, s->res + 242, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF) {
-  s->arg[488] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
-  chain_06_cylinder_01_adapt_cylinder(s->arg + 488, s->res + 147, s->iw, s->w, 0);
+  s->arg[746] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  chain_06_cylinder_01_adapt_cylinder(s->arg + 746, s->res + 243, s->iw, s->w, 0);
   }
 
   status |= s->buffers.cylinder_01.flags[0] > CHAIN_06_HALF ? CHAIN_06_STATUS_PRESSURE_RANGE : 0u;

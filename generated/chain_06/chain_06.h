@@ -855,10 +855,10 @@ typedef struct {
   chain_06_cylinder_06_state_t cylinder_06;
   chain_06_buffers_t buffers;
   chain_06_glue_t glue;
-  const VDC_REAL *arg[493]; /* every kernel call's argument pointers (bind_tables) */
-  VDC_REAL *res[148];
+  const VDC_REAL *arg[751]; /* every kernel call's argument pointers (bind_tables) */
+  VDC_REAL *res[244];
   int iw[1];
-  VDC_REAL w[48];
+  VDC_REAL w[58];
 } chain_06_state_t;
 
 /* Default parameters, from the variant file (constant data). */

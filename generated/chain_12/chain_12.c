@@ -2019,7 +2019,7 @@ static void bind_tables(chain_12_state_t *s, const chain_12_params_t *p) {
   s->arg[72] = &p->references.lambda_joint_12;
   s->res[26] = &s->buffers.references.dq_r_joint_12;
   s->res[27] = &s->buffers.references.ddq_r_joint_12;
-  /* forward kernel of link_01_forward_folded */
+  /* forward+adapt kernel of link_01_forward_folded_adapting */
   s->arg[73] = s->buffers.base.V;
   s->arg[74] = s->buffers.base.V_r;
   s->arg[75] = s->buffers.base.dV_r;
@@ -2031,1170 +2031,1914 @@ static void bind_tables(chain_12_state_t *s, const chain_12_params_t *p) {
   s->arg[81] = p->link_01.origin_rotation;
   s->arg[82] = p->link_01.origin_translation;
   s->arg[83] = p->link_01.velocity_gain;
+  s->arg[84] = s->link_01.theta_hat;
+  s->arg[85] = p->link_01.theta_rate_dt;
+  s->arg[86] = p->link_01.theta_lower;
+  s->arg[87] = p->link_01.theta_upper;
   s->res[28] = s->buffers.link_01.V;
   s->res[29] = s->buffers.link_01.V_r;
   s->res[30] = s->buffers.link_01.dV_r;
   s->res[31] = s->buffers.link_01.g_up;
   s->res[32] = s->buffers.link_01.F_star_r;
   s->res[33] = s->buffers.link_01.joint_rotation;
+  s->res[34] = s->buffers.link_01.theta_next;
+  /* forward kernel of link_01_forward_folded */
+  s->arg[88] = s->buffers.base.V;
+  s->arg[89] = s->buffers.base.V_r;
+  s->arg[90] = s->buffers.base.dV_r;
+  s->arg[91] = s->buffers.base.g_up;
+  s->arg[92] = &s->glue.sensors.q_joint_01;
+  s->arg[93] = &s->glue.sensors.dq_joint_01;
+  s->arg[94] = &s->buffers.references.dq_r_joint_01;
+  s->arg[95] = &s->buffers.references.ddq_r_joint_01;
+  s->arg[96] = p->link_01.origin_rotation;
+  s->arg[97] = p->link_01.origin_translation;
+  s->arg[98] = p->link_01.velocity_gain;
+  s->arg[99] = p->link_01.theta;
+  s->res[35] = s->buffers.link_01.V;
+  s->res[36] = s->buffers.link_01.V_r;
+  s->res[37] = s->buffers.link_01.dV_r;
+  s->res[38] = s->buffers.link_01.g_up;
+  s->res[39] = s->buffers.link_01.F_star_r;
+  s->res[40] = s->buffers.link_01.joint_rotation;
+  /* forward+adapt kernel of link_02_forward_adapting */
+  s->arg[100] = s->buffers.link_01.V;
+  s->arg[101] = s->buffers.link_01.V_r;
+  s->arg[102] = s->buffers.link_01.dV_r;
+  s->arg[103] = s->buffers.link_01.g_up;
+  s->arg[104] = &s->glue.sensors.q_joint_02;
+  s->arg[105] = &s->glue.sensors.dq_joint_02;
+  s->arg[106] = &s->buffers.references.dq_r_joint_02;
+  s->arg[107] = &s->buffers.references.ddq_r_joint_02;
+  s->arg[108] = p->link_02.origin_rotation;
+  s->arg[109] = p->link_02.origin_translation;
+  s->arg[110] = p->link_02.velocity_gain;
+  s->arg[111] = s->link_02.theta_hat;
+  s->arg[112] = p->link_02.theta_rate_dt;
+  s->arg[113] = p->link_02.theta_lower;
+  s->arg[114] = p->link_02.theta_upper;
+  s->res[41] = s->buffers.link_02.V;
+  s->res[42] = s->buffers.link_02.V_r;
+  s->res[43] = s->buffers.link_02.dV_r;
+  s->res[44] = s->buffers.link_02.g_up;
+  s->res[45] = s->buffers.link_02.F_star_r;
+  s->res[46] = s->buffers.link_02.joint_rotation;
+  s->res[47] = s->buffers.link_02.theta_next;
   /* forward kernel of link_02_forward, running link_01_forward's code (identical C) */
-  s->arg[85] = s->buffers.link_01.V;
-  s->arg[86] = s->buffers.link_01.V_r;
-  s->arg[87] = s->buffers.link_01.dV_r;
-  s->arg[88] = s->buffers.link_01.g_up;
-  s->arg[89] = &s->glue.sensors.q_joint_02;
-  s->arg[90] = &s->glue.sensors.dq_joint_02;
-  s->arg[91] = &s->buffers.references.dq_r_joint_02;
-  s->arg[92] = &s->buffers.references.ddq_r_joint_02;
-  s->arg[93] = p->link_02.origin_rotation;
-  s->arg[94] = p->link_02.origin_translation;
-  s->arg[95] = p->link_02.velocity_gain;
-  s->res[34] = s->buffers.link_02.V;
-  s->res[35] = s->buffers.link_02.V_r;
-  s->res[36] = s->buffers.link_02.dV_r;
-  s->res[37] = s->buffers.link_02.g_up;
-  s->res[38] = s->buffers.link_02.F_star_r;
-  s->res[39] = s->buffers.link_02.joint_rotation;
+  s->arg[115] = s->buffers.link_01.V;
+  s->arg[116] = s->buffers.link_01.V_r;
+  s->arg[117] = s->buffers.link_01.dV_r;
+  s->arg[118] = s->buffers.link_01.g_up;
+  s->arg[119] = &s->glue.sensors.q_joint_02;
+  s->arg[120] = &s->glue.sensors.dq_joint_02;
+  s->arg[121] = &s->buffers.references.dq_r_joint_02;
+  s->arg[122] = &s->buffers.references.ddq_r_joint_02;
+  s->arg[123] = p->link_02.origin_rotation;
+  s->arg[124] = p->link_02.origin_translation;
+  s->arg[125] = p->link_02.velocity_gain;
+  s->arg[126] = p->link_02.theta;
+  s->res[48] = s->buffers.link_02.V;
+  s->res[49] = s->buffers.link_02.V_r;
+  s->res[50] = s->buffers.link_02.dV_r;
+  s->res[51] = s->buffers.link_02.g_up;
+  s->res[52] = s->buffers.link_02.F_star_r;
+  s->res[53] = s->buffers.link_02.joint_rotation;
+  /* forward+adapt kernel of link_03_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  s->arg[127] = s->buffers.link_02.V;
+  s->arg[128] = s->buffers.link_02.V_r;
+  s->arg[129] = s->buffers.link_02.dV_r;
+  s->arg[130] = s->buffers.link_02.g_up;
+  s->arg[131] = &s->glue.sensors.q_joint_03;
+  s->arg[132] = &s->glue.sensors.dq_joint_03;
+  s->arg[133] = &s->buffers.references.dq_r_joint_03;
+  s->arg[134] = &s->buffers.references.ddq_r_joint_03;
+  s->arg[135] = p->link_03.origin_rotation;
+  s->arg[136] = p->link_03.origin_translation;
+  s->arg[137] = p->link_03.velocity_gain;
+  s->arg[138] = s->link_03.theta_hat;
+  s->arg[139] = p->link_03.theta_rate_dt;
+  s->arg[140] = p->link_03.theta_lower;
+  s->arg[141] = p->link_03.theta_upper;
+  s->res[54] = s->buffers.link_03.V;
+  s->res[55] = s->buffers.link_03.V_r;
+  s->res[56] = s->buffers.link_03.dV_r;
+  s->res[57] = s->buffers.link_03.g_up;
+  s->res[58] = s->buffers.link_03.F_star_r;
+  s->res[59] = s->buffers.link_03.joint_rotation;
+  s->res[60] = s->buffers.link_03.theta_next;
   /* forward kernel of link_03_forward, running link_01_forward's code (identical C) */
-  s->arg[97] = s->buffers.link_02.V;
-  s->arg[98] = s->buffers.link_02.V_r;
-  s->arg[99] = s->buffers.link_02.dV_r;
-  s->arg[100] = s->buffers.link_02.g_up;
-  s->arg[101] = &s->glue.sensors.q_joint_03;
-  s->arg[102] = &s->glue.sensors.dq_joint_03;
-  s->arg[103] = &s->buffers.references.dq_r_joint_03;
-  s->arg[104] = &s->buffers.references.ddq_r_joint_03;
-  s->arg[105] = p->link_03.origin_rotation;
-  s->arg[106] = p->link_03.origin_translation;
-  s->arg[107] = p->link_03.velocity_gain;
-  s->res[40] = s->buffers.link_03.V;
-  s->res[41] = s->buffers.link_03.V_r;
-  s->res[42] = s->buffers.link_03.dV_r;
-  s->res[43] = s->buffers.link_03.g_up;
-  s->res[44] = s->buffers.link_03.F_star_r;
-  s->res[45] = s->buffers.link_03.joint_rotation;
+  s->arg[142] = s->buffers.link_02.V;
+  s->arg[143] = s->buffers.link_02.V_r;
+  s->arg[144] = s->buffers.link_02.dV_r;
+  s->arg[145] = s->buffers.link_02.g_up;
+  s->arg[146] = &s->glue.sensors.q_joint_03;
+  s->arg[147] = &s->glue.sensors.dq_joint_03;
+  s->arg[148] = &s->buffers.references.dq_r_joint_03;
+  s->arg[149] = &s->buffers.references.ddq_r_joint_03;
+  s->arg[150] = p->link_03.origin_rotation;
+  s->arg[151] = p->link_03.origin_translation;
+  s->arg[152] = p->link_03.velocity_gain;
+  s->arg[153] = p->link_03.theta;
+  s->res[61] = s->buffers.link_03.V;
+  s->res[62] = s->buffers.link_03.V_r;
+  s->res[63] = s->buffers.link_03.dV_r;
+  s->res[64] = s->buffers.link_03.g_up;
+  s->res[65] = s->buffers.link_03.F_star_r;
+  s->res[66] = s->buffers.link_03.joint_rotation;
+  /* forward+adapt kernel of link_04_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  s->arg[154] = s->buffers.link_03.V;
+  s->arg[155] = s->buffers.link_03.V_r;
+  s->arg[156] = s->buffers.link_03.dV_r;
+  s->arg[157] = s->buffers.link_03.g_up;
+  s->arg[158] = &s->glue.sensors.q_joint_04;
+  s->arg[159] = &s->glue.sensors.dq_joint_04;
+  s->arg[160] = &s->buffers.references.dq_r_joint_04;
+  s->arg[161] = &s->buffers.references.ddq_r_joint_04;
+  s->arg[162] = p->link_04.origin_rotation;
+  s->arg[163] = p->link_04.origin_translation;
+  s->arg[164] = p->link_04.velocity_gain;
+  s->arg[165] = s->link_04.theta_hat;
+  s->arg[166] = p->link_04.theta_rate_dt;
+  s->arg[167] = p->link_04.theta_lower;
+  s->arg[168] = p->link_04.theta_upper;
+  s->res[67] = s->buffers.link_04.V;
+  s->res[68] = s->buffers.link_04.V_r;
+  s->res[69] = s->buffers.link_04.dV_r;
+  s->res[70] = s->buffers.link_04.g_up;
+  s->res[71] = s->buffers.link_04.F_star_r;
+  s->res[72] = s->buffers.link_04.joint_rotation;
+  s->res[73] = s->buffers.link_04.theta_next;
   /* forward kernel of link_04_forward, running link_01_forward's code (identical C) */
-  s->arg[109] = s->buffers.link_03.V;
-  s->arg[110] = s->buffers.link_03.V_r;
-  s->arg[111] = s->buffers.link_03.dV_r;
-  s->arg[112] = s->buffers.link_03.g_up;
-  s->arg[113] = &s->glue.sensors.q_joint_04;
-  s->arg[114] = &s->glue.sensors.dq_joint_04;
-  s->arg[115] = &s->buffers.references.dq_r_joint_04;
-  s->arg[116] = &s->buffers.references.ddq_r_joint_04;
-  s->arg[117] = p->link_04.origin_rotation;
-  s->arg[118] = p->link_04.origin_translation;
-  s->arg[119] = p->link_04.velocity_gain;
-  s->res[46] = s->buffers.link_04.V;
-  s->res[47] = s->buffers.link_04.V_r;
-  s->res[48] = s->buffers.link_04.dV_r;
-  s->res[49] = s->buffers.link_04.g_up;
-  s->res[50] = s->buffers.link_04.F_star_r;
-  s->res[51] = s->buffers.link_04.joint_rotation;
+  s->arg[169] = s->buffers.link_03.V;
+  s->arg[170] = s->buffers.link_03.V_r;
+  s->arg[171] = s->buffers.link_03.dV_r;
+  s->arg[172] = s->buffers.link_03.g_up;
+  s->arg[173] = &s->glue.sensors.q_joint_04;
+  s->arg[174] = &s->glue.sensors.dq_joint_04;
+  s->arg[175] = &s->buffers.references.dq_r_joint_04;
+  s->arg[176] = &s->buffers.references.ddq_r_joint_04;
+  s->arg[177] = p->link_04.origin_rotation;
+  s->arg[178] = p->link_04.origin_translation;
+  s->arg[179] = p->link_04.velocity_gain;
+  s->arg[180] = p->link_04.theta;
+  s->res[74] = s->buffers.link_04.V;
+  s->res[75] = s->buffers.link_04.V_r;
+  s->res[76] = s->buffers.link_04.dV_r;
+  s->res[77] = s->buffers.link_04.g_up;
+  s->res[78] = s->buffers.link_04.F_star_r;
+  s->res[79] = s->buffers.link_04.joint_rotation;
+  /* forward+adapt kernel of link_05_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  s->arg[181] = s->buffers.link_04.V;
+  s->arg[182] = s->buffers.link_04.V_r;
+  s->arg[183] = s->buffers.link_04.dV_r;
+  s->arg[184] = s->buffers.link_04.g_up;
+  s->arg[185] = &s->glue.sensors.q_joint_05;
+  s->arg[186] = &s->glue.sensors.dq_joint_05;
+  s->arg[187] = &s->buffers.references.dq_r_joint_05;
+  s->arg[188] = &s->buffers.references.ddq_r_joint_05;
+  s->arg[189] = p->link_05.origin_rotation;
+  s->arg[190] = p->link_05.origin_translation;
+  s->arg[191] = p->link_05.velocity_gain;
+  s->arg[192] = s->link_05.theta_hat;
+  s->arg[193] = p->link_05.theta_rate_dt;
+  s->arg[194] = p->link_05.theta_lower;
+  s->arg[195] = p->link_05.theta_upper;
+  s->res[80] = s->buffers.link_05.V;
+  s->res[81] = s->buffers.link_05.V_r;
+  s->res[82] = s->buffers.link_05.dV_r;
+  s->res[83] = s->buffers.link_05.g_up;
+  s->res[84] = s->buffers.link_05.F_star_r;
+  s->res[85] = s->buffers.link_05.joint_rotation;
+  s->res[86] = s->buffers.link_05.theta_next;
   /* forward kernel of link_05_forward, running link_01_forward's code (identical C) */
-  s->arg[121] = s->buffers.link_04.V;
-  s->arg[122] = s->buffers.link_04.V_r;
-  s->arg[123] = s->buffers.link_04.dV_r;
-  s->arg[124] = s->buffers.link_04.g_up;
-  s->arg[125] = &s->glue.sensors.q_joint_05;
-  s->arg[126] = &s->glue.sensors.dq_joint_05;
-  s->arg[127] = &s->buffers.references.dq_r_joint_05;
-  s->arg[128] = &s->buffers.references.ddq_r_joint_05;
-  s->arg[129] = p->link_05.origin_rotation;
-  s->arg[130] = p->link_05.origin_translation;
-  s->arg[131] = p->link_05.velocity_gain;
-  s->res[52] = s->buffers.link_05.V;
-  s->res[53] = s->buffers.link_05.V_r;
-  s->res[54] = s->buffers.link_05.dV_r;
-  s->res[55] = s->buffers.link_05.g_up;
-  s->res[56] = s->buffers.link_05.F_star_r;
-  s->res[57] = s->buffers.link_05.joint_rotation;
+  s->arg[196] = s->buffers.link_04.V;
+  s->arg[197] = s->buffers.link_04.V_r;
+  s->arg[198] = s->buffers.link_04.dV_r;
+  s->arg[199] = s->buffers.link_04.g_up;
+  s->arg[200] = &s->glue.sensors.q_joint_05;
+  s->arg[201] = &s->glue.sensors.dq_joint_05;
+  s->arg[202] = &s->buffers.references.dq_r_joint_05;
+  s->arg[203] = &s->buffers.references.ddq_r_joint_05;
+  s->arg[204] = p->link_05.origin_rotation;
+  s->arg[205] = p->link_05.origin_translation;
+  s->arg[206] = p->link_05.velocity_gain;
+  s->arg[207] = p->link_05.theta;
+  s->res[87] = s->buffers.link_05.V;
+  s->res[88] = s->buffers.link_05.V_r;
+  s->res[89] = s->buffers.link_05.dV_r;
+  s->res[90] = s->buffers.link_05.g_up;
+  s->res[91] = s->buffers.link_05.F_star_r;
+  s->res[92] = s->buffers.link_05.joint_rotation;
+  /* forward+adapt kernel of link_06_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  s->arg[208] = s->buffers.link_05.V;
+  s->arg[209] = s->buffers.link_05.V_r;
+  s->arg[210] = s->buffers.link_05.dV_r;
+  s->arg[211] = s->buffers.link_05.g_up;
+  s->arg[212] = &s->glue.sensors.q_joint_06;
+  s->arg[213] = &s->glue.sensors.dq_joint_06;
+  s->arg[214] = &s->buffers.references.dq_r_joint_06;
+  s->arg[215] = &s->buffers.references.ddq_r_joint_06;
+  s->arg[216] = p->link_06.origin_rotation;
+  s->arg[217] = p->link_06.origin_translation;
+  s->arg[218] = p->link_06.velocity_gain;
+  s->arg[219] = s->link_06.theta_hat;
+  s->arg[220] = p->link_06.theta_rate_dt;
+  s->arg[221] = p->link_06.theta_lower;
+  s->arg[222] = p->link_06.theta_upper;
+  s->res[93] = s->buffers.link_06.V;
+  s->res[94] = s->buffers.link_06.V_r;
+  s->res[95] = s->buffers.link_06.dV_r;
+  s->res[96] = s->buffers.link_06.g_up;
+  s->res[97] = s->buffers.link_06.F_star_r;
+  s->res[98] = s->buffers.link_06.joint_rotation;
+  s->res[99] = s->buffers.link_06.theta_next;
   /* forward kernel of link_06_forward, running link_01_forward's code (identical C) */
-  s->arg[133] = s->buffers.link_05.V;
-  s->arg[134] = s->buffers.link_05.V_r;
-  s->arg[135] = s->buffers.link_05.dV_r;
-  s->arg[136] = s->buffers.link_05.g_up;
-  s->arg[137] = &s->glue.sensors.q_joint_06;
-  s->arg[138] = &s->glue.sensors.dq_joint_06;
-  s->arg[139] = &s->buffers.references.dq_r_joint_06;
-  s->arg[140] = &s->buffers.references.ddq_r_joint_06;
-  s->arg[141] = p->link_06.origin_rotation;
-  s->arg[142] = p->link_06.origin_translation;
-  s->arg[143] = p->link_06.velocity_gain;
-  s->res[58] = s->buffers.link_06.V;
-  s->res[59] = s->buffers.link_06.V_r;
-  s->res[60] = s->buffers.link_06.dV_r;
-  s->res[61] = s->buffers.link_06.g_up;
-  s->res[62] = s->buffers.link_06.F_star_r;
-  s->res[63] = s->buffers.link_06.joint_rotation;
+  s->arg[223] = s->buffers.link_05.V;
+  s->arg[224] = s->buffers.link_05.V_r;
+  s->arg[225] = s->buffers.link_05.dV_r;
+  s->arg[226] = s->buffers.link_05.g_up;
+  s->arg[227] = &s->glue.sensors.q_joint_06;
+  s->arg[228] = &s->glue.sensors.dq_joint_06;
+  s->arg[229] = &s->buffers.references.dq_r_joint_06;
+  s->arg[230] = &s->buffers.references.ddq_r_joint_06;
+  s->arg[231] = p->link_06.origin_rotation;
+  s->arg[232] = p->link_06.origin_translation;
+  s->arg[233] = p->link_06.velocity_gain;
+  s->arg[234] = p->link_06.theta;
+  s->res[100] = s->buffers.link_06.V;
+  s->res[101] = s->buffers.link_06.V_r;
+  s->res[102] = s->buffers.link_06.dV_r;
+  s->res[103] = s->buffers.link_06.g_up;
+  s->res[104] = s->buffers.link_06.F_star_r;
+  s->res[105] = s->buffers.link_06.joint_rotation;
+  /* forward+adapt kernel of link_07_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  s->arg[235] = s->buffers.link_06.V;
+  s->arg[236] = s->buffers.link_06.V_r;
+  s->arg[237] = s->buffers.link_06.dV_r;
+  s->arg[238] = s->buffers.link_06.g_up;
+  s->arg[239] = &s->glue.sensors.q_joint_07;
+  s->arg[240] = &s->glue.sensors.dq_joint_07;
+  s->arg[241] = &s->buffers.references.dq_r_joint_07;
+  s->arg[242] = &s->buffers.references.ddq_r_joint_07;
+  s->arg[243] = p->link_07.origin_rotation;
+  s->arg[244] = p->link_07.origin_translation;
+  s->arg[245] = p->link_07.velocity_gain;
+  s->arg[246] = s->link_07.theta_hat;
+  s->arg[247] = p->link_07.theta_rate_dt;
+  s->arg[248] = p->link_07.theta_lower;
+  s->arg[249] = p->link_07.theta_upper;
+  s->res[106] = s->buffers.link_07.V;
+  s->res[107] = s->buffers.link_07.V_r;
+  s->res[108] = s->buffers.link_07.dV_r;
+  s->res[109] = s->buffers.link_07.g_up;
+  s->res[110] = s->buffers.link_07.F_star_r;
+  s->res[111] = s->buffers.link_07.joint_rotation;
+  s->res[112] = s->buffers.link_07.theta_next;
   /* forward kernel of link_07_forward, running link_01_forward's code (identical C) */
-  s->arg[145] = s->buffers.link_06.V;
-  s->arg[146] = s->buffers.link_06.V_r;
-  s->arg[147] = s->buffers.link_06.dV_r;
-  s->arg[148] = s->buffers.link_06.g_up;
-  s->arg[149] = &s->glue.sensors.q_joint_07;
-  s->arg[150] = &s->glue.sensors.dq_joint_07;
-  s->arg[151] = &s->buffers.references.dq_r_joint_07;
-  s->arg[152] = &s->buffers.references.ddq_r_joint_07;
-  s->arg[153] = p->link_07.origin_rotation;
-  s->arg[154] = p->link_07.origin_translation;
-  s->arg[155] = p->link_07.velocity_gain;
-  s->res[64] = s->buffers.link_07.V;
-  s->res[65] = s->buffers.link_07.V_r;
-  s->res[66] = s->buffers.link_07.dV_r;
-  s->res[67] = s->buffers.link_07.g_up;
-  s->res[68] = s->buffers.link_07.F_star_r;
-  s->res[69] = s->buffers.link_07.joint_rotation;
+  s->arg[250] = s->buffers.link_06.V;
+  s->arg[251] = s->buffers.link_06.V_r;
+  s->arg[252] = s->buffers.link_06.dV_r;
+  s->arg[253] = s->buffers.link_06.g_up;
+  s->arg[254] = &s->glue.sensors.q_joint_07;
+  s->arg[255] = &s->glue.sensors.dq_joint_07;
+  s->arg[256] = &s->buffers.references.dq_r_joint_07;
+  s->arg[257] = &s->buffers.references.ddq_r_joint_07;
+  s->arg[258] = p->link_07.origin_rotation;
+  s->arg[259] = p->link_07.origin_translation;
+  s->arg[260] = p->link_07.velocity_gain;
+  s->arg[261] = p->link_07.theta;
+  s->res[113] = s->buffers.link_07.V;
+  s->res[114] = s->buffers.link_07.V_r;
+  s->res[115] = s->buffers.link_07.dV_r;
+  s->res[116] = s->buffers.link_07.g_up;
+  s->res[117] = s->buffers.link_07.F_star_r;
+  s->res[118] = s->buffers.link_07.joint_rotation;
+  /* forward+adapt kernel of link_08_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  s->arg[262] = s->buffers.link_07.V;
+  s->arg[263] = s->buffers.link_07.V_r;
+  s->arg[264] = s->buffers.link_07.dV_r;
+  s->arg[265] = s->buffers.link_07.g_up;
+  s->arg[266] = &s->glue.sensors.q_joint_08;
+  s->arg[267] = &s->glue.sensors.dq_joint_08;
+  s->arg[268] = &s->buffers.references.dq_r_joint_08;
+  s->arg[269] = &s->buffers.references.ddq_r_joint_08;
+  s->arg[270] = p->link_08.origin_rotation;
+  s->arg[271] = p->link_08.origin_translation;
+  s->arg[272] = p->link_08.velocity_gain;
+  s->arg[273] = s->link_08.theta_hat;
+  s->arg[274] = p->link_08.theta_rate_dt;
+  s->arg[275] = p->link_08.theta_lower;
+  s->arg[276] = p->link_08.theta_upper;
+  s->res[119] = s->buffers.link_08.V;
+  s->res[120] = s->buffers.link_08.V_r;
+  s->res[121] = s->buffers.link_08.dV_r;
+  s->res[122] = s->buffers.link_08.g_up;
+  s->res[123] = s->buffers.link_08.F_star_r;
+  s->res[124] = s->buffers.link_08.joint_rotation;
+  s->res[125] = s->buffers.link_08.theta_next;
   /* forward kernel of link_08_forward, running link_01_forward's code (identical C) */
-  s->arg[157] = s->buffers.link_07.V;
-  s->arg[158] = s->buffers.link_07.V_r;
-  s->arg[159] = s->buffers.link_07.dV_r;
-  s->arg[160] = s->buffers.link_07.g_up;
-  s->arg[161] = &s->glue.sensors.q_joint_08;
-  s->arg[162] = &s->glue.sensors.dq_joint_08;
-  s->arg[163] = &s->buffers.references.dq_r_joint_08;
-  s->arg[164] = &s->buffers.references.ddq_r_joint_08;
-  s->arg[165] = p->link_08.origin_rotation;
-  s->arg[166] = p->link_08.origin_translation;
-  s->arg[167] = p->link_08.velocity_gain;
-  s->res[70] = s->buffers.link_08.V;
-  s->res[71] = s->buffers.link_08.V_r;
-  s->res[72] = s->buffers.link_08.dV_r;
-  s->res[73] = s->buffers.link_08.g_up;
-  s->res[74] = s->buffers.link_08.F_star_r;
-  s->res[75] = s->buffers.link_08.joint_rotation;
+  s->arg[277] = s->buffers.link_07.V;
+  s->arg[278] = s->buffers.link_07.V_r;
+  s->arg[279] = s->buffers.link_07.dV_r;
+  s->arg[280] = s->buffers.link_07.g_up;
+  s->arg[281] = &s->glue.sensors.q_joint_08;
+  s->arg[282] = &s->glue.sensors.dq_joint_08;
+  s->arg[283] = &s->buffers.references.dq_r_joint_08;
+  s->arg[284] = &s->buffers.references.ddq_r_joint_08;
+  s->arg[285] = p->link_08.origin_rotation;
+  s->arg[286] = p->link_08.origin_translation;
+  s->arg[287] = p->link_08.velocity_gain;
+  s->arg[288] = p->link_08.theta;
+  s->res[126] = s->buffers.link_08.V;
+  s->res[127] = s->buffers.link_08.V_r;
+  s->res[128] = s->buffers.link_08.dV_r;
+  s->res[129] = s->buffers.link_08.g_up;
+  s->res[130] = s->buffers.link_08.F_star_r;
+  s->res[131] = s->buffers.link_08.joint_rotation;
+  /* forward+adapt kernel of link_09_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  s->arg[289] = s->buffers.link_08.V;
+  s->arg[290] = s->buffers.link_08.V_r;
+  s->arg[291] = s->buffers.link_08.dV_r;
+  s->arg[292] = s->buffers.link_08.g_up;
+  s->arg[293] = &s->glue.sensors.q_joint_09;
+  s->arg[294] = &s->glue.sensors.dq_joint_09;
+  s->arg[295] = &s->buffers.references.dq_r_joint_09;
+  s->arg[296] = &s->buffers.references.ddq_r_joint_09;
+  s->arg[297] = p->link_09.origin_rotation;
+  s->arg[298] = p->link_09.origin_translation;
+  s->arg[299] = p->link_09.velocity_gain;
+  s->arg[300] = s->link_09.theta_hat;
+  s->arg[301] = p->link_09.theta_rate_dt;
+  s->arg[302] = p->link_09.theta_lower;
+  s->arg[303] = p->link_09.theta_upper;
+  s->res[132] = s->buffers.link_09.V;
+  s->res[133] = s->buffers.link_09.V_r;
+  s->res[134] = s->buffers.link_09.dV_r;
+  s->res[135] = s->buffers.link_09.g_up;
+  s->res[136] = s->buffers.link_09.F_star_r;
+  s->res[137] = s->buffers.link_09.joint_rotation;
+  s->res[138] = s->buffers.link_09.theta_next;
   /* forward kernel of link_09_forward, running link_01_forward's code (identical C) */
-  s->arg[169] = s->buffers.link_08.V;
-  s->arg[170] = s->buffers.link_08.V_r;
-  s->arg[171] = s->buffers.link_08.dV_r;
-  s->arg[172] = s->buffers.link_08.g_up;
-  s->arg[173] = &s->glue.sensors.q_joint_09;
-  s->arg[174] = &s->glue.sensors.dq_joint_09;
-  s->arg[175] = &s->buffers.references.dq_r_joint_09;
-  s->arg[176] = &s->buffers.references.ddq_r_joint_09;
-  s->arg[177] = p->link_09.origin_rotation;
-  s->arg[178] = p->link_09.origin_translation;
-  s->arg[179] = p->link_09.velocity_gain;
-  s->res[76] = s->buffers.link_09.V;
-  s->res[77] = s->buffers.link_09.V_r;
-  s->res[78] = s->buffers.link_09.dV_r;
-  s->res[79] = s->buffers.link_09.g_up;
-  s->res[80] = s->buffers.link_09.F_star_r;
-  s->res[81] = s->buffers.link_09.joint_rotation;
+  s->arg[304] = s->buffers.link_08.V;
+  s->arg[305] = s->buffers.link_08.V_r;
+  s->arg[306] = s->buffers.link_08.dV_r;
+  s->arg[307] = s->buffers.link_08.g_up;
+  s->arg[308] = &s->glue.sensors.q_joint_09;
+  s->arg[309] = &s->glue.sensors.dq_joint_09;
+  s->arg[310] = &s->buffers.references.dq_r_joint_09;
+  s->arg[311] = &s->buffers.references.ddq_r_joint_09;
+  s->arg[312] = p->link_09.origin_rotation;
+  s->arg[313] = p->link_09.origin_translation;
+  s->arg[314] = p->link_09.velocity_gain;
+  s->arg[315] = p->link_09.theta;
+  s->res[139] = s->buffers.link_09.V;
+  s->res[140] = s->buffers.link_09.V_r;
+  s->res[141] = s->buffers.link_09.dV_r;
+  s->res[142] = s->buffers.link_09.g_up;
+  s->res[143] = s->buffers.link_09.F_star_r;
+  s->res[144] = s->buffers.link_09.joint_rotation;
+  /* forward+adapt kernel of link_10_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  s->arg[316] = s->buffers.link_09.V;
+  s->arg[317] = s->buffers.link_09.V_r;
+  s->arg[318] = s->buffers.link_09.dV_r;
+  s->arg[319] = s->buffers.link_09.g_up;
+  s->arg[320] = &s->glue.sensors.q_joint_10;
+  s->arg[321] = &s->glue.sensors.dq_joint_10;
+  s->arg[322] = &s->buffers.references.dq_r_joint_10;
+  s->arg[323] = &s->buffers.references.ddq_r_joint_10;
+  s->arg[324] = p->link_10.origin_rotation;
+  s->arg[325] = p->link_10.origin_translation;
+  s->arg[326] = p->link_10.velocity_gain;
+  s->arg[327] = s->link_10.theta_hat;
+  s->arg[328] = p->link_10.theta_rate_dt;
+  s->arg[329] = p->link_10.theta_lower;
+  s->arg[330] = p->link_10.theta_upper;
+  s->res[145] = s->buffers.link_10.V;
+  s->res[146] = s->buffers.link_10.V_r;
+  s->res[147] = s->buffers.link_10.dV_r;
+  s->res[148] = s->buffers.link_10.g_up;
+  s->res[149] = s->buffers.link_10.F_star_r;
+  s->res[150] = s->buffers.link_10.joint_rotation;
+  s->res[151] = s->buffers.link_10.theta_next;
   /* forward kernel of link_10_forward, running link_01_forward's code (identical C) */
-  s->arg[181] = s->buffers.link_09.V;
-  s->arg[182] = s->buffers.link_09.V_r;
-  s->arg[183] = s->buffers.link_09.dV_r;
-  s->arg[184] = s->buffers.link_09.g_up;
-  s->arg[185] = &s->glue.sensors.q_joint_10;
-  s->arg[186] = &s->glue.sensors.dq_joint_10;
-  s->arg[187] = &s->buffers.references.dq_r_joint_10;
-  s->arg[188] = &s->buffers.references.ddq_r_joint_10;
-  s->arg[189] = p->link_10.origin_rotation;
-  s->arg[190] = p->link_10.origin_translation;
-  s->arg[191] = p->link_10.velocity_gain;
-  s->res[82] = s->buffers.link_10.V;
-  s->res[83] = s->buffers.link_10.V_r;
-  s->res[84] = s->buffers.link_10.dV_r;
-  s->res[85] = s->buffers.link_10.g_up;
-  s->res[86] = s->buffers.link_10.F_star_r;
-  s->res[87] = s->buffers.link_10.joint_rotation;
+  s->arg[331] = s->buffers.link_09.V;
+  s->arg[332] = s->buffers.link_09.V_r;
+  s->arg[333] = s->buffers.link_09.dV_r;
+  s->arg[334] = s->buffers.link_09.g_up;
+  s->arg[335] = &s->glue.sensors.q_joint_10;
+  s->arg[336] = &s->glue.sensors.dq_joint_10;
+  s->arg[337] = &s->buffers.references.dq_r_joint_10;
+  s->arg[338] = &s->buffers.references.ddq_r_joint_10;
+  s->arg[339] = p->link_10.origin_rotation;
+  s->arg[340] = p->link_10.origin_translation;
+  s->arg[341] = p->link_10.velocity_gain;
+  s->arg[342] = p->link_10.theta;
+  s->res[152] = s->buffers.link_10.V;
+  s->res[153] = s->buffers.link_10.V_r;
+  s->res[154] = s->buffers.link_10.dV_r;
+  s->res[155] = s->buffers.link_10.g_up;
+  s->res[156] = s->buffers.link_10.F_star_r;
+  s->res[157] = s->buffers.link_10.joint_rotation;
+  /* forward+adapt kernel of link_11_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  s->arg[343] = s->buffers.link_10.V;
+  s->arg[344] = s->buffers.link_10.V_r;
+  s->arg[345] = s->buffers.link_10.dV_r;
+  s->arg[346] = s->buffers.link_10.g_up;
+  s->arg[347] = &s->glue.sensors.q_joint_11;
+  s->arg[348] = &s->glue.sensors.dq_joint_11;
+  s->arg[349] = &s->buffers.references.dq_r_joint_11;
+  s->arg[350] = &s->buffers.references.ddq_r_joint_11;
+  s->arg[351] = p->link_11.origin_rotation;
+  s->arg[352] = p->link_11.origin_translation;
+  s->arg[353] = p->link_11.velocity_gain;
+  s->arg[354] = s->link_11.theta_hat;
+  s->arg[355] = p->link_11.theta_rate_dt;
+  s->arg[356] = p->link_11.theta_lower;
+  s->arg[357] = p->link_11.theta_upper;
+  s->res[158] = s->buffers.link_11.V;
+  s->res[159] = s->buffers.link_11.V_r;
+  s->res[160] = s->buffers.link_11.dV_r;
+  s->res[161] = s->buffers.link_11.g_up;
+  s->res[162] = s->buffers.link_11.F_star_r;
+  s->res[163] = s->buffers.link_11.joint_rotation;
+  s->res[164] = s->buffers.link_11.theta_next;
   /* forward kernel of link_11_forward, running link_01_forward's code (identical C) */
-  s->arg[193] = s->buffers.link_10.V;
-  s->arg[194] = s->buffers.link_10.V_r;
-  s->arg[195] = s->buffers.link_10.dV_r;
-  s->arg[196] = s->buffers.link_10.g_up;
-  s->arg[197] = &s->glue.sensors.q_joint_11;
-  s->arg[198] = &s->glue.sensors.dq_joint_11;
-  s->arg[199] = &s->buffers.references.dq_r_joint_11;
-  s->arg[200] = &s->buffers.references.ddq_r_joint_11;
-  s->arg[201] = p->link_11.origin_rotation;
-  s->arg[202] = p->link_11.origin_translation;
-  s->arg[203] = p->link_11.velocity_gain;
-  s->res[88] = s->buffers.link_11.V;
-  s->res[89] = s->buffers.link_11.V_r;
-  s->res[90] = s->buffers.link_11.dV_r;
-  s->res[91] = s->buffers.link_11.g_up;
-  s->res[92] = s->buffers.link_11.F_star_r;
-  s->res[93] = s->buffers.link_11.joint_rotation;
+  s->arg[358] = s->buffers.link_10.V;
+  s->arg[359] = s->buffers.link_10.V_r;
+  s->arg[360] = s->buffers.link_10.dV_r;
+  s->arg[361] = s->buffers.link_10.g_up;
+  s->arg[362] = &s->glue.sensors.q_joint_11;
+  s->arg[363] = &s->glue.sensors.dq_joint_11;
+  s->arg[364] = &s->buffers.references.dq_r_joint_11;
+  s->arg[365] = &s->buffers.references.ddq_r_joint_11;
+  s->arg[366] = p->link_11.origin_rotation;
+  s->arg[367] = p->link_11.origin_translation;
+  s->arg[368] = p->link_11.velocity_gain;
+  s->arg[369] = p->link_11.theta;
+  s->res[165] = s->buffers.link_11.V;
+  s->res[166] = s->buffers.link_11.V_r;
+  s->res[167] = s->buffers.link_11.dV_r;
+  s->res[168] = s->buffers.link_11.g_up;
+  s->res[169] = s->buffers.link_11.F_star_r;
+  s->res[170] = s->buffers.link_11.joint_rotation;
+  /* forward+adapt kernel of link_12_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  s->arg[370] = s->buffers.link_11.V;
+  s->arg[371] = s->buffers.link_11.V_r;
+  s->arg[372] = s->buffers.link_11.dV_r;
+  s->arg[373] = s->buffers.link_11.g_up;
+  s->arg[374] = &s->glue.sensors.q_joint_12;
+  s->arg[375] = &s->glue.sensors.dq_joint_12;
+  s->arg[376] = &s->buffers.references.dq_r_joint_12;
+  s->arg[377] = &s->buffers.references.ddq_r_joint_12;
+  s->arg[378] = p->link_12.origin_rotation;
+  s->arg[379] = p->link_12.origin_translation;
+  s->arg[380] = p->link_12.velocity_gain;
+  s->arg[381] = s->link_12.theta_hat;
+  s->arg[382] = p->link_12.theta_rate_dt;
+  s->arg[383] = p->link_12.theta_lower;
+  s->arg[384] = p->link_12.theta_upper;
+  s->res[171] = s->buffers.link_12.V;
+  s->res[172] = s->buffers.link_12.V_r;
+  s->res[173] = s->buffers.link_12.dV_r;
+  s->res[174] = s->buffers.link_12.g_up;
+  s->res[175] = s->buffers.link_12.F_star_r;
+  s->res[176] = s->buffers.link_12.joint_rotation;
+  s->res[177] = s->buffers.link_12.theta_next;
   /* forward kernel of link_12_forward, running link_01_forward's code (identical C) */
-  s->arg[205] = s->buffers.link_11.V;
-  s->arg[206] = s->buffers.link_11.V_r;
-  s->arg[207] = s->buffers.link_11.dV_r;
-  s->arg[208] = s->buffers.link_11.g_up;
-  s->arg[209] = &s->glue.sensors.q_joint_12;
-  s->arg[210] = &s->glue.sensors.dq_joint_12;
-  s->arg[211] = &s->buffers.references.dq_r_joint_12;
-  s->arg[212] = &s->buffers.references.ddq_r_joint_12;
-  s->arg[213] = p->link_12.origin_rotation;
-  s->arg[214] = p->link_12.origin_translation;
-  s->arg[215] = p->link_12.velocity_gain;
-  s->res[94] = s->buffers.link_12.V;
-  s->res[95] = s->buffers.link_12.V_r;
-  s->res[96] = s->buffers.link_12.dV_r;
-  s->res[97] = s->buffers.link_12.g_up;
-  s->res[98] = s->buffers.link_12.F_star_r;
-  s->res[99] = s->buffers.link_12.joint_rotation;
-  /* adapt kernel of link_01_adapt */
-  s->arg[217] = s->buffers.link_01.V;
-  s->arg[218] = s->buffers.link_01.V_r;
-  s->arg[219] = s->buffers.link_01.dV_r;
-  s->arg[220] = s->buffers.link_01.g_up;
-  s->arg[222] = p->link_01.theta_rate_dt;
-  s->arg[223] = p->link_01.theta_lower;
-  s->arg[224] = p->link_01.theta_upper;
-  s->res[100] = s->buffers.link_01.theta_next;
-  /* adapt kernel of link_02_adapt, running link_01_adapt's code (identical C) */
-  s->arg[225] = s->buffers.link_02.V;
-  s->arg[226] = s->buffers.link_02.V_r;
-  s->arg[227] = s->buffers.link_02.dV_r;
-  s->arg[228] = s->buffers.link_02.g_up;
-  s->arg[230] = p->link_02.theta_rate_dt;
-  s->arg[231] = p->link_02.theta_lower;
-  s->arg[232] = p->link_02.theta_upper;
-  s->res[101] = s->buffers.link_02.theta_next;
-  /* adapt kernel of link_03_adapt, running link_01_adapt's code (identical C) */
-  s->arg[233] = s->buffers.link_03.V;
-  s->arg[234] = s->buffers.link_03.V_r;
-  s->arg[235] = s->buffers.link_03.dV_r;
-  s->arg[236] = s->buffers.link_03.g_up;
-  s->arg[238] = p->link_03.theta_rate_dt;
-  s->arg[239] = p->link_03.theta_lower;
-  s->arg[240] = p->link_03.theta_upper;
-  s->res[102] = s->buffers.link_03.theta_next;
-  /* adapt kernel of link_04_adapt, running link_01_adapt's code (identical C) */
-  s->arg[241] = s->buffers.link_04.V;
-  s->arg[242] = s->buffers.link_04.V_r;
-  s->arg[243] = s->buffers.link_04.dV_r;
-  s->arg[244] = s->buffers.link_04.g_up;
-  s->arg[246] = p->link_04.theta_rate_dt;
-  s->arg[247] = p->link_04.theta_lower;
-  s->arg[248] = p->link_04.theta_upper;
-  s->res[103] = s->buffers.link_04.theta_next;
-  /* adapt kernel of link_05_adapt, running link_01_adapt's code (identical C) */
-  s->arg[249] = s->buffers.link_05.V;
-  s->arg[250] = s->buffers.link_05.V_r;
-  s->arg[251] = s->buffers.link_05.dV_r;
-  s->arg[252] = s->buffers.link_05.g_up;
-  s->arg[254] = p->link_05.theta_rate_dt;
-  s->arg[255] = p->link_05.theta_lower;
-  s->arg[256] = p->link_05.theta_upper;
-  s->res[104] = s->buffers.link_05.theta_next;
-  /* adapt kernel of link_06_adapt, running link_01_adapt's code (identical C) */
-  s->arg[257] = s->buffers.link_06.V;
-  s->arg[258] = s->buffers.link_06.V_r;
-  s->arg[259] = s->buffers.link_06.dV_r;
-  s->arg[260] = s->buffers.link_06.g_up;
-  s->arg[262] = p->link_06.theta_rate_dt;
-  s->arg[263] = p->link_06.theta_lower;
-  s->arg[264] = p->link_06.theta_upper;
-  s->res[105] = s->buffers.link_06.theta_next;
-  /* adapt kernel of link_07_adapt, running link_01_adapt's code (identical C) */
-  s->arg[265] = s->buffers.link_07.V;
-  s->arg[266] = s->buffers.link_07.V_r;
-  s->arg[267] = s->buffers.link_07.dV_r;
-  s->arg[268] = s->buffers.link_07.g_up;
-  s->arg[270] = p->link_07.theta_rate_dt;
-  s->arg[271] = p->link_07.theta_lower;
-  s->arg[272] = p->link_07.theta_upper;
-  s->res[106] = s->buffers.link_07.theta_next;
-  /* adapt kernel of link_08_adapt, running link_01_adapt's code (identical C) */
-  s->arg[273] = s->buffers.link_08.V;
-  s->arg[274] = s->buffers.link_08.V_r;
-  s->arg[275] = s->buffers.link_08.dV_r;
-  s->arg[276] = s->buffers.link_08.g_up;
-  s->arg[278] = p->link_08.theta_rate_dt;
-  s->arg[279] = p->link_08.theta_lower;
-  s->arg[280] = p->link_08.theta_upper;
-  s->res[107] = s->buffers.link_08.theta_next;
-  /* adapt kernel of link_09_adapt, running link_01_adapt's code (identical C) */
-  s->arg[281] = s->buffers.link_09.V;
-  s->arg[282] = s->buffers.link_09.V_r;
-  s->arg[283] = s->buffers.link_09.dV_r;
-  s->arg[284] = s->buffers.link_09.g_up;
-  s->arg[286] = p->link_09.theta_rate_dt;
-  s->arg[287] = p->link_09.theta_lower;
-  s->arg[288] = p->link_09.theta_upper;
-  s->res[108] = s->buffers.link_09.theta_next;
-  /* adapt kernel of link_10_adapt, running link_01_adapt's code (identical C) */
-  s->arg[289] = s->buffers.link_10.V;
-  s->arg[290] = s->buffers.link_10.V_r;
-  s->arg[291] = s->buffers.link_10.dV_r;
-  s->arg[292] = s->buffers.link_10.g_up;
-  s->arg[294] = p->link_10.theta_rate_dt;
-  s->arg[295] = p->link_10.theta_lower;
-  s->arg[296] = p->link_10.theta_upper;
-  s->res[109] = s->buffers.link_10.theta_next;
-  /* adapt kernel of link_11_adapt, running link_01_adapt's code (identical C) */
-  s->arg[297] = s->buffers.link_11.V;
-  s->arg[298] = s->buffers.link_11.V_r;
-  s->arg[299] = s->buffers.link_11.dV_r;
-  s->arg[300] = s->buffers.link_11.g_up;
-  s->arg[302] = p->link_11.theta_rate_dt;
-  s->arg[303] = p->link_11.theta_lower;
-  s->arg[304] = p->link_11.theta_upper;
-  s->res[110] = s->buffers.link_11.theta_next;
-  /* adapt kernel of link_12_adapt, running link_01_adapt's code (identical C) */
-  s->arg[305] = s->buffers.link_12.V;
-  s->arg[306] = s->buffers.link_12.V_r;
-  s->arg[307] = s->buffers.link_12.dV_r;
-  s->arg[308] = s->buffers.link_12.g_up;
-  s->arg[310] = p->link_12.theta_rate_dt;
-  s->arg[311] = p->link_12.theta_lower;
-  s->arg[312] = p->link_12.theta_upper;
-  s->res[111] = s->buffers.link_12.theta_next;
+  s->arg[385] = s->buffers.link_11.V;
+  s->arg[386] = s->buffers.link_11.V_r;
+  s->arg[387] = s->buffers.link_11.dV_r;
+  s->arg[388] = s->buffers.link_11.g_up;
+  s->arg[389] = &s->glue.sensors.q_joint_12;
+  s->arg[390] = &s->glue.sensors.dq_joint_12;
+  s->arg[391] = &s->buffers.references.dq_r_joint_12;
+  s->arg[392] = &s->buffers.references.ddq_r_joint_12;
+  s->arg[393] = p->link_12.origin_rotation;
+  s->arg[394] = p->link_12.origin_translation;
+  s->arg[395] = p->link_12.velocity_gain;
+  s->arg[396] = p->link_12.theta;
+  s->res[178] = s->buffers.link_12.V;
+  s->res[179] = s->buffers.link_12.V_r;
+  s->res[180] = s->buffers.link_12.dV_r;
+  s->res[181] = s->buffers.link_12.g_up;
+  s->res[182] = s->buffers.link_12.F_star_r;
+  s->res[183] = s->buffers.link_12.joint_rotation;
   /* backward kernel of link_12_backward_folded */
-  s->arg[313] = s->buffers.link_12.joint_rotation;
-  s->arg[314] = s->buffers.link_12.F_star_r;
-  s->arg[315] = s->buffers.link_12.child_sum;
-  s->arg[316] = p->link_12.origin_rotation;
-  s->arg[317] = p->link_12.origin_translation;
-  s->res[112] = s->buffers.link_12.F_r;
-  s->res[113] = &s->buffers.link_12.tau_r;
-  s->res[114] = s->buffers.link_12.to_parent;
+  s->arg[397] = s->buffers.link_12.joint_rotation;
+  s->arg[398] = s->buffers.link_12.F_star_r;
+  s->arg[399] = s->buffers.link_12.child_sum;
+  s->arg[400] = p->link_12.origin_rotation;
+  s->arg[401] = p->link_12.origin_translation;
+  s->res[184] = s->buffers.link_12.F_r;
+  s->res[185] = &s->buffers.link_12.tau_r;
+  s->res[186] = s->buffers.link_12.to_parent;
   /* backward kernel of link_11_backward, running link_01_backward's code (identical C) */
-  s->arg[318] = s->buffers.link_11.joint_rotation;
-  s->arg[319] = s->buffers.link_11.F_star_r;
-  s->arg[320] = s->buffers.link_11.child_sum;
-  s->arg[321] = p->link_11.origin_rotation;
-  s->arg[322] = p->link_11.origin_translation;
-  s->res[115] = s->buffers.link_11.F_r;
-  s->res[116] = &s->buffers.link_11.tau_r;
-  s->res[117] = s->buffers.link_11.to_parent;
+  s->arg[402] = s->buffers.link_11.joint_rotation;
+  s->arg[403] = s->buffers.link_11.F_star_r;
+  s->arg[404] = s->buffers.link_11.child_sum;
+  s->arg[405] = p->link_11.origin_rotation;
+  s->arg[406] = p->link_11.origin_translation;
+  s->res[187] = s->buffers.link_11.F_r;
+  s->res[188] = &s->buffers.link_11.tau_r;
+  s->res[189] = s->buffers.link_11.to_parent;
   /* backward kernel of link_10_backward, running link_01_backward's code (identical C) */
-  s->arg[323] = s->buffers.link_10.joint_rotation;
-  s->arg[324] = s->buffers.link_10.F_star_r;
-  s->arg[325] = s->buffers.link_10.child_sum;
-  s->arg[326] = p->link_10.origin_rotation;
-  s->arg[327] = p->link_10.origin_translation;
-  s->res[118] = s->buffers.link_10.F_r;
-  s->res[119] = &s->buffers.link_10.tau_r;
-  s->res[120] = s->buffers.link_10.to_parent;
+  s->arg[407] = s->buffers.link_10.joint_rotation;
+  s->arg[408] = s->buffers.link_10.F_star_r;
+  s->arg[409] = s->buffers.link_10.child_sum;
+  s->arg[410] = p->link_10.origin_rotation;
+  s->arg[411] = p->link_10.origin_translation;
+  s->res[190] = s->buffers.link_10.F_r;
+  s->res[191] = &s->buffers.link_10.tau_r;
+  s->res[192] = s->buffers.link_10.to_parent;
   /* backward kernel of link_09_backward, running link_01_backward's code (identical C) */
-  s->arg[328] = s->buffers.link_09.joint_rotation;
-  s->arg[329] = s->buffers.link_09.F_star_r;
-  s->arg[330] = s->buffers.link_09.child_sum;
-  s->arg[331] = p->link_09.origin_rotation;
-  s->arg[332] = p->link_09.origin_translation;
-  s->res[121] = s->buffers.link_09.F_r;
-  s->res[122] = &s->buffers.link_09.tau_r;
-  s->res[123] = s->buffers.link_09.to_parent;
+  s->arg[412] = s->buffers.link_09.joint_rotation;
+  s->arg[413] = s->buffers.link_09.F_star_r;
+  s->arg[414] = s->buffers.link_09.child_sum;
+  s->arg[415] = p->link_09.origin_rotation;
+  s->arg[416] = p->link_09.origin_translation;
+  s->res[193] = s->buffers.link_09.F_r;
+  s->res[194] = &s->buffers.link_09.tau_r;
+  s->res[195] = s->buffers.link_09.to_parent;
   /* backward kernel of link_08_backward, running link_01_backward's code (identical C) */
-  s->arg[333] = s->buffers.link_08.joint_rotation;
-  s->arg[334] = s->buffers.link_08.F_star_r;
-  s->arg[335] = s->buffers.link_08.child_sum;
-  s->arg[336] = p->link_08.origin_rotation;
-  s->arg[337] = p->link_08.origin_translation;
-  s->res[124] = s->buffers.link_08.F_r;
-  s->res[125] = &s->buffers.link_08.tau_r;
-  s->res[126] = s->buffers.link_08.to_parent;
+  s->arg[417] = s->buffers.link_08.joint_rotation;
+  s->arg[418] = s->buffers.link_08.F_star_r;
+  s->arg[419] = s->buffers.link_08.child_sum;
+  s->arg[420] = p->link_08.origin_rotation;
+  s->arg[421] = p->link_08.origin_translation;
+  s->res[196] = s->buffers.link_08.F_r;
+  s->res[197] = &s->buffers.link_08.tau_r;
+  s->res[198] = s->buffers.link_08.to_parent;
   /* backward kernel of link_07_backward, running link_01_backward's code (identical C) */
-  s->arg[338] = s->buffers.link_07.joint_rotation;
-  s->arg[339] = s->buffers.link_07.F_star_r;
-  s->arg[340] = s->buffers.link_07.child_sum;
-  s->arg[341] = p->link_07.origin_rotation;
-  s->arg[342] = p->link_07.origin_translation;
-  s->res[127] = s->buffers.link_07.F_r;
-  s->res[128] = &s->buffers.link_07.tau_r;
-  s->res[129] = s->buffers.link_07.to_parent;
+  s->arg[422] = s->buffers.link_07.joint_rotation;
+  s->arg[423] = s->buffers.link_07.F_star_r;
+  s->arg[424] = s->buffers.link_07.child_sum;
+  s->arg[425] = p->link_07.origin_rotation;
+  s->arg[426] = p->link_07.origin_translation;
+  s->res[199] = s->buffers.link_07.F_r;
+  s->res[200] = &s->buffers.link_07.tau_r;
+  s->res[201] = s->buffers.link_07.to_parent;
   /* backward kernel of link_06_backward, running link_01_backward's code (identical C) */
-  s->arg[343] = s->buffers.link_06.joint_rotation;
-  s->arg[344] = s->buffers.link_06.F_star_r;
-  s->arg[345] = s->buffers.link_06.child_sum;
-  s->arg[346] = p->link_06.origin_rotation;
-  s->arg[347] = p->link_06.origin_translation;
-  s->res[130] = s->buffers.link_06.F_r;
-  s->res[131] = &s->buffers.link_06.tau_r;
-  s->res[132] = s->buffers.link_06.to_parent;
+  s->arg[427] = s->buffers.link_06.joint_rotation;
+  s->arg[428] = s->buffers.link_06.F_star_r;
+  s->arg[429] = s->buffers.link_06.child_sum;
+  s->arg[430] = p->link_06.origin_rotation;
+  s->arg[431] = p->link_06.origin_translation;
+  s->res[202] = s->buffers.link_06.F_r;
+  s->res[203] = &s->buffers.link_06.tau_r;
+  s->res[204] = s->buffers.link_06.to_parent;
   /* backward kernel of link_05_backward, running link_01_backward's code (identical C) */
-  s->arg[348] = s->buffers.link_05.joint_rotation;
-  s->arg[349] = s->buffers.link_05.F_star_r;
-  s->arg[350] = s->buffers.link_05.child_sum;
-  s->arg[351] = p->link_05.origin_rotation;
-  s->arg[352] = p->link_05.origin_translation;
-  s->res[133] = s->buffers.link_05.F_r;
-  s->res[134] = &s->buffers.link_05.tau_r;
-  s->res[135] = s->buffers.link_05.to_parent;
+  s->arg[432] = s->buffers.link_05.joint_rotation;
+  s->arg[433] = s->buffers.link_05.F_star_r;
+  s->arg[434] = s->buffers.link_05.child_sum;
+  s->arg[435] = p->link_05.origin_rotation;
+  s->arg[436] = p->link_05.origin_translation;
+  s->res[205] = s->buffers.link_05.F_r;
+  s->res[206] = &s->buffers.link_05.tau_r;
+  s->res[207] = s->buffers.link_05.to_parent;
   /* backward kernel of link_04_backward, running link_01_backward's code (identical C) */
-  s->arg[353] = s->buffers.link_04.joint_rotation;
-  s->arg[354] = s->buffers.link_04.F_star_r;
-  s->arg[355] = s->buffers.link_04.child_sum;
-  s->arg[356] = p->link_04.origin_rotation;
-  s->arg[357] = p->link_04.origin_translation;
-  s->res[136] = s->buffers.link_04.F_r;
-  s->res[137] = &s->buffers.link_04.tau_r;
-  s->res[138] = s->buffers.link_04.to_parent;
+  s->arg[437] = s->buffers.link_04.joint_rotation;
+  s->arg[438] = s->buffers.link_04.F_star_r;
+  s->arg[439] = s->buffers.link_04.child_sum;
+  s->arg[440] = p->link_04.origin_rotation;
+  s->arg[441] = p->link_04.origin_translation;
+  s->res[208] = s->buffers.link_04.F_r;
+  s->res[209] = &s->buffers.link_04.tau_r;
+  s->res[210] = s->buffers.link_04.to_parent;
   /* backward kernel of link_03_backward, running link_01_backward's code (identical C) */
-  s->arg[358] = s->buffers.link_03.joint_rotation;
-  s->arg[359] = s->buffers.link_03.F_star_r;
-  s->arg[360] = s->buffers.link_03.child_sum;
-  s->arg[361] = p->link_03.origin_rotation;
-  s->arg[362] = p->link_03.origin_translation;
-  s->res[139] = s->buffers.link_03.F_r;
-  s->res[140] = &s->buffers.link_03.tau_r;
-  s->res[141] = s->buffers.link_03.to_parent;
+  s->arg[442] = s->buffers.link_03.joint_rotation;
+  s->arg[443] = s->buffers.link_03.F_star_r;
+  s->arg[444] = s->buffers.link_03.child_sum;
+  s->arg[445] = p->link_03.origin_rotation;
+  s->arg[446] = p->link_03.origin_translation;
+  s->res[211] = s->buffers.link_03.F_r;
+  s->res[212] = &s->buffers.link_03.tau_r;
+  s->res[213] = s->buffers.link_03.to_parent;
   /* backward kernel of link_02_backward, running link_01_backward's code (identical C) */
-  s->arg[363] = s->buffers.link_02.joint_rotation;
-  s->arg[364] = s->buffers.link_02.F_star_r;
-  s->arg[365] = s->buffers.link_02.child_sum;
-  s->arg[366] = p->link_02.origin_rotation;
-  s->arg[367] = p->link_02.origin_translation;
-  s->res[142] = s->buffers.link_02.F_r;
-  s->res[143] = &s->buffers.link_02.tau_r;
-  s->res[144] = s->buffers.link_02.to_parent;
+  s->arg[447] = s->buffers.link_02.joint_rotation;
+  s->arg[448] = s->buffers.link_02.F_star_r;
+  s->arg[449] = s->buffers.link_02.child_sum;
+  s->arg[450] = p->link_02.origin_rotation;
+  s->arg[451] = p->link_02.origin_translation;
+  s->res[214] = s->buffers.link_02.F_r;
+  s->res[215] = &s->buffers.link_02.tau_r;
+  s->res[216] = s->buffers.link_02.to_parent;
   /* backward kernel of link_01_backward */
-  s->arg[368] = s->buffers.link_01.joint_rotation;
-  s->arg[369] = s->buffers.link_01.F_star_r;
-  s->arg[370] = s->buffers.link_01.child_sum;
-  s->arg[371] = p->link_01.origin_rotation;
-  s->arg[372] = p->link_01.origin_translation;
-  s->res[145] = s->buffers.link_01.F_r;
-  s->res[146] = &s->buffers.link_01.tau_r;
-  s->res[147] = s->buffers.link_01.to_parent;
+  s->arg[452] = s->buffers.link_01.joint_rotation;
+  s->arg[453] = s->buffers.link_01.F_star_r;
+  s->arg[454] = s->buffers.link_01.child_sum;
+  s->arg[455] = p->link_01.origin_rotation;
+  s->arg[456] = p->link_01.origin_translation;
+  s->res[217] = s->buffers.link_01.F_r;
+  s->res[218] = &s->buffers.link_01.tau_r;
+  s->res[219] = s->buffers.link_01.to_parent;
+  /* control+adapt_friction kernel of cylinder_01_control_adapting */
+  s->arg[457] = &s->glue.sensors.q_joint_01;
+  s->arg[458] = &s->glue.sensors.dq_joint_01;
+  s->arg[459] = &s->buffers.references.dq_r_joint_01;
+  s->arg[460] = &s->buffers.references.ddq_r_joint_01;
+  s->arg[461] = &s->buffers.link_01.tau_r;
+  s->arg[462] = &s->glue.sensors.p_a_cylinder_01;
+  s->arg[463] = &s->glue.sensors.p_b_cylinder_01;
+  s->arg[464] = &s->glue.sensors.p_s;
+  s->arg[465] = &s->glue.sensors.p_t;
+  s->arg[466] = &s->primed;
+  s->arg[467] = &s->cylinder_01.f_pr_previous;
+  s->arg[468] = &s->cylinder_01.df_pr_previous;
+  s->arg[469] = &p->cylinder_01.mount_a;
+  s->arg[470] = &p->cylinder_01.mount_b;
+  s->arg[471] = &p->cylinder_01.mount_phi0;
+  s->arg[472] = &p->cylinder_01.closed_length;
+  s->arg[473] = &p->cylinder_01.jacobian_sign;
+  s->arg[474] = &p->cylinder_01.jacobian_min;
+  s->arg[475] = &p->cylinder_01.area_a;
+  s->arg[476] = &p->cylinder_01.area_b;
+  s->arg[477] = &p->cylinder_01.stroke;
+  s->arg[478] = &p->cylinder_01.dead_volume_a;
+  s->arg[479] = &p->cylinder_01.dead_volume_b;
+  s->arg[480] = p->cylinder_01.valve_coefficients;
+  s->arg[481] = &p->cylinder_01.force_gain;
+  s->arg[482] = &p->cylinder_01.velocity_gain;
+  s->arg[483] = &p->cylinder_01.friction_smoothing;
+  s->arg[484] = s->cylinder_01.friction_hat;
+  s->arg[485] = &p->cylinder_01.friction_adapt;
+  s->arg[486] = p->cylinder_01.friction_rate_dt;
+  s->arg[487] = p->cylinder_01.friction_lower;
+  s->arg[488] = p->cylinder_01.friction_upper;
+  s->arg[490] = &p->cylinder_01.cylinder_adapt;
+  s->arg[491] = p->cylinder_01.cylinder_rate_dt;
+  s->arg[492] = p->cylinder_01.cylinder_lower;
+  s->arg[493] = p->cylinder_01.cylinder_upper;
+  s->arg[494] = &p->cylinder_01.sample_time;
+  s->arg[495] = &p->cylinder_01.derivative_filter;
+  s->arg[496] = &p->cylinder_01.pressure_margin;
+  s->arg[497] = &p->cylinder_01.stroke_margin;
+  s->res[220] = &s->buffers.cylinder_01.u;
+  s->res[221] = &s->buffers.cylinder_01.f_pr;
+  s->res[222] = &s->buffers.cylinder_01.f_p;
+  s->res[223] = &s->buffers.cylinder_01.x;
+  s->res[224] = &s->buffers.cylinder_01.dx_r;
+  s->res[225] = s->buffers.cylinder_01.flags;
+  s->res[226] = &s->buffers.cylinder_01.f_pr_next;
+  s->res[227] = &s->buffers.cylinder_01.df_pr_next;
+  s->res[228] = s->buffers.cylinder_01.s_friction;
+  s->res[229] = s->buffers.cylinder_01.s_cylinder;
+  s->res[230] = s->buffers.cylinder_01.friction_next;
   /* control kernel of cylinder_01_control */
-  s->arg[373] = &s->glue.sensors.q_joint_01;
-  s->arg[374] = &s->glue.sensors.dq_joint_01;
-  s->arg[375] = &s->buffers.references.dq_r_joint_01;
-  s->arg[376] = &s->buffers.references.ddq_r_joint_01;
-  s->arg[377] = &s->buffers.link_01.tau_r;
-  s->arg[378] = &s->glue.sensors.p_a_cylinder_01;
-  s->arg[379] = &s->glue.sensors.p_b_cylinder_01;
-  s->arg[380] = &s->glue.sensors.p_s;
-  s->arg[381] = &s->glue.sensors.p_t;
-  s->arg[382] = &s->primed;
-  s->arg[383] = &s->cylinder_01.f_pr_previous;
-  s->arg[384] = &s->cylinder_01.df_pr_previous;
-  s->arg[385] = &p->cylinder_01.mount_a;
-  s->arg[386] = &p->cylinder_01.mount_b;
-  s->arg[387] = &p->cylinder_01.mount_phi0;
-  s->arg[388] = &p->cylinder_01.closed_length;
-  s->arg[389] = &p->cylinder_01.jacobian_sign;
-  s->arg[390] = &p->cylinder_01.jacobian_min;
-  s->arg[391] = &p->cylinder_01.area_a;
-  s->arg[392] = &p->cylinder_01.area_b;
-  s->arg[393] = &p->cylinder_01.stroke;
-  s->arg[394] = &p->cylinder_01.dead_volume_a;
-  s->arg[395] = &p->cylinder_01.dead_volume_b;
-  s->arg[396] = p->cylinder_01.valve_coefficients;
-  s->arg[397] = &p->cylinder_01.force_gain;
-  s->arg[398] = &p->cylinder_01.velocity_gain;
-  s->arg[399] = &p->cylinder_01.friction_smoothing;
-  s->arg[401] = &p->cylinder_01.friction_adapt;
-  s->arg[402] = p->cylinder_01.friction_rate_dt;
-  s->arg[403] = p->cylinder_01.friction_lower;
-  s->arg[404] = p->cylinder_01.friction_upper;
-  s->arg[406] = &p->cylinder_01.cylinder_adapt;
-  s->arg[407] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[408] = p->cylinder_01.cylinder_lower;
-  s->arg[409] = p->cylinder_01.cylinder_upper;
-  s->arg[410] = &p->cylinder_01.sample_time;
-  s->arg[411] = &p->cylinder_01.derivative_filter;
-  s->arg[412] = &p->cylinder_01.pressure_margin;
-  s->arg[413] = &p->cylinder_01.stroke_margin;
-  s->res[148] = &s->buffers.cylinder_01.u;
-  s->res[149] = &s->buffers.cylinder_01.f_pr;
-  s->res[150] = &s->buffers.cylinder_01.f_p;
-  s->res[151] = &s->buffers.cylinder_01.x;
-  s->res[152] = &s->buffers.cylinder_01.dx_r;
-  s->res[153] = s->buffers.cylinder_01.flags;
-  s->res[154] = &s->buffers.cylinder_01.f_pr_next;
-  s->res[155] = &s->buffers.cylinder_01.df_pr_next;
-  s->res[156] = s->buffers.cylinder_01.s_friction;
-  s->res[157] = s->buffers.cylinder_01.s_cylinder;
+  s->arg[498] = &s->glue.sensors.q_joint_01;
+  s->arg[499] = &s->glue.sensors.dq_joint_01;
+  s->arg[500] = &s->buffers.references.dq_r_joint_01;
+  s->arg[501] = &s->buffers.references.ddq_r_joint_01;
+  s->arg[502] = &s->buffers.link_01.tau_r;
+  s->arg[503] = &s->glue.sensors.p_a_cylinder_01;
+  s->arg[504] = &s->glue.sensors.p_b_cylinder_01;
+  s->arg[505] = &s->glue.sensors.p_s;
+  s->arg[506] = &s->glue.sensors.p_t;
+  s->arg[507] = &s->primed;
+  s->arg[508] = &s->cylinder_01.f_pr_previous;
+  s->arg[509] = &s->cylinder_01.df_pr_previous;
+  s->arg[510] = &p->cylinder_01.mount_a;
+  s->arg[511] = &p->cylinder_01.mount_b;
+  s->arg[512] = &p->cylinder_01.mount_phi0;
+  s->arg[513] = &p->cylinder_01.closed_length;
+  s->arg[514] = &p->cylinder_01.jacobian_sign;
+  s->arg[515] = &p->cylinder_01.jacobian_min;
+  s->arg[516] = &p->cylinder_01.area_a;
+  s->arg[517] = &p->cylinder_01.area_b;
+  s->arg[518] = &p->cylinder_01.stroke;
+  s->arg[519] = &p->cylinder_01.dead_volume_a;
+  s->arg[520] = &p->cylinder_01.dead_volume_b;
+  s->arg[521] = p->cylinder_01.valve_coefficients;
+  s->arg[522] = &p->cylinder_01.force_gain;
+  s->arg[523] = &p->cylinder_01.velocity_gain;
+  s->arg[524] = &p->cylinder_01.friction_smoothing;
+  s->arg[525] = p->cylinder_01.friction;
+  s->arg[526] = &p->cylinder_01.friction_adapt;
+  s->arg[527] = p->cylinder_01.friction_rate_dt;
+  s->arg[528] = p->cylinder_01.friction_lower;
+  s->arg[529] = p->cylinder_01.friction_upper;
+  s->arg[531] = &p->cylinder_01.cylinder_adapt;
+  s->arg[532] = p->cylinder_01.cylinder_rate_dt;
+  s->arg[533] = p->cylinder_01.cylinder_lower;
+  s->arg[534] = p->cylinder_01.cylinder_upper;
+  s->arg[535] = &p->cylinder_01.sample_time;
+  s->arg[536] = &p->cylinder_01.derivative_filter;
+  s->arg[537] = &p->cylinder_01.pressure_margin;
+  s->arg[538] = &p->cylinder_01.stroke_margin;
+  s->res[231] = &s->buffers.cylinder_01.u;
+  s->res[232] = &s->buffers.cylinder_01.f_pr;
+  s->res[233] = &s->buffers.cylinder_01.f_p;
+  s->res[234] = &s->buffers.cylinder_01.x;
+  s->res[235] = &s->buffers.cylinder_01.dx_r;
+  s->res[236] = s->buffers.cylinder_01.flags;
+  s->res[237] = &s->buffers.cylinder_01.f_pr_next;
+  s->res[238] = &s->buffers.cylinder_01.df_pr_next;
+  s->res[239] = s->buffers.cylinder_01.s_friction;
+  s->res[240] = s->buffers.cylinder_01.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_02_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[539] = &s->glue.sensors.q_joint_02;
+  s->arg[540] = &s->glue.sensors.dq_joint_02;
+  s->arg[541] = &s->buffers.references.dq_r_joint_02;
+  s->arg[542] = &s->buffers.references.ddq_r_joint_02;
+  s->arg[543] = &s->buffers.link_02.tau_r;
+  s->arg[544] = &s->glue.sensors.p_a_cylinder_02;
+  s->arg[545] = &s->glue.sensors.p_b_cylinder_02;
+  s->arg[546] = &s->glue.sensors.p_s;
+  s->arg[547] = &s->glue.sensors.p_t;
+  s->arg[548] = &s->primed;
+  s->arg[549] = &s->cylinder_02.f_pr_previous;
+  s->arg[550] = &s->cylinder_02.df_pr_previous;
+  s->arg[551] = &p->cylinder_02.mount_a;
+  s->arg[552] = &p->cylinder_02.mount_b;
+  s->arg[553] = &p->cylinder_02.mount_phi0;
+  s->arg[554] = &p->cylinder_02.closed_length;
+  s->arg[555] = &p->cylinder_02.jacobian_sign;
+  s->arg[556] = &p->cylinder_02.jacobian_min;
+  s->arg[557] = &p->cylinder_02.area_a;
+  s->arg[558] = &p->cylinder_02.area_b;
+  s->arg[559] = &p->cylinder_02.stroke;
+  s->arg[560] = &p->cylinder_02.dead_volume_a;
+  s->arg[561] = &p->cylinder_02.dead_volume_b;
+  s->arg[562] = p->cylinder_02.valve_coefficients;
+  s->arg[563] = &p->cylinder_02.force_gain;
+  s->arg[564] = &p->cylinder_02.velocity_gain;
+  s->arg[565] = &p->cylinder_02.friction_smoothing;
+  s->arg[566] = s->cylinder_02.friction_hat;
+  s->arg[567] = &p->cylinder_02.friction_adapt;
+  s->arg[568] = p->cylinder_02.friction_rate_dt;
+  s->arg[569] = p->cylinder_02.friction_lower;
+  s->arg[570] = p->cylinder_02.friction_upper;
+  s->arg[572] = &p->cylinder_02.cylinder_adapt;
+  s->arg[573] = p->cylinder_02.cylinder_rate_dt;
+  s->arg[574] = p->cylinder_02.cylinder_lower;
+  s->arg[575] = p->cylinder_02.cylinder_upper;
+  s->arg[576] = &p->cylinder_02.sample_time;
+  s->arg[577] = &p->cylinder_02.derivative_filter;
+  s->arg[578] = &p->cylinder_02.pressure_margin;
+  s->arg[579] = &p->cylinder_02.stroke_margin;
+  s->res[241] = &s->buffers.cylinder_02.u;
+  s->res[242] = &s->buffers.cylinder_02.f_pr;
+  s->res[243] = &s->buffers.cylinder_02.f_p;
+  s->res[244] = &s->buffers.cylinder_02.x;
+  s->res[245] = &s->buffers.cylinder_02.dx_r;
+  s->res[246] = s->buffers.cylinder_02.flags;
+  s->res[247] = &s->buffers.cylinder_02.f_pr_next;
+  s->res[248] = &s->buffers.cylinder_02.df_pr_next;
+  s->res[249] = s->buffers.cylinder_02.s_friction;
+  s->res[250] = s->buffers.cylinder_02.s_cylinder;
+  s->res[251] = s->buffers.cylinder_02.friction_next;
   /* control kernel of cylinder_02_control, running cylinder_01_control's code (identical C) */
-  s->arg[414] = &s->glue.sensors.q_joint_02;
-  s->arg[415] = &s->glue.sensors.dq_joint_02;
-  s->arg[416] = &s->buffers.references.dq_r_joint_02;
-  s->arg[417] = &s->buffers.references.ddq_r_joint_02;
-  s->arg[418] = &s->buffers.link_02.tau_r;
-  s->arg[419] = &s->glue.sensors.p_a_cylinder_02;
-  s->arg[420] = &s->glue.sensors.p_b_cylinder_02;
-  s->arg[421] = &s->glue.sensors.p_s;
-  s->arg[422] = &s->glue.sensors.p_t;
-  s->arg[423] = &s->primed;
-  s->arg[424] = &s->cylinder_02.f_pr_previous;
-  s->arg[425] = &s->cylinder_02.df_pr_previous;
-  s->arg[426] = &p->cylinder_02.mount_a;
-  s->arg[427] = &p->cylinder_02.mount_b;
-  s->arg[428] = &p->cylinder_02.mount_phi0;
-  s->arg[429] = &p->cylinder_02.closed_length;
-  s->arg[430] = &p->cylinder_02.jacobian_sign;
-  s->arg[431] = &p->cylinder_02.jacobian_min;
-  s->arg[432] = &p->cylinder_02.area_a;
-  s->arg[433] = &p->cylinder_02.area_b;
-  s->arg[434] = &p->cylinder_02.stroke;
-  s->arg[435] = &p->cylinder_02.dead_volume_a;
-  s->arg[436] = &p->cylinder_02.dead_volume_b;
-  s->arg[437] = p->cylinder_02.valve_coefficients;
-  s->arg[438] = &p->cylinder_02.force_gain;
-  s->arg[439] = &p->cylinder_02.velocity_gain;
-  s->arg[440] = &p->cylinder_02.friction_smoothing;
-  s->arg[442] = &p->cylinder_02.friction_adapt;
-  s->arg[443] = p->cylinder_02.friction_rate_dt;
-  s->arg[444] = p->cylinder_02.friction_lower;
-  s->arg[445] = p->cylinder_02.friction_upper;
-  s->arg[447] = &p->cylinder_02.cylinder_adapt;
-  s->arg[448] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[449] = p->cylinder_02.cylinder_lower;
-  s->arg[450] = p->cylinder_02.cylinder_upper;
-  s->arg[451] = &p->cylinder_02.sample_time;
-  s->arg[452] = &p->cylinder_02.derivative_filter;
-  s->arg[453] = &p->cylinder_02.pressure_margin;
-  s->arg[454] = &p->cylinder_02.stroke_margin;
-  s->res[158] = &s->buffers.cylinder_02.u;
-  s->res[159] = &s->buffers.cylinder_02.f_pr;
-  s->res[160] = &s->buffers.cylinder_02.f_p;
-  s->res[161] = &s->buffers.cylinder_02.x;
-  s->res[162] = &s->buffers.cylinder_02.dx_r;
-  s->res[163] = s->buffers.cylinder_02.flags;
-  s->res[164] = &s->buffers.cylinder_02.f_pr_next;
-  s->res[165] = &s->buffers.cylinder_02.df_pr_next;
-  s->res[166] = s->buffers.cylinder_02.s_friction;
-  s->res[167] = s->buffers.cylinder_02.s_cylinder;
-  /* control kernel of cylinder_03_control, running cylinder_01_control's code (identical C) */
-  s->arg[455] = &s->glue.sensors.q_joint_03;
-  s->arg[456] = &s->glue.sensors.dq_joint_03;
-  s->arg[457] = &s->buffers.references.dq_r_joint_03;
-  s->arg[458] = &s->buffers.references.ddq_r_joint_03;
-  s->arg[459] = &s->buffers.link_03.tau_r;
-  s->arg[460] = &s->glue.sensors.p_a_cylinder_03;
-  s->arg[461] = &s->glue.sensors.p_b_cylinder_03;
-  s->arg[462] = &s->glue.sensors.p_s;
-  s->arg[463] = &s->glue.sensors.p_t;
-  s->arg[464] = &s->primed;
-  s->arg[465] = &s->cylinder_03.f_pr_previous;
-  s->arg[466] = &s->cylinder_03.df_pr_previous;
-  s->arg[467] = &p->cylinder_03.mount_a;
-  s->arg[468] = &p->cylinder_03.mount_b;
-  s->arg[469] = &p->cylinder_03.mount_phi0;
-  s->arg[470] = &p->cylinder_03.closed_length;
-  s->arg[471] = &p->cylinder_03.jacobian_sign;
-  s->arg[472] = &p->cylinder_03.jacobian_min;
-  s->arg[473] = &p->cylinder_03.area_a;
-  s->arg[474] = &p->cylinder_03.area_b;
-  s->arg[475] = &p->cylinder_03.stroke;
-  s->arg[476] = &p->cylinder_03.dead_volume_a;
-  s->arg[477] = &p->cylinder_03.dead_volume_b;
-  s->arg[478] = p->cylinder_03.valve_coefficients;
-  s->arg[479] = &p->cylinder_03.force_gain;
-  s->arg[480] = &p->cylinder_03.velocity_gain;
-  s->arg[481] = &p->cylinder_03.friction_smoothing;
-  s->arg[483] = &p->cylinder_03.friction_adapt;
-  s->arg[484] = p->cylinder_03.friction_rate_dt;
-  s->arg[485] = p->cylinder_03.friction_lower;
-  s->arg[486] = p->cylinder_03.friction_upper;
-  s->arg[488] = &p->cylinder_03.cylinder_adapt;
-  s->arg[489] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[490] = p->cylinder_03.cylinder_lower;
-  s->arg[491] = p->cylinder_03.cylinder_upper;
-  s->arg[492] = &p->cylinder_03.sample_time;
-  s->arg[493] = &p->cylinder_03.derivative_filter;
-  s->arg[494] = &p->cylinder_03.pressure_margin;
-  s->arg[495] = &p->cylinder_03.stroke_margin;
-  s->res[168] = &s->buffers.cylinder_03.u;
-  s->res[169] = &s->buffers.cylinder_03.f_pr;
-  s->res[170] = &s->buffers.cylinder_03.f_p;
-  s->res[171] = &s->buffers.cylinder_03.x;
-  s->res[172] = &s->buffers.cylinder_03.dx_r;
-  s->res[173] = s->buffers.cylinder_03.flags;
-  s->res[174] = &s->buffers.cylinder_03.f_pr_next;
-  s->res[175] = &s->buffers.cylinder_03.df_pr_next;
-  s->res[176] = s->buffers.cylinder_03.s_friction;
-  s->res[177] = s->buffers.cylinder_03.s_cylinder;
-  /* control kernel of cylinder_04_control, running cylinder_01_control's code (identical C) */
-  s->arg[496] = &s->glue.sensors.q_joint_04;
-  s->arg[497] = &s->glue.sensors.dq_joint_04;
-  s->arg[498] = &s->buffers.references.dq_r_joint_04;
-  s->arg[499] = &s->buffers.references.ddq_r_joint_04;
-  s->arg[500] = &s->buffers.link_04.tau_r;
-  s->arg[501] = &s->glue.sensors.p_a_cylinder_04;
-  s->arg[502] = &s->glue.sensors.p_b_cylinder_04;
-  s->arg[503] = &s->glue.sensors.p_s;
-  s->arg[504] = &s->glue.sensors.p_t;
-  s->arg[505] = &s->primed;
-  s->arg[506] = &s->cylinder_04.f_pr_previous;
-  s->arg[507] = &s->cylinder_04.df_pr_previous;
-  s->arg[508] = &p->cylinder_04.mount_a;
-  s->arg[509] = &p->cylinder_04.mount_b;
-  s->arg[510] = &p->cylinder_04.mount_phi0;
-  s->arg[511] = &p->cylinder_04.closed_length;
-  s->arg[512] = &p->cylinder_04.jacobian_sign;
-  s->arg[513] = &p->cylinder_04.jacobian_min;
-  s->arg[514] = &p->cylinder_04.area_a;
-  s->arg[515] = &p->cylinder_04.area_b;
-  s->arg[516] = &p->cylinder_04.stroke;
-  s->arg[517] = &p->cylinder_04.dead_volume_a;
-  s->arg[518] = &p->cylinder_04.dead_volume_b;
-  s->arg[519] = p->cylinder_04.valve_coefficients;
-  s->arg[520] = &p->cylinder_04.force_gain;
-  s->arg[521] = &p->cylinder_04.velocity_gain;
-  s->arg[522] = &p->cylinder_04.friction_smoothing;
-  s->arg[524] = &p->cylinder_04.friction_adapt;
-  s->arg[525] = p->cylinder_04.friction_rate_dt;
-  s->arg[526] = p->cylinder_04.friction_lower;
-  s->arg[527] = p->cylinder_04.friction_upper;
-  s->arg[529] = &p->cylinder_04.cylinder_adapt;
-  s->arg[530] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[531] = p->cylinder_04.cylinder_lower;
-  s->arg[532] = p->cylinder_04.cylinder_upper;
-  s->arg[533] = &p->cylinder_04.sample_time;
-  s->arg[534] = &p->cylinder_04.derivative_filter;
-  s->arg[535] = &p->cylinder_04.pressure_margin;
-  s->arg[536] = &p->cylinder_04.stroke_margin;
-  s->res[178] = &s->buffers.cylinder_04.u;
-  s->res[179] = &s->buffers.cylinder_04.f_pr;
-  s->res[180] = &s->buffers.cylinder_04.f_p;
-  s->res[181] = &s->buffers.cylinder_04.x;
-  s->res[182] = &s->buffers.cylinder_04.dx_r;
-  s->res[183] = s->buffers.cylinder_04.flags;
-  s->res[184] = &s->buffers.cylinder_04.f_pr_next;
-  s->res[185] = &s->buffers.cylinder_04.df_pr_next;
-  s->res[186] = s->buffers.cylinder_04.s_friction;
-  s->res[187] = s->buffers.cylinder_04.s_cylinder;
-  /* control kernel of cylinder_05_control, running cylinder_01_control's code (identical C) */
-  s->arg[537] = &s->glue.sensors.q_joint_05;
-  s->arg[538] = &s->glue.sensors.dq_joint_05;
-  s->arg[539] = &s->buffers.references.dq_r_joint_05;
-  s->arg[540] = &s->buffers.references.ddq_r_joint_05;
-  s->arg[541] = &s->buffers.link_05.tau_r;
-  s->arg[542] = &s->glue.sensors.p_a_cylinder_05;
-  s->arg[543] = &s->glue.sensors.p_b_cylinder_05;
-  s->arg[544] = &s->glue.sensors.p_s;
-  s->arg[545] = &s->glue.sensors.p_t;
-  s->arg[546] = &s->primed;
-  s->arg[547] = &s->cylinder_05.f_pr_previous;
-  s->arg[548] = &s->cylinder_05.df_pr_previous;
-  s->arg[549] = &p->cylinder_05.mount_a;
-  s->arg[550] = &p->cylinder_05.mount_b;
-  s->arg[551] = &p->cylinder_05.mount_phi0;
-  s->arg[552] = &p->cylinder_05.closed_length;
-  s->arg[553] = &p->cylinder_05.jacobian_sign;
-  s->arg[554] = &p->cylinder_05.jacobian_min;
-  s->arg[555] = &p->cylinder_05.area_a;
-  s->arg[556] = &p->cylinder_05.area_b;
-  s->arg[557] = &p->cylinder_05.stroke;
-  s->arg[558] = &p->cylinder_05.dead_volume_a;
-  s->arg[559] = &p->cylinder_05.dead_volume_b;
-  s->arg[560] = p->cylinder_05.valve_coefficients;
-  s->arg[561] = &p->cylinder_05.force_gain;
-  s->arg[562] = &p->cylinder_05.velocity_gain;
-  s->arg[563] = &p->cylinder_05.friction_smoothing;
-  s->arg[565] = &p->cylinder_05.friction_adapt;
-  s->arg[566] = p->cylinder_05.friction_rate_dt;
-  s->arg[567] = p->cylinder_05.friction_lower;
-  s->arg[568] = p->cylinder_05.friction_upper;
-  s->arg[570] = &p->cylinder_05.cylinder_adapt;
-  s->arg[571] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[572] = p->cylinder_05.cylinder_lower;
-  s->arg[573] = p->cylinder_05.cylinder_upper;
-  s->arg[574] = &p->cylinder_05.sample_time;
-  s->arg[575] = &p->cylinder_05.derivative_filter;
-  s->arg[576] = &p->cylinder_05.pressure_margin;
-  s->arg[577] = &p->cylinder_05.stroke_margin;
-  s->res[188] = &s->buffers.cylinder_05.u;
-  s->res[189] = &s->buffers.cylinder_05.f_pr;
-  s->res[190] = &s->buffers.cylinder_05.f_p;
-  s->res[191] = &s->buffers.cylinder_05.x;
-  s->res[192] = &s->buffers.cylinder_05.dx_r;
-  s->res[193] = s->buffers.cylinder_05.flags;
-  s->res[194] = &s->buffers.cylinder_05.f_pr_next;
-  s->res[195] = &s->buffers.cylinder_05.df_pr_next;
-  s->res[196] = s->buffers.cylinder_05.s_friction;
-  s->res[197] = s->buffers.cylinder_05.s_cylinder;
-  /* control kernel of cylinder_06_control, running cylinder_01_control's code (identical C) */
-  s->arg[578] = &s->glue.sensors.q_joint_06;
-  s->arg[579] = &s->glue.sensors.dq_joint_06;
-  s->arg[580] = &s->buffers.references.dq_r_joint_06;
-  s->arg[581] = &s->buffers.references.ddq_r_joint_06;
-  s->arg[582] = &s->buffers.link_06.tau_r;
-  s->arg[583] = &s->glue.sensors.p_a_cylinder_06;
-  s->arg[584] = &s->glue.sensors.p_b_cylinder_06;
-  s->arg[585] = &s->glue.sensors.p_s;
-  s->arg[586] = &s->glue.sensors.p_t;
-  s->arg[587] = &s->primed;
-  s->arg[588] = &s->cylinder_06.f_pr_previous;
-  s->arg[589] = &s->cylinder_06.df_pr_previous;
-  s->arg[590] = &p->cylinder_06.mount_a;
-  s->arg[591] = &p->cylinder_06.mount_b;
-  s->arg[592] = &p->cylinder_06.mount_phi0;
-  s->arg[593] = &p->cylinder_06.closed_length;
-  s->arg[594] = &p->cylinder_06.jacobian_sign;
-  s->arg[595] = &p->cylinder_06.jacobian_min;
-  s->arg[596] = &p->cylinder_06.area_a;
-  s->arg[597] = &p->cylinder_06.area_b;
-  s->arg[598] = &p->cylinder_06.stroke;
-  s->arg[599] = &p->cylinder_06.dead_volume_a;
-  s->arg[600] = &p->cylinder_06.dead_volume_b;
-  s->arg[601] = p->cylinder_06.valve_coefficients;
-  s->arg[602] = &p->cylinder_06.force_gain;
-  s->arg[603] = &p->cylinder_06.velocity_gain;
-  s->arg[604] = &p->cylinder_06.friction_smoothing;
-  s->arg[606] = &p->cylinder_06.friction_adapt;
-  s->arg[607] = p->cylinder_06.friction_rate_dt;
-  s->arg[608] = p->cylinder_06.friction_lower;
-  s->arg[609] = p->cylinder_06.friction_upper;
-  s->arg[611] = &p->cylinder_06.cylinder_adapt;
-  s->arg[612] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[613] = p->cylinder_06.cylinder_lower;
-  s->arg[614] = p->cylinder_06.cylinder_upper;
-  s->arg[615] = &p->cylinder_06.sample_time;
-  s->arg[616] = &p->cylinder_06.derivative_filter;
-  s->arg[617] = &p->cylinder_06.pressure_margin;
-  s->arg[618] = &p->cylinder_06.stroke_margin;
-  s->res[198] = &s->buffers.cylinder_06.u;
-  s->res[199] = &s->buffers.cylinder_06.f_pr;
-  s->res[200] = &s->buffers.cylinder_06.f_p;
-  s->res[201] = &s->buffers.cylinder_06.x;
-  s->res[202] = &s->buffers.cylinder_06.dx_r;
-  s->res[203] = s->buffers.cylinder_06.flags;
-  s->res[204] = &s->buffers.cylinder_06.f_pr_next;
-  s->res[205] = &s->buffers.cylinder_06.df_pr_next;
-  s->res[206] = s->buffers.cylinder_06.s_friction;
-  s->res[207] = s->buffers.cylinder_06.s_cylinder;
-  /* control kernel of cylinder_07_control, running cylinder_01_control's code (identical C) */
-  s->arg[619] = &s->glue.sensors.q_joint_07;
-  s->arg[620] = &s->glue.sensors.dq_joint_07;
-  s->arg[621] = &s->buffers.references.dq_r_joint_07;
-  s->arg[622] = &s->buffers.references.ddq_r_joint_07;
-  s->arg[623] = &s->buffers.link_07.tau_r;
-  s->arg[624] = &s->glue.sensors.p_a_cylinder_07;
-  s->arg[625] = &s->glue.sensors.p_b_cylinder_07;
-  s->arg[626] = &s->glue.sensors.p_s;
-  s->arg[627] = &s->glue.sensors.p_t;
-  s->arg[628] = &s->primed;
-  s->arg[629] = &s->cylinder_07.f_pr_previous;
-  s->arg[630] = &s->cylinder_07.df_pr_previous;
-  s->arg[631] = &p->cylinder_07.mount_a;
-  s->arg[632] = &p->cylinder_07.mount_b;
-  s->arg[633] = &p->cylinder_07.mount_phi0;
-  s->arg[634] = &p->cylinder_07.closed_length;
-  s->arg[635] = &p->cylinder_07.jacobian_sign;
-  s->arg[636] = &p->cylinder_07.jacobian_min;
-  s->arg[637] = &p->cylinder_07.area_a;
-  s->arg[638] = &p->cylinder_07.area_b;
-  s->arg[639] = &p->cylinder_07.stroke;
-  s->arg[640] = &p->cylinder_07.dead_volume_a;
-  s->arg[641] = &p->cylinder_07.dead_volume_b;
-  s->arg[642] = p->cylinder_07.valve_coefficients;
-  s->arg[643] = &p->cylinder_07.force_gain;
-  s->arg[644] = &p->cylinder_07.velocity_gain;
-  s->arg[645] = &p->cylinder_07.friction_smoothing;
-  s->arg[647] = &p->cylinder_07.friction_adapt;
-  s->arg[648] = p->cylinder_07.friction_rate_dt;
-  s->arg[649] = p->cylinder_07.friction_lower;
-  s->arg[650] = p->cylinder_07.friction_upper;
-  s->arg[652] = &p->cylinder_07.cylinder_adapt;
-  s->arg[653] = p->cylinder_07.cylinder_rate_dt;
-  s->arg[654] = p->cylinder_07.cylinder_lower;
-  s->arg[655] = p->cylinder_07.cylinder_upper;
-  s->arg[656] = &p->cylinder_07.sample_time;
-  s->arg[657] = &p->cylinder_07.derivative_filter;
-  s->arg[658] = &p->cylinder_07.pressure_margin;
-  s->arg[659] = &p->cylinder_07.stroke_margin;
-  s->res[208] = &s->buffers.cylinder_07.u;
-  s->res[209] = &s->buffers.cylinder_07.f_pr;
-  s->res[210] = &s->buffers.cylinder_07.f_p;
-  s->res[211] = &s->buffers.cylinder_07.x;
-  s->res[212] = &s->buffers.cylinder_07.dx_r;
-  s->res[213] = s->buffers.cylinder_07.flags;
-  s->res[214] = &s->buffers.cylinder_07.f_pr_next;
-  s->res[215] = &s->buffers.cylinder_07.df_pr_next;
-  s->res[216] = s->buffers.cylinder_07.s_friction;
-  s->res[217] = s->buffers.cylinder_07.s_cylinder;
-  /* control kernel of cylinder_08_control, running cylinder_01_control's code (identical C) */
-  s->arg[660] = &s->glue.sensors.q_joint_08;
-  s->arg[661] = &s->glue.sensors.dq_joint_08;
-  s->arg[662] = &s->buffers.references.dq_r_joint_08;
-  s->arg[663] = &s->buffers.references.ddq_r_joint_08;
-  s->arg[664] = &s->buffers.link_08.tau_r;
-  s->arg[665] = &s->glue.sensors.p_a_cylinder_08;
-  s->arg[666] = &s->glue.sensors.p_b_cylinder_08;
-  s->arg[667] = &s->glue.sensors.p_s;
-  s->arg[668] = &s->glue.sensors.p_t;
-  s->arg[669] = &s->primed;
-  s->arg[670] = &s->cylinder_08.f_pr_previous;
-  s->arg[671] = &s->cylinder_08.df_pr_previous;
-  s->arg[672] = &p->cylinder_08.mount_a;
-  s->arg[673] = &p->cylinder_08.mount_b;
-  s->arg[674] = &p->cylinder_08.mount_phi0;
-  s->arg[675] = &p->cylinder_08.closed_length;
-  s->arg[676] = &p->cylinder_08.jacobian_sign;
-  s->arg[677] = &p->cylinder_08.jacobian_min;
-  s->arg[678] = &p->cylinder_08.area_a;
-  s->arg[679] = &p->cylinder_08.area_b;
-  s->arg[680] = &p->cylinder_08.stroke;
-  s->arg[681] = &p->cylinder_08.dead_volume_a;
-  s->arg[682] = &p->cylinder_08.dead_volume_b;
-  s->arg[683] = p->cylinder_08.valve_coefficients;
-  s->arg[684] = &p->cylinder_08.force_gain;
-  s->arg[685] = &p->cylinder_08.velocity_gain;
-  s->arg[686] = &p->cylinder_08.friction_smoothing;
-  s->arg[688] = &p->cylinder_08.friction_adapt;
-  s->arg[689] = p->cylinder_08.friction_rate_dt;
-  s->arg[690] = p->cylinder_08.friction_lower;
-  s->arg[691] = p->cylinder_08.friction_upper;
-  s->arg[693] = &p->cylinder_08.cylinder_adapt;
-  s->arg[694] = p->cylinder_08.cylinder_rate_dt;
-  s->arg[695] = p->cylinder_08.cylinder_lower;
-  s->arg[696] = p->cylinder_08.cylinder_upper;
-  s->arg[697] = &p->cylinder_08.sample_time;
-  s->arg[698] = &p->cylinder_08.derivative_filter;
-  s->arg[699] = &p->cylinder_08.pressure_margin;
-  s->arg[700] = &p->cylinder_08.stroke_margin;
-  s->res[218] = &s->buffers.cylinder_08.u;
-  s->res[219] = &s->buffers.cylinder_08.f_pr;
-  s->res[220] = &s->buffers.cylinder_08.f_p;
-  s->res[221] = &s->buffers.cylinder_08.x;
-  s->res[222] = &s->buffers.cylinder_08.dx_r;
-  s->res[223] = s->buffers.cylinder_08.flags;
-  s->res[224] = &s->buffers.cylinder_08.f_pr_next;
-  s->res[225] = &s->buffers.cylinder_08.df_pr_next;
-  s->res[226] = s->buffers.cylinder_08.s_friction;
-  s->res[227] = s->buffers.cylinder_08.s_cylinder;
-  /* control kernel of cylinder_09_control, running cylinder_01_control's code (identical C) */
-  s->arg[701] = &s->glue.sensors.q_joint_09;
-  s->arg[702] = &s->glue.sensors.dq_joint_09;
-  s->arg[703] = &s->buffers.references.dq_r_joint_09;
-  s->arg[704] = &s->buffers.references.ddq_r_joint_09;
-  s->arg[705] = &s->buffers.link_09.tau_r;
-  s->arg[706] = &s->glue.sensors.p_a_cylinder_09;
-  s->arg[707] = &s->glue.sensors.p_b_cylinder_09;
-  s->arg[708] = &s->glue.sensors.p_s;
-  s->arg[709] = &s->glue.sensors.p_t;
-  s->arg[710] = &s->primed;
-  s->arg[711] = &s->cylinder_09.f_pr_previous;
-  s->arg[712] = &s->cylinder_09.df_pr_previous;
-  s->arg[713] = &p->cylinder_09.mount_a;
-  s->arg[714] = &p->cylinder_09.mount_b;
-  s->arg[715] = &p->cylinder_09.mount_phi0;
-  s->arg[716] = &p->cylinder_09.closed_length;
-  s->arg[717] = &p->cylinder_09.jacobian_sign;
-  s->arg[718] = &p->cylinder_09.jacobian_min;
-  s->arg[719] = &p->cylinder_09.area_a;
-  s->arg[720] = &p->cylinder_09.area_b;
-  s->arg[721] = &p->cylinder_09.stroke;
-  s->arg[722] = &p->cylinder_09.dead_volume_a;
-  s->arg[723] = &p->cylinder_09.dead_volume_b;
-  s->arg[724] = p->cylinder_09.valve_coefficients;
-  s->arg[725] = &p->cylinder_09.force_gain;
-  s->arg[726] = &p->cylinder_09.velocity_gain;
-  s->arg[727] = &p->cylinder_09.friction_smoothing;
-  s->arg[729] = &p->cylinder_09.friction_adapt;
-  s->arg[730] = p->cylinder_09.friction_rate_dt;
-  s->arg[731] = p->cylinder_09.friction_lower;
-  s->arg[732] = p->cylinder_09.friction_upper;
-  s->arg[734] = &p->cylinder_09.cylinder_adapt;
-  s->arg[735] = p->cylinder_09.cylinder_rate_dt;
-  s->arg[736] = p->cylinder_09.cylinder_lower;
-  s->arg[737] = p->cylinder_09.cylinder_upper;
-  s->arg[738] = &p->cylinder_09.sample_time;
-  s->arg[739] = &p->cylinder_09.derivative_filter;
-  s->arg[740] = &p->cylinder_09.pressure_margin;
-  s->arg[741] = &p->cylinder_09.stroke_margin;
-  s->res[228] = &s->buffers.cylinder_09.u;
-  s->res[229] = &s->buffers.cylinder_09.f_pr;
-  s->res[230] = &s->buffers.cylinder_09.f_p;
-  s->res[231] = &s->buffers.cylinder_09.x;
-  s->res[232] = &s->buffers.cylinder_09.dx_r;
-  s->res[233] = s->buffers.cylinder_09.flags;
-  s->res[234] = &s->buffers.cylinder_09.f_pr_next;
-  s->res[235] = &s->buffers.cylinder_09.df_pr_next;
-  s->res[236] = s->buffers.cylinder_09.s_friction;
-  s->res[237] = s->buffers.cylinder_09.s_cylinder;
-  /* control kernel of cylinder_10_control, running cylinder_01_control's code (identical C) */
-  s->arg[742] = &s->glue.sensors.q_joint_10;
-  s->arg[743] = &s->glue.sensors.dq_joint_10;
-  s->arg[744] = &s->buffers.references.dq_r_joint_10;
-  s->arg[745] = &s->buffers.references.ddq_r_joint_10;
-  s->arg[746] = &s->buffers.link_10.tau_r;
-  s->arg[747] = &s->glue.sensors.p_a_cylinder_10;
-  s->arg[748] = &s->glue.sensors.p_b_cylinder_10;
-  s->arg[749] = &s->glue.sensors.p_s;
-  s->arg[750] = &s->glue.sensors.p_t;
-  s->arg[751] = &s->primed;
-  s->arg[752] = &s->cylinder_10.f_pr_previous;
-  s->arg[753] = &s->cylinder_10.df_pr_previous;
-  s->arg[754] = &p->cylinder_10.mount_a;
-  s->arg[755] = &p->cylinder_10.mount_b;
-  s->arg[756] = &p->cylinder_10.mount_phi0;
-  s->arg[757] = &p->cylinder_10.closed_length;
-  s->arg[758] = &p->cylinder_10.jacobian_sign;
-  s->arg[759] = &p->cylinder_10.jacobian_min;
-  s->arg[760] = &p->cylinder_10.area_a;
-  s->arg[761] = &p->cylinder_10.area_b;
-  s->arg[762] = &p->cylinder_10.stroke;
-  s->arg[763] = &p->cylinder_10.dead_volume_a;
-  s->arg[764] = &p->cylinder_10.dead_volume_b;
-  s->arg[765] = p->cylinder_10.valve_coefficients;
-  s->arg[766] = &p->cylinder_10.force_gain;
-  s->arg[767] = &p->cylinder_10.velocity_gain;
-  s->arg[768] = &p->cylinder_10.friction_smoothing;
-  s->arg[770] = &p->cylinder_10.friction_adapt;
-  s->arg[771] = p->cylinder_10.friction_rate_dt;
-  s->arg[772] = p->cylinder_10.friction_lower;
-  s->arg[773] = p->cylinder_10.friction_upper;
-  s->arg[775] = &p->cylinder_10.cylinder_adapt;
-  s->arg[776] = p->cylinder_10.cylinder_rate_dt;
-  s->arg[777] = p->cylinder_10.cylinder_lower;
-  s->arg[778] = p->cylinder_10.cylinder_upper;
-  s->arg[779] = &p->cylinder_10.sample_time;
-  s->arg[780] = &p->cylinder_10.derivative_filter;
-  s->arg[781] = &p->cylinder_10.pressure_margin;
-  s->arg[782] = &p->cylinder_10.stroke_margin;
-  s->res[238] = &s->buffers.cylinder_10.u;
-  s->res[239] = &s->buffers.cylinder_10.f_pr;
-  s->res[240] = &s->buffers.cylinder_10.f_p;
-  s->res[241] = &s->buffers.cylinder_10.x;
-  s->res[242] = &s->buffers.cylinder_10.dx_r;
-  s->res[243] = s->buffers.cylinder_10.flags;
-  s->res[244] = &s->buffers.cylinder_10.f_pr_next;
-  s->res[245] = &s->buffers.cylinder_10.df_pr_next;
-  s->res[246] = s->buffers.cylinder_10.s_friction;
-  s->res[247] = s->buffers.cylinder_10.s_cylinder;
-  /* control kernel of cylinder_11_control, running cylinder_01_control's code (identical C) */
-  s->arg[783] = &s->glue.sensors.q_joint_11;
-  s->arg[784] = &s->glue.sensors.dq_joint_11;
-  s->arg[785] = &s->buffers.references.dq_r_joint_11;
-  s->arg[786] = &s->buffers.references.ddq_r_joint_11;
-  s->arg[787] = &s->buffers.link_11.tau_r;
-  s->arg[788] = &s->glue.sensors.p_a_cylinder_11;
-  s->arg[789] = &s->glue.sensors.p_b_cylinder_11;
-  s->arg[790] = &s->glue.sensors.p_s;
-  s->arg[791] = &s->glue.sensors.p_t;
-  s->arg[792] = &s->primed;
-  s->arg[793] = &s->cylinder_11.f_pr_previous;
-  s->arg[794] = &s->cylinder_11.df_pr_previous;
-  s->arg[795] = &p->cylinder_11.mount_a;
-  s->arg[796] = &p->cylinder_11.mount_b;
-  s->arg[797] = &p->cylinder_11.mount_phi0;
-  s->arg[798] = &p->cylinder_11.closed_length;
-  s->arg[799] = &p->cylinder_11.jacobian_sign;
-  s->arg[800] = &p->cylinder_11.jacobian_min;
-  s->arg[801] = &p->cylinder_11.area_a;
-  s->arg[802] = &p->cylinder_11.area_b;
-  s->arg[803] = &p->cylinder_11.stroke;
-  s->arg[804] = &p->cylinder_11.dead_volume_a;
-  s->arg[805] = &p->cylinder_11.dead_volume_b;
-  s->arg[806] = p->cylinder_11.valve_coefficients;
-  s->arg[807] = &p->cylinder_11.force_gain;
-  s->arg[808] = &p->cylinder_11.velocity_gain;
-  s->arg[809] = &p->cylinder_11.friction_smoothing;
-  s->arg[811] = &p->cylinder_11.friction_adapt;
-  s->arg[812] = p->cylinder_11.friction_rate_dt;
-  s->arg[813] = p->cylinder_11.friction_lower;
-  s->arg[814] = p->cylinder_11.friction_upper;
-  s->arg[816] = &p->cylinder_11.cylinder_adapt;
-  s->arg[817] = p->cylinder_11.cylinder_rate_dt;
-  s->arg[818] = p->cylinder_11.cylinder_lower;
-  s->arg[819] = p->cylinder_11.cylinder_upper;
-  s->arg[820] = &p->cylinder_11.sample_time;
-  s->arg[821] = &p->cylinder_11.derivative_filter;
-  s->arg[822] = &p->cylinder_11.pressure_margin;
-  s->arg[823] = &p->cylinder_11.stroke_margin;
-  s->res[248] = &s->buffers.cylinder_11.u;
-  s->res[249] = &s->buffers.cylinder_11.f_pr;
-  s->res[250] = &s->buffers.cylinder_11.f_p;
-  s->res[251] = &s->buffers.cylinder_11.x;
-  s->res[252] = &s->buffers.cylinder_11.dx_r;
-  s->res[253] = s->buffers.cylinder_11.flags;
-  s->res[254] = &s->buffers.cylinder_11.f_pr_next;
-  s->res[255] = &s->buffers.cylinder_11.df_pr_next;
-  s->res[256] = s->buffers.cylinder_11.s_friction;
-  s->res[257] = s->buffers.cylinder_11.s_cylinder;
-  /* control kernel of cylinder_12_control, running cylinder_01_control's code (identical C) */
-  s->arg[824] = &s->glue.sensors.q_joint_12;
-  s->arg[825] = &s->glue.sensors.dq_joint_12;
-  s->arg[826] = &s->buffers.references.dq_r_joint_12;
-  s->arg[827] = &s->buffers.references.ddq_r_joint_12;
-  s->arg[828] = &s->buffers.link_12.tau_r;
-  s->arg[829] = &s->glue.sensors.p_a_cylinder_12;
-  s->arg[830] = &s->glue.sensors.p_b_cylinder_12;
-  s->arg[831] = &s->glue.sensors.p_s;
-  s->arg[832] = &s->glue.sensors.p_t;
-  s->arg[833] = &s->primed;
-  s->arg[834] = &s->cylinder_12.f_pr_previous;
-  s->arg[835] = &s->cylinder_12.df_pr_previous;
-  s->arg[836] = &p->cylinder_12.mount_a;
-  s->arg[837] = &p->cylinder_12.mount_b;
-  s->arg[838] = &p->cylinder_12.mount_phi0;
-  s->arg[839] = &p->cylinder_12.closed_length;
-  s->arg[840] = &p->cylinder_12.jacobian_sign;
-  s->arg[841] = &p->cylinder_12.jacobian_min;
-  s->arg[842] = &p->cylinder_12.area_a;
-  s->arg[843] = &p->cylinder_12.area_b;
-  s->arg[844] = &p->cylinder_12.stroke;
-  s->arg[845] = &p->cylinder_12.dead_volume_a;
-  s->arg[846] = &p->cylinder_12.dead_volume_b;
-  s->arg[847] = p->cylinder_12.valve_coefficients;
-  s->arg[848] = &p->cylinder_12.force_gain;
-  s->arg[849] = &p->cylinder_12.velocity_gain;
-  s->arg[850] = &p->cylinder_12.friction_smoothing;
-  s->arg[852] = &p->cylinder_12.friction_adapt;
-  s->arg[853] = p->cylinder_12.friction_rate_dt;
-  s->arg[854] = p->cylinder_12.friction_lower;
-  s->arg[855] = p->cylinder_12.friction_upper;
-  s->arg[857] = &p->cylinder_12.cylinder_adapt;
-  s->arg[858] = p->cylinder_12.cylinder_rate_dt;
-  s->arg[859] = p->cylinder_12.cylinder_lower;
-  s->arg[860] = p->cylinder_12.cylinder_upper;
-  s->arg[861] = &p->cylinder_12.sample_time;
-  s->arg[862] = &p->cylinder_12.derivative_filter;
-  s->arg[863] = &p->cylinder_12.pressure_margin;
-  s->arg[864] = &p->cylinder_12.stroke_margin;
-  s->res[258] = &s->buffers.cylinder_12.u;
-  s->res[259] = &s->buffers.cylinder_12.f_pr;
-  s->res[260] = &s->buffers.cylinder_12.f_p;
-  s->res[261] = &s->buffers.cylinder_12.x;
-  s->res[262] = &s->buffers.cylinder_12.dx_r;
-  s->res[263] = s->buffers.cylinder_12.flags;
-  s->res[264] = &s->buffers.cylinder_12.f_pr_next;
-  s->res[265] = &s->buffers.cylinder_12.df_pr_next;
-  s->res[266] = s->buffers.cylinder_12.s_friction;
-  s->res[267] = s->buffers.cylinder_12.s_cylinder;
-  /* adapt_friction kernel of cylinder_01_adapt_friction */
-  s->arg[866] = s->buffers.cylinder_01.s_friction;
-  s->arg[867] = p->cylinder_01.friction_rate_dt;
-  s->arg[868] = p->cylinder_01.friction_lower;
-  s->arg[869] = p->cylinder_01.friction_upper;
-  s->res[268] = s->buffers.cylinder_01.friction_next;
-  /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
-  s->arg[871] = s->buffers.cylinder_01.s_cylinder;
-  s->arg[872] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[873] = p->cylinder_01.cylinder_lower;
-  s->arg[874] = p->cylinder_01.cylinder_upper;
-  s->res[269] = s->buffers.cylinder_01.cylinder_next;
-  /* adapt_friction kernel of cylinder_02_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[876] = s->buffers.cylinder_02.s_friction;
-  s->arg[877] = p->cylinder_02.friction_rate_dt;
-  s->arg[878] = p->cylinder_02.friction_lower;
-  s->arg[879] = p->cylinder_02.friction_upper;
-  s->res[270] = s->buffers.cylinder_02.friction_next;
-  /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[881] = s->buffers.cylinder_02.s_cylinder;
-  s->arg[882] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[883] = p->cylinder_02.cylinder_lower;
-  s->arg[884] = p->cylinder_02.cylinder_upper;
-  s->res[271] = s->buffers.cylinder_02.cylinder_next;
-  /* adapt_friction kernel of cylinder_03_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[886] = s->buffers.cylinder_03.s_friction;
-  s->arg[887] = p->cylinder_03.friction_rate_dt;
-  s->arg[888] = p->cylinder_03.friction_lower;
-  s->arg[889] = p->cylinder_03.friction_upper;
+  s->arg[580] = &s->glue.sensors.q_joint_02;
+  s->arg[581] = &s->glue.sensors.dq_joint_02;
+  s->arg[582] = &s->buffers.references.dq_r_joint_02;
+  s->arg[583] = &s->buffers.references.ddq_r_joint_02;
+  s->arg[584] = &s->buffers.link_02.tau_r;
+  s->arg[585] = &s->glue.sensors.p_a_cylinder_02;
+  s->arg[586] = &s->glue.sensors.p_b_cylinder_02;
+  s->arg[587] = &s->glue.sensors.p_s;
+  s->arg[588] = &s->glue.sensors.p_t;
+  s->arg[589] = &s->primed;
+  s->arg[590] = &s->cylinder_02.f_pr_previous;
+  s->arg[591] = &s->cylinder_02.df_pr_previous;
+  s->arg[592] = &p->cylinder_02.mount_a;
+  s->arg[593] = &p->cylinder_02.mount_b;
+  s->arg[594] = &p->cylinder_02.mount_phi0;
+  s->arg[595] = &p->cylinder_02.closed_length;
+  s->arg[596] = &p->cylinder_02.jacobian_sign;
+  s->arg[597] = &p->cylinder_02.jacobian_min;
+  s->arg[598] = &p->cylinder_02.area_a;
+  s->arg[599] = &p->cylinder_02.area_b;
+  s->arg[600] = &p->cylinder_02.stroke;
+  s->arg[601] = &p->cylinder_02.dead_volume_a;
+  s->arg[602] = &p->cylinder_02.dead_volume_b;
+  s->arg[603] = p->cylinder_02.valve_coefficients;
+  s->arg[604] = &p->cylinder_02.force_gain;
+  s->arg[605] = &p->cylinder_02.velocity_gain;
+  s->arg[606] = &p->cylinder_02.friction_smoothing;
+  s->arg[607] = p->cylinder_02.friction;
+  s->arg[608] = &p->cylinder_02.friction_adapt;
+  s->arg[609] = p->cylinder_02.friction_rate_dt;
+  s->arg[610] = p->cylinder_02.friction_lower;
+  s->arg[611] = p->cylinder_02.friction_upper;
+  s->arg[613] = &p->cylinder_02.cylinder_adapt;
+  s->arg[614] = p->cylinder_02.cylinder_rate_dt;
+  s->arg[615] = p->cylinder_02.cylinder_lower;
+  s->arg[616] = p->cylinder_02.cylinder_upper;
+  s->arg[617] = &p->cylinder_02.sample_time;
+  s->arg[618] = &p->cylinder_02.derivative_filter;
+  s->arg[619] = &p->cylinder_02.pressure_margin;
+  s->arg[620] = &p->cylinder_02.stroke_margin;
+  s->res[252] = &s->buffers.cylinder_02.u;
+  s->res[253] = &s->buffers.cylinder_02.f_pr;
+  s->res[254] = &s->buffers.cylinder_02.f_p;
+  s->res[255] = &s->buffers.cylinder_02.x;
+  s->res[256] = &s->buffers.cylinder_02.dx_r;
+  s->res[257] = s->buffers.cylinder_02.flags;
+  s->res[258] = &s->buffers.cylinder_02.f_pr_next;
+  s->res[259] = &s->buffers.cylinder_02.df_pr_next;
+  s->res[260] = s->buffers.cylinder_02.s_friction;
+  s->res[261] = s->buffers.cylinder_02.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_03_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[621] = &s->glue.sensors.q_joint_03;
+  s->arg[622] = &s->glue.sensors.dq_joint_03;
+  s->arg[623] = &s->buffers.references.dq_r_joint_03;
+  s->arg[624] = &s->buffers.references.ddq_r_joint_03;
+  s->arg[625] = &s->buffers.link_03.tau_r;
+  s->arg[626] = &s->glue.sensors.p_a_cylinder_03;
+  s->arg[627] = &s->glue.sensors.p_b_cylinder_03;
+  s->arg[628] = &s->glue.sensors.p_s;
+  s->arg[629] = &s->glue.sensors.p_t;
+  s->arg[630] = &s->primed;
+  s->arg[631] = &s->cylinder_03.f_pr_previous;
+  s->arg[632] = &s->cylinder_03.df_pr_previous;
+  s->arg[633] = &p->cylinder_03.mount_a;
+  s->arg[634] = &p->cylinder_03.mount_b;
+  s->arg[635] = &p->cylinder_03.mount_phi0;
+  s->arg[636] = &p->cylinder_03.closed_length;
+  s->arg[637] = &p->cylinder_03.jacobian_sign;
+  s->arg[638] = &p->cylinder_03.jacobian_min;
+  s->arg[639] = &p->cylinder_03.area_a;
+  s->arg[640] = &p->cylinder_03.area_b;
+  s->arg[641] = &p->cylinder_03.stroke;
+  s->arg[642] = &p->cylinder_03.dead_volume_a;
+  s->arg[643] = &p->cylinder_03.dead_volume_b;
+  s->arg[644] = p->cylinder_03.valve_coefficients;
+  s->arg[645] = &p->cylinder_03.force_gain;
+  s->arg[646] = &p->cylinder_03.velocity_gain;
+  s->arg[647] = &p->cylinder_03.friction_smoothing;
+  s->arg[648] = s->cylinder_03.friction_hat;
+  s->arg[649] = &p->cylinder_03.friction_adapt;
+  s->arg[650] = p->cylinder_03.friction_rate_dt;
+  s->arg[651] = p->cylinder_03.friction_lower;
+  s->arg[652] = p->cylinder_03.friction_upper;
+  s->arg[654] = &p->cylinder_03.cylinder_adapt;
+  s->arg[655] = p->cylinder_03.cylinder_rate_dt;
+  s->arg[656] = p->cylinder_03.cylinder_lower;
+  s->arg[657] = p->cylinder_03.cylinder_upper;
+  s->arg[658] = &p->cylinder_03.sample_time;
+  s->arg[659] = &p->cylinder_03.derivative_filter;
+  s->arg[660] = &p->cylinder_03.pressure_margin;
+  s->arg[661] = &p->cylinder_03.stroke_margin;
+  s->res[262] = &s->buffers.cylinder_03.u;
+  s->res[263] = &s->buffers.cylinder_03.f_pr;
+  s->res[264] = &s->buffers.cylinder_03.f_p;
+  s->res[265] = &s->buffers.cylinder_03.x;
+  s->res[266] = &s->buffers.cylinder_03.dx_r;
+  s->res[267] = s->buffers.cylinder_03.flags;
+  s->res[268] = &s->buffers.cylinder_03.f_pr_next;
+  s->res[269] = &s->buffers.cylinder_03.df_pr_next;
+  s->res[270] = s->buffers.cylinder_03.s_friction;
+  s->res[271] = s->buffers.cylinder_03.s_cylinder;
   s->res[272] = s->buffers.cylinder_03.friction_next;
+  /* control kernel of cylinder_03_control, running cylinder_01_control's code (identical C) */
+  s->arg[662] = &s->glue.sensors.q_joint_03;
+  s->arg[663] = &s->glue.sensors.dq_joint_03;
+  s->arg[664] = &s->buffers.references.dq_r_joint_03;
+  s->arg[665] = &s->buffers.references.ddq_r_joint_03;
+  s->arg[666] = &s->buffers.link_03.tau_r;
+  s->arg[667] = &s->glue.sensors.p_a_cylinder_03;
+  s->arg[668] = &s->glue.sensors.p_b_cylinder_03;
+  s->arg[669] = &s->glue.sensors.p_s;
+  s->arg[670] = &s->glue.sensors.p_t;
+  s->arg[671] = &s->primed;
+  s->arg[672] = &s->cylinder_03.f_pr_previous;
+  s->arg[673] = &s->cylinder_03.df_pr_previous;
+  s->arg[674] = &p->cylinder_03.mount_a;
+  s->arg[675] = &p->cylinder_03.mount_b;
+  s->arg[676] = &p->cylinder_03.mount_phi0;
+  s->arg[677] = &p->cylinder_03.closed_length;
+  s->arg[678] = &p->cylinder_03.jacobian_sign;
+  s->arg[679] = &p->cylinder_03.jacobian_min;
+  s->arg[680] = &p->cylinder_03.area_a;
+  s->arg[681] = &p->cylinder_03.area_b;
+  s->arg[682] = &p->cylinder_03.stroke;
+  s->arg[683] = &p->cylinder_03.dead_volume_a;
+  s->arg[684] = &p->cylinder_03.dead_volume_b;
+  s->arg[685] = p->cylinder_03.valve_coefficients;
+  s->arg[686] = &p->cylinder_03.force_gain;
+  s->arg[687] = &p->cylinder_03.velocity_gain;
+  s->arg[688] = &p->cylinder_03.friction_smoothing;
+  s->arg[689] = p->cylinder_03.friction;
+  s->arg[690] = &p->cylinder_03.friction_adapt;
+  s->arg[691] = p->cylinder_03.friction_rate_dt;
+  s->arg[692] = p->cylinder_03.friction_lower;
+  s->arg[693] = p->cylinder_03.friction_upper;
+  s->arg[695] = &p->cylinder_03.cylinder_adapt;
+  s->arg[696] = p->cylinder_03.cylinder_rate_dt;
+  s->arg[697] = p->cylinder_03.cylinder_lower;
+  s->arg[698] = p->cylinder_03.cylinder_upper;
+  s->arg[699] = &p->cylinder_03.sample_time;
+  s->arg[700] = &p->cylinder_03.derivative_filter;
+  s->arg[701] = &p->cylinder_03.pressure_margin;
+  s->arg[702] = &p->cylinder_03.stroke_margin;
+  s->res[273] = &s->buffers.cylinder_03.u;
+  s->res[274] = &s->buffers.cylinder_03.f_pr;
+  s->res[275] = &s->buffers.cylinder_03.f_p;
+  s->res[276] = &s->buffers.cylinder_03.x;
+  s->res[277] = &s->buffers.cylinder_03.dx_r;
+  s->res[278] = s->buffers.cylinder_03.flags;
+  s->res[279] = &s->buffers.cylinder_03.f_pr_next;
+  s->res[280] = &s->buffers.cylinder_03.df_pr_next;
+  s->res[281] = s->buffers.cylinder_03.s_friction;
+  s->res[282] = s->buffers.cylinder_03.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_04_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[703] = &s->glue.sensors.q_joint_04;
+  s->arg[704] = &s->glue.sensors.dq_joint_04;
+  s->arg[705] = &s->buffers.references.dq_r_joint_04;
+  s->arg[706] = &s->buffers.references.ddq_r_joint_04;
+  s->arg[707] = &s->buffers.link_04.tau_r;
+  s->arg[708] = &s->glue.sensors.p_a_cylinder_04;
+  s->arg[709] = &s->glue.sensors.p_b_cylinder_04;
+  s->arg[710] = &s->glue.sensors.p_s;
+  s->arg[711] = &s->glue.sensors.p_t;
+  s->arg[712] = &s->primed;
+  s->arg[713] = &s->cylinder_04.f_pr_previous;
+  s->arg[714] = &s->cylinder_04.df_pr_previous;
+  s->arg[715] = &p->cylinder_04.mount_a;
+  s->arg[716] = &p->cylinder_04.mount_b;
+  s->arg[717] = &p->cylinder_04.mount_phi0;
+  s->arg[718] = &p->cylinder_04.closed_length;
+  s->arg[719] = &p->cylinder_04.jacobian_sign;
+  s->arg[720] = &p->cylinder_04.jacobian_min;
+  s->arg[721] = &p->cylinder_04.area_a;
+  s->arg[722] = &p->cylinder_04.area_b;
+  s->arg[723] = &p->cylinder_04.stroke;
+  s->arg[724] = &p->cylinder_04.dead_volume_a;
+  s->arg[725] = &p->cylinder_04.dead_volume_b;
+  s->arg[726] = p->cylinder_04.valve_coefficients;
+  s->arg[727] = &p->cylinder_04.force_gain;
+  s->arg[728] = &p->cylinder_04.velocity_gain;
+  s->arg[729] = &p->cylinder_04.friction_smoothing;
+  s->arg[730] = s->cylinder_04.friction_hat;
+  s->arg[731] = &p->cylinder_04.friction_adapt;
+  s->arg[732] = p->cylinder_04.friction_rate_dt;
+  s->arg[733] = p->cylinder_04.friction_lower;
+  s->arg[734] = p->cylinder_04.friction_upper;
+  s->arg[736] = &p->cylinder_04.cylinder_adapt;
+  s->arg[737] = p->cylinder_04.cylinder_rate_dt;
+  s->arg[738] = p->cylinder_04.cylinder_lower;
+  s->arg[739] = p->cylinder_04.cylinder_upper;
+  s->arg[740] = &p->cylinder_04.sample_time;
+  s->arg[741] = &p->cylinder_04.derivative_filter;
+  s->arg[742] = &p->cylinder_04.pressure_margin;
+  s->arg[743] = &p->cylinder_04.stroke_margin;
+  s->res[283] = &s->buffers.cylinder_04.u;
+  s->res[284] = &s->buffers.cylinder_04.f_pr;
+  s->res[285] = &s->buffers.cylinder_04.f_p;
+  s->res[286] = &s->buffers.cylinder_04.x;
+  s->res[287] = &s->buffers.cylinder_04.dx_r;
+  s->res[288] = s->buffers.cylinder_04.flags;
+  s->res[289] = &s->buffers.cylinder_04.f_pr_next;
+  s->res[290] = &s->buffers.cylinder_04.df_pr_next;
+  s->res[291] = s->buffers.cylinder_04.s_friction;
+  s->res[292] = s->buffers.cylinder_04.s_cylinder;
+  s->res[293] = s->buffers.cylinder_04.friction_next;
+  /* control kernel of cylinder_04_control, running cylinder_01_control's code (identical C) */
+  s->arg[744] = &s->glue.sensors.q_joint_04;
+  s->arg[745] = &s->glue.sensors.dq_joint_04;
+  s->arg[746] = &s->buffers.references.dq_r_joint_04;
+  s->arg[747] = &s->buffers.references.ddq_r_joint_04;
+  s->arg[748] = &s->buffers.link_04.tau_r;
+  s->arg[749] = &s->glue.sensors.p_a_cylinder_04;
+  s->arg[750] = &s->glue.sensors.p_b_cylinder_04;
+  s->arg[751] = &s->glue.sensors.p_s;
+  s->arg[752] = &s->glue.sensors.p_t;
+  s->arg[753] = &s->primed;
+  s->arg[754] = &s->cylinder_04.f_pr_previous;
+  s->arg[755] = &s->cylinder_04.df_pr_previous;
+  s->arg[756] = &p->cylinder_04.mount_a;
+  s->arg[757] = &p->cylinder_04.mount_b;
+  s->arg[758] = &p->cylinder_04.mount_phi0;
+  s->arg[759] = &p->cylinder_04.closed_length;
+  s->arg[760] = &p->cylinder_04.jacobian_sign;
+  s->arg[761] = &p->cylinder_04.jacobian_min;
+  s->arg[762] = &p->cylinder_04.area_a;
+  s->arg[763] = &p->cylinder_04.area_b;
+  s->arg[764] = &p->cylinder_04.stroke;
+  s->arg[765] = &p->cylinder_04.dead_volume_a;
+  s->arg[766] = &p->cylinder_04.dead_volume_b;
+  s->arg[767] = p->cylinder_04.valve_coefficients;
+  s->arg[768] = &p->cylinder_04.force_gain;
+  s->arg[769] = &p->cylinder_04.velocity_gain;
+  s->arg[770] = &p->cylinder_04.friction_smoothing;
+  s->arg[771] = p->cylinder_04.friction;
+  s->arg[772] = &p->cylinder_04.friction_adapt;
+  s->arg[773] = p->cylinder_04.friction_rate_dt;
+  s->arg[774] = p->cylinder_04.friction_lower;
+  s->arg[775] = p->cylinder_04.friction_upper;
+  s->arg[777] = &p->cylinder_04.cylinder_adapt;
+  s->arg[778] = p->cylinder_04.cylinder_rate_dt;
+  s->arg[779] = p->cylinder_04.cylinder_lower;
+  s->arg[780] = p->cylinder_04.cylinder_upper;
+  s->arg[781] = &p->cylinder_04.sample_time;
+  s->arg[782] = &p->cylinder_04.derivative_filter;
+  s->arg[783] = &p->cylinder_04.pressure_margin;
+  s->arg[784] = &p->cylinder_04.stroke_margin;
+  s->res[294] = &s->buffers.cylinder_04.u;
+  s->res[295] = &s->buffers.cylinder_04.f_pr;
+  s->res[296] = &s->buffers.cylinder_04.f_p;
+  s->res[297] = &s->buffers.cylinder_04.x;
+  s->res[298] = &s->buffers.cylinder_04.dx_r;
+  s->res[299] = s->buffers.cylinder_04.flags;
+  s->res[300] = &s->buffers.cylinder_04.f_pr_next;
+  s->res[301] = &s->buffers.cylinder_04.df_pr_next;
+  s->res[302] = s->buffers.cylinder_04.s_friction;
+  s->res[303] = s->buffers.cylinder_04.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_05_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[785] = &s->glue.sensors.q_joint_05;
+  s->arg[786] = &s->glue.sensors.dq_joint_05;
+  s->arg[787] = &s->buffers.references.dq_r_joint_05;
+  s->arg[788] = &s->buffers.references.ddq_r_joint_05;
+  s->arg[789] = &s->buffers.link_05.tau_r;
+  s->arg[790] = &s->glue.sensors.p_a_cylinder_05;
+  s->arg[791] = &s->glue.sensors.p_b_cylinder_05;
+  s->arg[792] = &s->glue.sensors.p_s;
+  s->arg[793] = &s->glue.sensors.p_t;
+  s->arg[794] = &s->primed;
+  s->arg[795] = &s->cylinder_05.f_pr_previous;
+  s->arg[796] = &s->cylinder_05.df_pr_previous;
+  s->arg[797] = &p->cylinder_05.mount_a;
+  s->arg[798] = &p->cylinder_05.mount_b;
+  s->arg[799] = &p->cylinder_05.mount_phi0;
+  s->arg[800] = &p->cylinder_05.closed_length;
+  s->arg[801] = &p->cylinder_05.jacobian_sign;
+  s->arg[802] = &p->cylinder_05.jacobian_min;
+  s->arg[803] = &p->cylinder_05.area_a;
+  s->arg[804] = &p->cylinder_05.area_b;
+  s->arg[805] = &p->cylinder_05.stroke;
+  s->arg[806] = &p->cylinder_05.dead_volume_a;
+  s->arg[807] = &p->cylinder_05.dead_volume_b;
+  s->arg[808] = p->cylinder_05.valve_coefficients;
+  s->arg[809] = &p->cylinder_05.force_gain;
+  s->arg[810] = &p->cylinder_05.velocity_gain;
+  s->arg[811] = &p->cylinder_05.friction_smoothing;
+  s->arg[812] = s->cylinder_05.friction_hat;
+  s->arg[813] = &p->cylinder_05.friction_adapt;
+  s->arg[814] = p->cylinder_05.friction_rate_dt;
+  s->arg[815] = p->cylinder_05.friction_lower;
+  s->arg[816] = p->cylinder_05.friction_upper;
+  s->arg[818] = &p->cylinder_05.cylinder_adapt;
+  s->arg[819] = p->cylinder_05.cylinder_rate_dt;
+  s->arg[820] = p->cylinder_05.cylinder_lower;
+  s->arg[821] = p->cylinder_05.cylinder_upper;
+  s->arg[822] = &p->cylinder_05.sample_time;
+  s->arg[823] = &p->cylinder_05.derivative_filter;
+  s->arg[824] = &p->cylinder_05.pressure_margin;
+  s->arg[825] = &p->cylinder_05.stroke_margin;
+  s->res[304] = &s->buffers.cylinder_05.u;
+  s->res[305] = &s->buffers.cylinder_05.f_pr;
+  s->res[306] = &s->buffers.cylinder_05.f_p;
+  s->res[307] = &s->buffers.cylinder_05.x;
+  s->res[308] = &s->buffers.cylinder_05.dx_r;
+  s->res[309] = s->buffers.cylinder_05.flags;
+  s->res[310] = &s->buffers.cylinder_05.f_pr_next;
+  s->res[311] = &s->buffers.cylinder_05.df_pr_next;
+  s->res[312] = s->buffers.cylinder_05.s_friction;
+  s->res[313] = s->buffers.cylinder_05.s_cylinder;
+  s->res[314] = s->buffers.cylinder_05.friction_next;
+  /* control kernel of cylinder_05_control, running cylinder_01_control's code (identical C) */
+  s->arg[826] = &s->glue.sensors.q_joint_05;
+  s->arg[827] = &s->glue.sensors.dq_joint_05;
+  s->arg[828] = &s->buffers.references.dq_r_joint_05;
+  s->arg[829] = &s->buffers.references.ddq_r_joint_05;
+  s->arg[830] = &s->buffers.link_05.tau_r;
+  s->arg[831] = &s->glue.sensors.p_a_cylinder_05;
+  s->arg[832] = &s->glue.sensors.p_b_cylinder_05;
+  s->arg[833] = &s->glue.sensors.p_s;
+  s->arg[834] = &s->glue.sensors.p_t;
+  s->arg[835] = &s->primed;
+  s->arg[836] = &s->cylinder_05.f_pr_previous;
+  s->arg[837] = &s->cylinder_05.df_pr_previous;
+  s->arg[838] = &p->cylinder_05.mount_a;
+  s->arg[839] = &p->cylinder_05.mount_b;
+  s->arg[840] = &p->cylinder_05.mount_phi0;
+  s->arg[841] = &p->cylinder_05.closed_length;
+  s->arg[842] = &p->cylinder_05.jacobian_sign;
+  s->arg[843] = &p->cylinder_05.jacobian_min;
+  s->arg[844] = &p->cylinder_05.area_a;
+  s->arg[845] = &p->cylinder_05.area_b;
+  s->arg[846] = &p->cylinder_05.stroke;
+  s->arg[847] = &p->cylinder_05.dead_volume_a;
+  s->arg[848] = &p->cylinder_05.dead_volume_b;
+  s->arg[849] = p->cylinder_05.valve_coefficients;
+  s->arg[850] = &p->cylinder_05.force_gain;
+  s->arg[851] = &p->cylinder_05.velocity_gain;
+  s->arg[852] = &p->cylinder_05.friction_smoothing;
+  s->arg[853] = p->cylinder_05.friction;
+  s->arg[854] = &p->cylinder_05.friction_adapt;
+  s->arg[855] = p->cylinder_05.friction_rate_dt;
+  s->arg[856] = p->cylinder_05.friction_lower;
+  s->arg[857] = p->cylinder_05.friction_upper;
+  s->arg[859] = &p->cylinder_05.cylinder_adapt;
+  s->arg[860] = p->cylinder_05.cylinder_rate_dt;
+  s->arg[861] = p->cylinder_05.cylinder_lower;
+  s->arg[862] = p->cylinder_05.cylinder_upper;
+  s->arg[863] = &p->cylinder_05.sample_time;
+  s->arg[864] = &p->cylinder_05.derivative_filter;
+  s->arg[865] = &p->cylinder_05.pressure_margin;
+  s->arg[866] = &p->cylinder_05.stroke_margin;
+  s->res[315] = &s->buffers.cylinder_05.u;
+  s->res[316] = &s->buffers.cylinder_05.f_pr;
+  s->res[317] = &s->buffers.cylinder_05.f_p;
+  s->res[318] = &s->buffers.cylinder_05.x;
+  s->res[319] = &s->buffers.cylinder_05.dx_r;
+  s->res[320] = s->buffers.cylinder_05.flags;
+  s->res[321] = &s->buffers.cylinder_05.f_pr_next;
+  s->res[322] = &s->buffers.cylinder_05.df_pr_next;
+  s->res[323] = s->buffers.cylinder_05.s_friction;
+  s->res[324] = s->buffers.cylinder_05.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_06_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[867] = &s->glue.sensors.q_joint_06;
+  s->arg[868] = &s->glue.sensors.dq_joint_06;
+  s->arg[869] = &s->buffers.references.dq_r_joint_06;
+  s->arg[870] = &s->buffers.references.ddq_r_joint_06;
+  s->arg[871] = &s->buffers.link_06.tau_r;
+  s->arg[872] = &s->glue.sensors.p_a_cylinder_06;
+  s->arg[873] = &s->glue.sensors.p_b_cylinder_06;
+  s->arg[874] = &s->glue.sensors.p_s;
+  s->arg[875] = &s->glue.sensors.p_t;
+  s->arg[876] = &s->primed;
+  s->arg[877] = &s->cylinder_06.f_pr_previous;
+  s->arg[878] = &s->cylinder_06.df_pr_previous;
+  s->arg[879] = &p->cylinder_06.mount_a;
+  s->arg[880] = &p->cylinder_06.mount_b;
+  s->arg[881] = &p->cylinder_06.mount_phi0;
+  s->arg[882] = &p->cylinder_06.closed_length;
+  s->arg[883] = &p->cylinder_06.jacobian_sign;
+  s->arg[884] = &p->cylinder_06.jacobian_min;
+  s->arg[885] = &p->cylinder_06.area_a;
+  s->arg[886] = &p->cylinder_06.area_b;
+  s->arg[887] = &p->cylinder_06.stroke;
+  s->arg[888] = &p->cylinder_06.dead_volume_a;
+  s->arg[889] = &p->cylinder_06.dead_volume_b;
+  s->arg[890] = p->cylinder_06.valve_coefficients;
+  s->arg[891] = &p->cylinder_06.force_gain;
+  s->arg[892] = &p->cylinder_06.velocity_gain;
+  s->arg[893] = &p->cylinder_06.friction_smoothing;
+  s->arg[894] = s->cylinder_06.friction_hat;
+  s->arg[895] = &p->cylinder_06.friction_adapt;
+  s->arg[896] = p->cylinder_06.friction_rate_dt;
+  s->arg[897] = p->cylinder_06.friction_lower;
+  s->arg[898] = p->cylinder_06.friction_upper;
+  s->arg[900] = &p->cylinder_06.cylinder_adapt;
+  s->arg[901] = p->cylinder_06.cylinder_rate_dt;
+  s->arg[902] = p->cylinder_06.cylinder_lower;
+  s->arg[903] = p->cylinder_06.cylinder_upper;
+  s->arg[904] = &p->cylinder_06.sample_time;
+  s->arg[905] = &p->cylinder_06.derivative_filter;
+  s->arg[906] = &p->cylinder_06.pressure_margin;
+  s->arg[907] = &p->cylinder_06.stroke_margin;
+  s->res[325] = &s->buffers.cylinder_06.u;
+  s->res[326] = &s->buffers.cylinder_06.f_pr;
+  s->res[327] = &s->buffers.cylinder_06.f_p;
+  s->res[328] = &s->buffers.cylinder_06.x;
+  s->res[329] = &s->buffers.cylinder_06.dx_r;
+  s->res[330] = s->buffers.cylinder_06.flags;
+  s->res[331] = &s->buffers.cylinder_06.f_pr_next;
+  s->res[332] = &s->buffers.cylinder_06.df_pr_next;
+  s->res[333] = s->buffers.cylinder_06.s_friction;
+  s->res[334] = s->buffers.cylinder_06.s_cylinder;
+  s->res[335] = s->buffers.cylinder_06.friction_next;
+  /* control kernel of cylinder_06_control, running cylinder_01_control's code (identical C) */
+  s->arg[908] = &s->glue.sensors.q_joint_06;
+  s->arg[909] = &s->glue.sensors.dq_joint_06;
+  s->arg[910] = &s->buffers.references.dq_r_joint_06;
+  s->arg[911] = &s->buffers.references.ddq_r_joint_06;
+  s->arg[912] = &s->buffers.link_06.tau_r;
+  s->arg[913] = &s->glue.sensors.p_a_cylinder_06;
+  s->arg[914] = &s->glue.sensors.p_b_cylinder_06;
+  s->arg[915] = &s->glue.sensors.p_s;
+  s->arg[916] = &s->glue.sensors.p_t;
+  s->arg[917] = &s->primed;
+  s->arg[918] = &s->cylinder_06.f_pr_previous;
+  s->arg[919] = &s->cylinder_06.df_pr_previous;
+  s->arg[920] = &p->cylinder_06.mount_a;
+  s->arg[921] = &p->cylinder_06.mount_b;
+  s->arg[922] = &p->cylinder_06.mount_phi0;
+  s->arg[923] = &p->cylinder_06.closed_length;
+  s->arg[924] = &p->cylinder_06.jacobian_sign;
+  s->arg[925] = &p->cylinder_06.jacobian_min;
+  s->arg[926] = &p->cylinder_06.area_a;
+  s->arg[927] = &p->cylinder_06.area_b;
+  s->arg[928] = &p->cylinder_06.stroke;
+  s->arg[929] = &p->cylinder_06.dead_volume_a;
+  s->arg[930] = &p->cylinder_06.dead_volume_b;
+  s->arg[931] = p->cylinder_06.valve_coefficients;
+  s->arg[932] = &p->cylinder_06.force_gain;
+  s->arg[933] = &p->cylinder_06.velocity_gain;
+  s->arg[934] = &p->cylinder_06.friction_smoothing;
+  s->arg[935] = p->cylinder_06.friction;
+  s->arg[936] = &p->cylinder_06.friction_adapt;
+  s->arg[937] = p->cylinder_06.friction_rate_dt;
+  s->arg[938] = p->cylinder_06.friction_lower;
+  s->arg[939] = p->cylinder_06.friction_upper;
+  s->arg[941] = &p->cylinder_06.cylinder_adapt;
+  s->arg[942] = p->cylinder_06.cylinder_rate_dt;
+  s->arg[943] = p->cylinder_06.cylinder_lower;
+  s->arg[944] = p->cylinder_06.cylinder_upper;
+  s->arg[945] = &p->cylinder_06.sample_time;
+  s->arg[946] = &p->cylinder_06.derivative_filter;
+  s->arg[947] = &p->cylinder_06.pressure_margin;
+  s->arg[948] = &p->cylinder_06.stroke_margin;
+  s->res[336] = &s->buffers.cylinder_06.u;
+  s->res[337] = &s->buffers.cylinder_06.f_pr;
+  s->res[338] = &s->buffers.cylinder_06.f_p;
+  s->res[339] = &s->buffers.cylinder_06.x;
+  s->res[340] = &s->buffers.cylinder_06.dx_r;
+  s->res[341] = s->buffers.cylinder_06.flags;
+  s->res[342] = &s->buffers.cylinder_06.f_pr_next;
+  s->res[343] = &s->buffers.cylinder_06.df_pr_next;
+  s->res[344] = s->buffers.cylinder_06.s_friction;
+  s->res[345] = s->buffers.cylinder_06.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_07_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[949] = &s->glue.sensors.q_joint_07;
+  s->arg[950] = &s->glue.sensors.dq_joint_07;
+  s->arg[951] = &s->buffers.references.dq_r_joint_07;
+  s->arg[952] = &s->buffers.references.ddq_r_joint_07;
+  s->arg[953] = &s->buffers.link_07.tau_r;
+  s->arg[954] = &s->glue.sensors.p_a_cylinder_07;
+  s->arg[955] = &s->glue.sensors.p_b_cylinder_07;
+  s->arg[956] = &s->glue.sensors.p_s;
+  s->arg[957] = &s->glue.sensors.p_t;
+  s->arg[958] = &s->primed;
+  s->arg[959] = &s->cylinder_07.f_pr_previous;
+  s->arg[960] = &s->cylinder_07.df_pr_previous;
+  s->arg[961] = &p->cylinder_07.mount_a;
+  s->arg[962] = &p->cylinder_07.mount_b;
+  s->arg[963] = &p->cylinder_07.mount_phi0;
+  s->arg[964] = &p->cylinder_07.closed_length;
+  s->arg[965] = &p->cylinder_07.jacobian_sign;
+  s->arg[966] = &p->cylinder_07.jacobian_min;
+  s->arg[967] = &p->cylinder_07.area_a;
+  s->arg[968] = &p->cylinder_07.area_b;
+  s->arg[969] = &p->cylinder_07.stroke;
+  s->arg[970] = &p->cylinder_07.dead_volume_a;
+  s->arg[971] = &p->cylinder_07.dead_volume_b;
+  s->arg[972] = p->cylinder_07.valve_coefficients;
+  s->arg[973] = &p->cylinder_07.force_gain;
+  s->arg[974] = &p->cylinder_07.velocity_gain;
+  s->arg[975] = &p->cylinder_07.friction_smoothing;
+  s->arg[976] = s->cylinder_07.friction_hat;
+  s->arg[977] = &p->cylinder_07.friction_adapt;
+  s->arg[978] = p->cylinder_07.friction_rate_dt;
+  s->arg[979] = p->cylinder_07.friction_lower;
+  s->arg[980] = p->cylinder_07.friction_upper;
+  s->arg[982] = &p->cylinder_07.cylinder_adapt;
+  s->arg[983] = p->cylinder_07.cylinder_rate_dt;
+  s->arg[984] = p->cylinder_07.cylinder_lower;
+  s->arg[985] = p->cylinder_07.cylinder_upper;
+  s->arg[986] = &p->cylinder_07.sample_time;
+  s->arg[987] = &p->cylinder_07.derivative_filter;
+  s->arg[988] = &p->cylinder_07.pressure_margin;
+  s->arg[989] = &p->cylinder_07.stroke_margin;
+  s->res[346] = &s->buffers.cylinder_07.u;
+  s->res[347] = &s->buffers.cylinder_07.f_pr;
+  s->res[348] = &s->buffers.cylinder_07.f_p;
+  s->res[349] = &s->buffers.cylinder_07.x;
+  s->res[350] = &s->buffers.cylinder_07.dx_r;
+  s->res[351] = s->buffers.cylinder_07.flags;
+  s->res[352] = &s->buffers.cylinder_07.f_pr_next;
+  s->res[353] = &s->buffers.cylinder_07.df_pr_next;
+  s->res[354] = s->buffers.cylinder_07.s_friction;
+  s->res[355] = s->buffers.cylinder_07.s_cylinder;
+  s->res[356] = s->buffers.cylinder_07.friction_next;
+  /* control kernel of cylinder_07_control, running cylinder_01_control's code (identical C) */
+  s->arg[990] = &s->glue.sensors.q_joint_07;
+  s->arg[991] = &s->glue.sensors.dq_joint_07;
+  s->arg[992] = &s->buffers.references.dq_r_joint_07;
+  s->arg[993] = &s->buffers.references.ddq_r_joint_07;
+  s->arg[994] = &s->buffers.link_07.tau_r;
+  s->arg[995] = &s->glue.sensors.p_a_cylinder_07;
+  s->arg[996] = &s->glue.sensors.p_b_cylinder_07;
+  s->arg[997] = &s->glue.sensors.p_s;
+  s->arg[998] = &s->glue.sensors.p_t;
+  s->arg[999] = &s->primed;
+  s->arg[1000] = &s->cylinder_07.f_pr_previous;
+  s->arg[1001] = &s->cylinder_07.df_pr_previous;
+  s->arg[1002] = &p->cylinder_07.mount_a;
+  s->arg[1003] = &p->cylinder_07.mount_b;
+  s->arg[1004] = &p->cylinder_07.mount_phi0;
+  s->arg[1005] = &p->cylinder_07.closed_length;
+  s->arg[1006] = &p->cylinder_07.jacobian_sign;
+  s->arg[1007] = &p->cylinder_07.jacobian_min;
+  s->arg[1008] = &p->cylinder_07.area_a;
+  s->arg[1009] = &p->cylinder_07.area_b;
+  s->arg[1010] = &p->cylinder_07.stroke;
+  s->arg[1011] = &p->cylinder_07.dead_volume_a;
+  s->arg[1012] = &p->cylinder_07.dead_volume_b;
+  s->arg[1013] = p->cylinder_07.valve_coefficients;
+  s->arg[1014] = &p->cylinder_07.force_gain;
+  s->arg[1015] = &p->cylinder_07.velocity_gain;
+  s->arg[1016] = &p->cylinder_07.friction_smoothing;
+  s->arg[1017] = p->cylinder_07.friction;
+  s->arg[1018] = &p->cylinder_07.friction_adapt;
+  s->arg[1019] = p->cylinder_07.friction_rate_dt;
+  s->arg[1020] = p->cylinder_07.friction_lower;
+  s->arg[1021] = p->cylinder_07.friction_upper;
+  s->arg[1023] = &p->cylinder_07.cylinder_adapt;
+  s->arg[1024] = p->cylinder_07.cylinder_rate_dt;
+  s->arg[1025] = p->cylinder_07.cylinder_lower;
+  s->arg[1026] = p->cylinder_07.cylinder_upper;
+  s->arg[1027] = &p->cylinder_07.sample_time;
+  s->arg[1028] = &p->cylinder_07.derivative_filter;
+  s->arg[1029] = &p->cylinder_07.pressure_margin;
+  s->arg[1030] = &p->cylinder_07.stroke_margin;
+  s->res[357] = &s->buffers.cylinder_07.u;
+  s->res[358] = &s->buffers.cylinder_07.f_pr;
+  s->res[359] = &s->buffers.cylinder_07.f_p;
+  s->res[360] = &s->buffers.cylinder_07.x;
+  s->res[361] = &s->buffers.cylinder_07.dx_r;
+  s->res[362] = s->buffers.cylinder_07.flags;
+  s->res[363] = &s->buffers.cylinder_07.f_pr_next;
+  s->res[364] = &s->buffers.cylinder_07.df_pr_next;
+  s->res[365] = s->buffers.cylinder_07.s_friction;
+  s->res[366] = s->buffers.cylinder_07.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_08_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[1031] = &s->glue.sensors.q_joint_08;
+  s->arg[1032] = &s->glue.sensors.dq_joint_08;
+  s->arg[1033] = &s->buffers.references.dq_r_joint_08;
+  s->arg[1034] = &s->buffers.references.ddq_r_joint_08;
+  s->arg[1035] = &s->buffers.link_08.tau_r;
+  s->arg[1036] = &s->glue.sensors.p_a_cylinder_08;
+  s->arg[1037] = &s->glue.sensors.p_b_cylinder_08;
+  s->arg[1038] = &s->glue.sensors.p_s;
+  s->arg[1039] = &s->glue.sensors.p_t;
+  s->arg[1040] = &s->primed;
+  s->arg[1041] = &s->cylinder_08.f_pr_previous;
+  s->arg[1042] = &s->cylinder_08.df_pr_previous;
+  s->arg[1043] = &p->cylinder_08.mount_a;
+  s->arg[1044] = &p->cylinder_08.mount_b;
+  s->arg[1045] = &p->cylinder_08.mount_phi0;
+  s->arg[1046] = &p->cylinder_08.closed_length;
+  s->arg[1047] = &p->cylinder_08.jacobian_sign;
+  s->arg[1048] = &p->cylinder_08.jacobian_min;
+  s->arg[1049] = &p->cylinder_08.area_a;
+  s->arg[1050] = &p->cylinder_08.area_b;
+  s->arg[1051] = &p->cylinder_08.stroke;
+  s->arg[1052] = &p->cylinder_08.dead_volume_a;
+  s->arg[1053] = &p->cylinder_08.dead_volume_b;
+  s->arg[1054] = p->cylinder_08.valve_coefficients;
+  s->arg[1055] = &p->cylinder_08.force_gain;
+  s->arg[1056] = &p->cylinder_08.velocity_gain;
+  s->arg[1057] = &p->cylinder_08.friction_smoothing;
+  s->arg[1058] = s->cylinder_08.friction_hat;
+  s->arg[1059] = &p->cylinder_08.friction_adapt;
+  s->arg[1060] = p->cylinder_08.friction_rate_dt;
+  s->arg[1061] = p->cylinder_08.friction_lower;
+  s->arg[1062] = p->cylinder_08.friction_upper;
+  s->arg[1064] = &p->cylinder_08.cylinder_adapt;
+  s->arg[1065] = p->cylinder_08.cylinder_rate_dt;
+  s->arg[1066] = p->cylinder_08.cylinder_lower;
+  s->arg[1067] = p->cylinder_08.cylinder_upper;
+  s->arg[1068] = &p->cylinder_08.sample_time;
+  s->arg[1069] = &p->cylinder_08.derivative_filter;
+  s->arg[1070] = &p->cylinder_08.pressure_margin;
+  s->arg[1071] = &p->cylinder_08.stroke_margin;
+  s->res[367] = &s->buffers.cylinder_08.u;
+  s->res[368] = &s->buffers.cylinder_08.f_pr;
+  s->res[369] = &s->buffers.cylinder_08.f_p;
+  s->res[370] = &s->buffers.cylinder_08.x;
+  s->res[371] = &s->buffers.cylinder_08.dx_r;
+  s->res[372] = s->buffers.cylinder_08.flags;
+  s->res[373] = &s->buffers.cylinder_08.f_pr_next;
+  s->res[374] = &s->buffers.cylinder_08.df_pr_next;
+  s->res[375] = s->buffers.cylinder_08.s_friction;
+  s->res[376] = s->buffers.cylinder_08.s_cylinder;
+  s->res[377] = s->buffers.cylinder_08.friction_next;
+  /* control kernel of cylinder_08_control, running cylinder_01_control's code (identical C) */
+  s->arg[1072] = &s->glue.sensors.q_joint_08;
+  s->arg[1073] = &s->glue.sensors.dq_joint_08;
+  s->arg[1074] = &s->buffers.references.dq_r_joint_08;
+  s->arg[1075] = &s->buffers.references.ddq_r_joint_08;
+  s->arg[1076] = &s->buffers.link_08.tau_r;
+  s->arg[1077] = &s->glue.sensors.p_a_cylinder_08;
+  s->arg[1078] = &s->glue.sensors.p_b_cylinder_08;
+  s->arg[1079] = &s->glue.sensors.p_s;
+  s->arg[1080] = &s->glue.sensors.p_t;
+  s->arg[1081] = &s->primed;
+  s->arg[1082] = &s->cylinder_08.f_pr_previous;
+  s->arg[1083] = &s->cylinder_08.df_pr_previous;
+  s->arg[1084] = &p->cylinder_08.mount_a;
+  s->arg[1085] = &p->cylinder_08.mount_b;
+  s->arg[1086] = &p->cylinder_08.mount_phi0;
+  s->arg[1087] = &p->cylinder_08.closed_length;
+  s->arg[1088] = &p->cylinder_08.jacobian_sign;
+  s->arg[1089] = &p->cylinder_08.jacobian_min;
+  s->arg[1090] = &p->cylinder_08.area_a;
+  s->arg[1091] = &p->cylinder_08.area_b;
+  s->arg[1092] = &p->cylinder_08.stroke;
+  s->arg[1093] = &p->cylinder_08.dead_volume_a;
+  s->arg[1094] = &p->cylinder_08.dead_volume_b;
+  s->arg[1095] = p->cylinder_08.valve_coefficients;
+  s->arg[1096] = &p->cylinder_08.force_gain;
+  s->arg[1097] = &p->cylinder_08.velocity_gain;
+  s->arg[1098] = &p->cylinder_08.friction_smoothing;
+  s->arg[1099] = p->cylinder_08.friction;
+  s->arg[1100] = &p->cylinder_08.friction_adapt;
+  s->arg[1101] = p->cylinder_08.friction_rate_dt;
+  s->arg[1102] = p->cylinder_08.friction_lower;
+  s->arg[1103] = p->cylinder_08.friction_upper;
+  s->arg[1105] = &p->cylinder_08.cylinder_adapt;
+  s->arg[1106] = p->cylinder_08.cylinder_rate_dt;
+  s->arg[1107] = p->cylinder_08.cylinder_lower;
+  s->arg[1108] = p->cylinder_08.cylinder_upper;
+  s->arg[1109] = &p->cylinder_08.sample_time;
+  s->arg[1110] = &p->cylinder_08.derivative_filter;
+  s->arg[1111] = &p->cylinder_08.pressure_margin;
+  s->arg[1112] = &p->cylinder_08.stroke_margin;
+  s->res[378] = &s->buffers.cylinder_08.u;
+  s->res[379] = &s->buffers.cylinder_08.f_pr;
+  s->res[380] = &s->buffers.cylinder_08.f_p;
+  s->res[381] = &s->buffers.cylinder_08.x;
+  s->res[382] = &s->buffers.cylinder_08.dx_r;
+  s->res[383] = s->buffers.cylinder_08.flags;
+  s->res[384] = &s->buffers.cylinder_08.f_pr_next;
+  s->res[385] = &s->buffers.cylinder_08.df_pr_next;
+  s->res[386] = s->buffers.cylinder_08.s_friction;
+  s->res[387] = s->buffers.cylinder_08.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_09_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[1113] = &s->glue.sensors.q_joint_09;
+  s->arg[1114] = &s->glue.sensors.dq_joint_09;
+  s->arg[1115] = &s->buffers.references.dq_r_joint_09;
+  s->arg[1116] = &s->buffers.references.ddq_r_joint_09;
+  s->arg[1117] = &s->buffers.link_09.tau_r;
+  s->arg[1118] = &s->glue.sensors.p_a_cylinder_09;
+  s->arg[1119] = &s->glue.sensors.p_b_cylinder_09;
+  s->arg[1120] = &s->glue.sensors.p_s;
+  s->arg[1121] = &s->glue.sensors.p_t;
+  s->arg[1122] = &s->primed;
+  s->arg[1123] = &s->cylinder_09.f_pr_previous;
+  s->arg[1124] = &s->cylinder_09.df_pr_previous;
+  s->arg[1125] = &p->cylinder_09.mount_a;
+  s->arg[1126] = &p->cylinder_09.mount_b;
+  s->arg[1127] = &p->cylinder_09.mount_phi0;
+  s->arg[1128] = &p->cylinder_09.closed_length;
+  s->arg[1129] = &p->cylinder_09.jacobian_sign;
+  s->arg[1130] = &p->cylinder_09.jacobian_min;
+  s->arg[1131] = &p->cylinder_09.area_a;
+  s->arg[1132] = &p->cylinder_09.area_b;
+  s->arg[1133] = &p->cylinder_09.stroke;
+  s->arg[1134] = &p->cylinder_09.dead_volume_a;
+  s->arg[1135] = &p->cylinder_09.dead_volume_b;
+  s->arg[1136] = p->cylinder_09.valve_coefficients;
+  s->arg[1137] = &p->cylinder_09.force_gain;
+  s->arg[1138] = &p->cylinder_09.velocity_gain;
+  s->arg[1139] = &p->cylinder_09.friction_smoothing;
+  s->arg[1140] = s->cylinder_09.friction_hat;
+  s->arg[1141] = &p->cylinder_09.friction_adapt;
+  s->arg[1142] = p->cylinder_09.friction_rate_dt;
+  s->arg[1143] = p->cylinder_09.friction_lower;
+  s->arg[1144] = p->cylinder_09.friction_upper;
+  s->arg[1146] = &p->cylinder_09.cylinder_adapt;
+  s->arg[1147] = p->cylinder_09.cylinder_rate_dt;
+  s->arg[1148] = p->cylinder_09.cylinder_lower;
+  s->arg[1149] = p->cylinder_09.cylinder_upper;
+  s->arg[1150] = &p->cylinder_09.sample_time;
+  s->arg[1151] = &p->cylinder_09.derivative_filter;
+  s->arg[1152] = &p->cylinder_09.pressure_margin;
+  s->arg[1153] = &p->cylinder_09.stroke_margin;
+  s->res[388] = &s->buffers.cylinder_09.u;
+  s->res[389] = &s->buffers.cylinder_09.f_pr;
+  s->res[390] = &s->buffers.cylinder_09.f_p;
+  s->res[391] = &s->buffers.cylinder_09.x;
+  s->res[392] = &s->buffers.cylinder_09.dx_r;
+  s->res[393] = s->buffers.cylinder_09.flags;
+  s->res[394] = &s->buffers.cylinder_09.f_pr_next;
+  s->res[395] = &s->buffers.cylinder_09.df_pr_next;
+  s->res[396] = s->buffers.cylinder_09.s_friction;
+  s->res[397] = s->buffers.cylinder_09.s_cylinder;
+  s->res[398] = s->buffers.cylinder_09.friction_next;
+  /* control kernel of cylinder_09_control, running cylinder_01_control's code (identical C) */
+  s->arg[1154] = &s->glue.sensors.q_joint_09;
+  s->arg[1155] = &s->glue.sensors.dq_joint_09;
+  s->arg[1156] = &s->buffers.references.dq_r_joint_09;
+  s->arg[1157] = &s->buffers.references.ddq_r_joint_09;
+  s->arg[1158] = &s->buffers.link_09.tau_r;
+  s->arg[1159] = &s->glue.sensors.p_a_cylinder_09;
+  s->arg[1160] = &s->glue.sensors.p_b_cylinder_09;
+  s->arg[1161] = &s->glue.sensors.p_s;
+  s->arg[1162] = &s->glue.sensors.p_t;
+  s->arg[1163] = &s->primed;
+  s->arg[1164] = &s->cylinder_09.f_pr_previous;
+  s->arg[1165] = &s->cylinder_09.df_pr_previous;
+  s->arg[1166] = &p->cylinder_09.mount_a;
+  s->arg[1167] = &p->cylinder_09.mount_b;
+  s->arg[1168] = &p->cylinder_09.mount_phi0;
+  s->arg[1169] = &p->cylinder_09.closed_length;
+  s->arg[1170] = &p->cylinder_09.jacobian_sign;
+  s->arg[1171] = &p->cylinder_09.jacobian_min;
+  s->arg[1172] = &p->cylinder_09.area_a;
+  s->arg[1173] = &p->cylinder_09.area_b;
+  s->arg[1174] = &p->cylinder_09.stroke;
+  s->arg[1175] = &p->cylinder_09.dead_volume_a;
+  s->arg[1176] = &p->cylinder_09.dead_volume_b;
+  s->arg[1177] = p->cylinder_09.valve_coefficients;
+  s->arg[1178] = &p->cylinder_09.force_gain;
+  s->arg[1179] = &p->cylinder_09.velocity_gain;
+  s->arg[1180] = &p->cylinder_09.friction_smoothing;
+  s->arg[1181] = p->cylinder_09.friction;
+  s->arg[1182] = &p->cylinder_09.friction_adapt;
+  s->arg[1183] = p->cylinder_09.friction_rate_dt;
+  s->arg[1184] = p->cylinder_09.friction_lower;
+  s->arg[1185] = p->cylinder_09.friction_upper;
+  s->arg[1187] = &p->cylinder_09.cylinder_adapt;
+  s->arg[1188] = p->cylinder_09.cylinder_rate_dt;
+  s->arg[1189] = p->cylinder_09.cylinder_lower;
+  s->arg[1190] = p->cylinder_09.cylinder_upper;
+  s->arg[1191] = &p->cylinder_09.sample_time;
+  s->arg[1192] = &p->cylinder_09.derivative_filter;
+  s->arg[1193] = &p->cylinder_09.pressure_margin;
+  s->arg[1194] = &p->cylinder_09.stroke_margin;
+  s->res[399] = &s->buffers.cylinder_09.u;
+  s->res[400] = &s->buffers.cylinder_09.f_pr;
+  s->res[401] = &s->buffers.cylinder_09.f_p;
+  s->res[402] = &s->buffers.cylinder_09.x;
+  s->res[403] = &s->buffers.cylinder_09.dx_r;
+  s->res[404] = s->buffers.cylinder_09.flags;
+  s->res[405] = &s->buffers.cylinder_09.f_pr_next;
+  s->res[406] = &s->buffers.cylinder_09.df_pr_next;
+  s->res[407] = s->buffers.cylinder_09.s_friction;
+  s->res[408] = s->buffers.cylinder_09.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_10_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[1195] = &s->glue.sensors.q_joint_10;
+  s->arg[1196] = &s->glue.sensors.dq_joint_10;
+  s->arg[1197] = &s->buffers.references.dq_r_joint_10;
+  s->arg[1198] = &s->buffers.references.ddq_r_joint_10;
+  s->arg[1199] = &s->buffers.link_10.tau_r;
+  s->arg[1200] = &s->glue.sensors.p_a_cylinder_10;
+  s->arg[1201] = &s->glue.sensors.p_b_cylinder_10;
+  s->arg[1202] = &s->glue.sensors.p_s;
+  s->arg[1203] = &s->glue.sensors.p_t;
+  s->arg[1204] = &s->primed;
+  s->arg[1205] = &s->cylinder_10.f_pr_previous;
+  s->arg[1206] = &s->cylinder_10.df_pr_previous;
+  s->arg[1207] = &p->cylinder_10.mount_a;
+  s->arg[1208] = &p->cylinder_10.mount_b;
+  s->arg[1209] = &p->cylinder_10.mount_phi0;
+  s->arg[1210] = &p->cylinder_10.closed_length;
+  s->arg[1211] = &p->cylinder_10.jacobian_sign;
+  s->arg[1212] = &p->cylinder_10.jacobian_min;
+  s->arg[1213] = &p->cylinder_10.area_a;
+  s->arg[1214] = &p->cylinder_10.area_b;
+  s->arg[1215] = &p->cylinder_10.stroke;
+  s->arg[1216] = &p->cylinder_10.dead_volume_a;
+  s->arg[1217] = &p->cylinder_10.dead_volume_b;
+  s->arg[1218] = p->cylinder_10.valve_coefficients;
+  s->arg[1219] = &p->cylinder_10.force_gain;
+  s->arg[1220] = &p->cylinder_10.velocity_gain;
+  s->arg[1221] = &p->cylinder_10.friction_smoothing;
+  s->arg[1222] = s->cylinder_10.friction_hat;
+  s->arg[1223] = &p->cylinder_10.friction_adapt;
+  s->arg[1224] = p->cylinder_10.friction_rate_dt;
+  s->arg[1225] = p->cylinder_10.friction_lower;
+  s->arg[1226] = p->cylinder_10.friction_upper;
+  s->arg[1228] = &p->cylinder_10.cylinder_adapt;
+  s->arg[1229] = p->cylinder_10.cylinder_rate_dt;
+  s->arg[1230] = p->cylinder_10.cylinder_lower;
+  s->arg[1231] = p->cylinder_10.cylinder_upper;
+  s->arg[1232] = &p->cylinder_10.sample_time;
+  s->arg[1233] = &p->cylinder_10.derivative_filter;
+  s->arg[1234] = &p->cylinder_10.pressure_margin;
+  s->arg[1235] = &p->cylinder_10.stroke_margin;
+  s->res[409] = &s->buffers.cylinder_10.u;
+  s->res[410] = &s->buffers.cylinder_10.f_pr;
+  s->res[411] = &s->buffers.cylinder_10.f_p;
+  s->res[412] = &s->buffers.cylinder_10.x;
+  s->res[413] = &s->buffers.cylinder_10.dx_r;
+  s->res[414] = s->buffers.cylinder_10.flags;
+  s->res[415] = &s->buffers.cylinder_10.f_pr_next;
+  s->res[416] = &s->buffers.cylinder_10.df_pr_next;
+  s->res[417] = s->buffers.cylinder_10.s_friction;
+  s->res[418] = s->buffers.cylinder_10.s_cylinder;
+  s->res[419] = s->buffers.cylinder_10.friction_next;
+  /* control kernel of cylinder_10_control, running cylinder_01_control's code (identical C) */
+  s->arg[1236] = &s->glue.sensors.q_joint_10;
+  s->arg[1237] = &s->glue.sensors.dq_joint_10;
+  s->arg[1238] = &s->buffers.references.dq_r_joint_10;
+  s->arg[1239] = &s->buffers.references.ddq_r_joint_10;
+  s->arg[1240] = &s->buffers.link_10.tau_r;
+  s->arg[1241] = &s->glue.sensors.p_a_cylinder_10;
+  s->arg[1242] = &s->glue.sensors.p_b_cylinder_10;
+  s->arg[1243] = &s->glue.sensors.p_s;
+  s->arg[1244] = &s->glue.sensors.p_t;
+  s->arg[1245] = &s->primed;
+  s->arg[1246] = &s->cylinder_10.f_pr_previous;
+  s->arg[1247] = &s->cylinder_10.df_pr_previous;
+  s->arg[1248] = &p->cylinder_10.mount_a;
+  s->arg[1249] = &p->cylinder_10.mount_b;
+  s->arg[1250] = &p->cylinder_10.mount_phi0;
+  s->arg[1251] = &p->cylinder_10.closed_length;
+  s->arg[1252] = &p->cylinder_10.jacobian_sign;
+  s->arg[1253] = &p->cylinder_10.jacobian_min;
+  s->arg[1254] = &p->cylinder_10.area_a;
+  s->arg[1255] = &p->cylinder_10.area_b;
+  s->arg[1256] = &p->cylinder_10.stroke;
+  s->arg[1257] = &p->cylinder_10.dead_volume_a;
+  s->arg[1258] = &p->cylinder_10.dead_volume_b;
+  s->arg[1259] = p->cylinder_10.valve_coefficients;
+  s->arg[1260] = &p->cylinder_10.force_gain;
+  s->arg[1261] = &p->cylinder_10.velocity_gain;
+  s->arg[1262] = &p->cylinder_10.friction_smoothing;
+  s->arg[1263] = p->cylinder_10.friction;
+  s->arg[1264] = &p->cylinder_10.friction_adapt;
+  s->arg[1265] = p->cylinder_10.friction_rate_dt;
+  s->arg[1266] = p->cylinder_10.friction_lower;
+  s->arg[1267] = p->cylinder_10.friction_upper;
+  s->arg[1269] = &p->cylinder_10.cylinder_adapt;
+  s->arg[1270] = p->cylinder_10.cylinder_rate_dt;
+  s->arg[1271] = p->cylinder_10.cylinder_lower;
+  s->arg[1272] = p->cylinder_10.cylinder_upper;
+  s->arg[1273] = &p->cylinder_10.sample_time;
+  s->arg[1274] = &p->cylinder_10.derivative_filter;
+  s->arg[1275] = &p->cylinder_10.pressure_margin;
+  s->arg[1276] = &p->cylinder_10.stroke_margin;
+  s->res[420] = &s->buffers.cylinder_10.u;
+  s->res[421] = &s->buffers.cylinder_10.f_pr;
+  s->res[422] = &s->buffers.cylinder_10.f_p;
+  s->res[423] = &s->buffers.cylinder_10.x;
+  s->res[424] = &s->buffers.cylinder_10.dx_r;
+  s->res[425] = s->buffers.cylinder_10.flags;
+  s->res[426] = &s->buffers.cylinder_10.f_pr_next;
+  s->res[427] = &s->buffers.cylinder_10.df_pr_next;
+  s->res[428] = s->buffers.cylinder_10.s_friction;
+  s->res[429] = s->buffers.cylinder_10.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_11_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[1277] = &s->glue.sensors.q_joint_11;
+  s->arg[1278] = &s->glue.sensors.dq_joint_11;
+  s->arg[1279] = &s->buffers.references.dq_r_joint_11;
+  s->arg[1280] = &s->buffers.references.ddq_r_joint_11;
+  s->arg[1281] = &s->buffers.link_11.tau_r;
+  s->arg[1282] = &s->glue.sensors.p_a_cylinder_11;
+  s->arg[1283] = &s->glue.sensors.p_b_cylinder_11;
+  s->arg[1284] = &s->glue.sensors.p_s;
+  s->arg[1285] = &s->glue.sensors.p_t;
+  s->arg[1286] = &s->primed;
+  s->arg[1287] = &s->cylinder_11.f_pr_previous;
+  s->arg[1288] = &s->cylinder_11.df_pr_previous;
+  s->arg[1289] = &p->cylinder_11.mount_a;
+  s->arg[1290] = &p->cylinder_11.mount_b;
+  s->arg[1291] = &p->cylinder_11.mount_phi0;
+  s->arg[1292] = &p->cylinder_11.closed_length;
+  s->arg[1293] = &p->cylinder_11.jacobian_sign;
+  s->arg[1294] = &p->cylinder_11.jacobian_min;
+  s->arg[1295] = &p->cylinder_11.area_a;
+  s->arg[1296] = &p->cylinder_11.area_b;
+  s->arg[1297] = &p->cylinder_11.stroke;
+  s->arg[1298] = &p->cylinder_11.dead_volume_a;
+  s->arg[1299] = &p->cylinder_11.dead_volume_b;
+  s->arg[1300] = p->cylinder_11.valve_coefficients;
+  s->arg[1301] = &p->cylinder_11.force_gain;
+  s->arg[1302] = &p->cylinder_11.velocity_gain;
+  s->arg[1303] = &p->cylinder_11.friction_smoothing;
+  s->arg[1304] = s->cylinder_11.friction_hat;
+  s->arg[1305] = &p->cylinder_11.friction_adapt;
+  s->arg[1306] = p->cylinder_11.friction_rate_dt;
+  s->arg[1307] = p->cylinder_11.friction_lower;
+  s->arg[1308] = p->cylinder_11.friction_upper;
+  s->arg[1310] = &p->cylinder_11.cylinder_adapt;
+  s->arg[1311] = p->cylinder_11.cylinder_rate_dt;
+  s->arg[1312] = p->cylinder_11.cylinder_lower;
+  s->arg[1313] = p->cylinder_11.cylinder_upper;
+  s->arg[1314] = &p->cylinder_11.sample_time;
+  s->arg[1315] = &p->cylinder_11.derivative_filter;
+  s->arg[1316] = &p->cylinder_11.pressure_margin;
+  s->arg[1317] = &p->cylinder_11.stroke_margin;
+  s->res[430] = &s->buffers.cylinder_11.u;
+  s->res[431] = &s->buffers.cylinder_11.f_pr;
+  s->res[432] = &s->buffers.cylinder_11.f_p;
+  s->res[433] = &s->buffers.cylinder_11.x;
+  s->res[434] = &s->buffers.cylinder_11.dx_r;
+  s->res[435] = s->buffers.cylinder_11.flags;
+  s->res[436] = &s->buffers.cylinder_11.f_pr_next;
+  s->res[437] = &s->buffers.cylinder_11.df_pr_next;
+  s->res[438] = s->buffers.cylinder_11.s_friction;
+  s->res[439] = s->buffers.cylinder_11.s_cylinder;
+  s->res[440] = s->buffers.cylinder_11.friction_next;
+  /* control kernel of cylinder_11_control, running cylinder_01_control's code (identical C) */
+  s->arg[1318] = &s->glue.sensors.q_joint_11;
+  s->arg[1319] = &s->glue.sensors.dq_joint_11;
+  s->arg[1320] = &s->buffers.references.dq_r_joint_11;
+  s->arg[1321] = &s->buffers.references.ddq_r_joint_11;
+  s->arg[1322] = &s->buffers.link_11.tau_r;
+  s->arg[1323] = &s->glue.sensors.p_a_cylinder_11;
+  s->arg[1324] = &s->glue.sensors.p_b_cylinder_11;
+  s->arg[1325] = &s->glue.sensors.p_s;
+  s->arg[1326] = &s->glue.sensors.p_t;
+  s->arg[1327] = &s->primed;
+  s->arg[1328] = &s->cylinder_11.f_pr_previous;
+  s->arg[1329] = &s->cylinder_11.df_pr_previous;
+  s->arg[1330] = &p->cylinder_11.mount_a;
+  s->arg[1331] = &p->cylinder_11.mount_b;
+  s->arg[1332] = &p->cylinder_11.mount_phi0;
+  s->arg[1333] = &p->cylinder_11.closed_length;
+  s->arg[1334] = &p->cylinder_11.jacobian_sign;
+  s->arg[1335] = &p->cylinder_11.jacobian_min;
+  s->arg[1336] = &p->cylinder_11.area_a;
+  s->arg[1337] = &p->cylinder_11.area_b;
+  s->arg[1338] = &p->cylinder_11.stroke;
+  s->arg[1339] = &p->cylinder_11.dead_volume_a;
+  s->arg[1340] = &p->cylinder_11.dead_volume_b;
+  s->arg[1341] = p->cylinder_11.valve_coefficients;
+  s->arg[1342] = &p->cylinder_11.force_gain;
+  s->arg[1343] = &p->cylinder_11.velocity_gain;
+  s->arg[1344] = &p->cylinder_11.friction_smoothing;
+  s->arg[1345] = p->cylinder_11.friction;
+  s->arg[1346] = &p->cylinder_11.friction_adapt;
+  s->arg[1347] = p->cylinder_11.friction_rate_dt;
+  s->arg[1348] = p->cylinder_11.friction_lower;
+  s->arg[1349] = p->cylinder_11.friction_upper;
+  s->arg[1351] = &p->cylinder_11.cylinder_adapt;
+  s->arg[1352] = p->cylinder_11.cylinder_rate_dt;
+  s->arg[1353] = p->cylinder_11.cylinder_lower;
+  s->arg[1354] = p->cylinder_11.cylinder_upper;
+  s->arg[1355] = &p->cylinder_11.sample_time;
+  s->arg[1356] = &p->cylinder_11.derivative_filter;
+  s->arg[1357] = &p->cylinder_11.pressure_margin;
+  s->arg[1358] = &p->cylinder_11.stroke_margin;
+  s->res[441] = &s->buffers.cylinder_11.u;
+  s->res[442] = &s->buffers.cylinder_11.f_pr;
+  s->res[443] = &s->buffers.cylinder_11.f_p;
+  s->res[444] = &s->buffers.cylinder_11.x;
+  s->res[445] = &s->buffers.cylinder_11.dx_r;
+  s->res[446] = s->buffers.cylinder_11.flags;
+  s->res[447] = &s->buffers.cylinder_11.f_pr_next;
+  s->res[448] = &s->buffers.cylinder_11.df_pr_next;
+  s->res[449] = s->buffers.cylinder_11.s_friction;
+  s->res[450] = s->buffers.cylinder_11.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_12_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[1359] = &s->glue.sensors.q_joint_12;
+  s->arg[1360] = &s->glue.sensors.dq_joint_12;
+  s->arg[1361] = &s->buffers.references.dq_r_joint_12;
+  s->arg[1362] = &s->buffers.references.ddq_r_joint_12;
+  s->arg[1363] = &s->buffers.link_12.tau_r;
+  s->arg[1364] = &s->glue.sensors.p_a_cylinder_12;
+  s->arg[1365] = &s->glue.sensors.p_b_cylinder_12;
+  s->arg[1366] = &s->glue.sensors.p_s;
+  s->arg[1367] = &s->glue.sensors.p_t;
+  s->arg[1368] = &s->primed;
+  s->arg[1369] = &s->cylinder_12.f_pr_previous;
+  s->arg[1370] = &s->cylinder_12.df_pr_previous;
+  s->arg[1371] = &p->cylinder_12.mount_a;
+  s->arg[1372] = &p->cylinder_12.mount_b;
+  s->arg[1373] = &p->cylinder_12.mount_phi0;
+  s->arg[1374] = &p->cylinder_12.closed_length;
+  s->arg[1375] = &p->cylinder_12.jacobian_sign;
+  s->arg[1376] = &p->cylinder_12.jacobian_min;
+  s->arg[1377] = &p->cylinder_12.area_a;
+  s->arg[1378] = &p->cylinder_12.area_b;
+  s->arg[1379] = &p->cylinder_12.stroke;
+  s->arg[1380] = &p->cylinder_12.dead_volume_a;
+  s->arg[1381] = &p->cylinder_12.dead_volume_b;
+  s->arg[1382] = p->cylinder_12.valve_coefficients;
+  s->arg[1383] = &p->cylinder_12.force_gain;
+  s->arg[1384] = &p->cylinder_12.velocity_gain;
+  s->arg[1385] = &p->cylinder_12.friction_smoothing;
+  s->arg[1386] = s->cylinder_12.friction_hat;
+  s->arg[1387] = &p->cylinder_12.friction_adapt;
+  s->arg[1388] = p->cylinder_12.friction_rate_dt;
+  s->arg[1389] = p->cylinder_12.friction_lower;
+  s->arg[1390] = p->cylinder_12.friction_upper;
+  s->arg[1392] = &p->cylinder_12.cylinder_adapt;
+  s->arg[1393] = p->cylinder_12.cylinder_rate_dt;
+  s->arg[1394] = p->cylinder_12.cylinder_lower;
+  s->arg[1395] = p->cylinder_12.cylinder_upper;
+  s->arg[1396] = &p->cylinder_12.sample_time;
+  s->arg[1397] = &p->cylinder_12.derivative_filter;
+  s->arg[1398] = &p->cylinder_12.pressure_margin;
+  s->arg[1399] = &p->cylinder_12.stroke_margin;
+  s->res[451] = &s->buffers.cylinder_12.u;
+  s->res[452] = &s->buffers.cylinder_12.f_pr;
+  s->res[453] = &s->buffers.cylinder_12.f_p;
+  s->res[454] = &s->buffers.cylinder_12.x;
+  s->res[455] = &s->buffers.cylinder_12.dx_r;
+  s->res[456] = s->buffers.cylinder_12.flags;
+  s->res[457] = &s->buffers.cylinder_12.f_pr_next;
+  s->res[458] = &s->buffers.cylinder_12.df_pr_next;
+  s->res[459] = s->buffers.cylinder_12.s_friction;
+  s->res[460] = s->buffers.cylinder_12.s_cylinder;
+  s->res[461] = s->buffers.cylinder_12.friction_next;
+  /* control kernel of cylinder_12_control, running cylinder_01_control's code (identical C) */
+  s->arg[1400] = &s->glue.sensors.q_joint_12;
+  s->arg[1401] = &s->glue.sensors.dq_joint_12;
+  s->arg[1402] = &s->buffers.references.dq_r_joint_12;
+  s->arg[1403] = &s->buffers.references.ddq_r_joint_12;
+  s->arg[1404] = &s->buffers.link_12.tau_r;
+  s->arg[1405] = &s->glue.sensors.p_a_cylinder_12;
+  s->arg[1406] = &s->glue.sensors.p_b_cylinder_12;
+  s->arg[1407] = &s->glue.sensors.p_s;
+  s->arg[1408] = &s->glue.sensors.p_t;
+  s->arg[1409] = &s->primed;
+  s->arg[1410] = &s->cylinder_12.f_pr_previous;
+  s->arg[1411] = &s->cylinder_12.df_pr_previous;
+  s->arg[1412] = &p->cylinder_12.mount_a;
+  s->arg[1413] = &p->cylinder_12.mount_b;
+  s->arg[1414] = &p->cylinder_12.mount_phi0;
+  s->arg[1415] = &p->cylinder_12.closed_length;
+  s->arg[1416] = &p->cylinder_12.jacobian_sign;
+  s->arg[1417] = &p->cylinder_12.jacobian_min;
+  s->arg[1418] = &p->cylinder_12.area_a;
+  s->arg[1419] = &p->cylinder_12.area_b;
+  s->arg[1420] = &p->cylinder_12.stroke;
+  s->arg[1421] = &p->cylinder_12.dead_volume_a;
+  s->arg[1422] = &p->cylinder_12.dead_volume_b;
+  s->arg[1423] = p->cylinder_12.valve_coefficients;
+  s->arg[1424] = &p->cylinder_12.force_gain;
+  s->arg[1425] = &p->cylinder_12.velocity_gain;
+  s->arg[1426] = &p->cylinder_12.friction_smoothing;
+  s->arg[1427] = p->cylinder_12.friction;
+  s->arg[1428] = &p->cylinder_12.friction_adapt;
+  s->arg[1429] = p->cylinder_12.friction_rate_dt;
+  s->arg[1430] = p->cylinder_12.friction_lower;
+  s->arg[1431] = p->cylinder_12.friction_upper;
+  s->arg[1433] = &p->cylinder_12.cylinder_adapt;
+  s->arg[1434] = p->cylinder_12.cylinder_rate_dt;
+  s->arg[1435] = p->cylinder_12.cylinder_lower;
+  s->arg[1436] = p->cylinder_12.cylinder_upper;
+  s->arg[1437] = &p->cylinder_12.sample_time;
+  s->arg[1438] = &p->cylinder_12.derivative_filter;
+  s->arg[1439] = &p->cylinder_12.pressure_margin;
+  s->arg[1440] = &p->cylinder_12.stroke_margin;
+  s->res[462] = &s->buffers.cylinder_12.u;
+  s->res[463] = &s->buffers.cylinder_12.f_pr;
+  s->res[464] = &s->buffers.cylinder_12.f_p;
+  s->res[465] = &s->buffers.cylinder_12.x;
+  s->res[466] = &s->buffers.cylinder_12.dx_r;
+  s->res[467] = s->buffers.cylinder_12.flags;
+  s->res[468] = &s->buffers.cylinder_12.f_pr_next;
+  s->res[469] = &s->buffers.cylinder_12.df_pr_next;
+  s->res[470] = s->buffers.cylinder_12.s_friction;
+  s->res[471] = s->buffers.cylinder_12.s_cylinder;
+  /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
+  s->arg[1442] = s->buffers.cylinder_01.s_cylinder;
+  s->arg[1443] = p->cylinder_01.cylinder_rate_dt;
+  s->arg[1444] = p->cylinder_01.cylinder_lower;
+  s->arg[1445] = p->cylinder_01.cylinder_upper;
+  s->res[472] = s->buffers.cylinder_01.cylinder_next;
+  /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  s->arg[1447] = s->buffers.cylinder_02.s_cylinder;
+  s->arg[1448] = p->cylinder_02.cylinder_rate_dt;
+  s->arg[1449] = p->cylinder_02.cylinder_lower;
+  s->arg[1450] = p->cylinder_02.cylinder_upper;
+  s->res[473] = s->buffers.cylinder_02.cylinder_next;
   /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[891] = s->buffers.cylinder_03.s_cylinder;
-  s->arg[892] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[893] = p->cylinder_03.cylinder_lower;
-  s->arg[894] = p->cylinder_03.cylinder_upper;
-  s->res[273] = s->buffers.cylinder_03.cylinder_next;
-  /* adapt_friction kernel of cylinder_04_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[896] = s->buffers.cylinder_04.s_friction;
-  s->arg[897] = p->cylinder_04.friction_rate_dt;
-  s->arg[898] = p->cylinder_04.friction_lower;
-  s->arg[899] = p->cylinder_04.friction_upper;
-  s->res[274] = s->buffers.cylinder_04.friction_next;
+  s->arg[1452] = s->buffers.cylinder_03.s_cylinder;
+  s->arg[1453] = p->cylinder_03.cylinder_rate_dt;
+  s->arg[1454] = p->cylinder_03.cylinder_lower;
+  s->arg[1455] = p->cylinder_03.cylinder_upper;
+  s->res[474] = s->buffers.cylinder_03.cylinder_next;
   /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[901] = s->buffers.cylinder_04.s_cylinder;
-  s->arg[902] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[903] = p->cylinder_04.cylinder_lower;
-  s->arg[904] = p->cylinder_04.cylinder_upper;
-  s->res[275] = s->buffers.cylinder_04.cylinder_next;
-  /* adapt_friction kernel of cylinder_05_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[906] = s->buffers.cylinder_05.s_friction;
-  s->arg[907] = p->cylinder_05.friction_rate_dt;
-  s->arg[908] = p->cylinder_05.friction_lower;
-  s->arg[909] = p->cylinder_05.friction_upper;
-  s->res[276] = s->buffers.cylinder_05.friction_next;
+  s->arg[1457] = s->buffers.cylinder_04.s_cylinder;
+  s->arg[1458] = p->cylinder_04.cylinder_rate_dt;
+  s->arg[1459] = p->cylinder_04.cylinder_lower;
+  s->arg[1460] = p->cylinder_04.cylinder_upper;
+  s->res[475] = s->buffers.cylinder_04.cylinder_next;
   /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[911] = s->buffers.cylinder_05.s_cylinder;
-  s->arg[912] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[913] = p->cylinder_05.cylinder_lower;
-  s->arg[914] = p->cylinder_05.cylinder_upper;
-  s->res[277] = s->buffers.cylinder_05.cylinder_next;
-  /* adapt_friction kernel of cylinder_06_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[916] = s->buffers.cylinder_06.s_friction;
-  s->arg[917] = p->cylinder_06.friction_rate_dt;
-  s->arg[918] = p->cylinder_06.friction_lower;
-  s->arg[919] = p->cylinder_06.friction_upper;
-  s->res[278] = s->buffers.cylinder_06.friction_next;
+  s->arg[1462] = s->buffers.cylinder_05.s_cylinder;
+  s->arg[1463] = p->cylinder_05.cylinder_rate_dt;
+  s->arg[1464] = p->cylinder_05.cylinder_lower;
+  s->arg[1465] = p->cylinder_05.cylinder_upper;
+  s->res[476] = s->buffers.cylinder_05.cylinder_next;
   /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[921] = s->buffers.cylinder_06.s_cylinder;
-  s->arg[922] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[923] = p->cylinder_06.cylinder_lower;
-  s->arg[924] = p->cylinder_06.cylinder_upper;
-  s->res[279] = s->buffers.cylinder_06.cylinder_next;
-  /* adapt_friction kernel of cylinder_07_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[926] = s->buffers.cylinder_07.s_friction;
-  s->arg[927] = p->cylinder_07.friction_rate_dt;
-  s->arg[928] = p->cylinder_07.friction_lower;
-  s->arg[929] = p->cylinder_07.friction_upper;
-  s->res[280] = s->buffers.cylinder_07.friction_next;
+  s->arg[1467] = s->buffers.cylinder_06.s_cylinder;
+  s->arg[1468] = p->cylinder_06.cylinder_rate_dt;
+  s->arg[1469] = p->cylinder_06.cylinder_lower;
+  s->arg[1470] = p->cylinder_06.cylinder_upper;
+  s->res[477] = s->buffers.cylinder_06.cylinder_next;
   /* adapt_cylinder kernel of cylinder_07_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[931] = s->buffers.cylinder_07.s_cylinder;
-  s->arg[932] = p->cylinder_07.cylinder_rate_dt;
-  s->arg[933] = p->cylinder_07.cylinder_lower;
-  s->arg[934] = p->cylinder_07.cylinder_upper;
-  s->res[281] = s->buffers.cylinder_07.cylinder_next;
-  /* adapt_friction kernel of cylinder_08_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[936] = s->buffers.cylinder_08.s_friction;
-  s->arg[937] = p->cylinder_08.friction_rate_dt;
-  s->arg[938] = p->cylinder_08.friction_lower;
-  s->arg[939] = p->cylinder_08.friction_upper;
-  s->res[282] = s->buffers.cylinder_08.friction_next;
+  s->arg[1472] = s->buffers.cylinder_07.s_cylinder;
+  s->arg[1473] = p->cylinder_07.cylinder_rate_dt;
+  s->arg[1474] = p->cylinder_07.cylinder_lower;
+  s->arg[1475] = p->cylinder_07.cylinder_upper;
+  s->res[478] = s->buffers.cylinder_07.cylinder_next;
   /* adapt_cylinder kernel of cylinder_08_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[941] = s->buffers.cylinder_08.s_cylinder;
-  s->arg[942] = p->cylinder_08.cylinder_rate_dt;
-  s->arg[943] = p->cylinder_08.cylinder_lower;
-  s->arg[944] = p->cylinder_08.cylinder_upper;
-  s->res[283] = s->buffers.cylinder_08.cylinder_next;
-  /* adapt_friction kernel of cylinder_09_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[946] = s->buffers.cylinder_09.s_friction;
-  s->arg[947] = p->cylinder_09.friction_rate_dt;
-  s->arg[948] = p->cylinder_09.friction_lower;
-  s->arg[949] = p->cylinder_09.friction_upper;
-  s->res[284] = s->buffers.cylinder_09.friction_next;
+  s->arg[1477] = s->buffers.cylinder_08.s_cylinder;
+  s->arg[1478] = p->cylinder_08.cylinder_rate_dt;
+  s->arg[1479] = p->cylinder_08.cylinder_lower;
+  s->arg[1480] = p->cylinder_08.cylinder_upper;
+  s->res[479] = s->buffers.cylinder_08.cylinder_next;
   /* adapt_cylinder kernel of cylinder_09_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[951] = s->buffers.cylinder_09.s_cylinder;
-  s->arg[952] = p->cylinder_09.cylinder_rate_dt;
-  s->arg[953] = p->cylinder_09.cylinder_lower;
-  s->arg[954] = p->cylinder_09.cylinder_upper;
-  s->res[285] = s->buffers.cylinder_09.cylinder_next;
-  /* adapt_friction kernel of cylinder_10_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[956] = s->buffers.cylinder_10.s_friction;
-  s->arg[957] = p->cylinder_10.friction_rate_dt;
-  s->arg[958] = p->cylinder_10.friction_lower;
-  s->arg[959] = p->cylinder_10.friction_upper;
-  s->res[286] = s->buffers.cylinder_10.friction_next;
+  s->arg[1482] = s->buffers.cylinder_09.s_cylinder;
+  s->arg[1483] = p->cylinder_09.cylinder_rate_dt;
+  s->arg[1484] = p->cylinder_09.cylinder_lower;
+  s->arg[1485] = p->cylinder_09.cylinder_upper;
+  s->res[480] = s->buffers.cylinder_09.cylinder_next;
   /* adapt_cylinder kernel of cylinder_10_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[961] = s->buffers.cylinder_10.s_cylinder;
-  s->arg[962] = p->cylinder_10.cylinder_rate_dt;
-  s->arg[963] = p->cylinder_10.cylinder_lower;
-  s->arg[964] = p->cylinder_10.cylinder_upper;
-  s->res[287] = s->buffers.cylinder_10.cylinder_next;
-  /* adapt_friction kernel of cylinder_11_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[966] = s->buffers.cylinder_11.s_friction;
-  s->arg[967] = p->cylinder_11.friction_rate_dt;
-  s->arg[968] = p->cylinder_11.friction_lower;
-  s->arg[969] = p->cylinder_11.friction_upper;
-  s->res[288] = s->buffers.cylinder_11.friction_next;
+  s->arg[1487] = s->buffers.cylinder_10.s_cylinder;
+  s->arg[1488] = p->cylinder_10.cylinder_rate_dt;
+  s->arg[1489] = p->cylinder_10.cylinder_lower;
+  s->arg[1490] = p->cylinder_10.cylinder_upper;
+  s->res[481] = s->buffers.cylinder_10.cylinder_next;
   /* adapt_cylinder kernel of cylinder_11_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[971] = s->buffers.cylinder_11.s_cylinder;
-  s->arg[972] = p->cylinder_11.cylinder_rate_dt;
-  s->arg[973] = p->cylinder_11.cylinder_lower;
-  s->arg[974] = p->cylinder_11.cylinder_upper;
-  s->res[289] = s->buffers.cylinder_11.cylinder_next;
-  /* adapt_friction kernel of cylinder_12_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[976] = s->buffers.cylinder_12.s_friction;
-  s->arg[977] = p->cylinder_12.friction_rate_dt;
-  s->arg[978] = p->cylinder_12.friction_lower;
-  s->arg[979] = p->cylinder_12.friction_upper;
-  s->res[290] = s->buffers.cylinder_12.friction_next;
+  s->arg[1492] = s->buffers.cylinder_11.s_cylinder;
+  s->arg[1493] = p->cylinder_11.cylinder_rate_dt;
+  s->arg[1494] = p->cylinder_11.cylinder_lower;
+  s->arg[1495] = p->cylinder_11.cylinder_upper;
+  s->res[482] = s->buffers.cylinder_11.cylinder_next;
   /* adapt_cylinder kernel of cylinder_12_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[981] = s->buffers.cylinder_12.s_cylinder;
-  s->arg[982] = p->cylinder_12.cylinder_rate_dt;
-  s->arg[983] = p->cylinder_12.cylinder_lower;
-  s->arg[984] = p->cylinder_12.cylinder_upper;
-  s->res[291] = s->buffers.cylinder_12.cylinder_next;
+  s->arg[1497] = s->buffers.cylinder_12.s_cylinder;
+  s->arg[1498] = p->cylinder_12.cylinder_rate_dt;
+  s->arg[1499] = p->cylinder_12.cylinder_lower;
+  s->arg[1500] = p->cylinder_12.cylinder_upper;
+  s->res[483] = s->buffers.cylinder_12.cylinder_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }
@@ -3703,304 +4447,316 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   chain_12_references_joint_01(s->arg + 61, s->res + 24, s->iw, s->w, 0);
   /* reference kernel of references_joint_12, running references_joint_01's code (identical C) */
   chain_12_references_joint_01(s->arg + 67, s->res + 26, s->iw, s->w, 0);
-  /* forward kernel of link_01_forward_folded */
-  s->arg[84] = (p->link_01.theta_adapt > CHAIN_12_HALF ? s->link_01.theta_hat : p->link_01.theta);
-  chain_12_link_01_forward_folded(s->arg + 73, s->res + 28, s->iw, s->w, 0);
-  /* forward kernel of link_02_forward, running link_01_forward's code (identical C) */
-  s->arg[96] = (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta);
-  chain_12_link_01_forward(s->arg + 85, s->res + 34, s->iw, s->w, 0);
-  /* forward kernel of link_03_forward, running link_01_forward's code (identical C) */
-  s->arg[108] = (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta);
-  chain_12_link_01_forward(s->arg + 97, s->res + 40, s->iw, s->w, 0);
-  /* forward kernel of link_04_forward, running link_01_forward's code (identical C) */
-  s->arg[120] = (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta);
-  chain_12_link_01_forward(s->arg + 109, s->res + 46, s->iw, s->w, 0);
-  /* forward kernel of link_05_forward, running link_01_forward's code (identical C) */
-  s->arg[132] = (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta);
-  chain_12_link_01_forward(s->arg + 121, s->res + 52, s->iw, s->w, 0);
-  /* forward kernel of link_06_forward, running link_01_forward's code (identical C) */
-  s->arg[144] = (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta);
-  chain_12_link_01_forward(s->arg + 133, s->res + 58, s->iw, s->w, 0);
-  /* forward kernel of link_07_forward, running link_01_forward's code (identical C) */
-  s->arg[156] = (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta);
-  chain_12_link_01_forward(s->arg + 145, s->res + 64, s->iw, s->w, 0);
-  /* forward kernel of link_08_forward, running link_01_forward's code (identical C) */
-  s->arg[168] = (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta);
-  chain_12_link_01_forward(s->arg + 157, s->res + 70, s->iw, s->w, 0);
-  /* forward kernel of link_09_forward, running link_01_forward's code (identical C) */
-  s->arg[180] = (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta);
-  chain_12_link_01_forward(s->arg + 169, s->res + 76, s->iw, s->w, 0);
-  /* forward kernel of link_10_forward, running link_01_forward's code (identical C) */
-  s->arg[192] = (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta);
-  chain_12_link_01_forward(s->arg + 181, s->res + 82, s->iw, s->w, 0);
-  /* forward kernel of link_11_forward, running link_01_forward's code (identical C) */
-  s->arg[204] = (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta);
-  chain_12_link_01_forward(s->arg + 193, s->res + 88, s->iw, s->w, 0);
-  /* forward kernel of link_12_forward, running link_01_forward's code (identical C) */
-  s->arg[216] = (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta);
-  chain_12_link_01_forward(s->arg + 205, s->res + 94, s->iw, s->w, 0);
-  /* adapt kernel of link_01_adapt */
+  /* forward+adapt kernel of link_01_forward_folded_adapting */
   if (p->link_01.theta_adapt > CHAIN_12_HALF) {
-  s->arg[221] = (p->link_01.theta_adapt > CHAIN_12_HALF ? s->link_01.theta_hat : p->link_01.theta);
-  chain_12_link_01_adapt(s->arg + 217, s->res + 100, s->iw, s->w, 0);
+  chain_12_link_01_forward_folded_adapting(s->arg + 73, s->res + 28, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_02_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_01_forward_folded */
+  if (!(p->link_01.theta_adapt > CHAIN_12_HALF)) {
+  chain_12_link_01_forward_folded(s->arg + 88, s->res + 35, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_02_forward_adapting */
   if (p->link_02.theta_adapt > CHAIN_12_HALF) {
-  s->arg[229] = (p->link_02.theta_adapt > CHAIN_12_HALF ? s->link_02.theta_hat : p->link_02.theta);
-  chain_12_link_01_adapt(s->arg + 225, s->res + 101, s->iw, s->w, 0);
+  chain_12_link_02_forward_adapting(s->arg + 100, s->res + 41, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_03_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_02_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_02.theta_adapt > CHAIN_12_HALF)) {
+  chain_12_link_01_forward(s->arg + 115, s->res + 48, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_03_forward_adapting, running link_02_forward_adapting's code (identical C) */
   if (p->link_03.theta_adapt > CHAIN_12_HALF) {
-  s->arg[237] = (p->link_03.theta_adapt > CHAIN_12_HALF ? s->link_03.theta_hat : p->link_03.theta);
-  chain_12_link_01_adapt(s->arg + 233, s->res + 102, s->iw, s->w, 0);
+  chain_12_link_02_forward_adapting(s->arg + 127, s->res + 54, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_04_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_03_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_03.theta_adapt > CHAIN_12_HALF)) {
+  chain_12_link_01_forward(s->arg + 142, s->res + 61, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_04_forward_adapting, running link_02_forward_adapting's code (identical C) */
   if (p->link_04.theta_adapt > CHAIN_12_HALF) {
-  s->arg[245] = (p->link_04.theta_adapt > CHAIN_12_HALF ? s->link_04.theta_hat : p->link_04.theta);
-  chain_12_link_01_adapt(s->arg + 241, s->res + 103, s->iw, s->w, 0);
+  chain_12_link_02_forward_adapting(s->arg + 154, s->res + 67, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_05_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_04_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_04.theta_adapt > CHAIN_12_HALF)) {
+  chain_12_link_01_forward(s->arg + 169, s->res + 74, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_05_forward_adapting, running link_02_forward_adapting's code (identical C) */
   if (p->link_05.theta_adapt > CHAIN_12_HALF) {
-  s->arg[253] = (p->link_05.theta_adapt > CHAIN_12_HALF ? s->link_05.theta_hat : p->link_05.theta);
-  chain_12_link_01_adapt(s->arg + 249, s->res + 104, s->iw, s->w, 0);
+  chain_12_link_02_forward_adapting(s->arg + 181, s->res + 80, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_06_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_05_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_05.theta_adapt > CHAIN_12_HALF)) {
+  chain_12_link_01_forward(s->arg + 196, s->res + 87, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_06_forward_adapting, running link_02_forward_adapting's code (identical C) */
   if (p->link_06.theta_adapt > CHAIN_12_HALF) {
-  s->arg[261] = (p->link_06.theta_adapt > CHAIN_12_HALF ? s->link_06.theta_hat : p->link_06.theta);
-  chain_12_link_01_adapt(s->arg + 257, s->res + 105, s->iw, s->w, 0);
+  chain_12_link_02_forward_adapting(s->arg + 208, s->res + 93, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_07_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_06_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_06.theta_adapt > CHAIN_12_HALF)) {
+  chain_12_link_01_forward(s->arg + 223, s->res + 100, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_07_forward_adapting, running link_02_forward_adapting's code (identical C) */
   if (p->link_07.theta_adapt > CHAIN_12_HALF) {
-  s->arg[269] = (p->link_07.theta_adapt > CHAIN_12_HALF ? s->link_07.theta_hat : p->link_07.theta);
-  chain_12_link_01_adapt(s->arg + 265, s->res + 106, s->iw, s->w, 0);
+  chain_12_link_02_forward_adapting(s->arg + 235, s->res + 106, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_08_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_07_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_07.theta_adapt > CHAIN_12_HALF)) {
+  chain_12_link_01_forward(s->arg + 250, s->res + 113, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_08_forward_adapting, running link_02_forward_adapting's code (identical C) */
   if (p->link_08.theta_adapt > CHAIN_12_HALF) {
-  s->arg[277] = (p->link_08.theta_adapt > CHAIN_12_HALF ? s->link_08.theta_hat : p->link_08.theta);
-  chain_12_link_01_adapt(s->arg + 273, s->res + 107, s->iw, s->w, 0);
+  chain_12_link_02_forward_adapting(s->arg + 262, s->res + 119, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_09_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_08_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_08.theta_adapt > CHAIN_12_HALF)) {
+  chain_12_link_01_forward(s->arg + 277, s->res + 126, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_09_forward_adapting, running link_02_forward_adapting's code (identical C) */
   if (p->link_09.theta_adapt > CHAIN_12_HALF) {
-  s->arg[285] = (p->link_09.theta_adapt > CHAIN_12_HALF ? s->link_09.theta_hat : p->link_09.theta);
-  chain_12_link_01_adapt(s->arg + 281, s->res + 108, s->iw, s->w, 0);
+  chain_12_link_02_forward_adapting(s->arg + 289, s->res + 132, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_10_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_09_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_09.theta_adapt > CHAIN_12_HALF)) {
+  chain_12_link_01_forward(s->arg + 304, s->res + 139, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_10_forward_adapting, running link_02_forward_adapting's code (identical C) */
   if (p->link_10.theta_adapt > CHAIN_12_HALF) {
-  s->arg[293] = (p->link_10.theta_adapt > CHAIN_12_HALF ? s->link_10.theta_hat : p->link_10.theta);
-  chain_12_link_01_adapt(s->arg + 289, s->res + 109, s->iw, s->w, 0);
+  chain_12_link_02_forward_adapting(s->arg + 316, s->res + 145, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_11_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_10_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_10.theta_adapt > CHAIN_12_HALF)) {
+  chain_12_link_01_forward(s->arg + 331, s->res + 152, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_11_forward_adapting, running link_02_forward_adapting's code (identical C) */
   if (p->link_11.theta_adapt > CHAIN_12_HALF) {
-  s->arg[301] = (p->link_11.theta_adapt > CHAIN_12_HALF ? s->link_11.theta_hat : p->link_11.theta);
-  chain_12_link_01_adapt(s->arg + 297, s->res + 110, s->iw, s->w, 0);
+  chain_12_link_02_forward_adapting(s->arg + 343, s->res + 158, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_12_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_11_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_11.theta_adapt > CHAIN_12_HALF)) {
+  chain_12_link_01_forward(s->arg + 358, s->res + 165, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_12_forward_adapting, running link_02_forward_adapting's code (identical C) */
   if (p->link_12.theta_adapt > CHAIN_12_HALF) {
-  s->arg[309] = (p->link_12.theta_adapt > CHAIN_12_HALF ? s->link_12.theta_hat : p->link_12.theta);
-  chain_12_link_01_adapt(s->arg + 305, s->res + 111, s->iw, s->w, 0);
+  chain_12_link_02_forward_adapting(s->arg + 370, s->res + 171, s->iw, s->w, 0);
+  }
+  /* forward kernel of link_12_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_12.theta_adapt > CHAIN_12_HALF)) {
+  chain_12_link_01_forward(s->arg + 385, s->res + 178, s->iw, s->w, 0);
   }
   /* backward kernel of link_12_backward_folded */
-  chain_12_link_12_backward_folded(s->arg + 313, s->res + 112, s->iw, s->w, 0);
+  chain_12_link_12_backward_folded(s->arg + 397, s->res + 184, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_11.child_sum[i] += s->buffers.link_12.to_parent[i]; }
   /* backward kernel of link_11_backward, running link_01_backward's code (identical C) */
-  chain_12_link_01_backward(s->arg + 318, s->res + 115, s->iw, s->w, 0);
+  chain_12_link_01_backward(s->arg + 402, s->res + 187, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_10.child_sum[i] += s->buffers.link_11.to_parent[i]; }
   /* backward kernel of link_10_backward, running link_01_backward's code (identical C) */
-  chain_12_link_01_backward(s->arg + 323, s->res + 118, s->iw, s->w, 0);
+  chain_12_link_01_backward(s->arg + 407, s->res + 190, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_09.child_sum[i] += s->buffers.link_10.to_parent[i]; }
   /* backward kernel of link_09_backward, running link_01_backward's code (identical C) */
-  chain_12_link_01_backward(s->arg + 328, s->res + 121, s->iw, s->w, 0);
+  chain_12_link_01_backward(s->arg + 412, s->res + 193, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_08.child_sum[i] += s->buffers.link_09.to_parent[i]; }
   /* backward kernel of link_08_backward, running link_01_backward's code (identical C) */
-  chain_12_link_01_backward(s->arg + 333, s->res + 124, s->iw, s->w, 0);
+  chain_12_link_01_backward(s->arg + 417, s->res + 196, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_07.child_sum[i] += s->buffers.link_08.to_parent[i]; }
   /* backward kernel of link_07_backward, running link_01_backward's code (identical C) */
-  chain_12_link_01_backward(s->arg + 338, s->res + 127, s->iw, s->w, 0);
+  chain_12_link_01_backward(s->arg + 422, s->res + 199, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_06.child_sum[i] += s->buffers.link_07.to_parent[i]; }
   /* backward kernel of link_06_backward, running link_01_backward's code (identical C) */
-  chain_12_link_01_backward(s->arg + 343, s->res + 130, s->iw, s->w, 0);
+  chain_12_link_01_backward(s->arg + 427, s->res + 202, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_05.child_sum[i] += s->buffers.link_06.to_parent[i]; }
   /* backward kernel of link_05_backward, running link_01_backward's code (identical C) */
-  chain_12_link_01_backward(s->arg + 348, s->res + 133, s->iw, s->w, 0);
+  chain_12_link_01_backward(s->arg + 432, s->res + 205, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_04.child_sum[i] += s->buffers.link_05.to_parent[i]; }
   /* backward kernel of link_04_backward, running link_01_backward's code (identical C) */
-  chain_12_link_01_backward(s->arg + 353, s->res + 136, s->iw, s->w, 0);
+  chain_12_link_01_backward(s->arg + 437, s->res + 208, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_03.child_sum[i] += s->buffers.link_04.to_parent[i]; }
   /* backward kernel of link_03_backward, running link_01_backward's code (identical C) */
-  chain_12_link_01_backward(s->arg + 358, s->res + 139, s->iw, s->w, 0);
+  chain_12_link_01_backward(s->arg + 442, s->res + 211, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_02.child_sum[i] += s->buffers.link_03.to_parent[i]; }
   /* backward kernel of link_02_backward, running link_01_backward's code (identical C) */
-  chain_12_link_01_backward(s->arg + 363, s->res + 142, s->iw, s->w, 0);
+  chain_12_link_01_backward(s->arg + 447, s->res + 214, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_01.child_sum[i] += s->buffers.link_02.to_parent[i]; }
   /* backward kernel of link_01_backward */
-  chain_12_link_01_backward(s->arg + 368, s->res + 145, s->iw, s->w, 0);
-  /* control kernel of cylinder_01_control */
-  s->arg[400] = (p->cylinder_01.friction_adapt > CHAIN_12_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
-  s->arg[405] = (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
-  chain_12_cylinder_01_control(s->arg + 373, s->res + 148, s->iw, s->w, 0);
-  /* control kernel of cylinder_02_control, running cylinder_01_control's code (identical C) */
-  s->arg[441] = (p->cylinder_02.friction_adapt > CHAIN_12_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
-  s->arg[446] = (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
-  chain_12_cylinder_01_control(s->arg + 414, s->res + 158, s->iw, s->w, 0);
-  /* control kernel of cylinder_03_control, running cylinder_01_control's code (identical C) */
-  s->arg[482] = (p->cylinder_03.friction_adapt > CHAIN_12_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
-  s->arg[487] = (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
-  chain_12_cylinder_01_control(s->arg + 455, s->res + 168, s->iw, s->w, 0);
-  /* control kernel of cylinder_04_control, running cylinder_01_control's code (identical C) */
-  s->arg[523] = (p->cylinder_04.friction_adapt > CHAIN_12_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
-  s->arg[528] = (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
-  chain_12_cylinder_01_control(s->arg + 496, s->res + 178, s->iw, s->w, 0);
-  /* control kernel of cylinder_05_control, running cylinder_01_control's code (identical C) */
-  s->arg[564] = (p->cylinder_05.friction_adapt > CHAIN_12_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
-  s->arg[569] = (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
-  chain_12_cylinder_01_control(s->arg + 537, s->res + 188, s->iw, s->w, 0);
-  /* control kernel of cylinder_06_control, running cylinder_01_control's code (identical C) */
-  s->arg[605] = (p->cylinder_06.friction_adapt > CHAIN_12_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
-  s->arg[610] = (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
-  chain_12_cylinder_01_control(s->arg + 578, s->res + 198, s->iw, s->w, 0);
-  /* control kernel of cylinder_07_control, running cylinder_01_control's code (identical C) */
-  s->arg[646] = (p->cylinder_07.friction_adapt > CHAIN_12_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction);
-  s->arg[651] = (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
-  chain_12_cylinder_01_control(s->arg + 619, s->res + 208, s->iw, s->w, 0);
-  /* control kernel of cylinder_08_control, running cylinder_01_control's code (identical C) */
-  s->arg[687] = (p->cylinder_08.friction_adapt > CHAIN_12_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction);
-  s->arg[692] = (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
-  chain_12_cylinder_01_control(s->arg + 660, s->res + 218, s->iw, s->w, 0);
-  /* control kernel of cylinder_09_control, running cylinder_01_control's code (identical C) */
-  s->arg[728] = (p->cylinder_09.friction_adapt > CHAIN_12_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction);
-  s->arg[733] = (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
-  chain_12_cylinder_01_control(s->arg + 701, s->res + 228, s->iw, s->w, 0);
-  /* control kernel of cylinder_10_control, running cylinder_01_control's code (identical C) */
-  s->arg[769] = (p->cylinder_10.friction_adapt > CHAIN_12_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction);
-  s->arg[774] = (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
-  chain_12_cylinder_01_control(s->arg + 742, s->res + 238, s->iw, s->w, 0);
-  /* control kernel of cylinder_11_control, running cylinder_01_control's code (identical C) */
-  s->arg[810] = (p->cylinder_11.friction_adapt > CHAIN_12_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction);
-  s->arg[815] = (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
-  chain_12_cylinder_01_control(s->arg + 783, s->res + 248, s->iw, s->w, 0);
-  /* control kernel of cylinder_12_control, running cylinder_01_control's code (identical C) */
-  s->arg[851] = (p->cylinder_12.friction_adapt > CHAIN_12_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction);
-  s->arg[856] = (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
-  chain_12_cylinder_01_control(s->arg + 824, s->res + 258, s->iw, s->w, 0);
-  /* adapt_friction kernel of cylinder_01_adapt_friction */
+  chain_12_link_01_backward(s->arg + 452, s->res + 217, s->iw, s->w, 0);
+  /* control+adapt_friction kernel of cylinder_01_control_adapting */
   if (p->cylinder_01.friction_adapt > CHAIN_12_HALF) {
-  s->arg[865] = (p->cylinder_01.friction_adapt > CHAIN_12_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
-  chain_12_cylinder_01_adapt_friction(s->arg + 865, s->res + 268, s->iw, s->w, 0);
+  s->arg[489] = (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  chain_12_cylinder_01_control_adapting(s->arg + 457, s->res + 220, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_01_control */
+  if (!(p->cylinder_01.friction_adapt > CHAIN_12_HALF)) {
+  s->arg[530] = (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  chain_12_cylinder_01_control(s->arg + 498, s->res + 231, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_02_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_02.friction_adapt > CHAIN_12_HALF) {
+  s->arg[571] = (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  chain_12_cylinder_01_control_adapting(s->arg + 539, s->res + 241, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_02_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_02.friction_adapt > CHAIN_12_HALF)) {
+  s->arg[612] = (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  chain_12_cylinder_01_control(s->arg + 580, s->res + 252, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_03_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_03.friction_adapt > CHAIN_12_HALF) {
+  s->arg[653] = (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  chain_12_cylinder_01_control_adapting(s->arg + 621, s->res + 262, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_03_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_03.friction_adapt > CHAIN_12_HALF)) {
+  s->arg[694] = (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  chain_12_cylinder_01_control(s->arg + 662, s->res + 273, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_04_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_04.friction_adapt > CHAIN_12_HALF) {
+  s->arg[735] = (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  chain_12_cylinder_01_control_adapting(s->arg + 703, s->res + 283, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_04_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_04.friction_adapt > CHAIN_12_HALF)) {
+  s->arg[776] = (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  chain_12_cylinder_01_control(s->arg + 744, s->res + 294, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_05_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_05.friction_adapt > CHAIN_12_HALF) {
+  s->arg[817] = (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  chain_12_cylinder_01_control_adapting(s->arg + 785, s->res + 304, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_05_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_05.friction_adapt > CHAIN_12_HALF)) {
+  s->arg[858] = (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  chain_12_cylinder_01_control(s->arg + 826, s->res + 315, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_06_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_06.friction_adapt > CHAIN_12_HALF) {
+  s->arg[899] = (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  chain_12_cylinder_01_control_adapting(s->arg + 867, s->res + 325, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_06_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_06.friction_adapt > CHAIN_12_HALF)) {
+  s->arg[940] = (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  chain_12_cylinder_01_control(s->arg + 908, s->res + 336, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_07_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_07.friction_adapt > CHAIN_12_HALF) {
+  s->arg[981] = (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
+  chain_12_cylinder_01_control_adapting(s->arg + 949, s->res + 346, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_07_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_07.friction_adapt > CHAIN_12_HALF)) {
+  s->arg[1022] = (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
+  chain_12_cylinder_01_control(s->arg + 990, s->res + 357, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_08_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_08.friction_adapt > CHAIN_12_HALF) {
+  s->arg[1063] = (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
+  chain_12_cylinder_01_control_adapting(s->arg + 1031, s->res + 367, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_08_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_08.friction_adapt > CHAIN_12_HALF)) {
+  s->arg[1104] = (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
+  chain_12_cylinder_01_control(s->arg + 1072, s->res + 378, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_09_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_09.friction_adapt > CHAIN_12_HALF) {
+  s->arg[1145] = (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
+  chain_12_cylinder_01_control_adapting(s->arg + 1113, s->res + 388, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_09_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_09.friction_adapt > CHAIN_12_HALF)) {
+  s->arg[1186] = (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
+  chain_12_cylinder_01_control(s->arg + 1154, s->res + 399, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_10_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_10.friction_adapt > CHAIN_12_HALF) {
+  s->arg[1227] = (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
+  chain_12_cylinder_01_control_adapting(s->arg + 1195, s->res + 409, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_10_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_10.friction_adapt > CHAIN_12_HALF)) {
+  s->arg[1268] = (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
+  chain_12_cylinder_01_control(s->arg + 1236, s->res + 420, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_11_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_11.friction_adapt > CHAIN_12_HALF) {
+  s->arg[1309] = (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
+  chain_12_cylinder_01_control_adapting(s->arg + 1277, s->res + 430, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_11_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_11.friction_adapt > CHAIN_12_HALF)) {
+  s->arg[1350] = (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
+  chain_12_cylinder_01_control(s->arg + 1318, s->res + 441, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_12_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_12.friction_adapt > CHAIN_12_HALF) {
+  s->arg[1391] = (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
+  chain_12_cylinder_01_control_adapting(s->arg + 1359, s->res + 451, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_12_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_12.friction_adapt > CHAIN_12_HALF)) {
+  s->arg[1432] = (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
+  chain_12_cylinder_01_control(s->arg + 1400, s->res + 462, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
   if (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[870] = (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
-  chain_12_cylinder_01_adapt_cylinder(s->arg + 870, s->res + 269, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_02_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_02.friction_adapt > CHAIN_12_HALF) {
-  s->arg[875] = (p->cylinder_02.friction_adapt > CHAIN_12_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
-  chain_12_cylinder_01_adapt_friction(s->arg + 875, s->res + 270, s->iw, s->w, 0);
+  s->arg[1441] = (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 1441, s->res + 472, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[880] = (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
-  chain_12_cylinder_01_adapt_cylinder(s->arg + 880, s->res + 271, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_03_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_03.friction_adapt > CHAIN_12_HALF) {
-  s->arg[885] = (p->cylinder_03.friction_adapt > CHAIN_12_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
-  chain_12_cylinder_01_adapt_friction(s->arg + 885, s->res + 272, s->iw, s->w, 0);
+  s->arg[1446] = (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 1446, s->res + 473, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[890] = (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
-  chain_12_cylinder_01_adapt_cylinder(s->arg + 890, s->res + 273, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_04_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_04.friction_adapt > CHAIN_12_HALF) {
-  s->arg[895] = (p->cylinder_04.friction_adapt > CHAIN_12_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
-  chain_12_cylinder_01_adapt_friction(s->arg + 895, s->res + 274, s->iw, s->w, 0);
+  s->arg[1451] = (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 1451, s->res + 474, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[900] = (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
-  chain_12_cylinder_01_adapt_cylinder(s->arg + 900, s->res + 275, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_05_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_05.friction_adapt > CHAIN_12_HALF) {
-  s->arg[905] = (p->cylinder_05.friction_adapt > CHAIN_12_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
-  chain_12_cylinder_01_adapt_friction(s->arg + 905, s->res + 276, s->iw, s->w, 0);
+  s->arg[1456] = (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 1456, s->res + 475, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[910] = (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
-  chain_12_cylinder_01_adapt_cylinder(s->arg + 910, s->res + 277, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_06_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_06.friction_adapt > CHAIN_12_HALF) {
-  s->arg[915] = (p->cylinder_06.friction_adapt > CHAIN_12_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
-  chain_12_cylinder_01_adapt_friction(s->arg + 915, s->res + 278, s->iw, s->w, 0);
+  s->arg[1461] = (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 1461, s->res + 476, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[920] = (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
-  chain_12_cylinder_01_adapt_cylinder(s->arg + 920, s->res + 279, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_07_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_07.friction_adapt > CHAIN_12_HALF) {
-  s->arg[925] = (p->cylinder_07.friction_adapt > CHAIN_12_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction);
-  chain_12_cylinder_01_adapt_friction(s->arg + 925, s->res + 280, s->iw, s->w, 0);
+  s->arg[1466] = (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 1466, s->res + 477, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_07_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[930] = (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
-  chain_12_cylinder_01_adapt_cylinder(s->arg + 930, s->res + 281, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_08_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_08.friction_adapt > CHAIN_12_HALF) {
-  s->arg[935] = (p->cylinder_08.friction_adapt > CHAIN_12_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction);
-  chain_12_cylinder_01_adapt_friction(s->arg + 935, s->res + 282, s->iw, s->w, 0);
+  s->arg[1471] = (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 1471, s->res + 478, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_08_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[940] = (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
-  chain_12_cylinder_01_adapt_cylinder(s->arg + 940, s->res + 283, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_09_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_09.friction_adapt > CHAIN_12_HALF) {
-  s->arg[945] = (p->cylinder_09.friction_adapt > CHAIN_12_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction);
-  chain_12_cylinder_01_adapt_friction(s->arg + 945, s->res + 284, s->iw, s->w, 0);
+  s->arg[1476] = (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 1476, s->res + 479, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_09_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[950] = (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
-  chain_12_cylinder_01_adapt_cylinder(s->arg + 950, s->res + 285, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_10_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_10.friction_adapt > CHAIN_12_HALF) {
-  s->arg[955] = (p->cylinder_10.friction_adapt > CHAIN_12_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction);
-  chain_12_cylinder_01_adapt_friction(s->arg + 955, s->res + 286, s->iw, s->w, 0);
+  s->arg[1481] = (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 1481, s->res + 480, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_10_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[960] = (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
-  chain_12_cylinder_01_adapt_cylinder(s->arg + 960, s->res + 287, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_11_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_11.friction_adapt > CHAIN_12_HALF) {
-  s->arg[965] = (p->cylinder_11.friction_adapt > CHAIN_12_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction);
-  chain_12_cylinder_01_adapt_friction(s->arg + 965, s->res + 288, s->iw, s->w, 0);
+  s->arg[1486] = (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 1486, s->res + 481, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_11_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[970] = (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
-  chain_12_cylinder_01_adapt_cylinder(s->arg + 970, s->res + 289, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_12_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_12.friction_adapt > CHAIN_12_HALF) {
-  s->arg[975] = (p->cylinder_12.friction_adapt > CHAIN_12_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction);
-  chain_12_cylinder_01_adapt_friction(s->arg + 975, s->res + 290, s->iw, s->w, 0);
+  s->arg[1491] = (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 1491, s->res + 482, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_12_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[980] = (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
-  chain_12_cylinder_01_adapt_cylinder(s->arg + 980, s->res + 291, s->iw, s->w, 0);
+  s->arg[1496] = (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 1496, s->res + 483, s->iw, s->w, 0);
   }
 
   status |= s->buffers.cylinder_01.flags[0] > CHAIN_12_HALF ? CHAIN_12_STATUS_PRESSURE_RANGE : 0u;

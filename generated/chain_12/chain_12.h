@@ -1605,10 +1605,10 @@ typedef struct {
   chain_12_cylinder_12_state_t cylinder_12;
   chain_12_buffers_t buffers;
   chain_12_glue_t glue;
-  const VDC_REAL *arg[985]; /* every kernel call's argument pointers (bind_tables) */
-  VDC_REAL *res[292];
+  const VDC_REAL *arg[1501]; /* every kernel call's argument pointers (bind_tables) */
+  VDC_REAL *res[484];
   int iw[1];
-  VDC_REAL w[48];
+  VDC_REAL w[58];
 } chain_12_state_t;
 
 /* Default parameters, from the variant file (constant data). */

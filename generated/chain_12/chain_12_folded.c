@@ -35,17 +35,69 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
+#define casadi_f10 CASADI_PREFIX(f10)
+#define casadi_f11 CASADI_PREFIX(f11)
+#define casadi_f12 CASADI_PREFIX(f12)
+#define casadi_f13 CASADI_PREFIX(f13)
+#define casadi_f14 CASADI_PREFIX(f14)
+#define casadi_f15 CASADI_PREFIX(f15)
+#define casadi_f16 CASADI_PREFIX(f16)
+#define casadi_f17 CASADI_PREFIX(f17)
+#define casadi_f18 CASADI_PREFIX(f18)
+#define casadi_f19 CASADI_PREFIX(f19)
+#define casadi_f2 CASADI_PREFIX(f2)
+#define casadi_f20 CASADI_PREFIX(f20)
+#define casadi_f21 CASADI_PREFIX(f21)
+#define casadi_f22 CASADI_PREFIX(f22)
+#define casadi_f23 CASADI_PREFIX(f23)
+#define casadi_f24 CASADI_PREFIX(f24)
+#define casadi_f25 CASADI_PREFIX(f25)
+#define casadi_f3 CASADI_PREFIX(f3)
+#define casadi_f4 CASADI_PREFIX(f4)
+#define casadi_f5 CASADI_PREFIX(f5)
+#define casadi_f6 CASADI_PREFIX(f6)
+#define casadi_f7 CASADI_PREFIX(f7)
+#define casadi_f8 CASADI_PREFIX(f8)
+#define casadi_f9 CASADI_PREFIX(f9)
+#define casadi_fabs CASADI_PREFIX(fabs)
+#define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_s4 CASADI_PREFIX(s4)
+#define casadi_s5 CASADI_PREFIX(s5)
+#define casadi_sq CASADI_PREFIX(sq)
+
+casadi_real casadi_sq(casadi_real x) { return x*x;}
+
+casadi_real casadi_fmax(casadi_real x, casadi_real y) {
+  (void)x;
+  (void)y;
+/* Pre-c99 compatibility */
+#if __STDC_VERSION__ < 199901L
+  return x>y ? x : y;
+#else
+  return VDC_FMAX(x, y);
+#endif
+}
+
+casadi_real casadi_fabs(casadi_real x) {
+  (void)x;
+/* Pre-c99 compatibility */
+#if __STDC_VERSION__ < 199901L
+  return x>0 ? x : -x;
+#else
+  return VDC_FABS(x);
+#endif
+}
 
 static const casadi_int casadi_s0[3] = {6, 1, 1};
 static const casadi_int casadi_s1[3] = {3, 1, 1};
 static const casadi_int casadi_s2[3] = {1, 1, 1};
 static const casadi_int casadi_s3[3] = {9, 1, 1};
 static const casadi_int casadi_s4[3] = {13, 1, 1};
+static const casadi_int casadi_s5[3] = {4, 1, 1};
 
 /* chain_12_link_01_forward_folded:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
@@ -555,6 +607,15517 @@ int chain_12_link_12_backward_folded_work_bytes(casadi_int *sz_arg, casadi_int* 
   (void)sz_w;
   if (sz_arg) *sz_arg = 5*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 3*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_12_link_01_forward_folded_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
+static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19;
+  a00=0.;
+  res[0][0]=a00;
+  res[0][1]=a00;
+  res[0][2]=a00;
+  res[0][3]=a00;
+  res[0][4]=a00;
+  a01=arg[5][0];
+  res[0][5]=a01;
+  res[1][0]=a00;
+  res[1][1]=a00;
+  res[1][2]=a00;
+  res[1][3]=a00;
+  res[1][4]=a00;
+  a02=arg[6][0];
+  res[1][5]=a02;
+  res[2][0]=a00;
+  res[2][1]=a00;
+  res[2][2]=a00;
+  res[2][3]=a00;
+  res[2][4]=a00;
+  a03=arg[7][0];
+  res[2][5]=a03;
+  a04=arg[4][0];
+  a05=VDC_COS(a04);
+  a06=arg[8][0];
+  a07=arg[3][0];
+  a06=(a06*a07);
+  a08=arg[8][1];
+  a09=arg[3][1];
+  a08=(a08*a09);
+  a06=(a06+a08);
+  a08=arg[8][2];
+  a10=arg[3][2];
+  a08=(a08*a10);
+  a06=(a06+a08);
+  a08=(a05*a06);
+  a04=VDC_SIN(a04);
+  a11=arg[8][3];
+  a11=(a11*a07);
+  a12=arg[8][4];
+  a12=(a12*a09);
+  a11=(a11+a12);
+  a12=arg[8][5];
+  a12=(a12*a10);
+  a11=(a11+a12);
+  a12=(a04*a11);
+  a08=(a08+a12);
+  res[3][0]=a08;
+  a11=(a05*a11);
+  a06=(a04*a06);
+  a06=(a11-a06);
+  res[3][1]=a06;
+  a11=arg[8][6];
+  a07=(a11*a07);
+  a11=arg[8][7];
+  a09=(a11*a09);
+  a07=(a07+a09);
+  a09=arg[8][8];
+  a09=(a09*a10);
+  a07=(a07+a09);
+  res[3][2]=a07;
+  a09=arg[11][0];
+  a10=(a08*a09);
+  a11=(a02*a01);
+  a12=arg[11][1];
+  a13=(a11*a12);
+  a10=(a10-a13);
+  a13=arg[11][2];
+  a14=(a03*a13);
+  a10=(a10-a14);
+  res[4][0]=a10;
+  a10=(a06*a09);
+  a14=(a03*a12);
+  a10=(a10+a14);
+  a14=(a11*a13);
+  a10=(a10-a14);
+  res[4][1]=a10;
+  a10=(a07*a09);
+  res[4][2]=a10;
+  a10=(a07*a13);
+  a14=arg[11][3];
+  a15=(a06*a14);
+  a10=(a10-a15);
+  a15=arg[11][8];
+  a16=(a03*a15);
+  a10=(a10-a16);
+  a16=arg[11][9];
+  a17=(a11*a16);
+  a10=(a10+a17);
+  res[4][3]=a10;
+  a10=(a08*a14);
+  a07=(a07*a12);
+  a07=(a10-a07);
+  a10=(a11*a15);
+  a07=(a07-a10);
+  a10=(a03*a16);
+  a07=(a07-a10);
+  res[4][4]=a07;
+  a07=(a06*a12);
+  a10=(a08*a13);
+  a07=(a07-a10);
+  a10=arg[11][4];
+  a11=(a03*a10);
+  a07=(a07+a11);
+  a11=arg[11][5];
+  a17=(a03*a11);
+  a07=(a07+a17);
+  a17=arg[11][12];
+  a18=(a03*a17);
+  a07=(a07+a18);
+  a18=arg[10][5];
+  a19=(a02-a01);
+  a18=(a18*a19);
+  a07=(a07+a18);
+  res[4][5]=a07;
+  res[5][0]=a05;
+  res[5][1]=a04;
+  res[5][2]=a00;
+  a04=(-a04);
+  res[5][3]=a04;
+  res[5][4]=a05;
+  res[5][5]=a00;
+  res[5][6]=a00;
+  res[5][7]=a00;
+  a00=1.;
+  res[5][8]=a00;
+  a00=arg[13][0];
+  a04=arg[14][0];
+  a04=(a04<a09?a04:a09);
+  a00=(a09<a00?a00:a04);
+  res[6][0]=a00;
+  a00=arg[12][1];
+  a01=(a02-a01);
+  a02=(a06*a01);
+  a00=(a00*a02);
+  a00=(a12+a00);
+  a02=arg[13][1];
+  a04=arg[14][1];
+  a04=(a04<a00?a04:a00);
+  a00=(a00<a02?a02:a04);
+  res[6][1]=a00;
+  a00=arg[12][2];
+  a02=(a08*a01);
+  a00=(a00*a02);
+  a00=(a13-a00);
+  a02=arg[13][2];
+  a04=arg[14][2];
+  a04=(a04<a00?a04:a00);
+  a00=(a00<a02?a02:a04);
+  res[6][2]=a00;
+  a00=arg[13][3];
+  a02=arg[14][3];
+  a02=(a02<a14?a02:a14);
+  a00=(a14<a00?a00:a02);
+  res[6][3]=a00;
+  a00=arg[12][4];
+  a02=(a03*a01);
+  a00=(a00*a02);
+  a00=(a10+a00);
+  a02=arg[13][4];
+  a04=arg[14][4];
+  a04=(a04<a00?a04:a00);
+  a00=(a00<a02?a02:a04);
+  res[6][4]=a00;
+  a00=arg[12][5];
+  a02=(a03*a01);
+  a00=(a00*a02);
+  a00=(a11+a00);
+  a02=arg[13][5];
+  a04=arg[14][5];
+  a04=(a04<a00?a04:a00);
+  a00=(a00<a02?a02:a04);
+  res[6][5]=a00;
+  a00=arg[11][6];
+  a02=arg[13][6];
+  a04=arg[14][6];
+  a04=(a04<a00?a04:a00);
+  a00=(a00<a02?a02:a04);
+  res[6][6]=a00;
+  a00=arg[11][7];
+  a02=arg[13][7];
+  a04=arg[14][7];
+  a04=(a04<a00?a04:a00);
+  a00=(a00<a02?a02:a04);
+  res[6][7]=a00;
+  a00=arg[13][8];
+  a02=arg[14][8];
+  a02=(a02<a15?a02:a15);
+  a00=(a15<a00?a00:a02);
+  res[6][8]=a00;
+  a00=arg[13][9];
+  a02=arg[14][9];
+  a02=(a02<a16?a02:a16);
+  a00=(a16<a00?a00:a02);
+  res[6][9]=a00;
+  a00=arg[11][10];
+  a02=arg[13][10];
+  a04=arg[14][10];
+  a04=(a04<a00?a04:a00);
+  a00=(a00<a02?a02:a04);
+  res[6][10]=a00;
+  a00=arg[11][11];
+  a02=arg[13][11];
+  a04=arg[14][11];
+  a04=(a04<a00?a04:a00);
+  a00=(a00<a02?a02:a04);
+  res[6][11]=a00;
+  a00=arg[12][12];
+  a01=(a03*a01);
+  a00=(a00*a01);
+  a00=(a17+a00);
+  a01=arg[13][12];
+  a02=arg[14][12];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][12]=a00;
+  return 0;
+}
+
+int chain_12_link_01_forward_folded_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f2(arg, res, iw, w, mem);
+}
+
+int chain_12_link_01_forward_folded_adapting_alloc_mem(void) {
+  return 0;
+}
+
+int chain_12_link_01_forward_folded_adapting_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_12_link_01_forward_folded_adapting_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_12_link_01_forward_folded_adapting_checkout(void) {
+  return 0;
+}
+
+void chain_12_link_01_forward_folded_adapting_release(int mem) {
+  (void)mem;
+}
+
+void chain_12_link_01_forward_folded_adapting_incref(void) {
+}
+
+void chain_12_link_01_forward_folded_adapting_decref(void) {
+}
+
+casadi_int chain_12_link_01_forward_folded_adapting_n_in(void) { return 15;}
+
+casadi_int chain_12_link_01_forward_folded_adapting_n_out(void) { return 7;}
+
+casadi_real chain_12_link_01_forward_folded_adapting_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_12_link_01_forward_folded_adapting_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "V_parent";
+    case 1: return "V_r_parent";
+    case 2: return "dV_r_parent";
+    case 3: return "g_up_parent";
+    case 4: return "q";
+    case 5: return "dq";
+    case 6: return "dq_r";
+    case 7: return "ddq_r";
+    case 8: return "origin_rotation";
+    case 9: return "origin_translation";
+    case 10: return "velocity_gain";
+    case 11: return "theta";
+    case 12: return "theta_rate_dt";
+    case 13: return "theta_lower";
+    case 14: return "theta_upper";
+    default: return 0;
+  }
+}
+
+const char* chain_12_link_01_forward_folded_adapting_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "V";
+    case 1: return "V_r";
+    case 2: return "dV_r";
+    case 3: return "g_up";
+    case 4: return "F_star_r";
+    case 5: return "joint_rotation";
+    case 6: return "theta_next";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_link_01_forward_folded_adapting_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s1;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s3;
+    case 9: return casadi_s1;
+    case 10: return casadi_s0;
+    case 11: return casadi_s4;
+    case 12: return casadi_s4;
+    case 13: return casadi_s4;
+    case 14: return casadi_s4;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_link_01_forward_folded_adapting_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s1;
+    case 4: return casadi_s0;
+    case 5: return casadi_s3;
+    case 6: return casadi_s4;
+    default: return 0;
+  }
+}
+
+int chain_12_link_01_forward_folded_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 15;
+  if (sz_res) *sz_res = 7;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_12_link_01_forward_folded_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 15*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 7*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_12_link_02_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
+static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57;
+  a00=arg[4][0];
+  a01=VDC_COS(a00);
+  a02=arg[8][0];
+  a03=arg[0][0];
+  a04=arg[0][4];
+  a05=arg[9][2];
+  a06=(a04*a05);
+  a07=arg[0][5];
+  a08=arg[9][1];
+  a09=(a07*a08);
+  a06=(a06-a09);
+  a03=(a03+a06);
+  a06=(a02*a03);
+  a09=arg[8][1];
+  a10=arg[0][1];
+  a11=arg[9][0];
+  a12=(a07*a11);
+  a13=arg[0][3];
+  a14=(a13*a05);
+  a12=(a12-a14);
+  a10=(a10+a12);
+  a12=(a09*a10);
+  a06=(a06+a12);
+  a12=arg[8][2];
+  a14=arg[0][2];
+  a15=(a13*a08);
+  a16=(a04*a11);
+  a15=(a15-a16);
+  a14=(a14+a15);
+  a15=(a12*a14);
+  a06=(a06+a15);
+  a15=(a01*a06);
+  a00=VDC_SIN(a00);
+  a16=arg[8][3];
+  a17=(a16*a03);
+  a18=arg[8][4];
+  a19=(a18*a10);
+  a17=(a17+a19);
+  a19=arg[8][5];
+  a20=(a19*a14);
+  a17=(a17+a20);
+  a20=(a00*a17);
+  a15=(a15+a20);
+  res[0][0]=a15;
+  a17=(a01*a17);
+  a06=(a00*a06);
+  a06=(a17-a06);
+  res[0][1]=a06;
+  a17=arg[8][6];
+  a03=(a17*a03);
+  a20=arg[8][7];
+  a10=(a20*a10);
+  a03=(a03+a10);
+  a10=arg[8][8];
+  a14=(a10*a14);
+  a03=(a03+a14);
+  res[0][2]=a03;
+  a14=(a02*a13);
+  a21=(a09*a04);
+  a14=(a14+a21);
+  a21=(a12*a07);
+  a14=(a14+a21);
+  a21=(a01*a14);
+  a22=(a16*a13);
+  a23=(a18*a04);
+  a22=(a22+a23);
+  a23=(a19*a07);
+  a22=(a22+a23);
+  a23=(a00*a22);
+  a21=(a21+a23);
+  res[0][3]=a21;
+  a22=(a01*a22);
+  a14=(a00*a14);
+  a14=(a22-a14);
+  res[0][4]=a14;
+  a13=(a17*a13);
+  a04=(a20*a04);
+  a04=(a13+a04);
+  a07=(a10*a07);
+  a04=(a04+a07);
+  a07=arg[5][0];
+  a04=(a04+a07);
+  res[0][5]=a04;
+  a13=arg[1][0];
+  a22=arg[1][4];
+  a23=(a22*a05);
+  a24=arg[1][5];
+  a25=(a24*a08);
+  a23=(a23-a25);
+  a13=(a13+a23);
+  a23=(a02*a13);
+  a25=arg[1][1];
+  a26=(a24*a11);
+  a27=arg[1][3];
+  a28=(a27*a05);
+  a26=(a26-a28);
+  a25=(a25+a26);
+  a26=(a09*a25);
+  a23=(a23+a26);
+  a26=arg[1][2];
+  a28=(a27*a08);
+  a29=(a22*a11);
+  a28=(a28-a29);
+  a26=(a26+a28);
+  a28=(a12*a26);
+  a23=(a23+a28);
+  a28=(a01*a23);
+  a29=(a16*a13);
+  a30=(a18*a25);
+  a29=(a29+a30);
+  a30=(a19*a26);
+  a29=(a29+a30);
+  a30=(a00*a29);
+  a28=(a28+a30);
+  res[1][0]=a28;
+  a30=(a01*a29);
+  a31=(a00*a23);
+  a30=(a30-a31);
+  res[1][1]=a30;
+  a13=(a17*a13);
+  a25=(a20*a25);
+  a13=(a13+a25);
+  a25=(a10*a26);
+  a13=(a13+a25);
+  res[1][2]=a13;
+  a25=(a02*a27);
+  a26=(a09*a22);
+  a25=(a25+a26);
+  a26=(a12*a24);
+  a25=(a25+a26);
+  a26=(a01*a25);
+  a31=(a16*a27);
+  a32=(a18*a22);
+  a31=(a31+a32);
+  a32=(a19*a24);
+  a31=(a31+a32);
+  a32=(a00*a31);
+  a26=(a26+a32);
+  res[1][3]=a26;
+  a32=(a01*a31);
+  a33=(a00*a25);
+  a32=(a32-a33);
+  res[1][4]=a32;
+  a27=(a17*a27);
+  a22=(a20*a22);
+  a22=(a27+a22);
+  a24=(a10*a24);
+  a22=(a22+a24);
+  a24=arg[6][0];
+  a22=(a22+a24);
+  res[1][5]=a22;
+  a24=(a01*a07);
+  a27=(a29*a24);
+  a07=(a00*a07);
+  a33=(a23*a07);
+  a27=(a27-a33);
+  a33=arg[2][0];
+  a34=arg[2][4];
+  a35=(a34*a05);
+  a36=arg[2][5];
+  a37=(a36*a08);
+  a35=(a35-a37);
+  a33=(a33+a35);
+  a35=(a02*a33);
+  a37=arg[2][1];
+  a38=(a36*a11);
+  a39=arg[2][3];
+  a05=(a39*a05);
+  a05=(a38-a05);
+  a05=(a37+a05);
+  a37=(a09*a05);
+  a35=(a35+a37);
+  a37=arg[2][2];
+  a08=(a39*a08);
+  a11=(a34*a11);
+  a08=(a08-a11);
+  a08=(a37+a08);
+  a11=(a12*a08);
+  a11=(a35+a11);
+  a35=(a01*a11);
+  a37=(a16*a33);
+  a38=(a18*a05);
+  a37=(a37+a38);
+  a38=(a19*a08);
+  a37=(a37+a38);
+  a38=(a00*a37);
+  a35=(a35+a38);
+  a27=(a27+a35);
+  res[2][0]=a27;
+  a35=(a01*a37);
+  a11=(a00*a11);
+  a11=(a35-a11);
+  a29=(a29*a07);
+  a23=(a23*a24);
+  a23=(a29+a23);
+  a11=(a11-a23);
+  res[2][1]=a11;
+  a23=(a17*a33);
+  a05=(a20*a05);
+  a05=(a23+a05);
+  a08=(a10*a08);
+  a05=(a05+a08);
+  res[2][2]=a05;
+  a08=(a31*a24);
+  a23=(a25*a07);
+  a08=(a08-a23);
+  a23=(a02*a39);
+  a29=(a09*a34);
+  a23=(a23+a29);
+  a29=(a12*a36);
+  a23=(a23+a29);
+  a29=(a01*a23);
+  a33=(a16*a39);
+  a35=(a18*a34);
+  a33=(a33+a35);
+  a35=(a19*a36);
+  a33=(a33+a35);
+  a35=(a00*a33);
+  a29=(a29+a35);
+  a08=(a08+a29);
+  res[2][3]=a08;
+  a29=(a01*a33);
+  a23=(a00*a23);
+  a23=(a29-a23);
+  a07=(a31*a07);
+  a24=(a25*a24);
+  a07=(a07+a24);
+  a07=(a23-a07);
+  res[2][4]=a07;
+  a23=(a17*a39);
+  a24=(a20*a34);
+  a23=(a23+a24);
+  a24=(a10*a36);
+  a23=(a23+a24);
+  a24=arg[7][0];
+  a23=(a23+a24);
+  res[2][5]=a23;
+  a24=arg[3][0];
+  a02=(a02*a24);
+  a25=arg[3][1];
+  a09=(a09*a25);
+  a02=(a02+a09);
+  a09=arg[3][2];
+  a12=(a12*a09);
+  a02=(a02+a12);
+  a12=(a01*a02);
+  a16=(a16*a24);
+  a18=(a18*a25);
+  a16=(a16+a18);
+  a18=(a19*a09);
+  a16=(a16+a18);
+  a18=(a00*a16);
+  a12=(a12+a18);
+  res[3][0]=a12;
+  a16=(a01*a16);
+  a02=(a00*a02);
+  a02=(a16-a02);
+  res[3][1]=a02;
+  a16=(a17*a24);
+  a17=(a20*a25);
+  a16=(a16+a17);
+  a09=(a10*a09);
+  a09=(a16+a09);
+  res[3][2]=a09;
+  a10=(a13*a14);
+  a16=(a30*a04);
+  a17=(a10-a16);
+  a17=(a27+a17);
+  a17=(a17+a12);
+  a18=arg[11][0];
+  a19=(a17*a18);
+  a20=(a32*a14);
+  a24=(a22*a04);
+  a25=(a20+a24);
+  a29=arg[11][1];
+  a25=(a25*a29);
+  a19=(a19-a25);
+  a25=(a26*a14);
+  a31=(a25-a23);
+  a33=arg[11][2];
+  a34=(a31*a33);
+  a19=(a19+a34);
+  a34=(a26*a04);
+  a35=(a07+a34);
+  a36=arg[11][3];
+  a37=(a35*a36);
+  a19=(a19+a37);
+  a37=arg[10][0];
+  a38=(a28-a15);
+  a37=(a37*a38);
+  a19=(a19+a37);
+  res[4][0]=a19;
+  a19=(a28*a04);
+  a37=(a13*a21);
+  a38=(a19-a37);
+  a38=(a11+a38);
+  a38=(a38+a02);
+  a39=(a38*a18);
+  a40=(a32*a21);
+  a41=(a23+a40);
+  a42=(a41*a29);
+  a39=(a39+a42);
+  a42=(a26*a21);
+  a43=(a42+a24);
+  a43=(a43*a33);
+  a39=(a39-a43);
+  a43=(a32*a04);
+  a44=(a43-a08);
+  a45=(a44*a36);
+  a39=(a39+a45);
+  a45=arg[10][1];
+  a46=(a30-a06);
+  a45=(a45*a46);
+  a39=(a39+a45);
+  res[4][1]=a39;
+  a39=(a30*a21);
+  a45=(a28*a14);
+  a46=(a39-a45);
+  a46=(a05+a46);
+  a46=(a46+a09);
+  a47=(a46*a18);
+  a48=(a22*a21);
+  a49=(a48-a07);
+  a50=(a49*a29);
+  a47=(a47+a50);
+  a50=(a22*a14);
+  a51=(a08+a50);
+  a52=(a51*a33);
+  a47=(a47+a52);
+  a52=(a42+a20);
+  a52=(a52*a36);
+  a47=(a47-a52);
+  a52=arg[10][2];
+  a53=(a13-a03);
+  a52=(a52*a53);
+  a47=(a47+a52);
+  res[4][2]=a47;
+  a46=(a46*a33);
+  a19=(a37-a19);
+  a19=(a19-a11);
+  a19=(a19-a02);
+  a19=(a19*a36);
+  a19=(a46+a19);
+  a37=(a50-a43);
+  a46=arg[11][4];
+  a47=(a37*a46);
+  a19=(a19+a47);
+  a47=(a14+a14);
+  a52=(a22*a47);
+  a52=(a52-a43);
+  a52=(a08+a52);
+  a53=arg[11][5];
+  a52=(a52*a53);
+  a19=(a19+a52);
+  a52=(a04+a04);
+  a54=(a32*a52);
+  a54=(a50-a54);
+  a54=(a08+a54);
+  a55=arg[11][6];
+  a54=(a54*a55);
+  a19=(a19+a54);
+  a54=arg[11][7];
+  a49=(a49*a54);
+  a19=(a19+a49);
+  a49=arg[11][8];
+  a41=(a41*a49);
+  a19=(a19-a41);
+  a41=(a24-a20);
+  a56=arg[11][9];
+  a41=(a41*a56);
+  a19=(a19+a41);
+  a37=(a08+a37);
+  a41=arg[11][10];
+  a37=(a37*a41);
+  a19=(a19+a37);
+  a37=arg[11][11];
+  a43=(a43*a37);
+  a19=(a19-a43);
+  a43=arg[11][12];
+  a50=(a50*a43);
+  a19=(a19+a50);
+  a50=arg[10][3];
+  a57=(a26-a21);
+  a50=(a50*a57);
+  a19=(a19+a50);
+  res[4][3]=a19;
+  a19=(a45-a39);
+  a19=(a19-a05);
+  a19=(a19-a09);
+  a19=(a19*a29);
+  a17=(a17*a36);
+  a17=(a19+a17);
+  a19=(a21+a21);
+  a39=(a22*a19);
+  a39=(a34-a39);
+  a39=(a07+a39);
+  a39=(a39*a46);
+  a17=(a17+a39);
+  a39=(a34-a48);
+  a45=(a39*a53);
+  a17=(a17+a45);
+  a45=(a26*a52);
+  a45=(a45-a48);
+  a45=(a07+a45);
+  a45=(a45*a55);
+  a17=(a17+a45);
+  a45=(a51*a54);
+  a17=(a17-a45);
+  a24=(a42-a24);
+  a24=(a24*a49);
+  a17=(a17+a24);
+  a24=(a31*a56);
+  a17=(a17+a24);
+  a24=(a34*a41);
+  a17=(a17+a24);
+  a24=(a07+a39);
+  a24=(a24*a37);
+  a17=(a17+a24);
+  a24=(a48*a43);
+  a17=(a17-a24);
+  a24=arg[10][4];
+  a31=(a32-a14);
+  a24=(a24*a31);
+  a17=(a17+a24);
+  res[4][4]=a17;
+  a17=(a38*a29);
+  a10=(a16-a10);
+  a10=(a10-a27);
+  a10=(a10-a12);
+  a10=(a10*a33);
+  a10=(a17+a10);
+  a16=(a32*a19);
+  a16=(a16-a25);
+  a16=(a23+a16);
+  a16=(a16*a46);
+  a10=(a10+a16);
+  a16=(a26*a47);
+  a16=(a40-a16);
+  a16=(a23+a16);
+  a16=(a16*a53);
+  a10=(a10+a16);
+  a16=(a40-a25);
+  a17=(a16*a55);
+  a10=(a10+a17);
+  a17=(a20-a42);
+  a17=(a17*a54);
+  a10=(a10+a17);
+  a17=(a44*a49);
+  a10=(a10+a17);
+  a17=(a35*a56);
+  a10=(a10-a17);
+  a17=(a25*a41);
+  a10=(a10-a17);
+  a17=(a40*a37);
+  a10=(a10+a17);
+  a16=(a23+a16);
+  a16=(a16*a43);
+  a10=(a10+a16);
+  a16=arg[10][5];
+  a17=(a22-a04);
+  a16=(a16*a17);
+  a10=(a10+a16);
+  res[4][5]=a10;
+  res[5][0]=a01;
+  res[5][1]=a00;
+  a10=0.;
+  res[5][2]=a10;
+  a00=(-a00);
+  res[5][3]=a00;
+  res[5][4]=a01;
+  res[5][5]=a10;
+  res[5][6]=a10;
+  res[5][7]=a10;
+  a00=1.;
+  res[5][8]=a00;
+  a00=arg[12][0];
+  a01=(a13*a14);
+  a10=(a30*a04);
+  a16=(a01-a10);
+  a16=(a27+a16);
+  a16=(a16+a12);
+  a15=(a28-a15);
+  a17=(a16*a15);
+  a19=(a28*a04);
+  a20=(a13*a21);
+  a24=(a19-a20);
+  a24=(a11+a24);
+  a24=(a24+a02);
+  a06=(a30-a06);
+  a25=(a24*a06);
+  a17=(a17+a25);
+  a25=(a30*a21);
+  a28=(a28*a14);
+  a30=(a25-a28);
+  a30=(a05+a30);
+  a30=(a30+a09);
+  a03=(a13-a03);
+  a13=(a30*a03);
+  a13=(a17+a13);
+  a00=(a00*a13);
+  a00=(a18+a00);
+  a13=arg[13][0];
+  a17=arg[14][0];
+  a17=(a17<a00?a17:a00);
+  a00=(a00<a13?a13:a17);
+  res[6][0]=a00;
+  a00=arg[12][1];
+  a13=(a32*a21);
+  a17=(a23+a13);
+  a18=(a17*a06);
+  a31=(a32*a14);
+  a34=(a22*a04);
+  a35=(a31+a34);
+  a35=(a35*a15);
+  a18=(a18-a35);
+  a35=(a22*a21);
+  a38=(a35-a07);
+  a39=(a38*a03);
+  a18=(a18+a39);
+  a25=(a28-a25);
+  a05=(a25-a05);
+  a05=(a05-a09);
+  a09=(a32-a14);
+  a05=(a05*a09);
+  a05=(a18+a05);
+  a18=(a22-a04);
+  a24=(a24*a18);
+  a05=(a05+a24);
+  a00=(a00*a05);
+  a00=(a29+a00);
+  a05=arg[13][1];
+  a24=arg[14][1];
+  a24=(a24<a00?a24:a00);
+  a00=(a00<a05?a05:a24);
+  res[6][1]=a00;
+  a00=arg[12][2];
+  a05=(a26*a14);
+  a24=(a05-a23);
+  a25=(a24*a15);
+  a28=(a26*a21);
+  a29=(a28+a34);
+  a29=(a29*a06);
+  a25=(a25-a29);
+  a29=(a22*a14);
+  a39=(a08+a29);
+  a40=(a39*a03);
+  a25=(a25+a40);
+  a40=(a26-a21);
+  a30=(a30*a40);
+  a25=(a25+a30);
+  a01=(a10-a01);
+  a01=(a01-a27);
+  a01=(a01-a12);
+  a01=(a01*a18);
+  a01=(a25+a01);
+  a00=(a00*a01);
+  a00=(a33+a00);
+  a01=arg[13][2];
+  a10=arg[14][2];
+  a10=(a10<a00?a10:a00);
+  a00=(a00<a01?a01:a10);
+  res[6][2]=a00;
+  a00=arg[12][3];
+  a01=(a26*a04);
+  a10=(a07+a01);
+  a12=(a10*a15);
+  a15=(a32*a04);
+  a25=(a15-a08);
+  a06=(a25*a06);
+  a06=(a12+a06);
+  a12=(a28+a31);
+  a03=(a12*a03);
+  a03=(a06-a03);
+  a06=(a20-a19);
+  a06=(a06-a11);
+  a02=(a06-a02);
+  a02=(a02*a40);
+  a02=(a03+a02);
+  a03=(a16*a09);
+  a02=(a02+a03);
+  a00=(a00*a02);
+  a00=(a36+a00);
+  a02=arg[13][3];
+  a03=arg[14][3];
+  a03=(a03<a00?a03:a00);
+  a00=(a00<a02?a02:a03);
+  res[6][3]=a00;
+  a00=arg[12][4];
+  a02=(a29-a15);
+  a03=(a02*a40);
+  a06=(a21+a21);
+  a11=(a22*a06);
+  a11=(a01-a11);
+  a11=(a07+a11);
+  a11=(a11*a09);
+  a03=(a03+a11);
+  a06=(a32*a06);
+  a06=(a06-a05);
+  a06=(a23+a06);
+  a06=(a06*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a46+a00);
+  a03=arg[13][4];
+  a06=arg[14][4];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][4]=a00;
+  a00=arg[12][5];
+  a03=(a14+a14);
+  a06=(a22*a03);
+  a06=(a06-a15);
+  a06=(a08+a06);
+  a06=(a06*a40);
+  a11=(a01-a35);
+  a12=(a11*a09);
+  a06=(a06+a12);
+  a03=(a26*a03);
+  a03=(a13-a03);
+  a03=(a23+a03);
+  a03=(a03*a18);
+  a03=(a06+a03);
+  a00=(a00*a03);
+  a00=(a53+a00);
+  a03=arg[13][5];
+  a06=arg[14][5];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][5]=a00;
+  a00=arg[12][6];
+  a03=(a04+a04);
+  a04=(a32*a03);
+  a04=(a29-a04);
+  a04=(a08+a04);
+  a04=(a04*a40);
+  a03=(a26*a03);
+  a03=(a03-a35);
+  a03=(a07+a03);
+  a03=(a03*a09);
+  a03=(a04+a03);
+  a04=(a13-a05);
+  a06=(a04*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a55+a00);
+  a03=arg[13][6];
+  a06=arg[14][6];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][6]=a00;
+  a00=arg[12][7];
+  a03=(a38*a40);
+  a06=(a39*a09);
+  a03=(a03-a06);
+  a06=(a31-a28);
+  a06=(a06*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a54+a00);
+  a03=arg[13][7];
+  a06=arg[14][7];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][7]=a00;
+  a00=arg[12][8];
+  a03=(a28-a34);
+  a03=(a03*a09);
+  a06=(a17*a40);
+  a03=(a03-a06);
+  a06=(a25*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a49+a00);
+  a03=arg[13][8];
+  a06=arg[14][8];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][8]=a00;
+  a00=arg[12][9];
+  a03=(a34-a31);
+  a03=(a03*a40);
+  a06=(a24*a09);
+  a03=(a03+a06);
+  a06=(a10*a18);
+  a03=(a03-a06);
+  a00=(a00*a03);
+  a00=(a56+a00);
+  a03=arg[13][9];
+  a06=arg[14][9];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][9]=a00;
+  a00=arg[12][10];
+  a02=(a08+a02);
+  a02=(a02*a40);
+  a01=(a01*a09);
+  a01=(a02+a01);
+  a02=(a05*a18);
+  a01=(a01-a02);
+  a00=(a00*a01);
+  a00=(a41+a00);
+  a01=arg[13][10];
+  a02=arg[14][10];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][10]=a00;
+  a00=arg[12][11];
+  a01=(a07+a11);
+  a01=(a01*a09);
+  a02=(a15*a40);
+  a01=(a01-a02);
+  a02=(a13*a18);
+  a01=(a01+a02);
+  a00=(a00*a01);
+  a00=(a37+a00);
+  a01=arg[13][11];
+  a02=arg[14][11];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][11]=a00;
+  a00=arg[12][12];
+  a01=(a29*a40);
+  a02=(a35*a09);
+  a01=(a01-a02);
+  a02=(a23+a04);
+  a02=(a02*a18);
+  a01=(a01+a02);
+  a00=(a00*a01);
+  a00=(a43+a00);
+  a01=arg[13][12];
+  a02=arg[14][12];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][12]=a00;
+  return 0;
+}
+
+int chain_12_link_02_forward_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f3(arg, res, iw, w, mem);
+}
+
+int chain_12_link_02_forward_adapting_alloc_mem(void) {
+  return 0;
+}
+
+int chain_12_link_02_forward_adapting_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_12_link_02_forward_adapting_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_12_link_02_forward_adapting_checkout(void) {
+  return 0;
+}
+
+void chain_12_link_02_forward_adapting_release(int mem) {
+  (void)mem;
+}
+
+void chain_12_link_02_forward_adapting_incref(void) {
+}
+
+void chain_12_link_02_forward_adapting_decref(void) {
+}
+
+casadi_int chain_12_link_02_forward_adapting_n_in(void) { return 15;}
+
+casadi_int chain_12_link_02_forward_adapting_n_out(void) { return 7;}
+
+casadi_real chain_12_link_02_forward_adapting_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_12_link_02_forward_adapting_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "V_parent";
+    case 1: return "V_r_parent";
+    case 2: return "dV_r_parent";
+    case 3: return "g_up_parent";
+    case 4: return "q";
+    case 5: return "dq";
+    case 6: return "dq_r";
+    case 7: return "ddq_r";
+    case 8: return "origin_rotation";
+    case 9: return "origin_translation";
+    case 10: return "velocity_gain";
+    case 11: return "theta";
+    case 12: return "theta_rate_dt";
+    case 13: return "theta_lower";
+    case 14: return "theta_upper";
+    default: return 0;
+  }
+}
+
+const char* chain_12_link_02_forward_adapting_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "V";
+    case 1: return "V_r";
+    case 2: return "dV_r";
+    case 3: return "g_up";
+    case 4: return "F_star_r";
+    case 5: return "joint_rotation";
+    case 6: return "theta_next";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_link_02_forward_adapting_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s1;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s3;
+    case 9: return casadi_s1;
+    case 10: return casadi_s0;
+    case 11: return casadi_s4;
+    case 12: return casadi_s4;
+    case 13: return casadi_s4;
+    case 14: return casadi_s4;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_link_02_forward_adapting_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s1;
+    case 4: return casadi_s0;
+    case 5: return casadi_s3;
+    case 6: return casadi_s4;
+    default: return 0;
+  }
+}
+
+int chain_12_link_02_forward_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 15;
+  if (sz_res) *sz_res = 7;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_12_link_02_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 15*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 7*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_12_link_03_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
+static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57;
+  a00=arg[4][0];
+  a01=VDC_COS(a00);
+  a02=arg[8][0];
+  a03=arg[0][0];
+  a04=arg[0][4];
+  a05=arg[9][2];
+  a06=(a04*a05);
+  a07=arg[0][5];
+  a08=arg[9][1];
+  a09=(a07*a08);
+  a06=(a06-a09);
+  a03=(a03+a06);
+  a06=(a02*a03);
+  a09=arg[8][1];
+  a10=arg[0][1];
+  a11=arg[9][0];
+  a12=(a07*a11);
+  a13=arg[0][3];
+  a14=(a13*a05);
+  a12=(a12-a14);
+  a10=(a10+a12);
+  a12=(a09*a10);
+  a06=(a06+a12);
+  a12=arg[8][2];
+  a14=arg[0][2];
+  a15=(a13*a08);
+  a16=(a04*a11);
+  a15=(a15-a16);
+  a14=(a14+a15);
+  a15=(a12*a14);
+  a06=(a06+a15);
+  a15=(a01*a06);
+  a00=VDC_SIN(a00);
+  a16=arg[8][3];
+  a17=(a16*a03);
+  a18=arg[8][4];
+  a19=(a18*a10);
+  a17=(a17+a19);
+  a19=arg[8][5];
+  a20=(a19*a14);
+  a17=(a17+a20);
+  a20=(a00*a17);
+  a15=(a15+a20);
+  res[0][0]=a15;
+  a17=(a01*a17);
+  a06=(a00*a06);
+  a06=(a17-a06);
+  res[0][1]=a06;
+  a17=arg[8][6];
+  a03=(a17*a03);
+  a20=arg[8][7];
+  a10=(a20*a10);
+  a03=(a03+a10);
+  a10=arg[8][8];
+  a14=(a10*a14);
+  a03=(a03+a14);
+  res[0][2]=a03;
+  a14=(a02*a13);
+  a21=(a09*a04);
+  a14=(a14+a21);
+  a21=(a12*a07);
+  a14=(a14+a21);
+  a21=(a01*a14);
+  a22=(a16*a13);
+  a23=(a18*a04);
+  a22=(a22+a23);
+  a23=(a19*a07);
+  a22=(a22+a23);
+  a23=(a00*a22);
+  a21=(a21+a23);
+  res[0][3]=a21;
+  a22=(a01*a22);
+  a14=(a00*a14);
+  a14=(a22-a14);
+  res[0][4]=a14;
+  a13=(a17*a13);
+  a04=(a20*a04);
+  a04=(a13+a04);
+  a07=(a10*a07);
+  a04=(a04+a07);
+  a07=arg[5][0];
+  a04=(a04+a07);
+  res[0][5]=a04;
+  a13=arg[1][0];
+  a22=arg[1][4];
+  a23=(a22*a05);
+  a24=arg[1][5];
+  a25=(a24*a08);
+  a23=(a23-a25);
+  a13=(a13+a23);
+  a23=(a02*a13);
+  a25=arg[1][1];
+  a26=(a24*a11);
+  a27=arg[1][3];
+  a28=(a27*a05);
+  a26=(a26-a28);
+  a25=(a25+a26);
+  a26=(a09*a25);
+  a23=(a23+a26);
+  a26=arg[1][2];
+  a28=(a27*a08);
+  a29=(a22*a11);
+  a28=(a28-a29);
+  a26=(a26+a28);
+  a28=(a12*a26);
+  a23=(a23+a28);
+  a28=(a01*a23);
+  a29=(a16*a13);
+  a30=(a18*a25);
+  a29=(a29+a30);
+  a30=(a19*a26);
+  a29=(a29+a30);
+  a30=(a00*a29);
+  a28=(a28+a30);
+  res[1][0]=a28;
+  a30=(a01*a29);
+  a31=(a00*a23);
+  a30=(a30-a31);
+  res[1][1]=a30;
+  a13=(a17*a13);
+  a25=(a20*a25);
+  a13=(a13+a25);
+  a25=(a10*a26);
+  a13=(a13+a25);
+  res[1][2]=a13;
+  a25=(a02*a27);
+  a26=(a09*a22);
+  a25=(a25+a26);
+  a26=(a12*a24);
+  a25=(a25+a26);
+  a26=(a01*a25);
+  a31=(a16*a27);
+  a32=(a18*a22);
+  a31=(a31+a32);
+  a32=(a19*a24);
+  a31=(a31+a32);
+  a32=(a00*a31);
+  a26=(a26+a32);
+  res[1][3]=a26;
+  a32=(a01*a31);
+  a33=(a00*a25);
+  a32=(a32-a33);
+  res[1][4]=a32;
+  a27=(a17*a27);
+  a22=(a20*a22);
+  a22=(a27+a22);
+  a24=(a10*a24);
+  a22=(a22+a24);
+  a24=arg[6][0];
+  a22=(a22+a24);
+  res[1][5]=a22;
+  a24=(a01*a07);
+  a27=(a29*a24);
+  a07=(a00*a07);
+  a33=(a23*a07);
+  a27=(a27-a33);
+  a33=arg[2][0];
+  a34=arg[2][4];
+  a35=(a34*a05);
+  a36=arg[2][5];
+  a37=(a36*a08);
+  a35=(a35-a37);
+  a33=(a33+a35);
+  a35=(a02*a33);
+  a37=arg[2][1];
+  a38=(a36*a11);
+  a39=arg[2][3];
+  a05=(a39*a05);
+  a05=(a38-a05);
+  a05=(a37+a05);
+  a37=(a09*a05);
+  a35=(a35+a37);
+  a37=arg[2][2];
+  a08=(a39*a08);
+  a11=(a34*a11);
+  a08=(a08-a11);
+  a08=(a37+a08);
+  a11=(a12*a08);
+  a11=(a35+a11);
+  a35=(a01*a11);
+  a37=(a16*a33);
+  a38=(a18*a05);
+  a37=(a37+a38);
+  a38=(a19*a08);
+  a37=(a37+a38);
+  a38=(a00*a37);
+  a35=(a35+a38);
+  a27=(a27+a35);
+  res[2][0]=a27;
+  a35=(a01*a37);
+  a11=(a00*a11);
+  a11=(a35-a11);
+  a29=(a29*a07);
+  a23=(a23*a24);
+  a23=(a29+a23);
+  a11=(a11-a23);
+  res[2][1]=a11;
+  a23=(a17*a33);
+  a05=(a20*a05);
+  a05=(a23+a05);
+  a08=(a10*a08);
+  a05=(a05+a08);
+  res[2][2]=a05;
+  a08=(a31*a24);
+  a23=(a25*a07);
+  a08=(a08-a23);
+  a23=(a02*a39);
+  a29=(a09*a34);
+  a23=(a23+a29);
+  a29=(a12*a36);
+  a23=(a23+a29);
+  a29=(a01*a23);
+  a33=(a16*a39);
+  a35=(a18*a34);
+  a33=(a33+a35);
+  a35=(a19*a36);
+  a33=(a33+a35);
+  a35=(a00*a33);
+  a29=(a29+a35);
+  a08=(a08+a29);
+  res[2][3]=a08;
+  a29=(a01*a33);
+  a23=(a00*a23);
+  a23=(a29-a23);
+  a07=(a31*a07);
+  a24=(a25*a24);
+  a07=(a07+a24);
+  a07=(a23-a07);
+  res[2][4]=a07;
+  a23=(a17*a39);
+  a24=(a20*a34);
+  a23=(a23+a24);
+  a24=(a10*a36);
+  a23=(a23+a24);
+  a24=arg[7][0];
+  a23=(a23+a24);
+  res[2][5]=a23;
+  a24=arg[3][0];
+  a02=(a02*a24);
+  a25=arg[3][1];
+  a09=(a09*a25);
+  a02=(a02+a09);
+  a09=arg[3][2];
+  a12=(a12*a09);
+  a02=(a02+a12);
+  a12=(a01*a02);
+  a16=(a16*a24);
+  a18=(a18*a25);
+  a16=(a16+a18);
+  a18=(a19*a09);
+  a16=(a16+a18);
+  a18=(a00*a16);
+  a12=(a12+a18);
+  res[3][0]=a12;
+  a16=(a01*a16);
+  a02=(a00*a02);
+  a02=(a16-a02);
+  res[3][1]=a02;
+  a16=(a17*a24);
+  a17=(a20*a25);
+  a16=(a16+a17);
+  a09=(a10*a09);
+  a09=(a16+a09);
+  res[3][2]=a09;
+  a10=(a13*a14);
+  a16=(a30*a04);
+  a17=(a10-a16);
+  a17=(a27+a17);
+  a17=(a17+a12);
+  a18=arg[11][0];
+  a19=(a17*a18);
+  a20=(a32*a14);
+  a24=(a22*a04);
+  a25=(a20+a24);
+  a29=arg[11][1];
+  a25=(a25*a29);
+  a19=(a19-a25);
+  a25=(a26*a14);
+  a31=(a25-a23);
+  a33=arg[11][2];
+  a34=(a31*a33);
+  a19=(a19+a34);
+  a34=(a26*a04);
+  a35=(a07+a34);
+  a36=arg[11][3];
+  a37=(a35*a36);
+  a19=(a19+a37);
+  a37=arg[10][0];
+  a38=(a28-a15);
+  a37=(a37*a38);
+  a19=(a19+a37);
+  res[4][0]=a19;
+  a19=(a28*a04);
+  a37=(a13*a21);
+  a38=(a19-a37);
+  a38=(a11+a38);
+  a38=(a38+a02);
+  a39=(a38*a18);
+  a40=(a32*a21);
+  a41=(a23+a40);
+  a42=(a41*a29);
+  a39=(a39+a42);
+  a42=(a26*a21);
+  a43=(a42+a24);
+  a43=(a43*a33);
+  a39=(a39-a43);
+  a43=(a32*a04);
+  a44=(a43-a08);
+  a45=(a44*a36);
+  a39=(a39+a45);
+  a45=arg[10][1];
+  a46=(a30-a06);
+  a45=(a45*a46);
+  a39=(a39+a45);
+  res[4][1]=a39;
+  a39=(a30*a21);
+  a45=(a28*a14);
+  a46=(a39-a45);
+  a46=(a05+a46);
+  a46=(a46+a09);
+  a47=(a46*a18);
+  a48=(a22*a21);
+  a49=(a48-a07);
+  a50=(a49*a29);
+  a47=(a47+a50);
+  a50=(a22*a14);
+  a51=(a08+a50);
+  a52=(a51*a33);
+  a47=(a47+a52);
+  a52=(a42+a20);
+  a52=(a52*a36);
+  a47=(a47-a52);
+  a52=arg[10][2];
+  a53=(a13-a03);
+  a52=(a52*a53);
+  a47=(a47+a52);
+  res[4][2]=a47;
+  a46=(a46*a33);
+  a19=(a37-a19);
+  a19=(a19-a11);
+  a19=(a19-a02);
+  a19=(a19*a36);
+  a19=(a46+a19);
+  a37=(a50-a43);
+  a46=arg[11][4];
+  a47=(a37*a46);
+  a19=(a19+a47);
+  a47=(a14+a14);
+  a52=(a22*a47);
+  a52=(a52-a43);
+  a52=(a08+a52);
+  a53=arg[11][5];
+  a52=(a52*a53);
+  a19=(a19+a52);
+  a52=(a04+a04);
+  a54=(a32*a52);
+  a54=(a50-a54);
+  a54=(a08+a54);
+  a55=arg[11][6];
+  a54=(a54*a55);
+  a19=(a19+a54);
+  a54=arg[11][7];
+  a49=(a49*a54);
+  a19=(a19+a49);
+  a49=arg[11][8];
+  a41=(a41*a49);
+  a19=(a19-a41);
+  a41=(a24-a20);
+  a56=arg[11][9];
+  a41=(a41*a56);
+  a19=(a19+a41);
+  a37=(a08+a37);
+  a41=arg[11][10];
+  a37=(a37*a41);
+  a19=(a19+a37);
+  a37=arg[11][11];
+  a43=(a43*a37);
+  a19=(a19-a43);
+  a43=arg[11][12];
+  a50=(a50*a43);
+  a19=(a19+a50);
+  a50=arg[10][3];
+  a57=(a26-a21);
+  a50=(a50*a57);
+  a19=(a19+a50);
+  res[4][3]=a19;
+  a19=(a45-a39);
+  a19=(a19-a05);
+  a19=(a19-a09);
+  a19=(a19*a29);
+  a17=(a17*a36);
+  a17=(a19+a17);
+  a19=(a21+a21);
+  a39=(a22*a19);
+  a39=(a34-a39);
+  a39=(a07+a39);
+  a39=(a39*a46);
+  a17=(a17+a39);
+  a39=(a34-a48);
+  a45=(a39*a53);
+  a17=(a17+a45);
+  a45=(a26*a52);
+  a45=(a45-a48);
+  a45=(a07+a45);
+  a45=(a45*a55);
+  a17=(a17+a45);
+  a45=(a51*a54);
+  a17=(a17-a45);
+  a24=(a42-a24);
+  a24=(a24*a49);
+  a17=(a17+a24);
+  a24=(a31*a56);
+  a17=(a17+a24);
+  a24=(a34*a41);
+  a17=(a17+a24);
+  a24=(a07+a39);
+  a24=(a24*a37);
+  a17=(a17+a24);
+  a24=(a48*a43);
+  a17=(a17-a24);
+  a24=arg[10][4];
+  a31=(a32-a14);
+  a24=(a24*a31);
+  a17=(a17+a24);
+  res[4][4]=a17;
+  a17=(a38*a29);
+  a10=(a16-a10);
+  a10=(a10-a27);
+  a10=(a10-a12);
+  a10=(a10*a33);
+  a10=(a17+a10);
+  a16=(a32*a19);
+  a16=(a16-a25);
+  a16=(a23+a16);
+  a16=(a16*a46);
+  a10=(a10+a16);
+  a16=(a26*a47);
+  a16=(a40-a16);
+  a16=(a23+a16);
+  a16=(a16*a53);
+  a10=(a10+a16);
+  a16=(a40-a25);
+  a17=(a16*a55);
+  a10=(a10+a17);
+  a17=(a20-a42);
+  a17=(a17*a54);
+  a10=(a10+a17);
+  a17=(a44*a49);
+  a10=(a10+a17);
+  a17=(a35*a56);
+  a10=(a10-a17);
+  a17=(a25*a41);
+  a10=(a10-a17);
+  a17=(a40*a37);
+  a10=(a10+a17);
+  a16=(a23+a16);
+  a16=(a16*a43);
+  a10=(a10+a16);
+  a16=arg[10][5];
+  a17=(a22-a04);
+  a16=(a16*a17);
+  a10=(a10+a16);
+  res[4][5]=a10;
+  res[5][0]=a01;
+  res[5][1]=a00;
+  a10=0.;
+  res[5][2]=a10;
+  a00=(-a00);
+  res[5][3]=a00;
+  res[5][4]=a01;
+  res[5][5]=a10;
+  res[5][6]=a10;
+  res[5][7]=a10;
+  a00=1.;
+  res[5][8]=a00;
+  a00=arg[12][0];
+  a01=(a13*a14);
+  a10=(a30*a04);
+  a16=(a01-a10);
+  a16=(a27+a16);
+  a16=(a16+a12);
+  a15=(a28-a15);
+  a17=(a16*a15);
+  a19=(a28*a04);
+  a20=(a13*a21);
+  a24=(a19-a20);
+  a24=(a11+a24);
+  a24=(a24+a02);
+  a06=(a30-a06);
+  a25=(a24*a06);
+  a17=(a17+a25);
+  a25=(a30*a21);
+  a28=(a28*a14);
+  a30=(a25-a28);
+  a30=(a05+a30);
+  a30=(a30+a09);
+  a03=(a13-a03);
+  a13=(a30*a03);
+  a13=(a17+a13);
+  a00=(a00*a13);
+  a00=(a18+a00);
+  a13=arg[13][0];
+  a17=arg[14][0];
+  a17=(a17<a00?a17:a00);
+  a00=(a00<a13?a13:a17);
+  res[6][0]=a00;
+  a00=arg[12][1];
+  a13=(a32*a21);
+  a17=(a23+a13);
+  a18=(a17*a06);
+  a31=(a32*a14);
+  a34=(a22*a04);
+  a35=(a31+a34);
+  a35=(a35*a15);
+  a18=(a18-a35);
+  a35=(a22*a21);
+  a38=(a35-a07);
+  a39=(a38*a03);
+  a18=(a18+a39);
+  a25=(a28-a25);
+  a05=(a25-a05);
+  a05=(a05-a09);
+  a09=(a32-a14);
+  a05=(a05*a09);
+  a05=(a18+a05);
+  a18=(a22-a04);
+  a24=(a24*a18);
+  a05=(a05+a24);
+  a00=(a00*a05);
+  a00=(a29+a00);
+  a05=arg[13][1];
+  a24=arg[14][1];
+  a24=(a24<a00?a24:a00);
+  a00=(a00<a05?a05:a24);
+  res[6][1]=a00;
+  a00=arg[12][2];
+  a05=(a26*a14);
+  a24=(a05-a23);
+  a25=(a24*a15);
+  a28=(a26*a21);
+  a29=(a28+a34);
+  a29=(a29*a06);
+  a25=(a25-a29);
+  a29=(a22*a14);
+  a39=(a08+a29);
+  a40=(a39*a03);
+  a25=(a25+a40);
+  a40=(a26-a21);
+  a30=(a30*a40);
+  a25=(a25+a30);
+  a01=(a10-a01);
+  a01=(a01-a27);
+  a01=(a01-a12);
+  a01=(a01*a18);
+  a01=(a25+a01);
+  a00=(a00*a01);
+  a00=(a33+a00);
+  a01=arg[13][2];
+  a10=arg[14][2];
+  a10=(a10<a00?a10:a00);
+  a00=(a00<a01?a01:a10);
+  res[6][2]=a00;
+  a00=arg[12][3];
+  a01=(a26*a04);
+  a10=(a07+a01);
+  a12=(a10*a15);
+  a15=(a32*a04);
+  a25=(a15-a08);
+  a06=(a25*a06);
+  a06=(a12+a06);
+  a12=(a28+a31);
+  a03=(a12*a03);
+  a03=(a06-a03);
+  a06=(a20-a19);
+  a06=(a06-a11);
+  a02=(a06-a02);
+  a02=(a02*a40);
+  a02=(a03+a02);
+  a03=(a16*a09);
+  a02=(a02+a03);
+  a00=(a00*a02);
+  a00=(a36+a00);
+  a02=arg[13][3];
+  a03=arg[14][3];
+  a03=(a03<a00?a03:a00);
+  a00=(a00<a02?a02:a03);
+  res[6][3]=a00;
+  a00=arg[12][4];
+  a02=(a29-a15);
+  a03=(a02*a40);
+  a06=(a21+a21);
+  a11=(a22*a06);
+  a11=(a01-a11);
+  a11=(a07+a11);
+  a11=(a11*a09);
+  a03=(a03+a11);
+  a06=(a32*a06);
+  a06=(a06-a05);
+  a06=(a23+a06);
+  a06=(a06*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a46+a00);
+  a03=arg[13][4];
+  a06=arg[14][4];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][4]=a00;
+  a00=arg[12][5];
+  a03=(a14+a14);
+  a06=(a22*a03);
+  a06=(a06-a15);
+  a06=(a08+a06);
+  a06=(a06*a40);
+  a11=(a01-a35);
+  a12=(a11*a09);
+  a06=(a06+a12);
+  a03=(a26*a03);
+  a03=(a13-a03);
+  a03=(a23+a03);
+  a03=(a03*a18);
+  a03=(a06+a03);
+  a00=(a00*a03);
+  a00=(a53+a00);
+  a03=arg[13][5];
+  a06=arg[14][5];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][5]=a00;
+  a00=arg[12][6];
+  a03=(a04+a04);
+  a04=(a32*a03);
+  a04=(a29-a04);
+  a04=(a08+a04);
+  a04=(a04*a40);
+  a03=(a26*a03);
+  a03=(a03-a35);
+  a03=(a07+a03);
+  a03=(a03*a09);
+  a03=(a04+a03);
+  a04=(a13-a05);
+  a06=(a04*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a55+a00);
+  a03=arg[13][6];
+  a06=arg[14][6];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][6]=a00;
+  a00=arg[12][7];
+  a03=(a38*a40);
+  a06=(a39*a09);
+  a03=(a03-a06);
+  a06=(a31-a28);
+  a06=(a06*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a54+a00);
+  a03=arg[13][7];
+  a06=arg[14][7];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][7]=a00;
+  a00=arg[12][8];
+  a03=(a28-a34);
+  a03=(a03*a09);
+  a06=(a17*a40);
+  a03=(a03-a06);
+  a06=(a25*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a49+a00);
+  a03=arg[13][8];
+  a06=arg[14][8];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][8]=a00;
+  a00=arg[12][9];
+  a03=(a34-a31);
+  a03=(a03*a40);
+  a06=(a24*a09);
+  a03=(a03+a06);
+  a06=(a10*a18);
+  a03=(a03-a06);
+  a00=(a00*a03);
+  a00=(a56+a00);
+  a03=arg[13][9];
+  a06=arg[14][9];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][9]=a00;
+  a00=arg[12][10];
+  a02=(a08+a02);
+  a02=(a02*a40);
+  a01=(a01*a09);
+  a01=(a02+a01);
+  a02=(a05*a18);
+  a01=(a01-a02);
+  a00=(a00*a01);
+  a00=(a41+a00);
+  a01=arg[13][10];
+  a02=arg[14][10];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][10]=a00;
+  a00=arg[12][11];
+  a01=(a07+a11);
+  a01=(a01*a09);
+  a02=(a15*a40);
+  a01=(a01-a02);
+  a02=(a13*a18);
+  a01=(a01+a02);
+  a00=(a00*a01);
+  a00=(a37+a00);
+  a01=arg[13][11];
+  a02=arg[14][11];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][11]=a00;
+  a00=arg[12][12];
+  a01=(a29*a40);
+  a02=(a35*a09);
+  a01=(a01-a02);
+  a02=(a23+a04);
+  a02=(a02*a18);
+  a01=(a01+a02);
+  a00=(a00*a01);
+  a00=(a43+a00);
+  a01=arg[13][12];
+  a02=arg[14][12];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][12]=a00;
+  return 0;
+}
+
+int chain_12_link_03_forward_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f4(arg, res, iw, w, mem);
+}
+
+int chain_12_link_03_forward_adapting_alloc_mem(void) {
+  return 0;
+}
+
+int chain_12_link_03_forward_adapting_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_12_link_03_forward_adapting_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_12_link_03_forward_adapting_checkout(void) {
+  return 0;
+}
+
+void chain_12_link_03_forward_adapting_release(int mem) {
+  (void)mem;
+}
+
+void chain_12_link_03_forward_adapting_incref(void) {
+}
+
+void chain_12_link_03_forward_adapting_decref(void) {
+}
+
+casadi_int chain_12_link_03_forward_adapting_n_in(void) { return 15;}
+
+casadi_int chain_12_link_03_forward_adapting_n_out(void) { return 7;}
+
+casadi_real chain_12_link_03_forward_adapting_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_12_link_03_forward_adapting_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "V_parent";
+    case 1: return "V_r_parent";
+    case 2: return "dV_r_parent";
+    case 3: return "g_up_parent";
+    case 4: return "q";
+    case 5: return "dq";
+    case 6: return "dq_r";
+    case 7: return "ddq_r";
+    case 8: return "origin_rotation";
+    case 9: return "origin_translation";
+    case 10: return "velocity_gain";
+    case 11: return "theta";
+    case 12: return "theta_rate_dt";
+    case 13: return "theta_lower";
+    case 14: return "theta_upper";
+    default: return 0;
+  }
+}
+
+const char* chain_12_link_03_forward_adapting_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "V";
+    case 1: return "V_r";
+    case 2: return "dV_r";
+    case 3: return "g_up";
+    case 4: return "F_star_r";
+    case 5: return "joint_rotation";
+    case 6: return "theta_next";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_link_03_forward_adapting_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s1;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s3;
+    case 9: return casadi_s1;
+    case 10: return casadi_s0;
+    case 11: return casadi_s4;
+    case 12: return casadi_s4;
+    case 13: return casadi_s4;
+    case 14: return casadi_s4;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_link_03_forward_adapting_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s1;
+    case 4: return casadi_s0;
+    case 5: return casadi_s3;
+    case 6: return casadi_s4;
+    default: return 0;
+  }
+}
+
+int chain_12_link_03_forward_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 15;
+  if (sz_res) *sz_res = 7;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_12_link_03_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 15*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 7*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_12_link_04_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
+static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57;
+  a00=arg[4][0];
+  a01=VDC_COS(a00);
+  a02=arg[8][0];
+  a03=arg[0][0];
+  a04=arg[0][4];
+  a05=arg[9][2];
+  a06=(a04*a05);
+  a07=arg[0][5];
+  a08=arg[9][1];
+  a09=(a07*a08);
+  a06=(a06-a09);
+  a03=(a03+a06);
+  a06=(a02*a03);
+  a09=arg[8][1];
+  a10=arg[0][1];
+  a11=arg[9][0];
+  a12=(a07*a11);
+  a13=arg[0][3];
+  a14=(a13*a05);
+  a12=(a12-a14);
+  a10=(a10+a12);
+  a12=(a09*a10);
+  a06=(a06+a12);
+  a12=arg[8][2];
+  a14=arg[0][2];
+  a15=(a13*a08);
+  a16=(a04*a11);
+  a15=(a15-a16);
+  a14=(a14+a15);
+  a15=(a12*a14);
+  a06=(a06+a15);
+  a15=(a01*a06);
+  a00=VDC_SIN(a00);
+  a16=arg[8][3];
+  a17=(a16*a03);
+  a18=arg[8][4];
+  a19=(a18*a10);
+  a17=(a17+a19);
+  a19=arg[8][5];
+  a20=(a19*a14);
+  a17=(a17+a20);
+  a20=(a00*a17);
+  a15=(a15+a20);
+  res[0][0]=a15;
+  a17=(a01*a17);
+  a06=(a00*a06);
+  a06=(a17-a06);
+  res[0][1]=a06;
+  a17=arg[8][6];
+  a03=(a17*a03);
+  a20=arg[8][7];
+  a10=(a20*a10);
+  a03=(a03+a10);
+  a10=arg[8][8];
+  a14=(a10*a14);
+  a03=(a03+a14);
+  res[0][2]=a03;
+  a14=(a02*a13);
+  a21=(a09*a04);
+  a14=(a14+a21);
+  a21=(a12*a07);
+  a14=(a14+a21);
+  a21=(a01*a14);
+  a22=(a16*a13);
+  a23=(a18*a04);
+  a22=(a22+a23);
+  a23=(a19*a07);
+  a22=(a22+a23);
+  a23=(a00*a22);
+  a21=(a21+a23);
+  res[0][3]=a21;
+  a22=(a01*a22);
+  a14=(a00*a14);
+  a14=(a22-a14);
+  res[0][4]=a14;
+  a13=(a17*a13);
+  a04=(a20*a04);
+  a04=(a13+a04);
+  a07=(a10*a07);
+  a04=(a04+a07);
+  a07=arg[5][0];
+  a04=(a04+a07);
+  res[0][5]=a04;
+  a13=arg[1][0];
+  a22=arg[1][4];
+  a23=(a22*a05);
+  a24=arg[1][5];
+  a25=(a24*a08);
+  a23=(a23-a25);
+  a13=(a13+a23);
+  a23=(a02*a13);
+  a25=arg[1][1];
+  a26=(a24*a11);
+  a27=arg[1][3];
+  a28=(a27*a05);
+  a26=(a26-a28);
+  a25=(a25+a26);
+  a26=(a09*a25);
+  a23=(a23+a26);
+  a26=arg[1][2];
+  a28=(a27*a08);
+  a29=(a22*a11);
+  a28=(a28-a29);
+  a26=(a26+a28);
+  a28=(a12*a26);
+  a23=(a23+a28);
+  a28=(a01*a23);
+  a29=(a16*a13);
+  a30=(a18*a25);
+  a29=(a29+a30);
+  a30=(a19*a26);
+  a29=(a29+a30);
+  a30=(a00*a29);
+  a28=(a28+a30);
+  res[1][0]=a28;
+  a30=(a01*a29);
+  a31=(a00*a23);
+  a30=(a30-a31);
+  res[1][1]=a30;
+  a13=(a17*a13);
+  a25=(a20*a25);
+  a13=(a13+a25);
+  a25=(a10*a26);
+  a13=(a13+a25);
+  res[1][2]=a13;
+  a25=(a02*a27);
+  a26=(a09*a22);
+  a25=(a25+a26);
+  a26=(a12*a24);
+  a25=(a25+a26);
+  a26=(a01*a25);
+  a31=(a16*a27);
+  a32=(a18*a22);
+  a31=(a31+a32);
+  a32=(a19*a24);
+  a31=(a31+a32);
+  a32=(a00*a31);
+  a26=(a26+a32);
+  res[1][3]=a26;
+  a32=(a01*a31);
+  a33=(a00*a25);
+  a32=(a32-a33);
+  res[1][4]=a32;
+  a27=(a17*a27);
+  a22=(a20*a22);
+  a22=(a27+a22);
+  a24=(a10*a24);
+  a22=(a22+a24);
+  a24=arg[6][0];
+  a22=(a22+a24);
+  res[1][5]=a22;
+  a24=(a01*a07);
+  a27=(a29*a24);
+  a07=(a00*a07);
+  a33=(a23*a07);
+  a27=(a27-a33);
+  a33=arg[2][0];
+  a34=arg[2][4];
+  a35=(a34*a05);
+  a36=arg[2][5];
+  a37=(a36*a08);
+  a35=(a35-a37);
+  a33=(a33+a35);
+  a35=(a02*a33);
+  a37=arg[2][1];
+  a38=(a36*a11);
+  a39=arg[2][3];
+  a05=(a39*a05);
+  a05=(a38-a05);
+  a05=(a37+a05);
+  a37=(a09*a05);
+  a35=(a35+a37);
+  a37=arg[2][2];
+  a08=(a39*a08);
+  a11=(a34*a11);
+  a08=(a08-a11);
+  a08=(a37+a08);
+  a11=(a12*a08);
+  a11=(a35+a11);
+  a35=(a01*a11);
+  a37=(a16*a33);
+  a38=(a18*a05);
+  a37=(a37+a38);
+  a38=(a19*a08);
+  a37=(a37+a38);
+  a38=(a00*a37);
+  a35=(a35+a38);
+  a27=(a27+a35);
+  res[2][0]=a27;
+  a35=(a01*a37);
+  a11=(a00*a11);
+  a11=(a35-a11);
+  a29=(a29*a07);
+  a23=(a23*a24);
+  a23=(a29+a23);
+  a11=(a11-a23);
+  res[2][1]=a11;
+  a23=(a17*a33);
+  a05=(a20*a05);
+  a05=(a23+a05);
+  a08=(a10*a08);
+  a05=(a05+a08);
+  res[2][2]=a05;
+  a08=(a31*a24);
+  a23=(a25*a07);
+  a08=(a08-a23);
+  a23=(a02*a39);
+  a29=(a09*a34);
+  a23=(a23+a29);
+  a29=(a12*a36);
+  a23=(a23+a29);
+  a29=(a01*a23);
+  a33=(a16*a39);
+  a35=(a18*a34);
+  a33=(a33+a35);
+  a35=(a19*a36);
+  a33=(a33+a35);
+  a35=(a00*a33);
+  a29=(a29+a35);
+  a08=(a08+a29);
+  res[2][3]=a08;
+  a29=(a01*a33);
+  a23=(a00*a23);
+  a23=(a29-a23);
+  a07=(a31*a07);
+  a24=(a25*a24);
+  a07=(a07+a24);
+  a07=(a23-a07);
+  res[2][4]=a07;
+  a23=(a17*a39);
+  a24=(a20*a34);
+  a23=(a23+a24);
+  a24=(a10*a36);
+  a23=(a23+a24);
+  a24=arg[7][0];
+  a23=(a23+a24);
+  res[2][5]=a23;
+  a24=arg[3][0];
+  a02=(a02*a24);
+  a25=arg[3][1];
+  a09=(a09*a25);
+  a02=(a02+a09);
+  a09=arg[3][2];
+  a12=(a12*a09);
+  a02=(a02+a12);
+  a12=(a01*a02);
+  a16=(a16*a24);
+  a18=(a18*a25);
+  a16=(a16+a18);
+  a18=(a19*a09);
+  a16=(a16+a18);
+  a18=(a00*a16);
+  a12=(a12+a18);
+  res[3][0]=a12;
+  a16=(a01*a16);
+  a02=(a00*a02);
+  a02=(a16-a02);
+  res[3][1]=a02;
+  a16=(a17*a24);
+  a17=(a20*a25);
+  a16=(a16+a17);
+  a09=(a10*a09);
+  a09=(a16+a09);
+  res[3][2]=a09;
+  a10=(a13*a14);
+  a16=(a30*a04);
+  a17=(a10-a16);
+  a17=(a27+a17);
+  a17=(a17+a12);
+  a18=arg[11][0];
+  a19=(a17*a18);
+  a20=(a32*a14);
+  a24=(a22*a04);
+  a25=(a20+a24);
+  a29=arg[11][1];
+  a25=(a25*a29);
+  a19=(a19-a25);
+  a25=(a26*a14);
+  a31=(a25-a23);
+  a33=arg[11][2];
+  a34=(a31*a33);
+  a19=(a19+a34);
+  a34=(a26*a04);
+  a35=(a07+a34);
+  a36=arg[11][3];
+  a37=(a35*a36);
+  a19=(a19+a37);
+  a37=arg[10][0];
+  a38=(a28-a15);
+  a37=(a37*a38);
+  a19=(a19+a37);
+  res[4][0]=a19;
+  a19=(a28*a04);
+  a37=(a13*a21);
+  a38=(a19-a37);
+  a38=(a11+a38);
+  a38=(a38+a02);
+  a39=(a38*a18);
+  a40=(a32*a21);
+  a41=(a23+a40);
+  a42=(a41*a29);
+  a39=(a39+a42);
+  a42=(a26*a21);
+  a43=(a42+a24);
+  a43=(a43*a33);
+  a39=(a39-a43);
+  a43=(a32*a04);
+  a44=(a43-a08);
+  a45=(a44*a36);
+  a39=(a39+a45);
+  a45=arg[10][1];
+  a46=(a30-a06);
+  a45=(a45*a46);
+  a39=(a39+a45);
+  res[4][1]=a39;
+  a39=(a30*a21);
+  a45=(a28*a14);
+  a46=(a39-a45);
+  a46=(a05+a46);
+  a46=(a46+a09);
+  a47=(a46*a18);
+  a48=(a22*a21);
+  a49=(a48-a07);
+  a50=(a49*a29);
+  a47=(a47+a50);
+  a50=(a22*a14);
+  a51=(a08+a50);
+  a52=(a51*a33);
+  a47=(a47+a52);
+  a52=(a42+a20);
+  a52=(a52*a36);
+  a47=(a47-a52);
+  a52=arg[10][2];
+  a53=(a13-a03);
+  a52=(a52*a53);
+  a47=(a47+a52);
+  res[4][2]=a47;
+  a46=(a46*a33);
+  a19=(a37-a19);
+  a19=(a19-a11);
+  a19=(a19-a02);
+  a19=(a19*a36);
+  a19=(a46+a19);
+  a37=(a50-a43);
+  a46=arg[11][4];
+  a47=(a37*a46);
+  a19=(a19+a47);
+  a47=(a14+a14);
+  a52=(a22*a47);
+  a52=(a52-a43);
+  a52=(a08+a52);
+  a53=arg[11][5];
+  a52=(a52*a53);
+  a19=(a19+a52);
+  a52=(a04+a04);
+  a54=(a32*a52);
+  a54=(a50-a54);
+  a54=(a08+a54);
+  a55=arg[11][6];
+  a54=(a54*a55);
+  a19=(a19+a54);
+  a54=arg[11][7];
+  a49=(a49*a54);
+  a19=(a19+a49);
+  a49=arg[11][8];
+  a41=(a41*a49);
+  a19=(a19-a41);
+  a41=(a24-a20);
+  a56=arg[11][9];
+  a41=(a41*a56);
+  a19=(a19+a41);
+  a37=(a08+a37);
+  a41=arg[11][10];
+  a37=(a37*a41);
+  a19=(a19+a37);
+  a37=arg[11][11];
+  a43=(a43*a37);
+  a19=(a19-a43);
+  a43=arg[11][12];
+  a50=(a50*a43);
+  a19=(a19+a50);
+  a50=arg[10][3];
+  a57=(a26-a21);
+  a50=(a50*a57);
+  a19=(a19+a50);
+  res[4][3]=a19;
+  a19=(a45-a39);
+  a19=(a19-a05);
+  a19=(a19-a09);
+  a19=(a19*a29);
+  a17=(a17*a36);
+  a17=(a19+a17);
+  a19=(a21+a21);
+  a39=(a22*a19);
+  a39=(a34-a39);
+  a39=(a07+a39);
+  a39=(a39*a46);
+  a17=(a17+a39);
+  a39=(a34-a48);
+  a45=(a39*a53);
+  a17=(a17+a45);
+  a45=(a26*a52);
+  a45=(a45-a48);
+  a45=(a07+a45);
+  a45=(a45*a55);
+  a17=(a17+a45);
+  a45=(a51*a54);
+  a17=(a17-a45);
+  a24=(a42-a24);
+  a24=(a24*a49);
+  a17=(a17+a24);
+  a24=(a31*a56);
+  a17=(a17+a24);
+  a24=(a34*a41);
+  a17=(a17+a24);
+  a24=(a07+a39);
+  a24=(a24*a37);
+  a17=(a17+a24);
+  a24=(a48*a43);
+  a17=(a17-a24);
+  a24=arg[10][4];
+  a31=(a32-a14);
+  a24=(a24*a31);
+  a17=(a17+a24);
+  res[4][4]=a17;
+  a17=(a38*a29);
+  a10=(a16-a10);
+  a10=(a10-a27);
+  a10=(a10-a12);
+  a10=(a10*a33);
+  a10=(a17+a10);
+  a16=(a32*a19);
+  a16=(a16-a25);
+  a16=(a23+a16);
+  a16=(a16*a46);
+  a10=(a10+a16);
+  a16=(a26*a47);
+  a16=(a40-a16);
+  a16=(a23+a16);
+  a16=(a16*a53);
+  a10=(a10+a16);
+  a16=(a40-a25);
+  a17=(a16*a55);
+  a10=(a10+a17);
+  a17=(a20-a42);
+  a17=(a17*a54);
+  a10=(a10+a17);
+  a17=(a44*a49);
+  a10=(a10+a17);
+  a17=(a35*a56);
+  a10=(a10-a17);
+  a17=(a25*a41);
+  a10=(a10-a17);
+  a17=(a40*a37);
+  a10=(a10+a17);
+  a16=(a23+a16);
+  a16=(a16*a43);
+  a10=(a10+a16);
+  a16=arg[10][5];
+  a17=(a22-a04);
+  a16=(a16*a17);
+  a10=(a10+a16);
+  res[4][5]=a10;
+  res[5][0]=a01;
+  res[5][1]=a00;
+  a10=0.;
+  res[5][2]=a10;
+  a00=(-a00);
+  res[5][3]=a00;
+  res[5][4]=a01;
+  res[5][5]=a10;
+  res[5][6]=a10;
+  res[5][7]=a10;
+  a00=1.;
+  res[5][8]=a00;
+  a00=arg[12][0];
+  a01=(a13*a14);
+  a10=(a30*a04);
+  a16=(a01-a10);
+  a16=(a27+a16);
+  a16=(a16+a12);
+  a15=(a28-a15);
+  a17=(a16*a15);
+  a19=(a28*a04);
+  a20=(a13*a21);
+  a24=(a19-a20);
+  a24=(a11+a24);
+  a24=(a24+a02);
+  a06=(a30-a06);
+  a25=(a24*a06);
+  a17=(a17+a25);
+  a25=(a30*a21);
+  a28=(a28*a14);
+  a30=(a25-a28);
+  a30=(a05+a30);
+  a30=(a30+a09);
+  a03=(a13-a03);
+  a13=(a30*a03);
+  a13=(a17+a13);
+  a00=(a00*a13);
+  a00=(a18+a00);
+  a13=arg[13][0];
+  a17=arg[14][0];
+  a17=(a17<a00?a17:a00);
+  a00=(a00<a13?a13:a17);
+  res[6][0]=a00;
+  a00=arg[12][1];
+  a13=(a32*a21);
+  a17=(a23+a13);
+  a18=(a17*a06);
+  a31=(a32*a14);
+  a34=(a22*a04);
+  a35=(a31+a34);
+  a35=(a35*a15);
+  a18=(a18-a35);
+  a35=(a22*a21);
+  a38=(a35-a07);
+  a39=(a38*a03);
+  a18=(a18+a39);
+  a25=(a28-a25);
+  a05=(a25-a05);
+  a05=(a05-a09);
+  a09=(a32-a14);
+  a05=(a05*a09);
+  a05=(a18+a05);
+  a18=(a22-a04);
+  a24=(a24*a18);
+  a05=(a05+a24);
+  a00=(a00*a05);
+  a00=(a29+a00);
+  a05=arg[13][1];
+  a24=arg[14][1];
+  a24=(a24<a00?a24:a00);
+  a00=(a00<a05?a05:a24);
+  res[6][1]=a00;
+  a00=arg[12][2];
+  a05=(a26*a14);
+  a24=(a05-a23);
+  a25=(a24*a15);
+  a28=(a26*a21);
+  a29=(a28+a34);
+  a29=(a29*a06);
+  a25=(a25-a29);
+  a29=(a22*a14);
+  a39=(a08+a29);
+  a40=(a39*a03);
+  a25=(a25+a40);
+  a40=(a26-a21);
+  a30=(a30*a40);
+  a25=(a25+a30);
+  a01=(a10-a01);
+  a01=(a01-a27);
+  a01=(a01-a12);
+  a01=(a01*a18);
+  a01=(a25+a01);
+  a00=(a00*a01);
+  a00=(a33+a00);
+  a01=arg[13][2];
+  a10=arg[14][2];
+  a10=(a10<a00?a10:a00);
+  a00=(a00<a01?a01:a10);
+  res[6][2]=a00;
+  a00=arg[12][3];
+  a01=(a26*a04);
+  a10=(a07+a01);
+  a12=(a10*a15);
+  a15=(a32*a04);
+  a25=(a15-a08);
+  a06=(a25*a06);
+  a06=(a12+a06);
+  a12=(a28+a31);
+  a03=(a12*a03);
+  a03=(a06-a03);
+  a06=(a20-a19);
+  a06=(a06-a11);
+  a02=(a06-a02);
+  a02=(a02*a40);
+  a02=(a03+a02);
+  a03=(a16*a09);
+  a02=(a02+a03);
+  a00=(a00*a02);
+  a00=(a36+a00);
+  a02=arg[13][3];
+  a03=arg[14][3];
+  a03=(a03<a00?a03:a00);
+  a00=(a00<a02?a02:a03);
+  res[6][3]=a00;
+  a00=arg[12][4];
+  a02=(a29-a15);
+  a03=(a02*a40);
+  a06=(a21+a21);
+  a11=(a22*a06);
+  a11=(a01-a11);
+  a11=(a07+a11);
+  a11=(a11*a09);
+  a03=(a03+a11);
+  a06=(a32*a06);
+  a06=(a06-a05);
+  a06=(a23+a06);
+  a06=(a06*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a46+a00);
+  a03=arg[13][4];
+  a06=arg[14][4];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][4]=a00;
+  a00=arg[12][5];
+  a03=(a14+a14);
+  a06=(a22*a03);
+  a06=(a06-a15);
+  a06=(a08+a06);
+  a06=(a06*a40);
+  a11=(a01-a35);
+  a12=(a11*a09);
+  a06=(a06+a12);
+  a03=(a26*a03);
+  a03=(a13-a03);
+  a03=(a23+a03);
+  a03=(a03*a18);
+  a03=(a06+a03);
+  a00=(a00*a03);
+  a00=(a53+a00);
+  a03=arg[13][5];
+  a06=arg[14][5];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][5]=a00;
+  a00=arg[12][6];
+  a03=(a04+a04);
+  a04=(a32*a03);
+  a04=(a29-a04);
+  a04=(a08+a04);
+  a04=(a04*a40);
+  a03=(a26*a03);
+  a03=(a03-a35);
+  a03=(a07+a03);
+  a03=(a03*a09);
+  a03=(a04+a03);
+  a04=(a13-a05);
+  a06=(a04*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a55+a00);
+  a03=arg[13][6];
+  a06=arg[14][6];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][6]=a00;
+  a00=arg[12][7];
+  a03=(a38*a40);
+  a06=(a39*a09);
+  a03=(a03-a06);
+  a06=(a31-a28);
+  a06=(a06*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a54+a00);
+  a03=arg[13][7];
+  a06=arg[14][7];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][7]=a00;
+  a00=arg[12][8];
+  a03=(a28-a34);
+  a03=(a03*a09);
+  a06=(a17*a40);
+  a03=(a03-a06);
+  a06=(a25*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a49+a00);
+  a03=arg[13][8];
+  a06=arg[14][8];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][8]=a00;
+  a00=arg[12][9];
+  a03=(a34-a31);
+  a03=(a03*a40);
+  a06=(a24*a09);
+  a03=(a03+a06);
+  a06=(a10*a18);
+  a03=(a03-a06);
+  a00=(a00*a03);
+  a00=(a56+a00);
+  a03=arg[13][9];
+  a06=arg[14][9];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][9]=a00;
+  a00=arg[12][10];
+  a02=(a08+a02);
+  a02=(a02*a40);
+  a01=(a01*a09);
+  a01=(a02+a01);
+  a02=(a05*a18);
+  a01=(a01-a02);
+  a00=(a00*a01);
+  a00=(a41+a00);
+  a01=arg[13][10];
+  a02=arg[14][10];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][10]=a00;
+  a00=arg[12][11];
+  a01=(a07+a11);
+  a01=(a01*a09);
+  a02=(a15*a40);
+  a01=(a01-a02);
+  a02=(a13*a18);
+  a01=(a01+a02);
+  a00=(a00*a01);
+  a00=(a37+a00);
+  a01=arg[13][11];
+  a02=arg[14][11];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][11]=a00;
+  a00=arg[12][12];
+  a01=(a29*a40);
+  a02=(a35*a09);
+  a01=(a01-a02);
+  a02=(a23+a04);
+  a02=(a02*a18);
+  a01=(a01+a02);
+  a00=(a00*a01);
+  a00=(a43+a00);
+  a01=arg[13][12];
+  a02=arg[14][12];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][12]=a00;
+  return 0;
+}
+
+int chain_12_link_04_forward_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f5(arg, res, iw, w, mem);
+}
+
+int chain_12_link_04_forward_adapting_alloc_mem(void) {
+  return 0;
+}
+
+int chain_12_link_04_forward_adapting_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_12_link_04_forward_adapting_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_12_link_04_forward_adapting_checkout(void) {
+  return 0;
+}
+
+void chain_12_link_04_forward_adapting_release(int mem) {
+  (void)mem;
+}
+
+void chain_12_link_04_forward_adapting_incref(void) {
+}
+
+void chain_12_link_04_forward_adapting_decref(void) {
+}
+
+casadi_int chain_12_link_04_forward_adapting_n_in(void) { return 15;}
+
+casadi_int chain_12_link_04_forward_adapting_n_out(void) { return 7;}
+
+casadi_real chain_12_link_04_forward_adapting_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_12_link_04_forward_adapting_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "V_parent";
+    case 1: return "V_r_parent";
+    case 2: return "dV_r_parent";
+    case 3: return "g_up_parent";
+    case 4: return "q";
+    case 5: return "dq";
+    case 6: return "dq_r";
+    case 7: return "ddq_r";
+    case 8: return "origin_rotation";
+    case 9: return "origin_translation";
+    case 10: return "velocity_gain";
+    case 11: return "theta";
+    case 12: return "theta_rate_dt";
+    case 13: return "theta_lower";
+    case 14: return "theta_upper";
+    default: return 0;
+  }
+}
+
+const char* chain_12_link_04_forward_adapting_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "V";
+    case 1: return "V_r";
+    case 2: return "dV_r";
+    case 3: return "g_up";
+    case 4: return "F_star_r";
+    case 5: return "joint_rotation";
+    case 6: return "theta_next";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_link_04_forward_adapting_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s1;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s3;
+    case 9: return casadi_s1;
+    case 10: return casadi_s0;
+    case 11: return casadi_s4;
+    case 12: return casadi_s4;
+    case 13: return casadi_s4;
+    case 14: return casadi_s4;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_link_04_forward_adapting_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s1;
+    case 4: return casadi_s0;
+    case 5: return casadi_s3;
+    case 6: return casadi_s4;
+    default: return 0;
+  }
+}
+
+int chain_12_link_04_forward_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 15;
+  if (sz_res) *sz_res = 7;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_12_link_04_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 15*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 7*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_12_link_05_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
+static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57;
+  a00=arg[4][0];
+  a01=VDC_COS(a00);
+  a02=arg[8][0];
+  a03=arg[0][0];
+  a04=arg[0][4];
+  a05=arg[9][2];
+  a06=(a04*a05);
+  a07=arg[0][5];
+  a08=arg[9][1];
+  a09=(a07*a08);
+  a06=(a06-a09);
+  a03=(a03+a06);
+  a06=(a02*a03);
+  a09=arg[8][1];
+  a10=arg[0][1];
+  a11=arg[9][0];
+  a12=(a07*a11);
+  a13=arg[0][3];
+  a14=(a13*a05);
+  a12=(a12-a14);
+  a10=(a10+a12);
+  a12=(a09*a10);
+  a06=(a06+a12);
+  a12=arg[8][2];
+  a14=arg[0][2];
+  a15=(a13*a08);
+  a16=(a04*a11);
+  a15=(a15-a16);
+  a14=(a14+a15);
+  a15=(a12*a14);
+  a06=(a06+a15);
+  a15=(a01*a06);
+  a00=VDC_SIN(a00);
+  a16=arg[8][3];
+  a17=(a16*a03);
+  a18=arg[8][4];
+  a19=(a18*a10);
+  a17=(a17+a19);
+  a19=arg[8][5];
+  a20=(a19*a14);
+  a17=(a17+a20);
+  a20=(a00*a17);
+  a15=(a15+a20);
+  res[0][0]=a15;
+  a17=(a01*a17);
+  a06=(a00*a06);
+  a06=(a17-a06);
+  res[0][1]=a06;
+  a17=arg[8][6];
+  a03=(a17*a03);
+  a20=arg[8][7];
+  a10=(a20*a10);
+  a03=(a03+a10);
+  a10=arg[8][8];
+  a14=(a10*a14);
+  a03=(a03+a14);
+  res[0][2]=a03;
+  a14=(a02*a13);
+  a21=(a09*a04);
+  a14=(a14+a21);
+  a21=(a12*a07);
+  a14=(a14+a21);
+  a21=(a01*a14);
+  a22=(a16*a13);
+  a23=(a18*a04);
+  a22=(a22+a23);
+  a23=(a19*a07);
+  a22=(a22+a23);
+  a23=(a00*a22);
+  a21=(a21+a23);
+  res[0][3]=a21;
+  a22=(a01*a22);
+  a14=(a00*a14);
+  a14=(a22-a14);
+  res[0][4]=a14;
+  a13=(a17*a13);
+  a04=(a20*a04);
+  a04=(a13+a04);
+  a07=(a10*a07);
+  a04=(a04+a07);
+  a07=arg[5][0];
+  a04=(a04+a07);
+  res[0][5]=a04;
+  a13=arg[1][0];
+  a22=arg[1][4];
+  a23=(a22*a05);
+  a24=arg[1][5];
+  a25=(a24*a08);
+  a23=(a23-a25);
+  a13=(a13+a23);
+  a23=(a02*a13);
+  a25=arg[1][1];
+  a26=(a24*a11);
+  a27=arg[1][3];
+  a28=(a27*a05);
+  a26=(a26-a28);
+  a25=(a25+a26);
+  a26=(a09*a25);
+  a23=(a23+a26);
+  a26=arg[1][2];
+  a28=(a27*a08);
+  a29=(a22*a11);
+  a28=(a28-a29);
+  a26=(a26+a28);
+  a28=(a12*a26);
+  a23=(a23+a28);
+  a28=(a01*a23);
+  a29=(a16*a13);
+  a30=(a18*a25);
+  a29=(a29+a30);
+  a30=(a19*a26);
+  a29=(a29+a30);
+  a30=(a00*a29);
+  a28=(a28+a30);
+  res[1][0]=a28;
+  a30=(a01*a29);
+  a31=(a00*a23);
+  a30=(a30-a31);
+  res[1][1]=a30;
+  a13=(a17*a13);
+  a25=(a20*a25);
+  a13=(a13+a25);
+  a25=(a10*a26);
+  a13=(a13+a25);
+  res[1][2]=a13;
+  a25=(a02*a27);
+  a26=(a09*a22);
+  a25=(a25+a26);
+  a26=(a12*a24);
+  a25=(a25+a26);
+  a26=(a01*a25);
+  a31=(a16*a27);
+  a32=(a18*a22);
+  a31=(a31+a32);
+  a32=(a19*a24);
+  a31=(a31+a32);
+  a32=(a00*a31);
+  a26=(a26+a32);
+  res[1][3]=a26;
+  a32=(a01*a31);
+  a33=(a00*a25);
+  a32=(a32-a33);
+  res[1][4]=a32;
+  a27=(a17*a27);
+  a22=(a20*a22);
+  a22=(a27+a22);
+  a24=(a10*a24);
+  a22=(a22+a24);
+  a24=arg[6][0];
+  a22=(a22+a24);
+  res[1][5]=a22;
+  a24=(a01*a07);
+  a27=(a29*a24);
+  a07=(a00*a07);
+  a33=(a23*a07);
+  a27=(a27-a33);
+  a33=arg[2][0];
+  a34=arg[2][4];
+  a35=(a34*a05);
+  a36=arg[2][5];
+  a37=(a36*a08);
+  a35=(a35-a37);
+  a33=(a33+a35);
+  a35=(a02*a33);
+  a37=arg[2][1];
+  a38=(a36*a11);
+  a39=arg[2][3];
+  a05=(a39*a05);
+  a05=(a38-a05);
+  a05=(a37+a05);
+  a37=(a09*a05);
+  a35=(a35+a37);
+  a37=arg[2][2];
+  a08=(a39*a08);
+  a11=(a34*a11);
+  a08=(a08-a11);
+  a08=(a37+a08);
+  a11=(a12*a08);
+  a11=(a35+a11);
+  a35=(a01*a11);
+  a37=(a16*a33);
+  a38=(a18*a05);
+  a37=(a37+a38);
+  a38=(a19*a08);
+  a37=(a37+a38);
+  a38=(a00*a37);
+  a35=(a35+a38);
+  a27=(a27+a35);
+  res[2][0]=a27;
+  a35=(a01*a37);
+  a11=(a00*a11);
+  a11=(a35-a11);
+  a29=(a29*a07);
+  a23=(a23*a24);
+  a23=(a29+a23);
+  a11=(a11-a23);
+  res[2][1]=a11;
+  a23=(a17*a33);
+  a05=(a20*a05);
+  a05=(a23+a05);
+  a08=(a10*a08);
+  a05=(a05+a08);
+  res[2][2]=a05;
+  a08=(a31*a24);
+  a23=(a25*a07);
+  a08=(a08-a23);
+  a23=(a02*a39);
+  a29=(a09*a34);
+  a23=(a23+a29);
+  a29=(a12*a36);
+  a23=(a23+a29);
+  a29=(a01*a23);
+  a33=(a16*a39);
+  a35=(a18*a34);
+  a33=(a33+a35);
+  a35=(a19*a36);
+  a33=(a33+a35);
+  a35=(a00*a33);
+  a29=(a29+a35);
+  a08=(a08+a29);
+  res[2][3]=a08;
+  a29=(a01*a33);
+  a23=(a00*a23);
+  a23=(a29-a23);
+  a07=(a31*a07);
+  a24=(a25*a24);
+  a07=(a07+a24);
+  a07=(a23-a07);
+  res[2][4]=a07;
+  a23=(a17*a39);
+  a24=(a20*a34);
+  a23=(a23+a24);
+  a24=(a10*a36);
+  a23=(a23+a24);
+  a24=arg[7][0];
+  a23=(a23+a24);
+  res[2][5]=a23;
+  a24=arg[3][0];
+  a02=(a02*a24);
+  a25=arg[3][1];
+  a09=(a09*a25);
+  a02=(a02+a09);
+  a09=arg[3][2];
+  a12=(a12*a09);
+  a02=(a02+a12);
+  a12=(a01*a02);
+  a16=(a16*a24);
+  a18=(a18*a25);
+  a16=(a16+a18);
+  a18=(a19*a09);
+  a16=(a16+a18);
+  a18=(a00*a16);
+  a12=(a12+a18);
+  res[3][0]=a12;
+  a16=(a01*a16);
+  a02=(a00*a02);
+  a02=(a16-a02);
+  res[3][1]=a02;
+  a16=(a17*a24);
+  a17=(a20*a25);
+  a16=(a16+a17);
+  a09=(a10*a09);
+  a09=(a16+a09);
+  res[3][2]=a09;
+  a10=(a13*a14);
+  a16=(a30*a04);
+  a17=(a10-a16);
+  a17=(a27+a17);
+  a17=(a17+a12);
+  a18=arg[11][0];
+  a19=(a17*a18);
+  a20=(a32*a14);
+  a24=(a22*a04);
+  a25=(a20+a24);
+  a29=arg[11][1];
+  a25=(a25*a29);
+  a19=(a19-a25);
+  a25=(a26*a14);
+  a31=(a25-a23);
+  a33=arg[11][2];
+  a34=(a31*a33);
+  a19=(a19+a34);
+  a34=(a26*a04);
+  a35=(a07+a34);
+  a36=arg[11][3];
+  a37=(a35*a36);
+  a19=(a19+a37);
+  a37=arg[10][0];
+  a38=(a28-a15);
+  a37=(a37*a38);
+  a19=(a19+a37);
+  res[4][0]=a19;
+  a19=(a28*a04);
+  a37=(a13*a21);
+  a38=(a19-a37);
+  a38=(a11+a38);
+  a38=(a38+a02);
+  a39=(a38*a18);
+  a40=(a32*a21);
+  a41=(a23+a40);
+  a42=(a41*a29);
+  a39=(a39+a42);
+  a42=(a26*a21);
+  a43=(a42+a24);
+  a43=(a43*a33);
+  a39=(a39-a43);
+  a43=(a32*a04);
+  a44=(a43-a08);
+  a45=(a44*a36);
+  a39=(a39+a45);
+  a45=arg[10][1];
+  a46=(a30-a06);
+  a45=(a45*a46);
+  a39=(a39+a45);
+  res[4][1]=a39;
+  a39=(a30*a21);
+  a45=(a28*a14);
+  a46=(a39-a45);
+  a46=(a05+a46);
+  a46=(a46+a09);
+  a47=(a46*a18);
+  a48=(a22*a21);
+  a49=(a48-a07);
+  a50=(a49*a29);
+  a47=(a47+a50);
+  a50=(a22*a14);
+  a51=(a08+a50);
+  a52=(a51*a33);
+  a47=(a47+a52);
+  a52=(a42+a20);
+  a52=(a52*a36);
+  a47=(a47-a52);
+  a52=arg[10][2];
+  a53=(a13-a03);
+  a52=(a52*a53);
+  a47=(a47+a52);
+  res[4][2]=a47;
+  a46=(a46*a33);
+  a19=(a37-a19);
+  a19=(a19-a11);
+  a19=(a19-a02);
+  a19=(a19*a36);
+  a19=(a46+a19);
+  a37=(a50-a43);
+  a46=arg[11][4];
+  a47=(a37*a46);
+  a19=(a19+a47);
+  a47=(a14+a14);
+  a52=(a22*a47);
+  a52=(a52-a43);
+  a52=(a08+a52);
+  a53=arg[11][5];
+  a52=(a52*a53);
+  a19=(a19+a52);
+  a52=(a04+a04);
+  a54=(a32*a52);
+  a54=(a50-a54);
+  a54=(a08+a54);
+  a55=arg[11][6];
+  a54=(a54*a55);
+  a19=(a19+a54);
+  a54=arg[11][7];
+  a49=(a49*a54);
+  a19=(a19+a49);
+  a49=arg[11][8];
+  a41=(a41*a49);
+  a19=(a19-a41);
+  a41=(a24-a20);
+  a56=arg[11][9];
+  a41=(a41*a56);
+  a19=(a19+a41);
+  a37=(a08+a37);
+  a41=arg[11][10];
+  a37=(a37*a41);
+  a19=(a19+a37);
+  a37=arg[11][11];
+  a43=(a43*a37);
+  a19=(a19-a43);
+  a43=arg[11][12];
+  a50=(a50*a43);
+  a19=(a19+a50);
+  a50=arg[10][3];
+  a57=(a26-a21);
+  a50=(a50*a57);
+  a19=(a19+a50);
+  res[4][3]=a19;
+  a19=(a45-a39);
+  a19=(a19-a05);
+  a19=(a19-a09);
+  a19=(a19*a29);
+  a17=(a17*a36);
+  a17=(a19+a17);
+  a19=(a21+a21);
+  a39=(a22*a19);
+  a39=(a34-a39);
+  a39=(a07+a39);
+  a39=(a39*a46);
+  a17=(a17+a39);
+  a39=(a34-a48);
+  a45=(a39*a53);
+  a17=(a17+a45);
+  a45=(a26*a52);
+  a45=(a45-a48);
+  a45=(a07+a45);
+  a45=(a45*a55);
+  a17=(a17+a45);
+  a45=(a51*a54);
+  a17=(a17-a45);
+  a24=(a42-a24);
+  a24=(a24*a49);
+  a17=(a17+a24);
+  a24=(a31*a56);
+  a17=(a17+a24);
+  a24=(a34*a41);
+  a17=(a17+a24);
+  a24=(a07+a39);
+  a24=(a24*a37);
+  a17=(a17+a24);
+  a24=(a48*a43);
+  a17=(a17-a24);
+  a24=arg[10][4];
+  a31=(a32-a14);
+  a24=(a24*a31);
+  a17=(a17+a24);
+  res[4][4]=a17;
+  a17=(a38*a29);
+  a10=(a16-a10);
+  a10=(a10-a27);
+  a10=(a10-a12);
+  a10=(a10*a33);
+  a10=(a17+a10);
+  a16=(a32*a19);
+  a16=(a16-a25);
+  a16=(a23+a16);
+  a16=(a16*a46);
+  a10=(a10+a16);
+  a16=(a26*a47);
+  a16=(a40-a16);
+  a16=(a23+a16);
+  a16=(a16*a53);
+  a10=(a10+a16);
+  a16=(a40-a25);
+  a17=(a16*a55);
+  a10=(a10+a17);
+  a17=(a20-a42);
+  a17=(a17*a54);
+  a10=(a10+a17);
+  a17=(a44*a49);
+  a10=(a10+a17);
+  a17=(a35*a56);
+  a10=(a10-a17);
+  a17=(a25*a41);
+  a10=(a10-a17);
+  a17=(a40*a37);
+  a10=(a10+a17);
+  a16=(a23+a16);
+  a16=(a16*a43);
+  a10=(a10+a16);
+  a16=arg[10][5];
+  a17=(a22-a04);
+  a16=(a16*a17);
+  a10=(a10+a16);
+  res[4][5]=a10;
+  res[5][0]=a01;
+  res[5][1]=a00;
+  a10=0.;
+  res[5][2]=a10;
+  a00=(-a00);
+  res[5][3]=a00;
+  res[5][4]=a01;
+  res[5][5]=a10;
+  res[5][6]=a10;
+  res[5][7]=a10;
+  a00=1.;
+  res[5][8]=a00;
+  a00=arg[12][0];
+  a01=(a13*a14);
+  a10=(a30*a04);
+  a16=(a01-a10);
+  a16=(a27+a16);
+  a16=(a16+a12);
+  a15=(a28-a15);
+  a17=(a16*a15);
+  a19=(a28*a04);
+  a20=(a13*a21);
+  a24=(a19-a20);
+  a24=(a11+a24);
+  a24=(a24+a02);
+  a06=(a30-a06);
+  a25=(a24*a06);
+  a17=(a17+a25);
+  a25=(a30*a21);
+  a28=(a28*a14);
+  a30=(a25-a28);
+  a30=(a05+a30);
+  a30=(a30+a09);
+  a03=(a13-a03);
+  a13=(a30*a03);
+  a13=(a17+a13);
+  a00=(a00*a13);
+  a00=(a18+a00);
+  a13=arg[13][0];
+  a17=arg[14][0];
+  a17=(a17<a00?a17:a00);
+  a00=(a00<a13?a13:a17);
+  res[6][0]=a00;
+  a00=arg[12][1];
+  a13=(a32*a21);
+  a17=(a23+a13);
+  a18=(a17*a06);
+  a31=(a32*a14);
+  a34=(a22*a04);
+  a35=(a31+a34);
+  a35=(a35*a15);
+  a18=(a18-a35);
+  a35=(a22*a21);
+  a38=(a35-a07);
+  a39=(a38*a03);
+  a18=(a18+a39);
+  a25=(a28-a25);
+  a05=(a25-a05);
+  a05=(a05-a09);
+  a09=(a32-a14);
+  a05=(a05*a09);
+  a05=(a18+a05);
+  a18=(a22-a04);
+  a24=(a24*a18);
+  a05=(a05+a24);
+  a00=(a00*a05);
+  a00=(a29+a00);
+  a05=arg[13][1];
+  a24=arg[14][1];
+  a24=(a24<a00?a24:a00);
+  a00=(a00<a05?a05:a24);
+  res[6][1]=a00;
+  a00=arg[12][2];
+  a05=(a26*a14);
+  a24=(a05-a23);
+  a25=(a24*a15);
+  a28=(a26*a21);
+  a29=(a28+a34);
+  a29=(a29*a06);
+  a25=(a25-a29);
+  a29=(a22*a14);
+  a39=(a08+a29);
+  a40=(a39*a03);
+  a25=(a25+a40);
+  a40=(a26-a21);
+  a30=(a30*a40);
+  a25=(a25+a30);
+  a01=(a10-a01);
+  a01=(a01-a27);
+  a01=(a01-a12);
+  a01=(a01*a18);
+  a01=(a25+a01);
+  a00=(a00*a01);
+  a00=(a33+a00);
+  a01=arg[13][2];
+  a10=arg[14][2];
+  a10=(a10<a00?a10:a00);
+  a00=(a00<a01?a01:a10);
+  res[6][2]=a00;
+  a00=arg[12][3];
+  a01=(a26*a04);
+  a10=(a07+a01);
+  a12=(a10*a15);
+  a15=(a32*a04);
+  a25=(a15-a08);
+  a06=(a25*a06);
+  a06=(a12+a06);
+  a12=(a28+a31);
+  a03=(a12*a03);
+  a03=(a06-a03);
+  a06=(a20-a19);
+  a06=(a06-a11);
+  a02=(a06-a02);
+  a02=(a02*a40);
+  a02=(a03+a02);
+  a03=(a16*a09);
+  a02=(a02+a03);
+  a00=(a00*a02);
+  a00=(a36+a00);
+  a02=arg[13][3];
+  a03=arg[14][3];
+  a03=(a03<a00?a03:a00);
+  a00=(a00<a02?a02:a03);
+  res[6][3]=a00;
+  a00=arg[12][4];
+  a02=(a29-a15);
+  a03=(a02*a40);
+  a06=(a21+a21);
+  a11=(a22*a06);
+  a11=(a01-a11);
+  a11=(a07+a11);
+  a11=(a11*a09);
+  a03=(a03+a11);
+  a06=(a32*a06);
+  a06=(a06-a05);
+  a06=(a23+a06);
+  a06=(a06*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a46+a00);
+  a03=arg[13][4];
+  a06=arg[14][4];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][4]=a00;
+  a00=arg[12][5];
+  a03=(a14+a14);
+  a06=(a22*a03);
+  a06=(a06-a15);
+  a06=(a08+a06);
+  a06=(a06*a40);
+  a11=(a01-a35);
+  a12=(a11*a09);
+  a06=(a06+a12);
+  a03=(a26*a03);
+  a03=(a13-a03);
+  a03=(a23+a03);
+  a03=(a03*a18);
+  a03=(a06+a03);
+  a00=(a00*a03);
+  a00=(a53+a00);
+  a03=arg[13][5];
+  a06=arg[14][5];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][5]=a00;
+  a00=arg[12][6];
+  a03=(a04+a04);
+  a04=(a32*a03);
+  a04=(a29-a04);
+  a04=(a08+a04);
+  a04=(a04*a40);
+  a03=(a26*a03);
+  a03=(a03-a35);
+  a03=(a07+a03);
+  a03=(a03*a09);
+  a03=(a04+a03);
+  a04=(a13-a05);
+  a06=(a04*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a55+a00);
+  a03=arg[13][6];
+  a06=arg[14][6];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][6]=a00;
+  a00=arg[12][7];
+  a03=(a38*a40);
+  a06=(a39*a09);
+  a03=(a03-a06);
+  a06=(a31-a28);
+  a06=(a06*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a54+a00);
+  a03=arg[13][7];
+  a06=arg[14][7];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][7]=a00;
+  a00=arg[12][8];
+  a03=(a28-a34);
+  a03=(a03*a09);
+  a06=(a17*a40);
+  a03=(a03-a06);
+  a06=(a25*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a49+a00);
+  a03=arg[13][8];
+  a06=arg[14][8];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][8]=a00;
+  a00=arg[12][9];
+  a03=(a34-a31);
+  a03=(a03*a40);
+  a06=(a24*a09);
+  a03=(a03+a06);
+  a06=(a10*a18);
+  a03=(a03-a06);
+  a00=(a00*a03);
+  a00=(a56+a00);
+  a03=arg[13][9];
+  a06=arg[14][9];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][9]=a00;
+  a00=arg[12][10];
+  a02=(a08+a02);
+  a02=(a02*a40);
+  a01=(a01*a09);
+  a01=(a02+a01);
+  a02=(a05*a18);
+  a01=(a01-a02);
+  a00=(a00*a01);
+  a00=(a41+a00);
+  a01=arg[13][10];
+  a02=arg[14][10];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][10]=a00;
+  a00=arg[12][11];
+  a01=(a07+a11);
+  a01=(a01*a09);
+  a02=(a15*a40);
+  a01=(a01-a02);
+  a02=(a13*a18);
+  a01=(a01+a02);
+  a00=(a00*a01);
+  a00=(a37+a00);
+  a01=arg[13][11];
+  a02=arg[14][11];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][11]=a00;
+  a00=arg[12][12];
+  a01=(a29*a40);
+  a02=(a35*a09);
+  a01=(a01-a02);
+  a02=(a23+a04);
+  a02=(a02*a18);
+  a01=(a01+a02);
+  a00=(a00*a01);
+  a00=(a43+a00);
+  a01=arg[13][12];
+  a02=arg[14][12];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][12]=a00;
+  return 0;
+}
+
+int chain_12_link_05_forward_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f6(arg, res, iw, w, mem);
+}
+
+int chain_12_link_05_forward_adapting_alloc_mem(void) {
+  return 0;
+}
+
+int chain_12_link_05_forward_adapting_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_12_link_05_forward_adapting_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_12_link_05_forward_adapting_checkout(void) {
+  return 0;
+}
+
+void chain_12_link_05_forward_adapting_release(int mem) {
+  (void)mem;
+}
+
+void chain_12_link_05_forward_adapting_incref(void) {
+}
+
+void chain_12_link_05_forward_adapting_decref(void) {
+}
+
+casadi_int chain_12_link_05_forward_adapting_n_in(void) { return 15;}
+
+casadi_int chain_12_link_05_forward_adapting_n_out(void) { return 7;}
+
+casadi_real chain_12_link_05_forward_adapting_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_12_link_05_forward_adapting_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "V_parent";
+    case 1: return "V_r_parent";
+    case 2: return "dV_r_parent";
+    case 3: return "g_up_parent";
+    case 4: return "q";
+    case 5: return "dq";
+    case 6: return "dq_r";
+    case 7: return "ddq_r";
+    case 8: return "origin_rotation";
+    case 9: return "origin_translation";
+    case 10: return "velocity_gain";
+    case 11: return "theta";
+    case 12: return "theta_rate_dt";
+    case 13: return "theta_lower";
+    case 14: return "theta_upper";
+    default: return 0;
+  }
+}
+
+const char* chain_12_link_05_forward_adapting_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "V";
+    case 1: return "V_r";
+    case 2: return "dV_r";
+    case 3: return "g_up";
+    case 4: return "F_star_r";
+    case 5: return "joint_rotation";
+    case 6: return "theta_next";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_link_05_forward_adapting_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s1;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s3;
+    case 9: return casadi_s1;
+    case 10: return casadi_s0;
+    case 11: return casadi_s4;
+    case 12: return casadi_s4;
+    case 13: return casadi_s4;
+    case 14: return casadi_s4;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_link_05_forward_adapting_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s1;
+    case 4: return casadi_s0;
+    case 5: return casadi_s3;
+    case 6: return casadi_s4;
+    default: return 0;
+  }
+}
+
+int chain_12_link_05_forward_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 15;
+  if (sz_res) *sz_res = 7;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_12_link_05_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 15*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 7*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_12_link_06_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
+static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57;
+  a00=arg[4][0];
+  a01=VDC_COS(a00);
+  a02=arg[8][0];
+  a03=arg[0][0];
+  a04=arg[0][4];
+  a05=arg[9][2];
+  a06=(a04*a05);
+  a07=arg[0][5];
+  a08=arg[9][1];
+  a09=(a07*a08);
+  a06=(a06-a09);
+  a03=(a03+a06);
+  a06=(a02*a03);
+  a09=arg[8][1];
+  a10=arg[0][1];
+  a11=arg[9][0];
+  a12=(a07*a11);
+  a13=arg[0][3];
+  a14=(a13*a05);
+  a12=(a12-a14);
+  a10=(a10+a12);
+  a12=(a09*a10);
+  a06=(a06+a12);
+  a12=arg[8][2];
+  a14=arg[0][2];
+  a15=(a13*a08);
+  a16=(a04*a11);
+  a15=(a15-a16);
+  a14=(a14+a15);
+  a15=(a12*a14);
+  a06=(a06+a15);
+  a15=(a01*a06);
+  a00=VDC_SIN(a00);
+  a16=arg[8][3];
+  a17=(a16*a03);
+  a18=arg[8][4];
+  a19=(a18*a10);
+  a17=(a17+a19);
+  a19=arg[8][5];
+  a20=(a19*a14);
+  a17=(a17+a20);
+  a20=(a00*a17);
+  a15=(a15+a20);
+  res[0][0]=a15;
+  a17=(a01*a17);
+  a06=(a00*a06);
+  a06=(a17-a06);
+  res[0][1]=a06;
+  a17=arg[8][6];
+  a03=(a17*a03);
+  a20=arg[8][7];
+  a10=(a20*a10);
+  a03=(a03+a10);
+  a10=arg[8][8];
+  a14=(a10*a14);
+  a03=(a03+a14);
+  res[0][2]=a03;
+  a14=(a02*a13);
+  a21=(a09*a04);
+  a14=(a14+a21);
+  a21=(a12*a07);
+  a14=(a14+a21);
+  a21=(a01*a14);
+  a22=(a16*a13);
+  a23=(a18*a04);
+  a22=(a22+a23);
+  a23=(a19*a07);
+  a22=(a22+a23);
+  a23=(a00*a22);
+  a21=(a21+a23);
+  res[0][3]=a21;
+  a22=(a01*a22);
+  a14=(a00*a14);
+  a14=(a22-a14);
+  res[0][4]=a14;
+  a13=(a17*a13);
+  a04=(a20*a04);
+  a04=(a13+a04);
+  a07=(a10*a07);
+  a04=(a04+a07);
+  a07=arg[5][0];
+  a04=(a04+a07);
+  res[0][5]=a04;
+  a13=arg[1][0];
+  a22=arg[1][4];
+  a23=(a22*a05);
+  a24=arg[1][5];
+  a25=(a24*a08);
+  a23=(a23-a25);
+  a13=(a13+a23);
+  a23=(a02*a13);
+  a25=arg[1][1];
+  a26=(a24*a11);
+  a27=arg[1][3];
+  a28=(a27*a05);
+  a26=(a26-a28);
+  a25=(a25+a26);
+  a26=(a09*a25);
+  a23=(a23+a26);
+  a26=arg[1][2];
+  a28=(a27*a08);
+  a29=(a22*a11);
+  a28=(a28-a29);
+  a26=(a26+a28);
+  a28=(a12*a26);
+  a23=(a23+a28);
+  a28=(a01*a23);
+  a29=(a16*a13);
+  a30=(a18*a25);
+  a29=(a29+a30);
+  a30=(a19*a26);
+  a29=(a29+a30);
+  a30=(a00*a29);
+  a28=(a28+a30);
+  res[1][0]=a28;
+  a30=(a01*a29);
+  a31=(a00*a23);
+  a30=(a30-a31);
+  res[1][1]=a30;
+  a13=(a17*a13);
+  a25=(a20*a25);
+  a13=(a13+a25);
+  a25=(a10*a26);
+  a13=(a13+a25);
+  res[1][2]=a13;
+  a25=(a02*a27);
+  a26=(a09*a22);
+  a25=(a25+a26);
+  a26=(a12*a24);
+  a25=(a25+a26);
+  a26=(a01*a25);
+  a31=(a16*a27);
+  a32=(a18*a22);
+  a31=(a31+a32);
+  a32=(a19*a24);
+  a31=(a31+a32);
+  a32=(a00*a31);
+  a26=(a26+a32);
+  res[1][3]=a26;
+  a32=(a01*a31);
+  a33=(a00*a25);
+  a32=(a32-a33);
+  res[1][4]=a32;
+  a27=(a17*a27);
+  a22=(a20*a22);
+  a22=(a27+a22);
+  a24=(a10*a24);
+  a22=(a22+a24);
+  a24=arg[6][0];
+  a22=(a22+a24);
+  res[1][5]=a22;
+  a24=(a01*a07);
+  a27=(a29*a24);
+  a07=(a00*a07);
+  a33=(a23*a07);
+  a27=(a27-a33);
+  a33=arg[2][0];
+  a34=arg[2][4];
+  a35=(a34*a05);
+  a36=arg[2][5];
+  a37=(a36*a08);
+  a35=(a35-a37);
+  a33=(a33+a35);
+  a35=(a02*a33);
+  a37=arg[2][1];
+  a38=(a36*a11);
+  a39=arg[2][3];
+  a05=(a39*a05);
+  a05=(a38-a05);
+  a05=(a37+a05);
+  a37=(a09*a05);
+  a35=(a35+a37);
+  a37=arg[2][2];
+  a08=(a39*a08);
+  a11=(a34*a11);
+  a08=(a08-a11);
+  a08=(a37+a08);
+  a11=(a12*a08);
+  a11=(a35+a11);
+  a35=(a01*a11);
+  a37=(a16*a33);
+  a38=(a18*a05);
+  a37=(a37+a38);
+  a38=(a19*a08);
+  a37=(a37+a38);
+  a38=(a00*a37);
+  a35=(a35+a38);
+  a27=(a27+a35);
+  res[2][0]=a27;
+  a35=(a01*a37);
+  a11=(a00*a11);
+  a11=(a35-a11);
+  a29=(a29*a07);
+  a23=(a23*a24);
+  a23=(a29+a23);
+  a11=(a11-a23);
+  res[2][1]=a11;
+  a23=(a17*a33);
+  a05=(a20*a05);
+  a05=(a23+a05);
+  a08=(a10*a08);
+  a05=(a05+a08);
+  res[2][2]=a05;
+  a08=(a31*a24);
+  a23=(a25*a07);
+  a08=(a08-a23);
+  a23=(a02*a39);
+  a29=(a09*a34);
+  a23=(a23+a29);
+  a29=(a12*a36);
+  a23=(a23+a29);
+  a29=(a01*a23);
+  a33=(a16*a39);
+  a35=(a18*a34);
+  a33=(a33+a35);
+  a35=(a19*a36);
+  a33=(a33+a35);
+  a35=(a00*a33);
+  a29=(a29+a35);
+  a08=(a08+a29);
+  res[2][3]=a08;
+  a29=(a01*a33);
+  a23=(a00*a23);
+  a23=(a29-a23);
+  a07=(a31*a07);
+  a24=(a25*a24);
+  a07=(a07+a24);
+  a07=(a23-a07);
+  res[2][4]=a07;
+  a23=(a17*a39);
+  a24=(a20*a34);
+  a23=(a23+a24);
+  a24=(a10*a36);
+  a23=(a23+a24);
+  a24=arg[7][0];
+  a23=(a23+a24);
+  res[2][5]=a23;
+  a24=arg[3][0];
+  a02=(a02*a24);
+  a25=arg[3][1];
+  a09=(a09*a25);
+  a02=(a02+a09);
+  a09=arg[3][2];
+  a12=(a12*a09);
+  a02=(a02+a12);
+  a12=(a01*a02);
+  a16=(a16*a24);
+  a18=(a18*a25);
+  a16=(a16+a18);
+  a18=(a19*a09);
+  a16=(a16+a18);
+  a18=(a00*a16);
+  a12=(a12+a18);
+  res[3][0]=a12;
+  a16=(a01*a16);
+  a02=(a00*a02);
+  a02=(a16-a02);
+  res[3][1]=a02;
+  a16=(a17*a24);
+  a17=(a20*a25);
+  a16=(a16+a17);
+  a09=(a10*a09);
+  a09=(a16+a09);
+  res[3][2]=a09;
+  a10=(a13*a14);
+  a16=(a30*a04);
+  a17=(a10-a16);
+  a17=(a27+a17);
+  a17=(a17+a12);
+  a18=arg[11][0];
+  a19=(a17*a18);
+  a20=(a32*a14);
+  a24=(a22*a04);
+  a25=(a20+a24);
+  a29=arg[11][1];
+  a25=(a25*a29);
+  a19=(a19-a25);
+  a25=(a26*a14);
+  a31=(a25-a23);
+  a33=arg[11][2];
+  a34=(a31*a33);
+  a19=(a19+a34);
+  a34=(a26*a04);
+  a35=(a07+a34);
+  a36=arg[11][3];
+  a37=(a35*a36);
+  a19=(a19+a37);
+  a37=arg[10][0];
+  a38=(a28-a15);
+  a37=(a37*a38);
+  a19=(a19+a37);
+  res[4][0]=a19;
+  a19=(a28*a04);
+  a37=(a13*a21);
+  a38=(a19-a37);
+  a38=(a11+a38);
+  a38=(a38+a02);
+  a39=(a38*a18);
+  a40=(a32*a21);
+  a41=(a23+a40);
+  a42=(a41*a29);
+  a39=(a39+a42);
+  a42=(a26*a21);
+  a43=(a42+a24);
+  a43=(a43*a33);
+  a39=(a39-a43);
+  a43=(a32*a04);
+  a44=(a43-a08);
+  a45=(a44*a36);
+  a39=(a39+a45);
+  a45=arg[10][1];
+  a46=(a30-a06);
+  a45=(a45*a46);
+  a39=(a39+a45);
+  res[4][1]=a39;
+  a39=(a30*a21);
+  a45=(a28*a14);
+  a46=(a39-a45);
+  a46=(a05+a46);
+  a46=(a46+a09);
+  a47=(a46*a18);
+  a48=(a22*a21);
+  a49=(a48-a07);
+  a50=(a49*a29);
+  a47=(a47+a50);
+  a50=(a22*a14);
+  a51=(a08+a50);
+  a52=(a51*a33);
+  a47=(a47+a52);
+  a52=(a42+a20);
+  a52=(a52*a36);
+  a47=(a47-a52);
+  a52=arg[10][2];
+  a53=(a13-a03);
+  a52=(a52*a53);
+  a47=(a47+a52);
+  res[4][2]=a47;
+  a46=(a46*a33);
+  a19=(a37-a19);
+  a19=(a19-a11);
+  a19=(a19-a02);
+  a19=(a19*a36);
+  a19=(a46+a19);
+  a37=(a50-a43);
+  a46=arg[11][4];
+  a47=(a37*a46);
+  a19=(a19+a47);
+  a47=(a14+a14);
+  a52=(a22*a47);
+  a52=(a52-a43);
+  a52=(a08+a52);
+  a53=arg[11][5];
+  a52=(a52*a53);
+  a19=(a19+a52);
+  a52=(a04+a04);
+  a54=(a32*a52);
+  a54=(a50-a54);
+  a54=(a08+a54);
+  a55=arg[11][6];
+  a54=(a54*a55);
+  a19=(a19+a54);
+  a54=arg[11][7];
+  a49=(a49*a54);
+  a19=(a19+a49);
+  a49=arg[11][8];
+  a41=(a41*a49);
+  a19=(a19-a41);
+  a41=(a24-a20);
+  a56=arg[11][9];
+  a41=(a41*a56);
+  a19=(a19+a41);
+  a37=(a08+a37);
+  a41=arg[11][10];
+  a37=(a37*a41);
+  a19=(a19+a37);
+  a37=arg[11][11];
+  a43=(a43*a37);
+  a19=(a19-a43);
+  a43=arg[11][12];
+  a50=(a50*a43);
+  a19=(a19+a50);
+  a50=arg[10][3];
+  a57=(a26-a21);
+  a50=(a50*a57);
+  a19=(a19+a50);
+  res[4][3]=a19;
+  a19=(a45-a39);
+  a19=(a19-a05);
+  a19=(a19-a09);
+  a19=(a19*a29);
+  a17=(a17*a36);
+  a17=(a19+a17);
+  a19=(a21+a21);
+  a39=(a22*a19);
+  a39=(a34-a39);
+  a39=(a07+a39);
+  a39=(a39*a46);
+  a17=(a17+a39);
+  a39=(a34-a48);
+  a45=(a39*a53);
+  a17=(a17+a45);
+  a45=(a26*a52);
+  a45=(a45-a48);
+  a45=(a07+a45);
+  a45=(a45*a55);
+  a17=(a17+a45);
+  a45=(a51*a54);
+  a17=(a17-a45);
+  a24=(a42-a24);
+  a24=(a24*a49);
+  a17=(a17+a24);
+  a24=(a31*a56);
+  a17=(a17+a24);
+  a24=(a34*a41);
+  a17=(a17+a24);
+  a24=(a07+a39);
+  a24=(a24*a37);
+  a17=(a17+a24);
+  a24=(a48*a43);
+  a17=(a17-a24);
+  a24=arg[10][4];
+  a31=(a32-a14);
+  a24=(a24*a31);
+  a17=(a17+a24);
+  res[4][4]=a17;
+  a17=(a38*a29);
+  a10=(a16-a10);
+  a10=(a10-a27);
+  a10=(a10-a12);
+  a10=(a10*a33);
+  a10=(a17+a10);
+  a16=(a32*a19);
+  a16=(a16-a25);
+  a16=(a23+a16);
+  a16=(a16*a46);
+  a10=(a10+a16);
+  a16=(a26*a47);
+  a16=(a40-a16);
+  a16=(a23+a16);
+  a16=(a16*a53);
+  a10=(a10+a16);
+  a16=(a40-a25);
+  a17=(a16*a55);
+  a10=(a10+a17);
+  a17=(a20-a42);
+  a17=(a17*a54);
+  a10=(a10+a17);
+  a17=(a44*a49);
+  a10=(a10+a17);
+  a17=(a35*a56);
+  a10=(a10-a17);
+  a17=(a25*a41);
+  a10=(a10-a17);
+  a17=(a40*a37);
+  a10=(a10+a17);
+  a16=(a23+a16);
+  a16=(a16*a43);
+  a10=(a10+a16);
+  a16=arg[10][5];
+  a17=(a22-a04);
+  a16=(a16*a17);
+  a10=(a10+a16);
+  res[4][5]=a10;
+  res[5][0]=a01;
+  res[5][1]=a00;
+  a10=0.;
+  res[5][2]=a10;
+  a00=(-a00);
+  res[5][3]=a00;
+  res[5][4]=a01;
+  res[5][5]=a10;
+  res[5][6]=a10;
+  res[5][7]=a10;
+  a00=1.;
+  res[5][8]=a00;
+  a00=arg[12][0];
+  a01=(a13*a14);
+  a10=(a30*a04);
+  a16=(a01-a10);
+  a16=(a27+a16);
+  a16=(a16+a12);
+  a15=(a28-a15);
+  a17=(a16*a15);
+  a19=(a28*a04);
+  a20=(a13*a21);
+  a24=(a19-a20);
+  a24=(a11+a24);
+  a24=(a24+a02);
+  a06=(a30-a06);
+  a25=(a24*a06);
+  a17=(a17+a25);
+  a25=(a30*a21);
+  a28=(a28*a14);
+  a30=(a25-a28);
+  a30=(a05+a30);
+  a30=(a30+a09);
+  a03=(a13-a03);
+  a13=(a30*a03);
+  a13=(a17+a13);
+  a00=(a00*a13);
+  a00=(a18+a00);
+  a13=arg[13][0];
+  a17=arg[14][0];
+  a17=(a17<a00?a17:a00);
+  a00=(a00<a13?a13:a17);
+  res[6][0]=a00;
+  a00=arg[12][1];
+  a13=(a32*a21);
+  a17=(a23+a13);
+  a18=(a17*a06);
+  a31=(a32*a14);
+  a34=(a22*a04);
+  a35=(a31+a34);
+  a35=(a35*a15);
+  a18=(a18-a35);
+  a35=(a22*a21);
+  a38=(a35-a07);
+  a39=(a38*a03);
+  a18=(a18+a39);
+  a25=(a28-a25);
+  a05=(a25-a05);
+  a05=(a05-a09);
+  a09=(a32-a14);
+  a05=(a05*a09);
+  a05=(a18+a05);
+  a18=(a22-a04);
+  a24=(a24*a18);
+  a05=(a05+a24);
+  a00=(a00*a05);
+  a00=(a29+a00);
+  a05=arg[13][1];
+  a24=arg[14][1];
+  a24=(a24<a00?a24:a00);
+  a00=(a00<a05?a05:a24);
+  res[6][1]=a00;
+  a00=arg[12][2];
+  a05=(a26*a14);
+  a24=(a05-a23);
+  a25=(a24*a15);
+  a28=(a26*a21);
+  a29=(a28+a34);
+  a29=(a29*a06);
+  a25=(a25-a29);
+  a29=(a22*a14);
+  a39=(a08+a29);
+  a40=(a39*a03);
+  a25=(a25+a40);
+  a40=(a26-a21);
+  a30=(a30*a40);
+  a25=(a25+a30);
+  a01=(a10-a01);
+  a01=(a01-a27);
+  a01=(a01-a12);
+  a01=(a01*a18);
+  a01=(a25+a01);
+  a00=(a00*a01);
+  a00=(a33+a00);
+  a01=arg[13][2];
+  a10=arg[14][2];
+  a10=(a10<a00?a10:a00);
+  a00=(a00<a01?a01:a10);
+  res[6][2]=a00;
+  a00=arg[12][3];
+  a01=(a26*a04);
+  a10=(a07+a01);
+  a12=(a10*a15);
+  a15=(a32*a04);
+  a25=(a15-a08);
+  a06=(a25*a06);
+  a06=(a12+a06);
+  a12=(a28+a31);
+  a03=(a12*a03);
+  a03=(a06-a03);
+  a06=(a20-a19);
+  a06=(a06-a11);
+  a02=(a06-a02);
+  a02=(a02*a40);
+  a02=(a03+a02);
+  a03=(a16*a09);
+  a02=(a02+a03);
+  a00=(a00*a02);
+  a00=(a36+a00);
+  a02=arg[13][3];
+  a03=arg[14][3];
+  a03=(a03<a00?a03:a00);
+  a00=(a00<a02?a02:a03);
+  res[6][3]=a00;
+  a00=arg[12][4];
+  a02=(a29-a15);
+  a03=(a02*a40);
+  a06=(a21+a21);
+  a11=(a22*a06);
+  a11=(a01-a11);
+  a11=(a07+a11);
+  a11=(a11*a09);
+  a03=(a03+a11);
+  a06=(a32*a06);
+  a06=(a06-a05);
+  a06=(a23+a06);
+  a06=(a06*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a46+a00);
+  a03=arg[13][4];
+  a06=arg[14][4];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][4]=a00;
+  a00=arg[12][5];
+  a03=(a14+a14);
+  a06=(a22*a03);
+  a06=(a06-a15);
+  a06=(a08+a06);
+  a06=(a06*a40);
+  a11=(a01-a35);
+  a12=(a11*a09);
+  a06=(a06+a12);
+  a03=(a26*a03);
+  a03=(a13-a03);
+  a03=(a23+a03);
+  a03=(a03*a18);
+  a03=(a06+a03);
+  a00=(a00*a03);
+  a00=(a53+a00);
+  a03=arg[13][5];
+  a06=arg[14][5];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][5]=a00;
+  a00=arg[12][6];
+  a03=(a04+a04);
+  a04=(a32*a03);
+  a04=(a29-a04);
+  a04=(a08+a04);
+  a04=(a04*a40);
+  a03=(a26*a03);
+  a03=(a03-a35);
+  a03=(a07+a03);
+  a03=(a03*a09);
+  a03=(a04+a03);
+  a04=(a13-a05);
+  a06=(a04*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a55+a00);
+  a03=arg[13][6];
+  a06=arg[14][6];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][6]=a00;
+  a00=arg[12][7];
+  a03=(a38*a40);
+  a06=(a39*a09);
+  a03=(a03-a06);
+  a06=(a31-a28);
+  a06=(a06*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a54+a00);
+  a03=arg[13][7];
+  a06=arg[14][7];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][7]=a00;
+  a00=arg[12][8];
+  a03=(a28-a34);
+  a03=(a03*a09);
+  a06=(a17*a40);
+  a03=(a03-a06);
+  a06=(a25*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a49+a00);
+  a03=arg[13][8];
+  a06=arg[14][8];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][8]=a00;
+  a00=arg[12][9];
+  a03=(a34-a31);
+  a03=(a03*a40);
+  a06=(a24*a09);
+  a03=(a03+a06);
+  a06=(a10*a18);
+  a03=(a03-a06);
+  a00=(a00*a03);
+  a00=(a56+a00);
+  a03=arg[13][9];
+  a06=arg[14][9];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][9]=a00;
+  a00=arg[12][10];
+  a02=(a08+a02);
+  a02=(a02*a40);
+  a01=(a01*a09);
+  a01=(a02+a01);
+  a02=(a05*a18);
+  a01=(a01-a02);
+  a00=(a00*a01);
+  a00=(a41+a00);
+  a01=arg[13][10];
+  a02=arg[14][10];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][10]=a00;
+  a00=arg[12][11];
+  a01=(a07+a11);
+  a01=(a01*a09);
+  a02=(a15*a40);
+  a01=(a01-a02);
+  a02=(a13*a18);
+  a01=(a01+a02);
+  a00=(a00*a01);
+  a00=(a37+a00);
+  a01=arg[13][11];
+  a02=arg[14][11];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][11]=a00;
+  a00=arg[12][12];
+  a01=(a29*a40);
+  a02=(a35*a09);
+  a01=(a01-a02);
+  a02=(a23+a04);
+  a02=(a02*a18);
+  a01=(a01+a02);
+  a00=(a00*a01);
+  a00=(a43+a00);
+  a01=arg[13][12];
+  a02=arg[14][12];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][12]=a00;
+  return 0;
+}
+
+int chain_12_link_06_forward_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f7(arg, res, iw, w, mem);
+}
+
+int chain_12_link_06_forward_adapting_alloc_mem(void) {
+  return 0;
+}
+
+int chain_12_link_06_forward_adapting_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_12_link_06_forward_adapting_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_12_link_06_forward_adapting_checkout(void) {
+  return 0;
+}
+
+void chain_12_link_06_forward_adapting_release(int mem) {
+  (void)mem;
+}
+
+void chain_12_link_06_forward_adapting_incref(void) {
+}
+
+void chain_12_link_06_forward_adapting_decref(void) {
+}
+
+casadi_int chain_12_link_06_forward_adapting_n_in(void) { return 15;}
+
+casadi_int chain_12_link_06_forward_adapting_n_out(void) { return 7;}
+
+casadi_real chain_12_link_06_forward_adapting_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_12_link_06_forward_adapting_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "V_parent";
+    case 1: return "V_r_parent";
+    case 2: return "dV_r_parent";
+    case 3: return "g_up_parent";
+    case 4: return "q";
+    case 5: return "dq";
+    case 6: return "dq_r";
+    case 7: return "ddq_r";
+    case 8: return "origin_rotation";
+    case 9: return "origin_translation";
+    case 10: return "velocity_gain";
+    case 11: return "theta";
+    case 12: return "theta_rate_dt";
+    case 13: return "theta_lower";
+    case 14: return "theta_upper";
+    default: return 0;
+  }
+}
+
+const char* chain_12_link_06_forward_adapting_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "V";
+    case 1: return "V_r";
+    case 2: return "dV_r";
+    case 3: return "g_up";
+    case 4: return "F_star_r";
+    case 5: return "joint_rotation";
+    case 6: return "theta_next";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_link_06_forward_adapting_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s1;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s3;
+    case 9: return casadi_s1;
+    case 10: return casadi_s0;
+    case 11: return casadi_s4;
+    case 12: return casadi_s4;
+    case 13: return casadi_s4;
+    case 14: return casadi_s4;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_link_06_forward_adapting_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s1;
+    case 4: return casadi_s0;
+    case 5: return casadi_s3;
+    case 6: return casadi_s4;
+    default: return 0;
+  }
+}
+
+int chain_12_link_06_forward_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 15;
+  if (sz_res) *sz_res = 7;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_12_link_06_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 15*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 7*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_12_link_07_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
+static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57;
+  a00=arg[4][0];
+  a01=VDC_COS(a00);
+  a02=arg[8][0];
+  a03=arg[0][0];
+  a04=arg[0][4];
+  a05=arg[9][2];
+  a06=(a04*a05);
+  a07=arg[0][5];
+  a08=arg[9][1];
+  a09=(a07*a08);
+  a06=(a06-a09);
+  a03=(a03+a06);
+  a06=(a02*a03);
+  a09=arg[8][1];
+  a10=arg[0][1];
+  a11=arg[9][0];
+  a12=(a07*a11);
+  a13=arg[0][3];
+  a14=(a13*a05);
+  a12=(a12-a14);
+  a10=(a10+a12);
+  a12=(a09*a10);
+  a06=(a06+a12);
+  a12=arg[8][2];
+  a14=arg[0][2];
+  a15=(a13*a08);
+  a16=(a04*a11);
+  a15=(a15-a16);
+  a14=(a14+a15);
+  a15=(a12*a14);
+  a06=(a06+a15);
+  a15=(a01*a06);
+  a00=VDC_SIN(a00);
+  a16=arg[8][3];
+  a17=(a16*a03);
+  a18=arg[8][4];
+  a19=(a18*a10);
+  a17=(a17+a19);
+  a19=arg[8][5];
+  a20=(a19*a14);
+  a17=(a17+a20);
+  a20=(a00*a17);
+  a15=(a15+a20);
+  res[0][0]=a15;
+  a17=(a01*a17);
+  a06=(a00*a06);
+  a06=(a17-a06);
+  res[0][1]=a06;
+  a17=arg[8][6];
+  a03=(a17*a03);
+  a20=arg[8][7];
+  a10=(a20*a10);
+  a03=(a03+a10);
+  a10=arg[8][8];
+  a14=(a10*a14);
+  a03=(a03+a14);
+  res[0][2]=a03;
+  a14=(a02*a13);
+  a21=(a09*a04);
+  a14=(a14+a21);
+  a21=(a12*a07);
+  a14=(a14+a21);
+  a21=(a01*a14);
+  a22=(a16*a13);
+  a23=(a18*a04);
+  a22=(a22+a23);
+  a23=(a19*a07);
+  a22=(a22+a23);
+  a23=(a00*a22);
+  a21=(a21+a23);
+  res[0][3]=a21;
+  a22=(a01*a22);
+  a14=(a00*a14);
+  a14=(a22-a14);
+  res[0][4]=a14;
+  a13=(a17*a13);
+  a04=(a20*a04);
+  a04=(a13+a04);
+  a07=(a10*a07);
+  a04=(a04+a07);
+  a07=arg[5][0];
+  a04=(a04+a07);
+  res[0][5]=a04;
+  a13=arg[1][0];
+  a22=arg[1][4];
+  a23=(a22*a05);
+  a24=arg[1][5];
+  a25=(a24*a08);
+  a23=(a23-a25);
+  a13=(a13+a23);
+  a23=(a02*a13);
+  a25=arg[1][1];
+  a26=(a24*a11);
+  a27=arg[1][3];
+  a28=(a27*a05);
+  a26=(a26-a28);
+  a25=(a25+a26);
+  a26=(a09*a25);
+  a23=(a23+a26);
+  a26=arg[1][2];
+  a28=(a27*a08);
+  a29=(a22*a11);
+  a28=(a28-a29);
+  a26=(a26+a28);
+  a28=(a12*a26);
+  a23=(a23+a28);
+  a28=(a01*a23);
+  a29=(a16*a13);
+  a30=(a18*a25);
+  a29=(a29+a30);
+  a30=(a19*a26);
+  a29=(a29+a30);
+  a30=(a00*a29);
+  a28=(a28+a30);
+  res[1][0]=a28;
+  a30=(a01*a29);
+  a31=(a00*a23);
+  a30=(a30-a31);
+  res[1][1]=a30;
+  a13=(a17*a13);
+  a25=(a20*a25);
+  a13=(a13+a25);
+  a25=(a10*a26);
+  a13=(a13+a25);
+  res[1][2]=a13;
+  a25=(a02*a27);
+  a26=(a09*a22);
+  a25=(a25+a26);
+  a26=(a12*a24);
+  a25=(a25+a26);
+  a26=(a01*a25);
+  a31=(a16*a27);
+  a32=(a18*a22);
+  a31=(a31+a32);
+  a32=(a19*a24);
+  a31=(a31+a32);
+  a32=(a00*a31);
+  a26=(a26+a32);
+  res[1][3]=a26;
+  a32=(a01*a31);
+  a33=(a00*a25);
+  a32=(a32-a33);
+  res[1][4]=a32;
+  a27=(a17*a27);
+  a22=(a20*a22);
+  a22=(a27+a22);
+  a24=(a10*a24);
+  a22=(a22+a24);
+  a24=arg[6][0];
+  a22=(a22+a24);
+  res[1][5]=a22;
+  a24=(a01*a07);
+  a27=(a29*a24);
+  a07=(a00*a07);
+  a33=(a23*a07);
+  a27=(a27-a33);
+  a33=arg[2][0];
+  a34=arg[2][4];
+  a35=(a34*a05);
+  a36=arg[2][5];
+  a37=(a36*a08);
+  a35=(a35-a37);
+  a33=(a33+a35);
+  a35=(a02*a33);
+  a37=arg[2][1];
+  a38=(a36*a11);
+  a39=arg[2][3];
+  a05=(a39*a05);
+  a05=(a38-a05);
+  a05=(a37+a05);
+  a37=(a09*a05);
+  a35=(a35+a37);
+  a37=arg[2][2];
+  a08=(a39*a08);
+  a11=(a34*a11);
+  a08=(a08-a11);
+  a08=(a37+a08);
+  a11=(a12*a08);
+  a11=(a35+a11);
+  a35=(a01*a11);
+  a37=(a16*a33);
+  a38=(a18*a05);
+  a37=(a37+a38);
+  a38=(a19*a08);
+  a37=(a37+a38);
+  a38=(a00*a37);
+  a35=(a35+a38);
+  a27=(a27+a35);
+  res[2][0]=a27;
+  a35=(a01*a37);
+  a11=(a00*a11);
+  a11=(a35-a11);
+  a29=(a29*a07);
+  a23=(a23*a24);
+  a23=(a29+a23);
+  a11=(a11-a23);
+  res[2][1]=a11;
+  a23=(a17*a33);
+  a05=(a20*a05);
+  a05=(a23+a05);
+  a08=(a10*a08);
+  a05=(a05+a08);
+  res[2][2]=a05;
+  a08=(a31*a24);
+  a23=(a25*a07);
+  a08=(a08-a23);
+  a23=(a02*a39);
+  a29=(a09*a34);
+  a23=(a23+a29);
+  a29=(a12*a36);
+  a23=(a23+a29);
+  a29=(a01*a23);
+  a33=(a16*a39);
+  a35=(a18*a34);
+  a33=(a33+a35);
+  a35=(a19*a36);
+  a33=(a33+a35);
+  a35=(a00*a33);
+  a29=(a29+a35);
+  a08=(a08+a29);
+  res[2][3]=a08;
+  a29=(a01*a33);
+  a23=(a00*a23);
+  a23=(a29-a23);
+  a07=(a31*a07);
+  a24=(a25*a24);
+  a07=(a07+a24);
+  a07=(a23-a07);
+  res[2][4]=a07;
+  a23=(a17*a39);
+  a24=(a20*a34);
+  a23=(a23+a24);
+  a24=(a10*a36);
+  a23=(a23+a24);
+  a24=arg[7][0];
+  a23=(a23+a24);
+  res[2][5]=a23;
+  a24=arg[3][0];
+  a02=(a02*a24);
+  a25=arg[3][1];
+  a09=(a09*a25);
+  a02=(a02+a09);
+  a09=arg[3][2];
+  a12=(a12*a09);
+  a02=(a02+a12);
+  a12=(a01*a02);
+  a16=(a16*a24);
+  a18=(a18*a25);
+  a16=(a16+a18);
+  a18=(a19*a09);
+  a16=(a16+a18);
+  a18=(a00*a16);
+  a12=(a12+a18);
+  res[3][0]=a12;
+  a16=(a01*a16);
+  a02=(a00*a02);
+  a02=(a16-a02);
+  res[3][1]=a02;
+  a16=(a17*a24);
+  a17=(a20*a25);
+  a16=(a16+a17);
+  a09=(a10*a09);
+  a09=(a16+a09);
+  res[3][2]=a09;
+  a10=(a13*a14);
+  a16=(a30*a04);
+  a17=(a10-a16);
+  a17=(a27+a17);
+  a17=(a17+a12);
+  a18=arg[11][0];
+  a19=(a17*a18);
+  a20=(a32*a14);
+  a24=(a22*a04);
+  a25=(a20+a24);
+  a29=arg[11][1];
+  a25=(a25*a29);
+  a19=(a19-a25);
+  a25=(a26*a14);
+  a31=(a25-a23);
+  a33=arg[11][2];
+  a34=(a31*a33);
+  a19=(a19+a34);
+  a34=(a26*a04);
+  a35=(a07+a34);
+  a36=arg[11][3];
+  a37=(a35*a36);
+  a19=(a19+a37);
+  a37=arg[10][0];
+  a38=(a28-a15);
+  a37=(a37*a38);
+  a19=(a19+a37);
+  res[4][0]=a19;
+  a19=(a28*a04);
+  a37=(a13*a21);
+  a38=(a19-a37);
+  a38=(a11+a38);
+  a38=(a38+a02);
+  a39=(a38*a18);
+  a40=(a32*a21);
+  a41=(a23+a40);
+  a42=(a41*a29);
+  a39=(a39+a42);
+  a42=(a26*a21);
+  a43=(a42+a24);
+  a43=(a43*a33);
+  a39=(a39-a43);
+  a43=(a32*a04);
+  a44=(a43-a08);
+  a45=(a44*a36);
+  a39=(a39+a45);
+  a45=arg[10][1];
+  a46=(a30-a06);
+  a45=(a45*a46);
+  a39=(a39+a45);
+  res[4][1]=a39;
+  a39=(a30*a21);
+  a45=(a28*a14);
+  a46=(a39-a45);
+  a46=(a05+a46);
+  a46=(a46+a09);
+  a47=(a46*a18);
+  a48=(a22*a21);
+  a49=(a48-a07);
+  a50=(a49*a29);
+  a47=(a47+a50);
+  a50=(a22*a14);
+  a51=(a08+a50);
+  a52=(a51*a33);
+  a47=(a47+a52);
+  a52=(a42+a20);
+  a52=(a52*a36);
+  a47=(a47-a52);
+  a52=arg[10][2];
+  a53=(a13-a03);
+  a52=(a52*a53);
+  a47=(a47+a52);
+  res[4][2]=a47;
+  a46=(a46*a33);
+  a19=(a37-a19);
+  a19=(a19-a11);
+  a19=(a19-a02);
+  a19=(a19*a36);
+  a19=(a46+a19);
+  a37=(a50-a43);
+  a46=arg[11][4];
+  a47=(a37*a46);
+  a19=(a19+a47);
+  a47=(a14+a14);
+  a52=(a22*a47);
+  a52=(a52-a43);
+  a52=(a08+a52);
+  a53=arg[11][5];
+  a52=(a52*a53);
+  a19=(a19+a52);
+  a52=(a04+a04);
+  a54=(a32*a52);
+  a54=(a50-a54);
+  a54=(a08+a54);
+  a55=arg[11][6];
+  a54=(a54*a55);
+  a19=(a19+a54);
+  a54=arg[11][7];
+  a49=(a49*a54);
+  a19=(a19+a49);
+  a49=arg[11][8];
+  a41=(a41*a49);
+  a19=(a19-a41);
+  a41=(a24-a20);
+  a56=arg[11][9];
+  a41=(a41*a56);
+  a19=(a19+a41);
+  a37=(a08+a37);
+  a41=arg[11][10];
+  a37=(a37*a41);
+  a19=(a19+a37);
+  a37=arg[11][11];
+  a43=(a43*a37);
+  a19=(a19-a43);
+  a43=arg[11][12];
+  a50=(a50*a43);
+  a19=(a19+a50);
+  a50=arg[10][3];
+  a57=(a26-a21);
+  a50=(a50*a57);
+  a19=(a19+a50);
+  res[4][3]=a19;
+  a19=(a45-a39);
+  a19=(a19-a05);
+  a19=(a19-a09);
+  a19=(a19*a29);
+  a17=(a17*a36);
+  a17=(a19+a17);
+  a19=(a21+a21);
+  a39=(a22*a19);
+  a39=(a34-a39);
+  a39=(a07+a39);
+  a39=(a39*a46);
+  a17=(a17+a39);
+  a39=(a34-a48);
+  a45=(a39*a53);
+  a17=(a17+a45);
+  a45=(a26*a52);
+  a45=(a45-a48);
+  a45=(a07+a45);
+  a45=(a45*a55);
+  a17=(a17+a45);
+  a45=(a51*a54);
+  a17=(a17-a45);
+  a24=(a42-a24);
+  a24=(a24*a49);
+  a17=(a17+a24);
+  a24=(a31*a56);
+  a17=(a17+a24);
+  a24=(a34*a41);
+  a17=(a17+a24);
+  a24=(a07+a39);
+  a24=(a24*a37);
+  a17=(a17+a24);
+  a24=(a48*a43);
+  a17=(a17-a24);
+  a24=arg[10][4];
+  a31=(a32-a14);
+  a24=(a24*a31);
+  a17=(a17+a24);
+  res[4][4]=a17;
+  a17=(a38*a29);
+  a10=(a16-a10);
+  a10=(a10-a27);
+  a10=(a10-a12);
+  a10=(a10*a33);
+  a10=(a17+a10);
+  a16=(a32*a19);
+  a16=(a16-a25);
+  a16=(a23+a16);
+  a16=(a16*a46);
+  a10=(a10+a16);
+  a16=(a26*a47);
+  a16=(a40-a16);
+  a16=(a23+a16);
+  a16=(a16*a53);
+  a10=(a10+a16);
+  a16=(a40-a25);
+  a17=(a16*a55);
+  a10=(a10+a17);
+  a17=(a20-a42);
+  a17=(a17*a54);
+  a10=(a10+a17);
+  a17=(a44*a49);
+  a10=(a10+a17);
+  a17=(a35*a56);
+  a10=(a10-a17);
+  a17=(a25*a41);
+  a10=(a10-a17);
+  a17=(a40*a37);
+  a10=(a10+a17);
+  a16=(a23+a16);
+  a16=(a16*a43);
+  a10=(a10+a16);
+  a16=arg[10][5];
+  a17=(a22-a04);
+  a16=(a16*a17);
+  a10=(a10+a16);
+  res[4][5]=a10;
+  res[5][0]=a01;
+  res[5][1]=a00;
+  a10=0.;
+  res[5][2]=a10;
+  a00=(-a00);
+  res[5][3]=a00;
+  res[5][4]=a01;
+  res[5][5]=a10;
+  res[5][6]=a10;
+  res[5][7]=a10;
+  a00=1.;
+  res[5][8]=a00;
+  a00=arg[12][0];
+  a01=(a13*a14);
+  a10=(a30*a04);
+  a16=(a01-a10);
+  a16=(a27+a16);
+  a16=(a16+a12);
+  a15=(a28-a15);
+  a17=(a16*a15);
+  a19=(a28*a04);
+  a20=(a13*a21);
+  a24=(a19-a20);
+  a24=(a11+a24);
+  a24=(a24+a02);
+  a06=(a30-a06);
+  a25=(a24*a06);
+  a17=(a17+a25);
+  a25=(a30*a21);
+  a28=(a28*a14);
+  a30=(a25-a28);
+  a30=(a05+a30);
+  a30=(a30+a09);
+  a03=(a13-a03);
+  a13=(a30*a03);
+  a13=(a17+a13);
+  a00=(a00*a13);
+  a00=(a18+a00);
+  a13=arg[13][0];
+  a17=arg[14][0];
+  a17=(a17<a00?a17:a00);
+  a00=(a00<a13?a13:a17);
+  res[6][0]=a00;
+  a00=arg[12][1];
+  a13=(a32*a21);
+  a17=(a23+a13);
+  a18=(a17*a06);
+  a31=(a32*a14);
+  a34=(a22*a04);
+  a35=(a31+a34);
+  a35=(a35*a15);
+  a18=(a18-a35);
+  a35=(a22*a21);
+  a38=(a35-a07);
+  a39=(a38*a03);
+  a18=(a18+a39);
+  a25=(a28-a25);
+  a05=(a25-a05);
+  a05=(a05-a09);
+  a09=(a32-a14);
+  a05=(a05*a09);
+  a05=(a18+a05);
+  a18=(a22-a04);
+  a24=(a24*a18);
+  a05=(a05+a24);
+  a00=(a00*a05);
+  a00=(a29+a00);
+  a05=arg[13][1];
+  a24=arg[14][1];
+  a24=(a24<a00?a24:a00);
+  a00=(a00<a05?a05:a24);
+  res[6][1]=a00;
+  a00=arg[12][2];
+  a05=(a26*a14);
+  a24=(a05-a23);
+  a25=(a24*a15);
+  a28=(a26*a21);
+  a29=(a28+a34);
+  a29=(a29*a06);
+  a25=(a25-a29);
+  a29=(a22*a14);
+  a39=(a08+a29);
+  a40=(a39*a03);
+  a25=(a25+a40);
+  a40=(a26-a21);
+  a30=(a30*a40);
+  a25=(a25+a30);
+  a01=(a10-a01);
+  a01=(a01-a27);
+  a01=(a01-a12);
+  a01=(a01*a18);
+  a01=(a25+a01);
+  a00=(a00*a01);
+  a00=(a33+a00);
+  a01=arg[13][2];
+  a10=arg[14][2];
+  a10=(a10<a00?a10:a00);
+  a00=(a00<a01?a01:a10);
+  res[6][2]=a00;
+  a00=arg[12][3];
+  a01=(a26*a04);
+  a10=(a07+a01);
+  a12=(a10*a15);
+  a15=(a32*a04);
+  a25=(a15-a08);
+  a06=(a25*a06);
+  a06=(a12+a06);
+  a12=(a28+a31);
+  a03=(a12*a03);
+  a03=(a06-a03);
+  a06=(a20-a19);
+  a06=(a06-a11);
+  a02=(a06-a02);
+  a02=(a02*a40);
+  a02=(a03+a02);
+  a03=(a16*a09);
+  a02=(a02+a03);
+  a00=(a00*a02);
+  a00=(a36+a00);
+  a02=arg[13][3];
+  a03=arg[14][3];
+  a03=(a03<a00?a03:a00);
+  a00=(a00<a02?a02:a03);
+  res[6][3]=a00;
+  a00=arg[12][4];
+  a02=(a29-a15);
+  a03=(a02*a40);
+  a06=(a21+a21);
+  a11=(a22*a06);
+  a11=(a01-a11);
+  a11=(a07+a11);
+  a11=(a11*a09);
+  a03=(a03+a11);
+  a06=(a32*a06);
+  a06=(a06-a05);
+  a06=(a23+a06);
+  a06=(a06*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a46+a00);
+  a03=arg[13][4];
+  a06=arg[14][4];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][4]=a00;
+  a00=arg[12][5];
+  a03=(a14+a14);
+  a06=(a22*a03);
+  a06=(a06-a15);
+  a06=(a08+a06);
+  a06=(a06*a40);
+  a11=(a01-a35);
+  a12=(a11*a09);
+  a06=(a06+a12);
+  a03=(a26*a03);
+  a03=(a13-a03);
+  a03=(a23+a03);
+  a03=(a03*a18);
+  a03=(a06+a03);
+  a00=(a00*a03);
+  a00=(a53+a00);
+  a03=arg[13][5];
+  a06=arg[14][5];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][5]=a00;
+  a00=arg[12][6];
+  a03=(a04+a04);
+  a04=(a32*a03);
+  a04=(a29-a04);
+  a04=(a08+a04);
+  a04=(a04*a40);
+  a03=(a26*a03);
+  a03=(a03-a35);
+  a03=(a07+a03);
+  a03=(a03*a09);
+  a03=(a04+a03);
+  a04=(a13-a05);
+  a06=(a04*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a55+a00);
+  a03=arg[13][6];
+  a06=arg[14][6];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][6]=a00;
+  a00=arg[12][7];
+  a03=(a38*a40);
+  a06=(a39*a09);
+  a03=(a03-a06);
+  a06=(a31-a28);
+  a06=(a06*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a54+a00);
+  a03=arg[13][7];
+  a06=arg[14][7];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][7]=a00;
+  a00=arg[12][8];
+  a03=(a28-a34);
+  a03=(a03*a09);
+  a06=(a17*a40);
+  a03=(a03-a06);
+  a06=(a25*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a49+a00);
+  a03=arg[13][8];
+  a06=arg[14][8];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][8]=a00;
+  a00=arg[12][9];
+  a03=(a34-a31);
+  a03=(a03*a40);
+  a06=(a24*a09);
+  a03=(a03+a06);
+  a06=(a10*a18);
+  a03=(a03-a06);
+  a00=(a00*a03);
+  a00=(a56+a00);
+  a03=arg[13][9];
+  a06=arg[14][9];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][9]=a00;
+  a00=arg[12][10];
+  a02=(a08+a02);
+  a02=(a02*a40);
+  a01=(a01*a09);
+  a01=(a02+a01);
+  a02=(a05*a18);
+  a01=(a01-a02);
+  a00=(a00*a01);
+  a00=(a41+a00);
+  a01=arg[13][10];
+  a02=arg[14][10];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][10]=a00;
+  a00=arg[12][11];
+  a01=(a07+a11);
+  a01=(a01*a09);
+  a02=(a15*a40);
+  a01=(a01-a02);
+  a02=(a13*a18);
+  a01=(a01+a02);
+  a00=(a00*a01);
+  a00=(a37+a00);
+  a01=arg[13][11];
+  a02=arg[14][11];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][11]=a00;
+  a00=arg[12][12];
+  a01=(a29*a40);
+  a02=(a35*a09);
+  a01=(a01-a02);
+  a02=(a23+a04);
+  a02=(a02*a18);
+  a01=(a01+a02);
+  a00=(a00*a01);
+  a00=(a43+a00);
+  a01=arg[13][12];
+  a02=arg[14][12];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][12]=a00;
+  return 0;
+}
+
+int chain_12_link_07_forward_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f8(arg, res, iw, w, mem);
+}
+
+int chain_12_link_07_forward_adapting_alloc_mem(void) {
+  return 0;
+}
+
+int chain_12_link_07_forward_adapting_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_12_link_07_forward_adapting_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_12_link_07_forward_adapting_checkout(void) {
+  return 0;
+}
+
+void chain_12_link_07_forward_adapting_release(int mem) {
+  (void)mem;
+}
+
+void chain_12_link_07_forward_adapting_incref(void) {
+}
+
+void chain_12_link_07_forward_adapting_decref(void) {
+}
+
+casadi_int chain_12_link_07_forward_adapting_n_in(void) { return 15;}
+
+casadi_int chain_12_link_07_forward_adapting_n_out(void) { return 7;}
+
+casadi_real chain_12_link_07_forward_adapting_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_12_link_07_forward_adapting_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "V_parent";
+    case 1: return "V_r_parent";
+    case 2: return "dV_r_parent";
+    case 3: return "g_up_parent";
+    case 4: return "q";
+    case 5: return "dq";
+    case 6: return "dq_r";
+    case 7: return "ddq_r";
+    case 8: return "origin_rotation";
+    case 9: return "origin_translation";
+    case 10: return "velocity_gain";
+    case 11: return "theta";
+    case 12: return "theta_rate_dt";
+    case 13: return "theta_lower";
+    case 14: return "theta_upper";
+    default: return 0;
+  }
+}
+
+const char* chain_12_link_07_forward_adapting_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "V";
+    case 1: return "V_r";
+    case 2: return "dV_r";
+    case 3: return "g_up";
+    case 4: return "F_star_r";
+    case 5: return "joint_rotation";
+    case 6: return "theta_next";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_link_07_forward_adapting_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s1;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s3;
+    case 9: return casadi_s1;
+    case 10: return casadi_s0;
+    case 11: return casadi_s4;
+    case 12: return casadi_s4;
+    case 13: return casadi_s4;
+    case 14: return casadi_s4;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_link_07_forward_adapting_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s1;
+    case 4: return casadi_s0;
+    case 5: return casadi_s3;
+    case 6: return casadi_s4;
+    default: return 0;
+  }
+}
+
+int chain_12_link_07_forward_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 15;
+  if (sz_res) *sz_res = 7;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_12_link_07_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 15*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 7*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_12_link_08_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
+static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57;
+  a00=arg[4][0];
+  a01=VDC_COS(a00);
+  a02=arg[8][0];
+  a03=arg[0][0];
+  a04=arg[0][4];
+  a05=arg[9][2];
+  a06=(a04*a05);
+  a07=arg[0][5];
+  a08=arg[9][1];
+  a09=(a07*a08);
+  a06=(a06-a09);
+  a03=(a03+a06);
+  a06=(a02*a03);
+  a09=arg[8][1];
+  a10=arg[0][1];
+  a11=arg[9][0];
+  a12=(a07*a11);
+  a13=arg[0][3];
+  a14=(a13*a05);
+  a12=(a12-a14);
+  a10=(a10+a12);
+  a12=(a09*a10);
+  a06=(a06+a12);
+  a12=arg[8][2];
+  a14=arg[0][2];
+  a15=(a13*a08);
+  a16=(a04*a11);
+  a15=(a15-a16);
+  a14=(a14+a15);
+  a15=(a12*a14);
+  a06=(a06+a15);
+  a15=(a01*a06);
+  a00=VDC_SIN(a00);
+  a16=arg[8][3];
+  a17=(a16*a03);
+  a18=arg[8][4];
+  a19=(a18*a10);
+  a17=(a17+a19);
+  a19=arg[8][5];
+  a20=(a19*a14);
+  a17=(a17+a20);
+  a20=(a00*a17);
+  a15=(a15+a20);
+  res[0][0]=a15;
+  a17=(a01*a17);
+  a06=(a00*a06);
+  a06=(a17-a06);
+  res[0][1]=a06;
+  a17=arg[8][6];
+  a03=(a17*a03);
+  a20=arg[8][7];
+  a10=(a20*a10);
+  a03=(a03+a10);
+  a10=arg[8][8];
+  a14=(a10*a14);
+  a03=(a03+a14);
+  res[0][2]=a03;
+  a14=(a02*a13);
+  a21=(a09*a04);
+  a14=(a14+a21);
+  a21=(a12*a07);
+  a14=(a14+a21);
+  a21=(a01*a14);
+  a22=(a16*a13);
+  a23=(a18*a04);
+  a22=(a22+a23);
+  a23=(a19*a07);
+  a22=(a22+a23);
+  a23=(a00*a22);
+  a21=(a21+a23);
+  res[0][3]=a21;
+  a22=(a01*a22);
+  a14=(a00*a14);
+  a14=(a22-a14);
+  res[0][4]=a14;
+  a13=(a17*a13);
+  a04=(a20*a04);
+  a04=(a13+a04);
+  a07=(a10*a07);
+  a04=(a04+a07);
+  a07=arg[5][0];
+  a04=(a04+a07);
+  res[0][5]=a04;
+  a13=arg[1][0];
+  a22=arg[1][4];
+  a23=(a22*a05);
+  a24=arg[1][5];
+  a25=(a24*a08);
+  a23=(a23-a25);
+  a13=(a13+a23);
+  a23=(a02*a13);
+  a25=arg[1][1];
+  a26=(a24*a11);
+  a27=arg[1][3];
+  a28=(a27*a05);
+  a26=(a26-a28);
+  a25=(a25+a26);
+  a26=(a09*a25);
+  a23=(a23+a26);
+  a26=arg[1][2];
+  a28=(a27*a08);
+  a29=(a22*a11);
+  a28=(a28-a29);
+  a26=(a26+a28);
+  a28=(a12*a26);
+  a23=(a23+a28);
+  a28=(a01*a23);
+  a29=(a16*a13);
+  a30=(a18*a25);
+  a29=(a29+a30);
+  a30=(a19*a26);
+  a29=(a29+a30);
+  a30=(a00*a29);
+  a28=(a28+a30);
+  res[1][0]=a28;
+  a30=(a01*a29);
+  a31=(a00*a23);
+  a30=(a30-a31);
+  res[1][1]=a30;
+  a13=(a17*a13);
+  a25=(a20*a25);
+  a13=(a13+a25);
+  a25=(a10*a26);
+  a13=(a13+a25);
+  res[1][2]=a13;
+  a25=(a02*a27);
+  a26=(a09*a22);
+  a25=(a25+a26);
+  a26=(a12*a24);
+  a25=(a25+a26);
+  a26=(a01*a25);
+  a31=(a16*a27);
+  a32=(a18*a22);
+  a31=(a31+a32);
+  a32=(a19*a24);
+  a31=(a31+a32);
+  a32=(a00*a31);
+  a26=(a26+a32);
+  res[1][3]=a26;
+  a32=(a01*a31);
+  a33=(a00*a25);
+  a32=(a32-a33);
+  res[1][4]=a32;
+  a27=(a17*a27);
+  a22=(a20*a22);
+  a22=(a27+a22);
+  a24=(a10*a24);
+  a22=(a22+a24);
+  a24=arg[6][0];
+  a22=(a22+a24);
+  res[1][5]=a22;
+  a24=(a01*a07);
+  a27=(a29*a24);
+  a07=(a00*a07);
+  a33=(a23*a07);
+  a27=(a27-a33);
+  a33=arg[2][0];
+  a34=arg[2][4];
+  a35=(a34*a05);
+  a36=arg[2][5];
+  a37=(a36*a08);
+  a35=(a35-a37);
+  a33=(a33+a35);
+  a35=(a02*a33);
+  a37=arg[2][1];
+  a38=(a36*a11);
+  a39=arg[2][3];
+  a05=(a39*a05);
+  a05=(a38-a05);
+  a05=(a37+a05);
+  a37=(a09*a05);
+  a35=(a35+a37);
+  a37=arg[2][2];
+  a08=(a39*a08);
+  a11=(a34*a11);
+  a08=(a08-a11);
+  a08=(a37+a08);
+  a11=(a12*a08);
+  a11=(a35+a11);
+  a35=(a01*a11);
+  a37=(a16*a33);
+  a38=(a18*a05);
+  a37=(a37+a38);
+  a38=(a19*a08);
+  a37=(a37+a38);
+  a38=(a00*a37);
+  a35=(a35+a38);
+  a27=(a27+a35);
+  res[2][0]=a27;
+  a35=(a01*a37);
+  a11=(a00*a11);
+  a11=(a35-a11);
+  a29=(a29*a07);
+  a23=(a23*a24);
+  a23=(a29+a23);
+  a11=(a11-a23);
+  res[2][1]=a11;
+  a23=(a17*a33);
+  a05=(a20*a05);
+  a05=(a23+a05);
+  a08=(a10*a08);
+  a05=(a05+a08);
+  res[2][2]=a05;
+  a08=(a31*a24);
+  a23=(a25*a07);
+  a08=(a08-a23);
+  a23=(a02*a39);
+  a29=(a09*a34);
+  a23=(a23+a29);
+  a29=(a12*a36);
+  a23=(a23+a29);
+  a29=(a01*a23);
+  a33=(a16*a39);
+  a35=(a18*a34);
+  a33=(a33+a35);
+  a35=(a19*a36);
+  a33=(a33+a35);
+  a35=(a00*a33);
+  a29=(a29+a35);
+  a08=(a08+a29);
+  res[2][3]=a08;
+  a29=(a01*a33);
+  a23=(a00*a23);
+  a23=(a29-a23);
+  a07=(a31*a07);
+  a24=(a25*a24);
+  a07=(a07+a24);
+  a07=(a23-a07);
+  res[2][4]=a07;
+  a23=(a17*a39);
+  a24=(a20*a34);
+  a23=(a23+a24);
+  a24=(a10*a36);
+  a23=(a23+a24);
+  a24=arg[7][0];
+  a23=(a23+a24);
+  res[2][5]=a23;
+  a24=arg[3][0];
+  a02=(a02*a24);
+  a25=arg[3][1];
+  a09=(a09*a25);
+  a02=(a02+a09);
+  a09=arg[3][2];
+  a12=(a12*a09);
+  a02=(a02+a12);
+  a12=(a01*a02);
+  a16=(a16*a24);
+  a18=(a18*a25);
+  a16=(a16+a18);
+  a18=(a19*a09);
+  a16=(a16+a18);
+  a18=(a00*a16);
+  a12=(a12+a18);
+  res[3][0]=a12;
+  a16=(a01*a16);
+  a02=(a00*a02);
+  a02=(a16-a02);
+  res[3][1]=a02;
+  a16=(a17*a24);
+  a17=(a20*a25);
+  a16=(a16+a17);
+  a09=(a10*a09);
+  a09=(a16+a09);
+  res[3][2]=a09;
+  a10=(a13*a14);
+  a16=(a30*a04);
+  a17=(a10-a16);
+  a17=(a27+a17);
+  a17=(a17+a12);
+  a18=arg[11][0];
+  a19=(a17*a18);
+  a20=(a32*a14);
+  a24=(a22*a04);
+  a25=(a20+a24);
+  a29=arg[11][1];
+  a25=(a25*a29);
+  a19=(a19-a25);
+  a25=(a26*a14);
+  a31=(a25-a23);
+  a33=arg[11][2];
+  a34=(a31*a33);
+  a19=(a19+a34);
+  a34=(a26*a04);
+  a35=(a07+a34);
+  a36=arg[11][3];
+  a37=(a35*a36);
+  a19=(a19+a37);
+  a37=arg[10][0];
+  a38=(a28-a15);
+  a37=(a37*a38);
+  a19=(a19+a37);
+  res[4][0]=a19;
+  a19=(a28*a04);
+  a37=(a13*a21);
+  a38=(a19-a37);
+  a38=(a11+a38);
+  a38=(a38+a02);
+  a39=(a38*a18);
+  a40=(a32*a21);
+  a41=(a23+a40);
+  a42=(a41*a29);
+  a39=(a39+a42);
+  a42=(a26*a21);
+  a43=(a42+a24);
+  a43=(a43*a33);
+  a39=(a39-a43);
+  a43=(a32*a04);
+  a44=(a43-a08);
+  a45=(a44*a36);
+  a39=(a39+a45);
+  a45=arg[10][1];
+  a46=(a30-a06);
+  a45=(a45*a46);
+  a39=(a39+a45);
+  res[4][1]=a39;
+  a39=(a30*a21);
+  a45=(a28*a14);
+  a46=(a39-a45);
+  a46=(a05+a46);
+  a46=(a46+a09);
+  a47=(a46*a18);
+  a48=(a22*a21);
+  a49=(a48-a07);
+  a50=(a49*a29);
+  a47=(a47+a50);
+  a50=(a22*a14);
+  a51=(a08+a50);
+  a52=(a51*a33);
+  a47=(a47+a52);
+  a52=(a42+a20);
+  a52=(a52*a36);
+  a47=(a47-a52);
+  a52=arg[10][2];
+  a53=(a13-a03);
+  a52=(a52*a53);
+  a47=(a47+a52);
+  res[4][2]=a47;
+  a46=(a46*a33);
+  a19=(a37-a19);
+  a19=(a19-a11);
+  a19=(a19-a02);
+  a19=(a19*a36);
+  a19=(a46+a19);
+  a37=(a50-a43);
+  a46=arg[11][4];
+  a47=(a37*a46);
+  a19=(a19+a47);
+  a47=(a14+a14);
+  a52=(a22*a47);
+  a52=(a52-a43);
+  a52=(a08+a52);
+  a53=arg[11][5];
+  a52=(a52*a53);
+  a19=(a19+a52);
+  a52=(a04+a04);
+  a54=(a32*a52);
+  a54=(a50-a54);
+  a54=(a08+a54);
+  a55=arg[11][6];
+  a54=(a54*a55);
+  a19=(a19+a54);
+  a54=arg[11][7];
+  a49=(a49*a54);
+  a19=(a19+a49);
+  a49=arg[11][8];
+  a41=(a41*a49);
+  a19=(a19-a41);
+  a41=(a24-a20);
+  a56=arg[11][9];
+  a41=(a41*a56);
+  a19=(a19+a41);
+  a37=(a08+a37);
+  a41=arg[11][10];
+  a37=(a37*a41);
+  a19=(a19+a37);
+  a37=arg[11][11];
+  a43=(a43*a37);
+  a19=(a19-a43);
+  a43=arg[11][12];
+  a50=(a50*a43);
+  a19=(a19+a50);
+  a50=arg[10][3];
+  a57=(a26-a21);
+  a50=(a50*a57);
+  a19=(a19+a50);
+  res[4][3]=a19;
+  a19=(a45-a39);
+  a19=(a19-a05);
+  a19=(a19-a09);
+  a19=(a19*a29);
+  a17=(a17*a36);
+  a17=(a19+a17);
+  a19=(a21+a21);
+  a39=(a22*a19);
+  a39=(a34-a39);
+  a39=(a07+a39);
+  a39=(a39*a46);
+  a17=(a17+a39);
+  a39=(a34-a48);
+  a45=(a39*a53);
+  a17=(a17+a45);
+  a45=(a26*a52);
+  a45=(a45-a48);
+  a45=(a07+a45);
+  a45=(a45*a55);
+  a17=(a17+a45);
+  a45=(a51*a54);
+  a17=(a17-a45);
+  a24=(a42-a24);
+  a24=(a24*a49);
+  a17=(a17+a24);
+  a24=(a31*a56);
+  a17=(a17+a24);
+  a24=(a34*a41);
+  a17=(a17+a24);
+  a24=(a07+a39);
+  a24=(a24*a37);
+  a17=(a17+a24);
+  a24=(a48*a43);
+  a17=(a17-a24);
+  a24=arg[10][4];
+  a31=(a32-a14);
+  a24=(a24*a31);
+  a17=(a17+a24);
+  res[4][4]=a17;
+  a17=(a38*a29);
+  a10=(a16-a10);
+  a10=(a10-a27);
+  a10=(a10-a12);
+  a10=(a10*a33);
+  a10=(a17+a10);
+  a16=(a32*a19);
+  a16=(a16-a25);
+  a16=(a23+a16);
+  a16=(a16*a46);
+  a10=(a10+a16);
+  a16=(a26*a47);
+  a16=(a40-a16);
+  a16=(a23+a16);
+  a16=(a16*a53);
+  a10=(a10+a16);
+  a16=(a40-a25);
+  a17=(a16*a55);
+  a10=(a10+a17);
+  a17=(a20-a42);
+  a17=(a17*a54);
+  a10=(a10+a17);
+  a17=(a44*a49);
+  a10=(a10+a17);
+  a17=(a35*a56);
+  a10=(a10-a17);
+  a17=(a25*a41);
+  a10=(a10-a17);
+  a17=(a40*a37);
+  a10=(a10+a17);
+  a16=(a23+a16);
+  a16=(a16*a43);
+  a10=(a10+a16);
+  a16=arg[10][5];
+  a17=(a22-a04);
+  a16=(a16*a17);
+  a10=(a10+a16);
+  res[4][5]=a10;
+  res[5][0]=a01;
+  res[5][1]=a00;
+  a10=0.;
+  res[5][2]=a10;
+  a00=(-a00);
+  res[5][3]=a00;
+  res[5][4]=a01;
+  res[5][5]=a10;
+  res[5][6]=a10;
+  res[5][7]=a10;
+  a00=1.;
+  res[5][8]=a00;
+  a00=arg[12][0];
+  a01=(a13*a14);
+  a10=(a30*a04);
+  a16=(a01-a10);
+  a16=(a27+a16);
+  a16=(a16+a12);
+  a15=(a28-a15);
+  a17=(a16*a15);
+  a19=(a28*a04);
+  a20=(a13*a21);
+  a24=(a19-a20);
+  a24=(a11+a24);
+  a24=(a24+a02);
+  a06=(a30-a06);
+  a25=(a24*a06);
+  a17=(a17+a25);
+  a25=(a30*a21);
+  a28=(a28*a14);
+  a30=(a25-a28);
+  a30=(a05+a30);
+  a30=(a30+a09);
+  a03=(a13-a03);
+  a13=(a30*a03);
+  a13=(a17+a13);
+  a00=(a00*a13);
+  a00=(a18+a00);
+  a13=arg[13][0];
+  a17=arg[14][0];
+  a17=(a17<a00?a17:a00);
+  a00=(a00<a13?a13:a17);
+  res[6][0]=a00;
+  a00=arg[12][1];
+  a13=(a32*a21);
+  a17=(a23+a13);
+  a18=(a17*a06);
+  a31=(a32*a14);
+  a34=(a22*a04);
+  a35=(a31+a34);
+  a35=(a35*a15);
+  a18=(a18-a35);
+  a35=(a22*a21);
+  a38=(a35-a07);
+  a39=(a38*a03);
+  a18=(a18+a39);
+  a25=(a28-a25);
+  a05=(a25-a05);
+  a05=(a05-a09);
+  a09=(a32-a14);
+  a05=(a05*a09);
+  a05=(a18+a05);
+  a18=(a22-a04);
+  a24=(a24*a18);
+  a05=(a05+a24);
+  a00=(a00*a05);
+  a00=(a29+a00);
+  a05=arg[13][1];
+  a24=arg[14][1];
+  a24=(a24<a00?a24:a00);
+  a00=(a00<a05?a05:a24);
+  res[6][1]=a00;
+  a00=arg[12][2];
+  a05=(a26*a14);
+  a24=(a05-a23);
+  a25=(a24*a15);
+  a28=(a26*a21);
+  a29=(a28+a34);
+  a29=(a29*a06);
+  a25=(a25-a29);
+  a29=(a22*a14);
+  a39=(a08+a29);
+  a40=(a39*a03);
+  a25=(a25+a40);
+  a40=(a26-a21);
+  a30=(a30*a40);
+  a25=(a25+a30);
+  a01=(a10-a01);
+  a01=(a01-a27);
+  a01=(a01-a12);
+  a01=(a01*a18);
+  a01=(a25+a01);
+  a00=(a00*a01);
+  a00=(a33+a00);
+  a01=arg[13][2];
+  a10=arg[14][2];
+  a10=(a10<a00?a10:a00);
+  a00=(a00<a01?a01:a10);
+  res[6][2]=a00;
+  a00=arg[12][3];
+  a01=(a26*a04);
+  a10=(a07+a01);
+  a12=(a10*a15);
+  a15=(a32*a04);
+  a25=(a15-a08);
+  a06=(a25*a06);
+  a06=(a12+a06);
+  a12=(a28+a31);
+  a03=(a12*a03);
+  a03=(a06-a03);
+  a06=(a20-a19);
+  a06=(a06-a11);
+  a02=(a06-a02);
+  a02=(a02*a40);
+  a02=(a03+a02);
+  a03=(a16*a09);
+  a02=(a02+a03);
+  a00=(a00*a02);
+  a00=(a36+a00);
+  a02=arg[13][3];
+  a03=arg[14][3];
+  a03=(a03<a00?a03:a00);
+  a00=(a00<a02?a02:a03);
+  res[6][3]=a00;
+  a00=arg[12][4];
+  a02=(a29-a15);
+  a03=(a02*a40);
+  a06=(a21+a21);
+  a11=(a22*a06);
+  a11=(a01-a11);
+  a11=(a07+a11);
+  a11=(a11*a09);
+  a03=(a03+a11);
+  a06=(a32*a06);
+  a06=(a06-a05);
+  a06=(a23+a06);
+  a06=(a06*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a46+a00);
+  a03=arg[13][4];
+  a06=arg[14][4];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][4]=a00;
+  a00=arg[12][5];
+  a03=(a14+a14);
+  a06=(a22*a03);
+  a06=(a06-a15);
+  a06=(a08+a06);
+  a06=(a06*a40);
+  a11=(a01-a35);
+  a12=(a11*a09);
+  a06=(a06+a12);
+  a03=(a26*a03);
+  a03=(a13-a03);
+  a03=(a23+a03);
+  a03=(a03*a18);
+  a03=(a06+a03);
+  a00=(a00*a03);
+  a00=(a53+a00);
+  a03=arg[13][5];
+  a06=arg[14][5];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][5]=a00;
+  a00=arg[12][6];
+  a03=(a04+a04);
+  a04=(a32*a03);
+  a04=(a29-a04);
+  a04=(a08+a04);
+  a04=(a04*a40);
+  a03=(a26*a03);
+  a03=(a03-a35);
+  a03=(a07+a03);
+  a03=(a03*a09);
+  a03=(a04+a03);
+  a04=(a13-a05);
+  a06=(a04*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a55+a00);
+  a03=arg[13][6];
+  a06=arg[14][6];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][6]=a00;
+  a00=arg[12][7];
+  a03=(a38*a40);
+  a06=(a39*a09);
+  a03=(a03-a06);
+  a06=(a31-a28);
+  a06=(a06*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a54+a00);
+  a03=arg[13][7];
+  a06=arg[14][7];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][7]=a00;
+  a00=arg[12][8];
+  a03=(a28-a34);
+  a03=(a03*a09);
+  a06=(a17*a40);
+  a03=(a03-a06);
+  a06=(a25*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a49+a00);
+  a03=arg[13][8];
+  a06=arg[14][8];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][8]=a00;
+  a00=arg[12][9];
+  a03=(a34-a31);
+  a03=(a03*a40);
+  a06=(a24*a09);
+  a03=(a03+a06);
+  a06=(a10*a18);
+  a03=(a03-a06);
+  a00=(a00*a03);
+  a00=(a56+a00);
+  a03=arg[13][9];
+  a06=arg[14][9];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][9]=a00;
+  a00=arg[12][10];
+  a02=(a08+a02);
+  a02=(a02*a40);
+  a01=(a01*a09);
+  a01=(a02+a01);
+  a02=(a05*a18);
+  a01=(a01-a02);
+  a00=(a00*a01);
+  a00=(a41+a00);
+  a01=arg[13][10];
+  a02=arg[14][10];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][10]=a00;
+  a00=arg[12][11];
+  a01=(a07+a11);
+  a01=(a01*a09);
+  a02=(a15*a40);
+  a01=(a01-a02);
+  a02=(a13*a18);
+  a01=(a01+a02);
+  a00=(a00*a01);
+  a00=(a37+a00);
+  a01=arg[13][11];
+  a02=arg[14][11];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][11]=a00;
+  a00=arg[12][12];
+  a01=(a29*a40);
+  a02=(a35*a09);
+  a01=(a01-a02);
+  a02=(a23+a04);
+  a02=(a02*a18);
+  a01=(a01+a02);
+  a00=(a00*a01);
+  a00=(a43+a00);
+  a01=arg[13][12];
+  a02=arg[14][12];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][12]=a00;
+  return 0;
+}
+
+int chain_12_link_08_forward_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f9(arg, res, iw, w, mem);
+}
+
+int chain_12_link_08_forward_adapting_alloc_mem(void) {
+  return 0;
+}
+
+int chain_12_link_08_forward_adapting_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_12_link_08_forward_adapting_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_12_link_08_forward_adapting_checkout(void) {
+  return 0;
+}
+
+void chain_12_link_08_forward_adapting_release(int mem) {
+  (void)mem;
+}
+
+void chain_12_link_08_forward_adapting_incref(void) {
+}
+
+void chain_12_link_08_forward_adapting_decref(void) {
+}
+
+casadi_int chain_12_link_08_forward_adapting_n_in(void) { return 15;}
+
+casadi_int chain_12_link_08_forward_adapting_n_out(void) { return 7;}
+
+casadi_real chain_12_link_08_forward_adapting_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_12_link_08_forward_adapting_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "V_parent";
+    case 1: return "V_r_parent";
+    case 2: return "dV_r_parent";
+    case 3: return "g_up_parent";
+    case 4: return "q";
+    case 5: return "dq";
+    case 6: return "dq_r";
+    case 7: return "ddq_r";
+    case 8: return "origin_rotation";
+    case 9: return "origin_translation";
+    case 10: return "velocity_gain";
+    case 11: return "theta";
+    case 12: return "theta_rate_dt";
+    case 13: return "theta_lower";
+    case 14: return "theta_upper";
+    default: return 0;
+  }
+}
+
+const char* chain_12_link_08_forward_adapting_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "V";
+    case 1: return "V_r";
+    case 2: return "dV_r";
+    case 3: return "g_up";
+    case 4: return "F_star_r";
+    case 5: return "joint_rotation";
+    case 6: return "theta_next";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_link_08_forward_adapting_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s1;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s3;
+    case 9: return casadi_s1;
+    case 10: return casadi_s0;
+    case 11: return casadi_s4;
+    case 12: return casadi_s4;
+    case 13: return casadi_s4;
+    case 14: return casadi_s4;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_link_08_forward_adapting_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s1;
+    case 4: return casadi_s0;
+    case 5: return casadi_s3;
+    case 6: return casadi_s4;
+    default: return 0;
+  }
+}
+
+int chain_12_link_08_forward_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 15;
+  if (sz_res) *sz_res = 7;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_12_link_08_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 15*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 7*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_12_link_09_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
+static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57;
+  a00=arg[4][0];
+  a01=VDC_COS(a00);
+  a02=arg[8][0];
+  a03=arg[0][0];
+  a04=arg[0][4];
+  a05=arg[9][2];
+  a06=(a04*a05);
+  a07=arg[0][5];
+  a08=arg[9][1];
+  a09=(a07*a08);
+  a06=(a06-a09);
+  a03=(a03+a06);
+  a06=(a02*a03);
+  a09=arg[8][1];
+  a10=arg[0][1];
+  a11=arg[9][0];
+  a12=(a07*a11);
+  a13=arg[0][3];
+  a14=(a13*a05);
+  a12=(a12-a14);
+  a10=(a10+a12);
+  a12=(a09*a10);
+  a06=(a06+a12);
+  a12=arg[8][2];
+  a14=arg[0][2];
+  a15=(a13*a08);
+  a16=(a04*a11);
+  a15=(a15-a16);
+  a14=(a14+a15);
+  a15=(a12*a14);
+  a06=(a06+a15);
+  a15=(a01*a06);
+  a00=VDC_SIN(a00);
+  a16=arg[8][3];
+  a17=(a16*a03);
+  a18=arg[8][4];
+  a19=(a18*a10);
+  a17=(a17+a19);
+  a19=arg[8][5];
+  a20=(a19*a14);
+  a17=(a17+a20);
+  a20=(a00*a17);
+  a15=(a15+a20);
+  res[0][0]=a15;
+  a17=(a01*a17);
+  a06=(a00*a06);
+  a06=(a17-a06);
+  res[0][1]=a06;
+  a17=arg[8][6];
+  a03=(a17*a03);
+  a20=arg[8][7];
+  a10=(a20*a10);
+  a03=(a03+a10);
+  a10=arg[8][8];
+  a14=(a10*a14);
+  a03=(a03+a14);
+  res[0][2]=a03;
+  a14=(a02*a13);
+  a21=(a09*a04);
+  a14=(a14+a21);
+  a21=(a12*a07);
+  a14=(a14+a21);
+  a21=(a01*a14);
+  a22=(a16*a13);
+  a23=(a18*a04);
+  a22=(a22+a23);
+  a23=(a19*a07);
+  a22=(a22+a23);
+  a23=(a00*a22);
+  a21=(a21+a23);
+  res[0][3]=a21;
+  a22=(a01*a22);
+  a14=(a00*a14);
+  a14=(a22-a14);
+  res[0][4]=a14;
+  a13=(a17*a13);
+  a04=(a20*a04);
+  a04=(a13+a04);
+  a07=(a10*a07);
+  a04=(a04+a07);
+  a07=arg[5][0];
+  a04=(a04+a07);
+  res[0][5]=a04;
+  a13=arg[1][0];
+  a22=arg[1][4];
+  a23=(a22*a05);
+  a24=arg[1][5];
+  a25=(a24*a08);
+  a23=(a23-a25);
+  a13=(a13+a23);
+  a23=(a02*a13);
+  a25=arg[1][1];
+  a26=(a24*a11);
+  a27=arg[1][3];
+  a28=(a27*a05);
+  a26=(a26-a28);
+  a25=(a25+a26);
+  a26=(a09*a25);
+  a23=(a23+a26);
+  a26=arg[1][2];
+  a28=(a27*a08);
+  a29=(a22*a11);
+  a28=(a28-a29);
+  a26=(a26+a28);
+  a28=(a12*a26);
+  a23=(a23+a28);
+  a28=(a01*a23);
+  a29=(a16*a13);
+  a30=(a18*a25);
+  a29=(a29+a30);
+  a30=(a19*a26);
+  a29=(a29+a30);
+  a30=(a00*a29);
+  a28=(a28+a30);
+  res[1][0]=a28;
+  a30=(a01*a29);
+  a31=(a00*a23);
+  a30=(a30-a31);
+  res[1][1]=a30;
+  a13=(a17*a13);
+  a25=(a20*a25);
+  a13=(a13+a25);
+  a25=(a10*a26);
+  a13=(a13+a25);
+  res[1][2]=a13;
+  a25=(a02*a27);
+  a26=(a09*a22);
+  a25=(a25+a26);
+  a26=(a12*a24);
+  a25=(a25+a26);
+  a26=(a01*a25);
+  a31=(a16*a27);
+  a32=(a18*a22);
+  a31=(a31+a32);
+  a32=(a19*a24);
+  a31=(a31+a32);
+  a32=(a00*a31);
+  a26=(a26+a32);
+  res[1][3]=a26;
+  a32=(a01*a31);
+  a33=(a00*a25);
+  a32=(a32-a33);
+  res[1][4]=a32;
+  a27=(a17*a27);
+  a22=(a20*a22);
+  a22=(a27+a22);
+  a24=(a10*a24);
+  a22=(a22+a24);
+  a24=arg[6][0];
+  a22=(a22+a24);
+  res[1][5]=a22;
+  a24=(a01*a07);
+  a27=(a29*a24);
+  a07=(a00*a07);
+  a33=(a23*a07);
+  a27=(a27-a33);
+  a33=arg[2][0];
+  a34=arg[2][4];
+  a35=(a34*a05);
+  a36=arg[2][5];
+  a37=(a36*a08);
+  a35=(a35-a37);
+  a33=(a33+a35);
+  a35=(a02*a33);
+  a37=arg[2][1];
+  a38=(a36*a11);
+  a39=arg[2][3];
+  a05=(a39*a05);
+  a05=(a38-a05);
+  a05=(a37+a05);
+  a37=(a09*a05);
+  a35=(a35+a37);
+  a37=arg[2][2];
+  a08=(a39*a08);
+  a11=(a34*a11);
+  a08=(a08-a11);
+  a08=(a37+a08);
+  a11=(a12*a08);
+  a11=(a35+a11);
+  a35=(a01*a11);
+  a37=(a16*a33);
+  a38=(a18*a05);
+  a37=(a37+a38);
+  a38=(a19*a08);
+  a37=(a37+a38);
+  a38=(a00*a37);
+  a35=(a35+a38);
+  a27=(a27+a35);
+  res[2][0]=a27;
+  a35=(a01*a37);
+  a11=(a00*a11);
+  a11=(a35-a11);
+  a29=(a29*a07);
+  a23=(a23*a24);
+  a23=(a29+a23);
+  a11=(a11-a23);
+  res[2][1]=a11;
+  a23=(a17*a33);
+  a05=(a20*a05);
+  a05=(a23+a05);
+  a08=(a10*a08);
+  a05=(a05+a08);
+  res[2][2]=a05;
+  a08=(a31*a24);
+  a23=(a25*a07);
+  a08=(a08-a23);
+  a23=(a02*a39);
+  a29=(a09*a34);
+  a23=(a23+a29);
+  a29=(a12*a36);
+  a23=(a23+a29);
+  a29=(a01*a23);
+  a33=(a16*a39);
+  a35=(a18*a34);
+  a33=(a33+a35);
+  a35=(a19*a36);
+  a33=(a33+a35);
+  a35=(a00*a33);
+  a29=(a29+a35);
+  a08=(a08+a29);
+  res[2][3]=a08;
+  a29=(a01*a33);
+  a23=(a00*a23);
+  a23=(a29-a23);
+  a07=(a31*a07);
+  a24=(a25*a24);
+  a07=(a07+a24);
+  a07=(a23-a07);
+  res[2][4]=a07;
+  a23=(a17*a39);
+  a24=(a20*a34);
+  a23=(a23+a24);
+  a24=(a10*a36);
+  a23=(a23+a24);
+  a24=arg[7][0];
+  a23=(a23+a24);
+  res[2][5]=a23;
+  a24=arg[3][0];
+  a02=(a02*a24);
+  a25=arg[3][1];
+  a09=(a09*a25);
+  a02=(a02+a09);
+  a09=arg[3][2];
+  a12=(a12*a09);
+  a02=(a02+a12);
+  a12=(a01*a02);
+  a16=(a16*a24);
+  a18=(a18*a25);
+  a16=(a16+a18);
+  a18=(a19*a09);
+  a16=(a16+a18);
+  a18=(a00*a16);
+  a12=(a12+a18);
+  res[3][0]=a12;
+  a16=(a01*a16);
+  a02=(a00*a02);
+  a02=(a16-a02);
+  res[3][1]=a02;
+  a16=(a17*a24);
+  a17=(a20*a25);
+  a16=(a16+a17);
+  a09=(a10*a09);
+  a09=(a16+a09);
+  res[3][2]=a09;
+  a10=(a13*a14);
+  a16=(a30*a04);
+  a17=(a10-a16);
+  a17=(a27+a17);
+  a17=(a17+a12);
+  a18=arg[11][0];
+  a19=(a17*a18);
+  a20=(a32*a14);
+  a24=(a22*a04);
+  a25=(a20+a24);
+  a29=arg[11][1];
+  a25=(a25*a29);
+  a19=(a19-a25);
+  a25=(a26*a14);
+  a31=(a25-a23);
+  a33=arg[11][2];
+  a34=(a31*a33);
+  a19=(a19+a34);
+  a34=(a26*a04);
+  a35=(a07+a34);
+  a36=arg[11][3];
+  a37=(a35*a36);
+  a19=(a19+a37);
+  a37=arg[10][0];
+  a38=(a28-a15);
+  a37=(a37*a38);
+  a19=(a19+a37);
+  res[4][0]=a19;
+  a19=(a28*a04);
+  a37=(a13*a21);
+  a38=(a19-a37);
+  a38=(a11+a38);
+  a38=(a38+a02);
+  a39=(a38*a18);
+  a40=(a32*a21);
+  a41=(a23+a40);
+  a42=(a41*a29);
+  a39=(a39+a42);
+  a42=(a26*a21);
+  a43=(a42+a24);
+  a43=(a43*a33);
+  a39=(a39-a43);
+  a43=(a32*a04);
+  a44=(a43-a08);
+  a45=(a44*a36);
+  a39=(a39+a45);
+  a45=arg[10][1];
+  a46=(a30-a06);
+  a45=(a45*a46);
+  a39=(a39+a45);
+  res[4][1]=a39;
+  a39=(a30*a21);
+  a45=(a28*a14);
+  a46=(a39-a45);
+  a46=(a05+a46);
+  a46=(a46+a09);
+  a47=(a46*a18);
+  a48=(a22*a21);
+  a49=(a48-a07);
+  a50=(a49*a29);
+  a47=(a47+a50);
+  a50=(a22*a14);
+  a51=(a08+a50);
+  a52=(a51*a33);
+  a47=(a47+a52);
+  a52=(a42+a20);
+  a52=(a52*a36);
+  a47=(a47-a52);
+  a52=arg[10][2];
+  a53=(a13-a03);
+  a52=(a52*a53);
+  a47=(a47+a52);
+  res[4][2]=a47;
+  a46=(a46*a33);
+  a19=(a37-a19);
+  a19=(a19-a11);
+  a19=(a19-a02);
+  a19=(a19*a36);
+  a19=(a46+a19);
+  a37=(a50-a43);
+  a46=arg[11][4];
+  a47=(a37*a46);
+  a19=(a19+a47);
+  a47=(a14+a14);
+  a52=(a22*a47);
+  a52=(a52-a43);
+  a52=(a08+a52);
+  a53=arg[11][5];
+  a52=(a52*a53);
+  a19=(a19+a52);
+  a52=(a04+a04);
+  a54=(a32*a52);
+  a54=(a50-a54);
+  a54=(a08+a54);
+  a55=arg[11][6];
+  a54=(a54*a55);
+  a19=(a19+a54);
+  a54=arg[11][7];
+  a49=(a49*a54);
+  a19=(a19+a49);
+  a49=arg[11][8];
+  a41=(a41*a49);
+  a19=(a19-a41);
+  a41=(a24-a20);
+  a56=arg[11][9];
+  a41=(a41*a56);
+  a19=(a19+a41);
+  a37=(a08+a37);
+  a41=arg[11][10];
+  a37=(a37*a41);
+  a19=(a19+a37);
+  a37=arg[11][11];
+  a43=(a43*a37);
+  a19=(a19-a43);
+  a43=arg[11][12];
+  a50=(a50*a43);
+  a19=(a19+a50);
+  a50=arg[10][3];
+  a57=(a26-a21);
+  a50=(a50*a57);
+  a19=(a19+a50);
+  res[4][3]=a19;
+  a19=(a45-a39);
+  a19=(a19-a05);
+  a19=(a19-a09);
+  a19=(a19*a29);
+  a17=(a17*a36);
+  a17=(a19+a17);
+  a19=(a21+a21);
+  a39=(a22*a19);
+  a39=(a34-a39);
+  a39=(a07+a39);
+  a39=(a39*a46);
+  a17=(a17+a39);
+  a39=(a34-a48);
+  a45=(a39*a53);
+  a17=(a17+a45);
+  a45=(a26*a52);
+  a45=(a45-a48);
+  a45=(a07+a45);
+  a45=(a45*a55);
+  a17=(a17+a45);
+  a45=(a51*a54);
+  a17=(a17-a45);
+  a24=(a42-a24);
+  a24=(a24*a49);
+  a17=(a17+a24);
+  a24=(a31*a56);
+  a17=(a17+a24);
+  a24=(a34*a41);
+  a17=(a17+a24);
+  a24=(a07+a39);
+  a24=(a24*a37);
+  a17=(a17+a24);
+  a24=(a48*a43);
+  a17=(a17-a24);
+  a24=arg[10][4];
+  a31=(a32-a14);
+  a24=(a24*a31);
+  a17=(a17+a24);
+  res[4][4]=a17;
+  a17=(a38*a29);
+  a10=(a16-a10);
+  a10=(a10-a27);
+  a10=(a10-a12);
+  a10=(a10*a33);
+  a10=(a17+a10);
+  a16=(a32*a19);
+  a16=(a16-a25);
+  a16=(a23+a16);
+  a16=(a16*a46);
+  a10=(a10+a16);
+  a16=(a26*a47);
+  a16=(a40-a16);
+  a16=(a23+a16);
+  a16=(a16*a53);
+  a10=(a10+a16);
+  a16=(a40-a25);
+  a17=(a16*a55);
+  a10=(a10+a17);
+  a17=(a20-a42);
+  a17=(a17*a54);
+  a10=(a10+a17);
+  a17=(a44*a49);
+  a10=(a10+a17);
+  a17=(a35*a56);
+  a10=(a10-a17);
+  a17=(a25*a41);
+  a10=(a10-a17);
+  a17=(a40*a37);
+  a10=(a10+a17);
+  a16=(a23+a16);
+  a16=(a16*a43);
+  a10=(a10+a16);
+  a16=arg[10][5];
+  a17=(a22-a04);
+  a16=(a16*a17);
+  a10=(a10+a16);
+  res[4][5]=a10;
+  res[5][0]=a01;
+  res[5][1]=a00;
+  a10=0.;
+  res[5][2]=a10;
+  a00=(-a00);
+  res[5][3]=a00;
+  res[5][4]=a01;
+  res[5][5]=a10;
+  res[5][6]=a10;
+  res[5][7]=a10;
+  a00=1.;
+  res[5][8]=a00;
+  a00=arg[12][0];
+  a01=(a13*a14);
+  a10=(a30*a04);
+  a16=(a01-a10);
+  a16=(a27+a16);
+  a16=(a16+a12);
+  a15=(a28-a15);
+  a17=(a16*a15);
+  a19=(a28*a04);
+  a20=(a13*a21);
+  a24=(a19-a20);
+  a24=(a11+a24);
+  a24=(a24+a02);
+  a06=(a30-a06);
+  a25=(a24*a06);
+  a17=(a17+a25);
+  a25=(a30*a21);
+  a28=(a28*a14);
+  a30=(a25-a28);
+  a30=(a05+a30);
+  a30=(a30+a09);
+  a03=(a13-a03);
+  a13=(a30*a03);
+  a13=(a17+a13);
+  a00=(a00*a13);
+  a00=(a18+a00);
+  a13=arg[13][0];
+  a17=arg[14][0];
+  a17=(a17<a00?a17:a00);
+  a00=(a00<a13?a13:a17);
+  res[6][0]=a00;
+  a00=arg[12][1];
+  a13=(a32*a21);
+  a17=(a23+a13);
+  a18=(a17*a06);
+  a31=(a32*a14);
+  a34=(a22*a04);
+  a35=(a31+a34);
+  a35=(a35*a15);
+  a18=(a18-a35);
+  a35=(a22*a21);
+  a38=(a35-a07);
+  a39=(a38*a03);
+  a18=(a18+a39);
+  a25=(a28-a25);
+  a05=(a25-a05);
+  a05=(a05-a09);
+  a09=(a32-a14);
+  a05=(a05*a09);
+  a05=(a18+a05);
+  a18=(a22-a04);
+  a24=(a24*a18);
+  a05=(a05+a24);
+  a00=(a00*a05);
+  a00=(a29+a00);
+  a05=arg[13][1];
+  a24=arg[14][1];
+  a24=(a24<a00?a24:a00);
+  a00=(a00<a05?a05:a24);
+  res[6][1]=a00;
+  a00=arg[12][2];
+  a05=(a26*a14);
+  a24=(a05-a23);
+  a25=(a24*a15);
+  a28=(a26*a21);
+  a29=(a28+a34);
+  a29=(a29*a06);
+  a25=(a25-a29);
+  a29=(a22*a14);
+  a39=(a08+a29);
+  a40=(a39*a03);
+  a25=(a25+a40);
+  a40=(a26-a21);
+  a30=(a30*a40);
+  a25=(a25+a30);
+  a01=(a10-a01);
+  a01=(a01-a27);
+  a01=(a01-a12);
+  a01=(a01*a18);
+  a01=(a25+a01);
+  a00=(a00*a01);
+  a00=(a33+a00);
+  a01=arg[13][2];
+  a10=arg[14][2];
+  a10=(a10<a00?a10:a00);
+  a00=(a00<a01?a01:a10);
+  res[6][2]=a00;
+  a00=arg[12][3];
+  a01=(a26*a04);
+  a10=(a07+a01);
+  a12=(a10*a15);
+  a15=(a32*a04);
+  a25=(a15-a08);
+  a06=(a25*a06);
+  a06=(a12+a06);
+  a12=(a28+a31);
+  a03=(a12*a03);
+  a03=(a06-a03);
+  a06=(a20-a19);
+  a06=(a06-a11);
+  a02=(a06-a02);
+  a02=(a02*a40);
+  a02=(a03+a02);
+  a03=(a16*a09);
+  a02=(a02+a03);
+  a00=(a00*a02);
+  a00=(a36+a00);
+  a02=arg[13][3];
+  a03=arg[14][3];
+  a03=(a03<a00?a03:a00);
+  a00=(a00<a02?a02:a03);
+  res[6][3]=a00;
+  a00=arg[12][4];
+  a02=(a29-a15);
+  a03=(a02*a40);
+  a06=(a21+a21);
+  a11=(a22*a06);
+  a11=(a01-a11);
+  a11=(a07+a11);
+  a11=(a11*a09);
+  a03=(a03+a11);
+  a06=(a32*a06);
+  a06=(a06-a05);
+  a06=(a23+a06);
+  a06=(a06*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a46+a00);
+  a03=arg[13][4];
+  a06=arg[14][4];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][4]=a00;
+  a00=arg[12][5];
+  a03=(a14+a14);
+  a06=(a22*a03);
+  a06=(a06-a15);
+  a06=(a08+a06);
+  a06=(a06*a40);
+  a11=(a01-a35);
+  a12=(a11*a09);
+  a06=(a06+a12);
+  a03=(a26*a03);
+  a03=(a13-a03);
+  a03=(a23+a03);
+  a03=(a03*a18);
+  a03=(a06+a03);
+  a00=(a00*a03);
+  a00=(a53+a00);
+  a03=arg[13][5];
+  a06=arg[14][5];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][5]=a00;
+  a00=arg[12][6];
+  a03=(a04+a04);
+  a04=(a32*a03);
+  a04=(a29-a04);
+  a04=(a08+a04);
+  a04=(a04*a40);
+  a03=(a26*a03);
+  a03=(a03-a35);
+  a03=(a07+a03);
+  a03=(a03*a09);
+  a03=(a04+a03);
+  a04=(a13-a05);
+  a06=(a04*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a55+a00);
+  a03=arg[13][6];
+  a06=arg[14][6];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][6]=a00;
+  a00=arg[12][7];
+  a03=(a38*a40);
+  a06=(a39*a09);
+  a03=(a03-a06);
+  a06=(a31-a28);
+  a06=(a06*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a54+a00);
+  a03=arg[13][7];
+  a06=arg[14][7];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][7]=a00;
+  a00=arg[12][8];
+  a03=(a28-a34);
+  a03=(a03*a09);
+  a06=(a17*a40);
+  a03=(a03-a06);
+  a06=(a25*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a49+a00);
+  a03=arg[13][8];
+  a06=arg[14][8];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][8]=a00;
+  a00=arg[12][9];
+  a03=(a34-a31);
+  a03=(a03*a40);
+  a06=(a24*a09);
+  a03=(a03+a06);
+  a06=(a10*a18);
+  a03=(a03-a06);
+  a00=(a00*a03);
+  a00=(a56+a00);
+  a03=arg[13][9];
+  a06=arg[14][9];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][9]=a00;
+  a00=arg[12][10];
+  a02=(a08+a02);
+  a02=(a02*a40);
+  a01=(a01*a09);
+  a01=(a02+a01);
+  a02=(a05*a18);
+  a01=(a01-a02);
+  a00=(a00*a01);
+  a00=(a41+a00);
+  a01=arg[13][10];
+  a02=arg[14][10];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][10]=a00;
+  a00=arg[12][11];
+  a01=(a07+a11);
+  a01=(a01*a09);
+  a02=(a15*a40);
+  a01=(a01-a02);
+  a02=(a13*a18);
+  a01=(a01+a02);
+  a00=(a00*a01);
+  a00=(a37+a00);
+  a01=arg[13][11];
+  a02=arg[14][11];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][11]=a00;
+  a00=arg[12][12];
+  a01=(a29*a40);
+  a02=(a35*a09);
+  a01=(a01-a02);
+  a02=(a23+a04);
+  a02=(a02*a18);
+  a01=(a01+a02);
+  a00=(a00*a01);
+  a00=(a43+a00);
+  a01=arg[13][12];
+  a02=arg[14][12];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][12]=a00;
+  return 0;
+}
+
+int chain_12_link_09_forward_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f10(arg, res, iw, w, mem);
+}
+
+int chain_12_link_09_forward_adapting_alloc_mem(void) {
+  return 0;
+}
+
+int chain_12_link_09_forward_adapting_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_12_link_09_forward_adapting_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_12_link_09_forward_adapting_checkout(void) {
+  return 0;
+}
+
+void chain_12_link_09_forward_adapting_release(int mem) {
+  (void)mem;
+}
+
+void chain_12_link_09_forward_adapting_incref(void) {
+}
+
+void chain_12_link_09_forward_adapting_decref(void) {
+}
+
+casadi_int chain_12_link_09_forward_adapting_n_in(void) { return 15;}
+
+casadi_int chain_12_link_09_forward_adapting_n_out(void) { return 7;}
+
+casadi_real chain_12_link_09_forward_adapting_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_12_link_09_forward_adapting_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "V_parent";
+    case 1: return "V_r_parent";
+    case 2: return "dV_r_parent";
+    case 3: return "g_up_parent";
+    case 4: return "q";
+    case 5: return "dq";
+    case 6: return "dq_r";
+    case 7: return "ddq_r";
+    case 8: return "origin_rotation";
+    case 9: return "origin_translation";
+    case 10: return "velocity_gain";
+    case 11: return "theta";
+    case 12: return "theta_rate_dt";
+    case 13: return "theta_lower";
+    case 14: return "theta_upper";
+    default: return 0;
+  }
+}
+
+const char* chain_12_link_09_forward_adapting_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "V";
+    case 1: return "V_r";
+    case 2: return "dV_r";
+    case 3: return "g_up";
+    case 4: return "F_star_r";
+    case 5: return "joint_rotation";
+    case 6: return "theta_next";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_link_09_forward_adapting_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s1;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s3;
+    case 9: return casadi_s1;
+    case 10: return casadi_s0;
+    case 11: return casadi_s4;
+    case 12: return casadi_s4;
+    case 13: return casadi_s4;
+    case 14: return casadi_s4;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_link_09_forward_adapting_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s1;
+    case 4: return casadi_s0;
+    case 5: return casadi_s3;
+    case 6: return casadi_s4;
+    default: return 0;
+  }
+}
+
+int chain_12_link_09_forward_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 15;
+  if (sz_res) *sz_res = 7;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_12_link_09_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 15*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 7*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_12_link_10_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
+static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57;
+  a00=arg[4][0];
+  a01=VDC_COS(a00);
+  a02=arg[8][0];
+  a03=arg[0][0];
+  a04=arg[0][4];
+  a05=arg[9][2];
+  a06=(a04*a05);
+  a07=arg[0][5];
+  a08=arg[9][1];
+  a09=(a07*a08);
+  a06=(a06-a09);
+  a03=(a03+a06);
+  a06=(a02*a03);
+  a09=arg[8][1];
+  a10=arg[0][1];
+  a11=arg[9][0];
+  a12=(a07*a11);
+  a13=arg[0][3];
+  a14=(a13*a05);
+  a12=(a12-a14);
+  a10=(a10+a12);
+  a12=(a09*a10);
+  a06=(a06+a12);
+  a12=arg[8][2];
+  a14=arg[0][2];
+  a15=(a13*a08);
+  a16=(a04*a11);
+  a15=(a15-a16);
+  a14=(a14+a15);
+  a15=(a12*a14);
+  a06=(a06+a15);
+  a15=(a01*a06);
+  a00=VDC_SIN(a00);
+  a16=arg[8][3];
+  a17=(a16*a03);
+  a18=arg[8][4];
+  a19=(a18*a10);
+  a17=(a17+a19);
+  a19=arg[8][5];
+  a20=(a19*a14);
+  a17=(a17+a20);
+  a20=(a00*a17);
+  a15=(a15+a20);
+  res[0][0]=a15;
+  a17=(a01*a17);
+  a06=(a00*a06);
+  a06=(a17-a06);
+  res[0][1]=a06;
+  a17=arg[8][6];
+  a03=(a17*a03);
+  a20=arg[8][7];
+  a10=(a20*a10);
+  a03=(a03+a10);
+  a10=arg[8][8];
+  a14=(a10*a14);
+  a03=(a03+a14);
+  res[0][2]=a03;
+  a14=(a02*a13);
+  a21=(a09*a04);
+  a14=(a14+a21);
+  a21=(a12*a07);
+  a14=(a14+a21);
+  a21=(a01*a14);
+  a22=(a16*a13);
+  a23=(a18*a04);
+  a22=(a22+a23);
+  a23=(a19*a07);
+  a22=(a22+a23);
+  a23=(a00*a22);
+  a21=(a21+a23);
+  res[0][3]=a21;
+  a22=(a01*a22);
+  a14=(a00*a14);
+  a14=(a22-a14);
+  res[0][4]=a14;
+  a13=(a17*a13);
+  a04=(a20*a04);
+  a04=(a13+a04);
+  a07=(a10*a07);
+  a04=(a04+a07);
+  a07=arg[5][0];
+  a04=(a04+a07);
+  res[0][5]=a04;
+  a13=arg[1][0];
+  a22=arg[1][4];
+  a23=(a22*a05);
+  a24=arg[1][5];
+  a25=(a24*a08);
+  a23=(a23-a25);
+  a13=(a13+a23);
+  a23=(a02*a13);
+  a25=arg[1][1];
+  a26=(a24*a11);
+  a27=arg[1][3];
+  a28=(a27*a05);
+  a26=(a26-a28);
+  a25=(a25+a26);
+  a26=(a09*a25);
+  a23=(a23+a26);
+  a26=arg[1][2];
+  a28=(a27*a08);
+  a29=(a22*a11);
+  a28=(a28-a29);
+  a26=(a26+a28);
+  a28=(a12*a26);
+  a23=(a23+a28);
+  a28=(a01*a23);
+  a29=(a16*a13);
+  a30=(a18*a25);
+  a29=(a29+a30);
+  a30=(a19*a26);
+  a29=(a29+a30);
+  a30=(a00*a29);
+  a28=(a28+a30);
+  res[1][0]=a28;
+  a30=(a01*a29);
+  a31=(a00*a23);
+  a30=(a30-a31);
+  res[1][1]=a30;
+  a13=(a17*a13);
+  a25=(a20*a25);
+  a13=(a13+a25);
+  a25=(a10*a26);
+  a13=(a13+a25);
+  res[1][2]=a13;
+  a25=(a02*a27);
+  a26=(a09*a22);
+  a25=(a25+a26);
+  a26=(a12*a24);
+  a25=(a25+a26);
+  a26=(a01*a25);
+  a31=(a16*a27);
+  a32=(a18*a22);
+  a31=(a31+a32);
+  a32=(a19*a24);
+  a31=(a31+a32);
+  a32=(a00*a31);
+  a26=(a26+a32);
+  res[1][3]=a26;
+  a32=(a01*a31);
+  a33=(a00*a25);
+  a32=(a32-a33);
+  res[1][4]=a32;
+  a27=(a17*a27);
+  a22=(a20*a22);
+  a22=(a27+a22);
+  a24=(a10*a24);
+  a22=(a22+a24);
+  a24=arg[6][0];
+  a22=(a22+a24);
+  res[1][5]=a22;
+  a24=(a01*a07);
+  a27=(a29*a24);
+  a07=(a00*a07);
+  a33=(a23*a07);
+  a27=(a27-a33);
+  a33=arg[2][0];
+  a34=arg[2][4];
+  a35=(a34*a05);
+  a36=arg[2][5];
+  a37=(a36*a08);
+  a35=(a35-a37);
+  a33=(a33+a35);
+  a35=(a02*a33);
+  a37=arg[2][1];
+  a38=(a36*a11);
+  a39=arg[2][3];
+  a05=(a39*a05);
+  a05=(a38-a05);
+  a05=(a37+a05);
+  a37=(a09*a05);
+  a35=(a35+a37);
+  a37=arg[2][2];
+  a08=(a39*a08);
+  a11=(a34*a11);
+  a08=(a08-a11);
+  a08=(a37+a08);
+  a11=(a12*a08);
+  a11=(a35+a11);
+  a35=(a01*a11);
+  a37=(a16*a33);
+  a38=(a18*a05);
+  a37=(a37+a38);
+  a38=(a19*a08);
+  a37=(a37+a38);
+  a38=(a00*a37);
+  a35=(a35+a38);
+  a27=(a27+a35);
+  res[2][0]=a27;
+  a35=(a01*a37);
+  a11=(a00*a11);
+  a11=(a35-a11);
+  a29=(a29*a07);
+  a23=(a23*a24);
+  a23=(a29+a23);
+  a11=(a11-a23);
+  res[2][1]=a11;
+  a23=(a17*a33);
+  a05=(a20*a05);
+  a05=(a23+a05);
+  a08=(a10*a08);
+  a05=(a05+a08);
+  res[2][2]=a05;
+  a08=(a31*a24);
+  a23=(a25*a07);
+  a08=(a08-a23);
+  a23=(a02*a39);
+  a29=(a09*a34);
+  a23=(a23+a29);
+  a29=(a12*a36);
+  a23=(a23+a29);
+  a29=(a01*a23);
+  a33=(a16*a39);
+  a35=(a18*a34);
+  a33=(a33+a35);
+  a35=(a19*a36);
+  a33=(a33+a35);
+  a35=(a00*a33);
+  a29=(a29+a35);
+  a08=(a08+a29);
+  res[2][3]=a08;
+  a29=(a01*a33);
+  a23=(a00*a23);
+  a23=(a29-a23);
+  a07=(a31*a07);
+  a24=(a25*a24);
+  a07=(a07+a24);
+  a07=(a23-a07);
+  res[2][4]=a07;
+  a23=(a17*a39);
+  a24=(a20*a34);
+  a23=(a23+a24);
+  a24=(a10*a36);
+  a23=(a23+a24);
+  a24=arg[7][0];
+  a23=(a23+a24);
+  res[2][5]=a23;
+  a24=arg[3][0];
+  a02=(a02*a24);
+  a25=arg[3][1];
+  a09=(a09*a25);
+  a02=(a02+a09);
+  a09=arg[3][2];
+  a12=(a12*a09);
+  a02=(a02+a12);
+  a12=(a01*a02);
+  a16=(a16*a24);
+  a18=(a18*a25);
+  a16=(a16+a18);
+  a18=(a19*a09);
+  a16=(a16+a18);
+  a18=(a00*a16);
+  a12=(a12+a18);
+  res[3][0]=a12;
+  a16=(a01*a16);
+  a02=(a00*a02);
+  a02=(a16-a02);
+  res[3][1]=a02;
+  a16=(a17*a24);
+  a17=(a20*a25);
+  a16=(a16+a17);
+  a09=(a10*a09);
+  a09=(a16+a09);
+  res[3][2]=a09;
+  a10=(a13*a14);
+  a16=(a30*a04);
+  a17=(a10-a16);
+  a17=(a27+a17);
+  a17=(a17+a12);
+  a18=arg[11][0];
+  a19=(a17*a18);
+  a20=(a32*a14);
+  a24=(a22*a04);
+  a25=(a20+a24);
+  a29=arg[11][1];
+  a25=(a25*a29);
+  a19=(a19-a25);
+  a25=(a26*a14);
+  a31=(a25-a23);
+  a33=arg[11][2];
+  a34=(a31*a33);
+  a19=(a19+a34);
+  a34=(a26*a04);
+  a35=(a07+a34);
+  a36=arg[11][3];
+  a37=(a35*a36);
+  a19=(a19+a37);
+  a37=arg[10][0];
+  a38=(a28-a15);
+  a37=(a37*a38);
+  a19=(a19+a37);
+  res[4][0]=a19;
+  a19=(a28*a04);
+  a37=(a13*a21);
+  a38=(a19-a37);
+  a38=(a11+a38);
+  a38=(a38+a02);
+  a39=(a38*a18);
+  a40=(a32*a21);
+  a41=(a23+a40);
+  a42=(a41*a29);
+  a39=(a39+a42);
+  a42=(a26*a21);
+  a43=(a42+a24);
+  a43=(a43*a33);
+  a39=(a39-a43);
+  a43=(a32*a04);
+  a44=(a43-a08);
+  a45=(a44*a36);
+  a39=(a39+a45);
+  a45=arg[10][1];
+  a46=(a30-a06);
+  a45=(a45*a46);
+  a39=(a39+a45);
+  res[4][1]=a39;
+  a39=(a30*a21);
+  a45=(a28*a14);
+  a46=(a39-a45);
+  a46=(a05+a46);
+  a46=(a46+a09);
+  a47=(a46*a18);
+  a48=(a22*a21);
+  a49=(a48-a07);
+  a50=(a49*a29);
+  a47=(a47+a50);
+  a50=(a22*a14);
+  a51=(a08+a50);
+  a52=(a51*a33);
+  a47=(a47+a52);
+  a52=(a42+a20);
+  a52=(a52*a36);
+  a47=(a47-a52);
+  a52=arg[10][2];
+  a53=(a13-a03);
+  a52=(a52*a53);
+  a47=(a47+a52);
+  res[4][2]=a47;
+  a46=(a46*a33);
+  a19=(a37-a19);
+  a19=(a19-a11);
+  a19=(a19-a02);
+  a19=(a19*a36);
+  a19=(a46+a19);
+  a37=(a50-a43);
+  a46=arg[11][4];
+  a47=(a37*a46);
+  a19=(a19+a47);
+  a47=(a14+a14);
+  a52=(a22*a47);
+  a52=(a52-a43);
+  a52=(a08+a52);
+  a53=arg[11][5];
+  a52=(a52*a53);
+  a19=(a19+a52);
+  a52=(a04+a04);
+  a54=(a32*a52);
+  a54=(a50-a54);
+  a54=(a08+a54);
+  a55=arg[11][6];
+  a54=(a54*a55);
+  a19=(a19+a54);
+  a54=arg[11][7];
+  a49=(a49*a54);
+  a19=(a19+a49);
+  a49=arg[11][8];
+  a41=(a41*a49);
+  a19=(a19-a41);
+  a41=(a24-a20);
+  a56=arg[11][9];
+  a41=(a41*a56);
+  a19=(a19+a41);
+  a37=(a08+a37);
+  a41=arg[11][10];
+  a37=(a37*a41);
+  a19=(a19+a37);
+  a37=arg[11][11];
+  a43=(a43*a37);
+  a19=(a19-a43);
+  a43=arg[11][12];
+  a50=(a50*a43);
+  a19=(a19+a50);
+  a50=arg[10][3];
+  a57=(a26-a21);
+  a50=(a50*a57);
+  a19=(a19+a50);
+  res[4][3]=a19;
+  a19=(a45-a39);
+  a19=(a19-a05);
+  a19=(a19-a09);
+  a19=(a19*a29);
+  a17=(a17*a36);
+  a17=(a19+a17);
+  a19=(a21+a21);
+  a39=(a22*a19);
+  a39=(a34-a39);
+  a39=(a07+a39);
+  a39=(a39*a46);
+  a17=(a17+a39);
+  a39=(a34-a48);
+  a45=(a39*a53);
+  a17=(a17+a45);
+  a45=(a26*a52);
+  a45=(a45-a48);
+  a45=(a07+a45);
+  a45=(a45*a55);
+  a17=(a17+a45);
+  a45=(a51*a54);
+  a17=(a17-a45);
+  a24=(a42-a24);
+  a24=(a24*a49);
+  a17=(a17+a24);
+  a24=(a31*a56);
+  a17=(a17+a24);
+  a24=(a34*a41);
+  a17=(a17+a24);
+  a24=(a07+a39);
+  a24=(a24*a37);
+  a17=(a17+a24);
+  a24=(a48*a43);
+  a17=(a17-a24);
+  a24=arg[10][4];
+  a31=(a32-a14);
+  a24=(a24*a31);
+  a17=(a17+a24);
+  res[4][4]=a17;
+  a17=(a38*a29);
+  a10=(a16-a10);
+  a10=(a10-a27);
+  a10=(a10-a12);
+  a10=(a10*a33);
+  a10=(a17+a10);
+  a16=(a32*a19);
+  a16=(a16-a25);
+  a16=(a23+a16);
+  a16=(a16*a46);
+  a10=(a10+a16);
+  a16=(a26*a47);
+  a16=(a40-a16);
+  a16=(a23+a16);
+  a16=(a16*a53);
+  a10=(a10+a16);
+  a16=(a40-a25);
+  a17=(a16*a55);
+  a10=(a10+a17);
+  a17=(a20-a42);
+  a17=(a17*a54);
+  a10=(a10+a17);
+  a17=(a44*a49);
+  a10=(a10+a17);
+  a17=(a35*a56);
+  a10=(a10-a17);
+  a17=(a25*a41);
+  a10=(a10-a17);
+  a17=(a40*a37);
+  a10=(a10+a17);
+  a16=(a23+a16);
+  a16=(a16*a43);
+  a10=(a10+a16);
+  a16=arg[10][5];
+  a17=(a22-a04);
+  a16=(a16*a17);
+  a10=(a10+a16);
+  res[4][5]=a10;
+  res[5][0]=a01;
+  res[5][1]=a00;
+  a10=0.;
+  res[5][2]=a10;
+  a00=(-a00);
+  res[5][3]=a00;
+  res[5][4]=a01;
+  res[5][5]=a10;
+  res[5][6]=a10;
+  res[5][7]=a10;
+  a00=1.;
+  res[5][8]=a00;
+  a00=arg[12][0];
+  a01=(a13*a14);
+  a10=(a30*a04);
+  a16=(a01-a10);
+  a16=(a27+a16);
+  a16=(a16+a12);
+  a15=(a28-a15);
+  a17=(a16*a15);
+  a19=(a28*a04);
+  a20=(a13*a21);
+  a24=(a19-a20);
+  a24=(a11+a24);
+  a24=(a24+a02);
+  a06=(a30-a06);
+  a25=(a24*a06);
+  a17=(a17+a25);
+  a25=(a30*a21);
+  a28=(a28*a14);
+  a30=(a25-a28);
+  a30=(a05+a30);
+  a30=(a30+a09);
+  a03=(a13-a03);
+  a13=(a30*a03);
+  a13=(a17+a13);
+  a00=(a00*a13);
+  a00=(a18+a00);
+  a13=arg[13][0];
+  a17=arg[14][0];
+  a17=(a17<a00?a17:a00);
+  a00=(a00<a13?a13:a17);
+  res[6][0]=a00;
+  a00=arg[12][1];
+  a13=(a32*a21);
+  a17=(a23+a13);
+  a18=(a17*a06);
+  a31=(a32*a14);
+  a34=(a22*a04);
+  a35=(a31+a34);
+  a35=(a35*a15);
+  a18=(a18-a35);
+  a35=(a22*a21);
+  a38=(a35-a07);
+  a39=(a38*a03);
+  a18=(a18+a39);
+  a25=(a28-a25);
+  a05=(a25-a05);
+  a05=(a05-a09);
+  a09=(a32-a14);
+  a05=(a05*a09);
+  a05=(a18+a05);
+  a18=(a22-a04);
+  a24=(a24*a18);
+  a05=(a05+a24);
+  a00=(a00*a05);
+  a00=(a29+a00);
+  a05=arg[13][1];
+  a24=arg[14][1];
+  a24=(a24<a00?a24:a00);
+  a00=(a00<a05?a05:a24);
+  res[6][1]=a00;
+  a00=arg[12][2];
+  a05=(a26*a14);
+  a24=(a05-a23);
+  a25=(a24*a15);
+  a28=(a26*a21);
+  a29=(a28+a34);
+  a29=(a29*a06);
+  a25=(a25-a29);
+  a29=(a22*a14);
+  a39=(a08+a29);
+  a40=(a39*a03);
+  a25=(a25+a40);
+  a40=(a26-a21);
+  a30=(a30*a40);
+  a25=(a25+a30);
+  a01=(a10-a01);
+  a01=(a01-a27);
+  a01=(a01-a12);
+  a01=(a01*a18);
+  a01=(a25+a01);
+  a00=(a00*a01);
+  a00=(a33+a00);
+  a01=arg[13][2];
+  a10=arg[14][2];
+  a10=(a10<a00?a10:a00);
+  a00=(a00<a01?a01:a10);
+  res[6][2]=a00;
+  a00=arg[12][3];
+  a01=(a26*a04);
+  a10=(a07+a01);
+  a12=(a10*a15);
+  a15=(a32*a04);
+  a25=(a15-a08);
+  a06=(a25*a06);
+  a06=(a12+a06);
+  a12=(a28+a31);
+  a03=(a12*a03);
+  a03=(a06-a03);
+  a06=(a20-a19);
+  a06=(a06-a11);
+  a02=(a06-a02);
+  a02=(a02*a40);
+  a02=(a03+a02);
+  a03=(a16*a09);
+  a02=(a02+a03);
+  a00=(a00*a02);
+  a00=(a36+a00);
+  a02=arg[13][3];
+  a03=arg[14][3];
+  a03=(a03<a00?a03:a00);
+  a00=(a00<a02?a02:a03);
+  res[6][3]=a00;
+  a00=arg[12][4];
+  a02=(a29-a15);
+  a03=(a02*a40);
+  a06=(a21+a21);
+  a11=(a22*a06);
+  a11=(a01-a11);
+  a11=(a07+a11);
+  a11=(a11*a09);
+  a03=(a03+a11);
+  a06=(a32*a06);
+  a06=(a06-a05);
+  a06=(a23+a06);
+  a06=(a06*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a46+a00);
+  a03=arg[13][4];
+  a06=arg[14][4];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][4]=a00;
+  a00=arg[12][5];
+  a03=(a14+a14);
+  a06=(a22*a03);
+  a06=(a06-a15);
+  a06=(a08+a06);
+  a06=(a06*a40);
+  a11=(a01-a35);
+  a12=(a11*a09);
+  a06=(a06+a12);
+  a03=(a26*a03);
+  a03=(a13-a03);
+  a03=(a23+a03);
+  a03=(a03*a18);
+  a03=(a06+a03);
+  a00=(a00*a03);
+  a00=(a53+a00);
+  a03=arg[13][5];
+  a06=arg[14][5];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][5]=a00;
+  a00=arg[12][6];
+  a03=(a04+a04);
+  a04=(a32*a03);
+  a04=(a29-a04);
+  a04=(a08+a04);
+  a04=(a04*a40);
+  a03=(a26*a03);
+  a03=(a03-a35);
+  a03=(a07+a03);
+  a03=(a03*a09);
+  a03=(a04+a03);
+  a04=(a13-a05);
+  a06=(a04*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a55+a00);
+  a03=arg[13][6];
+  a06=arg[14][6];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][6]=a00;
+  a00=arg[12][7];
+  a03=(a38*a40);
+  a06=(a39*a09);
+  a03=(a03-a06);
+  a06=(a31-a28);
+  a06=(a06*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a54+a00);
+  a03=arg[13][7];
+  a06=arg[14][7];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][7]=a00;
+  a00=arg[12][8];
+  a03=(a28-a34);
+  a03=(a03*a09);
+  a06=(a17*a40);
+  a03=(a03-a06);
+  a06=(a25*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a49+a00);
+  a03=arg[13][8];
+  a06=arg[14][8];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][8]=a00;
+  a00=arg[12][9];
+  a03=(a34-a31);
+  a03=(a03*a40);
+  a06=(a24*a09);
+  a03=(a03+a06);
+  a06=(a10*a18);
+  a03=(a03-a06);
+  a00=(a00*a03);
+  a00=(a56+a00);
+  a03=arg[13][9];
+  a06=arg[14][9];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][9]=a00;
+  a00=arg[12][10];
+  a02=(a08+a02);
+  a02=(a02*a40);
+  a01=(a01*a09);
+  a01=(a02+a01);
+  a02=(a05*a18);
+  a01=(a01-a02);
+  a00=(a00*a01);
+  a00=(a41+a00);
+  a01=arg[13][10];
+  a02=arg[14][10];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][10]=a00;
+  a00=arg[12][11];
+  a01=(a07+a11);
+  a01=(a01*a09);
+  a02=(a15*a40);
+  a01=(a01-a02);
+  a02=(a13*a18);
+  a01=(a01+a02);
+  a00=(a00*a01);
+  a00=(a37+a00);
+  a01=arg[13][11];
+  a02=arg[14][11];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][11]=a00;
+  a00=arg[12][12];
+  a01=(a29*a40);
+  a02=(a35*a09);
+  a01=(a01-a02);
+  a02=(a23+a04);
+  a02=(a02*a18);
+  a01=(a01+a02);
+  a00=(a00*a01);
+  a00=(a43+a00);
+  a01=arg[13][12];
+  a02=arg[14][12];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][12]=a00;
+  return 0;
+}
+
+int chain_12_link_10_forward_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f11(arg, res, iw, w, mem);
+}
+
+int chain_12_link_10_forward_adapting_alloc_mem(void) {
+  return 0;
+}
+
+int chain_12_link_10_forward_adapting_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_12_link_10_forward_adapting_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_12_link_10_forward_adapting_checkout(void) {
+  return 0;
+}
+
+void chain_12_link_10_forward_adapting_release(int mem) {
+  (void)mem;
+}
+
+void chain_12_link_10_forward_adapting_incref(void) {
+}
+
+void chain_12_link_10_forward_adapting_decref(void) {
+}
+
+casadi_int chain_12_link_10_forward_adapting_n_in(void) { return 15;}
+
+casadi_int chain_12_link_10_forward_adapting_n_out(void) { return 7;}
+
+casadi_real chain_12_link_10_forward_adapting_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_12_link_10_forward_adapting_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "V_parent";
+    case 1: return "V_r_parent";
+    case 2: return "dV_r_parent";
+    case 3: return "g_up_parent";
+    case 4: return "q";
+    case 5: return "dq";
+    case 6: return "dq_r";
+    case 7: return "ddq_r";
+    case 8: return "origin_rotation";
+    case 9: return "origin_translation";
+    case 10: return "velocity_gain";
+    case 11: return "theta";
+    case 12: return "theta_rate_dt";
+    case 13: return "theta_lower";
+    case 14: return "theta_upper";
+    default: return 0;
+  }
+}
+
+const char* chain_12_link_10_forward_adapting_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "V";
+    case 1: return "V_r";
+    case 2: return "dV_r";
+    case 3: return "g_up";
+    case 4: return "F_star_r";
+    case 5: return "joint_rotation";
+    case 6: return "theta_next";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_link_10_forward_adapting_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s1;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s3;
+    case 9: return casadi_s1;
+    case 10: return casadi_s0;
+    case 11: return casadi_s4;
+    case 12: return casadi_s4;
+    case 13: return casadi_s4;
+    case 14: return casadi_s4;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_link_10_forward_adapting_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s1;
+    case 4: return casadi_s0;
+    case 5: return casadi_s3;
+    case 6: return casadi_s4;
+    default: return 0;
+  }
+}
+
+int chain_12_link_10_forward_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 15;
+  if (sz_res) *sz_res = 7;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_12_link_10_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 15*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 7*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_12_link_11_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
+static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57;
+  a00=arg[4][0];
+  a01=VDC_COS(a00);
+  a02=arg[8][0];
+  a03=arg[0][0];
+  a04=arg[0][4];
+  a05=arg[9][2];
+  a06=(a04*a05);
+  a07=arg[0][5];
+  a08=arg[9][1];
+  a09=(a07*a08);
+  a06=(a06-a09);
+  a03=(a03+a06);
+  a06=(a02*a03);
+  a09=arg[8][1];
+  a10=arg[0][1];
+  a11=arg[9][0];
+  a12=(a07*a11);
+  a13=arg[0][3];
+  a14=(a13*a05);
+  a12=(a12-a14);
+  a10=(a10+a12);
+  a12=(a09*a10);
+  a06=(a06+a12);
+  a12=arg[8][2];
+  a14=arg[0][2];
+  a15=(a13*a08);
+  a16=(a04*a11);
+  a15=(a15-a16);
+  a14=(a14+a15);
+  a15=(a12*a14);
+  a06=(a06+a15);
+  a15=(a01*a06);
+  a00=VDC_SIN(a00);
+  a16=arg[8][3];
+  a17=(a16*a03);
+  a18=arg[8][4];
+  a19=(a18*a10);
+  a17=(a17+a19);
+  a19=arg[8][5];
+  a20=(a19*a14);
+  a17=(a17+a20);
+  a20=(a00*a17);
+  a15=(a15+a20);
+  res[0][0]=a15;
+  a17=(a01*a17);
+  a06=(a00*a06);
+  a06=(a17-a06);
+  res[0][1]=a06;
+  a17=arg[8][6];
+  a03=(a17*a03);
+  a20=arg[8][7];
+  a10=(a20*a10);
+  a03=(a03+a10);
+  a10=arg[8][8];
+  a14=(a10*a14);
+  a03=(a03+a14);
+  res[0][2]=a03;
+  a14=(a02*a13);
+  a21=(a09*a04);
+  a14=(a14+a21);
+  a21=(a12*a07);
+  a14=(a14+a21);
+  a21=(a01*a14);
+  a22=(a16*a13);
+  a23=(a18*a04);
+  a22=(a22+a23);
+  a23=(a19*a07);
+  a22=(a22+a23);
+  a23=(a00*a22);
+  a21=(a21+a23);
+  res[0][3]=a21;
+  a22=(a01*a22);
+  a14=(a00*a14);
+  a14=(a22-a14);
+  res[0][4]=a14;
+  a13=(a17*a13);
+  a04=(a20*a04);
+  a04=(a13+a04);
+  a07=(a10*a07);
+  a04=(a04+a07);
+  a07=arg[5][0];
+  a04=(a04+a07);
+  res[0][5]=a04;
+  a13=arg[1][0];
+  a22=arg[1][4];
+  a23=(a22*a05);
+  a24=arg[1][5];
+  a25=(a24*a08);
+  a23=(a23-a25);
+  a13=(a13+a23);
+  a23=(a02*a13);
+  a25=arg[1][1];
+  a26=(a24*a11);
+  a27=arg[1][3];
+  a28=(a27*a05);
+  a26=(a26-a28);
+  a25=(a25+a26);
+  a26=(a09*a25);
+  a23=(a23+a26);
+  a26=arg[1][2];
+  a28=(a27*a08);
+  a29=(a22*a11);
+  a28=(a28-a29);
+  a26=(a26+a28);
+  a28=(a12*a26);
+  a23=(a23+a28);
+  a28=(a01*a23);
+  a29=(a16*a13);
+  a30=(a18*a25);
+  a29=(a29+a30);
+  a30=(a19*a26);
+  a29=(a29+a30);
+  a30=(a00*a29);
+  a28=(a28+a30);
+  res[1][0]=a28;
+  a30=(a01*a29);
+  a31=(a00*a23);
+  a30=(a30-a31);
+  res[1][1]=a30;
+  a13=(a17*a13);
+  a25=(a20*a25);
+  a13=(a13+a25);
+  a25=(a10*a26);
+  a13=(a13+a25);
+  res[1][2]=a13;
+  a25=(a02*a27);
+  a26=(a09*a22);
+  a25=(a25+a26);
+  a26=(a12*a24);
+  a25=(a25+a26);
+  a26=(a01*a25);
+  a31=(a16*a27);
+  a32=(a18*a22);
+  a31=(a31+a32);
+  a32=(a19*a24);
+  a31=(a31+a32);
+  a32=(a00*a31);
+  a26=(a26+a32);
+  res[1][3]=a26;
+  a32=(a01*a31);
+  a33=(a00*a25);
+  a32=(a32-a33);
+  res[1][4]=a32;
+  a27=(a17*a27);
+  a22=(a20*a22);
+  a22=(a27+a22);
+  a24=(a10*a24);
+  a22=(a22+a24);
+  a24=arg[6][0];
+  a22=(a22+a24);
+  res[1][5]=a22;
+  a24=(a01*a07);
+  a27=(a29*a24);
+  a07=(a00*a07);
+  a33=(a23*a07);
+  a27=(a27-a33);
+  a33=arg[2][0];
+  a34=arg[2][4];
+  a35=(a34*a05);
+  a36=arg[2][5];
+  a37=(a36*a08);
+  a35=(a35-a37);
+  a33=(a33+a35);
+  a35=(a02*a33);
+  a37=arg[2][1];
+  a38=(a36*a11);
+  a39=arg[2][3];
+  a05=(a39*a05);
+  a05=(a38-a05);
+  a05=(a37+a05);
+  a37=(a09*a05);
+  a35=(a35+a37);
+  a37=arg[2][2];
+  a08=(a39*a08);
+  a11=(a34*a11);
+  a08=(a08-a11);
+  a08=(a37+a08);
+  a11=(a12*a08);
+  a11=(a35+a11);
+  a35=(a01*a11);
+  a37=(a16*a33);
+  a38=(a18*a05);
+  a37=(a37+a38);
+  a38=(a19*a08);
+  a37=(a37+a38);
+  a38=(a00*a37);
+  a35=(a35+a38);
+  a27=(a27+a35);
+  res[2][0]=a27;
+  a35=(a01*a37);
+  a11=(a00*a11);
+  a11=(a35-a11);
+  a29=(a29*a07);
+  a23=(a23*a24);
+  a23=(a29+a23);
+  a11=(a11-a23);
+  res[2][1]=a11;
+  a23=(a17*a33);
+  a05=(a20*a05);
+  a05=(a23+a05);
+  a08=(a10*a08);
+  a05=(a05+a08);
+  res[2][2]=a05;
+  a08=(a31*a24);
+  a23=(a25*a07);
+  a08=(a08-a23);
+  a23=(a02*a39);
+  a29=(a09*a34);
+  a23=(a23+a29);
+  a29=(a12*a36);
+  a23=(a23+a29);
+  a29=(a01*a23);
+  a33=(a16*a39);
+  a35=(a18*a34);
+  a33=(a33+a35);
+  a35=(a19*a36);
+  a33=(a33+a35);
+  a35=(a00*a33);
+  a29=(a29+a35);
+  a08=(a08+a29);
+  res[2][3]=a08;
+  a29=(a01*a33);
+  a23=(a00*a23);
+  a23=(a29-a23);
+  a07=(a31*a07);
+  a24=(a25*a24);
+  a07=(a07+a24);
+  a07=(a23-a07);
+  res[2][4]=a07;
+  a23=(a17*a39);
+  a24=(a20*a34);
+  a23=(a23+a24);
+  a24=(a10*a36);
+  a23=(a23+a24);
+  a24=arg[7][0];
+  a23=(a23+a24);
+  res[2][5]=a23;
+  a24=arg[3][0];
+  a02=(a02*a24);
+  a25=arg[3][1];
+  a09=(a09*a25);
+  a02=(a02+a09);
+  a09=arg[3][2];
+  a12=(a12*a09);
+  a02=(a02+a12);
+  a12=(a01*a02);
+  a16=(a16*a24);
+  a18=(a18*a25);
+  a16=(a16+a18);
+  a18=(a19*a09);
+  a16=(a16+a18);
+  a18=(a00*a16);
+  a12=(a12+a18);
+  res[3][0]=a12;
+  a16=(a01*a16);
+  a02=(a00*a02);
+  a02=(a16-a02);
+  res[3][1]=a02;
+  a16=(a17*a24);
+  a17=(a20*a25);
+  a16=(a16+a17);
+  a09=(a10*a09);
+  a09=(a16+a09);
+  res[3][2]=a09;
+  a10=(a13*a14);
+  a16=(a30*a04);
+  a17=(a10-a16);
+  a17=(a27+a17);
+  a17=(a17+a12);
+  a18=arg[11][0];
+  a19=(a17*a18);
+  a20=(a32*a14);
+  a24=(a22*a04);
+  a25=(a20+a24);
+  a29=arg[11][1];
+  a25=(a25*a29);
+  a19=(a19-a25);
+  a25=(a26*a14);
+  a31=(a25-a23);
+  a33=arg[11][2];
+  a34=(a31*a33);
+  a19=(a19+a34);
+  a34=(a26*a04);
+  a35=(a07+a34);
+  a36=arg[11][3];
+  a37=(a35*a36);
+  a19=(a19+a37);
+  a37=arg[10][0];
+  a38=(a28-a15);
+  a37=(a37*a38);
+  a19=(a19+a37);
+  res[4][0]=a19;
+  a19=(a28*a04);
+  a37=(a13*a21);
+  a38=(a19-a37);
+  a38=(a11+a38);
+  a38=(a38+a02);
+  a39=(a38*a18);
+  a40=(a32*a21);
+  a41=(a23+a40);
+  a42=(a41*a29);
+  a39=(a39+a42);
+  a42=(a26*a21);
+  a43=(a42+a24);
+  a43=(a43*a33);
+  a39=(a39-a43);
+  a43=(a32*a04);
+  a44=(a43-a08);
+  a45=(a44*a36);
+  a39=(a39+a45);
+  a45=arg[10][1];
+  a46=(a30-a06);
+  a45=(a45*a46);
+  a39=(a39+a45);
+  res[4][1]=a39;
+  a39=(a30*a21);
+  a45=(a28*a14);
+  a46=(a39-a45);
+  a46=(a05+a46);
+  a46=(a46+a09);
+  a47=(a46*a18);
+  a48=(a22*a21);
+  a49=(a48-a07);
+  a50=(a49*a29);
+  a47=(a47+a50);
+  a50=(a22*a14);
+  a51=(a08+a50);
+  a52=(a51*a33);
+  a47=(a47+a52);
+  a52=(a42+a20);
+  a52=(a52*a36);
+  a47=(a47-a52);
+  a52=arg[10][2];
+  a53=(a13-a03);
+  a52=(a52*a53);
+  a47=(a47+a52);
+  res[4][2]=a47;
+  a46=(a46*a33);
+  a19=(a37-a19);
+  a19=(a19-a11);
+  a19=(a19-a02);
+  a19=(a19*a36);
+  a19=(a46+a19);
+  a37=(a50-a43);
+  a46=arg[11][4];
+  a47=(a37*a46);
+  a19=(a19+a47);
+  a47=(a14+a14);
+  a52=(a22*a47);
+  a52=(a52-a43);
+  a52=(a08+a52);
+  a53=arg[11][5];
+  a52=(a52*a53);
+  a19=(a19+a52);
+  a52=(a04+a04);
+  a54=(a32*a52);
+  a54=(a50-a54);
+  a54=(a08+a54);
+  a55=arg[11][6];
+  a54=(a54*a55);
+  a19=(a19+a54);
+  a54=arg[11][7];
+  a49=(a49*a54);
+  a19=(a19+a49);
+  a49=arg[11][8];
+  a41=(a41*a49);
+  a19=(a19-a41);
+  a41=(a24-a20);
+  a56=arg[11][9];
+  a41=(a41*a56);
+  a19=(a19+a41);
+  a37=(a08+a37);
+  a41=arg[11][10];
+  a37=(a37*a41);
+  a19=(a19+a37);
+  a37=arg[11][11];
+  a43=(a43*a37);
+  a19=(a19-a43);
+  a43=arg[11][12];
+  a50=(a50*a43);
+  a19=(a19+a50);
+  a50=arg[10][3];
+  a57=(a26-a21);
+  a50=(a50*a57);
+  a19=(a19+a50);
+  res[4][3]=a19;
+  a19=(a45-a39);
+  a19=(a19-a05);
+  a19=(a19-a09);
+  a19=(a19*a29);
+  a17=(a17*a36);
+  a17=(a19+a17);
+  a19=(a21+a21);
+  a39=(a22*a19);
+  a39=(a34-a39);
+  a39=(a07+a39);
+  a39=(a39*a46);
+  a17=(a17+a39);
+  a39=(a34-a48);
+  a45=(a39*a53);
+  a17=(a17+a45);
+  a45=(a26*a52);
+  a45=(a45-a48);
+  a45=(a07+a45);
+  a45=(a45*a55);
+  a17=(a17+a45);
+  a45=(a51*a54);
+  a17=(a17-a45);
+  a24=(a42-a24);
+  a24=(a24*a49);
+  a17=(a17+a24);
+  a24=(a31*a56);
+  a17=(a17+a24);
+  a24=(a34*a41);
+  a17=(a17+a24);
+  a24=(a07+a39);
+  a24=(a24*a37);
+  a17=(a17+a24);
+  a24=(a48*a43);
+  a17=(a17-a24);
+  a24=arg[10][4];
+  a31=(a32-a14);
+  a24=(a24*a31);
+  a17=(a17+a24);
+  res[4][4]=a17;
+  a17=(a38*a29);
+  a10=(a16-a10);
+  a10=(a10-a27);
+  a10=(a10-a12);
+  a10=(a10*a33);
+  a10=(a17+a10);
+  a16=(a32*a19);
+  a16=(a16-a25);
+  a16=(a23+a16);
+  a16=(a16*a46);
+  a10=(a10+a16);
+  a16=(a26*a47);
+  a16=(a40-a16);
+  a16=(a23+a16);
+  a16=(a16*a53);
+  a10=(a10+a16);
+  a16=(a40-a25);
+  a17=(a16*a55);
+  a10=(a10+a17);
+  a17=(a20-a42);
+  a17=(a17*a54);
+  a10=(a10+a17);
+  a17=(a44*a49);
+  a10=(a10+a17);
+  a17=(a35*a56);
+  a10=(a10-a17);
+  a17=(a25*a41);
+  a10=(a10-a17);
+  a17=(a40*a37);
+  a10=(a10+a17);
+  a16=(a23+a16);
+  a16=(a16*a43);
+  a10=(a10+a16);
+  a16=arg[10][5];
+  a17=(a22-a04);
+  a16=(a16*a17);
+  a10=(a10+a16);
+  res[4][5]=a10;
+  res[5][0]=a01;
+  res[5][1]=a00;
+  a10=0.;
+  res[5][2]=a10;
+  a00=(-a00);
+  res[5][3]=a00;
+  res[5][4]=a01;
+  res[5][5]=a10;
+  res[5][6]=a10;
+  res[5][7]=a10;
+  a00=1.;
+  res[5][8]=a00;
+  a00=arg[12][0];
+  a01=(a13*a14);
+  a10=(a30*a04);
+  a16=(a01-a10);
+  a16=(a27+a16);
+  a16=(a16+a12);
+  a15=(a28-a15);
+  a17=(a16*a15);
+  a19=(a28*a04);
+  a20=(a13*a21);
+  a24=(a19-a20);
+  a24=(a11+a24);
+  a24=(a24+a02);
+  a06=(a30-a06);
+  a25=(a24*a06);
+  a17=(a17+a25);
+  a25=(a30*a21);
+  a28=(a28*a14);
+  a30=(a25-a28);
+  a30=(a05+a30);
+  a30=(a30+a09);
+  a03=(a13-a03);
+  a13=(a30*a03);
+  a13=(a17+a13);
+  a00=(a00*a13);
+  a00=(a18+a00);
+  a13=arg[13][0];
+  a17=arg[14][0];
+  a17=(a17<a00?a17:a00);
+  a00=(a00<a13?a13:a17);
+  res[6][0]=a00;
+  a00=arg[12][1];
+  a13=(a32*a21);
+  a17=(a23+a13);
+  a18=(a17*a06);
+  a31=(a32*a14);
+  a34=(a22*a04);
+  a35=(a31+a34);
+  a35=(a35*a15);
+  a18=(a18-a35);
+  a35=(a22*a21);
+  a38=(a35-a07);
+  a39=(a38*a03);
+  a18=(a18+a39);
+  a25=(a28-a25);
+  a05=(a25-a05);
+  a05=(a05-a09);
+  a09=(a32-a14);
+  a05=(a05*a09);
+  a05=(a18+a05);
+  a18=(a22-a04);
+  a24=(a24*a18);
+  a05=(a05+a24);
+  a00=(a00*a05);
+  a00=(a29+a00);
+  a05=arg[13][1];
+  a24=arg[14][1];
+  a24=(a24<a00?a24:a00);
+  a00=(a00<a05?a05:a24);
+  res[6][1]=a00;
+  a00=arg[12][2];
+  a05=(a26*a14);
+  a24=(a05-a23);
+  a25=(a24*a15);
+  a28=(a26*a21);
+  a29=(a28+a34);
+  a29=(a29*a06);
+  a25=(a25-a29);
+  a29=(a22*a14);
+  a39=(a08+a29);
+  a40=(a39*a03);
+  a25=(a25+a40);
+  a40=(a26-a21);
+  a30=(a30*a40);
+  a25=(a25+a30);
+  a01=(a10-a01);
+  a01=(a01-a27);
+  a01=(a01-a12);
+  a01=(a01*a18);
+  a01=(a25+a01);
+  a00=(a00*a01);
+  a00=(a33+a00);
+  a01=arg[13][2];
+  a10=arg[14][2];
+  a10=(a10<a00?a10:a00);
+  a00=(a00<a01?a01:a10);
+  res[6][2]=a00;
+  a00=arg[12][3];
+  a01=(a26*a04);
+  a10=(a07+a01);
+  a12=(a10*a15);
+  a15=(a32*a04);
+  a25=(a15-a08);
+  a06=(a25*a06);
+  a06=(a12+a06);
+  a12=(a28+a31);
+  a03=(a12*a03);
+  a03=(a06-a03);
+  a06=(a20-a19);
+  a06=(a06-a11);
+  a02=(a06-a02);
+  a02=(a02*a40);
+  a02=(a03+a02);
+  a03=(a16*a09);
+  a02=(a02+a03);
+  a00=(a00*a02);
+  a00=(a36+a00);
+  a02=arg[13][3];
+  a03=arg[14][3];
+  a03=(a03<a00?a03:a00);
+  a00=(a00<a02?a02:a03);
+  res[6][3]=a00;
+  a00=arg[12][4];
+  a02=(a29-a15);
+  a03=(a02*a40);
+  a06=(a21+a21);
+  a11=(a22*a06);
+  a11=(a01-a11);
+  a11=(a07+a11);
+  a11=(a11*a09);
+  a03=(a03+a11);
+  a06=(a32*a06);
+  a06=(a06-a05);
+  a06=(a23+a06);
+  a06=(a06*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a46+a00);
+  a03=arg[13][4];
+  a06=arg[14][4];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][4]=a00;
+  a00=arg[12][5];
+  a03=(a14+a14);
+  a06=(a22*a03);
+  a06=(a06-a15);
+  a06=(a08+a06);
+  a06=(a06*a40);
+  a11=(a01-a35);
+  a12=(a11*a09);
+  a06=(a06+a12);
+  a03=(a26*a03);
+  a03=(a13-a03);
+  a03=(a23+a03);
+  a03=(a03*a18);
+  a03=(a06+a03);
+  a00=(a00*a03);
+  a00=(a53+a00);
+  a03=arg[13][5];
+  a06=arg[14][5];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][5]=a00;
+  a00=arg[12][6];
+  a03=(a04+a04);
+  a04=(a32*a03);
+  a04=(a29-a04);
+  a04=(a08+a04);
+  a04=(a04*a40);
+  a03=(a26*a03);
+  a03=(a03-a35);
+  a03=(a07+a03);
+  a03=(a03*a09);
+  a03=(a04+a03);
+  a04=(a13-a05);
+  a06=(a04*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a55+a00);
+  a03=arg[13][6];
+  a06=arg[14][6];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][6]=a00;
+  a00=arg[12][7];
+  a03=(a38*a40);
+  a06=(a39*a09);
+  a03=(a03-a06);
+  a06=(a31-a28);
+  a06=(a06*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a54+a00);
+  a03=arg[13][7];
+  a06=arg[14][7];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][7]=a00;
+  a00=arg[12][8];
+  a03=(a28-a34);
+  a03=(a03*a09);
+  a06=(a17*a40);
+  a03=(a03-a06);
+  a06=(a25*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a49+a00);
+  a03=arg[13][8];
+  a06=arg[14][8];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][8]=a00;
+  a00=arg[12][9];
+  a03=(a34-a31);
+  a03=(a03*a40);
+  a06=(a24*a09);
+  a03=(a03+a06);
+  a06=(a10*a18);
+  a03=(a03-a06);
+  a00=(a00*a03);
+  a00=(a56+a00);
+  a03=arg[13][9];
+  a06=arg[14][9];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][9]=a00;
+  a00=arg[12][10];
+  a02=(a08+a02);
+  a02=(a02*a40);
+  a01=(a01*a09);
+  a01=(a02+a01);
+  a02=(a05*a18);
+  a01=(a01-a02);
+  a00=(a00*a01);
+  a00=(a41+a00);
+  a01=arg[13][10];
+  a02=arg[14][10];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][10]=a00;
+  a00=arg[12][11];
+  a01=(a07+a11);
+  a01=(a01*a09);
+  a02=(a15*a40);
+  a01=(a01-a02);
+  a02=(a13*a18);
+  a01=(a01+a02);
+  a00=(a00*a01);
+  a00=(a37+a00);
+  a01=arg[13][11];
+  a02=arg[14][11];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][11]=a00;
+  a00=arg[12][12];
+  a01=(a29*a40);
+  a02=(a35*a09);
+  a01=(a01-a02);
+  a02=(a23+a04);
+  a02=(a02*a18);
+  a01=(a01+a02);
+  a00=(a00*a01);
+  a00=(a43+a00);
+  a01=arg[13][12];
+  a02=arg[14][12];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][12]=a00;
+  return 0;
+}
+
+int chain_12_link_11_forward_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f12(arg, res, iw, w, mem);
+}
+
+int chain_12_link_11_forward_adapting_alloc_mem(void) {
+  return 0;
+}
+
+int chain_12_link_11_forward_adapting_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_12_link_11_forward_adapting_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_12_link_11_forward_adapting_checkout(void) {
+  return 0;
+}
+
+void chain_12_link_11_forward_adapting_release(int mem) {
+  (void)mem;
+}
+
+void chain_12_link_11_forward_adapting_incref(void) {
+}
+
+void chain_12_link_11_forward_adapting_decref(void) {
+}
+
+casadi_int chain_12_link_11_forward_adapting_n_in(void) { return 15;}
+
+casadi_int chain_12_link_11_forward_adapting_n_out(void) { return 7;}
+
+casadi_real chain_12_link_11_forward_adapting_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_12_link_11_forward_adapting_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "V_parent";
+    case 1: return "V_r_parent";
+    case 2: return "dV_r_parent";
+    case 3: return "g_up_parent";
+    case 4: return "q";
+    case 5: return "dq";
+    case 6: return "dq_r";
+    case 7: return "ddq_r";
+    case 8: return "origin_rotation";
+    case 9: return "origin_translation";
+    case 10: return "velocity_gain";
+    case 11: return "theta";
+    case 12: return "theta_rate_dt";
+    case 13: return "theta_lower";
+    case 14: return "theta_upper";
+    default: return 0;
+  }
+}
+
+const char* chain_12_link_11_forward_adapting_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "V";
+    case 1: return "V_r";
+    case 2: return "dV_r";
+    case 3: return "g_up";
+    case 4: return "F_star_r";
+    case 5: return "joint_rotation";
+    case 6: return "theta_next";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_link_11_forward_adapting_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s1;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s3;
+    case 9: return casadi_s1;
+    case 10: return casadi_s0;
+    case 11: return casadi_s4;
+    case 12: return casadi_s4;
+    case 13: return casadi_s4;
+    case 14: return casadi_s4;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_link_11_forward_adapting_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s1;
+    case 4: return casadi_s0;
+    case 5: return casadi_s3;
+    case 6: return casadi_s4;
+    default: return 0;
+  }
+}
+
+int chain_12_link_11_forward_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 15;
+  if (sz_res) *sz_res = 7;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_12_link_11_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 15*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 7*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_12_link_12_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
+static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57;
+  a00=arg[4][0];
+  a01=VDC_COS(a00);
+  a02=arg[8][0];
+  a03=arg[0][0];
+  a04=arg[0][4];
+  a05=arg[9][2];
+  a06=(a04*a05);
+  a07=arg[0][5];
+  a08=arg[9][1];
+  a09=(a07*a08);
+  a06=(a06-a09);
+  a03=(a03+a06);
+  a06=(a02*a03);
+  a09=arg[8][1];
+  a10=arg[0][1];
+  a11=arg[9][0];
+  a12=(a07*a11);
+  a13=arg[0][3];
+  a14=(a13*a05);
+  a12=(a12-a14);
+  a10=(a10+a12);
+  a12=(a09*a10);
+  a06=(a06+a12);
+  a12=arg[8][2];
+  a14=arg[0][2];
+  a15=(a13*a08);
+  a16=(a04*a11);
+  a15=(a15-a16);
+  a14=(a14+a15);
+  a15=(a12*a14);
+  a06=(a06+a15);
+  a15=(a01*a06);
+  a00=VDC_SIN(a00);
+  a16=arg[8][3];
+  a17=(a16*a03);
+  a18=arg[8][4];
+  a19=(a18*a10);
+  a17=(a17+a19);
+  a19=arg[8][5];
+  a20=(a19*a14);
+  a17=(a17+a20);
+  a20=(a00*a17);
+  a15=(a15+a20);
+  res[0][0]=a15;
+  a17=(a01*a17);
+  a06=(a00*a06);
+  a06=(a17-a06);
+  res[0][1]=a06;
+  a17=arg[8][6];
+  a03=(a17*a03);
+  a20=arg[8][7];
+  a10=(a20*a10);
+  a03=(a03+a10);
+  a10=arg[8][8];
+  a14=(a10*a14);
+  a03=(a03+a14);
+  res[0][2]=a03;
+  a14=(a02*a13);
+  a21=(a09*a04);
+  a14=(a14+a21);
+  a21=(a12*a07);
+  a14=(a14+a21);
+  a21=(a01*a14);
+  a22=(a16*a13);
+  a23=(a18*a04);
+  a22=(a22+a23);
+  a23=(a19*a07);
+  a22=(a22+a23);
+  a23=(a00*a22);
+  a21=(a21+a23);
+  res[0][3]=a21;
+  a22=(a01*a22);
+  a14=(a00*a14);
+  a14=(a22-a14);
+  res[0][4]=a14;
+  a13=(a17*a13);
+  a04=(a20*a04);
+  a04=(a13+a04);
+  a07=(a10*a07);
+  a04=(a04+a07);
+  a07=arg[5][0];
+  a04=(a04+a07);
+  res[0][5]=a04;
+  a13=arg[1][0];
+  a22=arg[1][4];
+  a23=(a22*a05);
+  a24=arg[1][5];
+  a25=(a24*a08);
+  a23=(a23-a25);
+  a13=(a13+a23);
+  a23=(a02*a13);
+  a25=arg[1][1];
+  a26=(a24*a11);
+  a27=arg[1][3];
+  a28=(a27*a05);
+  a26=(a26-a28);
+  a25=(a25+a26);
+  a26=(a09*a25);
+  a23=(a23+a26);
+  a26=arg[1][2];
+  a28=(a27*a08);
+  a29=(a22*a11);
+  a28=(a28-a29);
+  a26=(a26+a28);
+  a28=(a12*a26);
+  a23=(a23+a28);
+  a28=(a01*a23);
+  a29=(a16*a13);
+  a30=(a18*a25);
+  a29=(a29+a30);
+  a30=(a19*a26);
+  a29=(a29+a30);
+  a30=(a00*a29);
+  a28=(a28+a30);
+  res[1][0]=a28;
+  a30=(a01*a29);
+  a31=(a00*a23);
+  a30=(a30-a31);
+  res[1][1]=a30;
+  a13=(a17*a13);
+  a25=(a20*a25);
+  a13=(a13+a25);
+  a25=(a10*a26);
+  a13=(a13+a25);
+  res[1][2]=a13;
+  a25=(a02*a27);
+  a26=(a09*a22);
+  a25=(a25+a26);
+  a26=(a12*a24);
+  a25=(a25+a26);
+  a26=(a01*a25);
+  a31=(a16*a27);
+  a32=(a18*a22);
+  a31=(a31+a32);
+  a32=(a19*a24);
+  a31=(a31+a32);
+  a32=(a00*a31);
+  a26=(a26+a32);
+  res[1][3]=a26;
+  a32=(a01*a31);
+  a33=(a00*a25);
+  a32=(a32-a33);
+  res[1][4]=a32;
+  a27=(a17*a27);
+  a22=(a20*a22);
+  a22=(a27+a22);
+  a24=(a10*a24);
+  a22=(a22+a24);
+  a24=arg[6][0];
+  a22=(a22+a24);
+  res[1][5]=a22;
+  a24=(a01*a07);
+  a27=(a29*a24);
+  a07=(a00*a07);
+  a33=(a23*a07);
+  a27=(a27-a33);
+  a33=arg[2][0];
+  a34=arg[2][4];
+  a35=(a34*a05);
+  a36=arg[2][5];
+  a37=(a36*a08);
+  a35=(a35-a37);
+  a33=(a33+a35);
+  a35=(a02*a33);
+  a37=arg[2][1];
+  a38=(a36*a11);
+  a39=arg[2][3];
+  a05=(a39*a05);
+  a05=(a38-a05);
+  a05=(a37+a05);
+  a37=(a09*a05);
+  a35=(a35+a37);
+  a37=arg[2][2];
+  a08=(a39*a08);
+  a11=(a34*a11);
+  a08=(a08-a11);
+  a08=(a37+a08);
+  a11=(a12*a08);
+  a11=(a35+a11);
+  a35=(a01*a11);
+  a37=(a16*a33);
+  a38=(a18*a05);
+  a37=(a37+a38);
+  a38=(a19*a08);
+  a37=(a37+a38);
+  a38=(a00*a37);
+  a35=(a35+a38);
+  a27=(a27+a35);
+  res[2][0]=a27;
+  a35=(a01*a37);
+  a11=(a00*a11);
+  a11=(a35-a11);
+  a29=(a29*a07);
+  a23=(a23*a24);
+  a23=(a29+a23);
+  a11=(a11-a23);
+  res[2][1]=a11;
+  a23=(a17*a33);
+  a05=(a20*a05);
+  a05=(a23+a05);
+  a08=(a10*a08);
+  a05=(a05+a08);
+  res[2][2]=a05;
+  a08=(a31*a24);
+  a23=(a25*a07);
+  a08=(a08-a23);
+  a23=(a02*a39);
+  a29=(a09*a34);
+  a23=(a23+a29);
+  a29=(a12*a36);
+  a23=(a23+a29);
+  a29=(a01*a23);
+  a33=(a16*a39);
+  a35=(a18*a34);
+  a33=(a33+a35);
+  a35=(a19*a36);
+  a33=(a33+a35);
+  a35=(a00*a33);
+  a29=(a29+a35);
+  a08=(a08+a29);
+  res[2][3]=a08;
+  a29=(a01*a33);
+  a23=(a00*a23);
+  a23=(a29-a23);
+  a07=(a31*a07);
+  a24=(a25*a24);
+  a07=(a07+a24);
+  a07=(a23-a07);
+  res[2][4]=a07;
+  a23=(a17*a39);
+  a24=(a20*a34);
+  a23=(a23+a24);
+  a24=(a10*a36);
+  a23=(a23+a24);
+  a24=arg[7][0];
+  a23=(a23+a24);
+  res[2][5]=a23;
+  a24=arg[3][0];
+  a02=(a02*a24);
+  a25=arg[3][1];
+  a09=(a09*a25);
+  a02=(a02+a09);
+  a09=arg[3][2];
+  a12=(a12*a09);
+  a02=(a02+a12);
+  a12=(a01*a02);
+  a16=(a16*a24);
+  a18=(a18*a25);
+  a16=(a16+a18);
+  a18=(a19*a09);
+  a16=(a16+a18);
+  a18=(a00*a16);
+  a12=(a12+a18);
+  res[3][0]=a12;
+  a16=(a01*a16);
+  a02=(a00*a02);
+  a02=(a16-a02);
+  res[3][1]=a02;
+  a16=(a17*a24);
+  a17=(a20*a25);
+  a16=(a16+a17);
+  a09=(a10*a09);
+  a09=(a16+a09);
+  res[3][2]=a09;
+  a10=(a13*a14);
+  a16=(a30*a04);
+  a17=(a10-a16);
+  a17=(a27+a17);
+  a17=(a17+a12);
+  a18=arg[11][0];
+  a19=(a17*a18);
+  a20=(a32*a14);
+  a24=(a22*a04);
+  a25=(a20+a24);
+  a29=arg[11][1];
+  a25=(a25*a29);
+  a19=(a19-a25);
+  a25=(a26*a14);
+  a31=(a25-a23);
+  a33=arg[11][2];
+  a34=(a31*a33);
+  a19=(a19+a34);
+  a34=(a26*a04);
+  a35=(a07+a34);
+  a36=arg[11][3];
+  a37=(a35*a36);
+  a19=(a19+a37);
+  a37=arg[10][0];
+  a38=(a28-a15);
+  a37=(a37*a38);
+  a19=(a19+a37);
+  res[4][0]=a19;
+  a19=(a28*a04);
+  a37=(a13*a21);
+  a38=(a19-a37);
+  a38=(a11+a38);
+  a38=(a38+a02);
+  a39=(a38*a18);
+  a40=(a32*a21);
+  a41=(a23+a40);
+  a42=(a41*a29);
+  a39=(a39+a42);
+  a42=(a26*a21);
+  a43=(a42+a24);
+  a43=(a43*a33);
+  a39=(a39-a43);
+  a43=(a32*a04);
+  a44=(a43-a08);
+  a45=(a44*a36);
+  a39=(a39+a45);
+  a45=arg[10][1];
+  a46=(a30-a06);
+  a45=(a45*a46);
+  a39=(a39+a45);
+  res[4][1]=a39;
+  a39=(a30*a21);
+  a45=(a28*a14);
+  a46=(a39-a45);
+  a46=(a05+a46);
+  a46=(a46+a09);
+  a47=(a46*a18);
+  a48=(a22*a21);
+  a49=(a48-a07);
+  a50=(a49*a29);
+  a47=(a47+a50);
+  a50=(a22*a14);
+  a51=(a08+a50);
+  a52=(a51*a33);
+  a47=(a47+a52);
+  a52=(a42+a20);
+  a52=(a52*a36);
+  a47=(a47-a52);
+  a52=arg[10][2];
+  a53=(a13-a03);
+  a52=(a52*a53);
+  a47=(a47+a52);
+  res[4][2]=a47;
+  a46=(a46*a33);
+  a19=(a37-a19);
+  a19=(a19-a11);
+  a19=(a19-a02);
+  a19=(a19*a36);
+  a19=(a46+a19);
+  a37=(a50-a43);
+  a46=arg[11][4];
+  a47=(a37*a46);
+  a19=(a19+a47);
+  a47=(a14+a14);
+  a52=(a22*a47);
+  a52=(a52-a43);
+  a52=(a08+a52);
+  a53=arg[11][5];
+  a52=(a52*a53);
+  a19=(a19+a52);
+  a52=(a04+a04);
+  a54=(a32*a52);
+  a54=(a50-a54);
+  a54=(a08+a54);
+  a55=arg[11][6];
+  a54=(a54*a55);
+  a19=(a19+a54);
+  a54=arg[11][7];
+  a49=(a49*a54);
+  a19=(a19+a49);
+  a49=arg[11][8];
+  a41=(a41*a49);
+  a19=(a19-a41);
+  a41=(a24-a20);
+  a56=arg[11][9];
+  a41=(a41*a56);
+  a19=(a19+a41);
+  a37=(a08+a37);
+  a41=arg[11][10];
+  a37=(a37*a41);
+  a19=(a19+a37);
+  a37=arg[11][11];
+  a43=(a43*a37);
+  a19=(a19-a43);
+  a43=arg[11][12];
+  a50=(a50*a43);
+  a19=(a19+a50);
+  a50=arg[10][3];
+  a57=(a26-a21);
+  a50=(a50*a57);
+  a19=(a19+a50);
+  res[4][3]=a19;
+  a19=(a45-a39);
+  a19=(a19-a05);
+  a19=(a19-a09);
+  a19=(a19*a29);
+  a17=(a17*a36);
+  a17=(a19+a17);
+  a19=(a21+a21);
+  a39=(a22*a19);
+  a39=(a34-a39);
+  a39=(a07+a39);
+  a39=(a39*a46);
+  a17=(a17+a39);
+  a39=(a34-a48);
+  a45=(a39*a53);
+  a17=(a17+a45);
+  a45=(a26*a52);
+  a45=(a45-a48);
+  a45=(a07+a45);
+  a45=(a45*a55);
+  a17=(a17+a45);
+  a45=(a51*a54);
+  a17=(a17-a45);
+  a24=(a42-a24);
+  a24=(a24*a49);
+  a17=(a17+a24);
+  a24=(a31*a56);
+  a17=(a17+a24);
+  a24=(a34*a41);
+  a17=(a17+a24);
+  a24=(a07+a39);
+  a24=(a24*a37);
+  a17=(a17+a24);
+  a24=(a48*a43);
+  a17=(a17-a24);
+  a24=arg[10][4];
+  a31=(a32-a14);
+  a24=(a24*a31);
+  a17=(a17+a24);
+  res[4][4]=a17;
+  a17=(a38*a29);
+  a10=(a16-a10);
+  a10=(a10-a27);
+  a10=(a10-a12);
+  a10=(a10*a33);
+  a10=(a17+a10);
+  a16=(a32*a19);
+  a16=(a16-a25);
+  a16=(a23+a16);
+  a16=(a16*a46);
+  a10=(a10+a16);
+  a16=(a26*a47);
+  a16=(a40-a16);
+  a16=(a23+a16);
+  a16=(a16*a53);
+  a10=(a10+a16);
+  a16=(a40-a25);
+  a17=(a16*a55);
+  a10=(a10+a17);
+  a17=(a20-a42);
+  a17=(a17*a54);
+  a10=(a10+a17);
+  a17=(a44*a49);
+  a10=(a10+a17);
+  a17=(a35*a56);
+  a10=(a10-a17);
+  a17=(a25*a41);
+  a10=(a10-a17);
+  a17=(a40*a37);
+  a10=(a10+a17);
+  a16=(a23+a16);
+  a16=(a16*a43);
+  a10=(a10+a16);
+  a16=arg[10][5];
+  a17=(a22-a04);
+  a16=(a16*a17);
+  a10=(a10+a16);
+  res[4][5]=a10;
+  res[5][0]=a01;
+  res[5][1]=a00;
+  a10=0.;
+  res[5][2]=a10;
+  a00=(-a00);
+  res[5][3]=a00;
+  res[5][4]=a01;
+  res[5][5]=a10;
+  res[5][6]=a10;
+  res[5][7]=a10;
+  a00=1.;
+  res[5][8]=a00;
+  a00=arg[12][0];
+  a01=(a13*a14);
+  a10=(a30*a04);
+  a16=(a01-a10);
+  a16=(a27+a16);
+  a16=(a16+a12);
+  a15=(a28-a15);
+  a17=(a16*a15);
+  a19=(a28*a04);
+  a20=(a13*a21);
+  a24=(a19-a20);
+  a24=(a11+a24);
+  a24=(a24+a02);
+  a06=(a30-a06);
+  a25=(a24*a06);
+  a17=(a17+a25);
+  a25=(a30*a21);
+  a28=(a28*a14);
+  a30=(a25-a28);
+  a30=(a05+a30);
+  a30=(a30+a09);
+  a03=(a13-a03);
+  a13=(a30*a03);
+  a13=(a17+a13);
+  a00=(a00*a13);
+  a00=(a18+a00);
+  a13=arg[13][0];
+  a17=arg[14][0];
+  a17=(a17<a00?a17:a00);
+  a00=(a00<a13?a13:a17);
+  res[6][0]=a00;
+  a00=arg[12][1];
+  a13=(a32*a21);
+  a17=(a23+a13);
+  a18=(a17*a06);
+  a31=(a32*a14);
+  a34=(a22*a04);
+  a35=(a31+a34);
+  a35=(a35*a15);
+  a18=(a18-a35);
+  a35=(a22*a21);
+  a38=(a35-a07);
+  a39=(a38*a03);
+  a18=(a18+a39);
+  a25=(a28-a25);
+  a05=(a25-a05);
+  a05=(a05-a09);
+  a09=(a32-a14);
+  a05=(a05*a09);
+  a05=(a18+a05);
+  a18=(a22-a04);
+  a24=(a24*a18);
+  a05=(a05+a24);
+  a00=(a00*a05);
+  a00=(a29+a00);
+  a05=arg[13][1];
+  a24=arg[14][1];
+  a24=(a24<a00?a24:a00);
+  a00=(a00<a05?a05:a24);
+  res[6][1]=a00;
+  a00=arg[12][2];
+  a05=(a26*a14);
+  a24=(a05-a23);
+  a25=(a24*a15);
+  a28=(a26*a21);
+  a29=(a28+a34);
+  a29=(a29*a06);
+  a25=(a25-a29);
+  a29=(a22*a14);
+  a39=(a08+a29);
+  a40=(a39*a03);
+  a25=(a25+a40);
+  a40=(a26-a21);
+  a30=(a30*a40);
+  a25=(a25+a30);
+  a01=(a10-a01);
+  a01=(a01-a27);
+  a01=(a01-a12);
+  a01=(a01*a18);
+  a01=(a25+a01);
+  a00=(a00*a01);
+  a00=(a33+a00);
+  a01=arg[13][2];
+  a10=arg[14][2];
+  a10=(a10<a00?a10:a00);
+  a00=(a00<a01?a01:a10);
+  res[6][2]=a00;
+  a00=arg[12][3];
+  a01=(a26*a04);
+  a10=(a07+a01);
+  a12=(a10*a15);
+  a15=(a32*a04);
+  a25=(a15-a08);
+  a06=(a25*a06);
+  a06=(a12+a06);
+  a12=(a28+a31);
+  a03=(a12*a03);
+  a03=(a06-a03);
+  a06=(a20-a19);
+  a06=(a06-a11);
+  a02=(a06-a02);
+  a02=(a02*a40);
+  a02=(a03+a02);
+  a03=(a16*a09);
+  a02=(a02+a03);
+  a00=(a00*a02);
+  a00=(a36+a00);
+  a02=arg[13][3];
+  a03=arg[14][3];
+  a03=(a03<a00?a03:a00);
+  a00=(a00<a02?a02:a03);
+  res[6][3]=a00;
+  a00=arg[12][4];
+  a02=(a29-a15);
+  a03=(a02*a40);
+  a06=(a21+a21);
+  a11=(a22*a06);
+  a11=(a01-a11);
+  a11=(a07+a11);
+  a11=(a11*a09);
+  a03=(a03+a11);
+  a06=(a32*a06);
+  a06=(a06-a05);
+  a06=(a23+a06);
+  a06=(a06*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a46+a00);
+  a03=arg[13][4];
+  a06=arg[14][4];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][4]=a00;
+  a00=arg[12][5];
+  a03=(a14+a14);
+  a06=(a22*a03);
+  a06=(a06-a15);
+  a06=(a08+a06);
+  a06=(a06*a40);
+  a11=(a01-a35);
+  a12=(a11*a09);
+  a06=(a06+a12);
+  a03=(a26*a03);
+  a03=(a13-a03);
+  a03=(a23+a03);
+  a03=(a03*a18);
+  a03=(a06+a03);
+  a00=(a00*a03);
+  a00=(a53+a00);
+  a03=arg[13][5];
+  a06=arg[14][5];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][5]=a00;
+  a00=arg[12][6];
+  a03=(a04+a04);
+  a04=(a32*a03);
+  a04=(a29-a04);
+  a04=(a08+a04);
+  a04=(a04*a40);
+  a03=(a26*a03);
+  a03=(a03-a35);
+  a03=(a07+a03);
+  a03=(a03*a09);
+  a03=(a04+a03);
+  a04=(a13-a05);
+  a06=(a04*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a55+a00);
+  a03=arg[13][6];
+  a06=arg[14][6];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][6]=a00;
+  a00=arg[12][7];
+  a03=(a38*a40);
+  a06=(a39*a09);
+  a03=(a03-a06);
+  a06=(a31-a28);
+  a06=(a06*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a54+a00);
+  a03=arg[13][7];
+  a06=arg[14][7];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][7]=a00;
+  a00=arg[12][8];
+  a03=(a28-a34);
+  a03=(a03*a09);
+  a06=(a17*a40);
+  a03=(a03-a06);
+  a06=(a25*a18);
+  a03=(a03+a06);
+  a00=(a00*a03);
+  a00=(a49+a00);
+  a03=arg[13][8];
+  a06=arg[14][8];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][8]=a00;
+  a00=arg[12][9];
+  a03=(a34-a31);
+  a03=(a03*a40);
+  a06=(a24*a09);
+  a03=(a03+a06);
+  a06=(a10*a18);
+  a03=(a03-a06);
+  a00=(a00*a03);
+  a00=(a56+a00);
+  a03=arg[13][9];
+  a06=arg[14][9];
+  a06=(a06<a00?a06:a00);
+  a00=(a00<a03?a03:a06);
+  res[6][9]=a00;
+  a00=arg[12][10];
+  a02=(a08+a02);
+  a02=(a02*a40);
+  a01=(a01*a09);
+  a01=(a02+a01);
+  a02=(a05*a18);
+  a01=(a01-a02);
+  a00=(a00*a01);
+  a00=(a41+a00);
+  a01=arg[13][10];
+  a02=arg[14][10];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][10]=a00;
+  a00=arg[12][11];
+  a01=(a07+a11);
+  a01=(a01*a09);
+  a02=(a15*a40);
+  a01=(a01-a02);
+  a02=(a13*a18);
+  a01=(a01+a02);
+  a00=(a00*a01);
+  a00=(a37+a00);
+  a01=arg[13][11];
+  a02=arg[14][11];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][11]=a00;
+  a00=arg[12][12];
+  a01=(a29*a40);
+  a02=(a35*a09);
+  a01=(a01-a02);
+  a02=(a23+a04);
+  a02=(a02*a18);
+  a01=(a01+a02);
+  a00=(a00*a01);
+  a00=(a43+a00);
+  a01=arg[13][12];
+  a02=arg[14][12];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][12]=a00;
+  return 0;
+}
+
+int chain_12_link_12_forward_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f13(arg, res, iw, w, mem);
+}
+
+int chain_12_link_12_forward_adapting_alloc_mem(void) {
+  return 0;
+}
+
+int chain_12_link_12_forward_adapting_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_12_link_12_forward_adapting_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_12_link_12_forward_adapting_checkout(void) {
+  return 0;
+}
+
+void chain_12_link_12_forward_adapting_release(int mem) {
+  (void)mem;
+}
+
+void chain_12_link_12_forward_adapting_incref(void) {
+}
+
+void chain_12_link_12_forward_adapting_decref(void) {
+}
+
+casadi_int chain_12_link_12_forward_adapting_n_in(void) { return 15;}
+
+casadi_int chain_12_link_12_forward_adapting_n_out(void) { return 7;}
+
+casadi_real chain_12_link_12_forward_adapting_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_12_link_12_forward_adapting_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "V_parent";
+    case 1: return "V_r_parent";
+    case 2: return "dV_r_parent";
+    case 3: return "g_up_parent";
+    case 4: return "q";
+    case 5: return "dq";
+    case 6: return "dq_r";
+    case 7: return "ddq_r";
+    case 8: return "origin_rotation";
+    case 9: return "origin_translation";
+    case 10: return "velocity_gain";
+    case 11: return "theta";
+    case 12: return "theta_rate_dt";
+    case 13: return "theta_lower";
+    case 14: return "theta_upper";
+    default: return 0;
+  }
+}
+
+const char* chain_12_link_12_forward_adapting_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "V";
+    case 1: return "V_r";
+    case 2: return "dV_r";
+    case 3: return "g_up";
+    case 4: return "F_star_r";
+    case 5: return "joint_rotation";
+    case 6: return "theta_next";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_link_12_forward_adapting_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s1;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s3;
+    case 9: return casadi_s1;
+    case 10: return casadi_s0;
+    case 11: return casadi_s4;
+    case 12: return casadi_s4;
+    case 13: return casadi_s4;
+    case 14: return casadi_s4;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_link_12_forward_adapting_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s1;
+    case 4: return casadi_s0;
+    case 5: return casadi_s3;
+    case 6: return casadi_s4;
+    default: return 0;
+  }
+}
+
+int chain_12_link_12_forward_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 15;
+  if (sz_res) *sz_res = 7;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_12_link_12_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 15*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 7*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_12_cylinder_01_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[0][0];
+  a11=arg[14][0];
+  a10=(a10+a11);
+  a11=VDC_SIN(a10);
+  a09=(a09*a11);
+  a11=casadi_sq(a07);
+  a12=casadi_sq(a08);
+  a11=(a11+a12);
+  a12=2.;
+  a07=(a12*a07);
+  a07=(a07*a08);
+  a08=VDC_COS(a10);
+  a07=(a07*a08);
+  a07=(a11-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a12);
+  a12=arg[27][0];
+  a13=(a11*a12);
+  a14=(a04-a11);
+  a15=arg[27][1];
+  a16=(a14*a15);
+  a13=(a13-a16);
+  a16=(a06*a11);
+  a17=arg[27][2];
+  a18=(a16*a17);
+  a13=(a13+a18);
+  a18=(a06*a14);
+  a19=arg[27][3];
+  a20=(a18*a19);
+  a13=(a13+a20);
+  a05=(a05+a13);
+  a13=arg[10][0];
+  a13=(a05-a13);
+  a20=arg[37][0];
+  a13=(a13/a20);
+  a01=(a01*a13);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a13=arg[18][0];
+  a08=(a08/a13);
+  a20=arg[15][0];
+  a07=(a07-a20);
+  a20=arg[40][0];
+  a21=arg[20][0];
+  a22=(a21-a20);
+  a23=(a22<a07?a22:a07);
+  a23=(a07<a20?a20:a23);
+  a08=(a08+a23);
+  a24=(a03/a08);
+  a25=arg[32][1];
+  a25=(a24*a25);
+  a02=(a02+a25);
+  a25=arg[22][0];
+  a26=arg[19][0];
+  a25=(a25/a26);
+  a21=(a25+a21);
+  a21=(a21-a23);
+  a25=(a03/a21);
+  a27=arg[32][2];
+  a27=(a25*a27);
+  a02=(a02+a27);
+  a27=arg[24][0];
+  a28=arg[5][0];
+  a29=arg[8][0];
+  a30=(a28<a29);
+  a31=arg[7][0];
+  a32=(a31<a28);
+  a28=(a32?a31:a28);
+  a28=(a30?a29:a28);
+  a13=(a13*a28);
+  a33=arg[6][0];
+  a34=(a33<a29);
+  a35=(a31<a33);
+  a33=(a35?a31:a33);
+  a33=(a34?a29:a33);
+  a26=(a26*a33);
+  a13=(a13-a26);
+  a26=(a05-a13);
+  a27=(a27*a26);
+  a02=(a02+a27);
+  a27=arg[25][0];
+  a03=(a06-a03);
+  a27=(a27*a03);
+  a02=(a02+a27);
+  a27=arg[23][0];
+  a36=(a31-a28);
+  a37=arg[39][0];
+  a38=casadi_fmax(a36,a37);
+  a38=VDC_SQRT(a38);
+  a27=(a27*a38);
+  a27=(a27/a08);
+  a38=arg[23][3];
+  a39=(a33-a29);
+  a40=casadi_fmax(a39,a37);
+  a40=VDC_SQRT(a40);
+  a38=(a38*a40);
+  a38=(a38/a21);
+  a27=(a27+a38);
+  a27=(a02/a27);
+  a38=arg[23][1];
+  a28=(a28-a29);
+  a40=casadi_fmax(a28,a37);
+  a40=VDC_SQRT(a40);
+  a38=(a38*a40);
+  a08=(a38/a08);
+  a38=arg[23][2];
+  a33=(a31-a33);
+  a40=casadi_fmax(a33,a37);
+  a40=VDC_SQRT(a40);
+  a38=(a38*a40);
+  a21=(a38/a21);
+  a08=(a08+a21);
+  a08=(a02/a08);
+  a00=(a00<a02?a27:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a13;
+  res[3][0]=a23;
+  res[4][0]=a06;
+  a02=(a30||a32);
+  a06=(a34||a35);
+  a08=(a31<=a29);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a20);
+  a06=(a22<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a36<a37);
+  a06=(a28<a37);
+  a02=(a02||a06);
+  a06=(a33<a37);
+  a07=(a39<a37);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a02=(a14*a03);
+  a04=(-a02);
+  res[8][1]=a04;
+  a04=(a16*a03);
+  res[8][2]=a04;
+  a03=(a18*a03);
+  res[8][3]=a03;
+  a01=(a01*a26);
+  res[9][0]=a01;
+  a01=(a24*a26);
+  res[9][1]=a01;
+  a01=(a25*a26);
+  res[9][2]=a01;
+  a01=arg[29][0];
+  a00=(a01*a00);
+  a00=(a12+a00);
+  a01=arg[30][0];
+  a05=arg[31][0];
+  a05=(a05<a00?a05:a00);
+  a00=(a00<a01?a01:a05);
+  res[10][0]=a00;
+  a00=arg[29][1];
+  a00=(a00*a02);
+  a00=(a15-a00);
+  a01=arg[30][1];
+  a02=arg[31][1];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[10][1]=a00;
+  a00=arg[29][2];
+  a00=(a00*a04);
+  a00=(a17+a00);
+  a01=arg[30][2];
+  a02=arg[31][2];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[10][2]=a00;
+  a00=arg[29][3];
+  a00=(a00*a03);
+  a00=(a19+a00);
+  a01=arg[30][3];
+  a02=arg[31][3];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[10][3]=a00;
+  return 0;
+}
+
+int chain_12_cylinder_01_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f14(arg, res, iw, w, mem);
+}
+
+int chain_12_cylinder_01_control_adapting_alloc_mem(void) {
+  return 0;
+}
+
+int chain_12_cylinder_01_control_adapting_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_12_cylinder_01_control_adapting_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_12_cylinder_01_control_adapting_checkout(void) {
+  return 0;
+}
+
+void chain_12_cylinder_01_control_adapting_release(int mem) {
+  (void)mem;
+}
+
+void chain_12_cylinder_01_control_adapting_incref(void) {
+}
+
+void chain_12_cylinder_01_control_adapting_decref(void) {
+}
+
+casadi_int chain_12_cylinder_01_control_adapting_n_in(void) { return 41;}
+
+casadi_int chain_12_cylinder_01_control_adapting_n_out(void) { return 11;}
+
+casadi_real chain_12_cylinder_01_control_adapting_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_12_cylinder_01_control_adapting_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    default: return 0;
+  }
+}
+
+const char* chain_12_cylinder_01_control_adapting_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    case 10: return "theta_next";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_cylinder_01_control_adapting_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_cylinder_01_control_adapting_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    case 10: return casadi_s5;
+    default: return 0;
+  }
+}
+
+int chain_12_cylinder_01_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 41;
+  if (sz_res) *sz_res = 11;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_12_cylinder_01_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 11*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_12_cylinder_02_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[0][0];
+  a11=arg[14][0];
+  a10=(a10+a11);
+  a11=VDC_SIN(a10);
+  a09=(a09*a11);
+  a11=casadi_sq(a07);
+  a12=casadi_sq(a08);
+  a11=(a11+a12);
+  a12=2.;
+  a07=(a12*a07);
+  a07=(a07*a08);
+  a08=VDC_COS(a10);
+  a07=(a07*a08);
+  a07=(a11-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a12);
+  a12=arg[27][0];
+  a13=(a11*a12);
+  a14=(a04-a11);
+  a15=arg[27][1];
+  a16=(a14*a15);
+  a13=(a13-a16);
+  a16=(a06*a11);
+  a17=arg[27][2];
+  a18=(a16*a17);
+  a13=(a13+a18);
+  a18=(a06*a14);
+  a19=arg[27][3];
+  a20=(a18*a19);
+  a13=(a13+a20);
+  a05=(a05+a13);
+  a13=arg[10][0];
+  a13=(a05-a13);
+  a20=arg[37][0];
+  a13=(a13/a20);
+  a01=(a01*a13);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a13=arg[18][0];
+  a08=(a08/a13);
+  a20=arg[15][0];
+  a07=(a07-a20);
+  a20=arg[40][0];
+  a21=arg[20][0];
+  a22=(a21-a20);
+  a23=(a22<a07?a22:a07);
+  a23=(a07<a20?a20:a23);
+  a08=(a08+a23);
+  a24=(a03/a08);
+  a25=arg[32][1];
+  a25=(a24*a25);
+  a02=(a02+a25);
+  a25=arg[22][0];
+  a26=arg[19][0];
+  a25=(a25/a26);
+  a21=(a25+a21);
+  a21=(a21-a23);
+  a25=(a03/a21);
+  a27=arg[32][2];
+  a27=(a25*a27);
+  a02=(a02+a27);
+  a27=arg[24][0];
+  a28=arg[5][0];
+  a29=arg[8][0];
+  a30=(a28<a29);
+  a31=arg[7][0];
+  a32=(a31<a28);
+  a28=(a32?a31:a28);
+  a28=(a30?a29:a28);
+  a13=(a13*a28);
+  a33=arg[6][0];
+  a34=(a33<a29);
+  a35=(a31<a33);
+  a33=(a35?a31:a33);
+  a33=(a34?a29:a33);
+  a26=(a26*a33);
+  a13=(a13-a26);
+  a26=(a05-a13);
+  a27=(a27*a26);
+  a02=(a02+a27);
+  a27=arg[25][0];
+  a03=(a06-a03);
+  a27=(a27*a03);
+  a02=(a02+a27);
+  a27=arg[23][0];
+  a36=(a31-a28);
+  a37=arg[39][0];
+  a38=casadi_fmax(a36,a37);
+  a38=VDC_SQRT(a38);
+  a27=(a27*a38);
+  a27=(a27/a08);
+  a38=arg[23][3];
+  a39=(a33-a29);
+  a40=casadi_fmax(a39,a37);
+  a40=VDC_SQRT(a40);
+  a38=(a38*a40);
+  a38=(a38/a21);
+  a27=(a27+a38);
+  a27=(a02/a27);
+  a38=arg[23][1];
+  a28=(a28-a29);
+  a40=casadi_fmax(a28,a37);
+  a40=VDC_SQRT(a40);
+  a38=(a38*a40);
+  a08=(a38/a08);
+  a38=arg[23][2];
+  a33=(a31-a33);
+  a40=casadi_fmax(a33,a37);
+  a40=VDC_SQRT(a40);
+  a38=(a38*a40);
+  a21=(a38/a21);
+  a08=(a08+a21);
+  a08=(a02/a08);
+  a00=(a00<a02?a27:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a13;
+  res[3][0]=a23;
+  res[4][0]=a06;
+  a02=(a30||a32);
+  a06=(a34||a35);
+  a08=(a31<=a29);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a20);
+  a06=(a22<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a36<a37);
+  a06=(a28<a37);
+  a02=(a02||a06);
+  a06=(a33<a37);
+  a07=(a39<a37);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a02=(a14*a03);
+  a04=(-a02);
+  res[8][1]=a04;
+  a04=(a16*a03);
+  res[8][2]=a04;
+  a03=(a18*a03);
+  res[8][3]=a03;
+  a01=(a01*a26);
+  res[9][0]=a01;
+  a01=(a24*a26);
+  res[9][1]=a01;
+  a01=(a25*a26);
+  res[9][2]=a01;
+  a01=arg[29][0];
+  a00=(a01*a00);
+  a00=(a12+a00);
+  a01=arg[30][0];
+  a05=arg[31][0];
+  a05=(a05<a00?a05:a00);
+  a00=(a00<a01?a01:a05);
+  res[10][0]=a00;
+  a00=arg[29][1];
+  a00=(a00*a02);
+  a00=(a15-a00);
+  a01=arg[30][1];
+  a02=arg[31][1];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[10][1]=a00;
+  a00=arg[29][2];
+  a00=(a00*a04);
+  a00=(a17+a00);
+  a01=arg[30][2];
+  a02=arg[31][2];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[10][2]=a00;
+  a00=arg[29][3];
+  a00=(a00*a03);
+  a00=(a19+a00);
+  a01=arg[30][3];
+  a02=arg[31][3];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[10][3]=a00;
+  return 0;
+}
+
+int chain_12_cylinder_02_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f15(arg, res, iw, w, mem);
+}
+
+int chain_12_cylinder_02_control_adapting_alloc_mem(void) {
+  return 0;
+}
+
+int chain_12_cylinder_02_control_adapting_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_12_cylinder_02_control_adapting_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_12_cylinder_02_control_adapting_checkout(void) {
+  return 0;
+}
+
+void chain_12_cylinder_02_control_adapting_release(int mem) {
+  (void)mem;
+}
+
+void chain_12_cylinder_02_control_adapting_incref(void) {
+}
+
+void chain_12_cylinder_02_control_adapting_decref(void) {
+}
+
+casadi_int chain_12_cylinder_02_control_adapting_n_in(void) { return 41;}
+
+casadi_int chain_12_cylinder_02_control_adapting_n_out(void) { return 11;}
+
+casadi_real chain_12_cylinder_02_control_adapting_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_12_cylinder_02_control_adapting_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    default: return 0;
+  }
+}
+
+const char* chain_12_cylinder_02_control_adapting_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    case 10: return "theta_next";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_cylinder_02_control_adapting_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_cylinder_02_control_adapting_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    case 10: return casadi_s5;
+    default: return 0;
+  }
+}
+
+int chain_12_cylinder_02_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 41;
+  if (sz_res) *sz_res = 11;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_12_cylinder_02_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 11*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_12_cylinder_03_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[0][0];
+  a11=arg[14][0];
+  a10=(a10+a11);
+  a11=VDC_SIN(a10);
+  a09=(a09*a11);
+  a11=casadi_sq(a07);
+  a12=casadi_sq(a08);
+  a11=(a11+a12);
+  a12=2.;
+  a07=(a12*a07);
+  a07=(a07*a08);
+  a08=VDC_COS(a10);
+  a07=(a07*a08);
+  a07=(a11-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a12);
+  a12=arg[27][0];
+  a13=(a11*a12);
+  a14=(a04-a11);
+  a15=arg[27][1];
+  a16=(a14*a15);
+  a13=(a13-a16);
+  a16=(a06*a11);
+  a17=arg[27][2];
+  a18=(a16*a17);
+  a13=(a13+a18);
+  a18=(a06*a14);
+  a19=arg[27][3];
+  a20=(a18*a19);
+  a13=(a13+a20);
+  a05=(a05+a13);
+  a13=arg[10][0];
+  a13=(a05-a13);
+  a20=arg[37][0];
+  a13=(a13/a20);
+  a01=(a01*a13);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a13=arg[18][0];
+  a08=(a08/a13);
+  a20=arg[15][0];
+  a07=(a07-a20);
+  a20=arg[40][0];
+  a21=arg[20][0];
+  a22=(a21-a20);
+  a23=(a22<a07?a22:a07);
+  a23=(a07<a20?a20:a23);
+  a08=(a08+a23);
+  a24=(a03/a08);
+  a25=arg[32][1];
+  a25=(a24*a25);
+  a02=(a02+a25);
+  a25=arg[22][0];
+  a26=arg[19][0];
+  a25=(a25/a26);
+  a21=(a25+a21);
+  a21=(a21-a23);
+  a25=(a03/a21);
+  a27=arg[32][2];
+  a27=(a25*a27);
+  a02=(a02+a27);
+  a27=arg[24][0];
+  a28=arg[5][0];
+  a29=arg[8][0];
+  a30=(a28<a29);
+  a31=arg[7][0];
+  a32=(a31<a28);
+  a28=(a32?a31:a28);
+  a28=(a30?a29:a28);
+  a13=(a13*a28);
+  a33=arg[6][0];
+  a34=(a33<a29);
+  a35=(a31<a33);
+  a33=(a35?a31:a33);
+  a33=(a34?a29:a33);
+  a26=(a26*a33);
+  a13=(a13-a26);
+  a26=(a05-a13);
+  a27=(a27*a26);
+  a02=(a02+a27);
+  a27=arg[25][0];
+  a03=(a06-a03);
+  a27=(a27*a03);
+  a02=(a02+a27);
+  a27=arg[23][0];
+  a36=(a31-a28);
+  a37=arg[39][0];
+  a38=casadi_fmax(a36,a37);
+  a38=VDC_SQRT(a38);
+  a27=(a27*a38);
+  a27=(a27/a08);
+  a38=arg[23][3];
+  a39=(a33-a29);
+  a40=casadi_fmax(a39,a37);
+  a40=VDC_SQRT(a40);
+  a38=(a38*a40);
+  a38=(a38/a21);
+  a27=(a27+a38);
+  a27=(a02/a27);
+  a38=arg[23][1];
+  a28=(a28-a29);
+  a40=casadi_fmax(a28,a37);
+  a40=VDC_SQRT(a40);
+  a38=(a38*a40);
+  a08=(a38/a08);
+  a38=arg[23][2];
+  a33=(a31-a33);
+  a40=casadi_fmax(a33,a37);
+  a40=VDC_SQRT(a40);
+  a38=(a38*a40);
+  a21=(a38/a21);
+  a08=(a08+a21);
+  a08=(a02/a08);
+  a00=(a00<a02?a27:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a13;
+  res[3][0]=a23;
+  res[4][0]=a06;
+  a02=(a30||a32);
+  a06=(a34||a35);
+  a08=(a31<=a29);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a20);
+  a06=(a22<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a36<a37);
+  a06=(a28<a37);
+  a02=(a02||a06);
+  a06=(a33<a37);
+  a07=(a39<a37);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a02=(a14*a03);
+  a04=(-a02);
+  res[8][1]=a04;
+  a04=(a16*a03);
+  res[8][2]=a04;
+  a03=(a18*a03);
+  res[8][3]=a03;
+  a01=(a01*a26);
+  res[9][0]=a01;
+  a01=(a24*a26);
+  res[9][1]=a01;
+  a01=(a25*a26);
+  res[9][2]=a01;
+  a01=arg[29][0];
+  a00=(a01*a00);
+  a00=(a12+a00);
+  a01=arg[30][0];
+  a05=arg[31][0];
+  a05=(a05<a00?a05:a00);
+  a00=(a00<a01?a01:a05);
+  res[10][0]=a00;
+  a00=arg[29][1];
+  a00=(a00*a02);
+  a00=(a15-a00);
+  a01=arg[30][1];
+  a02=arg[31][1];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[10][1]=a00;
+  a00=arg[29][2];
+  a00=(a00*a04);
+  a00=(a17+a00);
+  a01=arg[30][2];
+  a02=arg[31][2];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[10][2]=a00;
+  a00=arg[29][3];
+  a00=(a00*a03);
+  a00=(a19+a00);
+  a01=arg[30][3];
+  a02=arg[31][3];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[10][3]=a00;
+  return 0;
+}
+
+int chain_12_cylinder_03_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f16(arg, res, iw, w, mem);
+}
+
+int chain_12_cylinder_03_control_adapting_alloc_mem(void) {
+  return 0;
+}
+
+int chain_12_cylinder_03_control_adapting_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_12_cylinder_03_control_adapting_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_12_cylinder_03_control_adapting_checkout(void) {
+  return 0;
+}
+
+void chain_12_cylinder_03_control_adapting_release(int mem) {
+  (void)mem;
+}
+
+void chain_12_cylinder_03_control_adapting_incref(void) {
+}
+
+void chain_12_cylinder_03_control_adapting_decref(void) {
+}
+
+casadi_int chain_12_cylinder_03_control_adapting_n_in(void) { return 41;}
+
+casadi_int chain_12_cylinder_03_control_adapting_n_out(void) { return 11;}
+
+casadi_real chain_12_cylinder_03_control_adapting_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_12_cylinder_03_control_adapting_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    default: return 0;
+  }
+}
+
+const char* chain_12_cylinder_03_control_adapting_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    case 10: return "theta_next";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_cylinder_03_control_adapting_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_cylinder_03_control_adapting_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    case 10: return casadi_s5;
+    default: return 0;
+  }
+}
+
+int chain_12_cylinder_03_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 41;
+  if (sz_res) *sz_res = 11;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_12_cylinder_03_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 11*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_12_cylinder_04_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[0][0];
+  a11=arg[14][0];
+  a10=(a10+a11);
+  a11=VDC_SIN(a10);
+  a09=(a09*a11);
+  a11=casadi_sq(a07);
+  a12=casadi_sq(a08);
+  a11=(a11+a12);
+  a12=2.;
+  a07=(a12*a07);
+  a07=(a07*a08);
+  a08=VDC_COS(a10);
+  a07=(a07*a08);
+  a07=(a11-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a12);
+  a12=arg[27][0];
+  a13=(a11*a12);
+  a14=(a04-a11);
+  a15=arg[27][1];
+  a16=(a14*a15);
+  a13=(a13-a16);
+  a16=(a06*a11);
+  a17=arg[27][2];
+  a18=(a16*a17);
+  a13=(a13+a18);
+  a18=(a06*a14);
+  a19=arg[27][3];
+  a20=(a18*a19);
+  a13=(a13+a20);
+  a05=(a05+a13);
+  a13=arg[10][0];
+  a13=(a05-a13);
+  a20=arg[37][0];
+  a13=(a13/a20);
+  a01=(a01*a13);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a13=arg[18][0];
+  a08=(a08/a13);
+  a20=arg[15][0];
+  a07=(a07-a20);
+  a20=arg[40][0];
+  a21=arg[20][0];
+  a22=(a21-a20);
+  a23=(a22<a07?a22:a07);
+  a23=(a07<a20?a20:a23);
+  a08=(a08+a23);
+  a24=(a03/a08);
+  a25=arg[32][1];
+  a25=(a24*a25);
+  a02=(a02+a25);
+  a25=arg[22][0];
+  a26=arg[19][0];
+  a25=(a25/a26);
+  a21=(a25+a21);
+  a21=(a21-a23);
+  a25=(a03/a21);
+  a27=arg[32][2];
+  a27=(a25*a27);
+  a02=(a02+a27);
+  a27=arg[24][0];
+  a28=arg[5][0];
+  a29=arg[8][0];
+  a30=(a28<a29);
+  a31=arg[7][0];
+  a32=(a31<a28);
+  a28=(a32?a31:a28);
+  a28=(a30?a29:a28);
+  a13=(a13*a28);
+  a33=arg[6][0];
+  a34=(a33<a29);
+  a35=(a31<a33);
+  a33=(a35?a31:a33);
+  a33=(a34?a29:a33);
+  a26=(a26*a33);
+  a13=(a13-a26);
+  a26=(a05-a13);
+  a27=(a27*a26);
+  a02=(a02+a27);
+  a27=arg[25][0];
+  a03=(a06-a03);
+  a27=(a27*a03);
+  a02=(a02+a27);
+  a27=arg[23][0];
+  a36=(a31-a28);
+  a37=arg[39][0];
+  a38=casadi_fmax(a36,a37);
+  a38=VDC_SQRT(a38);
+  a27=(a27*a38);
+  a27=(a27/a08);
+  a38=arg[23][3];
+  a39=(a33-a29);
+  a40=casadi_fmax(a39,a37);
+  a40=VDC_SQRT(a40);
+  a38=(a38*a40);
+  a38=(a38/a21);
+  a27=(a27+a38);
+  a27=(a02/a27);
+  a38=arg[23][1];
+  a28=(a28-a29);
+  a40=casadi_fmax(a28,a37);
+  a40=VDC_SQRT(a40);
+  a38=(a38*a40);
+  a08=(a38/a08);
+  a38=arg[23][2];
+  a33=(a31-a33);
+  a40=casadi_fmax(a33,a37);
+  a40=VDC_SQRT(a40);
+  a38=(a38*a40);
+  a21=(a38/a21);
+  a08=(a08+a21);
+  a08=(a02/a08);
+  a00=(a00<a02?a27:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a13;
+  res[3][0]=a23;
+  res[4][0]=a06;
+  a02=(a30||a32);
+  a06=(a34||a35);
+  a08=(a31<=a29);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a20);
+  a06=(a22<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a36<a37);
+  a06=(a28<a37);
+  a02=(a02||a06);
+  a06=(a33<a37);
+  a07=(a39<a37);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a02=(a14*a03);
+  a04=(-a02);
+  res[8][1]=a04;
+  a04=(a16*a03);
+  res[8][2]=a04;
+  a03=(a18*a03);
+  res[8][3]=a03;
+  a01=(a01*a26);
+  res[9][0]=a01;
+  a01=(a24*a26);
+  res[9][1]=a01;
+  a01=(a25*a26);
+  res[9][2]=a01;
+  a01=arg[29][0];
+  a00=(a01*a00);
+  a00=(a12+a00);
+  a01=arg[30][0];
+  a05=arg[31][0];
+  a05=(a05<a00?a05:a00);
+  a00=(a00<a01?a01:a05);
+  res[10][0]=a00;
+  a00=arg[29][1];
+  a00=(a00*a02);
+  a00=(a15-a00);
+  a01=arg[30][1];
+  a02=arg[31][1];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[10][1]=a00;
+  a00=arg[29][2];
+  a00=(a00*a04);
+  a00=(a17+a00);
+  a01=arg[30][2];
+  a02=arg[31][2];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[10][2]=a00;
+  a00=arg[29][3];
+  a00=(a00*a03);
+  a00=(a19+a00);
+  a01=arg[30][3];
+  a02=arg[31][3];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[10][3]=a00;
+  return 0;
+}
+
+int chain_12_cylinder_04_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f17(arg, res, iw, w, mem);
+}
+
+int chain_12_cylinder_04_control_adapting_alloc_mem(void) {
+  return 0;
+}
+
+int chain_12_cylinder_04_control_adapting_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_12_cylinder_04_control_adapting_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_12_cylinder_04_control_adapting_checkout(void) {
+  return 0;
+}
+
+void chain_12_cylinder_04_control_adapting_release(int mem) {
+  (void)mem;
+}
+
+void chain_12_cylinder_04_control_adapting_incref(void) {
+}
+
+void chain_12_cylinder_04_control_adapting_decref(void) {
+}
+
+casadi_int chain_12_cylinder_04_control_adapting_n_in(void) { return 41;}
+
+casadi_int chain_12_cylinder_04_control_adapting_n_out(void) { return 11;}
+
+casadi_real chain_12_cylinder_04_control_adapting_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_12_cylinder_04_control_adapting_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    default: return 0;
+  }
+}
+
+const char* chain_12_cylinder_04_control_adapting_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    case 10: return "theta_next";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_cylinder_04_control_adapting_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_cylinder_04_control_adapting_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    case 10: return casadi_s5;
+    default: return 0;
+  }
+}
+
+int chain_12_cylinder_04_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 41;
+  if (sz_res) *sz_res = 11;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_12_cylinder_04_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 11*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_12_cylinder_05_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[0][0];
+  a11=arg[14][0];
+  a10=(a10+a11);
+  a11=VDC_SIN(a10);
+  a09=(a09*a11);
+  a11=casadi_sq(a07);
+  a12=casadi_sq(a08);
+  a11=(a11+a12);
+  a12=2.;
+  a07=(a12*a07);
+  a07=(a07*a08);
+  a08=VDC_COS(a10);
+  a07=(a07*a08);
+  a07=(a11-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a12);
+  a12=arg[27][0];
+  a13=(a11*a12);
+  a14=(a04-a11);
+  a15=arg[27][1];
+  a16=(a14*a15);
+  a13=(a13-a16);
+  a16=(a06*a11);
+  a17=arg[27][2];
+  a18=(a16*a17);
+  a13=(a13+a18);
+  a18=(a06*a14);
+  a19=arg[27][3];
+  a20=(a18*a19);
+  a13=(a13+a20);
+  a05=(a05+a13);
+  a13=arg[10][0];
+  a13=(a05-a13);
+  a20=arg[37][0];
+  a13=(a13/a20);
+  a01=(a01*a13);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a13=arg[18][0];
+  a08=(a08/a13);
+  a20=arg[15][0];
+  a07=(a07-a20);
+  a20=arg[40][0];
+  a21=arg[20][0];
+  a22=(a21-a20);
+  a23=(a22<a07?a22:a07);
+  a23=(a07<a20?a20:a23);
+  a08=(a08+a23);
+  a24=(a03/a08);
+  a25=arg[32][1];
+  a25=(a24*a25);
+  a02=(a02+a25);
+  a25=arg[22][0];
+  a26=arg[19][0];
+  a25=(a25/a26);
+  a21=(a25+a21);
+  a21=(a21-a23);
+  a25=(a03/a21);
+  a27=arg[32][2];
+  a27=(a25*a27);
+  a02=(a02+a27);
+  a27=arg[24][0];
+  a28=arg[5][0];
+  a29=arg[8][0];
+  a30=(a28<a29);
+  a31=arg[7][0];
+  a32=(a31<a28);
+  a28=(a32?a31:a28);
+  a28=(a30?a29:a28);
+  a13=(a13*a28);
+  a33=arg[6][0];
+  a34=(a33<a29);
+  a35=(a31<a33);
+  a33=(a35?a31:a33);
+  a33=(a34?a29:a33);
+  a26=(a26*a33);
+  a13=(a13-a26);
+  a26=(a05-a13);
+  a27=(a27*a26);
+  a02=(a02+a27);
+  a27=arg[25][0];
+  a03=(a06-a03);
+  a27=(a27*a03);
+  a02=(a02+a27);
+  a27=arg[23][0];
+  a36=(a31-a28);
+  a37=arg[39][0];
+  a38=casadi_fmax(a36,a37);
+  a38=VDC_SQRT(a38);
+  a27=(a27*a38);
+  a27=(a27/a08);
+  a38=arg[23][3];
+  a39=(a33-a29);
+  a40=casadi_fmax(a39,a37);
+  a40=VDC_SQRT(a40);
+  a38=(a38*a40);
+  a38=(a38/a21);
+  a27=(a27+a38);
+  a27=(a02/a27);
+  a38=arg[23][1];
+  a28=(a28-a29);
+  a40=casadi_fmax(a28,a37);
+  a40=VDC_SQRT(a40);
+  a38=(a38*a40);
+  a08=(a38/a08);
+  a38=arg[23][2];
+  a33=(a31-a33);
+  a40=casadi_fmax(a33,a37);
+  a40=VDC_SQRT(a40);
+  a38=(a38*a40);
+  a21=(a38/a21);
+  a08=(a08+a21);
+  a08=(a02/a08);
+  a00=(a00<a02?a27:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a13;
+  res[3][0]=a23;
+  res[4][0]=a06;
+  a02=(a30||a32);
+  a06=(a34||a35);
+  a08=(a31<=a29);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a20);
+  a06=(a22<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a36<a37);
+  a06=(a28<a37);
+  a02=(a02||a06);
+  a06=(a33<a37);
+  a07=(a39<a37);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a02=(a14*a03);
+  a04=(-a02);
+  res[8][1]=a04;
+  a04=(a16*a03);
+  res[8][2]=a04;
+  a03=(a18*a03);
+  res[8][3]=a03;
+  a01=(a01*a26);
+  res[9][0]=a01;
+  a01=(a24*a26);
+  res[9][1]=a01;
+  a01=(a25*a26);
+  res[9][2]=a01;
+  a01=arg[29][0];
+  a00=(a01*a00);
+  a00=(a12+a00);
+  a01=arg[30][0];
+  a05=arg[31][0];
+  a05=(a05<a00?a05:a00);
+  a00=(a00<a01?a01:a05);
+  res[10][0]=a00;
+  a00=arg[29][1];
+  a00=(a00*a02);
+  a00=(a15-a00);
+  a01=arg[30][1];
+  a02=arg[31][1];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[10][1]=a00;
+  a00=arg[29][2];
+  a00=(a00*a04);
+  a00=(a17+a00);
+  a01=arg[30][2];
+  a02=arg[31][2];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[10][2]=a00;
+  a00=arg[29][3];
+  a00=(a00*a03);
+  a00=(a19+a00);
+  a01=arg[30][3];
+  a02=arg[31][3];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[10][3]=a00;
+  return 0;
+}
+
+int chain_12_cylinder_05_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f18(arg, res, iw, w, mem);
+}
+
+int chain_12_cylinder_05_control_adapting_alloc_mem(void) {
+  return 0;
+}
+
+int chain_12_cylinder_05_control_adapting_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_12_cylinder_05_control_adapting_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_12_cylinder_05_control_adapting_checkout(void) {
+  return 0;
+}
+
+void chain_12_cylinder_05_control_adapting_release(int mem) {
+  (void)mem;
+}
+
+void chain_12_cylinder_05_control_adapting_incref(void) {
+}
+
+void chain_12_cylinder_05_control_adapting_decref(void) {
+}
+
+casadi_int chain_12_cylinder_05_control_adapting_n_in(void) { return 41;}
+
+casadi_int chain_12_cylinder_05_control_adapting_n_out(void) { return 11;}
+
+casadi_real chain_12_cylinder_05_control_adapting_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_12_cylinder_05_control_adapting_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    default: return 0;
+  }
+}
+
+const char* chain_12_cylinder_05_control_adapting_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    case 10: return "theta_next";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_cylinder_05_control_adapting_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_cylinder_05_control_adapting_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    case 10: return casadi_s5;
+    default: return 0;
+  }
+}
+
+int chain_12_cylinder_05_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 41;
+  if (sz_res) *sz_res = 11;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_12_cylinder_05_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 11*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_12_cylinder_06_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[0][0];
+  a11=arg[14][0];
+  a10=(a10+a11);
+  a11=VDC_SIN(a10);
+  a09=(a09*a11);
+  a11=casadi_sq(a07);
+  a12=casadi_sq(a08);
+  a11=(a11+a12);
+  a12=2.;
+  a07=(a12*a07);
+  a07=(a07*a08);
+  a08=VDC_COS(a10);
+  a07=(a07*a08);
+  a07=(a11-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a12);
+  a12=arg[27][0];
+  a13=(a11*a12);
+  a14=(a04-a11);
+  a15=arg[27][1];
+  a16=(a14*a15);
+  a13=(a13-a16);
+  a16=(a06*a11);
+  a17=arg[27][2];
+  a18=(a16*a17);
+  a13=(a13+a18);
+  a18=(a06*a14);
+  a19=arg[27][3];
+  a20=(a18*a19);
+  a13=(a13+a20);
+  a05=(a05+a13);
+  a13=arg[10][0];
+  a13=(a05-a13);
+  a20=arg[37][0];
+  a13=(a13/a20);
+  a01=(a01*a13);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a13=arg[18][0];
+  a08=(a08/a13);
+  a20=arg[15][0];
+  a07=(a07-a20);
+  a20=arg[40][0];
+  a21=arg[20][0];
+  a22=(a21-a20);
+  a23=(a22<a07?a22:a07);
+  a23=(a07<a20?a20:a23);
+  a08=(a08+a23);
+  a24=(a03/a08);
+  a25=arg[32][1];
+  a25=(a24*a25);
+  a02=(a02+a25);
+  a25=arg[22][0];
+  a26=arg[19][0];
+  a25=(a25/a26);
+  a21=(a25+a21);
+  a21=(a21-a23);
+  a25=(a03/a21);
+  a27=arg[32][2];
+  a27=(a25*a27);
+  a02=(a02+a27);
+  a27=arg[24][0];
+  a28=arg[5][0];
+  a29=arg[8][0];
+  a30=(a28<a29);
+  a31=arg[7][0];
+  a32=(a31<a28);
+  a28=(a32?a31:a28);
+  a28=(a30?a29:a28);
+  a13=(a13*a28);
+  a33=arg[6][0];
+  a34=(a33<a29);
+  a35=(a31<a33);
+  a33=(a35?a31:a33);
+  a33=(a34?a29:a33);
+  a26=(a26*a33);
+  a13=(a13-a26);
+  a26=(a05-a13);
+  a27=(a27*a26);
+  a02=(a02+a27);
+  a27=arg[25][0];
+  a03=(a06-a03);
+  a27=(a27*a03);
+  a02=(a02+a27);
+  a27=arg[23][0];
+  a36=(a31-a28);
+  a37=arg[39][0];
+  a38=casadi_fmax(a36,a37);
+  a38=VDC_SQRT(a38);
+  a27=(a27*a38);
+  a27=(a27/a08);
+  a38=arg[23][3];
+  a39=(a33-a29);
+  a40=casadi_fmax(a39,a37);
+  a40=VDC_SQRT(a40);
+  a38=(a38*a40);
+  a38=(a38/a21);
+  a27=(a27+a38);
+  a27=(a02/a27);
+  a38=arg[23][1];
+  a28=(a28-a29);
+  a40=casadi_fmax(a28,a37);
+  a40=VDC_SQRT(a40);
+  a38=(a38*a40);
+  a08=(a38/a08);
+  a38=arg[23][2];
+  a33=(a31-a33);
+  a40=casadi_fmax(a33,a37);
+  a40=VDC_SQRT(a40);
+  a38=(a38*a40);
+  a21=(a38/a21);
+  a08=(a08+a21);
+  a08=(a02/a08);
+  a00=(a00<a02?a27:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a13;
+  res[3][0]=a23;
+  res[4][0]=a06;
+  a02=(a30||a32);
+  a06=(a34||a35);
+  a08=(a31<=a29);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a20);
+  a06=(a22<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a36<a37);
+  a06=(a28<a37);
+  a02=(a02||a06);
+  a06=(a33<a37);
+  a07=(a39<a37);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a02=(a14*a03);
+  a04=(-a02);
+  res[8][1]=a04;
+  a04=(a16*a03);
+  res[8][2]=a04;
+  a03=(a18*a03);
+  res[8][3]=a03;
+  a01=(a01*a26);
+  res[9][0]=a01;
+  a01=(a24*a26);
+  res[9][1]=a01;
+  a01=(a25*a26);
+  res[9][2]=a01;
+  a01=arg[29][0];
+  a00=(a01*a00);
+  a00=(a12+a00);
+  a01=arg[30][0];
+  a05=arg[31][0];
+  a05=(a05<a00?a05:a00);
+  a00=(a00<a01?a01:a05);
+  res[10][0]=a00;
+  a00=arg[29][1];
+  a00=(a00*a02);
+  a00=(a15-a00);
+  a01=arg[30][1];
+  a02=arg[31][1];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[10][1]=a00;
+  a00=arg[29][2];
+  a00=(a00*a04);
+  a00=(a17+a00);
+  a01=arg[30][2];
+  a02=arg[31][2];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[10][2]=a00;
+  a00=arg[29][3];
+  a00=(a00*a03);
+  a00=(a19+a00);
+  a01=arg[30][3];
+  a02=arg[31][3];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[10][3]=a00;
+  return 0;
+}
+
+int chain_12_cylinder_06_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f19(arg, res, iw, w, mem);
+}
+
+int chain_12_cylinder_06_control_adapting_alloc_mem(void) {
+  return 0;
+}
+
+int chain_12_cylinder_06_control_adapting_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_12_cylinder_06_control_adapting_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_12_cylinder_06_control_adapting_checkout(void) {
+  return 0;
+}
+
+void chain_12_cylinder_06_control_adapting_release(int mem) {
+  (void)mem;
+}
+
+void chain_12_cylinder_06_control_adapting_incref(void) {
+}
+
+void chain_12_cylinder_06_control_adapting_decref(void) {
+}
+
+casadi_int chain_12_cylinder_06_control_adapting_n_in(void) { return 41;}
+
+casadi_int chain_12_cylinder_06_control_adapting_n_out(void) { return 11;}
+
+casadi_real chain_12_cylinder_06_control_adapting_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_12_cylinder_06_control_adapting_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    default: return 0;
+  }
+}
+
+const char* chain_12_cylinder_06_control_adapting_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    case 10: return "theta_next";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_cylinder_06_control_adapting_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_cylinder_06_control_adapting_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    case 10: return casadi_s5;
+    default: return 0;
+  }
+}
+
+int chain_12_cylinder_06_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 41;
+  if (sz_res) *sz_res = 11;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_12_cylinder_06_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 11*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_12_cylinder_07_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[0][0];
+  a11=arg[14][0];
+  a10=(a10+a11);
+  a11=VDC_SIN(a10);
+  a09=(a09*a11);
+  a11=casadi_sq(a07);
+  a12=casadi_sq(a08);
+  a11=(a11+a12);
+  a12=2.;
+  a07=(a12*a07);
+  a07=(a07*a08);
+  a08=VDC_COS(a10);
+  a07=(a07*a08);
+  a07=(a11-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a12);
+  a12=arg[27][0];
+  a13=(a11*a12);
+  a14=(a04-a11);
+  a15=arg[27][1];
+  a16=(a14*a15);
+  a13=(a13-a16);
+  a16=(a06*a11);
+  a17=arg[27][2];
+  a18=(a16*a17);
+  a13=(a13+a18);
+  a18=(a06*a14);
+  a19=arg[27][3];
+  a20=(a18*a19);
+  a13=(a13+a20);
+  a05=(a05+a13);
+  a13=arg[10][0];
+  a13=(a05-a13);
+  a20=arg[37][0];
+  a13=(a13/a20);
+  a01=(a01*a13);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a13=arg[18][0];
+  a08=(a08/a13);
+  a20=arg[15][0];
+  a07=(a07-a20);
+  a20=arg[40][0];
+  a21=arg[20][0];
+  a22=(a21-a20);
+  a23=(a22<a07?a22:a07);
+  a23=(a07<a20?a20:a23);
+  a08=(a08+a23);
+  a24=(a03/a08);
+  a25=arg[32][1];
+  a25=(a24*a25);
+  a02=(a02+a25);
+  a25=arg[22][0];
+  a26=arg[19][0];
+  a25=(a25/a26);
+  a21=(a25+a21);
+  a21=(a21-a23);
+  a25=(a03/a21);
+  a27=arg[32][2];
+  a27=(a25*a27);
+  a02=(a02+a27);
+  a27=arg[24][0];
+  a28=arg[5][0];
+  a29=arg[8][0];
+  a30=(a28<a29);
+  a31=arg[7][0];
+  a32=(a31<a28);
+  a28=(a32?a31:a28);
+  a28=(a30?a29:a28);
+  a13=(a13*a28);
+  a33=arg[6][0];
+  a34=(a33<a29);
+  a35=(a31<a33);
+  a33=(a35?a31:a33);
+  a33=(a34?a29:a33);
+  a26=(a26*a33);
+  a13=(a13-a26);
+  a26=(a05-a13);
+  a27=(a27*a26);
+  a02=(a02+a27);
+  a27=arg[25][0];
+  a03=(a06-a03);
+  a27=(a27*a03);
+  a02=(a02+a27);
+  a27=arg[23][0];
+  a36=(a31-a28);
+  a37=arg[39][0];
+  a38=casadi_fmax(a36,a37);
+  a38=VDC_SQRT(a38);
+  a27=(a27*a38);
+  a27=(a27/a08);
+  a38=arg[23][3];
+  a39=(a33-a29);
+  a40=casadi_fmax(a39,a37);
+  a40=VDC_SQRT(a40);
+  a38=(a38*a40);
+  a38=(a38/a21);
+  a27=(a27+a38);
+  a27=(a02/a27);
+  a38=arg[23][1];
+  a28=(a28-a29);
+  a40=casadi_fmax(a28,a37);
+  a40=VDC_SQRT(a40);
+  a38=(a38*a40);
+  a08=(a38/a08);
+  a38=arg[23][2];
+  a33=(a31-a33);
+  a40=casadi_fmax(a33,a37);
+  a40=VDC_SQRT(a40);
+  a38=(a38*a40);
+  a21=(a38/a21);
+  a08=(a08+a21);
+  a08=(a02/a08);
+  a00=(a00<a02?a27:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a13;
+  res[3][0]=a23;
+  res[4][0]=a06;
+  a02=(a30||a32);
+  a06=(a34||a35);
+  a08=(a31<=a29);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a20);
+  a06=(a22<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a36<a37);
+  a06=(a28<a37);
+  a02=(a02||a06);
+  a06=(a33<a37);
+  a07=(a39<a37);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a02=(a14*a03);
+  a04=(-a02);
+  res[8][1]=a04;
+  a04=(a16*a03);
+  res[8][2]=a04;
+  a03=(a18*a03);
+  res[8][3]=a03;
+  a01=(a01*a26);
+  res[9][0]=a01;
+  a01=(a24*a26);
+  res[9][1]=a01;
+  a01=(a25*a26);
+  res[9][2]=a01;
+  a01=arg[29][0];
+  a00=(a01*a00);
+  a00=(a12+a00);
+  a01=arg[30][0];
+  a05=arg[31][0];
+  a05=(a05<a00?a05:a00);
+  a00=(a00<a01?a01:a05);
+  res[10][0]=a00;
+  a00=arg[29][1];
+  a00=(a00*a02);
+  a00=(a15-a00);
+  a01=arg[30][1];
+  a02=arg[31][1];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[10][1]=a00;
+  a00=arg[29][2];
+  a00=(a00*a04);
+  a00=(a17+a00);
+  a01=arg[30][2];
+  a02=arg[31][2];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[10][2]=a00;
+  a00=arg[29][3];
+  a00=(a00*a03);
+  a00=(a19+a00);
+  a01=arg[30][3];
+  a02=arg[31][3];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[10][3]=a00;
+  return 0;
+}
+
+int chain_12_cylinder_07_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f20(arg, res, iw, w, mem);
+}
+
+int chain_12_cylinder_07_control_adapting_alloc_mem(void) {
+  return 0;
+}
+
+int chain_12_cylinder_07_control_adapting_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_12_cylinder_07_control_adapting_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_12_cylinder_07_control_adapting_checkout(void) {
+  return 0;
+}
+
+void chain_12_cylinder_07_control_adapting_release(int mem) {
+  (void)mem;
+}
+
+void chain_12_cylinder_07_control_adapting_incref(void) {
+}
+
+void chain_12_cylinder_07_control_adapting_decref(void) {
+}
+
+casadi_int chain_12_cylinder_07_control_adapting_n_in(void) { return 41;}
+
+casadi_int chain_12_cylinder_07_control_adapting_n_out(void) { return 11;}
+
+casadi_real chain_12_cylinder_07_control_adapting_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_12_cylinder_07_control_adapting_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    default: return 0;
+  }
+}
+
+const char* chain_12_cylinder_07_control_adapting_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    case 10: return "theta_next";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_cylinder_07_control_adapting_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_cylinder_07_control_adapting_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    case 10: return casadi_s5;
+    default: return 0;
+  }
+}
+
+int chain_12_cylinder_07_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 41;
+  if (sz_res) *sz_res = 11;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_12_cylinder_07_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 11*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_12_cylinder_08_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[0][0];
+  a11=arg[14][0];
+  a10=(a10+a11);
+  a11=VDC_SIN(a10);
+  a09=(a09*a11);
+  a11=casadi_sq(a07);
+  a12=casadi_sq(a08);
+  a11=(a11+a12);
+  a12=2.;
+  a07=(a12*a07);
+  a07=(a07*a08);
+  a08=VDC_COS(a10);
+  a07=(a07*a08);
+  a07=(a11-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a12);
+  a12=arg[27][0];
+  a13=(a11*a12);
+  a14=(a04-a11);
+  a15=arg[27][1];
+  a16=(a14*a15);
+  a13=(a13-a16);
+  a16=(a06*a11);
+  a17=arg[27][2];
+  a18=(a16*a17);
+  a13=(a13+a18);
+  a18=(a06*a14);
+  a19=arg[27][3];
+  a20=(a18*a19);
+  a13=(a13+a20);
+  a05=(a05+a13);
+  a13=arg[10][0];
+  a13=(a05-a13);
+  a20=arg[37][0];
+  a13=(a13/a20);
+  a01=(a01*a13);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a13=arg[18][0];
+  a08=(a08/a13);
+  a20=arg[15][0];
+  a07=(a07-a20);
+  a20=arg[40][0];
+  a21=arg[20][0];
+  a22=(a21-a20);
+  a23=(a22<a07?a22:a07);
+  a23=(a07<a20?a20:a23);
+  a08=(a08+a23);
+  a24=(a03/a08);
+  a25=arg[32][1];
+  a25=(a24*a25);
+  a02=(a02+a25);
+  a25=arg[22][0];
+  a26=arg[19][0];
+  a25=(a25/a26);
+  a21=(a25+a21);
+  a21=(a21-a23);
+  a25=(a03/a21);
+  a27=arg[32][2];
+  a27=(a25*a27);
+  a02=(a02+a27);
+  a27=arg[24][0];
+  a28=arg[5][0];
+  a29=arg[8][0];
+  a30=(a28<a29);
+  a31=arg[7][0];
+  a32=(a31<a28);
+  a28=(a32?a31:a28);
+  a28=(a30?a29:a28);
+  a13=(a13*a28);
+  a33=arg[6][0];
+  a34=(a33<a29);
+  a35=(a31<a33);
+  a33=(a35?a31:a33);
+  a33=(a34?a29:a33);
+  a26=(a26*a33);
+  a13=(a13-a26);
+  a26=(a05-a13);
+  a27=(a27*a26);
+  a02=(a02+a27);
+  a27=arg[25][0];
+  a03=(a06-a03);
+  a27=(a27*a03);
+  a02=(a02+a27);
+  a27=arg[23][0];
+  a36=(a31-a28);
+  a37=arg[39][0];
+  a38=casadi_fmax(a36,a37);
+  a38=VDC_SQRT(a38);
+  a27=(a27*a38);
+  a27=(a27/a08);
+  a38=arg[23][3];
+  a39=(a33-a29);
+  a40=casadi_fmax(a39,a37);
+  a40=VDC_SQRT(a40);
+  a38=(a38*a40);
+  a38=(a38/a21);
+  a27=(a27+a38);
+  a27=(a02/a27);
+  a38=arg[23][1];
+  a28=(a28-a29);
+  a40=casadi_fmax(a28,a37);
+  a40=VDC_SQRT(a40);
+  a38=(a38*a40);
+  a08=(a38/a08);
+  a38=arg[23][2];
+  a33=(a31-a33);
+  a40=casadi_fmax(a33,a37);
+  a40=VDC_SQRT(a40);
+  a38=(a38*a40);
+  a21=(a38/a21);
+  a08=(a08+a21);
+  a08=(a02/a08);
+  a00=(a00<a02?a27:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a13;
+  res[3][0]=a23;
+  res[4][0]=a06;
+  a02=(a30||a32);
+  a06=(a34||a35);
+  a08=(a31<=a29);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a20);
+  a06=(a22<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a36<a37);
+  a06=(a28<a37);
+  a02=(a02||a06);
+  a06=(a33<a37);
+  a07=(a39<a37);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a02=(a14*a03);
+  a04=(-a02);
+  res[8][1]=a04;
+  a04=(a16*a03);
+  res[8][2]=a04;
+  a03=(a18*a03);
+  res[8][3]=a03;
+  a01=(a01*a26);
+  res[9][0]=a01;
+  a01=(a24*a26);
+  res[9][1]=a01;
+  a01=(a25*a26);
+  res[9][2]=a01;
+  a01=arg[29][0];
+  a00=(a01*a00);
+  a00=(a12+a00);
+  a01=arg[30][0];
+  a05=arg[31][0];
+  a05=(a05<a00?a05:a00);
+  a00=(a00<a01?a01:a05);
+  res[10][0]=a00;
+  a00=arg[29][1];
+  a00=(a00*a02);
+  a00=(a15-a00);
+  a01=arg[30][1];
+  a02=arg[31][1];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[10][1]=a00;
+  a00=arg[29][2];
+  a00=(a00*a04);
+  a00=(a17+a00);
+  a01=arg[30][2];
+  a02=arg[31][2];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[10][2]=a00;
+  a00=arg[29][3];
+  a00=(a00*a03);
+  a00=(a19+a00);
+  a01=arg[30][3];
+  a02=arg[31][3];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[10][3]=a00;
+  return 0;
+}
+
+int chain_12_cylinder_08_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f21(arg, res, iw, w, mem);
+}
+
+int chain_12_cylinder_08_control_adapting_alloc_mem(void) {
+  return 0;
+}
+
+int chain_12_cylinder_08_control_adapting_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_12_cylinder_08_control_adapting_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_12_cylinder_08_control_adapting_checkout(void) {
+  return 0;
+}
+
+void chain_12_cylinder_08_control_adapting_release(int mem) {
+  (void)mem;
+}
+
+void chain_12_cylinder_08_control_adapting_incref(void) {
+}
+
+void chain_12_cylinder_08_control_adapting_decref(void) {
+}
+
+casadi_int chain_12_cylinder_08_control_adapting_n_in(void) { return 41;}
+
+casadi_int chain_12_cylinder_08_control_adapting_n_out(void) { return 11;}
+
+casadi_real chain_12_cylinder_08_control_adapting_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_12_cylinder_08_control_adapting_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    default: return 0;
+  }
+}
+
+const char* chain_12_cylinder_08_control_adapting_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    case 10: return "theta_next";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_cylinder_08_control_adapting_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_cylinder_08_control_adapting_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    case 10: return casadi_s5;
+    default: return 0;
+  }
+}
+
+int chain_12_cylinder_08_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 41;
+  if (sz_res) *sz_res = 11;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_12_cylinder_08_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 11*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_12_cylinder_09_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[0][0];
+  a11=arg[14][0];
+  a10=(a10+a11);
+  a11=VDC_SIN(a10);
+  a09=(a09*a11);
+  a11=casadi_sq(a07);
+  a12=casadi_sq(a08);
+  a11=(a11+a12);
+  a12=2.;
+  a07=(a12*a07);
+  a07=(a07*a08);
+  a08=VDC_COS(a10);
+  a07=(a07*a08);
+  a07=(a11-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a12);
+  a12=arg[27][0];
+  a13=(a11*a12);
+  a14=(a04-a11);
+  a15=arg[27][1];
+  a16=(a14*a15);
+  a13=(a13-a16);
+  a16=(a06*a11);
+  a17=arg[27][2];
+  a18=(a16*a17);
+  a13=(a13+a18);
+  a18=(a06*a14);
+  a19=arg[27][3];
+  a20=(a18*a19);
+  a13=(a13+a20);
+  a05=(a05+a13);
+  a13=arg[10][0];
+  a13=(a05-a13);
+  a20=arg[37][0];
+  a13=(a13/a20);
+  a01=(a01*a13);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a13=arg[18][0];
+  a08=(a08/a13);
+  a20=arg[15][0];
+  a07=(a07-a20);
+  a20=arg[40][0];
+  a21=arg[20][0];
+  a22=(a21-a20);
+  a23=(a22<a07?a22:a07);
+  a23=(a07<a20?a20:a23);
+  a08=(a08+a23);
+  a24=(a03/a08);
+  a25=arg[32][1];
+  a25=(a24*a25);
+  a02=(a02+a25);
+  a25=arg[22][0];
+  a26=arg[19][0];
+  a25=(a25/a26);
+  a21=(a25+a21);
+  a21=(a21-a23);
+  a25=(a03/a21);
+  a27=arg[32][2];
+  a27=(a25*a27);
+  a02=(a02+a27);
+  a27=arg[24][0];
+  a28=arg[5][0];
+  a29=arg[8][0];
+  a30=(a28<a29);
+  a31=arg[7][0];
+  a32=(a31<a28);
+  a28=(a32?a31:a28);
+  a28=(a30?a29:a28);
+  a13=(a13*a28);
+  a33=arg[6][0];
+  a34=(a33<a29);
+  a35=(a31<a33);
+  a33=(a35?a31:a33);
+  a33=(a34?a29:a33);
+  a26=(a26*a33);
+  a13=(a13-a26);
+  a26=(a05-a13);
+  a27=(a27*a26);
+  a02=(a02+a27);
+  a27=arg[25][0];
+  a03=(a06-a03);
+  a27=(a27*a03);
+  a02=(a02+a27);
+  a27=arg[23][0];
+  a36=(a31-a28);
+  a37=arg[39][0];
+  a38=casadi_fmax(a36,a37);
+  a38=VDC_SQRT(a38);
+  a27=(a27*a38);
+  a27=(a27/a08);
+  a38=arg[23][3];
+  a39=(a33-a29);
+  a40=casadi_fmax(a39,a37);
+  a40=VDC_SQRT(a40);
+  a38=(a38*a40);
+  a38=(a38/a21);
+  a27=(a27+a38);
+  a27=(a02/a27);
+  a38=arg[23][1];
+  a28=(a28-a29);
+  a40=casadi_fmax(a28,a37);
+  a40=VDC_SQRT(a40);
+  a38=(a38*a40);
+  a08=(a38/a08);
+  a38=arg[23][2];
+  a33=(a31-a33);
+  a40=casadi_fmax(a33,a37);
+  a40=VDC_SQRT(a40);
+  a38=(a38*a40);
+  a21=(a38/a21);
+  a08=(a08+a21);
+  a08=(a02/a08);
+  a00=(a00<a02?a27:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a13;
+  res[3][0]=a23;
+  res[4][0]=a06;
+  a02=(a30||a32);
+  a06=(a34||a35);
+  a08=(a31<=a29);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a20);
+  a06=(a22<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a36<a37);
+  a06=(a28<a37);
+  a02=(a02||a06);
+  a06=(a33<a37);
+  a07=(a39<a37);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a02=(a14*a03);
+  a04=(-a02);
+  res[8][1]=a04;
+  a04=(a16*a03);
+  res[8][2]=a04;
+  a03=(a18*a03);
+  res[8][3]=a03;
+  a01=(a01*a26);
+  res[9][0]=a01;
+  a01=(a24*a26);
+  res[9][1]=a01;
+  a01=(a25*a26);
+  res[9][2]=a01;
+  a01=arg[29][0];
+  a00=(a01*a00);
+  a00=(a12+a00);
+  a01=arg[30][0];
+  a05=arg[31][0];
+  a05=(a05<a00?a05:a00);
+  a00=(a00<a01?a01:a05);
+  res[10][0]=a00;
+  a00=arg[29][1];
+  a00=(a00*a02);
+  a00=(a15-a00);
+  a01=arg[30][1];
+  a02=arg[31][1];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[10][1]=a00;
+  a00=arg[29][2];
+  a00=(a00*a04);
+  a00=(a17+a00);
+  a01=arg[30][2];
+  a02=arg[31][2];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[10][2]=a00;
+  a00=arg[29][3];
+  a00=(a00*a03);
+  a00=(a19+a00);
+  a01=arg[30][3];
+  a02=arg[31][3];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[10][3]=a00;
+  return 0;
+}
+
+int chain_12_cylinder_09_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f22(arg, res, iw, w, mem);
+}
+
+int chain_12_cylinder_09_control_adapting_alloc_mem(void) {
+  return 0;
+}
+
+int chain_12_cylinder_09_control_adapting_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_12_cylinder_09_control_adapting_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_12_cylinder_09_control_adapting_checkout(void) {
+  return 0;
+}
+
+void chain_12_cylinder_09_control_adapting_release(int mem) {
+  (void)mem;
+}
+
+void chain_12_cylinder_09_control_adapting_incref(void) {
+}
+
+void chain_12_cylinder_09_control_adapting_decref(void) {
+}
+
+casadi_int chain_12_cylinder_09_control_adapting_n_in(void) { return 41;}
+
+casadi_int chain_12_cylinder_09_control_adapting_n_out(void) { return 11;}
+
+casadi_real chain_12_cylinder_09_control_adapting_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_12_cylinder_09_control_adapting_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    default: return 0;
+  }
+}
+
+const char* chain_12_cylinder_09_control_adapting_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    case 10: return "theta_next";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_cylinder_09_control_adapting_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_cylinder_09_control_adapting_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    case 10: return casadi_s5;
+    default: return 0;
+  }
+}
+
+int chain_12_cylinder_09_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 41;
+  if (sz_res) *sz_res = 11;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_12_cylinder_09_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 11*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_12_cylinder_10_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[0][0];
+  a11=arg[14][0];
+  a10=(a10+a11);
+  a11=VDC_SIN(a10);
+  a09=(a09*a11);
+  a11=casadi_sq(a07);
+  a12=casadi_sq(a08);
+  a11=(a11+a12);
+  a12=2.;
+  a07=(a12*a07);
+  a07=(a07*a08);
+  a08=VDC_COS(a10);
+  a07=(a07*a08);
+  a07=(a11-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a12);
+  a12=arg[27][0];
+  a13=(a11*a12);
+  a14=(a04-a11);
+  a15=arg[27][1];
+  a16=(a14*a15);
+  a13=(a13-a16);
+  a16=(a06*a11);
+  a17=arg[27][2];
+  a18=(a16*a17);
+  a13=(a13+a18);
+  a18=(a06*a14);
+  a19=arg[27][3];
+  a20=(a18*a19);
+  a13=(a13+a20);
+  a05=(a05+a13);
+  a13=arg[10][0];
+  a13=(a05-a13);
+  a20=arg[37][0];
+  a13=(a13/a20);
+  a01=(a01*a13);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a13=arg[18][0];
+  a08=(a08/a13);
+  a20=arg[15][0];
+  a07=(a07-a20);
+  a20=arg[40][0];
+  a21=arg[20][0];
+  a22=(a21-a20);
+  a23=(a22<a07?a22:a07);
+  a23=(a07<a20?a20:a23);
+  a08=(a08+a23);
+  a24=(a03/a08);
+  a25=arg[32][1];
+  a25=(a24*a25);
+  a02=(a02+a25);
+  a25=arg[22][0];
+  a26=arg[19][0];
+  a25=(a25/a26);
+  a21=(a25+a21);
+  a21=(a21-a23);
+  a25=(a03/a21);
+  a27=arg[32][2];
+  a27=(a25*a27);
+  a02=(a02+a27);
+  a27=arg[24][0];
+  a28=arg[5][0];
+  a29=arg[8][0];
+  a30=(a28<a29);
+  a31=arg[7][0];
+  a32=(a31<a28);
+  a28=(a32?a31:a28);
+  a28=(a30?a29:a28);
+  a13=(a13*a28);
+  a33=arg[6][0];
+  a34=(a33<a29);
+  a35=(a31<a33);
+  a33=(a35?a31:a33);
+  a33=(a34?a29:a33);
+  a26=(a26*a33);
+  a13=(a13-a26);
+  a26=(a05-a13);
+  a27=(a27*a26);
+  a02=(a02+a27);
+  a27=arg[25][0];
+  a03=(a06-a03);
+  a27=(a27*a03);
+  a02=(a02+a27);
+  a27=arg[23][0];
+  a36=(a31-a28);
+  a37=arg[39][0];
+  a38=casadi_fmax(a36,a37);
+  a38=VDC_SQRT(a38);
+  a27=(a27*a38);
+  a27=(a27/a08);
+  a38=arg[23][3];
+  a39=(a33-a29);
+  a40=casadi_fmax(a39,a37);
+  a40=VDC_SQRT(a40);
+  a38=(a38*a40);
+  a38=(a38/a21);
+  a27=(a27+a38);
+  a27=(a02/a27);
+  a38=arg[23][1];
+  a28=(a28-a29);
+  a40=casadi_fmax(a28,a37);
+  a40=VDC_SQRT(a40);
+  a38=(a38*a40);
+  a08=(a38/a08);
+  a38=arg[23][2];
+  a33=(a31-a33);
+  a40=casadi_fmax(a33,a37);
+  a40=VDC_SQRT(a40);
+  a38=(a38*a40);
+  a21=(a38/a21);
+  a08=(a08+a21);
+  a08=(a02/a08);
+  a00=(a00<a02?a27:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a13;
+  res[3][0]=a23;
+  res[4][0]=a06;
+  a02=(a30||a32);
+  a06=(a34||a35);
+  a08=(a31<=a29);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a20);
+  a06=(a22<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a36<a37);
+  a06=(a28<a37);
+  a02=(a02||a06);
+  a06=(a33<a37);
+  a07=(a39<a37);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a02=(a14*a03);
+  a04=(-a02);
+  res[8][1]=a04;
+  a04=(a16*a03);
+  res[8][2]=a04;
+  a03=(a18*a03);
+  res[8][3]=a03;
+  a01=(a01*a26);
+  res[9][0]=a01;
+  a01=(a24*a26);
+  res[9][1]=a01;
+  a01=(a25*a26);
+  res[9][2]=a01;
+  a01=arg[29][0];
+  a00=(a01*a00);
+  a00=(a12+a00);
+  a01=arg[30][0];
+  a05=arg[31][0];
+  a05=(a05<a00?a05:a00);
+  a00=(a00<a01?a01:a05);
+  res[10][0]=a00;
+  a00=arg[29][1];
+  a00=(a00*a02);
+  a00=(a15-a00);
+  a01=arg[30][1];
+  a02=arg[31][1];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[10][1]=a00;
+  a00=arg[29][2];
+  a00=(a00*a04);
+  a00=(a17+a00);
+  a01=arg[30][2];
+  a02=arg[31][2];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[10][2]=a00;
+  a00=arg[29][3];
+  a00=(a00*a03);
+  a00=(a19+a00);
+  a01=arg[30][3];
+  a02=arg[31][3];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[10][3]=a00;
+  return 0;
+}
+
+int chain_12_cylinder_10_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f23(arg, res, iw, w, mem);
+}
+
+int chain_12_cylinder_10_control_adapting_alloc_mem(void) {
+  return 0;
+}
+
+int chain_12_cylinder_10_control_adapting_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_12_cylinder_10_control_adapting_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_12_cylinder_10_control_adapting_checkout(void) {
+  return 0;
+}
+
+void chain_12_cylinder_10_control_adapting_release(int mem) {
+  (void)mem;
+}
+
+void chain_12_cylinder_10_control_adapting_incref(void) {
+}
+
+void chain_12_cylinder_10_control_adapting_decref(void) {
+}
+
+casadi_int chain_12_cylinder_10_control_adapting_n_in(void) { return 41;}
+
+casadi_int chain_12_cylinder_10_control_adapting_n_out(void) { return 11;}
+
+casadi_real chain_12_cylinder_10_control_adapting_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_12_cylinder_10_control_adapting_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    default: return 0;
+  }
+}
+
+const char* chain_12_cylinder_10_control_adapting_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    case 10: return "theta_next";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_cylinder_10_control_adapting_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_cylinder_10_control_adapting_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    case 10: return casadi_s5;
+    default: return 0;
+  }
+}
+
+int chain_12_cylinder_10_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 41;
+  if (sz_res) *sz_res = 11;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_12_cylinder_10_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 11*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_12_cylinder_11_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[0][0];
+  a11=arg[14][0];
+  a10=(a10+a11);
+  a11=VDC_SIN(a10);
+  a09=(a09*a11);
+  a11=casadi_sq(a07);
+  a12=casadi_sq(a08);
+  a11=(a11+a12);
+  a12=2.;
+  a07=(a12*a07);
+  a07=(a07*a08);
+  a08=VDC_COS(a10);
+  a07=(a07*a08);
+  a07=(a11-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a12);
+  a12=arg[27][0];
+  a13=(a11*a12);
+  a14=(a04-a11);
+  a15=arg[27][1];
+  a16=(a14*a15);
+  a13=(a13-a16);
+  a16=(a06*a11);
+  a17=arg[27][2];
+  a18=(a16*a17);
+  a13=(a13+a18);
+  a18=(a06*a14);
+  a19=arg[27][3];
+  a20=(a18*a19);
+  a13=(a13+a20);
+  a05=(a05+a13);
+  a13=arg[10][0];
+  a13=(a05-a13);
+  a20=arg[37][0];
+  a13=(a13/a20);
+  a01=(a01*a13);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a13=arg[18][0];
+  a08=(a08/a13);
+  a20=arg[15][0];
+  a07=(a07-a20);
+  a20=arg[40][0];
+  a21=arg[20][0];
+  a22=(a21-a20);
+  a23=(a22<a07?a22:a07);
+  a23=(a07<a20?a20:a23);
+  a08=(a08+a23);
+  a24=(a03/a08);
+  a25=arg[32][1];
+  a25=(a24*a25);
+  a02=(a02+a25);
+  a25=arg[22][0];
+  a26=arg[19][0];
+  a25=(a25/a26);
+  a21=(a25+a21);
+  a21=(a21-a23);
+  a25=(a03/a21);
+  a27=arg[32][2];
+  a27=(a25*a27);
+  a02=(a02+a27);
+  a27=arg[24][0];
+  a28=arg[5][0];
+  a29=arg[8][0];
+  a30=(a28<a29);
+  a31=arg[7][0];
+  a32=(a31<a28);
+  a28=(a32?a31:a28);
+  a28=(a30?a29:a28);
+  a13=(a13*a28);
+  a33=arg[6][0];
+  a34=(a33<a29);
+  a35=(a31<a33);
+  a33=(a35?a31:a33);
+  a33=(a34?a29:a33);
+  a26=(a26*a33);
+  a13=(a13-a26);
+  a26=(a05-a13);
+  a27=(a27*a26);
+  a02=(a02+a27);
+  a27=arg[25][0];
+  a03=(a06-a03);
+  a27=(a27*a03);
+  a02=(a02+a27);
+  a27=arg[23][0];
+  a36=(a31-a28);
+  a37=arg[39][0];
+  a38=casadi_fmax(a36,a37);
+  a38=VDC_SQRT(a38);
+  a27=(a27*a38);
+  a27=(a27/a08);
+  a38=arg[23][3];
+  a39=(a33-a29);
+  a40=casadi_fmax(a39,a37);
+  a40=VDC_SQRT(a40);
+  a38=(a38*a40);
+  a38=(a38/a21);
+  a27=(a27+a38);
+  a27=(a02/a27);
+  a38=arg[23][1];
+  a28=(a28-a29);
+  a40=casadi_fmax(a28,a37);
+  a40=VDC_SQRT(a40);
+  a38=(a38*a40);
+  a08=(a38/a08);
+  a38=arg[23][2];
+  a33=(a31-a33);
+  a40=casadi_fmax(a33,a37);
+  a40=VDC_SQRT(a40);
+  a38=(a38*a40);
+  a21=(a38/a21);
+  a08=(a08+a21);
+  a08=(a02/a08);
+  a00=(a00<a02?a27:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a13;
+  res[3][0]=a23;
+  res[4][0]=a06;
+  a02=(a30||a32);
+  a06=(a34||a35);
+  a08=(a31<=a29);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a20);
+  a06=(a22<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a36<a37);
+  a06=(a28<a37);
+  a02=(a02||a06);
+  a06=(a33<a37);
+  a07=(a39<a37);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a02=(a14*a03);
+  a04=(-a02);
+  res[8][1]=a04;
+  a04=(a16*a03);
+  res[8][2]=a04;
+  a03=(a18*a03);
+  res[8][3]=a03;
+  a01=(a01*a26);
+  res[9][0]=a01;
+  a01=(a24*a26);
+  res[9][1]=a01;
+  a01=(a25*a26);
+  res[9][2]=a01;
+  a01=arg[29][0];
+  a00=(a01*a00);
+  a00=(a12+a00);
+  a01=arg[30][0];
+  a05=arg[31][0];
+  a05=(a05<a00?a05:a00);
+  a00=(a00<a01?a01:a05);
+  res[10][0]=a00;
+  a00=arg[29][1];
+  a00=(a00*a02);
+  a00=(a15-a00);
+  a01=arg[30][1];
+  a02=arg[31][1];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[10][1]=a00;
+  a00=arg[29][2];
+  a00=(a00*a04);
+  a00=(a17+a00);
+  a01=arg[30][2];
+  a02=arg[31][2];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[10][2]=a00;
+  a00=arg[29][3];
+  a00=(a00*a03);
+  a00=(a19+a00);
+  a01=arg[30][3];
+  a02=arg[31][3];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[10][3]=a00;
+  return 0;
+}
+
+int chain_12_cylinder_11_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f24(arg, res, iw, w, mem);
+}
+
+int chain_12_cylinder_11_control_adapting_alloc_mem(void) {
+  return 0;
+}
+
+int chain_12_cylinder_11_control_adapting_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_12_cylinder_11_control_adapting_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_12_cylinder_11_control_adapting_checkout(void) {
+  return 0;
+}
+
+void chain_12_cylinder_11_control_adapting_release(int mem) {
+  (void)mem;
+}
+
+void chain_12_cylinder_11_control_adapting_incref(void) {
+}
+
+void chain_12_cylinder_11_control_adapting_decref(void) {
+}
+
+casadi_int chain_12_cylinder_11_control_adapting_n_in(void) { return 41;}
+
+casadi_int chain_12_cylinder_11_control_adapting_n_out(void) { return 11;}
+
+casadi_real chain_12_cylinder_11_control_adapting_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_12_cylinder_11_control_adapting_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    default: return 0;
+  }
+}
+
+const char* chain_12_cylinder_11_control_adapting_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    case 10: return "theta_next";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_cylinder_11_control_adapting_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_cylinder_11_control_adapting_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    case 10: return casadi_s5;
+    default: return 0;
+  }
+}
+
+int chain_12_cylinder_11_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 41;
+  if (sz_res) *sz_res = 11;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_12_cylinder_11_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 11*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_12_cylinder_12_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f25(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[0][0];
+  a11=arg[14][0];
+  a10=(a10+a11);
+  a11=VDC_SIN(a10);
+  a09=(a09*a11);
+  a11=casadi_sq(a07);
+  a12=casadi_sq(a08);
+  a11=(a11+a12);
+  a12=2.;
+  a07=(a12*a07);
+  a07=(a07*a08);
+  a08=VDC_COS(a10);
+  a07=(a07*a08);
+  a07=(a11-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a12);
+  a12=arg[27][0];
+  a13=(a11*a12);
+  a14=(a04-a11);
+  a15=arg[27][1];
+  a16=(a14*a15);
+  a13=(a13-a16);
+  a16=(a06*a11);
+  a17=arg[27][2];
+  a18=(a16*a17);
+  a13=(a13+a18);
+  a18=(a06*a14);
+  a19=arg[27][3];
+  a20=(a18*a19);
+  a13=(a13+a20);
+  a05=(a05+a13);
+  a13=arg[10][0];
+  a13=(a05-a13);
+  a20=arg[37][0];
+  a13=(a13/a20);
+  a01=(a01*a13);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a13=arg[18][0];
+  a08=(a08/a13);
+  a20=arg[15][0];
+  a07=(a07-a20);
+  a20=arg[40][0];
+  a21=arg[20][0];
+  a22=(a21-a20);
+  a23=(a22<a07?a22:a07);
+  a23=(a07<a20?a20:a23);
+  a08=(a08+a23);
+  a24=(a03/a08);
+  a25=arg[32][1];
+  a25=(a24*a25);
+  a02=(a02+a25);
+  a25=arg[22][0];
+  a26=arg[19][0];
+  a25=(a25/a26);
+  a21=(a25+a21);
+  a21=(a21-a23);
+  a25=(a03/a21);
+  a27=arg[32][2];
+  a27=(a25*a27);
+  a02=(a02+a27);
+  a27=arg[24][0];
+  a28=arg[5][0];
+  a29=arg[8][0];
+  a30=(a28<a29);
+  a31=arg[7][0];
+  a32=(a31<a28);
+  a28=(a32?a31:a28);
+  a28=(a30?a29:a28);
+  a13=(a13*a28);
+  a33=arg[6][0];
+  a34=(a33<a29);
+  a35=(a31<a33);
+  a33=(a35?a31:a33);
+  a33=(a34?a29:a33);
+  a26=(a26*a33);
+  a13=(a13-a26);
+  a26=(a05-a13);
+  a27=(a27*a26);
+  a02=(a02+a27);
+  a27=arg[25][0];
+  a03=(a06-a03);
+  a27=(a27*a03);
+  a02=(a02+a27);
+  a27=arg[23][0];
+  a36=(a31-a28);
+  a37=arg[39][0];
+  a38=casadi_fmax(a36,a37);
+  a38=VDC_SQRT(a38);
+  a27=(a27*a38);
+  a27=(a27/a08);
+  a38=arg[23][3];
+  a39=(a33-a29);
+  a40=casadi_fmax(a39,a37);
+  a40=VDC_SQRT(a40);
+  a38=(a38*a40);
+  a38=(a38/a21);
+  a27=(a27+a38);
+  a27=(a02/a27);
+  a38=arg[23][1];
+  a28=(a28-a29);
+  a40=casadi_fmax(a28,a37);
+  a40=VDC_SQRT(a40);
+  a38=(a38*a40);
+  a08=(a38/a08);
+  a38=arg[23][2];
+  a33=(a31-a33);
+  a40=casadi_fmax(a33,a37);
+  a40=VDC_SQRT(a40);
+  a38=(a38*a40);
+  a21=(a38/a21);
+  a08=(a08+a21);
+  a08=(a02/a08);
+  a00=(a00<a02?a27:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a13;
+  res[3][0]=a23;
+  res[4][0]=a06;
+  a02=(a30||a32);
+  a06=(a34||a35);
+  a08=(a31<=a29);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a20);
+  a06=(a22<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a36<a37);
+  a06=(a28<a37);
+  a02=(a02||a06);
+  a06=(a33<a37);
+  a07=(a39<a37);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a02=(a14*a03);
+  a04=(-a02);
+  res[8][1]=a04;
+  a04=(a16*a03);
+  res[8][2]=a04;
+  a03=(a18*a03);
+  res[8][3]=a03;
+  a01=(a01*a26);
+  res[9][0]=a01;
+  a01=(a24*a26);
+  res[9][1]=a01;
+  a01=(a25*a26);
+  res[9][2]=a01;
+  a01=arg[29][0];
+  a00=(a01*a00);
+  a00=(a12+a00);
+  a01=arg[30][0];
+  a05=arg[31][0];
+  a05=(a05<a00?a05:a00);
+  a00=(a00<a01?a01:a05);
+  res[10][0]=a00;
+  a00=arg[29][1];
+  a00=(a00*a02);
+  a00=(a15-a00);
+  a01=arg[30][1];
+  a02=arg[31][1];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[10][1]=a00;
+  a00=arg[29][2];
+  a00=(a00*a04);
+  a00=(a17+a00);
+  a01=arg[30][2];
+  a02=arg[31][2];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[10][2]=a00;
+  a00=arg[29][3];
+  a00=(a00*a03);
+  a00=(a19+a00);
+  a01=arg[30][3];
+  a02=arg[31][3];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[10][3]=a00;
+  return 0;
+}
+
+int chain_12_cylinder_12_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f25(arg, res, iw, w, mem);
+}
+
+int chain_12_cylinder_12_control_adapting_alloc_mem(void) {
+  return 0;
+}
+
+int chain_12_cylinder_12_control_adapting_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_12_cylinder_12_control_adapting_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_12_cylinder_12_control_adapting_checkout(void) {
+  return 0;
+}
+
+void chain_12_cylinder_12_control_adapting_release(int mem) {
+  (void)mem;
+}
+
+void chain_12_cylinder_12_control_adapting_incref(void) {
+}
+
+void chain_12_cylinder_12_control_adapting_decref(void) {
+}
+
+casadi_int chain_12_cylinder_12_control_adapting_n_in(void) { return 41;}
+
+casadi_int chain_12_cylinder_12_control_adapting_n_out(void) { return 11;}
+
+casadi_real chain_12_cylinder_12_control_adapting_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_12_cylinder_12_control_adapting_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    default: return 0;
+  }
+}
+
+const char* chain_12_cylinder_12_control_adapting_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    case 10: return "theta_next";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_cylinder_12_control_adapting_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_12_cylinder_12_control_adapting_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    case 10: return casadi_s5;
+    default: return 0;
+  }
+}
+
+int chain_12_cylinder_12_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 41;
+  if (sz_res) *sz_res = 11;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_12_cylinder_12_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 11*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;

@@ -3891,7 +3891,7 @@ static void bind_tables(chain_24_state_t *s, const chain_24_params_t *p) {
   s->arg[144] = &p->references.lambda_joint_24;
   s->res[50] = &s->buffers.references.dq_r_joint_24;
   s->res[51] = &s->buffers.references.ddq_r_joint_24;
-  /* forward kernel of link_01_forward_folded */
+  /* forward+adapt kernel of link_01_forward_folded_adapting */
   s->arg[145] = s->buffers.base.V;
   s->arg[146] = s->buffers.base.V_r;
   s->arg[147] = s->buffers.base.dV_r;
@@ -3903,2346 +3903,3834 @@ static void bind_tables(chain_24_state_t *s, const chain_24_params_t *p) {
   s->arg[153] = p->link_01.origin_rotation;
   s->arg[154] = p->link_01.origin_translation;
   s->arg[155] = p->link_01.velocity_gain;
+  s->arg[156] = s->link_01.theta_hat;
+  s->arg[157] = p->link_01.theta_rate_dt;
+  s->arg[158] = p->link_01.theta_lower;
+  s->arg[159] = p->link_01.theta_upper;
   s->res[52] = s->buffers.link_01.V;
   s->res[53] = s->buffers.link_01.V_r;
   s->res[54] = s->buffers.link_01.dV_r;
   s->res[55] = s->buffers.link_01.g_up;
   s->res[56] = s->buffers.link_01.F_star_r;
   s->res[57] = s->buffers.link_01.joint_rotation;
+  s->res[58] = s->buffers.link_01.theta_next;
+  /* forward kernel of link_01_forward_folded */
+  s->arg[160] = s->buffers.base.V;
+  s->arg[161] = s->buffers.base.V_r;
+  s->arg[162] = s->buffers.base.dV_r;
+  s->arg[163] = s->buffers.base.g_up;
+  s->arg[164] = &s->glue.sensors.q_joint_01;
+  s->arg[165] = &s->glue.sensors.dq_joint_01;
+  s->arg[166] = &s->buffers.references.dq_r_joint_01;
+  s->arg[167] = &s->buffers.references.ddq_r_joint_01;
+  s->arg[168] = p->link_01.origin_rotation;
+  s->arg[169] = p->link_01.origin_translation;
+  s->arg[170] = p->link_01.velocity_gain;
+  s->arg[171] = p->link_01.theta;
+  s->res[59] = s->buffers.link_01.V;
+  s->res[60] = s->buffers.link_01.V_r;
+  s->res[61] = s->buffers.link_01.dV_r;
+  s->res[62] = s->buffers.link_01.g_up;
+  s->res[63] = s->buffers.link_01.F_star_r;
+  s->res[64] = s->buffers.link_01.joint_rotation;
+  /* forward+adapt kernel of link_02_forward_adapting */
+  s->arg[172] = s->buffers.link_01.V;
+  s->arg[173] = s->buffers.link_01.V_r;
+  s->arg[174] = s->buffers.link_01.dV_r;
+  s->arg[175] = s->buffers.link_01.g_up;
+  s->arg[176] = &s->glue.sensors.q_joint_02;
+  s->arg[177] = &s->glue.sensors.dq_joint_02;
+  s->arg[178] = &s->buffers.references.dq_r_joint_02;
+  s->arg[179] = &s->buffers.references.ddq_r_joint_02;
+  s->arg[180] = p->link_02.origin_rotation;
+  s->arg[181] = p->link_02.origin_translation;
+  s->arg[182] = p->link_02.velocity_gain;
+  s->arg[183] = s->link_02.theta_hat;
+  s->arg[184] = p->link_02.theta_rate_dt;
+  s->arg[185] = p->link_02.theta_lower;
+  s->arg[186] = p->link_02.theta_upper;
+  s->res[65] = s->buffers.link_02.V;
+  s->res[66] = s->buffers.link_02.V_r;
+  s->res[67] = s->buffers.link_02.dV_r;
+  s->res[68] = s->buffers.link_02.g_up;
+  s->res[69] = s->buffers.link_02.F_star_r;
+  s->res[70] = s->buffers.link_02.joint_rotation;
+  s->res[71] = s->buffers.link_02.theta_next;
   /* forward kernel of link_02_forward, running link_01_forward's code (identical C) */
-  s->arg[157] = s->buffers.link_01.V;
-  s->arg[158] = s->buffers.link_01.V_r;
-  s->arg[159] = s->buffers.link_01.dV_r;
-  s->arg[160] = s->buffers.link_01.g_up;
-  s->arg[161] = &s->glue.sensors.q_joint_02;
-  s->arg[162] = &s->glue.sensors.dq_joint_02;
-  s->arg[163] = &s->buffers.references.dq_r_joint_02;
-  s->arg[164] = &s->buffers.references.ddq_r_joint_02;
-  s->arg[165] = p->link_02.origin_rotation;
-  s->arg[166] = p->link_02.origin_translation;
-  s->arg[167] = p->link_02.velocity_gain;
-  s->res[58] = s->buffers.link_02.V;
-  s->res[59] = s->buffers.link_02.V_r;
-  s->res[60] = s->buffers.link_02.dV_r;
-  s->res[61] = s->buffers.link_02.g_up;
-  s->res[62] = s->buffers.link_02.F_star_r;
-  s->res[63] = s->buffers.link_02.joint_rotation;
+  s->arg[187] = s->buffers.link_01.V;
+  s->arg[188] = s->buffers.link_01.V_r;
+  s->arg[189] = s->buffers.link_01.dV_r;
+  s->arg[190] = s->buffers.link_01.g_up;
+  s->arg[191] = &s->glue.sensors.q_joint_02;
+  s->arg[192] = &s->glue.sensors.dq_joint_02;
+  s->arg[193] = &s->buffers.references.dq_r_joint_02;
+  s->arg[194] = &s->buffers.references.ddq_r_joint_02;
+  s->arg[195] = p->link_02.origin_rotation;
+  s->arg[196] = p->link_02.origin_translation;
+  s->arg[197] = p->link_02.velocity_gain;
+  s->arg[198] = p->link_02.theta;
+  s->res[72] = s->buffers.link_02.V;
+  s->res[73] = s->buffers.link_02.V_r;
+  s->res[74] = s->buffers.link_02.dV_r;
+  s->res[75] = s->buffers.link_02.g_up;
+  s->res[76] = s->buffers.link_02.F_star_r;
+  s->res[77] = s->buffers.link_02.joint_rotation;
+  /* forward+adapt kernel of link_03_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  s->arg[199] = s->buffers.link_02.V;
+  s->arg[200] = s->buffers.link_02.V_r;
+  s->arg[201] = s->buffers.link_02.dV_r;
+  s->arg[202] = s->buffers.link_02.g_up;
+  s->arg[203] = &s->glue.sensors.q_joint_03;
+  s->arg[204] = &s->glue.sensors.dq_joint_03;
+  s->arg[205] = &s->buffers.references.dq_r_joint_03;
+  s->arg[206] = &s->buffers.references.ddq_r_joint_03;
+  s->arg[207] = p->link_03.origin_rotation;
+  s->arg[208] = p->link_03.origin_translation;
+  s->arg[209] = p->link_03.velocity_gain;
+  s->arg[210] = s->link_03.theta_hat;
+  s->arg[211] = p->link_03.theta_rate_dt;
+  s->arg[212] = p->link_03.theta_lower;
+  s->arg[213] = p->link_03.theta_upper;
+  s->res[78] = s->buffers.link_03.V;
+  s->res[79] = s->buffers.link_03.V_r;
+  s->res[80] = s->buffers.link_03.dV_r;
+  s->res[81] = s->buffers.link_03.g_up;
+  s->res[82] = s->buffers.link_03.F_star_r;
+  s->res[83] = s->buffers.link_03.joint_rotation;
+  s->res[84] = s->buffers.link_03.theta_next;
   /* forward kernel of link_03_forward, running link_01_forward's code (identical C) */
-  s->arg[169] = s->buffers.link_02.V;
-  s->arg[170] = s->buffers.link_02.V_r;
-  s->arg[171] = s->buffers.link_02.dV_r;
-  s->arg[172] = s->buffers.link_02.g_up;
-  s->arg[173] = &s->glue.sensors.q_joint_03;
-  s->arg[174] = &s->glue.sensors.dq_joint_03;
-  s->arg[175] = &s->buffers.references.dq_r_joint_03;
-  s->arg[176] = &s->buffers.references.ddq_r_joint_03;
-  s->arg[177] = p->link_03.origin_rotation;
-  s->arg[178] = p->link_03.origin_translation;
-  s->arg[179] = p->link_03.velocity_gain;
-  s->res[64] = s->buffers.link_03.V;
-  s->res[65] = s->buffers.link_03.V_r;
-  s->res[66] = s->buffers.link_03.dV_r;
-  s->res[67] = s->buffers.link_03.g_up;
-  s->res[68] = s->buffers.link_03.F_star_r;
-  s->res[69] = s->buffers.link_03.joint_rotation;
+  s->arg[214] = s->buffers.link_02.V;
+  s->arg[215] = s->buffers.link_02.V_r;
+  s->arg[216] = s->buffers.link_02.dV_r;
+  s->arg[217] = s->buffers.link_02.g_up;
+  s->arg[218] = &s->glue.sensors.q_joint_03;
+  s->arg[219] = &s->glue.sensors.dq_joint_03;
+  s->arg[220] = &s->buffers.references.dq_r_joint_03;
+  s->arg[221] = &s->buffers.references.ddq_r_joint_03;
+  s->arg[222] = p->link_03.origin_rotation;
+  s->arg[223] = p->link_03.origin_translation;
+  s->arg[224] = p->link_03.velocity_gain;
+  s->arg[225] = p->link_03.theta;
+  s->res[85] = s->buffers.link_03.V;
+  s->res[86] = s->buffers.link_03.V_r;
+  s->res[87] = s->buffers.link_03.dV_r;
+  s->res[88] = s->buffers.link_03.g_up;
+  s->res[89] = s->buffers.link_03.F_star_r;
+  s->res[90] = s->buffers.link_03.joint_rotation;
+  /* forward+adapt kernel of link_04_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  s->arg[226] = s->buffers.link_03.V;
+  s->arg[227] = s->buffers.link_03.V_r;
+  s->arg[228] = s->buffers.link_03.dV_r;
+  s->arg[229] = s->buffers.link_03.g_up;
+  s->arg[230] = &s->glue.sensors.q_joint_04;
+  s->arg[231] = &s->glue.sensors.dq_joint_04;
+  s->arg[232] = &s->buffers.references.dq_r_joint_04;
+  s->arg[233] = &s->buffers.references.ddq_r_joint_04;
+  s->arg[234] = p->link_04.origin_rotation;
+  s->arg[235] = p->link_04.origin_translation;
+  s->arg[236] = p->link_04.velocity_gain;
+  s->arg[237] = s->link_04.theta_hat;
+  s->arg[238] = p->link_04.theta_rate_dt;
+  s->arg[239] = p->link_04.theta_lower;
+  s->arg[240] = p->link_04.theta_upper;
+  s->res[91] = s->buffers.link_04.V;
+  s->res[92] = s->buffers.link_04.V_r;
+  s->res[93] = s->buffers.link_04.dV_r;
+  s->res[94] = s->buffers.link_04.g_up;
+  s->res[95] = s->buffers.link_04.F_star_r;
+  s->res[96] = s->buffers.link_04.joint_rotation;
+  s->res[97] = s->buffers.link_04.theta_next;
   /* forward kernel of link_04_forward, running link_01_forward's code (identical C) */
-  s->arg[181] = s->buffers.link_03.V;
-  s->arg[182] = s->buffers.link_03.V_r;
-  s->arg[183] = s->buffers.link_03.dV_r;
-  s->arg[184] = s->buffers.link_03.g_up;
-  s->arg[185] = &s->glue.sensors.q_joint_04;
-  s->arg[186] = &s->glue.sensors.dq_joint_04;
-  s->arg[187] = &s->buffers.references.dq_r_joint_04;
-  s->arg[188] = &s->buffers.references.ddq_r_joint_04;
-  s->arg[189] = p->link_04.origin_rotation;
-  s->arg[190] = p->link_04.origin_translation;
-  s->arg[191] = p->link_04.velocity_gain;
-  s->res[70] = s->buffers.link_04.V;
-  s->res[71] = s->buffers.link_04.V_r;
-  s->res[72] = s->buffers.link_04.dV_r;
-  s->res[73] = s->buffers.link_04.g_up;
-  s->res[74] = s->buffers.link_04.F_star_r;
-  s->res[75] = s->buffers.link_04.joint_rotation;
+  s->arg[241] = s->buffers.link_03.V;
+  s->arg[242] = s->buffers.link_03.V_r;
+  s->arg[243] = s->buffers.link_03.dV_r;
+  s->arg[244] = s->buffers.link_03.g_up;
+  s->arg[245] = &s->glue.sensors.q_joint_04;
+  s->arg[246] = &s->glue.sensors.dq_joint_04;
+  s->arg[247] = &s->buffers.references.dq_r_joint_04;
+  s->arg[248] = &s->buffers.references.ddq_r_joint_04;
+  s->arg[249] = p->link_04.origin_rotation;
+  s->arg[250] = p->link_04.origin_translation;
+  s->arg[251] = p->link_04.velocity_gain;
+  s->arg[252] = p->link_04.theta;
+  s->res[98] = s->buffers.link_04.V;
+  s->res[99] = s->buffers.link_04.V_r;
+  s->res[100] = s->buffers.link_04.dV_r;
+  s->res[101] = s->buffers.link_04.g_up;
+  s->res[102] = s->buffers.link_04.F_star_r;
+  s->res[103] = s->buffers.link_04.joint_rotation;
+  /* forward+adapt kernel of link_05_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  s->arg[253] = s->buffers.link_04.V;
+  s->arg[254] = s->buffers.link_04.V_r;
+  s->arg[255] = s->buffers.link_04.dV_r;
+  s->arg[256] = s->buffers.link_04.g_up;
+  s->arg[257] = &s->glue.sensors.q_joint_05;
+  s->arg[258] = &s->glue.sensors.dq_joint_05;
+  s->arg[259] = &s->buffers.references.dq_r_joint_05;
+  s->arg[260] = &s->buffers.references.ddq_r_joint_05;
+  s->arg[261] = p->link_05.origin_rotation;
+  s->arg[262] = p->link_05.origin_translation;
+  s->arg[263] = p->link_05.velocity_gain;
+  s->arg[264] = s->link_05.theta_hat;
+  s->arg[265] = p->link_05.theta_rate_dt;
+  s->arg[266] = p->link_05.theta_lower;
+  s->arg[267] = p->link_05.theta_upper;
+  s->res[104] = s->buffers.link_05.V;
+  s->res[105] = s->buffers.link_05.V_r;
+  s->res[106] = s->buffers.link_05.dV_r;
+  s->res[107] = s->buffers.link_05.g_up;
+  s->res[108] = s->buffers.link_05.F_star_r;
+  s->res[109] = s->buffers.link_05.joint_rotation;
+  s->res[110] = s->buffers.link_05.theta_next;
   /* forward kernel of link_05_forward, running link_01_forward's code (identical C) */
-  s->arg[193] = s->buffers.link_04.V;
-  s->arg[194] = s->buffers.link_04.V_r;
-  s->arg[195] = s->buffers.link_04.dV_r;
-  s->arg[196] = s->buffers.link_04.g_up;
-  s->arg[197] = &s->glue.sensors.q_joint_05;
-  s->arg[198] = &s->glue.sensors.dq_joint_05;
-  s->arg[199] = &s->buffers.references.dq_r_joint_05;
-  s->arg[200] = &s->buffers.references.ddq_r_joint_05;
-  s->arg[201] = p->link_05.origin_rotation;
-  s->arg[202] = p->link_05.origin_translation;
-  s->arg[203] = p->link_05.velocity_gain;
-  s->res[76] = s->buffers.link_05.V;
-  s->res[77] = s->buffers.link_05.V_r;
-  s->res[78] = s->buffers.link_05.dV_r;
-  s->res[79] = s->buffers.link_05.g_up;
-  s->res[80] = s->buffers.link_05.F_star_r;
-  s->res[81] = s->buffers.link_05.joint_rotation;
+  s->arg[268] = s->buffers.link_04.V;
+  s->arg[269] = s->buffers.link_04.V_r;
+  s->arg[270] = s->buffers.link_04.dV_r;
+  s->arg[271] = s->buffers.link_04.g_up;
+  s->arg[272] = &s->glue.sensors.q_joint_05;
+  s->arg[273] = &s->glue.sensors.dq_joint_05;
+  s->arg[274] = &s->buffers.references.dq_r_joint_05;
+  s->arg[275] = &s->buffers.references.ddq_r_joint_05;
+  s->arg[276] = p->link_05.origin_rotation;
+  s->arg[277] = p->link_05.origin_translation;
+  s->arg[278] = p->link_05.velocity_gain;
+  s->arg[279] = p->link_05.theta;
+  s->res[111] = s->buffers.link_05.V;
+  s->res[112] = s->buffers.link_05.V_r;
+  s->res[113] = s->buffers.link_05.dV_r;
+  s->res[114] = s->buffers.link_05.g_up;
+  s->res[115] = s->buffers.link_05.F_star_r;
+  s->res[116] = s->buffers.link_05.joint_rotation;
+  /* forward+adapt kernel of link_06_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  s->arg[280] = s->buffers.link_05.V;
+  s->arg[281] = s->buffers.link_05.V_r;
+  s->arg[282] = s->buffers.link_05.dV_r;
+  s->arg[283] = s->buffers.link_05.g_up;
+  s->arg[284] = &s->glue.sensors.q_joint_06;
+  s->arg[285] = &s->glue.sensors.dq_joint_06;
+  s->arg[286] = &s->buffers.references.dq_r_joint_06;
+  s->arg[287] = &s->buffers.references.ddq_r_joint_06;
+  s->arg[288] = p->link_06.origin_rotation;
+  s->arg[289] = p->link_06.origin_translation;
+  s->arg[290] = p->link_06.velocity_gain;
+  s->arg[291] = s->link_06.theta_hat;
+  s->arg[292] = p->link_06.theta_rate_dt;
+  s->arg[293] = p->link_06.theta_lower;
+  s->arg[294] = p->link_06.theta_upper;
+  s->res[117] = s->buffers.link_06.V;
+  s->res[118] = s->buffers.link_06.V_r;
+  s->res[119] = s->buffers.link_06.dV_r;
+  s->res[120] = s->buffers.link_06.g_up;
+  s->res[121] = s->buffers.link_06.F_star_r;
+  s->res[122] = s->buffers.link_06.joint_rotation;
+  s->res[123] = s->buffers.link_06.theta_next;
   /* forward kernel of link_06_forward, running link_01_forward's code (identical C) */
-  s->arg[205] = s->buffers.link_05.V;
-  s->arg[206] = s->buffers.link_05.V_r;
-  s->arg[207] = s->buffers.link_05.dV_r;
-  s->arg[208] = s->buffers.link_05.g_up;
-  s->arg[209] = &s->glue.sensors.q_joint_06;
-  s->arg[210] = &s->glue.sensors.dq_joint_06;
-  s->arg[211] = &s->buffers.references.dq_r_joint_06;
-  s->arg[212] = &s->buffers.references.ddq_r_joint_06;
-  s->arg[213] = p->link_06.origin_rotation;
-  s->arg[214] = p->link_06.origin_translation;
-  s->arg[215] = p->link_06.velocity_gain;
-  s->res[82] = s->buffers.link_06.V;
-  s->res[83] = s->buffers.link_06.V_r;
-  s->res[84] = s->buffers.link_06.dV_r;
-  s->res[85] = s->buffers.link_06.g_up;
-  s->res[86] = s->buffers.link_06.F_star_r;
-  s->res[87] = s->buffers.link_06.joint_rotation;
+  s->arg[295] = s->buffers.link_05.V;
+  s->arg[296] = s->buffers.link_05.V_r;
+  s->arg[297] = s->buffers.link_05.dV_r;
+  s->arg[298] = s->buffers.link_05.g_up;
+  s->arg[299] = &s->glue.sensors.q_joint_06;
+  s->arg[300] = &s->glue.sensors.dq_joint_06;
+  s->arg[301] = &s->buffers.references.dq_r_joint_06;
+  s->arg[302] = &s->buffers.references.ddq_r_joint_06;
+  s->arg[303] = p->link_06.origin_rotation;
+  s->arg[304] = p->link_06.origin_translation;
+  s->arg[305] = p->link_06.velocity_gain;
+  s->arg[306] = p->link_06.theta;
+  s->res[124] = s->buffers.link_06.V;
+  s->res[125] = s->buffers.link_06.V_r;
+  s->res[126] = s->buffers.link_06.dV_r;
+  s->res[127] = s->buffers.link_06.g_up;
+  s->res[128] = s->buffers.link_06.F_star_r;
+  s->res[129] = s->buffers.link_06.joint_rotation;
+  /* forward+adapt kernel of link_07_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  s->arg[307] = s->buffers.link_06.V;
+  s->arg[308] = s->buffers.link_06.V_r;
+  s->arg[309] = s->buffers.link_06.dV_r;
+  s->arg[310] = s->buffers.link_06.g_up;
+  s->arg[311] = &s->glue.sensors.q_joint_07;
+  s->arg[312] = &s->glue.sensors.dq_joint_07;
+  s->arg[313] = &s->buffers.references.dq_r_joint_07;
+  s->arg[314] = &s->buffers.references.ddq_r_joint_07;
+  s->arg[315] = p->link_07.origin_rotation;
+  s->arg[316] = p->link_07.origin_translation;
+  s->arg[317] = p->link_07.velocity_gain;
+  s->arg[318] = s->link_07.theta_hat;
+  s->arg[319] = p->link_07.theta_rate_dt;
+  s->arg[320] = p->link_07.theta_lower;
+  s->arg[321] = p->link_07.theta_upper;
+  s->res[130] = s->buffers.link_07.V;
+  s->res[131] = s->buffers.link_07.V_r;
+  s->res[132] = s->buffers.link_07.dV_r;
+  s->res[133] = s->buffers.link_07.g_up;
+  s->res[134] = s->buffers.link_07.F_star_r;
+  s->res[135] = s->buffers.link_07.joint_rotation;
+  s->res[136] = s->buffers.link_07.theta_next;
   /* forward kernel of link_07_forward, running link_01_forward's code (identical C) */
-  s->arg[217] = s->buffers.link_06.V;
-  s->arg[218] = s->buffers.link_06.V_r;
-  s->arg[219] = s->buffers.link_06.dV_r;
-  s->arg[220] = s->buffers.link_06.g_up;
-  s->arg[221] = &s->glue.sensors.q_joint_07;
-  s->arg[222] = &s->glue.sensors.dq_joint_07;
-  s->arg[223] = &s->buffers.references.dq_r_joint_07;
-  s->arg[224] = &s->buffers.references.ddq_r_joint_07;
-  s->arg[225] = p->link_07.origin_rotation;
-  s->arg[226] = p->link_07.origin_translation;
-  s->arg[227] = p->link_07.velocity_gain;
-  s->res[88] = s->buffers.link_07.V;
-  s->res[89] = s->buffers.link_07.V_r;
-  s->res[90] = s->buffers.link_07.dV_r;
-  s->res[91] = s->buffers.link_07.g_up;
-  s->res[92] = s->buffers.link_07.F_star_r;
-  s->res[93] = s->buffers.link_07.joint_rotation;
+  s->arg[322] = s->buffers.link_06.V;
+  s->arg[323] = s->buffers.link_06.V_r;
+  s->arg[324] = s->buffers.link_06.dV_r;
+  s->arg[325] = s->buffers.link_06.g_up;
+  s->arg[326] = &s->glue.sensors.q_joint_07;
+  s->arg[327] = &s->glue.sensors.dq_joint_07;
+  s->arg[328] = &s->buffers.references.dq_r_joint_07;
+  s->arg[329] = &s->buffers.references.ddq_r_joint_07;
+  s->arg[330] = p->link_07.origin_rotation;
+  s->arg[331] = p->link_07.origin_translation;
+  s->arg[332] = p->link_07.velocity_gain;
+  s->arg[333] = p->link_07.theta;
+  s->res[137] = s->buffers.link_07.V;
+  s->res[138] = s->buffers.link_07.V_r;
+  s->res[139] = s->buffers.link_07.dV_r;
+  s->res[140] = s->buffers.link_07.g_up;
+  s->res[141] = s->buffers.link_07.F_star_r;
+  s->res[142] = s->buffers.link_07.joint_rotation;
+  /* forward+adapt kernel of link_08_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  s->arg[334] = s->buffers.link_07.V;
+  s->arg[335] = s->buffers.link_07.V_r;
+  s->arg[336] = s->buffers.link_07.dV_r;
+  s->arg[337] = s->buffers.link_07.g_up;
+  s->arg[338] = &s->glue.sensors.q_joint_08;
+  s->arg[339] = &s->glue.sensors.dq_joint_08;
+  s->arg[340] = &s->buffers.references.dq_r_joint_08;
+  s->arg[341] = &s->buffers.references.ddq_r_joint_08;
+  s->arg[342] = p->link_08.origin_rotation;
+  s->arg[343] = p->link_08.origin_translation;
+  s->arg[344] = p->link_08.velocity_gain;
+  s->arg[345] = s->link_08.theta_hat;
+  s->arg[346] = p->link_08.theta_rate_dt;
+  s->arg[347] = p->link_08.theta_lower;
+  s->arg[348] = p->link_08.theta_upper;
+  s->res[143] = s->buffers.link_08.V;
+  s->res[144] = s->buffers.link_08.V_r;
+  s->res[145] = s->buffers.link_08.dV_r;
+  s->res[146] = s->buffers.link_08.g_up;
+  s->res[147] = s->buffers.link_08.F_star_r;
+  s->res[148] = s->buffers.link_08.joint_rotation;
+  s->res[149] = s->buffers.link_08.theta_next;
   /* forward kernel of link_08_forward, running link_01_forward's code (identical C) */
-  s->arg[229] = s->buffers.link_07.V;
-  s->arg[230] = s->buffers.link_07.V_r;
-  s->arg[231] = s->buffers.link_07.dV_r;
-  s->arg[232] = s->buffers.link_07.g_up;
-  s->arg[233] = &s->glue.sensors.q_joint_08;
-  s->arg[234] = &s->glue.sensors.dq_joint_08;
-  s->arg[235] = &s->buffers.references.dq_r_joint_08;
-  s->arg[236] = &s->buffers.references.ddq_r_joint_08;
-  s->arg[237] = p->link_08.origin_rotation;
-  s->arg[238] = p->link_08.origin_translation;
-  s->arg[239] = p->link_08.velocity_gain;
-  s->res[94] = s->buffers.link_08.V;
-  s->res[95] = s->buffers.link_08.V_r;
-  s->res[96] = s->buffers.link_08.dV_r;
-  s->res[97] = s->buffers.link_08.g_up;
-  s->res[98] = s->buffers.link_08.F_star_r;
-  s->res[99] = s->buffers.link_08.joint_rotation;
+  s->arg[349] = s->buffers.link_07.V;
+  s->arg[350] = s->buffers.link_07.V_r;
+  s->arg[351] = s->buffers.link_07.dV_r;
+  s->arg[352] = s->buffers.link_07.g_up;
+  s->arg[353] = &s->glue.sensors.q_joint_08;
+  s->arg[354] = &s->glue.sensors.dq_joint_08;
+  s->arg[355] = &s->buffers.references.dq_r_joint_08;
+  s->arg[356] = &s->buffers.references.ddq_r_joint_08;
+  s->arg[357] = p->link_08.origin_rotation;
+  s->arg[358] = p->link_08.origin_translation;
+  s->arg[359] = p->link_08.velocity_gain;
+  s->arg[360] = p->link_08.theta;
+  s->res[150] = s->buffers.link_08.V;
+  s->res[151] = s->buffers.link_08.V_r;
+  s->res[152] = s->buffers.link_08.dV_r;
+  s->res[153] = s->buffers.link_08.g_up;
+  s->res[154] = s->buffers.link_08.F_star_r;
+  s->res[155] = s->buffers.link_08.joint_rotation;
+  /* forward+adapt kernel of link_09_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  s->arg[361] = s->buffers.link_08.V;
+  s->arg[362] = s->buffers.link_08.V_r;
+  s->arg[363] = s->buffers.link_08.dV_r;
+  s->arg[364] = s->buffers.link_08.g_up;
+  s->arg[365] = &s->glue.sensors.q_joint_09;
+  s->arg[366] = &s->glue.sensors.dq_joint_09;
+  s->arg[367] = &s->buffers.references.dq_r_joint_09;
+  s->arg[368] = &s->buffers.references.ddq_r_joint_09;
+  s->arg[369] = p->link_09.origin_rotation;
+  s->arg[370] = p->link_09.origin_translation;
+  s->arg[371] = p->link_09.velocity_gain;
+  s->arg[372] = s->link_09.theta_hat;
+  s->arg[373] = p->link_09.theta_rate_dt;
+  s->arg[374] = p->link_09.theta_lower;
+  s->arg[375] = p->link_09.theta_upper;
+  s->res[156] = s->buffers.link_09.V;
+  s->res[157] = s->buffers.link_09.V_r;
+  s->res[158] = s->buffers.link_09.dV_r;
+  s->res[159] = s->buffers.link_09.g_up;
+  s->res[160] = s->buffers.link_09.F_star_r;
+  s->res[161] = s->buffers.link_09.joint_rotation;
+  s->res[162] = s->buffers.link_09.theta_next;
   /* forward kernel of link_09_forward, running link_01_forward's code (identical C) */
-  s->arg[241] = s->buffers.link_08.V;
-  s->arg[242] = s->buffers.link_08.V_r;
-  s->arg[243] = s->buffers.link_08.dV_r;
-  s->arg[244] = s->buffers.link_08.g_up;
-  s->arg[245] = &s->glue.sensors.q_joint_09;
-  s->arg[246] = &s->glue.sensors.dq_joint_09;
-  s->arg[247] = &s->buffers.references.dq_r_joint_09;
-  s->arg[248] = &s->buffers.references.ddq_r_joint_09;
-  s->arg[249] = p->link_09.origin_rotation;
-  s->arg[250] = p->link_09.origin_translation;
-  s->arg[251] = p->link_09.velocity_gain;
-  s->res[100] = s->buffers.link_09.V;
-  s->res[101] = s->buffers.link_09.V_r;
-  s->res[102] = s->buffers.link_09.dV_r;
-  s->res[103] = s->buffers.link_09.g_up;
-  s->res[104] = s->buffers.link_09.F_star_r;
-  s->res[105] = s->buffers.link_09.joint_rotation;
+  s->arg[376] = s->buffers.link_08.V;
+  s->arg[377] = s->buffers.link_08.V_r;
+  s->arg[378] = s->buffers.link_08.dV_r;
+  s->arg[379] = s->buffers.link_08.g_up;
+  s->arg[380] = &s->glue.sensors.q_joint_09;
+  s->arg[381] = &s->glue.sensors.dq_joint_09;
+  s->arg[382] = &s->buffers.references.dq_r_joint_09;
+  s->arg[383] = &s->buffers.references.ddq_r_joint_09;
+  s->arg[384] = p->link_09.origin_rotation;
+  s->arg[385] = p->link_09.origin_translation;
+  s->arg[386] = p->link_09.velocity_gain;
+  s->arg[387] = p->link_09.theta;
+  s->res[163] = s->buffers.link_09.V;
+  s->res[164] = s->buffers.link_09.V_r;
+  s->res[165] = s->buffers.link_09.dV_r;
+  s->res[166] = s->buffers.link_09.g_up;
+  s->res[167] = s->buffers.link_09.F_star_r;
+  s->res[168] = s->buffers.link_09.joint_rotation;
+  /* forward+adapt kernel of link_10_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  s->arg[388] = s->buffers.link_09.V;
+  s->arg[389] = s->buffers.link_09.V_r;
+  s->arg[390] = s->buffers.link_09.dV_r;
+  s->arg[391] = s->buffers.link_09.g_up;
+  s->arg[392] = &s->glue.sensors.q_joint_10;
+  s->arg[393] = &s->glue.sensors.dq_joint_10;
+  s->arg[394] = &s->buffers.references.dq_r_joint_10;
+  s->arg[395] = &s->buffers.references.ddq_r_joint_10;
+  s->arg[396] = p->link_10.origin_rotation;
+  s->arg[397] = p->link_10.origin_translation;
+  s->arg[398] = p->link_10.velocity_gain;
+  s->arg[399] = s->link_10.theta_hat;
+  s->arg[400] = p->link_10.theta_rate_dt;
+  s->arg[401] = p->link_10.theta_lower;
+  s->arg[402] = p->link_10.theta_upper;
+  s->res[169] = s->buffers.link_10.V;
+  s->res[170] = s->buffers.link_10.V_r;
+  s->res[171] = s->buffers.link_10.dV_r;
+  s->res[172] = s->buffers.link_10.g_up;
+  s->res[173] = s->buffers.link_10.F_star_r;
+  s->res[174] = s->buffers.link_10.joint_rotation;
+  s->res[175] = s->buffers.link_10.theta_next;
   /* forward kernel of link_10_forward, running link_01_forward's code (identical C) */
-  s->arg[253] = s->buffers.link_09.V;
-  s->arg[254] = s->buffers.link_09.V_r;
-  s->arg[255] = s->buffers.link_09.dV_r;
-  s->arg[256] = s->buffers.link_09.g_up;
-  s->arg[257] = &s->glue.sensors.q_joint_10;
-  s->arg[258] = &s->glue.sensors.dq_joint_10;
-  s->arg[259] = &s->buffers.references.dq_r_joint_10;
-  s->arg[260] = &s->buffers.references.ddq_r_joint_10;
-  s->arg[261] = p->link_10.origin_rotation;
-  s->arg[262] = p->link_10.origin_translation;
-  s->arg[263] = p->link_10.velocity_gain;
-  s->res[106] = s->buffers.link_10.V;
-  s->res[107] = s->buffers.link_10.V_r;
-  s->res[108] = s->buffers.link_10.dV_r;
-  s->res[109] = s->buffers.link_10.g_up;
-  s->res[110] = s->buffers.link_10.F_star_r;
-  s->res[111] = s->buffers.link_10.joint_rotation;
+  s->arg[403] = s->buffers.link_09.V;
+  s->arg[404] = s->buffers.link_09.V_r;
+  s->arg[405] = s->buffers.link_09.dV_r;
+  s->arg[406] = s->buffers.link_09.g_up;
+  s->arg[407] = &s->glue.sensors.q_joint_10;
+  s->arg[408] = &s->glue.sensors.dq_joint_10;
+  s->arg[409] = &s->buffers.references.dq_r_joint_10;
+  s->arg[410] = &s->buffers.references.ddq_r_joint_10;
+  s->arg[411] = p->link_10.origin_rotation;
+  s->arg[412] = p->link_10.origin_translation;
+  s->arg[413] = p->link_10.velocity_gain;
+  s->arg[414] = p->link_10.theta;
+  s->res[176] = s->buffers.link_10.V;
+  s->res[177] = s->buffers.link_10.V_r;
+  s->res[178] = s->buffers.link_10.dV_r;
+  s->res[179] = s->buffers.link_10.g_up;
+  s->res[180] = s->buffers.link_10.F_star_r;
+  s->res[181] = s->buffers.link_10.joint_rotation;
+  /* forward+adapt kernel of link_11_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  s->arg[415] = s->buffers.link_10.V;
+  s->arg[416] = s->buffers.link_10.V_r;
+  s->arg[417] = s->buffers.link_10.dV_r;
+  s->arg[418] = s->buffers.link_10.g_up;
+  s->arg[419] = &s->glue.sensors.q_joint_11;
+  s->arg[420] = &s->glue.sensors.dq_joint_11;
+  s->arg[421] = &s->buffers.references.dq_r_joint_11;
+  s->arg[422] = &s->buffers.references.ddq_r_joint_11;
+  s->arg[423] = p->link_11.origin_rotation;
+  s->arg[424] = p->link_11.origin_translation;
+  s->arg[425] = p->link_11.velocity_gain;
+  s->arg[426] = s->link_11.theta_hat;
+  s->arg[427] = p->link_11.theta_rate_dt;
+  s->arg[428] = p->link_11.theta_lower;
+  s->arg[429] = p->link_11.theta_upper;
+  s->res[182] = s->buffers.link_11.V;
+  s->res[183] = s->buffers.link_11.V_r;
+  s->res[184] = s->buffers.link_11.dV_r;
+  s->res[185] = s->buffers.link_11.g_up;
+  s->res[186] = s->buffers.link_11.F_star_r;
+  s->res[187] = s->buffers.link_11.joint_rotation;
+  s->res[188] = s->buffers.link_11.theta_next;
   /* forward kernel of link_11_forward, running link_01_forward's code (identical C) */
-  s->arg[265] = s->buffers.link_10.V;
-  s->arg[266] = s->buffers.link_10.V_r;
-  s->arg[267] = s->buffers.link_10.dV_r;
-  s->arg[268] = s->buffers.link_10.g_up;
-  s->arg[269] = &s->glue.sensors.q_joint_11;
-  s->arg[270] = &s->glue.sensors.dq_joint_11;
-  s->arg[271] = &s->buffers.references.dq_r_joint_11;
-  s->arg[272] = &s->buffers.references.ddq_r_joint_11;
-  s->arg[273] = p->link_11.origin_rotation;
-  s->arg[274] = p->link_11.origin_translation;
-  s->arg[275] = p->link_11.velocity_gain;
-  s->res[112] = s->buffers.link_11.V;
-  s->res[113] = s->buffers.link_11.V_r;
-  s->res[114] = s->buffers.link_11.dV_r;
-  s->res[115] = s->buffers.link_11.g_up;
-  s->res[116] = s->buffers.link_11.F_star_r;
-  s->res[117] = s->buffers.link_11.joint_rotation;
+  s->arg[430] = s->buffers.link_10.V;
+  s->arg[431] = s->buffers.link_10.V_r;
+  s->arg[432] = s->buffers.link_10.dV_r;
+  s->arg[433] = s->buffers.link_10.g_up;
+  s->arg[434] = &s->glue.sensors.q_joint_11;
+  s->arg[435] = &s->glue.sensors.dq_joint_11;
+  s->arg[436] = &s->buffers.references.dq_r_joint_11;
+  s->arg[437] = &s->buffers.references.ddq_r_joint_11;
+  s->arg[438] = p->link_11.origin_rotation;
+  s->arg[439] = p->link_11.origin_translation;
+  s->arg[440] = p->link_11.velocity_gain;
+  s->arg[441] = p->link_11.theta;
+  s->res[189] = s->buffers.link_11.V;
+  s->res[190] = s->buffers.link_11.V_r;
+  s->res[191] = s->buffers.link_11.dV_r;
+  s->res[192] = s->buffers.link_11.g_up;
+  s->res[193] = s->buffers.link_11.F_star_r;
+  s->res[194] = s->buffers.link_11.joint_rotation;
+  /* forward+adapt kernel of link_12_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  s->arg[442] = s->buffers.link_11.V;
+  s->arg[443] = s->buffers.link_11.V_r;
+  s->arg[444] = s->buffers.link_11.dV_r;
+  s->arg[445] = s->buffers.link_11.g_up;
+  s->arg[446] = &s->glue.sensors.q_joint_12;
+  s->arg[447] = &s->glue.sensors.dq_joint_12;
+  s->arg[448] = &s->buffers.references.dq_r_joint_12;
+  s->arg[449] = &s->buffers.references.ddq_r_joint_12;
+  s->arg[450] = p->link_12.origin_rotation;
+  s->arg[451] = p->link_12.origin_translation;
+  s->arg[452] = p->link_12.velocity_gain;
+  s->arg[453] = s->link_12.theta_hat;
+  s->arg[454] = p->link_12.theta_rate_dt;
+  s->arg[455] = p->link_12.theta_lower;
+  s->arg[456] = p->link_12.theta_upper;
+  s->res[195] = s->buffers.link_12.V;
+  s->res[196] = s->buffers.link_12.V_r;
+  s->res[197] = s->buffers.link_12.dV_r;
+  s->res[198] = s->buffers.link_12.g_up;
+  s->res[199] = s->buffers.link_12.F_star_r;
+  s->res[200] = s->buffers.link_12.joint_rotation;
+  s->res[201] = s->buffers.link_12.theta_next;
   /* forward kernel of link_12_forward, running link_01_forward's code (identical C) */
-  s->arg[277] = s->buffers.link_11.V;
-  s->arg[278] = s->buffers.link_11.V_r;
-  s->arg[279] = s->buffers.link_11.dV_r;
-  s->arg[280] = s->buffers.link_11.g_up;
-  s->arg[281] = &s->glue.sensors.q_joint_12;
-  s->arg[282] = &s->glue.sensors.dq_joint_12;
-  s->arg[283] = &s->buffers.references.dq_r_joint_12;
-  s->arg[284] = &s->buffers.references.ddq_r_joint_12;
-  s->arg[285] = p->link_12.origin_rotation;
-  s->arg[286] = p->link_12.origin_translation;
-  s->arg[287] = p->link_12.velocity_gain;
-  s->res[118] = s->buffers.link_12.V;
-  s->res[119] = s->buffers.link_12.V_r;
-  s->res[120] = s->buffers.link_12.dV_r;
-  s->res[121] = s->buffers.link_12.g_up;
-  s->res[122] = s->buffers.link_12.F_star_r;
-  s->res[123] = s->buffers.link_12.joint_rotation;
+  s->arg[457] = s->buffers.link_11.V;
+  s->arg[458] = s->buffers.link_11.V_r;
+  s->arg[459] = s->buffers.link_11.dV_r;
+  s->arg[460] = s->buffers.link_11.g_up;
+  s->arg[461] = &s->glue.sensors.q_joint_12;
+  s->arg[462] = &s->glue.sensors.dq_joint_12;
+  s->arg[463] = &s->buffers.references.dq_r_joint_12;
+  s->arg[464] = &s->buffers.references.ddq_r_joint_12;
+  s->arg[465] = p->link_12.origin_rotation;
+  s->arg[466] = p->link_12.origin_translation;
+  s->arg[467] = p->link_12.velocity_gain;
+  s->arg[468] = p->link_12.theta;
+  s->res[202] = s->buffers.link_12.V;
+  s->res[203] = s->buffers.link_12.V_r;
+  s->res[204] = s->buffers.link_12.dV_r;
+  s->res[205] = s->buffers.link_12.g_up;
+  s->res[206] = s->buffers.link_12.F_star_r;
+  s->res[207] = s->buffers.link_12.joint_rotation;
+  /* forward+adapt kernel of link_13_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  s->arg[469] = s->buffers.link_12.V;
+  s->arg[470] = s->buffers.link_12.V_r;
+  s->arg[471] = s->buffers.link_12.dV_r;
+  s->arg[472] = s->buffers.link_12.g_up;
+  s->arg[473] = &s->glue.sensors.q_joint_13;
+  s->arg[474] = &s->glue.sensors.dq_joint_13;
+  s->arg[475] = &s->buffers.references.dq_r_joint_13;
+  s->arg[476] = &s->buffers.references.ddq_r_joint_13;
+  s->arg[477] = p->link_13.origin_rotation;
+  s->arg[478] = p->link_13.origin_translation;
+  s->arg[479] = p->link_13.velocity_gain;
+  s->arg[480] = s->link_13.theta_hat;
+  s->arg[481] = p->link_13.theta_rate_dt;
+  s->arg[482] = p->link_13.theta_lower;
+  s->arg[483] = p->link_13.theta_upper;
+  s->res[208] = s->buffers.link_13.V;
+  s->res[209] = s->buffers.link_13.V_r;
+  s->res[210] = s->buffers.link_13.dV_r;
+  s->res[211] = s->buffers.link_13.g_up;
+  s->res[212] = s->buffers.link_13.F_star_r;
+  s->res[213] = s->buffers.link_13.joint_rotation;
+  s->res[214] = s->buffers.link_13.theta_next;
   /* forward kernel of link_13_forward, running link_01_forward's code (identical C) */
-  s->arg[289] = s->buffers.link_12.V;
-  s->arg[290] = s->buffers.link_12.V_r;
-  s->arg[291] = s->buffers.link_12.dV_r;
-  s->arg[292] = s->buffers.link_12.g_up;
-  s->arg[293] = &s->glue.sensors.q_joint_13;
-  s->arg[294] = &s->glue.sensors.dq_joint_13;
-  s->arg[295] = &s->buffers.references.dq_r_joint_13;
-  s->arg[296] = &s->buffers.references.ddq_r_joint_13;
-  s->arg[297] = p->link_13.origin_rotation;
-  s->arg[298] = p->link_13.origin_translation;
-  s->arg[299] = p->link_13.velocity_gain;
-  s->res[124] = s->buffers.link_13.V;
-  s->res[125] = s->buffers.link_13.V_r;
-  s->res[126] = s->buffers.link_13.dV_r;
-  s->res[127] = s->buffers.link_13.g_up;
-  s->res[128] = s->buffers.link_13.F_star_r;
-  s->res[129] = s->buffers.link_13.joint_rotation;
+  s->arg[484] = s->buffers.link_12.V;
+  s->arg[485] = s->buffers.link_12.V_r;
+  s->arg[486] = s->buffers.link_12.dV_r;
+  s->arg[487] = s->buffers.link_12.g_up;
+  s->arg[488] = &s->glue.sensors.q_joint_13;
+  s->arg[489] = &s->glue.sensors.dq_joint_13;
+  s->arg[490] = &s->buffers.references.dq_r_joint_13;
+  s->arg[491] = &s->buffers.references.ddq_r_joint_13;
+  s->arg[492] = p->link_13.origin_rotation;
+  s->arg[493] = p->link_13.origin_translation;
+  s->arg[494] = p->link_13.velocity_gain;
+  s->arg[495] = p->link_13.theta;
+  s->res[215] = s->buffers.link_13.V;
+  s->res[216] = s->buffers.link_13.V_r;
+  s->res[217] = s->buffers.link_13.dV_r;
+  s->res[218] = s->buffers.link_13.g_up;
+  s->res[219] = s->buffers.link_13.F_star_r;
+  s->res[220] = s->buffers.link_13.joint_rotation;
+  /* forward+adapt kernel of link_14_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  s->arg[496] = s->buffers.link_13.V;
+  s->arg[497] = s->buffers.link_13.V_r;
+  s->arg[498] = s->buffers.link_13.dV_r;
+  s->arg[499] = s->buffers.link_13.g_up;
+  s->arg[500] = &s->glue.sensors.q_joint_14;
+  s->arg[501] = &s->glue.sensors.dq_joint_14;
+  s->arg[502] = &s->buffers.references.dq_r_joint_14;
+  s->arg[503] = &s->buffers.references.ddq_r_joint_14;
+  s->arg[504] = p->link_14.origin_rotation;
+  s->arg[505] = p->link_14.origin_translation;
+  s->arg[506] = p->link_14.velocity_gain;
+  s->arg[507] = s->link_14.theta_hat;
+  s->arg[508] = p->link_14.theta_rate_dt;
+  s->arg[509] = p->link_14.theta_lower;
+  s->arg[510] = p->link_14.theta_upper;
+  s->res[221] = s->buffers.link_14.V;
+  s->res[222] = s->buffers.link_14.V_r;
+  s->res[223] = s->buffers.link_14.dV_r;
+  s->res[224] = s->buffers.link_14.g_up;
+  s->res[225] = s->buffers.link_14.F_star_r;
+  s->res[226] = s->buffers.link_14.joint_rotation;
+  s->res[227] = s->buffers.link_14.theta_next;
   /* forward kernel of link_14_forward, running link_01_forward's code (identical C) */
-  s->arg[301] = s->buffers.link_13.V;
-  s->arg[302] = s->buffers.link_13.V_r;
-  s->arg[303] = s->buffers.link_13.dV_r;
-  s->arg[304] = s->buffers.link_13.g_up;
-  s->arg[305] = &s->glue.sensors.q_joint_14;
-  s->arg[306] = &s->glue.sensors.dq_joint_14;
-  s->arg[307] = &s->buffers.references.dq_r_joint_14;
-  s->arg[308] = &s->buffers.references.ddq_r_joint_14;
-  s->arg[309] = p->link_14.origin_rotation;
-  s->arg[310] = p->link_14.origin_translation;
-  s->arg[311] = p->link_14.velocity_gain;
-  s->res[130] = s->buffers.link_14.V;
-  s->res[131] = s->buffers.link_14.V_r;
-  s->res[132] = s->buffers.link_14.dV_r;
-  s->res[133] = s->buffers.link_14.g_up;
-  s->res[134] = s->buffers.link_14.F_star_r;
-  s->res[135] = s->buffers.link_14.joint_rotation;
+  s->arg[511] = s->buffers.link_13.V;
+  s->arg[512] = s->buffers.link_13.V_r;
+  s->arg[513] = s->buffers.link_13.dV_r;
+  s->arg[514] = s->buffers.link_13.g_up;
+  s->arg[515] = &s->glue.sensors.q_joint_14;
+  s->arg[516] = &s->glue.sensors.dq_joint_14;
+  s->arg[517] = &s->buffers.references.dq_r_joint_14;
+  s->arg[518] = &s->buffers.references.ddq_r_joint_14;
+  s->arg[519] = p->link_14.origin_rotation;
+  s->arg[520] = p->link_14.origin_translation;
+  s->arg[521] = p->link_14.velocity_gain;
+  s->arg[522] = p->link_14.theta;
+  s->res[228] = s->buffers.link_14.V;
+  s->res[229] = s->buffers.link_14.V_r;
+  s->res[230] = s->buffers.link_14.dV_r;
+  s->res[231] = s->buffers.link_14.g_up;
+  s->res[232] = s->buffers.link_14.F_star_r;
+  s->res[233] = s->buffers.link_14.joint_rotation;
+  /* forward+adapt kernel of link_15_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  s->arg[523] = s->buffers.link_14.V;
+  s->arg[524] = s->buffers.link_14.V_r;
+  s->arg[525] = s->buffers.link_14.dV_r;
+  s->arg[526] = s->buffers.link_14.g_up;
+  s->arg[527] = &s->glue.sensors.q_joint_15;
+  s->arg[528] = &s->glue.sensors.dq_joint_15;
+  s->arg[529] = &s->buffers.references.dq_r_joint_15;
+  s->arg[530] = &s->buffers.references.ddq_r_joint_15;
+  s->arg[531] = p->link_15.origin_rotation;
+  s->arg[532] = p->link_15.origin_translation;
+  s->arg[533] = p->link_15.velocity_gain;
+  s->arg[534] = s->link_15.theta_hat;
+  s->arg[535] = p->link_15.theta_rate_dt;
+  s->arg[536] = p->link_15.theta_lower;
+  s->arg[537] = p->link_15.theta_upper;
+  s->res[234] = s->buffers.link_15.V;
+  s->res[235] = s->buffers.link_15.V_r;
+  s->res[236] = s->buffers.link_15.dV_r;
+  s->res[237] = s->buffers.link_15.g_up;
+  s->res[238] = s->buffers.link_15.F_star_r;
+  s->res[239] = s->buffers.link_15.joint_rotation;
+  s->res[240] = s->buffers.link_15.theta_next;
   /* forward kernel of link_15_forward, running link_01_forward's code (identical C) */
-  s->arg[313] = s->buffers.link_14.V;
-  s->arg[314] = s->buffers.link_14.V_r;
-  s->arg[315] = s->buffers.link_14.dV_r;
-  s->arg[316] = s->buffers.link_14.g_up;
-  s->arg[317] = &s->glue.sensors.q_joint_15;
-  s->arg[318] = &s->glue.sensors.dq_joint_15;
-  s->arg[319] = &s->buffers.references.dq_r_joint_15;
-  s->arg[320] = &s->buffers.references.ddq_r_joint_15;
-  s->arg[321] = p->link_15.origin_rotation;
-  s->arg[322] = p->link_15.origin_translation;
-  s->arg[323] = p->link_15.velocity_gain;
-  s->res[136] = s->buffers.link_15.V;
-  s->res[137] = s->buffers.link_15.V_r;
-  s->res[138] = s->buffers.link_15.dV_r;
-  s->res[139] = s->buffers.link_15.g_up;
-  s->res[140] = s->buffers.link_15.F_star_r;
-  s->res[141] = s->buffers.link_15.joint_rotation;
+  s->arg[538] = s->buffers.link_14.V;
+  s->arg[539] = s->buffers.link_14.V_r;
+  s->arg[540] = s->buffers.link_14.dV_r;
+  s->arg[541] = s->buffers.link_14.g_up;
+  s->arg[542] = &s->glue.sensors.q_joint_15;
+  s->arg[543] = &s->glue.sensors.dq_joint_15;
+  s->arg[544] = &s->buffers.references.dq_r_joint_15;
+  s->arg[545] = &s->buffers.references.ddq_r_joint_15;
+  s->arg[546] = p->link_15.origin_rotation;
+  s->arg[547] = p->link_15.origin_translation;
+  s->arg[548] = p->link_15.velocity_gain;
+  s->arg[549] = p->link_15.theta;
+  s->res[241] = s->buffers.link_15.V;
+  s->res[242] = s->buffers.link_15.V_r;
+  s->res[243] = s->buffers.link_15.dV_r;
+  s->res[244] = s->buffers.link_15.g_up;
+  s->res[245] = s->buffers.link_15.F_star_r;
+  s->res[246] = s->buffers.link_15.joint_rotation;
+  /* forward+adapt kernel of link_16_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  s->arg[550] = s->buffers.link_15.V;
+  s->arg[551] = s->buffers.link_15.V_r;
+  s->arg[552] = s->buffers.link_15.dV_r;
+  s->arg[553] = s->buffers.link_15.g_up;
+  s->arg[554] = &s->glue.sensors.q_joint_16;
+  s->arg[555] = &s->glue.sensors.dq_joint_16;
+  s->arg[556] = &s->buffers.references.dq_r_joint_16;
+  s->arg[557] = &s->buffers.references.ddq_r_joint_16;
+  s->arg[558] = p->link_16.origin_rotation;
+  s->arg[559] = p->link_16.origin_translation;
+  s->arg[560] = p->link_16.velocity_gain;
+  s->arg[561] = s->link_16.theta_hat;
+  s->arg[562] = p->link_16.theta_rate_dt;
+  s->arg[563] = p->link_16.theta_lower;
+  s->arg[564] = p->link_16.theta_upper;
+  s->res[247] = s->buffers.link_16.V;
+  s->res[248] = s->buffers.link_16.V_r;
+  s->res[249] = s->buffers.link_16.dV_r;
+  s->res[250] = s->buffers.link_16.g_up;
+  s->res[251] = s->buffers.link_16.F_star_r;
+  s->res[252] = s->buffers.link_16.joint_rotation;
+  s->res[253] = s->buffers.link_16.theta_next;
   /* forward kernel of link_16_forward, running link_01_forward's code (identical C) */
-  s->arg[325] = s->buffers.link_15.V;
-  s->arg[326] = s->buffers.link_15.V_r;
-  s->arg[327] = s->buffers.link_15.dV_r;
-  s->arg[328] = s->buffers.link_15.g_up;
-  s->arg[329] = &s->glue.sensors.q_joint_16;
-  s->arg[330] = &s->glue.sensors.dq_joint_16;
-  s->arg[331] = &s->buffers.references.dq_r_joint_16;
-  s->arg[332] = &s->buffers.references.ddq_r_joint_16;
-  s->arg[333] = p->link_16.origin_rotation;
-  s->arg[334] = p->link_16.origin_translation;
-  s->arg[335] = p->link_16.velocity_gain;
-  s->res[142] = s->buffers.link_16.V;
-  s->res[143] = s->buffers.link_16.V_r;
-  s->res[144] = s->buffers.link_16.dV_r;
-  s->res[145] = s->buffers.link_16.g_up;
-  s->res[146] = s->buffers.link_16.F_star_r;
-  s->res[147] = s->buffers.link_16.joint_rotation;
+  s->arg[565] = s->buffers.link_15.V;
+  s->arg[566] = s->buffers.link_15.V_r;
+  s->arg[567] = s->buffers.link_15.dV_r;
+  s->arg[568] = s->buffers.link_15.g_up;
+  s->arg[569] = &s->glue.sensors.q_joint_16;
+  s->arg[570] = &s->glue.sensors.dq_joint_16;
+  s->arg[571] = &s->buffers.references.dq_r_joint_16;
+  s->arg[572] = &s->buffers.references.ddq_r_joint_16;
+  s->arg[573] = p->link_16.origin_rotation;
+  s->arg[574] = p->link_16.origin_translation;
+  s->arg[575] = p->link_16.velocity_gain;
+  s->arg[576] = p->link_16.theta;
+  s->res[254] = s->buffers.link_16.V;
+  s->res[255] = s->buffers.link_16.V_r;
+  s->res[256] = s->buffers.link_16.dV_r;
+  s->res[257] = s->buffers.link_16.g_up;
+  s->res[258] = s->buffers.link_16.F_star_r;
+  s->res[259] = s->buffers.link_16.joint_rotation;
+  /* forward+adapt kernel of link_17_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  s->arg[577] = s->buffers.link_16.V;
+  s->arg[578] = s->buffers.link_16.V_r;
+  s->arg[579] = s->buffers.link_16.dV_r;
+  s->arg[580] = s->buffers.link_16.g_up;
+  s->arg[581] = &s->glue.sensors.q_joint_17;
+  s->arg[582] = &s->glue.sensors.dq_joint_17;
+  s->arg[583] = &s->buffers.references.dq_r_joint_17;
+  s->arg[584] = &s->buffers.references.ddq_r_joint_17;
+  s->arg[585] = p->link_17.origin_rotation;
+  s->arg[586] = p->link_17.origin_translation;
+  s->arg[587] = p->link_17.velocity_gain;
+  s->arg[588] = s->link_17.theta_hat;
+  s->arg[589] = p->link_17.theta_rate_dt;
+  s->arg[590] = p->link_17.theta_lower;
+  s->arg[591] = p->link_17.theta_upper;
+  s->res[260] = s->buffers.link_17.V;
+  s->res[261] = s->buffers.link_17.V_r;
+  s->res[262] = s->buffers.link_17.dV_r;
+  s->res[263] = s->buffers.link_17.g_up;
+  s->res[264] = s->buffers.link_17.F_star_r;
+  s->res[265] = s->buffers.link_17.joint_rotation;
+  s->res[266] = s->buffers.link_17.theta_next;
   /* forward kernel of link_17_forward, running link_01_forward's code (identical C) */
-  s->arg[337] = s->buffers.link_16.V;
-  s->arg[338] = s->buffers.link_16.V_r;
-  s->arg[339] = s->buffers.link_16.dV_r;
-  s->arg[340] = s->buffers.link_16.g_up;
-  s->arg[341] = &s->glue.sensors.q_joint_17;
-  s->arg[342] = &s->glue.sensors.dq_joint_17;
-  s->arg[343] = &s->buffers.references.dq_r_joint_17;
-  s->arg[344] = &s->buffers.references.ddq_r_joint_17;
-  s->arg[345] = p->link_17.origin_rotation;
-  s->arg[346] = p->link_17.origin_translation;
-  s->arg[347] = p->link_17.velocity_gain;
-  s->res[148] = s->buffers.link_17.V;
-  s->res[149] = s->buffers.link_17.V_r;
-  s->res[150] = s->buffers.link_17.dV_r;
-  s->res[151] = s->buffers.link_17.g_up;
-  s->res[152] = s->buffers.link_17.F_star_r;
-  s->res[153] = s->buffers.link_17.joint_rotation;
+  s->arg[592] = s->buffers.link_16.V;
+  s->arg[593] = s->buffers.link_16.V_r;
+  s->arg[594] = s->buffers.link_16.dV_r;
+  s->arg[595] = s->buffers.link_16.g_up;
+  s->arg[596] = &s->glue.sensors.q_joint_17;
+  s->arg[597] = &s->glue.sensors.dq_joint_17;
+  s->arg[598] = &s->buffers.references.dq_r_joint_17;
+  s->arg[599] = &s->buffers.references.ddq_r_joint_17;
+  s->arg[600] = p->link_17.origin_rotation;
+  s->arg[601] = p->link_17.origin_translation;
+  s->arg[602] = p->link_17.velocity_gain;
+  s->arg[603] = p->link_17.theta;
+  s->res[267] = s->buffers.link_17.V;
+  s->res[268] = s->buffers.link_17.V_r;
+  s->res[269] = s->buffers.link_17.dV_r;
+  s->res[270] = s->buffers.link_17.g_up;
+  s->res[271] = s->buffers.link_17.F_star_r;
+  s->res[272] = s->buffers.link_17.joint_rotation;
+  /* forward+adapt kernel of link_18_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  s->arg[604] = s->buffers.link_17.V;
+  s->arg[605] = s->buffers.link_17.V_r;
+  s->arg[606] = s->buffers.link_17.dV_r;
+  s->arg[607] = s->buffers.link_17.g_up;
+  s->arg[608] = &s->glue.sensors.q_joint_18;
+  s->arg[609] = &s->glue.sensors.dq_joint_18;
+  s->arg[610] = &s->buffers.references.dq_r_joint_18;
+  s->arg[611] = &s->buffers.references.ddq_r_joint_18;
+  s->arg[612] = p->link_18.origin_rotation;
+  s->arg[613] = p->link_18.origin_translation;
+  s->arg[614] = p->link_18.velocity_gain;
+  s->arg[615] = s->link_18.theta_hat;
+  s->arg[616] = p->link_18.theta_rate_dt;
+  s->arg[617] = p->link_18.theta_lower;
+  s->arg[618] = p->link_18.theta_upper;
+  s->res[273] = s->buffers.link_18.V;
+  s->res[274] = s->buffers.link_18.V_r;
+  s->res[275] = s->buffers.link_18.dV_r;
+  s->res[276] = s->buffers.link_18.g_up;
+  s->res[277] = s->buffers.link_18.F_star_r;
+  s->res[278] = s->buffers.link_18.joint_rotation;
+  s->res[279] = s->buffers.link_18.theta_next;
   /* forward kernel of link_18_forward, running link_01_forward's code (identical C) */
-  s->arg[349] = s->buffers.link_17.V;
-  s->arg[350] = s->buffers.link_17.V_r;
-  s->arg[351] = s->buffers.link_17.dV_r;
-  s->arg[352] = s->buffers.link_17.g_up;
-  s->arg[353] = &s->glue.sensors.q_joint_18;
-  s->arg[354] = &s->glue.sensors.dq_joint_18;
-  s->arg[355] = &s->buffers.references.dq_r_joint_18;
-  s->arg[356] = &s->buffers.references.ddq_r_joint_18;
-  s->arg[357] = p->link_18.origin_rotation;
-  s->arg[358] = p->link_18.origin_translation;
-  s->arg[359] = p->link_18.velocity_gain;
-  s->res[154] = s->buffers.link_18.V;
-  s->res[155] = s->buffers.link_18.V_r;
-  s->res[156] = s->buffers.link_18.dV_r;
-  s->res[157] = s->buffers.link_18.g_up;
-  s->res[158] = s->buffers.link_18.F_star_r;
-  s->res[159] = s->buffers.link_18.joint_rotation;
+  s->arg[619] = s->buffers.link_17.V;
+  s->arg[620] = s->buffers.link_17.V_r;
+  s->arg[621] = s->buffers.link_17.dV_r;
+  s->arg[622] = s->buffers.link_17.g_up;
+  s->arg[623] = &s->glue.sensors.q_joint_18;
+  s->arg[624] = &s->glue.sensors.dq_joint_18;
+  s->arg[625] = &s->buffers.references.dq_r_joint_18;
+  s->arg[626] = &s->buffers.references.ddq_r_joint_18;
+  s->arg[627] = p->link_18.origin_rotation;
+  s->arg[628] = p->link_18.origin_translation;
+  s->arg[629] = p->link_18.velocity_gain;
+  s->arg[630] = p->link_18.theta;
+  s->res[280] = s->buffers.link_18.V;
+  s->res[281] = s->buffers.link_18.V_r;
+  s->res[282] = s->buffers.link_18.dV_r;
+  s->res[283] = s->buffers.link_18.g_up;
+  s->res[284] = s->buffers.link_18.F_star_r;
+  s->res[285] = s->buffers.link_18.joint_rotation;
+  /* forward+adapt kernel of link_19_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  s->arg[631] = s->buffers.link_18.V;
+  s->arg[632] = s->buffers.link_18.V_r;
+  s->arg[633] = s->buffers.link_18.dV_r;
+  s->arg[634] = s->buffers.link_18.g_up;
+  s->arg[635] = &s->glue.sensors.q_joint_19;
+  s->arg[636] = &s->glue.sensors.dq_joint_19;
+  s->arg[637] = &s->buffers.references.dq_r_joint_19;
+  s->arg[638] = &s->buffers.references.ddq_r_joint_19;
+  s->arg[639] = p->link_19.origin_rotation;
+  s->arg[640] = p->link_19.origin_translation;
+  s->arg[641] = p->link_19.velocity_gain;
+  s->arg[642] = s->link_19.theta_hat;
+  s->arg[643] = p->link_19.theta_rate_dt;
+  s->arg[644] = p->link_19.theta_lower;
+  s->arg[645] = p->link_19.theta_upper;
+  s->res[286] = s->buffers.link_19.V;
+  s->res[287] = s->buffers.link_19.V_r;
+  s->res[288] = s->buffers.link_19.dV_r;
+  s->res[289] = s->buffers.link_19.g_up;
+  s->res[290] = s->buffers.link_19.F_star_r;
+  s->res[291] = s->buffers.link_19.joint_rotation;
+  s->res[292] = s->buffers.link_19.theta_next;
   /* forward kernel of link_19_forward, running link_01_forward's code (identical C) */
-  s->arg[361] = s->buffers.link_18.V;
-  s->arg[362] = s->buffers.link_18.V_r;
-  s->arg[363] = s->buffers.link_18.dV_r;
-  s->arg[364] = s->buffers.link_18.g_up;
-  s->arg[365] = &s->glue.sensors.q_joint_19;
-  s->arg[366] = &s->glue.sensors.dq_joint_19;
-  s->arg[367] = &s->buffers.references.dq_r_joint_19;
-  s->arg[368] = &s->buffers.references.ddq_r_joint_19;
-  s->arg[369] = p->link_19.origin_rotation;
-  s->arg[370] = p->link_19.origin_translation;
-  s->arg[371] = p->link_19.velocity_gain;
-  s->res[160] = s->buffers.link_19.V;
-  s->res[161] = s->buffers.link_19.V_r;
-  s->res[162] = s->buffers.link_19.dV_r;
-  s->res[163] = s->buffers.link_19.g_up;
-  s->res[164] = s->buffers.link_19.F_star_r;
-  s->res[165] = s->buffers.link_19.joint_rotation;
+  s->arg[646] = s->buffers.link_18.V;
+  s->arg[647] = s->buffers.link_18.V_r;
+  s->arg[648] = s->buffers.link_18.dV_r;
+  s->arg[649] = s->buffers.link_18.g_up;
+  s->arg[650] = &s->glue.sensors.q_joint_19;
+  s->arg[651] = &s->glue.sensors.dq_joint_19;
+  s->arg[652] = &s->buffers.references.dq_r_joint_19;
+  s->arg[653] = &s->buffers.references.ddq_r_joint_19;
+  s->arg[654] = p->link_19.origin_rotation;
+  s->arg[655] = p->link_19.origin_translation;
+  s->arg[656] = p->link_19.velocity_gain;
+  s->arg[657] = p->link_19.theta;
+  s->res[293] = s->buffers.link_19.V;
+  s->res[294] = s->buffers.link_19.V_r;
+  s->res[295] = s->buffers.link_19.dV_r;
+  s->res[296] = s->buffers.link_19.g_up;
+  s->res[297] = s->buffers.link_19.F_star_r;
+  s->res[298] = s->buffers.link_19.joint_rotation;
+  /* forward+adapt kernel of link_20_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  s->arg[658] = s->buffers.link_19.V;
+  s->arg[659] = s->buffers.link_19.V_r;
+  s->arg[660] = s->buffers.link_19.dV_r;
+  s->arg[661] = s->buffers.link_19.g_up;
+  s->arg[662] = &s->glue.sensors.q_joint_20;
+  s->arg[663] = &s->glue.sensors.dq_joint_20;
+  s->arg[664] = &s->buffers.references.dq_r_joint_20;
+  s->arg[665] = &s->buffers.references.ddq_r_joint_20;
+  s->arg[666] = p->link_20.origin_rotation;
+  s->arg[667] = p->link_20.origin_translation;
+  s->arg[668] = p->link_20.velocity_gain;
+  s->arg[669] = s->link_20.theta_hat;
+  s->arg[670] = p->link_20.theta_rate_dt;
+  s->arg[671] = p->link_20.theta_lower;
+  s->arg[672] = p->link_20.theta_upper;
+  s->res[299] = s->buffers.link_20.V;
+  s->res[300] = s->buffers.link_20.V_r;
+  s->res[301] = s->buffers.link_20.dV_r;
+  s->res[302] = s->buffers.link_20.g_up;
+  s->res[303] = s->buffers.link_20.F_star_r;
+  s->res[304] = s->buffers.link_20.joint_rotation;
+  s->res[305] = s->buffers.link_20.theta_next;
   /* forward kernel of link_20_forward, running link_01_forward's code (identical C) */
-  s->arg[373] = s->buffers.link_19.V;
-  s->arg[374] = s->buffers.link_19.V_r;
-  s->arg[375] = s->buffers.link_19.dV_r;
-  s->arg[376] = s->buffers.link_19.g_up;
-  s->arg[377] = &s->glue.sensors.q_joint_20;
-  s->arg[378] = &s->glue.sensors.dq_joint_20;
-  s->arg[379] = &s->buffers.references.dq_r_joint_20;
-  s->arg[380] = &s->buffers.references.ddq_r_joint_20;
-  s->arg[381] = p->link_20.origin_rotation;
-  s->arg[382] = p->link_20.origin_translation;
-  s->arg[383] = p->link_20.velocity_gain;
-  s->res[166] = s->buffers.link_20.V;
-  s->res[167] = s->buffers.link_20.V_r;
-  s->res[168] = s->buffers.link_20.dV_r;
-  s->res[169] = s->buffers.link_20.g_up;
-  s->res[170] = s->buffers.link_20.F_star_r;
-  s->res[171] = s->buffers.link_20.joint_rotation;
+  s->arg[673] = s->buffers.link_19.V;
+  s->arg[674] = s->buffers.link_19.V_r;
+  s->arg[675] = s->buffers.link_19.dV_r;
+  s->arg[676] = s->buffers.link_19.g_up;
+  s->arg[677] = &s->glue.sensors.q_joint_20;
+  s->arg[678] = &s->glue.sensors.dq_joint_20;
+  s->arg[679] = &s->buffers.references.dq_r_joint_20;
+  s->arg[680] = &s->buffers.references.ddq_r_joint_20;
+  s->arg[681] = p->link_20.origin_rotation;
+  s->arg[682] = p->link_20.origin_translation;
+  s->arg[683] = p->link_20.velocity_gain;
+  s->arg[684] = p->link_20.theta;
+  s->res[306] = s->buffers.link_20.V;
+  s->res[307] = s->buffers.link_20.V_r;
+  s->res[308] = s->buffers.link_20.dV_r;
+  s->res[309] = s->buffers.link_20.g_up;
+  s->res[310] = s->buffers.link_20.F_star_r;
+  s->res[311] = s->buffers.link_20.joint_rotation;
+  /* forward+adapt kernel of link_21_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  s->arg[685] = s->buffers.link_20.V;
+  s->arg[686] = s->buffers.link_20.V_r;
+  s->arg[687] = s->buffers.link_20.dV_r;
+  s->arg[688] = s->buffers.link_20.g_up;
+  s->arg[689] = &s->glue.sensors.q_joint_21;
+  s->arg[690] = &s->glue.sensors.dq_joint_21;
+  s->arg[691] = &s->buffers.references.dq_r_joint_21;
+  s->arg[692] = &s->buffers.references.ddq_r_joint_21;
+  s->arg[693] = p->link_21.origin_rotation;
+  s->arg[694] = p->link_21.origin_translation;
+  s->arg[695] = p->link_21.velocity_gain;
+  s->arg[696] = s->link_21.theta_hat;
+  s->arg[697] = p->link_21.theta_rate_dt;
+  s->arg[698] = p->link_21.theta_lower;
+  s->arg[699] = p->link_21.theta_upper;
+  s->res[312] = s->buffers.link_21.V;
+  s->res[313] = s->buffers.link_21.V_r;
+  s->res[314] = s->buffers.link_21.dV_r;
+  s->res[315] = s->buffers.link_21.g_up;
+  s->res[316] = s->buffers.link_21.F_star_r;
+  s->res[317] = s->buffers.link_21.joint_rotation;
+  s->res[318] = s->buffers.link_21.theta_next;
   /* forward kernel of link_21_forward, running link_01_forward's code (identical C) */
-  s->arg[385] = s->buffers.link_20.V;
-  s->arg[386] = s->buffers.link_20.V_r;
-  s->arg[387] = s->buffers.link_20.dV_r;
-  s->arg[388] = s->buffers.link_20.g_up;
-  s->arg[389] = &s->glue.sensors.q_joint_21;
-  s->arg[390] = &s->glue.sensors.dq_joint_21;
-  s->arg[391] = &s->buffers.references.dq_r_joint_21;
-  s->arg[392] = &s->buffers.references.ddq_r_joint_21;
-  s->arg[393] = p->link_21.origin_rotation;
-  s->arg[394] = p->link_21.origin_translation;
-  s->arg[395] = p->link_21.velocity_gain;
-  s->res[172] = s->buffers.link_21.V;
-  s->res[173] = s->buffers.link_21.V_r;
-  s->res[174] = s->buffers.link_21.dV_r;
-  s->res[175] = s->buffers.link_21.g_up;
-  s->res[176] = s->buffers.link_21.F_star_r;
-  s->res[177] = s->buffers.link_21.joint_rotation;
+  s->arg[700] = s->buffers.link_20.V;
+  s->arg[701] = s->buffers.link_20.V_r;
+  s->arg[702] = s->buffers.link_20.dV_r;
+  s->arg[703] = s->buffers.link_20.g_up;
+  s->arg[704] = &s->glue.sensors.q_joint_21;
+  s->arg[705] = &s->glue.sensors.dq_joint_21;
+  s->arg[706] = &s->buffers.references.dq_r_joint_21;
+  s->arg[707] = &s->buffers.references.ddq_r_joint_21;
+  s->arg[708] = p->link_21.origin_rotation;
+  s->arg[709] = p->link_21.origin_translation;
+  s->arg[710] = p->link_21.velocity_gain;
+  s->arg[711] = p->link_21.theta;
+  s->res[319] = s->buffers.link_21.V;
+  s->res[320] = s->buffers.link_21.V_r;
+  s->res[321] = s->buffers.link_21.dV_r;
+  s->res[322] = s->buffers.link_21.g_up;
+  s->res[323] = s->buffers.link_21.F_star_r;
+  s->res[324] = s->buffers.link_21.joint_rotation;
+  /* forward+adapt kernel of link_22_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  s->arg[712] = s->buffers.link_21.V;
+  s->arg[713] = s->buffers.link_21.V_r;
+  s->arg[714] = s->buffers.link_21.dV_r;
+  s->arg[715] = s->buffers.link_21.g_up;
+  s->arg[716] = &s->glue.sensors.q_joint_22;
+  s->arg[717] = &s->glue.sensors.dq_joint_22;
+  s->arg[718] = &s->buffers.references.dq_r_joint_22;
+  s->arg[719] = &s->buffers.references.ddq_r_joint_22;
+  s->arg[720] = p->link_22.origin_rotation;
+  s->arg[721] = p->link_22.origin_translation;
+  s->arg[722] = p->link_22.velocity_gain;
+  s->arg[723] = s->link_22.theta_hat;
+  s->arg[724] = p->link_22.theta_rate_dt;
+  s->arg[725] = p->link_22.theta_lower;
+  s->arg[726] = p->link_22.theta_upper;
+  s->res[325] = s->buffers.link_22.V;
+  s->res[326] = s->buffers.link_22.V_r;
+  s->res[327] = s->buffers.link_22.dV_r;
+  s->res[328] = s->buffers.link_22.g_up;
+  s->res[329] = s->buffers.link_22.F_star_r;
+  s->res[330] = s->buffers.link_22.joint_rotation;
+  s->res[331] = s->buffers.link_22.theta_next;
   /* forward kernel of link_22_forward, running link_01_forward's code (identical C) */
-  s->arg[397] = s->buffers.link_21.V;
-  s->arg[398] = s->buffers.link_21.V_r;
-  s->arg[399] = s->buffers.link_21.dV_r;
-  s->arg[400] = s->buffers.link_21.g_up;
-  s->arg[401] = &s->glue.sensors.q_joint_22;
-  s->arg[402] = &s->glue.sensors.dq_joint_22;
-  s->arg[403] = &s->buffers.references.dq_r_joint_22;
-  s->arg[404] = &s->buffers.references.ddq_r_joint_22;
-  s->arg[405] = p->link_22.origin_rotation;
-  s->arg[406] = p->link_22.origin_translation;
-  s->arg[407] = p->link_22.velocity_gain;
-  s->res[178] = s->buffers.link_22.V;
-  s->res[179] = s->buffers.link_22.V_r;
-  s->res[180] = s->buffers.link_22.dV_r;
-  s->res[181] = s->buffers.link_22.g_up;
-  s->res[182] = s->buffers.link_22.F_star_r;
-  s->res[183] = s->buffers.link_22.joint_rotation;
+  s->arg[727] = s->buffers.link_21.V;
+  s->arg[728] = s->buffers.link_21.V_r;
+  s->arg[729] = s->buffers.link_21.dV_r;
+  s->arg[730] = s->buffers.link_21.g_up;
+  s->arg[731] = &s->glue.sensors.q_joint_22;
+  s->arg[732] = &s->glue.sensors.dq_joint_22;
+  s->arg[733] = &s->buffers.references.dq_r_joint_22;
+  s->arg[734] = &s->buffers.references.ddq_r_joint_22;
+  s->arg[735] = p->link_22.origin_rotation;
+  s->arg[736] = p->link_22.origin_translation;
+  s->arg[737] = p->link_22.velocity_gain;
+  s->arg[738] = p->link_22.theta;
+  s->res[332] = s->buffers.link_22.V;
+  s->res[333] = s->buffers.link_22.V_r;
+  s->res[334] = s->buffers.link_22.dV_r;
+  s->res[335] = s->buffers.link_22.g_up;
+  s->res[336] = s->buffers.link_22.F_star_r;
+  s->res[337] = s->buffers.link_22.joint_rotation;
+  /* forward+adapt kernel of link_23_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  s->arg[739] = s->buffers.link_22.V;
+  s->arg[740] = s->buffers.link_22.V_r;
+  s->arg[741] = s->buffers.link_22.dV_r;
+  s->arg[742] = s->buffers.link_22.g_up;
+  s->arg[743] = &s->glue.sensors.q_joint_23;
+  s->arg[744] = &s->glue.sensors.dq_joint_23;
+  s->arg[745] = &s->buffers.references.dq_r_joint_23;
+  s->arg[746] = &s->buffers.references.ddq_r_joint_23;
+  s->arg[747] = p->link_23.origin_rotation;
+  s->arg[748] = p->link_23.origin_translation;
+  s->arg[749] = p->link_23.velocity_gain;
+  s->arg[750] = s->link_23.theta_hat;
+  s->arg[751] = p->link_23.theta_rate_dt;
+  s->arg[752] = p->link_23.theta_lower;
+  s->arg[753] = p->link_23.theta_upper;
+  s->res[338] = s->buffers.link_23.V;
+  s->res[339] = s->buffers.link_23.V_r;
+  s->res[340] = s->buffers.link_23.dV_r;
+  s->res[341] = s->buffers.link_23.g_up;
+  s->res[342] = s->buffers.link_23.F_star_r;
+  s->res[343] = s->buffers.link_23.joint_rotation;
+  s->res[344] = s->buffers.link_23.theta_next;
   /* forward kernel of link_23_forward, running link_01_forward's code (identical C) */
-  s->arg[409] = s->buffers.link_22.V;
-  s->arg[410] = s->buffers.link_22.V_r;
-  s->arg[411] = s->buffers.link_22.dV_r;
-  s->arg[412] = s->buffers.link_22.g_up;
-  s->arg[413] = &s->glue.sensors.q_joint_23;
-  s->arg[414] = &s->glue.sensors.dq_joint_23;
-  s->arg[415] = &s->buffers.references.dq_r_joint_23;
-  s->arg[416] = &s->buffers.references.ddq_r_joint_23;
-  s->arg[417] = p->link_23.origin_rotation;
-  s->arg[418] = p->link_23.origin_translation;
-  s->arg[419] = p->link_23.velocity_gain;
-  s->res[184] = s->buffers.link_23.V;
-  s->res[185] = s->buffers.link_23.V_r;
-  s->res[186] = s->buffers.link_23.dV_r;
-  s->res[187] = s->buffers.link_23.g_up;
-  s->res[188] = s->buffers.link_23.F_star_r;
-  s->res[189] = s->buffers.link_23.joint_rotation;
+  s->arg[754] = s->buffers.link_22.V;
+  s->arg[755] = s->buffers.link_22.V_r;
+  s->arg[756] = s->buffers.link_22.dV_r;
+  s->arg[757] = s->buffers.link_22.g_up;
+  s->arg[758] = &s->glue.sensors.q_joint_23;
+  s->arg[759] = &s->glue.sensors.dq_joint_23;
+  s->arg[760] = &s->buffers.references.dq_r_joint_23;
+  s->arg[761] = &s->buffers.references.ddq_r_joint_23;
+  s->arg[762] = p->link_23.origin_rotation;
+  s->arg[763] = p->link_23.origin_translation;
+  s->arg[764] = p->link_23.velocity_gain;
+  s->arg[765] = p->link_23.theta;
+  s->res[345] = s->buffers.link_23.V;
+  s->res[346] = s->buffers.link_23.V_r;
+  s->res[347] = s->buffers.link_23.dV_r;
+  s->res[348] = s->buffers.link_23.g_up;
+  s->res[349] = s->buffers.link_23.F_star_r;
+  s->res[350] = s->buffers.link_23.joint_rotation;
+  /* forward+adapt kernel of link_24_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  s->arg[766] = s->buffers.link_23.V;
+  s->arg[767] = s->buffers.link_23.V_r;
+  s->arg[768] = s->buffers.link_23.dV_r;
+  s->arg[769] = s->buffers.link_23.g_up;
+  s->arg[770] = &s->glue.sensors.q_joint_24;
+  s->arg[771] = &s->glue.sensors.dq_joint_24;
+  s->arg[772] = &s->buffers.references.dq_r_joint_24;
+  s->arg[773] = &s->buffers.references.ddq_r_joint_24;
+  s->arg[774] = p->link_24.origin_rotation;
+  s->arg[775] = p->link_24.origin_translation;
+  s->arg[776] = p->link_24.velocity_gain;
+  s->arg[777] = s->link_24.theta_hat;
+  s->arg[778] = p->link_24.theta_rate_dt;
+  s->arg[779] = p->link_24.theta_lower;
+  s->arg[780] = p->link_24.theta_upper;
+  s->res[351] = s->buffers.link_24.V;
+  s->res[352] = s->buffers.link_24.V_r;
+  s->res[353] = s->buffers.link_24.dV_r;
+  s->res[354] = s->buffers.link_24.g_up;
+  s->res[355] = s->buffers.link_24.F_star_r;
+  s->res[356] = s->buffers.link_24.joint_rotation;
+  s->res[357] = s->buffers.link_24.theta_next;
   /* forward kernel of link_24_forward, running link_01_forward's code (identical C) */
-  s->arg[421] = s->buffers.link_23.V;
-  s->arg[422] = s->buffers.link_23.V_r;
-  s->arg[423] = s->buffers.link_23.dV_r;
-  s->arg[424] = s->buffers.link_23.g_up;
-  s->arg[425] = &s->glue.sensors.q_joint_24;
-  s->arg[426] = &s->glue.sensors.dq_joint_24;
-  s->arg[427] = &s->buffers.references.dq_r_joint_24;
-  s->arg[428] = &s->buffers.references.ddq_r_joint_24;
-  s->arg[429] = p->link_24.origin_rotation;
-  s->arg[430] = p->link_24.origin_translation;
-  s->arg[431] = p->link_24.velocity_gain;
-  s->res[190] = s->buffers.link_24.V;
-  s->res[191] = s->buffers.link_24.V_r;
-  s->res[192] = s->buffers.link_24.dV_r;
-  s->res[193] = s->buffers.link_24.g_up;
-  s->res[194] = s->buffers.link_24.F_star_r;
-  s->res[195] = s->buffers.link_24.joint_rotation;
-  /* adapt kernel of link_01_adapt */
-  s->arg[433] = s->buffers.link_01.V;
-  s->arg[434] = s->buffers.link_01.V_r;
-  s->arg[435] = s->buffers.link_01.dV_r;
-  s->arg[436] = s->buffers.link_01.g_up;
-  s->arg[438] = p->link_01.theta_rate_dt;
-  s->arg[439] = p->link_01.theta_lower;
-  s->arg[440] = p->link_01.theta_upper;
-  s->res[196] = s->buffers.link_01.theta_next;
-  /* adapt kernel of link_02_adapt, running link_01_adapt's code (identical C) */
-  s->arg[441] = s->buffers.link_02.V;
-  s->arg[442] = s->buffers.link_02.V_r;
-  s->arg[443] = s->buffers.link_02.dV_r;
-  s->arg[444] = s->buffers.link_02.g_up;
-  s->arg[446] = p->link_02.theta_rate_dt;
-  s->arg[447] = p->link_02.theta_lower;
-  s->arg[448] = p->link_02.theta_upper;
-  s->res[197] = s->buffers.link_02.theta_next;
-  /* adapt kernel of link_03_adapt, running link_01_adapt's code (identical C) */
-  s->arg[449] = s->buffers.link_03.V;
-  s->arg[450] = s->buffers.link_03.V_r;
-  s->arg[451] = s->buffers.link_03.dV_r;
-  s->arg[452] = s->buffers.link_03.g_up;
-  s->arg[454] = p->link_03.theta_rate_dt;
-  s->arg[455] = p->link_03.theta_lower;
-  s->arg[456] = p->link_03.theta_upper;
-  s->res[198] = s->buffers.link_03.theta_next;
-  /* adapt kernel of link_04_adapt, running link_01_adapt's code (identical C) */
-  s->arg[457] = s->buffers.link_04.V;
-  s->arg[458] = s->buffers.link_04.V_r;
-  s->arg[459] = s->buffers.link_04.dV_r;
-  s->arg[460] = s->buffers.link_04.g_up;
-  s->arg[462] = p->link_04.theta_rate_dt;
-  s->arg[463] = p->link_04.theta_lower;
-  s->arg[464] = p->link_04.theta_upper;
-  s->res[199] = s->buffers.link_04.theta_next;
-  /* adapt kernel of link_05_adapt, running link_01_adapt's code (identical C) */
-  s->arg[465] = s->buffers.link_05.V;
-  s->arg[466] = s->buffers.link_05.V_r;
-  s->arg[467] = s->buffers.link_05.dV_r;
-  s->arg[468] = s->buffers.link_05.g_up;
-  s->arg[470] = p->link_05.theta_rate_dt;
-  s->arg[471] = p->link_05.theta_lower;
-  s->arg[472] = p->link_05.theta_upper;
-  s->res[200] = s->buffers.link_05.theta_next;
-  /* adapt kernel of link_06_adapt, running link_01_adapt's code (identical C) */
-  s->arg[473] = s->buffers.link_06.V;
-  s->arg[474] = s->buffers.link_06.V_r;
-  s->arg[475] = s->buffers.link_06.dV_r;
-  s->arg[476] = s->buffers.link_06.g_up;
-  s->arg[478] = p->link_06.theta_rate_dt;
-  s->arg[479] = p->link_06.theta_lower;
-  s->arg[480] = p->link_06.theta_upper;
-  s->res[201] = s->buffers.link_06.theta_next;
-  /* adapt kernel of link_07_adapt, running link_01_adapt's code (identical C) */
-  s->arg[481] = s->buffers.link_07.V;
-  s->arg[482] = s->buffers.link_07.V_r;
-  s->arg[483] = s->buffers.link_07.dV_r;
-  s->arg[484] = s->buffers.link_07.g_up;
-  s->arg[486] = p->link_07.theta_rate_dt;
-  s->arg[487] = p->link_07.theta_lower;
-  s->arg[488] = p->link_07.theta_upper;
-  s->res[202] = s->buffers.link_07.theta_next;
-  /* adapt kernel of link_08_adapt, running link_01_adapt's code (identical C) */
-  s->arg[489] = s->buffers.link_08.V;
-  s->arg[490] = s->buffers.link_08.V_r;
-  s->arg[491] = s->buffers.link_08.dV_r;
-  s->arg[492] = s->buffers.link_08.g_up;
-  s->arg[494] = p->link_08.theta_rate_dt;
-  s->arg[495] = p->link_08.theta_lower;
-  s->arg[496] = p->link_08.theta_upper;
-  s->res[203] = s->buffers.link_08.theta_next;
-  /* adapt kernel of link_09_adapt, running link_01_adapt's code (identical C) */
-  s->arg[497] = s->buffers.link_09.V;
-  s->arg[498] = s->buffers.link_09.V_r;
-  s->arg[499] = s->buffers.link_09.dV_r;
-  s->arg[500] = s->buffers.link_09.g_up;
-  s->arg[502] = p->link_09.theta_rate_dt;
-  s->arg[503] = p->link_09.theta_lower;
-  s->arg[504] = p->link_09.theta_upper;
-  s->res[204] = s->buffers.link_09.theta_next;
-  /* adapt kernel of link_10_adapt, running link_01_adapt's code (identical C) */
-  s->arg[505] = s->buffers.link_10.V;
-  s->arg[506] = s->buffers.link_10.V_r;
-  s->arg[507] = s->buffers.link_10.dV_r;
-  s->arg[508] = s->buffers.link_10.g_up;
-  s->arg[510] = p->link_10.theta_rate_dt;
-  s->arg[511] = p->link_10.theta_lower;
-  s->arg[512] = p->link_10.theta_upper;
-  s->res[205] = s->buffers.link_10.theta_next;
-  /* adapt kernel of link_11_adapt, running link_01_adapt's code (identical C) */
-  s->arg[513] = s->buffers.link_11.V;
-  s->arg[514] = s->buffers.link_11.V_r;
-  s->arg[515] = s->buffers.link_11.dV_r;
-  s->arg[516] = s->buffers.link_11.g_up;
-  s->arg[518] = p->link_11.theta_rate_dt;
-  s->arg[519] = p->link_11.theta_lower;
-  s->arg[520] = p->link_11.theta_upper;
-  s->res[206] = s->buffers.link_11.theta_next;
-  /* adapt kernel of link_12_adapt, running link_01_adapt's code (identical C) */
-  s->arg[521] = s->buffers.link_12.V;
-  s->arg[522] = s->buffers.link_12.V_r;
-  s->arg[523] = s->buffers.link_12.dV_r;
-  s->arg[524] = s->buffers.link_12.g_up;
-  s->arg[526] = p->link_12.theta_rate_dt;
-  s->arg[527] = p->link_12.theta_lower;
-  s->arg[528] = p->link_12.theta_upper;
-  s->res[207] = s->buffers.link_12.theta_next;
-  /* adapt kernel of link_13_adapt, running link_01_adapt's code (identical C) */
-  s->arg[529] = s->buffers.link_13.V;
-  s->arg[530] = s->buffers.link_13.V_r;
-  s->arg[531] = s->buffers.link_13.dV_r;
-  s->arg[532] = s->buffers.link_13.g_up;
-  s->arg[534] = p->link_13.theta_rate_dt;
-  s->arg[535] = p->link_13.theta_lower;
-  s->arg[536] = p->link_13.theta_upper;
-  s->res[208] = s->buffers.link_13.theta_next;
-  /* adapt kernel of link_14_adapt, running link_01_adapt's code (identical C) */
-  s->arg[537] = s->buffers.link_14.V;
-  s->arg[538] = s->buffers.link_14.V_r;
-  s->arg[539] = s->buffers.link_14.dV_r;
-  s->arg[540] = s->buffers.link_14.g_up;
-  s->arg[542] = p->link_14.theta_rate_dt;
-  s->arg[543] = p->link_14.theta_lower;
-  s->arg[544] = p->link_14.theta_upper;
-  s->res[209] = s->buffers.link_14.theta_next;
-  /* adapt kernel of link_15_adapt, running link_01_adapt's code (identical C) */
-  s->arg[545] = s->buffers.link_15.V;
-  s->arg[546] = s->buffers.link_15.V_r;
-  s->arg[547] = s->buffers.link_15.dV_r;
-  s->arg[548] = s->buffers.link_15.g_up;
-  s->arg[550] = p->link_15.theta_rate_dt;
-  s->arg[551] = p->link_15.theta_lower;
-  s->arg[552] = p->link_15.theta_upper;
-  s->res[210] = s->buffers.link_15.theta_next;
-  /* adapt kernel of link_16_adapt, running link_01_adapt's code (identical C) */
-  s->arg[553] = s->buffers.link_16.V;
-  s->arg[554] = s->buffers.link_16.V_r;
-  s->arg[555] = s->buffers.link_16.dV_r;
-  s->arg[556] = s->buffers.link_16.g_up;
-  s->arg[558] = p->link_16.theta_rate_dt;
-  s->arg[559] = p->link_16.theta_lower;
-  s->arg[560] = p->link_16.theta_upper;
-  s->res[211] = s->buffers.link_16.theta_next;
-  /* adapt kernel of link_17_adapt, running link_01_adapt's code (identical C) */
-  s->arg[561] = s->buffers.link_17.V;
-  s->arg[562] = s->buffers.link_17.V_r;
-  s->arg[563] = s->buffers.link_17.dV_r;
-  s->arg[564] = s->buffers.link_17.g_up;
-  s->arg[566] = p->link_17.theta_rate_dt;
-  s->arg[567] = p->link_17.theta_lower;
-  s->arg[568] = p->link_17.theta_upper;
-  s->res[212] = s->buffers.link_17.theta_next;
-  /* adapt kernel of link_18_adapt, running link_01_adapt's code (identical C) */
-  s->arg[569] = s->buffers.link_18.V;
-  s->arg[570] = s->buffers.link_18.V_r;
-  s->arg[571] = s->buffers.link_18.dV_r;
-  s->arg[572] = s->buffers.link_18.g_up;
-  s->arg[574] = p->link_18.theta_rate_dt;
-  s->arg[575] = p->link_18.theta_lower;
-  s->arg[576] = p->link_18.theta_upper;
-  s->res[213] = s->buffers.link_18.theta_next;
-  /* adapt kernel of link_19_adapt, running link_01_adapt's code (identical C) */
-  s->arg[577] = s->buffers.link_19.V;
-  s->arg[578] = s->buffers.link_19.V_r;
-  s->arg[579] = s->buffers.link_19.dV_r;
-  s->arg[580] = s->buffers.link_19.g_up;
-  s->arg[582] = p->link_19.theta_rate_dt;
-  s->arg[583] = p->link_19.theta_lower;
-  s->arg[584] = p->link_19.theta_upper;
-  s->res[214] = s->buffers.link_19.theta_next;
-  /* adapt kernel of link_20_adapt, running link_01_adapt's code (identical C) */
-  s->arg[585] = s->buffers.link_20.V;
-  s->arg[586] = s->buffers.link_20.V_r;
-  s->arg[587] = s->buffers.link_20.dV_r;
-  s->arg[588] = s->buffers.link_20.g_up;
-  s->arg[590] = p->link_20.theta_rate_dt;
-  s->arg[591] = p->link_20.theta_lower;
-  s->arg[592] = p->link_20.theta_upper;
-  s->res[215] = s->buffers.link_20.theta_next;
-  /* adapt kernel of link_21_adapt, running link_01_adapt's code (identical C) */
-  s->arg[593] = s->buffers.link_21.V;
-  s->arg[594] = s->buffers.link_21.V_r;
-  s->arg[595] = s->buffers.link_21.dV_r;
-  s->arg[596] = s->buffers.link_21.g_up;
-  s->arg[598] = p->link_21.theta_rate_dt;
-  s->arg[599] = p->link_21.theta_lower;
-  s->arg[600] = p->link_21.theta_upper;
-  s->res[216] = s->buffers.link_21.theta_next;
-  /* adapt kernel of link_22_adapt, running link_01_adapt's code (identical C) */
-  s->arg[601] = s->buffers.link_22.V;
-  s->arg[602] = s->buffers.link_22.V_r;
-  s->arg[603] = s->buffers.link_22.dV_r;
-  s->arg[604] = s->buffers.link_22.g_up;
-  s->arg[606] = p->link_22.theta_rate_dt;
-  s->arg[607] = p->link_22.theta_lower;
-  s->arg[608] = p->link_22.theta_upper;
-  s->res[217] = s->buffers.link_22.theta_next;
-  /* adapt kernel of link_23_adapt, running link_01_adapt's code (identical C) */
-  s->arg[609] = s->buffers.link_23.V;
-  s->arg[610] = s->buffers.link_23.V_r;
-  s->arg[611] = s->buffers.link_23.dV_r;
-  s->arg[612] = s->buffers.link_23.g_up;
-  s->arg[614] = p->link_23.theta_rate_dt;
-  s->arg[615] = p->link_23.theta_lower;
-  s->arg[616] = p->link_23.theta_upper;
-  s->res[218] = s->buffers.link_23.theta_next;
-  /* adapt kernel of link_24_adapt, running link_01_adapt's code (identical C) */
-  s->arg[617] = s->buffers.link_24.V;
-  s->arg[618] = s->buffers.link_24.V_r;
-  s->arg[619] = s->buffers.link_24.dV_r;
-  s->arg[620] = s->buffers.link_24.g_up;
-  s->arg[622] = p->link_24.theta_rate_dt;
-  s->arg[623] = p->link_24.theta_lower;
-  s->arg[624] = p->link_24.theta_upper;
-  s->res[219] = s->buffers.link_24.theta_next;
+  s->arg[781] = s->buffers.link_23.V;
+  s->arg[782] = s->buffers.link_23.V_r;
+  s->arg[783] = s->buffers.link_23.dV_r;
+  s->arg[784] = s->buffers.link_23.g_up;
+  s->arg[785] = &s->glue.sensors.q_joint_24;
+  s->arg[786] = &s->glue.sensors.dq_joint_24;
+  s->arg[787] = &s->buffers.references.dq_r_joint_24;
+  s->arg[788] = &s->buffers.references.ddq_r_joint_24;
+  s->arg[789] = p->link_24.origin_rotation;
+  s->arg[790] = p->link_24.origin_translation;
+  s->arg[791] = p->link_24.velocity_gain;
+  s->arg[792] = p->link_24.theta;
+  s->res[358] = s->buffers.link_24.V;
+  s->res[359] = s->buffers.link_24.V_r;
+  s->res[360] = s->buffers.link_24.dV_r;
+  s->res[361] = s->buffers.link_24.g_up;
+  s->res[362] = s->buffers.link_24.F_star_r;
+  s->res[363] = s->buffers.link_24.joint_rotation;
   /* backward kernel of link_24_backward_folded */
-  s->arg[625] = s->buffers.link_24.joint_rotation;
-  s->arg[626] = s->buffers.link_24.F_star_r;
-  s->arg[627] = s->buffers.link_24.child_sum;
-  s->arg[628] = p->link_24.origin_rotation;
-  s->arg[629] = p->link_24.origin_translation;
-  s->res[220] = s->buffers.link_24.F_r;
-  s->res[221] = &s->buffers.link_24.tau_r;
-  s->res[222] = s->buffers.link_24.to_parent;
+  s->arg[793] = s->buffers.link_24.joint_rotation;
+  s->arg[794] = s->buffers.link_24.F_star_r;
+  s->arg[795] = s->buffers.link_24.child_sum;
+  s->arg[796] = p->link_24.origin_rotation;
+  s->arg[797] = p->link_24.origin_translation;
+  s->res[364] = s->buffers.link_24.F_r;
+  s->res[365] = &s->buffers.link_24.tau_r;
+  s->res[366] = s->buffers.link_24.to_parent;
   /* backward kernel of link_23_backward, running link_01_backward's code (identical C) */
-  s->arg[630] = s->buffers.link_23.joint_rotation;
-  s->arg[631] = s->buffers.link_23.F_star_r;
-  s->arg[632] = s->buffers.link_23.child_sum;
-  s->arg[633] = p->link_23.origin_rotation;
-  s->arg[634] = p->link_23.origin_translation;
-  s->res[223] = s->buffers.link_23.F_r;
-  s->res[224] = &s->buffers.link_23.tau_r;
-  s->res[225] = s->buffers.link_23.to_parent;
+  s->arg[798] = s->buffers.link_23.joint_rotation;
+  s->arg[799] = s->buffers.link_23.F_star_r;
+  s->arg[800] = s->buffers.link_23.child_sum;
+  s->arg[801] = p->link_23.origin_rotation;
+  s->arg[802] = p->link_23.origin_translation;
+  s->res[367] = s->buffers.link_23.F_r;
+  s->res[368] = &s->buffers.link_23.tau_r;
+  s->res[369] = s->buffers.link_23.to_parent;
   /* backward kernel of link_22_backward, running link_01_backward's code (identical C) */
-  s->arg[635] = s->buffers.link_22.joint_rotation;
-  s->arg[636] = s->buffers.link_22.F_star_r;
-  s->arg[637] = s->buffers.link_22.child_sum;
-  s->arg[638] = p->link_22.origin_rotation;
-  s->arg[639] = p->link_22.origin_translation;
-  s->res[226] = s->buffers.link_22.F_r;
-  s->res[227] = &s->buffers.link_22.tau_r;
-  s->res[228] = s->buffers.link_22.to_parent;
+  s->arg[803] = s->buffers.link_22.joint_rotation;
+  s->arg[804] = s->buffers.link_22.F_star_r;
+  s->arg[805] = s->buffers.link_22.child_sum;
+  s->arg[806] = p->link_22.origin_rotation;
+  s->arg[807] = p->link_22.origin_translation;
+  s->res[370] = s->buffers.link_22.F_r;
+  s->res[371] = &s->buffers.link_22.tau_r;
+  s->res[372] = s->buffers.link_22.to_parent;
   /* backward kernel of link_21_backward, running link_01_backward's code (identical C) */
-  s->arg[640] = s->buffers.link_21.joint_rotation;
-  s->arg[641] = s->buffers.link_21.F_star_r;
-  s->arg[642] = s->buffers.link_21.child_sum;
-  s->arg[643] = p->link_21.origin_rotation;
-  s->arg[644] = p->link_21.origin_translation;
-  s->res[229] = s->buffers.link_21.F_r;
-  s->res[230] = &s->buffers.link_21.tau_r;
-  s->res[231] = s->buffers.link_21.to_parent;
+  s->arg[808] = s->buffers.link_21.joint_rotation;
+  s->arg[809] = s->buffers.link_21.F_star_r;
+  s->arg[810] = s->buffers.link_21.child_sum;
+  s->arg[811] = p->link_21.origin_rotation;
+  s->arg[812] = p->link_21.origin_translation;
+  s->res[373] = s->buffers.link_21.F_r;
+  s->res[374] = &s->buffers.link_21.tau_r;
+  s->res[375] = s->buffers.link_21.to_parent;
   /* backward kernel of link_20_backward, running link_01_backward's code (identical C) */
-  s->arg[645] = s->buffers.link_20.joint_rotation;
-  s->arg[646] = s->buffers.link_20.F_star_r;
-  s->arg[647] = s->buffers.link_20.child_sum;
-  s->arg[648] = p->link_20.origin_rotation;
-  s->arg[649] = p->link_20.origin_translation;
-  s->res[232] = s->buffers.link_20.F_r;
-  s->res[233] = &s->buffers.link_20.tau_r;
-  s->res[234] = s->buffers.link_20.to_parent;
+  s->arg[813] = s->buffers.link_20.joint_rotation;
+  s->arg[814] = s->buffers.link_20.F_star_r;
+  s->arg[815] = s->buffers.link_20.child_sum;
+  s->arg[816] = p->link_20.origin_rotation;
+  s->arg[817] = p->link_20.origin_translation;
+  s->res[376] = s->buffers.link_20.F_r;
+  s->res[377] = &s->buffers.link_20.tau_r;
+  s->res[378] = s->buffers.link_20.to_parent;
   /* backward kernel of link_19_backward, running link_01_backward's code (identical C) */
-  s->arg[650] = s->buffers.link_19.joint_rotation;
-  s->arg[651] = s->buffers.link_19.F_star_r;
-  s->arg[652] = s->buffers.link_19.child_sum;
-  s->arg[653] = p->link_19.origin_rotation;
-  s->arg[654] = p->link_19.origin_translation;
-  s->res[235] = s->buffers.link_19.F_r;
-  s->res[236] = &s->buffers.link_19.tau_r;
-  s->res[237] = s->buffers.link_19.to_parent;
+  s->arg[818] = s->buffers.link_19.joint_rotation;
+  s->arg[819] = s->buffers.link_19.F_star_r;
+  s->arg[820] = s->buffers.link_19.child_sum;
+  s->arg[821] = p->link_19.origin_rotation;
+  s->arg[822] = p->link_19.origin_translation;
+  s->res[379] = s->buffers.link_19.F_r;
+  s->res[380] = &s->buffers.link_19.tau_r;
+  s->res[381] = s->buffers.link_19.to_parent;
   /* backward kernel of link_18_backward, running link_01_backward's code (identical C) */
-  s->arg[655] = s->buffers.link_18.joint_rotation;
-  s->arg[656] = s->buffers.link_18.F_star_r;
-  s->arg[657] = s->buffers.link_18.child_sum;
-  s->arg[658] = p->link_18.origin_rotation;
-  s->arg[659] = p->link_18.origin_translation;
-  s->res[238] = s->buffers.link_18.F_r;
-  s->res[239] = &s->buffers.link_18.tau_r;
-  s->res[240] = s->buffers.link_18.to_parent;
+  s->arg[823] = s->buffers.link_18.joint_rotation;
+  s->arg[824] = s->buffers.link_18.F_star_r;
+  s->arg[825] = s->buffers.link_18.child_sum;
+  s->arg[826] = p->link_18.origin_rotation;
+  s->arg[827] = p->link_18.origin_translation;
+  s->res[382] = s->buffers.link_18.F_r;
+  s->res[383] = &s->buffers.link_18.tau_r;
+  s->res[384] = s->buffers.link_18.to_parent;
   /* backward kernel of link_17_backward, running link_01_backward's code (identical C) */
-  s->arg[660] = s->buffers.link_17.joint_rotation;
-  s->arg[661] = s->buffers.link_17.F_star_r;
-  s->arg[662] = s->buffers.link_17.child_sum;
-  s->arg[663] = p->link_17.origin_rotation;
-  s->arg[664] = p->link_17.origin_translation;
-  s->res[241] = s->buffers.link_17.F_r;
-  s->res[242] = &s->buffers.link_17.tau_r;
-  s->res[243] = s->buffers.link_17.to_parent;
+  s->arg[828] = s->buffers.link_17.joint_rotation;
+  s->arg[829] = s->buffers.link_17.F_star_r;
+  s->arg[830] = s->buffers.link_17.child_sum;
+  s->arg[831] = p->link_17.origin_rotation;
+  s->arg[832] = p->link_17.origin_translation;
+  s->res[385] = s->buffers.link_17.F_r;
+  s->res[386] = &s->buffers.link_17.tau_r;
+  s->res[387] = s->buffers.link_17.to_parent;
   /* backward kernel of link_16_backward, running link_01_backward's code (identical C) */
-  s->arg[665] = s->buffers.link_16.joint_rotation;
-  s->arg[666] = s->buffers.link_16.F_star_r;
-  s->arg[667] = s->buffers.link_16.child_sum;
-  s->arg[668] = p->link_16.origin_rotation;
-  s->arg[669] = p->link_16.origin_translation;
-  s->res[244] = s->buffers.link_16.F_r;
-  s->res[245] = &s->buffers.link_16.tau_r;
-  s->res[246] = s->buffers.link_16.to_parent;
+  s->arg[833] = s->buffers.link_16.joint_rotation;
+  s->arg[834] = s->buffers.link_16.F_star_r;
+  s->arg[835] = s->buffers.link_16.child_sum;
+  s->arg[836] = p->link_16.origin_rotation;
+  s->arg[837] = p->link_16.origin_translation;
+  s->res[388] = s->buffers.link_16.F_r;
+  s->res[389] = &s->buffers.link_16.tau_r;
+  s->res[390] = s->buffers.link_16.to_parent;
   /* backward kernel of link_15_backward, running link_01_backward's code (identical C) */
-  s->arg[670] = s->buffers.link_15.joint_rotation;
-  s->arg[671] = s->buffers.link_15.F_star_r;
-  s->arg[672] = s->buffers.link_15.child_sum;
-  s->arg[673] = p->link_15.origin_rotation;
-  s->arg[674] = p->link_15.origin_translation;
-  s->res[247] = s->buffers.link_15.F_r;
-  s->res[248] = &s->buffers.link_15.tau_r;
-  s->res[249] = s->buffers.link_15.to_parent;
+  s->arg[838] = s->buffers.link_15.joint_rotation;
+  s->arg[839] = s->buffers.link_15.F_star_r;
+  s->arg[840] = s->buffers.link_15.child_sum;
+  s->arg[841] = p->link_15.origin_rotation;
+  s->arg[842] = p->link_15.origin_translation;
+  s->res[391] = s->buffers.link_15.F_r;
+  s->res[392] = &s->buffers.link_15.tau_r;
+  s->res[393] = s->buffers.link_15.to_parent;
   /* backward kernel of link_14_backward, running link_01_backward's code (identical C) */
-  s->arg[675] = s->buffers.link_14.joint_rotation;
-  s->arg[676] = s->buffers.link_14.F_star_r;
-  s->arg[677] = s->buffers.link_14.child_sum;
-  s->arg[678] = p->link_14.origin_rotation;
-  s->arg[679] = p->link_14.origin_translation;
-  s->res[250] = s->buffers.link_14.F_r;
-  s->res[251] = &s->buffers.link_14.tau_r;
-  s->res[252] = s->buffers.link_14.to_parent;
+  s->arg[843] = s->buffers.link_14.joint_rotation;
+  s->arg[844] = s->buffers.link_14.F_star_r;
+  s->arg[845] = s->buffers.link_14.child_sum;
+  s->arg[846] = p->link_14.origin_rotation;
+  s->arg[847] = p->link_14.origin_translation;
+  s->res[394] = s->buffers.link_14.F_r;
+  s->res[395] = &s->buffers.link_14.tau_r;
+  s->res[396] = s->buffers.link_14.to_parent;
   /* backward kernel of link_13_backward, running link_01_backward's code (identical C) */
-  s->arg[680] = s->buffers.link_13.joint_rotation;
-  s->arg[681] = s->buffers.link_13.F_star_r;
-  s->arg[682] = s->buffers.link_13.child_sum;
-  s->arg[683] = p->link_13.origin_rotation;
-  s->arg[684] = p->link_13.origin_translation;
-  s->res[253] = s->buffers.link_13.F_r;
-  s->res[254] = &s->buffers.link_13.tau_r;
-  s->res[255] = s->buffers.link_13.to_parent;
+  s->arg[848] = s->buffers.link_13.joint_rotation;
+  s->arg[849] = s->buffers.link_13.F_star_r;
+  s->arg[850] = s->buffers.link_13.child_sum;
+  s->arg[851] = p->link_13.origin_rotation;
+  s->arg[852] = p->link_13.origin_translation;
+  s->res[397] = s->buffers.link_13.F_r;
+  s->res[398] = &s->buffers.link_13.tau_r;
+  s->res[399] = s->buffers.link_13.to_parent;
   /* backward kernel of link_12_backward, running link_01_backward's code (identical C) */
-  s->arg[685] = s->buffers.link_12.joint_rotation;
-  s->arg[686] = s->buffers.link_12.F_star_r;
-  s->arg[687] = s->buffers.link_12.child_sum;
-  s->arg[688] = p->link_12.origin_rotation;
-  s->arg[689] = p->link_12.origin_translation;
-  s->res[256] = s->buffers.link_12.F_r;
-  s->res[257] = &s->buffers.link_12.tau_r;
-  s->res[258] = s->buffers.link_12.to_parent;
+  s->arg[853] = s->buffers.link_12.joint_rotation;
+  s->arg[854] = s->buffers.link_12.F_star_r;
+  s->arg[855] = s->buffers.link_12.child_sum;
+  s->arg[856] = p->link_12.origin_rotation;
+  s->arg[857] = p->link_12.origin_translation;
+  s->res[400] = s->buffers.link_12.F_r;
+  s->res[401] = &s->buffers.link_12.tau_r;
+  s->res[402] = s->buffers.link_12.to_parent;
   /* backward kernel of link_11_backward, running link_01_backward's code (identical C) */
-  s->arg[690] = s->buffers.link_11.joint_rotation;
-  s->arg[691] = s->buffers.link_11.F_star_r;
-  s->arg[692] = s->buffers.link_11.child_sum;
-  s->arg[693] = p->link_11.origin_rotation;
-  s->arg[694] = p->link_11.origin_translation;
-  s->res[259] = s->buffers.link_11.F_r;
-  s->res[260] = &s->buffers.link_11.tau_r;
-  s->res[261] = s->buffers.link_11.to_parent;
+  s->arg[858] = s->buffers.link_11.joint_rotation;
+  s->arg[859] = s->buffers.link_11.F_star_r;
+  s->arg[860] = s->buffers.link_11.child_sum;
+  s->arg[861] = p->link_11.origin_rotation;
+  s->arg[862] = p->link_11.origin_translation;
+  s->res[403] = s->buffers.link_11.F_r;
+  s->res[404] = &s->buffers.link_11.tau_r;
+  s->res[405] = s->buffers.link_11.to_parent;
   /* backward kernel of link_10_backward, running link_01_backward's code (identical C) */
-  s->arg[695] = s->buffers.link_10.joint_rotation;
-  s->arg[696] = s->buffers.link_10.F_star_r;
-  s->arg[697] = s->buffers.link_10.child_sum;
-  s->arg[698] = p->link_10.origin_rotation;
-  s->arg[699] = p->link_10.origin_translation;
-  s->res[262] = s->buffers.link_10.F_r;
-  s->res[263] = &s->buffers.link_10.tau_r;
-  s->res[264] = s->buffers.link_10.to_parent;
+  s->arg[863] = s->buffers.link_10.joint_rotation;
+  s->arg[864] = s->buffers.link_10.F_star_r;
+  s->arg[865] = s->buffers.link_10.child_sum;
+  s->arg[866] = p->link_10.origin_rotation;
+  s->arg[867] = p->link_10.origin_translation;
+  s->res[406] = s->buffers.link_10.F_r;
+  s->res[407] = &s->buffers.link_10.tau_r;
+  s->res[408] = s->buffers.link_10.to_parent;
   /* backward kernel of link_09_backward, running link_01_backward's code (identical C) */
-  s->arg[700] = s->buffers.link_09.joint_rotation;
-  s->arg[701] = s->buffers.link_09.F_star_r;
-  s->arg[702] = s->buffers.link_09.child_sum;
-  s->arg[703] = p->link_09.origin_rotation;
-  s->arg[704] = p->link_09.origin_translation;
-  s->res[265] = s->buffers.link_09.F_r;
-  s->res[266] = &s->buffers.link_09.tau_r;
-  s->res[267] = s->buffers.link_09.to_parent;
+  s->arg[868] = s->buffers.link_09.joint_rotation;
+  s->arg[869] = s->buffers.link_09.F_star_r;
+  s->arg[870] = s->buffers.link_09.child_sum;
+  s->arg[871] = p->link_09.origin_rotation;
+  s->arg[872] = p->link_09.origin_translation;
+  s->res[409] = s->buffers.link_09.F_r;
+  s->res[410] = &s->buffers.link_09.tau_r;
+  s->res[411] = s->buffers.link_09.to_parent;
   /* backward kernel of link_08_backward, running link_01_backward's code (identical C) */
-  s->arg[705] = s->buffers.link_08.joint_rotation;
-  s->arg[706] = s->buffers.link_08.F_star_r;
-  s->arg[707] = s->buffers.link_08.child_sum;
-  s->arg[708] = p->link_08.origin_rotation;
-  s->arg[709] = p->link_08.origin_translation;
-  s->res[268] = s->buffers.link_08.F_r;
-  s->res[269] = &s->buffers.link_08.tau_r;
-  s->res[270] = s->buffers.link_08.to_parent;
+  s->arg[873] = s->buffers.link_08.joint_rotation;
+  s->arg[874] = s->buffers.link_08.F_star_r;
+  s->arg[875] = s->buffers.link_08.child_sum;
+  s->arg[876] = p->link_08.origin_rotation;
+  s->arg[877] = p->link_08.origin_translation;
+  s->res[412] = s->buffers.link_08.F_r;
+  s->res[413] = &s->buffers.link_08.tau_r;
+  s->res[414] = s->buffers.link_08.to_parent;
   /* backward kernel of link_07_backward, running link_01_backward's code (identical C) */
-  s->arg[710] = s->buffers.link_07.joint_rotation;
-  s->arg[711] = s->buffers.link_07.F_star_r;
-  s->arg[712] = s->buffers.link_07.child_sum;
-  s->arg[713] = p->link_07.origin_rotation;
-  s->arg[714] = p->link_07.origin_translation;
-  s->res[271] = s->buffers.link_07.F_r;
-  s->res[272] = &s->buffers.link_07.tau_r;
-  s->res[273] = s->buffers.link_07.to_parent;
+  s->arg[878] = s->buffers.link_07.joint_rotation;
+  s->arg[879] = s->buffers.link_07.F_star_r;
+  s->arg[880] = s->buffers.link_07.child_sum;
+  s->arg[881] = p->link_07.origin_rotation;
+  s->arg[882] = p->link_07.origin_translation;
+  s->res[415] = s->buffers.link_07.F_r;
+  s->res[416] = &s->buffers.link_07.tau_r;
+  s->res[417] = s->buffers.link_07.to_parent;
   /* backward kernel of link_06_backward, running link_01_backward's code (identical C) */
-  s->arg[715] = s->buffers.link_06.joint_rotation;
-  s->arg[716] = s->buffers.link_06.F_star_r;
-  s->arg[717] = s->buffers.link_06.child_sum;
-  s->arg[718] = p->link_06.origin_rotation;
-  s->arg[719] = p->link_06.origin_translation;
-  s->res[274] = s->buffers.link_06.F_r;
-  s->res[275] = &s->buffers.link_06.tau_r;
-  s->res[276] = s->buffers.link_06.to_parent;
+  s->arg[883] = s->buffers.link_06.joint_rotation;
+  s->arg[884] = s->buffers.link_06.F_star_r;
+  s->arg[885] = s->buffers.link_06.child_sum;
+  s->arg[886] = p->link_06.origin_rotation;
+  s->arg[887] = p->link_06.origin_translation;
+  s->res[418] = s->buffers.link_06.F_r;
+  s->res[419] = &s->buffers.link_06.tau_r;
+  s->res[420] = s->buffers.link_06.to_parent;
   /* backward kernel of link_05_backward, running link_01_backward's code (identical C) */
-  s->arg[720] = s->buffers.link_05.joint_rotation;
-  s->arg[721] = s->buffers.link_05.F_star_r;
-  s->arg[722] = s->buffers.link_05.child_sum;
-  s->arg[723] = p->link_05.origin_rotation;
-  s->arg[724] = p->link_05.origin_translation;
-  s->res[277] = s->buffers.link_05.F_r;
-  s->res[278] = &s->buffers.link_05.tau_r;
-  s->res[279] = s->buffers.link_05.to_parent;
+  s->arg[888] = s->buffers.link_05.joint_rotation;
+  s->arg[889] = s->buffers.link_05.F_star_r;
+  s->arg[890] = s->buffers.link_05.child_sum;
+  s->arg[891] = p->link_05.origin_rotation;
+  s->arg[892] = p->link_05.origin_translation;
+  s->res[421] = s->buffers.link_05.F_r;
+  s->res[422] = &s->buffers.link_05.tau_r;
+  s->res[423] = s->buffers.link_05.to_parent;
   /* backward kernel of link_04_backward, running link_01_backward's code (identical C) */
-  s->arg[725] = s->buffers.link_04.joint_rotation;
-  s->arg[726] = s->buffers.link_04.F_star_r;
-  s->arg[727] = s->buffers.link_04.child_sum;
-  s->arg[728] = p->link_04.origin_rotation;
-  s->arg[729] = p->link_04.origin_translation;
-  s->res[280] = s->buffers.link_04.F_r;
-  s->res[281] = &s->buffers.link_04.tau_r;
-  s->res[282] = s->buffers.link_04.to_parent;
+  s->arg[893] = s->buffers.link_04.joint_rotation;
+  s->arg[894] = s->buffers.link_04.F_star_r;
+  s->arg[895] = s->buffers.link_04.child_sum;
+  s->arg[896] = p->link_04.origin_rotation;
+  s->arg[897] = p->link_04.origin_translation;
+  s->res[424] = s->buffers.link_04.F_r;
+  s->res[425] = &s->buffers.link_04.tau_r;
+  s->res[426] = s->buffers.link_04.to_parent;
   /* backward kernel of link_03_backward, running link_01_backward's code (identical C) */
-  s->arg[730] = s->buffers.link_03.joint_rotation;
-  s->arg[731] = s->buffers.link_03.F_star_r;
-  s->arg[732] = s->buffers.link_03.child_sum;
-  s->arg[733] = p->link_03.origin_rotation;
-  s->arg[734] = p->link_03.origin_translation;
-  s->res[283] = s->buffers.link_03.F_r;
-  s->res[284] = &s->buffers.link_03.tau_r;
-  s->res[285] = s->buffers.link_03.to_parent;
+  s->arg[898] = s->buffers.link_03.joint_rotation;
+  s->arg[899] = s->buffers.link_03.F_star_r;
+  s->arg[900] = s->buffers.link_03.child_sum;
+  s->arg[901] = p->link_03.origin_rotation;
+  s->arg[902] = p->link_03.origin_translation;
+  s->res[427] = s->buffers.link_03.F_r;
+  s->res[428] = &s->buffers.link_03.tau_r;
+  s->res[429] = s->buffers.link_03.to_parent;
   /* backward kernel of link_02_backward, running link_01_backward's code (identical C) */
-  s->arg[735] = s->buffers.link_02.joint_rotation;
-  s->arg[736] = s->buffers.link_02.F_star_r;
-  s->arg[737] = s->buffers.link_02.child_sum;
-  s->arg[738] = p->link_02.origin_rotation;
-  s->arg[739] = p->link_02.origin_translation;
-  s->res[286] = s->buffers.link_02.F_r;
-  s->res[287] = &s->buffers.link_02.tau_r;
-  s->res[288] = s->buffers.link_02.to_parent;
+  s->arg[903] = s->buffers.link_02.joint_rotation;
+  s->arg[904] = s->buffers.link_02.F_star_r;
+  s->arg[905] = s->buffers.link_02.child_sum;
+  s->arg[906] = p->link_02.origin_rotation;
+  s->arg[907] = p->link_02.origin_translation;
+  s->res[430] = s->buffers.link_02.F_r;
+  s->res[431] = &s->buffers.link_02.tau_r;
+  s->res[432] = s->buffers.link_02.to_parent;
   /* backward kernel of link_01_backward */
-  s->arg[740] = s->buffers.link_01.joint_rotation;
-  s->arg[741] = s->buffers.link_01.F_star_r;
-  s->arg[742] = s->buffers.link_01.child_sum;
-  s->arg[743] = p->link_01.origin_rotation;
-  s->arg[744] = p->link_01.origin_translation;
-  s->res[289] = s->buffers.link_01.F_r;
-  s->res[290] = &s->buffers.link_01.tau_r;
-  s->res[291] = s->buffers.link_01.to_parent;
+  s->arg[908] = s->buffers.link_01.joint_rotation;
+  s->arg[909] = s->buffers.link_01.F_star_r;
+  s->arg[910] = s->buffers.link_01.child_sum;
+  s->arg[911] = p->link_01.origin_rotation;
+  s->arg[912] = p->link_01.origin_translation;
+  s->res[433] = s->buffers.link_01.F_r;
+  s->res[434] = &s->buffers.link_01.tau_r;
+  s->res[435] = s->buffers.link_01.to_parent;
+  /* control+adapt_friction kernel of cylinder_01_control_adapting */
+  s->arg[913] = &s->glue.sensors.q_joint_01;
+  s->arg[914] = &s->glue.sensors.dq_joint_01;
+  s->arg[915] = &s->buffers.references.dq_r_joint_01;
+  s->arg[916] = &s->buffers.references.ddq_r_joint_01;
+  s->arg[917] = &s->buffers.link_01.tau_r;
+  s->arg[918] = &s->glue.sensors.p_a_cylinder_01;
+  s->arg[919] = &s->glue.sensors.p_b_cylinder_01;
+  s->arg[920] = &s->glue.sensors.p_s;
+  s->arg[921] = &s->glue.sensors.p_t;
+  s->arg[922] = &s->primed;
+  s->arg[923] = &s->cylinder_01.f_pr_previous;
+  s->arg[924] = &s->cylinder_01.df_pr_previous;
+  s->arg[925] = &p->cylinder_01.mount_a;
+  s->arg[926] = &p->cylinder_01.mount_b;
+  s->arg[927] = &p->cylinder_01.mount_phi0;
+  s->arg[928] = &p->cylinder_01.closed_length;
+  s->arg[929] = &p->cylinder_01.jacobian_sign;
+  s->arg[930] = &p->cylinder_01.jacobian_min;
+  s->arg[931] = &p->cylinder_01.area_a;
+  s->arg[932] = &p->cylinder_01.area_b;
+  s->arg[933] = &p->cylinder_01.stroke;
+  s->arg[934] = &p->cylinder_01.dead_volume_a;
+  s->arg[935] = &p->cylinder_01.dead_volume_b;
+  s->arg[936] = p->cylinder_01.valve_coefficients;
+  s->arg[937] = &p->cylinder_01.force_gain;
+  s->arg[938] = &p->cylinder_01.velocity_gain;
+  s->arg[939] = &p->cylinder_01.friction_smoothing;
+  s->arg[940] = s->cylinder_01.friction_hat;
+  s->arg[941] = &p->cylinder_01.friction_adapt;
+  s->arg[942] = p->cylinder_01.friction_rate_dt;
+  s->arg[943] = p->cylinder_01.friction_lower;
+  s->arg[944] = p->cylinder_01.friction_upper;
+  s->arg[946] = &p->cylinder_01.cylinder_adapt;
+  s->arg[947] = p->cylinder_01.cylinder_rate_dt;
+  s->arg[948] = p->cylinder_01.cylinder_lower;
+  s->arg[949] = p->cylinder_01.cylinder_upper;
+  s->arg[950] = &p->cylinder_01.sample_time;
+  s->arg[951] = &p->cylinder_01.derivative_filter;
+  s->arg[952] = &p->cylinder_01.pressure_margin;
+  s->arg[953] = &p->cylinder_01.stroke_margin;
+  s->res[436] = &s->buffers.cylinder_01.u;
+  s->res[437] = &s->buffers.cylinder_01.f_pr;
+  s->res[438] = &s->buffers.cylinder_01.f_p;
+  s->res[439] = &s->buffers.cylinder_01.x;
+  s->res[440] = &s->buffers.cylinder_01.dx_r;
+  s->res[441] = s->buffers.cylinder_01.flags;
+  s->res[442] = &s->buffers.cylinder_01.f_pr_next;
+  s->res[443] = &s->buffers.cylinder_01.df_pr_next;
+  s->res[444] = s->buffers.cylinder_01.s_friction;
+  s->res[445] = s->buffers.cylinder_01.s_cylinder;
+  s->res[446] = s->buffers.cylinder_01.friction_next;
   /* control kernel of cylinder_01_control */
-  s->arg[745] = &s->glue.sensors.q_joint_01;
-  s->arg[746] = &s->glue.sensors.dq_joint_01;
-  s->arg[747] = &s->buffers.references.dq_r_joint_01;
-  s->arg[748] = &s->buffers.references.ddq_r_joint_01;
-  s->arg[749] = &s->buffers.link_01.tau_r;
-  s->arg[750] = &s->glue.sensors.p_a_cylinder_01;
-  s->arg[751] = &s->glue.sensors.p_b_cylinder_01;
-  s->arg[752] = &s->glue.sensors.p_s;
-  s->arg[753] = &s->glue.sensors.p_t;
-  s->arg[754] = &s->primed;
-  s->arg[755] = &s->cylinder_01.f_pr_previous;
-  s->arg[756] = &s->cylinder_01.df_pr_previous;
-  s->arg[757] = &p->cylinder_01.mount_a;
-  s->arg[758] = &p->cylinder_01.mount_b;
-  s->arg[759] = &p->cylinder_01.mount_phi0;
-  s->arg[760] = &p->cylinder_01.closed_length;
-  s->arg[761] = &p->cylinder_01.jacobian_sign;
-  s->arg[762] = &p->cylinder_01.jacobian_min;
-  s->arg[763] = &p->cylinder_01.area_a;
-  s->arg[764] = &p->cylinder_01.area_b;
-  s->arg[765] = &p->cylinder_01.stroke;
-  s->arg[766] = &p->cylinder_01.dead_volume_a;
-  s->arg[767] = &p->cylinder_01.dead_volume_b;
-  s->arg[768] = p->cylinder_01.valve_coefficients;
-  s->arg[769] = &p->cylinder_01.force_gain;
-  s->arg[770] = &p->cylinder_01.velocity_gain;
-  s->arg[771] = &p->cylinder_01.friction_smoothing;
-  s->arg[773] = &p->cylinder_01.friction_adapt;
-  s->arg[774] = p->cylinder_01.friction_rate_dt;
-  s->arg[775] = p->cylinder_01.friction_lower;
-  s->arg[776] = p->cylinder_01.friction_upper;
-  s->arg[778] = &p->cylinder_01.cylinder_adapt;
-  s->arg[779] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[780] = p->cylinder_01.cylinder_lower;
-  s->arg[781] = p->cylinder_01.cylinder_upper;
-  s->arg[782] = &p->cylinder_01.sample_time;
-  s->arg[783] = &p->cylinder_01.derivative_filter;
-  s->arg[784] = &p->cylinder_01.pressure_margin;
-  s->arg[785] = &p->cylinder_01.stroke_margin;
-  s->res[292] = &s->buffers.cylinder_01.u;
-  s->res[293] = &s->buffers.cylinder_01.f_pr;
-  s->res[294] = &s->buffers.cylinder_01.f_p;
-  s->res[295] = &s->buffers.cylinder_01.x;
-  s->res[296] = &s->buffers.cylinder_01.dx_r;
-  s->res[297] = s->buffers.cylinder_01.flags;
-  s->res[298] = &s->buffers.cylinder_01.f_pr_next;
-  s->res[299] = &s->buffers.cylinder_01.df_pr_next;
-  s->res[300] = s->buffers.cylinder_01.s_friction;
-  s->res[301] = s->buffers.cylinder_01.s_cylinder;
+  s->arg[954] = &s->glue.sensors.q_joint_01;
+  s->arg[955] = &s->glue.sensors.dq_joint_01;
+  s->arg[956] = &s->buffers.references.dq_r_joint_01;
+  s->arg[957] = &s->buffers.references.ddq_r_joint_01;
+  s->arg[958] = &s->buffers.link_01.tau_r;
+  s->arg[959] = &s->glue.sensors.p_a_cylinder_01;
+  s->arg[960] = &s->glue.sensors.p_b_cylinder_01;
+  s->arg[961] = &s->glue.sensors.p_s;
+  s->arg[962] = &s->glue.sensors.p_t;
+  s->arg[963] = &s->primed;
+  s->arg[964] = &s->cylinder_01.f_pr_previous;
+  s->arg[965] = &s->cylinder_01.df_pr_previous;
+  s->arg[966] = &p->cylinder_01.mount_a;
+  s->arg[967] = &p->cylinder_01.mount_b;
+  s->arg[968] = &p->cylinder_01.mount_phi0;
+  s->arg[969] = &p->cylinder_01.closed_length;
+  s->arg[970] = &p->cylinder_01.jacobian_sign;
+  s->arg[971] = &p->cylinder_01.jacobian_min;
+  s->arg[972] = &p->cylinder_01.area_a;
+  s->arg[973] = &p->cylinder_01.area_b;
+  s->arg[974] = &p->cylinder_01.stroke;
+  s->arg[975] = &p->cylinder_01.dead_volume_a;
+  s->arg[976] = &p->cylinder_01.dead_volume_b;
+  s->arg[977] = p->cylinder_01.valve_coefficients;
+  s->arg[978] = &p->cylinder_01.force_gain;
+  s->arg[979] = &p->cylinder_01.velocity_gain;
+  s->arg[980] = &p->cylinder_01.friction_smoothing;
+  s->arg[981] = p->cylinder_01.friction;
+  s->arg[982] = &p->cylinder_01.friction_adapt;
+  s->arg[983] = p->cylinder_01.friction_rate_dt;
+  s->arg[984] = p->cylinder_01.friction_lower;
+  s->arg[985] = p->cylinder_01.friction_upper;
+  s->arg[987] = &p->cylinder_01.cylinder_adapt;
+  s->arg[988] = p->cylinder_01.cylinder_rate_dt;
+  s->arg[989] = p->cylinder_01.cylinder_lower;
+  s->arg[990] = p->cylinder_01.cylinder_upper;
+  s->arg[991] = &p->cylinder_01.sample_time;
+  s->arg[992] = &p->cylinder_01.derivative_filter;
+  s->arg[993] = &p->cylinder_01.pressure_margin;
+  s->arg[994] = &p->cylinder_01.stroke_margin;
+  s->res[447] = &s->buffers.cylinder_01.u;
+  s->res[448] = &s->buffers.cylinder_01.f_pr;
+  s->res[449] = &s->buffers.cylinder_01.f_p;
+  s->res[450] = &s->buffers.cylinder_01.x;
+  s->res[451] = &s->buffers.cylinder_01.dx_r;
+  s->res[452] = s->buffers.cylinder_01.flags;
+  s->res[453] = &s->buffers.cylinder_01.f_pr_next;
+  s->res[454] = &s->buffers.cylinder_01.df_pr_next;
+  s->res[455] = s->buffers.cylinder_01.s_friction;
+  s->res[456] = s->buffers.cylinder_01.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_02_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[995] = &s->glue.sensors.q_joint_02;
+  s->arg[996] = &s->glue.sensors.dq_joint_02;
+  s->arg[997] = &s->buffers.references.dq_r_joint_02;
+  s->arg[998] = &s->buffers.references.ddq_r_joint_02;
+  s->arg[999] = &s->buffers.link_02.tau_r;
+  s->arg[1000] = &s->glue.sensors.p_a_cylinder_02;
+  s->arg[1001] = &s->glue.sensors.p_b_cylinder_02;
+  s->arg[1002] = &s->glue.sensors.p_s;
+  s->arg[1003] = &s->glue.sensors.p_t;
+  s->arg[1004] = &s->primed;
+  s->arg[1005] = &s->cylinder_02.f_pr_previous;
+  s->arg[1006] = &s->cylinder_02.df_pr_previous;
+  s->arg[1007] = &p->cylinder_02.mount_a;
+  s->arg[1008] = &p->cylinder_02.mount_b;
+  s->arg[1009] = &p->cylinder_02.mount_phi0;
+  s->arg[1010] = &p->cylinder_02.closed_length;
+  s->arg[1011] = &p->cylinder_02.jacobian_sign;
+  s->arg[1012] = &p->cylinder_02.jacobian_min;
+  s->arg[1013] = &p->cylinder_02.area_a;
+  s->arg[1014] = &p->cylinder_02.area_b;
+  s->arg[1015] = &p->cylinder_02.stroke;
+  s->arg[1016] = &p->cylinder_02.dead_volume_a;
+  s->arg[1017] = &p->cylinder_02.dead_volume_b;
+  s->arg[1018] = p->cylinder_02.valve_coefficients;
+  s->arg[1019] = &p->cylinder_02.force_gain;
+  s->arg[1020] = &p->cylinder_02.velocity_gain;
+  s->arg[1021] = &p->cylinder_02.friction_smoothing;
+  s->arg[1022] = s->cylinder_02.friction_hat;
+  s->arg[1023] = &p->cylinder_02.friction_adapt;
+  s->arg[1024] = p->cylinder_02.friction_rate_dt;
+  s->arg[1025] = p->cylinder_02.friction_lower;
+  s->arg[1026] = p->cylinder_02.friction_upper;
+  s->arg[1028] = &p->cylinder_02.cylinder_adapt;
+  s->arg[1029] = p->cylinder_02.cylinder_rate_dt;
+  s->arg[1030] = p->cylinder_02.cylinder_lower;
+  s->arg[1031] = p->cylinder_02.cylinder_upper;
+  s->arg[1032] = &p->cylinder_02.sample_time;
+  s->arg[1033] = &p->cylinder_02.derivative_filter;
+  s->arg[1034] = &p->cylinder_02.pressure_margin;
+  s->arg[1035] = &p->cylinder_02.stroke_margin;
+  s->res[457] = &s->buffers.cylinder_02.u;
+  s->res[458] = &s->buffers.cylinder_02.f_pr;
+  s->res[459] = &s->buffers.cylinder_02.f_p;
+  s->res[460] = &s->buffers.cylinder_02.x;
+  s->res[461] = &s->buffers.cylinder_02.dx_r;
+  s->res[462] = s->buffers.cylinder_02.flags;
+  s->res[463] = &s->buffers.cylinder_02.f_pr_next;
+  s->res[464] = &s->buffers.cylinder_02.df_pr_next;
+  s->res[465] = s->buffers.cylinder_02.s_friction;
+  s->res[466] = s->buffers.cylinder_02.s_cylinder;
+  s->res[467] = s->buffers.cylinder_02.friction_next;
   /* control kernel of cylinder_02_control, running cylinder_01_control's code (identical C) */
-  s->arg[786] = &s->glue.sensors.q_joint_02;
-  s->arg[787] = &s->glue.sensors.dq_joint_02;
-  s->arg[788] = &s->buffers.references.dq_r_joint_02;
-  s->arg[789] = &s->buffers.references.ddq_r_joint_02;
-  s->arg[790] = &s->buffers.link_02.tau_r;
-  s->arg[791] = &s->glue.sensors.p_a_cylinder_02;
-  s->arg[792] = &s->glue.sensors.p_b_cylinder_02;
-  s->arg[793] = &s->glue.sensors.p_s;
-  s->arg[794] = &s->glue.sensors.p_t;
-  s->arg[795] = &s->primed;
-  s->arg[796] = &s->cylinder_02.f_pr_previous;
-  s->arg[797] = &s->cylinder_02.df_pr_previous;
-  s->arg[798] = &p->cylinder_02.mount_a;
-  s->arg[799] = &p->cylinder_02.mount_b;
-  s->arg[800] = &p->cylinder_02.mount_phi0;
-  s->arg[801] = &p->cylinder_02.closed_length;
-  s->arg[802] = &p->cylinder_02.jacobian_sign;
-  s->arg[803] = &p->cylinder_02.jacobian_min;
-  s->arg[804] = &p->cylinder_02.area_a;
-  s->arg[805] = &p->cylinder_02.area_b;
-  s->arg[806] = &p->cylinder_02.stroke;
-  s->arg[807] = &p->cylinder_02.dead_volume_a;
-  s->arg[808] = &p->cylinder_02.dead_volume_b;
-  s->arg[809] = p->cylinder_02.valve_coefficients;
-  s->arg[810] = &p->cylinder_02.force_gain;
-  s->arg[811] = &p->cylinder_02.velocity_gain;
-  s->arg[812] = &p->cylinder_02.friction_smoothing;
-  s->arg[814] = &p->cylinder_02.friction_adapt;
-  s->arg[815] = p->cylinder_02.friction_rate_dt;
-  s->arg[816] = p->cylinder_02.friction_lower;
-  s->arg[817] = p->cylinder_02.friction_upper;
-  s->arg[819] = &p->cylinder_02.cylinder_adapt;
-  s->arg[820] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[821] = p->cylinder_02.cylinder_lower;
-  s->arg[822] = p->cylinder_02.cylinder_upper;
-  s->arg[823] = &p->cylinder_02.sample_time;
-  s->arg[824] = &p->cylinder_02.derivative_filter;
-  s->arg[825] = &p->cylinder_02.pressure_margin;
-  s->arg[826] = &p->cylinder_02.stroke_margin;
-  s->res[302] = &s->buffers.cylinder_02.u;
-  s->res[303] = &s->buffers.cylinder_02.f_pr;
-  s->res[304] = &s->buffers.cylinder_02.f_p;
-  s->res[305] = &s->buffers.cylinder_02.x;
-  s->res[306] = &s->buffers.cylinder_02.dx_r;
-  s->res[307] = s->buffers.cylinder_02.flags;
-  s->res[308] = &s->buffers.cylinder_02.f_pr_next;
-  s->res[309] = &s->buffers.cylinder_02.df_pr_next;
-  s->res[310] = s->buffers.cylinder_02.s_friction;
-  s->res[311] = s->buffers.cylinder_02.s_cylinder;
+  s->arg[1036] = &s->glue.sensors.q_joint_02;
+  s->arg[1037] = &s->glue.sensors.dq_joint_02;
+  s->arg[1038] = &s->buffers.references.dq_r_joint_02;
+  s->arg[1039] = &s->buffers.references.ddq_r_joint_02;
+  s->arg[1040] = &s->buffers.link_02.tau_r;
+  s->arg[1041] = &s->glue.sensors.p_a_cylinder_02;
+  s->arg[1042] = &s->glue.sensors.p_b_cylinder_02;
+  s->arg[1043] = &s->glue.sensors.p_s;
+  s->arg[1044] = &s->glue.sensors.p_t;
+  s->arg[1045] = &s->primed;
+  s->arg[1046] = &s->cylinder_02.f_pr_previous;
+  s->arg[1047] = &s->cylinder_02.df_pr_previous;
+  s->arg[1048] = &p->cylinder_02.mount_a;
+  s->arg[1049] = &p->cylinder_02.mount_b;
+  s->arg[1050] = &p->cylinder_02.mount_phi0;
+  s->arg[1051] = &p->cylinder_02.closed_length;
+  s->arg[1052] = &p->cylinder_02.jacobian_sign;
+  s->arg[1053] = &p->cylinder_02.jacobian_min;
+  s->arg[1054] = &p->cylinder_02.area_a;
+  s->arg[1055] = &p->cylinder_02.area_b;
+  s->arg[1056] = &p->cylinder_02.stroke;
+  s->arg[1057] = &p->cylinder_02.dead_volume_a;
+  s->arg[1058] = &p->cylinder_02.dead_volume_b;
+  s->arg[1059] = p->cylinder_02.valve_coefficients;
+  s->arg[1060] = &p->cylinder_02.force_gain;
+  s->arg[1061] = &p->cylinder_02.velocity_gain;
+  s->arg[1062] = &p->cylinder_02.friction_smoothing;
+  s->arg[1063] = p->cylinder_02.friction;
+  s->arg[1064] = &p->cylinder_02.friction_adapt;
+  s->arg[1065] = p->cylinder_02.friction_rate_dt;
+  s->arg[1066] = p->cylinder_02.friction_lower;
+  s->arg[1067] = p->cylinder_02.friction_upper;
+  s->arg[1069] = &p->cylinder_02.cylinder_adapt;
+  s->arg[1070] = p->cylinder_02.cylinder_rate_dt;
+  s->arg[1071] = p->cylinder_02.cylinder_lower;
+  s->arg[1072] = p->cylinder_02.cylinder_upper;
+  s->arg[1073] = &p->cylinder_02.sample_time;
+  s->arg[1074] = &p->cylinder_02.derivative_filter;
+  s->arg[1075] = &p->cylinder_02.pressure_margin;
+  s->arg[1076] = &p->cylinder_02.stroke_margin;
+  s->res[468] = &s->buffers.cylinder_02.u;
+  s->res[469] = &s->buffers.cylinder_02.f_pr;
+  s->res[470] = &s->buffers.cylinder_02.f_p;
+  s->res[471] = &s->buffers.cylinder_02.x;
+  s->res[472] = &s->buffers.cylinder_02.dx_r;
+  s->res[473] = s->buffers.cylinder_02.flags;
+  s->res[474] = &s->buffers.cylinder_02.f_pr_next;
+  s->res[475] = &s->buffers.cylinder_02.df_pr_next;
+  s->res[476] = s->buffers.cylinder_02.s_friction;
+  s->res[477] = s->buffers.cylinder_02.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_03_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[1077] = &s->glue.sensors.q_joint_03;
+  s->arg[1078] = &s->glue.sensors.dq_joint_03;
+  s->arg[1079] = &s->buffers.references.dq_r_joint_03;
+  s->arg[1080] = &s->buffers.references.ddq_r_joint_03;
+  s->arg[1081] = &s->buffers.link_03.tau_r;
+  s->arg[1082] = &s->glue.sensors.p_a_cylinder_03;
+  s->arg[1083] = &s->glue.sensors.p_b_cylinder_03;
+  s->arg[1084] = &s->glue.sensors.p_s;
+  s->arg[1085] = &s->glue.sensors.p_t;
+  s->arg[1086] = &s->primed;
+  s->arg[1087] = &s->cylinder_03.f_pr_previous;
+  s->arg[1088] = &s->cylinder_03.df_pr_previous;
+  s->arg[1089] = &p->cylinder_03.mount_a;
+  s->arg[1090] = &p->cylinder_03.mount_b;
+  s->arg[1091] = &p->cylinder_03.mount_phi0;
+  s->arg[1092] = &p->cylinder_03.closed_length;
+  s->arg[1093] = &p->cylinder_03.jacobian_sign;
+  s->arg[1094] = &p->cylinder_03.jacobian_min;
+  s->arg[1095] = &p->cylinder_03.area_a;
+  s->arg[1096] = &p->cylinder_03.area_b;
+  s->arg[1097] = &p->cylinder_03.stroke;
+  s->arg[1098] = &p->cylinder_03.dead_volume_a;
+  s->arg[1099] = &p->cylinder_03.dead_volume_b;
+  s->arg[1100] = p->cylinder_03.valve_coefficients;
+  s->arg[1101] = &p->cylinder_03.force_gain;
+  s->arg[1102] = &p->cylinder_03.velocity_gain;
+  s->arg[1103] = &p->cylinder_03.friction_smoothing;
+  s->arg[1104] = s->cylinder_03.friction_hat;
+  s->arg[1105] = &p->cylinder_03.friction_adapt;
+  s->arg[1106] = p->cylinder_03.friction_rate_dt;
+  s->arg[1107] = p->cylinder_03.friction_lower;
+  s->arg[1108] = p->cylinder_03.friction_upper;
+  s->arg[1110] = &p->cylinder_03.cylinder_adapt;
+  s->arg[1111] = p->cylinder_03.cylinder_rate_dt;
+  s->arg[1112] = p->cylinder_03.cylinder_lower;
+  s->arg[1113] = p->cylinder_03.cylinder_upper;
+  s->arg[1114] = &p->cylinder_03.sample_time;
+  s->arg[1115] = &p->cylinder_03.derivative_filter;
+  s->arg[1116] = &p->cylinder_03.pressure_margin;
+  s->arg[1117] = &p->cylinder_03.stroke_margin;
+  s->res[478] = &s->buffers.cylinder_03.u;
+  s->res[479] = &s->buffers.cylinder_03.f_pr;
+  s->res[480] = &s->buffers.cylinder_03.f_p;
+  s->res[481] = &s->buffers.cylinder_03.x;
+  s->res[482] = &s->buffers.cylinder_03.dx_r;
+  s->res[483] = s->buffers.cylinder_03.flags;
+  s->res[484] = &s->buffers.cylinder_03.f_pr_next;
+  s->res[485] = &s->buffers.cylinder_03.df_pr_next;
+  s->res[486] = s->buffers.cylinder_03.s_friction;
+  s->res[487] = s->buffers.cylinder_03.s_cylinder;
+  s->res[488] = s->buffers.cylinder_03.friction_next;
   /* control kernel of cylinder_03_control, running cylinder_01_control's code (identical C) */
-  s->arg[827] = &s->glue.sensors.q_joint_03;
-  s->arg[828] = &s->glue.sensors.dq_joint_03;
-  s->arg[829] = &s->buffers.references.dq_r_joint_03;
-  s->arg[830] = &s->buffers.references.ddq_r_joint_03;
-  s->arg[831] = &s->buffers.link_03.tau_r;
-  s->arg[832] = &s->glue.sensors.p_a_cylinder_03;
-  s->arg[833] = &s->glue.sensors.p_b_cylinder_03;
-  s->arg[834] = &s->glue.sensors.p_s;
-  s->arg[835] = &s->glue.sensors.p_t;
-  s->arg[836] = &s->primed;
-  s->arg[837] = &s->cylinder_03.f_pr_previous;
-  s->arg[838] = &s->cylinder_03.df_pr_previous;
-  s->arg[839] = &p->cylinder_03.mount_a;
-  s->arg[840] = &p->cylinder_03.mount_b;
-  s->arg[841] = &p->cylinder_03.mount_phi0;
-  s->arg[842] = &p->cylinder_03.closed_length;
-  s->arg[843] = &p->cylinder_03.jacobian_sign;
-  s->arg[844] = &p->cylinder_03.jacobian_min;
-  s->arg[845] = &p->cylinder_03.area_a;
-  s->arg[846] = &p->cylinder_03.area_b;
-  s->arg[847] = &p->cylinder_03.stroke;
-  s->arg[848] = &p->cylinder_03.dead_volume_a;
-  s->arg[849] = &p->cylinder_03.dead_volume_b;
-  s->arg[850] = p->cylinder_03.valve_coefficients;
-  s->arg[851] = &p->cylinder_03.force_gain;
-  s->arg[852] = &p->cylinder_03.velocity_gain;
-  s->arg[853] = &p->cylinder_03.friction_smoothing;
-  s->arg[855] = &p->cylinder_03.friction_adapt;
-  s->arg[856] = p->cylinder_03.friction_rate_dt;
-  s->arg[857] = p->cylinder_03.friction_lower;
-  s->arg[858] = p->cylinder_03.friction_upper;
-  s->arg[860] = &p->cylinder_03.cylinder_adapt;
-  s->arg[861] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[862] = p->cylinder_03.cylinder_lower;
-  s->arg[863] = p->cylinder_03.cylinder_upper;
-  s->arg[864] = &p->cylinder_03.sample_time;
-  s->arg[865] = &p->cylinder_03.derivative_filter;
-  s->arg[866] = &p->cylinder_03.pressure_margin;
-  s->arg[867] = &p->cylinder_03.stroke_margin;
-  s->res[312] = &s->buffers.cylinder_03.u;
-  s->res[313] = &s->buffers.cylinder_03.f_pr;
-  s->res[314] = &s->buffers.cylinder_03.f_p;
-  s->res[315] = &s->buffers.cylinder_03.x;
-  s->res[316] = &s->buffers.cylinder_03.dx_r;
-  s->res[317] = s->buffers.cylinder_03.flags;
-  s->res[318] = &s->buffers.cylinder_03.f_pr_next;
-  s->res[319] = &s->buffers.cylinder_03.df_pr_next;
-  s->res[320] = s->buffers.cylinder_03.s_friction;
-  s->res[321] = s->buffers.cylinder_03.s_cylinder;
+  s->arg[1118] = &s->glue.sensors.q_joint_03;
+  s->arg[1119] = &s->glue.sensors.dq_joint_03;
+  s->arg[1120] = &s->buffers.references.dq_r_joint_03;
+  s->arg[1121] = &s->buffers.references.ddq_r_joint_03;
+  s->arg[1122] = &s->buffers.link_03.tau_r;
+  s->arg[1123] = &s->glue.sensors.p_a_cylinder_03;
+  s->arg[1124] = &s->glue.sensors.p_b_cylinder_03;
+  s->arg[1125] = &s->glue.sensors.p_s;
+  s->arg[1126] = &s->glue.sensors.p_t;
+  s->arg[1127] = &s->primed;
+  s->arg[1128] = &s->cylinder_03.f_pr_previous;
+  s->arg[1129] = &s->cylinder_03.df_pr_previous;
+  s->arg[1130] = &p->cylinder_03.mount_a;
+  s->arg[1131] = &p->cylinder_03.mount_b;
+  s->arg[1132] = &p->cylinder_03.mount_phi0;
+  s->arg[1133] = &p->cylinder_03.closed_length;
+  s->arg[1134] = &p->cylinder_03.jacobian_sign;
+  s->arg[1135] = &p->cylinder_03.jacobian_min;
+  s->arg[1136] = &p->cylinder_03.area_a;
+  s->arg[1137] = &p->cylinder_03.area_b;
+  s->arg[1138] = &p->cylinder_03.stroke;
+  s->arg[1139] = &p->cylinder_03.dead_volume_a;
+  s->arg[1140] = &p->cylinder_03.dead_volume_b;
+  s->arg[1141] = p->cylinder_03.valve_coefficients;
+  s->arg[1142] = &p->cylinder_03.force_gain;
+  s->arg[1143] = &p->cylinder_03.velocity_gain;
+  s->arg[1144] = &p->cylinder_03.friction_smoothing;
+  s->arg[1145] = p->cylinder_03.friction;
+  s->arg[1146] = &p->cylinder_03.friction_adapt;
+  s->arg[1147] = p->cylinder_03.friction_rate_dt;
+  s->arg[1148] = p->cylinder_03.friction_lower;
+  s->arg[1149] = p->cylinder_03.friction_upper;
+  s->arg[1151] = &p->cylinder_03.cylinder_adapt;
+  s->arg[1152] = p->cylinder_03.cylinder_rate_dt;
+  s->arg[1153] = p->cylinder_03.cylinder_lower;
+  s->arg[1154] = p->cylinder_03.cylinder_upper;
+  s->arg[1155] = &p->cylinder_03.sample_time;
+  s->arg[1156] = &p->cylinder_03.derivative_filter;
+  s->arg[1157] = &p->cylinder_03.pressure_margin;
+  s->arg[1158] = &p->cylinder_03.stroke_margin;
+  s->res[489] = &s->buffers.cylinder_03.u;
+  s->res[490] = &s->buffers.cylinder_03.f_pr;
+  s->res[491] = &s->buffers.cylinder_03.f_p;
+  s->res[492] = &s->buffers.cylinder_03.x;
+  s->res[493] = &s->buffers.cylinder_03.dx_r;
+  s->res[494] = s->buffers.cylinder_03.flags;
+  s->res[495] = &s->buffers.cylinder_03.f_pr_next;
+  s->res[496] = &s->buffers.cylinder_03.df_pr_next;
+  s->res[497] = s->buffers.cylinder_03.s_friction;
+  s->res[498] = s->buffers.cylinder_03.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_04_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[1159] = &s->glue.sensors.q_joint_04;
+  s->arg[1160] = &s->glue.sensors.dq_joint_04;
+  s->arg[1161] = &s->buffers.references.dq_r_joint_04;
+  s->arg[1162] = &s->buffers.references.ddq_r_joint_04;
+  s->arg[1163] = &s->buffers.link_04.tau_r;
+  s->arg[1164] = &s->glue.sensors.p_a_cylinder_04;
+  s->arg[1165] = &s->glue.sensors.p_b_cylinder_04;
+  s->arg[1166] = &s->glue.sensors.p_s;
+  s->arg[1167] = &s->glue.sensors.p_t;
+  s->arg[1168] = &s->primed;
+  s->arg[1169] = &s->cylinder_04.f_pr_previous;
+  s->arg[1170] = &s->cylinder_04.df_pr_previous;
+  s->arg[1171] = &p->cylinder_04.mount_a;
+  s->arg[1172] = &p->cylinder_04.mount_b;
+  s->arg[1173] = &p->cylinder_04.mount_phi0;
+  s->arg[1174] = &p->cylinder_04.closed_length;
+  s->arg[1175] = &p->cylinder_04.jacobian_sign;
+  s->arg[1176] = &p->cylinder_04.jacobian_min;
+  s->arg[1177] = &p->cylinder_04.area_a;
+  s->arg[1178] = &p->cylinder_04.area_b;
+  s->arg[1179] = &p->cylinder_04.stroke;
+  s->arg[1180] = &p->cylinder_04.dead_volume_a;
+  s->arg[1181] = &p->cylinder_04.dead_volume_b;
+  s->arg[1182] = p->cylinder_04.valve_coefficients;
+  s->arg[1183] = &p->cylinder_04.force_gain;
+  s->arg[1184] = &p->cylinder_04.velocity_gain;
+  s->arg[1185] = &p->cylinder_04.friction_smoothing;
+  s->arg[1186] = s->cylinder_04.friction_hat;
+  s->arg[1187] = &p->cylinder_04.friction_adapt;
+  s->arg[1188] = p->cylinder_04.friction_rate_dt;
+  s->arg[1189] = p->cylinder_04.friction_lower;
+  s->arg[1190] = p->cylinder_04.friction_upper;
+  s->arg[1192] = &p->cylinder_04.cylinder_adapt;
+  s->arg[1193] = p->cylinder_04.cylinder_rate_dt;
+  s->arg[1194] = p->cylinder_04.cylinder_lower;
+  s->arg[1195] = p->cylinder_04.cylinder_upper;
+  s->arg[1196] = &p->cylinder_04.sample_time;
+  s->arg[1197] = &p->cylinder_04.derivative_filter;
+  s->arg[1198] = &p->cylinder_04.pressure_margin;
+  s->arg[1199] = &p->cylinder_04.stroke_margin;
+  s->res[499] = &s->buffers.cylinder_04.u;
+  s->res[500] = &s->buffers.cylinder_04.f_pr;
+  s->res[501] = &s->buffers.cylinder_04.f_p;
+  s->res[502] = &s->buffers.cylinder_04.x;
+  s->res[503] = &s->buffers.cylinder_04.dx_r;
+  s->res[504] = s->buffers.cylinder_04.flags;
+  s->res[505] = &s->buffers.cylinder_04.f_pr_next;
+  s->res[506] = &s->buffers.cylinder_04.df_pr_next;
+  s->res[507] = s->buffers.cylinder_04.s_friction;
+  s->res[508] = s->buffers.cylinder_04.s_cylinder;
+  s->res[509] = s->buffers.cylinder_04.friction_next;
   /* control kernel of cylinder_04_control, running cylinder_01_control's code (identical C) */
-  s->arg[868] = &s->glue.sensors.q_joint_04;
-  s->arg[869] = &s->glue.sensors.dq_joint_04;
-  s->arg[870] = &s->buffers.references.dq_r_joint_04;
-  s->arg[871] = &s->buffers.references.ddq_r_joint_04;
-  s->arg[872] = &s->buffers.link_04.tau_r;
-  s->arg[873] = &s->glue.sensors.p_a_cylinder_04;
-  s->arg[874] = &s->glue.sensors.p_b_cylinder_04;
-  s->arg[875] = &s->glue.sensors.p_s;
-  s->arg[876] = &s->glue.sensors.p_t;
-  s->arg[877] = &s->primed;
-  s->arg[878] = &s->cylinder_04.f_pr_previous;
-  s->arg[879] = &s->cylinder_04.df_pr_previous;
-  s->arg[880] = &p->cylinder_04.mount_a;
-  s->arg[881] = &p->cylinder_04.mount_b;
-  s->arg[882] = &p->cylinder_04.mount_phi0;
-  s->arg[883] = &p->cylinder_04.closed_length;
-  s->arg[884] = &p->cylinder_04.jacobian_sign;
-  s->arg[885] = &p->cylinder_04.jacobian_min;
-  s->arg[886] = &p->cylinder_04.area_a;
-  s->arg[887] = &p->cylinder_04.area_b;
-  s->arg[888] = &p->cylinder_04.stroke;
-  s->arg[889] = &p->cylinder_04.dead_volume_a;
-  s->arg[890] = &p->cylinder_04.dead_volume_b;
-  s->arg[891] = p->cylinder_04.valve_coefficients;
-  s->arg[892] = &p->cylinder_04.force_gain;
-  s->arg[893] = &p->cylinder_04.velocity_gain;
-  s->arg[894] = &p->cylinder_04.friction_smoothing;
-  s->arg[896] = &p->cylinder_04.friction_adapt;
-  s->arg[897] = p->cylinder_04.friction_rate_dt;
-  s->arg[898] = p->cylinder_04.friction_lower;
-  s->arg[899] = p->cylinder_04.friction_upper;
-  s->arg[901] = &p->cylinder_04.cylinder_adapt;
-  s->arg[902] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[903] = p->cylinder_04.cylinder_lower;
-  s->arg[904] = p->cylinder_04.cylinder_upper;
-  s->arg[905] = &p->cylinder_04.sample_time;
-  s->arg[906] = &p->cylinder_04.derivative_filter;
-  s->arg[907] = &p->cylinder_04.pressure_margin;
-  s->arg[908] = &p->cylinder_04.stroke_margin;
-  s->res[322] = &s->buffers.cylinder_04.u;
-  s->res[323] = &s->buffers.cylinder_04.f_pr;
-  s->res[324] = &s->buffers.cylinder_04.f_p;
-  s->res[325] = &s->buffers.cylinder_04.x;
-  s->res[326] = &s->buffers.cylinder_04.dx_r;
-  s->res[327] = s->buffers.cylinder_04.flags;
-  s->res[328] = &s->buffers.cylinder_04.f_pr_next;
-  s->res[329] = &s->buffers.cylinder_04.df_pr_next;
-  s->res[330] = s->buffers.cylinder_04.s_friction;
-  s->res[331] = s->buffers.cylinder_04.s_cylinder;
+  s->arg[1200] = &s->glue.sensors.q_joint_04;
+  s->arg[1201] = &s->glue.sensors.dq_joint_04;
+  s->arg[1202] = &s->buffers.references.dq_r_joint_04;
+  s->arg[1203] = &s->buffers.references.ddq_r_joint_04;
+  s->arg[1204] = &s->buffers.link_04.tau_r;
+  s->arg[1205] = &s->glue.sensors.p_a_cylinder_04;
+  s->arg[1206] = &s->glue.sensors.p_b_cylinder_04;
+  s->arg[1207] = &s->glue.sensors.p_s;
+  s->arg[1208] = &s->glue.sensors.p_t;
+  s->arg[1209] = &s->primed;
+  s->arg[1210] = &s->cylinder_04.f_pr_previous;
+  s->arg[1211] = &s->cylinder_04.df_pr_previous;
+  s->arg[1212] = &p->cylinder_04.mount_a;
+  s->arg[1213] = &p->cylinder_04.mount_b;
+  s->arg[1214] = &p->cylinder_04.mount_phi0;
+  s->arg[1215] = &p->cylinder_04.closed_length;
+  s->arg[1216] = &p->cylinder_04.jacobian_sign;
+  s->arg[1217] = &p->cylinder_04.jacobian_min;
+  s->arg[1218] = &p->cylinder_04.area_a;
+  s->arg[1219] = &p->cylinder_04.area_b;
+  s->arg[1220] = &p->cylinder_04.stroke;
+  s->arg[1221] = &p->cylinder_04.dead_volume_a;
+  s->arg[1222] = &p->cylinder_04.dead_volume_b;
+  s->arg[1223] = p->cylinder_04.valve_coefficients;
+  s->arg[1224] = &p->cylinder_04.force_gain;
+  s->arg[1225] = &p->cylinder_04.velocity_gain;
+  s->arg[1226] = &p->cylinder_04.friction_smoothing;
+  s->arg[1227] = p->cylinder_04.friction;
+  s->arg[1228] = &p->cylinder_04.friction_adapt;
+  s->arg[1229] = p->cylinder_04.friction_rate_dt;
+  s->arg[1230] = p->cylinder_04.friction_lower;
+  s->arg[1231] = p->cylinder_04.friction_upper;
+  s->arg[1233] = &p->cylinder_04.cylinder_adapt;
+  s->arg[1234] = p->cylinder_04.cylinder_rate_dt;
+  s->arg[1235] = p->cylinder_04.cylinder_lower;
+  s->arg[1236] = p->cylinder_04.cylinder_upper;
+  s->arg[1237] = &p->cylinder_04.sample_time;
+  s->arg[1238] = &p->cylinder_04.derivative_filter;
+  s->arg[1239] = &p->cylinder_04.pressure_margin;
+  s->arg[1240] = &p->cylinder_04.stroke_margin;
+  s->res[510] = &s->buffers.cylinder_04.u;
+  s->res[511] = &s->buffers.cylinder_04.f_pr;
+  s->res[512] = &s->buffers.cylinder_04.f_p;
+  s->res[513] = &s->buffers.cylinder_04.x;
+  s->res[514] = &s->buffers.cylinder_04.dx_r;
+  s->res[515] = s->buffers.cylinder_04.flags;
+  s->res[516] = &s->buffers.cylinder_04.f_pr_next;
+  s->res[517] = &s->buffers.cylinder_04.df_pr_next;
+  s->res[518] = s->buffers.cylinder_04.s_friction;
+  s->res[519] = s->buffers.cylinder_04.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_05_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[1241] = &s->glue.sensors.q_joint_05;
+  s->arg[1242] = &s->glue.sensors.dq_joint_05;
+  s->arg[1243] = &s->buffers.references.dq_r_joint_05;
+  s->arg[1244] = &s->buffers.references.ddq_r_joint_05;
+  s->arg[1245] = &s->buffers.link_05.tau_r;
+  s->arg[1246] = &s->glue.sensors.p_a_cylinder_05;
+  s->arg[1247] = &s->glue.sensors.p_b_cylinder_05;
+  s->arg[1248] = &s->glue.sensors.p_s;
+  s->arg[1249] = &s->glue.sensors.p_t;
+  s->arg[1250] = &s->primed;
+  s->arg[1251] = &s->cylinder_05.f_pr_previous;
+  s->arg[1252] = &s->cylinder_05.df_pr_previous;
+  s->arg[1253] = &p->cylinder_05.mount_a;
+  s->arg[1254] = &p->cylinder_05.mount_b;
+  s->arg[1255] = &p->cylinder_05.mount_phi0;
+  s->arg[1256] = &p->cylinder_05.closed_length;
+  s->arg[1257] = &p->cylinder_05.jacobian_sign;
+  s->arg[1258] = &p->cylinder_05.jacobian_min;
+  s->arg[1259] = &p->cylinder_05.area_a;
+  s->arg[1260] = &p->cylinder_05.area_b;
+  s->arg[1261] = &p->cylinder_05.stroke;
+  s->arg[1262] = &p->cylinder_05.dead_volume_a;
+  s->arg[1263] = &p->cylinder_05.dead_volume_b;
+  s->arg[1264] = p->cylinder_05.valve_coefficients;
+  s->arg[1265] = &p->cylinder_05.force_gain;
+  s->arg[1266] = &p->cylinder_05.velocity_gain;
+  s->arg[1267] = &p->cylinder_05.friction_smoothing;
+  s->arg[1268] = s->cylinder_05.friction_hat;
+  s->arg[1269] = &p->cylinder_05.friction_adapt;
+  s->arg[1270] = p->cylinder_05.friction_rate_dt;
+  s->arg[1271] = p->cylinder_05.friction_lower;
+  s->arg[1272] = p->cylinder_05.friction_upper;
+  s->arg[1274] = &p->cylinder_05.cylinder_adapt;
+  s->arg[1275] = p->cylinder_05.cylinder_rate_dt;
+  s->arg[1276] = p->cylinder_05.cylinder_lower;
+  s->arg[1277] = p->cylinder_05.cylinder_upper;
+  s->arg[1278] = &p->cylinder_05.sample_time;
+  s->arg[1279] = &p->cylinder_05.derivative_filter;
+  s->arg[1280] = &p->cylinder_05.pressure_margin;
+  s->arg[1281] = &p->cylinder_05.stroke_margin;
+  s->res[520] = &s->buffers.cylinder_05.u;
+  s->res[521] = &s->buffers.cylinder_05.f_pr;
+  s->res[522] = &s->buffers.cylinder_05.f_p;
+  s->res[523] = &s->buffers.cylinder_05.x;
+  s->res[524] = &s->buffers.cylinder_05.dx_r;
+  s->res[525] = s->buffers.cylinder_05.flags;
+  s->res[526] = &s->buffers.cylinder_05.f_pr_next;
+  s->res[527] = &s->buffers.cylinder_05.df_pr_next;
+  s->res[528] = s->buffers.cylinder_05.s_friction;
+  s->res[529] = s->buffers.cylinder_05.s_cylinder;
+  s->res[530] = s->buffers.cylinder_05.friction_next;
   /* control kernel of cylinder_05_control, running cylinder_01_control's code (identical C) */
-  s->arg[909] = &s->glue.sensors.q_joint_05;
-  s->arg[910] = &s->glue.sensors.dq_joint_05;
-  s->arg[911] = &s->buffers.references.dq_r_joint_05;
-  s->arg[912] = &s->buffers.references.ddq_r_joint_05;
-  s->arg[913] = &s->buffers.link_05.tau_r;
-  s->arg[914] = &s->glue.sensors.p_a_cylinder_05;
-  s->arg[915] = &s->glue.sensors.p_b_cylinder_05;
-  s->arg[916] = &s->glue.sensors.p_s;
-  s->arg[917] = &s->glue.sensors.p_t;
-  s->arg[918] = &s->primed;
-  s->arg[919] = &s->cylinder_05.f_pr_previous;
-  s->arg[920] = &s->cylinder_05.df_pr_previous;
-  s->arg[921] = &p->cylinder_05.mount_a;
-  s->arg[922] = &p->cylinder_05.mount_b;
-  s->arg[923] = &p->cylinder_05.mount_phi0;
-  s->arg[924] = &p->cylinder_05.closed_length;
-  s->arg[925] = &p->cylinder_05.jacobian_sign;
-  s->arg[926] = &p->cylinder_05.jacobian_min;
-  s->arg[927] = &p->cylinder_05.area_a;
-  s->arg[928] = &p->cylinder_05.area_b;
-  s->arg[929] = &p->cylinder_05.stroke;
-  s->arg[930] = &p->cylinder_05.dead_volume_a;
-  s->arg[931] = &p->cylinder_05.dead_volume_b;
-  s->arg[932] = p->cylinder_05.valve_coefficients;
-  s->arg[933] = &p->cylinder_05.force_gain;
-  s->arg[934] = &p->cylinder_05.velocity_gain;
-  s->arg[935] = &p->cylinder_05.friction_smoothing;
-  s->arg[937] = &p->cylinder_05.friction_adapt;
-  s->arg[938] = p->cylinder_05.friction_rate_dt;
-  s->arg[939] = p->cylinder_05.friction_lower;
-  s->arg[940] = p->cylinder_05.friction_upper;
-  s->arg[942] = &p->cylinder_05.cylinder_adapt;
-  s->arg[943] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[944] = p->cylinder_05.cylinder_lower;
-  s->arg[945] = p->cylinder_05.cylinder_upper;
-  s->arg[946] = &p->cylinder_05.sample_time;
-  s->arg[947] = &p->cylinder_05.derivative_filter;
-  s->arg[948] = &p->cylinder_05.pressure_margin;
-  s->arg[949] = &p->cylinder_05.stroke_margin;
-  s->res[332] = &s->buffers.cylinder_05.u;
-  s->res[333] = &s->buffers.cylinder_05.f_pr;
-  s->res[334] = &s->buffers.cylinder_05.f_p;
-  s->res[335] = &s->buffers.cylinder_05.x;
-  s->res[336] = &s->buffers.cylinder_05.dx_r;
-  s->res[337] = s->buffers.cylinder_05.flags;
-  s->res[338] = &s->buffers.cylinder_05.f_pr_next;
-  s->res[339] = &s->buffers.cylinder_05.df_pr_next;
-  s->res[340] = s->buffers.cylinder_05.s_friction;
-  s->res[341] = s->buffers.cylinder_05.s_cylinder;
+  s->arg[1282] = &s->glue.sensors.q_joint_05;
+  s->arg[1283] = &s->glue.sensors.dq_joint_05;
+  s->arg[1284] = &s->buffers.references.dq_r_joint_05;
+  s->arg[1285] = &s->buffers.references.ddq_r_joint_05;
+  s->arg[1286] = &s->buffers.link_05.tau_r;
+  s->arg[1287] = &s->glue.sensors.p_a_cylinder_05;
+  s->arg[1288] = &s->glue.sensors.p_b_cylinder_05;
+  s->arg[1289] = &s->glue.sensors.p_s;
+  s->arg[1290] = &s->glue.sensors.p_t;
+  s->arg[1291] = &s->primed;
+  s->arg[1292] = &s->cylinder_05.f_pr_previous;
+  s->arg[1293] = &s->cylinder_05.df_pr_previous;
+  s->arg[1294] = &p->cylinder_05.mount_a;
+  s->arg[1295] = &p->cylinder_05.mount_b;
+  s->arg[1296] = &p->cylinder_05.mount_phi0;
+  s->arg[1297] = &p->cylinder_05.closed_length;
+  s->arg[1298] = &p->cylinder_05.jacobian_sign;
+  s->arg[1299] = &p->cylinder_05.jacobian_min;
+  s->arg[1300] = &p->cylinder_05.area_a;
+  s->arg[1301] = &p->cylinder_05.area_b;
+  s->arg[1302] = &p->cylinder_05.stroke;
+  s->arg[1303] = &p->cylinder_05.dead_volume_a;
+  s->arg[1304] = &p->cylinder_05.dead_volume_b;
+  s->arg[1305] = p->cylinder_05.valve_coefficients;
+  s->arg[1306] = &p->cylinder_05.force_gain;
+  s->arg[1307] = &p->cylinder_05.velocity_gain;
+  s->arg[1308] = &p->cylinder_05.friction_smoothing;
+  s->arg[1309] = p->cylinder_05.friction;
+  s->arg[1310] = &p->cylinder_05.friction_adapt;
+  s->arg[1311] = p->cylinder_05.friction_rate_dt;
+  s->arg[1312] = p->cylinder_05.friction_lower;
+  s->arg[1313] = p->cylinder_05.friction_upper;
+  s->arg[1315] = &p->cylinder_05.cylinder_adapt;
+  s->arg[1316] = p->cylinder_05.cylinder_rate_dt;
+  s->arg[1317] = p->cylinder_05.cylinder_lower;
+  s->arg[1318] = p->cylinder_05.cylinder_upper;
+  s->arg[1319] = &p->cylinder_05.sample_time;
+  s->arg[1320] = &p->cylinder_05.derivative_filter;
+  s->arg[1321] = &p->cylinder_05.pressure_margin;
+  s->arg[1322] = &p->cylinder_05.stroke_margin;
+  s->res[531] = &s->buffers.cylinder_05.u;
+  s->res[532] = &s->buffers.cylinder_05.f_pr;
+  s->res[533] = &s->buffers.cylinder_05.f_p;
+  s->res[534] = &s->buffers.cylinder_05.x;
+  s->res[535] = &s->buffers.cylinder_05.dx_r;
+  s->res[536] = s->buffers.cylinder_05.flags;
+  s->res[537] = &s->buffers.cylinder_05.f_pr_next;
+  s->res[538] = &s->buffers.cylinder_05.df_pr_next;
+  s->res[539] = s->buffers.cylinder_05.s_friction;
+  s->res[540] = s->buffers.cylinder_05.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_06_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[1323] = &s->glue.sensors.q_joint_06;
+  s->arg[1324] = &s->glue.sensors.dq_joint_06;
+  s->arg[1325] = &s->buffers.references.dq_r_joint_06;
+  s->arg[1326] = &s->buffers.references.ddq_r_joint_06;
+  s->arg[1327] = &s->buffers.link_06.tau_r;
+  s->arg[1328] = &s->glue.sensors.p_a_cylinder_06;
+  s->arg[1329] = &s->glue.sensors.p_b_cylinder_06;
+  s->arg[1330] = &s->glue.sensors.p_s;
+  s->arg[1331] = &s->glue.sensors.p_t;
+  s->arg[1332] = &s->primed;
+  s->arg[1333] = &s->cylinder_06.f_pr_previous;
+  s->arg[1334] = &s->cylinder_06.df_pr_previous;
+  s->arg[1335] = &p->cylinder_06.mount_a;
+  s->arg[1336] = &p->cylinder_06.mount_b;
+  s->arg[1337] = &p->cylinder_06.mount_phi0;
+  s->arg[1338] = &p->cylinder_06.closed_length;
+  s->arg[1339] = &p->cylinder_06.jacobian_sign;
+  s->arg[1340] = &p->cylinder_06.jacobian_min;
+  s->arg[1341] = &p->cylinder_06.area_a;
+  s->arg[1342] = &p->cylinder_06.area_b;
+  s->arg[1343] = &p->cylinder_06.stroke;
+  s->arg[1344] = &p->cylinder_06.dead_volume_a;
+  s->arg[1345] = &p->cylinder_06.dead_volume_b;
+  s->arg[1346] = p->cylinder_06.valve_coefficients;
+  s->arg[1347] = &p->cylinder_06.force_gain;
+  s->arg[1348] = &p->cylinder_06.velocity_gain;
+  s->arg[1349] = &p->cylinder_06.friction_smoothing;
+  s->arg[1350] = s->cylinder_06.friction_hat;
+  s->arg[1351] = &p->cylinder_06.friction_adapt;
+  s->arg[1352] = p->cylinder_06.friction_rate_dt;
+  s->arg[1353] = p->cylinder_06.friction_lower;
+  s->arg[1354] = p->cylinder_06.friction_upper;
+  s->arg[1356] = &p->cylinder_06.cylinder_adapt;
+  s->arg[1357] = p->cylinder_06.cylinder_rate_dt;
+  s->arg[1358] = p->cylinder_06.cylinder_lower;
+  s->arg[1359] = p->cylinder_06.cylinder_upper;
+  s->arg[1360] = &p->cylinder_06.sample_time;
+  s->arg[1361] = &p->cylinder_06.derivative_filter;
+  s->arg[1362] = &p->cylinder_06.pressure_margin;
+  s->arg[1363] = &p->cylinder_06.stroke_margin;
+  s->res[541] = &s->buffers.cylinder_06.u;
+  s->res[542] = &s->buffers.cylinder_06.f_pr;
+  s->res[543] = &s->buffers.cylinder_06.f_p;
+  s->res[544] = &s->buffers.cylinder_06.x;
+  s->res[545] = &s->buffers.cylinder_06.dx_r;
+  s->res[546] = s->buffers.cylinder_06.flags;
+  s->res[547] = &s->buffers.cylinder_06.f_pr_next;
+  s->res[548] = &s->buffers.cylinder_06.df_pr_next;
+  s->res[549] = s->buffers.cylinder_06.s_friction;
+  s->res[550] = s->buffers.cylinder_06.s_cylinder;
+  s->res[551] = s->buffers.cylinder_06.friction_next;
   /* control kernel of cylinder_06_control, running cylinder_01_control's code (identical C) */
-  s->arg[950] = &s->glue.sensors.q_joint_06;
-  s->arg[951] = &s->glue.sensors.dq_joint_06;
-  s->arg[952] = &s->buffers.references.dq_r_joint_06;
-  s->arg[953] = &s->buffers.references.ddq_r_joint_06;
-  s->arg[954] = &s->buffers.link_06.tau_r;
-  s->arg[955] = &s->glue.sensors.p_a_cylinder_06;
-  s->arg[956] = &s->glue.sensors.p_b_cylinder_06;
-  s->arg[957] = &s->glue.sensors.p_s;
-  s->arg[958] = &s->glue.sensors.p_t;
-  s->arg[959] = &s->primed;
-  s->arg[960] = &s->cylinder_06.f_pr_previous;
-  s->arg[961] = &s->cylinder_06.df_pr_previous;
-  s->arg[962] = &p->cylinder_06.mount_a;
-  s->arg[963] = &p->cylinder_06.mount_b;
-  s->arg[964] = &p->cylinder_06.mount_phi0;
-  s->arg[965] = &p->cylinder_06.closed_length;
-  s->arg[966] = &p->cylinder_06.jacobian_sign;
-  s->arg[967] = &p->cylinder_06.jacobian_min;
-  s->arg[968] = &p->cylinder_06.area_a;
-  s->arg[969] = &p->cylinder_06.area_b;
-  s->arg[970] = &p->cylinder_06.stroke;
-  s->arg[971] = &p->cylinder_06.dead_volume_a;
-  s->arg[972] = &p->cylinder_06.dead_volume_b;
-  s->arg[973] = p->cylinder_06.valve_coefficients;
-  s->arg[974] = &p->cylinder_06.force_gain;
-  s->arg[975] = &p->cylinder_06.velocity_gain;
-  s->arg[976] = &p->cylinder_06.friction_smoothing;
-  s->arg[978] = &p->cylinder_06.friction_adapt;
-  s->arg[979] = p->cylinder_06.friction_rate_dt;
-  s->arg[980] = p->cylinder_06.friction_lower;
-  s->arg[981] = p->cylinder_06.friction_upper;
-  s->arg[983] = &p->cylinder_06.cylinder_adapt;
-  s->arg[984] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[985] = p->cylinder_06.cylinder_lower;
-  s->arg[986] = p->cylinder_06.cylinder_upper;
-  s->arg[987] = &p->cylinder_06.sample_time;
-  s->arg[988] = &p->cylinder_06.derivative_filter;
-  s->arg[989] = &p->cylinder_06.pressure_margin;
-  s->arg[990] = &p->cylinder_06.stroke_margin;
-  s->res[342] = &s->buffers.cylinder_06.u;
-  s->res[343] = &s->buffers.cylinder_06.f_pr;
-  s->res[344] = &s->buffers.cylinder_06.f_p;
-  s->res[345] = &s->buffers.cylinder_06.x;
-  s->res[346] = &s->buffers.cylinder_06.dx_r;
-  s->res[347] = s->buffers.cylinder_06.flags;
-  s->res[348] = &s->buffers.cylinder_06.f_pr_next;
-  s->res[349] = &s->buffers.cylinder_06.df_pr_next;
-  s->res[350] = s->buffers.cylinder_06.s_friction;
-  s->res[351] = s->buffers.cylinder_06.s_cylinder;
+  s->arg[1364] = &s->glue.sensors.q_joint_06;
+  s->arg[1365] = &s->glue.sensors.dq_joint_06;
+  s->arg[1366] = &s->buffers.references.dq_r_joint_06;
+  s->arg[1367] = &s->buffers.references.ddq_r_joint_06;
+  s->arg[1368] = &s->buffers.link_06.tau_r;
+  s->arg[1369] = &s->glue.sensors.p_a_cylinder_06;
+  s->arg[1370] = &s->glue.sensors.p_b_cylinder_06;
+  s->arg[1371] = &s->glue.sensors.p_s;
+  s->arg[1372] = &s->glue.sensors.p_t;
+  s->arg[1373] = &s->primed;
+  s->arg[1374] = &s->cylinder_06.f_pr_previous;
+  s->arg[1375] = &s->cylinder_06.df_pr_previous;
+  s->arg[1376] = &p->cylinder_06.mount_a;
+  s->arg[1377] = &p->cylinder_06.mount_b;
+  s->arg[1378] = &p->cylinder_06.mount_phi0;
+  s->arg[1379] = &p->cylinder_06.closed_length;
+  s->arg[1380] = &p->cylinder_06.jacobian_sign;
+  s->arg[1381] = &p->cylinder_06.jacobian_min;
+  s->arg[1382] = &p->cylinder_06.area_a;
+  s->arg[1383] = &p->cylinder_06.area_b;
+  s->arg[1384] = &p->cylinder_06.stroke;
+  s->arg[1385] = &p->cylinder_06.dead_volume_a;
+  s->arg[1386] = &p->cylinder_06.dead_volume_b;
+  s->arg[1387] = p->cylinder_06.valve_coefficients;
+  s->arg[1388] = &p->cylinder_06.force_gain;
+  s->arg[1389] = &p->cylinder_06.velocity_gain;
+  s->arg[1390] = &p->cylinder_06.friction_smoothing;
+  s->arg[1391] = p->cylinder_06.friction;
+  s->arg[1392] = &p->cylinder_06.friction_adapt;
+  s->arg[1393] = p->cylinder_06.friction_rate_dt;
+  s->arg[1394] = p->cylinder_06.friction_lower;
+  s->arg[1395] = p->cylinder_06.friction_upper;
+  s->arg[1397] = &p->cylinder_06.cylinder_adapt;
+  s->arg[1398] = p->cylinder_06.cylinder_rate_dt;
+  s->arg[1399] = p->cylinder_06.cylinder_lower;
+  s->arg[1400] = p->cylinder_06.cylinder_upper;
+  s->arg[1401] = &p->cylinder_06.sample_time;
+  s->arg[1402] = &p->cylinder_06.derivative_filter;
+  s->arg[1403] = &p->cylinder_06.pressure_margin;
+  s->arg[1404] = &p->cylinder_06.stroke_margin;
+  s->res[552] = &s->buffers.cylinder_06.u;
+  s->res[553] = &s->buffers.cylinder_06.f_pr;
+  s->res[554] = &s->buffers.cylinder_06.f_p;
+  s->res[555] = &s->buffers.cylinder_06.x;
+  s->res[556] = &s->buffers.cylinder_06.dx_r;
+  s->res[557] = s->buffers.cylinder_06.flags;
+  s->res[558] = &s->buffers.cylinder_06.f_pr_next;
+  s->res[559] = &s->buffers.cylinder_06.df_pr_next;
+  s->res[560] = s->buffers.cylinder_06.s_friction;
+  s->res[561] = s->buffers.cylinder_06.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_07_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[1405] = &s->glue.sensors.q_joint_07;
+  s->arg[1406] = &s->glue.sensors.dq_joint_07;
+  s->arg[1407] = &s->buffers.references.dq_r_joint_07;
+  s->arg[1408] = &s->buffers.references.ddq_r_joint_07;
+  s->arg[1409] = &s->buffers.link_07.tau_r;
+  s->arg[1410] = &s->glue.sensors.p_a_cylinder_07;
+  s->arg[1411] = &s->glue.sensors.p_b_cylinder_07;
+  s->arg[1412] = &s->glue.sensors.p_s;
+  s->arg[1413] = &s->glue.sensors.p_t;
+  s->arg[1414] = &s->primed;
+  s->arg[1415] = &s->cylinder_07.f_pr_previous;
+  s->arg[1416] = &s->cylinder_07.df_pr_previous;
+  s->arg[1417] = &p->cylinder_07.mount_a;
+  s->arg[1418] = &p->cylinder_07.mount_b;
+  s->arg[1419] = &p->cylinder_07.mount_phi0;
+  s->arg[1420] = &p->cylinder_07.closed_length;
+  s->arg[1421] = &p->cylinder_07.jacobian_sign;
+  s->arg[1422] = &p->cylinder_07.jacobian_min;
+  s->arg[1423] = &p->cylinder_07.area_a;
+  s->arg[1424] = &p->cylinder_07.area_b;
+  s->arg[1425] = &p->cylinder_07.stroke;
+  s->arg[1426] = &p->cylinder_07.dead_volume_a;
+  s->arg[1427] = &p->cylinder_07.dead_volume_b;
+  s->arg[1428] = p->cylinder_07.valve_coefficients;
+  s->arg[1429] = &p->cylinder_07.force_gain;
+  s->arg[1430] = &p->cylinder_07.velocity_gain;
+  s->arg[1431] = &p->cylinder_07.friction_smoothing;
+  s->arg[1432] = s->cylinder_07.friction_hat;
+  s->arg[1433] = &p->cylinder_07.friction_adapt;
+  s->arg[1434] = p->cylinder_07.friction_rate_dt;
+  s->arg[1435] = p->cylinder_07.friction_lower;
+  s->arg[1436] = p->cylinder_07.friction_upper;
+  s->arg[1438] = &p->cylinder_07.cylinder_adapt;
+  s->arg[1439] = p->cylinder_07.cylinder_rate_dt;
+  s->arg[1440] = p->cylinder_07.cylinder_lower;
+  s->arg[1441] = p->cylinder_07.cylinder_upper;
+  s->arg[1442] = &p->cylinder_07.sample_time;
+  s->arg[1443] = &p->cylinder_07.derivative_filter;
+  s->arg[1444] = &p->cylinder_07.pressure_margin;
+  s->arg[1445] = &p->cylinder_07.stroke_margin;
+  s->res[562] = &s->buffers.cylinder_07.u;
+  s->res[563] = &s->buffers.cylinder_07.f_pr;
+  s->res[564] = &s->buffers.cylinder_07.f_p;
+  s->res[565] = &s->buffers.cylinder_07.x;
+  s->res[566] = &s->buffers.cylinder_07.dx_r;
+  s->res[567] = s->buffers.cylinder_07.flags;
+  s->res[568] = &s->buffers.cylinder_07.f_pr_next;
+  s->res[569] = &s->buffers.cylinder_07.df_pr_next;
+  s->res[570] = s->buffers.cylinder_07.s_friction;
+  s->res[571] = s->buffers.cylinder_07.s_cylinder;
+  s->res[572] = s->buffers.cylinder_07.friction_next;
   /* control kernel of cylinder_07_control, running cylinder_01_control's code (identical C) */
-  s->arg[991] = &s->glue.sensors.q_joint_07;
-  s->arg[992] = &s->glue.sensors.dq_joint_07;
-  s->arg[993] = &s->buffers.references.dq_r_joint_07;
-  s->arg[994] = &s->buffers.references.ddq_r_joint_07;
-  s->arg[995] = &s->buffers.link_07.tau_r;
-  s->arg[996] = &s->glue.sensors.p_a_cylinder_07;
-  s->arg[997] = &s->glue.sensors.p_b_cylinder_07;
-  s->arg[998] = &s->glue.sensors.p_s;
-  s->arg[999] = &s->glue.sensors.p_t;
-  s->arg[1000] = &s->primed;
-  s->arg[1001] = &s->cylinder_07.f_pr_previous;
-  s->arg[1002] = &s->cylinder_07.df_pr_previous;
-  s->arg[1003] = &p->cylinder_07.mount_a;
-  s->arg[1004] = &p->cylinder_07.mount_b;
-  s->arg[1005] = &p->cylinder_07.mount_phi0;
-  s->arg[1006] = &p->cylinder_07.closed_length;
-  s->arg[1007] = &p->cylinder_07.jacobian_sign;
-  s->arg[1008] = &p->cylinder_07.jacobian_min;
-  s->arg[1009] = &p->cylinder_07.area_a;
-  s->arg[1010] = &p->cylinder_07.area_b;
-  s->arg[1011] = &p->cylinder_07.stroke;
-  s->arg[1012] = &p->cylinder_07.dead_volume_a;
-  s->arg[1013] = &p->cylinder_07.dead_volume_b;
-  s->arg[1014] = p->cylinder_07.valve_coefficients;
-  s->arg[1015] = &p->cylinder_07.force_gain;
-  s->arg[1016] = &p->cylinder_07.velocity_gain;
-  s->arg[1017] = &p->cylinder_07.friction_smoothing;
-  s->arg[1019] = &p->cylinder_07.friction_adapt;
-  s->arg[1020] = p->cylinder_07.friction_rate_dt;
-  s->arg[1021] = p->cylinder_07.friction_lower;
-  s->arg[1022] = p->cylinder_07.friction_upper;
-  s->arg[1024] = &p->cylinder_07.cylinder_adapt;
-  s->arg[1025] = p->cylinder_07.cylinder_rate_dt;
-  s->arg[1026] = p->cylinder_07.cylinder_lower;
-  s->arg[1027] = p->cylinder_07.cylinder_upper;
-  s->arg[1028] = &p->cylinder_07.sample_time;
-  s->arg[1029] = &p->cylinder_07.derivative_filter;
-  s->arg[1030] = &p->cylinder_07.pressure_margin;
-  s->arg[1031] = &p->cylinder_07.stroke_margin;
-  s->res[352] = &s->buffers.cylinder_07.u;
-  s->res[353] = &s->buffers.cylinder_07.f_pr;
-  s->res[354] = &s->buffers.cylinder_07.f_p;
-  s->res[355] = &s->buffers.cylinder_07.x;
-  s->res[356] = &s->buffers.cylinder_07.dx_r;
-  s->res[357] = s->buffers.cylinder_07.flags;
-  s->res[358] = &s->buffers.cylinder_07.f_pr_next;
-  s->res[359] = &s->buffers.cylinder_07.df_pr_next;
-  s->res[360] = s->buffers.cylinder_07.s_friction;
-  s->res[361] = s->buffers.cylinder_07.s_cylinder;
+  s->arg[1446] = &s->glue.sensors.q_joint_07;
+  s->arg[1447] = &s->glue.sensors.dq_joint_07;
+  s->arg[1448] = &s->buffers.references.dq_r_joint_07;
+  s->arg[1449] = &s->buffers.references.ddq_r_joint_07;
+  s->arg[1450] = &s->buffers.link_07.tau_r;
+  s->arg[1451] = &s->glue.sensors.p_a_cylinder_07;
+  s->arg[1452] = &s->glue.sensors.p_b_cylinder_07;
+  s->arg[1453] = &s->glue.sensors.p_s;
+  s->arg[1454] = &s->glue.sensors.p_t;
+  s->arg[1455] = &s->primed;
+  s->arg[1456] = &s->cylinder_07.f_pr_previous;
+  s->arg[1457] = &s->cylinder_07.df_pr_previous;
+  s->arg[1458] = &p->cylinder_07.mount_a;
+  s->arg[1459] = &p->cylinder_07.mount_b;
+  s->arg[1460] = &p->cylinder_07.mount_phi0;
+  s->arg[1461] = &p->cylinder_07.closed_length;
+  s->arg[1462] = &p->cylinder_07.jacobian_sign;
+  s->arg[1463] = &p->cylinder_07.jacobian_min;
+  s->arg[1464] = &p->cylinder_07.area_a;
+  s->arg[1465] = &p->cylinder_07.area_b;
+  s->arg[1466] = &p->cylinder_07.stroke;
+  s->arg[1467] = &p->cylinder_07.dead_volume_a;
+  s->arg[1468] = &p->cylinder_07.dead_volume_b;
+  s->arg[1469] = p->cylinder_07.valve_coefficients;
+  s->arg[1470] = &p->cylinder_07.force_gain;
+  s->arg[1471] = &p->cylinder_07.velocity_gain;
+  s->arg[1472] = &p->cylinder_07.friction_smoothing;
+  s->arg[1473] = p->cylinder_07.friction;
+  s->arg[1474] = &p->cylinder_07.friction_adapt;
+  s->arg[1475] = p->cylinder_07.friction_rate_dt;
+  s->arg[1476] = p->cylinder_07.friction_lower;
+  s->arg[1477] = p->cylinder_07.friction_upper;
+  s->arg[1479] = &p->cylinder_07.cylinder_adapt;
+  s->arg[1480] = p->cylinder_07.cylinder_rate_dt;
+  s->arg[1481] = p->cylinder_07.cylinder_lower;
+  s->arg[1482] = p->cylinder_07.cylinder_upper;
+  s->arg[1483] = &p->cylinder_07.sample_time;
+  s->arg[1484] = &p->cylinder_07.derivative_filter;
+  s->arg[1485] = &p->cylinder_07.pressure_margin;
+  s->arg[1486] = &p->cylinder_07.stroke_margin;
+  s->res[573] = &s->buffers.cylinder_07.u;
+  s->res[574] = &s->buffers.cylinder_07.f_pr;
+  s->res[575] = &s->buffers.cylinder_07.f_p;
+  s->res[576] = &s->buffers.cylinder_07.x;
+  s->res[577] = &s->buffers.cylinder_07.dx_r;
+  s->res[578] = s->buffers.cylinder_07.flags;
+  s->res[579] = &s->buffers.cylinder_07.f_pr_next;
+  s->res[580] = &s->buffers.cylinder_07.df_pr_next;
+  s->res[581] = s->buffers.cylinder_07.s_friction;
+  s->res[582] = s->buffers.cylinder_07.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_08_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[1487] = &s->glue.sensors.q_joint_08;
+  s->arg[1488] = &s->glue.sensors.dq_joint_08;
+  s->arg[1489] = &s->buffers.references.dq_r_joint_08;
+  s->arg[1490] = &s->buffers.references.ddq_r_joint_08;
+  s->arg[1491] = &s->buffers.link_08.tau_r;
+  s->arg[1492] = &s->glue.sensors.p_a_cylinder_08;
+  s->arg[1493] = &s->glue.sensors.p_b_cylinder_08;
+  s->arg[1494] = &s->glue.sensors.p_s;
+  s->arg[1495] = &s->glue.sensors.p_t;
+  s->arg[1496] = &s->primed;
+  s->arg[1497] = &s->cylinder_08.f_pr_previous;
+  s->arg[1498] = &s->cylinder_08.df_pr_previous;
+  s->arg[1499] = &p->cylinder_08.mount_a;
+  s->arg[1500] = &p->cylinder_08.mount_b;
+  s->arg[1501] = &p->cylinder_08.mount_phi0;
+  s->arg[1502] = &p->cylinder_08.closed_length;
+  s->arg[1503] = &p->cylinder_08.jacobian_sign;
+  s->arg[1504] = &p->cylinder_08.jacobian_min;
+  s->arg[1505] = &p->cylinder_08.area_a;
+  s->arg[1506] = &p->cylinder_08.area_b;
+  s->arg[1507] = &p->cylinder_08.stroke;
+  s->arg[1508] = &p->cylinder_08.dead_volume_a;
+  s->arg[1509] = &p->cylinder_08.dead_volume_b;
+  s->arg[1510] = p->cylinder_08.valve_coefficients;
+  s->arg[1511] = &p->cylinder_08.force_gain;
+  s->arg[1512] = &p->cylinder_08.velocity_gain;
+  s->arg[1513] = &p->cylinder_08.friction_smoothing;
+  s->arg[1514] = s->cylinder_08.friction_hat;
+  s->arg[1515] = &p->cylinder_08.friction_adapt;
+  s->arg[1516] = p->cylinder_08.friction_rate_dt;
+  s->arg[1517] = p->cylinder_08.friction_lower;
+  s->arg[1518] = p->cylinder_08.friction_upper;
+  s->arg[1520] = &p->cylinder_08.cylinder_adapt;
+  s->arg[1521] = p->cylinder_08.cylinder_rate_dt;
+  s->arg[1522] = p->cylinder_08.cylinder_lower;
+  s->arg[1523] = p->cylinder_08.cylinder_upper;
+  s->arg[1524] = &p->cylinder_08.sample_time;
+  s->arg[1525] = &p->cylinder_08.derivative_filter;
+  s->arg[1526] = &p->cylinder_08.pressure_margin;
+  s->arg[1527] = &p->cylinder_08.stroke_margin;
+  s->res[583] = &s->buffers.cylinder_08.u;
+  s->res[584] = &s->buffers.cylinder_08.f_pr;
+  s->res[585] = &s->buffers.cylinder_08.f_p;
+  s->res[586] = &s->buffers.cylinder_08.x;
+  s->res[587] = &s->buffers.cylinder_08.dx_r;
+  s->res[588] = s->buffers.cylinder_08.flags;
+  s->res[589] = &s->buffers.cylinder_08.f_pr_next;
+  s->res[590] = &s->buffers.cylinder_08.df_pr_next;
+  s->res[591] = s->buffers.cylinder_08.s_friction;
+  s->res[592] = s->buffers.cylinder_08.s_cylinder;
+  s->res[593] = s->buffers.cylinder_08.friction_next;
   /* control kernel of cylinder_08_control, running cylinder_01_control's code (identical C) */
-  s->arg[1032] = &s->glue.sensors.q_joint_08;
-  s->arg[1033] = &s->glue.sensors.dq_joint_08;
-  s->arg[1034] = &s->buffers.references.dq_r_joint_08;
-  s->arg[1035] = &s->buffers.references.ddq_r_joint_08;
-  s->arg[1036] = &s->buffers.link_08.tau_r;
-  s->arg[1037] = &s->glue.sensors.p_a_cylinder_08;
-  s->arg[1038] = &s->glue.sensors.p_b_cylinder_08;
-  s->arg[1039] = &s->glue.sensors.p_s;
-  s->arg[1040] = &s->glue.sensors.p_t;
-  s->arg[1041] = &s->primed;
-  s->arg[1042] = &s->cylinder_08.f_pr_previous;
-  s->arg[1043] = &s->cylinder_08.df_pr_previous;
-  s->arg[1044] = &p->cylinder_08.mount_a;
-  s->arg[1045] = &p->cylinder_08.mount_b;
-  s->arg[1046] = &p->cylinder_08.mount_phi0;
-  s->arg[1047] = &p->cylinder_08.closed_length;
-  s->arg[1048] = &p->cylinder_08.jacobian_sign;
-  s->arg[1049] = &p->cylinder_08.jacobian_min;
-  s->arg[1050] = &p->cylinder_08.area_a;
-  s->arg[1051] = &p->cylinder_08.area_b;
-  s->arg[1052] = &p->cylinder_08.stroke;
-  s->arg[1053] = &p->cylinder_08.dead_volume_a;
-  s->arg[1054] = &p->cylinder_08.dead_volume_b;
-  s->arg[1055] = p->cylinder_08.valve_coefficients;
-  s->arg[1056] = &p->cylinder_08.force_gain;
-  s->arg[1057] = &p->cylinder_08.velocity_gain;
-  s->arg[1058] = &p->cylinder_08.friction_smoothing;
-  s->arg[1060] = &p->cylinder_08.friction_adapt;
-  s->arg[1061] = p->cylinder_08.friction_rate_dt;
-  s->arg[1062] = p->cylinder_08.friction_lower;
-  s->arg[1063] = p->cylinder_08.friction_upper;
-  s->arg[1065] = &p->cylinder_08.cylinder_adapt;
-  s->arg[1066] = p->cylinder_08.cylinder_rate_dt;
-  s->arg[1067] = p->cylinder_08.cylinder_lower;
-  s->arg[1068] = p->cylinder_08.cylinder_upper;
-  s->arg[1069] = &p->cylinder_08.sample_time;
-  s->arg[1070] = &p->cylinder_08.derivative_filter;
-  s->arg[1071] = &p->cylinder_08.pressure_margin;
-  s->arg[1072] = &p->cylinder_08.stroke_margin;
-  s->res[362] = &s->buffers.cylinder_08.u;
-  s->res[363] = &s->buffers.cylinder_08.f_pr;
-  s->res[364] = &s->buffers.cylinder_08.f_p;
-  s->res[365] = &s->buffers.cylinder_08.x;
-  s->res[366] = &s->buffers.cylinder_08.dx_r;
-  s->res[367] = s->buffers.cylinder_08.flags;
-  s->res[368] = &s->buffers.cylinder_08.f_pr_next;
-  s->res[369] = &s->buffers.cylinder_08.df_pr_next;
-  s->res[370] = s->buffers.cylinder_08.s_friction;
-  s->res[371] = s->buffers.cylinder_08.s_cylinder;
+  s->arg[1528] = &s->glue.sensors.q_joint_08;
+  s->arg[1529] = &s->glue.sensors.dq_joint_08;
+  s->arg[1530] = &s->buffers.references.dq_r_joint_08;
+  s->arg[1531] = &s->buffers.references.ddq_r_joint_08;
+  s->arg[1532] = &s->buffers.link_08.tau_r;
+  s->arg[1533] = &s->glue.sensors.p_a_cylinder_08;
+  s->arg[1534] = &s->glue.sensors.p_b_cylinder_08;
+  s->arg[1535] = &s->glue.sensors.p_s;
+  s->arg[1536] = &s->glue.sensors.p_t;
+  s->arg[1537] = &s->primed;
+  s->arg[1538] = &s->cylinder_08.f_pr_previous;
+  s->arg[1539] = &s->cylinder_08.df_pr_previous;
+  s->arg[1540] = &p->cylinder_08.mount_a;
+  s->arg[1541] = &p->cylinder_08.mount_b;
+  s->arg[1542] = &p->cylinder_08.mount_phi0;
+  s->arg[1543] = &p->cylinder_08.closed_length;
+  s->arg[1544] = &p->cylinder_08.jacobian_sign;
+  s->arg[1545] = &p->cylinder_08.jacobian_min;
+  s->arg[1546] = &p->cylinder_08.area_a;
+  s->arg[1547] = &p->cylinder_08.area_b;
+  s->arg[1548] = &p->cylinder_08.stroke;
+  s->arg[1549] = &p->cylinder_08.dead_volume_a;
+  s->arg[1550] = &p->cylinder_08.dead_volume_b;
+  s->arg[1551] = p->cylinder_08.valve_coefficients;
+  s->arg[1552] = &p->cylinder_08.force_gain;
+  s->arg[1553] = &p->cylinder_08.velocity_gain;
+  s->arg[1554] = &p->cylinder_08.friction_smoothing;
+  s->arg[1555] = p->cylinder_08.friction;
+  s->arg[1556] = &p->cylinder_08.friction_adapt;
+  s->arg[1557] = p->cylinder_08.friction_rate_dt;
+  s->arg[1558] = p->cylinder_08.friction_lower;
+  s->arg[1559] = p->cylinder_08.friction_upper;
+  s->arg[1561] = &p->cylinder_08.cylinder_adapt;
+  s->arg[1562] = p->cylinder_08.cylinder_rate_dt;
+  s->arg[1563] = p->cylinder_08.cylinder_lower;
+  s->arg[1564] = p->cylinder_08.cylinder_upper;
+  s->arg[1565] = &p->cylinder_08.sample_time;
+  s->arg[1566] = &p->cylinder_08.derivative_filter;
+  s->arg[1567] = &p->cylinder_08.pressure_margin;
+  s->arg[1568] = &p->cylinder_08.stroke_margin;
+  s->res[594] = &s->buffers.cylinder_08.u;
+  s->res[595] = &s->buffers.cylinder_08.f_pr;
+  s->res[596] = &s->buffers.cylinder_08.f_p;
+  s->res[597] = &s->buffers.cylinder_08.x;
+  s->res[598] = &s->buffers.cylinder_08.dx_r;
+  s->res[599] = s->buffers.cylinder_08.flags;
+  s->res[600] = &s->buffers.cylinder_08.f_pr_next;
+  s->res[601] = &s->buffers.cylinder_08.df_pr_next;
+  s->res[602] = s->buffers.cylinder_08.s_friction;
+  s->res[603] = s->buffers.cylinder_08.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_09_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[1569] = &s->glue.sensors.q_joint_09;
+  s->arg[1570] = &s->glue.sensors.dq_joint_09;
+  s->arg[1571] = &s->buffers.references.dq_r_joint_09;
+  s->arg[1572] = &s->buffers.references.ddq_r_joint_09;
+  s->arg[1573] = &s->buffers.link_09.tau_r;
+  s->arg[1574] = &s->glue.sensors.p_a_cylinder_09;
+  s->arg[1575] = &s->glue.sensors.p_b_cylinder_09;
+  s->arg[1576] = &s->glue.sensors.p_s;
+  s->arg[1577] = &s->glue.sensors.p_t;
+  s->arg[1578] = &s->primed;
+  s->arg[1579] = &s->cylinder_09.f_pr_previous;
+  s->arg[1580] = &s->cylinder_09.df_pr_previous;
+  s->arg[1581] = &p->cylinder_09.mount_a;
+  s->arg[1582] = &p->cylinder_09.mount_b;
+  s->arg[1583] = &p->cylinder_09.mount_phi0;
+  s->arg[1584] = &p->cylinder_09.closed_length;
+  s->arg[1585] = &p->cylinder_09.jacobian_sign;
+  s->arg[1586] = &p->cylinder_09.jacobian_min;
+  s->arg[1587] = &p->cylinder_09.area_a;
+  s->arg[1588] = &p->cylinder_09.area_b;
+  s->arg[1589] = &p->cylinder_09.stroke;
+  s->arg[1590] = &p->cylinder_09.dead_volume_a;
+  s->arg[1591] = &p->cylinder_09.dead_volume_b;
+  s->arg[1592] = p->cylinder_09.valve_coefficients;
+  s->arg[1593] = &p->cylinder_09.force_gain;
+  s->arg[1594] = &p->cylinder_09.velocity_gain;
+  s->arg[1595] = &p->cylinder_09.friction_smoothing;
+  s->arg[1596] = s->cylinder_09.friction_hat;
+  s->arg[1597] = &p->cylinder_09.friction_adapt;
+  s->arg[1598] = p->cylinder_09.friction_rate_dt;
+  s->arg[1599] = p->cylinder_09.friction_lower;
+  s->arg[1600] = p->cylinder_09.friction_upper;
+  s->arg[1602] = &p->cylinder_09.cylinder_adapt;
+  s->arg[1603] = p->cylinder_09.cylinder_rate_dt;
+  s->arg[1604] = p->cylinder_09.cylinder_lower;
+  s->arg[1605] = p->cylinder_09.cylinder_upper;
+  s->arg[1606] = &p->cylinder_09.sample_time;
+  s->arg[1607] = &p->cylinder_09.derivative_filter;
+  s->arg[1608] = &p->cylinder_09.pressure_margin;
+  s->arg[1609] = &p->cylinder_09.stroke_margin;
+  s->res[604] = &s->buffers.cylinder_09.u;
+  s->res[605] = &s->buffers.cylinder_09.f_pr;
+  s->res[606] = &s->buffers.cylinder_09.f_p;
+  s->res[607] = &s->buffers.cylinder_09.x;
+  s->res[608] = &s->buffers.cylinder_09.dx_r;
+  s->res[609] = s->buffers.cylinder_09.flags;
+  s->res[610] = &s->buffers.cylinder_09.f_pr_next;
+  s->res[611] = &s->buffers.cylinder_09.df_pr_next;
+  s->res[612] = s->buffers.cylinder_09.s_friction;
+  s->res[613] = s->buffers.cylinder_09.s_cylinder;
+  s->res[614] = s->buffers.cylinder_09.friction_next;
   /* control kernel of cylinder_09_control, running cylinder_01_control's code (identical C) */
-  s->arg[1073] = &s->glue.sensors.q_joint_09;
-  s->arg[1074] = &s->glue.sensors.dq_joint_09;
-  s->arg[1075] = &s->buffers.references.dq_r_joint_09;
-  s->arg[1076] = &s->buffers.references.ddq_r_joint_09;
-  s->arg[1077] = &s->buffers.link_09.tau_r;
-  s->arg[1078] = &s->glue.sensors.p_a_cylinder_09;
-  s->arg[1079] = &s->glue.sensors.p_b_cylinder_09;
-  s->arg[1080] = &s->glue.sensors.p_s;
-  s->arg[1081] = &s->glue.sensors.p_t;
-  s->arg[1082] = &s->primed;
-  s->arg[1083] = &s->cylinder_09.f_pr_previous;
-  s->arg[1084] = &s->cylinder_09.df_pr_previous;
-  s->arg[1085] = &p->cylinder_09.mount_a;
-  s->arg[1086] = &p->cylinder_09.mount_b;
-  s->arg[1087] = &p->cylinder_09.mount_phi0;
-  s->arg[1088] = &p->cylinder_09.closed_length;
-  s->arg[1089] = &p->cylinder_09.jacobian_sign;
-  s->arg[1090] = &p->cylinder_09.jacobian_min;
-  s->arg[1091] = &p->cylinder_09.area_a;
-  s->arg[1092] = &p->cylinder_09.area_b;
-  s->arg[1093] = &p->cylinder_09.stroke;
-  s->arg[1094] = &p->cylinder_09.dead_volume_a;
-  s->arg[1095] = &p->cylinder_09.dead_volume_b;
-  s->arg[1096] = p->cylinder_09.valve_coefficients;
-  s->arg[1097] = &p->cylinder_09.force_gain;
-  s->arg[1098] = &p->cylinder_09.velocity_gain;
-  s->arg[1099] = &p->cylinder_09.friction_smoothing;
-  s->arg[1101] = &p->cylinder_09.friction_adapt;
-  s->arg[1102] = p->cylinder_09.friction_rate_dt;
-  s->arg[1103] = p->cylinder_09.friction_lower;
-  s->arg[1104] = p->cylinder_09.friction_upper;
-  s->arg[1106] = &p->cylinder_09.cylinder_adapt;
-  s->arg[1107] = p->cylinder_09.cylinder_rate_dt;
-  s->arg[1108] = p->cylinder_09.cylinder_lower;
-  s->arg[1109] = p->cylinder_09.cylinder_upper;
-  s->arg[1110] = &p->cylinder_09.sample_time;
-  s->arg[1111] = &p->cylinder_09.derivative_filter;
-  s->arg[1112] = &p->cylinder_09.pressure_margin;
-  s->arg[1113] = &p->cylinder_09.stroke_margin;
-  s->res[372] = &s->buffers.cylinder_09.u;
-  s->res[373] = &s->buffers.cylinder_09.f_pr;
-  s->res[374] = &s->buffers.cylinder_09.f_p;
-  s->res[375] = &s->buffers.cylinder_09.x;
-  s->res[376] = &s->buffers.cylinder_09.dx_r;
-  s->res[377] = s->buffers.cylinder_09.flags;
-  s->res[378] = &s->buffers.cylinder_09.f_pr_next;
-  s->res[379] = &s->buffers.cylinder_09.df_pr_next;
-  s->res[380] = s->buffers.cylinder_09.s_friction;
-  s->res[381] = s->buffers.cylinder_09.s_cylinder;
+  s->arg[1610] = &s->glue.sensors.q_joint_09;
+  s->arg[1611] = &s->glue.sensors.dq_joint_09;
+  s->arg[1612] = &s->buffers.references.dq_r_joint_09;
+  s->arg[1613] = &s->buffers.references.ddq_r_joint_09;
+  s->arg[1614] = &s->buffers.link_09.tau_r;
+  s->arg[1615] = &s->glue.sensors.p_a_cylinder_09;
+  s->arg[1616] = &s->glue.sensors.p_b_cylinder_09;
+  s->arg[1617] = &s->glue.sensors.p_s;
+  s->arg[1618] = &s->glue.sensors.p_t;
+  s->arg[1619] = &s->primed;
+  s->arg[1620] = &s->cylinder_09.f_pr_previous;
+  s->arg[1621] = &s->cylinder_09.df_pr_previous;
+  s->arg[1622] = &p->cylinder_09.mount_a;
+  s->arg[1623] = &p->cylinder_09.mount_b;
+  s->arg[1624] = &p->cylinder_09.mount_phi0;
+  s->arg[1625] = &p->cylinder_09.closed_length;
+  s->arg[1626] = &p->cylinder_09.jacobian_sign;
+  s->arg[1627] = &p->cylinder_09.jacobian_min;
+  s->arg[1628] = &p->cylinder_09.area_a;
+  s->arg[1629] = &p->cylinder_09.area_b;
+  s->arg[1630] = &p->cylinder_09.stroke;
+  s->arg[1631] = &p->cylinder_09.dead_volume_a;
+  s->arg[1632] = &p->cylinder_09.dead_volume_b;
+  s->arg[1633] = p->cylinder_09.valve_coefficients;
+  s->arg[1634] = &p->cylinder_09.force_gain;
+  s->arg[1635] = &p->cylinder_09.velocity_gain;
+  s->arg[1636] = &p->cylinder_09.friction_smoothing;
+  s->arg[1637] = p->cylinder_09.friction;
+  s->arg[1638] = &p->cylinder_09.friction_adapt;
+  s->arg[1639] = p->cylinder_09.friction_rate_dt;
+  s->arg[1640] = p->cylinder_09.friction_lower;
+  s->arg[1641] = p->cylinder_09.friction_upper;
+  s->arg[1643] = &p->cylinder_09.cylinder_adapt;
+  s->arg[1644] = p->cylinder_09.cylinder_rate_dt;
+  s->arg[1645] = p->cylinder_09.cylinder_lower;
+  s->arg[1646] = p->cylinder_09.cylinder_upper;
+  s->arg[1647] = &p->cylinder_09.sample_time;
+  s->arg[1648] = &p->cylinder_09.derivative_filter;
+  s->arg[1649] = &p->cylinder_09.pressure_margin;
+  s->arg[1650] = &p->cylinder_09.stroke_margin;
+  s->res[615] = &s->buffers.cylinder_09.u;
+  s->res[616] = &s->buffers.cylinder_09.f_pr;
+  s->res[617] = &s->buffers.cylinder_09.f_p;
+  s->res[618] = &s->buffers.cylinder_09.x;
+  s->res[619] = &s->buffers.cylinder_09.dx_r;
+  s->res[620] = s->buffers.cylinder_09.flags;
+  s->res[621] = &s->buffers.cylinder_09.f_pr_next;
+  s->res[622] = &s->buffers.cylinder_09.df_pr_next;
+  s->res[623] = s->buffers.cylinder_09.s_friction;
+  s->res[624] = s->buffers.cylinder_09.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_10_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[1651] = &s->glue.sensors.q_joint_10;
+  s->arg[1652] = &s->glue.sensors.dq_joint_10;
+  s->arg[1653] = &s->buffers.references.dq_r_joint_10;
+  s->arg[1654] = &s->buffers.references.ddq_r_joint_10;
+  s->arg[1655] = &s->buffers.link_10.tau_r;
+  s->arg[1656] = &s->glue.sensors.p_a_cylinder_10;
+  s->arg[1657] = &s->glue.sensors.p_b_cylinder_10;
+  s->arg[1658] = &s->glue.sensors.p_s;
+  s->arg[1659] = &s->glue.sensors.p_t;
+  s->arg[1660] = &s->primed;
+  s->arg[1661] = &s->cylinder_10.f_pr_previous;
+  s->arg[1662] = &s->cylinder_10.df_pr_previous;
+  s->arg[1663] = &p->cylinder_10.mount_a;
+  s->arg[1664] = &p->cylinder_10.mount_b;
+  s->arg[1665] = &p->cylinder_10.mount_phi0;
+  s->arg[1666] = &p->cylinder_10.closed_length;
+  s->arg[1667] = &p->cylinder_10.jacobian_sign;
+  s->arg[1668] = &p->cylinder_10.jacobian_min;
+  s->arg[1669] = &p->cylinder_10.area_a;
+  s->arg[1670] = &p->cylinder_10.area_b;
+  s->arg[1671] = &p->cylinder_10.stroke;
+  s->arg[1672] = &p->cylinder_10.dead_volume_a;
+  s->arg[1673] = &p->cylinder_10.dead_volume_b;
+  s->arg[1674] = p->cylinder_10.valve_coefficients;
+  s->arg[1675] = &p->cylinder_10.force_gain;
+  s->arg[1676] = &p->cylinder_10.velocity_gain;
+  s->arg[1677] = &p->cylinder_10.friction_smoothing;
+  s->arg[1678] = s->cylinder_10.friction_hat;
+  s->arg[1679] = &p->cylinder_10.friction_adapt;
+  s->arg[1680] = p->cylinder_10.friction_rate_dt;
+  s->arg[1681] = p->cylinder_10.friction_lower;
+  s->arg[1682] = p->cylinder_10.friction_upper;
+  s->arg[1684] = &p->cylinder_10.cylinder_adapt;
+  s->arg[1685] = p->cylinder_10.cylinder_rate_dt;
+  s->arg[1686] = p->cylinder_10.cylinder_lower;
+  s->arg[1687] = p->cylinder_10.cylinder_upper;
+  s->arg[1688] = &p->cylinder_10.sample_time;
+  s->arg[1689] = &p->cylinder_10.derivative_filter;
+  s->arg[1690] = &p->cylinder_10.pressure_margin;
+  s->arg[1691] = &p->cylinder_10.stroke_margin;
+  s->res[625] = &s->buffers.cylinder_10.u;
+  s->res[626] = &s->buffers.cylinder_10.f_pr;
+  s->res[627] = &s->buffers.cylinder_10.f_p;
+  s->res[628] = &s->buffers.cylinder_10.x;
+  s->res[629] = &s->buffers.cylinder_10.dx_r;
+  s->res[630] = s->buffers.cylinder_10.flags;
+  s->res[631] = &s->buffers.cylinder_10.f_pr_next;
+  s->res[632] = &s->buffers.cylinder_10.df_pr_next;
+  s->res[633] = s->buffers.cylinder_10.s_friction;
+  s->res[634] = s->buffers.cylinder_10.s_cylinder;
+  s->res[635] = s->buffers.cylinder_10.friction_next;
   /* control kernel of cylinder_10_control, running cylinder_01_control's code (identical C) */
-  s->arg[1114] = &s->glue.sensors.q_joint_10;
-  s->arg[1115] = &s->glue.sensors.dq_joint_10;
-  s->arg[1116] = &s->buffers.references.dq_r_joint_10;
-  s->arg[1117] = &s->buffers.references.ddq_r_joint_10;
-  s->arg[1118] = &s->buffers.link_10.tau_r;
-  s->arg[1119] = &s->glue.sensors.p_a_cylinder_10;
-  s->arg[1120] = &s->glue.sensors.p_b_cylinder_10;
-  s->arg[1121] = &s->glue.sensors.p_s;
-  s->arg[1122] = &s->glue.sensors.p_t;
-  s->arg[1123] = &s->primed;
-  s->arg[1124] = &s->cylinder_10.f_pr_previous;
-  s->arg[1125] = &s->cylinder_10.df_pr_previous;
-  s->arg[1126] = &p->cylinder_10.mount_a;
-  s->arg[1127] = &p->cylinder_10.mount_b;
-  s->arg[1128] = &p->cylinder_10.mount_phi0;
-  s->arg[1129] = &p->cylinder_10.closed_length;
-  s->arg[1130] = &p->cylinder_10.jacobian_sign;
-  s->arg[1131] = &p->cylinder_10.jacobian_min;
-  s->arg[1132] = &p->cylinder_10.area_a;
-  s->arg[1133] = &p->cylinder_10.area_b;
-  s->arg[1134] = &p->cylinder_10.stroke;
-  s->arg[1135] = &p->cylinder_10.dead_volume_a;
-  s->arg[1136] = &p->cylinder_10.dead_volume_b;
-  s->arg[1137] = p->cylinder_10.valve_coefficients;
-  s->arg[1138] = &p->cylinder_10.force_gain;
-  s->arg[1139] = &p->cylinder_10.velocity_gain;
-  s->arg[1140] = &p->cylinder_10.friction_smoothing;
-  s->arg[1142] = &p->cylinder_10.friction_adapt;
-  s->arg[1143] = p->cylinder_10.friction_rate_dt;
-  s->arg[1144] = p->cylinder_10.friction_lower;
-  s->arg[1145] = p->cylinder_10.friction_upper;
-  s->arg[1147] = &p->cylinder_10.cylinder_adapt;
-  s->arg[1148] = p->cylinder_10.cylinder_rate_dt;
-  s->arg[1149] = p->cylinder_10.cylinder_lower;
-  s->arg[1150] = p->cylinder_10.cylinder_upper;
-  s->arg[1151] = &p->cylinder_10.sample_time;
-  s->arg[1152] = &p->cylinder_10.derivative_filter;
-  s->arg[1153] = &p->cylinder_10.pressure_margin;
-  s->arg[1154] = &p->cylinder_10.stroke_margin;
-  s->res[382] = &s->buffers.cylinder_10.u;
-  s->res[383] = &s->buffers.cylinder_10.f_pr;
-  s->res[384] = &s->buffers.cylinder_10.f_p;
-  s->res[385] = &s->buffers.cylinder_10.x;
-  s->res[386] = &s->buffers.cylinder_10.dx_r;
-  s->res[387] = s->buffers.cylinder_10.flags;
-  s->res[388] = &s->buffers.cylinder_10.f_pr_next;
-  s->res[389] = &s->buffers.cylinder_10.df_pr_next;
-  s->res[390] = s->buffers.cylinder_10.s_friction;
-  s->res[391] = s->buffers.cylinder_10.s_cylinder;
+  s->arg[1692] = &s->glue.sensors.q_joint_10;
+  s->arg[1693] = &s->glue.sensors.dq_joint_10;
+  s->arg[1694] = &s->buffers.references.dq_r_joint_10;
+  s->arg[1695] = &s->buffers.references.ddq_r_joint_10;
+  s->arg[1696] = &s->buffers.link_10.tau_r;
+  s->arg[1697] = &s->glue.sensors.p_a_cylinder_10;
+  s->arg[1698] = &s->glue.sensors.p_b_cylinder_10;
+  s->arg[1699] = &s->glue.sensors.p_s;
+  s->arg[1700] = &s->glue.sensors.p_t;
+  s->arg[1701] = &s->primed;
+  s->arg[1702] = &s->cylinder_10.f_pr_previous;
+  s->arg[1703] = &s->cylinder_10.df_pr_previous;
+  s->arg[1704] = &p->cylinder_10.mount_a;
+  s->arg[1705] = &p->cylinder_10.mount_b;
+  s->arg[1706] = &p->cylinder_10.mount_phi0;
+  s->arg[1707] = &p->cylinder_10.closed_length;
+  s->arg[1708] = &p->cylinder_10.jacobian_sign;
+  s->arg[1709] = &p->cylinder_10.jacobian_min;
+  s->arg[1710] = &p->cylinder_10.area_a;
+  s->arg[1711] = &p->cylinder_10.area_b;
+  s->arg[1712] = &p->cylinder_10.stroke;
+  s->arg[1713] = &p->cylinder_10.dead_volume_a;
+  s->arg[1714] = &p->cylinder_10.dead_volume_b;
+  s->arg[1715] = p->cylinder_10.valve_coefficients;
+  s->arg[1716] = &p->cylinder_10.force_gain;
+  s->arg[1717] = &p->cylinder_10.velocity_gain;
+  s->arg[1718] = &p->cylinder_10.friction_smoothing;
+  s->arg[1719] = p->cylinder_10.friction;
+  s->arg[1720] = &p->cylinder_10.friction_adapt;
+  s->arg[1721] = p->cylinder_10.friction_rate_dt;
+  s->arg[1722] = p->cylinder_10.friction_lower;
+  s->arg[1723] = p->cylinder_10.friction_upper;
+  s->arg[1725] = &p->cylinder_10.cylinder_adapt;
+  s->arg[1726] = p->cylinder_10.cylinder_rate_dt;
+  s->arg[1727] = p->cylinder_10.cylinder_lower;
+  s->arg[1728] = p->cylinder_10.cylinder_upper;
+  s->arg[1729] = &p->cylinder_10.sample_time;
+  s->arg[1730] = &p->cylinder_10.derivative_filter;
+  s->arg[1731] = &p->cylinder_10.pressure_margin;
+  s->arg[1732] = &p->cylinder_10.stroke_margin;
+  s->res[636] = &s->buffers.cylinder_10.u;
+  s->res[637] = &s->buffers.cylinder_10.f_pr;
+  s->res[638] = &s->buffers.cylinder_10.f_p;
+  s->res[639] = &s->buffers.cylinder_10.x;
+  s->res[640] = &s->buffers.cylinder_10.dx_r;
+  s->res[641] = s->buffers.cylinder_10.flags;
+  s->res[642] = &s->buffers.cylinder_10.f_pr_next;
+  s->res[643] = &s->buffers.cylinder_10.df_pr_next;
+  s->res[644] = s->buffers.cylinder_10.s_friction;
+  s->res[645] = s->buffers.cylinder_10.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_11_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[1733] = &s->glue.sensors.q_joint_11;
+  s->arg[1734] = &s->glue.sensors.dq_joint_11;
+  s->arg[1735] = &s->buffers.references.dq_r_joint_11;
+  s->arg[1736] = &s->buffers.references.ddq_r_joint_11;
+  s->arg[1737] = &s->buffers.link_11.tau_r;
+  s->arg[1738] = &s->glue.sensors.p_a_cylinder_11;
+  s->arg[1739] = &s->glue.sensors.p_b_cylinder_11;
+  s->arg[1740] = &s->glue.sensors.p_s;
+  s->arg[1741] = &s->glue.sensors.p_t;
+  s->arg[1742] = &s->primed;
+  s->arg[1743] = &s->cylinder_11.f_pr_previous;
+  s->arg[1744] = &s->cylinder_11.df_pr_previous;
+  s->arg[1745] = &p->cylinder_11.mount_a;
+  s->arg[1746] = &p->cylinder_11.mount_b;
+  s->arg[1747] = &p->cylinder_11.mount_phi0;
+  s->arg[1748] = &p->cylinder_11.closed_length;
+  s->arg[1749] = &p->cylinder_11.jacobian_sign;
+  s->arg[1750] = &p->cylinder_11.jacobian_min;
+  s->arg[1751] = &p->cylinder_11.area_a;
+  s->arg[1752] = &p->cylinder_11.area_b;
+  s->arg[1753] = &p->cylinder_11.stroke;
+  s->arg[1754] = &p->cylinder_11.dead_volume_a;
+  s->arg[1755] = &p->cylinder_11.dead_volume_b;
+  s->arg[1756] = p->cylinder_11.valve_coefficients;
+  s->arg[1757] = &p->cylinder_11.force_gain;
+  s->arg[1758] = &p->cylinder_11.velocity_gain;
+  s->arg[1759] = &p->cylinder_11.friction_smoothing;
+  s->arg[1760] = s->cylinder_11.friction_hat;
+  s->arg[1761] = &p->cylinder_11.friction_adapt;
+  s->arg[1762] = p->cylinder_11.friction_rate_dt;
+  s->arg[1763] = p->cylinder_11.friction_lower;
+  s->arg[1764] = p->cylinder_11.friction_upper;
+  s->arg[1766] = &p->cylinder_11.cylinder_adapt;
+  s->arg[1767] = p->cylinder_11.cylinder_rate_dt;
+  s->arg[1768] = p->cylinder_11.cylinder_lower;
+  s->arg[1769] = p->cylinder_11.cylinder_upper;
+  s->arg[1770] = &p->cylinder_11.sample_time;
+  s->arg[1771] = &p->cylinder_11.derivative_filter;
+  s->arg[1772] = &p->cylinder_11.pressure_margin;
+  s->arg[1773] = &p->cylinder_11.stroke_margin;
+  s->res[646] = &s->buffers.cylinder_11.u;
+  s->res[647] = &s->buffers.cylinder_11.f_pr;
+  s->res[648] = &s->buffers.cylinder_11.f_p;
+  s->res[649] = &s->buffers.cylinder_11.x;
+  s->res[650] = &s->buffers.cylinder_11.dx_r;
+  s->res[651] = s->buffers.cylinder_11.flags;
+  s->res[652] = &s->buffers.cylinder_11.f_pr_next;
+  s->res[653] = &s->buffers.cylinder_11.df_pr_next;
+  s->res[654] = s->buffers.cylinder_11.s_friction;
+  s->res[655] = s->buffers.cylinder_11.s_cylinder;
+  s->res[656] = s->buffers.cylinder_11.friction_next;
   /* control kernel of cylinder_11_control, running cylinder_01_control's code (identical C) */
-  s->arg[1155] = &s->glue.sensors.q_joint_11;
-  s->arg[1156] = &s->glue.sensors.dq_joint_11;
-  s->arg[1157] = &s->buffers.references.dq_r_joint_11;
-  s->arg[1158] = &s->buffers.references.ddq_r_joint_11;
-  s->arg[1159] = &s->buffers.link_11.tau_r;
-  s->arg[1160] = &s->glue.sensors.p_a_cylinder_11;
-  s->arg[1161] = &s->glue.sensors.p_b_cylinder_11;
-  s->arg[1162] = &s->glue.sensors.p_s;
-  s->arg[1163] = &s->glue.sensors.p_t;
-  s->arg[1164] = &s->primed;
-  s->arg[1165] = &s->cylinder_11.f_pr_previous;
-  s->arg[1166] = &s->cylinder_11.df_pr_previous;
-  s->arg[1167] = &p->cylinder_11.mount_a;
-  s->arg[1168] = &p->cylinder_11.mount_b;
-  s->arg[1169] = &p->cylinder_11.mount_phi0;
-  s->arg[1170] = &p->cylinder_11.closed_length;
-  s->arg[1171] = &p->cylinder_11.jacobian_sign;
-  s->arg[1172] = &p->cylinder_11.jacobian_min;
-  s->arg[1173] = &p->cylinder_11.area_a;
-  s->arg[1174] = &p->cylinder_11.area_b;
-  s->arg[1175] = &p->cylinder_11.stroke;
-  s->arg[1176] = &p->cylinder_11.dead_volume_a;
-  s->arg[1177] = &p->cylinder_11.dead_volume_b;
-  s->arg[1178] = p->cylinder_11.valve_coefficients;
-  s->arg[1179] = &p->cylinder_11.force_gain;
-  s->arg[1180] = &p->cylinder_11.velocity_gain;
-  s->arg[1181] = &p->cylinder_11.friction_smoothing;
-  s->arg[1183] = &p->cylinder_11.friction_adapt;
-  s->arg[1184] = p->cylinder_11.friction_rate_dt;
-  s->arg[1185] = p->cylinder_11.friction_lower;
-  s->arg[1186] = p->cylinder_11.friction_upper;
-  s->arg[1188] = &p->cylinder_11.cylinder_adapt;
-  s->arg[1189] = p->cylinder_11.cylinder_rate_dt;
-  s->arg[1190] = p->cylinder_11.cylinder_lower;
-  s->arg[1191] = p->cylinder_11.cylinder_upper;
-  s->arg[1192] = &p->cylinder_11.sample_time;
-  s->arg[1193] = &p->cylinder_11.derivative_filter;
-  s->arg[1194] = &p->cylinder_11.pressure_margin;
-  s->arg[1195] = &p->cylinder_11.stroke_margin;
-  s->res[392] = &s->buffers.cylinder_11.u;
-  s->res[393] = &s->buffers.cylinder_11.f_pr;
-  s->res[394] = &s->buffers.cylinder_11.f_p;
-  s->res[395] = &s->buffers.cylinder_11.x;
-  s->res[396] = &s->buffers.cylinder_11.dx_r;
-  s->res[397] = s->buffers.cylinder_11.flags;
-  s->res[398] = &s->buffers.cylinder_11.f_pr_next;
-  s->res[399] = &s->buffers.cylinder_11.df_pr_next;
-  s->res[400] = s->buffers.cylinder_11.s_friction;
-  s->res[401] = s->buffers.cylinder_11.s_cylinder;
+  s->arg[1774] = &s->glue.sensors.q_joint_11;
+  s->arg[1775] = &s->glue.sensors.dq_joint_11;
+  s->arg[1776] = &s->buffers.references.dq_r_joint_11;
+  s->arg[1777] = &s->buffers.references.ddq_r_joint_11;
+  s->arg[1778] = &s->buffers.link_11.tau_r;
+  s->arg[1779] = &s->glue.sensors.p_a_cylinder_11;
+  s->arg[1780] = &s->glue.sensors.p_b_cylinder_11;
+  s->arg[1781] = &s->glue.sensors.p_s;
+  s->arg[1782] = &s->glue.sensors.p_t;
+  s->arg[1783] = &s->primed;
+  s->arg[1784] = &s->cylinder_11.f_pr_previous;
+  s->arg[1785] = &s->cylinder_11.df_pr_previous;
+  s->arg[1786] = &p->cylinder_11.mount_a;
+  s->arg[1787] = &p->cylinder_11.mount_b;
+  s->arg[1788] = &p->cylinder_11.mount_phi0;
+  s->arg[1789] = &p->cylinder_11.closed_length;
+  s->arg[1790] = &p->cylinder_11.jacobian_sign;
+  s->arg[1791] = &p->cylinder_11.jacobian_min;
+  s->arg[1792] = &p->cylinder_11.area_a;
+  s->arg[1793] = &p->cylinder_11.area_b;
+  s->arg[1794] = &p->cylinder_11.stroke;
+  s->arg[1795] = &p->cylinder_11.dead_volume_a;
+  s->arg[1796] = &p->cylinder_11.dead_volume_b;
+  s->arg[1797] = p->cylinder_11.valve_coefficients;
+  s->arg[1798] = &p->cylinder_11.force_gain;
+  s->arg[1799] = &p->cylinder_11.velocity_gain;
+  s->arg[1800] = &p->cylinder_11.friction_smoothing;
+  s->arg[1801] = p->cylinder_11.friction;
+  s->arg[1802] = &p->cylinder_11.friction_adapt;
+  s->arg[1803] = p->cylinder_11.friction_rate_dt;
+  s->arg[1804] = p->cylinder_11.friction_lower;
+  s->arg[1805] = p->cylinder_11.friction_upper;
+  s->arg[1807] = &p->cylinder_11.cylinder_adapt;
+  s->arg[1808] = p->cylinder_11.cylinder_rate_dt;
+  s->arg[1809] = p->cylinder_11.cylinder_lower;
+  s->arg[1810] = p->cylinder_11.cylinder_upper;
+  s->arg[1811] = &p->cylinder_11.sample_time;
+  s->arg[1812] = &p->cylinder_11.derivative_filter;
+  s->arg[1813] = &p->cylinder_11.pressure_margin;
+  s->arg[1814] = &p->cylinder_11.stroke_margin;
+  s->res[657] = &s->buffers.cylinder_11.u;
+  s->res[658] = &s->buffers.cylinder_11.f_pr;
+  s->res[659] = &s->buffers.cylinder_11.f_p;
+  s->res[660] = &s->buffers.cylinder_11.x;
+  s->res[661] = &s->buffers.cylinder_11.dx_r;
+  s->res[662] = s->buffers.cylinder_11.flags;
+  s->res[663] = &s->buffers.cylinder_11.f_pr_next;
+  s->res[664] = &s->buffers.cylinder_11.df_pr_next;
+  s->res[665] = s->buffers.cylinder_11.s_friction;
+  s->res[666] = s->buffers.cylinder_11.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_12_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[1815] = &s->glue.sensors.q_joint_12;
+  s->arg[1816] = &s->glue.sensors.dq_joint_12;
+  s->arg[1817] = &s->buffers.references.dq_r_joint_12;
+  s->arg[1818] = &s->buffers.references.ddq_r_joint_12;
+  s->arg[1819] = &s->buffers.link_12.tau_r;
+  s->arg[1820] = &s->glue.sensors.p_a_cylinder_12;
+  s->arg[1821] = &s->glue.sensors.p_b_cylinder_12;
+  s->arg[1822] = &s->glue.sensors.p_s;
+  s->arg[1823] = &s->glue.sensors.p_t;
+  s->arg[1824] = &s->primed;
+  s->arg[1825] = &s->cylinder_12.f_pr_previous;
+  s->arg[1826] = &s->cylinder_12.df_pr_previous;
+  s->arg[1827] = &p->cylinder_12.mount_a;
+  s->arg[1828] = &p->cylinder_12.mount_b;
+  s->arg[1829] = &p->cylinder_12.mount_phi0;
+  s->arg[1830] = &p->cylinder_12.closed_length;
+  s->arg[1831] = &p->cylinder_12.jacobian_sign;
+  s->arg[1832] = &p->cylinder_12.jacobian_min;
+  s->arg[1833] = &p->cylinder_12.area_a;
+  s->arg[1834] = &p->cylinder_12.area_b;
+  s->arg[1835] = &p->cylinder_12.stroke;
+  s->arg[1836] = &p->cylinder_12.dead_volume_a;
+  s->arg[1837] = &p->cylinder_12.dead_volume_b;
+  s->arg[1838] = p->cylinder_12.valve_coefficients;
+  s->arg[1839] = &p->cylinder_12.force_gain;
+  s->arg[1840] = &p->cylinder_12.velocity_gain;
+  s->arg[1841] = &p->cylinder_12.friction_smoothing;
+  s->arg[1842] = s->cylinder_12.friction_hat;
+  s->arg[1843] = &p->cylinder_12.friction_adapt;
+  s->arg[1844] = p->cylinder_12.friction_rate_dt;
+  s->arg[1845] = p->cylinder_12.friction_lower;
+  s->arg[1846] = p->cylinder_12.friction_upper;
+  s->arg[1848] = &p->cylinder_12.cylinder_adapt;
+  s->arg[1849] = p->cylinder_12.cylinder_rate_dt;
+  s->arg[1850] = p->cylinder_12.cylinder_lower;
+  s->arg[1851] = p->cylinder_12.cylinder_upper;
+  s->arg[1852] = &p->cylinder_12.sample_time;
+  s->arg[1853] = &p->cylinder_12.derivative_filter;
+  s->arg[1854] = &p->cylinder_12.pressure_margin;
+  s->arg[1855] = &p->cylinder_12.stroke_margin;
+  s->res[667] = &s->buffers.cylinder_12.u;
+  s->res[668] = &s->buffers.cylinder_12.f_pr;
+  s->res[669] = &s->buffers.cylinder_12.f_p;
+  s->res[670] = &s->buffers.cylinder_12.x;
+  s->res[671] = &s->buffers.cylinder_12.dx_r;
+  s->res[672] = s->buffers.cylinder_12.flags;
+  s->res[673] = &s->buffers.cylinder_12.f_pr_next;
+  s->res[674] = &s->buffers.cylinder_12.df_pr_next;
+  s->res[675] = s->buffers.cylinder_12.s_friction;
+  s->res[676] = s->buffers.cylinder_12.s_cylinder;
+  s->res[677] = s->buffers.cylinder_12.friction_next;
   /* control kernel of cylinder_12_control, running cylinder_01_control's code (identical C) */
-  s->arg[1196] = &s->glue.sensors.q_joint_12;
-  s->arg[1197] = &s->glue.sensors.dq_joint_12;
-  s->arg[1198] = &s->buffers.references.dq_r_joint_12;
-  s->arg[1199] = &s->buffers.references.ddq_r_joint_12;
-  s->arg[1200] = &s->buffers.link_12.tau_r;
-  s->arg[1201] = &s->glue.sensors.p_a_cylinder_12;
-  s->arg[1202] = &s->glue.sensors.p_b_cylinder_12;
-  s->arg[1203] = &s->glue.sensors.p_s;
-  s->arg[1204] = &s->glue.sensors.p_t;
-  s->arg[1205] = &s->primed;
-  s->arg[1206] = &s->cylinder_12.f_pr_previous;
-  s->arg[1207] = &s->cylinder_12.df_pr_previous;
-  s->arg[1208] = &p->cylinder_12.mount_a;
-  s->arg[1209] = &p->cylinder_12.mount_b;
-  s->arg[1210] = &p->cylinder_12.mount_phi0;
-  s->arg[1211] = &p->cylinder_12.closed_length;
-  s->arg[1212] = &p->cylinder_12.jacobian_sign;
-  s->arg[1213] = &p->cylinder_12.jacobian_min;
-  s->arg[1214] = &p->cylinder_12.area_a;
-  s->arg[1215] = &p->cylinder_12.area_b;
-  s->arg[1216] = &p->cylinder_12.stroke;
-  s->arg[1217] = &p->cylinder_12.dead_volume_a;
-  s->arg[1218] = &p->cylinder_12.dead_volume_b;
-  s->arg[1219] = p->cylinder_12.valve_coefficients;
-  s->arg[1220] = &p->cylinder_12.force_gain;
-  s->arg[1221] = &p->cylinder_12.velocity_gain;
-  s->arg[1222] = &p->cylinder_12.friction_smoothing;
-  s->arg[1224] = &p->cylinder_12.friction_adapt;
-  s->arg[1225] = p->cylinder_12.friction_rate_dt;
-  s->arg[1226] = p->cylinder_12.friction_lower;
-  s->arg[1227] = p->cylinder_12.friction_upper;
-  s->arg[1229] = &p->cylinder_12.cylinder_adapt;
-  s->arg[1230] = p->cylinder_12.cylinder_rate_dt;
-  s->arg[1231] = p->cylinder_12.cylinder_lower;
-  s->arg[1232] = p->cylinder_12.cylinder_upper;
-  s->arg[1233] = &p->cylinder_12.sample_time;
-  s->arg[1234] = &p->cylinder_12.derivative_filter;
-  s->arg[1235] = &p->cylinder_12.pressure_margin;
-  s->arg[1236] = &p->cylinder_12.stroke_margin;
-  s->res[402] = &s->buffers.cylinder_12.u;
-  s->res[403] = &s->buffers.cylinder_12.f_pr;
-  s->res[404] = &s->buffers.cylinder_12.f_p;
-  s->res[405] = &s->buffers.cylinder_12.x;
-  s->res[406] = &s->buffers.cylinder_12.dx_r;
-  s->res[407] = s->buffers.cylinder_12.flags;
-  s->res[408] = &s->buffers.cylinder_12.f_pr_next;
-  s->res[409] = &s->buffers.cylinder_12.df_pr_next;
-  s->res[410] = s->buffers.cylinder_12.s_friction;
-  s->res[411] = s->buffers.cylinder_12.s_cylinder;
+  s->arg[1856] = &s->glue.sensors.q_joint_12;
+  s->arg[1857] = &s->glue.sensors.dq_joint_12;
+  s->arg[1858] = &s->buffers.references.dq_r_joint_12;
+  s->arg[1859] = &s->buffers.references.ddq_r_joint_12;
+  s->arg[1860] = &s->buffers.link_12.tau_r;
+  s->arg[1861] = &s->glue.sensors.p_a_cylinder_12;
+  s->arg[1862] = &s->glue.sensors.p_b_cylinder_12;
+  s->arg[1863] = &s->glue.sensors.p_s;
+  s->arg[1864] = &s->glue.sensors.p_t;
+  s->arg[1865] = &s->primed;
+  s->arg[1866] = &s->cylinder_12.f_pr_previous;
+  s->arg[1867] = &s->cylinder_12.df_pr_previous;
+  s->arg[1868] = &p->cylinder_12.mount_a;
+  s->arg[1869] = &p->cylinder_12.mount_b;
+  s->arg[1870] = &p->cylinder_12.mount_phi0;
+  s->arg[1871] = &p->cylinder_12.closed_length;
+  s->arg[1872] = &p->cylinder_12.jacobian_sign;
+  s->arg[1873] = &p->cylinder_12.jacobian_min;
+  s->arg[1874] = &p->cylinder_12.area_a;
+  s->arg[1875] = &p->cylinder_12.area_b;
+  s->arg[1876] = &p->cylinder_12.stroke;
+  s->arg[1877] = &p->cylinder_12.dead_volume_a;
+  s->arg[1878] = &p->cylinder_12.dead_volume_b;
+  s->arg[1879] = p->cylinder_12.valve_coefficients;
+  s->arg[1880] = &p->cylinder_12.force_gain;
+  s->arg[1881] = &p->cylinder_12.velocity_gain;
+  s->arg[1882] = &p->cylinder_12.friction_smoothing;
+  s->arg[1883] = p->cylinder_12.friction;
+  s->arg[1884] = &p->cylinder_12.friction_adapt;
+  s->arg[1885] = p->cylinder_12.friction_rate_dt;
+  s->arg[1886] = p->cylinder_12.friction_lower;
+  s->arg[1887] = p->cylinder_12.friction_upper;
+  s->arg[1889] = &p->cylinder_12.cylinder_adapt;
+  s->arg[1890] = p->cylinder_12.cylinder_rate_dt;
+  s->arg[1891] = p->cylinder_12.cylinder_lower;
+  s->arg[1892] = p->cylinder_12.cylinder_upper;
+  s->arg[1893] = &p->cylinder_12.sample_time;
+  s->arg[1894] = &p->cylinder_12.derivative_filter;
+  s->arg[1895] = &p->cylinder_12.pressure_margin;
+  s->arg[1896] = &p->cylinder_12.stroke_margin;
+  s->res[678] = &s->buffers.cylinder_12.u;
+  s->res[679] = &s->buffers.cylinder_12.f_pr;
+  s->res[680] = &s->buffers.cylinder_12.f_p;
+  s->res[681] = &s->buffers.cylinder_12.x;
+  s->res[682] = &s->buffers.cylinder_12.dx_r;
+  s->res[683] = s->buffers.cylinder_12.flags;
+  s->res[684] = &s->buffers.cylinder_12.f_pr_next;
+  s->res[685] = &s->buffers.cylinder_12.df_pr_next;
+  s->res[686] = s->buffers.cylinder_12.s_friction;
+  s->res[687] = s->buffers.cylinder_12.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_13_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[1897] = &s->glue.sensors.q_joint_13;
+  s->arg[1898] = &s->glue.sensors.dq_joint_13;
+  s->arg[1899] = &s->buffers.references.dq_r_joint_13;
+  s->arg[1900] = &s->buffers.references.ddq_r_joint_13;
+  s->arg[1901] = &s->buffers.link_13.tau_r;
+  s->arg[1902] = &s->glue.sensors.p_a_cylinder_13;
+  s->arg[1903] = &s->glue.sensors.p_b_cylinder_13;
+  s->arg[1904] = &s->glue.sensors.p_s;
+  s->arg[1905] = &s->glue.sensors.p_t;
+  s->arg[1906] = &s->primed;
+  s->arg[1907] = &s->cylinder_13.f_pr_previous;
+  s->arg[1908] = &s->cylinder_13.df_pr_previous;
+  s->arg[1909] = &p->cylinder_13.mount_a;
+  s->arg[1910] = &p->cylinder_13.mount_b;
+  s->arg[1911] = &p->cylinder_13.mount_phi0;
+  s->arg[1912] = &p->cylinder_13.closed_length;
+  s->arg[1913] = &p->cylinder_13.jacobian_sign;
+  s->arg[1914] = &p->cylinder_13.jacobian_min;
+  s->arg[1915] = &p->cylinder_13.area_a;
+  s->arg[1916] = &p->cylinder_13.area_b;
+  s->arg[1917] = &p->cylinder_13.stroke;
+  s->arg[1918] = &p->cylinder_13.dead_volume_a;
+  s->arg[1919] = &p->cylinder_13.dead_volume_b;
+  s->arg[1920] = p->cylinder_13.valve_coefficients;
+  s->arg[1921] = &p->cylinder_13.force_gain;
+  s->arg[1922] = &p->cylinder_13.velocity_gain;
+  s->arg[1923] = &p->cylinder_13.friction_smoothing;
+  s->arg[1924] = s->cylinder_13.friction_hat;
+  s->arg[1925] = &p->cylinder_13.friction_adapt;
+  s->arg[1926] = p->cylinder_13.friction_rate_dt;
+  s->arg[1927] = p->cylinder_13.friction_lower;
+  s->arg[1928] = p->cylinder_13.friction_upper;
+  s->arg[1930] = &p->cylinder_13.cylinder_adapt;
+  s->arg[1931] = p->cylinder_13.cylinder_rate_dt;
+  s->arg[1932] = p->cylinder_13.cylinder_lower;
+  s->arg[1933] = p->cylinder_13.cylinder_upper;
+  s->arg[1934] = &p->cylinder_13.sample_time;
+  s->arg[1935] = &p->cylinder_13.derivative_filter;
+  s->arg[1936] = &p->cylinder_13.pressure_margin;
+  s->arg[1937] = &p->cylinder_13.stroke_margin;
+  s->res[688] = &s->buffers.cylinder_13.u;
+  s->res[689] = &s->buffers.cylinder_13.f_pr;
+  s->res[690] = &s->buffers.cylinder_13.f_p;
+  s->res[691] = &s->buffers.cylinder_13.x;
+  s->res[692] = &s->buffers.cylinder_13.dx_r;
+  s->res[693] = s->buffers.cylinder_13.flags;
+  s->res[694] = &s->buffers.cylinder_13.f_pr_next;
+  s->res[695] = &s->buffers.cylinder_13.df_pr_next;
+  s->res[696] = s->buffers.cylinder_13.s_friction;
+  s->res[697] = s->buffers.cylinder_13.s_cylinder;
+  s->res[698] = s->buffers.cylinder_13.friction_next;
   /* control kernel of cylinder_13_control, running cylinder_01_control's code (identical C) */
-  s->arg[1237] = &s->glue.sensors.q_joint_13;
-  s->arg[1238] = &s->glue.sensors.dq_joint_13;
-  s->arg[1239] = &s->buffers.references.dq_r_joint_13;
-  s->arg[1240] = &s->buffers.references.ddq_r_joint_13;
-  s->arg[1241] = &s->buffers.link_13.tau_r;
-  s->arg[1242] = &s->glue.sensors.p_a_cylinder_13;
-  s->arg[1243] = &s->glue.sensors.p_b_cylinder_13;
-  s->arg[1244] = &s->glue.sensors.p_s;
-  s->arg[1245] = &s->glue.sensors.p_t;
-  s->arg[1246] = &s->primed;
-  s->arg[1247] = &s->cylinder_13.f_pr_previous;
-  s->arg[1248] = &s->cylinder_13.df_pr_previous;
-  s->arg[1249] = &p->cylinder_13.mount_a;
-  s->arg[1250] = &p->cylinder_13.mount_b;
-  s->arg[1251] = &p->cylinder_13.mount_phi0;
-  s->arg[1252] = &p->cylinder_13.closed_length;
-  s->arg[1253] = &p->cylinder_13.jacobian_sign;
-  s->arg[1254] = &p->cylinder_13.jacobian_min;
-  s->arg[1255] = &p->cylinder_13.area_a;
-  s->arg[1256] = &p->cylinder_13.area_b;
-  s->arg[1257] = &p->cylinder_13.stroke;
-  s->arg[1258] = &p->cylinder_13.dead_volume_a;
-  s->arg[1259] = &p->cylinder_13.dead_volume_b;
-  s->arg[1260] = p->cylinder_13.valve_coefficients;
-  s->arg[1261] = &p->cylinder_13.force_gain;
-  s->arg[1262] = &p->cylinder_13.velocity_gain;
-  s->arg[1263] = &p->cylinder_13.friction_smoothing;
-  s->arg[1265] = &p->cylinder_13.friction_adapt;
-  s->arg[1266] = p->cylinder_13.friction_rate_dt;
-  s->arg[1267] = p->cylinder_13.friction_lower;
-  s->arg[1268] = p->cylinder_13.friction_upper;
-  s->arg[1270] = &p->cylinder_13.cylinder_adapt;
-  s->arg[1271] = p->cylinder_13.cylinder_rate_dt;
-  s->arg[1272] = p->cylinder_13.cylinder_lower;
-  s->arg[1273] = p->cylinder_13.cylinder_upper;
-  s->arg[1274] = &p->cylinder_13.sample_time;
-  s->arg[1275] = &p->cylinder_13.derivative_filter;
-  s->arg[1276] = &p->cylinder_13.pressure_margin;
-  s->arg[1277] = &p->cylinder_13.stroke_margin;
-  s->res[412] = &s->buffers.cylinder_13.u;
-  s->res[413] = &s->buffers.cylinder_13.f_pr;
-  s->res[414] = &s->buffers.cylinder_13.f_p;
-  s->res[415] = &s->buffers.cylinder_13.x;
-  s->res[416] = &s->buffers.cylinder_13.dx_r;
-  s->res[417] = s->buffers.cylinder_13.flags;
-  s->res[418] = &s->buffers.cylinder_13.f_pr_next;
-  s->res[419] = &s->buffers.cylinder_13.df_pr_next;
-  s->res[420] = s->buffers.cylinder_13.s_friction;
-  s->res[421] = s->buffers.cylinder_13.s_cylinder;
+  s->arg[1938] = &s->glue.sensors.q_joint_13;
+  s->arg[1939] = &s->glue.sensors.dq_joint_13;
+  s->arg[1940] = &s->buffers.references.dq_r_joint_13;
+  s->arg[1941] = &s->buffers.references.ddq_r_joint_13;
+  s->arg[1942] = &s->buffers.link_13.tau_r;
+  s->arg[1943] = &s->glue.sensors.p_a_cylinder_13;
+  s->arg[1944] = &s->glue.sensors.p_b_cylinder_13;
+  s->arg[1945] = &s->glue.sensors.p_s;
+  s->arg[1946] = &s->glue.sensors.p_t;
+  s->arg[1947] = &s->primed;
+  s->arg[1948] = &s->cylinder_13.f_pr_previous;
+  s->arg[1949] = &s->cylinder_13.df_pr_previous;
+  s->arg[1950] = &p->cylinder_13.mount_a;
+  s->arg[1951] = &p->cylinder_13.mount_b;
+  s->arg[1952] = &p->cylinder_13.mount_phi0;
+  s->arg[1953] = &p->cylinder_13.closed_length;
+  s->arg[1954] = &p->cylinder_13.jacobian_sign;
+  s->arg[1955] = &p->cylinder_13.jacobian_min;
+  s->arg[1956] = &p->cylinder_13.area_a;
+  s->arg[1957] = &p->cylinder_13.area_b;
+  s->arg[1958] = &p->cylinder_13.stroke;
+  s->arg[1959] = &p->cylinder_13.dead_volume_a;
+  s->arg[1960] = &p->cylinder_13.dead_volume_b;
+  s->arg[1961] = p->cylinder_13.valve_coefficients;
+  s->arg[1962] = &p->cylinder_13.force_gain;
+  s->arg[1963] = &p->cylinder_13.velocity_gain;
+  s->arg[1964] = &p->cylinder_13.friction_smoothing;
+  s->arg[1965] = p->cylinder_13.friction;
+  s->arg[1966] = &p->cylinder_13.friction_adapt;
+  s->arg[1967] = p->cylinder_13.friction_rate_dt;
+  s->arg[1968] = p->cylinder_13.friction_lower;
+  s->arg[1969] = p->cylinder_13.friction_upper;
+  s->arg[1971] = &p->cylinder_13.cylinder_adapt;
+  s->arg[1972] = p->cylinder_13.cylinder_rate_dt;
+  s->arg[1973] = p->cylinder_13.cylinder_lower;
+  s->arg[1974] = p->cylinder_13.cylinder_upper;
+  s->arg[1975] = &p->cylinder_13.sample_time;
+  s->arg[1976] = &p->cylinder_13.derivative_filter;
+  s->arg[1977] = &p->cylinder_13.pressure_margin;
+  s->arg[1978] = &p->cylinder_13.stroke_margin;
+  s->res[699] = &s->buffers.cylinder_13.u;
+  s->res[700] = &s->buffers.cylinder_13.f_pr;
+  s->res[701] = &s->buffers.cylinder_13.f_p;
+  s->res[702] = &s->buffers.cylinder_13.x;
+  s->res[703] = &s->buffers.cylinder_13.dx_r;
+  s->res[704] = s->buffers.cylinder_13.flags;
+  s->res[705] = &s->buffers.cylinder_13.f_pr_next;
+  s->res[706] = &s->buffers.cylinder_13.df_pr_next;
+  s->res[707] = s->buffers.cylinder_13.s_friction;
+  s->res[708] = s->buffers.cylinder_13.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_14_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[1979] = &s->glue.sensors.q_joint_14;
+  s->arg[1980] = &s->glue.sensors.dq_joint_14;
+  s->arg[1981] = &s->buffers.references.dq_r_joint_14;
+  s->arg[1982] = &s->buffers.references.ddq_r_joint_14;
+  s->arg[1983] = &s->buffers.link_14.tau_r;
+  s->arg[1984] = &s->glue.sensors.p_a_cylinder_14;
+  s->arg[1985] = &s->glue.sensors.p_b_cylinder_14;
+  s->arg[1986] = &s->glue.sensors.p_s;
+  s->arg[1987] = &s->glue.sensors.p_t;
+  s->arg[1988] = &s->primed;
+  s->arg[1989] = &s->cylinder_14.f_pr_previous;
+  s->arg[1990] = &s->cylinder_14.df_pr_previous;
+  s->arg[1991] = &p->cylinder_14.mount_a;
+  s->arg[1992] = &p->cylinder_14.mount_b;
+  s->arg[1993] = &p->cylinder_14.mount_phi0;
+  s->arg[1994] = &p->cylinder_14.closed_length;
+  s->arg[1995] = &p->cylinder_14.jacobian_sign;
+  s->arg[1996] = &p->cylinder_14.jacobian_min;
+  s->arg[1997] = &p->cylinder_14.area_a;
+  s->arg[1998] = &p->cylinder_14.area_b;
+  s->arg[1999] = &p->cylinder_14.stroke;
+  s->arg[2000] = &p->cylinder_14.dead_volume_a;
+  s->arg[2001] = &p->cylinder_14.dead_volume_b;
+  s->arg[2002] = p->cylinder_14.valve_coefficients;
+  s->arg[2003] = &p->cylinder_14.force_gain;
+  s->arg[2004] = &p->cylinder_14.velocity_gain;
+  s->arg[2005] = &p->cylinder_14.friction_smoothing;
+  s->arg[2006] = s->cylinder_14.friction_hat;
+  s->arg[2007] = &p->cylinder_14.friction_adapt;
+  s->arg[2008] = p->cylinder_14.friction_rate_dt;
+  s->arg[2009] = p->cylinder_14.friction_lower;
+  s->arg[2010] = p->cylinder_14.friction_upper;
+  s->arg[2012] = &p->cylinder_14.cylinder_adapt;
+  s->arg[2013] = p->cylinder_14.cylinder_rate_dt;
+  s->arg[2014] = p->cylinder_14.cylinder_lower;
+  s->arg[2015] = p->cylinder_14.cylinder_upper;
+  s->arg[2016] = &p->cylinder_14.sample_time;
+  s->arg[2017] = &p->cylinder_14.derivative_filter;
+  s->arg[2018] = &p->cylinder_14.pressure_margin;
+  s->arg[2019] = &p->cylinder_14.stroke_margin;
+  s->res[709] = &s->buffers.cylinder_14.u;
+  s->res[710] = &s->buffers.cylinder_14.f_pr;
+  s->res[711] = &s->buffers.cylinder_14.f_p;
+  s->res[712] = &s->buffers.cylinder_14.x;
+  s->res[713] = &s->buffers.cylinder_14.dx_r;
+  s->res[714] = s->buffers.cylinder_14.flags;
+  s->res[715] = &s->buffers.cylinder_14.f_pr_next;
+  s->res[716] = &s->buffers.cylinder_14.df_pr_next;
+  s->res[717] = s->buffers.cylinder_14.s_friction;
+  s->res[718] = s->buffers.cylinder_14.s_cylinder;
+  s->res[719] = s->buffers.cylinder_14.friction_next;
   /* control kernel of cylinder_14_control, running cylinder_01_control's code (identical C) */
-  s->arg[1278] = &s->glue.sensors.q_joint_14;
-  s->arg[1279] = &s->glue.sensors.dq_joint_14;
-  s->arg[1280] = &s->buffers.references.dq_r_joint_14;
-  s->arg[1281] = &s->buffers.references.ddq_r_joint_14;
-  s->arg[1282] = &s->buffers.link_14.tau_r;
-  s->arg[1283] = &s->glue.sensors.p_a_cylinder_14;
-  s->arg[1284] = &s->glue.sensors.p_b_cylinder_14;
-  s->arg[1285] = &s->glue.sensors.p_s;
-  s->arg[1286] = &s->glue.sensors.p_t;
-  s->arg[1287] = &s->primed;
-  s->arg[1288] = &s->cylinder_14.f_pr_previous;
-  s->arg[1289] = &s->cylinder_14.df_pr_previous;
-  s->arg[1290] = &p->cylinder_14.mount_a;
-  s->arg[1291] = &p->cylinder_14.mount_b;
-  s->arg[1292] = &p->cylinder_14.mount_phi0;
-  s->arg[1293] = &p->cylinder_14.closed_length;
-  s->arg[1294] = &p->cylinder_14.jacobian_sign;
-  s->arg[1295] = &p->cylinder_14.jacobian_min;
-  s->arg[1296] = &p->cylinder_14.area_a;
-  s->arg[1297] = &p->cylinder_14.area_b;
-  s->arg[1298] = &p->cylinder_14.stroke;
-  s->arg[1299] = &p->cylinder_14.dead_volume_a;
-  s->arg[1300] = &p->cylinder_14.dead_volume_b;
-  s->arg[1301] = p->cylinder_14.valve_coefficients;
-  s->arg[1302] = &p->cylinder_14.force_gain;
-  s->arg[1303] = &p->cylinder_14.velocity_gain;
-  s->arg[1304] = &p->cylinder_14.friction_smoothing;
-  s->arg[1306] = &p->cylinder_14.friction_adapt;
-  s->arg[1307] = p->cylinder_14.friction_rate_dt;
-  s->arg[1308] = p->cylinder_14.friction_lower;
-  s->arg[1309] = p->cylinder_14.friction_upper;
-  s->arg[1311] = &p->cylinder_14.cylinder_adapt;
-  s->arg[1312] = p->cylinder_14.cylinder_rate_dt;
-  s->arg[1313] = p->cylinder_14.cylinder_lower;
-  s->arg[1314] = p->cylinder_14.cylinder_upper;
-  s->arg[1315] = &p->cylinder_14.sample_time;
-  s->arg[1316] = &p->cylinder_14.derivative_filter;
-  s->arg[1317] = &p->cylinder_14.pressure_margin;
-  s->arg[1318] = &p->cylinder_14.stroke_margin;
-  s->res[422] = &s->buffers.cylinder_14.u;
-  s->res[423] = &s->buffers.cylinder_14.f_pr;
-  s->res[424] = &s->buffers.cylinder_14.f_p;
-  s->res[425] = &s->buffers.cylinder_14.x;
-  s->res[426] = &s->buffers.cylinder_14.dx_r;
-  s->res[427] = s->buffers.cylinder_14.flags;
-  s->res[428] = &s->buffers.cylinder_14.f_pr_next;
-  s->res[429] = &s->buffers.cylinder_14.df_pr_next;
-  s->res[430] = s->buffers.cylinder_14.s_friction;
-  s->res[431] = s->buffers.cylinder_14.s_cylinder;
+  s->arg[2020] = &s->glue.sensors.q_joint_14;
+  s->arg[2021] = &s->glue.sensors.dq_joint_14;
+  s->arg[2022] = &s->buffers.references.dq_r_joint_14;
+  s->arg[2023] = &s->buffers.references.ddq_r_joint_14;
+  s->arg[2024] = &s->buffers.link_14.tau_r;
+  s->arg[2025] = &s->glue.sensors.p_a_cylinder_14;
+  s->arg[2026] = &s->glue.sensors.p_b_cylinder_14;
+  s->arg[2027] = &s->glue.sensors.p_s;
+  s->arg[2028] = &s->glue.sensors.p_t;
+  s->arg[2029] = &s->primed;
+  s->arg[2030] = &s->cylinder_14.f_pr_previous;
+  s->arg[2031] = &s->cylinder_14.df_pr_previous;
+  s->arg[2032] = &p->cylinder_14.mount_a;
+  s->arg[2033] = &p->cylinder_14.mount_b;
+  s->arg[2034] = &p->cylinder_14.mount_phi0;
+  s->arg[2035] = &p->cylinder_14.closed_length;
+  s->arg[2036] = &p->cylinder_14.jacobian_sign;
+  s->arg[2037] = &p->cylinder_14.jacobian_min;
+  s->arg[2038] = &p->cylinder_14.area_a;
+  s->arg[2039] = &p->cylinder_14.area_b;
+  s->arg[2040] = &p->cylinder_14.stroke;
+  s->arg[2041] = &p->cylinder_14.dead_volume_a;
+  s->arg[2042] = &p->cylinder_14.dead_volume_b;
+  s->arg[2043] = p->cylinder_14.valve_coefficients;
+  s->arg[2044] = &p->cylinder_14.force_gain;
+  s->arg[2045] = &p->cylinder_14.velocity_gain;
+  s->arg[2046] = &p->cylinder_14.friction_smoothing;
+  s->arg[2047] = p->cylinder_14.friction;
+  s->arg[2048] = &p->cylinder_14.friction_adapt;
+  s->arg[2049] = p->cylinder_14.friction_rate_dt;
+  s->arg[2050] = p->cylinder_14.friction_lower;
+  s->arg[2051] = p->cylinder_14.friction_upper;
+  s->arg[2053] = &p->cylinder_14.cylinder_adapt;
+  s->arg[2054] = p->cylinder_14.cylinder_rate_dt;
+  s->arg[2055] = p->cylinder_14.cylinder_lower;
+  s->arg[2056] = p->cylinder_14.cylinder_upper;
+  s->arg[2057] = &p->cylinder_14.sample_time;
+  s->arg[2058] = &p->cylinder_14.derivative_filter;
+  s->arg[2059] = &p->cylinder_14.pressure_margin;
+  s->arg[2060] = &p->cylinder_14.stroke_margin;
+  s->res[720] = &s->buffers.cylinder_14.u;
+  s->res[721] = &s->buffers.cylinder_14.f_pr;
+  s->res[722] = &s->buffers.cylinder_14.f_p;
+  s->res[723] = &s->buffers.cylinder_14.x;
+  s->res[724] = &s->buffers.cylinder_14.dx_r;
+  s->res[725] = s->buffers.cylinder_14.flags;
+  s->res[726] = &s->buffers.cylinder_14.f_pr_next;
+  s->res[727] = &s->buffers.cylinder_14.df_pr_next;
+  s->res[728] = s->buffers.cylinder_14.s_friction;
+  s->res[729] = s->buffers.cylinder_14.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_15_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[2061] = &s->glue.sensors.q_joint_15;
+  s->arg[2062] = &s->glue.sensors.dq_joint_15;
+  s->arg[2063] = &s->buffers.references.dq_r_joint_15;
+  s->arg[2064] = &s->buffers.references.ddq_r_joint_15;
+  s->arg[2065] = &s->buffers.link_15.tau_r;
+  s->arg[2066] = &s->glue.sensors.p_a_cylinder_15;
+  s->arg[2067] = &s->glue.sensors.p_b_cylinder_15;
+  s->arg[2068] = &s->glue.sensors.p_s;
+  s->arg[2069] = &s->glue.sensors.p_t;
+  s->arg[2070] = &s->primed;
+  s->arg[2071] = &s->cylinder_15.f_pr_previous;
+  s->arg[2072] = &s->cylinder_15.df_pr_previous;
+  s->arg[2073] = &p->cylinder_15.mount_a;
+  s->arg[2074] = &p->cylinder_15.mount_b;
+  s->arg[2075] = &p->cylinder_15.mount_phi0;
+  s->arg[2076] = &p->cylinder_15.closed_length;
+  s->arg[2077] = &p->cylinder_15.jacobian_sign;
+  s->arg[2078] = &p->cylinder_15.jacobian_min;
+  s->arg[2079] = &p->cylinder_15.area_a;
+  s->arg[2080] = &p->cylinder_15.area_b;
+  s->arg[2081] = &p->cylinder_15.stroke;
+  s->arg[2082] = &p->cylinder_15.dead_volume_a;
+  s->arg[2083] = &p->cylinder_15.dead_volume_b;
+  s->arg[2084] = p->cylinder_15.valve_coefficients;
+  s->arg[2085] = &p->cylinder_15.force_gain;
+  s->arg[2086] = &p->cylinder_15.velocity_gain;
+  s->arg[2087] = &p->cylinder_15.friction_smoothing;
+  s->arg[2088] = s->cylinder_15.friction_hat;
+  s->arg[2089] = &p->cylinder_15.friction_adapt;
+  s->arg[2090] = p->cylinder_15.friction_rate_dt;
+  s->arg[2091] = p->cylinder_15.friction_lower;
+  s->arg[2092] = p->cylinder_15.friction_upper;
+  s->arg[2094] = &p->cylinder_15.cylinder_adapt;
+  s->arg[2095] = p->cylinder_15.cylinder_rate_dt;
+  s->arg[2096] = p->cylinder_15.cylinder_lower;
+  s->arg[2097] = p->cylinder_15.cylinder_upper;
+  s->arg[2098] = &p->cylinder_15.sample_time;
+  s->arg[2099] = &p->cylinder_15.derivative_filter;
+  s->arg[2100] = &p->cylinder_15.pressure_margin;
+  s->arg[2101] = &p->cylinder_15.stroke_margin;
+  s->res[730] = &s->buffers.cylinder_15.u;
+  s->res[731] = &s->buffers.cylinder_15.f_pr;
+  s->res[732] = &s->buffers.cylinder_15.f_p;
+  s->res[733] = &s->buffers.cylinder_15.x;
+  s->res[734] = &s->buffers.cylinder_15.dx_r;
+  s->res[735] = s->buffers.cylinder_15.flags;
+  s->res[736] = &s->buffers.cylinder_15.f_pr_next;
+  s->res[737] = &s->buffers.cylinder_15.df_pr_next;
+  s->res[738] = s->buffers.cylinder_15.s_friction;
+  s->res[739] = s->buffers.cylinder_15.s_cylinder;
+  s->res[740] = s->buffers.cylinder_15.friction_next;
   /* control kernel of cylinder_15_control, running cylinder_01_control's code (identical C) */
-  s->arg[1319] = &s->glue.sensors.q_joint_15;
-  s->arg[1320] = &s->glue.sensors.dq_joint_15;
-  s->arg[1321] = &s->buffers.references.dq_r_joint_15;
-  s->arg[1322] = &s->buffers.references.ddq_r_joint_15;
-  s->arg[1323] = &s->buffers.link_15.tau_r;
-  s->arg[1324] = &s->glue.sensors.p_a_cylinder_15;
-  s->arg[1325] = &s->glue.sensors.p_b_cylinder_15;
-  s->arg[1326] = &s->glue.sensors.p_s;
-  s->arg[1327] = &s->glue.sensors.p_t;
-  s->arg[1328] = &s->primed;
-  s->arg[1329] = &s->cylinder_15.f_pr_previous;
-  s->arg[1330] = &s->cylinder_15.df_pr_previous;
-  s->arg[1331] = &p->cylinder_15.mount_a;
-  s->arg[1332] = &p->cylinder_15.mount_b;
-  s->arg[1333] = &p->cylinder_15.mount_phi0;
-  s->arg[1334] = &p->cylinder_15.closed_length;
-  s->arg[1335] = &p->cylinder_15.jacobian_sign;
-  s->arg[1336] = &p->cylinder_15.jacobian_min;
-  s->arg[1337] = &p->cylinder_15.area_a;
-  s->arg[1338] = &p->cylinder_15.area_b;
-  s->arg[1339] = &p->cylinder_15.stroke;
-  s->arg[1340] = &p->cylinder_15.dead_volume_a;
-  s->arg[1341] = &p->cylinder_15.dead_volume_b;
-  s->arg[1342] = p->cylinder_15.valve_coefficients;
-  s->arg[1343] = &p->cylinder_15.force_gain;
-  s->arg[1344] = &p->cylinder_15.velocity_gain;
-  s->arg[1345] = &p->cylinder_15.friction_smoothing;
-  s->arg[1347] = &p->cylinder_15.friction_adapt;
-  s->arg[1348] = p->cylinder_15.friction_rate_dt;
-  s->arg[1349] = p->cylinder_15.friction_lower;
-  s->arg[1350] = p->cylinder_15.friction_upper;
-  s->arg[1352] = &p->cylinder_15.cylinder_adapt;
-  s->arg[1353] = p->cylinder_15.cylinder_rate_dt;
-  s->arg[1354] = p->cylinder_15.cylinder_lower;
-  s->arg[1355] = p->cylinder_15.cylinder_upper;
-  s->arg[1356] = &p->cylinder_15.sample_time;
-  s->arg[1357] = &p->cylinder_15.derivative_filter;
-  s->arg[1358] = &p->cylinder_15.pressure_margin;
-  s->arg[1359] = &p->cylinder_15.stroke_margin;
-  s->res[432] = &s->buffers.cylinder_15.u;
-  s->res[433] = &s->buffers.cylinder_15.f_pr;
-  s->res[434] = &s->buffers.cylinder_15.f_p;
-  s->res[435] = &s->buffers.cylinder_15.x;
-  s->res[436] = &s->buffers.cylinder_15.dx_r;
-  s->res[437] = s->buffers.cylinder_15.flags;
-  s->res[438] = &s->buffers.cylinder_15.f_pr_next;
-  s->res[439] = &s->buffers.cylinder_15.df_pr_next;
-  s->res[440] = s->buffers.cylinder_15.s_friction;
-  s->res[441] = s->buffers.cylinder_15.s_cylinder;
+  s->arg[2102] = &s->glue.sensors.q_joint_15;
+  s->arg[2103] = &s->glue.sensors.dq_joint_15;
+  s->arg[2104] = &s->buffers.references.dq_r_joint_15;
+  s->arg[2105] = &s->buffers.references.ddq_r_joint_15;
+  s->arg[2106] = &s->buffers.link_15.tau_r;
+  s->arg[2107] = &s->glue.sensors.p_a_cylinder_15;
+  s->arg[2108] = &s->glue.sensors.p_b_cylinder_15;
+  s->arg[2109] = &s->glue.sensors.p_s;
+  s->arg[2110] = &s->glue.sensors.p_t;
+  s->arg[2111] = &s->primed;
+  s->arg[2112] = &s->cylinder_15.f_pr_previous;
+  s->arg[2113] = &s->cylinder_15.df_pr_previous;
+  s->arg[2114] = &p->cylinder_15.mount_a;
+  s->arg[2115] = &p->cylinder_15.mount_b;
+  s->arg[2116] = &p->cylinder_15.mount_phi0;
+  s->arg[2117] = &p->cylinder_15.closed_length;
+  s->arg[2118] = &p->cylinder_15.jacobian_sign;
+  s->arg[2119] = &p->cylinder_15.jacobian_min;
+  s->arg[2120] = &p->cylinder_15.area_a;
+  s->arg[2121] = &p->cylinder_15.area_b;
+  s->arg[2122] = &p->cylinder_15.stroke;
+  s->arg[2123] = &p->cylinder_15.dead_volume_a;
+  s->arg[2124] = &p->cylinder_15.dead_volume_b;
+  s->arg[2125] = p->cylinder_15.valve_coefficients;
+  s->arg[2126] = &p->cylinder_15.force_gain;
+  s->arg[2127] = &p->cylinder_15.velocity_gain;
+  s->arg[2128] = &p->cylinder_15.friction_smoothing;
+  s->arg[2129] = p->cylinder_15.friction;
+  s->arg[2130] = &p->cylinder_15.friction_adapt;
+  s->arg[2131] = p->cylinder_15.friction_rate_dt;
+  s->arg[2132] = p->cylinder_15.friction_lower;
+  s->arg[2133] = p->cylinder_15.friction_upper;
+  s->arg[2135] = &p->cylinder_15.cylinder_adapt;
+  s->arg[2136] = p->cylinder_15.cylinder_rate_dt;
+  s->arg[2137] = p->cylinder_15.cylinder_lower;
+  s->arg[2138] = p->cylinder_15.cylinder_upper;
+  s->arg[2139] = &p->cylinder_15.sample_time;
+  s->arg[2140] = &p->cylinder_15.derivative_filter;
+  s->arg[2141] = &p->cylinder_15.pressure_margin;
+  s->arg[2142] = &p->cylinder_15.stroke_margin;
+  s->res[741] = &s->buffers.cylinder_15.u;
+  s->res[742] = &s->buffers.cylinder_15.f_pr;
+  s->res[743] = &s->buffers.cylinder_15.f_p;
+  s->res[744] = &s->buffers.cylinder_15.x;
+  s->res[745] = &s->buffers.cylinder_15.dx_r;
+  s->res[746] = s->buffers.cylinder_15.flags;
+  s->res[747] = &s->buffers.cylinder_15.f_pr_next;
+  s->res[748] = &s->buffers.cylinder_15.df_pr_next;
+  s->res[749] = s->buffers.cylinder_15.s_friction;
+  s->res[750] = s->buffers.cylinder_15.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_16_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[2143] = &s->glue.sensors.q_joint_16;
+  s->arg[2144] = &s->glue.sensors.dq_joint_16;
+  s->arg[2145] = &s->buffers.references.dq_r_joint_16;
+  s->arg[2146] = &s->buffers.references.ddq_r_joint_16;
+  s->arg[2147] = &s->buffers.link_16.tau_r;
+  s->arg[2148] = &s->glue.sensors.p_a_cylinder_16;
+  s->arg[2149] = &s->glue.sensors.p_b_cylinder_16;
+  s->arg[2150] = &s->glue.sensors.p_s;
+  s->arg[2151] = &s->glue.sensors.p_t;
+  s->arg[2152] = &s->primed;
+  s->arg[2153] = &s->cylinder_16.f_pr_previous;
+  s->arg[2154] = &s->cylinder_16.df_pr_previous;
+  s->arg[2155] = &p->cylinder_16.mount_a;
+  s->arg[2156] = &p->cylinder_16.mount_b;
+  s->arg[2157] = &p->cylinder_16.mount_phi0;
+  s->arg[2158] = &p->cylinder_16.closed_length;
+  s->arg[2159] = &p->cylinder_16.jacobian_sign;
+  s->arg[2160] = &p->cylinder_16.jacobian_min;
+  s->arg[2161] = &p->cylinder_16.area_a;
+  s->arg[2162] = &p->cylinder_16.area_b;
+  s->arg[2163] = &p->cylinder_16.stroke;
+  s->arg[2164] = &p->cylinder_16.dead_volume_a;
+  s->arg[2165] = &p->cylinder_16.dead_volume_b;
+  s->arg[2166] = p->cylinder_16.valve_coefficients;
+  s->arg[2167] = &p->cylinder_16.force_gain;
+  s->arg[2168] = &p->cylinder_16.velocity_gain;
+  s->arg[2169] = &p->cylinder_16.friction_smoothing;
+  s->arg[2170] = s->cylinder_16.friction_hat;
+  s->arg[2171] = &p->cylinder_16.friction_adapt;
+  s->arg[2172] = p->cylinder_16.friction_rate_dt;
+  s->arg[2173] = p->cylinder_16.friction_lower;
+  s->arg[2174] = p->cylinder_16.friction_upper;
+  s->arg[2176] = &p->cylinder_16.cylinder_adapt;
+  s->arg[2177] = p->cylinder_16.cylinder_rate_dt;
+  s->arg[2178] = p->cylinder_16.cylinder_lower;
+  s->arg[2179] = p->cylinder_16.cylinder_upper;
+  s->arg[2180] = &p->cylinder_16.sample_time;
+  s->arg[2181] = &p->cylinder_16.derivative_filter;
+  s->arg[2182] = &p->cylinder_16.pressure_margin;
+  s->arg[2183] = &p->cylinder_16.stroke_margin;
+  s->res[751] = &s->buffers.cylinder_16.u;
+  s->res[752] = &s->buffers.cylinder_16.f_pr;
+  s->res[753] = &s->buffers.cylinder_16.f_p;
+  s->res[754] = &s->buffers.cylinder_16.x;
+  s->res[755] = &s->buffers.cylinder_16.dx_r;
+  s->res[756] = s->buffers.cylinder_16.flags;
+  s->res[757] = &s->buffers.cylinder_16.f_pr_next;
+  s->res[758] = &s->buffers.cylinder_16.df_pr_next;
+  s->res[759] = s->buffers.cylinder_16.s_friction;
+  s->res[760] = s->buffers.cylinder_16.s_cylinder;
+  s->res[761] = s->buffers.cylinder_16.friction_next;
   /* control kernel of cylinder_16_control, running cylinder_01_control's code (identical C) */
-  s->arg[1360] = &s->glue.sensors.q_joint_16;
-  s->arg[1361] = &s->glue.sensors.dq_joint_16;
-  s->arg[1362] = &s->buffers.references.dq_r_joint_16;
-  s->arg[1363] = &s->buffers.references.ddq_r_joint_16;
-  s->arg[1364] = &s->buffers.link_16.tau_r;
-  s->arg[1365] = &s->glue.sensors.p_a_cylinder_16;
-  s->arg[1366] = &s->glue.sensors.p_b_cylinder_16;
-  s->arg[1367] = &s->glue.sensors.p_s;
-  s->arg[1368] = &s->glue.sensors.p_t;
-  s->arg[1369] = &s->primed;
-  s->arg[1370] = &s->cylinder_16.f_pr_previous;
-  s->arg[1371] = &s->cylinder_16.df_pr_previous;
-  s->arg[1372] = &p->cylinder_16.mount_a;
-  s->arg[1373] = &p->cylinder_16.mount_b;
-  s->arg[1374] = &p->cylinder_16.mount_phi0;
-  s->arg[1375] = &p->cylinder_16.closed_length;
-  s->arg[1376] = &p->cylinder_16.jacobian_sign;
-  s->arg[1377] = &p->cylinder_16.jacobian_min;
-  s->arg[1378] = &p->cylinder_16.area_a;
-  s->arg[1379] = &p->cylinder_16.area_b;
-  s->arg[1380] = &p->cylinder_16.stroke;
-  s->arg[1381] = &p->cylinder_16.dead_volume_a;
-  s->arg[1382] = &p->cylinder_16.dead_volume_b;
-  s->arg[1383] = p->cylinder_16.valve_coefficients;
-  s->arg[1384] = &p->cylinder_16.force_gain;
-  s->arg[1385] = &p->cylinder_16.velocity_gain;
-  s->arg[1386] = &p->cylinder_16.friction_smoothing;
-  s->arg[1388] = &p->cylinder_16.friction_adapt;
-  s->arg[1389] = p->cylinder_16.friction_rate_dt;
-  s->arg[1390] = p->cylinder_16.friction_lower;
-  s->arg[1391] = p->cylinder_16.friction_upper;
-  s->arg[1393] = &p->cylinder_16.cylinder_adapt;
-  s->arg[1394] = p->cylinder_16.cylinder_rate_dt;
-  s->arg[1395] = p->cylinder_16.cylinder_lower;
-  s->arg[1396] = p->cylinder_16.cylinder_upper;
-  s->arg[1397] = &p->cylinder_16.sample_time;
-  s->arg[1398] = &p->cylinder_16.derivative_filter;
-  s->arg[1399] = &p->cylinder_16.pressure_margin;
-  s->arg[1400] = &p->cylinder_16.stroke_margin;
-  s->res[442] = &s->buffers.cylinder_16.u;
-  s->res[443] = &s->buffers.cylinder_16.f_pr;
-  s->res[444] = &s->buffers.cylinder_16.f_p;
-  s->res[445] = &s->buffers.cylinder_16.x;
-  s->res[446] = &s->buffers.cylinder_16.dx_r;
-  s->res[447] = s->buffers.cylinder_16.flags;
-  s->res[448] = &s->buffers.cylinder_16.f_pr_next;
-  s->res[449] = &s->buffers.cylinder_16.df_pr_next;
-  s->res[450] = s->buffers.cylinder_16.s_friction;
-  s->res[451] = s->buffers.cylinder_16.s_cylinder;
+  s->arg[2184] = &s->glue.sensors.q_joint_16;
+  s->arg[2185] = &s->glue.sensors.dq_joint_16;
+  s->arg[2186] = &s->buffers.references.dq_r_joint_16;
+  s->arg[2187] = &s->buffers.references.ddq_r_joint_16;
+  s->arg[2188] = &s->buffers.link_16.tau_r;
+  s->arg[2189] = &s->glue.sensors.p_a_cylinder_16;
+  s->arg[2190] = &s->glue.sensors.p_b_cylinder_16;
+  s->arg[2191] = &s->glue.sensors.p_s;
+  s->arg[2192] = &s->glue.sensors.p_t;
+  s->arg[2193] = &s->primed;
+  s->arg[2194] = &s->cylinder_16.f_pr_previous;
+  s->arg[2195] = &s->cylinder_16.df_pr_previous;
+  s->arg[2196] = &p->cylinder_16.mount_a;
+  s->arg[2197] = &p->cylinder_16.mount_b;
+  s->arg[2198] = &p->cylinder_16.mount_phi0;
+  s->arg[2199] = &p->cylinder_16.closed_length;
+  s->arg[2200] = &p->cylinder_16.jacobian_sign;
+  s->arg[2201] = &p->cylinder_16.jacobian_min;
+  s->arg[2202] = &p->cylinder_16.area_a;
+  s->arg[2203] = &p->cylinder_16.area_b;
+  s->arg[2204] = &p->cylinder_16.stroke;
+  s->arg[2205] = &p->cylinder_16.dead_volume_a;
+  s->arg[2206] = &p->cylinder_16.dead_volume_b;
+  s->arg[2207] = p->cylinder_16.valve_coefficients;
+  s->arg[2208] = &p->cylinder_16.force_gain;
+  s->arg[2209] = &p->cylinder_16.velocity_gain;
+  s->arg[2210] = &p->cylinder_16.friction_smoothing;
+  s->arg[2211] = p->cylinder_16.friction;
+  s->arg[2212] = &p->cylinder_16.friction_adapt;
+  s->arg[2213] = p->cylinder_16.friction_rate_dt;
+  s->arg[2214] = p->cylinder_16.friction_lower;
+  s->arg[2215] = p->cylinder_16.friction_upper;
+  s->arg[2217] = &p->cylinder_16.cylinder_adapt;
+  s->arg[2218] = p->cylinder_16.cylinder_rate_dt;
+  s->arg[2219] = p->cylinder_16.cylinder_lower;
+  s->arg[2220] = p->cylinder_16.cylinder_upper;
+  s->arg[2221] = &p->cylinder_16.sample_time;
+  s->arg[2222] = &p->cylinder_16.derivative_filter;
+  s->arg[2223] = &p->cylinder_16.pressure_margin;
+  s->arg[2224] = &p->cylinder_16.stroke_margin;
+  s->res[762] = &s->buffers.cylinder_16.u;
+  s->res[763] = &s->buffers.cylinder_16.f_pr;
+  s->res[764] = &s->buffers.cylinder_16.f_p;
+  s->res[765] = &s->buffers.cylinder_16.x;
+  s->res[766] = &s->buffers.cylinder_16.dx_r;
+  s->res[767] = s->buffers.cylinder_16.flags;
+  s->res[768] = &s->buffers.cylinder_16.f_pr_next;
+  s->res[769] = &s->buffers.cylinder_16.df_pr_next;
+  s->res[770] = s->buffers.cylinder_16.s_friction;
+  s->res[771] = s->buffers.cylinder_16.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_17_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[2225] = &s->glue.sensors.q_joint_17;
+  s->arg[2226] = &s->glue.sensors.dq_joint_17;
+  s->arg[2227] = &s->buffers.references.dq_r_joint_17;
+  s->arg[2228] = &s->buffers.references.ddq_r_joint_17;
+  s->arg[2229] = &s->buffers.link_17.tau_r;
+  s->arg[2230] = &s->glue.sensors.p_a_cylinder_17;
+  s->arg[2231] = &s->glue.sensors.p_b_cylinder_17;
+  s->arg[2232] = &s->glue.sensors.p_s;
+  s->arg[2233] = &s->glue.sensors.p_t;
+  s->arg[2234] = &s->primed;
+  s->arg[2235] = &s->cylinder_17.f_pr_previous;
+  s->arg[2236] = &s->cylinder_17.df_pr_previous;
+  s->arg[2237] = &p->cylinder_17.mount_a;
+  s->arg[2238] = &p->cylinder_17.mount_b;
+  s->arg[2239] = &p->cylinder_17.mount_phi0;
+  s->arg[2240] = &p->cylinder_17.closed_length;
+  s->arg[2241] = &p->cylinder_17.jacobian_sign;
+  s->arg[2242] = &p->cylinder_17.jacobian_min;
+  s->arg[2243] = &p->cylinder_17.area_a;
+  s->arg[2244] = &p->cylinder_17.area_b;
+  s->arg[2245] = &p->cylinder_17.stroke;
+  s->arg[2246] = &p->cylinder_17.dead_volume_a;
+  s->arg[2247] = &p->cylinder_17.dead_volume_b;
+  s->arg[2248] = p->cylinder_17.valve_coefficients;
+  s->arg[2249] = &p->cylinder_17.force_gain;
+  s->arg[2250] = &p->cylinder_17.velocity_gain;
+  s->arg[2251] = &p->cylinder_17.friction_smoothing;
+  s->arg[2252] = s->cylinder_17.friction_hat;
+  s->arg[2253] = &p->cylinder_17.friction_adapt;
+  s->arg[2254] = p->cylinder_17.friction_rate_dt;
+  s->arg[2255] = p->cylinder_17.friction_lower;
+  s->arg[2256] = p->cylinder_17.friction_upper;
+  s->arg[2258] = &p->cylinder_17.cylinder_adapt;
+  s->arg[2259] = p->cylinder_17.cylinder_rate_dt;
+  s->arg[2260] = p->cylinder_17.cylinder_lower;
+  s->arg[2261] = p->cylinder_17.cylinder_upper;
+  s->arg[2262] = &p->cylinder_17.sample_time;
+  s->arg[2263] = &p->cylinder_17.derivative_filter;
+  s->arg[2264] = &p->cylinder_17.pressure_margin;
+  s->arg[2265] = &p->cylinder_17.stroke_margin;
+  s->res[772] = &s->buffers.cylinder_17.u;
+  s->res[773] = &s->buffers.cylinder_17.f_pr;
+  s->res[774] = &s->buffers.cylinder_17.f_p;
+  s->res[775] = &s->buffers.cylinder_17.x;
+  s->res[776] = &s->buffers.cylinder_17.dx_r;
+  s->res[777] = s->buffers.cylinder_17.flags;
+  s->res[778] = &s->buffers.cylinder_17.f_pr_next;
+  s->res[779] = &s->buffers.cylinder_17.df_pr_next;
+  s->res[780] = s->buffers.cylinder_17.s_friction;
+  s->res[781] = s->buffers.cylinder_17.s_cylinder;
+  s->res[782] = s->buffers.cylinder_17.friction_next;
   /* control kernel of cylinder_17_control, running cylinder_01_control's code (identical C) */
-  s->arg[1401] = &s->glue.sensors.q_joint_17;
-  s->arg[1402] = &s->glue.sensors.dq_joint_17;
-  s->arg[1403] = &s->buffers.references.dq_r_joint_17;
-  s->arg[1404] = &s->buffers.references.ddq_r_joint_17;
-  s->arg[1405] = &s->buffers.link_17.tau_r;
-  s->arg[1406] = &s->glue.sensors.p_a_cylinder_17;
-  s->arg[1407] = &s->glue.sensors.p_b_cylinder_17;
-  s->arg[1408] = &s->glue.sensors.p_s;
-  s->arg[1409] = &s->glue.sensors.p_t;
-  s->arg[1410] = &s->primed;
-  s->arg[1411] = &s->cylinder_17.f_pr_previous;
-  s->arg[1412] = &s->cylinder_17.df_pr_previous;
-  s->arg[1413] = &p->cylinder_17.mount_a;
-  s->arg[1414] = &p->cylinder_17.mount_b;
-  s->arg[1415] = &p->cylinder_17.mount_phi0;
-  s->arg[1416] = &p->cylinder_17.closed_length;
-  s->arg[1417] = &p->cylinder_17.jacobian_sign;
-  s->arg[1418] = &p->cylinder_17.jacobian_min;
-  s->arg[1419] = &p->cylinder_17.area_a;
-  s->arg[1420] = &p->cylinder_17.area_b;
-  s->arg[1421] = &p->cylinder_17.stroke;
-  s->arg[1422] = &p->cylinder_17.dead_volume_a;
-  s->arg[1423] = &p->cylinder_17.dead_volume_b;
-  s->arg[1424] = p->cylinder_17.valve_coefficients;
-  s->arg[1425] = &p->cylinder_17.force_gain;
-  s->arg[1426] = &p->cylinder_17.velocity_gain;
-  s->arg[1427] = &p->cylinder_17.friction_smoothing;
-  s->arg[1429] = &p->cylinder_17.friction_adapt;
-  s->arg[1430] = p->cylinder_17.friction_rate_dt;
-  s->arg[1431] = p->cylinder_17.friction_lower;
-  s->arg[1432] = p->cylinder_17.friction_upper;
-  s->arg[1434] = &p->cylinder_17.cylinder_adapt;
-  s->arg[1435] = p->cylinder_17.cylinder_rate_dt;
-  s->arg[1436] = p->cylinder_17.cylinder_lower;
-  s->arg[1437] = p->cylinder_17.cylinder_upper;
-  s->arg[1438] = &p->cylinder_17.sample_time;
-  s->arg[1439] = &p->cylinder_17.derivative_filter;
-  s->arg[1440] = &p->cylinder_17.pressure_margin;
-  s->arg[1441] = &p->cylinder_17.stroke_margin;
-  s->res[452] = &s->buffers.cylinder_17.u;
-  s->res[453] = &s->buffers.cylinder_17.f_pr;
-  s->res[454] = &s->buffers.cylinder_17.f_p;
-  s->res[455] = &s->buffers.cylinder_17.x;
-  s->res[456] = &s->buffers.cylinder_17.dx_r;
-  s->res[457] = s->buffers.cylinder_17.flags;
-  s->res[458] = &s->buffers.cylinder_17.f_pr_next;
-  s->res[459] = &s->buffers.cylinder_17.df_pr_next;
-  s->res[460] = s->buffers.cylinder_17.s_friction;
-  s->res[461] = s->buffers.cylinder_17.s_cylinder;
+  s->arg[2266] = &s->glue.sensors.q_joint_17;
+  s->arg[2267] = &s->glue.sensors.dq_joint_17;
+  s->arg[2268] = &s->buffers.references.dq_r_joint_17;
+  s->arg[2269] = &s->buffers.references.ddq_r_joint_17;
+  s->arg[2270] = &s->buffers.link_17.tau_r;
+  s->arg[2271] = &s->glue.sensors.p_a_cylinder_17;
+  s->arg[2272] = &s->glue.sensors.p_b_cylinder_17;
+  s->arg[2273] = &s->glue.sensors.p_s;
+  s->arg[2274] = &s->glue.sensors.p_t;
+  s->arg[2275] = &s->primed;
+  s->arg[2276] = &s->cylinder_17.f_pr_previous;
+  s->arg[2277] = &s->cylinder_17.df_pr_previous;
+  s->arg[2278] = &p->cylinder_17.mount_a;
+  s->arg[2279] = &p->cylinder_17.mount_b;
+  s->arg[2280] = &p->cylinder_17.mount_phi0;
+  s->arg[2281] = &p->cylinder_17.closed_length;
+  s->arg[2282] = &p->cylinder_17.jacobian_sign;
+  s->arg[2283] = &p->cylinder_17.jacobian_min;
+  s->arg[2284] = &p->cylinder_17.area_a;
+  s->arg[2285] = &p->cylinder_17.area_b;
+  s->arg[2286] = &p->cylinder_17.stroke;
+  s->arg[2287] = &p->cylinder_17.dead_volume_a;
+  s->arg[2288] = &p->cylinder_17.dead_volume_b;
+  s->arg[2289] = p->cylinder_17.valve_coefficients;
+  s->arg[2290] = &p->cylinder_17.force_gain;
+  s->arg[2291] = &p->cylinder_17.velocity_gain;
+  s->arg[2292] = &p->cylinder_17.friction_smoothing;
+  s->arg[2293] = p->cylinder_17.friction;
+  s->arg[2294] = &p->cylinder_17.friction_adapt;
+  s->arg[2295] = p->cylinder_17.friction_rate_dt;
+  s->arg[2296] = p->cylinder_17.friction_lower;
+  s->arg[2297] = p->cylinder_17.friction_upper;
+  s->arg[2299] = &p->cylinder_17.cylinder_adapt;
+  s->arg[2300] = p->cylinder_17.cylinder_rate_dt;
+  s->arg[2301] = p->cylinder_17.cylinder_lower;
+  s->arg[2302] = p->cylinder_17.cylinder_upper;
+  s->arg[2303] = &p->cylinder_17.sample_time;
+  s->arg[2304] = &p->cylinder_17.derivative_filter;
+  s->arg[2305] = &p->cylinder_17.pressure_margin;
+  s->arg[2306] = &p->cylinder_17.stroke_margin;
+  s->res[783] = &s->buffers.cylinder_17.u;
+  s->res[784] = &s->buffers.cylinder_17.f_pr;
+  s->res[785] = &s->buffers.cylinder_17.f_p;
+  s->res[786] = &s->buffers.cylinder_17.x;
+  s->res[787] = &s->buffers.cylinder_17.dx_r;
+  s->res[788] = s->buffers.cylinder_17.flags;
+  s->res[789] = &s->buffers.cylinder_17.f_pr_next;
+  s->res[790] = &s->buffers.cylinder_17.df_pr_next;
+  s->res[791] = s->buffers.cylinder_17.s_friction;
+  s->res[792] = s->buffers.cylinder_17.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_18_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[2307] = &s->glue.sensors.q_joint_18;
+  s->arg[2308] = &s->glue.sensors.dq_joint_18;
+  s->arg[2309] = &s->buffers.references.dq_r_joint_18;
+  s->arg[2310] = &s->buffers.references.ddq_r_joint_18;
+  s->arg[2311] = &s->buffers.link_18.tau_r;
+  s->arg[2312] = &s->glue.sensors.p_a_cylinder_18;
+  s->arg[2313] = &s->glue.sensors.p_b_cylinder_18;
+  s->arg[2314] = &s->glue.sensors.p_s;
+  s->arg[2315] = &s->glue.sensors.p_t;
+  s->arg[2316] = &s->primed;
+  s->arg[2317] = &s->cylinder_18.f_pr_previous;
+  s->arg[2318] = &s->cylinder_18.df_pr_previous;
+  s->arg[2319] = &p->cylinder_18.mount_a;
+  s->arg[2320] = &p->cylinder_18.mount_b;
+  s->arg[2321] = &p->cylinder_18.mount_phi0;
+  s->arg[2322] = &p->cylinder_18.closed_length;
+  s->arg[2323] = &p->cylinder_18.jacobian_sign;
+  s->arg[2324] = &p->cylinder_18.jacobian_min;
+  s->arg[2325] = &p->cylinder_18.area_a;
+  s->arg[2326] = &p->cylinder_18.area_b;
+  s->arg[2327] = &p->cylinder_18.stroke;
+  s->arg[2328] = &p->cylinder_18.dead_volume_a;
+  s->arg[2329] = &p->cylinder_18.dead_volume_b;
+  s->arg[2330] = p->cylinder_18.valve_coefficients;
+  s->arg[2331] = &p->cylinder_18.force_gain;
+  s->arg[2332] = &p->cylinder_18.velocity_gain;
+  s->arg[2333] = &p->cylinder_18.friction_smoothing;
+  s->arg[2334] = s->cylinder_18.friction_hat;
+  s->arg[2335] = &p->cylinder_18.friction_adapt;
+  s->arg[2336] = p->cylinder_18.friction_rate_dt;
+  s->arg[2337] = p->cylinder_18.friction_lower;
+  s->arg[2338] = p->cylinder_18.friction_upper;
+  s->arg[2340] = &p->cylinder_18.cylinder_adapt;
+  s->arg[2341] = p->cylinder_18.cylinder_rate_dt;
+  s->arg[2342] = p->cylinder_18.cylinder_lower;
+  s->arg[2343] = p->cylinder_18.cylinder_upper;
+  s->arg[2344] = &p->cylinder_18.sample_time;
+  s->arg[2345] = &p->cylinder_18.derivative_filter;
+  s->arg[2346] = &p->cylinder_18.pressure_margin;
+  s->arg[2347] = &p->cylinder_18.stroke_margin;
+  s->res[793] = &s->buffers.cylinder_18.u;
+  s->res[794] = &s->buffers.cylinder_18.f_pr;
+  s->res[795] = &s->buffers.cylinder_18.f_p;
+  s->res[796] = &s->buffers.cylinder_18.x;
+  s->res[797] = &s->buffers.cylinder_18.dx_r;
+  s->res[798] = s->buffers.cylinder_18.flags;
+  s->res[799] = &s->buffers.cylinder_18.f_pr_next;
+  s->res[800] = &s->buffers.cylinder_18.df_pr_next;
+  s->res[801] = s->buffers.cylinder_18.s_friction;
+  s->res[802] = s->buffers.cylinder_18.s_cylinder;
+  s->res[803] = s->buffers.cylinder_18.friction_next;
   /* control kernel of cylinder_18_control, running cylinder_01_control's code (identical C) */
-  s->arg[1442] = &s->glue.sensors.q_joint_18;
-  s->arg[1443] = &s->glue.sensors.dq_joint_18;
-  s->arg[1444] = &s->buffers.references.dq_r_joint_18;
-  s->arg[1445] = &s->buffers.references.ddq_r_joint_18;
-  s->arg[1446] = &s->buffers.link_18.tau_r;
-  s->arg[1447] = &s->glue.sensors.p_a_cylinder_18;
-  s->arg[1448] = &s->glue.sensors.p_b_cylinder_18;
-  s->arg[1449] = &s->glue.sensors.p_s;
-  s->arg[1450] = &s->glue.sensors.p_t;
-  s->arg[1451] = &s->primed;
-  s->arg[1452] = &s->cylinder_18.f_pr_previous;
-  s->arg[1453] = &s->cylinder_18.df_pr_previous;
-  s->arg[1454] = &p->cylinder_18.mount_a;
-  s->arg[1455] = &p->cylinder_18.mount_b;
-  s->arg[1456] = &p->cylinder_18.mount_phi0;
-  s->arg[1457] = &p->cylinder_18.closed_length;
-  s->arg[1458] = &p->cylinder_18.jacobian_sign;
-  s->arg[1459] = &p->cylinder_18.jacobian_min;
-  s->arg[1460] = &p->cylinder_18.area_a;
-  s->arg[1461] = &p->cylinder_18.area_b;
-  s->arg[1462] = &p->cylinder_18.stroke;
-  s->arg[1463] = &p->cylinder_18.dead_volume_a;
-  s->arg[1464] = &p->cylinder_18.dead_volume_b;
-  s->arg[1465] = p->cylinder_18.valve_coefficients;
-  s->arg[1466] = &p->cylinder_18.force_gain;
-  s->arg[1467] = &p->cylinder_18.velocity_gain;
-  s->arg[1468] = &p->cylinder_18.friction_smoothing;
-  s->arg[1470] = &p->cylinder_18.friction_adapt;
-  s->arg[1471] = p->cylinder_18.friction_rate_dt;
-  s->arg[1472] = p->cylinder_18.friction_lower;
-  s->arg[1473] = p->cylinder_18.friction_upper;
-  s->arg[1475] = &p->cylinder_18.cylinder_adapt;
-  s->arg[1476] = p->cylinder_18.cylinder_rate_dt;
-  s->arg[1477] = p->cylinder_18.cylinder_lower;
-  s->arg[1478] = p->cylinder_18.cylinder_upper;
-  s->arg[1479] = &p->cylinder_18.sample_time;
-  s->arg[1480] = &p->cylinder_18.derivative_filter;
-  s->arg[1481] = &p->cylinder_18.pressure_margin;
-  s->arg[1482] = &p->cylinder_18.stroke_margin;
-  s->res[462] = &s->buffers.cylinder_18.u;
-  s->res[463] = &s->buffers.cylinder_18.f_pr;
-  s->res[464] = &s->buffers.cylinder_18.f_p;
-  s->res[465] = &s->buffers.cylinder_18.x;
-  s->res[466] = &s->buffers.cylinder_18.dx_r;
-  s->res[467] = s->buffers.cylinder_18.flags;
-  s->res[468] = &s->buffers.cylinder_18.f_pr_next;
-  s->res[469] = &s->buffers.cylinder_18.df_pr_next;
-  s->res[470] = s->buffers.cylinder_18.s_friction;
-  s->res[471] = s->buffers.cylinder_18.s_cylinder;
+  s->arg[2348] = &s->glue.sensors.q_joint_18;
+  s->arg[2349] = &s->glue.sensors.dq_joint_18;
+  s->arg[2350] = &s->buffers.references.dq_r_joint_18;
+  s->arg[2351] = &s->buffers.references.ddq_r_joint_18;
+  s->arg[2352] = &s->buffers.link_18.tau_r;
+  s->arg[2353] = &s->glue.sensors.p_a_cylinder_18;
+  s->arg[2354] = &s->glue.sensors.p_b_cylinder_18;
+  s->arg[2355] = &s->glue.sensors.p_s;
+  s->arg[2356] = &s->glue.sensors.p_t;
+  s->arg[2357] = &s->primed;
+  s->arg[2358] = &s->cylinder_18.f_pr_previous;
+  s->arg[2359] = &s->cylinder_18.df_pr_previous;
+  s->arg[2360] = &p->cylinder_18.mount_a;
+  s->arg[2361] = &p->cylinder_18.mount_b;
+  s->arg[2362] = &p->cylinder_18.mount_phi0;
+  s->arg[2363] = &p->cylinder_18.closed_length;
+  s->arg[2364] = &p->cylinder_18.jacobian_sign;
+  s->arg[2365] = &p->cylinder_18.jacobian_min;
+  s->arg[2366] = &p->cylinder_18.area_a;
+  s->arg[2367] = &p->cylinder_18.area_b;
+  s->arg[2368] = &p->cylinder_18.stroke;
+  s->arg[2369] = &p->cylinder_18.dead_volume_a;
+  s->arg[2370] = &p->cylinder_18.dead_volume_b;
+  s->arg[2371] = p->cylinder_18.valve_coefficients;
+  s->arg[2372] = &p->cylinder_18.force_gain;
+  s->arg[2373] = &p->cylinder_18.velocity_gain;
+  s->arg[2374] = &p->cylinder_18.friction_smoothing;
+  s->arg[2375] = p->cylinder_18.friction;
+  s->arg[2376] = &p->cylinder_18.friction_adapt;
+  s->arg[2377] = p->cylinder_18.friction_rate_dt;
+  s->arg[2378] = p->cylinder_18.friction_lower;
+  s->arg[2379] = p->cylinder_18.friction_upper;
+  s->arg[2381] = &p->cylinder_18.cylinder_adapt;
+  s->arg[2382] = p->cylinder_18.cylinder_rate_dt;
+  s->arg[2383] = p->cylinder_18.cylinder_lower;
+  s->arg[2384] = p->cylinder_18.cylinder_upper;
+  s->arg[2385] = &p->cylinder_18.sample_time;
+  s->arg[2386] = &p->cylinder_18.derivative_filter;
+  s->arg[2387] = &p->cylinder_18.pressure_margin;
+  s->arg[2388] = &p->cylinder_18.stroke_margin;
+  s->res[804] = &s->buffers.cylinder_18.u;
+  s->res[805] = &s->buffers.cylinder_18.f_pr;
+  s->res[806] = &s->buffers.cylinder_18.f_p;
+  s->res[807] = &s->buffers.cylinder_18.x;
+  s->res[808] = &s->buffers.cylinder_18.dx_r;
+  s->res[809] = s->buffers.cylinder_18.flags;
+  s->res[810] = &s->buffers.cylinder_18.f_pr_next;
+  s->res[811] = &s->buffers.cylinder_18.df_pr_next;
+  s->res[812] = s->buffers.cylinder_18.s_friction;
+  s->res[813] = s->buffers.cylinder_18.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_19_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[2389] = &s->glue.sensors.q_joint_19;
+  s->arg[2390] = &s->glue.sensors.dq_joint_19;
+  s->arg[2391] = &s->buffers.references.dq_r_joint_19;
+  s->arg[2392] = &s->buffers.references.ddq_r_joint_19;
+  s->arg[2393] = &s->buffers.link_19.tau_r;
+  s->arg[2394] = &s->glue.sensors.p_a_cylinder_19;
+  s->arg[2395] = &s->glue.sensors.p_b_cylinder_19;
+  s->arg[2396] = &s->glue.sensors.p_s;
+  s->arg[2397] = &s->glue.sensors.p_t;
+  s->arg[2398] = &s->primed;
+  s->arg[2399] = &s->cylinder_19.f_pr_previous;
+  s->arg[2400] = &s->cylinder_19.df_pr_previous;
+  s->arg[2401] = &p->cylinder_19.mount_a;
+  s->arg[2402] = &p->cylinder_19.mount_b;
+  s->arg[2403] = &p->cylinder_19.mount_phi0;
+  s->arg[2404] = &p->cylinder_19.closed_length;
+  s->arg[2405] = &p->cylinder_19.jacobian_sign;
+  s->arg[2406] = &p->cylinder_19.jacobian_min;
+  s->arg[2407] = &p->cylinder_19.area_a;
+  s->arg[2408] = &p->cylinder_19.area_b;
+  s->arg[2409] = &p->cylinder_19.stroke;
+  s->arg[2410] = &p->cylinder_19.dead_volume_a;
+  s->arg[2411] = &p->cylinder_19.dead_volume_b;
+  s->arg[2412] = p->cylinder_19.valve_coefficients;
+  s->arg[2413] = &p->cylinder_19.force_gain;
+  s->arg[2414] = &p->cylinder_19.velocity_gain;
+  s->arg[2415] = &p->cylinder_19.friction_smoothing;
+  s->arg[2416] = s->cylinder_19.friction_hat;
+  s->arg[2417] = &p->cylinder_19.friction_adapt;
+  s->arg[2418] = p->cylinder_19.friction_rate_dt;
+  s->arg[2419] = p->cylinder_19.friction_lower;
+  s->arg[2420] = p->cylinder_19.friction_upper;
+  s->arg[2422] = &p->cylinder_19.cylinder_adapt;
+  s->arg[2423] = p->cylinder_19.cylinder_rate_dt;
+  s->arg[2424] = p->cylinder_19.cylinder_lower;
+  s->arg[2425] = p->cylinder_19.cylinder_upper;
+  s->arg[2426] = &p->cylinder_19.sample_time;
+  s->arg[2427] = &p->cylinder_19.derivative_filter;
+  s->arg[2428] = &p->cylinder_19.pressure_margin;
+  s->arg[2429] = &p->cylinder_19.stroke_margin;
+  s->res[814] = &s->buffers.cylinder_19.u;
+  s->res[815] = &s->buffers.cylinder_19.f_pr;
+  s->res[816] = &s->buffers.cylinder_19.f_p;
+  s->res[817] = &s->buffers.cylinder_19.x;
+  s->res[818] = &s->buffers.cylinder_19.dx_r;
+  s->res[819] = s->buffers.cylinder_19.flags;
+  s->res[820] = &s->buffers.cylinder_19.f_pr_next;
+  s->res[821] = &s->buffers.cylinder_19.df_pr_next;
+  s->res[822] = s->buffers.cylinder_19.s_friction;
+  s->res[823] = s->buffers.cylinder_19.s_cylinder;
+  s->res[824] = s->buffers.cylinder_19.friction_next;
   /* control kernel of cylinder_19_control, running cylinder_01_control's code (identical C) */
-  s->arg[1483] = &s->glue.sensors.q_joint_19;
-  s->arg[1484] = &s->glue.sensors.dq_joint_19;
-  s->arg[1485] = &s->buffers.references.dq_r_joint_19;
-  s->arg[1486] = &s->buffers.references.ddq_r_joint_19;
-  s->arg[1487] = &s->buffers.link_19.tau_r;
-  s->arg[1488] = &s->glue.sensors.p_a_cylinder_19;
-  s->arg[1489] = &s->glue.sensors.p_b_cylinder_19;
-  s->arg[1490] = &s->glue.sensors.p_s;
-  s->arg[1491] = &s->glue.sensors.p_t;
-  s->arg[1492] = &s->primed;
-  s->arg[1493] = &s->cylinder_19.f_pr_previous;
-  s->arg[1494] = &s->cylinder_19.df_pr_previous;
-  s->arg[1495] = &p->cylinder_19.mount_a;
-  s->arg[1496] = &p->cylinder_19.mount_b;
-  s->arg[1497] = &p->cylinder_19.mount_phi0;
-  s->arg[1498] = &p->cylinder_19.closed_length;
-  s->arg[1499] = &p->cylinder_19.jacobian_sign;
-  s->arg[1500] = &p->cylinder_19.jacobian_min;
-  s->arg[1501] = &p->cylinder_19.area_a;
-  s->arg[1502] = &p->cylinder_19.area_b;
-  s->arg[1503] = &p->cylinder_19.stroke;
-  s->arg[1504] = &p->cylinder_19.dead_volume_a;
-  s->arg[1505] = &p->cylinder_19.dead_volume_b;
-  s->arg[1506] = p->cylinder_19.valve_coefficients;
-  s->arg[1507] = &p->cylinder_19.force_gain;
-  s->arg[1508] = &p->cylinder_19.velocity_gain;
-  s->arg[1509] = &p->cylinder_19.friction_smoothing;
-  s->arg[1511] = &p->cylinder_19.friction_adapt;
-  s->arg[1512] = p->cylinder_19.friction_rate_dt;
-  s->arg[1513] = p->cylinder_19.friction_lower;
-  s->arg[1514] = p->cylinder_19.friction_upper;
-  s->arg[1516] = &p->cylinder_19.cylinder_adapt;
-  s->arg[1517] = p->cylinder_19.cylinder_rate_dt;
-  s->arg[1518] = p->cylinder_19.cylinder_lower;
-  s->arg[1519] = p->cylinder_19.cylinder_upper;
-  s->arg[1520] = &p->cylinder_19.sample_time;
-  s->arg[1521] = &p->cylinder_19.derivative_filter;
-  s->arg[1522] = &p->cylinder_19.pressure_margin;
-  s->arg[1523] = &p->cylinder_19.stroke_margin;
-  s->res[472] = &s->buffers.cylinder_19.u;
-  s->res[473] = &s->buffers.cylinder_19.f_pr;
-  s->res[474] = &s->buffers.cylinder_19.f_p;
-  s->res[475] = &s->buffers.cylinder_19.x;
-  s->res[476] = &s->buffers.cylinder_19.dx_r;
-  s->res[477] = s->buffers.cylinder_19.flags;
-  s->res[478] = &s->buffers.cylinder_19.f_pr_next;
-  s->res[479] = &s->buffers.cylinder_19.df_pr_next;
-  s->res[480] = s->buffers.cylinder_19.s_friction;
-  s->res[481] = s->buffers.cylinder_19.s_cylinder;
+  s->arg[2430] = &s->glue.sensors.q_joint_19;
+  s->arg[2431] = &s->glue.sensors.dq_joint_19;
+  s->arg[2432] = &s->buffers.references.dq_r_joint_19;
+  s->arg[2433] = &s->buffers.references.ddq_r_joint_19;
+  s->arg[2434] = &s->buffers.link_19.tau_r;
+  s->arg[2435] = &s->glue.sensors.p_a_cylinder_19;
+  s->arg[2436] = &s->glue.sensors.p_b_cylinder_19;
+  s->arg[2437] = &s->glue.sensors.p_s;
+  s->arg[2438] = &s->glue.sensors.p_t;
+  s->arg[2439] = &s->primed;
+  s->arg[2440] = &s->cylinder_19.f_pr_previous;
+  s->arg[2441] = &s->cylinder_19.df_pr_previous;
+  s->arg[2442] = &p->cylinder_19.mount_a;
+  s->arg[2443] = &p->cylinder_19.mount_b;
+  s->arg[2444] = &p->cylinder_19.mount_phi0;
+  s->arg[2445] = &p->cylinder_19.closed_length;
+  s->arg[2446] = &p->cylinder_19.jacobian_sign;
+  s->arg[2447] = &p->cylinder_19.jacobian_min;
+  s->arg[2448] = &p->cylinder_19.area_a;
+  s->arg[2449] = &p->cylinder_19.area_b;
+  s->arg[2450] = &p->cylinder_19.stroke;
+  s->arg[2451] = &p->cylinder_19.dead_volume_a;
+  s->arg[2452] = &p->cylinder_19.dead_volume_b;
+  s->arg[2453] = p->cylinder_19.valve_coefficients;
+  s->arg[2454] = &p->cylinder_19.force_gain;
+  s->arg[2455] = &p->cylinder_19.velocity_gain;
+  s->arg[2456] = &p->cylinder_19.friction_smoothing;
+  s->arg[2457] = p->cylinder_19.friction;
+  s->arg[2458] = &p->cylinder_19.friction_adapt;
+  s->arg[2459] = p->cylinder_19.friction_rate_dt;
+  s->arg[2460] = p->cylinder_19.friction_lower;
+  s->arg[2461] = p->cylinder_19.friction_upper;
+  s->arg[2463] = &p->cylinder_19.cylinder_adapt;
+  s->arg[2464] = p->cylinder_19.cylinder_rate_dt;
+  s->arg[2465] = p->cylinder_19.cylinder_lower;
+  s->arg[2466] = p->cylinder_19.cylinder_upper;
+  s->arg[2467] = &p->cylinder_19.sample_time;
+  s->arg[2468] = &p->cylinder_19.derivative_filter;
+  s->arg[2469] = &p->cylinder_19.pressure_margin;
+  s->arg[2470] = &p->cylinder_19.stroke_margin;
+  s->res[825] = &s->buffers.cylinder_19.u;
+  s->res[826] = &s->buffers.cylinder_19.f_pr;
+  s->res[827] = &s->buffers.cylinder_19.f_p;
+  s->res[828] = &s->buffers.cylinder_19.x;
+  s->res[829] = &s->buffers.cylinder_19.dx_r;
+  s->res[830] = s->buffers.cylinder_19.flags;
+  s->res[831] = &s->buffers.cylinder_19.f_pr_next;
+  s->res[832] = &s->buffers.cylinder_19.df_pr_next;
+  s->res[833] = s->buffers.cylinder_19.s_friction;
+  s->res[834] = s->buffers.cylinder_19.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_20_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[2471] = &s->glue.sensors.q_joint_20;
+  s->arg[2472] = &s->glue.sensors.dq_joint_20;
+  s->arg[2473] = &s->buffers.references.dq_r_joint_20;
+  s->arg[2474] = &s->buffers.references.ddq_r_joint_20;
+  s->arg[2475] = &s->buffers.link_20.tau_r;
+  s->arg[2476] = &s->glue.sensors.p_a_cylinder_20;
+  s->arg[2477] = &s->glue.sensors.p_b_cylinder_20;
+  s->arg[2478] = &s->glue.sensors.p_s;
+  s->arg[2479] = &s->glue.sensors.p_t;
+  s->arg[2480] = &s->primed;
+  s->arg[2481] = &s->cylinder_20.f_pr_previous;
+  s->arg[2482] = &s->cylinder_20.df_pr_previous;
+  s->arg[2483] = &p->cylinder_20.mount_a;
+  s->arg[2484] = &p->cylinder_20.mount_b;
+  s->arg[2485] = &p->cylinder_20.mount_phi0;
+  s->arg[2486] = &p->cylinder_20.closed_length;
+  s->arg[2487] = &p->cylinder_20.jacobian_sign;
+  s->arg[2488] = &p->cylinder_20.jacobian_min;
+  s->arg[2489] = &p->cylinder_20.area_a;
+  s->arg[2490] = &p->cylinder_20.area_b;
+  s->arg[2491] = &p->cylinder_20.stroke;
+  s->arg[2492] = &p->cylinder_20.dead_volume_a;
+  s->arg[2493] = &p->cylinder_20.dead_volume_b;
+  s->arg[2494] = p->cylinder_20.valve_coefficients;
+  s->arg[2495] = &p->cylinder_20.force_gain;
+  s->arg[2496] = &p->cylinder_20.velocity_gain;
+  s->arg[2497] = &p->cylinder_20.friction_smoothing;
+  s->arg[2498] = s->cylinder_20.friction_hat;
+  s->arg[2499] = &p->cylinder_20.friction_adapt;
+  s->arg[2500] = p->cylinder_20.friction_rate_dt;
+  s->arg[2501] = p->cylinder_20.friction_lower;
+  s->arg[2502] = p->cylinder_20.friction_upper;
+  s->arg[2504] = &p->cylinder_20.cylinder_adapt;
+  s->arg[2505] = p->cylinder_20.cylinder_rate_dt;
+  s->arg[2506] = p->cylinder_20.cylinder_lower;
+  s->arg[2507] = p->cylinder_20.cylinder_upper;
+  s->arg[2508] = &p->cylinder_20.sample_time;
+  s->arg[2509] = &p->cylinder_20.derivative_filter;
+  s->arg[2510] = &p->cylinder_20.pressure_margin;
+  s->arg[2511] = &p->cylinder_20.stroke_margin;
+  s->res[835] = &s->buffers.cylinder_20.u;
+  s->res[836] = &s->buffers.cylinder_20.f_pr;
+  s->res[837] = &s->buffers.cylinder_20.f_p;
+  s->res[838] = &s->buffers.cylinder_20.x;
+  s->res[839] = &s->buffers.cylinder_20.dx_r;
+  s->res[840] = s->buffers.cylinder_20.flags;
+  s->res[841] = &s->buffers.cylinder_20.f_pr_next;
+  s->res[842] = &s->buffers.cylinder_20.df_pr_next;
+  s->res[843] = s->buffers.cylinder_20.s_friction;
+  s->res[844] = s->buffers.cylinder_20.s_cylinder;
+  s->res[845] = s->buffers.cylinder_20.friction_next;
   /* control kernel of cylinder_20_control, running cylinder_01_control's code (identical C) */
-  s->arg[1524] = &s->glue.sensors.q_joint_20;
-  s->arg[1525] = &s->glue.sensors.dq_joint_20;
-  s->arg[1526] = &s->buffers.references.dq_r_joint_20;
-  s->arg[1527] = &s->buffers.references.ddq_r_joint_20;
-  s->arg[1528] = &s->buffers.link_20.tau_r;
-  s->arg[1529] = &s->glue.sensors.p_a_cylinder_20;
-  s->arg[1530] = &s->glue.sensors.p_b_cylinder_20;
-  s->arg[1531] = &s->glue.sensors.p_s;
-  s->arg[1532] = &s->glue.sensors.p_t;
-  s->arg[1533] = &s->primed;
-  s->arg[1534] = &s->cylinder_20.f_pr_previous;
-  s->arg[1535] = &s->cylinder_20.df_pr_previous;
-  s->arg[1536] = &p->cylinder_20.mount_a;
-  s->arg[1537] = &p->cylinder_20.mount_b;
-  s->arg[1538] = &p->cylinder_20.mount_phi0;
-  s->arg[1539] = &p->cylinder_20.closed_length;
-  s->arg[1540] = &p->cylinder_20.jacobian_sign;
-  s->arg[1541] = &p->cylinder_20.jacobian_min;
-  s->arg[1542] = &p->cylinder_20.area_a;
-  s->arg[1543] = &p->cylinder_20.area_b;
-  s->arg[1544] = &p->cylinder_20.stroke;
-  s->arg[1545] = &p->cylinder_20.dead_volume_a;
-  s->arg[1546] = &p->cylinder_20.dead_volume_b;
-  s->arg[1547] = p->cylinder_20.valve_coefficients;
-  s->arg[1548] = &p->cylinder_20.force_gain;
-  s->arg[1549] = &p->cylinder_20.velocity_gain;
-  s->arg[1550] = &p->cylinder_20.friction_smoothing;
-  s->arg[1552] = &p->cylinder_20.friction_adapt;
-  s->arg[1553] = p->cylinder_20.friction_rate_dt;
-  s->arg[1554] = p->cylinder_20.friction_lower;
-  s->arg[1555] = p->cylinder_20.friction_upper;
-  s->arg[1557] = &p->cylinder_20.cylinder_adapt;
-  s->arg[1558] = p->cylinder_20.cylinder_rate_dt;
-  s->arg[1559] = p->cylinder_20.cylinder_lower;
-  s->arg[1560] = p->cylinder_20.cylinder_upper;
-  s->arg[1561] = &p->cylinder_20.sample_time;
-  s->arg[1562] = &p->cylinder_20.derivative_filter;
-  s->arg[1563] = &p->cylinder_20.pressure_margin;
-  s->arg[1564] = &p->cylinder_20.stroke_margin;
-  s->res[482] = &s->buffers.cylinder_20.u;
-  s->res[483] = &s->buffers.cylinder_20.f_pr;
-  s->res[484] = &s->buffers.cylinder_20.f_p;
-  s->res[485] = &s->buffers.cylinder_20.x;
-  s->res[486] = &s->buffers.cylinder_20.dx_r;
-  s->res[487] = s->buffers.cylinder_20.flags;
-  s->res[488] = &s->buffers.cylinder_20.f_pr_next;
-  s->res[489] = &s->buffers.cylinder_20.df_pr_next;
-  s->res[490] = s->buffers.cylinder_20.s_friction;
-  s->res[491] = s->buffers.cylinder_20.s_cylinder;
+  s->arg[2512] = &s->glue.sensors.q_joint_20;
+  s->arg[2513] = &s->glue.sensors.dq_joint_20;
+  s->arg[2514] = &s->buffers.references.dq_r_joint_20;
+  s->arg[2515] = &s->buffers.references.ddq_r_joint_20;
+  s->arg[2516] = &s->buffers.link_20.tau_r;
+  s->arg[2517] = &s->glue.sensors.p_a_cylinder_20;
+  s->arg[2518] = &s->glue.sensors.p_b_cylinder_20;
+  s->arg[2519] = &s->glue.sensors.p_s;
+  s->arg[2520] = &s->glue.sensors.p_t;
+  s->arg[2521] = &s->primed;
+  s->arg[2522] = &s->cylinder_20.f_pr_previous;
+  s->arg[2523] = &s->cylinder_20.df_pr_previous;
+  s->arg[2524] = &p->cylinder_20.mount_a;
+  s->arg[2525] = &p->cylinder_20.mount_b;
+  s->arg[2526] = &p->cylinder_20.mount_phi0;
+  s->arg[2527] = &p->cylinder_20.closed_length;
+  s->arg[2528] = &p->cylinder_20.jacobian_sign;
+  s->arg[2529] = &p->cylinder_20.jacobian_min;
+  s->arg[2530] = &p->cylinder_20.area_a;
+  s->arg[2531] = &p->cylinder_20.area_b;
+  s->arg[2532] = &p->cylinder_20.stroke;
+  s->arg[2533] = &p->cylinder_20.dead_volume_a;
+  s->arg[2534] = &p->cylinder_20.dead_volume_b;
+  s->arg[2535] = p->cylinder_20.valve_coefficients;
+  s->arg[2536] = &p->cylinder_20.force_gain;
+  s->arg[2537] = &p->cylinder_20.velocity_gain;
+  s->arg[2538] = &p->cylinder_20.friction_smoothing;
+  s->arg[2539] = p->cylinder_20.friction;
+  s->arg[2540] = &p->cylinder_20.friction_adapt;
+  s->arg[2541] = p->cylinder_20.friction_rate_dt;
+  s->arg[2542] = p->cylinder_20.friction_lower;
+  s->arg[2543] = p->cylinder_20.friction_upper;
+  s->arg[2545] = &p->cylinder_20.cylinder_adapt;
+  s->arg[2546] = p->cylinder_20.cylinder_rate_dt;
+  s->arg[2547] = p->cylinder_20.cylinder_lower;
+  s->arg[2548] = p->cylinder_20.cylinder_upper;
+  s->arg[2549] = &p->cylinder_20.sample_time;
+  s->arg[2550] = &p->cylinder_20.derivative_filter;
+  s->arg[2551] = &p->cylinder_20.pressure_margin;
+  s->arg[2552] = &p->cylinder_20.stroke_margin;
+  s->res[846] = &s->buffers.cylinder_20.u;
+  s->res[847] = &s->buffers.cylinder_20.f_pr;
+  s->res[848] = &s->buffers.cylinder_20.f_p;
+  s->res[849] = &s->buffers.cylinder_20.x;
+  s->res[850] = &s->buffers.cylinder_20.dx_r;
+  s->res[851] = s->buffers.cylinder_20.flags;
+  s->res[852] = &s->buffers.cylinder_20.f_pr_next;
+  s->res[853] = &s->buffers.cylinder_20.df_pr_next;
+  s->res[854] = s->buffers.cylinder_20.s_friction;
+  s->res[855] = s->buffers.cylinder_20.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_21_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[2553] = &s->glue.sensors.q_joint_21;
+  s->arg[2554] = &s->glue.sensors.dq_joint_21;
+  s->arg[2555] = &s->buffers.references.dq_r_joint_21;
+  s->arg[2556] = &s->buffers.references.ddq_r_joint_21;
+  s->arg[2557] = &s->buffers.link_21.tau_r;
+  s->arg[2558] = &s->glue.sensors.p_a_cylinder_21;
+  s->arg[2559] = &s->glue.sensors.p_b_cylinder_21;
+  s->arg[2560] = &s->glue.sensors.p_s;
+  s->arg[2561] = &s->glue.sensors.p_t;
+  s->arg[2562] = &s->primed;
+  s->arg[2563] = &s->cylinder_21.f_pr_previous;
+  s->arg[2564] = &s->cylinder_21.df_pr_previous;
+  s->arg[2565] = &p->cylinder_21.mount_a;
+  s->arg[2566] = &p->cylinder_21.mount_b;
+  s->arg[2567] = &p->cylinder_21.mount_phi0;
+  s->arg[2568] = &p->cylinder_21.closed_length;
+  s->arg[2569] = &p->cylinder_21.jacobian_sign;
+  s->arg[2570] = &p->cylinder_21.jacobian_min;
+  s->arg[2571] = &p->cylinder_21.area_a;
+  s->arg[2572] = &p->cylinder_21.area_b;
+  s->arg[2573] = &p->cylinder_21.stroke;
+  s->arg[2574] = &p->cylinder_21.dead_volume_a;
+  s->arg[2575] = &p->cylinder_21.dead_volume_b;
+  s->arg[2576] = p->cylinder_21.valve_coefficients;
+  s->arg[2577] = &p->cylinder_21.force_gain;
+  s->arg[2578] = &p->cylinder_21.velocity_gain;
+  s->arg[2579] = &p->cylinder_21.friction_smoothing;
+  s->arg[2580] = s->cylinder_21.friction_hat;
+  s->arg[2581] = &p->cylinder_21.friction_adapt;
+  s->arg[2582] = p->cylinder_21.friction_rate_dt;
+  s->arg[2583] = p->cylinder_21.friction_lower;
+  s->arg[2584] = p->cylinder_21.friction_upper;
+  s->arg[2586] = &p->cylinder_21.cylinder_adapt;
+  s->arg[2587] = p->cylinder_21.cylinder_rate_dt;
+  s->arg[2588] = p->cylinder_21.cylinder_lower;
+  s->arg[2589] = p->cylinder_21.cylinder_upper;
+  s->arg[2590] = &p->cylinder_21.sample_time;
+  s->arg[2591] = &p->cylinder_21.derivative_filter;
+  s->arg[2592] = &p->cylinder_21.pressure_margin;
+  s->arg[2593] = &p->cylinder_21.stroke_margin;
+  s->res[856] = &s->buffers.cylinder_21.u;
+  s->res[857] = &s->buffers.cylinder_21.f_pr;
+  s->res[858] = &s->buffers.cylinder_21.f_p;
+  s->res[859] = &s->buffers.cylinder_21.x;
+  s->res[860] = &s->buffers.cylinder_21.dx_r;
+  s->res[861] = s->buffers.cylinder_21.flags;
+  s->res[862] = &s->buffers.cylinder_21.f_pr_next;
+  s->res[863] = &s->buffers.cylinder_21.df_pr_next;
+  s->res[864] = s->buffers.cylinder_21.s_friction;
+  s->res[865] = s->buffers.cylinder_21.s_cylinder;
+  s->res[866] = s->buffers.cylinder_21.friction_next;
   /* control kernel of cylinder_21_control, running cylinder_01_control's code (identical C) */
-  s->arg[1565] = &s->glue.sensors.q_joint_21;
-  s->arg[1566] = &s->glue.sensors.dq_joint_21;
-  s->arg[1567] = &s->buffers.references.dq_r_joint_21;
-  s->arg[1568] = &s->buffers.references.ddq_r_joint_21;
-  s->arg[1569] = &s->buffers.link_21.tau_r;
-  s->arg[1570] = &s->glue.sensors.p_a_cylinder_21;
-  s->arg[1571] = &s->glue.sensors.p_b_cylinder_21;
-  s->arg[1572] = &s->glue.sensors.p_s;
-  s->arg[1573] = &s->glue.sensors.p_t;
-  s->arg[1574] = &s->primed;
-  s->arg[1575] = &s->cylinder_21.f_pr_previous;
-  s->arg[1576] = &s->cylinder_21.df_pr_previous;
-  s->arg[1577] = &p->cylinder_21.mount_a;
-  s->arg[1578] = &p->cylinder_21.mount_b;
-  s->arg[1579] = &p->cylinder_21.mount_phi0;
-  s->arg[1580] = &p->cylinder_21.closed_length;
-  s->arg[1581] = &p->cylinder_21.jacobian_sign;
-  s->arg[1582] = &p->cylinder_21.jacobian_min;
-  s->arg[1583] = &p->cylinder_21.area_a;
-  s->arg[1584] = &p->cylinder_21.area_b;
-  s->arg[1585] = &p->cylinder_21.stroke;
-  s->arg[1586] = &p->cylinder_21.dead_volume_a;
-  s->arg[1587] = &p->cylinder_21.dead_volume_b;
-  s->arg[1588] = p->cylinder_21.valve_coefficients;
-  s->arg[1589] = &p->cylinder_21.force_gain;
-  s->arg[1590] = &p->cylinder_21.velocity_gain;
-  s->arg[1591] = &p->cylinder_21.friction_smoothing;
-  s->arg[1593] = &p->cylinder_21.friction_adapt;
-  s->arg[1594] = p->cylinder_21.friction_rate_dt;
-  s->arg[1595] = p->cylinder_21.friction_lower;
-  s->arg[1596] = p->cylinder_21.friction_upper;
-  s->arg[1598] = &p->cylinder_21.cylinder_adapt;
-  s->arg[1599] = p->cylinder_21.cylinder_rate_dt;
-  s->arg[1600] = p->cylinder_21.cylinder_lower;
-  s->arg[1601] = p->cylinder_21.cylinder_upper;
-  s->arg[1602] = &p->cylinder_21.sample_time;
-  s->arg[1603] = &p->cylinder_21.derivative_filter;
-  s->arg[1604] = &p->cylinder_21.pressure_margin;
-  s->arg[1605] = &p->cylinder_21.stroke_margin;
-  s->res[492] = &s->buffers.cylinder_21.u;
-  s->res[493] = &s->buffers.cylinder_21.f_pr;
-  s->res[494] = &s->buffers.cylinder_21.f_p;
-  s->res[495] = &s->buffers.cylinder_21.x;
-  s->res[496] = &s->buffers.cylinder_21.dx_r;
-  s->res[497] = s->buffers.cylinder_21.flags;
-  s->res[498] = &s->buffers.cylinder_21.f_pr_next;
-  s->res[499] = &s->buffers.cylinder_21.df_pr_next;
-  s->res[500] = s->buffers.cylinder_21.s_friction;
-  s->res[501] = s->buffers.cylinder_21.s_cylinder;
+  s->arg[2594] = &s->glue.sensors.q_joint_21;
+  s->arg[2595] = &s->glue.sensors.dq_joint_21;
+  s->arg[2596] = &s->buffers.references.dq_r_joint_21;
+  s->arg[2597] = &s->buffers.references.ddq_r_joint_21;
+  s->arg[2598] = &s->buffers.link_21.tau_r;
+  s->arg[2599] = &s->glue.sensors.p_a_cylinder_21;
+  s->arg[2600] = &s->glue.sensors.p_b_cylinder_21;
+  s->arg[2601] = &s->glue.sensors.p_s;
+  s->arg[2602] = &s->glue.sensors.p_t;
+  s->arg[2603] = &s->primed;
+  s->arg[2604] = &s->cylinder_21.f_pr_previous;
+  s->arg[2605] = &s->cylinder_21.df_pr_previous;
+  s->arg[2606] = &p->cylinder_21.mount_a;
+  s->arg[2607] = &p->cylinder_21.mount_b;
+  s->arg[2608] = &p->cylinder_21.mount_phi0;
+  s->arg[2609] = &p->cylinder_21.closed_length;
+  s->arg[2610] = &p->cylinder_21.jacobian_sign;
+  s->arg[2611] = &p->cylinder_21.jacobian_min;
+  s->arg[2612] = &p->cylinder_21.area_a;
+  s->arg[2613] = &p->cylinder_21.area_b;
+  s->arg[2614] = &p->cylinder_21.stroke;
+  s->arg[2615] = &p->cylinder_21.dead_volume_a;
+  s->arg[2616] = &p->cylinder_21.dead_volume_b;
+  s->arg[2617] = p->cylinder_21.valve_coefficients;
+  s->arg[2618] = &p->cylinder_21.force_gain;
+  s->arg[2619] = &p->cylinder_21.velocity_gain;
+  s->arg[2620] = &p->cylinder_21.friction_smoothing;
+  s->arg[2621] = p->cylinder_21.friction;
+  s->arg[2622] = &p->cylinder_21.friction_adapt;
+  s->arg[2623] = p->cylinder_21.friction_rate_dt;
+  s->arg[2624] = p->cylinder_21.friction_lower;
+  s->arg[2625] = p->cylinder_21.friction_upper;
+  s->arg[2627] = &p->cylinder_21.cylinder_adapt;
+  s->arg[2628] = p->cylinder_21.cylinder_rate_dt;
+  s->arg[2629] = p->cylinder_21.cylinder_lower;
+  s->arg[2630] = p->cylinder_21.cylinder_upper;
+  s->arg[2631] = &p->cylinder_21.sample_time;
+  s->arg[2632] = &p->cylinder_21.derivative_filter;
+  s->arg[2633] = &p->cylinder_21.pressure_margin;
+  s->arg[2634] = &p->cylinder_21.stroke_margin;
+  s->res[867] = &s->buffers.cylinder_21.u;
+  s->res[868] = &s->buffers.cylinder_21.f_pr;
+  s->res[869] = &s->buffers.cylinder_21.f_p;
+  s->res[870] = &s->buffers.cylinder_21.x;
+  s->res[871] = &s->buffers.cylinder_21.dx_r;
+  s->res[872] = s->buffers.cylinder_21.flags;
+  s->res[873] = &s->buffers.cylinder_21.f_pr_next;
+  s->res[874] = &s->buffers.cylinder_21.df_pr_next;
+  s->res[875] = s->buffers.cylinder_21.s_friction;
+  s->res[876] = s->buffers.cylinder_21.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_22_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[2635] = &s->glue.sensors.q_joint_22;
+  s->arg[2636] = &s->glue.sensors.dq_joint_22;
+  s->arg[2637] = &s->buffers.references.dq_r_joint_22;
+  s->arg[2638] = &s->buffers.references.ddq_r_joint_22;
+  s->arg[2639] = &s->buffers.link_22.tau_r;
+  s->arg[2640] = &s->glue.sensors.p_a_cylinder_22;
+  s->arg[2641] = &s->glue.sensors.p_b_cylinder_22;
+  s->arg[2642] = &s->glue.sensors.p_s;
+  s->arg[2643] = &s->glue.sensors.p_t;
+  s->arg[2644] = &s->primed;
+  s->arg[2645] = &s->cylinder_22.f_pr_previous;
+  s->arg[2646] = &s->cylinder_22.df_pr_previous;
+  s->arg[2647] = &p->cylinder_22.mount_a;
+  s->arg[2648] = &p->cylinder_22.mount_b;
+  s->arg[2649] = &p->cylinder_22.mount_phi0;
+  s->arg[2650] = &p->cylinder_22.closed_length;
+  s->arg[2651] = &p->cylinder_22.jacobian_sign;
+  s->arg[2652] = &p->cylinder_22.jacobian_min;
+  s->arg[2653] = &p->cylinder_22.area_a;
+  s->arg[2654] = &p->cylinder_22.area_b;
+  s->arg[2655] = &p->cylinder_22.stroke;
+  s->arg[2656] = &p->cylinder_22.dead_volume_a;
+  s->arg[2657] = &p->cylinder_22.dead_volume_b;
+  s->arg[2658] = p->cylinder_22.valve_coefficients;
+  s->arg[2659] = &p->cylinder_22.force_gain;
+  s->arg[2660] = &p->cylinder_22.velocity_gain;
+  s->arg[2661] = &p->cylinder_22.friction_smoothing;
+  s->arg[2662] = s->cylinder_22.friction_hat;
+  s->arg[2663] = &p->cylinder_22.friction_adapt;
+  s->arg[2664] = p->cylinder_22.friction_rate_dt;
+  s->arg[2665] = p->cylinder_22.friction_lower;
+  s->arg[2666] = p->cylinder_22.friction_upper;
+  s->arg[2668] = &p->cylinder_22.cylinder_adapt;
+  s->arg[2669] = p->cylinder_22.cylinder_rate_dt;
+  s->arg[2670] = p->cylinder_22.cylinder_lower;
+  s->arg[2671] = p->cylinder_22.cylinder_upper;
+  s->arg[2672] = &p->cylinder_22.sample_time;
+  s->arg[2673] = &p->cylinder_22.derivative_filter;
+  s->arg[2674] = &p->cylinder_22.pressure_margin;
+  s->arg[2675] = &p->cylinder_22.stroke_margin;
+  s->res[877] = &s->buffers.cylinder_22.u;
+  s->res[878] = &s->buffers.cylinder_22.f_pr;
+  s->res[879] = &s->buffers.cylinder_22.f_p;
+  s->res[880] = &s->buffers.cylinder_22.x;
+  s->res[881] = &s->buffers.cylinder_22.dx_r;
+  s->res[882] = s->buffers.cylinder_22.flags;
+  s->res[883] = &s->buffers.cylinder_22.f_pr_next;
+  s->res[884] = &s->buffers.cylinder_22.df_pr_next;
+  s->res[885] = s->buffers.cylinder_22.s_friction;
+  s->res[886] = s->buffers.cylinder_22.s_cylinder;
+  s->res[887] = s->buffers.cylinder_22.friction_next;
   /* control kernel of cylinder_22_control, running cylinder_01_control's code (identical C) */
-  s->arg[1606] = &s->glue.sensors.q_joint_22;
-  s->arg[1607] = &s->glue.sensors.dq_joint_22;
-  s->arg[1608] = &s->buffers.references.dq_r_joint_22;
-  s->arg[1609] = &s->buffers.references.ddq_r_joint_22;
-  s->arg[1610] = &s->buffers.link_22.tau_r;
-  s->arg[1611] = &s->glue.sensors.p_a_cylinder_22;
-  s->arg[1612] = &s->glue.sensors.p_b_cylinder_22;
-  s->arg[1613] = &s->glue.sensors.p_s;
-  s->arg[1614] = &s->glue.sensors.p_t;
-  s->arg[1615] = &s->primed;
-  s->arg[1616] = &s->cylinder_22.f_pr_previous;
-  s->arg[1617] = &s->cylinder_22.df_pr_previous;
-  s->arg[1618] = &p->cylinder_22.mount_a;
-  s->arg[1619] = &p->cylinder_22.mount_b;
-  s->arg[1620] = &p->cylinder_22.mount_phi0;
-  s->arg[1621] = &p->cylinder_22.closed_length;
-  s->arg[1622] = &p->cylinder_22.jacobian_sign;
-  s->arg[1623] = &p->cylinder_22.jacobian_min;
-  s->arg[1624] = &p->cylinder_22.area_a;
-  s->arg[1625] = &p->cylinder_22.area_b;
-  s->arg[1626] = &p->cylinder_22.stroke;
-  s->arg[1627] = &p->cylinder_22.dead_volume_a;
-  s->arg[1628] = &p->cylinder_22.dead_volume_b;
-  s->arg[1629] = p->cylinder_22.valve_coefficients;
-  s->arg[1630] = &p->cylinder_22.force_gain;
-  s->arg[1631] = &p->cylinder_22.velocity_gain;
-  s->arg[1632] = &p->cylinder_22.friction_smoothing;
-  s->arg[1634] = &p->cylinder_22.friction_adapt;
-  s->arg[1635] = p->cylinder_22.friction_rate_dt;
-  s->arg[1636] = p->cylinder_22.friction_lower;
-  s->arg[1637] = p->cylinder_22.friction_upper;
-  s->arg[1639] = &p->cylinder_22.cylinder_adapt;
-  s->arg[1640] = p->cylinder_22.cylinder_rate_dt;
-  s->arg[1641] = p->cylinder_22.cylinder_lower;
-  s->arg[1642] = p->cylinder_22.cylinder_upper;
-  s->arg[1643] = &p->cylinder_22.sample_time;
-  s->arg[1644] = &p->cylinder_22.derivative_filter;
-  s->arg[1645] = &p->cylinder_22.pressure_margin;
-  s->arg[1646] = &p->cylinder_22.stroke_margin;
-  s->res[502] = &s->buffers.cylinder_22.u;
-  s->res[503] = &s->buffers.cylinder_22.f_pr;
-  s->res[504] = &s->buffers.cylinder_22.f_p;
-  s->res[505] = &s->buffers.cylinder_22.x;
-  s->res[506] = &s->buffers.cylinder_22.dx_r;
-  s->res[507] = s->buffers.cylinder_22.flags;
-  s->res[508] = &s->buffers.cylinder_22.f_pr_next;
-  s->res[509] = &s->buffers.cylinder_22.df_pr_next;
-  s->res[510] = s->buffers.cylinder_22.s_friction;
-  s->res[511] = s->buffers.cylinder_22.s_cylinder;
+  s->arg[2676] = &s->glue.sensors.q_joint_22;
+  s->arg[2677] = &s->glue.sensors.dq_joint_22;
+  s->arg[2678] = &s->buffers.references.dq_r_joint_22;
+  s->arg[2679] = &s->buffers.references.ddq_r_joint_22;
+  s->arg[2680] = &s->buffers.link_22.tau_r;
+  s->arg[2681] = &s->glue.sensors.p_a_cylinder_22;
+  s->arg[2682] = &s->glue.sensors.p_b_cylinder_22;
+  s->arg[2683] = &s->glue.sensors.p_s;
+  s->arg[2684] = &s->glue.sensors.p_t;
+  s->arg[2685] = &s->primed;
+  s->arg[2686] = &s->cylinder_22.f_pr_previous;
+  s->arg[2687] = &s->cylinder_22.df_pr_previous;
+  s->arg[2688] = &p->cylinder_22.mount_a;
+  s->arg[2689] = &p->cylinder_22.mount_b;
+  s->arg[2690] = &p->cylinder_22.mount_phi0;
+  s->arg[2691] = &p->cylinder_22.closed_length;
+  s->arg[2692] = &p->cylinder_22.jacobian_sign;
+  s->arg[2693] = &p->cylinder_22.jacobian_min;
+  s->arg[2694] = &p->cylinder_22.area_a;
+  s->arg[2695] = &p->cylinder_22.area_b;
+  s->arg[2696] = &p->cylinder_22.stroke;
+  s->arg[2697] = &p->cylinder_22.dead_volume_a;
+  s->arg[2698] = &p->cylinder_22.dead_volume_b;
+  s->arg[2699] = p->cylinder_22.valve_coefficients;
+  s->arg[2700] = &p->cylinder_22.force_gain;
+  s->arg[2701] = &p->cylinder_22.velocity_gain;
+  s->arg[2702] = &p->cylinder_22.friction_smoothing;
+  s->arg[2703] = p->cylinder_22.friction;
+  s->arg[2704] = &p->cylinder_22.friction_adapt;
+  s->arg[2705] = p->cylinder_22.friction_rate_dt;
+  s->arg[2706] = p->cylinder_22.friction_lower;
+  s->arg[2707] = p->cylinder_22.friction_upper;
+  s->arg[2709] = &p->cylinder_22.cylinder_adapt;
+  s->arg[2710] = p->cylinder_22.cylinder_rate_dt;
+  s->arg[2711] = p->cylinder_22.cylinder_lower;
+  s->arg[2712] = p->cylinder_22.cylinder_upper;
+  s->arg[2713] = &p->cylinder_22.sample_time;
+  s->arg[2714] = &p->cylinder_22.derivative_filter;
+  s->arg[2715] = &p->cylinder_22.pressure_margin;
+  s->arg[2716] = &p->cylinder_22.stroke_margin;
+  s->res[888] = &s->buffers.cylinder_22.u;
+  s->res[889] = &s->buffers.cylinder_22.f_pr;
+  s->res[890] = &s->buffers.cylinder_22.f_p;
+  s->res[891] = &s->buffers.cylinder_22.x;
+  s->res[892] = &s->buffers.cylinder_22.dx_r;
+  s->res[893] = s->buffers.cylinder_22.flags;
+  s->res[894] = &s->buffers.cylinder_22.f_pr_next;
+  s->res[895] = &s->buffers.cylinder_22.df_pr_next;
+  s->res[896] = s->buffers.cylinder_22.s_friction;
+  s->res[897] = s->buffers.cylinder_22.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_23_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[2717] = &s->glue.sensors.q_joint_23;
+  s->arg[2718] = &s->glue.sensors.dq_joint_23;
+  s->arg[2719] = &s->buffers.references.dq_r_joint_23;
+  s->arg[2720] = &s->buffers.references.ddq_r_joint_23;
+  s->arg[2721] = &s->buffers.link_23.tau_r;
+  s->arg[2722] = &s->glue.sensors.p_a_cylinder_23;
+  s->arg[2723] = &s->glue.sensors.p_b_cylinder_23;
+  s->arg[2724] = &s->glue.sensors.p_s;
+  s->arg[2725] = &s->glue.sensors.p_t;
+  s->arg[2726] = &s->primed;
+  s->arg[2727] = &s->cylinder_23.f_pr_previous;
+  s->arg[2728] = &s->cylinder_23.df_pr_previous;
+  s->arg[2729] = &p->cylinder_23.mount_a;
+  s->arg[2730] = &p->cylinder_23.mount_b;
+  s->arg[2731] = &p->cylinder_23.mount_phi0;
+  s->arg[2732] = &p->cylinder_23.closed_length;
+  s->arg[2733] = &p->cylinder_23.jacobian_sign;
+  s->arg[2734] = &p->cylinder_23.jacobian_min;
+  s->arg[2735] = &p->cylinder_23.area_a;
+  s->arg[2736] = &p->cylinder_23.area_b;
+  s->arg[2737] = &p->cylinder_23.stroke;
+  s->arg[2738] = &p->cylinder_23.dead_volume_a;
+  s->arg[2739] = &p->cylinder_23.dead_volume_b;
+  s->arg[2740] = p->cylinder_23.valve_coefficients;
+  s->arg[2741] = &p->cylinder_23.force_gain;
+  s->arg[2742] = &p->cylinder_23.velocity_gain;
+  s->arg[2743] = &p->cylinder_23.friction_smoothing;
+  s->arg[2744] = s->cylinder_23.friction_hat;
+  s->arg[2745] = &p->cylinder_23.friction_adapt;
+  s->arg[2746] = p->cylinder_23.friction_rate_dt;
+  s->arg[2747] = p->cylinder_23.friction_lower;
+  s->arg[2748] = p->cylinder_23.friction_upper;
+  s->arg[2750] = &p->cylinder_23.cylinder_adapt;
+  s->arg[2751] = p->cylinder_23.cylinder_rate_dt;
+  s->arg[2752] = p->cylinder_23.cylinder_lower;
+  s->arg[2753] = p->cylinder_23.cylinder_upper;
+  s->arg[2754] = &p->cylinder_23.sample_time;
+  s->arg[2755] = &p->cylinder_23.derivative_filter;
+  s->arg[2756] = &p->cylinder_23.pressure_margin;
+  s->arg[2757] = &p->cylinder_23.stroke_margin;
+  s->res[898] = &s->buffers.cylinder_23.u;
+  s->res[899] = &s->buffers.cylinder_23.f_pr;
+  s->res[900] = &s->buffers.cylinder_23.f_p;
+  s->res[901] = &s->buffers.cylinder_23.x;
+  s->res[902] = &s->buffers.cylinder_23.dx_r;
+  s->res[903] = s->buffers.cylinder_23.flags;
+  s->res[904] = &s->buffers.cylinder_23.f_pr_next;
+  s->res[905] = &s->buffers.cylinder_23.df_pr_next;
+  s->res[906] = s->buffers.cylinder_23.s_friction;
+  s->res[907] = s->buffers.cylinder_23.s_cylinder;
+  s->res[908] = s->buffers.cylinder_23.friction_next;
   /* control kernel of cylinder_23_control, running cylinder_01_control's code (identical C) */
-  s->arg[1647] = &s->glue.sensors.q_joint_23;
-  s->arg[1648] = &s->glue.sensors.dq_joint_23;
-  s->arg[1649] = &s->buffers.references.dq_r_joint_23;
-  s->arg[1650] = &s->buffers.references.ddq_r_joint_23;
-  s->arg[1651] = &s->buffers.link_23.tau_r;
-  s->arg[1652] = &s->glue.sensors.p_a_cylinder_23;
-  s->arg[1653] = &s->glue.sensors.p_b_cylinder_23;
-  s->arg[1654] = &s->glue.sensors.p_s;
-  s->arg[1655] = &s->glue.sensors.p_t;
-  s->arg[1656] = &s->primed;
-  s->arg[1657] = &s->cylinder_23.f_pr_previous;
-  s->arg[1658] = &s->cylinder_23.df_pr_previous;
-  s->arg[1659] = &p->cylinder_23.mount_a;
-  s->arg[1660] = &p->cylinder_23.mount_b;
-  s->arg[1661] = &p->cylinder_23.mount_phi0;
-  s->arg[1662] = &p->cylinder_23.closed_length;
-  s->arg[1663] = &p->cylinder_23.jacobian_sign;
-  s->arg[1664] = &p->cylinder_23.jacobian_min;
-  s->arg[1665] = &p->cylinder_23.area_a;
-  s->arg[1666] = &p->cylinder_23.area_b;
-  s->arg[1667] = &p->cylinder_23.stroke;
-  s->arg[1668] = &p->cylinder_23.dead_volume_a;
-  s->arg[1669] = &p->cylinder_23.dead_volume_b;
-  s->arg[1670] = p->cylinder_23.valve_coefficients;
-  s->arg[1671] = &p->cylinder_23.force_gain;
-  s->arg[1672] = &p->cylinder_23.velocity_gain;
-  s->arg[1673] = &p->cylinder_23.friction_smoothing;
-  s->arg[1675] = &p->cylinder_23.friction_adapt;
-  s->arg[1676] = p->cylinder_23.friction_rate_dt;
-  s->arg[1677] = p->cylinder_23.friction_lower;
-  s->arg[1678] = p->cylinder_23.friction_upper;
-  s->arg[1680] = &p->cylinder_23.cylinder_adapt;
-  s->arg[1681] = p->cylinder_23.cylinder_rate_dt;
-  s->arg[1682] = p->cylinder_23.cylinder_lower;
-  s->arg[1683] = p->cylinder_23.cylinder_upper;
-  s->arg[1684] = &p->cylinder_23.sample_time;
-  s->arg[1685] = &p->cylinder_23.derivative_filter;
-  s->arg[1686] = &p->cylinder_23.pressure_margin;
-  s->arg[1687] = &p->cylinder_23.stroke_margin;
-  s->res[512] = &s->buffers.cylinder_23.u;
-  s->res[513] = &s->buffers.cylinder_23.f_pr;
-  s->res[514] = &s->buffers.cylinder_23.f_p;
-  s->res[515] = &s->buffers.cylinder_23.x;
-  s->res[516] = &s->buffers.cylinder_23.dx_r;
-  s->res[517] = s->buffers.cylinder_23.flags;
-  s->res[518] = &s->buffers.cylinder_23.f_pr_next;
-  s->res[519] = &s->buffers.cylinder_23.df_pr_next;
-  s->res[520] = s->buffers.cylinder_23.s_friction;
-  s->res[521] = s->buffers.cylinder_23.s_cylinder;
+  s->arg[2758] = &s->glue.sensors.q_joint_23;
+  s->arg[2759] = &s->glue.sensors.dq_joint_23;
+  s->arg[2760] = &s->buffers.references.dq_r_joint_23;
+  s->arg[2761] = &s->buffers.references.ddq_r_joint_23;
+  s->arg[2762] = &s->buffers.link_23.tau_r;
+  s->arg[2763] = &s->glue.sensors.p_a_cylinder_23;
+  s->arg[2764] = &s->glue.sensors.p_b_cylinder_23;
+  s->arg[2765] = &s->glue.sensors.p_s;
+  s->arg[2766] = &s->glue.sensors.p_t;
+  s->arg[2767] = &s->primed;
+  s->arg[2768] = &s->cylinder_23.f_pr_previous;
+  s->arg[2769] = &s->cylinder_23.df_pr_previous;
+  s->arg[2770] = &p->cylinder_23.mount_a;
+  s->arg[2771] = &p->cylinder_23.mount_b;
+  s->arg[2772] = &p->cylinder_23.mount_phi0;
+  s->arg[2773] = &p->cylinder_23.closed_length;
+  s->arg[2774] = &p->cylinder_23.jacobian_sign;
+  s->arg[2775] = &p->cylinder_23.jacobian_min;
+  s->arg[2776] = &p->cylinder_23.area_a;
+  s->arg[2777] = &p->cylinder_23.area_b;
+  s->arg[2778] = &p->cylinder_23.stroke;
+  s->arg[2779] = &p->cylinder_23.dead_volume_a;
+  s->arg[2780] = &p->cylinder_23.dead_volume_b;
+  s->arg[2781] = p->cylinder_23.valve_coefficients;
+  s->arg[2782] = &p->cylinder_23.force_gain;
+  s->arg[2783] = &p->cylinder_23.velocity_gain;
+  s->arg[2784] = &p->cylinder_23.friction_smoothing;
+  s->arg[2785] = p->cylinder_23.friction;
+  s->arg[2786] = &p->cylinder_23.friction_adapt;
+  s->arg[2787] = p->cylinder_23.friction_rate_dt;
+  s->arg[2788] = p->cylinder_23.friction_lower;
+  s->arg[2789] = p->cylinder_23.friction_upper;
+  s->arg[2791] = &p->cylinder_23.cylinder_adapt;
+  s->arg[2792] = p->cylinder_23.cylinder_rate_dt;
+  s->arg[2793] = p->cylinder_23.cylinder_lower;
+  s->arg[2794] = p->cylinder_23.cylinder_upper;
+  s->arg[2795] = &p->cylinder_23.sample_time;
+  s->arg[2796] = &p->cylinder_23.derivative_filter;
+  s->arg[2797] = &p->cylinder_23.pressure_margin;
+  s->arg[2798] = &p->cylinder_23.stroke_margin;
+  s->res[909] = &s->buffers.cylinder_23.u;
+  s->res[910] = &s->buffers.cylinder_23.f_pr;
+  s->res[911] = &s->buffers.cylinder_23.f_p;
+  s->res[912] = &s->buffers.cylinder_23.x;
+  s->res[913] = &s->buffers.cylinder_23.dx_r;
+  s->res[914] = s->buffers.cylinder_23.flags;
+  s->res[915] = &s->buffers.cylinder_23.f_pr_next;
+  s->res[916] = &s->buffers.cylinder_23.df_pr_next;
+  s->res[917] = s->buffers.cylinder_23.s_friction;
+  s->res[918] = s->buffers.cylinder_23.s_cylinder;
+  /* control+adapt_friction kernel of cylinder_24_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  s->arg[2799] = &s->glue.sensors.q_joint_24;
+  s->arg[2800] = &s->glue.sensors.dq_joint_24;
+  s->arg[2801] = &s->buffers.references.dq_r_joint_24;
+  s->arg[2802] = &s->buffers.references.ddq_r_joint_24;
+  s->arg[2803] = &s->buffers.link_24.tau_r;
+  s->arg[2804] = &s->glue.sensors.p_a_cylinder_24;
+  s->arg[2805] = &s->glue.sensors.p_b_cylinder_24;
+  s->arg[2806] = &s->glue.sensors.p_s;
+  s->arg[2807] = &s->glue.sensors.p_t;
+  s->arg[2808] = &s->primed;
+  s->arg[2809] = &s->cylinder_24.f_pr_previous;
+  s->arg[2810] = &s->cylinder_24.df_pr_previous;
+  s->arg[2811] = &p->cylinder_24.mount_a;
+  s->arg[2812] = &p->cylinder_24.mount_b;
+  s->arg[2813] = &p->cylinder_24.mount_phi0;
+  s->arg[2814] = &p->cylinder_24.closed_length;
+  s->arg[2815] = &p->cylinder_24.jacobian_sign;
+  s->arg[2816] = &p->cylinder_24.jacobian_min;
+  s->arg[2817] = &p->cylinder_24.area_a;
+  s->arg[2818] = &p->cylinder_24.area_b;
+  s->arg[2819] = &p->cylinder_24.stroke;
+  s->arg[2820] = &p->cylinder_24.dead_volume_a;
+  s->arg[2821] = &p->cylinder_24.dead_volume_b;
+  s->arg[2822] = p->cylinder_24.valve_coefficients;
+  s->arg[2823] = &p->cylinder_24.force_gain;
+  s->arg[2824] = &p->cylinder_24.velocity_gain;
+  s->arg[2825] = &p->cylinder_24.friction_smoothing;
+  s->arg[2826] = s->cylinder_24.friction_hat;
+  s->arg[2827] = &p->cylinder_24.friction_adapt;
+  s->arg[2828] = p->cylinder_24.friction_rate_dt;
+  s->arg[2829] = p->cylinder_24.friction_lower;
+  s->arg[2830] = p->cylinder_24.friction_upper;
+  s->arg[2832] = &p->cylinder_24.cylinder_adapt;
+  s->arg[2833] = p->cylinder_24.cylinder_rate_dt;
+  s->arg[2834] = p->cylinder_24.cylinder_lower;
+  s->arg[2835] = p->cylinder_24.cylinder_upper;
+  s->arg[2836] = &p->cylinder_24.sample_time;
+  s->arg[2837] = &p->cylinder_24.derivative_filter;
+  s->arg[2838] = &p->cylinder_24.pressure_margin;
+  s->arg[2839] = &p->cylinder_24.stroke_margin;
+  s->res[919] = &s->buffers.cylinder_24.u;
+  s->res[920] = &s->buffers.cylinder_24.f_pr;
+  s->res[921] = &s->buffers.cylinder_24.f_p;
+  s->res[922] = &s->buffers.cylinder_24.x;
+  s->res[923] = &s->buffers.cylinder_24.dx_r;
+  s->res[924] = s->buffers.cylinder_24.flags;
+  s->res[925] = &s->buffers.cylinder_24.f_pr_next;
+  s->res[926] = &s->buffers.cylinder_24.df_pr_next;
+  s->res[927] = s->buffers.cylinder_24.s_friction;
+  s->res[928] = s->buffers.cylinder_24.s_cylinder;
+  s->res[929] = s->buffers.cylinder_24.friction_next;
   /* control kernel of cylinder_24_control, running cylinder_01_control's code (identical C) */
-  s->arg[1688] = &s->glue.sensors.q_joint_24;
-  s->arg[1689] = &s->glue.sensors.dq_joint_24;
-  s->arg[1690] = &s->buffers.references.dq_r_joint_24;
-  s->arg[1691] = &s->buffers.references.ddq_r_joint_24;
-  s->arg[1692] = &s->buffers.link_24.tau_r;
-  s->arg[1693] = &s->glue.sensors.p_a_cylinder_24;
-  s->arg[1694] = &s->glue.sensors.p_b_cylinder_24;
-  s->arg[1695] = &s->glue.sensors.p_s;
-  s->arg[1696] = &s->glue.sensors.p_t;
-  s->arg[1697] = &s->primed;
-  s->arg[1698] = &s->cylinder_24.f_pr_previous;
-  s->arg[1699] = &s->cylinder_24.df_pr_previous;
-  s->arg[1700] = &p->cylinder_24.mount_a;
-  s->arg[1701] = &p->cylinder_24.mount_b;
-  s->arg[1702] = &p->cylinder_24.mount_phi0;
-  s->arg[1703] = &p->cylinder_24.closed_length;
-  s->arg[1704] = &p->cylinder_24.jacobian_sign;
-  s->arg[1705] = &p->cylinder_24.jacobian_min;
-  s->arg[1706] = &p->cylinder_24.area_a;
-  s->arg[1707] = &p->cylinder_24.area_b;
-  s->arg[1708] = &p->cylinder_24.stroke;
-  s->arg[1709] = &p->cylinder_24.dead_volume_a;
-  s->arg[1710] = &p->cylinder_24.dead_volume_b;
-  s->arg[1711] = p->cylinder_24.valve_coefficients;
-  s->arg[1712] = &p->cylinder_24.force_gain;
-  s->arg[1713] = &p->cylinder_24.velocity_gain;
-  s->arg[1714] = &p->cylinder_24.friction_smoothing;
-  s->arg[1716] = &p->cylinder_24.friction_adapt;
-  s->arg[1717] = p->cylinder_24.friction_rate_dt;
-  s->arg[1718] = p->cylinder_24.friction_lower;
-  s->arg[1719] = p->cylinder_24.friction_upper;
-  s->arg[1721] = &p->cylinder_24.cylinder_adapt;
-  s->arg[1722] = p->cylinder_24.cylinder_rate_dt;
-  s->arg[1723] = p->cylinder_24.cylinder_lower;
-  s->arg[1724] = p->cylinder_24.cylinder_upper;
-  s->arg[1725] = &p->cylinder_24.sample_time;
-  s->arg[1726] = &p->cylinder_24.derivative_filter;
-  s->arg[1727] = &p->cylinder_24.pressure_margin;
-  s->arg[1728] = &p->cylinder_24.stroke_margin;
-  s->res[522] = &s->buffers.cylinder_24.u;
-  s->res[523] = &s->buffers.cylinder_24.f_pr;
-  s->res[524] = &s->buffers.cylinder_24.f_p;
-  s->res[525] = &s->buffers.cylinder_24.x;
-  s->res[526] = &s->buffers.cylinder_24.dx_r;
-  s->res[527] = s->buffers.cylinder_24.flags;
-  s->res[528] = &s->buffers.cylinder_24.f_pr_next;
-  s->res[529] = &s->buffers.cylinder_24.df_pr_next;
-  s->res[530] = s->buffers.cylinder_24.s_friction;
-  s->res[531] = s->buffers.cylinder_24.s_cylinder;
-  /* adapt_friction kernel of cylinder_01_adapt_friction */
-  s->arg[1730] = s->buffers.cylinder_01.s_friction;
-  s->arg[1731] = p->cylinder_01.friction_rate_dt;
-  s->arg[1732] = p->cylinder_01.friction_lower;
-  s->arg[1733] = p->cylinder_01.friction_upper;
-  s->res[532] = s->buffers.cylinder_01.friction_next;
+  s->arg[2840] = &s->glue.sensors.q_joint_24;
+  s->arg[2841] = &s->glue.sensors.dq_joint_24;
+  s->arg[2842] = &s->buffers.references.dq_r_joint_24;
+  s->arg[2843] = &s->buffers.references.ddq_r_joint_24;
+  s->arg[2844] = &s->buffers.link_24.tau_r;
+  s->arg[2845] = &s->glue.sensors.p_a_cylinder_24;
+  s->arg[2846] = &s->glue.sensors.p_b_cylinder_24;
+  s->arg[2847] = &s->glue.sensors.p_s;
+  s->arg[2848] = &s->glue.sensors.p_t;
+  s->arg[2849] = &s->primed;
+  s->arg[2850] = &s->cylinder_24.f_pr_previous;
+  s->arg[2851] = &s->cylinder_24.df_pr_previous;
+  s->arg[2852] = &p->cylinder_24.mount_a;
+  s->arg[2853] = &p->cylinder_24.mount_b;
+  s->arg[2854] = &p->cylinder_24.mount_phi0;
+  s->arg[2855] = &p->cylinder_24.closed_length;
+  s->arg[2856] = &p->cylinder_24.jacobian_sign;
+  s->arg[2857] = &p->cylinder_24.jacobian_min;
+  s->arg[2858] = &p->cylinder_24.area_a;
+  s->arg[2859] = &p->cylinder_24.area_b;
+  s->arg[2860] = &p->cylinder_24.stroke;
+  s->arg[2861] = &p->cylinder_24.dead_volume_a;
+  s->arg[2862] = &p->cylinder_24.dead_volume_b;
+  s->arg[2863] = p->cylinder_24.valve_coefficients;
+  s->arg[2864] = &p->cylinder_24.force_gain;
+  s->arg[2865] = &p->cylinder_24.velocity_gain;
+  s->arg[2866] = &p->cylinder_24.friction_smoothing;
+  s->arg[2867] = p->cylinder_24.friction;
+  s->arg[2868] = &p->cylinder_24.friction_adapt;
+  s->arg[2869] = p->cylinder_24.friction_rate_dt;
+  s->arg[2870] = p->cylinder_24.friction_lower;
+  s->arg[2871] = p->cylinder_24.friction_upper;
+  s->arg[2873] = &p->cylinder_24.cylinder_adapt;
+  s->arg[2874] = p->cylinder_24.cylinder_rate_dt;
+  s->arg[2875] = p->cylinder_24.cylinder_lower;
+  s->arg[2876] = p->cylinder_24.cylinder_upper;
+  s->arg[2877] = &p->cylinder_24.sample_time;
+  s->arg[2878] = &p->cylinder_24.derivative_filter;
+  s->arg[2879] = &p->cylinder_24.pressure_margin;
+  s->arg[2880] = &p->cylinder_24.stroke_margin;
+  s->res[930] = &s->buffers.cylinder_24.u;
+  s->res[931] = &s->buffers.cylinder_24.f_pr;
+  s->res[932] = &s->buffers.cylinder_24.f_p;
+  s->res[933] = &s->buffers.cylinder_24.x;
+  s->res[934] = &s->buffers.cylinder_24.dx_r;
+  s->res[935] = s->buffers.cylinder_24.flags;
+  s->res[936] = &s->buffers.cylinder_24.f_pr_next;
+  s->res[937] = &s->buffers.cylinder_24.df_pr_next;
+  s->res[938] = s->buffers.cylinder_24.s_friction;
+  s->res[939] = s->buffers.cylinder_24.s_cylinder;
   /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
-  s->arg[1735] = s->buffers.cylinder_01.s_cylinder;
-  s->arg[1736] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[1737] = p->cylinder_01.cylinder_lower;
-  s->arg[1738] = p->cylinder_01.cylinder_upper;
-  s->res[533] = s->buffers.cylinder_01.cylinder_next;
-  /* adapt_friction kernel of cylinder_02_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1740] = s->buffers.cylinder_02.s_friction;
-  s->arg[1741] = p->cylinder_02.friction_rate_dt;
-  s->arg[1742] = p->cylinder_02.friction_lower;
-  s->arg[1743] = p->cylinder_02.friction_upper;
-  s->res[534] = s->buffers.cylinder_02.friction_next;
+  s->arg[2882] = s->buffers.cylinder_01.s_cylinder;
+  s->arg[2883] = p->cylinder_01.cylinder_rate_dt;
+  s->arg[2884] = p->cylinder_01.cylinder_lower;
+  s->arg[2885] = p->cylinder_01.cylinder_upper;
+  s->res[940] = s->buffers.cylinder_01.cylinder_next;
   /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1745] = s->buffers.cylinder_02.s_cylinder;
-  s->arg[1746] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[1747] = p->cylinder_02.cylinder_lower;
-  s->arg[1748] = p->cylinder_02.cylinder_upper;
-  s->res[535] = s->buffers.cylinder_02.cylinder_next;
-  /* adapt_friction kernel of cylinder_03_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1750] = s->buffers.cylinder_03.s_friction;
-  s->arg[1751] = p->cylinder_03.friction_rate_dt;
-  s->arg[1752] = p->cylinder_03.friction_lower;
-  s->arg[1753] = p->cylinder_03.friction_upper;
-  s->res[536] = s->buffers.cylinder_03.friction_next;
+  s->arg[2887] = s->buffers.cylinder_02.s_cylinder;
+  s->arg[2888] = p->cylinder_02.cylinder_rate_dt;
+  s->arg[2889] = p->cylinder_02.cylinder_lower;
+  s->arg[2890] = p->cylinder_02.cylinder_upper;
+  s->res[941] = s->buffers.cylinder_02.cylinder_next;
   /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1755] = s->buffers.cylinder_03.s_cylinder;
-  s->arg[1756] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[1757] = p->cylinder_03.cylinder_lower;
-  s->arg[1758] = p->cylinder_03.cylinder_upper;
-  s->res[537] = s->buffers.cylinder_03.cylinder_next;
-  /* adapt_friction kernel of cylinder_04_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1760] = s->buffers.cylinder_04.s_friction;
-  s->arg[1761] = p->cylinder_04.friction_rate_dt;
-  s->arg[1762] = p->cylinder_04.friction_lower;
-  s->arg[1763] = p->cylinder_04.friction_upper;
-  s->res[538] = s->buffers.cylinder_04.friction_next;
+  s->arg[2892] = s->buffers.cylinder_03.s_cylinder;
+  s->arg[2893] = p->cylinder_03.cylinder_rate_dt;
+  s->arg[2894] = p->cylinder_03.cylinder_lower;
+  s->arg[2895] = p->cylinder_03.cylinder_upper;
+  s->res[942] = s->buffers.cylinder_03.cylinder_next;
   /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1765] = s->buffers.cylinder_04.s_cylinder;
-  s->arg[1766] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[1767] = p->cylinder_04.cylinder_lower;
-  s->arg[1768] = p->cylinder_04.cylinder_upper;
-  s->res[539] = s->buffers.cylinder_04.cylinder_next;
-  /* adapt_friction kernel of cylinder_05_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1770] = s->buffers.cylinder_05.s_friction;
-  s->arg[1771] = p->cylinder_05.friction_rate_dt;
-  s->arg[1772] = p->cylinder_05.friction_lower;
-  s->arg[1773] = p->cylinder_05.friction_upper;
-  s->res[540] = s->buffers.cylinder_05.friction_next;
+  s->arg[2897] = s->buffers.cylinder_04.s_cylinder;
+  s->arg[2898] = p->cylinder_04.cylinder_rate_dt;
+  s->arg[2899] = p->cylinder_04.cylinder_lower;
+  s->arg[2900] = p->cylinder_04.cylinder_upper;
+  s->res[943] = s->buffers.cylinder_04.cylinder_next;
   /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1775] = s->buffers.cylinder_05.s_cylinder;
-  s->arg[1776] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[1777] = p->cylinder_05.cylinder_lower;
-  s->arg[1778] = p->cylinder_05.cylinder_upper;
-  s->res[541] = s->buffers.cylinder_05.cylinder_next;
-  /* adapt_friction kernel of cylinder_06_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1780] = s->buffers.cylinder_06.s_friction;
-  s->arg[1781] = p->cylinder_06.friction_rate_dt;
-  s->arg[1782] = p->cylinder_06.friction_lower;
-  s->arg[1783] = p->cylinder_06.friction_upper;
-  s->res[542] = s->buffers.cylinder_06.friction_next;
+  s->arg[2902] = s->buffers.cylinder_05.s_cylinder;
+  s->arg[2903] = p->cylinder_05.cylinder_rate_dt;
+  s->arg[2904] = p->cylinder_05.cylinder_lower;
+  s->arg[2905] = p->cylinder_05.cylinder_upper;
+  s->res[944] = s->buffers.cylinder_05.cylinder_next;
   /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1785] = s->buffers.cylinder_06.s_cylinder;
-  s->arg[1786] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[1787] = p->cylinder_06.cylinder_lower;
-  s->arg[1788] = p->cylinder_06.cylinder_upper;
-  s->res[543] = s->buffers.cylinder_06.cylinder_next;
-  /* adapt_friction kernel of cylinder_07_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1790] = s->buffers.cylinder_07.s_friction;
-  s->arg[1791] = p->cylinder_07.friction_rate_dt;
-  s->arg[1792] = p->cylinder_07.friction_lower;
-  s->arg[1793] = p->cylinder_07.friction_upper;
-  s->res[544] = s->buffers.cylinder_07.friction_next;
+  s->arg[2907] = s->buffers.cylinder_06.s_cylinder;
+  s->arg[2908] = p->cylinder_06.cylinder_rate_dt;
+  s->arg[2909] = p->cylinder_06.cylinder_lower;
+  s->arg[2910] = p->cylinder_06.cylinder_upper;
+  s->res[945] = s->buffers.cylinder_06.cylinder_next;
   /* adapt_cylinder kernel of cylinder_07_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1795] = s->buffers.cylinder_07.s_cylinder;
-  s->arg[1796] = p->cylinder_07.cylinder_rate_dt;
-  s->arg[1797] = p->cylinder_07.cylinder_lower;
-  s->arg[1798] = p->cylinder_07.cylinder_upper;
-  s->res[545] = s->buffers.cylinder_07.cylinder_next;
-  /* adapt_friction kernel of cylinder_08_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1800] = s->buffers.cylinder_08.s_friction;
-  s->arg[1801] = p->cylinder_08.friction_rate_dt;
-  s->arg[1802] = p->cylinder_08.friction_lower;
-  s->arg[1803] = p->cylinder_08.friction_upper;
-  s->res[546] = s->buffers.cylinder_08.friction_next;
+  s->arg[2912] = s->buffers.cylinder_07.s_cylinder;
+  s->arg[2913] = p->cylinder_07.cylinder_rate_dt;
+  s->arg[2914] = p->cylinder_07.cylinder_lower;
+  s->arg[2915] = p->cylinder_07.cylinder_upper;
+  s->res[946] = s->buffers.cylinder_07.cylinder_next;
   /* adapt_cylinder kernel of cylinder_08_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1805] = s->buffers.cylinder_08.s_cylinder;
-  s->arg[1806] = p->cylinder_08.cylinder_rate_dt;
-  s->arg[1807] = p->cylinder_08.cylinder_lower;
-  s->arg[1808] = p->cylinder_08.cylinder_upper;
-  s->res[547] = s->buffers.cylinder_08.cylinder_next;
-  /* adapt_friction kernel of cylinder_09_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1810] = s->buffers.cylinder_09.s_friction;
-  s->arg[1811] = p->cylinder_09.friction_rate_dt;
-  s->arg[1812] = p->cylinder_09.friction_lower;
-  s->arg[1813] = p->cylinder_09.friction_upper;
-  s->res[548] = s->buffers.cylinder_09.friction_next;
+  s->arg[2917] = s->buffers.cylinder_08.s_cylinder;
+  s->arg[2918] = p->cylinder_08.cylinder_rate_dt;
+  s->arg[2919] = p->cylinder_08.cylinder_lower;
+  s->arg[2920] = p->cylinder_08.cylinder_upper;
+  s->res[947] = s->buffers.cylinder_08.cylinder_next;
   /* adapt_cylinder kernel of cylinder_09_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1815] = s->buffers.cylinder_09.s_cylinder;
-  s->arg[1816] = p->cylinder_09.cylinder_rate_dt;
-  s->arg[1817] = p->cylinder_09.cylinder_lower;
-  s->arg[1818] = p->cylinder_09.cylinder_upper;
-  s->res[549] = s->buffers.cylinder_09.cylinder_next;
-  /* adapt_friction kernel of cylinder_10_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1820] = s->buffers.cylinder_10.s_friction;
-  s->arg[1821] = p->cylinder_10.friction_rate_dt;
-  s->arg[1822] = p->cylinder_10.friction_lower;
-  s->arg[1823] = p->cylinder_10.friction_upper;
-  s->res[550] = s->buffers.cylinder_10.friction_next;
+  s->arg[2922] = s->buffers.cylinder_09.s_cylinder;
+  s->arg[2923] = p->cylinder_09.cylinder_rate_dt;
+  s->arg[2924] = p->cylinder_09.cylinder_lower;
+  s->arg[2925] = p->cylinder_09.cylinder_upper;
+  s->res[948] = s->buffers.cylinder_09.cylinder_next;
   /* adapt_cylinder kernel of cylinder_10_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1825] = s->buffers.cylinder_10.s_cylinder;
-  s->arg[1826] = p->cylinder_10.cylinder_rate_dt;
-  s->arg[1827] = p->cylinder_10.cylinder_lower;
-  s->arg[1828] = p->cylinder_10.cylinder_upper;
-  s->res[551] = s->buffers.cylinder_10.cylinder_next;
-  /* adapt_friction kernel of cylinder_11_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1830] = s->buffers.cylinder_11.s_friction;
-  s->arg[1831] = p->cylinder_11.friction_rate_dt;
-  s->arg[1832] = p->cylinder_11.friction_lower;
-  s->arg[1833] = p->cylinder_11.friction_upper;
-  s->res[552] = s->buffers.cylinder_11.friction_next;
+  s->arg[2927] = s->buffers.cylinder_10.s_cylinder;
+  s->arg[2928] = p->cylinder_10.cylinder_rate_dt;
+  s->arg[2929] = p->cylinder_10.cylinder_lower;
+  s->arg[2930] = p->cylinder_10.cylinder_upper;
+  s->res[949] = s->buffers.cylinder_10.cylinder_next;
   /* adapt_cylinder kernel of cylinder_11_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1835] = s->buffers.cylinder_11.s_cylinder;
-  s->arg[1836] = p->cylinder_11.cylinder_rate_dt;
-  s->arg[1837] = p->cylinder_11.cylinder_lower;
-  s->arg[1838] = p->cylinder_11.cylinder_upper;
-  s->res[553] = s->buffers.cylinder_11.cylinder_next;
-  /* adapt_friction kernel of cylinder_12_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1840] = s->buffers.cylinder_12.s_friction;
-  s->arg[1841] = p->cylinder_12.friction_rate_dt;
-  s->arg[1842] = p->cylinder_12.friction_lower;
-  s->arg[1843] = p->cylinder_12.friction_upper;
-  s->res[554] = s->buffers.cylinder_12.friction_next;
+  s->arg[2932] = s->buffers.cylinder_11.s_cylinder;
+  s->arg[2933] = p->cylinder_11.cylinder_rate_dt;
+  s->arg[2934] = p->cylinder_11.cylinder_lower;
+  s->arg[2935] = p->cylinder_11.cylinder_upper;
+  s->res[950] = s->buffers.cylinder_11.cylinder_next;
   /* adapt_cylinder kernel of cylinder_12_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1845] = s->buffers.cylinder_12.s_cylinder;
-  s->arg[1846] = p->cylinder_12.cylinder_rate_dt;
-  s->arg[1847] = p->cylinder_12.cylinder_lower;
-  s->arg[1848] = p->cylinder_12.cylinder_upper;
-  s->res[555] = s->buffers.cylinder_12.cylinder_next;
-  /* adapt_friction kernel of cylinder_13_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1850] = s->buffers.cylinder_13.s_friction;
-  s->arg[1851] = p->cylinder_13.friction_rate_dt;
-  s->arg[1852] = p->cylinder_13.friction_lower;
-  s->arg[1853] = p->cylinder_13.friction_upper;
-  s->res[556] = s->buffers.cylinder_13.friction_next;
+  s->arg[2937] = s->buffers.cylinder_12.s_cylinder;
+  s->arg[2938] = p->cylinder_12.cylinder_rate_dt;
+  s->arg[2939] = p->cylinder_12.cylinder_lower;
+  s->arg[2940] = p->cylinder_12.cylinder_upper;
+  s->res[951] = s->buffers.cylinder_12.cylinder_next;
   /* adapt_cylinder kernel of cylinder_13_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1855] = s->buffers.cylinder_13.s_cylinder;
-  s->arg[1856] = p->cylinder_13.cylinder_rate_dt;
-  s->arg[1857] = p->cylinder_13.cylinder_lower;
-  s->arg[1858] = p->cylinder_13.cylinder_upper;
-  s->res[557] = s->buffers.cylinder_13.cylinder_next;
-  /* adapt_friction kernel of cylinder_14_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1860] = s->buffers.cylinder_14.s_friction;
-  s->arg[1861] = p->cylinder_14.friction_rate_dt;
-  s->arg[1862] = p->cylinder_14.friction_lower;
-  s->arg[1863] = p->cylinder_14.friction_upper;
-  s->res[558] = s->buffers.cylinder_14.friction_next;
+  s->arg[2942] = s->buffers.cylinder_13.s_cylinder;
+  s->arg[2943] = p->cylinder_13.cylinder_rate_dt;
+  s->arg[2944] = p->cylinder_13.cylinder_lower;
+  s->arg[2945] = p->cylinder_13.cylinder_upper;
+  s->res[952] = s->buffers.cylinder_13.cylinder_next;
   /* adapt_cylinder kernel of cylinder_14_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1865] = s->buffers.cylinder_14.s_cylinder;
-  s->arg[1866] = p->cylinder_14.cylinder_rate_dt;
-  s->arg[1867] = p->cylinder_14.cylinder_lower;
-  s->arg[1868] = p->cylinder_14.cylinder_upper;
-  s->res[559] = s->buffers.cylinder_14.cylinder_next;
-  /* adapt_friction kernel of cylinder_15_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1870] = s->buffers.cylinder_15.s_friction;
-  s->arg[1871] = p->cylinder_15.friction_rate_dt;
-  s->arg[1872] = p->cylinder_15.friction_lower;
-  s->arg[1873] = p->cylinder_15.friction_upper;
-  s->res[560] = s->buffers.cylinder_15.friction_next;
+  s->arg[2947] = s->buffers.cylinder_14.s_cylinder;
+  s->arg[2948] = p->cylinder_14.cylinder_rate_dt;
+  s->arg[2949] = p->cylinder_14.cylinder_lower;
+  s->arg[2950] = p->cylinder_14.cylinder_upper;
+  s->res[953] = s->buffers.cylinder_14.cylinder_next;
   /* adapt_cylinder kernel of cylinder_15_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1875] = s->buffers.cylinder_15.s_cylinder;
-  s->arg[1876] = p->cylinder_15.cylinder_rate_dt;
-  s->arg[1877] = p->cylinder_15.cylinder_lower;
-  s->arg[1878] = p->cylinder_15.cylinder_upper;
-  s->res[561] = s->buffers.cylinder_15.cylinder_next;
-  /* adapt_friction kernel of cylinder_16_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1880] = s->buffers.cylinder_16.s_friction;
-  s->arg[1881] = p->cylinder_16.friction_rate_dt;
-  s->arg[1882] = p->cylinder_16.friction_lower;
-  s->arg[1883] = p->cylinder_16.friction_upper;
-  s->res[562] = s->buffers.cylinder_16.friction_next;
+  s->arg[2952] = s->buffers.cylinder_15.s_cylinder;
+  s->arg[2953] = p->cylinder_15.cylinder_rate_dt;
+  s->arg[2954] = p->cylinder_15.cylinder_lower;
+  s->arg[2955] = p->cylinder_15.cylinder_upper;
+  s->res[954] = s->buffers.cylinder_15.cylinder_next;
   /* adapt_cylinder kernel of cylinder_16_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1885] = s->buffers.cylinder_16.s_cylinder;
-  s->arg[1886] = p->cylinder_16.cylinder_rate_dt;
-  s->arg[1887] = p->cylinder_16.cylinder_lower;
-  s->arg[1888] = p->cylinder_16.cylinder_upper;
-  s->res[563] = s->buffers.cylinder_16.cylinder_next;
-  /* adapt_friction kernel of cylinder_17_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1890] = s->buffers.cylinder_17.s_friction;
-  s->arg[1891] = p->cylinder_17.friction_rate_dt;
-  s->arg[1892] = p->cylinder_17.friction_lower;
-  s->arg[1893] = p->cylinder_17.friction_upper;
-  s->res[564] = s->buffers.cylinder_17.friction_next;
+  s->arg[2957] = s->buffers.cylinder_16.s_cylinder;
+  s->arg[2958] = p->cylinder_16.cylinder_rate_dt;
+  s->arg[2959] = p->cylinder_16.cylinder_lower;
+  s->arg[2960] = p->cylinder_16.cylinder_upper;
+  s->res[955] = s->buffers.cylinder_16.cylinder_next;
   /* adapt_cylinder kernel of cylinder_17_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1895] = s->buffers.cylinder_17.s_cylinder;
-  s->arg[1896] = p->cylinder_17.cylinder_rate_dt;
-  s->arg[1897] = p->cylinder_17.cylinder_lower;
-  s->arg[1898] = p->cylinder_17.cylinder_upper;
-  s->res[565] = s->buffers.cylinder_17.cylinder_next;
-  /* adapt_friction kernel of cylinder_18_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1900] = s->buffers.cylinder_18.s_friction;
-  s->arg[1901] = p->cylinder_18.friction_rate_dt;
-  s->arg[1902] = p->cylinder_18.friction_lower;
-  s->arg[1903] = p->cylinder_18.friction_upper;
-  s->res[566] = s->buffers.cylinder_18.friction_next;
+  s->arg[2962] = s->buffers.cylinder_17.s_cylinder;
+  s->arg[2963] = p->cylinder_17.cylinder_rate_dt;
+  s->arg[2964] = p->cylinder_17.cylinder_lower;
+  s->arg[2965] = p->cylinder_17.cylinder_upper;
+  s->res[956] = s->buffers.cylinder_17.cylinder_next;
   /* adapt_cylinder kernel of cylinder_18_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1905] = s->buffers.cylinder_18.s_cylinder;
-  s->arg[1906] = p->cylinder_18.cylinder_rate_dt;
-  s->arg[1907] = p->cylinder_18.cylinder_lower;
-  s->arg[1908] = p->cylinder_18.cylinder_upper;
-  s->res[567] = s->buffers.cylinder_18.cylinder_next;
-  /* adapt_friction kernel of cylinder_19_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1910] = s->buffers.cylinder_19.s_friction;
-  s->arg[1911] = p->cylinder_19.friction_rate_dt;
-  s->arg[1912] = p->cylinder_19.friction_lower;
-  s->arg[1913] = p->cylinder_19.friction_upper;
-  s->res[568] = s->buffers.cylinder_19.friction_next;
+  s->arg[2967] = s->buffers.cylinder_18.s_cylinder;
+  s->arg[2968] = p->cylinder_18.cylinder_rate_dt;
+  s->arg[2969] = p->cylinder_18.cylinder_lower;
+  s->arg[2970] = p->cylinder_18.cylinder_upper;
+  s->res[957] = s->buffers.cylinder_18.cylinder_next;
   /* adapt_cylinder kernel of cylinder_19_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1915] = s->buffers.cylinder_19.s_cylinder;
-  s->arg[1916] = p->cylinder_19.cylinder_rate_dt;
-  s->arg[1917] = p->cylinder_19.cylinder_lower;
-  s->arg[1918] = p->cylinder_19.cylinder_upper;
-  s->res[569] = s->buffers.cylinder_19.cylinder_next;
-  /* adapt_friction kernel of cylinder_20_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1920] = s->buffers.cylinder_20.s_friction;
-  s->arg[1921] = p->cylinder_20.friction_rate_dt;
-  s->arg[1922] = p->cylinder_20.friction_lower;
-  s->arg[1923] = p->cylinder_20.friction_upper;
-  s->res[570] = s->buffers.cylinder_20.friction_next;
+  s->arg[2972] = s->buffers.cylinder_19.s_cylinder;
+  s->arg[2973] = p->cylinder_19.cylinder_rate_dt;
+  s->arg[2974] = p->cylinder_19.cylinder_lower;
+  s->arg[2975] = p->cylinder_19.cylinder_upper;
+  s->res[958] = s->buffers.cylinder_19.cylinder_next;
   /* adapt_cylinder kernel of cylinder_20_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1925] = s->buffers.cylinder_20.s_cylinder;
-  s->arg[1926] = p->cylinder_20.cylinder_rate_dt;
-  s->arg[1927] = p->cylinder_20.cylinder_lower;
-  s->arg[1928] = p->cylinder_20.cylinder_upper;
-  s->res[571] = s->buffers.cylinder_20.cylinder_next;
-  /* adapt_friction kernel of cylinder_21_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1930] = s->buffers.cylinder_21.s_friction;
-  s->arg[1931] = p->cylinder_21.friction_rate_dt;
-  s->arg[1932] = p->cylinder_21.friction_lower;
-  s->arg[1933] = p->cylinder_21.friction_upper;
-  s->res[572] = s->buffers.cylinder_21.friction_next;
+  s->arg[2977] = s->buffers.cylinder_20.s_cylinder;
+  s->arg[2978] = p->cylinder_20.cylinder_rate_dt;
+  s->arg[2979] = p->cylinder_20.cylinder_lower;
+  s->arg[2980] = p->cylinder_20.cylinder_upper;
+  s->res[959] = s->buffers.cylinder_20.cylinder_next;
   /* adapt_cylinder kernel of cylinder_21_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1935] = s->buffers.cylinder_21.s_cylinder;
-  s->arg[1936] = p->cylinder_21.cylinder_rate_dt;
-  s->arg[1937] = p->cylinder_21.cylinder_lower;
-  s->arg[1938] = p->cylinder_21.cylinder_upper;
-  s->res[573] = s->buffers.cylinder_21.cylinder_next;
-  /* adapt_friction kernel of cylinder_22_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1940] = s->buffers.cylinder_22.s_friction;
-  s->arg[1941] = p->cylinder_22.friction_rate_dt;
-  s->arg[1942] = p->cylinder_22.friction_lower;
-  s->arg[1943] = p->cylinder_22.friction_upper;
-  s->res[574] = s->buffers.cylinder_22.friction_next;
+  s->arg[2982] = s->buffers.cylinder_21.s_cylinder;
+  s->arg[2983] = p->cylinder_21.cylinder_rate_dt;
+  s->arg[2984] = p->cylinder_21.cylinder_lower;
+  s->arg[2985] = p->cylinder_21.cylinder_upper;
+  s->res[960] = s->buffers.cylinder_21.cylinder_next;
   /* adapt_cylinder kernel of cylinder_22_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1945] = s->buffers.cylinder_22.s_cylinder;
-  s->arg[1946] = p->cylinder_22.cylinder_rate_dt;
-  s->arg[1947] = p->cylinder_22.cylinder_lower;
-  s->arg[1948] = p->cylinder_22.cylinder_upper;
-  s->res[575] = s->buffers.cylinder_22.cylinder_next;
-  /* adapt_friction kernel of cylinder_23_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1950] = s->buffers.cylinder_23.s_friction;
-  s->arg[1951] = p->cylinder_23.friction_rate_dt;
-  s->arg[1952] = p->cylinder_23.friction_lower;
-  s->arg[1953] = p->cylinder_23.friction_upper;
-  s->res[576] = s->buffers.cylinder_23.friction_next;
+  s->arg[2987] = s->buffers.cylinder_22.s_cylinder;
+  s->arg[2988] = p->cylinder_22.cylinder_rate_dt;
+  s->arg[2989] = p->cylinder_22.cylinder_lower;
+  s->arg[2990] = p->cylinder_22.cylinder_upper;
+  s->res[961] = s->buffers.cylinder_22.cylinder_next;
   /* adapt_cylinder kernel of cylinder_23_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1955] = s->buffers.cylinder_23.s_cylinder;
-  s->arg[1956] = p->cylinder_23.cylinder_rate_dt;
-  s->arg[1957] = p->cylinder_23.cylinder_lower;
-  s->arg[1958] = p->cylinder_23.cylinder_upper;
-  s->res[577] = s->buffers.cylinder_23.cylinder_next;
-  /* adapt_friction kernel of cylinder_24_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1960] = s->buffers.cylinder_24.s_friction;
-  s->arg[1961] = p->cylinder_24.friction_rate_dt;
-  s->arg[1962] = p->cylinder_24.friction_lower;
-  s->arg[1963] = p->cylinder_24.friction_upper;
-  s->res[578] = s->buffers.cylinder_24.friction_next;
+  s->arg[2992] = s->buffers.cylinder_23.s_cylinder;
+  s->arg[2993] = p->cylinder_23.cylinder_rate_dt;
+  s->arg[2994] = p->cylinder_23.cylinder_lower;
+  s->arg[2995] = p->cylinder_23.cylinder_upper;
+  s->res[962] = s->buffers.cylinder_23.cylinder_next;
   /* adapt_cylinder kernel of cylinder_24_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1965] = s->buffers.cylinder_24.s_cylinder;
-  s->arg[1966] = p->cylinder_24.cylinder_rate_dt;
-  s->arg[1967] = p->cylinder_24.cylinder_lower;
-  s->arg[1968] = p->cylinder_24.cylinder_upper;
-  s->res[579] = s->buffers.cylinder_24.cylinder_next;
+  s->arg[2997] = s->buffers.cylinder_24.s_cylinder;
+  s->arg[2998] = p->cylinder_24.cylinder_rate_dt;
+  s->arg[2999] = p->cylinder_24.cylinder_lower;
+  s->arg[3000] = p->cylinder_24.cylinder_upper;
+  s->res[963] = s->buffers.cylinder_24.cylinder_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }
@@ -7207,604 +8695,628 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   chain_24_references_joint_01(s->arg + 133, s->res + 48, s->iw, s->w, 0);
   /* reference kernel of references_joint_24, running references_joint_01's code (identical C) */
   chain_24_references_joint_01(s->arg + 139, s->res + 50, s->iw, s->w, 0);
-  /* forward kernel of link_01_forward_folded */
-  s->arg[156] = (p->link_01.theta_adapt > CHAIN_24_HALF ? s->link_01.theta_hat : p->link_01.theta);
-  chain_24_link_01_forward_folded(s->arg + 145, s->res + 52, s->iw, s->w, 0);
-  /* forward kernel of link_02_forward, running link_01_forward's code (identical C) */
-  s->arg[168] = (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta);
-  chain_24_link_01_forward(s->arg + 157, s->res + 58, s->iw, s->w, 0);
-  /* forward kernel of link_03_forward, running link_01_forward's code (identical C) */
-  s->arg[180] = (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta);
-  chain_24_link_01_forward(s->arg + 169, s->res + 64, s->iw, s->w, 0);
-  /* forward kernel of link_04_forward, running link_01_forward's code (identical C) */
-  s->arg[192] = (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta);
-  chain_24_link_01_forward(s->arg + 181, s->res + 70, s->iw, s->w, 0);
-  /* forward kernel of link_05_forward, running link_01_forward's code (identical C) */
-  s->arg[204] = (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta);
-  chain_24_link_01_forward(s->arg + 193, s->res + 76, s->iw, s->w, 0);
-  /* forward kernel of link_06_forward, running link_01_forward's code (identical C) */
-  s->arg[216] = (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta);
-  chain_24_link_01_forward(s->arg + 205, s->res + 82, s->iw, s->w, 0);
-  /* forward kernel of link_07_forward, running link_01_forward's code (identical C) */
-  s->arg[228] = (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta);
-  chain_24_link_01_forward(s->arg + 217, s->res + 88, s->iw, s->w, 0);
-  /* forward kernel of link_08_forward, running link_01_forward's code (identical C) */
-  s->arg[240] = (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta);
-  chain_24_link_01_forward(s->arg + 229, s->res + 94, s->iw, s->w, 0);
-  /* forward kernel of link_09_forward, running link_01_forward's code (identical C) */
-  s->arg[252] = (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta);
-  chain_24_link_01_forward(s->arg + 241, s->res + 100, s->iw, s->w, 0);
-  /* forward kernel of link_10_forward, running link_01_forward's code (identical C) */
-  s->arg[264] = (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta);
-  chain_24_link_01_forward(s->arg + 253, s->res + 106, s->iw, s->w, 0);
-  /* forward kernel of link_11_forward, running link_01_forward's code (identical C) */
-  s->arg[276] = (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta);
-  chain_24_link_01_forward(s->arg + 265, s->res + 112, s->iw, s->w, 0);
-  /* forward kernel of link_12_forward, running link_01_forward's code (identical C) */
-  s->arg[288] = (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta);
-  chain_24_link_01_forward(s->arg + 277, s->res + 118, s->iw, s->w, 0);
-  /* forward kernel of link_13_forward, running link_01_forward's code (identical C) */
-  s->arg[300] = (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta);
-  chain_24_link_01_forward(s->arg + 289, s->res + 124, s->iw, s->w, 0);
-  /* forward kernel of link_14_forward, running link_01_forward's code (identical C) */
-  s->arg[312] = (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta);
-  chain_24_link_01_forward(s->arg + 301, s->res + 130, s->iw, s->w, 0);
-  /* forward kernel of link_15_forward, running link_01_forward's code (identical C) */
-  s->arg[324] = (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta);
-  chain_24_link_01_forward(s->arg + 313, s->res + 136, s->iw, s->w, 0);
-  /* forward kernel of link_16_forward, running link_01_forward's code (identical C) */
-  s->arg[336] = (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta);
-  chain_24_link_01_forward(s->arg + 325, s->res + 142, s->iw, s->w, 0);
-  /* forward kernel of link_17_forward, running link_01_forward's code (identical C) */
-  s->arg[348] = (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta);
-  chain_24_link_01_forward(s->arg + 337, s->res + 148, s->iw, s->w, 0);
-  /* forward kernel of link_18_forward, running link_01_forward's code (identical C) */
-  s->arg[360] = (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta);
-  chain_24_link_01_forward(s->arg + 349, s->res + 154, s->iw, s->w, 0);
-  /* forward kernel of link_19_forward, running link_01_forward's code (identical C) */
-  s->arg[372] = (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta);
-  chain_24_link_01_forward(s->arg + 361, s->res + 160, s->iw, s->w, 0);
-  /* forward kernel of link_20_forward, running link_01_forward's code (identical C) */
-  s->arg[384] = (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta);
-  chain_24_link_01_forward(s->arg + 373, s->res + 166, s->iw, s->w, 0);
-  /* forward kernel of link_21_forward, running link_01_forward's code (identical C) */
-  s->arg[396] = (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta);
-  chain_24_link_01_forward(s->arg + 385, s->res + 172, s->iw, s->w, 0);
-  /* forward kernel of link_22_forward, running link_01_forward's code (identical C) */
-  s->arg[408] = (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta);
-  chain_24_link_01_forward(s->arg + 397, s->res + 178, s->iw, s->w, 0);
-  /* forward kernel of link_23_forward, running link_01_forward's code (identical C) */
-  s->arg[420] = (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta);
-  chain_24_link_01_forward(s->arg + 409, s->res + 184, s->iw, s->w, 0);
-  /* forward kernel of link_24_forward, running link_01_forward's code (identical C) */
-  s->arg[432] = (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta);
-  chain_24_link_01_forward(s->arg + 421, s->res + 190, s->iw, s->w, 0);
-  /* adapt kernel of link_01_adapt */
+  /* forward+adapt kernel of link_01_forward_folded_adapting */
   if (p->link_01.theta_adapt > CHAIN_24_HALF) {
-  s->arg[437] = (p->link_01.theta_adapt > CHAIN_24_HALF ? s->link_01.theta_hat : p->link_01.theta);
-  chain_24_link_01_adapt(s->arg + 433, s->res + 196, s->iw, s->w, 0);
+  chain_24_link_01_forward_folded_adapting(s->arg + 145, s->res + 52, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_02_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_01_forward_folded */
+  if (!(p->link_01.theta_adapt > CHAIN_24_HALF)) {
+  chain_24_link_01_forward_folded(s->arg + 160, s->res + 59, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_02_forward_adapting */
   if (p->link_02.theta_adapt > CHAIN_24_HALF) {
-  s->arg[445] = (p->link_02.theta_adapt > CHAIN_24_HALF ? s->link_02.theta_hat : p->link_02.theta);
-  chain_24_link_01_adapt(s->arg + 441, s->res + 197, s->iw, s->w, 0);
+  chain_24_link_02_forward_adapting(s->arg + 172, s->res + 65, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_03_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_02_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_02.theta_adapt > CHAIN_24_HALF)) {
+  chain_24_link_01_forward(s->arg + 187, s->res + 72, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_03_forward_adapting, running link_02_forward_adapting's code (identical C) */
   if (p->link_03.theta_adapt > CHAIN_24_HALF) {
-  s->arg[453] = (p->link_03.theta_adapt > CHAIN_24_HALF ? s->link_03.theta_hat : p->link_03.theta);
-  chain_24_link_01_adapt(s->arg + 449, s->res + 198, s->iw, s->w, 0);
+  chain_24_link_02_forward_adapting(s->arg + 199, s->res + 78, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_04_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_03_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_03.theta_adapt > CHAIN_24_HALF)) {
+  chain_24_link_01_forward(s->arg + 214, s->res + 85, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_04_forward_adapting, running link_02_forward_adapting's code (identical C) */
   if (p->link_04.theta_adapt > CHAIN_24_HALF) {
-  s->arg[461] = (p->link_04.theta_adapt > CHAIN_24_HALF ? s->link_04.theta_hat : p->link_04.theta);
-  chain_24_link_01_adapt(s->arg + 457, s->res + 199, s->iw, s->w, 0);
+  chain_24_link_02_forward_adapting(s->arg + 226, s->res + 91, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_05_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_04_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_04.theta_adapt > CHAIN_24_HALF)) {
+  chain_24_link_01_forward(s->arg + 241, s->res + 98, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_05_forward_adapting, running link_02_forward_adapting's code (identical C) */
   if (p->link_05.theta_adapt > CHAIN_24_HALF) {
-  s->arg[469] = (p->link_05.theta_adapt > CHAIN_24_HALF ? s->link_05.theta_hat : p->link_05.theta);
-  chain_24_link_01_adapt(s->arg + 465, s->res + 200, s->iw, s->w, 0);
+  chain_24_link_02_forward_adapting(s->arg + 253, s->res + 104, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_06_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_05_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_05.theta_adapt > CHAIN_24_HALF)) {
+  chain_24_link_01_forward(s->arg + 268, s->res + 111, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_06_forward_adapting, running link_02_forward_adapting's code (identical C) */
   if (p->link_06.theta_adapt > CHAIN_24_HALF) {
-  s->arg[477] = (p->link_06.theta_adapt > CHAIN_24_HALF ? s->link_06.theta_hat : p->link_06.theta);
-  chain_24_link_01_adapt(s->arg + 473, s->res + 201, s->iw, s->w, 0);
+  chain_24_link_02_forward_adapting(s->arg + 280, s->res + 117, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_07_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_06_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_06.theta_adapt > CHAIN_24_HALF)) {
+  chain_24_link_01_forward(s->arg + 295, s->res + 124, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_07_forward_adapting, running link_02_forward_adapting's code (identical C) */
   if (p->link_07.theta_adapt > CHAIN_24_HALF) {
-  s->arg[485] = (p->link_07.theta_adapt > CHAIN_24_HALF ? s->link_07.theta_hat : p->link_07.theta);
-  chain_24_link_01_adapt(s->arg + 481, s->res + 202, s->iw, s->w, 0);
+  chain_24_link_02_forward_adapting(s->arg + 307, s->res + 130, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_08_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_07_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_07.theta_adapt > CHAIN_24_HALF)) {
+  chain_24_link_01_forward(s->arg + 322, s->res + 137, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_08_forward_adapting, running link_02_forward_adapting's code (identical C) */
   if (p->link_08.theta_adapt > CHAIN_24_HALF) {
-  s->arg[493] = (p->link_08.theta_adapt > CHAIN_24_HALF ? s->link_08.theta_hat : p->link_08.theta);
-  chain_24_link_01_adapt(s->arg + 489, s->res + 203, s->iw, s->w, 0);
+  chain_24_link_02_forward_adapting(s->arg + 334, s->res + 143, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_09_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_08_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_08.theta_adapt > CHAIN_24_HALF)) {
+  chain_24_link_01_forward(s->arg + 349, s->res + 150, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_09_forward_adapting, running link_02_forward_adapting's code (identical C) */
   if (p->link_09.theta_adapt > CHAIN_24_HALF) {
-  s->arg[501] = (p->link_09.theta_adapt > CHAIN_24_HALF ? s->link_09.theta_hat : p->link_09.theta);
-  chain_24_link_01_adapt(s->arg + 497, s->res + 204, s->iw, s->w, 0);
+  chain_24_link_02_forward_adapting(s->arg + 361, s->res + 156, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_10_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_09_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_09.theta_adapt > CHAIN_24_HALF)) {
+  chain_24_link_01_forward(s->arg + 376, s->res + 163, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_10_forward_adapting, running link_02_forward_adapting's code (identical C) */
   if (p->link_10.theta_adapt > CHAIN_24_HALF) {
-  s->arg[509] = (p->link_10.theta_adapt > CHAIN_24_HALF ? s->link_10.theta_hat : p->link_10.theta);
-  chain_24_link_01_adapt(s->arg + 505, s->res + 205, s->iw, s->w, 0);
+  chain_24_link_02_forward_adapting(s->arg + 388, s->res + 169, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_11_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_10_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_10.theta_adapt > CHAIN_24_HALF)) {
+  chain_24_link_01_forward(s->arg + 403, s->res + 176, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_11_forward_adapting, running link_02_forward_adapting's code (identical C) */
   if (p->link_11.theta_adapt > CHAIN_24_HALF) {
-  s->arg[517] = (p->link_11.theta_adapt > CHAIN_24_HALF ? s->link_11.theta_hat : p->link_11.theta);
-  chain_24_link_01_adapt(s->arg + 513, s->res + 206, s->iw, s->w, 0);
+  chain_24_link_02_forward_adapting(s->arg + 415, s->res + 182, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_12_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_11_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_11.theta_adapt > CHAIN_24_HALF)) {
+  chain_24_link_01_forward(s->arg + 430, s->res + 189, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_12_forward_adapting, running link_02_forward_adapting's code (identical C) */
   if (p->link_12.theta_adapt > CHAIN_24_HALF) {
-  s->arg[525] = (p->link_12.theta_adapt > CHAIN_24_HALF ? s->link_12.theta_hat : p->link_12.theta);
-  chain_24_link_01_adapt(s->arg + 521, s->res + 207, s->iw, s->w, 0);
+  chain_24_link_02_forward_adapting(s->arg + 442, s->res + 195, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_13_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_12_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_12.theta_adapt > CHAIN_24_HALF)) {
+  chain_24_link_01_forward(s->arg + 457, s->res + 202, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_13_forward_adapting, running link_02_forward_adapting's code (identical C) */
   if (p->link_13.theta_adapt > CHAIN_24_HALF) {
-  s->arg[533] = (p->link_13.theta_adapt > CHAIN_24_HALF ? s->link_13.theta_hat : p->link_13.theta);
-  chain_24_link_01_adapt(s->arg + 529, s->res + 208, s->iw, s->w, 0);
+  chain_24_link_02_forward_adapting(s->arg + 469, s->res + 208, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_14_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_13_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_13.theta_adapt > CHAIN_24_HALF)) {
+  chain_24_link_01_forward(s->arg + 484, s->res + 215, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_14_forward_adapting, running link_02_forward_adapting's code (identical C) */
   if (p->link_14.theta_adapt > CHAIN_24_HALF) {
-  s->arg[541] = (p->link_14.theta_adapt > CHAIN_24_HALF ? s->link_14.theta_hat : p->link_14.theta);
-  chain_24_link_01_adapt(s->arg + 537, s->res + 209, s->iw, s->w, 0);
+  chain_24_link_02_forward_adapting(s->arg + 496, s->res + 221, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_15_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_14_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_14.theta_adapt > CHAIN_24_HALF)) {
+  chain_24_link_01_forward(s->arg + 511, s->res + 228, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_15_forward_adapting, running link_02_forward_adapting's code (identical C) */
   if (p->link_15.theta_adapt > CHAIN_24_HALF) {
-  s->arg[549] = (p->link_15.theta_adapt > CHAIN_24_HALF ? s->link_15.theta_hat : p->link_15.theta);
-  chain_24_link_01_adapt(s->arg + 545, s->res + 210, s->iw, s->w, 0);
+  chain_24_link_02_forward_adapting(s->arg + 523, s->res + 234, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_16_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_15_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_15.theta_adapt > CHAIN_24_HALF)) {
+  chain_24_link_01_forward(s->arg + 538, s->res + 241, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_16_forward_adapting, running link_02_forward_adapting's code (identical C) */
   if (p->link_16.theta_adapt > CHAIN_24_HALF) {
-  s->arg[557] = (p->link_16.theta_adapt > CHAIN_24_HALF ? s->link_16.theta_hat : p->link_16.theta);
-  chain_24_link_01_adapt(s->arg + 553, s->res + 211, s->iw, s->w, 0);
+  chain_24_link_02_forward_adapting(s->arg + 550, s->res + 247, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_17_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_16_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_16.theta_adapt > CHAIN_24_HALF)) {
+  chain_24_link_01_forward(s->arg + 565, s->res + 254, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_17_forward_adapting, running link_02_forward_adapting's code (identical C) */
   if (p->link_17.theta_adapt > CHAIN_24_HALF) {
-  s->arg[565] = (p->link_17.theta_adapt > CHAIN_24_HALF ? s->link_17.theta_hat : p->link_17.theta);
-  chain_24_link_01_adapt(s->arg + 561, s->res + 212, s->iw, s->w, 0);
+  chain_24_link_02_forward_adapting(s->arg + 577, s->res + 260, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_18_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_17_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_17.theta_adapt > CHAIN_24_HALF)) {
+  chain_24_link_01_forward(s->arg + 592, s->res + 267, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_18_forward_adapting, running link_02_forward_adapting's code (identical C) */
   if (p->link_18.theta_adapt > CHAIN_24_HALF) {
-  s->arg[573] = (p->link_18.theta_adapt > CHAIN_24_HALF ? s->link_18.theta_hat : p->link_18.theta);
-  chain_24_link_01_adapt(s->arg + 569, s->res + 213, s->iw, s->w, 0);
+  chain_24_link_02_forward_adapting(s->arg + 604, s->res + 273, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_19_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_18_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_18.theta_adapt > CHAIN_24_HALF)) {
+  chain_24_link_01_forward(s->arg + 619, s->res + 280, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_19_forward_adapting, running link_02_forward_adapting's code (identical C) */
   if (p->link_19.theta_adapt > CHAIN_24_HALF) {
-  s->arg[581] = (p->link_19.theta_adapt > CHAIN_24_HALF ? s->link_19.theta_hat : p->link_19.theta);
-  chain_24_link_01_adapt(s->arg + 577, s->res + 214, s->iw, s->w, 0);
+  chain_24_link_02_forward_adapting(s->arg + 631, s->res + 286, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_20_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_19_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_19.theta_adapt > CHAIN_24_HALF)) {
+  chain_24_link_01_forward(s->arg + 646, s->res + 293, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_20_forward_adapting, running link_02_forward_adapting's code (identical C) */
   if (p->link_20.theta_adapt > CHAIN_24_HALF) {
-  s->arg[589] = (p->link_20.theta_adapt > CHAIN_24_HALF ? s->link_20.theta_hat : p->link_20.theta);
-  chain_24_link_01_adapt(s->arg + 585, s->res + 215, s->iw, s->w, 0);
+  chain_24_link_02_forward_adapting(s->arg + 658, s->res + 299, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_21_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_20_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_20.theta_adapt > CHAIN_24_HALF)) {
+  chain_24_link_01_forward(s->arg + 673, s->res + 306, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_21_forward_adapting, running link_02_forward_adapting's code (identical C) */
   if (p->link_21.theta_adapt > CHAIN_24_HALF) {
-  s->arg[597] = (p->link_21.theta_adapt > CHAIN_24_HALF ? s->link_21.theta_hat : p->link_21.theta);
-  chain_24_link_01_adapt(s->arg + 593, s->res + 216, s->iw, s->w, 0);
+  chain_24_link_02_forward_adapting(s->arg + 685, s->res + 312, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_22_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_21_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_21.theta_adapt > CHAIN_24_HALF)) {
+  chain_24_link_01_forward(s->arg + 700, s->res + 319, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_22_forward_adapting, running link_02_forward_adapting's code (identical C) */
   if (p->link_22.theta_adapt > CHAIN_24_HALF) {
-  s->arg[605] = (p->link_22.theta_adapt > CHAIN_24_HALF ? s->link_22.theta_hat : p->link_22.theta);
-  chain_24_link_01_adapt(s->arg + 601, s->res + 217, s->iw, s->w, 0);
+  chain_24_link_02_forward_adapting(s->arg + 712, s->res + 325, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_23_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_22_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_22.theta_adapt > CHAIN_24_HALF)) {
+  chain_24_link_01_forward(s->arg + 727, s->res + 332, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_23_forward_adapting, running link_02_forward_adapting's code (identical C) */
   if (p->link_23.theta_adapt > CHAIN_24_HALF) {
-  s->arg[613] = (p->link_23.theta_adapt > CHAIN_24_HALF ? s->link_23.theta_hat : p->link_23.theta);
-  chain_24_link_01_adapt(s->arg + 609, s->res + 218, s->iw, s->w, 0);
+  chain_24_link_02_forward_adapting(s->arg + 739, s->res + 338, s->iw, s->w, 0);
   }
-  /* adapt kernel of link_24_adapt, running link_01_adapt's code (identical C) */
+  /* forward kernel of link_23_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_23.theta_adapt > CHAIN_24_HALF)) {
+  chain_24_link_01_forward(s->arg + 754, s->res + 345, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of link_24_forward_adapting, running link_02_forward_adapting's code (identical C) */
   if (p->link_24.theta_adapt > CHAIN_24_HALF) {
-  s->arg[621] = (p->link_24.theta_adapt > CHAIN_24_HALF ? s->link_24.theta_hat : p->link_24.theta);
-  chain_24_link_01_adapt(s->arg + 617, s->res + 219, s->iw, s->w, 0);
+  chain_24_link_02_forward_adapting(s->arg + 766, s->res + 351, s->iw, s->w, 0);
+  }
+  /* forward kernel of link_24_forward, running link_01_forward's code (identical C) */
+  if (!(p->link_24.theta_adapt > CHAIN_24_HALF)) {
+  chain_24_link_01_forward(s->arg + 781, s->res + 358, s->iw, s->w, 0);
   }
   /* backward kernel of link_24_backward_folded */
-  chain_24_link_24_backward_folded(s->arg + 625, s->res + 220, s->iw, s->w, 0);
+  chain_24_link_24_backward_folded(s->arg + 793, s->res + 364, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_23.child_sum[i] += s->buffers.link_24.to_parent[i]; }
   /* backward kernel of link_23_backward, running link_01_backward's code (identical C) */
-  chain_24_link_01_backward(s->arg + 630, s->res + 223, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 798, s->res + 367, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_22.child_sum[i] += s->buffers.link_23.to_parent[i]; }
   /* backward kernel of link_22_backward, running link_01_backward's code (identical C) */
-  chain_24_link_01_backward(s->arg + 635, s->res + 226, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 803, s->res + 370, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_21.child_sum[i] += s->buffers.link_22.to_parent[i]; }
   /* backward kernel of link_21_backward, running link_01_backward's code (identical C) */
-  chain_24_link_01_backward(s->arg + 640, s->res + 229, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 808, s->res + 373, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_20.child_sum[i] += s->buffers.link_21.to_parent[i]; }
   /* backward kernel of link_20_backward, running link_01_backward's code (identical C) */
-  chain_24_link_01_backward(s->arg + 645, s->res + 232, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 813, s->res + 376, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_19.child_sum[i] += s->buffers.link_20.to_parent[i]; }
   /* backward kernel of link_19_backward, running link_01_backward's code (identical C) */
-  chain_24_link_01_backward(s->arg + 650, s->res + 235, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 818, s->res + 379, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_18.child_sum[i] += s->buffers.link_19.to_parent[i]; }
   /* backward kernel of link_18_backward, running link_01_backward's code (identical C) */
-  chain_24_link_01_backward(s->arg + 655, s->res + 238, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 823, s->res + 382, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_17.child_sum[i] += s->buffers.link_18.to_parent[i]; }
   /* backward kernel of link_17_backward, running link_01_backward's code (identical C) */
-  chain_24_link_01_backward(s->arg + 660, s->res + 241, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 828, s->res + 385, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_16.child_sum[i] += s->buffers.link_17.to_parent[i]; }
   /* backward kernel of link_16_backward, running link_01_backward's code (identical C) */
-  chain_24_link_01_backward(s->arg + 665, s->res + 244, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 833, s->res + 388, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_15.child_sum[i] += s->buffers.link_16.to_parent[i]; }
   /* backward kernel of link_15_backward, running link_01_backward's code (identical C) */
-  chain_24_link_01_backward(s->arg + 670, s->res + 247, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 838, s->res + 391, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_14.child_sum[i] += s->buffers.link_15.to_parent[i]; }
   /* backward kernel of link_14_backward, running link_01_backward's code (identical C) */
-  chain_24_link_01_backward(s->arg + 675, s->res + 250, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 843, s->res + 394, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_13.child_sum[i] += s->buffers.link_14.to_parent[i]; }
   /* backward kernel of link_13_backward, running link_01_backward's code (identical C) */
-  chain_24_link_01_backward(s->arg + 680, s->res + 253, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 848, s->res + 397, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_12.child_sum[i] += s->buffers.link_13.to_parent[i]; }
   /* backward kernel of link_12_backward, running link_01_backward's code (identical C) */
-  chain_24_link_01_backward(s->arg + 685, s->res + 256, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 853, s->res + 400, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_11.child_sum[i] += s->buffers.link_12.to_parent[i]; }
   /* backward kernel of link_11_backward, running link_01_backward's code (identical C) */
-  chain_24_link_01_backward(s->arg + 690, s->res + 259, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 858, s->res + 403, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_10.child_sum[i] += s->buffers.link_11.to_parent[i]; }
   /* backward kernel of link_10_backward, running link_01_backward's code (identical C) */
-  chain_24_link_01_backward(s->arg + 695, s->res + 262, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 863, s->res + 406, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_09.child_sum[i] += s->buffers.link_10.to_parent[i]; }
   /* backward kernel of link_09_backward, running link_01_backward's code (identical C) */
-  chain_24_link_01_backward(s->arg + 700, s->res + 265, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 868, s->res + 409, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_08.child_sum[i] += s->buffers.link_09.to_parent[i]; }
   /* backward kernel of link_08_backward, running link_01_backward's code (identical C) */
-  chain_24_link_01_backward(s->arg + 705, s->res + 268, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 873, s->res + 412, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_07.child_sum[i] += s->buffers.link_08.to_parent[i]; }
   /* backward kernel of link_07_backward, running link_01_backward's code (identical C) */
-  chain_24_link_01_backward(s->arg + 710, s->res + 271, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 878, s->res + 415, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_06.child_sum[i] += s->buffers.link_07.to_parent[i]; }
   /* backward kernel of link_06_backward, running link_01_backward's code (identical C) */
-  chain_24_link_01_backward(s->arg + 715, s->res + 274, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 883, s->res + 418, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_05.child_sum[i] += s->buffers.link_06.to_parent[i]; }
   /* backward kernel of link_05_backward, running link_01_backward's code (identical C) */
-  chain_24_link_01_backward(s->arg + 720, s->res + 277, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 888, s->res + 421, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_04.child_sum[i] += s->buffers.link_05.to_parent[i]; }
   /* backward kernel of link_04_backward, running link_01_backward's code (identical C) */
-  chain_24_link_01_backward(s->arg + 725, s->res + 280, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 893, s->res + 424, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_03.child_sum[i] += s->buffers.link_04.to_parent[i]; }
   /* backward kernel of link_03_backward, running link_01_backward's code (identical C) */
-  chain_24_link_01_backward(s->arg + 730, s->res + 283, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 898, s->res + 427, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_02.child_sum[i] += s->buffers.link_03.to_parent[i]; }
   /* backward kernel of link_02_backward, running link_01_backward's code (identical C) */
-  chain_24_link_01_backward(s->arg + 735, s->res + 286, s->iw, s->w, 0);
+  chain_24_link_01_backward(s->arg + 903, s->res + 430, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_01.child_sum[i] += s->buffers.link_02.to_parent[i]; }
   /* backward kernel of link_01_backward */
-  chain_24_link_01_backward(s->arg + 740, s->res + 289, s->iw, s->w, 0);
-  /* control kernel of cylinder_01_control */
-  s->arg[772] = (p->cylinder_01.friction_adapt > CHAIN_24_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
-  s->arg[777] = (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
-  chain_24_cylinder_01_control(s->arg + 745, s->res + 292, s->iw, s->w, 0);
-  /* control kernel of cylinder_02_control, running cylinder_01_control's code (identical C) */
-  s->arg[813] = (p->cylinder_02.friction_adapt > CHAIN_24_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
-  s->arg[818] = (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
-  chain_24_cylinder_01_control(s->arg + 786, s->res + 302, s->iw, s->w, 0);
-  /* control kernel of cylinder_03_control, running cylinder_01_control's code (identical C) */
-  s->arg[854] = (p->cylinder_03.friction_adapt > CHAIN_24_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
-  s->arg[859] = (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
-  chain_24_cylinder_01_control(s->arg + 827, s->res + 312, s->iw, s->w, 0);
-  /* control kernel of cylinder_04_control, running cylinder_01_control's code (identical C) */
-  s->arg[895] = (p->cylinder_04.friction_adapt > CHAIN_24_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
-  s->arg[900] = (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
-  chain_24_cylinder_01_control(s->arg + 868, s->res + 322, s->iw, s->w, 0);
-  /* control kernel of cylinder_05_control, running cylinder_01_control's code (identical C) */
-  s->arg[936] = (p->cylinder_05.friction_adapt > CHAIN_24_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
-  s->arg[941] = (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
-  chain_24_cylinder_01_control(s->arg + 909, s->res + 332, s->iw, s->w, 0);
-  /* control kernel of cylinder_06_control, running cylinder_01_control's code (identical C) */
-  s->arg[977] = (p->cylinder_06.friction_adapt > CHAIN_24_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
-  s->arg[982] = (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
-  chain_24_cylinder_01_control(s->arg + 950, s->res + 342, s->iw, s->w, 0);
-  /* control kernel of cylinder_07_control, running cylinder_01_control's code (identical C) */
-  s->arg[1018] = (p->cylinder_07.friction_adapt > CHAIN_24_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction);
-  s->arg[1023] = (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
-  chain_24_cylinder_01_control(s->arg + 991, s->res + 352, s->iw, s->w, 0);
-  /* control kernel of cylinder_08_control, running cylinder_01_control's code (identical C) */
-  s->arg[1059] = (p->cylinder_08.friction_adapt > CHAIN_24_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction);
-  s->arg[1064] = (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
-  chain_24_cylinder_01_control(s->arg + 1032, s->res + 362, s->iw, s->w, 0);
-  /* control kernel of cylinder_09_control, running cylinder_01_control's code (identical C) */
-  s->arg[1100] = (p->cylinder_09.friction_adapt > CHAIN_24_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction);
-  s->arg[1105] = (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
-  chain_24_cylinder_01_control(s->arg + 1073, s->res + 372, s->iw, s->w, 0);
-  /* control kernel of cylinder_10_control, running cylinder_01_control's code (identical C) */
-  s->arg[1141] = (p->cylinder_10.friction_adapt > CHAIN_24_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction);
-  s->arg[1146] = (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
-  chain_24_cylinder_01_control(s->arg + 1114, s->res + 382, s->iw, s->w, 0);
-  /* control kernel of cylinder_11_control, running cylinder_01_control's code (identical C) */
-  s->arg[1182] = (p->cylinder_11.friction_adapt > CHAIN_24_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction);
-  s->arg[1187] = (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
-  chain_24_cylinder_01_control(s->arg + 1155, s->res + 392, s->iw, s->w, 0);
-  /* control kernel of cylinder_12_control, running cylinder_01_control's code (identical C) */
-  s->arg[1223] = (p->cylinder_12.friction_adapt > CHAIN_24_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction);
-  s->arg[1228] = (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
-  chain_24_cylinder_01_control(s->arg + 1196, s->res + 402, s->iw, s->w, 0);
-  /* control kernel of cylinder_13_control, running cylinder_01_control's code (identical C) */
-  s->arg[1264] = (p->cylinder_13.friction_adapt > CHAIN_24_HALF ? s->cylinder_13.friction_hat : p->cylinder_13.friction);
-  s->arg[1269] = (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_13.cylinder_hat : p->cylinder_13.cylinder);
-  chain_24_cylinder_01_control(s->arg + 1237, s->res + 412, s->iw, s->w, 0);
-  /* control kernel of cylinder_14_control, running cylinder_01_control's code (identical C) */
-  s->arg[1305] = (p->cylinder_14.friction_adapt > CHAIN_24_HALF ? s->cylinder_14.friction_hat : p->cylinder_14.friction);
-  s->arg[1310] = (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_14.cylinder_hat : p->cylinder_14.cylinder);
-  chain_24_cylinder_01_control(s->arg + 1278, s->res + 422, s->iw, s->w, 0);
-  /* control kernel of cylinder_15_control, running cylinder_01_control's code (identical C) */
-  s->arg[1346] = (p->cylinder_15.friction_adapt > CHAIN_24_HALF ? s->cylinder_15.friction_hat : p->cylinder_15.friction);
-  s->arg[1351] = (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_15.cylinder_hat : p->cylinder_15.cylinder);
-  chain_24_cylinder_01_control(s->arg + 1319, s->res + 432, s->iw, s->w, 0);
-  /* control kernel of cylinder_16_control, running cylinder_01_control's code (identical C) */
-  s->arg[1387] = (p->cylinder_16.friction_adapt > CHAIN_24_HALF ? s->cylinder_16.friction_hat : p->cylinder_16.friction);
-  s->arg[1392] = (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_16.cylinder_hat : p->cylinder_16.cylinder);
-  chain_24_cylinder_01_control(s->arg + 1360, s->res + 442, s->iw, s->w, 0);
-  /* control kernel of cylinder_17_control, running cylinder_01_control's code (identical C) */
-  s->arg[1428] = (p->cylinder_17.friction_adapt > CHAIN_24_HALF ? s->cylinder_17.friction_hat : p->cylinder_17.friction);
-  s->arg[1433] = (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_17.cylinder_hat : p->cylinder_17.cylinder);
-  chain_24_cylinder_01_control(s->arg + 1401, s->res + 452, s->iw, s->w, 0);
-  /* control kernel of cylinder_18_control, running cylinder_01_control's code (identical C) */
-  s->arg[1469] = (p->cylinder_18.friction_adapt > CHAIN_24_HALF ? s->cylinder_18.friction_hat : p->cylinder_18.friction);
-  s->arg[1474] = (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_18.cylinder_hat : p->cylinder_18.cylinder);
-  chain_24_cylinder_01_control(s->arg + 1442, s->res + 462, s->iw, s->w, 0);
-  /* control kernel of cylinder_19_control, running cylinder_01_control's code (identical C) */
-  s->arg[1510] = (p->cylinder_19.friction_adapt > CHAIN_24_HALF ? s->cylinder_19.friction_hat : p->cylinder_19.friction);
-  s->arg[1515] = (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_19.cylinder_hat : p->cylinder_19.cylinder);
-  chain_24_cylinder_01_control(s->arg + 1483, s->res + 472, s->iw, s->w, 0);
-  /* control kernel of cylinder_20_control, running cylinder_01_control's code (identical C) */
-  s->arg[1551] = (p->cylinder_20.friction_adapt > CHAIN_24_HALF ? s->cylinder_20.friction_hat : p->cylinder_20.friction);
-  s->arg[1556] = (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_20.cylinder_hat : p->cylinder_20.cylinder);
-  chain_24_cylinder_01_control(s->arg + 1524, s->res + 482, s->iw, s->w, 0);
-  /* control kernel of cylinder_21_control, running cylinder_01_control's code (identical C) */
-  s->arg[1592] = (p->cylinder_21.friction_adapt > CHAIN_24_HALF ? s->cylinder_21.friction_hat : p->cylinder_21.friction);
-  s->arg[1597] = (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_21.cylinder_hat : p->cylinder_21.cylinder);
-  chain_24_cylinder_01_control(s->arg + 1565, s->res + 492, s->iw, s->w, 0);
-  /* control kernel of cylinder_22_control, running cylinder_01_control's code (identical C) */
-  s->arg[1633] = (p->cylinder_22.friction_adapt > CHAIN_24_HALF ? s->cylinder_22.friction_hat : p->cylinder_22.friction);
-  s->arg[1638] = (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_22.cylinder_hat : p->cylinder_22.cylinder);
-  chain_24_cylinder_01_control(s->arg + 1606, s->res + 502, s->iw, s->w, 0);
-  /* control kernel of cylinder_23_control, running cylinder_01_control's code (identical C) */
-  s->arg[1674] = (p->cylinder_23.friction_adapt > CHAIN_24_HALF ? s->cylinder_23.friction_hat : p->cylinder_23.friction);
-  s->arg[1679] = (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_23.cylinder_hat : p->cylinder_23.cylinder);
-  chain_24_cylinder_01_control(s->arg + 1647, s->res + 512, s->iw, s->w, 0);
-  /* control kernel of cylinder_24_control, running cylinder_01_control's code (identical C) */
-  s->arg[1715] = (p->cylinder_24.friction_adapt > CHAIN_24_HALF ? s->cylinder_24.friction_hat : p->cylinder_24.friction);
-  s->arg[1720] = (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_24.cylinder_hat : p->cylinder_24.cylinder);
-  chain_24_cylinder_01_control(s->arg + 1688, s->res + 522, s->iw, s->w, 0);
-  /* adapt_friction kernel of cylinder_01_adapt_friction */
+  chain_24_link_01_backward(s->arg + 908, s->res + 433, s->iw, s->w, 0);
+  /* control+adapt_friction kernel of cylinder_01_control_adapting */
   if (p->cylinder_01.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1729] = (p->cylinder_01.friction_adapt > CHAIN_24_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1729, s->res + 532, s->iw, s->w, 0);
+  s->arg[945] = (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  chain_24_cylinder_01_control_adapting(s->arg + 913, s->res + 436, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_01_control */
+  if (!(p->cylinder_01.friction_adapt > CHAIN_24_HALF)) {
+  s->arg[986] = (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  chain_24_cylinder_01_control(s->arg + 954, s->res + 447, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_02_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_02.friction_adapt > CHAIN_24_HALF) {
+  s->arg[1027] = (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  chain_24_cylinder_01_control_adapting(s->arg + 995, s->res + 457, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_02_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_02.friction_adapt > CHAIN_24_HALF)) {
+  s->arg[1068] = (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1036, s->res + 468, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_03_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_03.friction_adapt > CHAIN_24_HALF) {
+  s->arg[1109] = (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  chain_24_cylinder_01_control_adapting(s->arg + 1077, s->res + 478, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_03_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_03.friction_adapt > CHAIN_24_HALF)) {
+  s->arg[1150] = (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1118, s->res + 489, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_04_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_04.friction_adapt > CHAIN_24_HALF) {
+  s->arg[1191] = (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  chain_24_cylinder_01_control_adapting(s->arg + 1159, s->res + 499, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_04_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_04.friction_adapt > CHAIN_24_HALF)) {
+  s->arg[1232] = (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1200, s->res + 510, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_05_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_05.friction_adapt > CHAIN_24_HALF) {
+  s->arg[1273] = (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  chain_24_cylinder_01_control_adapting(s->arg + 1241, s->res + 520, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_05_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_05.friction_adapt > CHAIN_24_HALF)) {
+  s->arg[1314] = (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1282, s->res + 531, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_06_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_06.friction_adapt > CHAIN_24_HALF) {
+  s->arg[1355] = (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  chain_24_cylinder_01_control_adapting(s->arg + 1323, s->res + 541, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_06_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_06.friction_adapt > CHAIN_24_HALF)) {
+  s->arg[1396] = (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1364, s->res + 552, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_07_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_07.friction_adapt > CHAIN_24_HALF) {
+  s->arg[1437] = (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
+  chain_24_cylinder_01_control_adapting(s->arg + 1405, s->res + 562, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_07_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_07.friction_adapt > CHAIN_24_HALF)) {
+  s->arg[1478] = (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1446, s->res + 573, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_08_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_08.friction_adapt > CHAIN_24_HALF) {
+  s->arg[1519] = (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
+  chain_24_cylinder_01_control_adapting(s->arg + 1487, s->res + 583, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_08_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_08.friction_adapt > CHAIN_24_HALF)) {
+  s->arg[1560] = (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1528, s->res + 594, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_09_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_09.friction_adapt > CHAIN_24_HALF) {
+  s->arg[1601] = (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
+  chain_24_cylinder_01_control_adapting(s->arg + 1569, s->res + 604, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_09_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_09.friction_adapt > CHAIN_24_HALF)) {
+  s->arg[1642] = (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1610, s->res + 615, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_10_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_10.friction_adapt > CHAIN_24_HALF) {
+  s->arg[1683] = (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
+  chain_24_cylinder_01_control_adapting(s->arg + 1651, s->res + 625, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_10_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_10.friction_adapt > CHAIN_24_HALF)) {
+  s->arg[1724] = (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1692, s->res + 636, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_11_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_11.friction_adapt > CHAIN_24_HALF) {
+  s->arg[1765] = (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
+  chain_24_cylinder_01_control_adapting(s->arg + 1733, s->res + 646, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_11_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_11.friction_adapt > CHAIN_24_HALF)) {
+  s->arg[1806] = (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1774, s->res + 657, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_12_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_12.friction_adapt > CHAIN_24_HALF) {
+  s->arg[1847] = (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
+  chain_24_cylinder_01_control_adapting(s->arg + 1815, s->res + 667, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_12_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_12.friction_adapt > CHAIN_24_HALF)) {
+  s->arg[1888] = (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1856, s->res + 678, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_13_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_13.friction_adapt > CHAIN_24_HALF) {
+  s->arg[1929] = (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_13.cylinder_hat : p->cylinder_13.cylinder);
+  chain_24_cylinder_01_control_adapting(s->arg + 1897, s->res + 688, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_13_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_13.friction_adapt > CHAIN_24_HALF)) {
+  s->arg[1970] = (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_13.cylinder_hat : p->cylinder_13.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1938, s->res + 699, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_14_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_14.friction_adapt > CHAIN_24_HALF) {
+  s->arg[2011] = (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_14.cylinder_hat : p->cylinder_14.cylinder);
+  chain_24_cylinder_01_control_adapting(s->arg + 1979, s->res + 709, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_14_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_14.friction_adapt > CHAIN_24_HALF)) {
+  s->arg[2052] = (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_14.cylinder_hat : p->cylinder_14.cylinder);
+  chain_24_cylinder_01_control(s->arg + 2020, s->res + 720, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_15_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_15.friction_adapt > CHAIN_24_HALF) {
+  s->arg[2093] = (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_15.cylinder_hat : p->cylinder_15.cylinder);
+  chain_24_cylinder_01_control_adapting(s->arg + 2061, s->res + 730, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_15_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_15.friction_adapt > CHAIN_24_HALF)) {
+  s->arg[2134] = (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_15.cylinder_hat : p->cylinder_15.cylinder);
+  chain_24_cylinder_01_control(s->arg + 2102, s->res + 741, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_16_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_16.friction_adapt > CHAIN_24_HALF) {
+  s->arg[2175] = (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_16.cylinder_hat : p->cylinder_16.cylinder);
+  chain_24_cylinder_01_control_adapting(s->arg + 2143, s->res + 751, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_16_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_16.friction_adapt > CHAIN_24_HALF)) {
+  s->arg[2216] = (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_16.cylinder_hat : p->cylinder_16.cylinder);
+  chain_24_cylinder_01_control(s->arg + 2184, s->res + 762, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_17_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_17.friction_adapt > CHAIN_24_HALF) {
+  s->arg[2257] = (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_17.cylinder_hat : p->cylinder_17.cylinder);
+  chain_24_cylinder_01_control_adapting(s->arg + 2225, s->res + 772, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_17_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_17.friction_adapt > CHAIN_24_HALF)) {
+  s->arg[2298] = (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_17.cylinder_hat : p->cylinder_17.cylinder);
+  chain_24_cylinder_01_control(s->arg + 2266, s->res + 783, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_18_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_18.friction_adapt > CHAIN_24_HALF) {
+  s->arg[2339] = (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_18.cylinder_hat : p->cylinder_18.cylinder);
+  chain_24_cylinder_01_control_adapting(s->arg + 2307, s->res + 793, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_18_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_18.friction_adapt > CHAIN_24_HALF)) {
+  s->arg[2380] = (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_18.cylinder_hat : p->cylinder_18.cylinder);
+  chain_24_cylinder_01_control(s->arg + 2348, s->res + 804, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_19_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_19.friction_adapt > CHAIN_24_HALF) {
+  s->arg[2421] = (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_19.cylinder_hat : p->cylinder_19.cylinder);
+  chain_24_cylinder_01_control_adapting(s->arg + 2389, s->res + 814, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_19_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_19.friction_adapt > CHAIN_24_HALF)) {
+  s->arg[2462] = (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_19.cylinder_hat : p->cylinder_19.cylinder);
+  chain_24_cylinder_01_control(s->arg + 2430, s->res + 825, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_20_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_20.friction_adapt > CHAIN_24_HALF) {
+  s->arg[2503] = (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_20.cylinder_hat : p->cylinder_20.cylinder);
+  chain_24_cylinder_01_control_adapting(s->arg + 2471, s->res + 835, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_20_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_20.friction_adapt > CHAIN_24_HALF)) {
+  s->arg[2544] = (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_20.cylinder_hat : p->cylinder_20.cylinder);
+  chain_24_cylinder_01_control(s->arg + 2512, s->res + 846, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_21_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_21.friction_adapt > CHAIN_24_HALF) {
+  s->arg[2585] = (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_21.cylinder_hat : p->cylinder_21.cylinder);
+  chain_24_cylinder_01_control_adapting(s->arg + 2553, s->res + 856, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_21_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_21.friction_adapt > CHAIN_24_HALF)) {
+  s->arg[2626] = (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_21.cylinder_hat : p->cylinder_21.cylinder);
+  chain_24_cylinder_01_control(s->arg + 2594, s->res + 867, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_22_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_22.friction_adapt > CHAIN_24_HALF) {
+  s->arg[2667] = (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_22.cylinder_hat : p->cylinder_22.cylinder);
+  chain_24_cylinder_01_control_adapting(s->arg + 2635, s->res + 877, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_22_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_22.friction_adapt > CHAIN_24_HALF)) {
+  s->arg[2708] = (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_22.cylinder_hat : p->cylinder_22.cylinder);
+  chain_24_cylinder_01_control(s->arg + 2676, s->res + 888, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_23_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_23.friction_adapt > CHAIN_24_HALF) {
+  s->arg[2749] = (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_23.cylinder_hat : p->cylinder_23.cylinder);
+  chain_24_cylinder_01_control_adapting(s->arg + 2717, s->res + 898, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_23_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_23.friction_adapt > CHAIN_24_HALF)) {
+  s->arg[2790] = (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_23.cylinder_hat : p->cylinder_23.cylinder);
+  chain_24_cylinder_01_control(s->arg + 2758, s->res + 909, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of cylinder_24_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  if (p->cylinder_24.friction_adapt > CHAIN_24_HALF) {
+  s->arg[2831] = (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_24.cylinder_hat : p->cylinder_24.cylinder);
+  chain_24_cylinder_01_control_adapting(s->arg + 2799, s->res + 919, s->iw, s->w, 0);
+  }
+  /* control kernel of cylinder_24_control, running cylinder_01_control's code (identical C) */
+  if (!(p->cylinder_24.friction_adapt > CHAIN_24_HALF)) {
+  s->arg[2872] = (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_24.cylinder_hat : p->cylinder_24.cylinder);
+  chain_24_cylinder_01_control(s->arg + 2840, s->res + 930, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
   if (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1734] = (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1734, s->res + 533, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_02_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_02.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1739] = (p->cylinder_02.friction_adapt > CHAIN_24_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1739, s->res + 534, s->iw, s->w, 0);
+  s->arg[2881] = (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 2881, s->res + 940, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1744] = (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1744, s->res + 535, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_03_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_03.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1749] = (p->cylinder_03.friction_adapt > CHAIN_24_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1749, s->res + 536, s->iw, s->w, 0);
+  s->arg[2886] = (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 2886, s->res + 941, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1754] = (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1754, s->res + 537, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_04_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_04.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1759] = (p->cylinder_04.friction_adapt > CHAIN_24_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1759, s->res + 538, s->iw, s->w, 0);
+  s->arg[2891] = (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 2891, s->res + 942, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1764] = (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1764, s->res + 539, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_05_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_05.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1769] = (p->cylinder_05.friction_adapt > CHAIN_24_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1769, s->res + 540, s->iw, s->w, 0);
+  s->arg[2896] = (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 2896, s->res + 943, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1774] = (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1774, s->res + 541, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_06_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_06.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1779] = (p->cylinder_06.friction_adapt > CHAIN_24_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1779, s->res + 542, s->iw, s->w, 0);
+  s->arg[2901] = (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 2901, s->res + 944, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1784] = (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1784, s->res + 543, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_07_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_07.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1789] = (p->cylinder_07.friction_adapt > CHAIN_24_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1789, s->res + 544, s->iw, s->w, 0);
+  s->arg[2906] = (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 2906, s->res + 945, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_07_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1794] = (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1794, s->res + 545, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_08_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_08.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1799] = (p->cylinder_08.friction_adapt > CHAIN_24_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1799, s->res + 546, s->iw, s->w, 0);
+  s->arg[2911] = (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 2911, s->res + 946, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_08_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1804] = (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1804, s->res + 547, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_09_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_09.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1809] = (p->cylinder_09.friction_adapt > CHAIN_24_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1809, s->res + 548, s->iw, s->w, 0);
+  s->arg[2916] = (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 2916, s->res + 947, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_09_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1814] = (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1814, s->res + 549, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_10_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_10.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1819] = (p->cylinder_10.friction_adapt > CHAIN_24_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1819, s->res + 550, s->iw, s->w, 0);
+  s->arg[2921] = (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 2921, s->res + 948, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_10_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1824] = (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1824, s->res + 551, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_11_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_11.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1829] = (p->cylinder_11.friction_adapt > CHAIN_24_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1829, s->res + 552, s->iw, s->w, 0);
+  s->arg[2926] = (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 2926, s->res + 949, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_11_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1834] = (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1834, s->res + 553, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_12_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_12.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1839] = (p->cylinder_12.friction_adapt > CHAIN_24_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1839, s->res + 554, s->iw, s->w, 0);
+  s->arg[2931] = (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 2931, s->res + 950, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_12_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1844] = (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1844, s->res + 555, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_13_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_13.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1849] = (p->cylinder_13.friction_adapt > CHAIN_24_HALF ? s->cylinder_13.friction_hat : p->cylinder_13.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1849, s->res + 556, s->iw, s->w, 0);
+  s->arg[2936] = (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 2936, s->res + 951, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_13_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1854] = (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_13.cylinder_hat : p->cylinder_13.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1854, s->res + 557, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_14_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_14.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1859] = (p->cylinder_14.friction_adapt > CHAIN_24_HALF ? s->cylinder_14.friction_hat : p->cylinder_14.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1859, s->res + 558, s->iw, s->w, 0);
+  s->arg[2941] = (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_13.cylinder_hat : p->cylinder_13.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 2941, s->res + 952, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_14_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1864] = (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_14.cylinder_hat : p->cylinder_14.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1864, s->res + 559, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_15_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_15.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1869] = (p->cylinder_15.friction_adapt > CHAIN_24_HALF ? s->cylinder_15.friction_hat : p->cylinder_15.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1869, s->res + 560, s->iw, s->w, 0);
+  s->arg[2946] = (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_14.cylinder_hat : p->cylinder_14.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 2946, s->res + 953, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_15_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1874] = (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_15.cylinder_hat : p->cylinder_15.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1874, s->res + 561, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_16_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_16.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1879] = (p->cylinder_16.friction_adapt > CHAIN_24_HALF ? s->cylinder_16.friction_hat : p->cylinder_16.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1879, s->res + 562, s->iw, s->w, 0);
+  s->arg[2951] = (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_15.cylinder_hat : p->cylinder_15.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 2951, s->res + 954, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_16_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1884] = (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_16.cylinder_hat : p->cylinder_16.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1884, s->res + 563, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_17_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_17.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1889] = (p->cylinder_17.friction_adapt > CHAIN_24_HALF ? s->cylinder_17.friction_hat : p->cylinder_17.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1889, s->res + 564, s->iw, s->w, 0);
+  s->arg[2956] = (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_16.cylinder_hat : p->cylinder_16.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 2956, s->res + 955, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_17_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1894] = (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_17.cylinder_hat : p->cylinder_17.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1894, s->res + 565, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_18_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_18.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1899] = (p->cylinder_18.friction_adapt > CHAIN_24_HALF ? s->cylinder_18.friction_hat : p->cylinder_18.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1899, s->res + 566, s->iw, s->w, 0);
+  s->arg[2961] = (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_17.cylinder_hat : p->cylinder_17.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 2961, s->res + 956, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_18_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1904] = (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_18.cylinder_hat : p->cylinder_18.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1904, s->res + 567, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_19_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_19.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1909] = (p->cylinder_19.friction_adapt > CHAIN_24_HALF ? s->cylinder_19.friction_hat : p->cylinder_19.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1909, s->res + 568, s->iw, s->w, 0);
+  s->arg[2966] = (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_18.cylinder_hat : p->cylinder_18.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 2966, s->res + 957, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_19_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1914] = (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_19.cylinder_hat : p->cylinder_19.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1914, s->res + 569, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_20_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_20.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1919] = (p->cylinder_20.friction_adapt > CHAIN_24_HALF ? s->cylinder_20.friction_hat : p->cylinder_20.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1919, s->res + 570, s->iw, s->w, 0);
+  s->arg[2971] = (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_19.cylinder_hat : p->cylinder_19.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 2971, s->res + 958, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_20_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1924] = (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_20.cylinder_hat : p->cylinder_20.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1924, s->res + 571, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_21_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_21.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1929] = (p->cylinder_21.friction_adapt > CHAIN_24_HALF ? s->cylinder_21.friction_hat : p->cylinder_21.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1929, s->res + 572, s->iw, s->w, 0);
+  s->arg[2976] = (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_20.cylinder_hat : p->cylinder_20.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 2976, s->res + 959, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_21_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1934] = (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_21.cylinder_hat : p->cylinder_21.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1934, s->res + 573, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_22_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_22.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1939] = (p->cylinder_22.friction_adapt > CHAIN_24_HALF ? s->cylinder_22.friction_hat : p->cylinder_22.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1939, s->res + 574, s->iw, s->w, 0);
+  s->arg[2981] = (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_21.cylinder_hat : p->cylinder_21.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 2981, s->res + 960, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_22_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1944] = (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_22.cylinder_hat : p->cylinder_22.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1944, s->res + 575, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_23_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_23.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1949] = (p->cylinder_23.friction_adapt > CHAIN_24_HALF ? s->cylinder_23.friction_hat : p->cylinder_23.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1949, s->res + 576, s->iw, s->w, 0);
+  s->arg[2986] = (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_22.cylinder_hat : p->cylinder_22.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 2986, s->res + 961, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_23_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1954] = (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_23.cylinder_hat : p->cylinder_23.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1954, s->res + 577, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of cylinder_24_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_24.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1959] = (p->cylinder_24.friction_adapt > CHAIN_24_HALF ? s->cylinder_24.friction_hat : p->cylinder_24.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1959, s->res + 578, s->iw, s->w, 0);
+  s->arg[2991] = (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_23.cylinder_hat : p->cylinder_23.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 2991, s->res + 962, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_24_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1964] = (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_24.cylinder_hat : p->cylinder_24.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1964, s->res + 579, s->iw, s->w, 0);
+  s->arg[2996] = (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_24.cylinder_hat : p->cylinder_24.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 2996, s->res + 963, s->iw, s->w, 0);
   }
 
   status |= s->buffers.cylinder_01.flags[0] > CHAIN_24_HALF ? CHAIN_24_STATUS_PRESSURE_RANGE : 0u;

@@ -3105,10 +3105,10 @@ typedef struct {
   chain_24_cylinder_24_state_t cylinder_24;
   chain_24_buffers_t buffers;
   chain_24_glue_t glue;
-  const VDC_REAL *arg[1969]; /* every kernel call's argument pointers (bind_tables) */
-  VDC_REAL *res[580];
+  const VDC_REAL *arg[3001]; /* every kernel call's argument pointers (bind_tables) */
+  VDC_REAL *res[964];
   int iw[1];
-  VDC_REAL w[48];
+  VDC_REAL w[58];
 } chain_24_state_t;
 
 /* Default parameters, from the variant file (constant data). */

@@ -607,7 +607,7 @@ static void bind_tables(hiab033_arm_state_t *s, const hiab033_arm_params_t *p) {
   s->arg[18] = &p->references.lambda_tilt;
   s->res[8] = &s->buffers.references.dq_r_tilt;
   s->res[9] = &s->buffers.references.ddq_r_tilt;
-  /* forward kernel of column_forward_folded */
+  /* forward+adapt kernel of column_forward_folded_adapting */
   s->arg[19] = s->buffers.base.V;
   s->arg[20] = s->buffers.base.V_r;
   s->arg[21] = s->buffers.base.dV_r;
@@ -619,285 +619,468 @@ static void bind_tables(hiab033_arm_state_t *s, const hiab033_arm_params_t *p) {
   s->arg[27] = p->column.origin_rotation;
   s->arg[28] = p->column.origin_translation;
   s->arg[29] = p->column.velocity_gain;
+  s->arg[30] = s->column.theta_hat;
+  s->arg[31] = p->column.theta_rate_dt;
+  s->arg[32] = p->column.theta_lower;
+  s->arg[33] = p->column.theta_upper;
   s->res[10] = s->buffers.column.V;
   s->res[11] = s->buffers.column.V_r;
   s->res[12] = s->buffers.column.dV_r;
   s->res[13] = s->buffers.column.g_up;
   s->res[14] = s->buffers.column.F_star_r;
   s->res[15] = s->buffers.column.joint_rotation;
-  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
-  s->arg[31] = s->buffers.column.V;
-  s->arg[32] = s->buffers.column.V_r;
-  s->arg[33] = s->buffers.column.dV_r;
-  s->arg[34] = s->buffers.column.g_up;
-  s->arg[35] = &s->glue.sensors.q_lift;
-  s->arg[36] = &s->glue.sensors.dq_lift;
-  s->arg[37] = &s->buffers.references.dq_r_lift;
-  s->arg[38] = &s->buffers.references.ddq_r_lift;
-  s->arg[39] = p->lift_boom.origin_rotation;
-  s->arg[40] = p->lift_boom.origin_translation;
-  s->arg[41] = p->lift_boom.velocity_gain;
-  s->res[16] = s->buffers.lift_boom.V;
-  s->res[17] = s->buffers.lift_boom.V_r;
-  s->res[18] = s->buffers.lift_boom.dV_r;
-  s->res[19] = s->buffers.lift_boom.g_up;
-  s->res[20] = s->buffers.lift_boom.F_star_r;
-  s->res[21] = s->buffers.lift_boom.joint_rotation;
-  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
-  s->arg[43] = s->buffers.lift_boom.V;
-  s->arg[44] = s->buffers.lift_boom.V_r;
-  s->arg[45] = s->buffers.lift_boom.dV_r;
-  s->arg[46] = s->buffers.lift_boom.g_up;
-  s->arg[47] = &s->glue.sensors.q_tilt;
-  s->arg[48] = &s->glue.sensors.dq_tilt;
-  s->arg[49] = &s->buffers.references.dq_r_tilt;
-  s->arg[50] = &s->buffers.references.ddq_r_tilt;
-  s->arg[51] = p->tilt_boom.origin_rotation;
-  s->arg[52] = p->tilt_boom.origin_translation;
-  s->arg[53] = p->tilt_boom.velocity_gain;
-  s->res[22] = s->buffers.tilt_boom.V;
-  s->res[23] = s->buffers.tilt_boom.V_r;
-  s->res[24] = s->buffers.tilt_boom.dV_r;
-  s->res[25] = s->buffers.tilt_boom.g_up;
-  s->res[26] = s->buffers.tilt_boom.F_star_r;
-  s->res[27] = s->buffers.tilt_boom.joint_rotation;
-  /* adapt kernel of column_adapt */
-  s->arg[55] = s->buffers.column.V;
-  s->arg[56] = s->buffers.column.V_r;
-  s->arg[57] = s->buffers.column.dV_r;
-  s->arg[58] = s->buffers.column.g_up;
-  s->arg[60] = p->column.theta_rate_dt;
-  s->arg[61] = p->column.theta_lower;
-  s->arg[62] = p->column.theta_upper;
-  s->res[28] = s->buffers.column.theta_next;
-  /* adapt kernel of lift_boom_adapt, running column_adapt's code (identical C) */
-  s->arg[63] = s->buffers.lift_boom.V;
-  s->arg[64] = s->buffers.lift_boom.V_r;
-  s->arg[65] = s->buffers.lift_boom.dV_r;
-  s->arg[66] = s->buffers.lift_boom.g_up;
-  s->arg[68] = p->lift_boom.theta_rate_dt;
-  s->arg[69] = p->lift_boom.theta_lower;
-  s->arg[70] = p->lift_boom.theta_upper;
+  s->res[16] = s->buffers.column.theta_next;
+  /* forward kernel of column_forward_folded */
+  s->arg[34] = s->buffers.base.V;
+  s->arg[35] = s->buffers.base.V_r;
+  s->arg[36] = s->buffers.base.dV_r;
+  s->arg[37] = s->buffers.base.g_up;
+  s->arg[38] = &s->glue.sensors.q_slew;
+  s->arg[39] = &s->glue.sensors.dq_slew;
+  s->arg[40] = &s->buffers.references.dq_r_slew;
+  s->arg[41] = &s->buffers.references.ddq_r_slew;
+  s->arg[42] = p->column.origin_rotation;
+  s->arg[43] = p->column.origin_translation;
+  s->arg[44] = p->column.velocity_gain;
+  s->arg[45] = p->column.theta;
+  s->res[17] = s->buffers.column.V;
+  s->res[18] = s->buffers.column.V_r;
+  s->res[19] = s->buffers.column.dV_r;
+  s->res[20] = s->buffers.column.g_up;
+  s->res[21] = s->buffers.column.F_star_r;
+  s->res[22] = s->buffers.column.joint_rotation;
+  /* forward+adapt kernel of lift_boom_forward_adapting */
+  s->arg[46] = s->buffers.column.V;
+  s->arg[47] = s->buffers.column.V_r;
+  s->arg[48] = s->buffers.column.dV_r;
+  s->arg[49] = s->buffers.column.g_up;
+  s->arg[50] = &s->glue.sensors.q_lift;
+  s->arg[51] = &s->glue.sensors.dq_lift;
+  s->arg[52] = &s->buffers.references.dq_r_lift;
+  s->arg[53] = &s->buffers.references.ddq_r_lift;
+  s->arg[54] = p->lift_boom.origin_rotation;
+  s->arg[55] = p->lift_boom.origin_translation;
+  s->arg[56] = p->lift_boom.velocity_gain;
+  s->arg[57] = s->lift_boom.theta_hat;
+  s->arg[58] = p->lift_boom.theta_rate_dt;
+  s->arg[59] = p->lift_boom.theta_lower;
+  s->arg[60] = p->lift_boom.theta_upper;
+  s->res[23] = s->buffers.lift_boom.V;
+  s->res[24] = s->buffers.lift_boom.V_r;
+  s->res[25] = s->buffers.lift_boom.dV_r;
+  s->res[26] = s->buffers.lift_boom.g_up;
+  s->res[27] = s->buffers.lift_boom.F_star_r;
+  s->res[28] = s->buffers.lift_boom.joint_rotation;
   s->res[29] = s->buffers.lift_boom.theta_next;
-  /* adapt kernel of tilt_boom_adapt, running column_adapt's code (identical C) */
-  s->arg[71] = s->buffers.tilt_boom.V;
-  s->arg[72] = s->buffers.tilt_boom.V_r;
-  s->arg[73] = s->buffers.tilt_boom.dV_r;
-  s->arg[74] = s->buffers.tilt_boom.g_up;
-  s->arg[76] = p->tilt_boom.theta_rate_dt;
-  s->arg[77] = p->tilt_boom.theta_lower;
-  s->arg[78] = p->tilt_boom.theta_upper;
-  s->res[30] = s->buffers.tilt_boom.theta_next;
+  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
+  s->arg[61] = s->buffers.column.V;
+  s->arg[62] = s->buffers.column.V_r;
+  s->arg[63] = s->buffers.column.dV_r;
+  s->arg[64] = s->buffers.column.g_up;
+  s->arg[65] = &s->glue.sensors.q_lift;
+  s->arg[66] = &s->glue.sensors.dq_lift;
+  s->arg[67] = &s->buffers.references.dq_r_lift;
+  s->arg[68] = &s->buffers.references.ddq_r_lift;
+  s->arg[69] = p->lift_boom.origin_rotation;
+  s->arg[70] = p->lift_boom.origin_translation;
+  s->arg[71] = p->lift_boom.velocity_gain;
+  s->arg[72] = p->lift_boom.theta;
+  s->res[30] = s->buffers.lift_boom.V;
+  s->res[31] = s->buffers.lift_boom.V_r;
+  s->res[32] = s->buffers.lift_boom.dV_r;
+  s->res[33] = s->buffers.lift_boom.g_up;
+  s->res[34] = s->buffers.lift_boom.F_star_r;
+  s->res[35] = s->buffers.lift_boom.joint_rotation;
+  /* forward+adapt kernel of tilt_boom_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
+  s->arg[73] = s->buffers.lift_boom.V;
+  s->arg[74] = s->buffers.lift_boom.V_r;
+  s->arg[75] = s->buffers.lift_boom.dV_r;
+  s->arg[76] = s->buffers.lift_boom.g_up;
+  s->arg[77] = &s->glue.sensors.q_tilt;
+  s->arg[78] = &s->glue.sensors.dq_tilt;
+  s->arg[79] = &s->buffers.references.dq_r_tilt;
+  s->arg[80] = &s->buffers.references.ddq_r_tilt;
+  s->arg[81] = p->tilt_boom.origin_rotation;
+  s->arg[82] = p->tilt_boom.origin_translation;
+  s->arg[83] = p->tilt_boom.velocity_gain;
+  s->arg[84] = s->tilt_boom.theta_hat;
+  s->arg[85] = p->tilt_boom.theta_rate_dt;
+  s->arg[86] = p->tilt_boom.theta_lower;
+  s->arg[87] = p->tilt_boom.theta_upper;
+  s->res[36] = s->buffers.tilt_boom.V;
+  s->res[37] = s->buffers.tilt_boom.V_r;
+  s->res[38] = s->buffers.tilt_boom.dV_r;
+  s->res[39] = s->buffers.tilt_boom.g_up;
+  s->res[40] = s->buffers.tilt_boom.F_star_r;
+  s->res[41] = s->buffers.tilt_boom.joint_rotation;
+  s->res[42] = s->buffers.tilt_boom.theta_next;
+  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
+  s->arg[88] = s->buffers.lift_boom.V;
+  s->arg[89] = s->buffers.lift_boom.V_r;
+  s->arg[90] = s->buffers.lift_boom.dV_r;
+  s->arg[91] = s->buffers.lift_boom.g_up;
+  s->arg[92] = &s->glue.sensors.q_tilt;
+  s->arg[93] = &s->glue.sensors.dq_tilt;
+  s->arg[94] = &s->buffers.references.dq_r_tilt;
+  s->arg[95] = &s->buffers.references.ddq_r_tilt;
+  s->arg[96] = p->tilt_boom.origin_rotation;
+  s->arg[97] = p->tilt_boom.origin_translation;
+  s->arg[98] = p->tilt_boom.velocity_gain;
+  s->arg[99] = p->tilt_boom.theta;
+  s->res[43] = s->buffers.tilt_boom.V;
+  s->res[44] = s->buffers.tilt_boom.V_r;
+  s->res[45] = s->buffers.tilt_boom.dV_r;
+  s->res[46] = s->buffers.tilt_boom.g_up;
+  s->res[47] = s->buffers.tilt_boom.F_star_r;
+  s->res[48] = s->buffers.tilt_boom.joint_rotation;
   /* backward kernel of tilt_boom_backward_folded */
-  s->arg[79] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[80] = s->buffers.tilt_boom.F_star_r;
-  s->arg[81] = s->buffers.tilt_boom.child_sum;
-  s->arg[82] = p->tilt_boom.origin_rotation;
-  s->arg[83] = p->tilt_boom.origin_translation;
-  s->res[31] = s->buffers.tilt_boom.F_r;
-  s->res[32] = &s->buffers.tilt_boom.tau_r;
-  s->res[33] = s->buffers.tilt_boom.to_parent;
+  s->arg[100] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[101] = s->buffers.tilt_boom.F_star_r;
+  s->arg[102] = s->buffers.tilt_boom.child_sum;
+  s->arg[103] = p->tilt_boom.origin_rotation;
+  s->arg[104] = p->tilt_boom.origin_translation;
+  s->res[49] = s->buffers.tilt_boom.F_r;
+  s->res[50] = &s->buffers.tilt_boom.tau_r;
+  s->res[51] = s->buffers.tilt_boom.to_parent;
   /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
-  s->arg[84] = s->buffers.lift_boom.joint_rotation;
-  s->arg[85] = s->buffers.lift_boom.F_star_r;
-  s->arg[86] = s->buffers.lift_boom.child_sum;
-  s->arg[87] = p->lift_boom.origin_rotation;
-  s->arg[88] = p->lift_boom.origin_translation;
-  s->res[34] = s->buffers.lift_boom.F_r;
-  s->res[35] = &s->buffers.lift_boom.tau_r;
-  s->res[36] = s->buffers.lift_boom.to_parent;
+  s->arg[105] = s->buffers.lift_boom.joint_rotation;
+  s->arg[106] = s->buffers.lift_boom.F_star_r;
+  s->arg[107] = s->buffers.lift_boom.child_sum;
+  s->arg[108] = p->lift_boom.origin_rotation;
+  s->arg[109] = p->lift_boom.origin_translation;
+  s->res[52] = s->buffers.lift_boom.F_r;
+  s->res[53] = &s->buffers.lift_boom.tau_r;
+  s->res[54] = s->buffers.lift_boom.to_parent;
   /* backward kernel of column_backward */
-  s->arg[89] = s->buffers.column.joint_rotation;
-  s->arg[90] = s->buffers.column.F_star_r;
-  s->arg[91] = s->buffers.column.child_sum;
-  s->arg[92] = p->column.origin_rotation;
-  s->arg[93] = p->column.origin_translation;
-  s->res[37] = s->buffers.column.F_r;
-  s->res[38] = &s->buffers.column.tau_r;
-  s->res[39] = s->buffers.column.to_parent;
+  s->arg[110] = s->buffers.column.joint_rotation;
+  s->arg[111] = s->buffers.column.F_star_r;
+  s->arg[112] = s->buffers.column.child_sum;
+  s->arg[113] = p->column.origin_rotation;
+  s->arg[114] = p->column.origin_translation;
+  s->res[55] = s->buffers.column.F_r;
+  s->res[56] = &s->buffers.column.tau_r;
+  s->res[57] = s->buffers.column.to_parent;
+  /* control+adapt_friction kernel of slew_actuator_control_adapting */
+  s->arg[115] = &s->glue.sensors.q_slew;
+  s->arg[116] = &s->glue.sensors.dq_slew;
+  s->arg[117] = &s->buffers.references.dq_r_slew;
+  s->arg[118] = &s->buffers.references.ddq_r_slew;
+  s->arg[119] = &s->buffers.column.tau_r;
+  s->arg[120] = &s->glue.sensors.p_a_slew_actuator;
+  s->arg[121] = &s->glue.sensors.p_b_slew_actuator;
+  s->arg[122] = &s->glue.sensors.p_s;
+  s->arg[123] = &s->glue.sensors.p_t;
+  s->arg[124] = &s->primed;
+  s->arg[125] = &s->slew_actuator.f_pr_previous;
+  s->arg[126] = &s->slew_actuator.df_pr_previous;
+  s->arg[127] = &p->slew_actuator.gear_ratio;
+  s->arg[128] = &p->slew_actuator.rack_mass;
+  s->arg[129] = &p->slew_actuator.rack_velocity_gain;
+  s->arg[130] = &p->slew_actuator.area_a;
+  s->arg[131] = &p->slew_actuator.area_b;
+  s->arg[132] = &p->slew_actuator.stroke;
+  s->arg[133] = &p->slew_actuator.dead_volume_a;
+  s->arg[134] = &p->slew_actuator.dead_volume_b;
+  s->arg[135] = p->slew_actuator.valve_coefficients;
+  s->arg[136] = &p->slew_actuator.force_gain;
+  s->arg[137] = &p->slew_actuator.velocity_gain;
+  s->arg[138] = &p->slew_actuator.friction_smoothing;
+  s->arg[139] = s->slew_actuator.friction_hat;
+  s->arg[140] = &p->slew_actuator.friction_adapt;
+  s->arg[141] = p->slew_actuator.friction_rate_dt;
+  s->arg[142] = p->slew_actuator.friction_lower;
+  s->arg[143] = p->slew_actuator.friction_upper;
+  s->arg[145] = &p->slew_actuator.cylinder_adapt;
+  s->arg[146] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[147] = p->slew_actuator.cylinder_lower;
+  s->arg[148] = p->slew_actuator.cylinder_upper;
+  s->arg[149] = &p->slew_actuator.sample_time;
+  s->arg[150] = &p->slew_actuator.derivative_filter;
+  s->arg[151] = &p->slew_actuator.pressure_margin;
+  s->arg[152] = &p->slew_actuator.stroke_margin;
+  s->res[58] = &s->buffers.slew_actuator.u;
+  s->res[59] = &s->buffers.slew_actuator.f_pr;
+  s->res[60] = &s->buffers.slew_actuator.f_p;
+  s->res[61] = &s->buffers.slew_actuator.x;
+  s->res[62] = &s->buffers.slew_actuator.dx_r;
+  s->res[63] = s->buffers.slew_actuator.flags;
+  s->res[64] = &s->buffers.slew_actuator.f_pr_next;
+  s->res[65] = &s->buffers.slew_actuator.df_pr_next;
+  s->res[66] = s->buffers.slew_actuator.s_friction;
+  s->res[67] = s->buffers.slew_actuator.s_cylinder;
+  s->res[68] = s->buffers.slew_actuator.friction_next;
   /* control kernel of slew_actuator_control */
-  s->arg[94] = &s->glue.sensors.q_slew;
-  s->arg[95] = &s->glue.sensors.dq_slew;
-  s->arg[96] = &s->buffers.references.dq_r_slew;
-  s->arg[97] = &s->buffers.references.ddq_r_slew;
-  s->arg[98] = &s->buffers.column.tau_r;
-  s->arg[99] = &s->glue.sensors.p_a_slew_actuator;
-  s->arg[100] = &s->glue.sensors.p_b_slew_actuator;
-  s->arg[101] = &s->glue.sensors.p_s;
-  s->arg[102] = &s->glue.sensors.p_t;
-  s->arg[103] = &s->primed;
-  s->arg[104] = &s->slew_actuator.f_pr_previous;
-  s->arg[105] = &s->slew_actuator.df_pr_previous;
-  s->arg[106] = &p->slew_actuator.gear_ratio;
-  s->arg[107] = &p->slew_actuator.rack_mass;
-  s->arg[108] = &p->slew_actuator.rack_velocity_gain;
-  s->arg[109] = &p->slew_actuator.area_a;
-  s->arg[110] = &p->slew_actuator.area_b;
-  s->arg[111] = &p->slew_actuator.stroke;
-  s->arg[112] = &p->slew_actuator.dead_volume_a;
-  s->arg[113] = &p->slew_actuator.dead_volume_b;
-  s->arg[114] = p->slew_actuator.valve_coefficients;
-  s->arg[115] = &p->slew_actuator.force_gain;
-  s->arg[116] = &p->slew_actuator.velocity_gain;
-  s->arg[117] = &p->slew_actuator.friction_smoothing;
-  s->arg[119] = &p->slew_actuator.friction_adapt;
-  s->arg[120] = p->slew_actuator.friction_rate_dt;
-  s->arg[121] = p->slew_actuator.friction_lower;
-  s->arg[122] = p->slew_actuator.friction_upper;
-  s->arg[124] = &p->slew_actuator.cylinder_adapt;
-  s->arg[125] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[126] = p->slew_actuator.cylinder_lower;
-  s->arg[127] = p->slew_actuator.cylinder_upper;
-  s->arg[128] = &p->slew_actuator.sample_time;
-  s->arg[129] = &p->slew_actuator.derivative_filter;
-  s->arg[130] = &p->slew_actuator.pressure_margin;
-  s->arg[131] = &p->slew_actuator.stroke_margin;
-  s->res[40] = &s->buffers.slew_actuator.u;
-  s->res[41] = &s->buffers.slew_actuator.f_pr;
-  s->res[42] = &s->buffers.slew_actuator.f_p;
-  s->res[43] = &s->buffers.slew_actuator.x;
-  s->res[44] = &s->buffers.slew_actuator.dx_r;
-  s->res[45] = s->buffers.slew_actuator.flags;
-  s->res[46] = &s->buffers.slew_actuator.f_pr_next;
-  s->res[47] = &s->buffers.slew_actuator.df_pr_next;
-  s->res[48] = s->buffers.slew_actuator.s_friction;
-  s->res[49] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[153] = &s->glue.sensors.q_slew;
+  s->arg[154] = &s->glue.sensors.dq_slew;
+  s->arg[155] = &s->buffers.references.dq_r_slew;
+  s->arg[156] = &s->buffers.references.ddq_r_slew;
+  s->arg[157] = &s->buffers.column.tau_r;
+  s->arg[158] = &s->glue.sensors.p_a_slew_actuator;
+  s->arg[159] = &s->glue.sensors.p_b_slew_actuator;
+  s->arg[160] = &s->glue.sensors.p_s;
+  s->arg[161] = &s->glue.sensors.p_t;
+  s->arg[162] = &s->primed;
+  s->arg[163] = &s->slew_actuator.f_pr_previous;
+  s->arg[164] = &s->slew_actuator.df_pr_previous;
+  s->arg[165] = &p->slew_actuator.gear_ratio;
+  s->arg[166] = &p->slew_actuator.rack_mass;
+  s->arg[167] = &p->slew_actuator.rack_velocity_gain;
+  s->arg[168] = &p->slew_actuator.area_a;
+  s->arg[169] = &p->slew_actuator.area_b;
+  s->arg[170] = &p->slew_actuator.stroke;
+  s->arg[171] = &p->slew_actuator.dead_volume_a;
+  s->arg[172] = &p->slew_actuator.dead_volume_b;
+  s->arg[173] = p->slew_actuator.valve_coefficients;
+  s->arg[174] = &p->slew_actuator.force_gain;
+  s->arg[175] = &p->slew_actuator.velocity_gain;
+  s->arg[176] = &p->slew_actuator.friction_smoothing;
+  s->arg[177] = p->slew_actuator.friction;
+  s->arg[178] = &p->slew_actuator.friction_adapt;
+  s->arg[179] = p->slew_actuator.friction_rate_dt;
+  s->arg[180] = p->slew_actuator.friction_lower;
+  s->arg[181] = p->slew_actuator.friction_upper;
+  s->arg[183] = &p->slew_actuator.cylinder_adapt;
+  s->arg[184] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[185] = p->slew_actuator.cylinder_lower;
+  s->arg[186] = p->slew_actuator.cylinder_upper;
+  s->arg[187] = &p->slew_actuator.sample_time;
+  s->arg[188] = &p->slew_actuator.derivative_filter;
+  s->arg[189] = &p->slew_actuator.pressure_margin;
+  s->arg[190] = &p->slew_actuator.stroke_margin;
+  s->res[69] = &s->buffers.slew_actuator.u;
+  s->res[70] = &s->buffers.slew_actuator.f_pr;
+  s->res[71] = &s->buffers.slew_actuator.f_p;
+  s->res[72] = &s->buffers.slew_actuator.x;
+  s->res[73] = &s->buffers.slew_actuator.dx_r;
+  s->res[74] = s->buffers.slew_actuator.flags;
+  s->res[75] = &s->buffers.slew_actuator.f_pr_next;
+  s->res[76] = &s->buffers.slew_actuator.df_pr_next;
+  s->res[77] = s->buffers.slew_actuator.s_friction;
+  s->res[78] = s->buffers.slew_actuator.s_cylinder;
+  /* control+adapt_friction kernel of lift_cylinder_control_adapting */
+  s->arg[191] = &s->glue.sensors.q_lift;
+  s->arg[192] = &s->glue.sensors.dq_lift;
+  s->arg[193] = &s->buffers.references.dq_r_lift;
+  s->arg[194] = &s->buffers.references.ddq_r_lift;
+  s->arg[195] = &s->buffers.lift_boom.tau_r;
+  s->arg[196] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[197] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[198] = &s->glue.sensors.p_s;
+  s->arg[199] = &s->glue.sensors.p_t;
+  s->arg[200] = &s->primed;
+  s->arg[201] = &s->lift_cylinder.f_pr_previous;
+  s->arg[202] = &s->lift_cylinder.df_pr_previous;
+  s->arg[203] = &p->lift_cylinder.mount_a;
+  s->arg[204] = &p->lift_cylinder.mount_b;
+  s->arg[205] = &p->lift_cylinder.mount_phi0;
+  s->arg[206] = &p->lift_cylinder.closed_length;
+  s->arg[207] = &p->lift_cylinder.jacobian_sign;
+  s->arg[208] = &p->lift_cylinder.jacobian_min;
+  s->arg[209] = &p->lift_cylinder.area_a;
+  s->arg[210] = &p->lift_cylinder.area_b;
+  s->arg[211] = &p->lift_cylinder.stroke;
+  s->arg[212] = &p->lift_cylinder.dead_volume_a;
+  s->arg[213] = &p->lift_cylinder.dead_volume_b;
+  s->arg[214] = p->lift_cylinder.valve_coefficients;
+  s->arg[215] = &p->lift_cylinder.force_gain;
+  s->arg[216] = &p->lift_cylinder.velocity_gain;
+  s->arg[217] = &p->lift_cylinder.friction_smoothing;
+  s->arg[218] = s->lift_cylinder.friction_hat;
+  s->arg[219] = &p->lift_cylinder.friction_adapt;
+  s->arg[220] = p->lift_cylinder.friction_rate_dt;
+  s->arg[221] = p->lift_cylinder.friction_lower;
+  s->arg[222] = p->lift_cylinder.friction_upper;
+  s->arg[224] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[225] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[226] = p->lift_cylinder.cylinder_lower;
+  s->arg[227] = p->lift_cylinder.cylinder_upper;
+  s->arg[228] = &p->lift_cylinder.sample_time;
+  s->arg[229] = &p->lift_cylinder.derivative_filter;
+  s->arg[230] = &p->lift_cylinder.pressure_margin;
+  s->arg[231] = &p->lift_cylinder.stroke_margin;
+  s->res[79] = &s->buffers.lift_cylinder.u;
+  s->res[80] = &s->buffers.lift_cylinder.f_pr;
+  s->res[81] = &s->buffers.lift_cylinder.f_p;
+  s->res[82] = &s->buffers.lift_cylinder.x;
+  s->res[83] = &s->buffers.lift_cylinder.dx_r;
+  s->res[84] = s->buffers.lift_cylinder.flags;
+  s->res[85] = &s->buffers.lift_cylinder.f_pr_next;
+  s->res[86] = &s->buffers.lift_cylinder.df_pr_next;
+  s->res[87] = s->buffers.lift_cylinder.s_friction;
+  s->res[88] = s->buffers.lift_cylinder.s_cylinder;
+  s->res[89] = s->buffers.lift_cylinder.friction_next;
   /* control kernel of lift_cylinder_control */
-  s->arg[132] = &s->glue.sensors.q_lift;
-  s->arg[133] = &s->glue.sensors.dq_lift;
-  s->arg[134] = &s->buffers.references.dq_r_lift;
-  s->arg[135] = &s->buffers.references.ddq_r_lift;
-  s->arg[136] = &s->buffers.lift_boom.tau_r;
-  s->arg[137] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[138] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[139] = &s->glue.sensors.p_s;
-  s->arg[140] = &s->glue.sensors.p_t;
-  s->arg[141] = &s->primed;
-  s->arg[142] = &s->lift_cylinder.f_pr_previous;
-  s->arg[143] = &s->lift_cylinder.df_pr_previous;
-  s->arg[144] = &p->lift_cylinder.mount_a;
-  s->arg[145] = &p->lift_cylinder.mount_b;
-  s->arg[146] = &p->lift_cylinder.mount_phi0;
-  s->arg[147] = &p->lift_cylinder.closed_length;
-  s->arg[148] = &p->lift_cylinder.jacobian_sign;
-  s->arg[149] = &p->lift_cylinder.jacobian_min;
-  s->arg[150] = &p->lift_cylinder.area_a;
-  s->arg[151] = &p->lift_cylinder.area_b;
-  s->arg[152] = &p->lift_cylinder.stroke;
-  s->arg[153] = &p->lift_cylinder.dead_volume_a;
-  s->arg[154] = &p->lift_cylinder.dead_volume_b;
-  s->arg[155] = p->lift_cylinder.valve_coefficients;
-  s->arg[156] = &p->lift_cylinder.force_gain;
-  s->arg[157] = &p->lift_cylinder.velocity_gain;
-  s->arg[158] = &p->lift_cylinder.friction_smoothing;
-  s->arg[160] = &p->lift_cylinder.friction_adapt;
-  s->arg[161] = p->lift_cylinder.friction_rate_dt;
-  s->arg[162] = p->lift_cylinder.friction_lower;
-  s->arg[163] = p->lift_cylinder.friction_upper;
-  s->arg[165] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[166] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[167] = p->lift_cylinder.cylinder_lower;
-  s->arg[168] = p->lift_cylinder.cylinder_upper;
-  s->arg[169] = &p->lift_cylinder.sample_time;
-  s->arg[170] = &p->lift_cylinder.derivative_filter;
-  s->arg[171] = &p->lift_cylinder.pressure_margin;
-  s->arg[172] = &p->lift_cylinder.stroke_margin;
-  s->res[50] = &s->buffers.lift_cylinder.u;
-  s->res[51] = &s->buffers.lift_cylinder.f_pr;
-  s->res[52] = &s->buffers.lift_cylinder.f_p;
-  s->res[53] = &s->buffers.lift_cylinder.x;
-  s->res[54] = &s->buffers.lift_cylinder.dx_r;
-  s->res[55] = s->buffers.lift_cylinder.flags;
-  s->res[56] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[57] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[58] = s->buffers.lift_cylinder.s_friction;
-  s->res[59] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[232] = &s->glue.sensors.q_lift;
+  s->arg[233] = &s->glue.sensors.dq_lift;
+  s->arg[234] = &s->buffers.references.dq_r_lift;
+  s->arg[235] = &s->buffers.references.ddq_r_lift;
+  s->arg[236] = &s->buffers.lift_boom.tau_r;
+  s->arg[237] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[238] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[239] = &s->glue.sensors.p_s;
+  s->arg[240] = &s->glue.sensors.p_t;
+  s->arg[241] = &s->primed;
+  s->arg[242] = &s->lift_cylinder.f_pr_previous;
+  s->arg[243] = &s->lift_cylinder.df_pr_previous;
+  s->arg[244] = &p->lift_cylinder.mount_a;
+  s->arg[245] = &p->lift_cylinder.mount_b;
+  s->arg[246] = &p->lift_cylinder.mount_phi0;
+  s->arg[247] = &p->lift_cylinder.closed_length;
+  s->arg[248] = &p->lift_cylinder.jacobian_sign;
+  s->arg[249] = &p->lift_cylinder.jacobian_min;
+  s->arg[250] = &p->lift_cylinder.area_a;
+  s->arg[251] = &p->lift_cylinder.area_b;
+  s->arg[252] = &p->lift_cylinder.stroke;
+  s->arg[253] = &p->lift_cylinder.dead_volume_a;
+  s->arg[254] = &p->lift_cylinder.dead_volume_b;
+  s->arg[255] = p->lift_cylinder.valve_coefficients;
+  s->arg[256] = &p->lift_cylinder.force_gain;
+  s->arg[257] = &p->lift_cylinder.velocity_gain;
+  s->arg[258] = &p->lift_cylinder.friction_smoothing;
+  s->arg[259] = p->lift_cylinder.friction;
+  s->arg[260] = &p->lift_cylinder.friction_adapt;
+  s->arg[261] = p->lift_cylinder.friction_rate_dt;
+  s->arg[262] = p->lift_cylinder.friction_lower;
+  s->arg[263] = p->lift_cylinder.friction_upper;
+  s->arg[265] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[266] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[267] = p->lift_cylinder.cylinder_lower;
+  s->arg[268] = p->lift_cylinder.cylinder_upper;
+  s->arg[269] = &p->lift_cylinder.sample_time;
+  s->arg[270] = &p->lift_cylinder.derivative_filter;
+  s->arg[271] = &p->lift_cylinder.pressure_margin;
+  s->arg[272] = &p->lift_cylinder.stroke_margin;
+  s->res[90] = &s->buffers.lift_cylinder.u;
+  s->res[91] = &s->buffers.lift_cylinder.f_pr;
+  s->res[92] = &s->buffers.lift_cylinder.f_p;
+  s->res[93] = &s->buffers.lift_cylinder.x;
+  s->res[94] = &s->buffers.lift_cylinder.dx_r;
+  s->res[95] = s->buffers.lift_cylinder.flags;
+  s->res[96] = &s->buffers.lift_cylinder.f_pr_next;
+  s->res[97] = &s->buffers.lift_cylinder.df_pr_next;
+  s->res[98] = s->buffers.lift_cylinder.s_friction;
+  s->res[99] = s->buffers.lift_cylinder.s_cylinder;
+  /* control+adapt_friction kernel of tilt_cylinder_control_adapting, running lift_cylinder_control_adapting's code (identical C) */
+  s->arg[273] = &s->glue.sensors.q_tilt;
+  s->arg[274] = &s->glue.sensors.dq_tilt;
+  s->arg[275] = &s->buffers.references.dq_r_tilt;
+  s->arg[276] = &s->buffers.references.ddq_r_tilt;
+  s->arg[277] = &s->buffers.tilt_boom.tau_r;
+  s->arg[278] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[279] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[280] = &s->glue.sensors.p_s;
+  s->arg[281] = &s->glue.sensors.p_t;
+  s->arg[282] = &s->primed;
+  s->arg[283] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[284] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[285] = &p->tilt_cylinder.mount_a;
+  s->arg[286] = &p->tilt_cylinder.mount_b;
+  s->arg[287] = &p->tilt_cylinder.mount_phi0;
+  s->arg[288] = &p->tilt_cylinder.closed_length;
+  s->arg[289] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[290] = &p->tilt_cylinder.jacobian_min;
+  s->arg[291] = &p->tilt_cylinder.area_a;
+  s->arg[292] = &p->tilt_cylinder.area_b;
+  s->arg[293] = &p->tilt_cylinder.stroke;
+  s->arg[294] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[295] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[296] = p->tilt_cylinder.valve_coefficients;
+  s->arg[297] = &p->tilt_cylinder.force_gain;
+  s->arg[298] = &p->tilt_cylinder.velocity_gain;
+  s->arg[299] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[300] = s->tilt_cylinder.friction_hat;
+  s->arg[301] = &p->tilt_cylinder.friction_adapt;
+  s->arg[302] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[303] = p->tilt_cylinder.friction_lower;
+  s->arg[304] = p->tilt_cylinder.friction_upper;
+  s->arg[306] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[307] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[308] = p->tilt_cylinder.cylinder_lower;
+  s->arg[309] = p->tilt_cylinder.cylinder_upper;
+  s->arg[310] = &p->tilt_cylinder.sample_time;
+  s->arg[311] = &p->tilt_cylinder.derivative_filter;
+  s->arg[312] = &p->tilt_cylinder.pressure_margin;
+  s->arg[313] = &p->tilt_cylinder.stroke_margin;
+  s->res[100] = &s->buffers.tilt_cylinder.u;
+  s->res[101] = &s->buffers.tilt_cylinder.f_pr;
+  s->res[102] = &s->buffers.tilt_cylinder.f_p;
+  s->res[103] = &s->buffers.tilt_cylinder.x;
+  s->res[104] = &s->buffers.tilt_cylinder.dx_r;
+  s->res[105] = s->buffers.tilt_cylinder.flags;
+  s->res[106] = &s->buffers.tilt_cylinder.f_pr_next;
+  s->res[107] = &s->buffers.tilt_cylinder.df_pr_next;
+  s->res[108] = s->buffers.tilt_cylinder.s_friction;
+  s->res[109] = s->buffers.tilt_cylinder.s_cylinder;
+  s->res[110] = s->buffers.tilt_cylinder.friction_next;
   /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[173] = &s->glue.sensors.q_tilt;
-  s->arg[174] = &s->glue.sensors.dq_tilt;
-  s->arg[175] = &s->buffers.references.dq_r_tilt;
-  s->arg[176] = &s->buffers.references.ddq_r_tilt;
-  s->arg[177] = &s->buffers.tilt_boom.tau_r;
-  s->arg[178] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[179] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[180] = &s->glue.sensors.p_s;
-  s->arg[181] = &s->glue.sensors.p_t;
-  s->arg[182] = &s->primed;
-  s->arg[183] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[184] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[185] = &p->tilt_cylinder.mount_a;
-  s->arg[186] = &p->tilt_cylinder.mount_b;
-  s->arg[187] = &p->tilt_cylinder.mount_phi0;
-  s->arg[188] = &p->tilt_cylinder.closed_length;
-  s->arg[189] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[190] = &p->tilt_cylinder.jacobian_min;
-  s->arg[191] = &p->tilt_cylinder.area_a;
-  s->arg[192] = &p->tilt_cylinder.area_b;
-  s->arg[193] = &p->tilt_cylinder.stroke;
-  s->arg[194] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[195] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[196] = p->tilt_cylinder.valve_coefficients;
-  s->arg[197] = &p->tilt_cylinder.force_gain;
-  s->arg[198] = &p->tilt_cylinder.velocity_gain;
-  s->arg[199] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[201] = &p->tilt_cylinder.friction_adapt;
-  s->arg[202] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[203] = p->tilt_cylinder.friction_lower;
-  s->arg[204] = p->tilt_cylinder.friction_upper;
-  s->arg[206] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[207] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[208] = p->tilt_cylinder.cylinder_lower;
-  s->arg[209] = p->tilt_cylinder.cylinder_upper;
-  s->arg[210] = &p->tilt_cylinder.sample_time;
-  s->arg[211] = &p->tilt_cylinder.derivative_filter;
-  s->arg[212] = &p->tilt_cylinder.pressure_margin;
-  s->arg[213] = &p->tilt_cylinder.stroke_margin;
-  s->res[60] = &s->buffers.tilt_cylinder.u;
-  s->res[61] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[62] = &s->buffers.tilt_cylinder.f_p;
-  s->res[63] = &s->buffers.tilt_cylinder.x;
-  s->res[64] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[65] = s->buffers.tilt_cylinder.flags;
-  s->res[66] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[67] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[68] = s->buffers.tilt_cylinder.s_friction;
-  s->res[69] = s->buffers.tilt_cylinder.s_cylinder;
-  /* adapt_friction kernel of slew_actuator_adapt_friction */
-  s->arg[215] = s->buffers.slew_actuator.s_friction;
-  s->arg[216] = p->slew_actuator.friction_rate_dt;
-  s->arg[217] = p->slew_actuator.friction_lower;
-  s->arg[218] = p->slew_actuator.friction_upper;
-  s->res[70] = s->buffers.slew_actuator.friction_next;
+  s->arg[314] = &s->glue.sensors.q_tilt;
+  s->arg[315] = &s->glue.sensors.dq_tilt;
+  s->arg[316] = &s->buffers.references.dq_r_tilt;
+  s->arg[317] = &s->buffers.references.ddq_r_tilt;
+  s->arg[318] = &s->buffers.tilt_boom.tau_r;
+  s->arg[319] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[320] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[321] = &s->glue.sensors.p_s;
+  s->arg[322] = &s->glue.sensors.p_t;
+  s->arg[323] = &s->primed;
+  s->arg[324] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[325] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[326] = &p->tilt_cylinder.mount_a;
+  s->arg[327] = &p->tilt_cylinder.mount_b;
+  s->arg[328] = &p->tilt_cylinder.mount_phi0;
+  s->arg[329] = &p->tilt_cylinder.closed_length;
+  s->arg[330] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[331] = &p->tilt_cylinder.jacobian_min;
+  s->arg[332] = &p->tilt_cylinder.area_a;
+  s->arg[333] = &p->tilt_cylinder.area_b;
+  s->arg[334] = &p->tilt_cylinder.stroke;
+  s->arg[335] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[336] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[337] = p->tilt_cylinder.valve_coefficients;
+  s->arg[338] = &p->tilt_cylinder.force_gain;
+  s->arg[339] = &p->tilt_cylinder.velocity_gain;
+  s->arg[340] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[341] = p->tilt_cylinder.friction;
+  s->arg[342] = &p->tilt_cylinder.friction_adapt;
+  s->arg[343] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[344] = p->tilt_cylinder.friction_lower;
+  s->arg[345] = p->tilt_cylinder.friction_upper;
+  s->arg[347] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[348] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[349] = p->tilt_cylinder.cylinder_lower;
+  s->arg[350] = p->tilt_cylinder.cylinder_upper;
+  s->arg[351] = &p->tilt_cylinder.sample_time;
+  s->arg[352] = &p->tilt_cylinder.derivative_filter;
+  s->arg[353] = &p->tilt_cylinder.pressure_margin;
+  s->arg[354] = &p->tilt_cylinder.stroke_margin;
+  s->res[111] = &s->buffers.tilt_cylinder.u;
+  s->res[112] = &s->buffers.tilt_cylinder.f_pr;
+  s->res[113] = &s->buffers.tilt_cylinder.f_p;
+  s->res[114] = &s->buffers.tilt_cylinder.x;
+  s->res[115] = &s->buffers.tilt_cylinder.dx_r;
+  s->res[116] = s->buffers.tilt_cylinder.flags;
+  s->res[117] = &s->buffers.tilt_cylinder.f_pr_next;
+  s->res[118] = &s->buffers.tilt_cylinder.df_pr_next;
+  s->res[119] = s->buffers.tilt_cylinder.s_friction;
+  s->res[120] = s->buffers.tilt_cylinder.s_cylinder;
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  s->arg[220] = s->buffers.slew_actuator.s_cylinder;
-  s->arg[221] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[222] = p->slew_actuator.cylinder_lower;
-  s->arg[223] = p->slew_actuator.cylinder_upper;
-  s->res[71] = s->buffers.slew_actuator.cylinder_next;
-  /* adapt_friction kernel of lift_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[225] = s->buffers.lift_cylinder.s_friction;
-  s->arg[226] = p->lift_cylinder.friction_rate_dt;
-  s->arg[227] = p->lift_cylinder.friction_lower;
-  s->arg[228] = p->lift_cylinder.friction_upper;
-  s->res[72] = s->buffers.lift_cylinder.friction_next;
+  s->arg[356] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[357] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[358] = p->slew_actuator.cylinder_lower;
+  s->arg[359] = p->slew_actuator.cylinder_upper;
+  s->res[121] = s->buffers.slew_actuator.cylinder_next;
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[230] = s->buffers.lift_cylinder.s_cylinder;
-  s->arg[231] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[232] = p->lift_cylinder.cylinder_lower;
-  s->arg[233] = p->lift_cylinder.cylinder_upper;
-  s->res[73] = s->buffers.lift_cylinder.cylinder_next;
-  /* adapt_friction kernel of tilt_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[235] = s->buffers.tilt_cylinder.s_friction;
-  s->arg[236] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[237] = p->tilt_cylinder.friction_lower;
-  s->arg[238] = p->tilt_cylinder.friction_upper;
-  s->res[74] = s->buffers.tilt_cylinder.friction_next;
+  s->arg[361] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[362] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[363] = p->lift_cylinder.cylinder_lower;
+  s->arg[364] = p->lift_cylinder.cylinder_upper;
+  s->res[122] = s->buffers.lift_cylinder.cylinder_next;
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[240] = s->buffers.tilt_cylinder.s_cylinder;
-  s->arg[241] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[242] = p->tilt_cylinder.cylinder_lower;
-  s->arg[243] = p->tilt_cylinder.cylinder_upper;
-  s->res[75] = s->buffers.tilt_cylinder.cylinder_next;
+  s->arg[366] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[367] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[368] = p->tilt_cylinder.cylinder_lower;
+  s->arg[369] = p->tilt_cylinder.cylinder_upper;
+  s->res[123] = s->buffers.tilt_cylinder.cylinder_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }
@@ -1064,79 +1247,82 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   hiab033_arm_references_slew(s->arg + 7, s->res + 6, s->iw, s->w, 0);
   /* reference kernel of references_tilt, running references_slew's code (identical C) */
   hiab033_arm_references_slew(s->arg + 13, s->res + 8, s->iw, s->w, 0);
-  /* forward kernel of column_forward_folded */
-  s->arg[30] = (p->column.theta_adapt > HIAB033_ARM_HALF ? s->column.theta_hat : p->column.theta);
-  hiab033_arm_column_forward_folded(s->arg + 19, s->res + 10, s->iw, s->w, 0);
-  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
-  s->arg[42] = (p->lift_boom.theta_adapt > HIAB033_ARM_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
-  hiab033_arm_column_forward(s->arg + 31, s->res + 16, s->iw, s->w, 0);
-  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
-  s->arg[54] = (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
-  hiab033_arm_column_forward(s->arg + 43, s->res + 22, s->iw, s->w, 0);
-  /* adapt kernel of column_adapt */
+  /* forward+adapt kernel of column_forward_folded_adapting */
   if (p->column.theta_adapt > HIAB033_ARM_HALF) {
-  s->arg[59] = (p->column.theta_adapt > HIAB033_ARM_HALF ? s->column.theta_hat : p->column.theta);
-  hiab033_arm_column_adapt(s->arg + 55, s->res + 28, s->iw, s->w, 0);
+  hiab033_arm_column_forward_folded_adapting(s->arg + 19, s->res + 10, s->iw, s->w, 0);
   }
-  /* adapt kernel of lift_boom_adapt, running column_adapt's code (identical C) */
+  /* forward kernel of column_forward_folded */
+  if (!(p->column.theta_adapt > HIAB033_ARM_HALF)) {
+  hiab033_arm_column_forward_folded(s->arg + 34, s->res + 17, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of lift_boom_forward_adapting */
   if (p->lift_boom.theta_adapt > HIAB033_ARM_HALF) {
-  s->arg[67] = (p->lift_boom.theta_adapt > HIAB033_ARM_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
-  hiab033_arm_column_adapt(s->arg + 63, s->res + 29, s->iw, s->w, 0);
+  hiab033_arm_lift_boom_forward_adapting(s->arg + 46, s->res + 23, s->iw, s->w, 0);
   }
-  /* adapt kernel of tilt_boom_adapt, running column_adapt's code (identical C) */
+  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
+  if (!(p->lift_boom.theta_adapt > HIAB033_ARM_HALF)) {
+  hiab033_arm_column_forward(s->arg + 61, s->res + 30, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of tilt_boom_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
   if (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF) {
-  s->arg[75] = (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
-  hiab033_arm_column_adapt(s->arg + 71, s->res + 30, s->iw, s->w, 0);
+  hiab033_arm_lift_boom_forward_adapting(s->arg + 73, s->res + 36, s->iw, s->w, 0);
+  }
+  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
+  if (!(p->tilt_boom.theta_adapt > HIAB033_ARM_HALF)) {
+  hiab033_arm_column_forward(s->arg + 88, s->res + 43, s->iw, s->w, 0);
   }
   /* backward kernel of tilt_boom_backward_folded */
-  hiab033_arm_tilt_boom_backward_folded(s->arg + 79, s->res + 31, s->iw, s->w, 0);
+  hiab033_arm_tilt_boom_backward_folded(s->arg + 100, s->res + 49, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.lift_boom.child_sum[i] += s->buffers.tilt_boom.to_parent[i]; }
   /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
-  hiab033_arm_column_backward(s->arg + 84, s->res + 34, s->iw, s->w, 0);
+  hiab033_arm_column_backward(s->arg + 105, s->res + 52, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.column.child_sum[i] += s->buffers.lift_boom.to_parent[i]; }
   /* backward kernel of column_backward */
-  hiab033_arm_column_backward(s->arg + 89, s->res + 37, s->iw, s->w, 0);
-  /* control kernel of slew_actuator_control */
-  s->arg[118] = (p->slew_actuator.friction_adapt > HIAB033_ARM_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
-  s->arg[123] = (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_arm_slew_actuator_control(s->arg + 94, s->res + 40, s->iw, s->w, 0);
-  /* control kernel of lift_cylinder_control */
-  s->arg[159] = (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
-  s->arg[164] = (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_arm_lift_cylinder_control(s->arg + 132, s->res + 50, s->iw, s->w, 0);
-  /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[200] = (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
-  s->arg[205] = (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_arm_lift_cylinder_control(s->arg + 173, s->res + 60, s->iw, s->w, 0);
-  /* adapt_friction kernel of slew_actuator_adapt_friction */
+  hiab033_arm_column_backward(s->arg + 110, s->res + 55, s->iw, s->w, 0);
+  /* control+adapt_friction kernel of slew_actuator_control_adapting */
   if (p->slew_actuator.friction_adapt > HIAB033_ARM_HALF) {
-  s->arg[214] = (p->slew_actuator.friction_adapt > HIAB033_ARM_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
-  hiab033_arm_slew_actuator_adapt_friction(s->arg + 214, s->res + 70, s->iw, s->w, 0);
+  s->arg[144] = (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_arm_slew_actuator_control_adapting(s->arg + 115, s->res + 58, s->iw, s->w, 0);
+  }
+  /* control kernel of slew_actuator_control */
+  if (!(p->slew_actuator.friction_adapt > HIAB033_ARM_HALF)) {
+  s->arg[182] = (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_arm_slew_actuator_control(s->arg + 153, s->res + 69, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of lift_cylinder_control_adapting */
+  if (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF) {
+  s->arg[223] = (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_arm_lift_cylinder_control_adapting(s->arg + 191, s->res + 79, s->iw, s->w, 0);
+  }
+  /* control kernel of lift_cylinder_control */
+  if (!(p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF)) {
+  s->arg[264] = (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_arm_lift_cylinder_control(s->arg + 232, s->res + 90, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of tilt_cylinder_control_adapting, running lift_cylinder_control_adapting's code (identical C) */
+  if (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF) {
+  s->arg[305] = (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_arm_lift_cylinder_control_adapting(s->arg + 273, s->res + 100, s->iw, s->w, 0);
+  }
+  /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
+  if (!(p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF)) {
+  s->arg[346] = (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_arm_lift_cylinder_control(s->arg + 314, s->res + 111, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
   if (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF) {
-  s->arg[219] = (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_arm_slew_actuator_adapt_cylinder(s->arg + 219, s->res + 71, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of lift_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF) {
-  s->arg[224] = (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
-  hiab033_arm_slew_actuator_adapt_friction(s->arg + 224, s->res + 72, s->iw, s->w, 0);
+  s->arg[355] = (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_arm_slew_actuator_adapt_cylinder(s->arg + 355, s->res + 121, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF) {
-  s->arg[229] = (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_arm_slew_actuator_adapt_cylinder(s->arg + 229, s->res + 73, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of tilt_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF) {
-  s->arg[234] = (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
-  hiab033_arm_slew_actuator_adapt_friction(s->arg + 234, s->res + 74, s->iw, s->w, 0);
+  s->arg[360] = (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_arm_slew_actuator_adapt_cylinder(s->arg + 360, s->res + 122, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF) {
-  s->arg[239] = (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_arm_slew_actuator_adapt_cylinder(s->arg + 239, s->res + 75, s->iw, s->w, 0);
+  s->arg[365] = (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_arm_slew_actuator_adapt_cylinder(s->arg + 365, s->res + 123, s->iw, s->w, 0);
   }
 
   status |= s->buffers.slew_actuator.flags[0] > HIAB033_ARM_HALF ? HIAB033_ARM_STATUS_PRESSURE_RANGE : 0u;

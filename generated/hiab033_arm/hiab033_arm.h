@@ -477,10 +477,10 @@ typedef struct {
   hiab033_arm_tilt_cylinder_state_t tilt_cylinder;
   hiab033_arm_buffers_t buffers;
   hiab033_arm_glue_t glue;
-  const VDC_REAL *arg[244]; /* every kernel call's argument pointers (bind_tables) */
-  VDC_REAL *res[76];
+  const VDC_REAL *arg[370]; /* every kernel call's argument pointers (bind_tables) */
+  VDC_REAL *res[124];
   int iw[1];
-  VDC_REAL w[48];
+  VDC_REAL w[58];
 } hiab033_arm_state_t;
 
 /* Default parameters, from the variant file (constant data). */

@@ -638,7 +638,7 @@ static void bind_tables(hiab033_backlash_state_t *s, const hiab033_backlash_para
   s->arg[24] = &p->references.lambda_tilt;
   s->res[10] = &s->buffers.references.dq_r_tilt;
   s->res[11] = &s->buffers.references.ddq_r_tilt;
-  /* forward kernel of column_forward_folded */
+  /* forward+adapt kernel of column_forward_folded_adapting */
   s->arg[25] = s->buffers.base.V;
   s->arg[26] = s->buffers.base.V_r;
   s->arg[27] = s->buffers.base.dV_r;
@@ -650,285 +650,468 @@ static void bind_tables(hiab033_backlash_state_t *s, const hiab033_backlash_para
   s->arg[33] = p->column.origin_rotation;
   s->arg[34] = p->column.origin_translation;
   s->arg[35] = p->column.velocity_gain;
+  s->arg[36] = s->column.theta_hat;
+  s->arg[37] = p->column.theta_rate_dt;
+  s->arg[38] = p->column.theta_lower;
+  s->arg[39] = p->column.theta_upper;
   s->res[12] = s->buffers.column.V;
   s->res[13] = s->buffers.column.V_r;
   s->res[14] = s->buffers.column.dV_r;
   s->res[15] = s->buffers.column.g_up;
   s->res[16] = s->buffers.column.F_star_r;
   s->res[17] = s->buffers.column.joint_rotation;
-  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
-  s->arg[37] = s->buffers.column.V;
-  s->arg[38] = s->buffers.column.V_r;
-  s->arg[39] = s->buffers.column.dV_r;
-  s->arg[40] = s->buffers.column.g_up;
-  s->arg[41] = &s->glue.sensors.q_lift;
-  s->arg[42] = &s->glue.sensors.dq_lift;
-  s->arg[43] = &s->buffers.references.dq_r_lift;
-  s->arg[44] = &s->buffers.references.ddq_r_lift;
-  s->arg[45] = p->lift_boom.origin_rotation;
-  s->arg[46] = p->lift_boom.origin_translation;
-  s->arg[47] = p->lift_boom.velocity_gain;
-  s->res[18] = s->buffers.lift_boom.V;
-  s->res[19] = s->buffers.lift_boom.V_r;
-  s->res[20] = s->buffers.lift_boom.dV_r;
-  s->res[21] = s->buffers.lift_boom.g_up;
-  s->res[22] = s->buffers.lift_boom.F_star_r;
-  s->res[23] = s->buffers.lift_boom.joint_rotation;
-  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
-  s->arg[49] = s->buffers.lift_boom.V;
-  s->arg[50] = s->buffers.lift_boom.V_r;
-  s->arg[51] = s->buffers.lift_boom.dV_r;
-  s->arg[52] = s->buffers.lift_boom.g_up;
-  s->arg[53] = &s->glue.sensors.q_tilt;
-  s->arg[54] = &s->glue.sensors.dq_tilt;
-  s->arg[55] = &s->buffers.references.dq_r_tilt;
-  s->arg[56] = &s->buffers.references.ddq_r_tilt;
-  s->arg[57] = p->tilt_boom.origin_rotation;
-  s->arg[58] = p->tilt_boom.origin_translation;
-  s->arg[59] = p->tilt_boom.velocity_gain;
-  s->res[24] = s->buffers.tilt_boom.V;
-  s->res[25] = s->buffers.tilt_boom.V_r;
-  s->res[26] = s->buffers.tilt_boom.dV_r;
-  s->res[27] = s->buffers.tilt_boom.g_up;
-  s->res[28] = s->buffers.tilt_boom.F_star_r;
-  s->res[29] = s->buffers.tilt_boom.joint_rotation;
-  /* adapt kernel of column_adapt */
-  s->arg[61] = s->buffers.column.V;
-  s->arg[62] = s->buffers.column.V_r;
-  s->arg[63] = s->buffers.column.dV_r;
-  s->arg[64] = s->buffers.column.g_up;
-  s->arg[66] = p->column.theta_rate_dt;
-  s->arg[67] = p->column.theta_lower;
-  s->arg[68] = p->column.theta_upper;
-  s->res[30] = s->buffers.column.theta_next;
-  /* adapt kernel of lift_boom_adapt, running column_adapt's code (identical C) */
-  s->arg[69] = s->buffers.lift_boom.V;
-  s->arg[70] = s->buffers.lift_boom.V_r;
-  s->arg[71] = s->buffers.lift_boom.dV_r;
-  s->arg[72] = s->buffers.lift_boom.g_up;
-  s->arg[74] = p->lift_boom.theta_rate_dt;
-  s->arg[75] = p->lift_boom.theta_lower;
-  s->arg[76] = p->lift_boom.theta_upper;
+  s->res[18] = s->buffers.column.theta_next;
+  /* forward kernel of column_forward_folded */
+  s->arg[40] = s->buffers.base.V;
+  s->arg[41] = s->buffers.base.V_r;
+  s->arg[42] = s->buffers.base.dV_r;
+  s->arg[43] = s->buffers.base.g_up;
+  s->arg[44] = &s->glue.sensors.q_slew;
+  s->arg[45] = &s->glue.sensors.dq_slew;
+  s->arg[46] = &s->buffers.references.dq_r_slew;
+  s->arg[47] = &s->buffers.references.ddq_r_slew;
+  s->arg[48] = p->column.origin_rotation;
+  s->arg[49] = p->column.origin_translation;
+  s->arg[50] = p->column.velocity_gain;
+  s->arg[51] = p->column.theta;
+  s->res[19] = s->buffers.column.V;
+  s->res[20] = s->buffers.column.V_r;
+  s->res[21] = s->buffers.column.dV_r;
+  s->res[22] = s->buffers.column.g_up;
+  s->res[23] = s->buffers.column.F_star_r;
+  s->res[24] = s->buffers.column.joint_rotation;
+  /* forward+adapt kernel of lift_boom_forward_adapting */
+  s->arg[52] = s->buffers.column.V;
+  s->arg[53] = s->buffers.column.V_r;
+  s->arg[54] = s->buffers.column.dV_r;
+  s->arg[55] = s->buffers.column.g_up;
+  s->arg[56] = &s->glue.sensors.q_lift;
+  s->arg[57] = &s->glue.sensors.dq_lift;
+  s->arg[58] = &s->buffers.references.dq_r_lift;
+  s->arg[59] = &s->buffers.references.ddq_r_lift;
+  s->arg[60] = p->lift_boom.origin_rotation;
+  s->arg[61] = p->lift_boom.origin_translation;
+  s->arg[62] = p->lift_boom.velocity_gain;
+  s->arg[63] = s->lift_boom.theta_hat;
+  s->arg[64] = p->lift_boom.theta_rate_dt;
+  s->arg[65] = p->lift_boom.theta_lower;
+  s->arg[66] = p->lift_boom.theta_upper;
+  s->res[25] = s->buffers.lift_boom.V;
+  s->res[26] = s->buffers.lift_boom.V_r;
+  s->res[27] = s->buffers.lift_boom.dV_r;
+  s->res[28] = s->buffers.lift_boom.g_up;
+  s->res[29] = s->buffers.lift_boom.F_star_r;
+  s->res[30] = s->buffers.lift_boom.joint_rotation;
   s->res[31] = s->buffers.lift_boom.theta_next;
-  /* adapt kernel of tilt_boom_adapt, running column_adapt's code (identical C) */
-  s->arg[77] = s->buffers.tilt_boom.V;
-  s->arg[78] = s->buffers.tilt_boom.V_r;
-  s->arg[79] = s->buffers.tilt_boom.dV_r;
-  s->arg[80] = s->buffers.tilt_boom.g_up;
-  s->arg[82] = p->tilt_boom.theta_rate_dt;
-  s->arg[83] = p->tilt_boom.theta_lower;
-  s->arg[84] = p->tilt_boom.theta_upper;
-  s->res[32] = s->buffers.tilt_boom.theta_next;
+  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
+  s->arg[67] = s->buffers.column.V;
+  s->arg[68] = s->buffers.column.V_r;
+  s->arg[69] = s->buffers.column.dV_r;
+  s->arg[70] = s->buffers.column.g_up;
+  s->arg[71] = &s->glue.sensors.q_lift;
+  s->arg[72] = &s->glue.sensors.dq_lift;
+  s->arg[73] = &s->buffers.references.dq_r_lift;
+  s->arg[74] = &s->buffers.references.ddq_r_lift;
+  s->arg[75] = p->lift_boom.origin_rotation;
+  s->arg[76] = p->lift_boom.origin_translation;
+  s->arg[77] = p->lift_boom.velocity_gain;
+  s->arg[78] = p->lift_boom.theta;
+  s->res[32] = s->buffers.lift_boom.V;
+  s->res[33] = s->buffers.lift_boom.V_r;
+  s->res[34] = s->buffers.lift_boom.dV_r;
+  s->res[35] = s->buffers.lift_boom.g_up;
+  s->res[36] = s->buffers.lift_boom.F_star_r;
+  s->res[37] = s->buffers.lift_boom.joint_rotation;
+  /* forward+adapt kernel of tilt_boom_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
+  s->arg[79] = s->buffers.lift_boom.V;
+  s->arg[80] = s->buffers.lift_boom.V_r;
+  s->arg[81] = s->buffers.lift_boom.dV_r;
+  s->arg[82] = s->buffers.lift_boom.g_up;
+  s->arg[83] = &s->glue.sensors.q_tilt;
+  s->arg[84] = &s->glue.sensors.dq_tilt;
+  s->arg[85] = &s->buffers.references.dq_r_tilt;
+  s->arg[86] = &s->buffers.references.ddq_r_tilt;
+  s->arg[87] = p->tilt_boom.origin_rotation;
+  s->arg[88] = p->tilt_boom.origin_translation;
+  s->arg[89] = p->tilt_boom.velocity_gain;
+  s->arg[90] = s->tilt_boom.theta_hat;
+  s->arg[91] = p->tilt_boom.theta_rate_dt;
+  s->arg[92] = p->tilt_boom.theta_lower;
+  s->arg[93] = p->tilt_boom.theta_upper;
+  s->res[38] = s->buffers.tilt_boom.V;
+  s->res[39] = s->buffers.tilt_boom.V_r;
+  s->res[40] = s->buffers.tilt_boom.dV_r;
+  s->res[41] = s->buffers.tilt_boom.g_up;
+  s->res[42] = s->buffers.tilt_boom.F_star_r;
+  s->res[43] = s->buffers.tilt_boom.joint_rotation;
+  s->res[44] = s->buffers.tilt_boom.theta_next;
+  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
+  s->arg[94] = s->buffers.lift_boom.V;
+  s->arg[95] = s->buffers.lift_boom.V_r;
+  s->arg[96] = s->buffers.lift_boom.dV_r;
+  s->arg[97] = s->buffers.lift_boom.g_up;
+  s->arg[98] = &s->glue.sensors.q_tilt;
+  s->arg[99] = &s->glue.sensors.dq_tilt;
+  s->arg[100] = &s->buffers.references.dq_r_tilt;
+  s->arg[101] = &s->buffers.references.ddq_r_tilt;
+  s->arg[102] = p->tilt_boom.origin_rotation;
+  s->arg[103] = p->tilt_boom.origin_translation;
+  s->arg[104] = p->tilt_boom.velocity_gain;
+  s->arg[105] = p->tilt_boom.theta;
+  s->res[45] = s->buffers.tilt_boom.V;
+  s->res[46] = s->buffers.tilt_boom.V_r;
+  s->res[47] = s->buffers.tilt_boom.dV_r;
+  s->res[48] = s->buffers.tilt_boom.g_up;
+  s->res[49] = s->buffers.tilt_boom.F_star_r;
+  s->res[50] = s->buffers.tilt_boom.joint_rotation;
   /* backward kernel of tilt_boom_backward_folded */
-  s->arg[85] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[86] = s->buffers.tilt_boom.F_star_r;
-  s->arg[87] = s->buffers.tilt_boom.child_sum;
-  s->arg[88] = p->tilt_boom.origin_rotation;
-  s->arg[89] = p->tilt_boom.origin_translation;
-  s->res[33] = s->buffers.tilt_boom.F_r;
-  s->res[34] = &s->buffers.tilt_boom.tau_r;
-  s->res[35] = s->buffers.tilt_boom.to_parent;
+  s->arg[106] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[107] = s->buffers.tilt_boom.F_star_r;
+  s->arg[108] = s->buffers.tilt_boom.child_sum;
+  s->arg[109] = p->tilt_boom.origin_rotation;
+  s->arg[110] = p->tilt_boom.origin_translation;
+  s->res[51] = s->buffers.tilt_boom.F_r;
+  s->res[52] = &s->buffers.tilt_boom.tau_r;
+  s->res[53] = s->buffers.tilt_boom.to_parent;
   /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
-  s->arg[90] = s->buffers.lift_boom.joint_rotation;
-  s->arg[91] = s->buffers.lift_boom.F_star_r;
-  s->arg[92] = s->buffers.lift_boom.child_sum;
-  s->arg[93] = p->lift_boom.origin_rotation;
-  s->arg[94] = p->lift_boom.origin_translation;
-  s->res[36] = s->buffers.lift_boom.F_r;
-  s->res[37] = &s->buffers.lift_boom.tau_r;
-  s->res[38] = s->buffers.lift_boom.to_parent;
+  s->arg[111] = s->buffers.lift_boom.joint_rotation;
+  s->arg[112] = s->buffers.lift_boom.F_star_r;
+  s->arg[113] = s->buffers.lift_boom.child_sum;
+  s->arg[114] = p->lift_boom.origin_rotation;
+  s->arg[115] = p->lift_boom.origin_translation;
+  s->res[54] = s->buffers.lift_boom.F_r;
+  s->res[55] = &s->buffers.lift_boom.tau_r;
+  s->res[56] = s->buffers.lift_boom.to_parent;
   /* backward kernel of column_backward */
-  s->arg[95] = s->buffers.column.joint_rotation;
-  s->arg[96] = s->buffers.column.F_star_r;
-  s->arg[97] = s->buffers.column.child_sum;
-  s->arg[98] = p->column.origin_rotation;
-  s->arg[99] = p->column.origin_translation;
-  s->res[39] = s->buffers.column.F_r;
-  s->res[40] = &s->buffers.column.tau_r;
-  s->res[41] = s->buffers.column.to_parent;
+  s->arg[116] = s->buffers.column.joint_rotation;
+  s->arg[117] = s->buffers.column.F_star_r;
+  s->arg[118] = s->buffers.column.child_sum;
+  s->arg[119] = p->column.origin_rotation;
+  s->arg[120] = p->column.origin_translation;
+  s->res[57] = s->buffers.column.F_r;
+  s->res[58] = &s->buffers.column.tau_r;
+  s->res[59] = s->buffers.column.to_parent;
+  /* control+adapt_friction kernel of slew_actuator_control_adapting */
+  s->arg[121] = &s->glue.sensors.q_slew;
+  s->arg[122] = &s->glue.sensors.dq_slew;
+  s->arg[123] = &s->buffers.references.dq_r_slew;
+  s->arg[124] = &s->buffers.references.ddq_r_slew;
+  s->arg[125] = &s->buffers.column.tau_r;
+  s->arg[126] = &s->glue.sensors.p_a_slew_actuator;
+  s->arg[127] = &s->glue.sensors.p_b_slew_actuator;
+  s->arg[128] = &s->glue.sensors.p_s;
+  s->arg[129] = &s->glue.sensors.p_t;
+  s->arg[130] = &s->primed;
+  s->arg[131] = &s->slew_actuator.f_pr_previous;
+  s->arg[132] = &s->slew_actuator.df_pr_previous;
+  s->arg[133] = &p->slew_actuator.gear_ratio;
+  s->arg[134] = &p->slew_actuator.rack_mass;
+  s->arg[135] = &p->slew_actuator.rack_velocity_gain;
+  s->arg[136] = &p->slew_actuator.area_a;
+  s->arg[137] = &p->slew_actuator.area_b;
+  s->arg[138] = &p->slew_actuator.stroke;
+  s->arg[139] = &p->slew_actuator.dead_volume_a;
+  s->arg[140] = &p->slew_actuator.dead_volume_b;
+  s->arg[141] = p->slew_actuator.valve_coefficients;
+  s->arg[142] = &p->slew_actuator.force_gain;
+  s->arg[143] = &p->slew_actuator.velocity_gain;
+  s->arg[144] = &p->slew_actuator.friction_smoothing;
+  s->arg[145] = s->slew_actuator.friction_hat;
+  s->arg[146] = &p->slew_actuator.friction_adapt;
+  s->arg[147] = p->slew_actuator.friction_rate_dt;
+  s->arg[148] = p->slew_actuator.friction_lower;
+  s->arg[149] = p->slew_actuator.friction_upper;
+  s->arg[151] = &p->slew_actuator.cylinder_adapt;
+  s->arg[152] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[153] = p->slew_actuator.cylinder_lower;
+  s->arg[154] = p->slew_actuator.cylinder_upper;
+  s->arg[155] = &p->slew_actuator.sample_time;
+  s->arg[156] = &p->slew_actuator.derivative_filter;
+  s->arg[157] = &p->slew_actuator.pressure_margin;
+  s->arg[158] = &p->slew_actuator.stroke_margin;
+  s->res[60] = &s->buffers.slew_actuator.u;
+  s->res[61] = &s->buffers.slew_actuator.f_pr;
+  s->res[62] = &s->buffers.slew_actuator.f_p;
+  s->res[63] = &s->buffers.slew_actuator.x;
+  s->res[64] = &s->buffers.slew_actuator.dx_r;
+  s->res[65] = s->buffers.slew_actuator.flags;
+  s->res[66] = &s->buffers.slew_actuator.f_pr_next;
+  s->res[67] = &s->buffers.slew_actuator.df_pr_next;
+  s->res[68] = s->buffers.slew_actuator.s_friction;
+  s->res[69] = s->buffers.slew_actuator.s_cylinder;
+  s->res[70] = s->buffers.slew_actuator.friction_next;
   /* control kernel of slew_actuator_control */
-  s->arg[100] = &s->glue.sensors.q_slew;
-  s->arg[101] = &s->glue.sensors.dq_slew;
-  s->arg[102] = &s->buffers.references.dq_r_slew;
-  s->arg[103] = &s->buffers.references.ddq_r_slew;
-  s->arg[104] = &s->buffers.column.tau_r;
-  s->arg[105] = &s->glue.sensors.p_a_slew_actuator;
-  s->arg[106] = &s->glue.sensors.p_b_slew_actuator;
-  s->arg[107] = &s->glue.sensors.p_s;
-  s->arg[108] = &s->glue.sensors.p_t;
-  s->arg[109] = &s->primed;
-  s->arg[110] = &s->slew_actuator.f_pr_previous;
-  s->arg[111] = &s->slew_actuator.df_pr_previous;
-  s->arg[112] = &p->slew_actuator.gear_ratio;
-  s->arg[113] = &p->slew_actuator.rack_mass;
-  s->arg[114] = &p->slew_actuator.rack_velocity_gain;
-  s->arg[115] = &p->slew_actuator.area_a;
-  s->arg[116] = &p->slew_actuator.area_b;
-  s->arg[117] = &p->slew_actuator.stroke;
-  s->arg[118] = &p->slew_actuator.dead_volume_a;
-  s->arg[119] = &p->slew_actuator.dead_volume_b;
-  s->arg[120] = p->slew_actuator.valve_coefficients;
-  s->arg[121] = &p->slew_actuator.force_gain;
-  s->arg[122] = &p->slew_actuator.velocity_gain;
-  s->arg[123] = &p->slew_actuator.friction_smoothing;
-  s->arg[125] = &p->slew_actuator.friction_adapt;
-  s->arg[126] = p->slew_actuator.friction_rate_dt;
-  s->arg[127] = p->slew_actuator.friction_lower;
-  s->arg[128] = p->slew_actuator.friction_upper;
-  s->arg[130] = &p->slew_actuator.cylinder_adapt;
-  s->arg[131] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[132] = p->slew_actuator.cylinder_lower;
-  s->arg[133] = p->slew_actuator.cylinder_upper;
-  s->arg[134] = &p->slew_actuator.sample_time;
-  s->arg[135] = &p->slew_actuator.derivative_filter;
-  s->arg[136] = &p->slew_actuator.pressure_margin;
-  s->arg[137] = &p->slew_actuator.stroke_margin;
-  s->res[42] = &s->buffers.slew_actuator.u;
-  s->res[43] = &s->buffers.slew_actuator.f_pr;
-  s->res[44] = &s->buffers.slew_actuator.f_p;
-  s->res[45] = &s->buffers.slew_actuator.x;
-  s->res[46] = &s->buffers.slew_actuator.dx_r;
-  s->res[47] = s->buffers.slew_actuator.flags;
-  s->res[48] = &s->buffers.slew_actuator.f_pr_next;
-  s->res[49] = &s->buffers.slew_actuator.df_pr_next;
-  s->res[50] = s->buffers.slew_actuator.s_friction;
-  s->res[51] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[159] = &s->glue.sensors.q_slew;
+  s->arg[160] = &s->glue.sensors.dq_slew;
+  s->arg[161] = &s->buffers.references.dq_r_slew;
+  s->arg[162] = &s->buffers.references.ddq_r_slew;
+  s->arg[163] = &s->buffers.column.tau_r;
+  s->arg[164] = &s->glue.sensors.p_a_slew_actuator;
+  s->arg[165] = &s->glue.sensors.p_b_slew_actuator;
+  s->arg[166] = &s->glue.sensors.p_s;
+  s->arg[167] = &s->glue.sensors.p_t;
+  s->arg[168] = &s->primed;
+  s->arg[169] = &s->slew_actuator.f_pr_previous;
+  s->arg[170] = &s->slew_actuator.df_pr_previous;
+  s->arg[171] = &p->slew_actuator.gear_ratio;
+  s->arg[172] = &p->slew_actuator.rack_mass;
+  s->arg[173] = &p->slew_actuator.rack_velocity_gain;
+  s->arg[174] = &p->slew_actuator.area_a;
+  s->arg[175] = &p->slew_actuator.area_b;
+  s->arg[176] = &p->slew_actuator.stroke;
+  s->arg[177] = &p->slew_actuator.dead_volume_a;
+  s->arg[178] = &p->slew_actuator.dead_volume_b;
+  s->arg[179] = p->slew_actuator.valve_coefficients;
+  s->arg[180] = &p->slew_actuator.force_gain;
+  s->arg[181] = &p->slew_actuator.velocity_gain;
+  s->arg[182] = &p->slew_actuator.friction_smoothing;
+  s->arg[183] = p->slew_actuator.friction;
+  s->arg[184] = &p->slew_actuator.friction_adapt;
+  s->arg[185] = p->slew_actuator.friction_rate_dt;
+  s->arg[186] = p->slew_actuator.friction_lower;
+  s->arg[187] = p->slew_actuator.friction_upper;
+  s->arg[189] = &p->slew_actuator.cylinder_adapt;
+  s->arg[190] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[191] = p->slew_actuator.cylinder_lower;
+  s->arg[192] = p->slew_actuator.cylinder_upper;
+  s->arg[193] = &p->slew_actuator.sample_time;
+  s->arg[194] = &p->slew_actuator.derivative_filter;
+  s->arg[195] = &p->slew_actuator.pressure_margin;
+  s->arg[196] = &p->slew_actuator.stroke_margin;
+  s->res[71] = &s->buffers.slew_actuator.u;
+  s->res[72] = &s->buffers.slew_actuator.f_pr;
+  s->res[73] = &s->buffers.slew_actuator.f_p;
+  s->res[74] = &s->buffers.slew_actuator.x;
+  s->res[75] = &s->buffers.slew_actuator.dx_r;
+  s->res[76] = s->buffers.slew_actuator.flags;
+  s->res[77] = &s->buffers.slew_actuator.f_pr_next;
+  s->res[78] = &s->buffers.slew_actuator.df_pr_next;
+  s->res[79] = s->buffers.slew_actuator.s_friction;
+  s->res[80] = s->buffers.slew_actuator.s_cylinder;
+  /* control+adapt_friction kernel of lift_cylinder_control_adapting */
+  s->arg[197] = &s->glue.sensors.q_lift;
+  s->arg[198] = &s->glue.sensors.dq_lift;
+  s->arg[199] = &s->buffers.references.dq_r_lift;
+  s->arg[200] = &s->buffers.references.ddq_r_lift;
+  s->arg[201] = &s->buffers.lift_boom.tau_r;
+  s->arg[202] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[203] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[204] = &s->glue.sensors.p_s;
+  s->arg[205] = &s->glue.sensors.p_t;
+  s->arg[206] = &s->primed;
+  s->arg[207] = &s->lift_cylinder.f_pr_previous;
+  s->arg[208] = &s->lift_cylinder.df_pr_previous;
+  s->arg[209] = &p->lift_cylinder.mount_a;
+  s->arg[210] = &p->lift_cylinder.mount_b;
+  s->arg[211] = &p->lift_cylinder.mount_phi0;
+  s->arg[212] = &p->lift_cylinder.closed_length;
+  s->arg[213] = &p->lift_cylinder.jacobian_sign;
+  s->arg[214] = &p->lift_cylinder.jacobian_min;
+  s->arg[215] = &p->lift_cylinder.area_a;
+  s->arg[216] = &p->lift_cylinder.area_b;
+  s->arg[217] = &p->lift_cylinder.stroke;
+  s->arg[218] = &p->lift_cylinder.dead_volume_a;
+  s->arg[219] = &p->lift_cylinder.dead_volume_b;
+  s->arg[220] = p->lift_cylinder.valve_coefficients;
+  s->arg[221] = &p->lift_cylinder.force_gain;
+  s->arg[222] = &p->lift_cylinder.velocity_gain;
+  s->arg[223] = &p->lift_cylinder.friction_smoothing;
+  s->arg[224] = s->lift_cylinder.friction_hat;
+  s->arg[225] = &p->lift_cylinder.friction_adapt;
+  s->arg[226] = p->lift_cylinder.friction_rate_dt;
+  s->arg[227] = p->lift_cylinder.friction_lower;
+  s->arg[228] = p->lift_cylinder.friction_upper;
+  s->arg[230] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[231] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[232] = p->lift_cylinder.cylinder_lower;
+  s->arg[233] = p->lift_cylinder.cylinder_upper;
+  s->arg[234] = &p->lift_cylinder.sample_time;
+  s->arg[235] = &p->lift_cylinder.derivative_filter;
+  s->arg[236] = &p->lift_cylinder.pressure_margin;
+  s->arg[237] = &p->lift_cylinder.stroke_margin;
+  s->res[81] = &s->buffers.lift_cylinder.u;
+  s->res[82] = &s->buffers.lift_cylinder.f_pr;
+  s->res[83] = &s->buffers.lift_cylinder.f_p;
+  s->res[84] = &s->buffers.lift_cylinder.x;
+  s->res[85] = &s->buffers.lift_cylinder.dx_r;
+  s->res[86] = s->buffers.lift_cylinder.flags;
+  s->res[87] = &s->buffers.lift_cylinder.f_pr_next;
+  s->res[88] = &s->buffers.lift_cylinder.df_pr_next;
+  s->res[89] = s->buffers.lift_cylinder.s_friction;
+  s->res[90] = s->buffers.lift_cylinder.s_cylinder;
+  s->res[91] = s->buffers.lift_cylinder.friction_next;
   /* control kernel of lift_cylinder_control */
-  s->arg[138] = &s->glue.sensors.q_lift;
-  s->arg[139] = &s->glue.sensors.dq_lift;
-  s->arg[140] = &s->buffers.references.dq_r_lift;
-  s->arg[141] = &s->buffers.references.ddq_r_lift;
-  s->arg[142] = &s->buffers.lift_boom.tau_r;
-  s->arg[143] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[144] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[145] = &s->glue.sensors.p_s;
-  s->arg[146] = &s->glue.sensors.p_t;
-  s->arg[147] = &s->primed;
-  s->arg[148] = &s->lift_cylinder.f_pr_previous;
-  s->arg[149] = &s->lift_cylinder.df_pr_previous;
-  s->arg[150] = &p->lift_cylinder.mount_a;
-  s->arg[151] = &p->lift_cylinder.mount_b;
-  s->arg[152] = &p->lift_cylinder.mount_phi0;
-  s->arg[153] = &p->lift_cylinder.closed_length;
-  s->arg[154] = &p->lift_cylinder.jacobian_sign;
-  s->arg[155] = &p->lift_cylinder.jacobian_min;
-  s->arg[156] = &p->lift_cylinder.area_a;
-  s->arg[157] = &p->lift_cylinder.area_b;
-  s->arg[158] = &p->lift_cylinder.stroke;
-  s->arg[159] = &p->lift_cylinder.dead_volume_a;
-  s->arg[160] = &p->lift_cylinder.dead_volume_b;
-  s->arg[161] = p->lift_cylinder.valve_coefficients;
-  s->arg[162] = &p->lift_cylinder.force_gain;
-  s->arg[163] = &p->lift_cylinder.velocity_gain;
-  s->arg[164] = &p->lift_cylinder.friction_smoothing;
-  s->arg[166] = &p->lift_cylinder.friction_adapt;
-  s->arg[167] = p->lift_cylinder.friction_rate_dt;
-  s->arg[168] = p->lift_cylinder.friction_lower;
-  s->arg[169] = p->lift_cylinder.friction_upper;
-  s->arg[171] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[172] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[173] = p->lift_cylinder.cylinder_lower;
-  s->arg[174] = p->lift_cylinder.cylinder_upper;
-  s->arg[175] = &p->lift_cylinder.sample_time;
-  s->arg[176] = &p->lift_cylinder.derivative_filter;
-  s->arg[177] = &p->lift_cylinder.pressure_margin;
-  s->arg[178] = &p->lift_cylinder.stroke_margin;
-  s->res[52] = &s->buffers.lift_cylinder.u;
-  s->res[53] = &s->buffers.lift_cylinder.f_pr;
-  s->res[54] = &s->buffers.lift_cylinder.f_p;
-  s->res[55] = &s->buffers.lift_cylinder.x;
-  s->res[56] = &s->buffers.lift_cylinder.dx_r;
-  s->res[57] = s->buffers.lift_cylinder.flags;
-  s->res[58] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[59] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[60] = s->buffers.lift_cylinder.s_friction;
-  s->res[61] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[238] = &s->glue.sensors.q_lift;
+  s->arg[239] = &s->glue.sensors.dq_lift;
+  s->arg[240] = &s->buffers.references.dq_r_lift;
+  s->arg[241] = &s->buffers.references.ddq_r_lift;
+  s->arg[242] = &s->buffers.lift_boom.tau_r;
+  s->arg[243] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[244] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[245] = &s->glue.sensors.p_s;
+  s->arg[246] = &s->glue.sensors.p_t;
+  s->arg[247] = &s->primed;
+  s->arg[248] = &s->lift_cylinder.f_pr_previous;
+  s->arg[249] = &s->lift_cylinder.df_pr_previous;
+  s->arg[250] = &p->lift_cylinder.mount_a;
+  s->arg[251] = &p->lift_cylinder.mount_b;
+  s->arg[252] = &p->lift_cylinder.mount_phi0;
+  s->arg[253] = &p->lift_cylinder.closed_length;
+  s->arg[254] = &p->lift_cylinder.jacobian_sign;
+  s->arg[255] = &p->lift_cylinder.jacobian_min;
+  s->arg[256] = &p->lift_cylinder.area_a;
+  s->arg[257] = &p->lift_cylinder.area_b;
+  s->arg[258] = &p->lift_cylinder.stroke;
+  s->arg[259] = &p->lift_cylinder.dead_volume_a;
+  s->arg[260] = &p->lift_cylinder.dead_volume_b;
+  s->arg[261] = p->lift_cylinder.valve_coefficients;
+  s->arg[262] = &p->lift_cylinder.force_gain;
+  s->arg[263] = &p->lift_cylinder.velocity_gain;
+  s->arg[264] = &p->lift_cylinder.friction_smoothing;
+  s->arg[265] = p->lift_cylinder.friction;
+  s->arg[266] = &p->lift_cylinder.friction_adapt;
+  s->arg[267] = p->lift_cylinder.friction_rate_dt;
+  s->arg[268] = p->lift_cylinder.friction_lower;
+  s->arg[269] = p->lift_cylinder.friction_upper;
+  s->arg[271] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[272] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[273] = p->lift_cylinder.cylinder_lower;
+  s->arg[274] = p->lift_cylinder.cylinder_upper;
+  s->arg[275] = &p->lift_cylinder.sample_time;
+  s->arg[276] = &p->lift_cylinder.derivative_filter;
+  s->arg[277] = &p->lift_cylinder.pressure_margin;
+  s->arg[278] = &p->lift_cylinder.stroke_margin;
+  s->res[92] = &s->buffers.lift_cylinder.u;
+  s->res[93] = &s->buffers.lift_cylinder.f_pr;
+  s->res[94] = &s->buffers.lift_cylinder.f_p;
+  s->res[95] = &s->buffers.lift_cylinder.x;
+  s->res[96] = &s->buffers.lift_cylinder.dx_r;
+  s->res[97] = s->buffers.lift_cylinder.flags;
+  s->res[98] = &s->buffers.lift_cylinder.f_pr_next;
+  s->res[99] = &s->buffers.lift_cylinder.df_pr_next;
+  s->res[100] = s->buffers.lift_cylinder.s_friction;
+  s->res[101] = s->buffers.lift_cylinder.s_cylinder;
+  /* control+adapt_friction kernel of tilt_cylinder_control_adapting, running lift_cylinder_control_adapting's code (identical C) */
+  s->arg[279] = &s->glue.sensors.q_tilt;
+  s->arg[280] = &s->glue.sensors.dq_tilt;
+  s->arg[281] = &s->buffers.references.dq_r_tilt;
+  s->arg[282] = &s->buffers.references.ddq_r_tilt;
+  s->arg[283] = &s->buffers.tilt_boom.tau_r;
+  s->arg[284] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[285] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[286] = &s->glue.sensors.p_s;
+  s->arg[287] = &s->glue.sensors.p_t;
+  s->arg[288] = &s->primed;
+  s->arg[289] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[290] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[291] = &p->tilt_cylinder.mount_a;
+  s->arg[292] = &p->tilt_cylinder.mount_b;
+  s->arg[293] = &p->tilt_cylinder.mount_phi0;
+  s->arg[294] = &p->tilt_cylinder.closed_length;
+  s->arg[295] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[296] = &p->tilt_cylinder.jacobian_min;
+  s->arg[297] = &p->tilt_cylinder.area_a;
+  s->arg[298] = &p->tilt_cylinder.area_b;
+  s->arg[299] = &p->tilt_cylinder.stroke;
+  s->arg[300] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[301] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[302] = p->tilt_cylinder.valve_coefficients;
+  s->arg[303] = &p->tilt_cylinder.force_gain;
+  s->arg[304] = &p->tilt_cylinder.velocity_gain;
+  s->arg[305] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[306] = s->tilt_cylinder.friction_hat;
+  s->arg[307] = &p->tilt_cylinder.friction_adapt;
+  s->arg[308] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[309] = p->tilt_cylinder.friction_lower;
+  s->arg[310] = p->tilt_cylinder.friction_upper;
+  s->arg[312] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[313] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[314] = p->tilt_cylinder.cylinder_lower;
+  s->arg[315] = p->tilt_cylinder.cylinder_upper;
+  s->arg[316] = &p->tilt_cylinder.sample_time;
+  s->arg[317] = &p->tilt_cylinder.derivative_filter;
+  s->arg[318] = &p->tilt_cylinder.pressure_margin;
+  s->arg[319] = &p->tilt_cylinder.stroke_margin;
+  s->res[102] = &s->buffers.tilt_cylinder.u;
+  s->res[103] = &s->buffers.tilt_cylinder.f_pr;
+  s->res[104] = &s->buffers.tilt_cylinder.f_p;
+  s->res[105] = &s->buffers.tilt_cylinder.x;
+  s->res[106] = &s->buffers.tilt_cylinder.dx_r;
+  s->res[107] = s->buffers.tilt_cylinder.flags;
+  s->res[108] = &s->buffers.tilt_cylinder.f_pr_next;
+  s->res[109] = &s->buffers.tilt_cylinder.df_pr_next;
+  s->res[110] = s->buffers.tilt_cylinder.s_friction;
+  s->res[111] = s->buffers.tilt_cylinder.s_cylinder;
+  s->res[112] = s->buffers.tilt_cylinder.friction_next;
   /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[179] = &s->glue.sensors.q_tilt;
-  s->arg[180] = &s->glue.sensors.dq_tilt;
-  s->arg[181] = &s->buffers.references.dq_r_tilt;
-  s->arg[182] = &s->buffers.references.ddq_r_tilt;
-  s->arg[183] = &s->buffers.tilt_boom.tau_r;
-  s->arg[184] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[185] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[186] = &s->glue.sensors.p_s;
-  s->arg[187] = &s->glue.sensors.p_t;
-  s->arg[188] = &s->primed;
-  s->arg[189] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[190] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[191] = &p->tilt_cylinder.mount_a;
-  s->arg[192] = &p->tilt_cylinder.mount_b;
-  s->arg[193] = &p->tilt_cylinder.mount_phi0;
-  s->arg[194] = &p->tilt_cylinder.closed_length;
-  s->arg[195] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[196] = &p->tilt_cylinder.jacobian_min;
-  s->arg[197] = &p->tilt_cylinder.area_a;
-  s->arg[198] = &p->tilt_cylinder.area_b;
-  s->arg[199] = &p->tilt_cylinder.stroke;
-  s->arg[200] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[201] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[202] = p->tilt_cylinder.valve_coefficients;
-  s->arg[203] = &p->tilt_cylinder.force_gain;
-  s->arg[204] = &p->tilt_cylinder.velocity_gain;
-  s->arg[205] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[207] = &p->tilt_cylinder.friction_adapt;
-  s->arg[208] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[209] = p->tilt_cylinder.friction_lower;
-  s->arg[210] = p->tilt_cylinder.friction_upper;
-  s->arg[212] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[213] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[214] = p->tilt_cylinder.cylinder_lower;
-  s->arg[215] = p->tilt_cylinder.cylinder_upper;
-  s->arg[216] = &p->tilt_cylinder.sample_time;
-  s->arg[217] = &p->tilt_cylinder.derivative_filter;
-  s->arg[218] = &p->tilt_cylinder.pressure_margin;
-  s->arg[219] = &p->tilt_cylinder.stroke_margin;
-  s->res[62] = &s->buffers.tilt_cylinder.u;
-  s->res[63] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[64] = &s->buffers.tilt_cylinder.f_p;
-  s->res[65] = &s->buffers.tilt_cylinder.x;
-  s->res[66] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[67] = s->buffers.tilt_cylinder.flags;
-  s->res[68] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[69] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[70] = s->buffers.tilt_cylinder.s_friction;
-  s->res[71] = s->buffers.tilt_cylinder.s_cylinder;
-  /* adapt_friction kernel of slew_actuator_adapt_friction */
-  s->arg[221] = s->buffers.slew_actuator.s_friction;
-  s->arg[222] = p->slew_actuator.friction_rate_dt;
-  s->arg[223] = p->slew_actuator.friction_lower;
-  s->arg[224] = p->slew_actuator.friction_upper;
-  s->res[72] = s->buffers.slew_actuator.friction_next;
+  s->arg[320] = &s->glue.sensors.q_tilt;
+  s->arg[321] = &s->glue.sensors.dq_tilt;
+  s->arg[322] = &s->buffers.references.dq_r_tilt;
+  s->arg[323] = &s->buffers.references.ddq_r_tilt;
+  s->arg[324] = &s->buffers.tilt_boom.tau_r;
+  s->arg[325] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[326] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[327] = &s->glue.sensors.p_s;
+  s->arg[328] = &s->glue.sensors.p_t;
+  s->arg[329] = &s->primed;
+  s->arg[330] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[331] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[332] = &p->tilt_cylinder.mount_a;
+  s->arg[333] = &p->tilt_cylinder.mount_b;
+  s->arg[334] = &p->tilt_cylinder.mount_phi0;
+  s->arg[335] = &p->tilt_cylinder.closed_length;
+  s->arg[336] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[337] = &p->tilt_cylinder.jacobian_min;
+  s->arg[338] = &p->tilt_cylinder.area_a;
+  s->arg[339] = &p->tilt_cylinder.area_b;
+  s->arg[340] = &p->tilt_cylinder.stroke;
+  s->arg[341] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[342] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[343] = p->tilt_cylinder.valve_coefficients;
+  s->arg[344] = &p->tilt_cylinder.force_gain;
+  s->arg[345] = &p->tilt_cylinder.velocity_gain;
+  s->arg[346] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[347] = p->tilt_cylinder.friction;
+  s->arg[348] = &p->tilt_cylinder.friction_adapt;
+  s->arg[349] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[350] = p->tilt_cylinder.friction_lower;
+  s->arg[351] = p->tilt_cylinder.friction_upper;
+  s->arg[353] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[354] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[355] = p->tilt_cylinder.cylinder_lower;
+  s->arg[356] = p->tilt_cylinder.cylinder_upper;
+  s->arg[357] = &p->tilt_cylinder.sample_time;
+  s->arg[358] = &p->tilt_cylinder.derivative_filter;
+  s->arg[359] = &p->tilt_cylinder.pressure_margin;
+  s->arg[360] = &p->tilt_cylinder.stroke_margin;
+  s->res[113] = &s->buffers.tilt_cylinder.u;
+  s->res[114] = &s->buffers.tilt_cylinder.f_pr;
+  s->res[115] = &s->buffers.tilt_cylinder.f_p;
+  s->res[116] = &s->buffers.tilt_cylinder.x;
+  s->res[117] = &s->buffers.tilt_cylinder.dx_r;
+  s->res[118] = s->buffers.tilt_cylinder.flags;
+  s->res[119] = &s->buffers.tilt_cylinder.f_pr_next;
+  s->res[120] = &s->buffers.tilt_cylinder.df_pr_next;
+  s->res[121] = s->buffers.tilt_cylinder.s_friction;
+  s->res[122] = s->buffers.tilt_cylinder.s_cylinder;
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  s->arg[226] = s->buffers.slew_actuator.s_cylinder;
-  s->arg[227] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[228] = p->slew_actuator.cylinder_lower;
-  s->arg[229] = p->slew_actuator.cylinder_upper;
-  s->res[73] = s->buffers.slew_actuator.cylinder_next;
-  /* adapt_friction kernel of lift_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[231] = s->buffers.lift_cylinder.s_friction;
-  s->arg[232] = p->lift_cylinder.friction_rate_dt;
-  s->arg[233] = p->lift_cylinder.friction_lower;
-  s->arg[234] = p->lift_cylinder.friction_upper;
-  s->res[74] = s->buffers.lift_cylinder.friction_next;
+  s->arg[362] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[363] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[364] = p->slew_actuator.cylinder_lower;
+  s->arg[365] = p->slew_actuator.cylinder_upper;
+  s->res[123] = s->buffers.slew_actuator.cylinder_next;
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[236] = s->buffers.lift_cylinder.s_cylinder;
-  s->arg[237] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[238] = p->lift_cylinder.cylinder_lower;
-  s->arg[239] = p->lift_cylinder.cylinder_upper;
-  s->res[75] = s->buffers.lift_cylinder.cylinder_next;
-  /* adapt_friction kernel of tilt_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[241] = s->buffers.tilt_cylinder.s_friction;
-  s->arg[242] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[243] = p->tilt_cylinder.friction_lower;
-  s->arg[244] = p->tilt_cylinder.friction_upper;
-  s->res[76] = s->buffers.tilt_cylinder.friction_next;
+  s->arg[367] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[368] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[369] = p->lift_cylinder.cylinder_lower;
+  s->arg[370] = p->lift_cylinder.cylinder_upper;
+  s->res[124] = s->buffers.lift_cylinder.cylinder_next;
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[246] = s->buffers.tilt_cylinder.s_cylinder;
-  s->arg[247] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[248] = p->tilt_cylinder.cylinder_lower;
-  s->arg[249] = p->tilt_cylinder.cylinder_upper;
-  s->res[77] = s->buffers.tilt_cylinder.cylinder_next;
+  s->arg[372] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[373] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[374] = p->tilt_cylinder.cylinder_lower;
+  s->arg[375] = p->tilt_cylinder.cylinder_upper;
+  s->res[125] = s->buffers.tilt_cylinder.cylinder_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }
@@ -1096,79 +1279,82 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   hiab033_backlash_references_lift(s->arg + 13, s->res + 8, s->iw, s->w, 0);
   /* reference kernel of references_tilt, running references_lift's code (identical C) */
   hiab033_backlash_references_lift(s->arg + 19, s->res + 10, s->iw, s->w, 0);
-  /* forward kernel of column_forward_folded */
-  s->arg[36] = (p->column.theta_adapt > HIAB033_BACKLASH_HALF ? s->column.theta_hat : p->column.theta);
-  hiab033_backlash_column_forward_folded(s->arg + 25, s->res + 12, s->iw, s->w, 0);
-  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
-  s->arg[48] = (p->lift_boom.theta_adapt > HIAB033_BACKLASH_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
-  hiab033_backlash_column_forward(s->arg + 37, s->res + 18, s->iw, s->w, 0);
-  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
-  s->arg[60] = (p->tilt_boom.theta_adapt > HIAB033_BACKLASH_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
-  hiab033_backlash_column_forward(s->arg + 49, s->res + 24, s->iw, s->w, 0);
-  /* adapt kernel of column_adapt */
+  /* forward+adapt kernel of column_forward_folded_adapting */
   if (p->column.theta_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[65] = (p->column.theta_adapt > HIAB033_BACKLASH_HALF ? s->column.theta_hat : p->column.theta);
-  hiab033_backlash_column_adapt(s->arg + 61, s->res + 30, s->iw, s->w, 0);
+  hiab033_backlash_column_forward_folded_adapting(s->arg + 25, s->res + 12, s->iw, s->w, 0);
   }
-  /* adapt kernel of lift_boom_adapt, running column_adapt's code (identical C) */
+  /* forward kernel of column_forward_folded */
+  if (!(p->column.theta_adapt > HIAB033_BACKLASH_HALF)) {
+  hiab033_backlash_column_forward_folded(s->arg + 40, s->res + 19, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of lift_boom_forward_adapting */
   if (p->lift_boom.theta_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[73] = (p->lift_boom.theta_adapt > HIAB033_BACKLASH_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
-  hiab033_backlash_column_adapt(s->arg + 69, s->res + 31, s->iw, s->w, 0);
+  hiab033_backlash_lift_boom_forward_adapting(s->arg + 52, s->res + 25, s->iw, s->w, 0);
   }
-  /* adapt kernel of tilt_boom_adapt, running column_adapt's code (identical C) */
+  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
+  if (!(p->lift_boom.theta_adapt > HIAB033_BACKLASH_HALF)) {
+  hiab033_backlash_column_forward(s->arg + 67, s->res + 32, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of tilt_boom_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
   if (p->tilt_boom.theta_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[81] = (p->tilt_boom.theta_adapt > HIAB033_BACKLASH_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
-  hiab033_backlash_column_adapt(s->arg + 77, s->res + 32, s->iw, s->w, 0);
+  hiab033_backlash_lift_boom_forward_adapting(s->arg + 79, s->res + 38, s->iw, s->w, 0);
+  }
+  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
+  if (!(p->tilt_boom.theta_adapt > HIAB033_BACKLASH_HALF)) {
+  hiab033_backlash_column_forward(s->arg + 94, s->res + 45, s->iw, s->w, 0);
   }
   /* backward kernel of tilt_boom_backward_folded */
-  hiab033_backlash_tilt_boom_backward_folded(s->arg + 85, s->res + 33, s->iw, s->w, 0);
+  hiab033_backlash_tilt_boom_backward_folded(s->arg + 106, s->res + 51, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.lift_boom.child_sum[i] += s->buffers.tilt_boom.to_parent[i]; }
   /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
-  hiab033_backlash_column_backward(s->arg + 90, s->res + 36, s->iw, s->w, 0);
+  hiab033_backlash_column_backward(s->arg + 111, s->res + 54, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.column.child_sum[i] += s->buffers.lift_boom.to_parent[i]; }
   /* backward kernel of column_backward */
-  hiab033_backlash_column_backward(s->arg + 95, s->res + 39, s->iw, s->w, 0);
-  /* control kernel of slew_actuator_control */
-  s->arg[124] = (p->slew_actuator.friction_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
-  s->arg[129] = (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_backlash_slew_actuator_control(s->arg + 100, s->res + 42, s->iw, s->w, 0);
-  /* control kernel of lift_cylinder_control */
-  s->arg[165] = (p->lift_cylinder.friction_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
-  s->arg[170] = (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_backlash_lift_cylinder_control(s->arg + 138, s->res + 52, s->iw, s->w, 0);
-  /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[206] = (p->tilt_cylinder.friction_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
-  s->arg[211] = (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_backlash_lift_cylinder_control(s->arg + 179, s->res + 62, s->iw, s->w, 0);
-  /* adapt_friction kernel of slew_actuator_adapt_friction */
+  hiab033_backlash_column_backward(s->arg + 116, s->res + 57, s->iw, s->w, 0);
+  /* control+adapt_friction kernel of slew_actuator_control_adapting */
   if (p->slew_actuator.friction_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[220] = (p->slew_actuator.friction_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
-  hiab033_backlash_slew_actuator_adapt_friction(s->arg + 220, s->res + 72, s->iw, s->w, 0);
+  s->arg[150] = (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_backlash_slew_actuator_control_adapting(s->arg + 121, s->res + 60, s->iw, s->w, 0);
+  }
+  /* control kernel of slew_actuator_control */
+  if (!(p->slew_actuator.friction_adapt > HIAB033_BACKLASH_HALF)) {
+  s->arg[188] = (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_backlash_slew_actuator_control(s->arg + 159, s->res + 71, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of lift_cylinder_control_adapting */
+  if (p->lift_cylinder.friction_adapt > HIAB033_BACKLASH_HALF) {
+  s->arg[229] = (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_backlash_lift_cylinder_control_adapting(s->arg + 197, s->res + 81, s->iw, s->w, 0);
+  }
+  /* control kernel of lift_cylinder_control */
+  if (!(p->lift_cylinder.friction_adapt > HIAB033_BACKLASH_HALF)) {
+  s->arg[270] = (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_backlash_lift_cylinder_control(s->arg + 238, s->res + 92, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of tilt_cylinder_control_adapting, running lift_cylinder_control_adapting's code (identical C) */
+  if (p->tilt_cylinder.friction_adapt > HIAB033_BACKLASH_HALF) {
+  s->arg[311] = (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_backlash_lift_cylinder_control_adapting(s->arg + 279, s->res + 102, s->iw, s->w, 0);
+  }
+  /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
+  if (!(p->tilt_cylinder.friction_adapt > HIAB033_BACKLASH_HALF)) {
+  s->arg[352] = (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_backlash_lift_cylinder_control(s->arg + 320, s->res + 113, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
   if (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[225] = (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_backlash_slew_actuator_adapt_cylinder(s->arg + 225, s->res + 73, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of lift_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->lift_cylinder.friction_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[230] = (p->lift_cylinder.friction_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
-  hiab033_backlash_slew_actuator_adapt_friction(s->arg + 230, s->res + 74, s->iw, s->w, 0);
+  s->arg[361] = (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_backlash_slew_actuator_adapt_cylinder(s->arg + 361, s->res + 123, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[235] = (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_backlash_slew_actuator_adapt_cylinder(s->arg + 235, s->res + 75, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of tilt_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->tilt_cylinder.friction_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[240] = (p->tilt_cylinder.friction_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
-  hiab033_backlash_slew_actuator_adapt_friction(s->arg + 240, s->res + 76, s->iw, s->w, 0);
+  s->arg[366] = (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_backlash_slew_actuator_adapt_cylinder(s->arg + 366, s->res + 124, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[245] = (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_backlash_slew_actuator_adapt_cylinder(s->arg + 245, s->res + 77, s->iw, s->w, 0);
+  s->arg[371] = (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_backlash_slew_actuator_adapt_cylinder(s->arg + 371, s->res + 125, s->iw, s->w, 0);
   }
 
   status |= s->buffers.slew_actuator.flags[0] > HIAB033_BACKLASH_HALF ? HIAB033_BACKLASH_STATUS_PRESSURE_RANGE : 0u;

@@ -493,10 +493,10 @@ typedef struct {
   hiab033_backlash_tilt_cylinder_state_t tilt_cylinder;
   hiab033_backlash_buffers_t buffers;
   hiab033_backlash_glue_t glue;
-  const VDC_REAL *arg[250]; /* every kernel call's argument pointers (bind_tables) */
-  VDC_REAL *res[78];
+  const VDC_REAL *arg[376]; /* every kernel call's argument pointers (bind_tables) */
+  VDC_REAL *res[126];
   int iw[1];
-  VDC_REAL w[48];
+  VDC_REAL w[58];
 } hiab033_backlash_state_t;
 
 /* Default parameters, from the variant file (constant data). */

@@ -611,7 +611,7 @@ static void bind_tables(hiab033_floating_state_t *s, const hiab033_floating_para
   s->res[5] = s->buffers.references.tcp_ddq_r;
   s->res[6] = s->buffers.references.tcp_position;
   s->res[7] = &s->buffers.references.tcp_singular;
-  /* forward kernel of column_forward */
+  /* forward+adapt kernel of column_forward_adapting */
   s->arg[22] = s->buffers.base.V;
   s->arg[23] = s->buffers.base.V_r;
   s->arg[24] = s->buffers.base.dV_r;
@@ -623,285 +623,468 @@ static void bind_tables(hiab033_floating_state_t *s, const hiab033_floating_para
   s->arg[30] = p->column.origin_rotation;
   s->arg[31] = p->column.origin_translation;
   s->arg[32] = p->column.velocity_gain;
+  s->arg[33] = s->column.theta_hat;
+  s->arg[34] = p->column.theta_rate_dt;
+  s->arg[35] = p->column.theta_lower;
+  s->arg[36] = p->column.theta_upper;
   s->res[8] = s->buffers.column.V;
   s->res[9] = s->buffers.column.V_r;
   s->res[10] = s->buffers.column.dV_r;
   s->res[11] = s->buffers.column.g_up;
   s->res[12] = s->buffers.column.F_star_r;
   s->res[13] = s->buffers.column.joint_rotation;
-  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
-  s->arg[34] = s->buffers.column.V;
-  s->arg[35] = s->buffers.column.V_r;
-  s->arg[36] = s->buffers.column.dV_r;
-  s->arg[37] = s->buffers.column.g_up;
-  s->arg[38] = &s->glue.sensors.q_lift;
-  s->arg[39] = &s->glue.sensors.dq_lift;
-  s->arg[40] = &s->buffers.references.dq_r_lift;
-  s->arg[41] = &s->buffers.references.ddq_r_lift;
-  s->arg[42] = p->lift_boom.origin_rotation;
-  s->arg[43] = p->lift_boom.origin_translation;
-  s->arg[44] = p->lift_boom.velocity_gain;
-  s->res[14] = s->buffers.lift_boom.V;
-  s->res[15] = s->buffers.lift_boom.V_r;
-  s->res[16] = s->buffers.lift_boom.dV_r;
-  s->res[17] = s->buffers.lift_boom.g_up;
-  s->res[18] = s->buffers.lift_boom.F_star_r;
-  s->res[19] = s->buffers.lift_boom.joint_rotation;
-  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
-  s->arg[46] = s->buffers.lift_boom.V;
-  s->arg[47] = s->buffers.lift_boom.V_r;
-  s->arg[48] = s->buffers.lift_boom.dV_r;
-  s->arg[49] = s->buffers.lift_boom.g_up;
-  s->arg[50] = &s->glue.sensors.q_tilt;
-  s->arg[51] = &s->glue.sensors.dq_tilt;
-  s->arg[52] = &s->buffers.references.dq_r_tilt;
-  s->arg[53] = &s->buffers.references.ddq_r_tilt;
-  s->arg[54] = p->tilt_boom.origin_rotation;
-  s->arg[55] = p->tilt_boom.origin_translation;
-  s->arg[56] = p->tilt_boom.velocity_gain;
-  s->res[20] = s->buffers.tilt_boom.V;
-  s->res[21] = s->buffers.tilt_boom.V_r;
-  s->res[22] = s->buffers.tilt_boom.dV_r;
-  s->res[23] = s->buffers.tilt_boom.g_up;
-  s->res[24] = s->buffers.tilt_boom.F_star_r;
-  s->res[25] = s->buffers.tilt_boom.joint_rotation;
-  /* adapt kernel of column_adapt */
-  s->arg[58] = s->buffers.column.V;
-  s->arg[59] = s->buffers.column.V_r;
-  s->arg[60] = s->buffers.column.dV_r;
-  s->arg[61] = s->buffers.column.g_up;
-  s->arg[63] = p->column.theta_rate_dt;
-  s->arg[64] = p->column.theta_lower;
-  s->arg[65] = p->column.theta_upper;
-  s->res[26] = s->buffers.column.theta_next;
-  /* adapt kernel of lift_boom_adapt, running column_adapt's code (identical C) */
-  s->arg[66] = s->buffers.lift_boom.V;
-  s->arg[67] = s->buffers.lift_boom.V_r;
-  s->arg[68] = s->buffers.lift_boom.dV_r;
-  s->arg[69] = s->buffers.lift_boom.g_up;
-  s->arg[71] = p->lift_boom.theta_rate_dt;
-  s->arg[72] = p->lift_boom.theta_lower;
-  s->arg[73] = p->lift_boom.theta_upper;
+  s->res[14] = s->buffers.column.theta_next;
+  /* forward kernel of column_forward */
+  s->arg[37] = s->buffers.base.V;
+  s->arg[38] = s->buffers.base.V_r;
+  s->arg[39] = s->buffers.base.dV_r;
+  s->arg[40] = s->buffers.base.g_up;
+  s->arg[41] = &s->glue.sensors.q_slew;
+  s->arg[42] = &s->glue.sensors.dq_slew;
+  s->arg[43] = &s->buffers.references.dq_r_slew;
+  s->arg[44] = &s->buffers.references.ddq_r_slew;
+  s->arg[45] = p->column.origin_rotation;
+  s->arg[46] = p->column.origin_translation;
+  s->arg[47] = p->column.velocity_gain;
+  s->arg[48] = p->column.theta;
+  s->res[15] = s->buffers.column.V;
+  s->res[16] = s->buffers.column.V_r;
+  s->res[17] = s->buffers.column.dV_r;
+  s->res[18] = s->buffers.column.g_up;
+  s->res[19] = s->buffers.column.F_star_r;
+  s->res[20] = s->buffers.column.joint_rotation;
+  /* forward+adapt kernel of lift_boom_forward_adapting, running column_forward_adapting's code (identical C) */
+  s->arg[49] = s->buffers.column.V;
+  s->arg[50] = s->buffers.column.V_r;
+  s->arg[51] = s->buffers.column.dV_r;
+  s->arg[52] = s->buffers.column.g_up;
+  s->arg[53] = &s->glue.sensors.q_lift;
+  s->arg[54] = &s->glue.sensors.dq_lift;
+  s->arg[55] = &s->buffers.references.dq_r_lift;
+  s->arg[56] = &s->buffers.references.ddq_r_lift;
+  s->arg[57] = p->lift_boom.origin_rotation;
+  s->arg[58] = p->lift_boom.origin_translation;
+  s->arg[59] = p->lift_boom.velocity_gain;
+  s->arg[60] = s->lift_boom.theta_hat;
+  s->arg[61] = p->lift_boom.theta_rate_dt;
+  s->arg[62] = p->lift_boom.theta_lower;
+  s->arg[63] = p->lift_boom.theta_upper;
+  s->res[21] = s->buffers.lift_boom.V;
+  s->res[22] = s->buffers.lift_boom.V_r;
+  s->res[23] = s->buffers.lift_boom.dV_r;
+  s->res[24] = s->buffers.lift_boom.g_up;
+  s->res[25] = s->buffers.lift_boom.F_star_r;
+  s->res[26] = s->buffers.lift_boom.joint_rotation;
   s->res[27] = s->buffers.lift_boom.theta_next;
-  /* adapt kernel of tilt_boom_adapt, running column_adapt's code (identical C) */
-  s->arg[74] = s->buffers.tilt_boom.V;
-  s->arg[75] = s->buffers.tilt_boom.V_r;
-  s->arg[76] = s->buffers.tilt_boom.dV_r;
-  s->arg[77] = s->buffers.tilt_boom.g_up;
-  s->arg[79] = p->tilt_boom.theta_rate_dt;
-  s->arg[80] = p->tilt_boom.theta_lower;
-  s->arg[81] = p->tilt_boom.theta_upper;
-  s->res[28] = s->buffers.tilt_boom.theta_next;
+  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
+  s->arg[64] = s->buffers.column.V;
+  s->arg[65] = s->buffers.column.V_r;
+  s->arg[66] = s->buffers.column.dV_r;
+  s->arg[67] = s->buffers.column.g_up;
+  s->arg[68] = &s->glue.sensors.q_lift;
+  s->arg[69] = &s->glue.sensors.dq_lift;
+  s->arg[70] = &s->buffers.references.dq_r_lift;
+  s->arg[71] = &s->buffers.references.ddq_r_lift;
+  s->arg[72] = p->lift_boom.origin_rotation;
+  s->arg[73] = p->lift_boom.origin_translation;
+  s->arg[74] = p->lift_boom.velocity_gain;
+  s->arg[75] = p->lift_boom.theta;
+  s->res[28] = s->buffers.lift_boom.V;
+  s->res[29] = s->buffers.lift_boom.V_r;
+  s->res[30] = s->buffers.lift_boom.dV_r;
+  s->res[31] = s->buffers.lift_boom.g_up;
+  s->res[32] = s->buffers.lift_boom.F_star_r;
+  s->res[33] = s->buffers.lift_boom.joint_rotation;
+  /* forward+adapt kernel of tilt_boom_forward_adapting, running column_forward_adapting's code (identical C) */
+  s->arg[76] = s->buffers.lift_boom.V;
+  s->arg[77] = s->buffers.lift_boom.V_r;
+  s->arg[78] = s->buffers.lift_boom.dV_r;
+  s->arg[79] = s->buffers.lift_boom.g_up;
+  s->arg[80] = &s->glue.sensors.q_tilt;
+  s->arg[81] = &s->glue.sensors.dq_tilt;
+  s->arg[82] = &s->buffers.references.dq_r_tilt;
+  s->arg[83] = &s->buffers.references.ddq_r_tilt;
+  s->arg[84] = p->tilt_boom.origin_rotation;
+  s->arg[85] = p->tilt_boom.origin_translation;
+  s->arg[86] = p->tilt_boom.velocity_gain;
+  s->arg[87] = s->tilt_boom.theta_hat;
+  s->arg[88] = p->tilt_boom.theta_rate_dt;
+  s->arg[89] = p->tilt_boom.theta_lower;
+  s->arg[90] = p->tilt_boom.theta_upper;
+  s->res[34] = s->buffers.tilt_boom.V;
+  s->res[35] = s->buffers.tilt_boom.V_r;
+  s->res[36] = s->buffers.tilt_boom.dV_r;
+  s->res[37] = s->buffers.tilt_boom.g_up;
+  s->res[38] = s->buffers.tilt_boom.F_star_r;
+  s->res[39] = s->buffers.tilt_boom.joint_rotation;
+  s->res[40] = s->buffers.tilt_boom.theta_next;
+  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
+  s->arg[91] = s->buffers.lift_boom.V;
+  s->arg[92] = s->buffers.lift_boom.V_r;
+  s->arg[93] = s->buffers.lift_boom.dV_r;
+  s->arg[94] = s->buffers.lift_boom.g_up;
+  s->arg[95] = &s->glue.sensors.q_tilt;
+  s->arg[96] = &s->glue.sensors.dq_tilt;
+  s->arg[97] = &s->buffers.references.dq_r_tilt;
+  s->arg[98] = &s->buffers.references.ddq_r_tilt;
+  s->arg[99] = p->tilt_boom.origin_rotation;
+  s->arg[100] = p->tilt_boom.origin_translation;
+  s->arg[101] = p->tilt_boom.velocity_gain;
+  s->arg[102] = p->tilt_boom.theta;
+  s->res[41] = s->buffers.tilt_boom.V;
+  s->res[42] = s->buffers.tilt_boom.V_r;
+  s->res[43] = s->buffers.tilt_boom.dV_r;
+  s->res[44] = s->buffers.tilt_boom.g_up;
+  s->res[45] = s->buffers.tilt_boom.F_star_r;
+  s->res[46] = s->buffers.tilt_boom.joint_rotation;
   /* backward kernel of tilt_boom_backward_folded */
-  s->arg[82] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[83] = s->buffers.tilt_boom.F_star_r;
-  s->arg[84] = s->buffers.tilt_boom.child_sum;
-  s->arg[85] = p->tilt_boom.origin_rotation;
-  s->arg[86] = p->tilt_boom.origin_translation;
-  s->res[29] = s->buffers.tilt_boom.F_r;
-  s->res[30] = &s->buffers.tilt_boom.tau_r;
-  s->res[31] = s->buffers.tilt_boom.to_parent;
+  s->arg[103] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[104] = s->buffers.tilt_boom.F_star_r;
+  s->arg[105] = s->buffers.tilt_boom.child_sum;
+  s->arg[106] = p->tilt_boom.origin_rotation;
+  s->arg[107] = p->tilt_boom.origin_translation;
+  s->res[47] = s->buffers.tilt_boom.F_r;
+  s->res[48] = &s->buffers.tilt_boom.tau_r;
+  s->res[49] = s->buffers.tilt_boom.to_parent;
   /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
-  s->arg[87] = s->buffers.lift_boom.joint_rotation;
-  s->arg[88] = s->buffers.lift_boom.F_star_r;
-  s->arg[89] = s->buffers.lift_boom.child_sum;
-  s->arg[90] = p->lift_boom.origin_rotation;
-  s->arg[91] = p->lift_boom.origin_translation;
-  s->res[32] = s->buffers.lift_boom.F_r;
-  s->res[33] = &s->buffers.lift_boom.tau_r;
-  s->res[34] = s->buffers.lift_boom.to_parent;
+  s->arg[108] = s->buffers.lift_boom.joint_rotation;
+  s->arg[109] = s->buffers.lift_boom.F_star_r;
+  s->arg[110] = s->buffers.lift_boom.child_sum;
+  s->arg[111] = p->lift_boom.origin_rotation;
+  s->arg[112] = p->lift_boom.origin_translation;
+  s->res[50] = s->buffers.lift_boom.F_r;
+  s->res[51] = &s->buffers.lift_boom.tau_r;
+  s->res[52] = s->buffers.lift_boom.to_parent;
   /* backward kernel of column_backward */
-  s->arg[92] = s->buffers.column.joint_rotation;
-  s->arg[93] = s->buffers.column.F_star_r;
-  s->arg[94] = s->buffers.column.child_sum;
-  s->arg[95] = p->column.origin_rotation;
-  s->arg[96] = p->column.origin_translation;
-  s->res[35] = s->buffers.column.F_r;
-  s->res[36] = &s->buffers.column.tau_r;
-  s->res[37] = s->buffers.column.to_parent;
+  s->arg[113] = s->buffers.column.joint_rotation;
+  s->arg[114] = s->buffers.column.F_star_r;
+  s->arg[115] = s->buffers.column.child_sum;
+  s->arg[116] = p->column.origin_rotation;
+  s->arg[117] = p->column.origin_translation;
+  s->res[53] = s->buffers.column.F_r;
+  s->res[54] = &s->buffers.column.tau_r;
+  s->res[55] = s->buffers.column.to_parent;
+  /* control+adapt_friction kernel of slew_actuator_control_adapting */
+  s->arg[118] = &s->glue.sensors.q_slew;
+  s->arg[119] = &s->glue.sensors.dq_slew;
+  s->arg[120] = &s->buffers.references.dq_r_slew;
+  s->arg[121] = &s->buffers.references.ddq_r_slew;
+  s->arg[122] = &s->buffers.column.tau_r;
+  s->arg[123] = &s->glue.sensors.p_a_slew_actuator;
+  s->arg[124] = &s->glue.sensors.p_b_slew_actuator;
+  s->arg[125] = &s->glue.sensors.p_s;
+  s->arg[126] = &s->glue.sensors.p_t;
+  s->arg[127] = &s->primed;
+  s->arg[128] = &s->slew_actuator.f_pr_previous;
+  s->arg[129] = &s->slew_actuator.df_pr_previous;
+  s->arg[130] = &p->slew_actuator.gear_ratio;
+  s->arg[131] = &p->slew_actuator.rack_mass;
+  s->arg[132] = &p->slew_actuator.rack_velocity_gain;
+  s->arg[133] = &p->slew_actuator.area_a;
+  s->arg[134] = &p->slew_actuator.area_b;
+  s->arg[135] = &p->slew_actuator.stroke;
+  s->arg[136] = &p->slew_actuator.dead_volume_a;
+  s->arg[137] = &p->slew_actuator.dead_volume_b;
+  s->arg[138] = p->slew_actuator.valve_coefficients;
+  s->arg[139] = &p->slew_actuator.force_gain;
+  s->arg[140] = &p->slew_actuator.velocity_gain;
+  s->arg[141] = &p->slew_actuator.friction_smoothing;
+  s->arg[142] = s->slew_actuator.friction_hat;
+  s->arg[143] = &p->slew_actuator.friction_adapt;
+  s->arg[144] = p->slew_actuator.friction_rate_dt;
+  s->arg[145] = p->slew_actuator.friction_lower;
+  s->arg[146] = p->slew_actuator.friction_upper;
+  s->arg[148] = &p->slew_actuator.cylinder_adapt;
+  s->arg[149] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[150] = p->slew_actuator.cylinder_lower;
+  s->arg[151] = p->slew_actuator.cylinder_upper;
+  s->arg[152] = &p->slew_actuator.sample_time;
+  s->arg[153] = &p->slew_actuator.derivative_filter;
+  s->arg[154] = &p->slew_actuator.pressure_margin;
+  s->arg[155] = &p->slew_actuator.stroke_margin;
+  s->res[56] = &s->buffers.slew_actuator.u;
+  s->res[57] = &s->buffers.slew_actuator.f_pr;
+  s->res[58] = &s->buffers.slew_actuator.f_p;
+  s->res[59] = &s->buffers.slew_actuator.x;
+  s->res[60] = &s->buffers.slew_actuator.dx_r;
+  s->res[61] = s->buffers.slew_actuator.flags;
+  s->res[62] = &s->buffers.slew_actuator.f_pr_next;
+  s->res[63] = &s->buffers.slew_actuator.df_pr_next;
+  s->res[64] = s->buffers.slew_actuator.s_friction;
+  s->res[65] = s->buffers.slew_actuator.s_cylinder;
+  s->res[66] = s->buffers.slew_actuator.friction_next;
   /* control kernel of slew_actuator_control */
-  s->arg[97] = &s->glue.sensors.q_slew;
-  s->arg[98] = &s->glue.sensors.dq_slew;
-  s->arg[99] = &s->buffers.references.dq_r_slew;
-  s->arg[100] = &s->buffers.references.ddq_r_slew;
-  s->arg[101] = &s->buffers.column.tau_r;
-  s->arg[102] = &s->glue.sensors.p_a_slew_actuator;
-  s->arg[103] = &s->glue.sensors.p_b_slew_actuator;
-  s->arg[104] = &s->glue.sensors.p_s;
-  s->arg[105] = &s->glue.sensors.p_t;
-  s->arg[106] = &s->primed;
-  s->arg[107] = &s->slew_actuator.f_pr_previous;
-  s->arg[108] = &s->slew_actuator.df_pr_previous;
-  s->arg[109] = &p->slew_actuator.gear_ratio;
-  s->arg[110] = &p->slew_actuator.rack_mass;
-  s->arg[111] = &p->slew_actuator.rack_velocity_gain;
-  s->arg[112] = &p->slew_actuator.area_a;
-  s->arg[113] = &p->slew_actuator.area_b;
-  s->arg[114] = &p->slew_actuator.stroke;
-  s->arg[115] = &p->slew_actuator.dead_volume_a;
-  s->arg[116] = &p->slew_actuator.dead_volume_b;
-  s->arg[117] = p->slew_actuator.valve_coefficients;
-  s->arg[118] = &p->slew_actuator.force_gain;
-  s->arg[119] = &p->slew_actuator.velocity_gain;
-  s->arg[120] = &p->slew_actuator.friction_smoothing;
-  s->arg[122] = &p->slew_actuator.friction_adapt;
-  s->arg[123] = p->slew_actuator.friction_rate_dt;
-  s->arg[124] = p->slew_actuator.friction_lower;
-  s->arg[125] = p->slew_actuator.friction_upper;
-  s->arg[127] = &p->slew_actuator.cylinder_adapt;
-  s->arg[128] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[129] = p->slew_actuator.cylinder_lower;
-  s->arg[130] = p->slew_actuator.cylinder_upper;
-  s->arg[131] = &p->slew_actuator.sample_time;
-  s->arg[132] = &p->slew_actuator.derivative_filter;
-  s->arg[133] = &p->slew_actuator.pressure_margin;
-  s->arg[134] = &p->slew_actuator.stroke_margin;
-  s->res[38] = &s->buffers.slew_actuator.u;
-  s->res[39] = &s->buffers.slew_actuator.f_pr;
-  s->res[40] = &s->buffers.slew_actuator.f_p;
-  s->res[41] = &s->buffers.slew_actuator.x;
-  s->res[42] = &s->buffers.slew_actuator.dx_r;
-  s->res[43] = s->buffers.slew_actuator.flags;
-  s->res[44] = &s->buffers.slew_actuator.f_pr_next;
-  s->res[45] = &s->buffers.slew_actuator.df_pr_next;
-  s->res[46] = s->buffers.slew_actuator.s_friction;
-  s->res[47] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[156] = &s->glue.sensors.q_slew;
+  s->arg[157] = &s->glue.sensors.dq_slew;
+  s->arg[158] = &s->buffers.references.dq_r_slew;
+  s->arg[159] = &s->buffers.references.ddq_r_slew;
+  s->arg[160] = &s->buffers.column.tau_r;
+  s->arg[161] = &s->glue.sensors.p_a_slew_actuator;
+  s->arg[162] = &s->glue.sensors.p_b_slew_actuator;
+  s->arg[163] = &s->glue.sensors.p_s;
+  s->arg[164] = &s->glue.sensors.p_t;
+  s->arg[165] = &s->primed;
+  s->arg[166] = &s->slew_actuator.f_pr_previous;
+  s->arg[167] = &s->slew_actuator.df_pr_previous;
+  s->arg[168] = &p->slew_actuator.gear_ratio;
+  s->arg[169] = &p->slew_actuator.rack_mass;
+  s->arg[170] = &p->slew_actuator.rack_velocity_gain;
+  s->arg[171] = &p->slew_actuator.area_a;
+  s->arg[172] = &p->slew_actuator.area_b;
+  s->arg[173] = &p->slew_actuator.stroke;
+  s->arg[174] = &p->slew_actuator.dead_volume_a;
+  s->arg[175] = &p->slew_actuator.dead_volume_b;
+  s->arg[176] = p->slew_actuator.valve_coefficients;
+  s->arg[177] = &p->slew_actuator.force_gain;
+  s->arg[178] = &p->slew_actuator.velocity_gain;
+  s->arg[179] = &p->slew_actuator.friction_smoothing;
+  s->arg[180] = p->slew_actuator.friction;
+  s->arg[181] = &p->slew_actuator.friction_adapt;
+  s->arg[182] = p->slew_actuator.friction_rate_dt;
+  s->arg[183] = p->slew_actuator.friction_lower;
+  s->arg[184] = p->slew_actuator.friction_upper;
+  s->arg[186] = &p->slew_actuator.cylinder_adapt;
+  s->arg[187] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[188] = p->slew_actuator.cylinder_lower;
+  s->arg[189] = p->slew_actuator.cylinder_upper;
+  s->arg[190] = &p->slew_actuator.sample_time;
+  s->arg[191] = &p->slew_actuator.derivative_filter;
+  s->arg[192] = &p->slew_actuator.pressure_margin;
+  s->arg[193] = &p->slew_actuator.stroke_margin;
+  s->res[67] = &s->buffers.slew_actuator.u;
+  s->res[68] = &s->buffers.slew_actuator.f_pr;
+  s->res[69] = &s->buffers.slew_actuator.f_p;
+  s->res[70] = &s->buffers.slew_actuator.x;
+  s->res[71] = &s->buffers.slew_actuator.dx_r;
+  s->res[72] = s->buffers.slew_actuator.flags;
+  s->res[73] = &s->buffers.slew_actuator.f_pr_next;
+  s->res[74] = &s->buffers.slew_actuator.df_pr_next;
+  s->res[75] = s->buffers.slew_actuator.s_friction;
+  s->res[76] = s->buffers.slew_actuator.s_cylinder;
+  /* control+adapt_friction kernel of lift_cylinder_control_adapting */
+  s->arg[194] = &s->glue.sensors.q_lift;
+  s->arg[195] = &s->glue.sensors.dq_lift;
+  s->arg[196] = &s->buffers.references.dq_r_lift;
+  s->arg[197] = &s->buffers.references.ddq_r_lift;
+  s->arg[198] = &s->buffers.lift_boom.tau_r;
+  s->arg[199] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[200] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[201] = &s->glue.sensors.p_s;
+  s->arg[202] = &s->glue.sensors.p_t;
+  s->arg[203] = &s->primed;
+  s->arg[204] = &s->lift_cylinder.f_pr_previous;
+  s->arg[205] = &s->lift_cylinder.df_pr_previous;
+  s->arg[206] = &p->lift_cylinder.mount_a;
+  s->arg[207] = &p->lift_cylinder.mount_b;
+  s->arg[208] = &p->lift_cylinder.mount_phi0;
+  s->arg[209] = &p->lift_cylinder.closed_length;
+  s->arg[210] = &p->lift_cylinder.jacobian_sign;
+  s->arg[211] = &p->lift_cylinder.jacobian_min;
+  s->arg[212] = &p->lift_cylinder.area_a;
+  s->arg[213] = &p->lift_cylinder.area_b;
+  s->arg[214] = &p->lift_cylinder.stroke;
+  s->arg[215] = &p->lift_cylinder.dead_volume_a;
+  s->arg[216] = &p->lift_cylinder.dead_volume_b;
+  s->arg[217] = p->lift_cylinder.valve_coefficients;
+  s->arg[218] = &p->lift_cylinder.force_gain;
+  s->arg[219] = &p->lift_cylinder.velocity_gain;
+  s->arg[220] = &p->lift_cylinder.friction_smoothing;
+  s->arg[221] = s->lift_cylinder.friction_hat;
+  s->arg[222] = &p->lift_cylinder.friction_adapt;
+  s->arg[223] = p->lift_cylinder.friction_rate_dt;
+  s->arg[224] = p->lift_cylinder.friction_lower;
+  s->arg[225] = p->lift_cylinder.friction_upper;
+  s->arg[227] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[228] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[229] = p->lift_cylinder.cylinder_lower;
+  s->arg[230] = p->lift_cylinder.cylinder_upper;
+  s->arg[231] = &p->lift_cylinder.sample_time;
+  s->arg[232] = &p->lift_cylinder.derivative_filter;
+  s->arg[233] = &p->lift_cylinder.pressure_margin;
+  s->arg[234] = &p->lift_cylinder.stroke_margin;
+  s->res[77] = &s->buffers.lift_cylinder.u;
+  s->res[78] = &s->buffers.lift_cylinder.f_pr;
+  s->res[79] = &s->buffers.lift_cylinder.f_p;
+  s->res[80] = &s->buffers.lift_cylinder.x;
+  s->res[81] = &s->buffers.lift_cylinder.dx_r;
+  s->res[82] = s->buffers.lift_cylinder.flags;
+  s->res[83] = &s->buffers.lift_cylinder.f_pr_next;
+  s->res[84] = &s->buffers.lift_cylinder.df_pr_next;
+  s->res[85] = s->buffers.lift_cylinder.s_friction;
+  s->res[86] = s->buffers.lift_cylinder.s_cylinder;
+  s->res[87] = s->buffers.lift_cylinder.friction_next;
   /* control kernel of lift_cylinder_control */
-  s->arg[135] = &s->glue.sensors.q_lift;
-  s->arg[136] = &s->glue.sensors.dq_lift;
-  s->arg[137] = &s->buffers.references.dq_r_lift;
-  s->arg[138] = &s->buffers.references.ddq_r_lift;
-  s->arg[139] = &s->buffers.lift_boom.tau_r;
-  s->arg[140] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[141] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[142] = &s->glue.sensors.p_s;
-  s->arg[143] = &s->glue.sensors.p_t;
-  s->arg[144] = &s->primed;
-  s->arg[145] = &s->lift_cylinder.f_pr_previous;
-  s->arg[146] = &s->lift_cylinder.df_pr_previous;
-  s->arg[147] = &p->lift_cylinder.mount_a;
-  s->arg[148] = &p->lift_cylinder.mount_b;
-  s->arg[149] = &p->lift_cylinder.mount_phi0;
-  s->arg[150] = &p->lift_cylinder.closed_length;
-  s->arg[151] = &p->lift_cylinder.jacobian_sign;
-  s->arg[152] = &p->lift_cylinder.jacobian_min;
-  s->arg[153] = &p->lift_cylinder.area_a;
-  s->arg[154] = &p->lift_cylinder.area_b;
-  s->arg[155] = &p->lift_cylinder.stroke;
-  s->arg[156] = &p->lift_cylinder.dead_volume_a;
-  s->arg[157] = &p->lift_cylinder.dead_volume_b;
-  s->arg[158] = p->lift_cylinder.valve_coefficients;
-  s->arg[159] = &p->lift_cylinder.force_gain;
-  s->arg[160] = &p->lift_cylinder.velocity_gain;
-  s->arg[161] = &p->lift_cylinder.friction_smoothing;
-  s->arg[163] = &p->lift_cylinder.friction_adapt;
-  s->arg[164] = p->lift_cylinder.friction_rate_dt;
-  s->arg[165] = p->lift_cylinder.friction_lower;
-  s->arg[166] = p->lift_cylinder.friction_upper;
-  s->arg[168] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[169] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[170] = p->lift_cylinder.cylinder_lower;
-  s->arg[171] = p->lift_cylinder.cylinder_upper;
-  s->arg[172] = &p->lift_cylinder.sample_time;
-  s->arg[173] = &p->lift_cylinder.derivative_filter;
-  s->arg[174] = &p->lift_cylinder.pressure_margin;
-  s->arg[175] = &p->lift_cylinder.stroke_margin;
-  s->res[48] = &s->buffers.lift_cylinder.u;
-  s->res[49] = &s->buffers.lift_cylinder.f_pr;
-  s->res[50] = &s->buffers.lift_cylinder.f_p;
-  s->res[51] = &s->buffers.lift_cylinder.x;
-  s->res[52] = &s->buffers.lift_cylinder.dx_r;
-  s->res[53] = s->buffers.lift_cylinder.flags;
-  s->res[54] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[55] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[56] = s->buffers.lift_cylinder.s_friction;
-  s->res[57] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[235] = &s->glue.sensors.q_lift;
+  s->arg[236] = &s->glue.sensors.dq_lift;
+  s->arg[237] = &s->buffers.references.dq_r_lift;
+  s->arg[238] = &s->buffers.references.ddq_r_lift;
+  s->arg[239] = &s->buffers.lift_boom.tau_r;
+  s->arg[240] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[241] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[242] = &s->glue.sensors.p_s;
+  s->arg[243] = &s->glue.sensors.p_t;
+  s->arg[244] = &s->primed;
+  s->arg[245] = &s->lift_cylinder.f_pr_previous;
+  s->arg[246] = &s->lift_cylinder.df_pr_previous;
+  s->arg[247] = &p->lift_cylinder.mount_a;
+  s->arg[248] = &p->lift_cylinder.mount_b;
+  s->arg[249] = &p->lift_cylinder.mount_phi0;
+  s->arg[250] = &p->lift_cylinder.closed_length;
+  s->arg[251] = &p->lift_cylinder.jacobian_sign;
+  s->arg[252] = &p->lift_cylinder.jacobian_min;
+  s->arg[253] = &p->lift_cylinder.area_a;
+  s->arg[254] = &p->lift_cylinder.area_b;
+  s->arg[255] = &p->lift_cylinder.stroke;
+  s->arg[256] = &p->lift_cylinder.dead_volume_a;
+  s->arg[257] = &p->lift_cylinder.dead_volume_b;
+  s->arg[258] = p->lift_cylinder.valve_coefficients;
+  s->arg[259] = &p->lift_cylinder.force_gain;
+  s->arg[260] = &p->lift_cylinder.velocity_gain;
+  s->arg[261] = &p->lift_cylinder.friction_smoothing;
+  s->arg[262] = p->lift_cylinder.friction;
+  s->arg[263] = &p->lift_cylinder.friction_adapt;
+  s->arg[264] = p->lift_cylinder.friction_rate_dt;
+  s->arg[265] = p->lift_cylinder.friction_lower;
+  s->arg[266] = p->lift_cylinder.friction_upper;
+  s->arg[268] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[269] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[270] = p->lift_cylinder.cylinder_lower;
+  s->arg[271] = p->lift_cylinder.cylinder_upper;
+  s->arg[272] = &p->lift_cylinder.sample_time;
+  s->arg[273] = &p->lift_cylinder.derivative_filter;
+  s->arg[274] = &p->lift_cylinder.pressure_margin;
+  s->arg[275] = &p->lift_cylinder.stroke_margin;
+  s->res[88] = &s->buffers.lift_cylinder.u;
+  s->res[89] = &s->buffers.lift_cylinder.f_pr;
+  s->res[90] = &s->buffers.lift_cylinder.f_p;
+  s->res[91] = &s->buffers.lift_cylinder.x;
+  s->res[92] = &s->buffers.lift_cylinder.dx_r;
+  s->res[93] = s->buffers.lift_cylinder.flags;
+  s->res[94] = &s->buffers.lift_cylinder.f_pr_next;
+  s->res[95] = &s->buffers.lift_cylinder.df_pr_next;
+  s->res[96] = s->buffers.lift_cylinder.s_friction;
+  s->res[97] = s->buffers.lift_cylinder.s_cylinder;
+  /* control+adapt_friction kernel of tilt_cylinder_control_adapting, running lift_cylinder_control_adapting's code (identical C) */
+  s->arg[276] = &s->glue.sensors.q_tilt;
+  s->arg[277] = &s->glue.sensors.dq_tilt;
+  s->arg[278] = &s->buffers.references.dq_r_tilt;
+  s->arg[279] = &s->buffers.references.ddq_r_tilt;
+  s->arg[280] = &s->buffers.tilt_boom.tau_r;
+  s->arg[281] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[282] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[283] = &s->glue.sensors.p_s;
+  s->arg[284] = &s->glue.sensors.p_t;
+  s->arg[285] = &s->primed;
+  s->arg[286] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[287] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[288] = &p->tilt_cylinder.mount_a;
+  s->arg[289] = &p->tilt_cylinder.mount_b;
+  s->arg[290] = &p->tilt_cylinder.mount_phi0;
+  s->arg[291] = &p->tilt_cylinder.closed_length;
+  s->arg[292] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[293] = &p->tilt_cylinder.jacobian_min;
+  s->arg[294] = &p->tilt_cylinder.area_a;
+  s->arg[295] = &p->tilt_cylinder.area_b;
+  s->arg[296] = &p->tilt_cylinder.stroke;
+  s->arg[297] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[298] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[299] = p->tilt_cylinder.valve_coefficients;
+  s->arg[300] = &p->tilt_cylinder.force_gain;
+  s->arg[301] = &p->tilt_cylinder.velocity_gain;
+  s->arg[302] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[303] = s->tilt_cylinder.friction_hat;
+  s->arg[304] = &p->tilt_cylinder.friction_adapt;
+  s->arg[305] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[306] = p->tilt_cylinder.friction_lower;
+  s->arg[307] = p->tilt_cylinder.friction_upper;
+  s->arg[309] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[310] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[311] = p->tilt_cylinder.cylinder_lower;
+  s->arg[312] = p->tilt_cylinder.cylinder_upper;
+  s->arg[313] = &p->tilt_cylinder.sample_time;
+  s->arg[314] = &p->tilt_cylinder.derivative_filter;
+  s->arg[315] = &p->tilt_cylinder.pressure_margin;
+  s->arg[316] = &p->tilt_cylinder.stroke_margin;
+  s->res[98] = &s->buffers.tilt_cylinder.u;
+  s->res[99] = &s->buffers.tilt_cylinder.f_pr;
+  s->res[100] = &s->buffers.tilt_cylinder.f_p;
+  s->res[101] = &s->buffers.tilt_cylinder.x;
+  s->res[102] = &s->buffers.tilt_cylinder.dx_r;
+  s->res[103] = s->buffers.tilt_cylinder.flags;
+  s->res[104] = &s->buffers.tilt_cylinder.f_pr_next;
+  s->res[105] = &s->buffers.tilt_cylinder.df_pr_next;
+  s->res[106] = s->buffers.tilt_cylinder.s_friction;
+  s->res[107] = s->buffers.tilt_cylinder.s_cylinder;
+  s->res[108] = s->buffers.tilt_cylinder.friction_next;
   /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[176] = &s->glue.sensors.q_tilt;
-  s->arg[177] = &s->glue.sensors.dq_tilt;
-  s->arg[178] = &s->buffers.references.dq_r_tilt;
-  s->arg[179] = &s->buffers.references.ddq_r_tilt;
-  s->arg[180] = &s->buffers.tilt_boom.tau_r;
-  s->arg[181] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[182] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[183] = &s->glue.sensors.p_s;
-  s->arg[184] = &s->glue.sensors.p_t;
-  s->arg[185] = &s->primed;
-  s->arg[186] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[187] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[188] = &p->tilt_cylinder.mount_a;
-  s->arg[189] = &p->tilt_cylinder.mount_b;
-  s->arg[190] = &p->tilt_cylinder.mount_phi0;
-  s->arg[191] = &p->tilt_cylinder.closed_length;
-  s->arg[192] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[193] = &p->tilt_cylinder.jacobian_min;
-  s->arg[194] = &p->tilt_cylinder.area_a;
-  s->arg[195] = &p->tilt_cylinder.area_b;
-  s->arg[196] = &p->tilt_cylinder.stroke;
-  s->arg[197] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[198] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[199] = p->tilt_cylinder.valve_coefficients;
-  s->arg[200] = &p->tilt_cylinder.force_gain;
-  s->arg[201] = &p->tilt_cylinder.velocity_gain;
-  s->arg[202] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[204] = &p->tilt_cylinder.friction_adapt;
-  s->arg[205] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[206] = p->tilt_cylinder.friction_lower;
-  s->arg[207] = p->tilt_cylinder.friction_upper;
-  s->arg[209] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[210] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[211] = p->tilt_cylinder.cylinder_lower;
-  s->arg[212] = p->tilt_cylinder.cylinder_upper;
-  s->arg[213] = &p->tilt_cylinder.sample_time;
-  s->arg[214] = &p->tilt_cylinder.derivative_filter;
-  s->arg[215] = &p->tilt_cylinder.pressure_margin;
-  s->arg[216] = &p->tilt_cylinder.stroke_margin;
-  s->res[58] = &s->buffers.tilt_cylinder.u;
-  s->res[59] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[60] = &s->buffers.tilt_cylinder.f_p;
-  s->res[61] = &s->buffers.tilt_cylinder.x;
-  s->res[62] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[63] = s->buffers.tilt_cylinder.flags;
-  s->res[64] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[65] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[66] = s->buffers.tilt_cylinder.s_friction;
-  s->res[67] = s->buffers.tilt_cylinder.s_cylinder;
-  /* adapt_friction kernel of slew_actuator_adapt_friction */
-  s->arg[218] = s->buffers.slew_actuator.s_friction;
-  s->arg[219] = p->slew_actuator.friction_rate_dt;
-  s->arg[220] = p->slew_actuator.friction_lower;
-  s->arg[221] = p->slew_actuator.friction_upper;
-  s->res[68] = s->buffers.slew_actuator.friction_next;
+  s->arg[317] = &s->glue.sensors.q_tilt;
+  s->arg[318] = &s->glue.sensors.dq_tilt;
+  s->arg[319] = &s->buffers.references.dq_r_tilt;
+  s->arg[320] = &s->buffers.references.ddq_r_tilt;
+  s->arg[321] = &s->buffers.tilt_boom.tau_r;
+  s->arg[322] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[323] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[324] = &s->glue.sensors.p_s;
+  s->arg[325] = &s->glue.sensors.p_t;
+  s->arg[326] = &s->primed;
+  s->arg[327] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[328] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[329] = &p->tilt_cylinder.mount_a;
+  s->arg[330] = &p->tilt_cylinder.mount_b;
+  s->arg[331] = &p->tilt_cylinder.mount_phi0;
+  s->arg[332] = &p->tilt_cylinder.closed_length;
+  s->arg[333] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[334] = &p->tilt_cylinder.jacobian_min;
+  s->arg[335] = &p->tilt_cylinder.area_a;
+  s->arg[336] = &p->tilt_cylinder.area_b;
+  s->arg[337] = &p->tilt_cylinder.stroke;
+  s->arg[338] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[339] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[340] = p->tilt_cylinder.valve_coefficients;
+  s->arg[341] = &p->tilt_cylinder.force_gain;
+  s->arg[342] = &p->tilt_cylinder.velocity_gain;
+  s->arg[343] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[344] = p->tilt_cylinder.friction;
+  s->arg[345] = &p->tilt_cylinder.friction_adapt;
+  s->arg[346] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[347] = p->tilt_cylinder.friction_lower;
+  s->arg[348] = p->tilt_cylinder.friction_upper;
+  s->arg[350] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[351] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[352] = p->tilt_cylinder.cylinder_lower;
+  s->arg[353] = p->tilt_cylinder.cylinder_upper;
+  s->arg[354] = &p->tilt_cylinder.sample_time;
+  s->arg[355] = &p->tilt_cylinder.derivative_filter;
+  s->arg[356] = &p->tilt_cylinder.pressure_margin;
+  s->arg[357] = &p->tilt_cylinder.stroke_margin;
+  s->res[109] = &s->buffers.tilt_cylinder.u;
+  s->res[110] = &s->buffers.tilt_cylinder.f_pr;
+  s->res[111] = &s->buffers.tilt_cylinder.f_p;
+  s->res[112] = &s->buffers.tilt_cylinder.x;
+  s->res[113] = &s->buffers.tilt_cylinder.dx_r;
+  s->res[114] = s->buffers.tilt_cylinder.flags;
+  s->res[115] = &s->buffers.tilt_cylinder.f_pr_next;
+  s->res[116] = &s->buffers.tilt_cylinder.df_pr_next;
+  s->res[117] = s->buffers.tilt_cylinder.s_friction;
+  s->res[118] = s->buffers.tilt_cylinder.s_cylinder;
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  s->arg[223] = s->buffers.slew_actuator.s_cylinder;
-  s->arg[224] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[225] = p->slew_actuator.cylinder_lower;
-  s->arg[226] = p->slew_actuator.cylinder_upper;
-  s->res[69] = s->buffers.slew_actuator.cylinder_next;
-  /* adapt_friction kernel of lift_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[228] = s->buffers.lift_cylinder.s_friction;
-  s->arg[229] = p->lift_cylinder.friction_rate_dt;
-  s->arg[230] = p->lift_cylinder.friction_lower;
-  s->arg[231] = p->lift_cylinder.friction_upper;
-  s->res[70] = s->buffers.lift_cylinder.friction_next;
+  s->arg[359] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[360] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[361] = p->slew_actuator.cylinder_lower;
+  s->arg[362] = p->slew_actuator.cylinder_upper;
+  s->res[119] = s->buffers.slew_actuator.cylinder_next;
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[233] = s->buffers.lift_cylinder.s_cylinder;
-  s->arg[234] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[235] = p->lift_cylinder.cylinder_lower;
-  s->arg[236] = p->lift_cylinder.cylinder_upper;
-  s->res[71] = s->buffers.lift_cylinder.cylinder_next;
-  /* adapt_friction kernel of tilt_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[238] = s->buffers.tilt_cylinder.s_friction;
-  s->arg[239] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[240] = p->tilt_cylinder.friction_lower;
-  s->arg[241] = p->tilt_cylinder.friction_upper;
-  s->res[72] = s->buffers.tilt_cylinder.friction_next;
+  s->arg[364] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[365] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[366] = p->lift_cylinder.cylinder_lower;
+  s->arg[367] = p->lift_cylinder.cylinder_upper;
+  s->res[120] = s->buffers.lift_cylinder.cylinder_next;
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[243] = s->buffers.tilt_cylinder.s_cylinder;
-  s->arg[244] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[245] = p->tilt_cylinder.cylinder_lower;
-  s->arg[246] = p->tilt_cylinder.cylinder_upper;
-  s->res[73] = s->buffers.tilt_cylinder.cylinder_next;
+  s->arg[369] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[370] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[371] = p->tilt_cylinder.cylinder_lower;
+  s->arg[372] = p->tilt_cylinder.cylinder_upper;
+  s->res[121] = s->buffers.tilt_cylinder.cylinder_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }
@@ -1139,79 +1322,82 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
   s->buffers.references.ddq_r_slew = s->buffers.references.tcp_ddq_r[0];
   s->buffers.references.ddq_r_lift = s->buffers.references.tcp_ddq_r[1];
   s->buffers.references.ddq_r_tilt = s->buffers.references.tcp_ddq_r[2];
-  /* forward kernel of column_forward */
-  s->arg[33] = (p->column.theta_adapt > HIAB033_FLOATING_HALF ? s->column.theta_hat : p->column.theta);
-  hiab033_floating_column_forward(s->arg + 22, s->res + 8, s->iw, s->w, 0);
-  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
-  s->arg[45] = (p->lift_boom.theta_adapt > HIAB033_FLOATING_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
-  hiab033_floating_column_forward(s->arg + 34, s->res + 14, s->iw, s->w, 0);
-  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
-  s->arg[57] = (p->tilt_boom.theta_adapt > HIAB033_FLOATING_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
-  hiab033_floating_column_forward(s->arg + 46, s->res + 20, s->iw, s->w, 0);
-  /* adapt kernel of column_adapt */
+  /* forward+adapt kernel of column_forward_adapting */
   if (p->column.theta_adapt > HIAB033_FLOATING_HALF) {
-  s->arg[62] = (p->column.theta_adapt > HIAB033_FLOATING_HALF ? s->column.theta_hat : p->column.theta);
-  hiab033_floating_column_adapt(s->arg + 58, s->res + 26, s->iw, s->w, 0);
+  hiab033_floating_column_forward_adapting(s->arg + 22, s->res + 8, s->iw, s->w, 0);
   }
-  /* adapt kernel of lift_boom_adapt, running column_adapt's code (identical C) */
+  /* forward kernel of column_forward */
+  if (!(p->column.theta_adapt > HIAB033_FLOATING_HALF)) {
+  hiab033_floating_column_forward(s->arg + 37, s->res + 15, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of lift_boom_forward_adapting, running column_forward_adapting's code (identical C) */
   if (p->lift_boom.theta_adapt > HIAB033_FLOATING_HALF) {
-  s->arg[70] = (p->lift_boom.theta_adapt > HIAB033_FLOATING_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
-  hiab033_floating_column_adapt(s->arg + 66, s->res + 27, s->iw, s->w, 0);
+  hiab033_floating_column_forward_adapting(s->arg + 49, s->res + 21, s->iw, s->w, 0);
   }
-  /* adapt kernel of tilt_boom_adapt, running column_adapt's code (identical C) */
+  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
+  if (!(p->lift_boom.theta_adapt > HIAB033_FLOATING_HALF)) {
+  hiab033_floating_column_forward(s->arg + 64, s->res + 28, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of tilt_boom_forward_adapting, running column_forward_adapting's code (identical C) */
   if (p->tilt_boom.theta_adapt > HIAB033_FLOATING_HALF) {
-  s->arg[78] = (p->tilt_boom.theta_adapt > HIAB033_FLOATING_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
-  hiab033_floating_column_adapt(s->arg + 74, s->res + 28, s->iw, s->w, 0);
+  hiab033_floating_column_forward_adapting(s->arg + 76, s->res + 34, s->iw, s->w, 0);
+  }
+  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
+  if (!(p->tilt_boom.theta_adapt > HIAB033_FLOATING_HALF)) {
+  hiab033_floating_column_forward(s->arg + 91, s->res + 41, s->iw, s->w, 0);
   }
   /* backward kernel of tilt_boom_backward_folded */
-  hiab033_floating_tilt_boom_backward_folded(s->arg + 82, s->res + 29, s->iw, s->w, 0);
+  hiab033_floating_tilt_boom_backward_folded(s->arg + 103, s->res + 47, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.lift_boom.child_sum[i] += s->buffers.tilt_boom.to_parent[i]; }
   /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
-  hiab033_floating_column_backward(s->arg + 87, s->res + 32, s->iw, s->w, 0);
+  hiab033_floating_column_backward(s->arg + 108, s->res + 50, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.column.child_sum[i] += s->buffers.lift_boom.to_parent[i]; }
   /* backward kernel of column_backward */
-  hiab033_floating_column_backward(s->arg + 92, s->res + 35, s->iw, s->w, 0);
-  /* control kernel of slew_actuator_control */
-  s->arg[121] = (p->slew_actuator.friction_adapt > HIAB033_FLOATING_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
-  s->arg[126] = (p->slew_actuator.cylinder_adapt > HIAB033_FLOATING_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_floating_slew_actuator_control(s->arg + 97, s->res + 38, s->iw, s->w, 0);
-  /* control kernel of lift_cylinder_control */
-  s->arg[162] = (p->lift_cylinder.friction_adapt > HIAB033_FLOATING_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
-  s->arg[167] = (p->lift_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_floating_lift_cylinder_control(s->arg + 135, s->res + 48, s->iw, s->w, 0);
-  /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[203] = (p->tilt_cylinder.friction_adapt > HIAB033_FLOATING_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
-  s->arg[208] = (p->tilt_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_floating_lift_cylinder_control(s->arg + 176, s->res + 58, s->iw, s->w, 0);
-  /* adapt_friction kernel of slew_actuator_adapt_friction */
+  hiab033_floating_column_backward(s->arg + 113, s->res + 53, s->iw, s->w, 0);
+  /* control+adapt_friction kernel of slew_actuator_control_adapting */
   if (p->slew_actuator.friction_adapt > HIAB033_FLOATING_HALF) {
-  s->arg[217] = (p->slew_actuator.friction_adapt > HIAB033_FLOATING_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
-  hiab033_floating_slew_actuator_adapt_friction(s->arg + 217, s->res + 68, s->iw, s->w, 0);
+  s->arg[147] = (p->slew_actuator.cylinder_adapt > HIAB033_FLOATING_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_floating_slew_actuator_control_adapting(s->arg + 118, s->res + 56, s->iw, s->w, 0);
+  }
+  /* control kernel of slew_actuator_control */
+  if (!(p->slew_actuator.friction_adapt > HIAB033_FLOATING_HALF)) {
+  s->arg[185] = (p->slew_actuator.cylinder_adapt > HIAB033_FLOATING_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_floating_slew_actuator_control(s->arg + 156, s->res + 67, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of lift_cylinder_control_adapting */
+  if (p->lift_cylinder.friction_adapt > HIAB033_FLOATING_HALF) {
+  s->arg[226] = (p->lift_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_floating_lift_cylinder_control_adapting(s->arg + 194, s->res + 77, s->iw, s->w, 0);
+  }
+  /* control kernel of lift_cylinder_control */
+  if (!(p->lift_cylinder.friction_adapt > HIAB033_FLOATING_HALF)) {
+  s->arg[267] = (p->lift_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_floating_lift_cylinder_control(s->arg + 235, s->res + 88, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of tilt_cylinder_control_adapting, running lift_cylinder_control_adapting's code (identical C) */
+  if (p->tilt_cylinder.friction_adapt > HIAB033_FLOATING_HALF) {
+  s->arg[308] = (p->tilt_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_floating_lift_cylinder_control_adapting(s->arg + 276, s->res + 98, s->iw, s->w, 0);
+  }
+  /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
+  if (!(p->tilt_cylinder.friction_adapt > HIAB033_FLOATING_HALF)) {
+  s->arg[349] = (p->tilt_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_floating_lift_cylinder_control(s->arg + 317, s->res + 109, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
   if (p->slew_actuator.cylinder_adapt > HIAB033_FLOATING_HALF) {
-  s->arg[222] = (p->slew_actuator.cylinder_adapt > HIAB033_FLOATING_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_floating_slew_actuator_adapt_cylinder(s->arg + 222, s->res + 69, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of lift_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->lift_cylinder.friction_adapt > HIAB033_FLOATING_HALF) {
-  s->arg[227] = (p->lift_cylinder.friction_adapt > HIAB033_FLOATING_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
-  hiab033_floating_slew_actuator_adapt_friction(s->arg + 227, s->res + 70, s->iw, s->w, 0);
+  s->arg[358] = (p->slew_actuator.cylinder_adapt > HIAB033_FLOATING_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_floating_slew_actuator_adapt_cylinder(s->arg + 358, s->res + 119, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->lift_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF) {
-  s->arg[232] = (p->lift_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_floating_slew_actuator_adapt_cylinder(s->arg + 232, s->res + 71, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of tilt_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->tilt_cylinder.friction_adapt > HIAB033_FLOATING_HALF) {
-  s->arg[237] = (p->tilt_cylinder.friction_adapt > HIAB033_FLOATING_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
-  hiab033_floating_slew_actuator_adapt_friction(s->arg + 237, s->res + 72, s->iw, s->w, 0);
+  s->arg[363] = (p->lift_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_floating_slew_actuator_adapt_cylinder(s->arg + 363, s->res + 120, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->tilt_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF) {
-  s->arg[242] = (p->tilt_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_floating_slew_actuator_adapt_cylinder(s->arg + 242, s->res + 73, s->iw, s->w, 0);
+  s->arg[368] = (p->tilt_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_floating_slew_actuator_adapt_cylinder(s->arg + 368, s->res + 121, s->iw, s->w, 0);
   }
 
   status |= s->buffers.references.tcp_singular > HIAB033_FLOATING_HALF ? HIAB033_FLOATING_STATUS_DENOMINATOR : 0u;

@@ -511,8 +511,8 @@ typedef struct {
   hiab033_floating_tilt_cylinder_state_t tilt_cylinder;
   hiab033_floating_buffers_t buffers;
   hiab033_floating_glue_t glue;
-  const VDC_REAL *arg[247]; /* every kernel call's argument pointers (bind_tables) */
-  VDC_REAL *res[74];
+  const VDC_REAL *arg[373]; /* every kernel call's argument pointers (bind_tables) */
+  VDC_REAL *res[122];
   int iw[1];
   VDC_REAL w[179];
 } hiab033_floating_state_t;

@@ -869,7 +869,7 @@ static void bind_tables(hiab033_grapple_state_t *s, const hiab033_grapple_params
   s->res[5] = s->buffers.references.tcp_ddq_r;
   s->res[6] = s->buffers.references.tcp_position;
   s->res[7] = &s->buffers.references.tcp_singular;
-  /* forward kernel of column_forward_folded */
+  /* forward+adapt kernel of column_forward_folded_adapting */
   s->arg[26] = s->buffers.base.V;
   s->arg[27] = s->buffers.base.V_r;
   s->arg[28] = s->buffers.base.dV_r;
@@ -881,499 +881,779 @@ static void bind_tables(hiab033_grapple_state_t *s, const hiab033_grapple_params
   s->arg[34] = p->column.origin_rotation;
   s->arg[35] = p->column.origin_translation;
   s->arg[36] = p->column.velocity_gain;
+  s->arg[37] = s->column.theta_hat;
+  s->arg[38] = p->column.theta_rate_dt;
+  s->arg[39] = p->column.theta_lower;
+  s->arg[40] = p->column.theta_upper;
   s->res[8] = s->buffers.column.V;
   s->res[9] = s->buffers.column.V_r;
   s->res[10] = s->buffers.column.dV_r;
   s->res[11] = s->buffers.column.g_up;
   s->res[12] = s->buffers.column.F_star_r;
   s->res[13] = s->buffers.column.joint_rotation;
+  s->res[14] = s->buffers.column.theta_next;
+  /* forward kernel of column_forward_folded */
+  s->arg[41] = s->buffers.base.V;
+  s->arg[42] = s->buffers.base.V_r;
+  s->arg[43] = s->buffers.base.dV_r;
+  s->arg[44] = s->buffers.base.g_up;
+  s->arg[45] = &s->glue.sensors.q_slew;
+  s->arg[46] = &s->glue.sensors.dq_slew;
+  s->arg[47] = &s->buffers.references.dq_r_slew;
+  s->arg[48] = &s->buffers.references.ddq_r_slew;
+  s->arg[49] = p->column.origin_rotation;
+  s->arg[50] = p->column.origin_translation;
+  s->arg[51] = p->column.velocity_gain;
+  s->arg[52] = p->column.theta;
+  s->res[15] = s->buffers.column.V;
+  s->res[16] = s->buffers.column.V_r;
+  s->res[17] = s->buffers.column.dV_r;
+  s->res[18] = s->buffers.column.g_up;
+  s->res[19] = s->buffers.column.F_star_r;
+  s->res[20] = s->buffers.column.joint_rotation;
+  /* forward+adapt kernel of lift_boom_forward_adapting */
+  s->arg[53] = s->buffers.column.V;
+  s->arg[54] = s->buffers.column.V_r;
+  s->arg[55] = s->buffers.column.dV_r;
+  s->arg[56] = s->buffers.column.g_up;
+  s->arg[57] = &s->glue.sensors.q_lift;
+  s->arg[58] = &s->glue.sensors.dq_lift;
+  s->arg[59] = &s->buffers.references.dq_r_lift;
+  s->arg[60] = &s->buffers.references.ddq_r_lift;
+  s->arg[61] = p->lift_boom.origin_rotation;
+  s->arg[62] = p->lift_boom.origin_translation;
+  s->arg[63] = p->lift_boom.velocity_gain;
+  s->arg[64] = s->lift_boom.theta_hat;
+  s->arg[65] = p->lift_boom.theta_rate_dt;
+  s->arg[66] = p->lift_boom.theta_lower;
+  s->arg[67] = p->lift_boom.theta_upper;
+  s->res[21] = s->buffers.lift_boom.V;
+  s->res[22] = s->buffers.lift_boom.V_r;
+  s->res[23] = s->buffers.lift_boom.dV_r;
+  s->res[24] = s->buffers.lift_boom.g_up;
+  s->res[25] = s->buffers.lift_boom.F_star_r;
+  s->res[26] = s->buffers.lift_boom.joint_rotation;
+  s->res[27] = s->buffers.lift_boom.theta_next;
   /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
-  s->arg[38] = s->buffers.column.V;
-  s->arg[39] = s->buffers.column.V_r;
-  s->arg[40] = s->buffers.column.dV_r;
-  s->arg[41] = s->buffers.column.g_up;
-  s->arg[42] = &s->glue.sensors.q_lift;
-  s->arg[43] = &s->glue.sensors.dq_lift;
-  s->arg[44] = &s->buffers.references.dq_r_lift;
-  s->arg[45] = &s->buffers.references.ddq_r_lift;
-  s->arg[46] = p->lift_boom.origin_rotation;
-  s->arg[47] = p->lift_boom.origin_translation;
-  s->arg[48] = p->lift_boom.velocity_gain;
-  s->res[14] = s->buffers.lift_boom.V;
-  s->res[15] = s->buffers.lift_boom.V_r;
-  s->res[16] = s->buffers.lift_boom.dV_r;
-  s->res[17] = s->buffers.lift_boom.g_up;
-  s->res[18] = s->buffers.lift_boom.F_star_r;
-  s->res[19] = s->buffers.lift_boom.joint_rotation;
+  s->arg[68] = s->buffers.column.V;
+  s->arg[69] = s->buffers.column.V_r;
+  s->arg[70] = s->buffers.column.dV_r;
+  s->arg[71] = s->buffers.column.g_up;
+  s->arg[72] = &s->glue.sensors.q_lift;
+  s->arg[73] = &s->glue.sensors.dq_lift;
+  s->arg[74] = &s->buffers.references.dq_r_lift;
+  s->arg[75] = &s->buffers.references.ddq_r_lift;
+  s->arg[76] = p->lift_boom.origin_rotation;
+  s->arg[77] = p->lift_boom.origin_translation;
+  s->arg[78] = p->lift_boom.velocity_gain;
+  s->arg[79] = p->lift_boom.theta;
+  s->res[28] = s->buffers.lift_boom.V;
+  s->res[29] = s->buffers.lift_boom.V_r;
+  s->res[30] = s->buffers.lift_boom.dV_r;
+  s->res[31] = s->buffers.lift_boom.g_up;
+  s->res[32] = s->buffers.lift_boom.F_star_r;
+  s->res[33] = s->buffers.lift_boom.joint_rotation;
+  /* forward+adapt kernel of tilt_boom_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
+  s->arg[80] = s->buffers.lift_boom.V;
+  s->arg[81] = s->buffers.lift_boom.V_r;
+  s->arg[82] = s->buffers.lift_boom.dV_r;
+  s->arg[83] = s->buffers.lift_boom.g_up;
+  s->arg[84] = &s->glue.sensors.q_tilt;
+  s->arg[85] = &s->glue.sensors.dq_tilt;
+  s->arg[86] = &s->buffers.references.dq_r_tilt;
+  s->arg[87] = &s->buffers.references.ddq_r_tilt;
+  s->arg[88] = p->tilt_boom.origin_rotation;
+  s->arg[89] = p->tilt_boom.origin_translation;
+  s->arg[90] = p->tilt_boom.velocity_gain;
+  s->arg[91] = s->tilt_boom.theta_hat;
+  s->arg[92] = p->tilt_boom.theta_rate_dt;
+  s->arg[93] = p->tilt_boom.theta_lower;
+  s->arg[94] = p->tilt_boom.theta_upper;
+  s->res[34] = s->buffers.tilt_boom.V;
+  s->res[35] = s->buffers.tilt_boom.V_r;
+  s->res[36] = s->buffers.tilt_boom.dV_r;
+  s->res[37] = s->buffers.tilt_boom.g_up;
+  s->res[38] = s->buffers.tilt_boom.F_star_r;
+  s->res[39] = s->buffers.tilt_boom.joint_rotation;
+  s->res[40] = s->buffers.tilt_boom.theta_next;
   /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
-  s->arg[50] = s->buffers.lift_boom.V;
-  s->arg[51] = s->buffers.lift_boom.V_r;
-  s->arg[52] = s->buffers.lift_boom.dV_r;
-  s->arg[53] = s->buffers.lift_boom.g_up;
-  s->arg[54] = &s->glue.sensors.q_tilt;
-  s->arg[55] = &s->glue.sensors.dq_tilt;
-  s->arg[56] = &s->buffers.references.dq_r_tilt;
-  s->arg[57] = &s->buffers.references.ddq_r_tilt;
-  s->arg[58] = p->tilt_boom.origin_rotation;
-  s->arg[59] = p->tilt_boom.origin_translation;
-  s->arg[60] = p->tilt_boom.velocity_gain;
-  s->res[20] = s->buffers.tilt_boom.V;
-  s->res[21] = s->buffers.tilt_boom.V_r;
-  s->res[22] = s->buffers.tilt_boom.dV_r;
-  s->res[23] = s->buffers.tilt_boom.g_up;
-  s->res[24] = s->buffers.tilt_boom.F_star_r;
-  s->res[25] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[95] = s->buffers.lift_boom.V;
+  s->arg[96] = s->buffers.lift_boom.V_r;
+  s->arg[97] = s->buffers.lift_boom.dV_r;
+  s->arg[98] = s->buffers.lift_boom.g_up;
+  s->arg[99] = &s->glue.sensors.q_tilt;
+  s->arg[100] = &s->glue.sensors.dq_tilt;
+  s->arg[101] = &s->buffers.references.dq_r_tilt;
+  s->arg[102] = &s->buffers.references.ddq_r_tilt;
+  s->arg[103] = p->tilt_boom.origin_rotation;
+  s->arg[104] = p->tilt_boom.origin_translation;
+  s->arg[105] = p->tilt_boom.velocity_gain;
+  s->arg[106] = p->tilt_boom.theta;
+  s->res[41] = s->buffers.tilt_boom.V;
+  s->res[42] = s->buffers.tilt_boom.V_r;
+  s->res[43] = s->buffers.tilt_boom.dV_r;
+  s->res[44] = s->buffers.tilt_boom.g_up;
+  s->res[45] = s->buffers.tilt_boom.F_star_r;
+  s->res[46] = s->buffers.tilt_boom.joint_rotation;
+  /* forward+adapt kernel of extension_forward_adapting */
+  s->arg[107] = s->buffers.tilt_boom.V;
+  s->arg[108] = s->buffers.tilt_boom.V_r;
+  s->arg[109] = s->buffers.tilt_boom.dV_r;
+  s->arg[110] = s->buffers.tilt_boom.g_up;
+  s->arg[111] = &s->glue.sensors.q_telescope;
+  s->arg[112] = &s->glue.sensors.dq_telescope;
+  s->arg[113] = &s->buffers.references.dq_r_telescope;
+  s->arg[114] = &s->buffers.references.ddq_r_telescope;
+  s->arg[115] = p->extension.origin_rotation;
+  s->arg[116] = p->extension.origin_translation;
+  s->arg[117] = p->extension.velocity_gain;
+  s->arg[118] = s->extension.theta_hat;
+  s->arg[119] = p->extension.theta_rate_dt;
+  s->arg[120] = p->extension.theta_lower;
+  s->arg[121] = p->extension.theta_upper;
+  s->res[47] = s->buffers.extension.V;
+  s->res[48] = s->buffers.extension.V_r;
+  s->res[49] = s->buffers.extension.dV_r;
+  s->res[50] = s->buffers.extension.g_up;
+  s->res[51] = s->buffers.extension.F_star_r;
+  s->res[52] = s->buffers.extension.joint_rotation;
+  s->res[53] = s->buffers.extension.theta_next;
   /* forward kernel of extension_forward */
-  s->arg[62] = s->buffers.tilt_boom.V;
-  s->arg[63] = s->buffers.tilt_boom.V_r;
-  s->arg[64] = s->buffers.tilt_boom.dV_r;
-  s->arg[65] = s->buffers.tilt_boom.g_up;
-  s->arg[66] = &s->glue.sensors.q_telescope;
-  s->arg[67] = &s->glue.sensors.dq_telescope;
-  s->arg[68] = &s->buffers.references.dq_r_telescope;
-  s->arg[69] = &s->buffers.references.ddq_r_telescope;
-  s->arg[70] = p->extension.origin_rotation;
-  s->arg[71] = p->extension.origin_translation;
-  s->arg[72] = p->extension.velocity_gain;
-  s->res[26] = s->buffers.extension.V;
-  s->res[27] = s->buffers.extension.V_r;
-  s->res[28] = s->buffers.extension.dV_r;
-  s->res[29] = s->buffers.extension.g_up;
-  s->res[30] = s->buffers.extension.F_star_r;
-  s->res[31] = s->buffers.extension.joint_rotation;
+  s->arg[122] = s->buffers.tilt_boom.V;
+  s->arg[123] = s->buffers.tilt_boom.V_r;
+  s->arg[124] = s->buffers.tilt_boom.dV_r;
+  s->arg[125] = s->buffers.tilt_boom.g_up;
+  s->arg[126] = &s->glue.sensors.q_telescope;
+  s->arg[127] = &s->glue.sensors.dq_telescope;
+  s->arg[128] = &s->buffers.references.dq_r_telescope;
+  s->arg[129] = &s->buffers.references.ddq_r_telescope;
+  s->arg[130] = p->extension.origin_rotation;
+  s->arg[131] = p->extension.origin_translation;
+  s->arg[132] = p->extension.velocity_gain;
+  s->arg[133] = p->extension.theta;
+  s->res[54] = s->buffers.extension.V;
+  s->res[55] = s->buffers.extension.V_r;
+  s->res[56] = s->buffers.extension.dV_r;
+  s->res[57] = s->buffers.extension.g_up;
+  s->res[58] = s->buffers.extension.F_star_r;
+  s->res[59] = s->buffers.extension.joint_rotation;
   /* passive_chain kernel of grapple_link1_passive_chain */
-  s->arg[74] = s->buffers.extension.V;
-  s->arg[75] = s->buffers.extension.V_r;
-  s->arg[76] = s->buffers.extension.dV_r;
-  s->arg[77] = s->buffers.extension.g_up;
-  s->arg[78] = &s->glue.sensors.q_sway_1;
-  s->arg[79] = &s->glue.sensors.dq_sway_1;
-  s->arg[80] = p->grapple_link1.origin_rotation;
-  s->arg[81] = p->grapple_link1.origin_translation;
-  s->arg[82] = p->grapple_link1.velocity_gain;
-  s->arg[84] = &s->glue.sensors.q_sway_2;
-  s->arg[85] = &s->glue.sensors.dq_sway_2;
-  s->arg[86] = p->grapple_link2.origin_rotation;
-  s->arg[87] = p->grapple_link2.origin_translation;
-  s->arg[88] = p->grapple_link2.velocity_gain;
-  s->arg[90] = p->gripper.origin_rotation;
-  s->arg[91] = p->gripper.origin_translation;
-  s->arg[92] = p->gripper.velocity_gain;
-  s->res[32] = &s->buffers.grapple_link1.ddq_r_sway_1;
-  s->res[33] = &s->buffers.grapple_link1.ddq_r_sway_2;
+  s->arg[134] = s->buffers.extension.V;
+  s->arg[135] = s->buffers.extension.V_r;
+  s->arg[136] = s->buffers.extension.dV_r;
+  s->arg[137] = s->buffers.extension.g_up;
+  s->arg[138] = &s->glue.sensors.q_sway_1;
+  s->arg[139] = &s->glue.sensors.dq_sway_1;
+  s->arg[140] = p->grapple_link1.origin_rotation;
+  s->arg[141] = p->grapple_link1.origin_translation;
+  s->arg[142] = p->grapple_link1.velocity_gain;
+  s->arg[144] = &s->glue.sensors.q_sway_2;
+  s->arg[145] = &s->glue.sensors.dq_sway_2;
+  s->arg[146] = p->grapple_link2.origin_rotation;
+  s->arg[147] = p->grapple_link2.origin_translation;
+  s->arg[148] = p->grapple_link2.velocity_gain;
+  s->arg[150] = p->gripper.origin_rotation;
+  s->arg[151] = p->gripper.origin_translation;
+  s->arg[152] = p->gripper.velocity_gain;
+  s->res[60] = &s->buffers.grapple_link1.ddq_r_sway_1;
+  s->res[61] = &s->buffers.grapple_link1.ddq_r_sway_2;
+  /* forward+adapt kernel of grapple_link1_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
+  s->arg[154] = s->buffers.extension.V;
+  s->arg[155] = s->buffers.extension.V_r;
+  s->arg[156] = s->buffers.extension.dV_r;
+  s->arg[157] = s->buffers.extension.g_up;
+  s->arg[158] = &s->glue.sensors.q_sway_1;
+  s->arg[159] = &s->glue.sensors.dq_sway_1;
+  s->arg[160] = &s->glue.sensors.dq_sway_1;
+  s->arg[161] = &s->buffers.grapple_link1.ddq_r_sway_1;
+  s->arg[162] = p->grapple_link1.origin_rotation;
+  s->arg[163] = p->grapple_link1.origin_translation;
+  s->arg[164] = p->grapple_link1.velocity_gain;
+  s->arg[165] = s->grapple_link1.theta_hat;
+  s->arg[166] = p->grapple_link1.theta_rate_dt;
+  s->arg[167] = p->grapple_link1.theta_lower;
+  s->arg[168] = p->grapple_link1.theta_upper;
+  s->res[62] = s->buffers.grapple_link1.V;
+  s->res[63] = s->buffers.grapple_link1.V_r;
+  s->res[64] = s->buffers.grapple_link1.dV_r;
+  s->res[65] = s->buffers.grapple_link1.g_up;
+  s->res[66] = s->buffers.grapple_link1.F_star_r;
+  s->res[67] = s->buffers.grapple_link1.joint_rotation;
+  s->res[68] = s->buffers.grapple_link1.theta_next;
   /* forward kernel of grapple_link1_forward, running column_forward's code (identical C) */
-  s->arg[94] = s->buffers.extension.V;
-  s->arg[95] = s->buffers.extension.V_r;
-  s->arg[96] = s->buffers.extension.dV_r;
-  s->arg[97] = s->buffers.extension.g_up;
-  s->arg[98] = &s->glue.sensors.q_sway_1;
-  s->arg[99] = &s->glue.sensors.dq_sway_1;
-  s->arg[100] = &s->glue.sensors.dq_sway_1;
-  s->arg[101] = &s->buffers.grapple_link1.ddq_r_sway_1;
-  s->arg[102] = p->grapple_link1.origin_rotation;
-  s->arg[103] = p->grapple_link1.origin_translation;
-  s->arg[104] = p->grapple_link1.velocity_gain;
-  s->res[34] = s->buffers.grapple_link1.V;
-  s->res[35] = s->buffers.grapple_link1.V_r;
-  s->res[36] = s->buffers.grapple_link1.dV_r;
-  s->res[37] = s->buffers.grapple_link1.g_up;
-  s->res[38] = s->buffers.grapple_link1.F_star_r;
-  s->res[39] = s->buffers.grapple_link1.joint_rotation;
+  s->arg[169] = s->buffers.extension.V;
+  s->arg[170] = s->buffers.extension.V_r;
+  s->arg[171] = s->buffers.extension.dV_r;
+  s->arg[172] = s->buffers.extension.g_up;
+  s->arg[173] = &s->glue.sensors.q_sway_1;
+  s->arg[174] = &s->glue.sensors.dq_sway_1;
+  s->arg[175] = &s->glue.sensors.dq_sway_1;
+  s->arg[176] = &s->buffers.grapple_link1.ddq_r_sway_1;
+  s->arg[177] = p->grapple_link1.origin_rotation;
+  s->arg[178] = p->grapple_link1.origin_translation;
+  s->arg[179] = p->grapple_link1.velocity_gain;
+  s->arg[180] = p->grapple_link1.theta;
+  s->res[69] = s->buffers.grapple_link1.V;
+  s->res[70] = s->buffers.grapple_link1.V_r;
+  s->res[71] = s->buffers.grapple_link1.dV_r;
+  s->res[72] = s->buffers.grapple_link1.g_up;
+  s->res[73] = s->buffers.grapple_link1.F_star_r;
+  s->res[74] = s->buffers.grapple_link1.joint_rotation;
+  /* forward+adapt kernel of grapple_link2_forward_adapting */
+  s->arg[181] = s->buffers.grapple_link1.V;
+  s->arg[182] = s->buffers.grapple_link1.V_r;
+  s->arg[183] = s->buffers.grapple_link1.dV_r;
+  s->arg[184] = s->buffers.grapple_link1.g_up;
+  s->arg[185] = &s->glue.sensors.q_sway_2;
+  s->arg[186] = &s->glue.sensors.dq_sway_2;
+  s->arg[187] = &s->glue.sensors.dq_sway_2;
+  s->arg[188] = &s->buffers.grapple_link1.ddq_r_sway_2;
+  s->arg[189] = p->grapple_link2.origin_rotation;
+  s->arg[190] = p->grapple_link2.origin_translation;
+  s->arg[191] = p->grapple_link2.velocity_gain;
+  s->arg[192] = s->grapple_link2.theta_hat;
+  s->arg[193] = p->grapple_link2.theta_rate_dt;
+  s->arg[194] = p->grapple_link2.theta_lower;
+  s->arg[195] = p->grapple_link2.theta_upper;
+  s->res[75] = s->buffers.grapple_link2.V;
+  s->res[76] = s->buffers.grapple_link2.V_r;
+  s->res[77] = s->buffers.grapple_link2.dV_r;
+  s->res[78] = s->buffers.grapple_link2.g_up;
+  s->res[79] = s->buffers.grapple_link2.F_star_r;
+  s->res[80] = s->buffers.grapple_link2.joint_rotation;
+  s->res[81] = s->buffers.grapple_link2.theta_next;
   /* forward kernel of grapple_link2_forward */
-  s->arg[106] = s->buffers.grapple_link1.V;
-  s->arg[107] = s->buffers.grapple_link1.V_r;
-  s->arg[108] = s->buffers.grapple_link1.dV_r;
-  s->arg[109] = s->buffers.grapple_link1.g_up;
-  s->arg[110] = &s->glue.sensors.q_sway_2;
-  s->arg[111] = &s->glue.sensors.dq_sway_2;
-  s->arg[112] = &s->glue.sensors.dq_sway_2;
-  s->arg[113] = &s->buffers.grapple_link1.ddq_r_sway_2;
-  s->arg[114] = p->grapple_link2.origin_rotation;
-  s->arg[115] = p->grapple_link2.origin_translation;
-  s->arg[116] = p->grapple_link2.velocity_gain;
-  s->res[40] = s->buffers.grapple_link2.V;
-  s->res[41] = s->buffers.grapple_link2.V_r;
-  s->res[42] = s->buffers.grapple_link2.dV_r;
-  s->res[43] = s->buffers.grapple_link2.g_up;
-  s->res[44] = s->buffers.grapple_link2.F_star_r;
-  s->res[45] = s->buffers.grapple_link2.joint_rotation;
+  s->arg[196] = s->buffers.grapple_link1.V;
+  s->arg[197] = s->buffers.grapple_link1.V_r;
+  s->arg[198] = s->buffers.grapple_link1.dV_r;
+  s->arg[199] = s->buffers.grapple_link1.g_up;
+  s->arg[200] = &s->glue.sensors.q_sway_2;
+  s->arg[201] = &s->glue.sensors.dq_sway_2;
+  s->arg[202] = &s->glue.sensors.dq_sway_2;
+  s->arg[203] = &s->buffers.grapple_link1.ddq_r_sway_2;
+  s->arg[204] = p->grapple_link2.origin_rotation;
+  s->arg[205] = p->grapple_link2.origin_translation;
+  s->arg[206] = p->grapple_link2.velocity_gain;
+  s->arg[207] = p->grapple_link2.theta;
+  s->res[82] = s->buffers.grapple_link2.V;
+  s->res[83] = s->buffers.grapple_link2.V_r;
+  s->res[84] = s->buffers.grapple_link2.dV_r;
+  s->res[85] = s->buffers.grapple_link2.g_up;
+  s->res[86] = s->buffers.grapple_link2.F_star_r;
+  s->res[87] = s->buffers.grapple_link2.joint_rotation;
+  /* forward+adapt kernel of gripper_forward_adapting */
+  s->arg[208] = s->buffers.grapple_link2.V;
+  s->arg[209] = s->buffers.grapple_link2.V_r;
+  s->arg[210] = s->buffers.grapple_link2.dV_r;
+  s->arg[211] = s->buffers.grapple_link2.g_up;
+  s->arg[212] = p->gripper.origin_rotation;
+  s->arg[213] = p->gripper.origin_translation;
+  s->arg[214] = p->gripper.velocity_gain;
+  s->arg[215] = s->gripper.theta_hat;
+  s->arg[216] = p->gripper.theta_rate_dt;
+  s->arg[217] = p->gripper.theta_lower;
+  s->arg[218] = p->gripper.theta_upper;
+  s->res[88] = s->buffers.gripper.V;
+  s->res[89] = s->buffers.gripper.V_r;
+  s->res[90] = s->buffers.gripper.dV_r;
+  s->res[91] = s->buffers.gripper.g_up;
+  s->res[92] = s->buffers.gripper.F_star_r;
+  s->res[93] = s->buffers.gripper.theta_next;
   /* forward kernel of gripper_forward */
-  s->arg[118] = s->buffers.grapple_link2.V;
-  s->arg[119] = s->buffers.grapple_link2.V_r;
-  s->arg[120] = s->buffers.grapple_link2.dV_r;
-  s->arg[121] = s->buffers.grapple_link2.g_up;
-  s->arg[122] = p->gripper.origin_rotation;
-  s->arg[123] = p->gripper.origin_translation;
-  s->arg[124] = p->gripper.velocity_gain;
-  s->res[46] = s->buffers.gripper.V;
-  s->res[47] = s->buffers.gripper.V_r;
-  s->res[48] = s->buffers.gripper.dV_r;
-  s->res[49] = s->buffers.gripper.g_up;
-  s->res[50] = s->buffers.gripper.F_star_r;
-  /* adapt kernel of column_adapt */
-  s->arg[126] = s->buffers.column.V;
-  s->arg[127] = s->buffers.column.V_r;
-  s->arg[128] = s->buffers.column.dV_r;
-  s->arg[129] = s->buffers.column.g_up;
-  s->arg[131] = p->column.theta_rate_dt;
-  s->arg[132] = p->column.theta_lower;
-  s->arg[133] = p->column.theta_upper;
-  s->res[51] = s->buffers.column.theta_next;
-  /* adapt kernel of lift_boom_adapt, running column_adapt's code (identical C) */
-  s->arg[134] = s->buffers.lift_boom.V;
-  s->arg[135] = s->buffers.lift_boom.V_r;
-  s->arg[136] = s->buffers.lift_boom.dV_r;
-  s->arg[137] = s->buffers.lift_boom.g_up;
-  s->arg[139] = p->lift_boom.theta_rate_dt;
-  s->arg[140] = p->lift_boom.theta_lower;
-  s->arg[141] = p->lift_boom.theta_upper;
-  s->res[52] = s->buffers.lift_boom.theta_next;
-  /* adapt kernel of tilt_boom_adapt, running column_adapt's code (identical C) */
-  s->arg[142] = s->buffers.tilt_boom.V;
-  s->arg[143] = s->buffers.tilt_boom.V_r;
-  s->arg[144] = s->buffers.tilt_boom.dV_r;
-  s->arg[145] = s->buffers.tilt_boom.g_up;
-  s->arg[147] = p->tilt_boom.theta_rate_dt;
-  s->arg[148] = p->tilt_boom.theta_lower;
-  s->arg[149] = p->tilt_boom.theta_upper;
-  s->res[53] = s->buffers.tilt_boom.theta_next;
-  /* adapt kernel of extension_adapt, running column_adapt's code (identical C) */
-  s->arg[150] = s->buffers.extension.V;
-  s->arg[151] = s->buffers.extension.V_r;
-  s->arg[152] = s->buffers.extension.dV_r;
-  s->arg[153] = s->buffers.extension.g_up;
-  s->arg[155] = p->extension.theta_rate_dt;
-  s->arg[156] = p->extension.theta_lower;
-  s->arg[157] = p->extension.theta_upper;
-  s->res[54] = s->buffers.extension.theta_next;
-  /* adapt kernel of grapple_link1_adapt, running column_adapt's code (identical C) */
-  s->arg[158] = s->buffers.grapple_link1.V;
-  s->arg[159] = s->buffers.grapple_link1.V_r;
-  s->arg[160] = s->buffers.grapple_link1.dV_r;
-  s->arg[161] = s->buffers.grapple_link1.g_up;
-  s->arg[163] = p->grapple_link1.theta_rate_dt;
-  s->arg[164] = p->grapple_link1.theta_lower;
-  s->arg[165] = p->grapple_link1.theta_upper;
-  s->res[55] = s->buffers.grapple_link1.theta_next;
-  /* adapt kernel of grapple_link2_adapt, running column_adapt's code (identical C) */
-  s->arg[166] = s->buffers.grapple_link2.V;
-  s->arg[167] = s->buffers.grapple_link2.V_r;
-  s->arg[168] = s->buffers.grapple_link2.dV_r;
-  s->arg[169] = s->buffers.grapple_link2.g_up;
-  s->arg[171] = p->grapple_link2.theta_rate_dt;
-  s->arg[172] = p->grapple_link2.theta_lower;
-  s->arg[173] = p->grapple_link2.theta_upper;
-  s->res[56] = s->buffers.grapple_link2.theta_next;
-  /* adapt kernel of gripper_adapt, running column_adapt's code (identical C) */
-  s->arg[174] = s->buffers.gripper.V;
-  s->arg[175] = s->buffers.gripper.V_r;
-  s->arg[176] = s->buffers.gripper.dV_r;
-  s->arg[177] = s->buffers.gripper.g_up;
-  s->arg[179] = p->gripper.theta_rate_dt;
-  s->arg[180] = p->gripper.theta_lower;
-  s->arg[181] = p->gripper.theta_upper;
-  s->res[57] = s->buffers.gripper.theta_next;
+  s->arg[219] = s->buffers.grapple_link2.V;
+  s->arg[220] = s->buffers.grapple_link2.V_r;
+  s->arg[221] = s->buffers.grapple_link2.dV_r;
+  s->arg[222] = s->buffers.grapple_link2.g_up;
+  s->arg[223] = p->gripper.origin_rotation;
+  s->arg[224] = p->gripper.origin_translation;
+  s->arg[225] = p->gripper.velocity_gain;
+  s->arg[226] = p->gripper.theta;
+  s->res[94] = s->buffers.gripper.V;
+  s->res[95] = s->buffers.gripper.V_r;
+  s->res[96] = s->buffers.gripper.dV_r;
+  s->res[97] = s->buffers.gripper.g_up;
+  s->res[98] = s->buffers.gripper.F_star_r;
   /* backward kernel of gripper_backward */
-  s->arg[182] = s->buffers.gripper.F_star_r;
-  s->arg[183] = p->gripper.origin_rotation;
-  s->arg[184] = p->gripper.origin_translation;
-  s->res[58] = s->buffers.gripper.F_r;
-  s->res[59] = s->buffers.gripper.to_parent;
+  s->arg[227] = s->buffers.gripper.F_star_r;
+  s->arg[228] = p->gripper.origin_rotation;
+  s->arg[229] = p->gripper.origin_translation;
+  s->res[99] = s->buffers.gripper.F_r;
+  s->res[100] = s->buffers.gripper.to_parent;
   /* backward kernel of grapple_link2_backward */
-  s->arg[185] = s->buffers.grapple_link2.joint_rotation;
-  s->arg[186] = s->buffers.grapple_link2.F_star_r;
-  s->arg[187] = s->buffers.grapple_link2.child_sum;
-  s->arg[188] = p->grapple_link2.origin_rotation;
-  s->arg[189] = p->grapple_link2.origin_translation;
-  s->res[60] = s->buffers.grapple_link2.F_r;
-  s->res[61] = &s->buffers.grapple_link2.tau_r;
-  s->res[62] = s->buffers.grapple_link2.to_parent;
+  s->arg[230] = s->buffers.grapple_link2.joint_rotation;
+  s->arg[231] = s->buffers.grapple_link2.F_star_r;
+  s->arg[232] = s->buffers.grapple_link2.child_sum;
+  s->arg[233] = p->grapple_link2.origin_rotation;
+  s->arg[234] = p->grapple_link2.origin_translation;
+  s->res[101] = s->buffers.grapple_link2.F_r;
+  s->res[102] = &s->buffers.grapple_link2.tau_r;
+  s->res[103] = s->buffers.grapple_link2.to_parent;
   /* backward kernel of grapple_link1_backward, running column_backward's code (identical C) */
-  s->arg[190] = s->buffers.grapple_link1.joint_rotation;
-  s->arg[191] = s->buffers.grapple_link1.F_star_r;
-  s->arg[192] = s->buffers.grapple_link1.child_sum;
-  s->arg[193] = p->grapple_link1.origin_rotation;
-  s->arg[194] = p->grapple_link1.origin_translation;
-  s->res[63] = s->buffers.grapple_link1.F_r;
-  s->res[64] = &s->buffers.grapple_link1.tau_r;
-  s->res[65] = s->buffers.grapple_link1.to_parent;
+  s->arg[235] = s->buffers.grapple_link1.joint_rotation;
+  s->arg[236] = s->buffers.grapple_link1.F_star_r;
+  s->arg[237] = s->buffers.grapple_link1.child_sum;
+  s->arg[238] = p->grapple_link1.origin_rotation;
+  s->arg[239] = p->grapple_link1.origin_translation;
+  s->res[104] = s->buffers.grapple_link1.F_r;
+  s->res[105] = &s->buffers.grapple_link1.tau_r;
+  s->res[106] = s->buffers.grapple_link1.to_parent;
   /* backward kernel of extension_backward_folded */
-  s->arg[195] = &s->glue.sensors.q_telescope;
-  s->arg[196] = s->buffers.extension.joint_rotation;
-  s->arg[197] = s->buffers.extension.F_star_r;
-  s->arg[198] = s->buffers.extension.child_sum;
-  s->arg[199] = p->extension.origin_rotation;
-  s->arg[200] = p->extension.origin_translation;
-  s->res[66] = s->buffers.extension.F_r;
-  s->res[67] = &s->buffers.extension.tau_r;
-  s->res[68] = s->buffers.extension.to_parent;
+  s->arg[240] = &s->glue.sensors.q_telescope;
+  s->arg[241] = s->buffers.extension.joint_rotation;
+  s->arg[242] = s->buffers.extension.F_star_r;
+  s->arg[243] = s->buffers.extension.child_sum;
+  s->arg[244] = p->extension.origin_rotation;
+  s->arg[245] = p->extension.origin_translation;
+  s->res[107] = s->buffers.extension.F_r;
+  s->res[108] = &s->buffers.extension.tau_r;
+  s->res[109] = s->buffers.extension.to_parent;
   /* backward kernel of tilt_boom_backward, running column_backward's code (identical C) */
-  s->arg[201] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[202] = s->buffers.tilt_boom.F_star_r;
-  s->arg[203] = s->buffers.tilt_boom.child_sum;
-  s->arg[204] = p->tilt_boom.origin_rotation;
-  s->arg[205] = p->tilt_boom.origin_translation;
-  s->res[69] = s->buffers.tilt_boom.F_r;
-  s->res[70] = &s->buffers.tilt_boom.tau_r;
-  s->res[71] = s->buffers.tilt_boom.to_parent;
+  s->arg[246] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[247] = s->buffers.tilt_boom.F_star_r;
+  s->arg[248] = s->buffers.tilt_boom.child_sum;
+  s->arg[249] = p->tilt_boom.origin_rotation;
+  s->arg[250] = p->tilt_boom.origin_translation;
+  s->res[110] = s->buffers.tilt_boom.F_r;
+  s->res[111] = &s->buffers.tilt_boom.tau_r;
+  s->res[112] = s->buffers.tilt_boom.to_parent;
   /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
-  s->arg[206] = s->buffers.lift_boom.joint_rotation;
-  s->arg[207] = s->buffers.lift_boom.F_star_r;
-  s->arg[208] = s->buffers.lift_boom.child_sum;
-  s->arg[209] = p->lift_boom.origin_rotation;
-  s->arg[210] = p->lift_boom.origin_translation;
-  s->res[72] = s->buffers.lift_boom.F_r;
-  s->res[73] = &s->buffers.lift_boom.tau_r;
-  s->res[74] = s->buffers.lift_boom.to_parent;
+  s->arg[251] = s->buffers.lift_boom.joint_rotation;
+  s->arg[252] = s->buffers.lift_boom.F_star_r;
+  s->arg[253] = s->buffers.lift_boom.child_sum;
+  s->arg[254] = p->lift_boom.origin_rotation;
+  s->arg[255] = p->lift_boom.origin_translation;
+  s->res[113] = s->buffers.lift_boom.F_r;
+  s->res[114] = &s->buffers.lift_boom.tau_r;
+  s->res[115] = s->buffers.lift_boom.to_parent;
   /* backward kernel of column_backward */
-  s->arg[211] = s->buffers.column.joint_rotation;
-  s->arg[212] = s->buffers.column.F_star_r;
-  s->arg[213] = s->buffers.column.child_sum;
-  s->arg[214] = p->column.origin_rotation;
-  s->arg[215] = p->column.origin_translation;
-  s->res[75] = s->buffers.column.F_r;
-  s->res[76] = &s->buffers.column.tau_r;
-  s->res[77] = s->buffers.column.to_parent;
+  s->arg[256] = s->buffers.column.joint_rotation;
+  s->arg[257] = s->buffers.column.F_star_r;
+  s->arg[258] = s->buffers.column.child_sum;
+  s->arg[259] = p->column.origin_rotation;
+  s->arg[260] = p->column.origin_translation;
+  s->res[116] = s->buffers.column.F_r;
+  s->res[117] = &s->buffers.column.tau_r;
+  s->res[118] = s->buffers.column.to_parent;
+  /* control+adapt_friction kernel of slew_actuator_control_adapting */
+  s->arg[261] = &s->glue.sensors.q_slew;
+  s->arg[262] = &s->glue.sensors.dq_slew;
+  s->arg[263] = &s->buffers.references.dq_r_slew;
+  s->arg[264] = &s->buffers.references.ddq_r_slew;
+  s->arg[265] = &s->buffers.column.tau_r;
+  s->arg[266] = &s->glue.sensors.p_a_slew_actuator;
+  s->arg[267] = &s->glue.sensors.p_b_slew_actuator;
+  s->arg[268] = &s->glue.sensors.p_s;
+  s->arg[269] = &s->glue.sensors.p_t;
+  s->arg[270] = &s->primed;
+  s->arg[271] = &s->slew_actuator.f_pr_previous;
+  s->arg[272] = &s->slew_actuator.df_pr_previous;
+  s->arg[273] = &p->slew_actuator.gear_ratio;
+  s->arg[274] = &p->slew_actuator.rack_mass;
+  s->arg[275] = &p->slew_actuator.rack_velocity_gain;
+  s->arg[276] = &p->slew_actuator.area_a;
+  s->arg[277] = &p->slew_actuator.area_b;
+  s->arg[278] = &p->slew_actuator.stroke;
+  s->arg[279] = &p->slew_actuator.dead_volume_a;
+  s->arg[280] = &p->slew_actuator.dead_volume_b;
+  s->arg[281] = p->slew_actuator.valve_coefficients;
+  s->arg[282] = &p->slew_actuator.force_gain;
+  s->arg[283] = &p->slew_actuator.velocity_gain;
+  s->arg[284] = &p->slew_actuator.friction_smoothing;
+  s->arg[285] = s->slew_actuator.friction_hat;
+  s->arg[286] = &p->slew_actuator.friction_adapt;
+  s->arg[287] = p->slew_actuator.friction_rate_dt;
+  s->arg[288] = p->slew_actuator.friction_lower;
+  s->arg[289] = p->slew_actuator.friction_upper;
+  s->arg[291] = &p->slew_actuator.cylinder_adapt;
+  s->arg[292] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[293] = p->slew_actuator.cylinder_lower;
+  s->arg[294] = p->slew_actuator.cylinder_upper;
+  s->arg[295] = &p->slew_actuator.sample_time;
+  s->arg[296] = &p->slew_actuator.derivative_filter;
+  s->arg[297] = &p->slew_actuator.pressure_margin;
+  s->arg[298] = &p->slew_actuator.stroke_margin;
+  s->res[119] = &s->buffers.slew_actuator.u;
+  s->res[120] = &s->buffers.slew_actuator.f_pr;
+  s->res[121] = &s->buffers.slew_actuator.f_p;
+  s->res[122] = &s->buffers.slew_actuator.x;
+  s->res[123] = &s->buffers.slew_actuator.dx_r;
+  s->res[124] = s->buffers.slew_actuator.flags;
+  s->res[125] = &s->buffers.slew_actuator.f_pr_next;
+  s->res[126] = &s->buffers.slew_actuator.df_pr_next;
+  s->res[127] = s->buffers.slew_actuator.s_friction;
+  s->res[128] = s->buffers.slew_actuator.s_cylinder;
+  s->res[129] = s->buffers.slew_actuator.friction_next;
   /* control kernel of slew_actuator_control */
-  s->arg[216] = &s->glue.sensors.q_slew;
-  s->arg[217] = &s->glue.sensors.dq_slew;
-  s->arg[218] = &s->buffers.references.dq_r_slew;
-  s->arg[219] = &s->buffers.references.ddq_r_slew;
-  s->arg[220] = &s->buffers.column.tau_r;
-  s->arg[221] = &s->glue.sensors.p_a_slew_actuator;
-  s->arg[222] = &s->glue.sensors.p_b_slew_actuator;
-  s->arg[223] = &s->glue.sensors.p_s;
-  s->arg[224] = &s->glue.sensors.p_t;
-  s->arg[225] = &s->primed;
-  s->arg[226] = &s->slew_actuator.f_pr_previous;
-  s->arg[227] = &s->slew_actuator.df_pr_previous;
-  s->arg[228] = &p->slew_actuator.gear_ratio;
-  s->arg[229] = &p->slew_actuator.rack_mass;
-  s->arg[230] = &p->slew_actuator.rack_velocity_gain;
-  s->arg[231] = &p->slew_actuator.area_a;
-  s->arg[232] = &p->slew_actuator.area_b;
-  s->arg[233] = &p->slew_actuator.stroke;
-  s->arg[234] = &p->slew_actuator.dead_volume_a;
-  s->arg[235] = &p->slew_actuator.dead_volume_b;
-  s->arg[236] = p->slew_actuator.valve_coefficients;
-  s->arg[237] = &p->slew_actuator.force_gain;
-  s->arg[238] = &p->slew_actuator.velocity_gain;
-  s->arg[239] = &p->slew_actuator.friction_smoothing;
-  s->arg[241] = &p->slew_actuator.friction_adapt;
-  s->arg[242] = p->slew_actuator.friction_rate_dt;
-  s->arg[243] = p->slew_actuator.friction_lower;
-  s->arg[244] = p->slew_actuator.friction_upper;
-  s->arg[246] = &p->slew_actuator.cylinder_adapt;
-  s->arg[247] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[248] = p->slew_actuator.cylinder_lower;
-  s->arg[249] = p->slew_actuator.cylinder_upper;
-  s->arg[250] = &p->slew_actuator.sample_time;
-  s->arg[251] = &p->slew_actuator.derivative_filter;
-  s->arg[252] = &p->slew_actuator.pressure_margin;
-  s->arg[253] = &p->slew_actuator.stroke_margin;
-  s->res[78] = &s->buffers.slew_actuator.u;
-  s->res[79] = &s->buffers.slew_actuator.f_pr;
-  s->res[80] = &s->buffers.slew_actuator.f_p;
-  s->res[81] = &s->buffers.slew_actuator.x;
-  s->res[82] = &s->buffers.slew_actuator.dx_r;
-  s->res[83] = s->buffers.slew_actuator.flags;
-  s->res[84] = &s->buffers.slew_actuator.f_pr_next;
-  s->res[85] = &s->buffers.slew_actuator.df_pr_next;
-  s->res[86] = s->buffers.slew_actuator.s_friction;
-  s->res[87] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[299] = &s->glue.sensors.q_slew;
+  s->arg[300] = &s->glue.sensors.dq_slew;
+  s->arg[301] = &s->buffers.references.dq_r_slew;
+  s->arg[302] = &s->buffers.references.ddq_r_slew;
+  s->arg[303] = &s->buffers.column.tau_r;
+  s->arg[304] = &s->glue.sensors.p_a_slew_actuator;
+  s->arg[305] = &s->glue.sensors.p_b_slew_actuator;
+  s->arg[306] = &s->glue.sensors.p_s;
+  s->arg[307] = &s->glue.sensors.p_t;
+  s->arg[308] = &s->primed;
+  s->arg[309] = &s->slew_actuator.f_pr_previous;
+  s->arg[310] = &s->slew_actuator.df_pr_previous;
+  s->arg[311] = &p->slew_actuator.gear_ratio;
+  s->arg[312] = &p->slew_actuator.rack_mass;
+  s->arg[313] = &p->slew_actuator.rack_velocity_gain;
+  s->arg[314] = &p->slew_actuator.area_a;
+  s->arg[315] = &p->slew_actuator.area_b;
+  s->arg[316] = &p->slew_actuator.stroke;
+  s->arg[317] = &p->slew_actuator.dead_volume_a;
+  s->arg[318] = &p->slew_actuator.dead_volume_b;
+  s->arg[319] = p->slew_actuator.valve_coefficients;
+  s->arg[320] = &p->slew_actuator.force_gain;
+  s->arg[321] = &p->slew_actuator.velocity_gain;
+  s->arg[322] = &p->slew_actuator.friction_smoothing;
+  s->arg[323] = p->slew_actuator.friction;
+  s->arg[324] = &p->slew_actuator.friction_adapt;
+  s->arg[325] = p->slew_actuator.friction_rate_dt;
+  s->arg[326] = p->slew_actuator.friction_lower;
+  s->arg[327] = p->slew_actuator.friction_upper;
+  s->arg[329] = &p->slew_actuator.cylinder_adapt;
+  s->arg[330] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[331] = p->slew_actuator.cylinder_lower;
+  s->arg[332] = p->slew_actuator.cylinder_upper;
+  s->arg[333] = &p->slew_actuator.sample_time;
+  s->arg[334] = &p->slew_actuator.derivative_filter;
+  s->arg[335] = &p->slew_actuator.pressure_margin;
+  s->arg[336] = &p->slew_actuator.stroke_margin;
+  s->res[130] = &s->buffers.slew_actuator.u;
+  s->res[131] = &s->buffers.slew_actuator.f_pr;
+  s->res[132] = &s->buffers.slew_actuator.f_p;
+  s->res[133] = &s->buffers.slew_actuator.x;
+  s->res[134] = &s->buffers.slew_actuator.dx_r;
+  s->res[135] = s->buffers.slew_actuator.flags;
+  s->res[136] = &s->buffers.slew_actuator.f_pr_next;
+  s->res[137] = &s->buffers.slew_actuator.df_pr_next;
+  s->res[138] = s->buffers.slew_actuator.s_friction;
+  s->res[139] = s->buffers.slew_actuator.s_cylinder;
+  /* control+adapt_friction kernel of lift_cylinder_control_adapting */
+  s->arg[337] = &s->glue.sensors.q_lift;
+  s->arg[338] = &s->glue.sensors.dq_lift;
+  s->arg[339] = &s->buffers.references.dq_r_lift;
+  s->arg[340] = &s->buffers.references.ddq_r_lift;
+  s->arg[341] = &s->buffers.lift_boom.tau_r;
+  s->arg[342] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[343] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[344] = &s->glue.sensors.p_s;
+  s->arg[345] = &s->glue.sensors.p_t;
+  s->arg[346] = &s->primed;
+  s->arg[347] = &s->lift_cylinder.f_pr_previous;
+  s->arg[348] = &s->lift_cylinder.df_pr_previous;
+  s->arg[349] = &p->lift_cylinder.mount_a;
+  s->arg[350] = &p->lift_cylinder.mount_b;
+  s->arg[351] = &p->lift_cylinder.mount_phi0;
+  s->arg[352] = &p->lift_cylinder.closed_length;
+  s->arg[353] = &p->lift_cylinder.jacobian_sign;
+  s->arg[354] = &p->lift_cylinder.jacobian_min;
+  s->arg[355] = &p->lift_cylinder.area_a;
+  s->arg[356] = &p->lift_cylinder.area_b;
+  s->arg[357] = &p->lift_cylinder.stroke;
+  s->arg[358] = &p->lift_cylinder.dead_volume_a;
+  s->arg[359] = &p->lift_cylinder.dead_volume_b;
+  s->arg[360] = p->lift_cylinder.valve_coefficients;
+  s->arg[361] = &p->lift_cylinder.force_gain;
+  s->arg[362] = &p->lift_cylinder.velocity_gain;
+  s->arg[363] = &p->lift_cylinder.friction_smoothing;
+  s->arg[364] = s->lift_cylinder.friction_hat;
+  s->arg[365] = &p->lift_cylinder.friction_adapt;
+  s->arg[366] = p->lift_cylinder.friction_rate_dt;
+  s->arg[367] = p->lift_cylinder.friction_lower;
+  s->arg[368] = p->lift_cylinder.friction_upper;
+  s->arg[370] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[371] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[372] = p->lift_cylinder.cylinder_lower;
+  s->arg[373] = p->lift_cylinder.cylinder_upper;
+  s->arg[374] = &p->lift_cylinder.sample_time;
+  s->arg[375] = &p->lift_cylinder.derivative_filter;
+  s->arg[376] = &p->lift_cylinder.pressure_margin;
+  s->arg[377] = &p->lift_cylinder.stroke_margin;
+  s->res[140] = &s->buffers.lift_cylinder.u;
+  s->res[141] = &s->buffers.lift_cylinder.f_pr;
+  s->res[142] = &s->buffers.lift_cylinder.f_p;
+  s->res[143] = &s->buffers.lift_cylinder.x;
+  s->res[144] = &s->buffers.lift_cylinder.dx_r;
+  s->res[145] = s->buffers.lift_cylinder.flags;
+  s->res[146] = &s->buffers.lift_cylinder.f_pr_next;
+  s->res[147] = &s->buffers.lift_cylinder.df_pr_next;
+  s->res[148] = s->buffers.lift_cylinder.s_friction;
+  s->res[149] = s->buffers.lift_cylinder.s_cylinder;
+  s->res[150] = s->buffers.lift_cylinder.friction_next;
   /* control kernel of lift_cylinder_control */
-  s->arg[254] = &s->glue.sensors.q_lift;
-  s->arg[255] = &s->glue.sensors.dq_lift;
-  s->arg[256] = &s->buffers.references.dq_r_lift;
-  s->arg[257] = &s->buffers.references.ddq_r_lift;
-  s->arg[258] = &s->buffers.lift_boom.tau_r;
-  s->arg[259] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[260] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[261] = &s->glue.sensors.p_s;
-  s->arg[262] = &s->glue.sensors.p_t;
-  s->arg[263] = &s->primed;
-  s->arg[264] = &s->lift_cylinder.f_pr_previous;
-  s->arg[265] = &s->lift_cylinder.df_pr_previous;
-  s->arg[266] = &p->lift_cylinder.mount_a;
-  s->arg[267] = &p->lift_cylinder.mount_b;
-  s->arg[268] = &p->lift_cylinder.mount_phi0;
-  s->arg[269] = &p->lift_cylinder.closed_length;
-  s->arg[270] = &p->lift_cylinder.jacobian_sign;
-  s->arg[271] = &p->lift_cylinder.jacobian_min;
-  s->arg[272] = &p->lift_cylinder.area_a;
-  s->arg[273] = &p->lift_cylinder.area_b;
-  s->arg[274] = &p->lift_cylinder.stroke;
-  s->arg[275] = &p->lift_cylinder.dead_volume_a;
-  s->arg[276] = &p->lift_cylinder.dead_volume_b;
-  s->arg[277] = p->lift_cylinder.valve_coefficients;
-  s->arg[278] = &p->lift_cylinder.force_gain;
-  s->arg[279] = &p->lift_cylinder.velocity_gain;
-  s->arg[280] = &p->lift_cylinder.friction_smoothing;
-  s->arg[282] = &p->lift_cylinder.friction_adapt;
-  s->arg[283] = p->lift_cylinder.friction_rate_dt;
-  s->arg[284] = p->lift_cylinder.friction_lower;
-  s->arg[285] = p->lift_cylinder.friction_upper;
-  s->arg[287] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[288] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[289] = p->lift_cylinder.cylinder_lower;
-  s->arg[290] = p->lift_cylinder.cylinder_upper;
-  s->arg[291] = &p->lift_cylinder.sample_time;
-  s->arg[292] = &p->lift_cylinder.derivative_filter;
-  s->arg[293] = &p->lift_cylinder.pressure_margin;
-  s->arg[294] = &p->lift_cylinder.stroke_margin;
-  s->res[88] = &s->buffers.lift_cylinder.u;
-  s->res[89] = &s->buffers.lift_cylinder.f_pr;
-  s->res[90] = &s->buffers.lift_cylinder.f_p;
-  s->res[91] = &s->buffers.lift_cylinder.x;
-  s->res[92] = &s->buffers.lift_cylinder.dx_r;
-  s->res[93] = s->buffers.lift_cylinder.flags;
-  s->res[94] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[95] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[96] = s->buffers.lift_cylinder.s_friction;
-  s->res[97] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[378] = &s->glue.sensors.q_lift;
+  s->arg[379] = &s->glue.sensors.dq_lift;
+  s->arg[380] = &s->buffers.references.dq_r_lift;
+  s->arg[381] = &s->buffers.references.ddq_r_lift;
+  s->arg[382] = &s->buffers.lift_boom.tau_r;
+  s->arg[383] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[384] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[385] = &s->glue.sensors.p_s;
+  s->arg[386] = &s->glue.sensors.p_t;
+  s->arg[387] = &s->primed;
+  s->arg[388] = &s->lift_cylinder.f_pr_previous;
+  s->arg[389] = &s->lift_cylinder.df_pr_previous;
+  s->arg[390] = &p->lift_cylinder.mount_a;
+  s->arg[391] = &p->lift_cylinder.mount_b;
+  s->arg[392] = &p->lift_cylinder.mount_phi0;
+  s->arg[393] = &p->lift_cylinder.closed_length;
+  s->arg[394] = &p->lift_cylinder.jacobian_sign;
+  s->arg[395] = &p->lift_cylinder.jacobian_min;
+  s->arg[396] = &p->lift_cylinder.area_a;
+  s->arg[397] = &p->lift_cylinder.area_b;
+  s->arg[398] = &p->lift_cylinder.stroke;
+  s->arg[399] = &p->lift_cylinder.dead_volume_a;
+  s->arg[400] = &p->lift_cylinder.dead_volume_b;
+  s->arg[401] = p->lift_cylinder.valve_coefficients;
+  s->arg[402] = &p->lift_cylinder.force_gain;
+  s->arg[403] = &p->lift_cylinder.velocity_gain;
+  s->arg[404] = &p->lift_cylinder.friction_smoothing;
+  s->arg[405] = p->lift_cylinder.friction;
+  s->arg[406] = &p->lift_cylinder.friction_adapt;
+  s->arg[407] = p->lift_cylinder.friction_rate_dt;
+  s->arg[408] = p->lift_cylinder.friction_lower;
+  s->arg[409] = p->lift_cylinder.friction_upper;
+  s->arg[411] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[412] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[413] = p->lift_cylinder.cylinder_lower;
+  s->arg[414] = p->lift_cylinder.cylinder_upper;
+  s->arg[415] = &p->lift_cylinder.sample_time;
+  s->arg[416] = &p->lift_cylinder.derivative_filter;
+  s->arg[417] = &p->lift_cylinder.pressure_margin;
+  s->arg[418] = &p->lift_cylinder.stroke_margin;
+  s->res[151] = &s->buffers.lift_cylinder.u;
+  s->res[152] = &s->buffers.lift_cylinder.f_pr;
+  s->res[153] = &s->buffers.lift_cylinder.f_p;
+  s->res[154] = &s->buffers.lift_cylinder.x;
+  s->res[155] = &s->buffers.lift_cylinder.dx_r;
+  s->res[156] = s->buffers.lift_cylinder.flags;
+  s->res[157] = &s->buffers.lift_cylinder.f_pr_next;
+  s->res[158] = &s->buffers.lift_cylinder.df_pr_next;
+  s->res[159] = s->buffers.lift_cylinder.s_friction;
+  s->res[160] = s->buffers.lift_cylinder.s_cylinder;
+  /* control+adapt_friction kernel of tilt_cylinder_control_adapting, running lift_cylinder_control_adapting's code (identical C) */
+  s->arg[419] = &s->glue.sensors.q_tilt;
+  s->arg[420] = &s->glue.sensors.dq_tilt;
+  s->arg[421] = &s->buffers.references.dq_r_tilt;
+  s->arg[422] = &s->buffers.references.ddq_r_tilt;
+  s->arg[423] = &s->buffers.tilt_boom.tau_r;
+  s->arg[424] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[425] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[426] = &s->glue.sensors.p_s;
+  s->arg[427] = &s->glue.sensors.p_t;
+  s->arg[428] = &s->primed;
+  s->arg[429] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[430] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[431] = &p->tilt_cylinder.mount_a;
+  s->arg[432] = &p->tilt_cylinder.mount_b;
+  s->arg[433] = &p->tilt_cylinder.mount_phi0;
+  s->arg[434] = &p->tilt_cylinder.closed_length;
+  s->arg[435] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[436] = &p->tilt_cylinder.jacobian_min;
+  s->arg[437] = &p->tilt_cylinder.area_a;
+  s->arg[438] = &p->tilt_cylinder.area_b;
+  s->arg[439] = &p->tilt_cylinder.stroke;
+  s->arg[440] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[441] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[442] = p->tilt_cylinder.valve_coefficients;
+  s->arg[443] = &p->tilt_cylinder.force_gain;
+  s->arg[444] = &p->tilt_cylinder.velocity_gain;
+  s->arg[445] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[446] = s->tilt_cylinder.friction_hat;
+  s->arg[447] = &p->tilt_cylinder.friction_adapt;
+  s->arg[448] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[449] = p->tilt_cylinder.friction_lower;
+  s->arg[450] = p->tilt_cylinder.friction_upper;
+  s->arg[452] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[453] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[454] = p->tilt_cylinder.cylinder_lower;
+  s->arg[455] = p->tilt_cylinder.cylinder_upper;
+  s->arg[456] = &p->tilt_cylinder.sample_time;
+  s->arg[457] = &p->tilt_cylinder.derivative_filter;
+  s->arg[458] = &p->tilt_cylinder.pressure_margin;
+  s->arg[459] = &p->tilt_cylinder.stroke_margin;
+  s->res[161] = &s->buffers.tilt_cylinder.u;
+  s->res[162] = &s->buffers.tilt_cylinder.f_pr;
+  s->res[163] = &s->buffers.tilt_cylinder.f_p;
+  s->res[164] = &s->buffers.tilt_cylinder.x;
+  s->res[165] = &s->buffers.tilt_cylinder.dx_r;
+  s->res[166] = s->buffers.tilt_cylinder.flags;
+  s->res[167] = &s->buffers.tilt_cylinder.f_pr_next;
+  s->res[168] = &s->buffers.tilt_cylinder.df_pr_next;
+  s->res[169] = s->buffers.tilt_cylinder.s_friction;
+  s->res[170] = s->buffers.tilt_cylinder.s_cylinder;
+  s->res[171] = s->buffers.tilt_cylinder.friction_next;
   /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[295] = &s->glue.sensors.q_tilt;
-  s->arg[296] = &s->glue.sensors.dq_tilt;
-  s->arg[297] = &s->buffers.references.dq_r_tilt;
-  s->arg[298] = &s->buffers.references.ddq_r_tilt;
-  s->arg[299] = &s->buffers.tilt_boom.tau_r;
-  s->arg[300] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[301] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[302] = &s->glue.sensors.p_s;
-  s->arg[303] = &s->glue.sensors.p_t;
-  s->arg[304] = &s->primed;
-  s->arg[305] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[306] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[307] = &p->tilt_cylinder.mount_a;
-  s->arg[308] = &p->tilt_cylinder.mount_b;
-  s->arg[309] = &p->tilt_cylinder.mount_phi0;
-  s->arg[310] = &p->tilt_cylinder.closed_length;
-  s->arg[311] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[312] = &p->tilt_cylinder.jacobian_min;
-  s->arg[313] = &p->tilt_cylinder.area_a;
-  s->arg[314] = &p->tilt_cylinder.area_b;
-  s->arg[315] = &p->tilt_cylinder.stroke;
-  s->arg[316] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[317] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[318] = p->tilt_cylinder.valve_coefficients;
-  s->arg[319] = &p->tilt_cylinder.force_gain;
-  s->arg[320] = &p->tilt_cylinder.velocity_gain;
-  s->arg[321] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[323] = &p->tilt_cylinder.friction_adapt;
-  s->arg[324] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[325] = p->tilt_cylinder.friction_lower;
-  s->arg[326] = p->tilt_cylinder.friction_upper;
-  s->arg[328] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[329] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[330] = p->tilt_cylinder.cylinder_lower;
-  s->arg[331] = p->tilt_cylinder.cylinder_upper;
-  s->arg[332] = &p->tilt_cylinder.sample_time;
-  s->arg[333] = &p->tilt_cylinder.derivative_filter;
-  s->arg[334] = &p->tilt_cylinder.pressure_margin;
-  s->arg[335] = &p->tilt_cylinder.stroke_margin;
-  s->res[98] = &s->buffers.tilt_cylinder.u;
-  s->res[99] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[100] = &s->buffers.tilt_cylinder.f_p;
-  s->res[101] = &s->buffers.tilt_cylinder.x;
-  s->res[102] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[103] = s->buffers.tilt_cylinder.flags;
-  s->res[104] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[105] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[106] = s->buffers.tilt_cylinder.s_friction;
-  s->res[107] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[460] = &s->glue.sensors.q_tilt;
+  s->arg[461] = &s->glue.sensors.dq_tilt;
+  s->arg[462] = &s->buffers.references.dq_r_tilt;
+  s->arg[463] = &s->buffers.references.ddq_r_tilt;
+  s->arg[464] = &s->buffers.tilt_boom.tau_r;
+  s->arg[465] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[466] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[467] = &s->glue.sensors.p_s;
+  s->arg[468] = &s->glue.sensors.p_t;
+  s->arg[469] = &s->primed;
+  s->arg[470] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[471] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[472] = &p->tilt_cylinder.mount_a;
+  s->arg[473] = &p->tilt_cylinder.mount_b;
+  s->arg[474] = &p->tilt_cylinder.mount_phi0;
+  s->arg[475] = &p->tilt_cylinder.closed_length;
+  s->arg[476] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[477] = &p->tilt_cylinder.jacobian_min;
+  s->arg[478] = &p->tilt_cylinder.area_a;
+  s->arg[479] = &p->tilt_cylinder.area_b;
+  s->arg[480] = &p->tilt_cylinder.stroke;
+  s->arg[481] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[482] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[483] = p->tilt_cylinder.valve_coefficients;
+  s->arg[484] = &p->tilt_cylinder.force_gain;
+  s->arg[485] = &p->tilt_cylinder.velocity_gain;
+  s->arg[486] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[487] = p->tilt_cylinder.friction;
+  s->arg[488] = &p->tilt_cylinder.friction_adapt;
+  s->arg[489] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[490] = p->tilt_cylinder.friction_lower;
+  s->arg[491] = p->tilt_cylinder.friction_upper;
+  s->arg[493] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[494] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[495] = p->tilt_cylinder.cylinder_lower;
+  s->arg[496] = p->tilt_cylinder.cylinder_upper;
+  s->arg[497] = &p->tilt_cylinder.sample_time;
+  s->arg[498] = &p->tilt_cylinder.derivative_filter;
+  s->arg[499] = &p->tilt_cylinder.pressure_margin;
+  s->arg[500] = &p->tilt_cylinder.stroke_margin;
+  s->res[172] = &s->buffers.tilt_cylinder.u;
+  s->res[173] = &s->buffers.tilt_cylinder.f_pr;
+  s->res[174] = &s->buffers.tilt_cylinder.f_p;
+  s->res[175] = &s->buffers.tilt_cylinder.x;
+  s->res[176] = &s->buffers.tilt_cylinder.dx_r;
+  s->res[177] = s->buffers.tilt_cylinder.flags;
+  s->res[178] = &s->buffers.tilt_cylinder.f_pr_next;
+  s->res[179] = &s->buffers.tilt_cylinder.df_pr_next;
+  s->res[180] = s->buffers.tilt_cylinder.s_friction;
+  s->res[181] = s->buffers.tilt_cylinder.s_cylinder;
+  /* control+adapt_friction kernel of extension_cylinder_control_adapting */
+  s->arg[501] = &s->glue.sensors.q_telescope;
+  s->arg[502] = &s->glue.sensors.dq_telescope;
+  s->arg[503] = &s->buffers.references.dq_r_telescope;
+  s->arg[504] = &s->buffers.references.ddq_r_telescope;
+  s->arg[505] = &s->buffers.extension.tau_r;
+  s->arg[506] = &s->glue.sensors.p_a_extension_cylinder;
+  s->arg[507] = &s->glue.sensors.p_b_extension_cylinder;
+  s->arg[508] = &s->glue.sensors.p_s;
+  s->arg[509] = &s->glue.sensors.p_t;
+  s->arg[510] = &s->primed;
+  s->arg[511] = &s->extension_cylinder.f_pr_previous;
+  s->arg[512] = &s->extension_cylinder.df_pr_previous;
+  s->arg[513] = &p->extension_cylinder.offset;
+  s->arg[514] = &p->extension_cylinder.area_a;
+  s->arg[515] = &p->extension_cylinder.area_b;
+  s->arg[516] = &p->extension_cylinder.stroke;
+  s->arg[517] = &p->extension_cylinder.dead_volume_a;
+  s->arg[518] = &p->extension_cylinder.dead_volume_b;
+  s->arg[519] = p->extension_cylinder.valve_coefficients;
+  s->arg[520] = &p->extension_cylinder.force_gain;
+  s->arg[521] = &p->extension_cylinder.velocity_gain;
+  s->arg[522] = &p->extension_cylinder.friction_smoothing;
+  s->arg[523] = s->extension_cylinder.friction_hat;
+  s->arg[524] = &p->extension_cylinder.friction_adapt;
+  s->arg[525] = p->extension_cylinder.friction_rate_dt;
+  s->arg[526] = p->extension_cylinder.friction_lower;
+  s->arg[527] = p->extension_cylinder.friction_upper;
+  s->arg[529] = &p->extension_cylinder.cylinder_adapt;
+  s->arg[530] = p->extension_cylinder.cylinder_rate_dt;
+  s->arg[531] = p->extension_cylinder.cylinder_lower;
+  s->arg[532] = p->extension_cylinder.cylinder_upper;
+  s->arg[533] = &p->extension_cylinder.sample_time;
+  s->arg[534] = &p->extension_cylinder.derivative_filter;
+  s->arg[535] = &p->extension_cylinder.pressure_margin;
+  s->arg[536] = &p->extension_cylinder.stroke_margin;
+  s->res[182] = &s->buffers.extension_cylinder.u;
+  s->res[183] = &s->buffers.extension_cylinder.f_pr;
+  s->res[184] = &s->buffers.extension_cylinder.f_p;
+  s->res[185] = &s->buffers.extension_cylinder.x;
+  s->res[186] = &s->buffers.extension_cylinder.dx_r;
+  s->res[187] = s->buffers.extension_cylinder.flags;
+  s->res[188] = &s->buffers.extension_cylinder.f_pr_next;
+  s->res[189] = &s->buffers.extension_cylinder.df_pr_next;
+  s->res[190] = s->buffers.extension_cylinder.s_friction;
+  s->res[191] = s->buffers.extension_cylinder.s_cylinder;
+  s->res[192] = s->buffers.extension_cylinder.friction_next;
   /* control kernel of extension_cylinder_control */
-  s->arg[336] = &s->glue.sensors.q_telescope;
-  s->arg[337] = &s->glue.sensors.dq_telescope;
-  s->arg[338] = &s->buffers.references.dq_r_telescope;
-  s->arg[339] = &s->buffers.references.ddq_r_telescope;
-  s->arg[340] = &s->buffers.extension.tau_r;
-  s->arg[341] = &s->glue.sensors.p_a_extension_cylinder;
-  s->arg[342] = &s->glue.sensors.p_b_extension_cylinder;
-  s->arg[343] = &s->glue.sensors.p_s;
-  s->arg[344] = &s->glue.sensors.p_t;
-  s->arg[345] = &s->primed;
-  s->arg[346] = &s->extension_cylinder.f_pr_previous;
-  s->arg[347] = &s->extension_cylinder.df_pr_previous;
-  s->arg[348] = &p->extension_cylinder.offset;
-  s->arg[349] = &p->extension_cylinder.area_a;
-  s->arg[350] = &p->extension_cylinder.area_b;
-  s->arg[351] = &p->extension_cylinder.stroke;
-  s->arg[352] = &p->extension_cylinder.dead_volume_a;
-  s->arg[353] = &p->extension_cylinder.dead_volume_b;
-  s->arg[354] = p->extension_cylinder.valve_coefficients;
-  s->arg[355] = &p->extension_cylinder.force_gain;
-  s->arg[356] = &p->extension_cylinder.velocity_gain;
-  s->arg[357] = &p->extension_cylinder.friction_smoothing;
-  s->arg[359] = &p->extension_cylinder.friction_adapt;
-  s->arg[360] = p->extension_cylinder.friction_rate_dt;
-  s->arg[361] = p->extension_cylinder.friction_lower;
-  s->arg[362] = p->extension_cylinder.friction_upper;
-  s->arg[364] = &p->extension_cylinder.cylinder_adapt;
-  s->arg[365] = p->extension_cylinder.cylinder_rate_dt;
-  s->arg[366] = p->extension_cylinder.cylinder_lower;
-  s->arg[367] = p->extension_cylinder.cylinder_upper;
-  s->arg[368] = &p->extension_cylinder.sample_time;
-  s->arg[369] = &p->extension_cylinder.derivative_filter;
-  s->arg[370] = &p->extension_cylinder.pressure_margin;
-  s->arg[371] = &p->extension_cylinder.stroke_margin;
-  s->res[108] = &s->buffers.extension_cylinder.u;
-  s->res[109] = &s->buffers.extension_cylinder.f_pr;
-  s->res[110] = &s->buffers.extension_cylinder.f_p;
-  s->res[111] = &s->buffers.extension_cylinder.x;
-  s->res[112] = &s->buffers.extension_cylinder.dx_r;
-  s->res[113] = s->buffers.extension_cylinder.flags;
-  s->res[114] = &s->buffers.extension_cylinder.f_pr_next;
-  s->res[115] = &s->buffers.extension_cylinder.df_pr_next;
-  s->res[116] = s->buffers.extension_cylinder.s_friction;
-  s->res[117] = s->buffers.extension_cylinder.s_cylinder;
-  /* adapt_friction kernel of slew_actuator_adapt_friction */
-  s->arg[373] = s->buffers.slew_actuator.s_friction;
-  s->arg[374] = p->slew_actuator.friction_rate_dt;
-  s->arg[375] = p->slew_actuator.friction_lower;
-  s->arg[376] = p->slew_actuator.friction_upper;
-  s->res[118] = s->buffers.slew_actuator.friction_next;
+  s->arg[537] = &s->glue.sensors.q_telescope;
+  s->arg[538] = &s->glue.sensors.dq_telescope;
+  s->arg[539] = &s->buffers.references.dq_r_telescope;
+  s->arg[540] = &s->buffers.references.ddq_r_telescope;
+  s->arg[541] = &s->buffers.extension.tau_r;
+  s->arg[542] = &s->glue.sensors.p_a_extension_cylinder;
+  s->arg[543] = &s->glue.sensors.p_b_extension_cylinder;
+  s->arg[544] = &s->glue.sensors.p_s;
+  s->arg[545] = &s->glue.sensors.p_t;
+  s->arg[546] = &s->primed;
+  s->arg[547] = &s->extension_cylinder.f_pr_previous;
+  s->arg[548] = &s->extension_cylinder.df_pr_previous;
+  s->arg[549] = &p->extension_cylinder.offset;
+  s->arg[550] = &p->extension_cylinder.area_a;
+  s->arg[551] = &p->extension_cylinder.area_b;
+  s->arg[552] = &p->extension_cylinder.stroke;
+  s->arg[553] = &p->extension_cylinder.dead_volume_a;
+  s->arg[554] = &p->extension_cylinder.dead_volume_b;
+  s->arg[555] = p->extension_cylinder.valve_coefficients;
+  s->arg[556] = &p->extension_cylinder.force_gain;
+  s->arg[557] = &p->extension_cylinder.velocity_gain;
+  s->arg[558] = &p->extension_cylinder.friction_smoothing;
+  s->arg[559] = p->extension_cylinder.friction;
+  s->arg[560] = &p->extension_cylinder.friction_adapt;
+  s->arg[561] = p->extension_cylinder.friction_rate_dt;
+  s->arg[562] = p->extension_cylinder.friction_lower;
+  s->arg[563] = p->extension_cylinder.friction_upper;
+  s->arg[565] = &p->extension_cylinder.cylinder_adapt;
+  s->arg[566] = p->extension_cylinder.cylinder_rate_dt;
+  s->arg[567] = p->extension_cylinder.cylinder_lower;
+  s->arg[568] = p->extension_cylinder.cylinder_upper;
+  s->arg[569] = &p->extension_cylinder.sample_time;
+  s->arg[570] = &p->extension_cylinder.derivative_filter;
+  s->arg[571] = &p->extension_cylinder.pressure_margin;
+  s->arg[572] = &p->extension_cylinder.stroke_margin;
+  s->res[193] = &s->buffers.extension_cylinder.u;
+  s->res[194] = &s->buffers.extension_cylinder.f_pr;
+  s->res[195] = &s->buffers.extension_cylinder.f_p;
+  s->res[196] = &s->buffers.extension_cylinder.x;
+  s->res[197] = &s->buffers.extension_cylinder.dx_r;
+  s->res[198] = s->buffers.extension_cylinder.flags;
+  s->res[199] = &s->buffers.extension_cylinder.f_pr_next;
+  s->res[200] = &s->buffers.extension_cylinder.df_pr_next;
+  s->res[201] = s->buffers.extension_cylinder.s_friction;
+  s->res[202] = s->buffers.extension_cylinder.s_cylinder;
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  s->arg[378] = s->buffers.slew_actuator.s_cylinder;
-  s->arg[379] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[380] = p->slew_actuator.cylinder_lower;
-  s->arg[381] = p->slew_actuator.cylinder_upper;
-  s->res[119] = s->buffers.slew_actuator.cylinder_next;
-  /* adapt_friction kernel of lift_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[383] = s->buffers.lift_cylinder.s_friction;
-  s->arg[384] = p->lift_cylinder.friction_rate_dt;
-  s->arg[385] = p->lift_cylinder.friction_lower;
-  s->arg[386] = p->lift_cylinder.friction_upper;
-  s->res[120] = s->buffers.lift_cylinder.friction_next;
+  s->arg[574] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[575] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[576] = p->slew_actuator.cylinder_lower;
+  s->arg[577] = p->slew_actuator.cylinder_upper;
+  s->res[203] = s->buffers.slew_actuator.cylinder_next;
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[388] = s->buffers.lift_cylinder.s_cylinder;
-  s->arg[389] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[390] = p->lift_cylinder.cylinder_lower;
-  s->arg[391] = p->lift_cylinder.cylinder_upper;
-  s->res[121] = s->buffers.lift_cylinder.cylinder_next;
-  /* adapt_friction kernel of tilt_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[393] = s->buffers.tilt_cylinder.s_friction;
-  s->arg[394] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[395] = p->tilt_cylinder.friction_lower;
-  s->arg[396] = p->tilt_cylinder.friction_upper;
-  s->res[122] = s->buffers.tilt_cylinder.friction_next;
+  s->arg[579] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[580] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[581] = p->lift_cylinder.cylinder_lower;
+  s->arg[582] = p->lift_cylinder.cylinder_upper;
+  s->res[204] = s->buffers.lift_cylinder.cylinder_next;
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[398] = s->buffers.tilt_cylinder.s_cylinder;
-  s->arg[399] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[400] = p->tilt_cylinder.cylinder_lower;
-  s->arg[401] = p->tilt_cylinder.cylinder_upper;
-  s->res[123] = s->buffers.tilt_cylinder.cylinder_next;
-  /* adapt_friction kernel of extension_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[403] = s->buffers.extension_cylinder.s_friction;
-  s->arg[404] = p->extension_cylinder.friction_rate_dt;
-  s->arg[405] = p->extension_cylinder.friction_lower;
-  s->arg[406] = p->extension_cylinder.friction_upper;
-  s->res[124] = s->buffers.extension_cylinder.friction_next;
+  s->arg[584] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[585] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[586] = p->tilt_cylinder.cylinder_lower;
+  s->arg[587] = p->tilt_cylinder.cylinder_upper;
+  s->res[205] = s->buffers.tilt_cylinder.cylinder_next;
   /* adapt_cylinder kernel of extension_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[408] = s->buffers.extension_cylinder.s_cylinder;
-  s->arg[409] = p->extension_cylinder.cylinder_rate_dt;
-  s->arg[410] = p->extension_cylinder.cylinder_lower;
-  s->arg[411] = p->extension_cylinder.cylinder_upper;
-  s->res[125] = s->buffers.extension_cylinder.cylinder_next;
+  s->arg[589] = s->buffers.extension_cylinder.s_cylinder;
+  s->arg[590] = p->extension_cylinder.cylinder_rate_dt;
+  s->arg[591] = p->extension_cylinder.cylinder_lower;
+  s->arg[592] = p->extension_cylinder.cylinder_upper;
+  s->res[206] = s->buffers.extension_cylinder.cylinder_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }
@@ -1632,142 +1912,146 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->buffers.references.ddq_r_lift = s->buffers.references.tcp_ddq_r[1];
   s->buffers.references.ddq_r_tilt = s->buffers.references.tcp_ddq_r[2];
   s->buffers.references.ddq_r_telescope = s->buffers.references.tcp_ddq_r[3];
-  /* forward kernel of column_forward_folded */
-  s->arg[37] = (p->column.theta_adapt > HIAB033_GRAPPLE_HALF ? s->column.theta_hat : p->column.theta);
-  hiab033_grapple_column_forward_folded(s->arg + 26, s->res + 8, s->iw, s->w, 0);
-  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
-  s->arg[49] = (p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
-  hiab033_grapple_column_forward(s->arg + 38, s->res + 14, s->iw, s->w, 0);
-  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
-  s->arg[61] = (p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
-  hiab033_grapple_column_forward(s->arg + 50, s->res + 20, s->iw, s->w, 0);
-  /* forward kernel of extension_forward */
-  s->arg[73] = (p->extension.theta_adapt > HIAB033_GRAPPLE_HALF ? s->extension.theta_hat : p->extension.theta);
-  hiab033_grapple_extension_forward(s->arg + 62, s->res + 26, s->iw, s->w, 0);
-  /* passive_chain kernel of grapple_link1_passive_chain */
-  s->arg[83] = (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link1.theta_hat : p->grapple_link1.theta);
-  s->arg[89] = (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link2.theta_hat : p->grapple_link2.theta);
-  s->arg[93] = (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF ? s->gripper.theta_hat : p->gripper.theta);
-  hiab033_grapple_grapple_link1_passive_chain(s->arg + 74, s->res + 32, s->iw, s->w, 0);
-  /* forward kernel of grapple_link1_forward, running column_forward's code (identical C) */
-  s->arg[105] = (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link1.theta_hat : p->grapple_link1.theta);
-  hiab033_grapple_column_forward(s->arg + 94, s->res + 34, s->iw, s->w, 0);
-  /* forward kernel of grapple_link2_forward */
-  s->arg[117] = (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link2.theta_hat : p->grapple_link2.theta);
-  hiab033_grapple_grapple_link2_forward(s->arg + 106, s->res + 40, s->iw, s->w, 0);
-  /* forward kernel of gripper_forward */
-  s->arg[125] = (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF ? s->gripper.theta_hat : p->gripper.theta);
-  hiab033_grapple_gripper_forward(s->arg + 118, s->res + 46, s->iw, s->w, 0);
-  /* adapt kernel of column_adapt */
+  /* forward+adapt kernel of column_forward_folded_adapting */
   if (p->column.theta_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[130] = (p->column.theta_adapt > HIAB033_GRAPPLE_HALF ? s->column.theta_hat : p->column.theta);
-  hiab033_grapple_column_adapt(s->arg + 126, s->res + 51, s->iw, s->w, 0);
+  hiab033_grapple_column_forward_folded_adapting(s->arg + 26, s->res + 8, s->iw, s->w, 0);
   }
-  /* adapt kernel of lift_boom_adapt, running column_adapt's code (identical C) */
+  /* forward kernel of column_forward_folded */
+  if (!(p->column.theta_adapt > HIAB033_GRAPPLE_HALF)) {
+  hiab033_grapple_column_forward_folded(s->arg + 41, s->res + 15, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of lift_boom_forward_adapting */
   if (p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[138] = (p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
-  hiab033_grapple_column_adapt(s->arg + 134, s->res + 52, s->iw, s->w, 0);
+  hiab033_grapple_lift_boom_forward_adapting(s->arg + 53, s->res + 21, s->iw, s->w, 0);
   }
-  /* adapt kernel of tilt_boom_adapt, running column_adapt's code (identical C) */
+  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
+  if (!(p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF)) {
+  hiab033_grapple_column_forward(s->arg + 68, s->res + 28, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of tilt_boom_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
   if (p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[146] = (p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
-  hiab033_grapple_column_adapt(s->arg + 142, s->res + 53, s->iw, s->w, 0);
+  hiab033_grapple_lift_boom_forward_adapting(s->arg + 80, s->res + 34, s->iw, s->w, 0);
   }
-  /* adapt kernel of extension_adapt, running column_adapt's code (identical C) */
+  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
+  if (!(p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF)) {
+  hiab033_grapple_column_forward(s->arg + 95, s->res + 41, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of extension_forward_adapting */
   if (p->extension.theta_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[154] = (p->extension.theta_adapt > HIAB033_GRAPPLE_HALF ? s->extension.theta_hat : p->extension.theta);
-  hiab033_grapple_column_adapt(s->arg + 150, s->res + 54, s->iw, s->w, 0);
+  hiab033_grapple_extension_forward_adapting(s->arg + 107, s->res + 47, s->iw, s->w, 0);
   }
-  /* adapt kernel of grapple_link1_adapt, running column_adapt's code (identical C) */
+  /* forward kernel of extension_forward */
+  if (!(p->extension.theta_adapt > HIAB033_GRAPPLE_HALF)) {
+  hiab033_grapple_extension_forward(s->arg + 122, s->res + 54, s->iw, s->w, 0);
+  }
+  /* passive_chain kernel of grapple_link1_passive_chain */
+  s->arg[143] = (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link1.theta_hat : p->grapple_link1.theta);
+  s->arg[149] = (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link2.theta_hat : p->grapple_link2.theta);
+  s->arg[153] = (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF ? s->gripper.theta_hat : p->gripper.theta);
+  hiab033_grapple_grapple_link1_passive_chain(s->arg + 134, s->res + 60, s->iw, s->w, 0);
+  /* forward+adapt kernel of grapple_link1_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
   if (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[162] = (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link1.theta_hat : p->grapple_link1.theta);
-  hiab033_grapple_column_adapt(s->arg + 158, s->res + 55, s->iw, s->w, 0);
+  hiab033_grapple_lift_boom_forward_adapting(s->arg + 154, s->res + 62, s->iw, s->w, 0);
   }
-  /* adapt kernel of grapple_link2_adapt, running column_adapt's code (identical C) */
+  /* forward kernel of grapple_link1_forward, running column_forward's code (identical C) */
+  if (!(p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF)) {
+  hiab033_grapple_column_forward(s->arg + 169, s->res + 69, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of grapple_link2_forward_adapting */
   if (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[170] = (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link2.theta_hat : p->grapple_link2.theta);
-  hiab033_grapple_column_adapt(s->arg + 166, s->res + 56, s->iw, s->w, 0);
+  hiab033_grapple_grapple_link2_forward_adapting(s->arg + 181, s->res + 75, s->iw, s->w, 0);
   }
-  /* adapt kernel of gripper_adapt, running column_adapt's code (identical C) */
+  /* forward kernel of grapple_link2_forward */
+  if (!(p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF)) {
+  hiab033_grapple_grapple_link2_forward(s->arg + 196, s->res + 82, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of gripper_forward_adapting */
   if (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[178] = (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF ? s->gripper.theta_hat : p->gripper.theta);
-  hiab033_grapple_column_adapt(s->arg + 174, s->res + 57, s->iw, s->w, 0);
+  hiab033_grapple_gripper_forward_adapting(s->arg + 208, s->res + 88, s->iw, s->w, 0);
+  }
+  /* forward kernel of gripper_forward */
+  if (!(p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF)) {
+  hiab033_grapple_gripper_forward(s->arg + 219, s->res + 94, s->iw, s->w, 0);
   }
   /* backward kernel of gripper_backward */
-  hiab033_grapple_gripper_backward(s->arg + 182, s->res + 58, s->iw, s->w, 0);
+  hiab033_grapple_gripper_backward(s->arg + 227, s->res + 99, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.grapple_link2.child_sum[i] += s->buffers.gripper.to_parent[i]; }
   /* backward kernel of grapple_link2_backward */
-  hiab033_grapple_grapple_link2_backward(s->arg + 185, s->res + 60, s->iw, s->w, 0);
+  hiab033_grapple_grapple_link2_backward(s->arg + 230, s->res + 101, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.grapple_link1.child_sum[i] += s->buffers.grapple_link2.to_parent[i]; }
   /* backward kernel of grapple_link1_backward, running column_backward's code (identical C) */
-  hiab033_grapple_column_backward(s->arg + 190, s->res + 63, s->iw, s->w, 0);
+  hiab033_grapple_column_backward(s->arg + 235, s->res + 104, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.extension.child_sum[i] += s->buffers.grapple_link1.to_parent[i]; }
   /* backward kernel of extension_backward_folded */
-  hiab033_grapple_extension_backward_folded(s->arg + 195, s->res + 66, s->iw, s->w, 0);
+  hiab033_grapple_extension_backward_folded(s->arg + 240, s->res + 107, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.tilt_boom.child_sum[i] += s->buffers.extension.to_parent[i]; }
   /* backward kernel of tilt_boom_backward, running column_backward's code (identical C) */
-  hiab033_grapple_column_backward(s->arg + 201, s->res + 69, s->iw, s->w, 0);
+  hiab033_grapple_column_backward(s->arg + 246, s->res + 110, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.lift_boom.child_sum[i] += s->buffers.tilt_boom.to_parent[i]; }
   /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
-  hiab033_grapple_column_backward(s->arg + 206, s->res + 72, s->iw, s->w, 0);
+  hiab033_grapple_column_backward(s->arg + 251, s->res + 113, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.column.child_sum[i] += s->buffers.lift_boom.to_parent[i]; }
   /* backward kernel of column_backward */
-  hiab033_grapple_column_backward(s->arg + 211, s->res + 75, s->iw, s->w, 0);
-  /* control kernel of slew_actuator_control */
-  s->arg[240] = (p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
-  s->arg[245] = (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_grapple_slew_actuator_control(s->arg + 216, s->res + 78, s->iw, s->w, 0);
-  /* control kernel of lift_cylinder_control */
-  s->arg[281] = (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
-  s->arg[286] = (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_grapple_lift_cylinder_control(s->arg + 254, s->res + 88, s->iw, s->w, 0);
-  /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[322] = (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
-  s->arg[327] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_grapple_lift_cylinder_control(s->arg + 295, s->res + 98, s->iw, s->w, 0);
-  /* control kernel of extension_cylinder_control */
-  s->arg[358] = (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.friction_hat : p->extension_cylinder.friction);
-  s->arg[363] = (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
-  hiab033_grapple_extension_cylinder_control(s->arg + 336, s->res + 108, s->iw, s->w, 0);
-  /* adapt_friction kernel of slew_actuator_adapt_friction */
+  hiab033_grapple_column_backward(s->arg + 256, s->res + 116, s->iw, s->w, 0);
+  /* control+adapt_friction kernel of slew_actuator_control_adapting */
   if (p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[372] = (p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
-  hiab033_grapple_slew_actuator_adapt_friction(s->arg + 372, s->res + 118, s->iw, s->w, 0);
+  s->arg[290] = (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_grapple_slew_actuator_control_adapting(s->arg + 261, s->res + 119, s->iw, s->w, 0);
+  }
+  /* control kernel of slew_actuator_control */
+  if (!(p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF)) {
+  s->arg[328] = (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_grapple_slew_actuator_control(s->arg + 299, s->res + 130, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of lift_cylinder_control_adapting */
+  if (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
+  s->arg[369] = (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_grapple_lift_cylinder_control_adapting(s->arg + 337, s->res + 140, s->iw, s->w, 0);
+  }
+  /* control kernel of lift_cylinder_control */
+  if (!(p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF)) {
+  s->arg[410] = (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_grapple_lift_cylinder_control(s->arg + 378, s->res + 151, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of tilt_cylinder_control_adapting, running lift_cylinder_control_adapting's code (identical C) */
+  if (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
+  s->arg[451] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_grapple_lift_cylinder_control_adapting(s->arg + 419, s->res + 161, s->iw, s->w, 0);
+  }
+  /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
+  if (!(p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF)) {
+  s->arg[492] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_grapple_lift_cylinder_control(s->arg + 460, s->res + 172, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of extension_cylinder_control_adapting */
+  if (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
+  s->arg[528] = (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
+  hiab033_grapple_extension_cylinder_control_adapting(s->arg + 501, s->res + 182, s->iw, s->w, 0);
+  }
+  /* control kernel of extension_cylinder_control */
+  if (!(p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF)) {
+  s->arg[564] = (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
+  hiab033_grapple_extension_cylinder_control(s->arg + 537, s->res + 193, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
   if (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[377] = (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 377, s->res + 119, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of lift_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[382] = (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
-  hiab033_grapple_slew_actuator_adapt_friction(s->arg + 382, s->res + 120, s->iw, s->w, 0);
+  s->arg[573] = (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 573, s->res + 203, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[387] = (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 387, s->res + 121, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of tilt_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[392] = (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
-  hiab033_grapple_slew_actuator_adapt_friction(s->arg + 392, s->res + 122, s->iw, s->w, 0);
+  s->arg[578] = (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 578, s->res + 204, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[397] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 397, s->res + 123, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of extension_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[402] = (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.friction_hat : p->extension_cylinder.friction);
-  hiab033_grapple_slew_actuator_adapt_friction(s->arg + 402, s->res + 124, s->iw, s->w, 0);
+  s->arg[583] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 583, s->res + 205, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of extension_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[407] = (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
-  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 407, s->res + 125, s->iw, s->w, 0);
+  s->arg[588] = (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
+  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 588, s->res + 206, s->iw, s->w, 0);
   }
 
   status |= s->buffers.references.tcp_singular > HIAB033_GRAPPLE_HALF ? HIAB033_GRAPPLE_STATUS_DENOMINATOR : 0u;

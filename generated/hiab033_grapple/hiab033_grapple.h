@@ -750,8 +750,8 @@ typedef struct {
   hiab033_grapple_extension_cylinder_state_t extension_cylinder;
   hiab033_grapple_buffers_t buffers;
   hiab033_grapple_glue_t glue;
-  const VDC_REAL *arg[412]; /* every kernel call's argument pointers (bind_tables) */
-  VDC_REAL *res[126];
+  const VDC_REAL *arg[593]; /* every kernel call's argument pointers (bind_tables) */
+  VDC_REAL *res[207];
   int iw[1];
   VDC_REAL w[343];
 } hiab033_grapple_state_t;

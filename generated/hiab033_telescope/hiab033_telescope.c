@@ -736,7 +736,7 @@ static void bind_tables(hiab033_telescope_state_t *s, const hiab033_telescope_pa
   s->res[5] = s->buffers.references.tcp_ddq_r;
   s->res[6] = s->buffers.references.tcp_position;
   s->res[7] = &s->buffers.references.tcp_singular;
-  /* forward kernel of column_forward_folded */
+  /* forward+adapt kernel of column_forward_folded_adapting */
   s->arg[18] = s->buffers.base.V;
   s->arg[19] = s->buffers.base.V_r;
   s->arg[20] = s->buffers.base.dV_r;
@@ -748,379 +748,619 @@ static void bind_tables(hiab033_telescope_state_t *s, const hiab033_telescope_pa
   s->arg[26] = p->column.origin_rotation;
   s->arg[27] = p->column.origin_translation;
   s->arg[28] = p->column.velocity_gain;
+  s->arg[29] = s->column.theta_hat;
+  s->arg[30] = p->column.theta_rate_dt;
+  s->arg[31] = p->column.theta_lower;
+  s->arg[32] = p->column.theta_upper;
   s->res[8] = s->buffers.column.V;
   s->res[9] = s->buffers.column.V_r;
   s->res[10] = s->buffers.column.dV_r;
   s->res[11] = s->buffers.column.g_up;
   s->res[12] = s->buffers.column.F_star_r;
   s->res[13] = s->buffers.column.joint_rotation;
+  s->res[14] = s->buffers.column.theta_next;
+  /* forward kernel of column_forward_folded */
+  s->arg[33] = s->buffers.base.V;
+  s->arg[34] = s->buffers.base.V_r;
+  s->arg[35] = s->buffers.base.dV_r;
+  s->arg[36] = s->buffers.base.g_up;
+  s->arg[37] = &s->glue.sensors.q_slew;
+  s->arg[38] = &s->glue.sensors.dq_slew;
+  s->arg[39] = &s->buffers.references.dq_r_slew;
+  s->arg[40] = &s->buffers.references.ddq_r_slew;
+  s->arg[41] = p->column.origin_rotation;
+  s->arg[42] = p->column.origin_translation;
+  s->arg[43] = p->column.velocity_gain;
+  s->arg[44] = p->column.theta;
+  s->res[15] = s->buffers.column.V;
+  s->res[16] = s->buffers.column.V_r;
+  s->res[17] = s->buffers.column.dV_r;
+  s->res[18] = s->buffers.column.g_up;
+  s->res[19] = s->buffers.column.F_star_r;
+  s->res[20] = s->buffers.column.joint_rotation;
+  /* forward+adapt kernel of lift_boom_forward_adapting */
+  s->arg[45] = s->buffers.column.V;
+  s->arg[46] = s->buffers.column.V_r;
+  s->arg[47] = s->buffers.column.dV_r;
+  s->arg[48] = s->buffers.column.g_up;
+  s->arg[49] = &s->glue.sensors.q_lift;
+  s->arg[50] = &s->glue.sensors.dq_lift;
+  s->arg[51] = &s->buffers.references.dq_r_lift;
+  s->arg[52] = &s->buffers.references.ddq_r_lift;
+  s->arg[53] = p->lift_boom.origin_rotation;
+  s->arg[54] = p->lift_boom.origin_translation;
+  s->arg[55] = p->lift_boom.velocity_gain;
+  s->arg[56] = s->lift_boom.theta_hat;
+  s->arg[57] = p->lift_boom.theta_rate_dt;
+  s->arg[58] = p->lift_boom.theta_lower;
+  s->arg[59] = p->lift_boom.theta_upper;
+  s->res[21] = s->buffers.lift_boom.V;
+  s->res[22] = s->buffers.lift_boom.V_r;
+  s->res[23] = s->buffers.lift_boom.dV_r;
+  s->res[24] = s->buffers.lift_boom.g_up;
+  s->res[25] = s->buffers.lift_boom.F_star_r;
+  s->res[26] = s->buffers.lift_boom.joint_rotation;
+  s->res[27] = s->buffers.lift_boom.theta_next;
   /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
-  s->arg[30] = s->buffers.column.V;
-  s->arg[31] = s->buffers.column.V_r;
-  s->arg[32] = s->buffers.column.dV_r;
-  s->arg[33] = s->buffers.column.g_up;
-  s->arg[34] = &s->glue.sensors.q_lift;
-  s->arg[35] = &s->glue.sensors.dq_lift;
-  s->arg[36] = &s->buffers.references.dq_r_lift;
-  s->arg[37] = &s->buffers.references.ddq_r_lift;
-  s->arg[38] = p->lift_boom.origin_rotation;
-  s->arg[39] = p->lift_boom.origin_translation;
-  s->arg[40] = p->lift_boom.velocity_gain;
-  s->res[14] = s->buffers.lift_boom.V;
-  s->res[15] = s->buffers.lift_boom.V_r;
-  s->res[16] = s->buffers.lift_boom.dV_r;
-  s->res[17] = s->buffers.lift_boom.g_up;
-  s->res[18] = s->buffers.lift_boom.F_star_r;
-  s->res[19] = s->buffers.lift_boom.joint_rotation;
+  s->arg[60] = s->buffers.column.V;
+  s->arg[61] = s->buffers.column.V_r;
+  s->arg[62] = s->buffers.column.dV_r;
+  s->arg[63] = s->buffers.column.g_up;
+  s->arg[64] = &s->glue.sensors.q_lift;
+  s->arg[65] = &s->glue.sensors.dq_lift;
+  s->arg[66] = &s->buffers.references.dq_r_lift;
+  s->arg[67] = &s->buffers.references.ddq_r_lift;
+  s->arg[68] = p->lift_boom.origin_rotation;
+  s->arg[69] = p->lift_boom.origin_translation;
+  s->arg[70] = p->lift_boom.velocity_gain;
+  s->arg[71] = p->lift_boom.theta;
+  s->res[28] = s->buffers.lift_boom.V;
+  s->res[29] = s->buffers.lift_boom.V_r;
+  s->res[30] = s->buffers.lift_boom.dV_r;
+  s->res[31] = s->buffers.lift_boom.g_up;
+  s->res[32] = s->buffers.lift_boom.F_star_r;
+  s->res[33] = s->buffers.lift_boom.joint_rotation;
+  /* forward+adapt kernel of tilt_boom_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
+  s->arg[72] = s->buffers.lift_boom.V;
+  s->arg[73] = s->buffers.lift_boom.V_r;
+  s->arg[74] = s->buffers.lift_boom.dV_r;
+  s->arg[75] = s->buffers.lift_boom.g_up;
+  s->arg[76] = &s->glue.sensors.q_tilt;
+  s->arg[77] = &s->glue.sensors.dq_tilt;
+  s->arg[78] = &s->buffers.references.dq_r_tilt;
+  s->arg[79] = &s->buffers.references.ddq_r_tilt;
+  s->arg[80] = p->tilt_boom.origin_rotation;
+  s->arg[81] = p->tilt_boom.origin_translation;
+  s->arg[82] = p->tilt_boom.velocity_gain;
+  s->arg[83] = s->tilt_boom.theta_hat;
+  s->arg[84] = p->tilt_boom.theta_rate_dt;
+  s->arg[85] = p->tilt_boom.theta_lower;
+  s->arg[86] = p->tilt_boom.theta_upper;
+  s->res[34] = s->buffers.tilt_boom.V;
+  s->res[35] = s->buffers.tilt_boom.V_r;
+  s->res[36] = s->buffers.tilt_boom.dV_r;
+  s->res[37] = s->buffers.tilt_boom.g_up;
+  s->res[38] = s->buffers.tilt_boom.F_star_r;
+  s->res[39] = s->buffers.tilt_boom.joint_rotation;
+  s->res[40] = s->buffers.tilt_boom.theta_next;
   /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
-  s->arg[42] = s->buffers.lift_boom.V;
-  s->arg[43] = s->buffers.lift_boom.V_r;
-  s->arg[44] = s->buffers.lift_boom.dV_r;
-  s->arg[45] = s->buffers.lift_boom.g_up;
-  s->arg[46] = &s->glue.sensors.q_tilt;
-  s->arg[47] = &s->glue.sensors.dq_tilt;
-  s->arg[48] = &s->buffers.references.dq_r_tilt;
-  s->arg[49] = &s->buffers.references.ddq_r_tilt;
-  s->arg[50] = p->tilt_boom.origin_rotation;
-  s->arg[51] = p->tilt_boom.origin_translation;
-  s->arg[52] = p->tilt_boom.velocity_gain;
-  s->res[20] = s->buffers.tilt_boom.V;
-  s->res[21] = s->buffers.tilt_boom.V_r;
-  s->res[22] = s->buffers.tilt_boom.dV_r;
-  s->res[23] = s->buffers.tilt_boom.g_up;
-  s->res[24] = s->buffers.tilt_boom.F_star_r;
-  s->res[25] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[87] = s->buffers.lift_boom.V;
+  s->arg[88] = s->buffers.lift_boom.V_r;
+  s->arg[89] = s->buffers.lift_boom.dV_r;
+  s->arg[90] = s->buffers.lift_boom.g_up;
+  s->arg[91] = &s->glue.sensors.q_tilt;
+  s->arg[92] = &s->glue.sensors.dq_tilt;
+  s->arg[93] = &s->buffers.references.dq_r_tilt;
+  s->arg[94] = &s->buffers.references.ddq_r_tilt;
+  s->arg[95] = p->tilt_boom.origin_rotation;
+  s->arg[96] = p->tilt_boom.origin_translation;
+  s->arg[97] = p->tilt_boom.velocity_gain;
+  s->arg[98] = p->tilt_boom.theta;
+  s->res[41] = s->buffers.tilt_boom.V;
+  s->res[42] = s->buffers.tilt_boom.V_r;
+  s->res[43] = s->buffers.tilt_boom.dV_r;
+  s->res[44] = s->buffers.tilt_boom.g_up;
+  s->res[45] = s->buffers.tilt_boom.F_star_r;
+  s->res[46] = s->buffers.tilt_boom.joint_rotation;
+  /* forward+adapt kernel of extension_forward_adapting */
+  s->arg[99] = s->buffers.tilt_boom.V;
+  s->arg[100] = s->buffers.tilt_boom.V_r;
+  s->arg[101] = s->buffers.tilt_boom.dV_r;
+  s->arg[102] = s->buffers.tilt_boom.g_up;
+  s->arg[103] = &s->glue.sensors.q_telescope;
+  s->arg[104] = &s->glue.sensors.dq_telescope;
+  s->arg[105] = &s->buffers.references.dq_r_telescope;
+  s->arg[106] = &s->buffers.references.ddq_r_telescope;
+  s->arg[107] = p->extension.origin_rotation;
+  s->arg[108] = p->extension.origin_translation;
+  s->arg[109] = p->extension.velocity_gain;
+  s->arg[110] = s->extension.theta_hat;
+  s->arg[111] = p->extension.theta_rate_dt;
+  s->arg[112] = p->extension.theta_lower;
+  s->arg[113] = p->extension.theta_upper;
+  s->res[47] = s->buffers.extension.V;
+  s->res[48] = s->buffers.extension.V_r;
+  s->res[49] = s->buffers.extension.dV_r;
+  s->res[50] = s->buffers.extension.g_up;
+  s->res[51] = s->buffers.extension.F_star_r;
+  s->res[52] = s->buffers.extension.joint_rotation;
+  s->res[53] = s->buffers.extension.theta_next;
   /* forward kernel of extension_forward */
-  s->arg[54] = s->buffers.tilt_boom.V;
-  s->arg[55] = s->buffers.tilt_boom.V_r;
-  s->arg[56] = s->buffers.tilt_boom.dV_r;
-  s->arg[57] = s->buffers.tilt_boom.g_up;
-  s->arg[58] = &s->glue.sensors.q_telescope;
-  s->arg[59] = &s->glue.sensors.dq_telescope;
-  s->arg[60] = &s->buffers.references.dq_r_telescope;
-  s->arg[61] = &s->buffers.references.ddq_r_telescope;
-  s->arg[62] = p->extension.origin_rotation;
-  s->arg[63] = p->extension.origin_translation;
-  s->arg[64] = p->extension.velocity_gain;
-  s->res[26] = s->buffers.extension.V;
-  s->res[27] = s->buffers.extension.V_r;
-  s->res[28] = s->buffers.extension.dV_r;
-  s->res[29] = s->buffers.extension.g_up;
-  s->res[30] = s->buffers.extension.F_star_r;
-  s->res[31] = s->buffers.extension.joint_rotation;
-  /* adapt kernel of column_adapt */
-  s->arg[66] = s->buffers.column.V;
-  s->arg[67] = s->buffers.column.V_r;
-  s->arg[68] = s->buffers.column.dV_r;
-  s->arg[69] = s->buffers.column.g_up;
-  s->arg[71] = p->column.theta_rate_dt;
-  s->arg[72] = p->column.theta_lower;
-  s->arg[73] = p->column.theta_upper;
-  s->res[32] = s->buffers.column.theta_next;
-  /* adapt kernel of lift_boom_adapt, running column_adapt's code (identical C) */
-  s->arg[74] = s->buffers.lift_boom.V;
-  s->arg[75] = s->buffers.lift_boom.V_r;
-  s->arg[76] = s->buffers.lift_boom.dV_r;
-  s->arg[77] = s->buffers.lift_boom.g_up;
-  s->arg[79] = p->lift_boom.theta_rate_dt;
-  s->arg[80] = p->lift_boom.theta_lower;
-  s->arg[81] = p->lift_boom.theta_upper;
-  s->res[33] = s->buffers.lift_boom.theta_next;
-  /* adapt kernel of tilt_boom_adapt, running column_adapt's code (identical C) */
-  s->arg[82] = s->buffers.tilt_boom.V;
-  s->arg[83] = s->buffers.tilt_boom.V_r;
-  s->arg[84] = s->buffers.tilt_boom.dV_r;
-  s->arg[85] = s->buffers.tilt_boom.g_up;
-  s->arg[87] = p->tilt_boom.theta_rate_dt;
-  s->arg[88] = p->tilt_boom.theta_lower;
-  s->arg[89] = p->tilt_boom.theta_upper;
-  s->res[34] = s->buffers.tilt_boom.theta_next;
-  /* adapt kernel of extension_adapt, running column_adapt's code (identical C) */
-  s->arg[90] = s->buffers.extension.V;
-  s->arg[91] = s->buffers.extension.V_r;
-  s->arg[92] = s->buffers.extension.dV_r;
-  s->arg[93] = s->buffers.extension.g_up;
-  s->arg[95] = p->extension.theta_rate_dt;
-  s->arg[96] = p->extension.theta_lower;
-  s->arg[97] = p->extension.theta_upper;
-  s->res[35] = s->buffers.extension.theta_next;
+  s->arg[114] = s->buffers.tilt_boom.V;
+  s->arg[115] = s->buffers.tilt_boom.V_r;
+  s->arg[116] = s->buffers.tilt_boom.dV_r;
+  s->arg[117] = s->buffers.tilt_boom.g_up;
+  s->arg[118] = &s->glue.sensors.q_telescope;
+  s->arg[119] = &s->glue.sensors.dq_telescope;
+  s->arg[120] = &s->buffers.references.dq_r_telescope;
+  s->arg[121] = &s->buffers.references.ddq_r_telescope;
+  s->arg[122] = p->extension.origin_rotation;
+  s->arg[123] = p->extension.origin_translation;
+  s->arg[124] = p->extension.velocity_gain;
+  s->arg[125] = p->extension.theta;
+  s->res[54] = s->buffers.extension.V;
+  s->res[55] = s->buffers.extension.V_r;
+  s->res[56] = s->buffers.extension.dV_r;
+  s->res[57] = s->buffers.extension.g_up;
+  s->res[58] = s->buffers.extension.F_star_r;
+  s->res[59] = s->buffers.extension.joint_rotation;
   /* backward kernel of extension_backward_folded */
-  s->arg[98] = &s->glue.sensors.q_telescope;
-  s->arg[99] = s->buffers.extension.joint_rotation;
-  s->arg[100] = s->buffers.extension.F_star_r;
-  s->arg[101] = s->buffers.extension.child_sum;
-  s->arg[102] = p->extension.origin_rotation;
-  s->arg[103] = p->extension.origin_translation;
-  s->res[36] = s->buffers.extension.F_r;
-  s->res[37] = &s->buffers.extension.tau_r;
-  s->res[38] = s->buffers.extension.to_parent;
+  s->arg[126] = &s->glue.sensors.q_telescope;
+  s->arg[127] = s->buffers.extension.joint_rotation;
+  s->arg[128] = s->buffers.extension.F_star_r;
+  s->arg[129] = s->buffers.extension.child_sum;
+  s->arg[130] = p->extension.origin_rotation;
+  s->arg[131] = p->extension.origin_translation;
+  s->res[60] = s->buffers.extension.F_r;
+  s->res[61] = &s->buffers.extension.tau_r;
+  s->res[62] = s->buffers.extension.to_parent;
   /* backward kernel of tilt_boom_backward, running column_backward's code (identical C) */
-  s->arg[104] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[105] = s->buffers.tilt_boom.F_star_r;
-  s->arg[106] = s->buffers.tilt_boom.child_sum;
-  s->arg[107] = p->tilt_boom.origin_rotation;
-  s->arg[108] = p->tilt_boom.origin_translation;
-  s->res[39] = s->buffers.tilt_boom.F_r;
-  s->res[40] = &s->buffers.tilt_boom.tau_r;
-  s->res[41] = s->buffers.tilt_boom.to_parent;
+  s->arg[132] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[133] = s->buffers.tilt_boom.F_star_r;
+  s->arg[134] = s->buffers.tilt_boom.child_sum;
+  s->arg[135] = p->tilt_boom.origin_rotation;
+  s->arg[136] = p->tilt_boom.origin_translation;
+  s->res[63] = s->buffers.tilt_boom.F_r;
+  s->res[64] = &s->buffers.tilt_boom.tau_r;
+  s->res[65] = s->buffers.tilt_boom.to_parent;
   /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
-  s->arg[109] = s->buffers.lift_boom.joint_rotation;
-  s->arg[110] = s->buffers.lift_boom.F_star_r;
-  s->arg[111] = s->buffers.lift_boom.child_sum;
-  s->arg[112] = p->lift_boom.origin_rotation;
-  s->arg[113] = p->lift_boom.origin_translation;
-  s->res[42] = s->buffers.lift_boom.F_r;
-  s->res[43] = &s->buffers.lift_boom.tau_r;
-  s->res[44] = s->buffers.lift_boom.to_parent;
+  s->arg[137] = s->buffers.lift_boom.joint_rotation;
+  s->arg[138] = s->buffers.lift_boom.F_star_r;
+  s->arg[139] = s->buffers.lift_boom.child_sum;
+  s->arg[140] = p->lift_boom.origin_rotation;
+  s->arg[141] = p->lift_boom.origin_translation;
+  s->res[66] = s->buffers.lift_boom.F_r;
+  s->res[67] = &s->buffers.lift_boom.tau_r;
+  s->res[68] = s->buffers.lift_boom.to_parent;
   /* backward kernel of column_backward */
-  s->arg[114] = s->buffers.column.joint_rotation;
-  s->arg[115] = s->buffers.column.F_star_r;
-  s->arg[116] = s->buffers.column.child_sum;
-  s->arg[117] = p->column.origin_rotation;
-  s->arg[118] = p->column.origin_translation;
-  s->res[45] = s->buffers.column.F_r;
-  s->res[46] = &s->buffers.column.tau_r;
-  s->res[47] = s->buffers.column.to_parent;
+  s->arg[142] = s->buffers.column.joint_rotation;
+  s->arg[143] = s->buffers.column.F_star_r;
+  s->arg[144] = s->buffers.column.child_sum;
+  s->arg[145] = p->column.origin_rotation;
+  s->arg[146] = p->column.origin_translation;
+  s->res[69] = s->buffers.column.F_r;
+  s->res[70] = &s->buffers.column.tau_r;
+  s->res[71] = s->buffers.column.to_parent;
+  /* control+adapt_friction kernel of slew_actuator_control_adapting */
+  s->arg[147] = &s->glue.sensors.q_slew;
+  s->arg[148] = &s->glue.sensors.dq_slew;
+  s->arg[149] = &s->buffers.references.dq_r_slew;
+  s->arg[150] = &s->buffers.references.ddq_r_slew;
+  s->arg[151] = &s->buffers.column.tau_r;
+  s->arg[152] = &s->glue.sensors.p_a_slew_actuator;
+  s->arg[153] = &s->glue.sensors.p_b_slew_actuator;
+  s->arg[154] = &s->glue.sensors.p_s;
+  s->arg[155] = &s->glue.sensors.p_t;
+  s->arg[156] = &s->primed;
+  s->arg[157] = &s->slew_actuator.f_pr_previous;
+  s->arg[158] = &s->slew_actuator.df_pr_previous;
+  s->arg[159] = &p->slew_actuator.gear_ratio;
+  s->arg[160] = &p->slew_actuator.rack_mass;
+  s->arg[161] = &p->slew_actuator.rack_velocity_gain;
+  s->arg[162] = &p->slew_actuator.area_a;
+  s->arg[163] = &p->slew_actuator.area_b;
+  s->arg[164] = &p->slew_actuator.stroke;
+  s->arg[165] = &p->slew_actuator.dead_volume_a;
+  s->arg[166] = &p->slew_actuator.dead_volume_b;
+  s->arg[167] = p->slew_actuator.valve_coefficients;
+  s->arg[168] = &p->slew_actuator.force_gain;
+  s->arg[169] = &p->slew_actuator.velocity_gain;
+  s->arg[170] = &p->slew_actuator.friction_smoothing;
+  s->arg[171] = s->slew_actuator.friction_hat;
+  s->arg[172] = &p->slew_actuator.friction_adapt;
+  s->arg[173] = p->slew_actuator.friction_rate_dt;
+  s->arg[174] = p->slew_actuator.friction_lower;
+  s->arg[175] = p->slew_actuator.friction_upper;
+  s->arg[177] = &p->slew_actuator.cylinder_adapt;
+  s->arg[178] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[179] = p->slew_actuator.cylinder_lower;
+  s->arg[180] = p->slew_actuator.cylinder_upper;
+  s->arg[181] = &p->slew_actuator.sample_time;
+  s->arg[182] = &p->slew_actuator.derivative_filter;
+  s->arg[183] = &p->slew_actuator.pressure_margin;
+  s->arg[184] = &p->slew_actuator.stroke_margin;
+  s->res[72] = &s->buffers.slew_actuator.u;
+  s->res[73] = &s->buffers.slew_actuator.f_pr;
+  s->res[74] = &s->buffers.slew_actuator.f_p;
+  s->res[75] = &s->buffers.slew_actuator.x;
+  s->res[76] = &s->buffers.slew_actuator.dx_r;
+  s->res[77] = s->buffers.slew_actuator.flags;
+  s->res[78] = &s->buffers.slew_actuator.f_pr_next;
+  s->res[79] = &s->buffers.slew_actuator.df_pr_next;
+  s->res[80] = s->buffers.slew_actuator.s_friction;
+  s->res[81] = s->buffers.slew_actuator.s_cylinder;
+  s->res[82] = s->buffers.slew_actuator.friction_next;
   /* control kernel of slew_actuator_control */
-  s->arg[119] = &s->glue.sensors.q_slew;
-  s->arg[120] = &s->glue.sensors.dq_slew;
-  s->arg[121] = &s->buffers.references.dq_r_slew;
-  s->arg[122] = &s->buffers.references.ddq_r_slew;
-  s->arg[123] = &s->buffers.column.tau_r;
-  s->arg[124] = &s->glue.sensors.p_a_slew_actuator;
-  s->arg[125] = &s->glue.sensors.p_b_slew_actuator;
-  s->arg[126] = &s->glue.sensors.p_s;
-  s->arg[127] = &s->glue.sensors.p_t;
-  s->arg[128] = &s->primed;
-  s->arg[129] = &s->slew_actuator.f_pr_previous;
-  s->arg[130] = &s->slew_actuator.df_pr_previous;
-  s->arg[131] = &p->slew_actuator.gear_ratio;
-  s->arg[132] = &p->slew_actuator.rack_mass;
-  s->arg[133] = &p->slew_actuator.rack_velocity_gain;
-  s->arg[134] = &p->slew_actuator.area_a;
-  s->arg[135] = &p->slew_actuator.area_b;
-  s->arg[136] = &p->slew_actuator.stroke;
-  s->arg[137] = &p->slew_actuator.dead_volume_a;
-  s->arg[138] = &p->slew_actuator.dead_volume_b;
-  s->arg[139] = p->slew_actuator.valve_coefficients;
-  s->arg[140] = &p->slew_actuator.force_gain;
-  s->arg[141] = &p->slew_actuator.velocity_gain;
-  s->arg[142] = &p->slew_actuator.friction_smoothing;
-  s->arg[144] = &p->slew_actuator.friction_adapt;
-  s->arg[145] = p->slew_actuator.friction_rate_dt;
-  s->arg[146] = p->slew_actuator.friction_lower;
-  s->arg[147] = p->slew_actuator.friction_upper;
-  s->arg[149] = &p->slew_actuator.cylinder_adapt;
-  s->arg[150] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[151] = p->slew_actuator.cylinder_lower;
-  s->arg[152] = p->slew_actuator.cylinder_upper;
-  s->arg[153] = &p->slew_actuator.sample_time;
-  s->arg[154] = &p->slew_actuator.derivative_filter;
-  s->arg[155] = &p->slew_actuator.pressure_margin;
-  s->arg[156] = &p->slew_actuator.stroke_margin;
-  s->res[48] = &s->buffers.slew_actuator.u;
-  s->res[49] = &s->buffers.slew_actuator.f_pr;
-  s->res[50] = &s->buffers.slew_actuator.f_p;
-  s->res[51] = &s->buffers.slew_actuator.x;
-  s->res[52] = &s->buffers.slew_actuator.dx_r;
-  s->res[53] = s->buffers.slew_actuator.flags;
-  s->res[54] = &s->buffers.slew_actuator.f_pr_next;
-  s->res[55] = &s->buffers.slew_actuator.df_pr_next;
-  s->res[56] = s->buffers.slew_actuator.s_friction;
-  s->res[57] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[185] = &s->glue.sensors.q_slew;
+  s->arg[186] = &s->glue.sensors.dq_slew;
+  s->arg[187] = &s->buffers.references.dq_r_slew;
+  s->arg[188] = &s->buffers.references.ddq_r_slew;
+  s->arg[189] = &s->buffers.column.tau_r;
+  s->arg[190] = &s->glue.sensors.p_a_slew_actuator;
+  s->arg[191] = &s->glue.sensors.p_b_slew_actuator;
+  s->arg[192] = &s->glue.sensors.p_s;
+  s->arg[193] = &s->glue.sensors.p_t;
+  s->arg[194] = &s->primed;
+  s->arg[195] = &s->slew_actuator.f_pr_previous;
+  s->arg[196] = &s->slew_actuator.df_pr_previous;
+  s->arg[197] = &p->slew_actuator.gear_ratio;
+  s->arg[198] = &p->slew_actuator.rack_mass;
+  s->arg[199] = &p->slew_actuator.rack_velocity_gain;
+  s->arg[200] = &p->slew_actuator.area_a;
+  s->arg[201] = &p->slew_actuator.area_b;
+  s->arg[202] = &p->slew_actuator.stroke;
+  s->arg[203] = &p->slew_actuator.dead_volume_a;
+  s->arg[204] = &p->slew_actuator.dead_volume_b;
+  s->arg[205] = p->slew_actuator.valve_coefficients;
+  s->arg[206] = &p->slew_actuator.force_gain;
+  s->arg[207] = &p->slew_actuator.velocity_gain;
+  s->arg[208] = &p->slew_actuator.friction_smoothing;
+  s->arg[209] = p->slew_actuator.friction;
+  s->arg[210] = &p->slew_actuator.friction_adapt;
+  s->arg[211] = p->slew_actuator.friction_rate_dt;
+  s->arg[212] = p->slew_actuator.friction_lower;
+  s->arg[213] = p->slew_actuator.friction_upper;
+  s->arg[215] = &p->slew_actuator.cylinder_adapt;
+  s->arg[216] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[217] = p->slew_actuator.cylinder_lower;
+  s->arg[218] = p->slew_actuator.cylinder_upper;
+  s->arg[219] = &p->slew_actuator.sample_time;
+  s->arg[220] = &p->slew_actuator.derivative_filter;
+  s->arg[221] = &p->slew_actuator.pressure_margin;
+  s->arg[222] = &p->slew_actuator.stroke_margin;
+  s->res[83] = &s->buffers.slew_actuator.u;
+  s->res[84] = &s->buffers.slew_actuator.f_pr;
+  s->res[85] = &s->buffers.slew_actuator.f_p;
+  s->res[86] = &s->buffers.slew_actuator.x;
+  s->res[87] = &s->buffers.slew_actuator.dx_r;
+  s->res[88] = s->buffers.slew_actuator.flags;
+  s->res[89] = &s->buffers.slew_actuator.f_pr_next;
+  s->res[90] = &s->buffers.slew_actuator.df_pr_next;
+  s->res[91] = s->buffers.slew_actuator.s_friction;
+  s->res[92] = s->buffers.slew_actuator.s_cylinder;
+  /* control+adapt_friction kernel of lift_cylinder_control_adapting */
+  s->arg[223] = &s->glue.sensors.q_lift;
+  s->arg[224] = &s->glue.sensors.dq_lift;
+  s->arg[225] = &s->buffers.references.dq_r_lift;
+  s->arg[226] = &s->buffers.references.ddq_r_lift;
+  s->arg[227] = &s->buffers.lift_boom.tau_r;
+  s->arg[228] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[229] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[230] = &s->glue.sensors.p_s;
+  s->arg[231] = &s->glue.sensors.p_t;
+  s->arg[232] = &s->primed;
+  s->arg[233] = &s->lift_cylinder.f_pr_previous;
+  s->arg[234] = &s->lift_cylinder.df_pr_previous;
+  s->arg[235] = &p->lift_cylinder.mount_a;
+  s->arg[236] = &p->lift_cylinder.mount_b;
+  s->arg[237] = &p->lift_cylinder.mount_phi0;
+  s->arg[238] = &p->lift_cylinder.closed_length;
+  s->arg[239] = &p->lift_cylinder.jacobian_sign;
+  s->arg[240] = &p->lift_cylinder.jacobian_min;
+  s->arg[241] = &p->lift_cylinder.area_a;
+  s->arg[242] = &p->lift_cylinder.area_b;
+  s->arg[243] = &p->lift_cylinder.stroke;
+  s->arg[244] = &p->lift_cylinder.dead_volume_a;
+  s->arg[245] = &p->lift_cylinder.dead_volume_b;
+  s->arg[246] = p->lift_cylinder.valve_coefficients;
+  s->arg[247] = &p->lift_cylinder.force_gain;
+  s->arg[248] = &p->lift_cylinder.velocity_gain;
+  s->arg[249] = &p->lift_cylinder.friction_smoothing;
+  s->arg[250] = s->lift_cylinder.friction_hat;
+  s->arg[251] = &p->lift_cylinder.friction_adapt;
+  s->arg[252] = p->lift_cylinder.friction_rate_dt;
+  s->arg[253] = p->lift_cylinder.friction_lower;
+  s->arg[254] = p->lift_cylinder.friction_upper;
+  s->arg[256] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[257] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[258] = p->lift_cylinder.cylinder_lower;
+  s->arg[259] = p->lift_cylinder.cylinder_upper;
+  s->arg[260] = &p->lift_cylinder.sample_time;
+  s->arg[261] = &p->lift_cylinder.derivative_filter;
+  s->arg[262] = &p->lift_cylinder.pressure_margin;
+  s->arg[263] = &p->lift_cylinder.stroke_margin;
+  s->res[93] = &s->buffers.lift_cylinder.u;
+  s->res[94] = &s->buffers.lift_cylinder.f_pr;
+  s->res[95] = &s->buffers.lift_cylinder.f_p;
+  s->res[96] = &s->buffers.lift_cylinder.x;
+  s->res[97] = &s->buffers.lift_cylinder.dx_r;
+  s->res[98] = s->buffers.lift_cylinder.flags;
+  s->res[99] = &s->buffers.lift_cylinder.f_pr_next;
+  s->res[100] = &s->buffers.lift_cylinder.df_pr_next;
+  s->res[101] = s->buffers.lift_cylinder.s_friction;
+  s->res[102] = s->buffers.lift_cylinder.s_cylinder;
+  s->res[103] = s->buffers.lift_cylinder.friction_next;
   /* control kernel of lift_cylinder_control */
-  s->arg[157] = &s->glue.sensors.q_lift;
-  s->arg[158] = &s->glue.sensors.dq_lift;
-  s->arg[159] = &s->buffers.references.dq_r_lift;
-  s->arg[160] = &s->buffers.references.ddq_r_lift;
-  s->arg[161] = &s->buffers.lift_boom.tau_r;
-  s->arg[162] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[163] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[164] = &s->glue.sensors.p_s;
-  s->arg[165] = &s->glue.sensors.p_t;
-  s->arg[166] = &s->primed;
-  s->arg[167] = &s->lift_cylinder.f_pr_previous;
-  s->arg[168] = &s->lift_cylinder.df_pr_previous;
-  s->arg[169] = &p->lift_cylinder.mount_a;
-  s->arg[170] = &p->lift_cylinder.mount_b;
-  s->arg[171] = &p->lift_cylinder.mount_phi0;
-  s->arg[172] = &p->lift_cylinder.closed_length;
-  s->arg[173] = &p->lift_cylinder.jacobian_sign;
-  s->arg[174] = &p->lift_cylinder.jacobian_min;
-  s->arg[175] = &p->lift_cylinder.area_a;
-  s->arg[176] = &p->lift_cylinder.area_b;
-  s->arg[177] = &p->lift_cylinder.stroke;
-  s->arg[178] = &p->lift_cylinder.dead_volume_a;
-  s->arg[179] = &p->lift_cylinder.dead_volume_b;
-  s->arg[180] = p->lift_cylinder.valve_coefficients;
-  s->arg[181] = &p->lift_cylinder.force_gain;
-  s->arg[182] = &p->lift_cylinder.velocity_gain;
-  s->arg[183] = &p->lift_cylinder.friction_smoothing;
-  s->arg[185] = &p->lift_cylinder.friction_adapt;
-  s->arg[186] = p->lift_cylinder.friction_rate_dt;
-  s->arg[187] = p->lift_cylinder.friction_lower;
-  s->arg[188] = p->lift_cylinder.friction_upper;
-  s->arg[190] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[191] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[192] = p->lift_cylinder.cylinder_lower;
-  s->arg[193] = p->lift_cylinder.cylinder_upper;
-  s->arg[194] = &p->lift_cylinder.sample_time;
-  s->arg[195] = &p->lift_cylinder.derivative_filter;
-  s->arg[196] = &p->lift_cylinder.pressure_margin;
-  s->arg[197] = &p->lift_cylinder.stroke_margin;
-  s->res[58] = &s->buffers.lift_cylinder.u;
-  s->res[59] = &s->buffers.lift_cylinder.f_pr;
-  s->res[60] = &s->buffers.lift_cylinder.f_p;
-  s->res[61] = &s->buffers.lift_cylinder.x;
-  s->res[62] = &s->buffers.lift_cylinder.dx_r;
-  s->res[63] = s->buffers.lift_cylinder.flags;
-  s->res[64] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[65] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[66] = s->buffers.lift_cylinder.s_friction;
-  s->res[67] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[264] = &s->glue.sensors.q_lift;
+  s->arg[265] = &s->glue.sensors.dq_lift;
+  s->arg[266] = &s->buffers.references.dq_r_lift;
+  s->arg[267] = &s->buffers.references.ddq_r_lift;
+  s->arg[268] = &s->buffers.lift_boom.tau_r;
+  s->arg[269] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[270] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[271] = &s->glue.sensors.p_s;
+  s->arg[272] = &s->glue.sensors.p_t;
+  s->arg[273] = &s->primed;
+  s->arg[274] = &s->lift_cylinder.f_pr_previous;
+  s->arg[275] = &s->lift_cylinder.df_pr_previous;
+  s->arg[276] = &p->lift_cylinder.mount_a;
+  s->arg[277] = &p->lift_cylinder.mount_b;
+  s->arg[278] = &p->lift_cylinder.mount_phi0;
+  s->arg[279] = &p->lift_cylinder.closed_length;
+  s->arg[280] = &p->lift_cylinder.jacobian_sign;
+  s->arg[281] = &p->lift_cylinder.jacobian_min;
+  s->arg[282] = &p->lift_cylinder.area_a;
+  s->arg[283] = &p->lift_cylinder.area_b;
+  s->arg[284] = &p->lift_cylinder.stroke;
+  s->arg[285] = &p->lift_cylinder.dead_volume_a;
+  s->arg[286] = &p->lift_cylinder.dead_volume_b;
+  s->arg[287] = p->lift_cylinder.valve_coefficients;
+  s->arg[288] = &p->lift_cylinder.force_gain;
+  s->arg[289] = &p->lift_cylinder.velocity_gain;
+  s->arg[290] = &p->lift_cylinder.friction_smoothing;
+  s->arg[291] = p->lift_cylinder.friction;
+  s->arg[292] = &p->lift_cylinder.friction_adapt;
+  s->arg[293] = p->lift_cylinder.friction_rate_dt;
+  s->arg[294] = p->lift_cylinder.friction_lower;
+  s->arg[295] = p->lift_cylinder.friction_upper;
+  s->arg[297] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[298] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[299] = p->lift_cylinder.cylinder_lower;
+  s->arg[300] = p->lift_cylinder.cylinder_upper;
+  s->arg[301] = &p->lift_cylinder.sample_time;
+  s->arg[302] = &p->lift_cylinder.derivative_filter;
+  s->arg[303] = &p->lift_cylinder.pressure_margin;
+  s->arg[304] = &p->lift_cylinder.stroke_margin;
+  s->res[104] = &s->buffers.lift_cylinder.u;
+  s->res[105] = &s->buffers.lift_cylinder.f_pr;
+  s->res[106] = &s->buffers.lift_cylinder.f_p;
+  s->res[107] = &s->buffers.lift_cylinder.x;
+  s->res[108] = &s->buffers.lift_cylinder.dx_r;
+  s->res[109] = s->buffers.lift_cylinder.flags;
+  s->res[110] = &s->buffers.lift_cylinder.f_pr_next;
+  s->res[111] = &s->buffers.lift_cylinder.df_pr_next;
+  s->res[112] = s->buffers.lift_cylinder.s_friction;
+  s->res[113] = s->buffers.lift_cylinder.s_cylinder;
+  /* control+adapt_friction kernel of tilt_cylinder_control_adapting, running lift_cylinder_control_adapting's code (identical C) */
+  s->arg[305] = &s->glue.sensors.q_tilt;
+  s->arg[306] = &s->glue.sensors.dq_tilt;
+  s->arg[307] = &s->buffers.references.dq_r_tilt;
+  s->arg[308] = &s->buffers.references.ddq_r_tilt;
+  s->arg[309] = &s->buffers.tilt_boom.tau_r;
+  s->arg[310] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[311] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[312] = &s->glue.sensors.p_s;
+  s->arg[313] = &s->glue.sensors.p_t;
+  s->arg[314] = &s->primed;
+  s->arg[315] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[316] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[317] = &p->tilt_cylinder.mount_a;
+  s->arg[318] = &p->tilt_cylinder.mount_b;
+  s->arg[319] = &p->tilt_cylinder.mount_phi0;
+  s->arg[320] = &p->tilt_cylinder.closed_length;
+  s->arg[321] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[322] = &p->tilt_cylinder.jacobian_min;
+  s->arg[323] = &p->tilt_cylinder.area_a;
+  s->arg[324] = &p->tilt_cylinder.area_b;
+  s->arg[325] = &p->tilt_cylinder.stroke;
+  s->arg[326] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[327] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[328] = p->tilt_cylinder.valve_coefficients;
+  s->arg[329] = &p->tilt_cylinder.force_gain;
+  s->arg[330] = &p->tilt_cylinder.velocity_gain;
+  s->arg[331] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[332] = s->tilt_cylinder.friction_hat;
+  s->arg[333] = &p->tilt_cylinder.friction_adapt;
+  s->arg[334] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[335] = p->tilt_cylinder.friction_lower;
+  s->arg[336] = p->tilt_cylinder.friction_upper;
+  s->arg[338] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[339] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[340] = p->tilt_cylinder.cylinder_lower;
+  s->arg[341] = p->tilt_cylinder.cylinder_upper;
+  s->arg[342] = &p->tilt_cylinder.sample_time;
+  s->arg[343] = &p->tilt_cylinder.derivative_filter;
+  s->arg[344] = &p->tilt_cylinder.pressure_margin;
+  s->arg[345] = &p->tilt_cylinder.stroke_margin;
+  s->res[114] = &s->buffers.tilt_cylinder.u;
+  s->res[115] = &s->buffers.tilt_cylinder.f_pr;
+  s->res[116] = &s->buffers.tilt_cylinder.f_p;
+  s->res[117] = &s->buffers.tilt_cylinder.x;
+  s->res[118] = &s->buffers.tilt_cylinder.dx_r;
+  s->res[119] = s->buffers.tilt_cylinder.flags;
+  s->res[120] = &s->buffers.tilt_cylinder.f_pr_next;
+  s->res[121] = &s->buffers.tilt_cylinder.df_pr_next;
+  s->res[122] = s->buffers.tilt_cylinder.s_friction;
+  s->res[123] = s->buffers.tilt_cylinder.s_cylinder;
+  s->res[124] = s->buffers.tilt_cylinder.friction_next;
   /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[198] = &s->glue.sensors.q_tilt;
-  s->arg[199] = &s->glue.sensors.dq_tilt;
-  s->arg[200] = &s->buffers.references.dq_r_tilt;
-  s->arg[201] = &s->buffers.references.ddq_r_tilt;
-  s->arg[202] = &s->buffers.tilt_boom.tau_r;
-  s->arg[203] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[204] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[205] = &s->glue.sensors.p_s;
-  s->arg[206] = &s->glue.sensors.p_t;
-  s->arg[207] = &s->primed;
-  s->arg[208] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[209] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[210] = &p->tilt_cylinder.mount_a;
-  s->arg[211] = &p->tilt_cylinder.mount_b;
-  s->arg[212] = &p->tilt_cylinder.mount_phi0;
-  s->arg[213] = &p->tilt_cylinder.closed_length;
-  s->arg[214] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[215] = &p->tilt_cylinder.jacobian_min;
-  s->arg[216] = &p->tilt_cylinder.area_a;
-  s->arg[217] = &p->tilt_cylinder.area_b;
-  s->arg[218] = &p->tilt_cylinder.stroke;
-  s->arg[219] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[220] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[221] = p->tilt_cylinder.valve_coefficients;
-  s->arg[222] = &p->tilt_cylinder.force_gain;
-  s->arg[223] = &p->tilt_cylinder.velocity_gain;
-  s->arg[224] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[226] = &p->tilt_cylinder.friction_adapt;
-  s->arg[227] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[228] = p->tilt_cylinder.friction_lower;
-  s->arg[229] = p->tilt_cylinder.friction_upper;
-  s->arg[231] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[232] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[233] = p->tilt_cylinder.cylinder_lower;
-  s->arg[234] = p->tilt_cylinder.cylinder_upper;
-  s->arg[235] = &p->tilt_cylinder.sample_time;
-  s->arg[236] = &p->tilt_cylinder.derivative_filter;
-  s->arg[237] = &p->tilt_cylinder.pressure_margin;
-  s->arg[238] = &p->tilt_cylinder.stroke_margin;
-  s->res[68] = &s->buffers.tilt_cylinder.u;
-  s->res[69] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[70] = &s->buffers.tilt_cylinder.f_p;
-  s->res[71] = &s->buffers.tilt_cylinder.x;
-  s->res[72] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[73] = s->buffers.tilt_cylinder.flags;
-  s->res[74] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[75] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[76] = s->buffers.tilt_cylinder.s_friction;
-  s->res[77] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[346] = &s->glue.sensors.q_tilt;
+  s->arg[347] = &s->glue.sensors.dq_tilt;
+  s->arg[348] = &s->buffers.references.dq_r_tilt;
+  s->arg[349] = &s->buffers.references.ddq_r_tilt;
+  s->arg[350] = &s->buffers.tilt_boom.tau_r;
+  s->arg[351] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[352] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[353] = &s->glue.sensors.p_s;
+  s->arg[354] = &s->glue.sensors.p_t;
+  s->arg[355] = &s->primed;
+  s->arg[356] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[357] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[358] = &p->tilt_cylinder.mount_a;
+  s->arg[359] = &p->tilt_cylinder.mount_b;
+  s->arg[360] = &p->tilt_cylinder.mount_phi0;
+  s->arg[361] = &p->tilt_cylinder.closed_length;
+  s->arg[362] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[363] = &p->tilt_cylinder.jacobian_min;
+  s->arg[364] = &p->tilt_cylinder.area_a;
+  s->arg[365] = &p->tilt_cylinder.area_b;
+  s->arg[366] = &p->tilt_cylinder.stroke;
+  s->arg[367] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[368] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[369] = p->tilt_cylinder.valve_coefficients;
+  s->arg[370] = &p->tilt_cylinder.force_gain;
+  s->arg[371] = &p->tilt_cylinder.velocity_gain;
+  s->arg[372] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[373] = p->tilt_cylinder.friction;
+  s->arg[374] = &p->tilt_cylinder.friction_adapt;
+  s->arg[375] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[376] = p->tilt_cylinder.friction_lower;
+  s->arg[377] = p->tilt_cylinder.friction_upper;
+  s->arg[379] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[380] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[381] = p->tilt_cylinder.cylinder_lower;
+  s->arg[382] = p->tilt_cylinder.cylinder_upper;
+  s->arg[383] = &p->tilt_cylinder.sample_time;
+  s->arg[384] = &p->tilt_cylinder.derivative_filter;
+  s->arg[385] = &p->tilt_cylinder.pressure_margin;
+  s->arg[386] = &p->tilt_cylinder.stroke_margin;
+  s->res[125] = &s->buffers.tilt_cylinder.u;
+  s->res[126] = &s->buffers.tilt_cylinder.f_pr;
+  s->res[127] = &s->buffers.tilt_cylinder.f_p;
+  s->res[128] = &s->buffers.tilt_cylinder.x;
+  s->res[129] = &s->buffers.tilt_cylinder.dx_r;
+  s->res[130] = s->buffers.tilt_cylinder.flags;
+  s->res[131] = &s->buffers.tilt_cylinder.f_pr_next;
+  s->res[132] = &s->buffers.tilt_cylinder.df_pr_next;
+  s->res[133] = s->buffers.tilt_cylinder.s_friction;
+  s->res[134] = s->buffers.tilt_cylinder.s_cylinder;
+  /* control+adapt_friction kernel of extension_cylinder_control_adapting */
+  s->arg[387] = &s->glue.sensors.q_telescope;
+  s->arg[388] = &s->glue.sensors.dq_telescope;
+  s->arg[389] = &s->buffers.references.dq_r_telescope;
+  s->arg[390] = &s->buffers.references.ddq_r_telescope;
+  s->arg[391] = &s->buffers.extension.tau_r;
+  s->arg[392] = &s->glue.sensors.p_a_extension_cylinder;
+  s->arg[393] = &s->glue.sensors.p_b_extension_cylinder;
+  s->arg[394] = &s->glue.sensors.p_s;
+  s->arg[395] = &s->glue.sensors.p_t;
+  s->arg[396] = &s->primed;
+  s->arg[397] = &s->extension_cylinder.f_pr_previous;
+  s->arg[398] = &s->extension_cylinder.df_pr_previous;
+  s->arg[399] = &p->extension_cylinder.offset;
+  s->arg[400] = &p->extension_cylinder.area_a;
+  s->arg[401] = &p->extension_cylinder.area_b;
+  s->arg[402] = &p->extension_cylinder.stroke;
+  s->arg[403] = &p->extension_cylinder.dead_volume_a;
+  s->arg[404] = &p->extension_cylinder.dead_volume_b;
+  s->arg[405] = p->extension_cylinder.valve_coefficients;
+  s->arg[406] = &p->extension_cylinder.force_gain;
+  s->arg[407] = &p->extension_cylinder.velocity_gain;
+  s->arg[408] = &p->extension_cylinder.friction_smoothing;
+  s->arg[409] = s->extension_cylinder.friction_hat;
+  s->arg[410] = &p->extension_cylinder.friction_adapt;
+  s->arg[411] = p->extension_cylinder.friction_rate_dt;
+  s->arg[412] = p->extension_cylinder.friction_lower;
+  s->arg[413] = p->extension_cylinder.friction_upper;
+  s->arg[415] = &p->extension_cylinder.cylinder_adapt;
+  s->arg[416] = p->extension_cylinder.cylinder_rate_dt;
+  s->arg[417] = p->extension_cylinder.cylinder_lower;
+  s->arg[418] = p->extension_cylinder.cylinder_upper;
+  s->arg[419] = &p->extension_cylinder.sample_time;
+  s->arg[420] = &p->extension_cylinder.derivative_filter;
+  s->arg[421] = &p->extension_cylinder.pressure_margin;
+  s->arg[422] = &p->extension_cylinder.stroke_margin;
+  s->res[135] = &s->buffers.extension_cylinder.u;
+  s->res[136] = &s->buffers.extension_cylinder.f_pr;
+  s->res[137] = &s->buffers.extension_cylinder.f_p;
+  s->res[138] = &s->buffers.extension_cylinder.x;
+  s->res[139] = &s->buffers.extension_cylinder.dx_r;
+  s->res[140] = s->buffers.extension_cylinder.flags;
+  s->res[141] = &s->buffers.extension_cylinder.f_pr_next;
+  s->res[142] = &s->buffers.extension_cylinder.df_pr_next;
+  s->res[143] = s->buffers.extension_cylinder.s_friction;
+  s->res[144] = s->buffers.extension_cylinder.s_cylinder;
+  s->res[145] = s->buffers.extension_cylinder.friction_next;
   /* control kernel of extension_cylinder_control */
-  s->arg[239] = &s->glue.sensors.q_telescope;
-  s->arg[240] = &s->glue.sensors.dq_telescope;
-  s->arg[241] = &s->buffers.references.dq_r_telescope;
-  s->arg[242] = &s->buffers.references.ddq_r_telescope;
-  s->arg[243] = &s->buffers.extension.tau_r;
-  s->arg[244] = &s->glue.sensors.p_a_extension_cylinder;
-  s->arg[245] = &s->glue.sensors.p_b_extension_cylinder;
-  s->arg[246] = &s->glue.sensors.p_s;
-  s->arg[247] = &s->glue.sensors.p_t;
-  s->arg[248] = &s->primed;
-  s->arg[249] = &s->extension_cylinder.f_pr_previous;
-  s->arg[250] = &s->extension_cylinder.df_pr_previous;
-  s->arg[251] = &p->extension_cylinder.offset;
-  s->arg[252] = &p->extension_cylinder.area_a;
-  s->arg[253] = &p->extension_cylinder.area_b;
-  s->arg[254] = &p->extension_cylinder.stroke;
-  s->arg[255] = &p->extension_cylinder.dead_volume_a;
-  s->arg[256] = &p->extension_cylinder.dead_volume_b;
-  s->arg[257] = p->extension_cylinder.valve_coefficients;
-  s->arg[258] = &p->extension_cylinder.force_gain;
-  s->arg[259] = &p->extension_cylinder.velocity_gain;
-  s->arg[260] = &p->extension_cylinder.friction_smoothing;
-  s->arg[262] = &p->extension_cylinder.friction_adapt;
-  s->arg[263] = p->extension_cylinder.friction_rate_dt;
-  s->arg[264] = p->extension_cylinder.friction_lower;
-  s->arg[265] = p->extension_cylinder.friction_upper;
-  s->arg[267] = &p->extension_cylinder.cylinder_adapt;
-  s->arg[268] = p->extension_cylinder.cylinder_rate_dt;
-  s->arg[269] = p->extension_cylinder.cylinder_lower;
-  s->arg[270] = p->extension_cylinder.cylinder_upper;
-  s->arg[271] = &p->extension_cylinder.sample_time;
-  s->arg[272] = &p->extension_cylinder.derivative_filter;
-  s->arg[273] = &p->extension_cylinder.pressure_margin;
-  s->arg[274] = &p->extension_cylinder.stroke_margin;
-  s->res[78] = &s->buffers.extension_cylinder.u;
-  s->res[79] = &s->buffers.extension_cylinder.f_pr;
-  s->res[80] = &s->buffers.extension_cylinder.f_p;
-  s->res[81] = &s->buffers.extension_cylinder.x;
-  s->res[82] = &s->buffers.extension_cylinder.dx_r;
-  s->res[83] = s->buffers.extension_cylinder.flags;
-  s->res[84] = &s->buffers.extension_cylinder.f_pr_next;
-  s->res[85] = &s->buffers.extension_cylinder.df_pr_next;
-  s->res[86] = s->buffers.extension_cylinder.s_friction;
-  s->res[87] = s->buffers.extension_cylinder.s_cylinder;
-  /* adapt_friction kernel of slew_actuator_adapt_friction */
-  s->arg[276] = s->buffers.slew_actuator.s_friction;
-  s->arg[277] = p->slew_actuator.friction_rate_dt;
-  s->arg[278] = p->slew_actuator.friction_lower;
-  s->arg[279] = p->slew_actuator.friction_upper;
-  s->res[88] = s->buffers.slew_actuator.friction_next;
+  s->arg[423] = &s->glue.sensors.q_telescope;
+  s->arg[424] = &s->glue.sensors.dq_telescope;
+  s->arg[425] = &s->buffers.references.dq_r_telescope;
+  s->arg[426] = &s->buffers.references.ddq_r_telescope;
+  s->arg[427] = &s->buffers.extension.tau_r;
+  s->arg[428] = &s->glue.sensors.p_a_extension_cylinder;
+  s->arg[429] = &s->glue.sensors.p_b_extension_cylinder;
+  s->arg[430] = &s->glue.sensors.p_s;
+  s->arg[431] = &s->glue.sensors.p_t;
+  s->arg[432] = &s->primed;
+  s->arg[433] = &s->extension_cylinder.f_pr_previous;
+  s->arg[434] = &s->extension_cylinder.df_pr_previous;
+  s->arg[435] = &p->extension_cylinder.offset;
+  s->arg[436] = &p->extension_cylinder.area_a;
+  s->arg[437] = &p->extension_cylinder.area_b;
+  s->arg[438] = &p->extension_cylinder.stroke;
+  s->arg[439] = &p->extension_cylinder.dead_volume_a;
+  s->arg[440] = &p->extension_cylinder.dead_volume_b;
+  s->arg[441] = p->extension_cylinder.valve_coefficients;
+  s->arg[442] = &p->extension_cylinder.force_gain;
+  s->arg[443] = &p->extension_cylinder.velocity_gain;
+  s->arg[444] = &p->extension_cylinder.friction_smoothing;
+  s->arg[445] = p->extension_cylinder.friction;
+  s->arg[446] = &p->extension_cylinder.friction_adapt;
+  s->arg[447] = p->extension_cylinder.friction_rate_dt;
+  s->arg[448] = p->extension_cylinder.friction_lower;
+  s->arg[449] = p->extension_cylinder.friction_upper;
+  s->arg[451] = &p->extension_cylinder.cylinder_adapt;
+  s->arg[452] = p->extension_cylinder.cylinder_rate_dt;
+  s->arg[453] = p->extension_cylinder.cylinder_lower;
+  s->arg[454] = p->extension_cylinder.cylinder_upper;
+  s->arg[455] = &p->extension_cylinder.sample_time;
+  s->arg[456] = &p->extension_cylinder.derivative_filter;
+  s->arg[457] = &p->extension_cylinder.pressure_margin;
+  s->arg[458] = &p->extension_cylinder.stroke_margin;
+  s->res[146] = &s->buffers.extension_cylinder.u;
+  s->res[147] = &s->buffers.extension_cylinder.f_pr;
+  s->res[148] = &s->buffers.extension_cylinder.f_p;
+  s->res[149] = &s->buffers.extension_cylinder.x;
+  s->res[150] = &s->buffers.extension_cylinder.dx_r;
+  s->res[151] = s->buffers.extension_cylinder.flags;
+  s->res[152] = &s->buffers.extension_cylinder.f_pr_next;
+  s->res[153] = &s->buffers.extension_cylinder.df_pr_next;
+  s->res[154] = s->buffers.extension_cylinder.s_friction;
+  s->res[155] = s->buffers.extension_cylinder.s_cylinder;
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  s->arg[281] = s->buffers.slew_actuator.s_cylinder;
-  s->arg[282] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[283] = p->slew_actuator.cylinder_lower;
-  s->arg[284] = p->slew_actuator.cylinder_upper;
-  s->res[89] = s->buffers.slew_actuator.cylinder_next;
-  /* adapt_friction kernel of lift_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[286] = s->buffers.lift_cylinder.s_friction;
-  s->arg[287] = p->lift_cylinder.friction_rate_dt;
-  s->arg[288] = p->lift_cylinder.friction_lower;
-  s->arg[289] = p->lift_cylinder.friction_upper;
-  s->res[90] = s->buffers.lift_cylinder.friction_next;
+  s->arg[460] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[461] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[462] = p->slew_actuator.cylinder_lower;
+  s->arg[463] = p->slew_actuator.cylinder_upper;
+  s->res[156] = s->buffers.slew_actuator.cylinder_next;
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[291] = s->buffers.lift_cylinder.s_cylinder;
-  s->arg[292] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[293] = p->lift_cylinder.cylinder_lower;
-  s->arg[294] = p->lift_cylinder.cylinder_upper;
-  s->res[91] = s->buffers.lift_cylinder.cylinder_next;
-  /* adapt_friction kernel of tilt_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[296] = s->buffers.tilt_cylinder.s_friction;
-  s->arg[297] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[298] = p->tilt_cylinder.friction_lower;
-  s->arg[299] = p->tilt_cylinder.friction_upper;
-  s->res[92] = s->buffers.tilt_cylinder.friction_next;
+  s->arg[465] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[466] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[467] = p->lift_cylinder.cylinder_lower;
+  s->arg[468] = p->lift_cylinder.cylinder_upper;
+  s->res[157] = s->buffers.lift_cylinder.cylinder_next;
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[301] = s->buffers.tilt_cylinder.s_cylinder;
-  s->arg[302] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[303] = p->tilt_cylinder.cylinder_lower;
-  s->arg[304] = p->tilt_cylinder.cylinder_upper;
-  s->res[93] = s->buffers.tilt_cylinder.cylinder_next;
-  /* adapt_friction kernel of extension_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[306] = s->buffers.extension_cylinder.s_friction;
-  s->arg[307] = p->extension_cylinder.friction_rate_dt;
-  s->arg[308] = p->extension_cylinder.friction_lower;
-  s->arg[309] = p->extension_cylinder.friction_upper;
-  s->res[94] = s->buffers.extension_cylinder.friction_next;
+  s->arg[470] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[471] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[472] = p->tilt_cylinder.cylinder_lower;
+  s->arg[473] = p->tilt_cylinder.cylinder_upper;
+  s->res[158] = s->buffers.tilt_cylinder.cylinder_next;
   /* adapt_cylinder kernel of extension_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[311] = s->buffers.extension_cylinder.s_cylinder;
-  s->arg[312] = p->extension_cylinder.cylinder_rate_dt;
-  s->arg[313] = p->extension_cylinder.cylinder_lower;
-  s->arg[314] = p->extension_cylinder.cylinder_upper;
-  s->res[95] = s->buffers.extension_cylinder.cylinder_next;
+  s->arg[475] = s->buffers.extension_cylinder.s_cylinder;
+  s->arg[476] = p->extension_cylinder.cylinder_rate_dt;
+  s->arg[477] = p->extension_cylinder.cylinder_lower;
+  s->arg[478] = p->extension_cylinder.cylinder_upper;
+  s->res[159] = s->buffers.extension_cylinder.cylinder_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }
@@ -1341,104 +1581,108 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   s->buffers.references.ddq_r_lift = s->buffers.references.tcp_ddq_r[1];
   s->buffers.references.ddq_r_tilt = s->buffers.references.tcp_ddq_r[2];
   s->buffers.references.ddq_r_telescope = s->buffers.references.tcp_ddq_r[3];
-  /* forward kernel of column_forward_folded */
-  s->arg[29] = (p->column.theta_adapt > HIAB033_TELESCOPE_HALF ? s->column.theta_hat : p->column.theta);
-  hiab033_telescope_column_forward_folded(s->arg + 18, s->res + 8, s->iw, s->w, 0);
-  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
-  s->arg[41] = (p->lift_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
-  hiab033_telescope_column_forward(s->arg + 30, s->res + 14, s->iw, s->w, 0);
-  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
-  s->arg[53] = (p->tilt_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
-  hiab033_telescope_column_forward(s->arg + 42, s->res + 20, s->iw, s->w, 0);
-  /* forward kernel of extension_forward */
-  s->arg[65] = (p->extension.theta_adapt > HIAB033_TELESCOPE_HALF ? s->extension.theta_hat : p->extension.theta);
-  hiab033_telescope_extension_forward(s->arg + 54, s->res + 26, s->iw, s->w, 0);
-  /* adapt kernel of column_adapt */
+  /* forward+adapt kernel of column_forward_folded_adapting */
   if (p->column.theta_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[70] = (p->column.theta_adapt > HIAB033_TELESCOPE_HALF ? s->column.theta_hat : p->column.theta);
-  hiab033_telescope_column_adapt(s->arg + 66, s->res + 32, s->iw, s->w, 0);
+  hiab033_telescope_column_forward_folded_adapting(s->arg + 18, s->res + 8, s->iw, s->w, 0);
   }
-  /* adapt kernel of lift_boom_adapt, running column_adapt's code (identical C) */
+  /* forward kernel of column_forward_folded */
+  if (!(p->column.theta_adapt > HIAB033_TELESCOPE_HALF)) {
+  hiab033_telescope_column_forward_folded(s->arg + 33, s->res + 15, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of lift_boom_forward_adapting */
   if (p->lift_boom.theta_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[78] = (p->lift_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
-  hiab033_telescope_column_adapt(s->arg + 74, s->res + 33, s->iw, s->w, 0);
+  hiab033_telescope_lift_boom_forward_adapting(s->arg + 45, s->res + 21, s->iw, s->w, 0);
   }
-  /* adapt kernel of tilt_boom_adapt, running column_adapt's code (identical C) */
+  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
+  if (!(p->lift_boom.theta_adapt > HIAB033_TELESCOPE_HALF)) {
+  hiab033_telescope_column_forward(s->arg + 60, s->res + 28, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of tilt_boom_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
   if (p->tilt_boom.theta_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[86] = (p->tilt_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
-  hiab033_telescope_column_adapt(s->arg + 82, s->res + 34, s->iw, s->w, 0);
+  hiab033_telescope_lift_boom_forward_adapting(s->arg + 72, s->res + 34, s->iw, s->w, 0);
   }
-  /* adapt kernel of extension_adapt, running column_adapt's code (identical C) */
+  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
+  if (!(p->tilt_boom.theta_adapt > HIAB033_TELESCOPE_HALF)) {
+  hiab033_telescope_column_forward(s->arg + 87, s->res + 41, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of extension_forward_adapting */
   if (p->extension.theta_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[94] = (p->extension.theta_adapt > HIAB033_TELESCOPE_HALF ? s->extension.theta_hat : p->extension.theta);
-  hiab033_telescope_column_adapt(s->arg + 90, s->res + 35, s->iw, s->w, 0);
+  hiab033_telescope_extension_forward_adapting(s->arg + 99, s->res + 47, s->iw, s->w, 0);
+  }
+  /* forward kernel of extension_forward */
+  if (!(p->extension.theta_adapt > HIAB033_TELESCOPE_HALF)) {
+  hiab033_telescope_extension_forward(s->arg + 114, s->res + 54, s->iw, s->w, 0);
   }
   /* backward kernel of extension_backward_folded */
-  hiab033_telescope_extension_backward_folded(s->arg + 98, s->res + 36, s->iw, s->w, 0);
+  hiab033_telescope_extension_backward_folded(s->arg + 126, s->res + 60, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.tilt_boom.child_sum[i] += s->buffers.extension.to_parent[i]; }
   /* backward kernel of tilt_boom_backward, running column_backward's code (identical C) */
-  hiab033_telescope_column_backward(s->arg + 104, s->res + 39, s->iw, s->w, 0);
+  hiab033_telescope_column_backward(s->arg + 132, s->res + 63, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.lift_boom.child_sum[i] += s->buffers.tilt_boom.to_parent[i]; }
   /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
-  hiab033_telescope_column_backward(s->arg + 109, s->res + 42, s->iw, s->w, 0);
+  hiab033_telescope_column_backward(s->arg + 137, s->res + 66, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.column.child_sum[i] += s->buffers.lift_boom.to_parent[i]; }
   /* backward kernel of column_backward */
-  hiab033_telescope_column_backward(s->arg + 114, s->res + 45, s->iw, s->w, 0);
-  /* control kernel of slew_actuator_control */
-  s->arg[143] = (p->slew_actuator.friction_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
-  s->arg[148] = (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_telescope_slew_actuator_control(s->arg + 119, s->res + 48, s->iw, s->w, 0);
-  /* control kernel of lift_cylinder_control */
-  s->arg[184] = (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
-  s->arg[189] = (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_telescope_lift_cylinder_control(s->arg + 157, s->res + 58, s->iw, s->w, 0);
-  /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[225] = (p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
-  s->arg[230] = (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_telescope_lift_cylinder_control(s->arg + 198, s->res + 68, s->iw, s->w, 0);
-  /* control kernel of extension_cylinder_control */
-  s->arg[261] = (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.friction_hat : p->extension_cylinder.friction);
-  s->arg[266] = (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
-  hiab033_telescope_extension_cylinder_control(s->arg + 239, s->res + 78, s->iw, s->w, 0);
-  /* adapt_friction kernel of slew_actuator_adapt_friction */
+  hiab033_telescope_column_backward(s->arg + 142, s->res + 69, s->iw, s->w, 0);
+  /* control+adapt_friction kernel of slew_actuator_control_adapting */
   if (p->slew_actuator.friction_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[275] = (p->slew_actuator.friction_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
-  hiab033_telescope_slew_actuator_adapt_friction(s->arg + 275, s->res + 88, s->iw, s->w, 0);
+  s->arg[176] = (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_telescope_slew_actuator_control_adapting(s->arg + 147, s->res + 72, s->iw, s->w, 0);
+  }
+  /* control kernel of slew_actuator_control */
+  if (!(p->slew_actuator.friction_adapt > HIAB033_TELESCOPE_HALF)) {
+  s->arg[214] = (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_telescope_slew_actuator_control(s->arg + 185, s->res + 83, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of lift_cylinder_control_adapting */
+  if (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
+  s->arg[255] = (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_telescope_lift_cylinder_control_adapting(s->arg + 223, s->res + 93, s->iw, s->w, 0);
+  }
+  /* control kernel of lift_cylinder_control */
+  if (!(p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF)) {
+  s->arg[296] = (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_telescope_lift_cylinder_control(s->arg + 264, s->res + 104, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of tilt_cylinder_control_adapting, running lift_cylinder_control_adapting's code (identical C) */
+  if (p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
+  s->arg[337] = (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_telescope_lift_cylinder_control_adapting(s->arg + 305, s->res + 114, s->iw, s->w, 0);
+  }
+  /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
+  if (!(p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF)) {
+  s->arg[378] = (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_telescope_lift_cylinder_control(s->arg + 346, s->res + 125, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of extension_cylinder_control_adapting */
+  if (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
+  s->arg[414] = (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
+  hiab033_telescope_extension_cylinder_control_adapting(s->arg + 387, s->res + 135, s->iw, s->w, 0);
+  }
+  /* control kernel of extension_cylinder_control */
+  if (!(p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF)) {
+  s->arg[450] = (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
+  hiab033_telescope_extension_cylinder_control(s->arg + 423, s->res + 146, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
   if (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[280] = (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_telescope_slew_actuator_adapt_cylinder(s->arg + 280, s->res + 89, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of lift_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[285] = (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
-  hiab033_telescope_slew_actuator_adapt_friction(s->arg + 285, s->res + 90, s->iw, s->w, 0);
+  s->arg[459] = (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_telescope_slew_actuator_adapt_cylinder(s->arg + 459, s->res + 156, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[290] = (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_telescope_slew_actuator_adapt_cylinder(s->arg + 290, s->res + 91, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of tilt_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[295] = (p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
-  hiab033_telescope_slew_actuator_adapt_friction(s->arg + 295, s->res + 92, s->iw, s->w, 0);
+  s->arg[464] = (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_telescope_slew_actuator_adapt_cylinder(s->arg + 464, s->res + 157, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[300] = (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_telescope_slew_actuator_adapt_cylinder(s->arg + 300, s->res + 93, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of extension_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[305] = (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.friction_hat : p->extension_cylinder.friction);
-  hiab033_telescope_slew_actuator_adapt_friction(s->arg + 305, s->res + 94, s->iw, s->w, 0);
+  s->arg[469] = (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_telescope_slew_actuator_adapt_cylinder(s->arg + 469, s->res + 158, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of extension_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[310] = (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
-  hiab033_telescope_slew_actuator_adapt_cylinder(s->arg + 310, s->res + 95, s->iw, s->w, 0);
+  s->arg[474] = (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
+  hiab033_telescope_slew_actuator_adapt_cylinder(s->arg + 474, s->res + 159, s->iw, s->w, 0);
   }
 
   status |= s->buffers.references.tcp_singular > HIAB033_TELESCOPE_HALF ? HIAB033_TELESCOPE_STATUS_DENOMINATOR : 0u;

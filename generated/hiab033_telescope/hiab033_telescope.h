@@ -606,8 +606,8 @@ typedef struct {
   hiab033_telescope_extension_cylinder_state_t extension_cylinder;
   hiab033_telescope_buffers_t buffers;
   hiab033_telescope_glue_t glue;
-  const VDC_REAL *arg[315]; /* every kernel call's argument pointers (bind_tables) */
-  VDC_REAL *res[96];
+  const VDC_REAL *arg[479]; /* every kernel call's argument pointers (bind_tables) */
+  VDC_REAL *res[160];
   int iw[1];
   VDC_REAL w[212];
 } hiab033_telescope_state_t;

@@ -1073,7 +1073,7 @@ static void bind_tables(hiab033_wrist_state_t *s, const hiab033_wrist_params_t *
   s->arg[36] = &p->references.lambda_wrist_rotate;
   s->res[14] = &s->buffers.references.dq_r_wrist_rotate;
   s->res[15] = &s->buffers.references.ddq_r_wrist_rotate;
-  /* forward kernel of column_forward_folded */
+  /* forward+adapt kernel of column_forward_folded_adapting */
   s->arg[37] = s->buffers.base.V;
   s->arg[38] = s->buffers.base.V_r;
   s->arg[39] = s->buffers.base.dV_r;
@@ -1085,592 +1085,956 @@ static void bind_tables(hiab033_wrist_state_t *s, const hiab033_wrist_params_t *
   s->arg[45] = p->column.origin_rotation;
   s->arg[46] = p->column.origin_translation;
   s->arg[47] = p->column.velocity_gain;
+  s->arg[48] = s->column.theta_hat;
+  s->arg[49] = p->column.theta_rate_dt;
+  s->arg[50] = p->column.theta_lower;
+  s->arg[51] = p->column.theta_upper;
   s->res[16] = s->buffers.column.V;
   s->res[17] = s->buffers.column.V_r;
   s->res[18] = s->buffers.column.dV_r;
   s->res[19] = s->buffers.column.g_up;
   s->res[20] = s->buffers.column.F_star_r;
   s->res[21] = s->buffers.column.joint_rotation;
+  s->res[22] = s->buffers.column.theta_next;
+  /* forward kernel of column_forward_folded */
+  s->arg[52] = s->buffers.base.V;
+  s->arg[53] = s->buffers.base.V_r;
+  s->arg[54] = s->buffers.base.dV_r;
+  s->arg[55] = s->buffers.base.g_up;
+  s->arg[56] = &s->glue.sensors.q_slew;
+  s->arg[57] = &s->glue.sensors.dq_slew;
+  s->arg[58] = &s->buffers.references.dq_r_slew;
+  s->arg[59] = &s->buffers.references.ddq_r_slew;
+  s->arg[60] = p->column.origin_rotation;
+  s->arg[61] = p->column.origin_translation;
+  s->arg[62] = p->column.velocity_gain;
+  s->arg[63] = p->column.theta;
+  s->res[23] = s->buffers.column.V;
+  s->res[24] = s->buffers.column.V_r;
+  s->res[25] = s->buffers.column.dV_r;
+  s->res[26] = s->buffers.column.g_up;
+  s->res[27] = s->buffers.column.F_star_r;
+  s->res[28] = s->buffers.column.joint_rotation;
+  /* forward+adapt kernel of lift_boom_forward_adapting */
+  s->arg[64] = s->buffers.column.V;
+  s->arg[65] = s->buffers.column.V_r;
+  s->arg[66] = s->buffers.column.dV_r;
+  s->arg[67] = s->buffers.column.g_up;
+  s->arg[68] = &s->glue.sensors.q_lift;
+  s->arg[69] = &s->glue.sensors.dq_lift;
+  s->arg[70] = &s->buffers.references.dq_r_lift;
+  s->arg[71] = &s->buffers.references.ddq_r_lift;
+  s->arg[72] = p->lift_boom.origin_rotation;
+  s->arg[73] = p->lift_boom.origin_translation;
+  s->arg[74] = p->lift_boom.velocity_gain;
+  s->arg[75] = s->lift_boom.theta_hat;
+  s->arg[76] = p->lift_boom.theta_rate_dt;
+  s->arg[77] = p->lift_boom.theta_lower;
+  s->arg[78] = p->lift_boom.theta_upper;
+  s->res[29] = s->buffers.lift_boom.V;
+  s->res[30] = s->buffers.lift_boom.V_r;
+  s->res[31] = s->buffers.lift_boom.dV_r;
+  s->res[32] = s->buffers.lift_boom.g_up;
+  s->res[33] = s->buffers.lift_boom.F_star_r;
+  s->res[34] = s->buffers.lift_boom.joint_rotation;
+  s->res[35] = s->buffers.lift_boom.theta_next;
   /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
-  s->arg[49] = s->buffers.column.V;
-  s->arg[50] = s->buffers.column.V_r;
-  s->arg[51] = s->buffers.column.dV_r;
-  s->arg[52] = s->buffers.column.g_up;
-  s->arg[53] = &s->glue.sensors.q_lift;
-  s->arg[54] = &s->glue.sensors.dq_lift;
-  s->arg[55] = &s->buffers.references.dq_r_lift;
-  s->arg[56] = &s->buffers.references.ddq_r_lift;
-  s->arg[57] = p->lift_boom.origin_rotation;
-  s->arg[58] = p->lift_boom.origin_translation;
-  s->arg[59] = p->lift_boom.velocity_gain;
-  s->res[22] = s->buffers.lift_boom.V;
-  s->res[23] = s->buffers.lift_boom.V_r;
-  s->res[24] = s->buffers.lift_boom.dV_r;
-  s->res[25] = s->buffers.lift_boom.g_up;
-  s->res[26] = s->buffers.lift_boom.F_star_r;
-  s->res[27] = s->buffers.lift_boom.joint_rotation;
+  s->arg[79] = s->buffers.column.V;
+  s->arg[80] = s->buffers.column.V_r;
+  s->arg[81] = s->buffers.column.dV_r;
+  s->arg[82] = s->buffers.column.g_up;
+  s->arg[83] = &s->glue.sensors.q_lift;
+  s->arg[84] = &s->glue.sensors.dq_lift;
+  s->arg[85] = &s->buffers.references.dq_r_lift;
+  s->arg[86] = &s->buffers.references.ddq_r_lift;
+  s->arg[87] = p->lift_boom.origin_rotation;
+  s->arg[88] = p->lift_boom.origin_translation;
+  s->arg[89] = p->lift_boom.velocity_gain;
+  s->arg[90] = p->lift_boom.theta;
+  s->res[36] = s->buffers.lift_boom.V;
+  s->res[37] = s->buffers.lift_boom.V_r;
+  s->res[38] = s->buffers.lift_boom.dV_r;
+  s->res[39] = s->buffers.lift_boom.g_up;
+  s->res[40] = s->buffers.lift_boom.F_star_r;
+  s->res[41] = s->buffers.lift_boom.joint_rotation;
+  /* forward+adapt kernel of tilt_boom_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
+  s->arg[91] = s->buffers.lift_boom.V;
+  s->arg[92] = s->buffers.lift_boom.V_r;
+  s->arg[93] = s->buffers.lift_boom.dV_r;
+  s->arg[94] = s->buffers.lift_boom.g_up;
+  s->arg[95] = &s->glue.sensors.q_tilt;
+  s->arg[96] = &s->glue.sensors.dq_tilt;
+  s->arg[97] = &s->buffers.references.dq_r_tilt;
+  s->arg[98] = &s->buffers.references.ddq_r_tilt;
+  s->arg[99] = p->tilt_boom.origin_rotation;
+  s->arg[100] = p->tilt_boom.origin_translation;
+  s->arg[101] = p->tilt_boom.velocity_gain;
+  s->arg[102] = s->tilt_boom.theta_hat;
+  s->arg[103] = p->tilt_boom.theta_rate_dt;
+  s->arg[104] = p->tilt_boom.theta_lower;
+  s->arg[105] = p->tilt_boom.theta_upper;
+  s->res[42] = s->buffers.tilt_boom.V;
+  s->res[43] = s->buffers.tilt_boom.V_r;
+  s->res[44] = s->buffers.tilt_boom.dV_r;
+  s->res[45] = s->buffers.tilt_boom.g_up;
+  s->res[46] = s->buffers.tilt_boom.F_star_r;
+  s->res[47] = s->buffers.tilt_boom.joint_rotation;
+  s->res[48] = s->buffers.tilt_boom.theta_next;
   /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
-  s->arg[61] = s->buffers.lift_boom.V;
-  s->arg[62] = s->buffers.lift_boom.V_r;
-  s->arg[63] = s->buffers.lift_boom.dV_r;
-  s->arg[64] = s->buffers.lift_boom.g_up;
-  s->arg[65] = &s->glue.sensors.q_tilt;
-  s->arg[66] = &s->glue.sensors.dq_tilt;
-  s->arg[67] = &s->buffers.references.dq_r_tilt;
-  s->arg[68] = &s->buffers.references.ddq_r_tilt;
-  s->arg[69] = p->tilt_boom.origin_rotation;
-  s->arg[70] = p->tilt_boom.origin_translation;
-  s->arg[71] = p->tilt_boom.velocity_gain;
-  s->res[28] = s->buffers.tilt_boom.V;
-  s->res[29] = s->buffers.tilt_boom.V_r;
-  s->res[30] = s->buffers.tilt_boom.dV_r;
-  s->res[31] = s->buffers.tilt_boom.g_up;
-  s->res[32] = s->buffers.tilt_boom.F_star_r;
-  s->res[33] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[106] = s->buffers.lift_boom.V;
+  s->arg[107] = s->buffers.lift_boom.V_r;
+  s->arg[108] = s->buffers.lift_boom.dV_r;
+  s->arg[109] = s->buffers.lift_boom.g_up;
+  s->arg[110] = &s->glue.sensors.q_tilt;
+  s->arg[111] = &s->glue.sensors.dq_tilt;
+  s->arg[112] = &s->buffers.references.dq_r_tilt;
+  s->arg[113] = &s->buffers.references.ddq_r_tilt;
+  s->arg[114] = p->tilt_boom.origin_rotation;
+  s->arg[115] = p->tilt_boom.origin_translation;
+  s->arg[116] = p->tilt_boom.velocity_gain;
+  s->arg[117] = p->tilt_boom.theta;
+  s->res[49] = s->buffers.tilt_boom.V;
+  s->res[50] = s->buffers.tilt_boom.V_r;
+  s->res[51] = s->buffers.tilt_boom.dV_r;
+  s->res[52] = s->buffers.tilt_boom.g_up;
+  s->res[53] = s->buffers.tilt_boom.F_star_r;
+  s->res[54] = s->buffers.tilt_boom.joint_rotation;
+  /* forward+adapt kernel of wrist_link1_forward_adapting */
+  s->arg[118] = s->buffers.tilt_boom.V;
+  s->arg[119] = s->buffers.tilt_boom.V_r;
+  s->arg[120] = s->buffers.tilt_boom.dV_r;
+  s->arg[121] = s->buffers.tilt_boom.g_up;
+  s->arg[122] = &s->glue.sensors.q_wrist_roll;
+  s->arg[123] = &s->glue.sensors.dq_wrist_roll;
+  s->arg[124] = &s->buffers.references.dq_r_wrist_roll;
+  s->arg[125] = &s->buffers.references.ddq_r_wrist_roll;
+  s->arg[126] = p->wrist_link1.origin_rotation;
+  s->arg[127] = p->wrist_link1.origin_translation;
+  s->arg[128] = p->wrist_link1.velocity_gain;
+  s->arg[129] = s->wrist_link1.theta_hat;
+  s->arg[130] = p->wrist_link1.theta_rate_dt;
+  s->arg[131] = p->wrist_link1.theta_lower;
+  s->arg[132] = p->wrist_link1.theta_upper;
+  s->res[55] = s->buffers.wrist_link1.V;
+  s->res[56] = s->buffers.wrist_link1.V_r;
+  s->res[57] = s->buffers.wrist_link1.dV_r;
+  s->res[58] = s->buffers.wrist_link1.g_up;
+  s->res[59] = s->buffers.wrist_link1.F_star_r;
+  s->res[60] = s->buffers.wrist_link1.joint_rotation;
+  s->res[61] = s->buffers.wrist_link1.theta_next;
   /* forward kernel of wrist_link1_forward */
-  s->arg[73] = s->buffers.tilt_boom.V;
-  s->arg[74] = s->buffers.tilt_boom.V_r;
-  s->arg[75] = s->buffers.tilt_boom.dV_r;
-  s->arg[76] = s->buffers.tilt_boom.g_up;
-  s->arg[77] = &s->glue.sensors.q_wrist_roll;
-  s->arg[78] = &s->glue.sensors.dq_wrist_roll;
-  s->arg[79] = &s->buffers.references.dq_r_wrist_roll;
-  s->arg[80] = &s->buffers.references.ddq_r_wrist_roll;
-  s->arg[81] = p->wrist_link1.origin_rotation;
-  s->arg[82] = p->wrist_link1.origin_translation;
-  s->arg[83] = p->wrist_link1.velocity_gain;
-  s->res[34] = s->buffers.wrist_link1.V;
-  s->res[35] = s->buffers.wrist_link1.V_r;
-  s->res[36] = s->buffers.wrist_link1.dV_r;
-  s->res[37] = s->buffers.wrist_link1.g_up;
-  s->res[38] = s->buffers.wrist_link1.F_star_r;
-  s->res[39] = s->buffers.wrist_link1.joint_rotation;
-  /* forward kernel of wrist_link2_forward, running column_forward's code (identical C) */
-  s->arg[85] = s->buffers.wrist_link1.V;
-  s->arg[86] = s->buffers.wrist_link1.V_r;
-  s->arg[87] = s->buffers.wrist_link1.dV_r;
-  s->arg[88] = s->buffers.wrist_link1.g_up;
-  s->arg[89] = &s->glue.sensors.q_wrist_pitch;
-  s->arg[90] = &s->glue.sensors.dq_wrist_pitch;
-  s->arg[91] = &s->buffers.references.dq_r_wrist_pitch;
-  s->arg[92] = &s->buffers.references.ddq_r_wrist_pitch;
-  s->arg[93] = p->wrist_link2.origin_rotation;
-  s->arg[94] = p->wrist_link2.origin_translation;
-  s->arg[95] = p->wrist_link2.velocity_gain;
-  s->res[40] = s->buffers.wrist_link2.V;
-  s->res[41] = s->buffers.wrist_link2.V_r;
-  s->res[42] = s->buffers.wrist_link2.dV_r;
-  s->res[43] = s->buffers.wrist_link2.g_up;
-  s->res[44] = s->buffers.wrist_link2.F_star_r;
-  s->res[45] = s->buffers.wrist_link2.joint_rotation;
-  /* forward kernel of wrist_link3_forward, running wrist_link1_forward's code (identical C) */
-  s->arg[97] = s->buffers.wrist_link2.V;
-  s->arg[98] = s->buffers.wrist_link2.V_r;
-  s->arg[99] = s->buffers.wrist_link2.dV_r;
-  s->arg[100] = s->buffers.wrist_link2.g_up;
-  s->arg[101] = &s->glue.sensors.q_wrist_rotate;
-  s->arg[102] = &s->glue.sensors.dq_wrist_rotate;
-  s->arg[103] = &s->buffers.references.dq_r_wrist_rotate;
-  s->arg[104] = &s->buffers.references.ddq_r_wrist_rotate;
-  s->arg[105] = p->wrist_link3.origin_rotation;
-  s->arg[106] = p->wrist_link3.origin_translation;
-  s->arg[107] = p->wrist_link3.velocity_gain;
-  s->res[46] = s->buffers.wrist_link3.V;
-  s->res[47] = s->buffers.wrist_link3.V_r;
-  s->res[48] = s->buffers.wrist_link3.dV_r;
-  s->res[49] = s->buffers.wrist_link3.g_up;
-  s->res[50] = s->buffers.wrist_link3.F_star_r;
-  s->res[51] = s->buffers.wrist_link3.joint_rotation;
-  /* forward kernel of gripper_forward */
-  s->arg[109] = s->buffers.wrist_link3.V;
-  s->arg[110] = s->buffers.wrist_link3.V_r;
-  s->arg[111] = s->buffers.wrist_link3.dV_r;
-  s->arg[112] = s->buffers.wrist_link3.g_up;
-  s->arg[113] = p->gripper.origin_rotation;
-  s->arg[114] = p->gripper.origin_translation;
-  s->arg[115] = p->gripper.velocity_gain;
-  s->res[52] = s->buffers.gripper.V;
-  s->res[53] = s->buffers.gripper.V_r;
-  s->res[54] = s->buffers.gripper.dV_r;
-  s->res[55] = s->buffers.gripper.g_up;
-  s->res[56] = s->buffers.gripper.F_star_r;
-  /* adapt kernel of column_adapt */
-  s->arg[117] = s->buffers.column.V;
-  s->arg[118] = s->buffers.column.V_r;
-  s->arg[119] = s->buffers.column.dV_r;
-  s->arg[120] = s->buffers.column.g_up;
-  s->arg[122] = p->column.theta_rate_dt;
-  s->arg[123] = p->column.theta_lower;
-  s->arg[124] = p->column.theta_upper;
-  s->res[57] = s->buffers.column.theta_next;
-  /* adapt kernel of lift_boom_adapt, running column_adapt's code (identical C) */
-  s->arg[125] = s->buffers.lift_boom.V;
-  s->arg[126] = s->buffers.lift_boom.V_r;
-  s->arg[127] = s->buffers.lift_boom.dV_r;
-  s->arg[128] = s->buffers.lift_boom.g_up;
-  s->arg[130] = p->lift_boom.theta_rate_dt;
-  s->arg[131] = p->lift_boom.theta_lower;
-  s->arg[132] = p->lift_boom.theta_upper;
-  s->res[58] = s->buffers.lift_boom.theta_next;
-  /* adapt kernel of tilt_boom_adapt, running column_adapt's code (identical C) */
   s->arg[133] = s->buffers.tilt_boom.V;
   s->arg[134] = s->buffers.tilt_boom.V_r;
   s->arg[135] = s->buffers.tilt_boom.dV_r;
   s->arg[136] = s->buffers.tilt_boom.g_up;
-  s->arg[138] = p->tilt_boom.theta_rate_dt;
-  s->arg[139] = p->tilt_boom.theta_lower;
-  s->arg[140] = p->tilt_boom.theta_upper;
-  s->res[59] = s->buffers.tilt_boom.theta_next;
-  /* adapt kernel of wrist_link1_adapt, running column_adapt's code (identical C) */
-  s->arg[141] = s->buffers.wrist_link1.V;
-  s->arg[142] = s->buffers.wrist_link1.V_r;
-  s->arg[143] = s->buffers.wrist_link1.dV_r;
-  s->arg[144] = s->buffers.wrist_link1.g_up;
-  s->arg[146] = p->wrist_link1.theta_rate_dt;
-  s->arg[147] = p->wrist_link1.theta_lower;
-  s->arg[148] = p->wrist_link1.theta_upper;
-  s->res[60] = s->buffers.wrist_link1.theta_next;
-  /* adapt kernel of wrist_link2_adapt, running column_adapt's code (identical C) */
-  s->arg[149] = s->buffers.wrist_link2.V;
-  s->arg[150] = s->buffers.wrist_link2.V_r;
-  s->arg[151] = s->buffers.wrist_link2.dV_r;
-  s->arg[152] = s->buffers.wrist_link2.g_up;
-  s->arg[154] = p->wrist_link2.theta_rate_dt;
-  s->arg[155] = p->wrist_link2.theta_lower;
-  s->arg[156] = p->wrist_link2.theta_upper;
-  s->res[61] = s->buffers.wrist_link2.theta_next;
-  /* adapt kernel of wrist_link3_adapt, running column_adapt's code (identical C) */
-  s->arg[157] = s->buffers.wrist_link3.V;
-  s->arg[158] = s->buffers.wrist_link3.V_r;
-  s->arg[159] = s->buffers.wrist_link3.dV_r;
-  s->arg[160] = s->buffers.wrist_link3.g_up;
-  s->arg[162] = p->wrist_link3.theta_rate_dt;
-  s->arg[163] = p->wrist_link3.theta_lower;
-  s->arg[164] = p->wrist_link3.theta_upper;
-  s->res[62] = s->buffers.wrist_link3.theta_next;
-  /* adapt kernel of gripper_adapt, running column_adapt's code (identical C) */
-  s->arg[165] = s->buffers.gripper.V;
-  s->arg[166] = s->buffers.gripper.V_r;
-  s->arg[167] = s->buffers.gripper.dV_r;
-  s->arg[168] = s->buffers.gripper.g_up;
-  s->arg[170] = p->gripper.theta_rate_dt;
-  s->arg[171] = p->gripper.theta_lower;
-  s->arg[172] = p->gripper.theta_upper;
-  s->res[63] = s->buffers.gripper.theta_next;
+  s->arg[137] = &s->glue.sensors.q_wrist_roll;
+  s->arg[138] = &s->glue.sensors.dq_wrist_roll;
+  s->arg[139] = &s->buffers.references.dq_r_wrist_roll;
+  s->arg[140] = &s->buffers.references.ddq_r_wrist_roll;
+  s->arg[141] = p->wrist_link1.origin_rotation;
+  s->arg[142] = p->wrist_link1.origin_translation;
+  s->arg[143] = p->wrist_link1.velocity_gain;
+  s->arg[144] = p->wrist_link1.theta;
+  s->res[62] = s->buffers.wrist_link1.V;
+  s->res[63] = s->buffers.wrist_link1.V_r;
+  s->res[64] = s->buffers.wrist_link1.dV_r;
+  s->res[65] = s->buffers.wrist_link1.g_up;
+  s->res[66] = s->buffers.wrist_link1.F_star_r;
+  s->res[67] = s->buffers.wrist_link1.joint_rotation;
+  /* forward+adapt kernel of wrist_link2_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
+  s->arg[145] = s->buffers.wrist_link1.V;
+  s->arg[146] = s->buffers.wrist_link1.V_r;
+  s->arg[147] = s->buffers.wrist_link1.dV_r;
+  s->arg[148] = s->buffers.wrist_link1.g_up;
+  s->arg[149] = &s->glue.sensors.q_wrist_pitch;
+  s->arg[150] = &s->glue.sensors.dq_wrist_pitch;
+  s->arg[151] = &s->buffers.references.dq_r_wrist_pitch;
+  s->arg[152] = &s->buffers.references.ddq_r_wrist_pitch;
+  s->arg[153] = p->wrist_link2.origin_rotation;
+  s->arg[154] = p->wrist_link2.origin_translation;
+  s->arg[155] = p->wrist_link2.velocity_gain;
+  s->arg[156] = s->wrist_link2.theta_hat;
+  s->arg[157] = p->wrist_link2.theta_rate_dt;
+  s->arg[158] = p->wrist_link2.theta_lower;
+  s->arg[159] = p->wrist_link2.theta_upper;
+  s->res[68] = s->buffers.wrist_link2.V;
+  s->res[69] = s->buffers.wrist_link2.V_r;
+  s->res[70] = s->buffers.wrist_link2.dV_r;
+  s->res[71] = s->buffers.wrist_link2.g_up;
+  s->res[72] = s->buffers.wrist_link2.F_star_r;
+  s->res[73] = s->buffers.wrist_link2.joint_rotation;
+  s->res[74] = s->buffers.wrist_link2.theta_next;
+  /* forward kernel of wrist_link2_forward, running column_forward's code (identical C) */
+  s->arg[160] = s->buffers.wrist_link1.V;
+  s->arg[161] = s->buffers.wrist_link1.V_r;
+  s->arg[162] = s->buffers.wrist_link1.dV_r;
+  s->arg[163] = s->buffers.wrist_link1.g_up;
+  s->arg[164] = &s->glue.sensors.q_wrist_pitch;
+  s->arg[165] = &s->glue.sensors.dq_wrist_pitch;
+  s->arg[166] = &s->buffers.references.dq_r_wrist_pitch;
+  s->arg[167] = &s->buffers.references.ddq_r_wrist_pitch;
+  s->arg[168] = p->wrist_link2.origin_rotation;
+  s->arg[169] = p->wrist_link2.origin_translation;
+  s->arg[170] = p->wrist_link2.velocity_gain;
+  s->arg[171] = p->wrist_link2.theta;
+  s->res[75] = s->buffers.wrist_link2.V;
+  s->res[76] = s->buffers.wrist_link2.V_r;
+  s->res[77] = s->buffers.wrist_link2.dV_r;
+  s->res[78] = s->buffers.wrist_link2.g_up;
+  s->res[79] = s->buffers.wrist_link2.F_star_r;
+  s->res[80] = s->buffers.wrist_link2.joint_rotation;
+  /* forward+adapt kernel of wrist_link3_forward_adapting, running wrist_link1_forward_adapting's code (identical C) */
+  s->arg[172] = s->buffers.wrist_link2.V;
+  s->arg[173] = s->buffers.wrist_link2.V_r;
+  s->arg[174] = s->buffers.wrist_link2.dV_r;
+  s->arg[175] = s->buffers.wrist_link2.g_up;
+  s->arg[176] = &s->glue.sensors.q_wrist_rotate;
+  s->arg[177] = &s->glue.sensors.dq_wrist_rotate;
+  s->arg[178] = &s->buffers.references.dq_r_wrist_rotate;
+  s->arg[179] = &s->buffers.references.ddq_r_wrist_rotate;
+  s->arg[180] = p->wrist_link3.origin_rotation;
+  s->arg[181] = p->wrist_link3.origin_translation;
+  s->arg[182] = p->wrist_link3.velocity_gain;
+  s->arg[183] = s->wrist_link3.theta_hat;
+  s->arg[184] = p->wrist_link3.theta_rate_dt;
+  s->arg[185] = p->wrist_link3.theta_lower;
+  s->arg[186] = p->wrist_link3.theta_upper;
+  s->res[81] = s->buffers.wrist_link3.V;
+  s->res[82] = s->buffers.wrist_link3.V_r;
+  s->res[83] = s->buffers.wrist_link3.dV_r;
+  s->res[84] = s->buffers.wrist_link3.g_up;
+  s->res[85] = s->buffers.wrist_link3.F_star_r;
+  s->res[86] = s->buffers.wrist_link3.joint_rotation;
+  s->res[87] = s->buffers.wrist_link3.theta_next;
+  /* forward kernel of wrist_link3_forward, running wrist_link1_forward's code (identical C) */
+  s->arg[187] = s->buffers.wrist_link2.V;
+  s->arg[188] = s->buffers.wrist_link2.V_r;
+  s->arg[189] = s->buffers.wrist_link2.dV_r;
+  s->arg[190] = s->buffers.wrist_link2.g_up;
+  s->arg[191] = &s->glue.sensors.q_wrist_rotate;
+  s->arg[192] = &s->glue.sensors.dq_wrist_rotate;
+  s->arg[193] = &s->buffers.references.dq_r_wrist_rotate;
+  s->arg[194] = &s->buffers.references.ddq_r_wrist_rotate;
+  s->arg[195] = p->wrist_link3.origin_rotation;
+  s->arg[196] = p->wrist_link3.origin_translation;
+  s->arg[197] = p->wrist_link3.velocity_gain;
+  s->arg[198] = p->wrist_link3.theta;
+  s->res[88] = s->buffers.wrist_link3.V;
+  s->res[89] = s->buffers.wrist_link3.V_r;
+  s->res[90] = s->buffers.wrist_link3.dV_r;
+  s->res[91] = s->buffers.wrist_link3.g_up;
+  s->res[92] = s->buffers.wrist_link3.F_star_r;
+  s->res[93] = s->buffers.wrist_link3.joint_rotation;
+  /* forward+adapt kernel of gripper_forward_adapting */
+  s->arg[199] = s->buffers.wrist_link3.V;
+  s->arg[200] = s->buffers.wrist_link3.V_r;
+  s->arg[201] = s->buffers.wrist_link3.dV_r;
+  s->arg[202] = s->buffers.wrist_link3.g_up;
+  s->arg[203] = p->gripper.origin_rotation;
+  s->arg[204] = p->gripper.origin_translation;
+  s->arg[205] = p->gripper.velocity_gain;
+  s->arg[206] = s->gripper.theta_hat;
+  s->arg[207] = p->gripper.theta_rate_dt;
+  s->arg[208] = p->gripper.theta_lower;
+  s->arg[209] = p->gripper.theta_upper;
+  s->res[94] = s->buffers.gripper.V;
+  s->res[95] = s->buffers.gripper.V_r;
+  s->res[96] = s->buffers.gripper.dV_r;
+  s->res[97] = s->buffers.gripper.g_up;
+  s->res[98] = s->buffers.gripper.F_star_r;
+  s->res[99] = s->buffers.gripper.theta_next;
+  /* forward kernel of gripper_forward */
+  s->arg[210] = s->buffers.wrist_link3.V;
+  s->arg[211] = s->buffers.wrist_link3.V_r;
+  s->arg[212] = s->buffers.wrist_link3.dV_r;
+  s->arg[213] = s->buffers.wrist_link3.g_up;
+  s->arg[214] = p->gripper.origin_rotation;
+  s->arg[215] = p->gripper.origin_translation;
+  s->arg[216] = p->gripper.velocity_gain;
+  s->arg[217] = p->gripper.theta;
+  s->res[100] = s->buffers.gripper.V;
+  s->res[101] = s->buffers.gripper.V_r;
+  s->res[102] = s->buffers.gripper.dV_r;
+  s->res[103] = s->buffers.gripper.g_up;
+  s->res[104] = s->buffers.gripper.F_star_r;
   /* backward kernel of gripper_backward */
-  s->arg[173] = s->buffers.gripper.F_star_r;
-  s->arg[174] = p->gripper.origin_rotation;
-  s->arg[175] = p->gripper.origin_translation;
-  s->res[64] = s->buffers.gripper.F_r;
-  s->res[65] = s->buffers.gripper.to_parent;
+  s->arg[218] = s->buffers.gripper.F_star_r;
+  s->arg[219] = p->gripper.origin_rotation;
+  s->arg[220] = p->gripper.origin_translation;
+  s->res[105] = s->buffers.gripper.F_r;
+  s->res[106] = s->buffers.gripper.to_parent;
   /* backward kernel of wrist_link3_backward, running wrist_link1_backward's code (identical C) */
-  s->arg[176] = s->buffers.wrist_link3.joint_rotation;
-  s->arg[177] = s->buffers.wrist_link3.F_star_r;
-  s->arg[178] = s->buffers.wrist_link3.child_sum;
-  s->arg[179] = p->wrist_link3.origin_rotation;
-  s->arg[180] = p->wrist_link3.origin_translation;
-  s->res[66] = s->buffers.wrist_link3.F_r;
-  s->res[67] = &s->buffers.wrist_link3.tau_r;
-  s->res[68] = s->buffers.wrist_link3.to_parent;
+  s->arg[221] = s->buffers.wrist_link3.joint_rotation;
+  s->arg[222] = s->buffers.wrist_link3.F_star_r;
+  s->arg[223] = s->buffers.wrist_link3.child_sum;
+  s->arg[224] = p->wrist_link3.origin_rotation;
+  s->arg[225] = p->wrist_link3.origin_translation;
+  s->res[107] = s->buffers.wrist_link3.F_r;
+  s->res[108] = &s->buffers.wrist_link3.tau_r;
+  s->res[109] = s->buffers.wrist_link3.to_parent;
   /* backward kernel of wrist_link2_backward, running column_backward's code (identical C) */
-  s->arg[181] = s->buffers.wrist_link2.joint_rotation;
-  s->arg[182] = s->buffers.wrist_link2.F_star_r;
-  s->arg[183] = s->buffers.wrist_link2.child_sum;
-  s->arg[184] = p->wrist_link2.origin_rotation;
-  s->arg[185] = p->wrist_link2.origin_translation;
-  s->res[69] = s->buffers.wrist_link2.F_r;
-  s->res[70] = &s->buffers.wrist_link2.tau_r;
-  s->res[71] = s->buffers.wrist_link2.to_parent;
+  s->arg[226] = s->buffers.wrist_link2.joint_rotation;
+  s->arg[227] = s->buffers.wrist_link2.F_star_r;
+  s->arg[228] = s->buffers.wrist_link2.child_sum;
+  s->arg[229] = p->wrist_link2.origin_rotation;
+  s->arg[230] = p->wrist_link2.origin_translation;
+  s->res[110] = s->buffers.wrist_link2.F_r;
+  s->res[111] = &s->buffers.wrist_link2.tau_r;
+  s->res[112] = s->buffers.wrist_link2.to_parent;
   /* backward kernel of wrist_link1_backward */
-  s->arg[186] = s->buffers.wrist_link1.joint_rotation;
-  s->arg[187] = s->buffers.wrist_link1.F_star_r;
-  s->arg[188] = s->buffers.wrist_link1.child_sum;
-  s->arg[189] = p->wrist_link1.origin_rotation;
-  s->arg[190] = p->wrist_link1.origin_translation;
-  s->res[72] = s->buffers.wrist_link1.F_r;
-  s->res[73] = &s->buffers.wrist_link1.tau_r;
-  s->res[74] = s->buffers.wrist_link1.to_parent;
+  s->arg[231] = s->buffers.wrist_link1.joint_rotation;
+  s->arg[232] = s->buffers.wrist_link1.F_star_r;
+  s->arg[233] = s->buffers.wrist_link1.child_sum;
+  s->arg[234] = p->wrist_link1.origin_rotation;
+  s->arg[235] = p->wrist_link1.origin_translation;
+  s->res[113] = s->buffers.wrist_link1.F_r;
+  s->res[114] = &s->buffers.wrist_link1.tau_r;
+  s->res[115] = s->buffers.wrist_link1.to_parent;
   /* backward kernel of tilt_boom_backward, running column_backward's code (identical C) */
-  s->arg[191] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[192] = s->buffers.tilt_boom.F_star_r;
-  s->arg[193] = s->buffers.tilt_boom.child_sum;
-  s->arg[194] = p->tilt_boom.origin_rotation;
-  s->arg[195] = p->tilt_boom.origin_translation;
-  s->res[75] = s->buffers.tilt_boom.F_r;
-  s->res[76] = &s->buffers.tilt_boom.tau_r;
-  s->res[77] = s->buffers.tilt_boom.to_parent;
+  s->arg[236] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[237] = s->buffers.tilt_boom.F_star_r;
+  s->arg[238] = s->buffers.tilt_boom.child_sum;
+  s->arg[239] = p->tilt_boom.origin_rotation;
+  s->arg[240] = p->tilt_boom.origin_translation;
+  s->res[116] = s->buffers.tilt_boom.F_r;
+  s->res[117] = &s->buffers.tilt_boom.tau_r;
+  s->res[118] = s->buffers.tilt_boom.to_parent;
   /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
-  s->arg[196] = s->buffers.lift_boom.joint_rotation;
-  s->arg[197] = s->buffers.lift_boom.F_star_r;
-  s->arg[198] = s->buffers.lift_boom.child_sum;
-  s->arg[199] = p->lift_boom.origin_rotation;
-  s->arg[200] = p->lift_boom.origin_translation;
-  s->res[78] = s->buffers.lift_boom.F_r;
-  s->res[79] = &s->buffers.lift_boom.tau_r;
-  s->res[80] = s->buffers.lift_boom.to_parent;
+  s->arg[241] = s->buffers.lift_boom.joint_rotation;
+  s->arg[242] = s->buffers.lift_boom.F_star_r;
+  s->arg[243] = s->buffers.lift_boom.child_sum;
+  s->arg[244] = p->lift_boom.origin_rotation;
+  s->arg[245] = p->lift_boom.origin_translation;
+  s->res[119] = s->buffers.lift_boom.F_r;
+  s->res[120] = &s->buffers.lift_boom.tau_r;
+  s->res[121] = s->buffers.lift_boom.to_parent;
   /* backward kernel of column_backward */
-  s->arg[201] = s->buffers.column.joint_rotation;
-  s->arg[202] = s->buffers.column.F_star_r;
-  s->arg[203] = s->buffers.column.child_sum;
-  s->arg[204] = p->column.origin_rotation;
-  s->arg[205] = p->column.origin_translation;
-  s->res[81] = s->buffers.column.F_r;
-  s->res[82] = &s->buffers.column.tau_r;
-  s->res[83] = s->buffers.column.to_parent;
+  s->arg[246] = s->buffers.column.joint_rotation;
+  s->arg[247] = s->buffers.column.F_star_r;
+  s->arg[248] = s->buffers.column.child_sum;
+  s->arg[249] = p->column.origin_rotation;
+  s->arg[250] = p->column.origin_translation;
+  s->res[122] = s->buffers.column.F_r;
+  s->res[123] = &s->buffers.column.tau_r;
+  s->res[124] = s->buffers.column.to_parent;
+  /* control+adapt_friction kernel of slew_actuator_control_adapting */
+  s->arg[251] = &s->glue.sensors.q_slew;
+  s->arg[252] = &s->glue.sensors.dq_slew;
+  s->arg[253] = &s->buffers.references.dq_r_slew;
+  s->arg[254] = &s->buffers.references.ddq_r_slew;
+  s->arg[255] = &s->buffers.column.tau_r;
+  s->arg[256] = &s->glue.sensors.p_a_slew_actuator;
+  s->arg[257] = &s->glue.sensors.p_b_slew_actuator;
+  s->arg[258] = &s->glue.sensors.p_s;
+  s->arg[259] = &s->glue.sensors.p_t;
+  s->arg[260] = &s->primed;
+  s->arg[261] = &s->slew_actuator.f_pr_previous;
+  s->arg[262] = &s->slew_actuator.df_pr_previous;
+  s->arg[263] = &p->slew_actuator.gear_ratio;
+  s->arg[264] = &p->slew_actuator.rack_mass;
+  s->arg[265] = &p->slew_actuator.rack_velocity_gain;
+  s->arg[266] = &p->slew_actuator.area_a;
+  s->arg[267] = &p->slew_actuator.area_b;
+  s->arg[268] = &p->slew_actuator.stroke;
+  s->arg[269] = &p->slew_actuator.dead_volume_a;
+  s->arg[270] = &p->slew_actuator.dead_volume_b;
+  s->arg[271] = p->slew_actuator.valve_coefficients;
+  s->arg[272] = &p->slew_actuator.force_gain;
+  s->arg[273] = &p->slew_actuator.velocity_gain;
+  s->arg[274] = &p->slew_actuator.friction_smoothing;
+  s->arg[275] = s->slew_actuator.friction_hat;
+  s->arg[276] = &p->slew_actuator.friction_adapt;
+  s->arg[277] = p->slew_actuator.friction_rate_dt;
+  s->arg[278] = p->slew_actuator.friction_lower;
+  s->arg[279] = p->slew_actuator.friction_upper;
+  s->arg[281] = &p->slew_actuator.cylinder_adapt;
+  s->arg[282] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[283] = p->slew_actuator.cylinder_lower;
+  s->arg[284] = p->slew_actuator.cylinder_upper;
+  s->arg[285] = &p->slew_actuator.sample_time;
+  s->arg[286] = &p->slew_actuator.derivative_filter;
+  s->arg[287] = &p->slew_actuator.pressure_margin;
+  s->arg[288] = &p->slew_actuator.stroke_margin;
+  s->res[125] = &s->buffers.slew_actuator.u;
+  s->res[126] = &s->buffers.slew_actuator.f_pr;
+  s->res[127] = &s->buffers.slew_actuator.f_p;
+  s->res[128] = &s->buffers.slew_actuator.x;
+  s->res[129] = &s->buffers.slew_actuator.dx_r;
+  s->res[130] = s->buffers.slew_actuator.flags;
+  s->res[131] = &s->buffers.slew_actuator.f_pr_next;
+  s->res[132] = &s->buffers.slew_actuator.df_pr_next;
+  s->res[133] = s->buffers.slew_actuator.s_friction;
+  s->res[134] = s->buffers.slew_actuator.s_cylinder;
+  s->res[135] = s->buffers.slew_actuator.friction_next;
   /* control kernel of slew_actuator_control */
-  s->arg[206] = &s->glue.sensors.q_slew;
-  s->arg[207] = &s->glue.sensors.dq_slew;
-  s->arg[208] = &s->buffers.references.dq_r_slew;
-  s->arg[209] = &s->buffers.references.ddq_r_slew;
-  s->arg[210] = &s->buffers.column.tau_r;
-  s->arg[211] = &s->glue.sensors.p_a_slew_actuator;
-  s->arg[212] = &s->glue.sensors.p_b_slew_actuator;
-  s->arg[213] = &s->glue.sensors.p_s;
-  s->arg[214] = &s->glue.sensors.p_t;
-  s->arg[215] = &s->primed;
-  s->arg[216] = &s->slew_actuator.f_pr_previous;
-  s->arg[217] = &s->slew_actuator.df_pr_previous;
-  s->arg[218] = &p->slew_actuator.gear_ratio;
-  s->arg[219] = &p->slew_actuator.rack_mass;
-  s->arg[220] = &p->slew_actuator.rack_velocity_gain;
-  s->arg[221] = &p->slew_actuator.area_a;
-  s->arg[222] = &p->slew_actuator.area_b;
-  s->arg[223] = &p->slew_actuator.stroke;
-  s->arg[224] = &p->slew_actuator.dead_volume_a;
-  s->arg[225] = &p->slew_actuator.dead_volume_b;
-  s->arg[226] = p->slew_actuator.valve_coefficients;
-  s->arg[227] = &p->slew_actuator.force_gain;
-  s->arg[228] = &p->slew_actuator.velocity_gain;
-  s->arg[229] = &p->slew_actuator.friction_smoothing;
-  s->arg[231] = &p->slew_actuator.friction_adapt;
-  s->arg[232] = p->slew_actuator.friction_rate_dt;
-  s->arg[233] = p->slew_actuator.friction_lower;
-  s->arg[234] = p->slew_actuator.friction_upper;
-  s->arg[236] = &p->slew_actuator.cylinder_adapt;
-  s->arg[237] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[238] = p->slew_actuator.cylinder_lower;
-  s->arg[239] = p->slew_actuator.cylinder_upper;
-  s->arg[240] = &p->slew_actuator.sample_time;
-  s->arg[241] = &p->slew_actuator.derivative_filter;
-  s->arg[242] = &p->slew_actuator.pressure_margin;
-  s->arg[243] = &p->slew_actuator.stroke_margin;
-  s->res[84] = &s->buffers.slew_actuator.u;
-  s->res[85] = &s->buffers.slew_actuator.f_pr;
-  s->res[86] = &s->buffers.slew_actuator.f_p;
-  s->res[87] = &s->buffers.slew_actuator.x;
-  s->res[88] = &s->buffers.slew_actuator.dx_r;
-  s->res[89] = s->buffers.slew_actuator.flags;
-  s->res[90] = &s->buffers.slew_actuator.f_pr_next;
-  s->res[91] = &s->buffers.slew_actuator.df_pr_next;
-  s->res[92] = s->buffers.slew_actuator.s_friction;
-  s->res[93] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[289] = &s->glue.sensors.q_slew;
+  s->arg[290] = &s->glue.sensors.dq_slew;
+  s->arg[291] = &s->buffers.references.dq_r_slew;
+  s->arg[292] = &s->buffers.references.ddq_r_slew;
+  s->arg[293] = &s->buffers.column.tau_r;
+  s->arg[294] = &s->glue.sensors.p_a_slew_actuator;
+  s->arg[295] = &s->glue.sensors.p_b_slew_actuator;
+  s->arg[296] = &s->glue.sensors.p_s;
+  s->arg[297] = &s->glue.sensors.p_t;
+  s->arg[298] = &s->primed;
+  s->arg[299] = &s->slew_actuator.f_pr_previous;
+  s->arg[300] = &s->slew_actuator.df_pr_previous;
+  s->arg[301] = &p->slew_actuator.gear_ratio;
+  s->arg[302] = &p->slew_actuator.rack_mass;
+  s->arg[303] = &p->slew_actuator.rack_velocity_gain;
+  s->arg[304] = &p->slew_actuator.area_a;
+  s->arg[305] = &p->slew_actuator.area_b;
+  s->arg[306] = &p->slew_actuator.stroke;
+  s->arg[307] = &p->slew_actuator.dead_volume_a;
+  s->arg[308] = &p->slew_actuator.dead_volume_b;
+  s->arg[309] = p->slew_actuator.valve_coefficients;
+  s->arg[310] = &p->slew_actuator.force_gain;
+  s->arg[311] = &p->slew_actuator.velocity_gain;
+  s->arg[312] = &p->slew_actuator.friction_smoothing;
+  s->arg[313] = p->slew_actuator.friction;
+  s->arg[314] = &p->slew_actuator.friction_adapt;
+  s->arg[315] = p->slew_actuator.friction_rate_dt;
+  s->arg[316] = p->slew_actuator.friction_lower;
+  s->arg[317] = p->slew_actuator.friction_upper;
+  s->arg[319] = &p->slew_actuator.cylinder_adapt;
+  s->arg[320] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[321] = p->slew_actuator.cylinder_lower;
+  s->arg[322] = p->slew_actuator.cylinder_upper;
+  s->arg[323] = &p->slew_actuator.sample_time;
+  s->arg[324] = &p->slew_actuator.derivative_filter;
+  s->arg[325] = &p->slew_actuator.pressure_margin;
+  s->arg[326] = &p->slew_actuator.stroke_margin;
+  s->res[136] = &s->buffers.slew_actuator.u;
+  s->res[137] = &s->buffers.slew_actuator.f_pr;
+  s->res[138] = &s->buffers.slew_actuator.f_p;
+  s->res[139] = &s->buffers.slew_actuator.x;
+  s->res[140] = &s->buffers.slew_actuator.dx_r;
+  s->res[141] = s->buffers.slew_actuator.flags;
+  s->res[142] = &s->buffers.slew_actuator.f_pr_next;
+  s->res[143] = &s->buffers.slew_actuator.df_pr_next;
+  s->res[144] = s->buffers.slew_actuator.s_friction;
+  s->res[145] = s->buffers.slew_actuator.s_cylinder;
+  /* control+adapt_friction kernel of lift_cylinder_control_adapting */
+  s->arg[327] = &s->glue.sensors.q_lift;
+  s->arg[328] = &s->glue.sensors.dq_lift;
+  s->arg[329] = &s->buffers.references.dq_r_lift;
+  s->arg[330] = &s->buffers.references.ddq_r_lift;
+  s->arg[331] = &s->buffers.lift_boom.tau_r;
+  s->arg[332] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[333] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[334] = &s->glue.sensors.p_s;
+  s->arg[335] = &s->glue.sensors.p_t;
+  s->arg[336] = &s->primed;
+  s->arg[337] = &s->lift_cylinder.f_pr_previous;
+  s->arg[338] = &s->lift_cylinder.df_pr_previous;
+  s->arg[339] = &p->lift_cylinder.mount_a;
+  s->arg[340] = &p->lift_cylinder.mount_b;
+  s->arg[341] = &p->lift_cylinder.mount_phi0;
+  s->arg[342] = &p->lift_cylinder.closed_length;
+  s->arg[343] = &p->lift_cylinder.jacobian_sign;
+  s->arg[344] = &p->lift_cylinder.jacobian_min;
+  s->arg[345] = &p->lift_cylinder.area_a;
+  s->arg[346] = &p->lift_cylinder.area_b;
+  s->arg[347] = &p->lift_cylinder.stroke;
+  s->arg[348] = &p->lift_cylinder.dead_volume_a;
+  s->arg[349] = &p->lift_cylinder.dead_volume_b;
+  s->arg[350] = p->lift_cylinder.valve_coefficients;
+  s->arg[351] = &p->lift_cylinder.force_gain;
+  s->arg[352] = &p->lift_cylinder.velocity_gain;
+  s->arg[353] = &p->lift_cylinder.friction_smoothing;
+  s->arg[354] = s->lift_cylinder.friction_hat;
+  s->arg[355] = &p->lift_cylinder.friction_adapt;
+  s->arg[356] = p->lift_cylinder.friction_rate_dt;
+  s->arg[357] = p->lift_cylinder.friction_lower;
+  s->arg[358] = p->lift_cylinder.friction_upper;
+  s->arg[360] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[361] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[362] = p->lift_cylinder.cylinder_lower;
+  s->arg[363] = p->lift_cylinder.cylinder_upper;
+  s->arg[364] = &p->lift_cylinder.sample_time;
+  s->arg[365] = &p->lift_cylinder.derivative_filter;
+  s->arg[366] = &p->lift_cylinder.pressure_margin;
+  s->arg[367] = &p->lift_cylinder.stroke_margin;
+  s->res[146] = &s->buffers.lift_cylinder.u;
+  s->res[147] = &s->buffers.lift_cylinder.f_pr;
+  s->res[148] = &s->buffers.lift_cylinder.f_p;
+  s->res[149] = &s->buffers.lift_cylinder.x;
+  s->res[150] = &s->buffers.lift_cylinder.dx_r;
+  s->res[151] = s->buffers.lift_cylinder.flags;
+  s->res[152] = &s->buffers.lift_cylinder.f_pr_next;
+  s->res[153] = &s->buffers.lift_cylinder.df_pr_next;
+  s->res[154] = s->buffers.lift_cylinder.s_friction;
+  s->res[155] = s->buffers.lift_cylinder.s_cylinder;
+  s->res[156] = s->buffers.lift_cylinder.friction_next;
   /* control kernel of lift_cylinder_control */
-  s->arg[244] = &s->glue.sensors.q_lift;
-  s->arg[245] = &s->glue.sensors.dq_lift;
-  s->arg[246] = &s->buffers.references.dq_r_lift;
-  s->arg[247] = &s->buffers.references.ddq_r_lift;
-  s->arg[248] = &s->buffers.lift_boom.tau_r;
-  s->arg[249] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[250] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[251] = &s->glue.sensors.p_s;
-  s->arg[252] = &s->glue.sensors.p_t;
-  s->arg[253] = &s->primed;
-  s->arg[254] = &s->lift_cylinder.f_pr_previous;
-  s->arg[255] = &s->lift_cylinder.df_pr_previous;
-  s->arg[256] = &p->lift_cylinder.mount_a;
-  s->arg[257] = &p->lift_cylinder.mount_b;
-  s->arg[258] = &p->lift_cylinder.mount_phi0;
-  s->arg[259] = &p->lift_cylinder.closed_length;
-  s->arg[260] = &p->lift_cylinder.jacobian_sign;
-  s->arg[261] = &p->lift_cylinder.jacobian_min;
-  s->arg[262] = &p->lift_cylinder.area_a;
-  s->arg[263] = &p->lift_cylinder.area_b;
-  s->arg[264] = &p->lift_cylinder.stroke;
-  s->arg[265] = &p->lift_cylinder.dead_volume_a;
-  s->arg[266] = &p->lift_cylinder.dead_volume_b;
-  s->arg[267] = p->lift_cylinder.valve_coefficients;
-  s->arg[268] = &p->lift_cylinder.force_gain;
-  s->arg[269] = &p->lift_cylinder.velocity_gain;
-  s->arg[270] = &p->lift_cylinder.friction_smoothing;
-  s->arg[272] = &p->lift_cylinder.friction_adapt;
-  s->arg[273] = p->lift_cylinder.friction_rate_dt;
-  s->arg[274] = p->lift_cylinder.friction_lower;
-  s->arg[275] = p->lift_cylinder.friction_upper;
-  s->arg[277] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[278] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[279] = p->lift_cylinder.cylinder_lower;
-  s->arg[280] = p->lift_cylinder.cylinder_upper;
-  s->arg[281] = &p->lift_cylinder.sample_time;
-  s->arg[282] = &p->lift_cylinder.derivative_filter;
-  s->arg[283] = &p->lift_cylinder.pressure_margin;
-  s->arg[284] = &p->lift_cylinder.stroke_margin;
-  s->res[94] = &s->buffers.lift_cylinder.u;
-  s->res[95] = &s->buffers.lift_cylinder.f_pr;
-  s->res[96] = &s->buffers.lift_cylinder.f_p;
-  s->res[97] = &s->buffers.lift_cylinder.x;
-  s->res[98] = &s->buffers.lift_cylinder.dx_r;
-  s->res[99] = s->buffers.lift_cylinder.flags;
-  s->res[100] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[101] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[102] = s->buffers.lift_cylinder.s_friction;
-  s->res[103] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[368] = &s->glue.sensors.q_lift;
+  s->arg[369] = &s->glue.sensors.dq_lift;
+  s->arg[370] = &s->buffers.references.dq_r_lift;
+  s->arg[371] = &s->buffers.references.ddq_r_lift;
+  s->arg[372] = &s->buffers.lift_boom.tau_r;
+  s->arg[373] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[374] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[375] = &s->glue.sensors.p_s;
+  s->arg[376] = &s->glue.sensors.p_t;
+  s->arg[377] = &s->primed;
+  s->arg[378] = &s->lift_cylinder.f_pr_previous;
+  s->arg[379] = &s->lift_cylinder.df_pr_previous;
+  s->arg[380] = &p->lift_cylinder.mount_a;
+  s->arg[381] = &p->lift_cylinder.mount_b;
+  s->arg[382] = &p->lift_cylinder.mount_phi0;
+  s->arg[383] = &p->lift_cylinder.closed_length;
+  s->arg[384] = &p->lift_cylinder.jacobian_sign;
+  s->arg[385] = &p->lift_cylinder.jacobian_min;
+  s->arg[386] = &p->lift_cylinder.area_a;
+  s->arg[387] = &p->lift_cylinder.area_b;
+  s->arg[388] = &p->lift_cylinder.stroke;
+  s->arg[389] = &p->lift_cylinder.dead_volume_a;
+  s->arg[390] = &p->lift_cylinder.dead_volume_b;
+  s->arg[391] = p->lift_cylinder.valve_coefficients;
+  s->arg[392] = &p->lift_cylinder.force_gain;
+  s->arg[393] = &p->lift_cylinder.velocity_gain;
+  s->arg[394] = &p->lift_cylinder.friction_smoothing;
+  s->arg[395] = p->lift_cylinder.friction;
+  s->arg[396] = &p->lift_cylinder.friction_adapt;
+  s->arg[397] = p->lift_cylinder.friction_rate_dt;
+  s->arg[398] = p->lift_cylinder.friction_lower;
+  s->arg[399] = p->lift_cylinder.friction_upper;
+  s->arg[401] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[402] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[403] = p->lift_cylinder.cylinder_lower;
+  s->arg[404] = p->lift_cylinder.cylinder_upper;
+  s->arg[405] = &p->lift_cylinder.sample_time;
+  s->arg[406] = &p->lift_cylinder.derivative_filter;
+  s->arg[407] = &p->lift_cylinder.pressure_margin;
+  s->arg[408] = &p->lift_cylinder.stroke_margin;
+  s->res[157] = &s->buffers.lift_cylinder.u;
+  s->res[158] = &s->buffers.lift_cylinder.f_pr;
+  s->res[159] = &s->buffers.lift_cylinder.f_p;
+  s->res[160] = &s->buffers.lift_cylinder.x;
+  s->res[161] = &s->buffers.lift_cylinder.dx_r;
+  s->res[162] = s->buffers.lift_cylinder.flags;
+  s->res[163] = &s->buffers.lift_cylinder.f_pr_next;
+  s->res[164] = &s->buffers.lift_cylinder.df_pr_next;
+  s->res[165] = s->buffers.lift_cylinder.s_friction;
+  s->res[166] = s->buffers.lift_cylinder.s_cylinder;
+  /* control+adapt_friction kernel of tilt_cylinder_control_adapting, running lift_cylinder_control_adapting's code (identical C) */
+  s->arg[409] = &s->glue.sensors.q_tilt;
+  s->arg[410] = &s->glue.sensors.dq_tilt;
+  s->arg[411] = &s->buffers.references.dq_r_tilt;
+  s->arg[412] = &s->buffers.references.ddq_r_tilt;
+  s->arg[413] = &s->buffers.tilt_boom.tau_r;
+  s->arg[414] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[415] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[416] = &s->glue.sensors.p_s;
+  s->arg[417] = &s->glue.sensors.p_t;
+  s->arg[418] = &s->primed;
+  s->arg[419] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[420] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[421] = &p->tilt_cylinder.mount_a;
+  s->arg[422] = &p->tilt_cylinder.mount_b;
+  s->arg[423] = &p->tilt_cylinder.mount_phi0;
+  s->arg[424] = &p->tilt_cylinder.closed_length;
+  s->arg[425] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[426] = &p->tilt_cylinder.jacobian_min;
+  s->arg[427] = &p->tilt_cylinder.area_a;
+  s->arg[428] = &p->tilt_cylinder.area_b;
+  s->arg[429] = &p->tilt_cylinder.stroke;
+  s->arg[430] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[431] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[432] = p->tilt_cylinder.valve_coefficients;
+  s->arg[433] = &p->tilt_cylinder.force_gain;
+  s->arg[434] = &p->tilt_cylinder.velocity_gain;
+  s->arg[435] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[436] = s->tilt_cylinder.friction_hat;
+  s->arg[437] = &p->tilt_cylinder.friction_adapt;
+  s->arg[438] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[439] = p->tilt_cylinder.friction_lower;
+  s->arg[440] = p->tilt_cylinder.friction_upper;
+  s->arg[442] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[443] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[444] = p->tilt_cylinder.cylinder_lower;
+  s->arg[445] = p->tilt_cylinder.cylinder_upper;
+  s->arg[446] = &p->tilt_cylinder.sample_time;
+  s->arg[447] = &p->tilt_cylinder.derivative_filter;
+  s->arg[448] = &p->tilt_cylinder.pressure_margin;
+  s->arg[449] = &p->tilt_cylinder.stroke_margin;
+  s->res[167] = &s->buffers.tilt_cylinder.u;
+  s->res[168] = &s->buffers.tilt_cylinder.f_pr;
+  s->res[169] = &s->buffers.tilt_cylinder.f_p;
+  s->res[170] = &s->buffers.tilt_cylinder.x;
+  s->res[171] = &s->buffers.tilt_cylinder.dx_r;
+  s->res[172] = s->buffers.tilt_cylinder.flags;
+  s->res[173] = &s->buffers.tilt_cylinder.f_pr_next;
+  s->res[174] = &s->buffers.tilt_cylinder.df_pr_next;
+  s->res[175] = s->buffers.tilt_cylinder.s_friction;
+  s->res[176] = s->buffers.tilt_cylinder.s_cylinder;
+  s->res[177] = s->buffers.tilt_cylinder.friction_next;
   /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[285] = &s->glue.sensors.q_tilt;
-  s->arg[286] = &s->glue.sensors.dq_tilt;
-  s->arg[287] = &s->buffers.references.dq_r_tilt;
-  s->arg[288] = &s->buffers.references.ddq_r_tilt;
-  s->arg[289] = &s->buffers.tilt_boom.tau_r;
-  s->arg[290] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[291] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[292] = &s->glue.sensors.p_s;
-  s->arg[293] = &s->glue.sensors.p_t;
-  s->arg[294] = &s->primed;
-  s->arg[295] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[296] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[297] = &p->tilt_cylinder.mount_a;
-  s->arg[298] = &p->tilt_cylinder.mount_b;
-  s->arg[299] = &p->tilt_cylinder.mount_phi0;
-  s->arg[300] = &p->tilt_cylinder.closed_length;
-  s->arg[301] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[302] = &p->tilt_cylinder.jacobian_min;
-  s->arg[303] = &p->tilt_cylinder.area_a;
-  s->arg[304] = &p->tilt_cylinder.area_b;
-  s->arg[305] = &p->tilt_cylinder.stroke;
-  s->arg[306] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[307] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[308] = p->tilt_cylinder.valve_coefficients;
-  s->arg[309] = &p->tilt_cylinder.force_gain;
-  s->arg[310] = &p->tilt_cylinder.velocity_gain;
-  s->arg[311] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[313] = &p->tilt_cylinder.friction_adapt;
-  s->arg[314] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[315] = p->tilt_cylinder.friction_lower;
-  s->arg[316] = p->tilt_cylinder.friction_upper;
-  s->arg[318] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[319] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[320] = p->tilt_cylinder.cylinder_lower;
-  s->arg[321] = p->tilt_cylinder.cylinder_upper;
-  s->arg[322] = &p->tilt_cylinder.sample_time;
-  s->arg[323] = &p->tilt_cylinder.derivative_filter;
-  s->arg[324] = &p->tilt_cylinder.pressure_margin;
-  s->arg[325] = &p->tilt_cylinder.stroke_margin;
-  s->res[104] = &s->buffers.tilt_cylinder.u;
-  s->res[105] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[106] = &s->buffers.tilt_cylinder.f_p;
-  s->res[107] = &s->buffers.tilt_cylinder.x;
-  s->res[108] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[109] = s->buffers.tilt_cylinder.flags;
-  s->res[110] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[111] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[112] = s->buffers.tilt_cylinder.s_friction;
-  s->res[113] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[450] = &s->glue.sensors.q_tilt;
+  s->arg[451] = &s->glue.sensors.dq_tilt;
+  s->arg[452] = &s->buffers.references.dq_r_tilt;
+  s->arg[453] = &s->buffers.references.ddq_r_tilt;
+  s->arg[454] = &s->buffers.tilt_boom.tau_r;
+  s->arg[455] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[456] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[457] = &s->glue.sensors.p_s;
+  s->arg[458] = &s->glue.sensors.p_t;
+  s->arg[459] = &s->primed;
+  s->arg[460] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[461] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[462] = &p->tilt_cylinder.mount_a;
+  s->arg[463] = &p->tilt_cylinder.mount_b;
+  s->arg[464] = &p->tilt_cylinder.mount_phi0;
+  s->arg[465] = &p->tilt_cylinder.closed_length;
+  s->arg[466] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[467] = &p->tilt_cylinder.jacobian_min;
+  s->arg[468] = &p->tilt_cylinder.area_a;
+  s->arg[469] = &p->tilt_cylinder.area_b;
+  s->arg[470] = &p->tilt_cylinder.stroke;
+  s->arg[471] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[472] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[473] = p->tilt_cylinder.valve_coefficients;
+  s->arg[474] = &p->tilt_cylinder.force_gain;
+  s->arg[475] = &p->tilt_cylinder.velocity_gain;
+  s->arg[476] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[477] = p->tilt_cylinder.friction;
+  s->arg[478] = &p->tilt_cylinder.friction_adapt;
+  s->arg[479] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[480] = p->tilt_cylinder.friction_lower;
+  s->arg[481] = p->tilt_cylinder.friction_upper;
+  s->arg[483] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[484] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[485] = p->tilt_cylinder.cylinder_lower;
+  s->arg[486] = p->tilt_cylinder.cylinder_upper;
+  s->arg[487] = &p->tilt_cylinder.sample_time;
+  s->arg[488] = &p->tilt_cylinder.derivative_filter;
+  s->arg[489] = &p->tilt_cylinder.pressure_margin;
+  s->arg[490] = &p->tilt_cylinder.stroke_margin;
+  s->res[178] = &s->buffers.tilt_cylinder.u;
+  s->res[179] = &s->buffers.tilt_cylinder.f_pr;
+  s->res[180] = &s->buffers.tilt_cylinder.f_p;
+  s->res[181] = &s->buffers.tilt_cylinder.x;
+  s->res[182] = &s->buffers.tilt_cylinder.dx_r;
+  s->res[183] = s->buffers.tilt_cylinder.flags;
+  s->res[184] = &s->buffers.tilt_cylinder.f_pr_next;
+  s->res[185] = &s->buffers.tilt_cylinder.df_pr_next;
+  s->res[186] = s->buffers.tilt_cylinder.s_friction;
+  s->res[187] = s->buffers.tilt_cylinder.s_cylinder;
+  /* control+adapt_friction kernel of wrist_roll_actuator_control_adapting */
+  s->arg[491] = &s->glue.sensors.q_wrist_roll;
+  s->arg[492] = &s->glue.sensors.dq_wrist_roll;
+  s->arg[493] = &s->buffers.references.dq_r_wrist_roll;
+  s->arg[494] = &s->buffers.references.ddq_r_wrist_roll;
+  s->arg[495] = &s->buffers.wrist_link1.tau_r;
+  s->arg[496] = &s->glue.sensors.p_a_wrist_roll_actuator;
+  s->arg[497] = &s->glue.sensors.p_b_wrist_roll_actuator;
+  s->arg[498] = &s->glue.sensors.p_s;
+  s->arg[499] = &s->glue.sensors.p_t;
+  s->arg[500] = &s->primed;
+  s->arg[501] = &s->wrist_roll_actuator.f_pr_previous;
+  s->arg[502] = &s->wrist_roll_actuator.df_pr_previous;
+  s->arg[503] = &p->wrist_roll_actuator.gear_ratio;
+  s->arg[504] = &p->wrist_roll_actuator.area_a;
+  s->arg[505] = &p->wrist_roll_actuator.area_b;
+  s->arg[506] = &p->wrist_roll_actuator.stroke;
+  s->arg[507] = &p->wrist_roll_actuator.dead_volume_a;
+  s->arg[508] = &p->wrist_roll_actuator.dead_volume_b;
+  s->arg[509] = p->wrist_roll_actuator.valve_coefficients;
+  s->arg[510] = &p->wrist_roll_actuator.force_gain;
+  s->arg[511] = &p->wrist_roll_actuator.velocity_gain;
+  s->arg[512] = &p->wrist_roll_actuator.friction_smoothing;
+  s->arg[513] = s->wrist_roll_actuator.friction_hat;
+  s->arg[514] = &p->wrist_roll_actuator.friction_adapt;
+  s->arg[515] = p->wrist_roll_actuator.friction_rate_dt;
+  s->arg[516] = p->wrist_roll_actuator.friction_lower;
+  s->arg[517] = p->wrist_roll_actuator.friction_upper;
+  s->arg[519] = &p->wrist_roll_actuator.cylinder_adapt;
+  s->arg[520] = p->wrist_roll_actuator.cylinder_rate_dt;
+  s->arg[521] = p->wrist_roll_actuator.cylinder_lower;
+  s->arg[522] = p->wrist_roll_actuator.cylinder_upper;
+  s->arg[523] = &p->wrist_roll_actuator.sample_time;
+  s->arg[524] = &p->wrist_roll_actuator.derivative_filter;
+  s->arg[525] = &p->wrist_roll_actuator.pressure_margin;
+  s->arg[526] = &p->wrist_roll_actuator.stroke_margin;
+  s->res[188] = &s->buffers.wrist_roll_actuator.u;
+  s->res[189] = &s->buffers.wrist_roll_actuator.f_pr;
+  s->res[190] = &s->buffers.wrist_roll_actuator.f_p;
+  s->res[191] = &s->buffers.wrist_roll_actuator.x;
+  s->res[192] = &s->buffers.wrist_roll_actuator.dx_r;
+  s->res[193] = s->buffers.wrist_roll_actuator.flags;
+  s->res[194] = &s->buffers.wrist_roll_actuator.f_pr_next;
+  s->res[195] = &s->buffers.wrist_roll_actuator.df_pr_next;
+  s->res[196] = s->buffers.wrist_roll_actuator.s_friction;
+  s->res[197] = s->buffers.wrist_roll_actuator.s_cylinder;
+  s->res[198] = s->buffers.wrist_roll_actuator.friction_next;
   /* control kernel of wrist_roll_actuator_control */
-  s->arg[326] = &s->glue.sensors.q_wrist_roll;
-  s->arg[327] = &s->glue.sensors.dq_wrist_roll;
-  s->arg[328] = &s->buffers.references.dq_r_wrist_roll;
-  s->arg[329] = &s->buffers.references.ddq_r_wrist_roll;
-  s->arg[330] = &s->buffers.wrist_link1.tau_r;
-  s->arg[331] = &s->glue.sensors.p_a_wrist_roll_actuator;
-  s->arg[332] = &s->glue.sensors.p_b_wrist_roll_actuator;
-  s->arg[333] = &s->glue.sensors.p_s;
-  s->arg[334] = &s->glue.sensors.p_t;
-  s->arg[335] = &s->primed;
-  s->arg[336] = &s->wrist_roll_actuator.f_pr_previous;
-  s->arg[337] = &s->wrist_roll_actuator.df_pr_previous;
-  s->arg[338] = &p->wrist_roll_actuator.gear_ratio;
-  s->arg[339] = &p->wrist_roll_actuator.area_a;
-  s->arg[340] = &p->wrist_roll_actuator.area_b;
-  s->arg[341] = &p->wrist_roll_actuator.stroke;
-  s->arg[342] = &p->wrist_roll_actuator.dead_volume_a;
-  s->arg[343] = &p->wrist_roll_actuator.dead_volume_b;
-  s->arg[344] = p->wrist_roll_actuator.valve_coefficients;
-  s->arg[345] = &p->wrist_roll_actuator.force_gain;
-  s->arg[346] = &p->wrist_roll_actuator.velocity_gain;
-  s->arg[347] = &p->wrist_roll_actuator.friction_smoothing;
-  s->arg[349] = &p->wrist_roll_actuator.friction_adapt;
-  s->arg[350] = p->wrist_roll_actuator.friction_rate_dt;
-  s->arg[351] = p->wrist_roll_actuator.friction_lower;
-  s->arg[352] = p->wrist_roll_actuator.friction_upper;
-  s->arg[354] = &p->wrist_roll_actuator.cylinder_adapt;
-  s->arg[355] = p->wrist_roll_actuator.cylinder_rate_dt;
-  s->arg[356] = p->wrist_roll_actuator.cylinder_lower;
-  s->arg[357] = p->wrist_roll_actuator.cylinder_upper;
-  s->arg[358] = &p->wrist_roll_actuator.sample_time;
-  s->arg[359] = &p->wrist_roll_actuator.derivative_filter;
-  s->arg[360] = &p->wrist_roll_actuator.pressure_margin;
-  s->arg[361] = &p->wrist_roll_actuator.stroke_margin;
-  s->res[114] = &s->buffers.wrist_roll_actuator.u;
-  s->res[115] = &s->buffers.wrist_roll_actuator.f_pr;
-  s->res[116] = &s->buffers.wrist_roll_actuator.f_p;
-  s->res[117] = &s->buffers.wrist_roll_actuator.x;
-  s->res[118] = &s->buffers.wrist_roll_actuator.dx_r;
-  s->res[119] = s->buffers.wrist_roll_actuator.flags;
-  s->res[120] = &s->buffers.wrist_roll_actuator.f_pr_next;
-  s->res[121] = &s->buffers.wrist_roll_actuator.df_pr_next;
-  s->res[122] = s->buffers.wrist_roll_actuator.s_friction;
-  s->res[123] = s->buffers.wrist_roll_actuator.s_cylinder;
+  s->arg[527] = &s->glue.sensors.q_wrist_roll;
+  s->arg[528] = &s->glue.sensors.dq_wrist_roll;
+  s->arg[529] = &s->buffers.references.dq_r_wrist_roll;
+  s->arg[530] = &s->buffers.references.ddq_r_wrist_roll;
+  s->arg[531] = &s->buffers.wrist_link1.tau_r;
+  s->arg[532] = &s->glue.sensors.p_a_wrist_roll_actuator;
+  s->arg[533] = &s->glue.sensors.p_b_wrist_roll_actuator;
+  s->arg[534] = &s->glue.sensors.p_s;
+  s->arg[535] = &s->glue.sensors.p_t;
+  s->arg[536] = &s->primed;
+  s->arg[537] = &s->wrist_roll_actuator.f_pr_previous;
+  s->arg[538] = &s->wrist_roll_actuator.df_pr_previous;
+  s->arg[539] = &p->wrist_roll_actuator.gear_ratio;
+  s->arg[540] = &p->wrist_roll_actuator.area_a;
+  s->arg[541] = &p->wrist_roll_actuator.area_b;
+  s->arg[542] = &p->wrist_roll_actuator.stroke;
+  s->arg[543] = &p->wrist_roll_actuator.dead_volume_a;
+  s->arg[544] = &p->wrist_roll_actuator.dead_volume_b;
+  s->arg[545] = p->wrist_roll_actuator.valve_coefficients;
+  s->arg[546] = &p->wrist_roll_actuator.force_gain;
+  s->arg[547] = &p->wrist_roll_actuator.velocity_gain;
+  s->arg[548] = &p->wrist_roll_actuator.friction_smoothing;
+  s->arg[549] = p->wrist_roll_actuator.friction;
+  s->arg[550] = &p->wrist_roll_actuator.friction_adapt;
+  s->arg[551] = p->wrist_roll_actuator.friction_rate_dt;
+  s->arg[552] = p->wrist_roll_actuator.friction_lower;
+  s->arg[553] = p->wrist_roll_actuator.friction_upper;
+  s->arg[555] = &p->wrist_roll_actuator.cylinder_adapt;
+  s->arg[556] = p->wrist_roll_actuator.cylinder_rate_dt;
+  s->arg[557] = p->wrist_roll_actuator.cylinder_lower;
+  s->arg[558] = p->wrist_roll_actuator.cylinder_upper;
+  s->arg[559] = &p->wrist_roll_actuator.sample_time;
+  s->arg[560] = &p->wrist_roll_actuator.derivative_filter;
+  s->arg[561] = &p->wrist_roll_actuator.pressure_margin;
+  s->arg[562] = &p->wrist_roll_actuator.stroke_margin;
+  s->res[199] = &s->buffers.wrist_roll_actuator.u;
+  s->res[200] = &s->buffers.wrist_roll_actuator.f_pr;
+  s->res[201] = &s->buffers.wrist_roll_actuator.f_p;
+  s->res[202] = &s->buffers.wrist_roll_actuator.x;
+  s->res[203] = &s->buffers.wrist_roll_actuator.dx_r;
+  s->res[204] = s->buffers.wrist_roll_actuator.flags;
+  s->res[205] = &s->buffers.wrist_roll_actuator.f_pr_next;
+  s->res[206] = &s->buffers.wrist_roll_actuator.df_pr_next;
+  s->res[207] = s->buffers.wrist_roll_actuator.s_friction;
+  s->res[208] = s->buffers.wrist_roll_actuator.s_cylinder;
+  /* control+adapt_friction kernel of wrist_pitch_actuator_control_adapting, running wrist_roll_actuator_control_adapting's code (identical C) */
+  s->arg[563] = &s->glue.sensors.q_wrist_pitch;
+  s->arg[564] = &s->glue.sensors.dq_wrist_pitch;
+  s->arg[565] = &s->buffers.references.dq_r_wrist_pitch;
+  s->arg[566] = &s->buffers.references.ddq_r_wrist_pitch;
+  s->arg[567] = &s->buffers.wrist_link2.tau_r;
+  s->arg[568] = &s->glue.sensors.p_a_wrist_pitch_actuator;
+  s->arg[569] = &s->glue.sensors.p_b_wrist_pitch_actuator;
+  s->arg[570] = &s->glue.sensors.p_s;
+  s->arg[571] = &s->glue.sensors.p_t;
+  s->arg[572] = &s->primed;
+  s->arg[573] = &s->wrist_pitch_actuator.f_pr_previous;
+  s->arg[574] = &s->wrist_pitch_actuator.df_pr_previous;
+  s->arg[575] = &p->wrist_pitch_actuator.gear_ratio;
+  s->arg[576] = &p->wrist_pitch_actuator.area_a;
+  s->arg[577] = &p->wrist_pitch_actuator.area_b;
+  s->arg[578] = &p->wrist_pitch_actuator.stroke;
+  s->arg[579] = &p->wrist_pitch_actuator.dead_volume_a;
+  s->arg[580] = &p->wrist_pitch_actuator.dead_volume_b;
+  s->arg[581] = p->wrist_pitch_actuator.valve_coefficients;
+  s->arg[582] = &p->wrist_pitch_actuator.force_gain;
+  s->arg[583] = &p->wrist_pitch_actuator.velocity_gain;
+  s->arg[584] = &p->wrist_pitch_actuator.friction_smoothing;
+  s->arg[585] = s->wrist_pitch_actuator.friction_hat;
+  s->arg[586] = &p->wrist_pitch_actuator.friction_adapt;
+  s->arg[587] = p->wrist_pitch_actuator.friction_rate_dt;
+  s->arg[588] = p->wrist_pitch_actuator.friction_lower;
+  s->arg[589] = p->wrist_pitch_actuator.friction_upper;
+  s->arg[591] = &p->wrist_pitch_actuator.cylinder_adapt;
+  s->arg[592] = p->wrist_pitch_actuator.cylinder_rate_dt;
+  s->arg[593] = p->wrist_pitch_actuator.cylinder_lower;
+  s->arg[594] = p->wrist_pitch_actuator.cylinder_upper;
+  s->arg[595] = &p->wrist_pitch_actuator.sample_time;
+  s->arg[596] = &p->wrist_pitch_actuator.derivative_filter;
+  s->arg[597] = &p->wrist_pitch_actuator.pressure_margin;
+  s->arg[598] = &p->wrist_pitch_actuator.stroke_margin;
+  s->res[209] = &s->buffers.wrist_pitch_actuator.u;
+  s->res[210] = &s->buffers.wrist_pitch_actuator.f_pr;
+  s->res[211] = &s->buffers.wrist_pitch_actuator.f_p;
+  s->res[212] = &s->buffers.wrist_pitch_actuator.x;
+  s->res[213] = &s->buffers.wrist_pitch_actuator.dx_r;
+  s->res[214] = s->buffers.wrist_pitch_actuator.flags;
+  s->res[215] = &s->buffers.wrist_pitch_actuator.f_pr_next;
+  s->res[216] = &s->buffers.wrist_pitch_actuator.df_pr_next;
+  s->res[217] = s->buffers.wrist_pitch_actuator.s_friction;
+  s->res[218] = s->buffers.wrist_pitch_actuator.s_cylinder;
+  s->res[219] = s->buffers.wrist_pitch_actuator.friction_next;
   /* control kernel of wrist_pitch_actuator_control, running wrist_roll_actuator_control's code (identical C) */
-  s->arg[362] = &s->glue.sensors.q_wrist_pitch;
-  s->arg[363] = &s->glue.sensors.dq_wrist_pitch;
-  s->arg[364] = &s->buffers.references.dq_r_wrist_pitch;
-  s->arg[365] = &s->buffers.references.ddq_r_wrist_pitch;
-  s->arg[366] = &s->buffers.wrist_link2.tau_r;
-  s->arg[367] = &s->glue.sensors.p_a_wrist_pitch_actuator;
-  s->arg[368] = &s->glue.sensors.p_b_wrist_pitch_actuator;
-  s->arg[369] = &s->glue.sensors.p_s;
-  s->arg[370] = &s->glue.sensors.p_t;
-  s->arg[371] = &s->primed;
-  s->arg[372] = &s->wrist_pitch_actuator.f_pr_previous;
-  s->arg[373] = &s->wrist_pitch_actuator.df_pr_previous;
-  s->arg[374] = &p->wrist_pitch_actuator.gear_ratio;
-  s->arg[375] = &p->wrist_pitch_actuator.area_a;
-  s->arg[376] = &p->wrist_pitch_actuator.area_b;
-  s->arg[377] = &p->wrist_pitch_actuator.stroke;
-  s->arg[378] = &p->wrist_pitch_actuator.dead_volume_a;
-  s->arg[379] = &p->wrist_pitch_actuator.dead_volume_b;
-  s->arg[380] = p->wrist_pitch_actuator.valve_coefficients;
-  s->arg[381] = &p->wrist_pitch_actuator.force_gain;
-  s->arg[382] = &p->wrist_pitch_actuator.velocity_gain;
-  s->arg[383] = &p->wrist_pitch_actuator.friction_smoothing;
-  s->arg[385] = &p->wrist_pitch_actuator.friction_adapt;
-  s->arg[386] = p->wrist_pitch_actuator.friction_rate_dt;
-  s->arg[387] = p->wrist_pitch_actuator.friction_lower;
-  s->arg[388] = p->wrist_pitch_actuator.friction_upper;
-  s->arg[390] = &p->wrist_pitch_actuator.cylinder_adapt;
-  s->arg[391] = p->wrist_pitch_actuator.cylinder_rate_dt;
-  s->arg[392] = p->wrist_pitch_actuator.cylinder_lower;
-  s->arg[393] = p->wrist_pitch_actuator.cylinder_upper;
-  s->arg[394] = &p->wrist_pitch_actuator.sample_time;
-  s->arg[395] = &p->wrist_pitch_actuator.derivative_filter;
-  s->arg[396] = &p->wrist_pitch_actuator.pressure_margin;
-  s->arg[397] = &p->wrist_pitch_actuator.stroke_margin;
-  s->res[124] = &s->buffers.wrist_pitch_actuator.u;
-  s->res[125] = &s->buffers.wrist_pitch_actuator.f_pr;
-  s->res[126] = &s->buffers.wrist_pitch_actuator.f_p;
-  s->res[127] = &s->buffers.wrist_pitch_actuator.x;
-  s->res[128] = &s->buffers.wrist_pitch_actuator.dx_r;
-  s->res[129] = s->buffers.wrist_pitch_actuator.flags;
-  s->res[130] = &s->buffers.wrist_pitch_actuator.f_pr_next;
-  s->res[131] = &s->buffers.wrist_pitch_actuator.df_pr_next;
-  s->res[132] = s->buffers.wrist_pitch_actuator.s_friction;
-  s->res[133] = s->buffers.wrist_pitch_actuator.s_cylinder;
+  s->arg[599] = &s->glue.sensors.q_wrist_pitch;
+  s->arg[600] = &s->glue.sensors.dq_wrist_pitch;
+  s->arg[601] = &s->buffers.references.dq_r_wrist_pitch;
+  s->arg[602] = &s->buffers.references.ddq_r_wrist_pitch;
+  s->arg[603] = &s->buffers.wrist_link2.tau_r;
+  s->arg[604] = &s->glue.sensors.p_a_wrist_pitch_actuator;
+  s->arg[605] = &s->glue.sensors.p_b_wrist_pitch_actuator;
+  s->arg[606] = &s->glue.sensors.p_s;
+  s->arg[607] = &s->glue.sensors.p_t;
+  s->arg[608] = &s->primed;
+  s->arg[609] = &s->wrist_pitch_actuator.f_pr_previous;
+  s->arg[610] = &s->wrist_pitch_actuator.df_pr_previous;
+  s->arg[611] = &p->wrist_pitch_actuator.gear_ratio;
+  s->arg[612] = &p->wrist_pitch_actuator.area_a;
+  s->arg[613] = &p->wrist_pitch_actuator.area_b;
+  s->arg[614] = &p->wrist_pitch_actuator.stroke;
+  s->arg[615] = &p->wrist_pitch_actuator.dead_volume_a;
+  s->arg[616] = &p->wrist_pitch_actuator.dead_volume_b;
+  s->arg[617] = p->wrist_pitch_actuator.valve_coefficients;
+  s->arg[618] = &p->wrist_pitch_actuator.force_gain;
+  s->arg[619] = &p->wrist_pitch_actuator.velocity_gain;
+  s->arg[620] = &p->wrist_pitch_actuator.friction_smoothing;
+  s->arg[621] = p->wrist_pitch_actuator.friction;
+  s->arg[622] = &p->wrist_pitch_actuator.friction_adapt;
+  s->arg[623] = p->wrist_pitch_actuator.friction_rate_dt;
+  s->arg[624] = p->wrist_pitch_actuator.friction_lower;
+  s->arg[625] = p->wrist_pitch_actuator.friction_upper;
+  s->arg[627] = &p->wrist_pitch_actuator.cylinder_adapt;
+  s->arg[628] = p->wrist_pitch_actuator.cylinder_rate_dt;
+  s->arg[629] = p->wrist_pitch_actuator.cylinder_lower;
+  s->arg[630] = p->wrist_pitch_actuator.cylinder_upper;
+  s->arg[631] = &p->wrist_pitch_actuator.sample_time;
+  s->arg[632] = &p->wrist_pitch_actuator.derivative_filter;
+  s->arg[633] = &p->wrist_pitch_actuator.pressure_margin;
+  s->arg[634] = &p->wrist_pitch_actuator.stroke_margin;
+  s->res[220] = &s->buffers.wrist_pitch_actuator.u;
+  s->res[221] = &s->buffers.wrist_pitch_actuator.f_pr;
+  s->res[222] = &s->buffers.wrist_pitch_actuator.f_p;
+  s->res[223] = &s->buffers.wrist_pitch_actuator.x;
+  s->res[224] = &s->buffers.wrist_pitch_actuator.dx_r;
+  s->res[225] = s->buffers.wrist_pitch_actuator.flags;
+  s->res[226] = &s->buffers.wrist_pitch_actuator.f_pr_next;
+  s->res[227] = &s->buffers.wrist_pitch_actuator.df_pr_next;
+  s->res[228] = s->buffers.wrist_pitch_actuator.s_friction;
+  s->res[229] = s->buffers.wrist_pitch_actuator.s_cylinder;
+  /* control+adapt_friction kernel of wrist_rotate_actuator_control_adapting, running wrist_roll_actuator_control_adapting's code (identical C) */
+  s->arg[635] = &s->glue.sensors.q_wrist_rotate;
+  s->arg[636] = &s->glue.sensors.dq_wrist_rotate;
+  s->arg[637] = &s->buffers.references.dq_r_wrist_rotate;
+  s->arg[638] = &s->buffers.references.ddq_r_wrist_rotate;
+  s->arg[639] = &s->buffers.wrist_link3.tau_r;
+  s->arg[640] = &s->glue.sensors.p_a_wrist_rotate_actuator;
+  s->arg[641] = &s->glue.sensors.p_b_wrist_rotate_actuator;
+  s->arg[642] = &s->glue.sensors.p_s;
+  s->arg[643] = &s->glue.sensors.p_t;
+  s->arg[644] = &s->primed;
+  s->arg[645] = &s->wrist_rotate_actuator.f_pr_previous;
+  s->arg[646] = &s->wrist_rotate_actuator.df_pr_previous;
+  s->arg[647] = &p->wrist_rotate_actuator.gear_ratio;
+  s->arg[648] = &p->wrist_rotate_actuator.area_a;
+  s->arg[649] = &p->wrist_rotate_actuator.area_b;
+  s->arg[650] = &p->wrist_rotate_actuator.stroke;
+  s->arg[651] = &p->wrist_rotate_actuator.dead_volume_a;
+  s->arg[652] = &p->wrist_rotate_actuator.dead_volume_b;
+  s->arg[653] = p->wrist_rotate_actuator.valve_coefficients;
+  s->arg[654] = &p->wrist_rotate_actuator.force_gain;
+  s->arg[655] = &p->wrist_rotate_actuator.velocity_gain;
+  s->arg[656] = &p->wrist_rotate_actuator.friction_smoothing;
+  s->arg[657] = s->wrist_rotate_actuator.friction_hat;
+  s->arg[658] = &p->wrist_rotate_actuator.friction_adapt;
+  s->arg[659] = p->wrist_rotate_actuator.friction_rate_dt;
+  s->arg[660] = p->wrist_rotate_actuator.friction_lower;
+  s->arg[661] = p->wrist_rotate_actuator.friction_upper;
+  s->arg[663] = &p->wrist_rotate_actuator.cylinder_adapt;
+  s->arg[664] = p->wrist_rotate_actuator.cylinder_rate_dt;
+  s->arg[665] = p->wrist_rotate_actuator.cylinder_lower;
+  s->arg[666] = p->wrist_rotate_actuator.cylinder_upper;
+  s->arg[667] = &p->wrist_rotate_actuator.sample_time;
+  s->arg[668] = &p->wrist_rotate_actuator.derivative_filter;
+  s->arg[669] = &p->wrist_rotate_actuator.pressure_margin;
+  s->arg[670] = &p->wrist_rotate_actuator.stroke_margin;
+  s->res[230] = &s->buffers.wrist_rotate_actuator.u;
+  s->res[231] = &s->buffers.wrist_rotate_actuator.f_pr;
+  s->res[232] = &s->buffers.wrist_rotate_actuator.f_p;
+  s->res[233] = &s->buffers.wrist_rotate_actuator.x;
+  s->res[234] = &s->buffers.wrist_rotate_actuator.dx_r;
+  s->res[235] = s->buffers.wrist_rotate_actuator.flags;
+  s->res[236] = &s->buffers.wrist_rotate_actuator.f_pr_next;
+  s->res[237] = &s->buffers.wrist_rotate_actuator.df_pr_next;
+  s->res[238] = s->buffers.wrist_rotate_actuator.s_friction;
+  s->res[239] = s->buffers.wrist_rotate_actuator.s_cylinder;
+  s->res[240] = s->buffers.wrist_rotate_actuator.friction_next;
   /* control kernel of wrist_rotate_actuator_control, running wrist_roll_actuator_control's code (identical C) */
-  s->arg[398] = &s->glue.sensors.q_wrist_rotate;
-  s->arg[399] = &s->glue.sensors.dq_wrist_rotate;
-  s->arg[400] = &s->buffers.references.dq_r_wrist_rotate;
-  s->arg[401] = &s->buffers.references.ddq_r_wrist_rotate;
-  s->arg[402] = &s->buffers.wrist_link3.tau_r;
-  s->arg[403] = &s->glue.sensors.p_a_wrist_rotate_actuator;
-  s->arg[404] = &s->glue.sensors.p_b_wrist_rotate_actuator;
-  s->arg[405] = &s->glue.sensors.p_s;
-  s->arg[406] = &s->glue.sensors.p_t;
-  s->arg[407] = &s->primed;
-  s->arg[408] = &s->wrist_rotate_actuator.f_pr_previous;
-  s->arg[409] = &s->wrist_rotate_actuator.df_pr_previous;
-  s->arg[410] = &p->wrist_rotate_actuator.gear_ratio;
-  s->arg[411] = &p->wrist_rotate_actuator.area_a;
-  s->arg[412] = &p->wrist_rotate_actuator.area_b;
-  s->arg[413] = &p->wrist_rotate_actuator.stroke;
-  s->arg[414] = &p->wrist_rotate_actuator.dead_volume_a;
-  s->arg[415] = &p->wrist_rotate_actuator.dead_volume_b;
-  s->arg[416] = p->wrist_rotate_actuator.valve_coefficients;
-  s->arg[417] = &p->wrist_rotate_actuator.force_gain;
-  s->arg[418] = &p->wrist_rotate_actuator.velocity_gain;
-  s->arg[419] = &p->wrist_rotate_actuator.friction_smoothing;
-  s->arg[421] = &p->wrist_rotate_actuator.friction_adapt;
-  s->arg[422] = p->wrist_rotate_actuator.friction_rate_dt;
-  s->arg[423] = p->wrist_rotate_actuator.friction_lower;
-  s->arg[424] = p->wrist_rotate_actuator.friction_upper;
-  s->arg[426] = &p->wrist_rotate_actuator.cylinder_adapt;
-  s->arg[427] = p->wrist_rotate_actuator.cylinder_rate_dt;
-  s->arg[428] = p->wrist_rotate_actuator.cylinder_lower;
-  s->arg[429] = p->wrist_rotate_actuator.cylinder_upper;
-  s->arg[430] = &p->wrist_rotate_actuator.sample_time;
-  s->arg[431] = &p->wrist_rotate_actuator.derivative_filter;
-  s->arg[432] = &p->wrist_rotate_actuator.pressure_margin;
-  s->arg[433] = &p->wrist_rotate_actuator.stroke_margin;
-  s->res[134] = &s->buffers.wrist_rotate_actuator.u;
-  s->res[135] = &s->buffers.wrist_rotate_actuator.f_pr;
-  s->res[136] = &s->buffers.wrist_rotate_actuator.f_p;
-  s->res[137] = &s->buffers.wrist_rotate_actuator.x;
-  s->res[138] = &s->buffers.wrist_rotate_actuator.dx_r;
-  s->res[139] = s->buffers.wrist_rotate_actuator.flags;
-  s->res[140] = &s->buffers.wrist_rotate_actuator.f_pr_next;
-  s->res[141] = &s->buffers.wrist_rotate_actuator.df_pr_next;
-  s->res[142] = s->buffers.wrist_rotate_actuator.s_friction;
-  s->res[143] = s->buffers.wrist_rotate_actuator.s_cylinder;
-  /* adapt_friction kernel of slew_actuator_adapt_friction */
-  s->arg[435] = s->buffers.slew_actuator.s_friction;
-  s->arg[436] = p->slew_actuator.friction_rate_dt;
-  s->arg[437] = p->slew_actuator.friction_lower;
-  s->arg[438] = p->slew_actuator.friction_upper;
-  s->res[144] = s->buffers.slew_actuator.friction_next;
+  s->arg[671] = &s->glue.sensors.q_wrist_rotate;
+  s->arg[672] = &s->glue.sensors.dq_wrist_rotate;
+  s->arg[673] = &s->buffers.references.dq_r_wrist_rotate;
+  s->arg[674] = &s->buffers.references.ddq_r_wrist_rotate;
+  s->arg[675] = &s->buffers.wrist_link3.tau_r;
+  s->arg[676] = &s->glue.sensors.p_a_wrist_rotate_actuator;
+  s->arg[677] = &s->glue.sensors.p_b_wrist_rotate_actuator;
+  s->arg[678] = &s->glue.sensors.p_s;
+  s->arg[679] = &s->glue.sensors.p_t;
+  s->arg[680] = &s->primed;
+  s->arg[681] = &s->wrist_rotate_actuator.f_pr_previous;
+  s->arg[682] = &s->wrist_rotate_actuator.df_pr_previous;
+  s->arg[683] = &p->wrist_rotate_actuator.gear_ratio;
+  s->arg[684] = &p->wrist_rotate_actuator.area_a;
+  s->arg[685] = &p->wrist_rotate_actuator.area_b;
+  s->arg[686] = &p->wrist_rotate_actuator.stroke;
+  s->arg[687] = &p->wrist_rotate_actuator.dead_volume_a;
+  s->arg[688] = &p->wrist_rotate_actuator.dead_volume_b;
+  s->arg[689] = p->wrist_rotate_actuator.valve_coefficients;
+  s->arg[690] = &p->wrist_rotate_actuator.force_gain;
+  s->arg[691] = &p->wrist_rotate_actuator.velocity_gain;
+  s->arg[692] = &p->wrist_rotate_actuator.friction_smoothing;
+  s->arg[693] = p->wrist_rotate_actuator.friction;
+  s->arg[694] = &p->wrist_rotate_actuator.friction_adapt;
+  s->arg[695] = p->wrist_rotate_actuator.friction_rate_dt;
+  s->arg[696] = p->wrist_rotate_actuator.friction_lower;
+  s->arg[697] = p->wrist_rotate_actuator.friction_upper;
+  s->arg[699] = &p->wrist_rotate_actuator.cylinder_adapt;
+  s->arg[700] = p->wrist_rotate_actuator.cylinder_rate_dt;
+  s->arg[701] = p->wrist_rotate_actuator.cylinder_lower;
+  s->arg[702] = p->wrist_rotate_actuator.cylinder_upper;
+  s->arg[703] = &p->wrist_rotate_actuator.sample_time;
+  s->arg[704] = &p->wrist_rotate_actuator.derivative_filter;
+  s->arg[705] = &p->wrist_rotate_actuator.pressure_margin;
+  s->arg[706] = &p->wrist_rotate_actuator.stroke_margin;
+  s->res[241] = &s->buffers.wrist_rotate_actuator.u;
+  s->res[242] = &s->buffers.wrist_rotate_actuator.f_pr;
+  s->res[243] = &s->buffers.wrist_rotate_actuator.f_p;
+  s->res[244] = &s->buffers.wrist_rotate_actuator.x;
+  s->res[245] = &s->buffers.wrist_rotate_actuator.dx_r;
+  s->res[246] = s->buffers.wrist_rotate_actuator.flags;
+  s->res[247] = &s->buffers.wrist_rotate_actuator.f_pr_next;
+  s->res[248] = &s->buffers.wrist_rotate_actuator.df_pr_next;
+  s->res[249] = s->buffers.wrist_rotate_actuator.s_friction;
+  s->res[250] = s->buffers.wrist_rotate_actuator.s_cylinder;
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  s->arg[440] = s->buffers.slew_actuator.s_cylinder;
-  s->arg[441] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[442] = p->slew_actuator.cylinder_lower;
-  s->arg[443] = p->slew_actuator.cylinder_upper;
-  s->res[145] = s->buffers.slew_actuator.cylinder_next;
-  /* adapt_friction kernel of lift_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[445] = s->buffers.lift_cylinder.s_friction;
-  s->arg[446] = p->lift_cylinder.friction_rate_dt;
-  s->arg[447] = p->lift_cylinder.friction_lower;
-  s->arg[448] = p->lift_cylinder.friction_upper;
-  s->res[146] = s->buffers.lift_cylinder.friction_next;
+  s->arg[708] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[709] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[710] = p->slew_actuator.cylinder_lower;
+  s->arg[711] = p->slew_actuator.cylinder_upper;
+  s->res[251] = s->buffers.slew_actuator.cylinder_next;
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[450] = s->buffers.lift_cylinder.s_cylinder;
-  s->arg[451] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[452] = p->lift_cylinder.cylinder_lower;
-  s->arg[453] = p->lift_cylinder.cylinder_upper;
-  s->res[147] = s->buffers.lift_cylinder.cylinder_next;
-  /* adapt_friction kernel of tilt_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[455] = s->buffers.tilt_cylinder.s_friction;
-  s->arg[456] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[457] = p->tilt_cylinder.friction_lower;
-  s->arg[458] = p->tilt_cylinder.friction_upper;
-  s->res[148] = s->buffers.tilt_cylinder.friction_next;
+  s->arg[713] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[714] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[715] = p->lift_cylinder.cylinder_lower;
+  s->arg[716] = p->lift_cylinder.cylinder_upper;
+  s->res[252] = s->buffers.lift_cylinder.cylinder_next;
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[460] = s->buffers.tilt_cylinder.s_cylinder;
-  s->arg[461] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[462] = p->tilt_cylinder.cylinder_lower;
-  s->arg[463] = p->tilt_cylinder.cylinder_upper;
-  s->res[149] = s->buffers.tilt_cylinder.cylinder_next;
-  /* adapt_friction kernel of wrist_roll_actuator_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[465] = s->buffers.wrist_roll_actuator.s_friction;
-  s->arg[466] = p->wrist_roll_actuator.friction_rate_dt;
-  s->arg[467] = p->wrist_roll_actuator.friction_lower;
-  s->arg[468] = p->wrist_roll_actuator.friction_upper;
-  s->res[150] = s->buffers.wrist_roll_actuator.friction_next;
+  s->arg[718] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[719] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[720] = p->tilt_cylinder.cylinder_lower;
+  s->arg[721] = p->tilt_cylinder.cylinder_upper;
+  s->res[253] = s->buffers.tilt_cylinder.cylinder_next;
   /* adapt_cylinder kernel of wrist_roll_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[470] = s->buffers.wrist_roll_actuator.s_cylinder;
-  s->arg[471] = p->wrist_roll_actuator.cylinder_rate_dt;
-  s->arg[472] = p->wrist_roll_actuator.cylinder_lower;
-  s->arg[473] = p->wrist_roll_actuator.cylinder_upper;
-  s->res[151] = s->buffers.wrist_roll_actuator.cylinder_next;
-  /* adapt_friction kernel of wrist_pitch_actuator_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[475] = s->buffers.wrist_pitch_actuator.s_friction;
-  s->arg[476] = p->wrist_pitch_actuator.friction_rate_dt;
-  s->arg[477] = p->wrist_pitch_actuator.friction_lower;
-  s->arg[478] = p->wrist_pitch_actuator.friction_upper;
-  s->res[152] = s->buffers.wrist_pitch_actuator.friction_next;
+  s->arg[723] = s->buffers.wrist_roll_actuator.s_cylinder;
+  s->arg[724] = p->wrist_roll_actuator.cylinder_rate_dt;
+  s->arg[725] = p->wrist_roll_actuator.cylinder_lower;
+  s->arg[726] = p->wrist_roll_actuator.cylinder_upper;
+  s->res[254] = s->buffers.wrist_roll_actuator.cylinder_next;
   /* adapt_cylinder kernel of wrist_pitch_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[480] = s->buffers.wrist_pitch_actuator.s_cylinder;
-  s->arg[481] = p->wrist_pitch_actuator.cylinder_rate_dt;
-  s->arg[482] = p->wrist_pitch_actuator.cylinder_lower;
-  s->arg[483] = p->wrist_pitch_actuator.cylinder_upper;
-  s->res[153] = s->buffers.wrist_pitch_actuator.cylinder_next;
-  /* adapt_friction kernel of wrist_rotate_actuator_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[485] = s->buffers.wrist_rotate_actuator.s_friction;
-  s->arg[486] = p->wrist_rotate_actuator.friction_rate_dt;
-  s->arg[487] = p->wrist_rotate_actuator.friction_lower;
-  s->arg[488] = p->wrist_rotate_actuator.friction_upper;
-  s->res[154] = s->buffers.wrist_rotate_actuator.friction_next;
+  s->arg[728] = s->buffers.wrist_pitch_actuator.s_cylinder;
+  s->arg[729] = p->wrist_pitch_actuator.cylinder_rate_dt;
+  s->arg[730] = p->wrist_pitch_actuator.cylinder_lower;
+  s->arg[731] = p->wrist_pitch_actuator.cylinder_upper;
+  s->res[255] = s->buffers.wrist_pitch_actuator.cylinder_next;
   /* adapt_cylinder kernel of wrist_rotate_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[490] = s->buffers.wrist_rotate_actuator.s_cylinder;
-  s->arg[491] = p->wrist_rotate_actuator.cylinder_rate_dt;
-  s->arg[492] = p->wrist_rotate_actuator.cylinder_lower;
-  s->arg[493] = p->wrist_rotate_actuator.cylinder_upper;
-  s->res[155] = s->buffers.wrist_rotate_actuator.cylinder_next;
+  s->arg[733] = s->buffers.wrist_rotate_actuator.s_cylinder;
+  s->arg[734] = p->wrist_rotate_actuator.cylinder_rate_dt;
+  s->arg[735] = p->wrist_rotate_actuator.cylinder_lower;
+  s->arg[736] = p->wrist_rotate_actuator.cylinder_upper;
+  s->res[256] = s->buffers.wrist_rotate_actuator.cylinder_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }
@@ -1959,165 +2323,171 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   hiab033_wrist_references_slew(s->arg + 25, s->res + 12, s->iw, s->w, 0);
   /* reference kernel of references_wrist_rotate, running references_slew's code (identical C) */
   hiab033_wrist_references_slew(s->arg + 31, s->res + 14, s->iw, s->w, 0);
-  /* forward kernel of column_forward_folded */
-  s->arg[48] = (p->column.theta_adapt > HIAB033_WRIST_HALF ? s->column.theta_hat : p->column.theta);
-  hiab033_wrist_column_forward_folded(s->arg + 37, s->res + 16, s->iw, s->w, 0);
-  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
-  s->arg[60] = (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
-  hiab033_wrist_column_forward(s->arg + 49, s->res + 22, s->iw, s->w, 0);
-  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
-  s->arg[72] = (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
-  hiab033_wrist_column_forward(s->arg + 61, s->res + 28, s->iw, s->w, 0);
-  /* forward kernel of wrist_link1_forward */
-  s->arg[84] = (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link1.theta_hat : p->wrist_link1.theta);
-  hiab033_wrist_wrist_link1_forward(s->arg + 73, s->res + 34, s->iw, s->w, 0);
-  /* forward kernel of wrist_link2_forward, running column_forward's code (identical C) */
-  s->arg[96] = (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link2.theta_hat : p->wrist_link2.theta);
-  hiab033_wrist_column_forward(s->arg + 85, s->res + 40, s->iw, s->w, 0);
-  /* forward kernel of wrist_link3_forward, running wrist_link1_forward's code (identical C) */
-  s->arg[108] = (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link3.theta_hat : p->wrist_link3.theta);
-  hiab033_wrist_wrist_link1_forward(s->arg + 97, s->res + 46, s->iw, s->w, 0);
-  /* forward kernel of gripper_forward */
-  s->arg[116] = (p->gripper.theta_adapt > HIAB033_WRIST_HALF ? s->gripper.theta_hat : p->gripper.theta);
-  hiab033_wrist_gripper_forward(s->arg + 109, s->res + 52, s->iw, s->w, 0);
-  /* adapt kernel of column_adapt */
+  /* forward+adapt kernel of column_forward_folded_adapting */
   if (p->column.theta_adapt > HIAB033_WRIST_HALF) {
-  s->arg[121] = (p->column.theta_adapt > HIAB033_WRIST_HALF ? s->column.theta_hat : p->column.theta);
-  hiab033_wrist_column_adapt(s->arg + 117, s->res + 57, s->iw, s->w, 0);
+  hiab033_wrist_column_forward_folded_adapting(s->arg + 37, s->res + 16, s->iw, s->w, 0);
   }
-  /* adapt kernel of lift_boom_adapt, running column_adapt's code (identical C) */
+  /* forward kernel of column_forward_folded */
+  if (!(p->column.theta_adapt > HIAB033_WRIST_HALF)) {
+  hiab033_wrist_column_forward_folded(s->arg + 52, s->res + 23, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of lift_boom_forward_adapting */
   if (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF) {
-  s->arg[129] = (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
-  hiab033_wrist_column_adapt(s->arg + 125, s->res + 58, s->iw, s->w, 0);
+  hiab033_wrist_lift_boom_forward_adapting(s->arg + 64, s->res + 29, s->iw, s->w, 0);
   }
-  /* adapt kernel of tilt_boom_adapt, running column_adapt's code (identical C) */
+  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
+  if (!(p->lift_boom.theta_adapt > HIAB033_WRIST_HALF)) {
+  hiab033_wrist_column_forward(s->arg + 79, s->res + 36, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of tilt_boom_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
   if (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF) {
-  s->arg[137] = (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
-  hiab033_wrist_column_adapt(s->arg + 133, s->res + 59, s->iw, s->w, 0);
+  hiab033_wrist_lift_boom_forward_adapting(s->arg + 91, s->res + 42, s->iw, s->w, 0);
   }
-  /* adapt kernel of wrist_link1_adapt, running column_adapt's code (identical C) */
+  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
+  if (!(p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF)) {
+  hiab033_wrist_column_forward(s->arg + 106, s->res + 49, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of wrist_link1_forward_adapting */
   if (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF) {
-  s->arg[145] = (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link1.theta_hat : p->wrist_link1.theta);
-  hiab033_wrist_column_adapt(s->arg + 141, s->res + 60, s->iw, s->w, 0);
+  hiab033_wrist_wrist_link1_forward_adapting(s->arg + 118, s->res + 55, s->iw, s->w, 0);
   }
-  /* adapt kernel of wrist_link2_adapt, running column_adapt's code (identical C) */
+  /* forward kernel of wrist_link1_forward */
+  if (!(p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF)) {
+  hiab033_wrist_wrist_link1_forward(s->arg + 133, s->res + 62, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of wrist_link2_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
   if (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF) {
-  s->arg[153] = (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link2.theta_hat : p->wrist_link2.theta);
-  hiab033_wrist_column_adapt(s->arg + 149, s->res + 61, s->iw, s->w, 0);
+  hiab033_wrist_lift_boom_forward_adapting(s->arg + 145, s->res + 68, s->iw, s->w, 0);
   }
-  /* adapt kernel of wrist_link3_adapt, running column_adapt's code (identical C) */
+  /* forward kernel of wrist_link2_forward, running column_forward's code (identical C) */
+  if (!(p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF)) {
+  hiab033_wrist_column_forward(s->arg + 160, s->res + 75, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of wrist_link3_forward_adapting, running wrist_link1_forward_adapting's code (identical C) */
   if (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF) {
-  s->arg[161] = (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link3.theta_hat : p->wrist_link3.theta);
-  hiab033_wrist_column_adapt(s->arg + 157, s->res + 62, s->iw, s->w, 0);
+  hiab033_wrist_wrist_link1_forward_adapting(s->arg + 172, s->res + 81, s->iw, s->w, 0);
   }
-  /* adapt kernel of gripper_adapt, running column_adapt's code (identical C) */
+  /* forward kernel of wrist_link3_forward, running wrist_link1_forward's code (identical C) */
+  if (!(p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF)) {
+  hiab033_wrist_wrist_link1_forward(s->arg + 187, s->res + 88, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of gripper_forward_adapting */
   if (p->gripper.theta_adapt > HIAB033_WRIST_HALF) {
-  s->arg[169] = (p->gripper.theta_adapt > HIAB033_WRIST_HALF ? s->gripper.theta_hat : p->gripper.theta);
-  hiab033_wrist_column_adapt(s->arg + 165, s->res + 63, s->iw, s->w, 0);
+  hiab033_wrist_gripper_forward_adapting(s->arg + 199, s->res + 94, s->iw, s->w, 0);
+  }
+  /* forward kernel of gripper_forward */
+  if (!(p->gripper.theta_adapt > HIAB033_WRIST_HALF)) {
+  hiab033_wrist_gripper_forward(s->arg + 210, s->res + 100, s->iw, s->w, 0);
   }
   /* backward kernel of gripper_backward */
-  hiab033_wrist_gripper_backward(s->arg + 173, s->res + 64, s->iw, s->w, 0);
+  hiab033_wrist_gripper_backward(s->arg + 218, s->res + 105, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.wrist_link3.child_sum[i] += s->buffers.gripper.to_parent[i]; }
   /* backward kernel of wrist_link3_backward, running wrist_link1_backward's code (identical C) */
-  hiab033_wrist_wrist_link1_backward(s->arg + 176, s->res + 66, s->iw, s->w, 0);
+  hiab033_wrist_wrist_link1_backward(s->arg + 221, s->res + 107, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.wrist_link2.child_sum[i] += s->buffers.wrist_link3.to_parent[i]; }
   /* backward kernel of wrist_link2_backward, running column_backward's code (identical C) */
-  hiab033_wrist_column_backward(s->arg + 181, s->res + 69, s->iw, s->w, 0);
+  hiab033_wrist_column_backward(s->arg + 226, s->res + 110, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.wrist_link1.child_sum[i] += s->buffers.wrist_link2.to_parent[i]; }
   /* backward kernel of wrist_link1_backward */
-  hiab033_wrist_wrist_link1_backward(s->arg + 186, s->res + 72, s->iw, s->w, 0);
+  hiab033_wrist_wrist_link1_backward(s->arg + 231, s->res + 113, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.tilt_boom.child_sum[i] += s->buffers.wrist_link1.to_parent[i]; }
   /* backward kernel of tilt_boom_backward, running column_backward's code (identical C) */
-  hiab033_wrist_column_backward(s->arg + 191, s->res + 75, s->iw, s->w, 0);
+  hiab033_wrist_column_backward(s->arg + 236, s->res + 116, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.lift_boom.child_sum[i] += s->buffers.tilt_boom.to_parent[i]; }
   /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
-  hiab033_wrist_column_backward(s->arg + 196, s->res + 78, s->iw, s->w, 0);
+  hiab033_wrist_column_backward(s->arg + 241, s->res + 119, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.column.child_sum[i] += s->buffers.lift_boom.to_parent[i]; }
   /* backward kernel of column_backward */
-  hiab033_wrist_column_backward(s->arg + 201, s->res + 81, s->iw, s->w, 0);
-  /* control kernel of slew_actuator_control */
-  s->arg[230] = (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
-  s->arg[235] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_wrist_slew_actuator_control(s->arg + 206, s->res + 84, s->iw, s->w, 0);
-  /* control kernel of lift_cylinder_control */
-  s->arg[271] = (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
-  s->arg[276] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_wrist_lift_cylinder_control(s->arg + 244, s->res + 94, s->iw, s->w, 0);
-  /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[312] = (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
-  s->arg[317] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_wrist_lift_cylinder_control(s->arg + 285, s->res + 104, s->iw, s->w, 0);
-  /* control kernel of wrist_roll_actuator_control */
-  s->arg[348] = (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.friction_hat : p->wrist_roll_actuator.friction);
-  s->arg[353] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
-  hiab033_wrist_wrist_roll_actuator_control(s->arg + 326, s->res + 114, s->iw, s->w, 0);
-  /* control kernel of wrist_pitch_actuator_control, running wrist_roll_actuator_control's code (identical C) */
-  s->arg[384] = (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.friction_hat : p->wrist_pitch_actuator.friction);
-  s->arg[389] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
-  hiab033_wrist_wrist_roll_actuator_control(s->arg + 362, s->res + 124, s->iw, s->w, 0);
-  /* control kernel of wrist_rotate_actuator_control, running wrist_roll_actuator_control's code (identical C) */
-  s->arg[420] = (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.friction_hat : p->wrist_rotate_actuator.friction);
-  s->arg[425] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
-  hiab033_wrist_wrist_roll_actuator_control(s->arg + 398, s->res + 134, s->iw, s->w, 0);
-  /* adapt_friction kernel of slew_actuator_adapt_friction */
+  hiab033_wrist_column_backward(s->arg + 246, s->res + 122, s->iw, s->w, 0);
+  /* control+adapt_friction kernel of slew_actuator_control_adapting */
   if (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[434] = (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
-  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 434, s->res + 144, s->iw, s->w, 0);
+  s->arg[280] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_wrist_slew_actuator_control_adapting(s->arg + 251, s->res + 125, s->iw, s->w, 0);
+  }
+  /* control kernel of slew_actuator_control */
+  if (!(p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF)) {
+  s->arg[318] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_wrist_slew_actuator_control(s->arg + 289, s->res + 136, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of lift_cylinder_control_adapting */
+  if (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
+  s->arg[359] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_wrist_lift_cylinder_control_adapting(s->arg + 327, s->res + 146, s->iw, s->w, 0);
+  }
+  /* control kernel of lift_cylinder_control */
+  if (!(p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF)) {
+  s->arg[400] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_wrist_lift_cylinder_control(s->arg + 368, s->res + 157, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of tilt_cylinder_control_adapting, running lift_cylinder_control_adapting's code (identical C) */
+  if (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
+  s->arg[441] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_wrist_lift_cylinder_control_adapting(s->arg + 409, s->res + 167, s->iw, s->w, 0);
+  }
+  /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
+  if (!(p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF)) {
+  s->arg[482] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_wrist_lift_cylinder_control(s->arg + 450, s->res + 178, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of wrist_roll_actuator_control_adapting */
+  if (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF) {
+  s->arg[518] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
+  hiab033_wrist_wrist_roll_actuator_control_adapting(s->arg + 491, s->res + 188, s->iw, s->w, 0);
+  }
+  /* control kernel of wrist_roll_actuator_control */
+  if (!(p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF)) {
+  s->arg[554] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
+  hiab033_wrist_wrist_roll_actuator_control(s->arg + 527, s->res + 199, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of wrist_pitch_actuator_control_adapting, running wrist_roll_actuator_control_adapting's code (identical C) */
+  if (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF) {
+  s->arg[590] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
+  hiab033_wrist_wrist_roll_actuator_control_adapting(s->arg + 563, s->res + 209, s->iw, s->w, 0);
+  }
+  /* control kernel of wrist_pitch_actuator_control, running wrist_roll_actuator_control's code (identical C) */
+  if (!(p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF)) {
+  s->arg[626] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
+  hiab033_wrist_wrist_roll_actuator_control(s->arg + 599, s->res + 220, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of wrist_rotate_actuator_control_adapting, running wrist_roll_actuator_control_adapting's code (identical C) */
+  if (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF) {
+  s->arg[662] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
+  hiab033_wrist_wrist_roll_actuator_control_adapting(s->arg + 635, s->res + 230, s->iw, s->w, 0);
+  }
+  /* control kernel of wrist_rotate_actuator_control, running wrist_roll_actuator_control's code (identical C) */
+  if (!(p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF)) {
+  s->arg[698] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
+  hiab033_wrist_wrist_roll_actuator_control(s->arg + 671, s->res + 241, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
   if (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[439] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 439, s->res + 145, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of lift_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[444] = (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
-  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 444, s->res + 146, s->iw, s->w, 0);
+  s->arg[707] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 707, s->res + 251, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[449] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 449, s->res + 147, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of tilt_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[454] = (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
-  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 454, s->res + 148, s->iw, s->w, 0);
+  s->arg[712] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 712, s->res + 252, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[459] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 459, s->res + 149, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of wrist_roll_actuator_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[464] = (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.friction_hat : p->wrist_roll_actuator.friction);
-  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 464, s->res + 150, s->iw, s->w, 0);
+  s->arg[717] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 717, s->res + 253, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of wrist_roll_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[469] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 469, s->res + 151, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of wrist_pitch_actuator_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[474] = (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.friction_hat : p->wrist_pitch_actuator.friction);
-  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 474, s->res + 152, s->iw, s->w, 0);
+  s->arg[722] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 722, s->res + 254, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of wrist_pitch_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[479] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 479, s->res + 153, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of wrist_rotate_actuator_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[484] = (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.friction_hat : p->wrist_rotate_actuator.friction);
-  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 484, s->res + 154, s->iw, s->w, 0);
+  s->arg[727] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 727, s->res + 255, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of wrist_rotate_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[489] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 489, s->res + 155, s->iw, s->w, 0);
+  s->arg[732] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 732, s->res + 256, s->iw, s->w, 0);
   }
 
   status |= s->buffers.slew_actuator.flags[0] > HIAB033_WRIST_HALF ? HIAB033_WRIST_STATUS_PRESSURE_RANGE : 0u;

@@ -880,10 +880,10 @@ typedef struct {
   hiab033_wrist_wrist_rotate_actuator_state_t wrist_rotate_actuator;
   hiab033_wrist_buffers_t buffers;
   hiab033_wrist_glue_t glue;
-  const VDC_REAL *arg[494]; /* every kernel call's argument pointers (bind_tables) */
-  VDC_REAL *res[156];
+  const VDC_REAL *arg[737]; /* every kernel call's argument pointers (bind_tables) */
+  VDC_REAL *res[257];
   int iw[1];
-  VDC_REAL w[48];
+  VDC_REAL w[58];
 } hiab033_wrist_state_t;
 
 /* Default parameters, from the variant file (constant data). */

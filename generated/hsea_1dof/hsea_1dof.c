@@ -323,7 +323,7 @@ static void bind_tables(hsea_1dof_state_t *s, const hsea_1dof_params_t *p) {
   s->res[4] = &s->buffers.references.dq_r_load;
   s->res[5] = &s->buffers.references.ddq_r_load;
   s->res[6] = &s->buffers.references.f_e_load;
-  /* forward kernel of load_forward_folded */
+  /* forward+adapt kernel of load_forward_folded_adapting */
   s->arg[12] = s->buffers.base.V;
   s->arg[13] = s->buffers.base.V_r;
   s->arg[14] = s->buffers.base.dV_r;
@@ -335,110 +335,185 @@ static void bind_tables(hsea_1dof_state_t *s, const hsea_1dof_params_t *p) {
   s->arg[20] = p->load.origin_rotation;
   s->arg[21] = p->load.origin_translation;
   s->arg[22] = p->load.velocity_gain;
+  s->arg[23] = s->load.theta_hat;
+  s->arg[24] = p->load.theta_rate_dt;
+  s->arg[25] = p->load.theta_lower;
+  s->arg[26] = p->load.theta_upper;
   s->res[7] = s->buffers.load.V;
   s->res[8] = s->buffers.load.V_r;
   s->res[9] = s->buffers.load.dV_r;
   s->res[10] = s->buffers.load.g_up;
   s->res[11] = s->buffers.load.F_star_r;
   s->res[12] = s->buffers.load.joint_rotation;
-  /* adapt kernel of load_adapt */
-  s->arg[24] = s->buffers.load.V;
-  s->arg[25] = s->buffers.load.V_r;
-  s->arg[26] = s->buffers.load.dV_r;
-  s->arg[27] = s->buffers.load.g_up;
-  s->arg[29] = p->load.theta_rate_dt;
-  s->arg[30] = p->load.theta_lower;
-  s->arg[31] = p->load.theta_upper;
   s->res[13] = s->buffers.load.theta_next;
+  /* forward kernel of load_forward_folded */
+  s->arg[27] = s->buffers.base.V;
+  s->arg[28] = s->buffers.base.V_r;
+  s->arg[29] = s->buffers.base.dV_r;
+  s->arg[30] = s->buffers.base.g_up;
+  s->arg[31] = &s->glue.sensors.q_load;
+  s->arg[32] = &s->glue.sensors.dq_load;
+  s->arg[33] = &s->buffers.references.dq_r_load;
+  s->arg[34] = &s->buffers.references.ddq_r_load;
+  s->arg[35] = p->load.origin_rotation;
+  s->arg[36] = p->load.origin_translation;
+  s->arg[37] = p->load.velocity_gain;
+  s->arg[38] = p->load.theta;
+  s->res[14] = s->buffers.load.V;
+  s->res[15] = s->buffers.load.V_r;
+  s->res[16] = s->buffers.load.dV_r;
+  s->res[17] = s->buffers.load.g_up;
+  s->res[18] = s->buffers.load.F_star_r;
+  s->res[19] = s->buffers.load.joint_rotation;
   /* backward kernel of load_environment_backward */
-  s->arg[32] = &p->load_environment.desired_force;
-  s->res[14] = s->buffers.load_environment.F_r;
-  s->res[15] = s->buffers.load_environment.to_parent;
+  s->arg[39] = &p->load_environment.desired_force;
+  s->res[20] = s->buffers.load_environment.F_r;
+  s->res[21] = s->buffers.load_environment.to_parent;
   /* backward kernel of load_backward_folded */
-  s->arg[33] = &s->glue.sensors.q_load;
-  s->arg[34] = s->buffers.load.joint_rotation;
-  s->arg[35] = s->buffers.load.F_star_r;
-  s->arg[36] = s->buffers.load.child_sum;
-  s->arg[37] = p->load.origin_rotation;
-  s->arg[38] = p->load.origin_translation;
-  s->res[16] = s->buffers.load.F_r;
-  s->res[17] = &s->buffers.load.tau_r;
-  s->res[18] = s->buffers.load.to_parent;
+  s->arg[40] = &s->glue.sensors.q_load;
+  s->arg[41] = s->buffers.load.joint_rotation;
+  s->arg[42] = s->buffers.load.F_star_r;
+  s->arg[43] = s->buffers.load.child_sum;
+  s->arg[44] = p->load.origin_rotation;
+  s->arg[45] = p->load.origin_translation;
+  s->res[22] = s->buffers.load.F_r;
+  s->res[23] = &s->buffers.load.tau_r;
+  s->res[24] = s->buffers.load.to_parent;
+  /* control+adapt_friction kernel of hsea_control_adapting */
+  s->arg[46] = &s->glue.sensors.q_load;
+  s->arg[47] = &s->glue.sensors.dq_load;
+  s->arg[48] = &s->buffers.references.dq_r_load;
+  s->arg[49] = &s->buffers.load.tau_r;
+  s->arg[50] = &s->glue.sensors.x_sp_hsea;
+  s->arg[51] = &s->glue.sensors.dx_sp_hsea;
+  s->arg[52] = &s->glue.sensors.p_a_hsea;
+  s->arg[53] = &s->glue.sensors.p_b_hsea;
+  s->arg[54] = &s->glue.sensors.p_s;
+  s->arg[55] = &s->glue.sensors.p_t;
+  s->arg[56] = &s->primed;
+  s->arg[57] = &s->hsea.f_pr_previous;
+  s->arg[58] = &s->hsea.df_pr_previous;
+  s->arg[59] = &s->hsea.f_sr_previous;
+  s->arg[60] = &s->hsea.df_sr_previous;
+  s->arg[61] = &s->hsea.dx_cr_previous;
+  s->arg[62] = &s->hsea.ddx_cr_previous;
+  s->arg[63] = &p->hsea.offset;
+  s->arg[64] = p->hsea.spring;
+  s->arg[65] = &p->hsea.stiffness_floor;
+  s->arg[66] = &p->hsea.spring_gain;
+  s->arg[67] = &p->hsea.piston_mass;
+  s->arg[68] = &p->hsea.piston_velocity_gain;
+  s->arg[69] = &p->hsea.leakage;
+  s->arg[70] = &p->hsea.area_a;
+  s->arg[71] = &p->hsea.area_b;
+  s->arg[72] = &p->hsea.stroke;
+  s->arg[73] = &p->hsea.dead_volume_a;
+  s->arg[74] = &p->hsea.dead_volume_b;
+  s->arg[75] = p->hsea.valve_coefficients;
+  s->arg[76] = &p->hsea.force_gain;
+  s->arg[77] = &p->hsea.velocity_gain;
+  s->arg[78] = &p->hsea.friction_smoothing;
+  s->arg[79] = s->hsea.friction_hat;
+  s->arg[80] = &p->hsea.friction_adapt;
+  s->arg[81] = p->hsea.friction_rate_dt;
+  s->arg[82] = p->hsea.friction_lower;
+  s->arg[83] = p->hsea.friction_upper;
+  s->arg[85] = &p->hsea.cylinder_adapt;
+  s->arg[86] = p->hsea.cylinder_rate_dt;
+  s->arg[87] = p->hsea.cylinder_lower;
+  s->arg[88] = p->hsea.cylinder_upper;
+  s->arg[89] = &p->hsea.sample_time;
+  s->arg[90] = &p->hsea.derivative_filter;
+  s->arg[91] = &p->hsea.pressure_margin;
+  s->arg[92] = &p->hsea.stroke_margin;
+  s->res[25] = &s->buffers.hsea.u;
+  s->res[26] = &s->buffers.hsea.f_pr;
+  s->res[27] = &s->buffers.hsea.f_p;
+  s->res[28] = &s->buffers.hsea.x;
+  s->res[29] = &s->buffers.hsea.dx_r;
+  s->res[30] = s->buffers.hsea.flags;
+  s->res[31] = &s->buffers.hsea.f_pr_next;
+  s->res[32] = &s->buffers.hsea.df_pr_next;
+  s->res[33] = s->buffers.hsea.s_friction;
+  s->res[34] = s->buffers.hsea.s_cylinder;
+  s->res[35] = &s->buffers.hsea.dx;
+  s->res[36] = &s->buffers.hsea.f_s;
+  s->res[37] = &s->buffers.hsea.f_sr;
+  s->res[38] = &s->buffers.hsea.f_sr_next;
+  s->res[39] = &s->buffers.hsea.df_sr_next;
+  s->res[40] = &s->buffers.hsea.dx_cr_next;
+  s->res[41] = &s->buffers.hsea.ddx_cr_next;
+  s->res[42] = s->buffers.hsea.friction_next;
   /* control kernel of hsea_control */
-  s->arg[39] = &s->glue.sensors.q_load;
-  s->arg[40] = &s->glue.sensors.dq_load;
-  s->arg[41] = &s->buffers.references.dq_r_load;
-  s->arg[42] = &s->buffers.load.tau_r;
-  s->arg[43] = &s->glue.sensors.x_sp_hsea;
-  s->arg[44] = &s->glue.sensors.dx_sp_hsea;
-  s->arg[45] = &s->glue.sensors.p_a_hsea;
-  s->arg[46] = &s->glue.sensors.p_b_hsea;
-  s->arg[47] = &s->glue.sensors.p_s;
-  s->arg[48] = &s->glue.sensors.p_t;
-  s->arg[49] = &s->primed;
-  s->arg[50] = &s->hsea.f_pr_previous;
-  s->arg[51] = &s->hsea.df_pr_previous;
-  s->arg[52] = &s->hsea.f_sr_previous;
-  s->arg[53] = &s->hsea.df_sr_previous;
-  s->arg[54] = &s->hsea.dx_cr_previous;
-  s->arg[55] = &s->hsea.ddx_cr_previous;
-  s->arg[56] = &p->hsea.offset;
-  s->arg[57] = p->hsea.spring;
-  s->arg[58] = &p->hsea.stiffness_floor;
-  s->arg[59] = &p->hsea.spring_gain;
-  s->arg[60] = &p->hsea.piston_mass;
-  s->arg[61] = &p->hsea.piston_velocity_gain;
-  s->arg[62] = &p->hsea.leakage;
-  s->arg[63] = &p->hsea.area_a;
-  s->arg[64] = &p->hsea.area_b;
-  s->arg[65] = &p->hsea.stroke;
-  s->arg[66] = &p->hsea.dead_volume_a;
-  s->arg[67] = &p->hsea.dead_volume_b;
-  s->arg[68] = p->hsea.valve_coefficients;
-  s->arg[69] = &p->hsea.force_gain;
-  s->arg[70] = &p->hsea.velocity_gain;
-  s->arg[71] = &p->hsea.friction_smoothing;
-  s->arg[73] = &p->hsea.friction_adapt;
-  s->arg[74] = p->hsea.friction_rate_dt;
-  s->arg[75] = p->hsea.friction_lower;
-  s->arg[76] = p->hsea.friction_upper;
-  s->arg[78] = &p->hsea.cylinder_adapt;
-  s->arg[79] = p->hsea.cylinder_rate_dt;
-  s->arg[80] = p->hsea.cylinder_lower;
-  s->arg[81] = p->hsea.cylinder_upper;
-  s->arg[82] = &p->hsea.sample_time;
-  s->arg[83] = &p->hsea.derivative_filter;
-  s->arg[84] = &p->hsea.pressure_margin;
-  s->arg[85] = &p->hsea.stroke_margin;
-  s->res[19] = &s->buffers.hsea.u;
-  s->res[20] = &s->buffers.hsea.f_pr;
-  s->res[21] = &s->buffers.hsea.f_p;
-  s->res[22] = &s->buffers.hsea.x;
-  s->res[23] = &s->buffers.hsea.dx_r;
-  s->res[24] = s->buffers.hsea.flags;
-  s->res[25] = &s->buffers.hsea.f_pr_next;
-  s->res[26] = &s->buffers.hsea.df_pr_next;
-  s->res[27] = s->buffers.hsea.s_friction;
-  s->res[28] = s->buffers.hsea.s_cylinder;
-  s->res[29] = &s->buffers.hsea.dx;
-  s->res[30] = &s->buffers.hsea.f_s;
-  s->res[31] = &s->buffers.hsea.f_sr;
-  s->res[32] = &s->buffers.hsea.f_sr_next;
-  s->res[33] = &s->buffers.hsea.df_sr_next;
-  s->res[34] = &s->buffers.hsea.dx_cr_next;
-  s->res[35] = &s->buffers.hsea.ddx_cr_next;
-  /* adapt_friction kernel of hsea_adapt_friction */
-  s->arg[87] = s->buffers.hsea.s_friction;
-  s->arg[88] = p->hsea.friction_rate_dt;
-  s->arg[89] = p->hsea.friction_lower;
-  s->arg[90] = p->hsea.friction_upper;
-  s->res[36] = s->buffers.hsea.friction_next;
+  s->arg[93] = &s->glue.sensors.q_load;
+  s->arg[94] = &s->glue.sensors.dq_load;
+  s->arg[95] = &s->buffers.references.dq_r_load;
+  s->arg[96] = &s->buffers.load.tau_r;
+  s->arg[97] = &s->glue.sensors.x_sp_hsea;
+  s->arg[98] = &s->glue.sensors.dx_sp_hsea;
+  s->arg[99] = &s->glue.sensors.p_a_hsea;
+  s->arg[100] = &s->glue.sensors.p_b_hsea;
+  s->arg[101] = &s->glue.sensors.p_s;
+  s->arg[102] = &s->glue.sensors.p_t;
+  s->arg[103] = &s->primed;
+  s->arg[104] = &s->hsea.f_pr_previous;
+  s->arg[105] = &s->hsea.df_pr_previous;
+  s->arg[106] = &s->hsea.f_sr_previous;
+  s->arg[107] = &s->hsea.df_sr_previous;
+  s->arg[108] = &s->hsea.dx_cr_previous;
+  s->arg[109] = &s->hsea.ddx_cr_previous;
+  s->arg[110] = &p->hsea.offset;
+  s->arg[111] = p->hsea.spring;
+  s->arg[112] = &p->hsea.stiffness_floor;
+  s->arg[113] = &p->hsea.spring_gain;
+  s->arg[114] = &p->hsea.piston_mass;
+  s->arg[115] = &p->hsea.piston_velocity_gain;
+  s->arg[116] = &p->hsea.leakage;
+  s->arg[117] = &p->hsea.area_a;
+  s->arg[118] = &p->hsea.area_b;
+  s->arg[119] = &p->hsea.stroke;
+  s->arg[120] = &p->hsea.dead_volume_a;
+  s->arg[121] = &p->hsea.dead_volume_b;
+  s->arg[122] = p->hsea.valve_coefficients;
+  s->arg[123] = &p->hsea.force_gain;
+  s->arg[124] = &p->hsea.velocity_gain;
+  s->arg[125] = &p->hsea.friction_smoothing;
+  s->arg[126] = p->hsea.friction;
+  s->arg[127] = &p->hsea.friction_adapt;
+  s->arg[128] = p->hsea.friction_rate_dt;
+  s->arg[129] = p->hsea.friction_lower;
+  s->arg[130] = p->hsea.friction_upper;
+  s->arg[132] = &p->hsea.cylinder_adapt;
+  s->arg[133] = p->hsea.cylinder_rate_dt;
+  s->arg[134] = p->hsea.cylinder_lower;
+  s->arg[135] = p->hsea.cylinder_upper;
+  s->arg[136] = &p->hsea.sample_time;
+  s->arg[137] = &p->hsea.derivative_filter;
+  s->arg[138] = &p->hsea.pressure_margin;
+  s->arg[139] = &p->hsea.stroke_margin;
+  s->res[43] = &s->buffers.hsea.u;
+  s->res[44] = &s->buffers.hsea.f_pr;
+  s->res[45] = &s->buffers.hsea.f_p;
+  s->res[46] = &s->buffers.hsea.x;
+  s->res[47] = &s->buffers.hsea.dx_r;
+  s->res[48] = s->buffers.hsea.flags;
+  s->res[49] = &s->buffers.hsea.f_pr_next;
+  s->res[50] = &s->buffers.hsea.df_pr_next;
+  s->res[51] = s->buffers.hsea.s_friction;
+  s->res[52] = s->buffers.hsea.s_cylinder;
+  s->res[53] = &s->buffers.hsea.dx;
+  s->res[54] = &s->buffers.hsea.f_s;
+  s->res[55] = &s->buffers.hsea.f_sr;
+  s->res[56] = &s->buffers.hsea.f_sr_next;
+  s->res[57] = &s->buffers.hsea.df_sr_next;
+  s->res[58] = &s->buffers.hsea.dx_cr_next;
+  s->res[59] = &s->buffers.hsea.ddx_cr_next;
   /* adapt_cylinder kernel of hsea_adapt_cylinder */
-  s->arg[92] = s->buffers.hsea.s_cylinder;
-  s->arg[93] = p->hsea.cylinder_rate_dt;
-  s->arg[94] = p->hsea.cylinder_lower;
-  s->arg[95] = p->hsea.cylinder_upper;
-  s->res[37] = s->buffers.hsea.cylinder_next;
+  s->arg[141] = s->buffers.hsea.s_cylinder;
+  s->arg[142] = p->hsea.cylinder_rate_dt;
+  s->arg[143] = p->hsea.cylinder_lower;
+  s->arg[144] = p->hsea.cylinder_upper;
+  s->res[60] = s->buffers.hsea.cylinder_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }
@@ -533,32 +608,33 @@ uint32_t hsea_1dof_step(hsea_1dof_state_t *s, const hsea_1dof_params_t *p,
   hsea_1dof_base_forward(s->arg + 0, s->res + 0, s->iw, s->w, 0);
   /* reference kernel of references_load_impedance */
   hsea_1dof_references_load_impedance(s->arg + 1, s->res + 4, s->iw, s->w, 0);
-  /* forward kernel of load_forward_folded */
-  s->arg[23] = (p->load.theta_adapt > HSEA_1DOF_HALF ? s->load.theta_hat : p->load.theta);
-  hsea_1dof_load_forward_folded(s->arg + 12, s->res + 7, s->iw, s->w, 0);
-  /* adapt kernel of load_adapt */
+  /* forward+adapt kernel of load_forward_folded_adapting */
   if (p->load.theta_adapt > HSEA_1DOF_HALF) {
-  s->arg[28] = (p->load.theta_adapt > HSEA_1DOF_HALF ? s->load.theta_hat : p->load.theta);
-  hsea_1dof_load_adapt(s->arg + 24, s->res + 13, s->iw, s->w, 0);
+  hsea_1dof_load_forward_folded_adapting(s->arg + 12, s->res + 7, s->iw, s->w, 0);
+  }
+  /* forward kernel of load_forward_folded */
+  if (!(p->load.theta_adapt > HSEA_1DOF_HALF)) {
+  hsea_1dof_load_forward_folded(s->arg + 27, s->res + 14, s->iw, s->w, 0);
   }
   /* backward kernel of load_environment_backward */
-  hsea_1dof_load_environment_backward(s->arg + 32, s->res + 14, s->iw, s->w, 0);
+  hsea_1dof_load_environment_backward(s->arg + 39, s->res + 20, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.load.child_sum[i] += s->buffers.load_environment.to_parent[i]; }
   /* backward kernel of load_backward_folded */
-  hsea_1dof_load_backward_folded(s->arg + 33, s->res + 16, s->iw, s->w, 0);
-  /* control kernel of hsea_control */
-  s->arg[72] = (p->hsea.friction_adapt > HSEA_1DOF_HALF ? s->hsea.friction_hat : p->hsea.friction);
-  s->arg[77] = (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? s->hsea.cylinder_hat : p->hsea.cylinder);
-  hsea_1dof_hsea_control(s->arg + 39, s->res + 19, s->iw, s->w, 0);
-  /* adapt_friction kernel of hsea_adapt_friction */
+  hsea_1dof_load_backward_folded(s->arg + 40, s->res + 22, s->iw, s->w, 0);
+  /* control+adapt_friction kernel of hsea_control_adapting */
   if (p->hsea.friction_adapt > HSEA_1DOF_HALF) {
-  s->arg[86] = (p->hsea.friction_adapt > HSEA_1DOF_HALF ? s->hsea.friction_hat : p->hsea.friction);
-  hsea_1dof_hsea_adapt_friction(s->arg + 86, s->res + 36, s->iw, s->w, 0);
+  s->arg[84] = (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? s->hsea.cylinder_hat : p->hsea.cylinder);
+  hsea_1dof_hsea_control_adapting(s->arg + 46, s->res + 25, s->iw, s->w, 0);
+  }
+  /* control kernel of hsea_control */
+  if (!(p->hsea.friction_adapt > HSEA_1DOF_HALF)) {
+  s->arg[131] = (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? s->hsea.cylinder_hat : p->hsea.cylinder);
+  hsea_1dof_hsea_control(s->arg + 93, s->res + 43, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of hsea_adapt_cylinder */
   if (p->hsea.cylinder_adapt > HSEA_1DOF_HALF) {
-  s->arg[91] = (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? s->hsea.cylinder_hat : p->hsea.cylinder);
-  hsea_1dof_hsea_adapt_cylinder(s->arg + 91, s->res + 37, s->iw, s->w, 0);
+  s->arg[140] = (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? s->hsea.cylinder_hat : p->hsea.cylinder);
+  hsea_1dof_hsea_adapt_cylinder(s->arg + 140, s->res + 60, s->iw, s->w, 0);
   }
 
   status |= s->buffers.hsea.flags[0] > HSEA_1DOF_HALF ? HSEA_1DOF_STATUS_PRESSURE_RANGE : 0u;

@@ -261,10 +261,10 @@ typedef struct {
   hsea_1dof_hsea_state_t hsea;
   hsea_1dof_buffers_t buffers;
   hsea_1dof_glue_t glue;
-  const VDC_REAL *arg[96]; /* every kernel call's argument pointers (bind_tables) */
-  VDC_REAL *res[38];
+  const VDC_REAL *arg[145]; /* every kernel call's argument pointers (bind_tables) */
+  VDC_REAL *res[61];
   int iw[1];
-  VDC_REAL w[42];
+  VDC_REAL w[46];
 } hsea_1dof_state_t;
 
 /* Default parameters, from the variant file (constant data). */

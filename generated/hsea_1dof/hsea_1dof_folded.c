@@ -35,17 +35,49 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
+#define casadi_f2 CASADI_PREFIX(f2)
+#define casadi_f3 CASADI_PREFIX(f3)
+#define casadi_fabs CASADI_PREFIX(fabs)
+#define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_s4 CASADI_PREFIX(s4)
+#define casadi_s5 CASADI_PREFIX(s5)
+#define casadi_s6 CASADI_PREFIX(s6)
+#define casadi_sq CASADI_PREFIX(sq)
+
+casadi_real casadi_sq(casadi_real x) { return x*x;}
+
+casadi_real casadi_fmax(casadi_real x, casadi_real y) {
+  (void)x;
+  (void)y;
+/* Pre-c99 compatibility */
+#if __STDC_VERSION__ < 199901L
+  return x>y ? x : y;
+#else
+  return VDC_FMAX(x, y);
+#endif
+}
+
+casadi_real casadi_fabs(casadi_real x) {
+  (void)x;
+/* Pre-c99 compatibility */
+#if __STDC_VERSION__ < 199901L
+  return x>0 ? x : -x;
+#else
+  return VDC_FABS(x);
+#endif
+}
 
 static const casadi_int casadi_s0[3] = {6, 1, 1};
 static const casadi_int casadi_s1[3] = {3, 1, 1};
 static const casadi_int casadi_s2[3] = {1, 1, 1};
 static const casadi_int casadi_s3[3] = {9, 1, 1};
 static const casadi_int casadi_s4[3] = {13, 1, 1};
+static const casadi_int casadi_s5[3] = {5, 1, 1};
+static const casadi_int casadi_s6[3] = {4, 1, 1};
 
 /* hsea_1dof_load_forward_folded:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
@@ -497,6 +529,925 @@ int hsea_1dof_load_backward_folded_work_bytes(casadi_int *sz_arg, casadi_int* sz
   (void)sz_w;
   if (sz_arg) *sz_arg = 6*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 3*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* hsea_1dof_load_forward_folded_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
+static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12;
+  a00=arg[5][0];
+  res[0][0]=a00;
+  a01=0.;
+  res[0][1]=a01;
+  res[0][2]=a01;
+  res[0][3]=a01;
+  res[0][4]=a01;
+  res[0][5]=a01;
+  a02=arg[6][0];
+  res[1][0]=a02;
+  res[1][1]=a01;
+  res[1][2]=a01;
+  res[1][3]=a01;
+  res[1][4]=a01;
+  res[1][5]=a01;
+  a03=arg[7][0];
+  res[2][0]=a03;
+  res[2][1]=a01;
+  res[2][2]=a01;
+  res[2][3]=a01;
+  res[2][4]=a01;
+  res[2][5]=a01;
+  a04=arg[8][0];
+  a05=arg[3][0];
+  a04=(a04*a05);
+  a06=arg[8][1];
+  a07=arg[3][1];
+  a06=(a06*a07);
+  a04=(a04+a06);
+  a06=arg[8][2];
+  a08=arg[3][2];
+  a06=(a06*a08);
+  a04=(a04+a06);
+  res[3][0]=a04;
+  a06=arg[8][3];
+  a06=(a06*a05);
+  a09=arg[8][4];
+  a09=(a09*a07);
+  a06=(a06+a09);
+  a09=arg[8][5];
+  a09=(a09*a08);
+  a06=(a06+a09);
+  res[3][1]=a06;
+  a09=arg[8][6];
+  a05=(a09*a05);
+  a09=arg[8][7];
+  a07=(a09*a07);
+  a05=(a05+a07);
+  a07=arg[8][8];
+  a07=(a07*a08);
+  a05=(a05+a07);
+  res[3][2]=a05;
+  a07=(a03+a04);
+  a08=arg[11][0];
+  a09=(a07*a08);
+  a10=arg[10][0];
+  a11=(a02-a00);
+  a10=(a10*a11);
+  a09=(a09+a10);
+  res[4][0]=a09;
+  a09=(a06*a08);
+  res[4][1]=a09;
+  a09=(a05*a08);
+  res[4][2]=a09;
+  a09=arg[11][2];
+  a10=(a05*a09);
+  a11=arg[11][3];
+  a12=(a06*a11);
+  a10=(a10-a12);
+  res[4][3]=a10;
+  a07=(a07*a11);
+  a10=arg[11][1];
+  a05=(a05*a10);
+  a05=(a07-a05);
+  res[4][4]=a05;
+  a05=(a06*a10);
+  a06=(a03+a04);
+  a06=(a06*a09);
+  a05=(a05-a06);
+  res[4][5]=a05;
+  a05=1.;
+  res[5][0]=a05;
+  res[5][1]=a01;
+  res[5][2]=a01;
+  res[5][3]=a01;
+  res[5][4]=a05;
+  res[5][5]=a01;
+  res[5][6]=a01;
+  res[5][7]=a01;
+  res[5][8]=a05;
+  a01=arg[12][0];
+  a03=(a03+a04);
+  a00=(a02-a00);
+  a00=(a03*a00);
+  a00=(a01*a00);
+  a00=(a08+a00);
+  a01=arg[13][0];
+  a02=arg[14][0];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][0]=a00;
+  a00=arg[13][1];
+  a01=arg[14][1];
+  a01=(a01<a10?a01:a10);
+  a00=(a10<a00?a00:a01);
+  res[6][1]=a00;
+  a00=arg[13][2];
+  a01=arg[14][2];
+  a01=(a01<a09?a01:a09);
+  a00=(a09<a00?a00:a01);
+  res[6][2]=a00;
+  a00=arg[13][3];
+  a01=arg[14][3];
+  a01=(a01<a11?a01:a11);
+  a00=(a11<a00?a00:a01);
+  res[6][3]=a00;
+  a00=arg[11][4];
+  a01=arg[13][4];
+  a02=arg[14][4];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][4]=a00;
+  a00=arg[11][5];
+  a01=arg[13][5];
+  a02=arg[14][5];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][5]=a00;
+  a00=arg[11][6];
+  a01=arg[13][6];
+  a02=arg[14][6];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][6]=a00;
+  a00=arg[11][7];
+  a01=arg[13][7];
+  a02=arg[14][7];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][7]=a00;
+  a00=arg[11][8];
+  a01=arg[13][8];
+  a02=arg[14][8];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][8]=a00;
+  a00=arg[11][9];
+  a01=arg[13][9];
+  a02=arg[14][9];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][9]=a00;
+  a00=arg[11][10];
+  a01=arg[13][10];
+  a02=arg[14][10];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][10]=a00;
+  a00=arg[11][11];
+  a01=arg[13][11];
+  a02=arg[14][11];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][11]=a00;
+  a00=arg[11][12];
+  a01=arg[13][12];
+  a02=arg[14][12];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[6][12]=a00;
+  return 0;
+}
+
+int hsea_1dof_load_forward_folded_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f2(arg, res, iw, w, mem);
+}
+
+int hsea_1dof_load_forward_folded_adapting_alloc_mem(void) {
+  return 0;
+}
+
+int hsea_1dof_load_forward_folded_adapting_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void hsea_1dof_load_forward_folded_adapting_free_mem(int mem) {
+  (void)mem;
+}
+
+int hsea_1dof_load_forward_folded_adapting_checkout(void) {
+  return 0;
+}
+
+void hsea_1dof_load_forward_folded_adapting_release(int mem) {
+  (void)mem;
+}
+
+void hsea_1dof_load_forward_folded_adapting_incref(void) {
+}
+
+void hsea_1dof_load_forward_folded_adapting_decref(void) {
+}
+
+casadi_int hsea_1dof_load_forward_folded_adapting_n_in(void) { return 15;}
+
+casadi_int hsea_1dof_load_forward_folded_adapting_n_out(void) { return 7;}
+
+casadi_real hsea_1dof_load_forward_folded_adapting_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* hsea_1dof_load_forward_folded_adapting_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "V_parent";
+    case 1: return "V_r_parent";
+    case 2: return "dV_r_parent";
+    case 3: return "g_up_parent";
+    case 4: return "q";
+    case 5: return "dq";
+    case 6: return "dq_r";
+    case 7: return "ddq_r";
+    case 8: return "origin_rotation";
+    case 9: return "origin_translation";
+    case 10: return "velocity_gain";
+    case 11: return "theta";
+    case 12: return "theta_rate_dt";
+    case 13: return "theta_lower";
+    case 14: return "theta_upper";
+    default: return 0;
+  }
+}
+
+const char* hsea_1dof_load_forward_folded_adapting_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "V";
+    case 1: return "V_r";
+    case 2: return "dV_r";
+    case 3: return "g_up";
+    case 4: return "F_star_r";
+    case 5: return "joint_rotation";
+    case 6: return "theta_next";
+    default: return 0;
+  }
+}
+
+const casadi_int* hsea_1dof_load_forward_folded_adapting_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s1;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s3;
+    case 9: return casadi_s1;
+    case 10: return casadi_s0;
+    case 11: return casadi_s4;
+    case 12: return casadi_s4;
+    case 13: return casadi_s4;
+    case 14: return casadi_s4;
+    default: return 0;
+  }
+}
+
+const casadi_int* hsea_1dof_load_forward_folded_adapting_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s1;
+    case 4: return casadi_s0;
+    case 5: return casadi_s3;
+    case 6: return casadi_s4;
+    default: return 0;
+  }
+}
+
+int hsea_1dof_load_forward_folded_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 15;
+  if (sz_res) *sz_res = 7;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int hsea_1dof_load_forward_folded_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 15*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 7*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* hsea_1dof_hsea_control_adapting:(q,dq,dq_r,tau_r,x_sp,dx_sp,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,f_sr_previous,df_sr_previous,dx_cr_previous,ddx_cr_previous,offset,spring[5],stiffness_floor,spring_gain,piston_mass,piston_velocity_gain,leakage,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],dx,f_s,f_sr,f_sr_next,df_sr_next,dx_cr_next,ddx_cr_next,theta_next[4]) */
+static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45;
+  a00=0.;
+  a01=arg[44][0];
+  a02=arg[12][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[10][0];
+  a04=(a03<a04);
+  a05=1.;
+  a06=(a05-a01);
+  a07=arg[21][0];
+  a08=arg[16][0];
+  a08=(a01*a08);
+  a09=arg[2][0];
+  a10=arg[14][0];
+  a01=(a01*a10);
+  a10=arg[3][0];
+  a11=arg[13][0];
+  a11=(a10-a11);
+  a12=arg[43][0];
+  a11=(a11/a12);
+  a11=(a06*a11);
+  a11=(a04?a11:0);
+  a01=(a01+a11);
+  a11=arg[20][0];
+  a13=arg[4][0];
+  a14=arg[18][4];
+  a15=(a13-a14);
+  a16=arg[18][3];
+  a15=(a15/a16);
+  a15=VDC_TANH(a15);
+  a17=(a15+a05);
+  a18=2.;
+  a17=(a17/a18);
+  a19=arg[18][2];
+  a20=(a19-a13);
+  a20=(a20-a14);
+  a20=(a20/a16);
+  a20=VDC_TANH(a20);
+  a21=(a20+a05);
+  a21=(a21/a18);
+  a22=arg[18][0];
+  a21=(a21*a22);
+  a23=(a21*a13);
+  a24=(a13-a19);
+  a25=(a24-a14);
+  a25=(a25/a16);
+  a25=VDC_TANH(a25);
+  a26=(a25+a05);
+  a26=(a26/a18);
+  a27=(a22*a19);
+  a28=arg[18][1];
+  a24=(a28*a24);
+  a24=(a27+a24);
+  a29=(a26*a24);
+  a23=(a23+a29);
+  a29=(a17*a23);
+  a30=(a13+a14);
+  a30=(a30/a16);
+  a30=(-a30);
+  a30=VDC_TANH(a30);
+  a31=(a30+a05);
+  a31=(a31/a18);
+  a32=(a13+a19);
+  a33=(a32+a14);
+  a33=(a33/a16);
+  a33=(-a33);
+  a33=VDC_TANH(a33);
+  a34=(a33+a05);
+  a34=(a34/a18);
+  a32=(a28*a32);
+  a27=(a27-a32);
+  a32=(a34*a27);
+  a19=(a19+a13);
+  a14=(a19-a14);
+  a14=(a14/a16);
+  a14=VDC_TANH(a14);
+  a19=(a14+a05);
+  a19=(a19/a18);
+  a19=(a19*a22);
+  a35=(a19*a13);
+  a32=(a32-a35);
+  a35=(a31*a32);
+  a29=(a29-a35);
+  a35=(a10-a29);
+  a11=(a11*a35);
+  a11=(a01+a11);
+  a15=casadi_sq(a15);
+  a15=(a05-a15);
+  a15=(a15/a16);
+  a15=(a03*a15);
+  a15=(a23*a15);
+  a20=casadi_sq(a20);
+  a20=(a05-a20);
+  a20=(a20/a16);
+  a20=(a03*a20);
+  a20=(a22*a20);
+  a20=(a13*a20);
+  a20=(a21-a20);
+  a21=casadi_sq(a25);
+  a21=(a05-a21);
+  a21=(a21/a16);
+  a21=(a03*a21);
+  a21=(a24*a21);
+  a23=(a26*a28);
+  a21=(a21+a23);
+  a20=(a20+a21);
+  a17=(a17*a20);
+  a15=(a15+a17);
+  a17=casadi_sq(a30);
+  a17=(a05-a17);
+  a17=(a17/a16);
+  a17=(a03*a17);
+  a17=(a32*a17);
+  a20=casadi_sq(a33);
+  a20=(a05-a20);
+  a20=(a20/a16);
+  a20=(a03*a20);
+  a20=(a27*a20);
+  a21=(a34*a28);
+  a20=(a20+a21);
+  a14=casadi_sq(a14);
+  a14=(a05-a14);
+  a14=(a14/a16);
+  a03=(a03*a14);
+  a03=(a22*a03);
+  a03=(a13*a03);
+  a03=(a03+a19);
+  a03=(a20+a03);
+  a03=(a31*a03);
+  a03=(a17+a03);
+  a03=(a15+a03);
+  a14=arg[19][0];
+  a15=casadi_fmax(a03,a14);
+  a11=(a11/a15);
+  a09=(a09+a11);
+  a11=arg[15][0];
+  a11=(a09-a11);
+  a11=(a11/a12);
+  a11=(a06*a11);
+  a11=(a04?a11:0);
+  a08=(a08+a11);
+  a07=(a07*a08);
+  a11=arg[22][0];
+  a15=arg[1][0];
+  a16=arg[5][0];
+  a15=(a15+a16);
+  a16=(a09-a15);
+  a11=(a11*a16);
+  a07=(a07+a11);
+  a07=(a07+a10);
+  a11=arg[32][0];
+  a11=(a09/a11);
+  a11=VDC_TANH(a11);
+  a11=(a05+a11);
+  a11=(a11/a18);
+  a17=arg[33][0];
+  a18=(a11*a17);
+  a19=(a05-a11);
+  a20=arg[33][1];
+  a21=(a19*a20);
+  a18=(a18-a21);
+  a21=(a09*a11);
+  a22=arg[33][2];
+  a23=(a21*a22);
+  a18=(a18+a23);
+  a23=(a09*a19);
+  a24=arg[33][3];
+  a25=(a23*a24);
+  a18=(a18+a25);
+  a07=(a07+a18);
+  a18=arg[11][0];
+  a18=(a07-a18);
+  a12=(a18/a12);
+  a06=(a06*a12);
+  a04=(a04?a06:0);
+  a02=(a02+a04);
+  a04=arg[38][0];
+  a04=(a02*a04);
+  a06=arg[27][0];
+  a12=arg[24][0];
+  a06=(a06/a12);
+  a18=arg[17][0];
+  a25=arg[0][0];
+  a18=(a18+a25);
+  a13=(a18+a13);
+  a18=arg[46][0];
+  a25=arg[26][0];
+  a26=(a25-a18);
+  a27=(a26<a13?a26:a13);
+  a27=(a13<a18?a18:a27);
+  a06=(a06+a27);
+  a28=(a15/a06);
+  a30=arg[38][1];
+  a30=(a28*a30);
+  a04=(a04+a30);
+  a30=arg[28][0];
+  a31=arg[25][0];
+  a30=(a30/a31);
+  a25=(a30+a25);
+  a25=(a25-a27);
+  a30=(a15/a25);
+  a32=arg[38][2];
+  a32=(a30*a32);
+  a04=(a04+a32);
+  a32=arg[30][0];
+  a33=arg[6][0];
+  a34=arg[9][0];
+  a35=(a33<a34);
+  a36=arg[8][0];
+  a37=(a36<a33);
+  a33=(a37?a36:a33);
+  a33=(a35?a34:a33);
+  a12=(a12*a33);
+  a38=arg[7][0];
+  a39=(a38<a34);
+  a40=(a36<a38);
+  a38=(a40?a36:a38);
+  a38=(a39?a34:a38);
+  a31=(a31*a38);
+  a12=(a12-a31);
+  a31=(a07-a12);
+  a32=(a32*a31);
+  a04=(a04+a32);
+  a32=arg[31][0];
+  a32=(a32*a16);
+  a04=(a04+a32);
+  a32=arg[23][0];
+  a41=(a33-a38);
+  a32=(a32*a41);
+  a41=(1./a06);
+  a42=(1./a25);
+  a41=(a41+a42);
+  a32=(a32*a41);
+  a04=(a04+a32);
+  a32=arg[29][0];
+  a41=(a36-a33);
+  a42=arg[45][0];
+  a43=casadi_fmax(a41,a42);
+  a43=VDC_SQRT(a43);
+  a32=(a32*a43);
+  a32=(a32/a06);
+  a43=arg[29][3];
+  a44=(a38-a34);
+  a45=casadi_fmax(a44,a42);
+  a45=VDC_SQRT(a45);
+  a43=(a43*a45);
+  a43=(a43/a25);
+  a32=(a32+a43);
+  a32=(a04/a32);
+  a43=arg[29][1];
+  a33=(a33-a34);
+  a45=casadi_fmax(a33,a42);
+  a45=VDC_SQRT(a45);
+  a43=(a43*a45);
+  a06=(a43/a06);
+  a43=arg[29][2];
+  a38=(a36-a38);
+  a45=casadi_fmax(a38,a42);
+  a45=VDC_SQRT(a45);
+  a43=(a43*a45);
+  a25=(a43/a25);
+  a06=(a06+a25);
+  a06=(a04/a06);
+  a00=(a00<a04?a32:a06);
+  a04=-1.;
+  a06=(a05<a00?a05:a00);
+  a04=(a00<a04?a04:a06);
+  res[0][0]=a04;
+  res[1][0]=a07;
+  res[2][0]=a12;
+  res[3][0]=a27;
+  res[4][0]=a09;
+  a04=(a35||a37);
+  a06=(a39||a40);
+  a12=(a36<=a34);
+  a06=(a06||a12);
+  a04=(a04||a06);
+  res[5][0]=a04;
+  a04=(a13<=a18);
+  a06=(a26<=a13);
+  a04=(a04||a06);
+  res[5][1]=a04;
+  a04=(a41<a42);
+  a06=(a33<a42);
+  a04=(a04||a06);
+  a06=(a38<a42);
+  a12=(a44<a42);
+  a06=(a06||a12);
+  a04=(a04||a06);
+  a03=(a03<a14);
+  a03=(a04||a03);
+  res[5][2]=a03;
+  a00=casadi_fabs(a00);
+  a00=(a05<a00);
+  res[5][3]=a00;
+  res[6][0]=a07;
+  res[7][0]=a02;
+  a00=(a11*a16);
+  res[8][0]=a00;
+  a03=(a19*a16);
+  a04=(-a03);
+  res[8][1]=a04;
+  a04=(a21*a16);
+  res[8][2]=a04;
+  a05=(a23*a16);
+  res[8][3]=a05;
+  a02=(a02*a31);
+  res[9][0]=a02;
+  a02=(a28*a31);
+  res[9][1]=a02;
+  a02=(a30*a31);
+  res[9][2]=a02;
+  res[10][0]=a15;
+  res[11][0]=a29;
+  res[12][0]=a10;
+  res[13][0]=a10;
+  res[14][0]=a01;
+  res[15][0]=a09;
+  res[16][0]=a08;
+  a01=arg[35][0];
+  a00=(a01*a00);
+  a00=(a17+a00);
+  a01=arg[36][0];
+  a02=arg[37][0];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[17][0]=a00;
+  a00=arg[35][1];
+  a00=(a00*a03);
+  a00=(a20-a00);
+  a01=arg[36][1];
+  a02=arg[37][1];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[17][1]=a00;
+  a00=arg[35][2];
+  a00=(a00*a04);
+  a00=(a22+a00);
+  a01=arg[36][2];
+  a02=arg[37][2];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[17][2]=a00;
+  a00=arg[35][3];
+  a00=(a00*a05);
+  a00=(a24+a00);
+  a01=arg[36][3];
+  a02=arg[37][3];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[17][3]=a00;
+  return 0;
+}
+
+int hsea_1dof_hsea_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f3(arg, res, iw, w, mem);
+}
+
+int hsea_1dof_hsea_control_adapting_alloc_mem(void) {
+  return 0;
+}
+
+int hsea_1dof_hsea_control_adapting_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void hsea_1dof_hsea_control_adapting_free_mem(int mem) {
+  (void)mem;
+}
+
+int hsea_1dof_hsea_control_adapting_checkout(void) {
+  return 0;
+}
+
+void hsea_1dof_hsea_control_adapting_release(int mem) {
+  (void)mem;
+}
+
+void hsea_1dof_hsea_control_adapting_incref(void) {
+}
+
+void hsea_1dof_hsea_control_adapting_decref(void) {
+}
+
+casadi_int hsea_1dof_hsea_control_adapting_n_in(void) { return 47;}
+
+casadi_int hsea_1dof_hsea_control_adapting_n_out(void) { return 18;}
+
+casadi_real hsea_1dof_hsea_control_adapting_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* hsea_1dof_hsea_control_adapting_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "tau_r";
+    case 4: return "x_sp";
+    case 5: return "dx_sp";
+    case 6: return "p_a";
+    case 7: return "p_b";
+    case 8: return "p_s";
+    case 9: return "p_t";
+    case 10: return "primed";
+    case 11: return "f_pr_previous";
+    case 12: return "df_pr_previous";
+    case 13: return "f_sr_previous";
+    case 14: return "df_sr_previous";
+    case 15: return "dx_cr_previous";
+    case 16: return "ddx_cr_previous";
+    case 17: return "offset";
+    case 18: return "spring";
+    case 19: return "stiffness_floor";
+    case 20: return "spring_gain";
+    case 21: return "piston_mass";
+    case 22: return "piston_velocity_gain";
+    case 23: return "leakage";
+    case 24: return "area_a";
+    case 25: return "area_b";
+    case 26: return "stroke";
+    case 27: return "dead_volume_a";
+    case 28: return "dead_volume_b";
+    case 29: return "valve_coefficients";
+    case 30: return "force_gain";
+    case 31: return "velocity_gain";
+    case 32: return "friction_smoothing";
+    case 33: return "friction";
+    case 34: return "friction_adapt";
+    case 35: return "friction_rate_dt";
+    case 36: return "friction_lower";
+    case 37: return "friction_upper";
+    case 38: return "cylinder";
+    case 39: return "cylinder_adapt";
+    case 40: return "cylinder_rate_dt";
+    case 41: return "cylinder_lower";
+    case 42: return "cylinder_upper";
+    case 43: return "sample_time";
+    case 44: return "derivative_filter";
+    case 45: return "pressure_margin";
+    case 46: return "stroke_margin";
+    default: return 0;
+  }
+}
+
+const char* hsea_1dof_hsea_control_adapting_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    case 10: return "dx";
+    case 11: return "f_s";
+    case 12: return "f_sr";
+    case 13: return "f_sr_next";
+    case 14: return "df_sr_next";
+    case 15: return "dx_cr_next";
+    case 16: return "ddx_cr_next";
+    case 17: return "theta_next";
+    default: return 0;
+  }
+}
+
+const casadi_int* hsea_1dof_hsea_control_adapting_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s5;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s2;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s2;
+    case 28: return casadi_s2;
+    case 29: return casadi_s6;
+    case 30: return casadi_s2;
+    case 31: return casadi_s2;
+    case 32: return casadi_s2;
+    case 33: return casadi_s6;
+    case 34: return casadi_s2;
+    case 35: return casadi_s6;
+    case 36: return casadi_s6;
+    case 37: return casadi_s6;
+    case 38: return casadi_s1;
+    case 39: return casadi_s2;
+    case 40: return casadi_s1;
+    case 41: return casadi_s1;
+    case 42: return casadi_s1;
+    case 43: return casadi_s2;
+    case 44: return casadi_s2;
+    case 45: return casadi_s2;
+    case 46: return casadi_s2;
+    default: return 0;
+  }
+}
+
+const casadi_int* hsea_1dof_hsea_control_adapting_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s6;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s6;
+    case 9: return casadi_s1;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s6;
+    default: return 0;
+  }
+}
+
+int hsea_1dof_hsea_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 47;
+  if (sz_res) *sz_res = 18;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int hsea_1dof_hsea_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 47*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 18*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;

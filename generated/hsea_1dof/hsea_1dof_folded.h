@@ -61,6 +61,48 @@ int hsea_1dof_load_backward_folded_work_bytes(casadi_int *sz_arg, casadi_int* sz
 #define hsea_1dof_load_backward_folded_SZ_RES 3
 #define hsea_1dof_load_backward_folded_SZ_IW 0
 #define hsea_1dof_load_backward_folded_SZ_W 0
+int hsea_1dof_load_forward_folded_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int hsea_1dof_load_forward_folded_adapting_alloc_mem(void);
+int hsea_1dof_load_forward_folded_adapting_init_mem(int mem);
+void hsea_1dof_load_forward_folded_adapting_free_mem(int mem);
+int hsea_1dof_load_forward_folded_adapting_checkout(void);
+void hsea_1dof_load_forward_folded_adapting_release(int mem);
+void hsea_1dof_load_forward_folded_adapting_incref(void);
+void hsea_1dof_load_forward_folded_adapting_decref(void);
+casadi_int hsea_1dof_load_forward_folded_adapting_n_in(void);
+casadi_int hsea_1dof_load_forward_folded_adapting_n_out(void);
+casadi_real hsea_1dof_load_forward_folded_adapting_default_in(casadi_int i);
+const char* hsea_1dof_load_forward_folded_adapting_name_in(casadi_int i);
+const char* hsea_1dof_load_forward_folded_adapting_name_out(casadi_int i);
+const casadi_int* hsea_1dof_load_forward_folded_adapting_sparsity_in(casadi_int i);
+const casadi_int* hsea_1dof_load_forward_folded_adapting_sparsity_out(casadi_int i);
+int hsea_1dof_load_forward_folded_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int hsea_1dof_load_forward_folded_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define hsea_1dof_load_forward_folded_adapting_SZ_ARG 15
+#define hsea_1dof_load_forward_folded_adapting_SZ_RES 7
+#define hsea_1dof_load_forward_folded_adapting_SZ_IW 0
+#define hsea_1dof_load_forward_folded_adapting_SZ_W 0
+int hsea_1dof_hsea_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int hsea_1dof_hsea_control_adapting_alloc_mem(void);
+int hsea_1dof_hsea_control_adapting_init_mem(int mem);
+void hsea_1dof_hsea_control_adapting_free_mem(int mem);
+int hsea_1dof_hsea_control_adapting_checkout(void);
+void hsea_1dof_hsea_control_adapting_release(int mem);
+void hsea_1dof_hsea_control_adapting_incref(void);
+void hsea_1dof_hsea_control_adapting_decref(void);
+casadi_int hsea_1dof_hsea_control_adapting_n_in(void);
+casadi_int hsea_1dof_hsea_control_adapting_n_out(void);
+casadi_real hsea_1dof_hsea_control_adapting_default_in(casadi_int i);
+const char* hsea_1dof_hsea_control_adapting_name_in(casadi_int i);
+const char* hsea_1dof_hsea_control_adapting_name_out(casadi_int i);
+const casadi_int* hsea_1dof_hsea_control_adapting_sparsity_in(casadi_int i);
+const casadi_int* hsea_1dof_hsea_control_adapting_sparsity_out(casadi_int i);
+int hsea_1dof_hsea_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int hsea_1dof_hsea_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define hsea_1dof_hsea_control_adapting_SZ_ARG 47
+#define hsea_1dof_hsea_control_adapting_SZ_RES 18
+#define hsea_1dof_hsea_control_adapting_SZ_IW 0
+#define hsea_1dof_hsea_control_adapting_SZ_W 0
 #ifdef __cplusplus
 } /* extern "C" */
 #endif
