@@ -38,7 +38,9 @@ def test_the_step_calls_what_the_manifest_says(name):
     # codegen/fusion.py: a switched kernel fused into the one it reads runs only inside it
     fused = manifest["fused_kernels"]
     kernels = [k for k in kernels if k not in {f["fuses"][1] for f in fused}]
-    expected = [folded.get(k) or runs.get(k, k) for k in kernels]
+    # codegen/trigonometry.py: a kernel reading its joint's sin/cos runs as its copy
+    trig = {f["specialises"]: f["step_runs_code_of"] or f["name"] for f in manifest["shared_trig_kernels"]}
+    expected = [folded.get(k) or trig.get(k) or runs.get(k, k) for k in kernels]
     expected += [f["step_runs_code_of"] or f["name"] for f in fused]
     assert sorted(called) == sorted(expected)
     assert not set(runs) & set(called), "a shared kernel is still called by its own name"

@@ -25,6 +25,7 @@ from vdc_compose.codegen.layout import INIT_CODES, SAFE_BITS, Call, CLayout, bui
 from vdc_compose.codegen.names import check_generated_names
 from vdc_compose.codegen.stack_usage import MAKEFILE_CFLAGS, StackReport
 from vdc_compose.codegen.testbench import TestbenchFiles, TestbenchRequest
+from vdc_compose.codegen.trigonometry import SharedTrig, TrigCache, share_trigonometry
 from vdc_compose.derive import Derivation
 from vdc_compose.package_data import templates_dir
 from vdc_compose.sog.picture import to_dot, to_svg
@@ -117,14 +118,17 @@ class Emission:
     shared: dict[str, str]  # kernel -> the kernel whose identical code the step runs for it
     folded: list[Folded] = dataclasses.field(default_factory=list)  # in <prefix>_folded.c
     fused: list[Fused] = dataclasses.field(default_factory=list)  # in <prefix>_folded.c too (fusion.py)
+    shared_trig: list[SharedTrig] = dataclasses.field(default_factory=list)  # and trigonometry.py's
+    trig_caches: list[TrigCache] = dataclasses.field(default_factory=list)
 
 
 def render(derivation: Derivation) -> Emission:
     """Render the C sources, wrapper, pictures and bench harness (pure, in memory)."""
     prefix = derivation.prefix
     plan, folded = fold_plan(derivation)
+    plan, shared_trig, caches = share_trigonometry(plan)
     plan, fused = fuse_adaptation(plan)
-    layout = build_layout(dataclasses.replace(derivation, plan=plan))
+    layout = build_layout(dataclasses.replace(derivation, plan=plan), tuple(caches))
     env = _environment()
     variant = derivation.sog.variant
     context = {
@@ -152,33 +156,34 @@ def render(derivation: Derivation) -> Emission:
         kernel_files[model.name] = [f"{base}.c", f"{base}.h"]
         bodies.update(kernel_bodies(source))
     own = [k.function.name() for m in derivation.subsystems for k in m.kernels]
-    if folded or fused:  # the glue's own file: kernels specialised to their place in the plan (folding.py)
+    if folded or fused or shared_trig:  # the glue's own file: kernels specialised to their place in the plan
         base = f"{prefix}_folded"
-        functions = [f.function for f in folded] + [f.function for f in fused]
+        functions = [f.function for f in (*folded, *shared_trig, *fused)]
         source, header = generate_subsystem_source(base, functions, f"{prefix}_config.h")
         files[f"{base}.c"], files[f"{base}.h"] = source, header
         layout.subsystem_files.append(base)
         bodies.update(kernel_bodies(source))
     # fused kernels of one kind are identical too (never the folded ones: those are one of a kind)
-    shared = shared_code(bodies, own + [f.function.name() for f in fused])
+    shared = shared_code(bodies, own + [f.function.name() for f in (*shared_trig, *fused)])
     layout.steps = [_run_shared(step, shared, prefix) for step in layout.steps]
     context["steps"] = layout.steps
     files[f"{prefix}_config.h"] = env.get_template("config.h.j2").render(context)
     files[f"{prefix}.h"] = env.get_template("controller.h.j2").render(context)
     files[f"{prefix}.c"] = env.get_template("controller.c.j2").render(context)
     sources = sorted([f"{prefix}.c", *(f"{prefix}_{m.name}.c" for m in derivation.subsystems),
-                      *([f"{prefix}_folded.c"] if folded or fused else [])])  # fmt: skip
+                      *([f"{prefix}_folded.c"] if folded or fused or shared_trig else [])])  # fmt: skip
     files[f"{prefix}.py"] = env.get_template("wrapper.py.j2").render(context)
     files["sog.dot"] = to_dot(derivation.sog)
     files["sog.svg"] = to_svg(derivation.sog)
     files.update(rnea.bench_files(derivation, env, context))
     headers = {model.name: files[f"{prefix}_{model.name}.h"] for model in derivation.subsystems}
-    if folded or fused:
+    if folded or fused or shared_trig:
         headers["folded"] = files[f"{prefix}_folded.h"]
     headers["bench"] = "".join(text for name, text in files.items() if name.startswith("bench/") and ".h" in name)
     check_generated_names(derivation, layout, headers, {f"{prefix}{end}" for end in (".h", ".c", ".py", "_config.h")},
                           {file: name for name, owned in kernel_files.items() for file in owned})  # fmt: skip
-    return Emission(derivation, layout, context, files, kernel_files, sources, shared, folded, fused)
+    return Emission(derivation, layout, context, files, kernel_files, sources, shared, folded, fused,
+                    shared_trig, caches)
 
 
 # A public kernel of CasADi's file: ``int NAME(...){ (void)...; return casadi_fK(...); }``,
@@ -318,6 +323,16 @@ def _manifest(emission: Emission, stack: StackReport, testbench: TestbenchFiles 
             {"name": f.function.name(), "specialises": f.generic, "constant_arguments": f.constants,
              "file": f"{derivation.prefix}_folded.c"}
             for f in emission.folded
+        ],  # fmt: skip
+        "shared_trig_kernels": [
+            {"name": f.function.name(), "specialises": f.generic, "reads_joint_trig_from": f.joint_trig,
+             "file": f"{derivation.prefix}_folded.c", "step_runs_code_of": emission.shared.get(f.function.name())}
+            for f in emission.shared_trig
+        ],  # fmt: skip
+        "parameter_trig_caches": [
+            {"buffer": f"{c.buffer.owner}.{c.buffer.field}", "parameter": f"{c.parameter.owner}.{c.parameter.field}",
+             "holds": ["value", "sin", "cos"]}
+            for c in emission.trig_caches
         ],  # fmt: skip
         "fused_kernels": [
             {"name": f.function.name(), "fuses": list(f.kernels), "file": f"{derivation.prefix}_folded.c",

@@ -135,6 +135,7 @@ class CLayout:
     init_helpers: set[str] = field(default_factory=set)  # the static check functions init and step call
     init_codes: list[tuple[str, int, str]] = field(default_factory=list)  # NAME, code, meaning
     subsystem_files: list[str] = field(default_factory=list)
+    trig_caches: list[tuple[str, str]] = field(default_factory=list)  # {value, sin, cos} buffer, parameter
     defaults: list[tuple[str, list[str]]] = field(default_factory=list)
     sz_arg: int = 0
     sz_res: int = 0
@@ -245,7 +246,8 @@ def parameter_requirements(model) -> dict[str, dict]:
     return out
 
 
-def build_layout(derivation: Derivation) -> CLayout:
+def build_layout(derivation: Derivation, caches: tuple = ()) -> CLayout:
+    """``caches``: trigonometry.TrigCache buffers the step refreshes when their parameter changes."""
     prefix = derivation.prefix
     layout = CLayout(prefix=prefix, upper=prefix.upper())
     layout.status_bits = [(name.upper(), i, text) for i, (name, text) in enumerate(STATUS_BITS)]
@@ -319,6 +321,11 @@ def build_layout(derivation: Derivation) -> CLayout:
                 if ref.source == "buffer":
                     buffers.setdefault(ref.owner, {})[ref.field] = ref.size
             written.add((step.target.owner, step.target.field))
+    for cache in caches:  # sin/cos of a parameter, refreshed when it changes (trigonometry.py)
+        buffers.setdefault(cache.buffer.owner, {})[cache.buffer.field] = cache.buffer.size
+        written.add((cache.buffer.owner, cache.buffer.field))
+        layout.trig_caches.append((f"s->buffers.{cache.buffer.owner}.{cache.buffer.field}",
+                                   f"p->{cache.parameter.owner}.{cache.parameter.field}"))  # fmt: skip
     # Sums (a child's force into its parent) and buffers no kernel writes start at zero.
     for owner, fields in buffers.items():
         layout.buffer_structs.append(Struct(
