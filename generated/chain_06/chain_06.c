@@ -1013,6 +1013,24 @@ static void reset_state(const chain_06_params_t *p, chain_06_state_t *s) {
   s->glue.adapting[15] = 0;
   s->glue.adapting[16] = 0;
   s->glue.adapting[17] = 0;
+  s->buffers.cylinder_01.mount_phi0_trig[0] = p->cylinder_01.mount_phi0;
+  s->buffers.cylinder_01.mount_phi0_trig[1] = VDC_SIN(p->cylinder_01.mount_phi0);
+  s->buffers.cylinder_01.mount_phi0_trig[2] = VDC_COS(p->cylinder_01.mount_phi0);
+  s->buffers.cylinder_02.mount_phi0_trig[0] = p->cylinder_02.mount_phi0;
+  s->buffers.cylinder_02.mount_phi0_trig[1] = VDC_SIN(p->cylinder_02.mount_phi0);
+  s->buffers.cylinder_02.mount_phi0_trig[2] = VDC_COS(p->cylinder_02.mount_phi0);
+  s->buffers.cylinder_03.mount_phi0_trig[0] = p->cylinder_03.mount_phi0;
+  s->buffers.cylinder_03.mount_phi0_trig[1] = VDC_SIN(p->cylinder_03.mount_phi0);
+  s->buffers.cylinder_03.mount_phi0_trig[2] = VDC_COS(p->cylinder_03.mount_phi0);
+  s->buffers.cylinder_04.mount_phi0_trig[0] = p->cylinder_04.mount_phi0;
+  s->buffers.cylinder_04.mount_phi0_trig[1] = VDC_SIN(p->cylinder_04.mount_phi0);
+  s->buffers.cylinder_04.mount_phi0_trig[2] = VDC_COS(p->cylinder_04.mount_phi0);
+  s->buffers.cylinder_05.mount_phi0_trig[0] = p->cylinder_05.mount_phi0;
+  s->buffers.cylinder_05.mount_phi0_trig[1] = VDC_SIN(p->cylinder_05.mount_phi0);
+  s->buffers.cylinder_05.mount_phi0_trig[2] = VDC_COS(p->cylinder_05.mount_phi0);
+  s->buffers.cylinder_06.mount_phi0_trig[0] = p->cylinder_06.mount_phi0;
+  s->buffers.cylinder_06.mount_phi0_trig[1] = VDC_SIN(p->cylinder_06.mount_phi0);
+  s->buffers.cylinder_06.mount_phi0_trig[2] = VDC_COS(p->cylinder_06.mount_phi0);
   (void)p;
   s->primed = 0;
 }
@@ -1389,7 +1407,7 @@ static void bind_tables(chain_06_state_t *s, const chain_06_params_t *p) {
   s->res[109] = s->buffers.link_01.F_r;
   s->res[110] = &s->buffers.link_01.tau_r;
   s->res[111] = s->buffers.link_01.to_parent;
-  /* control+adapt_friction kernel of cylinder_01_control_adapting */
+  /* control+adapt_friction kernel of cylinder_01_control_shared_trig_adapting */
   s->arg[229] = &s->glue.sensors.q_joint_01;
   s->arg[230] = &s->glue.sensors.dq_joint_01;
   s->arg[231] = &s->buffers.references.dq_r_joint_01;
@@ -1430,6 +1448,8 @@ static void bind_tables(chain_06_state_t *s, const chain_06_params_t *p) {
   s->arg[267] = &p->cylinder_01.derivative_filter;
   s->arg[268] = &p->cylinder_01.pressure_margin;
   s->arg[269] = &p->cylinder_01.stroke_margin;
+  s->arg[270] = s->buffers.link_01.joint_rotation;
+  s->arg[271] = s->buffers.cylinder_01.mount_phi0_trig;
   s->res[112] = &s->buffers.cylinder_01.u;
   s->res[113] = &s->buffers.cylinder_01.f_pr;
   s->res[114] = &s->buffers.cylinder_01.f_p;
@@ -1441,47 +1461,49 @@ static void bind_tables(chain_06_state_t *s, const chain_06_params_t *p) {
   s->res[120] = s->buffers.cylinder_01.s_friction;
   s->res[121] = s->buffers.cylinder_01.s_cylinder;
   s->res[122] = s->buffers.cylinder_01.friction_next;
-  /* control kernel of cylinder_01_control */
-  s->arg[270] = &s->glue.sensors.q_joint_01;
-  s->arg[271] = &s->glue.sensors.dq_joint_01;
-  s->arg[272] = &s->buffers.references.dq_r_joint_01;
-  s->arg[273] = &s->buffers.references.ddq_r_joint_01;
-  s->arg[274] = &s->buffers.link_01.tau_r;
-  s->arg[275] = &s->glue.sensors.p_a_cylinder_01;
-  s->arg[276] = &s->glue.sensors.p_b_cylinder_01;
-  s->arg[277] = &s->glue.sensors.p_s;
-  s->arg[278] = &s->glue.sensors.p_t;
-  s->arg[279] = &s->primed;
-  s->arg[280] = &s->cylinder_01.f_pr_previous;
-  s->arg[281] = &s->cylinder_01.df_pr_previous;
-  s->arg[282] = &p->cylinder_01.mount_a;
-  s->arg[283] = &p->cylinder_01.mount_b;
-  s->arg[284] = &p->cylinder_01.mount_phi0;
-  s->arg[285] = &p->cylinder_01.closed_length;
-  s->arg[286] = &p->cylinder_01.jacobian_sign;
-  s->arg[287] = &p->cylinder_01.jacobian_min;
-  s->arg[288] = &p->cylinder_01.area_a;
-  s->arg[289] = &p->cylinder_01.area_b;
-  s->arg[290] = &p->cylinder_01.stroke;
-  s->arg[291] = &p->cylinder_01.dead_volume_a;
-  s->arg[292] = &p->cylinder_01.dead_volume_b;
-  s->arg[293] = p->cylinder_01.valve_coefficients;
-  s->arg[294] = &p->cylinder_01.force_gain;
-  s->arg[295] = &p->cylinder_01.velocity_gain;
-  s->arg[296] = &p->cylinder_01.friction_smoothing;
-  s->arg[297] = p->cylinder_01.friction;
-  s->arg[298] = &p->cylinder_01.friction_adapt;
-  s->arg[299] = p->cylinder_01.friction_rate_dt;
-  s->arg[300] = p->cylinder_01.friction_lower;
-  s->arg[301] = p->cylinder_01.friction_upper;
-  s->arg[303] = &p->cylinder_01.cylinder_adapt;
-  s->arg[304] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[305] = p->cylinder_01.cylinder_lower;
-  s->arg[306] = p->cylinder_01.cylinder_upper;
-  s->arg[307] = &p->cylinder_01.sample_time;
-  s->arg[308] = &p->cylinder_01.derivative_filter;
-  s->arg[309] = &p->cylinder_01.pressure_margin;
-  s->arg[310] = &p->cylinder_01.stroke_margin;
+  /* control kernel of cylinder_01_control_shared_trig */
+  s->arg[272] = &s->glue.sensors.q_joint_01;
+  s->arg[273] = &s->glue.sensors.dq_joint_01;
+  s->arg[274] = &s->buffers.references.dq_r_joint_01;
+  s->arg[275] = &s->buffers.references.ddq_r_joint_01;
+  s->arg[276] = &s->buffers.link_01.tau_r;
+  s->arg[277] = &s->glue.sensors.p_a_cylinder_01;
+  s->arg[278] = &s->glue.sensors.p_b_cylinder_01;
+  s->arg[279] = &s->glue.sensors.p_s;
+  s->arg[280] = &s->glue.sensors.p_t;
+  s->arg[281] = &s->primed;
+  s->arg[282] = &s->cylinder_01.f_pr_previous;
+  s->arg[283] = &s->cylinder_01.df_pr_previous;
+  s->arg[284] = &p->cylinder_01.mount_a;
+  s->arg[285] = &p->cylinder_01.mount_b;
+  s->arg[286] = &p->cylinder_01.mount_phi0;
+  s->arg[287] = &p->cylinder_01.closed_length;
+  s->arg[288] = &p->cylinder_01.jacobian_sign;
+  s->arg[289] = &p->cylinder_01.jacobian_min;
+  s->arg[290] = &p->cylinder_01.area_a;
+  s->arg[291] = &p->cylinder_01.area_b;
+  s->arg[292] = &p->cylinder_01.stroke;
+  s->arg[293] = &p->cylinder_01.dead_volume_a;
+  s->arg[294] = &p->cylinder_01.dead_volume_b;
+  s->arg[295] = p->cylinder_01.valve_coefficients;
+  s->arg[296] = &p->cylinder_01.force_gain;
+  s->arg[297] = &p->cylinder_01.velocity_gain;
+  s->arg[298] = &p->cylinder_01.friction_smoothing;
+  s->arg[299] = p->cylinder_01.friction;
+  s->arg[300] = &p->cylinder_01.friction_adapt;
+  s->arg[301] = p->cylinder_01.friction_rate_dt;
+  s->arg[302] = p->cylinder_01.friction_lower;
+  s->arg[303] = p->cylinder_01.friction_upper;
+  s->arg[305] = &p->cylinder_01.cylinder_adapt;
+  s->arg[306] = p->cylinder_01.cylinder_rate_dt;
+  s->arg[307] = p->cylinder_01.cylinder_lower;
+  s->arg[308] = p->cylinder_01.cylinder_upper;
+  s->arg[309] = &p->cylinder_01.sample_time;
+  s->arg[310] = &p->cylinder_01.derivative_filter;
+  s->arg[311] = &p->cylinder_01.pressure_margin;
+  s->arg[312] = &p->cylinder_01.stroke_margin;
+  s->arg[313] = s->buffers.link_01.joint_rotation;
+  s->arg[314] = s->buffers.cylinder_01.mount_phi0_trig;
   s->res[123] = &s->buffers.cylinder_01.u;
   s->res[124] = &s->buffers.cylinder_01.f_pr;
   s->res[125] = &s->buffers.cylinder_01.f_p;
@@ -1492,47 +1514,49 @@ static void bind_tables(chain_06_state_t *s, const chain_06_params_t *p) {
   s->res[130] = &s->buffers.cylinder_01.df_pr_next;
   s->res[131] = s->buffers.cylinder_01.s_friction;
   s->res[132] = s->buffers.cylinder_01.s_cylinder;
-  /* control+adapt_friction kernel of cylinder_02_control_adapting, running cylinder_01_control_adapting's code (identical C) */
-  s->arg[311] = &s->glue.sensors.q_joint_02;
-  s->arg[312] = &s->glue.sensors.dq_joint_02;
-  s->arg[313] = &s->buffers.references.dq_r_joint_02;
-  s->arg[314] = &s->buffers.references.ddq_r_joint_02;
-  s->arg[315] = &s->buffers.link_02.tau_r;
-  s->arg[316] = &s->glue.sensors.p_a_cylinder_02;
-  s->arg[317] = &s->glue.sensors.p_b_cylinder_02;
-  s->arg[318] = &s->glue.sensors.p_s;
-  s->arg[319] = &s->glue.sensors.p_t;
-  s->arg[320] = &s->primed;
-  s->arg[321] = &s->cylinder_02.f_pr_previous;
-  s->arg[322] = &s->cylinder_02.df_pr_previous;
-  s->arg[323] = &p->cylinder_02.mount_a;
-  s->arg[324] = &p->cylinder_02.mount_b;
-  s->arg[325] = &p->cylinder_02.mount_phi0;
-  s->arg[326] = &p->cylinder_02.closed_length;
-  s->arg[327] = &p->cylinder_02.jacobian_sign;
-  s->arg[328] = &p->cylinder_02.jacobian_min;
-  s->arg[329] = &p->cylinder_02.area_a;
-  s->arg[330] = &p->cylinder_02.area_b;
-  s->arg[331] = &p->cylinder_02.stroke;
-  s->arg[332] = &p->cylinder_02.dead_volume_a;
-  s->arg[333] = &p->cylinder_02.dead_volume_b;
-  s->arg[334] = p->cylinder_02.valve_coefficients;
-  s->arg[335] = &p->cylinder_02.force_gain;
-  s->arg[336] = &p->cylinder_02.velocity_gain;
-  s->arg[337] = &p->cylinder_02.friction_smoothing;
-  s->arg[338] = s->cylinder_02.friction_hat;
-  s->arg[339] = &p->cylinder_02.friction_adapt;
-  s->arg[340] = p->cylinder_02.friction_rate_dt;
-  s->arg[341] = p->cylinder_02.friction_lower;
-  s->arg[342] = p->cylinder_02.friction_upper;
-  s->arg[344] = &p->cylinder_02.cylinder_adapt;
-  s->arg[345] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[346] = p->cylinder_02.cylinder_lower;
-  s->arg[347] = p->cylinder_02.cylinder_upper;
-  s->arg[348] = &p->cylinder_02.sample_time;
-  s->arg[349] = &p->cylinder_02.derivative_filter;
-  s->arg[350] = &p->cylinder_02.pressure_margin;
-  s->arg[351] = &p->cylinder_02.stroke_margin;
+  /* control+adapt_friction kernel of cylinder_02_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  s->arg[315] = &s->glue.sensors.q_joint_02;
+  s->arg[316] = &s->glue.sensors.dq_joint_02;
+  s->arg[317] = &s->buffers.references.dq_r_joint_02;
+  s->arg[318] = &s->buffers.references.ddq_r_joint_02;
+  s->arg[319] = &s->buffers.link_02.tau_r;
+  s->arg[320] = &s->glue.sensors.p_a_cylinder_02;
+  s->arg[321] = &s->glue.sensors.p_b_cylinder_02;
+  s->arg[322] = &s->glue.sensors.p_s;
+  s->arg[323] = &s->glue.sensors.p_t;
+  s->arg[324] = &s->primed;
+  s->arg[325] = &s->cylinder_02.f_pr_previous;
+  s->arg[326] = &s->cylinder_02.df_pr_previous;
+  s->arg[327] = &p->cylinder_02.mount_a;
+  s->arg[328] = &p->cylinder_02.mount_b;
+  s->arg[329] = &p->cylinder_02.mount_phi0;
+  s->arg[330] = &p->cylinder_02.closed_length;
+  s->arg[331] = &p->cylinder_02.jacobian_sign;
+  s->arg[332] = &p->cylinder_02.jacobian_min;
+  s->arg[333] = &p->cylinder_02.area_a;
+  s->arg[334] = &p->cylinder_02.area_b;
+  s->arg[335] = &p->cylinder_02.stroke;
+  s->arg[336] = &p->cylinder_02.dead_volume_a;
+  s->arg[337] = &p->cylinder_02.dead_volume_b;
+  s->arg[338] = p->cylinder_02.valve_coefficients;
+  s->arg[339] = &p->cylinder_02.force_gain;
+  s->arg[340] = &p->cylinder_02.velocity_gain;
+  s->arg[341] = &p->cylinder_02.friction_smoothing;
+  s->arg[342] = s->cylinder_02.friction_hat;
+  s->arg[343] = &p->cylinder_02.friction_adapt;
+  s->arg[344] = p->cylinder_02.friction_rate_dt;
+  s->arg[345] = p->cylinder_02.friction_lower;
+  s->arg[346] = p->cylinder_02.friction_upper;
+  s->arg[348] = &p->cylinder_02.cylinder_adapt;
+  s->arg[349] = p->cylinder_02.cylinder_rate_dt;
+  s->arg[350] = p->cylinder_02.cylinder_lower;
+  s->arg[351] = p->cylinder_02.cylinder_upper;
+  s->arg[352] = &p->cylinder_02.sample_time;
+  s->arg[353] = &p->cylinder_02.derivative_filter;
+  s->arg[354] = &p->cylinder_02.pressure_margin;
+  s->arg[355] = &p->cylinder_02.stroke_margin;
+  s->arg[356] = s->buffers.link_02.joint_rotation;
+  s->arg[357] = s->buffers.cylinder_02.mount_phi0_trig;
   s->res[133] = &s->buffers.cylinder_02.u;
   s->res[134] = &s->buffers.cylinder_02.f_pr;
   s->res[135] = &s->buffers.cylinder_02.f_p;
@@ -1544,47 +1568,49 @@ static void bind_tables(chain_06_state_t *s, const chain_06_params_t *p) {
   s->res[141] = s->buffers.cylinder_02.s_friction;
   s->res[142] = s->buffers.cylinder_02.s_cylinder;
   s->res[143] = s->buffers.cylinder_02.friction_next;
-  /* control kernel of cylinder_02_control, running cylinder_01_control's code (identical C) */
-  s->arg[352] = &s->glue.sensors.q_joint_02;
-  s->arg[353] = &s->glue.sensors.dq_joint_02;
-  s->arg[354] = &s->buffers.references.dq_r_joint_02;
-  s->arg[355] = &s->buffers.references.ddq_r_joint_02;
-  s->arg[356] = &s->buffers.link_02.tau_r;
-  s->arg[357] = &s->glue.sensors.p_a_cylinder_02;
-  s->arg[358] = &s->glue.sensors.p_b_cylinder_02;
-  s->arg[359] = &s->glue.sensors.p_s;
-  s->arg[360] = &s->glue.sensors.p_t;
-  s->arg[361] = &s->primed;
-  s->arg[362] = &s->cylinder_02.f_pr_previous;
-  s->arg[363] = &s->cylinder_02.df_pr_previous;
-  s->arg[364] = &p->cylinder_02.mount_a;
-  s->arg[365] = &p->cylinder_02.mount_b;
-  s->arg[366] = &p->cylinder_02.mount_phi0;
-  s->arg[367] = &p->cylinder_02.closed_length;
-  s->arg[368] = &p->cylinder_02.jacobian_sign;
-  s->arg[369] = &p->cylinder_02.jacobian_min;
-  s->arg[370] = &p->cylinder_02.area_a;
-  s->arg[371] = &p->cylinder_02.area_b;
-  s->arg[372] = &p->cylinder_02.stroke;
-  s->arg[373] = &p->cylinder_02.dead_volume_a;
-  s->arg[374] = &p->cylinder_02.dead_volume_b;
-  s->arg[375] = p->cylinder_02.valve_coefficients;
-  s->arg[376] = &p->cylinder_02.force_gain;
-  s->arg[377] = &p->cylinder_02.velocity_gain;
-  s->arg[378] = &p->cylinder_02.friction_smoothing;
-  s->arg[379] = p->cylinder_02.friction;
-  s->arg[380] = &p->cylinder_02.friction_adapt;
-  s->arg[381] = p->cylinder_02.friction_rate_dt;
-  s->arg[382] = p->cylinder_02.friction_lower;
-  s->arg[383] = p->cylinder_02.friction_upper;
-  s->arg[385] = &p->cylinder_02.cylinder_adapt;
-  s->arg[386] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[387] = p->cylinder_02.cylinder_lower;
-  s->arg[388] = p->cylinder_02.cylinder_upper;
-  s->arg[389] = &p->cylinder_02.sample_time;
-  s->arg[390] = &p->cylinder_02.derivative_filter;
-  s->arg[391] = &p->cylinder_02.pressure_margin;
-  s->arg[392] = &p->cylinder_02.stroke_margin;
+  /* control kernel of cylinder_02_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  s->arg[358] = &s->glue.sensors.q_joint_02;
+  s->arg[359] = &s->glue.sensors.dq_joint_02;
+  s->arg[360] = &s->buffers.references.dq_r_joint_02;
+  s->arg[361] = &s->buffers.references.ddq_r_joint_02;
+  s->arg[362] = &s->buffers.link_02.tau_r;
+  s->arg[363] = &s->glue.sensors.p_a_cylinder_02;
+  s->arg[364] = &s->glue.sensors.p_b_cylinder_02;
+  s->arg[365] = &s->glue.sensors.p_s;
+  s->arg[366] = &s->glue.sensors.p_t;
+  s->arg[367] = &s->primed;
+  s->arg[368] = &s->cylinder_02.f_pr_previous;
+  s->arg[369] = &s->cylinder_02.df_pr_previous;
+  s->arg[370] = &p->cylinder_02.mount_a;
+  s->arg[371] = &p->cylinder_02.mount_b;
+  s->arg[372] = &p->cylinder_02.mount_phi0;
+  s->arg[373] = &p->cylinder_02.closed_length;
+  s->arg[374] = &p->cylinder_02.jacobian_sign;
+  s->arg[375] = &p->cylinder_02.jacobian_min;
+  s->arg[376] = &p->cylinder_02.area_a;
+  s->arg[377] = &p->cylinder_02.area_b;
+  s->arg[378] = &p->cylinder_02.stroke;
+  s->arg[379] = &p->cylinder_02.dead_volume_a;
+  s->arg[380] = &p->cylinder_02.dead_volume_b;
+  s->arg[381] = p->cylinder_02.valve_coefficients;
+  s->arg[382] = &p->cylinder_02.force_gain;
+  s->arg[383] = &p->cylinder_02.velocity_gain;
+  s->arg[384] = &p->cylinder_02.friction_smoothing;
+  s->arg[385] = p->cylinder_02.friction;
+  s->arg[386] = &p->cylinder_02.friction_adapt;
+  s->arg[387] = p->cylinder_02.friction_rate_dt;
+  s->arg[388] = p->cylinder_02.friction_lower;
+  s->arg[389] = p->cylinder_02.friction_upper;
+  s->arg[391] = &p->cylinder_02.cylinder_adapt;
+  s->arg[392] = p->cylinder_02.cylinder_rate_dt;
+  s->arg[393] = p->cylinder_02.cylinder_lower;
+  s->arg[394] = p->cylinder_02.cylinder_upper;
+  s->arg[395] = &p->cylinder_02.sample_time;
+  s->arg[396] = &p->cylinder_02.derivative_filter;
+  s->arg[397] = &p->cylinder_02.pressure_margin;
+  s->arg[398] = &p->cylinder_02.stroke_margin;
+  s->arg[399] = s->buffers.link_02.joint_rotation;
+  s->arg[400] = s->buffers.cylinder_02.mount_phi0_trig;
   s->res[144] = &s->buffers.cylinder_02.u;
   s->res[145] = &s->buffers.cylinder_02.f_pr;
   s->res[146] = &s->buffers.cylinder_02.f_p;
@@ -1595,47 +1621,49 @@ static void bind_tables(chain_06_state_t *s, const chain_06_params_t *p) {
   s->res[151] = &s->buffers.cylinder_02.df_pr_next;
   s->res[152] = s->buffers.cylinder_02.s_friction;
   s->res[153] = s->buffers.cylinder_02.s_cylinder;
-  /* control+adapt_friction kernel of cylinder_03_control_adapting, running cylinder_01_control_adapting's code (identical C) */
-  s->arg[393] = &s->glue.sensors.q_joint_03;
-  s->arg[394] = &s->glue.sensors.dq_joint_03;
-  s->arg[395] = &s->buffers.references.dq_r_joint_03;
-  s->arg[396] = &s->buffers.references.ddq_r_joint_03;
-  s->arg[397] = &s->buffers.link_03.tau_r;
-  s->arg[398] = &s->glue.sensors.p_a_cylinder_03;
-  s->arg[399] = &s->glue.sensors.p_b_cylinder_03;
-  s->arg[400] = &s->glue.sensors.p_s;
-  s->arg[401] = &s->glue.sensors.p_t;
-  s->arg[402] = &s->primed;
-  s->arg[403] = &s->cylinder_03.f_pr_previous;
-  s->arg[404] = &s->cylinder_03.df_pr_previous;
-  s->arg[405] = &p->cylinder_03.mount_a;
-  s->arg[406] = &p->cylinder_03.mount_b;
-  s->arg[407] = &p->cylinder_03.mount_phi0;
-  s->arg[408] = &p->cylinder_03.closed_length;
-  s->arg[409] = &p->cylinder_03.jacobian_sign;
-  s->arg[410] = &p->cylinder_03.jacobian_min;
-  s->arg[411] = &p->cylinder_03.area_a;
-  s->arg[412] = &p->cylinder_03.area_b;
-  s->arg[413] = &p->cylinder_03.stroke;
-  s->arg[414] = &p->cylinder_03.dead_volume_a;
-  s->arg[415] = &p->cylinder_03.dead_volume_b;
-  s->arg[416] = p->cylinder_03.valve_coefficients;
-  s->arg[417] = &p->cylinder_03.force_gain;
-  s->arg[418] = &p->cylinder_03.velocity_gain;
-  s->arg[419] = &p->cylinder_03.friction_smoothing;
-  s->arg[420] = s->cylinder_03.friction_hat;
-  s->arg[421] = &p->cylinder_03.friction_adapt;
-  s->arg[422] = p->cylinder_03.friction_rate_dt;
-  s->arg[423] = p->cylinder_03.friction_lower;
-  s->arg[424] = p->cylinder_03.friction_upper;
-  s->arg[426] = &p->cylinder_03.cylinder_adapt;
-  s->arg[427] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[428] = p->cylinder_03.cylinder_lower;
-  s->arg[429] = p->cylinder_03.cylinder_upper;
-  s->arg[430] = &p->cylinder_03.sample_time;
-  s->arg[431] = &p->cylinder_03.derivative_filter;
-  s->arg[432] = &p->cylinder_03.pressure_margin;
-  s->arg[433] = &p->cylinder_03.stroke_margin;
+  /* control+adapt_friction kernel of cylinder_03_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  s->arg[401] = &s->glue.sensors.q_joint_03;
+  s->arg[402] = &s->glue.sensors.dq_joint_03;
+  s->arg[403] = &s->buffers.references.dq_r_joint_03;
+  s->arg[404] = &s->buffers.references.ddq_r_joint_03;
+  s->arg[405] = &s->buffers.link_03.tau_r;
+  s->arg[406] = &s->glue.sensors.p_a_cylinder_03;
+  s->arg[407] = &s->glue.sensors.p_b_cylinder_03;
+  s->arg[408] = &s->glue.sensors.p_s;
+  s->arg[409] = &s->glue.sensors.p_t;
+  s->arg[410] = &s->primed;
+  s->arg[411] = &s->cylinder_03.f_pr_previous;
+  s->arg[412] = &s->cylinder_03.df_pr_previous;
+  s->arg[413] = &p->cylinder_03.mount_a;
+  s->arg[414] = &p->cylinder_03.mount_b;
+  s->arg[415] = &p->cylinder_03.mount_phi0;
+  s->arg[416] = &p->cylinder_03.closed_length;
+  s->arg[417] = &p->cylinder_03.jacobian_sign;
+  s->arg[418] = &p->cylinder_03.jacobian_min;
+  s->arg[419] = &p->cylinder_03.area_a;
+  s->arg[420] = &p->cylinder_03.area_b;
+  s->arg[421] = &p->cylinder_03.stroke;
+  s->arg[422] = &p->cylinder_03.dead_volume_a;
+  s->arg[423] = &p->cylinder_03.dead_volume_b;
+  s->arg[424] = p->cylinder_03.valve_coefficients;
+  s->arg[425] = &p->cylinder_03.force_gain;
+  s->arg[426] = &p->cylinder_03.velocity_gain;
+  s->arg[427] = &p->cylinder_03.friction_smoothing;
+  s->arg[428] = s->cylinder_03.friction_hat;
+  s->arg[429] = &p->cylinder_03.friction_adapt;
+  s->arg[430] = p->cylinder_03.friction_rate_dt;
+  s->arg[431] = p->cylinder_03.friction_lower;
+  s->arg[432] = p->cylinder_03.friction_upper;
+  s->arg[434] = &p->cylinder_03.cylinder_adapt;
+  s->arg[435] = p->cylinder_03.cylinder_rate_dt;
+  s->arg[436] = p->cylinder_03.cylinder_lower;
+  s->arg[437] = p->cylinder_03.cylinder_upper;
+  s->arg[438] = &p->cylinder_03.sample_time;
+  s->arg[439] = &p->cylinder_03.derivative_filter;
+  s->arg[440] = &p->cylinder_03.pressure_margin;
+  s->arg[441] = &p->cylinder_03.stroke_margin;
+  s->arg[442] = s->buffers.link_03.joint_rotation;
+  s->arg[443] = s->buffers.cylinder_03.mount_phi0_trig;
   s->res[154] = &s->buffers.cylinder_03.u;
   s->res[155] = &s->buffers.cylinder_03.f_pr;
   s->res[156] = &s->buffers.cylinder_03.f_p;
@@ -1647,47 +1675,49 @@ static void bind_tables(chain_06_state_t *s, const chain_06_params_t *p) {
   s->res[162] = s->buffers.cylinder_03.s_friction;
   s->res[163] = s->buffers.cylinder_03.s_cylinder;
   s->res[164] = s->buffers.cylinder_03.friction_next;
-  /* control kernel of cylinder_03_control, running cylinder_01_control's code (identical C) */
-  s->arg[434] = &s->glue.sensors.q_joint_03;
-  s->arg[435] = &s->glue.sensors.dq_joint_03;
-  s->arg[436] = &s->buffers.references.dq_r_joint_03;
-  s->arg[437] = &s->buffers.references.ddq_r_joint_03;
-  s->arg[438] = &s->buffers.link_03.tau_r;
-  s->arg[439] = &s->glue.sensors.p_a_cylinder_03;
-  s->arg[440] = &s->glue.sensors.p_b_cylinder_03;
-  s->arg[441] = &s->glue.sensors.p_s;
-  s->arg[442] = &s->glue.sensors.p_t;
-  s->arg[443] = &s->primed;
-  s->arg[444] = &s->cylinder_03.f_pr_previous;
-  s->arg[445] = &s->cylinder_03.df_pr_previous;
-  s->arg[446] = &p->cylinder_03.mount_a;
-  s->arg[447] = &p->cylinder_03.mount_b;
-  s->arg[448] = &p->cylinder_03.mount_phi0;
-  s->arg[449] = &p->cylinder_03.closed_length;
-  s->arg[450] = &p->cylinder_03.jacobian_sign;
-  s->arg[451] = &p->cylinder_03.jacobian_min;
-  s->arg[452] = &p->cylinder_03.area_a;
-  s->arg[453] = &p->cylinder_03.area_b;
-  s->arg[454] = &p->cylinder_03.stroke;
-  s->arg[455] = &p->cylinder_03.dead_volume_a;
-  s->arg[456] = &p->cylinder_03.dead_volume_b;
-  s->arg[457] = p->cylinder_03.valve_coefficients;
-  s->arg[458] = &p->cylinder_03.force_gain;
-  s->arg[459] = &p->cylinder_03.velocity_gain;
-  s->arg[460] = &p->cylinder_03.friction_smoothing;
-  s->arg[461] = p->cylinder_03.friction;
-  s->arg[462] = &p->cylinder_03.friction_adapt;
-  s->arg[463] = p->cylinder_03.friction_rate_dt;
-  s->arg[464] = p->cylinder_03.friction_lower;
-  s->arg[465] = p->cylinder_03.friction_upper;
-  s->arg[467] = &p->cylinder_03.cylinder_adapt;
-  s->arg[468] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[469] = p->cylinder_03.cylinder_lower;
-  s->arg[470] = p->cylinder_03.cylinder_upper;
-  s->arg[471] = &p->cylinder_03.sample_time;
-  s->arg[472] = &p->cylinder_03.derivative_filter;
-  s->arg[473] = &p->cylinder_03.pressure_margin;
-  s->arg[474] = &p->cylinder_03.stroke_margin;
+  /* control kernel of cylinder_03_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  s->arg[444] = &s->glue.sensors.q_joint_03;
+  s->arg[445] = &s->glue.sensors.dq_joint_03;
+  s->arg[446] = &s->buffers.references.dq_r_joint_03;
+  s->arg[447] = &s->buffers.references.ddq_r_joint_03;
+  s->arg[448] = &s->buffers.link_03.tau_r;
+  s->arg[449] = &s->glue.sensors.p_a_cylinder_03;
+  s->arg[450] = &s->glue.sensors.p_b_cylinder_03;
+  s->arg[451] = &s->glue.sensors.p_s;
+  s->arg[452] = &s->glue.sensors.p_t;
+  s->arg[453] = &s->primed;
+  s->arg[454] = &s->cylinder_03.f_pr_previous;
+  s->arg[455] = &s->cylinder_03.df_pr_previous;
+  s->arg[456] = &p->cylinder_03.mount_a;
+  s->arg[457] = &p->cylinder_03.mount_b;
+  s->arg[458] = &p->cylinder_03.mount_phi0;
+  s->arg[459] = &p->cylinder_03.closed_length;
+  s->arg[460] = &p->cylinder_03.jacobian_sign;
+  s->arg[461] = &p->cylinder_03.jacobian_min;
+  s->arg[462] = &p->cylinder_03.area_a;
+  s->arg[463] = &p->cylinder_03.area_b;
+  s->arg[464] = &p->cylinder_03.stroke;
+  s->arg[465] = &p->cylinder_03.dead_volume_a;
+  s->arg[466] = &p->cylinder_03.dead_volume_b;
+  s->arg[467] = p->cylinder_03.valve_coefficients;
+  s->arg[468] = &p->cylinder_03.force_gain;
+  s->arg[469] = &p->cylinder_03.velocity_gain;
+  s->arg[470] = &p->cylinder_03.friction_smoothing;
+  s->arg[471] = p->cylinder_03.friction;
+  s->arg[472] = &p->cylinder_03.friction_adapt;
+  s->arg[473] = p->cylinder_03.friction_rate_dt;
+  s->arg[474] = p->cylinder_03.friction_lower;
+  s->arg[475] = p->cylinder_03.friction_upper;
+  s->arg[477] = &p->cylinder_03.cylinder_adapt;
+  s->arg[478] = p->cylinder_03.cylinder_rate_dt;
+  s->arg[479] = p->cylinder_03.cylinder_lower;
+  s->arg[480] = p->cylinder_03.cylinder_upper;
+  s->arg[481] = &p->cylinder_03.sample_time;
+  s->arg[482] = &p->cylinder_03.derivative_filter;
+  s->arg[483] = &p->cylinder_03.pressure_margin;
+  s->arg[484] = &p->cylinder_03.stroke_margin;
+  s->arg[485] = s->buffers.link_03.joint_rotation;
+  s->arg[486] = s->buffers.cylinder_03.mount_phi0_trig;
   s->res[165] = &s->buffers.cylinder_03.u;
   s->res[166] = &s->buffers.cylinder_03.f_pr;
   s->res[167] = &s->buffers.cylinder_03.f_p;
@@ -1698,47 +1728,49 @@ static void bind_tables(chain_06_state_t *s, const chain_06_params_t *p) {
   s->res[172] = &s->buffers.cylinder_03.df_pr_next;
   s->res[173] = s->buffers.cylinder_03.s_friction;
   s->res[174] = s->buffers.cylinder_03.s_cylinder;
-  /* control+adapt_friction kernel of cylinder_04_control_adapting, running cylinder_01_control_adapting's code (identical C) */
-  s->arg[475] = &s->glue.sensors.q_joint_04;
-  s->arg[476] = &s->glue.sensors.dq_joint_04;
-  s->arg[477] = &s->buffers.references.dq_r_joint_04;
-  s->arg[478] = &s->buffers.references.ddq_r_joint_04;
-  s->arg[479] = &s->buffers.link_04.tau_r;
-  s->arg[480] = &s->glue.sensors.p_a_cylinder_04;
-  s->arg[481] = &s->glue.sensors.p_b_cylinder_04;
-  s->arg[482] = &s->glue.sensors.p_s;
-  s->arg[483] = &s->glue.sensors.p_t;
-  s->arg[484] = &s->primed;
-  s->arg[485] = &s->cylinder_04.f_pr_previous;
-  s->arg[486] = &s->cylinder_04.df_pr_previous;
-  s->arg[487] = &p->cylinder_04.mount_a;
-  s->arg[488] = &p->cylinder_04.mount_b;
-  s->arg[489] = &p->cylinder_04.mount_phi0;
-  s->arg[490] = &p->cylinder_04.closed_length;
-  s->arg[491] = &p->cylinder_04.jacobian_sign;
-  s->arg[492] = &p->cylinder_04.jacobian_min;
-  s->arg[493] = &p->cylinder_04.area_a;
-  s->arg[494] = &p->cylinder_04.area_b;
-  s->arg[495] = &p->cylinder_04.stroke;
-  s->arg[496] = &p->cylinder_04.dead_volume_a;
-  s->arg[497] = &p->cylinder_04.dead_volume_b;
-  s->arg[498] = p->cylinder_04.valve_coefficients;
-  s->arg[499] = &p->cylinder_04.force_gain;
-  s->arg[500] = &p->cylinder_04.velocity_gain;
-  s->arg[501] = &p->cylinder_04.friction_smoothing;
-  s->arg[502] = s->cylinder_04.friction_hat;
-  s->arg[503] = &p->cylinder_04.friction_adapt;
-  s->arg[504] = p->cylinder_04.friction_rate_dt;
-  s->arg[505] = p->cylinder_04.friction_lower;
-  s->arg[506] = p->cylinder_04.friction_upper;
-  s->arg[508] = &p->cylinder_04.cylinder_adapt;
-  s->arg[509] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[510] = p->cylinder_04.cylinder_lower;
-  s->arg[511] = p->cylinder_04.cylinder_upper;
-  s->arg[512] = &p->cylinder_04.sample_time;
-  s->arg[513] = &p->cylinder_04.derivative_filter;
-  s->arg[514] = &p->cylinder_04.pressure_margin;
-  s->arg[515] = &p->cylinder_04.stroke_margin;
+  /* control+adapt_friction kernel of cylinder_04_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  s->arg[487] = &s->glue.sensors.q_joint_04;
+  s->arg[488] = &s->glue.sensors.dq_joint_04;
+  s->arg[489] = &s->buffers.references.dq_r_joint_04;
+  s->arg[490] = &s->buffers.references.ddq_r_joint_04;
+  s->arg[491] = &s->buffers.link_04.tau_r;
+  s->arg[492] = &s->glue.sensors.p_a_cylinder_04;
+  s->arg[493] = &s->glue.sensors.p_b_cylinder_04;
+  s->arg[494] = &s->glue.sensors.p_s;
+  s->arg[495] = &s->glue.sensors.p_t;
+  s->arg[496] = &s->primed;
+  s->arg[497] = &s->cylinder_04.f_pr_previous;
+  s->arg[498] = &s->cylinder_04.df_pr_previous;
+  s->arg[499] = &p->cylinder_04.mount_a;
+  s->arg[500] = &p->cylinder_04.mount_b;
+  s->arg[501] = &p->cylinder_04.mount_phi0;
+  s->arg[502] = &p->cylinder_04.closed_length;
+  s->arg[503] = &p->cylinder_04.jacobian_sign;
+  s->arg[504] = &p->cylinder_04.jacobian_min;
+  s->arg[505] = &p->cylinder_04.area_a;
+  s->arg[506] = &p->cylinder_04.area_b;
+  s->arg[507] = &p->cylinder_04.stroke;
+  s->arg[508] = &p->cylinder_04.dead_volume_a;
+  s->arg[509] = &p->cylinder_04.dead_volume_b;
+  s->arg[510] = p->cylinder_04.valve_coefficients;
+  s->arg[511] = &p->cylinder_04.force_gain;
+  s->arg[512] = &p->cylinder_04.velocity_gain;
+  s->arg[513] = &p->cylinder_04.friction_smoothing;
+  s->arg[514] = s->cylinder_04.friction_hat;
+  s->arg[515] = &p->cylinder_04.friction_adapt;
+  s->arg[516] = p->cylinder_04.friction_rate_dt;
+  s->arg[517] = p->cylinder_04.friction_lower;
+  s->arg[518] = p->cylinder_04.friction_upper;
+  s->arg[520] = &p->cylinder_04.cylinder_adapt;
+  s->arg[521] = p->cylinder_04.cylinder_rate_dt;
+  s->arg[522] = p->cylinder_04.cylinder_lower;
+  s->arg[523] = p->cylinder_04.cylinder_upper;
+  s->arg[524] = &p->cylinder_04.sample_time;
+  s->arg[525] = &p->cylinder_04.derivative_filter;
+  s->arg[526] = &p->cylinder_04.pressure_margin;
+  s->arg[527] = &p->cylinder_04.stroke_margin;
+  s->arg[528] = s->buffers.link_04.joint_rotation;
+  s->arg[529] = s->buffers.cylinder_04.mount_phi0_trig;
   s->res[175] = &s->buffers.cylinder_04.u;
   s->res[176] = &s->buffers.cylinder_04.f_pr;
   s->res[177] = &s->buffers.cylinder_04.f_p;
@@ -1750,47 +1782,49 @@ static void bind_tables(chain_06_state_t *s, const chain_06_params_t *p) {
   s->res[183] = s->buffers.cylinder_04.s_friction;
   s->res[184] = s->buffers.cylinder_04.s_cylinder;
   s->res[185] = s->buffers.cylinder_04.friction_next;
-  /* control kernel of cylinder_04_control, running cylinder_01_control's code (identical C) */
-  s->arg[516] = &s->glue.sensors.q_joint_04;
-  s->arg[517] = &s->glue.sensors.dq_joint_04;
-  s->arg[518] = &s->buffers.references.dq_r_joint_04;
-  s->arg[519] = &s->buffers.references.ddq_r_joint_04;
-  s->arg[520] = &s->buffers.link_04.tau_r;
-  s->arg[521] = &s->glue.sensors.p_a_cylinder_04;
-  s->arg[522] = &s->glue.sensors.p_b_cylinder_04;
-  s->arg[523] = &s->glue.sensors.p_s;
-  s->arg[524] = &s->glue.sensors.p_t;
-  s->arg[525] = &s->primed;
-  s->arg[526] = &s->cylinder_04.f_pr_previous;
-  s->arg[527] = &s->cylinder_04.df_pr_previous;
-  s->arg[528] = &p->cylinder_04.mount_a;
-  s->arg[529] = &p->cylinder_04.mount_b;
-  s->arg[530] = &p->cylinder_04.mount_phi0;
-  s->arg[531] = &p->cylinder_04.closed_length;
-  s->arg[532] = &p->cylinder_04.jacobian_sign;
-  s->arg[533] = &p->cylinder_04.jacobian_min;
-  s->arg[534] = &p->cylinder_04.area_a;
-  s->arg[535] = &p->cylinder_04.area_b;
-  s->arg[536] = &p->cylinder_04.stroke;
-  s->arg[537] = &p->cylinder_04.dead_volume_a;
-  s->arg[538] = &p->cylinder_04.dead_volume_b;
-  s->arg[539] = p->cylinder_04.valve_coefficients;
-  s->arg[540] = &p->cylinder_04.force_gain;
-  s->arg[541] = &p->cylinder_04.velocity_gain;
-  s->arg[542] = &p->cylinder_04.friction_smoothing;
-  s->arg[543] = p->cylinder_04.friction;
-  s->arg[544] = &p->cylinder_04.friction_adapt;
-  s->arg[545] = p->cylinder_04.friction_rate_dt;
-  s->arg[546] = p->cylinder_04.friction_lower;
-  s->arg[547] = p->cylinder_04.friction_upper;
-  s->arg[549] = &p->cylinder_04.cylinder_adapt;
-  s->arg[550] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[551] = p->cylinder_04.cylinder_lower;
-  s->arg[552] = p->cylinder_04.cylinder_upper;
-  s->arg[553] = &p->cylinder_04.sample_time;
-  s->arg[554] = &p->cylinder_04.derivative_filter;
-  s->arg[555] = &p->cylinder_04.pressure_margin;
-  s->arg[556] = &p->cylinder_04.stroke_margin;
+  /* control kernel of cylinder_04_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  s->arg[530] = &s->glue.sensors.q_joint_04;
+  s->arg[531] = &s->glue.sensors.dq_joint_04;
+  s->arg[532] = &s->buffers.references.dq_r_joint_04;
+  s->arg[533] = &s->buffers.references.ddq_r_joint_04;
+  s->arg[534] = &s->buffers.link_04.tau_r;
+  s->arg[535] = &s->glue.sensors.p_a_cylinder_04;
+  s->arg[536] = &s->glue.sensors.p_b_cylinder_04;
+  s->arg[537] = &s->glue.sensors.p_s;
+  s->arg[538] = &s->glue.sensors.p_t;
+  s->arg[539] = &s->primed;
+  s->arg[540] = &s->cylinder_04.f_pr_previous;
+  s->arg[541] = &s->cylinder_04.df_pr_previous;
+  s->arg[542] = &p->cylinder_04.mount_a;
+  s->arg[543] = &p->cylinder_04.mount_b;
+  s->arg[544] = &p->cylinder_04.mount_phi0;
+  s->arg[545] = &p->cylinder_04.closed_length;
+  s->arg[546] = &p->cylinder_04.jacobian_sign;
+  s->arg[547] = &p->cylinder_04.jacobian_min;
+  s->arg[548] = &p->cylinder_04.area_a;
+  s->arg[549] = &p->cylinder_04.area_b;
+  s->arg[550] = &p->cylinder_04.stroke;
+  s->arg[551] = &p->cylinder_04.dead_volume_a;
+  s->arg[552] = &p->cylinder_04.dead_volume_b;
+  s->arg[553] = p->cylinder_04.valve_coefficients;
+  s->arg[554] = &p->cylinder_04.force_gain;
+  s->arg[555] = &p->cylinder_04.velocity_gain;
+  s->arg[556] = &p->cylinder_04.friction_smoothing;
+  s->arg[557] = p->cylinder_04.friction;
+  s->arg[558] = &p->cylinder_04.friction_adapt;
+  s->arg[559] = p->cylinder_04.friction_rate_dt;
+  s->arg[560] = p->cylinder_04.friction_lower;
+  s->arg[561] = p->cylinder_04.friction_upper;
+  s->arg[563] = &p->cylinder_04.cylinder_adapt;
+  s->arg[564] = p->cylinder_04.cylinder_rate_dt;
+  s->arg[565] = p->cylinder_04.cylinder_lower;
+  s->arg[566] = p->cylinder_04.cylinder_upper;
+  s->arg[567] = &p->cylinder_04.sample_time;
+  s->arg[568] = &p->cylinder_04.derivative_filter;
+  s->arg[569] = &p->cylinder_04.pressure_margin;
+  s->arg[570] = &p->cylinder_04.stroke_margin;
+  s->arg[571] = s->buffers.link_04.joint_rotation;
+  s->arg[572] = s->buffers.cylinder_04.mount_phi0_trig;
   s->res[186] = &s->buffers.cylinder_04.u;
   s->res[187] = &s->buffers.cylinder_04.f_pr;
   s->res[188] = &s->buffers.cylinder_04.f_p;
@@ -1801,47 +1835,49 @@ static void bind_tables(chain_06_state_t *s, const chain_06_params_t *p) {
   s->res[193] = &s->buffers.cylinder_04.df_pr_next;
   s->res[194] = s->buffers.cylinder_04.s_friction;
   s->res[195] = s->buffers.cylinder_04.s_cylinder;
-  /* control+adapt_friction kernel of cylinder_05_control_adapting, running cylinder_01_control_adapting's code (identical C) */
-  s->arg[557] = &s->glue.sensors.q_joint_05;
-  s->arg[558] = &s->glue.sensors.dq_joint_05;
-  s->arg[559] = &s->buffers.references.dq_r_joint_05;
-  s->arg[560] = &s->buffers.references.ddq_r_joint_05;
-  s->arg[561] = &s->buffers.link_05.tau_r;
-  s->arg[562] = &s->glue.sensors.p_a_cylinder_05;
-  s->arg[563] = &s->glue.sensors.p_b_cylinder_05;
-  s->arg[564] = &s->glue.sensors.p_s;
-  s->arg[565] = &s->glue.sensors.p_t;
-  s->arg[566] = &s->primed;
-  s->arg[567] = &s->cylinder_05.f_pr_previous;
-  s->arg[568] = &s->cylinder_05.df_pr_previous;
-  s->arg[569] = &p->cylinder_05.mount_a;
-  s->arg[570] = &p->cylinder_05.mount_b;
-  s->arg[571] = &p->cylinder_05.mount_phi0;
-  s->arg[572] = &p->cylinder_05.closed_length;
-  s->arg[573] = &p->cylinder_05.jacobian_sign;
-  s->arg[574] = &p->cylinder_05.jacobian_min;
-  s->arg[575] = &p->cylinder_05.area_a;
-  s->arg[576] = &p->cylinder_05.area_b;
-  s->arg[577] = &p->cylinder_05.stroke;
-  s->arg[578] = &p->cylinder_05.dead_volume_a;
-  s->arg[579] = &p->cylinder_05.dead_volume_b;
-  s->arg[580] = p->cylinder_05.valve_coefficients;
-  s->arg[581] = &p->cylinder_05.force_gain;
-  s->arg[582] = &p->cylinder_05.velocity_gain;
-  s->arg[583] = &p->cylinder_05.friction_smoothing;
-  s->arg[584] = s->cylinder_05.friction_hat;
-  s->arg[585] = &p->cylinder_05.friction_adapt;
-  s->arg[586] = p->cylinder_05.friction_rate_dt;
-  s->arg[587] = p->cylinder_05.friction_lower;
-  s->arg[588] = p->cylinder_05.friction_upper;
-  s->arg[590] = &p->cylinder_05.cylinder_adapt;
-  s->arg[591] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[592] = p->cylinder_05.cylinder_lower;
-  s->arg[593] = p->cylinder_05.cylinder_upper;
-  s->arg[594] = &p->cylinder_05.sample_time;
-  s->arg[595] = &p->cylinder_05.derivative_filter;
-  s->arg[596] = &p->cylinder_05.pressure_margin;
-  s->arg[597] = &p->cylinder_05.stroke_margin;
+  /* control+adapt_friction kernel of cylinder_05_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  s->arg[573] = &s->glue.sensors.q_joint_05;
+  s->arg[574] = &s->glue.sensors.dq_joint_05;
+  s->arg[575] = &s->buffers.references.dq_r_joint_05;
+  s->arg[576] = &s->buffers.references.ddq_r_joint_05;
+  s->arg[577] = &s->buffers.link_05.tau_r;
+  s->arg[578] = &s->glue.sensors.p_a_cylinder_05;
+  s->arg[579] = &s->glue.sensors.p_b_cylinder_05;
+  s->arg[580] = &s->glue.sensors.p_s;
+  s->arg[581] = &s->glue.sensors.p_t;
+  s->arg[582] = &s->primed;
+  s->arg[583] = &s->cylinder_05.f_pr_previous;
+  s->arg[584] = &s->cylinder_05.df_pr_previous;
+  s->arg[585] = &p->cylinder_05.mount_a;
+  s->arg[586] = &p->cylinder_05.mount_b;
+  s->arg[587] = &p->cylinder_05.mount_phi0;
+  s->arg[588] = &p->cylinder_05.closed_length;
+  s->arg[589] = &p->cylinder_05.jacobian_sign;
+  s->arg[590] = &p->cylinder_05.jacobian_min;
+  s->arg[591] = &p->cylinder_05.area_a;
+  s->arg[592] = &p->cylinder_05.area_b;
+  s->arg[593] = &p->cylinder_05.stroke;
+  s->arg[594] = &p->cylinder_05.dead_volume_a;
+  s->arg[595] = &p->cylinder_05.dead_volume_b;
+  s->arg[596] = p->cylinder_05.valve_coefficients;
+  s->arg[597] = &p->cylinder_05.force_gain;
+  s->arg[598] = &p->cylinder_05.velocity_gain;
+  s->arg[599] = &p->cylinder_05.friction_smoothing;
+  s->arg[600] = s->cylinder_05.friction_hat;
+  s->arg[601] = &p->cylinder_05.friction_adapt;
+  s->arg[602] = p->cylinder_05.friction_rate_dt;
+  s->arg[603] = p->cylinder_05.friction_lower;
+  s->arg[604] = p->cylinder_05.friction_upper;
+  s->arg[606] = &p->cylinder_05.cylinder_adapt;
+  s->arg[607] = p->cylinder_05.cylinder_rate_dt;
+  s->arg[608] = p->cylinder_05.cylinder_lower;
+  s->arg[609] = p->cylinder_05.cylinder_upper;
+  s->arg[610] = &p->cylinder_05.sample_time;
+  s->arg[611] = &p->cylinder_05.derivative_filter;
+  s->arg[612] = &p->cylinder_05.pressure_margin;
+  s->arg[613] = &p->cylinder_05.stroke_margin;
+  s->arg[614] = s->buffers.link_05.joint_rotation;
+  s->arg[615] = s->buffers.cylinder_05.mount_phi0_trig;
   s->res[196] = &s->buffers.cylinder_05.u;
   s->res[197] = &s->buffers.cylinder_05.f_pr;
   s->res[198] = &s->buffers.cylinder_05.f_p;
@@ -1853,47 +1889,49 @@ static void bind_tables(chain_06_state_t *s, const chain_06_params_t *p) {
   s->res[204] = s->buffers.cylinder_05.s_friction;
   s->res[205] = s->buffers.cylinder_05.s_cylinder;
   s->res[206] = s->buffers.cylinder_05.friction_next;
-  /* control kernel of cylinder_05_control, running cylinder_01_control's code (identical C) */
-  s->arg[598] = &s->glue.sensors.q_joint_05;
-  s->arg[599] = &s->glue.sensors.dq_joint_05;
-  s->arg[600] = &s->buffers.references.dq_r_joint_05;
-  s->arg[601] = &s->buffers.references.ddq_r_joint_05;
-  s->arg[602] = &s->buffers.link_05.tau_r;
-  s->arg[603] = &s->glue.sensors.p_a_cylinder_05;
-  s->arg[604] = &s->glue.sensors.p_b_cylinder_05;
-  s->arg[605] = &s->glue.sensors.p_s;
-  s->arg[606] = &s->glue.sensors.p_t;
-  s->arg[607] = &s->primed;
-  s->arg[608] = &s->cylinder_05.f_pr_previous;
-  s->arg[609] = &s->cylinder_05.df_pr_previous;
-  s->arg[610] = &p->cylinder_05.mount_a;
-  s->arg[611] = &p->cylinder_05.mount_b;
-  s->arg[612] = &p->cylinder_05.mount_phi0;
-  s->arg[613] = &p->cylinder_05.closed_length;
-  s->arg[614] = &p->cylinder_05.jacobian_sign;
-  s->arg[615] = &p->cylinder_05.jacobian_min;
-  s->arg[616] = &p->cylinder_05.area_a;
-  s->arg[617] = &p->cylinder_05.area_b;
-  s->arg[618] = &p->cylinder_05.stroke;
-  s->arg[619] = &p->cylinder_05.dead_volume_a;
-  s->arg[620] = &p->cylinder_05.dead_volume_b;
-  s->arg[621] = p->cylinder_05.valve_coefficients;
-  s->arg[622] = &p->cylinder_05.force_gain;
-  s->arg[623] = &p->cylinder_05.velocity_gain;
-  s->arg[624] = &p->cylinder_05.friction_smoothing;
-  s->arg[625] = p->cylinder_05.friction;
-  s->arg[626] = &p->cylinder_05.friction_adapt;
-  s->arg[627] = p->cylinder_05.friction_rate_dt;
-  s->arg[628] = p->cylinder_05.friction_lower;
-  s->arg[629] = p->cylinder_05.friction_upper;
-  s->arg[631] = &p->cylinder_05.cylinder_adapt;
-  s->arg[632] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[633] = p->cylinder_05.cylinder_lower;
-  s->arg[634] = p->cylinder_05.cylinder_upper;
-  s->arg[635] = &p->cylinder_05.sample_time;
-  s->arg[636] = &p->cylinder_05.derivative_filter;
-  s->arg[637] = &p->cylinder_05.pressure_margin;
-  s->arg[638] = &p->cylinder_05.stroke_margin;
+  /* control kernel of cylinder_05_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  s->arg[616] = &s->glue.sensors.q_joint_05;
+  s->arg[617] = &s->glue.sensors.dq_joint_05;
+  s->arg[618] = &s->buffers.references.dq_r_joint_05;
+  s->arg[619] = &s->buffers.references.ddq_r_joint_05;
+  s->arg[620] = &s->buffers.link_05.tau_r;
+  s->arg[621] = &s->glue.sensors.p_a_cylinder_05;
+  s->arg[622] = &s->glue.sensors.p_b_cylinder_05;
+  s->arg[623] = &s->glue.sensors.p_s;
+  s->arg[624] = &s->glue.sensors.p_t;
+  s->arg[625] = &s->primed;
+  s->arg[626] = &s->cylinder_05.f_pr_previous;
+  s->arg[627] = &s->cylinder_05.df_pr_previous;
+  s->arg[628] = &p->cylinder_05.mount_a;
+  s->arg[629] = &p->cylinder_05.mount_b;
+  s->arg[630] = &p->cylinder_05.mount_phi0;
+  s->arg[631] = &p->cylinder_05.closed_length;
+  s->arg[632] = &p->cylinder_05.jacobian_sign;
+  s->arg[633] = &p->cylinder_05.jacobian_min;
+  s->arg[634] = &p->cylinder_05.area_a;
+  s->arg[635] = &p->cylinder_05.area_b;
+  s->arg[636] = &p->cylinder_05.stroke;
+  s->arg[637] = &p->cylinder_05.dead_volume_a;
+  s->arg[638] = &p->cylinder_05.dead_volume_b;
+  s->arg[639] = p->cylinder_05.valve_coefficients;
+  s->arg[640] = &p->cylinder_05.force_gain;
+  s->arg[641] = &p->cylinder_05.velocity_gain;
+  s->arg[642] = &p->cylinder_05.friction_smoothing;
+  s->arg[643] = p->cylinder_05.friction;
+  s->arg[644] = &p->cylinder_05.friction_adapt;
+  s->arg[645] = p->cylinder_05.friction_rate_dt;
+  s->arg[646] = p->cylinder_05.friction_lower;
+  s->arg[647] = p->cylinder_05.friction_upper;
+  s->arg[649] = &p->cylinder_05.cylinder_adapt;
+  s->arg[650] = p->cylinder_05.cylinder_rate_dt;
+  s->arg[651] = p->cylinder_05.cylinder_lower;
+  s->arg[652] = p->cylinder_05.cylinder_upper;
+  s->arg[653] = &p->cylinder_05.sample_time;
+  s->arg[654] = &p->cylinder_05.derivative_filter;
+  s->arg[655] = &p->cylinder_05.pressure_margin;
+  s->arg[656] = &p->cylinder_05.stroke_margin;
+  s->arg[657] = s->buffers.link_05.joint_rotation;
+  s->arg[658] = s->buffers.cylinder_05.mount_phi0_trig;
   s->res[207] = &s->buffers.cylinder_05.u;
   s->res[208] = &s->buffers.cylinder_05.f_pr;
   s->res[209] = &s->buffers.cylinder_05.f_p;
@@ -1904,47 +1942,49 @@ static void bind_tables(chain_06_state_t *s, const chain_06_params_t *p) {
   s->res[214] = &s->buffers.cylinder_05.df_pr_next;
   s->res[215] = s->buffers.cylinder_05.s_friction;
   s->res[216] = s->buffers.cylinder_05.s_cylinder;
-  /* control+adapt_friction kernel of cylinder_06_control_adapting, running cylinder_01_control_adapting's code (identical C) */
-  s->arg[639] = &s->glue.sensors.q_joint_06;
-  s->arg[640] = &s->glue.sensors.dq_joint_06;
-  s->arg[641] = &s->buffers.references.dq_r_joint_06;
-  s->arg[642] = &s->buffers.references.ddq_r_joint_06;
-  s->arg[643] = &s->buffers.link_06.tau_r;
-  s->arg[644] = &s->glue.sensors.p_a_cylinder_06;
-  s->arg[645] = &s->glue.sensors.p_b_cylinder_06;
-  s->arg[646] = &s->glue.sensors.p_s;
-  s->arg[647] = &s->glue.sensors.p_t;
-  s->arg[648] = &s->primed;
-  s->arg[649] = &s->cylinder_06.f_pr_previous;
-  s->arg[650] = &s->cylinder_06.df_pr_previous;
-  s->arg[651] = &p->cylinder_06.mount_a;
-  s->arg[652] = &p->cylinder_06.mount_b;
-  s->arg[653] = &p->cylinder_06.mount_phi0;
-  s->arg[654] = &p->cylinder_06.closed_length;
-  s->arg[655] = &p->cylinder_06.jacobian_sign;
-  s->arg[656] = &p->cylinder_06.jacobian_min;
-  s->arg[657] = &p->cylinder_06.area_a;
-  s->arg[658] = &p->cylinder_06.area_b;
-  s->arg[659] = &p->cylinder_06.stroke;
-  s->arg[660] = &p->cylinder_06.dead_volume_a;
-  s->arg[661] = &p->cylinder_06.dead_volume_b;
-  s->arg[662] = p->cylinder_06.valve_coefficients;
-  s->arg[663] = &p->cylinder_06.force_gain;
-  s->arg[664] = &p->cylinder_06.velocity_gain;
-  s->arg[665] = &p->cylinder_06.friction_smoothing;
-  s->arg[666] = s->cylinder_06.friction_hat;
-  s->arg[667] = &p->cylinder_06.friction_adapt;
-  s->arg[668] = p->cylinder_06.friction_rate_dt;
-  s->arg[669] = p->cylinder_06.friction_lower;
-  s->arg[670] = p->cylinder_06.friction_upper;
-  s->arg[672] = &p->cylinder_06.cylinder_adapt;
-  s->arg[673] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[674] = p->cylinder_06.cylinder_lower;
-  s->arg[675] = p->cylinder_06.cylinder_upper;
-  s->arg[676] = &p->cylinder_06.sample_time;
-  s->arg[677] = &p->cylinder_06.derivative_filter;
-  s->arg[678] = &p->cylinder_06.pressure_margin;
-  s->arg[679] = &p->cylinder_06.stroke_margin;
+  /* control+adapt_friction kernel of cylinder_06_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  s->arg[659] = &s->glue.sensors.q_joint_06;
+  s->arg[660] = &s->glue.sensors.dq_joint_06;
+  s->arg[661] = &s->buffers.references.dq_r_joint_06;
+  s->arg[662] = &s->buffers.references.ddq_r_joint_06;
+  s->arg[663] = &s->buffers.link_06.tau_r;
+  s->arg[664] = &s->glue.sensors.p_a_cylinder_06;
+  s->arg[665] = &s->glue.sensors.p_b_cylinder_06;
+  s->arg[666] = &s->glue.sensors.p_s;
+  s->arg[667] = &s->glue.sensors.p_t;
+  s->arg[668] = &s->primed;
+  s->arg[669] = &s->cylinder_06.f_pr_previous;
+  s->arg[670] = &s->cylinder_06.df_pr_previous;
+  s->arg[671] = &p->cylinder_06.mount_a;
+  s->arg[672] = &p->cylinder_06.mount_b;
+  s->arg[673] = &p->cylinder_06.mount_phi0;
+  s->arg[674] = &p->cylinder_06.closed_length;
+  s->arg[675] = &p->cylinder_06.jacobian_sign;
+  s->arg[676] = &p->cylinder_06.jacobian_min;
+  s->arg[677] = &p->cylinder_06.area_a;
+  s->arg[678] = &p->cylinder_06.area_b;
+  s->arg[679] = &p->cylinder_06.stroke;
+  s->arg[680] = &p->cylinder_06.dead_volume_a;
+  s->arg[681] = &p->cylinder_06.dead_volume_b;
+  s->arg[682] = p->cylinder_06.valve_coefficients;
+  s->arg[683] = &p->cylinder_06.force_gain;
+  s->arg[684] = &p->cylinder_06.velocity_gain;
+  s->arg[685] = &p->cylinder_06.friction_smoothing;
+  s->arg[686] = s->cylinder_06.friction_hat;
+  s->arg[687] = &p->cylinder_06.friction_adapt;
+  s->arg[688] = p->cylinder_06.friction_rate_dt;
+  s->arg[689] = p->cylinder_06.friction_lower;
+  s->arg[690] = p->cylinder_06.friction_upper;
+  s->arg[692] = &p->cylinder_06.cylinder_adapt;
+  s->arg[693] = p->cylinder_06.cylinder_rate_dt;
+  s->arg[694] = p->cylinder_06.cylinder_lower;
+  s->arg[695] = p->cylinder_06.cylinder_upper;
+  s->arg[696] = &p->cylinder_06.sample_time;
+  s->arg[697] = &p->cylinder_06.derivative_filter;
+  s->arg[698] = &p->cylinder_06.pressure_margin;
+  s->arg[699] = &p->cylinder_06.stroke_margin;
+  s->arg[700] = s->buffers.link_06.joint_rotation;
+  s->arg[701] = s->buffers.cylinder_06.mount_phi0_trig;
   s->res[217] = &s->buffers.cylinder_06.u;
   s->res[218] = &s->buffers.cylinder_06.f_pr;
   s->res[219] = &s->buffers.cylinder_06.f_p;
@@ -1956,47 +1996,49 @@ static void bind_tables(chain_06_state_t *s, const chain_06_params_t *p) {
   s->res[225] = s->buffers.cylinder_06.s_friction;
   s->res[226] = s->buffers.cylinder_06.s_cylinder;
   s->res[227] = s->buffers.cylinder_06.friction_next;
-  /* control kernel of cylinder_06_control, running cylinder_01_control's code (identical C) */
-  s->arg[680] = &s->glue.sensors.q_joint_06;
-  s->arg[681] = &s->glue.sensors.dq_joint_06;
-  s->arg[682] = &s->buffers.references.dq_r_joint_06;
-  s->arg[683] = &s->buffers.references.ddq_r_joint_06;
-  s->arg[684] = &s->buffers.link_06.tau_r;
-  s->arg[685] = &s->glue.sensors.p_a_cylinder_06;
-  s->arg[686] = &s->glue.sensors.p_b_cylinder_06;
-  s->arg[687] = &s->glue.sensors.p_s;
-  s->arg[688] = &s->glue.sensors.p_t;
-  s->arg[689] = &s->primed;
-  s->arg[690] = &s->cylinder_06.f_pr_previous;
-  s->arg[691] = &s->cylinder_06.df_pr_previous;
-  s->arg[692] = &p->cylinder_06.mount_a;
-  s->arg[693] = &p->cylinder_06.mount_b;
-  s->arg[694] = &p->cylinder_06.mount_phi0;
-  s->arg[695] = &p->cylinder_06.closed_length;
-  s->arg[696] = &p->cylinder_06.jacobian_sign;
-  s->arg[697] = &p->cylinder_06.jacobian_min;
-  s->arg[698] = &p->cylinder_06.area_a;
-  s->arg[699] = &p->cylinder_06.area_b;
-  s->arg[700] = &p->cylinder_06.stroke;
-  s->arg[701] = &p->cylinder_06.dead_volume_a;
-  s->arg[702] = &p->cylinder_06.dead_volume_b;
-  s->arg[703] = p->cylinder_06.valve_coefficients;
-  s->arg[704] = &p->cylinder_06.force_gain;
-  s->arg[705] = &p->cylinder_06.velocity_gain;
-  s->arg[706] = &p->cylinder_06.friction_smoothing;
-  s->arg[707] = p->cylinder_06.friction;
-  s->arg[708] = &p->cylinder_06.friction_adapt;
-  s->arg[709] = p->cylinder_06.friction_rate_dt;
-  s->arg[710] = p->cylinder_06.friction_lower;
-  s->arg[711] = p->cylinder_06.friction_upper;
-  s->arg[713] = &p->cylinder_06.cylinder_adapt;
-  s->arg[714] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[715] = p->cylinder_06.cylinder_lower;
-  s->arg[716] = p->cylinder_06.cylinder_upper;
-  s->arg[717] = &p->cylinder_06.sample_time;
-  s->arg[718] = &p->cylinder_06.derivative_filter;
-  s->arg[719] = &p->cylinder_06.pressure_margin;
-  s->arg[720] = &p->cylinder_06.stroke_margin;
+  /* control kernel of cylinder_06_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  s->arg[702] = &s->glue.sensors.q_joint_06;
+  s->arg[703] = &s->glue.sensors.dq_joint_06;
+  s->arg[704] = &s->buffers.references.dq_r_joint_06;
+  s->arg[705] = &s->buffers.references.ddq_r_joint_06;
+  s->arg[706] = &s->buffers.link_06.tau_r;
+  s->arg[707] = &s->glue.sensors.p_a_cylinder_06;
+  s->arg[708] = &s->glue.sensors.p_b_cylinder_06;
+  s->arg[709] = &s->glue.sensors.p_s;
+  s->arg[710] = &s->glue.sensors.p_t;
+  s->arg[711] = &s->primed;
+  s->arg[712] = &s->cylinder_06.f_pr_previous;
+  s->arg[713] = &s->cylinder_06.df_pr_previous;
+  s->arg[714] = &p->cylinder_06.mount_a;
+  s->arg[715] = &p->cylinder_06.mount_b;
+  s->arg[716] = &p->cylinder_06.mount_phi0;
+  s->arg[717] = &p->cylinder_06.closed_length;
+  s->arg[718] = &p->cylinder_06.jacobian_sign;
+  s->arg[719] = &p->cylinder_06.jacobian_min;
+  s->arg[720] = &p->cylinder_06.area_a;
+  s->arg[721] = &p->cylinder_06.area_b;
+  s->arg[722] = &p->cylinder_06.stroke;
+  s->arg[723] = &p->cylinder_06.dead_volume_a;
+  s->arg[724] = &p->cylinder_06.dead_volume_b;
+  s->arg[725] = p->cylinder_06.valve_coefficients;
+  s->arg[726] = &p->cylinder_06.force_gain;
+  s->arg[727] = &p->cylinder_06.velocity_gain;
+  s->arg[728] = &p->cylinder_06.friction_smoothing;
+  s->arg[729] = p->cylinder_06.friction;
+  s->arg[730] = &p->cylinder_06.friction_adapt;
+  s->arg[731] = p->cylinder_06.friction_rate_dt;
+  s->arg[732] = p->cylinder_06.friction_lower;
+  s->arg[733] = p->cylinder_06.friction_upper;
+  s->arg[735] = &p->cylinder_06.cylinder_adapt;
+  s->arg[736] = p->cylinder_06.cylinder_rate_dt;
+  s->arg[737] = p->cylinder_06.cylinder_lower;
+  s->arg[738] = p->cylinder_06.cylinder_upper;
+  s->arg[739] = &p->cylinder_06.sample_time;
+  s->arg[740] = &p->cylinder_06.derivative_filter;
+  s->arg[741] = &p->cylinder_06.pressure_margin;
+  s->arg[742] = &p->cylinder_06.stroke_margin;
+  s->arg[743] = s->buffers.link_06.joint_rotation;
+  s->arg[744] = s->buffers.cylinder_06.mount_phi0_trig;
   s->res[228] = &s->buffers.cylinder_06.u;
   s->res[229] = &s->buffers.cylinder_06.f_pr;
   s->res[230] = &s->buffers.cylinder_06.f_p;
@@ -2008,40 +2050,40 @@ static void bind_tables(chain_06_state_t *s, const chain_06_params_t *p) {
   s->res[236] = s->buffers.cylinder_06.s_friction;
   s->res[237] = s->buffers.cylinder_06.s_cylinder;
   /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
-  s->arg[722] = s->buffers.cylinder_01.s_cylinder;
-  s->arg[723] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[724] = p->cylinder_01.cylinder_lower;
-  s->arg[725] = p->cylinder_01.cylinder_upper;
+  s->arg[746] = s->buffers.cylinder_01.s_cylinder;
+  s->arg[747] = p->cylinder_01.cylinder_rate_dt;
+  s->arg[748] = p->cylinder_01.cylinder_lower;
+  s->arg[749] = p->cylinder_01.cylinder_upper;
   s->res[238] = s->buffers.cylinder_01.cylinder_next;
   /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[727] = s->buffers.cylinder_02.s_cylinder;
-  s->arg[728] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[729] = p->cylinder_02.cylinder_lower;
-  s->arg[730] = p->cylinder_02.cylinder_upper;
+  s->arg[751] = s->buffers.cylinder_02.s_cylinder;
+  s->arg[752] = p->cylinder_02.cylinder_rate_dt;
+  s->arg[753] = p->cylinder_02.cylinder_lower;
+  s->arg[754] = p->cylinder_02.cylinder_upper;
   s->res[239] = s->buffers.cylinder_02.cylinder_next;
   /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[732] = s->buffers.cylinder_03.s_cylinder;
-  s->arg[733] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[734] = p->cylinder_03.cylinder_lower;
-  s->arg[735] = p->cylinder_03.cylinder_upper;
+  s->arg[756] = s->buffers.cylinder_03.s_cylinder;
+  s->arg[757] = p->cylinder_03.cylinder_rate_dt;
+  s->arg[758] = p->cylinder_03.cylinder_lower;
+  s->arg[759] = p->cylinder_03.cylinder_upper;
   s->res[240] = s->buffers.cylinder_03.cylinder_next;
   /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[737] = s->buffers.cylinder_04.s_cylinder;
-  s->arg[738] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[739] = p->cylinder_04.cylinder_lower;
-  s->arg[740] = p->cylinder_04.cylinder_upper;
+  s->arg[761] = s->buffers.cylinder_04.s_cylinder;
+  s->arg[762] = p->cylinder_04.cylinder_rate_dt;
+  s->arg[763] = p->cylinder_04.cylinder_lower;
+  s->arg[764] = p->cylinder_04.cylinder_upper;
   s->res[241] = s->buffers.cylinder_04.cylinder_next;
   /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[742] = s->buffers.cylinder_05.s_cylinder;
-  s->arg[743] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[744] = p->cylinder_05.cylinder_lower;
-  s->arg[745] = p->cylinder_05.cylinder_upper;
+  s->arg[766] = s->buffers.cylinder_05.s_cylinder;
+  s->arg[767] = p->cylinder_05.cylinder_rate_dt;
+  s->arg[768] = p->cylinder_05.cylinder_lower;
+  s->arg[769] = p->cylinder_05.cylinder_upper;
   s->res[242] = s->buffers.cylinder_05.cylinder_next;
   /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[747] = s->buffers.cylinder_06.s_cylinder;
-  s->arg[748] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[749] = p->cylinder_06.cylinder_lower;
-  s->arg[750] = p->cylinder_06.cylinder_upper;
+  s->arg[771] = s->buffers.cylinder_06.s_cylinder;
+  s->arg[772] = p->cylinder_06.cylinder_rate_dt;
+  s->arg[773] = p->cylinder_06.cylinder_lower;
+  s->arg[774] = p->cylinder_06.cylinder_upper;
   s->res[243] = s->buffers.cylinder_06.cylinder_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
@@ -2308,6 +2350,36 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_04.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_05.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_06.child_sum[i] = 0; }
+  if (!(s->buffers.cylinder_01.mount_phi0_trig[0] == p->cylinder_01.mount_phi0)) { /* sin and cos of a changed parameter (a NaN: every tick) */
+    s->buffers.cylinder_01.mount_phi0_trig[0] = p->cylinder_01.mount_phi0;
+    s->buffers.cylinder_01.mount_phi0_trig[1] = VDC_SIN(p->cylinder_01.mount_phi0);
+    s->buffers.cylinder_01.mount_phi0_trig[2] = VDC_COS(p->cylinder_01.mount_phi0);
+  }
+  if (!(s->buffers.cylinder_02.mount_phi0_trig[0] == p->cylinder_02.mount_phi0)) { /* sin and cos of a changed parameter (a NaN: every tick) */
+    s->buffers.cylinder_02.mount_phi0_trig[0] = p->cylinder_02.mount_phi0;
+    s->buffers.cylinder_02.mount_phi0_trig[1] = VDC_SIN(p->cylinder_02.mount_phi0);
+    s->buffers.cylinder_02.mount_phi0_trig[2] = VDC_COS(p->cylinder_02.mount_phi0);
+  }
+  if (!(s->buffers.cylinder_03.mount_phi0_trig[0] == p->cylinder_03.mount_phi0)) { /* sin and cos of a changed parameter (a NaN: every tick) */
+    s->buffers.cylinder_03.mount_phi0_trig[0] = p->cylinder_03.mount_phi0;
+    s->buffers.cylinder_03.mount_phi0_trig[1] = VDC_SIN(p->cylinder_03.mount_phi0);
+    s->buffers.cylinder_03.mount_phi0_trig[2] = VDC_COS(p->cylinder_03.mount_phi0);
+  }
+  if (!(s->buffers.cylinder_04.mount_phi0_trig[0] == p->cylinder_04.mount_phi0)) { /* sin and cos of a changed parameter (a NaN: every tick) */
+    s->buffers.cylinder_04.mount_phi0_trig[0] = p->cylinder_04.mount_phi0;
+    s->buffers.cylinder_04.mount_phi0_trig[1] = VDC_SIN(p->cylinder_04.mount_phi0);
+    s->buffers.cylinder_04.mount_phi0_trig[2] = VDC_COS(p->cylinder_04.mount_phi0);
+  }
+  if (!(s->buffers.cylinder_05.mount_phi0_trig[0] == p->cylinder_05.mount_phi0)) { /* sin and cos of a changed parameter (a NaN: every tick) */
+    s->buffers.cylinder_05.mount_phi0_trig[0] = p->cylinder_05.mount_phi0;
+    s->buffers.cylinder_05.mount_phi0_trig[1] = VDC_SIN(p->cylinder_05.mount_phi0);
+    s->buffers.cylinder_05.mount_phi0_trig[2] = VDC_COS(p->cylinder_05.mount_phi0);
+  }
+  if (!(s->buffers.cylinder_06.mount_phi0_trig[0] == p->cylinder_06.mount_phi0)) { /* sin and cos of a changed parameter (a NaN: every tick) */
+    s->buffers.cylinder_06.mount_phi0_trig[0] = p->cylinder_06.mount_phi0;
+    s->buffers.cylinder_06.mount_phi0_trig[1] = VDC_SIN(p->cylinder_06.mount_phi0);
+    s->buffers.cylinder_06.mount_phi0_trig[2] = VDC_COS(p->cylinder_06.mount_phi0);
+  }
 
   /* forward kernel of base_forward */
   chain_06_base_forward(s->arg + 0, s->res + 0, s->iw, s->w, 0);
@@ -2388,95 +2460,95 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_01.child_sum[i] += s->buffers.link_02.to_parent[i]; }
   /* backward kernel of link_01_backward */
   chain_06_link_01_backward(s->arg + 224, s->res + 109, s->iw, s->w, 0);
-  /* control+adapt_friction kernel of cylinder_01_control_adapting */
+  /* control+adapt_friction kernel of cylinder_01_control_shared_trig_adapting */
   if (p->cylinder_01.friction_adapt > CHAIN_06_HALF) {
   s->arg[261] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
-  chain_06_cylinder_01_control_adapting(s->arg + 229, s->res + 112, s->iw, s->w, 0);
+  chain_06_cylinder_01_control_shared_trig_adapting(s->arg + 229, s->res + 112, s->iw, s->w, 0);
   }
-  /* control kernel of cylinder_01_control */
+  /* control kernel of cylinder_01_control_shared_trig */
   if (!(p->cylinder_01.friction_adapt > CHAIN_06_HALF)) {
-  s->arg[302] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
-  chain_06_cylinder_01_control(s->arg + 270, s->res + 123, s->iw, s->w, 0);
+  s->arg[304] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  chain_06_cylinder_01_control_shared_trig(s->arg + 272, s->res + 123, s->iw, s->w, 0);
   }
-  /* control+adapt_friction kernel of cylinder_02_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  /* control+adapt_friction kernel of cylinder_02_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_02.friction_adapt > CHAIN_06_HALF) {
-  s->arg[343] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
-  chain_06_cylinder_01_control_adapting(s->arg + 311, s->res + 133, s->iw, s->w, 0);
+  s->arg[347] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  chain_06_cylinder_01_control_shared_trig_adapting(s->arg + 315, s->res + 133, s->iw, s->w, 0);
   }
-  /* control kernel of cylinder_02_control, running cylinder_01_control's code (identical C) */
+  /* control kernel of cylinder_02_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_02.friction_adapt > CHAIN_06_HALF)) {
-  s->arg[384] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
-  chain_06_cylinder_01_control(s->arg + 352, s->res + 144, s->iw, s->w, 0);
+  s->arg[390] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  chain_06_cylinder_01_control_shared_trig(s->arg + 358, s->res + 144, s->iw, s->w, 0);
   }
-  /* control+adapt_friction kernel of cylinder_03_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  /* control+adapt_friction kernel of cylinder_03_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_03.friction_adapt > CHAIN_06_HALF) {
-  s->arg[425] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
-  chain_06_cylinder_01_control_adapting(s->arg + 393, s->res + 154, s->iw, s->w, 0);
+  s->arg[433] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  chain_06_cylinder_01_control_shared_trig_adapting(s->arg + 401, s->res + 154, s->iw, s->w, 0);
   }
-  /* control kernel of cylinder_03_control, running cylinder_01_control's code (identical C) */
+  /* control kernel of cylinder_03_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_03.friction_adapt > CHAIN_06_HALF)) {
-  s->arg[466] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
-  chain_06_cylinder_01_control(s->arg + 434, s->res + 165, s->iw, s->w, 0);
+  s->arg[476] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  chain_06_cylinder_01_control_shared_trig(s->arg + 444, s->res + 165, s->iw, s->w, 0);
   }
-  /* control+adapt_friction kernel of cylinder_04_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  /* control+adapt_friction kernel of cylinder_04_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_04.friction_adapt > CHAIN_06_HALF) {
-  s->arg[507] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
-  chain_06_cylinder_01_control_adapting(s->arg + 475, s->res + 175, s->iw, s->w, 0);
+  s->arg[519] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  chain_06_cylinder_01_control_shared_trig_adapting(s->arg + 487, s->res + 175, s->iw, s->w, 0);
   }
-  /* control kernel of cylinder_04_control, running cylinder_01_control's code (identical C) */
+  /* control kernel of cylinder_04_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_04.friction_adapt > CHAIN_06_HALF)) {
-  s->arg[548] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
-  chain_06_cylinder_01_control(s->arg + 516, s->res + 186, s->iw, s->w, 0);
+  s->arg[562] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  chain_06_cylinder_01_control_shared_trig(s->arg + 530, s->res + 186, s->iw, s->w, 0);
   }
-  /* control+adapt_friction kernel of cylinder_05_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  /* control+adapt_friction kernel of cylinder_05_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_05.friction_adapt > CHAIN_06_HALF) {
-  s->arg[589] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
-  chain_06_cylinder_01_control_adapting(s->arg + 557, s->res + 196, s->iw, s->w, 0);
+  s->arg[605] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  chain_06_cylinder_01_control_shared_trig_adapting(s->arg + 573, s->res + 196, s->iw, s->w, 0);
   }
-  /* control kernel of cylinder_05_control, running cylinder_01_control's code (identical C) */
+  /* control kernel of cylinder_05_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_05.friction_adapt > CHAIN_06_HALF)) {
-  s->arg[630] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
-  chain_06_cylinder_01_control(s->arg + 598, s->res + 207, s->iw, s->w, 0);
+  s->arg[648] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  chain_06_cylinder_01_control_shared_trig(s->arg + 616, s->res + 207, s->iw, s->w, 0);
   }
-  /* control+adapt_friction kernel of cylinder_06_control_adapting, running cylinder_01_control_adapting's code (identical C) */
+  /* control+adapt_friction kernel of cylinder_06_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_06.friction_adapt > CHAIN_06_HALF) {
-  s->arg[671] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
-  chain_06_cylinder_01_control_adapting(s->arg + 639, s->res + 217, s->iw, s->w, 0);
+  s->arg[691] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  chain_06_cylinder_01_control_shared_trig_adapting(s->arg + 659, s->res + 217, s->iw, s->w, 0);
   }
-  /* control kernel of cylinder_06_control, running cylinder_01_control's code (identical C) */
+  /* control kernel of cylinder_06_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_06.friction_adapt > CHAIN_06_HALF)) {
-  s->arg[712] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
-  chain_06_cylinder_01_control(s->arg + 680, s->res + 228, s->iw, s->w, 0);
+  s->arg[734] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  chain_06_cylinder_01_control_shared_trig(s->arg + 702, s->res + 228, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
   if (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF) {
-  s->arg[721] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
-  chain_06_cylinder_01_adapt_cylinder(s->arg + 721, s->res + 238, s->iw, s->w, 0);
+  s->arg[745] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  chain_06_cylinder_01_adapt_cylinder(s->arg + 745, s->res + 238, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF) {
-  s->arg[726] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
-  chain_06_cylinder_01_adapt_cylinder(s->arg + 726, s->res + 239, s->iw, s->w, 0);
+  s->arg[750] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  chain_06_cylinder_01_adapt_cylinder(s->arg + 750, s->res + 239, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF) {
-  s->arg[731] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
-  chain_06_cylinder_01_adapt_cylinder(s->arg + 731, s->res + 240, s->iw, s->w, 0);
+  s->arg[755] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  chain_06_cylinder_01_adapt_cylinder(s->arg + 755, s->res + 240, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF) {
-  s->arg[736] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
-  chain_06_cylinder_01_adapt_cylinder(s->arg + 736, s->res + 241, s->iw, s->w, 0);
+  s->arg[760] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  chain_06_cylinder_01_adapt_cylinder(s->arg + 760, s->res + 241, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF) {
-  s->arg[741] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
-  chain_06_cylinder_01_adapt_cylinder(s->arg + 741, s->res + 242, s->iw, s->w, 0);
+  s->arg[765] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  chain_06_cylinder_01_adapt_cylinder(s->arg + 765, s->res + 242, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF) {
-  s->arg[746] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
-  chain_06_cylinder_01_adapt_cylinder(s->arg + 746, s->res + 243, s->iw, s->w, 0);
+  s->arg[770] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  chain_06_cylinder_01_adapt_cylinder(s->arg + 770, s->res + 243, s->iw, s->w, 0);
   }
 
   status |= s->buffers.cylinder_01.flags[0] > CHAIN_06_HALF ? CHAIN_06_STATUS_PRESSURE_RANGE : 0u;

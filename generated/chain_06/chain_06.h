@@ -733,6 +733,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_06_cylinder_01_buffers_t;
 
 typedef struct {
@@ -748,6 +749,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_06_cylinder_02_buffers_t;
 
 typedef struct {
@@ -763,6 +765,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_06_cylinder_03_buffers_t;
 
 typedef struct {
@@ -778,6 +781,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_06_cylinder_04_buffers_t;
 
 typedef struct {
@@ -793,6 +797,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_06_cylinder_05_buffers_t;
 
 typedef struct {
@@ -808,6 +813,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_06_cylinder_06_buffers_t;
 
 typedef struct {
@@ -855,7 +861,7 @@ typedef struct {
   chain_06_cylinder_06_state_t cylinder_06;
   chain_06_buffers_t buffers;
   chain_06_glue_t glue;
-  const VDC_REAL *arg[751]; /* every kernel call's argument pointers (bind_tables) */
+  const VDC_REAL *arg[775]; /* every kernel call's argument pointers (bind_tables) */
   VDC_REAL *res[244];
   int iw[1];
   VDC_REAL w[58];

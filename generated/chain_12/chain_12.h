@@ -1369,6 +1369,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_12_cylinder_01_buffers_t;
 
 typedef struct {
@@ -1384,6 +1385,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_12_cylinder_02_buffers_t;
 
 typedef struct {
@@ -1399,6 +1401,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_12_cylinder_03_buffers_t;
 
 typedef struct {
@@ -1414,6 +1417,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_12_cylinder_04_buffers_t;
 
 typedef struct {
@@ -1429,6 +1433,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_12_cylinder_05_buffers_t;
 
 typedef struct {
@@ -1444,6 +1449,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_12_cylinder_06_buffers_t;
 
 typedef struct {
@@ -1459,6 +1465,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_12_cylinder_07_buffers_t;
 
 typedef struct {
@@ -1474,6 +1481,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_12_cylinder_08_buffers_t;
 
 typedef struct {
@@ -1489,6 +1497,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_12_cylinder_09_buffers_t;
 
 typedef struct {
@@ -1504,6 +1513,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_12_cylinder_10_buffers_t;
 
 typedef struct {
@@ -1519,6 +1529,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_12_cylinder_11_buffers_t;
 
 typedef struct {
@@ -1534,6 +1545,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_12_cylinder_12_buffers_t;
 
 typedef struct {
@@ -1605,7 +1617,7 @@ typedef struct {
   chain_12_cylinder_12_state_t cylinder_12;
   chain_12_buffers_t buffers;
   chain_12_glue_t glue;
-  const VDC_REAL *arg[1501]; /* every kernel call's argument pointers (bind_tables) */
+  const VDC_REAL *arg[1549]; /* every kernel call's argument pointers (bind_tables) */
   VDC_REAL *res[484];
   int iw[1];
   VDC_REAL w[58];

@@ -2641,6 +2641,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_01_buffers_t;
 
 typedef struct {
@@ -2656,6 +2657,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_02_buffers_t;
 
 typedef struct {
@@ -2671,6 +2673,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_03_buffers_t;
 
 typedef struct {
@@ -2686,6 +2689,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_04_buffers_t;
 
 typedef struct {
@@ -2701,6 +2705,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_05_buffers_t;
 
 typedef struct {
@@ -2716,6 +2721,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_06_buffers_t;
 
 typedef struct {
@@ -2731,6 +2737,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_07_buffers_t;
 
 typedef struct {
@@ -2746,6 +2753,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_08_buffers_t;
 
 typedef struct {
@@ -2761,6 +2769,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_09_buffers_t;
 
 typedef struct {
@@ -2776,6 +2785,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_10_buffers_t;
 
 typedef struct {
@@ -2791,6 +2801,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_11_buffers_t;
 
 typedef struct {
@@ -2806,6 +2817,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_12_buffers_t;
 
 typedef struct {
@@ -2821,6 +2833,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_13_buffers_t;
 
 typedef struct {
@@ -2836,6 +2849,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_14_buffers_t;
 
 typedef struct {
@@ -2851,6 +2865,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_15_buffers_t;
 
 typedef struct {
@@ -2866,6 +2881,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_16_buffers_t;
 
 typedef struct {
@@ -2881,6 +2897,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_17_buffers_t;
 
 typedef struct {
@@ -2896,6 +2913,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_18_buffers_t;
 
 typedef struct {
@@ -2911,6 +2929,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_19_buffers_t;
 
 typedef struct {
@@ -2926,6 +2945,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_20_buffers_t;
 
 typedef struct {
@@ -2941,6 +2961,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_21_buffers_t;
 
 typedef struct {
@@ -2956,6 +2977,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_22_buffers_t;
 
 typedef struct {
@@ -2971,6 +2993,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_23_buffers_t;
 
 typedef struct {
@@ -2986,6 +3009,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_24_buffers_t;
 
 typedef struct {
@@ -3105,7 +3129,7 @@ typedef struct {
   chain_24_cylinder_24_state_t cylinder_24;
   chain_24_buffers_t buffers;
   chain_24_glue_t glue;
-  const VDC_REAL *arg[3001]; /* every kernel call's argument pointers (bind_tables) */
+  const VDC_REAL *arg[3097]; /* every kernel call's argument pointers (bind_tables) */
   VDC_REAL *res[964];
   int iw[1];
   VDC_REAL w[58];

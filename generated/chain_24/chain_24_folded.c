@@ -79,8 +79,32 @@ extern "C" {
 #define casadi_f48 CASADI_PREFIX(f48)
 #define casadi_f49 CASADI_PREFIX(f49)
 #define casadi_f5 CASADI_PREFIX(f5)
+#define casadi_f50 CASADI_PREFIX(f50)
+#define casadi_f51 CASADI_PREFIX(f51)
+#define casadi_f52 CASADI_PREFIX(f52)
+#define casadi_f53 CASADI_PREFIX(f53)
+#define casadi_f54 CASADI_PREFIX(f54)
+#define casadi_f55 CASADI_PREFIX(f55)
+#define casadi_f56 CASADI_PREFIX(f56)
+#define casadi_f57 CASADI_PREFIX(f57)
+#define casadi_f58 CASADI_PREFIX(f58)
+#define casadi_f59 CASADI_PREFIX(f59)
 #define casadi_f6 CASADI_PREFIX(f6)
+#define casadi_f60 CASADI_PREFIX(f60)
+#define casadi_f61 CASADI_PREFIX(f61)
+#define casadi_f62 CASADI_PREFIX(f62)
+#define casadi_f63 CASADI_PREFIX(f63)
+#define casadi_f64 CASADI_PREFIX(f64)
+#define casadi_f65 CASADI_PREFIX(f65)
+#define casadi_f66 CASADI_PREFIX(f66)
+#define casadi_f67 CASADI_PREFIX(f67)
+#define casadi_f68 CASADI_PREFIX(f68)
+#define casadi_f69 CASADI_PREFIX(f69)
 #define casadi_f7 CASADI_PREFIX(f7)
+#define casadi_f70 CASADI_PREFIX(f70)
+#define casadi_f71 CASADI_PREFIX(f71)
+#define casadi_f72 CASADI_PREFIX(f72)
+#define casadi_f73 CASADI_PREFIX(f73)
 #define casadi_f8 CASADI_PREFIX(f8)
 #define casadi_f9 CASADI_PREFIX(f9)
 #define casadi_fabs CASADI_PREFIX(fabs)
@@ -636,8 +660,10064 @@ int chain_24_link_24_backward_folded_work_bytes(casadi_int *sz_arg, casadi_int* 
   return 0;
 }
 
-/* chain_24_link_01_forward_folded_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
+/* chain_24_cylinder_01_control_shared_trig:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3]) */
 static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
+  a07=(a07*a08);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
+  a07=(a07*a08);
+  a07=(a12-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a15);
+  a12=arg[27][0];
+  a12=(a11*a12);
+  a13=(a04-a11);
+  a14=arg[27][1];
+  a14=(a13*a14);
+  a12=(a12-a14);
+  a14=(a06*a11);
+  a15=arg[27][2];
+  a15=(a14*a15);
+  a12=(a12+a15);
+  a15=(a06*a13);
+  a16=arg[27][3];
+  a16=(a15*a16);
+  a12=(a12+a16);
+  a05=(a05+a12);
+  a12=arg[10][0];
+  a12=(a05-a12);
+  a16=arg[37][0];
+  a12=(a12/a16);
+  a01=(a01*a12);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a12=arg[18][0];
+  a08=(a08/a12);
+  a16=arg[15][0];
+  a07=(a07-a16);
+  a16=arg[40][0];
+  a17=arg[20][0];
+  a18=(a17-a16);
+  a19=(a18<a07?a18:a07);
+  a19=(a07<a16?a16:a19);
+  a08=(a08+a19);
+  a20=(a03/a08);
+  a21=arg[32][1];
+  a21=(a20*a21);
+  a02=(a02+a21);
+  a21=arg[22][0];
+  a22=arg[19][0];
+  a21=(a21/a22);
+  a17=(a21+a17);
+  a17=(a17-a19);
+  a21=(a03/a17);
+  a23=arg[32][2];
+  a23=(a21*a23);
+  a02=(a02+a23);
+  a23=arg[24][0];
+  a24=arg[5][0];
+  a25=arg[8][0];
+  a26=(a24<a25);
+  a27=arg[7][0];
+  a28=(a27<a24);
+  a24=(a28?a27:a24);
+  a24=(a26?a25:a24);
+  a12=(a12*a24);
+  a29=arg[6][0];
+  a30=(a29<a25);
+  a31=(a27<a29);
+  a29=(a31?a27:a29);
+  a29=(a30?a25:a29);
+  a22=(a22*a29);
+  a12=(a12-a22);
+  a22=(a05-a12);
+  a23=(a23*a22);
+  a02=(a02+a23);
+  a23=arg[25][0];
+  a03=(a06-a03);
+  a23=(a23*a03);
+  a02=(a02+a23);
+  a23=arg[23][0];
+  a32=(a27-a24);
+  a33=arg[39][0];
+  a34=casadi_fmax(a32,a33);
+  a34=VDC_SQRT(a34);
+  a23=(a23*a34);
+  a23=(a23/a08);
+  a34=arg[23][3];
+  a35=(a29-a25);
+  a36=casadi_fmax(a35,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a34=(a34/a17);
+  a23=(a23+a34);
+  a23=(a02/a23);
+  a34=arg[23][1];
+  a24=(a24-a25);
+  a36=casadi_fmax(a24,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a08=(a34/a08);
+  a34=arg[23][2];
+  a29=(a27-a29);
+  a36=casadi_fmax(a29,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a17=(a34/a17);
+  a08=(a08+a17);
+  a08=(a02/a08);
+  a00=(a00<a02?a23:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a12;
+  res[3][0]=a19;
+  res[4][0]=a06;
+  a02=(a26||a28);
+  a06=(a30||a31);
+  a08=(a27<=a25);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a16);
+  a06=(a18<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a32<a33);
+  a06=(a24<a33);
+  a02=(a02||a06);
+  a06=(a29<a33);
+  a07=(a35<a33);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a00=(a13*a03);
+  a00=(-a00);
+  res[8][1]=a00;
+  a00=(a14*a03);
+  res[8][2]=a00;
+  a00=(a15*a03);
+  res[8][3]=a00;
+  a00=(a01*a22);
+  res[9][0]=a00;
+  a00=(a20*a22);
+  res[9][1]=a00;
+  a00=(a21*a22);
+  res[9][2]=a00;
+  return 0;
+}
+
+int chain_24_cylinder_01_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f2(arg, res, iw, w, mem);
+}
+
+int chain_24_cylinder_01_control_shared_trig_alloc_mem(void) {
+  return 0;
+}
+
+int chain_24_cylinder_01_control_shared_trig_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_24_cylinder_01_control_shared_trig_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_24_cylinder_01_control_shared_trig_checkout(void) {
+  return 0;
+}
+
+void chain_24_cylinder_01_control_shared_trig_release(int mem) {
+  (void)mem;
+}
+
+void chain_24_cylinder_01_control_shared_trig_incref(void) {
+}
+
+void chain_24_cylinder_01_control_shared_trig_decref(void) {
+}
+
+casadi_int chain_24_cylinder_01_control_shared_trig_n_in(void) { return 43;}
+
+casadi_int chain_24_cylinder_01_control_shared_trig_n_out(void) { return 10;}
+
+casadi_real chain_24_cylinder_01_control_shared_trig_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_01_control_shared_trig_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_01_control_shared_trig_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_01_control_shared_trig_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_01_control_shared_trig_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int chain_24_cylinder_01_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43;
+  if (sz_res) *sz_res = 10;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_24_cylinder_01_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 10*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_24_cylinder_02_control_shared_trig:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3]) */
+static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
+  a07=(a07*a08);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
+  a07=(a07*a08);
+  a07=(a12-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a15);
+  a12=arg[27][0];
+  a12=(a11*a12);
+  a13=(a04-a11);
+  a14=arg[27][1];
+  a14=(a13*a14);
+  a12=(a12-a14);
+  a14=(a06*a11);
+  a15=arg[27][2];
+  a15=(a14*a15);
+  a12=(a12+a15);
+  a15=(a06*a13);
+  a16=arg[27][3];
+  a16=(a15*a16);
+  a12=(a12+a16);
+  a05=(a05+a12);
+  a12=arg[10][0];
+  a12=(a05-a12);
+  a16=arg[37][0];
+  a12=(a12/a16);
+  a01=(a01*a12);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a12=arg[18][0];
+  a08=(a08/a12);
+  a16=arg[15][0];
+  a07=(a07-a16);
+  a16=arg[40][0];
+  a17=arg[20][0];
+  a18=(a17-a16);
+  a19=(a18<a07?a18:a07);
+  a19=(a07<a16?a16:a19);
+  a08=(a08+a19);
+  a20=(a03/a08);
+  a21=arg[32][1];
+  a21=(a20*a21);
+  a02=(a02+a21);
+  a21=arg[22][0];
+  a22=arg[19][0];
+  a21=(a21/a22);
+  a17=(a21+a17);
+  a17=(a17-a19);
+  a21=(a03/a17);
+  a23=arg[32][2];
+  a23=(a21*a23);
+  a02=(a02+a23);
+  a23=arg[24][0];
+  a24=arg[5][0];
+  a25=arg[8][0];
+  a26=(a24<a25);
+  a27=arg[7][0];
+  a28=(a27<a24);
+  a24=(a28?a27:a24);
+  a24=(a26?a25:a24);
+  a12=(a12*a24);
+  a29=arg[6][0];
+  a30=(a29<a25);
+  a31=(a27<a29);
+  a29=(a31?a27:a29);
+  a29=(a30?a25:a29);
+  a22=(a22*a29);
+  a12=(a12-a22);
+  a22=(a05-a12);
+  a23=(a23*a22);
+  a02=(a02+a23);
+  a23=arg[25][0];
+  a03=(a06-a03);
+  a23=(a23*a03);
+  a02=(a02+a23);
+  a23=arg[23][0];
+  a32=(a27-a24);
+  a33=arg[39][0];
+  a34=casadi_fmax(a32,a33);
+  a34=VDC_SQRT(a34);
+  a23=(a23*a34);
+  a23=(a23/a08);
+  a34=arg[23][3];
+  a35=(a29-a25);
+  a36=casadi_fmax(a35,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a34=(a34/a17);
+  a23=(a23+a34);
+  a23=(a02/a23);
+  a34=arg[23][1];
+  a24=(a24-a25);
+  a36=casadi_fmax(a24,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a08=(a34/a08);
+  a34=arg[23][2];
+  a29=(a27-a29);
+  a36=casadi_fmax(a29,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a17=(a34/a17);
+  a08=(a08+a17);
+  a08=(a02/a08);
+  a00=(a00<a02?a23:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a12;
+  res[3][0]=a19;
+  res[4][0]=a06;
+  a02=(a26||a28);
+  a06=(a30||a31);
+  a08=(a27<=a25);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a16);
+  a06=(a18<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a32<a33);
+  a06=(a24<a33);
+  a02=(a02||a06);
+  a06=(a29<a33);
+  a07=(a35<a33);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a00=(a13*a03);
+  a00=(-a00);
+  res[8][1]=a00;
+  a00=(a14*a03);
+  res[8][2]=a00;
+  a00=(a15*a03);
+  res[8][3]=a00;
+  a00=(a01*a22);
+  res[9][0]=a00;
+  a00=(a20*a22);
+  res[9][1]=a00;
+  a00=(a21*a22);
+  res[9][2]=a00;
+  return 0;
+}
+
+int chain_24_cylinder_02_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f3(arg, res, iw, w, mem);
+}
+
+int chain_24_cylinder_02_control_shared_trig_alloc_mem(void) {
+  return 0;
+}
+
+int chain_24_cylinder_02_control_shared_trig_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_24_cylinder_02_control_shared_trig_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_24_cylinder_02_control_shared_trig_checkout(void) {
+  return 0;
+}
+
+void chain_24_cylinder_02_control_shared_trig_release(int mem) {
+  (void)mem;
+}
+
+void chain_24_cylinder_02_control_shared_trig_incref(void) {
+}
+
+void chain_24_cylinder_02_control_shared_trig_decref(void) {
+}
+
+casadi_int chain_24_cylinder_02_control_shared_trig_n_in(void) { return 43;}
+
+casadi_int chain_24_cylinder_02_control_shared_trig_n_out(void) { return 10;}
+
+casadi_real chain_24_cylinder_02_control_shared_trig_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_02_control_shared_trig_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_02_control_shared_trig_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_02_control_shared_trig_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_02_control_shared_trig_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int chain_24_cylinder_02_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43;
+  if (sz_res) *sz_res = 10;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_24_cylinder_02_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 10*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_24_cylinder_03_control_shared_trig:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3]) */
+static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
+  a07=(a07*a08);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
+  a07=(a07*a08);
+  a07=(a12-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a15);
+  a12=arg[27][0];
+  a12=(a11*a12);
+  a13=(a04-a11);
+  a14=arg[27][1];
+  a14=(a13*a14);
+  a12=(a12-a14);
+  a14=(a06*a11);
+  a15=arg[27][2];
+  a15=(a14*a15);
+  a12=(a12+a15);
+  a15=(a06*a13);
+  a16=arg[27][3];
+  a16=(a15*a16);
+  a12=(a12+a16);
+  a05=(a05+a12);
+  a12=arg[10][0];
+  a12=(a05-a12);
+  a16=arg[37][0];
+  a12=(a12/a16);
+  a01=(a01*a12);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a12=arg[18][0];
+  a08=(a08/a12);
+  a16=arg[15][0];
+  a07=(a07-a16);
+  a16=arg[40][0];
+  a17=arg[20][0];
+  a18=(a17-a16);
+  a19=(a18<a07?a18:a07);
+  a19=(a07<a16?a16:a19);
+  a08=(a08+a19);
+  a20=(a03/a08);
+  a21=arg[32][1];
+  a21=(a20*a21);
+  a02=(a02+a21);
+  a21=arg[22][0];
+  a22=arg[19][0];
+  a21=(a21/a22);
+  a17=(a21+a17);
+  a17=(a17-a19);
+  a21=(a03/a17);
+  a23=arg[32][2];
+  a23=(a21*a23);
+  a02=(a02+a23);
+  a23=arg[24][0];
+  a24=arg[5][0];
+  a25=arg[8][0];
+  a26=(a24<a25);
+  a27=arg[7][0];
+  a28=(a27<a24);
+  a24=(a28?a27:a24);
+  a24=(a26?a25:a24);
+  a12=(a12*a24);
+  a29=arg[6][0];
+  a30=(a29<a25);
+  a31=(a27<a29);
+  a29=(a31?a27:a29);
+  a29=(a30?a25:a29);
+  a22=(a22*a29);
+  a12=(a12-a22);
+  a22=(a05-a12);
+  a23=(a23*a22);
+  a02=(a02+a23);
+  a23=arg[25][0];
+  a03=(a06-a03);
+  a23=(a23*a03);
+  a02=(a02+a23);
+  a23=arg[23][0];
+  a32=(a27-a24);
+  a33=arg[39][0];
+  a34=casadi_fmax(a32,a33);
+  a34=VDC_SQRT(a34);
+  a23=(a23*a34);
+  a23=(a23/a08);
+  a34=arg[23][3];
+  a35=(a29-a25);
+  a36=casadi_fmax(a35,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a34=(a34/a17);
+  a23=(a23+a34);
+  a23=(a02/a23);
+  a34=arg[23][1];
+  a24=(a24-a25);
+  a36=casadi_fmax(a24,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a08=(a34/a08);
+  a34=arg[23][2];
+  a29=(a27-a29);
+  a36=casadi_fmax(a29,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a17=(a34/a17);
+  a08=(a08+a17);
+  a08=(a02/a08);
+  a00=(a00<a02?a23:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a12;
+  res[3][0]=a19;
+  res[4][0]=a06;
+  a02=(a26||a28);
+  a06=(a30||a31);
+  a08=(a27<=a25);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a16);
+  a06=(a18<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a32<a33);
+  a06=(a24<a33);
+  a02=(a02||a06);
+  a06=(a29<a33);
+  a07=(a35<a33);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a00=(a13*a03);
+  a00=(-a00);
+  res[8][1]=a00;
+  a00=(a14*a03);
+  res[8][2]=a00;
+  a00=(a15*a03);
+  res[8][3]=a00;
+  a00=(a01*a22);
+  res[9][0]=a00;
+  a00=(a20*a22);
+  res[9][1]=a00;
+  a00=(a21*a22);
+  res[9][2]=a00;
+  return 0;
+}
+
+int chain_24_cylinder_03_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f4(arg, res, iw, w, mem);
+}
+
+int chain_24_cylinder_03_control_shared_trig_alloc_mem(void) {
+  return 0;
+}
+
+int chain_24_cylinder_03_control_shared_trig_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_24_cylinder_03_control_shared_trig_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_24_cylinder_03_control_shared_trig_checkout(void) {
+  return 0;
+}
+
+void chain_24_cylinder_03_control_shared_trig_release(int mem) {
+  (void)mem;
+}
+
+void chain_24_cylinder_03_control_shared_trig_incref(void) {
+}
+
+void chain_24_cylinder_03_control_shared_trig_decref(void) {
+}
+
+casadi_int chain_24_cylinder_03_control_shared_trig_n_in(void) { return 43;}
+
+casadi_int chain_24_cylinder_03_control_shared_trig_n_out(void) { return 10;}
+
+casadi_real chain_24_cylinder_03_control_shared_trig_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_03_control_shared_trig_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_03_control_shared_trig_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_03_control_shared_trig_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_03_control_shared_trig_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int chain_24_cylinder_03_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43;
+  if (sz_res) *sz_res = 10;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_24_cylinder_03_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 10*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_24_cylinder_04_control_shared_trig:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3]) */
+static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
+  a07=(a07*a08);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
+  a07=(a07*a08);
+  a07=(a12-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a15);
+  a12=arg[27][0];
+  a12=(a11*a12);
+  a13=(a04-a11);
+  a14=arg[27][1];
+  a14=(a13*a14);
+  a12=(a12-a14);
+  a14=(a06*a11);
+  a15=arg[27][2];
+  a15=(a14*a15);
+  a12=(a12+a15);
+  a15=(a06*a13);
+  a16=arg[27][3];
+  a16=(a15*a16);
+  a12=(a12+a16);
+  a05=(a05+a12);
+  a12=arg[10][0];
+  a12=(a05-a12);
+  a16=arg[37][0];
+  a12=(a12/a16);
+  a01=(a01*a12);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a12=arg[18][0];
+  a08=(a08/a12);
+  a16=arg[15][0];
+  a07=(a07-a16);
+  a16=arg[40][0];
+  a17=arg[20][0];
+  a18=(a17-a16);
+  a19=(a18<a07?a18:a07);
+  a19=(a07<a16?a16:a19);
+  a08=(a08+a19);
+  a20=(a03/a08);
+  a21=arg[32][1];
+  a21=(a20*a21);
+  a02=(a02+a21);
+  a21=arg[22][0];
+  a22=arg[19][0];
+  a21=(a21/a22);
+  a17=(a21+a17);
+  a17=(a17-a19);
+  a21=(a03/a17);
+  a23=arg[32][2];
+  a23=(a21*a23);
+  a02=(a02+a23);
+  a23=arg[24][0];
+  a24=arg[5][0];
+  a25=arg[8][0];
+  a26=(a24<a25);
+  a27=arg[7][0];
+  a28=(a27<a24);
+  a24=(a28?a27:a24);
+  a24=(a26?a25:a24);
+  a12=(a12*a24);
+  a29=arg[6][0];
+  a30=(a29<a25);
+  a31=(a27<a29);
+  a29=(a31?a27:a29);
+  a29=(a30?a25:a29);
+  a22=(a22*a29);
+  a12=(a12-a22);
+  a22=(a05-a12);
+  a23=(a23*a22);
+  a02=(a02+a23);
+  a23=arg[25][0];
+  a03=(a06-a03);
+  a23=(a23*a03);
+  a02=(a02+a23);
+  a23=arg[23][0];
+  a32=(a27-a24);
+  a33=arg[39][0];
+  a34=casadi_fmax(a32,a33);
+  a34=VDC_SQRT(a34);
+  a23=(a23*a34);
+  a23=(a23/a08);
+  a34=arg[23][3];
+  a35=(a29-a25);
+  a36=casadi_fmax(a35,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a34=(a34/a17);
+  a23=(a23+a34);
+  a23=(a02/a23);
+  a34=arg[23][1];
+  a24=(a24-a25);
+  a36=casadi_fmax(a24,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a08=(a34/a08);
+  a34=arg[23][2];
+  a29=(a27-a29);
+  a36=casadi_fmax(a29,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a17=(a34/a17);
+  a08=(a08+a17);
+  a08=(a02/a08);
+  a00=(a00<a02?a23:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a12;
+  res[3][0]=a19;
+  res[4][0]=a06;
+  a02=(a26||a28);
+  a06=(a30||a31);
+  a08=(a27<=a25);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a16);
+  a06=(a18<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a32<a33);
+  a06=(a24<a33);
+  a02=(a02||a06);
+  a06=(a29<a33);
+  a07=(a35<a33);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a00=(a13*a03);
+  a00=(-a00);
+  res[8][1]=a00;
+  a00=(a14*a03);
+  res[8][2]=a00;
+  a00=(a15*a03);
+  res[8][3]=a00;
+  a00=(a01*a22);
+  res[9][0]=a00;
+  a00=(a20*a22);
+  res[9][1]=a00;
+  a00=(a21*a22);
+  res[9][2]=a00;
+  return 0;
+}
+
+int chain_24_cylinder_04_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f5(arg, res, iw, w, mem);
+}
+
+int chain_24_cylinder_04_control_shared_trig_alloc_mem(void) {
+  return 0;
+}
+
+int chain_24_cylinder_04_control_shared_trig_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_24_cylinder_04_control_shared_trig_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_24_cylinder_04_control_shared_trig_checkout(void) {
+  return 0;
+}
+
+void chain_24_cylinder_04_control_shared_trig_release(int mem) {
+  (void)mem;
+}
+
+void chain_24_cylinder_04_control_shared_trig_incref(void) {
+}
+
+void chain_24_cylinder_04_control_shared_trig_decref(void) {
+}
+
+casadi_int chain_24_cylinder_04_control_shared_trig_n_in(void) { return 43;}
+
+casadi_int chain_24_cylinder_04_control_shared_trig_n_out(void) { return 10;}
+
+casadi_real chain_24_cylinder_04_control_shared_trig_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_04_control_shared_trig_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_04_control_shared_trig_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_04_control_shared_trig_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_04_control_shared_trig_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int chain_24_cylinder_04_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43;
+  if (sz_res) *sz_res = 10;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_24_cylinder_04_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 10*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_24_cylinder_05_control_shared_trig:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3]) */
+static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
+  a07=(a07*a08);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
+  a07=(a07*a08);
+  a07=(a12-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a15);
+  a12=arg[27][0];
+  a12=(a11*a12);
+  a13=(a04-a11);
+  a14=arg[27][1];
+  a14=(a13*a14);
+  a12=(a12-a14);
+  a14=(a06*a11);
+  a15=arg[27][2];
+  a15=(a14*a15);
+  a12=(a12+a15);
+  a15=(a06*a13);
+  a16=arg[27][3];
+  a16=(a15*a16);
+  a12=(a12+a16);
+  a05=(a05+a12);
+  a12=arg[10][0];
+  a12=(a05-a12);
+  a16=arg[37][0];
+  a12=(a12/a16);
+  a01=(a01*a12);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a12=arg[18][0];
+  a08=(a08/a12);
+  a16=arg[15][0];
+  a07=(a07-a16);
+  a16=arg[40][0];
+  a17=arg[20][0];
+  a18=(a17-a16);
+  a19=(a18<a07?a18:a07);
+  a19=(a07<a16?a16:a19);
+  a08=(a08+a19);
+  a20=(a03/a08);
+  a21=arg[32][1];
+  a21=(a20*a21);
+  a02=(a02+a21);
+  a21=arg[22][0];
+  a22=arg[19][0];
+  a21=(a21/a22);
+  a17=(a21+a17);
+  a17=(a17-a19);
+  a21=(a03/a17);
+  a23=arg[32][2];
+  a23=(a21*a23);
+  a02=(a02+a23);
+  a23=arg[24][0];
+  a24=arg[5][0];
+  a25=arg[8][0];
+  a26=(a24<a25);
+  a27=arg[7][0];
+  a28=(a27<a24);
+  a24=(a28?a27:a24);
+  a24=(a26?a25:a24);
+  a12=(a12*a24);
+  a29=arg[6][0];
+  a30=(a29<a25);
+  a31=(a27<a29);
+  a29=(a31?a27:a29);
+  a29=(a30?a25:a29);
+  a22=(a22*a29);
+  a12=(a12-a22);
+  a22=(a05-a12);
+  a23=(a23*a22);
+  a02=(a02+a23);
+  a23=arg[25][0];
+  a03=(a06-a03);
+  a23=(a23*a03);
+  a02=(a02+a23);
+  a23=arg[23][0];
+  a32=(a27-a24);
+  a33=arg[39][0];
+  a34=casadi_fmax(a32,a33);
+  a34=VDC_SQRT(a34);
+  a23=(a23*a34);
+  a23=(a23/a08);
+  a34=arg[23][3];
+  a35=(a29-a25);
+  a36=casadi_fmax(a35,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a34=(a34/a17);
+  a23=(a23+a34);
+  a23=(a02/a23);
+  a34=arg[23][1];
+  a24=(a24-a25);
+  a36=casadi_fmax(a24,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a08=(a34/a08);
+  a34=arg[23][2];
+  a29=(a27-a29);
+  a36=casadi_fmax(a29,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a17=(a34/a17);
+  a08=(a08+a17);
+  a08=(a02/a08);
+  a00=(a00<a02?a23:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a12;
+  res[3][0]=a19;
+  res[4][0]=a06;
+  a02=(a26||a28);
+  a06=(a30||a31);
+  a08=(a27<=a25);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a16);
+  a06=(a18<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a32<a33);
+  a06=(a24<a33);
+  a02=(a02||a06);
+  a06=(a29<a33);
+  a07=(a35<a33);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a00=(a13*a03);
+  a00=(-a00);
+  res[8][1]=a00;
+  a00=(a14*a03);
+  res[8][2]=a00;
+  a00=(a15*a03);
+  res[8][3]=a00;
+  a00=(a01*a22);
+  res[9][0]=a00;
+  a00=(a20*a22);
+  res[9][1]=a00;
+  a00=(a21*a22);
+  res[9][2]=a00;
+  return 0;
+}
+
+int chain_24_cylinder_05_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f6(arg, res, iw, w, mem);
+}
+
+int chain_24_cylinder_05_control_shared_trig_alloc_mem(void) {
+  return 0;
+}
+
+int chain_24_cylinder_05_control_shared_trig_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_24_cylinder_05_control_shared_trig_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_24_cylinder_05_control_shared_trig_checkout(void) {
+  return 0;
+}
+
+void chain_24_cylinder_05_control_shared_trig_release(int mem) {
+  (void)mem;
+}
+
+void chain_24_cylinder_05_control_shared_trig_incref(void) {
+}
+
+void chain_24_cylinder_05_control_shared_trig_decref(void) {
+}
+
+casadi_int chain_24_cylinder_05_control_shared_trig_n_in(void) { return 43;}
+
+casadi_int chain_24_cylinder_05_control_shared_trig_n_out(void) { return 10;}
+
+casadi_real chain_24_cylinder_05_control_shared_trig_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_05_control_shared_trig_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_05_control_shared_trig_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_05_control_shared_trig_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_05_control_shared_trig_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int chain_24_cylinder_05_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43;
+  if (sz_res) *sz_res = 10;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_24_cylinder_05_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 10*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_24_cylinder_06_control_shared_trig:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3]) */
+static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
+  a07=(a07*a08);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
+  a07=(a07*a08);
+  a07=(a12-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a15);
+  a12=arg[27][0];
+  a12=(a11*a12);
+  a13=(a04-a11);
+  a14=arg[27][1];
+  a14=(a13*a14);
+  a12=(a12-a14);
+  a14=(a06*a11);
+  a15=arg[27][2];
+  a15=(a14*a15);
+  a12=(a12+a15);
+  a15=(a06*a13);
+  a16=arg[27][3];
+  a16=(a15*a16);
+  a12=(a12+a16);
+  a05=(a05+a12);
+  a12=arg[10][0];
+  a12=(a05-a12);
+  a16=arg[37][0];
+  a12=(a12/a16);
+  a01=(a01*a12);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a12=arg[18][0];
+  a08=(a08/a12);
+  a16=arg[15][0];
+  a07=(a07-a16);
+  a16=arg[40][0];
+  a17=arg[20][0];
+  a18=(a17-a16);
+  a19=(a18<a07?a18:a07);
+  a19=(a07<a16?a16:a19);
+  a08=(a08+a19);
+  a20=(a03/a08);
+  a21=arg[32][1];
+  a21=(a20*a21);
+  a02=(a02+a21);
+  a21=arg[22][0];
+  a22=arg[19][0];
+  a21=(a21/a22);
+  a17=(a21+a17);
+  a17=(a17-a19);
+  a21=(a03/a17);
+  a23=arg[32][2];
+  a23=(a21*a23);
+  a02=(a02+a23);
+  a23=arg[24][0];
+  a24=arg[5][0];
+  a25=arg[8][0];
+  a26=(a24<a25);
+  a27=arg[7][0];
+  a28=(a27<a24);
+  a24=(a28?a27:a24);
+  a24=(a26?a25:a24);
+  a12=(a12*a24);
+  a29=arg[6][0];
+  a30=(a29<a25);
+  a31=(a27<a29);
+  a29=(a31?a27:a29);
+  a29=(a30?a25:a29);
+  a22=(a22*a29);
+  a12=(a12-a22);
+  a22=(a05-a12);
+  a23=(a23*a22);
+  a02=(a02+a23);
+  a23=arg[25][0];
+  a03=(a06-a03);
+  a23=(a23*a03);
+  a02=(a02+a23);
+  a23=arg[23][0];
+  a32=(a27-a24);
+  a33=arg[39][0];
+  a34=casadi_fmax(a32,a33);
+  a34=VDC_SQRT(a34);
+  a23=(a23*a34);
+  a23=(a23/a08);
+  a34=arg[23][3];
+  a35=(a29-a25);
+  a36=casadi_fmax(a35,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a34=(a34/a17);
+  a23=(a23+a34);
+  a23=(a02/a23);
+  a34=arg[23][1];
+  a24=(a24-a25);
+  a36=casadi_fmax(a24,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a08=(a34/a08);
+  a34=arg[23][2];
+  a29=(a27-a29);
+  a36=casadi_fmax(a29,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a17=(a34/a17);
+  a08=(a08+a17);
+  a08=(a02/a08);
+  a00=(a00<a02?a23:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a12;
+  res[3][0]=a19;
+  res[4][0]=a06;
+  a02=(a26||a28);
+  a06=(a30||a31);
+  a08=(a27<=a25);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a16);
+  a06=(a18<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a32<a33);
+  a06=(a24<a33);
+  a02=(a02||a06);
+  a06=(a29<a33);
+  a07=(a35<a33);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a00=(a13*a03);
+  a00=(-a00);
+  res[8][1]=a00;
+  a00=(a14*a03);
+  res[8][2]=a00;
+  a00=(a15*a03);
+  res[8][3]=a00;
+  a00=(a01*a22);
+  res[9][0]=a00;
+  a00=(a20*a22);
+  res[9][1]=a00;
+  a00=(a21*a22);
+  res[9][2]=a00;
+  return 0;
+}
+
+int chain_24_cylinder_06_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f7(arg, res, iw, w, mem);
+}
+
+int chain_24_cylinder_06_control_shared_trig_alloc_mem(void) {
+  return 0;
+}
+
+int chain_24_cylinder_06_control_shared_trig_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_24_cylinder_06_control_shared_trig_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_24_cylinder_06_control_shared_trig_checkout(void) {
+  return 0;
+}
+
+void chain_24_cylinder_06_control_shared_trig_release(int mem) {
+  (void)mem;
+}
+
+void chain_24_cylinder_06_control_shared_trig_incref(void) {
+}
+
+void chain_24_cylinder_06_control_shared_trig_decref(void) {
+}
+
+casadi_int chain_24_cylinder_06_control_shared_trig_n_in(void) { return 43;}
+
+casadi_int chain_24_cylinder_06_control_shared_trig_n_out(void) { return 10;}
+
+casadi_real chain_24_cylinder_06_control_shared_trig_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_06_control_shared_trig_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_06_control_shared_trig_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_06_control_shared_trig_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_06_control_shared_trig_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int chain_24_cylinder_06_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43;
+  if (sz_res) *sz_res = 10;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_24_cylinder_06_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 10*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_24_cylinder_07_control_shared_trig:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3]) */
+static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
+  a07=(a07*a08);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
+  a07=(a07*a08);
+  a07=(a12-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a15);
+  a12=arg[27][0];
+  a12=(a11*a12);
+  a13=(a04-a11);
+  a14=arg[27][1];
+  a14=(a13*a14);
+  a12=(a12-a14);
+  a14=(a06*a11);
+  a15=arg[27][2];
+  a15=(a14*a15);
+  a12=(a12+a15);
+  a15=(a06*a13);
+  a16=arg[27][3];
+  a16=(a15*a16);
+  a12=(a12+a16);
+  a05=(a05+a12);
+  a12=arg[10][0];
+  a12=(a05-a12);
+  a16=arg[37][0];
+  a12=(a12/a16);
+  a01=(a01*a12);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a12=arg[18][0];
+  a08=(a08/a12);
+  a16=arg[15][0];
+  a07=(a07-a16);
+  a16=arg[40][0];
+  a17=arg[20][0];
+  a18=(a17-a16);
+  a19=(a18<a07?a18:a07);
+  a19=(a07<a16?a16:a19);
+  a08=(a08+a19);
+  a20=(a03/a08);
+  a21=arg[32][1];
+  a21=(a20*a21);
+  a02=(a02+a21);
+  a21=arg[22][0];
+  a22=arg[19][0];
+  a21=(a21/a22);
+  a17=(a21+a17);
+  a17=(a17-a19);
+  a21=(a03/a17);
+  a23=arg[32][2];
+  a23=(a21*a23);
+  a02=(a02+a23);
+  a23=arg[24][0];
+  a24=arg[5][0];
+  a25=arg[8][0];
+  a26=(a24<a25);
+  a27=arg[7][0];
+  a28=(a27<a24);
+  a24=(a28?a27:a24);
+  a24=(a26?a25:a24);
+  a12=(a12*a24);
+  a29=arg[6][0];
+  a30=(a29<a25);
+  a31=(a27<a29);
+  a29=(a31?a27:a29);
+  a29=(a30?a25:a29);
+  a22=(a22*a29);
+  a12=(a12-a22);
+  a22=(a05-a12);
+  a23=(a23*a22);
+  a02=(a02+a23);
+  a23=arg[25][0];
+  a03=(a06-a03);
+  a23=(a23*a03);
+  a02=(a02+a23);
+  a23=arg[23][0];
+  a32=(a27-a24);
+  a33=arg[39][0];
+  a34=casadi_fmax(a32,a33);
+  a34=VDC_SQRT(a34);
+  a23=(a23*a34);
+  a23=(a23/a08);
+  a34=arg[23][3];
+  a35=(a29-a25);
+  a36=casadi_fmax(a35,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a34=(a34/a17);
+  a23=(a23+a34);
+  a23=(a02/a23);
+  a34=arg[23][1];
+  a24=(a24-a25);
+  a36=casadi_fmax(a24,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a08=(a34/a08);
+  a34=arg[23][2];
+  a29=(a27-a29);
+  a36=casadi_fmax(a29,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a17=(a34/a17);
+  a08=(a08+a17);
+  a08=(a02/a08);
+  a00=(a00<a02?a23:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a12;
+  res[3][0]=a19;
+  res[4][0]=a06;
+  a02=(a26||a28);
+  a06=(a30||a31);
+  a08=(a27<=a25);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a16);
+  a06=(a18<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a32<a33);
+  a06=(a24<a33);
+  a02=(a02||a06);
+  a06=(a29<a33);
+  a07=(a35<a33);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a00=(a13*a03);
+  a00=(-a00);
+  res[8][1]=a00;
+  a00=(a14*a03);
+  res[8][2]=a00;
+  a00=(a15*a03);
+  res[8][3]=a00;
+  a00=(a01*a22);
+  res[9][0]=a00;
+  a00=(a20*a22);
+  res[9][1]=a00;
+  a00=(a21*a22);
+  res[9][2]=a00;
+  return 0;
+}
+
+int chain_24_cylinder_07_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f8(arg, res, iw, w, mem);
+}
+
+int chain_24_cylinder_07_control_shared_trig_alloc_mem(void) {
+  return 0;
+}
+
+int chain_24_cylinder_07_control_shared_trig_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_24_cylinder_07_control_shared_trig_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_24_cylinder_07_control_shared_trig_checkout(void) {
+  return 0;
+}
+
+void chain_24_cylinder_07_control_shared_trig_release(int mem) {
+  (void)mem;
+}
+
+void chain_24_cylinder_07_control_shared_trig_incref(void) {
+}
+
+void chain_24_cylinder_07_control_shared_trig_decref(void) {
+}
+
+casadi_int chain_24_cylinder_07_control_shared_trig_n_in(void) { return 43;}
+
+casadi_int chain_24_cylinder_07_control_shared_trig_n_out(void) { return 10;}
+
+casadi_real chain_24_cylinder_07_control_shared_trig_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_07_control_shared_trig_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_07_control_shared_trig_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_07_control_shared_trig_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_07_control_shared_trig_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int chain_24_cylinder_07_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43;
+  if (sz_res) *sz_res = 10;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_24_cylinder_07_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 10*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_24_cylinder_08_control_shared_trig:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3]) */
+static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
+  a07=(a07*a08);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
+  a07=(a07*a08);
+  a07=(a12-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a15);
+  a12=arg[27][0];
+  a12=(a11*a12);
+  a13=(a04-a11);
+  a14=arg[27][1];
+  a14=(a13*a14);
+  a12=(a12-a14);
+  a14=(a06*a11);
+  a15=arg[27][2];
+  a15=(a14*a15);
+  a12=(a12+a15);
+  a15=(a06*a13);
+  a16=arg[27][3];
+  a16=(a15*a16);
+  a12=(a12+a16);
+  a05=(a05+a12);
+  a12=arg[10][0];
+  a12=(a05-a12);
+  a16=arg[37][0];
+  a12=(a12/a16);
+  a01=(a01*a12);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a12=arg[18][0];
+  a08=(a08/a12);
+  a16=arg[15][0];
+  a07=(a07-a16);
+  a16=arg[40][0];
+  a17=arg[20][0];
+  a18=(a17-a16);
+  a19=(a18<a07?a18:a07);
+  a19=(a07<a16?a16:a19);
+  a08=(a08+a19);
+  a20=(a03/a08);
+  a21=arg[32][1];
+  a21=(a20*a21);
+  a02=(a02+a21);
+  a21=arg[22][0];
+  a22=arg[19][0];
+  a21=(a21/a22);
+  a17=(a21+a17);
+  a17=(a17-a19);
+  a21=(a03/a17);
+  a23=arg[32][2];
+  a23=(a21*a23);
+  a02=(a02+a23);
+  a23=arg[24][0];
+  a24=arg[5][0];
+  a25=arg[8][0];
+  a26=(a24<a25);
+  a27=arg[7][0];
+  a28=(a27<a24);
+  a24=(a28?a27:a24);
+  a24=(a26?a25:a24);
+  a12=(a12*a24);
+  a29=arg[6][0];
+  a30=(a29<a25);
+  a31=(a27<a29);
+  a29=(a31?a27:a29);
+  a29=(a30?a25:a29);
+  a22=(a22*a29);
+  a12=(a12-a22);
+  a22=(a05-a12);
+  a23=(a23*a22);
+  a02=(a02+a23);
+  a23=arg[25][0];
+  a03=(a06-a03);
+  a23=(a23*a03);
+  a02=(a02+a23);
+  a23=arg[23][0];
+  a32=(a27-a24);
+  a33=arg[39][0];
+  a34=casadi_fmax(a32,a33);
+  a34=VDC_SQRT(a34);
+  a23=(a23*a34);
+  a23=(a23/a08);
+  a34=arg[23][3];
+  a35=(a29-a25);
+  a36=casadi_fmax(a35,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a34=(a34/a17);
+  a23=(a23+a34);
+  a23=(a02/a23);
+  a34=arg[23][1];
+  a24=(a24-a25);
+  a36=casadi_fmax(a24,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a08=(a34/a08);
+  a34=arg[23][2];
+  a29=(a27-a29);
+  a36=casadi_fmax(a29,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a17=(a34/a17);
+  a08=(a08+a17);
+  a08=(a02/a08);
+  a00=(a00<a02?a23:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a12;
+  res[3][0]=a19;
+  res[4][0]=a06;
+  a02=(a26||a28);
+  a06=(a30||a31);
+  a08=(a27<=a25);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a16);
+  a06=(a18<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a32<a33);
+  a06=(a24<a33);
+  a02=(a02||a06);
+  a06=(a29<a33);
+  a07=(a35<a33);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a00=(a13*a03);
+  a00=(-a00);
+  res[8][1]=a00;
+  a00=(a14*a03);
+  res[8][2]=a00;
+  a00=(a15*a03);
+  res[8][3]=a00;
+  a00=(a01*a22);
+  res[9][0]=a00;
+  a00=(a20*a22);
+  res[9][1]=a00;
+  a00=(a21*a22);
+  res[9][2]=a00;
+  return 0;
+}
+
+int chain_24_cylinder_08_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f9(arg, res, iw, w, mem);
+}
+
+int chain_24_cylinder_08_control_shared_trig_alloc_mem(void) {
+  return 0;
+}
+
+int chain_24_cylinder_08_control_shared_trig_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_24_cylinder_08_control_shared_trig_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_24_cylinder_08_control_shared_trig_checkout(void) {
+  return 0;
+}
+
+void chain_24_cylinder_08_control_shared_trig_release(int mem) {
+  (void)mem;
+}
+
+void chain_24_cylinder_08_control_shared_trig_incref(void) {
+}
+
+void chain_24_cylinder_08_control_shared_trig_decref(void) {
+}
+
+casadi_int chain_24_cylinder_08_control_shared_trig_n_in(void) { return 43;}
+
+casadi_int chain_24_cylinder_08_control_shared_trig_n_out(void) { return 10;}
+
+casadi_real chain_24_cylinder_08_control_shared_trig_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_08_control_shared_trig_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_08_control_shared_trig_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_08_control_shared_trig_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_08_control_shared_trig_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int chain_24_cylinder_08_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43;
+  if (sz_res) *sz_res = 10;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_24_cylinder_08_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 10*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_24_cylinder_09_control_shared_trig:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3]) */
+static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
+  a07=(a07*a08);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
+  a07=(a07*a08);
+  a07=(a12-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a15);
+  a12=arg[27][0];
+  a12=(a11*a12);
+  a13=(a04-a11);
+  a14=arg[27][1];
+  a14=(a13*a14);
+  a12=(a12-a14);
+  a14=(a06*a11);
+  a15=arg[27][2];
+  a15=(a14*a15);
+  a12=(a12+a15);
+  a15=(a06*a13);
+  a16=arg[27][3];
+  a16=(a15*a16);
+  a12=(a12+a16);
+  a05=(a05+a12);
+  a12=arg[10][0];
+  a12=(a05-a12);
+  a16=arg[37][0];
+  a12=(a12/a16);
+  a01=(a01*a12);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a12=arg[18][0];
+  a08=(a08/a12);
+  a16=arg[15][0];
+  a07=(a07-a16);
+  a16=arg[40][0];
+  a17=arg[20][0];
+  a18=(a17-a16);
+  a19=(a18<a07?a18:a07);
+  a19=(a07<a16?a16:a19);
+  a08=(a08+a19);
+  a20=(a03/a08);
+  a21=arg[32][1];
+  a21=(a20*a21);
+  a02=(a02+a21);
+  a21=arg[22][0];
+  a22=arg[19][0];
+  a21=(a21/a22);
+  a17=(a21+a17);
+  a17=(a17-a19);
+  a21=(a03/a17);
+  a23=arg[32][2];
+  a23=(a21*a23);
+  a02=(a02+a23);
+  a23=arg[24][0];
+  a24=arg[5][0];
+  a25=arg[8][0];
+  a26=(a24<a25);
+  a27=arg[7][0];
+  a28=(a27<a24);
+  a24=(a28?a27:a24);
+  a24=(a26?a25:a24);
+  a12=(a12*a24);
+  a29=arg[6][0];
+  a30=(a29<a25);
+  a31=(a27<a29);
+  a29=(a31?a27:a29);
+  a29=(a30?a25:a29);
+  a22=(a22*a29);
+  a12=(a12-a22);
+  a22=(a05-a12);
+  a23=(a23*a22);
+  a02=(a02+a23);
+  a23=arg[25][0];
+  a03=(a06-a03);
+  a23=(a23*a03);
+  a02=(a02+a23);
+  a23=arg[23][0];
+  a32=(a27-a24);
+  a33=arg[39][0];
+  a34=casadi_fmax(a32,a33);
+  a34=VDC_SQRT(a34);
+  a23=(a23*a34);
+  a23=(a23/a08);
+  a34=arg[23][3];
+  a35=(a29-a25);
+  a36=casadi_fmax(a35,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a34=(a34/a17);
+  a23=(a23+a34);
+  a23=(a02/a23);
+  a34=arg[23][1];
+  a24=(a24-a25);
+  a36=casadi_fmax(a24,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a08=(a34/a08);
+  a34=arg[23][2];
+  a29=(a27-a29);
+  a36=casadi_fmax(a29,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a17=(a34/a17);
+  a08=(a08+a17);
+  a08=(a02/a08);
+  a00=(a00<a02?a23:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a12;
+  res[3][0]=a19;
+  res[4][0]=a06;
+  a02=(a26||a28);
+  a06=(a30||a31);
+  a08=(a27<=a25);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a16);
+  a06=(a18<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a32<a33);
+  a06=(a24<a33);
+  a02=(a02||a06);
+  a06=(a29<a33);
+  a07=(a35<a33);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a00=(a13*a03);
+  a00=(-a00);
+  res[8][1]=a00;
+  a00=(a14*a03);
+  res[8][2]=a00;
+  a00=(a15*a03);
+  res[8][3]=a00;
+  a00=(a01*a22);
+  res[9][0]=a00;
+  a00=(a20*a22);
+  res[9][1]=a00;
+  a00=(a21*a22);
+  res[9][2]=a00;
+  return 0;
+}
+
+int chain_24_cylinder_09_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f10(arg, res, iw, w, mem);
+}
+
+int chain_24_cylinder_09_control_shared_trig_alloc_mem(void) {
+  return 0;
+}
+
+int chain_24_cylinder_09_control_shared_trig_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_24_cylinder_09_control_shared_trig_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_24_cylinder_09_control_shared_trig_checkout(void) {
+  return 0;
+}
+
+void chain_24_cylinder_09_control_shared_trig_release(int mem) {
+  (void)mem;
+}
+
+void chain_24_cylinder_09_control_shared_trig_incref(void) {
+}
+
+void chain_24_cylinder_09_control_shared_trig_decref(void) {
+}
+
+casadi_int chain_24_cylinder_09_control_shared_trig_n_in(void) { return 43;}
+
+casadi_int chain_24_cylinder_09_control_shared_trig_n_out(void) { return 10;}
+
+casadi_real chain_24_cylinder_09_control_shared_trig_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_09_control_shared_trig_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_09_control_shared_trig_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_09_control_shared_trig_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_09_control_shared_trig_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int chain_24_cylinder_09_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43;
+  if (sz_res) *sz_res = 10;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_24_cylinder_09_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 10*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_24_cylinder_10_control_shared_trig:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3]) */
+static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
+  a07=(a07*a08);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
+  a07=(a07*a08);
+  a07=(a12-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a15);
+  a12=arg[27][0];
+  a12=(a11*a12);
+  a13=(a04-a11);
+  a14=arg[27][1];
+  a14=(a13*a14);
+  a12=(a12-a14);
+  a14=(a06*a11);
+  a15=arg[27][2];
+  a15=(a14*a15);
+  a12=(a12+a15);
+  a15=(a06*a13);
+  a16=arg[27][3];
+  a16=(a15*a16);
+  a12=(a12+a16);
+  a05=(a05+a12);
+  a12=arg[10][0];
+  a12=(a05-a12);
+  a16=arg[37][0];
+  a12=(a12/a16);
+  a01=(a01*a12);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a12=arg[18][0];
+  a08=(a08/a12);
+  a16=arg[15][0];
+  a07=(a07-a16);
+  a16=arg[40][0];
+  a17=arg[20][0];
+  a18=(a17-a16);
+  a19=(a18<a07?a18:a07);
+  a19=(a07<a16?a16:a19);
+  a08=(a08+a19);
+  a20=(a03/a08);
+  a21=arg[32][1];
+  a21=(a20*a21);
+  a02=(a02+a21);
+  a21=arg[22][0];
+  a22=arg[19][0];
+  a21=(a21/a22);
+  a17=(a21+a17);
+  a17=(a17-a19);
+  a21=(a03/a17);
+  a23=arg[32][2];
+  a23=(a21*a23);
+  a02=(a02+a23);
+  a23=arg[24][0];
+  a24=arg[5][0];
+  a25=arg[8][0];
+  a26=(a24<a25);
+  a27=arg[7][0];
+  a28=(a27<a24);
+  a24=(a28?a27:a24);
+  a24=(a26?a25:a24);
+  a12=(a12*a24);
+  a29=arg[6][0];
+  a30=(a29<a25);
+  a31=(a27<a29);
+  a29=(a31?a27:a29);
+  a29=(a30?a25:a29);
+  a22=(a22*a29);
+  a12=(a12-a22);
+  a22=(a05-a12);
+  a23=(a23*a22);
+  a02=(a02+a23);
+  a23=arg[25][0];
+  a03=(a06-a03);
+  a23=(a23*a03);
+  a02=(a02+a23);
+  a23=arg[23][0];
+  a32=(a27-a24);
+  a33=arg[39][0];
+  a34=casadi_fmax(a32,a33);
+  a34=VDC_SQRT(a34);
+  a23=(a23*a34);
+  a23=(a23/a08);
+  a34=arg[23][3];
+  a35=(a29-a25);
+  a36=casadi_fmax(a35,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a34=(a34/a17);
+  a23=(a23+a34);
+  a23=(a02/a23);
+  a34=arg[23][1];
+  a24=(a24-a25);
+  a36=casadi_fmax(a24,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a08=(a34/a08);
+  a34=arg[23][2];
+  a29=(a27-a29);
+  a36=casadi_fmax(a29,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a17=(a34/a17);
+  a08=(a08+a17);
+  a08=(a02/a08);
+  a00=(a00<a02?a23:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a12;
+  res[3][0]=a19;
+  res[4][0]=a06;
+  a02=(a26||a28);
+  a06=(a30||a31);
+  a08=(a27<=a25);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a16);
+  a06=(a18<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a32<a33);
+  a06=(a24<a33);
+  a02=(a02||a06);
+  a06=(a29<a33);
+  a07=(a35<a33);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a00=(a13*a03);
+  a00=(-a00);
+  res[8][1]=a00;
+  a00=(a14*a03);
+  res[8][2]=a00;
+  a00=(a15*a03);
+  res[8][3]=a00;
+  a00=(a01*a22);
+  res[9][0]=a00;
+  a00=(a20*a22);
+  res[9][1]=a00;
+  a00=(a21*a22);
+  res[9][2]=a00;
+  return 0;
+}
+
+int chain_24_cylinder_10_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f11(arg, res, iw, w, mem);
+}
+
+int chain_24_cylinder_10_control_shared_trig_alloc_mem(void) {
+  return 0;
+}
+
+int chain_24_cylinder_10_control_shared_trig_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_24_cylinder_10_control_shared_trig_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_24_cylinder_10_control_shared_trig_checkout(void) {
+  return 0;
+}
+
+void chain_24_cylinder_10_control_shared_trig_release(int mem) {
+  (void)mem;
+}
+
+void chain_24_cylinder_10_control_shared_trig_incref(void) {
+}
+
+void chain_24_cylinder_10_control_shared_trig_decref(void) {
+}
+
+casadi_int chain_24_cylinder_10_control_shared_trig_n_in(void) { return 43;}
+
+casadi_int chain_24_cylinder_10_control_shared_trig_n_out(void) { return 10;}
+
+casadi_real chain_24_cylinder_10_control_shared_trig_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_10_control_shared_trig_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_10_control_shared_trig_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_10_control_shared_trig_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_10_control_shared_trig_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int chain_24_cylinder_10_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43;
+  if (sz_res) *sz_res = 10;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_24_cylinder_10_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 10*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_24_cylinder_11_control_shared_trig:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3]) */
+static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
+  a07=(a07*a08);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
+  a07=(a07*a08);
+  a07=(a12-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a15);
+  a12=arg[27][0];
+  a12=(a11*a12);
+  a13=(a04-a11);
+  a14=arg[27][1];
+  a14=(a13*a14);
+  a12=(a12-a14);
+  a14=(a06*a11);
+  a15=arg[27][2];
+  a15=(a14*a15);
+  a12=(a12+a15);
+  a15=(a06*a13);
+  a16=arg[27][3];
+  a16=(a15*a16);
+  a12=(a12+a16);
+  a05=(a05+a12);
+  a12=arg[10][0];
+  a12=(a05-a12);
+  a16=arg[37][0];
+  a12=(a12/a16);
+  a01=(a01*a12);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a12=arg[18][0];
+  a08=(a08/a12);
+  a16=arg[15][0];
+  a07=(a07-a16);
+  a16=arg[40][0];
+  a17=arg[20][0];
+  a18=(a17-a16);
+  a19=(a18<a07?a18:a07);
+  a19=(a07<a16?a16:a19);
+  a08=(a08+a19);
+  a20=(a03/a08);
+  a21=arg[32][1];
+  a21=(a20*a21);
+  a02=(a02+a21);
+  a21=arg[22][0];
+  a22=arg[19][0];
+  a21=(a21/a22);
+  a17=(a21+a17);
+  a17=(a17-a19);
+  a21=(a03/a17);
+  a23=arg[32][2];
+  a23=(a21*a23);
+  a02=(a02+a23);
+  a23=arg[24][0];
+  a24=arg[5][0];
+  a25=arg[8][0];
+  a26=(a24<a25);
+  a27=arg[7][0];
+  a28=(a27<a24);
+  a24=(a28?a27:a24);
+  a24=(a26?a25:a24);
+  a12=(a12*a24);
+  a29=arg[6][0];
+  a30=(a29<a25);
+  a31=(a27<a29);
+  a29=(a31?a27:a29);
+  a29=(a30?a25:a29);
+  a22=(a22*a29);
+  a12=(a12-a22);
+  a22=(a05-a12);
+  a23=(a23*a22);
+  a02=(a02+a23);
+  a23=arg[25][0];
+  a03=(a06-a03);
+  a23=(a23*a03);
+  a02=(a02+a23);
+  a23=arg[23][0];
+  a32=(a27-a24);
+  a33=arg[39][0];
+  a34=casadi_fmax(a32,a33);
+  a34=VDC_SQRT(a34);
+  a23=(a23*a34);
+  a23=(a23/a08);
+  a34=arg[23][3];
+  a35=(a29-a25);
+  a36=casadi_fmax(a35,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a34=(a34/a17);
+  a23=(a23+a34);
+  a23=(a02/a23);
+  a34=arg[23][1];
+  a24=(a24-a25);
+  a36=casadi_fmax(a24,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a08=(a34/a08);
+  a34=arg[23][2];
+  a29=(a27-a29);
+  a36=casadi_fmax(a29,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a17=(a34/a17);
+  a08=(a08+a17);
+  a08=(a02/a08);
+  a00=(a00<a02?a23:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a12;
+  res[3][0]=a19;
+  res[4][0]=a06;
+  a02=(a26||a28);
+  a06=(a30||a31);
+  a08=(a27<=a25);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a16);
+  a06=(a18<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a32<a33);
+  a06=(a24<a33);
+  a02=(a02||a06);
+  a06=(a29<a33);
+  a07=(a35<a33);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a00=(a13*a03);
+  a00=(-a00);
+  res[8][1]=a00;
+  a00=(a14*a03);
+  res[8][2]=a00;
+  a00=(a15*a03);
+  res[8][3]=a00;
+  a00=(a01*a22);
+  res[9][0]=a00;
+  a00=(a20*a22);
+  res[9][1]=a00;
+  a00=(a21*a22);
+  res[9][2]=a00;
+  return 0;
+}
+
+int chain_24_cylinder_11_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f12(arg, res, iw, w, mem);
+}
+
+int chain_24_cylinder_11_control_shared_trig_alloc_mem(void) {
+  return 0;
+}
+
+int chain_24_cylinder_11_control_shared_trig_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_24_cylinder_11_control_shared_trig_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_24_cylinder_11_control_shared_trig_checkout(void) {
+  return 0;
+}
+
+void chain_24_cylinder_11_control_shared_trig_release(int mem) {
+  (void)mem;
+}
+
+void chain_24_cylinder_11_control_shared_trig_incref(void) {
+}
+
+void chain_24_cylinder_11_control_shared_trig_decref(void) {
+}
+
+casadi_int chain_24_cylinder_11_control_shared_trig_n_in(void) { return 43;}
+
+casadi_int chain_24_cylinder_11_control_shared_trig_n_out(void) { return 10;}
+
+casadi_real chain_24_cylinder_11_control_shared_trig_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_11_control_shared_trig_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_11_control_shared_trig_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_11_control_shared_trig_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_11_control_shared_trig_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int chain_24_cylinder_11_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43;
+  if (sz_res) *sz_res = 10;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_24_cylinder_11_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 10*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_24_cylinder_12_control_shared_trig:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3]) */
+static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
+  a07=(a07*a08);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
+  a07=(a07*a08);
+  a07=(a12-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a15);
+  a12=arg[27][0];
+  a12=(a11*a12);
+  a13=(a04-a11);
+  a14=arg[27][1];
+  a14=(a13*a14);
+  a12=(a12-a14);
+  a14=(a06*a11);
+  a15=arg[27][2];
+  a15=(a14*a15);
+  a12=(a12+a15);
+  a15=(a06*a13);
+  a16=arg[27][3];
+  a16=(a15*a16);
+  a12=(a12+a16);
+  a05=(a05+a12);
+  a12=arg[10][0];
+  a12=(a05-a12);
+  a16=arg[37][0];
+  a12=(a12/a16);
+  a01=(a01*a12);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a12=arg[18][0];
+  a08=(a08/a12);
+  a16=arg[15][0];
+  a07=(a07-a16);
+  a16=arg[40][0];
+  a17=arg[20][0];
+  a18=(a17-a16);
+  a19=(a18<a07?a18:a07);
+  a19=(a07<a16?a16:a19);
+  a08=(a08+a19);
+  a20=(a03/a08);
+  a21=arg[32][1];
+  a21=(a20*a21);
+  a02=(a02+a21);
+  a21=arg[22][0];
+  a22=arg[19][0];
+  a21=(a21/a22);
+  a17=(a21+a17);
+  a17=(a17-a19);
+  a21=(a03/a17);
+  a23=arg[32][2];
+  a23=(a21*a23);
+  a02=(a02+a23);
+  a23=arg[24][0];
+  a24=arg[5][0];
+  a25=arg[8][0];
+  a26=(a24<a25);
+  a27=arg[7][0];
+  a28=(a27<a24);
+  a24=(a28?a27:a24);
+  a24=(a26?a25:a24);
+  a12=(a12*a24);
+  a29=arg[6][0];
+  a30=(a29<a25);
+  a31=(a27<a29);
+  a29=(a31?a27:a29);
+  a29=(a30?a25:a29);
+  a22=(a22*a29);
+  a12=(a12-a22);
+  a22=(a05-a12);
+  a23=(a23*a22);
+  a02=(a02+a23);
+  a23=arg[25][0];
+  a03=(a06-a03);
+  a23=(a23*a03);
+  a02=(a02+a23);
+  a23=arg[23][0];
+  a32=(a27-a24);
+  a33=arg[39][0];
+  a34=casadi_fmax(a32,a33);
+  a34=VDC_SQRT(a34);
+  a23=(a23*a34);
+  a23=(a23/a08);
+  a34=arg[23][3];
+  a35=(a29-a25);
+  a36=casadi_fmax(a35,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a34=(a34/a17);
+  a23=(a23+a34);
+  a23=(a02/a23);
+  a34=arg[23][1];
+  a24=(a24-a25);
+  a36=casadi_fmax(a24,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a08=(a34/a08);
+  a34=arg[23][2];
+  a29=(a27-a29);
+  a36=casadi_fmax(a29,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a17=(a34/a17);
+  a08=(a08+a17);
+  a08=(a02/a08);
+  a00=(a00<a02?a23:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a12;
+  res[3][0]=a19;
+  res[4][0]=a06;
+  a02=(a26||a28);
+  a06=(a30||a31);
+  a08=(a27<=a25);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a16);
+  a06=(a18<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a32<a33);
+  a06=(a24<a33);
+  a02=(a02||a06);
+  a06=(a29<a33);
+  a07=(a35<a33);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a00=(a13*a03);
+  a00=(-a00);
+  res[8][1]=a00;
+  a00=(a14*a03);
+  res[8][2]=a00;
+  a00=(a15*a03);
+  res[8][3]=a00;
+  a00=(a01*a22);
+  res[9][0]=a00;
+  a00=(a20*a22);
+  res[9][1]=a00;
+  a00=(a21*a22);
+  res[9][2]=a00;
+  return 0;
+}
+
+int chain_24_cylinder_12_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f13(arg, res, iw, w, mem);
+}
+
+int chain_24_cylinder_12_control_shared_trig_alloc_mem(void) {
+  return 0;
+}
+
+int chain_24_cylinder_12_control_shared_trig_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_24_cylinder_12_control_shared_trig_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_24_cylinder_12_control_shared_trig_checkout(void) {
+  return 0;
+}
+
+void chain_24_cylinder_12_control_shared_trig_release(int mem) {
+  (void)mem;
+}
+
+void chain_24_cylinder_12_control_shared_trig_incref(void) {
+}
+
+void chain_24_cylinder_12_control_shared_trig_decref(void) {
+}
+
+casadi_int chain_24_cylinder_12_control_shared_trig_n_in(void) { return 43;}
+
+casadi_int chain_24_cylinder_12_control_shared_trig_n_out(void) { return 10;}
+
+casadi_real chain_24_cylinder_12_control_shared_trig_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_12_control_shared_trig_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_12_control_shared_trig_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_12_control_shared_trig_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_12_control_shared_trig_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int chain_24_cylinder_12_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43;
+  if (sz_res) *sz_res = 10;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_24_cylinder_12_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 10*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_24_cylinder_13_control_shared_trig:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3]) */
+static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
+  a07=(a07*a08);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
+  a07=(a07*a08);
+  a07=(a12-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a15);
+  a12=arg[27][0];
+  a12=(a11*a12);
+  a13=(a04-a11);
+  a14=arg[27][1];
+  a14=(a13*a14);
+  a12=(a12-a14);
+  a14=(a06*a11);
+  a15=arg[27][2];
+  a15=(a14*a15);
+  a12=(a12+a15);
+  a15=(a06*a13);
+  a16=arg[27][3];
+  a16=(a15*a16);
+  a12=(a12+a16);
+  a05=(a05+a12);
+  a12=arg[10][0];
+  a12=(a05-a12);
+  a16=arg[37][0];
+  a12=(a12/a16);
+  a01=(a01*a12);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a12=arg[18][0];
+  a08=(a08/a12);
+  a16=arg[15][0];
+  a07=(a07-a16);
+  a16=arg[40][0];
+  a17=arg[20][0];
+  a18=(a17-a16);
+  a19=(a18<a07?a18:a07);
+  a19=(a07<a16?a16:a19);
+  a08=(a08+a19);
+  a20=(a03/a08);
+  a21=arg[32][1];
+  a21=(a20*a21);
+  a02=(a02+a21);
+  a21=arg[22][0];
+  a22=arg[19][0];
+  a21=(a21/a22);
+  a17=(a21+a17);
+  a17=(a17-a19);
+  a21=(a03/a17);
+  a23=arg[32][2];
+  a23=(a21*a23);
+  a02=(a02+a23);
+  a23=arg[24][0];
+  a24=arg[5][0];
+  a25=arg[8][0];
+  a26=(a24<a25);
+  a27=arg[7][0];
+  a28=(a27<a24);
+  a24=(a28?a27:a24);
+  a24=(a26?a25:a24);
+  a12=(a12*a24);
+  a29=arg[6][0];
+  a30=(a29<a25);
+  a31=(a27<a29);
+  a29=(a31?a27:a29);
+  a29=(a30?a25:a29);
+  a22=(a22*a29);
+  a12=(a12-a22);
+  a22=(a05-a12);
+  a23=(a23*a22);
+  a02=(a02+a23);
+  a23=arg[25][0];
+  a03=(a06-a03);
+  a23=(a23*a03);
+  a02=(a02+a23);
+  a23=arg[23][0];
+  a32=(a27-a24);
+  a33=arg[39][0];
+  a34=casadi_fmax(a32,a33);
+  a34=VDC_SQRT(a34);
+  a23=(a23*a34);
+  a23=(a23/a08);
+  a34=arg[23][3];
+  a35=(a29-a25);
+  a36=casadi_fmax(a35,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a34=(a34/a17);
+  a23=(a23+a34);
+  a23=(a02/a23);
+  a34=arg[23][1];
+  a24=(a24-a25);
+  a36=casadi_fmax(a24,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a08=(a34/a08);
+  a34=arg[23][2];
+  a29=(a27-a29);
+  a36=casadi_fmax(a29,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a17=(a34/a17);
+  a08=(a08+a17);
+  a08=(a02/a08);
+  a00=(a00<a02?a23:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a12;
+  res[3][0]=a19;
+  res[4][0]=a06;
+  a02=(a26||a28);
+  a06=(a30||a31);
+  a08=(a27<=a25);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a16);
+  a06=(a18<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a32<a33);
+  a06=(a24<a33);
+  a02=(a02||a06);
+  a06=(a29<a33);
+  a07=(a35<a33);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a00=(a13*a03);
+  a00=(-a00);
+  res[8][1]=a00;
+  a00=(a14*a03);
+  res[8][2]=a00;
+  a00=(a15*a03);
+  res[8][3]=a00;
+  a00=(a01*a22);
+  res[9][0]=a00;
+  a00=(a20*a22);
+  res[9][1]=a00;
+  a00=(a21*a22);
+  res[9][2]=a00;
+  return 0;
+}
+
+int chain_24_cylinder_13_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f14(arg, res, iw, w, mem);
+}
+
+int chain_24_cylinder_13_control_shared_trig_alloc_mem(void) {
+  return 0;
+}
+
+int chain_24_cylinder_13_control_shared_trig_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_24_cylinder_13_control_shared_trig_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_24_cylinder_13_control_shared_trig_checkout(void) {
+  return 0;
+}
+
+void chain_24_cylinder_13_control_shared_trig_release(int mem) {
+  (void)mem;
+}
+
+void chain_24_cylinder_13_control_shared_trig_incref(void) {
+}
+
+void chain_24_cylinder_13_control_shared_trig_decref(void) {
+}
+
+casadi_int chain_24_cylinder_13_control_shared_trig_n_in(void) { return 43;}
+
+casadi_int chain_24_cylinder_13_control_shared_trig_n_out(void) { return 10;}
+
+casadi_real chain_24_cylinder_13_control_shared_trig_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_13_control_shared_trig_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_13_control_shared_trig_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_13_control_shared_trig_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_13_control_shared_trig_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int chain_24_cylinder_13_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43;
+  if (sz_res) *sz_res = 10;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_24_cylinder_13_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 10*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_24_cylinder_14_control_shared_trig:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3]) */
+static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
+  a07=(a07*a08);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
+  a07=(a07*a08);
+  a07=(a12-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a15);
+  a12=arg[27][0];
+  a12=(a11*a12);
+  a13=(a04-a11);
+  a14=arg[27][1];
+  a14=(a13*a14);
+  a12=(a12-a14);
+  a14=(a06*a11);
+  a15=arg[27][2];
+  a15=(a14*a15);
+  a12=(a12+a15);
+  a15=(a06*a13);
+  a16=arg[27][3];
+  a16=(a15*a16);
+  a12=(a12+a16);
+  a05=(a05+a12);
+  a12=arg[10][0];
+  a12=(a05-a12);
+  a16=arg[37][0];
+  a12=(a12/a16);
+  a01=(a01*a12);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a12=arg[18][0];
+  a08=(a08/a12);
+  a16=arg[15][0];
+  a07=(a07-a16);
+  a16=arg[40][0];
+  a17=arg[20][0];
+  a18=(a17-a16);
+  a19=(a18<a07?a18:a07);
+  a19=(a07<a16?a16:a19);
+  a08=(a08+a19);
+  a20=(a03/a08);
+  a21=arg[32][1];
+  a21=(a20*a21);
+  a02=(a02+a21);
+  a21=arg[22][0];
+  a22=arg[19][0];
+  a21=(a21/a22);
+  a17=(a21+a17);
+  a17=(a17-a19);
+  a21=(a03/a17);
+  a23=arg[32][2];
+  a23=(a21*a23);
+  a02=(a02+a23);
+  a23=arg[24][0];
+  a24=arg[5][0];
+  a25=arg[8][0];
+  a26=(a24<a25);
+  a27=arg[7][0];
+  a28=(a27<a24);
+  a24=(a28?a27:a24);
+  a24=(a26?a25:a24);
+  a12=(a12*a24);
+  a29=arg[6][0];
+  a30=(a29<a25);
+  a31=(a27<a29);
+  a29=(a31?a27:a29);
+  a29=(a30?a25:a29);
+  a22=(a22*a29);
+  a12=(a12-a22);
+  a22=(a05-a12);
+  a23=(a23*a22);
+  a02=(a02+a23);
+  a23=arg[25][0];
+  a03=(a06-a03);
+  a23=(a23*a03);
+  a02=(a02+a23);
+  a23=arg[23][0];
+  a32=(a27-a24);
+  a33=arg[39][0];
+  a34=casadi_fmax(a32,a33);
+  a34=VDC_SQRT(a34);
+  a23=(a23*a34);
+  a23=(a23/a08);
+  a34=arg[23][3];
+  a35=(a29-a25);
+  a36=casadi_fmax(a35,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a34=(a34/a17);
+  a23=(a23+a34);
+  a23=(a02/a23);
+  a34=arg[23][1];
+  a24=(a24-a25);
+  a36=casadi_fmax(a24,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a08=(a34/a08);
+  a34=arg[23][2];
+  a29=(a27-a29);
+  a36=casadi_fmax(a29,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a17=(a34/a17);
+  a08=(a08+a17);
+  a08=(a02/a08);
+  a00=(a00<a02?a23:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a12;
+  res[3][0]=a19;
+  res[4][0]=a06;
+  a02=(a26||a28);
+  a06=(a30||a31);
+  a08=(a27<=a25);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a16);
+  a06=(a18<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a32<a33);
+  a06=(a24<a33);
+  a02=(a02||a06);
+  a06=(a29<a33);
+  a07=(a35<a33);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a00=(a13*a03);
+  a00=(-a00);
+  res[8][1]=a00;
+  a00=(a14*a03);
+  res[8][2]=a00;
+  a00=(a15*a03);
+  res[8][3]=a00;
+  a00=(a01*a22);
+  res[9][0]=a00;
+  a00=(a20*a22);
+  res[9][1]=a00;
+  a00=(a21*a22);
+  res[9][2]=a00;
+  return 0;
+}
+
+int chain_24_cylinder_14_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f15(arg, res, iw, w, mem);
+}
+
+int chain_24_cylinder_14_control_shared_trig_alloc_mem(void) {
+  return 0;
+}
+
+int chain_24_cylinder_14_control_shared_trig_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_24_cylinder_14_control_shared_trig_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_24_cylinder_14_control_shared_trig_checkout(void) {
+  return 0;
+}
+
+void chain_24_cylinder_14_control_shared_trig_release(int mem) {
+  (void)mem;
+}
+
+void chain_24_cylinder_14_control_shared_trig_incref(void) {
+}
+
+void chain_24_cylinder_14_control_shared_trig_decref(void) {
+}
+
+casadi_int chain_24_cylinder_14_control_shared_trig_n_in(void) { return 43;}
+
+casadi_int chain_24_cylinder_14_control_shared_trig_n_out(void) { return 10;}
+
+casadi_real chain_24_cylinder_14_control_shared_trig_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_14_control_shared_trig_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_14_control_shared_trig_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_14_control_shared_trig_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_14_control_shared_trig_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int chain_24_cylinder_14_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43;
+  if (sz_res) *sz_res = 10;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_24_cylinder_14_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 10*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_24_cylinder_15_control_shared_trig:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3]) */
+static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
+  a07=(a07*a08);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
+  a07=(a07*a08);
+  a07=(a12-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a15);
+  a12=arg[27][0];
+  a12=(a11*a12);
+  a13=(a04-a11);
+  a14=arg[27][1];
+  a14=(a13*a14);
+  a12=(a12-a14);
+  a14=(a06*a11);
+  a15=arg[27][2];
+  a15=(a14*a15);
+  a12=(a12+a15);
+  a15=(a06*a13);
+  a16=arg[27][3];
+  a16=(a15*a16);
+  a12=(a12+a16);
+  a05=(a05+a12);
+  a12=arg[10][0];
+  a12=(a05-a12);
+  a16=arg[37][0];
+  a12=(a12/a16);
+  a01=(a01*a12);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a12=arg[18][0];
+  a08=(a08/a12);
+  a16=arg[15][0];
+  a07=(a07-a16);
+  a16=arg[40][0];
+  a17=arg[20][0];
+  a18=(a17-a16);
+  a19=(a18<a07?a18:a07);
+  a19=(a07<a16?a16:a19);
+  a08=(a08+a19);
+  a20=(a03/a08);
+  a21=arg[32][1];
+  a21=(a20*a21);
+  a02=(a02+a21);
+  a21=arg[22][0];
+  a22=arg[19][0];
+  a21=(a21/a22);
+  a17=(a21+a17);
+  a17=(a17-a19);
+  a21=(a03/a17);
+  a23=arg[32][2];
+  a23=(a21*a23);
+  a02=(a02+a23);
+  a23=arg[24][0];
+  a24=arg[5][0];
+  a25=arg[8][0];
+  a26=(a24<a25);
+  a27=arg[7][0];
+  a28=(a27<a24);
+  a24=(a28?a27:a24);
+  a24=(a26?a25:a24);
+  a12=(a12*a24);
+  a29=arg[6][0];
+  a30=(a29<a25);
+  a31=(a27<a29);
+  a29=(a31?a27:a29);
+  a29=(a30?a25:a29);
+  a22=(a22*a29);
+  a12=(a12-a22);
+  a22=(a05-a12);
+  a23=(a23*a22);
+  a02=(a02+a23);
+  a23=arg[25][0];
+  a03=(a06-a03);
+  a23=(a23*a03);
+  a02=(a02+a23);
+  a23=arg[23][0];
+  a32=(a27-a24);
+  a33=arg[39][0];
+  a34=casadi_fmax(a32,a33);
+  a34=VDC_SQRT(a34);
+  a23=(a23*a34);
+  a23=(a23/a08);
+  a34=arg[23][3];
+  a35=(a29-a25);
+  a36=casadi_fmax(a35,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a34=(a34/a17);
+  a23=(a23+a34);
+  a23=(a02/a23);
+  a34=arg[23][1];
+  a24=(a24-a25);
+  a36=casadi_fmax(a24,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a08=(a34/a08);
+  a34=arg[23][2];
+  a29=(a27-a29);
+  a36=casadi_fmax(a29,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a17=(a34/a17);
+  a08=(a08+a17);
+  a08=(a02/a08);
+  a00=(a00<a02?a23:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a12;
+  res[3][0]=a19;
+  res[4][0]=a06;
+  a02=(a26||a28);
+  a06=(a30||a31);
+  a08=(a27<=a25);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a16);
+  a06=(a18<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a32<a33);
+  a06=(a24<a33);
+  a02=(a02||a06);
+  a06=(a29<a33);
+  a07=(a35<a33);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a00=(a13*a03);
+  a00=(-a00);
+  res[8][1]=a00;
+  a00=(a14*a03);
+  res[8][2]=a00;
+  a00=(a15*a03);
+  res[8][3]=a00;
+  a00=(a01*a22);
+  res[9][0]=a00;
+  a00=(a20*a22);
+  res[9][1]=a00;
+  a00=(a21*a22);
+  res[9][2]=a00;
+  return 0;
+}
+
+int chain_24_cylinder_15_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f16(arg, res, iw, w, mem);
+}
+
+int chain_24_cylinder_15_control_shared_trig_alloc_mem(void) {
+  return 0;
+}
+
+int chain_24_cylinder_15_control_shared_trig_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_24_cylinder_15_control_shared_trig_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_24_cylinder_15_control_shared_trig_checkout(void) {
+  return 0;
+}
+
+void chain_24_cylinder_15_control_shared_trig_release(int mem) {
+  (void)mem;
+}
+
+void chain_24_cylinder_15_control_shared_trig_incref(void) {
+}
+
+void chain_24_cylinder_15_control_shared_trig_decref(void) {
+}
+
+casadi_int chain_24_cylinder_15_control_shared_trig_n_in(void) { return 43;}
+
+casadi_int chain_24_cylinder_15_control_shared_trig_n_out(void) { return 10;}
+
+casadi_real chain_24_cylinder_15_control_shared_trig_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_15_control_shared_trig_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_15_control_shared_trig_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_15_control_shared_trig_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_15_control_shared_trig_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int chain_24_cylinder_15_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43;
+  if (sz_res) *sz_res = 10;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_24_cylinder_15_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 10*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_24_cylinder_16_control_shared_trig:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3]) */
+static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
+  a07=(a07*a08);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
+  a07=(a07*a08);
+  a07=(a12-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a15);
+  a12=arg[27][0];
+  a12=(a11*a12);
+  a13=(a04-a11);
+  a14=arg[27][1];
+  a14=(a13*a14);
+  a12=(a12-a14);
+  a14=(a06*a11);
+  a15=arg[27][2];
+  a15=(a14*a15);
+  a12=(a12+a15);
+  a15=(a06*a13);
+  a16=arg[27][3];
+  a16=(a15*a16);
+  a12=(a12+a16);
+  a05=(a05+a12);
+  a12=arg[10][0];
+  a12=(a05-a12);
+  a16=arg[37][0];
+  a12=(a12/a16);
+  a01=(a01*a12);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a12=arg[18][0];
+  a08=(a08/a12);
+  a16=arg[15][0];
+  a07=(a07-a16);
+  a16=arg[40][0];
+  a17=arg[20][0];
+  a18=(a17-a16);
+  a19=(a18<a07?a18:a07);
+  a19=(a07<a16?a16:a19);
+  a08=(a08+a19);
+  a20=(a03/a08);
+  a21=arg[32][1];
+  a21=(a20*a21);
+  a02=(a02+a21);
+  a21=arg[22][0];
+  a22=arg[19][0];
+  a21=(a21/a22);
+  a17=(a21+a17);
+  a17=(a17-a19);
+  a21=(a03/a17);
+  a23=arg[32][2];
+  a23=(a21*a23);
+  a02=(a02+a23);
+  a23=arg[24][0];
+  a24=arg[5][0];
+  a25=arg[8][0];
+  a26=(a24<a25);
+  a27=arg[7][0];
+  a28=(a27<a24);
+  a24=(a28?a27:a24);
+  a24=(a26?a25:a24);
+  a12=(a12*a24);
+  a29=arg[6][0];
+  a30=(a29<a25);
+  a31=(a27<a29);
+  a29=(a31?a27:a29);
+  a29=(a30?a25:a29);
+  a22=(a22*a29);
+  a12=(a12-a22);
+  a22=(a05-a12);
+  a23=(a23*a22);
+  a02=(a02+a23);
+  a23=arg[25][0];
+  a03=(a06-a03);
+  a23=(a23*a03);
+  a02=(a02+a23);
+  a23=arg[23][0];
+  a32=(a27-a24);
+  a33=arg[39][0];
+  a34=casadi_fmax(a32,a33);
+  a34=VDC_SQRT(a34);
+  a23=(a23*a34);
+  a23=(a23/a08);
+  a34=arg[23][3];
+  a35=(a29-a25);
+  a36=casadi_fmax(a35,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a34=(a34/a17);
+  a23=(a23+a34);
+  a23=(a02/a23);
+  a34=arg[23][1];
+  a24=(a24-a25);
+  a36=casadi_fmax(a24,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a08=(a34/a08);
+  a34=arg[23][2];
+  a29=(a27-a29);
+  a36=casadi_fmax(a29,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a17=(a34/a17);
+  a08=(a08+a17);
+  a08=(a02/a08);
+  a00=(a00<a02?a23:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a12;
+  res[3][0]=a19;
+  res[4][0]=a06;
+  a02=(a26||a28);
+  a06=(a30||a31);
+  a08=(a27<=a25);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a16);
+  a06=(a18<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a32<a33);
+  a06=(a24<a33);
+  a02=(a02||a06);
+  a06=(a29<a33);
+  a07=(a35<a33);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a00=(a13*a03);
+  a00=(-a00);
+  res[8][1]=a00;
+  a00=(a14*a03);
+  res[8][2]=a00;
+  a00=(a15*a03);
+  res[8][3]=a00;
+  a00=(a01*a22);
+  res[9][0]=a00;
+  a00=(a20*a22);
+  res[9][1]=a00;
+  a00=(a21*a22);
+  res[9][2]=a00;
+  return 0;
+}
+
+int chain_24_cylinder_16_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f17(arg, res, iw, w, mem);
+}
+
+int chain_24_cylinder_16_control_shared_trig_alloc_mem(void) {
+  return 0;
+}
+
+int chain_24_cylinder_16_control_shared_trig_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_24_cylinder_16_control_shared_trig_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_24_cylinder_16_control_shared_trig_checkout(void) {
+  return 0;
+}
+
+void chain_24_cylinder_16_control_shared_trig_release(int mem) {
+  (void)mem;
+}
+
+void chain_24_cylinder_16_control_shared_trig_incref(void) {
+}
+
+void chain_24_cylinder_16_control_shared_trig_decref(void) {
+}
+
+casadi_int chain_24_cylinder_16_control_shared_trig_n_in(void) { return 43;}
+
+casadi_int chain_24_cylinder_16_control_shared_trig_n_out(void) { return 10;}
+
+casadi_real chain_24_cylinder_16_control_shared_trig_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_16_control_shared_trig_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_16_control_shared_trig_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_16_control_shared_trig_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_16_control_shared_trig_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int chain_24_cylinder_16_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43;
+  if (sz_res) *sz_res = 10;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_24_cylinder_16_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 10*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_24_cylinder_17_control_shared_trig:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3]) */
+static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
+  a07=(a07*a08);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
+  a07=(a07*a08);
+  a07=(a12-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a15);
+  a12=arg[27][0];
+  a12=(a11*a12);
+  a13=(a04-a11);
+  a14=arg[27][1];
+  a14=(a13*a14);
+  a12=(a12-a14);
+  a14=(a06*a11);
+  a15=arg[27][2];
+  a15=(a14*a15);
+  a12=(a12+a15);
+  a15=(a06*a13);
+  a16=arg[27][3];
+  a16=(a15*a16);
+  a12=(a12+a16);
+  a05=(a05+a12);
+  a12=arg[10][0];
+  a12=(a05-a12);
+  a16=arg[37][0];
+  a12=(a12/a16);
+  a01=(a01*a12);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a12=arg[18][0];
+  a08=(a08/a12);
+  a16=arg[15][0];
+  a07=(a07-a16);
+  a16=arg[40][0];
+  a17=arg[20][0];
+  a18=(a17-a16);
+  a19=(a18<a07?a18:a07);
+  a19=(a07<a16?a16:a19);
+  a08=(a08+a19);
+  a20=(a03/a08);
+  a21=arg[32][1];
+  a21=(a20*a21);
+  a02=(a02+a21);
+  a21=arg[22][0];
+  a22=arg[19][0];
+  a21=(a21/a22);
+  a17=(a21+a17);
+  a17=(a17-a19);
+  a21=(a03/a17);
+  a23=arg[32][2];
+  a23=(a21*a23);
+  a02=(a02+a23);
+  a23=arg[24][0];
+  a24=arg[5][0];
+  a25=arg[8][0];
+  a26=(a24<a25);
+  a27=arg[7][0];
+  a28=(a27<a24);
+  a24=(a28?a27:a24);
+  a24=(a26?a25:a24);
+  a12=(a12*a24);
+  a29=arg[6][0];
+  a30=(a29<a25);
+  a31=(a27<a29);
+  a29=(a31?a27:a29);
+  a29=(a30?a25:a29);
+  a22=(a22*a29);
+  a12=(a12-a22);
+  a22=(a05-a12);
+  a23=(a23*a22);
+  a02=(a02+a23);
+  a23=arg[25][0];
+  a03=(a06-a03);
+  a23=(a23*a03);
+  a02=(a02+a23);
+  a23=arg[23][0];
+  a32=(a27-a24);
+  a33=arg[39][0];
+  a34=casadi_fmax(a32,a33);
+  a34=VDC_SQRT(a34);
+  a23=(a23*a34);
+  a23=(a23/a08);
+  a34=arg[23][3];
+  a35=(a29-a25);
+  a36=casadi_fmax(a35,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a34=(a34/a17);
+  a23=(a23+a34);
+  a23=(a02/a23);
+  a34=arg[23][1];
+  a24=(a24-a25);
+  a36=casadi_fmax(a24,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a08=(a34/a08);
+  a34=arg[23][2];
+  a29=(a27-a29);
+  a36=casadi_fmax(a29,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a17=(a34/a17);
+  a08=(a08+a17);
+  a08=(a02/a08);
+  a00=(a00<a02?a23:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a12;
+  res[3][0]=a19;
+  res[4][0]=a06;
+  a02=(a26||a28);
+  a06=(a30||a31);
+  a08=(a27<=a25);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a16);
+  a06=(a18<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a32<a33);
+  a06=(a24<a33);
+  a02=(a02||a06);
+  a06=(a29<a33);
+  a07=(a35<a33);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a00=(a13*a03);
+  a00=(-a00);
+  res[8][1]=a00;
+  a00=(a14*a03);
+  res[8][2]=a00;
+  a00=(a15*a03);
+  res[8][3]=a00;
+  a00=(a01*a22);
+  res[9][0]=a00;
+  a00=(a20*a22);
+  res[9][1]=a00;
+  a00=(a21*a22);
+  res[9][2]=a00;
+  return 0;
+}
+
+int chain_24_cylinder_17_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f18(arg, res, iw, w, mem);
+}
+
+int chain_24_cylinder_17_control_shared_trig_alloc_mem(void) {
+  return 0;
+}
+
+int chain_24_cylinder_17_control_shared_trig_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_24_cylinder_17_control_shared_trig_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_24_cylinder_17_control_shared_trig_checkout(void) {
+  return 0;
+}
+
+void chain_24_cylinder_17_control_shared_trig_release(int mem) {
+  (void)mem;
+}
+
+void chain_24_cylinder_17_control_shared_trig_incref(void) {
+}
+
+void chain_24_cylinder_17_control_shared_trig_decref(void) {
+}
+
+casadi_int chain_24_cylinder_17_control_shared_trig_n_in(void) { return 43;}
+
+casadi_int chain_24_cylinder_17_control_shared_trig_n_out(void) { return 10;}
+
+casadi_real chain_24_cylinder_17_control_shared_trig_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_17_control_shared_trig_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_17_control_shared_trig_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_17_control_shared_trig_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_17_control_shared_trig_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int chain_24_cylinder_17_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43;
+  if (sz_res) *sz_res = 10;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_24_cylinder_17_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 10*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_24_cylinder_18_control_shared_trig:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3]) */
+static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
+  a07=(a07*a08);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
+  a07=(a07*a08);
+  a07=(a12-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a15);
+  a12=arg[27][0];
+  a12=(a11*a12);
+  a13=(a04-a11);
+  a14=arg[27][1];
+  a14=(a13*a14);
+  a12=(a12-a14);
+  a14=(a06*a11);
+  a15=arg[27][2];
+  a15=(a14*a15);
+  a12=(a12+a15);
+  a15=(a06*a13);
+  a16=arg[27][3];
+  a16=(a15*a16);
+  a12=(a12+a16);
+  a05=(a05+a12);
+  a12=arg[10][0];
+  a12=(a05-a12);
+  a16=arg[37][0];
+  a12=(a12/a16);
+  a01=(a01*a12);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a12=arg[18][0];
+  a08=(a08/a12);
+  a16=arg[15][0];
+  a07=(a07-a16);
+  a16=arg[40][0];
+  a17=arg[20][0];
+  a18=(a17-a16);
+  a19=(a18<a07?a18:a07);
+  a19=(a07<a16?a16:a19);
+  a08=(a08+a19);
+  a20=(a03/a08);
+  a21=arg[32][1];
+  a21=(a20*a21);
+  a02=(a02+a21);
+  a21=arg[22][0];
+  a22=arg[19][0];
+  a21=(a21/a22);
+  a17=(a21+a17);
+  a17=(a17-a19);
+  a21=(a03/a17);
+  a23=arg[32][2];
+  a23=(a21*a23);
+  a02=(a02+a23);
+  a23=arg[24][0];
+  a24=arg[5][0];
+  a25=arg[8][0];
+  a26=(a24<a25);
+  a27=arg[7][0];
+  a28=(a27<a24);
+  a24=(a28?a27:a24);
+  a24=(a26?a25:a24);
+  a12=(a12*a24);
+  a29=arg[6][0];
+  a30=(a29<a25);
+  a31=(a27<a29);
+  a29=(a31?a27:a29);
+  a29=(a30?a25:a29);
+  a22=(a22*a29);
+  a12=(a12-a22);
+  a22=(a05-a12);
+  a23=(a23*a22);
+  a02=(a02+a23);
+  a23=arg[25][0];
+  a03=(a06-a03);
+  a23=(a23*a03);
+  a02=(a02+a23);
+  a23=arg[23][0];
+  a32=(a27-a24);
+  a33=arg[39][0];
+  a34=casadi_fmax(a32,a33);
+  a34=VDC_SQRT(a34);
+  a23=(a23*a34);
+  a23=(a23/a08);
+  a34=arg[23][3];
+  a35=(a29-a25);
+  a36=casadi_fmax(a35,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a34=(a34/a17);
+  a23=(a23+a34);
+  a23=(a02/a23);
+  a34=arg[23][1];
+  a24=(a24-a25);
+  a36=casadi_fmax(a24,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a08=(a34/a08);
+  a34=arg[23][2];
+  a29=(a27-a29);
+  a36=casadi_fmax(a29,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a17=(a34/a17);
+  a08=(a08+a17);
+  a08=(a02/a08);
+  a00=(a00<a02?a23:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a12;
+  res[3][0]=a19;
+  res[4][0]=a06;
+  a02=(a26||a28);
+  a06=(a30||a31);
+  a08=(a27<=a25);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a16);
+  a06=(a18<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a32<a33);
+  a06=(a24<a33);
+  a02=(a02||a06);
+  a06=(a29<a33);
+  a07=(a35<a33);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a00=(a13*a03);
+  a00=(-a00);
+  res[8][1]=a00;
+  a00=(a14*a03);
+  res[8][2]=a00;
+  a00=(a15*a03);
+  res[8][3]=a00;
+  a00=(a01*a22);
+  res[9][0]=a00;
+  a00=(a20*a22);
+  res[9][1]=a00;
+  a00=(a21*a22);
+  res[9][2]=a00;
+  return 0;
+}
+
+int chain_24_cylinder_18_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f19(arg, res, iw, w, mem);
+}
+
+int chain_24_cylinder_18_control_shared_trig_alloc_mem(void) {
+  return 0;
+}
+
+int chain_24_cylinder_18_control_shared_trig_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_24_cylinder_18_control_shared_trig_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_24_cylinder_18_control_shared_trig_checkout(void) {
+  return 0;
+}
+
+void chain_24_cylinder_18_control_shared_trig_release(int mem) {
+  (void)mem;
+}
+
+void chain_24_cylinder_18_control_shared_trig_incref(void) {
+}
+
+void chain_24_cylinder_18_control_shared_trig_decref(void) {
+}
+
+casadi_int chain_24_cylinder_18_control_shared_trig_n_in(void) { return 43;}
+
+casadi_int chain_24_cylinder_18_control_shared_trig_n_out(void) { return 10;}
+
+casadi_real chain_24_cylinder_18_control_shared_trig_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_18_control_shared_trig_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_18_control_shared_trig_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_18_control_shared_trig_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_18_control_shared_trig_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int chain_24_cylinder_18_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43;
+  if (sz_res) *sz_res = 10;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_24_cylinder_18_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 10*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_24_cylinder_19_control_shared_trig:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3]) */
+static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
+  a07=(a07*a08);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
+  a07=(a07*a08);
+  a07=(a12-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a15);
+  a12=arg[27][0];
+  a12=(a11*a12);
+  a13=(a04-a11);
+  a14=arg[27][1];
+  a14=(a13*a14);
+  a12=(a12-a14);
+  a14=(a06*a11);
+  a15=arg[27][2];
+  a15=(a14*a15);
+  a12=(a12+a15);
+  a15=(a06*a13);
+  a16=arg[27][3];
+  a16=(a15*a16);
+  a12=(a12+a16);
+  a05=(a05+a12);
+  a12=arg[10][0];
+  a12=(a05-a12);
+  a16=arg[37][0];
+  a12=(a12/a16);
+  a01=(a01*a12);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a12=arg[18][0];
+  a08=(a08/a12);
+  a16=arg[15][0];
+  a07=(a07-a16);
+  a16=arg[40][0];
+  a17=arg[20][0];
+  a18=(a17-a16);
+  a19=(a18<a07?a18:a07);
+  a19=(a07<a16?a16:a19);
+  a08=(a08+a19);
+  a20=(a03/a08);
+  a21=arg[32][1];
+  a21=(a20*a21);
+  a02=(a02+a21);
+  a21=arg[22][0];
+  a22=arg[19][0];
+  a21=(a21/a22);
+  a17=(a21+a17);
+  a17=(a17-a19);
+  a21=(a03/a17);
+  a23=arg[32][2];
+  a23=(a21*a23);
+  a02=(a02+a23);
+  a23=arg[24][0];
+  a24=arg[5][0];
+  a25=arg[8][0];
+  a26=(a24<a25);
+  a27=arg[7][0];
+  a28=(a27<a24);
+  a24=(a28?a27:a24);
+  a24=(a26?a25:a24);
+  a12=(a12*a24);
+  a29=arg[6][0];
+  a30=(a29<a25);
+  a31=(a27<a29);
+  a29=(a31?a27:a29);
+  a29=(a30?a25:a29);
+  a22=(a22*a29);
+  a12=(a12-a22);
+  a22=(a05-a12);
+  a23=(a23*a22);
+  a02=(a02+a23);
+  a23=arg[25][0];
+  a03=(a06-a03);
+  a23=(a23*a03);
+  a02=(a02+a23);
+  a23=arg[23][0];
+  a32=(a27-a24);
+  a33=arg[39][0];
+  a34=casadi_fmax(a32,a33);
+  a34=VDC_SQRT(a34);
+  a23=(a23*a34);
+  a23=(a23/a08);
+  a34=arg[23][3];
+  a35=(a29-a25);
+  a36=casadi_fmax(a35,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a34=(a34/a17);
+  a23=(a23+a34);
+  a23=(a02/a23);
+  a34=arg[23][1];
+  a24=(a24-a25);
+  a36=casadi_fmax(a24,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a08=(a34/a08);
+  a34=arg[23][2];
+  a29=(a27-a29);
+  a36=casadi_fmax(a29,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a17=(a34/a17);
+  a08=(a08+a17);
+  a08=(a02/a08);
+  a00=(a00<a02?a23:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a12;
+  res[3][0]=a19;
+  res[4][0]=a06;
+  a02=(a26||a28);
+  a06=(a30||a31);
+  a08=(a27<=a25);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a16);
+  a06=(a18<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a32<a33);
+  a06=(a24<a33);
+  a02=(a02||a06);
+  a06=(a29<a33);
+  a07=(a35<a33);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a00=(a13*a03);
+  a00=(-a00);
+  res[8][1]=a00;
+  a00=(a14*a03);
+  res[8][2]=a00;
+  a00=(a15*a03);
+  res[8][3]=a00;
+  a00=(a01*a22);
+  res[9][0]=a00;
+  a00=(a20*a22);
+  res[9][1]=a00;
+  a00=(a21*a22);
+  res[9][2]=a00;
+  return 0;
+}
+
+int chain_24_cylinder_19_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f20(arg, res, iw, w, mem);
+}
+
+int chain_24_cylinder_19_control_shared_trig_alloc_mem(void) {
+  return 0;
+}
+
+int chain_24_cylinder_19_control_shared_trig_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_24_cylinder_19_control_shared_trig_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_24_cylinder_19_control_shared_trig_checkout(void) {
+  return 0;
+}
+
+void chain_24_cylinder_19_control_shared_trig_release(int mem) {
+  (void)mem;
+}
+
+void chain_24_cylinder_19_control_shared_trig_incref(void) {
+}
+
+void chain_24_cylinder_19_control_shared_trig_decref(void) {
+}
+
+casadi_int chain_24_cylinder_19_control_shared_trig_n_in(void) { return 43;}
+
+casadi_int chain_24_cylinder_19_control_shared_trig_n_out(void) { return 10;}
+
+casadi_real chain_24_cylinder_19_control_shared_trig_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_19_control_shared_trig_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_19_control_shared_trig_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_19_control_shared_trig_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_19_control_shared_trig_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int chain_24_cylinder_19_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43;
+  if (sz_res) *sz_res = 10;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_24_cylinder_19_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 10*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_24_cylinder_20_control_shared_trig:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3]) */
+static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
+  a07=(a07*a08);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
+  a07=(a07*a08);
+  a07=(a12-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a15);
+  a12=arg[27][0];
+  a12=(a11*a12);
+  a13=(a04-a11);
+  a14=arg[27][1];
+  a14=(a13*a14);
+  a12=(a12-a14);
+  a14=(a06*a11);
+  a15=arg[27][2];
+  a15=(a14*a15);
+  a12=(a12+a15);
+  a15=(a06*a13);
+  a16=arg[27][3];
+  a16=(a15*a16);
+  a12=(a12+a16);
+  a05=(a05+a12);
+  a12=arg[10][0];
+  a12=(a05-a12);
+  a16=arg[37][0];
+  a12=(a12/a16);
+  a01=(a01*a12);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a12=arg[18][0];
+  a08=(a08/a12);
+  a16=arg[15][0];
+  a07=(a07-a16);
+  a16=arg[40][0];
+  a17=arg[20][0];
+  a18=(a17-a16);
+  a19=(a18<a07?a18:a07);
+  a19=(a07<a16?a16:a19);
+  a08=(a08+a19);
+  a20=(a03/a08);
+  a21=arg[32][1];
+  a21=(a20*a21);
+  a02=(a02+a21);
+  a21=arg[22][0];
+  a22=arg[19][0];
+  a21=(a21/a22);
+  a17=(a21+a17);
+  a17=(a17-a19);
+  a21=(a03/a17);
+  a23=arg[32][2];
+  a23=(a21*a23);
+  a02=(a02+a23);
+  a23=arg[24][0];
+  a24=arg[5][0];
+  a25=arg[8][0];
+  a26=(a24<a25);
+  a27=arg[7][0];
+  a28=(a27<a24);
+  a24=(a28?a27:a24);
+  a24=(a26?a25:a24);
+  a12=(a12*a24);
+  a29=arg[6][0];
+  a30=(a29<a25);
+  a31=(a27<a29);
+  a29=(a31?a27:a29);
+  a29=(a30?a25:a29);
+  a22=(a22*a29);
+  a12=(a12-a22);
+  a22=(a05-a12);
+  a23=(a23*a22);
+  a02=(a02+a23);
+  a23=arg[25][0];
+  a03=(a06-a03);
+  a23=(a23*a03);
+  a02=(a02+a23);
+  a23=arg[23][0];
+  a32=(a27-a24);
+  a33=arg[39][0];
+  a34=casadi_fmax(a32,a33);
+  a34=VDC_SQRT(a34);
+  a23=(a23*a34);
+  a23=(a23/a08);
+  a34=arg[23][3];
+  a35=(a29-a25);
+  a36=casadi_fmax(a35,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a34=(a34/a17);
+  a23=(a23+a34);
+  a23=(a02/a23);
+  a34=arg[23][1];
+  a24=(a24-a25);
+  a36=casadi_fmax(a24,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a08=(a34/a08);
+  a34=arg[23][2];
+  a29=(a27-a29);
+  a36=casadi_fmax(a29,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a17=(a34/a17);
+  a08=(a08+a17);
+  a08=(a02/a08);
+  a00=(a00<a02?a23:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a12;
+  res[3][0]=a19;
+  res[4][0]=a06;
+  a02=(a26||a28);
+  a06=(a30||a31);
+  a08=(a27<=a25);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a16);
+  a06=(a18<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a32<a33);
+  a06=(a24<a33);
+  a02=(a02||a06);
+  a06=(a29<a33);
+  a07=(a35<a33);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a00=(a13*a03);
+  a00=(-a00);
+  res[8][1]=a00;
+  a00=(a14*a03);
+  res[8][2]=a00;
+  a00=(a15*a03);
+  res[8][3]=a00;
+  a00=(a01*a22);
+  res[9][0]=a00;
+  a00=(a20*a22);
+  res[9][1]=a00;
+  a00=(a21*a22);
+  res[9][2]=a00;
+  return 0;
+}
+
+int chain_24_cylinder_20_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f21(arg, res, iw, w, mem);
+}
+
+int chain_24_cylinder_20_control_shared_trig_alloc_mem(void) {
+  return 0;
+}
+
+int chain_24_cylinder_20_control_shared_trig_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_24_cylinder_20_control_shared_trig_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_24_cylinder_20_control_shared_trig_checkout(void) {
+  return 0;
+}
+
+void chain_24_cylinder_20_control_shared_trig_release(int mem) {
+  (void)mem;
+}
+
+void chain_24_cylinder_20_control_shared_trig_incref(void) {
+}
+
+void chain_24_cylinder_20_control_shared_trig_decref(void) {
+}
+
+casadi_int chain_24_cylinder_20_control_shared_trig_n_in(void) { return 43;}
+
+casadi_int chain_24_cylinder_20_control_shared_trig_n_out(void) { return 10;}
+
+casadi_real chain_24_cylinder_20_control_shared_trig_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_20_control_shared_trig_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_20_control_shared_trig_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_20_control_shared_trig_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_20_control_shared_trig_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int chain_24_cylinder_20_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43;
+  if (sz_res) *sz_res = 10;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_24_cylinder_20_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 10*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_24_cylinder_21_control_shared_trig:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3]) */
+static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
+  a07=(a07*a08);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
+  a07=(a07*a08);
+  a07=(a12-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a15);
+  a12=arg[27][0];
+  a12=(a11*a12);
+  a13=(a04-a11);
+  a14=arg[27][1];
+  a14=(a13*a14);
+  a12=(a12-a14);
+  a14=(a06*a11);
+  a15=arg[27][2];
+  a15=(a14*a15);
+  a12=(a12+a15);
+  a15=(a06*a13);
+  a16=arg[27][3];
+  a16=(a15*a16);
+  a12=(a12+a16);
+  a05=(a05+a12);
+  a12=arg[10][0];
+  a12=(a05-a12);
+  a16=arg[37][0];
+  a12=(a12/a16);
+  a01=(a01*a12);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a12=arg[18][0];
+  a08=(a08/a12);
+  a16=arg[15][0];
+  a07=(a07-a16);
+  a16=arg[40][0];
+  a17=arg[20][0];
+  a18=(a17-a16);
+  a19=(a18<a07?a18:a07);
+  a19=(a07<a16?a16:a19);
+  a08=(a08+a19);
+  a20=(a03/a08);
+  a21=arg[32][1];
+  a21=(a20*a21);
+  a02=(a02+a21);
+  a21=arg[22][0];
+  a22=arg[19][0];
+  a21=(a21/a22);
+  a17=(a21+a17);
+  a17=(a17-a19);
+  a21=(a03/a17);
+  a23=arg[32][2];
+  a23=(a21*a23);
+  a02=(a02+a23);
+  a23=arg[24][0];
+  a24=arg[5][0];
+  a25=arg[8][0];
+  a26=(a24<a25);
+  a27=arg[7][0];
+  a28=(a27<a24);
+  a24=(a28?a27:a24);
+  a24=(a26?a25:a24);
+  a12=(a12*a24);
+  a29=arg[6][0];
+  a30=(a29<a25);
+  a31=(a27<a29);
+  a29=(a31?a27:a29);
+  a29=(a30?a25:a29);
+  a22=(a22*a29);
+  a12=(a12-a22);
+  a22=(a05-a12);
+  a23=(a23*a22);
+  a02=(a02+a23);
+  a23=arg[25][0];
+  a03=(a06-a03);
+  a23=(a23*a03);
+  a02=(a02+a23);
+  a23=arg[23][0];
+  a32=(a27-a24);
+  a33=arg[39][0];
+  a34=casadi_fmax(a32,a33);
+  a34=VDC_SQRT(a34);
+  a23=(a23*a34);
+  a23=(a23/a08);
+  a34=arg[23][3];
+  a35=(a29-a25);
+  a36=casadi_fmax(a35,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a34=(a34/a17);
+  a23=(a23+a34);
+  a23=(a02/a23);
+  a34=arg[23][1];
+  a24=(a24-a25);
+  a36=casadi_fmax(a24,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a08=(a34/a08);
+  a34=arg[23][2];
+  a29=(a27-a29);
+  a36=casadi_fmax(a29,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a17=(a34/a17);
+  a08=(a08+a17);
+  a08=(a02/a08);
+  a00=(a00<a02?a23:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a12;
+  res[3][0]=a19;
+  res[4][0]=a06;
+  a02=(a26||a28);
+  a06=(a30||a31);
+  a08=(a27<=a25);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a16);
+  a06=(a18<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a32<a33);
+  a06=(a24<a33);
+  a02=(a02||a06);
+  a06=(a29<a33);
+  a07=(a35<a33);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a00=(a13*a03);
+  a00=(-a00);
+  res[8][1]=a00;
+  a00=(a14*a03);
+  res[8][2]=a00;
+  a00=(a15*a03);
+  res[8][3]=a00;
+  a00=(a01*a22);
+  res[9][0]=a00;
+  a00=(a20*a22);
+  res[9][1]=a00;
+  a00=(a21*a22);
+  res[9][2]=a00;
+  return 0;
+}
+
+int chain_24_cylinder_21_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f22(arg, res, iw, w, mem);
+}
+
+int chain_24_cylinder_21_control_shared_trig_alloc_mem(void) {
+  return 0;
+}
+
+int chain_24_cylinder_21_control_shared_trig_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_24_cylinder_21_control_shared_trig_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_24_cylinder_21_control_shared_trig_checkout(void) {
+  return 0;
+}
+
+void chain_24_cylinder_21_control_shared_trig_release(int mem) {
+  (void)mem;
+}
+
+void chain_24_cylinder_21_control_shared_trig_incref(void) {
+}
+
+void chain_24_cylinder_21_control_shared_trig_decref(void) {
+}
+
+casadi_int chain_24_cylinder_21_control_shared_trig_n_in(void) { return 43;}
+
+casadi_int chain_24_cylinder_21_control_shared_trig_n_out(void) { return 10;}
+
+casadi_real chain_24_cylinder_21_control_shared_trig_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_21_control_shared_trig_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_21_control_shared_trig_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_21_control_shared_trig_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_21_control_shared_trig_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int chain_24_cylinder_21_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43;
+  if (sz_res) *sz_res = 10;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_24_cylinder_21_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 10*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_24_cylinder_22_control_shared_trig:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3]) */
+static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
+  a07=(a07*a08);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
+  a07=(a07*a08);
+  a07=(a12-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a15);
+  a12=arg[27][0];
+  a12=(a11*a12);
+  a13=(a04-a11);
+  a14=arg[27][1];
+  a14=(a13*a14);
+  a12=(a12-a14);
+  a14=(a06*a11);
+  a15=arg[27][2];
+  a15=(a14*a15);
+  a12=(a12+a15);
+  a15=(a06*a13);
+  a16=arg[27][3];
+  a16=(a15*a16);
+  a12=(a12+a16);
+  a05=(a05+a12);
+  a12=arg[10][0];
+  a12=(a05-a12);
+  a16=arg[37][0];
+  a12=(a12/a16);
+  a01=(a01*a12);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a12=arg[18][0];
+  a08=(a08/a12);
+  a16=arg[15][0];
+  a07=(a07-a16);
+  a16=arg[40][0];
+  a17=arg[20][0];
+  a18=(a17-a16);
+  a19=(a18<a07?a18:a07);
+  a19=(a07<a16?a16:a19);
+  a08=(a08+a19);
+  a20=(a03/a08);
+  a21=arg[32][1];
+  a21=(a20*a21);
+  a02=(a02+a21);
+  a21=arg[22][0];
+  a22=arg[19][0];
+  a21=(a21/a22);
+  a17=(a21+a17);
+  a17=(a17-a19);
+  a21=(a03/a17);
+  a23=arg[32][2];
+  a23=(a21*a23);
+  a02=(a02+a23);
+  a23=arg[24][0];
+  a24=arg[5][0];
+  a25=arg[8][0];
+  a26=(a24<a25);
+  a27=arg[7][0];
+  a28=(a27<a24);
+  a24=(a28?a27:a24);
+  a24=(a26?a25:a24);
+  a12=(a12*a24);
+  a29=arg[6][0];
+  a30=(a29<a25);
+  a31=(a27<a29);
+  a29=(a31?a27:a29);
+  a29=(a30?a25:a29);
+  a22=(a22*a29);
+  a12=(a12-a22);
+  a22=(a05-a12);
+  a23=(a23*a22);
+  a02=(a02+a23);
+  a23=arg[25][0];
+  a03=(a06-a03);
+  a23=(a23*a03);
+  a02=(a02+a23);
+  a23=arg[23][0];
+  a32=(a27-a24);
+  a33=arg[39][0];
+  a34=casadi_fmax(a32,a33);
+  a34=VDC_SQRT(a34);
+  a23=(a23*a34);
+  a23=(a23/a08);
+  a34=arg[23][3];
+  a35=(a29-a25);
+  a36=casadi_fmax(a35,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a34=(a34/a17);
+  a23=(a23+a34);
+  a23=(a02/a23);
+  a34=arg[23][1];
+  a24=(a24-a25);
+  a36=casadi_fmax(a24,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a08=(a34/a08);
+  a34=arg[23][2];
+  a29=(a27-a29);
+  a36=casadi_fmax(a29,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a17=(a34/a17);
+  a08=(a08+a17);
+  a08=(a02/a08);
+  a00=(a00<a02?a23:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a12;
+  res[3][0]=a19;
+  res[4][0]=a06;
+  a02=(a26||a28);
+  a06=(a30||a31);
+  a08=(a27<=a25);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a16);
+  a06=(a18<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a32<a33);
+  a06=(a24<a33);
+  a02=(a02||a06);
+  a06=(a29<a33);
+  a07=(a35<a33);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a00=(a13*a03);
+  a00=(-a00);
+  res[8][1]=a00;
+  a00=(a14*a03);
+  res[8][2]=a00;
+  a00=(a15*a03);
+  res[8][3]=a00;
+  a00=(a01*a22);
+  res[9][0]=a00;
+  a00=(a20*a22);
+  res[9][1]=a00;
+  a00=(a21*a22);
+  res[9][2]=a00;
+  return 0;
+}
+
+int chain_24_cylinder_22_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f23(arg, res, iw, w, mem);
+}
+
+int chain_24_cylinder_22_control_shared_trig_alloc_mem(void) {
+  return 0;
+}
+
+int chain_24_cylinder_22_control_shared_trig_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_24_cylinder_22_control_shared_trig_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_24_cylinder_22_control_shared_trig_checkout(void) {
+  return 0;
+}
+
+void chain_24_cylinder_22_control_shared_trig_release(int mem) {
+  (void)mem;
+}
+
+void chain_24_cylinder_22_control_shared_trig_incref(void) {
+}
+
+void chain_24_cylinder_22_control_shared_trig_decref(void) {
+}
+
+casadi_int chain_24_cylinder_22_control_shared_trig_n_in(void) { return 43;}
+
+casadi_int chain_24_cylinder_22_control_shared_trig_n_out(void) { return 10;}
+
+casadi_real chain_24_cylinder_22_control_shared_trig_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_22_control_shared_trig_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_22_control_shared_trig_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_22_control_shared_trig_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_22_control_shared_trig_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int chain_24_cylinder_22_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43;
+  if (sz_res) *sz_res = 10;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_24_cylinder_22_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 10*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_24_cylinder_23_control_shared_trig:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3]) */
+static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
+  a07=(a07*a08);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
+  a07=(a07*a08);
+  a07=(a12-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a15);
+  a12=arg[27][0];
+  a12=(a11*a12);
+  a13=(a04-a11);
+  a14=arg[27][1];
+  a14=(a13*a14);
+  a12=(a12-a14);
+  a14=(a06*a11);
+  a15=arg[27][2];
+  a15=(a14*a15);
+  a12=(a12+a15);
+  a15=(a06*a13);
+  a16=arg[27][3];
+  a16=(a15*a16);
+  a12=(a12+a16);
+  a05=(a05+a12);
+  a12=arg[10][0];
+  a12=(a05-a12);
+  a16=arg[37][0];
+  a12=(a12/a16);
+  a01=(a01*a12);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a12=arg[18][0];
+  a08=(a08/a12);
+  a16=arg[15][0];
+  a07=(a07-a16);
+  a16=arg[40][0];
+  a17=arg[20][0];
+  a18=(a17-a16);
+  a19=(a18<a07?a18:a07);
+  a19=(a07<a16?a16:a19);
+  a08=(a08+a19);
+  a20=(a03/a08);
+  a21=arg[32][1];
+  a21=(a20*a21);
+  a02=(a02+a21);
+  a21=arg[22][0];
+  a22=arg[19][0];
+  a21=(a21/a22);
+  a17=(a21+a17);
+  a17=(a17-a19);
+  a21=(a03/a17);
+  a23=arg[32][2];
+  a23=(a21*a23);
+  a02=(a02+a23);
+  a23=arg[24][0];
+  a24=arg[5][0];
+  a25=arg[8][0];
+  a26=(a24<a25);
+  a27=arg[7][0];
+  a28=(a27<a24);
+  a24=(a28?a27:a24);
+  a24=(a26?a25:a24);
+  a12=(a12*a24);
+  a29=arg[6][0];
+  a30=(a29<a25);
+  a31=(a27<a29);
+  a29=(a31?a27:a29);
+  a29=(a30?a25:a29);
+  a22=(a22*a29);
+  a12=(a12-a22);
+  a22=(a05-a12);
+  a23=(a23*a22);
+  a02=(a02+a23);
+  a23=arg[25][0];
+  a03=(a06-a03);
+  a23=(a23*a03);
+  a02=(a02+a23);
+  a23=arg[23][0];
+  a32=(a27-a24);
+  a33=arg[39][0];
+  a34=casadi_fmax(a32,a33);
+  a34=VDC_SQRT(a34);
+  a23=(a23*a34);
+  a23=(a23/a08);
+  a34=arg[23][3];
+  a35=(a29-a25);
+  a36=casadi_fmax(a35,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a34=(a34/a17);
+  a23=(a23+a34);
+  a23=(a02/a23);
+  a34=arg[23][1];
+  a24=(a24-a25);
+  a36=casadi_fmax(a24,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a08=(a34/a08);
+  a34=arg[23][2];
+  a29=(a27-a29);
+  a36=casadi_fmax(a29,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a17=(a34/a17);
+  a08=(a08+a17);
+  a08=(a02/a08);
+  a00=(a00<a02?a23:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a12;
+  res[3][0]=a19;
+  res[4][0]=a06;
+  a02=(a26||a28);
+  a06=(a30||a31);
+  a08=(a27<=a25);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a16);
+  a06=(a18<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a32<a33);
+  a06=(a24<a33);
+  a02=(a02||a06);
+  a06=(a29<a33);
+  a07=(a35<a33);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a00=(a13*a03);
+  a00=(-a00);
+  res[8][1]=a00;
+  a00=(a14*a03);
+  res[8][2]=a00;
+  a00=(a15*a03);
+  res[8][3]=a00;
+  a00=(a01*a22);
+  res[9][0]=a00;
+  a00=(a20*a22);
+  res[9][1]=a00;
+  a00=(a21*a22);
+  res[9][2]=a00;
+  return 0;
+}
+
+int chain_24_cylinder_23_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f24(arg, res, iw, w, mem);
+}
+
+int chain_24_cylinder_23_control_shared_trig_alloc_mem(void) {
+  return 0;
+}
+
+int chain_24_cylinder_23_control_shared_trig_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_24_cylinder_23_control_shared_trig_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_24_cylinder_23_control_shared_trig_checkout(void) {
+  return 0;
+}
+
+void chain_24_cylinder_23_control_shared_trig_release(int mem) {
+  (void)mem;
+}
+
+void chain_24_cylinder_23_control_shared_trig_incref(void) {
+}
+
+void chain_24_cylinder_23_control_shared_trig_decref(void) {
+}
+
+casadi_int chain_24_cylinder_23_control_shared_trig_n_in(void) { return 43;}
+
+casadi_int chain_24_cylinder_23_control_shared_trig_n_out(void) { return 10;}
+
+casadi_real chain_24_cylinder_23_control_shared_trig_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_23_control_shared_trig_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_23_control_shared_trig_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_23_control_shared_trig_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_23_control_shared_trig_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int chain_24_cylinder_23_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43;
+  if (sz_res) *sz_res = 10;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_24_cylinder_23_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 10*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_24_cylinder_24_control_shared_trig:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3]) */
+static int casadi_f25(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
+  a07=(a07*a08);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
+  a07=(a07*a08);
+  a07=(a12-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a15);
+  a12=arg[27][0];
+  a12=(a11*a12);
+  a13=(a04-a11);
+  a14=arg[27][1];
+  a14=(a13*a14);
+  a12=(a12-a14);
+  a14=(a06*a11);
+  a15=arg[27][2];
+  a15=(a14*a15);
+  a12=(a12+a15);
+  a15=(a06*a13);
+  a16=arg[27][3];
+  a16=(a15*a16);
+  a12=(a12+a16);
+  a05=(a05+a12);
+  a12=arg[10][0];
+  a12=(a05-a12);
+  a16=arg[37][0];
+  a12=(a12/a16);
+  a01=(a01*a12);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a12=arg[18][0];
+  a08=(a08/a12);
+  a16=arg[15][0];
+  a07=(a07-a16);
+  a16=arg[40][0];
+  a17=arg[20][0];
+  a18=(a17-a16);
+  a19=(a18<a07?a18:a07);
+  a19=(a07<a16?a16:a19);
+  a08=(a08+a19);
+  a20=(a03/a08);
+  a21=arg[32][1];
+  a21=(a20*a21);
+  a02=(a02+a21);
+  a21=arg[22][0];
+  a22=arg[19][0];
+  a21=(a21/a22);
+  a17=(a21+a17);
+  a17=(a17-a19);
+  a21=(a03/a17);
+  a23=arg[32][2];
+  a23=(a21*a23);
+  a02=(a02+a23);
+  a23=arg[24][0];
+  a24=arg[5][0];
+  a25=arg[8][0];
+  a26=(a24<a25);
+  a27=arg[7][0];
+  a28=(a27<a24);
+  a24=(a28?a27:a24);
+  a24=(a26?a25:a24);
+  a12=(a12*a24);
+  a29=arg[6][0];
+  a30=(a29<a25);
+  a31=(a27<a29);
+  a29=(a31?a27:a29);
+  a29=(a30?a25:a29);
+  a22=(a22*a29);
+  a12=(a12-a22);
+  a22=(a05-a12);
+  a23=(a23*a22);
+  a02=(a02+a23);
+  a23=arg[25][0];
+  a03=(a06-a03);
+  a23=(a23*a03);
+  a02=(a02+a23);
+  a23=arg[23][0];
+  a32=(a27-a24);
+  a33=arg[39][0];
+  a34=casadi_fmax(a32,a33);
+  a34=VDC_SQRT(a34);
+  a23=(a23*a34);
+  a23=(a23/a08);
+  a34=arg[23][3];
+  a35=(a29-a25);
+  a36=casadi_fmax(a35,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a34=(a34/a17);
+  a23=(a23+a34);
+  a23=(a02/a23);
+  a34=arg[23][1];
+  a24=(a24-a25);
+  a36=casadi_fmax(a24,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a08=(a34/a08);
+  a34=arg[23][2];
+  a29=(a27-a29);
+  a36=casadi_fmax(a29,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a17=(a34/a17);
+  a08=(a08+a17);
+  a08=(a02/a08);
+  a00=(a00<a02?a23:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a12;
+  res[3][0]=a19;
+  res[4][0]=a06;
+  a02=(a26||a28);
+  a06=(a30||a31);
+  a08=(a27<=a25);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a16);
+  a06=(a18<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a32<a33);
+  a06=(a24<a33);
+  a02=(a02||a06);
+  a06=(a29<a33);
+  a07=(a35<a33);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a00=(a13*a03);
+  a00=(-a00);
+  res[8][1]=a00;
+  a00=(a14*a03);
+  res[8][2]=a00;
+  a00=(a15*a03);
+  res[8][3]=a00;
+  a00=(a01*a22);
+  res[9][0]=a00;
+  a00=(a20*a22);
+  res[9][1]=a00;
+  a00=(a21*a22);
+  res[9][2]=a00;
+  return 0;
+}
+
+int chain_24_cylinder_24_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f25(arg, res, iw, w, mem);
+}
+
+int chain_24_cylinder_24_control_shared_trig_alloc_mem(void) {
+  return 0;
+}
+
+int chain_24_cylinder_24_control_shared_trig_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_24_cylinder_24_control_shared_trig_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_24_cylinder_24_control_shared_trig_checkout(void) {
+  return 0;
+}
+
+void chain_24_cylinder_24_control_shared_trig_release(int mem) {
+  (void)mem;
+}
+
+void chain_24_cylinder_24_control_shared_trig_incref(void) {
+}
+
+void chain_24_cylinder_24_control_shared_trig_decref(void) {
+}
+
+casadi_int chain_24_cylinder_24_control_shared_trig_n_in(void) { return 43;}
+
+casadi_int chain_24_cylinder_24_control_shared_trig_n_out(void) { return 10;}
+
+casadi_real chain_24_cylinder_24_control_shared_trig_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_24_control_shared_trig_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_24_control_shared_trig_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_24_control_shared_trig_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_24_control_shared_trig_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int chain_24_cylinder_24_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43;
+  if (sz_res) *sz_res = 10;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_24_cylinder_24_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 10*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_24_link_01_forward_folded_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
+static int casadi_f26(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -870,7 +10950,7 @@ int chain_24_link_01_forward_folded_adapting(const casadi_real** arg, casadi_rea
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f2(arg, res, iw, w, mem);
+  return casadi_f26(arg, res, iw, w, mem);
 }
 
 int chain_24_link_01_forward_folded_adapting_alloc_mem(void) {
@@ -1008,7 +11088,7 @@ int chain_24_link_01_forward_folded_adapting_work_bytes(casadi_int *sz_arg, casa
 }
 
 /* chain_24_link_02_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
-static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f27(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -1762,7 +11842,7 @@ int chain_24_link_02_forward_adapting(const casadi_real** arg, casadi_real** res
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f3(arg, res, iw, w, mem);
+  return casadi_f27(arg, res, iw, w, mem);
 }
 
 int chain_24_link_02_forward_adapting_alloc_mem(void) {
@@ -1900,7 +11980,7 @@ int chain_24_link_02_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int*
 }
 
 /* chain_24_link_03_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
-static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f28(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -2654,7 +12734,7 @@ int chain_24_link_03_forward_adapting(const casadi_real** arg, casadi_real** res
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f4(arg, res, iw, w, mem);
+  return casadi_f28(arg, res, iw, w, mem);
 }
 
 int chain_24_link_03_forward_adapting_alloc_mem(void) {
@@ -2792,7 +12872,7 @@ int chain_24_link_03_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int*
 }
 
 /* chain_24_link_04_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
-static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f29(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -3546,7 +13626,7 @@ int chain_24_link_04_forward_adapting(const casadi_real** arg, casadi_real** res
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f5(arg, res, iw, w, mem);
+  return casadi_f29(arg, res, iw, w, mem);
 }
 
 int chain_24_link_04_forward_adapting_alloc_mem(void) {
@@ -3684,7 +13764,7 @@ int chain_24_link_04_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int*
 }
 
 /* chain_24_link_05_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
-static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f30(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -4438,7 +14518,7 @@ int chain_24_link_05_forward_adapting(const casadi_real** arg, casadi_real** res
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f6(arg, res, iw, w, mem);
+  return casadi_f30(arg, res, iw, w, mem);
 }
 
 int chain_24_link_05_forward_adapting_alloc_mem(void) {
@@ -4576,7 +14656,7 @@ int chain_24_link_05_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int*
 }
 
 /* chain_24_link_06_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
-static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f31(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -5330,7 +15410,7 @@ int chain_24_link_06_forward_adapting(const casadi_real** arg, casadi_real** res
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f7(arg, res, iw, w, mem);
+  return casadi_f31(arg, res, iw, w, mem);
 }
 
 int chain_24_link_06_forward_adapting_alloc_mem(void) {
@@ -5468,7 +15548,7 @@ int chain_24_link_06_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int*
 }
 
 /* chain_24_link_07_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
-static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f32(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -6222,7 +16302,7 @@ int chain_24_link_07_forward_adapting(const casadi_real** arg, casadi_real** res
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f8(arg, res, iw, w, mem);
+  return casadi_f32(arg, res, iw, w, mem);
 }
 
 int chain_24_link_07_forward_adapting_alloc_mem(void) {
@@ -6360,7 +16440,7 @@ int chain_24_link_07_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int*
 }
 
 /* chain_24_link_08_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
-static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f33(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -7114,7 +17194,7 @@ int chain_24_link_08_forward_adapting(const casadi_real** arg, casadi_real** res
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f9(arg, res, iw, w, mem);
+  return casadi_f33(arg, res, iw, w, mem);
 }
 
 int chain_24_link_08_forward_adapting_alloc_mem(void) {
@@ -7252,7 +17332,7 @@ int chain_24_link_08_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int*
 }
 
 /* chain_24_link_09_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
-static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f34(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -8006,7 +18086,7 @@ int chain_24_link_09_forward_adapting(const casadi_real** arg, casadi_real** res
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f10(arg, res, iw, w, mem);
+  return casadi_f34(arg, res, iw, w, mem);
 }
 
 int chain_24_link_09_forward_adapting_alloc_mem(void) {
@@ -8144,7 +18224,7 @@ int chain_24_link_09_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int*
 }
 
 /* chain_24_link_10_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
-static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f35(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -8898,7 +18978,7 @@ int chain_24_link_10_forward_adapting(const casadi_real** arg, casadi_real** res
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f11(arg, res, iw, w, mem);
+  return casadi_f35(arg, res, iw, w, mem);
 }
 
 int chain_24_link_10_forward_adapting_alloc_mem(void) {
@@ -9036,7 +19116,7 @@ int chain_24_link_10_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int*
 }
 
 /* chain_24_link_11_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
-static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f36(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -9790,7 +19870,7 @@ int chain_24_link_11_forward_adapting(const casadi_real** arg, casadi_real** res
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f12(arg, res, iw, w, mem);
+  return casadi_f36(arg, res, iw, w, mem);
 }
 
 int chain_24_link_11_forward_adapting_alloc_mem(void) {
@@ -9928,7 +20008,7 @@ int chain_24_link_11_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int*
 }
 
 /* chain_24_link_12_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
-static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f37(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -10682,7 +20762,7 @@ int chain_24_link_12_forward_adapting(const casadi_real** arg, casadi_real** res
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f13(arg, res, iw, w, mem);
+  return casadi_f37(arg, res, iw, w, mem);
 }
 
 int chain_24_link_12_forward_adapting_alloc_mem(void) {
@@ -10820,7 +20900,7 @@ int chain_24_link_12_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int*
 }
 
 /* chain_24_link_13_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
-static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f38(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -11574,7 +21654,7 @@ int chain_24_link_13_forward_adapting(const casadi_real** arg, casadi_real** res
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f14(arg, res, iw, w, mem);
+  return casadi_f38(arg, res, iw, w, mem);
 }
 
 int chain_24_link_13_forward_adapting_alloc_mem(void) {
@@ -11712,7 +21792,7 @@ int chain_24_link_13_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int*
 }
 
 /* chain_24_link_14_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
-static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f39(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -12466,7 +22546,7 @@ int chain_24_link_14_forward_adapting(const casadi_real** arg, casadi_real** res
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f15(arg, res, iw, w, mem);
+  return casadi_f39(arg, res, iw, w, mem);
 }
 
 int chain_24_link_14_forward_adapting_alloc_mem(void) {
@@ -12604,7 +22684,7 @@ int chain_24_link_14_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int*
 }
 
 /* chain_24_link_15_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
-static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f40(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -13358,7 +23438,7 @@ int chain_24_link_15_forward_adapting(const casadi_real** arg, casadi_real** res
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f16(arg, res, iw, w, mem);
+  return casadi_f40(arg, res, iw, w, mem);
 }
 
 int chain_24_link_15_forward_adapting_alloc_mem(void) {
@@ -13496,7 +23576,7 @@ int chain_24_link_15_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int*
 }
 
 /* chain_24_link_16_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
-static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f41(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -14250,7 +24330,7 @@ int chain_24_link_16_forward_adapting(const casadi_real** arg, casadi_real** res
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f17(arg, res, iw, w, mem);
+  return casadi_f41(arg, res, iw, w, mem);
 }
 
 int chain_24_link_16_forward_adapting_alloc_mem(void) {
@@ -14388,7 +24468,7 @@ int chain_24_link_16_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int*
 }
 
 /* chain_24_link_17_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
-static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f42(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -15142,7 +25222,7 @@ int chain_24_link_17_forward_adapting(const casadi_real** arg, casadi_real** res
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f18(arg, res, iw, w, mem);
+  return casadi_f42(arg, res, iw, w, mem);
 }
 
 int chain_24_link_17_forward_adapting_alloc_mem(void) {
@@ -15280,7 +25360,7 @@ int chain_24_link_17_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int*
 }
 
 /* chain_24_link_18_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
-static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f43(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -16034,7 +26114,7 @@ int chain_24_link_18_forward_adapting(const casadi_real** arg, casadi_real** res
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f19(arg, res, iw, w, mem);
+  return casadi_f43(arg, res, iw, w, mem);
 }
 
 int chain_24_link_18_forward_adapting_alloc_mem(void) {
@@ -16172,7 +26252,7 @@ int chain_24_link_18_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int*
 }
 
 /* chain_24_link_19_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
-static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f44(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -16926,7 +27006,7 @@ int chain_24_link_19_forward_adapting(const casadi_real** arg, casadi_real** res
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f20(arg, res, iw, w, mem);
+  return casadi_f44(arg, res, iw, w, mem);
 }
 
 int chain_24_link_19_forward_adapting_alloc_mem(void) {
@@ -17064,7 +27144,7 @@ int chain_24_link_19_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int*
 }
 
 /* chain_24_link_20_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
-static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f45(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -17818,7 +27898,7 @@ int chain_24_link_20_forward_adapting(const casadi_real** arg, casadi_real** res
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f21(arg, res, iw, w, mem);
+  return casadi_f45(arg, res, iw, w, mem);
 }
 
 int chain_24_link_20_forward_adapting_alloc_mem(void) {
@@ -17956,7 +28036,7 @@ int chain_24_link_20_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int*
 }
 
 /* chain_24_link_21_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
-static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f46(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -18710,7 +28790,7 @@ int chain_24_link_21_forward_adapting(const casadi_real** arg, casadi_real** res
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f22(arg, res, iw, w, mem);
+  return casadi_f46(arg, res, iw, w, mem);
 }
 
 int chain_24_link_21_forward_adapting_alloc_mem(void) {
@@ -18848,7 +28928,7 @@ int chain_24_link_21_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int*
 }
 
 /* chain_24_link_22_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
-static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f47(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -19602,7 +29682,7 @@ int chain_24_link_22_forward_adapting(const casadi_real** arg, casadi_real** res
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f23(arg, res, iw, w, mem);
+  return casadi_f47(arg, res, iw, w, mem);
 }
 
 int chain_24_link_22_forward_adapting_alloc_mem(void) {
@@ -19740,7 +29820,7 @@ int chain_24_link_22_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int*
 }
 
 /* chain_24_link_23_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
-static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f48(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -20494,7 +30574,7 @@ int chain_24_link_23_forward_adapting(const casadi_real** arg, casadi_real** res
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f24(arg, res, iw, w, mem);
+  return casadi_f48(arg, res, iw, w, mem);
 }
 
 int chain_24_link_23_forward_adapting_alloc_mem(void) {
@@ -20632,7 +30712,7 @@ int chain_24_link_23_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int*
 }
 
 /* chain_24_link_24_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
-static int casadi_f25(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f49(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -21386,7 +31466,7 @@ int chain_24_link_24_forward_adapting(const casadi_real** arg, casadi_real** res
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f25(arg, res, iw, w, mem);
+  return casadi_f49(arg, res, iw, w, mem);
 }
 
 int chain_24_link_24_forward_adapting_alloc_mem(void) {
@@ -21523,8 +31603,8 @@ int chain_24_link_24_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int*
   return 0;
 }
 
-/* chain_24_cylinder_01_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
-static int casadi_f26(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+/* chain_24_cylinder_01_control_shared_trig_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f50(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -21548,20 +31628,25 @@ static int casadi_f26(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a07=arg[12][0];
   a08=arg[13][0];
   a09=(a07*a08);
-  a10=arg[0][0];
-  a11=arg[14][0];
-  a10=(a10+a11);
-  a11=VDC_SIN(a10);
-  a09=(a09*a11);
-  a11=casadi_sq(a07);
-  a12=casadi_sq(a08);
-  a11=(a11+a12);
-  a12=2.;
-  a07=(a12*a07);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
   a07=(a07*a08);
-  a08=VDC_COS(a10);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
   a07=(a07*a08);
-  a07=(a11-a07);
+  a07=(a12-a07);
   a08=9.9999999999999998e-13;
   a07=casadi_fmax(a07,a08);
   a07=VDC_SQRT(a07);
@@ -21577,7 +31662,7 @@ static int casadi_f26(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a11=(a06/a11);
   a11=VDC_TANH(a11);
   a11=(a04+a11);
-  a11=(a11/a12);
+  a11=(a11/a15);
   a12=arg[27][0];
   a13=(a11*a12);
   a14=(a04-a11);
@@ -21764,54 +31849,54 @@ static int casadi_f26(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-int chain_24_cylinder_01_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int chain_24_cylinder_01_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg;
   (void)res;
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f26(arg, res, iw, w, mem);
+  return casadi_f50(arg, res, iw, w, mem);
 }
 
-int chain_24_cylinder_01_control_adapting_alloc_mem(void) {
+int chain_24_cylinder_01_control_shared_trig_adapting_alloc_mem(void) {
   return 0;
 }
 
-int chain_24_cylinder_01_control_adapting_init_mem(int mem) {
+int chain_24_cylinder_01_control_shared_trig_adapting_init_mem(int mem) {
   (void)mem;
   return 0;
 }
 
-void chain_24_cylinder_01_control_adapting_free_mem(int mem) {
+void chain_24_cylinder_01_control_shared_trig_adapting_free_mem(int mem) {
   (void)mem;
 }
 
-int chain_24_cylinder_01_control_adapting_checkout(void) {
+int chain_24_cylinder_01_control_shared_trig_adapting_checkout(void) {
   return 0;
 }
 
-void chain_24_cylinder_01_control_adapting_release(int mem) {
+void chain_24_cylinder_01_control_shared_trig_adapting_release(int mem) {
   (void)mem;
 }
 
-void chain_24_cylinder_01_control_adapting_incref(void) {
+void chain_24_cylinder_01_control_shared_trig_adapting_incref(void) {
 }
 
-void chain_24_cylinder_01_control_adapting_decref(void) {
+void chain_24_cylinder_01_control_shared_trig_adapting_decref(void) {
 }
 
-casadi_int chain_24_cylinder_01_control_adapting_n_in(void) { return 41;}
+casadi_int chain_24_cylinder_01_control_shared_trig_adapting_n_in(void) { return 43;}
 
-casadi_int chain_24_cylinder_01_control_adapting_n_out(void) { return 11;}
+casadi_int chain_24_cylinder_01_control_shared_trig_adapting_n_out(void) { return 11;}
 
-casadi_real chain_24_cylinder_01_control_adapting_default_in(casadi_int i) {
+casadi_real chain_24_cylinder_01_control_shared_trig_adapting_default_in(casadi_int i) {
   (void)i;
   switch (i) {
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_01_control_adapting_name_in(casadi_int i) {
+const char* chain_24_cylinder_01_control_shared_trig_adapting_name_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "q";
@@ -21855,11 +31940,13 @@ const char* chain_24_cylinder_01_control_adapting_name_in(casadi_int i) {
     case 38: return "derivative_filter";
     case 39: return "pressure_margin";
     case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_01_control_adapting_name_out(casadi_int i) {
+const char* chain_24_cylinder_01_control_shared_trig_adapting_name_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "u";
@@ -21877,7 +31964,7 @@ const char* chain_24_cylinder_01_control_adapting_name_out(casadi_int i) {
   }
 }
 
-const casadi_int* chain_24_cylinder_01_control_adapting_sparsity_in(casadi_int i) {
+const casadi_int* chain_24_cylinder_01_control_shared_trig_adapting_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -21921,11 +32008,13 @@ const casadi_int* chain_24_cylinder_01_control_adapting_sparsity_in(casadi_int i
     case 38: return casadi_s2;
     case 39: return casadi_s2;
     case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
     default: return 0;
   }
 }
 
-const casadi_int* chain_24_cylinder_01_control_adapting_sparsity_out(casadi_int i) {
+const casadi_int* chain_24_cylinder_01_control_shared_trig_adapting_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -21943,32 +32032,32 @@ const casadi_int* chain_24_cylinder_01_control_adapting_sparsity_out(casadi_int 
   }
 }
 
-int chain_24_cylinder_01_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_01_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41;
+  if (sz_arg) *sz_arg = 43;
   if (sz_res) *sz_res = 11;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-int chain_24_cylinder_01_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_01_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 11*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* chain_24_cylinder_02_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
-static int casadi_f27(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+/* chain_24_cylinder_02_control_shared_trig_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f51(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -21992,20 +32081,25 @@ static int casadi_f27(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a07=arg[12][0];
   a08=arg[13][0];
   a09=(a07*a08);
-  a10=arg[0][0];
-  a11=arg[14][0];
-  a10=(a10+a11);
-  a11=VDC_SIN(a10);
-  a09=(a09*a11);
-  a11=casadi_sq(a07);
-  a12=casadi_sq(a08);
-  a11=(a11+a12);
-  a12=2.;
-  a07=(a12*a07);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
   a07=(a07*a08);
-  a08=VDC_COS(a10);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
   a07=(a07*a08);
-  a07=(a11-a07);
+  a07=(a12-a07);
   a08=9.9999999999999998e-13;
   a07=casadi_fmax(a07,a08);
   a07=VDC_SQRT(a07);
@@ -22021,7 +32115,7 @@ static int casadi_f27(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a11=(a06/a11);
   a11=VDC_TANH(a11);
   a11=(a04+a11);
-  a11=(a11/a12);
+  a11=(a11/a15);
   a12=arg[27][0];
   a13=(a11*a12);
   a14=(a04-a11);
@@ -22208,54 +32302,54 @@ static int casadi_f27(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-int chain_24_cylinder_02_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int chain_24_cylinder_02_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg;
   (void)res;
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f27(arg, res, iw, w, mem);
+  return casadi_f51(arg, res, iw, w, mem);
 }
 
-int chain_24_cylinder_02_control_adapting_alloc_mem(void) {
+int chain_24_cylinder_02_control_shared_trig_adapting_alloc_mem(void) {
   return 0;
 }
 
-int chain_24_cylinder_02_control_adapting_init_mem(int mem) {
+int chain_24_cylinder_02_control_shared_trig_adapting_init_mem(int mem) {
   (void)mem;
   return 0;
 }
 
-void chain_24_cylinder_02_control_adapting_free_mem(int mem) {
+void chain_24_cylinder_02_control_shared_trig_adapting_free_mem(int mem) {
   (void)mem;
 }
 
-int chain_24_cylinder_02_control_adapting_checkout(void) {
+int chain_24_cylinder_02_control_shared_trig_adapting_checkout(void) {
   return 0;
 }
 
-void chain_24_cylinder_02_control_adapting_release(int mem) {
+void chain_24_cylinder_02_control_shared_trig_adapting_release(int mem) {
   (void)mem;
 }
 
-void chain_24_cylinder_02_control_adapting_incref(void) {
+void chain_24_cylinder_02_control_shared_trig_adapting_incref(void) {
 }
 
-void chain_24_cylinder_02_control_adapting_decref(void) {
+void chain_24_cylinder_02_control_shared_trig_adapting_decref(void) {
 }
 
-casadi_int chain_24_cylinder_02_control_adapting_n_in(void) { return 41;}
+casadi_int chain_24_cylinder_02_control_shared_trig_adapting_n_in(void) { return 43;}
 
-casadi_int chain_24_cylinder_02_control_adapting_n_out(void) { return 11;}
+casadi_int chain_24_cylinder_02_control_shared_trig_adapting_n_out(void) { return 11;}
 
-casadi_real chain_24_cylinder_02_control_adapting_default_in(casadi_int i) {
+casadi_real chain_24_cylinder_02_control_shared_trig_adapting_default_in(casadi_int i) {
   (void)i;
   switch (i) {
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_02_control_adapting_name_in(casadi_int i) {
+const char* chain_24_cylinder_02_control_shared_trig_adapting_name_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "q";
@@ -22299,11 +32393,13 @@ const char* chain_24_cylinder_02_control_adapting_name_in(casadi_int i) {
     case 38: return "derivative_filter";
     case 39: return "pressure_margin";
     case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_02_control_adapting_name_out(casadi_int i) {
+const char* chain_24_cylinder_02_control_shared_trig_adapting_name_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "u";
@@ -22321,7 +32417,7 @@ const char* chain_24_cylinder_02_control_adapting_name_out(casadi_int i) {
   }
 }
 
-const casadi_int* chain_24_cylinder_02_control_adapting_sparsity_in(casadi_int i) {
+const casadi_int* chain_24_cylinder_02_control_shared_trig_adapting_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -22365,11 +32461,13 @@ const casadi_int* chain_24_cylinder_02_control_adapting_sparsity_in(casadi_int i
     case 38: return casadi_s2;
     case 39: return casadi_s2;
     case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
     default: return 0;
   }
 }
 
-const casadi_int* chain_24_cylinder_02_control_adapting_sparsity_out(casadi_int i) {
+const casadi_int* chain_24_cylinder_02_control_shared_trig_adapting_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -22387,32 +32485,32 @@ const casadi_int* chain_24_cylinder_02_control_adapting_sparsity_out(casadi_int 
   }
 }
 
-int chain_24_cylinder_02_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_02_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41;
+  if (sz_arg) *sz_arg = 43;
   if (sz_res) *sz_res = 11;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-int chain_24_cylinder_02_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_02_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 11*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* chain_24_cylinder_03_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
-static int casadi_f28(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+/* chain_24_cylinder_03_control_shared_trig_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f52(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -22436,20 +32534,25 @@ static int casadi_f28(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a07=arg[12][0];
   a08=arg[13][0];
   a09=(a07*a08);
-  a10=arg[0][0];
-  a11=arg[14][0];
-  a10=(a10+a11);
-  a11=VDC_SIN(a10);
-  a09=(a09*a11);
-  a11=casadi_sq(a07);
-  a12=casadi_sq(a08);
-  a11=(a11+a12);
-  a12=2.;
-  a07=(a12*a07);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
   a07=(a07*a08);
-  a08=VDC_COS(a10);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
   a07=(a07*a08);
-  a07=(a11-a07);
+  a07=(a12-a07);
   a08=9.9999999999999998e-13;
   a07=casadi_fmax(a07,a08);
   a07=VDC_SQRT(a07);
@@ -22465,7 +32568,7 @@ static int casadi_f28(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a11=(a06/a11);
   a11=VDC_TANH(a11);
   a11=(a04+a11);
-  a11=(a11/a12);
+  a11=(a11/a15);
   a12=arg[27][0];
   a13=(a11*a12);
   a14=(a04-a11);
@@ -22652,54 +32755,54 @@ static int casadi_f28(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-int chain_24_cylinder_03_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int chain_24_cylinder_03_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg;
   (void)res;
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f28(arg, res, iw, w, mem);
+  return casadi_f52(arg, res, iw, w, mem);
 }
 
-int chain_24_cylinder_03_control_adapting_alloc_mem(void) {
+int chain_24_cylinder_03_control_shared_trig_adapting_alloc_mem(void) {
   return 0;
 }
 
-int chain_24_cylinder_03_control_adapting_init_mem(int mem) {
+int chain_24_cylinder_03_control_shared_trig_adapting_init_mem(int mem) {
   (void)mem;
   return 0;
 }
 
-void chain_24_cylinder_03_control_adapting_free_mem(int mem) {
+void chain_24_cylinder_03_control_shared_trig_adapting_free_mem(int mem) {
   (void)mem;
 }
 
-int chain_24_cylinder_03_control_adapting_checkout(void) {
+int chain_24_cylinder_03_control_shared_trig_adapting_checkout(void) {
   return 0;
 }
 
-void chain_24_cylinder_03_control_adapting_release(int mem) {
+void chain_24_cylinder_03_control_shared_trig_adapting_release(int mem) {
   (void)mem;
 }
 
-void chain_24_cylinder_03_control_adapting_incref(void) {
+void chain_24_cylinder_03_control_shared_trig_adapting_incref(void) {
 }
 
-void chain_24_cylinder_03_control_adapting_decref(void) {
+void chain_24_cylinder_03_control_shared_trig_adapting_decref(void) {
 }
 
-casadi_int chain_24_cylinder_03_control_adapting_n_in(void) { return 41;}
+casadi_int chain_24_cylinder_03_control_shared_trig_adapting_n_in(void) { return 43;}
 
-casadi_int chain_24_cylinder_03_control_adapting_n_out(void) { return 11;}
+casadi_int chain_24_cylinder_03_control_shared_trig_adapting_n_out(void) { return 11;}
 
-casadi_real chain_24_cylinder_03_control_adapting_default_in(casadi_int i) {
+casadi_real chain_24_cylinder_03_control_shared_trig_adapting_default_in(casadi_int i) {
   (void)i;
   switch (i) {
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_03_control_adapting_name_in(casadi_int i) {
+const char* chain_24_cylinder_03_control_shared_trig_adapting_name_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "q";
@@ -22743,11 +32846,13 @@ const char* chain_24_cylinder_03_control_adapting_name_in(casadi_int i) {
     case 38: return "derivative_filter";
     case 39: return "pressure_margin";
     case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_03_control_adapting_name_out(casadi_int i) {
+const char* chain_24_cylinder_03_control_shared_trig_adapting_name_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "u";
@@ -22765,7 +32870,7 @@ const char* chain_24_cylinder_03_control_adapting_name_out(casadi_int i) {
   }
 }
 
-const casadi_int* chain_24_cylinder_03_control_adapting_sparsity_in(casadi_int i) {
+const casadi_int* chain_24_cylinder_03_control_shared_trig_adapting_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -22809,11 +32914,13 @@ const casadi_int* chain_24_cylinder_03_control_adapting_sparsity_in(casadi_int i
     case 38: return casadi_s2;
     case 39: return casadi_s2;
     case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
     default: return 0;
   }
 }
 
-const casadi_int* chain_24_cylinder_03_control_adapting_sparsity_out(casadi_int i) {
+const casadi_int* chain_24_cylinder_03_control_shared_trig_adapting_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -22831,32 +32938,32 @@ const casadi_int* chain_24_cylinder_03_control_adapting_sparsity_out(casadi_int 
   }
 }
 
-int chain_24_cylinder_03_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_03_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41;
+  if (sz_arg) *sz_arg = 43;
   if (sz_res) *sz_res = 11;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-int chain_24_cylinder_03_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_03_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 11*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* chain_24_cylinder_04_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
-static int casadi_f29(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+/* chain_24_cylinder_04_control_shared_trig_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f53(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -22880,20 +32987,25 @@ static int casadi_f29(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a07=arg[12][0];
   a08=arg[13][0];
   a09=(a07*a08);
-  a10=arg[0][0];
-  a11=arg[14][0];
-  a10=(a10+a11);
-  a11=VDC_SIN(a10);
-  a09=(a09*a11);
-  a11=casadi_sq(a07);
-  a12=casadi_sq(a08);
-  a11=(a11+a12);
-  a12=2.;
-  a07=(a12*a07);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
   a07=(a07*a08);
-  a08=VDC_COS(a10);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
   a07=(a07*a08);
-  a07=(a11-a07);
+  a07=(a12-a07);
   a08=9.9999999999999998e-13;
   a07=casadi_fmax(a07,a08);
   a07=VDC_SQRT(a07);
@@ -22909,7 +33021,7 @@ static int casadi_f29(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a11=(a06/a11);
   a11=VDC_TANH(a11);
   a11=(a04+a11);
-  a11=(a11/a12);
+  a11=(a11/a15);
   a12=arg[27][0];
   a13=(a11*a12);
   a14=(a04-a11);
@@ -23096,54 +33208,54 @@ static int casadi_f29(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-int chain_24_cylinder_04_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int chain_24_cylinder_04_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg;
   (void)res;
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f29(arg, res, iw, w, mem);
+  return casadi_f53(arg, res, iw, w, mem);
 }
 
-int chain_24_cylinder_04_control_adapting_alloc_mem(void) {
+int chain_24_cylinder_04_control_shared_trig_adapting_alloc_mem(void) {
   return 0;
 }
 
-int chain_24_cylinder_04_control_adapting_init_mem(int mem) {
+int chain_24_cylinder_04_control_shared_trig_adapting_init_mem(int mem) {
   (void)mem;
   return 0;
 }
 
-void chain_24_cylinder_04_control_adapting_free_mem(int mem) {
+void chain_24_cylinder_04_control_shared_trig_adapting_free_mem(int mem) {
   (void)mem;
 }
 
-int chain_24_cylinder_04_control_adapting_checkout(void) {
+int chain_24_cylinder_04_control_shared_trig_adapting_checkout(void) {
   return 0;
 }
 
-void chain_24_cylinder_04_control_adapting_release(int mem) {
+void chain_24_cylinder_04_control_shared_trig_adapting_release(int mem) {
   (void)mem;
 }
 
-void chain_24_cylinder_04_control_adapting_incref(void) {
+void chain_24_cylinder_04_control_shared_trig_adapting_incref(void) {
 }
 
-void chain_24_cylinder_04_control_adapting_decref(void) {
+void chain_24_cylinder_04_control_shared_trig_adapting_decref(void) {
 }
 
-casadi_int chain_24_cylinder_04_control_adapting_n_in(void) { return 41;}
+casadi_int chain_24_cylinder_04_control_shared_trig_adapting_n_in(void) { return 43;}
 
-casadi_int chain_24_cylinder_04_control_adapting_n_out(void) { return 11;}
+casadi_int chain_24_cylinder_04_control_shared_trig_adapting_n_out(void) { return 11;}
 
-casadi_real chain_24_cylinder_04_control_adapting_default_in(casadi_int i) {
+casadi_real chain_24_cylinder_04_control_shared_trig_adapting_default_in(casadi_int i) {
   (void)i;
   switch (i) {
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_04_control_adapting_name_in(casadi_int i) {
+const char* chain_24_cylinder_04_control_shared_trig_adapting_name_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "q";
@@ -23187,11 +33299,13 @@ const char* chain_24_cylinder_04_control_adapting_name_in(casadi_int i) {
     case 38: return "derivative_filter";
     case 39: return "pressure_margin";
     case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_04_control_adapting_name_out(casadi_int i) {
+const char* chain_24_cylinder_04_control_shared_trig_adapting_name_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "u";
@@ -23209,7 +33323,7 @@ const char* chain_24_cylinder_04_control_adapting_name_out(casadi_int i) {
   }
 }
 
-const casadi_int* chain_24_cylinder_04_control_adapting_sparsity_in(casadi_int i) {
+const casadi_int* chain_24_cylinder_04_control_shared_trig_adapting_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -23253,11 +33367,13 @@ const casadi_int* chain_24_cylinder_04_control_adapting_sparsity_in(casadi_int i
     case 38: return casadi_s2;
     case 39: return casadi_s2;
     case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
     default: return 0;
   }
 }
 
-const casadi_int* chain_24_cylinder_04_control_adapting_sparsity_out(casadi_int i) {
+const casadi_int* chain_24_cylinder_04_control_shared_trig_adapting_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -23275,32 +33391,32 @@ const casadi_int* chain_24_cylinder_04_control_adapting_sparsity_out(casadi_int 
   }
 }
 
-int chain_24_cylinder_04_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_04_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41;
+  if (sz_arg) *sz_arg = 43;
   if (sz_res) *sz_res = 11;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-int chain_24_cylinder_04_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_04_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 11*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* chain_24_cylinder_05_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
-static int casadi_f30(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+/* chain_24_cylinder_05_control_shared_trig_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f54(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -23324,20 +33440,25 @@ static int casadi_f30(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a07=arg[12][0];
   a08=arg[13][0];
   a09=(a07*a08);
-  a10=arg[0][0];
-  a11=arg[14][0];
-  a10=(a10+a11);
-  a11=VDC_SIN(a10);
-  a09=(a09*a11);
-  a11=casadi_sq(a07);
-  a12=casadi_sq(a08);
-  a11=(a11+a12);
-  a12=2.;
-  a07=(a12*a07);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
   a07=(a07*a08);
-  a08=VDC_COS(a10);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
   a07=(a07*a08);
-  a07=(a11-a07);
+  a07=(a12-a07);
   a08=9.9999999999999998e-13;
   a07=casadi_fmax(a07,a08);
   a07=VDC_SQRT(a07);
@@ -23353,7 +33474,7 @@ static int casadi_f30(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a11=(a06/a11);
   a11=VDC_TANH(a11);
   a11=(a04+a11);
-  a11=(a11/a12);
+  a11=(a11/a15);
   a12=arg[27][0];
   a13=(a11*a12);
   a14=(a04-a11);
@@ -23540,54 +33661,54 @@ static int casadi_f30(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-int chain_24_cylinder_05_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int chain_24_cylinder_05_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg;
   (void)res;
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f30(arg, res, iw, w, mem);
+  return casadi_f54(arg, res, iw, w, mem);
 }
 
-int chain_24_cylinder_05_control_adapting_alloc_mem(void) {
+int chain_24_cylinder_05_control_shared_trig_adapting_alloc_mem(void) {
   return 0;
 }
 
-int chain_24_cylinder_05_control_adapting_init_mem(int mem) {
+int chain_24_cylinder_05_control_shared_trig_adapting_init_mem(int mem) {
   (void)mem;
   return 0;
 }
 
-void chain_24_cylinder_05_control_adapting_free_mem(int mem) {
+void chain_24_cylinder_05_control_shared_trig_adapting_free_mem(int mem) {
   (void)mem;
 }
 
-int chain_24_cylinder_05_control_adapting_checkout(void) {
+int chain_24_cylinder_05_control_shared_trig_adapting_checkout(void) {
   return 0;
 }
 
-void chain_24_cylinder_05_control_adapting_release(int mem) {
+void chain_24_cylinder_05_control_shared_trig_adapting_release(int mem) {
   (void)mem;
 }
 
-void chain_24_cylinder_05_control_adapting_incref(void) {
+void chain_24_cylinder_05_control_shared_trig_adapting_incref(void) {
 }
 
-void chain_24_cylinder_05_control_adapting_decref(void) {
+void chain_24_cylinder_05_control_shared_trig_adapting_decref(void) {
 }
 
-casadi_int chain_24_cylinder_05_control_adapting_n_in(void) { return 41;}
+casadi_int chain_24_cylinder_05_control_shared_trig_adapting_n_in(void) { return 43;}
 
-casadi_int chain_24_cylinder_05_control_adapting_n_out(void) { return 11;}
+casadi_int chain_24_cylinder_05_control_shared_trig_adapting_n_out(void) { return 11;}
 
-casadi_real chain_24_cylinder_05_control_adapting_default_in(casadi_int i) {
+casadi_real chain_24_cylinder_05_control_shared_trig_adapting_default_in(casadi_int i) {
   (void)i;
   switch (i) {
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_05_control_adapting_name_in(casadi_int i) {
+const char* chain_24_cylinder_05_control_shared_trig_adapting_name_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "q";
@@ -23631,11 +33752,13 @@ const char* chain_24_cylinder_05_control_adapting_name_in(casadi_int i) {
     case 38: return "derivative_filter";
     case 39: return "pressure_margin";
     case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_05_control_adapting_name_out(casadi_int i) {
+const char* chain_24_cylinder_05_control_shared_trig_adapting_name_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "u";
@@ -23653,7 +33776,7 @@ const char* chain_24_cylinder_05_control_adapting_name_out(casadi_int i) {
   }
 }
 
-const casadi_int* chain_24_cylinder_05_control_adapting_sparsity_in(casadi_int i) {
+const casadi_int* chain_24_cylinder_05_control_shared_trig_adapting_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -23697,11 +33820,13 @@ const casadi_int* chain_24_cylinder_05_control_adapting_sparsity_in(casadi_int i
     case 38: return casadi_s2;
     case 39: return casadi_s2;
     case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
     default: return 0;
   }
 }
 
-const casadi_int* chain_24_cylinder_05_control_adapting_sparsity_out(casadi_int i) {
+const casadi_int* chain_24_cylinder_05_control_shared_trig_adapting_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -23719,32 +33844,32 @@ const casadi_int* chain_24_cylinder_05_control_adapting_sparsity_out(casadi_int 
   }
 }
 
-int chain_24_cylinder_05_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_05_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41;
+  if (sz_arg) *sz_arg = 43;
   if (sz_res) *sz_res = 11;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-int chain_24_cylinder_05_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_05_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 11*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* chain_24_cylinder_06_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
-static int casadi_f31(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+/* chain_24_cylinder_06_control_shared_trig_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f55(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -23768,20 +33893,25 @@ static int casadi_f31(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a07=arg[12][0];
   a08=arg[13][0];
   a09=(a07*a08);
-  a10=arg[0][0];
-  a11=arg[14][0];
-  a10=(a10+a11);
-  a11=VDC_SIN(a10);
-  a09=(a09*a11);
-  a11=casadi_sq(a07);
-  a12=casadi_sq(a08);
-  a11=(a11+a12);
-  a12=2.;
-  a07=(a12*a07);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
   a07=(a07*a08);
-  a08=VDC_COS(a10);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
   a07=(a07*a08);
-  a07=(a11-a07);
+  a07=(a12-a07);
   a08=9.9999999999999998e-13;
   a07=casadi_fmax(a07,a08);
   a07=VDC_SQRT(a07);
@@ -23797,7 +33927,7 @@ static int casadi_f31(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a11=(a06/a11);
   a11=VDC_TANH(a11);
   a11=(a04+a11);
-  a11=(a11/a12);
+  a11=(a11/a15);
   a12=arg[27][0];
   a13=(a11*a12);
   a14=(a04-a11);
@@ -23984,54 +34114,54 @@ static int casadi_f31(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-int chain_24_cylinder_06_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int chain_24_cylinder_06_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg;
   (void)res;
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f31(arg, res, iw, w, mem);
+  return casadi_f55(arg, res, iw, w, mem);
 }
 
-int chain_24_cylinder_06_control_adapting_alloc_mem(void) {
+int chain_24_cylinder_06_control_shared_trig_adapting_alloc_mem(void) {
   return 0;
 }
 
-int chain_24_cylinder_06_control_adapting_init_mem(int mem) {
+int chain_24_cylinder_06_control_shared_trig_adapting_init_mem(int mem) {
   (void)mem;
   return 0;
 }
 
-void chain_24_cylinder_06_control_adapting_free_mem(int mem) {
+void chain_24_cylinder_06_control_shared_trig_adapting_free_mem(int mem) {
   (void)mem;
 }
 
-int chain_24_cylinder_06_control_adapting_checkout(void) {
+int chain_24_cylinder_06_control_shared_trig_adapting_checkout(void) {
   return 0;
 }
 
-void chain_24_cylinder_06_control_adapting_release(int mem) {
+void chain_24_cylinder_06_control_shared_trig_adapting_release(int mem) {
   (void)mem;
 }
 
-void chain_24_cylinder_06_control_adapting_incref(void) {
+void chain_24_cylinder_06_control_shared_trig_adapting_incref(void) {
 }
 
-void chain_24_cylinder_06_control_adapting_decref(void) {
+void chain_24_cylinder_06_control_shared_trig_adapting_decref(void) {
 }
 
-casadi_int chain_24_cylinder_06_control_adapting_n_in(void) { return 41;}
+casadi_int chain_24_cylinder_06_control_shared_trig_adapting_n_in(void) { return 43;}
 
-casadi_int chain_24_cylinder_06_control_adapting_n_out(void) { return 11;}
+casadi_int chain_24_cylinder_06_control_shared_trig_adapting_n_out(void) { return 11;}
 
-casadi_real chain_24_cylinder_06_control_adapting_default_in(casadi_int i) {
+casadi_real chain_24_cylinder_06_control_shared_trig_adapting_default_in(casadi_int i) {
   (void)i;
   switch (i) {
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_06_control_adapting_name_in(casadi_int i) {
+const char* chain_24_cylinder_06_control_shared_trig_adapting_name_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "q";
@@ -24075,11 +34205,13 @@ const char* chain_24_cylinder_06_control_adapting_name_in(casadi_int i) {
     case 38: return "derivative_filter";
     case 39: return "pressure_margin";
     case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_06_control_adapting_name_out(casadi_int i) {
+const char* chain_24_cylinder_06_control_shared_trig_adapting_name_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "u";
@@ -24097,7 +34229,7 @@ const char* chain_24_cylinder_06_control_adapting_name_out(casadi_int i) {
   }
 }
 
-const casadi_int* chain_24_cylinder_06_control_adapting_sparsity_in(casadi_int i) {
+const casadi_int* chain_24_cylinder_06_control_shared_trig_adapting_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -24141,11 +34273,13 @@ const casadi_int* chain_24_cylinder_06_control_adapting_sparsity_in(casadi_int i
     case 38: return casadi_s2;
     case 39: return casadi_s2;
     case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
     default: return 0;
   }
 }
 
-const casadi_int* chain_24_cylinder_06_control_adapting_sparsity_out(casadi_int i) {
+const casadi_int* chain_24_cylinder_06_control_shared_trig_adapting_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -24163,32 +34297,32 @@ const casadi_int* chain_24_cylinder_06_control_adapting_sparsity_out(casadi_int 
   }
 }
 
-int chain_24_cylinder_06_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_06_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41;
+  if (sz_arg) *sz_arg = 43;
   if (sz_res) *sz_res = 11;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-int chain_24_cylinder_06_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_06_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 11*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* chain_24_cylinder_07_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
-static int casadi_f32(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+/* chain_24_cylinder_07_control_shared_trig_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f56(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -24212,20 +34346,25 @@ static int casadi_f32(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a07=arg[12][0];
   a08=arg[13][0];
   a09=(a07*a08);
-  a10=arg[0][0];
-  a11=arg[14][0];
-  a10=(a10+a11);
-  a11=VDC_SIN(a10);
-  a09=(a09*a11);
-  a11=casadi_sq(a07);
-  a12=casadi_sq(a08);
-  a11=(a11+a12);
-  a12=2.;
-  a07=(a12*a07);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
   a07=(a07*a08);
-  a08=VDC_COS(a10);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
   a07=(a07*a08);
-  a07=(a11-a07);
+  a07=(a12-a07);
   a08=9.9999999999999998e-13;
   a07=casadi_fmax(a07,a08);
   a07=VDC_SQRT(a07);
@@ -24241,7 +34380,7 @@ static int casadi_f32(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a11=(a06/a11);
   a11=VDC_TANH(a11);
   a11=(a04+a11);
-  a11=(a11/a12);
+  a11=(a11/a15);
   a12=arg[27][0];
   a13=(a11*a12);
   a14=(a04-a11);
@@ -24428,54 +34567,54 @@ static int casadi_f32(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-int chain_24_cylinder_07_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int chain_24_cylinder_07_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg;
   (void)res;
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f32(arg, res, iw, w, mem);
+  return casadi_f56(arg, res, iw, w, mem);
 }
 
-int chain_24_cylinder_07_control_adapting_alloc_mem(void) {
+int chain_24_cylinder_07_control_shared_trig_adapting_alloc_mem(void) {
   return 0;
 }
 
-int chain_24_cylinder_07_control_adapting_init_mem(int mem) {
+int chain_24_cylinder_07_control_shared_trig_adapting_init_mem(int mem) {
   (void)mem;
   return 0;
 }
 
-void chain_24_cylinder_07_control_adapting_free_mem(int mem) {
+void chain_24_cylinder_07_control_shared_trig_adapting_free_mem(int mem) {
   (void)mem;
 }
 
-int chain_24_cylinder_07_control_adapting_checkout(void) {
+int chain_24_cylinder_07_control_shared_trig_adapting_checkout(void) {
   return 0;
 }
 
-void chain_24_cylinder_07_control_adapting_release(int mem) {
+void chain_24_cylinder_07_control_shared_trig_adapting_release(int mem) {
   (void)mem;
 }
 
-void chain_24_cylinder_07_control_adapting_incref(void) {
+void chain_24_cylinder_07_control_shared_trig_adapting_incref(void) {
 }
 
-void chain_24_cylinder_07_control_adapting_decref(void) {
+void chain_24_cylinder_07_control_shared_trig_adapting_decref(void) {
 }
 
-casadi_int chain_24_cylinder_07_control_adapting_n_in(void) { return 41;}
+casadi_int chain_24_cylinder_07_control_shared_trig_adapting_n_in(void) { return 43;}
 
-casadi_int chain_24_cylinder_07_control_adapting_n_out(void) { return 11;}
+casadi_int chain_24_cylinder_07_control_shared_trig_adapting_n_out(void) { return 11;}
 
-casadi_real chain_24_cylinder_07_control_adapting_default_in(casadi_int i) {
+casadi_real chain_24_cylinder_07_control_shared_trig_adapting_default_in(casadi_int i) {
   (void)i;
   switch (i) {
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_07_control_adapting_name_in(casadi_int i) {
+const char* chain_24_cylinder_07_control_shared_trig_adapting_name_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "q";
@@ -24519,11 +34658,13 @@ const char* chain_24_cylinder_07_control_adapting_name_in(casadi_int i) {
     case 38: return "derivative_filter";
     case 39: return "pressure_margin";
     case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_07_control_adapting_name_out(casadi_int i) {
+const char* chain_24_cylinder_07_control_shared_trig_adapting_name_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "u";
@@ -24541,7 +34682,7 @@ const char* chain_24_cylinder_07_control_adapting_name_out(casadi_int i) {
   }
 }
 
-const casadi_int* chain_24_cylinder_07_control_adapting_sparsity_in(casadi_int i) {
+const casadi_int* chain_24_cylinder_07_control_shared_trig_adapting_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -24585,11 +34726,13 @@ const casadi_int* chain_24_cylinder_07_control_adapting_sparsity_in(casadi_int i
     case 38: return casadi_s2;
     case 39: return casadi_s2;
     case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
     default: return 0;
   }
 }
 
-const casadi_int* chain_24_cylinder_07_control_adapting_sparsity_out(casadi_int i) {
+const casadi_int* chain_24_cylinder_07_control_shared_trig_adapting_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -24607,32 +34750,32 @@ const casadi_int* chain_24_cylinder_07_control_adapting_sparsity_out(casadi_int 
   }
 }
 
-int chain_24_cylinder_07_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_07_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41;
+  if (sz_arg) *sz_arg = 43;
   if (sz_res) *sz_res = 11;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-int chain_24_cylinder_07_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_07_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 11*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* chain_24_cylinder_08_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
-static int casadi_f33(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+/* chain_24_cylinder_08_control_shared_trig_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f57(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -24656,20 +34799,25 @@ static int casadi_f33(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a07=arg[12][0];
   a08=arg[13][0];
   a09=(a07*a08);
-  a10=arg[0][0];
-  a11=arg[14][0];
-  a10=(a10+a11);
-  a11=VDC_SIN(a10);
-  a09=(a09*a11);
-  a11=casadi_sq(a07);
-  a12=casadi_sq(a08);
-  a11=(a11+a12);
-  a12=2.;
-  a07=(a12*a07);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
   a07=(a07*a08);
-  a08=VDC_COS(a10);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
   a07=(a07*a08);
-  a07=(a11-a07);
+  a07=(a12-a07);
   a08=9.9999999999999998e-13;
   a07=casadi_fmax(a07,a08);
   a07=VDC_SQRT(a07);
@@ -24685,7 +34833,7 @@ static int casadi_f33(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a11=(a06/a11);
   a11=VDC_TANH(a11);
   a11=(a04+a11);
-  a11=(a11/a12);
+  a11=(a11/a15);
   a12=arg[27][0];
   a13=(a11*a12);
   a14=(a04-a11);
@@ -24872,54 +35020,54 @@ static int casadi_f33(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-int chain_24_cylinder_08_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int chain_24_cylinder_08_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg;
   (void)res;
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f33(arg, res, iw, w, mem);
+  return casadi_f57(arg, res, iw, w, mem);
 }
 
-int chain_24_cylinder_08_control_adapting_alloc_mem(void) {
+int chain_24_cylinder_08_control_shared_trig_adapting_alloc_mem(void) {
   return 0;
 }
 
-int chain_24_cylinder_08_control_adapting_init_mem(int mem) {
+int chain_24_cylinder_08_control_shared_trig_adapting_init_mem(int mem) {
   (void)mem;
   return 0;
 }
 
-void chain_24_cylinder_08_control_adapting_free_mem(int mem) {
+void chain_24_cylinder_08_control_shared_trig_adapting_free_mem(int mem) {
   (void)mem;
 }
 
-int chain_24_cylinder_08_control_adapting_checkout(void) {
+int chain_24_cylinder_08_control_shared_trig_adapting_checkout(void) {
   return 0;
 }
 
-void chain_24_cylinder_08_control_adapting_release(int mem) {
+void chain_24_cylinder_08_control_shared_trig_adapting_release(int mem) {
   (void)mem;
 }
 
-void chain_24_cylinder_08_control_adapting_incref(void) {
+void chain_24_cylinder_08_control_shared_trig_adapting_incref(void) {
 }
 
-void chain_24_cylinder_08_control_adapting_decref(void) {
+void chain_24_cylinder_08_control_shared_trig_adapting_decref(void) {
 }
 
-casadi_int chain_24_cylinder_08_control_adapting_n_in(void) { return 41;}
+casadi_int chain_24_cylinder_08_control_shared_trig_adapting_n_in(void) { return 43;}
 
-casadi_int chain_24_cylinder_08_control_adapting_n_out(void) { return 11;}
+casadi_int chain_24_cylinder_08_control_shared_trig_adapting_n_out(void) { return 11;}
 
-casadi_real chain_24_cylinder_08_control_adapting_default_in(casadi_int i) {
+casadi_real chain_24_cylinder_08_control_shared_trig_adapting_default_in(casadi_int i) {
   (void)i;
   switch (i) {
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_08_control_adapting_name_in(casadi_int i) {
+const char* chain_24_cylinder_08_control_shared_trig_adapting_name_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "q";
@@ -24963,11 +35111,13 @@ const char* chain_24_cylinder_08_control_adapting_name_in(casadi_int i) {
     case 38: return "derivative_filter";
     case 39: return "pressure_margin";
     case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_08_control_adapting_name_out(casadi_int i) {
+const char* chain_24_cylinder_08_control_shared_trig_adapting_name_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "u";
@@ -24985,7 +35135,7 @@ const char* chain_24_cylinder_08_control_adapting_name_out(casadi_int i) {
   }
 }
 
-const casadi_int* chain_24_cylinder_08_control_adapting_sparsity_in(casadi_int i) {
+const casadi_int* chain_24_cylinder_08_control_shared_trig_adapting_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -25029,11 +35179,13 @@ const casadi_int* chain_24_cylinder_08_control_adapting_sparsity_in(casadi_int i
     case 38: return casadi_s2;
     case 39: return casadi_s2;
     case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
     default: return 0;
   }
 }
 
-const casadi_int* chain_24_cylinder_08_control_adapting_sparsity_out(casadi_int i) {
+const casadi_int* chain_24_cylinder_08_control_shared_trig_adapting_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -25051,32 +35203,32 @@ const casadi_int* chain_24_cylinder_08_control_adapting_sparsity_out(casadi_int 
   }
 }
 
-int chain_24_cylinder_08_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_08_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41;
+  if (sz_arg) *sz_arg = 43;
   if (sz_res) *sz_res = 11;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-int chain_24_cylinder_08_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_08_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 11*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* chain_24_cylinder_09_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
-static int casadi_f34(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+/* chain_24_cylinder_09_control_shared_trig_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f58(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -25100,20 +35252,25 @@ static int casadi_f34(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a07=arg[12][0];
   a08=arg[13][0];
   a09=(a07*a08);
-  a10=arg[0][0];
-  a11=arg[14][0];
-  a10=(a10+a11);
-  a11=VDC_SIN(a10);
-  a09=(a09*a11);
-  a11=casadi_sq(a07);
-  a12=casadi_sq(a08);
-  a11=(a11+a12);
-  a12=2.;
-  a07=(a12*a07);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
   a07=(a07*a08);
-  a08=VDC_COS(a10);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
   a07=(a07*a08);
-  a07=(a11-a07);
+  a07=(a12-a07);
   a08=9.9999999999999998e-13;
   a07=casadi_fmax(a07,a08);
   a07=VDC_SQRT(a07);
@@ -25129,7 +35286,7 @@ static int casadi_f34(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a11=(a06/a11);
   a11=VDC_TANH(a11);
   a11=(a04+a11);
-  a11=(a11/a12);
+  a11=(a11/a15);
   a12=arg[27][0];
   a13=(a11*a12);
   a14=(a04-a11);
@@ -25316,54 +35473,54 @@ static int casadi_f34(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-int chain_24_cylinder_09_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int chain_24_cylinder_09_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg;
   (void)res;
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f34(arg, res, iw, w, mem);
+  return casadi_f58(arg, res, iw, w, mem);
 }
 
-int chain_24_cylinder_09_control_adapting_alloc_mem(void) {
+int chain_24_cylinder_09_control_shared_trig_adapting_alloc_mem(void) {
   return 0;
 }
 
-int chain_24_cylinder_09_control_adapting_init_mem(int mem) {
+int chain_24_cylinder_09_control_shared_trig_adapting_init_mem(int mem) {
   (void)mem;
   return 0;
 }
 
-void chain_24_cylinder_09_control_adapting_free_mem(int mem) {
+void chain_24_cylinder_09_control_shared_trig_adapting_free_mem(int mem) {
   (void)mem;
 }
 
-int chain_24_cylinder_09_control_adapting_checkout(void) {
+int chain_24_cylinder_09_control_shared_trig_adapting_checkout(void) {
   return 0;
 }
 
-void chain_24_cylinder_09_control_adapting_release(int mem) {
+void chain_24_cylinder_09_control_shared_trig_adapting_release(int mem) {
   (void)mem;
 }
 
-void chain_24_cylinder_09_control_adapting_incref(void) {
+void chain_24_cylinder_09_control_shared_trig_adapting_incref(void) {
 }
 
-void chain_24_cylinder_09_control_adapting_decref(void) {
+void chain_24_cylinder_09_control_shared_trig_adapting_decref(void) {
 }
 
-casadi_int chain_24_cylinder_09_control_adapting_n_in(void) { return 41;}
+casadi_int chain_24_cylinder_09_control_shared_trig_adapting_n_in(void) { return 43;}
 
-casadi_int chain_24_cylinder_09_control_adapting_n_out(void) { return 11;}
+casadi_int chain_24_cylinder_09_control_shared_trig_adapting_n_out(void) { return 11;}
 
-casadi_real chain_24_cylinder_09_control_adapting_default_in(casadi_int i) {
+casadi_real chain_24_cylinder_09_control_shared_trig_adapting_default_in(casadi_int i) {
   (void)i;
   switch (i) {
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_09_control_adapting_name_in(casadi_int i) {
+const char* chain_24_cylinder_09_control_shared_trig_adapting_name_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "q";
@@ -25407,11 +35564,13 @@ const char* chain_24_cylinder_09_control_adapting_name_in(casadi_int i) {
     case 38: return "derivative_filter";
     case 39: return "pressure_margin";
     case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_09_control_adapting_name_out(casadi_int i) {
+const char* chain_24_cylinder_09_control_shared_trig_adapting_name_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "u";
@@ -25429,7 +35588,7 @@ const char* chain_24_cylinder_09_control_adapting_name_out(casadi_int i) {
   }
 }
 
-const casadi_int* chain_24_cylinder_09_control_adapting_sparsity_in(casadi_int i) {
+const casadi_int* chain_24_cylinder_09_control_shared_trig_adapting_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -25473,11 +35632,13 @@ const casadi_int* chain_24_cylinder_09_control_adapting_sparsity_in(casadi_int i
     case 38: return casadi_s2;
     case 39: return casadi_s2;
     case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
     default: return 0;
   }
 }
 
-const casadi_int* chain_24_cylinder_09_control_adapting_sparsity_out(casadi_int i) {
+const casadi_int* chain_24_cylinder_09_control_shared_trig_adapting_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -25495,32 +35656,32 @@ const casadi_int* chain_24_cylinder_09_control_adapting_sparsity_out(casadi_int 
   }
 }
 
-int chain_24_cylinder_09_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_09_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41;
+  if (sz_arg) *sz_arg = 43;
   if (sz_res) *sz_res = 11;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-int chain_24_cylinder_09_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_09_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 11*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* chain_24_cylinder_10_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
-static int casadi_f35(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+/* chain_24_cylinder_10_control_shared_trig_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f59(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -25544,20 +35705,25 @@ static int casadi_f35(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a07=arg[12][0];
   a08=arg[13][0];
   a09=(a07*a08);
-  a10=arg[0][0];
-  a11=arg[14][0];
-  a10=(a10+a11);
-  a11=VDC_SIN(a10);
-  a09=(a09*a11);
-  a11=casadi_sq(a07);
-  a12=casadi_sq(a08);
-  a11=(a11+a12);
-  a12=2.;
-  a07=(a12*a07);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
   a07=(a07*a08);
-  a08=VDC_COS(a10);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
   a07=(a07*a08);
-  a07=(a11-a07);
+  a07=(a12-a07);
   a08=9.9999999999999998e-13;
   a07=casadi_fmax(a07,a08);
   a07=VDC_SQRT(a07);
@@ -25573,7 +35739,7 @@ static int casadi_f35(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a11=(a06/a11);
   a11=VDC_TANH(a11);
   a11=(a04+a11);
-  a11=(a11/a12);
+  a11=(a11/a15);
   a12=arg[27][0];
   a13=(a11*a12);
   a14=(a04-a11);
@@ -25760,54 +35926,54 @@ static int casadi_f35(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-int chain_24_cylinder_10_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int chain_24_cylinder_10_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg;
   (void)res;
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f35(arg, res, iw, w, mem);
+  return casadi_f59(arg, res, iw, w, mem);
 }
 
-int chain_24_cylinder_10_control_adapting_alloc_mem(void) {
+int chain_24_cylinder_10_control_shared_trig_adapting_alloc_mem(void) {
   return 0;
 }
 
-int chain_24_cylinder_10_control_adapting_init_mem(int mem) {
+int chain_24_cylinder_10_control_shared_trig_adapting_init_mem(int mem) {
   (void)mem;
   return 0;
 }
 
-void chain_24_cylinder_10_control_adapting_free_mem(int mem) {
+void chain_24_cylinder_10_control_shared_trig_adapting_free_mem(int mem) {
   (void)mem;
 }
 
-int chain_24_cylinder_10_control_adapting_checkout(void) {
+int chain_24_cylinder_10_control_shared_trig_adapting_checkout(void) {
   return 0;
 }
 
-void chain_24_cylinder_10_control_adapting_release(int mem) {
+void chain_24_cylinder_10_control_shared_trig_adapting_release(int mem) {
   (void)mem;
 }
 
-void chain_24_cylinder_10_control_adapting_incref(void) {
+void chain_24_cylinder_10_control_shared_trig_adapting_incref(void) {
 }
 
-void chain_24_cylinder_10_control_adapting_decref(void) {
+void chain_24_cylinder_10_control_shared_trig_adapting_decref(void) {
 }
 
-casadi_int chain_24_cylinder_10_control_adapting_n_in(void) { return 41;}
+casadi_int chain_24_cylinder_10_control_shared_trig_adapting_n_in(void) { return 43;}
 
-casadi_int chain_24_cylinder_10_control_adapting_n_out(void) { return 11;}
+casadi_int chain_24_cylinder_10_control_shared_trig_adapting_n_out(void) { return 11;}
 
-casadi_real chain_24_cylinder_10_control_adapting_default_in(casadi_int i) {
+casadi_real chain_24_cylinder_10_control_shared_trig_adapting_default_in(casadi_int i) {
   (void)i;
   switch (i) {
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_10_control_adapting_name_in(casadi_int i) {
+const char* chain_24_cylinder_10_control_shared_trig_adapting_name_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "q";
@@ -25851,11 +36017,13 @@ const char* chain_24_cylinder_10_control_adapting_name_in(casadi_int i) {
     case 38: return "derivative_filter";
     case 39: return "pressure_margin";
     case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_10_control_adapting_name_out(casadi_int i) {
+const char* chain_24_cylinder_10_control_shared_trig_adapting_name_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "u";
@@ -25873,7 +36041,7 @@ const char* chain_24_cylinder_10_control_adapting_name_out(casadi_int i) {
   }
 }
 
-const casadi_int* chain_24_cylinder_10_control_adapting_sparsity_in(casadi_int i) {
+const casadi_int* chain_24_cylinder_10_control_shared_trig_adapting_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -25917,11 +36085,13 @@ const casadi_int* chain_24_cylinder_10_control_adapting_sparsity_in(casadi_int i
     case 38: return casadi_s2;
     case 39: return casadi_s2;
     case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
     default: return 0;
   }
 }
 
-const casadi_int* chain_24_cylinder_10_control_adapting_sparsity_out(casadi_int i) {
+const casadi_int* chain_24_cylinder_10_control_shared_trig_adapting_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -25939,32 +36109,32 @@ const casadi_int* chain_24_cylinder_10_control_adapting_sparsity_out(casadi_int 
   }
 }
 
-int chain_24_cylinder_10_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_10_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41;
+  if (sz_arg) *sz_arg = 43;
   if (sz_res) *sz_res = 11;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-int chain_24_cylinder_10_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_10_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 11*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* chain_24_cylinder_11_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
-static int casadi_f36(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+/* chain_24_cylinder_11_control_shared_trig_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f60(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -25988,20 +36158,25 @@ static int casadi_f36(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a07=arg[12][0];
   a08=arg[13][0];
   a09=(a07*a08);
-  a10=arg[0][0];
-  a11=arg[14][0];
-  a10=(a10+a11);
-  a11=VDC_SIN(a10);
-  a09=(a09*a11);
-  a11=casadi_sq(a07);
-  a12=casadi_sq(a08);
-  a11=(a11+a12);
-  a12=2.;
-  a07=(a12*a07);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
   a07=(a07*a08);
-  a08=VDC_COS(a10);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
   a07=(a07*a08);
-  a07=(a11-a07);
+  a07=(a12-a07);
   a08=9.9999999999999998e-13;
   a07=casadi_fmax(a07,a08);
   a07=VDC_SQRT(a07);
@@ -26017,7 +36192,7 @@ static int casadi_f36(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a11=(a06/a11);
   a11=VDC_TANH(a11);
   a11=(a04+a11);
-  a11=(a11/a12);
+  a11=(a11/a15);
   a12=arg[27][0];
   a13=(a11*a12);
   a14=(a04-a11);
@@ -26204,54 +36379,54 @@ static int casadi_f36(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-int chain_24_cylinder_11_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int chain_24_cylinder_11_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg;
   (void)res;
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f36(arg, res, iw, w, mem);
+  return casadi_f60(arg, res, iw, w, mem);
 }
 
-int chain_24_cylinder_11_control_adapting_alloc_mem(void) {
+int chain_24_cylinder_11_control_shared_trig_adapting_alloc_mem(void) {
   return 0;
 }
 
-int chain_24_cylinder_11_control_adapting_init_mem(int mem) {
+int chain_24_cylinder_11_control_shared_trig_adapting_init_mem(int mem) {
   (void)mem;
   return 0;
 }
 
-void chain_24_cylinder_11_control_adapting_free_mem(int mem) {
+void chain_24_cylinder_11_control_shared_trig_adapting_free_mem(int mem) {
   (void)mem;
 }
 
-int chain_24_cylinder_11_control_adapting_checkout(void) {
+int chain_24_cylinder_11_control_shared_trig_adapting_checkout(void) {
   return 0;
 }
 
-void chain_24_cylinder_11_control_adapting_release(int mem) {
+void chain_24_cylinder_11_control_shared_trig_adapting_release(int mem) {
   (void)mem;
 }
 
-void chain_24_cylinder_11_control_adapting_incref(void) {
+void chain_24_cylinder_11_control_shared_trig_adapting_incref(void) {
 }
 
-void chain_24_cylinder_11_control_adapting_decref(void) {
+void chain_24_cylinder_11_control_shared_trig_adapting_decref(void) {
 }
 
-casadi_int chain_24_cylinder_11_control_adapting_n_in(void) { return 41;}
+casadi_int chain_24_cylinder_11_control_shared_trig_adapting_n_in(void) { return 43;}
 
-casadi_int chain_24_cylinder_11_control_adapting_n_out(void) { return 11;}
+casadi_int chain_24_cylinder_11_control_shared_trig_adapting_n_out(void) { return 11;}
 
-casadi_real chain_24_cylinder_11_control_adapting_default_in(casadi_int i) {
+casadi_real chain_24_cylinder_11_control_shared_trig_adapting_default_in(casadi_int i) {
   (void)i;
   switch (i) {
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_11_control_adapting_name_in(casadi_int i) {
+const char* chain_24_cylinder_11_control_shared_trig_adapting_name_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "q";
@@ -26295,11 +36470,13 @@ const char* chain_24_cylinder_11_control_adapting_name_in(casadi_int i) {
     case 38: return "derivative_filter";
     case 39: return "pressure_margin";
     case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_11_control_adapting_name_out(casadi_int i) {
+const char* chain_24_cylinder_11_control_shared_trig_adapting_name_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "u";
@@ -26317,7 +36494,7 @@ const char* chain_24_cylinder_11_control_adapting_name_out(casadi_int i) {
   }
 }
 
-const casadi_int* chain_24_cylinder_11_control_adapting_sparsity_in(casadi_int i) {
+const casadi_int* chain_24_cylinder_11_control_shared_trig_adapting_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -26361,11 +36538,13 @@ const casadi_int* chain_24_cylinder_11_control_adapting_sparsity_in(casadi_int i
     case 38: return casadi_s2;
     case 39: return casadi_s2;
     case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
     default: return 0;
   }
 }
 
-const casadi_int* chain_24_cylinder_11_control_adapting_sparsity_out(casadi_int i) {
+const casadi_int* chain_24_cylinder_11_control_shared_trig_adapting_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -26383,32 +36562,32 @@ const casadi_int* chain_24_cylinder_11_control_adapting_sparsity_out(casadi_int 
   }
 }
 
-int chain_24_cylinder_11_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_11_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41;
+  if (sz_arg) *sz_arg = 43;
   if (sz_res) *sz_res = 11;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-int chain_24_cylinder_11_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_11_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 11*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* chain_24_cylinder_12_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
-static int casadi_f37(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+/* chain_24_cylinder_12_control_shared_trig_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f61(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -26432,20 +36611,25 @@ static int casadi_f37(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a07=arg[12][0];
   a08=arg[13][0];
   a09=(a07*a08);
-  a10=arg[0][0];
-  a11=arg[14][0];
-  a10=(a10+a11);
-  a11=VDC_SIN(a10);
-  a09=(a09*a11);
-  a11=casadi_sq(a07);
-  a12=casadi_sq(a08);
-  a11=(a11+a12);
-  a12=2.;
-  a07=(a12*a07);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
   a07=(a07*a08);
-  a08=VDC_COS(a10);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
   a07=(a07*a08);
-  a07=(a11-a07);
+  a07=(a12-a07);
   a08=9.9999999999999998e-13;
   a07=casadi_fmax(a07,a08);
   a07=VDC_SQRT(a07);
@@ -26461,7 +36645,7 @@ static int casadi_f37(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a11=(a06/a11);
   a11=VDC_TANH(a11);
   a11=(a04+a11);
-  a11=(a11/a12);
+  a11=(a11/a15);
   a12=arg[27][0];
   a13=(a11*a12);
   a14=(a04-a11);
@@ -26648,54 +36832,54 @@ static int casadi_f37(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-int chain_24_cylinder_12_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int chain_24_cylinder_12_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg;
   (void)res;
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f37(arg, res, iw, w, mem);
+  return casadi_f61(arg, res, iw, w, mem);
 }
 
-int chain_24_cylinder_12_control_adapting_alloc_mem(void) {
+int chain_24_cylinder_12_control_shared_trig_adapting_alloc_mem(void) {
   return 0;
 }
 
-int chain_24_cylinder_12_control_adapting_init_mem(int mem) {
+int chain_24_cylinder_12_control_shared_trig_adapting_init_mem(int mem) {
   (void)mem;
   return 0;
 }
 
-void chain_24_cylinder_12_control_adapting_free_mem(int mem) {
+void chain_24_cylinder_12_control_shared_trig_adapting_free_mem(int mem) {
   (void)mem;
 }
 
-int chain_24_cylinder_12_control_adapting_checkout(void) {
+int chain_24_cylinder_12_control_shared_trig_adapting_checkout(void) {
   return 0;
 }
 
-void chain_24_cylinder_12_control_adapting_release(int mem) {
+void chain_24_cylinder_12_control_shared_trig_adapting_release(int mem) {
   (void)mem;
 }
 
-void chain_24_cylinder_12_control_adapting_incref(void) {
+void chain_24_cylinder_12_control_shared_trig_adapting_incref(void) {
 }
 
-void chain_24_cylinder_12_control_adapting_decref(void) {
+void chain_24_cylinder_12_control_shared_trig_adapting_decref(void) {
 }
 
-casadi_int chain_24_cylinder_12_control_adapting_n_in(void) { return 41;}
+casadi_int chain_24_cylinder_12_control_shared_trig_adapting_n_in(void) { return 43;}
 
-casadi_int chain_24_cylinder_12_control_adapting_n_out(void) { return 11;}
+casadi_int chain_24_cylinder_12_control_shared_trig_adapting_n_out(void) { return 11;}
 
-casadi_real chain_24_cylinder_12_control_adapting_default_in(casadi_int i) {
+casadi_real chain_24_cylinder_12_control_shared_trig_adapting_default_in(casadi_int i) {
   (void)i;
   switch (i) {
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_12_control_adapting_name_in(casadi_int i) {
+const char* chain_24_cylinder_12_control_shared_trig_adapting_name_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "q";
@@ -26739,11 +36923,13 @@ const char* chain_24_cylinder_12_control_adapting_name_in(casadi_int i) {
     case 38: return "derivative_filter";
     case 39: return "pressure_margin";
     case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_12_control_adapting_name_out(casadi_int i) {
+const char* chain_24_cylinder_12_control_shared_trig_adapting_name_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "u";
@@ -26761,7 +36947,7 @@ const char* chain_24_cylinder_12_control_adapting_name_out(casadi_int i) {
   }
 }
 
-const casadi_int* chain_24_cylinder_12_control_adapting_sparsity_in(casadi_int i) {
+const casadi_int* chain_24_cylinder_12_control_shared_trig_adapting_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -26805,11 +36991,13 @@ const casadi_int* chain_24_cylinder_12_control_adapting_sparsity_in(casadi_int i
     case 38: return casadi_s2;
     case 39: return casadi_s2;
     case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
     default: return 0;
   }
 }
 
-const casadi_int* chain_24_cylinder_12_control_adapting_sparsity_out(casadi_int i) {
+const casadi_int* chain_24_cylinder_12_control_shared_trig_adapting_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -26827,32 +37015,32 @@ const casadi_int* chain_24_cylinder_12_control_adapting_sparsity_out(casadi_int 
   }
 }
 
-int chain_24_cylinder_12_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_12_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41;
+  if (sz_arg) *sz_arg = 43;
   if (sz_res) *sz_res = 11;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-int chain_24_cylinder_12_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_12_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 11*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* chain_24_cylinder_13_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
-static int casadi_f38(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+/* chain_24_cylinder_13_control_shared_trig_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f62(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -26876,20 +37064,25 @@ static int casadi_f38(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a07=arg[12][0];
   a08=arg[13][0];
   a09=(a07*a08);
-  a10=arg[0][0];
-  a11=arg[14][0];
-  a10=(a10+a11);
-  a11=VDC_SIN(a10);
-  a09=(a09*a11);
-  a11=casadi_sq(a07);
-  a12=casadi_sq(a08);
-  a11=(a11+a12);
-  a12=2.;
-  a07=(a12*a07);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
   a07=(a07*a08);
-  a08=VDC_COS(a10);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
   a07=(a07*a08);
-  a07=(a11-a07);
+  a07=(a12-a07);
   a08=9.9999999999999998e-13;
   a07=casadi_fmax(a07,a08);
   a07=VDC_SQRT(a07);
@@ -26905,7 +37098,7 @@ static int casadi_f38(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a11=(a06/a11);
   a11=VDC_TANH(a11);
   a11=(a04+a11);
-  a11=(a11/a12);
+  a11=(a11/a15);
   a12=arg[27][0];
   a13=(a11*a12);
   a14=(a04-a11);
@@ -27092,54 +37285,54 @@ static int casadi_f38(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-int chain_24_cylinder_13_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int chain_24_cylinder_13_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg;
   (void)res;
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f38(arg, res, iw, w, mem);
+  return casadi_f62(arg, res, iw, w, mem);
 }
 
-int chain_24_cylinder_13_control_adapting_alloc_mem(void) {
+int chain_24_cylinder_13_control_shared_trig_adapting_alloc_mem(void) {
   return 0;
 }
 
-int chain_24_cylinder_13_control_adapting_init_mem(int mem) {
+int chain_24_cylinder_13_control_shared_trig_adapting_init_mem(int mem) {
   (void)mem;
   return 0;
 }
 
-void chain_24_cylinder_13_control_adapting_free_mem(int mem) {
+void chain_24_cylinder_13_control_shared_trig_adapting_free_mem(int mem) {
   (void)mem;
 }
 
-int chain_24_cylinder_13_control_adapting_checkout(void) {
+int chain_24_cylinder_13_control_shared_trig_adapting_checkout(void) {
   return 0;
 }
 
-void chain_24_cylinder_13_control_adapting_release(int mem) {
+void chain_24_cylinder_13_control_shared_trig_adapting_release(int mem) {
   (void)mem;
 }
 
-void chain_24_cylinder_13_control_adapting_incref(void) {
+void chain_24_cylinder_13_control_shared_trig_adapting_incref(void) {
 }
 
-void chain_24_cylinder_13_control_adapting_decref(void) {
+void chain_24_cylinder_13_control_shared_trig_adapting_decref(void) {
 }
 
-casadi_int chain_24_cylinder_13_control_adapting_n_in(void) { return 41;}
+casadi_int chain_24_cylinder_13_control_shared_trig_adapting_n_in(void) { return 43;}
 
-casadi_int chain_24_cylinder_13_control_adapting_n_out(void) { return 11;}
+casadi_int chain_24_cylinder_13_control_shared_trig_adapting_n_out(void) { return 11;}
 
-casadi_real chain_24_cylinder_13_control_adapting_default_in(casadi_int i) {
+casadi_real chain_24_cylinder_13_control_shared_trig_adapting_default_in(casadi_int i) {
   (void)i;
   switch (i) {
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_13_control_adapting_name_in(casadi_int i) {
+const char* chain_24_cylinder_13_control_shared_trig_adapting_name_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "q";
@@ -27183,11 +37376,13 @@ const char* chain_24_cylinder_13_control_adapting_name_in(casadi_int i) {
     case 38: return "derivative_filter";
     case 39: return "pressure_margin";
     case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_13_control_adapting_name_out(casadi_int i) {
+const char* chain_24_cylinder_13_control_shared_trig_adapting_name_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "u";
@@ -27205,7 +37400,7 @@ const char* chain_24_cylinder_13_control_adapting_name_out(casadi_int i) {
   }
 }
 
-const casadi_int* chain_24_cylinder_13_control_adapting_sparsity_in(casadi_int i) {
+const casadi_int* chain_24_cylinder_13_control_shared_trig_adapting_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -27249,11 +37444,13 @@ const casadi_int* chain_24_cylinder_13_control_adapting_sparsity_in(casadi_int i
     case 38: return casadi_s2;
     case 39: return casadi_s2;
     case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
     default: return 0;
   }
 }
 
-const casadi_int* chain_24_cylinder_13_control_adapting_sparsity_out(casadi_int i) {
+const casadi_int* chain_24_cylinder_13_control_shared_trig_adapting_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -27271,32 +37468,32 @@ const casadi_int* chain_24_cylinder_13_control_adapting_sparsity_out(casadi_int 
   }
 }
 
-int chain_24_cylinder_13_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_13_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41;
+  if (sz_arg) *sz_arg = 43;
   if (sz_res) *sz_res = 11;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-int chain_24_cylinder_13_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_13_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 11*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* chain_24_cylinder_14_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
-static int casadi_f39(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+/* chain_24_cylinder_14_control_shared_trig_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f63(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -27320,20 +37517,25 @@ static int casadi_f39(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a07=arg[12][0];
   a08=arg[13][0];
   a09=(a07*a08);
-  a10=arg[0][0];
-  a11=arg[14][0];
-  a10=(a10+a11);
-  a11=VDC_SIN(a10);
-  a09=(a09*a11);
-  a11=casadi_sq(a07);
-  a12=casadi_sq(a08);
-  a11=(a11+a12);
-  a12=2.;
-  a07=(a12*a07);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
   a07=(a07*a08);
-  a08=VDC_COS(a10);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
   a07=(a07*a08);
-  a07=(a11-a07);
+  a07=(a12-a07);
   a08=9.9999999999999998e-13;
   a07=casadi_fmax(a07,a08);
   a07=VDC_SQRT(a07);
@@ -27349,7 +37551,7 @@ static int casadi_f39(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a11=(a06/a11);
   a11=VDC_TANH(a11);
   a11=(a04+a11);
-  a11=(a11/a12);
+  a11=(a11/a15);
   a12=arg[27][0];
   a13=(a11*a12);
   a14=(a04-a11);
@@ -27536,54 +37738,54 @@ static int casadi_f39(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-int chain_24_cylinder_14_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int chain_24_cylinder_14_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg;
   (void)res;
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f39(arg, res, iw, w, mem);
+  return casadi_f63(arg, res, iw, w, mem);
 }
 
-int chain_24_cylinder_14_control_adapting_alloc_mem(void) {
+int chain_24_cylinder_14_control_shared_trig_adapting_alloc_mem(void) {
   return 0;
 }
 
-int chain_24_cylinder_14_control_adapting_init_mem(int mem) {
+int chain_24_cylinder_14_control_shared_trig_adapting_init_mem(int mem) {
   (void)mem;
   return 0;
 }
 
-void chain_24_cylinder_14_control_adapting_free_mem(int mem) {
+void chain_24_cylinder_14_control_shared_trig_adapting_free_mem(int mem) {
   (void)mem;
 }
 
-int chain_24_cylinder_14_control_adapting_checkout(void) {
+int chain_24_cylinder_14_control_shared_trig_adapting_checkout(void) {
   return 0;
 }
 
-void chain_24_cylinder_14_control_adapting_release(int mem) {
+void chain_24_cylinder_14_control_shared_trig_adapting_release(int mem) {
   (void)mem;
 }
 
-void chain_24_cylinder_14_control_adapting_incref(void) {
+void chain_24_cylinder_14_control_shared_trig_adapting_incref(void) {
 }
 
-void chain_24_cylinder_14_control_adapting_decref(void) {
+void chain_24_cylinder_14_control_shared_trig_adapting_decref(void) {
 }
 
-casadi_int chain_24_cylinder_14_control_adapting_n_in(void) { return 41;}
+casadi_int chain_24_cylinder_14_control_shared_trig_adapting_n_in(void) { return 43;}
 
-casadi_int chain_24_cylinder_14_control_adapting_n_out(void) { return 11;}
+casadi_int chain_24_cylinder_14_control_shared_trig_adapting_n_out(void) { return 11;}
 
-casadi_real chain_24_cylinder_14_control_adapting_default_in(casadi_int i) {
+casadi_real chain_24_cylinder_14_control_shared_trig_adapting_default_in(casadi_int i) {
   (void)i;
   switch (i) {
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_14_control_adapting_name_in(casadi_int i) {
+const char* chain_24_cylinder_14_control_shared_trig_adapting_name_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "q";
@@ -27627,11 +37829,13 @@ const char* chain_24_cylinder_14_control_adapting_name_in(casadi_int i) {
     case 38: return "derivative_filter";
     case 39: return "pressure_margin";
     case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_14_control_adapting_name_out(casadi_int i) {
+const char* chain_24_cylinder_14_control_shared_trig_adapting_name_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "u";
@@ -27649,7 +37853,7 @@ const char* chain_24_cylinder_14_control_adapting_name_out(casadi_int i) {
   }
 }
 
-const casadi_int* chain_24_cylinder_14_control_adapting_sparsity_in(casadi_int i) {
+const casadi_int* chain_24_cylinder_14_control_shared_trig_adapting_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -27693,11 +37897,13 @@ const casadi_int* chain_24_cylinder_14_control_adapting_sparsity_in(casadi_int i
     case 38: return casadi_s2;
     case 39: return casadi_s2;
     case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
     default: return 0;
   }
 }
 
-const casadi_int* chain_24_cylinder_14_control_adapting_sparsity_out(casadi_int i) {
+const casadi_int* chain_24_cylinder_14_control_shared_trig_adapting_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -27715,32 +37921,32 @@ const casadi_int* chain_24_cylinder_14_control_adapting_sparsity_out(casadi_int 
   }
 }
 
-int chain_24_cylinder_14_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_14_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41;
+  if (sz_arg) *sz_arg = 43;
   if (sz_res) *sz_res = 11;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-int chain_24_cylinder_14_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_14_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 11*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* chain_24_cylinder_15_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
-static int casadi_f40(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+/* chain_24_cylinder_15_control_shared_trig_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f64(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -27764,20 +37970,25 @@ static int casadi_f40(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a07=arg[12][0];
   a08=arg[13][0];
   a09=(a07*a08);
-  a10=arg[0][0];
-  a11=arg[14][0];
-  a10=(a10+a11);
-  a11=VDC_SIN(a10);
-  a09=(a09*a11);
-  a11=casadi_sq(a07);
-  a12=casadi_sq(a08);
-  a11=(a11+a12);
-  a12=2.;
-  a07=(a12*a07);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
   a07=(a07*a08);
-  a08=VDC_COS(a10);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
   a07=(a07*a08);
-  a07=(a11-a07);
+  a07=(a12-a07);
   a08=9.9999999999999998e-13;
   a07=casadi_fmax(a07,a08);
   a07=VDC_SQRT(a07);
@@ -27793,7 +38004,7 @@ static int casadi_f40(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a11=(a06/a11);
   a11=VDC_TANH(a11);
   a11=(a04+a11);
-  a11=(a11/a12);
+  a11=(a11/a15);
   a12=arg[27][0];
   a13=(a11*a12);
   a14=(a04-a11);
@@ -27980,54 +38191,54 @@ static int casadi_f40(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-int chain_24_cylinder_15_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int chain_24_cylinder_15_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg;
   (void)res;
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f40(arg, res, iw, w, mem);
+  return casadi_f64(arg, res, iw, w, mem);
 }
 
-int chain_24_cylinder_15_control_adapting_alloc_mem(void) {
+int chain_24_cylinder_15_control_shared_trig_adapting_alloc_mem(void) {
   return 0;
 }
 
-int chain_24_cylinder_15_control_adapting_init_mem(int mem) {
+int chain_24_cylinder_15_control_shared_trig_adapting_init_mem(int mem) {
   (void)mem;
   return 0;
 }
 
-void chain_24_cylinder_15_control_adapting_free_mem(int mem) {
+void chain_24_cylinder_15_control_shared_trig_adapting_free_mem(int mem) {
   (void)mem;
 }
 
-int chain_24_cylinder_15_control_adapting_checkout(void) {
+int chain_24_cylinder_15_control_shared_trig_adapting_checkout(void) {
   return 0;
 }
 
-void chain_24_cylinder_15_control_adapting_release(int mem) {
+void chain_24_cylinder_15_control_shared_trig_adapting_release(int mem) {
   (void)mem;
 }
 
-void chain_24_cylinder_15_control_adapting_incref(void) {
+void chain_24_cylinder_15_control_shared_trig_adapting_incref(void) {
 }
 
-void chain_24_cylinder_15_control_adapting_decref(void) {
+void chain_24_cylinder_15_control_shared_trig_adapting_decref(void) {
 }
 
-casadi_int chain_24_cylinder_15_control_adapting_n_in(void) { return 41;}
+casadi_int chain_24_cylinder_15_control_shared_trig_adapting_n_in(void) { return 43;}
 
-casadi_int chain_24_cylinder_15_control_adapting_n_out(void) { return 11;}
+casadi_int chain_24_cylinder_15_control_shared_trig_adapting_n_out(void) { return 11;}
 
-casadi_real chain_24_cylinder_15_control_adapting_default_in(casadi_int i) {
+casadi_real chain_24_cylinder_15_control_shared_trig_adapting_default_in(casadi_int i) {
   (void)i;
   switch (i) {
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_15_control_adapting_name_in(casadi_int i) {
+const char* chain_24_cylinder_15_control_shared_trig_adapting_name_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "q";
@@ -28071,11 +38282,13 @@ const char* chain_24_cylinder_15_control_adapting_name_in(casadi_int i) {
     case 38: return "derivative_filter";
     case 39: return "pressure_margin";
     case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_15_control_adapting_name_out(casadi_int i) {
+const char* chain_24_cylinder_15_control_shared_trig_adapting_name_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "u";
@@ -28093,7 +38306,7 @@ const char* chain_24_cylinder_15_control_adapting_name_out(casadi_int i) {
   }
 }
 
-const casadi_int* chain_24_cylinder_15_control_adapting_sparsity_in(casadi_int i) {
+const casadi_int* chain_24_cylinder_15_control_shared_trig_adapting_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -28137,11 +38350,13 @@ const casadi_int* chain_24_cylinder_15_control_adapting_sparsity_in(casadi_int i
     case 38: return casadi_s2;
     case 39: return casadi_s2;
     case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
     default: return 0;
   }
 }
 
-const casadi_int* chain_24_cylinder_15_control_adapting_sparsity_out(casadi_int i) {
+const casadi_int* chain_24_cylinder_15_control_shared_trig_adapting_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -28159,32 +38374,32 @@ const casadi_int* chain_24_cylinder_15_control_adapting_sparsity_out(casadi_int 
   }
 }
 
-int chain_24_cylinder_15_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_15_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41;
+  if (sz_arg) *sz_arg = 43;
   if (sz_res) *sz_res = 11;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-int chain_24_cylinder_15_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_15_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 11*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* chain_24_cylinder_16_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
-static int casadi_f41(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+/* chain_24_cylinder_16_control_shared_trig_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f65(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -28208,20 +38423,25 @@ static int casadi_f41(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a07=arg[12][0];
   a08=arg[13][0];
   a09=(a07*a08);
-  a10=arg[0][0];
-  a11=arg[14][0];
-  a10=(a10+a11);
-  a11=VDC_SIN(a10);
-  a09=(a09*a11);
-  a11=casadi_sq(a07);
-  a12=casadi_sq(a08);
-  a11=(a11+a12);
-  a12=2.;
-  a07=(a12*a07);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
   a07=(a07*a08);
-  a08=VDC_COS(a10);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
   a07=(a07*a08);
-  a07=(a11-a07);
+  a07=(a12-a07);
   a08=9.9999999999999998e-13;
   a07=casadi_fmax(a07,a08);
   a07=VDC_SQRT(a07);
@@ -28237,7 +38457,7 @@ static int casadi_f41(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a11=(a06/a11);
   a11=VDC_TANH(a11);
   a11=(a04+a11);
-  a11=(a11/a12);
+  a11=(a11/a15);
   a12=arg[27][0];
   a13=(a11*a12);
   a14=(a04-a11);
@@ -28424,54 +38644,54 @@ static int casadi_f41(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-int chain_24_cylinder_16_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int chain_24_cylinder_16_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg;
   (void)res;
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f41(arg, res, iw, w, mem);
+  return casadi_f65(arg, res, iw, w, mem);
 }
 
-int chain_24_cylinder_16_control_adapting_alloc_mem(void) {
+int chain_24_cylinder_16_control_shared_trig_adapting_alloc_mem(void) {
   return 0;
 }
 
-int chain_24_cylinder_16_control_adapting_init_mem(int mem) {
+int chain_24_cylinder_16_control_shared_trig_adapting_init_mem(int mem) {
   (void)mem;
   return 0;
 }
 
-void chain_24_cylinder_16_control_adapting_free_mem(int mem) {
+void chain_24_cylinder_16_control_shared_trig_adapting_free_mem(int mem) {
   (void)mem;
 }
 
-int chain_24_cylinder_16_control_adapting_checkout(void) {
+int chain_24_cylinder_16_control_shared_trig_adapting_checkout(void) {
   return 0;
 }
 
-void chain_24_cylinder_16_control_adapting_release(int mem) {
+void chain_24_cylinder_16_control_shared_trig_adapting_release(int mem) {
   (void)mem;
 }
 
-void chain_24_cylinder_16_control_adapting_incref(void) {
+void chain_24_cylinder_16_control_shared_trig_adapting_incref(void) {
 }
 
-void chain_24_cylinder_16_control_adapting_decref(void) {
+void chain_24_cylinder_16_control_shared_trig_adapting_decref(void) {
 }
 
-casadi_int chain_24_cylinder_16_control_adapting_n_in(void) { return 41;}
+casadi_int chain_24_cylinder_16_control_shared_trig_adapting_n_in(void) { return 43;}
 
-casadi_int chain_24_cylinder_16_control_adapting_n_out(void) { return 11;}
+casadi_int chain_24_cylinder_16_control_shared_trig_adapting_n_out(void) { return 11;}
 
-casadi_real chain_24_cylinder_16_control_adapting_default_in(casadi_int i) {
+casadi_real chain_24_cylinder_16_control_shared_trig_adapting_default_in(casadi_int i) {
   (void)i;
   switch (i) {
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_16_control_adapting_name_in(casadi_int i) {
+const char* chain_24_cylinder_16_control_shared_trig_adapting_name_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "q";
@@ -28515,11 +38735,13 @@ const char* chain_24_cylinder_16_control_adapting_name_in(casadi_int i) {
     case 38: return "derivative_filter";
     case 39: return "pressure_margin";
     case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_16_control_adapting_name_out(casadi_int i) {
+const char* chain_24_cylinder_16_control_shared_trig_adapting_name_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "u";
@@ -28537,7 +38759,7 @@ const char* chain_24_cylinder_16_control_adapting_name_out(casadi_int i) {
   }
 }
 
-const casadi_int* chain_24_cylinder_16_control_adapting_sparsity_in(casadi_int i) {
+const casadi_int* chain_24_cylinder_16_control_shared_trig_adapting_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -28581,11 +38803,13 @@ const casadi_int* chain_24_cylinder_16_control_adapting_sparsity_in(casadi_int i
     case 38: return casadi_s2;
     case 39: return casadi_s2;
     case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
     default: return 0;
   }
 }
 
-const casadi_int* chain_24_cylinder_16_control_adapting_sparsity_out(casadi_int i) {
+const casadi_int* chain_24_cylinder_16_control_shared_trig_adapting_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -28603,32 +38827,32 @@ const casadi_int* chain_24_cylinder_16_control_adapting_sparsity_out(casadi_int 
   }
 }
 
-int chain_24_cylinder_16_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_16_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41;
+  if (sz_arg) *sz_arg = 43;
   if (sz_res) *sz_res = 11;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-int chain_24_cylinder_16_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_16_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 11*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* chain_24_cylinder_17_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
-static int casadi_f42(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+/* chain_24_cylinder_17_control_shared_trig_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f66(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -28652,20 +38876,25 @@ static int casadi_f42(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a07=arg[12][0];
   a08=arg[13][0];
   a09=(a07*a08);
-  a10=arg[0][0];
-  a11=arg[14][0];
-  a10=(a10+a11);
-  a11=VDC_SIN(a10);
-  a09=(a09*a11);
-  a11=casadi_sq(a07);
-  a12=casadi_sq(a08);
-  a11=(a11+a12);
-  a12=2.;
-  a07=(a12*a07);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
   a07=(a07*a08);
-  a08=VDC_COS(a10);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
   a07=(a07*a08);
-  a07=(a11-a07);
+  a07=(a12-a07);
   a08=9.9999999999999998e-13;
   a07=casadi_fmax(a07,a08);
   a07=VDC_SQRT(a07);
@@ -28681,7 +38910,7 @@ static int casadi_f42(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a11=(a06/a11);
   a11=VDC_TANH(a11);
   a11=(a04+a11);
-  a11=(a11/a12);
+  a11=(a11/a15);
   a12=arg[27][0];
   a13=(a11*a12);
   a14=(a04-a11);
@@ -28868,54 +39097,54 @@ static int casadi_f42(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-int chain_24_cylinder_17_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int chain_24_cylinder_17_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg;
   (void)res;
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f42(arg, res, iw, w, mem);
+  return casadi_f66(arg, res, iw, w, mem);
 }
 
-int chain_24_cylinder_17_control_adapting_alloc_mem(void) {
+int chain_24_cylinder_17_control_shared_trig_adapting_alloc_mem(void) {
   return 0;
 }
 
-int chain_24_cylinder_17_control_adapting_init_mem(int mem) {
+int chain_24_cylinder_17_control_shared_trig_adapting_init_mem(int mem) {
   (void)mem;
   return 0;
 }
 
-void chain_24_cylinder_17_control_adapting_free_mem(int mem) {
+void chain_24_cylinder_17_control_shared_trig_adapting_free_mem(int mem) {
   (void)mem;
 }
 
-int chain_24_cylinder_17_control_adapting_checkout(void) {
+int chain_24_cylinder_17_control_shared_trig_adapting_checkout(void) {
   return 0;
 }
 
-void chain_24_cylinder_17_control_adapting_release(int mem) {
+void chain_24_cylinder_17_control_shared_trig_adapting_release(int mem) {
   (void)mem;
 }
 
-void chain_24_cylinder_17_control_adapting_incref(void) {
+void chain_24_cylinder_17_control_shared_trig_adapting_incref(void) {
 }
 
-void chain_24_cylinder_17_control_adapting_decref(void) {
+void chain_24_cylinder_17_control_shared_trig_adapting_decref(void) {
 }
 
-casadi_int chain_24_cylinder_17_control_adapting_n_in(void) { return 41;}
+casadi_int chain_24_cylinder_17_control_shared_trig_adapting_n_in(void) { return 43;}
 
-casadi_int chain_24_cylinder_17_control_adapting_n_out(void) { return 11;}
+casadi_int chain_24_cylinder_17_control_shared_trig_adapting_n_out(void) { return 11;}
 
-casadi_real chain_24_cylinder_17_control_adapting_default_in(casadi_int i) {
+casadi_real chain_24_cylinder_17_control_shared_trig_adapting_default_in(casadi_int i) {
   (void)i;
   switch (i) {
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_17_control_adapting_name_in(casadi_int i) {
+const char* chain_24_cylinder_17_control_shared_trig_adapting_name_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "q";
@@ -28959,11 +39188,13 @@ const char* chain_24_cylinder_17_control_adapting_name_in(casadi_int i) {
     case 38: return "derivative_filter";
     case 39: return "pressure_margin";
     case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_17_control_adapting_name_out(casadi_int i) {
+const char* chain_24_cylinder_17_control_shared_trig_adapting_name_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "u";
@@ -28981,7 +39212,7 @@ const char* chain_24_cylinder_17_control_adapting_name_out(casadi_int i) {
   }
 }
 
-const casadi_int* chain_24_cylinder_17_control_adapting_sparsity_in(casadi_int i) {
+const casadi_int* chain_24_cylinder_17_control_shared_trig_adapting_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -29025,11 +39256,13 @@ const casadi_int* chain_24_cylinder_17_control_adapting_sparsity_in(casadi_int i
     case 38: return casadi_s2;
     case 39: return casadi_s2;
     case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
     default: return 0;
   }
 }
 
-const casadi_int* chain_24_cylinder_17_control_adapting_sparsity_out(casadi_int i) {
+const casadi_int* chain_24_cylinder_17_control_shared_trig_adapting_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -29047,32 +39280,32 @@ const casadi_int* chain_24_cylinder_17_control_adapting_sparsity_out(casadi_int 
   }
 }
 
-int chain_24_cylinder_17_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_17_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41;
+  if (sz_arg) *sz_arg = 43;
   if (sz_res) *sz_res = 11;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-int chain_24_cylinder_17_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_17_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 11*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* chain_24_cylinder_18_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
-static int casadi_f43(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+/* chain_24_cylinder_18_control_shared_trig_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f67(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -29096,20 +39329,25 @@ static int casadi_f43(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a07=arg[12][0];
   a08=arg[13][0];
   a09=(a07*a08);
-  a10=arg[0][0];
-  a11=arg[14][0];
-  a10=(a10+a11);
-  a11=VDC_SIN(a10);
-  a09=(a09*a11);
-  a11=casadi_sq(a07);
-  a12=casadi_sq(a08);
-  a11=(a11+a12);
-  a12=2.;
-  a07=(a12*a07);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
   a07=(a07*a08);
-  a08=VDC_COS(a10);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
   a07=(a07*a08);
-  a07=(a11-a07);
+  a07=(a12-a07);
   a08=9.9999999999999998e-13;
   a07=casadi_fmax(a07,a08);
   a07=VDC_SQRT(a07);
@@ -29125,7 +39363,7 @@ static int casadi_f43(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a11=(a06/a11);
   a11=VDC_TANH(a11);
   a11=(a04+a11);
-  a11=(a11/a12);
+  a11=(a11/a15);
   a12=arg[27][0];
   a13=(a11*a12);
   a14=(a04-a11);
@@ -29312,54 +39550,54 @@ static int casadi_f43(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-int chain_24_cylinder_18_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int chain_24_cylinder_18_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg;
   (void)res;
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f43(arg, res, iw, w, mem);
+  return casadi_f67(arg, res, iw, w, mem);
 }
 
-int chain_24_cylinder_18_control_adapting_alloc_mem(void) {
+int chain_24_cylinder_18_control_shared_trig_adapting_alloc_mem(void) {
   return 0;
 }
 
-int chain_24_cylinder_18_control_adapting_init_mem(int mem) {
+int chain_24_cylinder_18_control_shared_trig_adapting_init_mem(int mem) {
   (void)mem;
   return 0;
 }
 
-void chain_24_cylinder_18_control_adapting_free_mem(int mem) {
+void chain_24_cylinder_18_control_shared_trig_adapting_free_mem(int mem) {
   (void)mem;
 }
 
-int chain_24_cylinder_18_control_adapting_checkout(void) {
+int chain_24_cylinder_18_control_shared_trig_adapting_checkout(void) {
   return 0;
 }
 
-void chain_24_cylinder_18_control_adapting_release(int mem) {
+void chain_24_cylinder_18_control_shared_trig_adapting_release(int mem) {
   (void)mem;
 }
 
-void chain_24_cylinder_18_control_adapting_incref(void) {
+void chain_24_cylinder_18_control_shared_trig_adapting_incref(void) {
 }
 
-void chain_24_cylinder_18_control_adapting_decref(void) {
+void chain_24_cylinder_18_control_shared_trig_adapting_decref(void) {
 }
 
-casadi_int chain_24_cylinder_18_control_adapting_n_in(void) { return 41;}
+casadi_int chain_24_cylinder_18_control_shared_trig_adapting_n_in(void) { return 43;}
 
-casadi_int chain_24_cylinder_18_control_adapting_n_out(void) { return 11;}
+casadi_int chain_24_cylinder_18_control_shared_trig_adapting_n_out(void) { return 11;}
 
-casadi_real chain_24_cylinder_18_control_adapting_default_in(casadi_int i) {
+casadi_real chain_24_cylinder_18_control_shared_trig_adapting_default_in(casadi_int i) {
   (void)i;
   switch (i) {
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_18_control_adapting_name_in(casadi_int i) {
+const char* chain_24_cylinder_18_control_shared_trig_adapting_name_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "q";
@@ -29403,11 +39641,13 @@ const char* chain_24_cylinder_18_control_adapting_name_in(casadi_int i) {
     case 38: return "derivative_filter";
     case 39: return "pressure_margin";
     case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_18_control_adapting_name_out(casadi_int i) {
+const char* chain_24_cylinder_18_control_shared_trig_adapting_name_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "u";
@@ -29425,7 +39665,7 @@ const char* chain_24_cylinder_18_control_adapting_name_out(casadi_int i) {
   }
 }
 
-const casadi_int* chain_24_cylinder_18_control_adapting_sparsity_in(casadi_int i) {
+const casadi_int* chain_24_cylinder_18_control_shared_trig_adapting_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -29469,11 +39709,13 @@ const casadi_int* chain_24_cylinder_18_control_adapting_sparsity_in(casadi_int i
     case 38: return casadi_s2;
     case 39: return casadi_s2;
     case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
     default: return 0;
   }
 }
 
-const casadi_int* chain_24_cylinder_18_control_adapting_sparsity_out(casadi_int i) {
+const casadi_int* chain_24_cylinder_18_control_shared_trig_adapting_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -29491,32 +39733,32 @@ const casadi_int* chain_24_cylinder_18_control_adapting_sparsity_out(casadi_int 
   }
 }
 
-int chain_24_cylinder_18_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_18_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41;
+  if (sz_arg) *sz_arg = 43;
   if (sz_res) *sz_res = 11;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-int chain_24_cylinder_18_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_18_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 11*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* chain_24_cylinder_19_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
-static int casadi_f44(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+/* chain_24_cylinder_19_control_shared_trig_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f68(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -29540,20 +39782,25 @@ static int casadi_f44(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a07=arg[12][0];
   a08=arg[13][0];
   a09=(a07*a08);
-  a10=arg[0][0];
-  a11=arg[14][0];
-  a10=(a10+a11);
-  a11=VDC_SIN(a10);
-  a09=(a09*a11);
-  a11=casadi_sq(a07);
-  a12=casadi_sq(a08);
-  a11=(a11+a12);
-  a12=2.;
-  a07=(a12*a07);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
   a07=(a07*a08);
-  a08=VDC_COS(a10);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
   a07=(a07*a08);
-  a07=(a11-a07);
+  a07=(a12-a07);
   a08=9.9999999999999998e-13;
   a07=casadi_fmax(a07,a08);
   a07=VDC_SQRT(a07);
@@ -29569,7 +39816,7 @@ static int casadi_f44(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a11=(a06/a11);
   a11=VDC_TANH(a11);
   a11=(a04+a11);
-  a11=(a11/a12);
+  a11=(a11/a15);
   a12=arg[27][0];
   a13=(a11*a12);
   a14=(a04-a11);
@@ -29756,54 +40003,54 @@ static int casadi_f44(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-int chain_24_cylinder_19_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int chain_24_cylinder_19_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg;
   (void)res;
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f44(arg, res, iw, w, mem);
+  return casadi_f68(arg, res, iw, w, mem);
 }
 
-int chain_24_cylinder_19_control_adapting_alloc_mem(void) {
+int chain_24_cylinder_19_control_shared_trig_adapting_alloc_mem(void) {
   return 0;
 }
 
-int chain_24_cylinder_19_control_adapting_init_mem(int mem) {
+int chain_24_cylinder_19_control_shared_trig_adapting_init_mem(int mem) {
   (void)mem;
   return 0;
 }
 
-void chain_24_cylinder_19_control_adapting_free_mem(int mem) {
+void chain_24_cylinder_19_control_shared_trig_adapting_free_mem(int mem) {
   (void)mem;
 }
 
-int chain_24_cylinder_19_control_adapting_checkout(void) {
+int chain_24_cylinder_19_control_shared_trig_adapting_checkout(void) {
   return 0;
 }
 
-void chain_24_cylinder_19_control_adapting_release(int mem) {
+void chain_24_cylinder_19_control_shared_trig_adapting_release(int mem) {
   (void)mem;
 }
 
-void chain_24_cylinder_19_control_adapting_incref(void) {
+void chain_24_cylinder_19_control_shared_trig_adapting_incref(void) {
 }
 
-void chain_24_cylinder_19_control_adapting_decref(void) {
+void chain_24_cylinder_19_control_shared_trig_adapting_decref(void) {
 }
 
-casadi_int chain_24_cylinder_19_control_adapting_n_in(void) { return 41;}
+casadi_int chain_24_cylinder_19_control_shared_trig_adapting_n_in(void) { return 43;}
 
-casadi_int chain_24_cylinder_19_control_adapting_n_out(void) { return 11;}
+casadi_int chain_24_cylinder_19_control_shared_trig_adapting_n_out(void) { return 11;}
 
-casadi_real chain_24_cylinder_19_control_adapting_default_in(casadi_int i) {
+casadi_real chain_24_cylinder_19_control_shared_trig_adapting_default_in(casadi_int i) {
   (void)i;
   switch (i) {
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_19_control_adapting_name_in(casadi_int i) {
+const char* chain_24_cylinder_19_control_shared_trig_adapting_name_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "q";
@@ -29847,11 +40094,13 @@ const char* chain_24_cylinder_19_control_adapting_name_in(casadi_int i) {
     case 38: return "derivative_filter";
     case 39: return "pressure_margin";
     case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_19_control_adapting_name_out(casadi_int i) {
+const char* chain_24_cylinder_19_control_shared_trig_adapting_name_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "u";
@@ -29869,7 +40118,7 @@ const char* chain_24_cylinder_19_control_adapting_name_out(casadi_int i) {
   }
 }
 
-const casadi_int* chain_24_cylinder_19_control_adapting_sparsity_in(casadi_int i) {
+const casadi_int* chain_24_cylinder_19_control_shared_trig_adapting_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -29913,11 +40162,13 @@ const casadi_int* chain_24_cylinder_19_control_adapting_sparsity_in(casadi_int i
     case 38: return casadi_s2;
     case 39: return casadi_s2;
     case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
     default: return 0;
   }
 }
 
-const casadi_int* chain_24_cylinder_19_control_adapting_sparsity_out(casadi_int i) {
+const casadi_int* chain_24_cylinder_19_control_shared_trig_adapting_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -29935,32 +40186,32 @@ const casadi_int* chain_24_cylinder_19_control_adapting_sparsity_out(casadi_int 
   }
 }
 
-int chain_24_cylinder_19_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_19_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41;
+  if (sz_arg) *sz_arg = 43;
   if (sz_res) *sz_res = 11;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-int chain_24_cylinder_19_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_19_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 11*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* chain_24_cylinder_20_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
-static int casadi_f45(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+/* chain_24_cylinder_20_control_shared_trig_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f69(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -29984,20 +40235,25 @@ static int casadi_f45(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a07=arg[12][0];
   a08=arg[13][0];
   a09=(a07*a08);
-  a10=arg[0][0];
-  a11=arg[14][0];
-  a10=(a10+a11);
-  a11=VDC_SIN(a10);
-  a09=(a09*a11);
-  a11=casadi_sq(a07);
-  a12=casadi_sq(a08);
-  a11=(a11+a12);
-  a12=2.;
-  a07=(a12*a07);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
   a07=(a07*a08);
-  a08=VDC_COS(a10);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
   a07=(a07*a08);
-  a07=(a11-a07);
+  a07=(a12-a07);
   a08=9.9999999999999998e-13;
   a07=casadi_fmax(a07,a08);
   a07=VDC_SQRT(a07);
@@ -30013,7 +40269,7 @@ static int casadi_f45(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a11=(a06/a11);
   a11=VDC_TANH(a11);
   a11=(a04+a11);
-  a11=(a11/a12);
+  a11=(a11/a15);
   a12=arg[27][0];
   a13=(a11*a12);
   a14=(a04-a11);
@@ -30200,54 +40456,54 @@ static int casadi_f45(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-int chain_24_cylinder_20_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int chain_24_cylinder_20_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg;
   (void)res;
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f45(arg, res, iw, w, mem);
+  return casadi_f69(arg, res, iw, w, mem);
 }
 
-int chain_24_cylinder_20_control_adapting_alloc_mem(void) {
+int chain_24_cylinder_20_control_shared_trig_adapting_alloc_mem(void) {
   return 0;
 }
 
-int chain_24_cylinder_20_control_adapting_init_mem(int mem) {
+int chain_24_cylinder_20_control_shared_trig_adapting_init_mem(int mem) {
   (void)mem;
   return 0;
 }
 
-void chain_24_cylinder_20_control_adapting_free_mem(int mem) {
+void chain_24_cylinder_20_control_shared_trig_adapting_free_mem(int mem) {
   (void)mem;
 }
 
-int chain_24_cylinder_20_control_adapting_checkout(void) {
+int chain_24_cylinder_20_control_shared_trig_adapting_checkout(void) {
   return 0;
 }
 
-void chain_24_cylinder_20_control_adapting_release(int mem) {
+void chain_24_cylinder_20_control_shared_trig_adapting_release(int mem) {
   (void)mem;
 }
 
-void chain_24_cylinder_20_control_adapting_incref(void) {
+void chain_24_cylinder_20_control_shared_trig_adapting_incref(void) {
 }
 
-void chain_24_cylinder_20_control_adapting_decref(void) {
+void chain_24_cylinder_20_control_shared_trig_adapting_decref(void) {
 }
 
-casadi_int chain_24_cylinder_20_control_adapting_n_in(void) { return 41;}
+casadi_int chain_24_cylinder_20_control_shared_trig_adapting_n_in(void) { return 43;}
 
-casadi_int chain_24_cylinder_20_control_adapting_n_out(void) { return 11;}
+casadi_int chain_24_cylinder_20_control_shared_trig_adapting_n_out(void) { return 11;}
 
-casadi_real chain_24_cylinder_20_control_adapting_default_in(casadi_int i) {
+casadi_real chain_24_cylinder_20_control_shared_trig_adapting_default_in(casadi_int i) {
   (void)i;
   switch (i) {
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_20_control_adapting_name_in(casadi_int i) {
+const char* chain_24_cylinder_20_control_shared_trig_adapting_name_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "q";
@@ -30291,11 +40547,13 @@ const char* chain_24_cylinder_20_control_adapting_name_in(casadi_int i) {
     case 38: return "derivative_filter";
     case 39: return "pressure_margin";
     case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_20_control_adapting_name_out(casadi_int i) {
+const char* chain_24_cylinder_20_control_shared_trig_adapting_name_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "u";
@@ -30313,7 +40571,7 @@ const char* chain_24_cylinder_20_control_adapting_name_out(casadi_int i) {
   }
 }
 
-const casadi_int* chain_24_cylinder_20_control_adapting_sparsity_in(casadi_int i) {
+const casadi_int* chain_24_cylinder_20_control_shared_trig_adapting_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -30357,11 +40615,13 @@ const casadi_int* chain_24_cylinder_20_control_adapting_sparsity_in(casadi_int i
     case 38: return casadi_s2;
     case 39: return casadi_s2;
     case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
     default: return 0;
   }
 }
 
-const casadi_int* chain_24_cylinder_20_control_adapting_sparsity_out(casadi_int i) {
+const casadi_int* chain_24_cylinder_20_control_shared_trig_adapting_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -30379,32 +40639,32 @@ const casadi_int* chain_24_cylinder_20_control_adapting_sparsity_out(casadi_int 
   }
 }
 
-int chain_24_cylinder_20_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_20_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41;
+  if (sz_arg) *sz_arg = 43;
   if (sz_res) *sz_res = 11;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-int chain_24_cylinder_20_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_20_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 11*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* chain_24_cylinder_21_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
-static int casadi_f46(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+/* chain_24_cylinder_21_control_shared_trig_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f70(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -30428,20 +40688,25 @@ static int casadi_f46(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a07=arg[12][0];
   a08=arg[13][0];
   a09=(a07*a08);
-  a10=arg[0][0];
-  a11=arg[14][0];
-  a10=(a10+a11);
-  a11=VDC_SIN(a10);
-  a09=(a09*a11);
-  a11=casadi_sq(a07);
-  a12=casadi_sq(a08);
-  a11=(a11+a12);
-  a12=2.;
-  a07=(a12*a07);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
   a07=(a07*a08);
-  a08=VDC_COS(a10);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
   a07=(a07*a08);
-  a07=(a11-a07);
+  a07=(a12-a07);
   a08=9.9999999999999998e-13;
   a07=casadi_fmax(a07,a08);
   a07=VDC_SQRT(a07);
@@ -30457,7 +40722,7 @@ static int casadi_f46(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a11=(a06/a11);
   a11=VDC_TANH(a11);
   a11=(a04+a11);
-  a11=(a11/a12);
+  a11=(a11/a15);
   a12=arg[27][0];
   a13=(a11*a12);
   a14=(a04-a11);
@@ -30644,54 +40909,54 @@ static int casadi_f46(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-int chain_24_cylinder_21_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int chain_24_cylinder_21_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg;
   (void)res;
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f46(arg, res, iw, w, mem);
+  return casadi_f70(arg, res, iw, w, mem);
 }
 
-int chain_24_cylinder_21_control_adapting_alloc_mem(void) {
+int chain_24_cylinder_21_control_shared_trig_adapting_alloc_mem(void) {
   return 0;
 }
 
-int chain_24_cylinder_21_control_adapting_init_mem(int mem) {
+int chain_24_cylinder_21_control_shared_trig_adapting_init_mem(int mem) {
   (void)mem;
   return 0;
 }
 
-void chain_24_cylinder_21_control_adapting_free_mem(int mem) {
+void chain_24_cylinder_21_control_shared_trig_adapting_free_mem(int mem) {
   (void)mem;
 }
 
-int chain_24_cylinder_21_control_adapting_checkout(void) {
+int chain_24_cylinder_21_control_shared_trig_adapting_checkout(void) {
   return 0;
 }
 
-void chain_24_cylinder_21_control_adapting_release(int mem) {
+void chain_24_cylinder_21_control_shared_trig_adapting_release(int mem) {
   (void)mem;
 }
 
-void chain_24_cylinder_21_control_adapting_incref(void) {
+void chain_24_cylinder_21_control_shared_trig_adapting_incref(void) {
 }
 
-void chain_24_cylinder_21_control_adapting_decref(void) {
+void chain_24_cylinder_21_control_shared_trig_adapting_decref(void) {
 }
 
-casadi_int chain_24_cylinder_21_control_adapting_n_in(void) { return 41;}
+casadi_int chain_24_cylinder_21_control_shared_trig_adapting_n_in(void) { return 43;}
 
-casadi_int chain_24_cylinder_21_control_adapting_n_out(void) { return 11;}
+casadi_int chain_24_cylinder_21_control_shared_trig_adapting_n_out(void) { return 11;}
 
-casadi_real chain_24_cylinder_21_control_adapting_default_in(casadi_int i) {
+casadi_real chain_24_cylinder_21_control_shared_trig_adapting_default_in(casadi_int i) {
   (void)i;
   switch (i) {
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_21_control_adapting_name_in(casadi_int i) {
+const char* chain_24_cylinder_21_control_shared_trig_adapting_name_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "q";
@@ -30735,11 +41000,13 @@ const char* chain_24_cylinder_21_control_adapting_name_in(casadi_int i) {
     case 38: return "derivative_filter";
     case 39: return "pressure_margin";
     case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_21_control_adapting_name_out(casadi_int i) {
+const char* chain_24_cylinder_21_control_shared_trig_adapting_name_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "u";
@@ -30757,7 +41024,7 @@ const char* chain_24_cylinder_21_control_adapting_name_out(casadi_int i) {
   }
 }
 
-const casadi_int* chain_24_cylinder_21_control_adapting_sparsity_in(casadi_int i) {
+const casadi_int* chain_24_cylinder_21_control_shared_trig_adapting_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -30801,11 +41068,13 @@ const casadi_int* chain_24_cylinder_21_control_adapting_sparsity_in(casadi_int i
     case 38: return casadi_s2;
     case 39: return casadi_s2;
     case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
     default: return 0;
   }
 }
 
-const casadi_int* chain_24_cylinder_21_control_adapting_sparsity_out(casadi_int i) {
+const casadi_int* chain_24_cylinder_21_control_shared_trig_adapting_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -30823,32 +41092,32 @@ const casadi_int* chain_24_cylinder_21_control_adapting_sparsity_out(casadi_int 
   }
 }
 
-int chain_24_cylinder_21_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_21_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41;
+  if (sz_arg) *sz_arg = 43;
   if (sz_res) *sz_res = 11;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-int chain_24_cylinder_21_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_21_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 11*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* chain_24_cylinder_22_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
-static int casadi_f47(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+/* chain_24_cylinder_22_control_shared_trig_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f71(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -30872,20 +41141,25 @@ static int casadi_f47(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a07=arg[12][0];
   a08=arg[13][0];
   a09=(a07*a08);
-  a10=arg[0][0];
-  a11=arg[14][0];
-  a10=(a10+a11);
-  a11=VDC_SIN(a10);
-  a09=(a09*a11);
-  a11=casadi_sq(a07);
-  a12=casadi_sq(a08);
-  a11=(a11+a12);
-  a12=2.;
-  a07=(a12*a07);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
   a07=(a07*a08);
-  a08=VDC_COS(a10);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
   a07=(a07*a08);
-  a07=(a11-a07);
+  a07=(a12-a07);
   a08=9.9999999999999998e-13;
   a07=casadi_fmax(a07,a08);
   a07=VDC_SQRT(a07);
@@ -30901,7 +41175,7 @@ static int casadi_f47(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a11=(a06/a11);
   a11=VDC_TANH(a11);
   a11=(a04+a11);
-  a11=(a11/a12);
+  a11=(a11/a15);
   a12=arg[27][0];
   a13=(a11*a12);
   a14=(a04-a11);
@@ -31088,54 +41362,54 @@ static int casadi_f47(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-int chain_24_cylinder_22_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int chain_24_cylinder_22_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg;
   (void)res;
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f47(arg, res, iw, w, mem);
+  return casadi_f71(arg, res, iw, w, mem);
 }
 
-int chain_24_cylinder_22_control_adapting_alloc_mem(void) {
+int chain_24_cylinder_22_control_shared_trig_adapting_alloc_mem(void) {
   return 0;
 }
 
-int chain_24_cylinder_22_control_adapting_init_mem(int mem) {
+int chain_24_cylinder_22_control_shared_trig_adapting_init_mem(int mem) {
   (void)mem;
   return 0;
 }
 
-void chain_24_cylinder_22_control_adapting_free_mem(int mem) {
+void chain_24_cylinder_22_control_shared_trig_adapting_free_mem(int mem) {
   (void)mem;
 }
 
-int chain_24_cylinder_22_control_adapting_checkout(void) {
+int chain_24_cylinder_22_control_shared_trig_adapting_checkout(void) {
   return 0;
 }
 
-void chain_24_cylinder_22_control_adapting_release(int mem) {
+void chain_24_cylinder_22_control_shared_trig_adapting_release(int mem) {
   (void)mem;
 }
 
-void chain_24_cylinder_22_control_adapting_incref(void) {
+void chain_24_cylinder_22_control_shared_trig_adapting_incref(void) {
 }
 
-void chain_24_cylinder_22_control_adapting_decref(void) {
+void chain_24_cylinder_22_control_shared_trig_adapting_decref(void) {
 }
 
-casadi_int chain_24_cylinder_22_control_adapting_n_in(void) { return 41;}
+casadi_int chain_24_cylinder_22_control_shared_trig_adapting_n_in(void) { return 43;}
 
-casadi_int chain_24_cylinder_22_control_adapting_n_out(void) { return 11;}
+casadi_int chain_24_cylinder_22_control_shared_trig_adapting_n_out(void) { return 11;}
 
-casadi_real chain_24_cylinder_22_control_adapting_default_in(casadi_int i) {
+casadi_real chain_24_cylinder_22_control_shared_trig_adapting_default_in(casadi_int i) {
   (void)i;
   switch (i) {
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_22_control_adapting_name_in(casadi_int i) {
+const char* chain_24_cylinder_22_control_shared_trig_adapting_name_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "q";
@@ -31179,11 +41453,13 @@ const char* chain_24_cylinder_22_control_adapting_name_in(casadi_int i) {
     case 38: return "derivative_filter";
     case 39: return "pressure_margin";
     case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_22_control_adapting_name_out(casadi_int i) {
+const char* chain_24_cylinder_22_control_shared_trig_adapting_name_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "u";
@@ -31201,7 +41477,7 @@ const char* chain_24_cylinder_22_control_adapting_name_out(casadi_int i) {
   }
 }
 
-const casadi_int* chain_24_cylinder_22_control_adapting_sparsity_in(casadi_int i) {
+const casadi_int* chain_24_cylinder_22_control_shared_trig_adapting_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -31245,11 +41521,13 @@ const casadi_int* chain_24_cylinder_22_control_adapting_sparsity_in(casadi_int i
     case 38: return casadi_s2;
     case 39: return casadi_s2;
     case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
     default: return 0;
   }
 }
 
-const casadi_int* chain_24_cylinder_22_control_adapting_sparsity_out(casadi_int i) {
+const casadi_int* chain_24_cylinder_22_control_shared_trig_adapting_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -31267,32 +41545,32 @@ const casadi_int* chain_24_cylinder_22_control_adapting_sparsity_out(casadi_int 
   }
 }
 
-int chain_24_cylinder_22_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_22_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41;
+  if (sz_arg) *sz_arg = 43;
   if (sz_res) *sz_res = 11;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-int chain_24_cylinder_22_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_22_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 11*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* chain_24_cylinder_23_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
-static int casadi_f48(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+/* chain_24_cylinder_23_control_shared_trig_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f72(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -31316,20 +41594,25 @@ static int casadi_f48(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a07=arg[12][0];
   a08=arg[13][0];
   a09=(a07*a08);
-  a10=arg[0][0];
-  a11=arg[14][0];
-  a10=(a10+a11);
-  a11=VDC_SIN(a10);
-  a09=(a09*a11);
-  a11=casadi_sq(a07);
-  a12=casadi_sq(a08);
-  a11=(a11+a12);
-  a12=2.;
-  a07=(a12*a07);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
   a07=(a07*a08);
-  a08=VDC_COS(a10);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
   a07=(a07*a08);
-  a07=(a11-a07);
+  a07=(a12-a07);
   a08=9.9999999999999998e-13;
   a07=casadi_fmax(a07,a08);
   a07=VDC_SQRT(a07);
@@ -31345,7 +41628,7 @@ static int casadi_f48(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a11=(a06/a11);
   a11=VDC_TANH(a11);
   a11=(a04+a11);
-  a11=(a11/a12);
+  a11=(a11/a15);
   a12=arg[27][0];
   a13=(a11*a12);
   a14=(a04-a11);
@@ -31532,54 +41815,54 @@ static int casadi_f48(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-int chain_24_cylinder_23_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int chain_24_cylinder_23_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg;
   (void)res;
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f48(arg, res, iw, w, mem);
+  return casadi_f72(arg, res, iw, w, mem);
 }
 
-int chain_24_cylinder_23_control_adapting_alloc_mem(void) {
+int chain_24_cylinder_23_control_shared_trig_adapting_alloc_mem(void) {
   return 0;
 }
 
-int chain_24_cylinder_23_control_adapting_init_mem(int mem) {
+int chain_24_cylinder_23_control_shared_trig_adapting_init_mem(int mem) {
   (void)mem;
   return 0;
 }
 
-void chain_24_cylinder_23_control_adapting_free_mem(int mem) {
+void chain_24_cylinder_23_control_shared_trig_adapting_free_mem(int mem) {
   (void)mem;
 }
 
-int chain_24_cylinder_23_control_adapting_checkout(void) {
+int chain_24_cylinder_23_control_shared_trig_adapting_checkout(void) {
   return 0;
 }
 
-void chain_24_cylinder_23_control_adapting_release(int mem) {
+void chain_24_cylinder_23_control_shared_trig_adapting_release(int mem) {
   (void)mem;
 }
 
-void chain_24_cylinder_23_control_adapting_incref(void) {
+void chain_24_cylinder_23_control_shared_trig_adapting_incref(void) {
 }
 
-void chain_24_cylinder_23_control_adapting_decref(void) {
+void chain_24_cylinder_23_control_shared_trig_adapting_decref(void) {
 }
 
-casadi_int chain_24_cylinder_23_control_adapting_n_in(void) { return 41;}
+casadi_int chain_24_cylinder_23_control_shared_trig_adapting_n_in(void) { return 43;}
 
-casadi_int chain_24_cylinder_23_control_adapting_n_out(void) { return 11;}
+casadi_int chain_24_cylinder_23_control_shared_trig_adapting_n_out(void) { return 11;}
 
-casadi_real chain_24_cylinder_23_control_adapting_default_in(casadi_int i) {
+casadi_real chain_24_cylinder_23_control_shared_trig_adapting_default_in(casadi_int i) {
   (void)i;
   switch (i) {
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_23_control_adapting_name_in(casadi_int i) {
+const char* chain_24_cylinder_23_control_shared_trig_adapting_name_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "q";
@@ -31623,11 +41906,13 @@ const char* chain_24_cylinder_23_control_adapting_name_in(casadi_int i) {
     case 38: return "derivative_filter";
     case 39: return "pressure_margin";
     case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_23_control_adapting_name_out(casadi_int i) {
+const char* chain_24_cylinder_23_control_shared_trig_adapting_name_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "u";
@@ -31645,7 +41930,7 @@ const char* chain_24_cylinder_23_control_adapting_name_out(casadi_int i) {
   }
 }
 
-const casadi_int* chain_24_cylinder_23_control_adapting_sparsity_in(casadi_int i) {
+const casadi_int* chain_24_cylinder_23_control_shared_trig_adapting_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -31689,11 +41974,13 @@ const casadi_int* chain_24_cylinder_23_control_adapting_sparsity_in(casadi_int i
     case 38: return casadi_s2;
     case 39: return casadi_s2;
     case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
     default: return 0;
   }
 }
 
-const casadi_int* chain_24_cylinder_23_control_adapting_sparsity_out(casadi_int i) {
+const casadi_int* chain_24_cylinder_23_control_shared_trig_adapting_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -31711,32 +41998,32 @@ const casadi_int* chain_24_cylinder_23_control_adapting_sparsity_out(casadi_int 
   }
 }
 
-int chain_24_cylinder_23_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_23_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41;
+  if (sz_arg) *sz_arg = 43;
   if (sz_res) *sz_res = 11;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-int chain_24_cylinder_23_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_23_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 11*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* chain_24_cylinder_24_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
-static int casadi_f49(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+/* chain_24_cylinder_24_control_shared_trig_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f73(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -31760,20 +42047,25 @@ static int casadi_f49(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a07=arg[12][0];
   a08=arg[13][0];
   a09=(a07*a08);
-  a10=arg[0][0];
-  a11=arg[14][0];
-  a10=(a10+a11);
-  a11=VDC_SIN(a10);
-  a09=(a09*a11);
-  a11=casadi_sq(a07);
-  a12=casadi_sq(a08);
-  a11=(a11+a12);
-  a12=2.;
-  a07=(a12*a07);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
   a07=(a07*a08);
-  a08=VDC_COS(a10);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
   a07=(a07*a08);
-  a07=(a11-a07);
+  a07=(a12-a07);
   a08=9.9999999999999998e-13;
   a07=casadi_fmax(a07,a08);
   a07=VDC_SQRT(a07);
@@ -31789,7 +42081,7 @@ static int casadi_f49(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a11=(a06/a11);
   a11=VDC_TANH(a11);
   a11=(a04+a11);
-  a11=(a11/a12);
+  a11=(a11/a15);
   a12=arg[27][0];
   a13=(a11*a12);
   a14=(a04-a11);
@@ -31976,54 +42268,54 @@ static int casadi_f49(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-int chain_24_cylinder_24_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int chain_24_cylinder_24_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg;
   (void)res;
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f49(arg, res, iw, w, mem);
+  return casadi_f73(arg, res, iw, w, mem);
 }
 
-int chain_24_cylinder_24_control_adapting_alloc_mem(void) {
+int chain_24_cylinder_24_control_shared_trig_adapting_alloc_mem(void) {
   return 0;
 }
 
-int chain_24_cylinder_24_control_adapting_init_mem(int mem) {
+int chain_24_cylinder_24_control_shared_trig_adapting_init_mem(int mem) {
   (void)mem;
   return 0;
 }
 
-void chain_24_cylinder_24_control_adapting_free_mem(int mem) {
+void chain_24_cylinder_24_control_shared_trig_adapting_free_mem(int mem) {
   (void)mem;
 }
 
-int chain_24_cylinder_24_control_adapting_checkout(void) {
+int chain_24_cylinder_24_control_shared_trig_adapting_checkout(void) {
   return 0;
 }
 
-void chain_24_cylinder_24_control_adapting_release(int mem) {
+void chain_24_cylinder_24_control_shared_trig_adapting_release(int mem) {
   (void)mem;
 }
 
-void chain_24_cylinder_24_control_adapting_incref(void) {
+void chain_24_cylinder_24_control_shared_trig_adapting_incref(void) {
 }
 
-void chain_24_cylinder_24_control_adapting_decref(void) {
+void chain_24_cylinder_24_control_shared_trig_adapting_decref(void) {
 }
 
-casadi_int chain_24_cylinder_24_control_adapting_n_in(void) { return 41;}
+casadi_int chain_24_cylinder_24_control_shared_trig_adapting_n_in(void) { return 43;}
 
-casadi_int chain_24_cylinder_24_control_adapting_n_out(void) { return 11;}
+casadi_int chain_24_cylinder_24_control_shared_trig_adapting_n_out(void) { return 11;}
 
-casadi_real chain_24_cylinder_24_control_adapting_default_in(casadi_int i) {
+casadi_real chain_24_cylinder_24_control_shared_trig_adapting_default_in(casadi_int i) {
   (void)i;
   switch (i) {
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_24_control_adapting_name_in(casadi_int i) {
+const char* chain_24_cylinder_24_control_shared_trig_adapting_name_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "q";
@@ -32067,11 +42359,13 @@ const char* chain_24_cylinder_24_control_adapting_name_in(casadi_int i) {
     case 38: return "derivative_filter";
     case 39: return "pressure_margin";
     case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
     default: return 0;
   }
 }
 
-const char* chain_24_cylinder_24_control_adapting_name_out(casadi_int i) {
+const char* chain_24_cylinder_24_control_shared_trig_adapting_name_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "u";
@@ -32089,7 +42383,7 @@ const char* chain_24_cylinder_24_control_adapting_name_out(casadi_int i) {
   }
 }
 
-const casadi_int* chain_24_cylinder_24_control_adapting_sparsity_in(casadi_int i) {
+const casadi_int* chain_24_cylinder_24_control_shared_trig_adapting_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -32133,11 +42427,13 @@ const casadi_int* chain_24_cylinder_24_control_adapting_sparsity_in(casadi_int i
     case 38: return casadi_s2;
     case 39: return casadi_s2;
     case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
     default: return 0;
   }
 }
 
-const casadi_int* chain_24_cylinder_24_control_adapting_sparsity_out(casadi_int i) {
+const casadi_int* chain_24_cylinder_24_control_shared_trig_adapting_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -32155,24 +42451,24 @@ const casadi_int* chain_24_cylinder_24_control_adapting_sparsity_out(casadi_int 
   }
 }
 
-int chain_24_cylinder_24_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_24_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41;
+  if (sz_arg) *sz_arg = 43;
   if (sz_res) *sz_res = 11;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-int chain_24_cylinder_24_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int chain_24_cylinder_24_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 11*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);

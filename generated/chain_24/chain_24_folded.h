@@ -61,6 +61,510 @@ int chain_24_link_24_backward_folded_work_bytes(casadi_int *sz_arg, casadi_int* 
 #define chain_24_link_24_backward_folded_SZ_RES 3
 #define chain_24_link_24_backward_folded_SZ_IW 0
 #define chain_24_link_24_backward_folded_SZ_W 0
+int chain_24_cylinder_01_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_01_control_shared_trig_alloc_mem(void);
+int chain_24_cylinder_01_control_shared_trig_init_mem(int mem);
+void chain_24_cylinder_01_control_shared_trig_free_mem(int mem);
+int chain_24_cylinder_01_control_shared_trig_checkout(void);
+void chain_24_cylinder_01_control_shared_trig_release(int mem);
+void chain_24_cylinder_01_control_shared_trig_incref(void);
+void chain_24_cylinder_01_control_shared_trig_decref(void);
+casadi_int chain_24_cylinder_01_control_shared_trig_n_in(void);
+casadi_int chain_24_cylinder_01_control_shared_trig_n_out(void);
+casadi_real chain_24_cylinder_01_control_shared_trig_default_in(casadi_int i);
+const char* chain_24_cylinder_01_control_shared_trig_name_in(casadi_int i);
+const char* chain_24_cylinder_01_control_shared_trig_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_01_control_shared_trig_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_01_control_shared_trig_sparsity_out(casadi_int i);
+int chain_24_cylinder_01_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_01_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_01_control_shared_trig_SZ_ARG 43
+#define chain_24_cylinder_01_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_01_control_shared_trig_SZ_IW 0
+#define chain_24_cylinder_01_control_shared_trig_SZ_W 0
+int chain_24_cylinder_02_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_02_control_shared_trig_alloc_mem(void);
+int chain_24_cylinder_02_control_shared_trig_init_mem(int mem);
+void chain_24_cylinder_02_control_shared_trig_free_mem(int mem);
+int chain_24_cylinder_02_control_shared_trig_checkout(void);
+void chain_24_cylinder_02_control_shared_trig_release(int mem);
+void chain_24_cylinder_02_control_shared_trig_incref(void);
+void chain_24_cylinder_02_control_shared_trig_decref(void);
+casadi_int chain_24_cylinder_02_control_shared_trig_n_in(void);
+casadi_int chain_24_cylinder_02_control_shared_trig_n_out(void);
+casadi_real chain_24_cylinder_02_control_shared_trig_default_in(casadi_int i);
+const char* chain_24_cylinder_02_control_shared_trig_name_in(casadi_int i);
+const char* chain_24_cylinder_02_control_shared_trig_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_02_control_shared_trig_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_02_control_shared_trig_sparsity_out(casadi_int i);
+int chain_24_cylinder_02_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_02_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_02_control_shared_trig_SZ_ARG 43
+#define chain_24_cylinder_02_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_02_control_shared_trig_SZ_IW 0
+#define chain_24_cylinder_02_control_shared_trig_SZ_W 0
+int chain_24_cylinder_03_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_03_control_shared_trig_alloc_mem(void);
+int chain_24_cylinder_03_control_shared_trig_init_mem(int mem);
+void chain_24_cylinder_03_control_shared_trig_free_mem(int mem);
+int chain_24_cylinder_03_control_shared_trig_checkout(void);
+void chain_24_cylinder_03_control_shared_trig_release(int mem);
+void chain_24_cylinder_03_control_shared_trig_incref(void);
+void chain_24_cylinder_03_control_shared_trig_decref(void);
+casadi_int chain_24_cylinder_03_control_shared_trig_n_in(void);
+casadi_int chain_24_cylinder_03_control_shared_trig_n_out(void);
+casadi_real chain_24_cylinder_03_control_shared_trig_default_in(casadi_int i);
+const char* chain_24_cylinder_03_control_shared_trig_name_in(casadi_int i);
+const char* chain_24_cylinder_03_control_shared_trig_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_03_control_shared_trig_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_03_control_shared_trig_sparsity_out(casadi_int i);
+int chain_24_cylinder_03_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_03_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_03_control_shared_trig_SZ_ARG 43
+#define chain_24_cylinder_03_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_03_control_shared_trig_SZ_IW 0
+#define chain_24_cylinder_03_control_shared_trig_SZ_W 0
+int chain_24_cylinder_04_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_04_control_shared_trig_alloc_mem(void);
+int chain_24_cylinder_04_control_shared_trig_init_mem(int mem);
+void chain_24_cylinder_04_control_shared_trig_free_mem(int mem);
+int chain_24_cylinder_04_control_shared_trig_checkout(void);
+void chain_24_cylinder_04_control_shared_trig_release(int mem);
+void chain_24_cylinder_04_control_shared_trig_incref(void);
+void chain_24_cylinder_04_control_shared_trig_decref(void);
+casadi_int chain_24_cylinder_04_control_shared_trig_n_in(void);
+casadi_int chain_24_cylinder_04_control_shared_trig_n_out(void);
+casadi_real chain_24_cylinder_04_control_shared_trig_default_in(casadi_int i);
+const char* chain_24_cylinder_04_control_shared_trig_name_in(casadi_int i);
+const char* chain_24_cylinder_04_control_shared_trig_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_04_control_shared_trig_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_04_control_shared_trig_sparsity_out(casadi_int i);
+int chain_24_cylinder_04_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_04_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_04_control_shared_trig_SZ_ARG 43
+#define chain_24_cylinder_04_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_04_control_shared_trig_SZ_IW 0
+#define chain_24_cylinder_04_control_shared_trig_SZ_W 0
+int chain_24_cylinder_05_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_05_control_shared_trig_alloc_mem(void);
+int chain_24_cylinder_05_control_shared_trig_init_mem(int mem);
+void chain_24_cylinder_05_control_shared_trig_free_mem(int mem);
+int chain_24_cylinder_05_control_shared_trig_checkout(void);
+void chain_24_cylinder_05_control_shared_trig_release(int mem);
+void chain_24_cylinder_05_control_shared_trig_incref(void);
+void chain_24_cylinder_05_control_shared_trig_decref(void);
+casadi_int chain_24_cylinder_05_control_shared_trig_n_in(void);
+casadi_int chain_24_cylinder_05_control_shared_trig_n_out(void);
+casadi_real chain_24_cylinder_05_control_shared_trig_default_in(casadi_int i);
+const char* chain_24_cylinder_05_control_shared_trig_name_in(casadi_int i);
+const char* chain_24_cylinder_05_control_shared_trig_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_05_control_shared_trig_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_05_control_shared_trig_sparsity_out(casadi_int i);
+int chain_24_cylinder_05_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_05_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_05_control_shared_trig_SZ_ARG 43
+#define chain_24_cylinder_05_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_05_control_shared_trig_SZ_IW 0
+#define chain_24_cylinder_05_control_shared_trig_SZ_W 0
+int chain_24_cylinder_06_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_06_control_shared_trig_alloc_mem(void);
+int chain_24_cylinder_06_control_shared_trig_init_mem(int mem);
+void chain_24_cylinder_06_control_shared_trig_free_mem(int mem);
+int chain_24_cylinder_06_control_shared_trig_checkout(void);
+void chain_24_cylinder_06_control_shared_trig_release(int mem);
+void chain_24_cylinder_06_control_shared_trig_incref(void);
+void chain_24_cylinder_06_control_shared_trig_decref(void);
+casadi_int chain_24_cylinder_06_control_shared_trig_n_in(void);
+casadi_int chain_24_cylinder_06_control_shared_trig_n_out(void);
+casadi_real chain_24_cylinder_06_control_shared_trig_default_in(casadi_int i);
+const char* chain_24_cylinder_06_control_shared_trig_name_in(casadi_int i);
+const char* chain_24_cylinder_06_control_shared_trig_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_06_control_shared_trig_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_06_control_shared_trig_sparsity_out(casadi_int i);
+int chain_24_cylinder_06_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_06_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_06_control_shared_trig_SZ_ARG 43
+#define chain_24_cylinder_06_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_06_control_shared_trig_SZ_IW 0
+#define chain_24_cylinder_06_control_shared_trig_SZ_W 0
+int chain_24_cylinder_07_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_07_control_shared_trig_alloc_mem(void);
+int chain_24_cylinder_07_control_shared_trig_init_mem(int mem);
+void chain_24_cylinder_07_control_shared_trig_free_mem(int mem);
+int chain_24_cylinder_07_control_shared_trig_checkout(void);
+void chain_24_cylinder_07_control_shared_trig_release(int mem);
+void chain_24_cylinder_07_control_shared_trig_incref(void);
+void chain_24_cylinder_07_control_shared_trig_decref(void);
+casadi_int chain_24_cylinder_07_control_shared_trig_n_in(void);
+casadi_int chain_24_cylinder_07_control_shared_trig_n_out(void);
+casadi_real chain_24_cylinder_07_control_shared_trig_default_in(casadi_int i);
+const char* chain_24_cylinder_07_control_shared_trig_name_in(casadi_int i);
+const char* chain_24_cylinder_07_control_shared_trig_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_07_control_shared_trig_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_07_control_shared_trig_sparsity_out(casadi_int i);
+int chain_24_cylinder_07_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_07_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_07_control_shared_trig_SZ_ARG 43
+#define chain_24_cylinder_07_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_07_control_shared_trig_SZ_IW 0
+#define chain_24_cylinder_07_control_shared_trig_SZ_W 0
+int chain_24_cylinder_08_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_08_control_shared_trig_alloc_mem(void);
+int chain_24_cylinder_08_control_shared_trig_init_mem(int mem);
+void chain_24_cylinder_08_control_shared_trig_free_mem(int mem);
+int chain_24_cylinder_08_control_shared_trig_checkout(void);
+void chain_24_cylinder_08_control_shared_trig_release(int mem);
+void chain_24_cylinder_08_control_shared_trig_incref(void);
+void chain_24_cylinder_08_control_shared_trig_decref(void);
+casadi_int chain_24_cylinder_08_control_shared_trig_n_in(void);
+casadi_int chain_24_cylinder_08_control_shared_trig_n_out(void);
+casadi_real chain_24_cylinder_08_control_shared_trig_default_in(casadi_int i);
+const char* chain_24_cylinder_08_control_shared_trig_name_in(casadi_int i);
+const char* chain_24_cylinder_08_control_shared_trig_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_08_control_shared_trig_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_08_control_shared_trig_sparsity_out(casadi_int i);
+int chain_24_cylinder_08_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_08_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_08_control_shared_trig_SZ_ARG 43
+#define chain_24_cylinder_08_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_08_control_shared_trig_SZ_IW 0
+#define chain_24_cylinder_08_control_shared_trig_SZ_W 0
+int chain_24_cylinder_09_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_09_control_shared_trig_alloc_mem(void);
+int chain_24_cylinder_09_control_shared_trig_init_mem(int mem);
+void chain_24_cylinder_09_control_shared_trig_free_mem(int mem);
+int chain_24_cylinder_09_control_shared_trig_checkout(void);
+void chain_24_cylinder_09_control_shared_trig_release(int mem);
+void chain_24_cylinder_09_control_shared_trig_incref(void);
+void chain_24_cylinder_09_control_shared_trig_decref(void);
+casadi_int chain_24_cylinder_09_control_shared_trig_n_in(void);
+casadi_int chain_24_cylinder_09_control_shared_trig_n_out(void);
+casadi_real chain_24_cylinder_09_control_shared_trig_default_in(casadi_int i);
+const char* chain_24_cylinder_09_control_shared_trig_name_in(casadi_int i);
+const char* chain_24_cylinder_09_control_shared_trig_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_09_control_shared_trig_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_09_control_shared_trig_sparsity_out(casadi_int i);
+int chain_24_cylinder_09_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_09_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_09_control_shared_trig_SZ_ARG 43
+#define chain_24_cylinder_09_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_09_control_shared_trig_SZ_IW 0
+#define chain_24_cylinder_09_control_shared_trig_SZ_W 0
+int chain_24_cylinder_10_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_10_control_shared_trig_alloc_mem(void);
+int chain_24_cylinder_10_control_shared_trig_init_mem(int mem);
+void chain_24_cylinder_10_control_shared_trig_free_mem(int mem);
+int chain_24_cylinder_10_control_shared_trig_checkout(void);
+void chain_24_cylinder_10_control_shared_trig_release(int mem);
+void chain_24_cylinder_10_control_shared_trig_incref(void);
+void chain_24_cylinder_10_control_shared_trig_decref(void);
+casadi_int chain_24_cylinder_10_control_shared_trig_n_in(void);
+casadi_int chain_24_cylinder_10_control_shared_trig_n_out(void);
+casadi_real chain_24_cylinder_10_control_shared_trig_default_in(casadi_int i);
+const char* chain_24_cylinder_10_control_shared_trig_name_in(casadi_int i);
+const char* chain_24_cylinder_10_control_shared_trig_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_10_control_shared_trig_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_10_control_shared_trig_sparsity_out(casadi_int i);
+int chain_24_cylinder_10_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_10_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_10_control_shared_trig_SZ_ARG 43
+#define chain_24_cylinder_10_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_10_control_shared_trig_SZ_IW 0
+#define chain_24_cylinder_10_control_shared_trig_SZ_W 0
+int chain_24_cylinder_11_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_11_control_shared_trig_alloc_mem(void);
+int chain_24_cylinder_11_control_shared_trig_init_mem(int mem);
+void chain_24_cylinder_11_control_shared_trig_free_mem(int mem);
+int chain_24_cylinder_11_control_shared_trig_checkout(void);
+void chain_24_cylinder_11_control_shared_trig_release(int mem);
+void chain_24_cylinder_11_control_shared_trig_incref(void);
+void chain_24_cylinder_11_control_shared_trig_decref(void);
+casadi_int chain_24_cylinder_11_control_shared_trig_n_in(void);
+casadi_int chain_24_cylinder_11_control_shared_trig_n_out(void);
+casadi_real chain_24_cylinder_11_control_shared_trig_default_in(casadi_int i);
+const char* chain_24_cylinder_11_control_shared_trig_name_in(casadi_int i);
+const char* chain_24_cylinder_11_control_shared_trig_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_11_control_shared_trig_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_11_control_shared_trig_sparsity_out(casadi_int i);
+int chain_24_cylinder_11_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_11_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_11_control_shared_trig_SZ_ARG 43
+#define chain_24_cylinder_11_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_11_control_shared_trig_SZ_IW 0
+#define chain_24_cylinder_11_control_shared_trig_SZ_W 0
+int chain_24_cylinder_12_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_12_control_shared_trig_alloc_mem(void);
+int chain_24_cylinder_12_control_shared_trig_init_mem(int mem);
+void chain_24_cylinder_12_control_shared_trig_free_mem(int mem);
+int chain_24_cylinder_12_control_shared_trig_checkout(void);
+void chain_24_cylinder_12_control_shared_trig_release(int mem);
+void chain_24_cylinder_12_control_shared_trig_incref(void);
+void chain_24_cylinder_12_control_shared_trig_decref(void);
+casadi_int chain_24_cylinder_12_control_shared_trig_n_in(void);
+casadi_int chain_24_cylinder_12_control_shared_trig_n_out(void);
+casadi_real chain_24_cylinder_12_control_shared_trig_default_in(casadi_int i);
+const char* chain_24_cylinder_12_control_shared_trig_name_in(casadi_int i);
+const char* chain_24_cylinder_12_control_shared_trig_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_12_control_shared_trig_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_12_control_shared_trig_sparsity_out(casadi_int i);
+int chain_24_cylinder_12_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_12_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_12_control_shared_trig_SZ_ARG 43
+#define chain_24_cylinder_12_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_12_control_shared_trig_SZ_IW 0
+#define chain_24_cylinder_12_control_shared_trig_SZ_W 0
+int chain_24_cylinder_13_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_13_control_shared_trig_alloc_mem(void);
+int chain_24_cylinder_13_control_shared_trig_init_mem(int mem);
+void chain_24_cylinder_13_control_shared_trig_free_mem(int mem);
+int chain_24_cylinder_13_control_shared_trig_checkout(void);
+void chain_24_cylinder_13_control_shared_trig_release(int mem);
+void chain_24_cylinder_13_control_shared_trig_incref(void);
+void chain_24_cylinder_13_control_shared_trig_decref(void);
+casadi_int chain_24_cylinder_13_control_shared_trig_n_in(void);
+casadi_int chain_24_cylinder_13_control_shared_trig_n_out(void);
+casadi_real chain_24_cylinder_13_control_shared_trig_default_in(casadi_int i);
+const char* chain_24_cylinder_13_control_shared_trig_name_in(casadi_int i);
+const char* chain_24_cylinder_13_control_shared_trig_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_13_control_shared_trig_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_13_control_shared_trig_sparsity_out(casadi_int i);
+int chain_24_cylinder_13_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_13_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_13_control_shared_trig_SZ_ARG 43
+#define chain_24_cylinder_13_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_13_control_shared_trig_SZ_IW 0
+#define chain_24_cylinder_13_control_shared_trig_SZ_W 0
+int chain_24_cylinder_14_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_14_control_shared_trig_alloc_mem(void);
+int chain_24_cylinder_14_control_shared_trig_init_mem(int mem);
+void chain_24_cylinder_14_control_shared_trig_free_mem(int mem);
+int chain_24_cylinder_14_control_shared_trig_checkout(void);
+void chain_24_cylinder_14_control_shared_trig_release(int mem);
+void chain_24_cylinder_14_control_shared_trig_incref(void);
+void chain_24_cylinder_14_control_shared_trig_decref(void);
+casadi_int chain_24_cylinder_14_control_shared_trig_n_in(void);
+casadi_int chain_24_cylinder_14_control_shared_trig_n_out(void);
+casadi_real chain_24_cylinder_14_control_shared_trig_default_in(casadi_int i);
+const char* chain_24_cylinder_14_control_shared_trig_name_in(casadi_int i);
+const char* chain_24_cylinder_14_control_shared_trig_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_14_control_shared_trig_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_14_control_shared_trig_sparsity_out(casadi_int i);
+int chain_24_cylinder_14_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_14_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_14_control_shared_trig_SZ_ARG 43
+#define chain_24_cylinder_14_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_14_control_shared_trig_SZ_IW 0
+#define chain_24_cylinder_14_control_shared_trig_SZ_W 0
+int chain_24_cylinder_15_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_15_control_shared_trig_alloc_mem(void);
+int chain_24_cylinder_15_control_shared_trig_init_mem(int mem);
+void chain_24_cylinder_15_control_shared_trig_free_mem(int mem);
+int chain_24_cylinder_15_control_shared_trig_checkout(void);
+void chain_24_cylinder_15_control_shared_trig_release(int mem);
+void chain_24_cylinder_15_control_shared_trig_incref(void);
+void chain_24_cylinder_15_control_shared_trig_decref(void);
+casadi_int chain_24_cylinder_15_control_shared_trig_n_in(void);
+casadi_int chain_24_cylinder_15_control_shared_trig_n_out(void);
+casadi_real chain_24_cylinder_15_control_shared_trig_default_in(casadi_int i);
+const char* chain_24_cylinder_15_control_shared_trig_name_in(casadi_int i);
+const char* chain_24_cylinder_15_control_shared_trig_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_15_control_shared_trig_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_15_control_shared_trig_sparsity_out(casadi_int i);
+int chain_24_cylinder_15_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_15_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_15_control_shared_trig_SZ_ARG 43
+#define chain_24_cylinder_15_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_15_control_shared_trig_SZ_IW 0
+#define chain_24_cylinder_15_control_shared_trig_SZ_W 0
+int chain_24_cylinder_16_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_16_control_shared_trig_alloc_mem(void);
+int chain_24_cylinder_16_control_shared_trig_init_mem(int mem);
+void chain_24_cylinder_16_control_shared_trig_free_mem(int mem);
+int chain_24_cylinder_16_control_shared_trig_checkout(void);
+void chain_24_cylinder_16_control_shared_trig_release(int mem);
+void chain_24_cylinder_16_control_shared_trig_incref(void);
+void chain_24_cylinder_16_control_shared_trig_decref(void);
+casadi_int chain_24_cylinder_16_control_shared_trig_n_in(void);
+casadi_int chain_24_cylinder_16_control_shared_trig_n_out(void);
+casadi_real chain_24_cylinder_16_control_shared_trig_default_in(casadi_int i);
+const char* chain_24_cylinder_16_control_shared_trig_name_in(casadi_int i);
+const char* chain_24_cylinder_16_control_shared_trig_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_16_control_shared_trig_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_16_control_shared_trig_sparsity_out(casadi_int i);
+int chain_24_cylinder_16_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_16_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_16_control_shared_trig_SZ_ARG 43
+#define chain_24_cylinder_16_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_16_control_shared_trig_SZ_IW 0
+#define chain_24_cylinder_16_control_shared_trig_SZ_W 0
+int chain_24_cylinder_17_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_17_control_shared_trig_alloc_mem(void);
+int chain_24_cylinder_17_control_shared_trig_init_mem(int mem);
+void chain_24_cylinder_17_control_shared_trig_free_mem(int mem);
+int chain_24_cylinder_17_control_shared_trig_checkout(void);
+void chain_24_cylinder_17_control_shared_trig_release(int mem);
+void chain_24_cylinder_17_control_shared_trig_incref(void);
+void chain_24_cylinder_17_control_shared_trig_decref(void);
+casadi_int chain_24_cylinder_17_control_shared_trig_n_in(void);
+casadi_int chain_24_cylinder_17_control_shared_trig_n_out(void);
+casadi_real chain_24_cylinder_17_control_shared_trig_default_in(casadi_int i);
+const char* chain_24_cylinder_17_control_shared_trig_name_in(casadi_int i);
+const char* chain_24_cylinder_17_control_shared_trig_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_17_control_shared_trig_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_17_control_shared_trig_sparsity_out(casadi_int i);
+int chain_24_cylinder_17_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_17_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_17_control_shared_trig_SZ_ARG 43
+#define chain_24_cylinder_17_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_17_control_shared_trig_SZ_IW 0
+#define chain_24_cylinder_17_control_shared_trig_SZ_W 0
+int chain_24_cylinder_18_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_18_control_shared_trig_alloc_mem(void);
+int chain_24_cylinder_18_control_shared_trig_init_mem(int mem);
+void chain_24_cylinder_18_control_shared_trig_free_mem(int mem);
+int chain_24_cylinder_18_control_shared_trig_checkout(void);
+void chain_24_cylinder_18_control_shared_trig_release(int mem);
+void chain_24_cylinder_18_control_shared_trig_incref(void);
+void chain_24_cylinder_18_control_shared_trig_decref(void);
+casadi_int chain_24_cylinder_18_control_shared_trig_n_in(void);
+casadi_int chain_24_cylinder_18_control_shared_trig_n_out(void);
+casadi_real chain_24_cylinder_18_control_shared_trig_default_in(casadi_int i);
+const char* chain_24_cylinder_18_control_shared_trig_name_in(casadi_int i);
+const char* chain_24_cylinder_18_control_shared_trig_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_18_control_shared_trig_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_18_control_shared_trig_sparsity_out(casadi_int i);
+int chain_24_cylinder_18_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_18_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_18_control_shared_trig_SZ_ARG 43
+#define chain_24_cylinder_18_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_18_control_shared_trig_SZ_IW 0
+#define chain_24_cylinder_18_control_shared_trig_SZ_W 0
+int chain_24_cylinder_19_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_19_control_shared_trig_alloc_mem(void);
+int chain_24_cylinder_19_control_shared_trig_init_mem(int mem);
+void chain_24_cylinder_19_control_shared_trig_free_mem(int mem);
+int chain_24_cylinder_19_control_shared_trig_checkout(void);
+void chain_24_cylinder_19_control_shared_trig_release(int mem);
+void chain_24_cylinder_19_control_shared_trig_incref(void);
+void chain_24_cylinder_19_control_shared_trig_decref(void);
+casadi_int chain_24_cylinder_19_control_shared_trig_n_in(void);
+casadi_int chain_24_cylinder_19_control_shared_trig_n_out(void);
+casadi_real chain_24_cylinder_19_control_shared_trig_default_in(casadi_int i);
+const char* chain_24_cylinder_19_control_shared_trig_name_in(casadi_int i);
+const char* chain_24_cylinder_19_control_shared_trig_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_19_control_shared_trig_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_19_control_shared_trig_sparsity_out(casadi_int i);
+int chain_24_cylinder_19_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_19_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_19_control_shared_trig_SZ_ARG 43
+#define chain_24_cylinder_19_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_19_control_shared_trig_SZ_IW 0
+#define chain_24_cylinder_19_control_shared_trig_SZ_W 0
+int chain_24_cylinder_20_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_20_control_shared_trig_alloc_mem(void);
+int chain_24_cylinder_20_control_shared_trig_init_mem(int mem);
+void chain_24_cylinder_20_control_shared_trig_free_mem(int mem);
+int chain_24_cylinder_20_control_shared_trig_checkout(void);
+void chain_24_cylinder_20_control_shared_trig_release(int mem);
+void chain_24_cylinder_20_control_shared_trig_incref(void);
+void chain_24_cylinder_20_control_shared_trig_decref(void);
+casadi_int chain_24_cylinder_20_control_shared_trig_n_in(void);
+casadi_int chain_24_cylinder_20_control_shared_trig_n_out(void);
+casadi_real chain_24_cylinder_20_control_shared_trig_default_in(casadi_int i);
+const char* chain_24_cylinder_20_control_shared_trig_name_in(casadi_int i);
+const char* chain_24_cylinder_20_control_shared_trig_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_20_control_shared_trig_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_20_control_shared_trig_sparsity_out(casadi_int i);
+int chain_24_cylinder_20_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_20_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_20_control_shared_trig_SZ_ARG 43
+#define chain_24_cylinder_20_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_20_control_shared_trig_SZ_IW 0
+#define chain_24_cylinder_20_control_shared_trig_SZ_W 0
+int chain_24_cylinder_21_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_21_control_shared_trig_alloc_mem(void);
+int chain_24_cylinder_21_control_shared_trig_init_mem(int mem);
+void chain_24_cylinder_21_control_shared_trig_free_mem(int mem);
+int chain_24_cylinder_21_control_shared_trig_checkout(void);
+void chain_24_cylinder_21_control_shared_trig_release(int mem);
+void chain_24_cylinder_21_control_shared_trig_incref(void);
+void chain_24_cylinder_21_control_shared_trig_decref(void);
+casadi_int chain_24_cylinder_21_control_shared_trig_n_in(void);
+casadi_int chain_24_cylinder_21_control_shared_trig_n_out(void);
+casadi_real chain_24_cylinder_21_control_shared_trig_default_in(casadi_int i);
+const char* chain_24_cylinder_21_control_shared_trig_name_in(casadi_int i);
+const char* chain_24_cylinder_21_control_shared_trig_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_21_control_shared_trig_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_21_control_shared_trig_sparsity_out(casadi_int i);
+int chain_24_cylinder_21_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_21_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_21_control_shared_trig_SZ_ARG 43
+#define chain_24_cylinder_21_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_21_control_shared_trig_SZ_IW 0
+#define chain_24_cylinder_21_control_shared_trig_SZ_W 0
+int chain_24_cylinder_22_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_22_control_shared_trig_alloc_mem(void);
+int chain_24_cylinder_22_control_shared_trig_init_mem(int mem);
+void chain_24_cylinder_22_control_shared_trig_free_mem(int mem);
+int chain_24_cylinder_22_control_shared_trig_checkout(void);
+void chain_24_cylinder_22_control_shared_trig_release(int mem);
+void chain_24_cylinder_22_control_shared_trig_incref(void);
+void chain_24_cylinder_22_control_shared_trig_decref(void);
+casadi_int chain_24_cylinder_22_control_shared_trig_n_in(void);
+casadi_int chain_24_cylinder_22_control_shared_trig_n_out(void);
+casadi_real chain_24_cylinder_22_control_shared_trig_default_in(casadi_int i);
+const char* chain_24_cylinder_22_control_shared_trig_name_in(casadi_int i);
+const char* chain_24_cylinder_22_control_shared_trig_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_22_control_shared_trig_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_22_control_shared_trig_sparsity_out(casadi_int i);
+int chain_24_cylinder_22_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_22_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_22_control_shared_trig_SZ_ARG 43
+#define chain_24_cylinder_22_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_22_control_shared_trig_SZ_IW 0
+#define chain_24_cylinder_22_control_shared_trig_SZ_W 0
+int chain_24_cylinder_23_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_23_control_shared_trig_alloc_mem(void);
+int chain_24_cylinder_23_control_shared_trig_init_mem(int mem);
+void chain_24_cylinder_23_control_shared_trig_free_mem(int mem);
+int chain_24_cylinder_23_control_shared_trig_checkout(void);
+void chain_24_cylinder_23_control_shared_trig_release(int mem);
+void chain_24_cylinder_23_control_shared_trig_incref(void);
+void chain_24_cylinder_23_control_shared_trig_decref(void);
+casadi_int chain_24_cylinder_23_control_shared_trig_n_in(void);
+casadi_int chain_24_cylinder_23_control_shared_trig_n_out(void);
+casadi_real chain_24_cylinder_23_control_shared_trig_default_in(casadi_int i);
+const char* chain_24_cylinder_23_control_shared_trig_name_in(casadi_int i);
+const char* chain_24_cylinder_23_control_shared_trig_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_23_control_shared_trig_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_23_control_shared_trig_sparsity_out(casadi_int i);
+int chain_24_cylinder_23_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_23_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_23_control_shared_trig_SZ_ARG 43
+#define chain_24_cylinder_23_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_23_control_shared_trig_SZ_IW 0
+#define chain_24_cylinder_23_control_shared_trig_SZ_W 0
+int chain_24_cylinder_24_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_24_control_shared_trig_alloc_mem(void);
+int chain_24_cylinder_24_control_shared_trig_init_mem(int mem);
+void chain_24_cylinder_24_control_shared_trig_free_mem(int mem);
+int chain_24_cylinder_24_control_shared_trig_checkout(void);
+void chain_24_cylinder_24_control_shared_trig_release(int mem);
+void chain_24_cylinder_24_control_shared_trig_incref(void);
+void chain_24_cylinder_24_control_shared_trig_decref(void);
+casadi_int chain_24_cylinder_24_control_shared_trig_n_in(void);
+casadi_int chain_24_cylinder_24_control_shared_trig_n_out(void);
+casadi_real chain_24_cylinder_24_control_shared_trig_default_in(casadi_int i);
+const char* chain_24_cylinder_24_control_shared_trig_name_in(casadi_int i);
+const char* chain_24_cylinder_24_control_shared_trig_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_24_control_shared_trig_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_24_control_shared_trig_sparsity_out(casadi_int i);
+int chain_24_cylinder_24_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_24_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_24_control_shared_trig_SZ_ARG 43
+#define chain_24_cylinder_24_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_24_control_shared_trig_SZ_IW 0
+#define chain_24_cylinder_24_control_shared_trig_SZ_W 0
 int chain_24_link_01_forward_folded_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int chain_24_link_01_forward_folded_adapting_alloc_mem(void);
 int chain_24_link_01_forward_folded_adapting_init_mem(int mem);
@@ -565,510 +1069,510 @@ int chain_24_link_24_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int*
 #define chain_24_link_24_forward_adapting_SZ_RES 7
 #define chain_24_link_24_forward_adapting_SZ_IW 0
 #define chain_24_link_24_forward_adapting_SZ_W 0
-int chain_24_cylinder_01_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int chain_24_cylinder_01_control_adapting_alloc_mem(void);
-int chain_24_cylinder_01_control_adapting_init_mem(int mem);
-void chain_24_cylinder_01_control_adapting_free_mem(int mem);
-int chain_24_cylinder_01_control_adapting_checkout(void);
-void chain_24_cylinder_01_control_adapting_release(int mem);
-void chain_24_cylinder_01_control_adapting_incref(void);
-void chain_24_cylinder_01_control_adapting_decref(void);
-casadi_int chain_24_cylinder_01_control_adapting_n_in(void);
-casadi_int chain_24_cylinder_01_control_adapting_n_out(void);
-casadi_real chain_24_cylinder_01_control_adapting_default_in(casadi_int i);
-const char* chain_24_cylinder_01_control_adapting_name_in(casadi_int i);
-const char* chain_24_cylinder_01_control_adapting_name_out(casadi_int i);
-const casadi_int* chain_24_cylinder_01_control_adapting_sparsity_in(casadi_int i);
-const casadi_int* chain_24_cylinder_01_control_adapting_sparsity_out(casadi_int i);
-int chain_24_cylinder_01_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int chain_24_cylinder_01_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_01_control_adapting_SZ_ARG 41
-#define chain_24_cylinder_01_control_adapting_SZ_RES 11
-#define chain_24_cylinder_01_control_adapting_SZ_IW 0
-#define chain_24_cylinder_01_control_adapting_SZ_W 0
-int chain_24_cylinder_02_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int chain_24_cylinder_02_control_adapting_alloc_mem(void);
-int chain_24_cylinder_02_control_adapting_init_mem(int mem);
-void chain_24_cylinder_02_control_adapting_free_mem(int mem);
-int chain_24_cylinder_02_control_adapting_checkout(void);
-void chain_24_cylinder_02_control_adapting_release(int mem);
-void chain_24_cylinder_02_control_adapting_incref(void);
-void chain_24_cylinder_02_control_adapting_decref(void);
-casadi_int chain_24_cylinder_02_control_adapting_n_in(void);
-casadi_int chain_24_cylinder_02_control_adapting_n_out(void);
-casadi_real chain_24_cylinder_02_control_adapting_default_in(casadi_int i);
-const char* chain_24_cylinder_02_control_adapting_name_in(casadi_int i);
-const char* chain_24_cylinder_02_control_adapting_name_out(casadi_int i);
-const casadi_int* chain_24_cylinder_02_control_adapting_sparsity_in(casadi_int i);
-const casadi_int* chain_24_cylinder_02_control_adapting_sparsity_out(casadi_int i);
-int chain_24_cylinder_02_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int chain_24_cylinder_02_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_02_control_adapting_SZ_ARG 41
-#define chain_24_cylinder_02_control_adapting_SZ_RES 11
-#define chain_24_cylinder_02_control_adapting_SZ_IW 0
-#define chain_24_cylinder_02_control_adapting_SZ_W 0
-int chain_24_cylinder_03_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int chain_24_cylinder_03_control_adapting_alloc_mem(void);
-int chain_24_cylinder_03_control_adapting_init_mem(int mem);
-void chain_24_cylinder_03_control_adapting_free_mem(int mem);
-int chain_24_cylinder_03_control_adapting_checkout(void);
-void chain_24_cylinder_03_control_adapting_release(int mem);
-void chain_24_cylinder_03_control_adapting_incref(void);
-void chain_24_cylinder_03_control_adapting_decref(void);
-casadi_int chain_24_cylinder_03_control_adapting_n_in(void);
-casadi_int chain_24_cylinder_03_control_adapting_n_out(void);
-casadi_real chain_24_cylinder_03_control_adapting_default_in(casadi_int i);
-const char* chain_24_cylinder_03_control_adapting_name_in(casadi_int i);
-const char* chain_24_cylinder_03_control_adapting_name_out(casadi_int i);
-const casadi_int* chain_24_cylinder_03_control_adapting_sparsity_in(casadi_int i);
-const casadi_int* chain_24_cylinder_03_control_adapting_sparsity_out(casadi_int i);
-int chain_24_cylinder_03_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int chain_24_cylinder_03_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_03_control_adapting_SZ_ARG 41
-#define chain_24_cylinder_03_control_adapting_SZ_RES 11
-#define chain_24_cylinder_03_control_adapting_SZ_IW 0
-#define chain_24_cylinder_03_control_adapting_SZ_W 0
-int chain_24_cylinder_04_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int chain_24_cylinder_04_control_adapting_alloc_mem(void);
-int chain_24_cylinder_04_control_adapting_init_mem(int mem);
-void chain_24_cylinder_04_control_adapting_free_mem(int mem);
-int chain_24_cylinder_04_control_adapting_checkout(void);
-void chain_24_cylinder_04_control_adapting_release(int mem);
-void chain_24_cylinder_04_control_adapting_incref(void);
-void chain_24_cylinder_04_control_adapting_decref(void);
-casadi_int chain_24_cylinder_04_control_adapting_n_in(void);
-casadi_int chain_24_cylinder_04_control_adapting_n_out(void);
-casadi_real chain_24_cylinder_04_control_adapting_default_in(casadi_int i);
-const char* chain_24_cylinder_04_control_adapting_name_in(casadi_int i);
-const char* chain_24_cylinder_04_control_adapting_name_out(casadi_int i);
-const casadi_int* chain_24_cylinder_04_control_adapting_sparsity_in(casadi_int i);
-const casadi_int* chain_24_cylinder_04_control_adapting_sparsity_out(casadi_int i);
-int chain_24_cylinder_04_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int chain_24_cylinder_04_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_04_control_adapting_SZ_ARG 41
-#define chain_24_cylinder_04_control_adapting_SZ_RES 11
-#define chain_24_cylinder_04_control_adapting_SZ_IW 0
-#define chain_24_cylinder_04_control_adapting_SZ_W 0
-int chain_24_cylinder_05_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int chain_24_cylinder_05_control_adapting_alloc_mem(void);
-int chain_24_cylinder_05_control_adapting_init_mem(int mem);
-void chain_24_cylinder_05_control_adapting_free_mem(int mem);
-int chain_24_cylinder_05_control_adapting_checkout(void);
-void chain_24_cylinder_05_control_adapting_release(int mem);
-void chain_24_cylinder_05_control_adapting_incref(void);
-void chain_24_cylinder_05_control_adapting_decref(void);
-casadi_int chain_24_cylinder_05_control_adapting_n_in(void);
-casadi_int chain_24_cylinder_05_control_adapting_n_out(void);
-casadi_real chain_24_cylinder_05_control_adapting_default_in(casadi_int i);
-const char* chain_24_cylinder_05_control_adapting_name_in(casadi_int i);
-const char* chain_24_cylinder_05_control_adapting_name_out(casadi_int i);
-const casadi_int* chain_24_cylinder_05_control_adapting_sparsity_in(casadi_int i);
-const casadi_int* chain_24_cylinder_05_control_adapting_sparsity_out(casadi_int i);
-int chain_24_cylinder_05_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int chain_24_cylinder_05_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_05_control_adapting_SZ_ARG 41
-#define chain_24_cylinder_05_control_adapting_SZ_RES 11
-#define chain_24_cylinder_05_control_adapting_SZ_IW 0
-#define chain_24_cylinder_05_control_adapting_SZ_W 0
-int chain_24_cylinder_06_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int chain_24_cylinder_06_control_adapting_alloc_mem(void);
-int chain_24_cylinder_06_control_adapting_init_mem(int mem);
-void chain_24_cylinder_06_control_adapting_free_mem(int mem);
-int chain_24_cylinder_06_control_adapting_checkout(void);
-void chain_24_cylinder_06_control_adapting_release(int mem);
-void chain_24_cylinder_06_control_adapting_incref(void);
-void chain_24_cylinder_06_control_adapting_decref(void);
-casadi_int chain_24_cylinder_06_control_adapting_n_in(void);
-casadi_int chain_24_cylinder_06_control_adapting_n_out(void);
-casadi_real chain_24_cylinder_06_control_adapting_default_in(casadi_int i);
-const char* chain_24_cylinder_06_control_adapting_name_in(casadi_int i);
-const char* chain_24_cylinder_06_control_adapting_name_out(casadi_int i);
-const casadi_int* chain_24_cylinder_06_control_adapting_sparsity_in(casadi_int i);
-const casadi_int* chain_24_cylinder_06_control_adapting_sparsity_out(casadi_int i);
-int chain_24_cylinder_06_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int chain_24_cylinder_06_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_06_control_adapting_SZ_ARG 41
-#define chain_24_cylinder_06_control_adapting_SZ_RES 11
-#define chain_24_cylinder_06_control_adapting_SZ_IW 0
-#define chain_24_cylinder_06_control_adapting_SZ_W 0
-int chain_24_cylinder_07_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int chain_24_cylinder_07_control_adapting_alloc_mem(void);
-int chain_24_cylinder_07_control_adapting_init_mem(int mem);
-void chain_24_cylinder_07_control_adapting_free_mem(int mem);
-int chain_24_cylinder_07_control_adapting_checkout(void);
-void chain_24_cylinder_07_control_adapting_release(int mem);
-void chain_24_cylinder_07_control_adapting_incref(void);
-void chain_24_cylinder_07_control_adapting_decref(void);
-casadi_int chain_24_cylinder_07_control_adapting_n_in(void);
-casadi_int chain_24_cylinder_07_control_adapting_n_out(void);
-casadi_real chain_24_cylinder_07_control_adapting_default_in(casadi_int i);
-const char* chain_24_cylinder_07_control_adapting_name_in(casadi_int i);
-const char* chain_24_cylinder_07_control_adapting_name_out(casadi_int i);
-const casadi_int* chain_24_cylinder_07_control_adapting_sparsity_in(casadi_int i);
-const casadi_int* chain_24_cylinder_07_control_adapting_sparsity_out(casadi_int i);
-int chain_24_cylinder_07_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int chain_24_cylinder_07_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_07_control_adapting_SZ_ARG 41
-#define chain_24_cylinder_07_control_adapting_SZ_RES 11
-#define chain_24_cylinder_07_control_adapting_SZ_IW 0
-#define chain_24_cylinder_07_control_adapting_SZ_W 0
-int chain_24_cylinder_08_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int chain_24_cylinder_08_control_adapting_alloc_mem(void);
-int chain_24_cylinder_08_control_adapting_init_mem(int mem);
-void chain_24_cylinder_08_control_adapting_free_mem(int mem);
-int chain_24_cylinder_08_control_adapting_checkout(void);
-void chain_24_cylinder_08_control_adapting_release(int mem);
-void chain_24_cylinder_08_control_adapting_incref(void);
-void chain_24_cylinder_08_control_adapting_decref(void);
-casadi_int chain_24_cylinder_08_control_adapting_n_in(void);
-casadi_int chain_24_cylinder_08_control_adapting_n_out(void);
-casadi_real chain_24_cylinder_08_control_adapting_default_in(casadi_int i);
-const char* chain_24_cylinder_08_control_adapting_name_in(casadi_int i);
-const char* chain_24_cylinder_08_control_adapting_name_out(casadi_int i);
-const casadi_int* chain_24_cylinder_08_control_adapting_sparsity_in(casadi_int i);
-const casadi_int* chain_24_cylinder_08_control_adapting_sparsity_out(casadi_int i);
-int chain_24_cylinder_08_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int chain_24_cylinder_08_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_08_control_adapting_SZ_ARG 41
-#define chain_24_cylinder_08_control_adapting_SZ_RES 11
-#define chain_24_cylinder_08_control_adapting_SZ_IW 0
-#define chain_24_cylinder_08_control_adapting_SZ_W 0
-int chain_24_cylinder_09_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int chain_24_cylinder_09_control_adapting_alloc_mem(void);
-int chain_24_cylinder_09_control_adapting_init_mem(int mem);
-void chain_24_cylinder_09_control_adapting_free_mem(int mem);
-int chain_24_cylinder_09_control_adapting_checkout(void);
-void chain_24_cylinder_09_control_adapting_release(int mem);
-void chain_24_cylinder_09_control_adapting_incref(void);
-void chain_24_cylinder_09_control_adapting_decref(void);
-casadi_int chain_24_cylinder_09_control_adapting_n_in(void);
-casadi_int chain_24_cylinder_09_control_adapting_n_out(void);
-casadi_real chain_24_cylinder_09_control_adapting_default_in(casadi_int i);
-const char* chain_24_cylinder_09_control_adapting_name_in(casadi_int i);
-const char* chain_24_cylinder_09_control_adapting_name_out(casadi_int i);
-const casadi_int* chain_24_cylinder_09_control_adapting_sparsity_in(casadi_int i);
-const casadi_int* chain_24_cylinder_09_control_adapting_sparsity_out(casadi_int i);
-int chain_24_cylinder_09_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int chain_24_cylinder_09_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_09_control_adapting_SZ_ARG 41
-#define chain_24_cylinder_09_control_adapting_SZ_RES 11
-#define chain_24_cylinder_09_control_adapting_SZ_IW 0
-#define chain_24_cylinder_09_control_adapting_SZ_W 0
-int chain_24_cylinder_10_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int chain_24_cylinder_10_control_adapting_alloc_mem(void);
-int chain_24_cylinder_10_control_adapting_init_mem(int mem);
-void chain_24_cylinder_10_control_adapting_free_mem(int mem);
-int chain_24_cylinder_10_control_adapting_checkout(void);
-void chain_24_cylinder_10_control_adapting_release(int mem);
-void chain_24_cylinder_10_control_adapting_incref(void);
-void chain_24_cylinder_10_control_adapting_decref(void);
-casadi_int chain_24_cylinder_10_control_adapting_n_in(void);
-casadi_int chain_24_cylinder_10_control_adapting_n_out(void);
-casadi_real chain_24_cylinder_10_control_adapting_default_in(casadi_int i);
-const char* chain_24_cylinder_10_control_adapting_name_in(casadi_int i);
-const char* chain_24_cylinder_10_control_adapting_name_out(casadi_int i);
-const casadi_int* chain_24_cylinder_10_control_adapting_sparsity_in(casadi_int i);
-const casadi_int* chain_24_cylinder_10_control_adapting_sparsity_out(casadi_int i);
-int chain_24_cylinder_10_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int chain_24_cylinder_10_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_10_control_adapting_SZ_ARG 41
-#define chain_24_cylinder_10_control_adapting_SZ_RES 11
-#define chain_24_cylinder_10_control_adapting_SZ_IW 0
-#define chain_24_cylinder_10_control_adapting_SZ_W 0
-int chain_24_cylinder_11_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int chain_24_cylinder_11_control_adapting_alloc_mem(void);
-int chain_24_cylinder_11_control_adapting_init_mem(int mem);
-void chain_24_cylinder_11_control_adapting_free_mem(int mem);
-int chain_24_cylinder_11_control_adapting_checkout(void);
-void chain_24_cylinder_11_control_adapting_release(int mem);
-void chain_24_cylinder_11_control_adapting_incref(void);
-void chain_24_cylinder_11_control_adapting_decref(void);
-casadi_int chain_24_cylinder_11_control_adapting_n_in(void);
-casadi_int chain_24_cylinder_11_control_adapting_n_out(void);
-casadi_real chain_24_cylinder_11_control_adapting_default_in(casadi_int i);
-const char* chain_24_cylinder_11_control_adapting_name_in(casadi_int i);
-const char* chain_24_cylinder_11_control_adapting_name_out(casadi_int i);
-const casadi_int* chain_24_cylinder_11_control_adapting_sparsity_in(casadi_int i);
-const casadi_int* chain_24_cylinder_11_control_adapting_sparsity_out(casadi_int i);
-int chain_24_cylinder_11_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int chain_24_cylinder_11_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_11_control_adapting_SZ_ARG 41
-#define chain_24_cylinder_11_control_adapting_SZ_RES 11
-#define chain_24_cylinder_11_control_adapting_SZ_IW 0
-#define chain_24_cylinder_11_control_adapting_SZ_W 0
-int chain_24_cylinder_12_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int chain_24_cylinder_12_control_adapting_alloc_mem(void);
-int chain_24_cylinder_12_control_adapting_init_mem(int mem);
-void chain_24_cylinder_12_control_adapting_free_mem(int mem);
-int chain_24_cylinder_12_control_adapting_checkout(void);
-void chain_24_cylinder_12_control_adapting_release(int mem);
-void chain_24_cylinder_12_control_adapting_incref(void);
-void chain_24_cylinder_12_control_adapting_decref(void);
-casadi_int chain_24_cylinder_12_control_adapting_n_in(void);
-casadi_int chain_24_cylinder_12_control_adapting_n_out(void);
-casadi_real chain_24_cylinder_12_control_adapting_default_in(casadi_int i);
-const char* chain_24_cylinder_12_control_adapting_name_in(casadi_int i);
-const char* chain_24_cylinder_12_control_adapting_name_out(casadi_int i);
-const casadi_int* chain_24_cylinder_12_control_adapting_sparsity_in(casadi_int i);
-const casadi_int* chain_24_cylinder_12_control_adapting_sparsity_out(casadi_int i);
-int chain_24_cylinder_12_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int chain_24_cylinder_12_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_12_control_adapting_SZ_ARG 41
-#define chain_24_cylinder_12_control_adapting_SZ_RES 11
-#define chain_24_cylinder_12_control_adapting_SZ_IW 0
-#define chain_24_cylinder_12_control_adapting_SZ_W 0
-int chain_24_cylinder_13_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int chain_24_cylinder_13_control_adapting_alloc_mem(void);
-int chain_24_cylinder_13_control_adapting_init_mem(int mem);
-void chain_24_cylinder_13_control_adapting_free_mem(int mem);
-int chain_24_cylinder_13_control_adapting_checkout(void);
-void chain_24_cylinder_13_control_adapting_release(int mem);
-void chain_24_cylinder_13_control_adapting_incref(void);
-void chain_24_cylinder_13_control_adapting_decref(void);
-casadi_int chain_24_cylinder_13_control_adapting_n_in(void);
-casadi_int chain_24_cylinder_13_control_adapting_n_out(void);
-casadi_real chain_24_cylinder_13_control_adapting_default_in(casadi_int i);
-const char* chain_24_cylinder_13_control_adapting_name_in(casadi_int i);
-const char* chain_24_cylinder_13_control_adapting_name_out(casadi_int i);
-const casadi_int* chain_24_cylinder_13_control_adapting_sparsity_in(casadi_int i);
-const casadi_int* chain_24_cylinder_13_control_adapting_sparsity_out(casadi_int i);
-int chain_24_cylinder_13_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int chain_24_cylinder_13_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_13_control_adapting_SZ_ARG 41
-#define chain_24_cylinder_13_control_adapting_SZ_RES 11
-#define chain_24_cylinder_13_control_adapting_SZ_IW 0
-#define chain_24_cylinder_13_control_adapting_SZ_W 0
-int chain_24_cylinder_14_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int chain_24_cylinder_14_control_adapting_alloc_mem(void);
-int chain_24_cylinder_14_control_adapting_init_mem(int mem);
-void chain_24_cylinder_14_control_adapting_free_mem(int mem);
-int chain_24_cylinder_14_control_adapting_checkout(void);
-void chain_24_cylinder_14_control_adapting_release(int mem);
-void chain_24_cylinder_14_control_adapting_incref(void);
-void chain_24_cylinder_14_control_adapting_decref(void);
-casadi_int chain_24_cylinder_14_control_adapting_n_in(void);
-casadi_int chain_24_cylinder_14_control_adapting_n_out(void);
-casadi_real chain_24_cylinder_14_control_adapting_default_in(casadi_int i);
-const char* chain_24_cylinder_14_control_adapting_name_in(casadi_int i);
-const char* chain_24_cylinder_14_control_adapting_name_out(casadi_int i);
-const casadi_int* chain_24_cylinder_14_control_adapting_sparsity_in(casadi_int i);
-const casadi_int* chain_24_cylinder_14_control_adapting_sparsity_out(casadi_int i);
-int chain_24_cylinder_14_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int chain_24_cylinder_14_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_14_control_adapting_SZ_ARG 41
-#define chain_24_cylinder_14_control_adapting_SZ_RES 11
-#define chain_24_cylinder_14_control_adapting_SZ_IW 0
-#define chain_24_cylinder_14_control_adapting_SZ_W 0
-int chain_24_cylinder_15_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int chain_24_cylinder_15_control_adapting_alloc_mem(void);
-int chain_24_cylinder_15_control_adapting_init_mem(int mem);
-void chain_24_cylinder_15_control_adapting_free_mem(int mem);
-int chain_24_cylinder_15_control_adapting_checkout(void);
-void chain_24_cylinder_15_control_adapting_release(int mem);
-void chain_24_cylinder_15_control_adapting_incref(void);
-void chain_24_cylinder_15_control_adapting_decref(void);
-casadi_int chain_24_cylinder_15_control_adapting_n_in(void);
-casadi_int chain_24_cylinder_15_control_adapting_n_out(void);
-casadi_real chain_24_cylinder_15_control_adapting_default_in(casadi_int i);
-const char* chain_24_cylinder_15_control_adapting_name_in(casadi_int i);
-const char* chain_24_cylinder_15_control_adapting_name_out(casadi_int i);
-const casadi_int* chain_24_cylinder_15_control_adapting_sparsity_in(casadi_int i);
-const casadi_int* chain_24_cylinder_15_control_adapting_sparsity_out(casadi_int i);
-int chain_24_cylinder_15_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int chain_24_cylinder_15_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_15_control_adapting_SZ_ARG 41
-#define chain_24_cylinder_15_control_adapting_SZ_RES 11
-#define chain_24_cylinder_15_control_adapting_SZ_IW 0
-#define chain_24_cylinder_15_control_adapting_SZ_W 0
-int chain_24_cylinder_16_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int chain_24_cylinder_16_control_adapting_alloc_mem(void);
-int chain_24_cylinder_16_control_adapting_init_mem(int mem);
-void chain_24_cylinder_16_control_adapting_free_mem(int mem);
-int chain_24_cylinder_16_control_adapting_checkout(void);
-void chain_24_cylinder_16_control_adapting_release(int mem);
-void chain_24_cylinder_16_control_adapting_incref(void);
-void chain_24_cylinder_16_control_adapting_decref(void);
-casadi_int chain_24_cylinder_16_control_adapting_n_in(void);
-casadi_int chain_24_cylinder_16_control_adapting_n_out(void);
-casadi_real chain_24_cylinder_16_control_adapting_default_in(casadi_int i);
-const char* chain_24_cylinder_16_control_adapting_name_in(casadi_int i);
-const char* chain_24_cylinder_16_control_adapting_name_out(casadi_int i);
-const casadi_int* chain_24_cylinder_16_control_adapting_sparsity_in(casadi_int i);
-const casadi_int* chain_24_cylinder_16_control_adapting_sparsity_out(casadi_int i);
-int chain_24_cylinder_16_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int chain_24_cylinder_16_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_16_control_adapting_SZ_ARG 41
-#define chain_24_cylinder_16_control_adapting_SZ_RES 11
-#define chain_24_cylinder_16_control_adapting_SZ_IW 0
-#define chain_24_cylinder_16_control_adapting_SZ_W 0
-int chain_24_cylinder_17_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int chain_24_cylinder_17_control_adapting_alloc_mem(void);
-int chain_24_cylinder_17_control_adapting_init_mem(int mem);
-void chain_24_cylinder_17_control_adapting_free_mem(int mem);
-int chain_24_cylinder_17_control_adapting_checkout(void);
-void chain_24_cylinder_17_control_adapting_release(int mem);
-void chain_24_cylinder_17_control_adapting_incref(void);
-void chain_24_cylinder_17_control_adapting_decref(void);
-casadi_int chain_24_cylinder_17_control_adapting_n_in(void);
-casadi_int chain_24_cylinder_17_control_adapting_n_out(void);
-casadi_real chain_24_cylinder_17_control_adapting_default_in(casadi_int i);
-const char* chain_24_cylinder_17_control_adapting_name_in(casadi_int i);
-const char* chain_24_cylinder_17_control_adapting_name_out(casadi_int i);
-const casadi_int* chain_24_cylinder_17_control_adapting_sparsity_in(casadi_int i);
-const casadi_int* chain_24_cylinder_17_control_adapting_sparsity_out(casadi_int i);
-int chain_24_cylinder_17_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int chain_24_cylinder_17_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_17_control_adapting_SZ_ARG 41
-#define chain_24_cylinder_17_control_adapting_SZ_RES 11
-#define chain_24_cylinder_17_control_adapting_SZ_IW 0
-#define chain_24_cylinder_17_control_adapting_SZ_W 0
-int chain_24_cylinder_18_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int chain_24_cylinder_18_control_adapting_alloc_mem(void);
-int chain_24_cylinder_18_control_adapting_init_mem(int mem);
-void chain_24_cylinder_18_control_adapting_free_mem(int mem);
-int chain_24_cylinder_18_control_adapting_checkout(void);
-void chain_24_cylinder_18_control_adapting_release(int mem);
-void chain_24_cylinder_18_control_adapting_incref(void);
-void chain_24_cylinder_18_control_adapting_decref(void);
-casadi_int chain_24_cylinder_18_control_adapting_n_in(void);
-casadi_int chain_24_cylinder_18_control_adapting_n_out(void);
-casadi_real chain_24_cylinder_18_control_adapting_default_in(casadi_int i);
-const char* chain_24_cylinder_18_control_adapting_name_in(casadi_int i);
-const char* chain_24_cylinder_18_control_adapting_name_out(casadi_int i);
-const casadi_int* chain_24_cylinder_18_control_adapting_sparsity_in(casadi_int i);
-const casadi_int* chain_24_cylinder_18_control_adapting_sparsity_out(casadi_int i);
-int chain_24_cylinder_18_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int chain_24_cylinder_18_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_18_control_adapting_SZ_ARG 41
-#define chain_24_cylinder_18_control_adapting_SZ_RES 11
-#define chain_24_cylinder_18_control_adapting_SZ_IW 0
-#define chain_24_cylinder_18_control_adapting_SZ_W 0
-int chain_24_cylinder_19_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int chain_24_cylinder_19_control_adapting_alloc_mem(void);
-int chain_24_cylinder_19_control_adapting_init_mem(int mem);
-void chain_24_cylinder_19_control_adapting_free_mem(int mem);
-int chain_24_cylinder_19_control_adapting_checkout(void);
-void chain_24_cylinder_19_control_adapting_release(int mem);
-void chain_24_cylinder_19_control_adapting_incref(void);
-void chain_24_cylinder_19_control_adapting_decref(void);
-casadi_int chain_24_cylinder_19_control_adapting_n_in(void);
-casadi_int chain_24_cylinder_19_control_adapting_n_out(void);
-casadi_real chain_24_cylinder_19_control_adapting_default_in(casadi_int i);
-const char* chain_24_cylinder_19_control_adapting_name_in(casadi_int i);
-const char* chain_24_cylinder_19_control_adapting_name_out(casadi_int i);
-const casadi_int* chain_24_cylinder_19_control_adapting_sparsity_in(casadi_int i);
-const casadi_int* chain_24_cylinder_19_control_adapting_sparsity_out(casadi_int i);
-int chain_24_cylinder_19_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int chain_24_cylinder_19_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_19_control_adapting_SZ_ARG 41
-#define chain_24_cylinder_19_control_adapting_SZ_RES 11
-#define chain_24_cylinder_19_control_adapting_SZ_IW 0
-#define chain_24_cylinder_19_control_adapting_SZ_W 0
-int chain_24_cylinder_20_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int chain_24_cylinder_20_control_adapting_alloc_mem(void);
-int chain_24_cylinder_20_control_adapting_init_mem(int mem);
-void chain_24_cylinder_20_control_adapting_free_mem(int mem);
-int chain_24_cylinder_20_control_adapting_checkout(void);
-void chain_24_cylinder_20_control_adapting_release(int mem);
-void chain_24_cylinder_20_control_adapting_incref(void);
-void chain_24_cylinder_20_control_adapting_decref(void);
-casadi_int chain_24_cylinder_20_control_adapting_n_in(void);
-casadi_int chain_24_cylinder_20_control_adapting_n_out(void);
-casadi_real chain_24_cylinder_20_control_adapting_default_in(casadi_int i);
-const char* chain_24_cylinder_20_control_adapting_name_in(casadi_int i);
-const char* chain_24_cylinder_20_control_adapting_name_out(casadi_int i);
-const casadi_int* chain_24_cylinder_20_control_adapting_sparsity_in(casadi_int i);
-const casadi_int* chain_24_cylinder_20_control_adapting_sparsity_out(casadi_int i);
-int chain_24_cylinder_20_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int chain_24_cylinder_20_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_20_control_adapting_SZ_ARG 41
-#define chain_24_cylinder_20_control_adapting_SZ_RES 11
-#define chain_24_cylinder_20_control_adapting_SZ_IW 0
-#define chain_24_cylinder_20_control_adapting_SZ_W 0
-int chain_24_cylinder_21_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int chain_24_cylinder_21_control_adapting_alloc_mem(void);
-int chain_24_cylinder_21_control_adapting_init_mem(int mem);
-void chain_24_cylinder_21_control_adapting_free_mem(int mem);
-int chain_24_cylinder_21_control_adapting_checkout(void);
-void chain_24_cylinder_21_control_adapting_release(int mem);
-void chain_24_cylinder_21_control_adapting_incref(void);
-void chain_24_cylinder_21_control_adapting_decref(void);
-casadi_int chain_24_cylinder_21_control_adapting_n_in(void);
-casadi_int chain_24_cylinder_21_control_adapting_n_out(void);
-casadi_real chain_24_cylinder_21_control_adapting_default_in(casadi_int i);
-const char* chain_24_cylinder_21_control_adapting_name_in(casadi_int i);
-const char* chain_24_cylinder_21_control_adapting_name_out(casadi_int i);
-const casadi_int* chain_24_cylinder_21_control_adapting_sparsity_in(casadi_int i);
-const casadi_int* chain_24_cylinder_21_control_adapting_sparsity_out(casadi_int i);
-int chain_24_cylinder_21_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int chain_24_cylinder_21_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_21_control_adapting_SZ_ARG 41
-#define chain_24_cylinder_21_control_adapting_SZ_RES 11
-#define chain_24_cylinder_21_control_adapting_SZ_IW 0
-#define chain_24_cylinder_21_control_adapting_SZ_W 0
-int chain_24_cylinder_22_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int chain_24_cylinder_22_control_adapting_alloc_mem(void);
-int chain_24_cylinder_22_control_adapting_init_mem(int mem);
-void chain_24_cylinder_22_control_adapting_free_mem(int mem);
-int chain_24_cylinder_22_control_adapting_checkout(void);
-void chain_24_cylinder_22_control_adapting_release(int mem);
-void chain_24_cylinder_22_control_adapting_incref(void);
-void chain_24_cylinder_22_control_adapting_decref(void);
-casadi_int chain_24_cylinder_22_control_adapting_n_in(void);
-casadi_int chain_24_cylinder_22_control_adapting_n_out(void);
-casadi_real chain_24_cylinder_22_control_adapting_default_in(casadi_int i);
-const char* chain_24_cylinder_22_control_adapting_name_in(casadi_int i);
-const char* chain_24_cylinder_22_control_adapting_name_out(casadi_int i);
-const casadi_int* chain_24_cylinder_22_control_adapting_sparsity_in(casadi_int i);
-const casadi_int* chain_24_cylinder_22_control_adapting_sparsity_out(casadi_int i);
-int chain_24_cylinder_22_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int chain_24_cylinder_22_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_22_control_adapting_SZ_ARG 41
-#define chain_24_cylinder_22_control_adapting_SZ_RES 11
-#define chain_24_cylinder_22_control_adapting_SZ_IW 0
-#define chain_24_cylinder_22_control_adapting_SZ_W 0
-int chain_24_cylinder_23_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int chain_24_cylinder_23_control_adapting_alloc_mem(void);
-int chain_24_cylinder_23_control_adapting_init_mem(int mem);
-void chain_24_cylinder_23_control_adapting_free_mem(int mem);
-int chain_24_cylinder_23_control_adapting_checkout(void);
-void chain_24_cylinder_23_control_adapting_release(int mem);
-void chain_24_cylinder_23_control_adapting_incref(void);
-void chain_24_cylinder_23_control_adapting_decref(void);
-casadi_int chain_24_cylinder_23_control_adapting_n_in(void);
-casadi_int chain_24_cylinder_23_control_adapting_n_out(void);
-casadi_real chain_24_cylinder_23_control_adapting_default_in(casadi_int i);
-const char* chain_24_cylinder_23_control_adapting_name_in(casadi_int i);
-const char* chain_24_cylinder_23_control_adapting_name_out(casadi_int i);
-const casadi_int* chain_24_cylinder_23_control_adapting_sparsity_in(casadi_int i);
-const casadi_int* chain_24_cylinder_23_control_adapting_sparsity_out(casadi_int i);
-int chain_24_cylinder_23_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int chain_24_cylinder_23_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_23_control_adapting_SZ_ARG 41
-#define chain_24_cylinder_23_control_adapting_SZ_RES 11
-#define chain_24_cylinder_23_control_adapting_SZ_IW 0
-#define chain_24_cylinder_23_control_adapting_SZ_W 0
-int chain_24_cylinder_24_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int chain_24_cylinder_24_control_adapting_alloc_mem(void);
-int chain_24_cylinder_24_control_adapting_init_mem(int mem);
-void chain_24_cylinder_24_control_adapting_free_mem(int mem);
-int chain_24_cylinder_24_control_adapting_checkout(void);
-void chain_24_cylinder_24_control_adapting_release(int mem);
-void chain_24_cylinder_24_control_adapting_incref(void);
-void chain_24_cylinder_24_control_adapting_decref(void);
-casadi_int chain_24_cylinder_24_control_adapting_n_in(void);
-casadi_int chain_24_cylinder_24_control_adapting_n_out(void);
-casadi_real chain_24_cylinder_24_control_adapting_default_in(casadi_int i);
-const char* chain_24_cylinder_24_control_adapting_name_in(casadi_int i);
-const char* chain_24_cylinder_24_control_adapting_name_out(casadi_int i);
-const casadi_int* chain_24_cylinder_24_control_adapting_sparsity_in(casadi_int i);
-const casadi_int* chain_24_cylinder_24_control_adapting_sparsity_out(casadi_int i);
-int chain_24_cylinder_24_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int chain_24_cylinder_24_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_24_control_adapting_SZ_ARG 41
-#define chain_24_cylinder_24_control_adapting_SZ_RES 11
-#define chain_24_cylinder_24_control_adapting_SZ_IW 0
-#define chain_24_cylinder_24_control_adapting_SZ_W 0
+int chain_24_cylinder_01_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_01_control_shared_trig_adapting_alloc_mem(void);
+int chain_24_cylinder_01_control_shared_trig_adapting_init_mem(int mem);
+void chain_24_cylinder_01_control_shared_trig_adapting_free_mem(int mem);
+int chain_24_cylinder_01_control_shared_trig_adapting_checkout(void);
+void chain_24_cylinder_01_control_shared_trig_adapting_release(int mem);
+void chain_24_cylinder_01_control_shared_trig_adapting_incref(void);
+void chain_24_cylinder_01_control_shared_trig_adapting_decref(void);
+casadi_int chain_24_cylinder_01_control_shared_trig_adapting_n_in(void);
+casadi_int chain_24_cylinder_01_control_shared_trig_adapting_n_out(void);
+casadi_real chain_24_cylinder_01_control_shared_trig_adapting_default_in(casadi_int i);
+const char* chain_24_cylinder_01_control_shared_trig_adapting_name_in(casadi_int i);
+const char* chain_24_cylinder_01_control_shared_trig_adapting_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_01_control_shared_trig_adapting_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_01_control_shared_trig_adapting_sparsity_out(casadi_int i);
+int chain_24_cylinder_01_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_01_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_01_control_shared_trig_adapting_SZ_ARG 43
+#define chain_24_cylinder_01_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_01_control_shared_trig_adapting_SZ_IW 0
+#define chain_24_cylinder_01_control_shared_trig_adapting_SZ_W 0
+int chain_24_cylinder_02_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_02_control_shared_trig_adapting_alloc_mem(void);
+int chain_24_cylinder_02_control_shared_trig_adapting_init_mem(int mem);
+void chain_24_cylinder_02_control_shared_trig_adapting_free_mem(int mem);
+int chain_24_cylinder_02_control_shared_trig_adapting_checkout(void);
+void chain_24_cylinder_02_control_shared_trig_adapting_release(int mem);
+void chain_24_cylinder_02_control_shared_trig_adapting_incref(void);
+void chain_24_cylinder_02_control_shared_trig_adapting_decref(void);
+casadi_int chain_24_cylinder_02_control_shared_trig_adapting_n_in(void);
+casadi_int chain_24_cylinder_02_control_shared_trig_adapting_n_out(void);
+casadi_real chain_24_cylinder_02_control_shared_trig_adapting_default_in(casadi_int i);
+const char* chain_24_cylinder_02_control_shared_trig_adapting_name_in(casadi_int i);
+const char* chain_24_cylinder_02_control_shared_trig_adapting_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_02_control_shared_trig_adapting_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_02_control_shared_trig_adapting_sparsity_out(casadi_int i);
+int chain_24_cylinder_02_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_02_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_02_control_shared_trig_adapting_SZ_ARG 43
+#define chain_24_cylinder_02_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_02_control_shared_trig_adapting_SZ_IW 0
+#define chain_24_cylinder_02_control_shared_trig_adapting_SZ_W 0
+int chain_24_cylinder_03_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_03_control_shared_trig_adapting_alloc_mem(void);
+int chain_24_cylinder_03_control_shared_trig_adapting_init_mem(int mem);
+void chain_24_cylinder_03_control_shared_trig_adapting_free_mem(int mem);
+int chain_24_cylinder_03_control_shared_trig_adapting_checkout(void);
+void chain_24_cylinder_03_control_shared_trig_adapting_release(int mem);
+void chain_24_cylinder_03_control_shared_trig_adapting_incref(void);
+void chain_24_cylinder_03_control_shared_trig_adapting_decref(void);
+casadi_int chain_24_cylinder_03_control_shared_trig_adapting_n_in(void);
+casadi_int chain_24_cylinder_03_control_shared_trig_adapting_n_out(void);
+casadi_real chain_24_cylinder_03_control_shared_trig_adapting_default_in(casadi_int i);
+const char* chain_24_cylinder_03_control_shared_trig_adapting_name_in(casadi_int i);
+const char* chain_24_cylinder_03_control_shared_trig_adapting_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_03_control_shared_trig_adapting_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_03_control_shared_trig_adapting_sparsity_out(casadi_int i);
+int chain_24_cylinder_03_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_03_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_03_control_shared_trig_adapting_SZ_ARG 43
+#define chain_24_cylinder_03_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_03_control_shared_trig_adapting_SZ_IW 0
+#define chain_24_cylinder_03_control_shared_trig_adapting_SZ_W 0
+int chain_24_cylinder_04_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_04_control_shared_trig_adapting_alloc_mem(void);
+int chain_24_cylinder_04_control_shared_trig_adapting_init_mem(int mem);
+void chain_24_cylinder_04_control_shared_trig_adapting_free_mem(int mem);
+int chain_24_cylinder_04_control_shared_trig_adapting_checkout(void);
+void chain_24_cylinder_04_control_shared_trig_adapting_release(int mem);
+void chain_24_cylinder_04_control_shared_trig_adapting_incref(void);
+void chain_24_cylinder_04_control_shared_trig_adapting_decref(void);
+casadi_int chain_24_cylinder_04_control_shared_trig_adapting_n_in(void);
+casadi_int chain_24_cylinder_04_control_shared_trig_adapting_n_out(void);
+casadi_real chain_24_cylinder_04_control_shared_trig_adapting_default_in(casadi_int i);
+const char* chain_24_cylinder_04_control_shared_trig_adapting_name_in(casadi_int i);
+const char* chain_24_cylinder_04_control_shared_trig_adapting_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_04_control_shared_trig_adapting_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_04_control_shared_trig_adapting_sparsity_out(casadi_int i);
+int chain_24_cylinder_04_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_04_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_04_control_shared_trig_adapting_SZ_ARG 43
+#define chain_24_cylinder_04_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_04_control_shared_trig_adapting_SZ_IW 0
+#define chain_24_cylinder_04_control_shared_trig_adapting_SZ_W 0
+int chain_24_cylinder_05_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_05_control_shared_trig_adapting_alloc_mem(void);
+int chain_24_cylinder_05_control_shared_trig_adapting_init_mem(int mem);
+void chain_24_cylinder_05_control_shared_trig_adapting_free_mem(int mem);
+int chain_24_cylinder_05_control_shared_trig_adapting_checkout(void);
+void chain_24_cylinder_05_control_shared_trig_adapting_release(int mem);
+void chain_24_cylinder_05_control_shared_trig_adapting_incref(void);
+void chain_24_cylinder_05_control_shared_trig_adapting_decref(void);
+casadi_int chain_24_cylinder_05_control_shared_trig_adapting_n_in(void);
+casadi_int chain_24_cylinder_05_control_shared_trig_adapting_n_out(void);
+casadi_real chain_24_cylinder_05_control_shared_trig_adapting_default_in(casadi_int i);
+const char* chain_24_cylinder_05_control_shared_trig_adapting_name_in(casadi_int i);
+const char* chain_24_cylinder_05_control_shared_trig_adapting_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_05_control_shared_trig_adapting_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_05_control_shared_trig_adapting_sparsity_out(casadi_int i);
+int chain_24_cylinder_05_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_05_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_05_control_shared_trig_adapting_SZ_ARG 43
+#define chain_24_cylinder_05_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_05_control_shared_trig_adapting_SZ_IW 0
+#define chain_24_cylinder_05_control_shared_trig_adapting_SZ_W 0
+int chain_24_cylinder_06_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_06_control_shared_trig_adapting_alloc_mem(void);
+int chain_24_cylinder_06_control_shared_trig_adapting_init_mem(int mem);
+void chain_24_cylinder_06_control_shared_trig_adapting_free_mem(int mem);
+int chain_24_cylinder_06_control_shared_trig_adapting_checkout(void);
+void chain_24_cylinder_06_control_shared_trig_adapting_release(int mem);
+void chain_24_cylinder_06_control_shared_trig_adapting_incref(void);
+void chain_24_cylinder_06_control_shared_trig_adapting_decref(void);
+casadi_int chain_24_cylinder_06_control_shared_trig_adapting_n_in(void);
+casadi_int chain_24_cylinder_06_control_shared_trig_adapting_n_out(void);
+casadi_real chain_24_cylinder_06_control_shared_trig_adapting_default_in(casadi_int i);
+const char* chain_24_cylinder_06_control_shared_trig_adapting_name_in(casadi_int i);
+const char* chain_24_cylinder_06_control_shared_trig_adapting_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_06_control_shared_trig_adapting_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_06_control_shared_trig_adapting_sparsity_out(casadi_int i);
+int chain_24_cylinder_06_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_06_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_06_control_shared_trig_adapting_SZ_ARG 43
+#define chain_24_cylinder_06_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_06_control_shared_trig_adapting_SZ_IW 0
+#define chain_24_cylinder_06_control_shared_trig_adapting_SZ_W 0
+int chain_24_cylinder_07_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_07_control_shared_trig_adapting_alloc_mem(void);
+int chain_24_cylinder_07_control_shared_trig_adapting_init_mem(int mem);
+void chain_24_cylinder_07_control_shared_trig_adapting_free_mem(int mem);
+int chain_24_cylinder_07_control_shared_trig_adapting_checkout(void);
+void chain_24_cylinder_07_control_shared_trig_adapting_release(int mem);
+void chain_24_cylinder_07_control_shared_trig_adapting_incref(void);
+void chain_24_cylinder_07_control_shared_trig_adapting_decref(void);
+casadi_int chain_24_cylinder_07_control_shared_trig_adapting_n_in(void);
+casadi_int chain_24_cylinder_07_control_shared_trig_adapting_n_out(void);
+casadi_real chain_24_cylinder_07_control_shared_trig_adapting_default_in(casadi_int i);
+const char* chain_24_cylinder_07_control_shared_trig_adapting_name_in(casadi_int i);
+const char* chain_24_cylinder_07_control_shared_trig_adapting_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_07_control_shared_trig_adapting_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_07_control_shared_trig_adapting_sparsity_out(casadi_int i);
+int chain_24_cylinder_07_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_07_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_07_control_shared_trig_adapting_SZ_ARG 43
+#define chain_24_cylinder_07_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_07_control_shared_trig_adapting_SZ_IW 0
+#define chain_24_cylinder_07_control_shared_trig_adapting_SZ_W 0
+int chain_24_cylinder_08_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_08_control_shared_trig_adapting_alloc_mem(void);
+int chain_24_cylinder_08_control_shared_trig_adapting_init_mem(int mem);
+void chain_24_cylinder_08_control_shared_trig_adapting_free_mem(int mem);
+int chain_24_cylinder_08_control_shared_trig_adapting_checkout(void);
+void chain_24_cylinder_08_control_shared_trig_adapting_release(int mem);
+void chain_24_cylinder_08_control_shared_trig_adapting_incref(void);
+void chain_24_cylinder_08_control_shared_trig_adapting_decref(void);
+casadi_int chain_24_cylinder_08_control_shared_trig_adapting_n_in(void);
+casadi_int chain_24_cylinder_08_control_shared_trig_adapting_n_out(void);
+casadi_real chain_24_cylinder_08_control_shared_trig_adapting_default_in(casadi_int i);
+const char* chain_24_cylinder_08_control_shared_trig_adapting_name_in(casadi_int i);
+const char* chain_24_cylinder_08_control_shared_trig_adapting_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_08_control_shared_trig_adapting_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_08_control_shared_trig_adapting_sparsity_out(casadi_int i);
+int chain_24_cylinder_08_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_08_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_08_control_shared_trig_adapting_SZ_ARG 43
+#define chain_24_cylinder_08_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_08_control_shared_trig_adapting_SZ_IW 0
+#define chain_24_cylinder_08_control_shared_trig_adapting_SZ_W 0
+int chain_24_cylinder_09_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_09_control_shared_trig_adapting_alloc_mem(void);
+int chain_24_cylinder_09_control_shared_trig_adapting_init_mem(int mem);
+void chain_24_cylinder_09_control_shared_trig_adapting_free_mem(int mem);
+int chain_24_cylinder_09_control_shared_trig_adapting_checkout(void);
+void chain_24_cylinder_09_control_shared_trig_adapting_release(int mem);
+void chain_24_cylinder_09_control_shared_trig_adapting_incref(void);
+void chain_24_cylinder_09_control_shared_trig_adapting_decref(void);
+casadi_int chain_24_cylinder_09_control_shared_trig_adapting_n_in(void);
+casadi_int chain_24_cylinder_09_control_shared_trig_adapting_n_out(void);
+casadi_real chain_24_cylinder_09_control_shared_trig_adapting_default_in(casadi_int i);
+const char* chain_24_cylinder_09_control_shared_trig_adapting_name_in(casadi_int i);
+const char* chain_24_cylinder_09_control_shared_trig_adapting_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_09_control_shared_trig_adapting_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_09_control_shared_trig_adapting_sparsity_out(casadi_int i);
+int chain_24_cylinder_09_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_09_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_09_control_shared_trig_adapting_SZ_ARG 43
+#define chain_24_cylinder_09_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_09_control_shared_trig_adapting_SZ_IW 0
+#define chain_24_cylinder_09_control_shared_trig_adapting_SZ_W 0
+int chain_24_cylinder_10_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_10_control_shared_trig_adapting_alloc_mem(void);
+int chain_24_cylinder_10_control_shared_trig_adapting_init_mem(int mem);
+void chain_24_cylinder_10_control_shared_trig_adapting_free_mem(int mem);
+int chain_24_cylinder_10_control_shared_trig_adapting_checkout(void);
+void chain_24_cylinder_10_control_shared_trig_adapting_release(int mem);
+void chain_24_cylinder_10_control_shared_trig_adapting_incref(void);
+void chain_24_cylinder_10_control_shared_trig_adapting_decref(void);
+casadi_int chain_24_cylinder_10_control_shared_trig_adapting_n_in(void);
+casadi_int chain_24_cylinder_10_control_shared_trig_adapting_n_out(void);
+casadi_real chain_24_cylinder_10_control_shared_trig_adapting_default_in(casadi_int i);
+const char* chain_24_cylinder_10_control_shared_trig_adapting_name_in(casadi_int i);
+const char* chain_24_cylinder_10_control_shared_trig_adapting_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_10_control_shared_trig_adapting_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_10_control_shared_trig_adapting_sparsity_out(casadi_int i);
+int chain_24_cylinder_10_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_10_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_10_control_shared_trig_adapting_SZ_ARG 43
+#define chain_24_cylinder_10_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_10_control_shared_trig_adapting_SZ_IW 0
+#define chain_24_cylinder_10_control_shared_trig_adapting_SZ_W 0
+int chain_24_cylinder_11_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_11_control_shared_trig_adapting_alloc_mem(void);
+int chain_24_cylinder_11_control_shared_trig_adapting_init_mem(int mem);
+void chain_24_cylinder_11_control_shared_trig_adapting_free_mem(int mem);
+int chain_24_cylinder_11_control_shared_trig_adapting_checkout(void);
+void chain_24_cylinder_11_control_shared_trig_adapting_release(int mem);
+void chain_24_cylinder_11_control_shared_trig_adapting_incref(void);
+void chain_24_cylinder_11_control_shared_trig_adapting_decref(void);
+casadi_int chain_24_cylinder_11_control_shared_trig_adapting_n_in(void);
+casadi_int chain_24_cylinder_11_control_shared_trig_adapting_n_out(void);
+casadi_real chain_24_cylinder_11_control_shared_trig_adapting_default_in(casadi_int i);
+const char* chain_24_cylinder_11_control_shared_trig_adapting_name_in(casadi_int i);
+const char* chain_24_cylinder_11_control_shared_trig_adapting_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_11_control_shared_trig_adapting_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_11_control_shared_trig_adapting_sparsity_out(casadi_int i);
+int chain_24_cylinder_11_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_11_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_11_control_shared_trig_adapting_SZ_ARG 43
+#define chain_24_cylinder_11_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_11_control_shared_trig_adapting_SZ_IW 0
+#define chain_24_cylinder_11_control_shared_trig_adapting_SZ_W 0
+int chain_24_cylinder_12_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_12_control_shared_trig_adapting_alloc_mem(void);
+int chain_24_cylinder_12_control_shared_trig_adapting_init_mem(int mem);
+void chain_24_cylinder_12_control_shared_trig_adapting_free_mem(int mem);
+int chain_24_cylinder_12_control_shared_trig_adapting_checkout(void);
+void chain_24_cylinder_12_control_shared_trig_adapting_release(int mem);
+void chain_24_cylinder_12_control_shared_trig_adapting_incref(void);
+void chain_24_cylinder_12_control_shared_trig_adapting_decref(void);
+casadi_int chain_24_cylinder_12_control_shared_trig_adapting_n_in(void);
+casadi_int chain_24_cylinder_12_control_shared_trig_adapting_n_out(void);
+casadi_real chain_24_cylinder_12_control_shared_trig_adapting_default_in(casadi_int i);
+const char* chain_24_cylinder_12_control_shared_trig_adapting_name_in(casadi_int i);
+const char* chain_24_cylinder_12_control_shared_trig_adapting_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_12_control_shared_trig_adapting_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_12_control_shared_trig_adapting_sparsity_out(casadi_int i);
+int chain_24_cylinder_12_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_12_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_12_control_shared_trig_adapting_SZ_ARG 43
+#define chain_24_cylinder_12_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_12_control_shared_trig_adapting_SZ_IW 0
+#define chain_24_cylinder_12_control_shared_trig_adapting_SZ_W 0
+int chain_24_cylinder_13_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_13_control_shared_trig_adapting_alloc_mem(void);
+int chain_24_cylinder_13_control_shared_trig_adapting_init_mem(int mem);
+void chain_24_cylinder_13_control_shared_trig_adapting_free_mem(int mem);
+int chain_24_cylinder_13_control_shared_trig_adapting_checkout(void);
+void chain_24_cylinder_13_control_shared_trig_adapting_release(int mem);
+void chain_24_cylinder_13_control_shared_trig_adapting_incref(void);
+void chain_24_cylinder_13_control_shared_trig_adapting_decref(void);
+casadi_int chain_24_cylinder_13_control_shared_trig_adapting_n_in(void);
+casadi_int chain_24_cylinder_13_control_shared_trig_adapting_n_out(void);
+casadi_real chain_24_cylinder_13_control_shared_trig_adapting_default_in(casadi_int i);
+const char* chain_24_cylinder_13_control_shared_trig_adapting_name_in(casadi_int i);
+const char* chain_24_cylinder_13_control_shared_trig_adapting_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_13_control_shared_trig_adapting_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_13_control_shared_trig_adapting_sparsity_out(casadi_int i);
+int chain_24_cylinder_13_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_13_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_13_control_shared_trig_adapting_SZ_ARG 43
+#define chain_24_cylinder_13_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_13_control_shared_trig_adapting_SZ_IW 0
+#define chain_24_cylinder_13_control_shared_trig_adapting_SZ_W 0
+int chain_24_cylinder_14_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_14_control_shared_trig_adapting_alloc_mem(void);
+int chain_24_cylinder_14_control_shared_trig_adapting_init_mem(int mem);
+void chain_24_cylinder_14_control_shared_trig_adapting_free_mem(int mem);
+int chain_24_cylinder_14_control_shared_trig_adapting_checkout(void);
+void chain_24_cylinder_14_control_shared_trig_adapting_release(int mem);
+void chain_24_cylinder_14_control_shared_trig_adapting_incref(void);
+void chain_24_cylinder_14_control_shared_trig_adapting_decref(void);
+casadi_int chain_24_cylinder_14_control_shared_trig_adapting_n_in(void);
+casadi_int chain_24_cylinder_14_control_shared_trig_adapting_n_out(void);
+casadi_real chain_24_cylinder_14_control_shared_trig_adapting_default_in(casadi_int i);
+const char* chain_24_cylinder_14_control_shared_trig_adapting_name_in(casadi_int i);
+const char* chain_24_cylinder_14_control_shared_trig_adapting_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_14_control_shared_trig_adapting_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_14_control_shared_trig_adapting_sparsity_out(casadi_int i);
+int chain_24_cylinder_14_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_14_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_14_control_shared_trig_adapting_SZ_ARG 43
+#define chain_24_cylinder_14_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_14_control_shared_trig_adapting_SZ_IW 0
+#define chain_24_cylinder_14_control_shared_trig_adapting_SZ_W 0
+int chain_24_cylinder_15_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_15_control_shared_trig_adapting_alloc_mem(void);
+int chain_24_cylinder_15_control_shared_trig_adapting_init_mem(int mem);
+void chain_24_cylinder_15_control_shared_trig_adapting_free_mem(int mem);
+int chain_24_cylinder_15_control_shared_trig_adapting_checkout(void);
+void chain_24_cylinder_15_control_shared_trig_adapting_release(int mem);
+void chain_24_cylinder_15_control_shared_trig_adapting_incref(void);
+void chain_24_cylinder_15_control_shared_trig_adapting_decref(void);
+casadi_int chain_24_cylinder_15_control_shared_trig_adapting_n_in(void);
+casadi_int chain_24_cylinder_15_control_shared_trig_adapting_n_out(void);
+casadi_real chain_24_cylinder_15_control_shared_trig_adapting_default_in(casadi_int i);
+const char* chain_24_cylinder_15_control_shared_trig_adapting_name_in(casadi_int i);
+const char* chain_24_cylinder_15_control_shared_trig_adapting_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_15_control_shared_trig_adapting_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_15_control_shared_trig_adapting_sparsity_out(casadi_int i);
+int chain_24_cylinder_15_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_15_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_15_control_shared_trig_adapting_SZ_ARG 43
+#define chain_24_cylinder_15_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_15_control_shared_trig_adapting_SZ_IW 0
+#define chain_24_cylinder_15_control_shared_trig_adapting_SZ_W 0
+int chain_24_cylinder_16_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_16_control_shared_trig_adapting_alloc_mem(void);
+int chain_24_cylinder_16_control_shared_trig_adapting_init_mem(int mem);
+void chain_24_cylinder_16_control_shared_trig_adapting_free_mem(int mem);
+int chain_24_cylinder_16_control_shared_trig_adapting_checkout(void);
+void chain_24_cylinder_16_control_shared_trig_adapting_release(int mem);
+void chain_24_cylinder_16_control_shared_trig_adapting_incref(void);
+void chain_24_cylinder_16_control_shared_trig_adapting_decref(void);
+casadi_int chain_24_cylinder_16_control_shared_trig_adapting_n_in(void);
+casadi_int chain_24_cylinder_16_control_shared_trig_adapting_n_out(void);
+casadi_real chain_24_cylinder_16_control_shared_trig_adapting_default_in(casadi_int i);
+const char* chain_24_cylinder_16_control_shared_trig_adapting_name_in(casadi_int i);
+const char* chain_24_cylinder_16_control_shared_trig_adapting_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_16_control_shared_trig_adapting_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_16_control_shared_trig_adapting_sparsity_out(casadi_int i);
+int chain_24_cylinder_16_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_16_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_16_control_shared_trig_adapting_SZ_ARG 43
+#define chain_24_cylinder_16_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_16_control_shared_trig_adapting_SZ_IW 0
+#define chain_24_cylinder_16_control_shared_trig_adapting_SZ_W 0
+int chain_24_cylinder_17_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_17_control_shared_trig_adapting_alloc_mem(void);
+int chain_24_cylinder_17_control_shared_trig_adapting_init_mem(int mem);
+void chain_24_cylinder_17_control_shared_trig_adapting_free_mem(int mem);
+int chain_24_cylinder_17_control_shared_trig_adapting_checkout(void);
+void chain_24_cylinder_17_control_shared_trig_adapting_release(int mem);
+void chain_24_cylinder_17_control_shared_trig_adapting_incref(void);
+void chain_24_cylinder_17_control_shared_trig_adapting_decref(void);
+casadi_int chain_24_cylinder_17_control_shared_trig_adapting_n_in(void);
+casadi_int chain_24_cylinder_17_control_shared_trig_adapting_n_out(void);
+casadi_real chain_24_cylinder_17_control_shared_trig_adapting_default_in(casadi_int i);
+const char* chain_24_cylinder_17_control_shared_trig_adapting_name_in(casadi_int i);
+const char* chain_24_cylinder_17_control_shared_trig_adapting_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_17_control_shared_trig_adapting_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_17_control_shared_trig_adapting_sparsity_out(casadi_int i);
+int chain_24_cylinder_17_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_17_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_17_control_shared_trig_adapting_SZ_ARG 43
+#define chain_24_cylinder_17_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_17_control_shared_trig_adapting_SZ_IW 0
+#define chain_24_cylinder_17_control_shared_trig_adapting_SZ_W 0
+int chain_24_cylinder_18_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_18_control_shared_trig_adapting_alloc_mem(void);
+int chain_24_cylinder_18_control_shared_trig_adapting_init_mem(int mem);
+void chain_24_cylinder_18_control_shared_trig_adapting_free_mem(int mem);
+int chain_24_cylinder_18_control_shared_trig_adapting_checkout(void);
+void chain_24_cylinder_18_control_shared_trig_adapting_release(int mem);
+void chain_24_cylinder_18_control_shared_trig_adapting_incref(void);
+void chain_24_cylinder_18_control_shared_trig_adapting_decref(void);
+casadi_int chain_24_cylinder_18_control_shared_trig_adapting_n_in(void);
+casadi_int chain_24_cylinder_18_control_shared_trig_adapting_n_out(void);
+casadi_real chain_24_cylinder_18_control_shared_trig_adapting_default_in(casadi_int i);
+const char* chain_24_cylinder_18_control_shared_trig_adapting_name_in(casadi_int i);
+const char* chain_24_cylinder_18_control_shared_trig_adapting_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_18_control_shared_trig_adapting_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_18_control_shared_trig_adapting_sparsity_out(casadi_int i);
+int chain_24_cylinder_18_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_18_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_18_control_shared_trig_adapting_SZ_ARG 43
+#define chain_24_cylinder_18_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_18_control_shared_trig_adapting_SZ_IW 0
+#define chain_24_cylinder_18_control_shared_trig_adapting_SZ_W 0
+int chain_24_cylinder_19_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_19_control_shared_trig_adapting_alloc_mem(void);
+int chain_24_cylinder_19_control_shared_trig_adapting_init_mem(int mem);
+void chain_24_cylinder_19_control_shared_trig_adapting_free_mem(int mem);
+int chain_24_cylinder_19_control_shared_trig_adapting_checkout(void);
+void chain_24_cylinder_19_control_shared_trig_adapting_release(int mem);
+void chain_24_cylinder_19_control_shared_trig_adapting_incref(void);
+void chain_24_cylinder_19_control_shared_trig_adapting_decref(void);
+casadi_int chain_24_cylinder_19_control_shared_trig_adapting_n_in(void);
+casadi_int chain_24_cylinder_19_control_shared_trig_adapting_n_out(void);
+casadi_real chain_24_cylinder_19_control_shared_trig_adapting_default_in(casadi_int i);
+const char* chain_24_cylinder_19_control_shared_trig_adapting_name_in(casadi_int i);
+const char* chain_24_cylinder_19_control_shared_trig_adapting_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_19_control_shared_trig_adapting_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_19_control_shared_trig_adapting_sparsity_out(casadi_int i);
+int chain_24_cylinder_19_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_19_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_19_control_shared_trig_adapting_SZ_ARG 43
+#define chain_24_cylinder_19_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_19_control_shared_trig_adapting_SZ_IW 0
+#define chain_24_cylinder_19_control_shared_trig_adapting_SZ_W 0
+int chain_24_cylinder_20_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_20_control_shared_trig_adapting_alloc_mem(void);
+int chain_24_cylinder_20_control_shared_trig_adapting_init_mem(int mem);
+void chain_24_cylinder_20_control_shared_trig_adapting_free_mem(int mem);
+int chain_24_cylinder_20_control_shared_trig_adapting_checkout(void);
+void chain_24_cylinder_20_control_shared_trig_adapting_release(int mem);
+void chain_24_cylinder_20_control_shared_trig_adapting_incref(void);
+void chain_24_cylinder_20_control_shared_trig_adapting_decref(void);
+casadi_int chain_24_cylinder_20_control_shared_trig_adapting_n_in(void);
+casadi_int chain_24_cylinder_20_control_shared_trig_adapting_n_out(void);
+casadi_real chain_24_cylinder_20_control_shared_trig_adapting_default_in(casadi_int i);
+const char* chain_24_cylinder_20_control_shared_trig_adapting_name_in(casadi_int i);
+const char* chain_24_cylinder_20_control_shared_trig_adapting_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_20_control_shared_trig_adapting_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_20_control_shared_trig_adapting_sparsity_out(casadi_int i);
+int chain_24_cylinder_20_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_20_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_20_control_shared_trig_adapting_SZ_ARG 43
+#define chain_24_cylinder_20_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_20_control_shared_trig_adapting_SZ_IW 0
+#define chain_24_cylinder_20_control_shared_trig_adapting_SZ_W 0
+int chain_24_cylinder_21_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_21_control_shared_trig_adapting_alloc_mem(void);
+int chain_24_cylinder_21_control_shared_trig_adapting_init_mem(int mem);
+void chain_24_cylinder_21_control_shared_trig_adapting_free_mem(int mem);
+int chain_24_cylinder_21_control_shared_trig_adapting_checkout(void);
+void chain_24_cylinder_21_control_shared_trig_adapting_release(int mem);
+void chain_24_cylinder_21_control_shared_trig_adapting_incref(void);
+void chain_24_cylinder_21_control_shared_trig_adapting_decref(void);
+casadi_int chain_24_cylinder_21_control_shared_trig_adapting_n_in(void);
+casadi_int chain_24_cylinder_21_control_shared_trig_adapting_n_out(void);
+casadi_real chain_24_cylinder_21_control_shared_trig_adapting_default_in(casadi_int i);
+const char* chain_24_cylinder_21_control_shared_trig_adapting_name_in(casadi_int i);
+const char* chain_24_cylinder_21_control_shared_trig_adapting_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_21_control_shared_trig_adapting_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_21_control_shared_trig_adapting_sparsity_out(casadi_int i);
+int chain_24_cylinder_21_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_21_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_21_control_shared_trig_adapting_SZ_ARG 43
+#define chain_24_cylinder_21_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_21_control_shared_trig_adapting_SZ_IW 0
+#define chain_24_cylinder_21_control_shared_trig_adapting_SZ_W 0
+int chain_24_cylinder_22_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_22_control_shared_trig_adapting_alloc_mem(void);
+int chain_24_cylinder_22_control_shared_trig_adapting_init_mem(int mem);
+void chain_24_cylinder_22_control_shared_trig_adapting_free_mem(int mem);
+int chain_24_cylinder_22_control_shared_trig_adapting_checkout(void);
+void chain_24_cylinder_22_control_shared_trig_adapting_release(int mem);
+void chain_24_cylinder_22_control_shared_trig_adapting_incref(void);
+void chain_24_cylinder_22_control_shared_trig_adapting_decref(void);
+casadi_int chain_24_cylinder_22_control_shared_trig_adapting_n_in(void);
+casadi_int chain_24_cylinder_22_control_shared_trig_adapting_n_out(void);
+casadi_real chain_24_cylinder_22_control_shared_trig_adapting_default_in(casadi_int i);
+const char* chain_24_cylinder_22_control_shared_trig_adapting_name_in(casadi_int i);
+const char* chain_24_cylinder_22_control_shared_trig_adapting_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_22_control_shared_trig_adapting_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_22_control_shared_trig_adapting_sparsity_out(casadi_int i);
+int chain_24_cylinder_22_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_22_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_22_control_shared_trig_adapting_SZ_ARG 43
+#define chain_24_cylinder_22_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_22_control_shared_trig_adapting_SZ_IW 0
+#define chain_24_cylinder_22_control_shared_trig_adapting_SZ_W 0
+int chain_24_cylinder_23_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_23_control_shared_trig_adapting_alloc_mem(void);
+int chain_24_cylinder_23_control_shared_trig_adapting_init_mem(int mem);
+void chain_24_cylinder_23_control_shared_trig_adapting_free_mem(int mem);
+int chain_24_cylinder_23_control_shared_trig_adapting_checkout(void);
+void chain_24_cylinder_23_control_shared_trig_adapting_release(int mem);
+void chain_24_cylinder_23_control_shared_trig_adapting_incref(void);
+void chain_24_cylinder_23_control_shared_trig_adapting_decref(void);
+casadi_int chain_24_cylinder_23_control_shared_trig_adapting_n_in(void);
+casadi_int chain_24_cylinder_23_control_shared_trig_adapting_n_out(void);
+casadi_real chain_24_cylinder_23_control_shared_trig_adapting_default_in(casadi_int i);
+const char* chain_24_cylinder_23_control_shared_trig_adapting_name_in(casadi_int i);
+const char* chain_24_cylinder_23_control_shared_trig_adapting_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_23_control_shared_trig_adapting_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_23_control_shared_trig_adapting_sparsity_out(casadi_int i);
+int chain_24_cylinder_23_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_23_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_23_control_shared_trig_adapting_SZ_ARG 43
+#define chain_24_cylinder_23_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_23_control_shared_trig_adapting_SZ_IW 0
+#define chain_24_cylinder_23_control_shared_trig_adapting_SZ_W 0
+int chain_24_cylinder_24_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_24_cylinder_24_control_shared_trig_adapting_alloc_mem(void);
+int chain_24_cylinder_24_control_shared_trig_adapting_init_mem(int mem);
+void chain_24_cylinder_24_control_shared_trig_adapting_free_mem(int mem);
+int chain_24_cylinder_24_control_shared_trig_adapting_checkout(void);
+void chain_24_cylinder_24_control_shared_trig_adapting_release(int mem);
+void chain_24_cylinder_24_control_shared_trig_adapting_incref(void);
+void chain_24_cylinder_24_control_shared_trig_adapting_decref(void);
+casadi_int chain_24_cylinder_24_control_shared_trig_adapting_n_in(void);
+casadi_int chain_24_cylinder_24_control_shared_trig_adapting_n_out(void);
+casadi_real chain_24_cylinder_24_control_shared_trig_adapting_default_in(casadi_int i);
+const char* chain_24_cylinder_24_control_shared_trig_adapting_name_in(casadi_int i);
+const char* chain_24_cylinder_24_control_shared_trig_adapting_name_out(casadi_int i);
+const casadi_int* chain_24_cylinder_24_control_shared_trig_adapting_sparsity_in(casadi_int i);
+const casadi_int* chain_24_cylinder_24_control_shared_trig_adapting_sparsity_out(casadi_int i);
+int chain_24_cylinder_24_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_24_cylinder_24_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_24_cylinder_24_control_shared_trig_adapting_SZ_ARG 43
+#define chain_24_cylinder_24_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_24_control_shared_trig_adapting_SZ_IW 0
+#define chain_24_cylinder_24_control_shared_trig_adapting_SZ_W 0
 #ifdef __cplusplus
 } /* extern "C" */
 #endif

@@ -427,6 +427,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } hiab033_arm_lift_cylinder_buffers_t;
 
 typedef struct {
@@ -442,6 +443,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } hiab033_arm_tilt_cylinder_buffers_t;
 
 typedef struct {
@@ -477,7 +479,7 @@ typedef struct {
   hiab033_arm_tilt_cylinder_state_t tilt_cylinder;
   hiab033_arm_buffers_t buffers;
   hiab033_arm_glue_t glue;
-  const VDC_REAL *arg[370]; /* every kernel call's argument pointers (bind_tables) */
+  const VDC_REAL *arg[378]; /* every kernel call's argument pointers (bind_tables) */
   VDC_REAL *res[124];
   int iw[1];
   VDC_REAL w[58];

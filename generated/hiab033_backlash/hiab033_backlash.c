@@ -588,6 +588,12 @@ static void reset_state(const hiab033_backlash_params_t *p, hiab033_backlash_sta
   s->glue.adapting[6] = 0;
   s->glue.adapting[7] = 0;
   s->glue.adapting[8] = 0;
+  s->buffers.lift_cylinder.mount_phi0_trig[0] = p->lift_cylinder.mount_phi0;
+  s->buffers.lift_cylinder.mount_phi0_trig[1] = VDC_SIN(p->lift_cylinder.mount_phi0);
+  s->buffers.lift_cylinder.mount_phi0_trig[2] = VDC_COS(p->lift_cylinder.mount_phi0);
+  s->buffers.tilt_cylinder.mount_phi0_trig[0] = p->tilt_cylinder.mount_phi0;
+  s->buffers.tilt_cylinder.mount_phi0_trig[1] = VDC_SIN(p->tilt_cylinder.mount_phi0);
+  s->buffers.tilt_cylinder.mount_phi0_trig[2] = VDC_COS(p->tilt_cylinder.mount_phi0);
   (void)p;
   s->primed = 0;
 }
@@ -888,7 +894,7 @@ static void bind_tables(hiab033_backlash_state_t *s, const hiab033_backlash_para
   s->res[78] = &s->buffers.slew_actuator.df_pr_next;
   s->res[79] = s->buffers.slew_actuator.s_friction;
   s->res[80] = s->buffers.slew_actuator.s_cylinder;
-  /* control+adapt_friction kernel of lift_cylinder_control_adapting */
+  /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
   s->arg[197] = &s->glue.sensors.q_lift;
   s->arg[198] = &s->glue.sensors.dq_lift;
   s->arg[199] = &s->buffers.references.dq_r_lift;
@@ -929,6 +935,8 @@ static void bind_tables(hiab033_backlash_state_t *s, const hiab033_backlash_para
   s->arg[235] = &p->lift_cylinder.derivative_filter;
   s->arg[236] = &p->lift_cylinder.pressure_margin;
   s->arg[237] = &p->lift_cylinder.stroke_margin;
+  s->arg[238] = s->buffers.lift_boom.joint_rotation;
+  s->arg[239] = s->buffers.lift_cylinder.mount_phi0_trig;
   s->res[81] = &s->buffers.lift_cylinder.u;
   s->res[82] = &s->buffers.lift_cylinder.f_pr;
   s->res[83] = &s->buffers.lift_cylinder.f_p;
@@ -940,47 +948,49 @@ static void bind_tables(hiab033_backlash_state_t *s, const hiab033_backlash_para
   s->res[89] = s->buffers.lift_cylinder.s_friction;
   s->res[90] = s->buffers.lift_cylinder.s_cylinder;
   s->res[91] = s->buffers.lift_cylinder.friction_next;
-  /* control kernel of lift_cylinder_control */
-  s->arg[238] = &s->glue.sensors.q_lift;
-  s->arg[239] = &s->glue.sensors.dq_lift;
-  s->arg[240] = &s->buffers.references.dq_r_lift;
-  s->arg[241] = &s->buffers.references.ddq_r_lift;
-  s->arg[242] = &s->buffers.lift_boom.tau_r;
-  s->arg[243] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[244] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[245] = &s->glue.sensors.p_s;
-  s->arg[246] = &s->glue.sensors.p_t;
-  s->arg[247] = &s->primed;
-  s->arg[248] = &s->lift_cylinder.f_pr_previous;
-  s->arg[249] = &s->lift_cylinder.df_pr_previous;
-  s->arg[250] = &p->lift_cylinder.mount_a;
-  s->arg[251] = &p->lift_cylinder.mount_b;
-  s->arg[252] = &p->lift_cylinder.mount_phi0;
-  s->arg[253] = &p->lift_cylinder.closed_length;
-  s->arg[254] = &p->lift_cylinder.jacobian_sign;
-  s->arg[255] = &p->lift_cylinder.jacobian_min;
-  s->arg[256] = &p->lift_cylinder.area_a;
-  s->arg[257] = &p->lift_cylinder.area_b;
-  s->arg[258] = &p->lift_cylinder.stroke;
-  s->arg[259] = &p->lift_cylinder.dead_volume_a;
-  s->arg[260] = &p->lift_cylinder.dead_volume_b;
-  s->arg[261] = p->lift_cylinder.valve_coefficients;
-  s->arg[262] = &p->lift_cylinder.force_gain;
-  s->arg[263] = &p->lift_cylinder.velocity_gain;
-  s->arg[264] = &p->lift_cylinder.friction_smoothing;
-  s->arg[265] = p->lift_cylinder.friction;
-  s->arg[266] = &p->lift_cylinder.friction_adapt;
-  s->arg[267] = p->lift_cylinder.friction_rate_dt;
-  s->arg[268] = p->lift_cylinder.friction_lower;
-  s->arg[269] = p->lift_cylinder.friction_upper;
-  s->arg[271] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[272] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[273] = p->lift_cylinder.cylinder_lower;
-  s->arg[274] = p->lift_cylinder.cylinder_upper;
-  s->arg[275] = &p->lift_cylinder.sample_time;
-  s->arg[276] = &p->lift_cylinder.derivative_filter;
-  s->arg[277] = &p->lift_cylinder.pressure_margin;
-  s->arg[278] = &p->lift_cylinder.stroke_margin;
+  /* control kernel of lift_cylinder_control_shared_trig */
+  s->arg[240] = &s->glue.sensors.q_lift;
+  s->arg[241] = &s->glue.sensors.dq_lift;
+  s->arg[242] = &s->buffers.references.dq_r_lift;
+  s->arg[243] = &s->buffers.references.ddq_r_lift;
+  s->arg[244] = &s->buffers.lift_boom.tau_r;
+  s->arg[245] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[246] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[247] = &s->glue.sensors.p_s;
+  s->arg[248] = &s->glue.sensors.p_t;
+  s->arg[249] = &s->primed;
+  s->arg[250] = &s->lift_cylinder.f_pr_previous;
+  s->arg[251] = &s->lift_cylinder.df_pr_previous;
+  s->arg[252] = &p->lift_cylinder.mount_a;
+  s->arg[253] = &p->lift_cylinder.mount_b;
+  s->arg[254] = &p->lift_cylinder.mount_phi0;
+  s->arg[255] = &p->lift_cylinder.closed_length;
+  s->arg[256] = &p->lift_cylinder.jacobian_sign;
+  s->arg[257] = &p->lift_cylinder.jacobian_min;
+  s->arg[258] = &p->lift_cylinder.area_a;
+  s->arg[259] = &p->lift_cylinder.area_b;
+  s->arg[260] = &p->lift_cylinder.stroke;
+  s->arg[261] = &p->lift_cylinder.dead_volume_a;
+  s->arg[262] = &p->lift_cylinder.dead_volume_b;
+  s->arg[263] = p->lift_cylinder.valve_coefficients;
+  s->arg[264] = &p->lift_cylinder.force_gain;
+  s->arg[265] = &p->lift_cylinder.velocity_gain;
+  s->arg[266] = &p->lift_cylinder.friction_smoothing;
+  s->arg[267] = p->lift_cylinder.friction;
+  s->arg[268] = &p->lift_cylinder.friction_adapt;
+  s->arg[269] = p->lift_cylinder.friction_rate_dt;
+  s->arg[270] = p->lift_cylinder.friction_lower;
+  s->arg[271] = p->lift_cylinder.friction_upper;
+  s->arg[273] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[274] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[275] = p->lift_cylinder.cylinder_lower;
+  s->arg[276] = p->lift_cylinder.cylinder_upper;
+  s->arg[277] = &p->lift_cylinder.sample_time;
+  s->arg[278] = &p->lift_cylinder.derivative_filter;
+  s->arg[279] = &p->lift_cylinder.pressure_margin;
+  s->arg[280] = &p->lift_cylinder.stroke_margin;
+  s->arg[281] = s->buffers.lift_boom.joint_rotation;
+  s->arg[282] = s->buffers.lift_cylinder.mount_phi0_trig;
   s->res[92] = &s->buffers.lift_cylinder.u;
   s->res[93] = &s->buffers.lift_cylinder.f_pr;
   s->res[94] = &s->buffers.lift_cylinder.f_p;
@@ -991,47 +1001,49 @@ static void bind_tables(hiab033_backlash_state_t *s, const hiab033_backlash_para
   s->res[99] = &s->buffers.lift_cylinder.df_pr_next;
   s->res[100] = s->buffers.lift_cylinder.s_friction;
   s->res[101] = s->buffers.lift_cylinder.s_cylinder;
-  /* control+adapt_friction kernel of tilt_cylinder_control_adapting, running lift_cylinder_control_adapting's code (identical C) */
-  s->arg[279] = &s->glue.sensors.q_tilt;
-  s->arg[280] = &s->glue.sensors.dq_tilt;
-  s->arg[281] = &s->buffers.references.dq_r_tilt;
-  s->arg[282] = &s->buffers.references.ddq_r_tilt;
-  s->arg[283] = &s->buffers.tilt_boom.tau_r;
-  s->arg[284] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[285] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[286] = &s->glue.sensors.p_s;
-  s->arg[287] = &s->glue.sensors.p_t;
-  s->arg[288] = &s->primed;
-  s->arg[289] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[290] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[291] = &p->tilt_cylinder.mount_a;
-  s->arg[292] = &p->tilt_cylinder.mount_b;
-  s->arg[293] = &p->tilt_cylinder.mount_phi0;
-  s->arg[294] = &p->tilt_cylinder.closed_length;
-  s->arg[295] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[296] = &p->tilt_cylinder.jacobian_min;
-  s->arg[297] = &p->tilt_cylinder.area_a;
-  s->arg[298] = &p->tilt_cylinder.area_b;
-  s->arg[299] = &p->tilt_cylinder.stroke;
-  s->arg[300] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[301] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[302] = p->tilt_cylinder.valve_coefficients;
-  s->arg[303] = &p->tilt_cylinder.force_gain;
-  s->arg[304] = &p->tilt_cylinder.velocity_gain;
-  s->arg[305] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[306] = s->tilt_cylinder.friction_hat;
-  s->arg[307] = &p->tilt_cylinder.friction_adapt;
-  s->arg[308] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[309] = p->tilt_cylinder.friction_lower;
-  s->arg[310] = p->tilt_cylinder.friction_upper;
-  s->arg[312] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[313] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[314] = p->tilt_cylinder.cylinder_lower;
-  s->arg[315] = p->tilt_cylinder.cylinder_upper;
-  s->arg[316] = &p->tilt_cylinder.sample_time;
-  s->arg[317] = &p->tilt_cylinder.derivative_filter;
-  s->arg[318] = &p->tilt_cylinder.pressure_margin;
-  s->arg[319] = &p->tilt_cylinder.stroke_margin;
+  /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
+  s->arg[283] = &s->glue.sensors.q_tilt;
+  s->arg[284] = &s->glue.sensors.dq_tilt;
+  s->arg[285] = &s->buffers.references.dq_r_tilt;
+  s->arg[286] = &s->buffers.references.ddq_r_tilt;
+  s->arg[287] = &s->buffers.tilt_boom.tau_r;
+  s->arg[288] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[289] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[290] = &s->glue.sensors.p_s;
+  s->arg[291] = &s->glue.sensors.p_t;
+  s->arg[292] = &s->primed;
+  s->arg[293] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[294] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[295] = &p->tilt_cylinder.mount_a;
+  s->arg[296] = &p->tilt_cylinder.mount_b;
+  s->arg[297] = &p->tilt_cylinder.mount_phi0;
+  s->arg[298] = &p->tilt_cylinder.closed_length;
+  s->arg[299] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[300] = &p->tilt_cylinder.jacobian_min;
+  s->arg[301] = &p->tilt_cylinder.area_a;
+  s->arg[302] = &p->tilt_cylinder.area_b;
+  s->arg[303] = &p->tilt_cylinder.stroke;
+  s->arg[304] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[305] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[306] = p->tilt_cylinder.valve_coefficients;
+  s->arg[307] = &p->tilt_cylinder.force_gain;
+  s->arg[308] = &p->tilt_cylinder.velocity_gain;
+  s->arg[309] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[310] = s->tilt_cylinder.friction_hat;
+  s->arg[311] = &p->tilt_cylinder.friction_adapt;
+  s->arg[312] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[313] = p->tilt_cylinder.friction_lower;
+  s->arg[314] = p->tilt_cylinder.friction_upper;
+  s->arg[316] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[317] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[318] = p->tilt_cylinder.cylinder_lower;
+  s->arg[319] = p->tilt_cylinder.cylinder_upper;
+  s->arg[320] = &p->tilt_cylinder.sample_time;
+  s->arg[321] = &p->tilt_cylinder.derivative_filter;
+  s->arg[322] = &p->tilt_cylinder.pressure_margin;
+  s->arg[323] = &p->tilt_cylinder.stroke_margin;
+  s->arg[324] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[325] = s->buffers.tilt_cylinder.mount_phi0_trig;
   s->res[102] = &s->buffers.tilt_cylinder.u;
   s->res[103] = &s->buffers.tilt_cylinder.f_pr;
   s->res[104] = &s->buffers.tilt_cylinder.f_p;
@@ -1043,47 +1055,49 @@ static void bind_tables(hiab033_backlash_state_t *s, const hiab033_backlash_para
   s->res[110] = s->buffers.tilt_cylinder.s_friction;
   s->res[111] = s->buffers.tilt_cylinder.s_cylinder;
   s->res[112] = s->buffers.tilt_cylinder.friction_next;
-  /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[320] = &s->glue.sensors.q_tilt;
-  s->arg[321] = &s->glue.sensors.dq_tilt;
-  s->arg[322] = &s->buffers.references.dq_r_tilt;
-  s->arg[323] = &s->buffers.references.ddq_r_tilt;
-  s->arg[324] = &s->buffers.tilt_boom.tau_r;
-  s->arg[325] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[326] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[327] = &s->glue.sensors.p_s;
-  s->arg[328] = &s->glue.sensors.p_t;
-  s->arg[329] = &s->primed;
-  s->arg[330] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[331] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[332] = &p->tilt_cylinder.mount_a;
-  s->arg[333] = &p->tilt_cylinder.mount_b;
-  s->arg[334] = &p->tilt_cylinder.mount_phi0;
-  s->arg[335] = &p->tilt_cylinder.closed_length;
-  s->arg[336] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[337] = &p->tilt_cylinder.jacobian_min;
-  s->arg[338] = &p->tilt_cylinder.area_a;
-  s->arg[339] = &p->tilt_cylinder.area_b;
-  s->arg[340] = &p->tilt_cylinder.stroke;
-  s->arg[341] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[342] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[343] = p->tilt_cylinder.valve_coefficients;
-  s->arg[344] = &p->tilt_cylinder.force_gain;
-  s->arg[345] = &p->tilt_cylinder.velocity_gain;
-  s->arg[346] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[347] = p->tilt_cylinder.friction;
-  s->arg[348] = &p->tilt_cylinder.friction_adapt;
-  s->arg[349] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[350] = p->tilt_cylinder.friction_lower;
-  s->arg[351] = p->tilt_cylinder.friction_upper;
-  s->arg[353] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[354] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[355] = p->tilt_cylinder.cylinder_lower;
-  s->arg[356] = p->tilt_cylinder.cylinder_upper;
-  s->arg[357] = &p->tilt_cylinder.sample_time;
-  s->arg[358] = &p->tilt_cylinder.derivative_filter;
-  s->arg[359] = &p->tilt_cylinder.pressure_margin;
-  s->arg[360] = &p->tilt_cylinder.stroke_margin;
+  /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
+  s->arg[326] = &s->glue.sensors.q_tilt;
+  s->arg[327] = &s->glue.sensors.dq_tilt;
+  s->arg[328] = &s->buffers.references.dq_r_tilt;
+  s->arg[329] = &s->buffers.references.ddq_r_tilt;
+  s->arg[330] = &s->buffers.tilt_boom.tau_r;
+  s->arg[331] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[332] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[333] = &s->glue.sensors.p_s;
+  s->arg[334] = &s->glue.sensors.p_t;
+  s->arg[335] = &s->primed;
+  s->arg[336] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[337] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[338] = &p->tilt_cylinder.mount_a;
+  s->arg[339] = &p->tilt_cylinder.mount_b;
+  s->arg[340] = &p->tilt_cylinder.mount_phi0;
+  s->arg[341] = &p->tilt_cylinder.closed_length;
+  s->arg[342] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[343] = &p->tilt_cylinder.jacobian_min;
+  s->arg[344] = &p->tilt_cylinder.area_a;
+  s->arg[345] = &p->tilt_cylinder.area_b;
+  s->arg[346] = &p->tilt_cylinder.stroke;
+  s->arg[347] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[348] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[349] = p->tilt_cylinder.valve_coefficients;
+  s->arg[350] = &p->tilt_cylinder.force_gain;
+  s->arg[351] = &p->tilt_cylinder.velocity_gain;
+  s->arg[352] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[353] = p->tilt_cylinder.friction;
+  s->arg[354] = &p->tilt_cylinder.friction_adapt;
+  s->arg[355] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[356] = p->tilt_cylinder.friction_lower;
+  s->arg[357] = p->tilt_cylinder.friction_upper;
+  s->arg[359] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[360] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[361] = p->tilt_cylinder.cylinder_lower;
+  s->arg[362] = p->tilt_cylinder.cylinder_upper;
+  s->arg[363] = &p->tilt_cylinder.sample_time;
+  s->arg[364] = &p->tilt_cylinder.derivative_filter;
+  s->arg[365] = &p->tilt_cylinder.pressure_margin;
+  s->arg[366] = &p->tilt_cylinder.stroke_margin;
+  s->arg[367] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[368] = s->buffers.tilt_cylinder.mount_phi0_trig;
   s->res[113] = &s->buffers.tilt_cylinder.u;
   s->res[114] = &s->buffers.tilt_cylinder.f_pr;
   s->res[115] = &s->buffers.tilt_cylinder.f_p;
@@ -1095,22 +1109,22 @@ static void bind_tables(hiab033_backlash_state_t *s, const hiab033_backlash_para
   s->res[121] = s->buffers.tilt_cylinder.s_friction;
   s->res[122] = s->buffers.tilt_cylinder.s_cylinder;
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  s->arg[362] = s->buffers.slew_actuator.s_cylinder;
-  s->arg[363] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[364] = p->slew_actuator.cylinder_lower;
-  s->arg[365] = p->slew_actuator.cylinder_upper;
+  s->arg[370] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[371] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[372] = p->slew_actuator.cylinder_lower;
+  s->arg[373] = p->slew_actuator.cylinder_upper;
   s->res[123] = s->buffers.slew_actuator.cylinder_next;
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[367] = s->buffers.lift_cylinder.s_cylinder;
-  s->arg[368] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[369] = p->lift_cylinder.cylinder_lower;
-  s->arg[370] = p->lift_cylinder.cylinder_upper;
+  s->arg[375] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[376] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[377] = p->lift_cylinder.cylinder_lower;
+  s->arg[378] = p->lift_cylinder.cylinder_upper;
   s->res[124] = s->buffers.lift_cylinder.cylinder_next;
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[372] = s->buffers.tilt_cylinder.s_cylinder;
-  s->arg[373] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[374] = p->tilt_cylinder.cylinder_lower;
-  s->arg[375] = p->tilt_cylinder.cylinder_upper;
+  s->arg[380] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[381] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[382] = p->tilt_cylinder.cylinder_lower;
+  s->arg[383] = p->tilt_cylinder.cylinder_upper;
   s->res[125] = s->buffers.tilt_cylinder.cylinder_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
@@ -1269,6 +1283,16 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   { int i; for (i = 0; i < 6; ++i) s->buffers.column.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.lift_boom.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.tilt_boom.child_sum[i] = 0; }
+  if (!(s->buffers.lift_cylinder.mount_phi0_trig[0] == p->lift_cylinder.mount_phi0)) { /* sin and cos of a changed parameter (a NaN: every tick) */
+    s->buffers.lift_cylinder.mount_phi0_trig[0] = p->lift_cylinder.mount_phi0;
+    s->buffers.lift_cylinder.mount_phi0_trig[1] = VDC_SIN(p->lift_cylinder.mount_phi0);
+    s->buffers.lift_cylinder.mount_phi0_trig[2] = VDC_COS(p->lift_cylinder.mount_phi0);
+  }
+  if (!(s->buffers.tilt_cylinder.mount_phi0_trig[0] == p->tilt_cylinder.mount_phi0)) { /* sin and cos of a changed parameter (a NaN: every tick) */
+    s->buffers.tilt_cylinder.mount_phi0_trig[0] = p->tilt_cylinder.mount_phi0;
+    s->buffers.tilt_cylinder.mount_phi0_trig[1] = VDC_SIN(p->tilt_cylinder.mount_phi0);
+    s->buffers.tilt_cylinder.mount_phi0_trig[2] = VDC_COS(p->tilt_cylinder.mount_phi0);
+  }
 
   /* forward kernel of base_forward */
   hiab033_backlash_base_forward(s->arg + 0, s->res + 0, s->iw, s->w, 0);
@@ -1321,40 +1345,40 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   s->arg[188] = (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
   hiab033_backlash_slew_actuator_control(s->arg + 159, s->res + 71, s->iw, s->w, 0);
   }
-  /* control+adapt_friction kernel of lift_cylinder_control_adapting */
+  /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
   if (p->lift_cylinder.friction_adapt > HIAB033_BACKLASH_HALF) {
   s->arg[229] = (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_backlash_lift_cylinder_control_adapting(s->arg + 197, s->res + 81, s->iw, s->w, 0);
+  hiab033_backlash_lift_cylinder_control_shared_trig_adapting(s->arg + 197, s->res + 81, s->iw, s->w, 0);
   }
-  /* control kernel of lift_cylinder_control */
+  /* control kernel of lift_cylinder_control_shared_trig */
   if (!(p->lift_cylinder.friction_adapt > HIAB033_BACKLASH_HALF)) {
-  s->arg[270] = (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_backlash_lift_cylinder_control(s->arg + 238, s->res + 92, s->iw, s->w, 0);
+  s->arg[272] = (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_backlash_lift_cylinder_control_shared_trig(s->arg + 240, s->res + 92, s->iw, s->w, 0);
   }
-  /* control+adapt_friction kernel of tilt_cylinder_control_adapting, running lift_cylinder_control_adapting's code (identical C) */
+  /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
   if (p->tilt_cylinder.friction_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[311] = (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_backlash_lift_cylinder_control_adapting(s->arg + 279, s->res + 102, s->iw, s->w, 0);
+  s->arg[315] = (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_backlash_lift_cylinder_control_shared_trig_adapting(s->arg + 283, s->res + 102, s->iw, s->w, 0);
   }
-  /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
+  /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
   if (!(p->tilt_cylinder.friction_adapt > HIAB033_BACKLASH_HALF)) {
-  s->arg[352] = (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_backlash_lift_cylinder_control(s->arg + 320, s->res + 113, s->iw, s->w, 0);
+  s->arg[358] = (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_backlash_lift_cylinder_control_shared_trig(s->arg + 326, s->res + 113, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
   if (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[361] = (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_backlash_slew_actuator_adapt_cylinder(s->arg + 361, s->res + 123, s->iw, s->w, 0);
+  s->arg[369] = (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_backlash_slew_actuator_adapt_cylinder(s->arg + 369, s->res + 123, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[366] = (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_backlash_slew_actuator_adapt_cylinder(s->arg + 366, s->res + 124, s->iw, s->w, 0);
+  s->arg[374] = (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_backlash_slew_actuator_adapt_cylinder(s->arg + 374, s->res + 124, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[371] = (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_backlash_slew_actuator_adapt_cylinder(s->arg + 371, s->res + 125, s->iw, s->w, 0);
+  s->arg[379] = (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_backlash_slew_actuator_adapt_cylinder(s->arg + 379, s->res + 125, s->iw, s->w, 0);
   }
 
   status |= s->buffers.slew_actuator.flags[0] > HIAB033_BACKLASH_HALF ? HIAB033_BACKLASH_STATUS_PRESSURE_RANGE : 0u;

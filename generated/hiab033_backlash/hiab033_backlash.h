@@ -442,6 +442,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } hiab033_backlash_lift_cylinder_buffers_t;
 
 typedef struct {
@@ -457,6 +458,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } hiab033_backlash_tilt_cylinder_buffers_t;
 
 typedef struct {
@@ -493,7 +495,7 @@ typedef struct {
   hiab033_backlash_tilt_cylinder_state_t tilt_cylinder;
   hiab033_backlash_buffers_t buffers;
   hiab033_backlash_glue_t glue;
-  const VDC_REAL *arg[376]; /* every kernel call's argument pointers (bind_tables) */
+  const VDC_REAL *arg[384]; /* every kernel call's argument pointers (bind_tables) */
   VDC_REAL *res[126];
   int iw[1];
   VDC_REAL w[58];

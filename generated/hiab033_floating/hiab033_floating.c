@@ -569,6 +569,12 @@ static void reset_state(const hiab033_floating_params_t *p, hiab033_floating_sta
   s->glue.adapting[6] = 0;
   s->glue.adapting[7] = 0;
   s->glue.adapting[8] = 0;
+  s->buffers.lift_cylinder.mount_phi0_trig[0] = p->lift_cylinder.mount_phi0;
+  s->buffers.lift_cylinder.mount_phi0_trig[1] = VDC_SIN(p->lift_cylinder.mount_phi0);
+  s->buffers.lift_cylinder.mount_phi0_trig[2] = VDC_COS(p->lift_cylinder.mount_phi0);
+  s->buffers.tilt_cylinder.mount_phi0_trig[0] = p->tilt_cylinder.mount_phi0;
+  s->buffers.tilt_cylinder.mount_phi0_trig[1] = VDC_SIN(p->tilt_cylinder.mount_phi0);
+  s->buffers.tilt_cylinder.mount_phi0_trig[2] = VDC_COS(p->tilt_cylinder.mount_phi0);
   (void)p;
   s->primed = 0;
 }
@@ -861,7 +867,7 @@ static void bind_tables(hiab033_floating_state_t *s, const hiab033_floating_para
   s->res[74] = &s->buffers.slew_actuator.df_pr_next;
   s->res[75] = s->buffers.slew_actuator.s_friction;
   s->res[76] = s->buffers.slew_actuator.s_cylinder;
-  /* control+adapt_friction kernel of lift_cylinder_control_adapting */
+  /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
   s->arg[194] = &s->glue.sensors.q_lift;
   s->arg[195] = &s->glue.sensors.dq_lift;
   s->arg[196] = &s->buffers.references.dq_r_lift;
@@ -902,6 +908,8 @@ static void bind_tables(hiab033_floating_state_t *s, const hiab033_floating_para
   s->arg[232] = &p->lift_cylinder.derivative_filter;
   s->arg[233] = &p->lift_cylinder.pressure_margin;
   s->arg[234] = &p->lift_cylinder.stroke_margin;
+  s->arg[235] = s->buffers.lift_boom.joint_rotation;
+  s->arg[236] = s->buffers.lift_cylinder.mount_phi0_trig;
   s->res[77] = &s->buffers.lift_cylinder.u;
   s->res[78] = &s->buffers.lift_cylinder.f_pr;
   s->res[79] = &s->buffers.lift_cylinder.f_p;
@@ -913,47 +921,49 @@ static void bind_tables(hiab033_floating_state_t *s, const hiab033_floating_para
   s->res[85] = s->buffers.lift_cylinder.s_friction;
   s->res[86] = s->buffers.lift_cylinder.s_cylinder;
   s->res[87] = s->buffers.lift_cylinder.friction_next;
-  /* control kernel of lift_cylinder_control */
-  s->arg[235] = &s->glue.sensors.q_lift;
-  s->arg[236] = &s->glue.sensors.dq_lift;
-  s->arg[237] = &s->buffers.references.dq_r_lift;
-  s->arg[238] = &s->buffers.references.ddq_r_lift;
-  s->arg[239] = &s->buffers.lift_boom.tau_r;
-  s->arg[240] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[241] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[242] = &s->glue.sensors.p_s;
-  s->arg[243] = &s->glue.sensors.p_t;
-  s->arg[244] = &s->primed;
-  s->arg[245] = &s->lift_cylinder.f_pr_previous;
-  s->arg[246] = &s->lift_cylinder.df_pr_previous;
-  s->arg[247] = &p->lift_cylinder.mount_a;
-  s->arg[248] = &p->lift_cylinder.mount_b;
-  s->arg[249] = &p->lift_cylinder.mount_phi0;
-  s->arg[250] = &p->lift_cylinder.closed_length;
-  s->arg[251] = &p->lift_cylinder.jacobian_sign;
-  s->arg[252] = &p->lift_cylinder.jacobian_min;
-  s->arg[253] = &p->lift_cylinder.area_a;
-  s->arg[254] = &p->lift_cylinder.area_b;
-  s->arg[255] = &p->lift_cylinder.stroke;
-  s->arg[256] = &p->lift_cylinder.dead_volume_a;
-  s->arg[257] = &p->lift_cylinder.dead_volume_b;
-  s->arg[258] = p->lift_cylinder.valve_coefficients;
-  s->arg[259] = &p->lift_cylinder.force_gain;
-  s->arg[260] = &p->lift_cylinder.velocity_gain;
-  s->arg[261] = &p->lift_cylinder.friction_smoothing;
-  s->arg[262] = p->lift_cylinder.friction;
-  s->arg[263] = &p->lift_cylinder.friction_adapt;
-  s->arg[264] = p->lift_cylinder.friction_rate_dt;
-  s->arg[265] = p->lift_cylinder.friction_lower;
-  s->arg[266] = p->lift_cylinder.friction_upper;
-  s->arg[268] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[269] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[270] = p->lift_cylinder.cylinder_lower;
-  s->arg[271] = p->lift_cylinder.cylinder_upper;
-  s->arg[272] = &p->lift_cylinder.sample_time;
-  s->arg[273] = &p->lift_cylinder.derivative_filter;
-  s->arg[274] = &p->lift_cylinder.pressure_margin;
-  s->arg[275] = &p->lift_cylinder.stroke_margin;
+  /* control kernel of lift_cylinder_control_shared_trig */
+  s->arg[237] = &s->glue.sensors.q_lift;
+  s->arg[238] = &s->glue.sensors.dq_lift;
+  s->arg[239] = &s->buffers.references.dq_r_lift;
+  s->arg[240] = &s->buffers.references.ddq_r_lift;
+  s->arg[241] = &s->buffers.lift_boom.tau_r;
+  s->arg[242] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[243] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[244] = &s->glue.sensors.p_s;
+  s->arg[245] = &s->glue.sensors.p_t;
+  s->arg[246] = &s->primed;
+  s->arg[247] = &s->lift_cylinder.f_pr_previous;
+  s->arg[248] = &s->lift_cylinder.df_pr_previous;
+  s->arg[249] = &p->lift_cylinder.mount_a;
+  s->arg[250] = &p->lift_cylinder.mount_b;
+  s->arg[251] = &p->lift_cylinder.mount_phi0;
+  s->arg[252] = &p->lift_cylinder.closed_length;
+  s->arg[253] = &p->lift_cylinder.jacobian_sign;
+  s->arg[254] = &p->lift_cylinder.jacobian_min;
+  s->arg[255] = &p->lift_cylinder.area_a;
+  s->arg[256] = &p->lift_cylinder.area_b;
+  s->arg[257] = &p->lift_cylinder.stroke;
+  s->arg[258] = &p->lift_cylinder.dead_volume_a;
+  s->arg[259] = &p->lift_cylinder.dead_volume_b;
+  s->arg[260] = p->lift_cylinder.valve_coefficients;
+  s->arg[261] = &p->lift_cylinder.force_gain;
+  s->arg[262] = &p->lift_cylinder.velocity_gain;
+  s->arg[263] = &p->lift_cylinder.friction_smoothing;
+  s->arg[264] = p->lift_cylinder.friction;
+  s->arg[265] = &p->lift_cylinder.friction_adapt;
+  s->arg[266] = p->lift_cylinder.friction_rate_dt;
+  s->arg[267] = p->lift_cylinder.friction_lower;
+  s->arg[268] = p->lift_cylinder.friction_upper;
+  s->arg[270] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[271] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[272] = p->lift_cylinder.cylinder_lower;
+  s->arg[273] = p->lift_cylinder.cylinder_upper;
+  s->arg[274] = &p->lift_cylinder.sample_time;
+  s->arg[275] = &p->lift_cylinder.derivative_filter;
+  s->arg[276] = &p->lift_cylinder.pressure_margin;
+  s->arg[277] = &p->lift_cylinder.stroke_margin;
+  s->arg[278] = s->buffers.lift_boom.joint_rotation;
+  s->arg[279] = s->buffers.lift_cylinder.mount_phi0_trig;
   s->res[88] = &s->buffers.lift_cylinder.u;
   s->res[89] = &s->buffers.lift_cylinder.f_pr;
   s->res[90] = &s->buffers.lift_cylinder.f_p;
@@ -964,47 +974,49 @@ static void bind_tables(hiab033_floating_state_t *s, const hiab033_floating_para
   s->res[95] = &s->buffers.lift_cylinder.df_pr_next;
   s->res[96] = s->buffers.lift_cylinder.s_friction;
   s->res[97] = s->buffers.lift_cylinder.s_cylinder;
-  /* control+adapt_friction kernel of tilt_cylinder_control_adapting, running lift_cylinder_control_adapting's code (identical C) */
-  s->arg[276] = &s->glue.sensors.q_tilt;
-  s->arg[277] = &s->glue.sensors.dq_tilt;
-  s->arg[278] = &s->buffers.references.dq_r_tilt;
-  s->arg[279] = &s->buffers.references.ddq_r_tilt;
-  s->arg[280] = &s->buffers.tilt_boom.tau_r;
-  s->arg[281] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[282] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[283] = &s->glue.sensors.p_s;
-  s->arg[284] = &s->glue.sensors.p_t;
-  s->arg[285] = &s->primed;
-  s->arg[286] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[287] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[288] = &p->tilt_cylinder.mount_a;
-  s->arg[289] = &p->tilt_cylinder.mount_b;
-  s->arg[290] = &p->tilt_cylinder.mount_phi0;
-  s->arg[291] = &p->tilt_cylinder.closed_length;
-  s->arg[292] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[293] = &p->tilt_cylinder.jacobian_min;
-  s->arg[294] = &p->tilt_cylinder.area_a;
-  s->arg[295] = &p->tilt_cylinder.area_b;
-  s->arg[296] = &p->tilt_cylinder.stroke;
-  s->arg[297] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[298] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[299] = p->tilt_cylinder.valve_coefficients;
-  s->arg[300] = &p->tilt_cylinder.force_gain;
-  s->arg[301] = &p->tilt_cylinder.velocity_gain;
-  s->arg[302] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[303] = s->tilt_cylinder.friction_hat;
-  s->arg[304] = &p->tilt_cylinder.friction_adapt;
-  s->arg[305] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[306] = p->tilt_cylinder.friction_lower;
-  s->arg[307] = p->tilt_cylinder.friction_upper;
-  s->arg[309] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[310] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[311] = p->tilt_cylinder.cylinder_lower;
-  s->arg[312] = p->tilt_cylinder.cylinder_upper;
-  s->arg[313] = &p->tilt_cylinder.sample_time;
-  s->arg[314] = &p->tilt_cylinder.derivative_filter;
-  s->arg[315] = &p->tilt_cylinder.pressure_margin;
-  s->arg[316] = &p->tilt_cylinder.stroke_margin;
+  /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
+  s->arg[280] = &s->glue.sensors.q_tilt;
+  s->arg[281] = &s->glue.sensors.dq_tilt;
+  s->arg[282] = &s->buffers.references.dq_r_tilt;
+  s->arg[283] = &s->buffers.references.ddq_r_tilt;
+  s->arg[284] = &s->buffers.tilt_boom.tau_r;
+  s->arg[285] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[286] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[287] = &s->glue.sensors.p_s;
+  s->arg[288] = &s->glue.sensors.p_t;
+  s->arg[289] = &s->primed;
+  s->arg[290] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[291] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[292] = &p->tilt_cylinder.mount_a;
+  s->arg[293] = &p->tilt_cylinder.mount_b;
+  s->arg[294] = &p->tilt_cylinder.mount_phi0;
+  s->arg[295] = &p->tilt_cylinder.closed_length;
+  s->arg[296] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[297] = &p->tilt_cylinder.jacobian_min;
+  s->arg[298] = &p->tilt_cylinder.area_a;
+  s->arg[299] = &p->tilt_cylinder.area_b;
+  s->arg[300] = &p->tilt_cylinder.stroke;
+  s->arg[301] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[302] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[303] = p->tilt_cylinder.valve_coefficients;
+  s->arg[304] = &p->tilt_cylinder.force_gain;
+  s->arg[305] = &p->tilt_cylinder.velocity_gain;
+  s->arg[306] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[307] = s->tilt_cylinder.friction_hat;
+  s->arg[308] = &p->tilt_cylinder.friction_adapt;
+  s->arg[309] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[310] = p->tilt_cylinder.friction_lower;
+  s->arg[311] = p->tilt_cylinder.friction_upper;
+  s->arg[313] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[314] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[315] = p->tilt_cylinder.cylinder_lower;
+  s->arg[316] = p->tilt_cylinder.cylinder_upper;
+  s->arg[317] = &p->tilt_cylinder.sample_time;
+  s->arg[318] = &p->tilt_cylinder.derivative_filter;
+  s->arg[319] = &p->tilt_cylinder.pressure_margin;
+  s->arg[320] = &p->tilt_cylinder.stroke_margin;
+  s->arg[321] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[322] = s->buffers.tilt_cylinder.mount_phi0_trig;
   s->res[98] = &s->buffers.tilt_cylinder.u;
   s->res[99] = &s->buffers.tilt_cylinder.f_pr;
   s->res[100] = &s->buffers.tilt_cylinder.f_p;
@@ -1016,47 +1028,49 @@ static void bind_tables(hiab033_floating_state_t *s, const hiab033_floating_para
   s->res[106] = s->buffers.tilt_cylinder.s_friction;
   s->res[107] = s->buffers.tilt_cylinder.s_cylinder;
   s->res[108] = s->buffers.tilt_cylinder.friction_next;
-  /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[317] = &s->glue.sensors.q_tilt;
-  s->arg[318] = &s->glue.sensors.dq_tilt;
-  s->arg[319] = &s->buffers.references.dq_r_tilt;
-  s->arg[320] = &s->buffers.references.ddq_r_tilt;
-  s->arg[321] = &s->buffers.tilt_boom.tau_r;
-  s->arg[322] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[323] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[324] = &s->glue.sensors.p_s;
-  s->arg[325] = &s->glue.sensors.p_t;
-  s->arg[326] = &s->primed;
-  s->arg[327] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[328] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[329] = &p->tilt_cylinder.mount_a;
-  s->arg[330] = &p->tilt_cylinder.mount_b;
-  s->arg[331] = &p->tilt_cylinder.mount_phi0;
-  s->arg[332] = &p->tilt_cylinder.closed_length;
-  s->arg[333] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[334] = &p->tilt_cylinder.jacobian_min;
-  s->arg[335] = &p->tilt_cylinder.area_a;
-  s->arg[336] = &p->tilt_cylinder.area_b;
-  s->arg[337] = &p->tilt_cylinder.stroke;
-  s->arg[338] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[339] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[340] = p->tilt_cylinder.valve_coefficients;
-  s->arg[341] = &p->tilt_cylinder.force_gain;
-  s->arg[342] = &p->tilt_cylinder.velocity_gain;
-  s->arg[343] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[344] = p->tilt_cylinder.friction;
-  s->arg[345] = &p->tilt_cylinder.friction_adapt;
-  s->arg[346] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[347] = p->tilt_cylinder.friction_lower;
-  s->arg[348] = p->tilt_cylinder.friction_upper;
-  s->arg[350] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[351] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[352] = p->tilt_cylinder.cylinder_lower;
-  s->arg[353] = p->tilt_cylinder.cylinder_upper;
-  s->arg[354] = &p->tilt_cylinder.sample_time;
-  s->arg[355] = &p->tilt_cylinder.derivative_filter;
-  s->arg[356] = &p->tilt_cylinder.pressure_margin;
-  s->arg[357] = &p->tilt_cylinder.stroke_margin;
+  /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
+  s->arg[323] = &s->glue.sensors.q_tilt;
+  s->arg[324] = &s->glue.sensors.dq_tilt;
+  s->arg[325] = &s->buffers.references.dq_r_tilt;
+  s->arg[326] = &s->buffers.references.ddq_r_tilt;
+  s->arg[327] = &s->buffers.tilt_boom.tau_r;
+  s->arg[328] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[329] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[330] = &s->glue.sensors.p_s;
+  s->arg[331] = &s->glue.sensors.p_t;
+  s->arg[332] = &s->primed;
+  s->arg[333] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[334] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[335] = &p->tilt_cylinder.mount_a;
+  s->arg[336] = &p->tilt_cylinder.mount_b;
+  s->arg[337] = &p->tilt_cylinder.mount_phi0;
+  s->arg[338] = &p->tilt_cylinder.closed_length;
+  s->arg[339] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[340] = &p->tilt_cylinder.jacobian_min;
+  s->arg[341] = &p->tilt_cylinder.area_a;
+  s->arg[342] = &p->tilt_cylinder.area_b;
+  s->arg[343] = &p->tilt_cylinder.stroke;
+  s->arg[344] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[345] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[346] = p->tilt_cylinder.valve_coefficients;
+  s->arg[347] = &p->tilt_cylinder.force_gain;
+  s->arg[348] = &p->tilt_cylinder.velocity_gain;
+  s->arg[349] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[350] = p->tilt_cylinder.friction;
+  s->arg[351] = &p->tilt_cylinder.friction_adapt;
+  s->arg[352] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[353] = p->tilt_cylinder.friction_lower;
+  s->arg[354] = p->tilt_cylinder.friction_upper;
+  s->arg[356] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[357] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[358] = p->tilt_cylinder.cylinder_lower;
+  s->arg[359] = p->tilt_cylinder.cylinder_upper;
+  s->arg[360] = &p->tilt_cylinder.sample_time;
+  s->arg[361] = &p->tilt_cylinder.derivative_filter;
+  s->arg[362] = &p->tilt_cylinder.pressure_margin;
+  s->arg[363] = &p->tilt_cylinder.stroke_margin;
+  s->arg[364] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[365] = s->buffers.tilt_cylinder.mount_phi0_trig;
   s->res[109] = &s->buffers.tilt_cylinder.u;
   s->res[110] = &s->buffers.tilt_cylinder.f_pr;
   s->res[111] = &s->buffers.tilt_cylinder.f_p;
@@ -1068,22 +1082,22 @@ static void bind_tables(hiab033_floating_state_t *s, const hiab033_floating_para
   s->res[117] = s->buffers.tilt_cylinder.s_friction;
   s->res[118] = s->buffers.tilt_cylinder.s_cylinder;
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  s->arg[359] = s->buffers.slew_actuator.s_cylinder;
-  s->arg[360] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[361] = p->slew_actuator.cylinder_lower;
-  s->arg[362] = p->slew_actuator.cylinder_upper;
+  s->arg[367] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[368] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[369] = p->slew_actuator.cylinder_lower;
+  s->arg[370] = p->slew_actuator.cylinder_upper;
   s->res[119] = s->buffers.slew_actuator.cylinder_next;
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[364] = s->buffers.lift_cylinder.s_cylinder;
-  s->arg[365] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[366] = p->lift_cylinder.cylinder_lower;
-  s->arg[367] = p->lift_cylinder.cylinder_upper;
+  s->arg[372] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[373] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[374] = p->lift_cylinder.cylinder_lower;
+  s->arg[375] = p->lift_cylinder.cylinder_upper;
   s->res[120] = s->buffers.lift_cylinder.cylinder_next;
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[369] = s->buffers.tilt_cylinder.s_cylinder;
-  s->arg[370] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[371] = p->tilt_cylinder.cylinder_lower;
-  s->arg[372] = p->tilt_cylinder.cylinder_upper;
+  s->arg[377] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[378] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[379] = p->tilt_cylinder.cylinder_lower;
+  s->arg[380] = p->tilt_cylinder.cylinder_upper;
   s->res[121] = s->buffers.tilt_cylinder.cylinder_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
@@ -1278,6 +1292,16 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
   { int i; for (i = 0; i < 6; ++i) s->buffers.column.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.lift_boom.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.tilt_boom.child_sum[i] = 0; }
+  if (!(s->buffers.lift_cylinder.mount_phi0_trig[0] == p->lift_cylinder.mount_phi0)) { /* sin and cos of a changed parameter (a NaN: every tick) */
+    s->buffers.lift_cylinder.mount_phi0_trig[0] = p->lift_cylinder.mount_phi0;
+    s->buffers.lift_cylinder.mount_phi0_trig[1] = VDC_SIN(p->lift_cylinder.mount_phi0);
+    s->buffers.lift_cylinder.mount_phi0_trig[2] = VDC_COS(p->lift_cylinder.mount_phi0);
+  }
+  if (!(s->buffers.tilt_cylinder.mount_phi0_trig[0] == p->tilt_cylinder.mount_phi0)) { /* sin and cos of a changed parameter (a NaN: every tick) */
+    s->buffers.tilt_cylinder.mount_phi0_trig[0] = p->tilt_cylinder.mount_phi0;
+    s->buffers.tilt_cylinder.mount_phi0_trig[1] = VDC_SIN(p->tilt_cylinder.mount_phi0);
+    s->buffers.tilt_cylinder.mount_phi0_trig[2] = VDC_COS(p->tilt_cylinder.mount_phi0);
+  }
 
   s->buffers.base.velocity[0] = in->v_base_vx;
   s->buffers.base.velocity[1] = in->v_base_vy;
@@ -1364,40 +1388,40 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
   s->arg[185] = (p->slew_actuator.cylinder_adapt > HIAB033_FLOATING_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
   hiab033_floating_slew_actuator_control(s->arg + 156, s->res + 67, s->iw, s->w, 0);
   }
-  /* control+adapt_friction kernel of lift_cylinder_control_adapting */
+  /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
   if (p->lift_cylinder.friction_adapt > HIAB033_FLOATING_HALF) {
   s->arg[226] = (p->lift_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_floating_lift_cylinder_control_adapting(s->arg + 194, s->res + 77, s->iw, s->w, 0);
+  hiab033_floating_lift_cylinder_control_shared_trig_adapting(s->arg + 194, s->res + 77, s->iw, s->w, 0);
   }
-  /* control kernel of lift_cylinder_control */
+  /* control kernel of lift_cylinder_control_shared_trig */
   if (!(p->lift_cylinder.friction_adapt > HIAB033_FLOATING_HALF)) {
-  s->arg[267] = (p->lift_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_floating_lift_cylinder_control(s->arg + 235, s->res + 88, s->iw, s->w, 0);
+  s->arg[269] = (p->lift_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_floating_lift_cylinder_control_shared_trig(s->arg + 237, s->res + 88, s->iw, s->w, 0);
   }
-  /* control+adapt_friction kernel of tilt_cylinder_control_adapting, running lift_cylinder_control_adapting's code (identical C) */
+  /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
   if (p->tilt_cylinder.friction_adapt > HIAB033_FLOATING_HALF) {
-  s->arg[308] = (p->tilt_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_floating_lift_cylinder_control_adapting(s->arg + 276, s->res + 98, s->iw, s->w, 0);
+  s->arg[312] = (p->tilt_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_floating_lift_cylinder_control_shared_trig_adapting(s->arg + 280, s->res + 98, s->iw, s->w, 0);
   }
-  /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
+  /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
   if (!(p->tilt_cylinder.friction_adapt > HIAB033_FLOATING_HALF)) {
-  s->arg[349] = (p->tilt_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_floating_lift_cylinder_control(s->arg + 317, s->res + 109, s->iw, s->w, 0);
+  s->arg[355] = (p->tilt_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_floating_lift_cylinder_control_shared_trig(s->arg + 323, s->res + 109, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
   if (p->slew_actuator.cylinder_adapt > HIAB033_FLOATING_HALF) {
-  s->arg[358] = (p->slew_actuator.cylinder_adapt > HIAB033_FLOATING_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_floating_slew_actuator_adapt_cylinder(s->arg + 358, s->res + 119, s->iw, s->w, 0);
+  s->arg[366] = (p->slew_actuator.cylinder_adapt > HIAB033_FLOATING_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_floating_slew_actuator_adapt_cylinder(s->arg + 366, s->res + 119, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->lift_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF) {
-  s->arg[363] = (p->lift_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_floating_slew_actuator_adapt_cylinder(s->arg + 363, s->res + 120, s->iw, s->w, 0);
+  s->arg[371] = (p->lift_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_floating_slew_actuator_adapt_cylinder(s->arg + 371, s->res + 120, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->tilt_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF) {
-  s->arg[368] = (p->tilt_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_floating_slew_actuator_adapt_cylinder(s->arg + 368, s->res + 121, s->iw, s->w, 0);
+  s->arg[376] = (p->tilt_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_floating_slew_actuator_adapt_cylinder(s->arg + 376, s->res + 121, s->iw, s->w, 0);
   }
 
   status |= s->buffers.references.tcp_singular > HIAB033_FLOATING_HALF ? HIAB033_FLOATING_STATUS_DENOMINATOR : 0u;

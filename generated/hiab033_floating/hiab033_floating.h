@@ -461,6 +461,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } hiab033_floating_lift_cylinder_buffers_t;
 
 typedef struct {
@@ -476,6 +477,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } hiab033_floating_tilt_cylinder_buffers_t;
 
 typedef struct {
@@ -511,7 +513,7 @@ typedef struct {
   hiab033_floating_tilt_cylinder_state_t tilt_cylinder;
   hiab033_floating_buffers_t buffers;
   hiab033_floating_glue_t glue;
-  const VDC_REAL *arg[373]; /* every kernel call's argument pointers (bind_tables) */
+  const VDC_REAL *arg[381]; /* every kernel call's argument pointers (bind_tables) */
   VDC_REAL *res[122];
   int iw[1];
   VDC_REAL w[179];

@@ -823,6 +823,12 @@ static void reset_state(const hiab033_grapple_params_t *p, hiab033_grapple_state
   s->glue.adapting[12] = 0;
   s->glue.adapting[13] = 0;
   s->glue.adapting[14] = 0;
+  s->buffers.lift_cylinder.mount_phi0_trig[0] = p->lift_cylinder.mount_phi0;
+  s->buffers.lift_cylinder.mount_phi0_trig[1] = VDC_SIN(p->lift_cylinder.mount_phi0);
+  s->buffers.lift_cylinder.mount_phi0_trig[2] = VDC_COS(p->lift_cylinder.mount_phi0);
+  s->buffers.tilt_cylinder.mount_phi0_trig[0] = p->tilt_cylinder.mount_phi0;
+  s->buffers.tilt_cylinder.mount_phi0_trig[1] = VDC_SIN(p->tilt_cylinder.mount_phi0);
+  s->buffers.tilt_cylinder.mount_phi0_trig[2] = VDC_COS(p->tilt_cylinder.mount_phi0);
   (void)p;
   s->primed = 0;
 }
@@ -1331,7 +1337,7 @@ static void bind_tables(hiab033_grapple_state_t *s, const hiab033_grapple_params
   s->res[137] = &s->buffers.slew_actuator.df_pr_next;
   s->res[138] = s->buffers.slew_actuator.s_friction;
   s->res[139] = s->buffers.slew_actuator.s_cylinder;
-  /* control+adapt_friction kernel of lift_cylinder_control_adapting */
+  /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
   s->arg[337] = &s->glue.sensors.q_lift;
   s->arg[338] = &s->glue.sensors.dq_lift;
   s->arg[339] = &s->buffers.references.dq_r_lift;
@@ -1372,6 +1378,8 @@ static void bind_tables(hiab033_grapple_state_t *s, const hiab033_grapple_params
   s->arg[375] = &p->lift_cylinder.derivative_filter;
   s->arg[376] = &p->lift_cylinder.pressure_margin;
   s->arg[377] = &p->lift_cylinder.stroke_margin;
+  s->arg[378] = s->buffers.lift_boom.joint_rotation;
+  s->arg[379] = s->buffers.lift_cylinder.mount_phi0_trig;
   s->res[140] = &s->buffers.lift_cylinder.u;
   s->res[141] = &s->buffers.lift_cylinder.f_pr;
   s->res[142] = &s->buffers.lift_cylinder.f_p;
@@ -1383,47 +1391,49 @@ static void bind_tables(hiab033_grapple_state_t *s, const hiab033_grapple_params
   s->res[148] = s->buffers.lift_cylinder.s_friction;
   s->res[149] = s->buffers.lift_cylinder.s_cylinder;
   s->res[150] = s->buffers.lift_cylinder.friction_next;
-  /* control kernel of lift_cylinder_control */
-  s->arg[378] = &s->glue.sensors.q_lift;
-  s->arg[379] = &s->glue.sensors.dq_lift;
-  s->arg[380] = &s->buffers.references.dq_r_lift;
-  s->arg[381] = &s->buffers.references.ddq_r_lift;
-  s->arg[382] = &s->buffers.lift_boom.tau_r;
-  s->arg[383] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[384] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[385] = &s->glue.sensors.p_s;
-  s->arg[386] = &s->glue.sensors.p_t;
-  s->arg[387] = &s->primed;
-  s->arg[388] = &s->lift_cylinder.f_pr_previous;
-  s->arg[389] = &s->lift_cylinder.df_pr_previous;
-  s->arg[390] = &p->lift_cylinder.mount_a;
-  s->arg[391] = &p->lift_cylinder.mount_b;
-  s->arg[392] = &p->lift_cylinder.mount_phi0;
-  s->arg[393] = &p->lift_cylinder.closed_length;
-  s->arg[394] = &p->lift_cylinder.jacobian_sign;
-  s->arg[395] = &p->lift_cylinder.jacobian_min;
-  s->arg[396] = &p->lift_cylinder.area_a;
-  s->arg[397] = &p->lift_cylinder.area_b;
-  s->arg[398] = &p->lift_cylinder.stroke;
-  s->arg[399] = &p->lift_cylinder.dead_volume_a;
-  s->arg[400] = &p->lift_cylinder.dead_volume_b;
-  s->arg[401] = p->lift_cylinder.valve_coefficients;
-  s->arg[402] = &p->lift_cylinder.force_gain;
-  s->arg[403] = &p->lift_cylinder.velocity_gain;
-  s->arg[404] = &p->lift_cylinder.friction_smoothing;
-  s->arg[405] = p->lift_cylinder.friction;
-  s->arg[406] = &p->lift_cylinder.friction_adapt;
-  s->arg[407] = p->lift_cylinder.friction_rate_dt;
-  s->arg[408] = p->lift_cylinder.friction_lower;
-  s->arg[409] = p->lift_cylinder.friction_upper;
-  s->arg[411] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[412] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[413] = p->lift_cylinder.cylinder_lower;
-  s->arg[414] = p->lift_cylinder.cylinder_upper;
-  s->arg[415] = &p->lift_cylinder.sample_time;
-  s->arg[416] = &p->lift_cylinder.derivative_filter;
-  s->arg[417] = &p->lift_cylinder.pressure_margin;
-  s->arg[418] = &p->lift_cylinder.stroke_margin;
+  /* control kernel of lift_cylinder_control_shared_trig */
+  s->arg[380] = &s->glue.sensors.q_lift;
+  s->arg[381] = &s->glue.sensors.dq_lift;
+  s->arg[382] = &s->buffers.references.dq_r_lift;
+  s->arg[383] = &s->buffers.references.ddq_r_lift;
+  s->arg[384] = &s->buffers.lift_boom.tau_r;
+  s->arg[385] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[386] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[387] = &s->glue.sensors.p_s;
+  s->arg[388] = &s->glue.sensors.p_t;
+  s->arg[389] = &s->primed;
+  s->arg[390] = &s->lift_cylinder.f_pr_previous;
+  s->arg[391] = &s->lift_cylinder.df_pr_previous;
+  s->arg[392] = &p->lift_cylinder.mount_a;
+  s->arg[393] = &p->lift_cylinder.mount_b;
+  s->arg[394] = &p->lift_cylinder.mount_phi0;
+  s->arg[395] = &p->lift_cylinder.closed_length;
+  s->arg[396] = &p->lift_cylinder.jacobian_sign;
+  s->arg[397] = &p->lift_cylinder.jacobian_min;
+  s->arg[398] = &p->lift_cylinder.area_a;
+  s->arg[399] = &p->lift_cylinder.area_b;
+  s->arg[400] = &p->lift_cylinder.stroke;
+  s->arg[401] = &p->lift_cylinder.dead_volume_a;
+  s->arg[402] = &p->lift_cylinder.dead_volume_b;
+  s->arg[403] = p->lift_cylinder.valve_coefficients;
+  s->arg[404] = &p->lift_cylinder.force_gain;
+  s->arg[405] = &p->lift_cylinder.velocity_gain;
+  s->arg[406] = &p->lift_cylinder.friction_smoothing;
+  s->arg[407] = p->lift_cylinder.friction;
+  s->arg[408] = &p->lift_cylinder.friction_adapt;
+  s->arg[409] = p->lift_cylinder.friction_rate_dt;
+  s->arg[410] = p->lift_cylinder.friction_lower;
+  s->arg[411] = p->lift_cylinder.friction_upper;
+  s->arg[413] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[414] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[415] = p->lift_cylinder.cylinder_lower;
+  s->arg[416] = p->lift_cylinder.cylinder_upper;
+  s->arg[417] = &p->lift_cylinder.sample_time;
+  s->arg[418] = &p->lift_cylinder.derivative_filter;
+  s->arg[419] = &p->lift_cylinder.pressure_margin;
+  s->arg[420] = &p->lift_cylinder.stroke_margin;
+  s->arg[421] = s->buffers.lift_boom.joint_rotation;
+  s->arg[422] = s->buffers.lift_cylinder.mount_phi0_trig;
   s->res[151] = &s->buffers.lift_cylinder.u;
   s->res[152] = &s->buffers.lift_cylinder.f_pr;
   s->res[153] = &s->buffers.lift_cylinder.f_p;
@@ -1434,47 +1444,49 @@ static void bind_tables(hiab033_grapple_state_t *s, const hiab033_grapple_params
   s->res[158] = &s->buffers.lift_cylinder.df_pr_next;
   s->res[159] = s->buffers.lift_cylinder.s_friction;
   s->res[160] = s->buffers.lift_cylinder.s_cylinder;
-  /* control+adapt_friction kernel of tilt_cylinder_control_adapting, running lift_cylinder_control_adapting's code (identical C) */
-  s->arg[419] = &s->glue.sensors.q_tilt;
-  s->arg[420] = &s->glue.sensors.dq_tilt;
-  s->arg[421] = &s->buffers.references.dq_r_tilt;
-  s->arg[422] = &s->buffers.references.ddq_r_tilt;
-  s->arg[423] = &s->buffers.tilt_boom.tau_r;
-  s->arg[424] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[425] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[426] = &s->glue.sensors.p_s;
-  s->arg[427] = &s->glue.sensors.p_t;
-  s->arg[428] = &s->primed;
-  s->arg[429] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[430] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[431] = &p->tilt_cylinder.mount_a;
-  s->arg[432] = &p->tilt_cylinder.mount_b;
-  s->arg[433] = &p->tilt_cylinder.mount_phi0;
-  s->arg[434] = &p->tilt_cylinder.closed_length;
-  s->arg[435] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[436] = &p->tilt_cylinder.jacobian_min;
-  s->arg[437] = &p->tilt_cylinder.area_a;
-  s->arg[438] = &p->tilt_cylinder.area_b;
-  s->arg[439] = &p->tilt_cylinder.stroke;
-  s->arg[440] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[441] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[442] = p->tilt_cylinder.valve_coefficients;
-  s->arg[443] = &p->tilt_cylinder.force_gain;
-  s->arg[444] = &p->tilt_cylinder.velocity_gain;
-  s->arg[445] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[446] = s->tilt_cylinder.friction_hat;
-  s->arg[447] = &p->tilt_cylinder.friction_adapt;
-  s->arg[448] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[449] = p->tilt_cylinder.friction_lower;
-  s->arg[450] = p->tilt_cylinder.friction_upper;
-  s->arg[452] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[453] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[454] = p->tilt_cylinder.cylinder_lower;
-  s->arg[455] = p->tilt_cylinder.cylinder_upper;
-  s->arg[456] = &p->tilt_cylinder.sample_time;
-  s->arg[457] = &p->tilt_cylinder.derivative_filter;
-  s->arg[458] = &p->tilt_cylinder.pressure_margin;
-  s->arg[459] = &p->tilt_cylinder.stroke_margin;
+  /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
+  s->arg[423] = &s->glue.sensors.q_tilt;
+  s->arg[424] = &s->glue.sensors.dq_tilt;
+  s->arg[425] = &s->buffers.references.dq_r_tilt;
+  s->arg[426] = &s->buffers.references.ddq_r_tilt;
+  s->arg[427] = &s->buffers.tilt_boom.tau_r;
+  s->arg[428] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[429] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[430] = &s->glue.sensors.p_s;
+  s->arg[431] = &s->glue.sensors.p_t;
+  s->arg[432] = &s->primed;
+  s->arg[433] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[434] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[435] = &p->tilt_cylinder.mount_a;
+  s->arg[436] = &p->tilt_cylinder.mount_b;
+  s->arg[437] = &p->tilt_cylinder.mount_phi0;
+  s->arg[438] = &p->tilt_cylinder.closed_length;
+  s->arg[439] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[440] = &p->tilt_cylinder.jacobian_min;
+  s->arg[441] = &p->tilt_cylinder.area_a;
+  s->arg[442] = &p->tilt_cylinder.area_b;
+  s->arg[443] = &p->tilt_cylinder.stroke;
+  s->arg[444] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[445] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[446] = p->tilt_cylinder.valve_coefficients;
+  s->arg[447] = &p->tilt_cylinder.force_gain;
+  s->arg[448] = &p->tilt_cylinder.velocity_gain;
+  s->arg[449] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[450] = s->tilt_cylinder.friction_hat;
+  s->arg[451] = &p->tilt_cylinder.friction_adapt;
+  s->arg[452] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[453] = p->tilt_cylinder.friction_lower;
+  s->arg[454] = p->tilt_cylinder.friction_upper;
+  s->arg[456] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[457] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[458] = p->tilt_cylinder.cylinder_lower;
+  s->arg[459] = p->tilt_cylinder.cylinder_upper;
+  s->arg[460] = &p->tilt_cylinder.sample_time;
+  s->arg[461] = &p->tilt_cylinder.derivative_filter;
+  s->arg[462] = &p->tilt_cylinder.pressure_margin;
+  s->arg[463] = &p->tilt_cylinder.stroke_margin;
+  s->arg[464] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[465] = s->buffers.tilt_cylinder.mount_phi0_trig;
   s->res[161] = &s->buffers.tilt_cylinder.u;
   s->res[162] = &s->buffers.tilt_cylinder.f_pr;
   s->res[163] = &s->buffers.tilt_cylinder.f_p;
@@ -1486,47 +1498,49 @@ static void bind_tables(hiab033_grapple_state_t *s, const hiab033_grapple_params
   s->res[169] = s->buffers.tilt_cylinder.s_friction;
   s->res[170] = s->buffers.tilt_cylinder.s_cylinder;
   s->res[171] = s->buffers.tilt_cylinder.friction_next;
-  /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[460] = &s->glue.sensors.q_tilt;
-  s->arg[461] = &s->glue.sensors.dq_tilt;
-  s->arg[462] = &s->buffers.references.dq_r_tilt;
-  s->arg[463] = &s->buffers.references.ddq_r_tilt;
-  s->arg[464] = &s->buffers.tilt_boom.tau_r;
-  s->arg[465] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[466] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[467] = &s->glue.sensors.p_s;
-  s->arg[468] = &s->glue.sensors.p_t;
-  s->arg[469] = &s->primed;
-  s->arg[470] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[471] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[472] = &p->tilt_cylinder.mount_a;
-  s->arg[473] = &p->tilt_cylinder.mount_b;
-  s->arg[474] = &p->tilt_cylinder.mount_phi0;
-  s->arg[475] = &p->tilt_cylinder.closed_length;
-  s->arg[476] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[477] = &p->tilt_cylinder.jacobian_min;
-  s->arg[478] = &p->tilt_cylinder.area_a;
-  s->arg[479] = &p->tilt_cylinder.area_b;
-  s->arg[480] = &p->tilt_cylinder.stroke;
-  s->arg[481] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[482] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[483] = p->tilt_cylinder.valve_coefficients;
-  s->arg[484] = &p->tilt_cylinder.force_gain;
-  s->arg[485] = &p->tilt_cylinder.velocity_gain;
-  s->arg[486] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[487] = p->tilt_cylinder.friction;
-  s->arg[488] = &p->tilt_cylinder.friction_adapt;
-  s->arg[489] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[490] = p->tilt_cylinder.friction_lower;
-  s->arg[491] = p->tilt_cylinder.friction_upper;
-  s->arg[493] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[494] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[495] = p->tilt_cylinder.cylinder_lower;
-  s->arg[496] = p->tilt_cylinder.cylinder_upper;
-  s->arg[497] = &p->tilt_cylinder.sample_time;
-  s->arg[498] = &p->tilt_cylinder.derivative_filter;
-  s->arg[499] = &p->tilt_cylinder.pressure_margin;
-  s->arg[500] = &p->tilt_cylinder.stroke_margin;
+  /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
+  s->arg[466] = &s->glue.sensors.q_tilt;
+  s->arg[467] = &s->glue.sensors.dq_tilt;
+  s->arg[468] = &s->buffers.references.dq_r_tilt;
+  s->arg[469] = &s->buffers.references.ddq_r_tilt;
+  s->arg[470] = &s->buffers.tilt_boom.tau_r;
+  s->arg[471] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[472] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[473] = &s->glue.sensors.p_s;
+  s->arg[474] = &s->glue.sensors.p_t;
+  s->arg[475] = &s->primed;
+  s->arg[476] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[477] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[478] = &p->tilt_cylinder.mount_a;
+  s->arg[479] = &p->tilt_cylinder.mount_b;
+  s->arg[480] = &p->tilt_cylinder.mount_phi0;
+  s->arg[481] = &p->tilt_cylinder.closed_length;
+  s->arg[482] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[483] = &p->tilt_cylinder.jacobian_min;
+  s->arg[484] = &p->tilt_cylinder.area_a;
+  s->arg[485] = &p->tilt_cylinder.area_b;
+  s->arg[486] = &p->tilt_cylinder.stroke;
+  s->arg[487] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[488] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[489] = p->tilt_cylinder.valve_coefficients;
+  s->arg[490] = &p->tilt_cylinder.force_gain;
+  s->arg[491] = &p->tilt_cylinder.velocity_gain;
+  s->arg[492] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[493] = p->tilt_cylinder.friction;
+  s->arg[494] = &p->tilt_cylinder.friction_adapt;
+  s->arg[495] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[496] = p->tilt_cylinder.friction_lower;
+  s->arg[497] = p->tilt_cylinder.friction_upper;
+  s->arg[499] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[500] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[501] = p->tilt_cylinder.cylinder_lower;
+  s->arg[502] = p->tilt_cylinder.cylinder_upper;
+  s->arg[503] = &p->tilt_cylinder.sample_time;
+  s->arg[504] = &p->tilt_cylinder.derivative_filter;
+  s->arg[505] = &p->tilt_cylinder.pressure_margin;
+  s->arg[506] = &p->tilt_cylinder.stroke_margin;
+  s->arg[507] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[508] = s->buffers.tilt_cylinder.mount_phi0_trig;
   s->res[172] = &s->buffers.tilt_cylinder.u;
   s->res[173] = &s->buffers.tilt_cylinder.f_pr;
   s->res[174] = &s->buffers.tilt_cylinder.f_p;
@@ -1538,41 +1552,41 @@ static void bind_tables(hiab033_grapple_state_t *s, const hiab033_grapple_params
   s->res[180] = s->buffers.tilt_cylinder.s_friction;
   s->res[181] = s->buffers.tilt_cylinder.s_cylinder;
   /* control+adapt_friction kernel of extension_cylinder_control_adapting */
-  s->arg[501] = &s->glue.sensors.q_telescope;
-  s->arg[502] = &s->glue.sensors.dq_telescope;
-  s->arg[503] = &s->buffers.references.dq_r_telescope;
-  s->arg[504] = &s->buffers.references.ddq_r_telescope;
-  s->arg[505] = &s->buffers.extension.tau_r;
-  s->arg[506] = &s->glue.sensors.p_a_extension_cylinder;
-  s->arg[507] = &s->glue.sensors.p_b_extension_cylinder;
-  s->arg[508] = &s->glue.sensors.p_s;
-  s->arg[509] = &s->glue.sensors.p_t;
-  s->arg[510] = &s->primed;
-  s->arg[511] = &s->extension_cylinder.f_pr_previous;
-  s->arg[512] = &s->extension_cylinder.df_pr_previous;
-  s->arg[513] = &p->extension_cylinder.offset;
-  s->arg[514] = &p->extension_cylinder.area_a;
-  s->arg[515] = &p->extension_cylinder.area_b;
-  s->arg[516] = &p->extension_cylinder.stroke;
-  s->arg[517] = &p->extension_cylinder.dead_volume_a;
-  s->arg[518] = &p->extension_cylinder.dead_volume_b;
-  s->arg[519] = p->extension_cylinder.valve_coefficients;
-  s->arg[520] = &p->extension_cylinder.force_gain;
-  s->arg[521] = &p->extension_cylinder.velocity_gain;
-  s->arg[522] = &p->extension_cylinder.friction_smoothing;
-  s->arg[523] = s->extension_cylinder.friction_hat;
-  s->arg[524] = &p->extension_cylinder.friction_adapt;
-  s->arg[525] = p->extension_cylinder.friction_rate_dt;
-  s->arg[526] = p->extension_cylinder.friction_lower;
-  s->arg[527] = p->extension_cylinder.friction_upper;
-  s->arg[529] = &p->extension_cylinder.cylinder_adapt;
-  s->arg[530] = p->extension_cylinder.cylinder_rate_dt;
-  s->arg[531] = p->extension_cylinder.cylinder_lower;
-  s->arg[532] = p->extension_cylinder.cylinder_upper;
-  s->arg[533] = &p->extension_cylinder.sample_time;
-  s->arg[534] = &p->extension_cylinder.derivative_filter;
-  s->arg[535] = &p->extension_cylinder.pressure_margin;
-  s->arg[536] = &p->extension_cylinder.stroke_margin;
+  s->arg[509] = &s->glue.sensors.q_telescope;
+  s->arg[510] = &s->glue.sensors.dq_telescope;
+  s->arg[511] = &s->buffers.references.dq_r_telescope;
+  s->arg[512] = &s->buffers.references.ddq_r_telescope;
+  s->arg[513] = &s->buffers.extension.tau_r;
+  s->arg[514] = &s->glue.sensors.p_a_extension_cylinder;
+  s->arg[515] = &s->glue.sensors.p_b_extension_cylinder;
+  s->arg[516] = &s->glue.sensors.p_s;
+  s->arg[517] = &s->glue.sensors.p_t;
+  s->arg[518] = &s->primed;
+  s->arg[519] = &s->extension_cylinder.f_pr_previous;
+  s->arg[520] = &s->extension_cylinder.df_pr_previous;
+  s->arg[521] = &p->extension_cylinder.offset;
+  s->arg[522] = &p->extension_cylinder.area_a;
+  s->arg[523] = &p->extension_cylinder.area_b;
+  s->arg[524] = &p->extension_cylinder.stroke;
+  s->arg[525] = &p->extension_cylinder.dead_volume_a;
+  s->arg[526] = &p->extension_cylinder.dead_volume_b;
+  s->arg[527] = p->extension_cylinder.valve_coefficients;
+  s->arg[528] = &p->extension_cylinder.force_gain;
+  s->arg[529] = &p->extension_cylinder.velocity_gain;
+  s->arg[530] = &p->extension_cylinder.friction_smoothing;
+  s->arg[531] = s->extension_cylinder.friction_hat;
+  s->arg[532] = &p->extension_cylinder.friction_adapt;
+  s->arg[533] = p->extension_cylinder.friction_rate_dt;
+  s->arg[534] = p->extension_cylinder.friction_lower;
+  s->arg[535] = p->extension_cylinder.friction_upper;
+  s->arg[537] = &p->extension_cylinder.cylinder_adapt;
+  s->arg[538] = p->extension_cylinder.cylinder_rate_dt;
+  s->arg[539] = p->extension_cylinder.cylinder_lower;
+  s->arg[540] = p->extension_cylinder.cylinder_upper;
+  s->arg[541] = &p->extension_cylinder.sample_time;
+  s->arg[542] = &p->extension_cylinder.derivative_filter;
+  s->arg[543] = &p->extension_cylinder.pressure_margin;
+  s->arg[544] = &p->extension_cylinder.stroke_margin;
   s->res[182] = &s->buffers.extension_cylinder.u;
   s->res[183] = &s->buffers.extension_cylinder.f_pr;
   s->res[184] = &s->buffers.extension_cylinder.f_p;
@@ -1585,41 +1599,41 @@ static void bind_tables(hiab033_grapple_state_t *s, const hiab033_grapple_params
   s->res[191] = s->buffers.extension_cylinder.s_cylinder;
   s->res[192] = s->buffers.extension_cylinder.friction_next;
   /* control kernel of extension_cylinder_control */
-  s->arg[537] = &s->glue.sensors.q_telescope;
-  s->arg[538] = &s->glue.sensors.dq_telescope;
-  s->arg[539] = &s->buffers.references.dq_r_telescope;
-  s->arg[540] = &s->buffers.references.ddq_r_telescope;
-  s->arg[541] = &s->buffers.extension.tau_r;
-  s->arg[542] = &s->glue.sensors.p_a_extension_cylinder;
-  s->arg[543] = &s->glue.sensors.p_b_extension_cylinder;
-  s->arg[544] = &s->glue.sensors.p_s;
-  s->arg[545] = &s->glue.sensors.p_t;
-  s->arg[546] = &s->primed;
-  s->arg[547] = &s->extension_cylinder.f_pr_previous;
-  s->arg[548] = &s->extension_cylinder.df_pr_previous;
-  s->arg[549] = &p->extension_cylinder.offset;
-  s->arg[550] = &p->extension_cylinder.area_a;
-  s->arg[551] = &p->extension_cylinder.area_b;
-  s->arg[552] = &p->extension_cylinder.stroke;
-  s->arg[553] = &p->extension_cylinder.dead_volume_a;
-  s->arg[554] = &p->extension_cylinder.dead_volume_b;
-  s->arg[555] = p->extension_cylinder.valve_coefficients;
-  s->arg[556] = &p->extension_cylinder.force_gain;
-  s->arg[557] = &p->extension_cylinder.velocity_gain;
-  s->arg[558] = &p->extension_cylinder.friction_smoothing;
-  s->arg[559] = p->extension_cylinder.friction;
-  s->arg[560] = &p->extension_cylinder.friction_adapt;
-  s->arg[561] = p->extension_cylinder.friction_rate_dt;
-  s->arg[562] = p->extension_cylinder.friction_lower;
-  s->arg[563] = p->extension_cylinder.friction_upper;
-  s->arg[565] = &p->extension_cylinder.cylinder_adapt;
-  s->arg[566] = p->extension_cylinder.cylinder_rate_dt;
-  s->arg[567] = p->extension_cylinder.cylinder_lower;
-  s->arg[568] = p->extension_cylinder.cylinder_upper;
-  s->arg[569] = &p->extension_cylinder.sample_time;
-  s->arg[570] = &p->extension_cylinder.derivative_filter;
-  s->arg[571] = &p->extension_cylinder.pressure_margin;
-  s->arg[572] = &p->extension_cylinder.stroke_margin;
+  s->arg[545] = &s->glue.sensors.q_telescope;
+  s->arg[546] = &s->glue.sensors.dq_telescope;
+  s->arg[547] = &s->buffers.references.dq_r_telescope;
+  s->arg[548] = &s->buffers.references.ddq_r_telescope;
+  s->arg[549] = &s->buffers.extension.tau_r;
+  s->arg[550] = &s->glue.sensors.p_a_extension_cylinder;
+  s->arg[551] = &s->glue.sensors.p_b_extension_cylinder;
+  s->arg[552] = &s->glue.sensors.p_s;
+  s->arg[553] = &s->glue.sensors.p_t;
+  s->arg[554] = &s->primed;
+  s->arg[555] = &s->extension_cylinder.f_pr_previous;
+  s->arg[556] = &s->extension_cylinder.df_pr_previous;
+  s->arg[557] = &p->extension_cylinder.offset;
+  s->arg[558] = &p->extension_cylinder.area_a;
+  s->arg[559] = &p->extension_cylinder.area_b;
+  s->arg[560] = &p->extension_cylinder.stroke;
+  s->arg[561] = &p->extension_cylinder.dead_volume_a;
+  s->arg[562] = &p->extension_cylinder.dead_volume_b;
+  s->arg[563] = p->extension_cylinder.valve_coefficients;
+  s->arg[564] = &p->extension_cylinder.force_gain;
+  s->arg[565] = &p->extension_cylinder.velocity_gain;
+  s->arg[566] = &p->extension_cylinder.friction_smoothing;
+  s->arg[567] = p->extension_cylinder.friction;
+  s->arg[568] = &p->extension_cylinder.friction_adapt;
+  s->arg[569] = p->extension_cylinder.friction_rate_dt;
+  s->arg[570] = p->extension_cylinder.friction_lower;
+  s->arg[571] = p->extension_cylinder.friction_upper;
+  s->arg[573] = &p->extension_cylinder.cylinder_adapt;
+  s->arg[574] = p->extension_cylinder.cylinder_rate_dt;
+  s->arg[575] = p->extension_cylinder.cylinder_lower;
+  s->arg[576] = p->extension_cylinder.cylinder_upper;
+  s->arg[577] = &p->extension_cylinder.sample_time;
+  s->arg[578] = &p->extension_cylinder.derivative_filter;
+  s->arg[579] = &p->extension_cylinder.pressure_margin;
+  s->arg[580] = &p->extension_cylinder.stroke_margin;
   s->res[193] = &s->buffers.extension_cylinder.u;
   s->res[194] = &s->buffers.extension_cylinder.f_pr;
   s->res[195] = &s->buffers.extension_cylinder.f_p;
@@ -1631,28 +1645,28 @@ static void bind_tables(hiab033_grapple_state_t *s, const hiab033_grapple_params
   s->res[201] = s->buffers.extension_cylinder.s_friction;
   s->res[202] = s->buffers.extension_cylinder.s_cylinder;
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  s->arg[574] = s->buffers.slew_actuator.s_cylinder;
-  s->arg[575] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[576] = p->slew_actuator.cylinder_lower;
-  s->arg[577] = p->slew_actuator.cylinder_upper;
+  s->arg[582] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[583] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[584] = p->slew_actuator.cylinder_lower;
+  s->arg[585] = p->slew_actuator.cylinder_upper;
   s->res[203] = s->buffers.slew_actuator.cylinder_next;
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[579] = s->buffers.lift_cylinder.s_cylinder;
-  s->arg[580] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[581] = p->lift_cylinder.cylinder_lower;
-  s->arg[582] = p->lift_cylinder.cylinder_upper;
+  s->arg[587] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[588] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[589] = p->lift_cylinder.cylinder_lower;
+  s->arg[590] = p->lift_cylinder.cylinder_upper;
   s->res[204] = s->buffers.lift_cylinder.cylinder_next;
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[584] = s->buffers.tilt_cylinder.s_cylinder;
-  s->arg[585] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[586] = p->tilt_cylinder.cylinder_lower;
-  s->arg[587] = p->tilt_cylinder.cylinder_upper;
+  s->arg[592] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[593] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[594] = p->tilt_cylinder.cylinder_lower;
+  s->arg[595] = p->tilt_cylinder.cylinder_upper;
   s->res[205] = s->buffers.tilt_cylinder.cylinder_next;
   /* adapt_cylinder kernel of extension_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[589] = s->buffers.extension_cylinder.s_cylinder;
-  s->arg[590] = p->extension_cylinder.cylinder_rate_dt;
-  s->arg[591] = p->extension_cylinder.cylinder_lower;
-  s->arg[592] = p->extension_cylinder.cylinder_upper;
+  s->arg[597] = s->buffers.extension_cylinder.s_cylinder;
+  s->arg[598] = p->extension_cylinder.cylinder_rate_dt;
+  s->arg[599] = p->extension_cylinder.cylinder_lower;
+  s->arg[600] = p->extension_cylinder.cylinder_upper;
   s->res[206] = s->buffers.extension_cylinder.cylinder_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
@@ -1878,6 +1892,16 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   { int i; for (i = 0; i < 6; ++i) s->buffers.extension.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.grapple_link1.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.grapple_link2.child_sum[i] = 0; }
+  if (!(s->buffers.lift_cylinder.mount_phi0_trig[0] == p->lift_cylinder.mount_phi0)) { /* sin and cos of a changed parameter (a NaN: every tick) */
+    s->buffers.lift_cylinder.mount_phi0_trig[0] = p->lift_cylinder.mount_phi0;
+    s->buffers.lift_cylinder.mount_phi0_trig[1] = VDC_SIN(p->lift_cylinder.mount_phi0);
+    s->buffers.lift_cylinder.mount_phi0_trig[2] = VDC_COS(p->lift_cylinder.mount_phi0);
+  }
+  if (!(s->buffers.tilt_cylinder.mount_phi0_trig[0] == p->tilt_cylinder.mount_phi0)) { /* sin and cos of a changed parameter (a NaN: every tick) */
+    s->buffers.tilt_cylinder.mount_phi0_trig[0] = p->tilt_cylinder.mount_phi0;
+    s->buffers.tilt_cylinder.mount_phi0_trig[1] = VDC_SIN(p->tilt_cylinder.mount_phi0);
+    s->buffers.tilt_cylinder.mount_phi0_trig[2] = VDC_COS(p->tilt_cylinder.mount_phi0);
+  }
 
   /* forward kernel of base_forward */
   hiab033_grapple_base_forward(s->arg + 0, s->res + 0, s->iw, s->w, 0);
@@ -2003,55 +2027,55 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->arg[328] = (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
   hiab033_grapple_slew_actuator_control(s->arg + 299, s->res + 130, s->iw, s->w, 0);
   }
-  /* control+adapt_friction kernel of lift_cylinder_control_adapting */
+  /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
   if (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
   s->arg[369] = (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_grapple_lift_cylinder_control_adapting(s->arg + 337, s->res + 140, s->iw, s->w, 0);
+  hiab033_grapple_lift_cylinder_control_shared_trig_adapting(s->arg + 337, s->res + 140, s->iw, s->w, 0);
   }
-  /* control kernel of lift_cylinder_control */
+  /* control kernel of lift_cylinder_control_shared_trig */
   if (!(p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF)) {
-  s->arg[410] = (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_grapple_lift_cylinder_control(s->arg + 378, s->res + 151, s->iw, s->w, 0);
+  s->arg[412] = (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_grapple_lift_cylinder_control_shared_trig(s->arg + 380, s->res + 151, s->iw, s->w, 0);
   }
-  /* control+adapt_friction kernel of tilt_cylinder_control_adapting, running lift_cylinder_control_adapting's code (identical C) */
+  /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
   if (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[451] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_grapple_lift_cylinder_control_adapting(s->arg + 419, s->res + 161, s->iw, s->w, 0);
+  s->arg[455] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_grapple_lift_cylinder_control_shared_trig_adapting(s->arg + 423, s->res + 161, s->iw, s->w, 0);
   }
-  /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
+  /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
   if (!(p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF)) {
-  s->arg[492] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_grapple_lift_cylinder_control(s->arg + 460, s->res + 172, s->iw, s->w, 0);
+  s->arg[498] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_grapple_lift_cylinder_control_shared_trig(s->arg + 466, s->res + 172, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of extension_cylinder_control_adapting */
   if (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[528] = (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
-  hiab033_grapple_extension_cylinder_control_adapting(s->arg + 501, s->res + 182, s->iw, s->w, 0);
+  s->arg[536] = (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
+  hiab033_grapple_extension_cylinder_control_adapting(s->arg + 509, s->res + 182, s->iw, s->w, 0);
   }
   /* control kernel of extension_cylinder_control */
   if (!(p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF)) {
-  s->arg[564] = (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
-  hiab033_grapple_extension_cylinder_control(s->arg + 537, s->res + 193, s->iw, s->w, 0);
+  s->arg[572] = (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
+  hiab033_grapple_extension_cylinder_control(s->arg + 545, s->res + 193, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
   if (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[573] = (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 573, s->res + 203, s->iw, s->w, 0);
+  s->arg[581] = (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 581, s->res + 203, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[578] = (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 578, s->res + 204, s->iw, s->w, 0);
+  s->arg[586] = (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 586, s->res + 204, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[583] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 583, s->res + 205, s->iw, s->w, 0);
+  s->arg[591] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 591, s->res + 205, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of extension_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[588] = (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
-  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 588, s->res + 206, s->iw, s->w, 0);
+  s->arg[596] = (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
+  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 596, s->res + 206, s->iw, s->w, 0);
   }
 
   status |= s->buffers.references.tcp_singular > HIAB033_GRAPPLE_HALF ? HIAB033_GRAPPLE_STATUS_DENOMINATOR : 0u;

@@ -675,6 +675,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } hiab033_grapple_lift_cylinder_buffers_t;
 
 typedef struct {
@@ -690,6 +691,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } hiab033_grapple_tilt_cylinder_buffers_t;
 
 typedef struct {
@@ -750,7 +752,7 @@ typedef struct {
   hiab033_grapple_extension_cylinder_state_t extension_cylinder;
   hiab033_grapple_buffers_t buffers;
   hiab033_grapple_glue_t glue;
-  const VDC_REAL *arg[593]; /* every kernel call's argument pointers (bind_tables) */
+  const VDC_REAL *arg[601]; /* every kernel call's argument pointers (bind_tables) */
   VDC_REAL *res[207];
   int iw[1];
   VDC_REAL w[343];

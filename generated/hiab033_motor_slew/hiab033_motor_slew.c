@@ -561,6 +561,12 @@ static void reset_state(const hiab033_motor_slew_params_t *p, hiab033_motor_slew
   s->glue.adapting[6] = 0;
   s->glue.adapting[7] = 0;
   s->glue.adapting[8] = 0;
+  s->buffers.lift_cylinder.mount_phi0_trig[0] = p->lift_cylinder.mount_phi0;
+  s->buffers.lift_cylinder.mount_phi0_trig[1] = VDC_SIN(p->lift_cylinder.mount_phi0);
+  s->buffers.lift_cylinder.mount_phi0_trig[2] = VDC_COS(p->lift_cylinder.mount_phi0);
+  s->buffers.tilt_cylinder.mount_phi0_trig[0] = p->tilt_cylinder.mount_phi0;
+  s->buffers.tilt_cylinder.mount_phi0_trig[1] = VDC_SIN(p->tilt_cylinder.mount_phi0);
+  s->buffers.tilt_cylinder.mount_phi0_trig[2] = VDC_COS(p->tilt_cylinder.mount_phi0);
   (void)p;
   s->primed = 0;
 }
@@ -852,7 +858,7 @@ static void bind_tables(hiab033_motor_slew_state_t *s, const hiab033_motor_slew_
   s->res[76] = &s->buffers.slew_actuator.df_pr_next;
   s->res[77] = s->buffers.slew_actuator.s_friction;
   s->res[78] = s->buffers.slew_actuator.s_cylinder;
-  /* control+adapt_friction kernel of lift_cylinder_control_adapting */
+  /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
   s->arg[189] = &s->glue.sensors.q_lift;
   s->arg[190] = &s->glue.sensors.dq_lift;
   s->arg[191] = &s->buffers.references.dq_r_lift;
@@ -893,6 +899,8 @@ static void bind_tables(hiab033_motor_slew_state_t *s, const hiab033_motor_slew_
   s->arg[227] = &p->lift_cylinder.derivative_filter;
   s->arg[228] = &p->lift_cylinder.pressure_margin;
   s->arg[229] = &p->lift_cylinder.stroke_margin;
+  s->arg[230] = s->buffers.lift_boom.joint_rotation;
+  s->arg[231] = s->buffers.lift_cylinder.mount_phi0_trig;
   s->res[79] = &s->buffers.lift_cylinder.u;
   s->res[80] = &s->buffers.lift_cylinder.f_pr;
   s->res[81] = &s->buffers.lift_cylinder.f_p;
@@ -904,47 +912,49 @@ static void bind_tables(hiab033_motor_slew_state_t *s, const hiab033_motor_slew_
   s->res[87] = s->buffers.lift_cylinder.s_friction;
   s->res[88] = s->buffers.lift_cylinder.s_cylinder;
   s->res[89] = s->buffers.lift_cylinder.friction_next;
-  /* control kernel of lift_cylinder_control */
-  s->arg[230] = &s->glue.sensors.q_lift;
-  s->arg[231] = &s->glue.sensors.dq_lift;
-  s->arg[232] = &s->buffers.references.dq_r_lift;
-  s->arg[233] = &s->buffers.references.ddq_r_lift;
-  s->arg[234] = &s->buffers.lift_boom.tau_r;
-  s->arg[235] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[236] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[237] = &s->glue.sensors.p_s;
-  s->arg[238] = &s->glue.sensors.p_t;
-  s->arg[239] = &s->primed;
-  s->arg[240] = &s->lift_cylinder.f_pr_previous;
-  s->arg[241] = &s->lift_cylinder.df_pr_previous;
-  s->arg[242] = &p->lift_cylinder.mount_a;
-  s->arg[243] = &p->lift_cylinder.mount_b;
-  s->arg[244] = &p->lift_cylinder.mount_phi0;
-  s->arg[245] = &p->lift_cylinder.closed_length;
-  s->arg[246] = &p->lift_cylinder.jacobian_sign;
-  s->arg[247] = &p->lift_cylinder.jacobian_min;
-  s->arg[248] = &p->lift_cylinder.area_a;
-  s->arg[249] = &p->lift_cylinder.area_b;
-  s->arg[250] = &p->lift_cylinder.stroke;
-  s->arg[251] = &p->lift_cylinder.dead_volume_a;
-  s->arg[252] = &p->lift_cylinder.dead_volume_b;
-  s->arg[253] = p->lift_cylinder.valve_coefficients;
-  s->arg[254] = &p->lift_cylinder.force_gain;
-  s->arg[255] = &p->lift_cylinder.velocity_gain;
-  s->arg[256] = &p->lift_cylinder.friction_smoothing;
-  s->arg[257] = p->lift_cylinder.friction;
-  s->arg[258] = &p->lift_cylinder.friction_adapt;
-  s->arg[259] = p->lift_cylinder.friction_rate_dt;
-  s->arg[260] = p->lift_cylinder.friction_lower;
-  s->arg[261] = p->lift_cylinder.friction_upper;
-  s->arg[263] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[264] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[265] = p->lift_cylinder.cylinder_lower;
-  s->arg[266] = p->lift_cylinder.cylinder_upper;
-  s->arg[267] = &p->lift_cylinder.sample_time;
-  s->arg[268] = &p->lift_cylinder.derivative_filter;
-  s->arg[269] = &p->lift_cylinder.pressure_margin;
-  s->arg[270] = &p->lift_cylinder.stroke_margin;
+  /* control kernel of lift_cylinder_control_shared_trig */
+  s->arg[232] = &s->glue.sensors.q_lift;
+  s->arg[233] = &s->glue.sensors.dq_lift;
+  s->arg[234] = &s->buffers.references.dq_r_lift;
+  s->arg[235] = &s->buffers.references.ddq_r_lift;
+  s->arg[236] = &s->buffers.lift_boom.tau_r;
+  s->arg[237] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[238] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[239] = &s->glue.sensors.p_s;
+  s->arg[240] = &s->glue.sensors.p_t;
+  s->arg[241] = &s->primed;
+  s->arg[242] = &s->lift_cylinder.f_pr_previous;
+  s->arg[243] = &s->lift_cylinder.df_pr_previous;
+  s->arg[244] = &p->lift_cylinder.mount_a;
+  s->arg[245] = &p->lift_cylinder.mount_b;
+  s->arg[246] = &p->lift_cylinder.mount_phi0;
+  s->arg[247] = &p->lift_cylinder.closed_length;
+  s->arg[248] = &p->lift_cylinder.jacobian_sign;
+  s->arg[249] = &p->lift_cylinder.jacobian_min;
+  s->arg[250] = &p->lift_cylinder.area_a;
+  s->arg[251] = &p->lift_cylinder.area_b;
+  s->arg[252] = &p->lift_cylinder.stroke;
+  s->arg[253] = &p->lift_cylinder.dead_volume_a;
+  s->arg[254] = &p->lift_cylinder.dead_volume_b;
+  s->arg[255] = p->lift_cylinder.valve_coefficients;
+  s->arg[256] = &p->lift_cylinder.force_gain;
+  s->arg[257] = &p->lift_cylinder.velocity_gain;
+  s->arg[258] = &p->lift_cylinder.friction_smoothing;
+  s->arg[259] = p->lift_cylinder.friction;
+  s->arg[260] = &p->lift_cylinder.friction_adapt;
+  s->arg[261] = p->lift_cylinder.friction_rate_dt;
+  s->arg[262] = p->lift_cylinder.friction_lower;
+  s->arg[263] = p->lift_cylinder.friction_upper;
+  s->arg[265] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[266] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[267] = p->lift_cylinder.cylinder_lower;
+  s->arg[268] = p->lift_cylinder.cylinder_upper;
+  s->arg[269] = &p->lift_cylinder.sample_time;
+  s->arg[270] = &p->lift_cylinder.derivative_filter;
+  s->arg[271] = &p->lift_cylinder.pressure_margin;
+  s->arg[272] = &p->lift_cylinder.stroke_margin;
+  s->arg[273] = s->buffers.lift_boom.joint_rotation;
+  s->arg[274] = s->buffers.lift_cylinder.mount_phi0_trig;
   s->res[90] = &s->buffers.lift_cylinder.u;
   s->res[91] = &s->buffers.lift_cylinder.f_pr;
   s->res[92] = &s->buffers.lift_cylinder.f_p;
@@ -955,47 +965,49 @@ static void bind_tables(hiab033_motor_slew_state_t *s, const hiab033_motor_slew_
   s->res[97] = &s->buffers.lift_cylinder.df_pr_next;
   s->res[98] = s->buffers.lift_cylinder.s_friction;
   s->res[99] = s->buffers.lift_cylinder.s_cylinder;
-  /* control+adapt_friction kernel of tilt_cylinder_control_adapting, running lift_cylinder_control_adapting's code (identical C) */
-  s->arg[271] = &s->glue.sensors.q_tilt;
-  s->arg[272] = &s->glue.sensors.dq_tilt;
-  s->arg[273] = &s->buffers.references.dq_r_tilt;
-  s->arg[274] = &s->buffers.references.ddq_r_tilt;
-  s->arg[275] = &s->buffers.tilt_boom.tau_r;
-  s->arg[276] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[277] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[278] = &s->glue.sensors.p_s;
-  s->arg[279] = &s->glue.sensors.p_t;
-  s->arg[280] = &s->primed;
-  s->arg[281] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[282] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[283] = &p->tilt_cylinder.mount_a;
-  s->arg[284] = &p->tilt_cylinder.mount_b;
-  s->arg[285] = &p->tilt_cylinder.mount_phi0;
-  s->arg[286] = &p->tilt_cylinder.closed_length;
-  s->arg[287] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[288] = &p->tilt_cylinder.jacobian_min;
-  s->arg[289] = &p->tilt_cylinder.area_a;
-  s->arg[290] = &p->tilt_cylinder.area_b;
-  s->arg[291] = &p->tilt_cylinder.stroke;
-  s->arg[292] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[293] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[294] = p->tilt_cylinder.valve_coefficients;
-  s->arg[295] = &p->tilt_cylinder.force_gain;
-  s->arg[296] = &p->tilt_cylinder.velocity_gain;
-  s->arg[297] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[298] = s->tilt_cylinder.friction_hat;
-  s->arg[299] = &p->tilt_cylinder.friction_adapt;
-  s->arg[300] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[301] = p->tilt_cylinder.friction_lower;
-  s->arg[302] = p->tilt_cylinder.friction_upper;
-  s->arg[304] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[305] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[306] = p->tilt_cylinder.cylinder_lower;
-  s->arg[307] = p->tilt_cylinder.cylinder_upper;
-  s->arg[308] = &p->tilt_cylinder.sample_time;
-  s->arg[309] = &p->tilt_cylinder.derivative_filter;
-  s->arg[310] = &p->tilt_cylinder.pressure_margin;
-  s->arg[311] = &p->tilt_cylinder.stroke_margin;
+  /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
+  s->arg[275] = &s->glue.sensors.q_tilt;
+  s->arg[276] = &s->glue.sensors.dq_tilt;
+  s->arg[277] = &s->buffers.references.dq_r_tilt;
+  s->arg[278] = &s->buffers.references.ddq_r_tilt;
+  s->arg[279] = &s->buffers.tilt_boom.tau_r;
+  s->arg[280] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[281] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[282] = &s->glue.sensors.p_s;
+  s->arg[283] = &s->glue.sensors.p_t;
+  s->arg[284] = &s->primed;
+  s->arg[285] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[286] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[287] = &p->tilt_cylinder.mount_a;
+  s->arg[288] = &p->tilt_cylinder.mount_b;
+  s->arg[289] = &p->tilt_cylinder.mount_phi0;
+  s->arg[290] = &p->tilt_cylinder.closed_length;
+  s->arg[291] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[292] = &p->tilt_cylinder.jacobian_min;
+  s->arg[293] = &p->tilt_cylinder.area_a;
+  s->arg[294] = &p->tilt_cylinder.area_b;
+  s->arg[295] = &p->tilt_cylinder.stroke;
+  s->arg[296] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[297] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[298] = p->tilt_cylinder.valve_coefficients;
+  s->arg[299] = &p->tilt_cylinder.force_gain;
+  s->arg[300] = &p->tilt_cylinder.velocity_gain;
+  s->arg[301] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[302] = s->tilt_cylinder.friction_hat;
+  s->arg[303] = &p->tilt_cylinder.friction_adapt;
+  s->arg[304] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[305] = p->tilt_cylinder.friction_lower;
+  s->arg[306] = p->tilt_cylinder.friction_upper;
+  s->arg[308] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[309] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[310] = p->tilt_cylinder.cylinder_lower;
+  s->arg[311] = p->tilt_cylinder.cylinder_upper;
+  s->arg[312] = &p->tilt_cylinder.sample_time;
+  s->arg[313] = &p->tilt_cylinder.derivative_filter;
+  s->arg[314] = &p->tilt_cylinder.pressure_margin;
+  s->arg[315] = &p->tilt_cylinder.stroke_margin;
+  s->arg[316] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[317] = s->buffers.tilt_cylinder.mount_phi0_trig;
   s->res[100] = &s->buffers.tilt_cylinder.u;
   s->res[101] = &s->buffers.tilt_cylinder.f_pr;
   s->res[102] = &s->buffers.tilt_cylinder.f_p;
@@ -1007,47 +1019,49 @@ static void bind_tables(hiab033_motor_slew_state_t *s, const hiab033_motor_slew_
   s->res[108] = s->buffers.tilt_cylinder.s_friction;
   s->res[109] = s->buffers.tilt_cylinder.s_cylinder;
   s->res[110] = s->buffers.tilt_cylinder.friction_next;
-  /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[312] = &s->glue.sensors.q_tilt;
-  s->arg[313] = &s->glue.sensors.dq_tilt;
-  s->arg[314] = &s->buffers.references.dq_r_tilt;
-  s->arg[315] = &s->buffers.references.ddq_r_tilt;
-  s->arg[316] = &s->buffers.tilt_boom.tau_r;
-  s->arg[317] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[318] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[319] = &s->glue.sensors.p_s;
-  s->arg[320] = &s->glue.sensors.p_t;
-  s->arg[321] = &s->primed;
-  s->arg[322] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[323] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[324] = &p->tilt_cylinder.mount_a;
-  s->arg[325] = &p->tilt_cylinder.mount_b;
-  s->arg[326] = &p->tilt_cylinder.mount_phi0;
-  s->arg[327] = &p->tilt_cylinder.closed_length;
-  s->arg[328] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[329] = &p->tilt_cylinder.jacobian_min;
-  s->arg[330] = &p->tilt_cylinder.area_a;
-  s->arg[331] = &p->tilt_cylinder.area_b;
-  s->arg[332] = &p->tilt_cylinder.stroke;
-  s->arg[333] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[334] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[335] = p->tilt_cylinder.valve_coefficients;
-  s->arg[336] = &p->tilt_cylinder.force_gain;
-  s->arg[337] = &p->tilt_cylinder.velocity_gain;
-  s->arg[338] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[339] = p->tilt_cylinder.friction;
-  s->arg[340] = &p->tilt_cylinder.friction_adapt;
-  s->arg[341] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[342] = p->tilt_cylinder.friction_lower;
-  s->arg[343] = p->tilt_cylinder.friction_upper;
-  s->arg[345] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[346] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[347] = p->tilt_cylinder.cylinder_lower;
-  s->arg[348] = p->tilt_cylinder.cylinder_upper;
-  s->arg[349] = &p->tilt_cylinder.sample_time;
-  s->arg[350] = &p->tilt_cylinder.derivative_filter;
-  s->arg[351] = &p->tilt_cylinder.pressure_margin;
-  s->arg[352] = &p->tilt_cylinder.stroke_margin;
+  /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
+  s->arg[318] = &s->glue.sensors.q_tilt;
+  s->arg[319] = &s->glue.sensors.dq_tilt;
+  s->arg[320] = &s->buffers.references.dq_r_tilt;
+  s->arg[321] = &s->buffers.references.ddq_r_tilt;
+  s->arg[322] = &s->buffers.tilt_boom.tau_r;
+  s->arg[323] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[324] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[325] = &s->glue.sensors.p_s;
+  s->arg[326] = &s->glue.sensors.p_t;
+  s->arg[327] = &s->primed;
+  s->arg[328] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[329] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[330] = &p->tilt_cylinder.mount_a;
+  s->arg[331] = &p->tilt_cylinder.mount_b;
+  s->arg[332] = &p->tilt_cylinder.mount_phi0;
+  s->arg[333] = &p->tilt_cylinder.closed_length;
+  s->arg[334] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[335] = &p->tilt_cylinder.jacobian_min;
+  s->arg[336] = &p->tilt_cylinder.area_a;
+  s->arg[337] = &p->tilt_cylinder.area_b;
+  s->arg[338] = &p->tilt_cylinder.stroke;
+  s->arg[339] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[340] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[341] = p->tilt_cylinder.valve_coefficients;
+  s->arg[342] = &p->tilt_cylinder.force_gain;
+  s->arg[343] = &p->tilt_cylinder.velocity_gain;
+  s->arg[344] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[345] = p->tilt_cylinder.friction;
+  s->arg[346] = &p->tilt_cylinder.friction_adapt;
+  s->arg[347] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[348] = p->tilt_cylinder.friction_lower;
+  s->arg[349] = p->tilt_cylinder.friction_upper;
+  s->arg[351] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[352] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[353] = p->tilt_cylinder.cylinder_lower;
+  s->arg[354] = p->tilt_cylinder.cylinder_upper;
+  s->arg[355] = &p->tilt_cylinder.sample_time;
+  s->arg[356] = &p->tilt_cylinder.derivative_filter;
+  s->arg[357] = &p->tilt_cylinder.pressure_margin;
+  s->arg[358] = &p->tilt_cylinder.stroke_margin;
+  s->arg[359] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[360] = s->buffers.tilt_cylinder.mount_phi0_trig;
   s->res[111] = &s->buffers.tilt_cylinder.u;
   s->res[112] = &s->buffers.tilt_cylinder.f_pr;
   s->res[113] = &s->buffers.tilt_cylinder.f_p;
@@ -1059,22 +1073,22 @@ static void bind_tables(hiab033_motor_slew_state_t *s, const hiab033_motor_slew_
   s->res[119] = s->buffers.tilt_cylinder.s_friction;
   s->res[120] = s->buffers.tilt_cylinder.s_cylinder;
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  s->arg[354] = s->buffers.slew_actuator.s_cylinder;
-  s->arg[355] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[356] = p->slew_actuator.cylinder_lower;
-  s->arg[357] = p->slew_actuator.cylinder_upper;
+  s->arg[362] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[363] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[364] = p->slew_actuator.cylinder_lower;
+  s->arg[365] = p->slew_actuator.cylinder_upper;
   s->res[121] = s->buffers.slew_actuator.cylinder_next;
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[359] = s->buffers.lift_cylinder.s_cylinder;
-  s->arg[360] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[361] = p->lift_cylinder.cylinder_lower;
-  s->arg[362] = p->lift_cylinder.cylinder_upper;
+  s->arg[367] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[368] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[369] = p->lift_cylinder.cylinder_lower;
+  s->arg[370] = p->lift_cylinder.cylinder_upper;
   s->res[122] = s->buffers.lift_cylinder.cylinder_next;
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[364] = s->buffers.tilt_cylinder.s_cylinder;
-  s->arg[365] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[366] = p->tilt_cylinder.cylinder_lower;
-  s->arg[367] = p->tilt_cylinder.cylinder_upper;
+  s->arg[372] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[373] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[374] = p->tilt_cylinder.cylinder_lower;
+  s->arg[375] = p->tilt_cylinder.cylinder_upper;
   s->res[123] = s->buffers.tilt_cylinder.cylinder_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
@@ -1233,6 +1247,16 @@ uint32_t hiab033_motor_slew_step(hiab033_motor_slew_state_t *s, const hiab033_mo
   { int i; for (i = 0; i < 6; ++i) s->buffers.column.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.lift_boom.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.tilt_boom.child_sum[i] = 0; }
+  if (!(s->buffers.lift_cylinder.mount_phi0_trig[0] == p->lift_cylinder.mount_phi0)) { /* sin and cos of a changed parameter (a NaN: every tick) */
+    s->buffers.lift_cylinder.mount_phi0_trig[0] = p->lift_cylinder.mount_phi0;
+    s->buffers.lift_cylinder.mount_phi0_trig[1] = VDC_SIN(p->lift_cylinder.mount_phi0);
+    s->buffers.lift_cylinder.mount_phi0_trig[2] = VDC_COS(p->lift_cylinder.mount_phi0);
+  }
+  if (!(s->buffers.tilt_cylinder.mount_phi0_trig[0] == p->tilt_cylinder.mount_phi0)) { /* sin and cos of a changed parameter (a NaN: every tick) */
+    s->buffers.tilt_cylinder.mount_phi0_trig[0] = p->tilt_cylinder.mount_phi0;
+    s->buffers.tilt_cylinder.mount_phi0_trig[1] = VDC_SIN(p->tilt_cylinder.mount_phi0);
+    s->buffers.tilt_cylinder.mount_phi0_trig[2] = VDC_COS(p->tilt_cylinder.mount_phi0);
+  }
 
   /* forward kernel of base_forward */
   hiab033_motor_slew_base_forward(s->arg + 0, s->res + 0, s->iw, s->w, 0);
@@ -1284,40 +1308,40 @@ uint32_t hiab033_motor_slew_step(hiab033_motor_slew_state_t *s, const hiab033_mo
   s->arg[180] = (p->slew_actuator.cylinder_adapt > HIAB033_MOTOR_SLEW_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
   hiab033_motor_slew_slew_actuator_control(s->arg + 152, s->res + 69, s->iw, s->w, 0);
   }
-  /* control+adapt_friction kernel of lift_cylinder_control_adapting */
+  /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
   if (p->lift_cylinder.friction_adapt > HIAB033_MOTOR_SLEW_HALF) {
   s->arg[221] = (p->lift_cylinder.cylinder_adapt > HIAB033_MOTOR_SLEW_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_motor_slew_lift_cylinder_control_adapting(s->arg + 189, s->res + 79, s->iw, s->w, 0);
+  hiab033_motor_slew_lift_cylinder_control_shared_trig_adapting(s->arg + 189, s->res + 79, s->iw, s->w, 0);
   }
-  /* control kernel of lift_cylinder_control */
+  /* control kernel of lift_cylinder_control_shared_trig */
   if (!(p->lift_cylinder.friction_adapt > HIAB033_MOTOR_SLEW_HALF)) {
-  s->arg[262] = (p->lift_cylinder.cylinder_adapt > HIAB033_MOTOR_SLEW_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_motor_slew_lift_cylinder_control(s->arg + 230, s->res + 90, s->iw, s->w, 0);
+  s->arg[264] = (p->lift_cylinder.cylinder_adapt > HIAB033_MOTOR_SLEW_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_motor_slew_lift_cylinder_control_shared_trig(s->arg + 232, s->res + 90, s->iw, s->w, 0);
   }
-  /* control+adapt_friction kernel of tilt_cylinder_control_adapting, running lift_cylinder_control_adapting's code (identical C) */
+  /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
   if (p->tilt_cylinder.friction_adapt > HIAB033_MOTOR_SLEW_HALF) {
-  s->arg[303] = (p->tilt_cylinder.cylinder_adapt > HIAB033_MOTOR_SLEW_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_motor_slew_lift_cylinder_control_adapting(s->arg + 271, s->res + 100, s->iw, s->w, 0);
+  s->arg[307] = (p->tilt_cylinder.cylinder_adapt > HIAB033_MOTOR_SLEW_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_motor_slew_lift_cylinder_control_shared_trig_adapting(s->arg + 275, s->res + 100, s->iw, s->w, 0);
   }
-  /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
+  /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
   if (!(p->tilt_cylinder.friction_adapt > HIAB033_MOTOR_SLEW_HALF)) {
-  s->arg[344] = (p->tilt_cylinder.cylinder_adapt > HIAB033_MOTOR_SLEW_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_motor_slew_lift_cylinder_control(s->arg + 312, s->res + 111, s->iw, s->w, 0);
+  s->arg[350] = (p->tilt_cylinder.cylinder_adapt > HIAB033_MOTOR_SLEW_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_motor_slew_lift_cylinder_control_shared_trig(s->arg + 318, s->res + 111, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
   if (p->slew_actuator.cylinder_adapt > HIAB033_MOTOR_SLEW_HALF) {
-  s->arg[353] = (p->slew_actuator.cylinder_adapt > HIAB033_MOTOR_SLEW_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_motor_slew_slew_actuator_adapt_cylinder(s->arg + 353, s->res + 121, s->iw, s->w, 0);
+  s->arg[361] = (p->slew_actuator.cylinder_adapt > HIAB033_MOTOR_SLEW_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_motor_slew_slew_actuator_adapt_cylinder(s->arg + 361, s->res + 121, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->lift_cylinder.cylinder_adapt > HIAB033_MOTOR_SLEW_HALF) {
-  s->arg[358] = (p->lift_cylinder.cylinder_adapt > HIAB033_MOTOR_SLEW_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_motor_slew_slew_actuator_adapt_cylinder(s->arg + 358, s->res + 122, s->iw, s->w, 0);
+  s->arg[366] = (p->lift_cylinder.cylinder_adapt > HIAB033_MOTOR_SLEW_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_motor_slew_slew_actuator_adapt_cylinder(s->arg + 366, s->res + 122, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->tilt_cylinder.cylinder_adapt > HIAB033_MOTOR_SLEW_HALF) {
-  s->arg[363] = (p->tilt_cylinder.cylinder_adapt > HIAB033_MOTOR_SLEW_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_motor_slew_slew_actuator_adapt_cylinder(s->arg + 363, s->res + 123, s->iw, s->w, 0);
+  s->arg[371] = (p->tilt_cylinder.cylinder_adapt > HIAB033_MOTOR_SLEW_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_motor_slew_slew_actuator_adapt_cylinder(s->arg + 371, s->res + 123, s->iw, s->w, 0);
   }
 
   status |= s->buffers.slew_actuator.flags[0] > HIAB033_MOTOR_SLEW_HALF ? HIAB033_MOTOR_SLEW_STATUS_PRESSURE_RANGE : 0u;

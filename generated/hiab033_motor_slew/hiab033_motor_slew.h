@@ -426,6 +426,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } hiab033_motor_slew_lift_cylinder_buffers_t;
 
 typedef struct {
@@ -441,6 +442,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } hiab033_motor_slew_tilt_cylinder_buffers_t;
 
 typedef struct {
@@ -476,7 +478,7 @@ typedef struct {
   hiab033_motor_slew_tilt_cylinder_state_t tilt_cylinder;
   hiab033_motor_slew_buffers_t buffers;
   hiab033_motor_slew_glue_t glue;
-  const VDC_REAL *arg[368]; /* every kernel call's argument pointers (bind_tables) */
+  const VDC_REAL *arg[376]; /* every kernel call's argument pointers (bind_tables) */
   VDC_REAL *res[124];
   int iw[1];
   VDC_REAL w[58];

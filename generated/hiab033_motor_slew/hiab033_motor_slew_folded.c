@@ -41,6 +41,8 @@ extern "C" {
 #define casadi_f5 CASADI_PREFIX(f5)
 #define casadi_f6 CASADI_PREFIX(f6)
 #define casadi_f7 CASADI_PREFIX(f7)
+#define casadi_f8 CASADI_PREFIX(f8)
+#define casadi_f9 CASADI_PREFIX(f9)
 #define casadi_fabs CASADI_PREFIX(fabs)
 #define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
@@ -50,6 +52,8 @@ extern "C" {
 #define casadi_s4 CASADI_PREFIX(s4)
 #define casadi_s5 CASADI_PREFIX(s5)
 #define casadi_sq CASADI_PREFIX(sq)
+
+casadi_real casadi_sq(casadi_real x) { return x*x;}
 
 casadi_real casadi_fmax(casadi_real x, casadi_real y) {
   (void)x;
@@ -71,8 +75,6 @@ casadi_real casadi_fabs(casadi_real x) {
   return VDC_FABS(x);
 #endif
 }
-
-casadi_real casadi_sq(casadi_real x) { return x*x;}
 
 static const casadi_int casadi_s0[3] = {6, 1, 1};
 static const casadi_int casadi_s1[3] = {3, 1, 1};
@@ -594,8 +596,846 @@ int hiab033_motor_slew_tilt_boom_backward_folded_work_bytes(casadi_int *sz_arg, 
   return 0;
 }
 
-/* hiab033_motor_slew_column_forward_folded_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
+/* hiab033_motor_slew_lift_cylinder_control_shared_trig:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3]) */
 static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
+  a07=(a07*a08);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
+  a07=(a07*a08);
+  a07=(a12-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a15);
+  a12=arg[27][0];
+  a12=(a11*a12);
+  a13=(a04-a11);
+  a14=arg[27][1];
+  a14=(a13*a14);
+  a12=(a12-a14);
+  a14=(a06*a11);
+  a15=arg[27][2];
+  a15=(a14*a15);
+  a12=(a12+a15);
+  a15=(a06*a13);
+  a16=arg[27][3];
+  a16=(a15*a16);
+  a12=(a12+a16);
+  a05=(a05+a12);
+  a12=arg[10][0];
+  a12=(a05-a12);
+  a16=arg[37][0];
+  a12=(a12/a16);
+  a01=(a01*a12);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a12=arg[18][0];
+  a08=(a08/a12);
+  a16=arg[15][0];
+  a07=(a07-a16);
+  a16=arg[40][0];
+  a17=arg[20][0];
+  a18=(a17-a16);
+  a19=(a18<a07?a18:a07);
+  a19=(a07<a16?a16:a19);
+  a08=(a08+a19);
+  a20=(a03/a08);
+  a21=arg[32][1];
+  a21=(a20*a21);
+  a02=(a02+a21);
+  a21=arg[22][0];
+  a22=arg[19][0];
+  a21=(a21/a22);
+  a17=(a21+a17);
+  a17=(a17-a19);
+  a21=(a03/a17);
+  a23=arg[32][2];
+  a23=(a21*a23);
+  a02=(a02+a23);
+  a23=arg[24][0];
+  a24=arg[5][0];
+  a25=arg[8][0];
+  a26=(a24<a25);
+  a27=arg[7][0];
+  a28=(a27<a24);
+  a24=(a28?a27:a24);
+  a24=(a26?a25:a24);
+  a12=(a12*a24);
+  a29=arg[6][0];
+  a30=(a29<a25);
+  a31=(a27<a29);
+  a29=(a31?a27:a29);
+  a29=(a30?a25:a29);
+  a22=(a22*a29);
+  a12=(a12-a22);
+  a22=(a05-a12);
+  a23=(a23*a22);
+  a02=(a02+a23);
+  a23=arg[25][0];
+  a03=(a06-a03);
+  a23=(a23*a03);
+  a02=(a02+a23);
+  a23=arg[23][0];
+  a32=(a27-a24);
+  a33=arg[39][0];
+  a34=casadi_fmax(a32,a33);
+  a34=VDC_SQRT(a34);
+  a23=(a23*a34);
+  a23=(a23/a08);
+  a34=arg[23][3];
+  a35=(a29-a25);
+  a36=casadi_fmax(a35,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a34=(a34/a17);
+  a23=(a23+a34);
+  a23=(a02/a23);
+  a34=arg[23][1];
+  a24=(a24-a25);
+  a36=casadi_fmax(a24,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a08=(a34/a08);
+  a34=arg[23][2];
+  a29=(a27-a29);
+  a36=casadi_fmax(a29,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a17=(a34/a17);
+  a08=(a08+a17);
+  a08=(a02/a08);
+  a00=(a00<a02?a23:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a12;
+  res[3][0]=a19;
+  res[4][0]=a06;
+  a02=(a26||a28);
+  a06=(a30||a31);
+  a08=(a27<=a25);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a16);
+  a06=(a18<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a32<a33);
+  a06=(a24<a33);
+  a02=(a02||a06);
+  a06=(a29<a33);
+  a07=(a35<a33);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a00=(a13*a03);
+  a00=(-a00);
+  res[8][1]=a00;
+  a00=(a14*a03);
+  res[8][2]=a00;
+  a00=(a15*a03);
+  res[8][3]=a00;
+  a00=(a01*a22);
+  res[9][0]=a00;
+  a00=(a20*a22);
+  res[9][1]=a00;
+  a00=(a21*a22);
+  res[9][2]=a00;
+  return 0;
+}
+
+int hiab033_motor_slew_lift_cylinder_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f2(arg, res, iw, w, mem);
+}
+
+int hiab033_motor_slew_lift_cylinder_control_shared_trig_alloc_mem(void) {
+  return 0;
+}
+
+int hiab033_motor_slew_lift_cylinder_control_shared_trig_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void hiab033_motor_slew_lift_cylinder_control_shared_trig_free_mem(int mem) {
+  (void)mem;
+}
+
+int hiab033_motor_slew_lift_cylinder_control_shared_trig_checkout(void) {
+  return 0;
+}
+
+void hiab033_motor_slew_lift_cylinder_control_shared_trig_release(int mem) {
+  (void)mem;
+}
+
+void hiab033_motor_slew_lift_cylinder_control_shared_trig_incref(void) {
+}
+
+void hiab033_motor_slew_lift_cylinder_control_shared_trig_decref(void) {
+}
+
+casadi_int hiab033_motor_slew_lift_cylinder_control_shared_trig_n_in(void) { return 43;}
+
+casadi_int hiab033_motor_slew_lift_cylinder_control_shared_trig_n_out(void) { return 10;}
+
+casadi_real hiab033_motor_slew_lift_cylinder_control_shared_trig_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* hiab033_motor_slew_lift_cylinder_control_shared_trig_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
+    default: return 0;
+  }
+}
+
+const char* hiab033_motor_slew_lift_cylinder_control_shared_trig_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    default: return 0;
+  }
+}
+
+const casadi_int* hiab033_motor_slew_lift_cylinder_control_shared_trig_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
+    default: return 0;
+  }
+}
+
+const casadi_int* hiab033_motor_slew_lift_cylinder_control_shared_trig_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int hiab033_motor_slew_lift_cylinder_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43;
+  if (sz_res) *sz_res = 10;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int hiab033_motor_slew_lift_cylinder_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 10*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* hiab033_motor_slew_tilt_cylinder_control_shared_trig:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3]) */
+static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36;
+  a00=0.;
+  a01=arg[38][0];
+  a02=arg[11][0];
+  a02=(a01*a02);
+  a03=5.0000000000000000e-01;
+  a04=arg[9][0];
+  a03=(a03<a04);
+  a04=1.;
+  a01=(a04-a01);
+  a05=arg[4][0];
+  a06=arg[16][0];
+  a07=arg[12][0];
+  a08=arg[13][0];
+  a09=(a07*a08);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
+  a07=(a07*a08);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
+  a07=(a07*a08);
+  a07=(a12-a07);
+  a08=9.9999999999999998e-13;
+  a07=casadi_fmax(a07,a08);
+  a07=VDC_SQRT(a07);
+  a08=(a09/a07);
+  a09=(a06*a08);
+  a10=arg[17][0];
+  a11=casadi_fmax(a09,a10);
+  a06=(a06*a11);
+  a05=(a05/a06);
+  a06=arg[2][0];
+  a06=(a08*a06);
+  a11=arg[26][0];
+  a11=(a06/a11);
+  a11=VDC_TANH(a11);
+  a11=(a04+a11);
+  a11=(a11/a15);
+  a12=arg[27][0];
+  a12=(a11*a12);
+  a13=(a04-a11);
+  a14=arg[27][1];
+  a14=(a13*a14);
+  a12=(a12-a14);
+  a14=(a06*a11);
+  a15=arg[27][2];
+  a15=(a14*a15);
+  a12=(a12+a15);
+  a15=(a06*a13);
+  a16=arg[27][3];
+  a16=(a15*a16);
+  a12=(a12+a16);
+  a05=(a05+a12);
+  a12=arg[10][0];
+  a12=(a05-a12);
+  a16=arg[37][0];
+  a12=(a12/a16);
+  a01=(a01*a12);
+  a01=(a03?a01:0);
+  a01=(a02+a01);
+  a02=arg[32][0];
+  a02=(a01*a02);
+  a03=arg[1][0];
+  a03=(a08*a03);
+  a08=arg[21][0];
+  a12=arg[18][0];
+  a08=(a08/a12);
+  a16=arg[15][0];
+  a07=(a07-a16);
+  a16=arg[40][0];
+  a17=arg[20][0];
+  a18=(a17-a16);
+  a19=(a18<a07?a18:a07);
+  a19=(a07<a16?a16:a19);
+  a08=(a08+a19);
+  a20=(a03/a08);
+  a21=arg[32][1];
+  a21=(a20*a21);
+  a02=(a02+a21);
+  a21=arg[22][0];
+  a22=arg[19][0];
+  a21=(a21/a22);
+  a17=(a21+a17);
+  a17=(a17-a19);
+  a21=(a03/a17);
+  a23=arg[32][2];
+  a23=(a21*a23);
+  a02=(a02+a23);
+  a23=arg[24][0];
+  a24=arg[5][0];
+  a25=arg[8][0];
+  a26=(a24<a25);
+  a27=arg[7][0];
+  a28=(a27<a24);
+  a24=(a28?a27:a24);
+  a24=(a26?a25:a24);
+  a12=(a12*a24);
+  a29=arg[6][0];
+  a30=(a29<a25);
+  a31=(a27<a29);
+  a29=(a31?a27:a29);
+  a29=(a30?a25:a29);
+  a22=(a22*a29);
+  a12=(a12-a22);
+  a22=(a05-a12);
+  a23=(a23*a22);
+  a02=(a02+a23);
+  a23=arg[25][0];
+  a03=(a06-a03);
+  a23=(a23*a03);
+  a02=(a02+a23);
+  a23=arg[23][0];
+  a32=(a27-a24);
+  a33=arg[39][0];
+  a34=casadi_fmax(a32,a33);
+  a34=VDC_SQRT(a34);
+  a23=(a23*a34);
+  a23=(a23/a08);
+  a34=arg[23][3];
+  a35=(a29-a25);
+  a36=casadi_fmax(a35,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a34=(a34/a17);
+  a23=(a23+a34);
+  a23=(a02/a23);
+  a34=arg[23][1];
+  a24=(a24-a25);
+  a36=casadi_fmax(a24,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a08=(a34/a08);
+  a34=arg[23][2];
+  a29=(a27-a29);
+  a36=casadi_fmax(a29,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a17=(a34/a17);
+  a08=(a08+a17);
+  a08=(a02/a08);
+  a00=(a00<a02?a23:a08);
+  a02=-1.;
+  a08=(a04<a00?a04:a00);
+  a02=(a00<a02?a02:a08);
+  res[0][0]=a02;
+  res[1][0]=a05;
+  res[2][0]=a12;
+  res[3][0]=a19;
+  res[4][0]=a06;
+  a02=(a26||a28);
+  a06=(a30||a31);
+  a08=(a27<=a25);
+  a06=(a06||a08);
+  a02=(a02||a06);
+  res[5][0]=a02;
+  a02=(a07<=a16);
+  a06=(a18<=a07);
+  a02=(a02||a06);
+  res[5][1]=a02;
+  a02=(a32<a33);
+  a06=(a24<a33);
+  a02=(a02||a06);
+  a06=(a29<a33);
+  a07=(a35<a33);
+  a06=(a06||a07);
+  a02=(a02||a06);
+  a06=(a09<a10);
+  a02=(a02||a06);
+  res[5][2]=a02;
+  a00=casadi_fabs(a00);
+  a00=(a04<a00);
+  res[5][3]=a00;
+  res[6][0]=a05;
+  res[7][0]=a01;
+  a00=(a11*a03);
+  res[8][0]=a00;
+  a00=(a13*a03);
+  a00=(-a00);
+  res[8][1]=a00;
+  a00=(a14*a03);
+  res[8][2]=a00;
+  a00=(a15*a03);
+  res[8][3]=a00;
+  a00=(a01*a22);
+  res[9][0]=a00;
+  a00=(a20*a22);
+  res[9][1]=a00;
+  a00=(a21*a22);
+  res[9][2]=a00;
+  return 0;
+}
+
+int hiab033_motor_slew_tilt_cylinder_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f3(arg, res, iw, w, mem);
+}
+
+int hiab033_motor_slew_tilt_cylinder_control_shared_trig_alloc_mem(void) {
+  return 0;
+}
+
+int hiab033_motor_slew_tilt_cylinder_control_shared_trig_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void hiab033_motor_slew_tilt_cylinder_control_shared_trig_free_mem(int mem) {
+  (void)mem;
+}
+
+int hiab033_motor_slew_tilt_cylinder_control_shared_trig_checkout(void) {
+  return 0;
+}
+
+void hiab033_motor_slew_tilt_cylinder_control_shared_trig_release(int mem) {
+  (void)mem;
+}
+
+void hiab033_motor_slew_tilt_cylinder_control_shared_trig_incref(void) {
+}
+
+void hiab033_motor_slew_tilt_cylinder_control_shared_trig_decref(void) {
+}
+
+casadi_int hiab033_motor_slew_tilt_cylinder_control_shared_trig_n_in(void) { return 43;}
+
+casadi_int hiab033_motor_slew_tilt_cylinder_control_shared_trig_n_out(void) { return 10;}
+
+casadi_real hiab033_motor_slew_tilt_cylinder_control_shared_trig_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* hiab033_motor_slew_tilt_cylinder_control_shared_trig_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "dq_r";
+    case 3: return "ddq_r";
+    case 4: return "tau_r";
+    case 5: return "p_a";
+    case 6: return "p_b";
+    case 7: return "p_s";
+    case 8: return "p_t";
+    case 9: return "primed";
+    case 10: return "f_pr_previous";
+    case 11: return "df_pr_previous";
+    case 12: return "mount_a";
+    case 13: return "mount_b";
+    case 14: return "mount_phi0";
+    case 15: return "closed_length";
+    case 16: return "jacobian_sign";
+    case 17: return "jacobian_min";
+    case 18: return "area_a";
+    case 19: return "area_b";
+    case 20: return "stroke";
+    case 21: return "dead_volume_a";
+    case 22: return "dead_volume_b";
+    case 23: return "valve_coefficients";
+    case 24: return "force_gain";
+    case 25: return "velocity_gain";
+    case 26: return "friction_smoothing";
+    case 27: return "friction";
+    case 28: return "friction_adapt";
+    case 29: return "friction_rate_dt";
+    case 30: return "friction_lower";
+    case 31: return "friction_upper";
+    case 32: return "cylinder";
+    case 33: return "cylinder_adapt";
+    case 34: return "cylinder_rate_dt";
+    case 35: return "cylinder_lower";
+    case 36: return "cylinder_upper";
+    case 37: return "sample_time";
+    case 38: return "derivative_filter";
+    case 39: return "pressure_margin";
+    case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
+    default: return 0;
+  }
+}
+
+const char* hiab033_motor_slew_tilt_cylinder_control_shared_trig_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "u";
+    case 1: return "f_pr";
+    case 2: return "f_p";
+    case 3: return "x";
+    case 4: return "dx_r";
+    case 5: return "flags";
+    case 6: return "f_pr_next";
+    case 7: return "df_pr_next";
+    case 8: return "s_friction";
+    case 9: return "s_cylinder";
+    default: return 0;
+  }
+}
+
+const casadi_int* hiab033_motor_slew_tilt_cylinder_control_shared_trig_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    case 12: return casadi_s2;
+    case 13: return casadi_s2;
+    case 14: return casadi_s2;
+    case 15: return casadi_s2;
+    case 16: return casadi_s2;
+    case 17: return casadi_s2;
+    case 18: return casadi_s2;
+    case 19: return casadi_s2;
+    case 20: return casadi_s2;
+    case 21: return casadi_s2;
+    case 22: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s2;
+    case 26: return casadi_s2;
+    case 27: return casadi_s5;
+    case 28: return casadi_s2;
+    case 29: return casadi_s5;
+    case 30: return casadi_s5;
+    case 31: return casadi_s5;
+    case 32: return casadi_s1;
+    case 33: return casadi_s2;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s1;
+    case 37: return casadi_s2;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
+    default: return 0;
+  }
+}
+
+const casadi_int* hiab033_motor_slew_tilt_cylinder_control_shared_trig_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s5;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s5;
+    case 9: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int hiab033_motor_slew_tilt_cylinder_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43;
+  if (sz_res) *sz_res = 10;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int hiab033_motor_slew_tilt_cylinder_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 10*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* hiab033_motor_slew_column_forward_folded_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
+static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -828,7 +1668,7 @@ int hiab033_motor_slew_column_forward_folded_adapting(const casadi_real** arg, c
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f2(arg, res, iw, w, mem);
+  return casadi_f4(arg, res, iw, w, mem);
 }
 
 int hiab033_motor_slew_column_forward_folded_adapting_alloc_mem(void) {
@@ -966,7 +1806,7 @@ int hiab033_motor_slew_column_forward_folded_adapting_work_bytes(casadi_int *sz_
 }
 
 /* hiab033_motor_slew_lift_boom_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
-static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -1720,7 +2560,7 @@ int hiab033_motor_slew_lift_boom_forward_adapting(const casadi_real** arg, casad
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f3(arg, res, iw, w, mem);
+  return casadi_f5(arg, res, iw, w, mem);
 }
 
 int hiab033_motor_slew_lift_boom_forward_adapting_alloc_mem(void) {
@@ -1858,7 +2698,7 @@ int hiab033_motor_slew_lift_boom_forward_adapting_work_bytes(casadi_int *sz_arg,
 }
 
 /* hiab033_motor_slew_tilt_boom_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
-static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -2612,7 +3452,7 @@ int hiab033_motor_slew_tilt_boom_forward_adapting(const casadi_real** arg, casad
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f4(arg, res, iw, w, mem);
+  return casadi_f6(arg, res, iw, w, mem);
 }
 
 int hiab033_motor_slew_tilt_boom_forward_adapting_alloc_mem(void) {
@@ -2750,7 +3590,7 @@ int hiab033_motor_slew_tilt_boom_forward_adapting_work_bytes(casadi_int *sz_arg,
 }
 
 /* hiab033_motor_slew_slew_actuator_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,gear_ratio,leakage,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
-static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -2978,7 +3818,7 @@ int hiab033_motor_slew_slew_actuator_control_adapting(const casadi_real** arg, c
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f5(arg, res, iw, w, mem);
+  return casadi_f7(arg, res, iw, w, mem);
 }
 
 int hiab033_motor_slew_slew_actuator_control_adapting_alloc_mem(void) {
@@ -3167,8 +4007,8 @@ int hiab033_motor_slew_slew_actuator_control_adapting_work_bytes(casadi_int *sz_
   return 0;
 }
 
-/* hiab033_motor_slew_lift_cylinder_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
-static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+/* hiab033_motor_slew_lift_cylinder_control_shared_trig_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -3192,20 +4032,25 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a07=arg[12][0];
   a08=arg[13][0];
   a09=(a07*a08);
-  a10=arg[0][0];
-  a11=arg[14][0];
-  a10=(a10+a11);
-  a11=VDC_SIN(a10);
-  a09=(a09*a11);
-  a11=casadi_sq(a07);
-  a12=casadi_sq(a08);
-  a11=(a11+a12);
-  a12=2.;
-  a07=(a12*a07);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
   a07=(a07*a08);
-  a08=VDC_COS(a10);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
   a07=(a07*a08);
-  a07=(a11-a07);
+  a07=(a12-a07);
   a08=9.9999999999999998e-13;
   a07=casadi_fmax(a07,a08);
   a07=VDC_SQRT(a07);
@@ -3221,7 +4066,7 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a11=(a06/a11);
   a11=VDC_TANH(a11);
   a11=(a04+a11);
-  a11=(a11/a12);
+  a11=(a11/a15);
   a12=arg[27][0];
   a13=(a11*a12);
   a14=(a04-a11);
@@ -3408,54 +4253,54 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int hiab033_motor_slew_lift_cylinder_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int hiab033_motor_slew_lift_cylinder_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg;
   (void)res;
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f6(arg, res, iw, w, mem);
+  return casadi_f8(arg, res, iw, w, mem);
 }
 
-int hiab033_motor_slew_lift_cylinder_control_adapting_alloc_mem(void) {
+int hiab033_motor_slew_lift_cylinder_control_shared_trig_adapting_alloc_mem(void) {
   return 0;
 }
 
-int hiab033_motor_slew_lift_cylinder_control_adapting_init_mem(int mem) {
+int hiab033_motor_slew_lift_cylinder_control_shared_trig_adapting_init_mem(int mem) {
   (void)mem;
   return 0;
 }
 
-void hiab033_motor_slew_lift_cylinder_control_adapting_free_mem(int mem) {
+void hiab033_motor_slew_lift_cylinder_control_shared_trig_adapting_free_mem(int mem) {
   (void)mem;
 }
 
-int hiab033_motor_slew_lift_cylinder_control_adapting_checkout(void) {
+int hiab033_motor_slew_lift_cylinder_control_shared_trig_adapting_checkout(void) {
   return 0;
 }
 
-void hiab033_motor_slew_lift_cylinder_control_adapting_release(int mem) {
+void hiab033_motor_slew_lift_cylinder_control_shared_trig_adapting_release(int mem) {
   (void)mem;
 }
 
-void hiab033_motor_slew_lift_cylinder_control_adapting_incref(void) {
+void hiab033_motor_slew_lift_cylinder_control_shared_trig_adapting_incref(void) {
 }
 
-void hiab033_motor_slew_lift_cylinder_control_adapting_decref(void) {
+void hiab033_motor_slew_lift_cylinder_control_shared_trig_adapting_decref(void) {
 }
 
-casadi_int hiab033_motor_slew_lift_cylinder_control_adapting_n_in(void) { return 41;}
+casadi_int hiab033_motor_slew_lift_cylinder_control_shared_trig_adapting_n_in(void) { return 43;}
 
-casadi_int hiab033_motor_slew_lift_cylinder_control_adapting_n_out(void) { return 11;}
+casadi_int hiab033_motor_slew_lift_cylinder_control_shared_trig_adapting_n_out(void) { return 11;}
 
-casadi_real hiab033_motor_slew_lift_cylinder_control_adapting_default_in(casadi_int i) {
+casadi_real hiab033_motor_slew_lift_cylinder_control_shared_trig_adapting_default_in(casadi_int i) {
   (void)i;
   switch (i) {
     default: return 0;
   }
 }
 
-const char* hiab033_motor_slew_lift_cylinder_control_adapting_name_in(casadi_int i) {
+const char* hiab033_motor_slew_lift_cylinder_control_shared_trig_adapting_name_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "q";
@@ -3499,11 +4344,13 @@ const char* hiab033_motor_slew_lift_cylinder_control_adapting_name_in(casadi_int
     case 38: return "derivative_filter";
     case 39: return "pressure_margin";
     case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
     default: return 0;
   }
 }
 
-const char* hiab033_motor_slew_lift_cylinder_control_adapting_name_out(casadi_int i) {
+const char* hiab033_motor_slew_lift_cylinder_control_shared_trig_adapting_name_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "u";
@@ -3521,7 +4368,7 @@ const char* hiab033_motor_slew_lift_cylinder_control_adapting_name_out(casadi_in
   }
 }
 
-const casadi_int* hiab033_motor_slew_lift_cylinder_control_adapting_sparsity_in(casadi_int i) {
+const casadi_int* hiab033_motor_slew_lift_cylinder_control_shared_trig_adapting_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -3565,11 +4412,13 @@ const casadi_int* hiab033_motor_slew_lift_cylinder_control_adapting_sparsity_in(
     case 38: return casadi_s2;
     case 39: return casadi_s2;
     case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
     default: return 0;
   }
 }
 
-const casadi_int* hiab033_motor_slew_lift_cylinder_control_adapting_sparsity_out(casadi_int i) {
+const casadi_int* hiab033_motor_slew_lift_cylinder_control_shared_trig_adapting_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -3587,32 +4436,32 @@ const casadi_int* hiab033_motor_slew_lift_cylinder_control_adapting_sparsity_out
   }
 }
 
-int hiab033_motor_slew_lift_cylinder_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int hiab033_motor_slew_lift_cylinder_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41;
+  if (sz_arg) *sz_arg = 43;
   if (sz_res) *sz_res = 11;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-int hiab033_motor_slew_lift_cylinder_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int hiab033_motor_slew_lift_cylinder_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 11*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* hiab033_motor_slew_tilt_cylinder_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
-static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+/* hiab033_motor_slew_tilt_cylinder_control_shared_trig_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -3636,20 +4485,25 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a07=arg[12][0];
   a08=arg[13][0];
   a09=(a07*a08);
-  a10=arg[0][0];
-  a11=arg[14][0];
-  a10=(a10+a11);
-  a11=VDC_SIN(a10);
-  a09=(a09*a11);
-  a11=casadi_sq(a07);
-  a12=casadi_sq(a08);
-  a11=(a11+a12);
-  a12=2.;
-  a07=(a12*a07);
+  a10=arg[41][1];
+  a11=arg[42][2];
+  a12=(a10*a11);
+  a13=arg[41][0];
+  a14=arg[42][1];
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a09=(a09*a12);
+  a12=casadi_sq(a07);
+  a15=casadi_sq(a08);
+  a12=(a12+a15);
+  a15=2.;
+  a07=(a15*a07);
   a07=(a07*a08);
-  a08=VDC_COS(a10);
+  a08=(a13*a11);
+  a10=(a10*a14);
+  a08=(a08-a10);
   a07=(a07*a08);
-  a07=(a11-a07);
+  a07=(a12-a07);
   a08=9.9999999999999998e-13;
   a07=casadi_fmax(a07,a08);
   a07=VDC_SQRT(a07);
@@ -3665,7 +4519,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a11=(a06/a11);
   a11=VDC_TANH(a11);
   a11=(a04+a11);
-  a11=(a11/a12);
+  a11=(a11/a15);
   a12=arg[27][0];
   a13=(a11*a12);
   a14=(a04-a11);
@@ -3852,54 +4706,54 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int hiab033_motor_slew_tilt_cylinder_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int hiab033_motor_slew_tilt_cylinder_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg;
   (void)res;
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f7(arg, res, iw, w, mem);
+  return casadi_f9(arg, res, iw, w, mem);
 }
 
-int hiab033_motor_slew_tilt_cylinder_control_adapting_alloc_mem(void) {
+int hiab033_motor_slew_tilt_cylinder_control_shared_trig_adapting_alloc_mem(void) {
   return 0;
 }
 
-int hiab033_motor_slew_tilt_cylinder_control_adapting_init_mem(int mem) {
+int hiab033_motor_slew_tilt_cylinder_control_shared_trig_adapting_init_mem(int mem) {
   (void)mem;
   return 0;
 }
 
-void hiab033_motor_slew_tilt_cylinder_control_adapting_free_mem(int mem) {
+void hiab033_motor_slew_tilt_cylinder_control_shared_trig_adapting_free_mem(int mem) {
   (void)mem;
 }
 
-int hiab033_motor_slew_tilt_cylinder_control_adapting_checkout(void) {
+int hiab033_motor_slew_tilt_cylinder_control_shared_trig_adapting_checkout(void) {
   return 0;
 }
 
-void hiab033_motor_slew_tilt_cylinder_control_adapting_release(int mem) {
+void hiab033_motor_slew_tilt_cylinder_control_shared_trig_adapting_release(int mem) {
   (void)mem;
 }
 
-void hiab033_motor_slew_tilt_cylinder_control_adapting_incref(void) {
+void hiab033_motor_slew_tilt_cylinder_control_shared_trig_adapting_incref(void) {
 }
 
-void hiab033_motor_slew_tilt_cylinder_control_adapting_decref(void) {
+void hiab033_motor_slew_tilt_cylinder_control_shared_trig_adapting_decref(void) {
 }
 
-casadi_int hiab033_motor_slew_tilt_cylinder_control_adapting_n_in(void) { return 41;}
+casadi_int hiab033_motor_slew_tilt_cylinder_control_shared_trig_adapting_n_in(void) { return 43;}
 
-casadi_int hiab033_motor_slew_tilt_cylinder_control_adapting_n_out(void) { return 11;}
+casadi_int hiab033_motor_slew_tilt_cylinder_control_shared_trig_adapting_n_out(void) { return 11;}
 
-casadi_real hiab033_motor_slew_tilt_cylinder_control_adapting_default_in(casadi_int i) {
+casadi_real hiab033_motor_slew_tilt_cylinder_control_shared_trig_adapting_default_in(casadi_int i) {
   (void)i;
   switch (i) {
     default: return 0;
   }
 }
 
-const char* hiab033_motor_slew_tilt_cylinder_control_adapting_name_in(casadi_int i) {
+const char* hiab033_motor_slew_tilt_cylinder_control_shared_trig_adapting_name_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "q";
@@ -3943,11 +4797,13 @@ const char* hiab033_motor_slew_tilt_cylinder_control_adapting_name_in(casadi_int
     case 38: return "derivative_filter";
     case 39: return "pressure_margin";
     case 40: return "stroke_margin";
+    case 41: return "joint_trig";
+    case 42: return "mount_phi0_trig";
     default: return 0;
   }
 }
 
-const char* hiab033_motor_slew_tilt_cylinder_control_adapting_name_out(casadi_int i) {
+const char* hiab033_motor_slew_tilt_cylinder_control_shared_trig_adapting_name_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "u";
@@ -3965,7 +4821,7 @@ const char* hiab033_motor_slew_tilt_cylinder_control_adapting_name_out(casadi_in
   }
 }
 
-const casadi_int* hiab033_motor_slew_tilt_cylinder_control_adapting_sparsity_in(casadi_int i) {
+const casadi_int* hiab033_motor_slew_tilt_cylinder_control_shared_trig_adapting_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -4009,11 +4865,13 @@ const casadi_int* hiab033_motor_slew_tilt_cylinder_control_adapting_sparsity_in(
     case 38: return casadi_s2;
     case 39: return casadi_s2;
     case 40: return casadi_s2;
+    case 41: return casadi_s3;
+    case 42: return casadi_s1;
     default: return 0;
   }
 }
 
-const casadi_int* hiab033_motor_slew_tilt_cylinder_control_adapting_sparsity_out(casadi_int i) {
+const casadi_int* hiab033_motor_slew_tilt_cylinder_control_shared_trig_adapting_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s2;
@@ -4031,24 +4889,24 @@ const casadi_int* hiab033_motor_slew_tilt_cylinder_control_adapting_sparsity_out
   }
 }
 
-int hiab033_motor_slew_tilt_cylinder_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int hiab033_motor_slew_tilt_cylinder_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41;
+  if (sz_arg) *sz_arg = 43;
   if (sz_res) *sz_res = 11;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-int hiab033_motor_slew_tilt_cylinder_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int hiab033_motor_slew_tilt_cylinder_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 11*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);

@@ -698,6 +698,12 @@ static void reset_state(const hiab033_telescope_params_t *p, hiab033_telescope_s
   s->glue.adapting[9] = 0;
   s->glue.adapting[10] = 0;
   s->glue.adapting[11] = 0;
+  s->buffers.lift_cylinder.mount_phi0_trig[0] = p->lift_cylinder.mount_phi0;
+  s->buffers.lift_cylinder.mount_phi0_trig[1] = VDC_SIN(p->lift_cylinder.mount_phi0);
+  s->buffers.lift_cylinder.mount_phi0_trig[2] = VDC_COS(p->lift_cylinder.mount_phi0);
+  s->buffers.tilt_cylinder.mount_phi0_trig[0] = p->tilt_cylinder.mount_phi0;
+  s->buffers.tilt_cylinder.mount_phi0_trig[1] = VDC_SIN(p->tilt_cylinder.mount_phi0);
+  s->buffers.tilt_cylinder.mount_phi0_trig[2] = VDC_COS(p->tilt_cylinder.mount_phi0);
   (void)p;
   s->primed = 0;
 }
@@ -1038,7 +1044,7 @@ static void bind_tables(hiab033_telescope_state_t *s, const hiab033_telescope_pa
   s->res[90] = &s->buffers.slew_actuator.df_pr_next;
   s->res[91] = s->buffers.slew_actuator.s_friction;
   s->res[92] = s->buffers.slew_actuator.s_cylinder;
-  /* control+adapt_friction kernel of lift_cylinder_control_adapting */
+  /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
   s->arg[223] = &s->glue.sensors.q_lift;
   s->arg[224] = &s->glue.sensors.dq_lift;
   s->arg[225] = &s->buffers.references.dq_r_lift;
@@ -1079,6 +1085,8 @@ static void bind_tables(hiab033_telescope_state_t *s, const hiab033_telescope_pa
   s->arg[261] = &p->lift_cylinder.derivative_filter;
   s->arg[262] = &p->lift_cylinder.pressure_margin;
   s->arg[263] = &p->lift_cylinder.stroke_margin;
+  s->arg[264] = s->buffers.lift_boom.joint_rotation;
+  s->arg[265] = s->buffers.lift_cylinder.mount_phi0_trig;
   s->res[93] = &s->buffers.lift_cylinder.u;
   s->res[94] = &s->buffers.lift_cylinder.f_pr;
   s->res[95] = &s->buffers.lift_cylinder.f_p;
@@ -1090,47 +1098,49 @@ static void bind_tables(hiab033_telescope_state_t *s, const hiab033_telescope_pa
   s->res[101] = s->buffers.lift_cylinder.s_friction;
   s->res[102] = s->buffers.lift_cylinder.s_cylinder;
   s->res[103] = s->buffers.lift_cylinder.friction_next;
-  /* control kernel of lift_cylinder_control */
-  s->arg[264] = &s->glue.sensors.q_lift;
-  s->arg[265] = &s->glue.sensors.dq_lift;
-  s->arg[266] = &s->buffers.references.dq_r_lift;
-  s->arg[267] = &s->buffers.references.ddq_r_lift;
-  s->arg[268] = &s->buffers.lift_boom.tau_r;
-  s->arg[269] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[270] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[271] = &s->glue.sensors.p_s;
-  s->arg[272] = &s->glue.sensors.p_t;
-  s->arg[273] = &s->primed;
-  s->arg[274] = &s->lift_cylinder.f_pr_previous;
-  s->arg[275] = &s->lift_cylinder.df_pr_previous;
-  s->arg[276] = &p->lift_cylinder.mount_a;
-  s->arg[277] = &p->lift_cylinder.mount_b;
-  s->arg[278] = &p->lift_cylinder.mount_phi0;
-  s->arg[279] = &p->lift_cylinder.closed_length;
-  s->arg[280] = &p->lift_cylinder.jacobian_sign;
-  s->arg[281] = &p->lift_cylinder.jacobian_min;
-  s->arg[282] = &p->lift_cylinder.area_a;
-  s->arg[283] = &p->lift_cylinder.area_b;
-  s->arg[284] = &p->lift_cylinder.stroke;
-  s->arg[285] = &p->lift_cylinder.dead_volume_a;
-  s->arg[286] = &p->lift_cylinder.dead_volume_b;
-  s->arg[287] = p->lift_cylinder.valve_coefficients;
-  s->arg[288] = &p->lift_cylinder.force_gain;
-  s->arg[289] = &p->lift_cylinder.velocity_gain;
-  s->arg[290] = &p->lift_cylinder.friction_smoothing;
-  s->arg[291] = p->lift_cylinder.friction;
-  s->arg[292] = &p->lift_cylinder.friction_adapt;
-  s->arg[293] = p->lift_cylinder.friction_rate_dt;
-  s->arg[294] = p->lift_cylinder.friction_lower;
-  s->arg[295] = p->lift_cylinder.friction_upper;
-  s->arg[297] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[298] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[299] = p->lift_cylinder.cylinder_lower;
-  s->arg[300] = p->lift_cylinder.cylinder_upper;
-  s->arg[301] = &p->lift_cylinder.sample_time;
-  s->arg[302] = &p->lift_cylinder.derivative_filter;
-  s->arg[303] = &p->lift_cylinder.pressure_margin;
-  s->arg[304] = &p->lift_cylinder.stroke_margin;
+  /* control kernel of lift_cylinder_control_shared_trig */
+  s->arg[266] = &s->glue.sensors.q_lift;
+  s->arg[267] = &s->glue.sensors.dq_lift;
+  s->arg[268] = &s->buffers.references.dq_r_lift;
+  s->arg[269] = &s->buffers.references.ddq_r_lift;
+  s->arg[270] = &s->buffers.lift_boom.tau_r;
+  s->arg[271] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[272] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[273] = &s->glue.sensors.p_s;
+  s->arg[274] = &s->glue.sensors.p_t;
+  s->arg[275] = &s->primed;
+  s->arg[276] = &s->lift_cylinder.f_pr_previous;
+  s->arg[277] = &s->lift_cylinder.df_pr_previous;
+  s->arg[278] = &p->lift_cylinder.mount_a;
+  s->arg[279] = &p->lift_cylinder.mount_b;
+  s->arg[280] = &p->lift_cylinder.mount_phi0;
+  s->arg[281] = &p->lift_cylinder.closed_length;
+  s->arg[282] = &p->lift_cylinder.jacobian_sign;
+  s->arg[283] = &p->lift_cylinder.jacobian_min;
+  s->arg[284] = &p->lift_cylinder.area_a;
+  s->arg[285] = &p->lift_cylinder.area_b;
+  s->arg[286] = &p->lift_cylinder.stroke;
+  s->arg[287] = &p->lift_cylinder.dead_volume_a;
+  s->arg[288] = &p->lift_cylinder.dead_volume_b;
+  s->arg[289] = p->lift_cylinder.valve_coefficients;
+  s->arg[290] = &p->lift_cylinder.force_gain;
+  s->arg[291] = &p->lift_cylinder.velocity_gain;
+  s->arg[292] = &p->lift_cylinder.friction_smoothing;
+  s->arg[293] = p->lift_cylinder.friction;
+  s->arg[294] = &p->lift_cylinder.friction_adapt;
+  s->arg[295] = p->lift_cylinder.friction_rate_dt;
+  s->arg[296] = p->lift_cylinder.friction_lower;
+  s->arg[297] = p->lift_cylinder.friction_upper;
+  s->arg[299] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[300] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[301] = p->lift_cylinder.cylinder_lower;
+  s->arg[302] = p->lift_cylinder.cylinder_upper;
+  s->arg[303] = &p->lift_cylinder.sample_time;
+  s->arg[304] = &p->lift_cylinder.derivative_filter;
+  s->arg[305] = &p->lift_cylinder.pressure_margin;
+  s->arg[306] = &p->lift_cylinder.stroke_margin;
+  s->arg[307] = s->buffers.lift_boom.joint_rotation;
+  s->arg[308] = s->buffers.lift_cylinder.mount_phi0_trig;
   s->res[104] = &s->buffers.lift_cylinder.u;
   s->res[105] = &s->buffers.lift_cylinder.f_pr;
   s->res[106] = &s->buffers.lift_cylinder.f_p;
@@ -1141,47 +1151,49 @@ static void bind_tables(hiab033_telescope_state_t *s, const hiab033_telescope_pa
   s->res[111] = &s->buffers.lift_cylinder.df_pr_next;
   s->res[112] = s->buffers.lift_cylinder.s_friction;
   s->res[113] = s->buffers.lift_cylinder.s_cylinder;
-  /* control+adapt_friction kernel of tilt_cylinder_control_adapting, running lift_cylinder_control_adapting's code (identical C) */
-  s->arg[305] = &s->glue.sensors.q_tilt;
-  s->arg[306] = &s->glue.sensors.dq_tilt;
-  s->arg[307] = &s->buffers.references.dq_r_tilt;
-  s->arg[308] = &s->buffers.references.ddq_r_tilt;
-  s->arg[309] = &s->buffers.tilt_boom.tau_r;
-  s->arg[310] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[311] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[312] = &s->glue.sensors.p_s;
-  s->arg[313] = &s->glue.sensors.p_t;
-  s->arg[314] = &s->primed;
-  s->arg[315] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[316] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[317] = &p->tilt_cylinder.mount_a;
-  s->arg[318] = &p->tilt_cylinder.mount_b;
-  s->arg[319] = &p->tilt_cylinder.mount_phi0;
-  s->arg[320] = &p->tilt_cylinder.closed_length;
-  s->arg[321] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[322] = &p->tilt_cylinder.jacobian_min;
-  s->arg[323] = &p->tilt_cylinder.area_a;
-  s->arg[324] = &p->tilt_cylinder.area_b;
-  s->arg[325] = &p->tilt_cylinder.stroke;
-  s->arg[326] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[327] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[328] = p->tilt_cylinder.valve_coefficients;
-  s->arg[329] = &p->tilt_cylinder.force_gain;
-  s->arg[330] = &p->tilt_cylinder.velocity_gain;
-  s->arg[331] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[332] = s->tilt_cylinder.friction_hat;
-  s->arg[333] = &p->tilt_cylinder.friction_adapt;
-  s->arg[334] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[335] = p->tilt_cylinder.friction_lower;
-  s->arg[336] = p->tilt_cylinder.friction_upper;
-  s->arg[338] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[339] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[340] = p->tilt_cylinder.cylinder_lower;
-  s->arg[341] = p->tilt_cylinder.cylinder_upper;
-  s->arg[342] = &p->tilt_cylinder.sample_time;
-  s->arg[343] = &p->tilt_cylinder.derivative_filter;
-  s->arg[344] = &p->tilt_cylinder.pressure_margin;
-  s->arg[345] = &p->tilt_cylinder.stroke_margin;
+  /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
+  s->arg[309] = &s->glue.sensors.q_tilt;
+  s->arg[310] = &s->glue.sensors.dq_tilt;
+  s->arg[311] = &s->buffers.references.dq_r_tilt;
+  s->arg[312] = &s->buffers.references.ddq_r_tilt;
+  s->arg[313] = &s->buffers.tilt_boom.tau_r;
+  s->arg[314] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[315] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[316] = &s->glue.sensors.p_s;
+  s->arg[317] = &s->glue.sensors.p_t;
+  s->arg[318] = &s->primed;
+  s->arg[319] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[320] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[321] = &p->tilt_cylinder.mount_a;
+  s->arg[322] = &p->tilt_cylinder.mount_b;
+  s->arg[323] = &p->tilt_cylinder.mount_phi0;
+  s->arg[324] = &p->tilt_cylinder.closed_length;
+  s->arg[325] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[326] = &p->tilt_cylinder.jacobian_min;
+  s->arg[327] = &p->tilt_cylinder.area_a;
+  s->arg[328] = &p->tilt_cylinder.area_b;
+  s->arg[329] = &p->tilt_cylinder.stroke;
+  s->arg[330] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[331] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[332] = p->tilt_cylinder.valve_coefficients;
+  s->arg[333] = &p->tilt_cylinder.force_gain;
+  s->arg[334] = &p->tilt_cylinder.velocity_gain;
+  s->arg[335] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[336] = s->tilt_cylinder.friction_hat;
+  s->arg[337] = &p->tilt_cylinder.friction_adapt;
+  s->arg[338] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[339] = p->tilt_cylinder.friction_lower;
+  s->arg[340] = p->tilt_cylinder.friction_upper;
+  s->arg[342] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[343] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[344] = p->tilt_cylinder.cylinder_lower;
+  s->arg[345] = p->tilt_cylinder.cylinder_upper;
+  s->arg[346] = &p->tilt_cylinder.sample_time;
+  s->arg[347] = &p->tilt_cylinder.derivative_filter;
+  s->arg[348] = &p->tilt_cylinder.pressure_margin;
+  s->arg[349] = &p->tilt_cylinder.stroke_margin;
+  s->arg[350] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[351] = s->buffers.tilt_cylinder.mount_phi0_trig;
   s->res[114] = &s->buffers.tilt_cylinder.u;
   s->res[115] = &s->buffers.tilt_cylinder.f_pr;
   s->res[116] = &s->buffers.tilt_cylinder.f_p;
@@ -1193,47 +1205,49 @@ static void bind_tables(hiab033_telescope_state_t *s, const hiab033_telescope_pa
   s->res[122] = s->buffers.tilt_cylinder.s_friction;
   s->res[123] = s->buffers.tilt_cylinder.s_cylinder;
   s->res[124] = s->buffers.tilt_cylinder.friction_next;
-  /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[346] = &s->glue.sensors.q_tilt;
-  s->arg[347] = &s->glue.sensors.dq_tilt;
-  s->arg[348] = &s->buffers.references.dq_r_tilt;
-  s->arg[349] = &s->buffers.references.ddq_r_tilt;
-  s->arg[350] = &s->buffers.tilt_boom.tau_r;
-  s->arg[351] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[352] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[353] = &s->glue.sensors.p_s;
-  s->arg[354] = &s->glue.sensors.p_t;
-  s->arg[355] = &s->primed;
-  s->arg[356] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[357] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[358] = &p->tilt_cylinder.mount_a;
-  s->arg[359] = &p->tilt_cylinder.mount_b;
-  s->arg[360] = &p->tilt_cylinder.mount_phi0;
-  s->arg[361] = &p->tilt_cylinder.closed_length;
-  s->arg[362] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[363] = &p->tilt_cylinder.jacobian_min;
-  s->arg[364] = &p->tilt_cylinder.area_a;
-  s->arg[365] = &p->tilt_cylinder.area_b;
-  s->arg[366] = &p->tilt_cylinder.stroke;
-  s->arg[367] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[368] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[369] = p->tilt_cylinder.valve_coefficients;
-  s->arg[370] = &p->tilt_cylinder.force_gain;
-  s->arg[371] = &p->tilt_cylinder.velocity_gain;
-  s->arg[372] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[373] = p->tilt_cylinder.friction;
-  s->arg[374] = &p->tilt_cylinder.friction_adapt;
-  s->arg[375] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[376] = p->tilt_cylinder.friction_lower;
-  s->arg[377] = p->tilt_cylinder.friction_upper;
-  s->arg[379] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[380] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[381] = p->tilt_cylinder.cylinder_lower;
-  s->arg[382] = p->tilt_cylinder.cylinder_upper;
-  s->arg[383] = &p->tilt_cylinder.sample_time;
-  s->arg[384] = &p->tilt_cylinder.derivative_filter;
-  s->arg[385] = &p->tilt_cylinder.pressure_margin;
-  s->arg[386] = &p->tilt_cylinder.stroke_margin;
+  /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
+  s->arg[352] = &s->glue.sensors.q_tilt;
+  s->arg[353] = &s->glue.sensors.dq_tilt;
+  s->arg[354] = &s->buffers.references.dq_r_tilt;
+  s->arg[355] = &s->buffers.references.ddq_r_tilt;
+  s->arg[356] = &s->buffers.tilt_boom.tau_r;
+  s->arg[357] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[358] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[359] = &s->glue.sensors.p_s;
+  s->arg[360] = &s->glue.sensors.p_t;
+  s->arg[361] = &s->primed;
+  s->arg[362] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[363] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[364] = &p->tilt_cylinder.mount_a;
+  s->arg[365] = &p->tilt_cylinder.mount_b;
+  s->arg[366] = &p->tilt_cylinder.mount_phi0;
+  s->arg[367] = &p->tilt_cylinder.closed_length;
+  s->arg[368] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[369] = &p->tilt_cylinder.jacobian_min;
+  s->arg[370] = &p->tilt_cylinder.area_a;
+  s->arg[371] = &p->tilt_cylinder.area_b;
+  s->arg[372] = &p->tilt_cylinder.stroke;
+  s->arg[373] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[374] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[375] = p->tilt_cylinder.valve_coefficients;
+  s->arg[376] = &p->tilt_cylinder.force_gain;
+  s->arg[377] = &p->tilt_cylinder.velocity_gain;
+  s->arg[378] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[379] = p->tilt_cylinder.friction;
+  s->arg[380] = &p->tilt_cylinder.friction_adapt;
+  s->arg[381] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[382] = p->tilt_cylinder.friction_lower;
+  s->arg[383] = p->tilt_cylinder.friction_upper;
+  s->arg[385] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[386] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[387] = p->tilt_cylinder.cylinder_lower;
+  s->arg[388] = p->tilt_cylinder.cylinder_upper;
+  s->arg[389] = &p->tilt_cylinder.sample_time;
+  s->arg[390] = &p->tilt_cylinder.derivative_filter;
+  s->arg[391] = &p->tilt_cylinder.pressure_margin;
+  s->arg[392] = &p->tilt_cylinder.stroke_margin;
+  s->arg[393] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[394] = s->buffers.tilt_cylinder.mount_phi0_trig;
   s->res[125] = &s->buffers.tilt_cylinder.u;
   s->res[126] = &s->buffers.tilt_cylinder.f_pr;
   s->res[127] = &s->buffers.tilt_cylinder.f_p;
@@ -1245,41 +1259,41 @@ static void bind_tables(hiab033_telescope_state_t *s, const hiab033_telescope_pa
   s->res[133] = s->buffers.tilt_cylinder.s_friction;
   s->res[134] = s->buffers.tilt_cylinder.s_cylinder;
   /* control+adapt_friction kernel of extension_cylinder_control_adapting */
-  s->arg[387] = &s->glue.sensors.q_telescope;
-  s->arg[388] = &s->glue.sensors.dq_telescope;
-  s->arg[389] = &s->buffers.references.dq_r_telescope;
-  s->arg[390] = &s->buffers.references.ddq_r_telescope;
-  s->arg[391] = &s->buffers.extension.tau_r;
-  s->arg[392] = &s->glue.sensors.p_a_extension_cylinder;
-  s->arg[393] = &s->glue.sensors.p_b_extension_cylinder;
-  s->arg[394] = &s->glue.sensors.p_s;
-  s->arg[395] = &s->glue.sensors.p_t;
-  s->arg[396] = &s->primed;
-  s->arg[397] = &s->extension_cylinder.f_pr_previous;
-  s->arg[398] = &s->extension_cylinder.df_pr_previous;
-  s->arg[399] = &p->extension_cylinder.offset;
-  s->arg[400] = &p->extension_cylinder.area_a;
-  s->arg[401] = &p->extension_cylinder.area_b;
-  s->arg[402] = &p->extension_cylinder.stroke;
-  s->arg[403] = &p->extension_cylinder.dead_volume_a;
-  s->arg[404] = &p->extension_cylinder.dead_volume_b;
-  s->arg[405] = p->extension_cylinder.valve_coefficients;
-  s->arg[406] = &p->extension_cylinder.force_gain;
-  s->arg[407] = &p->extension_cylinder.velocity_gain;
-  s->arg[408] = &p->extension_cylinder.friction_smoothing;
-  s->arg[409] = s->extension_cylinder.friction_hat;
-  s->arg[410] = &p->extension_cylinder.friction_adapt;
-  s->arg[411] = p->extension_cylinder.friction_rate_dt;
-  s->arg[412] = p->extension_cylinder.friction_lower;
-  s->arg[413] = p->extension_cylinder.friction_upper;
-  s->arg[415] = &p->extension_cylinder.cylinder_adapt;
-  s->arg[416] = p->extension_cylinder.cylinder_rate_dt;
-  s->arg[417] = p->extension_cylinder.cylinder_lower;
-  s->arg[418] = p->extension_cylinder.cylinder_upper;
-  s->arg[419] = &p->extension_cylinder.sample_time;
-  s->arg[420] = &p->extension_cylinder.derivative_filter;
-  s->arg[421] = &p->extension_cylinder.pressure_margin;
-  s->arg[422] = &p->extension_cylinder.stroke_margin;
+  s->arg[395] = &s->glue.sensors.q_telescope;
+  s->arg[396] = &s->glue.sensors.dq_telescope;
+  s->arg[397] = &s->buffers.references.dq_r_telescope;
+  s->arg[398] = &s->buffers.references.ddq_r_telescope;
+  s->arg[399] = &s->buffers.extension.tau_r;
+  s->arg[400] = &s->glue.sensors.p_a_extension_cylinder;
+  s->arg[401] = &s->glue.sensors.p_b_extension_cylinder;
+  s->arg[402] = &s->glue.sensors.p_s;
+  s->arg[403] = &s->glue.sensors.p_t;
+  s->arg[404] = &s->primed;
+  s->arg[405] = &s->extension_cylinder.f_pr_previous;
+  s->arg[406] = &s->extension_cylinder.df_pr_previous;
+  s->arg[407] = &p->extension_cylinder.offset;
+  s->arg[408] = &p->extension_cylinder.area_a;
+  s->arg[409] = &p->extension_cylinder.area_b;
+  s->arg[410] = &p->extension_cylinder.stroke;
+  s->arg[411] = &p->extension_cylinder.dead_volume_a;
+  s->arg[412] = &p->extension_cylinder.dead_volume_b;
+  s->arg[413] = p->extension_cylinder.valve_coefficients;
+  s->arg[414] = &p->extension_cylinder.force_gain;
+  s->arg[415] = &p->extension_cylinder.velocity_gain;
+  s->arg[416] = &p->extension_cylinder.friction_smoothing;
+  s->arg[417] = s->extension_cylinder.friction_hat;
+  s->arg[418] = &p->extension_cylinder.friction_adapt;
+  s->arg[419] = p->extension_cylinder.friction_rate_dt;
+  s->arg[420] = p->extension_cylinder.friction_lower;
+  s->arg[421] = p->extension_cylinder.friction_upper;
+  s->arg[423] = &p->extension_cylinder.cylinder_adapt;
+  s->arg[424] = p->extension_cylinder.cylinder_rate_dt;
+  s->arg[425] = p->extension_cylinder.cylinder_lower;
+  s->arg[426] = p->extension_cylinder.cylinder_upper;
+  s->arg[427] = &p->extension_cylinder.sample_time;
+  s->arg[428] = &p->extension_cylinder.derivative_filter;
+  s->arg[429] = &p->extension_cylinder.pressure_margin;
+  s->arg[430] = &p->extension_cylinder.stroke_margin;
   s->res[135] = &s->buffers.extension_cylinder.u;
   s->res[136] = &s->buffers.extension_cylinder.f_pr;
   s->res[137] = &s->buffers.extension_cylinder.f_p;
@@ -1292,41 +1306,41 @@ static void bind_tables(hiab033_telescope_state_t *s, const hiab033_telescope_pa
   s->res[144] = s->buffers.extension_cylinder.s_cylinder;
   s->res[145] = s->buffers.extension_cylinder.friction_next;
   /* control kernel of extension_cylinder_control */
-  s->arg[423] = &s->glue.sensors.q_telescope;
-  s->arg[424] = &s->glue.sensors.dq_telescope;
-  s->arg[425] = &s->buffers.references.dq_r_telescope;
-  s->arg[426] = &s->buffers.references.ddq_r_telescope;
-  s->arg[427] = &s->buffers.extension.tau_r;
-  s->arg[428] = &s->glue.sensors.p_a_extension_cylinder;
-  s->arg[429] = &s->glue.sensors.p_b_extension_cylinder;
-  s->arg[430] = &s->glue.sensors.p_s;
-  s->arg[431] = &s->glue.sensors.p_t;
-  s->arg[432] = &s->primed;
-  s->arg[433] = &s->extension_cylinder.f_pr_previous;
-  s->arg[434] = &s->extension_cylinder.df_pr_previous;
-  s->arg[435] = &p->extension_cylinder.offset;
-  s->arg[436] = &p->extension_cylinder.area_a;
-  s->arg[437] = &p->extension_cylinder.area_b;
-  s->arg[438] = &p->extension_cylinder.stroke;
-  s->arg[439] = &p->extension_cylinder.dead_volume_a;
-  s->arg[440] = &p->extension_cylinder.dead_volume_b;
-  s->arg[441] = p->extension_cylinder.valve_coefficients;
-  s->arg[442] = &p->extension_cylinder.force_gain;
-  s->arg[443] = &p->extension_cylinder.velocity_gain;
-  s->arg[444] = &p->extension_cylinder.friction_smoothing;
-  s->arg[445] = p->extension_cylinder.friction;
-  s->arg[446] = &p->extension_cylinder.friction_adapt;
-  s->arg[447] = p->extension_cylinder.friction_rate_dt;
-  s->arg[448] = p->extension_cylinder.friction_lower;
-  s->arg[449] = p->extension_cylinder.friction_upper;
-  s->arg[451] = &p->extension_cylinder.cylinder_adapt;
-  s->arg[452] = p->extension_cylinder.cylinder_rate_dt;
-  s->arg[453] = p->extension_cylinder.cylinder_lower;
-  s->arg[454] = p->extension_cylinder.cylinder_upper;
-  s->arg[455] = &p->extension_cylinder.sample_time;
-  s->arg[456] = &p->extension_cylinder.derivative_filter;
-  s->arg[457] = &p->extension_cylinder.pressure_margin;
-  s->arg[458] = &p->extension_cylinder.stroke_margin;
+  s->arg[431] = &s->glue.sensors.q_telescope;
+  s->arg[432] = &s->glue.sensors.dq_telescope;
+  s->arg[433] = &s->buffers.references.dq_r_telescope;
+  s->arg[434] = &s->buffers.references.ddq_r_telescope;
+  s->arg[435] = &s->buffers.extension.tau_r;
+  s->arg[436] = &s->glue.sensors.p_a_extension_cylinder;
+  s->arg[437] = &s->glue.sensors.p_b_extension_cylinder;
+  s->arg[438] = &s->glue.sensors.p_s;
+  s->arg[439] = &s->glue.sensors.p_t;
+  s->arg[440] = &s->primed;
+  s->arg[441] = &s->extension_cylinder.f_pr_previous;
+  s->arg[442] = &s->extension_cylinder.df_pr_previous;
+  s->arg[443] = &p->extension_cylinder.offset;
+  s->arg[444] = &p->extension_cylinder.area_a;
+  s->arg[445] = &p->extension_cylinder.area_b;
+  s->arg[446] = &p->extension_cylinder.stroke;
+  s->arg[447] = &p->extension_cylinder.dead_volume_a;
+  s->arg[448] = &p->extension_cylinder.dead_volume_b;
+  s->arg[449] = p->extension_cylinder.valve_coefficients;
+  s->arg[450] = &p->extension_cylinder.force_gain;
+  s->arg[451] = &p->extension_cylinder.velocity_gain;
+  s->arg[452] = &p->extension_cylinder.friction_smoothing;
+  s->arg[453] = p->extension_cylinder.friction;
+  s->arg[454] = &p->extension_cylinder.friction_adapt;
+  s->arg[455] = p->extension_cylinder.friction_rate_dt;
+  s->arg[456] = p->extension_cylinder.friction_lower;
+  s->arg[457] = p->extension_cylinder.friction_upper;
+  s->arg[459] = &p->extension_cylinder.cylinder_adapt;
+  s->arg[460] = p->extension_cylinder.cylinder_rate_dt;
+  s->arg[461] = p->extension_cylinder.cylinder_lower;
+  s->arg[462] = p->extension_cylinder.cylinder_upper;
+  s->arg[463] = &p->extension_cylinder.sample_time;
+  s->arg[464] = &p->extension_cylinder.derivative_filter;
+  s->arg[465] = &p->extension_cylinder.pressure_margin;
+  s->arg[466] = &p->extension_cylinder.stroke_margin;
   s->res[146] = &s->buffers.extension_cylinder.u;
   s->res[147] = &s->buffers.extension_cylinder.f_pr;
   s->res[148] = &s->buffers.extension_cylinder.f_p;
@@ -1338,28 +1352,28 @@ static void bind_tables(hiab033_telescope_state_t *s, const hiab033_telescope_pa
   s->res[154] = s->buffers.extension_cylinder.s_friction;
   s->res[155] = s->buffers.extension_cylinder.s_cylinder;
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  s->arg[460] = s->buffers.slew_actuator.s_cylinder;
-  s->arg[461] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[462] = p->slew_actuator.cylinder_lower;
-  s->arg[463] = p->slew_actuator.cylinder_upper;
+  s->arg[468] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[469] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[470] = p->slew_actuator.cylinder_lower;
+  s->arg[471] = p->slew_actuator.cylinder_upper;
   s->res[156] = s->buffers.slew_actuator.cylinder_next;
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[465] = s->buffers.lift_cylinder.s_cylinder;
-  s->arg[466] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[467] = p->lift_cylinder.cylinder_lower;
-  s->arg[468] = p->lift_cylinder.cylinder_upper;
+  s->arg[473] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[474] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[475] = p->lift_cylinder.cylinder_lower;
+  s->arg[476] = p->lift_cylinder.cylinder_upper;
   s->res[157] = s->buffers.lift_cylinder.cylinder_next;
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[470] = s->buffers.tilt_cylinder.s_cylinder;
-  s->arg[471] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[472] = p->tilt_cylinder.cylinder_lower;
-  s->arg[473] = p->tilt_cylinder.cylinder_upper;
+  s->arg[478] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[479] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[480] = p->tilt_cylinder.cylinder_lower;
+  s->arg[481] = p->tilt_cylinder.cylinder_upper;
   s->res[158] = s->buffers.tilt_cylinder.cylinder_next;
   /* adapt_cylinder kernel of extension_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[475] = s->buffers.extension_cylinder.s_cylinder;
-  s->arg[476] = p->extension_cylinder.cylinder_rate_dt;
-  s->arg[477] = p->extension_cylinder.cylinder_lower;
-  s->arg[478] = p->extension_cylinder.cylinder_upper;
+  s->arg[483] = s->buffers.extension_cylinder.s_cylinder;
+  s->arg[484] = p->extension_cylinder.cylinder_rate_dt;
+  s->arg[485] = p->extension_cylinder.cylinder_lower;
+  s->arg[486] = p->extension_cylinder.cylinder_upper;
   s->res[159] = s->buffers.extension_cylinder.cylinder_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
@@ -1551,6 +1565,16 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   { int i; for (i = 0; i < 6; ++i) s->buffers.lift_boom.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.tilt_boom.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.extension.child_sum[i] = 0; }
+  if (!(s->buffers.lift_cylinder.mount_phi0_trig[0] == p->lift_cylinder.mount_phi0)) { /* sin and cos of a changed parameter (a NaN: every tick) */
+    s->buffers.lift_cylinder.mount_phi0_trig[0] = p->lift_cylinder.mount_phi0;
+    s->buffers.lift_cylinder.mount_phi0_trig[1] = VDC_SIN(p->lift_cylinder.mount_phi0);
+    s->buffers.lift_cylinder.mount_phi0_trig[2] = VDC_COS(p->lift_cylinder.mount_phi0);
+  }
+  if (!(s->buffers.tilt_cylinder.mount_phi0_trig[0] == p->tilt_cylinder.mount_phi0)) { /* sin and cos of a changed parameter (a NaN: every tick) */
+    s->buffers.tilt_cylinder.mount_phi0_trig[0] = p->tilt_cylinder.mount_phi0;
+    s->buffers.tilt_cylinder.mount_phi0_trig[1] = VDC_SIN(p->tilt_cylinder.mount_phi0);
+    s->buffers.tilt_cylinder.mount_phi0_trig[2] = VDC_COS(p->tilt_cylinder.mount_phi0);
+  }
 
   /* forward kernel of base_forward */
   hiab033_telescope_base_forward(s->arg + 0, s->res + 0, s->iw, s->w, 0);
@@ -1634,55 +1658,55 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   s->arg[214] = (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
   hiab033_telescope_slew_actuator_control(s->arg + 185, s->res + 83, s->iw, s->w, 0);
   }
-  /* control+adapt_friction kernel of lift_cylinder_control_adapting */
+  /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
   if (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
   s->arg[255] = (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_telescope_lift_cylinder_control_adapting(s->arg + 223, s->res + 93, s->iw, s->w, 0);
+  hiab033_telescope_lift_cylinder_control_shared_trig_adapting(s->arg + 223, s->res + 93, s->iw, s->w, 0);
   }
-  /* control kernel of lift_cylinder_control */
+  /* control kernel of lift_cylinder_control_shared_trig */
   if (!(p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF)) {
-  s->arg[296] = (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_telescope_lift_cylinder_control(s->arg + 264, s->res + 104, s->iw, s->w, 0);
+  s->arg[298] = (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_telescope_lift_cylinder_control_shared_trig(s->arg + 266, s->res + 104, s->iw, s->w, 0);
   }
-  /* control+adapt_friction kernel of tilt_cylinder_control_adapting, running lift_cylinder_control_adapting's code (identical C) */
+  /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
   if (p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[337] = (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_telescope_lift_cylinder_control_adapting(s->arg + 305, s->res + 114, s->iw, s->w, 0);
+  s->arg[341] = (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_telescope_lift_cylinder_control_shared_trig_adapting(s->arg + 309, s->res + 114, s->iw, s->w, 0);
   }
-  /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
+  /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
   if (!(p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF)) {
-  s->arg[378] = (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_telescope_lift_cylinder_control(s->arg + 346, s->res + 125, s->iw, s->w, 0);
+  s->arg[384] = (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_telescope_lift_cylinder_control_shared_trig(s->arg + 352, s->res + 125, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of extension_cylinder_control_adapting */
   if (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[414] = (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
-  hiab033_telescope_extension_cylinder_control_adapting(s->arg + 387, s->res + 135, s->iw, s->w, 0);
+  s->arg[422] = (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
+  hiab033_telescope_extension_cylinder_control_adapting(s->arg + 395, s->res + 135, s->iw, s->w, 0);
   }
   /* control kernel of extension_cylinder_control */
   if (!(p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF)) {
-  s->arg[450] = (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
-  hiab033_telescope_extension_cylinder_control(s->arg + 423, s->res + 146, s->iw, s->w, 0);
+  s->arg[458] = (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
+  hiab033_telescope_extension_cylinder_control(s->arg + 431, s->res + 146, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
   if (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[459] = (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_telescope_slew_actuator_adapt_cylinder(s->arg + 459, s->res + 156, s->iw, s->w, 0);
+  s->arg[467] = (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_telescope_slew_actuator_adapt_cylinder(s->arg + 467, s->res + 156, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[464] = (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_telescope_slew_actuator_adapt_cylinder(s->arg + 464, s->res + 157, s->iw, s->w, 0);
+  s->arg[472] = (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_telescope_slew_actuator_adapt_cylinder(s->arg + 472, s->res + 157, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[469] = (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_telescope_slew_actuator_adapt_cylinder(s->arg + 469, s->res + 158, s->iw, s->w, 0);
+  s->arg[477] = (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_telescope_slew_actuator_adapt_cylinder(s->arg + 477, s->res + 158, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of extension_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[474] = (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
-  hiab033_telescope_slew_actuator_adapt_cylinder(s->arg + 474, s->res + 159, s->iw, s->w, 0);
+  s->arg[482] = (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
+  hiab033_telescope_slew_actuator_adapt_cylinder(s->arg + 482, s->res + 159, s->iw, s->w, 0);
   }
 
   status |= s->buffers.references.tcp_singular > HIAB033_TELESCOPE_HALF ? HIAB033_TELESCOPE_STATUS_DENOMINATOR : 0u;

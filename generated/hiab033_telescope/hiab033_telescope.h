@@ -537,6 +537,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } hiab033_telescope_lift_cylinder_buffers_t;
 
 typedef struct {
@@ -552,6 +553,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } hiab033_telescope_tilt_cylinder_buffers_t;
 
 typedef struct {
@@ -606,7 +608,7 @@ typedef struct {
   hiab033_telescope_extension_cylinder_state_t extension_cylinder;
   hiab033_telescope_buffers_t buffers;
   hiab033_telescope_glue_t glue;
-  const VDC_REAL *arg[479]; /* every kernel call's argument pointers (bind_tables) */
+  const VDC_REAL *arg[487]; /* every kernel call's argument pointers (bind_tables) */
   VDC_REAL *res[160];
   int iw[1];
   VDC_REAL w[212];

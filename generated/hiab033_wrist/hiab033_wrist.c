@@ -1003,6 +1003,12 @@ static void reset_state(const hiab033_wrist_params_t *p, hiab033_wrist_state_t *
   s->glue.adapting[16] = 0;
   s->glue.adapting[17] = 0;
   s->glue.adapting[18] = 0;
+  s->buffers.lift_cylinder.mount_phi0_trig[0] = p->lift_cylinder.mount_phi0;
+  s->buffers.lift_cylinder.mount_phi0_trig[1] = VDC_SIN(p->lift_cylinder.mount_phi0);
+  s->buffers.lift_cylinder.mount_phi0_trig[2] = VDC_COS(p->lift_cylinder.mount_phi0);
+  s->buffers.tilt_cylinder.mount_phi0_trig[0] = p->tilt_cylinder.mount_phi0;
+  s->buffers.tilt_cylinder.mount_phi0_trig[1] = VDC_SIN(p->tilt_cylinder.mount_phi0);
+  s->buffers.tilt_cylinder.mount_phi0_trig[2] = VDC_COS(p->tilt_cylinder.mount_phi0);
   (void)p;
   s->primed = 0;
 }
@@ -1514,7 +1520,7 @@ static void bind_tables(hiab033_wrist_state_t *s, const hiab033_wrist_params_t *
   s->res[143] = &s->buffers.slew_actuator.df_pr_next;
   s->res[144] = s->buffers.slew_actuator.s_friction;
   s->res[145] = s->buffers.slew_actuator.s_cylinder;
-  /* control+adapt_friction kernel of lift_cylinder_control_adapting */
+  /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
   s->arg[327] = &s->glue.sensors.q_lift;
   s->arg[328] = &s->glue.sensors.dq_lift;
   s->arg[329] = &s->buffers.references.dq_r_lift;
@@ -1555,6 +1561,8 @@ static void bind_tables(hiab033_wrist_state_t *s, const hiab033_wrist_params_t *
   s->arg[365] = &p->lift_cylinder.derivative_filter;
   s->arg[366] = &p->lift_cylinder.pressure_margin;
   s->arg[367] = &p->lift_cylinder.stroke_margin;
+  s->arg[368] = s->buffers.lift_boom.joint_rotation;
+  s->arg[369] = s->buffers.lift_cylinder.mount_phi0_trig;
   s->res[146] = &s->buffers.lift_cylinder.u;
   s->res[147] = &s->buffers.lift_cylinder.f_pr;
   s->res[148] = &s->buffers.lift_cylinder.f_p;
@@ -1566,47 +1574,49 @@ static void bind_tables(hiab033_wrist_state_t *s, const hiab033_wrist_params_t *
   s->res[154] = s->buffers.lift_cylinder.s_friction;
   s->res[155] = s->buffers.lift_cylinder.s_cylinder;
   s->res[156] = s->buffers.lift_cylinder.friction_next;
-  /* control kernel of lift_cylinder_control */
-  s->arg[368] = &s->glue.sensors.q_lift;
-  s->arg[369] = &s->glue.sensors.dq_lift;
-  s->arg[370] = &s->buffers.references.dq_r_lift;
-  s->arg[371] = &s->buffers.references.ddq_r_lift;
-  s->arg[372] = &s->buffers.lift_boom.tau_r;
-  s->arg[373] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[374] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[375] = &s->glue.sensors.p_s;
-  s->arg[376] = &s->glue.sensors.p_t;
-  s->arg[377] = &s->primed;
-  s->arg[378] = &s->lift_cylinder.f_pr_previous;
-  s->arg[379] = &s->lift_cylinder.df_pr_previous;
-  s->arg[380] = &p->lift_cylinder.mount_a;
-  s->arg[381] = &p->lift_cylinder.mount_b;
-  s->arg[382] = &p->lift_cylinder.mount_phi0;
-  s->arg[383] = &p->lift_cylinder.closed_length;
-  s->arg[384] = &p->lift_cylinder.jacobian_sign;
-  s->arg[385] = &p->lift_cylinder.jacobian_min;
-  s->arg[386] = &p->lift_cylinder.area_a;
-  s->arg[387] = &p->lift_cylinder.area_b;
-  s->arg[388] = &p->lift_cylinder.stroke;
-  s->arg[389] = &p->lift_cylinder.dead_volume_a;
-  s->arg[390] = &p->lift_cylinder.dead_volume_b;
-  s->arg[391] = p->lift_cylinder.valve_coefficients;
-  s->arg[392] = &p->lift_cylinder.force_gain;
-  s->arg[393] = &p->lift_cylinder.velocity_gain;
-  s->arg[394] = &p->lift_cylinder.friction_smoothing;
-  s->arg[395] = p->lift_cylinder.friction;
-  s->arg[396] = &p->lift_cylinder.friction_adapt;
-  s->arg[397] = p->lift_cylinder.friction_rate_dt;
-  s->arg[398] = p->lift_cylinder.friction_lower;
-  s->arg[399] = p->lift_cylinder.friction_upper;
-  s->arg[401] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[402] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[403] = p->lift_cylinder.cylinder_lower;
-  s->arg[404] = p->lift_cylinder.cylinder_upper;
-  s->arg[405] = &p->lift_cylinder.sample_time;
-  s->arg[406] = &p->lift_cylinder.derivative_filter;
-  s->arg[407] = &p->lift_cylinder.pressure_margin;
-  s->arg[408] = &p->lift_cylinder.stroke_margin;
+  /* control kernel of lift_cylinder_control_shared_trig */
+  s->arg[370] = &s->glue.sensors.q_lift;
+  s->arg[371] = &s->glue.sensors.dq_lift;
+  s->arg[372] = &s->buffers.references.dq_r_lift;
+  s->arg[373] = &s->buffers.references.ddq_r_lift;
+  s->arg[374] = &s->buffers.lift_boom.tau_r;
+  s->arg[375] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[376] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[377] = &s->glue.sensors.p_s;
+  s->arg[378] = &s->glue.sensors.p_t;
+  s->arg[379] = &s->primed;
+  s->arg[380] = &s->lift_cylinder.f_pr_previous;
+  s->arg[381] = &s->lift_cylinder.df_pr_previous;
+  s->arg[382] = &p->lift_cylinder.mount_a;
+  s->arg[383] = &p->lift_cylinder.mount_b;
+  s->arg[384] = &p->lift_cylinder.mount_phi0;
+  s->arg[385] = &p->lift_cylinder.closed_length;
+  s->arg[386] = &p->lift_cylinder.jacobian_sign;
+  s->arg[387] = &p->lift_cylinder.jacobian_min;
+  s->arg[388] = &p->lift_cylinder.area_a;
+  s->arg[389] = &p->lift_cylinder.area_b;
+  s->arg[390] = &p->lift_cylinder.stroke;
+  s->arg[391] = &p->lift_cylinder.dead_volume_a;
+  s->arg[392] = &p->lift_cylinder.dead_volume_b;
+  s->arg[393] = p->lift_cylinder.valve_coefficients;
+  s->arg[394] = &p->lift_cylinder.force_gain;
+  s->arg[395] = &p->lift_cylinder.velocity_gain;
+  s->arg[396] = &p->lift_cylinder.friction_smoothing;
+  s->arg[397] = p->lift_cylinder.friction;
+  s->arg[398] = &p->lift_cylinder.friction_adapt;
+  s->arg[399] = p->lift_cylinder.friction_rate_dt;
+  s->arg[400] = p->lift_cylinder.friction_lower;
+  s->arg[401] = p->lift_cylinder.friction_upper;
+  s->arg[403] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[404] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[405] = p->lift_cylinder.cylinder_lower;
+  s->arg[406] = p->lift_cylinder.cylinder_upper;
+  s->arg[407] = &p->lift_cylinder.sample_time;
+  s->arg[408] = &p->lift_cylinder.derivative_filter;
+  s->arg[409] = &p->lift_cylinder.pressure_margin;
+  s->arg[410] = &p->lift_cylinder.stroke_margin;
+  s->arg[411] = s->buffers.lift_boom.joint_rotation;
+  s->arg[412] = s->buffers.lift_cylinder.mount_phi0_trig;
   s->res[157] = &s->buffers.lift_cylinder.u;
   s->res[158] = &s->buffers.lift_cylinder.f_pr;
   s->res[159] = &s->buffers.lift_cylinder.f_p;
@@ -1617,47 +1627,49 @@ static void bind_tables(hiab033_wrist_state_t *s, const hiab033_wrist_params_t *
   s->res[164] = &s->buffers.lift_cylinder.df_pr_next;
   s->res[165] = s->buffers.lift_cylinder.s_friction;
   s->res[166] = s->buffers.lift_cylinder.s_cylinder;
-  /* control+adapt_friction kernel of tilt_cylinder_control_adapting, running lift_cylinder_control_adapting's code (identical C) */
-  s->arg[409] = &s->glue.sensors.q_tilt;
-  s->arg[410] = &s->glue.sensors.dq_tilt;
-  s->arg[411] = &s->buffers.references.dq_r_tilt;
-  s->arg[412] = &s->buffers.references.ddq_r_tilt;
-  s->arg[413] = &s->buffers.tilt_boom.tau_r;
-  s->arg[414] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[415] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[416] = &s->glue.sensors.p_s;
-  s->arg[417] = &s->glue.sensors.p_t;
-  s->arg[418] = &s->primed;
-  s->arg[419] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[420] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[421] = &p->tilt_cylinder.mount_a;
-  s->arg[422] = &p->tilt_cylinder.mount_b;
-  s->arg[423] = &p->tilt_cylinder.mount_phi0;
-  s->arg[424] = &p->tilt_cylinder.closed_length;
-  s->arg[425] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[426] = &p->tilt_cylinder.jacobian_min;
-  s->arg[427] = &p->tilt_cylinder.area_a;
-  s->arg[428] = &p->tilt_cylinder.area_b;
-  s->arg[429] = &p->tilt_cylinder.stroke;
-  s->arg[430] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[431] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[432] = p->tilt_cylinder.valve_coefficients;
-  s->arg[433] = &p->tilt_cylinder.force_gain;
-  s->arg[434] = &p->tilt_cylinder.velocity_gain;
-  s->arg[435] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[436] = s->tilt_cylinder.friction_hat;
-  s->arg[437] = &p->tilt_cylinder.friction_adapt;
-  s->arg[438] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[439] = p->tilt_cylinder.friction_lower;
-  s->arg[440] = p->tilt_cylinder.friction_upper;
-  s->arg[442] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[443] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[444] = p->tilt_cylinder.cylinder_lower;
-  s->arg[445] = p->tilt_cylinder.cylinder_upper;
-  s->arg[446] = &p->tilt_cylinder.sample_time;
-  s->arg[447] = &p->tilt_cylinder.derivative_filter;
-  s->arg[448] = &p->tilt_cylinder.pressure_margin;
-  s->arg[449] = &p->tilt_cylinder.stroke_margin;
+  /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
+  s->arg[413] = &s->glue.sensors.q_tilt;
+  s->arg[414] = &s->glue.sensors.dq_tilt;
+  s->arg[415] = &s->buffers.references.dq_r_tilt;
+  s->arg[416] = &s->buffers.references.ddq_r_tilt;
+  s->arg[417] = &s->buffers.tilt_boom.tau_r;
+  s->arg[418] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[419] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[420] = &s->glue.sensors.p_s;
+  s->arg[421] = &s->glue.sensors.p_t;
+  s->arg[422] = &s->primed;
+  s->arg[423] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[424] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[425] = &p->tilt_cylinder.mount_a;
+  s->arg[426] = &p->tilt_cylinder.mount_b;
+  s->arg[427] = &p->tilt_cylinder.mount_phi0;
+  s->arg[428] = &p->tilt_cylinder.closed_length;
+  s->arg[429] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[430] = &p->tilt_cylinder.jacobian_min;
+  s->arg[431] = &p->tilt_cylinder.area_a;
+  s->arg[432] = &p->tilt_cylinder.area_b;
+  s->arg[433] = &p->tilt_cylinder.stroke;
+  s->arg[434] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[435] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[436] = p->tilt_cylinder.valve_coefficients;
+  s->arg[437] = &p->tilt_cylinder.force_gain;
+  s->arg[438] = &p->tilt_cylinder.velocity_gain;
+  s->arg[439] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[440] = s->tilt_cylinder.friction_hat;
+  s->arg[441] = &p->tilt_cylinder.friction_adapt;
+  s->arg[442] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[443] = p->tilt_cylinder.friction_lower;
+  s->arg[444] = p->tilt_cylinder.friction_upper;
+  s->arg[446] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[447] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[448] = p->tilt_cylinder.cylinder_lower;
+  s->arg[449] = p->tilt_cylinder.cylinder_upper;
+  s->arg[450] = &p->tilt_cylinder.sample_time;
+  s->arg[451] = &p->tilt_cylinder.derivative_filter;
+  s->arg[452] = &p->tilt_cylinder.pressure_margin;
+  s->arg[453] = &p->tilt_cylinder.stroke_margin;
+  s->arg[454] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[455] = s->buffers.tilt_cylinder.mount_phi0_trig;
   s->res[167] = &s->buffers.tilt_cylinder.u;
   s->res[168] = &s->buffers.tilt_cylinder.f_pr;
   s->res[169] = &s->buffers.tilt_cylinder.f_p;
@@ -1669,47 +1681,49 @@ static void bind_tables(hiab033_wrist_state_t *s, const hiab033_wrist_params_t *
   s->res[175] = s->buffers.tilt_cylinder.s_friction;
   s->res[176] = s->buffers.tilt_cylinder.s_cylinder;
   s->res[177] = s->buffers.tilt_cylinder.friction_next;
-  /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[450] = &s->glue.sensors.q_tilt;
-  s->arg[451] = &s->glue.sensors.dq_tilt;
-  s->arg[452] = &s->buffers.references.dq_r_tilt;
-  s->arg[453] = &s->buffers.references.ddq_r_tilt;
-  s->arg[454] = &s->buffers.tilt_boom.tau_r;
-  s->arg[455] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[456] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[457] = &s->glue.sensors.p_s;
-  s->arg[458] = &s->glue.sensors.p_t;
-  s->arg[459] = &s->primed;
-  s->arg[460] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[461] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[462] = &p->tilt_cylinder.mount_a;
-  s->arg[463] = &p->tilt_cylinder.mount_b;
-  s->arg[464] = &p->tilt_cylinder.mount_phi0;
-  s->arg[465] = &p->tilt_cylinder.closed_length;
-  s->arg[466] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[467] = &p->tilt_cylinder.jacobian_min;
-  s->arg[468] = &p->tilt_cylinder.area_a;
-  s->arg[469] = &p->tilt_cylinder.area_b;
-  s->arg[470] = &p->tilt_cylinder.stroke;
-  s->arg[471] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[472] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[473] = p->tilt_cylinder.valve_coefficients;
-  s->arg[474] = &p->tilt_cylinder.force_gain;
-  s->arg[475] = &p->tilt_cylinder.velocity_gain;
-  s->arg[476] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[477] = p->tilt_cylinder.friction;
-  s->arg[478] = &p->tilt_cylinder.friction_adapt;
-  s->arg[479] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[480] = p->tilt_cylinder.friction_lower;
-  s->arg[481] = p->tilt_cylinder.friction_upper;
-  s->arg[483] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[484] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[485] = p->tilt_cylinder.cylinder_lower;
-  s->arg[486] = p->tilt_cylinder.cylinder_upper;
-  s->arg[487] = &p->tilt_cylinder.sample_time;
-  s->arg[488] = &p->tilt_cylinder.derivative_filter;
-  s->arg[489] = &p->tilt_cylinder.pressure_margin;
-  s->arg[490] = &p->tilt_cylinder.stroke_margin;
+  /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
+  s->arg[456] = &s->glue.sensors.q_tilt;
+  s->arg[457] = &s->glue.sensors.dq_tilt;
+  s->arg[458] = &s->buffers.references.dq_r_tilt;
+  s->arg[459] = &s->buffers.references.ddq_r_tilt;
+  s->arg[460] = &s->buffers.tilt_boom.tau_r;
+  s->arg[461] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[462] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[463] = &s->glue.sensors.p_s;
+  s->arg[464] = &s->glue.sensors.p_t;
+  s->arg[465] = &s->primed;
+  s->arg[466] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[467] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[468] = &p->tilt_cylinder.mount_a;
+  s->arg[469] = &p->tilt_cylinder.mount_b;
+  s->arg[470] = &p->tilt_cylinder.mount_phi0;
+  s->arg[471] = &p->tilt_cylinder.closed_length;
+  s->arg[472] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[473] = &p->tilt_cylinder.jacobian_min;
+  s->arg[474] = &p->tilt_cylinder.area_a;
+  s->arg[475] = &p->tilt_cylinder.area_b;
+  s->arg[476] = &p->tilt_cylinder.stroke;
+  s->arg[477] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[478] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[479] = p->tilt_cylinder.valve_coefficients;
+  s->arg[480] = &p->tilt_cylinder.force_gain;
+  s->arg[481] = &p->tilt_cylinder.velocity_gain;
+  s->arg[482] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[483] = p->tilt_cylinder.friction;
+  s->arg[484] = &p->tilt_cylinder.friction_adapt;
+  s->arg[485] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[486] = p->tilt_cylinder.friction_lower;
+  s->arg[487] = p->tilt_cylinder.friction_upper;
+  s->arg[489] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[490] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[491] = p->tilt_cylinder.cylinder_lower;
+  s->arg[492] = p->tilt_cylinder.cylinder_upper;
+  s->arg[493] = &p->tilt_cylinder.sample_time;
+  s->arg[494] = &p->tilt_cylinder.derivative_filter;
+  s->arg[495] = &p->tilt_cylinder.pressure_margin;
+  s->arg[496] = &p->tilt_cylinder.stroke_margin;
+  s->arg[497] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[498] = s->buffers.tilt_cylinder.mount_phi0_trig;
   s->res[178] = &s->buffers.tilt_cylinder.u;
   s->res[179] = &s->buffers.tilt_cylinder.f_pr;
   s->res[180] = &s->buffers.tilt_cylinder.f_p;
@@ -1721,41 +1735,41 @@ static void bind_tables(hiab033_wrist_state_t *s, const hiab033_wrist_params_t *
   s->res[186] = s->buffers.tilt_cylinder.s_friction;
   s->res[187] = s->buffers.tilt_cylinder.s_cylinder;
   /* control+adapt_friction kernel of wrist_roll_actuator_control_adapting */
-  s->arg[491] = &s->glue.sensors.q_wrist_roll;
-  s->arg[492] = &s->glue.sensors.dq_wrist_roll;
-  s->arg[493] = &s->buffers.references.dq_r_wrist_roll;
-  s->arg[494] = &s->buffers.references.ddq_r_wrist_roll;
-  s->arg[495] = &s->buffers.wrist_link1.tau_r;
-  s->arg[496] = &s->glue.sensors.p_a_wrist_roll_actuator;
-  s->arg[497] = &s->glue.sensors.p_b_wrist_roll_actuator;
-  s->arg[498] = &s->glue.sensors.p_s;
-  s->arg[499] = &s->glue.sensors.p_t;
-  s->arg[500] = &s->primed;
-  s->arg[501] = &s->wrist_roll_actuator.f_pr_previous;
-  s->arg[502] = &s->wrist_roll_actuator.df_pr_previous;
-  s->arg[503] = &p->wrist_roll_actuator.gear_ratio;
-  s->arg[504] = &p->wrist_roll_actuator.area_a;
-  s->arg[505] = &p->wrist_roll_actuator.area_b;
-  s->arg[506] = &p->wrist_roll_actuator.stroke;
-  s->arg[507] = &p->wrist_roll_actuator.dead_volume_a;
-  s->arg[508] = &p->wrist_roll_actuator.dead_volume_b;
-  s->arg[509] = p->wrist_roll_actuator.valve_coefficients;
-  s->arg[510] = &p->wrist_roll_actuator.force_gain;
-  s->arg[511] = &p->wrist_roll_actuator.velocity_gain;
-  s->arg[512] = &p->wrist_roll_actuator.friction_smoothing;
-  s->arg[513] = s->wrist_roll_actuator.friction_hat;
-  s->arg[514] = &p->wrist_roll_actuator.friction_adapt;
-  s->arg[515] = p->wrist_roll_actuator.friction_rate_dt;
-  s->arg[516] = p->wrist_roll_actuator.friction_lower;
-  s->arg[517] = p->wrist_roll_actuator.friction_upper;
-  s->arg[519] = &p->wrist_roll_actuator.cylinder_adapt;
-  s->arg[520] = p->wrist_roll_actuator.cylinder_rate_dt;
-  s->arg[521] = p->wrist_roll_actuator.cylinder_lower;
-  s->arg[522] = p->wrist_roll_actuator.cylinder_upper;
-  s->arg[523] = &p->wrist_roll_actuator.sample_time;
-  s->arg[524] = &p->wrist_roll_actuator.derivative_filter;
-  s->arg[525] = &p->wrist_roll_actuator.pressure_margin;
-  s->arg[526] = &p->wrist_roll_actuator.stroke_margin;
+  s->arg[499] = &s->glue.sensors.q_wrist_roll;
+  s->arg[500] = &s->glue.sensors.dq_wrist_roll;
+  s->arg[501] = &s->buffers.references.dq_r_wrist_roll;
+  s->arg[502] = &s->buffers.references.ddq_r_wrist_roll;
+  s->arg[503] = &s->buffers.wrist_link1.tau_r;
+  s->arg[504] = &s->glue.sensors.p_a_wrist_roll_actuator;
+  s->arg[505] = &s->glue.sensors.p_b_wrist_roll_actuator;
+  s->arg[506] = &s->glue.sensors.p_s;
+  s->arg[507] = &s->glue.sensors.p_t;
+  s->arg[508] = &s->primed;
+  s->arg[509] = &s->wrist_roll_actuator.f_pr_previous;
+  s->arg[510] = &s->wrist_roll_actuator.df_pr_previous;
+  s->arg[511] = &p->wrist_roll_actuator.gear_ratio;
+  s->arg[512] = &p->wrist_roll_actuator.area_a;
+  s->arg[513] = &p->wrist_roll_actuator.area_b;
+  s->arg[514] = &p->wrist_roll_actuator.stroke;
+  s->arg[515] = &p->wrist_roll_actuator.dead_volume_a;
+  s->arg[516] = &p->wrist_roll_actuator.dead_volume_b;
+  s->arg[517] = p->wrist_roll_actuator.valve_coefficients;
+  s->arg[518] = &p->wrist_roll_actuator.force_gain;
+  s->arg[519] = &p->wrist_roll_actuator.velocity_gain;
+  s->arg[520] = &p->wrist_roll_actuator.friction_smoothing;
+  s->arg[521] = s->wrist_roll_actuator.friction_hat;
+  s->arg[522] = &p->wrist_roll_actuator.friction_adapt;
+  s->arg[523] = p->wrist_roll_actuator.friction_rate_dt;
+  s->arg[524] = p->wrist_roll_actuator.friction_lower;
+  s->arg[525] = p->wrist_roll_actuator.friction_upper;
+  s->arg[527] = &p->wrist_roll_actuator.cylinder_adapt;
+  s->arg[528] = p->wrist_roll_actuator.cylinder_rate_dt;
+  s->arg[529] = p->wrist_roll_actuator.cylinder_lower;
+  s->arg[530] = p->wrist_roll_actuator.cylinder_upper;
+  s->arg[531] = &p->wrist_roll_actuator.sample_time;
+  s->arg[532] = &p->wrist_roll_actuator.derivative_filter;
+  s->arg[533] = &p->wrist_roll_actuator.pressure_margin;
+  s->arg[534] = &p->wrist_roll_actuator.stroke_margin;
   s->res[188] = &s->buffers.wrist_roll_actuator.u;
   s->res[189] = &s->buffers.wrist_roll_actuator.f_pr;
   s->res[190] = &s->buffers.wrist_roll_actuator.f_p;
@@ -1768,41 +1782,41 @@ static void bind_tables(hiab033_wrist_state_t *s, const hiab033_wrist_params_t *
   s->res[197] = s->buffers.wrist_roll_actuator.s_cylinder;
   s->res[198] = s->buffers.wrist_roll_actuator.friction_next;
   /* control kernel of wrist_roll_actuator_control */
-  s->arg[527] = &s->glue.sensors.q_wrist_roll;
-  s->arg[528] = &s->glue.sensors.dq_wrist_roll;
-  s->arg[529] = &s->buffers.references.dq_r_wrist_roll;
-  s->arg[530] = &s->buffers.references.ddq_r_wrist_roll;
-  s->arg[531] = &s->buffers.wrist_link1.tau_r;
-  s->arg[532] = &s->glue.sensors.p_a_wrist_roll_actuator;
-  s->arg[533] = &s->glue.sensors.p_b_wrist_roll_actuator;
-  s->arg[534] = &s->glue.sensors.p_s;
-  s->arg[535] = &s->glue.sensors.p_t;
-  s->arg[536] = &s->primed;
-  s->arg[537] = &s->wrist_roll_actuator.f_pr_previous;
-  s->arg[538] = &s->wrist_roll_actuator.df_pr_previous;
-  s->arg[539] = &p->wrist_roll_actuator.gear_ratio;
-  s->arg[540] = &p->wrist_roll_actuator.area_a;
-  s->arg[541] = &p->wrist_roll_actuator.area_b;
-  s->arg[542] = &p->wrist_roll_actuator.stroke;
-  s->arg[543] = &p->wrist_roll_actuator.dead_volume_a;
-  s->arg[544] = &p->wrist_roll_actuator.dead_volume_b;
-  s->arg[545] = p->wrist_roll_actuator.valve_coefficients;
-  s->arg[546] = &p->wrist_roll_actuator.force_gain;
-  s->arg[547] = &p->wrist_roll_actuator.velocity_gain;
-  s->arg[548] = &p->wrist_roll_actuator.friction_smoothing;
-  s->arg[549] = p->wrist_roll_actuator.friction;
-  s->arg[550] = &p->wrist_roll_actuator.friction_adapt;
-  s->arg[551] = p->wrist_roll_actuator.friction_rate_dt;
-  s->arg[552] = p->wrist_roll_actuator.friction_lower;
-  s->arg[553] = p->wrist_roll_actuator.friction_upper;
-  s->arg[555] = &p->wrist_roll_actuator.cylinder_adapt;
-  s->arg[556] = p->wrist_roll_actuator.cylinder_rate_dt;
-  s->arg[557] = p->wrist_roll_actuator.cylinder_lower;
-  s->arg[558] = p->wrist_roll_actuator.cylinder_upper;
-  s->arg[559] = &p->wrist_roll_actuator.sample_time;
-  s->arg[560] = &p->wrist_roll_actuator.derivative_filter;
-  s->arg[561] = &p->wrist_roll_actuator.pressure_margin;
-  s->arg[562] = &p->wrist_roll_actuator.stroke_margin;
+  s->arg[535] = &s->glue.sensors.q_wrist_roll;
+  s->arg[536] = &s->glue.sensors.dq_wrist_roll;
+  s->arg[537] = &s->buffers.references.dq_r_wrist_roll;
+  s->arg[538] = &s->buffers.references.ddq_r_wrist_roll;
+  s->arg[539] = &s->buffers.wrist_link1.tau_r;
+  s->arg[540] = &s->glue.sensors.p_a_wrist_roll_actuator;
+  s->arg[541] = &s->glue.sensors.p_b_wrist_roll_actuator;
+  s->arg[542] = &s->glue.sensors.p_s;
+  s->arg[543] = &s->glue.sensors.p_t;
+  s->arg[544] = &s->primed;
+  s->arg[545] = &s->wrist_roll_actuator.f_pr_previous;
+  s->arg[546] = &s->wrist_roll_actuator.df_pr_previous;
+  s->arg[547] = &p->wrist_roll_actuator.gear_ratio;
+  s->arg[548] = &p->wrist_roll_actuator.area_a;
+  s->arg[549] = &p->wrist_roll_actuator.area_b;
+  s->arg[550] = &p->wrist_roll_actuator.stroke;
+  s->arg[551] = &p->wrist_roll_actuator.dead_volume_a;
+  s->arg[552] = &p->wrist_roll_actuator.dead_volume_b;
+  s->arg[553] = p->wrist_roll_actuator.valve_coefficients;
+  s->arg[554] = &p->wrist_roll_actuator.force_gain;
+  s->arg[555] = &p->wrist_roll_actuator.velocity_gain;
+  s->arg[556] = &p->wrist_roll_actuator.friction_smoothing;
+  s->arg[557] = p->wrist_roll_actuator.friction;
+  s->arg[558] = &p->wrist_roll_actuator.friction_adapt;
+  s->arg[559] = p->wrist_roll_actuator.friction_rate_dt;
+  s->arg[560] = p->wrist_roll_actuator.friction_lower;
+  s->arg[561] = p->wrist_roll_actuator.friction_upper;
+  s->arg[563] = &p->wrist_roll_actuator.cylinder_adapt;
+  s->arg[564] = p->wrist_roll_actuator.cylinder_rate_dt;
+  s->arg[565] = p->wrist_roll_actuator.cylinder_lower;
+  s->arg[566] = p->wrist_roll_actuator.cylinder_upper;
+  s->arg[567] = &p->wrist_roll_actuator.sample_time;
+  s->arg[568] = &p->wrist_roll_actuator.derivative_filter;
+  s->arg[569] = &p->wrist_roll_actuator.pressure_margin;
+  s->arg[570] = &p->wrist_roll_actuator.stroke_margin;
   s->res[199] = &s->buffers.wrist_roll_actuator.u;
   s->res[200] = &s->buffers.wrist_roll_actuator.f_pr;
   s->res[201] = &s->buffers.wrist_roll_actuator.f_p;
@@ -1814,41 +1828,41 @@ static void bind_tables(hiab033_wrist_state_t *s, const hiab033_wrist_params_t *
   s->res[207] = s->buffers.wrist_roll_actuator.s_friction;
   s->res[208] = s->buffers.wrist_roll_actuator.s_cylinder;
   /* control+adapt_friction kernel of wrist_pitch_actuator_control_adapting, running wrist_roll_actuator_control_adapting's code (identical C) */
-  s->arg[563] = &s->glue.sensors.q_wrist_pitch;
-  s->arg[564] = &s->glue.sensors.dq_wrist_pitch;
-  s->arg[565] = &s->buffers.references.dq_r_wrist_pitch;
-  s->arg[566] = &s->buffers.references.ddq_r_wrist_pitch;
-  s->arg[567] = &s->buffers.wrist_link2.tau_r;
-  s->arg[568] = &s->glue.sensors.p_a_wrist_pitch_actuator;
-  s->arg[569] = &s->glue.sensors.p_b_wrist_pitch_actuator;
-  s->arg[570] = &s->glue.sensors.p_s;
-  s->arg[571] = &s->glue.sensors.p_t;
-  s->arg[572] = &s->primed;
-  s->arg[573] = &s->wrist_pitch_actuator.f_pr_previous;
-  s->arg[574] = &s->wrist_pitch_actuator.df_pr_previous;
-  s->arg[575] = &p->wrist_pitch_actuator.gear_ratio;
-  s->arg[576] = &p->wrist_pitch_actuator.area_a;
-  s->arg[577] = &p->wrist_pitch_actuator.area_b;
-  s->arg[578] = &p->wrist_pitch_actuator.stroke;
-  s->arg[579] = &p->wrist_pitch_actuator.dead_volume_a;
-  s->arg[580] = &p->wrist_pitch_actuator.dead_volume_b;
-  s->arg[581] = p->wrist_pitch_actuator.valve_coefficients;
-  s->arg[582] = &p->wrist_pitch_actuator.force_gain;
-  s->arg[583] = &p->wrist_pitch_actuator.velocity_gain;
-  s->arg[584] = &p->wrist_pitch_actuator.friction_smoothing;
-  s->arg[585] = s->wrist_pitch_actuator.friction_hat;
-  s->arg[586] = &p->wrist_pitch_actuator.friction_adapt;
-  s->arg[587] = p->wrist_pitch_actuator.friction_rate_dt;
-  s->arg[588] = p->wrist_pitch_actuator.friction_lower;
-  s->arg[589] = p->wrist_pitch_actuator.friction_upper;
-  s->arg[591] = &p->wrist_pitch_actuator.cylinder_adapt;
-  s->arg[592] = p->wrist_pitch_actuator.cylinder_rate_dt;
-  s->arg[593] = p->wrist_pitch_actuator.cylinder_lower;
-  s->arg[594] = p->wrist_pitch_actuator.cylinder_upper;
-  s->arg[595] = &p->wrist_pitch_actuator.sample_time;
-  s->arg[596] = &p->wrist_pitch_actuator.derivative_filter;
-  s->arg[597] = &p->wrist_pitch_actuator.pressure_margin;
-  s->arg[598] = &p->wrist_pitch_actuator.stroke_margin;
+  s->arg[571] = &s->glue.sensors.q_wrist_pitch;
+  s->arg[572] = &s->glue.sensors.dq_wrist_pitch;
+  s->arg[573] = &s->buffers.references.dq_r_wrist_pitch;
+  s->arg[574] = &s->buffers.references.ddq_r_wrist_pitch;
+  s->arg[575] = &s->buffers.wrist_link2.tau_r;
+  s->arg[576] = &s->glue.sensors.p_a_wrist_pitch_actuator;
+  s->arg[577] = &s->glue.sensors.p_b_wrist_pitch_actuator;
+  s->arg[578] = &s->glue.sensors.p_s;
+  s->arg[579] = &s->glue.sensors.p_t;
+  s->arg[580] = &s->primed;
+  s->arg[581] = &s->wrist_pitch_actuator.f_pr_previous;
+  s->arg[582] = &s->wrist_pitch_actuator.df_pr_previous;
+  s->arg[583] = &p->wrist_pitch_actuator.gear_ratio;
+  s->arg[584] = &p->wrist_pitch_actuator.area_a;
+  s->arg[585] = &p->wrist_pitch_actuator.area_b;
+  s->arg[586] = &p->wrist_pitch_actuator.stroke;
+  s->arg[587] = &p->wrist_pitch_actuator.dead_volume_a;
+  s->arg[588] = &p->wrist_pitch_actuator.dead_volume_b;
+  s->arg[589] = p->wrist_pitch_actuator.valve_coefficients;
+  s->arg[590] = &p->wrist_pitch_actuator.force_gain;
+  s->arg[591] = &p->wrist_pitch_actuator.velocity_gain;
+  s->arg[592] = &p->wrist_pitch_actuator.friction_smoothing;
+  s->arg[593] = s->wrist_pitch_actuator.friction_hat;
+  s->arg[594] = &p->wrist_pitch_actuator.friction_adapt;
+  s->arg[595] = p->wrist_pitch_actuator.friction_rate_dt;
+  s->arg[596] = p->wrist_pitch_actuator.friction_lower;
+  s->arg[597] = p->wrist_pitch_actuator.friction_upper;
+  s->arg[599] = &p->wrist_pitch_actuator.cylinder_adapt;
+  s->arg[600] = p->wrist_pitch_actuator.cylinder_rate_dt;
+  s->arg[601] = p->wrist_pitch_actuator.cylinder_lower;
+  s->arg[602] = p->wrist_pitch_actuator.cylinder_upper;
+  s->arg[603] = &p->wrist_pitch_actuator.sample_time;
+  s->arg[604] = &p->wrist_pitch_actuator.derivative_filter;
+  s->arg[605] = &p->wrist_pitch_actuator.pressure_margin;
+  s->arg[606] = &p->wrist_pitch_actuator.stroke_margin;
   s->res[209] = &s->buffers.wrist_pitch_actuator.u;
   s->res[210] = &s->buffers.wrist_pitch_actuator.f_pr;
   s->res[211] = &s->buffers.wrist_pitch_actuator.f_p;
@@ -1861,41 +1875,41 @@ static void bind_tables(hiab033_wrist_state_t *s, const hiab033_wrist_params_t *
   s->res[218] = s->buffers.wrist_pitch_actuator.s_cylinder;
   s->res[219] = s->buffers.wrist_pitch_actuator.friction_next;
   /* control kernel of wrist_pitch_actuator_control, running wrist_roll_actuator_control's code (identical C) */
-  s->arg[599] = &s->glue.sensors.q_wrist_pitch;
-  s->arg[600] = &s->glue.sensors.dq_wrist_pitch;
-  s->arg[601] = &s->buffers.references.dq_r_wrist_pitch;
-  s->arg[602] = &s->buffers.references.ddq_r_wrist_pitch;
-  s->arg[603] = &s->buffers.wrist_link2.tau_r;
-  s->arg[604] = &s->glue.sensors.p_a_wrist_pitch_actuator;
-  s->arg[605] = &s->glue.sensors.p_b_wrist_pitch_actuator;
-  s->arg[606] = &s->glue.sensors.p_s;
-  s->arg[607] = &s->glue.sensors.p_t;
-  s->arg[608] = &s->primed;
-  s->arg[609] = &s->wrist_pitch_actuator.f_pr_previous;
-  s->arg[610] = &s->wrist_pitch_actuator.df_pr_previous;
-  s->arg[611] = &p->wrist_pitch_actuator.gear_ratio;
-  s->arg[612] = &p->wrist_pitch_actuator.area_a;
-  s->arg[613] = &p->wrist_pitch_actuator.area_b;
-  s->arg[614] = &p->wrist_pitch_actuator.stroke;
-  s->arg[615] = &p->wrist_pitch_actuator.dead_volume_a;
-  s->arg[616] = &p->wrist_pitch_actuator.dead_volume_b;
-  s->arg[617] = p->wrist_pitch_actuator.valve_coefficients;
-  s->arg[618] = &p->wrist_pitch_actuator.force_gain;
-  s->arg[619] = &p->wrist_pitch_actuator.velocity_gain;
-  s->arg[620] = &p->wrist_pitch_actuator.friction_smoothing;
-  s->arg[621] = p->wrist_pitch_actuator.friction;
-  s->arg[622] = &p->wrist_pitch_actuator.friction_adapt;
-  s->arg[623] = p->wrist_pitch_actuator.friction_rate_dt;
-  s->arg[624] = p->wrist_pitch_actuator.friction_lower;
-  s->arg[625] = p->wrist_pitch_actuator.friction_upper;
-  s->arg[627] = &p->wrist_pitch_actuator.cylinder_adapt;
-  s->arg[628] = p->wrist_pitch_actuator.cylinder_rate_dt;
-  s->arg[629] = p->wrist_pitch_actuator.cylinder_lower;
-  s->arg[630] = p->wrist_pitch_actuator.cylinder_upper;
-  s->arg[631] = &p->wrist_pitch_actuator.sample_time;
-  s->arg[632] = &p->wrist_pitch_actuator.derivative_filter;
-  s->arg[633] = &p->wrist_pitch_actuator.pressure_margin;
-  s->arg[634] = &p->wrist_pitch_actuator.stroke_margin;
+  s->arg[607] = &s->glue.sensors.q_wrist_pitch;
+  s->arg[608] = &s->glue.sensors.dq_wrist_pitch;
+  s->arg[609] = &s->buffers.references.dq_r_wrist_pitch;
+  s->arg[610] = &s->buffers.references.ddq_r_wrist_pitch;
+  s->arg[611] = &s->buffers.wrist_link2.tau_r;
+  s->arg[612] = &s->glue.sensors.p_a_wrist_pitch_actuator;
+  s->arg[613] = &s->glue.sensors.p_b_wrist_pitch_actuator;
+  s->arg[614] = &s->glue.sensors.p_s;
+  s->arg[615] = &s->glue.sensors.p_t;
+  s->arg[616] = &s->primed;
+  s->arg[617] = &s->wrist_pitch_actuator.f_pr_previous;
+  s->arg[618] = &s->wrist_pitch_actuator.df_pr_previous;
+  s->arg[619] = &p->wrist_pitch_actuator.gear_ratio;
+  s->arg[620] = &p->wrist_pitch_actuator.area_a;
+  s->arg[621] = &p->wrist_pitch_actuator.area_b;
+  s->arg[622] = &p->wrist_pitch_actuator.stroke;
+  s->arg[623] = &p->wrist_pitch_actuator.dead_volume_a;
+  s->arg[624] = &p->wrist_pitch_actuator.dead_volume_b;
+  s->arg[625] = p->wrist_pitch_actuator.valve_coefficients;
+  s->arg[626] = &p->wrist_pitch_actuator.force_gain;
+  s->arg[627] = &p->wrist_pitch_actuator.velocity_gain;
+  s->arg[628] = &p->wrist_pitch_actuator.friction_smoothing;
+  s->arg[629] = p->wrist_pitch_actuator.friction;
+  s->arg[630] = &p->wrist_pitch_actuator.friction_adapt;
+  s->arg[631] = p->wrist_pitch_actuator.friction_rate_dt;
+  s->arg[632] = p->wrist_pitch_actuator.friction_lower;
+  s->arg[633] = p->wrist_pitch_actuator.friction_upper;
+  s->arg[635] = &p->wrist_pitch_actuator.cylinder_adapt;
+  s->arg[636] = p->wrist_pitch_actuator.cylinder_rate_dt;
+  s->arg[637] = p->wrist_pitch_actuator.cylinder_lower;
+  s->arg[638] = p->wrist_pitch_actuator.cylinder_upper;
+  s->arg[639] = &p->wrist_pitch_actuator.sample_time;
+  s->arg[640] = &p->wrist_pitch_actuator.derivative_filter;
+  s->arg[641] = &p->wrist_pitch_actuator.pressure_margin;
+  s->arg[642] = &p->wrist_pitch_actuator.stroke_margin;
   s->res[220] = &s->buffers.wrist_pitch_actuator.u;
   s->res[221] = &s->buffers.wrist_pitch_actuator.f_pr;
   s->res[222] = &s->buffers.wrist_pitch_actuator.f_p;
@@ -1907,41 +1921,41 @@ static void bind_tables(hiab033_wrist_state_t *s, const hiab033_wrist_params_t *
   s->res[228] = s->buffers.wrist_pitch_actuator.s_friction;
   s->res[229] = s->buffers.wrist_pitch_actuator.s_cylinder;
   /* control+adapt_friction kernel of wrist_rotate_actuator_control_adapting, running wrist_roll_actuator_control_adapting's code (identical C) */
-  s->arg[635] = &s->glue.sensors.q_wrist_rotate;
-  s->arg[636] = &s->glue.sensors.dq_wrist_rotate;
-  s->arg[637] = &s->buffers.references.dq_r_wrist_rotate;
-  s->arg[638] = &s->buffers.references.ddq_r_wrist_rotate;
-  s->arg[639] = &s->buffers.wrist_link3.tau_r;
-  s->arg[640] = &s->glue.sensors.p_a_wrist_rotate_actuator;
-  s->arg[641] = &s->glue.sensors.p_b_wrist_rotate_actuator;
-  s->arg[642] = &s->glue.sensors.p_s;
-  s->arg[643] = &s->glue.sensors.p_t;
-  s->arg[644] = &s->primed;
-  s->arg[645] = &s->wrist_rotate_actuator.f_pr_previous;
-  s->arg[646] = &s->wrist_rotate_actuator.df_pr_previous;
-  s->arg[647] = &p->wrist_rotate_actuator.gear_ratio;
-  s->arg[648] = &p->wrist_rotate_actuator.area_a;
-  s->arg[649] = &p->wrist_rotate_actuator.area_b;
-  s->arg[650] = &p->wrist_rotate_actuator.stroke;
-  s->arg[651] = &p->wrist_rotate_actuator.dead_volume_a;
-  s->arg[652] = &p->wrist_rotate_actuator.dead_volume_b;
-  s->arg[653] = p->wrist_rotate_actuator.valve_coefficients;
-  s->arg[654] = &p->wrist_rotate_actuator.force_gain;
-  s->arg[655] = &p->wrist_rotate_actuator.velocity_gain;
-  s->arg[656] = &p->wrist_rotate_actuator.friction_smoothing;
-  s->arg[657] = s->wrist_rotate_actuator.friction_hat;
-  s->arg[658] = &p->wrist_rotate_actuator.friction_adapt;
-  s->arg[659] = p->wrist_rotate_actuator.friction_rate_dt;
-  s->arg[660] = p->wrist_rotate_actuator.friction_lower;
-  s->arg[661] = p->wrist_rotate_actuator.friction_upper;
-  s->arg[663] = &p->wrist_rotate_actuator.cylinder_adapt;
-  s->arg[664] = p->wrist_rotate_actuator.cylinder_rate_dt;
-  s->arg[665] = p->wrist_rotate_actuator.cylinder_lower;
-  s->arg[666] = p->wrist_rotate_actuator.cylinder_upper;
-  s->arg[667] = &p->wrist_rotate_actuator.sample_time;
-  s->arg[668] = &p->wrist_rotate_actuator.derivative_filter;
-  s->arg[669] = &p->wrist_rotate_actuator.pressure_margin;
-  s->arg[670] = &p->wrist_rotate_actuator.stroke_margin;
+  s->arg[643] = &s->glue.sensors.q_wrist_rotate;
+  s->arg[644] = &s->glue.sensors.dq_wrist_rotate;
+  s->arg[645] = &s->buffers.references.dq_r_wrist_rotate;
+  s->arg[646] = &s->buffers.references.ddq_r_wrist_rotate;
+  s->arg[647] = &s->buffers.wrist_link3.tau_r;
+  s->arg[648] = &s->glue.sensors.p_a_wrist_rotate_actuator;
+  s->arg[649] = &s->glue.sensors.p_b_wrist_rotate_actuator;
+  s->arg[650] = &s->glue.sensors.p_s;
+  s->arg[651] = &s->glue.sensors.p_t;
+  s->arg[652] = &s->primed;
+  s->arg[653] = &s->wrist_rotate_actuator.f_pr_previous;
+  s->arg[654] = &s->wrist_rotate_actuator.df_pr_previous;
+  s->arg[655] = &p->wrist_rotate_actuator.gear_ratio;
+  s->arg[656] = &p->wrist_rotate_actuator.area_a;
+  s->arg[657] = &p->wrist_rotate_actuator.area_b;
+  s->arg[658] = &p->wrist_rotate_actuator.stroke;
+  s->arg[659] = &p->wrist_rotate_actuator.dead_volume_a;
+  s->arg[660] = &p->wrist_rotate_actuator.dead_volume_b;
+  s->arg[661] = p->wrist_rotate_actuator.valve_coefficients;
+  s->arg[662] = &p->wrist_rotate_actuator.force_gain;
+  s->arg[663] = &p->wrist_rotate_actuator.velocity_gain;
+  s->arg[664] = &p->wrist_rotate_actuator.friction_smoothing;
+  s->arg[665] = s->wrist_rotate_actuator.friction_hat;
+  s->arg[666] = &p->wrist_rotate_actuator.friction_adapt;
+  s->arg[667] = p->wrist_rotate_actuator.friction_rate_dt;
+  s->arg[668] = p->wrist_rotate_actuator.friction_lower;
+  s->arg[669] = p->wrist_rotate_actuator.friction_upper;
+  s->arg[671] = &p->wrist_rotate_actuator.cylinder_adapt;
+  s->arg[672] = p->wrist_rotate_actuator.cylinder_rate_dt;
+  s->arg[673] = p->wrist_rotate_actuator.cylinder_lower;
+  s->arg[674] = p->wrist_rotate_actuator.cylinder_upper;
+  s->arg[675] = &p->wrist_rotate_actuator.sample_time;
+  s->arg[676] = &p->wrist_rotate_actuator.derivative_filter;
+  s->arg[677] = &p->wrist_rotate_actuator.pressure_margin;
+  s->arg[678] = &p->wrist_rotate_actuator.stroke_margin;
   s->res[230] = &s->buffers.wrist_rotate_actuator.u;
   s->res[231] = &s->buffers.wrist_rotate_actuator.f_pr;
   s->res[232] = &s->buffers.wrist_rotate_actuator.f_p;
@@ -1954,41 +1968,41 @@ static void bind_tables(hiab033_wrist_state_t *s, const hiab033_wrist_params_t *
   s->res[239] = s->buffers.wrist_rotate_actuator.s_cylinder;
   s->res[240] = s->buffers.wrist_rotate_actuator.friction_next;
   /* control kernel of wrist_rotate_actuator_control, running wrist_roll_actuator_control's code (identical C) */
-  s->arg[671] = &s->glue.sensors.q_wrist_rotate;
-  s->arg[672] = &s->glue.sensors.dq_wrist_rotate;
-  s->arg[673] = &s->buffers.references.dq_r_wrist_rotate;
-  s->arg[674] = &s->buffers.references.ddq_r_wrist_rotate;
-  s->arg[675] = &s->buffers.wrist_link3.tau_r;
-  s->arg[676] = &s->glue.sensors.p_a_wrist_rotate_actuator;
-  s->arg[677] = &s->glue.sensors.p_b_wrist_rotate_actuator;
-  s->arg[678] = &s->glue.sensors.p_s;
-  s->arg[679] = &s->glue.sensors.p_t;
-  s->arg[680] = &s->primed;
-  s->arg[681] = &s->wrist_rotate_actuator.f_pr_previous;
-  s->arg[682] = &s->wrist_rotate_actuator.df_pr_previous;
-  s->arg[683] = &p->wrist_rotate_actuator.gear_ratio;
-  s->arg[684] = &p->wrist_rotate_actuator.area_a;
-  s->arg[685] = &p->wrist_rotate_actuator.area_b;
-  s->arg[686] = &p->wrist_rotate_actuator.stroke;
-  s->arg[687] = &p->wrist_rotate_actuator.dead_volume_a;
-  s->arg[688] = &p->wrist_rotate_actuator.dead_volume_b;
-  s->arg[689] = p->wrist_rotate_actuator.valve_coefficients;
-  s->arg[690] = &p->wrist_rotate_actuator.force_gain;
-  s->arg[691] = &p->wrist_rotate_actuator.velocity_gain;
-  s->arg[692] = &p->wrist_rotate_actuator.friction_smoothing;
-  s->arg[693] = p->wrist_rotate_actuator.friction;
-  s->arg[694] = &p->wrist_rotate_actuator.friction_adapt;
-  s->arg[695] = p->wrist_rotate_actuator.friction_rate_dt;
-  s->arg[696] = p->wrist_rotate_actuator.friction_lower;
-  s->arg[697] = p->wrist_rotate_actuator.friction_upper;
-  s->arg[699] = &p->wrist_rotate_actuator.cylinder_adapt;
-  s->arg[700] = p->wrist_rotate_actuator.cylinder_rate_dt;
-  s->arg[701] = p->wrist_rotate_actuator.cylinder_lower;
-  s->arg[702] = p->wrist_rotate_actuator.cylinder_upper;
-  s->arg[703] = &p->wrist_rotate_actuator.sample_time;
-  s->arg[704] = &p->wrist_rotate_actuator.derivative_filter;
-  s->arg[705] = &p->wrist_rotate_actuator.pressure_margin;
-  s->arg[706] = &p->wrist_rotate_actuator.stroke_margin;
+  s->arg[679] = &s->glue.sensors.q_wrist_rotate;
+  s->arg[680] = &s->glue.sensors.dq_wrist_rotate;
+  s->arg[681] = &s->buffers.references.dq_r_wrist_rotate;
+  s->arg[682] = &s->buffers.references.ddq_r_wrist_rotate;
+  s->arg[683] = &s->buffers.wrist_link3.tau_r;
+  s->arg[684] = &s->glue.sensors.p_a_wrist_rotate_actuator;
+  s->arg[685] = &s->glue.sensors.p_b_wrist_rotate_actuator;
+  s->arg[686] = &s->glue.sensors.p_s;
+  s->arg[687] = &s->glue.sensors.p_t;
+  s->arg[688] = &s->primed;
+  s->arg[689] = &s->wrist_rotate_actuator.f_pr_previous;
+  s->arg[690] = &s->wrist_rotate_actuator.df_pr_previous;
+  s->arg[691] = &p->wrist_rotate_actuator.gear_ratio;
+  s->arg[692] = &p->wrist_rotate_actuator.area_a;
+  s->arg[693] = &p->wrist_rotate_actuator.area_b;
+  s->arg[694] = &p->wrist_rotate_actuator.stroke;
+  s->arg[695] = &p->wrist_rotate_actuator.dead_volume_a;
+  s->arg[696] = &p->wrist_rotate_actuator.dead_volume_b;
+  s->arg[697] = p->wrist_rotate_actuator.valve_coefficients;
+  s->arg[698] = &p->wrist_rotate_actuator.force_gain;
+  s->arg[699] = &p->wrist_rotate_actuator.velocity_gain;
+  s->arg[700] = &p->wrist_rotate_actuator.friction_smoothing;
+  s->arg[701] = p->wrist_rotate_actuator.friction;
+  s->arg[702] = &p->wrist_rotate_actuator.friction_adapt;
+  s->arg[703] = p->wrist_rotate_actuator.friction_rate_dt;
+  s->arg[704] = p->wrist_rotate_actuator.friction_lower;
+  s->arg[705] = p->wrist_rotate_actuator.friction_upper;
+  s->arg[707] = &p->wrist_rotate_actuator.cylinder_adapt;
+  s->arg[708] = p->wrist_rotate_actuator.cylinder_rate_dt;
+  s->arg[709] = p->wrist_rotate_actuator.cylinder_lower;
+  s->arg[710] = p->wrist_rotate_actuator.cylinder_upper;
+  s->arg[711] = &p->wrist_rotate_actuator.sample_time;
+  s->arg[712] = &p->wrist_rotate_actuator.derivative_filter;
+  s->arg[713] = &p->wrist_rotate_actuator.pressure_margin;
+  s->arg[714] = &p->wrist_rotate_actuator.stroke_margin;
   s->res[241] = &s->buffers.wrist_rotate_actuator.u;
   s->res[242] = &s->buffers.wrist_rotate_actuator.f_pr;
   s->res[243] = &s->buffers.wrist_rotate_actuator.f_p;
@@ -2000,40 +2014,40 @@ static void bind_tables(hiab033_wrist_state_t *s, const hiab033_wrist_params_t *
   s->res[249] = s->buffers.wrist_rotate_actuator.s_friction;
   s->res[250] = s->buffers.wrist_rotate_actuator.s_cylinder;
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  s->arg[708] = s->buffers.slew_actuator.s_cylinder;
-  s->arg[709] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[710] = p->slew_actuator.cylinder_lower;
-  s->arg[711] = p->slew_actuator.cylinder_upper;
+  s->arg[716] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[717] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[718] = p->slew_actuator.cylinder_lower;
+  s->arg[719] = p->slew_actuator.cylinder_upper;
   s->res[251] = s->buffers.slew_actuator.cylinder_next;
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[713] = s->buffers.lift_cylinder.s_cylinder;
-  s->arg[714] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[715] = p->lift_cylinder.cylinder_lower;
-  s->arg[716] = p->lift_cylinder.cylinder_upper;
+  s->arg[721] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[722] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[723] = p->lift_cylinder.cylinder_lower;
+  s->arg[724] = p->lift_cylinder.cylinder_upper;
   s->res[252] = s->buffers.lift_cylinder.cylinder_next;
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[718] = s->buffers.tilt_cylinder.s_cylinder;
-  s->arg[719] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[720] = p->tilt_cylinder.cylinder_lower;
-  s->arg[721] = p->tilt_cylinder.cylinder_upper;
+  s->arg[726] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[727] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[728] = p->tilt_cylinder.cylinder_lower;
+  s->arg[729] = p->tilt_cylinder.cylinder_upper;
   s->res[253] = s->buffers.tilt_cylinder.cylinder_next;
   /* adapt_cylinder kernel of wrist_roll_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[723] = s->buffers.wrist_roll_actuator.s_cylinder;
-  s->arg[724] = p->wrist_roll_actuator.cylinder_rate_dt;
-  s->arg[725] = p->wrist_roll_actuator.cylinder_lower;
-  s->arg[726] = p->wrist_roll_actuator.cylinder_upper;
+  s->arg[731] = s->buffers.wrist_roll_actuator.s_cylinder;
+  s->arg[732] = p->wrist_roll_actuator.cylinder_rate_dt;
+  s->arg[733] = p->wrist_roll_actuator.cylinder_lower;
+  s->arg[734] = p->wrist_roll_actuator.cylinder_upper;
   s->res[254] = s->buffers.wrist_roll_actuator.cylinder_next;
   /* adapt_cylinder kernel of wrist_pitch_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[728] = s->buffers.wrist_pitch_actuator.s_cylinder;
-  s->arg[729] = p->wrist_pitch_actuator.cylinder_rate_dt;
-  s->arg[730] = p->wrist_pitch_actuator.cylinder_lower;
-  s->arg[731] = p->wrist_pitch_actuator.cylinder_upper;
+  s->arg[736] = s->buffers.wrist_pitch_actuator.s_cylinder;
+  s->arg[737] = p->wrist_pitch_actuator.cylinder_rate_dt;
+  s->arg[738] = p->wrist_pitch_actuator.cylinder_lower;
+  s->arg[739] = p->wrist_pitch_actuator.cylinder_upper;
   s->res[255] = s->buffers.wrist_pitch_actuator.cylinder_next;
   /* adapt_cylinder kernel of wrist_rotate_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[733] = s->buffers.wrist_rotate_actuator.s_cylinder;
-  s->arg[734] = p->wrist_rotate_actuator.cylinder_rate_dt;
-  s->arg[735] = p->wrist_rotate_actuator.cylinder_lower;
-  s->arg[736] = p->wrist_rotate_actuator.cylinder_upper;
+  s->arg[741] = s->buffers.wrist_rotate_actuator.s_cylinder;
+  s->arg[742] = p->wrist_rotate_actuator.cylinder_rate_dt;
+  s->arg[743] = p->wrist_rotate_actuator.cylinder_lower;
+  s->arg[744] = p->wrist_rotate_actuator.cylinder_upper;
   s->res[256] = s->buffers.wrist_rotate_actuator.cylinder_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
@@ -2308,6 +2322,16 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   { int i; for (i = 0; i < 6; ++i) s->buffers.wrist_link1.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.wrist_link2.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.wrist_link3.child_sum[i] = 0; }
+  if (!(s->buffers.lift_cylinder.mount_phi0_trig[0] == p->lift_cylinder.mount_phi0)) { /* sin and cos of a changed parameter (a NaN: every tick) */
+    s->buffers.lift_cylinder.mount_phi0_trig[0] = p->lift_cylinder.mount_phi0;
+    s->buffers.lift_cylinder.mount_phi0_trig[1] = VDC_SIN(p->lift_cylinder.mount_phi0);
+    s->buffers.lift_cylinder.mount_phi0_trig[2] = VDC_COS(p->lift_cylinder.mount_phi0);
+  }
+  if (!(s->buffers.tilt_cylinder.mount_phi0_trig[0] == p->tilt_cylinder.mount_phi0)) { /* sin and cos of a changed parameter (a NaN: every tick) */
+    s->buffers.tilt_cylinder.mount_phi0_trig[0] = p->tilt_cylinder.mount_phi0;
+    s->buffers.tilt_cylinder.mount_phi0_trig[1] = VDC_SIN(p->tilt_cylinder.mount_phi0);
+    s->buffers.tilt_cylinder.mount_phi0_trig[2] = VDC_COS(p->tilt_cylinder.mount_phi0);
+  }
 
   /* forward kernel of base_forward */
   hiab033_wrist_base_forward(s->arg + 0, s->res + 0, s->iw, s->w, 0);
@@ -2409,85 +2433,85 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->arg[318] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
   hiab033_wrist_slew_actuator_control(s->arg + 289, s->res + 136, s->iw, s->w, 0);
   }
-  /* control+adapt_friction kernel of lift_cylinder_control_adapting */
+  /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
   if (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
   s->arg[359] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_wrist_lift_cylinder_control_adapting(s->arg + 327, s->res + 146, s->iw, s->w, 0);
+  hiab033_wrist_lift_cylinder_control_shared_trig_adapting(s->arg + 327, s->res + 146, s->iw, s->w, 0);
   }
-  /* control kernel of lift_cylinder_control */
+  /* control kernel of lift_cylinder_control_shared_trig */
   if (!(p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF)) {
-  s->arg[400] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_wrist_lift_cylinder_control(s->arg + 368, s->res + 157, s->iw, s->w, 0);
+  s->arg[402] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_wrist_lift_cylinder_control_shared_trig(s->arg + 370, s->res + 157, s->iw, s->w, 0);
   }
-  /* control+adapt_friction kernel of tilt_cylinder_control_adapting, running lift_cylinder_control_adapting's code (identical C) */
+  /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
   if (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[441] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_wrist_lift_cylinder_control_adapting(s->arg + 409, s->res + 167, s->iw, s->w, 0);
+  s->arg[445] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_wrist_lift_cylinder_control_shared_trig_adapting(s->arg + 413, s->res + 167, s->iw, s->w, 0);
   }
-  /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
+  /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
   if (!(p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF)) {
-  s->arg[482] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_wrist_lift_cylinder_control(s->arg + 450, s->res + 178, s->iw, s->w, 0);
+  s->arg[488] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_wrist_lift_cylinder_control_shared_trig(s->arg + 456, s->res + 178, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of wrist_roll_actuator_control_adapting */
   if (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[518] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
-  hiab033_wrist_wrist_roll_actuator_control_adapting(s->arg + 491, s->res + 188, s->iw, s->w, 0);
+  s->arg[526] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
+  hiab033_wrist_wrist_roll_actuator_control_adapting(s->arg + 499, s->res + 188, s->iw, s->w, 0);
   }
   /* control kernel of wrist_roll_actuator_control */
   if (!(p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF)) {
-  s->arg[554] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
-  hiab033_wrist_wrist_roll_actuator_control(s->arg + 527, s->res + 199, s->iw, s->w, 0);
+  s->arg[562] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
+  hiab033_wrist_wrist_roll_actuator_control(s->arg + 535, s->res + 199, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of wrist_pitch_actuator_control_adapting, running wrist_roll_actuator_control_adapting's code (identical C) */
   if (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[590] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
-  hiab033_wrist_wrist_roll_actuator_control_adapting(s->arg + 563, s->res + 209, s->iw, s->w, 0);
+  s->arg[598] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
+  hiab033_wrist_wrist_roll_actuator_control_adapting(s->arg + 571, s->res + 209, s->iw, s->w, 0);
   }
   /* control kernel of wrist_pitch_actuator_control, running wrist_roll_actuator_control's code (identical C) */
   if (!(p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF)) {
-  s->arg[626] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
-  hiab033_wrist_wrist_roll_actuator_control(s->arg + 599, s->res + 220, s->iw, s->w, 0);
+  s->arg[634] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
+  hiab033_wrist_wrist_roll_actuator_control(s->arg + 607, s->res + 220, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of wrist_rotate_actuator_control_adapting, running wrist_roll_actuator_control_adapting's code (identical C) */
   if (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[662] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
-  hiab033_wrist_wrist_roll_actuator_control_adapting(s->arg + 635, s->res + 230, s->iw, s->w, 0);
+  s->arg[670] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
+  hiab033_wrist_wrist_roll_actuator_control_adapting(s->arg + 643, s->res + 230, s->iw, s->w, 0);
   }
   /* control kernel of wrist_rotate_actuator_control, running wrist_roll_actuator_control's code (identical C) */
   if (!(p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF)) {
-  s->arg[698] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
-  hiab033_wrist_wrist_roll_actuator_control(s->arg + 671, s->res + 241, s->iw, s->w, 0);
+  s->arg[706] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
+  hiab033_wrist_wrist_roll_actuator_control(s->arg + 679, s->res + 241, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
   if (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[707] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 707, s->res + 251, s->iw, s->w, 0);
+  s->arg[715] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 715, s->res + 251, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[712] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 712, s->res + 252, s->iw, s->w, 0);
+  s->arg[720] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 720, s->res + 252, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[717] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 717, s->res + 253, s->iw, s->w, 0);
+  s->arg[725] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 725, s->res + 253, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of wrist_roll_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[722] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 722, s->res + 254, s->iw, s->w, 0);
+  s->arg[730] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 730, s->res + 254, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of wrist_pitch_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[727] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 727, s->res + 255, s->iw, s->w, 0);
+  s->arg[735] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 735, s->res + 255, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of wrist_rotate_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[732] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 732, s->res + 256, s->iw, s->w, 0);
+  s->arg[740] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 740, s->res + 256, s->iw, s->w, 0);
   }
 
   status |= s->buffers.slew_actuator.flags[0] > HIAB033_WRIST_HALF ? HIAB033_WRIST_STATUS_PRESSURE_RANGE : 0u;

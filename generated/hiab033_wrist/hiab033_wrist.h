@@ -771,6 +771,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } hiab033_wrist_lift_cylinder_buffers_t;
 
 typedef struct {
@@ -786,6 +787,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } hiab033_wrist_tilt_cylinder_buffers_t;
 
 typedef struct {
@@ -880,7 +882,7 @@ typedef struct {
   hiab033_wrist_wrist_rotate_actuator_state_t wrist_rotate_actuator;
   hiab033_wrist_buffers_t buffers;
   hiab033_wrist_glue_t glue;
-  const VDC_REAL *arg[737]; /* every kernel call's argument pointers (bind_tables) */
+  const VDC_REAL *arg[745]; /* every kernel call's argument pointers (bind_tables) */
   VDC_REAL *res[257];
   int iw[1];
   VDC_REAL w[58];
