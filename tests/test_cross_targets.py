@@ -360,10 +360,12 @@ def test_the_comparison_sees_a_small_difference(builds, trajectories, tmp_path):
     cc, ar = require_tool(target.cc, target.packages), require_tool(target.ar, target.packages)
     folder = tmp_path / "hiab033_arm"
     shutil.copytree(GENERATED / "hiab033_arm", folder, ignore=shutil.ignore_patterns("bench"))
-    kernel = folder / "hiab033_arm_lift_cylinder.c"
+    # the copy of the lift cylinder's control kernel the step runs (codegen/trigonometry.py)
+    kernel = folder / "hiab033_arm_folded.c"
     text = kernel.read_text()
-    assert text.count("  a12=2.;\n") == 1, "the planted constant is gone: the generated kernel changed shape"
-    kernel.write_text(text.replace("  a12=2.;\n", "  a12=2.000002;\n"))
+    start = text.index("/* hiab033_arm_lift_cylinder_control_shared_trig:")
+    at = text.index("=2.;\n", start)
+    kernel.write_text(text[:at] + "=2.000002;\n" + text[at + len("=2.;\n") :])
     (tmp_path / "work").mkdir()
     sabotaged = _build(folder, tmp_path / "work", cc, ar, "double")
     host = builds("hiab033_arm", None, "double")

@@ -109,28 +109,29 @@ def _expect_finding(folder: Path, tmp_path: Path, message: str) -> None:
 
 def test_fuzzer_finds_an_unclamped_valve_command(tmp_path):
     """The lift cylinder's control kernel returns its valve command without the [-1, 1] clamp."""
-    # adaptation.clamp: x < -1 ? -1 : (x > 1 ? 1 : x), written by CasADi as if-else-zero sums;
-    # the sabotage returns the raw command x instead.
-    clamp = (
-        r"  (a\d+)=-1\.;\n  (a\d+)=\((a\d+)<\1\);\n(?:  .*\n)*?"
-        r"  res\[0\]\[0\]=a\d+;"
-    )
-    folder = _sabotaged_copy(tmp_path, "hiab033_arm_lift_cylinder.c", "/* hiab033_arm_lift_cylinder_control:",
-                             clamp, r"  res[0][0]=\3;")  # fmt: skip
+    # The step runs the copy of the kernel that reads the joint's sin/cos (<prefix>_folded.c,
+    # codegen/trigonometry.py); adaptation.clamp is x < -1 ? -1 : (1 < x ? 1 : x), written as
+    # two C selects (codegen/selects.py). The sabotage returns the raw command x instead.
+    manifest = json.loads((GENERATED / "hiab033_arm" / "manifest.json").read_text())
+    kernel = next(f["name"] for f in manifest["shared_trig_kernels"]
+                  if f["specialises"] == "hiab033_arm_lift_cylinder_control")  # fmt: skip
+    clamp = r"  (a\d+)=-1\.;\n  (a\d+)=\((a\d+)<(a\d+)\?\3:\4\);\n  (a\d+)=\(\4<\1\?\1:\2\);\n  res\[0\]\[0\]=\5;"
+    folder = _sabotaged_copy(tmp_path, "hiab033_arm_folded.c", f"/* {kernel}:", clamp, r"  res[0][0]=\4;")
     _expect_finding(folder, tmp_path, "valve command outside [-1, 1]")
 
 
 def test_fuzzer_finds_an_estimate_past_its_bound(tmp_path):
     """The actuators' friction adaptation drops the upper projection bound of its first element."""
-    # The three actuators' friction updates are the same C, so the step runs the first
-    # one's code for all (manifest: step_runs_code_of); the fault goes where the step runs.
+    # While friction adapts, the step runs each cylinder's control kernel fused with its
+    # friction update (<prefix>_folded.c, codegen/fusion.py), the two cylinders from one copy
+    # (manifest: step_runs_code_of); the fault goes where the step runs.
     manifest = json.loads((GENERATED / "hiab033_arm" / "manifest.json").read_text())
-    runs = {k: v for s in manifest["subsystems"] for k, v in s["step_runs_code_of"].items()}
-    kernel = runs.get("hiab033_arm_tilt_cylinder_adapt_friction", "hiab033_arm_tilt_cylinder_adapt_friction")
-    owner = next(s for s in manifest["subsystems"] if kernel in s["kernels"])
-    # the test "above the upper bound" of the first element's clamp, made never true
-    upper = r"  a4=\(a3<a0\);"
-    folder = _sabotaged_copy(tmp_path, owner["kernel_files"][0], f"/* {kernel}:", upper, "  a4=0;")
+    fused = {f["name"]: f for f in manifest["fused_kernels"]}
+    name = next(n for n, f in fused.items() if f["fuses"][1] == "hiab033_arm_tilt_cylinder_adapt_friction")
+    kernel = fused[name]["step_runs_code_of"] or name
+    # the first friction element (result 10): "1 < x ? hi : x" made x, no upper bound
+    upper = r"  (a\d+)=\((a\d+)<(a\d+)\?\2:\3\);\n(  (a\d+)=\(\3<(a\d+)\?\6:\1\);\n  res\[10\]\[0\]=\5;)"
+    folder = _sabotaged_copy(tmp_path, "hiab033_arm_folded.c", f"/* {kernel}:", upper, r"  \1=\3;\n\4")
     # The step's own commit check (an estimate outside its bounds restarts the state) would
     # catch the fault before the outputs: drop it too, so that the harness must.
     step = folder / "hiab033_arm.c"

@@ -135,12 +135,14 @@ def test_a_change_within_the_tolerance_passes(arm_bench, tmp_path):
 
 
 def test_sabotaged_controller_fails(arm_bench, tmp_path):
-    """A 5e-5 change of one constant of the lift cylinder's triangle (law of cosines)."""
+    """A 5e-5 change of one constant of the lift cylinder's triangle (law of cosines), in the
+    copy of its control kernel the step runs (<prefix>_folded.c, codegen/trigonometry.py)."""
     folder = copy_of(arm_bench, tmp_path)
-    kernel = folder / "hiab033_arm_lift_cylinder.c"
+    kernel = folder / "hiab033_arm_folded.c"
     text = kernel.read_text()
-    assert "=2.;" in text
-    kernel.write_text(text.replace("=2.;", "=2.0001;", 1))
+    start = text.index("/* hiab033_arm_lift_cylinder_control_shared_trig:")
+    at = text.index("=2.;", start)
+    kernel.write_text(text[:at] + "=2.0001;" + text[at + len("=2.;") :])
     result = run(build(folder))
     assert result.returncode == 1, result.stdout
     assert re.search(r"FAIL at tick \d+: \S+ expected", result.stdout)
