@@ -360,12 +360,14 @@ def test_the_comparison_sees_a_small_difference(builds, trajectories, tmp_path):
     cc, ar = require_tool(target.cc, target.packages), require_tool(target.ar, target.packages)
     folder = tmp_path / "hiab033_arm"
     shutil.copytree(GENERATED / "hiab033_arm", folder, ignore=shutil.ignore_patterns("bench"))
-    # the copy of the lift cylinder's control kernel the step runs (codegen/trigonometry.py)
+    # the copies of the lift cylinder's control kernel the step runs (codegen/trigonometry.py),
+    # plain and fused with the friction update (codegen/fusion.py), whichever the replay uses
     kernel = folder / "hiab033_arm_folded.c"
     text = kernel.read_text()
-    start = text.index("/* hiab033_arm_lift_cylinder_control_shared_trig:")
-    at = text.index("=2.;\n", start)
-    kernel.write_text(text[:at] + "=2.000002;\n" + text[at + len("=2.;\n") :])
+    for copy in ("shared_trig:", "shared_trig_adapting:"):
+        at = text.index("=2.;\n", text.index(f"/* hiab033_arm_lift_cylinder_control_{copy}"))
+        text = text[:at] + "=2.000002;\n" + text[at + len("=2.;\n") :]
+    kernel.write_text(text)
     (tmp_path / "work").mkdir()
     sabotaged = _build(folder, tmp_path / "work", cc, ar, "double")
     host = builds("hiab033_arm", None, "double")
