@@ -1075,6 +1075,12 @@ static void reset_state(const hiab033_wrist_params_t *p, hiab033_wrist_state_t *
   s->glue.adapting[16] = 0;
   s->glue.adapting[17] = 0;
   s->glue.adapting[18] = 0;
+  s->buffers.lift_cylinder.mount_phi0_trig[0] = p->lift_cylinder.mount_phi0;
+  s->buffers.lift_cylinder.mount_phi0_trig[1] = VDC_SIN(p->lift_cylinder.mount_phi0);
+  s->buffers.lift_cylinder.mount_phi0_trig[2] = VDC_COS(p->lift_cylinder.mount_phi0);
+  s->buffers.tilt_cylinder.mount_phi0_trig[0] = p->tilt_cylinder.mount_phi0;
+  s->buffers.tilt_cylinder.mount_phi0_trig[1] = VDC_SIN(p->tilt_cylinder.mount_phi0);
+  s->buffers.tilt_cylinder.mount_phi0_trig[2] = VDC_COS(p->tilt_cylinder.mount_phi0);
   (void)p;
   s->primed = 0;
 }
@@ -1166,7 +1172,7 @@ static void bind_tables(hiab033_wrist_state_t *s, const hiab033_wrist_params_t *
   s->res[19] = &s->buffers.references.ddq_r_wrist_rotate;
   s->res[20] = s->buffers.references.backlash_wrist_rotate_next;
   s->res[21] = &s->buffers.references.backlash_wrist_rotate_v_bc;
-  /* forward kernel of column_forward_folded */
+  /* forward+adapt kernel of column_forward_folded_adapting */
   s->arg[55] = s->buffers.base.V;
   s->arg[56] = s->buffers.base.V_r;
   s->arg[57] = s->buffers.base.dV_r;
@@ -1178,592 +1184,964 @@ static void bind_tables(hiab033_wrist_state_t *s, const hiab033_wrist_params_t *
   s->arg[63] = p->column.origin_rotation;
   s->arg[64] = p->column.origin_translation;
   s->arg[65] = p->column.velocity_gain;
+  s->arg[66] = s->column.theta_hat;
+  s->arg[67] = p->column.theta_rate_dt;
+  s->arg[68] = p->column.theta_lower;
+  s->arg[69] = p->column.theta_upper;
   s->res[22] = s->buffers.column.V;
   s->res[23] = s->buffers.column.V_r;
   s->res[24] = s->buffers.column.dV_r;
   s->res[25] = s->buffers.column.g_up;
   s->res[26] = s->buffers.column.F_star_r;
   s->res[27] = s->buffers.column.joint_rotation;
+  s->res[28] = s->buffers.column.theta_next;
+  /* forward kernel of column_forward_folded */
+  s->arg[70] = s->buffers.base.V;
+  s->arg[71] = s->buffers.base.V_r;
+  s->arg[72] = s->buffers.base.dV_r;
+  s->arg[73] = s->buffers.base.g_up;
+  s->arg[74] = &s->glue.sensors.q_slew;
+  s->arg[75] = &s->glue.sensors.dq_slew;
+  s->arg[76] = &s->buffers.references.dq_r_slew;
+  s->arg[77] = &s->buffers.references.ddq_r_slew;
+  s->arg[78] = p->column.origin_rotation;
+  s->arg[79] = p->column.origin_translation;
+  s->arg[80] = p->column.velocity_gain;
+  s->arg[81] = p->column.theta;
+  s->res[29] = s->buffers.column.V;
+  s->res[30] = s->buffers.column.V_r;
+  s->res[31] = s->buffers.column.dV_r;
+  s->res[32] = s->buffers.column.g_up;
+  s->res[33] = s->buffers.column.F_star_r;
+  s->res[34] = s->buffers.column.joint_rotation;
+  /* forward+adapt kernel of lift_boom_forward_adapting */
+  s->arg[82] = s->buffers.column.V;
+  s->arg[83] = s->buffers.column.V_r;
+  s->arg[84] = s->buffers.column.dV_r;
+  s->arg[85] = s->buffers.column.g_up;
+  s->arg[86] = &s->glue.sensors.q_lift;
+  s->arg[87] = &s->glue.sensors.dq_lift;
+  s->arg[88] = &s->buffers.references.dq_r_lift;
+  s->arg[89] = &s->buffers.references.ddq_r_lift;
+  s->arg[90] = p->lift_boom.origin_rotation;
+  s->arg[91] = p->lift_boom.origin_translation;
+  s->arg[92] = p->lift_boom.velocity_gain;
+  s->arg[93] = s->lift_boom.theta_hat;
+  s->arg[94] = p->lift_boom.theta_rate_dt;
+  s->arg[95] = p->lift_boom.theta_lower;
+  s->arg[96] = p->lift_boom.theta_upper;
+  s->res[35] = s->buffers.lift_boom.V;
+  s->res[36] = s->buffers.lift_boom.V_r;
+  s->res[37] = s->buffers.lift_boom.dV_r;
+  s->res[38] = s->buffers.lift_boom.g_up;
+  s->res[39] = s->buffers.lift_boom.F_star_r;
+  s->res[40] = s->buffers.lift_boom.joint_rotation;
+  s->res[41] = s->buffers.lift_boom.theta_next;
   /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
-  s->arg[67] = s->buffers.column.V;
-  s->arg[68] = s->buffers.column.V_r;
-  s->arg[69] = s->buffers.column.dV_r;
-  s->arg[70] = s->buffers.column.g_up;
-  s->arg[71] = &s->glue.sensors.q_lift;
-  s->arg[72] = &s->glue.sensors.dq_lift;
-  s->arg[73] = &s->buffers.references.dq_r_lift;
-  s->arg[74] = &s->buffers.references.ddq_r_lift;
-  s->arg[75] = p->lift_boom.origin_rotation;
-  s->arg[76] = p->lift_boom.origin_translation;
-  s->arg[77] = p->lift_boom.velocity_gain;
-  s->res[28] = s->buffers.lift_boom.V;
-  s->res[29] = s->buffers.lift_boom.V_r;
-  s->res[30] = s->buffers.lift_boom.dV_r;
-  s->res[31] = s->buffers.lift_boom.g_up;
-  s->res[32] = s->buffers.lift_boom.F_star_r;
-  s->res[33] = s->buffers.lift_boom.joint_rotation;
+  s->arg[97] = s->buffers.column.V;
+  s->arg[98] = s->buffers.column.V_r;
+  s->arg[99] = s->buffers.column.dV_r;
+  s->arg[100] = s->buffers.column.g_up;
+  s->arg[101] = &s->glue.sensors.q_lift;
+  s->arg[102] = &s->glue.sensors.dq_lift;
+  s->arg[103] = &s->buffers.references.dq_r_lift;
+  s->arg[104] = &s->buffers.references.ddq_r_lift;
+  s->arg[105] = p->lift_boom.origin_rotation;
+  s->arg[106] = p->lift_boom.origin_translation;
+  s->arg[107] = p->lift_boom.velocity_gain;
+  s->arg[108] = p->lift_boom.theta;
+  s->res[42] = s->buffers.lift_boom.V;
+  s->res[43] = s->buffers.lift_boom.V_r;
+  s->res[44] = s->buffers.lift_boom.dV_r;
+  s->res[45] = s->buffers.lift_boom.g_up;
+  s->res[46] = s->buffers.lift_boom.F_star_r;
+  s->res[47] = s->buffers.lift_boom.joint_rotation;
+  /* forward+adapt kernel of tilt_boom_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
+  s->arg[109] = s->buffers.lift_boom.V;
+  s->arg[110] = s->buffers.lift_boom.V_r;
+  s->arg[111] = s->buffers.lift_boom.dV_r;
+  s->arg[112] = s->buffers.lift_boom.g_up;
+  s->arg[113] = &s->glue.sensors.q_tilt;
+  s->arg[114] = &s->glue.sensors.dq_tilt;
+  s->arg[115] = &s->buffers.references.dq_r_tilt;
+  s->arg[116] = &s->buffers.references.ddq_r_tilt;
+  s->arg[117] = p->tilt_boom.origin_rotation;
+  s->arg[118] = p->tilt_boom.origin_translation;
+  s->arg[119] = p->tilt_boom.velocity_gain;
+  s->arg[120] = s->tilt_boom.theta_hat;
+  s->arg[121] = p->tilt_boom.theta_rate_dt;
+  s->arg[122] = p->tilt_boom.theta_lower;
+  s->arg[123] = p->tilt_boom.theta_upper;
+  s->res[48] = s->buffers.tilt_boom.V;
+  s->res[49] = s->buffers.tilt_boom.V_r;
+  s->res[50] = s->buffers.tilt_boom.dV_r;
+  s->res[51] = s->buffers.tilt_boom.g_up;
+  s->res[52] = s->buffers.tilt_boom.F_star_r;
+  s->res[53] = s->buffers.tilt_boom.joint_rotation;
+  s->res[54] = s->buffers.tilt_boom.theta_next;
   /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
-  s->arg[79] = s->buffers.lift_boom.V;
-  s->arg[80] = s->buffers.lift_boom.V_r;
-  s->arg[81] = s->buffers.lift_boom.dV_r;
-  s->arg[82] = s->buffers.lift_boom.g_up;
-  s->arg[83] = &s->glue.sensors.q_tilt;
-  s->arg[84] = &s->glue.sensors.dq_tilt;
-  s->arg[85] = &s->buffers.references.dq_r_tilt;
-  s->arg[86] = &s->buffers.references.ddq_r_tilt;
-  s->arg[87] = p->tilt_boom.origin_rotation;
-  s->arg[88] = p->tilt_boom.origin_translation;
-  s->arg[89] = p->tilt_boom.velocity_gain;
-  s->res[34] = s->buffers.tilt_boom.V;
-  s->res[35] = s->buffers.tilt_boom.V_r;
-  s->res[36] = s->buffers.tilt_boom.dV_r;
-  s->res[37] = s->buffers.tilt_boom.g_up;
-  s->res[38] = s->buffers.tilt_boom.F_star_r;
-  s->res[39] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[124] = s->buffers.lift_boom.V;
+  s->arg[125] = s->buffers.lift_boom.V_r;
+  s->arg[126] = s->buffers.lift_boom.dV_r;
+  s->arg[127] = s->buffers.lift_boom.g_up;
+  s->arg[128] = &s->glue.sensors.q_tilt;
+  s->arg[129] = &s->glue.sensors.dq_tilt;
+  s->arg[130] = &s->buffers.references.dq_r_tilt;
+  s->arg[131] = &s->buffers.references.ddq_r_tilt;
+  s->arg[132] = p->tilt_boom.origin_rotation;
+  s->arg[133] = p->tilt_boom.origin_translation;
+  s->arg[134] = p->tilt_boom.velocity_gain;
+  s->arg[135] = p->tilt_boom.theta;
+  s->res[55] = s->buffers.tilt_boom.V;
+  s->res[56] = s->buffers.tilt_boom.V_r;
+  s->res[57] = s->buffers.tilt_boom.dV_r;
+  s->res[58] = s->buffers.tilt_boom.g_up;
+  s->res[59] = s->buffers.tilt_boom.F_star_r;
+  s->res[60] = s->buffers.tilt_boom.joint_rotation;
+  /* forward+adapt kernel of wrist_link1_forward_adapting */
+  s->arg[136] = s->buffers.tilt_boom.V;
+  s->arg[137] = s->buffers.tilt_boom.V_r;
+  s->arg[138] = s->buffers.tilt_boom.dV_r;
+  s->arg[139] = s->buffers.tilt_boom.g_up;
+  s->arg[140] = &s->glue.sensors.q_wrist_roll;
+  s->arg[141] = &s->glue.sensors.dq_wrist_roll;
+  s->arg[142] = &s->buffers.references.dq_r_wrist_roll;
+  s->arg[143] = &s->buffers.references.ddq_r_wrist_roll;
+  s->arg[144] = p->wrist_link1.origin_rotation;
+  s->arg[145] = p->wrist_link1.origin_translation;
+  s->arg[146] = p->wrist_link1.velocity_gain;
+  s->arg[147] = s->wrist_link1.theta_hat;
+  s->arg[148] = p->wrist_link1.theta_rate_dt;
+  s->arg[149] = p->wrist_link1.theta_lower;
+  s->arg[150] = p->wrist_link1.theta_upper;
+  s->res[61] = s->buffers.wrist_link1.V;
+  s->res[62] = s->buffers.wrist_link1.V_r;
+  s->res[63] = s->buffers.wrist_link1.dV_r;
+  s->res[64] = s->buffers.wrist_link1.g_up;
+  s->res[65] = s->buffers.wrist_link1.F_star_r;
+  s->res[66] = s->buffers.wrist_link1.joint_rotation;
+  s->res[67] = s->buffers.wrist_link1.theta_next;
   /* forward kernel of wrist_link1_forward */
-  s->arg[91] = s->buffers.tilt_boom.V;
-  s->arg[92] = s->buffers.tilt_boom.V_r;
-  s->arg[93] = s->buffers.tilt_boom.dV_r;
-  s->arg[94] = s->buffers.tilt_boom.g_up;
-  s->arg[95] = &s->glue.sensors.q_wrist_roll;
-  s->arg[96] = &s->glue.sensors.dq_wrist_roll;
-  s->arg[97] = &s->buffers.references.dq_r_wrist_roll;
-  s->arg[98] = &s->buffers.references.ddq_r_wrist_roll;
-  s->arg[99] = p->wrist_link1.origin_rotation;
-  s->arg[100] = p->wrist_link1.origin_translation;
-  s->arg[101] = p->wrist_link1.velocity_gain;
-  s->res[40] = s->buffers.wrist_link1.V;
-  s->res[41] = s->buffers.wrist_link1.V_r;
-  s->res[42] = s->buffers.wrist_link1.dV_r;
-  s->res[43] = s->buffers.wrist_link1.g_up;
-  s->res[44] = s->buffers.wrist_link1.F_star_r;
-  s->res[45] = s->buffers.wrist_link1.joint_rotation;
-  /* forward kernel of wrist_link2_forward, running column_forward's code (identical C) */
-  s->arg[103] = s->buffers.wrist_link1.V;
-  s->arg[104] = s->buffers.wrist_link1.V_r;
-  s->arg[105] = s->buffers.wrist_link1.dV_r;
-  s->arg[106] = s->buffers.wrist_link1.g_up;
-  s->arg[107] = &s->glue.sensors.q_wrist_pitch;
-  s->arg[108] = &s->glue.sensors.dq_wrist_pitch;
-  s->arg[109] = &s->buffers.references.dq_r_wrist_pitch;
-  s->arg[110] = &s->buffers.references.ddq_r_wrist_pitch;
-  s->arg[111] = p->wrist_link2.origin_rotation;
-  s->arg[112] = p->wrist_link2.origin_translation;
-  s->arg[113] = p->wrist_link2.velocity_gain;
-  s->res[46] = s->buffers.wrist_link2.V;
-  s->res[47] = s->buffers.wrist_link2.V_r;
-  s->res[48] = s->buffers.wrist_link2.dV_r;
-  s->res[49] = s->buffers.wrist_link2.g_up;
-  s->res[50] = s->buffers.wrist_link2.F_star_r;
-  s->res[51] = s->buffers.wrist_link2.joint_rotation;
-  /* forward kernel of wrist_link3_forward, running wrist_link1_forward's code (identical C) */
-  s->arg[115] = s->buffers.wrist_link2.V;
-  s->arg[116] = s->buffers.wrist_link2.V_r;
-  s->arg[117] = s->buffers.wrist_link2.dV_r;
-  s->arg[118] = s->buffers.wrist_link2.g_up;
-  s->arg[119] = &s->glue.sensors.q_wrist_rotate;
-  s->arg[120] = &s->glue.sensors.dq_wrist_rotate;
-  s->arg[121] = &s->buffers.references.dq_r_wrist_rotate;
-  s->arg[122] = &s->buffers.references.ddq_r_wrist_rotate;
-  s->arg[123] = p->wrist_link3.origin_rotation;
-  s->arg[124] = p->wrist_link3.origin_translation;
-  s->arg[125] = p->wrist_link3.velocity_gain;
-  s->res[52] = s->buffers.wrist_link3.V;
-  s->res[53] = s->buffers.wrist_link3.V_r;
-  s->res[54] = s->buffers.wrist_link3.dV_r;
-  s->res[55] = s->buffers.wrist_link3.g_up;
-  s->res[56] = s->buffers.wrist_link3.F_star_r;
-  s->res[57] = s->buffers.wrist_link3.joint_rotation;
-  /* forward kernel of gripper_forward */
-  s->arg[127] = s->buffers.wrist_link3.V;
-  s->arg[128] = s->buffers.wrist_link3.V_r;
-  s->arg[129] = s->buffers.wrist_link3.dV_r;
-  s->arg[130] = s->buffers.wrist_link3.g_up;
-  s->arg[131] = p->gripper.origin_rotation;
-  s->arg[132] = p->gripper.origin_translation;
-  s->arg[133] = p->gripper.velocity_gain;
-  s->res[58] = s->buffers.gripper.V;
-  s->res[59] = s->buffers.gripper.V_r;
-  s->res[60] = s->buffers.gripper.dV_r;
-  s->res[61] = s->buffers.gripper.g_up;
-  s->res[62] = s->buffers.gripper.F_star_r;
-  /* adapt kernel of column_adapt */
-  s->arg[135] = s->buffers.column.V;
-  s->arg[136] = s->buffers.column.V_r;
-  s->arg[137] = s->buffers.column.dV_r;
-  s->arg[138] = s->buffers.column.g_up;
-  s->arg[140] = p->column.theta_rate_dt;
-  s->arg[141] = p->column.theta_lower;
-  s->arg[142] = p->column.theta_upper;
-  s->res[63] = s->buffers.column.theta_next;
-  /* adapt kernel of lift_boom_adapt, running column_adapt's code (identical C) */
-  s->arg[143] = s->buffers.lift_boom.V;
-  s->arg[144] = s->buffers.lift_boom.V_r;
-  s->arg[145] = s->buffers.lift_boom.dV_r;
-  s->arg[146] = s->buffers.lift_boom.g_up;
-  s->arg[148] = p->lift_boom.theta_rate_dt;
-  s->arg[149] = p->lift_boom.theta_lower;
-  s->arg[150] = p->lift_boom.theta_upper;
-  s->res[64] = s->buffers.lift_boom.theta_next;
-  /* adapt kernel of tilt_boom_adapt, running column_adapt's code (identical C) */
   s->arg[151] = s->buffers.tilt_boom.V;
   s->arg[152] = s->buffers.tilt_boom.V_r;
   s->arg[153] = s->buffers.tilt_boom.dV_r;
   s->arg[154] = s->buffers.tilt_boom.g_up;
-  s->arg[156] = p->tilt_boom.theta_rate_dt;
-  s->arg[157] = p->tilt_boom.theta_lower;
-  s->arg[158] = p->tilt_boom.theta_upper;
-  s->res[65] = s->buffers.tilt_boom.theta_next;
-  /* adapt kernel of wrist_link1_adapt, running column_adapt's code (identical C) */
-  s->arg[159] = s->buffers.wrist_link1.V;
-  s->arg[160] = s->buffers.wrist_link1.V_r;
-  s->arg[161] = s->buffers.wrist_link1.dV_r;
-  s->arg[162] = s->buffers.wrist_link1.g_up;
-  s->arg[164] = p->wrist_link1.theta_rate_dt;
-  s->arg[165] = p->wrist_link1.theta_lower;
-  s->arg[166] = p->wrist_link1.theta_upper;
-  s->res[66] = s->buffers.wrist_link1.theta_next;
-  /* adapt kernel of wrist_link2_adapt, running column_adapt's code (identical C) */
-  s->arg[167] = s->buffers.wrist_link2.V;
-  s->arg[168] = s->buffers.wrist_link2.V_r;
-  s->arg[169] = s->buffers.wrist_link2.dV_r;
-  s->arg[170] = s->buffers.wrist_link2.g_up;
-  s->arg[172] = p->wrist_link2.theta_rate_dt;
-  s->arg[173] = p->wrist_link2.theta_lower;
-  s->arg[174] = p->wrist_link2.theta_upper;
-  s->res[67] = s->buffers.wrist_link2.theta_next;
-  /* adapt kernel of wrist_link3_adapt, running column_adapt's code (identical C) */
-  s->arg[175] = s->buffers.wrist_link3.V;
-  s->arg[176] = s->buffers.wrist_link3.V_r;
-  s->arg[177] = s->buffers.wrist_link3.dV_r;
-  s->arg[178] = s->buffers.wrist_link3.g_up;
-  s->arg[180] = p->wrist_link3.theta_rate_dt;
-  s->arg[181] = p->wrist_link3.theta_lower;
-  s->arg[182] = p->wrist_link3.theta_upper;
-  s->res[68] = s->buffers.wrist_link3.theta_next;
-  /* adapt kernel of gripper_adapt, running column_adapt's code (identical C) */
-  s->arg[183] = s->buffers.gripper.V;
-  s->arg[184] = s->buffers.gripper.V_r;
-  s->arg[185] = s->buffers.gripper.dV_r;
-  s->arg[186] = s->buffers.gripper.g_up;
-  s->arg[188] = p->gripper.theta_rate_dt;
-  s->arg[189] = p->gripper.theta_lower;
-  s->arg[190] = p->gripper.theta_upper;
-  s->res[69] = s->buffers.gripper.theta_next;
+  s->arg[155] = &s->glue.sensors.q_wrist_roll;
+  s->arg[156] = &s->glue.sensors.dq_wrist_roll;
+  s->arg[157] = &s->buffers.references.dq_r_wrist_roll;
+  s->arg[158] = &s->buffers.references.ddq_r_wrist_roll;
+  s->arg[159] = p->wrist_link1.origin_rotation;
+  s->arg[160] = p->wrist_link1.origin_translation;
+  s->arg[161] = p->wrist_link1.velocity_gain;
+  s->arg[162] = p->wrist_link1.theta;
+  s->res[68] = s->buffers.wrist_link1.V;
+  s->res[69] = s->buffers.wrist_link1.V_r;
+  s->res[70] = s->buffers.wrist_link1.dV_r;
+  s->res[71] = s->buffers.wrist_link1.g_up;
+  s->res[72] = s->buffers.wrist_link1.F_star_r;
+  s->res[73] = s->buffers.wrist_link1.joint_rotation;
+  /* forward+adapt kernel of wrist_link2_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
+  s->arg[163] = s->buffers.wrist_link1.V;
+  s->arg[164] = s->buffers.wrist_link1.V_r;
+  s->arg[165] = s->buffers.wrist_link1.dV_r;
+  s->arg[166] = s->buffers.wrist_link1.g_up;
+  s->arg[167] = &s->glue.sensors.q_wrist_pitch;
+  s->arg[168] = &s->glue.sensors.dq_wrist_pitch;
+  s->arg[169] = &s->buffers.references.dq_r_wrist_pitch;
+  s->arg[170] = &s->buffers.references.ddq_r_wrist_pitch;
+  s->arg[171] = p->wrist_link2.origin_rotation;
+  s->arg[172] = p->wrist_link2.origin_translation;
+  s->arg[173] = p->wrist_link2.velocity_gain;
+  s->arg[174] = s->wrist_link2.theta_hat;
+  s->arg[175] = p->wrist_link2.theta_rate_dt;
+  s->arg[176] = p->wrist_link2.theta_lower;
+  s->arg[177] = p->wrist_link2.theta_upper;
+  s->res[74] = s->buffers.wrist_link2.V;
+  s->res[75] = s->buffers.wrist_link2.V_r;
+  s->res[76] = s->buffers.wrist_link2.dV_r;
+  s->res[77] = s->buffers.wrist_link2.g_up;
+  s->res[78] = s->buffers.wrist_link2.F_star_r;
+  s->res[79] = s->buffers.wrist_link2.joint_rotation;
+  s->res[80] = s->buffers.wrist_link2.theta_next;
+  /* forward kernel of wrist_link2_forward, running column_forward's code (identical C) */
+  s->arg[178] = s->buffers.wrist_link1.V;
+  s->arg[179] = s->buffers.wrist_link1.V_r;
+  s->arg[180] = s->buffers.wrist_link1.dV_r;
+  s->arg[181] = s->buffers.wrist_link1.g_up;
+  s->arg[182] = &s->glue.sensors.q_wrist_pitch;
+  s->arg[183] = &s->glue.sensors.dq_wrist_pitch;
+  s->arg[184] = &s->buffers.references.dq_r_wrist_pitch;
+  s->arg[185] = &s->buffers.references.ddq_r_wrist_pitch;
+  s->arg[186] = p->wrist_link2.origin_rotation;
+  s->arg[187] = p->wrist_link2.origin_translation;
+  s->arg[188] = p->wrist_link2.velocity_gain;
+  s->arg[189] = p->wrist_link2.theta;
+  s->res[81] = s->buffers.wrist_link2.V;
+  s->res[82] = s->buffers.wrist_link2.V_r;
+  s->res[83] = s->buffers.wrist_link2.dV_r;
+  s->res[84] = s->buffers.wrist_link2.g_up;
+  s->res[85] = s->buffers.wrist_link2.F_star_r;
+  s->res[86] = s->buffers.wrist_link2.joint_rotation;
+  /* forward+adapt kernel of wrist_link3_forward_adapting, running wrist_link1_forward_adapting's code (identical C) */
+  s->arg[190] = s->buffers.wrist_link2.V;
+  s->arg[191] = s->buffers.wrist_link2.V_r;
+  s->arg[192] = s->buffers.wrist_link2.dV_r;
+  s->arg[193] = s->buffers.wrist_link2.g_up;
+  s->arg[194] = &s->glue.sensors.q_wrist_rotate;
+  s->arg[195] = &s->glue.sensors.dq_wrist_rotate;
+  s->arg[196] = &s->buffers.references.dq_r_wrist_rotate;
+  s->arg[197] = &s->buffers.references.ddq_r_wrist_rotate;
+  s->arg[198] = p->wrist_link3.origin_rotation;
+  s->arg[199] = p->wrist_link3.origin_translation;
+  s->arg[200] = p->wrist_link3.velocity_gain;
+  s->arg[201] = s->wrist_link3.theta_hat;
+  s->arg[202] = p->wrist_link3.theta_rate_dt;
+  s->arg[203] = p->wrist_link3.theta_lower;
+  s->arg[204] = p->wrist_link3.theta_upper;
+  s->res[87] = s->buffers.wrist_link3.V;
+  s->res[88] = s->buffers.wrist_link3.V_r;
+  s->res[89] = s->buffers.wrist_link3.dV_r;
+  s->res[90] = s->buffers.wrist_link3.g_up;
+  s->res[91] = s->buffers.wrist_link3.F_star_r;
+  s->res[92] = s->buffers.wrist_link3.joint_rotation;
+  s->res[93] = s->buffers.wrist_link3.theta_next;
+  /* forward kernel of wrist_link3_forward, running wrist_link1_forward's code (identical C) */
+  s->arg[205] = s->buffers.wrist_link2.V;
+  s->arg[206] = s->buffers.wrist_link2.V_r;
+  s->arg[207] = s->buffers.wrist_link2.dV_r;
+  s->arg[208] = s->buffers.wrist_link2.g_up;
+  s->arg[209] = &s->glue.sensors.q_wrist_rotate;
+  s->arg[210] = &s->glue.sensors.dq_wrist_rotate;
+  s->arg[211] = &s->buffers.references.dq_r_wrist_rotate;
+  s->arg[212] = &s->buffers.references.ddq_r_wrist_rotate;
+  s->arg[213] = p->wrist_link3.origin_rotation;
+  s->arg[214] = p->wrist_link3.origin_translation;
+  s->arg[215] = p->wrist_link3.velocity_gain;
+  s->arg[216] = p->wrist_link3.theta;
+  s->res[94] = s->buffers.wrist_link3.V;
+  s->res[95] = s->buffers.wrist_link3.V_r;
+  s->res[96] = s->buffers.wrist_link3.dV_r;
+  s->res[97] = s->buffers.wrist_link3.g_up;
+  s->res[98] = s->buffers.wrist_link3.F_star_r;
+  s->res[99] = s->buffers.wrist_link3.joint_rotation;
+  /* forward+adapt kernel of gripper_forward_adapting */
+  s->arg[217] = s->buffers.wrist_link3.V;
+  s->arg[218] = s->buffers.wrist_link3.V_r;
+  s->arg[219] = s->buffers.wrist_link3.dV_r;
+  s->arg[220] = s->buffers.wrist_link3.g_up;
+  s->arg[221] = p->gripper.origin_rotation;
+  s->arg[222] = p->gripper.origin_translation;
+  s->arg[223] = p->gripper.velocity_gain;
+  s->arg[224] = s->gripper.theta_hat;
+  s->arg[225] = p->gripper.theta_rate_dt;
+  s->arg[226] = p->gripper.theta_lower;
+  s->arg[227] = p->gripper.theta_upper;
+  s->res[100] = s->buffers.gripper.V;
+  s->res[101] = s->buffers.gripper.V_r;
+  s->res[102] = s->buffers.gripper.dV_r;
+  s->res[103] = s->buffers.gripper.g_up;
+  s->res[104] = s->buffers.gripper.F_star_r;
+  s->res[105] = s->buffers.gripper.theta_next;
+  /* forward kernel of gripper_forward */
+  s->arg[228] = s->buffers.wrist_link3.V;
+  s->arg[229] = s->buffers.wrist_link3.V_r;
+  s->arg[230] = s->buffers.wrist_link3.dV_r;
+  s->arg[231] = s->buffers.wrist_link3.g_up;
+  s->arg[232] = p->gripper.origin_rotation;
+  s->arg[233] = p->gripper.origin_translation;
+  s->arg[234] = p->gripper.velocity_gain;
+  s->arg[235] = p->gripper.theta;
+  s->res[106] = s->buffers.gripper.V;
+  s->res[107] = s->buffers.gripper.V_r;
+  s->res[108] = s->buffers.gripper.dV_r;
+  s->res[109] = s->buffers.gripper.g_up;
+  s->res[110] = s->buffers.gripper.F_star_r;
   /* backward kernel of gripper_backward */
-  s->arg[191] = s->buffers.gripper.F_star_r;
-  s->arg[192] = p->gripper.origin_rotation;
-  s->arg[193] = p->gripper.origin_translation;
-  s->res[70] = s->buffers.gripper.F_r;
-  s->res[71] = s->buffers.gripper.to_parent;
+  s->arg[236] = s->buffers.gripper.F_star_r;
+  s->arg[237] = p->gripper.origin_rotation;
+  s->arg[238] = p->gripper.origin_translation;
+  s->res[111] = s->buffers.gripper.F_r;
+  s->res[112] = s->buffers.gripper.to_parent;
   /* backward kernel of wrist_link3_backward, running wrist_link1_backward's code (identical C) */
-  s->arg[194] = s->buffers.wrist_link3.joint_rotation;
-  s->arg[195] = s->buffers.wrist_link3.F_star_r;
-  s->arg[196] = s->buffers.wrist_link3.child_sum;
-  s->arg[197] = p->wrist_link3.origin_rotation;
-  s->arg[198] = p->wrist_link3.origin_translation;
-  s->res[72] = s->buffers.wrist_link3.F_r;
-  s->res[73] = &s->buffers.wrist_link3.tau_r;
-  s->res[74] = s->buffers.wrist_link3.to_parent;
+  s->arg[239] = s->buffers.wrist_link3.joint_rotation;
+  s->arg[240] = s->buffers.wrist_link3.F_star_r;
+  s->arg[241] = s->buffers.wrist_link3.child_sum;
+  s->arg[242] = p->wrist_link3.origin_rotation;
+  s->arg[243] = p->wrist_link3.origin_translation;
+  s->res[113] = s->buffers.wrist_link3.F_r;
+  s->res[114] = &s->buffers.wrist_link3.tau_r;
+  s->res[115] = s->buffers.wrist_link3.to_parent;
   /* backward kernel of wrist_link2_backward, running column_backward's code (identical C) */
-  s->arg[199] = s->buffers.wrist_link2.joint_rotation;
-  s->arg[200] = s->buffers.wrist_link2.F_star_r;
-  s->arg[201] = s->buffers.wrist_link2.child_sum;
-  s->arg[202] = p->wrist_link2.origin_rotation;
-  s->arg[203] = p->wrist_link2.origin_translation;
-  s->res[75] = s->buffers.wrist_link2.F_r;
-  s->res[76] = &s->buffers.wrist_link2.tau_r;
-  s->res[77] = s->buffers.wrist_link2.to_parent;
+  s->arg[244] = s->buffers.wrist_link2.joint_rotation;
+  s->arg[245] = s->buffers.wrist_link2.F_star_r;
+  s->arg[246] = s->buffers.wrist_link2.child_sum;
+  s->arg[247] = p->wrist_link2.origin_rotation;
+  s->arg[248] = p->wrist_link2.origin_translation;
+  s->res[116] = s->buffers.wrist_link2.F_r;
+  s->res[117] = &s->buffers.wrist_link2.tau_r;
+  s->res[118] = s->buffers.wrist_link2.to_parent;
   /* backward kernel of wrist_link1_backward */
-  s->arg[204] = s->buffers.wrist_link1.joint_rotation;
-  s->arg[205] = s->buffers.wrist_link1.F_star_r;
-  s->arg[206] = s->buffers.wrist_link1.child_sum;
-  s->arg[207] = p->wrist_link1.origin_rotation;
-  s->arg[208] = p->wrist_link1.origin_translation;
-  s->res[78] = s->buffers.wrist_link1.F_r;
-  s->res[79] = &s->buffers.wrist_link1.tau_r;
-  s->res[80] = s->buffers.wrist_link1.to_parent;
+  s->arg[249] = s->buffers.wrist_link1.joint_rotation;
+  s->arg[250] = s->buffers.wrist_link1.F_star_r;
+  s->arg[251] = s->buffers.wrist_link1.child_sum;
+  s->arg[252] = p->wrist_link1.origin_rotation;
+  s->arg[253] = p->wrist_link1.origin_translation;
+  s->res[119] = s->buffers.wrist_link1.F_r;
+  s->res[120] = &s->buffers.wrist_link1.tau_r;
+  s->res[121] = s->buffers.wrist_link1.to_parent;
   /* backward kernel of tilt_boom_backward, running column_backward's code (identical C) */
-  s->arg[209] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[210] = s->buffers.tilt_boom.F_star_r;
-  s->arg[211] = s->buffers.tilt_boom.child_sum;
-  s->arg[212] = p->tilt_boom.origin_rotation;
-  s->arg[213] = p->tilt_boom.origin_translation;
-  s->res[81] = s->buffers.tilt_boom.F_r;
-  s->res[82] = &s->buffers.tilt_boom.tau_r;
-  s->res[83] = s->buffers.tilt_boom.to_parent;
+  s->arg[254] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[255] = s->buffers.tilt_boom.F_star_r;
+  s->arg[256] = s->buffers.tilt_boom.child_sum;
+  s->arg[257] = p->tilt_boom.origin_rotation;
+  s->arg[258] = p->tilt_boom.origin_translation;
+  s->res[122] = s->buffers.tilt_boom.F_r;
+  s->res[123] = &s->buffers.tilt_boom.tau_r;
+  s->res[124] = s->buffers.tilt_boom.to_parent;
   /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
-  s->arg[214] = s->buffers.lift_boom.joint_rotation;
-  s->arg[215] = s->buffers.lift_boom.F_star_r;
-  s->arg[216] = s->buffers.lift_boom.child_sum;
-  s->arg[217] = p->lift_boom.origin_rotation;
-  s->arg[218] = p->lift_boom.origin_translation;
-  s->res[84] = s->buffers.lift_boom.F_r;
-  s->res[85] = &s->buffers.lift_boom.tau_r;
-  s->res[86] = s->buffers.lift_boom.to_parent;
+  s->arg[259] = s->buffers.lift_boom.joint_rotation;
+  s->arg[260] = s->buffers.lift_boom.F_star_r;
+  s->arg[261] = s->buffers.lift_boom.child_sum;
+  s->arg[262] = p->lift_boom.origin_rotation;
+  s->arg[263] = p->lift_boom.origin_translation;
+  s->res[125] = s->buffers.lift_boom.F_r;
+  s->res[126] = &s->buffers.lift_boom.tau_r;
+  s->res[127] = s->buffers.lift_boom.to_parent;
   /* backward kernel of column_backward */
-  s->arg[219] = s->buffers.column.joint_rotation;
-  s->arg[220] = s->buffers.column.F_star_r;
-  s->arg[221] = s->buffers.column.child_sum;
-  s->arg[222] = p->column.origin_rotation;
-  s->arg[223] = p->column.origin_translation;
-  s->res[87] = s->buffers.column.F_r;
-  s->res[88] = &s->buffers.column.tau_r;
-  s->res[89] = s->buffers.column.to_parent;
+  s->arg[264] = s->buffers.column.joint_rotation;
+  s->arg[265] = s->buffers.column.F_star_r;
+  s->arg[266] = s->buffers.column.child_sum;
+  s->arg[267] = p->column.origin_rotation;
+  s->arg[268] = p->column.origin_translation;
+  s->res[128] = s->buffers.column.F_r;
+  s->res[129] = &s->buffers.column.tau_r;
+  s->res[130] = s->buffers.column.to_parent;
+  /* control+adapt_friction kernel of slew_actuator_control_adapting */
+  s->arg[269] = &s->glue.sensors.q_slew;
+  s->arg[270] = &s->glue.sensors.dq_slew;
+  s->arg[271] = &s->buffers.references.dq_r_slew;
+  s->arg[272] = &s->buffers.references.ddq_r_slew;
+  s->arg[273] = &s->buffers.column.tau_r;
+  s->arg[274] = &s->glue.sensors.p_a_slew_actuator;
+  s->arg[275] = &s->glue.sensors.p_b_slew_actuator;
+  s->arg[276] = &s->glue.sensors.p_s;
+  s->arg[277] = &s->glue.sensors.p_t;
+  s->arg[278] = &s->primed;
+  s->arg[279] = &s->slew_actuator.f_pr_previous;
+  s->arg[280] = &s->slew_actuator.df_pr_previous;
+  s->arg[281] = &p->slew_actuator.gear_ratio;
+  s->arg[282] = &p->slew_actuator.rack_mass;
+  s->arg[283] = &p->slew_actuator.rack_velocity_gain;
+  s->arg[284] = &p->slew_actuator.area_a;
+  s->arg[285] = &p->slew_actuator.area_b;
+  s->arg[286] = &p->slew_actuator.stroke;
+  s->arg[287] = &p->slew_actuator.dead_volume_a;
+  s->arg[288] = &p->slew_actuator.dead_volume_b;
+  s->arg[289] = p->slew_actuator.valve_coefficients;
+  s->arg[290] = &p->slew_actuator.force_gain;
+  s->arg[291] = &p->slew_actuator.velocity_gain;
+  s->arg[292] = &p->slew_actuator.friction_smoothing;
+  s->arg[293] = s->slew_actuator.friction_hat;
+  s->arg[294] = &p->slew_actuator.friction_adapt;
+  s->arg[295] = p->slew_actuator.friction_rate_dt;
+  s->arg[296] = p->slew_actuator.friction_lower;
+  s->arg[297] = p->slew_actuator.friction_upper;
+  s->arg[299] = &p->slew_actuator.cylinder_adapt;
+  s->arg[300] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[301] = p->slew_actuator.cylinder_lower;
+  s->arg[302] = p->slew_actuator.cylinder_upper;
+  s->arg[303] = &p->slew_actuator.sample_time;
+  s->arg[304] = &p->slew_actuator.derivative_filter;
+  s->arg[305] = &p->slew_actuator.pressure_margin;
+  s->arg[306] = &p->slew_actuator.stroke_margin;
+  s->res[131] = &s->buffers.slew_actuator.u;
+  s->res[132] = &s->buffers.slew_actuator.f_pr;
+  s->res[133] = &s->buffers.slew_actuator.f_p;
+  s->res[134] = &s->buffers.slew_actuator.x;
+  s->res[135] = &s->buffers.slew_actuator.dx_r;
+  s->res[136] = s->buffers.slew_actuator.flags;
+  s->res[137] = &s->buffers.slew_actuator.f_pr_next;
+  s->res[138] = &s->buffers.slew_actuator.df_pr_next;
+  s->res[139] = s->buffers.slew_actuator.s_friction;
+  s->res[140] = s->buffers.slew_actuator.s_cylinder;
+  s->res[141] = s->buffers.slew_actuator.friction_next;
   /* control kernel of slew_actuator_control */
-  s->arg[224] = &s->glue.sensors.q_slew;
-  s->arg[225] = &s->glue.sensors.dq_slew;
-  s->arg[226] = &s->buffers.references.dq_r_slew;
-  s->arg[227] = &s->buffers.references.ddq_r_slew;
-  s->arg[228] = &s->buffers.column.tau_r;
-  s->arg[229] = &s->glue.sensors.p_a_slew_actuator;
-  s->arg[230] = &s->glue.sensors.p_b_slew_actuator;
-  s->arg[231] = &s->glue.sensors.p_s;
-  s->arg[232] = &s->glue.sensors.p_t;
-  s->arg[233] = &s->primed;
-  s->arg[234] = &s->slew_actuator.f_pr_previous;
-  s->arg[235] = &s->slew_actuator.df_pr_previous;
-  s->arg[236] = &p->slew_actuator.gear_ratio;
-  s->arg[237] = &p->slew_actuator.rack_mass;
-  s->arg[238] = &p->slew_actuator.rack_velocity_gain;
-  s->arg[239] = &p->slew_actuator.area_a;
-  s->arg[240] = &p->slew_actuator.area_b;
-  s->arg[241] = &p->slew_actuator.stroke;
-  s->arg[242] = &p->slew_actuator.dead_volume_a;
-  s->arg[243] = &p->slew_actuator.dead_volume_b;
-  s->arg[244] = p->slew_actuator.valve_coefficients;
-  s->arg[245] = &p->slew_actuator.force_gain;
-  s->arg[246] = &p->slew_actuator.velocity_gain;
-  s->arg[247] = &p->slew_actuator.friction_smoothing;
-  s->arg[249] = &p->slew_actuator.friction_adapt;
-  s->arg[250] = p->slew_actuator.friction_rate_dt;
-  s->arg[251] = p->slew_actuator.friction_lower;
-  s->arg[252] = p->slew_actuator.friction_upper;
-  s->arg[254] = &p->slew_actuator.cylinder_adapt;
-  s->arg[255] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[256] = p->slew_actuator.cylinder_lower;
-  s->arg[257] = p->slew_actuator.cylinder_upper;
-  s->arg[258] = &p->slew_actuator.sample_time;
-  s->arg[259] = &p->slew_actuator.derivative_filter;
-  s->arg[260] = &p->slew_actuator.pressure_margin;
-  s->arg[261] = &p->slew_actuator.stroke_margin;
-  s->res[90] = &s->buffers.slew_actuator.u;
-  s->res[91] = &s->buffers.slew_actuator.f_pr;
-  s->res[92] = &s->buffers.slew_actuator.f_p;
-  s->res[93] = &s->buffers.slew_actuator.x;
-  s->res[94] = &s->buffers.slew_actuator.dx_r;
-  s->res[95] = s->buffers.slew_actuator.flags;
-  s->res[96] = &s->buffers.slew_actuator.f_pr_next;
-  s->res[97] = &s->buffers.slew_actuator.df_pr_next;
-  s->res[98] = s->buffers.slew_actuator.s_friction;
-  s->res[99] = s->buffers.slew_actuator.s_cylinder;
-  /* control kernel of lift_cylinder_control */
-  s->arg[262] = &s->glue.sensors.q_lift;
-  s->arg[263] = &s->glue.sensors.dq_lift;
-  s->arg[264] = &s->buffers.references.dq_r_lift;
-  s->arg[265] = &s->buffers.references.ddq_r_lift;
-  s->arg[266] = &s->buffers.lift_boom.tau_r;
-  s->arg[267] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[268] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[269] = &s->glue.sensors.p_s;
-  s->arg[270] = &s->glue.sensors.p_t;
-  s->arg[271] = &s->primed;
-  s->arg[272] = &s->lift_cylinder.f_pr_previous;
-  s->arg[273] = &s->lift_cylinder.df_pr_previous;
-  s->arg[274] = &p->lift_cylinder.mount_a;
-  s->arg[275] = &p->lift_cylinder.mount_b;
-  s->arg[276] = &p->lift_cylinder.mount_phi0;
-  s->arg[277] = &p->lift_cylinder.closed_length;
-  s->arg[278] = &p->lift_cylinder.jacobian_sign;
-  s->arg[279] = &p->lift_cylinder.jacobian_min;
-  s->arg[280] = &p->lift_cylinder.area_a;
-  s->arg[281] = &p->lift_cylinder.area_b;
-  s->arg[282] = &p->lift_cylinder.stroke;
-  s->arg[283] = &p->lift_cylinder.dead_volume_a;
-  s->arg[284] = &p->lift_cylinder.dead_volume_b;
-  s->arg[285] = p->lift_cylinder.valve_coefficients;
-  s->arg[286] = &p->lift_cylinder.force_gain;
-  s->arg[287] = &p->lift_cylinder.velocity_gain;
-  s->arg[288] = &p->lift_cylinder.friction_smoothing;
-  s->arg[290] = &p->lift_cylinder.friction_adapt;
-  s->arg[291] = p->lift_cylinder.friction_rate_dt;
-  s->arg[292] = p->lift_cylinder.friction_lower;
-  s->arg[293] = p->lift_cylinder.friction_upper;
-  s->arg[295] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[296] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[297] = p->lift_cylinder.cylinder_lower;
-  s->arg[298] = p->lift_cylinder.cylinder_upper;
-  s->arg[299] = &p->lift_cylinder.sample_time;
-  s->arg[300] = &p->lift_cylinder.derivative_filter;
-  s->arg[301] = &p->lift_cylinder.pressure_margin;
-  s->arg[302] = &p->lift_cylinder.stroke_margin;
-  s->res[100] = &s->buffers.lift_cylinder.u;
-  s->res[101] = &s->buffers.lift_cylinder.f_pr;
-  s->res[102] = &s->buffers.lift_cylinder.f_p;
-  s->res[103] = &s->buffers.lift_cylinder.x;
-  s->res[104] = &s->buffers.lift_cylinder.dx_r;
-  s->res[105] = s->buffers.lift_cylinder.flags;
-  s->res[106] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[107] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[108] = s->buffers.lift_cylinder.s_friction;
-  s->res[109] = s->buffers.lift_cylinder.s_cylinder;
-  /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[303] = &s->glue.sensors.q_tilt;
-  s->arg[304] = &s->glue.sensors.dq_tilt;
-  s->arg[305] = &s->buffers.references.dq_r_tilt;
-  s->arg[306] = &s->buffers.references.ddq_r_tilt;
-  s->arg[307] = &s->buffers.tilt_boom.tau_r;
-  s->arg[308] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[309] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[310] = &s->glue.sensors.p_s;
-  s->arg[311] = &s->glue.sensors.p_t;
-  s->arg[312] = &s->primed;
-  s->arg[313] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[314] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[315] = &p->tilt_cylinder.mount_a;
-  s->arg[316] = &p->tilt_cylinder.mount_b;
-  s->arg[317] = &p->tilt_cylinder.mount_phi0;
-  s->arg[318] = &p->tilt_cylinder.closed_length;
-  s->arg[319] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[320] = &p->tilt_cylinder.jacobian_min;
-  s->arg[321] = &p->tilt_cylinder.area_a;
-  s->arg[322] = &p->tilt_cylinder.area_b;
-  s->arg[323] = &p->tilt_cylinder.stroke;
-  s->arg[324] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[325] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[326] = p->tilt_cylinder.valve_coefficients;
-  s->arg[327] = &p->tilt_cylinder.force_gain;
-  s->arg[328] = &p->tilt_cylinder.velocity_gain;
-  s->arg[329] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[331] = &p->tilt_cylinder.friction_adapt;
-  s->arg[332] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[333] = p->tilt_cylinder.friction_lower;
-  s->arg[334] = p->tilt_cylinder.friction_upper;
-  s->arg[336] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[337] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[338] = p->tilt_cylinder.cylinder_lower;
-  s->arg[339] = p->tilt_cylinder.cylinder_upper;
-  s->arg[340] = &p->tilt_cylinder.sample_time;
-  s->arg[341] = &p->tilt_cylinder.derivative_filter;
-  s->arg[342] = &p->tilt_cylinder.pressure_margin;
-  s->arg[343] = &p->tilt_cylinder.stroke_margin;
-  s->res[110] = &s->buffers.tilt_cylinder.u;
-  s->res[111] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[112] = &s->buffers.tilt_cylinder.f_p;
-  s->res[113] = &s->buffers.tilt_cylinder.x;
-  s->res[114] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[115] = s->buffers.tilt_cylinder.flags;
-  s->res[116] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[117] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[118] = s->buffers.tilt_cylinder.s_friction;
-  s->res[119] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[307] = &s->glue.sensors.q_slew;
+  s->arg[308] = &s->glue.sensors.dq_slew;
+  s->arg[309] = &s->buffers.references.dq_r_slew;
+  s->arg[310] = &s->buffers.references.ddq_r_slew;
+  s->arg[311] = &s->buffers.column.tau_r;
+  s->arg[312] = &s->glue.sensors.p_a_slew_actuator;
+  s->arg[313] = &s->glue.sensors.p_b_slew_actuator;
+  s->arg[314] = &s->glue.sensors.p_s;
+  s->arg[315] = &s->glue.sensors.p_t;
+  s->arg[316] = &s->primed;
+  s->arg[317] = &s->slew_actuator.f_pr_previous;
+  s->arg[318] = &s->slew_actuator.df_pr_previous;
+  s->arg[319] = &p->slew_actuator.gear_ratio;
+  s->arg[320] = &p->slew_actuator.rack_mass;
+  s->arg[321] = &p->slew_actuator.rack_velocity_gain;
+  s->arg[322] = &p->slew_actuator.area_a;
+  s->arg[323] = &p->slew_actuator.area_b;
+  s->arg[324] = &p->slew_actuator.stroke;
+  s->arg[325] = &p->slew_actuator.dead_volume_a;
+  s->arg[326] = &p->slew_actuator.dead_volume_b;
+  s->arg[327] = p->slew_actuator.valve_coefficients;
+  s->arg[328] = &p->slew_actuator.force_gain;
+  s->arg[329] = &p->slew_actuator.velocity_gain;
+  s->arg[330] = &p->slew_actuator.friction_smoothing;
+  s->arg[331] = p->slew_actuator.friction;
+  s->arg[332] = &p->slew_actuator.friction_adapt;
+  s->arg[333] = p->slew_actuator.friction_rate_dt;
+  s->arg[334] = p->slew_actuator.friction_lower;
+  s->arg[335] = p->slew_actuator.friction_upper;
+  s->arg[337] = &p->slew_actuator.cylinder_adapt;
+  s->arg[338] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[339] = p->slew_actuator.cylinder_lower;
+  s->arg[340] = p->slew_actuator.cylinder_upper;
+  s->arg[341] = &p->slew_actuator.sample_time;
+  s->arg[342] = &p->slew_actuator.derivative_filter;
+  s->arg[343] = &p->slew_actuator.pressure_margin;
+  s->arg[344] = &p->slew_actuator.stroke_margin;
+  s->res[142] = &s->buffers.slew_actuator.u;
+  s->res[143] = &s->buffers.slew_actuator.f_pr;
+  s->res[144] = &s->buffers.slew_actuator.f_p;
+  s->res[145] = &s->buffers.slew_actuator.x;
+  s->res[146] = &s->buffers.slew_actuator.dx_r;
+  s->res[147] = s->buffers.slew_actuator.flags;
+  s->res[148] = &s->buffers.slew_actuator.f_pr_next;
+  s->res[149] = &s->buffers.slew_actuator.df_pr_next;
+  s->res[150] = s->buffers.slew_actuator.s_friction;
+  s->res[151] = s->buffers.slew_actuator.s_cylinder;
+  /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
+  s->arg[345] = &s->glue.sensors.q_lift;
+  s->arg[346] = &s->glue.sensors.dq_lift;
+  s->arg[347] = &s->buffers.references.dq_r_lift;
+  s->arg[348] = &s->buffers.references.ddq_r_lift;
+  s->arg[349] = &s->buffers.lift_boom.tau_r;
+  s->arg[350] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[351] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[352] = &s->glue.sensors.p_s;
+  s->arg[353] = &s->glue.sensors.p_t;
+  s->arg[354] = &s->primed;
+  s->arg[355] = &s->lift_cylinder.f_pr_previous;
+  s->arg[356] = &s->lift_cylinder.df_pr_previous;
+  s->arg[357] = &p->lift_cylinder.mount_a;
+  s->arg[358] = &p->lift_cylinder.mount_b;
+  s->arg[359] = &p->lift_cylinder.mount_phi0;
+  s->arg[360] = &p->lift_cylinder.closed_length;
+  s->arg[361] = &p->lift_cylinder.jacobian_sign;
+  s->arg[362] = &p->lift_cylinder.jacobian_min;
+  s->arg[363] = &p->lift_cylinder.area_a;
+  s->arg[364] = &p->lift_cylinder.area_b;
+  s->arg[365] = &p->lift_cylinder.stroke;
+  s->arg[366] = &p->lift_cylinder.dead_volume_a;
+  s->arg[367] = &p->lift_cylinder.dead_volume_b;
+  s->arg[368] = p->lift_cylinder.valve_coefficients;
+  s->arg[369] = &p->lift_cylinder.force_gain;
+  s->arg[370] = &p->lift_cylinder.velocity_gain;
+  s->arg[371] = &p->lift_cylinder.friction_smoothing;
+  s->arg[372] = s->lift_cylinder.friction_hat;
+  s->arg[373] = &p->lift_cylinder.friction_adapt;
+  s->arg[374] = p->lift_cylinder.friction_rate_dt;
+  s->arg[375] = p->lift_cylinder.friction_lower;
+  s->arg[376] = p->lift_cylinder.friction_upper;
+  s->arg[378] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[379] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[380] = p->lift_cylinder.cylinder_lower;
+  s->arg[381] = p->lift_cylinder.cylinder_upper;
+  s->arg[382] = &p->lift_cylinder.sample_time;
+  s->arg[383] = &p->lift_cylinder.derivative_filter;
+  s->arg[384] = &p->lift_cylinder.pressure_margin;
+  s->arg[385] = &p->lift_cylinder.stroke_margin;
+  s->arg[386] = s->buffers.lift_boom.joint_rotation;
+  s->arg[387] = s->buffers.lift_cylinder.mount_phi0_trig;
+  s->res[152] = &s->buffers.lift_cylinder.u;
+  s->res[153] = &s->buffers.lift_cylinder.f_pr;
+  s->res[154] = &s->buffers.lift_cylinder.f_p;
+  s->res[155] = &s->buffers.lift_cylinder.x;
+  s->res[156] = &s->buffers.lift_cylinder.dx_r;
+  s->res[157] = s->buffers.lift_cylinder.flags;
+  s->res[158] = &s->buffers.lift_cylinder.f_pr_next;
+  s->res[159] = &s->buffers.lift_cylinder.df_pr_next;
+  s->res[160] = s->buffers.lift_cylinder.s_friction;
+  s->res[161] = s->buffers.lift_cylinder.s_cylinder;
+  s->res[162] = s->buffers.lift_cylinder.friction_next;
+  /* control kernel of lift_cylinder_control_shared_trig */
+  s->arg[388] = &s->glue.sensors.q_lift;
+  s->arg[389] = &s->glue.sensors.dq_lift;
+  s->arg[390] = &s->buffers.references.dq_r_lift;
+  s->arg[391] = &s->buffers.references.ddq_r_lift;
+  s->arg[392] = &s->buffers.lift_boom.tau_r;
+  s->arg[393] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[394] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[395] = &s->glue.sensors.p_s;
+  s->arg[396] = &s->glue.sensors.p_t;
+  s->arg[397] = &s->primed;
+  s->arg[398] = &s->lift_cylinder.f_pr_previous;
+  s->arg[399] = &s->lift_cylinder.df_pr_previous;
+  s->arg[400] = &p->lift_cylinder.mount_a;
+  s->arg[401] = &p->lift_cylinder.mount_b;
+  s->arg[402] = &p->lift_cylinder.mount_phi0;
+  s->arg[403] = &p->lift_cylinder.closed_length;
+  s->arg[404] = &p->lift_cylinder.jacobian_sign;
+  s->arg[405] = &p->lift_cylinder.jacobian_min;
+  s->arg[406] = &p->lift_cylinder.area_a;
+  s->arg[407] = &p->lift_cylinder.area_b;
+  s->arg[408] = &p->lift_cylinder.stroke;
+  s->arg[409] = &p->lift_cylinder.dead_volume_a;
+  s->arg[410] = &p->lift_cylinder.dead_volume_b;
+  s->arg[411] = p->lift_cylinder.valve_coefficients;
+  s->arg[412] = &p->lift_cylinder.force_gain;
+  s->arg[413] = &p->lift_cylinder.velocity_gain;
+  s->arg[414] = &p->lift_cylinder.friction_smoothing;
+  s->arg[415] = p->lift_cylinder.friction;
+  s->arg[416] = &p->lift_cylinder.friction_adapt;
+  s->arg[417] = p->lift_cylinder.friction_rate_dt;
+  s->arg[418] = p->lift_cylinder.friction_lower;
+  s->arg[419] = p->lift_cylinder.friction_upper;
+  s->arg[421] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[422] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[423] = p->lift_cylinder.cylinder_lower;
+  s->arg[424] = p->lift_cylinder.cylinder_upper;
+  s->arg[425] = &p->lift_cylinder.sample_time;
+  s->arg[426] = &p->lift_cylinder.derivative_filter;
+  s->arg[427] = &p->lift_cylinder.pressure_margin;
+  s->arg[428] = &p->lift_cylinder.stroke_margin;
+  s->arg[429] = s->buffers.lift_boom.joint_rotation;
+  s->arg[430] = s->buffers.lift_cylinder.mount_phi0_trig;
+  s->res[163] = &s->buffers.lift_cylinder.u;
+  s->res[164] = &s->buffers.lift_cylinder.f_pr;
+  s->res[165] = &s->buffers.lift_cylinder.f_p;
+  s->res[166] = &s->buffers.lift_cylinder.x;
+  s->res[167] = &s->buffers.lift_cylinder.dx_r;
+  s->res[168] = s->buffers.lift_cylinder.flags;
+  s->res[169] = &s->buffers.lift_cylinder.f_pr_next;
+  s->res[170] = &s->buffers.lift_cylinder.df_pr_next;
+  s->res[171] = s->buffers.lift_cylinder.s_friction;
+  s->res[172] = s->buffers.lift_cylinder.s_cylinder;
+  /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
+  s->arg[431] = &s->glue.sensors.q_tilt;
+  s->arg[432] = &s->glue.sensors.dq_tilt;
+  s->arg[433] = &s->buffers.references.dq_r_tilt;
+  s->arg[434] = &s->buffers.references.ddq_r_tilt;
+  s->arg[435] = &s->buffers.tilt_boom.tau_r;
+  s->arg[436] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[437] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[438] = &s->glue.sensors.p_s;
+  s->arg[439] = &s->glue.sensors.p_t;
+  s->arg[440] = &s->primed;
+  s->arg[441] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[442] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[443] = &p->tilt_cylinder.mount_a;
+  s->arg[444] = &p->tilt_cylinder.mount_b;
+  s->arg[445] = &p->tilt_cylinder.mount_phi0;
+  s->arg[446] = &p->tilt_cylinder.closed_length;
+  s->arg[447] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[448] = &p->tilt_cylinder.jacobian_min;
+  s->arg[449] = &p->tilt_cylinder.area_a;
+  s->arg[450] = &p->tilt_cylinder.area_b;
+  s->arg[451] = &p->tilt_cylinder.stroke;
+  s->arg[452] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[453] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[454] = p->tilt_cylinder.valve_coefficients;
+  s->arg[455] = &p->tilt_cylinder.force_gain;
+  s->arg[456] = &p->tilt_cylinder.velocity_gain;
+  s->arg[457] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[458] = s->tilt_cylinder.friction_hat;
+  s->arg[459] = &p->tilt_cylinder.friction_adapt;
+  s->arg[460] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[461] = p->tilt_cylinder.friction_lower;
+  s->arg[462] = p->tilt_cylinder.friction_upper;
+  s->arg[464] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[465] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[466] = p->tilt_cylinder.cylinder_lower;
+  s->arg[467] = p->tilt_cylinder.cylinder_upper;
+  s->arg[468] = &p->tilt_cylinder.sample_time;
+  s->arg[469] = &p->tilt_cylinder.derivative_filter;
+  s->arg[470] = &p->tilt_cylinder.pressure_margin;
+  s->arg[471] = &p->tilt_cylinder.stroke_margin;
+  s->arg[472] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[473] = s->buffers.tilt_cylinder.mount_phi0_trig;
+  s->res[173] = &s->buffers.tilt_cylinder.u;
+  s->res[174] = &s->buffers.tilt_cylinder.f_pr;
+  s->res[175] = &s->buffers.tilt_cylinder.f_p;
+  s->res[176] = &s->buffers.tilt_cylinder.x;
+  s->res[177] = &s->buffers.tilt_cylinder.dx_r;
+  s->res[178] = s->buffers.tilt_cylinder.flags;
+  s->res[179] = &s->buffers.tilt_cylinder.f_pr_next;
+  s->res[180] = &s->buffers.tilt_cylinder.df_pr_next;
+  s->res[181] = s->buffers.tilt_cylinder.s_friction;
+  s->res[182] = s->buffers.tilt_cylinder.s_cylinder;
+  s->res[183] = s->buffers.tilt_cylinder.friction_next;
+  /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
+  s->arg[474] = &s->glue.sensors.q_tilt;
+  s->arg[475] = &s->glue.sensors.dq_tilt;
+  s->arg[476] = &s->buffers.references.dq_r_tilt;
+  s->arg[477] = &s->buffers.references.ddq_r_tilt;
+  s->arg[478] = &s->buffers.tilt_boom.tau_r;
+  s->arg[479] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[480] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[481] = &s->glue.sensors.p_s;
+  s->arg[482] = &s->glue.sensors.p_t;
+  s->arg[483] = &s->primed;
+  s->arg[484] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[485] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[486] = &p->tilt_cylinder.mount_a;
+  s->arg[487] = &p->tilt_cylinder.mount_b;
+  s->arg[488] = &p->tilt_cylinder.mount_phi0;
+  s->arg[489] = &p->tilt_cylinder.closed_length;
+  s->arg[490] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[491] = &p->tilt_cylinder.jacobian_min;
+  s->arg[492] = &p->tilt_cylinder.area_a;
+  s->arg[493] = &p->tilt_cylinder.area_b;
+  s->arg[494] = &p->tilt_cylinder.stroke;
+  s->arg[495] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[496] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[497] = p->tilt_cylinder.valve_coefficients;
+  s->arg[498] = &p->tilt_cylinder.force_gain;
+  s->arg[499] = &p->tilt_cylinder.velocity_gain;
+  s->arg[500] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[501] = p->tilt_cylinder.friction;
+  s->arg[502] = &p->tilt_cylinder.friction_adapt;
+  s->arg[503] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[504] = p->tilt_cylinder.friction_lower;
+  s->arg[505] = p->tilt_cylinder.friction_upper;
+  s->arg[507] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[508] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[509] = p->tilt_cylinder.cylinder_lower;
+  s->arg[510] = p->tilt_cylinder.cylinder_upper;
+  s->arg[511] = &p->tilt_cylinder.sample_time;
+  s->arg[512] = &p->tilt_cylinder.derivative_filter;
+  s->arg[513] = &p->tilt_cylinder.pressure_margin;
+  s->arg[514] = &p->tilt_cylinder.stroke_margin;
+  s->arg[515] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[516] = s->buffers.tilt_cylinder.mount_phi0_trig;
+  s->res[184] = &s->buffers.tilt_cylinder.u;
+  s->res[185] = &s->buffers.tilt_cylinder.f_pr;
+  s->res[186] = &s->buffers.tilt_cylinder.f_p;
+  s->res[187] = &s->buffers.tilt_cylinder.x;
+  s->res[188] = &s->buffers.tilt_cylinder.dx_r;
+  s->res[189] = s->buffers.tilt_cylinder.flags;
+  s->res[190] = &s->buffers.tilt_cylinder.f_pr_next;
+  s->res[191] = &s->buffers.tilt_cylinder.df_pr_next;
+  s->res[192] = s->buffers.tilt_cylinder.s_friction;
+  s->res[193] = s->buffers.tilt_cylinder.s_cylinder;
+  /* control+adapt_friction kernel of wrist_roll_actuator_control_adapting */
+  s->arg[517] = &s->glue.sensors.q_wrist_roll;
+  s->arg[518] = &s->glue.sensors.dq_wrist_roll;
+  s->arg[519] = &s->buffers.references.dq_r_wrist_roll;
+  s->arg[520] = &s->buffers.references.ddq_r_wrist_roll;
+  s->arg[521] = &s->buffers.wrist_link1.tau_r;
+  s->arg[522] = &s->glue.sensors.p_a_wrist_roll_actuator;
+  s->arg[523] = &s->glue.sensors.p_b_wrist_roll_actuator;
+  s->arg[524] = &s->glue.sensors.p_s;
+  s->arg[525] = &s->glue.sensors.p_t;
+  s->arg[526] = &s->primed;
+  s->arg[527] = &s->wrist_roll_actuator.f_pr_previous;
+  s->arg[528] = &s->wrist_roll_actuator.df_pr_previous;
+  s->arg[529] = &p->wrist_roll_actuator.gear_ratio;
+  s->arg[530] = &p->wrist_roll_actuator.area_a;
+  s->arg[531] = &p->wrist_roll_actuator.area_b;
+  s->arg[532] = &p->wrist_roll_actuator.stroke;
+  s->arg[533] = &p->wrist_roll_actuator.dead_volume_a;
+  s->arg[534] = &p->wrist_roll_actuator.dead_volume_b;
+  s->arg[535] = p->wrist_roll_actuator.valve_coefficients;
+  s->arg[536] = &p->wrist_roll_actuator.force_gain;
+  s->arg[537] = &p->wrist_roll_actuator.velocity_gain;
+  s->arg[538] = &p->wrist_roll_actuator.friction_smoothing;
+  s->arg[539] = s->wrist_roll_actuator.friction_hat;
+  s->arg[540] = &p->wrist_roll_actuator.friction_adapt;
+  s->arg[541] = p->wrist_roll_actuator.friction_rate_dt;
+  s->arg[542] = p->wrist_roll_actuator.friction_lower;
+  s->arg[543] = p->wrist_roll_actuator.friction_upper;
+  s->arg[545] = &p->wrist_roll_actuator.cylinder_adapt;
+  s->arg[546] = p->wrist_roll_actuator.cylinder_rate_dt;
+  s->arg[547] = p->wrist_roll_actuator.cylinder_lower;
+  s->arg[548] = p->wrist_roll_actuator.cylinder_upper;
+  s->arg[549] = &p->wrist_roll_actuator.sample_time;
+  s->arg[550] = &p->wrist_roll_actuator.derivative_filter;
+  s->arg[551] = &p->wrist_roll_actuator.pressure_margin;
+  s->arg[552] = &p->wrist_roll_actuator.stroke_margin;
+  s->res[194] = &s->buffers.wrist_roll_actuator.u;
+  s->res[195] = &s->buffers.wrist_roll_actuator.f_pr;
+  s->res[196] = &s->buffers.wrist_roll_actuator.f_p;
+  s->res[197] = &s->buffers.wrist_roll_actuator.x;
+  s->res[198] = &s->buffers.wrist_roll_actuator.dx_r;
+  s->res[199] = s->buffers.wrist_roll_actuator.flags;
+  s->res[200] = &s->buffers.wrist_roll_actuator.f_pr_next;
+  s->res[201] = &s->buffers.wrist_roll_actuator.df_pr_next;
+  s->res[202] = s->buffers.wrist_roll_actuator.s_friction;
+  s->res[203] = s->buffers.wrist_roll_actuator.s_cylinder;
+  s->res[204] = s->buffers.wrist_roll_actuator.friction_next;
   /* control kernel of wrist_roll_actuator_control */
-  s->arg[344] = &s->glue.sensors.q_wrist_roll;
-  s->arg[345] = &s->glue.sensors.dq_wrist_roll;
-  s->arg[346] = &s->buffers.references.dq_r_wrist_roll;
-  s->arg[347] = &s->buffers.references.ddq_r_wrist_roll;
-  s->arg[348] = &s->buffers.wrist_link1.tau_r;
-  s->arg[349] = &s->glue.sensors.p_a_wrist_roll_actuator;
-  s->arg[350] = &s->glue.sensors.p_b_wrist_roll_actuator;
-  s->arg[351] = &s->glue.sensors.p_s;
-  s->arg[352] = &s->glue.sensors.p_t;
-  s->arg[353] = &s->primed;
-  s->arg[354] = &s->wrist_roll_actuator.f_pr_previous;
-  s->arg[355] = &s->wrist_roll_actuator.df_pr_previous;
-  s->arg[356] = &p->wrist_roll_actuator.gear_ratio;
-  s->arg[357] = &p->wrist_roll_actuator.area_a;
-  s->arg[358] = &p->wrist_roll_actuator.area_b;
-  s->arg[359] = &p->wrist_roll_actuator.stroke;
-  s->arg[360] = &p->wrist_roll_actuator.dead_volume_a;
-  s->arg[361] = &p->wrist_roll_actuator.dead_volume_b;
-  s->arg[362] = p->wrist_roll_actuator.valve_coefficients;
-  s->arg[363] = &p->wrist_roll_actuator.force_gain;
-  s->arg[364] = &p->wrist_roll_actuator.velocity_gain;
-  s->arg[365] = &p->wrist_roll_actuator.friction_smoothing;
-  s->arg[367] = &p->wrist_roll_actuator.friction_adapt;
-  s->arg[368] = p->wrist_roll_actuator.friction_rate_dt;
-  s->arg[369] = p->wrist_roll_actuator.friction_lower;
-  s->arg[370] = p->wrist_roll_actuator.friction_upper;
-  s->arg[372] = &p->wrist_roll_actuator.cylinder_adapt;
-  s->arg[373] = p->wrist_roll_actuator.cylinder_rate_dt;
-  s->arg[374] = p->wrist_roll_actuator.cylinder_lower;
-  s->arg[375] = p->wrist_roll_actuator.cylinder_upper;
-  s->arg[376] = &p->wrist_roll_actuator.sample_time;
-  s->arg[377] = &p->wrist_roll_actuator.derivative_filter;
-  s->arg[378] = &p->wrist_roll_actuator.pressure_margin;
-  s->arg[379] = &p->wrist_roll_actuator.stroke_margin;
-  s->res[120] = &s->buffers.wrist_roll_actuator.u;
-  s->res[121] = &s->buffers.wrist_roll_actuator.f_pr;
-  s->res[122] = &s->buffers.wrist_roll_actuator.f_p;
-  s->res[123] = &s->buffers.wrist_roll_actuator.x;
-  s->res[124] = &s->buffers.wrist_roll_actuator.dx_r;
-  s->res[125] = s->buffers.wrist_roll_actuator.flags;
-  s->res[126] = &s->buffers.wrist_roll_actuator.f_pr_next;
-  s->res[127] = &s->buffers.wrist_roll_actuator.df_pr_next;
-  s->res[128] = s->buffers.wrist_roll_actuator.s_friction;
-  s->res[129] = s->buffers.wrist_roll_actuator.s_cylinder;
+  s->arg[553] = &s->glue.sensors.q_wrist_roll;
+  s->arg[554] = &s->glue.sensors.dq_wrist_roll;
+  s->arg[555] = &s->buffers.references.dq_r_wrist_roll;
+  s->arg[556] = &s->buffers.references.ddq_r_wrist_roll;
+  s->arg[557] = &s->buffers.wrist_link1.tau_r;
+  s->arg[558] = &s->glue.sensors.p_a_wrist_roll_actuator;
+  s->arg[559] = &s->glue.sensors.p_b_wrist_roll_actuator;
+  s->arg[560] = &s->glue.sensors.p_s;
+  s->arg[561] = &s->glue.sensors.p_t;
+  s->arg[562] = &s->primed;
+  s->arg[563] = &s->wrist_roll_actuator.f_pr_previous;
+  s->arg[564] = &s->wrist_roll_actuator.df_pr_previous;
+  s->arg[565] = &p->wrist_roll_actuator.gear_ratio;
+  s->arg[566] = &p->wrist_roll_actuator.area_a;
+  s->arg[567] = &p->wrist_roll_actuator.area_b;
+  s->arg[568] = &p->wrist_roll_actuator.stroke;
+  s->arg[569] = &p->wrist_roll_actuator.dead_volume_a;
+  s->arg[570] = &p->wrist_roll_actuator.dead_volume_b;
+  s->arg[571] = p->wrist_roll_actuator.valve_coefficients;
+  s->arg[572] = &p->wrist_roll_actuator.force_gain;
+  s->arg[573] = &p->wrist_roll_actuator.velocity_gain;
+  s->arg[574] = &p->wrist_roll_actuator.friction_smoothing;
+  s->arg[575] = p->wrist_roll_actuator.friction;
+  s->arg[576] = &p->wrist_roll_actuator.friction_adapt;
+  s->arg[577] = p->wrist_roll_actuator.friction_rate_dt;
+  s->arg[578] = p->wrist_roll_actuator.friction_lower;
+  s->arg[579] = p->wrist_roll_actuator.friction_upper;
+  s->arg[581] = &p->wrist_roll_actuator.cylinder_adapt;
+  s->arg[582] = p->wrist_roll_actuator.cylinder_rate_dt;
+  s->arg[583] = p->wrist_roll_actuator.cylinder_lower;
+  s->arg[584] = p->wrist_roll_actuator.cylinder_upper;
+  s->arg[585] = &p->wrist_roll_actuator.sample_time;
+  s->arg[586] = &p->wrist_roll_actuator.derivative_filter;
+  s->arg[587] = &p->wrist_roll_actuator.pressure_margin;
+  s->arg[588] = &p->wrist_roll_actuator.stroke_margin;
+  s->res[205] = &s->buffers.wrist_roll_actuator.u;
+  s->res[206] = &s->buffers.wrist_roll_actuator.f_pr;
+  s->res[207] = &s->buffers.wrist_roll_actuator.f_p;
+  s->res[208] = &s->buffers.wrist_roll_actuator.x;
+  s->res[209] = &s->buffers.wrist_roll_actuator.dx_r;
+  s->res[210] = s->buffers.wrist_roll_actuator.flags;
+  s->res[211] = &s->buffers.wrist_roll_actuator.f_pr_next;
+  s->res[212] = &s->buffers.wrist_roll_actuator.df_pr_next;
+  s->res[213] = s->buffers.wrist_roll_actuator.s_friction;
+  s->res[214] = s->buffers.wrist_roll_actuator.s_cylinder;
+  /* control+adapt_friction kernel of wrist_pitch_actuator_control_adapting, running wrist_roll_actuator_control_adapting's code (identical C) */
+  s->arg[589] = &s->glue.sensors.q_wrist_pitch;
+  s->arg[590] = &s->glue.sensors.dq_wrist_pitch;
+  s->arg[591] = &s->buffers.references.dq_r_wrist_pitch;
+  s->arg[592] = &s->buffers.references.ddq_r_wrist_pitch;
+  s->arg[593] = &s->buffers.wrist_link2.tau_r;
+  s->arg[594] = &s->glue.sensors.p_a_wrist_pitch_actuator;
+  s->arg[595] = &s->glue.sensors.p_b_wrist_pitch_actuator;
+  s->arg[596] = &s->glue.sensors.p_s;
+  s->arg[597] = &s->glue.sensors.p_t;
+  s->arg[598] = &s->primed;
+  s->arg[599] = &s->wrist_pitch_actuator.f_pr_previous;
+  s->arg[600] = &s->wrist_pitch_actuator.df_pr_previous;
+  s->arg[601] = &p->wrist_pitch_actuator.gear_ratio;
+  s->arg[602] = &p->wrist_pitch_actuator.area_a;
+  s->arg[603] = &p->wrist_pitch_actuator.area_b;
+  s->arg[604] = &p->wrist_pitch_actuator.stroke;
+  s->arg[605] = &p->wrist_pitch_actuator.dead_volume_a;
+  s->arg[606] = &p->wrist_pitch_actuator.dead_volume_b;
+  s->arg[607] = p->wrist_pitch_actuator.valve_coefficients;
+  s->arg[608] = &p->wrist_pitch_actuator.force_gain;
+  s->arg[609] = &p->wrist_pitch_actuator.velocity_gain;
+  s->arg[610] = &p->wrist_pitch_actuator.friction_smoothing;
+  s->arg[611] = s->wrist_pitch_actuator.friction_hat;
+  s->arg[612] = &p->wrist_pitch_actuator.friction_adapt;
+  s->arg[613] = p->wrist_pitch_actuator.friction_rate_dt;
+  s->arg[614] = p->wrist_pitch_actuator.friction_lower;
+  s->arg[615] = p->wrist_pitch_actuator.friction_upper;
+  s->arg[617] = &p->wrist_pitch_actuator.cylinder_adapt;
+  s->arg[618] = p->wrist_pitch_actuator.cylinder_rate_dt;
+  s->arg[619] = p->wrist_pitch_actuator.cylinder_lower;
+  s->arg[620] = p->wrist_pitch_actuator.cylinder_upper;
+  s->arg[621] = &p->wrist_pitch_actuator.sample_time;
+  s->arg[622] = &p->wrist_pitch_actuator.derivative_filter;
+  s->arg[623] = &p->wrist_pitch_actuator.pressure_margin;
+  s->arg[624] = &p->wrist_pitch_actuator.stroke_margin;
+  s->res[215] = &s->buffers.wrist_pitch_actuator.u;
+  s->res[216] = &s->buffers.wrist_pitch_actuator.f_pr;
+  s->res[217] = &s->buffers.wrist_pitch_actuator.f_p;
+  s->res[218] = &s->buffers.wrist_pitch_actuator.x;
+  s->res[219] = &s->buffers.wrist_pitch_actuator.dx_r;
+  s->res[220] = s->buffers.wrist_pitch_actuator.flags;
+  s->res[221] = &s->buffers.wrist_pitch_actuator.f_pr_next;
+  s->res[222] = &s->buffers.wrist_pitch_actuator.df_pr_next;
+  s->res[223] = s->buffers.wrist_pitch_actuator.s_friction;
+  s->res[224] = s->buffers.wrist_pitch_actuator.s_cylinder;
+  s->res[225] = s->buffers.wrist_pitch_actuator.friction_next;
   /* control kernel of wrist_pitch_actuator_control, running wrist_roll_actuator_control's code (identical C) */
-  s->arg[380] = &s->glue.sensors.q_wrist_pitch;
-  s->arg[381] = &s->glue.sensors.dq_wrist_pitch;
-  s->arg[382] = &s->buffers.references.dq_r_wrist_pitch;
-  s->arg[383] = &s->buffers.references.ddq_r_wrist_pitch;
-  s->arg[384] = &s->buffers.wrist_link2.tau_r;
-  s->arg[385] = &s->glue.sensors.p_a_wrist_pitch_actuator;
-  s->arg[386] = &s->glue.sensors.p_b_wrist_pitch_actuator;
-  s->arg[387] = &s->glue.sensors.p_s;
-  s->arg[388] = &s->glue.sensors.p_t;
-  s->arg[389] = &s->primed;
-  s->arg[390] = &s->wrist_pitch_actuator.f_pr_previous;
-  s->arg[391] = &s->wrist_pitch_actuator.df_pr_previous;
-  s->arg[392] = &p->wrist_pitch_actuator.gear_ratio;
-  s->arg[393] = &p->wrist_pitch_actuator.area_a;
-  s->arg[394] = &p->wrist_pitch_actuator.area_b;
-  s->arg[395] = &p->wrist_pitch_actuator.stroke;
-  s->arg[396] = &p->wrist_pitch_actuator.dead_volume_a;
-  s->arg[397] = &p->wrist_pitch_actuator.dead_volume_b;
-  s->arg[398] = p->wrist_pitch_actuator.valve_coefficients;
-  s->arg[399] = &p->wrist_pitch_actuator.force_gain;
-  s->arg[400] = &p->wrist_pitch_actuator.velocity_gain;
-  s->arg[401] = &p->wrist_pitch_actuator.friction_smoothing;
-  s->arg[403] = &p->wrist_pitch_actuator.friction_adapt;
-  s->arg[404] = p->wrist_pitch_actuator.friction_rate_dt;
-  s->arg[405] = p->wrist_pitch_actuator.friction_lower;
-  s->arg[406] = p->wrist_pitch_actuator.friction_upper;
-  s->arg[408] = &p->wrist_pitch_actuator.cylinder_adapt;
-  s->arg[409] = p->wrist_pitch_actuator.cylinder_rate_dt;
-  s->arg[410] = p->wrist_pitch_actuator.cylinder_lower;
-  s->arg[411] = p->wrist_pitch_actuator.cylinder_upper;
-  s->arg[412] = &p->wrist_pitch_actuator.sample_time;
-  s->arg[413] = &p->wrist_pitch_actuator.derivative_filter;
-  s->arg[414] = &p->wrist_pitch_actuator.pressure_margin;
-  s->arg[415] = &p->wrist_pitch_actuator.stroke_margin;
-  s->res[130] = &s->buffers.wrist_pitch_actuator.u;
-  s->res[131] = &s->buffers.wrist_pitch_actuator.f_pr;
-  s->res[132] = &s->buffers.wrist_pitch_actuator.f_p;
-  s->res[133] = &s->buffers.wrist_pitch_actuator.x;
-  s->res[134] = &s->buffers.wrist_pitch_actuator.dx_r;
-  s->res[135] = s->buffers.wrist_pitch_actuator.flags;
-  s->res[136] = &s->buffers.wrist_pitch_actuator.f_pr_next;
-  s->res[137] = &s->buffers.wrist_pitch_actuator.df_pr_next;
-  s->res[138] = s->buffers.wrist_pitch_actuator.s_friction;
-  s->res[139] = s->buffers.wrist_pitch_actuator.s_cylinder;
+  s->arg[625] = &s->glue.sensors.q_wrist_pitch;
+  s->arg[626] = &s->glue.sensors.dq_wrist_pitch;
+  s->arg[627] = &s->buffers.references.dq_r_wrist_pitch;
+  s->arg[628] = &s->buffers.references.ddq_r_wrist_pitch;
+  s->arg[629] = &s->buffers.wrist_link2.tau_r;
+  s->arg[630] = &s->glue.sensors.p_a_wrist_pitch_actuator;
+  s->arg[631] = &s->glue.sensors.p_b_wrist_pitch_actuator;
+  s->arg[632] = &s->glue.sensors.p_s;
+  s->arg[633] = &s->glue.sensors.p_t;
+  s->arg[634] = &s->primed;
+  s->arg[635] = &s->wrist_pitch_actuator.f_pr_previous;
+  s->arg[636] = &s->wrist_pitch_actuator.df_pr_previous;
+  s->arg[637] = &p->wrist_pitch_actuator.gear_ratio;
+  s->arg[638] = &p->wrist_pitch_actuator.area_a;
+  s->arg[639] = &p->wrist_pitch_actuator.area_b;
+  s->arg[640] = &p->wrist_pitch_actuator.stroke;
+  s->arg[641] = &p->wrist_pitch_actuator.dead_volume_a;
+  s->arg[642] = &p->wrist_pitch_actuator.dead_volume_b;
+  s->arg[643] = p->wrist_pitch_actuator.valve_coefficients;
+  s->arg[644] = &p->wrist_pitch_actuator.force_gain;
+  s->arg[645] = &p->wrist_pitch_actuator.velocity_gain;
+  s->arg[646] = &p->wrist_pitch_actuator.friction_smoothing;
+  s->arg[647] = p->wrist_pitch_actuator.friction;
+  s->arg[648] = &p->wrist_pitch_actuator.friction_adapt;
+  s->arg[649] = p->wrist_pitch_actuator.friction_rate_dt;
+  s->arg[650] = p->wrist_pitch_actuator.friction_lower;
+  s->arg[651] = p->wrist_pitch_actuator.friction_upper;
+  s->arg[653] = &p->wrist_pitch_actuator.cylinder_adapt;
+  s->arg[654] = p->wrist_pitch_actuator.cylinder_rate_dt;
+  s->arg[655] = p->wrist_pitch_actuator.cylinder_lower;
+  s->arg[656] = p->wrist_pitch_actuator.cylinder_upper;
+  s->arg[657] = &p->wrist_pitch_actuator.sample_time;
+  s->arg[658] = &p->wrist_pitch_actuator.derivative_filter;
+  s->arg[659] = &p->wrist_pitch_actuator.pressure_margin;
+  s->arg[660] = &p->wrist_pitch_actuator.stroke_margin;
+  s->res[226] = &s->buffers.wrist_pitch_actuator.u;
+  s->res[227] = &s->buffers.wrist_pitch_actuator.f_pr;
+  s->res[228] = &s->buffers.wrist_pitch_actuator.f_p;
+  s->res[229] = &s->buffers.wrist_pitch_actuator.x;
+  s->res[230] = &s->buffers.wrist_pitch_actuator.dx_r;
+  s->res[231] = s->buffers.wrist_pitch_actuator.flags;
+  s->res[232] = &s->buffers.wrist_pitch_actuator.f_pr_next;
+  s->res[233] = &s->buffers.wrist_pitch_actuator.df_pr_next;
+  s->res[234] = s->buffers.wrist_pitch_actuator.s_friction;
+  s->res[235] = s->buffers.wrist_pitch_actuator.s_cylinder;
+  /* control+adapt_friction kernel of wrist_rotate_actuator_control_adapting, running wrist_roll_actuator_control_adapting's code (identical C) */
+  s->arg[661] = &s->glue.sensors.q_wrist_rotate;
+  s->arg[662] = &s->glue.sensors.dq_wrist_rotate;
+  s->arg[663] = &s->buffers.references.dq_r_wrist_rotate;
+  s->arg[664] = &s->buffers.references.ddq_r_wrist_rotate;
+  s->arg[665] = &s->buffers.wrist_link3.tau_r;
+  s->arg[666] = &s->glue.sensors.p_a_wrist_rotate_actuator;
+  s->arg[667] = &s->glue.sensors.p_b_wrist_rotate_actuator;
+  s->arg[668] = &s->glue.sensors.p_s;
+  s->arg[669] = &s->glue.sensors.p_t;
+  s->arg[670] = &s->primed;
+  s->arg[671] = &s->wrist_rotate_actuator.f_pr_previous;
+  s->arg[672] = &s->wrist_rotate_actuator.df_pr_previous;
+  s->arg[673] = &p->wrist_rotate_actuator.gear_ratio;
+  s->arg[674] = &p->wrist_rotate_actuator.area_a;
+  s->arg[675] = &p->wrist_rotate_actuator.area_b;
+  s->arg[676] = &p->wrist_rotate_actuator.stroke;
+  s->arg[677] = &p->wrist_rotate_actuator.dead_volume_a;
+  s->arg[678] = &p->wrist_rotate_actuator.dead_volume_b;
+  s->arg[679] = p->wrist_rotate_actuator.valve_coefficients;
+  s->arg[680] = &p->wrist_rotate_actuator.force_gain;
+  s->arg[681] = &p->wrist_rotate_actuator.velocity_gain;
+  s->arg[682] = &p->wrist_rotate_actuator.friction_smoothing;
+  s->arg[683] = s->wrist_rotate_actuator.friction_hat;
+  s->arg[684] = &p->wrist_rotate_actuator.friction_adapt;
+  s->arg[685] = p->wrist_rotate_actuator.friction_rate_dt;
+  s->arg[686] = p->wrist_rotate_actuator.friction_lower;
+  s->arg[687] = p->wrist_rotate_actuator.friction_upper;
+  s->arg[689] = &p->wrist_rotate_actuator.cylinder_adapt;
+  s->arg[690] = p->wrist_rotate_actuator.cylinder_rate_dt;
+  s->arg[691] = p->wrist_rotate_actuator.cylinder_lower;
+  s->arg[692] = p->wrist_rotate_actuator.cylinder_upper;
+  s->arg[693] = &p->wrist_rotate_actuator.sample_time;
+  s->arg[694] = &p->wrist_rotate_actuator.derivative_filter;
+  s->arg[695] = &p->wrist_rotate_actuator.pressure_margin;
+  s->arg[696] = &p->wrist_rotate_actuator.stroke_margin;
+  s->res[236] = &s->buffers.wrist_rotate_actuator.u;
+  s->res[237] = &s->buffers.wrist_rotate_actuator.f_pr;
+  s->res[238] = &s->buffers.wrist_rotate_actuator.f_p;
+  s->res[239] = &s->buffers.wrist_rotate_actuator.x;
+  s->res[240] = &s->buffers.wrist_rotate_actuator.dx_r;
+  s->res[241] = s->buffers.wrist_rotate_actuator.flags;
+  s->res[242] = &s->buffers.wrist_rotate_actuator.f_pr_next;
+  s->res[243] = &s->buffers.wrist_rotate_actuator.df_pr_next;
+  s->res[244] = s->buffers.wrist_rotate_actuator.s_friction;
+  s->res[245] = s->buffers.wrist_rotate_actuator.s_cylinder;
+  s->res[246] = s->buffers.wrist_rotate_actuator.friction_next;
   /* control kernel of wrist_rotate_actuator_control, running wrist_roll_actuator_control's code (identical C) */
-  s->arg[416] = &s->glue.sensors.q_wrist_rotate;
-  s->arg[417] = &s->glue.sensors.dq_wrist_rotate;
-  s->arg[418] = &s->buffers.references.dq_r_wrist_rotate;
-  s->arg[419] = &s->buffers.references.ddq_r_wrist_rotate;
-  s->arg[420] = &s->buffers.wrist_link3.tau_r;
-  s->arg[421] = &s->glue.sensors.p_a_wrist_rotate_actuator;
-  s->arg[422] = &s->glue.sensors.p_b_wrist_rotate_actuator;
-  s->arg[423] = &s->glue.sensors.p_s;
-  s->arg[424] = &s->glue.sensors.p_t;
-  s->arg[425] = &s->primed;
-  s->arg[426] = &s->wrist_rotate_actuator.f_pr_previous;
-  s->arg[427] = &s->wrist_rotate_actuator.df_pr_previous;
-  s->arg[428] = &p->wrist_rotate_actuator.gear_ratio;
-  s->arg[429] = &p->wrist_rotate_actuator.area_a;
-  s->arg[430] = &p->wrist_rotate_actuator.area_b;
-  s->arg[431] = &p->wrist_rotate_actuator.stroke;
-  s->arg[432] = &p->wrist_rotate_actuator.dead_volume_a;
-  s->arg[433] = &p->wrist_rotate_actuator.dead_volume_b;
-  s->arg[434] = p->wrist_rotate_actuator.valve_coefficients;
-  s->arg[435] = &p->wrist_rotate_actuator.force_gain;
-  s->arg[436] = &p->wrist_rotate_actuator.velocity_gain;
-  s->arg[437] = &p->wrist_rotate_actuator.friction_smoothing;
-  s->arg[439] = &p->wrist_rotate_actuator.friction_adapt;
-  s->arg[440] = p->wrist_rotate_actuator.friction_rate_dt;
-  s->arg[441] = p->wrist_rotate_actuator.friction_lower;
-  s->arg[442] = p->wrist_rotate_actuator.friction_upper;
-  s->arg[444] = &p->wrist_rotate_actuator.cylinder_adapt;
-  s->arg[445] = p->wrist_rotate_actuator.cylinder_rate_dt;
-  s->arg[446] = p->wrist_rotate_actuator.cylinder_lower;
-  s->arg[447] = p->wrist_rotate_actuator.cylinder_upper;
-  s->arg[448] = &p->wrist_rotate_actuator.sample_time;
-  s->arg[449] = &p->wrist_rotate_actuator.derivative_filter;
-  s->arg[450] = &p->wrist_rotate_actuator.pressure_margin;
-  s->arg[451] = &p->wrist_rotate_actuator.stroke_margin;
-  s->res[140] = &s->buffers.wrist_rotate_actuator.u;
-  s->res[141] = &s->buffers.wrist_rotate_actuator.f_pr;
-  s->res[142] = &s->buffers.wrist_rotate_actuator.f_p;
-  s->res[143] = &s->buffers.wrist_rotate_actuator.x;
-  s->res[144] = &s->buffers.wrist_rotate_actuator.dx_r;
-  s->res[145] = s->buffers.wrist_rotate_actuator.flags;
-  s->res[146] = &s->buffers.wrist_rotate_actuator.f_pr_next;
-  s->res[147] = &s->buffers.wrist_rotate_actuator.df_pr_next;
-  s->res[148] = s->buffers.wrist_rotate_actuator.s_friction;
-  s->res[149] = s->buffers.wrist_rotate_actuator.s_cylinder;
-  /* adapt_friction kernel of slew_actuator_adapt_friction */
-  s->arg[453] = s->buffers.slew_actuator.s_friction;
-  s->arg[454] = p->slew_actuator.friction_rate_dt;
-  s->arg[455] = p->slew_actuator.friction_lower;
-  s->arg[456] = p->slew_actuator.friction_upper;
-  s->res[150] = s->buffers.slew_actuator.friction_next;
+  s->arg[697] = &s->glue.sensors.q_wrist_rotate;
+  s->arg[698] = &s->glue.sensors.dq_wrist_rotate;
+  s->arg[699] = &s->buffers.references.dq_r_wrist_rotate;
+  s->arg[700] = &s->buffers.references.ddq_r_wrist_rotate;
+  s->arg[701] = &s->buffers.wrist_link3.tau_r;
+  s->arg[702] = &s->glue.sensors.p_a_wrist_rotate_actuator;
+  s->arg[703] = &s->glue.sensors.p_b_wrist_rotate_actuator;
+  s->arg[704] = &s->glue.sensors.p_s;
+  s->arg[705] = &s->glue.sensors.p_t;
+  s->arg[706] = &s->primed;
+  s->arg[707] = &s->wrist_rotate_actuator.f_pr_previous;
+  s->arg[708] = &s->wrist_rotate_actuator.df_pr_previous;
+  s->arg[709] = &p->wrist_rotate_actuator.gear_ratio;
+  s->arg[710] = &p->wrist_rotate_actuator.area_a;
+  s->arg[711] = &p->wrist_rotate_actuator.area_b;
+  s->arg[712] = &p->wrist_rotate_actuator.stroke;
+  s->arg[713] = &p->wrist_rotate_actuator.dead_volume_a;
+  s->arg[714] = &p->wrist_rotate_actuator.dead_volume_b;
+  s->arg[715] = p->wrist_rotate_actuator.valve_coefficients;
+  s->arg[716] = &p->wrist_rotate_actuator.force_gain;
+  s->arg[717] = &p->wrist_rotate_actuator.velocity_gain;
+  s->arg[718] = &p->wrist_rotate_actuator.friction_smoothing;
+  s->arg[719] = p->wrist_rotate_actuator.friction;
+  s->arg[720] = &p->wrist_rotate_actuator.friction_adapt;
+  s->arg[721] = p->wrist_rotate_actuator.friction_rate_dt;
+  s->arg[722] = p->wrist_rotate_actuator.friction_lower;
+  s->arg[723] = p->wrist_rotate_actuator.friction_upper;
+  s->arg[725] = &p->wrist_rotate_actuator.cylinder_adapt;
+  s->arg[726] = p->wrist_rotate_actuator.cylinder_rate_dt;
+  s->arg[727] = p->wrist_rotate_actuator.cylinder_lower;
+  s->arg[728] = p->wrist_rotate_actuator.cylinder_upper;
+  s->arg[729] = &p->wrist_rotate_actuator.sample_time;
+  s->arg[730] = &p->wrist_rotate_actuator.derivative_filter;
+  s->arg[731] = &p->wrist_rotate_actuator.pressure_margin;
+  s->arg[732] = &p->wrist_rotate_actuator.stroke_margin;
+  s->res[247] = &s->buffers.wrist_rotate_actuator.u;
+  s->res[248] = &s->buffers.wrist_rotate_actuator.f_pr;
+  s->res[249] = &s->buffers.wrist_rotate_actuator.f_p;
+  s->res[250] = &s->buffers.wrist_rotate_actuator.x;
+  s->res[251] = &s->buffers.wrist_rotate_actuator.dx_r;
+  s->res[252] = s->buffers.wrist_rotate_actuator.flags;
+  s->res[253] = &s->buffers.wrist_rotate_actuator.f_pr_next;
+  s->res[254] = &s->buffers.wrist_rotate_actuator.df_pr_next;
+  s->res[255] = s->buffers.wrist_rotate_actuator.s_friction;
+  s->res[256] = s->buffers.wrist_rotate_actuator.s_cylinder;
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  s->arg[458] = s->buffers.slew_actuator.s_cylinder;
-  s->arg[459] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[460] = p->slew_actuator.cylinder_lower;
-  s->arg[461] = p->slew_actuator.cylinder_upper;
-  s->res[151] = s->buffers.slew_actuator.cylinder_next;
-  /* adapt_friction kernel of lift_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[463] = s->buffers.lift_cylinder.s_friction;
-  s->arg[464] = p->lift_cylinder.friction_rate_dt;
-  s->arg[465] = p->lift_cylinder.friction_lower;
-  s->arg[466] = p->lift_cylinder.friction_upper;
-  s->res[152] = s->buffers.lift_cylinder.friction_next;
+  s->arg[734] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[735] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[736] = p->slew_actuator.cylinder_lower;
+  s->arg[737] = p->slew_actuator.cylinder_upper;
+  s->res[257] = s->buffers.slew_actuator.cylinder_next;
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[468] = s->buffers.lift_cylinder.s_cylinder;
-  s->arg[469] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[470] = p->lift_cylinder.cylinder_lower;
-  s->arg[471] = p->lift_cylinder.cylinder_upper;
-  s->res[153] = s->buffers.lift_cylinder.cylinder_next;
-  /* adapt_friction kernel of tilt_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[473] = s->buffers.tilt_cylinder.s_friction;
-  s->arg[474] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[475] = p->tilt_cylinder.friction_lower;
-  s->arg[476] = p->tilt_cylinder.friction_upper;
-  s->res[154] = s->buffers.tilt_cylinder.friction_next;
+  s->arg[739] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[740] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[741] = p->lift_cylinder.cylinder_lower;
+  s->arg[742] = p->lift_cylinder.cylinder_upper;
+  s->res[258] = s->buffers.lift_cylinder.cylinder_next;
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[478] = s->buffers.tilt_cylinder.s_cylinder;
-  s->arg[479] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[480] = p->tilt_cylinder.cylinder_lower;
-  s->arg[481] = p->tilt_cylinder.cylinder_upper;
-  s->res[155] = s->buffers.tilt_cylinder.cylinder_next;
-  /* adapt_friction kernel of wrist_roll_actuator_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[483] = s->buffers.wrist_roll_actuator.s_friction;
-  s->arg[484] = p->wrist_roll_actuator.friction_rate_dt;
-  s->arg[485] = p->wrist_roll_actuator.friction_lower;
-  s->arg[486] = p->wrist_roll_actuator.friction_upper;
-  s->res[156] = s->buffers.wrist_roll_actuator.friction_next;
+  s->arg[744] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[745] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[746] = p->tilt_cylinder.cylinder_lower;
+  s->arg[747] = p->tilt_cylinder.cylinder_upper;
+  s->res[259] = s->buffers.tilt_cylinder.cylinder_next;
   /* adapt_cylinder kernel of wrist_roll_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[488] = s->buffers.wrist_roll_actuator.s_cylinder;
-  s->arg[489] = p->wrist_roll_actuator.cylinder_rate_dt;
-  s->arg[490] = p->wrist_roll_actuator.cylinder_lower;
-  s->arg[491] = p->wrist_roll_actuator.cylinder_upper;
-  s->res[157] = s->buffers.wrist_roll_actuator.cylinder_next;
-  /* adapt_friction kernel of wrist_pitch_actuator_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[493] = s->buffers.wrist_pitch_actuator.s_friction;
-  s->arg[494] = p->wrist_pitch_actuator.friction_rate_dt;
-  s->arg[495] = p->wrist_pitch_actuator.friction_lower;
-  s->arg[496] = p->wrist_pitch_actuator.friction_upper;
-  s->res[158] = s->buffers.wrist_pitch_actuator.friction_next;
+  s->arg[749] = s->buffers.wrist_roll_actuator.s_cylinder;
+  s->arg[750] = p->wrist_roll_actuator.cylinder_rate_dt;
+  s->arg[751] = p->wrist_roll_actuator.cylinder_lower;
+  s->arg[752] = p->wrist_roll_actuator.cylinder_upper;
+  s->res[260] = s->buffers.wrist_roll_actuator.cylinder_next;
   /* adapt_cylinder kernel of wrist_pitch_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[498] = s->buffers.wrist_pitch_actuator.s_cylinder;
-  s->arg[499] = p->wrist_pitch_actuator.cylinder_rate_dt;
-  s->arg[500] = p->wrist_pitch_actuator.cylinder_lower;
-  s->arg[501] = p->wrist_pitch_actuator.cylinder_upper;
-  s->res[159] = s->buffers.wrist_pitch_actuator.cylinder_next;
-  /* adapt_friction kernel of wrist_rotate_actuator_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[503] = s->buffers.wrist_rotate_actuator.s_friction;
-  s->arg[504] = p->wrist_rotate_actuator.friction_rate_dt;
-  s->arg[505] = p->wrist_rotate_actuator.friction_lower;
-  s->arg[506] = p->wrist_rotate_actuator.friction_upper;
-  s->res[160] = s->buffers.wrist_rotate_actuator.friction_next;
+  s->arg[754] = s->buffers.wrist_pitch_actuator.s_cylinder;
+  s->arg[755] = p->wrist_pitch_actuator.cylinder_rate_dt;
+  s->arg[756] = p->wrist_pitch_actuator.cylinder_lower;
+  s->arg[757] = p->wrist_pitch_actuator.cylinder_upper;
+  s->res[261] = s->buffers.wrist_pitch_actuator.cylinder_next;
   /* adapt_cylinder kernel of wrist_rotate_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[508] = s->buffers.wrist_rotate_actuator.s_cylinder;
-  s->arg[509] = p->wrist_rotate_actuator.cylinder_rate_dt;
-  s->arg[510] = p->wrist_rotate_actuator.cylinder_lower;
-  s->arg[511] = p->wrist_rotate_actuator.cylinder_upper;
-  s->res[161] = s->buffers.wrist_rotate_actuator.cylinder_next;
+  s->arg[759] = s->buffers.wrist_rotate_actuator.s_cylinder;
+  s->arg[760] = p->wrist_rotate_actuator.cylinder_rate_dt;
+  s->arg[761] = p->wrist_rotate_actuator.cylinder_lower;
+  s->arg[762] = p->wrist_rotate_actuator.cylinder_upper;
+  s->res[262] = s->buffers.wrist_rotate_actuator.cylinder_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }
@@ -2037,6 +2415,16 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   { int i; for (i = 0; i < 6; ++i) s->buffers.wrist_link1.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.wrist_link2.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.wrist_link3.child_sum[i] = 0; }
+  if (!(s->buffers.lift_cylinder.mount_phi0_trig[0] == p->lift_cylinder.mount_phi0)) { /* sin and cos of a changed parameter (a NaN: every tick) */
+    s->buffers.lift_cylinder.mount_phi0_trig[0] = p->lift_cylinder.mount_phi0;
+    s->buffers.lift_cylinder.mount_phi0_trig[1] = VDC_SIN(p->lift_cylinder.mount_phi0);
+    s->buffers.lift_cylinder.mount_phi0_trig[2] = VDC_COS(p->lift_cylinder.mount_phi0);
+  }
+  if (!(s->buffers.tilt_cylinder.mount_phi0_trig[0] == p->tilt_cylinder.mount_phi0)) { /* sin and cos of a changed parameter (a NaN: every tick) */
+    s->buffers.tilt_cylinder.mount_phi0_trig[0] = p->tilt_cylinder.mount_phi0;
+    s->buffers.tilt_cylinder.mount_phi0_trig[1] = VDC_SIN(p->tilt_cylinder.mount_phi0);
+    s->buffers.tilt_cylinder.mount_phi0_trig[2] = VDC_COS(p->tilt_cylinder.mount_phi0);
+  }
 
   /* forward kernel of base_forward */
   hiab033_wrist_base_forward(s->arg + 0, s->res + 0, s->iw, s->w, 0);
@@ -2055,165 +2443,171 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   /* reference kernel of references_wrist_rotate_backlash, running references_wrist_roll_backlash's code (identical C) */
   s->arg[49] = (p->references.backlash_wrist_rotate_adapt > HIAB033_WRIST_HALF ? s->references.backlash_wrist_rotate_hat : p->references.backlash_wrist_rotate);
   hiab033_wrist_references_wrist_roll_backlash(s->arg + 43, s->res + 18, s->iw, s->w, 0);
-  /* forward kernel of column_forward_folded */
-  s->arg[66] = (p->column.theta_adapt > HIAB033_WRIST_HALF ? s->column.theta_hat : p->column.theta);
-  hiab033_wrist_column_forward_folded(s->arg + 55, s->res + 22, s->iw, s->w, 0);
-  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
-  s->arg[78] = (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
-  hiab033_wrist_column_forward(s->arg + 67, s->res + 28, s->iw, s->w, 0);
-  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
-  s->arg[90] = (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
-  hiab033_wrist_column_forward(s->arg + 79, s->res + 34, s->iw, s->w, 0);
-  /* forward kernel of wrist_link1_forward */
-  s->arg[102] = (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link1.theta_hat : p->wrist_link1.theta);
-  hiab033_wrist_wrist_link1_forward(s->arg + 91, s->res + 40, s->iw, s->w, 0);
-  /* forward kernel of wrist_link2_forward, running column_forward's code (identical C) */
-  s->arg[114] = (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link2.theta_hat : p->wrist_link2.theta);
-  hiab033_wrist_column_forward(s->arg + 103, s->res + 46, s->iw, s->w, 0);
-  /* forward kernel of wrist_link3_forward, running wrist_link1_forward's code (identical C) */
-  s->arg[126] = (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link3.theta_hat : p->wrist_link3.theta);
-  hiab033_wrist_wrist_link1_forward(s->arg + 115, s->res + 52, s->iw, s->w, 0);
-  /* forward kernel of gripper_forward */
-  s->arg[134] = (p->gripper.theta_adapt > HIAB033_WRIST_HALF ? s->gripper.theta_hat : p->gripper.theta);
-  hiab033_wrist_gripper_forward(s->arg + 127, s->res + 58, s->iw, s->w, 0);
-  /* adapt kernel of column_adapt */
+  /* forward+adapt kernel of column_forward_folded_adapting */
   if (p->column.theta_adapt > HIAB033_WRIST_HALF) {
-  s->arg[139] = (p->column.theta_adapt > HIAB033_WRIST_HALF ? s->column.theta_hat : p->column.theta);
-  hiab033_wrist_column_adapt(s->arg + 135, s->res + 63, s->iw, s->w, 0);
+  hiab033_wrist_column_forward_folded_adapting(s->arg + 55, s->res + 22, s->iw, s->w, 0);
   }
-  /* adapt kernel of lift_boom_adapt, running column_adapt's code (identical C) */
+  /* forward kernel of column_forward_folded */
+  if (!(p->column.theta_adapt > HIAB033_WRIST_HALF)) {
+  hiab033_wrist_column_forward_folded(s->arg + 70, s->res + 29, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of lift_boom_forward_adapting */
   if (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF) {
-  s->arg[147] = (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
-  hiab033_wrist_column_adapt(s->arg + 143, s->res + 64, s->iw, s->w, 0);
+  hiab033_wrist_lift_boom_forward_adapting(s->arg + 82, s->res + 35, s->iw, s->w, 0);
   }
-  /* adapt kernel of tilt_boom_adapt, running column_adapt's code (identical C) */
+  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
+  if (!(p->lift_boom.theta_adapt > HIAB033_WRIST_HALF)) {
+  hiab033_wrist_column_forward(s->arg + 97, s->res + 42, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of tilt_boom_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
   if (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF) {
-  s->arg[155] = (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
-  hiab033_wrist_column_adapt(s->arg + 151, s->res + 65, s->iw, s->w, 0);
+  hiab033_wrist_lift_boom_forward_adapting(s->arg + 109, s->res + 48, s->iw, s->w, 0);
   }
-  /* adapt kernel of wrist_link1_adapt, running column_adapt's code (identical C) */
+  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
+  if (!(p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF)) {
+  hiab033_wrist_column_forward(s->arg + 124, s->res + 55, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of wrist_link1_forward_adapting */
   if (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF) {
-  s->arg[163] = (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link1.theta_hat : p->wrist_link1.theta);
-  hiab033_wrist_column_adapt(s->arg + 159, s->res + 66, s->iw, s->w, 0);
+  hiab033_wrist_wrist_link1_forward_adapting(s->arg + 136, s->res + 61, s->iw, s->w, 0);
   }
-  /* adapt kernel of wrist_link2_adapt, running column_adapt's code (identical C) */
+  /* forward kernel of wrist_link1_forward */
+  if (!(p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF)) {
+  hiab033_wrist_wrist_link1_forward(s->arg + 151, s->res + 68, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of wrist_link2_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
   if (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF) {
-  s->arg[171] = (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link2.theta_hat : p->wrist_link2.theta);
-  hiab033_wrist_column_adapt(s->arg + 167, s->res + 67, s->iw, s->w, 0);
+  hiab033_wrist_lift_boom_forward_adapting(s->arg + 163, s->res + 74, s->iw, s->w, 0);
   }
-  /* adapt kernel of wrist_link3_adapt, running column_adapt's code (identical C) */
+  /* forward kernel of wrist_link2_forward, running column_forward's code (identical C) */
+  if (!(p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF)) {
+  hiab033_wrist_column_forward(s->arg + 178, s->res + 81, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of wrist_link3_forward_adapting, running wrist_link1_forward_adapting's code (identical C) */
   if (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF) {
-  s->arg[179] = (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF ? s->wrist_link3.theta_hat : p->wrist_link3.theta);
-  hiab033_wrist_column_adapt(s->arg + 175, s->res + 68, s->iw, s->w, 0);
+  hiab033_wrist_wrist_link1_forward_adapting(s->arg + 190, s->res + 87, s->iw, s->w, 0);
   }
-  /* adapt kernel of gripper_adapt, running column_adapt's code (identical C) */
+  /* forward kernel of wrist_link3_forward, running wrist_link1_forward's code (identical C) */
+  if (!(p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF)) {
+  hiab033_wrist_wrist_link1_forward(s->arg + 205, s->res + 94, s->iw, s->w, 0);
+  }
+  /* forward+adapt kernel of gripper_forward_adapting */
   if (p->gripper.theta_adapt > HIAB033_WRIST_HALF) {
-  s->arg[187] = (p->gripper.theta_adapt > HIAB033_WRIST_HALF ? s->gripper.theta_hat : p->gripper.theta);
-  hiab033_wrist_column_adapt(s->arg + 183, s->res + 69, s->iw, s->w, 0);
+  hiab033_wrist_gripper_forward_adapting(s->arg + 217, s->res + 100, s->iw, s->w, 0);
+  }
+  /* forward kernel of gripper_forward */
+  if (!(p->gripper.theta_adapt > HIAB033_WRIST_HALF)) {
+  hiab033_wrist_gripper_forward(s->arg + 228, s->res + 106, s->iw, s->w, 0);
   }
   /* backward kernel of gripper_backward */
-  hiab033_wrist_gripper_backward(s->arg + 191, s->res + 70, s->iw, s->w, 0);
+  hiab033_wrist_gripper_backward(s->arg + 236, s->res + 111, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.wrist_link3.child_sum[i] += s->buffers.gripper.to_parent[i]; }
   /* backward kernel of wrist_link3_backward, running wrist_link1_backward's code (identical C) */
-  hiab033_wrist_wrist_link1_backward(s->arg + 194, s->res + 72, s->iw, s->w, 0);
+  hiab033_wrist_wrist_link1_backward(s->arg + 239, s->res + 113, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.wrist_link2.child_sum[i] += s->buffers.wrist_link3.to_parent[i]; }
   /* backward kernel of wrist_link2_backward, running column_backward's code (identical C) */
-  hiab033_wrist_column_backward(s->arg + 199, s->res + 75, s->iw, s->w, 0);
+  hiab033_wrist_column_backward(s->arg + 244, s->res + 116, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.wrist_link1.child_sum[i] += s->buffers.wrist_link2.to_parent[i]; }
   /* backward kernel of wrist_link1_backward */
-  hiab033_wrist_wrist_link1_backward(s->arg + 204, s->res + 78, s->iw, s->w, 0);
+  hiab033_wrist_wrist_link1_backward(s->arg + 249, s->res + 119, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.tilt_boom.child_sum[i] += s->buffers.wrist_link1.to_parent[i]; }
   /* backward kernel of tilt_boom_backward, running column_backward's code (identical C) */
-  hiab033_wrist_column_backward(s->arg + 209, s->res + 81, s->iw, s->w, 0);
+  hiab033_wrist_column_backward(s->arg + 254, s->res + 122, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.lift_boom.child_sum[i] += s->buffers.tilt_boom.to_parent[i]; }
   /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
-  hiab033_wrist_column_backward(s->arg + 214, s->res + 84, s->iw, s->w, 0);
+  hiab033_wrist_column_backward(s->arg + 259, s->res + 125, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.column.child_sum[i] += s->buffers.lift_boom.to_parent[i]; }
   /* backward kernel of column_backward */
-  hiab033_wrist_column_backward(s->arg + 219, s->res + 87, s->iw, s->w, 0);
-  /* control kernel of slew_actuator_control */
-  s->arg[248] = (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
-  s->arg[253] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_wrist_slew_actuator_control(s->arg + 224, s->res + 90, s->iw, s->w, 0);
-  /* control kernel of lift_cylinder_control */
-  s->arg[289] = (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
-  s->arg[294] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_wrist_lift_cylinder_control(s->arg + 262, s->res + 100, s->iw, s->w, 0);
-  /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[330] = (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
-  s->arg[335] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_wrist_lift_cylinder_control(s->arg + 303, s->res + 110, s->iw, s->w, 0);
-  /* control kernel of wrist_roll_actuator_control */
-  s->arg[366] = (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.friction_hat : p->wrist_roll_actuator.friction);
-  s->arg[371] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
-  hiab033_wrist_wrist_roll_actuator_control(s->arg + 344, s->res + 120, s->iw, s->w, 0);
-  /* control kernel of wrist_pitch_actuator_control, running wrist_roll_actuator_control's code (identical C) */
-  s->arg[402] = (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.friction_hat : p->wrist_pitch_actuator.friction);
-  s->arg[407] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
-  hiab033_wrist_wrist_roll_actuator_control(s->arg + 380, s->res + 130, s->iw, s->w, 0);
-  /* control kernel of wrist_rotate_actuator_control, running wrist_roll_actuator_control's code (identical C) */
-  s->arg[438] = (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.friction_hat : p->wrist_rotate_actuator.friction);
-  s->arg[443] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
-  hiab033_wrist_wrist_roll_actuator_control(s->arg + 416, s->res + 140, s->iw, s->w, 0);
-  /* adapt_friction kernel of slew_actuator_adapt_friction */
+  hiab033_wrist_column_backward(s->arg + 264, s->res + 128, s->iw, s->w, 0);
+  /* control+adapt_friction kernel of slew_actuator_control_adapting */
   if (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[452] = (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
-  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 452, s->res + 150, s->iw, s->w, 0);
+  s->arg[298] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_wrist_slew_actuator_control_adapting(s->arg + 269, s->res + 131, s->iw, s->w, 0);
+  }
+  /* control kernel of slew_actuator_control */
+  if (!(p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF)) {
+  s->arg[336] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_wrist_slew_actuator_control(s->arg + 307, s->res + 142, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
+  if (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
+  s->arg[377] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_wrist_lift_cylinder_control_shared_trig_adapting(s->arg + 345, s->res + 152, s->iw, s->w, 0);
+  }
+  /* control kernel of lift_cylinder_control_shared_trig */
+  if (!(p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF)) {
+  s->arg[420] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_wrist_lift_cylinder_control_shared_trig(s->arg + 388, s->res + 163, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
+  if (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
+  s->arg[463] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_wrist_lift_cylinder_control_shared_trig_adapting(s->arg + 431, s->res + 173, s->iw, s->w, 0);
+  }
+  /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
+  if (!(p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF)) {
+  s->arg[506] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_wrist_lift_cylinder_control_shared_trig(s->arg + 474, s->res + 184, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of wrist_roll_actuator_control_adapting */
+  if (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF) {
+  s->arg[544] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
+  hiab033_wrist_wrist_roll_actuator_control_adapting(s->arg + 517, s->res + 194, s->iw, s->w, 0);
+  }
+  /* control kernel of wrist_roll_actuator_control */
+  if (!(p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF)) {
+  s->arg[580] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
+  hiab033_wrist_wrist_roll_actuator_control(s->arg + 553, s->res + 205, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of wrist_pitch_actuator_control_adapting, running wrist_roll_actuator_control_adapting's code (identical C) */
+  if (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF) {
+  s->arg[616] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
+  hiab033_wrist_wrist_roll_actuator_control_adapting(s->arg + 589, s->res + 215, s->iw, s->w, 0);
+  }
+  /* control kernel of wrist_pitch_actuator_control, running wrist_roll_actuator_control's code (identical C) */
+  if (!(p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF)) {
+  s->arg[652] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
+  hiab033_wrist_wrist_roll_actuator_control(s->arg + 625, s->res + 226, s->iw, s->w, 0);
+  }
+  /* control+adapt_friction kernel of wrist_rotate_actuator_control_adapting, running wrist_roll_actuator_control_adapting's code (identical C) */
+  if (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF) {
+  s->arg[688] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
+  hiab033_wrist_wrist_roll_actuator_control_adapting(s->arg + 661, s->res + 236, s->iw, s->w, 0);
+  }
+  /* control kernel of wrist_rotate_actuator_control, running wrist_roll_actuator_control's code (identical C) */
+  if (!(p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF)) {
+  s->arg[724] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
+  hiab033_wrist_wrist_roll_actuator_control(s->arg + 697, s->res + 247, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
   if (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[457] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 457, s->res + 151, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of lift_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[462] = (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
-  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 462, s->res + 152, s->iw, s->w, 0);
+  s->arg[733] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 733, s->res + 257, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[467] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 467, s->res + 153, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of tilt_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[472] = (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
-  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 472, s->res + 154, s->iw, s->w, 0);
+  s->arg[738] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 738, s->res + 258, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[477] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 477, s->res + 155, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of wrist_roll_actuator_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[482] = (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.friction_hat : p->wrist_roll_actuator.friction);
-  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 482, s->res + 156, s->iw, s->w, 0);
+  s->arg[743] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 743, s->res + 259, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of wrist_roll_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[487] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 487, s->res + 157, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of wrist_pitch_actuator_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[492] = (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.friction_hat : p->wrist_pitch_actuator.friction);
-  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 492, s->res + 158, s->iw, s->w, 0);
+  s->arg[748] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 748, s->res + 260, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of wrist_pitch_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[497] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 497, s->res + 159, s->iw, s->w, 0);
-  }
-  /* adapt_friction kernel of wrist_rotate_actuator_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[502] = (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.friction_hat : p->wrist_rotate_actuator.friction);
-  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 502, s->res + 160, s->iw, s->w, 0);
+  s->arg[753] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 753, s->res + 261, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of wrist_rotate_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[507] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 507, s->res + 161, s->iw, s->w, 0);
+  s->arg[758] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 758, s->res + 262, s->iw, s->w, 0);
   }
 
   status |= s->buffers.slew_actuator.flags[0] > HIAB033_WRIST_HALF ? HIAB033_WRIST_STATUS_PRESSURE_RANGE : 0u;

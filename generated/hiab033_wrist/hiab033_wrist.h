@@ -810,6 +810,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } hiab033_wrist_lift_cylinder_buffers_t;
 
 typedef struct {
@@ -825,6 +826,7 @@ typedef struct {
   VDC_REAL s_cylinder[3];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL mount_phi0_trig[3];
 } hiab033_wrist_tilt_cylinder_buffers_t;
 
 typedef struct {
@@ -920,10 +922,10 @@ typedef struct {
   hiab033_wrist_wrist_rotate_actuator_state_t wrist_rotate_actuator;
   hiab033_wrist_buffers_t buffers;
   hiab033_wrist_glue_t glue;
-  const VDC_REAL *arg[512]; /* every kernel call's argument pointers (bind_tables) */
-  VDC_REAL *res[162];
+  const VDC_REAL *arg[763]; /* every kernel call's argument pointers (bind_tables) */
+  VDC_REAL *res[263];
   int iw[1];
-  VDC_REAL w[48];
+  VDC_REAL w[58];
 } hiab033_wrist_state_t;
 
 /* Default parameters, from the variant file (constant data). */
