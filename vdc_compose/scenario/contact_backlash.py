@@ -21,13 +21,29 @@ class _Model(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
+class BearingFriction(_Model):
+    """Friction of the joint bearing a rack-and-pinion drives (the slew bearing), on the load
+    side of the gap: ``(T_c + (T_s - T_c) exp(-(v / v_s)^2)) tanh(v / v_e) + b v`` with
+    ``T_s = stribeck_ratio T_c`` (sim/gear_backlash.py). The controller does not model it."""
+
+    coulomb: NonNegative = Field(0.0, description="Coulomb torque T_c [N m]")
+    stribeck_ratio: Annotated[Real, Field(ge=1)] = Field(1.3, description="breakaway over Coulomb torque T_s / T_c")
+    stribeck_velocity: Positive = Field(0.01, description="Stribeck velocity v_s [rad/s]")
+    viscous: NonNegative = Field(0.0, description="viscous coefficient b [N m s/rad]")
+    smoothing: Positive = Field(2.0e-5, description="zero-speed band v_e of the tanh sign [rad/s]")
+
+
 class GearBacklash(_Model):
     """The true gap of every rack-and-pinion gear (plant model gear_backlash): the rack is a body
-    of its own, meshing through a dead zone of this width as a stiff spring-damper."""
+    of its own, meshing through a dead zone of this width as a stiff spring-damper; the joint
+    it drives has the bearing friction below."""
 
     gap: NonNegative = Field(0.0027, description="whole gap at the joint [rad] (P-II Fig. 5: c_r - c_l = 2.7 mrad)")
     stiffness: Positive = Field(1.5e6, description="tooth mesh stiffness at the joint [N m/rad]")
     damping: NonNegative = Field(170.0, description="tooth mesh damping at the joint [N m s/rad]")
+    bearing_friction: BearingFriction = Field(
+        BearingFriction(), description="friction of the geared joint's bearing (default none)"
+    )
 
 
 class ContactWall(_Model):

@@ -3,7 +3,8 @@
 Same equations as sim/gear_backlash.py: every rack-and-pinion rack is a body of its own
 (``theta_m``, ``dtheta_m`` at the joint), driven by its cylinder, coupled to the joint by
 the dead-zone mesh torque (zero in the gap, a spring-damper on the penetration that can
-push but never pull), written with ``if_else``.
+push but never pull), written with ``if_else``, and the joint's bearing friction (Coulomb +
+Stribeck + viscous, its five values run-time parameters).
 """
 
 from __future__ import annotations
@@ -16,11 +17,15 @@ import numpy as np
 from vdc_compose.sim.compiled_plant import CompiledArmPlant, Tape
 from vdc_compose.sim.gear_backlash import GearBacklashPlant
 
+BEARING = ("bearing_coulomb", "bearing_stribeck_ratio", "bearing_stribeck_velocity", "bearing_viscous",
+           "bearing_smoothing")  # fmt: skip
+
 
 @dataclass
 class CompiledGearBacklashPlant(CompiledArmPlant, GearBacklashPlant):
     """``GearBacklashPlant`` (same state, ``rack_state``, ``deflections``) stepped in C; the
-    gap, the mesh stiffness and damping and the rack inertias are run-time parameters."""
+    gap, the mesh stiffness and damping, the bearing friction and the rack inertias are
+    run-time parameters."""
 
     def state_size(self) -> int:
         return 2 * self.n + 4 * len(self.actuators) + 2 * len(self.racks)
@@ -33,6 +38,7 @@ class CompiledGearBacklashPlant(CompiledArmPlant, GearBacklashPlant):
         o = self.options
         out["mesh"] = [tape(("options", name), getattr(o, name))
                        for name in ("backlash_true", "backlash_stiffness", "backlash_damping")]  # fmt: skip
+        out["bearing"] = [tape(("options", name), getattr(o, name)) for name in BEARING]
         out["racks"] = {k: (i, tape(("rack", k, "inertia"), inertia)) for k, (i, inertia) in self.racks.items()}
         return out
 
@@ -46,6 +52,12 @@ class CompiledGearBacklashPlant(CompiledArmPlant, GearBacklashPlant):
         push = ca.fmax(stiffness * (delta - half) + damping * rate, 0.0)
         pull = ca.fmin(stiffness * (delta + half) + damping * rate, 0.0)
         return ca.if_else(delta > half, push, ca.if_else(delta < -half, pull, 0.0))
+
+    def symbolic_bearing_friction(self, velocity):
+        """``GearBacklashPlant.bearing_friction``: Coulomb + Stribeck + viscous, tanh sign."""
+        coulomb, ratio, stribeck_velocity, viscous, smoothing = self._sym["bearing"]
+        level = coulomb * (1.0 + (ratio - 1.0) * ca.exp(-((velocity / stribeck_velocity) ** 2)))
+        return level * ca.tanh(velocity / smoothing) + viscous * velocity
 
     def symbolic_derivatives(self, state: ca.SX, command: ca.SX, time: ca.SX) -> ca.SX:
         n = self.n
@@ -61,7 +73,7 @@ class CompiledGearBacklashPlant(CompiledArmPlant, GearBacklashPlant):
                 x, jac = a.position(theta)
                 force, rates = self.symbolic_cylinder(k, state, command[k], x, jac * omega)
                 torque = self.symbolic_mesh_torque(theta - q[j], omega - dq[j])
-                tau[j] = tau[j] + torque
+                tau[j] = tau[j] + torque - self.symbolic_bearing_friction(dq[j])
                 d_rack += [omega, (jac * force - torque) / inertia]
             else:
                 x, jac = a.position(q[j])

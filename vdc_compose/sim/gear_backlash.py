@@ -8,12 +8,17 @@ of width ``b = backlash_true``), as a stiff spring-damper on the penetration tha
 but never pull. Inside the gap the joint and the rack move independently: the joint
 coasts, the rack is driven by its chamber pressures against its own friction. This is
 the plant's backlash, not the controller's smooth model (P-II eq. 49 is its ideal
-limit). Integrated by the same RK4 substeps as ``ArmPlant``; the substep count that
+limit). The joint's bearing (the slew bearing) has Coulomb + Stribeck + viscous friction,
+``T_f(v) = (T_c + (T_s - T_c) exp(-(v / v_s)^2)) tanh(v / v_e) + b v`` (the Stribeck curve
+of Armstrong-Helouvry, Dupont and Canudas de Wit, Automatica 30(7), 1994, eq. 3 with the
+Gaussian decay; the sign regularised by a tanh of band ``v_e``, as the plant's piston
+friction), on the load side of the gap. Integrated by the same RK4 substeps as ``ArmPlant``; the substep count that
 converges is set in the scenarios (tests/test_backlash_sim.py).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -66,6 +71,15 @@ class GearBacklashPlant(ArmPlant):
             return min(o.backlash_stiffness * (delta + half) + o.backlash_damping * rate, 0.0)
         return 0.0
 
+    def bearing_friction(self, velocity: float) -> float:
+        """Friction torque of a geared joint's bearing at joint speed ``velocity`` (opposes it)."""
+        o = self.options
+        if o.bearing_coulomb == 0.0 and o.bearing_viscous == 0.0:
+            return 0.0
+        decay = math.exp(-((velocity / o.bearing_stribeck_velocity) ** 2))
+        level = o.bearing_coulomb * (1.0 + (o.bearing_stribeck_ratio - 1.0) * decay)
+        return level * math.tanh(velocity / o.bearing_smoothing) + o.bearing_viscous * velocity
+
     def step(self, state: np.ndarray, command: np.ndarray, period: float) -> np.ndarray:
         state = super().step(state, command, period)
         if self.deflections is not None:
@@ -94,7 +108,7 @@ class GearBacklashPlant(ArmPlant):
                 x, jac = a.position(theta)
                 force, rates = self.cylinder(k, state, command[k].item(), x, jac * omega)
                 torque = self.mesh_torque(theta - q[j], omega - dq[j])
-                tau[j] += torque
+                tau[j] += torque - self.bearing_friction(dq[j])
                 d_rack += [omega, (jac * force - torque) / inertia]
             else:
                 x, jac = a.position(q[j])

@@ -39,6 +39,12 @@ class PlantOptions:
     backlash_true: float = 0.0027  # rad at the joint, whole gap (P-II Fig. 5: c_r - c_l = 0.0013 + 0.0014)
     backlash_stiffness: float = 1.5e6  # N m/rad at the joint, tooth mesh (1.85e8 N/m at a 0.09 m/rad rack)
     backlash_damping: float = 170.0  # N m s/rad at the joint (damping ratio 0.2 of the rack on the mesh)
+    # Bearing friction of every joint a geared actuator drives (GearBacklashPlant only), load side.
+    bearing_coulomb: float = 0.0  # N m, T_c
+    bearing_stribeck_ratio: float = 1.3  # T_s / T_c
+    bearing_stribeck_velocity: float = 0.01  # rad/s, v_s
+    bearing_viscous: float = 0.0  # N m s/rad
+    bearing_smoothing: float = 2.0e-5  # rad/s, tanh zero-speed band v_e
 
 
 @dataclass

@@ -317,7 +317,11 @@ def _plant_options(spec, scenario: Scenario) -> PlantOptions:
     gap = scenario.plant.backlash
     extra = {}
     if scenario.plant.model == "gear_backlash" and gap is not None:
-        extra = {"backlash_true": gap.gap, "backlash_stiffness": gap.stiffness, "backlash_damping": gap.damping}
+        bearing = gap.bearing_friction
+        extra = {"backlash_true": gap.gap, "backlash_stiffness": gap.stiffness, "backlash_damping": gap.damping,
+                 "bearing_coulomb": bearing.coulomb, "bearing_stribeck_ratio": bearing.stribeck_ratio,
+                 "bearing_stribeck_velocity": bearing.stribeck_velocity, "bearing_viscous": bearing.viscous,
+                 "bearing_smoothing": bearing.smoothing}  # fmt: skip
     return PlantOptions(mass_scale=options.mass_scale, friction_scale=options.friction_scale,
                         valve_scale=options.valve_scale, bulk_modulus_scale=options.bulk_modulus_scale,
                         stribeck_ratio=options.stribeck_ratio, substeps=options.substeps, **extra)  # fmt: skip
