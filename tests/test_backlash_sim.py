@@ -62,8 +62,11 @@ def test_mesh_torque_is_a_dead_zone(variant):
 def test_open_gap_joint_coasts_while_the_rack_moves_freely(variant):
     """Gap open, no gravity about the vertical slew axis: the slew has no acceleration
     (it coasts at its velocity), and the rack accelerates by its own piston force alone,
-    u_p f / (m u_p^2); integrated over 0.2 s the slew angle is q0 + w0 t."""
-    plant = GearBacklashPlant(variant, PlantOptions(backlash_true=0.2, substeps=BACKLASH_SUBSTEPS))
+    u_p f / (m u_p^2); integrated over 0.2 s the slew angle is q0 + w0 t. Without the gripper:
+    its centre of mass off the boom's axis loads lift and tilt centrifugally, their deflection
+    changes the slew's inertia and so its speed (by 3e-9 rad/s here)."""
+    bare = variant.model_copy(update={"tool": None})
+    plant = GearBacklashPlant(bare, PlantOptions(backlash_true=0.2, substeps=BACKLASH_SUBSTEPS))
     state = plant.initial_state(Q0)
     n = plant.n
     i, inertia = plant.racks[SLEW]
@@ -94,7 +97,7 @@ def test_open_gap_joint_coasts_while_the_rack_moves_freely(variant):
 def test_closed_gap_tends_to_the_rigid_transmission(variant):
     """With no gap the geared plant is the rigid ArmPlant plus the mesh compliance (in series
     with the oil column, about 10 % softer) and the rack's inertia (0.12 kg m^2 against
-    422 kg m^2 of the slew): a slew driven out and back by the valve follows the rigid
+    2 387 kg m^2 of the slew with the gripper): a slew driven out and back by the valve follows the rigid
     plant's path to within 3 % of its travel."""
     options = PlantOptions(backlash_true=0.0, substeps=BACKLASH_SUBSTEPS)
 

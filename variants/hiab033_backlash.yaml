@@ -35,3 +35,16 @@ actuators:
       adaptation: {enabled: true, rate: 1.0e-2}
   - include: modules/actuators/hiab033_lift_cylinder.yaml
   - include: modules/actuators/hiab033_tilt_cylinder.yaml
+# P-II's rig carries a gripper of 90 kg with a 150 kg load (P-II section 7, item 7). Here the
+# gripper of P-I (modules/tools/hiab033_gripper.yaml) is fixed at the tip of the tilt boom
+# (where the extension starts, retracted) instead of hanging from passive joints: the slew
+# moves in the horizontal plane and P-II reports no sway. Its centre of mass and the load's
+# hang 0.35 m and 0.45 m below the tip at the P-II pose (lift 0.3, tilt -1.2 rad), i.e. at
+# [0.2742, -0.2176, 0] and [0.3525, -0.2797, 0] in the tilt boom's frame. Slew inertia at the
+# pose 2 387 kg m^2 (422 without).
+tool:
+  include: modules/tools/hiab033_gripper.yaml
+  parent: tilt_boom
+  origin: {xyz: [1.20, 0.0, 0.0], rpy: [0.0, 0.0, 0.0]}
+  inertial: {com: [0.2742, -0.2176, 0.0]}
+  payload: {com: [0.3525, -0.2797, 0.0]}
