@@ -2,8 +2,8 @@
 
 One ``control`` kernel per actuator: transmission (the kind's own module:
 triangle_cylinder.py, rack_and_pinion.py, ...), then the hydraulic control law and valve
-inverse (hydraulic_cylinder.py), then the projected adaptation steps of the friction and
-cylinder parameter groups. ``kind`` makes the ``Kind`` of one transmission.
+inverse (hydraulic_cylinder.py), then the projected adaptation steps of the friction,
+cylinder and valve-coefficient parameter groups. ``kind`` makes the ``Kind`` of one transmission.
 """
 
 from __future__ import annotations
@@ -74,6 +74,26 @@ def _adapt_kernel(name: str, group: str, size: int, prefix: str) -> Kernel:
     target = ref_buffer(name, f"{group}_next", size)
     return Kernel(f"adapt_{group}", function, args, (target,), enabled_by=ref_param(name, f"{group}_adapt"),
                   otherwise=(target, Ref("adaptive", name, group, size)))
+
+
+def adapted_states() -> list[StateVar]:
+    """The estimates of every adaptation group of a cylinder (hydraulic_cylinder.ADAPTATION_GROUPS)."""
+    return [adaptation.adaptation_state(g, len(n), what) for g, n, _, what in hydraulic_cylinder.ADAPTATION_GROUPS]
+
+
+def adapted_commits(name: str) -> list[StateCommit]:
+    """Each group's next estimate written to its state at the end of the step."""
+    return [StateCommit(ref_state(name, f"{g}_hat", len(n)), ref_buffer(name, f"{g}_next", len(n)))
+            for g, n, _, _ in hydraulic_cylinder.ADAPTATION_GROUPS]  # fmt: skip
+
+
+def adapted_outputs(name: str) -> list[OutputCopy]:
+    """The outputs ``theta_hat.<actuator>.<element>`` of every adaptation group of a cylinder."""
+    labels = {"friction": "friction", "cylinder": "cylinder", "valve_coefficients": "valve coefficient"}
+    return [OutputCopy(Signal(f"theta_hat.{name}.{element}", unit, f"adapted {labels[group]} {element}"),
+                       ref_buffer(name, f"{group}_next", len(names)), i)
+            for group, names, unit, _ in hydraulic_cylinder.ADAPTATION_GROUPS
+            for i, element in enumerate(names)]  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -201,8 +221,7 @@ def build(actuator, link: Link, prefix: str, dt: float, filter_hz: float,
     model.params += transmission.params(actuator)
     model.params += hydraulic_cylinder.parameters(actuator.cylinder, actuator.valve, actuator.control, dt, filter_hz)
     model.state += [
-        adaptation.adaptation_state("friction", 4, "piston friction parameters"),
-        adaptation.adaptation_state("cylinder", 3, "cylinder parameters [1/beta, A_a, A_b]"),
+        *adapted_states(),
         StateVar("f_pr_previous", 1, None, "required piston force of the previous step"),
         StateVar("df_pr_previous", 1, None, "filtered derivative of the required piston force"),
     ]
@@ -230,26 +249,24 @@ def build(actuator, link: Link, prefix: str, dt: float, filter_hz: float,
     arg("primed", Ref("state", "", "primed"))
     arg("f_pr_previous", ref_state(name, "f_pr_previous"))
     arg("df_pr_previous", ref_state(name, "df_pr_previous"))
-    adaptive = {"friction", "cylinder"}
+    groups = {group: len(names) for group, names, _, _ in hydraulic_cylinder.ADAPTATION_GROUPS}
     for param in model.params:
-        if param.name in adaptive:
+        if param.name in groups:
             arg(param.name, Ref("adaptive", name, param.name, param.size))
         else:
             arg(param.name, ref_param(name, param.name, param.size))
 
     motion = transmission.motion(sym)
     out = hydraulic_cylinder.control_law(motion, sym)
-    result_sizes = {"flags": 4, "s_friction": 4, "s_cylinder": 3}
+    result_sizes = {"flags": 4, **{f"s_{group}": size for group, size in groups.items()}}
     results = [(key, ref_buffer(name, key, result_sizes.get(key, 1))) for key in out]
     function = kernel_function(f"{prefix}_{name}_control", [sym[k] for k, _ in args],
                                [out[k] for k, _ in results], [k for k, _ in args], [k for k, _ in results])
     model.kernels.append(Kernel("control", function, tuple(r for _, r in args),
                                 tuple(r for _, r in results)))  # fmt: skip
-    model.kernels += [_adapt_kernel(name, group, size, prefix)
-                      for group, size in (("friction", 4), ("cylinder", 3))]  # fmt: skip
+    model.kernels += [_adapt_kernel(name, group, size, prefix) for group, size in groups.items()]
     model.commits += [
-        StateCommit(ref_state(name, "friction_hat", 4), ref_buffer(name, "friction_next", 4)),
-        StateCommit(ref_state(name, "cylinder_hat", 3), ref_buffer(name, "cylinder_next", 3)),
+        *adapted_commits(name),
         StateCommit(ref_state(name, "f_pr_previous"), ref_buffer(name, "f_pr_next")),
         StateCommit(ref_state(name, "df_pr_previous"), ref_buffer(name, "df_pr_next")),
     ]
@@ -265,14 +282,7 @@ def build(actuator, link: Link, prefix: str, dt: float, filter_hz: float,
         OutputCopy(Signal(f"f_p.{name}", "N", f"measured piston force A_a p_a - A_b p_b of {name}"),
                    ref_buffer(name, "f_p")),
     ]  # fmt: skip
-    for i, pname in enumerate(hydraulic_cylinder.FRICTION_NAMES):
-        model.outputs.append(OutputCopy(
-            Signal(f"theta_hat.{name}.{pname}", "N, N s/m", f"adapted friction {pname}"),
-            ref_buffer(name, "friction_next", 4), i))  # fmt: skip
-    for i, pname in enumerate(hydraulic_cylinder.CYLINDER_NAMES):
-        model.outputs.append(OutputCopy(
-            Signal(f"theta_hat.{name}.{pname}", "1/Pa, m^2", f"adapted cylinder {pname}"),
-            ref_buffer(name, "cylinder_next", 3), i))  # fmt: skip
+    model.outputs += adapted_outputs(name)
     return model.freeze()
 
 
@@ -284,7 +294,7 @@ def ledger(ctx, node):
 
     Identities: the transmission is power preserving, the valve inverse realises the
     control law's u_fd (the precondition of the cylinder lemma), f_p is the piston force,
-    and the projections keep both adaptation groups within their bounds.
+    and the projections keep the adaptation groups within their bounds.
     """
     from vdc_compose.proof_terms import Ledger, Term
 
@@ -298,8 +308,8 @@ def ledger(ctx, node):
         *[ctx.projection_identity_of(ctx.kernel(actuator.name, f"adapt_{group}"), actuator.name, group,
                                      "theta_next", "lower", "upper",
                                      {"theta": group, "lower": f"{group}_lower", "upper": f"{group}_upper"})
-          for group in ("friction", "cylinder")],
-    ]
+          for group, _, _, _ in hydraulic_cylinder.ADAPTATION_GROUPS],
+    ]  # fmt: skip
     # k_f, k_x, valve coefficients > 0 and both projection bounds: the parameters'
     # requirements, which init() checks too (the prover adds them).
     return book

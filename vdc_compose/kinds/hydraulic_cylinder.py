@@ -4,7 +4,9 @@ Equations (VDC_NOTES section 5; P-II eqs. 15-22, 37-45; dead volumes after Petro
 Mattila): ``f_p = A_a p_a - A_b p_b``, ``fdot_p = beta [u_f - (A_a/x_a + A_b/x_b) xdot]``
 with ``x_a = V0a/A_a + x`` and ``x_b = V0b/A_b + l0 - x``, the control law
 ``u_fd = Y_c theta_c + k_f (f_pr - f_p) + k_x (xdot_r - xdot)`` (P-II eq. 38) and the
-inverse of the orifice model (P-II eq. 37).
+inverse of the orifice model (P-II eq. 37), written ``u_fd = -Y_v(u) theta_v`` (P-II eq. 42)
+so that the orifice coefficients ``theta_v = [c_p1, c_n1, c_p2, c_n2]`` adapt like the other
+groups, with ``s_v = Y_v^T (f_pr - f_p)`` (P-II eqs. 18, 45, 48).
 
 The required piston force derivative ``fdot_pr`` is a filtered numerical derivative
 (first-order low pass, default 8 Hz as in the published implementations): an analytic
@@ -19,7 +21,7 @@ stroke, and the valve command saturated to [-1, 1]; each clamp raises a flag.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import casadi as ca
 
@@ -30,6 +32,13 @@ from vdc_compose.variant.schema import Cylinder, HydraulicControl, Valve
 FLAG_NAMES = ("pressure_range", "end_stop", "denominator", "saturated")
 FRICTION_NAMES = ("coulomb_positive", "coulomb_negative", "viscous_positive", "viscous_negative")
 CYLINDER_NAMES = ("inverse_bulk_modulus", "area_a", "area_b")
+VALVE_NAMES = ("c_p1", "c_n1", "c_p2", "c_n2")
+# The adaptation groups of every valve-controlled cylinder: (group, element names, unit, what).
+ADAPTATION_GROUPS = (
+    ("friction", FRICTION_NAMES, "N, N s/m", "piston friction parameters"),
+    ("cylinder", CYLINDER_NAMES, "1/Pa, m^2", "cylinder parameters [1/beta, A_a, A_b]"),
+    ("valve_coefficients", VALVE_NAMES, "m^3/(s Pa^0.5)", "orifice coefficients [c_p1, c_n1, c_p2, c_n2]"),
+)
 
 
 @dataclass(frozen=True)
@@ -56,9 +65,7 @@ def parameters(cylinder: Cylinder, valve: Valve, control: HydraulicControl, dt: 
         Param("stroke", (cylinder.stroke,), "m", "maximum stroke l0", requires=POSITIVE),
         Param("dead_volume_a", (cylinder.dead_volume_a,), "m^3", "dead volume, side A", requires=NONNEGATIVE),
         Param("dead_volume_b", (cylinder.dead_volume_b,), "m^3", "dead volume, side B", requires=NONNEGATIVE),
-        Param("valve_coefficients", (c, c, c, c), "m^3/(s Pa^0.5)",
-              "orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N))", requires=POSITIVE,
-              condition="valve coefficients > 0"),
+        *_valve_params(c, control, dt),
         Param("force_gain", (control.force_gain,), "m^2/(N s)", "k_f of P-II eq. 38", requires=POSITIVE,
               condition="k_f > 0"),
         Param("velocity_gain", (control.velocity_gain,), "m", "k_x of P-II eq. 38", requires=POSITIVE,
@@ -78,6 +85,17 @@ def parameters(cylinder: Cylinder, valve: Valve, control: HydraulicControl, dt: 
         Param("pressure_margin", (0.2e6,), "Pa", "smallest pressure drop used in the valve inverse", requires=POSITIVE),
         Param("stroke_margin", (1.0e-3,), "m", "closest approach to an end stop in the model", requires=POSITIVE),
     ]  # fmt: skip
+
+
+def _valve_params(coefficient: float, control: HydraulicControl, dt: float) -> list[Param]:
+    """theta_v as an adaptation group; the nominal values and the lower bounds must be positive
+    (the valve inverse divides by the coefficients)."""
+    params = adaptation.adaptation_params(
+        "valve_coefficients", (coefficient,) * 4, control.valve_adaptation, dt, "m^3/(s Pa^0.5)",
+        "orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19)")  # fmt: skip
+    positive = {"valve_coefficients": "valve coefficients > 0",
+                "valve_coefficients_lower": "valve coefficient lower bounds > 0"}  # fmt: skip
+    return [replace(p, requires=POSITIVE, condition=positive[p.name]) if p.name in positive else p for p in params]
 
 
 def friction_regressor(velocity: ca.SX, smoothing: ca.SX) -> ca.SX:
@@ -137,6 +155,12 @@ def control_law(motion: PistonMotion, sym: dict[str, ca.SX]) -> dict[str, ca.SX]
 
     s_f = y_f.T @ velocity_error  # P-II eq. 43
     s_c = y_c.T @ force_error
+    # u_fd = -Y_v theta_v for the u realised (P-II eqs. 18, 42); s_v = Y_v^T (f_pr - f_p) (eq. 45)
+    roots = [_signed_root(drop, pm) for drop in drops]
+    extend, retract = ca.if_else(u > 0, u, 0), ca.if_else(u < 0, u, 0)
+    y_v = -ca.horzcat(extend * roots[0] / x_a, retract * roots[1] / x_a, retract * roots[2] / x_b,
+                      extend * roots[3] / x_b)  # fmt: skip
+    s_v = y_v.T @ force_error
     return {
         "u": u,
         "f_pr": f_pr,
@@ -148,4 +172,5 @@ def control_law(motion: PistonMotion, sym: dict[str, ca.SX]) -> dict[str, ca.SX]
         "df_pr_next": df_pr,
         "s_friction": s_f,
         "s_cylinder": s_c,
+        "s_valve_coefficients": s_v,
     }

@@ -32,8 +32,14 @@ from typing import Literal
 import casadi as ca
 from pydantic import Field, model_validator
 
-from vdc_compose.kinds import adaptation, cylinder_actuator, hydraulic_cylinder
-from vdc_compose.kinds.cylinder_actuator import CylinderActuatorBase, _adapt_kernel
+from vdc_compose.kinds import cylinder_actuator, hydraulic_cylinder
+from vdc_compose.kinds.cylinder_actuator import (
+    CylinderActuatorBase,
+    _adapt_kernel,
+    adapted_commits,
+    adapted_outputs,
+    adapted_states,
+)
 from vdc_compose.kinds.model import (
     NONNEGATIVE,
     POSITIVE,
@@ -298,8 +304,7 @@ def build(actuator: SeriesElasticActuator, link: Link, prefix: str, dt: float, f
         *hydraulic_cylinder.parameters(actuator.cylinder, actuator.valve, control, dt, filter_hz),
     ]  # fmt: skip
     model.state += [
-        adaptation.adaptation_state("friction", 4, "piston friction parameters"),
-        adaptation.adaptation_state("cylinder", 3, "cylinder parameters [1/beta, A_a, A_b]"),
+        *adapted_states(),
         StateVar("f_pr_previous", 1, None, "required piston force of the previous step"),
         StateVar("df_pr_previous", 1, None, "filtered derivative of the required piston force"),
         StateVar("f_sr_previous", 1, None, "required spring force of the previous step"),
@@ -332,23 +337,23 @@ def build(actuator: SeriesElasticActuator, link: Link, prefix: str, dt: float, f
     arg("p_s", ref_signal("sensor", "p_s"))
     arg("p_t", ref_signal("sensor", "p_t"))
     arg("primed", Ref("state", "", "primed"))
+    groups = {group: len(names) for group, names, _, _ in hydraulic_cylinder.ADAPTATION_GROUPS}
     for state in model.state:
         if state.name.endswith("_previous"):
             arg(state.name, ref_state(name, state.name))
     for param in model.params:
-        source = "adaptive" if param.name in ("friction", "cylinder") else "param"
+        source = "adaptive" if param.name in groups else "param"
         arg(param.name, Ref(source, name, param.name, param.size))
 
     out = control_law(sym)
-    sizes = {"flags": 4, "s_friction": 4, "s_cylinder": 3}
+    sizes = {"flags": 4, **{f"s_{group}": size for group, size in groups.items()}}
     results = [(key, ref_buffer(name, key, sizes.get(key, 1))) for key in out]
     function = kernel_function(f"{prefix}_{name}_control", [sym[k] for k, _ in args],
                                [out[k] for k, _ in results], [k for k, _ in args], [k for k, _ in results])
     model.kernels.append(Kernel("control", function, tuple(r for _, r in args), tuple(r for _, r in results)))
-    model.kernels += [_adapt_kernel(name, group, size, prefix) for group, size in (("friction", 4), ("cylinder", 3))]
+    model.kernels += [_adapt_kernel(name, group, size, prefix) for group, size in groups.items()]
     model.commits += [
-        StateCommit(ref_state(name, "friction_hat", 4), ref_buffer(name, "friction_next", 4)),
-        StateCommit(ref_state(name, "cylinder_hat", 3), ref_buffer(name, "cylinder_next", 3)),
+        *adapted_commits(name),
         *[StateCommit(ref_state(name, f"{key}_previous"), ref_buffer(name, f"{key}_next"))
           for key in ("f_pr", "df_pr", "f_sr", "df_sr", "dx_cr", "ddx_cr")],
     ]  # fmt: skip
@@ -363,11 +368,7 @@ def build(actuator: SeriesElasticActuator, link: Link, prefix: str, dt: float, f
                    ref_buffer(name, "f_s")),
         OutputCopy(Signal(f"dx_cr.{name}", "m/s", f"required piston velocity of {name}"), ref_buffer(name, "dx_r")),
     ]  # fmt: skip
-    for group, names, unit in (("friction", hydraulic_cylinder.FRICTION_NAMES, "N, N s/m"),
-                               ("cylinder", hydraulic_cylinder.CYLINDER_NAMES, "1/Pa, m^2")):  # fmt: skip
-        for i, pname in enumerate(names):
-            model.outputs.append(OutputCopy(Signal(f"theta_hat.{name}.{pname}", unit, f"adapted {group} {pname}"),
-                                            ref_buffer(name, f"{group}_next", len(names)), i))  # fmt: skip
+    model.outputs += adapted_outputs(name)
     return model.freeze()
 
 
@@ -410,7 +411,7 @@ def ledger(ctx, node):
     Identities: the spring's required velocity law, the spring delivering the load's
     required force, the piston velocity ``xdot_c = xdot_l + xdot_sp``, the piston's force
     pass (the spring acts on the piston with the opposite sign), the valve inverse and the
-    projections of both adaptation groups.
+    projections of the adaptation groups.
     """
     from vdc_compose.proof_terms import Ledger, Term
 
@@ -430,7 +431,7 @@ def ledger(ctx, node):
         *[ctx.projection_identity_of(ctx.kernel(actuator.name, f"adapt_{group}"), actuator.name, group,
                                      "theta_next", "lower", "upper",
                                      {"theta": group, "lower": f"{group}_lower", "upper": f"{group}_upper"})
-          for group in ("friction", "cylinder")],
+          for group, _, _, _ in hydraulic_cylinder.ADAPTATION_GROUPS],
     ]  # fmt: skip
     # Spring stiffnesses, lambda_s, K_p, the stiffness floor, k_f, k_x, valve coefficients
     # > 0, D_d >= 0 (reference law) and the projection bounds: the parameters' requirements,

@@ -199,6 +199,10 @@ class HydraulicControl(Model):
     velocity_gain: Positive = Field(description="k_x on the piston velocity error [m]")
     friction_adaptation: Adaptation = Adaptation()
     cylinder_adaptation: Adaptation = Adaptation()
+    valve_adaptation: Adaptation = Field(
+        Adaptation(),
+        description="the valve's orifice coefficients theta_v = [c_p1, c_n1, c_p2, c_n2] (P-II eqs. 42, 45, 48)",
+    )
 
 
 class Hydraulics(Model):
