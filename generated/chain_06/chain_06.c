@@ -113,6 +113,10 @@ const chain_06_params_t chain_06_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -144,6 +148,10 @@ const chain_06_params_t chain_06_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -175,6 +183,10 @@ const chain_06_params_t chain_06_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -206,6 +218,10 @@ const chain_06_params_t chain_06_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -237,6 +253,10 @@ const chain_06_params_t chain_06_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -268,6 +288,10 @@ const chain_06_params_t chain_06_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -473,6 +497,10 @@ static void safe_outputs(chain_06_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_01_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_01_area_a = 0;
   out->theta_hat_cylinder_01_area_b = 0;
+  out->theta_hat_cylinder_01_c_p1 = 0;
+  out->theta_hat_cylinder_01_c_n1 = 0;
+  out->theta_hat_cylinder_01_c_p2 = 0;
+  out->theta_hat_cylinder_01_c_n2 = 0;
   out->u_cylinder_02 = 0;
   out->f_pr_cylinder_02 = 0;
   out->f_p_cylinder_02 = 0;
@@ -483,6 +511,10 @@ static void safe_outputs(chain_06_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_02_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_02_area_a = 0;
   out->theta_hat_cylinder_02_area_b = 0;
+  out->theta_hat_cylinder_02_c_p1 = 0;
+  out->theta_hat_cylinder_02_c_n1 = 0;
+  out->theta_hat_cylinder_02_c_p2 = 0;
+  out->theta_hat_cylinder_02_c_n2 = 0;
   out->u_cylinder_03 = 0;
   out->f_pr_cylinder_03 = 0;
   out->f_p_cylinder_03 = 0;
@@ -493,6 +525,10 @@ static void safe_outputs(chain_06_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_03_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_03_area_a = 0;
   out->theta_hat_cylinder_03_area_b = 0;
+  out->theta_hat_cylinder_03_c_p1 = 0;
+  out->theta_hat_cylinder_03_c_n1 = 0;
+  out->theta_hat_cylinder_03_c_p2 = 0;
+  out->theta_hat_cylinder_03_c_n2 = 0;
   out->u_cylinder_04 = 0;
   out->f_pr_cylinder_04 = 0;
   out->f_p_cylinder_04 = 0;
@@ -503,6 +539,10 @@ static void safe_outputs(chain_06_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_04_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_04_area_a = 0;
   out->theta_hat_cylinder_04_area_b = 0;
+  out->theta_hat_cylinder_04_c_p1 = 0;
+  out->theta_hat_cylinder_04_c_n1 = 0;
+  out->theta_hat_cylinder_04_c_p2 = 0;
+  out->theta_hat_cylinder_04_c_n2 = 0;
   out->u_cylinder_05 = 0;
   out->f_pr_cylinder_05 = 0;
   out->f_p_cylinder_05 = 0;
@@ -513,6 +553,10 @@ static void safe_outputs(chain_06_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_05_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_05_area_a = 0;
   out->theta_hat_cylinder_05_area_b = 0;
+  out->theta_hat_cylinder_05_c_p1 = 0;
+  out->theta_hat_cylinder_05_c_n1 = 0;
+  out->theta_hat_cylinder_05_c_p2 = 0;
+  out->theta_hat_cylinder_05_c_n2 = 0;
   out->u_cylinder_06 = 0;
   out->f_pr_cylinder_06 = 0;
   out->f_p_cylinder_06 = 0;
@@ -523,6 +567,10 @@ static void safe_outputs(chain_06_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_06_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_06_area_a = 0;
   out->theta_hat_cylinder_06_area_b = 0;
+  out->theta_hat_cylinder_06_c_p1 = 0;
+  out->theta_hat_cylinder_06_c_n1 = 0;
+  out->theta_hat_cylinder_06_c_p2 = 0;
+  out->theta_hat_cylinder_06_c_n2 = 0;
   out->status = status;
 }
 
@@ -598,6 +646,10 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_finite(&p->cylinder_01.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_01.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_01.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_01.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_01.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_01.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_01.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_01.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_01.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_01.friction_smoothing, 1)) return 1;
@@ -627,6 +679,10 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_finite(&p->cylinder_02.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_02.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_02.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_02.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_02.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_02.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_02.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_02.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_02.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_02.friction_smoothing, 1)) return 1;
@@ -656,6 +712,10 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_finite(&p->cylinder_03.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_03.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_03.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_03.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_03.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_03.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_03.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_03.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_03.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_03.friction_smoothing, 1)) return 1;
@@ -685,6 +745,10 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_finite(&p->cylinder_04.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_04.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_04.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_04.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_04.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_04.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_04.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_04.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_04.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_04.friction_smoothing, 1)) return 1;
@@ -714,6 +778,10 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_finite(&p->cylinder_05.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_05.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_05.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_05.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_05.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_05.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_05.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_05.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_05.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_05.friction_smoothing, 1)) return 1;
@@ -743,6 +811,10 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_finite(&p->cylinder_06.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_06.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_06.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_06.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_06.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_06.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_06.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_06.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_06.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_06.friction_smoothing, 1)) return 1;
@@ -780,6 +852,7 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_positive(&p->cylinder_01.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_01.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_01.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_01.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_01.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_01.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_01.friction_smoothing, 1)) return 2;
@@ -794,6 +867,7 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_positive(&p->cylinder_02.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_02.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_02.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_02.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_02.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_02.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_02.friction_smoothing, 1)) return 2;
@@ -808,6 +882,7 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_positive(&p->cylinder_03.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_03.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_03.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_03.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_03.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_03.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_03.friction_smoothing, 1)) return 2;
@@ -822,6 +897,7 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_positive(&p->cylinder_04.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_04.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_04.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_04.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_04.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_04.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_04.friction_smoothing, 1)) return 2;
@@ -836,6 +912,7 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_positive(&p->cylinder_05.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_05.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_05.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_05.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_05.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_05.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_05.friction_smoothing, 1)) return 2;
@@ -850,6 +927,7 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_positive(&p->cylinder_06.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_06.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_06.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_06.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_06.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_06.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_06.friction_smoothing, 1)) return 2;
@@ -864,26 +942,32 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_nonnegative(p->link_06.theta_rate_dt, 13)) return 3;
   if (!all_nonnegative(&p->cylinder_01.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_01.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_01.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_01.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_01.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_02.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_02.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_02.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_02.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_02.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_03.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_03.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_03.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_03.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_03.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_04.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_04.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_04.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_04.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_04.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_05.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_05.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_05.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_05.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_05.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_06.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_06.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_06.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_06.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_06.cylinder_rate_dt, 3)) return 3;
   if (!all_switches(&p->link_01.theta_adapt, 1)) return 4;
@@ -892,16 +976,22 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_switches(&p->link_04.theta_adapt, 1)) return 4;
   if (!all_switches(&p->link_05.theta_adapt, 1)) return 4;
   if (!all_switches(&p->link_06.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_01.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_01.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_01.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_02.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_02.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_02.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_03.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_03.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_03.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_04.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_04.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_04.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_05.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_05.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_05.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_06.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_06.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_06.cylinder_adapt, 1)) return 4;
   if (!all_signs(&p->cylinder_01.jacobian_sign, 1)) return 5;
@@ -928,16 +1018,22 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!bounds_ordered(p->link_04.theta_lower, p->link_04.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->link_05.theta_lower, p->link_05.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->link_06.theta_lower, p->link_06.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->cylinder_01.valve_coefficients_lower, p->cylinder_01.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_01.friction_lower, p->cylinder_01.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_01.cylinder_lower, p->cylinder_01.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_02.valve_coefficients_lower, p->cylinder_02.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_02.friction_lower, p->cylinder_02.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_02.cylinder_lower, p->cylinder_02.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_03.valve_coefficients_lower, p->cylinder_03.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_03.friction_lower, p->cylinder_03.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_03.cylinder_lower, p->cylinder_03.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_04.valve_coefficients_lower, p->cylinder_04.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_04.friction_lower, p->cylinder_04.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_04.cylinder_lower, p->cylinder_04.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_05.valve_coefficients_lower, p->cylinder_05.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_05.friction_lower, p->cylinder_05.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_05.cylinder_lower, p->cylinder_05.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_06.valve_coefficients_lower, p->cylinder_06.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_06.friction_lower, p->cylinder_06.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_06.cylinder_lower, p->cylinder_06.cylinder_upper, 3)) return 8;
   if (!all_within(p->link_01.theta, p->link_01.theta_lower, p->link_01.theta_upper, 13)) return 9;
@@ -946,16 +1042,22 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_within(p->link_04.theta, p->link_04.theta_lower, p->link_04.theta_upper, 13)) return 9;
   if (!all_within(p->link_05.theta, p->link_05.theta_lower, p->link_05.theta_upper, 13)) return 9;
   if (!all_within(p->link_06.theta, p->link_06.theta_lower, p->link_06.theta_upper, 13)) return 9;
+  if (!all_within(p->cylinder_01.valve_coefficients, p->cylinder_01.valve_coefficients_lower, p->cylinder_01.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_01.friction, p->cylinder_01.friction_lower, p->cylinder_01.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_01.cylinder, p->cylinder_01.cylinder_lower, p->cylinder_01.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_02.valve_coefficients, p->cylinder_02.valve_coefficients_lower, p->cylinder_02.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_02.friction, p->cylinder_02.friction_lower, p->cylinder_02.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_02.cylinder, p->cylinder_02.cylinder_lower, p->cylinder_02.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_03.valve_coefficients, p->cylinder_03.valve_coefficients_lower, p->cylinder_03.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_03.friction, p->cylinder_03.friction_lower, p->cylinder_03.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_03.cylinder, p->cylinder_03.cylinder_lower, p->cylinder_03.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_04.valve_coefficients, p->cylinder_04.valve_coefficients_lower, p->cylinder_04.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_04.friction, p->cylinder_04.friction_lower, p->cylinder_04.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_04.cylinder, p->cylinder_04.cylinder_lower, p->cylinder_04.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_05.valve_coefficients, p->cylinder_05.valve_coefficients_lower, p->cylinder_05.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_05.friction, p->cylinder_05.friction_lower, p->cylinder_05.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_05.cylinder, p->cylinder_05.cylinder_lower, p->cylinder_05.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_06.valve_coefficients, p->cylinder_06.valve_coefficients_lower, p->cylinder_06.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_06.friction, p->cylinder_06.friction_lower, p->cylinder_06.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_06.cylinder, p->cylinder_06.cylinder_lower, p->cylinder_06.cylinder_upper, 3)) return 9;
   return 0;
@@ -973,26 +1075,32 @@ static void reset_state(const chain_06_params_t *p, chain_06_state_t *s) {
   copy_values(s->link_06.theta_hat, p->link_06.theta, 13);
   copy_values(s->cylinder_01.friction_hat, p->cylinder_01.friction, 4);
   copy_values(s->cylinder_01.cylinder_hat, p->cylinder_01.cylinder, 3);
+  copy_values(s->cylinder_01.valve_coefficients_hat, p->cylinder_01.valve_coefficients, 4);
   s->cylinder_01.f_pr_previous = 0;
   s->cylinder_01.df_pr_previous = 0;
   copy_values(s->cylinder_02.friction_hat, p->cylinder_02.friction, 4);
   copy_values(s->cylinder_02.cylinder_hat, p->cylinder_02.cylinder, 3);
+  copy_values(s->cylinder_02.valve_coefficients_hat, p->cylinder_02.valve_coefficients, 4);
   s->cylinder_02.f_pr_previous = 0;
   s->cylinder_02.df_pr_previous = 0;
   copy_values(s->cylinder_03.friction_hat, p->cylinder_03.friction, 4);
   copy_values(s->cylinder_03.cylinder_hat, p->cylinder_03.cylinder, 3);
+  copy_values(s->cylinder_03.valve_coefficients_hat, p->cylinder_03.valve_coefficients, 4);
   s->cylinder_03.f_pr_previous = 0;
   s->cylinder_03.df_pr_previous = 0;
   copy_values(s->cylinder_04.friction_hat, p->cylinder_04.friction, 4);
   copy_values(s->cylinder_04.cylinder_hat, p->cylinder_04.cylinder, 3);
+  copy_values(s->cylinder_04.valve_coefficients_hat, p->cylinder_04.valve_coefficients, 4);
   s->cylinder_04.f_pr_previous = 0;
   s->cylinder_04.df_pr_previous = 0;
   copy_values(s->cylinder_05.friction_hat, p->cylinder_05.friction, 4);
   copy_values(s->cylinder_05.cylinder_hat, p->cylinder_05.cylinder, 3);
+  copy_values(s->cylinder_05.valve_coefficients_hat, p->cylinder_05.valve_coefficients, 4);
   s->cylinder_05.f_pr_previous = 0;
   s->cylinder_05.df_pr_previous = 0;
   copy_values(s->cylinder_06.friction_hat, p->cylinder_06.friction, 4);
   copy_values(s->cylinder_06.cylinder_hat, p->cylinder_06.cylinder, 3);
+  copy_values(s->cylinder_06.valve_coefficients_hat, p->cylinder_06.valve_coefficients, 4);
   s->cylinder_06.f_pr_previous = 0;
   s->cylinder_06.df_pr_previous = 0;
   s->glue.adapting[0] = 0;
@@ -1013,6 +1121,12 @@ static void reset_state(const chain_06_params_t *p, chain_06_state_t *s) {
   s->glue.adapting[15] = 0;
   s->glue.adapting[16] = 0;
   s->glue.adapting[17] = 0;
+  s->glue.adapting[18] = 0;
+  s->glue.adapting[19] = 0;
+  s->glue.adapting[20] = 0;
+  s->glue.adapting[21] = 0;
+  s->glue.adapting[22] = 0;
+  s->glue.adapting[23] = 0;
   (void)p;
   s->primed = 0;
 }
@@ -1323,22 +1437,25 @@ static void bind_tables(chain_06_state_t *s, const chain_06_params_t *p) {
   s->arg[207] = &p->cylinder_01.stroke;
   s->arg[208] = &p->cylinder_01.dead_volume_a;
   s->arg[209] = &p->cylinder_01.dead_volume_b;
-  s->arg[210] = p->cylinder_01.valve_coefficients;
-  s->arg[211] = &p->cylinder_01.force_gain;
-  s->arg[212] = &p->cylinder_01.velocity_gain;
-  s->arg[213] = &p->cylinder_01.friction_smoothing;
-  s->arg[215] = &p->cylinder_01.friction_adapt;
-  s->arg[216] = p->cylinder_01.friction_rate_dt;
-  s->arg[217] = p->cylinder_01.friction_lower;
-  s->arg[218] = p->cylinder_01.friction_upper;
-  s->arg[220] = &p->cylinder_01.cylinder_adapt;
-  s->arg[221] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[222] = p->cylinder_01.cylinder_lower;
-  s->arg[223] = p->cylinder_01.cylinder_upper;
-  s->arg[224] = &p->cylinder_01.sample_time;
-  s->arg[225] = &p->cylinder_01.derivative_filter;
-  s->arg[226] = &p->cylinder_01.pressure_margin;
-  s->arg[227] = &p->cylinder_01.stroke_margin;
+  s->arg[211] = &p->cylinder_01.valve_coefficients_adapt;
+  s->arg[212] = p->cylinder_01.valve_coefficients_rate_dt;
+  s->arg[213] = p->cylinder_01.valve_coefficients_lower;
+  s->arg[214] = p->cylinder_01.valve_coefficients_upper;
+  s->arg[215] = &p->cylinder_01.force_gain;
+  s->arg[216] = &p->cylinder_01.velocity_gain;
+  s->arg[217] = &p->cylinder_01.friction_smoothing;
+  s->arg[219] = &p->cylinder_01.friction_adapt;
+  s->arg[220] = p->cylinder_01.friction_rate_dt;
+  s->arg[221] = p->cylinder_01.friction_lower;
+  s->arg[222] = p->cylinder_01.friction_upper;
+  s->arg[224] = &p->cylinder_01.cylinder_adapt;
+  s->arg[225] = p->cylinder_01.cylinder_rate_dt;
+  s->arg[226] = p->cylinder_01.cylinder_lower;
+  s->arg[227] = p->cylinder_01.cylinder_upper;
+  s->arg[228] = &p->cylinder_01.sample_time;
+  s->arg[229] = &p->cylinder_01.derivative_filter;
+  s->arg[230] = &p->cylinder_01.pressure_margin;
+  s->arg[231] = &p->cylinder_01.stroke_margin;
   s->res[76] = &s->buffers.cylinder_01.u;
   s->res[77] = &s->buffers.cylinder_01.f_pr;
   s->res[78] = &s->buffers.cylinder_01.f_p;
@@ -1349,328 +1466,385 @@ static void bind_tables(chain_06_state_t *s, const chain_06_params_t *p) {
   s->res[83] = &s->buffers.cylinder_01.df_pr_next;
   s->res[84] = s->buffers.cylinder_01.s_friction;
   s->res[85] = s->buffers.cylinder_01.s_cylinder;
+  s->res[86] = s->buffers.cylinder_01.s_valve_coefficients;
   /* control kernel of cylinder_02_control, running cylinder_01_control's code (identical C) */
-  s->arg[228] = &s->glue.sensors.q_joint_02;
-  s->arg[229] = &s->glue.sensors.dq_joint_02;
-  s->arg[230] = &s->buffers.references.dq_r_joint_02;
-  s->arg[231] = &s->buffers.references.ddq_r_joint_02;
-  s->arg[232] = &s->buffers.link_02.tau_r;
-  s->arg[233] = &s->glue.sensors.p_a_cylinder_02;
-  s->arg[234] = &s->glue.sensors.p_b_cylinder_02;
-  s->arg[235] = &s->glue.sensors.p_s;
-  s->arg[236] = &s->glue.sensors.p_t;
-  s->arg[237] = &s->primed;
-  s->arg[238] = &s->cylinder_02.f_pr_previous;
-  s->arg[239] = &s->cylinder_02.df_pr_previous;
-  s->arg[240] = &p->cylinder_02.mount_a;
-  s->arg[241] = &p->cylinder_02.mount_b;
-  s->arg[242] = &p->cylinder_02.mount_phi0;
-  s->arg[243] = &p->cylinder_02.closed_length;
-  s->arg[244] = &p->cylinder_02.jacobian_sign;
-  s->arg[245] = &p->cylinder_02.jacobian_min;
-  s->arg[246] = &p->cylinder_02.area_a;
-  s->arg[247] = &p->cylinder_02.area_b;
-  s->arg[248] = &p->cylinder_02.stroke;
-  s->arg[249] = &p->cylinder_02.dead_volume_a;
-  s->arg[250] = &p->cylinder_02.dead_volume_b;
-  s->arg[251] = p->cylinder_02.valve_coefficients;
-  s->arg[252] = &p->cylinder_02.force_gain;
-  s->arg[253] = &p->cylinder_02.velocity_gain;
-  s->arg[254] = &p->cylinder_02.friction_smoothing;
-  s->arg[256] = &p->cylinder_02.friction_adapt;
-  s->arg[257] = p->cylinder_02.friction_rate_dt;
-  s->arg[258] = p->cylinder_02.friction_lower;
-  s->arg[259] = p->cylinder_02.friction_upper;
-  s->arg[261] = &p->cylinder_02.cylinder_adapt;
-  s->arg[262] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[263] = p->cylinder_02.cylinder_lower;
-  s->arg[264] = p->cylinder_02.cylinder_upper;
-  s->arg[265] = &p->cylinder_02.sample_time;
-  s->arg[266] = &p->cylinder_02.derivative_filter;
-  s->arg[267] = &p->cylinder_02.pressure_margin;
-  s->arg[268] = &p->cylinder_02.stroke_margin;
-  s->res[86] = &s->buffers.cylinder_02.u;
-  s->res[87] = &s->buffers.cylinder_02.f_pr;
-  s->res[88] = &s->buffers.cylinder_02.f_p;
-  s->res[89] = &s->buffers.cylinder_02.x;
-  s->res[90] = &s->buffers.cylinder_02.dx_r;
-  s->res[91] = s->buffers.cylinder_02.flags;
-  s->res[92] = &s->buffers.cylinder_02.f_pr_next;
-  s->res[93] = &s->buffers.cylinder_02.df_pr_next;
-  s->res[94] = s->buffers.cylinder_02.s_friction;
-  s->res[95] = s->buffers.cylinder_02.s_cylinder;
+  s->arg[232] = &s->glue.sensors.q_joint_02;
+  s->arg[233] = &s->glue.sensors.dq_joint_02;
+  s->arg[234] = &s->buffers.references.dq_r_joint_02;
+  s->arg[235] = &s->buffers.references.ddq_r_joint_02;
+  s->arg[236] = &s->buffers.link_02.tau_r;
+  s->arg[237] = &s->glue.sensors.p_a_cylinder_02;
+  s->arg[238] = &s->glue.sensors.p_b_cylinder_02;
+  s->arg[239] = &s->glue.sensors.p_s;
+  s->arg[240] = &s->glue.sensors.p_t;
+  s->arg[241] = &s->primed;
+  s->arg[242] = &s->cylinder_02.f_pr_previous;
+  s->arg[243] = &s->cylinder_02.df_pr_previous;
+  s->arg[244] = &p->cylinder_02.mount_a;
+  s->arg[245] = &p->cylinder_02.mount_b;
+  s->arg[246] = &p->cylinder_02.mount_phi0;
+  s->arg[247] = &p->cylinder_02.closed_length;
+  s->arg[248] = &p->cylinder_02.jacobian_sign;
+  s->arg[249] = &p->cylinder_02.jacobian_min;
+  s->arg[250] = &p->cylinder_02.area_a;
+  s->arg[251] = &p->cylinder_02.area_b;
+  s->arg[252] = &p->cylinder_02.stroke;
+  s->arg[253] = &p->cylinder_02.dead_volume_a;
+  s->arg[254] = &p->cylinder_02.dead_volume_b;
+  s->arg[256] = &p->cylinder_02.valve_coefficients_adapt;
+  s->arg[257] = p->cylinder_02.valve_coefficients_rate_dt;
+  s->arg[258] = p->cylinder_02.valve_coefficients_lower;
+  s->arg[259] = p->cylinder_02.valve_coefficients_upper;
+  s->arg[260] = &p->cylinder_02.force_gain;
+  s->arg[261] = &p->cylinder_02.velocity_gain;
+  s->arg[262] = &p->cylinder_02.friction_smoothing;
+  s->arg[264] = &p->cylinder_02.friction_adapt;
+  s->arg[265] = p->cylinder_02.friction_rate_dt;
+  s->arg[266] = p->cylinder_02.friction_lower;
+  s->arg[267] = p->cylinder_02.friction_upper;
+  s->arg[269] = &p->cylinder_02.cylinder_adapt;
+  s->arg[270] = p->cylinder_02.cylinder_rate_dt;
+  s->arg[271] = p->cylinder_02.cylinder_lower;
+  s->arg[272] = p->cylinder_02.cylinder_upper;
+  s->arg[273] = &p->cylinder_02.sample_time;
+  s->arg[274] = &p->cylinder_02.derivative_filter;
+  s->arg[275] = &p->cylinder_02.pressure_margin;
+  s->arg[276] = &p->cylinder_02.stroke_margin;
+  s->res[87] = &s->buffers.cylinder_02.u;
+  s->res[88] = &s->buffers.cylinder_02.f_pr;
+  s->res[89] = &s->buffers.cylinder_02.f_p;
+  s->res[90] = &s->buffers.cylinder_02.x;
+  s->res[91] = &s->buffers.cylinder_02.dx_r;
+  s->res[92] = s->buffers.cylinder_02.flags;
+  s->res[93] = &s->buffers.cylinder_02.f_pr_next;
+  s->res[94] = &s->buffers.cylinder_02.df_pr_next;
+  s->res[95] = s->buffers.cylinder_02.s_friction;
+  s->res[96] = s->buffers.cylinder_02.s_cylinder;
+  s->res[97] = s->buffers.cylinder_02.s_valve_coefficients;
   /* control kernel of cylinder_03_control, running cylinder_01_control's code (identical C) */
-  s->arg[269] = &s->glue.sensors.q_joint_03;
-  s->arg[270] = &s->glue.sensors.dq_joint_03;
-  s->arg[271] = &s->buffers.references.dq_r_joint_03;
-  s->arg[272] = &s->buffers.references.ddq_r_joint_03;
-  s->arg[273] = &s->buffers.link_03.tau_r;
-  s->arg[274] = &s->glue.sensors.p_a_cylinder_03;
-  s->arg[275] = &s->glue.sensors.p_b_cylinder_03;
-  s->arg[276] = &s->glue.sensors.p_s;
-  s->arg[277] = &s->glue.sensors.p_t;
-  s->arg[278] = &s->primed;
-  s->arg[279] = &s->cylinder_03.f_pr_previous;
-  s->arg[280] = &s->cylinder_03.df_pr_previous;
-  s->arg[281] = &p->cylinder_03.mount_a;
-  s->arg[282] = &p->cylinder_03.mount_b;
-  s->arg[283] = &p->cylinder_03.mount_phi0;
-  s->arg[284] = &p->cylinder_03.closed_length;
-  s->arg[285] = &p->cylinder_03.jacobian_sign;
-  s->arg[286] = &p->cylinder_03.jacobian_min;
-  s->arg[287] = &p->cylinder_03.area_a;
-  s->arg[288] = &p->cylinder_03.area_b;
-  s->arg[289] = &p->cylinder_03.stroke;
-  s->arg[290] = &p->cylinder_03.dead_volume_a;
-  s->arg[291] = &p->cylinder_03.dead_volume_b;
-  s->arg[292] = p->cylinder_03.valve_coefficients;
-  s->arg[293] = &p->cylinder_03.force_gain;
-  s->arg[294] = &p->cylinder_03.velocity_gain;
-  s->arg[295] = &p->cylinder_03.friction_smoothing;
-  s->arg[297] = &p->cylinder_03.friction_adapt;
-  s->arg[298] = p->cylinder_03.friction_rate_dt;
-  s->arg[299] = p->cylinder_03.friction_lower;
-  s->arg[300] = p->cylinder_03.friction_upper;
-  s->arg[302] = &p->cylinder_03.cylinder_adapt;
-  s->arg[303] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[304] = p->cylinder_03.cylinder_lower;
-  s->arg[305] = p->cylinder_03.cylinder_upper;
-  s->arg[306] = &p->cylinder_03.sample_time;
-  s->arg[307] = &p->cylinder_03.derivative_filter;
-  s->arg[308] = &p->cylinder_03.pressure_margin;
-  s->arg[309] = &p->cylinder_03.stroke_margin;
-  s->res[96] = &s->buffers.cylinder_03.u;
-  s->res[97] = &s->buffers.cylinder_03.f_pr;
-  s->res[98] = &s->buffers.cylinder_03.f_p;
-  s->res[99] = &s->buffers.cylinder_03.x;
-  s->res[100] = &s->buffers.cylinder_03.dx_r;
-  s->res[101] = s->buffers.cylinder_03.flags;
-  s->res[102] = &s->buffers.cylinder_03.f_pr_next;
-  s->res[103] = &s->buffers.cylinder_03.df_pr_next;
-  s->res[104] = s->buffers.cylinder_03.s_friction;
-  s->res[105] = s->buffers.cylinder_03.s_cylinder;
+  s->arg[277] = &s->glue.sensors.q_joint_03;
+  s->arg[278] = &s->glue.sensors.dq_joint_03;
+  s->arg[279] = &s->buffers.references.dq_r_joint_03;
+  s->arg[280] = &s->buffers.references.ddq_r_joint_03;
+  s->arg[281] = &s->buffers.link_03.tau_r;
+  s->arg[282] = &s->glue.sensors.p_a_cylinder_03;
+  s->arg[283] = &s->glue.sensors.p_b_cylinder_03;
+  s->arg[284] = &s->glue.sensors.p_s;
+  s->arg[285] = &s->glue.sensors.p_t;
+  s->arg[286] = &s->primed;
+  s->arg[287] = &s->cylinder_03.f_pr_previous;
+  s->arg[288] = &s->cylinder_03.df_pr_previous;
+  s->arg[289] = &p->cylinder_03.mount_a;
+  s->arg[290] = &p->cylinder_03.mount_b;
+  s->arg[291] = &p->cylinder_03.mount_phi0;
+  s->arg[292] = &p->cylinder_03.closed_length;
+  s->arg[293] = &p->cylinder_03.jacobian_sign;
+  s->arg[294] = &p->cylinder_03.jacobian_min;
+  s->arg[295] = &p->cylinder_03.area_a;
+  s->arg[296] = &p->cylinder_03.area_b;
+  s->arg[297] = &p->cylinder_03.stroke;
+  s->arg[298] = &p->cylinder_03.dead_volume_a;
+  s->arg[299] = &p->cylinder_03.dead_volume_b;
+  s->arg[301] = &p->cylinder_03.valve_coefficients_adapt;
+  s->arg[302] = p->cylinder_03.valve_coefficients_rate_dt;
+  s->arg[303] = p->cylinder_03.valve_coefficients_lower;
+  s->arg[304] = p->cylinder_03.valve_coefficients_upper;
+  s->arg[305] = &p->cylinder_03.force_gain;
+  s->arg[306] = &p->cylinder_03.velocity_gain;
+  s->arg[307] = &p->cylinder_03.friction_smoothing;
+  s->arg[309] = &p->cylinder_03.friction_adapt;
+  s->arg[310] = p->cylinder_03.friction_rate_dt;
+  s->arg[311] = p->cylinder_03.friction_lower;
+  s->arg[312] = p->cylinder_03.friction_upper;
+  s->arg[314] = &p->cylinder_03.cylinder_adapt;
+  s->arg[315] = p->cylinder_03.cylinder_rate_dt;
+  s->arg[316] = p->cylinder_03.cylinder_lower;
+  s->arg[317] = p->cylinder_03.cylinder_upper;
+  s->arg[318] = &p->cylinder_03.sample_time;
+  s->arg[319] = &p->cylinder_03.derivative_filter;
+  s->arg[320] = &p->cylinder_03.pressure_margin;
+  s->arg[321] = &p->cylinder_03.stroke_margin;
+  s->res[98] = &s->buffers.cylinder_03.u;
+  s->res[99] = &s->buffers.cylinder_03.f_pr;
+  s->res[100] = &s->buffers.cylinder_03.f_p;
+  s->res[101] = &s->buffers.cylinder_03.x;
+  s->res[102] = &s->buffers.cylinder_03.dx_r;
+  s->res[103] = s->buffers.cylinder_03.flags;
+  s->res[104] = &s->buffers.cylinder_03.f_pr_next;
+  s->res[105] = &s->buffers.cylinder_03.df_pr_next;
+  s->res[106] = s->buffers.cylinder_03.s_friction;
+  s->res[107] = s->buffers.cylinder_03.s_cylinder;
+  s->res[108] = s->buffers.cylinder_03.s_valve_coefficients;
   /* control kernel of cylinder_04_control, running cylinder_01_control's code (identical C) */
-  s->arg[310] = &s->glue.sensors.q_joint_04;
-  s->arg[311] = &s->glue.sensors.dq_joint_04;
-  s->arg[312] = &s->buffers.references.dq_r_joint_04;
-  s->arg[313] = &s->buffers.references.ddq_r_joint_04;
-  s->arg[314] = &s->buffers.link_04.tau_r;
-  s->arg[315] = &s->glue.sensors.p_a_cylinder_04;
-  s->arg[316] = &s->glue.sensors.p_b_cylinder_04;
-  s->arg[317] = &s->glue.sensors.p_s;
-  s->arg[318] = &s->glue.sensors.p_t;
-  s->arg[319] = &s->primed;
-  s->arg[320] = &s->cylinder_04.f_pr_previous;
-  s->arg[321] = &s->cylinder_04.df_pr_previous;
-  s->arg[322] = &p->cylinder_04.mount_a;
-  s->arg[323] = &p->cylinder_04.mount_b;
-  s->arg[324] = &p->cylinder_04.mount_phi0;
-  s->arg[325] = &p->cylinder_04.closed_length;
-  s->arg[326] = &p->cylinder_04.jacobian_sign;
-  s->arg[327] = &p->cylinder_04.jacobian_min;
-  s->arg[328] = &p->cylinder_04.area_a;
-  s->arg[329] = &p->cylinder_04.area_b;
-  s->arg[330] = &p->cylinder_04.stroke;
-  s->arg[331] = &p->cylinder_04.dead_volume_a;
-  s->arg[332] = &p->cylinder_04.dead_volume_b;
-  s->arg[333] = p->cylinder_04.valve_coefficients;
-  s->arg[334] = &p->cylinder_04.force_gain;
-  s->arg[335] = &p->cylinder_04.velocity_gain;
-  s->arg[336] = &p->cylinder_04.friction_smoothing;
-  s->arg[338] = &p->cylinder_04.friction_adapt;
-  s->arg[339] = p->cylinder_04.friction_rate_dt;
-  s->arg[340] = p->cylinder_04.friction_lower;
-  s->arg[341] = p->cylinder_04.friction_upper;
-  s->arg[343] = &p->cylinder_04.cylinder_adapt;
-  s->arg[344] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[345] = p->cylinder_04.cylinder_lower;
-  s->arg[346] = p->cylinder_04.cylinder_upper;
-  s->arg[347] = &p->cylinder_04.sample_time;
-  s->arg[348] = &p->cylinder_04.derivative_filter;
-  s->arg[349] = &p->cylinder_04.pressure_margin;
-  s->arg[350] = &p->cylinder_04.stroke_margin;
-  s->res[106] = &s->buffers.cylinder_04.u;
-  s->res[107] = &s->buffers.cylinder_04.f_pr;
-  s->res[108] = &s->buffers.cylinder_04.f_p;
-  s->res[109] = &s->buffers.cylinder_04.x;
-  s->res[110] = &s->buffers.cylinder_04.dx_r;
-  s->res[111] = s->buffers.cylinder_04.flags;
-  s->res[112] = &s->buffers.cylinder_04.f_pr_next;
-  s->res[113] = &s->buffers.cylinder_04.df_pr_next;
-  s->res[114] = s->buffers.cylinder_04.s_friction;
-  s->res[115] = s->buffers.cylinder_04.s_cylinder;
+  s->arg[322] = &s->glue.sensors.q_joint_04;
+  s->arg[323] = &s->glue.sensors.dq_joint_04;
+  s->arg[324] = &s->buffers.references.dq_r_joint_04;
+  s->arg[325] = &s->buffers.references.ddq_r_joint_04;
+  s->arg[326] = &s->buffers.link_04.tau_r;
+  s->arg[327] = &s->glue.sensors.p_a_cylinder_04;
+  s->arg[328] = &s->glue.sensors.p_b_cylinder_04;
+  s->arg[329] = &s->glue.sensors.p_s;
+  s->arg[330] = &s->glue.sensors.p_t;
+  s->arg[331] = &s->primed;
+  s->arg[332] = &s->cylinder_04.f_pr_previous;
+  s->arg[333] = &s->cylinder_04.df_pr_previous;
+  s->arg[334] = &p->cylinder_04.mount_a;
+  s->arg[335] = &p->cylinder_04.mount_b;
+  s->arg[336] = &p->cylinder_04.mount_phi0;
+  s->arg[337] = &p->cylinder_04.closed_length;
+  s->arg[338] = &p->cylinder_04.jacobian_sign;
+  s->arg[339] = &p->cylinder_04.jacobian_min;
+  s->arg[340] = &p->cylinder_04.area_a;
+  s->arg[341] = &p->cylinder_04.area_b;
+  s->arg[342] = &p->cylinder_04.stroke;
+  s->arg[343] = &p->cylinder_04.dead_volume_a;
+  s->arg[344] = &p->cylinder_04.dead_volume_b;
+  s->arg[346] = &p->cylinder_04.valve_coefficients_adapt;
+  s->arg[347] = p->cylinder_04.valve_coefficients_rate_dt;
+  s->arg[348] = p->cylinder_04.valve_coefficients_lower;
+  s->arg[349] = p->cylinder_04.valve_coefficients_upper;
+  s->arg[350] = &p->cylinder_04.force_gain;
+  s->arg[351] = &p->cylinder_04.velocity_gain;
+  s->arg[352] = &p->cylinder_04.friction_smoothing;
+  s->arg[354] = &p->cylinder_04.friction_adapt;
+  s->arg[355] = p->cylinder_04.friction_rate_dt;
+  s->arg[356] = p->cylinder_04.friction_lower;
+  s->arg[357] = p->cylinder_04.friction_upper;
+  s->arg[359] = &p->cylinder_04.cylinder_adapt;
+  s->arg[360] = p->cylinder_04.cylinder_rate_dt;
+  s->arg[361] = p->cylinder_04.cylinder_lower;
+  s->arg[362] = p->cylinder_04.cylinder_upper;
+  s->arg[363] = &p->cylinder_04.sample_time;
+  s->arg[364] = &p->cylinder_04.derivative_filter;
+  s->arg[365] = &p->cylinder_04.pressure_margin;
+  s->arg[366] = &p->cylinder_04.stroke_margin;
+  s->res[109] = &s->buffers.cylinder_04.u;
+  s->res[110] = &s->buffers.cylinder_04.f_pr;
+  s->res[111] = &s->buffers.cylinder_04.f_p;
+  s->res[112] = &s->buffers.cylinder_04.x;
+  s->res[113] = &s->buffers.cylinder_04.dx_r;
+  s->res[114] = s->buffers.cylinder_04.flags;
+  s->res[115] = &s->buffers.cylinder_04.f_pr_next;
+  s->res[116] = &s->buffers.cylinder_04.df_pr_next;
+  s->res[117] = s->buffers.cylinder_04.s_friction;
+  s->res[118] = s->buffers.cylinder_04.s_cylinder;
+  s->res[119] = s->buffers.cylinder_04.s_valve_coefficients;
   /* control kernel of cylinder_05_control, running cylinder_01_control's code (identical C) */
-  s->arg[351] = &s->glue.sensors.q_joint_05;
-  s->arg[352] = &s->glue.sensors.dq_joint_05;
-  s->arg[353] = &s->buffers.references.dq_r_joint_05;
-  s->arg[354] = &s->buffers.references.ddq_r_joint_05;
-  s->arg[355] = &s->buffers.link_05.tau_r;
-  s->arg[356] = &s->glue.sensors.p_a_cylinder_05;
-  s->arg[357] = &s->glue.sensors.p_b_cylinder_05;
-  s->arg[358] = &s->glue.sensors.p_s;
-  s->arg[359] = &s->glue.sensors.p_t;
-  s->arg[360] = &s->primed;
-  s->arg[361] = &s->cylinder_05.f_pr_previous;
-  s->arg[362] = &s->cylinder_05.df_pr_previous;
-  s->arg[363] = &p->cylinder_05.mount_a;
-  s->arg[364] = &p->cylinder_05.mount_b;
-  s->arg[365] = &p->cylinder_05.mount_phi0;
-  s->arg[366] = &p->cylinder_05.closed_length;
-  s->arg[367] = &p->cylinder_05.jacobian_sign;
-  s->arg[368] = &p->cylinder_05.jacobian_min;
-  s->arg[369] = &p->cylinder_05.area_a;
-  s->arg[370] = &p->cylinder_05.area_b;
-  s->arg[371] = &p->cylinder_05.stroke;
-  s->arg[372] = &p->cylinder_05.dead_volume_a;
-  s->arg[373] = &p->cylinder_05.dead_volume_b;
-  s->arg[374] = p->cylinder_05.valve_coefficients;
-  s->arg[375] = &p->cylinder_05.force_gain;
-  s->arg[376] = &p->cylinder_05.velocity_gain;
-  s->arg[377] = &p->cylinder_05.friction_smoothing;
-  s->arg[379] = &p->cylinder_05.friction_adapt;
-  s->arg[380] = p->cylinder_05.friction_rate_dt;
-  s->arg[381] = p->cylinder_05.friction_lower;
-  s->arg[382] = p->cylinder_05.friction_upper;
-  s->arg[384] = &p->cylinder_05.cylinder_adapt;
-  s->arg[385] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[386] = p->cylinder_05.cylinder_lower;
-  s->arg[387] = p->cylinder_05.cylinder_upper;
-  s->arg[388] = &p->cylinder_05.sample_time;
-  s->arg[389] = &p->cylinder_05.derivative_filter;
-  s->arg[390] = &p->cylinder_05.pressure_margin;
-  s->arg[391] = &p->cylinder_05.stroke_margin;
-  s->res[116] = &s->buffers.cylinder_05.u;
-  s->res[117] = &s->buffers.cylinder_05.f_pr;
-  s->res[118] = &s->buffers.cylinder_05.f_p;
-  s->res[119] = &s->buffers.cylinder_05.x;
-  s->res[120] = &s->buffers.cylinder_05.dx_r;
-  s->res[121] = s->buffers.cylinder_05.flags;
-  s->res[122] = &s->buffers.cylinder_05.f_pr_next;
-  s->res[123] = &s->buffers.cylinder_05.df_pr_next;
-  s->res[124] = s->buffers.cylinder_05.s_friction;
-  s->res[125] = s->buffers.cylinder_05.s_cylinder;
+  s->arg[367] = &s->glue.sensors.q_joint_05;
+  s->arg[368] = &s->glue.sensors.dq_joint_05;
+  s->arg[369] = &s->buffers.references.dq_r_joint_05;
+  s->arg[370] = &s->buffers.references.ddq_r_joint_05;
+  s->arg[371] = &s->buffers.link_05.tau_r;
+  s->arg[372] = &s->glue.sensors.p_a_cylinder_05;
+  s->arg[373] = &s->glue.sensors.p_b_cylinder_05;
+  s->arg[374] = &s->glue.sensors.p_s;
+  s->arg[375] = &s->glue.sensors.p_t;
+  s->arg[376] = &s->primed;
+  s->arg[377] = &s->cylinder_05.f_pr_previous;
+  s->arg[378] = &s->cylinder_05.df_pr_previous;
+  s->arg[379] = &p->cylinder_05.mount_a;
+  s->arg[380] = &p->cylinder_05.mount_b;
+  s->arg[381] = &p->cylinder_05.mount_phi0;
+  s->arg[382] = &p->cylinder_05.closed_length;
+  s->arg[383] = &p->cylinder_05.jacobian_sign;
+  s->arg[384] = &p->cylinder_05.jacobian_min;
+  s->arg[385] = &p->cylinder_05.area_a;
+  s->arg[386] = &p->cylinder_05.area_b;
+  s->arg[387] = &p->cylinder_05.stroke;
+  s->arg[388] = &p->cylinder_05.dead_volume_a;
+  s->arg[389] = &p->cylinder_05.dead_volume_b;
+  s->arg[391] = &p->cylinder_05.valve_coefficients_adapt;
+  s->arg[392] = p->cylinder_05.valve_coefficients_rate_dt;
+  s->arg[393] = p->cylinder_05.valve_coefficients_lower;
+  s->arg[394] = p->cylinder_05.valve_coefficients_upper;
+  s->arg[395] = &p->cylinder_05.force_gain;
+  s->arg[396] = &p->cylinder_05.velocity_gain;
+  s->arg[397] = &p->cylinder_05.friction_smoothing;
+  s->arg[399] = &p->cylinder_05.friction_adapt;
+  s->arg[400] = p->cylinder_05.friction_rate_dt;
+  s->arg[401] = p->cylinder_05.friction_lower;
+  s->arg[402] = p->cylinder_05.friction_upper;
+  s->arg[404] = &p->cylinder_05.cylinder_adapt;
+  s->arg[405] = p->cylinder_05.cylinder_rate_dt;
+  s->arg[406] = p->cylinder_05.cylinder_lower;
+  s->arg[407] = p->cylinder_05.cylinder_upper;
+  s->arg[408] = &p->cylinder_05.sample_time;
+  s->arg[409] = &p->cylinder_05.derivative_filter;
+  s->arg[410] = &p->cylinder_05.pressure_margin;
+  s->arg[411] = &p->cylinder_05.stroke_margin;
+  s->res[120] = &s->buffers.cylinder_05.u;
+  s->res[121] = &s->buffers.cylinder_05.f_pr;
+  s->res[122] = &s->buffers.cylinder_05.f_p;
+  s->res[123] = &s->buffers.cylinder_05.x;
+  s->res[124] = &s->buffers.cylinder_05.dx_r;
+  s->res[125] = s->buffers.cylinder_05.flags;
+  s->res[126] = &s->buffers.cylinder_05.f_pr_next;
+  s->res[127] = &s->buffers.cylinder_05.df_pr_next;
+  s->res[128] = s->buffers.cylinder_05.s_friction;
+  s->res[129] = s->buffers.cylinder_05.s_cylinder;
+  s->res[130] = s->buffers.cylinder_05.s_valve_coefficients;
   /* control kernel of cylinder_06_control, running cylinder_01_control's code (identical C) */
-  s->arg[392] = &s->glue.sensors.q_joint_06;
-  s->arg[393] = &s->glue.sensors.dq_joint_06;
-  s->arg[394] = &s->buffers.references.dq_r_joint_06;
-  s->arg[395] = &s->buffers.references.ddq_r_joint_06;
-  s->arg[396] = &s->buffers.link_06.tau_r;
-  s->arg[397] = &s->glue.sensors.p_a_cylinder_06;
-  s->arg[398] = &s->glue.sensors.p_b_cylinder_06;
-  s->arg[399] = &s->glue.sensors.p_s;
-  s->arg[400] = &s->glue.sensors.p_t;
-  s->arg[401] = &s->primed;
-  s->arg[402] = &s->cylinder_06.f_pr_previous;
-  s->arg[403] = &s->cylinder_06.df_pr_previous;
-  s->arg[404] = &p->cylinder_06.mount_a;
-  s->arg[405] = &p->cylinder_06.mount_b;
-  s->arg[406] = &p->cylinder_06.mount_phi0;
-  s->arg[407] = &p->cylinder_06.closed_length;
-  s->arg[408] = &p->cylinder_06.jacobian_sign;
-  s->arg[409] = &p->cylinder_06.jacobian_min;
-  s->arg[410] = &p->cylinder_06.area_a;
-  s->arg[411] = &p->cylinder_06.area_b;
-  s->arg[412] = &p->cylinder_06.stroke;
-  s->arg[413] = &p->cylinder_06.dead_volume_a;
-  s->arg[414] = &p->cylinder_06.dead_volume_b;
-  s->arg[415] = p->cylinder_06.valve_coefficients;
-  s->arg[416] = &p->cylinder_06.force_gain;
-  s->arg[417] = &p->cylinder_06.velocity_gain;
-  s->arg[418] = &p->cylinder_06.friction_smoothing;
-  s->arg[420] = &p->cylinder_06.friction_adapt;
-  s->arg[421] = p->cylinder_06.friction_rate_dt;
-  s->arg[422] = p->cylinder_06.friction_lower;
-  s->arg[423] = p->cylinder_06.friction_upper;
-  s->arg[425] = &p->cylinder_06.cylinder_adapt;
-  s->arg[426] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[427] = p->cylinder_06.cylinder_lower;
-  s->arg[428] = p->cylinder_06.cylinder_upper;
-  s->arg[429] = &p->cylinder_06.sample_time;
-  s->arg[430] = &p->cylinder_06.derivative_filter;
-  s->arg[431] = &p->cylinder_06.pressure_margin;
-  s->arg[432] = &p->cylinder_06.stroke_margin;
-  s->res[126] = &s->buffers.cylinder_06.u;
-  s->res[127] = &s->buffers.cylinder_06.f_pr;
-  s->res[128] = &s->buffers.cylinder_06.f_p;
-  s->res[129] = &s->buffers.cylinder_06.x;
-  s->res[130] = &s->buffers.cylinder_06.dx_r;
-  s->res[131] = s->buffers.cylinder_06.flags;
-  s->res[132] = &s->buffers.cylinder_06.f_pr_next;
-  s->res[133] = &s->buffers.cylinder_06.df_pr_next;
-  s->res[134] = s->buffers.cylinder_06.s_friction;
-  s->res[135] = s->buffers.cylinder_06.s_cylinder;
+  s->arg[412] = &s->glue.sensors.q_joint_06;
+  s->arg[413] = &s->glue.sensors.dq_joint_06;
+  s->arg[414] = &s->buffers.references.dq_r_joint_06;
+  s->arg[415] = &s->buffers.references.ddq_r_joint_06;
+  s->arg[416] = &s->buffers.link_06.tau_r;
+  s->arg[417] = &s->glue.sensors.p_a_cylinder_06;
+  s->arg[418] = &s->glue.sensors.p_b_cylinder_06;
+  s->arg[419] = &s->glue.sensors.p_s;
+  s->arg[420] = &s->glue.sensors.p_t;
+  s->arg[421] = &s->primed;
+  s->arg[422] = &s->cylinder_06.f_pr_previous;
+  s->arg[423] = &s->cylinder_06.df_pr_previous;
+  s->arg[424] = &p->cylinder_06.mount_a;
+  s->arg[425] = &p->cylinder_06.mount_b;
+  s->arg[426] = &p->cylinder_06.mount_phi0;
+  s->arg[427] = &p->cylinder_06.closed_length;
+  s->arg[428] = &p->cylinder_06.jacobian_sign;
+  s->arg[429] = &p->cylinder_06.jacobian_min;
+  s->arg[430] = &p->cylinder_06.area_a;
+  s->arg[431] = &p->cylinder_06.area_b;
+  s->arg[432] = &p->cylinder_06.stroke;
+  s->arg[433] = &p->cylinder_06.dead_volume_a;
+  s->arg[434] = &p->cylinder_06.dead_volume_b;
+  s->arg[436] = &p->cylinder_06.valve_coefficients_adapt;
+  s->arg[437] = p->cylinder_06.valve_coefficients_rate_dt;
+  s->arg[438] = p->cylinder_06.valve_coefficients_lower;
+  s->arg[439] = p->cylinder_06.valve_coefficients_upper;
+  s->arg[440] = &p->cylinder_06.force_gain;
+  s->arg[441] = &p->cylinder_06.velocity_gain;
+  s->arg[442] = &p->cylinder_06.friction_smoothing;
+  s->arg[444] = &p->cylinder_06.friction_adapt;
+  s->arg[445] = p->cylinder_06.friction_rate_dt;
+  s->arg[446] = p->cylinder_06.friction_lower;
+  s->arg[447] = p->cylinder_06.friction_upper;
+  s->arg[449] = &p->cylinder_06.cylinder_adapt;
+  s->arg[450] = p->cylinder_06.cylinder_rate_dt;
+  s->arg[451] = p->cylinder_06.cylinder_lower;
+  s->arg[452] = p->cylinder_06.cylinder_upper;
+  s->arg[453] = &p->cylinder_06.sample_time;
+  s->arg[454] = &p->cylinder_06.derivative_filter;
+  s->arg[455] = &p->cylinder_06.pressure_margin;
+  s->arg[456] = &p->cylinder_06.stroke_margin;
+  s->res[131] = &s->buffers.cylinder_06.u;
+  s->res[132] = &s->buffers.cylinder_06.f_pr;
+  s->res[133] = &s->buffers.cylinder_06.f_p;
+  s->res[134] = &s->buffers.cylinder_06.x;
+  s->res[135] = &s->buffers.cylinder_06.dx_r;
+  s->res[136] = s->buffers.cylinder_06.flags;
+  s->res[137] = &s->buffers.cylinder_06.f_pr_next;
+  s->res[138] = &s->buffers.cylinder_06.df_pr_next;
+  s->res[139] = s->buffers.cylinder_06.s_friction;
+  s->res[140] = s->buffers.cylinder_06.s_cylinder;
+  s->res[141] = s->buffers.cylinder_06.s_valve_coefficients;
   /* adapt_friction kernel of cylinder_01_adapt_friction */
-  s->arg[434] = s->buffers.cylinder_01.s_friction;
-  s->arg[435] = p->cylinder_01.friction_rate_dt;
-  s->arg[436] = p->cylinder_01.friction_lower;
-  s->arg[437] = p->cylinder_01.friction_upper;
-  s->res[136] = s->buffers.cylinder_01.friction_next;
+  s->arg[458] = s->buffers.cylinder_01.s_friction;
+  s->arg[459] = p->cylinder_01.friction_rate_dt;
+  s->arg[460] = p->cylinder_01.friction_lower;
+  s->arg[461] = p->cylinder_01.friction_upper;
+  s->res[142] = s->buffers.cylinder_01.friction_next;
   /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
-  s->arg[439] = s->buffers.cylinder_01.s_cylinder;
-  s->arg[440] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[441] = p->cylinder_01.cylinder_lower;
-  s->arg[442] = p->cylinder_01.cylinder_upper;
-  s->res[137] = s->buffers.cylinder_01.cylinder_next;
+  s->arg[463] = s->buffers.cylinder_01.s_cylinder;
+  s->arg[464] = p->cylinder_01.cylinder_rate_dt;
+  s->arg[465] = p->cylinder_01.cylinder_lower;
+  s->arg[466] = p->cylinder_01.cylinder_upper;
+  s->res[143] = s->buffers.cylinder_01.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_01_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[468] = s->buffers.cylinder_01.s_valve_coefficients;
+  s->arg[469] = p->cylinder_01.valve_coefficients_rate_dt;
+  s->arg[470] = p->cylinder_01.valve_coefficients_lower;
+  s->arg[471] = p->cylinder_01.valve_coefficients_upper;
+  s->res[144] = s->buffers.cylinder_01.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_02_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[444] = s->buffers.cylinder_02.s_friction;
-  s->arg[445] = p->cylinder_02.friction_rate_dt;
-  s->arg[446] = p->cylinder_02.friction_lower;
-  s->arg[447] = p->cylinder_02.friction_upper;
-  s->res[138] = s->buffers.cylinder_02.friction_next;
+  s->arg[473] = s->buffers.cylinder_02.s_friction;
+  s->arg[474] = p->cylinder_02.friction_rate_dt;
+  s->arg[475] = p->cylinder_02.friction_lower;
+  s->arg[476] = p->cylinder_02.friction_upper;
+  s->res[145] = s->buffers.cylinder_02.friction_next;
   /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[449] = s->buffers.cylinder_02.s_cylinder;
-  s->arg[450] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[451] = p->cylinder_02.cylinder_lower;
-  s->arg[452] = p->cylinder_02.cylinder_upper;
-  s->res[139] = s->buffers.cylinder_02.cylinder_next;
+  s->arg[478] = s->buffers.cylinder_02.s_cylinder;
+  s->arg[479] = p->cylinder_02.cylinder_rate_dt;
+  s->arg[480] = p->cylinder_02.cylinder_lower;
+  s->arg[481] = p->cylinder_02.cylinder_upper;
+  s->res[146] = s->buffers.cylinder_02.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_02_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[483] = s->buffers.cylinder_02.s_valve_coefficients;
+  s->arg[484] = p->cylinder_02.valve_coefficients_rate_dt;
+  s->arg[485] = p->cylinder_02.valve_coefficients_lower;
+  s->arg[486] = p->cylinder_02.valve_coefficients_upper;
+  s->res[147] = s->buffers.cylinder_02.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_03_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[454] = s->buffers.cylinder_03.s_friction;
-  s->arg[455] = p->cylinder_03.friction_rate_dt;
-  s->arg[456] = p->cylinder_03.friction_lower;
-  s->arg[457] = p->cylinder_03.friction_upper;
-  s->res[140] = s->buffers.cylinder_03.friction_next;
+  s->arg[488] = s->buffers.cylinder_03.s_friction;
+  s->arg[489] = p->cylinder_03.friction_rate_dt;
+  s->arg[490] = p->cylinder_03.friction_lower;
+  s->arg[491] = p->cylinder_03.friction_upper;
+  s->res[148] = s->buffers.cylinder_03.friction_next;
   /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[459] = s->buffers.cylinder_03.s_cylinder;
-  s->arg[460] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[461] = p->cylinder_03.cylinder_lower;
-  s->arg[462] = p->cylinder_03.cylinder_upper;
-  s->res[141] = s->buffers.cylinder_03.cylinder_next;
+  s->arg[493] = s->buffers.cylinder_03.s_cylinder;
+  s->arg[494] = p->cylinder_03.cylinder_rate_dt;
+  s->arg[495] = p->cylinder_03.cylinder_lower;
+  s->arg[496] = p->cylinder_03.cylinder_upper;
+  s->res[149] = s->buffers.cylinder_03.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_03_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[498] = s->buffers.cylinder_03.s_valve_coefficients;
+  s->arg[499] = p->cylinder_03.valve_coefficients_rate_dt;
+  s->arg[500] = p->cylinder_03.valve_coefficients_lower;
+  s->arg[501] = p->cylinder_03.valve_coefficients_upper;
+  s->res[150] = s->buffers.cylinder_03.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_04_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[464] = s->buffers.cylinder_04.s_friction;
-  s->arg[465] = p->cylinder_04.friction_rate_dt;
-  s->arg[466] = p->cylinder_04.friction_lower;
-  s->arg[467] = p->cylinder_04.friction_upper;
-  s->res[142] = s->buffers.cylinder_04.friction_next;
+  s->arg[503] = s->buffers.cylinder_04.s_friction;
+  s->arg[504] = p->cylinder_04.friction_rate_dt;
+  s->arg[505] = p->cylinder_04.friction_lower;
+  s->arg[506] = p->cylinder_04.friction_upper;
+  s->res[151] = s->buffers.cylinder_04.friction_next;
   /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[469] = s->buffers.cylinder_04.s_cylinder;
-  s->arg[470] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[471] = p->cylinder_04.cylinder_lower;
-  s->arg[472] = p->cylinder_04.cylinder_upper;
-  s->res[143] = s->buffers.cylinder_04.cylinder_next;
+  s->arg[508] = s->buffers.cylinder_04.s_cylinder;
+  s->arg[509] = p->cylinder_04.cylinder_rate_dt;
+  s->arg[510] = p->cylinder_04.cylinder_lower;
+  s->arg[511] = p->cylinder_04.cylinder_upper;
+  s->res[152] = s->buffers.cylinder_04.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_04_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[513] = s->buffers.cylinder_04.s_valve_coefficients;
+  s->arg[514] = p->cylinder_04.valve_coefficients_rate_dt;
+  s->arg[515] = p->cylinder_04.valve_coefficients_lower;
+  s->arg[516] = p->cylinder_04.valve_coefficients_upper;
+  s->res[153] = s->buffers.cylinder_04.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_05_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[474] = s->buffers.cylinder_05.s_friction;
-  s->arg[475] = p->cylinder_05.friction_rate_dt;
-  s->arg[476] = p->cylinder_05.friction_lower;
-  s->arg[477] = p->cylinder_05.friction_upper;
-  s->res[144] = s->buffers.cylinder_05.friction_next;
+  s->arg[518] = s->buffers.cylinder_05.s_friction;
+  s->arg[519] = p->cylinder_05.friction_rate_dt;
+  s->arg[520] = p->cylinder_05.friction_lower;
+  s->arg[521] = p->cylinder_05.friction_upper;
+  s->res[154] = s->buffers.cylinder_05.friction_next;
   /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[479] = s->buffers.cylinder_05.s_cylinder;
-  s->arg[480] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[481] = p->cylinder_05.cylinder_lower;
-  s->arg[482] = p->cylinder_05.cylinder_upper;
-  s->res[145] = s->buffers.cylinder_05.cylinder_next;
+  s->arg[523] = s->buffers.cylinder_05.s_cylinder;
+  s->arg[524] = p->cylinder_05.cylinder_rate_dt;
+  s->arg[525] = p->cylinder_05.cylinder_lower;
+  s->arg[526] = p->cylinder_05.cylinder_upper;
+  s->res[155] = s->buffers.cylinder_05.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_05_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[528] = s->buffers.cylinder_05.s_valve_coefficients;
+  s->arg[529] = p->cylinder_05.valve_coefficients_rate_dt;
+  s->arg[530] = p->cylinder_05.valve_coefficients_lower;
+  s->arg[531] = p->cylinder_05.valve_coefficients_upper;
+  s->res[156] = s->buffers.cylinder_05.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_06_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[484] = s->buffers.cylinder_06.s_friction;
-  s->arg[485] = p->cylinder_06.friction_rate_dt;
-  s->arg[486] = p->cylinder_06.friction_lower;
-  s->arg[487] = p->cylinder_06.friction_upper;
-  s->res[146] = s->buffers.cylinder_06.friction_next;
+  s->arg[533] = s->buffers.cylinder_06.s_friction;
+  s->arg[534] = p->cylinder_06.friction_rate_dt;
+  s->arg[535] = p->cylinder_06.friction_lower;
+  s->arg[536] = p->cylinder_06.friction_upper;
+  s->res[157] = s->buffers.cylinder_06.friction_next;
   /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[489] = s->buffers.cylinder_06.s_cylinder;
-  s->arg[490] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[491] = p->cylinder_06.cylinder_lower;
-  s->arg[492] = p->cylinder_06.cylinder_upper;
-  s->res[147] = s->buffers.cylinder_06.cylinder_next;
+  s->arg[538] = s->buffers.cylinder_06.s_cylinder;
+  s->arg[539] = p->cylinder_06.cylinder_rate_dt;
+  s->arg[540] = p->cylinder_06.cylinder_lower;
+  s->arg[541] = p->cylinder_06.cylinder_upper;
+  s->res[158] = s->buffers.cylinder_06.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_06_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[543] = s->buffers.cylinder_06.s_valve_coefficients;
+  s->arg[544] = p->cylinder_06.valve_coefficients_rate_dt;
+  s->arg[545] = p->cylinder_06.valve_coefficients_lower;
+  s->arg[546] = p->cylinder_06.valve_coefficients_upper;
+  s->res[159] = s->buffers.cylinder_06.valve_coefficients_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }
@@ -1850,85 +2024,133 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   } else {
     s->glue.adapting[7] = 0;
   }
-  if (p->cylinder_02.friction_adapt > CHAIN_06_HALF) {
+  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_06_HALF) {
     if (!s->glue.adapting[8]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_02.friction_hat[i] = p->cylinder_02.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_01.valve_coefficients_hat[i] = p->cylinder_01.valve_coefficients[i]; }
       s->glue.adapting[8] = 1;
     }
   } else {
     s->glue.adapting[8] = 0;
   }
-  if (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF) {
+  if (p->cylinder_02.friction_adapt > CHAIN_06_HALF) {
     if (!s->glue.adapting[9]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_02.cylinder_hat[i] = p->cylinder_02.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_02.friction_hat[i] = p->cylinder_02.friction[i]; }
       s->glue.adapting[9] = 1;
     }
   } else {
     s->glue.adapting[9] = 0;
   }
-  if (p->cylinder_03.friction_adapt > CHAIN_06_HALF) {
+  if (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF) {
     if (!s->glue.adapting[10]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_03.friction_hat[i] = p->cylinder_03.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_02.cylinder_hat[i] = p->cylinder_02.cylinder[i]; }
       s->glue.adapting[10] = 1;
     }
   } else {
     s->glue.adapting[10] = 0;
   }
-  if (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF) {
+  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_06_HALF) {
     if (!s->glue.adapting[11]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_03.cylinder_hat[i] = p->cylinder_03.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_02.valve_coefficients_hat[i] = p->cylinder_02.valve_coefficients[i]; }
       s->glue.adapting[11] = 1;
     }
   } else {
     s->glue.adapting[11] = 0;
   }
-  if (p->cylinder_04.friction_adapt > CHAIN_06_HALF) {
+  if (p->cylinder_03.friction_adapt > CHAIN_06_HALF) {
     if (!s->glue.adapting[12]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_04.friction_hat[i] = p->cylinder_04.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_03.friction_hat[i] = p->cylinder_03.friction[i]; }
       s->glue.adapting[12] = 1;
     }
   } else {
     s->glue.adapting[12] = 0;
   }
-  if (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF) {
+  if (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF) {
     if (!s->glue.adapting[13]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_04.cylinder_hat[i] = p->cylinder_04.cylinder[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_03.cylinder_hat[i] = p->cylinder_03.cylinder[i]; }
       s->glue.adapting[13] = 1;
     }
   } else {
     s->glue.adapting[13] = 0;
   }
-  if (p->cylinder_05.friction_adapt > CHAIN_06_HALF) {
+  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_06_HALF) {
     if (!s->glue.adapting[14]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_05.friction_hat[i] = p->cylinder_05.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_03.valve_coefficients_hat[i] = p->cylinder_03.valve_coefficients[i]; }
       s->glue.adapting[14] = 1;
     }
   } else {
     s->glue.adapting[14] = 0;
   }
-  if (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF) {
+  if (p->cylinder_04.friction_adapt > CHAIN_06_HALF) {
     if (!s->glue.adapting[15]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_05.cylinder_hat[i] = p->cylinder_05.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_04.friction_hat[i] = p->cylinder_04.friction[i]; }
       s->glue.adapting[15] = 1;
     }
   } else {
     s->glue.adapting[15] = 0;
   }
-  if (p->cylinder_06.friction_adapt > CHAIN_06_HALF) {
+  if (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF) {
     if (!s->glue.adapting[16]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_06.friction_hat[i] = p->cylinder_06.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_04.cylinder_hat[i] = p->cylinder_04.cylinder[i]; }
       s->glue.adapting[16] = 1;
     }
   } else {
     s->glue.adapting[16] = 0;
   }
-  if (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF) {
+  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_06_HALF) {
     if (!s->glue.adapting[17]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_06.cylinder_hat[i] = p->cylinder_06.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_04.valve_coefficients_hat[i] = p->cylinder_04.valve_coefficients[i]; }
       s->glue.adapting[17] = 1;
     }
   } else {
     s->glue.adapting[17] = 0;
+  }
+  if (p->cylinder_05.friction_adapt > CHAIN_06_HALF) {
+    if (!s->glue.adapting[18]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_05.friction_hat[i] = p->cylinder_05.friction[i]; }
+      s->glue.adapting[18] = 1;
+    }
+  } else {
+    s->glue.adapting[18] = 0;
+  }
+  if (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF) {
+    if (!s->glue.adapting[19]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_05.cylinder_hat[i] = p->cylinder_05.cylinder[i]; }
+      s->glue.adapting[19] = 1;
+    }
+  } else {
+    s->glue.adapting[19] = 0;
+  }
+  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_06_HALF) {
+    if (!s->glue.adapting[20]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_05.valve_coefficients_hat[i] = p->cylinder_05.valve_coefficients[i]; }
+      s->glue.adapting[20] = 1;
+    }
+  } else {
+    s->glue.adapting[20] = 0;
+  }
+  if (p->cylinder_06.friction_adapt > CHAIN_06_HALF) {
+    if (!s->glue.adapting[21]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_06.friction_hat[i] = p->cylinder_06.friction[i]; }
+      s->glue.adapting[21] = 1;
+    }
+  } else {
+    s->glue.adapting[21] = 0;
+  }
+  if (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF) {
+    if (!s->glue.adapting[22]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_06.cylinder_hat[i] = p->cylinder_06.cylinder[i]; }
+      s->glue.adapting[22] = 1;
+    }
+  } else {
+    s->glue.adapting[22] = 0;
+  }
+  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_06_HALF) {
+    if (!s->glue.adapting[23]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_06.valve_coefficients_hat[i] = p->cylinder_06.valve_coefficients[i]; }
+      s->glue.adapting[23] = 1;
+    }
+  } else {
+    s->glue.adapting[23] = 0;
   }
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_01.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_02.child_sum[i] = 0; }
@@ -2017,88 +2239,124 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   /* backward kernel of link_01_backward */
   chain_06_link_01_backward(s->arg + 182, s->res + 73, s->iw, s->w, 0);
   /* control kernel of cylinder_01_control */
-  s->arg[214] = (p->cylinder_01.friction_adapt > CHAIN_06_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
-  s->arg[219] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  s->arg[210] = (p->cylinder_01.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
+  s->arg[218] = (p->cylinder_01.friction_adapt > CHAIN_06_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
+  s->arg[223] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
   chain_06_cylinder_01_control(s->arg + 187, s->res + 76, s->iw, s->w, 0);
   /* control kernel of cylinder_02_control, running cylinder_01_control's code (identical C) */
-  s->arg[255] = (p->cylinder_02.friction_adapt > CHAIN_06_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
-  s->arg[260] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
-  chain_06_cylinder_01_control(s->arg + 228, s->res + 86, s->iw, s->w, 0);
+  s->arg[255] = (p->cylinder_02.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
+  s->arg[263] = (p->cylinder_02.friction_adapt > CHAIN_06_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
+  s->arg[268] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  chain_06_cylinder_01_control(s->arg + 232, s->res + 87, s->iw, s->w, 0);
   /* control kernel of cylinder_03_control, running cylinder_01_control's code (identical C) */
-  s->arg[296] = (p->cylinder_03.friction_adapt > CHAIN_06_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
-  s->arg[301] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
-  chain_06_cylinder_01_control(s->arg + 269, s->res + 96, s->iw, s->w, 0);
+  s->arg[300] = (p->cylinder_03.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
+  s->arg[308] = (p->cylinder_03.friction_adapt > CHAIN_06_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
+  s->arg[313] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  chain_06_cylinder_01_control(s->arg + 277, s->res + 98, s->iw, s->w, 0);
   /* control kernel of cylinder_04_control, running cylinder_01_control's code (identical C) */
-  s->arg[337] = (p->cylinder_04.friction_adapt > CHAIN_06_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
-  s->arg[342] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
-  chain_06_cylinder_01_control(s->arg + 310, s->res + 106, s->iw, s->w, 0);
+  s->arg[345] = (p->cylinder_04.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
+  s->arg[353] = (p->cylinder_04.friction_adapt > CHAIN_06_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
+  s->arg[358] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  chain_06_cylinder_01_control(s->arg + 322, s->res + 109, s->iw, s->w, 0);
   /* control kernel of cylinder_05_control, running cylinder_01_control's code (identical C) */
-  s->arg[378] = (p->cylinder_05.friction_adapt > CHAIN_06_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
-  s->arg[383] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
-  chain_06_cylinder_01_control(s->arg + 351, s->res + 116, s->iw, s->w, 0);
+  s->arg[390] = (p->cylinder_05.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
+  s->arg[398] = (p->cylinder_05.friction_adapt > CHAIN_06_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
+  s->arg[403] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  chain_06_cylinder_01_control(s->arg + 367, s->res + 120, s->iw, s->w, 0);
   /* control kernel of cylinder_06_control, running cylinder_01_control's code (identical C) */
-  s->arg[419] = (p->cylinder_06.friction_adapt > CHAIN_06_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
-  s->arg[424] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
-  chain_06_cylinder_01_control(s->arg + 392, s->res + 126, s->iw, s->w, 0);
+  s->arg[435] = (p->cylinder_06.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
+  s->arg[443] = (p->cylinder_06.friction_adapt > CHAIN_06_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
+  s->arg[448] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  chain_06_cylinder_01_control(s->arg + 412, s->res + 131, s->iw, s->w, 0);
   /* adapt_friction kernel of cylinder_01_adapt_friction */
   if (p->cylinder_01.friction_adapt > CHAIN_06_HALF) {
-  s->arg[433] = (p->cylinder_01.friction_adapt > CHAIN_06_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
-  chain_06_cylinder_01_adapt_friction(s->arg + 433, s->res + 136, s->iw, s->w, 0);
+  s->arg[457] = (p->cylinder_01.friction_adapt > CHAIN_06_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
+  chain_06_cylinder_01_adapt_friction(s->arg + 457, s->res + 142, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
   if (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF) {
-  s->arg[438] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
-  chain_06_cylinder_01_adapt_cylinder(s->arg + 438, s->res + 137, s->iw, s->w, 0);
+  s->arg[462] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  chain_06_cylinder_01_adapt_cylinder(s->arg + 462, s->res + 143, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_01_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_06_HALF) {
+  s->arg[467] = (p->cylinder_01.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
+  chain_06_cylinder_01_adapt_friction(s->arg + 467, s->res + 144, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_02_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_02.friction_adapt > CHAIN_06_HALF) {
-  s->arg[443] = (p->cylinder_02.friction_adapt > CHAIN_06_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
-  chain_06_cylinder_01_adapt_friction(s->arg + 443, s->res + 138, s->iw, s->w, 0);
+  s->arg[472] = (p->cylinder_02.friction_adapt > CHAIN_06_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
+  chain_06_cylinder_01_adapt_friction(s->arg + 472, s->res + 145, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF) {
-  s->arg[448] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
-  chain_06_cylinder_01_adapt_cylinder(s->arg + 448, s->res + 139, s->iw, s->w, 0);
+  s->arg[477] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  chain_06_cylinder_01_adapt_cylinder(s->arg + 477, s->res + 146, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_02_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_06_HALF) {
+  s->arg[482] = (p->cylinder_02.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
+  chain_06_cylinder_01_adapt_friction(s->arg + 482, s->res + 147, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_03_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_03.friction_adapt > CHAIN_06_HALF) {
-  s->arg[453] = (p->cylinder_03.friction_adapt > CHAIN_06_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
-  chain_06_cylinder_01_adapt_friction(s->arg + 453, s->res + 140, s->iw, s->w, 0);
+  s->arg[487] = (p->cylinder_03.friction_adapt > CHAIN_06_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
+  chain_06_cylinder_01_adapt_friction(s->arg + 487, s->res + 148, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF) {
-  s->arg[458] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
-  chain_06_cylinder_01_adapt_cylinder(s->arg + 458, s->res + 141, s->iw, s->w, 0);
+  s->arg[492] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  chain_06_cylinder_01_adapt_cylinder(s->arg + 492, s->res + 149, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_03_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_06_HALF) {
+  s->arg[497] = (p->cylinder_03.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
+  chain_06_cylinder_01_adapt_friction(s->arg + 497, s->res + 150, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_04_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_04.friction_adapt > CHAIN_06_HALF) {
-  s->arg[463] = (p->cylinder_04.friction_adapt > CHAIN_06_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
-  chain_06_cylinder_01_adapt_friction(s->arg + 463, s->res + 142, s->iw, s->w, 0);
+  s->arg[502] = (p->cylinder_04.friction_adapt > CHAIN_06_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
+  chain_06_cylinder_01_adapt_friction(s->arg + 502, s->res + 151, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF) {
-  s->arg[468] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
-  chain_06_cylinder_01_adapt_cylinder(s->arg + 468, s->res + 143, s->iw, s->w, 0);
+  s->arg[507] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  chain_06_cylinder_01_adapt_cylinder(s->arg + 507, s->res + 152, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_04_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_06_HALF) {
+  s->arg[512] = (p->cylinder_04.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
+  chain_06_cylinder_01_adapt_friction(s->arg + 512, s->res + 153, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_05_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_05.friction_adapt > CHAIN_06_HALF) {
-  s->arg[473] = (p->cylinder_05.friction_adapt > CHAIN_06_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
-  chain_06_cylinder_01_adapt_friction(s->arg + 473, s->res + 144, s->iw, s->w, 0);
+  s->arg[517] = (p->cylinder_05.friction_adapt > CHAIN_06_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
+  chain_06_cylinder_01_adapt_friction(s->arg + 517, s->res + 154, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF) {
-  s->arg[478] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
-  chain_06_cylinder_01_adapt_cylinder(s->arg + 478, s->res + 145, s->iw, s->w, 0);
+  s->arg[522] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  chain_06_cylinder_01_adapt_cylinder(s->arg + 522, s->res + 155, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_05_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_06_HALF) {
+  s->arg[527] = (p->cylinder_05.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
+  chain_06_cylinder_01_adapt_friction(s->arg + 527, s->res + 156, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_06_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_06.friction_adapt > CHAIN_06_HALF) {
-  s->arg[483] = (p->cylinder_06.friction_adapt > CHAIN_06_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
-  chain_06_cylinder_01_adapt_friction(s->arg + 483, s->res + 146, s->iw, s->w, 0);
+  s->arg[532] = (p->cylinder_06.friction_adapt > CHAIN_06_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
+  chain_06_cylinder_01_adapt_friction(s->arg + 532, s->res + 157, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF) {
-  s->arg[488] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
-  chain_06_cylinder_01_adapt_cylinder(s->arg + 488, s->res + 147, s->iw, s->w, 0);
+  s->arg[537] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  chain_06_cylinder_01_adapt_cylinder(s->arg + 537, s->res + 158, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_06_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_06_HALF) {
+  s->arg[542] = (p->cylinder_06.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
+  chain_06_cylinder_01_adapt_friction(s->arg + 542, s->res + 159, s->iw, s->w, 0);
   }
 
   status |= s->buffers.cylinder_01.flags[0] > CHAIN_06_HALF ? CHAIN_06_STATUS_PRESSURE_RANGE : 0u;
@@ -2441,6 +2699,21 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
     out->theta_hat_cylinder_01_area_b = p->cylinder_01.cylinder[2];
     probe += out->theta_hat_cylinder_01_area_b - out->theta_hat_cylinder_01_area_b;
   }
+  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_01_c_p1 = s->buffers.cylinder_01.valve_coefficients_next[0];
+    out->theta_hat_cylinder_01_c_n1 = s->buffers.cylinder_01.valve_coefficients_next[1];
+    out->theta_hat_cylinder_01_c_p2 = s->buffers.cylinder_01.valve_coefficients_next[2];
+    out->theta_hat_cylinder_01_c_n2 = s->buffers.cylinder_01.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_01_c_p1 = p->cylinder_01.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_01_c_p1 - out->theta_hat_cylinder_01_c_p1;
+    out->theta_hat_cylinder_01_c_n1 = p->cylinder_01.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_01_c_n1 - out->theta_hat_cylinder_01_c_n1;
+    out->theta_hat_cylinder_01_c_p2 = p->cylinder_01.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_01_c_p2 - out->theta_hat_cylinder_01_c_p2;
+    out->theta_hat_cylinder_01_c_n2 = p->cylinder_01.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_01_c_n2 - out->theta_hat_cylinder_01_c_n2;
+  }
   out->u_cylinder_02 = s->buffers.cylinder_02.u;
   out->f_pr_cylinder_02 = s->buffers.cylinder_02.f_pr;
   out->f_p_cylinder_02 = s->buffers.cylinder_02.f_p;
@@ -2470,6 +2743,21 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
     probe += out->theta_hat_cylinder_02_area_a - out->theta_hat_cylinder_02_area_a;
     out->theta_hat_cylinder_02_area_b = p->cylinder_02.cylinder[2];
     probe += out->theta_hat_cylinder_02_area_b - out->theta_hat_cylinder_02_area_b;
+  }
+  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_02_c_p1 = s->buffers.cylinder_02.valve_coefficients_next[0];
+    out->theta_hat_cylinder_02_c_n1 = s->buffers.cylinder_02.valve_coefficients_next[1];
+    out->theta_hat_cylinder_02_c_p2 = s->buffers.cylinder_02.valve_coefficients_next[2];
+    out->theta_hat_cylinder_02_c_n2 = s->buffers.cylinder_02.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_02_c_p1 = p->cylinder_02.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_02_c_p1 - out->theta_hat_cylinder_02_c_p1;
+    out->theta_hat_cylinder_02_c_n1 = p->cylinder_02.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_02_c_n1 - out->theta_hat_cylinder_02_c_n1;
+    out->theta_hat_cylinder_02_c_p2 = p->cylinder_02.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_02_c_p2 - out->theta_hat_cylinder_02_c_p2;
+    out->theta_hat_cylinder_02_c_n2 = p->cylinder_02.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_02_c_n2 - out->theta_hat_cylinder_02_c_n2;
   }
   out->u_cylinder_03 = s->buffers.cylinder_03.u;
   out->f_pr_cylinder_03 = s->buffers.cylinder_03.f_pr;
@@ -2501,6 +2789,21 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
     out->theta_hat_cylinder_03_area_b = p->cylinder_03.cylinder[2];
     probe += out->theta_hat_cylinder_03_area_b - out->theta_hat_cylinder_03_area_b;
   }
+  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_03_c_p1 = s->buffers.cylinder_03.valve_coefficients_next[0];
+    out->theta_hat_cylinder_03_c_n1 = s->buffers.cylinder_03.valve_coefficients_next[1];
+    out->theta_hat_cylinder_03_c_p2 = s->buffers.cylinder_03.valve_coefficients_next[2];
+    out->theta_hat_cylinder_03_c_n2 = s->buffers.cylinder_03.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_03_c_p1 = p->cylinder_03.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_03_c_p1 - out->theta_hat_cylinder_03_c_p1;
+    out->theta_hat_cylinder_03_c_n1 = p->cylinder_03.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_03_c_n1 - out->theta_hat_cylinder_03_c_n1;
+    out->theta_hat_cylinder_03_c_p2 = p->cylinder_03.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_03_c_p2 - out->theta_hat_cylinder_03_c_p2;
+    out->theta_hat_cylinder_03_c_n2 = p->cylinder_03.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_03_c_n2 - out->theta_hat_cylinder_03_c_n2;
+  }
   out->u_cylinder_04 = s->buffers.cylinder_04.u;
   out->f_pr_cylinder_04 = s->buffers.cylinder_04.f_pr;
   out->f_p_cylinder_04 = s->buffers.cylinder_04.f_p;
@@ -2530,6 +2833,21 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
     probe += out->theta_hat_cylinder_04_area_a - out->theta_hat_cylinder_04_area_a;
     out->theta_hat_cylinder_04_area_b = p->cylinder_04.cylinder[2];
     probe += out->theta_hat_cylinder_04_area_b - out->theta_hat_cylinder_04_area_b;
+  }
+  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_04_c_p1 = s->buffers.cylinder_04.valve_coefficients_next[0];
+    out->theta_hat_cylinder_04_c_n1 = s->buffers.cylinder_04.valve_coefficients_next[1];
+    out->theta_hat_cylinder_04_c_p2 = s->buffers.cylinder_04.valve_coefficients_next[2];
+    out->theta_hat_cylinder_04_c_n2 = s->buffers.cylinder_04.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_04_c_p1 = p->cylinder_04.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_04_c_p1 - out->theta_hat_cylinder_04_c_p1;
+    out->theta_hat_cylinder_04_c_n1 = p->cylinder_04.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_04_c_n1 - out->theta_hat_cylinder_04_c_n1;
+    out->theta_hat_cylinder_04_c_p2 = p->cylinder_04.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_04_c_p2 - out->theta_hat_cylinder_04_c_p2;
+    out->theta_hat_cylinder_04_c_n2 = p->cylinder_04.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_04_c_n2 - out->theta_hat_cylinder_04_c_n2;
   }
   out->u_cylinder_05 = s->buffers.cylinder_05.u;
   out->f_pr_cylinder_05 = s->buffers.cylinder_05.f_pr;
@@ -2561,6 +2879,21 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
     out->theta_hat_cylinder_05_area_b = p->cylinder_05.cylinder[2];
     probe += out->theta_hat_cylinder_05_area_b - out->theta_hat_cylinder_05_area_b;
   }
+  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_05_c_p1 = s->buffers.cylinder_05.valve_coefficients_next[0];
+    out->theta_hat_cylinder_05_c_n1 = s->buffers.cylinder_05.valve_coefficients_next[1];
+    out->theta_hat_cylinder_05_c_p2 = s->buffers.cylinder_05.valve_coefficients_next[2];
+    out->theta_hat_cylinder_05_c_n2 = s->buffers.cylinder_05.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_05_c_p1 = p->cylinder_05.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_05_c_p1 - out->theta_hat_cylinder_05_c_p1;
+    out->theta_hat_cylinder_05_c_n1 = p->cylinder_05.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_05_c_n1 - out->theta_hat_cylinder_05_c_n1;
+    out->theta_hat_cylinder_05_c_p2 = p->cylinder_05.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_05_c_p2 - out->theta_hat_cylinder_05_c_p2;
+    out->theta_hat_cylinder_05_c_n2 = p->cylinder_05.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_05_c_n2 - out->theta_hat_cylinder_05_c_n2;
+  }
   out->u_cylinder_06 = s->buffers.cylinder_06.u;
   out->f_pr_cylinder_06 = s->buffers.cylinder_06.f_pr;
   out->f_p_cylinder_06 = s->buffers.cylinder_06.f_p;
@@ -2590,6 +2923,21 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
     probe += out->theta_hat_cylinder_06_area_a - out->theta_hat_cylinder_06_area_a;
     out->theta_hat_cylinder_06_area_b = p->cylinder_06.cylinder[2];
     probe += out->theta_hat_cylinder_06_area_b - out->theta_hat_cylinder_06_area_b;
+  }
+  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_06_c_p1 = s->buffers.cylinder_06.valve_coefficients_next[0];
+    out->theta_hat_cylinder_06_c_n1 = s->buffers.cylinder_06.valve_coefficients_next[1];
+    out->theta_hat_cylinder_06_c_p2 = s->buffers.cylinder_06.valve_coefficients_next[2];
+    out->theta_hat_cylinder_06_c_n2 = s->buffers.cylinder_06.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_06_c_p1 = p->cylinder_06.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_06_c_p1 - out->theta_hat_cylinder_06_c_p1;
+    out->theta_hat_cylinder_06_c_n1 = p->cylinder_06.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_06_c_n1 - out->theta_hat_cylinder_06_c_n1;
+    out->theta_hat_cylinder_06_c_p2 = p->cylinder_06.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_06_c_p2 - out->theta_hat_cylinder_06_c_p2;
+    out->theta_hat_cylinder_06_c_n2 = p->cylinder_06.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_06_c_n2 - out->theta_hat_cylinder_06_c_n2;
   }
   if (
       !(probe == 0) ||
@@ -2678,6 +3026,10 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
       !(!(p->cylinder_01.cylinder_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_01.cylinder_next[0] >= p->cylinder_01.cylinder_lower[0]) & (s->buffers.cylinder_01.cylinder_next[0] <= p->cylinder_01.cylinder_upper[0]) &
         (s->buffers.cylinder_01.cylinder_next[1] >= p->cylinder_01.cylinder_lower[1]) & (s->buffers.cylinder_01.cylinder_next[1] <= p->cylinder_01.cylinder_upper[1]) &
         (s->buffers.cylinder_01.cylinder_next[2] >= p->cylinder_01.cylinder_lower[2]) & (s->buffers.cylinder_01.cylinder_next[2] <= p->cylinder_01.cylinder_upper[2]))) ||
+      !(!(p->cylinder_01.valve_coefficients_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_01.valve_coefficients_next[0] >= p->cylinder_01.valve_coefficients_lower[0]) & (s->buffers.cylinder_01.valve_coefficients_next[0] <= p->cylinder_01.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_01.valve_coefficients_next[1] >= p->cylinder_01.valve_coefficients_lower[1]) & (s->buffers.cylinder_01.valve_coefficients_next[1] <= p->cylinder_01.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_01.valve_coefficients_next[2] >= p->cylinder_01.valve_coefficients_lower[2]) & (s->buffers.cylinder_01.valve_coefficients_next[2] <= p->cylinder_01.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_01.valve_coefficients_next[3] >= p->cylinder_01.valve_coefficients_lower[3]) & (s->buffers.cylinder_01.valve_coefficients_next[3] <= p->cylinder_01.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_01.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_01.df_pr_next, 1) ||
       !(!(p->cylinder_02.friction_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_02.friction_next[0] >= p->cylinder_02.friction_lower[0]) & (s->buffers.cylinder_02.friction_next[0] <= p->cylinder_02.friction_upper[0]) &
@@ -2687,6 +3039,10 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
       !(!(p->cylinder_02.cylinder_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_02.cylinder_next[0] >= p->cylinder_02.cylinder_lower[0]) & (s->buffers.cylinder_02.cylinder_next[0] <= p->cylinder_02.cylinder_upper[0]) &
         (s->buffers.cylinder_02.cylinder_next[1] >= p->cylinder_02.cylinder_lower[1]) & (s->buffers.cylinder_02.cylinder_next[1] <= p->cylinder_02.cylinder_upper[1]) &
         (s->buffers.cylinder_02.cylinder_next[2] >= p->cylinder_02.cylinder_lower[2]) & (s->buffers.cylinder_02.cylinder_next[2] <= p->cylinder_02.cylinder_upper[2]))) ||
+      !(!(p->cylinder_02.valve_coefficients_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_02.valve_coefficients_next[0] >= p->cylinder_02.valve_coefficients_lower[0]) & (s->buffers.cylinder_02.valve_coefficients_next[0] <= p->cylinder_02.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_02.valve_coefficients_next[1] >= p->cylinder_02.valve_coefficients_lower[1]) & (s->buffers.cylinder_02.valve_coefficients_next[1] <= p->cylinder_02.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_02.valve_coefficients_next[2] >= p->cylinder_02.valve_coefficients_lower[2]) & (s->buffers.cylinder_02.valve_coefficients_next[2] <= p->cylinder_02.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_02.valve_coefficients_next[3] >= p->cylinder_02.valve_coefficients_lower[3]) & (s->buffers.cylinder_02.valve_coefficients_next[3] <= p->cylinder_02.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_02.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_02.df_pr_next, 1) ||
       !(!(p->cylinder_03.friction_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_03.friction_next[0] >= p->cylinder_03.friction_lower[0]) & (s->buffers.cylinder_03.friction_next[0] <= p->cylinder_03.friction_upper[0]) &
@@ -2696,6 +3052,10 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
       !(!(p->cylinder_03.cylinder_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_03.cylinder_next[0] >= p->cylinder_03.cylinder_lower[0]) & (s->buffers.cylinder_03.cylinder_next[0] <= p->cylinder_03.cylinder_upper[0]) &
         (s->buffers.cylinder_03.cylinder_next[1] >= p->cylinder_03.cylinder_lower[1]) & (s->buffers.cylinder_03.cylinder_next[1] <= p->cylinder_03.cylinder_upper[1]) &
         (s->buffers.cylinder_03.cylinder_next[2] >= p->cylinder_03.cylinder_lower[2]) & (s->buffers.cylinder_03.cylinder_next[2] <= p->cylinder_03.cylinder_upper[2]))) ||
+      !(!(p->cylinder_03.valve_coefficients_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_03.valve_coefficients_next[0] >= p->cylinder_03.valve_coefficients_lower[0]) & (s->buffers.cylinder_03.valve_coefficients_next[0] <= p->cylinder_03.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_03.valve_coefficients_next[1] >= p->cylinder_03.valve_coefficients_lower[1]) & (s->buffers.cylinder_03.valve_coefficients_next[1] <= p->cylinder_03.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_03.valve_coefficients_next[2] >= p->cylinder_03.valve_coefficients_lower[2]) & (s->buffers.cylinder_03.valve_coefficients_next[2] <= p->cylinder_03.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_03.valve_coefficients_next[3] >= p->cylinder_03.valve_coefficients_lower[3]) & (s->buffers.cylinder_03.valve_coefficients_next[3] <= p->cylinder_03.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_03.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_03.df_pr_next, 1) ||
       !(!(p->cylinder_04.friction_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_04.friction_next[0] >= p->cylinder_04.friction_lower[0]) & (s->buffers.cylinder_04.friction_next[0] <= p->cylinder_04.friction_upper[0]) &
@@ -2705,6 +3065,10 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
       !(!(p->cylinder_04.cylinder_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_04.cylinder_next[0] >= p->cylinder_04.cylinder_lower[0]) & (s->buffers.cylinder_04.cylinder_next[0] <= p->cylinder_04.cylinder_upper[0]) &
         (s->buffers.cylinder_04.cylinder_next[1] >= p->cylinder_04.cylinder_lower[1]) & (s->buffers.cylinder_04.cylinder_next[1] <= p->cylinder_04.cylinder_upper[1]) &
         (s->buffers.cylinder_04.cylinder_next[2] >= p->cylinder_04.cylinder_lower[2]) & (s->buffers.cylinder_04.cylinder_next[2] <= p->cylinder_04.cylinder_upper[2]))) ||
+      !(!(p->cylinder_04.valve_coefficients_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_04.valve_coefficients_next[0] >= p->cylinder_04.valve_coefficients_lower[0]) & (s->buffers.cylinder_04.valve_coefficients_next[0] <= p->cylinder_04.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_04.valve_coefficients_next[1] >= p->cylinder_04.valve_coefficients_lower[1]) & (s->buffers.cylinder_04.valve_coefficients_next[1] <= p->cylinder_04.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_04.valve_coefficients_next[2] >= p->cylinder_04.valve_coefficients_lower[2]) & (s->buffers.cylinder_04.valve_coefficients_next[2] <= p->cylinder_04.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_04.valve_coefficients_next[3] >= p->cylinder_04.valve_coefficients_lower[3]) & (s->buffers.cylinder_04.valve_coefficients_next[3] <= p->cylinder_04.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_04.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_04.df_pr_next, 1) ||
       !(!(p->cylinder_05.friction_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_05.friction_next[0] >= p->cylinder_05.friction_lower[0]) & (s->buffers.cylinder_05.friction_next[0] <= p->cylinder_05.friction_upper[0]) &
@@ -2714,6 +3078,10 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
       !(!(p->cylinder_05.cylinder_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_05.cylinder_next[0] >= p->cylinder_05.cylinder_lower[0]) & (s->buffers.cylinder_05.cylinder_next[0] <= p->cylinder_05.cylinder_upper[0]) &
         (s->buffers.cylinder_05.cylinder_next[1] >= p->cylinder_05.cylinder_lower[1]) & (s->buffers.cylinder_05.cylinder_next[1] <= p->cylinder_05.cylinder_upper[1]) &
         (s->buffers.cylinder_05.cylinder_next[2] >= p->cylinder_05.cylinder_lower[2]) & (s->buffers.cylinder_05.cylinder_next[2] <= p->cylinder_05.cylinder_upper[2]))) ||
+      !(!(p->cylinder_05.valve_coefficients_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_05.valve_coefficients_next[0] >= p->cylinder_05.valve_coefficients_lower[0]) & (s->buffers.cylinder_05.valve_coefficients_next[0] <= p->cylinder_05.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_05.valve_coefficients_next[1] >= p->cylinder_05.valve_coefficients_lower[1]) & (s->buffers.cylinder_05.valve_coefficients_next[1] <= p->cylinder_05.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_05.valve_coefficients_next[2] >= p->cylinder_05.valve_coefficients_lower[2]) & (s->buffers.cylinder_05.valve_coefficients_next[2] <= p->cylinder_05.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_05.valve_coefficients_next[3] >= p->cylinder_05.valve_coefficients_lower[3]) & (s->buffers.cylinder_05.valve_coefficients_next[3] <= p->cylinder_05.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_05.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_05.df_pr_next, 1) ||
       !(!(p->cylinder_06.friction_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_06.friction_next[0] >= p->cylinder_06.friction_lower[0]) & (s->buffers.cylinder_06.friction_next[0] <= p->cylinder_06.friction_upper[0]) &
@@ -2723,6 +3091,10 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
       !(!(p->cylinder_06.cylinder_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_06.cylinder_next[0] >= p->cylinder_06.cylinder_lower[0]) & (s->buffers.cylinder_06.cylinder_next[0] <= p->cylinder_06.cylinder_upper[0]) &
         (s->buffers.cylinder_06.cylinder_next[1] >= p->cylinder_06.cylinder_lower[1]) & (s->buffers.cylinder_06.cylinder_next[1] <= p->cylinder_06.cylinder_upper[1]) &
         (s->buffers.cylinder_06.cylinder_next[2] >= p->cylinder_06.cylinder_lower[2]) & (s->buffers.cylinder_06.cylinder_next[2] <= p->cylinder_06.cylinder_upper[2]))) ||
+      !(!(p->cylinder_06.valve_coefficients_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_06.valve_coefficients_next[0] >= p->cylinder_06.valve_coefficients_lower[0]) & (s->buffers.cylinder_06.valve_coefficients_next[0] <= p->cylinder_06.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_06.valve_coefficients_next[1] >= p->cylinder_06.valve_coefficients_lower[1]) & (s->buffers.cylinder_06.valve_coefficients_next[1] <= p->cylinder_06.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_06.valve_coefficients_next[2] >= p->cylinder_06.valve_coefficients_lower[2]) & (s->buffers.cylinder_06.valve_coefficients_next[2] <= p->cylinder_06.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_06.valve_coefficients_next[3] >= p->cylinder_06.valve_coefficients_lower[3]) & (s->buffers.cylinder_06.valve_coefficients_next[3] <= p->cylinder_06.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_06.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_06.df_pr_next, 1)
   ) {
@@ -2735,26 +3107,32 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
     finite = finite && (p->link_06.theta_adapt > CHAIN_06_HALF ? all_finite(s->buffers.link_06.theta_next, 13) : all_finite(p->link_06.theta, 13));
     finite = finite && (p->cylinder_01.friction_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_01.friction_next, 4) : all_finite(p->cylinder_01.friction, 4));
     finite = finite && (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_01.cylinder_next, 3) : all_finite(p->cylinder_01.cylinder, 3));
+    finite = finite && (p->cylinder_01.valve_coefficients_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_01.valve_coefficients_next, 4) : all_finite(p->cylinder_01.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.df_pr_next);
     finite = finite && (p->cylinder_02.friction_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_02.friction_next, 4) : all_finite(p->cylinder_02.friction, 4));
     finite = finite && (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_02.cylinder_next, 3) : all_finite(p->cylinder_02.cylinder, 3));
+    finite = finite && (p->cylinder_02.valve_coefficients_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_02.valve_coefficients_next, 4) : all_finite(p->cylinder_02.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.df_pr_next);
     finite = finite && (p->cylinder_03.friction_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_03.friction_next, 4) : all_finite(p->cylinder_03.friction, 4));
     finite = finite && (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_03.cylinder_next, 3) : all_finite(p->cylinder_03.cylinder, 3));
+    finite = finite && (p->cylinder_03.valve_coefficients_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_03.valve_coefficients_next, 4) : all_finite(p->cylinder_03.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.df_pr_next);
     finite = finite && (p->cylinder_04.friction_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_04.friction_next, 4) : all_finite(p->cylinder_04.friction, 4));
     finite = finite && (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_04.cylinder_next, 3) : all_finite(p->cylinder_04.cylinder, 3));
+    finite = finite && (p->cylinder_04.valve_coefficients_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_04.valve_coefficients_next, 4) : all_finite(p->cylinder_04.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.df_pr_next);
     finite = finite && (p->cylinder_05.friction_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_05.friction_next, 4) : all_finite(p->cylinder_05.friction, 4));
     finite = finite && (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_05.cylinder_next, 3) : all_finite(p->cylinder_05.cylinder, 3));
+    finite = finite && (p->cylinder_05.valve_coefficients_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_05.valve_coefficients_next, 4) : all_finite(p->cylinder_05.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.df_pr_next);
     finite = finite && (p->cylinder_06.friction_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_06.friction_next, 4) : all_finite(p->cylinder_06.friction, 4));
     finite = finite && (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_06.cylinder_next, 3) : all_finite(p->cylinder_06.cylinder, 3));
+    finite = finite && (p->cylinder_06.valve_coefficients_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_06.valve_coefficients_next, 4) : all_finite(p->cylinder_06.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.df_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.link_01.tau_r);
@@ -2887,6 +3265,12 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->cylinder_01.cylinder_hat[1] = s->buffers.cylinder_01.cylinder_next[1];
   s->cylinder_01.cylinder_hat[2] = s->buffers.cylinder_01.cylinder_next[2];
   }
+  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_06_HALF) {
+  s->cylinder_01.valve_coefficients_hat[0] = s->buffers.cylinder_01.valve_coefficients_next[0];
+  s->cylinder_01.valve_coefficients_hat[1] = s->buffers.cylinder_01.valve_coefficients_next[1];
+  s->cylinder_01.valve_coefficients_hat[2] = s->buffers.cylinder_01.valve_coefficients_next[2];
+  s->cylinder_01.valve_coefficients_hat[3] = s->buffers.cylinder_01.valve_coefficients_next[3];
+  }
   s->cylinder_01.f_pr_previous = s->buffers.cylinder_01.f_pr_next;
   s->cylinder_01.df_pr_previous = s->buffers.cylinder_01.df_pr_next;
   if (p->cylinder_02.friction_adapt > CHAIN_06_HALF) {
@@ -2899,6 +3283,12 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->cylinder_02.cylinder_hat[0] = s->buffers.cylinder_02.cylinder_next[0];
   s->cylinder_02.cylinder_hat[1] = s->buffers.cylinder_02.cylinder_next[1];
   s->cylinder_02.cylinder_hat[2] = s->buffers.cylinder_02.cylinder_next[2];
+  }
+  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_06_HALF) {
+  s->cylinder_02.valve_coefficients_hat[0] = s->buffers.cylinder_02.valve_coefficients_next[0];
+  s->cylinder_02.valve_coefficients_hat[1] = s->buffers.cylinder_02.valve_coefficients_next[1];
+  s->cylinder_02.valve_coefficients_hat[2] = s->buffers.cylinder_02.valve_coefficients_next[2];
+  s->cylinder_02.valve_coefficients_hat[3] = s->buffers.cylinder_02.valve_coefficients_next[3];
   }
   s->cylinder_02.f_pr_previous = s->buffers.cylinder_02.f_pr_next;
   s->cylinder_02.df_pr_previous = s->buffers.cylinder_02.df_pr_next;
@@ -2913,6 +3303,12 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->cylinder_03.cylinder_hat[1] = s->buffers.cylinder_03.cylinder_next[1];
   s->cylinder_03.cylinder_hat[2] = s->buffers.cylinder_03.cylinder_next[2];
   }
+  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_06_HALF) {
+  s->cylinder_03.valve_coefficients_hat[0] = s->buffers.cylinder_03.valve_coefficients_next[0];
+  s->cylinder_03.valve_coefficients_hat[1] = s->buffers.cylinder_03.valve_coefficients_next[1];
+  s->cylinder_03.valve_coefficients_hat[2] = s->buffers.cylinder_03.valve_coefficients_next[2];
+  s->cylinder_03.valve_coefficients_hat[3] = s->buffers.cylinder_03.valve_coefficients_next[3];
+  }
   s->cylinder_03.f_pr_previous = s->buffers.cylinder_03.f_pr_next;
   s->cylinder_03.df_pr_previous = s->buffers.cylinder_03.df_pr_next;
   if (p->cylinder_04.friction_adapt > CHAIN_06_HALF) {
@@ -2925,6 +3321,12 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->cylinder_04.cylinder_hat[0] = s->buffers.cylinder_04.cylinder_next[0];
   s->cylinder_04.cylinder_hat[1] = s->buffers.cylinder_04.cylinder_next[1];
   s->cylinder_04.cylinder_hat[2] = s->buffers.cylinder_04.cylinder_next[2];
+  }
+  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_06_HALF) {
+  s->cylinder_04.valve_coefficients_hat[0] = s->buffers.cylinder_04.valve_coefficients_next[0];
+  s->cylinder_04.valve_coefficients_hat[1] = s->buffers.cylinder_04.valve_coefficients_next[1];
+  s->cylinder_04.valve_coefficients_hat[2] = s->buffers.cylinder_04.valve_coefficients_next[2];
+  s->cylinder_04.valve_coefficients_hat[3] = s->buffers.cylinder_04.valve_coefficients_next[3];
   }
   s->cylinder_04.f_pr_previous = s->buffers.cylinder_04.f_pr_next;
   s->cylinder_04.df_pr_previous = s->buffers.cylinder_04.df_pr_next;
@@ -2939,6 +3341,12 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->cylinder_05.cylinder_hat[1] = s->buffers.cylinder_05.cylinder_next[1];
   s->cylinder_05.cylinder_hat[2] = s->buffers.cylinder_05.cylinder_next[2];
   }
+  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_06_HALF) {
+  s->cylinder_05.valve_coefficients_hat[0] = s->buffers.cylinder_05.valve_coefficients_next[0];
+  s->cylinder_05.valve_coefficients_hat[1] = s->buffers.cylinder_05.valve_coefficients_next[1];
+  s->cylinder_05.valve_coefficients_hat[2] = s->buffers.cylinder_05.valve_coefficients_next[2];
+  s->cylinder_05.valve_coefficients_hat[3] = s->buffers.cylinder_05.valve_coefficients_next[3];
+  }
   s->cylinder_05.f_pr_previous = s->buffers.cylinder_05.f_pr_next;
   s->cylinder_05.df_pr_previous = s->buffers.cylinder_05.df_pr_next;
   if (p->cylinder_06.friction_adapt > CHAIN_06_HALF) {
@@ -2951,6 +3359,12 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->cylinder_06.cylinder_hat[0] = s->buffers.cylinder_06.cylinder_next[0];
   s->cylinder_06.cylinder_hat[1] = s->buffers.cylinder_06.cylinder_next[1];
   s->cylinder_06.cylinder_hat[2] = s->buffers.cylinder_06.cylinder_next[2];
+  }
+  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_06_HALF) {
+  s->cylinder_06.valve_coefficients_hat[0] = s->buffers.cylinder_06.valve_coefficients_next[0];
+  s->cylinder_06.valve_coefficients_hat[1] = s->buffers.cylinder_06.valve_coefficients_next[1];
+  s->cylinder_06.valve_coefficients_hat[2] = s->buffers.cylinder_06.valve_coefficients_next[2];
+  s->cylinder_06.valve_coefficients_hat[3] = s->buffers.cylinder_06.valve_coefficients_next[3];
   }
   s->cylinder_06.f_pr_previous = s->buffers.cylinder_06.f_pr_next;
   s->cylinder_06.df_pr_previous = s->buffers.cylinder_06.df_pr_next;

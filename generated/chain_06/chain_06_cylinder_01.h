@@ -36,8 +36,8 @@ const casadi_int* chain_06_cylinder_01_control_sparsity_in(casadi_int i);
 const casadi_int* chain_06_cylinder_01_control_sparsity_out(casadi_int i);
 int chain_06_cylinder_01_control_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_06_cylinder_01_control_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_06_cylinder_01_control_SZ_ARG 41
-#define chain_06_cylinder_01_control_SZ_RES 10
+#define chain_06_cylinder_01_control_SZ_ARG 45
+#define chain_06_cylinder_01_control_SZ_RES 11
 #define chain_06_cylinder_01_control_SZ_IW 0
 #define chain_06_cylinder_01_control_SZ_W 0
 int chain_06_cylinder_01_adapt_friction(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -82,6 +82,27 @@ int chain_06_cylinder_01_adapt_cylinder_work_bytes(casadi_int *sz_arg, casadi_in
 #define chain_06_cylinder_01_adapt_cylinder_SZ_RES 1
 #define chain_06_cylinder_01_adapt_cylinder_SZ_IW 0
 #define chain_06_cylinder_01_adapt_cylinder_SZ_W 0
+int chain_06_cylinder_01_adapt_valve_coefficients(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int chain_06_cylinder_01_adapt_valve_coefficients_alloc_mem(void);
+int chain_06_cylinder_01_adapt_valve_coefficients_init_mem(int mem);
+void chain_06_cylinder_01_adapt_valve_coefficients_free_mem(int mem);
+int chain_06_cylinder_01_adapt_valve_coefficients_checkout(void);
+void chain_06_cylinder_01_adapt_valve_coefficients_release(int mem);
+void chain_06_cylinder_01_adapt_valve_coefficients_incref(void);
+void chain_06_cylinder_01_adapt_valve_coefficients_decref(void);
+casadi_int chain_06_cylinder_01_adapt_valve_coefficients_n_in(void);
+casadi_int chain_06_cylinder_01_adapt_valve_coefficients_n_out(void);
+casadi_real chain_06_cylinder_01_adapt_valve_coefficients_default_in(casadi_int i);
+const char* chain_06_cylinder_01_adapt_valve_coefficients_name_in(casadi_int i);
+const char* chain_06_cylinder_01_adapt_valve_coefficients_name_out(casadi_int i);
+const casadi_int* chain_06_cylinder_01_adapt_valve_coefficients_sparsity_in(casadi_int i);
+const casadi_int* chain_06_cylinder_01_adapt_valve_coefficients_sparsity_out(casadi_int i);
+int chain_06_cylinder_01_adapt_valve_coefficients_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int chain_06_cylinder_01_adapt_valve_coefficients_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define chain_06_cylinder_01_adapt_valve_coefficients_SZ_ARG 5
+#define chain_06_cylinder_01_adapt_valve_coefficients_SZ_RES 1
+#define chain_06_cylinder_01_adapt_valve_coefficients_SZ_IW 0
+#define chain_06_cylinder_01_adapt_valve_coefficients_SZ_W 0
 #ifdef __cplusplus
 } /* extern "C" */
 #endif

@@ -191,6 +191,10 @@ const chain_12_params_t chain_12_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -222,6 +226,10 @@ const chain_12_params_t chain_12_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -253,6 +261,10 @@ const chain_12_params_t chain_12_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -284,6 +296,10 @@ const chain_12_params_t chain_12_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -315,6 +331,10 @@ const chain_12_params_t chain_12_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -346,6 +366,10 @@ const chain_12_params_t chain_12_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -377,6 +401,10 @@ const chain_12_params_t chain_12_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -408,6 +436,10 @@ const chain_12_params_t chain_12_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -439,6 +471,10 @@ const chain_12_params_t chain_12_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -470,6 +506,10 @@ const chain_12_params_t chain_12_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -501,6 +541,10 @@ const chain_12_params_t chain_12_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -532,6 +576,10 @@ const chain_12_params_t chain_12_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -821,6 +869,10 @@ static void safe_outputs(chain_12_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_01_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_01_area_a = 0;
   out->theta_hat_cylinder_01_area_b = 0;
+  out->theta_hat_cylinder_01_c_p1 = 0;
+  out->theta_hat_cylinder_01_c_n1 = 0;
+  out->theta_hat_cylinder_01_c_p2 = 0;
+  out->theta_hat_cylinder_01_c_n2 = 0;
   out->u_cylinder_02 = 0;
   out->f_pr_cylinder_02 = 0;
   out->f_p_cylinder_02 = 0;
@@ -831,6 +883,10 @@ static void safe_outputs(chain_12_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_02_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_02_area_a = 0;
   out->theta_hat_cylinder_02_area_b = 0;
+  out->theta_hat_cylinder_02_c_p1 = 0;
+  out->theta_hat_cylinder_02_c_n1 = 0;
+  out->theta_hat_cylinder_02_c_p2 = 0;
+  out->theta_hat_cylinder_02_c_n2 = 0;
   out->u_cylinder_03 = 0;
   out->f_pr_cylinder_03 = 0;
   out->f_p_cylinder_03 = 0;
@@ -841,6 +897,10 @@ static void safe_outputs(chain_12_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_03_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_03_area_a = 0;
   out->theta_hat_cylinder_03_area_b = 0;
+  out->theta_hat_cylinder_03_c_p1 = 0;
+  out->theta_hat_cylinder_03_c_n1 = 0;
+  out->theta_hat_cylinder_03_c_p2 = 0;
+  out->theta_hat_cylinder_03_c_n2 = 0;
   out->u_cylinder_04 = 0;
   out->f_pr_cylinder_04 = 0;
   out->f_p_cylinder_04 = 0;
@@ -851,6 +911,10 @@ static void safe_outputs(chain_12_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_04_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_04_area_a = 0;
   out->theta_hat_cylinder_04_area_b = 0;
+  out->theta_hat_cylinder_04_c_p1 = 0;
+  out->theta_hat_cylinder_04_c_n1 = 0;
+  out->theta_hat_cylinder_04_c_p2 = 0;
+  out->theta_hat_cylinder_04_c_n2 = 0;
   out->u_cylinder_05 = 0;
   out->f_pr_cylinder_05 = 0;
   out->f_p_cylinder_05 = 0;
@@ -861,6 +925,10 @@ static void safe_outputs(chain_12_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_05_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_05_area_a = 0;
   out->theta_hat_cylinder_05_area_b = 0;
+  out->theta_hat_cylinder_05_c_p1 = 0;
+  out->theta_hat_cylinder_05_c_n1 = 0;
+  out->theta_hat_cylinder_05_c_p2 = 0;
+  out->theta_hat_cylinder_05_c_n2 = 0;
   out->u_cylinder_06 = 0;
   out->f_pr_cylinder_06 = 0;
   out->f_p_cylinder_06 = 0;
@@ -871,6 +939,10 @@ static void safe_outputs(chain_12_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_06_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_06_area_a = 0;
   out->theta_hat_cylinder_06_area_b = 0;
+  out->theta_hat_cylinder_06_c_p1 = 0;
+  out->theta_hat_cylinder_06_c_n1 = 0;
+  out->theta_hat_cylinder_06_c_p2 = 0;
+  out->theta_hat_cylinder_06_c_n2 = 0;
   out->u_cylinder_07 = 0;
   out->f_pr_cylinder_07 = 0;
   out->f_p_cylinder_07 = 0;
@@ -881,6 +953,10 @@ static void safe_outputs(chain_12_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_07_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_07_area_a = 0;
   out->theta_hat_cylinder_07_area_b = 0;
+  out->theta_hat_cylinder_07_c_p1 = 0;
+  out->theta_hat_cylinder_07_c_n1 = 0;
+  out->theta_hat_cylinder_07_c_p2 = 0;
+  out->theta_hat_cylinder_07_c_n2 = 0;
   out->u_cylinder_08 = 0;
   out->f_pr_cylinder_08 = 0;
   out->f_p_cylinder_08 = 0;
@@ -891,6 +967,10 @@ static void safe_outputs(chain_12_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_08_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_08_area_a = 0;
   out->theta_hat_cylinder_08_area_b = 0;
+  out->theta_hat_cylinder_08_c_p1 = 0;
+  out->theta_hat_cylinder_08_c_n1 = 0;
+  out->theta_hat_cylinder_08_c_p2 = 0;
+  out->theta_hat_cylinder_08_c_n2 = 0;
   out->u_cylinder_09 = 0;
   out->f_pr_cylinder_09 = 0;
   out->f_p_cylinder_09 = 0;
@@ -901,6 +981,10 @@ static void safe_outputs(chain_12_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_09_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_09_area_a = 0;
   out->theta_hat_cylinder_09_area_b = 0;
+  out->theta_hat_cylinder_09_c_p1 = 0;
+  out->theta_hat_cylinder_09_c_n1 = 0;
+  out->theta_hat_cylinder_09_c_p2 = 0;
+  out->theta_hat_cylinder_09_c_n2 = 0;
   out->u_cylinder_10 = 0;
   out->f_pr_cylinder_10 = 0;
   out->f_p_cylinder_10 = 0;
@@ -911,6 +995,10 @@ static void safe_outputs(chain_12_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_10_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_10_area_a = 0;
   out->theta_hat_cylinder_10_area_b = 0;
+  out->theta_hat_cylinder_10_c_p1 = 0;
+  out->theta_hat_cylinder_10_c_n1 = 0;
+  out->theta_hat_cylinder_10_c_p2 = 0;
+  out->theta_hat_cylinder_10_c_n2 = 0;
   out->u_cylinder_11 = 0;
   out->f_pr_cylinder_11 = 0;
   out->f_p_cylinder_11 = 0;
@@ -921,6 +1009,10 @@ static void safe_outputs(chain_12_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_11_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_11_area_a = 0;
   out->theta_hat_cylinder_11_area_b = 0;
+  out->theta_hat_cylinder_11_c_p1 = 0;
+  out->theta_hat_cylinder_11_c_n1 = 0;
+  out->theta_hat_cylinder_11_c_p2 = 0;
+  out->theta_hat_cylinder_11_c_n2 = 0;
   out->u_cylinder_12 = 0;
   out->f_pr_cylinder_12 = 0;
   out->f_p_cylinder_12 = 0;
@@ -931,6 +1023,10 @@ static void safe_outputs(chain_12_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_12_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_12_area_a = 0;
   out->theta_hat_cylinder_12_area_b = 0;
+  out->theta_hat_cylinder_12_c_p1 = 0;
+  out->theta_hat_cylinder_12_c_n1 = 0;
+  out->theta_hat_cylinder_12_c_p2 = 0;
+  out->theta_hat_cylinder_12_c_n2 = 0;
   out->status = status;
 }
 
@@ -1060,6 +1156,10 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(&p->cylinder_01.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_01.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_01.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_01.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_01.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_01.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_01.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_01.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_01.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_01.friction_smoothing, 1)) return 1;
@@ -1089,6 +1189,10 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(&p->cylinder_02.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_02.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_02.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_02.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_02.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_02.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_02.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_02.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_02.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_02.friction_smoothing, 1)) return 1;
@@ -1118,6 +1222,10 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(&p->cylinder_03.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_03.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_03.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_03.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_03.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_03.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_03.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_03.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_03.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_03.friction_smoothing, 1)) return 1;
@@ -1147,6 +1255,10 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(&p->cylinder_04.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_04.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_04.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_04.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_04.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_04.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_04.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_04.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_04.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_04.friction_smoothing, 1)) return 1;
@@ -1176,6 +1288,10 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(&p->cylinder_05.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_05.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_05.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_05.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_05.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_05.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_05.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_05.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_05.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_05.friction_smoothing, 1)) return 1;
@@ -1205,6 +1321,10 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(&p->cylinder_06.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_06.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_06.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_06.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_06.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_06.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_06.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_06.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_06.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_06.friction_smoothing, 1)) return 1;
@@ -1234,6 +1354,10 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(&p->cylinder_07.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_07.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_07.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_07.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_07.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_07.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_07.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_07.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_07.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_07.friction_smoothing, 1)) return 1;
@@ -1263,6 +1387,10 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(&p->cylinder_08.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_08.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_08.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_08.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_08.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_08.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_08.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_08.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_08.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_08.friction_smoothing, 1)) return 1;
@@ -1292,6 +1420,10 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(&p->cylinder_09.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_09.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_09.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_09.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_09.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_09.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_09.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_09.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_09.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_09.friction_smoothing, 1)) return 1;
@@ -1321,6 +1453,10 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(&p->cylinder_10.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_10.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_10.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_10.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_10.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_10.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_10.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_10.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_10.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_10.friction_smoothing, 1)) return 1;
@@ -1350,6 +1486,10 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(&p->cylinder_11.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_11.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_11.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_11.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_11.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_11.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_11.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_11.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_11.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_11.friction_smoothing, 1)) return 1;
@@ -1379,6 +1519,10 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(&p->cylinder_12.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_12.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_12.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_12.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_12.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_12.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_12.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_12.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_12.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_12.friction_smoothing, 1)) return 1;
@@ -1428,6 +1572,7 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_positive(&p->cylinder_01.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_01.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_01.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_01.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_01.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_01.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_01.friction_smoothing, 1)) return 2;
@@ -1442,6 +1587,7 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_positive(&p->cylinder_02.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_02.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_02.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_02.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_02.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_02.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_02.friction_smoothing, 1)) return 2;
@@ -1456,6 +1602,7 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_positive(&p->cylinder_03.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_03.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_03.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_03.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_03.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_03.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_03.friction_smoothing, 1)) return 2;
@@ -1470,6 +1617,7 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_positive(&p->cylinder_04.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_04.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_04.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_04.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_04.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_04.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_04.friction_smoothing, 1)) return 2;
@@ -1484,6 +1632,7 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_positive(&p->cylinder_05.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_05.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_05.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_05.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_05.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_05.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_05.friction_smoothing, 1)) return 2;
@@ -1498,6 +1647,7 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_positive(&p->cylinder_06.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_06.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_06.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_06.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_06.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_06.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_06.friction_smoothing, 1)) return 2;
@@ -1512,6 +1662,7 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_positive(&p->cylinder_07.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_07.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_07.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_07.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_07.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_07.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_07.friction_smoothing, 1)) return 2;
@@ -1526,6 +1677,7 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_positive(&p->cylinder_08.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_08.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_08.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_08.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_08.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_08.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_08.friction_smoothing, 1)) return 2;
@@ -1540,6 +1692,7 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_positive(&p->cylinder_09.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_09.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_09.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_09.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_09.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_09.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_09.friction_smoothing, 1)) return 2;
@@ -1554,6 +1707,7 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_positive(&p->cylinder_10.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_10.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_10.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_10.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_10.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_10.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_10.friction_smoothing, 1)) return 2;
@@ -1568,6 +1722,7 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_positive(&p->cylinder_11.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_11.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_11.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_11.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_11.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_11.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_11.friction_smoothing, 1)) return 2;
@@ -1582,6 +1737,7 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_positive(&p->cylinder_12.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_12.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_12.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_12.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_12.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_12.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_12.friction_smoothing, 1)) return 2;
@@ -1602,50 +1758,62 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_nonnegative(p->link_12.theta_rate_dt, 13)) return 3;
   if (!all_nonnegative(&p->cylinder_01.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_01.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_01.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_01.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_01.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_02.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_02.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_02.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_02.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_02.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_03.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_03.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_03.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_03.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_03.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_04.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_04.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_04.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_04.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_04.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_05.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_05.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_05.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_05.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_05.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_06.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_06.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_06.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_06.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_06.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_07.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_07.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_07.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_07.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_07.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_08.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_08.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_08.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_08.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_08.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_09.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_09.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_09.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_09.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_09.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_10.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_10.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_10.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_10.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_10.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_11.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_11.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_11.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_11.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_11.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_12.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_12.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_12.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_12.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_12.cylinder_rate_dt, 3)) return 3;
   if (!all_switches(&p->link_01.theta_adapt, 1)) return 4;
@@ -1660,28 +1828,40 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_switches(&p->link_10.theta_adapt, 1)) return 4;
   if (!all_switches(&p->link_11.theta_adapt, 1)) return 4;
   if (!all_switches(&p->link_12.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_01.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_01.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_01.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_02.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_02.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_02.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_03.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_03.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_03.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_04.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_04.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_04.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_05.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_05.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_05.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_06.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_06.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_06.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_07.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_07.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_07.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_08.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_08.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_08.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_09.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_09.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_09.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_10.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_10.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_10.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_11.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_11.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_11.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_12.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_12.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_12.cylinder_adapt, 1)) return 4;
   if (!all_signs(&p->cylinder_01.jacobian_sign, 1)) return 5;
@@ -1732,28 +1912,40 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!bounds_ordered(p->link_10.theta_lower, p->link_10.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->link_11.theta_lower, p->link_11.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->link_12.theta_lower, p->link_12.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->cylinder_01.valve_coefficients_lower, p->cylinder_01.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_01.friction_lower, p->cylinder_01.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_01.cylinder_lower, p->cylinder_01.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_02.valve_coefficients_lower, p->cylinder_02.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_02.friction_lower, p->cylinder_02.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_02.cylinder_lower, p->cylinder_02.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_03.valve_coefficients_lower, p->cylinder_03.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_03.friction_lower, p->cylinder_03.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_03.cylinder_lower, p->cylinder_03.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_04.valve_coefficients_lower, p->cylinder_04.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_04.friction_lower, p->cylinder_04.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_04.cylinder_lower, p->cylinder_04.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_05.valve_coefficients_lower, p->cylinder_05.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_05.friction_lower, p->cylinder_05.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_05.cylinder_lower, p->cylinder_05.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_06.valve_coefficients_lower, p->cylinder_06.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_06.friction_lower, p->cylinder_06.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_06.cylinder_lower, p->cylinder_06.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_07.valve_coefficients_lower, p->cylinder_07.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_07.friction_lower, p->cylinder_07.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_07.cylinder_lower, p->cylinder_07.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_08.valve_coefficients_lower, p->cylinder_08.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_08.friction_lower, p->cylinder_08.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_08.cylinder_lower, p->cylinder_08.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_09.valve_coefficients_lower, p->cylinder_09.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_09.friction_lower, p->cylinder_09.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_09.cylinder_lower, p->cylinder_09.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_10.valve_coefficients_lower, p->cylinder_10.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_10.friction_lower, p->cylinder_10.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_10.cylinder_lower, p->cylinder_10.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_11.valve_coefficients_lower, p->cylinder_11.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_11.friction_lower, p->cylinder_11.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_11.cylinder_lower, p->cylinder_11.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_12.valve_coefficients_lower, p->cylinder_12.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_12.friction_lower, p->cylinder_12.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_12.cylinder_lower, p->cylinder_12.cylinder_upper, 3)) return 8;
   if (!all_within(p->link_01.theta, p->link_01.theta_lower, p->link_01.theta_upper, 13)) return 9;
@@ -1768,28 +1960,40 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_within(p->link_10.theta, p->link_10.theta_lower, p->link_10.theta_upper, 13)) return 9;
   if (!all_within(p->link_11.theta, p->link_11.theta_lower, p->link_11.theta_upper, 13)) return 9;
   if (!all_within(p->link_12.theta, p->link_12.theta_lower, p->link_12.theta_upper, 13)) return 9;
+  if (!all_within(p->cylinder_01.valve_coefficients, p->cylinder_01.valve_coefficients_lower, p->cylinder_01.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_01.friction, p->cylinder_01.friction_lower, p->cylinder_01.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_01.cylinder, p->cylinder_01.cylinder_lower, p->cylinder_01.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_02.valve_coefficients, p->cylinder_02.valve_coefficients_lower, p->cylinder_02.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_02.friction, p->cylinder_02.friction_lower, p->cylinder_02.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_02.cylinder, p->cylinder_02.cylinder_lower, p->cylinder_02.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_03.valve_coefficients, p->cylinder_03.valve_coefficients_lower, p->cylinder_03.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_03.friction, p->cylinder_03.friction_lower, p->cylinder_03.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_03.cylinder, p->cylinder_03.cylinder_lower, p->cylinder_03.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_04.valve_coefficients, p->cylinder_04.valve_coefficients_lower, p->cylinder_04.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_04.friction, p->cylinder_04.friction_lower, p->cylinder_04.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_04.cylinder, p->cylinder_04.cylinder_lower, p->cylinder_04.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_05.valve_coefficients, p->cylinder_05.valve_coefficients_lower, p->cylinder_05.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_05.friction, p->cylinder_05.friction_lower, p->cylinder_05.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_05.cylinder, p->cylinder_05.cylinder_lower, p->cylinder_05.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_06.valve_coefficients, p->cylinder_06.valve_coefficients_lower, p->cylinder_06.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_06.friction, p->cylinder_06.friction_lower, p->cylinder_06.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_06.cylinder, p->cylinder_06.cylinder_lower, p->cylinder_06.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_07.valve_coefficients, p->cylinder_07.valve_coefficients_lower, p->cylinder_07.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_07.friction, p->cylinder_07.friction_lower, p->cylinder_07.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_07.cylinder, p->cylinder_07.cylinder_lower, p->cylinder_07.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_08.valve_coefficients, p->cylinder_08.valve_coefficients_lower, p->cylinder_08.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_08.friction, p->cylinder_08.friction_lower, p->cylinder_08.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_08.cylinder, p->cylinder_08.cylinder_lower, p->cylinder_08.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_09.valve_coefficients, p->cylinder_09.valve_coefficients_lower, p->cylinder_09.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_09.friction, p->cylinder_09.friction_lower, p->cylinder_09.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_09.cylinder, p->cylinder_09.cylinder_lower, p->cylinder_09.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_10.valve_coefficients, p->cylinder_10.valve_coefficients_lower, p->cylinder_10.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_10.friction, p->cylinder_10.friction_lower, p->cylinder_10.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_10.cylinder, p->cylinder_10.cylinder_lower, p->cylinder_10.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_11.valve_coefficients, p->cylinder_11.valve_coefficients_lower, p->cylinder_11.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_11.friction, p->cylinder_11.friction_lower, p->cylinder_11.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_11.cylinder, p->cylinder_11.cylinder_lower, p->cylinder_11.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_12.valve_coefficients, p->cylinder_12.valve_coefficients_lower, p->cylinder_12.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_12.friction, p->cylinder_12.friction_lower, p->cylinder_12.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_12.cylinder, p->cylinder_12.cylinder_lower, p->cylinder_12.cylinder_upper, 3)) return 9;
   return 0;
@@ -1813,50 +2017,62 @@ static void reset_state(const chain_12_params_t *p, chain_12_state_t *s) {
   copy_values(s->link_12.theta_hat, p->link_12.theta, 13);
   copy_values(s->cylinder_01.friction_hat, p->cylinder_01.friction, 4);
   copy_values(s->cylinder_01.cylinder_hat, p->cylinder_01.cylinder, 3);
+  copy_values(s->cylinder_01.valve_coefficients_hat, p->cylinder_01.valve_coefficients, 4);
   s->cylinder_01.f_pr_previous = 0;
   s->cylinder_01.df_pr_previous = 0;
   copy_values(s->cylinder_02.friction_hat, p->cylinder_02.friction, 4);
   copy_values(s->cylinder_02.cylinder_hat, p->cylinder_02.cylinder, 3);
+  copy_values(s->cylinder_02.valve_coefficients_hat, p->cylinder_02.valve_coefficients, 4);
   s->cylinder_02.f_pr_previous = 0;
   s->cylinder_02.df_pr_previous = 0;
   copy_values(s->cylinder_03.friction_hat, p->cylinder_03.friction, 4);
   copy_values(s->cylinder_03.cylinder_hat, p->cylinder_03.cylinder, 3);
+  copy_values(s->cylinder_03.valve_coefficients_hat, p->cylinder_03.valve_coefficients, 4);
   s->cylinder_03.f_pr_previous = 0;
   s->cylinder_03.df_pr_previous = 0;
   copy_values(s->cylinder_04.friction_hat, p->cylinder_04.friction, 4);
   copy_values(s->cylinder_04.cylinder_hat, p->cylinder_04.cylinder, 3);
+  copy_values(s->cylinder_04.valve_coefficients_hat, p->cylinder_04.valve_coefficients, 4);
   s->cylinder_04.f_pr_previous = 0;
   s->cylinder_04.df_pr_previous = 0;
   copy_values(s->cylinder_05.friction_hat, p->cylinder_05.friction, 4);
   copy_values(s->cylinder_05.cylinder_hat, p->cylinder_05.cylinder, 3);
+  copy_values(s->cylinder_05.valve_coefficients_hat, p->cylinder_05.valve_coefficients, 4);
   s->cylinder_05.f_pr_previous = 0;
   s->cylinder_05.df_pr_previous = 0;
   copy_values(s->cylinder_06.friction_hat, p->cylinder_06.friction, 4);
   copy_values(s->cylinder_06.cylinder_hat, p->cylinder_06.cylinder, 3);
+  copy_values(s->cylinder_06.valve_coefficients_hat, p->cylinder_06.valve_coefficients, 4);
   s->cylinder_06.f_pr_previous = 0;
   s->cylinder_06.df_pr_previous = 0;
   copy_values(s->cylinder_07.friction_hat, p->cylinder_07.friction, 4);
   copy_values(s->cylinder_07.cylinder_hat, p->cylinder_07.cylinder, 3);
+  copy_values(s->cylinder_07.valve_coefficients_hat, p->cylinder_07.valve_coefficients, 4);
   s->cylinder_07.f_pr_previous = 0;
   s->cylinder_07.df_pr_previous = 0;
   copy_values(s->cylinder_08.friction_hat, p->cylinder_08.friction, 4);
   copy_values(s->cylinder_08.cylinder_hat, p->cylinder_08.cylinder, 3);
+  copy_values(s->cylinder_08.valve_coefficients_hat, p->cylinder_08.valve_coefficients, 4);
   s->cylinder_08.f_pr_previous = 0;
   s->cylinder_08.df_pr_previous = 0;
   copy_values(s->cylinder_09.friction_hat, p->cylinder_09.friction, 4);
   copy_values(s->cylinder_09.cylinder_hat, p->cylinder_09.cylinder, 3);
+  copy_values(s->cylinder_09.valve_coefficients_hat, p->cylinder_09.valve_coefficients, 4);
   s->cylinder_09.f_pr_previous = 0;
   s->cylinder_09.df_pr_previous = 0;
   copy_values(s->cylinder_10.friction_hat, p->cylinder_10.friction, 4);
   copy_values(s->cylinder_10.cylinder_hat, p->cylinder_10.cylinder, 3);
+  copy_values(s->cylinder_10.valve_coefficients_hat, p->cylinder_10.valve_coefficients, 4);
   s->cylinder_10.f_pr_previous = 0;
   s->cylinder_10.df_pr_previous = 0;
   copy_values(s->cylinder_11.friction_hat, p->cylinder_11.friction, 4);
   copy_values(s->cylinder_11.cylinder_hat, p->cylinder_11.cylinder, 3);
+  copy_values(s->cylinder_11.valve_coefficients_hat, p->cylinder_11.valve_coefficients, 4);
   s->cylinder_11.f_pr_previous = 0;
   s->cylinder_11.df_pr_previous = 0;
   copy_values(s->cylinder_12.friction_hat, p->cylinder_12.friction, 4);
   copy_values(s->cylinder_12.cylinder_hat, p->cylinder_12.cylinder, 3);
+  copy_values(s->cylinder_12.valve_coefficients_hat, p->cylinder_12.valve_coefficients, 4);
   s->cylinder_12.f_pr_previous = 0;
   s->cylinder_12.df_pr_previous = 0;
   s->glue.adapting[0] = 0;
@@ -1895,6 +2111,18 @@ static void reset_state(const chain_12_params_t *p, chain_12_state_t *s) {
   s->glue.adapting[33] = 0;
   s->glue.adapting[34] = 0;
   s->glue.adapting[35] = 0;
+  s->glue.adapting[36] = 0;
+  s->glue.adapting[37] = 0;
+  s->glue.adapting[38] = 0;
+  s->glue.adapting[39] = 0;
+  s->glue.adapting[40] = 0;
+  s->glue.adapting[41] = 0;
+  s->glue.adapting[42] = 0;
+  s->glue.adapting[43] = 0;
+  s->glue.adapting[44] = 0;
+  s->glue.adapting[45] = 0;
+  s->glue.adapting[46] = 0;
+  s->glue.adapting[47] = 0;
   (void)p;
   s->primed = 0;
 }
@@ -2475,22 +2703,25 @@ static void bind_tables(chain_12_state_t *s, const chain_12_params_t *p) {
   s->arg[393] = &p->cylinder_01.stroke;
   s->arg[394] = &p->cylinder_01.dead_volume_a;
   s->arg[395] = &p->cylinder_01.dead_volume_b;
-  s->arg[396] = p->cylinder_01.valve_coefficients;
-  s->arg[397] = &p->cylinder_01.force_gain;
-  s->arg[398] = &p->cylinder_01.velocity_gain;
-  s->arg[399] = &p->cylinder_01.friction_smoothing;
-  s->arg[401] = &p->cylinder_01.friction_adapt;
-  s->arg[402] = p->cylinder_01.friction_rate_dt;
-  s->arg[403] = p->cylinder_01.friction_lower;
-  s->arg[404] = p->cylinder_01.friction_upper;
-  s->arg[406] = &p->cylinder_01.cylinder_adapt;
-  s->arg[407] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[408] = p->cylinder_01.cylinder_lower;
-  s->arg[409] = p->cylinder_01.cylinder_upper;
-  s->arg[410] = &p->cylinder_01.sample_time;
-  s->arg[411] = &p->cylinder_01.derivative_filter;
-  s->arg[412] = &p->cylinder_01.pressure_margin;
-  s->arg[413] = &p->cylinder_01.stroke_margin;
+  s->arg[397] = &p->cylinder_01.valve_coefficients_adapt;
+  s->arg[398] = p->cylinder_01.valve_coefficients_rate_dt;
+  s->arg[399] = p->cylinder_01.valve_coefficients_lower;
+  s->arg[400] = p->cylinder_01.valve_coefficients_upper;
+  s->arg[401] = &p->cylinder_01.force_gain;
+  s->arg[402] = &p->cylinder_01.velocity_gain;
+  s->arg[403] = &p->cylinder_01.friction_smoothing;
+  s->arg[405] = &p->cylinder_01.friction_adapt;
+  s->arg[406] = p->cylinder_01.friction_rate_dt;
+  s->arg[407] = p->cylinder_01.friction_lower;
+  s->arg[408] = p->cylinder_01.friction_upper;
+  s->arg[410] = &p->cylinder_01.cylinder_adapt;
+  s->arg[411] = p->cylinder_01.cylinder_rate_dt;
+  s->arg[412] = p->cylinder_01.cylinder_lower;
+  s->arg[413] = p->cylinder_01.cylinder_upper;
+  s->arg[414] = &p->cylinder_01.sample_time;
+  s->arg[415] = &p->cylinder_01.derivative_filter;
+  s->arg[416] = &p->cylinder_01.pressure_margin;
+  s->arg[417] = &p->cylinder_01.stroke_margin;
   s->res[148] = &s->buffers.cylinder_01.u;
   s->res[149] = &s->buffers.cylinder_01.f_pr;
   s->res[150] = &s->buffers.cylinder_01.f_p;
@@ -2501,700 +2732,817 @@ static void bind_tables(chain_12_state_t *s, const chain_12_params_t *p) {
   s->res[155] = &s->buffers.cylinder_01.df_pr_next;
   s->res[156] = s->buffers.cylinder_01.s_friction;
   s->res[157] = s->buffers.cylinder_01.s_cylinder;
+  s->res[158] = s->buffers.cylinder_01.s_valve_coefficients;
   /* control kernel of cylinder_02_control, running cylinder_01_control's code (identical C) */
-  s->arg[414] = &s->glue.sensors.q_joint_02;
-  s->arg[415] = &s->glue.sensors.dq_joint_02;
-  s->arg[416] = &s->buffers.references.dq_r_joint_02;
-  s->arg[417] = &s->buffers.references.ddq_r_joint_02;
-  s->arg[418] = &s->buffers.link_02.tau_r;
-  s->arg[419] = &s->glue.sensors.p_a_cylinder_02;
-  s->arg[420] = &s->glue.sensors.p_b_cylinder_02;
-  s->arg[421] = &s->glue.sensors.p_s;
-  s->arg[422] = &s->glue.sensors.p_t;
-  s->arg[423] = &s->primed;
-  s->arg[424] = &s->cylinder_02.f_pr_previous;
-  s->arg[425] = &s->cylinder_02.df_pr_previous;
-  s->arg[426] = &p->cylinder_02.mount_a;
-  s->arg[427] = &p->cylinder_02.mount_b;
-  s->arg[428] = &p->cylinder_02.mount_phi0;
-  s->arg[429] = &p->cylinder_02.closed_length;
-  s->arg[430] = &p->cylinder_02.jacobian_sign;
-  s->arg[431] = &p->cylinder_02.jacobian_min;
-  s->arg[432] = &p->cylinder_02.area_a;
-  s->arg[433] = &p->cylinder_02.area_b;
-  s->arg[434] = &p->cylinder_02.stroke;
-  s->arg[435] = &p->cylinder_02.dead_volume_a;
-  s->arg[436] = &p->cylinder_02.dead_volume_b;
-  s->arg[437] = p->cylinder_02.valve_coefficients;
-  s->arg[438] = &p->cylinder_02.force_gain;
-  s->arg[439] = &p->cylinder_02.velocity_gain;
-  s->arg[440] = &p->cylinder_02.friction_smoothing;
-  s->arg[442] = &p->cylinder_02.friction_adapt;
-  s->arg[443] = p->cylinder_02.friction_rate_dt;
-  s->arg[444] = p->cylinder_02.friction_lower;
-  s->arg[445] = p->cylinder_02.friction_upper;
-  s->arg[447] = &p->cylinder_02.cylinder_adapt;
-  s->arg[448] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[449] = p->cylinder_02.cylinder_lower;
-  s->arg[450] = p->cylinder_02.cylinder_upper;
-  s->arg[451] = &p->cylinder_02.sample_time;
-  s->arg[452] = &p->cylinder_02.derivative_filter;
-  s->arg[453] = &p->cylinder_02.pressure_margin;
-  s->arg[454] = &p->cylinder_02.stroke_margin;
-  s->res[158] = &s->buffers.cylinder_02.u;
-  s->res[159] = &s->buffers.cylinder_02.f_pr;
-  s->res[160] = &s->buffers.cylinder_02.f_p;
-  s->res[161] = &s->buffers.cylinder_02.x;
-  s->res[162] = &s->buffers.cylinder_02.dx_r;
-  s->res[163] = s->buffers.cylinder_02.flags;
-  s->res[164] = &s->buffers.cylinder_02.f_pr_next;
-  s->res[165] = &s->buffers.cylinder_02.df_pr_next;
-  s->res[166] = s->buffers.cylinder_02.s_friction;
-  s->res[167] = s->buffers.cylinder_02.s_cylinder;
+  s->arg[418] = &s->glue.sensors.q_joint_02;
+  s->arg[419] = &s->glue.sensors.dq_joint_02;
+  s->arg[420] = &s->buffers.references.dq_r_joint_02;
+  s->arg[421] = &s->buffers.references.ddq_r_joint_02;
+  s->arg[422] = &s->buffers.link_02.tau_r;
+  s->arg[423] = &s->glue.sensors.p_a_cylinder_02;
+  s->arg[424] = &s->glue.sensors.p_b_cylinder_02;
+  s->arg[425] = &s->glue.sensors.p_s;
+  s->arg[426] = &s->glue.sensors.p_t;
+  s->arg[427] = &s->primed;
+  s->arg[428] = &s->cylinder_02.f_pr_previous;
+  s->arg[429] = &s->cylinder_02.df_pr_previous;
+  s->arg[430] = &p->cylinder_02.mount_a;
+  s->arg[431] = &p->cylinder_02.mount_b;
+  s->arg[432] = &p->cylinder_02.mount_phi0;
+  s->arg[433] = &p->cylinder_02.closed_length;
+  s->arg[434] = &p->cylinder_02.jacobian_sign;
+  s->arg[435] = &p->cylinder_02.jacobian_min;
+  s->arg[436] = &p->cylinder_02.area_a;
+  s->arg[437] = &p->cylinder_02.area_b;
+  s->arg[438] = &p->cylinder_02.stroke;
+  s->arg[439] = &p->cylinder_02.dead_volume_a;
+  s->arg[440] = &p->cylinder_02.dead_volume_b;
+  s->arg[442] = &p->cylinder_02.valve_coefficients_adapt;
+  s->arg[443] = p->cylinder_02.valve_coefficients_rate_dt;
+  s->arg[444] = p->cylinder_02.valve_coefficients_lower;
+  s->arg[445] = p->cylinder_02.valve_coefficients_upper;
+  s->arg[446] = &p->cylinder_02.force_gain;
+  s->arg[447] = &p->cylinder_02.velocity_gain;
+  s->arg[448] = &p->cylinder_02.friction_smoothing;
+  s->arg[450] = &p->cylinder_02.friction_adapt;
+  s->arg[451] = p->cylinder_02.friction_rate_dt;
+  s->arg[452] = p->cylinder_02.friction_lower;
+  s->arg[453] = p->cylinder_02.friction_upper;
+  s->arg[455] = &p->cylinder_02.cylinder_adapt;
+  s->arg[456] = p->cylinder_02.cylinder_rate_dt;
+  s->arg[457] = p->cylinder_02.cylinder_lower;
+  s->arg[458] = p->cylinder_02.cylinder_upper;
+  s->arg[459] = &p->cylinder_02.sample_time;
+  s->arg[460] = &p->cylinder_02.derivative_filter;
+  s->arg[461] = &p->cylinder_02.pressure_margin;
+  s->arg[462] = &p->cylinder_02.stroke_margin;
+  s->res[159] = &s->buffers.cylinder_02.u;
+  s->res[160] = &s->buffers.cylinder_02.f_pr;
+  s->res[161] = &s->buffers.cylinder_02.f_p;
+  s->res[162] = &s->buffers.cylinder_02.x;
+  s->res[163] = &s->buffers.cylinder_02.dx_r;
+  s->res[164] = s->buffers.cylinder_02.flags;
+  s->res[165] = &s->buffers.cylinder_02.f_pr_next;
+  s->res[166] = &s->buffers.cylinder_02.df_pr_next;
+  s->res[167] = s->buffers.cylinder_02.s_friction;
+  s->res[168] = s->buffers.cylinder_02.s_cylinder;
+  s->res[169] = s->buffers.cylinder_02.s_valve_coefficients;
   /* control kernel of cylinder_03_control, running cylinder_01_control's code (identical C) */
-  s->arg[455] = &s->glue.sensors.q_joint_03;
-  s->arg[456] = &s->glue.sensors.dq_joint_03;
-  s->arg[457] = &s->buffers.references.dq_r_joint_03;
-  s->arg[458] = &s->buffers.references.ddq_r_joint_03;
-  s->arg[459] = &s->buffers.link_03.tau_r;
-  s->arg[460] = &s->glue.sensors.p_a_cylinder_03;
-  s->arg[461] = &s->glue.sensors.p_b_cylinder_03;
-  s->arg[462] = &s->glue.sensors.p_s;
-  s->arg[463] = &s->glue.sensors.p_t;
-  s->arg[464] = &s->primed;
-  s->arg[465] = &s->cylinder_03.f_pr_previous;
-  s->arg[466] = &s->cylinder_03.df_pr_previous;
-  s->arg[467] = &p->cylinder_03.mount_a;
-  s->arg[468] = &p->cylinder_03.mount_b;
-  s->arg[469] = &p->cylinder_03.mount_phi0;
-  s->arg[470] = &p->cylinder_03.closed_length;
-  s->arg[471] = &p->cylinder_03.jacobian_sign;
-  s->arg[472] = &p->cylinder_03.jacobian_min;
-  s->arg[473] = &p->cylinder_03.area_a;
-  s->arg[474] = &p->cylinder_03.area_b;
-  s->arg[475] = &p->cylinder_03.stroke;
-  s->arg[476] = &p->cylinder_03.dead_volume_a;
-  s->arg[477] = &p->cylinder_03.dead_volume_b;
-  s->arg[478] = p->cylinder_03.valve_coefficients;
-  s->arg[479] = &p->cylinder_03.force_gain;
-  s->arg[480] = &p->cylinder_03.velocity_gain;
-  s->arg[481] = &p->cylinder_03.friction_smoothing;
-  s->arg[483] = &p->cylinder_03.friction_adapt;
-  s->arg[484] = p->cylinder_03.friction_rate_dt;
-  s->arg[485] = p->cylinder_03.friction_lower;
-  s->arg[486] = p->cylinder_03.friction_upper;
-  s->arg[488] = &p->cylinder_03.cylinder_adapt;
-  s->arg[489] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[490] = p->cylinder_03.cylinder_lower;
-  s->arg[491] = p->cylinder_03.cylinder_upper;
-  s->arg[492] = &p->cylinder_03.sample_time;
-  s->arg[493] = &p->cylinder_03.derivative_filter;
-  s->arg[494] = &p->cylinder_03.pressure_margin;
-  s->arg[495] = &p->cylinder_03.stroke_margin;
-  s->res[168] = &s->buffers.cylinder_03.u;
-  s->res[169] = &s->buffers.cylinder_03.f_pr;
-  s->res[170] = &s->buffers.cylinder_03.f_p;
-  s->res[171] = &s->buffers.cylinder_03.x;
-  s->res[172] = &s->buffers.cylinder_03.dx_r;
-  s->res[173] = s->buffers.cylinder_03.flags;
-  s->res[174] = &s->buffers.cylinder_03.f_pr_next;
-  s->res[175] = &s->buffers.cylinder_03.df_pr_next;
-  s->res[176] = s->buffers.cylinder_03.s_friction;
-  s->res[177] = s->buffers.cylinder_03.s_cylinder;
+  s->arg[463] = &s->glue.sensors.q_joint_03;
+  s->arg[464] = &s->glue.sensors.dq_joint_03;
+  s->arg[465] = &s->buffers.references.dq_r_joint_03;
+  s->arg[466] = &s->buffers.references.ddq_r_joint_03;
+  s->arg[467] = &s->buffers.link_03.tau_r;
+  s->arg[468] = &s->glue.sensors.p_a_cylinder_03;
+  s->arg[469] = &s->glue.sensors.p_b_cylinder_03;
+  s->arg[470] = &s->glue.sensors.p_s;
+  s->arg[471] = &s->glue.sensors.p_t;
+  s->arg[472] = &s->primed;
+  s->arg[473] = &s->cylinder_03.f_pr_previous;
+  s->arg[474] = &s->cylinder_03.df_pr_previous;
+  s->arg[475] = &p->cylinder_03.mount_a;
+  s->arg[476] = &p->cylinder_03.mount_b;
+  s->arg[477] = &p->cylinder_03.mount_phi0;
+  s->arg[478] = &p->cylinder_03.closed_length;
+  s->arg[479] = &p->cylinder_03.jacobian_sign;
+  s->arg[480] = &p->cylinder_03.jacobian_min;
+  s->arg[481] = &p->cylinder_03.area_a;
+  s->arg[482] = &p->cylinder_03.area_b;
+  s->arg[483] = &p->cylinder_03.stroke;
+  s->arg[484] = &p->cylinder_03.dead_volume_a;
+  s->arg[485] = &p->cylinder_03.dead_volume_b;
+  s->arg[487] = &p->cylinder_03.valve_coefficients_adapt;
+  s->arg[488] = p->cylinder_03.valve_coefficients_rate_dt;
+  s->arg[489] = p->cylinder_03.valve_coefficients_lower;
+  s->arg[490] = p->cylinder_03.valve_coefficients_upper;
+  s->arg[491] = &p->cylinder_03.force_gain;
+  s->arg[492] = &p->cylinder_03.velocity_gain;
+  s->arg[493] = &p->cylinder_03.friction_smoothing;
+  s->arg[495] = &p->cylinder_03.friction_adapt;
+  s->arg[496] = p->cylinder_03.friction_rate_dt;
+  s->arg[497] = p->cylinder_03.friction_lower;
+  s->arg[498] = p->cylinder_03.friction_upper;
+  s->arg[500] = &p->cylinder_03.cylinder_adapt;
+  s->arg[501] = p->cylinder_03.cylinder_rate_dt;
+  s->arg[502] = p->cylinder_03.cylinder_lower;
+  s->arg[503] = p->cylinder_03.cylinder_upper;
+  s->arg[504] = &p->cylinder_03.sample_time;
+  s->arg[505] = &p->cylinder_03.derivative_filter;
+  s->arg[506] = &p->cylinder_03.pressure_margin;
+  s->arg[507] = &p->cylinder_03.stroke_margin;
+  s->res[170] = &s->buffers.cylinder_03.u;
+  s->res[171] = &s->buffers.cylinder_03.f_pr;
+  s->res[172] = &s->buffers.cylinder_03.f_p;
+  s->res[173] = &s->buffers.cylinder_03.x;
+  s->res[174] = &s->buffers.cylinder_03.dx_r;
+  s->res[175] = s->buffers.cylinder_03.flags;
+  s->res[176] = &s->buffers.cylinder_03.f_pr_next;
+  s->res[177] = &s->buffers.cylinder_03.df_pr_next;
+  s->res[178] = s->buffers.cylinder_03.s_friction;
+  s->res[179] = s->buffers.cylinder_03.s_cylinder;
+  s->res[180] = s->buffers.cylinder_03.s_valve_coefficients;
   /* control kernel of cylinder_04_control, running cylinder_01_control's code (identical C) */
-  s->arg[496] = &s->glue.sensors.q_joint_04;
-  s->arg[497] = &s->glue.sensors.dq_joint_04;
-  s->arg[498] = &s->buffers.references.dq_r_joint_04;
-  s->arg[499] = &s->buffers.references.ddq_r_joint_04;
-  s->arg[500] = &s->buffers.link_04.tau_r;
-  s->arg[501] = &s->glue.sensors.p_a_cylinder_04;
-  s->arg[502] = &s->glue.sensors.p_b_cylinder_04;
-  s->arg[503] = &s->glue.sensors.p_s;
-  s->arg[504] = &s->glue.sensors.p_t;
-  s->arg[505] = &s->primed;
-  s->arg[506] = &s->cylinder_04.f_pr_previous;
-  s->arg[507] = &s->cylinder_04.df_pr_previous;
-  s->arg[508] = &p->cylinder_04.mount_a;
-  s->arg[509] = &p->cylinder_04.mount_b;
-  s->arg[510] = &p->cylinder_04.mount_phi0;
-  s->arg[511] = &p->cylinder_04.closed_length;
-  s->arg[512] = &p->cylinder_04.jacobian_sign;
-  s->arg[513] = &p->cylinder_04.jacobian_min;
-  s->arg[514] = &p->cylinder_04.area_a;
-  s->arg[515] = &p->cylinder_04.area_b;
-  s->arg[516] = &p->cylinder_04.stroke;
-  s->arg[517] = &p->cylinder_04.dead_volume_a;
-  s->arg[518] = &p->cylinder_04.dead_volume_b;
-  s->arg[519] = p->cylinder_04.valve_coefficients;
-  s->arg[520] = &p->cylinder_04.force_gain;
-  s->arg[521] = &p->cylinder_04.velocity_gain;
-  s->arg[522] = &p->cylinder_04.friction_smoothing;
-  s->arg[524] = &p->cylinder_04.friction_adapt;
-  s->arg[525] = p->cylinder_04.friction_rate_dt;
-  s->arg[526] = p->cylinder_04.friction_lower;
-  s->arg[527] = p->cylinder_04.friction_upper;
-  s->arg[529] = &p->cylinder_04.cylinder_adapt;
-  s->arg[530] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[531] = p->cylinder_04.cylinder_lower;
-  s->arg[532] = p->cylinder_04.cylinder_upper;
-  s->arg[533] = &p->cylinder_04.sample_time;
-  s->arg[534] = &p->cylinder_04.derivative_filter;
-  s->arg[535] = &p->cylinder_04.pressure_margin;
-  s->arg[536] = &p->cylinder_04.stroke_margin;
-  s->res[178] = &s->buffers.cylinder_04.u;
-  s->res[179] = &s->buffers.cylinder_04.f_pr;
-  s->res[180] = &s->buffers.cylinder_04.f_p;
-  s->res[181] = &s->buffers.cylinder_04.x;
-  s->res[182] = &s->buffers.cylinder_04.dx_r;
-  s->res[183] = s->buffers.cylinder_04.flags;
-  s->res[184] = &s->buffers.cylinder_04.f_pr_next;
-  s->res[185] = &s->buffers.cylinder_04.df_pr_next;
-  s->res[186] = s->buffers.cylinder_04.s_friction;
-  s->res[187] = s->buffers.cylinder_04.s_cylinder;
+  s->arg[508] = &s->glue.sensors.q_joint_04;
+  s->arg[509] = &s->glue.sensors.dq_joint_04;
+  s->arg[510] = &s->buffers.references.dq_r_joint_04;
+  s->arg[511] = &s->buffers.references.ddq_r_joint_04;
+  s->arg[512] = &s->buffers.link_04.tau_r;
+  s->arg[513] = &s->glue.sensors.p_a_cylinder_04;
+  s->arg[514] = &s->glue.sensors.p_b_cylinder_04;
+  s->arg[515] = &s->glue.sensors.p_s;
+  s->arg[516] = &s->glue.sensors.p_t;
+  s->arg[517] = &s->primed;
+  s->arg[518] = &s->cylinder_04.f_pr_previous;
+  s->arg[519] = &s->cylinder_04.df_pr_previous;
+  s->arg[520] = &p->cylinder_04.mount_a;
+  s->arg[521] = &p->cylinder_04.mount_b;
+  s->arg[522] = &p->cylinder_04.mount_phi0;
+  s->arg[523] = &p->cylinder_04.closed_length;
+  s->arg[524] = &p->cylinder_04.jacobian_sign;
+  s->arg[525] = &p->cylinder_04.jacobian_min;
+  s->arg[526] = &p->cylinder_04.area_a;
+  s->arg[527] = &p->cylinder_04.area_b;
+  s->arg[528] = &p->cylinder_04.stroke;
+  s->arg[529] = &p->cylinder_04.dead_volume_a;
+  s->arg[530] = &p->cylinder_04.dead_volume_b;
+  s->arg[532] = &p->cylinder_04.valve_coefficients_adapt;
+  s->arg[533] = p->cylinder_04.valve_coefficients_rate_dt;
+  s->arg[534] = p->cylinder_04.valve_coefficients_lower;
+  s->arg[535] = p->cylinder_04.valve_coefficients_upper;
+  s->arg[536] = &p->cylinder_04.force_gain;
+  s->arg[537] = &p->cylinder_04.velocity_gain;
+  s->arg[538] = &p->cylinder_04.friction_smoothing;
+  s->arg[540] = &p->cylinder_04.friction_adapt;
+  s->arg[541] = p->cylinder_04.friction_rate_dt;
+  s->arg[542] = p->cylinder_04.friction_lower;
+  s->arg[543] = p->cylinder_04.friction_upper;
+  s->arg[545] = &p->cylinder_04.cylinder_adapt;
+  s->arg[546] = p->cylinder_04.cylinder_rate_dt;
+  s->arg[547] = p->cylinder_04.cylinder_lower;
+  s->arg[548] = p->cylinder_04.cylinder_upper;
+  s->arg[549] = &p->cylinder_04.sample_time;
+  s->arg[550] = &p->cylinder_04.derivative_filter;
+  s->arg[551] = &p->cylinder_04.pressure_margin;
+  s->arg[552] = &p->cylinder_04.stroke_margin;
+  s->res[181] = &s->buffers.cylinder_04.u;
+  s->res[182] = &s->buffers.cylinder_04.f_pr;
+  s->res[183] = &s->buffers.cylinder_04.f_p;
+  s->res[184] = &s->buffers.cylinder_04.x;
+  s->res[185] = &s->buffers.cylinder_04.dx_r;
+  s->res[186] = s->buffers.cylinder_04.flags;
+  s->res[187] = &s->buffers.cylinder_04.f_pr_next;
+  s->res[188] = &s->buffers.cylinder_04.df_pr_next;
+  s->res[189] = s->buffers.cylinder_04.s_friction;
+  s->res[190] = s->buffers.cylinder_04.s_cylinder;
+  s->res[191] = s->buffers.cylinder_04.s_valve_coefficients;
   /* control kernel of cylinder_05_control, running cylinder_01_control's code (identical C) */
-  s->arg[537] = &s->glue.sensors.q_joint_05;
-  s->arg[538] = &s->glue.sensors.dq_joint_05;
-  s->arg[539] = &s->buffers.references.dq_r_joint_05;
-  s->arg[540] = &s->buffers.references.ddq_r_joint_05;
-  s->arg[541] = &s->buffers.link_05.tau_r;
-  s->arg[542] = &s->glue.sensors.p_a_cylinder_05;
-  s->arg[543] = &s->glue.sensors.p_b_cylinder_05;
-  s->arg[544] = &s->glue.sensors.p_s;
-  s->arg[545] = &s->glue.sensors.p_t;
-  s->arg[546] = &s->primed;
-  s->arg[547] = &s->cylinder_05.f_pr_previous;
-  s->arg[548] = &s->cylinder_05.df_pr_previous;
-  s->arg[549] = &p->cylinder_05.mount_a;
-  s->arg[550] = &p->cylinder_05.mount_b;
-  s->arg[551] = &p->cylinder_05.mount_phi0;
-  s->arg[552] = &p->cylinder_05.closed_length;
-  s->arg[553] = &p->cylinder_05.jacobian_sign;
-  s->arg[554] = &p->cylinder_05.jacobian_min;
-  s->arg[555] = &p->cylinder_05.area_a;
-  s->arg[556] = &p->cylinder_05.area_b;
-  s->arg[557] = &p->cylinder_05.stroke;
-  s->arg[558] = &p->cylinder_05.dead_volume_a;
-  s->arg[559] = &p->cylinder_05.dead_volume_b;
-  s->arg[560] = p->cylinder_05.valve_coefficients;
-  s->arg[561] = &p->cylinder_05.force_gain;
-  s->arg[562] = &p->cylinder_05.velocity_gain;
-  s->arg[563] = &p->cylinder_05.friction_smoothing;
-  s->arg[565] = &p->cylinder_05.friction_adapt;
-  s->arg[566] = p->cylinder_05.friction_rate_dt;
-  s->arg[567] = p->cylinder_05.friction_lower;
-  s->arg[568] = p->cylinder_05.friction_upper;
-  s->arg[570] = &p->cylinder_05.cylinder_adapt;
-  s->arg[571] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[572] = p->cylinder_05.cylinder_lower;
-  s->arg[573] = p->cylinder_05.cylinder_upper;
-  s->arg[574] = &p->cylinder_05.sample_time;
-  s->arg[575] = &p->cylinder_05.derivative_filter;
-  s->arg[576] = &p->cylinder_05.pressure_margin;
-  s->arg[577] = &p->cylinder_05.stroke_margin;
-  s->res[188] = &s->buffers.cylinder_05.u;
-  s->res[189] = &s->buffers.cylinder_05.f_pr;
-  s->res[190] = &s->buffers.cylinder_05.f_p;
-  s->res[191] = &s->buffers.cylinder_05.x;
-  s->res[192] = &s->buffers.cylinder_05.dx_r;
-  s->res[193] = s->buffers.cylinder_05.flags;
-  s->res[194] = &s->buffers.cylinder_05.f_pr_next;
-  s->res[195] = &s->buffers.cylinder_05.df_pr_next;
-  s->res[196] = s->buffers.cylinder_05.s_friction;
-  s->res[197] = s->buffers.cylinder_05.s_cylinder;
+  s->arg[553] = &s->glue.sensors.q_joint_05;
+  s->arg[554] = &s->glue.sensors.dq_joint_05;
+  s->arg[555] = &s->buffers.references.dq_r_joint_05;
+  s->arg[556] = &s->buffers.references.ddq_r_joint_05;
+  s->arg[557] = &s->buffers.link_05.tau_r;
+  s->arg[558] = &s->glue.sensors.p_a_cylinder_05;
+  s->arg[559] = &s->glue.sensors.p_b_cylinder_05;
+  s->arg[560] = &s->glue.sensors.p_s;
+  s->arg[561] = &s->glue.sensors.p_t;
+  s->arg[562] = &s->primed;
+  s->arg[563] = &s->cylinder_05.f_pr_previous;
+  s->arg[564] = &s->cylinder_05.df_pr_previous;
+  s->arg[565] = &p->cylinder_05.mount_a;
+  s->arg[566] = &p->cylinder_05.mount_b;
+  s->arg[567] = &p->cylinder_05.mount_phi0;
+  s->arg[568] = &p->cylinder_05.closed_length;
+  s->arg[569] = &p->cylinder_05.jacobian_sign;
+  s->arg[570] = &p->cylinder_05.jacobian_min;
+  s->arg[571] = &p->cylinder_05.area_a;
+  s->arg[572] = &p->cylinder_05.area_b;
+  s->arg[573] = &p->cylinder_05.stroke;
+  s->arg[574] = &p->cylinder_05.dead_volume_a;
+  s->arg[575] = &p->cylinder_05.dead_volume_b;
+  s->arg[577] = &p->cylinder_05.valve_coefficients_adapt;
+  s->arg[578] = p->cylinder_05.valve_coefficients_rate_dt;
+  s->arg[579] = p->cylinder_05.valve_coefficients_lower;
+  s->arg[580] = p->cylinder_05.valve_coefficients_upper;
+  s->arg[581] = &p->cylinder_05.force_gain;
+  s->arg[582] = &p->cylinder_05.velocity_gain;
+  s->arg[583] = &p->cylinder_05.friction_smoothing;
+  s->arg[585] = &p->cylinder_05.friction_adapt;
+  s->arg[586] = p->cylinder_05.friction_rate_dt;
+  s->arg[587] = p->cylinder_05.friction_lower;
+  s->arg[588] = p->cylinder_05.friction_upper;
+  s->arg[590] = &p->cylinder_05.cylinder_adapt;
+  s->arg[591] = p->cylinder_05.cylinder_rate_dt;
+  s->arg[592] = p->cylinder_05.cylinder_lower;
+  s->arg[593] = p->cylinder_05.cylinder_upper;
+  s->arg[594] = &p->cylinder_05.sample_time;
+  s->arg[595] = &p->cylinder_05.derivative_filter;
+  s->arg[596] = &p->cylinder_05.pressure_margin;
+  s->arg[597] = &p->cylinder_05.stroke_margin;
+  s->res[192] = &s->buffers.cylinder_05.u;
+  s->res[193] = &s->buffers.cylinder_05.f_pr;
+  s->res[194] = &s->buffers.cylinder_05.f_p;
+  s->res[195] = &s->buffers.cylinder_05.x;
+  s->res[196] = &s->buffers.cylinder_05.dx_r;
+  s->res[197] = s->buffers.cylinder_05.flags;
+  s->res[198] = &s->buffers.cylinder_05.f_pr_next;
+  s->res[199] = &s->buffers.cylinder_05.df_pr_next;
+  s->res[200] = s->buffers.cylinder_05.s_friction;
+  s->res[201] = s->buffers.cylinder_05.s_cylinder;
+  s->res[202] = s->buffers.cylinder_05.s_valve_coefficients;
   /* control kernel of cylinder_06_control, running cylinder_01_control's code (identical C) */
-  s->arg[578] = &s->glue.sensors.q_joint_06;
-  s->arg[579] = &s->glue.sensors.dq_joint_06;
-  s->arg[580] = &s->buffers.references.dq_r_joint_06;
-  s->arg[581] = &s->buffers.references.ddq_r_joint_06;
-  s->arg[582] = &s->buffers.link_06.tau_r;
-  s->arg[583] = &s->glue.sensors.p_a_cylinder_06;
-  s->arg[584] = &s->glue.sensors.p_b_cylinder_06;
-  s->arg[585] = &s->glue.sensors.p_s;
-  s->arg[586] = &s->glue.sensors.p_t;
-  s->arg[587] = &s->primed;
-  s->arg[588] = &s->cylinder_06.f_pr_previous;
-  s->arg[589] = &s->cylinder_06.df_pr_previous;
-  s->arg[590] = &p->cylinder_06.mount_a;
-  s->arg[591] = &p->cylinder_06.mount_b;
-  s->arg[592] = &p->cylinder_06.mount_phi0;
-  s->arg[593] = &p->cylinder_06.closed_length;
-  s->arg[594] = &p->cylinder_06.jacobian_sign;
-  s->arg[595] = &p->cylinder_06.jacobian_min;
-  s->arg[596] = &p->cylinder_06.area_a;
-  s->arg[597] = &p->cylinder_06.area_b;
-  s->arg[598] = &p->cylinder_06.stroke;
-  s->arg[599] = &p->cylinder_06.dead_volume_a;
-  s->arg[600] = &p->cylinder_06.dead_volume_b;
-  s->arg[601] = p->cylinder_06.valve_coefficients;
-  s->arg[602] = &p->cylinder_06.force_gain;
-  s->arg[603] = &p->cylinder_06.velocity_gain;
-  s->arg[604] = &p->cylinder_06.friction_smoothing;
-  s->arg[606] = &p->cylinder_06.friction_adapt;
-  s->arg[607] = p->cylinder_06.friction_rate_dt;
-  s->arg[608] = p->cylinder_06.friction_lower;
-  s->arg[609] = p->cylinder_06.friction_upper;
-  s->arg[611] = &p->cylinder_06.cylinder_adapt;
-  s->arg[612] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[613] = p->cylinder_06.cylinder_lower;
-  s->arg[614] = p->cylinder_06.cylinder_upper;
-  s->arg[615] = &p->cylinder_06.sample_time;
-  s->arg[616] = &p->cylinder_06.derivative_filter;
-  s->arg[617] = &p->cylinder_06.pressure_margin;
-  s->arg[618] = &p->cylinder_06.stroke_margin;
-  s->res[198] = &s->buffers.cylinder_06.u;
-  s->res[199] = &s->buffers.cylinder_06.f_pr;
-  s->res[200] = &s->buffers.cylinder_06.f_p;
-  s->res[201] = &s->buffers.cylinder_06.x;
-  s->res[202] = &s->buffers.cylinder_06.dx_r;
-  s->res[203] = s->buffers.cylinder_06.flags;
-  s->res[204] = &s->buffers.cylinder_06.f_pr_next;
-  s->res[205] = &s->buffers.cylinder_06.df_pr_next;
-  s->res[206] = s->buffers.cylinder_06.s_friction;
-  s->res[207] = s->buffers.cylinder_06.s_cylinder;
+  s->arg[598] = &s->glue.sensors.q_joint_06;
+  s->arg[599] = &s->glue.sensors.dq_joint_06;
+  s->arg[600] = &s->buffers.references.dq_r_joint_06;
+  s->arg[601] = &s->buffers.references.ddq_r_joint_06;
+  s->arg[602] = &s->buffers.link_06.tau_r;
+  s->arg[603] = &s->glue.sensors.p_a_cylinder_06;
+  s->arg[604] = &s->glue.sensors.p_b_cylinder_06;
+  s->arg[605] = &s->glue.sensors.p_s;
+  s->arg[606] = &s->glue.sensors.p_t;
+  s->arg[607] = &s->primed;
+  s->arg[608] = &s->cylinder_06.f_pr_previous;
+  s->arg[609] = &s->cylinder_06.df_pr_previous;
+  s->arg[610] = &p->cylinder_06.mount_a;
+  s->arg[611] = &p->cylinder_06.mount_b;
+  s->arg[612] = &p->cylinder_06.mount_phi0;
+  s->arg[613] = &p->cylinder_06.closed_length;
+  s->arg[614] = &p->cylinder_06.jacobian_sign;
+  s->arg[615] = &p->cylinder_06.jacobian_min;
+  s->arg[616] = &p->cylinder_06.area_a;
+  s->arg[617] = &p->cylinder_06.area_b;
+  s->arg[618] = &p->cylinder_06.stroke;
+  s->arg[619] = &p->cylinder_06.dead_volume_a;
+  s->arg[620] = &p->cylinder_06.dead_volume_b;
+  s->arg[622] = &p->cylinder_06.valve_coefficients_adapt;
+  s->arg[623] = p->cylinder_06.valve_coefficients_rate_dt;
+  s->arg[624] = p->cylinder_06.valve_coefficients_lower;
+  s->arg[625] = p->cylinder_06.valve_coefficients_upper;
+  s->arg[626] = &p->cylinder_06.force_gain;
+  s->arg[627] = &p->cylinder_06.velocity_gain;
+  s->arg[628] = &p->cylinder_06.friction_smoothing;
+  s->arg[630] = &p->cylinder_06.friction_adapt;
+  s->arg[631] = p->cylinder_06.friction_rate_dt;
+  s->arg[632] = p->cylinder_06.friction_lower;
+  s->arg[633] = p->cylinder_06.friction_upper;
+  s->arg[635] = &p->cylinder_06.cylinder_adapt;
+  s->arg[636] = p->cylinder_06.cylinder_rate_dt;
+  s->arg[637] = p->cylinder_06.cylinder_lower;
+  s->arg[638] = p->cylinder_06.cylinder_upper;
+  s->arg[639] = &p->cylinder_06.sample_time;
+  s->arg[640] = &p->cylinder_06.derivative_filter;
+  s->arg[641] = &p->cylinder_06.pressure_margin;
+  s->arg[642] = &p->cylinder_06.stroke_margin;
+  s->res[203] = &s->buffers.cylinder_06.u;
+  s->res[204] = &s->buffers.cylinder_06.f_pr;
+  s->res[205] = &s->buffers.cylinder_06.f_p;
+  s->res[206] = &s->buffers.cylinder_06.x;
+  s->res[207] = &s->buffers.cylinder_06.dx_r;
+  s->res[208] = s->buffers.cylinder_06.flags;
+  s->res[209] = &s->buffers.cylinder_06.f_pr_next;
+  s->res[210] = &s->buffers.cylinder_06.df_pr_next;
+  s->res[211] = s->buffers.cylinder_06.s_friction;
+  s->res[212] = s->buffers.cylinder_06.s_cylinder;
+  s->res[213] = s->buffers.cylinder_06.s_valve_coefficients;
   /* control kernel of cylinder_07_control, running cylinder_01_control's code (identical C) */
-  s->arg[619] = &s->glue.sensors.q_joint_07;
-  s->arg[620] = &s->glue.sensors.dq_joint_07;
-  s->arg[621] = &s->buffers.references.dq_r_joint_07;
-  s->arg[622] = &s->buffers.references.ddq_r_joint_07;
-  s->arg[623] = &s->buffers.link_07.tau_r;
-  s->arg[624] = &s->glue.sensors.p_a_cylinder_07;
-  s->arg[625] = &s->glue.sensors.p_b_cylinder_07;
-  s->arg[626] = &s->glue.sensors.p_s;
-  s->arg[627] = &s->glue.sensors.p_t;
-  s->arg[628] = &s->primed;
-  s->arg[629] = &s->cylinder_07.f_pr_previous;
-  s->arg[630] = &s->cylinder_07.df_pr_previous;
-  s->arg[631] = &p->cylinder_07.mount_a;
-  s->arg[632] = &p->cylinder_07.mount_b;
-  s->arg[633] = &p->cylinder_07.mount_phi0;
-  s->arg[634] = &p->cylinder_07.closed_length;
-  s->arg[635] = &p->cylinder_07.jacobian_sign;
-  s->arg[636] = &p->cylinder_07.jacobian_min;
-  s->arg[637] = &p->cylinder_07.area_a;
-  s->arg[638] = &p->cylinder_07.area_b;
-  s->arg[639] = &p->cylinder_07.stroke;
-  s->arg[640] = &p->cylinder_07.dead_volume_a;
-  s->arg[641] = &p->cylinder_07.dead_volume_b;
-  s->arg[642] = p->cylinder_07.valve_coefficients;
-  s->arg[643] = &p->cylinder_07.force_gain;
-  s->arg[644] = &p->cylinder_07.velocity_gain;
-  s->arg[645] = &p->cylinder_07.friction_smoothing;
-  s->arg[647] = &p->cylinder_07.friction_adapt;
-  s->arg[648] = p->cylinder_07.friction_rate_dt;
-  s->arg[649] = p->cylinder_07.friction_lower;
-  s->arg[650] = p->cylinder_07.friction_upper;
-  s->arg[652] = &p->cylinder_07.cylinder_adapt;
-  s->arg[653] = p->cylinder_07.cylinder_rate_dt;
-  s->arg[654] = p->cylinder_07.cylinder_lower;
-  s->arg[655] = p->cylinder_07.cylinder_upper;
-  s->arg[656] = &p->cylinder_07.sample_time;
-  s->arg[657] = &p->cylinder_07.derivative_filter;
-  s->arg[658] = &p->cylinder_07.pressure_margin;
-  s->arg[659] = &p->cylinder_07.stroke_margin;
-  s->res[208] = &s->buffers.cylinder_07.u;
-  s->res[209] = &s->buffers.cylinder_07.f_pr;
-  s->res[210] = &s->buffers.cylinder_07.f_p;
-  s->res[211] = &s->buffers.cylinder_07.x;
-  s->res[212] = &s->buffers.cylinder_07.dx_r;
-  s->res[213] = s->buffers.cylinder_07.flags;
-  s->res[214] = &s->buffers.cylinder_07.f_pr_next;
-  s->res[215] = &s->buffers.cylinder_07.df_pr_next;
-  s->res[216] = s->buffers.cylinder_07.s_friction;
-  s->res[217] = s->buffers.cylinder_07.s_cylinder;
+  s->arg[643] = &s->glue.sensors.q_joint_07;
+  s->arg[644] = &s->glue.sensors.dq_joint_07;
+  s->arg[645] = &s->buffers.references.dq_r_joint_07;
+  s->arg[646] = &s->buffers.references.ddq_r_joint_07;
+  s->arg[647] = &s->buffers.link_07.tau_r;
+  s->arg[648] = &s->glue.sensors.p_a_cylinder_07;
+  s->arg[649] = &s->glue.sensors.p_b_cylinder_07;
+  s->arg[650] = &s->glue.sensors.p_s;
+  s->arg[651] = &s->glue.sensors.p_t;
+  s->arg[652] = &s->primed;
+  s->arg[653] = &s->cylinder_07.f_pr_previous;
+  s->arg[654] = &s->cylinder_07.df_pr_previous;
+  s->arg[655] = &p->cylinder_07.mount_a;
+  s->arg[656] = &p->cylinder_07.mount_b;
+  s->arg[657] = &p->cylinder_07.mount_phi0;
+  s->arg[658] = &p->cylinder_07.closed_length;
+  s->arg[659] = &p->cylinder_07.jacobian_sign;
+  s->arg[660] = &p->cylinder_07.jacobian_min;
+  s->arg[661] = &p->cylinder_07.area_a;
+  s->arg[662] = &p->cylinder_07.area_b;
+  s->arg[663] = &p->cylinder_07.stroke;
+  s->arg[664] = &p->cylinder_07.dead_volume_a;
+  s->arg[665] = &p->cylinder_07.dead_volume_b;
+  s->arg[667] = &p->cylinder_07.valve_coefficients_adapt;
+  s->arg[668] = p->cylinder_07.valve_coefficients_rate_dt;
+  s->arg[669] = p->cylinder_07.valve_coefficients_lower;
+  s->arg[670] = p->cylinder_07.valve_coefficients_upper;
+  s->arg[671] = &p->cylinder_07.force_gain;
+  s->arg[672] = &p->cylinder_07.velocity_gain;
+  s->arg[673] = &p->cylinder_07.friction_smoothing;
+  s->arg[675] = &p->cylinder_07.friction_adapt;
+  s->arg[676] = p->cylinder_07.friction_rate_dt;
+  s->arg[677] = p->cylinder_07.friction_lower;
+  s->arg[678] = p->cylinder_07.friction_upper;
+  s->arg[680] = &p->cylinder_07.cylinder_adapt;
+  s->arg[681] = p->cylinder_07.cylinder_rate_dt;
+  s->arg[682] = p->cylinder_07.cylinder_lower;
+  s->arg[683] = p->cylinder_07.cylinder_upper;
+  s->arg[684] = &p->cylinder_07.sample_time;
+  s->arg[685] = &p->cylinder_07.derivative_filter;
+  s->arg[686] = &p->cylinder_07.pressure_margin;
+  s->arg[687] = &p->cylinder_07.stroke_margin;
+  s->res[214] = &s->buffers.cylinder_07.u;
+  s->res[215] = &s->buffers.cylinder_07.f_pr;
+  s->res[216] = &s->buffers.cylinder_07.f_p;
+  s->res[217] = &s->buffers.cylinder_07.x;
+  s->res[218] = &s->buffers.cylinder_07.dx_r;
+  s->res[219] = s->buffers.cylinder_07.flags;
+  s->res[220] = &s->buffers.cylinder_07.f_pr_next;
+  s->res[221] = &s->buffers.cylinder_07.df_pr_next;
+  s->res[222] = s->buffers.cylinder_07.s_friction;
+  s->res[223] = s->buffers.cylinder_07.s_cylinder;
+  s->res[224] = s->buffers.cylinder_07.s_valve_coefficients;
   /* control kernel of cylinder_08_control, running cylinder_01_control's code (identical C) */
-  s->arg[660] = &s->glue.sensors.q_joint_08;
-  s->arg[661] = &s->glue.sensors.dq_joint_08;
-  s->arg[662] = &s->buffers.references.dq_r_joint_08;
-  s->arg[663] = &s->buffers.references.ddq_r_joint_08;
-  s->arg[664] = &s->buffers.link_08.tau_r;
-  s->arg[665] = &s->glue.sensors.p_a_cylinder_08;
-  s->arg[666] = &s->glue.sensors.p_b_cylinder_08;
-  s->arg[667] = &s->glue.sensors.p_s;
-  s->arg[668] = &s->glue.sensors.p_t;
-  s->arg[669] = &s->primed;
-  s->arg[670] = &s->cylinder_08.f_pr_previous;
-  s->arg[671] = &s->cylinder_08.df_pr_previous;
-  s->arg[672] = &p->cylinder_08.mount_a;
-  s->arg[673] = &p->cylinder_08.mount_b;
-  s->arg[674] = &p->cylinder_08.mount_phi0;
-  s->arg[675] = &p->cylinder_08.closed_length;
-  s->arg[676] = &p->cylinder_08.jacobian_sign;
-  s->arg[677] = &p->cylinder_08.jacobian_min;
-  s->arg[678] = &p->cylinder_08.area_a;
-  s->arg[679] = &p->cylinder_08.area_b;
-  s->arg[680] = &p->cylinder_08.stroke;
-  s->arg[681] = &p->cylinder_08.dead_volume_a;
-  s->arg[682] = &p->cylinder_08.dead_volume_b;
-  s->arg[683] = p->cylinder_08.valve_coefficients;
-  s->arg[684] = &p->cylinder_08.force_gain;
-  s->arg[685] = &p->cylinder_08.velocity_gain;
-  s->arg[686] = &p->cylinder_08.friction_smoothing;
-  s->arg[688] = &p->cylinder_08.friction_adapt;
-  s->arg[689] = p->cylinder_08.friction_rate_dt;
-  s->arg[690] = p->cylinder_08.friction_lower;
-  s->arg[691] = p->cylinder_08.friction_upper;
-  s->arg[693] = &p->cylinder_08.cylinder_adapt;
-  s->arg[694] = p->cylinder_08.cylinder_rate_dt;
-  s->arg[695] = p->cylinder_08.cylinder_lower;
-  s->arg[696] = p->cylinder_08.cylinder_upper;
-  s->arg[697] = &p->cylinder_08.sample_time;
-  s->arg[698] = &p->cylinder_08.derivative_filter;
-  s->arg[699] = &p->cylinder_08.pressure_margin;
-  s->arg[700] = &p->cylinder_08.stroke_margin;
-  s->res[218] = &s->buffers.cylinder_08.u;
-  s->res[219] = &s->buffers.cylinder_08.f_pr;
-  s->res[220] = &s->buffers.cylinder_08.f_p;
-  s->res[221] = &s->buffers.cylinder_08.x;
-  s->res[222] = &s->buffers.cylinder_08.dx_r;
-  s->res[223] = s->buffers.cylinder_08.flags;
-  s->res[224] = &s->buffers.cylinder_08.f_pr_next;
-  s->res[225] = &s->buffers.cylinder_08.df_pr_next;
-  s->res[226] = s->buffers.cylinder_08.s_friction;
-  s->res[227] = s->buffers.cylinder_08.s_cylinder;
+  s->arg[688] = &s->glue.sensors.q_joint_08;
+  s->arg[689] = &s->glue.sensors.dq_joint_08;
+  s->arg[690] = &s->buffers.references.dq_r_joint_08;
+  s->arg[691] = &s->buffers.references.ddq_r_joint_08;
+  s->arg[692] = &s->buffers.link_08.tau_r;
+  s->arg[693] = &s->glue.sensors.p_a_cylinder_08;
+  s->arg[694] = &s->glue.sensors.p_b_cylinder_08;
+  s->arg[695] = &s->glue.sensors.p_s;
+  s->arg[696] = &s->glue.sensors.p_t;
+  s->arg[697] = &s->primed;
+  s->arg[698] = &s->cylinder_08.f_pr_previous;
+  s->arg[699] = &s->cylinder_08.df_pr_previous;
+  s->arg[700] = &p->cylinder_08.mount_a;
+  s->arg[701] = &p->cylinder_08.mount_b;
+  s->arg[702] = &p->cylinder_08.mount_phi0;
+  s->arg[703] = &p->cylinder_08.closed_length;
+  s->arg[704] = &p->cylinder_08.jacobian_sign;
+  s->arg[705] = &p->cylinder_08.jacobian_min;
+  s->arg[706] = &p->cylinder_08.area_a;
+  s->arg[707] = &p->cylinder_08.area_b;
+  s->arg[708] = &p->cylinder_08.stroke;
+  s->arg[709] = &p->cylinder_08.dead_volume_a;
+  s->arg[710] = &p->cylinder_08.dead_volume_b;
+  s->arg[712] = &p->cylinder_08.valve_coefficients_adapt;
+  s->arg[713] = p->cylinder_08.valve_coefficients_rate_dt;
+  s->arg[714] = p->cylinder_08.valve_coefficients_lower;
+  s->arg[715] = p->cylinder_08.valve_coefficients_upper;
+  s->arg[716] = &p->cylinder_08.force_gain;
+  s->arg[717] = &p->cylinder_08.velocity_gain;
+  s->arg[718] = &p->cylinder_08.friction_smoothing;
+  s->arg[720] = &p->cylinder_08.friction_adapt;
+  s->arg[721] = p->cylinder_08.friction_rate_dt;
+  s->arg[722] = p->cylinder_08.friction_lower;
+  s->arg[723] = p->cylinder_08.friction_upper;
+  s->arg[725] = &p->cylinder_08.cylinder_adapt;
+  s->arg[726] = p->cylinder_08.cylinder_rate_dt;
+  s->arg[727] = p->cylinder_08.cylinder_lower;
+  s->arg[728] = p->cylinder_08.cylinder_upper;
+  s->arg[729] = &p->cylinder_08.sample_time;
+  s->arg[730] = &p->cylinder_08.derivative_filter;
+  s->arg[731] = &p->cylinder_08.pressure_margin;
+  s->arg[732] = &p->cylinder_08.stroke_margin;
+  s->res[225] = &s->buffers.cylinder_08.u;
+  s->res[226] = &s->buffers.cylinder_08.f_pr;
+  s->res[227] = &s->buffers.cylinder_08.f_p;
+  s->res[228] = &s->buffers.cylinder_08.x;
+  s->res[229] = &s->buffers.cylinder_08.dx_r;
+  s->res[230] = s->buffers.cylinder_08.flags;
+  s->res[231] = &s->buffers.cylinder_08.f_pr_next;
+  s->res[232] = &s->buffers.cylinder_08.df_pr_next;
+  s->res[233] = s->buffers.cylinder_08.s_friction;
+  s->res[234] = s->buffers.cylinder_08.s_cylinder;
+  s->res[235] = s->buffers.cylinder_08.s_valve_coefficients;
   /* control kernel of cylinder_09_control, running cylinder_01_control's code (identical C) */
-  s->arg[701] = &s->glue.sensors.q_joint_09;
-  s->arg[702] = &s->glue.sensors.dq_joint_09;
-  s->arg[703] = &s->buffers.references.dq_r_joint_09;
-  s->arg[704] = &s->buffers.references.ddq_r_joint_09;
-  s->arg[705] = &s->buffers.link_09.tau_r;
-  s->arg[706] = &s->glue.sensors.p_a_cylinder_09;
-  s->arg[707] = &s->glue.sensors.p_b_cylinder_09;
-  s->arg[708] = &s->glue.sensors.p_s;
-  s->arg[709] = &s->glue.sensors.p_t;
-  s->arg[710] = &s->primed;
-  s->arg[711] = &s->cylinder_09.f_pr_previous;
-  s->arg[712] = &s->cylinder_09.df_pr_previous;
-  s->arg[713] = &p->cylinder_09.mount_a;
-  s->arg[714] = &p->cylinder_09.mount_b;
-  s->arg[715] = &p->cylinder_09.mount_phi0;
-  s->arg[716] = &p->cylinder_09.closed_length;
-  s->arg[717] = &p->cylinder_09.jacobian_sign;
-  s->arg[718] = &p->cylinder_09.jacobian_min;
-  s->arg[719] = &p->cylinder_09.area_a;
-  s->arg[720] = &p->cylinder_09.area_b;
-  s->arg[721] = &p->cylinder_09.stroke;
-  s->arg[722] = &p->cylinder_09.dead_volume_a;
-  s->arg[723] = &p->cylinder_09.dead_volume_b;
-  s->arg[724] = p->cylinder_09.valve_coefficients;
-  s->arg[725] = &p->cylinder_09.force_gain;
-  s->arg[726] = &p->cylinder_09.velocity_gain;
-  s->arg[727] = &p->cylinder_09.friction_smoothing;
-  s->arg[729] = &p->cylinder_09.friction_adapt;
-  s->arg[730] = p->cylinder_09.friction_rate_dt;
-  s->arg[731] = p->cylinder_09.friction_lower;
-  s->arg[732] = p->cylinder_09.friction_upper;
-  s->arg[734] = &p->cylinder_09.cylinder_adapt;
-  s->arg[735] = p->cylinder_09.cylinder_rate_dt;
-  s->arg[736] = p->cylinder_09.cylinder_lower;
-  s->arg[737] = p->cylinder_09.cylinder_upper;
-  s->arg[738] = &p->cylinder_09.sample_time;
-  s->arg[739] = &p->cylinder_09.derivative_filter;
-  s->arg[740] = &p->cylinder_09.pressure_margin;
-  s->arg[741] = &p->cylinder_09.stroke_margin;
-  s->res[228] = &s->buffers.cylinder_09.u;
-  s->res[229] = &s->buffers.cylinder_09.f_pr;
-  s->res[230] = &s->buffers.cylinder_09.f_p;
-  s->res[231] = &s->buffers.cylinder_09.x;
-  s->res[232] = &s->buffers.cylinder_09.dx_r;
-  s->res[233] = s->buffers.cylinder_09.flags;
-  s->res[234] = &s->buffers.cylinder_09.f_pr_next;
-  s->res[235] = &s->buffers.cylinder_09.df_pr_next;
-  s->res[236] = s->buffers.cylinder_09.s_friction;
-  s->res[237] = s->buffers.cylinder_09.s_cylinder;
+  s->arg[733] = &s->glue.sensors.q_joint_09;
+  s->arg[734] = &s->glue.sensors.dq_joint_09;
+  s->arg[735] = &s->buffers.references.dq_r_joint_09;
+  s->arg[736] = &s->buffers.references.ddq_r_joint_09;
+  s->arg[737] = &s->buffers.link_09.tau_r;
+  s->arg[738] = &s->glue.sensors.p_a_cylinder_09;
+  s->arg[739] = &s->glue.sensors.p_b_cylinder_09;
+  s->arg[740] = &s->glue.sensors.p_s;
+  s->arg[741] = &s->glue.sensors.p_t;
+  s->arg[742] = &s->primed;
+  s->arg[743] = &s->cylinder_09.f_pr_previous;
+  s->arg[744] = &s->cylinder_09.df_pr_previous;
+  s->arg[745] = &p->cylinder_09.mount_a;
+  s->arg[746] = &p->cylinder_09.mount_b;
+  s->arg[747] = &p->cylinder_09.mount_phi0;
+  s->arg[748] = &p->cylinder_09.closed_length;
+  s->arg[749] = &p->cylinder_09.jacobian_sign;
+  s->arg[750] = &p->cylinder_09.jacobian_min;
+  s->arg[751] = &p->cylinder_09.area_a;
+  s->arg[752] = &p->cylinder_09.area_b;
+  s->arg[753] = &p->cylinder_09.stroke;
+  s->arg[754] = &p->cylinder_09.dead_volume_a;
+  s->arg[755] = &p->cylinder_09.dead_volume_b;
+  s->arg[757] = &p->cylinder_09.valve_coefficients_adapt;
+  s->arg[758] = p->cylinder_09.valve_coefficients_rate_dt;
+  s->arg[759] = p->cylinder_09.valve_coefficients_lower;
+  s->arg[760] = p->cylinder_09.valve_coefficients_upper;
+  s->arg[761] = &p->cylinder_09.force_gain;
+  s->arg[762] = &p->cylinder_09.velocity_gain;
+  s->arg[763] = &p->cylinder_09.friction_smoothing;
+  s->arg[765] = &p->cylinder_09.friction_adapt;
+  s->arg[766] = p->cylinder_09.friction_rate_dt;
+  s->arg[767] = p->cylinder_09.friction_lower;
+  s->arg[768] = p->cylinder_09.friction_upper;
+  s->arg[770] = &p->cylinder_09.cylinder_adapt;
+  s->arg[771] = p->cylinder_09.cylinder_rate_dt;
+  s->arg[772] = p->cylinder_09.cylinder_lower;
+  s->arg[773] = p->cylinder_09.cylinder_upper;
+  s->arg[774] = &p->cylinder_09.sample_time;
+  s->arg[775] = &p->cylinder_09.derivative_filter;
+  s->arg[776] = &p->cylinder_09.pressure_margin;
+  s->arg[777] = &p->cylinder_09.stroke_margin;
+  s->res[236] = &s->buffers.cylinder_09.u;
+  s->res[237] = &s->buffers.cylinder_09.f_pr;
+  s->res[238] = &s->buffers.cylinder_09.f_p;
+  s->res[239] = &s->buffers.cylinder_09.x;
+  s->res[240] = &s->buffers.cylinder_09.dx_r;
+  s->res[241] = s->buffers.cylinder_09.flags;
+  s->res[242] = &s->buffers.cylinder_09.f_pr_next;
+  s->res[243] = &s->buffers.cylinder_09.df_pr_next;
+  s->res[244] = s->buffers.cylinder_09.s_friction;
+  s->res[245] = s->buffers.cylinder_09.s_cylinder;
+  s->res[246] = s->buffers.cylinder_09.s_valve_coefficients;
   /* control kernel of cylinder_10_control, running cylinder_01_control's code (identical C) */
-  s->arg[742] = &s->glue.sensors.q_joint_10;
-  s->arg[743] = &s->glue.sensors.dq_joint_10;
-  s->arg[744] = &s->buffers.references.dq_r_joint_10;
-  s->arg[745] = &s->buffers.references.ddq_r_joint_10;
-  s->arg[746] = &s->buffers.link_10.tau_r;
-  s->arg[747] = &s->glue.sensors.p_a_cylinder_10;
-  s->arg[748] = &s->glue.sensors.p_b_cylinder_10;
-  s->arg[749] = &s->glue.sensors.p_s;
-  s->arg[750] = &s->glue.sensors.p_t;
-  s->arg[751] = &s->primed;
-  s->arg[752] = &s->cylinder_10.f_pr_previous;
-  s->arg[753] = &s->cylinder_10.df_pr_previous;
-  s->arg[754] = &p->cylinder_10.mount_a;
-  s->arg[755] = &p->cylinder_10.mount_b;
-  s->arg[756] = &p->cylinder_10.mount_phi0;
-  s->arg[757] = &p->cylinder_10.closed_length;
-  s->arg[758] = &p->cylinder_10.jacobian_sign;
-  s->arg[759] = &p->cylinder_10.jacobian_min;
-  s->arg[760] = &p->cylinder_10.area_a;
-  s->arg[761] = &p->cylinder_10.area_b;
-  s->arg[762] = &p->cylinder_10.stroke;
-  s->arg[763] = &p->cylinder_10.dead_volume_a;
-  s->arg[764] = &p->cylinder_10.dead_volume_b;
-  s->arg[765] = p->cylinder_10.valve_coefficients;
-  s->arg[766] = &p->cylinder_10.force_gain;
-  s->arg[767] = &p->cylinder_10.velocity_gain;
-  s->arg[768] = &p->cylinder_10.friction_smoothing;
-  s->arg[770] = &p->cylinder_10.friction_adapt;
-  s->arg[771] = p->cylinder_10.friction_rate_dt;
-  s->arg[772] = p->cylinder_10.friction_lower;
-  s->arg[773] = p->cylinder_10.friction_upper;
-  s->arg[775] = &p->cylinder_10.cylinder_adapt;
-  s->arg[776] = p->cylinder_10.cylinder_rate_dt;
-  s->arg[777] = p->cylinder_10.cylinder_lower;
-  s->arg[778] = p->cylinder_10.cylinder_upper;
-  s->arg[779] = &p->cylinder_10.sample_time;
-  s->arg[780] = &p->cylinder_10.derivative_filter;
-  s->arg[781] = &p->cylinder_10.pressure_margin;
-  s->arg[782] = &p->cylinder_10.stroke_margin;
-  s->res[238] = &s->buffers.cylinder_10.u;
-  s->res[239] = &s->buffers.cylinder_10.f_pr;
-  s->res[240] = &s->buffers.cylinder_10.f_p;
-  s->res[241] = &s->buffers.cylinder_10.x;
-  s->res[242] = &s->buffers.cylinder_10.dx_r;
-  s->res[243] = s->buffers.cylinder_10.flags;
-  s->res[244] = &s->buffers.cylinder_10.f_pr_next;
-  s->res[245] = &s->buffers.cylinder_10.df_pr_next;
-  s->res[246] = s->buffers.cylinder_10.s_friction;
-  s->res[247] = s->buffers.cylinder_10.s_cylinder;
+  s->arg[778] = &s->glue.sensors.q_joint_10;
+  s->arg[779] = &s->glue.sensors.dq_joint_10;
+  s->arg[780] = &s->buffers.references.dq_r_joint_10;
+  s->arg[781] = &s->buffers.references.ddq_r_joint_10;
+  s->arg[782] = &s->buffers.link_10.tau_r;
+  s->arg[783] = &s->glue.sensors.p_a_cylinder_10;
+  s->arg[784] = &s->glue.sensors.p_b_cylinder_10;
+  s->arg[785] = &s->glue.sensors.p_s;
+  s->arg[786] = &s->glue.sensors.p_t;
+  s->arg[787] = &s->primed;
+  s->arg[788] = &s->cylinder_10.f_pr_previous;
+  s->arg[789] = &s->cylinder_10.df_pr_previous;
+  s->arg[790] = &p->cylinder_10.mount_a;
+  s->arg[791] = &p->cylinder_10.mount_b;
+  s->arg[792] = &p->cylinder_10.mount_phi0;
+  s->arg[793] = &p->cylinder_10.closed_length;
+  s->arg[794] = &p->cylinder_10.jacobian_sign;
+  s->arg[795] = &p->cylinder_10.jacobian_min;
+  s->arg[796] = &p->cylinder_10.area_a;
+  s->arg[797] = &p->cylinder_10.area_b;
+  s->arg[798] = &p->cylinder_10.stroke;
+  s->arg[799] = &p->cylinder_10.dead_volume_a;
+  s->arg[800] = &p->cylinder_10.dead_volume_b;
+  s->arg[802] = &p->cylinder_10.valve_coefficients_adapt;
+  s->arg[803] = p->cylinder_10.valve_coefficients_rate_dt;
+  s->arg[804] = p->cylinder_10.valve_coefficients_lower;
+  s->arg[805] = p->cylinder_10.valve_coefficients_upper;
+  s->arg[806] = &p->cylinder_10.force_gain;
+  s->arg[807] = &p->cylinder_10.velocity_gain;
+  s->arg[808] = &p->cylinder_10.friction_smoothing;
+  s->arg[810] = &p->cylinder_10.friction_adapt;
+  s->arg[811] = p->cylinder_10.friction_rate_dt;
+  s->arg[812] = p->cylinder_10.friction_lower;
+  s->arg[813] = p->cylinder_10.friction_upper;
+  s->arg[815] = &p->cylinder_10.cylinder_adapt;
+  s->arg[816] = p->cylinder_10.cylinder_rate_dt;
+  s->arg[817] = p->cylinder_10.cylinder_lower;
+  s->arg[818] = p->cylinder_10.cylinder_upper;
+  s->arg[819] = &p->cylinder_10.sample_time;
+  s->arg[820] = &p->cylinder_10.derivative_filter;
+  s->arg[821] = &p->cylinder_10.pressure_margin;
+  s->arg[822] = &p->cylinder_10.stroke_margin;
+  s->res[247] = &s->buffers.cylinder_10.u;
+  s->res[248] = &s->buffers.cylinder_10.f_pr;
+  s->res[249] = &s->buffers.cylinder_10.f_p;
+  s->res[250] = &s->buffers.cylinder_10.x;
+  s->res[251] = &s->buffers.cylinder_10.dx_r;
+  s->res[252] = s->buffers.cylinder_10.flags;
+  s->res[253] = &s->buffers.cylinder_10.f_pr_next;
+  s->res[254] = &s->buffers.cylinder_10.df_pr_next;
+  s->res[255] = s->buffers.cylinder_10.s_friction;
+  s->res[256] = s->buffers.cylinder_10.s_cylinder;
+  s->res[257] = s->buffers.cylinder_10.s_valve_coefficients;
   /* control kernel of cylinder_11_control, running cylinder_01_control's code (identical C) */
-  s->arg[783] = &s->glue.sensors.q_joint_11;
-  s->arg[784] = &s->glue.sensors.dq_joint_11;
-  s->arg[785] = &s->buffers.references.dq_r_joint_11;
-  s->arg[786] = &s->buffers.references.ddq_r_joint_11;
-  s->arg[787] = &s->buffers.link_11.tau_r;
-  s->arg[788] = &s->glue.sensors.p_a_cylinder_11;
-  s->arg[789] = &s->glue.sensors.p_b_cylinder_11;
-  s->arg[790] = &s->glue.sensors.p_s;
-  s->arg[791] = &s->glue.sensors.p_t;
-  s->arg[792] = &s->primed;
-  s->arg[793] = &s->cylinder_11.f_pr_previous;
-  s->arg[794] = &s->cylinder_11.df_pr_previous;
-  s->arg[795] = &p->cylinder_11.mount_a;
-  s->arg[796] = &p->cylinder_11.mount_b;
-  s->arg[797] = &p->cylinder_11.mount_phi0;
-  s->arg[798] = &p->cylinder_11.closed_length;
-  s->arg[799] = &p->cylinder_11.jacobian_sign;
-  s->arg[800] = &p->cylinder_11.jacobian_min;
-  s->arg[801] = &p->cylinder_11.area_a;
-  s->arg[802] = &p->cylinder_11.area_b;
-  s->arg[803] = &p->cylinder_11.stroke;
-  s->arg[804] = &p->cylinder_11.dead_volume_a;
-  s->arg[805] = &p->cylinder_11.dead_volume_b;
-  s->arg[806] = p->cylinder_11.valve_coefficients;
-  s->arg[807] = &p->cylinder_11.force_gain;
-  s->arg[808] = &p->cylinder_11.velocity_gain;
-  s->arg[809] = &p->cylinder_11.friction_smoothing;
-  s->arg[811] = &p->cylinder_11.friction_adapt;
-  s->arg[812] = p->cylinder_11.friction_rate_dt;
-  s->arg[813] = p->cylinder_11.friction_lower;
-  s->arg[814] = p->cylinder_11.friction_upper;
-  s->arg[816] = &p->cylinder_11.cylinder_adapt;
-  s->arg[817] = p->cylinder_11.cylinder_rate_dt;
-  s->arg[818] = p->cylinder_11.cylinder_lower;
-  s->arg[819] = p->cylinder_11.cylinder_upper;
-  s->arg[820] = &p->cylinder_11.sample_time;
-  s->arg[821] = &p->cylinder_11.derivative_filter;
-  s->arg[822] = &p->cylinder_11.pressure_margin;
-  s->arg[823] = &p->cylinder_11.stroke_margin;
-  s->res[248] = &s->buffers.cylinder_11.u;
-  s->res[249] = &s->buffers.cylinder_11.f_pr;
-  s->res[250] = &s->buffers.cylinder_11.f_p;
-  s->res[251] = &s->buffers.cylinder_11.x;
-  s->res[252] = &s->buffers.cylinder_11.dx_r;
-  s->res[253] = s->buffers.cylinder_11.flags;
-  s->res[254] = &s->buffers.cylinder_11.f_pr_next;
-  s->res[255] = &s->buffers.cylinder_11.df_pr_next;
-  s->res[256] = s->buffers.cylinder_11.s_friction;
-  s->res[257] = s->buffers.cylinder_11.s_cylinder;
+  s->arg[823] = &s->glue.sensors.q_joint_11;
+  s->arg[824] = &s->glue.sensors.dq_joint_11;
+  s->arg[825] = &s->buffers.references.dq_r_joint_11;
+  s->arg[826] = &s->buffers.references.ddq_r_joint_11;
+  s->arg[827] = &s->buffers.link_11.tau_r;
+  s->arg[828] = &s->glue.sensors.p_a_cylinder_11;
+  s->arg[829] = &s->glue.sensors.p_b_cylinder_11;
+  s->arg[830] = &s->glue.sensors.p_s;
+  s->arg[831] = &s->glue.sensors.p_t;
+  s->arg[832] = &s->primed;
+  s->arg[833] = &s->cylinder_11.f_pr_previous;
+  s->arg[834] = &s->cylinder_11.df_pr_previous;
+  s->arg[835] = &p->cylinder_11.mount_a;
+  s->arg[836] = &p->cylinder_11.mount_b;
+  s->arg[837] = &p->cylinder_11.mount_phi0;
+  s->arg[838] = &p->cylinder_11.closed_length;
+  s->arg[839] = &p->cylinder_11.jacobian_sign;
+  s->arg[840] = &p->cylinder_11.jacobian_min;
+  s->arg[841] = &p->cylinder_11.area_a;
+  s->arg[842] = &p->cylinder_11.area_b;
+  s->arg[843] = &p->cylinder_11.stroke;
+  s->arg[844] = &p->cylinder_11.dead_volume_a;
+  s->arg[845] = &p->cylinder_11.dead_volume_b;
+  s->arg[847] = &p->cylinder_11.valve_coefficients_adapt;
+  s->arg[848] = p->cylinder_11.valve_coefficients_rate_dt;
+  s->arg[849] = p->cylinder_11.valve_coefficients_lower;
+  s->arg[850] = p->cylinder_11.valve_coefficients_upper;
+  s->arg[851] = &p->cylinder_11.force_gain;
+  s->arg[852] = &p->cylinder_11.velocity_gain;
+  s->arg[853] = &p->cylinder_11.friction_smoothing;
+  s->arg[855] = &p->cylinder_11.friction_adapt;
+  s->arg[856] = p->cylinder_11.friction_rate_dt;
+  s->arg[857] = p->cylinder_11.friction_lower;
+  s->arg[858] = p->cylinder_11.friction_upper;
+  s->arg[860] = &p->cylinder_11.cylinder_adapt;
+  s->arg[861] = p->cylinder_11.cylinder_rate_dt;
+  s->arg[862] = p->cylinder_11.cylinder_lower;
+  s->arg[863] = p->cylinder_11.cylinder_upper;
+  s->arg[864] = &p->cylinder_11.sample_time;
+  s->arg[865] = &p->cylinder_11.derivative_filter;
+  s->arg[866] = &p->cylinder_11.pressure_margin;
+  s->arg[867] = &p->cylinder_11.stroke_margin;
+  s->res[258] = &s->buffers.cylinder_11.u;
+  s->res[259] = &s->buffers.cylinder_11.f_pr;
+  s->res[260] = &s->buffers.cylinder_11.f_p;
+  s->res[261] = &s->buffers.cylinder_11.x;
+  s->res[262] = &s->buffers.cylinder_11.dx_r;
+  s->res[263] = s->buffers.cylinder_11.flags;
+  s->res[264] = &s->buffers.cylinder_11.f_pr_next;
+  s->res[265] = &s->buffers.cylinder_11.df_pr_next;
+  s->res[266] = s->buffers.cylinder_11.s_friction;
+  s->res[267] = s->buffers.cylinder_11.s_cylinder;
+  s->res[268] = s->buffers.cylinder_11.s_valve_coefficients;
   /* control kernel of cylinder_12_control, running cylinder_01_control's code (identical C) */
-  s->arg[824] = &s->glue.sensors.q_joint_12;
-  s->arg[825] = &s->glue.sensors.dq_joint_12;
-  s->arg[826] = &s->buffers.references.dq_r_joint_12;
-  s->arg[827] = &s->buffers.references.ddq_r_joint_12;
-  s->arg[828] = &s->buffers.link_12.tau_r;
-  s->arg[829] = &s->glue.sensors.p_a_cylinder_12;
-  s->arg[830] = &s->glue.sensors.p_b_cylinder_12;
-  s->arg[831] = &s->glue.sensors.p_s;
-  s->arg[832] = &s->glue.sensors.p_t;
-  s->arg[833] = &s->primed;
-  s->arg[834] = &s->cylinder_12.f_pr_previous;
-  s->arg[835] = &s->cylinder_12.df_pr_previous;
-  s->arg[836] = &p->cylinder_12.mount_a;
-  s->arg[837] = &p->cylinder_12.mount_b;
-  s->arg[838] = &p->cylinder_12.mount_phi0;
-  s->arg[839] = &p->cylinder_12.closed_length;
-  s->arg[840] = &p->cylinder_12.jacobian_sign;
-  s->arg[841] = &p->cylinder_12.jacobian_min;
-  s->arg[842] = &p->cylinder_12.area_a;
-  s->arg[843] = &p->cylinder_12.area_b;
-  s->arg[844] = &p->cylinder_12.stroke;
-  s->arg[845] = &p->cylinder_12.dead_volume_a;
-  s->arg[846] = &p->cylinder_12.dead_volume_b;
-  s->arg[847] = p->cylinder_12.valve_coefficients;
-  s->arg[848] = &p->cylinder_12.force_gain;
-  s->arg[849] = &p->cylinder_12.velocity_gain;
-  s->arg[850] = &p->cylinder_12.friction_smoothing;
-  s->arg[852] = &p->cylinder_12.friction_adapt;
-  s->arg[853] = p->cylinder_12.friction_rate_dt;
-  s->arg[854] = p->cylinder_12.friction_lower;
-  s->arg[855] = p->cylinder_12.friction_upper;
-  s->arg[857] = &p->cylinder_12.cylinder_adapt;
-  s->arg[858] = p->cylinder_12.cylinder_rate_dt;
-  s->arg[859] = p->cylinder_12.cylinder_lower;
-  s->arg[860] = p->cylinder_12.cylinder_upper;
-  s->arg[861] = &p->cylinder_12.sample_time;
-  s->arg[862] = &p->cylinder_12.derivative_filter;
-  s->arg[863] = &p->cylinder_12.pressure_margin;
-  s->arg[864] = &p->cylinder_12.stroke_margin;
-  s->res[258] = &s->buffers.cylinder_12.u;
-  s->res[259] = &s->buffers.cylinder_12.f_pr;
-  s->res[260] = &s->buffers.cylinder_12.f_p;
-  s->res[261] = &s->buffers.cylinder_12.x;
-  s->res[262] = &s->buffers.cylinder_12.dx_r;
-  s->res[263] = s->buffers.cylinder_12.flags;
-  s->res[264] = &s->buffers.cylinder_12.f_pr_next;
-  s->res[265] = &s->buffers.cylinder_12.df_pr_next;
-  s->res[266] = s->buffers.cylinder_12.s_friction;
-  s->res[267] = s->buffers.cylinder_12.s_cylinder;
+  s->arg[868] = &s->glue.sensors.q_joint_12;
+  s->arg[869] = &s->glue.sensors.dq_joint_12;
+  s->arg[870] = &s->buffers.references.dq_r_joint_12;
+  s->arg[871] = &s->buffers.references.ddq_r_joint_12;
+  s->arg[872] = &s->buffers.link_12.tau_r;
+  s->arg[873] = &s->glue.sensors.p_a_cylinder_12;
+  s->arg[874] = &s->glue.sensors.p_b_cylinder_12;
+  s->arg[875] = &s->glue.sensors.p_s;
+  s->arg[876] = &s->glue.sensors.p_t;
+  s->arg[877] = &s->primed;
+  s->arg[878] = &s->cylinder_12.f_pr_previous;
+  s->arg[879] = &s->cylinder_12.df_pr_previous;
+  s->arg[880] = &p->cylinder_12.mount_a;
+  s->arg[881] = &p->cylinder_12.mount_b;
+  s->arg[882] = &p->cylinder_12.mount_phi0;
+  s->arg[883] = &p->cylinder_12.closed_length;
+  s->arg[884] = &p->cylinder_12.jacobian_sign;
+  s->arg[885] = &p->cylinder_12.jacobian_min;
+  s->arg[886] = &p->cylinder_12.area_a;
+  s->arg[887] = &p->cylinder_12.area_b;
+  s->arg[888] = &p->cylinder_12.stroke;
+  s->arg[889] = &p->cylinder_12.dead_volume_a;
+  s->arg[890] = &p->cylinder_12.dead_volume_b;
+  s->arg[892] = &p->cylinder_12.valve_coefficients_adapt;
+  s->arg[893] = p->cylinder_12.valve_coefficients_rate_dt;
+  s->arg[894] = p->cylinder_12.valve_coefficients_lower;
+  s->arg[895] = p->cylinder_12.valve_coefficients_upper;
+  s->arg[896] = &p->cylinder_12.force_gain;
+  s->arg[897] = &p->cylinder_12.velocity_gain;
+  s->arg[898] = &p->cylinder_12.friction_smoothing;
+  s->arg[900] = &p->cylinder_12.friction_adapt;
+  s->arg[901] = p->cylinder_12.friction_rate_dt;
+  s->arg[902] = p->cylinder_12.friction_lower;
+  s->arg[903] = p->cylinder_12.friction_upper;
+  s->arg[905] = &p->cylinder_12.cylinder_adapt;
+  s->arg[906] = p->cylinder_12.cylinder_rate_dt;
+  s->arg[907] = p->cylinder_12.cylinder_lower;
+  s->arg[908] = p->cylinder_12.cylinder_upper;
+  s->arg[909] = &p->cylinder_12.sample_time;
+  s->arg[910] = &p->cylinder_12.derivative_filter;
+  s->arg[911] = &p->cylinder_12.pressure_margin;
+  s->arg[912] = &p->cylinder_12.stroke_margin;
+  s->res[269] = &s->buffers.cylinder_12.u;
+  s->res[270] = &s->buffers.cylinder_12.f_pr;
+  s->res[271] = &s->buffers.cylinder_12.f_p;
+  s->res[272] = &s->buffers.cylinder_12.x;
+  s->res[273] = &s->buffers.cylinder_12.dx_r;
+  s->res[274] = s->buffers.cylinder_12.flags;
+  s->res[275] = &s->buffers.cylinder_12.f_pr_next;
+  s->res[276] = &s->buffers.cylinder_12.df_pr_next;
+  s->res[277] = s->buffers.cylinder_12.s_friction;
+  s->res[278] = s->buffers.cylinder_12.s_cylinder;
+  s->res[279] = s->buffers.cylinder_12.s_valve_coefficients;
   /* adapt_friction kernel of cylinder_01_adapt_friction */
-  s->arg[866] = s->buffers.cylinder_01.s_friction;
-  s->arg[867] = p->cylinder_01.friction_rate_dt;
-  s->arg[868] = p->cylinder_01.friction_lower;
-  s->arg[869] = p->cylinder_01.friction_upper;
-  s->res[268] = s->buffers.cylinder_01.friction_next;
+  s->arg[914] = s->buffers.cylinder_01.s_friction;
+  s->arg[915] = p->cylinder_01.friction_rate_dt;
+  s->arg[916] = p->cylinder_01.friction_lower;
+  s->arg[917] = p->cylinder_01.friction_upper;
+  s->res[280] = s->buffers.cylinder_01.friction_next;
   /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
-  s->arg[871] = s->buffers.cylinder_01.s_cylinder;
-  s->arg[872] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[873] = p->cylinder_01.cylinder_lower;
-  s->arg[874] = p->cylinder_01.cylinder_upper;
-  s->res[269] = s->buffers.cylinder_01.cylinder_next;
+  s->arg[919] = s->buffers.cylinder_01.s_cylinder;
+  s->arg[920] = p->cylinder_01.cylinder_rate_dt;
+  s->arg[921] = p->cylinder_01.cylinder_lower;
+  s->arg[922] = p->cylinder_01.cylinder_upper;
+  s->res[281] = s->buffers.cylinder_01.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_01_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[924] = s->buffers.cylinder_01.s_valve_coefficients;
+  s->arg[925] = p->cylinder_01.valve_coefficients_rate_dt;
+  s->arg[926] = p->cylinder_01.valve_coefficients_lower;
+  s->arg[927] = p->cylinder_01.valve_coefficients_upper;
+  s->res[282] = s->buffers.cylinder_01.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_02_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[876] = s->buffers.cylinder_02.s_friction;
-  s->arg[877] = p->cylinder_02.friction_rate_dt;
-  s->arg[878] = p->cylinder_02.friction_lower;
-  s->arg[879] = p->cylinder_02.friction_upper;
-  s->res[270] = s->buffers.cylinder_02.friction_next;
+  s->arg[929] = s->buffers.cylinder_02.s_friction;
+  s->arg[930] = p->cylinder_02.friction_rate_dt;
+  s->arg[931] = p->cylinder_02.friction_lower;
+  s->arg[932] = p->cylinder_02.friction_upper;
+  s->res[283] = s->buffers.cylinder_02.friction_next;
   /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[881] = s->buffers.cylinder_02.s_cylinder;
-  s->arg[882] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[883] = p->cylinder_02.cylinder_lower;
-  s->arg[884] = p->cylinder_02.cylinder_upper;
-  s->res[271] = s->buffers.cylinder_02.cylinder_next;
+  s->arg[934] = s->buffers.cylinder_02.s_cylinder;
+  s->arg[935] = p->cylinder_02.cylinder_rate_dt;
+  s->arg[936] = p->cylinder_02.cylinder_lower;
+  s->arg[937] = p->cylinder_02.cylinder_upper;
+  s->res[284] = s->buffers.cylinder_02.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_02_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[939] = s->buffers.cylinder_02.s_valve_coefficients;
+  s->arg[940] = p->cylinder_02.valve_coefficients_rate_dt;
+  s->arg[941] = p->cylinder_02.valve_coefficients_lower;
+  s->arg[942] = p->cylinder_02.valve_coefficients_upper;
+  s->res[285] = s->buffers.cylinder_02.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_03_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[886] = s->buffers.cylinder_03.s_friction;
-  s->arg[887] = p->cylinder_03.friction_rate_dt;
-  s->arg[888] = p->cylinder_03.friction_lower;
-  s->arg[889] = p->cylinder_03.friction_upper;
-  s->res[272] = s->buffers.cylinder_03.friction_next;
+  s->arg[944] = s->buffers.cylinder_03.s_friction;
+  s->arg[945] = p->cylinder_03.friction_rate_dt;
+  s->arg[946] = p->cylinder_03.friction_lower;
+  s->arg[947] = p->cylinder_03.friction_upper;
+  s->res[286] = s->buffers.cylinder_03.friction_next;
   /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[891] = s->buffers.cylinder_03.s_cylinder;
-  s->arg[892] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[893] = p->cylinder_03.cylinder_lower;
-  s->arg[894] = p->cylinder_03.cylinder_upper;
-  s->res[273] = s->buffers.cylinder_03.cylinder_next;
+  s->arg[949] = s->buffers.cylinder_03.s_cylinder;
+  s->arg[950] = p->cylinder_03.cylinder_rate_dt;
+  s->arg[951] = p->cylinder_03.cylinder_lower;
+  s->arg[952] = p->cylinder_03.cylinder_upper;
+  s->res[287] = s->buffers.cylinder_03.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_03_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[954] = s->buffers.cylinder_03.s_valve_coefficients;
+  s->arg[955] = p->cylinder_03.valve_coefficients_rate_dt;
+  s->arg[956] = p->cylinder_03.valve_coefficients_lower;
+  s->arg[957] = p->cylinder_03.valve_coefficients_upper;
+  s->res[288] = s->buffers.cylinder_03.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_04_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[896] = s->buffers.cylinder_04.s_friction;
-  s->arg[897] = p->cylinder_04.friction_rate_dt;
-  s->arg[898] = p->cylinder_04.friction_lower;
-  s->arg[899] = p->cylinder_04.friction_upper;
-  s->res[274] = s->buffers.cylinder_04.friction_next;
+  s->arg[959] = s->buffers.cylinder_04.s_friction;
+  s->arg[960] = p->cylinder_04.friction_rate_dt;
+  s->arg[961] = p->cylinder_04.friction_lower;
+  s->arg[962] = p->cylinder_04.friction_upper;
+  s->res[289] = s->buffers.cylinder_04.friction_next;
   /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[901] = s->buffers.cylinder_04.s_cylinder;
-  s->arg[902] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[903] = p->cylinder_04.cylinder_lower;
-  s->arg[904] = p->cylinder_04.cylinder_upper;
-  s->res[275] = s->buffers.cylinder_04.cylinder_next;
+  s->arg[964] = s->buffers.cylinder_04.s_cylinder;
+  s->arg[965] = p->cylinder_04.cylinder_rate_dt;
+  s->arg[966] = p->cylinder_04.cylinder_lower;
+  s->arg[967] = p->cylinder_04.cylinder_upper;
+  s->res[290] = s->buffers.cylinder_04.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_04_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[969] = s->buffers.cylinder_04.s_valve_coefficients;
+  s->arg[970] = p->cylinder_04.valve_coefficients_rate_dt;
+  s->arg[971] = p->cylinder_04.valve_coefficients_lower;
+  s->arg[972] = p->cylinder_04.valve_coefficients_upper;
+  s->res[291] = s->buffers.cylinder_04.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_05_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[906] = s->buffers.cylinder_05.s_friction;
-  s->arg[907] = p->cylinder_05.friction_rate_dt;
-  s->arg[908] = p->cylinder_05.friction_lower;
-  s->arg[909] = p->cylinder_05.friction_upper;
-  s->res[276] = s->buffers.cylinder_05.friction_next;
+  s->arg[974] = s->buffers.cylinder_05.s_friction;
+  s->arg[975] = p->cylinder_05.friction_rate_dt;
+  s->arg[976] = p->cylinder_05.friction_lower;
+  s->arg[977] = p->cylinder_05.friction_upper;
+  s->res[292] = s->buffers.cylinder_05.friction_next;
   /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[911] = s->buffers.cylinder_05.s_cylinder;
-  s->arg[912] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[913] = p->cylinder_05.cylinder_lower;
-  s->arg[914] = p->cylinder_05.cylinder_upper;
-  s->res[277] = s->buffers.cylinder_05.cylinder_next;
+  s->arg[979] = s->buffers.cylinder_05.s_cylinder;
+  s->arg[980] = p->cylinder_05.cylinder_rate_dt;
+  s->arg[981] = p->cylinder_05.cylinder_lower;
+  s->arg[982] = p->cylinder_05.cylinder_upper;
+  s->res[293] = s->buffers.cylinder_05.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_05_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[984] = s->buffers.cylinder_05.s_valve_coefficients;
+  s->arg[985] = p->cylinder_05.valve_coefficients_rate_dt;
+  s->arg[986] = p->cylinder_05.valve_coefficients_lower;
+  s->arg[987] = p->cylinder_05.valve_coefficients_upper;
+  s->res[294] = s->buffers.cylinder_05.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_06_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[916] = s->buffers.cylinder_06.s_friction;
-  s->arg[917] = p->cylinder_06.friction_rate_dt;
-  s->arg[918] = p->cylinder_06.friction_lower;
-  s->arg[919] = p->cylinder_06.friction_upper;
-  s->res[278] = s->buffers.cylinder_06.friction_next;
+  s->arg[989] = s->buffers.cylinder_06.s_friction;
+  s->arg[990] = p->cylinder_06.friction_rate_dt;
+  s->arg[991] = p->cylinder_06.friction_lower;
+  s->arg[992] = p->cylinder_06.friction_upper;
+  s->res[295] = s->buffers.cylinder_06.friction_next;
   /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[921] = s->buffers.cylinder_06.s_cylinder;
-  s->arg[922] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[923] = p->cylinder_06.cylinder_lower;
-  s->arg[924] = p->cylinder_06.cylinder_upper;
-  s->res[279] = s->buffers.cylinder_06.cylinder_next;
+  s->arg[994] = s->buffers.cylinder_06.s_cylinder;
+  s->arg[995] = p->cylinder_06.cylinder_rate_dt;
+  s->arg[996] = p->cylinder_06.cylinder_lower;
+  s->arg[997] = p->cylinder_06.cylinder_upper;
+  s->res[296] = s->buffers.cylinder_06.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_06_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[999] = s->buffers.cylinder_06.s_valve_coefficients;
+  s->arg[1000] = p->cylinder_06.valve_coefficients_rate_dt;
+  s->arg[1001] = p->cylinder_06.valve_coefficients_lower;
+  s->arg[1002] = p->cylinder_06.valve_coefficients_upper;
+  s->res[297] = s->buffers.cylinder_06.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_07_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[926] = s->buffers.cylinder_07.s_friction;
-  s->arg[927] = p->cylinder_07.friction_rate_dt;
-  s->arg[928] = p->cylinder_07.friction_lower;
-  s->arg[929] = p->cylinder_07.friction_upper;
-  s->res[280] = s->buffers.cylinder_07.friction_next;
+  s->arg[1004] = s->buffers.cylinder_07.s_friction;
+  s->arg[1005] = p->cylinder_07.friction_rate_dt;
+  s->arg[1006] = p->cylinder_07.friction_lower;
+  s->arg[1007] = p->cylinder_07.friction_upper;
+  s->res[298] = s->buffers.cylinder_07.friction_next;
   /* adapt_cylinder kernel of cylinder_07_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[931] = s->buffers.cylinder_07.s_cylinder;
-  s->arg[932] = p->cylinder_07.cylinder_rate_dt;
-  s->arg[933] = p->cylinder_07.cylinder_lower;
-  s->arg[934] = p->cylinder_07.cylinder_upper;
-  s->res[281] = s->buffers.cylinder_07.cylinder_next;
+  s->arg[1009] = s->buffers.cylinder_07.s_cylinder;
+  s->arg[1010] = p->cylinder_07.cylinder_rate_dt;
+  s->arg[1011] = p->cylinder_07.cylinder_lower;
+  s->arg[1012] = p->cylinder_07.cylinder_upper;
+  s->res[299] = s->buffers.cylinder_07.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_07_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1014] = s->buffers.cylinder_07.s_valve_coefficients;
+  s->arg[1015] = p->cylinder_07.valve_coefficients_rate_dt;
+  s->arg[1016] = p->cylinder_07.valve_coefficients_lower;
+  s->arg[1017] = p->cylinder_07.valve_coefficients_upper;
+  s->res[300] = s->buffers.cylinder_07.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_08_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[936] = s->buffers.cylinder_08.s_friction;
-  s->arg[937] = p->cylinder_08.friction_rate_dt;
-  s->arg[938] = p->cylinder_08.friction_lower;
-  s->arg[939] = p->cylinder_08.friction_upper;
-  s->res[282] = s->buffers.cylinder_08.friction_next;
+  s->arg[1019] = s->buffers.cylinder_08.s_friction;
+  s->arg[1020] = p->cylinder_08.friction_rate_dt;
+  s->arg[1021] = p->cylinder_08.friction_lower;
+  s->arg[1022] = p->cylinder_08.friction_upper;
+  s->res[301] = s->buffers.cylinder_08.friction_next;
   /* adapt_cylinder kernel of cylinder_08_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[941] = s->buffers.cylinder_08.s_cylinder;
-  s->arg[942] = p->cylinder_08.cylinder_rate_dt;
-  s->arg[943] = p->cylinder_08.cylinder_lower;
-  s->arg[944] = p->cylinder_08.cylinder_upper;
-  s->res[283] = s->buffers.cylinder_08.cylinder_next;
+  s->arg[1024] = s->buffers.cylinder_08.s_cylinder;
+  s->arg[1025] = p->cylinder_08.cylinder_rate_dt;
+  s->arg[1026] = p->cylinder_08.cylinder_lower;
+  s->arg[1027] = p->cylinder_08.cylinder_upper;
+  s->res[302] = s->buffers.cylinder_08.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_08_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1029] = s->buffers.cylinder_08.s_valve_coefficients;
+  s->arg[1030] = p->cylinder_08.valve_coefficients_rate_dt;
+  s->arg[1031] = p->cylinder_08.valve_coefficients_lower;
+  s->arg[1032] = p->cylinder_08.valve_coefficients_upper;
+  s->res[303] = s->buffers.cylinder_08.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_09_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[946] = s->buffers.cylinder_09.s_friction;
-  s->arg[947] = p->cylinder_09.friction_rate_dt;
-  s->arg[948] = p->cylinder_09.friction_lower;
-  s->arg[949] = p->cylinder_09.friction_upper;
-  s->res[284] = s->buffers.cylinder_09.friction_next;
+  s->arg[1034] = s->buffers.cylinder_09.s_friction;
+  s->arg[1035] = p->cylinder_09.friction_rate_dt;
+  s->arg[1036] = p->cylinder_09.friction_lower;
+  s->arg[1037] = p->cylinder_09.friction_upper;
+  s->res[304] = s->buffers.cylinder_09.friction_next;
   /* adapt_cylinder kernel of cylinder_09_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[951] = s->buffers.cylinder_09.s_cylinder;
-  s->arg[952] = p->cylinder_09.cylinder_rate_dt;
-  s->arg[953] = p->cylinder_09.cylinder_lower;
-  s->arg[954] = p->cylinder_09.cylinder_upper;
-  s->res[285] = s->buffers.cylinder_09.cylinder_next;
+  s->arg[1039] = s->buffers.cylinder_09.s_cylinder;
+  s->arg[1040] = p->cylinder_09.cylinder_rate_dt;
+  s->arg[1041] = p->cylinder_09.cylinder_lower;
+  s->arg[1042] = p->cylinder_09.cylinder_upper;
+  s->res[305] = s->buffers.cylinder_09.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_09_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1044] = s->buffers.cylinder_09.s_valve_coefficients;
+  s->arg[1045] = p->cylinder_09.valve_coefficients_rate_dt;
+  s->arg[1046] = p->cylinder_09.valve_coefficients_lower;
+  s->arg[1047] = p->cylinder_09.valve_coefficients_upper;
+  s->res[306] = s->buffers.cylinder_09.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_10_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[956] = s->buffers.cylinder_10.s_friction;
-  s->arg[957] = p->cylinder_10.friction_rate_dt;
-  s->arg[958] = p->cylinder_10.friction_lower;
-  s->arg[959] = p->cylinder_10.friction_upper;
-  s->res[286] = s->buffers.cylinder_10.friction_next;
+  s->arg[1049] = s->buffers.cylinder_10.s_friction;
+  s->arg[1050] = p->cylinder_10.friction_rate_dt;
+  s->arg[1051] = p->cylinder_10.friction_lower;
+  s->arg[1052] = p->cylinder_10.friction_upper;
+  s->res[307] = s->buffers.cylinder_10.friction_next;
   /* adapt_cylinder kernel of cylinder_10_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[961] = s->buffers.cylinder_10.s_cylinder;
-  s->arg[962] = p->cylinder_10.cylinder_rate_dt;
-  s->arg[963] = p->cylinder_10.cylinder_lower;
-  s->arg[964] = p->cylinder_10.cylinder_upper;
-  s->res[287] = s->buffers.cylinder_10.cylinder_next;
+  s->arg[1054] = s->buffers.cylinder_10.s_cylinder;
+  s->arg[1055] = p->cylinder_10.cylinder_rate_dt;
+  s->arg[1056] = p->cylinder_10.cylinder_lower;
+  s->arg[1057] = p->cylinder_10.cylinder_upper;
+  s->res[308] = s->buffers.cylinder_10.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_10_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1059] = s->buffers.cylinder_10.s_valve_coefficients;
+  s->arg[1060] = p->cylinder_10.valve_coefficients_rate_dt;
+  s->arg[1061] = p->cylinder_10.valve_coefficients_lower;
+  s->arg[1062] = p->cylinder_10.valve_coefficients_upper;
+  s->res[309] = s->buffers.cylinder_10.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_11_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[966] = s->buffers.cylinder_11.s_friction;
-  s->arg[967] = p->cylinder_11.friction_rate_dt;
-  s->arg[968] = p->cylinder_11.friction_lower;
-  s->arg[969] = p->cylinder_11.friction_upper;
-  s->res[288] = s->buffers.cylinder_11.friction_next;
+  s->arg[1064] = s->buffers.cylinder_11.s_friction;
+  s->arg[1065] = p->cylinder_11.friction_rate_dt;
+  s->arg[1066] = p->cylinder_11.friction_lower;
+  s->arg[1067] = p->cylinder_11.friction_upper;
+  s->res[310] = s->buffers.cylinder_11.friction_next;
   /* adapt_cylinder kernel of cylinder_11_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[971] = s->buffers.cylinder_11.s_cylinder;
-  s->arg[972] = p->cylinder_11.cylinder_rate_dt;
-  s->arg[973] = p->cylinder_11.cylinder_lower;
-  s->arg[974] = p->cylinder_11.cylinder_upper;
-  s->res[289] = s->buffers.cylinder_11.cylinder_next;
+  s->arg[1069] = s->buffers.cylinder_11.s_cylinder;
+  s->arg[1070] = p->cylinder_11.cylinder_rate_dt;
+  s->arg[1071] = p->cylinder_11.cylinder_lower;
+  s->arg[1072] = p->cylinder_11.cylinder_upper;
+  s->res[311] = s->buffers.cylinder_11.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_11_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1074] = s->buffers.cylinder_11.s_valve_coefficients;
+  s->arg[1075] = p->cylinder_11.valve_coefficients_rate_dt;
+  s->arg[1076] = p->cylinder_11.valve_coefficients_lower;
+  s->arg[1077] = p->cylinder_11.valve_coefficients_upper;
+  s->res[312] = s->buffers.cylinder_11.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_12_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[976] = s->buffers.cylinder_12.s_friction;
-  s->arg[977] = p->cylinder_12.friction_rate_dt;
-  s->arg[978] = p->cylinder_12.friction_lower;
-  s->arg[979] = p->cylinder_12.friction_upper;
-  s->res[290] = s->buffers.cylinder_12.friction_next;
+  s->arg[1079] = s->buffers.cylinder_12.s_friction;
+  s->arg[1080] = p->cylinder_12.friction_rate_dt;
+  s->arg[1081] = p->cylinder_12.friction_lower;
+  s->arg[1082] = p->cylinder_12.friction_upper;
+  s->res[313] = s->buffers.cylinder_12.friction_next;
   /* adapt_cylinder kernel of cylinder_12_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[981] = s->buffers.cylinder_12.s_cylinder;
-  s->arg[982] = p->cylinder_12.cylinder_rate_dt;
-  s->arg[983] = p->cylinder_12.cylinder_lower;
-  s->arg[984] = p->cylinder_12.cylinder_upper;
-  s->res[291] = s->buffers.cylinder_12.cylinder_next;
+  s->arg[1084] = s->buffers.cylinder_12.s_cylinder;
+  s->arg[1085] = p->cylinder_12.cylinder_rate_dt;
+  s->arg[1086] = p->cylinder_12.cylinder_lower;
+  s->arg[1087] = p->cylinder_12.cylinder_upper;
+  s->res[314] = s->buffers.cylinder_12.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_12_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1089] = s->buffers.cylinder_12.s_valve_coefficients;
+  s->arg[1090] = p->cylinder_12.valve_coefficients_rate_dt;
+  s->arg[1091] = p->cylinder_12.valve_coefficients_lower;
+  s->arg[1092] = p->cylinder_12.valve_coefficients_upper;
+  s->res[315] = s->buffers.cylinder_12.valve_coefficients_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }
@@ -3488,181 +3836,277 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   } else {
     s->glue.adapting[13] = 0;
   }
-  if (p->cylinder_02.friction_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[14]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_02.friction_hat[i] = p->cylinder_02.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_01.valve_coefficients_hat[i] = p->cylinder_01.valve_coefficients[i]; }
       s->glue.adapting[14] = 1;
     }
   } else {
     s->glue.adapting[14] = 0;
   }
-  if (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_02.friction_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[15]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_02.cylinder_hat[i] = p->cylinder_02.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_02.friction_hat[i] = p->cylinder_02.friction[i]; }
       s->glue.adapting[15] = 1;
     }
   } else {
     s->glue.adapting[15] = 0;
   }
-  if (p->cylinder_03.friction_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[16]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_03.friction_hat[i] = p->cylinder_03.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_02.cylinder_hat[i] = p->cylinder_02.cylinder[i]; }
       s->glue.adapting[16] = 1;
     }
   } else {
     s->glue.adapting[16] = 0;
   }
-  if (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[17]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_03.cylinder_hat[i] = p->cylinder_03.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_02.valve_coefficients_hat[i] = p->cylinder_02.valve_coefficients[i]; }
       s->glue.adapting[17] = 1;
     }
   } else {
     s->glue.adapting[17] = 0;
   }
-  if (p->cylinder_04.friction_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_03.friction_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[18]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_04.friction_hat[i] = p->cylinder_04.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_03.friction_hat[i] = p->cylinder_03.friction[i]; }
       s->glue.adapting[18] = 1;
     }
   } else {
     s->glue.adapting[18] = 0;
   }
-  if (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[19]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_04.cylinder_hat[i] = p->cylinder_04.cylinder[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_03.cylinder_hat[i] = p->cylinder_03.cylinder[i]; }
       s->glue.adapting[19] = 1;
     }
   } else {
     s->glue.adapting[19] = 0;
   }
-  if (p->cylinder_05.friction_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[20]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_05.friction_hat[i] = p->cylinder_05.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_03.valve_coefficients_hat[i] = p->cylinder_03.valve_coefficients[i]; }
       s->glue.adapting[20] = 1;
     }
   } else {
     s->glue.adapting[20] = 0;
   }
-  if (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_04.friction_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[21]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_05.cylinder_hat[i] = p->cylinder_05.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_04.friction_hat[i] = p->cylinder_04.friction[i]; }
       s->glue.adapting[21] = 1;
     }
   } else {
     s->glue.adapting[21] = 0;
   }
-  if (p->cylinder_06.friction_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[22]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_06.friction_hat[i] = p->cylinder_06.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_04.cylinder_hat[i] = p->cylinder_04.cylinder[i]; }
       s->glue.adapting[22] = 1;
     }
   } else {
     s->glue.adapting[22] = 0;
   }
-  if (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[23]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_06.cylinder_hat[i] = p->cylinder_06.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_04.valve_coefficients_hat[i] = p->cylinder_04.valve_coefficients[i]; }
       s->glue.adapting[23] = 1;
     }
   } else {
     s->glue.adapting[23] = 0;
   }
-  if (p->cylinder_07.friction_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_05.friction_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[24]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_07.friction_hat[i] = p->cylinder_07.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_05.friction_hat[i] = p->cylinder_05.friction[i]; }
       s->glue.adapting[24] = 1;
     }
   } else {
     s->glue.adapting[24] = 0;
   }
-  if (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[25]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_07.cylinder_hat[i] = p->cylinder_07.cylinder[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_05.cylinder_hat[i] = p->cylinder_05.cylinder[i]; }
       s->glue.adapting[25] = 1;
     }
   } else {
     s->glue.adapting[25] = 0;
   }
-  if (p->cylinder_08.friction_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[26]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_08.friction_hat[i] = p->cylinder_08.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_05.valve_coefficients_hat[i] = p->cylinder_05.valve_coefficients[i]; }
       s->glue.adapting[26] = 1;
     }
   } else {
     s->glue.adapting[26] = 0;
   }
-  if (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_06.friction_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[27]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_08.cylinder_hat[i] = p->cylinder_08.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_06.friction_hat[i] = p->cylinder_06.friction[i]; }
       s->glue.adapting[27] = 1;
     }
   } else {
     s->glue.adapting[27] = 0;
   }
-  if (p->cylinder_09.friction_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[28]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_09.friction_hat[i] = p->cylinder_09.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_06.cylinder_hat[i] = p->cylinder_06.cylinder[i]; }
       s->glue.adapting[28] = 1;
     }
   } else {
     s->glue.adapting[28] = 0;
   }
-  if (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[29]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_09.cylinder_hat[i] = p->cylinder_09.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_06.valve_coefficients_hat[i] = p->cylinder_06.valve_coefficients[i]; }
       s->glue.adapting[29] = 1;
     }
   } else {
     s->glue.adapting[29] = 0;
   }
-  if (p->cylinder_10.friction_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_07.friction_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[30]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_10.friction_hat[i] = p->cylinder_10.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_07.friction_hat[i] = p->cylinder_07.friction[i]; }
       s->glue.adapting[30] = 1;
     }
   } else {
     s->glue.adapting[30] = 0;
   }
-  if (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[31]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_10.cylinder_hat[i] = p->cylinder_10.cylinder[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_07.cylinder_hat[i] = p->cylinder_07.cylinder[i]; }
       s->glue.adapting[31] = 1;
     }
   } else {
     s->glue.adapting[31] = 0;
   }
-  if (p->cylinder_11.friction_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_07.valve_coefficients_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[32]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_11.friction_hat[i] = p->cylinder_11.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_07.valve_coefficients_hat[i] = p->cylinder_07.valve_coefficients[i]; }
       s->glue.adapting[32] = 1;
     }
   } else {
     s->glue.adapting[32] = 0;
   }
-  if (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_08.friction_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[33]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_11.cylinder_hat[i] = p->cylinder_11.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_08.friction_hat[i] = p->cylinder_08.friction[i]; }
       s->glue.adapting[33] = 1;
     }
   } else {
     s->glue.adapting[33] = 0;
   }
-  if (p->cylinder_12.friction_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[34]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_12.friction_hat[i] = p->cylinder_12.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_08.cylinder_hat[i] = p->cylinder_08.cylinder[i]; }
       s->glue.adapting[34] = 1;
     }
   } else {
     s->glue.adapting[34] = 0;
   }
-  if (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_08.valve_coefficients_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[35]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_12.cylinder_hat[i] = p->cylinder_12.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_08.valve_coefficients_hat[i] = p->cylinder_08.valve_coefficients[i]; }
       s->glue.adapting[35] = 1;
     }
   } else {
     s->glue.adapting[35] = 0;
+  }
+  if (p->cylinder_09.friction_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[36]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_09.friction_hat[i] = p->cylinder_09.friction[i]; }
+      s->glue.adapting[36] = 1;
+    }
+  } else {
+    s->glue.adapting[36] = 0;
+  }
+  if (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[37]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_09.cylinder_hat[i] = p->cylinder_09.cylinder[i]; }
+      s->glue.adapting[37] = 1;
+    }
+  } else {
+    s->glue.adapting[37] = 0;
+  }
+  if (p->cylinder_09.valve_coefficients_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[38]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_09.valve_coefficients_hat[i] = p->cylinder_09.valve_coefficients[i]; }
+      s->glue.adapting[38] = 1;
+    }
+  } else {
+    s->glue.adapting[38] = 0;
+  }
+  if (p->cylinder_10.friction_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[39]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_10.friction_hat[i] = p->cylinder_10.friction[i]; }
+      s->glue.adapting[39] = 1;
+    }
+  } else {
+    s->glue.adapting[39] = 0;
+  }
+  if (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[40]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_10.cylinder_hat[i] = p->cylinder_10.cylinder[i]; }
+      s->glue.adapting[40] = 1;
+    }
+  } else {
+    s->glue.adapting[40] = 0;
+  }
+  if (p->cylinder_10.valve_coefficients_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[41]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_10.valve_coefficients_hat[i] = p->cylinder_10.valve_coefficients[i]; }
+      s->glue.adapting[41] = 1;
+    }
+  } else {
+    s->glue.adapting[41] = 0;
+  }
+  if (p->cylinder_11.friction_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[42]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_11.friction_hat[i] = p->cylinder_11.friction[i]; }
+      s->glue.adapting[42] = 1;
+    }
+  } else {
+    s->glue.adapting[42] = 0;
+  }
+  if (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[43]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_11.cylinder_hat[i] = p->cylinder_11.cylinder[i]; }
+      s->glue.adapting[43] = 1;
+    }
+  } else {
+    s->glue.adapting[43] = 0;
+  }
+  if (p->cylinder_11.valve_coefficients_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[44]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_11.valve_coefficients_hat[i] = p->cylinder_11.valve_coefficients[i]; }
+      s->glue.adapting[44] = 1;
+    }
+  } else {
+    s->glue.adapting[44] = 0;
+  }
+  if (p->cylinder_12.friction_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[45]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_12.friction_hat[i] = p->cylinder_12.friction[i]; }
+      s->glue.adapting[45] = 1;
+    }
+  } else {
+    s->glue.adapting[45] = 0;
+  }
+  if (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[46]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_12.cylinder_hat[i] = p->cylinder_12.cylinder[i]; }
+      s->glue.adapting[46] = 1;
+    }
+  } else {
+    s->glue.adapting[46] = 0;
+  }
+  if (p->cylinder_12.valve_coefficients_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[47]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_12.valve_coefficients_hat[i] = p->cylinder_12.valve_coefficients[i]; }
+      s->glue.adapting[47] = 1;
+    }
+  } else {
+    s->glue.adapting[47] = 0;
   }
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_01.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_02.child_sum[i] = 0; }
@@ -3835,172 +4279,244 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   /* backward kernel of link_01_backward */
   chain_12_link_01_backward(s->arg + 368, s->res + 145, s->iw, s->w, 0);
   /* control kernel of cylinder_01_control */
-  s->arg[400] = (p->cylinder_01.friction_adapt > CHAIN_12_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
-  s->arg[405] = (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  s->arg[396] = (p->cylinder_01.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
+  s->arg[404] = (p->cylinder_01.friction_adapt > CHAIN_12_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
+  s->arg[409] = (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
   chain_12_cylinder_01_control(s->arg + 373, s->res + 148, s->iw, s->w, 0);
   /* control kernel of cylinder_02_control, running cylinder_01_control's code (identical C) */
-  s->arg[441] = (p->cylinder_02.friction_adapt > CHAIN_12_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
-  s->arg[446] = (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
-  chain_12_cylinder_01_control(s->arg + 414, s->res + 158, s->iw, s->w, 0);
+  s->arg[441] = (p->cylinder_02.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
+  s->arg[449] = (p->cylinder_02.friction_adapt > CHAIN_12_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
+  s->arg[454] = (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  chain_12_cylinder_01_control(s->arg + 418, s->res + 159, s->iw, s->w, 0);
   /* control kernel of cylinder_03_control, running cylinder_01_control's code (identical C) */
-  s->arg[482] = (p->cylinder_03.friction_adapt > CHAIN_12_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
-  s->arg[487] = (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
-  chain_12_cylinder_01_control(s->arg + 455, s->res + 168, s->iw, s->w, 0);
+  s->arg[486] = (p->cylinder_03.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
+  s->arg[494] = (p->cylinder_03.friction_adapt > CHAIN_12_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
+  s->arg[499] = (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  chain_12_cylinder_01_control(s->arg + 463, s->res + 170, s->iw, s->w, 0);
   /* control kernel of cylinder_04_control, running cylinder_01_control's code (identical C) */
-  s->arg[523] = (p->cylinder_04.friction_adapt > CHAIN_12_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
-  s->arg[528] = (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
-  chain_12_cylinder_01_control(s->arg + 496, s->res + 178, s->iw, s->w, 0);
+  s->arg[531] = (p->cylinder_04.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
+  s->arg[539] = (p->cylinder_04.friction_adapt > CHAIN_12_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
+  s->arg[544] = (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  chain_12_cylinder_01_control(s->arg + 508, s->res + 181, s->iw, s->w, 0);
   /* control kernel of cylinder_05_control, running cylinder_01_control's code (identical C) */
-  s->arg[564] = (p->cylinder_05.friction_adapt > CHAIN_12_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
-  s->arg[569] = (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
-  chain_12_cylinder_01_control(s->arg + 537, s->res + 188, s->iw, s->w, 0);
+  s->arg[576] = (p->cylinder_05.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
+  s->arg[584] = (p->cylinder_05.friction_adapt > CHAIN_12_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
+  s->arg[589] = (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  chain_12_cylinder_01_control(s->arg + 553, s->res + 192, s->iw, s->w, 0);
   /* control kernel of cylinder_06_control, running cylinder_01_control's code (identical C) */
-  s->arg[605] = (p->cylinder_06.friction_adapt > CHAIN_12_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
-  s->arg[610] = (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
-  chain_12_cylinder_01_control(s->arg + 578, s->res + 198, s->iw, s->w, 0);
+  s->arg[621] = (p->cylinder_06.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
+  s->arg[629] = (p->cylinder_06.friction_adapt > CHAIN_12_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
+  s->arg[634] = (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  chain_12_cylinder_01_control(s->arg + 598, s->res + 203, s->iw, s->w, 0);
   /* control kernel of cylinder_07_control, running cylinder_01_control's code (identical C) */
-  s->arg[646] = (p->cylinder_07.friction_adapt > CHAIN_12_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction);
-  s->arg[651] = (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
-  chain_12_cylinder_01_control(s->arg + 619, s->res + 208, s->iw, s->w, 0);
+  s->arg[666] = (p->cylinder_07.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_07.valve_coefficients_hat : p->cylinder_07.valve_coefficients);
+  s->arg[674] = (p->cylinder_07.friction_adapt > CHAIN_12_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction);
+  s->arg[679] = (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
+  chain_12_cylinder_01_control(s->arg + 643, s->res + 214, s->iw, s->w, 0);
   /* control kernel of cylinder_08_control, running cylinder_01_control's code (identical C) */
-  s->arg[687] = (p->cylinder_08.friction_adapt > CHAIN_12_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction);
-  s->arg[692] = (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
-  chain_12_cylinder_01_control(s->arg + 660, s->res + 218, s->iw, s->w, 0);
+  s->arg[711] = (p->cylinder_08.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_08.valve_coefficients_hat : p->cylinder_08.valve_coefficients);
+  s->arg[719] = (p->cylinder_08.friction_adapt > CHAIN_12_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction);
+  s->arg[724] = (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
+  chain_12_cylinder_01_control(s->arg + 688, s->res + 225, s->iw, s->w, 0);
   /* control kernel of cylinder_09_control, running cylinder_01_control's code (identical C) */
-  s->arg[728] = (p->cylinder_09.friction_adapt > CHAIN_12_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction);
-  s->arg[733] = (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
-  chain_12_cylinder_01_control(s->arg + 701, s->res + 228, s->iw, s->w, 0);
+  s->arg[756] = (p->cylinder_09.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_09.valve_coefficients_hat : p->cylinder_09.valve_coefficients);
+  s->arg[764] = (p->cylinder_09.friction_adapt > CHAIN_12_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction);
+  s->arg[769] = (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
+  chain_12_cylinder_01_control(s->arg + 733, s->res + 236, s->iw, s->w, 0);
   /* control kernel of cylinder_10_control, running cylinder_01_control's code (identical C) */
-  s->arg[769] = (p->cylinder_10.friction_adapt > CHAIN_12_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction);
-  s->arg[774] = (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
-  chain_12_cylinder_01_control(s->arg + 742, s->res + 238, s->iw, s->w, 0);
+  s->arg[801] = (p->cylinder_10.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_10.valve_coefficients_hat : p->cylinder_10.valve_coefficients);
+  s->arg[809] = (p->cylinder_10.friction_adapt > CHAIN_12_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction);
+  s->arg[814] = (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
+  chain_12_cylinder_01_control(s->arg + 778, s->res + 247, s->iw, s->w, 0);
   /* control kernel of cylinder_11_control, running cylinder_01_control's code (identical C) */
-  s->arg[810] = (p->cylinder_11.friction_adapt > CHAIN_12_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction);
-  s->arg[815] = (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
-  chain_12_cylinder_01_control(s->arg + 783, s->res + 248, s->iw, s->w, 0);
+  s->arg[846] = (p->cylinder_11.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_11.valve_coefficients_hat : p->cylinder_11.valve_coefficients);
+  s->arg[854] = (p->cylinder_11.friction_adapt > CHAIN_12_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction);
+  s->arg[859] = (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
+  chain_12_cylinder_01_control(s->arg + 823, s->res + 258, s->iw, s->w, 0);
   /* control kernel of cylinder_12_control, running cylinder_01_control's code (identical C) */
-  s->arg[851] = (p->cylinder_12.friction_adapt > CHAIN_12_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction);
-  s->arg[856] = (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
-  chain_12_cylinder_01_control(s->arg + 824, s->res + 258, s->iw, s->w, 0);
+  s->arg[891] = (p->cylinder_12.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_12.valve_coefficients_hat : p->cylinder_12.valve_coefficients);
+  s->arg[899] = (p->cylinder_12.friction_adapt > CHAIN_12_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction);
+  s->arg[904] = (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
+  chain_12_cylinder_01_control(s->arg + 868, s->res + 269, s->iw, s->w, 0);
   /* adapt_friction kernel of cylinder_01_adapt_friction */
   if (p->cylinder_01.friction_adapt > CHAIN_12_HALF) {
-  s->arg[865] = (p->cylinder_01.friction_adapt > CHAIN_12_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
-  chain_12_cylinder_01_adapt_friction(s->arg + 865, s->res + 268, s->iw, s->w, 0);
+  s->arg[913] = (p->cylinder_01.friction_adapt > CHAIN_12_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
+  chain_12_cylinder_01_adapt_friction(s->arg + 913, s->res + 280, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
   if (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[870] = (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
-  chain_12_cylinder_01_adapt_cylinder(s->arg + 870, s->res + 269, s->iw, s->w, 0);
+  s->arg[918] = (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 918, s->res + 281, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_01_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->arg[923] = (p->cylinder_01.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
+  chain_12_cylinder_01_adapt_friction(s->arg + 923, s->res + 282, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_02_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_02.friction_adapt > CHAIN_12_HALF) {
-  s->arg[875] = (p->cylinder_02.friction_adapt > CHAIN_12_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
-  chain_12_cylinder_01_adapt_friction(s->arg + 875, s->res + 270, s->iw, s->w, 0);
+  s->arg[928] = (p->cylinder_02.friction_adapt > CHAIN_12_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
+  chain_12_cylinder_01_adapt_friction(s->arg + 928, s->res + 283, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[880] = (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
-  chain_12_cylinder_01_adapt_cylinder(s->arg + 880, s->res + 271, s->iw, s->w, 0);
+  s->arg[933] = (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 933, s->res + 284, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_02_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->arg[938] = (p->cylinder_02.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
+  chain_12_cylinder_01_adapt_friction(s->arg + 938, s->res + 285, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_03_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_03.friction_adapt > CHAIN_12_HALF) {
-  s->arg[885] = (p->cylinder_03.friction_adapt > CHAIN_12_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
-  chain_12_cylinder_01_adapt_friction(s->arg + 885, s->res + 272, s->iw, s->w, 0);
+  s->arg[943] = (p->cylinder_03.friction_adapt > CHAIN_12_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
+  chain_12_cylinder_01_adapt_friction(s->arg + 943, s->res + 286, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[890] = (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
-  chain_12_cylinder_01_adapt_cylinder(s->arg + 890, s->res + 273, s->iw, s->w, 0);
+  s->arg[948] = (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 948, s->res + 287, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_03_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->arg[953] = (p->cylinder_03.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
+  chain_12_cylinder_01_adapt_friction(s->arg + 953, s->res + 288, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_04_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_04.friction_adapt > CHAIN_12_HALF) {
-  s->arg[895] = (p->cylinder_04.friction_adapt > CHAIN_12_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
-  chain_12_cylinder_01_adapt_friction(s->arg + 895, s->res + 274, s->iw, s->w, 0);
+  s->arg[958] = (p->cylinder_04.friction_adapt > CHAIN_12_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
+  chain_12_cylinder_01_adapt_friction(s->arg + 958, s->res + 289, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[900] = (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
-  chain_12_cylinder_01_adapt_cylinder(s->arg + 900, s->res + 275, s->iw, s->w, 0);
+  s->arg[963] = (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 963, s->res + 290, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_04_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->arg[968] = (p->cylinder_04.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
+  chain_12_cylinder_01_adapt_friction(s->arg + 968, s->res + 291, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_05_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_05.friction_adapt > CHAIN_12_HALF) {
-  s->arg[905] = (p->cylinder_05.friction_adapt > CHAIN_12_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
-  chain_12_cylinder_01_adapt_friction(s->arg + 905, s->res + 276, s->iw, s->w, 0);
+  s->arg[973] = (p->cylinder_05.friction_adapt > CHAIN_12_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
+  chain_12_cylinder_01_adapt_friction(s->arg + 973, s->res + 292, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[910] = (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
-  chain_12_cylinder_01_adapt_cylinder(s->arg + 910, s->res + 277, s->iw, s->w, 0);
+  s->arg[978] = (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 978, s->res + 293, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_05_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->arg[983] = (p->cylinder_05.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
+  chain_12_cylinder_01_adapt_friction(s->arg + 983, s->res + 294, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_06_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_06.friction_adapt > CHAIN_12_HALF) {
-  s->arg[915] = (p->cylinder_06.friction_adapt > CHAIN_12_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
-  chain_12_cylinder_01_adapt_friction(s->arg + 915, s->res + 278, s->iw, s->w, 0);
+  s->arg[988] = (p->cylinder_06.friction_adapt > CHAIN_12_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
+  chain_12_cylinder_01_adapt_friction(s->arg + 988, s->res + 295, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[920] = (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
-  chain_12_cylinder_01_adapt_cylinder(s->arg + 920, s->res + 279, s->iw, s->w, 0);
+  s->arg[993] = (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 993, s->res + 296, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_06_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->arg[998] = (p->cylinder_06.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
+  chain_12_cylinder_01_adapt_friction(s->arg + 998, s->res + 297, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_07_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_07.friction_adapt > CHAIN_12_HALF) {
-  s->arg[925] = (p->cylinder_07.friction_adapt > CHAIN_12_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction);
-  chain_12_cylinder_01_adapt_friction(s->arg + 925, s->res + 280, s->iw, s->w, 0);
+  s->arg[1003] = (p->cylinder_07.friction_adapt > CHAIN_12_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction);
+  chain_12_cylinder_01_adapt_friction(s->arg + 1003, s->res + 298, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_07_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[930] = (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
-  chain_12_cylinder_01_adapt_cylinder(s->arg + 930, s->res + 281, s->iw, s->w, 0);
+  s->arg[1008] = (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 1008, s->res + 299, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_07_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_07.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->arg[1013] = (p->cylinder_07.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_07.valve_coefficients_hat : p->cylinder_07.valve_coefficients);
+  chain_12_cylinder_01_adapt_friction(s->arg + 1013, s->res + 300, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_08_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_08.friction_adapt > CHAIN_12_HALF) {
-  s->arg[935] = (p->cylinder_08.friction_adapt > CHAIN_12_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction);
-  chain_12_cylinder_01_adapt_friction(s->arg + 935, s->res + 282, s->iw, s->w, 0);
+  s->arg[1018] = (p->cylinder_08.friction_adapt > CHAIN_12_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction);
+  chain_12_cylinder_01_adapt_friction(s->arg + 1018, s->res + 301, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_08_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[940] = (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
-  chain_12_cylinder_01_adapt_cylinder(s->arg + 940, s->res + 283, s->iw, s->w, 0);
+  s->arg[1023] = (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 1023, s->res + 302, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_08_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_08.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->arg[1028] = (p->cylinder_08.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_08.valve_coefficients_hat : p->cylinder_08.valve_coefficients);
+  chain_12_cylinder_01_adapt_friction(s->arg + 1028, s->res + 303, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_09_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_09.friction_adapt > CHAIN_12_HALF) {
-  s->arg[945] = (p->cylinder_09.friction_adapt > CHAIN_12_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction);
-  chain_12_cylinder_01_adapt_friction(s->arg + 945, s->res + 284, s->iw, s->w, 0);
+  s->arg[1033] = (p->cylinder_09.friction_adapt > CHAIN_12_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction);
+  chain_12_cylinder_01_adapt_friction(s->arg + 1033, s->res + 304, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_09_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[950] = (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
-  chain_12_cylinder_01_adapt_cylinder(s->arg + 950, s->res + 285, s->iw, s->w, 0);
+  s->arg[1038] = (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 1038, s->res + 305, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_09_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_09.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->arg[1043] = (p->cylinder_09.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_09.valve_coefficients_hat : p->cylinder_09.valve_coefficients);
+  chain_12_cylinder_01_adapt_friction(s->arg + 1043, s->res + 306, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_10_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_10.friction_adapt > CHAIN_12_HALF) {
-  s->arg[955] = (p->cylinder_10.friction_adapt > CHAIN_12_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction);
-  chain_12_cylinder_01_adapt_friction(s->arg + 955, s->res + 286, s->iw, s->w, 0);
+  s->arg[1048] = (p->cylinder_10.friction_adapt > CHAIN_12_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction);
+  chain_12_cylinder_01_adapt_friction(s->arg + 1048, s->res + 307, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_10_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[960] = (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
-  chain_12_cylinder_01_adapt_cylinder(s->arg + 960, s->res + 287, s->iw, s->w, 0);
+  s->arg[1053] = (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 1053, s->res + 308, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_10_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_10.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->arg[1058] = (p->cylinder_10.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_10.valve_coefficients_hat : p->cylinder_10.valve_coefficients);
+  chain_12_cylinder_01_adapt_friction(s->arg + 1058, s->res + 309, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_11_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_11.friction_adapt > CHAIN_12_HALF) {
-  s->arg[965] = (p->cylinder_11.friction_adapt > CHAIN_12_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction);
-  chain_12_cylinder_01_adapt_friction(s->arg + 965, s->res + 288, s->iw, s->w, 0);
+  s->arg[1063] = (p->cylinder_11.friction_adapt > CHAIN_12_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction);
+  chain_12_cylinder_01_adapt_friction(s->arg + 1063, s->res + 310, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_11_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[970] = (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
-  chain_12_cylinder_01_adapt_cylinder(s->arg + 970, s->res + 289, s->iw, s->w, 0);
+  s->arg[1068] = (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 1068, s->res + 311, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_11_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_11.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->arg[1073] = (p->cylinder_11.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_11.valve_coefficients_hat : p->cylinder_11.valve_coefficients);
+  chain_12_cylinder_01_adapt_friction(s->arg + 1073, s->res + 312, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_12_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_12.friction_adapt > CHAIN_12_HALF) {
-  s->arg[975] = (p->cylinder_12.friction_adapt > CHAIN_12_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction);
-  chain_12_cylinder_01_adapt_friction(s->arg + 975, s->res + 290, s->iw, s->w, 0);
+  s->arg[1078] = (p->cylinder_12.friction_adapt > CHAIN_12_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction);
+  chain_12_cylinder_01_adapt_friction(s->arg + 1078, s->res + 313, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_12_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[980] = (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
-  chain_12_cylinder_01_adapt_cylinder(s->arg + 980, s->res + 291, s->iw, s->w, 0);
+  s->arg[1083] = (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 1083, s->res + 314, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_12_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_12.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->arg[1088] = (p->cylinder_12.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_12.valve_coefficients_hat : p->cylinder_12.valve_coefficients);
+  chain_12_cylinder_01_adapt_friction(s->arg + 1088, s->res + 315, s->iw, s->w, 0);
   }
 
   status |= s->buffers.cylinder_01.flags[0] > CHAIN_12_HALF ? CHAIN_12_STATUS_PRESSURE_RANGE : 0u;
@@ -4649,6 +5165,21 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     out->theta_hat_cylinder_01_area_b = p->cylinder_01.cylinder[2];
     probe += out->theta_hat_cylinder_01_area_b - out->theta_hat_cylinder_01_area_b;
   }
+  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_01_c_p1 = s->buffers.cylinder_01.valve_coefficients_next[0];
+    out->theta_hat_cylinder_01_c_n1 = s->buffers.cylinder_01.valve_coefficients_next[1];
+    out->theta_hat_cylinder_01_c_p2 = s->buffers.cylinder_01.valve_coefficients_next[2];
+    out->theta_hat_cylinder_01_c_n2 = s->buffers.cylinder_01.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_01_c_p1 = p->cylinder_01.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_01_c_p1 - out->theta_hat_cylinder_01_c_p1;
+    out->theta_hat_cylinder_01_c_n1 = p->cylinder_01.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_01_c_n1 - out->theta_hat_cylinder_01_c_n1;
+    out->theta_hat_cylinder_01_c_p2 = p->cylinder_01.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_01_c_p2 - out->theta_hat_cylinder_01_c_p2;
+    out->theta_hat_cylinder_01_c_n2 = p->cylinder_01.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_01_c_n2 - out->theta_hat_cylinder_01_c_n2;
+  }
   out->u_cylinder_02 = s->buffers.cylinder_02.u;
   out->f_pr_cylinder_02 = s->buffers.cylinder_02.f_pr;
   out->f_p_cylinder_02 = s->buffers.cylinder_02.f_p;
@@ -4678,6 +5209,21 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     probe += out->theta_hat_cylinder_02_area_a - out->theta_hat_cylinder_02_area_a;
     out->theta_hat_cylinder_02_area_b = p->cylinder_02.cylinder[2];
     probe += out->theta_hat_cylinder_02_area_b - out->theta_hat_cylinder_02_area_b;
+  }
+  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_02_c_p1 = s->buffers.cylinder_02.valve_coefficients_next[0];
+    out->theta_hat_cylinder_02_c_n1 = s->buffers.cylinder_02.valve_coefficients_next[1];
+    out->theta_hat_cylinder_02_c_p2 = s->buffers.cylinder_02.valve_coefficients_next[2];
+    out->theta_hat_cylinder_02_c_n2 = s->buffers.cylinder_02.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_02_c_p1 = p->cylinder_02.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_02_c_p1 - out->theta_hat_cylinder_02_c_p1;
+    out->theta_hat_cylinder_02_c_n1 = p->cylinder_02.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_02_c_n1 - out->theta_hat_cylinder_02_c_n1;
+    out->theta_hat_cylinder_02_c_p2 = p->cylinder_02.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_02_c_p2 - out->theta_hat_cylinder_02_c_p2;
+    out->theta_hat_cylinder_02_c_n2 = p->cylinder_02.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_02_c_n2 - out->theta_hat_cylinder_02_c_n2;
   }
   out->u_cylinder_03 = s->buffers.cylinder_03.u;
   out->f_pr_cylinder_03 = s->buffers.cylinder_03.f_pr;
@@ -4709,6 +5255,21 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     out->theta_hat_cylinder_03_area_b = p->cylinder_03.cylinder[2];
     probe += out->theta_hat_cylinder_03_area_b - out->theta_hat_cylinder_03_area_b;
   }
+  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_03_c_p1 = s->buffers.cylinder_03.valve_coefficients_next[0];
+    out->theta_hat_cylinder_03_c_n1 = s->buffers.cylinder_03.valve_coefficients_next[1];
+    out->theta_hat_cylinder_03_c_p2 = s->buffers.cylinder_03.valve_coefficients_next[2];
+    out->theta_hat_cylinder_03_c_n2 = s->buffers.cylinder_03.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_03_c_p1 = p->cylinder_03.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_03_c_p1 - out->theta_hat_cylinder_03_c_p1;
+    out->theta_hat_cylinder_03_c_n1 = p->cylinder_03.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_03_c_n1 - out->theta_hat_cylinder_03_c_n1;
+    out->theta_hat_cylinder_03_c_p2 = p->cylinder_03.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_03_c_p2 - out->theta_hat_cylinder_03_c_p2;
+    out->theta_hat_cylinder_03_c_n2 = p->cylinder_03.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_03_c_n2 - out->theta_hat_cylinder_03_c_n2;
+  }
   out->u_cylinder_04 = s->buffers.cylinder_04.u;
   out->f_pr_cylinder_04 = s->buffers.cylinder_04.f_pr;
   out->f_p_cylinder_04 = s->buffers.cylinder_04.f_p;
@@ -4738,6 +5299,21 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     probe += out->theta_hat_cylinder_04_area_a - out->theta_hat_cylinder_04_area_a;
     out->theta_hat_cylinder_04_area_b = p->cylinder_04.cylinder[2];
     probe += out->theta_hat_cylinder_04_area_b - out->theta_hat_cylinder_04_area_b;
+  }
+  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_04_c_p1 = s->buffers.cylinder_04.valve_coefficients_next[0];
+    out->theta_hat_cylinder_04_c_n1 = s->buffers.cylinder_04.valve_coefficients_next[1];
+    out->theta_hat_cylinder_04_c_p2 = s->buffers.cylinder_04.valve_coefficients_next[2];
+    out->theta_hat_cylinder_04_c_n2 = s->buffers.cylinder_04.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_04_c_p1 = p->cylinder_04.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_04_c_p1 - out->theta_hat_cylinder_04_c_p1;
+    out->theta_hat_cylinder_04_c_n1 = p->cylinder_04.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_04_c_n1 - out->theta_hat_cylinder_04_c_n1;
+    out->theta_hat_cylinder_04_c_p2 = p->cylinder_04.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_04_c_p2 - out->theta_hat_cylinder_04_c_p2;
+    out->theta_hat_cylinder_04_c_n2 = p->cylinder_04.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_04_c_n2 - out->theta_hat_cylinder_04_c_n2;
   }
   out->u_cylinder_05 = s->buffers.cylinder_05.u;
   out->f_pr_cylinder_05 = s->buffers.cylinder_05.f_pr;
@@ -4769,6 +5345,21 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     out->theta_hat_cylinder_05_area_b = p->cylinder_05.cylinder[2];
     probe += out->theta_hat_cylinder_05_area_b - out->theta_hat_cylinder_05_area_b;
   }
+  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_05_c_p1 = s->buffers.cylinder_05.valve_coefficients_next[0];
+    out->theta_hat_cylinder_05_c_n1 = s->buffers.cylinder_05.valve_coefficients_next[1];
+    out->theta_hat_cylinder_05_c_p2 = s->buffers.cylinder_05.valve_coefficients_next[2];
+    out->theta_hat_cylinder_05_c_n2 = s->buffers.cylinder_05.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_05_c_p1 = p->cylinder_05.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_05_c_p1 - out->theta_hat_cylinder_05_c_p1;
+    out->theta_hat_cylinder_05_c_n1 = p->cylinder_05.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_05_c_n1 - out->theta_hat_cylinder_05_c_n1;
+    out->theta_hat_cylinder_05_c_p2 = p->cylinder_05.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_05_c_p2 - out->theta_hat_cylinder_05_c_p2;
+    out->theta_hat_cylinder_05_c_n2 = p->cylinder_05.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_05_c_n2 - out->theta_hat_cylinder_05_c_n2;
+  }
   out->u_cylinder_06 = s->buffers.cylinder_06.u;
   out->f_pr_cylinder_06 = s->buffers.cylinder_06.f_pr;
   out->f_p_cylinder_06 = s->buffers.cylinder_06.f_p;
@@ -4798,6 +5389,21 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     probe += out->theta_hat_cylinder_06_area_a - out->theta_hat_cylinder_06_area_a;
     out->theta_hat_cylinder_06_area_b = p->cylinder_06.cylinder[2];
     probe += out->theta_hat_cylinder_06_area_b - out->theta_hat_cylinder_06_area_b;
+  }
+  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_06_c_p1 = s->buffers.cylinder_06.valve_coefficients_next[0];
+    out->theta_hat_cylinder_06_c_n1 = s->buffers.cylinder_06.valve_coefficients_next[1];
+    out->theta_hat_cylinder_06_c_p2 = s->buffers.cylinder_06.valve_coefficients_next[2];
+    out->theta_hat_cylinder_06_c_n2 = s->buffers.cylinder_06.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_06_c_p1 = p->cylinder_06.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_06_c_p1 - out->theta_hat_cylinder_06_c_p1;
+    out->theta_hat_cylinder_06_c_n1 = p->cylinder_06.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_06_c_n1 - out->theta_hat_cylinder_06_c_n1;
+    out->theta_hat_cylinder_06_c_p2 = p->cylinder_06.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_06_c_p2 - out->theta_hat_cylinder_06_c_p2;
+    out->theta_hat_cylinder_06_c_n2 = p->cylinder_06.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_06_c_n2 - out->theta_hat_cylinder_06_c_n2;
   }
   out->u_cylinder_07 = s->buffers.cylinder_07.u;
   out->f_pr_cylinder_07 = s->buffers.cylinder_07.f_pr;
@@ -4829,6 +5435,21 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     out->theta_hat_cylinder_07_area_b = p->cylinder_07.cylinder[2];
     probe += out->theta_hat_cylinder_07_area_b - out->theta_hat_cylinder_07_area_b;
   }
+  if (p->cylinder_07.valve_coefficients_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_07_c_p1 = s->buffers.cylinder_07.valve_coefficients_next[0];
+    out->theta_hat_cylinder_07_c_n1 = s->buffers.cylinder_07.valve_coefficients_next[1];
+    out->theta_hat_cylinder_07_c_p2 = s->buffers.cylinder_07.valve_coefficients_next[2];
+    out->theta_hat_cylinder_07_c_n2 = s->buffers.cylinder_07.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_07_c_p1 = p->cylinder_07.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_07_c_p1 - out->theta_hat_cylinder_07_c_p1;
+    out->theta_hat_cylinder_07_c_n1 = p->cylinder_07.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_07_c_n1 - out->theta_hat_cylinder_07_c_n1;
+    out->theta_hat_cylinder_07_c_p2 = p->cylinder_07.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_07_c_p2 - out->theta_hat_cylinder_07_c_p2;
+    out->theta_hat_cylinder_07_c_n2 = p->cylinder_07.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_07_c_n2 - out->theta_hat_cylinder_07_c_n2;
+  }
   out->u_cylinder_08 = s->buffers.cylinder_08.u;
   out->f_pr_cylinder_08 = s->buffers.cylinder_08.f_pr;
   out->f_p_cylinder_08 = s->buffers.cylinder_08.f_p;
@@ -4858,6 +5479,21 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     probe += out->theta_hat_cylinder_08_area_a - out->theta_hat_cylinder_08_area_a;
     out->theta_hat_cylinder_08_area_b = p->cylinder_08.cylinder[2];
     probe += out->theta_hat_cylinder_08_area_b - out->theta_hat_cylinder_08_area_b;
+  }
+  if (p->cylinder_08.valve_coefficients_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_08_c_p1 = s->buffers.cylinder_08.valve_coefficients_next[0];
+    out->theta_hat_cylinder_08_c_n1 = s->buffers.cylinder_08.valve_coefficients_next[1];
+    out->theta_hat_cylinder_08_c_p2 = s->buffers.cylinder_08.valve_coefficients_next[2];
+    out->theta_hat_cylinder_08_c_n2 = s->buffers.cylinder_08.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_08_c_p1 = p->cylinder_08.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_08_c_p1 - out->theta_hat_cylinder_08_c_p1;
+    out->theta_hat_cylinder_08_c_n1 = p->cylinder_08.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_08_c_n1 - out->theta_hat_cylinder_08_c_n1;
+    out->theta_hat_cylinder_08_c_p2 = p->cylinder_08.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_08_c_p2 - out->theta_hat_cylinder_08_c_p2;
+    out->theta_hat_cylinder_08_c_n2 = p->cylinder_08.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_08_c_n2 - out->theta_hat_cylinder_08_c_n2;
   }
   out->u_cylinder_09 = s->buffers.cylinder_09.u;
   out->f_pr_cylinder_09 = s->buffers.cylinder_09.f_pr;
@@ -4889,6 +5525,21 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     out->theta_hat_cylinder_09_area_b = p->cylinder_09.cylinder[2];
     probe += out->theta_hat_cylinder_09_area_b - out->theta_hat_cylinder_09_area_b;
   }
+  if (p->cylinder_09.valve_coefficients_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_09_c_p1 = s->buffers.cylinder_09.valve_coefficients_next[0];
+    out->theta_hat_cylinder_09_c_n1 = s->buffers.cylinder_09.valve_coefficients_next[1];
+    out->theta_hat_cylinder_09_c_p2 = s->buffers.cylinder_09.valve_coefficients_next[2];
+    out->theta_hat_cylinder_09_c_n2 = s->buffers.cylinder_09.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_09_c_p1 = p->cylinder_09.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_09_c_p1 - out->theta_hat_cylinder_09_c_p1;
+    out->theta_hat_cylinder_09_c_n1 = p->cylinder_09.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_09_c_n1 - out->theta_hat_cylinder_09_c_n1;
+    out->theta_hat_cylinder_09_c_p2 = p->cylinder_09.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_09_c_p2 - out->theta_hat_cylinder_09_c_p2;
+    out->theta_hat_cylinder_09_c_n2 = p->cylinder_09.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_09_c_n2 - out->theta_hat_cylinder_09_c_n2;
+  }
   out->u_cylinder_10 = s->buffers.cylinder_10.u;
   out->f_pr_cylinder_10 = s->buffers.cylinder_10.f_pr;
   out->f_p_cylinder_10 = s->buffers.cylinder_10.f_p;
@@ -4918,6 +5569,21 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     probe += out->theta_hat_cylinder_10_area_a - out->theta_hat_cylinder_10_area_a;
     out->theta_hat_cylinder_10_area_b = p->cylinder_10.cylinder[2];
     probe += out->theta_hat_cylinder_10_area_b - out->theta_hat_cylinder_10_area_b;
+  }
+  if (p->cylinder_10.valve_coefficients_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_10_c_p1 = s->buffers.cylinder_10.valve_coefficients_next[0];
+    out->theta_hat_cylinder_10_c_n1 = s->buffers.cylinder_10.valve_coefficients_next[1];
+    out->theta_hat_cylinder_10_c_p2 = s->buffers.cylinder_10.valve_coefficients_next[2];
+    out->theta_hat_cylinder_10_c_n2 = s->buffers.cylinder_10.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_10_c_p1 = p->cylinder_10.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_10_c_p1 - out->theta_hat_cylinder_10_c_p1;
+    out->theta_hat_cylinder_10_c_n1 = p->cylinder_10.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_10_c_n1 - out->theta_hat_cylinder_10_c_n1;
+    out->theta_hat_cylinder_10_c_p2 = p->cylinder_10.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_10_c_p2 - out->theta_hat_cylinder_10_c_p2;
+    out->theta_hat_cylinder_10_c_n2 = p->cylinder_10.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_10_c_n2 - out->theta_hat_cylinder_10_c_n2;
   }
   out->u_cylinder_11 = s->buffers.cylinder_11.u;
   out->f_pr_cylinder_11 = s->buffers.cylinder_11.f_pr;
@@ -4949,6 +5615,21 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     out->theta_hat_cylinder_11_area_b = p->cylinder_11.cylinder[2];
     probe += out->theta_hat_cylinder_11_area_b - out->theta_hat_cylinder_11_area_b;
   }
+  if (p->cylinder_11.valve_coefficients_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_11_c_p1 = s->buffers.cylinder_11.valve_coefficients_next[0];
+    out->theta_hat_cylinder_11_c_n1 = s->buffers.cylinder_11.valve_coefficients_next[1];
+    out->theta_hat_cylinder_11_c_p2 = s->buffers.cylinder_11.valve_coefficients_next[2];
+    out->theta_hat_cylinder_11_c_n2 = s->buffers.cylinder_11.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_11_c_p1 = p->cylinder_11.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_11_c_p1 - out->theta_hat_cylinder_11_c_p1;
+    out->theta_hat_cylinder_11_c_n1 = p->cylinder_11.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_11_c_n1 - out->theta_hat_cylinder_11_c_n1;
+    out->theta_hat_cylinder_11_c_p2 = p->cylinder_11.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_11_c_p2 - out->theta_hat_cylinder_11_c_p2;
+    out->theta_hat_cylinder_11_c_n2 = p->cylinder_11.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_11_c_n2 - out->theta_hat_cylinder_11_c_n2;
+  }
   out->u_cylinder_12 = s->buffers.cylinder_12.u;
   out->f_pr_cylinder_12 = s->buffers.cylinder_12.f_pr;
   out->f_p_cylinder_12 = s->buffers.cylinder_12.f_p;
@@ -4978,6 +5659,21 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     probe += out->theta_hat_cylinder_12_area_a - out->theta_hat_cylinder_12_area_a;
     out->theta_hat_cylinder_12_area_b = p->cylinder_12.cylinder[2];
     probe += out->theta_hat_cylinder_12_area_b - out->theta_hat_cylinder_12_area_b;
+  }
+  if (p->cylinder_12.valve_coefficients_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_12_c_p1 = s->buffers.cylinder_12.valve_coefficients_next[0];
+    out->theta_hat_cylinder_12_c_n1 = s->buffers.cylinder_12.valve_coefficients_next[1];
+    out->theta_hat_cylinder_12_c_p2 = s->buffers.cylinder_12.valve_coefficients_next[2];
+    out->theta_hat_cylinder_12_c_n2 = s->buffers.cylinder_12.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_12_c_p1 = p->cylinder_12.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_12_c_p1 - out->theta_hat_cylinder_12_c_p1;
+    out->theta_hat_cylinder_12_c_n1 = p->cylinder_12.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_12_c_n1 - out->theta_hat_cylinder_12_c_n1;
+    out->theta_hat_cylinder_12_c_p2 = p->cylinder_12.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_12_c_p2 - out->theta_hat_cylinder_12_c_p2;
+    out->theta_hat_cylinder_12_c_n2 = p->cylinder_12.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_12_c_n2 - out->theta_hat_cylinder_12_c_n2;
   }
   if (
       !(probe == 0) ||
@@ -5144,6 +5840,10 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
       !(!(p->cylinder_01.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_01.cylinder_next[0] >= p->cylinder_01.cylinder_lower[0]) & (s->buffers.cylinder_01.cylinder_next[0] <= p->cylinder_01.cylinder_upper[0]) &
         (s->buffers.cylinder_01.cylinder_next[1] >= p->cylinder_01.cylinder_lower[1]) & (s->buffers.cylinder_01.cylinder_next[1] <= p->cylinder_01.cylinder_upper[1]) &
         (s->buffers.cylinder_01.cylinder_next[2] >= p->cylinder_01.cylinder_lower[2]) & (s->buffers.cylinder_01.cylinder_next[2] <= p->cylinder_01.cylinder_upper[2]))) ||
+      !(!(p->cylinder_01.valve_coefficients_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_01.valve_coefficients_next[0] >= p->cylinder_01.valve_coefficients_lower[0]) & (s->buffers.cylinder_01.valve_coefficients_next[0] <= p->cylinder_01.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_01.valve_coefficients_next[1] >= p->cylinder_01.valve_coefficients_lower[1]) & (s->buffers.cylinder_01.valve_coefficients_next[1] <= p->cylinder_01.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_01.valve_coefficients_next[2] >= p->cylinder_01.valve_coefficients_lower[2]) & (s->buffers.cylinder_01.valve_coefficients_next[2] <= p->cylinder_01.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_01.valve_coefficients_next[3] >= p->cylinder_01.valve_coefficients_lower[3]) & (s->buffers.cylinder_01.valve_coefficients_next[3] <= p->cylinder_01.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_01.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_01.df_pr_next, 1) ||
       !(!(p->cylinder_02.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_02.friction_next[0] >= p->cylinder_02.friction_lower[0]) & (s->buffers.cylinder_02.friction_next[0] <= p->cylinder_02.friction_upper[0]) &
@@ -5153,6 +5853,10 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
       !(!(p->cylinder_02.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_02.cylinder_next[0] >= p->cylinder_02.cylinder_lower[0]) & (s->buffers.cylinder_02.cylinder_next[0] <= p->cylinder_02.cylinder_upper[0]) &
         (s->buffers.cylinder_02.cylinder_next[1] >= p->cylinder_02.cylinder_lower[1]) & (s->buffers.cylinder_02.cylinder_next[1] <= p->cylinder_02.cylinder_upper[1]) &
         (s->buffers.cylinder_02.cylinder_next[2] >= p->cylinder_02.cylinder_lower[2]) & (s->buffers.cylinder_02.cylinder_next[2] <= p->cylinder_02.cylinder_upper[2]))) ||
+      !(!(p->cylinder_02.valve_coefficients_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_02.valve_coefficients_next[0] >= p->cylinder_02.valve_coefficients_lower[0]) & (s->buffers.cylinder_02.valve_coefficients_next[0] <= p->cylinder_02.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_02.valve_coefficients_next[1] >= p->cylinder_02.valve_coefficients_lower[1]) & (s->buffers.cylinder_02.valve_coefficients_next[1] <= p->cylinder_02.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_02.valve_coefficients_next[2] >= p->cylinder_02.valve_coefficients_lower[2]) & (s->buffers.cylinder_02.valve_coefficients_next[2] <= p->cylinder_02.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_02.valve_coefficients_next[3] >= p->cylinder_02.valve_coefficients_lower[3]) & (s->buffers.cylinder_02.valve_coefficients_next[3] <= p->cylinder_02.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_02.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_02.df_pr_next, 1) ||
       !(!(p->cylinder_03.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_03.friction_next[0] >= p->cylinder_03.friction_lower[0]) & (s->buffers.cylinder_03.friction_next[0] <= p->cylinder_03.friction_upper[0]) &
@@ -5162,6 +5866,10 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
       !(!(p->cylinder_03.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_03.cylinder_next[0] >= p->cylinder_03.cylinder_lower[0]) & (s->buffers.cylinder_03.cylinder_next[0] <= p->cylinder_03.cylinder_upper[0]) &
         (s->buffers.cylinder_03.cylinder_next[1] >= p->cylinder_03.cylinder_lower[1]) & (s->buffers.cylinder_03.cylinder_next[1] <= p->cylinder_03.cylinder_upper[1]) &
         (s->buffers.cylinder_03.cylinder_next[2] >= p->cylinder_03.cylinder_lower[2]) & (s->buffers.cylinder_03.cylinder_next[2] <= p->cylinder_03.cylinder_upper[2]))) ||
+      !(!(p->cylinder_03.valve_coefficients_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_03.valve_coefficients_next[0] >= p->cylinder_03.valve_coefficients_lower[0]) & (s->buffers.cylinder_03.valve_coefficients_next[0] <= p->cylinder_03.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_03.valve_coefficients_next[1] >= p->cylinder_03.valve_coefficients_lower[1]) & (s->buffers.cylinder_03.valve_coefficients_next[1] <= p->cylinder_03.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_03.valve_coefficients_next[2] >= p->cylinder_03.valve_coefficients_lower[2]) & (s->buffers.cylinder_03.valve_coefficients_next[2] <= p->cylinder_03.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_03.valve_coefficients_next[3] >= p->cylinder_03.valve_coefficients_lower[3]) & (s->buffers.cylinder_03.valve_coefficients_next[3] <= p->cylinder_03.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_03.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_03.df_pr_next, 1) ||
       !(!(p->cylinder_04.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_04.friction_next[0] >= p->cylinder_04.friction_lower[0]) & (s->buffers.cylinder_04.friction_next[0] <= p->cylinder_04.friction_upper[0]) &
@@ -5171,6 +5879,10 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
       !(!(p->cylinder_04.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_04.cylinder_next[0] >= p->cylinder_04.cylinder_lower[0]) & (s->buffers.cylinder_04.cylinder_next[0] <= p->cylinder_04.cylinder_upper[0]) &
         (s->buffers.cylinder_04.cylinder_next[1] >= p->cylinder_04.cylinder_lower[1]) & (s->buffers.cylinder_04.cylinder_next[1] <= p->cylinder_04.cylinder_upper[1]) &
         (s->buffers.cylinder_04.cylinder_next[2] >= p->cylinder_04.cylinder_lower[2]) & (s->buffers.cylinder_04.cylinder_next[2] <= p->cylinder_04.cylinder_upper[2]))) ||
+      !(!(p->cylinder_04.valve_coefficients_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_04.valve_coefficients_next[0] >= p->cylinder_04.valve_coefficients_lower[0]) & (s->buffers.cylinder_04.valve_coefficients_next[0] <= p->cylinder_04.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_04.valve_coefficients_next[1] >= p->cylinder_04.valve_coefficients_lower[1]) & (s->buffers.cylinder_04.valve_coefficients_next[1] <= p->cylinder_04.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_04.valve_coefficients_next[2] >= p->cylinder_04.valve_coefficients_lower[2]) & (s->buffers.cylinder_04.valve_coefficients_next[2] <= p->cylinder_04.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_04.valve_coefficients_next[3] >= p->cylinder_04.valve_coefficients_lower[3]) & (s->buffers.cylinder_04.valve_coefficients_next[3] <= p->cylinder_04.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_04.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_04.df_pr_next, 1) ||
       !(!(p->cylinder_05.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_05.friction_next[0] >= p->cylinder_05.friction_lower[0]) & (s->buffers.cylinder_05.friction_next[0] <= p->cylinder_05.friction_upper[0]) &
@@ -5180,6 +5892,10 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
       !(!(p->cylinder_05.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_05.cylinder_next[0] >= p->cylinder_05.cylinder_lower[0]) & (s->buffers.cylinder_05.cylinder_next[0] <= p->cylinder_05.cylinder_upper[0]) &
         (s->buffers.cylinder_05.cylinder_next[1] >= p->cylinder_05.cylinder_lower[1]) & (s->buffers.cylinder_05.cylinder_next[1] <= p->cylinder_05.cylinder_upper[1]) &
         (s->buffers.cylinder_05.cylinder_next[2] >= p->cylinder_05.cylinder_lower[2]) & (s->buffers.cylinder_05.cylinder_next[2] <= p->cylinder_05.cylinder_upper[2]))) ||
+      !(!(p->cylinder_05.valve_coefficients_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_05.valve_coefficients_next[0] >= p->cylinder_05.valve_coefficients_lower[0]) & (s->buffers.cylinder_05.valve_coefficients_next[0] <= p->cylinder_05.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_05.valve_coefficients_next[1] >= p->cylinder_05.valve_coefficients_lower[1]) & (s->buffers.cylinder_05.valve_coefficients_next[1] <= p->cylinder_05.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_05.valve_coefficients_next[2] >= p->cylinder_05.valve_coefficients_lower[2]) & (s->buffers.cylinder_05.valve_coefficients_next[2] <= p->cylinder_05.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_05.valve_coefficients_next[3] >= p->cylinder_05.valve_coefficients_lower[3]) & (s->buffers.cylinder_05.valve_coefficients_next[3] <= p->cylinder_05.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_05.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_05.df_pr_next, 1) ||
       !(!(p->cylinder_06.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_06.friction_next[0] >= p->cylinder_06.friction_lower[0]) & (s->buffers.cylinder_06.friction_next[0] <= p->cylinder_06.friction_upper[0]) &
@@ -5189,6 +5905,10 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
       !(!(p->cylinder_06.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_06.cylinder_next[0] >= p->cylinder_06.cylinder_lower[0]) & (s->buffers.cylinder_06.cylinder_next[0] <= p->cylinder_06.cylinder_upper[0]) &
         (s->buffers.cylinder_06.cylinder_next[1] >= p->cylinder_06.cylinder_lower[1]) & (s->buffers.cylinder_06.cylinder_next[1] <= p->cylinder_06.cylinder_upper[1]) &
         (s->buffers.cylinder_06.cylinder_next[2] >= p->cylinder_06.cylinder_lower[2]) & (s->buffers.cylinder_06.cylinder_next[2] <= p->cylinder_06.cylinder_upper[2]))) ||
+      !(!(p->cylinder_06.valve_coefficients_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_06.valve_coefficients_next[0] >= p->cylinder_06.valve_coefficients_lower[0]) & (s->buffers.cylinder_06.valve_coefficients_next[0] <= p->cylinder_06.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_06.valve_coefficients_next[1] >= p->cylinder_06.valve_coefficients_lower[1]) & (s->buffers.cylinder_06.valve_coefficients_next[1] <= p->cylinder_06.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_06.valve_coefficients_next[2] >= p->cylinder_06.valve_coefficients_lower[2]) & (s->buffers.cylinder_06.valve_coefficients_next[2] <= p->cylinder_06.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_06.valve_coefficients_next[3] >= p->cylinder_06.valve_coefficients_lower[3]) & (s->buffers.cylinder_06.valve_coefficients_next[3] <= p->cylinder_06.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_06.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_06.df_pr_next, 1) ||
       !(!(p->cylinder_07.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_07.friction_next[0] >= p->cylinder_07.friction_lower[0]) & (s->buffers.cylinder_07.friction_next[0] <= p->cylinder_07.friction_upper[0]) &
@@ -5198,6 +5918,10 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
       !(!(p->cylinder_07.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_07.cylinder_next[0] >= p->cylinder_07.cylinder_lower[0]) & (s->buffers.cylinder_07.cylinder_next[0] <= p->cylinder_07.cylinder_upper[0]) &
         (s->buffers.cylinder_07.cylinder_next[1] >= p->cylinder_07.cylinder_lower[1]) & (s->buffers.cylinder_07.cylinder_next[1] <= p->cylinder_07.cylinder_upper[1]) &
         (s->buffers.cylinder_07.cylinder_next[2] >= p->cylinder_07.cylinder_lower[2]) & (s->buffers.cylinder_07.cylinder_next[2] <= p->cylinder_07.cylinder_upper[2]))) ||
+      !(!(p->cylinder_07.valve_coefficients_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_07.valve_coefficients_next[0] >= p->cylinder_07.valve_coefficients_lower[0]) & (s->buffers.cylinder_07.valve_coefficients_next[0] <= p->cylinder_07.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_07.valve_coefficients_next[1] >= p->cylinder_07.valve_coefficients_lower[1]) & (s->buffers.cylinder_07.valve_coefficients_next[1] <= p->cylinder_07.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_07.valve_coefficients_next[2] >= p->cylinder_07.valve_coefficients_lower[2]) & (s->buffers.cylinder_07.valve_coefficients_next[2] <= p->cylinder_07.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_07.valve_coefficients_next[3] >= p->cylinder_07.valve_coefficients_lower[3]) & (s->buffers.cylinder_07.valve_coefficients_next[3] <= p->cylinder_07.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_07.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_07.df_pr_next, 1) ||
       !(!(p->cylinder_08.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_08.friction_next[0] >= p->cylinder_08.friction_lower[0]) & (s->buffers.cylinder_08.friction_next[0] <= p->cylinder_08.friction_upper[0]) &
@@ -5207,6 +5931,10 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
       !(!(p->cylinder_08.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_08.cylinder_next[0] >= p->cylinder_08.cylinder_lower[0]) & (s->buffers.cylinder_08.cylinder_next[0] <= p->cylinder_08.cylinder_upper[0]) &
         (s->buffers.cylinder_08.cylinder_next[1] >= p->cylinder_08.cylinder_lower[1]) & (s->buffers.cylinder_08.cylinder_next[1] <= p->cylinder_08.cylinder_upper[1]) &
         (s->buffers.cylinder_08.cylinder_next[2] >= p->cylinder_08.cylinder_lower[2]) & (s->buffers.cylinder_08.cylinder_next[2] <= p->cylinder_08.cylinder_upper[2]))) ||
+      !(!(p->cylinder_08.valve_coefficients_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_08.valve_coefficients_next[0] >= p->cylinder_08.valve_coefficients_lower[0]) & (s->buffers.cylinder_08.valve_coefficients_next[0] <= p->cylinder_08.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_08.valve_coefficients_next[1] >= p->cylinder_08.valve_coefficients_lower[1]) & (s->buffers.cylinder_08.valve_coefficients_next[1] <= p->cylinder_08.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_08.valve_coefficients_next[2] >= p->cylinder_08.valve_coefficients_lower[2]) & (s->buffers.cylinder_08.valve_coefficients_next[2] <= p->cylinder_08.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_08.valve_coefficients_next[3] >= p->cylinder_08.valve_coefficients_lower[3]) & (s->buffers.cylinder_08.valve_coefficients_next[3] <= p->cylinder_08.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_08.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_08.df_pr_next, 1) ||
       !(!(p->cylinder_09.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_09.friction_next[0] >= p->cylinder_09.friction_lower[0]) & (s->buffers.cylinder_09.friction_next[0] <= p->cylinder_09.friction_upper[0]) &
@@ -5216,6 +5944,10 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
       !(!(p->cylinder_09.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_09.cylinder_next[0] >= p->cylinder_09.cylinder_lower[0]) & (s->buffers.cylinder_09.cylinder_next[0] <= p->cylinder_09.cylinder_upper[0]) &
         (s->buffers.cylinder_09.cylinder_next[1] >= p->cylinder_09.cylinder_lower[1]) & (s->buffers.cylinder_09.cylinder_next[1] <= p->cylinder_09.cylinder_upper[1]) &
         (s->buffers.cylinder_09.cylinder_next[2] >= p->cylinder_09.cylinder_lower[2]) & (s->buffers.cylinder_09.cylinder_next[2] <= p->cylinder_09.cylinder_upper[2]))) ||
+      !(!(p->cylinder_09.valve_coefficients_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_09.valve_coefficients_next[0] >= p->cylinder_09.valve_coefficients_lower[0]) & (s->buffers.cylinder_09.valve_coefficients_next[0] <= p->cylinder_09.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_09.valve_coefficients_next[1] >= p->cylinder_09.valve_coefficients_lower[1]) & (s->buffers.cylinder_09.valve_coefficients_next[1] <= p->cylinder_09.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_09.valve_coefficients_next[2] >= p->cylinder_09.valve_coefficients_lower[2]) & (s->buffers.cylinder_09.valve_coefficients_next[2] <= p->cylinder_09.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_09.valve_coefficients_next[3] >= p->cylinder_09.valve_coefficients_lower[3]) & (s->buffers.cylinder_09.valve_coefficients_next[3] <= p->cylinder_09.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_09.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_09.df_pr_next, 1) ||
       !(!(p->cylinder_10.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_10.friction_next[0] >= p->cylinder_10.friction_lower[0]) & (s->buffers.cylinder_10.friction_next[0] <= p->cylinder_10.friction_upper[0]) &
@@ -5225,6 +5957,10 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
       !(!(p->cylinder_10.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_10.cylinder_next[0] >= p->cylinder_10.cylinder_lower[0]) & (s->buffers.cylinder_10.cylinder_next[0] <= p->cylinder_10.cylinder_upper[0]) &
         (s->buffers.cylinder_10.cylinder_next[1] >= p->cylinder_10.cylinder_lower[1]) & (s->buffers.cylinder_10.cylinder_next[1] <= p->cylinder_10.cylinder_upper[1]) &
         (s->buffers.cylinder_10.cylinder_next[2] >= p->cylinder_10.cylinder_lower[2]) & (s->buffers.cylinder_10.cylinder_next[2] <= p->cylinder_10.cylinder_upper[2]))) ||
+      !(!(p->cylinder_10.valve_coefficients_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_10.valve_coefficients_next[0] >= p->cylinder_10.valve_coefficients_lower[0]) & (s->buffers.cylinder_10.valve_coefficients_next[0] <= p->cylinder_10.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_10.valve_coefficients_next[1] >= p->cylinder_10.valve_coefficients_lower[1]) & (s->buffers.cylinder_10.valve_coefficients_next[1] <= p->cylinder_10.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_10.valve_coefficients_next[2] >= p->cylinder_10.valve_coefficients_lower[2]) & (s->buffers.cylinder_10.valve_coefficients_next[2] <= p->cylinder_10.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_10.valve_coefficients_next[3] >= p->cylinder_10.valve_coefficients_lower[3]) & (s->buffers.cylinder_10.valve_coefficients_next[3] <= p->cylinder_10.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_10.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_10.df_pr_next, 1) ||
       !(!(p->cylinder_11.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_11.friction_next[0] >= p->cylinder_11.friction_lower[0]) & (s->buffers.cylinder_11.friction_next[0] <= p->cylinder_11.friction_upper[0]) &
@@ -5234,6 +5970,10 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
       !(!(p->cylinder_11.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_11.cylinder_next[0] >= p->cylinder_11.cylinder_lower[0]) & (s->buffers.cylinder_11.cylinder_next[0] <= p->cylinder_11.cylinder_upper[0]) &
         (s->buffers.cylinder_11.cylinder_next[1] >= p->cylinder_11.cylinder_lower[1]) & (s->buffers.cylinder_11.cylinder_next[1] <= p->cylinder_11.cylinder_upper[1]) &
         (s->buffers.cylinder_11.cylinder_next[2] >= p->cylinder_11.cylinder_lower[2]) & (s->buffers.cylinder_11.cylinder_next[2] <= p->cylinder_11.cylinder_upper[2]))) ||
+      !(!(p->cylinder_11.valve_coefficients_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_11.valve_coefficients_next[0] >= p->cylinder_11.valve_coefficients_lower[0]) & (s->buffers.cylinder_11.valve_coefficients_next[0] <= p->cylinder_11.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_11.valve_coefficients_next[1] >= p->cylinder_11.valve_coefficients_lower[1]) & (s->buffers.cylinder_11.valve_coefficients_next[1] <= p->cylinder_11.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_11.valve_coefficients_next[2] >= p->cylinder_11.valve_coefficients_lower[2]) & (s->buffers.cylinder_11.valve_coefficients_next[2] <= p->cylinder_11.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_11.valve_coefficients_next[3] >= p->cylinder_11.valve_coefficients_lower[3]) & (s->buffers.cylinder_11.valve_coefficients_next[3] <= p->cylinder_11.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_11.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_11.df_pr_next, 1) ||
       !(!(p->cylinder_12.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_12.friction_next[0] >= p->cylinder_12.friction_lower[0]) & (s->buffers.cylinder_12.friction_next[0] <= p->cylinder_12.friction_upper[0]) &
@@ -5243,6 +5983,10 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
       !(!(p->cylinder_12.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_12.cylinder_next[0] >= p->cylinder_12.cylinder_lower[0]) & (s->buffers.cylinder_12.cylinder_next[0] <= p->cylinder_12.cylinder_upper[0]) &
         (s->buffers.cylinder_12.cylinder_next[1] >= p->cylinder_12.cylinder_lower[1]) & (s->buffers.cylinder_12.cylinder_next[1] <= p->cylinder_12.cylinder_upper[1]) &
         (s->buffers.cylinder_12.cylinder_next[2] >= p->cylinder_12.cylinder_lower[2]) & (s->buffers.cylinder_12.cylinder_next[2] <= p->cylinder_12.cylinder_upper[2]))) ||
+      !(!(p->cylinder_12.valve_coefficients_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_12.valve_coefficients_next[0] >= p->cylinder_12.valve_coefficients_lower[0]) & (s->buffers.cylinder_12.valve_coefficients_next[0] <= p->cylinder_12.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_12.valve_coefficients_next[1] >= p->cylinder_12.valve_coefficients_lower[1]) & (s->buffers.cylinder_12.valve_coefficients_next[1] <= p->cylinder_12.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_12.valve_coefficients_next[2] >= p->cylinder_12.valve_coefficients_lower[2]) & (s->buffers.cylinder_12.valve_coefficients_next[2] <= p->cylinder_12.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_12.valve_coefficients_next[3] >= p->cylinder_12.valve_coefficients_lower[3]) & (s->buffers.cylinder_12.valve_coefficients_next[3] <= p->cylinder_12.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_12.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_12.df_pr_next, 1)
   ) {
@@ -5261,50 +6005,62 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     finite = finite && (p->link_12.theta_adapt > CHAIN_12_HALF ? all_finite(s->buffers.link_12.theta_next, 13) : all_finite(p->link_12.theta, 13));
     finite = finite && (p->cylinder_01.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_01.friction_next, 4) : all_finite(p->cylinder_01.friction, 4));
     finite = finite && (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_01.cylinder_next, 3) : all_finite(p->cylinder_01.cylinder, 3));
+    finite = finite && (p->cylinder_01.valve_coefficients_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_01.valve_coefficients_next, 4) : all_finite(p->cylinder_01.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.df_pr_next);
     finite = finite && (p->cylinder_02.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_02.friction_next, 4) : all_finite(p->cylinder_02.friction, 4));
     finite = finite && (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_02.cylinder_next, 3) : all_finite(p->cylinder_02.cylinder, 3));
+    finite = finite && (p->cylinder_02.valve_coefficients_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_02.valve_coefficients_next, 4) : all_finite(p->cylinder_02.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.df_pr_next);
     finite = finite && (p->cylinder_03.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_03.friction_next, 4) : all_finite(p->cylinder_03.friction, 4));
     finite = finite && (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_03.cylinder_next, 3) : all_finite(p->cylinder_03.cylinder, 3));
+    finite = finite && (p->cylinder_03.valve_coefficients_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_03.valve_coefficients_next, 4) : all_finite(p->cylinder_03.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.df_pr_next);
     finite = finite && (p->cylinder_04.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_04.friction_next, 4) : all_finite(p->cylinder_04.friction, 4));
     finite = finite && (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_04.cylinder_next, 3) : all_finite(p->cylinder_04.cylinder, 3));
+    finite = finite && (p->cylinder_04.valve_coefficients_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_04.valve_coefficients_next, 4) : all_finite(p->cylinder_04.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.df_pr_next);
     finite = finite && (p->cylinder_05.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_05.friction_next, 4) : all_finite(p->cylinder_05.friction, 4));
     finite = finite && (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_05.cylinder_next, 3) : all_finite(p->cylinder_05.cylinder, 3));
+    finite = finite && (p->cylinder_05.valve_coefficients_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_05.valve_coefficients_next, 4) : all_finite(p->cylinder_05.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.df_pr_next);
     finite = finite && (p->cylinder_06.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_06.friction_next, 4) : all_finite(p->cylinder_06.friction, 4));
     finite = finite && (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_06.cylinder_next, 3) : all_finite(p->cylinder_06.cylinder, 3));
+    finite = finite && (p->cylinder_06.valve_coefficients_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_06.valve_coefficients_next, 4) : all_finite(p->cylinder_06.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.df_pr_next);
     finite = finite && (p->cylinder_07.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_07.friction_next, 4) : all_finite(p->cylinder_07.friction, 4));
     finite = finite && (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_07.cylinder_next, 3) : all_finite(p->cylinder_07.cylinder, 3));
+    finite = finite && (p->cylinder_07.valve_coefficients_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_07.valve_coefficients_next, 4) : all_finite(p->cylinder_07.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_07.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_07.df_pr_next);
     finite = finite && (p->cylinder_08.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_08.friction_next, 4) : all_finite(p->cylinder_08.friction, 4));
     finite = finite && (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_08.cylinder_next, 3) : all_finite(p->cylinder_08.cylinder, 3));
+    finite = finite && (p->cylinder_08.valve_coefficients_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_08.valve_coefficients_next, 4) : all_finite(p->cylinder_08.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_08.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_08.df_pr_next);
     finite = finite && (p->cylinder_09.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_09.friction_next, 4) : all_finite(p->cylinder_09.friction, 4));
     finite = finite && (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_09.cylinder_next, 3) : all_finite(p->cylinder_09.cylinder, 3));
+    finite = finite && (p->cylinder_09.valve_coefficients_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_09.valve_coefficients_next, 4) : all_finite(p->cylinder_09.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_09.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_09.df_pr_next);
     finite = finite && (p->cylinder_10.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_10.friction_next, 4) : all_finite(p->cylinder_10.friction, 4));
     finite = finite && (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_10.cylinder_next, 3) : all_finite(p->cylinder_10.cylinder, 3));
+    finite = finite && (p->cylinder_10.valve_coefficients_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_10.valve_coefficients_next, 4) : all_finite(p->cylinder_10.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_10.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_10.df_pr_next);
     finite = finite && (p->cylinder_11.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_11.friction_next, 4) : all_finite(p->cylinder_11.friction, 4));
     finite = finite && (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_11.cylinder_next, 3) : all_finite(p->cylinder_11.cylinder, 3));
+    finite = finite && (p->cylinder_11.valve_coefficients_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_11.valve_coefficients_next, 4) : all_finite(p->cylinder_11.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_11.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_11.df_pr_next);
     finite = finite && (p->cylinder_12.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_12.friction_next, 4) : all_finite(p->cylinder_12.friction, 4));
     finite = finite && (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_12.cylinder_next, 3) : all_finite(p->cylinder_12.cylinder, 3));
+    finite = finite && (p->cylinder_12.valve_coefficients_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_12.valve_coefficients_next, 4) : all_finite(p->cylinder_12.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_12.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_12.df_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.link_01.tau_r);
@@ -5551,6 +6307,12 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->cylinder_01.cylinder_hat[1] = s->buffers.cylinder_01.cylinder_next[1];
   s->cylinder_01.cylinder_hat[2] = s->buffers.cylinder_01.cylinder_next[2];
   }
+  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->cylinder_01.valve_coefficients_hat[0] = s->buffers.cylinder_01.valve_coefficients_next[0];
+  s->cylinder_01.valve_coefficients_hat[1] = s->buffers.cylinder_01.valve_coefficients_next[1];
+  s->cylinder_01.valve_coefficients_hat[2] = s->buffers.cylinder_01.valve_coefficients_next[2];
+  s->cylinder_01.valve_coefficients_hat[3] = s->buffers.cylinder_01.valve_coefficients_next[3];
+  }
   s->cylinder_01.f_pr_previous = s->buffers.cylinder_01.f_pr_next;
   s->cylinder_01.df_pr_previous = s->buffers.cylinder_01.df_pr_next;
   if (p->cylinder_02.friction_adapt > CHAIN_12_HALF) {
@@ -5563,6 +6325,12 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->cylinder_02.cylinder_hat[0] = s->buffers.cylinder_02.cylinder_next[0];
   s->cylinder_02.cylinder_hat[1] = s->buffers.cylinder_02.cylinder_next[1];
   s->cylinder_02.cylinder_hat[2] = s->buffers.cylinder_02.cylinder_next[2];
+  }
+  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->cylinder_02.valve_coefficients_hat[0] = s->buffers.cylinder_02.valve_coefficients_next[0];
+  s->cylinder_02.valve_coefficients_hat[1] = s->buffers.cylinder_02.valve_coefficients_next[1];
+  s->cylinder_02.valve_coefficients_hat[2] = s->buffers.cylinder_02.valve_coefficients_next[2];
+  s->cylinder_02.valve_coefficients_hat[3] = s->buffers.cylinder_02.valve_coefficients_next[3];
   }
   s->cylinder_02.f_pr_previous = s->buffers.cylinder_02.f_pr_next;
   s->cylinder_02.df_pr_previous = s->buffers.cylinder_02.df_pr_next;
@@ -5577,6 +6345,12 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->cylinder_03.cylinder_hat[1] = s->buffers.cylinder_03.cylinder_next[1];
   s->cylinder_03.cylinder_hat[2] = s->buffers.cylinder_03.cylinder_next[2];
   }
+  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->cylinder_03.valve_coefficients_hat[0] = s->buffers.cylinder_03.valve_coefficients_next[0];
+  s->cylinder_03.valve_coefficients_hat[1] = s->buffers.cylinder_03.valve_coefficients_next[1];
+  s->cylinder_03.valve_coefficients_hat[2] = s->buffers.cylinder_03.valve_coefficients_next[2];
+  s->cylinder_03.valve_coefficients_hat[3] = s->buffers.cylinder_03.valve_coefficients_next[3];
+  }
   s->cylinder_03.f_pr_previous = s->buffers.cylinder_03.f_pr_next;
   s->cylinder_03.df_pr_previous = s->buffers.cylinder_03.df_pr_next;
   if (p->cylinder_04.friction_adapt > CHAIN_12_HALF) {
@@ -5589,6 +6363,12 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->cylinder_04.cylinder_hat[0] = s->buffers.cylinder_04.cylinder_next[0];
   s->cylinder_04.cylinder_hat[1] = s->buffers.cylinder_04.cylinder_next[1];
   s->cylinder_04.cylinder_hat[2] = s->buffers.cylinder_04.cylinder_next[2];
+  }
+  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->cylinder_04.valve_coefficients_hat[0] = s->buffers.cylinder_04.valve_coefficients_next[0];
+  s->cylinder_04.valve_coefficients_hat[1] = s->buffers.cylinder_04.valve_coefficients_next[1];
+  s->cylinder_04.valve_coefficients_hat[2] = s->buffers.cylinder_04.valve_coefficients_next[2];
+  s->cylinder_04.valve_coefficients_hat[3] = s->buffers.cylinder_04.valve_coefficients_next[3];
   }
   s->cylinder_04.f_pr_previous = s->buffers.cylinder_04.f_pr_next;
   s->cylinder_04.df_pr_previous = s->buffers.cylinder_04.df_pr_next;
@@ -5603,6 +6383,12 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->cylinder_05.cylinder_hat[1] = s->buffers.cylinder_05.cylinder_next[1];
   s->cylinder_05.cylinder_hat[2] = s->buffers.cylinder_05.cylinder_next[2];
   }
+  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->cylinder_05.valve_coefficients_hat[0] = s->buffers.cylinder_05.valve_coefficients_next[0];
+  s->cylinder_05.valve_coefficients_hat[1] = s->buffers.cylinder_05.valve_coefficients_next[1];
+  s->cylinder_05.valve_coefficients_hat[2] = s->buffers.cylinder_05.valve_coefficients_next[2];
+  s->cylinder_05.valve_coefficients_hat[3] = s->buffers.cylinder_05.valve_coefficients_next[3];
+  }
   s->cylinder_05.f_pr_previous = s->buffers.cylinder_05.f_pr_next;
   s->cylinder_05.df_pr_previous = s->buffers.cylinder_05.df_pr_next;
   if (p->cylinder_06.friction_adapt > CHAIN_12_HALF) {
@@ -5615,6 +6401,12 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->cylinder_06.cylinder_hat[0] = s->buffers.cylinder_06.cylinder_next[0];
   s->cylinder_06.cylinder_hat[1] = s->buffers.cylinder_06.cylinder_next[1];
   s->cylinder_06.cylinder_hat[2] = s->buffers.cylinder_06.cylinder_next[2];
+  }
+  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->cylinder_06.valve_coefficients_hat[0] = s->buffers.cylinder_06.valve_coefficients_next[0];
+  s->cylinder_06.valve_coefficients_hat[1] = s->buffers.cylinder_06.valve_coefficients_next[1];
+  s->cylinder_06.valve_coefficients_hat[2] = s->buffers.cylinder_06.valve_coefficients_next[2];
+  s->cylinder_06.valve_coefficients_hat[3] = s->buffers.cylinder_06.valve_coefficients_next[3];
   }
   s->cylinder_06.f_pr_previous = s->buffers.cylinder_06.f_pr_next;
   s->cylinder_06.df_pr_previous = s->buffers.cylinder_06.df_pr_next;
@@ -5629,6 +6421,12 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->cylinder_07.cylinder_hat[1] = s->buffers.cylinder_07.cylinder_next[1];
   s->cylinder_07.cylinder_hat[2] = s->buffers.cylinder_07.cylinder_next[2];
   }
+  if (p->cylinder_07.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->cylinder_07.valve_coefficients_hat[0] = s->buffers.cylinder_07.valve_coefficients_next[0];
+  s->cylinder_07.valve_coefficients_hat[1] = s->buffers.cylinder_07.valve_coefficients_next[1];
+  s->cylinder_07.valve_coefficients_hat[2] = s->buffers.cylinder_07.valve_coefficients_next[2];
+  s->cylinder_07.valve_coefficients_hat[3] = s->buffers.cylinder_07.valve_coefficients_next[3];
+  }
   s->cylinder_07.f_pr_previous = s->buffers.cylinder_07.f_pr_next;
   s->cylinder_07.df_pr_previous = s->buffers.cylinder_07.df_pr_next;
   if (p->cylinder_08.friction_adapt > CHAIN_12_HALF) {
@@ -5641,6 +6439,12 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->cylinder_08.cylinder_hat[0] = s->buffers.cylinder_08.cylinder_next[0];
   s->cylinder_08.cylinder_hat[1] = s->buffers.cylinder_08.cylinder_next[1];
   s->cylinder_08.cylinder_hat[2] = s->buffers.cylinder_08.cylinder_next[2];
+  }
+  if (p->cylinder_08.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->cylinder_08.valve_coefficients_hat[0] = s->buffers.cylinder_08.valve_coefficients_next[0];
+  s->cylinder_08.valve_coefficients_hat[1] = s->buffers.cylinder_08.valve_coefficients_next[1];
+  s->cylinder_08.valve_coefficients_hat[2] = s->buffers.cylinder_08.valve_coefficients_next[2];
+  s->cylinder_08.valve_coefficients_hat[3] = s->buffers.cylinder_08.valve_coefficients_next[3];
   }
   s->cylinder_08.f_pr_previous = s->buffers.cylinder_08.f_pr_next;
   s->cylinder_08.df_pr_previous = s->buffers.cylinder_08.df_pr_next;
@@ -5655,6 +6459,12 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->cylinder_09.cylinder_hat[1] = s->buffers.cylinder_09.cylinder_next[1];
   s->cylinder_09.cylinder_hat[2] = s->buffers.cylinder_09.cylinder_next[2];
   }
+  if (p->cylinder_09.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->cylinder_09.valve_coefficients_hat[0] = s->buffers.cylinder_09.valve_coefficients_next[0];
+  s->cylinder_09.valve_coefficients_hat[1] = s->buffers.cylinder_09.valve_coefficients_next[1];
+  s->cylinder_09.valve_coefficients_hat[2] = s->buffers.cylinder_09.valve_coefficients_next[2];
+  s->cylinder_09.valve_coefficients_hat[3] = s->buffers.cylinder_09.valve_coefficients_next[3];
+  }
   s->cylinder_09.f_pr_previous = s->buffers.cylinder_09.f_pr_next;
   s->cylinder_09.df_pr_previous = s->buffers.cylinder_09.df_pr_next;
   if (p->cylinder_10.friction_adapt > CHAIN_12_HALF) {
@@ -5667,6 +6477,12 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->cylinder_10.cylinder_hat[0] = s->buffers.cylinder_10.cylinder_next[0];
   s->cylinder_10.cylinder_hat[1] = s->buffers.cylinder_10.cylinder_next[1];
   s->cylinder_10.cylinder_hat[2] = s->buffers.cylinder_10.cylinder_next[2];
+  }
+  if (p->cylinder_10.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->cylinder_10.valve_coefficients_hat[0] = s->buffers.cylinder_10.valve_coefficients_next[0];
+  s->cylinder_10.valve_coefficients_hat[1] = s->buffers.cylinder_10.valve_coefficients_next[1];
+  s->cylinder_10.valve_coefficients_hat[2] = s->buffers.cylinder_10.valve_coefficients_next[2];
+  s->cylinder_10.valve_coefficients_hat[3] = s->buffers.cylinder_10.valve_coefficients_next[3];
   }
   s->cylinder_10.f_pr_previous = s->buffers.cylinder_10.f_pr_next;
   s->cylinder_10.df_pr_previous = s->buffers.cylinder_10.df_pr_next;
@@ -5681,6 +6497,12 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->cylinder_11.cylinder_hat[1] = s->buffers.cylinder_11.cylinder_next[1];
   s->cylinder_11.cylinder_hat[2] = s->buffers.cylinder_11.cylinder_next[2];
   }
+  if (p->cylinder_11.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->cylinder_11.valve_coefficients_hat[0] = s->buffers.cylinder_11.valve_coefficients_next[0];
+  s->cylinder_11.valve_coefficients_hat[1] = s->buffers.cylinder_11.valve_coefficients_next[1];
+  s->cylinder_11.valve_coefficients_hat[2] = s->buffers.cylinder_11.valve_coefficients_next[2];
+  s->cylinder_11.valve_coefficients_hat[3] = s->buffers.cylinder_11.valve_coefficients_next[3];
+  }
   s->cylinder_11.f_pr_previous = s->buffers.cylinder_11.f_pr_next;
   s->cylinder_11.df_pr_previous = s->buffers.cylinder_11.df_pr_next;
   if (p->cylinder_12.friction_adapt > CHAIN_12_HALF) {
@@ -5693,6 +6515,12 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->cylinder_12.cylinder_hat[0] = s->buffers.cylinder_12.cylinder_next[0];
   s->cylinder_12.cylinder_hat[1] = s->buffers.cylinder_12.cylinder_next[1];
   s->cylinder_12.cylinder_hat[2] = s->buffers.cylinder_12.cylinder_next[2];
+  }
+  if (p->cylinder_12.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->cylinder_12.valve_coefficients_hat[0] = s->buffers.cylinder_12.valve_coefficients_next[0];
+  s->cylinder_12.valve_coefficients_hat[1] = s->buffers.cylinder_12.valve_coefficients_next[1];
+  s->cylinder_12.valve_coefficients_hat[2] = s->buffers.cylinder_12.valve_coefficients_next[2];
+  s->cylinder_12.valve_coefficients_hat[3] = s->buffers.cylinder_12.valve_coefficients_next[3];
   }
   s->cylinder_12.f_pr_previous = s->buffers.cylinder_12.f_pr_next;
   s->cylinder_12.df_pr_previous = s->buffers.cylinder_12.df_pr_next;

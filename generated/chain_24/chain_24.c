@@ -347,6 +347,10 @@ const chain_24_params_t chain_24_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -378,6 +382,10 @@ const chain_24_params_t chain_24_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -409,6 +417,10 @@ const chain_24_params_t chain_24_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -440,6 +452,10 @@ const chain_24_params_t chain_24_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -471,6 +487,10 @@ const chain_24_params_t chain_24_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -502,6 +522,10 @@ const chain_24_params_t chain_24_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -533,6 +557,10 @@ const chain_24_params_t chain_24_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -564,6 +592,10 @@ const chain_24_params_t chain_24_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -595,6 +627,10 @@ const chain_24_params_t chain_24_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -626,6 +662,10 @@ const chain_24_params_t chain_24_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -657,6 +697,10 @@ const chain_24_params_t chain_24_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -688,6 +732,10 @@ const chain_24_params_t chain_24_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -719,6 +767,10 @@ const chain_24_params_t chain_24_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -750,6 +802,10 @@ const chain_24_params_t chain_24_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -781,6 +837,10 @@ const chain_24_params_t chain_24_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -812,6 +872,10 @@ const chain_24_params_t chain_24_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -843,6 +907,10 @@ const chain_24_params_t chain_24_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -874,6 +942,10 @@ const chain_24_params_t chain_24_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -905,6 +977,10 @@ const chain_24_params_t chain_24_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -936,6 +1012,10 @@ const chain_24_params_t chain_24_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -967,6 +1047,10 @@ const chain_24_params_t chain_24_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -998,6 +1082,10 @@ const chain_24_params_t chain_24_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -1029,6 +1117,10 @@ const chain_24_params_t chain_24_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -1060,6 +1152,10 @@ const chain_24_params_t chain_24_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -1517,6 +1613,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_01_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_01_area_a = 0;
   out->theta_hat_cylinder_01_area_b = 0;
+  out->theta_hat_cylinder_01_c_p1 = 0;
+  out->theta_hat_cylinder_01_c_n1 = 0;
+  out->theta_hat_cylinder_01_c_p2 = 0;
+  out->theta_hat_cylinder_01_c_n2 = 0;
   out->u_cylinder_02 = 0;
   out->f_pr_cylinder_02 = 0;
   out->f_p_cylinder_02 = 0;
@@ -1527,6 +1627,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_02_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_02_area_a = 0;
   out->theta_hat_cylinder_02_area_b = 0;
+  out->theta_hat_cylinder_02_c_p1 = 0;
+  out->theta_hat_cylinder_02_c_n1 = 0;
+  out->theta_hat_cylinder_02_c_p2 = 0;
+  out->theta_hat_cylinder_02_c_n2 = 0;
   out->u_cylinder_03 = 0;
   out->f_pr_cylinder_03 = 0;
   out->f_p_cylinder_03 = 0;
@@ -1537,6 +1641,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_03_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_03_area_a = 0;
   out->theta_hat_cylinder_03_area_b = 0;
+  out->theta_hat_cylinder_03_c_p1 = 0;
+  out->theta_hat_cylinder_03_c_n1 = 0;
+  out->theta_hat_cylinder_03_c_p2 = 0;
+  out->theta_hat_cylinder_03_c_n2 = 0;
   out->u_cylinder_04 = 0;
   out->f_pr_cylinder_04 = 0;
   out->f_p_cylinder_04 = 0;
@@ -1547,6 +1655,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_04_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_04_area_a = 0;
   out->theta_hat_cylinder_04_area_b = 0;
+  out->theta_hat_cylinder_04_c_p1 = 0;
+  out->theta_hat_cylinder_04_c_n1 = 0;
+  out->theta_hat_cylinder_04_c_p2 = 0;
+  out->theta_hat_cylinder_04_c_n2 = 0;
   out->u_cylinder_05 = 0;
   out->f_pr_cylinder_05 = 0;
   out->f_p_cylinder_05 = 0;
@@ -1557,6 +1669,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_05_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_05_area_a = 0;
   out->theta_hat_cylinder_05_area_b = 0;
+  out->theta_hat_cylinder_05_c_p1 = 0;
+  out->theta_hat_cylinder_05_c_n1 = 0;
+  out->theta_hat_cylinder_05_c_p2 = 0;
+  out->theta_hat_cylinder_05_c_n2 = 0;
   out->u_cylinder_06 = 0;
   out->f_pr_cylinder_06 = 0;
   out->f_p_cylinder_06 = 0;
@@ -1567,6 +1683,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_06_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_06_area_a = 0;
   out->theta_hat_cylinder_06_area_b = 0;
+  out->theta_hat_cylinder_06_c_p1 = 0;
+  out->theta_hat_cylinder_06_c_n1 = 0;
+  out->theta_hat_cylinder_06_c_p2 = 0;
+  out->theta_hat_cylinder_06_c_n2 = 0;
   out->u_cylinder_07 = 0;
   out->f_pr_cylinder_07 = 0;
   out->f_p_cylinder_07 = 0;
@@ -1577,6 +1697,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_07_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_07_area_a = 0;
   out->theta_hat_cylinder_07_area_b = 0;
+  out->theta_hat_cylinder_07_c_p1 = 0;
+  out->theta_hat_cylinder_07_c_n1 = 0;
+  out->theta_hat_cylinder_07_c_p2 = 0;
+  out->theta_hat_cylinder_07_c_n2 = 0;
   out->u_cylinder_08 = 0;
   out->f_pr_cylinder_08 = 0;
   out->f_p_cylinder_08 = 0;
@@ -1587,6 +1711,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_08_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_08_area_a = 0;
   out->theta_hat_cylinder_08_area_b = 0;
+  out->theta_hat_cylinder_08_c_p1 = 0;
+  out->theta_hat_cylinder_08_c_n1 = 0;
+  out->theta_hat_cylinder_08_c_p2 = 0;
+  out->theta_hat_cylinder_08_c_n2 = 0;
   out->u_cylinder_09 = 0;
   out->f_pr_cylinder_09 = 0;
   out->f_p_cylinder_09 = 0;
@@ -1597,6 +1725,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_09_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_09_area_a = 0;
   out->theta_hat_cylinder_09_area_b = 0;
+  out->theta_hat_cylinder_09_c_p1 = 0;
+  out->theta_hat_cylinder_09_c_n1 = 0;
+  out->theta_hat_cylinder_09_c_p2 = 0;
+  out->theta_hat_cylinder_09_c_n2 = 0;
   out->u_cylinder_10 = 0;
   out->f_pr_cylinder_10 = 0;
   out->f_p_cylinder_10 = 0;
@@ -1607,6 +1739,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_10_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_10_area_a = 0;
   out->theta_hat_cylinder_10_area_b = 0;
+  out->theta_hat_cylinder_10_c_p1 = 0;
+  out->theta_hat_cylinder_10_c_n1 = 0;
+  out->theta_hat_cylinder_10_c_p2 = 0;
+  out->theta_hat_cylinder_10_c_n2 = 0;
   out->u_cylinder_11 = 0;
   out->f_pr_cylinder_11 = 0;
   out->f_p_cylinder_11 = 0;
@@ -1617,6 +1753,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_11_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_11_area_a = 0;
   out->theta_hat_cylinder_11_area_b = 0;
+  out->theta_hat_cylinder_11_c_p1 = 0;
+  out->theta_hat_cylinder_11_c_n1 = 0;
+  out->theta_hat_cylinder_11_c_p2 = 0;
+  out->theta_hat_cylinder_11_c_n2 = 0;
   out->u_cylinder_12 = 0;
   out->f_pr_cylinder_12 = 0;
   out->f_p_cylinder_12 = 0;
@@ -1627,6 +1767,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_12_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_12_area_a = 0;
   out->theta_hat_cylinder_12_area_b = 0;
+  out->theta_hat_cylinder_12_c_p1 = 0;
+  out->theta_hat_cylinder_12_c_n1 = 0;
+  out->theta_hat_cylinder_12_c_p2 = 0;
+  out->theta_hat_cylinder_12_c_n2 = 0;
   out->u_cylinder_13 = 0;
   out->f_pr_cylinder_13 = 0;
   out->f_p_cylinder_13 = 0;
@@ -1637,6 +1781,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_13_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_13_area_a = 0;
   out->theta_hat_cylinder_13_area_b = 0;
+  out->theta_hat_cylinder_13_c_p1 = 0;
+  out->theta_hat_cylinder_13_c_n1 = 0;
+  out->theta_hat_cylinder_13_c_p2 = 0;
+  out->theta_hat_cylinder_13_c_n2 = 0;
   out->u_cylinder_14 = 0;
   out->f_pr_cylinder_14 = 0;
   out->f_p_cylinder_14 = 0;
@@ -1647,6 +1795,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_14_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_14_area_a = 0;
   out->theta_hat_cylinder_14_area_b = 0;
+  out->theta_hat_cylinder_14_c_p1 = 0;
+  out->theta_hat_cylinder_14_c_n1 = 0;
+  out->theta_hat_cylinder_14_c_p2 = 0;
+  out->theta_hat_cylinder_14_c_n2 = 0;
   out->u_cylinder_15 = 0;
   out->f_pr_cylinder_15 = 0;
   out->f_p_cylinder_15 = 0;
@@ -1657,6 +1809,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_15_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_15_area_a = 0;
   out->theta_hat_cylinder_15_area_b = 0;
+  out->theta_hat_cylinder_15_c_p1 = 0;
+  out->theta_hat_cylinder_15_c_n1 = 0;
+  out->theta_hat_cylinder_15_c_p2 = 0;
+  out->theta_hat_cylinder_15_c_n2 = 0;
   out->u_cylinder_16 = 0;
   out->f_pr_cylinder_16 = 0;
   out->f_p_cylinder_16 = 0;
@@ -1667,6 +1823,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_16_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_16_area_a = 0;
   out->theta_hat_cylinder_16_area_b = 0;
+  out->theta_hat_cylinder_16_c_p1 = 0;
+  out->theta_hat_cylinder_16_c_n1 = 0;
+  out->theta_hat_cylinder_16_c_p2 = 0;
+  out->theta_hat_cylinder_16_c_n2 = 0;
   out->u_cylinder_17 = 0;
   out->f_pr_cylinder_17 = 0;
   out->f_p_cylinder_17 = 0;
@@ -1677,6 +1837,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_17_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_17_area_a = 0;
   out->theta_hat_cylinder_17_area_b = 0;
+  out->theta_hat_cylinder_17_c_p1 = 0;
+  out->theta_hat_cylinder_17_c_n1 = 0;
+  out->theta_hat_cylinder_17_c_p2 = 0;
+  out->theta_hat_cylinder_17_c_n2 = 0;
   out->u_cylinder_18 = 0;
   out->f_pr_cylinder_18 = 0;
   out->f_p_cylinder_18 = 0;
@@ -1687,6 +1851,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_18_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_18_area_a = 0;
   out->theta_hat_cylinder_18_area_b = 0;
+  out->theta_hat_cylinder_18_c_p1 = 0;
+  out->theta_hat_cylinder_18_c_n1 = 0;
+  out->theta_hat_cylinder_18_c_p2 = 0;
+  out->theta_hat_cylinder_18_c_n2 = 0;
   out->u_cylinder_19 = 0;
   out->f_pr_cylinder_19 = 0;
   out->f_p_cylinder_19 = 0;
@@ -1697,6 +1865,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_19_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_19_area_a = 0;
   out->theta_hat_cylinder_19_area_b = 0;
+  out->theta_hat_cylinder_19_c_p1 = 0;
+  out->theta_hat_cylinder_19_c_n1 = 0;
+  out->theta_hat_cylinder_19_c_p2 = 0;
+  out->theta_hat_cylinder_19_c_n2 = 0;
   out->u_cylinder_20 = 0;
   out->f_pr_cylinder_20 = 0;
   out->f_p_cylinder_20 = 0;
@@ -1707,6 +1879,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_20_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_20_area_a = 0;
   out->theta_hat_cylinder_20_area_b = 0;
+  out->theta_hat_cylinder_20_c_p1 = 0;
+  out->theta_hat_cylinder_20_c_n1 = 0;
+  out->theta_hat_cylinder_20_c_p2 = 0;
+  out->theta_hat_cylinder_20_c_n2 = 0;
   out->u_cylinder_21 = 0;
   out->f_pr_cylinder_21 = 0;
   out->f_p_cylinder_21 = 0;
@@ -1717,6 +1893,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_21_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_21_area_a = 0;
   out->theta_hat_cylinder_21_area_b = 0;
+  out->theta_hat_cylinder_21_c_p1 = 0;
+  out->theta_hat_cylinder_21_c_n1 = 0;
+  out->theta_hat_cylinder_21_c_p2 = 0;
+  out->theta_hat_cylinder_21_c_n2 = 0;
   out->u_cylinder_22 = 0;
   out->f_pr_cylinder_22 = 0;
   out->f_p_cylinder_22 = 0;
@@ -1727,6 +1907,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_22_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_22_area_a = 0;
   out->theta_hat_cylinder_22_area_b = 0;
+  out->theta_hat_cylinder_22_c_p1 = 0;
+  out->theta_hat_cylinder_22_c_n1 = 0;
+  out->theta_hat_cylinder_22_c_p2 = 0;
+  out->theta_hat_cylinder_22_c_n2 = 0;
   out->u_cylinder_23 = 0;
   out->f_pr_cylinder_23 = 0;
   out->f_p_cylinder_23 = 0;
@@ -1737,6 +1921,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_23_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_23_area_a = 0;
   out->theta_hat_cylinder_23_area_b = 0;
+  out->theta_hat_cylinder_23_c_p1 = 0;
+  out->theta_hat_cylinder_23_c_n1 = 0;
+  out->theta_hat_cylinder_23_c_p2 = 0;
+  out->theta_hat_cylinder_23_c_n2 = 0;
   out->u_cylinder_24 = 0;
   out->f_pr_cylinder_24 = 0;
   out->f_p_cylinder_24 = 0;
@@ -1747,6 +1935,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_24_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_24_area_a = 0;
   out->theta_hat_cylinder_24_area_b = 0;
+  out->theta_hat_cylinder_24_c_p1 = 0;
+  out->theta_hat_cylinder_24_c_n1 = 0;
+  out->theta_hat_cylinder_24_c_p2 = 0;
+  out->theta_hat_cylinder_24_c_n2 = 0;
   out->status = status;
 }
 
@@ -1984,6 +2176,10 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_01.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_01.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_01.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_01.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_01.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_01.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_01.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_01.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_01.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_01.friction_smoothing, 1)) return 1;
@@ -2013,6 +2209,10 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_02.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_02.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_02.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_02.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_02.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_02.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_02.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_02.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_02.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_02.friction_smoothing, 1)) return 1;
@@ -2042,6 +2242,10 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_03.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_03.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_03.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_03.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_03.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_03.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_03.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_03.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_03.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_03.friction_smoothing, 1)) return 1;
@@ -2071,6 +2275,10 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_04.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_04.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_04.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_04.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_04.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_04.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_04.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_04.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_04.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_04.friction_smoothing, 1)) return 1;
@@ -2100,6 +2308,10 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_05.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_05.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_05.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_05.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_05.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_05.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_05.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_05.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_05.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_05.friction_smoothing, 1)) return 1;
@@ -2129,6 +2341,10 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_06.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_06.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_06.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_06.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_06.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_06.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_06.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_06.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_06.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_06.friction_smoothing, 1)) return 1;
@@ -2158,6 +2374,10 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_07.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_07.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_07.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_07.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_07.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_07.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_07.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_07.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_07.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_07.friction_smoothing, 1)) return 1;
@@ -2187,6 +2407,10 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_08.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_08.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_08.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_08.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_08.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_08.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_08.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_08.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_08.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_08.friction_smoothing, 1)) return 1;
@@ -2216,6 +2440,10 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_09.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_09.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_09.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_09.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_09.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_09.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_09.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_09.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_09.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_09.friction_smoothing, 1)) return 1;
@@ -2245,6 +2473,10 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_10.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_10.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_10.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_10.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_10.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_10.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_10.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_10.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_10.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_10.friction_smoothing, 1)) return 1;
@@ -2274,6 +2506,10 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_11.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_11.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_11.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_11.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_11.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_11.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_11.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_11.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_11.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_11.friction_smoothing, 1)) return 1;
@@ -2303,6 +2539,10 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_12.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_12.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_12.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_12.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_12.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_12.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_12.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_12.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_12.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_12.friction_smoothing, 1)) return 1;
@@ -2332,6 +2572,10 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_13.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_13.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_13.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_13.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_13.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_13.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_13.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_13.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_13.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_13.friction_smoothing, 1)) return 1;
@@ -2361,6 +2605,10 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_14.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_14.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_14.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_14.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_14.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_14.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_14.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_14.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_14.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_14.friction_smoothing, 1)) return 1;
@@ -2390,6 +2638,10 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_15.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_15.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_15.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_15.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_15.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_15.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_15.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_15.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_15.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_15.friction_smoothing, 1)) return 1;
@@ -2419,6 +2671,10 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_16.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_16.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_16.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_16.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_16.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_16.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_16.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_16.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_16.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_16.friction_smoothing, 1)) return 1;
@@ -2448,6 +2704,10 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_17.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_17.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_17.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_17.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_17.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_17.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_17.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_17.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_17.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_17.friction_smoothing, 1)) return 1;
@@ -2477,6 +2737,10 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_18.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_18.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_18.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_18.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_18.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_18.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_18.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_18.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_18.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_18.friction_smoothing, 1)) return 1;
@@ -2506,6 +2770,10 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_19.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_19.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_19.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_19.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_19.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_19.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_19.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_19.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_19.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_19.friction_smoothing, 1)) return 1;
@@ -2535,6 +2803,10 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_20.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_20.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_20.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_20.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_20.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_20.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_20.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_20.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_20.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_20.friction_smoothing, 1)) return 1;
@@ -2564,6 +2836,10 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_21.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_21.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_21.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_21.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_21.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_21.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_21.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_21.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_21.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_21.friction_smoothing, 1)) return 1;
@@ -2593,6 +2869,10 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_22.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_22.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_22.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_22.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_22.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_22.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_22.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_22.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_22.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_22.friction_smoothing, 1)) return 1;
@@ -2622,6 +2902,10 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_23.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_23.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_23.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_23.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_23.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_23.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_23.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_23.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_23.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_23.friction_smoothing, 1)) return 1;
@@ -2651,6 +2935,10 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_24.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_24.dead_volume_b, 1)) return 1;
   if (!all_finite(p->cylinder_24.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_24.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_24.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_24.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_24.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_24.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_24.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_24.friction_smoothing, 1)) return 1;
@@ -2724,6 +3012,7 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_01.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_01.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_01.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_01.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_01.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_01.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_01.friction_smoothing, 1)) return 2;
@@ -2738,6 +3027,7 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_02.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_02.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_02.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_02.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_02.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_02.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_02.friction_smoothing, 1)) return 2;
@@ -2752,6 +3042,7 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_03.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_03.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_03.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_03.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_03.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_03.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_03.friction_smoothing, 1)) return 2;
@@ -2766,6 +3057,7 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_04.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_04.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_04.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_04.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_04.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_04.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_04.friction_smoothing, 1)) return 2;
@@ -2780,6 +3072,7 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_05.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_05.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_05.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_05.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_05.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_05.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_05.friction_smoothing, 1)) return 2;
@@ -2794,6 +3087,7 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_06.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_06.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_06.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_06.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_06.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_06.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_06.friction_smoothing, 1)) return 2;
@@ -2808,6 +3102,7 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_07.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_07.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_07.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_07.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_07.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_07.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_07.friction_smoothing, 1)) return 2;
@@ -2822,6 +3117,7 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_08.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_08.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_08.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_08.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_08.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_08.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_08.friction_smoothing, 1)) return 2;
@@ -2836,6 +3132,7 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_09.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_09.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_09.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_09.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_09.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_09.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_09.friction_smoothing, 1)) return 2;
@@ -2850,6 +3147,7 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_10.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_10.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_10.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_10.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_10.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_10.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_10.friction_smoothing, 1)) return 2;
@@ -2864,6 +3162,7 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_11.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_11.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_11.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_11.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_11.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_11.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_11.friction_smoothing, 1)) return 2;
@@ -2878,6 +3177,7 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_12.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_12.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_12.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_12.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_12.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_12.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_12.friction_smoothing, 1)) return 2;
@@ -2892,6 +3192,7 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_13.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_13.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_13.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_13.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_13.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_13.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_13.friction_smoothing, 1)) return 2;
@@ -2906,6 +3207,7 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_14.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_14.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_14.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_14.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_14.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_14.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_14.friction_smoothing, 1)) return 2;
@@ -2920,6 +3222,7 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_15.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_15.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_15.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_15.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_15.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_15.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_15.friction_smoothing, 1)) return 2;
@@ -2934,6 +3237,7 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_16.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_16.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_16.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_16.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_16.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_16.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_16.friction_smoothing, 1)) return 2;
@@ -2948,6 +3252,7 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_17.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_17.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_17.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_17.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_17.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_17.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_17.friction_smoothing, 1)) return 2;
@@ -2962,6 +3267,7 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_18.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_18.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_18.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_18.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_18.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_18.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_18.friction_smoothing, 1)) return 2;
@@ -2976,6 +3282,7 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_19.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_19.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_19.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_19.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_19.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_19.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_19.friction_smoothing, 1)) return 2;
@@ -2990,6 +3297,7 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_20.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_20.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_20.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_20.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_20.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_20.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_20.friction_smoothing, 1)) return 2;
@@ -3004,6 +3312,7 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_21.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_21.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_21.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_21.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_21.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_21.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_21.friction_smoothing, 1)) return 2;
@@ -3018,6 +3327,7 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_22.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_22.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_22.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_22.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_22.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_22.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_22.friction_smoothing, 1)) return 2;
@@ -3032,6 +3342,7 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_23.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_23.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_23.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_23.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_23.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_23.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_23.friction_smoothing, 1)) return 2;
@@ -3046,6 +3357,7 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_24.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_24.stroke, 1)) return 2;
   if (!all_positive(p->cylinder_24.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_24.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_24.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_24.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_24.friction_smoothing, 1)) return 2;
@@ -3078,98 +3390,122 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_nonnegative(p->link_24.theta_rate_dt, 13)) return 3;
   if (!all_nonnegative(&p->cylinder_01.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_01.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_01.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_01.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_01.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_02.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_02.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_02.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_02.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_02.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_03.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_03.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_03.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_03.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_03.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_04.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_04.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_04.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_04.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_04.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_05.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_05.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_05.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_05.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_05.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_06.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_06.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_06.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_06.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_06.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_07.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_07.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_07.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_07.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_07.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_08.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_08.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_08.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_08.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_08.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_09.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_09.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_09.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_09.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_09.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_10.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_10.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_10.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_10.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_10.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_11.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_11.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_11.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_11.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_11.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_12.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_12.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_12.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_12.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_12.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_13.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_13.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_13.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_13.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_13.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_14.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_14.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_14.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_14.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_14.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_15.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_15.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_15.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_15.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_15.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_16.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_16.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_16.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_16.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_16.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_17.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_17.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_17.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_17.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_17.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_18.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_18.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_18.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_18.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_18.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_19.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_19.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_19.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_19.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_19.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_20.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_20.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_20.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_20.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_20.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_21.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_21.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_21.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_21.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_21.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_22.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_22.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_22.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_22.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_22.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_23.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_23.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_23.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_23.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_23.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->cylinder_24.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_24.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->cylinder_24.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_24.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_24.cylinder_rate_dt, 3)) return 3;
   if (!all_switches(&p->link_01.theta_adapt, 1)) return 4;
@@ -3196,52 +3532,76 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_switches(&p->link_22.theta_adapt, 1)) return 4;
   if (!all_switches(&p->link_23.theta_adapt, 1)) return 4;
   if (!all_switches(&p->link_24.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_01.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_01.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_01.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_02.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_02.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_02.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_03.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_03.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_03.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_04.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_04.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_04.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_05.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_05.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_05.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_06.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_06.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_06.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_07.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_07.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_07.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_08.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_08.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_08.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_09.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_09.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_09.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_10.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_10.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_10.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_11.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_11.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_11.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_12.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_12.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_12.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_13.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_13.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_13.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_14.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_14.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_14.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_15.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_15.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_15.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_16.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_16.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_16.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_17.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_17.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_17.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_18.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_18.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_18.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_19.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_19.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_19.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_20.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_20.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_20.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_21.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_21.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_21.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_22.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_22.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_22.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_23.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_23.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_23.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_24.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_24.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_24.cylinder_adapt, 1)) return 4;
   if (!all_signs(&p->cylinder_01.jacobian_sign, 1)) return 5;
@@ -3340,52 +3700,76 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!bounds_ordered(p->link_22.theta_lower, p->link_22.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->link_23.theta_lower, p->link_23.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->link_24.theta_lower, p->link_24.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->cylinder_01.valve_coefficients_lower, p->cylinder_01.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_01.friction_lower, p->cylinder_01.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_01.cylinder_lower, p->cylinder_01.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_02.valve_coefficients_lower, p->cylinder_02.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_02.friction_lower, p->cylinder_02.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_02.cylinder_lower, p->cylinder_02.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_03.valve_coefficients_lower, p->cylinder_03.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_03.friction_lower, p->cylinder_03.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_03.cylinder_lower, p->cylinder_03.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_04.valve_coefficients_lower, p->cylinder_04.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_04.friction_lower, p->cylinder_04.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_04.cylinder_lower, p->cylinder_04.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_05.valve_coefficients_lower, p->cylinder_05.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_05.friction_lower, p->cylinder_05.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_05.cylinder_lower, p->cylinder_05.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_06.valve_coefficients_lower, p->cylinder_06.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_06.friction_lower, p->cylinder_06.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_06.cylinder_lower, p->cylinder_06.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_07.valve_coefficients_lower, p->cylinder_07.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_07.friction_lower, p->cylinder_07.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_07.cylinder_lower, p->cylinder_07.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_08.valve_coefficients_lower, p->cylinder_08.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_08.friction_lower, p->cylinder_08.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_08.cylinder_lower, p->cylinder_08.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_09.valve_coefficients_lower, p->cylinder_09.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_09.friction_lower, p->cylinder_09.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_09.cylinder_lower, p->cylinder_09.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_10.valve_coefficients_lower, p->cylinder_10.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_10.friction_lower, p->cylinder_10.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_10.cylinder_lower, p->cylinder_10.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_11.valve_coefficients_lower, p->cylinder_11.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_11.friction_lower, p->cylinder_11.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_11.cylinder_lower, p->cylinder_11.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_12.valve_coefficients_lower, p->cylinder_12.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_12.friction_lower, p->cylinder_12.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_12.cylinder_lower, p->cylinder_12.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_13.valve_coefficients_lower, p->cylinder_13.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_13.friction_lower, p->cylinder_13.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_13.cylinder_lower, p->cylinder_13.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_14.valve_coefficients_lower, p->cylinder_14.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_14.friction_lower, p->cylinder_14.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_14.cylinder_lower, p->cylinder_14.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_15.valve_coefficients_lower, p->cylinder_15.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_15.friction_lower, p->cylinder_15.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_15.cylinder_lower, p->cylinder_15.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_16.valve_coefficients_lower, p->cylinder_16.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_16.friction_lower, p->cylinder_16.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_16.cylinder_lower, p->cylinder_16.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_17.valve_coefficients_lower, p->cylinder_17.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_17.friction_lower, p->cylinder_17.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_17.cylinder_lower, p->cylinder_17.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_18.valve_coefficients_lower, p->cylinder_18.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_18.friction_lower, p->cylinder_18.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_18.cylinder_lower, p->cylinder_18.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_19.valve_coefficients_lower, p->cylinder_19.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_19.friction_lower, p->cylinder_19.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_19.cylinder_lower, p->cylinder_19.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_20.valve_coefficients_lower, p->cylinder_20.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_20.friction_lower, p->cylinder_20.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_20.cylinder_lower, p->cylinder_20.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_21.valve_coefficients_lower, p->cylinder_21.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_21.friction_lower, p->cylinder_21.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_21.cylinder_lower, p->cylinder_21.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_22.valve_coefficients_lower, p->cylinder_22.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_22.friction_lower, p->cylinder_22.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_22.cylinder_lower, p->cylinder_22.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_23.valve_coefficients_lower, p->cylinder_23.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_23.friction_lower, p->cylinder_23.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_23.cylinder_lower, p->cylinder_23.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_24.valve_coefficients_lower, p->cylinder_24.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_24.friction_lower, p->cylinder_24.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_24.cylinder_lower, p->cylinder_24.cylinder_upper, 3)) return 8;
   if (!all_within(p->link_01.theta, p->link_01.theta_lower, p->link_01.theta_upper, 13)) return 9;
@@ -3412,52 +3796,76 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_within(p->link_22.theta, p->link_22.theta_lower, p->link_22.theta_upper, 13)) return 9;
   if (!all_within(p->link_23.theta, p->link_23.theta_lower, p->link_23.theta_upper, 13)) return 9;
   if (!all_within(p->link_24.theta, p->link_24.theta_lower, p->link_24.theta_upper, 13)) return 9;
+  if (!all_within(p->cylinder_01.valve_coefficients, p->cylinder_01.valve_coefficients_lower, p->cylinder_01.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_01.friction, p->cylinder_01.friction_lower, p->cylinder_01.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_01.cylinder, p->cylinder_01.cylinder_lower, p->cylinder_01.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_02.valve_coefficients, p->cylinder_02.valve_coefficients_lower, p->cylinder_02.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_02.friction, p->cylinder_02.friction_lower, p->cylinder_02.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_02.cylinder, p->cylinder_02.cylinder_lower, p->cylinder_02.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_03.valve_coefficients, p->cylinder_03.valve_coefficients_lower, p->cylinder_03.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_03.friction, p->cylinder_03.friction_lower, p->cylinder_03.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_03.cylinder, p->cylinder_03.cylinder_lower, p->cylinder_03.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_04.valve_coefficients, p->cylinder_04.valve_coefficients_lower, p->cylinder_04.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_04.friction, p->cylinder_04.friction_lower, p->cylinder_04.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_04.cylinder, p->cylinder_04.cylinder_lower, p->cylinder_04.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_05.valve_coefficients, p->cylinder_05.valve_coefficients_lower, p->cylinder_05.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_05.friction, p->cylinder_05.friction_lower, p->cylinder_05.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_05.cylinder, p->cylinder_05.cylinder_lower, p->cylinder_05.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_06.valve_coefficients, p->cylinder_06.valve_coefficients_lower, p->cylinder_06.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_06.friction, p->cylinder_06.friction_lower, p->cylinder_06.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_06.cylinder, p->cylinder_06.cylinder_lower, p->cylinder_06.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_07.valve_coefficients, p->cylinder_07.valve_coefficients_lower, p->cylinder_07.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_07.friction, p->cylinder_07.friction_lower, p->cylinder_07.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_07.cylinder, p->cylinder_07.cylinder_lower, p->cylinder_07.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_08.valve_coefficients, p->cylinder_08.valve_coefficients_lower, p->cylinder_08.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_08.friction, p->cylinder_08.friction_lower, p->cylinder_08.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_08.cylinder, p->cylinder_08.cylinder_lower, p->cylinder_08.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_09.valve_coefficients, p->cylinder_09.valve_coefficients_lower, p->cylinder_09.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_09.friction, p->cylinder_09.friction_lower, p->cylinder_09.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_09.cylinder, p->cylinder_09.cylinder_lower, p->cylinder_09.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_10.valve_coefficients, p->cylinder_10.valve_coefficients_lower, p->cylinder_10.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_10.friction, p->cylinder_10.friction_lower, p->cylinder_10.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_10.cylinder, p->cylinder_10.cylinder_lower, p->cylinder_10.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_11.valve_coefficients, p->cylinder_11.valve_coefficients_lower, p->cylinder_11.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_11.friction, p->cylinder_11.friction_lower, p->cylinder_11.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_11.cylinder, p->cylinder_11.cylinder_lower, p->cylinder_11.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_12.valve_coefficients, p->cylinder_12.valve_coefficients_lower, p->cylinder_12.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_12.friction, p->cylinder_12.friction_lower, p->cylinder_12.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_12.cylinder, p->cylinder_12.cylinder_lower, p->cylinder_12.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_13.valve_coefficients, p->cylinder_13.valve_coefficients_lower, p->cylinder_13.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_13.friction, p->cylinder_13.friction_lower, p->cylinder_13.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_13.cylinder, p->cylinder_13.cylinder_lower, p->cylinder_13.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_14.valve_coefficients, p->cylinder_14.valve_coefficients_lower, p->cylinder_14.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_14.friction, p->cylinder_14.friction_lower, p->cylinder_14.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_14.cylinder, p->cylinder_14.cylinder_lower, p->cylinder_14.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_15.valve_coefficients, p->cylinder_15.valve_coefficients_lower, p->cylinder_15.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_15.friction, p->cylinder_15.friction_lower, p->cylinder_15.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_15.cylinder, p->cylinder_15.cylinder_lower, p->cylinder_15.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_16.valve_coefficients, p->cylinder_16.valve_coefficients_lower, p->cylinder_16.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_16.friction, p->cylinder_16.friction_lower, p->cylinder_16.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_16.cylinder, p->cylinder_16.cylinder_lower, p->cylinder_16.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_17.valve_coefficients, p->cylinder_17.valve_coefficients_lower, p->cylinder_17.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_17.friction, p->cylinder_17.friction_lower, p->cylinder_17.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_17.cylinder, p->cylinder_17.cylinder_lower, p->cylinder_17.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_18.valve_coefficients, p->cylinder_18.valve_coefficients_lower, p->cylinder_18.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_18.friction, p->cylinder_18.friction_lower, p->cylinder_18.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_18.cylinder, p->cylinder_18.cylinder_lower, p->cylinder_18.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_19.valve_coefficients, p->cylinder_19.valve_coefficients_lower, p->cylinder_19.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_19.friction, p->cylinder_19.friction_lower, p->cylinder_19.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_19.cylinder, p->cylinder_19.cylinder_lower, p->cylinder_19.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_20.valve_coefficients, p->cylinder_20.valve_coefficients_lower, p->cylinder_20.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_20.friction, p->cylinder_20.friction_lower, p->cylinder_20.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_20.cylinder, p->cylinder_20.cylinder_lower, p->cylinder_20.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_21.valve_coefficients, p->cylinder_21.valve_coefficients_lower, p->cylinder_21.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_21.friction, p->cylinder_21.friction_lower, p->cylinder_21.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_21.cylinder, p->cylinder_21.cylinder_lower, p->cylinder_21.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_22.valve_coefficients, p->cylinder_22.valve_coefficients_lower, p->cylinder_22.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_22.friction, p->cylinder_22.friction_lower, p->cylinder_22.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_22.cylinder, p->cylinder_22.cylinder_lower, p->cylinder_22.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_23.valve_coefficients, p->cylinder_23.valve_coefficients_lower, p->cylinder_23.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_23.friction, p->cylinder_23.friction_lower, p->cylinder_23.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_23.cylinder, p->cylinder_23.cylinder_lower, p->cylinder_23.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_24.valve_coefficients, p->cylinder_24.valve_coefficients_lower, p->cylinder_24.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_24.friction, p->cylinder_24.friction_lower, p->cylinder_24.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_24.cylinder, p->cylinder_24.cylinder_lower, p->cylinder_24.cylinder_upper, 3)) return 9;
   return 0;
@@ -3493,98 +3901,122 @@ static void reset_state(const chain_24_params_t *p, chain_24_state_t *s) {
   copy_values(s->link_24.theta_hat, p->link_24.theta, 13);
   copy_values(s->cylinder_01.friction_hat, p->cylinder_01.friction, 4);
   copy_values(s->cylinder_01.cylinder_hat, p->cylinder_01.cylinder, 3);
+  copy_values(s->cylinder_01.valve_coefficients_hat, p->cylinder_01.valve_coefficients, 4);
   s->cylinder_01.f_pr_previous = 0;
   s->cylinder_01.df_pr_previous = 0;
   copy_values(s->cylinder_02.friction_hat, p->cylinder_02.friction, 4);
   copy_values(s->cylinder_02.cylinder_hat, p->cylinder_02.cylinder, 3);
+  copy_values(s->cylinder_02.valve_coefficients_hat, p->cylinder_02.valve_coefficients, 4);
   s->cylinder_02.f_pr_previous = 0;
   s->cylinder_02.df_pr_previous = 0;
   copy_values(s->cylinder_03.friction_hat, p->cylinder_03.friction, 4);
   copy_values(s->cylinder_03.cylinder_hat, p->cylinder_03.cylinder, 3);
+  copy_values(s->cylinder_03.valve_coefficients_hat, p->cylinder_03.valve_coefficients, 4);
   s->cylinder_03.f_pr_previous = 0;
   s->cylinder_03.df_pr_previous = 0;
   copy_values(s->cylinder_04.friction_hat, p->cylinder_04.friction, 4);
   copy_values(s->cylinder_04.cylinder_hat, p->cylinder_04.cylinder, 3);
+  copy_values(s->cylinder_04.valve_coefficients_hat, p->cylinder_04.valve_coefficients, 4);
   s->cylinder_04.f_pr_previous = 0;
   s->cylinder_04.df_pr_previous = 0;
   copy_values(s->cylinder_05.friction_hat, p->cylinder_05.friction, 4);
   copy_values(s->cylinder_05.cylinder_hat, p->cylinder_05.cylinder, 3);
+  copy_values(s->cylinder_05.valve_coefficients_hat, p->cylinder_05.valve_coefficients, 4);
   s->cylinder_05.f_pr_previous = 0;
   s->cylinder_05.df_pr_previous = 0;
   copy_values(s->cylinder_06.friction_hat, p->cylinder_06.friction, 4);
   copy_values(s->cylinder_06.cylinder_hat, p->cylinder_06.cylinder, 3);
+  copy_values(s->cylinder_06.valve_coefficients_hat, p->cylinder_06.valve_coefficients, 4);
   s->cylinder_06.f_pr_previous = 0;
   s->cylinder_06.df_pr_previous = 0;
   copy_values(s->cylinder_07.friction_hat, p->cylinder_07.friction, 4);
   copy_values(s->cylinder_07.cylinder_hat, p->cylinder_07.cylinder, 3);
+  copy_values(s->cylinder_07.valve_coefficients_hat, p->cylinder_07.valve_coefficients, 4);
   s->cylinder_07.f_pr_previous = 0;
   s->cylinder_07.df_pr_previous = 0;
   copy_values(s->cylinder_08.friction_hat, p->cylinder_08.friction, 4);
   copy_values(s->cylinder_08.cylinder_hat, p->cylinder_08.cylinder, 3);
+  copy_values(s->cylinder_08.valve_coefficients_hat, p->cylinder_08.valve_coefficients, 4);
   s->cylinder_08.f_pr_previous = 0;
   s->cylinder_08.df_pr_previous = 0;
   copy_values(s->cylinder_09.friction_hat, p->cylinder_09.friction, 4);
   copy_values(s->cylinder_09.cylinder_hat, p->cylinder_09.cylinder, 3);
+  copy_values(s->cylinder_09.valve_coefficients_hat, p->cylinder_09.valve_coefficients, 4);
   s->cylinder_09.f_pr_previous = 0;
   s->cylinder_09.df_pr_previous = 0;
   copy_values(s->cylinder_10.friction_hat, p->cylinder_10.friction, 4);
   copy_values(s->cylinder_10.cylinder_hat, p->cylinder_10.cylinder, 3);
+  copy_values(s->cylinder_10.valve_coefficients_hat, p->cylinder_10.valve_coefficients, 4);
   s->cylinder_10.f_pr_previous = 0;
   s->cylinder_10.df_pr_previous = 0;
   copy_values(s->cylinder_11.friction_hat, p->cylinder_11.friction, 4);
   copy_values(s->cylinder_11.cylinder_hat, p->cylinder_11.cylinder, 3);
+  copy_values(s->cylinder_11.valve_coefficients_hat, p->cylinder_11.valve_coefficients, 4);
   s->cylinder_11.f_pr_previous = 0;
   s->cylinder_11.df_pr_previous = 0;
   copy_values(s->cylinder_12.friction_hat, p->cylinder_12.friction, 4);
   copy_values(s->cylinder_12.cylinder_hat, p->cylinder_12.cylinder, 3);
+  copy_values(s->cylinder_12.valve_coefficients_hat, p->cylinder_12.valve_coefficients, 4);
   s->cylinder_12.f_pr_previous = 0;
   s->cylinder_12.df_pr_previous = 0;
   copy_values(s->cylinder_13.friction_hat, p->cylinder_13.friction, 4);
   copy_values(s->cylinder_13.cylinder_hat, p->cylinder_13.cylinder, 3);
+  copy_values(s->cylinder_13.valve_coefficients_hat, p->cylinder_13.valve_coefficients, 4);
   s->cylinder_13.f_pr_previous = 0;
   s->cylinder_13.df_pr_previous = 0;
   copy_values(s->cylinder_14.friction_hat, p->cylinder_14.friction, 4);
   copy_values(s->cylinder_14.cylinder_hat, p->cylinder_14.cylinder, 3);
+  copy_values(s->cylinder_14.valve_coefficients_hat, p->cylinder_14.valve_coefficients, 4);
   s->cylinder_14.f_pr_previous = 0;
   s->cylinder_14.df_pr_previous = 0;
   copy_values(s->cylinder_15.friction_hat, p->cylinder_15.friction, 4);
   copy_values(s->cylinder_15.cylinder_hat, p->cylinder_15.cylinder, 3);
+  copy_values(s->cylinder_15.valve_coefficients_hat, p->cylinder_15.valve_coefficients, 4);
   s->cylinder_15.f_pr_previous = 0;
   s->cylinder_15.df_pr_previous = 0;
   copy_values(s->cylinder_16.friction_hat, p->cylinder_16.friction, 4);
   copy_values(s->cylinder_16.cylinder_hat, p->cylinder_16.cylinder, 3);
+  copy_values(s->cylinder_16.valve_coefficients_hat, p->cylinder_16.valve_coefficients, 4);
   s->cylinder_16.f_pr_previous = 0;
   s->cylinder_16.df_pr_previous = 0;
   copy_values(s->cylinder_17.friction_hat, p->cylinder_17.friction, 4);
   copy_values(s->cylinder_17.cylinder_hat, p->cylinder_17.cylinder, 3);
+  copy_values(s->cylinder_17.valve_coefficients_hat, p->cylinder_17.valve_coefficients, 4);
   s->cylinder_17.f_pr_previous = 0;
   s->cylinder_17.df_pr_previous = 0;
   copy_values(s->cylinder_18.friction_hat, p->cylinder_18.friction, 4);
   copy_values(s->cylinder_18.cylinder_hat, p->cylinder_18.cylinder, 3);
+  copy_values(s->cylinder_18.valve_coefficients_hat, p->cylinder_18.valve_coefficients, 4);
   s->cylinder_18.f_pr_previous = 0;
   s->cylinder_18.df_pr_previous = 0;
   copy_values(s->cylinder_19.friction_hat, p->cylinder_19.friction, 4);
   copy_values(s->cylinder_19.cylinder_hat, p->cylinder_19.cylinder, 3);
+  copy_values(s->cylinder_19.valve_coefficients_hat, p->cylinder_19.valve_coefficients, 4);
   s->cylinder_19.f_pr_previous = 0;
   s->cylinder_19.df_pr_previous = 0;
   copy_values(s->cylinder_20.friction_hat, p->cylinder_20.friction, 4);
   copy_values(s->cylinder_20.cylinder_hat, p->cylinder_20.cylinder, 3);
+  copy_values(s->cylinder_20.valve_coefficients_hat, p->cylinder_20.valve_coefficients, 4);
   s->cylinder_20.f_pr_previous = 0;
   s->cylinder_20.df_pr_previous = 0;
   copy_values(s->cylinder_21.friction_hat, p->cylinder_21.friction, 4);
   copy_values(s->cylinder_21.cylinder_hat, p->cylinder_21.cylinder, 3);
+  copy_values(s->cylinder_21.valve_coefficients_hat, p->cylinder_21.valve_coefficients, 4);
   s->cylinder_21.f_pr_previous = 0;
   s->cylinder_21.df_pr_previous = 0;
   copy_values(s->cylinder_22.friction_hat, p->cylinder_22.friction, 4);
   copy_values(s->cylinder_22.cylinder_hat, p->cylinder_22.cylinder, 3);
+  copy_values(s->cylinder_22.valve_coefficients_hat, p->cylinder_22.valve_coefficients, 4);
   s->cylinder_22.f_pr_previous = 0;
   s->cylinder_22.df_pr_previous = 0;
   copy_values(s->cylinder_23.friction_hat, p->cylinder_23.friction, 4);
   copy_values(s->cylinder_23.cylinder_hat, p->cylinder_23.cylinder, 3);
+  copy_values(s->cylinder_23.valve_coefficients_hat, p->cylinder_23.valve_coefficients, 4);
   s->cylinder_23.f_pr_previous = 0;
   s->cylinder_23.df_pr_previous = 0;
   copy_values(s->cylinder_24.friction_hat, p->cylinder_24.friction, 4);
   copy_values(s->cylinder_24.cylinder_hat, p->cylinder_24.cylinder, 3);
+  copy_values(s->cylinder_24.valve_coefficients_hat, p->cylinder_24.valve_coefficients, 4);
   s->cylinder_24.f_pr_previous = 0;
   s->cylinder_24.df_pr_previous = 0;
   s->glue.adapting[0] = 0;
@@ -3659,6 +4091,30 @@ static void reset_state(const chain_24_params_t *p, chain_24_state_t *s) {
   s->glue.adapting[69] = 0;
   s->glue.adapting[70] = 0;
   s->glue.adapting[71] = 0;
+  s->glue.adapting[72] = 0;
+  s->glue.adapting[73] = 0;
+  s->glue.adapting[74] = 0;
+  s->glue.adapting[75] = 0;
+  s->glue.adapting[76] = 0;
+  s->glue.adapting[77] = 0;
+  s->glue.adapting[78] = 0;
+  s->glue.adapting[79] = 0;
+  s->glue.adapting[80] = 0;
+  s->glue.adapting[81] = 0;
+  s->glue.adapting[82] = 0;
+  s->glue.adapting[83] = 0;
+  s->glue.adapting[84] = 0;
+  s->glue.adapting[85] = 0;
+  s->glue.adapting[86] = 0;
+  s->glue.adapting[87] = 0;
+  s->glue.adapting[88] = 0;
+  s->glue.adapting[89] = 0;
+  s->glue.adapting[90] = 0;
+  s->glue.adapting[91] = 0;
+  s->glue.adapting[92] = 0;
+  s->glue.adapting[93] = 0;
+  s->glue.adapting[94] = 0;
+  s->glue.adapting[95] = 0;
   (void)p;
   s->primed = 0;
 }
@@ -4779,22 +5235,25 @@ static void bind_tables(chain_24_state_t *s, const chain_24_params_t *p) {
   s->arg[765] = &p->cylinder_01.stroke;
   s->arg[766] = &p->cylinder_01.dead_volume_a;
   s->arg[767] = &p->cylinder_01.dead_volume_b;
-  s->arg[768] = p->cylinder_01.valve_coefficients;
-  s->arg[769] = &p->cylinder_01.force_gain;
-  s->arg[770] = &p->cylinder_01.velocity_gain;
-  s->arg[771] = &p->cylinder_01.friction_smoothing;
-  s->arg[773] = &p->cylinder_01.friction_adapt;
-  s->arg[774] = p->cylinder_01.friction_rate_dt;
-  s->arg[775] = p->cylinder_01.friction_lower;
-  s->arg[776] = p->cylinder_01.friction_upper;
-  s->arg[778] = &p->cylinder_01.cylinder_adapt;
-  s->arg[779] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[780] = p->cylinder_01.cylinder_lower;
-  s->arg[781] = p->cylinder_01.cylinder_upper;
-  s->arg[782] = &p->cylinder_01.sample_time;
-  s->arg[783] = &p->cylinder_01.derivative_filter;
-  s->arg[784] = &p->cylinder_01.pressure_margin;
-  s->arg[785] = &p->cylinder_01.stroke_margin;
+  s->arg[769] = &p->cylinder_01.valve_coefficients_adapt;
+  s->arg[770] = p->cylinder_01.valve_coefficients_rate_dt;
+  s->arg[771] = p->cylinder_01.valve_coefficients_lower;
+  s->arg[772] = p->cylinder_01.valve_coefficients_upper;
+  s->arg[773] = &p->cylinder_01.force_gain;
+  s->arg[774] = &p->cylinder_01.velocity_gain;
+  s->arg[775] = &p->cylinder_01.friction_smoothing;
+  s->arg[777] = &p->cylinder_01.friction_adapt;
+  s->arg[778] = p->cylinder_01.friction_rate_dt;
+  s->arg[779] = p->cylinder_01.friction_lower;
+  s->arg[780] = p->cylinder_01.friction_upper;
+  s->arg[782] = &p->cylinder_01.cylinder_adapt;
+  s->arg[783] = p->cylinder_01.cylinder_rate_dt;
+  s->arg[784] = p->cylinder_01.cylinder_lower;
+  s->arg[785] = p->cylinder_01.cylinder_upper;
+  s->arg[786] = &p->cylinder_01.sample_time;
+  s->arg[787] = &p->cylinder_01.derivative_filter;
+  s->arg[788] = &p->cylinder_01.pressure_margin;
+  s->arg[789] = &p->cylinder_01.stroke_margin;
   s->res[292] = &s->buffers.cylinder_01.u;
   s->res[293] = &s->buffers.cylinder_01.f_pr;
   s->res[294] = &s->buffers.cylinder_01.f_p;
@@ -4805,1444 +5264,1681 @@ static void bind_tables(chain_24_state_t *s, const chain_24_params_t *p) {
   s->res[299] = &s->buffers.cylinder_01.df_pr_next;
   s->res[300] = s->buffers.cylinder_01.s_friction;
   s->res[301] = s->buffers.cylinder_01.s_cylinder;
+  s->res[302] = s->buffers.cylinder_01.s_valve_coefficients;
   /* control kernel of cylinder_02_control, running cylinder_01_control's code (identical C) */
-  s->arg[786] = &s->glue.sensors.q_joint_02;
-  s->arg[787] = &s->glue.sensors.dq_joint_02;
-  s->arg[788] = &s->buffers.references.dq_r_joint_02;
-  s->arg[789] = &s->buffers.references.ddq_r_joint_02;
-  s->arg[790] = &s->buffers.link_02.tau_r;
-  s->arg[791] = &s->glue.sensors.p_a_cylinder_02;
-  s->arg[792] = &s->glue.sensors.p_b_cylinder_02;
-  s->arg[793] = &s->glue.sensors.p_s;
-  s->arg[794] = &s->glue.sensors.p_t;
-  s->arg[795] = &s->primed;
-  s->arg[796] = &s->cylinder_02.f_pr_previous;
-  s->arg[797] = &s->cylinder_02.df_pr_previous;
-  s->arg[798] = &p->cylinder_02.mount_a;
-  s->arg[799] = &p->cylinder_02.mount_b;
-  s->arg[800] = &p->cylinder_02.mount_phi0;
-  s->arg[801] = &p->cylinder_02.closed_length;
-  s->arg[802] = &p->cylinder_02.jacobian_sign;
-  s->arg[803] = &p->cylinder_02.jacobian_min;
-  s->arg[804] = &p->cylinder_02.area_a;
-  s->arg[805] = &p->cylinder_02.area_b;
-  s->arg[806] = &p->cylinder_02.stroke;
-  s->arg[807] = &p->cylinder_02.dead_volume_a;
-  s->arg[808] = &p->cylinder_02.dead_volume_b;
-  s->arg[809] = p->cylinder_02.valve_coefficients;
-  s->arg[810] = &p->cylinder_02.force_gain;
-  s->arg[811] = &p->cylinder_02.velocity_gain;
-  s->arg[812] = &p->cylinder_02.friction_smoothing;
-  s->arg[814] = &p->cylinder_02.friction_adapt;
-  s->arg[815] = p->cylinder_02.friction_rate_dt;
-  s->arg[816] = p->cylinder_02.friction_lower;
-  s->arg[817] = p->cylinder_02.friction_upper;
-  s->arg[819] = &p->cylinder_02.cylinder_adapt;
-  s->arg[820] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[821] = p->cylinder_02.cylinder_lower;
-  s->arg[822] = p->cylinder_02.cylinder_upper;
-  s->arg[823] = &p->cylinder_02.sample_time;
-  s->arg[824] = &p->cylinder_02.derivative_filter;
-  s->arg[825] = &p->cylinder_02.pressure_margin;
-  s->arg[826] = &p->cylinder_02.stroke_margin;
-  s->res[302] = &s->buffers.cylinder_02.u;
-  s->res[303] = &s->buffers.cylinder_02.f_pr;
-  s->res[304] = &s->buffers.cylinder_02.f_p;
-  s->res[305] = &s->buffers.cylinder_02.x;
-  s->res[306] = &s->buffers.cylinder_02.dx_r;
-  s->res[307] = s->buffers.cylinder_02.flags;
-  s->res[308] = &s->buffers.cylinder_02.f_pr_next;
-  s->res[309] = &s->buffers.cylinder_02.df_pr_next;
-  s->res[310] = s->buffers.cylinder_02.s_friction;
-  s->res[311] = s->buffers.cylinder_02.s_cylinder;
+  s->arg[790] = &s->glue.sensors.q_joint_02;
+  s->arg[791] = &s->glue.sensors.dq_joint_02;
+  s->arg[792] = &s->buffers.references.dq_r_joint_02;
+  s->arg[793] = &s->buffers.references.ddq_r_joint_02;
+  s->arg[794] = &s->buffers.link_02.tau_r;
+  s->arg[795] = &s->glue.sensors.p_a_cylinder_02;
+  s->arg[796] = &s->glue.sensors.p_b_cylinder_02;
+  s->arg[797] = &s->glue.sensors.p_s;
+  s->arg[798] = &s->glue.sensors.p_t;
+  s->arg[799] = &s->primed;
+  s->arg[800] = &s->cylinder_02.f_pr_previous;
+  s->arg[801] = &s->cylinder_02.df_pr_previous;
+  s->arg[802] = &p->cylinder_02.mount_a;
+  s->arg[803] = &p->cylinder_02.mount_b;
+  s->arg[804] = &p->cylinder_02.mount_phi0;
+  s->arg[805] = &p->cylinder_02.closed_length;
+  s->arg[806] = &p->cylinder_02.jacobian_sign;
+  s->arg[807] = &p->cylinder_02.jacobian_min;
+  s->arg[808] = &p->cylinder_02.area_a;
+  s->arg[809] = &p->cylinder_02.area_b;
+  s->arg[810] = &p->cylinder_02.stroke;
+  s->arg[811] = &p->cylinder_02.dead_volume_a;
+  s->arg[812] = &p->cylinder_02.dead_volume_b;
+  s->arg[814] = &p->cylinder_02.valve_coefficients_adapt;
+  s->arg[815] = p->cylinder_02.valve_coefficients_rate_dt;
+  s->arg[816] = p->cylinder_02.valve_coefficients_lower;
+  s->arg[817] = p->cylinder_02.valve_coefficients_upper;
+  s->arg[818] = &p->cylinder_02.force_gain;
+  s->arg[819] = &p->cylinder_02.velocity_gain;
+  s->arg[820] = &p->cylinder_02.friction_smoothing;
+  s->arg[822] = &p->cylinder_02.friction_adapt;
+  s->arg[823] = p->cylinder_02.friction_rate_dt;
+  s->arg[824] = p->cylinder_02.friction_lower;
+  s->arg[825] = p->cylinder_02.friction_upper;
+  s->arg[827] = &p->cylinder_02.cylinder_adapt;
+  s->arg[828] = p->cylinder_02.cylinder_rate_dt;
+  s->arg[829] = p->cylinder_02.cylinder_lower;
+  s->arg[830] = p->cylinder_02.cylinder_upper;
+  s->arg[831] = &p->cylinder_02.sample_time;
+  s->arg[832] = &p->cylinder_02.derivative_filter;
+  s->arg[833] = &p->cylinder_02.pressure_margin;
+  s->arg[834] = &p->cylinder_02.stroke_margin;
+  s->res[303] = &s->buffers.cylinder_02.u;
+  s->res[304] = &s->buffers.cylinder_02.f_pr;
+  s->res[305] = &s->buffers.cylinder_02.f_p;
+  s->res[306] = &s->buffers.cylinder_02.x;
+  s->res[307] = &s->buffers.cylinder_02.dx_r;
+  s->res[308] = s->buffers.cylinder_02.flags;
+  s->res[309] = &s->buffers.cylinder_02.f_pr_next;
+  s->res[310] = &s->buffers.cylinder_02.df_pr_next;
+  s->res[311] = s->buffers.cylinder_02.s_friction;
+  s->res[312] = s->buffers.cylinder_02.s_cylinder;
+  s->res[313] = s->buffers.cylinder_02.s_valve_coefficients;
   /* control kernel of cylinder_03_control, running cylinder_01_control's code (identical C) */
-  s->arg[827] = &s->glue.sensors.q_joint_03;
-  s->arg[828] = &s->glue.sensors.dq_joint_03;
-  s->arg[829] = &s->buffers.references.dq_r_joint_03;
-  s->arg[830] = &s->buffers.references.ddq_r_joint_03;
-  s->arg[831] = &s->buffers.link_03.tau_r;
-  s->arg[832] = &s->glue.sensors.p_a_cylinder_03;
-  s->arg[833] = &s->glue.sensors.p_b_cylinder_03;
-  s->arg[834] = &s->glue.sensors.p_s;
-  s->arg[835] = &s->glue.sensors.p_t;
-  s->arg[836] = &s->primed;
-  s->arg[837] = &s->cylinder_03.f_pr_previous;
-  s->arg[838] = &s->cylinder_03.df_pr_previous;
-  s->arg[839] = &p->cylinder_03.mount_a;
-  s->arg[840] = &p->cylinder_03.mount_b;
-  s->arg[841] = &p->cylinder_03.mount_phi0;
-  s->arg[842] = &p->cylinder_03.closed_length;
-  s->arg[843] = &p->cylinder_03.jacobian_sign;
-  s->arg[844] = &p->cylinder_03.jacobian_min;
-  s->arg[845] = &p->cylinder_03.area_a;
-  s->arg[846] = &p->cylinder_03.area_b;
-  s->arg[847] = &p->cylinder_03.stroke;
-  s->arg[848] = &p->cylinder_03.dead_volume_a;
-  s->arg[849] = &p->cylinder_03.dead_volume_b;
-  s->arg[850] = p->cylinder_03.valve_coefficients;
-  s->arg[851] = &p->cylinder_03.force_gain;
-  s->arg[852] = &p->cylinder_03.velocity_gain;
-  s->arg[853] = &p->cylinder_03.friction_smoothing;
-  s->arg[855] = &p->cylinder_03.friction_adapt;
-  s->arg[856] = p->cylinder_03.friction_rate_dt;
-  s->arg[857] = p->cylinder_03.friction_lower;
-  s->arg[858] = p->cylinder_03.friction_upper;
-  s->arg[860] = &p->cylinder_03.cylinder_adapt;
-  s->arg[861] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[862] = p->cylinder_03.cylinder_lower;
-  s->arg[863] = p->cylinder_03.cylinder_upper;
-  s->arg[864] = &p->cylinder_03.sample_time;
-  s->arg[865] = &p->cylinder_03.derivative_filter;
-  s->arg[866] = &p->cylinder_03.pressure_margin;
-  s->arg[867] = &p->cylinder_03.stroke_margin;
-  s->res[312] = &s->buffers.cylinder_03.u;
-  s->res[313] = &s->buffers.cylinder_03.f_pr;
-  s->res[314] = &s->buffers.cylinder_03.f_p;
-  s->res[315] = &s->buffers.cylinder_03.x;
-  s->res[316] = &s->buffers.cylinder_03.dx_r;
-  s->res[317] = s->buffers.cylinder_03.flags;
-  s->res[318] = &s->buffers.cylinder_03.f_pr_next;
-  s->res[319] = &s->buffers.cylinder_03.df_pr_next;
-  s->res[320] = s->buffers.cylinder_03.s_friction;
-  s->res[321] = s->buffers.cylinder_03.s_cylinder;
+  s->arg[835] = &s->glue.sensors.q_joint_03;
+  s->arg[836] = &s->glue.sensors.dq_joint_03;
+  s->arg[837] = &s->buffers.references.dq_r_joint_03;
+  s->arg[838] = &s->buffers.references.ddq_r_joint_03;
+  s->arg[839] = &s->buffers.link_03.tau_r;
+  s->arg[840] = &s->glue.sensors.p_a_cylinder_03;
+  s->arg[841] = &s->glue.sensors.p_b_cylinder_03;
+  s->arg[842] = &s->glue.sensors.p_s;
+  s->arg[843] = &s->glue.sensors.p_t;
+  s->arg[844] = &s->primed;
+  s->arg[845] = &s->cylinder_03.f_pr_previous;
+  s->arg[846] = &s->cylinder_03.df_pr_previous;
+  s->arg[847] = &p->cylinder_03.mount_a;
+  s->arg[848] = &p->cylinder_03.mount_b;
+  s->arg[849] = &p->cylinder_03.mount_phi0;
+  s->arg[850] = &p->cylinder_03.closed_length;
+  s->arg[851] = &p->cylinder_03.jacobian_sign;
+  s->arg[852] = &p->cylinder_03.jacobian_min;
+  s->arg[853] = &p->cylinder_03.area_a;
+  s->arg[854] = &p->cylinder_03.area_b;
+  s->arg[855] = &p->cylinder_03.stroke;
+  s->arg[856] = &p->cylinder_03.dead_volume_a;
+  s->arg[857] = &p->cylinder_03.dead_volume_b;
+  s->arg[859] = &p->cylinder_03.valve_coefficients_adapt;
+  s->arg[860] = p->cylinder_03.valve_coefficients_rate_dt;
+  s->arg[861] = p->cylinder_03.valve_coefficients_lower;
+  s->arg[862] = p->cylinder_03.valve_coefficients_upper;
+  s->arg[863] = &p->cylinder_03.force_gain;
+  s->arg[864] = &p->cylinder_03.velocity_gain;
+  s->arg[865] = &p->cylinder_03.friction_smoothing;
+  s->arg[867] = &p->cylinder_03.friction_adapt;
+  s->arg[868] = p->cylinder_03.friction_rate_dt;
+  s->arg[869] = p->cylinder_03.friction_lower;
+  s->arg[870] = p->cylinder_03.friction_upper;
+  s->arg[872] = &p->cylinder_03.cylinder_adapt;
+  s->arg[873] = p->cylinder_03.cylinder_rate_dt;
+  s->arg[874] = p->cylinder_03.cylinder_lower;
+  s->arg[875] = p->cylinder_03.cylinder_upper;
+  s->arg[876] = &p->cylinder_03.sample_time;
+  s->arg[877] = &p->cylinder_03.derivative_filter;
+  s->arg[878] = &p->cylinder_03.pressure_margin;
+  s->arg[879] = &p->cylinder_03.stroke_margin;
+  s->res[314] = &s->buffers.cylinder_03.u;
+  s->res[315] = &s->buffers.cylinder_03.f_pr;
+  s->res[316] = &s->buffers.cylinder_03.f_p;
+  s->res[317] = &s->buffers.cylinder_03.x;
+  s->res[318] = &s->buffers.cylinder_03.dx_r;
+  s->res[319] = s->buffers.cylinder_03.flags;
+  s->res[320] = &s->buffers.cylinder_03.f_pr_next;
+  s->res[321] = &s->buffers.cylinder_03.df_pr_next;
+  s->res[322] = s->buffers.cylinder_03.s_friction;
+  s->res[323] = s->buffers.cylinder_03.s_cylinder;
+  s->res[324] = s->buffers.cylinder_03.s_valve_coefficients;
   /* control kernel of cylinder_04_control, running cylinder_01_control's code (identical C) */
-  s->arg[868] = &s->glue.sensors.q_joint_04;
-  s->arg[869] = &s->glue.sensors.dq_joint_04;
-  s->arg[870] = &s->buffers.references.dq_r_joint_04;
-  s->arg[871] = &s->buffers.references.ddq_r_joint_04;
-  s->arg[872] = &s->buffers.link_04.tau_r;
-  s->arg[873] = &s->glue.sensors.p_a_cylinder_04;
-  s->arg[874] = &s->glue.sensors.p_b_cylinder_04;
-  s->arg[875] = &s->glue.sensors.p_s;
-  s->arg[876] = &s->glue.sensors.p_t;
-  s->arg[877] = &s->primed;
-  s->arg[878] = &s->cylinder_04.f_pr_previous;
-  s->arg[879] = &s->cylinder_04.df_pr_previous;
-  s->arg[880] = &p->cylinder_04.mount_a;
-  s->arg[881] = &p->cylinder_04.mount_b;
-  s->arg[882] = &p->cylinder_04.mount_phi0;
-  s->arg[883] = &p->cylinder_04.closed_length;
-  s->arg[884] = &p->cylinder_04.jacobian_sign;
-  s->arg[885] = &p->cylinder_04.jacobian_min;
-  s->arg[886] = &p->cylinder_04.area_a;
-  s->arg[887] = &p->cylinder_04.area_b;
-  s->arg[888] = &p->cylinder_04.stroke;
-  s->arg[889] = &p->cylinder_04.dead_volume_a;
-  s->arg[890] = &p->cylinder_04.dead_volume_b;
-  s->arg[891] = p->cylinder_04.valve_coefficients;
-  s->arg[892] = &p->cylinder_04.force_gain;
-  s->arg[893] = &p->cylinder_04.velocity_gain;
-  s->arg[894] = &p->cylinder_04.friction_smoothing;
-  s->arg[896] = &p->cylinder_04.friction_adapt;
-  s->arg[897] = p->cylinder_04.friction_rate_dt;
-  s->arg[898] = p->cylinder_04.friction_lower;
-  s->arg[899] = p->cylinder_04.friction_upper;
-  s->arg[901] = &p->cylinder_04.cylinder_adapt;
-  s->arg[902] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[903] = p->cylinder_04.cylinder_lower;
-  s->arg[904] = p->cylinder_04.cylinder_upper;
-  s->arg[905] = &p->cylinder_04.sample_time;
-  s->arg[906] = &p->cylinder_04.derivative_filter;
-  s->arg[907] = &p->cylinder_04.pressure_margin;
-  s->arg[908] = &p->cylinder_04.stroke_margin;
-  s->res[322] = &s->buffers.cylinder_04.u;
-  s->res[323] = &s->buffers.cylinder_04.f_pr;
-  s->res[324] = &s->buffers.cylinder_04.f_p;
-  s->res[325] = &s->buffers.cylinder_04.x;
-  s->res[326] = &s->buffers.cylinder_04.dx_r;
-  s->res[327] = s->buffers.cylinder_04.flags;
-  s->res[328] = &s->buffers.cylinder_04.f_pr_next;
-  s->res[329] = &s->buffers.cylinder_04.df_pr_next;
-  s->res[330] = s->buffers.cylinder_04.s_friction;
-  s->res[331] = s->buffers.cylinder_04.s_cylinder;
+  s->arg[880] = &s->glue.sensors.q_joint_04;
+  s->arg[881] = &s->glue.sensors.dq_joint_04;
+  s->arg[882] = &s->buffers.references.dq_r_joint_04;
+  s->arg[883] = &s->buffers.references.ddq_r_joint_04;
+  s->arg[884] = &s->buffers.link_04.tau_r;
+  s->arg[885] = &s->glue.sensors.p_a_cylinder_04;
+  s->arg[886] = &s->glue.sensors.p_b_cylinder_04;
+  s->arg[887] = &s->glue.sensors.p_s;
+  s->arg[888] = &s->glue.sensors.p_t;
+  s->arg[889] = &s->primed;
+  s->arg[890] = &s->cylinder_04.f_pr_previous;
+  s->arg[891] = &s->cylinder_04.df_pr_previous;
+  s->arg[892] = &p->cylinder_04.mount_a;
+  s->arg[893] = &p->cylinder_04.mount_b;
+  s->arg[894] = &p->cylinder_04.mount_phi0;
+  s->arg[895] = &p->cylinder_04.closed_length;
+  s->arg[896] = &p->cylinder_04.jacobian_sign;
+  s->arg[897] = &p->cylinder_04.jacobian_min;
+  s->arg[898] = &p->cylinder_04.area_a;
+  s->arg[899] = &p->cylinder_04.area_b;
+  s->arg[900] = &p->cylinder_04.stroke;
+  s->arg[901] = &p->cylinder_04.dead_volume_a;
+  s->arg[902] = &p->cylinder_04.dead_volume_b;
+  s->arg[904] = &p->cylinder_04.valve_coefficients_adapt;
+  s->arg[905] = p->cylinder_04.valve_coefficients_rate_dt;
+  s->arg[906] = p->cylinder_04.valve_coefficients_lower;
+  s->arg[907] = p->cylinder_04.valve_coefficients_upper;
+  s->arg[908] = &p->cylinder_04.force_gain;
+  s->arg[909] = &p->cylinder_04.velocity_gain;
+  s->arg[910] = &p->cylinder_04.friction_smoothing;
+  s->arg[912] = &p->cylinder_04.friction_adapt;
+  s->arg[913] = p->cylinder_04.friction_rate_dt;
+  s->arg[914] = p->cylinder_04.friction_lower;
+  s->arg[915] = p->cylinder_04.friction_upper;
+  s->arg[917] = &p->cylinder_04.cylinder_adapt;
+  s->arg[918] = p->cylinder_04.cylinder_rate_dt;
+  s->arg[919] = p->cylinder_04.cylinder_lower;
+  s->arg[920] = p->cylinder_04.cylinder_upper;
+  s->arg[921] = &p->cylinder_04.sample_time;
+  s->arg[922] = &p->cylinder_04.derivative_filter;
+  s->arg[923] = &p->cylinder_04.pressure_margin;
+  s->arg[924] = &p->cylinder_04.stroke_margin;
+  s->res[325] = &s->buffers.cylinder_04.u;
+  s->res[326] = &s->buffers.cylinder_04.f_pr;
+  s->res[327] = &s->buffers.cylinder_04.f_p;
+  s->res[328] = &s->buffers.cylinder_04.x;
+  s->res[329] = &s->buffers.cylinder_04.dx_r;
+  s->res[330] = s->buffers.cylinder_04.flags;
+  s->res[331] = &s->buffers.cylinder_04.f_pr_next;
+  s->res[332] = &s->buffers.cylinder_04.df_pr_next;
+  s->res[333] = s->buffers.cylinder_04.s_friction;
+  s->res[334] = s->buffers.cylinder_04.s_cylinder;
+  s->res[335] = s->buffers.cylinder_04.s_valve_coefficients;
   /* control kernel of cylinder_05_control, running cylinder_01_control's code (identical C) */
-  s->arg[909] = &s->glue.sensors.q_joint_05;
-  s->arg[910] = &s->glue.sensors.dq_joint_05;
-  s->arg[911] = &s->buffers.references.dq_r_joint_05;
-  s->arg[912] = &s->buffers.references.ddq_r_joint_05;
-  s->arg[913] = &s->buffers.link_05.tau_r;
-  s->arg[914] = &s->glue.sensors.p_a_cylinder_05;
-  s->arg[915] = &s->glue.sensors.p_b_cylinder_05;
-  s->arg[916] = &s->glue.sensors.p_s;
-  s->arg[917] = &s->glue.sensors.p_t;
-  s->arg[918] = &s->primed;
-  s->arg[919] = &s->cylinder_05.f_pr_previous;
-  s->arg[920] = &s->cylinder_05.df_pr_previous;
-  s->arg[921] = &p->cylinder_05.mount_a;
-  s->arg[922] = &p->cylinder_05.mount_b;
-  s->arg[923] = &p->cylinder_05.mount_phi0;
-  s->arg[924] = &p->cylinder_05.closed_length;
-  s->arg[925] = &p->cylinder_05.jacobian_sign;
-  s->arg[926] = &p->cylinder_05.jacobian_min;
-  s->arg[927] = &p->cylinder_05.area_a;
-  s->arg[928] = &p->cylinder_05.area_b;
-  s->arg[929] = &p->cylinder_05.stroke;
-  s->arg[930] = &p->cylinder_05.dead_volume_a;
-  s->arg[931] = &p->cylinder_05.dead_volume_b;
-  s->arg[932] = p->cylinder_05.valve_coefficients;
-  s->arg[933] = &p->cylinder_05.force_gain;
-  s->arg[934] = &p->cylinder_05.velocity_gain;
-  s->arg[935] = &p->cylinder_05.friction_smoothing;
-  s->arg[937] = &p->cylinder_05.friction_adapt;
-  s->arg[938] = p->cylinder_05.friction_rate_dt;
-  s->arg[939] = p->cylinder_05.friction_lower;
-  s->arg[940] = p->cylinder_05.friction_upper;
-  s->arg[942] = &p->cylinder_05.cylinder_adapt;
-  s->arg[943] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[944] = p->cylinder_05.cylinder_lower;
-  s->arg[945] = p->cylinder_05.cylinder_upper;
-  s->arg[946] = &p->cylinder_05.sample_time;
-  s->arg[947] = &p->cylinder_05.derivative_filter;
-  s->arg[948] = &p->cylinder_05.pressure_margin;
-  s->arg[949] = &p->cylinder_05.stroke_margin;
-  s->res[332] = &s->buffers.cylinder_05.u;
-  s->res[333] = &s->buffers.cylinder_05.f_pr;
-  s->res[334] = &s->buffers.cylinder_05.f_p;
-  s->res[335] = &s->buffers.cylinder_05.x;
-  s->res[336] = &s->buffers.cylinder_05.dx_r;
-  s->res[337] = s->buffers.cylinder_05.flags;
-  s->res[338] = &s->buffers.cylinder_05.f_pr_next;
-  s->res[339] = &s->buffers.cylinder_05.df_pr_next;
-  s->res[340] = s->buffers.cylinder_05.s_friction;
-  s->res[341] = s->buffers.cylinder_05.s_cylinder;
+  s->arg[925] = &s->glue.sensors.q_joint_05;
+  s->arg[926] = &s->glue.sensors.dq_joint_05;
+  s->arg[927] = &s->buffers.references.dq_r_joint_05;
+  s->arg[928] = &s->buffers.references.ddq_r_joint_05;
+  s->arg[929] = &s->buffers.link_05.tau_r;
+  s->arg[930] = &s->glue.sensors.p_a_cylinder_05;
+  s->arg[931] = &s->glue.sensors.p_b_cylinder_05;
+  s->arg[932] = &s->glue.sensors.p_s;
+  s->arg[933] = &s->glue.sensors.p_t;
+  s->arg[934] = &s->primed;
+  s->arg[935] = &s->cylinder_05.f_pr_previous;
+  s->arg[936] = &s->cylinder_05.df_pr_previous;
+  s->arg[937] = &p->cylinder_05.mount_a;
+  s->arg[938] = &p->cylinder_05.mount_b;
+  s->arg[939] = &p->cylinder_05.mount_phi0;
+  s->arg[940] = &p->cylinder_05.closed_length;
+  s->arg[941] = &p->cylinder_05.jacobian_sign;
+  s->arg[942] = &p->cylinder_05.jacobian_min;
+  s->arg[943] = &p->cylinder_05.area_a;
+  s->arg[944] = &p->cylinder_05.area_b;
+  s->arg[945] = &p->cylinder_05.stroke;
+  s->arg[946] = &p->cylinder_05.dead_volume_a;
+  s->arg[947] = &p->cylinder_05.dead_volume_b;
+  s->arg[949] = &p->cylinder_05.valve_coefficients_adapt;
+  s->arg[950] = p->cylinder_05.valve_coefficients_rate_dt;
+  s->arg[951] = p->cylinder_05.valve_coefficients_lower;
+  s->arg[952] = p->cylinder_05.valve_coefficients_upper;
+  s->arg[953] = &p->cylinder_05.force_gain;
+  s->arg[954] = &p->cylinder_05.velocity_gain;
+  s->arg[955] = &p->cylinder_05.friction_smoothing;
+  s->arg[957] = &p->cylinder_05.friction_adapt;
+  s->arg[958] = p->cylinder_05.friction_rate_dt;
+  s->arg[959] = p->cylinder_05.friction_lower;
+  s->arg[960] = p->cylinder_05.friction_upper;
+  s->arg[962] = &p->cylinder_05.cylinder_adapt;
+  s->arg[963] = p->cylinder_05.cylinder_rate_dt;
+  s->arg[964] = p->cylinder_05.cylinder_lower;
+  s->arg[965] = p->cylinder_05.cylinder_upper;
+  s->arg[966] = &p->cylinder_05.sample_time;
+  s->arg[967] = &p->cylinder_05.derivative_filter;
+  s->arg[968] = &p->cylinder_05.pressure_margin;
+  s->arg[969] = &p->cylinder_05.stroke_margin;
+  s->res[336] = &s->buffers.cylinder_05.u;
+  s->res[337] = &s->buffers.cylinder_05.f_pr;
+  s->res[338] = &s->buffers.cylinder_05.f_p;
+  s->res[339] = &s->buffers.cylinder_05.x;
+  s->res[340] = &s->buffers.cylinder_05.dx_r;
+  s->res[341] = s->buffers.cylinder_05.flags;
+  s->res[342] = &s->buffers.cylinder_05.f_pr_next;
+  s->res[343] = &s->buffers.cylinder_05.df_pr_next;
+  s->res[344] = s->buffers.cylinder_05.s_friction;
+  s->res[345] = s->buffers.cylinder_05.s_cylinder;
+  s->res[346] = s->buffers.cylinder_05.s_valve_coefficients;
   /* control kernel of cylinder_06_control, running cylinder_01_control's code (identical C) */
-  s->arg[950] = &s->glue.sensors.q_joint_06;
-  s->arg[951] = &s->glue.sensors.dq_joint_06;
-  s->arg[952] = &s->buffers.references.dq_r_joint_06;
-  s->arg[953] = &s->buffers.references.ddq_r_joint_06;
-  s->arg[954] = &s->buffers.link_06.tau_r;
-  s->arg[955] = &s->glue.sensors.p_a_cylinder_06;
-  s->arg[956] = &s->glue.sensors.p_b_cylinder_06;
-  s->arg[957] = &s->glue.sensors.p_s;
-  s->arg[958] = &s->glue.sensors.p_t;
-  s->arg[959] = &s->primed;
-  s->arg[960] = &s->cylinder_06.f_pr_previous;
-  s->arg[961] = &s->cylinder_06.df_pr_previous;
-  s->arg[962] = &p->cylinder_06.mount_a;
-  s->arg[963] = &p->cylinder_06.mount_b;
-  s->arg[964] = &p->cylinder_06.mount_phi0;
-  s->arg[965] = &p->cylinder_06.closed_length;
-  s->arg[966] = &p->cylinder_06.jacobian_sign;
-  s->arg[967] = &p->cylinder_06.jacobian_min;
-  s->arg[968] = &p->cylinder_06.area_a;
-  s->arg[969] = &p->cylinder_06.area_b;
-  s->arg[970] = &p->cylinder_06.stroke;
-  s->arg[971] = &p->cylinder_06.dead_volume_a;
-  s->arg[972] = &p->cylinder_06.dead_volume_b;
-  s->arg[973] = p->cylinder_06.valve_coefficients;
-  s->arg[974] = &p->cylinder_06.force_gain;
-  s->arg[975] = &p->cylinder_06.velocity_gain;
-  s->arg[976] = &p->cylinder_06.friction_smoothing;
-  s->arg[978] = &p->cylinder_06.friction_adapt;
-  s->arg[979] = p->cylinder_06.friction_rate_dt;
-  s->arg[980] = p->cylinder_06.friction_lower;
-  s->arg[981] = p->cylinder_06.friction_upper;
-  s->arg[983] = &p->cylinder_06.cylinder_adapt;
-  s->arg[984] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[985] = p->cylinder_06.cylinder_lower;
-  s->arg[986] = p->cylinder_06.cylinder_upper;
-  s->arg[987] = &p->cylinder_06.sample_time;
-  s->arg[988] = &p->cylinder_06.derivative_filter;
-  s->arg[989] = &p->cylinder_06.pressure_margin;
-  s->arg[990] = &p->cylinder_06.stroke_margin;
-  s->res[342] = &s->buffers.cylinder_06.u;
-  s->res[343] = &s->buffers.cylinder_06.f_pr;
-  s->res[344] = &s->buffers.cylinder_06.f_p;
-  s->res[345] = &s->buffers.cylinder_06.x;
-  s->res[346] = &s->buffers.cylinder_06.dx_r;
-  s->res[347] = s->buffers.cylinder_06.flags;
-  s->res[348] = &s->buffers.cylinder_06.f_pr_next;
-  s->res[349] = &s->buffers.cylinder_06.df_pr_next;
-  s->res[350] = s->buffers.cylinder_06.s_friction;
-  s->res[351] = s->buffers.cylinder_06.s_cylinder;
+  s->arg[970] = &s->glue.sensors.q_joint_06;
+  s->arg[971] = &s->glue.sensors.dq_joint_06;
+  s->arg[972] = &s->buffers.references.dq_r_joint_06;
+  s->arg[973] = &s->buffers.references.ddq_r_joint_06;
+  s->arg[974] = &s->buffers.link_06.tau_r;
+  s->arg[975] = &s->glue.sensors.p_a_cylinder_06;
+  s->arg[976] = &s->glue.sensors.p_b_cylinder_06;
+  s->arg[977] = &s->glue.sensors.p_s;
+  s->arg[978] = &s->glue.sensors.p_t;
+  s->arg[979] = &s->primed;
+  s->arg[980] = &s->cylinder_06.f_pr_previous;
+  s->arg[981] = &s->cylinder_06.df_pr_previous;
+  s->arg[982] = &p->cylinder_06.mount_a;
+  s->arg[983] = &p->cylinder_06.mount_b;
+  s->arg[984] = &p->cylinder_06.mount_phi0;
+  s->arg[985] = &p->cylinder_06.closed_length;
+  s->arg[986] = &p->cylinder_06.jacobian_sign;
+  s->arg[987] = &p->cylinder_06.jacobian_min;
+  s->arg[988] = &p->cylinder_06.area_a;
+  s->arg[989] = &p->cylinder_06.area_b;
+  s->arg[990] = &p->cylinder_06.stroke;
+  s->arg[991] = &p->cylinder_06.dead_volume_a;
+  s->arg[992] = &p->cylinder_06.dead_volume_b;
+  s->arg[994] = &p->cylinder_06.valve_coefficients_adapt;
+  s->arg[995] = p->cylinder_06.valve_coefficients_rate_dt;
+  s->arg[996] = p->cylinder_06.valve_coefficients_lower;
+  s->arg[997] = p->cylinder_06.valve_coefficients_upper;
+  s->arg[998] = &p->cylinder_06.force_gain;
+  s->arg[999] = &p->cylinder_06.velocity_gain;
+  s->arg[1000] = &p->cylinder_06.friction_smoothing;
+  s->arg[1002] = &p->cylinder_06.friction_adapt;
+  s->arg[1003] = p->cylinder_06.friction_rate_dt;
+  s->arg[1004] = p->cylinder_06.friction_lower;
+  s->arg[1005] = p->cylinder_06.friction_upper;
+  s->arg[1007] = &p->cylinder_06.cylinder_adapt;
+  s->arg[1008] = p->cylinder_06.cylinder_rate_dt;
+  s->arg[1009] = p->cylinder_06.cylinder_lower;
+  s->arg[1010] = p->cylinder_06.cylinder_upper;
+  s->arg[1011] = &p->cylinder_06.sample_time;
+  s->arg[1012] = &p->cylinder_06.derivative_filter;
+  s->arg[1013] = &p->cylinder_06.pressure_margin;
+  s->arg[1014] = &p->cylinder_06.stroke_margin;
+  s->res[347] = &s->buffers.cylinder_06.u;
+  s->res[348] = &s->buffers.cylinder_06.f_pr;
+  s->res[349] = &s->buffers.cylinder_06.f_p;
+  s->res[350] = &s->buffers.cylinder_06.x;
+  s->res[351] = &s->buffers.cylinder_06.dx_r;
+  s->res[352] = s->buffers.cylinder_06.flags;
+  s->res[353] = &s->buffers.cylinder_06.f_pr_next;
+  s->res[354] = &s->buffers.cylinder_06.df_pr_next;
+  s->res[355] = s->buffers.cylinder_06.s_friction;
+  s->res[356] = s->buffers.cylinder_06.s_cylinder;
+  s->res[357] = s->buffers.cylinder_06.s_valve_coefficients;
   /* control kernel of cylinder_07_control, running cylinder_01_control's code (identical C) */
-  s->arg[991] = &s->glue.sensors.q_joint_07;
-  s->arg[992] = &s->glue.sensors.dq_joint_07;
-  s->arg[993] = &s->buffers.references.dq_r_joint_07;
-  s->arg[994] = &s->buffers.references.ddq_r_joint_07;
-  s->arg[995] = &s->buffers.link_07.tau_r;
-  s->arg[996] = &s->glue.sensors.p_a_cylinder_07;
-  s->arg[997] = &s->glue.sensors.p_b_cylinder_07;
-  s->arg[998] = &s->glue.sensors.p_s;
-  s->arg[999] = &s->glue.sensors.p_t;
-  s->arg[1000] = &s->primed;
-  s->arg[1001] = &s->cylinder_07.f_pr_previous;
-  s->arg[1002] = &s->cylinder_07.df_pr_previous;
-  s->arg[1003] = &p->cylinder_07.mount_a;
-  s->arg[1004] = &p->cylinder_07.mount_b;
-  s->arg[1005] = &p->cylinder_07.mount_phi0;
-  s->arg[1006] = &p->cylinder_07.closed_length;
-  s->arg[1007] = &p->cylinder_07.jacobian_sign;
-  s->arg[1008] = &p->cylinder_07.jacobian_min;
-  s->arg[1009] = &p->cylinder_07.area_a;
-  s->arg[1010] = &p->cylinder_07.area_b;
-  s->arg[1011] = &p->cylinder_07.stroke;
-  s->arg[1012] = &p->cylinder_07.dead_volume_a;
-  s->arg[1013] = &p->cylinder_07.dead_volume_b;
-  s->arg[1014] = p->cylinder_07.valve_coefficients;
-  s->arg[1015] = &p->cylinder_07.force_gain;
-  s->arg[1016] = &p->cylinder_07.velocity_gain;
-  s->arg[1017] = &p->cylinder_07.friction_smoothing;
-  s->arg[1019] = &p->cylinder_07.friction_adapt;
-  s->arg[1020] = p->cylinder_07.friction_rate_dt;
-  s->arg[1021] = p->cylinder_07.friction_lower;
-  s->arg[1022] = p->cylinder_07.friction_upper;
-  s->arg[1024] = &p->cylinder_07.cylinder_adapt;
-  s->arg[1025] = p->cylinder_07.cylinder_rate_dt;
-  s->arg[1026] = p->cylinder_07.cylinder_lower;
-  s->arg[1027] = p->cylinder_07.cylinder_upper;
-  s->arg[1028] = &p->cylinder_07.sample_time;
-  s->arg[1029] = &p->cylinder_07.derivative_filter;
-  s->arg[1030] = &p->cylinder_07.pressure_margin;
-  s->arg[1031] = &p->cylinder_07.stroke_margin;
-  s->res[352] = &s->buffers.cylinder_07.u;
-  s->res[353] = &s->buffers.cylinder_07.f_pr;
-  s->res[354] = &s->buffers.cylinder_07.f_p;
-  s->res[355] = &s->buffers.cylinder_07.x;
-  s->res[356] = &s->buffers.cylinder_07.dx_r;
-  s->res[357] = s->buffers.cylinder_07.flags;
-  s->res[358] = &s->buffers.cylinder_07.f_pr_next;
-  s->res[359] = &s->buffers.cylinder_07.df_pr_next;
-  s->res[360] = s->buffers.cylinder_07.s_friction;
-  s->res[361] = s->buffers.cylinder_07.s_cylinder;
+  s->arg[1015] = &s->glue.sensors.q_joint_07;
+  s->arg[1016] = &s->glue.sensors.dq_joint_07;
+  s->arg[1017] = &s->buffers.references.dq_r_joint_07;
+  s->arg[1018] = &s->buffers.references.ddq_r_joint_07;
+  s->arg[1019] = &s->buffers.link_07.tau_r;
+  s->arg[1020] = &s->glue.sensors.p_a_cylinder_07;
+  s->arg[1021] = &s->glue.sensors.p_b_cylinder_07;
+  s->arg[1022] = &s->glue.sensors.p_s;
+  s->arg[1023] = &s->glue.sensors.p_t;
+  s->arg[1024] = &s->primed;
+  s->arg[1025] = &s->cylinder_07.f_pr_previous;
+  s->arg[1026] = &s->cylinder_07.df_pr_previous;
+  s->arg[1027] = &p->cylinder_07.mount_a;
+  s->arg[1028] = &p->cylinder_07.mount_b;
+  s->arg[1029] = &p->cylinder_07.mount_phi0;
+  s->arg[1030] = &p->cylinder_07.closed_length;
+  s->arg[1031] = &p->cylinder_07.jacobian_sign;
+  s->arg[1032] = &p->cylinder_07.jacobian_min;
+  s->arg[1033] = &p->cylinder_07.area_a;
+  s->arg[1034] = &p->cylinder_07.area_b;
+  s->arg[1035] = &p->cylinder_07.stroke;
+  s->arg[1036] = &p->cylinder_07.dead_volume_a;
+  s->arg[1037] = &p->cylinder_07.dead_volume_b;
+  s->arg[1039] = &p->cylinder_07.valve_coefficients_adapt;
+  s->arg[1040] = p->cylinder_07.valve_coefficients_rate_dt;
+  s->arg[1041] = p->cylinder_07.valve_coefficients_lower;
+  s->arg[1042] = p->cylinder_07.valve_coefficients_upper;
+  s->arg[1043] = &p->cylinder_07.force_gain;
+  s->arg[1044] = &p->cylinder_07.velocity_gain;
+  s->arg[1045] = &p->cylinder_07.friction_smoothing;
+  s->arg[1047] = &p->cylinder_07.friction_adapt;
+  s->arg[1048] = p->cylinder_07.friction_rate_dt;
+  s->arg[1049] = p->cylinder_07.friction_lower;
+  s->arg[1050] = p->cylinder_07.friction_upper;
+  s->arg[1052] = &p->cylinder_07.cylinder_adapt;
+  s->arg[1053] = p->cylinder_07.cylinder_rate_dt;
+  s->arg[1054] = p->cylinder_07.cylinder_lower;
+  s->arg[1055] = p->cylinder_07.cylinder_upper;
+  s->arg[1056] = &p->cylinder_07.sample_time;
+  s->arg[1057] = &p->cylinder_07.derivative_filter;
+  s->arg[1058] = &p->cylinder_07.pressure_margin;
+  s->arg[1059] = &p->cylinder_07.stroke_margin;
+  s->res[358] = &s->buffers.cylinder_07.u;
+  s->res[359] = &s->buffers.cylinder_07.f_pr;
+  s->res[360] = &s->buffers.cylinder_07.f_p;
+  s->res[361] = &s->buffers.cylinder_07.x;
+  s->res[362] = &s->buffers.cylinder_07.dx_r;
+  s->res[363] = s->buffers.cylinder_07.flags;
+  s->res[364] = &s->buffers.cylinder_07.f_pr_next;
+  s->res[365] = &s->buffers.cylinder_07.df_pr_next;
+  s->res[366] = s->buffers.cylinder_07.s_friction;
+  s->res[367] = s->buffers.cylinder_07.s_cylinder;
+  s->res[368] = s->buffers.cylinder_07.s_valve_coefficients;
   /* control kernel of cylinder_08_control, running cylinder_01_control's code (identical C) */
-  s->arg[1032] = &s->glue.sensors.q_joint_08;
-  s->arg[1033] = &s->glue.sensors.dq_joint_08;
-  s->arg[1034] = &s->buffers.references.dq_r_joint_08;
-  s->arg[1035] = &s->buffers.references.ddq_r_joint_08;
-  s->arg[1036] = &s->buffers.link_08.tau_r;
-  s->arg[1037] = &s->glue.sensors.p_a_cylinder_08;
-  s->arg[1038] = &s->glue.sensors.p_b_cylinder_08;
-  s->arg[1039] = &s->glue.sensors.p_s;
-  s->arg[1040] = &s->glue.sensors.p_t;
-  s->arg[1041] = &s->primed;
-  s->arg[1042] = &s->cylinder_08.f_pr_previous;
-  s->arg[1043] = &s->cylinder_08.df_pr_previous;
-  s->arg[1044] = &p->cylinder_08.mount_a;
-  s->arg[1045] = &p->cylinder_08.mount_b;
-  s->arg[1046] = &p->cylinder_08.mount_phi0;
-  s->arg[1047] = &p->cylinder_08.closed_length;
-  s->arg[1048] = &p->cylinder_08.jacobian_sign;
-  s->arg[1049] = &p->cylinder_08.jacobian_min;
-  s->arg[1050] = &p->cylinder_08.area_a;
-  s->arg[1051] = &p->cylinder_08.area_b;
-  s->arg[1052] = &p->cylinder_08.stroke;
-  s->arg[1053] = &p->cylinder_08.dead_volume_a;
-  s->arg[1054] = &p->cylinder_08.dead_volume_b;
-  s->arg[1055] = p->cylinder_08.valve_coefficients;
-  s->arg[1056] = &p->cylinder_08.force_gain;
-  s->arg[1057] = &p->cylinder_08.velocity_gain;
-  s->arg[1058] = &p->cylinder_08.friction_smoothing;
-  s->arg[1060] = &p->cylinder_08.friction_adapt;
-  s->arg[1061] = p->cylinder_08.friction_rate_dt;
-  s->arg[1062] = p->cylinder_08.friction_lower;
-  s->arg[1063] = p->cylinder_08.friction_upper;
-  s->arg[1065] = &p->cylinder_08.cylinder_adapt;
-  s->arg[1066] = p->cylinder_08.cylinder_rate_dt;
-  s->arg[1067] = p->cylinder_08.cylinder_lower;
-  s->arg[1068] = p->cylinder_08.cylinder_upper;
-  s->arg[1069] = &p->cylinder_08.sample_time;
-  s->arg[1070] = &p->cylinder_08.derivative_filter;
-  s->arg[1071] = &p->cylinder_08.pressure_margin;
-  s->arg[1072] = &p->cylinder_08.stroke_margin;
-  s->res[362] = &s->buffers.cylinder_08.u;
-  s->res[363] = &s->buffers.cylinder_08.f_pr;
-  s->res[364] = &s->buffers.cylinder_08.f_p;
-  s->res[365] = &s->buffers.cylinder_08.x;
-  s->res[366] = &s->buffers.cylinder_08.dx_r;
-  s->res[367] = s->buffers.cylinder_08.flags;
-  s->res[368] = &s->buffers.cylinder_08.f_pr_next;
-  s->res[369] = &s->buffers.cylinder_08.df_pr_next;
-  s->res[370] = s->buffers.cylinder_08.s_friction;
-  s->res[371] = s->buffers.cylinder_08.s_cylinder;
+  s->arg[1060] = &s->glue.sensors.q_joint_08;
+  s->arg[1061] = &s->glue.sensors.dq_joint_08;
+  s->arg[1062] = &s->buffers.references.dq_r_joint_08;
+  s->arg[1063] = &s->buffers.references.ddq_r_joint_08;
+  s->arg[1064] = &s->buffers.link_08.tau_r;
+  s->arg[1065] = &s->glue.sensors.p_a_cylinder_08;
+  s->arg[1066] = &s->glue.sensors.p_b_cylinder_08;
+  s->arg[1067] = &s->glue.sensors.p_s;
+  s->arg[1068] = &s->glue.sensors.p_t;
+  s->arg[1069] = &s->primed;
+  s->arg[1070] = &s->cylinder_08.f_pr_previous;
+  s->arg[1071] = &s->cylinder_08.df_pr_previous;
+  s->arg[1072] = &p->cylinder_08.mount_a;
+  s->arg[1073] = &p->cylinder_08.mount_b;
+  s->arg[1074] = &p->cylinder_08.mount_phi0;
+  s->arg[1075] = &p->cylinder_08.closed_length;
+  s->arg[1076] = &p->cylinder_08.jacobian_sign;
+  s->arg[1077] = &p->cylinder_08.jacobian_min;
+  s->arg[1078] = &p->cylinder_08.area_a;
+  s->arg[1079] = &p->cylinder_08.area_b;
+  s->arg[1080] = &p->cylinder_08.stroke;
+  s->arg[1081] = &p->cylinder_08.dead_volume_a;
+  s->arg[1082] = &p->cylinder_08.dead_volume_b;
+  s->arg[1084] = &p->cylinder_08.valve_coefficients_adapt;
+  s->arg[1085] = p->cylinder_08.valve_coefficients_rate_dt;
+  s->arg[1086] = p->cylinder_08.valve_coefficients_lower;
+  s->arg[1087] = p->cylinder_08.valve_coefficients_upper;
+  s->arg[1088] = &p->cylinder_08.force_gain;
+  s->arg[1089] = &p->cylinder_08.velocity_gain;
+  s->arg[1090] = &p->cylinder_08.friction_smoothing;
+  s->arg[1092] = &p->cylinder_08.friction_adapt;
+  s->arg[1093] = p->cylinder_08.friction_rate_dt;
+  s->arg[1094] = p->cylinder_08.friction_lower;
+  s->arg[1095] = p->cylinder_08.friction_upper;
+  s->arg[1097] = &p->cylinder_08.cylinder_adapt;
+  s->arg[1098] = p->cylinder_08.cylinder_rate_dt;
+  s->arg[1099] = p->cylinder_08.cylinder_lower;
+  s->arg[1100] = p->cylinder_08.cylinder_upper;
+  s->arg[1101] = &p->cylinder_08.sample_time;
+  s->arg[1102] = &p->cylinder_08.derivative_filter;
+  s->arg[1103] = &p->cylinder_08.pressure_margin;
+  s->arg[1104] = &p->cylinder_08.stroke_margin;
+  s->res[369] = &s->buffers.cylinder_08.u;
+  s->res[370] = &s->buffers.cylinder_08.f_pr;
+  s->res[371] = &s->buffers.cylinder_08.f_p;
+  s->res[372] = &s->buffers.cylinder_08.x;
+  s->res[373] = &s->buffers.cylinder_08.dx_r;
+  s->res[374] = s->buffers.cylinder_08.flags;
+  s->res[375] = &s->buffers.cylinder_08.f_pr_next;
+  s->res[376] = &s->buffers.cylinder_08.df_pr_next;
+  s->res[377] = s->buffers.cylinder_08.s_friction;
+  s->res[378] = s->buffers.cylinder_08.s_cylinder;
+  s->res[379] = s->buffers.cylinder_08.s_valve_coefficients;
   /* control kernel of cylinder_09_control, running cylinder_01_control's code (identical C) */
-  s->arg[1073] = &s->glue.sensors.q_joint_09;
-  s->arg[1074] = &s->glue.sensors.dq_joint_09;
-  s->arg[1075] = &s->buffers.references.dq_r_joint_09;
-  s->arg[1076] = &s->buffers.references.ddq_r_joint_09;
-  s->arg[1077] = &s->buffers.link_09.tau_r;
-  s->arg[1078] = &s->glue.sensors.p_a_cylinder_09;
-  s->arg[1079] = &s->glue.sensors.p_b_cylinder_09;
-  s->arg[1080] = &s->glue.sensors.p_s;
-  s->arg[1081] = &s->glue.sensors.p_t;
-  s->arg[1082] = &s->primed;
-  s->arg[1083] = &s->cylinder_09.f_pr_previous;
-  s->arg[1084] = &s->cylinder_09.df_pr_previous;
-  s->arg[1085] = &p->cylinder_09.mount_a;
-  s->arg[1086] = &p->cylinder_09.mount_b;
-  s->arg[1087] = &p->cylinder_09.mount_phi0;
-  s->arg[1088] = &p->cylinder_09.closed_length;
-  s->arg[1089] = &p->cylinder_09.jacobian_sign;
-  s->arg[1090] = &p->cylinder_09.jacobian_min;
-  s->arg[1091] = &p->cylinder_09.area_a;
-  s->arg[1092] = &p->cylinder_09.area_b;
-  s->arg[1093] = &p->cylinder_09.stroke;
-  s->arg[1094] = &p->cylinder_09.dead_volume_a;
-  s->arg[1095] = &p->cylinder_09.dead_volume_b;
-  s->arg[1096] = p->cylinder_09.valve_coefficients;
-  s->arg[1097] = &p->cylinder_09.force_gain;
-  s->arg[1098] = &p->cylinder_09.velocity_gain;
-  s->arg[1099] = &p->cylinder_09.friction_smoothing;
-  s->arg[1101] = &p->cylinder_09.friction_adapt;
-  s->arg[1102] = p->cylinder_09.friction_rate_dt;
-  s->arg[1103] = p->cylinder_09.friction_lower;
-  s->arg[1104] = p->cylinder_09.friction_upper;
-  s->arg[1106] = &p->cylinder_09.cylinder_adapt;
-  s->arg[1107] = p->cylinder_09.cylinder_rate_dt;
-  s->arg[1108] = p->cylinder_09.cylinder_lower;
-  s->arg[1109] = p->cylinder_09.cylinder_upper;
-  s->arg[1110] = &p->cylinder_09.sample_time;
-  s->arg[1111] = &p->cylinder_09.derivative_filter;
-  s->arg[1112] = &p->cylinder_09.pressure_margin;
-  s->arg[1113] = &p->cylinder_09.stroke_margin;
-  s->res[372] = &s->buffers.cylinder_09.u;
-  s->res[373] = &s->buffers.cylinder_09.f_pr;
-  s->res[374] = &s->buffers.cylinder_09.f_p;
-  s->res[375] = &s->buffers.cylinder_09.x;
-  s->res[376] = &s->buffers.cylinder_09.dx_r;
-  s->res[377] = s->buffers.cylinder_09.flags;
-  s->res[378] = &s->buffers.cylinder_09.f_pr_next;
-  s->res[379] = &s->buffers.cylinder_09.df_pr_next;
-  s->res[380] = s->buffers.cylinder_09.s_friction;
-  s->res[381] = s->buffers.cylinder_09.s_cylinder;
+  s->arg[1105] = &s->glue.sensors.q_joint_09;
+  s->arg[1106] = &s->glue.sensors.dq_joint_09;
+  s->arg[1107] = &s->buffers.references.dq_r_joint_09;
+  s->arg[1108] = &s->buffers.references.ddq_r_joint_09;
+  s->arg[1109] = &s->buffers.link_09.tau_r;
+  s->arg[1110] = &s->glue.sensors.p_a_cylinder_09;
+  s->arg[1111] = &s->glue.sensors.p_b_cylinder_09;
+  s->arg[1112] = &s->glue.sensors.p_s;
+  s->arg[1113] = &s->glue.sensors.p_t;
+  s->arg[1114] = &s->primed;
+  s->arg[1115] = &s->cylinder_09.f_pr_previous;
+  s->arg[1116] = &s->cylinder_09.df_pr_previous;
+  s->arg[1117] = &p->cylinder_09.mount_a;
+  s->arg[1118] = &p->cylinder_09.mount_b;
+  s->arg[1119] = &p->cylinder_09.mount_phi0;
+  s->arg[1120] = &p->cylinder_09.closed_length;
+  s->arg[1121] = &p->cylinder_09.jacobian_sign;
+  s->arg[1122] = &p->cylinder_09.jacobian_min;
+  s->arg[1123] = &p->cylinder_09.area_a;
+  s->arg[1124] = &p->cylinder_09.area_b;
+  s->arg[1125] = &p->cylinder_09.stroke;
+  s->arg[1126] = &p->cylinder_09.dead_volume_a;
+  s->arg[1127] = &p->cylinder_09.dead_volume_b;
+  s->arg[1129] = &p->cylinder_09.valve_coefficients_adapt;
+  s->arg[1130] = p->cylinder_09.valve_coefficients_rate_dt;
+  s->arg[1131] = p->cylinder_09.valve_coefficients_lower;
+  s->arg[1132] = p->cylinder_09.valve_coefficients_upper;
+  s->arg[1133] = &p->cylinder_09.force_gain;
+  s->arg[1134] = &p->cylinder_09.velocity_gain;
+  s->arg[1135] = &p->cylinder_09.friction_smoothing;
+  s->arg[1137] = &p->cylinder_09.friction_adapt;
+  s->arg[1138] = p->cylinder_09.friction_rate_dt;
+  s->arg[1139] = p->cylinder_09.friction_lower;
+  s->arg[1140] = p->cylinder_09.friction_upper;
+  s->arg[1142] = &p->cylinder_09.cylinder_adapt;
+  s->arg[1143] = p->cylinder_09.cylinder_rate_dt;
+  s->arg[1144] = p->cylinder_09.cylinder_lower;
+  s->arg[1145] = p->cylinder_09.cylinder_upper;
+  s->arg[1146] = &p->cylinder_09.sample_time;
+  s->arg[1147] = &p->cylinder_09.derivative_filter;
+  s->arg[1148] = &p->cylinder_09.pressure_margin;
+  s->arg[1149] = &p->cylinder_09.stroke_margin;
+  s->res[380] = &s->buffers.cylinder_09.u;
+  s->res[381] = &s->buffers.cylinder_09.f_pr;
+  s->res[382] = &s->buffers.cylinder_09.f_p;
+  s->res[383] = &s->buffers.cylinder_09.x;
+  s->res[384] = &s->buffers.cylinder_09.dx_r;
+  s->res[385] = s->buffers.cylinder_09.flags;
+  s->res[386] = &s->buffers.cylinder_09.f_pr_next;
+  s->res[387] = &s->buffers.cylinder_09.df_pr_next;
+  s->res[388] = s->buffers.cylinder_09.s_friction;
+  s->res[389] = s->buffers.cylinder_09.s_cylinder;
+  s->res[390] = s->buffers.cylinder_09.s_valve_coefficients;
   /* control kernel of cylinder_10_control, running cylinder_01_control's code (identical C) */
-  s->arg[1114] = &s->glue.sensors.q_joint_10;
-  s->arg[1115] = &s->glue.sensors.dq_joint_10;
-  s->arg[1116] = &s->buffers.references.dq_r_joint_10;
-  s->arg[1117] = &s->buffers.references.ddq_r_joint_10;
-  s->arg[1118] = &s->buffers.link_10.tau_r;
-  s->arg[1119] = &s->glue.sensors.p_a_cylinder_10;
-  s->arg[1120] = &s->glue.sensors.p_b_cylinder_10;
-  s->arg[1121] = &s->glue.sensors.p_s;
-  s->arg[1122] = &s->glue.sensors.p_t;
-  s->arg[1123] = &s->primed;
-  s->arg[1124] = &s->cylinder_10.f_pr_previous;
-  s->arg[1125] = &s->cylinder_10.df_pr_previous;
-  s->arg[1126] = &p->cylinder_10.mount_a;
-  s->arg[1127] = &p->cylinder_10.mount_b;
-  s->arg[1128] = &p->cylinder_10.mount_phi0;
-  s->arg[1129] = &p->cylinder_10.closed_length;
-  s->arg[1130] = &p->cylinder_10.jacobian_sign;
-  s->arg[1131] = &p->cylinder_10.jacobian_min;
-  s->arg[1132] = &p->cylinder_10.area_a;
-  s->arg[1133] = &p->cylinder_10.area_b;
-  s->arg[1134] = &p->cylinder_10.stroke;
-  s->arg[1135] = &p->cylinder_10.dead_volume_a;
-  s->arg[1136] = &p->cylinder_10.dead_volume_b;
-  s->arg[1137] = p->cylinder_10.valve_coefficients;
-  s->arg[1138] = &p->cylinder_10.force_gain;
-  s->arg[1139] = &p->cylinder_10.velocity_gain;
-  s->arg[1140] = &p->cylinder_10.friction_smoothing;
-  s->arg[1142] = &p->cylinder_10.friction_adapt;
-  s->arg[1143] = p->cylinder_10.friction_rate_dt;
-  s->arg[1144] = p->cylinder_10.friction_lower;
-  s->arg[1145] = p->cylinder_10.friction_upper;
-  s->arg[1147] = &p->cylinder_10.cylinder_adapt;
-  s->arg[1148] = p->cylinder_10.cylinder_rate_dt;
-  s->arg[1149] = p->cylinder_10.cylinder_lower;
-  s->arg[1150] = p->cylinder_10.cylinder_upper;
-  s->arg[1151] = &p->cylinder_10.sample_time;
-  s->arg[1152] = &p->cylinder_10.derivative_filter;
-  s->arg[1153] = &p->cylinder_10.pressure_margin;
-  s->arg[1154] = &p->cylinder_10.stroke_margin;
-  s->res[382] = &s->buffers.cylinder_10.u;
-  s->res[383] = &s->buffers.cylinder_10.f_pr;
-  s->res[384] = &s->buffers.cylinder_10.f_p;
-  s->res[385] = &s->buffers.cylinder_10.x;
-  s->res[386] = &s->buffers.cylinder_10.dx_r;
-  s->res[387] = s->buffers.cylinder_10.flags;
-  s->res[388] = &s->buffers.cylinder_10.f_pr_next;
-  s->res[389] = &s->buffers.cylinder_10.df_pr_next;
-  s->res[390] = s->buffers.cylinder_10.s_friction;
-  s->res[391] = s->buffers.cylinder_10.s_cylinder;
+  s->arg[1150] = &s->glue.sensors.q_joint_10;
+  s->arg[1151] = &s->glue.sensors.dq_joint_10;
+  s->arg[1152] = &s->buffers.references.dq_r_joint_10;
+  s->arg[1153] = &s->buffers.references.ddq_r_joint_10;
+  s->arg[1154] = &s->buffers.link_10.tau_r;
+  s->arg[1155] = &s->glue.sensors.p_a_cylinder_10;
+  s->arg[1156] = &s->glue.sensors.p_b_cylinder_10;
+  s->arg[1157] = &s->glue.sensors.p_s;
+  s->arg[1158] = &s->glue.sensors.p_t;
+  s->arg[1159] = &s->primed;
+  s->arg[1160] = &s->cylinder_10.f_pr_previous;
+  s->arg[1161] = &s->cylinder_10.df_pr_previous;
+  s->arg[1162] = &p->cylinder_10.mount_a;
+  s->arg[1163] = &p->cylinder_10.mount_b;
+  s->arg[1164] = &p->cylinder_10.mount_phi0;
+  s->arg[1165] = &p->cylinder_10.closed_length;
+  s->arg[1166] = &p->cylinder_10.jacobian_sign;
+  s->arg[1167] = &p->cylinder_10.jacobian_min;
+  s->arg[1168] = &p->cylinder_10.area_a;
+  s->arg[1169] = &p->cylinder_10.area_b;
+  s->arg[1170] = &p->cylinder_10.stroke;
+  s->arg[1171] = &p->cylinder_10.dead_volume_a;
+  s->arg[1172] = &p->cylinder_10.dead_volume_b;
+  s->arg[1174] = &p->cylinder_10.valve_coefficients_adapt;
+  s->arg[1175] = p->cylinder_10.valve_coefficients_rate_dt;
+  s->arg[1176] = p->cylinder_10.valve_coefficients_lower;
+  s->arg[1177] = p->cylinder_10.valve_coefficients_upper;
+  s->arg[1178] = &p->cylinder_10.force_gain;
+  s->arg[1179] = &p->cylinder_10.velocity_gain;
+  s->arg[1180] = &p->cylinder_10.friction_smoothing;
+  s->arg[1182] = &p->cylinder_10.friction_adapt;
+  s->arg[1183] = p->cylinder_10.friction_rate_dt;
+  s->arg[1184] = p->cylinder_10.friction_lower;
+  s->arg[1185] = p->cylinder_10.friction_upper;
+  s->arg[1187] = &p->cylinder_10.cylinder_adapt;
+  s->arg[1188] = p->cylinder_10.cylinder_rate_dt;
+  s->arg[1189] = p->cylinder_10.cylinder_lower;
+  s->arg[1190] = p->cylinder_10.cylinder_upper;
+  s->arg[1191] = &p->cylinder_10.sample_time;
+  s->arg[1192] = &p->cylinder_10.derivative_filter;
+  s->arg[1193] = &p->cylinder_10.pressure_margin;
+  s->arg[1194] = &p->cylinder_10.stroke_margin;
+  s->res[391] = &s->buffers.cylinder_10.u;
+  s->res[392] = &s->buffers.cylinder_10.f_pr;
+  s->res[393] = &s->buffers.cylinder_10.f_p;
+  s->res[394] = &s->buffers.cylinder_10.x;
+  s->res[395] = &s->buffers.cylinder_10.dx_r;
+  s->res[396] = s->buffers.cylinder_10.flags;
+  s->res[397] = &s->buffers.cylinder_10.f_pr_next;
+  s->res[398] = &s->buffers.cylinder_10.df_pr_next;
+  s->res[399] = s->buffers.cylinder_10.s_friction;
+  s->res[400] = s->buffers.cylinder_10.s_cylinder;
+  s->res[401] = s->buffers.cylinder_10.s_valve_coefficients;
   /* control kernel of cylinder_11_control, running cylinder_01_control's code (identical C) */
-  s->arg[1155] = &s->glue.sensors.q_joint_11;
-  s->arg[1156] = &s->glue.sensors.dq_joint_11;
-  s->arg[1157] = &s->buffers.references.dq_r_joint_11;
-  s->arg[1158] = &s->buffers.references.ddq_r_joint_11;
-  s->arg[1159] = &s->buffers.link_11.tau_r;
-  s->arg[1160] = &s->glue.sensors.p_a_cylinder_11;
-  s->arg[1161] = &s->glue.sensors.p_b_cylinder_11;
-  s->arg[1162] = &s->glue.sensors.p_s;
-  s->arg[1163] = &s->glue.sensors.p_t;
-  s->arg[1164] = &s->primed;
-  s->arg[1165] = &s->cylinder_11.f_pr_previous;
-  s->arg[1166] = &s->cylinder_11.df_pr_previous;
-  s->arg[1167] = &p->cylinder_11.mount_a;
-  s->arg[1168] = &p->cylinder_11.mount_b;
-  s->arg[1169] = &p->cylinder_11.mount_phi0;
-  s->arg[1170] = &p->cylinder_11.closed_length;
-  s->arg[1171] = &p->cylinder_11.jacobian_sign;
-  s->arg[1172] = &p->cylinder_11.jacobian_min;
-  s->arg[1173] = &p->cylinder_11.area_a;
-  s->arg[1174] = &p->cylinder_11.area_b;
-  s->arg[1175] = &p->cylinder_11.stroke;
-  s->arg[1176] = &p->cylinder_11.dead_volume_a;
-  s->arg[1177] = &p->cylinder_11.dead_volume_b;
-  s->arg[1178] = p->cylinder_11.valve_coefficients;
-  s->arg[1179] = &p->cylinder_11.force_gain;
-  s->arg[1180] = &p->cylinder_11.velocity_gain;
-  s->arg[1181] = &p->cylinder_11.friction_smoothing;
-  s->arg[1183] = &p->cylinder_11.friction_adapt;
-  s->arg[1184] = p->cylinder_11.friction_rate_dt;
-  s->arg[1185] = p->cylinder_11.friction_lower;
-  s->arg[1186] = p->cylinder_11.friction_upper;
-  s->arg[1188] = &p->cylinder_11.cylinder_adapt;
-  s->arg[1189] = p->cylinder_11.cylinder_rate_dt;
-  s->arg[1190] = p->cylinder_11.cylinder_lower;
-  s->arg[1191] = p->cylinder_11.cylinder_upper;
-  s->arg[1192] = &p->cylinder_11.sample_time;
-  s->arg[1193] = &p->cylinder_11.derivative_filter;
-  s->arg[1194] = &p->cylinder_11.pressure_margin;
-  s->arg[1195] = &p->cylinder_11.stroke_margin;
-  s->res[392] = &s->buffers.cylinder_11.u;
-  s->res[393] = &s->buffers.cylinder_11.f_pr;
-  s->res[394] = &s->buffers.cylinder_11.f_p;
-  s->res[395] = &s->buffers.cylinder_11.x;
-  s->res[396] = &s->buffers.cylinder_11.dx_r;
-  s->res[397] = s->buffers.cylinder_11.flags;
-  s->res[398] = &s->buffers.cylinder_11.f_pr_next;
-  s->res[399] = &s->buffers.cylinder_11.df_pr_next;
-  s->res[400] = s->buffers.cylinder_11.s_friction;
-  s->res[401] = s->buffers.cylinder_11.s_cylinder;
+  s->arg[1195] = &s->glue.sensors.q_joint_11;
+  s->arg[1196] = &s->glue.sensors.dq_joint_11;
+  s->arg[1197] = &s->buffers.references.dq_r_joint_11;
+  s->arg[1198] = &s->buffers.references.ddq_r_joint_11;
+  s->arg[1199] = &s->buffers.link_11.tau_r;
+  s->arg[1200] = &s->glue.sensors.p_a_cylinder_11;
+  s->arg[1201] = &s->glue.sensors.p_b_cylinder_11;
+  s->arg[1202] = &s->glue.sensors.p_s;
+  s->arg[1203] = &s->glue.sensors.p_t;
+  s->arg[1204] = &s->primed;
+  s->arg[1205] = &s->cylinder_11.f_pr_previous;
+  s->arg[1206] = &s->cylinder_11.df_pr_previous;
+  s->arg[1207] = &p->cylinder_11.mount_a;
+  s->arg[1208] = &p->cylinder_11.mount_b;
+  s->arg[1209] = &p->cylinder_11.mount_phi0;
+  s->arg[1210] = &p->cylinder_11.closed_length;
+  s->arg[1211] = &p->cylinder_11.jacobian_sign;
+  s->arg[1212] = &p->cylinder_11.jacobian_min;
+  s->arg[1213] = &p->cylinder_11.area_a;
+  s->arg[1214] = &p->cylinder_11.area_b;
+  s->arg[1215] = &p->cylinder_11.stroke;
+  s->arg[1216] = &p->cylinder_11.dead_volume_a;
+  s->arg[1217] = &p->cylinder_11.dead_volume_b;
+  s->arg[1219] = &p->cylinder_11.valve_coefficients_adapt;
+  s->arg[1220] = p->cylinder_11.valve_coefficients_rate_dt;
+  s->arg[1221] = p->cylinder_11.valve_coefficients_lower;
+  s->arg[1222] = p->cylinder_11.valve_coefficients_upper;
+  s->arg[1223] = &p->cylinder_11.force_gain;
+  s->arg[1224] = &p->cylinder_11.velocity_gain;
+  s->arg[1225] = &p->cylinder_11.friction_smoothing;
+  s->arg[1227] = &p->cylinder_11.friction_adapt;
+  s->arg[1228] = p->cylinder_11.friction_rate_dt;
+  s->arg[1229] = p->cylinder_11.friction_lower;
+  s->arg[1230] = p->cylinder_11.friction_upper;
+  s->arg[1232] = &p->cylinder_11.cylinder_adapt;
+  s->arg[1233] = p->cylinder_11.cylinder_rate_dt;
+  s->arg[1234] = p->cylinder_11.cylinder_lower;
+  s->arg[1235] = p->cylinder_11.cylinder_upper;
+  s->arg[1236] = &p->cylinder_11.sample_time;
+  s->arg[1237] = &p->cylinder_11.derivative_filter;
+  s->arg[1238] = &p->cylinder_11.pressure_margin;
+  s->arg[1239] = &p->cylinder_11.stroke_margin;
+  s->res[402] = &s->buffers.cylinder_11.u;
+  s->res[403] = &s->buffers.cylinder_11.f_pr;
+  s->res[404] = &s->buffers.cylinder_11.f_p;
+  s->res[405] = &s->buffers.cylinder_11.x;
+  s->res[406] = &s->buffers.cylinder_11.dx_r;
+  s->res[407] = s->buffers.cylinder_11.flags;
+  s->res[408] = &s->buffers.cylinder_11.f_pr_next;
+  s->res[409] = &s->buffers.cylinder_11.df_pr_next;
+  s->res[410] = s->buffers.cylinder_11.s_friction;
+  s->res[411] = s->buffers.cylinder_11.s_cylinder;
+  s->res[412] = s->buffers.cylinder_11.s_valve_coefficients;
   /* control kernel of cylinder_12_control, running cylinder_01_control's code (identical C) */
-  s->arg[1196] = &s->glue.sensors.q_joint_12;
-  s->arg[1197] = &s->glue.sensors.dq_joint_12;
-  s->arg[1198] = &s->buffers.references.dq_r_joint_12;
-  s->arg[1199] = &s->buffers.references.ddq_r_joint_12;
-  s->arg[1200] = &s->buffers.link_12.tau_r;
-  s->arg[1201] = &s->glue.sensors.p_a_cylinder_12;
-  s->arg[1202] = &s->glue.sensors.p_b_cylinder_12;
-  s->arg[1203] = &s->glue.sensors.p_s;
-  s->arg[1204] = &s->glue.sensors.p_t;
-  s->arg[1205] = &s->primed;
-  s->arg[1206] = &s->cylinder_12.f_pr_previous;
-  s->arg[1207] = &s->cylinder_12.df_pr_previous;
-  s->arg[1208] = &p->cylinder_12.mount_a;
-  s->arg[1209] = &p->cylinder_12.mount_b;
-  s->arg[1210] = &p->cylinder_12.mount_phi0;
-  s->arg[1211] = &p->cylinder_12.closed_length;
-  s->arg[1212] = &p->cylinder_12.jacobian_sign;
-  s->arg[1213] = &p->cylinder_12.jacobian_min;
-  s->arg[1214] = &p->cylinder_12.area_a;
-  s->arg[1215] = &p->cylinder_12.area_b;
-  s->arg[1216] = &p->cylinder_12.stroke;
-  s->arg[1217] = &p->cylinder_12.dead_volume_a;
-  s->arg[1218] = &p->cylinder_12.dead_volume_b;
-  s->arg[1219] = p->cylinder_12.valve_coefficients;
-  s->arg[1220] = &p->cylinder_12.force_gain;
-  s->arg[1221] = &p->cylinder_12.velocity_gain;
-  s->arg[1222] = &p->cylinder_12.friction_smoothing;
-  s->arg[1224] = &p->cylinder_12.friction_adapt;
-  s->arg[1225] = p->cylinder_12.friction_rate_dt;
-  s->arg[1226] = p->cylinder_12.friction_lower;
-  s->arg[1227] = p->cylinder_12.friction_upper;
-  s->arg[1229] = &p->cylinder_12.cylinder_adapt;
-  s->arg[1230] = p->cylinder_12.cylinder_rate_dt;
-  s->arg[1231] = p->cylinder_12.cylinder_lower;
-  s->arg[1232] = p->cylinder_12.cylinder_upper;
-  s->arg[1233] = &p->cylinder_12.sample_time;
-  s->arg[1234] = &p->cylinder_12.derivative_filter;
-  s->arg[1235] = &p->cylinder_12.pressure_margin;
-  s->arg[1236] = &p->cylinder_12.stroke_margin;
-  s->res[402] = &s->buffers.cylinder_12.u;
-  s->res[403] = &s->buffers.cylinder_12.f_pr;
-  s->res[404] = &s->buffers.cylinder_12.f_p;
-  s->res[405] = &s->buffers.cylinder_12.x;
-  s->res[406] = &s->buffers.cylinder_12.dx_r;
-  s->res[407] = s->buffers.cylinder_12.flags;
-  s->res[408] = &s->buffers.cylinder_12.f_pr_next;
-  s->res[409] = &s->buffers.cylinder_12.df_pr_next;
-  s->res[410] = s->buffers.cylinder_12.s_friction;
-  s->res[411] = s->buffers.cylinder_12.s_cylinder;
+  s->arg[1240] = &s->glue.sensors.q_joint_12;
+  s->arg[1241] = &s->glue.sensors.dq_joint_12;
+  s->arg[1242] = &s->buffers.references.dq_r_joint_12;
+  s->arg[1243] = &s->buffers.references.ddq_r_joint_12;
+  s->arg[1244] = &s->buffers.link_12.tau_r;
+  s->arg[1245] = &s->glue.sensors.p_a_cylinder_12;
+  s->arg[1246] = &s->glue.sensors.p_b_cylinder_12;
+  s->arg[1247] = &s->glue.sensors.p_s;
+  s->arg[1248] = &s->glue.sensors.p_t;
+  s->arg[1249] = &s->primed;
+  s->arg[1250] = &s->cylinder_12.f_pr_previous;
+  s->arg[1251] = &s->cylinder_12.df_pr_previous;
+  s->arg[1252] = &p->cylinder_12.mount_a;
+  s->arg[1253] = &p->cylinder_12.mount_b;
+  s->arg[1254] = &p->cylinder_12.mount_phi0;
+  s->arg[1255] = &p->cylinder_12.closed_length;
+  s->arg[1256] = &p->cylinder_12.jacobian_sign;
+  s->arg[1257] = &p->cylinder_12.jacobian_min;
+  s->arg[1258] = &p->cylinder_12.area_a;
+  s->arg[1259] = &p->cylinder_12.area_b;
+  s->arg[1260] = &p->cylinder_12.stroke;
+  s->arg[1261] = &p->cylinder_12.dead_volume_a;
+  s->arg[1262] = &p->cylinder_12.dead_volume_b;
+  s->arg[1264] = &p->cylinder_12.valve_coefficients_adapt;
+  s->arg[1265] = p->cylinder_12.valve_coefficients_rate_dt;
+  s->arg[1266] = p->cylinder_12.valve_coefficients_lower;
+  s->arg[1267] = p->cylinder_12.valve_coefficients_upper;
+  s->arg[1268] = &p->cylinder_12.force_gain;
+  s->arg[1269] = &p->cylinder_12.velocity_gain;
+  s->arg[1270] = &p->cylinder_12.friction_smoothing;
+  s->arg[1272] = &p->cylinder_12.friction_adapt;
+  s->arg[1273] = p->cylinder_12.friction_rate_dt;
+  s->arg[1274] = p->cylinder_12.friction_lower;
+  s->arg[1275] = p->cylinder_12.friction_upper;
+  s->arg[1277] = &p->cylinder_12.cylinder_adapt;
+  s->arg[1278] = p->cylinder_12.cylinder_rate_dt;
+  s->arg[1279] = p->cylinder_12.cylinder_lower;
+  s->arg[1280] = p->cylinder_12.cylinder_upper;
+  s->arg[1281] = &p->cylinder_12.sample_time;
+  s->arg[1282] = &p->cylinder_12.derivative_filter;
+  s->arg[1283] = &p->cylinder_12.pressure_margin;
+  s->arg[1284] = &p->cylinder_12.stroke_margin;
+  s->res[413] = &s->buffers.cylinder_12.u;
+  s->res[414] = &s->buffers.cylinder_12.f_pr;
+  s->res[415] = &s->buffers.cylinder_12.f_p;
+  s->res[416] = &s->buffers.cylinder_12.x;
+  s->res[417] = &s->buffers.cylinder_12.dx_r;
+  s->res[418] = s->buffers.cylinder_12.flags;
+  s->res[419] = &s->buffers.cylinder_12.f_pr_next;
+  s->res[420] = &s->buffers.cylinder_12.df_pr_next;
+  s->res[421] = s->buffers.cylinder_12.s_friction;
+  s->res[422] = s->buffers.cylinder_12.s_cylinder;
+  s->res[423] = s->buffers.cylinder_12.s_valve_coefficients;
   /* control kernel of cylinder_13_control, running cylinder_01_control's code (identical C) */
-  s->arg[1237] = &s->glue.sensors.q_joint_13;
-  s->arg[1238] = &s->glue.sensors.dq_joint_13;
-  s->arg[1239] = &s->buffers.references.dq_r_joint_13;
-  s->arg[1240] = &s->buffers.references.ddq_r_joint_13;
-  s->arg[1241] = &s->buffers.link_13.tau_r;
-  s->arg[1242] = &s->glue.sensors.p_a_cylinder_13;
-  s->arg[1243] = &s->glue.sensors.p_b_cylinder_13;
-  s->arg[1244] = &s->glue.sensors.p_s;
-  s->arg[1245] = &s->glue.sensors.p_t;
-  s->arg[1246] = &s->primed;
-  s->arg[1247] = &s->cylinder_13.f_pr_previous;
-  s->arg[1248] = &s->cylinder_13.df_pr_previous;
-  s->arg[1249] = &p->cylinder_13.mount_a;
-  s->arg[1250] = &p->cylinder_13.mount_b;
-  s->arg[1251] = &p->cylinder_13.mount_phi0;
-  s->arg[1252] = &p->cylinder_13.closed_length;
-  s->arg[1253] = &p->cylinder_13.jacobian_sign;
-  s->arg[1254] = &p->cylinder_13.jacobian_min;
-  s->arg[1255] = &p->cylinder_13.area_a;
-  s->arg[1256] = &p->cylinder_13.area_b;
-  s->arg[1257] = &p->cylinder_13.stroke;
-  s->arg[1258] = &p->cylinder_13.dead_volume_a;
-  s->arg[1259] = &p->cylinder_13.dead_volume_b;
-  s->arg[1260] = p->cylinder_13.valve_coefficients;
-  s->arg[1261] = &p->cylinder_13.force_gain;
-  s->arg[1262] = &p->cylinder_13.velocity_gain;
-  s->arg[1263] = &p->cylinder_13.friction_smoothing;
-  s->arg[1265] = &p->cylinder_13.friction_adapt;
-  s->arg[1266] = p->cylinder_13.friction_rate_dt;
-  s->arg[1267] = p->cylinder_13.friction_lower;
-  s->arg[1268] = p->cylinder_13.friction_upper;
-  s->arg[1270] = &p->cylinder_13.cylinder_adapt;
-  s->arg[1271] = p->cylinder_13.cylinder_rate_dt;
-  s->arg[1272] = p->cylinder_13.cylinder_lower;
-  s->arg[1273] = p->cylinder_13.cylinder_upper;
-  s->arg[1274] = &p->cylinder_13.sample_time;
-  s->arg[1275] = &p->cylinder_13.derivative_filter;
-  s->arg[1276] = &p->cylinder_13.pressure_margin;
-  s->arg[1277] = &p->cylinder_13.stroke_margin;
-  s->res[412] = &s->buffers.cylinder_13.u;
-  s->res[413] = &s->buffers.cylinder_13.f_pr;
-  s->res[414] = &s->buffers.cylinder_13.f_p;
-  s->res[415] = &s->buffers.cylinder_13.x;
-  s->res[416] = &s->buffers.cylinder_13.dx_r;
-  s->res[417] = s->buffers.cylinder_13.flags;
-  s->res[418] = &s->buffers.cylinder_13.f_pr_next;
-  s->res[419] = &s->buffers.cylinder_13.df_pr_next;
-  s->res[420] = s->buffers.cylinder_13.s_friction;
-  s->res[421] = s->buffers.cylinder_13.s_cylinder;
+  s->arg[1285] = &s->glue.sensors.q_joint_13;
+  s->arg[1286] = &s->glue.sensors.dq_joint_13;
+  s->arg[1287] = &s->buffers.references.dq_r_joint_13;
+  s->arg[1288] = &s->buffers.references.ddq_r_joint_13;
+  s->arg[1289] = &s->buffers.link_13.tau_r;
+  s->arg[1290] = &s->glue.sensors.p_a_cylinder_13;
+  s->arg[1291] = &s->glue.sensors.p_b_cylinder_13;
+  s->arg[1292] = &s->glue.sensors.p_s;
+  s->arg[1293] = &s->glue.sensors.p_t;
+  s->arg[1294] = &s->primed;
+  s->arg[1295] = &s->cylinder_13.f_pr_previous;
+  s->arg[1296] = &s->cylinder_13.df_pr_previous;
+  s->arg[1297] = &p->cylinder_13.mount_a;
+  s->arg[1298] = &p->cylinder_13.mount_b;
+  s->arg[1299] = &p->cylinder_13.mount_phi0;
+  s->arg[1300] = &p->cylinder_13.closed_length;
+  s->arg[1301] = &p->cylinder_13.jacobian_sign;
+  s->arg[1302] = &p->cylinder_13.jacobian_min;
+  s->arg[1303] = &p->cylinder_13.area_a;
+  s->arg[1304] = &p->cylinder_13.area_b;
+  s->arg[1305] = &p->cylinder_13.stroke;
+  s->arg[1306] = &p->cylinder_13.dead_volume_a;
+  s->arg[1307] = &p->cylinder_13.dead_volume_b;
+  s->arg[1309] = &p->cylinder_13.valve_coefficients_adapt;
+  s->arg[1310] = p->cylinder_13.valve_coefficients_rate_dt;
+  s->arg[1311] = p->cylinder_13.valve_coefficients_lower;
+  s->arg[1312] = p->cylinder_13.valve_coefficients_upper;
+  s->arg[1313] = &p->cylinder_13.force_gain;
+  s->arg[1314] = &p->cylinder_13.velocity_gain;
+  s->arg[1315] = &p->cylinder_13.friction_smoothing;
+  s->arg[1317] = &p->cylinder_13.friction_adapt;
+  s->arg[1318] = p->cylinder_13.friction_rate_dt;
+  s->arg[1319] = p->cylinder_13.friction_lower;
+  s->arg[1320] = p->cylinder_13.friction_upper;
+  s->arg[1322] = &p->cylinder_13.cylinder_adapt;
+  s->arg[1323] = p->cylinder_13.cylinder_rate_dt;
+  s->arg[1324] = p->cylinder_13.cylinder_lower;
+  s->arg[1325] = p->cylinder_13.cylinder_upper;
+  s->arg[1326] = &p->cylinder_13.sample_time;
+  s->arg[1327] = &p->cylinder_13.derivative_filter;
+  s->arg[1328] = &p->cylinder_13.pressure_margin;
+  s->arg[1329] = &p->cylinder_13.stroke_margin;
+  s->res[424] = &s->buffers.cylinder_13.u;
+  s->res[425] = &s->buffers.cylinder_13.f_pr;
+  s->res[426] = &s->buffers.cylinder_13.f_p;
+  s->res[427] = &s->buffers.cylinder_13.x;
+  s->res[428] = &s->buffers.cylinder_13.dx_r;
+  s->res[429] = s->buffers.cylinder_13.flags;
+  s->res[430] = &s->buffers.cylinder_13.f_pr_next;
+  s->res[431] = &s->buffers.cylinder_13.df_pr_next;
+  s->res[432] = s->buffers.cylinder_13.s_friction;
+  s->res[433] = s->buffers.cylinder_13.s_cylinder;
+  s->res[434] = s->buffers.cylinder_13.s_valve_coefficients;
   /* control kernel of cylinder_14_control, running cylinder_01_control's code (identical C) */
-  s->arg[1278] = &s->glue.sensors.q_joint_14;
-  s->arg[1279] = &s->glue.sensors.dq_joint_14;
-  s->arg[1280] = &s->buffers.references.dq_r_joint_14;
-  s->arg[1281] = &s->buffers.references.ddq_r_joint_14;
-  s->arg[1282] = &s->buffers.link_14.tau_r;
-  s->arg[1283] = &s->glue.sensors.p_a_cylinder_14;
-  s->arg[1284] = &s->glue.sensors.p_b_cylinder_14;
-  s->arg[1285] = &s->glue.sensors.p_s;
-  s->arg[1286] = &s->glue.sensors.p_t;
-  s->arg[1287] = &s->primed;
-  s->arg[1288] = &s->cylinder_14.f_pr_previous;
-  s->arg[1289] = &s->cylinder_14.df_pr_previous;
-  s->arg[1290] = &p->cylinder_14.mount_a;
-  s->arg[1291] = &p->cylinder_14.mount_b;
-  s->arg[1292] = &p->cylinder_14.mount_phi0;
-  s->arg[1293] = &p->cylinder_14.closed_length;
-  s->arg[1294] = &p->cylinder_14.jacobian_sign;
-  s->arg[1295] = &p->cylinder_14.jacobian_min;
-  s->arg[1296] = &p->cylinder_14.area_a;
-  s->arg[1297] = &p->cylinder_14.area_b;
-  s->arg[1298] = &p->cylinder_14.stroke;
-  s->arg[1299] = &p->cylinder_14.dead_volume_a;
-  s->arg[1300] = &p->cylinder_14.dead_volume_b;
-  s->arg[1301] = p->cylinder_14.valve_coefficients;
-  s->arg[1302] = &p->cylinder_14.force_gain;
-  s->arg[1303] = &p->cylinder_14.velocity_gain;
-  s->arg[1304] = &p->cylinder_14.friction_smoothing;
-  s->arg[1306] = &p->cylinder_14.friction_adapt;
-  s->arg[1307] = p->cylinder_14.friction_rate_dt;
-  s->arg[1308] = p->cylinder_14.friction_lower;
-  s->arg[1309] = p->cylinder_14.friction_upper;
-  s->arg[1311] = &p->cylinder_14.cylinder_adapt;
-  s->arg[1312] = p->cylinder_14.cylinder_rate_dt;
-  s->arg[1313] = p->cylinder_14.cylinder_lower;
-  s->arg[1314] = p->cylinder_14.cylinder_upper;
-  s->arg[1315] = &p->cylinder_14.sample_time;
-  s->arg[1316] = &p->cylinder_14.derivative_filter;
-  s->arg[1317] = &p->cylinder_14.pressure_margin;
-  s->arg[1318] = &p->cylinder_14.stroke_margin;
-  s->res[422] = &s->buffers.cylinder_14.u;
-  s->res[423] = &s->buffers.cylinder_14.f_pr;
-  s->res[424] = &s->buffers.cylinder_14.f_p;
-  s->res[425] = &s->buffers.cylinder_14.x;
-  s->res[426] = &s->buffers.cylinder_14.dx_r;
-  s->res[427] = s->buffers.cylinder_14.flags;
-  s->res[428] = &s->buffers.cylinder_14.f_pr_next;
-  s->res[429] = &s->buffers.cylinder_14.df_pr_next;
-  s->res[430] = s->buffers.cylinder_14.s_friction;
-  s->res[431] = s->buffers.cylinder_14.s_cylinder;
+  s->arg[1330] = &s->glue.sensors.q_joint_14;
+  s->arg[1331] = &s->glue.sensors.dq_joint_14;
+  s->arg[1332] = &s->buffers.references.dq_r_joint_14;
+  s->arg[1333] = &s->buffers.references.ddq_r_joint_14;
+  s->arg[1334] = &s->buffers.link_14.tau_r;
+  s->arg[1335] = &s->glue.sensors.p_a_cylinder_14;
+  s->arg[1336] = &s->glue.sensors.p_b_cylinder_14;
+  s->arg[1337] = &s->glue.sensors.p_s;
+  s->arg[1338] = &s->glue.sensors.p_t;
+  s->arg[1339] = &s->primed;
+  s->arg[1340] = &s->cylinder_14.f_pr_previous;
+  s->arg[1341] = &s->cylinder_14.df_pr_previous;
+  s->arg[1342] = &p->cylinder_14.mount_a;
+  s->arg[1343] = &p->cylinder_14.mount_b;
+  s->arg[1344] = &p->cylinder_14.mount_phi0;
+  s->arg[1345] = &p->cylinder_14.closed_length;
+  s->arg[1346] = &p->cylinder_14.jacobian_sign;
+  s->arg[1347] = &p->cylinder_14.jacobian_min;
+  s->arg[1348] = &p->cylinder_14.area_a;
+  s->arg[1349] = &p->cylinder_14.area_b;
+  s->arg[1350] = &p->cylinder_14.stroke;
+  s->arg[1351] = &p->cylinder_14.dead_volume_a;
+  s->arg[1352] = &p->cylinder_14.dead_volume_b;
+  s->arg[1354] = &p->cylinder_14.valve_coefficients_adapt;
+  s->arg[1355] = p->cylinder_14.valve_coefficients_rate_dt;
+  s->arg[1356] = p->cylinder_14.valve_coefficients_lower;
+  s->arg[1357] = p->cylinder_14.valve_coefficients_upper;
+  s->arg[1358] = &p->cylinder_14.force_gain;
+  s->arg[1359] = &p->cylinder_14.velocity_gain;
+  s->arg[1360] = &p->cylinder_14.friction_smoothing;
+  s->arg[1362] = &p->cylinder_14.friction_adapt;
+  s->arg[1363] = p->cylinder_14.friction_rate_dt;
+  s->arg[1364] = p->cylinder_14.friction_lower;
+  s->arg[1365] = p->cylinder_14.friction_upper;
+  s->arg[1367] = &p->cylinder_14.cylinder_adapt;
+  s->arg[1368] = p->cylinder_14.cylinder_rate_dt;
+  s->arg[1369] = p->cylinder_14.cylinder_lower;
+  s->arg[1370] = p->cylinder_14.cylinder_upper;
+  s->arg[1371] = &p->cylinder_14.sample_time;
+  s->arg[1372] = &p->cylinder_14.derivative_filter;
+  s->arg[1373] = &p->cylinder_14.pressure_margin;
+  s->arg[1374] = &p->cylinder_14.stroke_margin;
+  s->res[435] = &s->buffers.cylinder_14.u;
+  s->res[436] = &s->buffers.cylinder_14.f_pr;
+  s->res[437] = &s->buffers.cylinder_14.f_p;
+  s->res[438] = &s->buffers.cylinder_14.x;
+  s->res[439] = &s->buffers.cylinder_14.dx_r;
+  s->res[440] = s->buffers.cylinder_14.flags;
+  s->res[441] = &s->buffers.cylinder_14.f_pr_next;
+  s->res[442] = &s->buffers.cylinder_14.df_pr_next;
+  s->res[443] = s->buffers.cylinder_14.s_friction;
+  s->res[444] = s->buffers.cylinder_14.s_cylinder;
+  s->res[445] = s->buffers.cylinder_14.s_valve_coefficients;
   /* control kernel of cylinder_15_control, running cylinder_01_control's code (identical C) */
-  s->arg[1319] = &s->glue.sensors.q_joint_15;
-  s->arg[1320] = &s->glue.sensors.dq_joint_15;
-  s->arg[1321] = &s->buffers.references.dq_r_joint_15;
-  s->arg[1322] = &s->buffers.references.ddq_r_joint_15;
-  s->arg[1323] = &s->buffers.link_15.tau_r;
-  s->arg[1324] = &s->glue.sensors.p_a_cylinder_15;
-  s->arg[1325] = &s->glue.sensors.p_b_cylinder_15;
-  s->arg[1326] = &s->glue.sensors.p_s;
-  s->arg[1327] = &s->glue.sensors.p_t;
-  s->arg[1328] = &s->primed;
-  s->arg[1329] = &s->cylinder_15.f_pr_previous;
-  s->arg[1330] = &s->cylinder_15.df_pr_previous;
-  s->arg[1331] = &p->cylinder_15.mount_a;
-  s->arg[1332] = &p->cylinder_15.mount_b;
-  s->arg[1333] = &p->cylinder_15.mount_phi0;
-  s->arg[1334] = &p->cylinder_15.closed_length;
-  s->arg[1335] = &p->cylinder_15.jacobian_sign;
-  s->arg[1336] = &p->cylinder_15.jacobian_min;
-  s->arg[1337] = &p->cylinder_15.area_a;
-  s->arg[1338] = &p->cylinder_15.area_b;
-  s->arg[1339] = &p->cylinder_15.stroke;
-  s->arg[1340] = &p->cylinder_15.dead_volume_a;
-  s->arg[1341] = &p->cylinder_15.dead_volume_b;
-  s->arg[1342] = p->cylinder_15.valve_coefficients;
-  s->arg[1343] = &p->cylinder_15.force_gain;
-  s->arg[1344] = &p->cylinder_15.velocity_gain;
-  s->arg[1345] = &p->cylinder_15.friction_smoothing;
-  s->arg[1347] = &p->cylinder_15.friction_adapt;
-  s->arg[1348] = p->cylinder_15.friction_rate_dt;
-  s->arg[1349] = p->cylinder_15.friction_lower;
-  s->arg[1350] = p->cylinder_15.friction_upper;
-  s->arg[1352] = &p->cylinder_15.cylinder_adapt;
-  s->arg[1353] = p->cylinder_15.cylinder_rate_dt;
-  s->arg[1354] = p->cylinder_15.cylinder_lower;
-  s->arg[1355] = p->cylinder_15.cylinder_upper;
-  s->arg[1356] = &p->cylinder_15.sample_time;
-  s->arg[1357] = &p->cylinder_15.derivative_filter;
-  s->arg[1358] = &p->cylinder_15.pressure_margin;
-  s->arg[1359] = &p->cylinder_15.stroke_margin;
-  s->res[432] = &s->buffers.cylinder_15.u;
-  s->res[433] = &s->buffers.cylinder_15.f_pr;
-  s->res[434] = &s->buffers.cylinder_15.f_p;
-  s->res[435] = &s->buffers.cylinder_15.x;
-  s->res[436] = &s->buffers.cylinder_15.dx_r;
-  s->res[437] = s->buffers.cylinder_15.flags;
-  s->res[438] = &s->buffers.cylinder_15.f_pr_next;
-  s->res[439] = &s->buffers.cylinder_15.df_pr_next;
-  s->res[440] = s->buffers.cylinder_15.s_friction;
-  s->res[441] = s->buffers.cylinder_15.s_cylinder;
+  s->arg[1375] = &s->glue.sensors.q_joint_15;
+  s->arg[1376] = &s->glue.sensors.dq_joint_15;
+  s->arg[1377] = &s->buffers.references.dq_r_joint_15;
+  s->arg[1378] = &s->buffers.references.ddq_r_joint_15;
+  s->arg[1379] = &s->buffers.link_15.tau_r;
+  s->arg[1380] = &s->glue.sensors.p_a_cylinder_15;
+  s->arg[1381] = &s->glue.sensors.p_b_cylinder_15;
+  s->arg[1382] = &s->glue.sensors.p_s;
+  s->arg[1383] = &s->glue.sensors.p_t;
+  s->arg[1384] = &s->primed;
+  s->arg[1385] = &s->cylinder_15.f_pr_previous;
+  s->arg[1386] = &s->cylinder_15.df_pr_previous;
+  s->arg[1387] = &p->cylinder_15.mount_a;
+  s->arg[1388] = &p->cylinder_15.mount_b;
+  s->arg[1389] = &p->cylinder_15.mount_phi0;
+  s->arg[1390] = &p->cylinder_15.closed_length;
+  s->arg[1391] = &p->cylinder_15.jacobian_sign;
+  s->arg[1392] = &p->cylinder_15.jacobian_min;
+  s->arg[1393] = &p->cylinder_15.area_a;
+  s->arg[1394] = &p->cylinder_15.area_b;
+  s->arg[1395] = &p->cylinder_15.stroke;
+  s->arg[1396] = &p->cylinder_15.dead_volume_a;
+  s->arg[1397] = &p->cylinder_15.dead_volume_b;
+  s->arg[1399] = &p->cylinder_15.valve_coefficients_adapt;
+  s->arg[1400] = p->cylinder_15.valve_coefficients_rate_dt;
+  s->arg[1401] = p->cylinder_15.valve_coefficients_lower;
+  s->arg[1402] = p->cylinder_15.valve_coefficients_upper;
+  s->arg[1403] = &p->cylinder_15.force_gain;
+  s->arg[1404] = &p->cylinder_15.velocity_gain;
+  s->arg[1405] = &p->cylinder_15.friction_smoothing;
+  s->arg[1407] = &p->cylinder_15.friction_adapt;
+  s->arg[1408] = p->cylinder_15.friction_rate_dt;
+  s->arg[1409] = p->cylinder_15.friction_lower;
+  s->arg[1410] = p->cylinder_15.friction_upper;
+  s->arg[1412] = &p->cylinder_15.cylinder_adapt;
+  s->arg[1413] = p->cylinder_15.cylinder_rate_dt;
+  s->arg[1414] = p->cylinder_15.cylinder_lower;
+  s->arg[1415] = p->cylinder_15.cylinder_upper;
+  s->arg[1416] = &p->cylinder_15.sample_time;
+  s->arg[1417] = &p->cylinder_15.derivative_filter;
+  s->arg[1418] = &p->cylinder_15.pressure_margin;
+  s->arg[1419] = &p->cylinder_15.stroke_margin;
+  s->res[446] = &s->buffers.cylinder_15.u;
+  s->res[447] = &s->buffers.cylinder_15.f_pr;
+  s->res[448] = &s->buffers.cylinder_15.f_p;
+  s->res[449] = &s->buffers.cylinder_15.x;
+  s->res[450] = &s->buffers.cylinder_15.dx_r;
+  s->res[451] = s->buffers.cylinder_15.flags;
+  s->res[452] = &s->buffers.cylinder_15.f_pr_next;
+  s->res[453] = &s->buffers.cylinder_15.df_pr_next;
+  s->res[454] = s->buffers.cylinder_15.s_friction;
+  s->res[455] = s->buffers.cylinder_15.s_cylinder;
+  s->res[456] = s->buffers.cylinder_15.s_valve_coefficients;
   /* control kernel of cylinder_16_control, running cylinder_01_control's code (identical C) */
-  s->arg[1360] = &s->glue.sensors.q_joint_16;
-  s->arg[1361] = &s->glue.sensors.dq_joint_16;
-  s->arg[1362] = &s->buffers.references.dq_r_joint_16;
-  s->arg[1363] = &s->buffers.references.ddq_r_joint_16;
-  s->arg[1364] = &s->buffers.link_16.tau_r;
-  s->arg[1365] = &s->glue.sensors.p_a_cylinder_16;
-  s->arg[1366] = &s->glue.sensors.p_b_cylinder_16;
-  s->arg[1367] = &s->glue.sensors.p_s;
-  s->arg[1368] = &s->glue.sensors.p_t;
-  s->arg[1369] = &s->primed;
-  s->arg[1370] = &s->cylinder_16.f_pr_previous;
-  s->arg[1371] = &s->cylinder_16.df_pr_previous;
-  s->arg[1372] = &p->cylinder_16.mount_a;
-  s->arg[1373] = &p->cylinder_16.mount_b;
-  s->arg[1374] = &p->cylinder_16.mount_phi0;
-  s->arg[1375] = &p->cylinder_16.closed_length;
-  s->arg[1376] = &p->cylinder_16.jacobian_sign;
-  s->arg[1377] = &p->cylinder_16.jacobian_min;
-  s->arg[1378] = &p->cylinder_16.area_a;
-  s->arg[1379] = &p->cylinder_16.area_b;
-  s->arg[1380] = &p->cylinder_16.stroke;
-  s->arg[1381] = &p->cylinder_16.dead_volume_a;
-  s->arg[1382] = &p->cylinder_16.dead_volume_b;
-  s->arg[1383] = p->cylinder_16.valve_coefficients;
-  s->arg[1384] = &p->cylinder_16.force_gain;
-  s->arg[1385] = &p->cylinder_16.velocity_gain;
-  s->arg[1386] = &p->cylinder_16.friction_smoothing;
-  s->arg[1388] = &p->cylinder_16.friction_adapt;
-  s->arg[1389] = p->cylinder_16.friction_rate_dt;
-  s->arg[1390] = p->cylinder_16.friction_lower;
-  s->arg[1391] = p->cylinder_16.friction_upper;
-  s->arg[1393] = &p->cylinder_16.cylinder_adapt;
-  s->arg[1394] = p->cylinder_16.cylinder_rate_dt;
-  s->arg[1395] = p->cylinder_16.cylinder_lower;
-  s->arg[1396] = p->cylinder_16.cylinder_upper;
-  s->arg[1397] = &p->cylinder_16.sample_time;
-  s->arg[1398] = &p->cylinder_16.derivative_filter;
-  s->arg[1399] = &p->cylinder_16.pressure_margin;
-  s->arg[1400] = &p->cylinder_16.stroke_margin;
-  s->res[442] = &s->buffers.cylinder_16.u;
-  s->res[443] = &s->buffers.cylinder_16.f_pr;
-  s->res[444] = &s->buffers.cylinder_16.f_p;
-  s->res[445] = &s->buffers.cylinder_16.x;
-  s->res[446] = &s->buffers.cylinder_16.dx_r;
-  s->res[447] = s->buffers.cylinder_16.flags;
-  s->res[448] = &s->buffers.cylinder_16.f_pr_next;
-  s->res[449] = &s->buffers.cylinder_16.df_pr_next;
-  s->res[450] = s->buffers.cylinder_16.s_friction;
-  s->res[451] = s->buffers.cylinder_16.s_cylinder;
+  s->arg[1420] = &s->glue.sensors.q_joint_16;
+  s->arg[1421] = &s->glue.sensors.dq_joint_16;
+  s->arg[1422] = &s->buffers.references.dq_r_joint_16;
+  s->arg[1423] = &s->buffers.references.ddq_r_joint_16;
+  s->arg[1424] = &s->buffers.link_16.tau_r;
+  s->arg[1425] = &s->glue.sensors.p_a_cylinder_16;
+  s->arg[1426] = &s->glue.sensors.p_b_cylinder_16;
+  s->arg[1427] = &s->glue.sensors.p_s;
+  s->arg[1428] = &s->glue.sensors.p_t;
+  s->arg[1429] = &s->primed;
+  s->arg[1430] = &s->cylinder_16.f_pr_previous;
+  s->arg[1431] = &s->cylinder_16.df_pr_previous;
+  s->arg[1432] = &p->cylinder_16.mount_a;
+  s->arg[1433] = &p->cylinder_16.mount_b;
+  s->arg[1434] = &p->cylinder_16.mount_phi0;
+  s->arg[1435] = &p->cylinder_16.closed_length;
+  s->arg[1436] = &p->cylinder_16.jacobian_sign;
+  s->arg[1437] = &p->cylinder_16.jacobian_min;
+  s->arg[1438] = &p->cylinder_16.area_a;
+  s->arg[1439] = &p->cylinder_16.area_b;
+  s->arg[1440] = &p->cylinder_16.stroke;
+  s->arg[1441] = &p->cylinder_16.dead_volume_a;
+  s->arg[1442] = &p->cylinder_16.dead_volume_b;
+  s->arg[1444] = &p->cylinder_16.valve_coefficients_adapt;
+  s->arg[1445] = p->cylinder_16.valve_coefficients_rate_dt;
+  s->arg[1446] = p->cylinder_16.valve_coefficients_lower;
+  s->arg[1447] = p->cylinder_16.valve_coefficients_upper;
+  s->arg[1448] = &p->cylinder_16.force_gain;
+  s->arg[1449] = &p->cylinder_16.velocity_gain;
+  s->arg[1450] = &p->cylinder_16.friction_smoothing;
+  s->arg[1452] = &p->cylinder_16.friction_adapt;
+  s->arg[1453] = p->cylinder_16.friction_rate_dt;
+  s->arg[1454] = p->cylinder_16.friction_lower;
+  s->arg[1455] = p->cylinder_16.friction_upper;
+  s->arg[1457] = &p->cylinder_16.cylinder_adapt;
+  s->arg[1458] = p->cylinder_16.cylinder_rate_dt;
+  s->arg[1459] = p->cylinder_16.cylinder_lower;
+  s->arg[1460] = p->cylinder_16.cylinder_upper;
+  s->arg[1461] = &p->cylinder_16.sample_time;
+  s->arg[1462] = &p->cylinder_16.derivative_filter;
+  s->arg[1463] = &p->cylinder_16.pressure_margin;
+  s->arg[1464] = &p->cylinder_16.stroke_margin;
+  s->res[457] = &s->buffers.cylinder_16.u;
+  s->res[458] = &s->buffers.cylinder_16.f_pr;
+  s->res[459] = &s->buffers.cylinder_16.f_p;
+  s->res[460] = &s->buffers.cylinder_16.x;
+  s->res[461] = &s->buffers.cylinder_16.dx_r;
+  s->res[462] = s->buffers.cylinder_16.flags;
+  s->res[463] = &s->buffers.cylinder_16.f_pr_next;
+  s->res[464] = &s->buffers.cylinder_16.df_pr_next;
+  s->res[465] = s->buffers.cylinder_16.s_friction;
+  s->res[466] = s->buffers.cylinder_16.s_cylinder;
+  s->res[467] = s->buffers.cylinder_16.s_valve_coefficients;
   /* control kernel of cylinder_17_control, running cylinder_01_control's code (identical C) */
-  s->arg[1401] = &s->glue.sensors.q_joint_17;
-  s->arg[1402] = &s->glue.sensors.dq_joint_17;
-  s->arg[1403] = &s->buffers.references.dq_r_joint_17;
-  s->arg[1404] = &s->buffers.references.ddq_r_joint_17;
-  s->arg[1405] = &s->buffers.link_17.tau_r;
-  s->arg[1406] = &s->glue.sensors.p_a_cylinder_17;
-  s->arg[1407] = &s->glue.sensors.p_b_cylinder_17;
-  s->arg[1408] = &s->glue.sensors.p_s;
-  s->arg[1409] = &s->glue.sensors.p_t;
-  s->arg[1410] = &s->primed;
-  s->arg[1411] = &s->cylinder_17.f_pr_previous;
-  s->arg[1412] = &s->cylinder_17.df_pr_previous;
-  s->arg[1413] = &p->cylinder_17.mount_a;
-  s->arg[1414] = &p->cylinder_17.mount_b;
-  s->arg[1415] = &p->cylinder_17.mount_phi0;
-  s->arg[1416] = &p->cylinder_17.closed_length;
-  s->arg[1417] = &p->cylinder_17.jacobian_sign;
-  s->arg[1418] = &p->cylinder_17.jacobian_min;
-  s->arg[1419] = &p->cylinder_17.area_a;
-  s->arg[1420] = &p->cylinder_17.area_b;
-  s->arg[1421] = &p->cylinder_17.stroke;
-  s->arg[1422] = &p->cylinder_17.dead_volume_a;
-  s->arg[1423] = &p->cylinder_17.dead_volume_b;
-  s->arg[1424] = p->cylinder_17.valve_coefficients;
-  s->arg[1425] = &p->cylinder_17.force_gain;
-  s->arg[1426] = &p->cylinder_17.velocity_gain;
-  s->arg[1427] = &p->cylinder_17.friction_smoothing;
-  s->arg[1429] = &p->cylinder_17.friction_adapt;
-  s->arg[1430] = p->cylinder_17.friction_rate_dt;
-  s->arg[1431] = p->cylinder_17.friction_lower;
-  s->arg[1432] = p->cylinder_17.friction_upper;
-  s->arg[1434] = &p->cylinder_17.cylinder_adapt;
-  s->arg[1435] = p->cylinder_17.cylinder_rate_dt;
-  s->arg[1436] = p->cylinder_17.cylinder_lower;
-  s->arg[1437] = p->cylinder_17.cylinder_upper;
-  s->arg[1438] = &p->cylinder_17.sample_time;
-  s->arg[1439] = &p->cylinder_17.derivative_filter;
-  s->arg[1440] = &p->cylinder_17.pressure_margin;
-  s->arg[1441] = &p->cylinder_17.stroke_margin;
-  s->res[452] = &s->buffers.cylinder_17.u;
-  s->res[453] = &s->buffers.cylinder_17.f_pr;
-  s->res[454] = &s->buffers.cylinder_17.f_p;
-  s->res[455] = &s->buffers.cylinder_17.x;
-  s->res[456] = &s->buffers.cylinder_17.dx_r;
-  s->res[457] = s->buffers.cylinder_17.flags;
-  s->res[458] = &s->buffers.cylinder_17.f_pr_next;
-  s->res[459] = &s->buffers.cylinder_17.df_pr_next;
-  s->res[460] = s->buffers.cylinder_17.s_friction;
-  s->res[461] = s->buffers.cylinder_17.s_cylinder;
+  s->arg[1465] = &s->glue.sensors.q_joint_17;
+  s->arg[1466] = &s->glue.sensors.dq_joint_17;
+  s->arg[1467] = &s->buffers.references.dq_r_joint_17;
+  s->arg[1468] = &s->buffers.references.ddq_r_joint_17;
+  s->arg[1469] = &s->buffers.link_17.tau_r;
+  s->arg[1470] = &s->glue.sensors.p_a_cylinder_17;
+  s->arg[1471] = &s->glue.sensors.p_b_cylinder_17;
+  s->arg[1472] = &s->glue.sensors.p_s;
+  s->arg[1473] = &s->glue.sensors.p_t;
+  s->arg[1474] = &s->primed;
+  s->arg[1475] = &s->cylinder_17.f_pr_previous;
+  s->arg[1476] = &s->cylinder_17.df_pr_previous;
+  s->arg[1477] = &p->cylinder_17.mount_a;
+  s->arg[1478] = &p->cylinder_17.mount_b;
+  s->arg[1479] = &p->cylinder_17.mount_phi0;
+  s->arg[1480] = &p->cylinder_17.closed_length;
+  s->arg[1481] = &p->cylinder_17.jacobian_sign;
+  s->arg[1482] = &p->cylinder_17.jacobian_min;
+  s->arg[1483] = &p->cylinder_17.area_a;
+  s->arg[1484] = &p->cylinder_17.area_b;
+  s->arg[1485] = &p->cylinder_17.stroke;
+  s->arg[1486] = &p->cylinder_17.dead_volume_a;
+  s->arg[1487] = &p->cylinder_17.dead_volume_b;
+  s->arg[1489] = &p->cylinder_17.valve_coefficients_adapt;
+  s->arg[1490] = p->cylinder_17.valve_coefficients_rate_dt;
+  s->arg[1491] = p->cylinder_17.valve_coefficients_lower;
+  s->arg[1492] = p->cylinder_17.valve_coefficients_upper;
+  s->arg[1493] = &p->cylinder_17.force_gain;
+  s->arg[1494] = &p->cylinder_17.velocity_gain;
+  s->arg[1495] = &p->cylinder_17.friction_smoothing;
+  s->arg[1497] = &p->cylinder_17.friction_adapt;
+  s->arg[1498] = p->cylinder_17.friction_rate_dt;
+  s->arg[1499] = p->cylinder_17.friction_lower;
+  s->arg[1500] = p->cylinder_17.friction_upper;
+  s->arg[1502] = &p->cylinder_17.cylinder_adapt;
+  s->arg[1503] = p->cylinder_17.cylinder_rate_dt;
+  s->arg[1504] = p->cylinder_17.cylinder_lower;
+  s->arg[1505] = p->cylinder_17.cylinder_upper;
+  s->arg[1506] = &p->cylinder_17.sample_time;
+  s->arg[1507] = &p->cylinder_17.derivative_filter;
+  s->arg[1508] = &p->cylinder_17.pressure_margin;
+  s->arg[1509] = &p->cylinder_17.stroke_margin;
+  s->res[468] = &s->buffers.cylinder_17.u;
+  s->res[469] = &s->buffers.cylinder_17.f_pr;
+  s->res[470] = &s->buffers.cylinder_17.f_p;
+  s->res[471] = &s->buffers.cylinder_17.x;
+  s->res[472] = &s->buffers.cylinder_17.dx_r;
+  s->res[473] = s->buffers.cylinder_17.flags;
+  s->res[474] = &s->buffers.cylinder_17.f_pr_next;
+  s->res[475] = &s->buffers.cylinder_17.df_pr_next;
+  s->res[476] = s->buffers.cylinder_17.s_friction;
+  s->res[477] = s->buffers.cylinder_17.s_cylinder;
+  s->res[478] = s->buffers.cylinder_17.s_valve_coefficients;
   /* control kernel of cylinder_18_control, running cylinder_01_control's code (identical C) */
-  s->arg[1442] = &s->glue.sensors.q_joint_18;
-  s->arg[1443] = &s->glue.sensors.dq_joint_18;
-  s->arg[1444] = &s->buffers.references.dq_r_joint_18;
-  s->arg[1445] = &s->buffers.references.ddq_r_joint_18;
-  s->arg[1446] = &s->buffers.link_18.tau_r;
-  s->arg[1447] = &s->glue.sensors.p_a_cylinder_18;
-  s->arg[1448] = &s->glue.sensors.p_b_cylinder_18;
-  s->arg[1449] = &s->glue.sensors.p_s;
-  s->arg[1450] = &s->glue.sensors.p_t;
-  s->arg[1451] = &s->primed;
-  s->arg[1452] = &s->cylinder_18.f_pr_previous;
-  s->arg[1453] = &s->cylinder_18.df_pr_previous;
-  s->arg[1454] = &p->cylinder_18.mount_a;
-  s->arg[1455] = &p->cylinder_18.mount_b;
-  s->arg[1456] = &p->cylinder_18.mount_phi0;
-  s->arg[1457] = &p->cylinder_18.closed_length;
-  s->arg[1458] = &p->cylinder_18.jacobian_sign;
-  s->arg[1459] = &p->cylinder_18.jacobian_min;
-  s->arg[1460] = &p->cylinder_18.area_a;
-  s->arg[1461] = &p->cylinder_18.area_b;
-  s->arg[1462] = &p->cylinder_18.stroke;
-  s->arg[1463] = &p->cylinder_18.dead_volume_a;
-  s->arg[1464] = &p->cylinder_18.dead_volume_b;
-  s->arg[1465] = p->cylinder_18.valve_coefficients;
-  s->arg[1466] = &p->cylinder_18.force_gain;
-  s->arg[1467] = &p->cylinder_18.velocity_gain;
-  s->arg[1468] = &p->cylinder_18.friction_smoothing;
-  s->arg[1470] = &p->cylinder_18.friction_adapt;
-  s->arg[1471] = p->cylinder_18.friction_rate_dt;
-  s->arg[1472] = p->cylinder_18.friction_lower;
-  s->arg[1473] = p->cylinder_18.friction_upper;
-  s->arg[1475] = &p->cylinder_18.cylinder_adapt;
-  s->arg[1476] = p->cylinder_18.cylinder_rate_dt;
-  s->arg[1477] = p->cylinder_18.cylinder_lower;
-  s->arg[1478] = p->cylinder_18.cylinder_upper;
-  s->arg[1479] = &p->cylinder_18.sample_time;
-  s->arg[1480] = &p->cylinder_18.derivative_filter;
-  s->arg[1481] = &p->cylinder_18.pressure_margin;
-  s->arg[1482] = &p->cylinder_18.stroke_margin;
-  s->res[462] = &s->buffers.cylinder_18.u;
-  s->res[463] = &s->buffers.cylinder_18.f_pr;
-  s->res[464] = &s->buffers.cylinder_18.f_p;
-  s->res[465] = &s->buffers.cylinder_18.x;
-  s->res[466] = &s->buffers.cylinder_18.dx_r;
-  s->res[467] = s->buffers.cylinder_18.flags;
-  s->res[468] = &s->buffers.cylinder_18.f_pr_next;
-  s->res[469] = &s->buffers.cylinder_18.df_pr_next;
-  s->res[470] = s->buffers.cylinder_18.s_friction;
-  s->res[471] = s->buffers.cylinder_18.s_cylinder;
+  s->arg[1510] = &s->glue.sensors.q_joint_18;
+  s->arg[1511] = &s->glue.sensors.dq_joint_18;
+  s->arg[1512] = &s->buffers.references.dq_r_joint_18;
+  s->arg[1513] = &s->buffers.references.ddq_r_joint_18;
+  s->arg[1514] = &s->buffers.link_18.tau_r;
+  s->arg[1515] = &s->glue.sensors.p_a_cylinder_18;
+  s->arg[1516] = &s->glue.sensors.p_b_cylinder_18;
+  s->arg[1517] = &s->glue.sensors.p_s;
+  s->arg[1518] = &s->glue.sensors.p_t;
+  s->arg[1519] = &s->primed;
+  s->arg[1520] = &s->cylinder_18.f_pr_previous;
+  s->arg[1521] = &s->cylinder_18.df_pr_previous;
+  s->arg[1522] = &p->cylinder_18.mount_a;
+  s->arg[1523] = &p->cylinder_18.mount_b;
+  s->arg[1524] = &p->cylinder_18.mount_phi0;
+  s->arg[1525] = &p->cylinder_18.closed_length;
+  s->arg[1526] = &p->cylinder_18.jacobian_sign;
+  s->arg[1527] = &p->cylinder_18.jacobian_min;
+  s->arg[1528] = &p->cylinder_18.area_a;
+  s->arg[1529] = &p->cylinder_18.area_b;
+  s->arg[1530] = &p->cylinder_18.stroke;
+  s->arg[1531] = &p->cylinder_18.dead_volume_a;
+  s->arg[1532] = &p->cylinder_18.dead_volume_b;
+  s->arg[1534] = &p->cylinder_18.valve_coefficients_adapt;
+  s->arg[1535] = p->cylinder_18.valve_coefficients_rate_dt;
+  s->arg[1536] = p->cylinder_18.valve_coefficients_lower;
+  s->arg[1537] = p->cylinder_18.valve_coefficients_upper;
+  s->arg[1538] = &p->cylinder_18.force_gain;
+  s->arg[1539] = &p->cylinder_18.velocity_gain;
+  s->arg[1540] = &p->cylinder_18.friction_smoothing;
+  s->arg[1542] = &p->cylinder_18.friction_adapt;
+  s->arg[1543] = p->cylinder_18.friction_rate_dt;
+  s->arg[1544] = p->cylinder_18.friction_lower;
+  s->arg[1545] = p->cylinder_18.friction_upper;
+  s->arg[1547] = &p->cylinder_18.cylinder_adapt;
+  s->arg[1548] = p->cylinder_18.cylinder_rate_dt;
+  s->arg[1549] = p->cylinder_18.cylinder_lower;
+  s->arg[1550] = p->cylinder_18.cylinder_upper;
+  s->arg[1551] = &p->cylinder_18.sample_time;
+  s->arg[1552] = &p->cylinder_18.derivative_filter;
+  s->arg[1553] = &p->cylinder_18.pressure_margin;
+  s->arg[1554] = &p->cylinder_18.stroke_margin;
+  s->res[479] = &s->buffers.cylinder_18.u;
+  s->res[480] = &s->buffers.cylinder_18.f_pr;
+  s->res[481] = &s->buffers.cylinder_18.f_p;
+  s->res[482] = &s->buffers.cylinder_18.x;
+  s->res[483] = &s->buffers.cylinder_18.dx_r;
+  s->res[484] = s->buffers.cylinder_18.flags;
+  s->res[485] = &s->buffers.cylinder_18.f_pr_next;
+  s->res[486] = &s->buffers.cylinder_18.df_pr_next;
+  s->res[487] = s->buffers.cylinder_18.s_friction;
+  s->res[488] = s->buffers.cylinder_18.s_cylinder;
+  s->res[489] = s->buffers.cylinder_18.s_valve_coefficients;
   /* control kernel of cylinder_19_control, running cylinder_01_control's code (identical C) */
-  s->arg[1483] = &s->glue.sensors.q_joint_19;
-  s->arg[1484] = &s->glue.sensors.dq_joint_19;
-  s->arg[1485] = &s->buffers.references.dq_r_joint_19;
-  s->arg[1486] = &s->buffers.references.ddq_r_joint_19;
-  s->arg[1487] = &s->buffers.link_19.tau_r;
-  s->arg[1488] = &s->glue.sensors.p_a_cylinder_19;
-  s->arg[1489] = &s->glue.sensors.p_b_cylinder_19;
-  s->arg[1490] = &s->glue.sensors.p_s;
-  s->arg[1491] = &s->glue.sensors.p_t;
-  s->arg[1492] = &s->primed;
-  s->arg[1493] = &s->cylinder_19.f_pr_previous;
-  s->arg[1494] = &s->cylinder_19.df_pr_previous;
-  s->arg[1495] = &p->cylinder_19.mount_a;
-  s->arg[1496] = &p->cylinder_19.mount_b;
-  s->arg[1497] = &p->cylinder_19.mount_phi0;
-  s->arg[1498] = &p->cylinder_19.closed_length;
-  s->arg[1499] = &p->cylinder_19.jacobian_sign;
-  s->arg[1500] = &p->cylinder_19.jacobian_min;
-  s->arg[1501] = &p->cylinder_19.area_a;
-  s->arg[1502] = &p->cylinder_19.area_b;
-  s->arg[1503] = &p->cylinder_19.stroke;
-  s->arg[1504] = &p->cylinder_19.dead_volume_a;
-  s->arg[1505] = &p->cylinder_19.dead_volume_b;
-  s->arg[1506] = p->cylinder_19.valve_coefficients;
-  s->arg[1507] = &p->cylinder_19.force_gain;
-  s->arg[1508] = &p->cylinder_19.velocity_gain;
-  s->arg[1509] = &p->cylinder_19.friction_smoothing;
-  s->arg[1511] = &p->cylinder_19.friction_adapt;
-  s->arg[1512] = p->cylinder_19.friction_rate_dt;
-  s->arg[1513] = p->cylinder_19.friction_lower;
-  s->arg[1514] = p->cylinder_19.friction_upper;
-  s->arg[1516] = &p->cylinder_19.cylinder_adapt;
-  s->arg[1517] = p->cylinder_19.cylinder_rate_dt;
-  s->arg[1518] = p->cylinder_19.cylinder_lower;
-  s->arg[1519] = p->cylinder_19.cylinder_upper;
-  s->arg[1520] = &p->cylinder_19.sample_time;
-  s->arg[1521] = &p->cylinder_19.derivative_filter;
-  s->arg[1522] = &p->cylinder_19.pressure_margin;
-  s->arg[1523] = &p->cylinder_19.stroke_margin;
-  s->res[472] = &s->buffers.cylinder_19.u;
-  s->res[473] = &s->buffers.cylinder_19.f_pr;
-  s->res[474] = &s->buffers.cylinder_19.f_p;
-  s->res[475] = &s->buffers.cylinder_19.x;
-  s->res[476] = &s->buffers.cylinder_19.dx_r;
-  s->res[477] = s->buffers.cylinder_19.flags;
-  s->res[478] = &s->buffers.cylinder_19.f_pr_next;
-  s->res[479] = &s->buffers.cylinder_19.df_pr_next;
-  s->res[480] = s->buffers.cylinder_19.s_friction;
-  s->res[481] = s->buffers.cylinder_19.s_cylinder;
+  s->arg[1555] = &s->glue.sensors.q_joint_19;
+  s->arg[1556] = &s->glue.sensors.dq_joint_19;
+  s->arg[1557] = &s->buffers.references.dq_r_joint_19;
+  s->arg[1558] = &s->buffers.references.ddq_r_joint_19;
+  s->arg[1559] = &s->buffers.link_19.tau_r;
+  s->arg[1560] = &s->glue.sensors.p_a_cylinder_19;
+  s->arg[1561] = &s->glue.sensors.p_b_cylinder_19;
+  s->arg[1562] = &s->glue.sensors.p_s;
+  s->arg[1563] = &s->glue.sensors.p_t;
+  s->arg[1564] = &s->primed;
+  s->arg[1565] = &s->cylinder_19.f_pr_previous;
+  s->arg[1566] = &s->cylinder_19.df_pr_previous;
+  s->arg[1567] = &p->cylinder_19.mount_a;
+  s->arg[1568] = &p->cylinder_19.mount_b;
+  s->arg[1569] = &p->cylinder_19.mount_phi0;
+  s->arg[1570] = &p->cylinder_19.closed_length;
+  s->arg[1571] = &p->cylinder_19.jacobian_sign;
+  s->arg[1572] = &p->cylinder_19.jacobian_min;
+  s->arg[1573] = &p->cylinder_19.area_a;
+  s->arg[1574] = &p->cylinder_19.area_b;
+  s->arg[1575] = &p->cylinder_19.stroke;
+  s->arg[1576] = &p->cylinder_19.dead_volume_a;
+  s->arg[1577] = &p->cylinder_19.dead_volume_b;
+  s->arg[1579] = &p->cylinder_19.valve_coefficients_adapt;
+  s->arg[1580] = p->cylinder_19.valve_coefficients_rate_dt;
+  s->arg[1581] = p->cylinder_19.valve_coefficients_lower;
+  s->arg[1582] = p->cylinder_19.valve_coefficients_upper;
+  s->arg[1583] = &p->cylinder_19.force_gain;
+  s->arg[1584] = &p->cylinder_19.velocity_gain;
+  s->arg[1585] = &p->cylinder_19.friction_smoothing;
+  s->arg[1587] = &p->cylinder_19.friction_adapt;
+  s->arg[1588] = p->cylinder_19.friction_rate_dt;
+  s->arg[1589] = p->cylinder_19.friction_lower;
+  s->arg[1590] = p->cylinder_19.friction_upper;
+  s->arg[1592] = &p->cylinder_19.cylinder_adapt;
+  s->arg[1593] = p->cylinder_19.cylinder_rate_dt;
+  s->arg[1594] = p->cylinder_19.cylinder_lower;
+  s->arg[1595] = p->cylinder_19.cylinder_upper;
+  s->arg[1596] = &p->cylinder_19.sample_time;
+  s->arg[1597] = &p->cylinder_19.derivative_filter;
+  s->arg[1598] = &p->cylinder_19.pressure_margin;
+  s->arg[1599] = &p->cylinder_19.stroke_margin;
+  s->res[490] = &s->buffers.cylinder_19.u;
+  s->res[491] = &s->buffers.cylinder_19.f_pr;
+  s->res[492] = &s->buffers.cylinder_19.f_p;
+  s->res[493] = &s->buffers.cylinder_19.x;
+  s->res[494] = &s->buffers.cylinder_19.dx_r;
+  s->res[495] = s->buffers.cylinder_19.flags;
+  s->res[496] = &s->buffers.cylinder_19.f_pr_next;
+  s->res[497] = &s->buffers.cylinder_19.df_pr_next;
+  s->res[498] = s->buffers.cylinder_19.s_friction;
+  s->res[499] = s->buffers.cylinder_19.s_cylinder;
+  s->res[500] = s->buffers.cylinder_19.s_valve_coefficients;
   /* control kernel of cylinder_20_control, running cylinder_01_control's code (identical C) */
-  s->arg[1524] = &s->glue.sensors.q_joint_20;
-  s->arg[1525] = &s->glue.sensors.dq_joint_20;
-  s->arg[1526] = &s->buffers.references.dq_r_joint_20;
-  s->arg[1527] = &s->buffers.references.ddq_r_joint_20;
-  s->arg[1528] = &s->buffers.link_20.tau_r;
-  s->arg[1529] = &s->glue.sensors.p_a_cylinder_20;
-  s->arg[1530] = &s->glue.sensors.p_b_cylinder_20;
-  s->arg[1531] = &s->glue.sensors.p_s;
-  s->arg[1532] = &s->glue.sensors.p_t;
-  s->arg[1533] = &s->primed;
-  s->arg[1534] = &s->cylinder_20.f_pr_previous;
-  s->arg[1535] = &s->cylinder_20.df_pr_previous;
-  s->arg[1536] = &p->cylinder_20.mount_a;
-  s->arg[1537] = &p->cylinder_20.mount_b;
-  s->arg[1538] = &p->cylinder_20.mount_phi0;
-  s->arg[1539] = &p->cylinder_20.closed_length;
-  s->arg[1540] = &p->cylinder_20.jacobian_sign;
-  s->arg[1541] = &p->cylinder_20.jacobian_min;
-  s->arg[1542] = &p->cylinder_20.area_a;
-  s->arg[1543] = &p->cylinder_20.area_b;
-  s->arg[1544] = &p->cylinder_20.stroke;
-  s->arg[1545] = &p->cylinder_20.dead_volume_a;
-  s->arg[1546] = &p->cylinder_20.dead_volume_b;
-  s->arg[1547] = p->cylinder_20.valve_coefficients;
-  s->arg[1548] = &p->cylinder_20.force_gain;
-  s->arg[1549] = &p->cylinder_20.velocity_gain;
-  s->arg[1550] = &p->cylinder_20.friction_smoothing;
-  s->arg[1552] = &p->cylinder_20.friction_adapt;
-  s->arg[1553] = p->cylinder_20.friction_rate_dt;
-  s->arg[1554] = p->cylinder_20.friction_lower;
-  s->arg[1555] = p->cylinder_20.friction_upper;
-  s->arg[1557] = &p->cylinder_20.cylinder_adapt;
-  s->arg[1558] = p->cylinder_20.cylinder_rate_dt;
-  s->arg[1559] = p->cylinder_20.cylinder_lower;
-  s->arg[1560] = p->cylinder_20.cylinder_upper;
-  s->arg[1561] = &p->cylinder_20.sample_time;
-  s->arg[1562] = &p->cylinder_20.derivative_filter;
-  s->arg[1563] = &p->cylinder_20.pressure_margin;
-  s->arg[1564] = &p->cylinder_20.stroke_margin;
-  s->res[482] = &s->buffers.cylinder_20.u;
-  s->res[483] = &s->buffers.cylinder_20.f_pr;
-  s->res[484] = &s->buffers.cylinder_20.f_p;
-  s->res[485] = &s->buffers.cylinder_20.x;
-  s->res[486] = &s->buffers.cylinder_20.dx_r;
-  s->res[487] = s->buffers.cylinder_20.flags;
-  s->res[488] = &s->buffers.cylinder_20.f_pr_next;
-  s->res[489] = &s->buffers.cylinder_20.df_pr_next;
-  s->res[490] = s->buffers.cylinder_20.s_friction;
-  s->res[491] = s->buffers.cylinder_20.s_cylinder;
+  s->arg[1600] = &s->glue.sensors.q_joint_20;
+  s->arg[1601] = &s->glue.sensors.dq_joint_20;
+  s->arg[1602] = &s->buffers.references.dq_r_joint_20;
+  s->arg[1603] = &s->buffers.references.ddq_r_joint_20;
+  s->arg[1604] = &s->buffers.link_20.tau_r;
+  s->arg[1605] = &s->glue.sensors.p_a_cylinder_20;
+  s->arg[1606] = &s->glue.sensors.p_b_cylinder_20;
+  s->arg[1607] = &s->glue.sensors.p_s;
+  s->arg[1608] = &s->glue.sensors.p_t;
+  s->arg[1609] = &s->primed;
+  s->arg[1610] = &s->cylinder_20.f_pr_previous;
+  s->arg[1611] = &s->cylinder_20.df_pr_previous;
+  s->arg[1612] = &p->cylinder_20.mount_a;
+  s->arg[1613] = &p->cylinder_20.mount_b;
+  s->arg[1614] = &p->cylinder_20.mount_phi0;
+  s->arg[1615] = &p->cylinder_20.closed_length;
+  s->arg[1616] = &p->cylinder_20.jacobian_sign;
+  s->arg[1617] = &p->cylinder_20.jacobian_min;
+  s->arg[1618] = &p->cylinder_20.area_a;
+  s->arg[1619] = &p->cylinder_20.area_b;
+  s->arg[1620] = &p->cylinder_20.stroke;
+  s->arg[1621] = &p->cylinder_20.dead_volume_a;
+  s->arg[1622] = &p->cylinder_20.dead_volume_b;
+  s->arg[1624] = &p->cylinder_20.valve_coefficients_adapt;
+  s->arg[1625] = p->cylinder_20.valve_coefficients_rate_dt;
+  s->arg[1626] = p->cylinder_20.valve_coefficients_lower;
+  s->arg[1627] = p->cylinder_20.valve_coefficients_upper;
+  s->arg[1628] = &p->cylinder_20.force_gain;
+  s->arg[1629] = &p->cylinder_20.velocity_gain;
+  s->arg[1630] = &p->cylinder_20.friction_smoothing;
+  s->arg[1632] = &p->cylinder_20.friction_adapt;
+  s->arg[1633] = p->cylinder_20.friction_rate_dt;
+  s->arg[1634] = p->cylinder_20.friction_lower;
+  s->arg[1635] = p->cylinder_20.friction_upper;
+  s->arg[1637] = &p->cylinder_20.cylinder_adapt;
+  s->arg[1638] = p->cylinder_20.cylinder_rate_dt;
+  s->arg[1639] = p->cylinder_20.cylinder_lower;
+  s->arg[1640] = p->cylinder_20.cylinder_upper;
+  s->arg[1641] = &p->cylinder_20.sample_time;
+  s->arg[1642] = &p->cylinder_20.derivative_filter;
+  s->arg[1643] = &p->cylinder_20.pressure_margin;
+  s->arg[1644] = &p->cylinder_20.stroke_margin;
+  s->res[501] = &s->buffers.cylinder_20.u;
+  s->res[502] = &s->buffers.cylinder_20.f_pr;
+  s->res[503] = &s->buffers.cylinder_20.f_p;
+  s->res[504] = &s->buffers.cylinder_20.x;
+  s->res[505] = &s->buffers.cylinder_20.dx_r;
+  s->res[506] = s->buffers.cylinder_20.flags;
+  s->res[507] = &s->buffers.cylinder_20.f_pr_next;
+  s->res[508] = &s->buffers.cylinder_20.df_pr_next;
+  s->res[509] = s->buffers.cylinder_20.s_friction;
+  s->res[510] = s->buffers.cylinder_20.s_cylinder;
+  s->res[511] = s->buffers.cylinder_20.s_valve_coefficients;
   /* control kernel of cylinder_21_control, running cylinder_01_control's code (identical C) */
-  s->arg[1565] = &s->glue.sensors.q_joint_21;
-  s->arg[1566] = &s->glue.sensors.dq_joint_21;
-  s->arg[1567] = &s->buffers.references.dq_r_joint_21;
-  s->arg[1568] = &s->buffers.references.ddq_r_joint_21;
-  s->arg[1569] = &s->buffers.link_21.tau_r;
-  s->arg[1570] = &s->glue.sensors.p_a_cylinder_21;
-  s->arg[1571] = &s->glue.sensors.p_b_cylinder_21;
-  s->arg[1572] = &s->glue.sensors.p_s;
-  s->arg[1573] = &s->glue.sensors.p_t;
-  s->arg[1574] = &s->primed;
-  s->arg[1575] = &s->cylinder_21.f_pr_previous;
-  s->arg[1576] = &s->cylinder_21.df_pr_previous;
-  s->arg[1577] = &p->cylinder_21.mount_a;
-  s->arg[1578] = &p->cylinder_21.mount_b;
-  s->arg[1579] = &p->cylinder_21.mount_phi0;
-  s->arg[1580] = &p->cylinder_21.closed_length;
-  s->arg[1581] = &p->cylinder_21.jacobian_sign;
-  s->arg[1582] = &p->cylinder_21.jacobian_min;
-  s->arg[1583] = &p->cylinder_21.area_a;
-  s->arg[1584] = &p->cylinder_21.area_b;
-  s->arg[1585] = &p->cylinder_21.stroke;
-  s->arg[1586] = &p->cylinder_21.dead_volume_a;
-  s->arg[1587] = &p->cylinder_21.dead_volume_b;
-  s->arg[1588] = p->cylinder_21.valve_coefficients;
-  s->arg[1589] = &p->cylinder_21.force_gain;
-  s->arg[1590] = &p->cylinder_21.velocity_gain;
-  s->arg[1591] = &p->cylinder_21.friction_smoothing;
-  s->arg[1593] = &p->cylinder_21.friction_adapt;
-  s->arg[1594] = p->cylinder_21.friction_rate_dt;
-  s->arg[1595] = p->cylinder_21.friction_lower;
-  s->arg[1596] = p->cylinder_21.friction_upper;
-  s->arg[1598] = &p->cylinder_21.cylinder_adapt;
-  s->arg[1599] = p->cylinder_21.cylinder_rate_dt;
-  s->arg[1600] = p->cylinder_21.cylinder_lower;
-  s->arg[1601] = p->cylinder_21.cylinder_upper;
-  s->arg[1602] = &p->cylinder_21.sample_time;
-  s->arg[1603] = &p->cylinder_21.derivative_filter;
-  s->arg[1604] = &p->cylinder_21.pressure_margin;
-  s->arg[1605] = &p->cylinder_21.stroke_margin;
-  s->res[492] = &s->buffers.cylinder_21.u;
-  s->res[493] = &s->buffers.cylinder_21.f_pr;
-  s->res[494] = &s->buffers.cylinder_21.f_p;
-  s->res[495] = &s->buffers.cylinder_21.x;
-  s->res[496] = &s->buffers.cylinder_21.dx_r;
-  s->res[497] = s->buffers.cylinder_21.flags;
-  s->res[498] = &s->buffers.cylinder_21.f_pr_next;
-  s->res[499] = &s->buffers.cylinder_21.df_pr_next;
-  s->res[500] = s->buffers.cylinder_21.s_friction;
-  s->res[501] = s->buffers.cylinder_21.s_cylinder;
+  s->arg[1645] = &s->glue.sensors.q_joint_21;
+  s->arg[1646] = &s->glue.sensors.dq_joint_21;
+  s->arg[1647] = &s->buffers.references.dq_r_joint_21;
+  s->arg[1648] = &s->buffers.references.ddq_r_joint_21;
+  s->arg[1649] = &s->buffers.link_21.tau_r;
+  s->arg[1650] = &s->glue.sensors.p_a_cylinder_21;
+  s->arg[1651] = &s->glue.sensors.p_b_cylinder_21;
+  s->arg[1652] = &s->glue.sensors.p_s;
+  s->arg[1653] = &s->glue.sensors.p_t;
+  s->arg[1654] = &s->primed;
+  s->arg[1655] = &s->cylinder_21.f_pr_previous;
+  s->arg[1656] = &s->cylinder_21.df_pr_previous;
+  s->arg[1657] = &p->cylinder_21.mount_a;
+  s->arg[1658] = &p->cylinder_21.mount_b;
+  s->arg[1659] = &p->cylinder_21.mount_phi0;
+  s->arg[1660] = &p->cylinder_21.closed_length;
+  s->arg[1661] = &p->cylinder_21.jacobian_sign;
+  s->arg[1662] = &p->cylinder_21.jacobian_min;
+  s->arg[1663] = &p->cylinder_21.area_a;
+  s->arg[1664] = &p->cylinder_21.area_b;
+  s->arg[1665] = &p->cylinder_21.stroke;
+  s->arg[1666] = &p->cylinder_21.dead_volume_a;
+  s->arg[1667] = &p->cylinder_21.dead_volume_b;
+  s->arg[1669] = &p->cylinder_21.valve_coefficients_adapt;
+  s->arg[1670] = p->cylinder_21.valve_coefficients_rate_dt;
+  s->arg[1671] = p->cylinder_21.valve_coefficients_lower;
+  s->arg[1672] = p->cylinder_21.valve_coefficients_upper;
+  s->arg[1673] = &p->cylinder_21.force_gain;
+  s->arg[1674] = &p->cylinder_21.velocity_gain;
+  s->arg[1675] = &p->cylinder_21.friction_smoothing;
+  s->arg[1677] = &p->cylinder_21.friction_adapt;
+  s->arg[1678] = p->cylinder_21.friction_rate_dt;
+  s->arg[1679] = p->cylinder_21.friction_lower;
+  s->arg[1680] = p->cylinder_21.friction_upper;
+  s->arg[1682] = &p->cylinder_21.cylinder_adapt;
+  s->arg[1683] = p->cylinder_21.cylinder_rate_dt;
+  s->arg[1684] = p->cylinder_21.cylinder_lower;
+  s->arg[1685] = p->cylinder_21.cylinder_upper;
+  s->arg[1686] = &p->cylinder_21.sample_time;
+  s->arg[1687] = &p->cylinder_21.derivative_filter;
+  s->arg[1688] = &p->cylinder_21.pressure_margin;
+  s->arg[1689] = &p->cylinder_21.stroke_margin;
+  s->res[512] = &s->buffers.cylinder_21.u;
+  s->res[513] = &s->buffers.cylinder_21.f_pr;
+  s->res[514] = &s->buffers.cylinder_21.f_p;
+  s->res[515] = &s->buffers.cylinder_21.x;
+  s->res[516] = &s->buffers.cylinder_21.dx_r;
+  s->res[517] = s->buffers.cylinder_21.flags;
+  s->res[518] = &s->buffers.cylinder_21.f_pr_next;
+  s->res[519] = &s->buffers.cylinder_21.df_pr_next;
+  s->res[520] = s->buffers.cylinder_21.s_friction;
+  s->res[521] = s->buffers.cylinder_21.s_cylinder;
+  s->res[522] = s->buffers.cylinder_21.s_valve_coefficients;
   /* control kernel of cylinder_22_control, running cylinder_01_control's code (identical C) */
-  s->arg[1606] = &s->glue.sensors.q_joint_22;
-  s->arg[1607] = &s->glue.sensors.dq_joint_22;
-  s->arg[1608] = &s->buffers.references.dq_r_joint_22;
-  s->arg[1609] = &s->buffers.references.ddq_r_joint_22;
-  s->arg[1610] = &s->buffers.link_22.tau_r;
-  s->arg[1611] = &s->glue.sensors.p_a_cylinder_22;
-  s->arg[1612] = &s->glue.sensors.p_b_cylinder_22;
-  s->arg[1613] = &s->glue.sensors.p_s;
-  s->arg[1614] = &s->glue.sensors.p_t;
-  s->arg[1615] = &s->primed;
-  s->arg[1616] = &s->cylinder_22.f_pr_previous;
-  s->arg[1617] = &s->cylinder_22.df_pr_previous;
-  s->arg[1618] = &p->cylinder_22.mount_a;
-  s->arg[1619] = &p->cylinder_22.mount_b;
-  s->arg[1620] = &p->cylinder_22.mount_phi0;
-  s->arg[1621] = &p->cylinder_22.closed_length;
-  s->arg[1622] = &p->cylinder_22.jacobian_sign;
-  s->arg[1623] = &p->cylinder_22.jacobian_min;
-  s->arg[1624] = &p->cylinder_22.area_a;
-  s->arg[1625] = &p->cylinder_22.area_b;
-  s->arg[1626] = &p->cylinder_22.stroke;
-  s->arg[1627] = &p->cylinder_22.dead_volume_a;
-  s->arg[1628] = &p->cylinder_22.dead_volume_b;
-  s->arg[1629] = p->cylinder_22.valve_coefficients;
-  s->arg[1630] = &p->cylinder_22.force_gain;
-  s->arg[1631] = &p->cylinder_22.velocity_gain;
-  s->arg[1632] = &p->cylinder_22.friction_smoothing;
-  s->arg[1634] = &p->cylinder_22.friction_adapt;
-  s->arg[1635] = p->cylinder_22.friction_rate_dt;
-  s->arg[1636] = p->cylinder_22.friction_lower;
-  s->arg[1637] = p->cylinder_22.friction_upper;
-  s->arg[1639] = &p->cylinder_22.cylinder_adapt;
-  s->arg[1640] = p->cylinder_22.cylinder_rate_dt;
-  s->arg[1641] = p->cylinder_22.cylinder_lower;
-  s->arg[1642] = p->cylinder_22.cylinder_upper;
-  s->arg[1643] = &p->cylinder_22.sample_time;
-  s->arg[1644] = &p->cylinder_22.derivative_filter;
-  s->arg[1645] = &p->cylinder_22.pressure_margin;
-  s->arg[1646] = &p->cylinder_22.stroke_margin;
-  s->res[502] = &s->buffers.cylinder_22.u;
-  s->res[503] = &s->buffers.cylinder_22.f_pr;
-  s->res[504] = &s->buffers.cylinder_22.f_p;
-  s->res[505] = &s->buffers.cylinder_22.x;
-  s->res[506] = &s->buffers.cylinder_22.dx_r;
-  s->res[507] = s->buffers.cylinder_22.flags;
-  s->res[508] = &s->buffers.cylinder_22.f_pr_next;
-  s->res[509] = &s->buffers.cylinder_22.df_pr_next;
-  s->res[510] = s->buffers.cylinder_22.s_friction;
-  s->res[511] = s->buffers.cylinder_22.s_cylinder;
+  s->arg[1690] = &s->glue.sensors.q_joint_22;
+  s->arg[1691] = &s->glue.sensors.dq_joint_22;
+  s->arg[1692] = &s->buffers.references.dq_r_joint_22;
+  s->arg[1693] = &s->buffers.references.ddq_r_joint_22;
+  s->arg[1694] = &s->buffers.link_22.tau_r;
+  s->arg[1695] = &s->glue.sensors.p_a_cylinder_22;
+  s->arg[1696] = &s->glue.sensors.p_b_cylinder_22;
+  s->arg[1697] = &s->glue.sensors.p_s;
+  s->arg[1698] = &s->glue.sensors.p_t;
+  s->arg[1699] = &s->primed;
+  s->arg[1700] = &s->cylinder_22.f_pr_previous;
+  s->arg[1701] = &s->cylinder_22.df_pr_previous;
+  s->arg[1702] = &p->cylinder_22.mount_a;
+  s->arg[1703] = &p->cylinder_22.mount_b;
+  s->arg[1704] = &p->cylinder_22.mount_phi0;
+  s->arg[1705] = &p->cylinder_22.closed_length;
+  s->arg[1706] = &p->cylinder_22.jacobian_sign;
+  s->arg[1707] = &p->cylinder_22.jacobian_min;
+  s->arg[1708] = &p->cylinder_22.area_a;
+  s->arg[1709] = &p->cylinder_22.area_b;
+  s->arg[1710] = &p->cylinder_22.stroke;
+  s->arg[1711] = &p->cylinder_22.dead_volume_a;
+  s->arg[1712] = &p->cylinder_22.dead_volume_b;
+  s->arg[1714] = &p->cylinder_22.valve_coefficients_adapt;
+  s->arg[1715] = p->cylinder_22.valve_coefficients_rate_dt;
+  s->arg[1716] = p->cylinder_22.valve_coefficients_lower;
+  s->arg[1717] = p->cylinder_22.valve_coefficients_upper;
+  s->arg[1718] = &p->cylinder_22.force_gain;
+  s->arg[1719] = &p->cylinder_22.velocity_gain;
+  s->arg[1720] = &p->cylinder_22.friction_smoothing;
+  s->arg[1722] = &p->cylinder_22.friction_adapt;
+  s->arg[1723] = p->cylinder_22.friction_rate_dt;
+  s->arg[1724] = p->cylinder_22.friction_lower;
+  s->arg[1725] = p->cylinder_22.friction_upper;
+  s->arg[1727] = &p->cylinder_22.cylinder_adapt;
+  s->arg[1728] = p->cylinder_22.cylinder_rate_dt;
+  s->arg[1729] = p->cylinder_22.cylinder_lower;
+  s->arg[1730] = p->cylinder_22.cylinder_upper;
+  s->arg[1731] = &p->cylinder_22.sample_time;
+  s->arg[1732] = &p->cylinder_22.derivative_filter;
+  s->arg[1733] = &p->cylinder_22.pressure_margin;
+  s->arg[1734] = &p->cylinder_22.stroke_margin;
+  s->res[523] = &s->buffers.cylinder_22.u;
+  s->res[524] = &s->buffers.cylinder_22.f_pr;
+  s->res[525] = &s->buffers.cylinder_22.f_p;
+  s->res[526] = &s->buffers.cylinder_22.x;
+  s->res[527] = &s->buffers.cylinder_22.dx_r;
+  s->res[528] = s->buffers.cylinder_22.flags;
+  s->res[529] = &s->buffers.cylinder_22.f_pr_next;
+  s->res[530] = &s->buffers.cylinder_22.df_pr_next;
+  s->res[531] = s->buffers.cylinder_22.s_friction;
+  s->res[532] = s->buffers.cylinder_22.s_cylinder;
+  s->res[533] = s->buffers.cylinder_22.s_valve_coefficients;
   /* control kernel of cylinder_23_control, running cylinder_01_control's code (identical C) */
-  s->arg[1647] = &s->glue.sensors.q_joint_23;
-  s->arg[1648] = &s->glue.sensors.dq_joint_23;
-  s->arg[1649] = &s->buffers.references.dq_r_joint_23;
-  s->arg[1650] = &s->buffers.references.ddq_r_joint_23;
-  s->arg[1651] = &s->buffers.link_23.tau_r;
-  s->arg[1652] = &s->glue.sensors.p_a_cylinder_23;
-  s->arg[1653] = &s->glue.sensors.p_b_cylinder_23;
-  s->arg[1654] = &s->glue.sensors.p_s;
-  s->arg[1655] = &s->glue.sensors.p_t;
-  s->arg[1656] = &s->primed;
-  s->arg[1657] = &s->cylinder_23.f_pr_previous;
-  s->arg[1658] = &s->cylinder_23.df_pr_previous;
-  s->arg[1659] = &p->cylinder_23.mount_a;
-  s->arg[1660] = &p->cylinder_23.mount_b;
-  s->arg[1661] = &p->cylinder_23.mount_phi0;
-  s->arg[1662] = &p->cylinder_23.closed_length;
-  s->arg[1663] = &p->cylinder_23.jacobian_sign;
-  s->arg[1664] = &p->cylinder_23.jacobian_min;
-  s->arg[1665] = &p->cylinder_23.area_a;
-  s->arg[1666] = &p->cylinder_23.area_b;
-  s->arg[1667] = &p->cylinder_23.stroke;
-  s->arg[1668] = &p->cylinder_23.dead_volume_a;
-  s->arg[1669] = &p->cylinder_23.dead_volume_b;
-  s->arg[1670] = p->cylinder_23.valve_coefficients;
-  s->arg[1671] = &p->cylinder_23.force_gain;
-  s->arg[1672] = &p->cylinder_23.velocity_gain;
-  s->arg[1673] = &p->cylinder_23.friction_smoothing;
-  s->arg[1675] = &p->cylinder_23.friction_adapt;
-  s->arg[1676] = p->cylinder_23.friction_rate_dt;
-  s->arg[1677] = p->cylinder_23.friction_lower;
-  s->arg[1678] = p->cylinder_23.friction_upper;
-  s->arg[1680] = &p->cylinder_23.cylinder_adapt;
-  s->arg[1681] = p->cylinder_23.cylinder_rate_dt;
-  s->arg[1682] = p->cylinder_23.cylinder_lower;
-  s->arg[1683] = p->cylinder_23.cylinder_upper;
-  s->arg[1684] = &p->cylinder_23.sample_time;
-  s->arg[1685] = &p->cylinder_23.derivative_filter;
-  s->arg[1686] = &p->cylinder_23.pressure_margin;
-  s->arg[1687] = &p->cylinder_23.stroke_margin;
-  s->res[512] = &s->buffers.cylinder_23.u;
-  s->res[513] = &s->buffers.cylinder_23.f_pr;
-  s->res[514] = &s->buffers.cylinder_23.f_p;
-  s->res[515] = &s->buffers.cylinder_23.x;
-  s->res[516] = &s->buffers.cylinder_23.dx_r;
-  s->res[517] = s->buffers.cylinder_23.flags;
-  s->res[518] = &s->buffers.cylinder_23.f_pr_next;
-  s->res[519] = &s->buffers.cylinder_23.df_pr_next;
-  s->res[520] = s->buffers.cylinder_23.s_friction;
-  s->res[521] = s->buffers.cylinder_23.s_cylinder;
+  s->arg[1735] = &s->glue.sensors.q_joint_23;
+  s->arg[1736] = &s->glue.sensors.dq_joint_23;
+  s->arg[1737] = &s->buffers.references.dq_r_joint_23;
+  s->arg[1738] = &s->buffers.references.ddq_r_joint_23;
+  s->arg[1739] = &s->buffers.link_23.tau_r;
+  s->arg[1740] = &s->glue.sensors.p_a_cylinder_23;
+  s->arg[1741] = &s->glue.sensors.p_b_cylinder_23;
+  s->arg[1742] = &s->glue.sensors.p_s;
+  s->arg[1743] = &s->glue.sensors.p_t;
+  s->arg[1744] = &s->primed;
+  s->arg[1745] = &s->cylinder_23.f_pr_previous;
+  s->arg[1746] = &s->cylinder_23.df_pr_previous;
+  s->arg[1747] = &p->cylinder_23.mount_a;
+  s->arg[1748] = &p->cylinder_23.mount_b;
+  s->arg[1749] = &p->cylinder_23.mount_phi0;
+  s->arg[1750] = &p->cylinder_23.closed_length;
+  s->arg[1751] = &p->cylinder_23.jacobian_sign;
+  s->arg[1752] = &p->cylinder_23.jacobian_min;
+  s->arg[1753] = &p->cylinder_23.area_a;
+  s->arg[1754] = &p->cylinder_23.area_b;
+  s->arg[1755] = &p->cylinder_23.stroke;
+  s->arg[1756] = &p->cylinder_23.dead_volume_a;
+  s->arg[1757] = &p->cylinder_23.dead_volume_b;
+  s->arg[1759] = &p->cylinder_23.valve_coefficients_adapt;
+  s->arg[1760] = p->cylinder_23.valve_coefficients_rate_dt;
+  s->arg[1761] = p->cylinder_23.valve_coefficients_lower;
+  s->arg[1762] = p->cylinder_23.valve_coefficients_upper;
+  s->arg[1763] = &p->cylinder_23.force_gain;
+  s->arg[1764] = &p->cylinder_23.velocity_gain;
+  s->arg[1765] = &p->cylinder_23.friction_smoothing;
+  s->arg[1767] = &p->cylinder_23.friction_adapt;
+  s->arg[1768] = p->cylinder_23.friction_rate_dt;
+  s->arg[1769] = p->cylinder_23.friction_lower;
+  s->arg[1770] = p->cylinder_23.friction_upper;
+  s->arg[1772] = &p->cylinder_23.cylinder_adapt;
+  s->arg[1773] = p->cylinder_23.cylinder_rate_dt;
+  s->arg[1774] = p->cylinder_23.cylinder_lower;
+  s->arg[1775] = p->cylinder_23.cylinder_upper;
+  s->arg[1776] = &p->cylinder_23.sample_time;
+  s->arg[1777] = &p->cylinder_23.derivative_filter;
+  s->arg[1778] = &p->cylinder_23.pressure_margin;
+  s->arg[1779] = &p->cylinder_23.stroke_margin;
+  s->res[534] = &s->buffers.cylinder_23.u;
+  s->res[535] = &s->buffers.cylinder_23.f_pr;
+  s->res[536] = &s->buffers.cylinder_23.f_p;
+  s->res[537] = &s->buffers.cylinder_23.x;
+  s->res[538] = &s->buffers.cylinder_23.dx_r;
+  s->res[539] = s->buffers.cylinder_23.flags;
+  s->res[540] = &s->buffers.cylinder_23.f_pr_next;
+  s->res[541] = &s->buffers.cylinder_23.df_pr_next;
+  s->res[542] = s->buffers.cylinder_23.s_friction;
+  s->res[543] = s->buffers.cylinder_23.s_cylinder;
+  s->res[544] = s->buffers.cylinder_23.s_valve_coefficients;
   /* control kernel of cylinder_24_control, running cylinder_01_control's code (identical C) */
-  s->arg[1688] = &s->glue.sensors.q_joint_24;
-  s->arg[1689] = &s->glue.sensors.dq_joint_24;
-  s->arg[1690] = &s->buffers.references.dq_r_joint_24;
-  s->arg[1691] = &s->buffers.references.ddq_r_joint_24;
-  s->arg[1692] = &s->buffers.link_24.tau_r;
-  s->arg[1693] = &s->glue.sensors.p_a_cylinder_24;
-  s->arg[1694] = &s->glue.sensors.p_b_cylinder_24;
-  s->arg[1695] = &s->glue.sensors.p_s;
-  s->arg[1696] = &s->glue.sensors.p_t;
-  s->arg[1697] = &s->primed;
-  s->arg[1698] = &s->cylinder_24.f_pr_previous;
-  s->arg[1699] = &s->cylinder_24.df_pr_previous;
-  s->arg[1700] = &p->cylinder_24.mount_a;
-  s->arg[1701] = &p->cylinder_24.mount_b;
-  s->arg[1702] = &p->cylinder_24.mount_phi0;
-  s->arg[1703] = &p->cylinder_24.closed_length;
-  s->arg[1704] = &p->cylinder_24.jacobian_sign;
-  s->arg[1705] = &p->cylinder_24.jacobian_min;
-  s->arg[1706] = &p->cylinder_24.area_a;
-  s->arg[1707] = &p->cylinder_24.area_b;
-  s->arg[1708] = &p->cylinder_24.stroke;
-  s->arg[1709] = &p->cylinder_24.dead_volume_a;
-  s->arg[1710] = &p->cylinder_24.dead_volume_b;
-  s->arg[1711] = p->cylinder_24.valve_coefficients;
-  s->arg[1712] = &p->cylinder_24.force_gain;
-  s->arg[1713] = &p->cylinder_24.velocity_gain;
-  s->arg[1714] = &p->cylinder_24.friction_smoothing;
-  s->arg[1716] = &p->cylinder_24.friction_adapt;
-  s->arg[1717] = p->cylinder_24.friction_rate_dt;
-  s->arg[1718] = p->cylinder_24.friction_lower;
-  s->arg[1719] = p->cylinder_24.friction_upper;
-  s->arg[1721] = &p->cylinder_24.cylinder_adapt;
-  s->arg[1722] = p->cylinder_24.cylinder_rate_dt;
-  s->arg[1723] = p->cylinder_24.cylinder_lower;
-  s->arg[1724] = p->cylinder_24.cylinder_upper;
-  s->arg[1725] = &p->cylinder_24.sample_time;
-  s->arg[1726] = &p->cylinder_24.derivative_filter;
-  s->arg[1727] = &p->cylinder_24.pressure_margin;
-  s->arg[1728] = &p->cylinder_24.stroke_margin;
-  s->res[522] = &s->buffers.cylinder_24.u;
-  s->res[523] = &s->buffers.cylinder_24.f_pr;
-  s->res[524] = &s->buffers.cylinder_24.f_p;
-  s->res[525] = &s->buffers.cylinder_24.x;
-  s->res[526] = &s->buffers.cylinder_24.dx_r;
-  s->res[527] = s->buffers.cylinder_24.flags;
-  s->res[528] = &s->buffers.cylinder_24.f_pr_next;
-  s->res[529] = &s->buffers.cylinder_24.df_pr_next;
-  s->res[530] = s->buffers.cylinder_24.s_friction;
-  s->res[531] = s->buffers.cylinder_24.s_cylinder;
+  s->arg[1780] = &s->glue.sensors.q_joint_24;
+  s->arg[1781] = &s->glue.sensors.dq_joint_24;
+  s->arg[1782] = &s->buffers.references.dq_r_joint_24;
+  s->arg[1783] = &s->buffers.references.ddq_r_joint_24;
+  s->arg[1784] = &s->buffers.link_24.tau_r;
+  s->arg[1785] = &s->glue.sensors.p_a_cylinder_24;
+  s->arg[1786] = &s->glue.sensors.p_b_cylinder_24;
+  s->arg[1787] = &s->glue.sensors.p_s;
+  s->arg[1788] = &s->glue.sensors.p_t;
+  s->arg[1789] = &s->primed;
+  s->arg[1790] = &s->cylinder_24.f_pr_previous;
+  s->arg[1791] = &s->cylinder_24.df_pr_previous;
+  s->arg[1792] = &p->cylinder_24.mount_a;
+  s->arg[1793] = &p->cylinder_24.mount_b;
+  s->arg[1794] = &p->cylinder_24.mount_phi0;
+  s->arg[1795] = &p->cylinder_24.closed_length;
+  s->arg[1796] = &p->cylinder_24.jacobian_sign;
+  s->arg[1797] = &p->cylinder_24.jacobian_min;
+  s->arg[1798] = &p->cylinder_24.area_a;
+  s->arg[1799] = &p->cylinder_24.area_b;
+  s->arg[1800] = &p->cylinder_24.stroke;
+  s->arg[1801] = &p->cylinder_24.dead_volume_a;
+  s->arg[1802] = &p->cylinder_24.dead_volume_b;
+  s->arg[1804] = &p->cylinder_24.valve_coefficients_adapt;
+  s->arg[1805] = p->cylinder_24.valve_coefficients_rate_dt;
+  s->arg[1806] = p->cylinder_24.valve_coefficients_lower;
+  s->arg[1807] = p->cylinder_24.valve_coefficients_upper;
+  s->arg[1808] = &p->cylinder_24.force_gain;
+  s->arg[1809] = &p->cylinder_24.velocity_gain;
+  s->arg[1810] = &p->cylinder_24.friction_smoothing;
+  s->arg[1812] = &p->cylinder_24.friction_adapt;
+  s->arg[1813] = p->cylinder_24.friction_rate_dt;
+  s->arg[1814] = p->cylinder_24.friction_lower;
+  s->arg[1815] = p->cylinder_24.friction_upper;
+  s->arg[1817] = &p->cylinder_24.cylinder_adapt;
+  s->arg[1818] = p->cylinder_24.cylinder_rate_dt;
+  s->arg[1819] = p->cylinder_24.cylinder_lower;
+  s->arg[1820] = p->cylinder_24.cylinder_upper;
+  s->arg[1821] = &p->cylinder_24.sample_time;
+  s->arg[1822] = &p->cylinder_24.derivative_filter;
+  s->arg[1823] = &p->cylinder_24.pressure_margin;
+  s->arg[1824] = &p->cylinder_24.stroke_margin;
+  s->res[545] = &s->buffers.cylinder_24.u;
+  s->res[546] = &s->buffers.cylinder_24.f_pr;
+  s->res[547] = &s->buffers.cylinder_24.f_p;
+  s->res[548] = &s->buffers.cylinder_24.x;
+  s->res[549] = &s->buffers.cylinder_24.dx_r;
+  s->res[550] = s->buffers.cylinder_24.flags;
+  s->res[551] = &s->buffers.cylinder_24.f_pr_next;
+  s->res[552] = &s->buffers.cylinder_24.df_pr_next;
+  s->res[553] = s->buffers.cylinder_24.s_friction;
+  s->res[554] = s->buffers.cylinder_24.s_cylinder;
+  s->res[555] = s->buffers.cylinder_24.s_valve_coefficients;
   /* adapt_friction kernel of cylinder_01_adapt_friction */
-  s->arg[1730] = s->buffers.cylinder_01.s_friction;
-  s->arg[1731] = p->cylinder_01.friction_rate_dt;
-  s->arg[1732] = p->cylinder_01.friction_lower;
-  s->arg[1733] = p->cylinder_01.friction_upper;
-  s->res[532] = s->buffers.cylinder_01.friction_next;
+  s->arg[1826] = s->buffers.cylinder_01.s_friction;
+  s->arg[1827] = p->cylinder_01.friction_rate_dt;
+  s->arg[1828] = p->cylinder_01.friction_lower;
+  s->arg[1829] = p->cylinder_01.friction_upper;
+  s->res[556] = s->buffers.cylinder_01.friction_next;
   /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
-  s->arg[1735] = s->buffers.cylinder_01.s_cylinder;
-  s->arg[1736] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[1737] = p->cylinder_01.cylinder_lower;
-  s->arg[1738] = p->cylinder_01.cylinder_upper;
-  s->res[533] = s->buffers.cylinder_01.cylinder_next;
+  s->arg[1831] = s->buffers.cylinder_01.s_cylinder;
+  s->arg[1832] = p->cylinder_01.cylinder_rate_dt;
+  s->arg[1833] = p->cylinder_01.cylinder_lower;
+  s->arg[1834] = p->cylinder_01.cylinder_upper;
+  s->res[557] = s->buffers.cylinder_01.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_01_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1836] = s->buffers.cylinder_01.s_valve_coefficients;
+  s->arg[1837] = p->cylinder_01.valve_coefficients_rate_dt;
+  s->arg[1838] = p->cylinder_01.valve_coefficients_lower;
+  s->arg[1839] = p->cylinder_01.valve_coefficients_upper;
+  s->res[558] = s->buffers.cylinder_01.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_02_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1740] = s->buffers.cylinder_02.s_friction;
-  s->arg[1741] = p->cylinder_02.friction_rate_dt;
-  s->arg[1742] = p->cylinder_02.friction_lower;
-  s->arg[1743] = p->cylinder_02.friction_upper;
-  s->res[534] = s->buffers.cylinder_02.friction_next;
+  s->arg[1841] = s->buffers.cylinder_02.s_friction;
+  s->arg[1842] = p->cylinder_02.friction_rate_dt;
+  s->arg[1843] = p->cylinder_02.friction_lower;
+  s->arg[1844] = p->cylinder_02.friction_upper;
+  s->res[559] = s->buffers.cylinder_02.friction_next;
   /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1745] = s->buffers.cylinder_02.s_cylinder;
-  s->arg[1746] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[1747] = p->cylinder_02.cylinder_lower;
-  s->arg[1748] = p->cylinder_02.cylinder_upper;
-  s->res[535] = s->buffers.cylinder_02.cylinder_next;
+  s->arg[1846] = s->buffers.cylinder_02.s_cylinder;
+  s->arg[1847] = p->cylinder_02.cylinder_rate_dt;
+  s->arg[1848] = p->cylinder_02.cylinder_lower;
+  s->arg[1849] = p->cylinder_02.cylinder_upper;
+  s->res[560] = s->buffers.cylinder_02.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_02_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1851] = s->buffers.cylinder_02.s_valve_coefficients;
+  s->arg[1852] = p->cylinder_02.valve_coefficients_rate_dt;
+  s->arg[1853] = p->cylinder_02.valve_coefficients_lower;
+  s->arg[1854] = p->cylinder_02.valve_coefficients_upper;
+  s->res[561] = s->buffers.cylinder_02.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_03_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1750] = s->buffers.cylinder_03.s_friction;
-  s->arg[1751] = p->cylinder_03.friction_rate_dt;
-  s->arg[1752] = p->cylinder_03.friction_lower;
-  s->arg[1753] = p->cylinder_03.friction_upper;
-  s->res[536] = s->buffers.cylinder_03.friction_next;
+  s->arg[1856] = s->buffers.cylinder_03.s_friction;
+  s->arg[1857] = p->cylinder_03.friction_rate_dt;
+  s->arg[1858] = p->cylinder_03.friction_lower;
+  s->arg[1859] = p->cylinder_03.friction_upper;
+  s->res[562] = s->buffers.cylinder_03.friction_next;
   /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1755] = s->buffers.cylinder_03.s_cylinder;
-  s->arg[1756] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[1757] = p->cylinder_03.cylinder_lower;
-  s->arg[1758] = p->cylinder_03.cylinder_upper;
-  s->res[537] = s->buffers.cylinder_03.cylinder_next;
+  s->arg[1861] = s->buffers.cylinder_03.s_cylinder;
+  s->arg[1862] = p->cylinder_03.cylinder_rate_dt;
+  s->arg[1863] = p->cylinder_03.cylinder_lower;
+  s->arg[1864] = p->cylinder_03.cylinder_upper;
+  s->res[563] = s->buffers.cylinder_03.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_03_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1866] = s->buffers.cylinder_03.s_valve_coefficients;
+  s->arg[1867] = p->cylinder_03.valve_coefficients_rate_dt;
+  s->arg[1868] = p->cylinder_03.valve_coefficients_lower;
+  s->arg[1869] = p->cylinder_03.valve_coefficients_upper;
+  s->res[564] = s->buffers.cylinder_03.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_04_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1760] = s->buffers.cylinder_04.s_friction;
-  s->arg[1761] = p->cylinder_04.friction_rate_dt;
-  s->arg[1762] = p->cylinder_04.friction_lower;
-  s->arg[1763] = p->cylinder_04.friction_upper;
-  s->res[538] = s->buffers.cylinder_04.friction_next;
+  s->arg[1871] = s->buffers.cylinder_04.s_friction;
+  s->arg[1872] = p->cylinder_04.friction_rate_dt;
+  s->arg[1873] = p->cylinder_04.friction_lower;
+  s->arg[1874] = p->cylinder_04.friction_upper;
+  s->res[565] = s->buffers.cylinder_04.friction_next;
   /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1765] = s->buffers.cylinder_04.s_cylinder;
-  s->arg[1766] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[1767] = p->cylinder_04.cylinder_lower;
-  s->arg[1768] = p->cylinder_04.cylinder_upper;
-  s->res[539] = s->buffers.cylinder_04.cylinder_next;
+  s->arg[1876] = s->buffers.cylinder_04.s_cylinder;
+  s->arg[1877] = p->cylinder_04.cylinder_rate_dt;
+  s->arg[1878] = p->cylinder_04.cylinder_lower;
+  s->arg[1879] = p->cylinder_04.cylinder_upper;
+  s->res[566] = s->buffers.cylinder_04.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_04_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1881] = s->buffers.cylinder_04.s_valve_coefficients;
+  s->arg[1882] = p->cylinder_04.valve_coefficients_rate_dt;
+  s->arg[1883] = p->cylinder_04.valve_coefficients_lower;
+  s->arg[1884] = p->cylinder_04.valve_coefficients_upper;
+  s->res[567] = s->buffers.cylinder_04.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_05_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1770] = s->buffers.cylinder_05.s_friction;
-  s->arg[1771] = p->cylinder_05.friction_rate_dt;
-  s->arg[1772] = p->cylinder_05.friction_lower;
-  s->arg[1773] = p->cylinder_05.friction_upper;
-  s->res[540] = s->buffers.cylinder_05.friction_next;
+  s->arg[1886] = s->buffers.cylinder_05.s_friction;
+  s->arg[1887] = p->cylinder_05.friction_rate_dt;
+  s->arg[1888] = p->cylinder_05.friction_lower;
+  s->arg[1889] = p->cylinder_05.friction_upper;
+  s->res[568] = s->buffers.cylinder_05.friction_next;
   /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1775] = s->buffers.cylinder_05.s_cylinder;
-  s->arg[1776] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[1777] = p->cylinder_05.cylinder_lower;
-  s->arg[1778] = p->cylinder_05.cylinder_upper;
-  s->res[541] = s->buffers.cylinder_05.cylinder_next;
+  s->arg[1891] = s->buffers.cylinder_05.s_cylinder;
+  s->arg[1892] = p->cylinder_05.cylinder_rate_dt;
+  s->arg[1893] = p->cylinder_05.cylinder_lower;
+  s->arg[1894] = p->cylinder_05.cylinder_upper;
+  s->res[569] = s->buffers.cylinder_05.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_05_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1896] = s->buffers.cylinder_05.s_valve_coefficients;
+  s->arg[1897] = p->cylinder_05.valve_coefficients_rate_dt;
+  s->arg[1898] = p->cylinder_05.valve_coefficients_lower;
+  s->arg[1899] = p->cylinder_05.valve_coefficients_upper;
+  s->res[570] = s->buffers.cylinder_05.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_06_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1780] = s->buffers.cylinder_06.s_friction;
-  s->arg[1781] = p->cylinder_06.friction_rate_dt;
-  s->arg[1782] = p->cylinder_06.friction_lower;
-  s->arg[1783] = p->cylinder_06.friction_upper;
-  s->res[542] = s->buffers.cylinder_06.friction_next;
+  s->arg[1901] = s->buffers.cylinder_06.s_friction;
+  s->arg[1902] = p->cylinder_06.friction_rate_dt;
+  s->arg[1903] = p->cylinder_06.friction_lower;
+  s->arg[1904] = p->cylinder_06.friction_upper;
+  s->res[571] = s->buffers.cylinder_06.friction_next;
   /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1785] = s->buffers.cylinder_06.s_cylinder;
-  s->arg[1786] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[1787] = p->cylinder_06.cylinder_lower;
-  s->arg[1788] = p->cylinder_06.cylinder_upper;
-  s->res[543] = s->buffers.cylinder_06.cylinder_next;
+  s->arg[1906] = s->buffers.cylinder_06.s_cylinder;
+  s->arg[1907] = p->cylinder_06.cylinder_rate_dt;
+  s->arg[1908] = p->cylinder_06.cylinder_lower;
+  s->arg[1909] = p->cylinder_06.cylinder_upper;
+  s->res[572] = s->buffers.cylinder_06.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_06_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1911] = s->buffers.cylinder_06.s_valve_coefficients;
+  s->arg[1912] = p->cylinder_06.valve_coefficients_rate_dt;
+  s->arg[1913] = p->cylinder_06.valve_coefficients_lower;
+  s->arg[1914] = p->cylinder_06.valve_coefficients_upper;
+  s->res[573] = s->buffers.cylinder_06.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_07_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1790] = s->buffers.cylinder_07.s_friction;
-  s->arg[1791] = p->cylinder_07.friction_rate_dt;
-  s->arg[1792] = p->cylinder_07.friction_lower;
-  s->arg[1793] = p->cylinder_07.friction_upper;
-  s->res[544] = s->buffers.cylinder_07.friction_next;
+  s->arg[1916] = s->buffers.cylinder_07.s_friction;
+  s->arg[1917] = p->cylinder_07.friction_rate_dt;
+  s->arg[1918] = p->cylinder_07.friction_lower;
+  s->arg[1919] = p->cylinder_07.friction_upper;
+  s->res[574] = s->buffers.cylinder_07.friction_next;
   /* adapt_cylinder kernel of cylinder_07_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1795] = s->buffers.cylinder_07.s_cylinder;
-  s->arg[1796] = p->cylinder_07.cylinder_rate_dt;
-  s->arg[1797] = p->cylinder_07.cylinder_lower;
-  s->arg[1798] = p->cylinder_07.cylinder_upper;
-  s->res[545] = s->buffers.cylinder_07.cylinder_next;
+  s->arg[1921] = s->buffers.cylinder_07.s_cylinder;
+  s->arg[1922] = p->cylinder_07.cylinder_rate_dt;
+  s->arg[1923] = p->cylinder_07.cylinder_lower;
+  s->arg[1924] = p->cylinder_07.cylinder_upper;
+  s->res[575] = s->buffers.cylinder_07.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_07_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1926] = s->buffers.cylinder_07.s_valve_coefficients;
+  s->arg[1927] = p->cylinder_07.valve_coefficients_rate_dt;
+  s->arg[1928] = p->cylinder_07.valve_coefficients_lower;
+  s->arg[1929] = p->cylinder_07.valve_coefficients_upper;
+  s->res[576] = s->buffers.cylinder_07.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_08_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1800] = s->buffers.cylinder_08.s_friction;
-  s->arg[1801] = p->cylinder_08.friction_rate_dt;
-  s->arg[1802] = p->cylinder_08.friction_lower;
-  s->arg[1803] = p->cylinder_08.friction_upper;
-  s->res[546] = s->buffers.cylinder_08.friction_next;
+  s->arg[1931] = s->buffers.cylinder_08.s_friction;
+  s->arg[1932] = p->cylinder_08.friction_rate_dt;
+  s->arg[1933] = p->cylinder_08.friction_lower;
+  s->arg[1934] = p->cylinder_08.friction_upper;
+  s->res[577] = s->buffers.cylinder_08.friction_next;
   /* adapt_cylinder kernel of cylinder_08_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1805] = s->buffers.cylinder_08.s_cylinder;
-  s->arg[1806] = p->cylinder_08.cylinder_rate_dt;
-  s->arg[1807] = p->cylinder_08.cylinder_lower;
-  s->arg[1808] = p->cylinder_08.cylinder_upper;
-  s->res[547] = s->buffers.cylinder_08.cylinder_next;
+  s->arg[1936] = s->buffers.cylinder_08.s_cylinder;
+  s->arg[1937] = p->cylinder_08.cylinder_rate_dt;
+  s->arg[1938] = p->cylinder_08.cylinder_lower;
+  s->arg[1939] = p->cylinder_08.cylinder_upper;
+  s->res[578] = s->buffers.cylinder_08.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_08_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1941] = s->buffers.cylinder_08.s_valve_coefficients;
+  s->arg[1942] = p->cylinder_08.valve_coefficients_rate_dt;
+  s->arg[1943] = p->cylinder_08.valve_coefficients_lower;
+  s->arg[1944] = p->cylinder_08.valve_coefficients_upper;
+  s->res[579] = s->buffers.cylinder_08.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_09_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1810] = s->buffers.cylinder_09.s_friction;
-  s->arg[1811] = p->cylinder_09.friction_rate_dt;
-  s->arg[1812] = p->cylinder_09.friction_lower;
-  s->arg[1813] = p->cylinder_09.friction_upper;
-  s->res[548] = s->buffers.cylinder_09.friction_next;
+  s->arg[1946] = s->buffers.cylinder_09.s_friction;
+  s->arg[1947] = p->cylinder_09.friction_rate_dt;
+  s->arg[1948] = p->cylinder_09.friction_lower;
+  s->arg[1949] = p->cylinder_09.friction_upper;
+  s->res[580] = s->buffers.cylinder_09.friction_next;
   /* adapt_cylinder kernel of cylinder_09_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1815] = s->buffers.cylinder_09.s_cylinder;
-  s->arg[1816] = p->cylinder_09.cylinder_rate_dt;
-  s->arg[1817] = p->cylinder_09.cylinder_lower;
-  s->arg[1818] = p->cylinder_09.cylinder_upper;
-  s->res[549] = s->buffers.cylinder_09.cylinder_next;
+  s->arg[1951] = s->buffers.cylinder_09.s_cylinder;
+  s->arg[1952] = p->cylinder_09.cylinder_rate_dt;
+  s->arg[1953] = p->cylinder_09.cylinder_lower;
+  s->arg[1954] = p->cylinder_09.cylinder_upper;
+  s->res[581] = s->buffers.cylinder_09.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_09_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1956] = s->buffers.cylinder_09.s_valve_coefficients;
+  s->arg[1957] = p->cylinder_09.valve_coefficients_rate_dt;
+  s->arg[1958] = p->cylinder_09.valve_coefficients_lower;
+  s->arg[1959] = p->cylinder_09.valve_coefficients_upper;
+  s->res[582] = s->buffers.cylinder_09.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_10_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1820] = s->buffers.cylinder_10.s_friction;
-  s->arg[1821] = p->cylinder_10.friction_rate_dt;
-  s->arg[1822] = p->cylinder_10.friction_lower;
-  s->arg[1823] = p->cylinder_10.friction_upper;
-  s->res[550] = s->buffers.cylinder_10.friction_next;
+  s->arg[1961] = s->buffers.cylinder_10.s_friction;
+  s->arg[1962] = p->cylinder_10.friction_rate_dt;
+  s->arg[1963] = p->cylinder_10.friction_lower;
+  s->arg[1964] = p->cylinder_10.friction_upper;
+  s->res[583] = s->buffers.cylinder_10.friction_next;
   /* adapt_cylinder kernel of cylinder_10_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1825] = s->buffers.cylinder_10.s_cylinder;
-  s->arg[1826] = p->cylinder_10.cylinder_rate_dt;
-  s->arg[1827] = p->cylinder_10.cylinder_lower;
-  s->arg[1828] = p->cylinder_10.cylinder_upper;
-  s->res[551] = s->buffers.cylinder_10.cylinder_next;
+  s->arg[1966] = s->buffers.cylinder_10.s_cylinder;
+  s->arg[1967] = p->cylinder_10.cylinder_rate_dt;
+  s->arg[1968] = p->cylinder_10.cylinder_lower;
+  s->arg[1969] = p->cylinder_10.cylinder_upper;
+  s->res[584] = s->buffers.cylinder_10.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_10_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1971] = s->buffers.cylinder_10.s_valve_coefficients;
+  s->arg[1972] = p->cylinder_10.valve_coefficients_rate_dt;
+  s->arg[1973] = p->cylinder_10.valve_coefficients_lower;
+  s->arg[1974] = p->cylinder_10.valve_coefficients_upper;
+  s->res[585] = s->buffers.cylinder_10.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_11_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1830] = s->buffers.cylinder_11.s_friction;
-  s->arg[1831] = p->cylinder_11.friction_rate_dt;
-  s->arg[1832] = p->cylinder_11.friction_lower;
-  s->arg[1833] = p->cylinder_11.friction_upper;
-  s->res[552] = s->buffers.cylinder_11.friction_next;
+  s->arg[1976] = s->buffers.cylinder_11.s_friction;
+  s->arg[1977] = p->cylinder_11.friction_rate_dt;
+  s->arg[1978] = p->cylinder_11.friction_lower;
+  s->arg[1979] = p->cylinder_11.friction_upper;
+  s->res[586] = s->buffers.cylinder_11.friction_next;
   /* adapt_cylinder kernel of cylinder_11_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1835] = s->buffers.cylinder_11.s_cylinder;
-  s->arg[1836] = p->cylinder_11.cylinder_rate_dt;
-  s->arg[1837] = p->cylinder_11.cylinder_lower;
-  s->arg[1838] = p->cylinder_11.cylinder_upper;
-  s->res[553] = s->buffers.cylinder_11.cylinder_next;
+  s->arg[1981] = s->buffers.cylinder_11.s_cylinder;
+  s->arg[1982] = p->cylinder_11.cylinder_rate_dt;
+  s->arg[1983] = p->cylinder_11.cylinder_lower;
+  s->arg[1984] = p->cylinder_11.cylinder_upper;
+  s->res[587] = s->buffers.cylinder_11.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_11_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1986] = s->buffers.cylinder_11.s_valve_coefficients;
+  s->arg[1987] = p->cylinder_11.valve_coefficients_rate_dt;
+  s->arg[1988] = p->cylinder_11.valve_coefficients_lower;
+  s->arg[1989] = p->cylinder_11.valve_coefficients_upper;
+  s->res[588] = s->buffers.cylinder_11.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_12_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1840] = s->buffers.cylinder_12.s_friction;
-  s->arg[1841] = p->cylinder_12.friction_rate_dt;
-  s->arg[1842] = p->cylinder_12.friction_lower;
-  s->arg[1843] = p->cylinder_12.friction_upper;
-  s->res[554] = s->buffers.cylinder_12.friction_next;
+  s->arg[1991] = s->buffers.cylinder_12.s_friction;
+  s->arg[1992] = p->cylinder_12.friction_rate_dt;
+  s->arg[1993] = p->cylinder_12.friction_lower;
+  s->arg[1994] = p->cylinder_12.friction_upper;
+  s->res[589] = s->buffers.cylinder_12.friction_next;
   /* adapt_cylinder kernel of cylinder_12_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1845] = s->buffers.cylinder_12.s_cylinder;
-  s->arg[1846] = p->cylinder_12.cylinder_rate_dt;
-  s->arg[1847] = p->cylinder_12.cylinder_lower;
-  s->arg[1848] = p->cylinder_12.cylinder_upper;
-  s->res[555] = s->buffers.cylinder_12.cylinder_next;
+  s->arg[1996] = s->buffers.cylinder_12.s_cylinder;
+  s->arg[1997] = p->cylinder_12.cylinder_rate_dt;
+  s->arg[1998] = p->cylinder_12.cylinder_lower;
+  s->arg[1999] = p->cylinder_12.cylinder_upper;
+  s->res[590] = s->buffers.cylinder_12.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_12_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[2001] = s->buffers.cylinder_12.s_valve_coefficients;
+  s->arg[2002] = p->cylinder_12.valve_coefficients_rate_dt;
+  s->arg[2003] = p->cylinder_12.valve_coefficients_lower;
+  s->arg[2004] = p->cylinder_12.valve_coefficients_upper;
+  s->res[591] = s->buffers.cylinder_12.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_13_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1850] = s->buffers.cylinder_13.s_friction;
-  s->arg[1851] = p->cylinder_13.friction_rate_dt;
-  s->arg[1852] = p->cylinder_13.friction_lower;
-  s->arg[1853] = p->cylinder_13.friction_upper;
-  s->res[556] = s->buffers.cylinder_13.friction_next;
+  s->arg[2006] = s->buffers.cylinder_13.s_friction;
+  s->arg[2007] = p->cylinder_13.friction_rate_dt;
+  s->arg[2008] = p->cylinder_13.friction_lower;
+  s->arg[2009] = p->cylinder_13.friction_upper;
+  s->res[592] = s->buffers.cylinder_13.friction_next;
   /* adapt_cylinder kernel of cylinder_13_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1855] = s->buffers.cylinder_13.s_cylinder;
-  s->arg[1856] = p->cylinder_13.cylinder_rate_dt;
-  s->arg[1857] = p->cylinder_13.cylinder_lower;
-  s->arg[1858] = p->cylinder_13.cylinder_upper;
-  s->res[557] = s->buffers.cylinder_13.cylinder_next;
+  s->arg[2011] = s->buffers.cylinder_13.s_cylinder;
+  s->arg[2012] = p->cylinder_13.cylinder_rate_dt;
+  s->arg[2013] = p->cylinder_13.cylinder_lower;
+  s->arg[2014] = p->cylinder_13.cylinder_upper;
+  s->res[593] = s->buffers.cylinder_13.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_13_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[2016] = s->buffers.cylinder_13.s_valve_coefficients;
+  s->arg[2017] = p->cylinder_13.valve_coefficients_rate_dt;
+  s->arg[2018] = p->cylinder_13.valve_coefficients_lower;
+  s->arg[2019] = p->cylinder_13.valve_coefficients_upper;
+  s->res[594] = s->buffers.cylinder_13.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_14_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1860] = s->buffers.cylinder_14.s_friction;
-  s->arg[1861] = p->cylinder_14.friction_rate_dt;
-  s->arg[1862] = p->cylinder_14.friction_lower;
-  s->arg[1863] = p->cylinder_14.friction_upper;
-  s->res[558] = s->buffers.cylinder_14.friction_next;
+  s->arg[2021] = s->buffers.cylinder_14.s_friction;
+  s->arg[2022] = p->cylinder_14.friction_rate_dt;
+  s->arg[2023] = p->cylinder_14.friction_lower;
+  s->arg[2024] = p->cylinder_14.friction_upper;
+  s->res[595] = s->buffers.cylinder_14.friction_next;
   /* adapt_cylinder kernel of cylinder_14_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1865] = s->buffers.cylinder_14.s_cylinder;
-  s->arg[1866] = p->cylinder_14.cylinder_rate_dt;
-  s->arg[1867] = p->cylinder_14.cylinder_lower;
-  s->arg[1868] = p->cylinder_14.cylinder_upper;
-  s->res[559] = s->buffers.cylinder_14.cylinder_next;
+  s->arg[2026] = s->buffers.cylinder_14.s_cylinder;
+  s->arg[2027] = p->cylinder_14.cylinder_rate_dt;
+  s->arg[2028] = p->cylinder_14.cylinder_lower;
+  s->arg[2029] = p->cylinder_14.cylinder_upper;
+  s->res[596] = s->buffers.cylinder_14.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_14_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[2031] = s->buffers.cylinder_14.s_valve_coefficients;
+  s->arg[2032] = p->cylinder_14.valve_coefficients_rate_dt;
+  s->arg[2033] = p->cylinder_14.valve_coefficients_lower;
+  s->arg[2034] = p->cylinder_14.valve_coefficients_upper;
+  s->res[597] = s->buffers.cylinder_14.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_15_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1870] = s->buffers.cylinder_15.s_friction;
-  s->arg[1871] = p->cylinder_15.friction_rate_dt;
-  s->arg[1872] = p->cylinder_15.friction_lower;
-  s->arg[1873] = p->cylinder_15.friction_upper;
-  s->res[560] = s->buffers.cylinder_15.friction_next;
+  s->arg[2036] = s->buffers.cylinder_15.s_friction;
+  s->arg[2037] = p->cylinder_15.friction_rate_dt;
+  s->arg[2038] = p->cylinder_15.friction_lower;
+  s->arg[2039] = p->cylinder_15.friction_upper;
+  s->res[598] = s->buffers.cylinder_15.friction_next;
   /* adapt_cylinder kernel of cylinder_15_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1875] = s->buffers.cylinder_15.s_cylinder;
-  s->arg[1876] = p->cylinder_15.cylinder_rate_dt;
-  s->arg[1877] = p->cylinder_15.cylinder_lower;
-  s->arg[1878] = p->cylinder_15.cylinder_upper;
-  s->res[561] = s->buffers.cylinder_15.cylinder_next;
+  s->arg[2041] = s->buffers.cylinder_15.s_cylinder;
+  s->arg[2042] = p->cylinder_15.cylinder_rate_dt;
+  s->arg[2043] = p->cylinder_15.cylinder_lower;
+  s->arg[2044] = p->cylinder_15.cylinder_upper;
+  s->res[599] = s->buffers.cylinder_15.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_15_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[2046] = s->buffers.cylinder_15.s_valve_coefficients;
+  s->arg[2047] = p->cylinder_15.valve_coefficients_rate_dt;
+  s->arg[2048] = p->cylinder_15.valve_coefficients_lower;
+  s->arg[2049] = p->cylinder_15.valve_coefficients_upper;
+  s->res[600] = s->buffers.cylinder_15.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_16_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1880] = s->buffers.cylinder_16.s_friction;
-  s->arg[1881] = p->cylinder_16.friction_rate_dt;
-  s->arg[1882] = p->cylinder_16.friction_lower;
-  s->arg[1883] = p->cylinder_16.friction_upper;
-  s->res[562] = s->buffers.cylinder_16.friction_next;
+  s->arg[2051] = s->buffers.cylinder_16.s_friction;
+  s->arg[2052] = p->cylinder_16.friction_rate_dt;
+  s->arg[2053] = p->cylinder_16.friction_lower;
+  s->arg[2054] = p->cylinder_16.friction_upper;
+  s->res[601] = s->buffers.cylinder_16.friction_next;
   /* adapt_cylinder kernel of cylinder_16_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1885] = s->buffers.cylinder_16.s_cylinder;
-  s->arg[1886] = p->cylinder_16.cylinder_rate_dt;
-  s->arg[1887] = p->cylinder_16.cylinder_lower;
-  s->arg[1888] = p->cylinder_16.cylinder_upper;
-  s->res[563] = s->buffers.cylinder_16.cylinder_next;
+  s->arg[2056] = s->buffers.cylinder_16.s_cylinder;
+  s->arg[2057] = p->cylinder_16.cylinder_rate_dt;
+  s->arg[2058] = p->cylinder_16.cylinder_lower;
+  s->arg[2059] = p->cylinder_16.cylinder_upper;
+  s->res[602] = s->buffers.cylinder_16.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_16_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[2061] = s->buffers.cylinder_16.s_valve_coefficients;
+  s->arg[2062] = p->cylinder_16.valve_coefficients_rate_dt;
+  s->arg[2063] = p->cylinder_16.valve_coefficients_lower;
+  s->arg[2064] = p->cylinder_16.valve_coefficients_upper;
+  s->res[603] = s->buffers.cylinder_16.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_17_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1890] = s->buffers.cylinder_17.s_friction;
-  s->arg[1891] = p->cylinder_17.friction_rate_dt;
-  s->arg[1892] = p->cylinder_17.friction_lower;
-  s->arg[1893] = p->cylinder_17.friction_upper;
-  s->res[564] = s->buffers.cylinder_17.friction_next;
+  s->arg[2066] = s->buffers.cylinder_17.s_friction;
+  s->arg[2067] = p->cylinder_17.friction_rate_dt;
+  s->arg[2068] = p->cylinder_17.friction_lower;
+  s->arg[2069] = p->cylinder_17.friction_upper;
+  s->res[604] = s->buffers.cylinder_17.friction_next;
   /* adapt_cylinder kernel of cylinder_17_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1895] = s->buffers.cylinder_17.s_cylinder;
-  s->arg[1896] = p->cylinder_17.cylinder_rate_dt;
-  s->arg[1897] = p->cylinder_17.cylinder_lower;
-  s->arg[1898] = p->cylinder_17.cylinder_upper;
-  s->res[565] = s->buffers.cylinder_17.cylinder_next;
+  s->arg[2071] = s->buffers.cylinder_17.s_cylinder;
+  s->arg[2072] = p->cylinder_17.cylinder_rate_dt;
+  s->arg[2073] = p->cylinder_17.cylinder_lower;
+  s->arg[2074] = p->cylinder_17.cylinder_upper;
+  s->res[605] = s->buffers.cylinder_17.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_17_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[2076] = s->buffers.cylinder_17.s_valve_coefficients;
+  s->arg[2077] = p->cylinder_17.valve_coefficients_rate_dt;
+  s->arg[2078] = p->cylinder_17.valve_coefficients_lower;
+  s->arg[2079] = p->cylinder_17.valve_coefficients_upper;
+  s->res[606] = s->buffers.cylinder_17.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_18_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1900] = s->buffers.cylinder_18.s_friction;
-  s->arg[1901] = p->cylinder_18.friction_rate_dt;
-  s->arg[1902] = p->cylinder_18.friction_lower;
-  s->arg[1903] = p->cylinder_18.friction_upper;
-  s->res[566] = s->buffers.cylinder_18.friction_next;
+  s->arg[2081] = s->buffers.cylinder_18.s_friction;
+  s->arg[2082] = p->cylinder_18.friction_rate_dt;
+  s->arg[2083] = p->cylinder_18.friction_lower;
+  s->arg[2084] = p->cylinder_18.friction_upper;
+  s->res[607] = s->buffers.cylinder_18.friction_next;
   /* adapt_cylinder kernel of cylinder_18_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1905] = s->buffers.cylinder_18.s_cylinder;
-  s->arg[1906] = p->cylinder_18.cylinder_rate_dt;
-  s->arg[1907] = p->cylinder_18.cylinder_lower;
-  s->arg[1908] = p->cylinder_18.cylinder_upper;
-  s->res[567] = s->buffers.cylinder_18.cylinder_next;
+  s->arg[2086] = s->buffers.cylinder_18.s_cylinder;
+  s->arg[2087] = p->cylinder_18.cylinder_rate_dt;
+  s->arg[2088] = p->cylinder_18.cylinder_lower;
+  s->arg[2089] = p->cylinder_18.cylinder_upper;
+  s->res[608] = s->buffers.cylinder_18.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_18_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[2091] = s->buffers.cylinder_18.s_valve_coefficients;
+  s->arg[2092] = p->cylinder_18.valve_coefficients_rate_dt;
+  s->arg[2093] = p->cylinder_18.valve_coefficients_lower;
+  s->arg[2094] = p->cylinder_18.valve_coefficients_upper;
+  s->res[609] = s->buffers.cylinder_18.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_19_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1910] = s->buffers.cylinder_19.s_friction;
-  s->arg[1911] = p->cylinder_19.friction_rate_dt;
-  s->arg[1912] = p->cylinder_19.friction_lower;
-  s->arg[1913] = p->cylinder_19.friction_upper;
-  s->res[568] = s->buffers.cylinder_19.friction_next;
+  s->arg[2096] = s->buffers.cylinder_19.s_friction;
+  s->arg[2097] = p->cylinder_19.friction_rate_dt;
+  s->arg[2098] = p->cylinder_19.friction_lower;
+  s->arg[2099] = p->cylinder_19.friction_upper;
+  s->res[610] = s->buffers.cylinder_19.friction_next;
   /* adapt_cylinder kernel of cylinder_19_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1915] = s->buffers.cylinder_19.s_cylinder;
-  s->arg[1916] = p->cylinder_19.cylinder_rate_dt;
-  s->arg[1917] = p->cylinder_19.cylinder_lower;
-  s->arg[1918] = p->cylinder_19.cylinder_upper;
-  s->res[569] = s->buffers.cylinder_19.cylinder_next;
+  s->arg[2101] = s->buffers.cylinder_19.s_cylinder;
+  s->arg[2102] = p->cylinder_19.cylinder_rate_dt;
+  s->arg[2103] = p->cylinder_19.cylinder_lower;
+  s->arg[2104] = p->cylinder_19.cylinder_upper;
+  s->res[611] = s->buffers.cylinder_19.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_19_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[2106] = s->buffers.cylinder_19.s_valve_coefficients;
+  s->arg[2107] = p->cylinder_19.valve_coefficients_rate_dt;
+  s->arg[2108] = p->cylinder_19.valve_coefficients_lower;
+  s->arg[2109] = p->cylinder_19.valve_coefficients_upper;
+  s->res[612] = s->buffers.cylinder_19.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_20_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1920] = s->buffers.cylinder_20.s_friction;
-  s->arg[1921] = p->cylinder_20.friction_rate_dt;
-  s->arg[1922] = p->cylinder_20.friction_lower;
-  s->arg[1923] = p->cylinder_20.friction_upper;
-  s->res[570] = s->buffers.cylinder_20.friction_next;
+  s->arg[2111] = s->buffers.cylinder_20.s_friction;
+  s->arg[2112] = p->cylinder_20.friction_rate_dt;
+  s->arg[2113] = p->cylinder_20.friction_lower;
+  s->arg[2114] = p->cylinder_20.friction_upper;
+  s->res[613] = s->buffers.cylinder_20.friction_next;
   /* adapt_cylinder kernel of cylinder_20_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1925] = s->buffers.cylinder_20.s_cylinder;
-  s->arg[1926] = p->cylinder_20.cylinder_rate_dt;
-  s->arg[1927] = p->cylinder_20.cylinder_lower;
-  s->arg[1928] = p->cylinder_20.cylinder_upper;
-  s->res[571] = s->buffers.cylinder_20.cylinder_next;
+  s->arg[2116] = s->buffers.cylinder_20.s_cylinder;
+  s->arg[2117] = p->cylinder_20.cylinder_rate_dt;
+  s->arg[2118] = p->cylinder_20.cylinder_lower;
+  s->arg[2119] = p->cylinder_20.cylinder_upper;
+  s->res[614] = s->buffers.cylinder_20.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_20_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[2121] = s->buffers.cylinder_20.s_valve_coefficients;
+  s->arg[2122] = p->cylinder_20.valve_coefficients_rate_dt;
+  s->arg[2123] = p->cylinder_20.valve_coefficients_lower;
+  s->arg[2124] = p->cylinder_20.valve_coefficients_upper;
+  s->res[615] = s->buffers.cylinder_20.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_21_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1930] = s->buffers.cylinder_21.s_friction;
-  s->arg[1931] = p->cylinder_21.friction_rate_dt;
-  s->arg[1932] = p->cylinder_21.friction_lower;
-  s->arg[1933] = p->cylinder_21.friction_upper;
-  s->res[572] = s->buffers.cylinder_21.friction_next;
+  s->arg[2126] = s->buffers.cylinder_21.s_friction;
+  s->arg[2127] = p->cylinder_21.friction_rate_dt;
+  s->arg[2128] = p->cylinder_21.friction_lower;
+  s->arg[2129] = p->cylinder_21.friction_upper;
+  s->res[616] = s->buffers.cylinder_21.friction_next;
   /* adapt_cylinder kernel of cylinder_21_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1935] = s->buffers.cylinder_21.s_cylinder;
-  s->arg[1936] = p->cylinder_21.cylinder_rate_dt;
-  s->arg[1937] = p->cylinder_21.cylinder_lower;
-  s->arg[1938] = p->cylinder_21.cylinder_upper;
-  s->res[573] = s->buffers.cylinder_21.cylinder_next;
+  s->arg[2131] = s->buffers.cylinder_21.s_cylinder;
+  s->arg[2132] = p->cylinder_21.cylinder_rate_dt;
+  s->arg[2133] = p->cylinder_21.cylinder_lower;
+  s->arg[2134] = p->cylinder_21.cylinder_upper;
+  s->res[617] = s->buffers.cylinder_21.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_21_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[2136] = s->buffers.cylinder_21.s_valve_coefficients;
+  s->arg[2137] = p->cylinder_21.valve_coefficients_rate_dt;
+  s->arg[2138] = p->cylinder_21.valve_coefficients_lower;
+  s->arg[2139] = p->cylinder_21.valve_coefficients_upper;
+  s->res[618] = s->buffers.cylinder_21.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_22_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1940] = s->buffers.cylinder_22.s_friction;
-  s->arg[1941] = p->cylinder_22.friction_rate_dt;
-  s->arg[1942] = p->cylinder_22.friction_lower;
-  s->arg[1943] = p->cylinder_22.friction_upper;
-  s->res[574] = s->buffers.cylinder_22.friction_next;
+  s->arg[2141] = s->buffers.cylinder_22.s_friction;
+  s->arg[2142] = p->cylinder_22.friction_rate_dt;
+  s->arg[2143] = p->cylinder_22.friction_lower;
+  s->arg[2144] = p->cylinder_22.friction_upper;
+  s->res[619] = s->buffers.cylinder_22.friction_next;
   /* adapt_cylinder kernel of cylinder_22_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1945] = s->buffers.cylinder_22.s_cylinder;
-  s->arg[1946] = p->cylinder_22.cylinder_rate_dt;
-  s->arg[1947] = p->cylinder_22.cylinder_lower;
-  s->arg[1948] = p->cylinder_22.cylinder_upper;
-  s->res[575] = s->buffers.cylinder_22.cylinder_next;
+  s->arg[2146] = s->buffers.cylinder_22.s_cylinder;
+  s->arg[2147] = p->cylinder_22.cylinder_rate_dt;
+  s->arg[2148] = p->cylinder_22.cylinder_lower;
+  s->arg[2149] = p->cylinder_22.cylinder_upper;
+  s->res[620] = s->buffers.cylinder_22.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_22_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[2151] = s->buffers.cylinder_22.s_valve_coefficients;
+  s->arg[2152] = p->cylinder_22.valve_coefficients_rate_dt;
+  s->arg[2153] = p->cylinder_22.valve_coefficients_lower;
+  s->arg[2154] = p->cylinder_22.valve_coefficients_upper;
+  s->res[621] = s->buffers.cylinder_22.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_23_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1950] = s->buffers.cylinder_23.s_friction;
-  s->arg[1951] = p->cylinder_23.friction_rate_dt;
-  s->arg[1952] = p->cylinder_23.friction_lower;
-  s->arg[1953] = p->cylinder_23.friction_upper;
-  s->res[576] = s->buffers.cylinder_23.friction_next;
+  s->arg[2156] = s->buffers.cylinder_23.s_friction;
+  s->arg[2157] = p->cylinder_23.friction_rate_dt;
+  s->arg[2158] = p->cylinder_23.friction_lower;
+  s->arg[2159] = p->cylinder_23.friction_upper;
+  s->res[622] = s->buffers.cylinder_23.friction_next;
   /* adapt_cylinder kernel of cylinder_23_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1955] = s->buffers.cylinder_23.s_cylinder;
-  s->arg[1956] = p->cylinder_23.cylinder_rate_dt;
-  s->arg[1957] = p->cylinder_23.cylinder_lower;
-  s->arg[1958] = p->cylinder_23.cylinder_upper;
-  s->res[577] = s->buffers.cylinder_23.cylinder_next;
+  s->arg[2161] = s->buffers.cylinder_23.s_cylinder;
+  s->arg[2162] = p->cylinder_23.cylinder_rate_dt;
+  s->arg[2163] = p->cylinder_23.cylinder_lower;
+  s->arg[2164] = p->cylinder_23.cylinder_upper;
+  s->res[623] = s->buffers.cylinder_23.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_23_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[2166] = s->buffers.cylinder_23.s_valve_coefficients;
+  s->arg[2167] = p->cylinder_23.valve_coefficients_rate_dt;
+  s->arg[2168] = p->cylinder_23.valve_coefficients_lower;
+  s->arg[2169] = p->cylinder_23.valve_coefficients_upper;
+  s->res[624] = s->buffers.cylinder_23.valve_coefficients_next;
   /* adapt_friction kernel of cylinder_24_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1960] = s->buffers.cylinder_24.s_friction;
-  s->arg[1961] = p->cylinder_24.friction_rate_dt;
-  s->arg[1962] = p->cylinder_24.friction_lower;
-  s->arg[1963] = p->cylinder_24.friction_upper;
-  s->res[578] = s->buffers.cylinder_24.friction_next;
+  s->arg[2171] = s->buffers.cylinder_24.s_friction;
+  s->arg[2172] = p->cylinder_24.friction_rate_dt;
+  s->arg[2173] = p->cylinder_24.friction_lower;
+  s->arg[2174] = p->cylinder_24.friction_upper;
+  s->res[625] = s->buffers.cylinder_24.friction_next;
   /* adapt_cylinder kernel of cylinder_24_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1965] = s->buffers.cylinder_24.s_cylinder;
-  s->arg[1966] = p->cylinder_24.cylinder_rate_dt;
-  s->arg[1967] = p->cylinder_24.cylinder_lower;
-  s->arg[1968] = p->cylinder_24.cylinder_upper;
-  s->res[579] = s->buffers.cylinder_24.cylinder_next;
+  s->arg[2176] = s->buffers.cylinder_24.s_cylinder;
+  s->arg[2177] = p->cylinder_24.cylinder_rate_dt;
+  s->arg[2178] = p->cylinder_24.cylinder_lower;
+  s->arg[2179] = p->cylinder_24.cylinder_upper;
+  s->res[626] = s->buffers.cylinder_24.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_24_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[2181] = s->buffers.cylinder_24.s_valve_coefficients;
+  s->arg[2182] = p->cylinder_24.valve_coefficients_rate_dt;
+  s->arg[2183] = p->cylinder_24.valve_coefficients_lower;
+  s->arg[2184] = p->cylinder_24.valve_coefficients_upper;
+  s->res[627] = s->buffers.cylinder_24.valve_coefficients_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }
@@ -6764,373 +7460,565 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   } else {
     s->glue.adapting[25] = 0;
   }
-  if (p->cylinder_02.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[26]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_02.friction_hat[i] = p->cylinder_02.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_01.valve_coefficients_hat[i] = p->cylinder_01.valve_coefficients[i]; }
       s->glue.adapting[26] = 1;
     }
   } else {
     s->glue.adapting[26] = 0;
   }
-  if (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_02.friction_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[27]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_02.cylinder_hat[i] = p->cylinder_02.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_02.friction_hat[i] = p->cylinder_02.friction[i]; }
       s->glue.adapting[27] = 1;
     }
   } else {
     s->glue.adapting[27] = 0;
   }
-  if (p->cylinder_03.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[28]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_03.friction_hat[i] = p->cylinder_03.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_02.cylinder_hat[i] = p->cylinder_02.cylinder[i]; }
       s->glue.adapting[28] = 1;
     }
   } else {
     s->glue.adapting[28] = 0;
   }
-  if (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[29]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_03.cylinder_hat[i] = p->cylinder_03.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_02.valve_coefficients_hat[i] = p->cylinder_02.valve_coefficients[i]; }
       s->glue.adapting[29] = 1;
     }
   } else {
     s->glue.adapting[29] = 0;
   }
-  if (p->cylinder_04.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_03.friction_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[30]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_04.friction_hat[i] = p->cylinder_04.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_03.friction_hat[i] = p->cylinder_03.friction[i]; }
       s->glue.adapting[30] = 1;
     }
   } else {
     s->glue.adapting[30] = 0;
   }
-  if (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[31]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_04.cylinder_hat[i] = p->cylinder_04.cylinder[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_03.cylinder_hat[i] = p->cylinder_03.cylinder[i]; }
       s->glue.adapting[31] = 1;
     }
   } else {
     s->glue.adapting[31] = 0;
   }
-  if (p->cylinder_05.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[32]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_05.friction_hat[i] = p->cylinder_05.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_03.valve_coefficients_hat[i] = p->cylinder_03.valve_coefficients[i]; }
       s->glue.adapting[32] = 1;
     }
   } else {
     s->glue.adapting[32] = 0;
   }
-  if (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_04.friction_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[33]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_05.cylinder_hat[i] = p->cylinder_05.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_04.friction_hat[i] = p->cylinder_04.friction[i]; }
       s->glue.adapting[33] = 1;
     }
   } else {
     s->glue.adapting[33] = 0;
   }
-  if (p->cylinder_06.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[34]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_06.friction_hat[i] = p->cylinder_06.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_04.cylinder_hat[i] = p->cylinder_04.cylinder[i]; }
       s->glue.adapting[34] = 1;
     }
   } else {
     s->glue.adapting[34] = 0;
   }
-  if (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[35]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_06.cylinder_hat[i] = p->cylinder_06.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_04.valve_coefficients_hat[i] = p->cylinder_04.valve_coefficients[i]; }
       s->glue.adapting[35] = 1;
     }
   } else {
     s->glue.adapting[35] = 0;
   }
-  if (p->cylinder_07.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_05.friction_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[36]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_07.friction_hat[i] = p->cylinder_07.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_05.friction_hat[i] = p->cylinder_05.friction[i]; }
       s->glue.adapting[36] = 1;
     }
   } else {
     s->glue.adapting[36] = 0;
   }
-  if (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[37]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_07.cylinder_hat[i] = p->cylinder_07.cylinder[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_05.cylinder_hat[i] = p->cylinder_05.cylinder[i]; }
       s->glue.adapting[37] = 1;
     }
   } else {
     s->glue.adapting[37] = 0;
   }
-  if (p->cylinder_08.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[38]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_08.friction_hat[i] = p->cylinder_08.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_05.valve_coefficients_hat[i] = p->cylinder_05.valve_coefficients[i]; }
       s->glue.adapting[38] = 1;
     }
   } else {
     s->glue.adapting[38] = 0;
   }
-  if (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_06.friction_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[39]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_08.cylinder_hat[i] = p->cylinder_08.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_06.friction_hat[i] = p->cylinder_06.friction[i]; }
       s->glue.adapting[39] = 1;
     }
   } else {
     s->glue.adapting[39] = 0;
   }
-  if (p->cylinder_09.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[40]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_09.friction_hat[i] = p->cylinder_09.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_06.cylinder_hat[i] = p->cylinder_06.cylinder[i]; }
       s->glue.adapting[40] = 1;
     }
   } else {
     s->glue.adapting[40] = 0;
   }
-  if (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[41]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_09.cylinder_hat[i] = p->cylinder_09.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_06.valve_coefficients_hat[i] = p->cylinder_06.valve_coefficients[i]; }
       s->glue.adapting[41] = 1;
     }
   } else {
     s->glue.adapting[41] = 0;
   }
-  if (p->cylinder_10.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_07.friction_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[42]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_10.friction_hat[i] = p->cylinder_10.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_07.friction_hat[i] = p->cylinder_07.friction[i]; }
       s->glue.adapting[42] = 1;
     }
   } else {
     s->glue.adapting[42] = 0;
   }
-  if (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[43]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_10.cylinder_hat[i] = p->cylinder_10.cylinder[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_07.cylinder_hat[i] = p->cylinder_07.cylinder[i]; }
       s->glue.adapting[43] = 1;
     }
   } else {
     s->glue.adapting[43] = 0;
   }
-  if (p->cylinder_11.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_07.valve_coefficients_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[44]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_11.friction_hat[i] = p->cylinder_11.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_07.valve_coefficients_hat[i] = p->cylinder_07.valve_coefficients[i]; }
       s->glue.adapting[44] = 1;
     }
   } else {
     s->glue.adapting[44] = 0;
   }
-  if (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_08.friction_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[45]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_11.cylinder_hat[i] = p->cylinder_11.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_08.friction_hat[i] = p->cylinder_08.friction[i]; }
       s->glue.adapting[45] = 1;
     }
   } else {
     s->glue.adapting[45] = 0;
   }
-  if (p->cylinder_12.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[46]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_12.friction_hat[i] = p->cylinder_12.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_08.cylinder_hat[i] = p->cylinder_08.cylinder[i]; }
       s->glue.adapting[46] = 1;
     }
   } else {
     s->glue.adapting[46] = 0;
   }
-  if (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_08.valve_coefficients_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[47]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_12.cylinder_hat[i] = p->cylinder_12.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_08.valve_coefficients_hat[i] = p->cylinder_08.valve_coefficients[i]; }
       s->glue.adapting[47] = 1;
     }
   } else {
     s->glue.adapting[47] = 0;
   }
-  if (p->cylinder_13.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_09.friction_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[48]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_13.friction_hat[i] = p->cylinder_13.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_09.friction_hat[i] = p->cylinder_09.friction[i]; }
       s->glue.adapting[48] = 1;
     }
   } else {
     s->glue.adapting[48] = 0;
   }
-  if (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[49]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_13.cylinder_hat[i] = p->cylinder_13.cylinder[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_09.cylinder_hat[i] = p->cylinder_09.cylinder[i]; }
       s->glue.adapting[49] = 1;
     }
   } else {
     s->glue.adapting[49] = 0;
   }
-  if (p->cylinder_14.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_09.valve_coefficients_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[50]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_14.friction_hat[i] = p->cylinder_14.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_09.valve_coefficients_hat[i] = p->cylinder_09.valve_coefficients[i]; }
       s->glue.adapting[50] = 1;
     }
   } else {
     s->glue.adapting[50] = 0;
   }
-  if (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_10.friction_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[51]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_14.cylinder_hat[i] = p->cylinder_14.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_10.friction_hat[i] = p->cylinder_10.friction[i]; }
       s->glue.adapting[51] = 1;
     }
   } else {
     s->glue.adapting[51] = 0;
   }
-  if (p->cylinder_15.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[52]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_15.friction_hat[i] = p->cylinder_15.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_10.cylinder_hat[i] = p->cylinder_10.cylinder[i]; }
       s->glue.adapting[52] = 1;
     }
   } else {
     s->glue.adapting[52] = 0;
   }
-  if (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_10.valve_coefficients_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[53]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_15.cylinder_hat[i] = p->cylinder_15.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_10.valve_coefficients_hat[i] = p->cylinder_10.valve_coefficients[i]; }
       s->glue.adapting[53] = 1;
     }
   } else {
     s->glue.adapting[53] = 0;
   }
-  if (p->cylinder_16.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_11.friction_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[54]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_16.friction_hat[i] = p->cylinder_16.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_11.friction_hat[i] = p->cylinder_11.friction[i]; }
       s->glue.adapting[54] = 1;
     }
   } else {
     s->glue.adapting[54] = 0;
   }
-  if (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[55]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_16.cylinder_hat[i] = p->cylinder_16.cylinder[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_11.cylinder_hat[i] = p->cylinder_11.cylinder[i]; }
       s->glue.adapting[55] = 1;
     }
   } else {
     s->glue.adapting[55] = 0;
   }
-  if (p->cylinder_17.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_11.valve_coefficients_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[56]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_17.friction_hat[i] = p->cylinder_17.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_11.valve_coefficients_hat[i] = p->cylinder_11.valve_coefficients[i]; }
       s->glue.adapting[56] = 1;
     }
   } else {
     s->glue.adapting[56] = 0;
   }
-  if (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_12.friction_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[57]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_17.cylinder_hat[i] = p->cylinder_17.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_12.friction_hat[i] = p->cylinder_12.friction[i]; }
       s->glue.adapting[57] = 1;
     }
   } else {
     s->glue.adapting[57] = 0;
   }
-  if (p->cylinder_18.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[58]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_18.friction_hat[i] = p->cylinder_18.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_12.cylinder_hat[i] = p->cylinder_12.cylinder[i]; }
       s->glue.adapting[58] = 1;
     }
   } else {
     s->glue.adapting[58] = 0;
   }
-  if (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_12.valve_coefficients_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[59]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_18.cylinder_hat[i] = p->cylinder_18.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_12.valve_coefficients_hat[i] = p->cylinder_12.valve_coefficients[i]; }
       s->glue.adapting[59] = 1;
     }
   } else {
     s->glue.adapting[59] = 0;
   }
-  if (p->cylinder_19.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_13.friction_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[60]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_19.friction_hat[i] = p->cylinder_19.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_13.friction_hat[i] = p->cylinder_13.friction[i]; }
       s->glue.adapting[60] = 1;
     }
   } else {
     s->glue.adapting[60] = 0;
   }
-  if (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[61]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_19.cylinder_hat[i] = p->cylinder_19.cylinder[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_13.cylinder_hat[i] = p->cylinder_13.cylinder[i]; }
       s->glue.adapting[61] = 1;
     }
   } else {
     s->glue.adapting[61] = 0;
   }
-  if (p->cylinder_20.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_13.valve_coefficients_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[62]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_20.friction_hat[i] = p->cylinder_20.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_13.valve_coefficients_hat[i] = p->cylinder_13.valve_coefficients[i]; }
       s->glue.adapting[62] = 1;
     }
   } else {
     s->glue.adapting[62] = 0;
   }
-  if (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_14.friction_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[63]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_20.cylinder_hat[i] = p->cylinder_20.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_14.friction_hat[i] = p->cylinder_14.friction[i]; }
       s->glue.adapting[63] = 1;
     }
   } else {
     s->glue.adapting[63] = 0;
   }
-  if (p->cylinder_21.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[64]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_21.friction_hat[i] = p->cylinder_21.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_14.cylinder_hat[i] = p->cylinder_14.cylinder[i]; }
       s->glue.adapting[64] = 1;
     }
   } else {
     s->glue.adapting[64] = 0;
   }
-  if (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_14.valve_coefficients_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[65]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_21.cylinder_hat[i] = p->cylinder_21.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_14.valve_coefficients_hat[i] = p->cylinder_14.valve_coefficients[i]; }
       s->glue.adapting[65] = 1;
     }
   } else {
     s->glue.adapting[65] = 0;
   }
-  if (p->cylinder_22.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_15.friction_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[66]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_22.friction_hat[i] = p->cylinder_22.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_15.friction_hat[i] = p->cylinder_15.friction[i]; }
       s->glue.adapting[66] = 1;
     }
   } else {
     s->glue.adapting[66] = 0;
   }
-  if (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[67]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_22.cylinder_hat[i] = p->cylinder_22.cylinder[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_15.cylinder_hat[i] = p->cylinder_15.cylinder[i]; }
       s->glue.adapting[67] = 1;
     }
   } else {
     s->glue.adapting[67] = 0;
   }
-  if (p->cylinder_23.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_15.valve_coefficients_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[68]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_23.friction_hat[i] = p->cylinder_23.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_15.valve_coefficients_hat[i] = p->cylinder_15.valve_coefficients[i]; }
       s->glue.adapting[68] = 1;
     }
   } else {
     s->glue.adapting[68] = 0;
   }
-  if (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_16.friction_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[69]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_23.cylinder_hat[i] = p->cylinder_23.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_16.friction_hat[i] = p->cylinder_16.friction[i]; }
       s->glue.adapting[69] = 1;
     }
   } else {
     s->glue.adapting[69] = 0;
   }
-  if (p->cylinder_24.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[70]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_24.friction_hat[i] = p->cylinder_24.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_16.cylinder_hat[i] = p->cylinder_16.cylinder[i]; }
       s->glue.adapting[70] = 1;
     }
   } else {
     s->glue.adapting[70] = 0;
   }
-  if (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_16.valve_coefficients_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[71]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_24.cylinder_hat[i] = p->cylinder_24.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_16.valve_coefficients_hat[i] = p->cylinder_16.valve_coefficients[i]; }
       s->glue.adapting[71] = 1;
     }
   } else {
     s->glue.adapting[71] = 0;
+  }
+  if (p->cylinder_17.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[72]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_17.friction_hat[i] = p->cylinder_17.friction[i]; }
+      s->glue.adapting[72] = 1;
+    }
+  } else {
+    s->glue.adapting[72] = 0;
+  }
+  if (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[73]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_17.cylinder_hat[i] = p->cylinder_17.cylinder[i]; }
+      s->glue.adapting[73] = 1;
+    }
+  } else {
+    s->glue.adapting[73] = 0;
+  }
+  if (p->cylinder_17.valve_coefficients_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[74]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_17.valve_coefficients_hat[i] = p->cylinder_17.valve_coefficients[i]; }
+      s->glue.adapting[74] = 1;
+    }
+  } else {
+    s->glue.adapting[74] = 0;
+  }
+  if (p->cylinder_18.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[75]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_18.friction_hat[i] = p->cylinder_18.friction[i]; }
+      s->glue.adapting[75] = 1;
+    }
+  } else {
+    s->glue.adapting[75] = 0;
+  }
+  if (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[76]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_18.cylinder_hat[i] = p->cylinder_18.cylinder[i]; }
+      s->glue.adapting[76] = 1;
+    }
+  } else {
+    s->glue.adapting[76] = 0;
+  }
+  if (p->cylinder_18.valve_coefficients_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[77]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_18.valve_coefficients_hat[i] = p->cylinder_18.valve_coefficients[i]; }
+      s->glue.adapting[77] = 1;
+    }
+  } else {
+    s->glue.adapting[77] = 0;
+  }
+  if (p->cylinder_19.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[78]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_19.friction_hat[i] = p->cylinder_19.friction[i]; }
+      s->glue.adapting[78] = 1;
+    }
+  } else {
+    s->glue.adapting[78] = 0;
+  }
+  if (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[79]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_19.cylinder_hat[i] = p->cylinder_19.cylinder[i]; }
+      s->glue.adapting[79] = 1;
+    }
+  } else {
+    s->glue.adapting[79] = 0;
+  }
+  if (p->cylinder_19.valve_coefficients_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[80]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_19.valve_coefficients_hat[i] = p->cylinder_19.valve_coefficients[i]; }
+      s->glue.adapting[80] = 1;
+    }
+  } else {
+    s->glue.adapting[80] = 0;
+  }
+  if (p->cylinder_20.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[81]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_20.friction_hat[i] = p->cylinder_20.friction[i]; }
+      s->glue.adapting[81] = 1;
+    }
+  } else {
+    s->glue.adapting[81] = 0;
+  }
+  if (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[82]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_20.cylinder_hat[i] = p->cylinder_20.cylinder[i]; }
+      s->glue.adapting[82] = 1;
+    }
+  } else {
+    s->glue.adapting[82] = 0;
+  }
+  if (p->cylinder_20.valve_coefficients_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[83]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_20.valve_coefficients_hat[i] = p->cylinder_20.valve_coefficients[i]; }
+      s->glue.adapting[83] = 1;
+    }
+  } else {
+    s->glue.adapting[83] = 0;
+  }
+  if (p->cylinder_21.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[84]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_21.friction_hat[i] = p->cylinder_21.friction[i]; }
+      s->glue.adapting[84] = 1;
+    }
+  } else {
+    s->glue.adapting[84] = 0;
+  }
+  if (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[85]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_21.cylinder_hat[i] = p->cylinder_21.cylinder[i]; }
+      s->glue.adapting[85] = 1;
+    }
+  } else {
+    s->glue.adapting[85] = 0;
+  }
+  if (p->cylinder_21.valve_coefficients_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[86]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_21.valve_coefficients_hat[i] = p->cylinder_21.valve_coefficients[i]; }
+      s->glue.adapting[86] = 1;
+    }
+  } else {
+    s->glue.adapting[86] = 0;
+  }
+  if (p->cylinder_22.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[87]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_22.friction_hat[i] = p->cylinder_22.friction[i]; }
+      s->glue.adapting[87] = 1;
+    }
+  } else {
+    s->glue.adapting[87] = 0;
+  }
+  if (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[88]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_22.cylinder_hat[i] = p->cylinder_22.cylinder[i]; }
+      s->glue.adapting[88] = 1;
+    }
+  } else {
+    s->glue.adapting[88] = 0;
+  }
+  if (p->cylinder_22.valve_coefficients_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[89]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_22.valve_coefficients_hat[i] = p->cylinder_22.valve_coefficients[i]; }
+      s->glue.adapting[89] = 1;
+    }
+  } else {
+    s->glue.adapting[89] = 0;
+  }
+  if (p->cylinder_23.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[90]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_23.friction_hat[i] = p->cylinder_23.friction[i]; }
+      s->glue.adapting[90] = 1;
+    }
+  } else {
+    s->glue.adapting[90] = 0;
+  }
+  if (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[91]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_23.cylinder_hat[i] = p->cylinder_23.cylinder[i]; }
+      s->glue.adapting[91] = 1;
+    }
+  } else {
+    s->glue.adapting[91] = 0;
+  }
+  if (p->cylinder_23.valve_coefficients_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[92]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_23.valve_coefficients_hat[i] = p->cylinder_23.valve_coefficients[i]; }
+      s->glue.adapting[92] = 1;
+    }
+  } else {
+    s->glue.adapting[92] = 0;
+  }
+  if (p->cylinder_24.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[93]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_24.friction_hat[i] = p->cylinder_24.friction[i]; }
+      s->glue.adapting[93] = 1;
+    }
+  } else {
+    s->glue.adapting[93] = 0;
+  }
+  if (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[94]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_24.cylinder_hat[i] = p->cylinder_24.cylinder[i]; }
+      s->glue.adapting[94] = 1;
+    }
+  } else {
+    s->glue.adapting[94] = 0;
+  }
+  if (p->cylinder_24.valve_coefficients_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[95]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_24.valve_coefficients_hat[i] = p->cylinder_24.valve_coefficients[i]; }
+      s->glue.adapting[95] = 1;
+    }
+  } else {
+    s->glue.adapting[95] = 0;
   }
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_01.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_02.child_sum[i] = 0; }
@@ -7471,340 +8359,484 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   /* backward kernel of link_01_backward */
   chain_24_link_01_backward(s->arg + 740, s->res + 289, s->iw, s->w, 0);
   /* control kernel of cylinder_01_control */
-  s->arg[772] = (p->cylinder_01.friction_adapt > CHAIN_24_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
-  s->arg[777] = (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  s->arg[768] = (p->cylinder_01.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
+  s->arg[776] = (p->cylinder_01.friction_adapt > CHAIN_24_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
+  s->arg[781] = (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
   chain_24_cylinder_01_control(s->arg + 745, s->res + 292, s->iw, s->w, 0);
   /* control kernel of cylinder_02_control, running cylinder_01_control's code (identical C) */
-  s->arg[813] = (p->cylinder_02.friction_adapt > CHAIN_24_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
-  s->arg[818] = (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
-  chain_24_cylinder_01_control(s->arg + 786, s->res + 302, s->iw, s->w, 0);
+  s->arg[813] = (p->cylinder_02.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
+  s->arg[821] = (p->cylinder_02.friction_adapt > CHAIN_24_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
+  s->arg[826] = (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  chain_24_cylinder_01_control(s->arg + 790, s->res + 303, s->iw, s->w, 0);
   /* control kernel of cylinder_03_control, running cylinder_01_control's code (identical C) */
-  s->arg[854] = (p->cylinder_03.friction_adapt > CHAIN_24_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
-  s->arg[859] = (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
-  chain_24_cylinder_01_control(s->arg + 827, s->res + 312, s->iw, s->w, 0);
+  s->arg[858] = (p->cylinder_03.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
+  s->arg[866] = (p->cylinder_03.friction_adapt > CHAIN_24_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
+  s->arg[871] = (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  chain_24_cylinder_01_control(s->arg + 835, s->res + 314, s->iw, s->w, 0);
   /* control kernel of cylinder_04_control, running cylinder_01_control's code (identical C) */
-  s->arg[895] = (p->cylinder_04.friction_adapt > CHAIN_24_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
-  s->arg[900] = (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
-  chain_24_cylinder_01_control(s->arg + 868, s->res + 322, s->iw, s->w, 0);
+  s->arg[903] = (p->cylinder_04.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
+  s->arg[911] = (p->cylinder_04.friction_adapt > CHAIN_24_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
+  s->arg[916] = (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  chain_24_cylinder_01_control(s->arg + 880, s->res + 325, s->iw, s->w, 0);
   /* control kernel of cylinder_05_control, running cylinder_01_control's code (identical C) */
-  s->arg[936] = (p->cylinder_05.friction_adapt > CHAIN_24_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
-  s->arg[941] = (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
-  chain_24_cylinder_01_control(s->arg + 909, s->res + 332, s->iw, s->w, 0);
+  s->arg[948] = (p->cylinder_05.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
+  s->arg[956] = (p->cylinder_05.friction_adapt > CHAIN_24_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
+  s->arg[961] = (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  chain_24_cylinder_01_control(s->arg + 925, s->res + 336, s->iw, s->w, 0);
   /* control kernel of cylinder_06_control, running cylinder_01_control's code (identical C) */
-  s->arg[977] = (p->cylinder_06.friction_adapt > CHAIN_24_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
-  s->arg[982] = (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
-  chain_24_cylinder_01_control(s->arg + 950, s->res + 342, s->iw, s->w, 0);
+  s->arg[993] = (p->cylinder_06.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
+  s->arg[1001] = (p->cylinder_06.friction_adapt > CHAIN_24_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
+  s->arg[1006] = (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  chain_24_cylinder_01_control(s->arg + 970, s->res + 347, s->iw, s->w, 0);
   /* control kernel of cylinder_07_control, running cylinder_01_control's code (identical C) */
-  s->arg[1018] = (p->cylinder_07.friction_adapt > CHAIN_24_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction);
-  s->arg[1023] = (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
-  chain_24_cylinder_01_control(s->arg + 991, s->res + 352, s->iw, s->w, 0);
+  s->arg[1038] = (p->cylinder_07.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_07.valve_coefficients_hat : p->cylinder_07.valve_coefficients);
+  s->arg[1046] = (p->cylinder_07.friction_adapt > CHAIN_24_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction);
+  s->arg[1051] = (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1015, s->res + 358, s->iw, s->w, 0);
   /* control kernel of cylinder_08_control, running cylinder_01_control's code (identical C) */
-  s->arg[1059] = (p->cylinder_08.friction_adapt > CHAIN_24_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction);
-  s->arg[1064] = (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
-  chain_24_cylinder_01_control(s->arg + 1032, s->res + 362, s->iw, s->w, 0);
+  s->arg[1083] = (p->cylinder_08.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_08.valve_coefficients_hat : p->cylinder_08.valve_coefficients);
+  s->arg[1091] = (p->cylinder_08.friction_adapt > CHAIN_24_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction);
+  s->arg[1096] = (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1060, s->res + 369, s->iw, s->w, 0);
   /* control kernel of cylinder_09_control, running cylinder_01_control's code (identical C) */
-  s->arg[1100] = (p->cylinder_09.friction_adapt > CHAIN_24_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction);
-  s->arg[1105] = (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
-  chain_24_cylinder_01_control(s->arg + 1073, s->res + 372, s->iw, s->w, 0);
+  s->arg[1128] = (p->cylinder_09.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_09.valve_coefficients_hat : p->cylinder_09.valve_coefficients);
+  s->arg[1136] = (p->cylinder_09.friction_adapt > CHAIN_24_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction);
+  s->arg[1141] = (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1105, s->res + 380, s->iw, s->w, 0);
   /* control kernel of cylinder_10_control, running cylinder_01_control's code (identical C) */
-  s->arg[1141] = (p->cylinder_10.friction_adapt > CHAIN_24_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction);
-  s->arg[1146] = (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
-  chain_24_cylinder_01_control(s->arg + 1114, s->res + 382, s->iw, s->w, 0);
+  s->arg[1173] = (p->cylinder_10.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_10.valve_coefficients_hat : p->cylinder_10.valve_coefficients);
+  s->arg[1181] = (p->cylinder_10.friction_adapt > CHAIN_24_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction);
+  s->arg[1186] = (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1150, s->res + 391, s->iw, s->w, 0);
   /* control kernel of cylinder_11_control, running cylinder_01_control's code (identical C) */
-  s->arg[1182] = (p->cylinder_11.friction_adapt > CHAIN_24_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction);
-  s->arg[1187] = (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
-  chain_24_cylinder_01_control(s->arg + 1155, s->res + 392, s->iw, s->w, 0);
+  s->arg[1218] = (p->cylinder_11.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_11.valve_coefficients_hat : p->cylinder_11.valve_coefficients);
+  s->arg[1226] = (p->cylinder_11.friction_adapt > CHAIN_24_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction);
+  s->arg[1231] = (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1195, s->res + 402, s->iw, s->w, 0);
   /* control kernel of cylinder_12_control, running cylinder_01_control's code (identical C) */
-  s->arg[1223] = (p->cylinder_12.friction_adapt > CHAIN_24_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction);
-  s->arg[1228] = (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
-  chain_24_cylinder_01_control(s->arg + 1196, s->res + 402, s->iw, s->w, 0);
+  s->arg[1263] = (p->cylinder_12.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_12.valve_coefficients_hat : p->cylinder_12.valve_coefficients);
+  s->arg[1271] = (p->cylinder_12.friction_adapt > CHAIN_24_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction);
+  s->arg[1276] = (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1240, s->res + 413, s->iw, s->w, 0);
   /* control kernel of cylinder_13_control, running cylinder_01_control's code (identical C) */
-  s->arg[1264] = (p->cylinder_13.friction_adapt > CHAIN_24_HALF ? s->cylinder_13.friction_hat : p->cylinder_13.friction);
-  s->arg[1269] = (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_13.cylinder_hat : p->cylinder_13.cylinder);
-  chain_24_cylinder_01_control(s->arg + 1237, s->res + 412, s->iw, s->w, 0);
+  s->arg[1308] = (p->cylinder_13.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_13.valve_coefficients_hat : p->cylinder_13.valve_coefficients);
+  s->arg[1316] = (p->cylinder_13.friction_adapt > CHAIN_24_HALF ? s->cylinder_13.friction_hat : p->cylinder_13.friction);
+  s->arg[1321] = (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_13.cylinder_hat : p->cylinder_13.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1285, s->res + 424, s->iw, s->w, 0);
   /* control kernel of cylinder_14_control, running cylinder_01_control's code (identical C) */
-  s->arg[1305] = (p->cylinder_14.friction_adapt > CHAIN_24_HALF ? s->cylinder_14.friction_hat : p->cylinder_14.friction);
-  s->arg[1310] = (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_14.cylinder_hat : p->cylinder_14.cylinder);
-  chain_24_cylinder_01_control(s->arg + 1278, s->res + 422, s->iw, s->w, 0);
+  s->arg[1353] = (p->cylinder_14.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_14.valve_coefficients_hat : p->cylinder_14.valve_coefficients);
+  s->arg[1361] = (p->cylinder_14.friction_adapt > CHAIN_24_HALF ? s->cylinder_14.friction_hat : p->cylinder_14.friction);
+  s->arg[1366] = (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_14.cylinder_hat : p->cylinder_14.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1330, s->res + 435, s->iw, s->w, 0);
   /* control kernel of cylinder_15_control, running cylinder_01_control's code (identical C) */
-  s->arg[1346] = (p->cylinder_15.friction_adapt > CHAIN_24_HALF ? s->cylinder_15.friction_hat : p->cylinder_15.friction);
-  s->arg[1351] = (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_15.cylinder_hat : p->cylinder_15.cylinder);
-  chain_24_cylinder_01_control(s->arg + 1319, s->res + 432, s->iw, s->w, 0);
+  s->arg[1398] = (p->cylinder_15.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_15.valve_coefficients_hat : p->cylinder_15.valve_coefficients);
+  s->arg[1406] = (p->cylinder_15.friction_adapt > CHAIN_24_HALF ? s->cylinder_15.friction_hat : p->cylinder_15.friction);
+  s->arg[1411] = (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_15.cylinder_hat : p->cylinder_15.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1375, s->res + 446, s->iw, s->w, 0);
   /* control kernel of cylinder_16_control, running cylinder_01_control's code (identical C) */
-  s->arg[1387] = (p->cylinder_16.friction_adapt > CHAIN_24_HALF ? s->cylinder_16.friction_hat : p->cylinder_16.friction);
-  s->arg[1392] = (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_16.cylinder_hat : p->cylinder_16.cylinder);
-  chain_24_cylinder_01_control(s->arg + 1360, s->res + 442, s->iw, s->w, 0);
+  s->arg[1443] = (p->cylinder_16.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_16.valve_coefficients_hat : p->cylinder_16.valve_coefficients);
+  s->arg[1451] = (p->cylinder_16.friction_adapt > CHAIN_24_HALF ? s->cylinder_16.friction_hat : p->cylinder_16.friction);
+  s->arg[1456] = (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_16.cylinder_hat : p->cylinder_16.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1420, s->res + 457, s->iw, s->w, 0);
   /* control kernel of cylinder_17_control, running cylinder_01_control's code (identical C) */
-  s->arg[1428] = (p->cylinder_17.friction_adapt > CHAIN_24_HALF ? s->cylinder_17.friction_hat : p->cylinder_17.friction);
-  s->arg[1433] = (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_17.cylinder_hat : p->cylinder_17.cylinder);
-  chain_24_cylinder_01_control(s->arg + 1401, s->res + 452, s->iw, s->w, 0);
+  s->arg[1488] = (p->cylinder_17.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_17.valve_coefficients_hat : p->cylinder_17.valve_coefficients);
+  s->arg[1496] = (p->cylinder_17.friction_adapt > CHAIN_24_HALF ? s->cylinder_17.friction_hat : p->cylinder_17.friction);
+  s->arg[1501] = (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_17.cylinder_hat : p->cylinder_17.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1465, s->res + 468, s->iw, s->w, 0);
   /* control kernel of cylinder_18_control, running cylinder_01_control's code (identical C) */
-  s->arg[1469] = (p->cylinder_18.friction_adapt > CHAIN_24_HALF ? s->cylinder_18.friction_hat : p->cylinder_18.friction);
-  s->arg[1474] = (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_18.cylinder_hat : p->cylinder_18.cylinder);
-  chain_24_cylinder_01_control(s->arg + 1442, s->res + 462, s->iw, s->w, 0);
+  s->arg[1533] = (p->cylinder_18.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_18.valve_coefficients_hat : p->cylinder_18.valve_coefficients);
+  s->arg[1541] = (p->cylinder_18.friction_adapt > CHAIN_24_HALF ? s->cylinder_18.friction_hat : p->cylinder_18.friction);
+  s->arg[1546] = (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_18.cylinder_hat : p->cylinder_18.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1510, s->res + 479, s->iw, s->w, 0);
   /* control kernel of cylinder_19_control, running cylinder_01_control's code (identical C) */
-  s->arg[1510] = (p->cylinder_19.friction_adapt > CHAIN_24_HALF ? s->cylinder_19.friction_hat : p->cylinder_19.friction);
-  s->arg[1515] = (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_19.cylinder_hat : p->cylinder_19.cylinder);
-  chain_24_cylinder_01_control(s->arg + 1483, s->res + 472, s->iw, s->w, 0);
+  s->arg[1578] = (p->cylinder_19.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_19.valve_coefficients_hat : p->cylinder_19.valve_coefficients);
+  s->arg[1586] = (p->cylinder_19.friction_adapt > CHAIN_24_HALF ? s->cylinder_19.friction_hat : p->cylinder_19.friction);
+  s->arg[1591] = (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_19.cylinder_hat : p->cylinder_19.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1555, s->res + 490, s->iw, s->w, 0);
   /* control kernel of cylinder_20_control, running cylinder_01_control's code (identical C) */
-  s->arg[1551] = (p->cylinder_20.friction_adapt > CHAIN_24_HALF ? s->cylinder_20.friction_hat : p->cylinder_20.friction);
-  s->arg[1556] = (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_20.cylinder_hat : p->cylinder_20.cylinder);
-  chain_24_cylinder_01_control(s->arg + 1524, s->res + 482, s->iw, s->w, 0);
+  s->arg[1623] = (p->cylinder_20.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_20.valve_coefficients_hat : p->cylinder_20.valve_coefficients);
+  s->arg[1631] = (p->cylinder_20.friction_adapt > CHAIN_24_HALF ? s->cylinder_20.friction_hat : p->cylinder_20.friction);
+  s->arg[1636] = (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_20.cylinder_hat : p->cylinder_20.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1600, s->res + 501, s->iw, s->w, 0);
   /* control kernel of cylinder_21_control, running cylinder_01_control's code (identical C) */
-  s->arg[1592] = (p->cylinder_21.friction_adapt > CHAIN_24_HALF ? s->cylinder_21.friction_hat : p->cylinder_21.friction);
-  s->arg[1597] = (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_21.cylinder_hat : p->cylinder_21.cylinder);
-  chain_24_cylinder_01_control(s->arg + 1565, s->res + 492, s->iw, s->w, 0);
+  s->arg[1668] = (p->cylinder_21.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_21.valve_coefficients_hat : p->cylinder_21.valve_coefficients);
+  s->arg[1676] = (p->cylinder_21.friction_adapt > CHAIN_24_HALF ? s->cylinder_21.friction_hat : p->cylinder_21.friction);
+  s->arg[1681] = (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_21.cylinder_hat : p->cylinder_21.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1645, s->res + 512, s->iw, s->w, 0);
   /* control kernel of cylinder_22_control, running cylinder_01_control's code (identical C) */
-  s->arg[1633] = (p->cylinder_22.friction_adapt > CHAIN_24_HALF ? s->cylinder_22.friction_hat : p->cylinder_22.friction);
-  s->arg[1638] = (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_22.cylinder_hat : p->cylinder_22.cylinder);
-  chain_24_cylinder_01_control(s->arg + 1606, s->res + 502, s->iw, s->w, 0);
+  s->arg[1713] = (p->cylinder_22.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_22.valve_coefficients_hat : p->cylinder_22.valve_coefficients);
+  s->arg[1721] = (p->cylinder_22.friction_adapt > CHAIN_24_HALF ? s->cylinder_22.friction_hat : p->cylinder_22.friction);
+  s->arg[1726] = (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_22.cylinder_hat : p->cylinder_22.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1690, s->res + 523, s->iw, s->w, 0);
   /* control kernel of cylinder_23_control, running cylinder_01_control's code (identical C) */
-  s->arg[1674] = (p->cylinder_23.friction_adapt > CHAIN_24_HALF ? s->cylinder_23.friction_hat : p->cylinder_23.friction);
-  s->arg[1679] = (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_23.cylinder_hat : p->cylinder_23.cylinder);
-  chain_24_cylinder_01_control(s->arg + 1647, s->res + 512, s->iw, s->w, 0);
+  s->arg[1758] = (p->cylinder_23.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_23.valve_coefficients_hat : p->cylinder_23.valve_coefficients);
+  s->arg[1766] = (p->cylinder_23.friction_adapt > CHAIN_24_HALF ? s->cylinder_23.friction_hat : p->cylinder_23.friction);
+  s->arg[1771] = (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_23.cylinder_hat : p->cylinder_23.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1735, s->res + 534, s->iw, s->w, 0);
   /* control kernel of cylinder_24_control, running cylinder_01_control's code (identical C) */
-  s->arg[1715] = (p->cylinder_24.friction_adapt > CHAIN_24_HALF ? s->cylinder_24.friction_hat : p->cylinder_24.friction);
-  s->arg[1720] = (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_24.cylinder_hat : p->cylinder_24.cylinder);
-  chain_24_cylinder_01_control(s->arg + 1688, s->res + 522, s->iw, s->w, 0);
+  s->arg[1803] = (p->cylinder_24.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_24.valve_coefficients_hat : p->cylinder_24.valve_coefficients);
+  s->arg[1811] = (p->cylinder_24.friction_adapt > CHAIN_24_HALF ? s->cylinder_24.friction_hat : p->cylinder_24.friction);
+  s->arg[1816] = (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_24.cylinder_hat : p->cylinder_24.cylinder);
+  chain_24_cylinder_01_control(s->arg + 1780, s->res + 545, s->iw, s->w, 0);
   /* adapt_friction kernel of cylinder_01_adapt_friction */
   if (p->cylinder_01.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1729] = (p->cylinder_01.friction_adapt > CHAIN_24_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1729, s->res + 532, s->iw, s->w, 0);
+  s->arg[1825] = (p->cylinder_01.friction_adapt > CHAIN_24_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1825, s->res + 556, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
   if (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1734] = (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1734, s->res + 533, s->iw, s->w, 0);
+  s->arg[1830] = (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 1830, s->res + 557, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_01_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[1835] = (p->cylinder_01.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1835, s->res + 558, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_02_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_02.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1739] = (p->cylinder_02.friction_adapt > CHAIN_24_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1739, s->res + 534, s->iw, s->w, 0);
+  s->arg[1840] = (p->cylinder_02.friction_adapt > CHAIN_24_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1840, s->res + 559, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1744] = (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1744, s->res + 535, s->iw, s->w, 0);
+  s->arg[1845] = (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 1845, s->res + 560, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_02_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[1850] = (p->cylinder_02.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1850, s->res + 561, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_03_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_03.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1749] = (p->cylinder_03.friction_adapt > CHAIN_24_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1749, s->res + 536, s->iw, s->w, 0);
+  s->arg[1855] = (p->cylinder_03.friction_adapt > CHAIN_24_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1855, s->res + 562, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1754] = (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1754, s->res + 537, s->iw, s->w, 0);
+  s->arg[1860] = (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 1860, s->res + 563, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_03_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[1865] = (p->cylinder_03.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1865, s->res + 564, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_04_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_04.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1759] = (p->cylinder_04.friction_adapt > CHAIN_24_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1759, s->res + 538, s->iw, s->w, 0);
+  s->arg[1870] = (p->cylinder_04.friction_adapt > CHAIN_24_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1870, s->res + 565, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1764] = (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1764, s->res + 539, s->iw, s->w, 0);
+  s->arg[1875] = (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 1875, s->res + 566, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_04_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[1880] = (p->cylinder_04.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1880, s->res + 567, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_05_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_05.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1769] = (p->cylinder_05.friction_adapt > CHAIN_24_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1769, s->res + 540, s->iw, s->w, 0);
+  s->arg[1885] = (p->cylinder_05.friction_adapt > CHAIN_24_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1885, s->res + 568, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1774] = (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1774, s->res + 541, s->iw, s->w, 0);
+  s->arg[1890] = (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 1890, s->res + 569, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_05_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[1895] = (p->cylinder_05.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1895, s->res + 570, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_06_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_06.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1779] = (p->cylinder_06.friction_adapt > CHAIN_24_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1779, s->res + 542, s->iw, s->w, 0);
+  s->arg[1900] = (p->cylinder_06.friction_adapt > CHAIN_24_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1900, s->res + 571, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1784] = (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1784, s->res + 543, s->iw, s->w, 0);
+  s->arg[1905] = (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 1905, s->res + 572, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_06_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[1910] = (p->cylinder_06.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1910, s->res + 573, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_07_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_07.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1789] = (p->cylinder_07.friction_adapt > CHAIN_24_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1789, s->res + 544, s->iw, s->w, 0);
+  s->arg[1915] = (p->cylinder_07.friction_adapt > CHAIN_24_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1915, s->res + 574, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_07_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1794] = (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1794, s->res + 545, s->iw, s->w, 0);
+  s->arg[1920] = (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 1920, s->res + 575, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_07_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_07.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[1925] = (p->cylinder_07.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_07.valve_coefficients_hat : p->cylinder_07.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1925, s->res + 576, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_08_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_08.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1799] = (p->cylinder_08.friction_adapt > CHAIN_24_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1799, s->res + 546, s->iw, s->w, 0);
+  s->arg[1930] = (p->cylinder_08.friction_adapt > CHAIN_24_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1930, s->res + 577, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_08_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1804] = (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1804, s->res + 547, s->iw, s->w, 0);
+  s->arg[1935] = (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 1935, s->res + 578, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_08_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_08.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[1940] = (p->cylinder_08.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_08.valve_coefficients_hat : p->cylinder_08.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1940, s->res + 579, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_09_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_09.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1809] = (p->cylinder_09.friction_adapt > CHAIN_24_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1809, s->res + 548, s->iw, s->w, 0);
+  s->arg[1945] = (p->cylinder_09.friction_adapt > CHAIN_24_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1945, s->res + 580, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_09_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1814] = (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1814, s->res + 549, s->iw, s->w, 0);
+  s->arg[1950] = (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 1950, s->res + 581, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_09_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_09.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[1955] = (p->cylinder_09.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_09.valve_coefficients_hat : p->cylinder_09.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1955, s->res + 582, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_10_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_10.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1819] = (p->cylinder_10.friction_adapt > CHAIN_24_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1819, s->res + 550, s->iw, s->w, 0);
+  s->arg[1960] = (p->cylinder_10.friction_adapt > CHAIN_24_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1960, s->res + 583, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_10_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1824] = (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1824, s->res + 551, s->iw, s->w, 0);
+  s->arg[1965] = (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 1965, s->res + 584, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_10_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_10.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[1970] = (p->cylinder_10.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_10.valve_coefficients_hat : p->cylinder_10.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1970, s->res + 585, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_11_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_11.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1829] = (p->cylinder_11.friction_adapt > CHAIN_24_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1829, s->res + 552, s->iw, s->w, 0);
+  s->arg[1975] = (p->cylinder_11.friction_adapt > CHAIN_24_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1975, s->res + 586, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_11_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1834] = (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1834, s->res + 553, s->iw, s->w, 0);
+  s->arg[1980] = (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 1980, s->res + 587, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_11_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_11.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[1985] = (p->cylinder_11.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_11.valve_coefficients_hat : p->cylinder_11.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1985, s->res + 588, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_12_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_12.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1839] = (p->cylinder_12.friction_adapt > CHAIN_24_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1839, s->res + 554, s->iw, s->w, 0);
+  s->arg[1990] = (p->cylinder_12.friction_adapt > CHAIN_24_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 1990, s->res + 589, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_12_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1844] = (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1844, s->res + 555, s->iw, s->w, 0);
+  s->arg[1995] = (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 1995, s->res + 590, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_12_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_12.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[2000] = (p->cylinder_12.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_12.valve_coefficients_hat : p->cylinder_12.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 2000, s->res + 591, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_13_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_13.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1849] = (p->cylinder_13.friction_adapt > CHAIN_24_HALF ? s->cylinder_13.friction_hat : p->cylinder_13.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1849, s->res + 556, s->iw, s->w, 0);
+  s->arg[2005] = (p->cylinder_13.friction_adapt > CHAIN_24_HALF ? s->cylinder_13.friction_hat : p->cylinder_13.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 2005, s->res + 592, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_13_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1854] = (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_13.cylinder_hat : p->cylinder_13.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1854, s->res + 557, s->iw, s->w, 0);
+  s->arg[2010] = (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_13.cylinder_hat : p->cylinder_13.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 2010, s->res + 593, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_13_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_13.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[2015] = (p->cylinder_13.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_13.valve_coefficients_hat : p->cylinder_13.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 2015, s->res + 594, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_14_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_14.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1859] = (p->cylinder_14.friction_adapt > CHAIN_24_HALF ? s->cylinder_14.friction_hat : p->cylinder_14.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1859, s->res + 558, s->iw, s->w, 0);
+  s->arg[2020] = (p->cylinder_14.friction_adapt > CHAIN_24_HALF ? s->cylinder_14.friction_hat : p->cylinder_14.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 2020, s->res + 595, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_14_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1864] = (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_14.cylinder_hat : p->cylinder_14.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1864, s->res + 559, s->iw, s->w, 0);
+  s->arg[2025] = (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_14.cylinder_hat : p->cylinder_14.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 2025, s->res + 596, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_14_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_14.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[2030] = (p->cylinder_14.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_14.valve_coefficients_hat : p->cylinder_14.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 2030, s->res + 597, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_15_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_15.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1869] = (p->cylinder_15.friction_adapt > CHAIN_24_HALF ? s->cylinder_15.friction_hat : p->cylinder_15.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1869, s->res + 560, s->iw, s->w, 0);
+  s->arg[2035] = (p->cylinder_15.friction_adapt > CHAIN_24_HALF ? s->cylinder_15.friction_hat : p->cylinder_15.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 2035, s->res + 598, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_15_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1874] = (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_15.cylinder_hat : p->cylinder_15.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1874, s->res + 561, s->iw, s->w, 0);
+  s->arg[2040] = (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_15.cylinder_hat : p->cylinder_15.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 2040, s->res + 599, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_15_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_15.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[2045] = (p->cylinder_15.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_15.valve_coefficients_hat : p->cylinder_15.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 2045, s->res + 600, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_16_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_16.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1879] = (p->cylinder_16.friction_adapt > CHAIN_24_HALF ? s->cylinder_16.friction_hat : p->cylinder_16.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1879, s->res + 562, s->iw, s->w, 0);
+  s->arg[2050] = (p->cylinder_16.friction_adapt > CHAIN_24_HALF ? s->cylinder_16.friction_hat : p->cylinder_16.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 2050, s->res + 601, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_16_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1884] = (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_16.cylinder_hat : p->cylinder_16.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1884, s->res + 563, s->iw, s->w, 0);
+  s->arg[2055] = (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_16.cylinder_hat : p->cylinder_16.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 2055, s->res + 602, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_16_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_16.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[2060] = (p->cylinder_16.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_16.valve_coefficients_hat : p->cylinder_16.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 2060, s->res + 603, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_17_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_17.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1889] = (p->cylinder_17.friction_adapt > CHAIN_24_HALF ? s->cylinder_17.friction_hat : p->cylinder_17.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1889, s->res + 564, s->iw, s->w, 0);
+  s->arg[2065] = (p->cylinder_17.friction_adapt > CHAIN_24_HALF ? s->cylinder_17.friction_hat : p->cylinder_17.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 2065, s->res + 604, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_17_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1894] = (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_17.cylinder_hat : p->cylinder_17.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1894, s->res + 565, s->iw, s->w, 0);
+  s->arg[2070] = (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_17.cylinder_hat : p->cylinder_17.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 2070, s->res + 605, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_17_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_17.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[2075] = (p->cylinder_17.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_17.valve_coefficients_hat : p->cylinder_17.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 2075, s->res + 606, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_18_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_18.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1899] = (p->cylinder_18.friction_adapt > CHAIN_24_HALF ? s->cylinder_18.friction_hat : p->cylinder_18.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1899, s->res + 566, s->iw, s->w, 0);
+  s->arg[2080] = (p->cylinder_18.friction_adapt > CHAIN_24_HALF ? s->cylinder_18.friction_hat : p->cylinder_18.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 2080, s->res + 607, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_18_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1904] = (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_18.cylinder_hat : p->cylinder_18.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1904, s->res + 567, s->iw, s->w, 0);
+  s->arg[2085] = (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_18.cylinder_hat : p->cylinder_18.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 2085, s->res + 608, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_18_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_18.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[2090] = (p->cylinder_18.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_18.valve_coefficients_hat : p->cylinder_18.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 2090, s->res + 609, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_19_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_19.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1909] = (p->cylinder_19.friction_adapt > CHAIN_24_HALF ? s->cylinder_19.friction_hat : p->cylinder_19.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1909, s->res + 568, s->iw, s->w, 0);
+  s->arg[2095] = (p->cylinder_19.friction_adapt > CHAIN_24_HALF ? s->cylinder_19.friction_hat : p->cylinder_19.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 2095, s->res + 610, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_19_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1914] = (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_19.cylinder_hat : p->cylinder_19.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1914, s->res + 569, s->iw, s->w, 0);
+  s->arg[2100] = (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_19.cylinder_hat : p->cylinder_19.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 2100, s->res + 611, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_19_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_19.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[2105] = (p->cylinder_19.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_19.valve_coefficients_hat : p->cylinder_19.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 2105, s->res + 612, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_20_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_20.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1919] = (p->cylinder_20.friction_adapt > CHAIN_24_HALF ? s->cylinder_20.friction_hat : p->cylinder_20.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1919, s->res + 570, s->iw, s->w, 0);
+  s->arg[2110] = (p->cylinder_20.friction_adapt > CHAIN_24_HALF ? s->cylinder_20.friction_hat : p->cylinder_20.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 2110, s->res + 613, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_20_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1924] = (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_20.cylinder_hat : p->cylinder_20.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1924, s->res + 571, s->iw, s->w, 0);
+  s->arg[2115] = (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_20.cylinder_hat : p->cylinder_20.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 2115, s->res + 614, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_20_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_20.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[2120] = (p->cylinder_20.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_20.valve_coefficients_hat : p->cylinder_20.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 2120, s->res + 615, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_21_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_21.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1929] = (p->cylinder_21.friction_adapt > CHAIN_24_HALF ? s->cylinder_21.friction_hat : p->cylinder_21.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1929, s->res + 572, s->iw, s->w, 0);
+  s->arg[2125] = (p->cylinder_21.friction_adapt > CHAIN_24_HALF ? s->cylinder_21.friction_hat : p->cylinder_21.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 2125, s->res + 616, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_21_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1934] = (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_21.cylinder_hat : p->cylinder_21.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1934, s->res + 573, s->iw, s->w, 0);
+  s->arg[2130] = (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_21.cylinder_hat : p->cylinder_21.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 2130, s->res + 617, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_21_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_21.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[2135] = (p->cylinder_21.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_21.valve_coefficients_hat : p->cylinder_21.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 2135, s->res + 618, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_22_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_22.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1939] = (p->cylinder_22.friction_adapt > CHAIN_24_HALF ? s->cylinder_22.friction_hat : p->cylinder_22.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1939, s->res + 574, s->iw, s->w, 0);
+  s->arg[2140] = (p->cylinder_22.friction_adapt > CHAIN_24_HALF ? s->cylinder_22.friction_hat : p->cylinder_22.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 2140, s->res + 619, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_22_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1944] = (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_22.cylinder_hat : p->cylinder_22.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1944, s->res + 575, s->iw, s->w, 0);
+  s->arg[2145] = (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_22.cylinder_hat : p->cylinder_22.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 2145, s->res + 620, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_22_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_22.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[2150] = (p->cylinder_22.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_22.valve_coefficients_hat : p->cylinder_22.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 2150, s->res + 621, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_23_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_23.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1949] = (p->cylinder_23.friction_adapt > CHAIN_24_HALF ? s->cylinder_23.friction_hat : p->cylinder_23.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1949, s->res + 576, s->iw, s->w, 0);
+  s->arg[2155] = (p->cylinder_23.friction_adapt > CHAIN_24_HALF ? s->cylinder_23.friction_hat : p->cylinder_23.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 2155, s->res + 622, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_23_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1954] = (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_23.cylinder_hat : p->cylinder_23.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1954, s->res + 577, s->iw, s->w, 0);
+  s->arg[2160] = (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_23.cylinder_hat : p->cylinder_23.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 2160, s->res + 623, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_23_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_23.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[2165] = (p->cylinder_23.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_23.valve_coefficients_hat : p->cylinder_23.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 2165, s->res + 624, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of cylinder_24_adapt_friction, running cylinder_01_adapt_friction's code (identical C) */
   if (p->cylinder_24.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1959] = (p->cylinder_24.friction_adapt > CHAIN_24_HALF ? s->cylinder_24.friction_hat : p->cylinder_24.friction);
-  chain_24_cylinder_01_adapt_friction(s->arg + 1959, s->res + 578, s->iw, s->w, 0);
+  s->arg[2170] = (p->cylinder_24.friction_adapt > CHAIN_24_HALF ? s->cylinder_24.friction_hat : p->cylinder_24.friction);
+  chain_24_cylinder_01_adapt_friction(s->arg + 2170, s->res + 625, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_24_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[1964] = (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_24.cylinder_hat : p->cylinder_24.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 1964, s->res + 579, s->iw, s->w, 0);
+  s->arg[2175] = (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_24.cylinder_hat : p->cylinder_24.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 2175, s->res + 626, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_24_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_24.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[2180] = (p->cylinder_24.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_24.valve_coefficients_hat : p->cylinder_24.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 2180, s->res + 627, s->iw, s->w, 0);
   }
 
   status |= s->buffers.cylinder_01.flags[0] > CHAIN_24_HALF ? CHAIN_24_STATUS_PRESSURE_RANGE : 0u;
@@ -9065,6 +10097,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     out->theta_hat_cylinder_01_area_b = p->cylinder_01.cylinder[2];
     probe += out->theta_hat_cylinder_01_area_b - out->theta_hat_cylinder_01_area_b;
   }
+  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_01_c_p1 = s->buffers.cylinder_01.valve_coefficients_next[0];
+    out->theta_hat_cylinder_01_c_n1 = s->buffers.cylinder_01.valve_coefficients_next[1];
+    out->theta_hat_cylinder_01_c_p2 = s->buffers.cylinder_01.valve_coefficients_next[2];
+    out->theta_hat_cylinder_01_c_n2 = s->buffers.cylinder_01.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_01_c_p1 = p->cylinder_01.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_01_c_p1 - out->theta_hat_cylinder_01_c_p1;
+    out->theta_hat_cylinder_01_c_n1 = p->cylinder_01.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_01_c_n1 - out->theta_hat_cylinder_01_c_n1;
+    out->theta_hat_cylinder_01_c_p2 = p->cylinder_01.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_01_c_p2 - out->theta_hat_cylinder_01_c_p2;
+    out->theta_hat_cylinder_01_c_n2 = p->cylinder_01.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_01_c_n2 - out->theta_hat_cylinder_01_c_n2;
+  }
   out->u_cylinder_02 = s->buffers.cylinder_02.u;
   out->f_pr_cylinder_02 = s->buffers.cylinder_02.f_pr;
   out->f_p_cylinder_02 = s->buffers.cylinder_02.f_p;
@@ -9094,6 +10141,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     probe += out->theta_hat_cylinder_02_area_a - out->theta_hat_cylinder_02_area_a;
     out->theta_hat_cylinder_02_area_b = p->cylinder_02.cylinder[2];
     probe += out->theta_hat_cylinder_02_area_b - out->theta_hat_cylinder_02_area_b;
+  }
+  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_02_c_p1 = s->buffers.cylinder_02.valve_coefficients_next[0];
+    out->theta_hat_cylinder_02_c_n1 = s->buffers.cylinder_02.valve_coefficients_next[1];
+    out->theta_hat_cylinder_02_c_p2 = s->buffers.cylinder_02.valve_coefficients_next[2];
+    out->theta_hat_cylinder_02_c_n2 = s->buffers.cylinder_02.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_02_c_p1 = p->cylinder_02.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_02_c_p1 - out->theta_hat_cylinder_02_c_p1;
+    out->theta_hat_cylinder_02_c_n1 = p->cylinder_02.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_02_c_n1 - out->theta_hat_cylinder_02_c_n1;
+    out->theta_hat_cylinder_02_c_p2 = p->cylinder_02.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_02_c_p2 - out->theta_hat_cylinder_02_c_p2;
+    out->theta_hat_cylinder_02_c_n2 = p->cylinder_02.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_02_c_n2 - out->theta_hat_cylinder_02_c_n2;
   }
   out->u_cylinder_03 = s->buffers.cylinder_03.u;
   out->f_pr_cylinder_03 = s->buffers.cylinder_03.f_pr;
@@ -9125,6 +10187,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     out->theta_hat_cylinder_03_area_b = p->cylinder_03.cylinder[2];
     probe += out->theta_hat_cylinder_03_area_b - out->theta_hat_cylinder_03_area_b;
   }
+  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_03_c_p1 = s->buffers.cylinder_03.valve_coefficients_next[0];
+    out->theta_hat_cylinder_03_c_n1 = s->buffers.cylinder_03.valve_coefficients_next[1];
+    out->theta_hat_cylinder_03_c_p2 = s->buffers.cylinder_03.valve_coefficients_next[2];
+    out->theta_hat_cylinder_03_c_n2 = s->buffers.cylinder_03.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_03_c_p1 = p->cylinder_03.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_03_c_p1 - out->theta_hat_cylinder_03_c_p1;
+    out->theta_hat_cylinder_03_c_n1 = p->cylinder_03.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_03_c_n1 - out->theta_hat_cylinder_03_c_n1;
+    out->theta_hat_cylinder_03_c_p2 = p->cylinder_03.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_03_c_p2 - out->theta_hat_cylinder_03_c_p2;
+    out->theta_hat_cylinder_03_c_n2 = p->cylinder_03.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_03_c_n2 - out->theta_hat_cylinder_03_c_n2;
+  }
   out->u_cylinder_04 = s->buffers.cylinder_04.u;
   out->f_pr_cylinder_04 = s->buffers.cylinder_04.f_pr;
   out->f_p_cylinder_04 = s->buffers.cylinder_04.f_p;
@@ -9154,6 +10231,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     probe += out->theta_hat_cylinder_04_area_a - out->theta_hat_cylinder_04_area_a;
     out->theta_hat_cylinder_04_area_b = p->cylinder_04.cylinder[2];
     probe += out->theta_hat_cylinder_04_area_b - out->theta_hat_cylinder_04_area_b;
+  }
+  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_04_c_p1 = s->buffers.cylinder_04.valve_coefficients_next[0];
+    out->theta_hat_cylinder_04_c_n1 = s->buffers.cylinder_04.valve_coefficients_next[1];
+    out->theta_hat_cylinder_04_c_p2 = s->buffers.cylinder_04.valve_coefficients_next[2];
+    out->theta_hat_cylinder_04_c_n2 = s->buffers.cylinder_04.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_04_c_p1 = p->cylinder_04.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_04_c_p1 - out->theta_hat_cylinder_04_c_p1;
+    out->theta_hat_cylinder_04_c_n1 = p->cylinder_04.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_04_c_n1 - out->theta_hat_cylinder_04_c_n1;
+    out->theta_hat_cylinder_04_c_p2 = p->cylinder_04.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_04_c_p2 - out->theta_hat_cylinder_04_c_p2;
+    out->theta_hat_cylinder_04_c_n2 = p->cylinder_04.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_04_c_n2 - out->theta_hat_cylinder_04_c_n2;
   }
   out->u_cylinder_05 = s->buffers.cylinder_05.u;
   out->f_pr_cylinder_05 = s->buffers.cylinder_05.f_pr;
@@ -9185,6 +10277,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     out->theta_hat_cylinder_05_area_b = p->cylinder_05.cylinder[2];
     probe += out->theta_hat_cylinder_05_area_b - out->theta_hat_cylinder_05_area_b;
   }
+  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_05_c_p1 = s->buffers.cylinder_05.valve_coefficients_next[0];
+    out->theta_hat_cylinder_05_c_n1 = s->buffers.cylinder_05.valve_coefficients_next[1];
+    out->theta_hat_cylinder_05_c_p2 = s->buffers.cylinder_05.valve_coefficients_next[2];
+    out->theta_hat_cylinder_05_c_n2 = s->buffers.cylinder_05.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_05_c_p1 = p->cylinder_05.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_05_c_p1 - out->theta_hat_cylinder_05_c_p1;
+    out->theta_hat_cylinder_05_c_n1 = p->cylinder_05.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_05_c_n1 - out->theta_hat_cylinder_05_c_n1;
+    out->theta_hat_cylinder_05_c_p2 = p->cylinder_05.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_05_c_p2 - out->theta_hat_cylinder_05_c_p2;
+    out->theta_hat_cylinder_05_c_n2 = p->cylinder_05.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_05_c_n2 - out->theta_hat_cylinder_05_c_n2;
+  }
   out->u_cylinder_06 = s->buffers.cylinder_06.u;
   out->f_pr_cylinder_06 = s->buffers.cylinder_06.f_pr;
   out->f_p_cylinder_06 = s->buffers.cylinder_06.f_p;
@@ -9214,6 +10321,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     probe += out->theta_hat_cylinder_06_area_a - out->theta_hat_cylinder_06_area_a;
     out->theta_hat_cylinder_06_area_b = p->cylinder_06.cylinder[2];
     probe += out->theta_hat_cylinder_06_area_b - out->theta_hat_cylinder_06_area_b;
+  }
+  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_06_c_p1 = s->buffers.cylinder_06.valve_coefficients_next[0];
+    out->theta_hat_cylinder_06_c_n1 = s->buffers.cylinder_06.valve_coefficients_next[1];
+    out->theta_hat_cylinder_06_c_p2 = s->buffers.cylinder_06.valve_coefficients_next[2];
+    out->theta_hat_cylinder_06_c_n2 = s->buffers.cylinder_06.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_06_c_p1 = p->cylinder_06.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_06_c_p1 - out->theta_hat_cylinder_06_c_p1;
+    out->theta_hat_cylinder_06_c_n1 = p->cylinder_06.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_06_c_n1 - out->theta_hat_cylinder_06_c_n1;
+    out->theta_hat_cylinder_06_c_p2 = p->cylinder_06.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_06_c_p2 - out->theta_hat_cylinder_06_c_p2;
+    out->theta_hat_cylinder_06_c_n2 = p->cylinder_06.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_06_c_n2 - out->theta_hat_cylinder_06_c_n2;
   }
   out->u_cylinder_07 = s->buffers.cylinder_07.u;
   out->f_pr_cylinder_07 = s->buffers.cylinder_07.f_pr;
@@ -9245,6 +10367,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     out->theta_hat_cylinder_07_area_b = p->cylinder_07.cylinder[2];
     probe += out->theta_hat_cylinder_07_area_b - out->theta_hat_cylinder_07_area_b;
   }
+  if (p->cylinder_07.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_07_c_p1 = s->buffers.cylinder_07.valve_coefficients_next[0];
+    out->theta_hat_cylinder_07_c_n1 = s->buffers.cylinder_07.valve_coefficients_next[1];
+    out->theta_hat_cylinder_07_c_p2 = s->buffers.cylinder_07.valve_coefficients_next[2];
+    out->theta_hat_cylinder_07_c_n2 = s->buffers.cylinder_07.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_07_c_p1 = p->cylinder_07.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_07_c_p1 - out->theta_hat_cylinder_07_c_p1;
+    out->theta_hat_cylinder_07_c_n1 = p->cylinder_07.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_07_c_n1 - out->theta_hat_cylinder_07_c_n1;
+    out->theta_hat_cylinder_07_c_p2 = p->cylinder_07.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_07_c_p2 - out->theta_hat_cylinder_07_c_p2;
+    out->theta_hat_cylinder_07_c_n2 = p->cylinder_07.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_07_c_n2 - out->theta_hat_cylinder_07_c_n2;
+  }
   out->u_cylinder_08 = s->buffers.cylinder_08.u;
   out->f_pr_cylinder_08 = s->buffers.cylinder_08.f_pr;
   out->f_p_cylinder_08 = s->buffers.cylinder_08.f_p;
@@ -9274,6 +10411,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     probe += out->theta_hat_cylinder_08_area_a - out->theta_hat_cylinder_08_area_a;
     out->theta_hat_cylinder_08_area_b = p->cylinder_08.cylinder[2];
     probe += out->theta_hat_cylinder_08_area_b - out->theta_hat_cylinder_08_area_b;
+  }
+  if (p->cylinder_08.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_08_c_p1 = s->buffers.cylinder_08.valve_coefficients_next[0];
+    out->theta_hat_cylinder_08_c_n1 = s->buffers.cylinder_08.valve_coefficients_next[1];
+    out->theta_hat_cylinder_08_c_p2 = s->buffers.cylinder_08.valve_coefficients_next[2];
+    out->theta_hat_cylinder_08_c_n2 = s->buffers.cylinder_08.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_08_c_p1 = p->cylinder_08.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_08_c_p1 - out->theta_hat_cylinder_08_c_p1;
+    out->theta_hat_cylinder_08_c_n1 = p->cylinder_08.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_08_c_n1 - out->theta_hat_cylinder_08_c_n1;
+    out->theta_hat_cylinder_08_c_p2 = p->cylinder_08.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_08_c_p2 - out->theta_hat_cylinder_08_c_p2;
+    out->theta_hat_cylinder_08_c_n2 = p->cylinder_08.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_08_c_n2 - out->theta_hat_cylinder_08_c_n2;
   }
   out->u_cylinder_09 = s->buffers.cylinder_09.u;
   out->f_pr_cylinder_09 = s->buffers.cylinder_09.f_pr;
@@ -9305,6 +10457,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     out->theta_hat_cylinder_09_area_b = p->cylinder_09.cylinder[2];
     probe += out->theta_hat_cylinder_09_area_b - out->theta_hat_cylinder_09_area_b;
   }
+  if (p->cylinder_09.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_09_c_p1 = s->buffers.cylinder_09.valve_coefficients_next[0];
+    out->theta_hat_cylinder_09_c_n1 = s->buffers.cylinder_09.valve_coefficients_next[1];
+    out->theta_hat_cylinder_09_c_p2 = s->buffers.cylinder_09.valve_coefficients_next[2];
+    out->theta_hat_cylinder_09_c_n2 = s->buffers.cylinder_09.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_09_c_p1 = p->cylinder_09.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_09_c_p1 - out->theta_hat_cylinder_09_c_p1;
+    out->theta_hat_cylinder_09_c_n1 = p->cylinder_09.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_09_c_n1 - out->theta_hat_cylinder_09_c_n1;
+    out->theta_hat_cylinder_09_c_p2 = p->cylinder_09.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_09_c_p2 - out->theta_hat_cylinder_09_c_p2;
+    out->theta_hat_cylinder_09_c_n2 = p->cylinder_09.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_09_c_n2 - out->theta_hat_cylinder_09_c_n2;
+  }
   out->u_cylinder_10 = s->buffers.cylinder_10.u;
   out->f_pr_cylinder_10 = s->buffers.cylinder_10.f_pr;
   out->f_p_cylinder_10 = s->buffers.cylinder_10.f_p;
@@ -9334,6 +10501,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     probe += out->theta_hat_cylinder_10_area_a - out->theta_hat_cylinder_10_area_a;
     out->theta_hat_cylinder_10_area_b = p->cylinder_10.cylinder[2];
     probe += out->theta_hat_cylinder_10_area_b - out->theta_hat_cylinder_10_area_b;
+  }
+  if (p->cylinder_10.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_10_c_p1 = s->buffers.cylinder_10.valve_coefficients_next[0];
+    out->theta_hat_cylinder_10_c_n1 = s->buffers.cylinder_10.valve_coefficients_next[1];
+    out->theta_hat_cylinder_10_c_p2 = s->buffers.cylinder_10.valve_coefficients_next[2];
+    out->theta_hat_cylinder_10_c_n2 = s->buffers.cylinder_10.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_10_c_p1 = p->cylinder_10.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_10_c_p1 - out->theta_hat_cylinder_10_c_p1;
+    out->theta_hat_cylinder_10_c_n1 = p->cylinder_10.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_10_c_n1 - out->theta_hat_cylinder_10_c_n1;
+    out->theta_hat_cylinder_10_c_p2 = p->cylinder_10.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_10_c_p2 - out->theta_hat_cylinder_10_c_p2;
+    out->theta_hat_cylinder_10_c_n2 = p->cylinder_10.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_10_c_n2 - out->theta_hat_cylinder_10_c_n2;
   }
   out->u_cylinder_11 = s->buffers.cylinder_11.u;
   out->f_pr_cylinder_11 = s->buffers.cylinder_11.f_pr;
@@ -9365,6 +10547,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     out->theta_hat_cylinder_11_area_b = p->cylinder_11.cylinder[2];
     probe += out->theta_hat_cylinder_11_area_b - out->theta_hat_cylinder_11_area_b;
   }
+  if (p->cylinder_11.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_11_c_p1 = s->buffers.cylinder_11.valve_coefficients_next[0];
+    out->theta_hat_cylinder_11_c_n1 = s->buffers.cylinder_11.valve_coefficients_next[1];
+    out->theta_hat_cylinder_11_c_p2 = s->buffers.cylinder_11.valve_coefficients_next[2];
+    out->theta_hat_cylinder_11_c_n2 = s->buffers.cylinder_11.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_11_c_p1 = p->cylinder_11.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_11_c_p1 - out->theta_hat_cylinder_11_c_p1;
+    out->theta_hat_cylinder_11_c_n1 = p->cylinder_11.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_11_c_n1 - out->theta_hat_cylinder_11_c_n1;
+    out->theta_hat_cylinder_11_c_p2 = p->cylinder_11.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_11_c_p2 - out->theta_hat_cylinder_11_c_p2;
+    out->theta_hat_cylinder_11_c_n2 = p->cylinder_11.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_11_c_n2 - out->theta_hat_cylinder_11_c_n2;
+  }
   out->u_cylinder_12 = s->buffers.cylinder_12.u;
   out->f_pr_cylinder_12 = s->buffers.cylinder_12.f_pr;
   out->f_p_cylinder_12 = s->buffers.cylinder_12.f_p;
@@ -9394,6 +10591,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     probe += out->theta_hat_cylinder_12_area_a - out->theta_hat_cylinder_12_area_a;
     out->theta_hat_cylinder_12_area_b = p->cylinder_12.cylinder[2];
     probe += out->theta_hat_cylinder_12_area_b - out->theta_hat_cylinder_12_area_b;
+  }
+  if (p->cylinder_12.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_12_c_p1 = s->buffers.cylinder_12.valve_coefficients_next[0];
+    out->theta_hat_cylinder_12_c_n1 = s->buffers.cylinder_12.valve_coefficients_next[1];
+    out->theta_hat_cylinder_12_c_p2 = s->buffers.cylinder_12.valve_coefficients_next[2];
+    out->theta_hat_cylinder_12_c_n2 = s->buffers.cylinder_12.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_12_c_p1 = p->cylinder_12.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_12_c_p1 - out->theta_hat_cylinder_12_c_p1;
+    out->theta_hat_cylinder_12_c_n1 = p->cylinder_12.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_12_c_n1 - out->theta_hat_cylinder_12_c_n1;
+    out->theta_hat_cylinder_12_c_p2 = p->cylinder_12.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_12_c_p2 - out->theta_hat_cylinder_12_c_p2;
+    out->theta_hat_cylinder_12_c_n2 = p->cylinder_12.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_12_c_n2 - out->theta_hat_cylinder_12_c_n2;
   }
   out->u_cylinder_13 = s->buffers.cylinder_13.u;
   out->f_pr_cylinder_13 = s->buffers.cylinder_13.f_pr;
@@ -9425,6 +10637,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     out->theta_hat_cylinder_13_area_b = p->cylinder_13.cylinder[2];
     probe += out->theta_hat_cylinder_13_area_b - out->theta_hat_cylinder_13_area_b;
   }
+  if (p->cylinder_13.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_13_c_p1 = s->buffers.cylinder_13.valve_coefficients_next[0];
+    out->theta_hat_cylinder_13_c_n1 = s->buffers.cylinder_13.valve_coefficients_next[1];
+    out->theta_hat_cylinder_13_c_p2 = s->buffers.cylinder_13.valve_coefficients_next[2];
+    out->theta_hat_cylinder_13_c_n2 = s->buffers.cylinder_13.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_13_c_p1 = p->cylinder_13.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_13_c_p1 - out->theta_hat_cylinder_13_c_p1;
+    out->theta_hat_cylinder_13_c_n1 = p->cylinder_13.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_13_c_n1 - out->theta_hat_cylinder_13_c_n1;
+    out->theta_hat_cylinder_13_c_p2 = p->cylinder_13.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_13_c_p2 - out->theta_hat_cylinder_13_c_p2;
+    out->theta_hat_cylinder_13_c_n2 = p->cylinder_13.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_13_c_n2 - out->theta_hat_cylinder_13_c_n2;
+  }
   out->u_cylinder_14 = s->buffers.cylinder_14.u;
   out->f_pr_cylinder_14 = s->buffers.cylinder_14.f_pr;
   out->f_p_cylinder_14 = s->buffers.cylinder_14.f_p;
@@ -9454,6 +10681,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     probe += out->theta_hat_cylinder_14_area_a - out->theta_hat_cylinder_14_area_a;
     out->theta_hat_cylinder_14_area_b = p->cylinder_14.cylinder[2];
     probe += out->theta_hat_cylinder_14_area_b - out->theta_hat_cylinder_14_area_b;
+  }
+  if (p->cylinder_14.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_14_c_p1 = s->buffers.cylinder_14.valve_coefficients_next[0];
+    out->theta_hat_cylinder_14_c_n1 = s->buffers.cylinder_14.valve_coefficients_next[1];
+    out->theta_hat_cylinder_14_c_p2 = s->buffers.cylinder_14.valve_coefficients_next[2];
+    out->theta_hat_cylinder_14_c_n2 = s->buffers.cylinder_14.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_14_c_p1 = p->cylinder_14.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_14_c_p1 - out->theta_hat_cylinder_14_c_p1;
+    out->theta_hat_cylinder_14_c_n1 = p->cylinder_14.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_14_c_n1 - out->theta_hat_cylinder_14_c_n1;
+    out->theta_hat_cylinder_14_c_p2 = p->cylinder_14.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_14_c_p2 - out->theta_hat_cylinder_14_c_p2;
+    out->theta_hat_cylinder_14_c_n2 = p->cylinder_14.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_14_c_n2 - out->theta_hat_cylinder_14_c_n2;
   }
   out->u_cylinder_15 = s->buffers.cylinder_15.u;
   out->f_pr_cylinder_15 = s->buffers.cylinder_15.f_pr;
@@ -9485,6 +10727,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     out->theta_hat_cylinder_15_area_b = p->cylinder_15.cylinder[2];
     probe += out->theta_hat_cylinder_15_area_b - out->theta_hat_cylinder_15_area_b;
   }
+  if (p->cylinder_15.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_15_c_p1 = s->buffers.cylinder_15.valve_coefficients_next[0];
+    out->theta_hat_cylinder_15_c_n1 = s->buffers.cylinder_15.valve_coefficients_next[1];
+    out->theta_hat_cylinder_15_c_p2 = s->buffers.cylinder_15.valve_coefficients_next[2];
+    out->theta_hat_cylinder_15_c_n2 = s->buffers.cylinder_15.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_15_c_p1 = p->cylinder_15.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_15_c_p1 - out->theta_hat_cylinder_15_c_p1;
+    out->theta_hat_cylinder_15_c_n1 = p->cylinder_15.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_15_c_n1 - out->theta_hat_cylinder_15_c_n1;
+    out->theta_hat_cylinder_15_c_p2 = p->cylinder_15.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_15_c_p2 - out->theta_hat_cylinder_15_c_p2;
+    out->theta_hat_cylinder_15_c_n2 = p->cylinder_15.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_15_c_n2 - out->theta_hat_cylinder_15_c_n2;
+  }
   out->u_cylinder_16 = s->buffers.cylinder_16.u;
   out->f_pr_cylinder_16 = s->buffers.cylinder_16.f_pr;
   out->f_p_cylinder_16 = s->buffers.cylinder_16.f_p;
@@ -9514,6 +10771,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     probe += out->theta_hat_cylinder_16_area_a - out->theta_hat_cylinder_16_area_a;
     out->theta_hat_cylinder_16_area_b = p->cylinder_16.cylinder[2];
     probe += out->theta_hat_cylinder_16_area_b - out->theta_hat_cylinder_16_area_b;
+  }
+  if (p->cylinder_16.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_16_c_p1 = s->buffers.cylinder_16.valve_coefficients_next[0];
+    out->theta_hat_cylinder_16_c_n1 = s->buffers.cylinder_16.valve_coefficients_next[1];
+    out->theta_hat_cylinder_16_c_p2 = s->buffers.cylinder_16.valve_coefficients_next[2];
+    out->theta_hat_cylinder_16_c_n2 = s->buffers.cylinder_16.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_16_c_p1 = p->cylinder_16.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_16_c_p1 - out->theta_hat_cylinder_16_c_p1;
+    out->theta_hat_cylinder_16_c_n1 = p->cylinder_16.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_16_c_n1 - out->theta_hat_cylinder_16_c_n1;
+    out->theta_hat_cylinder_16_c_p2 = p->cylinder_16.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_16_c_p2 - out->theta_hat_cylinder_16_c_p2;
+    out->theta_hat_cylinder_16_c_n2 = p->cylinder_16.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_16_c_n2 - out->theta_hat_cylinder_16_c_n2;
   }
   out->u_cylinder_17 = s->buffers.cylinder_17.u;
   out->f_pr_cylinder_17 = s->buffers.cylinder_17.f_pr;
@@ -9545,6 +10817,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     out->theta_hat_cylinder_17_area_b = p->cylinder_17.cylinder[2];
     probe += out->theta_hat_cylinder_17_area_b - out->theta_hat_cylinder_17_area_b;
   }
+  if (p->cylinder_17.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_17_c_p1 = s->buffers.cylinder_17.valve_coefficients_next[0];
+    out->theta_hat_cylinder_17_c_n1 = s->buffers.cylinder_17.valve_coefficients_next[1];
+    out->theta_hat_cylinder_17_c_p2 = s->buffers.cylinder_17.valve_coefficients_next[2];
+    out->theta_hat_cylinder_17_c_n2 = s->buffers.cylinder_17.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_17_c_p1 = p->cylinder_17.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_17_c_p1 - out->theta_hat_cylinder_17_c_p1;
+    out->theta_hat_cylinder_17_c_n1 = p->cylinder_17.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_17_c_n1 - out->theta_hat_cylinder_17_c_n1;
+    out->theta_hat_cylinder_17_c_p2 = p->cylinder_17.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_17_c_p2 - out->theta_hat_cylinder_17_c_p2;
+    out->theta_hat_cylinder_17_c_n2 = p->cylinder_17.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_17_c_n2 - out->theta_hat_cylinder_17_c_n2;
+  }
   out->u_cylinder_18 = s->buffers.cylinder_18.u;
   out->f_pr_cylinder_18 = s->buffers.cylinder_18.f_pr;
   out->f_p_cylinder_18 = s->buffers.cylinder_18.f_p;
@@ -9574,6 +10861,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     probe += out->theta_hat_cylinder_18_area_a - out->theta_hat_cylinder_18_area_a;
     out->theta_hat_cylinder_18_area_b = p->cylinder_18.cylinder[2];
     probe += out->theta_hat_cylinder_18_area_b - out->theta_hat_cylinder_18_area_b;
+  }
+  if (p->cylinder_18.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_18_c_p1 = s->buffers.cylinder_18.valve_coefficients_next[0];
+    out->theta_hat_cylinder_18_c_n1 = s->buffers.cylinder_18.valve_coefficients_next[1];
+    out->theta_hat_cylinder_18_c_p2 = s->buffers.cylinder_18.valve_coefficients_next[2];
+    out->theta_hat_cylinder_18_c_n2 = s->buffers.cylinder_18.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_18_c_p1 = p->cylinder_18.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_18_c_p1 - out->theta_hat_cylinder_18_c_p1;
+    out->theta_hat_cylinder_18_c_n1 = p->cylinder_18.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_18_c_n1 - out->theta_hat_cylinder_18_c_n1;
+    out->theta_hat_cylinder_18_c_p2 = p->cylinder_18.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_18_c_p2 - out->theta_hat_cylinder_18_c_p2;
+    out->theta_hat_cylinder_18_c_n2 = p->cylinder_18.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_18_c_n2 - out->theta_hat_cylinder_18_c_n2;
   }
   out->u_cylinder_19 = s->buffers.cylinder_19.u;
   out->f_pr_cylinder_19 = s->buffers.cylinder_19.f_pr;
@@ -9605,6 +10907,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     out->theta_hat_cylinder_19_area_b = p->cylinder_19.cylinder[2];
     probe += out->theta_hat_cylinder_19_area_b - out->theta_hat_cylinder_19_area_b;
   }
+  if (p->cylinder_19.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_19_c_p1 = s->buffers.cylinder_19.valve_coefficients_next[0];
+    out->theta_hat_cylinder_19_c_n1 = s->buffers.cylinder_19.valve_coefficients_next[1];
+    out->theta_hat_cylinder_19_c_p2 = s->buffers.cylinder_19.valve_coefficients_next[2];
+    out->theta_hat_cylinder_19_c_n2 = s->buffers.cylinder_19.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_19_c_p1 = p->cylinder_19.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_19_c_p1 - out->theta_hat_cylinder_19_c_p1;
+    out->theta_hat_cylinder_19_c_n1 = p->cylinder_19.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_19_c_n1 - out->theta_hat_cylinder_19_c_n1;
+    out->theta_hat_cylinder_19_c_p2 = p->cylinder_19.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_19_c_p2 - out->theta_hat_cylinder_19_c_p2;
+    out->theta_hat_cylinder_19_c_n2 = p->cylinder_19.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_19_c_n2 - out->theta_hat_cylinder_19_c_n2;
+  }
   out->u_cylinder_20 = s->buffers.cylinder_20.u;
   out->f_pr_cylinder_20 = s->buffers.cylinder_20.f_pr;
   out->f_p_cylinder_20 = s->buffers.cylinder_20.f_p;
@@ -9634,6 +10951,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     probe += out->theta_hat_cylinder_20_area_a - out->theta_hat_cylinder_20_area_a;
     out->theta_hat_cylinder_20_area_b = p->cylinder_20.cylinder[2];
     probe += out->theta_hat_cylinder_20_area_b - out->theta_hat_cylinder_20_area_b;
+  }
+  if (p->cylinder_20.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_20_c_p1 = s->buffers.cylinder_20.valve_coefficients_next[0];
+    out->theta_hat_cylinder_20_c_n1 = s->buffers.cylinder_20.valve_coefficients_next[1];
+    out->theta_hat_cylinder_20_c_p2 = s->buffers.cylinder_20.valve_coefficients_next[2];
+    out->theta_hat_cylinder_20_c_n2 = s->buffers.cylinder_20.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_20_c_p1 = p->cylinder_20.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_20_c_p1 - out->theta_hat_cylinder_20_c_p1;
+    out->theta_hat_cylinder_20_c_n1 = p->cylinder_20.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_20_c_n1 - out->theta_hat_cylinder_20_c_n1;
+    out->theta_hat_cylinder_20_c_p2 = p->cylinder_20.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_20_c_p2 - out->theta_hat_cylinder_20_c_p2;
+    out->theta_hat_cylinder_20_c_n2 = p->cylinder_20.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_20_c_n2 - out->theta_hat_cylinder_20_c_n2;
   }
   out->u_cylinder_21 = s->buffers.cylinder_21.u;
   out->f_pr_cylinder_21 = s->buffers.cylinder_21.f_pr;
@@ -9665,6 +10997,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     out->theta_hat_cylinder_21_area_b = p->cylinder_21.cylinder[2];
     probe += out->theta_hat_cylinder_21_area_b - out->theta_hat_cylinder_21_area_b;
   }
+  if (p->cylinder_21.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_21_c_p1 = s->buffers.cylinder_21.valve_coefficients_next[0];
+    out->theta_hat_cylinder_21_c_n1 = s->buffers.cylinder_21.valve_coefficients_next[1];
+    out->theta_hat_cylinder_21_c_p2 = s->buffers.cylinder_21.valve_coefficients_next[2];
+    out->theta_hat_cylinder_21_c_n2 = s->buffers.cylinder_21.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_21_c_p1 = p->cylinder_21.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_21_c_p1 - out->theta_hat_cylinder_21_c_p1;
+    out->theta_hat_cylinder_21_c_n1 = p->cylinder_21.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_21_c_n1 - out->theta_hat_cylinder_21_c_n1;
+    out->theta_hat_cylinder_21_c_p2 = p->cylinder_21.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_21_c_p2 - out->theta_hat_cylinder_21_c_p2;
+    out->theta_hat_cylinder_21_c_n2 = p->cylinder_21.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_21_c_n2 - out->theta_hat_cylinder_21_c_n2;
+  }
   out->u_cylinder_22 = s->buffers.cylinder_22.u;
   out->f_pr_cylinder_22 = s->buffers.cylinder_22.f_pr;
   out->f_p_cylinder_22 = s->buffers.cylinder_22.f_p;
@@ -9694,6 +11041,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     probe += out->theta_hat_cylinder_22_area_a - out->theta_hat_cylinder_22_area_a;
     out->theta_hat_cylinder_22_area_b = p->cylinder_22.cylinder[2];
     probe += out->theta_hat_cylinder_22_area_b - out->theta_hat_cylinder_22_area_b;
+  }
+  if (p->cylinder_22.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_22_c_p1 = s->buffers.cylinder_22.valve_coefficients_next[0];
+    out->theta_hat_cylinder_22_c_n1 = s->buffers.cylinder_22.valve_coefficients_next[1];
+    out->theta_hat_cylinder_22_c_p2 = s->buffers.cylinder_22.valve_coefficients_next[2];
+    out->theta_hat_cylinder_22_c_n2 = s->buffers.cylinder_22.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_22_c_p1 = p->cylinder_22.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_22_c_p1 - out->theta_hat_cylinder_22_c_p1;
+    out->theta_hat_cylinder_22_c_n1 = p->cylinder_22.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_22_c_n1 - out->theta_hat_cylinder_22_c_n1;
+    out->theta_hat_cylinder_22_c_p2 = p->cylinder_22.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_22_c_p2 - out->theta_hat_cylinder_22_c_p2;
+    out->theta_hat_cylinder_22_c_n2 = p->cylinder_22.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_22_c_n2 - out->theta_hat_cylinder_22_c_n2;
   }
   out->u_cylinder_23 = s->buffers.cylinder_23.u;
   out->f_pr_cylinder_23 = s->buffers.cylinder_23.f_pr;
@@ -9725,6 +11087,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     out->theta_hat_cylinder_23_area_b = p->cylinder_23.cylinder[2];
     probe += out->theta_hat_cylinder_23_area_b - out->theta_hat_cylinder_23_area_b;
   }
+  if (p->cylinder_23.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_23_c_p1 = s->buffers.cylinder_23.valve_coefficients_next[0];
+    out->theta_hat_cylinder_23_c_n1 = s->buffers.cylinder_23.valve_coefficients_next[1];
+    out->theta_hat_cylinder_23_c_p2 = s->buffers.cylinder_23.valve_coefficients_next[2];
+    out->theta_hat_cylinder_23_c_n2 = s->buffers.cylinder_23.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_23_c_p1 = p->cylinder_23.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_23_c_p1 - out->theta_hat_cylinder_23_c_p1;
+    out->theta_hat_cylinder_23_c_n1 = p->cylinder_23.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_23_c_n1 - out->theta_hat_cylinder_23_c_n1;
+    out->theta_hat_cylinder_23_c_p2 = p->cylinder_23.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_23_c_p2 - out->theta_hat_cylinder_23_c_p2;
+    out->theta_hat_cylinder_23_c_n2 = p->cylinder_23.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_23_c_n2 - out->theta_hat_cylinder_23_c_n2;
+  }
   out->u_cylinder_24 = s->buffers.cylinder_24.u;
   out->f_pr_cylinder_24 = s->buffers.cylinder_24.f_pr;
   out->f_p_cylinder_24 = s->buffers.cylinder_24.f_p;
@@ -9754,6 +11131,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     probe += out->theta_hat_cylinder_24_area_a - out->theta_hat_cylinder_24_area_a;
     out->theta_hat_cylinder_24_area_b = p->cylinder_24.cylinder[2];
     probe += out->theta_hat_cylinder_24_area_b - out->theta_hat_cylinder_24_area_b;
+  }
+  if (p->cylinder_24.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_24_c_p1 = s->buffers.cylinder_24.valve_coefficients_next[0];
+    out->theta_hat_cylinder_24_c_n1 = s->buffers.cylinder_24.valve_coefficients_next[1];
+    out->theta_hat_cylinder_24_c_p2 = s->buffers.cylinder_24.valve_coefficients_next[2];
+    out->theta_hat_cylinder_24_c_n2 = s->buffers.cylinder_24.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_24_c_p1 = p->cylinder_24.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_24_c_p1 - out->theta_hat_cylinder_24_c_p1;
+    out->theta_hat_cylinder_24_c_n1 = p->cylinder_24.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_24_c_n1 - out->theta_hat_cylinder_24_c_n1;
+    out->theta_hat_cylinder_24_c_p2 = p->cylinder_24.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_24_c_p2 - out->theta_hat_cylinder_24_c_p2;
+    out->theta_hat_cylinder_24_c_n2 = p->cylinder_24.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_24_c_n2 - out->theta_hat_cylinder_24_c_n2;
   }
   if (
       !(probe == 0) ||
@@ -10076,6 +11468,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_01.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_01.cylinder_next[0] >= p->cylinder_01.cylinder_lower[0]) & (s->buffers.cylinder_01.cylinder_next[0] <= p->cylinder_01.cylinder_upper[0]) &
         (s->buffers.cylinder_01.cylinder_next[1] >= p->cylinder_01.cylinder_lower[1]) & (s->buffers.cylinder_01.cylinder_next[1] <= p->cylinder_01.cylinder_upper[1]) &
         (s->buffers.cylinder_01.cylinder_next[2] >= p->cylinder_01.cylinder_lower[2]) & (s->buffers.cylinder_01.cylinder_next[2] <= p->cylinder_01.cylinder_upper[2]))) ||
+      !(!(p->cylinder_01.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_01.valve_coefficients_next[0] >= p->cylinder_01.valve_coefficients_lower[0]) & (s->buffers.cylinder_01.valve_coefficients_next[0] <= p->cylinder_01.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_01.valve_coefficients_next[1] >= p->cylinder_01.valve_coefficients_lower[1]) & (s->buffers.cylinder_01.valve_coefficients_next[1] <= p->cylinder_01.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_01.valve_coefficients_next[2] >= p->cylinder_01.valve_coefficients_lower[2]) & (s->buffers.cylinder_01.valve_coefficients_next[2] <= p->cylinder_01.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_01.valve_coefficients_next[3] >= p->cylinder_01.valve_coefficients_lower[3]) & (s->buffers.cylinder_01.valve_coefficients_next[3] <= p->cylinder_01.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_01.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_01.df_pr_next, 1) ||
       !(!(p->cylinder_02.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_02.friction_next[0] >= p->cylinder_02.friction_lower[0]) & (s->buffers.cylinder_02.friction_next[0] <= p->cylinder_02.friction_upper[0]) &
@@ -10085,6 +11481,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_02.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_02.cylinder_next[0] >= p->cylinder_02.cylinder_lower[0]) & (s->buffers.cylinder_02.cylinder_next[0] <= p->cylinder_02.cylinder_upper[0]) &
         (s->buffers.cylinder_02.cylinder_next[1] >= p->cylinder_02.cylinder_lower[1]) & (s->buffers.cylinder_02.cylinder_next[1] <= p->cylinder_02.cylinder_upper[1]) &
         (s->buffers.cylinder_02.cylinder_next[2] >= p->cylinder_02.cylinder_lower[2]) & (s->buffers.cylinder_02.cylinder_next[2] <= p->cylinder_02.cylinder_upper[2]))) ||
+      !(!(p->cylinder_02.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_02.valve_coefficients_next[0] >= p->cylinder_02.valve_coefficients_lower[0]) & (s->buffers.cylinder_02.valve_coefficients_next[0] <= p->cylinder_02.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_02.valve_coefficients_next[1] >= p->cylinder_02.valve_coefficients_lower[1]) & (s->buffers.cylinder_02.valve_coefficients_next[1] <= p->cylinder_02.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_02.valve_coefficients_next[2] >= p->cylinder_02.valve_coefficients_lower[2]) & (s->buffers.cylinder_02.valve_coefficients_next[2] <= p->cylinder_02.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_02.valve_coefficients_next[3] >= p->cylinder_02.valve_coefficients_lower[3]) & (s->buffers.cylinder_02.valve_coefficients_next[3] <= p->cylinder_02.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_02.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_02.df_pr_next, 1) ||
       !(!(p->cylinder_03.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_03.friction_next[0] >= p->cylinder_03.friction_lower[0]) & (s->buffers.cylinder_03.friction_next[0] <= p->cylinder_03.friction_upper[0]) &
@@ -10094,6 +11494,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_03.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_03.cylinder_next[0] >= p->cylinder_03.cylinder_lower[0]) & (s->buffers.cylinder_03.cylinder_next[0] <= p->cylinder_03.cylinder_upper[0]) &
         (s->buffers.cylinder_03.cylinder_next[1] >= p->cylinder_03.cylinder_lower[1]) & (s->buffers.cylinder_03.cylinder_next[1] <= p->cylinder_03.cylinder_upper[1]) &
         (s->buffers.cylinder_03.cylinder_next[2] >= p->cylinder_03.cylinder_lower[2]) & (s->buffers.cylinder_03.cylinder_next[2] <= p->cylinder_03.cylinder_upper[2]))) ||
+      !(!(p->cylinder_03.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_03.valve_coefficients_next[0] >= p->cylinder_03.valve_coefficients_lower[0]) & (s->buffers.cylinder_03.valve_coefficients_next[0] <= p->cylinder_03.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_03.valve_coefficients_next[1] >= p->cylinder_03.valve_coefficients_lower[1]) & (s->buffers.cylinder_03.valve_coefficients_next[1] <= p->cylinder_03.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_03.valve_coefficients_next[2] >= p->cylinder_03.valve_coefficients_lower[2]) & (s->buffers.cylinder_03.valve_coefficients_next[2] <= p->cylinder_03.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_03.valve_coefficients_next[3] >= p->cylinder_03.valve_coefficients_lower[3]) & (s->buffers.cylinder_03.valve_coefficients_next[3] <= p->cylinder_03.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_03.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_03.df_pr_next, 1) ||
       !(!(p->cylinder_04.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_04.friction_next[0] >= p->cylinder_04.friction_lower[0]) & (s->buffers.cylinder_04.friction_next[0] <= p->cylinder_04.friction_upper[0]) &
@@ -10103,6 +11507,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_04.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_04.cylinder_next[0] >= p->cylinder_04.cylinder_lower[0]) & (s->buffers.cylinder_04.cylinder_next[0] <= p->cylinder_04.cylinder_upper[0]) &
         (s->buffers.cylinder_04.cylinder_next[1] >= p->cylinder_04.cylinder_lower[1]) & (s->buffers.cylinder_04.cylinder_next[1] <= p->cylinder_04.cylinder_upper[1]) &
         (s->buffers.cylinder_04.cylinder_next[2] >= p->cylinder_04.cylinder_lower[2]) & (s->buffers.cylinder_04.cylinder_next[2] <= p->cylinder_04.cylinder_upper[2]))) ||
+      !(!(p->cylinder_04.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_04.valve_coefficients_next[0] >= p->cylinder_04.valve_coefficients_lower[0]) & (s->buffers.cylinder_04.valve_coefficients_next[0] <= p->cylinder_04.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_04.valve_coefficients_next[1] >= p->cylinder_04.valve_coefficients_lower[1]) & (s->buffers.cylinder_04.valve_coefficients_next[1] <= p->cylinder_04.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_04.valve_coefficients_next[2] >= p->cylinder_04.valve_coefficients_lower[2]) & (s->buffers.cylinder_04.valve_coefficients_next[2] <= p->cylinder_04.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_04.valve_coefficients_next[3] >= p->cylinder_04.valve_coefficients_lower[3]) & (s->buffers.cylinder_04.valve_coefficients_next[3] <= p->cylinder_04.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_04.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_04.df_pr_next, 1) ||
       !(!(p->cylinder_05.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_05.friction_next[0] >= p->cylinder_05.friction_lower[0]) & (s->buffers.cylinder_05.friction_next[0] <= p->cylinder_05.friction_upper[0]) &
@@ -10112,6 +11520,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_05.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_05.cylinder_next[0] >= p->cylinder_05.cylinder_lower[0]) & (s->buffers.cylinder_05.cylinder_next[0] <= p->cylinder_05.cylinder_upper[0]) &
         (s->buffers.cylinder_05.cylinder_next[1] >= p->cylinder_05.cylinder_lower[1]) & (s->buffers.cylinder_05.cylinder_next[1] <= p->cylinder_05.cylinder_upper[1]) &
         (s->buffers.cylinder_05.cylinder_next[2] >= p->cylinder_05.cylinder_lower[2]) & (s->buffers.cylinder_05.cylinder_next[2] <= p->cylinder_05.cylinder_upper[2]))) ||
+      !(!(p->cylinder_05.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_05.valve_coefficients_next[0] >= p->cylinder_05.valve_coefficients_lower[0]) & (s->buffers.cylinder_05.valve_coefficients_next[0] <= p->cylinder_05.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_05.valve_coefficients_next[1] >= p->cylinder_05.valve_coefficients_lower[1]) & (s->buffers.cylinder_05.valve_coefficients_next[1] <= p->cylinder_05.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_05.valve_coefficients_next[2] >= p->cylinder_05.valve_coefficients_lower[2]) & (s->buffers.cylinder_05.valve_coefficients_next[2] <= p->cylinder_05.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_05.valve_coefficients_next[3] >= p->cylinder_05.valve_coefficients_lower[3]) & (s->buffers.cylinder_05.valve_coefficients_next[3] <= p->cylinder_05.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_05.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_05.df_pr_next, 1) ||
       !(!(p->cylinder_06.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_06.friction_next[0] >= p->cylinder_06.friction_lower[0]) & (s->buffers.cylinder_06.friction_next[0] <= p->cylinder_06.friction_upper[0]) &
@@ -10121,6 +11533,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_06.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_06.cylinder_next[0] >= p->cylinder_06.cylinder_lower[0]) & (s->buffers.cylinder_06.cylinder_next[0] <= p->cylinder_06.cylinder_upper[0]) &
         (s->buffers.cylinder_06.cylinder_next[1] >= p->cylinder_06.cylinder_lower[1]) & (s->buffers.cylinder_06.cylinder_next[1] <= p->cylinder_06.cylinder_upper[1]) &
         (s->buffers.cylinder_06.cylinder_next[2] >= p->cylinder_06.cylinder_lower[2]) & (s->buffers.cylinder_06.cylinder_next[2] <= p->cylinder_06.cylinder_upper[2]))) ||
+      !(!(p->cylinder_06.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_06.valve_coefficients_next[0] >= p->cylinder_06.valve_coefficients_lower[0]) & (s->buffers.cylinder_06.valve_coefficients_next[0] <= p->cylinder_06.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_06.valve_coefficients_next[1] >= p->cylinder_06.valve_coefficients_lower[1]) & (s->buffers.cylinder_06.valve_coefficients_next[1] <= p->cylinder_06.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_06.valve_coefficients_next[2] >= p->cylinder_06.valve_coefficients_lower[2]) & (s->buffers.cylinder_06.valve_coefficients_next[2] <= p->cylinder_06.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_06.valve_coefficients_next[3] >= p->cylinder_06.valve_coefficients_lower[3]) & (s->buffers.cylinder_06.valve_coefficients_next[3] <= p->cylinder_06.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_06.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_06.df_pr_next, 1) ||
       !(!(p->cylinder_07.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_07.friction_next[0] >= p->cylinder_07.friction_lower[0]) & (s->buffers.cylinder_07.friction_next[0] <= p->cylinder_07.friction_upper[0]) &
@@ -10130,6 +11546,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_07.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_07.cylinder_next[0] >= p->cylinder_07.cylinder_lower[0]) & (s->buffers.cylinder_07.cylinder_next[0] <= p->cylinder_07.cylinder_upper[0]) &
         (s->buffers.cylinder_07.cylinder_next[1] >= p->cylinder_07.cylinder_lower[1]) & (s->buffers.cylinder_07.cylinder_next[1] <= p->cylinder_07.cylinder_upper[1]) &
         (s->buffers.cylinder_07.cylinder_next[2] >= p->cylinder_07.cylinder_lower[2]) & (s->buffers.cylinder_07.cylinder_next[2] <= p->cylinder_07.cylinder_upper[2]))) ||
+      !(!(p->cylinder_07.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_07.valve_coefficients_next[0] >= p->cylinder_07.valve_coefficients_lower[0]) & (s->buffers.cylinder_07.valve_coefficients_next[0] <= p->cylinder_07.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_07.valve_coefficients_next[1] >= p->cylinder_07.valve_coefficients_lower[1]) & (s->buffers.cylinder_07.valve_coefficients_next[1] <= p->cylinder_07.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_07.valve_coefficients_next[2] >= p->cylinder_07.valve_coefficients_lower[2]) & (s->buffers.cylinder_07.valve_coefficients_next[2] <= p->cylinder_07.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_07.valve_coefficients_next[3] >= p->cylinder_07.valve_coefficients_lower[3]) & (s->buffers.cylinder_07.valve_coefficients_next[3] <= p->cylinder_07.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_07.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_07.df_pr_next, 1) ||
       !(!(p->cylinder_08.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_08.friction_next[0] >= p->cylinder_08.friction_lower[0]) & (s->buffers.cylinder_08.friction_next[0] <= p->cylinder_08.friction_upper[0]) &
@@ -10139,6 +11559,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_08.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_08.cylinder_next[0] >= p->cylinder_08.cylinder_lower[0]) & (s->buffers.cylinder_08.cylinder_next[0] <= p->cylinder_08.cylinder_upper[0]) &
         (s->buffers.cylinder_08.cylinder_next[1] >= p->cylinder_08.cylinder_lower[1]) & (s->buffers.cylinder_08.cylinder_next[1] <= p->cylinder_08.cylinder_upper[1]) &
         (s->buffers.cylinder_08.cylinder_next[2] >= p->cylinder_08.cylinder_lower[2]) & (s->buffers.cylinder_08.cylinder_next[2] <= p->cylinder_08.cylinder_upper[2]))) ||
+      !(!(p->cylinder_08.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_08.valve_coefficients_next[0] >= p->cylinder_08.valve_coefficients_lower[0]) & (s->buffers.cylinder_08.valve_coefficients_next[0] <= p->cylinder_08.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_08.valve_coefficients_next[1] >= p->cylinder_08.valve_coefficients_lower[1]) & (s->buffers.cylinder_08.valve_coefficients_next[1] <= p->cylinder_08.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_08.valve_coefficients_next[2] >= p->cylinder_08.valve_coefficients_lower[2]) & (s->buffers.cylinder_08.valve_coefficients_next[2] <= p->cylinder_08.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_08.valve_coefficients_next[3] >= p->cylinder_08.valve_coefficients_lower[3]) & (s->buffers.cylinder_08.valve_coefficients_next[3] <= p->cylinder_08.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_08.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_08.df_pr_next, 1) ||
       !(!(p->cylinder_09.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_09.friction_next[0] >= p->cylinder_09.friction_lower[0]) & (s->buffers.cylinder_09.friction_next[0] <= p->cylinder_09.friction_upper[0]) &
@@ -10148,6 +11572,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_09.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_09.cylinder_next[0] >= p->cylinder_09.cylinder_lower[0]) & (s->buffers.cylinder_09.cylinder_next[0] <= p->cylinder_09.cylinder_upper[0]) &
         (s->buffers.cylinder_09.cylinder_next[1] >= p->cylinder_09.cylinder_lower[1]) & (s->buffers.cylinder_09.cylinder_next[1] <= p->cylinder_09.cylinder_upper[1]) &
         (s->buffers.cylinder_09.cylinder_next[2] >= p->cylinder_09.cylinder_lower[2]) & (s->buffers.cylinder_09.cylinder_next[2] <= p->cylinder_09.cylinder_upper[2]))) ||
+      !(!(p->cylinder_09.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_09.valve_coefficients_next[0] >= p->cylinder_09.valve_coefficients_lower[0]) & (s->buffers.cylinder_09.valve_coefficients_next[0] <= p->cylinder_09.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_09.valve_coefficients_next[1] >= p->cylinder_09.valve_coefficients_lower[1]) & (s->buffers.cylinder_09.valve_coefficients_next[1] <= p->cylinder_09.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_09.valve_coefficients_next[2] >= p->cylinder_09.valve_coefficients_lower[2]) & (s->buffers.cylinder_09.valve_coefficients_next[2] <= p->cylinder_09.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_09.valve_coefficients_next[3] >= p->cylinder_09.valve_coefficients_lower[3]) & (s->buffers.cylinder_09.valve_coefficients_next[3] <= p->cylinder_09.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_09.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_09.df_pr_next, 1) ||
       !(!(p->cylinder_10.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_10.friction_next[0] >= p->cylinder_10.friction_lower[0]) & (s->buffers.cylinder_10.friction_next[0] <= p->cylinder_10.friction_upper[0]) &
@@ -10157,6 +11585,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_10.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_10.cylinder_next[0] >= p->cylinder_10.cylinder_lower[0]) & (s->buffers.cylinder_10.cylinder_next[0] <= p->cylinder_10.cylinder_upper[0]) &
         (s->buffers.cylinder_10.cylinder_next[1] >= p->cylinder_10.cylinder_lower[1]) & (s->buffers.cylinder_10.cylinder_next[1] <= p->cylinder_10.cylinder_upper[1]) &
         (s->buffers.cylinder_10.cylinder_next[2] >= p->cylinder_10.cylinder_lower[2]) & (s->buffers.cylinder_10.cylinder_next[2] <= p->cylinder_10.cylinder_upper[2]))) ||
+      !(!(p->cylinder_10.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_10.valve_coefficients_next[0] >= p->cylinder_10.valve_coefficients_lower[0]) & (s->buffers.cylinder_10.valve_coefficients_next[0] <= p->cylinder_10.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_10.valve_coefficients_next[1] >= p->cylinder_10.valve_coefficients_lower[1]) & (s->buffers.cylinder_10.valve_coefficients_next[1] <= p->cylinder_10.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_10.valve_coefficients_next[2] >= p->cylinder_10.valve_coefficients_lower[2]) & (s->buffers.cylinder_10.valve_coefficients_next[2] <= p->cylinder_10.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_10.valve_coefficients_next[3] >= p->cylinder_10.valve_coefficients_lower[3]) & (s->buffers.cylinder_10.valve_coefficients_next[3] <= p->cylinder_10.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_10.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_10.df_pr_next, 1) ||
       !(!(p->cylinder_11.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_11.friction_next[0] >= p->cylinder_11.friction_lower[0]) & (s->buffers.cylinder_11.friction_next[0] <= p->cylinder_11.friction_upper[0]) &
@@ -10166,6 +11598,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_11.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_11.cylinder_next[0] >= p->cylinder_11.cylinder_lower[0]) & (s->buffers.cylinder_11.cylinder_next[0] <= p->cylinder_11.cylinder_upper[0]) &
         (s->buffers.cylinder_11.cylinder_next[1] >= p->cylinder_11.cylinder_lower[1]) & (s->buffers.cylinder_11.cylinder_next[1] <= p->cylinder_11.cylinder_upper[1]) &
         (s->buffers.cylinder_11.cylinder_next[2] >= p->cylinder_11.cylinder_lower[2]) & (s->buffers.cylinder_11.cylinder_next[2] <= p->cylinder_11.cylinder_upper[2]))) ||
+      !(!(p->cylinder_11.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_11.valve_coefficients_next[0] >= p->cylinder_11.valve_coefficients_lower[0]) & (s->buffers.cylinder_11.valve_coefficients_next[0] <= p->cylinder_11.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_11.valve_coefficients_next[1] >= p->cylinder_11.valve_coefficients_lower[1]) & (s->buffers.cylinder_11.valve_coefficients_next[1] <= p->cylinder_11.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_11.valve_coefficients_next[2] >= p->cylinder_11.valve_coefficients_lower[2]) & (s->buffers.cylinder_11.valve_coefficients_next[2] <= p->cylinder_11.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_11.valve_coefficients_next[3] >= p->cylinder_11.valve_coefficients_lower[3]) & (s->buffers.cylinder_11.valve_coefficients_next[3] <= p->cylinder_11.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_11.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_11.df_pr_next, 1) ||
       !(!(p->cylinder_12.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_12.friction_next[0] >= p->cylinder_12.friction_lower[0]) & (s->buffers.cylinder_12.friction_next[0] <= p->cylinder_12.friction_upper[0]) &
@@ -10175,6 +11611,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_12.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_12.cylinder_next[0] >= p->cylinder_12.cylinder_lower[0]) & (s->buffers.cylinder_12.cylinder_next[0] <= p->cylinder_12.cylinder_upper[0]) &
         (s->buffers.cylinder_12.cylinder_next[1] >= p->cylinder_12.cylinder_lower[1]) & (s->buffers.cylinder_12.cylinder_next[1] <= p->cylinder_12.cylinder_upper[1]) &
         (s->buffers.cylinder_12.cylinder_next[2] >= p->cylinder_12.cylinder_lower[2]) & (s->buffers.cylinder_12.cylinder_next[2] <= p->cylinder_12.cylinder_upper[2]))) ||
+      !(!(p->cylinder_12.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_12.valve_coefficients_next[0] >= p->cylinder_12.valve_coefficients_lower[0]) & (s->buffers.cylinder_12.valve_coefficients_next[0] <= p->cylinder_12.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_12.valve_coefficients_next[1] >= p->cylinder_12.valve_coefficients_lower[1]) & (s->buffers.cylinder_12.valve_coefficients_next[1] <= p->cylinder_12.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_12.valve_coefficients_next[2] >= p->cylinder_12.valve_coefficients_lower[2]) & (s->buffers.cylinder_12.valve_coefficients_next[2] <= p->cylinder_12.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_12.valve_coefficients_next[3] >= p->cylinder_12.valve_coefficients_lower[3]) & (s->buffers.cylinder_12.valve_coefficients_next[3] <= p->cylinder_12.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_12.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_12.df_pr_next, 1) ||
       !(!(p->cylinder_13.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_13.friction_next[0] >= p->cylinder_13.friction_lower[0]) & (s->buffers.cylinder_13.friction_next[0] <= p->cylinder_13.friction_upper[0]) &
@@ -10184,6 +11624,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_13.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_13.cylinder_next[0] >= p->cylinder_13.cylinder_lower[0]) & (s->buffers.cylinder_13.cylinder_next[0] <= p->cylinder_13.cylinder_upper[0]) &
         (s->buffers.cylinder_13.cylinder_next[1] >= p->cylinder_13.cylinder_lower[1]) & (s->buffers.cylinder_13.cylinder_next[1] <= p->cylinder_13.cylinder_upper[1]) &
         (s->buffers.cylinder_13.cylinder_next[2] >= p->cylinder_13.cylinder_lower[2]) & (s->buffers.cylinder_13.cylinder_next[2] <= p->cylinder_13.cylinder_upper[2]))) ||
+      !(!(p->cylinder_13.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_13.valve_coefficients_next[0] >= p->cylinder_13.valve_coefficients_lower[0]) & (s->buffers.cylinder_13.valve_coefficients_next[0] <= p->cylinder_13.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_13.valve_coefficients_next[1] >= p->cylinder_13.valve_coefficients_lower[1]) & (s->buffers.cylinder_13.valve_coefficients_next[1] <= p->cylinder_13.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_13.valve_coefficients_next[2] >= p->cylinder_13.valve_coefficients_lower[2]) & (s->buffers.cylinder_13.valve_coefficients_next[2] <= p->cylinder_13.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_13.valve_coefficients_next[3] >= p->cylinder_13.valve_coefficients_lower[3]) & (s->buffers.cylinder_13.valve_coefficients_next[3] <= p->cylinder_13.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_13.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_13.df_pr_next, 1) ||
       !(!(p->cylinder_14.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_14.friction_next[0] >= p->cylinder_14.friction_lower[0]) & (s->buffers.cylinder_14.friction_next[0] <= p->cylinder_14.friction_upper[0]) &
@@ -10193,6 +11637,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_14.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_14.cylinder_next[0] >= p->cylinder_14.cylinder_lower[0]) & (s->buffers.cylinder_14.cylinder_next[0] <= p->cylinder_14.cylinder_upper[0]) &
         (s->buffers.cylinder_14.cylinder_next[1] >= p->cylinder_14.cylinder_lower[1]) & (s->buffers.cylinder_14.cylinder_next[1] <= p->cylinder_14.cylinder_upper[1]) &
         (s->buffers.cylinder_14.cylinder_next[2] >= p->cylinder_14.cylinder_lower[2]) & (s->buffers.cylinder_14.cylinder_next[2] <= p->cylinder_14.cylinder_upper[2]))) ||
+      !(!(p->cylinder_14.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_14.valve_coefficients_next[0] >= p->cylinder_14.valve_coefficients_lower[0]) & (s->buffers.cylinder_14.valve_coefficients_next[0] <= p->cylinder_14.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_14.valve_coefficients_next[1] >= p->cylinder_14.valve_coefficients_lower[1]) & (s->buffers.cylinder_14.valve_coefficients_next[1] <= p->cylinder_14.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_14.valve_coefficients_next[2] >= p->cylinder_14.valve_coefficients_lower[2]) & (s->buffers.cylinder_14.valve_coefficients_next[2] <= p->cylinder_14.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_14.valve_coefficients_next[3] >= p->cylinder_14.valve_coefficients_lower[3]) & (s->buffers.cylinder_14.valve_coefficients_next[3] <= p->cylinder_14.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_14.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_14.df_pr_next, 1) ||
       !(!(p->cylinder_15.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_15.friction_next[0] >= p->cylinder_15.friction_lower[0]) & (s->buffers.cylinder_15.friction_next[0] <= p->cylinder_15.friction_upper[0]) &
@@ -10202,6 +11650,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_15.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_15.cylinder_next[0] >= p->cylinder_15.cylinder_lower[0]) & (s->buffers.cylinder_15.cylinder_next[0] <= p->cylinder_15.cylinder_upper[0]) &
         (s->buffers.cylinder_15.cylinder_next[1] >= p->cylinder_15.cylinder_lower[1]) & (s->buffers.cylinder_15.cylinder_next[1] <= p->cylinder_15.cylinder_upper[1]) &
         (s->buffers.cylinder_15.cylinder_next[2] >= p->cylinder_15.cylinder_lower[2]) & (s->buffers.cylinder_15.cylinder_next[2] <= p->cylinder_15.cylinder_upper[2]))) ||
+      !(!(p->cylinder_15.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_15.valve_coefficients_next[0] >= p->cylinder_15.valve_coefficients_lower[0]) & (s->buffers.cylinder_15.valve_coefficients_next[0] <= p->cylinder_15.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_15.valve_coefficients_next[1] >= p->cylinder_15.valve_coefficients_lower[1]) & (s->buffers.cylinder_15.valve_coefficients_next[1] <= p->cylinder_15.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_15.valve_coefficients_next[2] >= p->cylinder_15.valve_coefficients_lower[2]) & (s->buffers.cylinder_15.valve_coefficients_next[2] <= p->cylinder_15.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_15.valve_coefficients_next[3] >= p->cylinder_15.valve_coefficients_lower[3]) & (s->buffers.cylinder_15.valve_coefficients_next[3] <= p->cylinder_15.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_15.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_15.df_pr_next, 1) ||
       !(!(p->cylinder_16.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_16.friction_next[0] >= p->cylinder_16.friction_lower[0]) & (s->buffers.cylinder_16.friction_next[0] <= p->cylinder_16.friction_upper[0]) &
@@ -10211,6 +11663,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_16.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_16.cylinder_next[0] >= p->cylinder_16.cylinder_lower[0]) & (s->buffers.cylinder_16.cylinder_next[0] <= p->cylinder_16.cylinder_upper[0]) &
         (s->buffers.cylinder_16.cylinder_next[1] >= p->cylinder_16.cylinder_lower[1]) & (s->buffers.cylinder_16.cylinder_next[1] <= p->cylinder_16.cylinder_upper[1]) &
         (s->buffers.cylinder_16.cylinder_next[2] >= p->cylinder_16.cylinder_lower[2]) & (s->buffers.cylinder_16.cylinder_next[2] <= p->cylinder_16.cylinder_upper[2]))) ||
+      !(!(p->cylinder_16.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_16.valve_coefficients_next[0] >= p->cylinder_16.valve_coefficients_lower[0]) & (s->buffers.cylinder_16.valve_coefficients_next[0] <= p->cylinder_16.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_16.valve_coefficients_next[1] >= p->cylinder_16.valve_coefficients_lower[1]) & (s->buffers.cylinder_16.valve_coefficients_next[1] <= p->cylinder_16.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_16.valve_coefficients_next[2] >= p->cylinder_16.valve_coefficients_lower[2]) & (s->buffers.cylinder_16.valve_coefficients_next[2] <= p->cylinder_16.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_16.valve_coefficients_next[3] >= p->cylinder_16.valve_coefficients_lower[3]) & (s->buffers.cylinder_16.valve_coefficients_next[3] <= p->cylinder_16.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_16.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_16.df_pr_next, 1) ||
       !(!(p->cylinder_17.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_17.friction_next[0] >= p->cylinder_17.friction_lower[0]) & (s->buffers.cylinder_17.friction_next[0] <= p->cylinder_17.friction_upper[0]) &
@@ -10220,6 +11676,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_17.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_17.cylinder_next[0] >= p->cylinder_17.cylinder_lower[0]) & (s->buffers.cylinder_17.cylinder_next[0] <= p->cylinder_17.cylinder_upper[0]) &
         (s->buffers.cylinder_17.cylinder_next[1] >= p->cylinder_17.cylinder_lower[1]) & (s->buffers.cylinder_17.cylinder_next[1] <= p->cylinder_17.cylinder_upper[1]) &
         (s->buffers.cylinder_17.cylinder_next[2] >= p->cylinder_17.cylinder_lower[2]) & (s->buffers.cylinder_17.cylinder_next[2] <= p->cylinder_17.cylinder_upper[2]))) ||
+      !(!(p->cylinder_17.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_17.valve_coefficients_next[0] >= p->cylinder_17.valve_coefficients_lower[0]) & (s->buffers.cylinder_17.valve_coefficients_next[0] <= p->cylinder_17.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_17.valve_coefficients_next[1] >= p->cylinder_17.valve_coefficients_lower[1]) & (s->buffers.cylinder_17.valve_coefficients_next[1] <= p->cylinder_17.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_17.valve_coefficients_next[2] >= p->cylinder_17.valve_coefficients_lower[2]) & (s->buffers.cylinder_17.valve_coefficients_next[2] <= p->cylinder_17.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_17.valve_coefficients_next[3] >= p->cylinder_17.valve_coefficients_lower[3]) & (s->buffers.cylinder_17.valve_coefficients_next[3] <= p->cylinder_17.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_17.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_17.df_pr_next, 1) ||
       !(!(p->cylinder_18.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_18.friction_next[0] >= p->cylinder_18.friction_lower[0]) & (s->buffers.cylinder_18.friction_next[0] <= p->cylinder_18.friction_upper[0]) &
@@ -10229,6 +11689,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_18.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_18.cylinder_next[0] >= p->cylinder_18.cylinder_lower[0]) & (s->buffers.cylinder_18.cylinder_next[0] <= p->cylinder_18.cylinder_upper[0]) &
         (s->buffers.cylinder_18.cylinder_next[1] >= p->cylinder_18.cylinder_lower[1]) & (s->buffers.cylinder_18.cylinder_next[1] <= p->cylinder_18.cylinder_upper[1]) &
         (s->buffers.cylinder_18.cylinder_next[2] >= p->cylinder_18.cylinder_lower[2]) & (s->buffers.cylinder_18.cylinder_next[2] <= p->cylinder_18.cylinder_upper[2]))) ||
+      !(!(p->cylinder_18.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_18.valve_coefficients_next[0] >= p->cylinder_18.valve_coefficients_lower[0]) & (s->buffers.cylinder_18.valve_coefficients_next[0] <= p->cylinder_18.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_18.valve_coefficients_next[1] >= p->cylinder_18.valve_coefficients_lower[1]) & (s->buffers.cylinder_18.valve_coefficients_next[1] <= p->cylinder_18.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_18.valve_coefficients_next[2] >= p->cylinder_18.valve_coefficients_lower[2]) & (s->buffers.cylinder_18.valve_coefficients_next[2] <= p->cylinder_18.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_18.valve_coefficients_next[3] >= p->cylinder_18.valve_coefficients_lower[3]) & (s->buffers.cylinder_18.valve_coefficients_next[3] <= p->cylinder_18.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_18.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_18.df_pr_next, 1) ||
       !(!(p->cylinder_19.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_19.friction_next[0] >= p->cylinder_19.friction_lower[0]) & (s->buffers.cylinder_19.friction_next[0] <= p->cylinder_19.friction_upper[0]) &
@@ -10238,6 +11702,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_19.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_19.cylinder_next[0] >= p->cylinder_19.cylinder_lower[0]) & (s->buffers.cylinder_19.cylinder_next[0] <= p->cylinder_19.cylinder_upper[0]) &
         (s->buffers.cylinder_19.cylinder_next[1] >= p->cylinder_19.cylinder_lower[1]) & (s->buffers.cylinder_19.cylinder_next[1] <= p->cylinder_19.cylinder_upper[1]) &
         (s->buffers.cylinder_19.cylinder_next[2] >= p->cylinder_19.cylinder_lower[2]) & (s->buffers.cylinder_19.cylinder_next[2] <= p->cylinder_19.cylinder_upper[2]))) ||
+      !(!(p->cylinder_19.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_19.valve_coefficients_next[0] >= p->cylinder_19.valve_coefficients_lower[0]) & (s->buffers.cylinder_19.valve_coefficients_next[0] <= p->cylinder_19.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_19.valve_coefficients_next[1] >= p->cylinder_19.valve_coefficients_lower[1]) & (s->buffers.cylinder_19.valve_coefficients_next[1] <= p->cylinder_19.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_19.valve_coefficients_next[2] >= p->cylinder_19.valve_coefficients_lower[2]) & (s->buffers.cylinder_19.valve_coefficients_next[2] <= p->cylinder_19.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_19.valve_coefficients_next[3] >= p->cylinder_19.valve_coefficients_lower[3]) & (s->buffers.cylinder_19.valve_coefficients_next[3] <= p->cylinder_19.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_19.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_19.df_pr_next, 1) ||
       !(!(p->cylinder_20.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_20.friction_next[0] >= p->cylinder_20.friction_lower[0]) & (s->buffers.cylinder_20.friction_next[0] <= p->cylinder_20.friction_upper[0]) &
@@ -10247,6 +11715,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_20.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_20.cylinder_next[0] >= p->cylinder_20.cylinder_lower[0]) & (s->buffers.cylinder_20.cylinder_next[0] <= p->cylinder_20.cylinder_upper[0]) &
         (s->buffers.cylinder_20.cylinder_next[1] >= p->cylinder_20.cylinder_lower[1]) & (s->buffers.cylinder_20.cylinder_next[1] <= p->cylinder_20.cylinder_upper[1]) &
         (s->buffers.cylinder_20.cylinder_next[2] >= p->cylinder_20.cylinder_lower[2]) & (s->buffers.cylinder_20.cylinder_next[2] <= p->cylinder_20.cylinder_upper[2]))) ||
+      !(!(p->cylinder_20.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_20.valve_coefficients_next[0] >= p->cylinder_20.valve_coefficients_lower[0]) & (s->buffers.cylinder_20.valve_coefficients_next[0] <= p->cylinder_20.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_20.valve_coefficients_next[1] >= p->cylinder_20.valve_coefficients_lower[1]) & (s->buffers.cylinder_20.valve_coefficients_next[1] <= p->cylinder_20.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_20.valve_coefficients_next[2] >= p->cylinder_20.valve_coefficients_lower[2]) & (s->buffers.cylinder_20.valve_coefficients_next[2] <= p->cylinder_20.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_20.valve_coefficients_next[3] >= p->cylinder_20.valve_coefficients_lower[3]) & (s->buffers.cylinder_20.valve_coefficients_next[3] <= p->cylinder_20.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_20.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_20.df_pr_next, 1) ||
       !(!(p->cylinder_21.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_21.friction_next[0] >= p->cylinder_21.friction_lower[0]) & (s->buffers.cylinder_21.friction_next[0] <= p->cylinder_21.friction_upper[0]) &
@@ -10256,6 +11728,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_21.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_21.cylinder_next[0] >= p->cylinder_21.cylinder_lower[0]) & (s->buffers.cylinder_21.cylinder_next[0] <= p->cylinder_21.cylinder_upper[0]) &
         (s->buffers.cylinder_21.cylinder_next[1] >= p->cylinder_21.cylinder_lower[1]) & (s->buffers.cylinder_21.cylinder_next[1] <= p->cylinder_21.cylinder_upper[1]) &
         (s->buffers.cylinder_21.cylinder_next[2] >= p->cylinder_21.cylinder_lower[2]) & (s->buffers.cylinder_21.cylinder_next[2] <= p->cylinder_21.cylinder_upper[2]))) ||
+      !(!(p->cylinder_21.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_21.valve_coefficients_next[0] >= p->cylinder_21.valve_coefficients_lower[0]) & (s->buffers.cylinder_21.valve_coefficients_next[0] <= p->cylinder_21.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_21.valve_coefficients_next[1] >= p->cylinder_21.valve_coefficients_lower[1]) & (s->buffers.cylinder_21.valve_coefficients_next[1] <= p->cylinder_21.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_21.valve_coefficients_next[2] >= p->cylinder_21.valve_coefficients_lower[2]) & (s->buffers.cylinder_21.valve_coefficients_next[2] <= p->cylinder_21.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_21.valve_coefficients_next[3] >= p->cylinder_21.valve_coefficients_lower[3]) & (s->buffers.cylinder_21.valve_coefficients_next[3] <= p->cylinder_21.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_21.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_21.df_pr_next, 1) ||
       !(!(p->cylinder_22.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_22.friction_next[0] >= p->cylinder_22.friction_lower[0]) & (s->buffers.cylinder_22.friction_next[0] <= p->cylinder_22.friction_upper[0]) &
@@ -10265,6 +11741,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_22.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_22.cylinder_next[0] >= p->cylinder_22.cylinder_lower[0]) & (s->buffers.cylinder_22.cylinder_next[0] <= p->cylinder_22.cylinder_upper[0]) &
         (s->buffers.cylinder_22.cylinder_next[1] >= p->cylinder_22.cylinder_lower[1]) & (s->buffers.cylinder_22.cylinder_next[1] <= p->cylinder_22.cylinder_upper[1]) &
         (s->buffers.cylinder_22.cylinder_next[2] >= p->cylinder_22.cylinder_lower[2]) & (s->buffers.cylinder_22.cylinder_next[2] <= p->cylinder_22.cylinder_upper[2]))) ||
+      !(!(p->cylinder_22.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_22.valve_coefficients_next[0] >= p->cylinder_22.valve_coefficients_lower[0]) & (s->buffers.cylinder_22.valve_coefficients_next[0] <= p->cylinder_22.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_22.valve_coefficients_next[1] >= p->cylinder_22.valve_coefficients_lower[1]) & (s->buffers.cylinder_22.valve_coefficients_next[1] <= p->cylinder_22.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_22.valve_coefficients_next[2] >= p->cylinder_22.valve_coefficients_lower[2]) & (s->buffers.cylinder_22.valve_coefficients_next[2] <= p->cylinder_22.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_22.valve_coefficients_next[3] >= p->cylinder_22.valve_coefficients_lower[3]) & (s->buffers.cylinder_22.valve_coefficients_next[3] <= p->cylinder_22.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_22.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_22.df_pr_next, 1) ||
       !(!(p->cylinder_23.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_23.friction_next[0] >= p->cylinder_23.friction_lower[0]) & (s->buffers.cylinder_23.friction_next[0] <= p->cylinder_23.friction_upper[0]) &
@@ -10274,6 +11754,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_23.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_23.cylinder_next[0] >= p->cylinder_23.cylinder_lower[0]) & (s->buffers.cylinder_23.cylinder_next[0] <= p->cylinder_23.cylinder_upper[0]) &
         (s->buffers.cylinder_23.cylinder_next[1] >= p->cylinder_23.cylinder_lower[1]) & (s->buffers.cylinder_23.cylinder_next[1] <= p->cylinder_23.cylinder_upper[1]) &
         (s->buffers.cylinder_23.cylinder_next[2] >= p->cylinder_23.cylinder_lower[2]) & (s->buffers.cylinder_23.cylinder_next[2] <= p->cylinder_23.cylinder_upper[2]))) ||
+      !(!(p->cylinder_23.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_23.valve_coefficients_next[0] >= p->cylinder_23.valve_coefficients_lower[0]) & (s->buffers.cylinder_23.valve_coefficients_next[0] <= p->cylinder_23.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_23.valve_coefficients_next[1] >= p->cylinder_23.valve_coefficients_lower[1]) & (s->buffers.cylinder_23.valve_coefficients_next[1] <= p->cylinder_23.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_23.valve_coefficients_next[2] >= p->cylinder_23.valve_coefficients_lower[2]) & (s->buffers.cylinder_23.valve_coefficients_next[2] <= p->cylinder_23.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_23.valve_coefficients_next[3] >= p->cylinder_23.valve_coefficients_lower[3]) & (s->buffers.cylinder_23.valve_coefficients_next[3] <= p->cylinder_23.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_23.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_23.df_pr_next, 1) ||
       !(!(p->cylinder_24.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_24.friction_next[0] >= p->cylinder_24.friction_lower[0]) & (s->buffers.cylinder_24.friction_next[0] <= p->cylinder_24.friction_upper[0]) &
@@ -10283,6 +11767,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_24.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_24.cylinder_next[0] >= p->cylinder_24.cylinder_lower[0]) & (s->buffers.cylinder_24.cylinder_next[0] <= p->cylinder_24.cylinder_upper[0]) &
         (s->buffers.cylinder_24.cylinder_next[1] >= p->cylinder_24.cylinder_lower[1]) & (s->buffers.cylinder_24.cylinder_next[1] <= p->cylinder_24.cylinder_upper[1]) &
         (s->buffers.cylinder_24.cylinder_next[2] >= p->cylinder_24.cylinder_lower[2]) & (s->buffers.cylinder_24.cylinder_next[2] <= p->cylinder_24.cylinder_upper[2]))) ||
+      !(!(p->cylinder_24.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_24.valve_coefficients_next[0] >= p->cylinder_24.valve_coefficients_lower[0]) & (s->buffers.cylinder_24.valve_coefficients_next[0] <= p->cylinder_24.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_24.valve_coefficients_next[1] >= p->cylinder_24.valve_coefficients_lower[1]) & (s->buffers.cylinder_24.valve_coefficients_next[1] <= p->cylinder_24.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_24.valve_coefficients_next[2] >= p->cylinder_24.valve_coefficients_lower[2]) & (s->buffers.cylinder_24.valve_coefficients_next[2] <= p->cylinder_24.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_24.valve_coefficients_next[3] >= p->cylinder_24.valve_coefficients_lower[3]) & (s->buffers.cylinder_24.valve_coefficients_next[3] <= p->cylinder_24.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_24.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_24.df_pr_next, 1)
   ) {
@@ -10313,98 +11801,122 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     finite = finite && (p->link_24.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_24.theta_next, 13) : all_finite(p->link_24.theta, 13));
     finite = finite && (p->cylinder_01.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_01.friction_next, 4) : all_finite(p->cylinder_01.friction, 4));
     finite = finite && (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_01.cylinder_next, 3) : all_finite(p->cylinder_01.cylinder, 3));
+    finite = finite && (p->cylinder_01.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_01.valve_coefficients_next, 4) : all_finite(p->cylinder_01.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.df_pr_next);
     finite = finite && (p->cylinder_02.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_02.friction_next, 4) : all_finite(p->cylinder_02.friction, 4));
     finite = finite && (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_02.cylinder_next, 3) : all_finite(p->cylinder_02.cylinder, 3));
+    finite = finite && (p->cylinder_02.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_02.valve_coefficients_next, 4) : all_finite(p->cylinder_02.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.df_pr_next);
     finite = finite && (p->cylinder_03.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_03.friction_next, 4) : all_finite(p->cylinder_03.friction, 4));
     finite = finite && (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_03.cylinder_next, 3) : all_finite(p->cylinder_03.cylinder, 3));
+    finite = finite && (p->cylinder_03.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_03.valve_coefficients_next, 4) : all_finite(p->cylinder_03.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.df_pr_next);
     finite = finite && (p->cylinder_04.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_04.friction_next, 4) : all_finite(p->cylinder_04.friction, 4));
     finite = finite && (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_04.cylinder_next, 3) : all_finite(p->cylinder_04.cylinder, 3));
+    finite = finite && (p->cylinder_04.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_04.valve_coefficients_next, 4) : all_finite(p->cylinder_04.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.df_pr_next);
     finite = finite && (p->cylinder_05.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_05.friction_next, 4) : all_finite(p->cylinder_05.friction, 4));
     finite = finite && (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_05.cylinder_next, 3) : all_finite(p->cylinder_05.cylinder, 3));
+    finite = finite && (p->cylinder_05.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_05.valve_coefficients_next, 4) : all_finite(p->cylinder_05.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.df_pr_next);
     finite = finite && (p->cylinder_06.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_06.friction_next, 4) : all_finite(p->cylinder_06.friction, 4));
     finite = finite && (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_06.cylinder_next, 3) : all_finite(p->cylinder_06.cylinder, 3));
+    finite = finite && (p->cylinder_06.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_06.valve_coefficients_next, 4) : all_finite(p->cylinder_06.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.df_pr_next);
     finite = finite && (p->cylinder_07.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_07.friction_next, 4) : all_finite(p->cylinder_07.friction, 4));
     finite = finite && (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_07.cylinder_next, 3) : all_finite(p->cylinder_07.cylinder, 3));
+    finite = finite && (p->cylinder_07.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_07.valve_coefficients_next, 4) : all_finite(p->cylinder_07.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_07.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_07.df_pr_next);
     finite = finite && (p->cylinder_08.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_08.friction_next, 4) : all_finite(p->cylinder_08.friction, 4));
     finite = finite && (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_08.cylinder_next, 3) : all_finite(p->cylinder_08.cylinder, 3));
+    finite = finite && (p->cylinder_08.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_08.valve_coefficients_next, 4) : all_finite(p->cylinder_08.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_08.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_08.df_pr_next);
     finite = finite && (p->cylinder_09.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_09.friction_next, 4) : all_finite(p->cylinder_09.friction, 4));
     finite = finite && (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_09.cylinder_next, 3) : all_finite(p->cylinder_09.cylinder, 3));
+    finite = finite && (p->cylinder_09.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_09.valve_coefficients_next, 4) : all_finite(p->cylinder_09.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_09.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_09.df_pr_next);
     finite = finite && (p->cylinder_10.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_10.friction_next, 4) : all_finite(p->cylinder_10.friction, 4));
     finite = finite && (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_10.cylinder_next, 3) : all_finite(p->cylinder_10.cylinder, 3));
+    finite = finite && (p->cylinder_10.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_10.valve_coefficients_next, 4) : all_finite(p->cylinder_10.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_10.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_10.df_pr_next);
     finite = finite && (p->cylinder_11.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_11.friction_next, 4) : all_finite(p->cylinder_11.friction, 4));
     finite = finite && (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_11.cylinder_next, 3) : all_finite(p->cylinder_11.cylinder, 3));
+    finite = finite && (p->cylinder_11.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_11.valve_coefficients_next, 4) : all_finite(p->cylinder_11.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_11.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_11.df_pr_next);
     finite = finite && (p->cylinder_12.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_12.friction_next, 4) : all_finite(p->cylinder_12.friction, 4));
     finite = finite && (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_12.cylinder_next, 3) : all_finite(p->cylinder_12.cylinder, 3));
+    finite = finite && (p->cylinder_12.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_12.valve_coefficients_next, 4) : all_finite(p->cylinder_12.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_12.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_12.df_pr_next);
     finite = finite && (p->cylinder_13.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_13.friction_next, 4) : all_finite(p->cylinder_13.friction, 4));
     finite = finite && (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_13.cylinder_next, 3) : all_finite(p->cylinder_13.cylinder, 3));
+    finite = finite && (p->cylinder_13.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_13.valve_coefficients_next, 4) : all_finite(p->cylinder_13.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_13.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_13.df_pr_next);
     finite = finite && (p->cylinder_14.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_14.friction_next, 4) : all_finite(p->cylinder_14.friction, 4));
     finite = finite && (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_14.cylinder_next, 3) : all_finite(p->cylinder_14.cylinder, 3));
+    finite = finite && (p->cylinder_14.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_14.valve_coefficients_next, 4) : all_finite(p->cylinder_14.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_14.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_14.df_pr_next);
     finite = finite && (p->cylinder_15.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_15.friction_next, 4) : all_finite(p->cylinder_15.friction, 4));
     finite = finite && (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_15.cylinder_next, 3) : all_finite(p->cylinder_15.cylinder, 3));
+    finite = finite && (p->cylinder_15.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_15.valve_coefficients_next, 4) : all_finite(p->cylinder_15.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_15.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_15.df_pr_next);
     finite = finite && (p->cylinder_16.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_16.friction_next, 4) : all_finite(p->cylinder_16.friction, 4));
     finite = finite && (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_16.cylinder_next, 3) : all_finite(p->cylinder_16.cylinder, 3));
+    finite = finite && (p->cylinder_16.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_16.valve_coefficients_next, 4) : all_finite(p->cylinder_16.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_16.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_16.df_pr_next);
     finite = finite && (p->cylinder_17.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_17.friction_next, 4) : all_finite(p->cylinder_17.friction, 4));
     finite = finite && (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_17.cylinder_next, 3) : all_finite(p->cylinder_17.cylinder, 3));
+    finite = finite && (p->cylinder_17.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_17.valve_coefficients_next, 4) : all_finite(p->cylinder_17.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_17.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_17.df_pr_next);
     finite = finite && (p->cylinder_18.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_18.friction_next, 4) : all_finite(p->cylinder_18.friction, 4));
     finite = finite && (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_18.cylinder_next, 3) : all_finite(p->cylinder_18.cylinder, 3));
+    finite = finite && (p->cylinder_18.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_18.valve_coefficients_next, 4) : all_finite(p->cylinder_18.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_18.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_18.df_pr_next);
     finite = finite && (p->cylinder_19.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_19.friction_next, 4) : all_finite(p->cylinder_19.friction, 4));
     finite = finite && (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_19.cylinder_next, 3) : all_finite(p->cylinder_19.cylinder, 3));
+    finite = finite && (p->cylinder_19.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_19.valve_coefficients_next, 4) : all_finite(p->cylinder_19.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_19.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_19.df_pr_next);
     finite = finite && (p->cylinder_20.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_20.friction_next, 4) : all_finite(p->cylinder_20.friction, 4));
     finite = finite && (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_20.cylinder_next, 3) : all_finite(p->cylinder_20.cylinder, 3));
+    finite = finite && (p->cylinder_20.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_20.valve_coefficients_next, 4) : all_finite(p->cylinder_20.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_20.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_20.df_pr_next);
     finite = finite && (p->cylinder_21.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_21.friction_next, 4) : all_finite(p->cylinder_21.friction, 4));
     finite = finite && (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_21.cylinder_next, 3) : all_finite(p->cylinder_21.cylinder, 3));
+    finite = finite && (p->cylinder_21.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_21.valve_coefficients_next, 4) : all_finite(p->cylinder_21.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_21.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_21.df_pr_next);
     finite = finite && (p->cylinder_22.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_22.friction_next, 4) : all_finite(p->cylinder_22.friction, 4));
     finite = finite && (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_22.cylinder_next, 3) : all_finite(p->cylinder_22.cylinder, 3));
+    finite = finite && (p->cylinder_22.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_22.valve_coefficients_next, 4) : all_finite(p->cylinder_22.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_22.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_22.df_pr_next);
     finite = finite && (p->cylinder_23.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_23.friction_next, 4) : all_finite(p->cylinder_23.friction, 4));
     finite = finite && (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_23.cylinder_next, 3) : all_finite(p->cylinder_23.cylinder, 3));
+    finite = finite && (p->cylinder_23.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_23.valve_coefficients_next, 4) : all_finite(p->cylinder_23.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_23.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_23.df_pr_next);
     finite = finite && (p->cylinder_24.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_24.friction_next, 4) : all_finite(p->cylinder_24.friction, 4));
     finite = finite && (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_24.cylinder_next, 3) : all_finite(p->cylinder_24.cylinder, 3));
+    finite = finite && (p->cylinder_24.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_24.valve_coefficients_next, 4) : all_finite(p->cylinder_24.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_24.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_24.df_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.link_01.tau_r);
@@ -10879,6 +12391,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_01.cylinder_hat[1] = s->buffers.cylinder_01.cylinder_next[1];
   s->cylinder_01.cylinder_hat[2] = s->buffers.cylinder_01.cylinder_next[2];
   }
+  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_01.valve_coefficients_hat[0] = s->buffers.cylinder_01.valve_coefficients_next[0];
+  s->cylinder_01.valve_coefficients_hat[1] = s->buffers.cylinder_01.valve_coefficients_next[1];
+  s->cylinder_01.valve_coefficients_hat[2] = s->buffers.cylinder_01.valve_coefficients_next[2];
+  s->cylinder_01.valve_coefficients_hat[3] = s->buffers.cylinder_01.valve_coefficients_next[3];
+  }
   s->cylinder_01.f_pr_previous = s->buffers.cylinder_01.f_pr_next;
   s->cylinder_01.df_pr_previous = s->buffers.cylinder_01.df_pr_next;
   if (p->cylinder_02.friction_adapt > CHAIN_24_HALF) {
@@ -10891,6 +12409,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_02.cylinder_hat[0] = s->buffers.cylinder_02.cylinder_next[0];
   s->cylinder_02.cylinder_hat[1] = s->buffers.cylinder_02.cylinder_next[1];
   s->cylinder_02.cylinder_hat[2] = s->buffers.cylinder_02.cylinder_next[2];
+  }
+  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_02.valve_coefficients_hat[0] = s->buffers.cylinder_02.valve_coefficients_next[0];
+  s->cylinder_02.valve_coefficients_hat[1] = s->buffers.cylinder_02.valve_coefficients_next[1];
+  s->cylinder_02.valve_coefficients_hat[2] = s->buffers.cylinder_02.valve_coefficients_next[2];
+  s->cylinder_02.valve_coefficients_hat[3] = s->buffers.cylinder_02.valve_coefficients_next[3];
   }
   s->cylinder_02.f_pr_previous = s->buffers.cylinder_02.f_pr_next;
   s->cylinder_02.df_pr_previous = s->buffers.cylinder_02.df_pr_next;
@@ -10905,6 +12429,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_03.cylinder_hat[1] = s->buffers.cylinder_03.cylinder_next[1];
   s->cylinder_03.cylinder_hat[2] = s->buffers.cylinder_03.cylinder_next[2];
   }
+  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_03.valve_coefficients_hat[0] = s->buffers.cylinder_03.valve_coefficients_next[0];
+  s->cylinder_03.valve_coefficients_hat[1] = s->buffers.cylinder_03.valve_coefficients_next[1];
+  s->cylinder_03.valve_coefficients_hat[2] = s->buffers.cylinder_03.valve_coefficients_next[2];
+  s->cylinder_03.valve_coefficients_hat[3] = s->buffers.cylinder_03.valve_coefficients_next[3];
+  }
   s->cylinder_03.f_pr_previous = s->buffers.cylinder_03.f_pr_next;
   s->cylinder_03.df_pr_previous = s->buffers.cylinder_03.df_pr_next;
   if (p->cylinder_04.friction_adapt > CHAIN_24_HALF) {
@@ -10917,6 +12447,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_04.cylinder_hat[0] = s->buffers.cylinder_04.cylinder_next[0];
   s->cylinder_04.cylinder_hat[1] = s->buffers.cylinder_04.cylinder_next[1];
   s->cylinder_04.cylinder_hat[2] = s->buffers.cylinder_04.cylinder_next[2];
+  }
+  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_04.valve_coefficients_hat[0] = s->buffers.cylinder_04.valve_coefficients_next[0];
+  s->cylinder_04.valve_coefficients_hat[1] = s->buffers.cylinder_04.valve_coefficients_next[1];
+  s->cylinder_04.valve_coefficients_hat[2] = s->buffers.cylinder_04.valve_coefficients_next[2];
+  s->cylinder_04.valve_coefficients_hat[3] = s->buffers.cylinder_04.valve_coefficients_next[3];
   }
   s->cylinder_04.f_pr_previous = s->buffers.cylinder_04.f_pr_next;
   s->cylinder_04.df_pr_previous = s->buffers.cylinder_04.df_pr_next;
@@ -10931,6 +12467,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_05.cylinder_hat[1] = s->buffers.cylinder_05.cylinder_next[1];
   s->cylinder_05.cylinder_hat[2] = s->buffers.cylinder_05.cylinder_next[2];
   }
+  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_05.valve_coefficients_hat[0] = s->buffers.cylinder_05.valve_coefficients_next[0];
+  s->cylinder_05.valve_coefficients_hat[1] = s->buffers.cylinder_05.valve_coefficients_next[1];
+  s->cylinder_05.valve_coefficients_hat[2] = s->buffers.cylinder_05.valve_coefficients_next[2];
+  s->cylinder_05.valve_coefficients_hat[3] = s->buffers.cylinder_05.valve_coefficients_next[3];
+  }
   s->cylinder_05.f_pr_previous = s->buffers.cylinder_05.f_pr_next;
   s->cylinder_05.df_pr_previous = s->buffers.cylinder_05.df_pr_next;
   if (p->cylinder_06.friction_adapt > CHAIN_24_HALF) {
@@ -10943,6 +12485,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_06.cylinder_hat[0] = s->buffers.cylinder_06.cylinder_next[0];
   s->cylinder_06.cylinder_hat[1] = s->buffers.cylinder_06.cylinder_next[1];
   s->cylinder_06.cylinder_hat[2] = s->buffers.cylinder_06.cylinder_next[2];
+  }
+  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_06.valve_coefficients_hat[0] = s->buffers.cylinder_06.valve_coefficients_next[0];
+  s->cylinder_06.valve_coefficients_hat[1] = s->buffers.cylinder_06.valve_coefficients_next[1];
+  s->cylinder_06.valve_coefficients_hat[2] = s->buffers.cylinder_06.valve_coefficients_next[2];
+  s->cylinder_06.valve_coefficients_hat[3] = s->buffers.cylinder_06.valve_coefficients_next[3];
   }
   s->cylinder_06.f_pr_previous = s->buffers.cylinder_06.f_pr_next;
   s->cylinder_06.df_pr_previous = s->buffers.cylinder_06.df_pr_next;
@@ -10957,6 +12505,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_07.cylinder_hat[1] = s->buffers.cylinder_07.cylinder_next[1];
   s->cylinder_07.cylinder_hat[2] = s->buffers.cylinder_07.cylinder_next[2];
   }
+  if (p->cylinder_07.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_07.valve_coefficients_hat[0] = s->buffers.cylinder_07.valve_coefficients_next[0];
+  s->cylinder_07.valve_coefficients_hat[1] = s->buffers.cylinder_07.valve_coefficients_next[1];
+  s->cylinder_07.valve_coefficients_hat[2] = s->buffers.cylinder_07.valve_coefficients_next[2];
+  s->cylinder_07.valve_coefficients_hat[3] = s->buffers.cylinder_07.valve_coefficients_next[3];
+  }
   s->cylinder_07.f_pr_previous = s->buffers.cylinder_07.f_pr_next;
   s->cylinder_07.df_pr_previous = s->buffers.cylinder_07.df_pr_next;
   if (p->cylinder_08.friction_adapt > CHAIN_24_HALF) {
@@ -10969,6 +12523,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_08.cylinder_hat[0] = s->buffers.cylinder_08.cylinder_next[0];
   s->cylinder_08.cylinder_hat[1] = s->buffers.cylinder_08.cylinder_next[1];
   s->cylinder_08.cylinder_hat[2] = s->buffers.cylinder_08.cylinder_next[2];
+  }
+  if (p->cylinder_08.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_08.valve_coefficients_hat[0] = s->buffers.cylinder_08.valve_coefficients_next[0];
+  s->cylinder_08.valve_coefficients_hat[1] = s->buffers.cylinder_08.valve_coefficients_next[1];
+  s->cylinder_08.valve_coefficients_hat[2] = s->buffers.cylinder_08.valve_coefficients_next[2];
+  s->cylinder_08.valve_coefficients_hat[3] = s->buffers.cylinder_08.valve_coefficients_next[3];
   }
   s->cylinder_08.f_pr_previous = s->buffers.cylinder_08.f_pr_next;
   s->cylinder_08.df_pr_previous = s->buffers.cylinder_08.df_pr_next;
@@ -10983,6 +12543,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_09.cylinder_hat[1] = s->buffers.cylinder_09.cylinder_next[1];
   s->cylinder_09.cylinder_hat[2] = s->buffers.cylinder_09.cylinder_next[2];
   }
+  if (p->cylinder_09.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_09.valve_coefficients_hat[0] = s->buffers.cylinder_09.valve_coefficients_next[0];
+  s->cylinder_09.valve_coefficients_hat[1] = s->buffers.cylinder_09.valve_coefficients_next[1];
+  s->cylinder_09.valve_coefficients_hat[2] = s->buffers.cylinder_09.valve_coefficients_next[2];
+  s->cylinder_09.valve_coefficients_hat[3] = s->buffers.cylinder_09.valve_coefficients_next[3];
+  }
   s->cylinder_09.f_pr_previous = s->buffers.cylinder_09.f_pr_next;
   s->cylinder_09.df_pr_previous = s->buffers.cylinder_09.df_pr_next;
   if (p->cylinder_10.friction_adapt > CHAIN_24_HALF) {
@@ -10995,6 +12561,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_10.cylinder_hat[0] = s->buffers.cylinder_10.cylinder_next[0];
   s->cylinder_10.cylinder_hat[1] = s->buffers.cylinder_10.cylinder_next[1];
   s->cylinder_10.cylinder_hat[2] = s->buffers.cylinder_10.cylinder_next[2];
+  }
+  if (p->cylinder_10.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_10.valve_coefficients_hat[0] = s->buffers.cylinder_10.valve_coefficients_next[0];
+  s->cylinder_10.valve_coefficients_hat[1] = s->buffers.cylinder_10.valve_coefficients_next[1];
+  s->cylinder_10.valve_coefficients_hat[2] = s->buffers.cylinder_10.valve_coefficients_next[2];
+  s->cylinder_10.valve_coefficients_hat[3] = s->buffers.cylinder_10.valve_coefficients_next[3];
   }
   s->cylinder_10.f_pr_previous = s->buffers.cylinder_10.f_pr_next;
   s->cylinder_10.df_pr_previous = s->buffers.cylinder_10.df_pr_next;
@@ -11009,6 +12581,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_11.cylinder_hat[1] = s->buffers.cylinder_11.cylinder_next[1];
   s->cylinder_11.cylinder_hat[2] = s->buffers.cylinder_11.cylinder_next[2];
   }
+  if (p->cylinder_11.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_11.valve_coefficients_hat[0] = s->buffers.cylinder_11.valve_coefficients_next[0];
+  s->cylinder_11.valve_coefficients_hat[1] = s->buffers.cylinder_11.valve_coefficients_next[1];
+  s->cylinder_11.valve_coefficients_hat[2] = s->buffers.cylinder_11.valve_coefficients_next[2];
+  s->cylinder_11.valve_coefficients_hat[3] = s->buffers.cylinder_11.valve_coefficients_next[3];
+  }
   s->cylinder_11.f_pr_previous = s->buffers.cylinder_11.f_pr_next;
   s->cylinder_11.df_pr_previous = s->buffers.cylinder_11.df_pr_next;
   if (p->cylinder_12.friction_adapt > CHAIN_24_HALF) {
@@ -11021,6 +12599,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_12.cylinder_hat[0] = s->buffers.cylinder_12.cylinder_next[0];
   s->cylinder_12.cylinder_hat[1] = s->buffers.cylinder_12.cylinder_next[1];
   s->cylinder_12.cylinder_hat[2] = s->buffers.cylinder_12.cylinder_next[2];
+  }
+  if (p->cylinder_12.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_12.valve_coefficients_hat[0] = s->buffers.cylinder_12.valve_coefficients_next[0];
+  s->cylinder_12.valve_coefficients_hat[1] = s->buffers.cylinder_12.valve_coefficients_next[1];
+  s->cylinder_12.valve_coefficients_hat[2] = s->buffers.cylinder_12.valve_coefficients_next[2];
+  s->cylinder_12.valve_coefficients_hat[3] = s->buffers.cylinder_12.valve_coefficients_next[3];
   }
   s->cylinder_12.f_pr_previous = s->buffers.cylinder_12.f_pr_next;
   s->cylinder_12.df_pr_previous = s->buffers.cylinder_12.df_pr_next;
@@ -11035,6 +12619,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_13.cylinder_hat[1] = s->buffers.cylinder_13.cylinder_next[1];
   s->cylinder_13.cylinder_hat[2] = s->buffers.cylinder_13.cylinder_next[2];
   }
+  if (p->cylinder_13.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_13.valve_coefficients_hat[0] = s->buffers.cylinder_13.valve_coefficients_next[0];
+  s->cylinder_13.valve_coefficients_hat[1] = s->buffers.cylinder_13.valve_coefficients_next[1];
+  s->cylinder_13.valve_coefficients_hat[2] = s->buffers.cylinder_13.valve_coefficients_next[2];
+  s->cylinder_13.valve_coefficients_hat[3] = s->buffers.cylinder_13.valve_coefficients_next[3];
+  }
   s->cylinder_13.f_pr_previous = s->buffers.cylinder_13.f_pr_next;
   s->cylinder_13.df_pr_previous = s->buffers.cylinder_13.df_pr_next;
   if (p->cylinder_14.friction_adapt > CHAIN_24_HALF) {
@@ -11047,6 +12637,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_14.cylinder_hat[0] = s->buffers.cylinder_14.cylinder_next[0];
   s->cylinder_14.cylinder_hat[1] = s->buffers.cylinder_14.cylinder_next[1];
   s->cylinder_14.cylinder_hat[2] = s->buffers.cylinder_14.cylinder_next[2];
+  }
+  if (p->cylinder_14.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_14.valve_coefficients_hat[0] = s->buffers.cylinder_14.valve_coefficients_next[0];
+  s->cylinder_14.valve_coefficients_hat[1] = s->buffers.cylinder_14.valve_coefficients_next[1];
+  s->cylinder_14.valve_coefficients_hat[2] = s->buffers.cylinder_14.valve_coefficients_next[2];
+  s->cylinder_14.valve_coefficients_hat[3] = s->buffers.cylinder_14.valve_coefficients_next[3];
   }
   s->cylinder_14.f_pr_previous = s->buffers.cylinder_14.f_pr_next;
   s->cylinder_14.df_pr_previous = s->buffers.cylinder_14.df_pr_next;
@@ -11061,6 +12657,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_15.cylinder_hat[1] = s->buffers.cylinder_15.cylinder_next[1];
   s->cylinder_15.cylinder_hat[2] = s->buffers.cylinder_15.cylinder_next[2];
   }
+  if (p->cylinder_15.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_15.valve_coefficients_hat[0] = s->buffers.cylinder_15.valve_coefficients_next[0];
+  s->cylinder_15.valve_coefficients_hat[1] = s->buffers.cylinder_15.valve_coefficients_next[1];
+  s->cylinder_15.valve_coefficients_hat[2] = s->buffers.cylinder_15.valve_coefficients_next[2];
+  s->cylinder_15.valve_coefficients_hat[3] = s->buffers.cylinder_15.valve_coefficients_next[3];
+  }
   s->cylinder_15.f_pr_previous = s->buffers.cylinder_15.f_pr_next;
   s->cylinder_15.df_pr_previous = s->buffers.cylinder_15.df_pr_next;
   if (p->cylinder_16.friction_adapt > CHAIN_24_HALF) {
@@ -11073,6 +12675,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_16.cylinder_hat[0] = s->buffers.cylinder_16.cylinder_next[0];
   s->cylinder_16.cylinder_hat[1] = s->buffers.cylinder_16.cylinder_next[1];
   s->cylinder_16.cylinder_hat[2] = s->buffers.cylinder_16.cylinder_next[2];
+  }
+  if (p->cylinder_16.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_16.valve_coefficients_hat[0] = s->buffers.cylinder_16.valve_coefficients_next[0];
+  s->cylinder_16.valve_coefficients_hat[1] = s->buffers.cylinder_16.valve_coefficients_next[1];
+  s->cylinder_16.valve_coefficients_hat[2] = s->buffers.cylinder_16.valve_coefficients_next[2];
+  s->cylinder_16.valve_coefficients_hat[3] = s->buffers.cylinder_16.valve_coefficients_next[3];
   }
   s->cylinder_16.f_pr_previous = s->buffers.cylinder_16.f_pr_next;
   s->cylinder_16.df_pr_previous = s->buffers.cylinder_16.df_pr_next;
@@ -11087,6 +12695,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_17.cylinder_hat[1] = s->buffers.cylinder_17.cylinder_next[1];
   s->cylinder_17.cylinder_hat[2] = s->buffers.cylinder_17.cylinder_next[2];
   }
+  if (p->cylinder_17.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_17.valve_coefficients_hat[0] = s->buffers.cylinder_17.valve_coefficients_next[0];
+  s->cylinder_17.valve_coefficients_hat[1] = s->buffers.cylinder_17.valve_coefficients_next[1];
+  s->cylinder_17.valve_coefficients_hat[2] = s->buffers.cylinder_17.valve_coefficients_next[2];
+  s->cylinder_17.valve_coefficients_hat[3] = s->buffers.cylinder_17.valve_coefficients_next[3];
+  }
   s->cylinder_17.f_pr_previous = s->buffers.cylinder_17.f_pr_next;
   s->cylinder_17.df_pr_previous = s->buffers.cylinder_17.df_pr_next;
   if (p->cylinder_18.friction_adapt > CHAIN_24_HALF) {
@@ -11099,6 +12713,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_18.cylinder_hat[0] = s->buffers.cylinder_18.cylinder_next[0];
   s->cylinder_18.cylinder_hat[1] = s->buffers.cylinder_18.cylinder_next[1];
   s->cylinder_18.cylinder_hat[2] = s->buffers.cylinder_18.cylinder_next[2];
+  }
+  if (p->cylinder_18.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_18.valve_coefficients_hat[0] = s->buffers.cylinder_18.valve_coefficients_next[0];
+  s->cylinder_18.valve_coefficients_hat[1] = s->buffers.cylinder_18.valve_coefficients_next[1];
+  s->cylinder_18.valve_coefficients_hat[2] = s->buffers.cylinder_18.valve_coefficients_next[2];
+  s->cylinder_18.valve_coefficients_hat[3] = s->buffers.cylinder_18.valve_coefficients_next[3];
   }
   s->cylinder_18.f_pr_previous = s->buffers.cylinder_18.f_pr_next;
   s->cylinder_18.df_pr_previous = s->buffers.cylinder_18.df_pr_next;
@@ -11113,6 +12733,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_19.cylinder_hat[1] = s->buffers.cylinder_19.cylinder_next[1];
   s->cylinder_19.cylinder_hat[2] = s->buffers.cylinder_19.cylinder_next[2];
   }
+  if (p->cylinder_19.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_19.valve_coefficients_hat[0] = s->buffers.cylinder_19.valve_coefficients_next[0];
+  s->cylinder_19.valve_coefficients_hat[1] = s->buffers.cylinder_19.valve_coefficients_next[1];
+  s->cylinder_19.valve_coefficients_hat[2] = s->buffers.cylinder_19.valve_coefficients_next[2];
+  s->cylinder_19.valve_coefficients_hat[3] = s->buffers.cylinder_19.valve_coefficients_next[3];
+  }
   s->cylinder_19.f_pr_previous = s->buffers.cylinder_19.f_pr_next;
   s->cylinder_19.df_pr_previous = s->buffers.cylinder_19.df_pr_next;
   if (p->cylinder_20.friction_adapt > CHAIN_24_HALF) {
@@ -11125,6 +12751,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_20.cylinder_hat[0] = s->buffers.cylinder_20.cylinder_next[0];
   s->cylinder_20.cylinder_hat[1] = s->buffers.cylinder_20.cylinder_next[1];
   s->cylinder_20.cylinder_hat[2] = s->buffers.cylinder_20.cylinder_next[2];
+  }
+  if (p->cylinder_20.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_20.valve_coefficients_hat[0] = s->buffers.cylinder_20.valve_coefficients_next[0];
+  s->cylinder_20.valve_coefficients_hat[1] = s->buffers.cylinder_20.valve_coefficients_next[1];
+  s->cylinder_20.valve_coefficients_hat[2] = s->buffers.cylinder_20.valve_coefficients_next[2];
+  s->cylinder_20.valve_coefficients_hat[3] = s->buffers.cylinder_20.valve_coefficients_next[3];
   }
   s->cylinder_20.f_pr_previous = s->buffers.cylinder_20.f_pr_next;
   s->cylinder_20.df_pr_previous = s->buffers.cylinder_20.df_pr_next;
@@ -11139,6 +12771,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_21.cylinder_hat[1] = s->buffers.cylinder_21.cylinder_next[1];
   s->cylinder_21.cylinder_hat[2] = s->buffers.cylinder_21.cylinder_next[2];
   }
+  if (p->cylinder_21.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_21.valve_coefficients_hat[0] = s->buffers.cylinder_21.valve_coefficients_next[0];
+  s->cylinder_21.valve_coefficients_hat[1] = s->buffers.cylinder_21.valve_coefficients_next[1];
+  s->cylinder_21.valve_coefficients_hat[2] = s->buffers.cylinder_21.valve_coefficients_next[2];
+  s->cylinder_21.valve_coefficients_hat[3] = s->buffers.cylinder_21.valve_coefficients_next[3];
+  }
   s->cylinder_21.f_pr_previous = s->buffers.cylinder_21.f_pr_next;
   s->cylinder_21.df_pr_previous = s->buffers.cylinder_21.df_pr_next;
   if (p->cylinder_22.friction_adapt > CHAIN_24_HALF) {
@@ -11151,6 +12789,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_22.cylinder_hat[0] = s->buffers.cylinder_22.cylinder_next[0];
   s->cylinder_22.cylinder_hat[1] = s->buffers.cylinder_22.cylinder_next[1];
   s->cylinder_22.cylinder_hat[2] = s->buffers.cylinder_22.cylinder_next[2];
+  }
+  if (p->cylinder_22.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_22.valve_coefficients_hat[0] = s->buffers.cylinder_22.valve_coefficients_next[0];
+  s->cylinder_22.valve_coefficients_hat[1] = s->buffers.cylinder_22.valve_coefficients_next[1];
+  s->cylinder_22.valve_coefficients_hat[2] = s->buffers.cylinder_22.valve_coefficients_next[2];
+  s->cylinder_22.valve_coefficients_hat[3] = s->buffers.cylinder_22.valve_coefficients_next[3];
   }
   s->cylinder_22.f_pr_previous = s->buffers.cylinder_22.f_pr_next;
   s->cylinder_22.df_pr_previous = s->buffers.cylinder_22.df_pr_next;
@@ -11165,6 +12809,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_23.cylinder_hat[1] = s->buffers.cylinder_23.cylinder_next[1];
   s->cylinder_23.cylinder_hat[2] = s->buffers.cylinder_23.cylinder_next[2];
   }
+  if (p->cylinder_23.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_23.valve_coefficients_hat[0] = s->buffers.cylinder_23.valve_coefficients_next[0];
+  s->cylinder_23.valve_coefficients_hat[1] = s->buffers.cylinder_23.valve_coefficients_next[1];
+  s->cylinder_23.valve_coefficients_hat[2] = s->buffers.cylinder_23.valve_coefficients_next[2];
+  s->cylinder_23.valve_coefficients_hat[3] = s->buffers.cylinder_23.valve_coefficients_next[3];
+  }
   s->cylinder_23.f_pr_previous = s->buffers.cylinder_23.f_pr_next;
   s->cylinder_23.df_pr_previous = s->buffers.cylinder_23.df_pr_next;
   if (p->cylinder_24.friction_adapt > CHAIN_24_HALF) {
@@ -11177,6 +12827,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_24.cylinder_hat[0] = s->buffers.cylinder_24.cylinder_next[0];
   s->cylinder_24.cylinder_hat[1] = s->buffers.cylinder_24.cylinder_next[1];
   s->cylinder_24.cylinder_hat[2] = s->buffers.cylinder_24.cylinder_next[2];
+  }
+  if (p->cylinder_24.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_24.valve_coefficients_hat[0] = s->buffers.cylinder_24.valve_coefficients_next[0];
+  s->cylinder_24.valve_coefficients_hat[1] = s->buffers.cylinder_24.valve_coefficients_next[1];
+  s->cylinder_24.valve_coefficients_hat[2] = s->buffers.cylinder_24.valve_coefficients_next[2];
+  s->cylinder_24.valve_coefficients_hat[3] = s->buffers.cylinder_24.valve_coefficients_next[3];
   }
   s->cylinder_24.f_pr_previous = s->buffers.cylinder_24.f_pr_next;
   s->cylinder_24.df_pr_previous = s->buffers.cylinder_24.df_pr_next;

@@ -36,6 +36,7 @@ extern "C" {
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
 #define casadi_f2 CASADI_PREFIX(f2)
+#define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_fabs CASADI_PREFIX(fabs)
 #define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
@@ -70,7 +71,7 @@ static const casadi_int casadi_s0[3] = {1, 1, 1};
 static const casadi_int casadi_s1[3] = {4, 1, 1};
 static const casadi_int casadi_s2[3] = {3, 1, 1};
 
-/* chain_24_cylinder_17_control:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3]) */
+/* chain_24_cylinder_17_control:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],valve_coefficients_adapt,valve_coefficients_rate_dt[4],valve_coefficients_lower[4],valve_coefficients_upper[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],s_valve_coefficients[4]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
@@ -80,9 +81,9 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
-  casadi_real a36;
+  casadi_real a36, a37, a38, a39, a40, a41;
   a00=0.;
-  a01=arg[38][0];
+  a01=arg[42][0];
   a02=arg[11][0];
   a02=(a01*a02);
   a03=5.0000000000000000e-01;
@@ -120,34 +121,34 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a05=(a05/a06);
   a06=arg[2][0];
   a06=(a09*a06);
-  a08=arg[26][0];
+  a08=arg[30][0];
   a08=(a06/a08);
   a08=VDC_TANH(a08);
   a08=(a04+a08);
   a08=(a08/a12);
-  a12=arg[27][0];
+  a12=arg[31][0];
   a12=(a08*a12);
   a13=(a04-a08);
-  a14=arg[27][1];
+  a14=arg[31][1];
   a14=(a13*a14);
   a12=(a12-a14);
   a14=(a06*a08);
-  a15=arg[27][2];
+  a15=arg[31][2];
   a15=(a14*a15);
   a12=(a12+a15);
   a15=(a06*a13);
-  a16=arg[27][3];
+  a16=arg[31][3];
   a16=(a15*a16);
   a12=(a12+a16);
   a05=(a05+a12);
   a12=arg[10][0];
   a12=(a05-a12);
-  a16=arg[37][0];
+  a16=arg[41][0];
   a12=(a12/a16);
   a01=(a01*a12);
   a03=(a03?a01:0);
   a02=(a02+a03);
-  a03=arg[32][0];
+  a03=arg[36][0];
   a03=(a02*a03);
   a01=arg[1][0];
   a09=(a09*a01);
@@ -156,7 +157,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a01=(a01/a12);
   a16=arg[15][0];
   a11=(a11-a16);
-  a16=arg[40][0];
+  a16=arg[44][0];
   a17=(a11<a16);
   a18=(a17?a16:0);
   a17=(!a17);
@@ -171,7 +172,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a18=(a18+a17);
   a01=(a01+a18);
   a17=(a09/a01);
-  a22=arg[32][1];
+  a22=arg[36][1];
   a22=(a17*a22);
   a03=(a03+a22);
   a22=arg[22][0];
@@ -180,10 +181,10 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a22=(a22+a19);
   a22=(a22-a18);
   a19=(a09/a22);
-  a23=arg[32][2];
+  a23=arg[36][2];
   a23=(a19*a23);
   a03=(a03+a23);
-  a23=arg[24][0];
+  a23=arg[28][0];
   a24=arg[5][0];
   a25=arg[8][0];
   a26=(a24<a25);
@@ -214,56 +215,56 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a21=(a05-a12);
   a23=(a23*a21);
   a03=(a03+a23);
-  a23=arg[25][0];
+  a23=arg[29][0];
   a09=(a06-a09);
   a23=(a23*a09);
   a03=(a03+a23);
-  a00=(a00<a03);
-  a23=arg[23][0];
-  a24=(a29-a27);
-  a34=arg[39][0];
-  a35=casadi_fmax(a24,a34);
-  a35=VDC_SQRT(a35);
-  a23=(a23*a35);
-  a23=(a23/a01);
-  a35=arg[23][3];
-  a28=(a32-a25);
-  a36=casadi_fmax(a28,a34);
-  a36=VDC_SQRT(a36);
-  a35=(a35*a36);
-  a35=(a35/a22);
-  a23=(a23+a35);
-  a23=(a03/a23);
-  a23=(a00?a23:0);
-  a00=(!a00);
-  a35=arg[23][1];
+  a23=(a00<a03);
+  a24=arg[23][0];
+  a34=(a29-a27);
+  a35=arg[43][0];
+  a28=casadi_fmax(a34,a35);
+  a28=VDC_SQRT(a28);
+  a24=(a24*a28);
+  a24=(a24/a01);
+  a36=arg[23][3];
+  a37=(a32-a25);
+  a38=casadi_fmax(a37,a35);
+  a38=VDC_SQRT(a38);
+  a36=(a36*a38);
+  a36=(a36/a22);
+  a24=(a24+a36);
+  a24=(a03/a24);
+  a24=(a23?a24:0);
+  a23=(!a23);
+  a36=arg[23][1];
   a27=(a27-a25);
-  a36=casadi_fmax(a27,a34);
-  a36=VDC_SQRT(a36);
-  a35=(a35*a36);
-  a35=(a35/a01);
-  a01=arg[23][2];
+  a39=casadi_fmax(a27,a35);
+  a39=VDC_SQRT(a39);
+  a36=(a36*a39);
+  a36=(a36/a01);
+  a40=arg[23][2];
   a32=(a29-a32);
-  a36=casadi_fmax(a32,a34);
-  a36=VDC_SQRT(a36);
-  a01=(a01*a36);
-  a01=(a01/a22);
-  a35=(a35+a01);
-  a03=(a03/a35);
-  a00=(a00?a03:0);
-  a23=(a23+a00);
-  a00=-1.;
-  a03=(a23<a00);
-  a00=(a03?a00:0);
+  a41=casadi_fmax(a32,a35);
+  a41=VDC_SQRT(a41);
+  a40=(a40*a41);
+  a40=(a40/a22);
+  a36=(a36+a40);
+  a03=(a03/a36);
+  a23=(a23?a03:0);
+  a24=(a24+a23);
+  a23=-1.;
+  a03=(a24<a23);
+  a23=(a03?a23:0);
   a03=(!a03);
-  a35=(a04<a23);
-  a01=(a35?a04:0);
-  a35=(!a35);
-  a35=(a35?a23:0);
-  a01=(a01+a35);
-  a03=(a03?a01:0);
-  a00=(a00+a03);
-  res[0][0]=a00;
+  a36=(a04<a24);
+  a40=(a36?a04:0);
+  a36=(!a36);
+  a36=(a36?a24:0);
+  a40=(a40+a36);
+  a03=(a03?a40:0);
+  a23=(a23+a03);
+  res[0][0]=a23;
   res[1][0]=a05;
   res[2][0]=a12;
   res[3][0]=a18;
@@ -278,18 +279,18 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a20=(a20<=a11);
   a16=(a16||a20);
   res[5][1]=a16;
-  a24=(a24<a34);
-  a27=(a27<a34);
-  a24=(a24||a27);
-  a32=(a32<a34);
-  a28=(a28<a34);
-  a32=(a32||a28);
-  a24=(a24||a32);
+  a34=(a34<a35);
+  a27=(a27<a35);
+  a34=(a34||a27);
+  a32=(a32<a35);
+  a37=(a37<a35);
+  a32=(a32||a37);
+  a34=(a34||a32);
   a07=(a07<a10);
-  a24=(a24||a07);
-  res[5][2]=a24;
-  a23=casadi_fabs(a23);
-  a04=(a04<a23);
+  a34=(a34||a07);
+  res[5][2]=a34;
+  a24=casadi_fabs(a24);
+  a04=(a04<a24);
   res[5][3]=a04;
   res[6][0]=a05;
   res[7][0]=a02;
@@ -308,6 +309,32 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   res[9][1]=a17;
   a19=(a19*a21);
   res[9][2]=a19;
+  a19=(a00<a23);
+  a28=(a23*a28);
+  a28=(a19?a28:0);
+  a28=(a28/a01);
+  a28=(a28*a21);
+  a28=(-a28);
+  res[10][0]=a28;
+  a00=(a23<a00);
+  a39=(a23*a39);
+  a39=(a00?a39:0);
+  a39=(a39/a01);
+  a39=(a39*a21);
+  a39=(-a39);
+  res[10][1]=a39;
+  a41=(a23*a41);
+  a00=(a00?a41:0);
+  a00=(a00/a22);
+  a00=(a00*a21);
+  a00=(-a00);
+  res[10][2]=a00;
+  a23=(a23*a38);
+  a19=(a19?a23:0);
+  a19=(a19/a22);
+  a19=(a19*a21);
+  a19=(-a19);
+  res[10][3]=a19;
   return 0;
 }
 
@@ -347,9 +374,9 @@ void chain_24_cylinder_17_control_incref(void) {
 void chain_24_cylinder_17_control_decref(void) {
 }
 
-casadi_int chain_24_cylinder_17_control_n_in(void) { return 41;}
+casadi_int chain_24_cylinder_17_control_n_in(void) { return 45;}
 
-casadi_int chain_24_cylinder_17_control_n_out(void) { return 10;}
+casadi_int chain_24_cylinder_17_control_n_out(void) { return 11;}
 
 casadi_real chain_24_cylinder_17_control_default_in(casadi_int i) {
   (void)i;
@@ -385,23 +412,27 @@ const char* chain_24_cylinder_17_control_name_in(casadi_int i) {
     case 21: return "dead_volume_a";
     case 22: return "dead_volume_b";
     case 23: return "valve_coefficients";
-    case 24: return "force_gain";
-    case 25: return "velocity_gain";
-    case 26: return "friction_smoothing";
-    case 27: return "friction";
-    case 28: return "friction_adapt";
-    case 29: return "friction_rate_dt";
-    case 30: return "friction_lower";
-    case 31: return "friction_upper";
-    case 32: return "cylinder";
-    case 33: return "cylinder_adapt";
-    case 34: return "cylinder_rate_dt";
-    case 35: return "cylinder_lower";
-    case 36: return "cylinder_upper";
-    case 37: return "sample_time";
-    case 38: return "derivative_filter";
-    case 39: return "pressure_margin";
-    case 40: return "stroke_margin";
+    case 24: return "valve_coefficients_adapt";
+    case 25: return "valve_coefficients_rate_dt";
+    case 26: return "valve_coefficients_lower";
+    case 27: return "valve_coefficients_upper";
+    case 28: return "force_gain";
+    case 29: return "velocity_gain";
+    case 30: return "friction_smoothing";
+    case 31: return "friction";
+    case 32: return "friction_adapt";
+    case 33: return "friction_rate_dt";
+    case 34: return "friction_lower";
+    case 35: return "friction_upper";
+    case 36: return "cylinder";
+    case 37: return "cylinder_adapt";
+    case 38: return "cylinder_rate_dt";
+    case 39: return "cylinder_lower";
+    case 40: return "cylinder_upper";
+    case 41: return "sample_time";
+    case 42: return "derivative_filter";
+    case 43: return "pressure_margin";
+    case 44: return "stroke_margin";
     default: return 0;
   }
 }
@@ -419,6 +450,7 @@ const char* chain_24_cylinder_17_control_name_out(casadi_int i) {
     case 7: return "df_pr_next";
     case 8: return "s_friction";
     case 9: return "s_cylinder";
+    case 10: return "s_valve_coefficients";
     default: return 0;
   }
 }
@@ -451,22 +483,26 @@ const casadi_int* chain_24_cylinder_17_control_sparsity_in(casadi_int i) {
     case 22: return casadi_s0;
     case 23: return casadi_s1;
     case 24: return casadi_s0;
-    case 25: return casadi_s0;
-    case 26: return casadi_s0;
+    case 25: return casadi_s1;
+    case 26: return casadi_s1;
     case 27: return casadi_s1;
     case 28: return casadi_s0;
-    case 29: return casadi_s1;
-    case 30: return casadi_s1;
+    case 29: return casadi_s0;
+    case 30: return casadi_s0;
     case 31: return casadi_s1;
-    case 32: return casadi_s2;
-    case 33: return casadi_s0;
-    case 34: return casadi_s2;
-    case 35: return casadi_s2;
+    case 32: return casadi_s0;
+    case 33: return casadi_s1;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
     case 36: return casadi_s2;
     case 37: return casadi_s0;
-    case 38: return casadi_s0;
-    case 39: return casadi_s0;
-    case 40: return casadi_s0;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    case 41: return casadi_s0;
+    case 42: return casadi_s0;
+    case 43: return casadi_s0;
+    case 44: return casadi_s0;
     default: return 0;
   }
 }
@@ -484,6 +520,7 @@ const casadi_int* chain_24_cylinder_17_control_sparsity_out(casadi_int i) {
     case 7: return casadi_s0;
     case 8: return casadi_s1;
     case 9: return casadi_s2;
+    case 10: return casadi_s1;
     default: return 0;
   }
 }
@@ -493,8 +530,8 @@ int chain_24_cylinder_17_control_work(casadi_int *sz_arg, casadi_int* sz_res, ca
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41;
-  if (sz_res) *sz_res = 10;
+  if (sz_arg) *sz_arg = 45;
+  if (sz_res) *sz_res = 11;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
@@ -505,8 +542,8 @@ int chain_24_cylinder_17_control_work_bytes(casadi_int *sz_arg, casadi_int* sz_r
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 10*sizeof(casadi_real*);
+  if (sz_arg) *sz_arg = 45*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 11*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
@@ -871,6 +908,200 @@ int chain_24_cylinder_17_adapt_cylinder_work(casadi_int *sz_arg, casadi_int* sz_
 }
 
 int chain_24_cylinder_17_adapt_cylinder_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 5*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* chain_24_cylinder_17_adapt_valve_coefficients:(theta[4],s[4],rate_dt[4],lower[4],upper[4])->(theta_next[4]) */
+static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a0, a1, a2, a3, a4;
+  a0=arg[0][0];
+  a1=arg[2][0];
+  a2=arg[1][0];
+  a1=(a1*a2);
+  a0=(a0+a1);
+  a1=arg[3][0];
+  a2=(a0<a1);
+  a1=(a2?a1:0);
+  a2=(!a2);
+  a3=arg[4][0];
+  a4=(a3<a0);
+  a3=(a4?a3:0);
+  a4=(!a4);
+  a4=(a4?a0:0);
+  a3=(a3+a4);
+  a2=(a2?a3:0);
+  a1=(a1+a2);
+  res[0][0]=a1;
+  a1=arg[0][1];
+  a2=arg[2][1];
+  a3=arg[1][1];
+  a2=(a2*a3);
+  a1=(a1+a2);
+  a2=arg[3][1];
+  a3=(a1<a2);
+  a2=(a3?a2:0);
+  a3=(!a3);
+  a4=arg[4][1];
+  a0=(a4<a1);
+  a4=(a0?a4:0);
+  a0=(!a0);
+  a0=(a0?a1:0);
+  a4=(a4+a0);
+  a3=(a3?a4:0);
+  a2=(a2+a3);
+  res[0][1]=a2;
+  a2=arg[0][2];
+  a3=arg[2][2];
+  a4=arg[1][2];
+  a3=(a3*a4);
+  a2=(a2+a3);
+  a3=arg[3][2];
+  a4=(a2<a3);
+  a3=(a4?a3:0);
+  a4=(!a4);
+  a0=arg[4][2];
+  a1=(a0<a2);
+  a0=(a1?a0:0);
+  a1=(!a1);
+  a1=(a1?a2:0);
+  a0=(a0+a1);
+  a4=(a4?a0:0);
+  a3=(a3+a4);
+  res[0][2]=a3;
+  a3=arg[0][3];
+  a4=arg[2][3];
+  a0=arg[1][3];
+  a4=(a4*a0);
+  a3=(a3+a4);
+  a4=arg[3][3];
+  a0=(a3<a4);
+  a4=(a0?a4:0);
+  a0=(!a0);
+  a1=arg[4][3];
+  a2=(a1<a3);
+  a1=(a2?a1:0);
+  a2=(!a2);
+  a2=(a2?a3:0);
+  a1=(a1+a2);
+  a0=(a0?a1:0);
+  a4=(a4+a0);
+  res[0][3]=a4;
+  return 0;
+}
+
+int chain_24_cylinder_17_adapt_valve_coefficients(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f3(arg, res, iw, w, mem);
+}
+
+int chain_24_cylinder_17_adapt_valve_coefficients_alloc_mem(void) {
+  return 0;
+}
+
+int chain_24_cylinder_17_adapt_valve_coefficients_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void chain_24_cylinder_17_adapt_valve_coefficients_free_mem(int mem) {
+  (void)mem;
+}
+
+int chain_24_cylinder_17_adapt_valve_coefficients_checkout(void) {
+  return 0;
+}
+
+void chain_24_cylinder_17_adapt_valve_coefficients_release(int mem) {
+  (void)mem;
+}
+
+void chain_24_cylinder_17_adapt_valve_coefficients_incref(void) {
+}
+
+void chain_24_cylinder_17_adapt_valve_coefficients_decref(void) {
+}
+
+casadi_int chain_24_cylinder_17_adapt_valve_coefficients_n_in(void) { return 5;}
+
+casadi_int chain_24_cylinder_17_adapt_valve_coefficients_n_out(void) { return 1;}
+
+casadi_real chain_24_cylinder_17_adapt_valve_coefficients_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_17_adapt_valve_coefficients_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "theta";
+    case 1: return "s";
+    case 2: return "rate_dt";
+    case 3: return "lower";
+    case 4: return "upper";
+    default: return 0;
+  }
+}
+
+const char* chain_24_cylinder_17_adapt_valve_coefficients_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "theta_next";
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_17_adapt_valve_coefficients_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s1;
+    case 1: return casadi_s1;
+    case 2: return casadi_s1;
+    case 3: return casadi_s1;
+    case 4: return casadi_s1;
+    default: return 0;
+  }
+}
+
+const casadi_int* chain_24_cylinder_17_adapt_valve_coefficients_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int chain_24_cylinder_17_adapt_valve_coefficients_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 5;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int chain_24_cylinder_17_adapt_valve_coefficients_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;

@@ -71,6 +71,10 @@ const hiab033_arm_params_t hiab033_arm_default_params = {
     0.001, /* dead_volume_a */
     0.001, /* dead_volume_b */
     {1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20}, /* valve_coefficients_rate_dt */
+    {5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08}, /* valve_coefficients_lower */
+    {1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07}, /* valve_coefficients_upper */
     5.4e-08, /* force_gain */
     0.036, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -102,6 +106,10 @@ const hiab033_arm_params_t hiab033_arm_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -133,6 +141,10 @@ const hiab033_arm_params_t hiab033_arm_default_params = {
     0.004, /* dead_volume_a */
     0.004, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -296,6 +308,10 @@ static void safe_outputs(hiab033_arm_outputs_t *out, uint32_t status) {
   out->theta_hat_slew_actuator_inverse_bulk_modulus = 0;
   out->theta_hat_slew_actuator_area_a = 0;
   out->theta_hat_slew_actuator_area_b = 0;
+  out->theta_hat_slew_actuator_c_p1 = 0;
+  out->theta_hat_slew_actuator_c_n1 = 0;
+  out->theta_hat_slew_actuator_c_p2 = 0;
+  out->theta_hat_slew_actuator_c_n2 = 0;
   out->u_lift_cylinder = 0;
   out->f_pr_lift_cylinder = 0;
   out->f_p_lift_cylinder = 0;
@@ -306,6 +322,10 @@ static void safe_outputs(hiab033_arm_outputs_t *out, uint32_t status) {
   out->theta_hat_lift_cylinder_inverse_bulk_modulus = 0;
   out->theta_hat_lift_cylinder_area_a = 0;
   out->theta_hat_lift_cylinder_area_b = 0;
+  out->theta_hat_lift_cylinder_c_p1 = 0;
+  out->theta_hat_lift_cylinder_c_n1 = 0;
+  out->theta_hat_lift_cylinder_c_p2 = 0;
+  out->theta_hat_lift_cylinder_c_n2 = 0;
   out->u_tilt_cylinder = 0;
   out->f_pr_tilt_cylinder = 0;
   out->f_p_tilt_cylinder = 0;
@@ -316,6 +336,10 @@ static void safe_outputs(hiab033_arm_outputs_t *out, uint32_t status) {
   out->theta_hat_tilt_cylinder_inverse_bulk_modulus = 0;
   out->theta_hat_tilt_cylinder_area_a = 0;
   out->theta_hat_tilt_cylinder_area_b = 0;
+  out->theta_hat_tilt_cylinder_c_p1 = 0;
+  out->theta_hat_tilt_cylinder_c_n1 = 0;
+  out->theta_hat_tilt_cylinder_c_p2 = 0;
+  out->theta_hat_tilt_cylinder_c_n2 = 0;
   out->status = status;
 }
 
@@ -361,6 +385,10 @@ int hiab033_arm_check_params(const hiab033_arm_params_t *p) {
   if (!all_finite(&p->slew_actuator.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->slew_actuator.dead_volume_b, 1)) return 1;
   if (!all_finite(p->slew_actuator.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->slew_actuator.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->slew_actuator.force_gain, 1)) return 1;
   if (!all_finite(&p->slew_actuator.velocity_gain, 1)) return 1;
   if (!all_finite(&p->slew_actuator.friction_smoothing, 1)) return 1;
@@ -390,6 +418,10 @@ int hiab033_arm_check_params(const hiab033_arm_params_t *p) {
   if (!all_finite(&p->lift_cylinder.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.dead_volume_b, 1)) return 1;
   if (!all_finite(p->lift_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->lift_cylinder.force_gain, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.velocity_gain, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.friction_smoothing, 1)) return 1;
@@ -419,6 +451,10 @@ int hiab033_arm_check_params(const hiab033_arm_params_t *p) {
   if (!all_finite(&p->tilt_cylinder.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.dead_volume_b, 1)) return 1;
   if (!all_finite(p->tilt_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->tilt_cylinder.force_gain, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.velocity_gain, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.friction_smoothing, 1)) return 1;
@@ -448,6 +484,7 @@ int hiab033_arm_check_params(const hiab033_arm_params_t *p) {
   if (!all_positive(&p->slew_actuator.area_b, 1)) return 2;
   if (!all_positive(&p->slew_actuator.stroke, 1)) return 2;
   if (!all_positive(p->slew_actuator.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->slew_actuator.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->slew_actuator.force_gain, 1)) return 2;
   if (!all_positive(&p->slew_actuator.velocity_gain, 1)) return 2;
   if (!all_positive(&p->slew_actuator.friction_smoothing, 1)) return 2;
@@ -462,6 +499,7 @@ int hiab033_arm_check_params(const hiab033_arm_params_t *p) {
   if (!all_positive(&p->lift_cylinder.area_b, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.stroke, 1)) return 2;
   if (!all_positive(p->lift_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->lift_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->lift_cylinder.force_gain, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.velocity_gain, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.friction_smoothing, 1)) return 2;
@@ -476,6 +514,7 @@ int hiab033_arm_check_params(const hiab033_arm_params_t *p) {
   if (!all_positive(&p->tilt_cylinder.area_b, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.stroke, 1)) return 2;
   if (!all_positive(p->tilt_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->tilt_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->tilt_cylinder.force_gain, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.velocity_gain, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.friction_smoothing, 1)) return 2;
@@ -488,23 +527,29 @@ int hiab033_arm_check_params(const hiab033_arm_params_t *p) {
   if (!all_nonnegative(&p->slew_actuator.rack_mass, 1)) return 3;
   if (!all_nonnegative(&p->slew_actuator.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->slew_actuator.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->slew_actuator.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->slew_actuator.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->lift_cylinder.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->lift_cylinder.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->lift_cylinder.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->lift_cylinder.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->tilt_cylinder.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->tilt_cylinder.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->tilt_cylinder.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->tilt_cylinder.cylinder_rate_dt, 3)) return 3;
   if (!all_switches(&p->column.theta_adapt, 1)) return 4;
   if (!all_switches(&p->lift_boom.theta_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_boom.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->slew_actuator.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->slew_actuator.friction_adapt, 1)) return 4;
   if (!all_switches(&p->slew_actuator.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->lift_cylinder.friction_adapt, 1)) return 4;
   if (!all_switches(&p->lift_cylinder.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_cylinder.friction_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_cylinder.cylinder_adapt, 1)) return 4;
   if (!all_signs(&p->lift_cylinder.jacobian_sign, 1)) return 5;
@@ -518,19 +563,25 @@ int hiab033_arm_check_params(const hiab033_arm_params_t *p) {
   if (!bounds_ordered(p->column.theta_lower, p->column.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 8;
   if (!all_within(p->column.theta, p->column.theta_lower, p->column.theta_upper, 13)) return 9;
   if (!all_within(p->lift_boom.theta, p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13)) return 9;
   if (!all_within(p->tilt_boom.theta, p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13)) return 9;
+  if (!all_within(p->slew_actuator.valve_coefficients, p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->slew_actuator.friction, p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 9;
   if (!all_within(p->slew_actuator.cylinder, p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 9;
+  if (!all_within(p->lift_cylinder.valve_coefficients, p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->lift_cylinder.friction, p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 9;
   if (!all_within(p->lift_cylinder.cylinder, p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 9;
+  if (!all_within(p->tilt_cylinder.valve_coefficients, p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->tilt_cylinder.friction, p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 9;
   if (!all_within(p->tilt_cylinder.cylinder, p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 9;
   return 0;
@@ -545,14 +596,17 @@ static void reset_state(const hiab033_arm_params_t *p, hiab033_arm_state_t *s) {
   copy_values(s->tilt_boom.theta_hat, p->tilt_boom.theta, 13);
   copy_values(s->slew_actuator.friction_hat, p->slew_actuator.friction, 4);
   copy_values(s->slew_actuator.cylinder_hat, p->slew_actuator.cylinder, 3);
+  copy_values(s->slew_actuator.valve_coefficients_hat, p->slew_actuator.valve_coefficients, 4);
   s->slew_actuator.f_pr_previous = 0;
   s->slew_actuator.df_pr_previous = 0;
   copy_values(s->lift_cylinder.friction_hat, p->lift_cylinder.friction, 4);
   copy_values(s->lift_cylinder.cylinder_hat, p->lift_cylinder.cylinder, 3);
+  copy_values(s->lift_cylinder.valve_coefficients_hat, p->lift_cylinder.valve_coefficients, 4);
   s->lift_cylinder.f_pr_previous = 0;
   s->lift_cylinder.df_pr_previous = 0;
   copy_values(s->tilt_cylinder.friction_hat, p->tilt_cylinder.friction, 4);
   copy_values(s->tilt_cylinder.cylinder_hat, p->tilt_cylinder.cylinder, 3);
+  copy_values(s->tilt_cylinder.valve_coefficients_hat, p->tilt_cylinder.valve_coefficients, 4);
   s->tilt_cylinder.f_pr_previous = 0;
   s->tilt_cylinder.df_pr_previous = 0;
   s->glue.adapting[0] = 0;
@@ -564,6 +618,9 @@ static void reset_state(const hiab033_arm_params_t *p, hiab033_arm_state_t *s) {
   s->glue.adapting[6] = 0;
   s->glue.adapting[7] = 0;
   s->glue.adapting[8] = 0;
+  s->glue.adapting[9] = 0;
+  s->glue.adapting[10] = 0;
+  s->glue.adapting[11] = 0;
   (void)p;
   s->primed = 0;
 }
@@ -736,22 +793,25 @@ static void bind_tables(hiab033_arm_state_t *s, const hiab033_arm_params_t *p) {
   s->arg[111] = &p->slew_actuator.stroke;
   s->arg[112] = &p->slew_actuator.dead_volume_a;
   s->arg[113] = &p->slew_actuator.dead_volume_b;
-  s->arg[114] = p->slew_actuator.valve_coefficients;
-  s->arg[115] = &p->slew_actuator.force_gain;
-  s->arg[116] = &p->slew_actuator.velocity_gain;
-  s->arg[117] = &p->slew_actuator.friction_smoothing;
-  s->arg[119] = &p->slew_actuator.friction_adapt;
-  s->arg[120] = p->slew_actuator.friction_rate_dt;
-  s->arg[121] = p->slew_actuator.friction_lower;
-  s->arg[122] = p->slew_actuator.friction_upper;
-  s->arg[124] = &p->slew_actuator.cylinder_adapt;
-  s->arg[125] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[126] = p->slew_actuator.cylinder_lower;
-  s->arg[127] = p->slew_actuator.cylinder_upper;
-  s->arg[128] = &p->slew_actuator.sample_time;
-  s->arg[129] = &p->slew_actuator.derivative_filter;
-  s->arg[130] = &p->slew_actuator.pressure_margin;
-  s->arg[131] = &p->slew_actuator.stroke_margin;
+  s->arg[115] = &p->slew_actuator.valve_coefficients_adapt;
+  s->arg[116] = p->slew_actuator.valve_coefficients_rate_dt;
+  s->arg[117] = p->slew_actuator.valve_coefficients_lower;
+  s->arg[118] = p->slew_actuator.valve_coefficients_upper;
+  s->arg[119] = &p->slew_actuator.force_gain;
+  s->arg[120] = &p->slew_actuator.velocity_gain;
+  s->arg[121] = &p->slew_actuator.friction_smoothing;
+  s->arg[123] = &p->slew_actuator.friction_adapt;
+  s->arg[124] = p->slew_actuator.friction_rate_dt;
+  s->arg[125] = p->slew_actuator.friction_lower;
+  s->arg[126] = p->slew_actuator.friction_upper;
+  s->arg[128] = &p->slew_actuator.cylinder_adapt;
+  s->arg[129] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[130] = p->slew_actuator.cylinder_lower;
+  s->arg[131] = p->slew_actuator.cylinder_upper;
+  s->arg[132] = &p->slew_actuator.sample_time;
+  s->arg[133] = &p->slew_actuator.derivative_filter;
+  s->arg[134] = &p->slew_actuator.pressure_margin;
+  s->arg[135] = &p->slew_actuator.stroke_margin;
   s->res[40] = &s->buffers.slew_actuator.u;
   s->res[41] = &s->buffers.slew_actuator.f_pr;
   s->res[42] = &s->buffers.slew_actuator.f_p;
@@ -762,142 +822,169 @@ static void bind_tables(hiab033_arm_state_t *s, const hiab033_arm_params_t *p) {
   s->res[47] = &s->buffers.slew_actuator.df_pr_next;
   s->res[48] = s->buffers.slew_actuator.s_friction;
   s->res[49] = s->buffers.slew_actuator.s_cylinder;
+  s->res[50] = s->buffers.slew_actuator.s_valve_coefficients;
   /* control kernel of lift_cylinder_control */
-  s->arg[132] = &s->glue.sensors.q_lift;
-  s->arg[133] = &s->glue.sensors.dq_lift;
-  s->arg[134] = &s->buffers.references.dq_r_lift;
-  s->arg[135] = &s->buffers.references.ddq_r_lift;
-  s->arg[136] = &s->buffers.lift_boom.tau_r;
-  s->arg[137] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[138] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[139] = &s->glue.sensors.p_s;
-  s->arg[140] = &s->glue.sensors.p_t;
-  s->arg[141] = &s->primed;
-  s->arg[142] = &s->lift_cylinder.f_pr_previous;
-  s->arg[143] = &s->lift_cylinder.df_pr_previous;
-  s->arg[144] = &p->lift_cylinder.mount_a;
-  s->arg[145] = &p->lift_cylinder.mount_b;
-  s->arg[146] = &p->lift_cylinder.mount_phi0;
-  s->arg[147] = &p->lift_cylinder.closed_length;
-  s->arg[148] = &p->lift_cylinder.jacobian_sign;
-  s->arg[149] = &p->lift_cylinder.jacobian_min;
-  s->arg[150] = &p->lift_cylinder.area_a;
-  s->arg[151] = &p->lift_cylinder.area_b;
-  s->arg[152] = &p->lift_cylinder.stroke;
-  s->arg[153] = &p->lift_cylinder.dead_volume_a;
-  s->arg[154] = &p->lift_cylinder.dead_volume_b;
-  s->arg[155] = p->lift_cylinder.valve_coefficients;
-  s->arg[156] = &p->lift_cylinder.force_gain;
-  s->arg[157] = &p->lift_cylinder.velocity_gain;
-  s->arg[158] = &p->lift_cylinder.friction_smoothing;
-  s->arg[160] = &p->lift_cylinder.friction_adapt;
-  s->arg[161] = p->lift_cylinder.friction_rate_dt;
-  s->arg[162] = p->lift_cylinder.friction_lower;
-  s->arg[163] = p->lift_cylinder.friction_upper;
-  s->arg[165] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[166] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[167] = p->lift_cylinder.cylinder_lower;
-  s->arg[168] = p->lift_cylinder.cylinder_upper;
-  s->arg[169] = &p->lift_cylinder.sample_time;
-  s->arg[170] = &p->lift_cylinder.derivative_filter;
-  s->arg[171] = &p->lift_cylinder.pressure_margin;
-  s->arg[172] = &p->lift_cylinder.stroke_margin;
-  s->res[50] = &s->buffers.lift_cylinder.u;
-  s->res[51] = &s->buffers.lift_cylinder.f_pr;
-  s->res[52] = &s->buffers.lift_cylinder.f_p;
-  s->res[53] = &s->buffers.lift_cylinder.x;
-  s->res[54] = &s->buffers.lift_cylinder.dx_r;
-  s->res[55] = s->buffers.lift_cylinder.flags;
-  s->res[56] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[57] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[58] = s->buffers.lift_cylinder.s_friction;
-  s->res[59] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[136] = &s->glue.sensors.q_lift;
+  s->arg[137] = &s->glue.sensors.dq_lift;
+  s->arg[138] = &s->buffers.references.dq_r_lift;
+  s->arg[139] = &s->buffers.references.ddq_r_lift;
+  s->arg[140] = &s->buffers.lift_boom.tau_r;
+  s->arg[141] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[142] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[143] = &s->glue.sensors.p_s;
+  s->arg[144] = &s->glue.sensors.p_t;
+  s->arg[145] = &s->primed;
+  s->arg[146] = &s->lift_cylinder.f_pr_previous;
+  s->arg[147] = &s->lift_cylinder.df_pr_previous;
+  s->arg[148] = &p->lift_cylinder.mount_a;
+  s->arg[149] = &p->lift_cylinder.mount_b;
+  s->arg[150] = &p->lift_cylinder.mount_phi0;
+  s->arg[151] = &p->lift_cylinder.closed_length;
+  s->arg[152] = &p->lift_cylinder.jacobian_sign;
+  s->arg[153] = &p->lift_cylinder.jacobian_min;
+  s->arg[154] = &p->lift_cylinder.area_a;
+  s->arg[155] = &p->lift_cylinder.area_b;
+  s->arg[156] = &p->lift_cylinder.stroke;
+  s->arg[157] = &p->lift_cylinder.dead_volume_a;
+  s->arg[158] = &p->lift_cylinder.dead_volume_b;
+  s->arg[160] = &p->lift_cylinder.valve_coefficients_adapt;
+  s->arg[161] = p->lift_cylinder.valve_coefficients_rate_dt;
+  s->arg[162] = p->lift_cylinder.valve_coefficients_lower;
+  s->arg[163] = p->lift_cylinder.valve_coefficients_upper;
+  s->arg[164] = &p->lift_cylinder.force_gain;
+  s->arg[165] = &p->lift_cylinder.velocity_gain;
+  s->arg[166] = &p->lift_cylinder.friction_smoothing;
+  s->arg[168] = &p->lift_cylinder.friction_adapt;
+  s->arg[169] = p->lift_cylinder.friction_rate_dt;
+  s->arg[170] = p->lift_cylinder.friction_lower;
+  s->arg[171] = p->lift_cylinder.friction_upper;
+  s->arg[173] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[174] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[175] = p->lift_cylinder.cylinder_lower;
+  s->arg[176] = p->lift_cylinder.cylinder_upper;
+  s->arg[177] = &p->lift_cylinder.sample_time;
+  s->arg[178] = &p->lift_cylinder.derivative_filter;
+  s->arg[179] = &p->lift_cylinder.pressure_margin;
+  s->arg[180] = &p->lift_cylinder.stroke_margin;
+  s->res[51] = &s->buffers.lift_cylinder.u;
+  s->res[52] = &s->buffers.lift_cylinder.f_pr;
+  s->res[53] = &s->buffers.lift_cylinder.f_p;
+  s->res[54] = &s->buffers.lift_cylinder.x;
+  s->res[55] = &s->buffers.lift_cylinder.dx_r;
+  s->res[56] = s->buffers.lift_cylinder.flags;
+  s->res[57] = &s->buffers.lift_cylinder.f_pr_next;
+  s->res[58] = &s->buffers.lift_cylinder.df_pr_next;
+  s->res[59] = s->buffers.lift_cylinder.s_friction;
+  s->res[60] = s->buffers.lift_cylinder.s_cylinder;
+  s->res[61] = s->buffers.lift_cylinder.s_valve_coefficients;
   /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[173] = &s->glue.sensors.q_tilt;
-  s->arg[174] = &s->glue.sensors.dq_tilt;
-  s->arg[175] = &s->buffers.references.dq_r_tilt;
-  s->arg[176] = &s->buffers.references.ddq_r_tilt;
-  s->arg[177] = &s->buffers.tilt_boom.tau_r;
-  s->arg[178] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[179] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[180] = &s->glue.sensors.p_s;
-  s->arg[181] = &s->glue.sensors.p_t;
-  s->arg[182] = &s->primed;
-  s->arg[183] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[184] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[185] = &p->tilt_cylinder.mount_a;
-  s->arg[186] = &p->tilt_cylinder.mount_b;
-  s->arg[187] = &p->tilt_cylinder.mount_phi0;
-  s->arg[188] = &p->tilt_cylinder.closed_length;
-  s->arg[189] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[190] = &p->tilt_cylinder.jacobian_min;
-  s->arg[191] = &p->tilt_cylinder.area_a;
-  s->arg[192] = &p->tilt_cylinder.area_b;
-  s->arg[193] = &p->tilt_cylinder.stroke;
-  s->arg[194] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[195] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[196] = p->tilt_cylinder.valve_coefficients;
-  s->arg[197] = &p->tilt_cylinder.force_gain;
-  s->arg[198] = &p->tilt_cylinder.velocity_gain;
-  s->arg[199] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[201] = &p->tilt_cylinder.friction_adapt;
-  s->arg[202] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[203] = p->tilt_cylinder.friction_lower;
-  s->arg[204] = p->tilt_cylinder.friction_upper;
-  s->arg[206] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[207] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[208] = p->tilt_cylinder.cylinder_lower;
-  s->arg[209] = p->tilt_cylinder.cylinder_upper;
-  s->arg[210] = &p->tilt_cylinder.sample_time;
-  s->arg[211] = &p->tilt_cylinder.derivative_filter;
-  s->arg[212] = &p->tilt_cylinder.pressure_margin;
-  s->arg[213] = &p->tilt_cylinder.stroke_margin;
-  s->res[60] = &s->buffers.tilt_cylinder.u;
-  s->res[61] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[62] = &s->buffers.tilt_cylinder.f_p;
-  s->res[63] = &s->buffers.tilt_cylinder.x;
-  s->res[64] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[65] = s->buffers.tilt_cylinder.flags;
-  s->res[66] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[67] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[68] = s->buffers.tilt_cylinder.s_friction;
-  s->res[69] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[181] = &s->glue.sensors.q_tilt;
+  s->arg[182] = &s->glue.sensors.dq_tilt;
+  s->arg[183] = &s->buffers.references.dq_r_tilt;
+  s->arg[184] = &s->buffers.references.ddq_r_tilt;
+  s->arg[185] = &s->buffers.tilt_boom.tau_r;
+  s->arg[186] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[187] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[188] = &s->glue.sensors.p_s;
+  s->arg[189] = &s->glue.sensors.p_t;
+  s->arg[190] = &s->primed;
+  s->arg[191] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[192] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[193] = &p->tilt_cylinder.mount_a;
+  s->arg[194] = &p->tilt_cylinder.mount_b;
+  s->arg[195] = &p->tilt_cylinder.mount_phi0;
+  s->arg[196] = &p->tilt_cylinder.closed_length;
+  s->arg[197] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[198] = &p->tilt_cylinder.jacobian_min;
+  s->arg[199] = &p->tilt_cylinder.area_a;
+  s->arg[200] = &p->tilt_cylinder.area_b;
+  s->arg[201] = &p->tilt_cylinder.stroke;
+  s->arg[202] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[203] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[205] = &p->tilt_cylinder.valve_coefficients_adapt;
+  s->arg[206] = p->tilt_cylinder.valve_coefficients_rate_dt;
+  s->arg[207] = p->tilt_cylinder.valve_coefficients_lower;
+  s->arg[208] = p->tilt_cylinder.valve_coefficients_upper;
+  s->arg[209] = &p->tilt_cylinder.force_gain;
+  s->arg[210] = &p->tilt_cylinder.velocity_gain;
+  s->arg[211] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[213] = &p->tilt_cylinder.friction_adapt;
+  s->arg[214] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[215] = p->tilt_cylinder.friction_lower;
+  s->arg[216] = p->tilt_cylinder.friction_upper;
+  s->arg[218] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[219] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[220] = p->tilt_cylinder.cylinder_lower;
+  s->arg[221] = p->tilt_cylinder.cylinder_upper;
+  s->arg[222] = &p->tilt_cylinder.sample_time;
+  s->arg[223] = &p->tilt_cylinder.derivative_filter;
+  s->arg[224] = &p->tilt_cylinder.pressure_margin;
+  s->arg[225] = &p->tilt_cylinder.stroke_margin;
+  s->res[62] = &s->buffers.tilt_cylinder.u;
+  s->res[63] = &s->buffers.tilt_cylinder.f_pr;
+  s->res[64] = &s->buffers.tilt_cylinder.f_p;
+  s->res[65] = &s->buffers.tilt_cylinder.x;
+  s->res[66] = &s->buffers.tilt_cylinder.dx_r;
+  s->res[67] = s->buffers.tilt_cylinder.flags;
+  s->res[68] = &s->buffers.tilt_cylinder.f_pr_next;
+  s->res[69] = &s->buffers.tilt_cylinder.df_pr_next;
+  s->res[70] = s->buffers.tilt_cylinder.s_friction;
+  s->res[71] = s->buffers.tilt_cylinder.s_cylinder;
+  s->res[72] = s->buffers.tilt_cylinder.s_valve_coefficients;
   /* adapt_friction kernel of slew_actuator_adapt_friction */
-  s->arg[215] = s->buffers.slew_actuator.s_friction;
-  s->arg[216] = p->slew_actuator.friction_rate_dt;
-  s->arg[217] = p->slew_actuator.friction_lower;
-  s->arg[218] = p->slew_actuator.friction_upper;
-  s->res[70] = s->buffers.slew_actuator.friction_next;
+  s->arg[227] = s->buffers.slew_actuator.s_friction;
+  s->arg[228] = p->slew_actuator.friction_rate_dt;
+  s->arg[229] = p->slew_actuator.friction_lower;
+  s->arg[230] = p->slew_actuator.friction_upper;
+  s->res[73] = s->buffers.slew_actuator.friction_next;
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  s->arg[220] = s->buffers.slew_actuator.s_cylinder;
-  s->arg[221] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[222] = p->slew_actuator.cylinder_lower;
-  s->arg[223] = p->slew_actuator.cylinder_upper;
-  s->res[71] = s->buffers.slew_actuator.cylinder_next;
+  s->arg[232] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[233] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[234] = p->slew_actuator.cylinder_lower;
+  s->arg[235] = p->slew_actuator.cylinder_upper;
+  s->res[74] = s->buffers.slew_actuator.cylinder_next;
+  /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[237] = s->buffers.slew_actuator.s_valve_coefficients;
+  s->arg[238] = p->slew_actuator.valve_coefficients_rate_dt;
+  s->arg[239] = p->slew_actuator.valve_coefficients_lower;
+  s->arg[240] = p->slew_actuator.valve_coefficients_upper;
+  s->res[75] = s->buffers.slew_actuator.valve_coefficients_next;
   /* adapt_friction kernel of lift_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[225] = s->buffers.lift_cylinder.s_friction;
-  s->arg[226] = p->lift_cylinder.friction_rate_dt;
-  s->arg[227] = p->lift_cylinder.friction_lower;
-  s->arg[228] = p->lift_cylinder.friction_upper;
-  s->res[72] = s->buffers.lift_cylinder.friction_next;
+  s->arg[242] = s->buffers.lift_cylinder.s_friction;
+  s->arg[243] = p->lift_cylinder.friction_rate_dt;
+  s->arg[244] = p->lift_cylinder.friction_lower;
+  s->arg[245] = p->lift_cylinder.friction_upper;
+  s->res[76] = s->buffers.lift_cylinder.friction_next;
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[230] = s->buffers.lift_cylinder.s_cylinder;
-  s->arg[231] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[232] = p->lift_cylinder.cylinder_lower;
-  s->arg[233] = p->lift_cylinder.cylinder_upper;
-  s->res[73] = s->buffers.lift_cylinder.cylinder_next;
+  s->arg[247] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[248] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[249] = p->lift_cylinder.cylinder_lower;
+  s->arg[250] = p->lift_cylinder.cylinder_upper;
+  s->res[77] = s->buffers.lift_cylinder.cylinder_next;
+  /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[252] = s->buffers.lift_cylinder.s_valve_coefficients;
+  s->arg[253] = p->lift_cylinder.valve_coefficients_rate_dt;
+  s->arg[254] = p->lift_cylinder.valve_coefficients_lower;
+  s->arg[255] = p->lift_cylinder.valve_coefficients_upper;
+  s->res[78] = s->buffers.lift_cylinder.valve_coefficients_next;
   /* adapt_friction kernel of tilt_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[235] = s->buffers.tilt_cylinder.s_friction;
-  s->arg[236] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[237] = p->tilt_cylinder.friction_lower;
-  s->arg[238] = p->tilt_cylinder.friction_upper;
-  s->res[74] = s->buffers.tilt_cylinder.friction_next;
+  s->arg[257] = s->buffers.tilt_cylinder.s_friction;
+  s->arg[258] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[259] = p->tilt_cylinder.friction_lower;
+  s->arg[260] = p->tilt_cylinder.friction_upper;
+  s->res[79] = s->buffers.tilt_cylinder.friction_next;
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[240] = s->buffers.tilt_cylinder.s_cylinder;
-  s->arg[241] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[242] = p->tilt_cylinder.cylinder_lower;
-  s->arg[243] = p->tilt_cylinder.cylinder_upper;
-  s->res[75] = s->buffers.tilt_cylinder.cylinder_next;
+  s->arg[262] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[263] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[264] = p->tilt_cylinder.cylinder_lower;
+  s->arg[265] = p->tilt_cylinder.cylinder_upper;
+  s->res[80] = s->buffers.tilt_cylinder.cylinder_next;
+  /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[267] = s->buffers.tilt_cylinder.s_valve_coefficients;
+  s->arg[268] = p->tilt_cylinder.valve_coefficients_rate_dt;
+  s->arg[269] = p->tilt_cylinder.valve_coefficients_lower;
+  s->arg[270] = p->tilt_cylinder.valve_coefficients_upper;
+  s->res[81] = s->buffers.tilt_cylinder.valve_coefficients_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }
@@ -1020,37 +1107,61 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   } else {
     s->glue.adapting[4] = 0;
   }
-  if (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF) {
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_ARM_HALF) {
     if (!s->glue.adapting[5]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->lift_cylinder.friction_hat[i] = p->lift_cylinder.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->slew_actuator.valve_coefficients_hat[i] = p->slew_actuator.valve_coefficients[i]; }
       s->glue.adapting[5] = 1;
     }
   } else {
     s->glue.adapting[5] = 0;
   }
-  if (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF) {
+  if (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF) {
     if (!s->glue.adapting[6]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->lift_cylinder.cylinder_hat[i] = p->lift_cylinder.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->lift_cylinder.friction_hat[i] = p->lift_cylinder.friction[i]; }
       s->glue.adapting[6] = 1;
     }
   } else {
     s->glue.adapting[6] = 0;
   }
-  if (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF) {
+  if (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF) {
     if (!s->glue.adapting[7]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->tilt_cylinder.friction_hat[i] = p->tilt_cylinder.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->lift_cylinder.cylinder_hat[i] = p->lift_cylinder.cylinder[i]; }
       s->glue.adapting[7] = 1;
     }
   } else {
     s->glue.adapting[7] = 0;
   }
-  if (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF) {
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF) {
     if (!s->glue.adapting[8]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->tilt_cylinder.cylinder_hat[i] = p->tilt_cylinder.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->lift_cylinder.valve_coefficients_hat[i] = p->lift_cylinder.valve_coefficients[i]; }
       s->glue.adapting[8] = 1;
     }
   } else {
     s->glue.adapting[8] = 0;
+  }
+  if (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF) {
+    if (!s->glue.adapting[9]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->tilt_cylinder.friction_hat[i] = p->tilt_cylinder.friction[i]; }
+      s->glue.adapting[9] = 1;
+    }
+  } else {
+    s->glue.adapting[9] = 0;
+  }
+  if (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF) {
+    if (!s->glue.adapting[10]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->tilt_cylinder.cylinder_hat[i] = p->tilt_cylinder.cylinder[i]; }
+      s->glue.adapting[10] = 1;
+    }
+  } else {
+    s->glue.adapting[10] = 0;
+  }
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF) {
+    if (!s->glue.adapting[11]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->tilt_cylinder.valve_coefficients_hat[i] = p->tilt_cylinder.valve_coefficients[i]; }
+      s->glue.adapting[11] = 1;
+    }
+  } else {
+    s->glue.adapting[11] = 0;
   }
   { int i; for (i = 0; i < 6; ++i) s->buffers.column.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.lift_boom.child_sum[i] = 0; }
@@ -1097,46 +1208,64 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   /* backward kernel of column_backward */
   hiab033_arm_column_backward(s->arg + 89, s->res + 37, s->iw, s->w, 0);
   /* control kernel of slew_actuator_control */
-  s->arg[118] = (p->slew_actuator.friction_adapt > HIAB033_ARM_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
-  s->arg[123] = (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[114] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_ARM_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  s->arg[122] = (p->slew_actuator.friction_adapt > HIAB033_ARM_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
+  s->arg[127] = (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
   hiab033_arm_slew_actuator_control(s->arg + 94, s->res + 40, s->iw, s->w, 0);
   /* control kernel of lift_cylinder_control */
-  s->arg[159] = (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
-  s->arg[164] = (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_arm_lift_cylinder_control(s->arg + 132, s->res + 50, s->iw, s->w, 0);
+  s->arg[159] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  s->arg[167] = (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
+  s->arg[172] = (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_arm_lift_cylinder_control(s->arg + 136, s->res + 51, s->iw, s->w, 0);
   /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[200] = (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
-  s->arg[205] = (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_arm_lift_cylinder_control(s->arg + 173, s->res + 60, s->iw, s->w, 0);
+  s->arg[204] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  s->arg[212] = (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
+  s->arg[217] = (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_arm_lift_cylinder_control(s->arg + 181, s->res + 62, s->iw, s->w, 0);
   /* adapt_friction kernel of slew_actuator_adapt_friction */
   if (p->slew_actuator.friction_adapt > HIAB033_ARM_HALF) {
-  s->arg[214] = (p->slew_actuator.friction_adapt > HIAB033_ARM_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
-  hiab033_arm_slew_actuator_adapt_friction(s->arg + 214, s->res + 70, s->iw, s->w, 0);
+  s->arg[226] = (p->slew_actuator.friction_adapt > HIAB033_ARM_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
+  hiab033_arm_slew_actuator_adapt_friction(s->arg + 226, s->res + 73, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
   if (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF) {
-  s->arg[219] = (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_arm_slew_actuator_adapt_cylinder(s->arg + 219, s->res + 71, s->iw, s->w, 0);
+  s->arg[231] = (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_arm_slew_actuator_adapt_cylinder(s->arg + 231, s->res + 74, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_ARM_HALF) {
+  s->arg[236] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_ARM_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  hiab033_arm_slew_actuator_adapt_friction(s->arg + 236, s->res + 75, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of lift_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF) {
-  s->arg[224] = (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
-  hiab033_arm_slew_actuator_adapt_friction(s->arg + 224, s->res + 72, s->iw, s->w, 0);
+  s->arg[241] = (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
+  hiab033_arm_slew_actuator_adapt_friction(s->arg + 241, s->res + 76, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF) {
-  s->arg[229] = (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_arm_slew_actuator_adapt_cylinder(s->arg + 229, s->res + 73, s->iw, s->w, 0);
+  s->arg[246] = (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_arm_slew_actuator_adapt_cylinder(s->arg + 246, s->res + 77, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF) {
+  s->arg[251] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  hiab033_arm_slew_actuator_adapt_friction(s->arg + 251, s->res + 78, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of tilt_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF) {
-  s->arg[234] = (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
-  hiab033_arm_slew_actuator_adapt_friction(s->arg + 234, s->res + 74, s->iw, s->w, 0);
+  s->arg[256] = (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
+  hiab033_arm_slew_actuator_adapt_friction(s->arg + 256, s->res + 79, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF) {
-  s->arg[239] = (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_arm_slew_actuator_adapt_cylinder(s->arg + 239, s->res + 75, s->iw, s->w, 0);
+  s->arg[261] = (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_arm_slew_actuator_adapt_cylinder(s->arg + 261, s->res + 80, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF) {
+  s->arg[266] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  hiab033_arm_slew_actuator_adapt_friction(s->arg + 266, s->res + 81, s->iw, s->w, 0);
   }
 
   status |= s->buffers.slew_actuator.flags[0] > HIAB033_ARM_HALF ? HIAB033_ARM_STATUS_PRESSURE_RANGE : 0u;
@@ -1326,6 +1455,21 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
     out->theta_hat_slew_actuator_area_b = p->slew_actuator.cylinder[2];
     probe += out->theta_hat_slew_actuator_area_b - out->theta_hat_slew_actuator_area_b;
   }
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_ARM_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_slew_actuator_c_p1 = s->buffers.slew_actuator.valve_coefficients_next[0];
+    out->theta_hat_slew_actuator_c_n1 = s->buffers.slew_actuator.valve_coefficients_next[1];
+    out->theta_hat_slew_actuator_c_p2 = s->buffers.slew_actuator.valve_coefficients_next[2];
+    out->theta_hat_slew_actuator_c_n2 = s->buffers.slew_actuator.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_slew_actuator_c_p1 = p->slew_actuator.valve_coefficients[0];
+    probe += out->theta_hat_slew_actuator_c_p1 - out->theta_hat_slew_actuator_c_p1;
+    out->theta_hat_slew_actuator_c_n1 = p->slew_actuator.valve_coefficients[1];
+    probe += out->theta_hat_slew_actuator_c_n1 - out->theta_hat_slew_actuator_c_n1;
+    out->theta_hat_slew_actuator_c_p2 = p->slew_actuator.valve_coefficients[2];
+    probe += out->theta_hat_slew_actuator_c_p2 - out->theta_hat_slew_actuator_c_p2;
+    out->theta_hat_slew_actuator_c_n2 = p->slew_actuator.valve_coefficients[3];
+    probe += out->theta_hat_slew_actuator_c_n2 - out->theta_hat_slew_actuator_c_n2;
+  }
   out->u_lift_cylinder = s->buffers.lift_cylinder.u;
   out->f_pr_lift_cylinder = s->buffers.lift_cylinder.f_pr;
   out->f_p_lift_cylinder = s->buffers.lift_cylinder.f_p;
@@ -1356,6 +1500,21 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
     out->theta_hat_lift_cylinder_area_b = p->lift_cylinder.cylinder[2];
     probe += out->theta_hat_lift_cylinder_area_b - out->theta_hat_lift_cylinder_area_b;
   }
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_lift_cylinder_c_p1 = s->buffers.lift_cylinder.valve_coefficients_next[0];
+    out->theta_hat_lift_cylinder_c_n1 = s->buffers.lift_cylinder.valve_coefficients_next[1];
+    out->theta_hat_lift_cylinder_c_p2 = s->buffers.lift_cylinder.valve_coefficients_next[2];
+    out->theta_hat_lift_cylinder_c_n2 = s->buffers.lift_cylinder.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_lift_cylinder_c_p1 = p->lift_cylinder.valve_coefficients[0];
+    probe += out->theta_hat_lift_cylinder_c_p1 - out->theta_hat_lift_cylinder_c_p1;
+    out->theta_hat_lift_cylinder_c_n1 = p->lift_cylinder.valve_coefficients[1];
+    probe += out->theta_hat_lift_cylinder_c_n1 - out->theta_hat_lift_cylinder_c_n1;
+    out->theta_hat_lift_cylinder_c_p2 = p->lift_cylinder.valve_coefficients[2];
+    probe += out->theta_hat_lift_cylinder_c_p2 - out->theta_hat_lift_cylinder_c_p2;
+    out->theta_hat_lift_cylinder_c_n2 = p->lift_cylinder.valve_coefficients[3];
+    probe += out->theta_hat_lift_cylinder_c_n2 - out->theta_hat_lift_cylinder_c_n2;
+  }
   out->u_tilt_cylinder = s->buffers.tilt_cylinder.u;
   out->f_pr_tilt_cylinder = s->buffers.tilt_cylinder.f_pr;
   out->f_p_tilt_cylinder = s->buffers.tilt_cylinder.f_p;
@@ -1385,6 +1544,21 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
     probe += out->theta_hat_tilt_cylinder_area_a - out->theta_hat_tilt_cylinder_area_a;
     out->theta_hat_tilt_cylinder_area_b = p->tilt_cylinder.cylinder[2];
     probe += out->theta_hat_tilt_cylinder_area_b - out->theta_hat_tilt_cylinder_area_b;
+  }
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_tilt_cylinder_c_p1 = s->buffers.tilt_cylinder.valve_coefficients_next[0];
+    out->theta_hat_tilt_cylinder_c_n1 = s->buffers.tilt_cylinder.valve_coefficients_next[1];
+    out->theta_hat_tilt_cylinder_c_p2 = s->buffers.tilt_cylinder.valve_coefficients_next[2];
+    out->theta_hat_tilt_cylinder_c_n2 = s->buffers.tilt_cylinder.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_tilt_cylinder_c_p1 = p->tilt_cylinder.valve_coefficients[0];
+    probe += out->theta_hat_tilt_cylinder_c_p1 - out->theta_hat_tilt_cylinder_c_p1;
+    out->theta_hat_tilt_cylinder_c_n1 = p->tilt_cylinder.valve_coefficients[1];
+    probe += out->theta_hat_tilt_cylinder_c_n1 - out->theta_hat_tilt_cylinder_c_n1;
+    out->theta_hat_tilt_cylinder_c_p2 = p->tilt_cylinder.valve_coefficients[2];
+    probe += out->theta_hat_tilt_cylinder_c_p2 - out->theta_hat_tilt_cylinder_c_p2;
+    out->theta_hat_tilt_cylinder_c_n2 = p->tilt_cylinder.valve_coefficients[3];
+    probe += out->theta_hat_tilt_cylinder_c_n2 - out->theta_hat_tilt_cylinder_c_n2;
   }
   if (
       !(probe == 0) ||
@@ -1434,6 +1608,10 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
       !(!(p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF) || ((s->buffers.slew_actuator.cylinder_next[0] >= p->slew_actuator.cylinder_lower[0]) & (s->buffers.slew_actuator.cylinder_next[0] <= p->slew_actuator.cylinder_upper[0]) &
         (s->buffers.slew_actuator.cylinder_next[1] >= p->slew_actuator.cylinder_lower[1]) & (s->buffers.slew_actuator.cylinder_next[1] <= p->slew_actuator.cylinder_upper[1]) &
         (s->buffers.slew_actuator.cylinder_next[2] >= p->slew_actuator.cylinder_lower[2]) & (s->buffers.slew_actuator.cylinder_next[2] <= p->slew_actuator.cylinder_upper[2]))) ||
+      !(!(p->slew_actuator.valve_coefficients_adapt > HIAB033_ARM_HALF) || ((s->buffers.slew_actuator.valve_coefficients_next[0] >= p->slew_actuator.valve_coefficients_lower[0]) & (s->buffers.slew_actuator.valve_coefficients_next[0] <= p->slew_actuator.valve_coefficients_upper[0]) &
+        (s->buffers.slew_actuator.valve_coefficients_next[1] >= p->slew_actuator.valve_coefficients_lower[1]) & (s->buffers.slew_actuator.valve_coefficients_next[1] <= p->slew_actuator.valve_coefficients_upper[1]) &
+        (s->buffers.slew_actuator.valve_coefficients_next[2] >= p->slew_actuator.valve_coefficients_lower[2]) & (s->buffers.slew_actuator.valve_coefficients_next[2] <= p->slew_actuator.valve_coefficients_upper[2]) &
+        (s->buffers.slew_actuator.valve_coefficients_next[3] >= p->slew_actuator.valve_coefficients_lower[3]) & (s->buffers.slew_actuator.valve_coefficients_next[3] <= p->slew_actuator.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.slew_actuator.f_pr_next, 1) ||
       !all_bounded(&s->buffers.slew_actuator.df_pr_next, 1) ||
       !(!(p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF) || ((s->buffers.lift_cylinder.friction_next[0] >= p->lift_cylinder.friction_lower[0]) & (s->buffers.lift_cylinder.friction_next[0] <= p->lift_cylinder.friction_upper[0]) &
@@ -1443,6 +1621,10 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
       !(!(p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF) || ((s->buffers.lift_cylinder.cylinder_next[0] >= p->lift_cylinder.cylinder_lower[0]) & (s->buffers.lift_cylinder.cylinder_next[0] <= p->lift_cylinder.cylinder_upper[0]) &
         (s->buffers.lift_cylinder.cylinder_next[1] >= p->lift_cylinder.cylinder_lower[1]) & (s->buffers.lift_cylinder.cylinder_next[1] <= p->lift_cylinder.cylinder_upper[1]) &
         (s->buffers.lift_cylinder.cylinder_next[2] >= p->lift_cylinder.cylinder_lower[2]) & (s->buffers.lift_cylinder.cylinder_next[2] <= p->lift_cylinder.cylinder_upper[2]))) ||
+      !(!(p->lift_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF) || ((s->buffers.lift_cylinder.valve_coefficients_next[0] >= p->lift_cylinder.valve_coefficients_lower[0]) & (s->buffers.lift_cylinder.valve_coefficients_next[0] <= p->lift_cylinder.valve_coefficients_upper[0]) &
+        (s->buffers.lift_cylinder.valve_coefficients_next[1] >= p->lift_cylinder.valve_coefficients_lower[1]) & (s->buffers.lift_cylinder.valve_coefficients_next[1] <= p->lift_cylinder.valve_coefficients_upper[1]) &
+        (s->buffers.lift_cylinder.valve_coefficients_next[2] >= p->lift_cylinder.valve_coefficients_lower[2]) & (s->buffers.lift_cylinder.valve_coefficients_next[2] <= p->lift_cylinder.valve_coefficients_upper[2]) &
+        (s->buffers.lift_cylinder.valve_coefficients_next[3] >= p->lift_cylinder.valve_coefficients_lower[3]) & (s->buffers.lift_cylinder.valve_coefficients_next[3] <= p->lift_cylinder.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.lift_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.lift_cylinder.df_pr_next, 1) ||
       !(!(p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF) || ((s->buffers.tilt_cylinder.friction_next[0] >= p->tilt_cylinder.friction_lower[0]) & (s->buffers.tilt_cylinder.friction_next[0] <= p->tilt_cylinder.friction_upper[0]) &
@@ -1452,6 +1634,10 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
       !(!(p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF) || ((s->buffers.tilt_cylinder.cylinder_next[0] >= p->tilt_cylinder.cylinder_lower[0]) & (s->buffers.tilt_cylinder.cylinder_next[0] <= p->tilt_cylinder.cylinder_upper[0]) &
         (s->buffers.tilt_cylinder.cylinder_next[1] >= p->tilt_cylinder.cylinder_lower[1]) & (s->buffers.tilt_cylinder.cylinder_next[1] <= p->tilt_cylinder.cylinder_upper[1]) &
         (s->buffers.tilt_cylinder.cylinder_next[2] >= p->tilt_cylinder.cylinder_lower[2]) & (s->buffers.tilt_cylinder.cylinder_next[2] <= p->tilt_cylinder.cylinder_upper[2]))) ||
+      !(!(p->tilt_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF) || ((s->buffers.tilt_cylinder.valve_coefficients_next[0] >= p->tilt_cylinder.valve_coefficients_lower[0]) & (s->buffers.tilt_cylinder.valve_coefficients_next[0] <= p->tilt_cylinder.valve_coefficients_upper[0]) &
+        (s->buffers.tilt_cylinder.valve_coefficients_next[1] >= p->tilt_cylinder.valve_coefficients_lower[1]) & (s->buffers.tilt_cylinder.valve_coefficients_next[1] <= p->tilt_cylinder.valve_coefficients_upper[1]) &
+        (s->buffers.tilt_cylinder.valve_coefficients_next[2] >= p->tilt_cylinder.valve_coefficients_lower[2]) & (s->buffers.tilt_cylinder.valve_coefficients_next[2] <= p->tilt_cylinder.valve_coefficients_upper[2]) &
+        (s->buffers.tilt_cylinder.valve_coefficients_next[3] >= p->tilt_cylinder.valve_coefficients_lower[3]) & (s->buffers.tilt_cylinder.valve_coefficients_next[3] <= p->tilt_cylinder.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.tilt_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.tilt_cylinder.df_pr_next, 1)
   ) {
@@ -1461,14 +1647,17 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
     finite = finite && (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.tilt_boom.theta_next, 13) : all_finite(p->tilt_boom.theta, 13));
     finite = finite && (p->slew_actuator.friction_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.slew_actuator.friction_next, 4) : all_finite(p->slew_actuator.friction, 4));
     finite = finite && (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.slew_actuator.cylinder_next, 3) : all_finite(p->slew_actuator.cylinder, 3));
+    finite = finite && (p->slew_actuator.valve_coefficients_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.slew_actuator.valve_coefficients_next, 4) : all_finite(p->slew_actuator.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.df_pr_next);
     finite = finite && (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.lift_cylinder.friction_next, 4) : all_finite(p->lift_cylinder.friction, 4));
     finite = finite && (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.lift_cylinder.cylinder_next, 3) : all_finite(p->lift_cylinder.cylinder, 3));
+    finite = finite && (p->lift_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.lift_cylinder.valve_coefficients_next, 4) : all_finite(p->lift_cylinder.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.df_pr_next);
     finite = finite && (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.tilt_cylinder.friction_next, 4) : all_finite(p->tilt_cylinder.friction, 4));
     finite = finite && (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.tilt_cylinder.cylinder_next, 3) : all_finite(p->tilt_cylinder.cylinder, 3));
+    finite = finite && (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.tilt_cylinder.valve_coefficients_next, 4) : all_finite(p->tilt_cylinder.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.df_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.column.tau_r);
@@ -1544,6 +1733,12 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   s->slew_actuator.cylinder_hat[1] = s->buffers.slew_actuator.cylinder_next[1];
   s->slew_actuator.cylinder_hat[2] = s->buffers.slew_actuator.cylinder_next[2];
   }
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_ARM_HALF) {
+  s->slew_actuator.valve_coefficients_hat[0] = s->buffers.slew_actuator.valve_coefficients_next[0];
+  s->slew_actuator.valve_coefficients_hat[1] = s->buffers.slew_actuator.valve_coefficients_next[1];
+  s->slew_actuator.valve_coefficients_hat[2] = s->buffers.slew_actuator.valve_coefficients_next[2];
+  s->slew_actuator.valve_coefficients_hat[3] = s->buffers.slew_actuator.valve_coefficients_next[3];
+  }
   s->slew_actuator.f_pr_previous = s->buffers.slew_actuator.f_pr_next;
   s->slew_actuator.df_pr_previous = s->buffers.slew_actuator.df_pr_next;
   if (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF) {
@@ -1557,6 +1752,12 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   s->lift_cylinder.cylinder_hat[1] = s->buffers.lift_cylinder.cylinder_next[1];
   s->lift_cylinder.cylinder_hat[2] = s->buffers.lift_cylinder.cylinder_next[2];
   }
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF) {
+  s->lift_cylinder.valve_coefficients_hat[0] = s->buffers.lift_cylinder.valve_coefficients_next[0];
+  s->lift_cylinder.valve_coefficients_hat[1] = s->buffers.lift_cylinder.valve_coefficients_next[1];
+  s->lift_cylinder.valve_coefficients_hat[2] = s->buffers.lift_cylinder.valve_coefficients_next[2];
+  s->lift_cylinder.valve_coefficients_hat[3] = s->buffers.lift_cylinder.valve_coefficients_next[3];
+  }
   s->lift_cylinder.f_pr_previous = s->buffers.lift_cylinder.f_pr_next;
   s->lift_cylinder.df_pr_previous = s->buffers.lift_cylinder.df_pr_next;
   if (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF) {
@@ -1569,6 +1770,12 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   s->tilt_cylinder.cylinder_hat[0] = s->buffers.tilt_cylinder.cylinder_next[0];
   s->tilt_cylinder.cylinder_hat[1] = s->buffers.tilt_cylinder.cylinder_next[1];
   s->tilt_cylinder.cylinder_hat[2] = s->buffers.tilt_cylinder.cylinder_next[2];
+  }
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF) {
+  s->tilt_cylinder.valve_coefficients_hat[0] = s->buffers.tilt_cylinder.valve_coefficients_next[0];
+  s->tilt_cylinder.valve_coefficients_hat[1] = s->buffers.tilt_cylinder.valve_coefficients_next[1];
+  s->tilt_cylinder.valve_coefficients_hat[2] = s->buffers.tilt_cylinder.valve_coefficients_next[2];
+  s->tilt_cylinder.valve_coefficients_hat[3] = s->buffers.tilt_cylinder.valve_coefficients_next[3];
   }
   s->tilt_cylinder.f_pr_previous = s->buffers.tilt_cylinder.f_pr_next;
   s->tilt_cylinder.df_pr_previous = s->buffers.tilt_cylinder.df_pr_next;

@@ -19,6 +19,7 @@ add_library(hiab033_backlash STATIC
   hiab033_backlash_base.c
   hiab033_backlash_column.c
   hiab033_backlash_folded.c
+  hiab033_backlash_gripper.c
   hiab033_backlash_lift_boom.c
   hiab033_backlash_lift_cylinder.c
   hiab033_backlash_references.c

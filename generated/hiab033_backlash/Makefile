@@ -5,7 +5,7 @@
 CC ?= cc
 VDC_REAL ?= double
 CFLAGS ?= -O2 -std=c99 -Wall -Wextra -Werror -pedantic
-SOURCES = hiab033_backlash.c hiab033_backlash_base.c hiab033_backlash_column.c hiab033_backlash_folded.c hiab033_backlash_lift_boom.c hiab033_backlash_lift_cylinder.c hiab033_backlash_references.c hiab033_backlash_slew_actuator.c hiab033_backlash_tilt_boom.c hiab033_backlash_tilt_cylinder.c
+SOURCES = hiab033_backlash.c hiab033_backlash_base.c hiab033_backlash_column.c hiab033_backlash_folded.c hiab033_backlash_gripper.c hiab033_backlash_lift_boom.c hiab033_backlash_lift_cylinder.c hiab033_backlash_references.c hiab033_backlash_slew_actuator.c hiab033_backlash_tilt_boom.c hiab033_backlash_tilt_cylinder.c
 OBJECTS = $(SOURCES:.c=.o)
 
 all: libhiab033_backlash.a libhiab033_backlash.so

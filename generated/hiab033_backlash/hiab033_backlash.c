@@ -13,6 +13,7 @@
 #include "hiab033_backlash_column.h"
 #include "hiab033_backlash_lift_boom.h"
 #include "hiab033_backlash_tilt_boom.h"
+#include "hiab033_backlash_gripper.h"
 #include "hiab033_backlash_slew_actuator.h"
 #include "hiab033_backlash_lift_cylinder.h"
 #include "hiab033_backlash_tilt_cylinder.h"
@@ -67,6 +68,16 @@ const hiab033_backlash_params_t hiab033_backlash_default_params = {
     {27.295, 14.826644000000002, 2.876893, -0.5, 8.0538330208, 0.30322452219999996, -0.5, 1.2981282776, -0.5, -0.5, 0.24035, 2.9045, 2.9865}, /* theta_lower */
     {81.885, 44.479932000000005, 8.630679, 0.5, 24.161499062400004, 0.9096735665999999, 0.5, 3.8943848328, 0.5, 0.5, 0.72105, 8.7135, 8.9595}, /* theta_upper */
   },
+  { /* gripper */
+    {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0}, /* origin_rotation */
+    {1.2, 0.0, 0.0}, /* origin_translation */
+    {5.0, 5.0, 5.0, 5.0, 5.0, 5.0}, /* velocity_gain */
+    {240.0, 77.553, -61.538999999999994, 0.0, 25.060282537499994, 15.7793688375, 0.0, -20.1590703, 0.0, -0.0, 4.2169230625, 2.3448625625, 4.561785625}, /* theta */
+    0.0, /* theta_adapt */
+    {0.14400000000000002, 0.015036169522499998, 0.0094676213025, 2.5e-06, 0.001570044402148318, 0.0006224712022746652, 2.5e-06, 0.0010159702884008552, 2.5e-06, 2.5e-06, 4.4456100287610955e-05, 1.3745951092535166e-05, 5.20247202211416e-05}, /* theta_rate_dt */
+    {120.0, 38.7765, -92.3085, -0.5, 12.530141268749997, 7.88968441875, -0.5, -30.23860545, -0.5, -0.5, 2.10846153125, 1.17243128125, 2.2808928125}, /* theta_lower */
+    {360.0, 116.3295, -30.769499999999997, 0.5, 37.59042380624999, 23.66905325625, 0.5, -10.07953515, 0.5, 0.5, 6.32538459375, 3.51729384375, 6.8426784375}, /* theta_upper */
+  },
   { /* slew_actuator */
     0.09, /* gear_ratio */
     15.0, /* rack_mass */
@@ -77,6 +88,10 @@ const hiab033_backlash_params_t hiab033_backlash_default_params = {
     0.001, /* dead_volume_a */
     0.001, /* dead_volume_b */
     {1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20}, /* valve_coefficients_rate_dt */
+    {5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08}, /* valve_coefficients_lower */
+    {1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07}, /* valve_coefficients_upper */
     5.4e-08, /* force_gain */
     0.036, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -108,6 +123,10 @@ const hiab033_backlash_params_t hiab033_backlash_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -139,6 +158,10 @@ const hiab033_backlash_params_t hiab033_backlash_default_params = {
     0.004, /* dead_volume_a */
     0.004, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -295,6 +318,19 @@ static void safe_outputs(hiab033_backlash_outputs_t *out, uint32_t status) {
   out->theta_hat_tilt_boom_Ixx = 0;
   out->theta_hat_tilt_boom_Iyy = 0;
   out->theta_hat_tilt_boom_Izz = 0;
+  out->theta_hat_gripper_m = 0;
+  out->theta_hat_gripper_m_rx = 0;
+  out->theta_hat_gripper_m_ry = 0;
+  out->theta_hat_gripper_m_rz = 0;
+  out->theta_hat_gripper_m_rx2 = 0;
+  out->theta_hat_gripper_m_ry2 = 0;
+  out->theta_hat_gripper_m_rz2 = 0;
+  out->theta_hat_gripper_m_rxry_minus_Ixy = 0;
+  out->theta_hat_gripper_m_rxrz_minus_Ixz = 0;
+  out->theta_hat_gripper_m_ryrz_minus_Iyz = 0;
+  out->theta_hat_gripper_Ixx = 0;
+  out->theta_hat_gripper_Iyy = 0;
+  out->theta_hat_gripper_Izz = 0;
   out->u_slew_actuator = 0;
   out->f_pr_slew_actuator = 0;
   out->f_p_slew_actuator = 0;
@@ -305,6 +341,10 @@ static void safe_outputs(hiab033_backlash_outputs_t *out, uint32_t status) {
   out->theta_hat_slew_actuator_inverse_bulk_modulus = 0;
   out->theta_hat_slew_actuator_area_a = 0;
   out->theta_hat_slew_actuator_area_b = 0;
+  out->theta_hat_slew_actuator_c_p1 = 0;
+  out->theta_hat_slew_actuator_c_n1 = 0;
+  out->theta_hat_slew_actuator_c_p2 = 0;
+  out->theta_hat_slew_actuator_c_n2 = 0;
   out->u_lift_cylinder = 0;
   out->f_pr_lift_cylinder = 0;
   out->f_p_lift_cylinder = 0;
@@ -315,6 +355,10 @@ static void safe_outputs(hiab033_backlash_outputs_t *out, uint32_t status) {
   out->theta_hat_lift_cylinder_inverse_bulk_modulus = 0;
   out->theta_hat_lift_cylinder_area_a = 0;
   out->theta_hat_lift_cylinder_area_b = 0;
+  out->theta_hat_lift_cylinder_c_p1 = 0;
+  out->theta_hat_lift_cylinder_c_n1 = 0;
+  out->theta_hat_lift_cylinder_c_p2 = 0;
+  out->theta_hat_lift_cylinder_c_n2 = 0;
   out->u_tilt_cylinder = 0;
   out->f_pr_tilt_cylinder = 0;
   out->f_p_tilt_cylinder = 0;
@@ -325,6 +369,10 @@ static void safe_outputs(hiab033_backlash_outputs_t *out, uint32_t status) {
   out->theta_hat_tilt_cylinder_inverse_bulk_modulus = 0;
   out->theta_hat_tilt_cylinder_area_a = 0;
   out->theta_hat_tilt_cylinder_area_b = 0;
+  out->theta_hat_tilt_cylinder_c_p1 = 0;
+  out->theta_hat_tilt_cylinder_c_n1 = 0;
+  out->theta_hat_tilt_cylinder_c_p2 = 0;
+  out->theta_hat_tilt_cylinder_c_n2 = 0;
   out->status = status;
 }
 
@@ -367,6 +415,14 @@ int hiab033_backlash_check_params(const hiab033_backlash_params_t *p) {
   if (!all_finite(p->tilt_boom.theta_rate_dt, 13)) return 1;
   if (!all_finite(p->tilt_boom.theta_lower, 13)) return 1;
   if (!all_finite(p->tilt_boom.theta_upper, 13)) return 1;
+  if (!all_finite(p->gripper.origin_rotation, 9)) return 1;
+  if (!all_finite(p->gripper.origin_translation, 3)) return 1;
+  if (!all_finite(p->gripper.velocity_gain, 6)) return 1;
+  if (!all_finite(p->gripper.theta, 13)) return 1;
+  if (!all_finite(&p->gripper.theta_adapt, 1)) return 1;
+  if (!all_finite(p->gripper.theta_rate_dt, 13)) return 1;
+  if (!all_finite(p->gripper.theta_lower, 13)) return 1;
+  if (!all_finite(p->gripper.theta_upper, 13)) return 1;
   if (!all_finite(&p->slew_actuator.gear_ratio, 1)) return 1;
   if (!all_finite(&p->slew_actuator.rack_mass, 1)) return 1;
   if (!all_finite(&p->slew_actuator.rack_velocity_gain, 1)) return 1;
@@ -376,6 +432,10 @@ int hiab033_backlash_check_params(const hiab033_backlash_params_t *p) {
   if (!all_finite(&p->slew_actuator.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->slew_actuator.dead_volume_b, 1)) return 1;
   if (!all_finite(p->slew_actuator.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->slew_actuator.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->slew_actuator.force_gain, 1)) return 1;
   if (!all_finite(&p->slew_actuator.velocity_gain, 1)) return 1;
   if (!all_finite(&p->slew_actuator.friction_smoothing, 1)) return 1;
@@ -405,6 +465,10 @@ int hiab033_backlash_check_params(const hiab033_backlash_params_t *p) {
   if (!all_finite(&p->lift_cylinder.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.dead_volume_b, 1)) return 1;
   if (!all_finite(p->lift_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->lift_cylinder.force_gain, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.velocity_gain, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.friction_smoothing, 1)) return 1;
@@ -434,6 +498,10 @@ int hiab033_backlash_check_params(const hiab033_backlash_params_t *p) {
   if (!all_finite(&p->tilt_cylinder.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.dead_volume_b, 1)) return 1;
   if (!all_finite(p->tilt_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->tilt_cylinder.force_gain, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.velocity_gain, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.friction_smoothing, 1)) return 1;
@@ -459,12 +527,14 @@ int hiab033_backlash_check_params(const hiab033_backlash_params_t *p) {
   if (!all_positive(p->column.velocity_gain, 6)) return 2;
   if (!all_positive(p->lift_boom.velocity_gain, 6)) return 2;
   if (!all_positive(p->tilt_boom.velocity_gain, 6)) return 2;
+  if (!all_positive(p->gripper.velocity_gain, 6)) return 2;
   if (!all_positive(&p->slew_actuator.gear_ratio, 1)) return 2;
   if (!all_positive(&p->slew_actuator.rack_velocity_gain, 1)) return 2;
   if (!all_positive(&p->slew_actuator.area_a, 1)) return 2;
   if (!all_positive(&p->slew_actuator.area_b, 1)) return 2;
   if (!all_positive(&p->slew_actuator.stroke, 1)) return 2;
   if (!all_positive(p->slew_actuator.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->slew_actuator.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->slew_actuator.force_gain, 1)) return 2;
   if (!all_positive(&p->slew_actuator.velocity_gain, 1)) return 2;
   if (!all_positive(&p->slew_actuator.friction_smoothing, 1)) return 2;
@@ -479,6 +549,7 @@ int hiab033_backlash_check_params(const hiab033_backlash_params_t *p) {
   if (!all_positive(&p->lift_cylinder.area_b, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.stroke, 1)) return 2;
   if (!all_positive(p->lift_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->lift_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->lift_cylinder.force_gain, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.velocity_gain, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.friction_smoothing, 1)) return 2;
@@ -493,6 +564,7 @@ int hiab033_backlash_check_params(const hiab033_backlash_params_t *p) {
   if (!all_positive(&p->tilt_cylinder.area_b, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.stroke, 1)) return 2;
   if (!all_positive(p->tilt_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->tilt_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->tilt_cylinder.force_gain, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.velocity_gain, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.friction_smoothing, 1)) return 2;
@@ -505,27 +577,35 @@ int hiab033_backlash_check_params(const hiab033_backlash_params_t *p) {
   if (!all_nonnegative(p->column.theta_rate_dt, 13)) return 3;
   if (!all_nonnegative(p->lift_boom.theta_rate_dt, 13)) return 3;
   if (!all_nonnegative(p->tilt_boom.theta_rate_dt, 13)) return 3;
+  if (!all_nonnegative(p->gripper.theta_rate_dt, 13)) return 3;
   if (!all_nonnegative(&p->slew_actuator.rack_mass, 1)) return 3;
   if (!all_nonnegative(&p->slew_actuator.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->slew_actuator.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->slew_actuator.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->slew_actuator.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->lift_cylinder.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->lift_cylinder.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->lift_cylinder.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->lift_cylinder.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->tilt_cylinder.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->tilt_cylinder.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->tilt_cylinder.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->tilt_cylinder.cylinder_rate_dt, 3)) return 3;
   if (!all_switches(&p->references.backlash_slew_adapt, 1)) return 4;
   if (!all_switches(&p->column.theta_adapt, 1)) return 4;
   if (!all_switches(&p->lift_boom.theta_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_boom.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->gripper.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->slew_actuator.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->slew_actuator.friction_adapt, 1)) return 4;
   if (!all_switches(&p->slew_actuator.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->lift_cylinder.friction_adapt, 1)) return 4;
   if (!all_switches(&p->lift_cylinder.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_cylinder.friction_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_cylinder.cylinder_adapt, 1)) return 4;
   if (!all_signs(&p->lift_cylinder.jacobian_sign, 1)) return 5;
@@ -536,24 +616,33 @@ int hiab033_backlash_check_params(const hiab033_backlash_params_t *p) {
   if (!is_rotation(p->column.origin_rotation)) return 7;
   if (!is_rotation(p->lift_boom.origin_rotation)) return 7;
   if (!is_rotation(p->tilt_boom.origin_rotation)) return 7;
+  if (!is_rotation(p->gripper.origin_rotation)) return 7;
   if (!bounds_ordered(p->references.backlash_slew_lower, p->references.backlash_slew_upper, 3)) return 8;
   if (!bounds_ordered(p->column.theta_lower, p->column.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->gripper.theta_lower, p->gripper.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 8;
   if (!all_within(p->references.backlash_slew, p->references.backlash_slew_lower, p->references.backlash_slew_upper, 3)) return 9;
   if (!all_within(p->column.theta, p->column.theta_lower, p->column.theta_upper, 13)) return 9;
   if (!all_within(p->lift_boom.theta, p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13)) return 9;
   if (!all_within(p->tilt_boom.theta, p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13)) return 9;
+  if (!all_within(p->gripper.theta, p->gripper.theta_lower, p->gripper.theta_upper, 13)) return 9;
+  if (!all_within(p->slew_actuator.valve_coefficients, p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->slew_actuator.friction, p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 9;
   if (!all_within(p->slew_actuator.cylinder, p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 9;
+  if (!all_within(p->lift_cylinder.valve_coefficients, p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->lift_cylinder.friction, p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 9;
   if (!all_within(p->lift_cylinder.cylinder, p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 9;
+  if (!all_within(p->tilt_cylinder.valve_coefficients, p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->tilt_cylinder.friction, p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 9;
   if (!all_within(p->tilt_cylinder.cylinder, p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 9;
   return 0;
@@ -567,16 +656,20 @@ static void reset_state(const hiab033_backlash_params_t *p, hiab033_backlash_sta
   copy_values(s->column.theta_hat, p->column.theta, 13);
   copy_values(s->lift_boom.theta_hat, p->lift_boom.theta, 13);
   copy_values(s->tilt_boom.theta_hat, p->tilt_boom.theta, 13);
+  copy_values(s->gripper.theta_hat, p->gripper.theta, 13);
   copy_values(s->slew_actuator.friction_hat, p->slew_actuator.friction, 4);
   copy_values(s->slew_actuator.cylinder_hat, p->slew_actuator.cylinder, 3);
+  copy_values(s->slew_actuator.valve_coefficients_hat, p->slew_actuator.valve_coefficients, 4);
   s->slew_actuator.f_pr_previous = 0;
   s->slew_actuator.df_pr_previous = 0;
   copy_values(s->lift_cylinder.friction_hat, p->lift_cylinder.friction, 4);
   copy_values(s->lift_cylinder.cylinder_hat, p->lift_cylinder.cylinder, 3);
+  copy_values(s->lift_cylinder.valve_coefficients_hat, p->lift_cylinder.valve_coefficients, 4);
   s->lift_cylinder.f_pr_previous = 0;
   s->lift_cylinder.df_pr_previous = 0;
   copy_values(s->tilt_cylinder.friction_hat, p->tilt_cylinder.friction, 4);
   copy_values(s->tilt_cylinder.cylinder_hat, p->tilt_cylinder.cylinder, 3);
+  copy_values(s->tilt_cylinder.valve_coefficients_hat, p->tilt_cylinder.valve_coefficients, 4);
   s->tilt_cylinder.f_pr_previous = 0;
   s->tilt_cylinder.df_pr_previous = 0;
   s->glue.adapting[0] = 0;
@@ -588,6 +681,10 @@ static void reset_state(const hiab033_backlash_params_t *p, hiab033_backlash_sta
   s->glue.adapting[6] = 0;
   s->glue.adapting[7] = 0;
   s->glue.adapting[8] = 0;
+  s->glue.adapting[9] = 0;
+  s->glue.adapting[10] = 0;
+  s->glue.adapting[11] = 0;
+  s->glue.adapting[12] = 0;
   (void)p;
   s->primed = 0;
 }
@@ -692,243 +789,301 @@ static void bind_tables(hiab033_backlash_state_t *s, const hiab033_backlash_para
   s->res[27] = s->buffers.tilt_boom.g_up;
   s->res[28] = s->buffers.tilt_boom.F_star_r;
   s->res[29] = s->buffers.tilt_boom.joint_rotation;
+  /* forward kernel of gripper_forward */
+  s->arg[61] = s->buffers.tilt_boom.V;
+  s->arg[62] = s->buffers.tilt_boom.V_r;
+  s->arg[63] = s->buffers.tilt_boom.dV_r;
+  s->arg[64] = s->buffers.tilt_boom.g_up;
+  s->arg[65] = p->gripper.origin_rotation;
+  s->arg[66] = p->gripper.origin_translation;
+  s->arg[67] = p->gripper.velocity_gain;
+  s->res[30] = s->buffers.gripper.V;
+  s->res[31] = s->buffers.gripper.V_r;
+  s->res[32] = s->buffers.gripper.dV_r;
+  s->res[33] = s->buffers.gripper.g_up;
+  s->res[34] = s->buffers.gripper.F_star_r;
   /* adapt kernel of column_adapt */
-  s->arg[61] = s->buffers.column.V;
-  s->arg[62] = s->buffers.column.V_r;
-  s->arg[63] = s->buffers.column.dV_r;
-  s->arg[64] = s->buffers.column.g_up;
-  s->arg[66] = p->column.theta_rate_dt;
-  s->arg[67] = p->column.theta_lower;
-  s->arg[68] = p->column.theta_upper;
-  s->res[30] = s->buffers.column.theta_next;
+  s->arg[69] = s->buffers.column.V;
+  s->arg[70] = s->buffers.column.V_r;
+  s->arg[71] = s->buffers.column.dV_r;
+  s->arg[72] = s->buffers.column.g_up;
+  s->arg[74] = p->column.theta_rate_dt;
+  s->arg[75] = p->column.theta_lower;
+  s->arg[76] = p->column.theta_upper;
+  s->res[35] = s->buffers.column.theta_next;
   /* adapt kernel of lift_boom_adapt, running column_adapt's code (identical C) */
-  s->arg[69] = s->buffers.lift_boom.V;
-  s->arg[70] = s->buffers.lift_boom.V_r;
-  s->arg[71] = s->buffers.lift_boom.dV_r;
-  s->arg[72] = s->buffers.lift_boom.g_up;
-  s->arg[74] = p->lift_boom.theta_rate_dt;
-  s->arg[75] = p->lift_boom.theta_lower;
-  s->arg[76] = p->lift_boom.theta_upper;
-  s->res[31] = s->buffers.lift_boom.theta_next;
+  s->arg[77] = s->buffers.lift_boom.V;
+  s->arg[78] = s->buffers.lift_boom.V_r;
+  s->arg[79] = s->buffers.lift_boom.dV_r;
+  s->arg[80] = s->buffers.lift_boom.g_up;
+  s->arg[82] = p->lift_boom.theta_rate_dt;
+  s->arg[83] = p->lift_boom.theta_lower;
+  s->arg[84] = p->lift_boom.theta_upper;
+  s->res[36] = s->buffers.lift_boom.theta_next;
   /* adapt kernel of tilt_boom_adapt, running column_adapt's code (identical C) */
-  s->arg[77] = s->buffers.tilt_boom.V;
-  s->arg[78] = s->buffers.tilt_boom.V_r;
-  s->arg[79] = s->buffers.tilt_boom.dV_r;
-  s->arg[80] = s->buffers.tilt_boom.g_up;
-  s->arg[82] = p->tilt_boom.theta_rate_dt;
-  s->arg[83] = p->tilt_boom.theta_lower;
-  s->arg[84] = p->tilt_boom.theta_upper;
-  s->res[32] = s->buffers.tilt_boom.theta_next;
-  /* backward kernel of tilt_boom_backward_folded */
-  s->arg[85] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[86] = s->buffers.tilt_boom.F_star_r;
-  s->arg[87] = s->buffers.tilt_boom.child_sum;
-  s->arg[88] = p->tilt_boom.origin_rotation;
-  s->arg[89] = p->tilt_boom.origin_translation;
-  s->res[33] = s->buffers.tilt_boom.F_r;
-  s->res[34] = &s->buffers.tilt_boom.tau_r;
-  s->res[35] = s->buffers.tilt_boom.to_parent;
+  s->arg[85] = s->buffers.tilt_boom.V;
+  s->arg[86] = s->buffers.tilt_boom.V_r;
+  s->arg[87] = s->buffers.tilt_boom.dV_r;
+  s->arg[88] = s->buffers.tilt_boom.g_up;
+  s->arg[90] = p->tilt_boom.theta_rate_dt;
+  s->arg[91] = p->tilt_boom.theta_lower;
+  s->arg[92] = p->tilt_boom.theta_upper;
+  s->res[37] = s->buffers.tilt_boom.theta_next;
+  /* adapt kernel of gripper_adapt, running column_adapt's code (identical C) */
+  s->arg[93] = s->buffers.gripper.V;
+  s->arg[94] = s->buffers.gripper.V_r;
+  s->arg[95] = s->buffers.gripper.dV_r;
+  s->arg[96] = s->buffers.gripper.g_up;
+  s->arg[98] = p->gripper.theta_rate_dt;
+  s->arg[99] = p->gripper.theta_lower;
+  s->arg[100] = p->gripper.theta_upper;
+  s->res[38] = s->buffers.gripper.theta_next;
+  /* backward kernel of gripper_backward */
+  s->arg[101] = s->buffers.gripper.F_star_r;
+  s->arg[102] = p->gripper.origin_rotation;
+  s->arg[103] = p->gripper.origin_translation;
+  s->res[39] = s->buffers.gripper.F_r;
+  s->res[40] = s->buffers.gripper.to_parent;
+  /* backward kernel of tilt_boom_backward, running column_backward's code (identical C) */
+  s->arg[104] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[105] = s->buffers.tilt_boom.F_star_r;
+  s->arg[106] = s->buffers.tilt_boom.child_sum;
+  s->arg[107] = p->tilt_boom.origin_rotation;
+  s->arg[108] = p->tilt_boom.origin_translation;
+  s->res[41] = s->buffers.tilt_boom.F_r;
+  s->res[42] = &s->buffers.tilt_boom.tau_r;
+  s->res[43] = s->buffers.tilt_boom.to_parent;
   /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
-  s->arg[90] = s->buffers.lift_boom.joint_rotation;
-  s->arg[91] = s->buffers.lift_boom.F_star_r;
-  s->arg[92] = s->buffers.lift_boom.child_sum;
-  s->arg[93] = p->lift_boom.origin_rotation;
-  s->arg[94] = p->lift_boom.origin_translation;
-  s->res[36] = s->buffers.lift_boom.F_r;
-  s->res[37] = &s->buffers.lift_boom.tau_r;
-  s->res[38] = s->buffers.lift_boom.to_parent;
+  s->arg[109] = s->buffers.lift_boom.joint_rotation;
+  s->arg[110] = s->buffers.lift_boom.F_star_r;
+  s->arg[111] = s->buffers.lift_boom.child_sum;
+  s->arg[112] = p->lift_boom.origin_rotation;
+  s->arg[113] = p->lift_boom.origin_translation;
+  s->res[44] = s->buffers.lift_boom.F_r;
+  s->res[45] = &s->buffers.lift_boom.tau_r;
+  s->res[46] = s->buffers.lift_boom.to_parent;
   /* backward kernel of column_backward */
-  s->arg[95] = s->buffers.column.joint_rotation;
-  s->arg[96] = s->buffers.column.F_star_r;
-  s->arg[97] = s->buffers.column.child_sum;
-  s->arg[98] = p->column.origin_rotation;
-  s->arg[99] = p->column.origin_translation;
-  s->res[39] = s->buffers.column.F_r;
-  s->res[40] = &s->buffers.column.tau_r;
-  s->res[41] = s->buffers.column.to_parent;
+  s->arg[114] = s->buffers.column.joint_rotation;
+  s->arg[115] = s->buffers.column.F_star_r;
+  s->arg[116] = s->buffers.column.child_sum;
+  s->arg[117] = p->column.origin_rotation;
+  s->arg[118] = p->column.origin_translation;
+  s->res[47] = s->buffers.column.F_r;
+  s->res[48] = &s->buffers.column.tau_r;
+  s->res[49] = s->buffers.column.to_parent;
   /* control kernel of slew_actuator_control */
-  s->arg[100] = &s->glue.sensors.q_slew;
-  s->arg[101] = &s->glue.sensors.dq_slew;
-  s->arg[102] = &s->buffers.references.dq_r_slew;
-  s->arg[103] = &s->buffers.references.ddq_r_slew;
-  s->arg[104] = &s->buffers.column.tau_r;
-  s->arg[105] = &s->glue.sensors.p_a_slew_actuator;
-  s->arg[106] = &s->glue.sensors.p_b_slew_actuator;
-  s->arg[107] = &s->glue.sensors.p_s;
-  s->arg[108] = &s->glue.sensors.p_t;
-  s->arg[109] = &s->primed;
-  s->arg[110] = &s->slew_actuator.f_pr_previous;
-  s->arg[111] = &s->slew_actuator.df_pr_previous;
-  s->arg[112] = &p->slew_actuator.gear_ratio;
-  s->arg[113] = &p->slew_actuator.rack_mass;
-  s->arg[114] = &p->slew_actuator.rack_velocity_gain;
-  s->arg[115] = &p->slew_actuator.area_a;
-  s->arg[116] = &p->slew_actuator.area_b;
-  s->arg[117] = &p->slew_actuator.stroke;
-  s->arg[118] = &p->slew_actuator.dead_volume_a;
-  s->arg[119] = &p->slew_actuator.dead_volume_b;
-  s->arg[120] = p->slew_actuator.valve_coefficients;
-  s->arg[121] = &p->slew_actuator.force_gain;
-  s->arg[122] = &p->slew_actuator.velocity_gain;
-  s->arg[123] = &p->slew_actuator.friction_smoothing;
-  s->arg[125] = &p->slew_actuator.friction_adapt;
-  s->arg[126] = p->slew_actuator.friction_rate_dt;
-  s->arg[127] = p->slew_actuator.friction_lower;
-  s->arg[128] = p->slew_actuator.friction_upper;
-  s->arg[130] = &p->slew_actuator.cylinder_adapt;
-  s->arg[131] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[132] = p->slew_actuator.cylinder_lower;
-  s->arg[133] = p->slew_actuator.cylinder_upper;
-  s->arg[134] = &p->slew_actuator.sample_time;
-  s->arg[135] = &p->slew_actuator.derivative_filter;
-  s->arg[136] = &p->slew_actuator.pressure_margin;
-  s->arg[137] = &p->slew_actuator.stroke_margin;
-  s->res[42] = &s->buffers.slew_actuator.u;
-  s->res[43] = &s->buffers.slew_actuator.f_pr;
-  s->res[44] = &s->buffers.slew_actuator.f_p;
-  s->res[45] = &s->buffers.slew_actuator.x;
-  s->res[46] = &s->buffers.slew_actuator.dx_r;
-  s->res[47] = s->buffers.slew_actuator.flags;
-  s->res[48] = &s->buffers.slew_actuator.f_pr_next;
-  s->res[49] = &s->buffers.slew_actuator.df_pr_next;
-  s->res[50] = s->buffers.slew_actuator.s_friction;
-  s->res[51] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[119] = &s->glue.sensors.q_slew;
+  s->arg[120] = &s->glue.sensors.dq_slew;
+  s->arg[121] = &s->buffers.references.dq_r_slew;
+  s->arg[122] = &s->buffers.references.ddq_r_slew;
+  s->arg[123] = &s->buffers.column.tau_r;
+  s->arg[124] = &s->glue.sensors.p_a_slew_actuator;
+  s->arg[125] = &s->glue.sensors.p_b_slew_actuator;
+  s->arg[126] = &s->glue.sensors.p_s;
+  s->arg[127] = &s->glue.sensors.p_t;
+  s->arg[128] = &s->primed;
+  s->arg[129] = &s->slew_actuator.f_pr_previous;
+  s->arg[130] = &s->slew_actuator.df_pr_previous;
+  s->arg[131] = &p->slew_actuator.gear_ratio;
+  s->arg[132] = &p->slew_actuator.rack_mass;
+  s->arg[133] = &p->slew_actuator.rack_velocity_gain;
+  s->arg[134] = &p->slew_actuator.area_a;
+  s->arg[135] = &p->slew_actuator.area_b;
+  s->arg[136] = &p->slew_actuator.stroke;
+  s->arg[137] = &p->slew_actuator.dead_volume_a;
+  s->arg[138] = &p->slew_actuator.dead_volume_b;
+  s->arg[140] = &p->slew_actuator.valve_coefficients_adapt;
+  s->arg[141] = p->slew_actuator.valve_coefficients_rate_dt;
+  s->arg[142] = p->slew_actuator.valve_coefficients_lower;
+  s->arg[143] = p->slew_actuator.valve_coefficients_upper;
+  s->arg[144] = &p->slew_actuator.force_gain;
+  s->arg[145] = &p->slew_actuator.velocity_gain;
+  s->arg[146] = &p->slew_actuator.friction_smoothing;
+  s->arg[148] = &p->slew_actuator.friction_adapt;
+  s->arg[149] = p->slew_actuator.friction_rate_dt;
+  s->arg[150] = p->slew_actuator.friction_lower;
+  s->arg[151] = p->slew_actuator.friction_upper;
+  s->arg[153] = &p->slew_actuator.cylinder_adapt;
+  s->arg[154] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[155] = p->slew_actuator.cylinder_lower;
+  s->arg[156] = p->slew_actuator.cylinder_upper;
+  s->arg[157] = &p->slew_actuator.sample_time;
+  s->arg[158] = &p->slew_actuator.derivative_filter;
+  s->arg[159] = &p->slew_actuator.pressure_margin;
+  s->arg[160] = &p->slew_actuator.stroke_margin;
+  s->res[50] = &s->buffers.slew_actuator.u;
+  s->res[51] = &s->buffers.slew_actuator.f_pr;
+  s->res[52] = &s->buffers.slew_actuator.f_p;
+  s->res[53] = &s->buffers.slew_actuator.x;
+  s->res[54] = &s->buffers.slew_actuator.dx_r;
+  s->res[55] = s->buffers.slew_actuator.flags;
+  s->res[56] = &s->buffers.slew_actuator.f_pr_next;
+  s->res[57] = &s->buffers.slew_actuator.df_pr_next;
+  s->res[58] = s->buffers.slew_actuator.s_friction;
+  s->res[59] = s->buffers.slew_actuator.s_cylinder;
+  s->res[60] = s->buffers.slew_actuator.s_valve_coefficients;
   /* control kernel of lift_cylinder_control */
-  s->arg[138] = &s->glue.sensors.q_lift;
-  s->arg[139] = &s->glue.sensors.dq_lift;
-  s->arg[140] = &s->buffers.references.dq_r_lift;
-  s->arg[141] = &s->buffers.references.ddq_r_lift;
-  s->arg[142] = &s->buffers.lift_boom.tau_r;
-  s->arg[143] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[144] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[145] = &s->glue.sensors.p_s;
-  s->arg[146] = &s->glue.sensors.p_t;
-  s->arg[147] = &s->primed;
-  s->arg[148] = &s->lift_cylinder.f_pr_previous;
-  s->arg[149] = &s->lift_cylinder.df_pr_previous;
-  s->arg[150] = &p->lift_cylinder.mount_a;
-  s->arg[151] = &p->lift_cylinder.mount_b;
-  s->arg[152] = &p->lift_cylinder.mount_phi0;
-  s->arg[153] = &p->lift_cylinder.closed_length;
-  s->arg[154] = &p->lift_cylinder.jacobian_sign;
-  s->arg[155] = &p->lift_cylinder.jacobian_min;
-  s->arg[156] = &p->lift_cylinder.area_a;
-  s->arg[157] = &p->lift_cylinder.area_b;
-  s->arg[158] = &p->lift_cylinder.stroke;
-  s->arg[159] = &p->lift_cylinder.dead_volume_a;
-  s->arg[160] = &p->lift_cylinder.dead_volume_b;
-  s->arg[161] = p->lift_cylinder.valve_coefficients;
-  s->arg[162] = &p->lift_cylinder.force_gain;
-  s->arg[163] = &p->lift_cylinder.velocity_gain;
-  s->arg[164] = &p->lift_cylinder.friction_smoothing;
-  s->arg[166] = &p->lift_cylinder.friction_adapt;
-  s->arg[167] = p->lift_cylinder.friction_rate_dt;
-  s->arg[168] = p->lift_cylinder.friction_lower;
-  s->arg[169] = p->lift_cylinder.friction_upper;
-  s->arg[171] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[172] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[173] = p->lift_cylinder.cylinder_lower;
-  s->arg[174] = p->lift_cylinder.cylinder_upper;
-  s->arg[175] = &p->lift_cylinder.sample_time;
-  s->arg[176] = &p->lift_cylinder.derivative_filter;
-  s->arg[177] = &p->lift_cylinder.pressure_margin;
-  s->arg[178] = &p->lift_cylinder.stroke_margin;
-  s->res[52] = &s->buffers.lift_cylinder.u;
-  s->res[53] = &s->buffers.lift_cylinder.f_pr;
-  s->res[54] = &s->buffers.lift_cylinder.f_p;
-  s->res[55] = &s->buffers.lift_cylinder.x;
-  s->res[56] = &s->buffers.lift_cylinder.dx_r;
-  s->res[57] = s->buffers.lift_cylinder.flags;
-  s->res[58] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[59] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[60] = s->buffers.lift_cylinder.s_friction;
-  s->res[61] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[161] = &s->glue.sensors.q_lift;
+  s->arg[162] = &s->glue.sensors.dq_lift;
+  s->arg[163] = &s->buffers.references.dq_r_lift;
+  s->arg[164] = &s->buffers.references.ddq_r_lift;
+  s->arg[165] = &s->buffers.lift_boom.tau_r;
+  s->arg[166] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[167] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[168] = &s->glue.sensors.p_s;
+  s->arg[169] = &s->glue.sensors.p_t;
+  s->arg[170] = &s->primed;
+  s->arg[171] = &s->lift_cylinder.f_pr_previous;
+  s->arg[172] = &s->lift_cylinder.df_pr_previous;
+  s->arg[173] = &p->lift_cylinder.mount_a;
+  s->arg[174] = &p->lift_cylinder.mount_b;
+  s->arg[175] = &p->lift_cylinder.mount_phi0;
+  s->arg[176] = &p->lift_cylinder.closed_length;
+  s->arg[177] = &p->lift_cylinder.jacobian_sign;
+  s->arg[178] = &p->lift_cylinder.jacobian_min;
+  s->arg[179] = &p->lift_cylinder.area_a;
+  s->arg[180] = &p->lift_cylinder.area_b;
+  s->arg[181] = &p->lift_cylinder.stroke;
+  s->arg[182] = &p->lift_cylinder.dead_volume_a;
+  s->arg[183] = &p->lift_cylinder.dead_volume_b;
+  s->arg[185] = &p->lift_cylinder.valve_coefficients_adapt;
+  s->arg[186] = p->lift_cylinder.valve_coefficients_rate_dt;
+  s->arg[187] = p->lift_cylinder.valve_coefficients_lower;
+  s->arg[188] = p->lift_cylinder.valve_coefficients_upper;
+  s->arg[189] = &p->lift_cylinder.force_gain;
+  s->arg[190] = &p->lift_cylinder.velocity_gain;
+  s->arg[191] = &p->lift_cylinder.friction_smoothing;
+  s->arg[193] = &p->lift_cylinder.friction_adapt;
+  s->arg[194] = p->lift_cylinder.friction_rate_dt;
+  s->arg[195] = p->lift_cylinder.friction_lower;
+  s->arg[196] = p->lift_cylinder.friction_upper;
+  s->arg[198] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[199] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[200] = p->lift_cylinder.cylinder_lower;
+  s->arg[201] = p->lift_cylinder.cylinder_upper;
+  s->arg[202] = &p->lift_cylinder.sample_time;
+  s->arg[203] = &p->lift_cylinder.derivative_filter;
+  s->arg[204] = &p->lift_cylinder.pressure_margin;
+  s->arg[205] = &p->lift_cylinder.stroke_margin;
+  s->res[61] = &s->buffers.lift_cylinder.u;
+  s->res[62] = &s->buffers.lift_cylinder.f_pr;
+  s->res[63] = &s->buffers.lift_cylinder.f_p;
+  s->res[64] = &s->buffers.lift_cylinder.x;
+  s->res[65] = &s->buffers.lift_cylinder.dx_r;
+  s->res[66] = s->buffers.lift_cylinder.flags;
+  s->res[67] = &s->buffers.lift_cylinder.f_pr_next;
+  s->res[68] = &s->buffers.lift_cylinder.df_pr_next;
+  s->res[69] = s->buffers.lift_cylinder.s_friction;
+  s->res[70] = s->buffers.lift_cylinder.s_cylinder;
+  s->res[71] = s->buffers.lift_cylinder.s_valve_coefficients;
   /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[179] = &s->glue.sensors.q_tilt;
-  s->arg[180] = &s->glue.sensors.dq_tilt;
-  s->arg[181] = &s->buffers.references.dq_r_tilt;
-  s->arg[182] = &s->buffers.references.ddq_r_tilt;
-  s->arg[183] = &s->buffers.tilt_boom.tau_r;
-  s->arg[184] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[185] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[186] = &s->glue.sensors.p_s;
-  s->arg[187] = &s->glue.sensors.p_t;
-  s->arg[188] = &s->primed;
-  s->arg[189] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[190] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[191] = &p->tilt_cylinder.mount_a;
-  s->arg[192] = &p->tilt_cylinder.mount_b;
-  s->arg[193] = &p->tilt_cylinder.mount_phi0;
-  s->arg[194] = &p->tilt_cylinder.closed_length;
-  s->arg[195] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[196] = &p->tilt_cylinder.jacobian_min;
-  s->arg[197] = &p->tilt_cylinder.area_a;
-  s->arg[198] = &p->tilt_cylinder.area_b;
-  s->arg[199] = &p->tilt_cylinder.stroke;
-  s->arg[200] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[201] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[202] = p->tilt_cylinder.valve_coefficients;
-  s->arg[203] = &p->tilt_cylinder.force_gain;
-  s->arg[204] = &p->tilt_cylinder.velocity_gain;
-  s->arg[205] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[207] = &p->tilt_cylinder.friction_adapt;
-  s->arg[208] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[209] = p->tilt_cylinder.friction_lower;
-  s->arg[210] = p->tilt_cylinder.friction_upper;
-  s->arg[212] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[213] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[214] = p->tilt_cylinder.cylinder_lower;
-  s->arg[215] = p->tilt_cylinder.cylinder_upper;
-  s->arg[216] = &p->tilt_cylinder.sample_time;
-  s->arg[217] = &p->tilt_cylinder.derivative_filter;
-  s->arg[218] = &p->tilt_cylinder.pressure_margin;
-  s->arg[219] = &p->tilt_cylinder.stroke_margin;
-  s->res[62] = &s->buffers.tilt_cylinder.u;
-  s->res[63] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[64] = &s->buffers.tilt_cylinder.f_p;
-  s->res[65] = &s->buffers.tilt_cylinder.x;
-  s->res[66] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[67] = s->buffers.tilt_cylinder.flags;
-  s->res[68] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[69] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[70] = s->buffers.tilt_cylinder.s_friction;
-  s->res[71] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[206] = &s->glue.sensors.q_tilt;
+  s->arg[207] = &s->glue.sensors.dq_tilt;
+  s->arg[208] = &s->buffers.references.dq_r_tilt;
+  s->arg[209] = &s->buffers.references.ddq_r_tilt;
+  s->arg[210] = &s->buffers.tilt_boom.tau_r;
+  s->arg[211] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[212] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[213] = &s->glue.sensors.p_s;
+  s->arg[214] = &s->glue.sensors.p_t;
+  s->arg[215] = &s->primed;
+  s->arg[216] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[217] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[218] = &p->tilt_cylinder.mount_a;
+  s->arg[219] = &p->tilt_cylinder.mount_b;
+  s->arg[220] = &p->tilt_cylinder.mount_phi0;
+  s->arg[221] = &p->tilt_cylinder.closed_length;
+  s->arg[222] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[223] = &p->tilt_cylinder.jacobian_min;
+  s->arg[224] = &p->tilt_cylinder.area_a;
+  s->arg[225] = &p->tilt_cylinder.area_b;
+  s->arg[226] = &p->tilt_cylinder.stroke;
+  s->arg[227] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[228] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[230] = &p->tilt_cylinder.valve_coefficients_adapt;
+  s->arg[231] = p->tilt_cylinder.valve_coefficients_rate_dt;
+  s->arg[232] = p->tilt_cylinder.valve_coefficients_lower;
+  s->arg[233] = p->tilt_cylinder.valve_coefficients_upper;
+  s->arg[234] = &p->tilt_cylinder.force_gain;
+  s->arg[235] = &p->tilt_cylinder.velocity_gain;
+  s->arg[236] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[238] = &p->tilt_cylinder.friction_adapt;
+  s->arg[239] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[240] = p->tilt_cylinder.friction_lower;
+  s->arg[241] = p->tilt_cylinder.friction_upper;
+  s->arg[243] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[244] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[245] = p->tilt_cylinder.cylinder_lower;
+  s->arg[246] = p->tilt_cylinder.cylinder_upper;
+  s->arg[247] = &p->tilt_cylinder.sample_time;
+  s->arg[248] = &p->tilt_cylinder.derivative_filter;
+  s->arg[249] = &p->tilt_cylinder.pressure_margin;
+  s->arg[250] = &p->tilt_cylinder.stroke_margin;
+  s->res[72] = &s->buffers.tilt_cylinder.u;
+  s->res[73] = &s->buffers.tilt_cylinder.f_pr;
+  s->res[74] = &s->buffers.tilt_cylinder.f_p;
+  s->res[75] = &s->buffers.tilt_cylinder.x;
+  s->res[76] = &s->buffers.tilt_cylinder.dx_r;
+  s->res[77] = s->buffers.tilt_cylinder.flags;
+  s->res[78] = &s->buffers.tilt_cylinder.f_pr_next;
+  s->res[79] = &s->buffers.tilt_cylinder.df_pr_next;
+  s->res[80] = s->buffers.tilt_cylinder.s_friction;
+  s->res[81] = s->buffers.tilt_cylinder.s_cylinder;
+  s->res[82] = s->buffers.tilt_cylinder.s_valve_coefficients;
   /* adapt_friction kernel of slew_actuator_adapt_friction */
-  s->arg[221] = s->buffers.slew_actuator.s_friction;
-  s->arg[222] = p->slew_actuator.friction_rate_dt;
-  s->arg[223] = p->slew_actuator.friction_lower;
-  s->arg[224] = p->slew_actuator.friction_upper;
-  s->res[72] = s->buffers.slew_actuator.friction_next;
+  s->arg[252] = s->buffers.slew_actuator.s_friction;
+  s->arg[253] = p->slew_actuator.friction_rate_dt;
+  s->arg[254] = p->slew_actuator.friction_lower;
+  s->arg[255] = p->slew_actuator.friction_upper;
+  s->res[83] = s->buffers.slew_actuator.friction_next;
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  s->arg[226] = s->buffers.slew_actuator.s_cylinder;
-  s->arg[227] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[228] = p->slew_actuator.cylinder_lower;
-  s->arg[229] = p->slew_actuator.cylinder_upper;
-  s->res[73] = s->buffers.slew_actuator.cylinder_next;
+  s->arg[257] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[258] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[259] = p->slew_actuator.cylinder_lower;
+  s->arg[260] = p->slew_actuator.cylinder_upper;
+  s->res[84] = s->buffers.slew_actuator.cylinder_next;
+  /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[262] = s->buffers.slew_actuator.s_valve_coefficients;
+  s->arg[263] = p->slew_actuator.valve_coefficients_rate_dt;
+  s->arg[264] = p->slew_actuator.valve_coefficients_lower;
+  s->arg[265] = p->slew_actuator.valve_coefficients_upper;
+  s->res[85] = s->buffers.slew_actuator.valve_coefficients_next;
   /* adapt_friction kernel of lift_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[231] = s->buffers.lift_cylinder.s_friction;
-  s->arg[232] = p->lift_cylinder.friction_rate_dt;
-  s->arg[233] = p->lift_cylinder.friction_lower;
-  s->arg[234] = p->lift_cylinder.friction_upper;
-  s->res[74] = s->buffers.lift_cylinder.friction_next;
+  s->arg[267] = s->buffers.lift_cylinder.s_friction;
+  s->arg[268] = p->lift_cylinder.friction_rate_dt;
+  s->arg[269] = p->lift_cylinder.friction_lower;
+  s->arg[270] = p->lift_cylinder.friction_upper;
+  s->res[86] = s->buffers.lift_cylinder.friction_next;
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[236] = s->buffers.lift_cylinder.s_cylinder;
-  s->arg[237] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[238] = p->lift_cylinder.cylinder_lower;
-  s->arg[239] = p->lift_cylinder.cylinder_upper;
-  s->res[75] = s->buffers.lift_cylinder.cylinder_next;
+  s->arg[272] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[273] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[274] = p->lift_cylinder.cylinder_lower;
+  s->arg[275] = p->lift_cylinder.cylinder_upper;
+  s->res[87] = s->buffers.lift_cylinder.cylinder_next;
+  /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[277] = s->buffers.lift_cylinder.s_valve_coefficients;
+  s->arg[278] = p->lift_cylinder.valve_coefficients_rate_dt;
+  s->arg[279] = p->lift_cylinder.valve_coefficients_lower;
+  s->arg[280] = p->lift_cylinder.valve_coefficients_upper;
+  s->res[88] = s->buffers.lift_cylinder.valve_coefficients_next;
   /* adapt_friction kernel of tilt_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[241] = s->buffers.tilt_cylinder.s_friction;
-  s->arg[242] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[243] = p->tilt_cylinder.friction_lower;
-  s->arg[244] = p->tilt_cylinder.friction_upper;
-  s->res[76] = s->buffers.tilt_cylinder.friction_next;
+  s->arg[282] = s->buffers.tilt_cylinder.s_friction;
+  s->arg[283] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[284] = p->tilt_cylinder.friction_lower;
+  s->arg[285] = p->tilt_cylinder.friction_upper;
+  s->res[89] = s->buffers.tilt_cylinder.friction_next;
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[246] = s->buffers.tilt_cylinder.s_cylinder;
-  s->arg[247] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[248] = p->tilt_cylinder.cylinder_lower;
-  s->arg[249] = p->tilt_cylinder.cylinder_upper;
-  s->res[77] = s->buffers.tilt_cylinder.cylinder_next;
+  s->arg[287] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[288] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[289] = p->tilt_cylinder.cylinder_lower;
+  s->arg[290] = p->tilt_cylinder.cylinder_upper;
+  s->res[90] = s->buffers.tilt_cylinder.cylinder_next;
+  /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[292] = s->buffers.tilt_cylinder.s_valve_coefficients;
+  s->arg[293] = p->tilt_cylinder.valve_coefficients_rate_dt;
+  s->arg[294] = p->tilt_cylinder.valve_coefficients_lower;
+  s->arg[295] = p->tilt_cylinder.valve_coefficients_upper;
+  s->res[91] = s->buffers.tilt_cylinder.valve_coefficients_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }
@@ -1035,53 +1190,85 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   } else {
     s->glue.adapting[2] = 0;
   }
-  if (p->slew_actuator.friction_adapt > HIAB033_BACKLASH_HALF) {
+  if (p->gripper.theta_adapt > HIAB033_BACKLASH_HALF) {
     if (!s->glue.adapting[3]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->slew_actuator.friction_hat[i] = p->slew_actuator.friction[i]; }
+      { int i; for (i = 0; i < 13; ++i) s->gripper.theta_hat[i] = p->gripper.theta[i]; }
       s->glue.adapting[3] = 1;
     }
   } else {
     s->glue.adapting[3] = 0;
   }
-  if (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF) {
+  if (p->slew_actuator.friction_adapt > HIAB033_BACKLASH_HALF) {
     if (!s->glue.adapting[4]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->slew_actuator.cylinder_hat[i] = p->slew_actuator.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->slew_actuator.friction_hat[i] = p->slew_actuator.friction[i]; }
       s->glue.adapting[4] = 1;
     }
   } else {
     s->glue.adapting[4] = 0;
   }
-  if (p->lift_cylinder.friction_adapt > HIAB033_BACKLASH_HALF) {
+  if (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF) {
     if (!s->glue.adapting[5]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->lift_cylinder.friction_hat[i] = p->lift_cylinder.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->slew_actuator.cylinder_hat[i] = p->slew_actuator.cylinder[i]; }
       s->glue.adapting[5] = 1;
     }
   } else {
     s->glue.adapting[5] = 0;
   }
-  if (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF) {
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) {
     if (!s->glue.adapting[6]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->lift_cylinder.cylinder_hat[i] = p->lift_cylinder.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->slew_actuator.valve_coefficients_hat[i] = p->slew_actuator.valve_coefficients[i]; }
       s->glue.adapting[6] = 1;
     }
   } else {
     s->glue.adapting[6] = 0;
   }
-  if (p->tilt_cylinder.friction_adapt > HIAB033_BACKLASH_HALF) {
+  if (p->lift_cylinder.friction_adapt > HIAB033_BACKLASH_HALF) {
     if (!s->glue.adapting[7]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->tilt_cylinder.friction_hat[i] = p->tilt_cylinder.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->lift_cylinder.friction_hat[i] = p->lift_cylinder.friction[i]; }
       s->glue.adapting[7] = 1;
     }
   } else {
     s->glue.adapting[7] = 0;
   }
-  if (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF) {
+  if (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF) {
     if (!s->glue.adapting[8]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->tilt_cylinder.cylinder_hat[i] = p->tilt_cylinder.cylinder[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->lift_cylinder.cylinder_hat[i] = p->lift_cylinder.cylinder[i]; }
       s->glue.adapting[8] = 1;
     }
   } else {
     s->glue.adapting[8] = 0;
+  }
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) {
+    if (!s->glue.adapting[9]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->lift_cylinder.valve_coefficients_hat[i] = p->lift_cylinder.valve_coefficients[i]; }
+      s->glue.adapting[9] = 1;
+    }
+  } else {
+    s->glue.adapting[9] = 0;
+  }
+  if (p->tilt_cylinder.friction_adapt > HIAB033_BACKLASH_HALF) {
+    if (!s->glue.adapting[10]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->tilt_cylinder.friction_hat[i] = p->tilt_cylinder.friction[i]; }
+      s->glue.adapting[10] = 1;
+    }
+  } else {
+    s->glue.adapting[10] = 0;
+  }
+  if (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF) {
+    if (!s->glue.adapting[11]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->tilt_cylinder.cylinder_hat[i] = p->tilt_cylinder.cylinder[i]; }
+      s->glue.adapting[11] = 1;
+    }
+  } else {
+    s->glue.adapting[11] = 0;
+  }
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) {
+    if (!s->glue.adapting[12]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->tilt_cylinder.valve_coefficients_hat[i] = p->tilt_cylinder.valve_coefficients[i]; }
+      s->glue.adapting[12] = 1;
+    }
+  } else {
+    s->glue.adapting[12] = 0;
   }
   { int i; for (i = 0; i < 6; ++i) s->buffers.column.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.lift_boom.child_sum[i] = 0; }
@@ -1105,70 +1292,99 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
   s->arg[60] = (p->tilt_boom.theta_adapt > HIAB033_BACKLASH_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
   hiab033_backlash_column_forward(s->arg + 49, s->res + 24, s->iw, s->w, 0);
+  /* forward kernel of gripper_forward */
+  s->arg[68] = (p->gripper.theta_adapt > HIAB033_BACKLASH_HALF ? s->gripper.theta_hat : p->gripper.theta);
+  hiab033_backlash_gripper_forward(s->arg + 61, s->res + 30, s->iw, s->w, 0);
   /* adapt kernel of column_adapt */
   if (p->column.theta_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[65] = (p->column.theta_adapt > HIAB033_BACKLASH_HALF ? s->column.theta_hat : p->column.theta);
-  hiab033_backlash_column_adapt(s->arg + 61, s->res + 30, s->iw, s->w, 0);
+  s->arg[73] = (p->column.theta_adapt > HIAB033_BACKLASH_HALF ? s->column.theta_hat : p->column.theta);
+  hiab033_backlash_column_adapt(s->arg + 69, s->res + 35, s->iw, s->w, 0);
   }
   /* adapt kernel of lift_boom_adapt, running column_adapt's code (identical C) */
   if (p->lift_boom.theta_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[73] = (p->lift_boom.theta_adapt > HIAB033_BACKLASH_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
-  hiab033_backlash_column_adapt(s->arg + 69, s->res + 31, s->iw, s->w, 0);
+  s->arg[81] = (p->lift_boom.theta_adapt > HIAB033_BACKLASH_HALF ? s->lift_boom.theta_hat : p->lift_boom.theta);
+  hiab033_backlash_column_adapt(s->arg + 77, s->res + 36, s->iw, s->w, 0);
   }
   /* adapt kernel of tilt_boom_adapt, running column_adapt's code (identical C) */
   if (p->tilt_boom.theta_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[81] = (p->tilt_boom.theta_adapt > HIAB033_BACKLASH_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
-  hiab033_backlash_column_adapt(s->arg + 77, s->res + 32, s->iw, s->w, 0);
+  s->arg[89] = (p->tilt_boom.theta_adapt > HIAB033_BACKLASH_HALF ? s->tilt_boom.theta_hat : p->tilt_boom.theta);
+  hiab033_backlash_column_adapt(s->arg + 85, s->res + 37, s->iw, s->w, 0);
   }
-  /* backward kernel of tilt_boom_backward_folded */
-  hiab033_backlash_tilt_boom_backward_folded(s->arg + 85, s->res + 33, s->iw, s->w, 0);
+  /* adapt kernel of gripper_adapt, running column_adapt's code (identical C) */
+  if (p->gripper.theta_adapt > HIAB033_BACKLASH_HALF) {
+  s->arg[97] = (p->gripper.theta_adapt > HIAB033_BACKLASH_HALF ? s->gripper.theta_hat : p->gripper.theta);
+  hiab033_backlash_column_adapt(s->arg + 93, s->res + 38, s->iw, s->w, 0);
+  }
+  /* backward kernel of gripper_backward */
+  hiab033_backlash_gripper_backward(s->arg + 101, s->res + 39, s->iw, s->w, 0);
+  { int i; for (i = 0; i < 6; ++i) s->buffers.tilt_boom.child_sum[i] += s->buffers.gripper.to_parent[i]; }
+  /* backward kernel of tilt_boom_backward, running column_backward's code (identical C) */
+  hiab033_backlash_column_backward(s->arg + 104, s->res + 41, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.lift_boom.child_sum[i] += s->buffers.tilt_boom.to_parent[i]; }
   /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
-  hiab033_backlash_column_backward(s->arg + 90, s->res + 36, s->iw, s->w, 0);
+  hiab033_backlash_column_backward(s->arg + 109, s->res + 44, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.column.child_sum[i] += s->buffers.lift_boom.to_parent[i]; }
   /* backward kernel of column_backward */
-  hiab033_backlash_column_backward(s->arg + 95, s->res + 39, s->iw, s->w, 0);
+  hiab033_backlash_column_backward(s->arg + 114, s->res + 47, s->iw, s->w, 0);
   /* control kernel of slew_actuator_control */
-  s->arg[124] = (p->slew_actuator.friction_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
-  s->arg[129] = (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_backlash_slew_actuator_control(s->arg + 100, s->res + 42, s->iw, s->w, 0);
+  s->arg[139] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  s->arg[147] = (p->slew_actuator.friction_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
+  s->arg[152] = (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_backlash_slew_actuator_control(s->arg + 119, s->res + 50, s->iw, s->w, 0);
   /* control kernel of lift_cylinder_control */
-  s->arg[165] = (p->lift_cylinder.friction_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
-  s->arg[170] = (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_backlash_lift_cylinder_control(s->arg + 138, s->res + 52, s->iw, s->w, 0);
+  s->arg[184] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  s->arg[192] = (p->lift_cylinder.friction_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
+  s->arg[197] = (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_backlash_lift_cylinder_control(s->arg + 161, s->res + 61, s->iw, s->w, 0);
   /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[206] = (p->tilt_cylinder.friction_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
-  s->arg[211] = (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_backlash_lift_cylinder_control(s->arg + 179, s->res + 62, s->iw, s->w, 0);
+  s->arg[229] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  s->arg[237] = (p->tilt_cylinder.friction_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
+  s->arg[242] = (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_backlash_lift_cylinder_control(s->arg + 206, s->res + 72, s->iw, s->w, 0);
   /* adapt_friction kernel of slew_actuator_adapt_friction */
   if (p->slew_actuator.friction_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[220] = (p->slew_actuator.friction_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
-  hiab033_backlash_slew_actuator_adapt_friction(s->arg + 220, s->res + 72, s->iw, s->w, 0);
+  s->arg[251] = (p->slew_actuator.friction_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
+  hiab033_backlash_slew_actuator_adapt_friction(s->arg + 251, s->res + 83, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
   if (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[225] = (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_backlash_slew_actuator_adapt_cylinder(s->arg + 225, s->res + 73, s->iw, s->w, 0);
+  s->arg[256] = (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_backlash_slew_actuator_adapt_cylinder(s->arg + 256, s->res + 84, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) {
+  s->arg[261] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  hiab033_backlash_slew_actuator_adapt_friction(s->arg + 261, s->res + 85, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of lift_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->lift_cylinder.friction_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[230] = (p->lift_cylinder.friction_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
-  hiab033_backlash_slew_actuator_adapt_friction(s->arg + 230, s->res + 74, s->iw, s->w, 0);
+  s->arg[266] = (p->lift_cylinder.friction_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
+  hiab033_backlash_slew_actuator_adapt_friction(s->arg + 266, s->res + 86, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[235] = (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_backlash_slew_actuator_adapt_cylinder(s->arg + 235, s->res + 75, s->iw, s->w, 0);
+  s->arg[271] = (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_backlash_slew_actuator_adapt_cylinder(s->arg + 271, s->res + 87, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) {
+  s->arg[276] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  hiab033_backlash_slew_actuator_adapt_friction(s->arg + 276, s->res + 88, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of tilt_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->tilt_cylinder.friction_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[240] = (p->tilt_cylinder.friction_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
-  hiab033_backlash_slew_actuator_adapt_friction(s->arg + 240, s->res + 76, s->iw, s->w, 0);
+  s->arg[281] = (p->tilt_cylinder.friction_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
+  hiab033_backlash_slew_actuator_adapt_friction(s->arg + 281, s->res + 89, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[245] = (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_backlash_slew_actuator_adapt_cylinder(s->arg + 245, s->res + 77, s->iw, s->w, 0);
+  s->arg[286] = (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_backlash_slew_actuator_adapt_cylinder(s->arg + 286, s->res + 90, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) {
+  s->arg[291] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  hiab033_backlash_slew_actuator_adapt_friction(s->arg + 291, s->res + 91, s->iw, s->w, 0);
   }
 
   status |= s->buffers.slew_actuator.flags[0] > HIAB033_BACKLASH_HALF ? HIAB033_BACKLASH_STATUS_PRESSURE_RANGE : 0u;
@@ -1331,6 +1547,48 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
     out->theta_hat_tilt_boom_Izz = p->tilt_boom.theta[12];
     probe += out->theta_hat_tilt_boom_Izz - out->theta_hat_tilt_boom_Izz;
   }
+  if (p->gripper.theta_adapt > HIAB033_BACKLASH_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_gripper_m = s->buffers.gripper.theta_next[0];
+    out->theta_hat_gripper_m_rx = s->buffers.gripper.theta_next[1];
+    out->theta_hat_gripper_m_ry = s->buffers.gripper.theta_next[2];
+    out->theta_hat_gripper_m_rz = s->buffers.gripper.theta_next[3];
+    out->theta_hat_gripper_m_rx2 = s->buffers.gripper.theta_next[4];
+    out->theta_hat_gripper_m_ry2 = s->buffers.gripper.theta_next[5];
+    out->theta_hat_gripper_m_rz2 = s->buffers.gripper.theta_next[6];
+    out->theta_hat_gripper_m_rxry_minus_Ixy = s->buffers.gripper.theta_next[7];
+    out->theta_hat_gripper_m_rxrz_minus_Ixz = s->buffers.gripper.theta_next[8];
+    out->theta_hat_gripper_m_ryrz_minus_Iyz = s->buffers.gripper.theta_next[9];
+    out->theta_hat_gripper_Ixx = s->buffers.gripper.theta_next[10];
+    out->theta_hat_gripper_Iyy = s->buffers.gripper.theta_next[11];
+    out->theta_hat_gripper_Izz = s->buffers.gripper.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_gripper_m = p->gripper.theta[0];
+    probe += out->theta_hat_gripper_m - out->theta_hat_gripper_m;
+    out->theta_hat_gripper_m_rx = p->gripper.theta[1];
+    probe += out->theta_hat_gripper_m_rx - out->theta_hat_gripper_m_rx;
+    out->theta_hat_gripper_m_ry = p->gripper.theta[2];
+    probe += out->theta_hat_gripper_m_ry - out->theta_hat_gripper_m_ry;
+    out->theta_hat_gripper_m_rz = p->gripper.theta[3];
+    probe += out->theta_hat_gripper_m_rz - out->theta_hat_gripper_m_rz;
+    out->theta_hat_gripper_m_rx2 = p->gripper.theta[4];
+    probe += out->theta_hat_gripper_m_rx2 - out->theta_hat_gripper_m_rx2;
+    out->theta_hat_gripper_m_ry2 = p->gripper.theta[5];
+    probe += out->theta_hat_gripper_m_ry2 - out->theta_hat_gripper_m_ry2;
+    out->theta_hat_gripper_m_rz2 = p->gripper.theta[6];
+    probe += out->theta_hat_gripper_m_rz2 - out->theta_hat_gripper_m_rz2;
+    out->theta_hat_gripper_m_rxry_minus_Ixy = p->gripper.theta[7];
+    probe += out->theta_hat_gripper_m_rxry_minus_Ixy - out->theta_hat_gripper_m_rxry_minus_Ixy;
+    out->theta_hat_gripper_m_rxrz_minus_Ixz = p->gripper.theta[8];
+    probe += out->theta_hat_gripper_m_rxrz_minus_Ixz - out->theta_hat_gripper_m_rxrz_minus_Ixz;
+    out->theta_hat_gripper_m_ryrz_minus_Iyz = p->gripper.theta[9];
+    probe += out->theta_hat_gripper_m_ryrz_minus_Iyz - out->theta_hat_gripper_m_ryrz_minus_Iyz;
+    out->theta_hat_gripper_Ixx = p->gripper.theta[10];
+    probe += out->theta_hat_gripper_Ixx - out->theta_hat_gripper_Ixx;
+    out->theta_hat_gripper_Iyy = p->gripper.theta[11];
+    probe += out->theta_hat_gripper_Iyy - out->theta_hat_gripper_Iyy;
+    out->theta_hat_gripper_Izz = p->gripper.theta[12];
+    probe += out->theta_hat_gripper_Izz - out->theta_hat_gripper_Izz;
+  }
   out->u_slew_actuator = s->buffers.slew_actuator.u;
   out->f_pr_slew_actuator = s->buffers.slew_actuator.f_pr;
   out->f_p_slew_actuator = s->buffers.slew_actuator.f_p;
@@ -1360,6 +1618,21 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
     probe += out->theta_hat_slew_actuator_area_a - out->theta_hat_slew_actuator_area_a;
     out->theta_hat_slew_actuator_area_b = p->slew_actuator.cylinder[2];
     probe += out->theta_hat_slew_actuator_area_b - out->theta_hat_slew_actuator_area_b;
+  }
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_slew_actuator_c_p1 = s->buffers.slew_actuator.valve_coefficients_next[0];
+    out->theta_hat_slew_actuator_c_n1 = s->buffers.slew_actuator.valve_coefficients_next[1];
+    out->theta_hat_slew_actuator_c_p2 = s->buffers.slew_actuator.valve_coefficients_next[2];
+    out->theta_hat_slew_actuator_c_n2 = s->buffers.slew_actuator.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_slew_actuator_c_p1 = p->slew_actuator.valve_coefficients[0];
+    probe += out->theta_hat_slew_actuator_c_p1 - out->theta_hat_slew_actuator_c_p1;
+    out->theta_hat_slew_actuator_c_n1 = p->slew_actuator.valve_coefficients[1];
+    probe += out->theta_hat_slew_actuator_c_n1 - out->theta_hat_slew_actuator_c_n1;
+    out->theta_hat_slew_actuator_c_p2 = p->slew_actuator.valve_coefficients[2];
+    probe += out->theta_hat_slew_actuator_c_p2 - out->theta_hat_slew_actuator_c_p2;
+    out->theta_hat_slew_actuator_c_n2 = p->slew_actuator.valve_coefficients[3];
+    probe += out->theta_hat_slew_actuator_c_n2 - out->theta_hat_slew_actuator_c_n2;
   }
   out->u_lift_cylinder = s->buffers.lift_cylinder.u;
   out->f_pr_lift_cylinder = s->buffers.lift_cylinder.f_pr;
@@ -1391,6 +1664,21 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
     out->theta_hat_lift_cylinder_area_b = p->lift_cylinder.cylinder[2];
     probe += out->theta_hat_lift_cylinder_area_b - out->theta_hat_lift_cylinder_area_b;
   }
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_lift_cylinder_c_p1 = s->buffers.lift_cylinder.valve_coefficients_next[0];
+    out->theta_hat_lift_cylinder_c_n1 = s->buffers.lift_cylinder.valve_coefficients_next[1];
+    out->theta_hat_lift_cylinder_c_p2 = s->buffers.lift_cylinder.valve_coefficients_next[2];
+    out->theta_hat_lift_cylinder_c_n2 = s->buffers.lift_cylinder.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_lift_cylinder_c_p1 = p->lift_cylinder.valve_coefficients[0];
+    probe += out->theta_hat_lift_cylinder_c_p1 - out->theta_hat_lift_cylinder_c_p1;
+    out->theta_hat_lift_cylinder_c_n1 = p->lift_cylinder.valve_coefficients[1];
+    probe += out->theta_hat_lift_cylinder_c_n1 - out->theta_hat_lift_cylinder_c_n1;
+    out->theta_hat_lift_cylinder_c_p2 = p->lift_cylinder.valve_coefficients[2];
+    probe += out->theta_hat_lift_cylinder_c_p2 - out->theta_hat_lift_cylinder_c_p2;
+    out->theta_hat_lift_cylinder_c_n2 = p->lift_cylinder.valve_coefficients[3];
+    probe += out->theta_hat_lift_cylinder_c_n2 - out->theta_hat_lift_cylinder_c_n2;
+  }
   out->u_tilt_cylinder = s->buffers.tilt_cylinder.u;
   out->f_pr_tilt_cylinder = s->buffers.tilt_cylinder.f_pr;
   out->f_p_tilt_cylinder = s->buffers.tilt_cylinder.f_p;
@@ -1420,6 +1708,21 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
     probe += out->theta_hat_tilt_cylinder_area_a - out->theta_hat_tilt_cylinder_area_a;
     out->theta_hat_tilt_cylinder_area_b = p->tilt_cylinder.cylinder[2];
     probe += out->theta_hat_tilt_cylinder_area_b - out->theta_hat_tilt_cylinder_area_b;
+  }
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_tilt_cylinder_c_p1 = s->buffers.tilt_cylinder.valve_coefficients_next[0];
+    out->theta_hat_tilt_cylinder_c_n1 = s->buffers.tilt_cylinder.valve_coefficients_next[1];
+    out->theta_hat_tilt_cylinder_c_p2 = s->buffers.tilt_cylinder.valve_coefficients_next[2];
+    out->theta_hat_tilt_cylinder_c_n2 = s->buffers.tilt_cylinder.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_tilt_cylinder_c_p1 = p->tilt_cylinder.valve_coefficients[0];
+    probe += out->theta_hat_tilt_cylinder_c_p1 - out->theta_hat_tilt_cylinder_c_p1;
+    out->theta_hat_tilt_cylinder_c_n1 = p->tilt_cylinder.valve_coefficients[1];
+    probe += out->theta_hat_tilt_cylinder_c_n1 - out->theta_hat_tilt_cylinder_c_n1;
+    out->theta_hat_tilt_cylinder_c_p2 = p->tilt_cylinder.valve_coefficients[2];
+    probe += out->theta_hat_tilt_cylinder_c_p2 - out->theta_hat_tilt_cylinder_c_p2;
+    out->theta_hat_tilt_cylinder_c_n2 = p->tilt_cylinder.valve_coefficients[3];
+    probe += out->theta_hat_tilt_cylinder_c_n2 - out->theta_hat_tilt_cylinder_c_n2;
   }
   if (
       !(probe == 0) ||
@@ -1465,6 +1768,19 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
         (s->buffers.tilt_boom.theta_next[10] >= p->tilt_boom.theta_lower[10]) & (s->buffers.tilt_boom.theta_next[10] <= p->tilt_boom.theta_upper[10]) &
         (s->buffers.tilt_boom.theta_next[11] >= p->tilt_boom.theta_lower[11]) & (s->buffers.tilt_boom.theta_next[11] <= p->tilt_boom.theta_upper[11]) &
         (s->buffers.tilt_boom.theta_next[12] >= p->tilt_boom.theta_lower[12]) & (s->buffers.tilt_boom.theta_next[12] <= p->tilt_boom.theta_upper[12]))) ||
+      !(!(p->gripper.theta_adapt > HIAB033_BACKLASH_HALF) || ((s->buffers.gripper.theta_next[0] >= p->gripper.theta_lower[0]) & (s->buffers.gripper.theta_next[0] <= p->gripper.theta_upper[0]) &
+        (s->buffers.gripper.theta_next[1] >= p->gripper.theta_lower[1]) & (s->buffers.gripper.theta_next[1] <= p->gripper.theta_upper[1]) &
+        (s->buffers.gripper.theta_next[2] >= p->gripper.theta_lower[2]) & (s->buffers.gripper.theta_next[2] <= p->gripper.theta_upper[2]) &
+        (s->buffers.gripper.theta_next[3] >= p->gripper.theta_lower[3]) & (s->buffers.gripper.theta_next[3] <= p->gripper.theta_upper[3]) &
+        (s->buffers.gripper.theta_next[4] >= p->gripper.theta_lower[4]) & (s->buffers.gripper.theta_next[4] <= p->gripper.theta_upper[4]) &
+        (s->buffers.gripper.theta_next[5] >= p->gripper.theta_lower[5]) & (s->buffers.gripper.theta_next[5] <= p->gripper.theta_upper[5]) &
+        (s->buffers.gripper.theta_next[6] >= p->gripper.theta_lower[6]) & (s->buffers.gripper.theta_next[6] <= p->gripper.theta_upper[6]) &
+        (s->buffers.gripper.theta_next[7] >= p->gripper.theta_lower[7]) & (s->buffers.gripper.theta_next[7] <= p->gripper.theta_upper[7]) &
+        (s->buffers.gripper.theta_next[8] >= p->gripper.theta_lower[8]) & (s->buffers.gripper.theta_next[8] <= p->gripper.theta_upper[8]) &
+        (s->buffers.gripper.theta_next[9] >= p->gripper.theta_lower[9]) & (s->buffers.gripper.theta_next[9] <= p->gripper.theta_upper[9]) &
+        (s->buffers.gripper.theta_next[10] >= p->gripper.theta_lower[10]) & (s->buffers.gripper.theta_next[10] <= p->gripper.theta_upper[10]) &
+        (s->buffers.gripper.theta_next[11] >= p->gripper.theta_lower[11]) & (s->buffers.gripper.theta_next[11] <= p->gripper.theta_upper[11]) &
+        (s->buffers.gripper.theta_next[12] >= p->gripper.theta_lower[12]) & (s->buffers.gripper.theta_next[12] <= p->gripper.theta_upper[12]))) ||
       !(!(p->slew_actuator.friction_adapt > HIAB033_BACKLASH_HALF) || ((s->buffers.slew_actuator.friction_next[0] >= p->slew_actuator.friction_lower[0]) & (s->buffers.slew_actuator.friction_next[0] <= p->slew_actuator.friction_upper[0]) &
         (s->buffers.slew_actuator.friction_next[1] >= p->slew_actuator.friction_lower[1]) & (s->buffers.slew_actuator.friction_next[1] <= p->slew_actuator.friction_upper[1]) &
         (s->buffers.slew_actuator.friction_next[2] >= p->slew_actuator.friction_lower[2]) & (s->buffers.slew_actuator.friction_next[2] <= p->slew_actuator.friction_upper[2]) &
@@ -1472,6 +1788,10 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
       !(!(p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF) || ((s->buffers.slew_actuator.cylinder_next[0] >= p->slew_actuator.cylinder_lower[0]) & (s->buffers.slew_actuator.cylinder_next[0] <= p->slew_actuator.cylinder_upper[0]) &
         (s->buffers.slew_actuator.cylinder_next[1] >= p->slew_actuator.cylinder_lower[1]) & (s->buffers.slew_actuator.cylinder_next[1] <= p->slew_actuator.cylinder_upper[1]) &
         (s->buffers.slew_actuator.cylinder_next[2] >= p->slew_actuator.cylinder_lower[2]) & (s->buffers.slew_actuator.cylinder_next[2] <= p->slew_actuator.cylinder_upper[2]))) ||
+      !(!(p->slew_actuator.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) || ((s->buffers.slew_actuator.valve_coefficients_next[0] >= p->slew_actuator.valve_coefficients_lower[0]) & (s->buffers.slew_actuator.valve_coefficients_next[0] <= p->slew_actuator.valve_coefficients_upper[0]) &
+        (s->buffers.slew_actuator.valve_coefficients_next[1] >= p->slew_actuator.valve_coefficients_lower[1]) & (s->buffers.slew_actuator.valve_coefficients_next[1] <= p->slew_actuator.valve_coefficients_upper[1]) &
+        (s->buffers.slew_actuator.valve_coefficients_next[2] >= p->slew_actuator.valve_coefficients_lower[2]) & (s->buffers.slew_actuator.valve_coefficients_next[2] <= p->slew_actuator.valve_coefficients_upper[2]) &
+        (s->buffers.slew_actuator.valve_coefficients_next[3] >= p->slew_actuator.valve_coefficients_lower[3]) & (s->buffers.slew_actuator.valve_coefficients_next[3] <= p->slew_actuator.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.slew_actuator.f_pr_next, 1) ||
       !all_bounded(&s->buffers.slew_actuator.df_pr_next, 1) ||
       !(!(p->lift_cylinder.friction_adapt > HIAB033_BACKLASH_HALF) || ((s->buffers.lift_cylinder.friction_next[0] >= p->lift_cylinder.friction_lower[0]) & (s->buffers.lift_cylinder.friction_next[0] <= p->lift_cylinder.friction_upper[0]) &
@@ -1481,6 +1801,10 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
       !(!(p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF) || ((s->buffers.lift_cylinder.cylinder_next[0] >= p->lift_cylinder.cylinder_lower[0]) & (s->buffers.lift_cylinder.cylinder_next[0] <= p->lift_cylinder.cylinder_upper[0]) &
         (s->buffers.lift_cylinder.cylinder_next[1] >= p->lift_cylinder.cylinder_lower[1]) & (s->buffers.lift_cylinder.cylinder_next[1] <= p->lift_cylinder.cylinder_upper[1]) &
         (s->buffers.lift_cylinder.cylinder_next[2] >= p->lift_cylinder.cylinder_lower[2]) & (s->buffers.lift_cylinder.cylinder_next[2] <= p->lift_cylinder.cylinder_upper[2]))) ||
+      !(!(p->lift_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) || ((s->buffers.lift_cylinder.valve_coefficients_next[0] >= p->lift_cylinder.valve_coefficients_lower[0]) & (s->buffers.lift_cylinder.valve_coefficients_next[0] <= p->lift_cylinder.valve_coefficients_upper[0]) &
+        (s->buffers.lift_cylinder.valve_coefficients_next[1] >= p->lift_cylinder.valve_coefficients_lower[1]) & (s->buffers.lift_cylinder.valve_coefficients_next[1] <= p->lift_cylinder.valve_coefficients_upper[1]) &
+        (s->buffers.lift_cylinder.valve_coefficients_next[2] >= p->lift_cylinder.valve_coefficients_lower[2]) & (s->buffers.lift_cylinder.valve_coefficients_next[2] <= p->lift_cylinder.valve_coefficients_upper[2]) &
+        (s->buffers.lift_cylinder.valve_coefficients_next[3] >= p->lift_cylinder.valve_coefficients_lower[3]) & (s->buffers.lift_cylinder.valve_coefficients_next[3] <= p->lift_cylinder.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.lift_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.lift_cylinder.df_pr_next, 1) ||
       !(!(p->tilt_cylinder.friction_adapt > HIAB033_BACKLASH_HALF) || ((s->buffers.tilt_cylinder.friction_next[0] >= p->tilt_cylinder.friction_lower[0]) & (s->buffers.tilt_cylinder.friction_next[0] <= p->tilt_cylinder.friction_upper[0]) &
@@ -1490,6 +1814,10 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
       !(!(p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF) || ((s->buffers.tilt_cylinder.cylinder_next[0] >= p->tilt_cylinder.cylinder_lower[0]) & (s->buffers.tilt_cylinder.cylinder_next[0] <= p->tilt_cylinder.cylinder_upper[0]) &
         (s->buffers.tilt_cylinder.cylinder_next[1] >= p->tilt_cylinder.cylinder_lower[1]) & (s->buffers.tilt_cylinder.cylinder_next[1] <= p->tilt_cylinder.cylinder_upper[1]) &
         (s->buffers.tilt_cylinder.cylinder_next[2] >= p->tilt_cylinder.cylinder_lower[2]) & (s->buffers.tilt_cylinder.cylinder_next[2] <= p->tilt_cylinder.cylinder_upper[2]))) ||
+      !(!(p->tilt_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) || ((s->buffers.tilt_cylinder.valve_coefficients_next[0] >= p->tilt_cylinder.valve_coefficients_lower[0]) & (s->buffers.tilt_cylinder.valve_coefficients_next[0] <= p->tilt_cylinder.valve_coefficients_upper[0]) &
+        (s->buffers.tilt_cylinder.valve_coefficients_next[1] >= p->tilt_cylinder.valve_coefficients_lower[1]) & (s->buffers.tilt_cylinder.valve_coefficients_next[1] <= p->tilt_cylinder.valve_coefficients_upper[1]) &
+        (s->buffers.tilt_cylinder.valve_coefficients_next[2] >= p->tilt_cylinder.valve_coefficients_lower[2]) & (s->buffers.tilt_cylinder.valve_coefficients_next[2] <= p->tilt_cylinder.valve_coefficients_upper[2]) &
+        (s->buffers.tilt_cylinder.valve_coefficients_next[3] >= p->tilt_cylinder.valve_coefficients_lower[3]) & (s->buffers.tilt_cylinder.valve_coefficients_next[3] <= p->tilt_cylinder.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.tilt_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.tilt_cylinder.df_pr_next, 1)
   ) {
@@ -1498,16 +1826,20 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
     finite = finite && (p->column.theta_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.column.theta_next, 13) : all_finite(p->column.theta, 13));
     finite = finite && (p->lift_boom.theta_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.lift_boom.theta_next, 13) : all_finite(p->lift_boom.theta, 13));
     finite = finite && (p->tilt_boom.theta_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.tilt_boom.theta_next, 13) : all_finite(p->tilt_boom.theta, 13));
+    finite = finite && (p->gripper.theta_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.gripper.theta_next, 13) : all_finite(p->gripper.theta, 13));
     finite = finite && (p->slew_actuator.friction_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.slew_actuator.friction_next, 4) : all_finite(p->slew_actuator.friction, 4));
     finite = finite && (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.slew_actuator.cylinder_next, 3) : all_finite(p->slew_actuator.cylinder, 3));
+    finite = finite && (p->slew_actuator.valve_coefficients_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.slew_actuator.valve_coefficients_next, 4) : all_finite(p->slew_actuator.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.df_pr_next);
     finite = finite && (p->lift_cylinder.friction_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.lift_cylinder.friction_next, 4) : all_finite(p->lift_cylinder.friction, 4));
     finite = finite && (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.lift_cylinder.cylinder_next, 3) : all_finite(p->lift_cylinder.cylinder, 3));
+    finite = finite && (p->lift_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.lift_cylinder.valve_coefficients_next, 4) : all_finite(p->lift_cylinder.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.df_pr_next);
     finite = finite && (p->tilt_cylinder.friction_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.tilt_cylinder.friction_next, 4) : all_finite(p->tilt_cylinder.friction, 4));
     finite = finite && (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.tilt_cylinder.cylinder_next, 3) : all_finite(p->tilt_cylinder.cylinder, 3));
+    finite = finite && (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.tilt_cylinder.valve_coefficients_next, 4) : all_finite(p->tilt_cylinder.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.df_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.column.tau_r);
@@ -1575,6 +1907,21 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   s->tilt_boom.theta_hat[11] = s->buffers.tilt_boom.theta_next[11];
   s->tilt_boom.theta_hat[12] = s->buffers.tilt_boom.theta_next[12];
   }
+  if (p->gripper.theta_adapt > HIAB033_BACKLASH_HALF) {
+  s->gripper.theta_hat[0] = s->buffers.gripper.theta_next[0];
+  s->gripper.theta_hat[1] = s->buffers.gripper.theta_next[1];
+  s->gripper.theta_hat[2] = s->buffers.gripper.theta_next[2];
+  s->gripper.theta_hat[3] = s->buffers.gripper.theta_next[3];
+  s->gripper.theta_hat[4] = s->buffers.gripper.theta_next[4];
+  s->gripper.theta_hat[5] = s->buffers.gripper.theta_next[5];
+  s->gripper.theta_hat[6] = s->buffers.gripper.theta_next[6];
+  s->gripper.theta_hat[7] = s->buffers.gripper.theta_next[7];
+  s->gripper.theta_hat[8] = s->buffers.gripper.theta_next[8];
+  s->gripper.theta_hat[9] = s->buffers.gripper.theta_next[9];
+  s->gripper.theta_hat[10] = s->buffers.gripper.theta_next[10];
+  s->gripper.theta_hat[11] = s->buffers.gripper.theta_next[11];
+  s->gripper.theta_hat[12] = s->buffers.gripper.theta_next[12];
+  }
   if (p->slew_actuator.friction_adapt > HIAB033_BACKLASH_HALF) {
   s->slew_actuator.friction_hat[0] = s->buffers.slew_actuator.friction_next[0];
   s->slew_actuator.friction_hat[1] = s->buffers.slew_actuator.friction_next[1];
@@ -1585,6 +1932,12 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   s->slew_actuator.cylinder_hat[0] = s->buffers.slew_actuator.cylinder_next[0];
   s->slew_actuator.cylinder_hat[1] = s->buffers.slew_actuator.cylinder_next[1];
   s->slew_actuator.cylinder_hat[2] = s->buffers.slew_actuator.cylinder_next[2];
+  }
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) {
+  s->slew_actuator.valve_coefficients_hat[0] = s->buffers.slew_actuator.valve_coefficients_next[0];
+  s->slew_actuator.valve_coefficients_hat[1] = s->buffers.slew_actuator.valve_coefficients_next[1];
+  s->slew_actuator.valve_coefficients_hat[2] = s->buffers.slew_actuator.valve_coefficients_next[2];
+  s->slew_actuator.valve_coefficients_hat[3] = s->buffers.slew_actuator.valve_coefficients_next[3];
   }
   s->slew_actuator.f_pr_previous = s->buffers.slew_actuator.f_pr_next;
   s->slew_actuator.df_pr_previous = s->buffers.slew_actuator.df_pr_next;
@@ -1599,6 +1952,12 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   s->lift_cylinder.cylinder_hat[1] = s->buffers.lift_cylinder.cylinder_next[1];
   s->lift_cylinder.cylinder_hat[2] = s->buffers.lift_cylinder.cylinder_next[2];
   }
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) {
+  s->lift_cylinder.valve_coefficients_hat[0] = s->buffers.lift_cylinder.valve_coefficients_next[0];
+  s->lift_cylinder.valve_coefficients_hat[1] = s->buffers.lift_cylinder.valve_coefficients_next[1];
+  s->lift_cylinder.valve_coefficients_hat[2] = s->buffers.lift_cylinder.valve_coefficients_next[2];
+  s->lift_cylinder.valve_coefficients_hat[3] = s->buffers.lift_cylinder.valve_coefficients_next[3];
+  }
   s->lift_cylinder.f_pr_previous = s->buffers.lift_cylinder.f_pr_next;
   s->lift_cylinder.df_pr_previous = s->buffers.lift_cylinder.df_pr_next;
   if (p->tilt_cylinder.friction_adapt > HIAB033_BACKLASH_HALF) {
@@ -1611,6 +1970,12 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   s->tilt_cylinder.cylinder_hat[0] = s->buffers.tilt_cylinder.cylinder_next[0];
   s->tilt_cylinder.cylinder_hat[1] = s->buffers.tilt_cylinder.cylinder_next[1];
   s->tilt_cylinder.cylinder_hat[2] = s->buffers.tilt_cylinder.cylinder_next[2];
+  }
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) {
+  s->tilt_cylinder.valve_coefficients_hat[0] = s->buffers.tilt_cylinder.valve_coefficients_next[0];
+  s->tilt_cylinder.valve_coefficients_hat[1] = s->buffers.tilt_cylinder.valve_coefficients_next[1];
+  s->tilt_cylinder.valve_coefficients_hat[2] = s->buffers.tilt_cylinder.valve_coefficients_next[2];
+  s->tilt_cylinder.valve_coefficients_hat[3] = s->buffers.tilt_cylinder.valve_coefficients_next[3];
   }
   s->tilt_cylinder.f_pr_previous = s->buffers.tilt_cylinder.f_pr_next;
   s->tilt_cylinder.df_pr_previous = s->buffers.tilt_cylinder.df_pr_next;

@@ -40,27 +40,6 @@ int hiab033_backlash_column_forward_folded_work_bytes(casadi_int *sz_arg, casadi
 #define hiab033_backlash_column_forward_folded_SZ_RES 6
 #define hiab033_backlash_column_forward_folded_SZ_IW 0
 #define hiab033_backlash_column_forward_folded_SZ_W 0
-int hiab033_backlash_tilt_boom_backward_folded(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int hiab033_backlash_tilt_boom_backward_folded_alloc_mem(void);
-int hiab033_backlash_tilt_boom_backward_folded_init_mem(int mem);
-void hiab033_backlash_tilt_boom_backward_folded_free_mem(int mem);
-int hiab033_backlash_tilt_boom_backward_folded_checkout(void);
-void hiab033_backlash_tilt_boom_backward_folded_release(int mem);
-void hiab033_backlash_tilt_boom_backward_folded_incref(void);
-void hiab033_backlash_tilt_boom_backward_folded_decref(void);
-casadi_int hiab033_backlash_tilt_boom_backward_folded_n_in(void);
-casadi_int hiab033_backlash_tilt_boom_backward_folded_n_out(void);
-casadi_real hiab033_backlash_tilt_boom_backward_folded_default_in(casadi_int i);
-const char* hiab033_backlash_tilt_boom_backward_folded_name_in(casadi_int i);
-const char* hiab033_backlash_tilt_boom_backward_folded_name_out(casadi_int i);
-const casadi_int* hiab033_backlash_tilt_boom_backward_folded_sparsity_in(casadi_int i);
-const casadi_int* hiab033_backlash_tilt_boom_backward_folded_sparsity_out(casadi_int i);
-int hiab033_backlash_tilt_boom_backward_folded_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int hiab033_backlash_tilt_boom_backward_folded_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hiab033_backlash_tilt_boom_backward_folded_SZ_ARG 5
-#define hiab033_backlash_tilt_boom_backward_folded_SZ_RES 3
-#define hiab033_backlash_tilt_boom_backward_folded_SZ_IW 0
-#define hiab033_backlash_tilt_boom_backward_folded_SZ_W 0
 #ifdef __cplusplus
 } /* extern "C" */
 #endif

@@ -36,6 +36,7 @@ extern "C" {
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
 #define casadi_f2 CASADI_PREFIX(f2)
+#define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_fabs CASADI_PREFIX(fabs)
 #define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
@@ -67,7 +68,7 @@ static const casadi_int casadi_s0[3] = {1, 1, 1};
 static const casadi_int casadi_s1[3] = {4, 1, 1};
 static const casadi_int casadi_s2[3] = {3, 1, 1};
 
-/* hiab033_backlash_slew_actuator_control:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,gear_ratio,rack_mass,rack_velocity_gain,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3]) */
+/* hiab033_backlash_slew_actuator_control:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,gear_ratio,rack_mass,rack_velocity_gain,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],valve_coefficients_adapt,valve_coefficients_rate_dt[4],valve_coefficients_lower[4],valve_coefficients_upper[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],s_valve_coefficients[4]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
@@ -77,8 +78,9 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39;
   a00=0.;
-  a01=arg[35][0];
+  a01=arg[39][0];
   a02=arg[11][0];
   a02=(a01*a02);
   a03=5.0000000000000000e-01;
@@ -102,35 +104,35 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a08=(a08*a11);
   a07=(a07+a08);
   a05=(a05+a07);
-  a07=arg[23][0];
+  a07=arg[27][0];
   a07=(a09/a07);
   a07=VDC_TANH(a07);
   a07=(a04+a07);
   a08=2.;
   a07=(a07/a08);
-  a12=arg[24][0];
+  a12=arg[28][0];
   a12=(a07*a12);
   a13=(a04-a07);
-  a14=arg[24][1];
+  a14=arg[28][1];
   a14=(a13*a14);
   a12=(a12-a14);
   a14=(a09*a07);
-  a15=arg[24][2];
+  a15=arg[28][2];
   a15=(a14*a15);
   a12=(a12+a15);
   a15=(a09*a13);
-  a16=arg[24][3];
+  a16=arg[28][3];
   a16=(a15*a16);
   a12=(a12+a16);
   a05=(a05+a12);
   a12=arg[10][0];
   a12=(a05-a12);
-  a16=arg[34][0];
+  a16=arg[38][0];
   a12=(a12/a16);
   a01=(a01*a12);
   a03=(a03?a01:0);
   a02=(a02+a03);
-  a03=arg[29][0];
+  a03=arg[33][0];
   a03=(a02*a03);
   a01=arg[18][0];
   a12=arg[15][0];
@@ -140,7 +142,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a17=arg[0][0];
   a06=(a06*a17);
   a08=(a08+a06);
-  a06=arg[37][0];
+  a06=arg[41][0];
   a17=(a08<a06);
   a18=(a17?a06:0);
   a17=(!a17);
@@ -154,7 +156,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a18=(a18+a17);
   a01=(a01+a18);
   a17=(a10/a01);
-  a21=arg[29][1];
+  a21=arg[33][1];
   a21=(a17*a21);
   a03=(a03+a21);
   a21=arg[19][0];
@@ -163,10 +165,10 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a21=(a21+a16);
   a21=(a21-a18);
   a10=(a10/a21);
-  a16=arg[29][2];
+  a16=arg[33][2];
   a16=(a10*a16);
   a03=(a03+a16);
-  a16=arg[21][0];
+  a16=arg[25][0];
   a22=arg[5][0];
   a23=arg[8][0];
   a24=(a22<a23);
@@ -197,53 +199,53 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a20=(a05-a12);
   a16=(a16*a20);
   a03=(a03+a16);
-  a16=arg[22][0];
+  a16=arg[26][0];
   a16=(a16*a11);
   a03=(a03+a16);
   a16=(a00<a03);
   a22=arg[20][0];
   a32=(a27-a25);
-  a33=arg[36][0];
+  a33=arg[40][0];
   a26=casadi_fmax(a32,a33);
   a26=VDC_SQRT(a26);
   a22=(a22*a26);
   a22=(a22/a01);
-  a26=arg[20][3];
-  a34=(a30-a23);
-  a35=casadi_fmax(a34,a33);
-  a35=VDC_SQRT(a35);
-  a26=(a26*a35);
-  a26=(a26/a21);
-  a22=(a22+a26);
+  a34=arg[20][3];
+  a35=(a30-a23);
+  a36=casadi_fmax(a35,a33);
+  a36=VDC_SQRT(a36);
+  a34=(a34*a36);
+  a34=(a34/a21);
+  a22=(a22+a34);
   a22=(a03/a22);
   a22=(a16?a22:0);
   a16=(!a16);
-  a26=arg[20][1];
+  a34=arg[20][1];
   a25=(a25-a23);
-  a35=casadi_fmax(a25,a33);
-  a35=VDC_SQRT(a35);
-  a26=(a26*a35);
-  a26=(a26/a01);
-  a01=arg[20][2];
+  a37=casadi_fmax(a25,a33);
+  a37=VDC_SQRT(a37);
+  a34=(a34*a37);
+  a34=(a34/a01);
+  a38=arg[20][2];
   a30=(a27-a30);
-  a35=casadi_fmax(a30,a33);
-  a35=VDC_SQRT(a35);
-  a01=(a01*a35);
-  a01=(a01/a21);
-  a26=(a26+a01);
-  a03=(a03/a26);
+  a39=casadi_fmax(a30,a33);
+  a39=VDC_SQRT(a39);
+  a38=(a38*a39);
+  a38=(a38/a21);
+  a34=(a34+a38);
+  a03=(a03/a34);
   a16=(a16?a03:0);
   a22=(a22+a16);
   a16=-1.;
   a03=(a22<a16);
   a16=(a03?a16:0);
   a03=(!a03);
-  a26=(a04<a22);
-  a01=(a26?a04:0);
-  a26=(!a26);
-  a26=(a26?a22:0);
-  a01=(a01+a26);
-  a03=(a03?a01:0);
+  a34=(a04<a22);
+  a38=(a34?a04:0);
+  a34=(!a34);
+  a34=(a34?a22:0);
+  a38=(a38+a34);
+  a03=(a03?a38:0);
   a16=(a16+a03);
   res[0][0]=a16;
   res[1][0]=a05;
@@ -264,8 +266,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a25=(a25<a33);
   a32=(a32||a25);
   a30=(a30<a33);
-  a34=(a34<a33);
-  a30=(a30||a34);
+  a35=(a35<a33);
+  a30=(a30||a35);
   a32=(a32||a30);
   a32=(a32||a00);
   res[5][2]=a32;
@@ -289,6 +291,32 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   res[9][1]=a17;
   a10=(a10*a20);
   res[9][2]=a10;
+  a10=(a00<a16);
+  a26=(a16*a26);
+  a26=(a10?a26:0);
+  a26=(a26/a01);
+  a26=(a26*a20);
+  a26=(-a26);
+  res[10][0]=a26;
+  a00=(a16<a00);
+  a37=(a16*a37);
+  a37=(a00?a37:0);
+  a37=(a37/a01);
+  a37=(a37*a20);
+  a37=(-a37);
+  res[10][1]=a37;
+  a39=(a16*a39);
+  a00=(a00?a39:0);
+  a00=(a00/a21);
+  a00=(a00*a20);
+  a00=(-a00);
+  res[10][2]=a00;
+  a16=(a16*a36);
+  a10=(a10?a16:0);
+  a10=(a10/a21);
+  a10=(a10*a20);
+  a10=(-a10);
+  res[10][3]=a10;
   return 0;
 }
 
@@ -328,9 +356,9 @@ void hiab033_backlash_slew_actuator_control_incref(void) {
 void hiab033_backlash_slew_actuator_control_decref(void) {
 }
 
-casadi_int hiab033_backlash_slew_actuator_control_n_in(void) { return 38;}
+casadi_int hiab033_backlash_slew_actuator_control_n_in(void) { return 42;}
 
-casadi_int hiab033_backlash_slew_actuator_control_n_out(void) { return 10;}
+casadi_int hiab033_backlash_slew_actuator_control_n_out(void) { return 11;}
 
 casadi_real hiab033_backlash_slew_actuator_control_default_in(casadi_int i) {
   (void)i;
@@ -363,23 +391,27 @@ const char* hiab033_backlash_slew_actuator_control_name_in(casadi_int i) {
     case 18: return "dead_volume_a";
     case 19: return "dead_volume_b";
     case 20: return "valve_coefficients";
-    case 21: return "force_gain";
-    case 22: return "velocity_gain";
-    case 23: return "friction_smoothing";
-    case 24: return "friction";
-    case 25: return "friction_adapt";
-    case 26: return "friction_rate_dt";
-    case 27: return "friction_lower";
-    case 28: return "friction_upper";
-    case 29: return "cylinder";
-    case 30: return "cylinder_adapt";
-    case 31: return "cylinder_rate_dt";
-    case 32: return "cylinder_lower";
-    case 33: return "cylinder_upper";
-    case 34: return "sample_time";
-    case 35: return "derivative_filter";
-    case 36: return "pressure_margin";
-    case 37: return "stroke_margin";
+    case 21: return "valve_coefficients_adapt";
+    case 22: return "valve_coefficients_rate_dt";
+    case 23: return "valve_coefficients_lower";
+    case 24: return "valve_coefficients_upper";
+    case 25: return "force_gain";
+    case 26: return "velocity_gain";
+    case 27: return "friction_smoothing";
+    case 28: return "friction";
+    case 29: return "friction_adapt";
+    case 30: return "friction_rate_dt";
+    case 31: return "friction_lower";
+    case 32: return "friction_upper";
+    case 33: return "cylinder";
+    case 34: return "cylinder_adapt";
+    case 35: return "cylinder_rate_dt";
+    case 36: return "cylinder_lower";
+    case 37: return "cylinder_upper";
+    case 38: return "sample_time";
+    case 39: return "derivative_filter";
+    case 40: return "pressure_margin";
+    case 41: return "stroke_margin";
     default: return 0;
   }
 }
@@ -397,6 +429,7 @@ const char* hiab033_backlash_slew_actuator_control_name_out(casadi_int i) {
     case 7: return "df_pr_next";
     case 8: return "s_friction";
     case 9: return "s_cylinder";
+    case 10: return "s_valve_coefficients";
     default: return 0;
   }
 }
@@ -426,22 +459,26 @@ const casadi_int* hiab033_backlash_slew_actuator_control_sparsity_in(casadi_int 
     case 19: return casadi_s0;
     case 20: return casadi_s1;
     case 21: return casadi_s0;
-    case 22: return casadi_s0;
-    case 23: return casadi_s0;
+    case 22: return casadi_s1;
+    case 23: return casadi_s1;
     case 24: return casadi_s1;
     case 25: return casadi_s0;
-    case 26: return casadi_s1;
-    case 27: return casadi_s1;
+    case 26: return casadi_s0;
+    case 27: return casadi_s0;
     case 28: return casadi_s1;
-    case 29: return casadi_s2;
-    case 30: return casadi_s0;
-    case 31: return casadi_s2;
-    case 32: return casadi_s2;
+    case 29: return casadi_s0;
+    case 30: return casadi_s1;
+    case 31: return casadi_s1;
+    case 32: return casadi_s1;
     case 33: return casadi_s2;
     case 34: return casadi_s0;
-    case 35: return casadi_s0;
-    case 36: return casadi_s0;
-    case 37: return casadi_s0;
+    case 35: return casadi_s2;
+    case 36: return casadi_s2;
+    case 37: return casadi_s2;
+    case 38: return casadi_s0;
+    case 39: return casadi_s0;
+    case 40: return casadi_s0;
+    case 41: return casadi_s0;
     default: return 0;
   }
 }
@@ -459,6 +496,7 @@ const casadi_int* hiab033_backlash_slew_actuator_control_sparsity_out(casadi_int
     case 7: return casadi_s0;
     case 8: return casadi_s1;
     case 9: return casadi_s2;
+    case 10: return casadi_s1;
     default: return 0;
   }
 }
@@ -468,8 +506,8 @@ int hiab033_backlash_slew_actuator_control_work(casadi_int *sz_arg, casadi_int* 
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 38;
-  if (sz_res) *sz_res = 10;
+  if (sz_arg) *sz_arg = 42;
+  if (sz_res) *sz_res = 11;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
@@ -480,8 +518,8 @@ int hiab033_backlash_slew_actuator_control_work_bytes(casadi_int *sz_arg, casadi
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 38*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 10*sizeof(casadi_real*);
+  if (sz_arg) *sz_arg = 42*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 11*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
@@ -846,6 +884,200 @@ int hiab033_backlash_slew_actuator_adapt_cylinder_work(casadi_int *sz_arg, casad
 }
 
 int hiab033_backlash_slew_actuator_adapt_cylinder_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 5*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* hiab033_backlash_slew_actuator_adapt_valve_coefficients:(theta[4],s[4],rate_dt[4],lower[4],upper[4])->(theta_next[4]) */
+static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a0, a1, a2, a3, a4;
+  a0=arg[0][0];
+  a1=arg[2][0];
+  a2=arg[1][0];
+  a1=(a1*a2);
+  a0=(a0+a1);
+  a1=arg[3][0];
+  a2=(a0<a1);
+  a1=(a2?a1:0);
+  a2=(!a2);
+  a3=arg[4][0];
+  a4=(a3<a0);
+  a3=(a4?a3:0);
+  a4=(!a4);
+  a4=(a4?a0:0);
+  a3=(a3+a4);
+  a2=(a2?a3:0);
+  a1=(a1+a2);
+  res[0][0]=a1;
+  a1=arg[0][1];
+  a2=arg[2][1];
+  a3=arg[1][1];
+  a2=(a2*a3);
+  a1=(a1+a2);
+  a2=arg[3][1];
+  a3=(a1<a2);
+  a2=(a3?a2:0);
+  a3=(!a3);
+  a4=arg[4][1];
+  a0=(a4<a1);
+  a4=(a0?a4:0);
+  a0=(!a0);
+  a0=(a0?a1:0);
+  a4=(a4+a0);
+  a3=(a3?a4:0);
+  a2=(a2+a3);
+  res[0][1]=a2;
+  a2=arg[0][2];
+  a3=arg[2][2];
+  a4=arg[1][2];
+  a3=(a3*a4);
+  a2=(a2+a3);
+  a3=arg[3][2];
+  a4=(a2<a3);
+  a3=(a4?a3:0);
+  a4=(!a4);
+  a0=arg[4][2];
+  a1=(a0<a2);
+  a0=(a1?a0:0);
+  a1=(!a1);
+  a1=(a1?a2:0);
+  a0=(a0+a1);
+  a4=(a4?a0:0);
+  a3=(a3+a4);
+  res[0][2]=a3;
+  a3=arg[0][3];
+  a4=arg[2][3];
+  a0=arg[1][3];
+  a4=(a4*a0);
+  a3=(a3+a4);
+  a4=arg[3][3];
+  a0=(a3<a4);
+  a4=(a0?a4:0);
+  a0=(!a0);
+  a1=arg[4][3];
+  a2=(a1<a3);
+  a1=(a2?a1:0);
+  a2=(!a2);
+  a2=(a2?a3:0);
+  a1=(a1+a2);
+  a0=(a0?a1:0);
+  a4=(a4+a0);
+  res[0][3]=a4;
+  return 0;
+}
+
+int hiab033_backlash_slew_actuator_adapt_valve_coefficients(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f3(arg, res, iw, w, mem);
+}
+
+int hiab033_backlash_slew_actuator_adapt_valve_coefficients_alloc_mem(void) {
+  return 0;
+}
+
+int hiab033_backlash_slew_actuator_adapt_valve_coefficients_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void hiab033_backlash_slew_actuator_adapt_valve_coefficients_free_mem(int mem) {
+  (void)mem;
+}
+
+int hiab033_backlash_slew_actuator_adapt_valve_coefficients_checkout(void) {
+  return 0;
+}
+
+void hiab033_backlash_slew_actuator_adapt_valve_coefficients_release(int mem) {
+  (void)mem;
+}
+
+void hiab033_backlash_slew_actuator_adapt_valve_coefficients_incref(void) {
+}
+
+void hiab033_backlash_slew_actuator_adapt_valve_coefficients_decref(void) {
+}
+
+casadi_int hiab033_backlash_slew_actuator_adapt_valve_coefficients_n_in(void) { return 5;}
+
+casadi_int hiab033_backlash_slew_actuator_adapt_valve_coefficients_n_out(void) { return 1;}
+
+casadi_real hiab033_backlash_slew_actuator_adapt_valve_coefficients_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* hiab033_backlash_slew_actuator_adapt_valve_coefficients_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "theta";
+    case 1: return "s";
+    case 2: return "rate_dt";
+    case 3: return "lower";
+    case 4: return "upper";
+    default: return 0;
+  }
+}
+
+const char* hiab033_backlash_slew_actuator_adapt_valve_coefficients_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "theta_next";
+    default: return 0;
+  }
+}
+
+const casadi_int* hiab033_backlash_slew_actuator_adapt_valve_coefficients_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s1;
+    case 1: return casadi_s1;
+    case 2: return casadi_s1;
+    case 3: return casadi_s1;
+    case 4: return casadi_s1;
+    default: return 0;
+  }
+}
+
+const casadi_int* hiab033_backlash_slew_actuator_adapt_valve_coefficients_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int hiab033_backlash_slew_actuator_adapt_valve_coefficients_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 5;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int hiab033_backlash_slew_actuator_adapt_valve_coefficients_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;

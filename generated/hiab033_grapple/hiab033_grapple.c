@@ -118,6 +118,10 @@ const hiab033_grapple_params_t hiab033_grapple_default_params = {
     0.001, /* dead_volume_a */
     0.001, /* dead_volume_b */
     {1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20}, /* valve_coefficients_rate_dt */
+    {5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08}, /* valve_coefficients_lower */
+    {1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07}, /* valve_coefficients_upper */
     5.4e-08, /* force_gain */
     0.036, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -149,6 +153,10 @@ const hiab033_grapple_params_t hiab033_grapple_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -180,6 +188,10 @@ const hiab033_grapple_params_t hiab033_grapple_default_params = {
     0.004, /* dead_volume_a */
     0.004, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -206,6 +218,10 @@ const hiab033_grapple_params_t hiab033_grapple_default_params = {
     0.005, /* dead_volume_a */
     0.005, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     8e-09, /* force_gain */
     0.001, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -427,6 +443,10 @@ static void safe_outputs(hiab033_grapple_outputs_t *out, uint32_t status) {
   out->theta_hat_slew_actuator_inverse_bulk_modulus = 0;
   out->theta_hat_slew_actuator_area_a = 0;
   out->theta_hat_slew_actuator_area_b = 0;
+  out->theta_hat_slew_actuator_c_p1 = 0;
+  out->theta_hat_slew_actuator_c_n1 = 0;
+  out->theta_hat_slew_actuator_c_p2 = 0;
+  out->theta_hat_slew_actuator_c_n2 = 0;
   out->u_lift_cylinder = 0;
   out->f_pr_lift_cylinder = 0;
   out->f_p_lift_cylinder = 0;
@@ -437,6 +457,10 @@ static void safe_outputs(hiab033_grapple_outputs_t *out, uint32_t status) {
   out->theta_hat_lift_cylinder_inverse_bulk_modulus = 0;
   out->theta_hat_lift_cylinder_area_a = 0;
   out->theta_hat_lift_cylinder_area_b = 0;
+  out->theta_hat_lift_cylinder_c_p1 = 0;
+  out->theta_hat_lift_cylinder_c_n1 = 0;
+  out->theta_hat_lift_cylinder_c_p2 = 0;
+  out->theta_hat_lift_cylinder_c_n2 = 0;
   out->u_tilt_cylinder = 0;
   out->f_pr_tilt_cylinder = 0;
   out->f_p_tilt_cylinder = 0;
@@ -447,6 +471,10 @@ static void safe_outputs(hiab033_grapple_outputs_t *out, uint32_t status) {
   out->theta_hat_tilt_cylinder_inverse_bulk_modulus = 0;
   out->theta_hat_tilt_cylinder_area_a = 0;
   out->theta_hat_tilt_cylinder_area_b = 0;
+  out->theta_hat_tilt_cylinder_c_p1 = 0;
+  out->theta_hat_tilt_cylinder_c_n1 = 0;
+  out->theta_hat_tilt_cylinder_c_p2 = 0;
+  out->theta_hat_tilt_cylinder_c_n2 = 0;
   out->u_extension_cylinder = 0;
   out->f_pr_extension_cylinder = 0;
   out->f_p_extension_cylinder = 0;
@@ -457,6 +485,10 @@ static void safe_outputs(hiab033_grapple_outputs_t *out, uint32_t status) {
   out->theta_hat_extension_cylinder_inverse_bulk_modulus = 0;
   out->theta_hat_extension_cylinder_area_a = 0;
   out->theta_hat_extension_cylinder_area_b = 0;
+  out->theta_hat_extension_cylinder_c_p1 = 0;
+  out->theta_hat_extension_cylinder_c_n1 = 0;
+  out->theta_hat_extension_cylinder_c_p2 = 0;
+  out->theta_hat_extension_cylinder_c_n2 = 0;
   out->status = status;
 }
 
@@ -536,6 +568,10 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_finite(&p->slew_actuator.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->slew_actuator.dead_volume_b, 1)) return 1;
   if (!all_finite(p->slew_actuator.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->slew_actuator.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->slew_actuator.force_gain, 1)) return 1;
   if (!all_finite(&p->slew_actuator.velocity_gain, 1)) return 1;
   if (!all_finite(&p->slew_actuator.friction_smoothing, 1)) return 1;
@@ -565,6 +601,10 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_finite(&p->lift_cylinder.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.dead_volume_b, 1)) return 1;
   if (!all_finite(p->lift_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->lift_cylinder.force_gain, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.velocity_gain, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.friction_smoothing, 1)) return 1;
@@ -594,6 +634,10 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_finite(&p->tilt_cylinder.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.dead_volume_b, 1)) return 1;
   if (!all_finite(p->tilt_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->tilt_cylinder.force_gain, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.velocity_gain, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.friction_smoothing, 1)) return 1;
@@ -618,6 +662,10 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_finite(&p->extension_cylinder.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->extension_cylinder.dead_volume_b, 1)) return 1;
   if (!all_finite(p->extension_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->extension_cylinder.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->extension_cylinder.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->extension_cylinder.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->extension_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->extension_cylinder.force_gain, 1)) return 1;
   if (!all_finite(&p->extension_cylinder.velocity_gain, 1)) return 1;
   if (!all_finite(&p->extension_cylinder.friction_smoothing, 1)) return 1;
@@ -652,6 +700,7 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_positive(&p->slew_actuator.area_b, 1)) return 2;
   if (!all_positive(&p->slew_actuator.stroke, 1)) return 2;
   if (!all_positive(p->slew_actuator.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->slew_actuator.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->slew_actuator.force_gain, 1)) return 2;
   if (!all_positive(&p->slew_actuator.velocity_gain, 1)) return 2;
   if (!all_positive(&p->slew_actuator.friction_smoothing, 1)) return 2;
@@ -666,6 +715,7 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_positive(&p->lift_cylinder.area_b, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.stroke, 1)) return 2;
   if (!all_positive(p->lift_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->lift_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->lift_cylinder.force_gain, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.velocity_gain, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.friction_smoothing, 1)) return 2;
@@ -680,6 +730,7 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_positive(&p->tilt_cylinder.area_b, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.stroke, 1)) return 2;
   if (!all_positive(p->tilt_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->tilt_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->tilt_cylinder.force_gain, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.velocity_gain, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.friction_smoothing, 1)) return 2;
@@ -690,6 +741,7 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_positive(&p->extension_cylinder.area_b, 1)) return 2;
   if (!all_positive(&p->extension_cylinder.stroke, 1)) return 2;
   if (!all_positive(p->extension_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->extension_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->extension_cylinder.force_gain, 1)) return 2;
   if (!all_positive(&p->extension_cylinder.velocity_gain, 1)) return 2;
   if (!all_positive(&p->extension_cylinder.friction_smoothing, 1)) return 2;
@@ -706,18 +758,22 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_nonnegative(&p->slew_actuator.rack_mass, 1)) return 3;
   if (!all_nonnegative(&p->slew_actuator.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->slew_actuator.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->slew_actuator.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->slew_actuator.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->lift_cylinder.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->lift_cylinder.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->lift_cylinder.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->lift_cylinder.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->tilt_cylinder.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->tilt_cylinder.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->tilt_cylinder.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->tilt_cylinder.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->extension_cylinder.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->extension_cylinder.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->extension_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->extension_cylinder.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->extension_cylinder.cylinder_rate_dt, 3)) return 3;
   if (!all_switches(&p->column.theta_adapt, 1)) return 4;
@@ -727,12 +783,16 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_switches(&p->grapple_link1.theta_adapt, 1)) return 4;
   if (!all_switches(&p->grapple_link2.theta_adapt, 1)) return 4;
   if (!all_switches(&p->gripper.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->slew_actuator.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->slew_actuator.friction_adapt, 1)) return 4;
   if (!all_switches(&p->slew_actuator.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->lift_cylinder.friction_adapt, 1)) return 4;
   if (!all_switches(&p->lift_cylinder.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_cylinder.friction_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_cylinder.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->extension_cylinder.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->extension_cylinder.friction_adapt, 1)) return 4;
   if (!all_switches(&p->extension_cylinder.cylinder_adapt, 1)) return 4;
   if (!all_signs(&p->lift_cylinder.jacobian_sign, 1)) return 5;
@@ -755,12 +815,16 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!bounds_ordered(p->grapple_link1.theta_lower, p->grapple_link1.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->grapple_link2.theta_lower, p->grapple_link2.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->gripper.theta_lower, p->gripper.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->extension_cylinder.valve_coefficients_lower, p->extension_cylinder.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->extension_cylinder.friction_lower, p->extension_cylinder.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->extension_cylinder.cylinder_lower, p->extension_cylinder.cylinder_upper, 3)) return 8;
   if (!all_within(p->column.theta, p->column.theta_lower, p->column.theta_upper, 13)) return 9;
@@ -770,12 +834,16 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_within(p->grapple_link1.theta, p->grapple_link1.theta_lower, p->grapple_link1.theta_upper, 13)) return 9;
   if (!all_within(p->grapple_link2.theta, p->grapple_link2.theta_lower, p->grapple_link2.theta_upper, 13)) return 9;
   if (!all_within(p->gripper.theta, p->gripper.theta_lower, p->gripper.theta_upper, 13)) return 9;
+  if (!all_within(p->slew_actuator.valve_coefficients, p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->slew_actuator.friction, p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 9;
   if (!all_within(p->slew_actuator.cylinder, p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 9;
+  if (!all_within(p->lift_cylinder.valve_coefficients, p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->lift_cylinder.friction, p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 9;
   if (!all_within(p->lift_cylinder.cylinder, p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 9;
+  if (!all_within(p->tilt_cylinder.valve_coefficients, p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->tilt_cylinder.friction, p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 9;
   if (!all_within(p->tilt_cylinder.cylinder, p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 9;
+  if (!all_within(p->extension_cylinder.valve_coefficients, p->extension_cylinder.valve_coefficients_lower, p->extension_cylinder.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->extension_cylinder.friction, p->extension_cylinder.friction_lower, p->extension_cylinder.friction_upper, 4)) return 9;
   if (!all_within(p->extension_cylinder.cylinder, p->extension_cylinder.cylinder_lower, p->extension_cylinder.cylinder_upper, 3)) return 9;
   return 0;
@@ -794,18 +862,22 @@ static void reset_state(const hiab033_grapple_params_t *p, hiab033_grapple_state
   copy_values(s->gripper.theta_hat, p->gripper.theta, 13);
   copy_values(s->slew_actuator.friction_hat, p->slew_actuator.friction, 4);
   copy_values(s->slew_actuator.cylinder_hat, p->slew_actuator.cylinder, 3);
+  copy_values(s->slew_actuator.valve_coefficients_hat, p->slew_actuator.valve_coefficients, 4);
   s->slew_actuator.f_pr_previous = 0;
   s->slew_actuator.df_pr_previous = 0;
   copy_values(s->lift_cylinder.friction_hat, p->lift_cylinder.friction, 4);
   copy_values(s->lift_cylinder.cylinder_hat, p->lift_cylinder.cylinder, 3);
+  copy_values(s->lift_cylinder.valve_coefficients_hat, p->lift_cylinder.valve_coefficients, 4);
   s->lift_cylinder.f_pr_previous = 0;
   s->lift_cylinder.df_pr_previous = 0;
   copy_values(s->tilt_cylinder.friction_hat, p->tilt_cylinder.friction, 4);
   copy_values(s->tilt_cylinder.cylinder_hat, p->tilt_cylinder.cylinder, 3);
+  copy_values(s->tilt_cylinder.valve_coefficients_hat, p->tilt_cylinder.valve_coefficients, 4);
   s->tilt_cylinder.f_pr_previous = 0;
   s->tilt_cylinder.df_pr_previous = 0;
   copy_values(s->extension_cylinder.friction_hat, p->extension_cylinder.friction, 4);
   copy_values(s->extension_cylinder.cylinder_hat, p->extension_cylinder.cylinder, 3);
+  copy_values(s->extension_cylinder.valve_coefficients_hat, p->extension_cylinder.valve_coefficients, 4);
   s->extension_cylinder.f_pr_previous = 0;
   s->extension_cylinder.df_pr_previous = 0;
   s->glue.adapting[0] = 0;
@@ -823,6 +895,10 @@ static void reset_state(const hiab033_grapple_params_t *p, hiab033_grapple_state
   s->glue.adapting[12] = 0;
   s->glue.adapting[13] = 0;
   s->glue.adapting[14] = 0;
+  s->glue.adapting[15] = 0;
+  s->glue.adapting[16] = 0;
+  s->glue.adapting[17] = 0;
+  s->glue.adapting[18] = 0;
   (void)p;
   s->primed = 0;
 }
@@ -1155,22 +1231,25 @@ static void bind_tables(hiab033_grapple_state_t *s, const hiab033_grapple_params
   s->arg[233] = &p->slew_actuator.stroke;
   s->arg[234] = &p->slew_actuator.dead_volume_a;
   s->arg[235] = &p->slew_actuator.dead_volume_b;
-  s->arg[236] = p->slew_actuator.valve_coefficients;
-  s->arg[237] = &p->slew_actuator.force_gain;
-  s->arg[238] = &p->slew_actuator.velocity_gain;
-  s->arg[239] = &p->slew_actuator.friction_smoothing;
-  s->arg[241] = &p->slew_actuator.friction_adapt;
-  s->arg[242] = p->slew_actuator.friction_rate_dt;
-  s->arg[243] = p->slew_actuator.friction_lower;
-  s->arg[244] = p->slew_actuator.friction_upper;
-  s->arg[246] = &p->slew_actuator.cylinder_adapt;
-  s->arg[247] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[248] = p->slew_actuator.cylinder_lower;
-  s->arg[249] = p->slew_actuator.cylinder_upper;
-  s->arg[250] = &p->slew_actuator.sample_time;
-  s->arg[251] = &p->slew_actuator.derivative_filter;
-  s->arg[252] = &p->slew_actuator.pressure_margin;
-  s->arg[253] = &p->slew_actuator.stroke_margin;
+  s->arg[237] = &p->slew_actuator.valve_coefficients_adapt;
+  s->arg[238] = p->slew_actuator.valve_coefficients_rate_dt;
+  s->arg[239] = p->slew_actuator.valve_coefficients_lower;
+  s->arg[240] = p->slew_actuator.valve_coefficients_upper;
+  s->arg[241] = &p->slew_actuator.force_gain;
+  s->arg[242] = &p->slew_actuator.velocity_gain;
+  s->arg[243] = &p->slew_actuator.friction_smoothing;
+  s->arg[245] = &p->slew_actuator.friction_adapt;
+  s->arg[246] = p->slew_actuator.friction_rate_dt;
+  s->arg[247] = p->slew_actuator.friction_lower;
+  s->arg[248] = p->slew_actuator.friction_upper;
+  s->arg[250] = &p->slew_actuator.cylinder_adapt;
+  s->arg[251] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[252] = p->slew_actuator.cylinder_lower;
+  s->arg[253] = p->slew_actuator.cylinder_upper;
+  s->arg[254] = &p->slew_actuator.sample_time;
+  s->arg[255] = &p->slew_actuator.derivative_filter;
+  s->arg[256] = &p->slew_actuator.pressure_margin;
+  s->arg[257] = &p->slew_actuator.stroke_margin;
   s->res[78] = &s->buffers.slew_actuator.u;
   s->res[79] = &s->buffers.slew_actuator.f_pr;
   s->res[80] = &s->buffers.slew_actuator.f_p;
@@ -1181,199 +1260,236 @@ static void bind_tables(hiab033_grapple_state_t *s, const hiab033_grapple_params
   s->res[85] = &s->buffers.slew_actuator.df_pr_next;
   s->res[86] = s->buffers.slew_actuator.s_friction;
   s->res[87] = s->buffers.slew_actuator.s_cylinder;
+  s->res[88] = s->buffers.slew_actuator.s_valve_coefficients;
   /* control kernel of lift_cylinder_control */
-  s->arg[254] = &s->glue.sensors.q_lift;
-  s->arg[255] = &s->glue.sensors.dq_lift;
-  s->arg[256] = &s->buffers.references.dq_r_lift;
-  s->arg[257] = &s->buffers.references.ddq_r_lift;
-  s->arg[258] = &s->buffers.lift_boom.tau_r;
-  s->arg[259] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[260] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[261] = &s->glue.sensors.p_s;
-  s->arg[262] = &s->glue.sensors.p_t;
-  s->arg[263] = &s->primed;
-  s->arg[264] = &s->lift_cylinder.f_pr_previous;
-  s->arg[265] = &s->lift_cylinder.df_pr_previous;
-  s->arg[266] = &p->lift_cylinder.mount_a;
-  s->arg[267] = &p->lift_cylinder.mount_b;
-  s->arg[268] = &p->lift_cylinder.mount_phi0;
-  s->arg[269] = &p->lift_cylinder.closed_length;
-  s->arg[270] = &p->lift_cylinder.jacobian_sign;
-  s->arg[271] = &p->lift_cylinder.jacobian_min;
-  s->arg[272] = &p->lift_cylinder.area_a;
-  s->arg[273] = &p->lift_cylinder.area_b;
-  s->arg[274] = &p->lift_cylinder.stroke;
-  s->arg[275] = &p->lift_cylinder.dead_volume_a;
-  s->arg[276] = &p->lift_cylinder.dead_volume_b;
-  s->arg[277] = p->lift_cylinder.valve_coefficients;
-  s->arg[278] = &p->lift_cylinder.force_gain;
-  s->arg[279] = &p->lift_cylinder.velocity_gain;
-  s->arg[280] = &p->lift_cylinder.friction_smoothing;
-  s->arg[282] = &p->lift_cylinder.friction_adapt;
-  s->arg[283] = p->lift_cylinder.friction_rate_dt;
-  s->arg[284] = p->lift_cylinder.friction_lower;
-  s->arg[285] = p->lift_cylinder.friction_upper;
-  s->arg[287] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[288] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[289] = p->lift_cylinder.cylinder_lower;
-  s->arg[290] = p->lift_cylinder.cylinder_upper;
-  s->arg[291] = &p->lift_cylinder.sample_time;
-  s->arg[292] = &p->lift_cylinder.derivative_filter;
-  s->arg[293] = &p->lift_cylinder.pressure_margin;
-  s->arg[294] = &p->lift_cylinder.stroke_margin;
-  s->res[88] = &s->buffers.lift_cylinder.u;
-  s->res[89] = &s->buffers.lift_cylinder.f_pr;
-  s->res[90] = &s->buffers.lift_cylinder.f_p;
-  s->res[91] = &s->buffers.lift_cylinder.x;
-  s->res[92] = &s->buffers.lift_cylinder.dx_r;
-  s->res[93] = s->buffers.lift_cylinder.flags;
-  s->res[94] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[95] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[96] = s->buffers.lift_cylinder.s_friction;
-  s->res[97] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[258] = &s->glue.sensors.q_lift;
+  s->arg[259] = &s->glue.sensors.dq_lift;
+  s->arg[260] = &s->buffers.references.dq_r_lift;
+  s->arg[261] = &s->buffers.references.ddq_r_lift;
+  s->arg[262] = &s->buffers.lift_boom.tau_r;
+  s->arg[263] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[264] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[265] = &s->glue.sensors.p_s;
+  s->arg[266] = &s->glue.sensors.p_t;
+  s->arg[267] = &s->primed;
+  s->arg[268] = &s->lift_cylinder.f_pr_previous;
+  s->arg[269] = &s->lift_cylinder.df_pr_previous;
+  s->arg[270] = &p->lift_cylinder.mount_a;
+  s->arg[271] = &p->lift_cylinder.mount_b;
+  s->arg[272] = &p->lift_cylinder.mount_phi0;
+  s->arg[273] = &p->lift_cylinder.closed_length;
+  s->arg[274] = &p->lift_cylinder.jacobian_sign;
+  s->arg[275] = &p->lift_cylinder.jacobian_min;
+  s->arg[276] = &p->lift_cylinder.area_a;
+  s->arg[277] = &p->lift_cylinder.area_b;
+  s->arg[278] = &p->lift_cylinder.stroke;
+  s->arg[279] = &p->lift_cylinder.dead_volume_a;
+  s->arg[280] = &p->lift_cylinder.dead_volume_b;
+  s->arg[282] = &p->lift_cylinder.valve_coefficients_adapt;
+  s->arg[283] = p->lift_cylinder.valve_coefficients_rate_dt;
+  s->arg[284] = p->lift_cylinder.valve_coefficients_lower;
+  s->arg[285] = p->lift_cylinder.valve_coefficients_upper;
+  s->arg[286] = &p->lift_cylinder.force_gain;
+  s->arg[287] = &p->lift_cylinder.velocity_gain;
+  s->arg[288] = &p->lift_cylinder.friction_smoothing;
+  s->arg[290] = &p->lift_cylinder.friction_adapt;
+  s->arg[291] = p->lift_cylinder.friction_rate_dt;
+  s->arg[292] = p->lift_cylinder.friction_lower;
+  s->arg[293] = p->lift_cylinder.friction_upper;
+  s->arg[295] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[296] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[297] = p->lift_cylinder.cylinder_lower;
+  s->arg[298] = p->lift_cylinder.cylinder_upper;
+  s->arg[299] = &p->lift_cylinder.sample_time;
+  s->arg[300] = &p->lift_cylinder.derivative_filter;
+  s->arg[301] = &p->lift_cylinder.pressure_margin;
+  s->arg[302] = &p->lift_cylinder.stroke_margin;
+  s->res[89] = &s->buffers.lift_cylinder.u;
+  s->res[90] = &s->buffers.lift_cylinder.f_pr;
+  s->res[91] = &s->buffers.lift_cylinder.f_p;
+  s->res[92] = &s->buffers.lift_cylinder.x;
+  s->res[93] = &s->buffers.lift_cylinder.dx_r;
+  s->res[94] = s->buffers.lift_cylinder.flags;
+  s->res[95] = &s->buffers.lift_cylinder.f_pr_next;
+  s->res[96] = &s->buffers.lift_cylinder.df_pr_next;
+  s->res[97] = s->buffers.lift_cylinder.s_friction;
+  s->res[98] = s->buffers.lift_cylinder.s_cylinder;
+  s->res[99] = s->buffers.lift_cylinder.s_valve_coefficients;
   /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[295] = &s->glue.sensors.q_tilt;
-  s->arg[296] = &s->glue.sensors.dq_tilt;
-  s->arg[297] = &s->buffers.references.dq_r_tilt;
-  s->arg[298] = &s->buffers.references.ddq_r_tilt;
-  s->arg[299] = &s->buffers.tilt_boom.tau_r;
-  s->arg[300] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[301] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[302] = &s->glue.sensors.p_s;
-  s->arg[303] = &s->glue.sensors.p_t;
-  s->arg[304] = &s->primed;
-  s->arg[305] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[306] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[307] = &p->tilt_cylinder.mount_a;
-  s->arg[308] = &p->tilt_cylinder.mount_b;
-  s->arg[309] = &p->tilt_cylinder.mount_phi0;
-  s->arg[310] = &p->tilt_cylinder.closed_length;
-  s->arg[311] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[312] = &p->tilt_cylinder.jacobian_min;
-  s->arg[313] = &p->tilt_cylinder.area_a;
-  s->arg[314] = &p->tilt_cylinder.area_b;
-  s->arg[315] = &p->tilt_cylinder.stroke;
-  s->arg[316] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[317] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[318] = p->tilt_cylinder.valve_coefficients;
-  s->arg[319] = &p->tilt_cylinder.force_gain;
-  s->arg[320] = &p->tilt_cylinder.velocity_gain;
-  s->arg[321] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[323] = &p->tilt_cylinder.friction_adapt;
-  s->arg[324] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[325] = p->tilt_cylinder.friction_lower;
-  s->arg[326] = p->tilt_cylinder.friction_upper;
-  s->arg[328] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[329] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[330] = p->tilt_cylinder.cylinder_lower;
-  s->arg[331] = p->tilt_cylinder.cylinder_upper;
-  s->arg[332] = &p->tilt_cylinder.sample_time;
-  s->arg[333] = &p->tilt_cylinder.derivative_filter;
-  s->arg[334] = &p->tilt_cylinder.pressure_margin;
-  s->arg[335] = &p->tilt_cylinder.stroke_margin;
-  s->res[98] = &s->buffers.tilt_cylinder.u;
-  s->res[99] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[100] = &s->buffers.tilt_cylinder.f_p;
-  s->res[101] = &s->buffers.tilt_cylinder.x;
-  s->res[102] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[103] = s->buffers.tilt_cylinder.flags;
-  s->res[104] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[105] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[106] = s->buffers.tilt_cylinder.s_friction;
-  s->res[107] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[303] = &s->glue.sensors.q_tilt;
+  s->arg[304] = &s->glue.sensors.dq_tilt;
+  s->arg[305] = &s->buffers.references.dq_r_tilt;
+  s->arg[306] = &s->buffers.references.ddq_r_tilt;
+  s->arg[307] = &s->buffers.tilt_boom.tau_r;
+  s->arg[308] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[309] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[310] = &s->glue.sensors.p_s;
+  s->arg[311] = &s->glue.sensors.p_t;
+  s->arg[312] = &s->primed;
+  s->arg[313] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[314] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[315] = &p->tilt_cylinder.mount_a;
+  s->arg[316] = &p->tilt_cylinder.mount_b;
+  s->arg[317] = &p->tilt_cylinder.mount_phi0;
+  s->arg[318] = &p->tilt_cylinder.closed_length;
+  s->arg[319] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[320] = &p->tilt_cylinder.jacobian_min;
+  s->arg[321] = &p->tilt_cylinder.area_a;
+  s->arg[322] = &p->tilt_cylinder.area_b;
+  s->arg[323] = &p->tilt_cylinder.stroke;
+  s->arg[324] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[325] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[327] = &p->tilt_cylinder.valve_coefficients_adapt;
+  s->arg[328] = p->tilt_cylinder.valve_coefficients_rate_dt;
+  s->arg[329] = p->tilt_cylinder.valve_coefficients_lower;
+  s->arg[330] = p->tilt_cylinder.valve_coefficients_upper;
+  s->arg[331] = &p->tilt_cylinder.force_gain;
+  s->arg[332] = &p->tilt_cylinder.velocity_gain;
+  s->arg[333] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[335] = &p->tilt_cylinder.friction_adapt;
+  s->arg[336] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[337] = p->tilt_cylinder.friction_lower;
+  s->arg[338] = p->tilt_cylinder.friction_upper;
+  s->arg[340] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[341] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[342] = p->tilt_cylinder.cylinder_lower;
+  s->arg[343] = p->tilt_cylinder.cylinder_upper;
+  s->arg[344] = &p->tilt_cylinder.sample_time;
+  s->arg[345] = &p->tilt_cylinder.derivative_filter;
+  s->arg[346] = &p->tilt_cylinder.pressure_margin;
+  s->arg[347] = &p->tilt_cylinder.stroke_margin;
+  s->res[100] = &s->buffers.tilt_cylinder.u;
+  s->res[101] = &s->buffers.tilt_cylinder.f_pr;
+  s->res[102] = &s->buffers.tilt_cylinder.f_p;
+  s->res[103] = &s->buffers.tilt_cylinder.x;
+  s->res[104] = &s->buffers.tilt_cylinder.dx_r;
+  s->res[105] = s->buffers.tilt_cylinder.flags;
+  s->res[106] = &s->buffers.tilt_cylinder.f_pr_next;
+  s->res[107] = &s->buffers.tilt_cylinder.df_pr_next;
+  s->res[108] = s->buffers.tilt_cylinder.s_friction;
+  s->res[109] = s->buffers.tilt_cylinder.s_cylinder;
+  s->res[110] = s->buffers.tilt_cylinder.s_valve_coefficients;
   /* control kernel of extension_cylinder_control */
-  s->arg[336] = &s->glue.sensors.q_telescope;
-  s->arg[337] = &s->glue.sensors.dq_telescope;
-  s->arg[338] = &s->buffers.references.dq_r_telescope;
-  s->arg[339] = &s->buffers.references.ddq_r_telescope;
-  s->arg[340] = &s->buffers.extension.tau_r;
-  s->arg[341] = &s->glue.sensors.p_a_extension_cylinder;
-  s->arg[342] = &s->glue.sensors.p_b_extension_cylinder;
-  s->arg[343] = &s->glue.sensors.p_s;
-  s->arg[344] = &s->glue.sensors.p_t;
-  s->arg[345] = &s->primed;
-  s->arg[346] = &s->extension_cylinder.f_pr_previous;
-  s->arg[347] = &s->extension_cylinder.df_pr_previous;
-  s->arg[348] = &p->extension_cylinder.offset;
-  s->arg[349] = &p->extension_cylinder.area_a;
-  s->arg[350] = &p->extension_cylinder.area_b;
-  s->arg[351] = &p->extension_cylinder.stroke;
-  s->arg[352] = &p->extension_cylinder.dead_volume_a;
-  s->arg[353] = &p->extension_cylinder.dead_volume_b;
-  s->arg[354] = p->extension_cylinder.valve_coefficients;
-  s->arg[355] = &p->extension_cylinder.force_gain;
-  s->arg[356] = &p->extension_cylinder.velocity_gain;
-  s->arg[357] = &p->extension_cylinder.friction_smoothing;
-  s->arg[359] = &p->extension_cylinder.friction_adapt;
-  s->arg[360] = p->extension_cylinder.friction_rate_dt;
-  s->arg[361] = p->extension_cylinder.friction_lower;
-  s->arg[362] = p->extension_cylinder.friction_upper;
-  s->arg[364] = &p->extension_cylinder.cylinder_adapt;
-  s->arg[365] = p->extension_cylinder.cylinder_rate_dt;
-  s->arg[366] = p->extension_cylinder.cylinder_lower;
-  s->arg[367] = p->extension_cylinder.cylinder_upper;
-  s->arg[368] = &p->extension_cylinder.sample_time;
-  s->arg[369] = &p->extension_cylinder.derivative_filter;
-  s->arg[370] = &p->extension_cylinder.pressure_margin;
-  s->arg[371] = &p->extension_cylinder.stroke_margin;
-  s->res[108] = &s->buffers.extension_cylinder.u;
-  s->res[109] = &s->buffers.extension_cylinder.f_pr;
-  s->res[110] = &s->buffers.extension_cylinder.f_p;
-  s->res[111] = &s->buffers.extension_cylinder.x;
-  s->res[112] = &s->buffers.extension_cylinder.dx_r;
-  s->res[113] = s->buffers.extension_cylinder.flags;
-  s->res[114] = &s->buffers.extension_cylinder.f_pr_next;
-  s->res[115] = &s->buffers.extension_cylinder.df_pr_next;
-  s->res[116] = s->buffers.extension_cylinder.s_friction;
-  s->res[117] = s->buffers.extension_cylinder.s_cylinder;
+  s->arg[348] = &s->glue.sensors.q_telescope;
+  s->arg[349] = &s->glue.sensors.dq_telescope;
+  s->arg[350] = &s->buffers.references.dq_r_telescope;
+  s->arg[351] = &s->buffers.references.ddq_r_telescope;
+  s->arg[352] = &s->buffers.extension.tau_r;
+  s->arg[353] = &s->glue.sensors.p_a_extension_cylinder;
+  s->arg[354] = &s->glue.sensors.p_b_extension_cylinder;
+  s->arg[355] = &s->glue.sensors.p_s;
+  s->arg[356] = &s->glue.sensors.p_t;
+  s->arg[357] = &s->primed;
+  s->arg[358] = &s->extension_cylinder.f_pr_previous;
+  s->arg[359] = &s->extension_cylinder.df_pr_previous;
+  s->arg[360] = &p->extension_cylinder.offset;
+  s->arg[361] = &p->extension_cylinder.area_a;
+  s->arg[362] = &p->extension_cylinder.area_b;
+  s->arg[363] = &p->extension_cylinder.stroke;
+  s->arg[364] = &p->extension_cylinder.dead_volume_a;
+  s->arg[365] = &p->extension_cylinder.dead_volume_b;
+  s->arg[367] = &p->extension_cylinder.valve_coefficients_adapt;
+  s->arg[368] = p->extension_cylinder.valve_coefficients_rate_dt;
+  s->arg[369] = p->extension_cylinder.valve_coefficients_lower;
+  s->arg[370] = p->extension_cylinder.valve_coefficients_upper;
+  s->arg[371] = &p->extension_cylinder.force_gain;
+  s->arg[372] = &p->extension_cylinder.velocity_gain;
+  s->arg[373] = &p->extension_cylinder.friction_smoothing;
+  s->arg[375] = &p->extension_cylinder.friction_adapt;
+  s->arg[376] = p->extension_cylinder.friction_rate_dt;
+  s->arg[377] = p->extension_cylinder.friction_lower;
+  s->arg[378] = p->extension_cylinder.friction_upper;
+  s->arg[380] = &p->extension_cylinder.cylinder_adapt;
+  s->arg[381] = p->extension_cylinder.cylinder_rate_dt;
+  s->arg[382] = p->extension_cylinder.cylinder_lower;
+  s->arg[383] = p->extension_cylinder.cylinder_upper;
+  s->arg[384] = &p->extension_cylinder.sample_time;
+  s->arg[385] = &p->extension_cylinder.derivative_filter;
+  s->arg[386] = &p->extension_cylinder.pressure_margin;
+  s->arg[387] = &p->extension_cylinder.stroke_margin;
+  s->res[111] = &s->buffers.extension_cylinder.u;
+  s->res[112] = &s->buffers.extension_cylinder.f_pr;
+  s->res[113] = &s->buffers.extension_cylinder.f_p;
+  s->res[114] = &s->buffers.extension_cylinder.x;
+  s->res[115] = &s->buffers.extension_cylinder.dx_r;
+  s->res[116] = s->buffers.extension_cylinder.flags;
+  s->res[117] = &s->buffers.extension_cylinder.f_pr_next;
+  s->res[118] = &s->buffers.extension_cylinder.df_pr_next;
+  s->res[119] = s->buffers.extension_cylinder.s_friction;
+  s->res[120] = s->buffers.extension_cylinder.s_cylinder;
+  s->res[121] = s->buffers.extension_cylinder.s_valve_coefficients;
   /* adapt_friction kernel of slew_actuator_adapt_friction */
-  s->arg[373] = s->buffers.slew_actuator.s_friction;
-  s->arg[374] = p->slew_actuator.friction_rate_dt;
-  s->arg[375] = p->slew_actuator.friction_lower;
-  s->arg[376] = p->slew_actuator.friction_upper;
-  s->res[118] = s->buffers.slew_actuator.friction_next;
+  s->arg[389] = s->buffers.slew_actuator.s_friction;
+  s->arg[390] = p->slew_actuator.friction_rate_dt;
+  s->arg[391] = p->slew_actuator.friction_lower;
+  s->arg[392] = p->slew_actuator.friction_upper;
+  s->res[122] = s->buffers.slew_actuator.friction_next;
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  s->arg[378] = s->buffers.slew_actuator.s_cylinder;
-  s->arg[379] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[380] = p->slew_actuator.cylinder_lower;
-  s->arg[381] = p->slew_actuator.cylinder_upper;
-  s->res[119] = s->buffers.slew_actuator.cylinder_next;
+  s->arg[394] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[395] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[396] = p->slew_actuator.cylinder_lower;
+  s->arg[397] = p->slew_actuator.cylinder_upper;
+  s->res[123] = s->buffers.slew_actuator.cylinder_next;
+  /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[399] = s->buffers.slew_actuator.s_valve_coefficients;
+  s->arg[400] = p->slew_actuator.valve_coefficients_rate_dt;
+  s->arg[401] = p->slew_actuator.valve_coefficients_lower;
+  s->arg[402] = p->slew_actuator.valve_coefficients_upper;
+  s->res[124] = s->buffers.slew_actuator.valve_coefficients_next;
   /* adapt_friction kernel of lift_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[383] = s->buffers.lift_cylinder.s_friction;
-  s->arg[384] = p->lift_cylinder.friction_rate_dt;
-  s->arg[385] = p->lift_cylinder.friction_lower;
-  s->arg[386] = p->lift_cylinder.friction_upper;
-  s->res[120] = s->buffers.lift_cylinder.friction_next;
+  s->arg[404] = s->buffers.lift_cylinder.s_friction;
+  s->arg[405] = p->lift_cylinder.friction_rate_dt;
+  s->arg[406] = p->lift_cylinder.friction_lower;
+  s->arg[407] = p->lift_cylinder.friction_upper;
+  s->res[125] = s->buffers.lift_cylinder.friction_next;
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[388] = s->buffers.lift_cylinder.s_cylinder;
-  s->arg[389] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[390] = p->lift_cylinder.cylinder_lower;
-  s->arg[391] = p->lift_cylinder.cylinder_upper;
-  s->res[121] = s->buffers.lift_cylinder.cylinder_next;
+  s->arg[409] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[410] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[411] = p->lift_cylinder.cylinder_lower;
+  s->arg[412] = p->lift_cylinder.cylinder_upper;
+  s->res[126] = s->buffers.lift_cylinder.cylinder_next;
+  /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[414] = s->buffers.lift_cylinder.s_valve_coefficients;
+  s->arg[415] = p->lift_cylinder.valve_coefficients_rate_dt;
+  s->arg[416] = p->lift_cylinder.valve_coefficients_lower;
+  s->arg[417] = p->lift_cylinder.valve_coefficients_upper;
+  s->res[127] = s->buffers.lift_cylinder.valve_coefficients_next;
   /* adapt_friction kernel of tilt_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[393] = s->buffers.tilt_cylinder.s_friction;
-  s->arg[394] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[395] = p->tilt_cylinder.friction_lower;
-  s->arg[396] = p->tilt_cylinder.friction_upper;
-  s->res[122] = s->buffers.tilt_cylinder.friction_next;
+  s->arg[419] = s->buffers.tilt_cylinder.s_friction;
+  s->arg[420] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[421] = p->tilt_cylinder.friction_lower;
+  s->arg[422] = p->tilt_cylinder.friction_upper;
+  s->res[128] = s->buffers.tilt_cylinder.friction_next;
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[398] = s->buffers.tilt_cylinder.s_cylinder;
-  s->arg[399] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[400] = p->tilt_cylinder.cylinder_lower;
-  s->arg[401] = p->tilt_cylinder.cylinder_upper;
-  s->res[123] = s->buffers.tilt_cylinder.cylinder_next;
+  s->arg[424] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[425] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[426] = p->tilt_cylinder.cylinder_lower;
+  s->arg[427] = p->tilt_cylinder.cylinder_upper;
+  s->res[129] = s->buffers.tilt_cylinder.cylinder_next;
+  /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[429] = s->buffers.tilt_cylinder.s_valve_coefficients;
+  s->arg[430] = p->tilt_cylinder.valve_coefficients_rate_dt;
+  s->arg[431] = p->tilt_cylinder.valve_coefficients_lower;
+  s->arg[432] = p->tilt_cylinder.valve_coefficients_upper;
+  s->res[130] = s->buffers.tilt_cylinder.valve_coefficients_next;
   /* adapt_friction kernel of extension_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[403] = s->buffers.extension_cylinder.s_friction;
-  s->arg[404] = p->extension_cylinder.friction_rate_dt;
-  s->arg[405] = p->extension_cylinder.friction_lower;
-  s->arg[406] = p->extension_cylinder.friction_upper;
-  s->res[124] = s->buffers.extension_cylinder.friction_next;
+  s->arg[434] = s->buffers.extension_cylinder.s_friction;
+  s->arg[435] = p->extension_cylinder.friction_rate_dt;
+  s->arg[436] = p->extension_cylinder.friction_lower;
+  s->arg[437] = p->extension_cylinder.friction_upper;
+  s->res[131] = s->buffers.extension_cylinder.friction_next;
   /* adapt_cylinder kernel of extension_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[408] = s->buffers.extension_cylinder.s_cylinder;
-  s->arg[409] = p->extension_cylinder.cylinder_rate_dt;
-  s->arg[410] = p->extension_cylinder.cylinder_lower;
-  s->arg[411] = p->extension_cylinder.cylinder_upper;
-  s->res[125] = s->buffers.extension_cylinder.cylinder_next;
+  s->arg[439] = s->buffers.extension_cylinder.s_cylinder;
+  s->arg[440] = p->extension_cylinder.cylinder_rate_dt;
+  s->arg[441] = p->extension_cylinder.cylinder_lower;
+  s->arg[442] = p->extension_cylinder.cylinder_upper;
+  s->res[132] = s->buffers.extension_cylinder.cylinder_next;
+  /* adapt_valve_coefficients kernel of extension_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[444] = s->buffers.extension_cylinder.s_valve_coefficients;
+  s->arg[445] = p->extension_cylinder.valve_coefficients_rate_dt;
+  s->arg[446] = p->extension_cylinder.valve_coefficients_lower;
+  s->arg[447] = p->extension_cylinder.valve_coefficients_upper;
+  s->res[133] = s->buffers.extension_cylinder.valve_coefficients_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }
@@ -1544,53 +1660,85 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   } else {
     s->glue.adapting[8] = 0;
   }
-  if (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) {
     if (!s->glue.adapting[9]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->lift_cylinder.friction_hat[i] = p->lift_cylinder.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->slew_actuator.valve_coefficients_hat[i] = p->slew_actuator.valve_coefficients[i]; }
       s->glue.adapting[9] = 1;
     }
   } else {
     s->glue.adapting[9] = 0;
   }
-  if (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
+  if (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
     if (!s->glue.adapting[10]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->lift_cylinder.cylinder_hat[i] = p->lift_cylinder.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->lift_cylinder.friction_hat[i] = p->lift_cylinder.friction[i]; }
       s->glue.adapting[10] = 1;
     }
   } else {
     s->glue.adapting[10] = 0;
   }
-  if (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
+  if (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
     if (!s->glue.adapting[11]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->tilt_cylinder.friction_hat[i] = p->tilt_cylinder.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->lift_cylinder.cylinder_hat[i] = p->lift_cylinder.cylinder[i]; }
       s->glue.adapting[11] = 1;
     }
   } else {
     s->glue.adapting[11] = 0;
   }
-  if (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) {
     if (!s->glue.adapting[12]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->tilt_cylinder.cylinder_hat[i] = p->tilt_cylinder.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->lift_cylinder.valve_coefficients_hat[i] = p->lift_cylinder.valve_coefficients[i]; }
       s->glue.adapting[12] = 1;
     }
   } else {
     s->glue.adapting[12] = 0;
   }
-  if (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
+  if (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
     if (!s->glue.adapting[13]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->extension_cylinder.friction_hat[i] = p->extension_cylinder.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->tilt_cylinder.friction_hat[i] = p->tilt_cylinder.friction[i]; }
       s->glue.adapting[13] = 1;
     }
   } else {
     s->glue.adapting[13] = 0;
   }
-  if (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
+  if (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
     if (!s->glue.adapting[14]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->extension_cylinder.cylinder_hat[i] = p->extension_cylinder.cylinder[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->tilt_cylinder.cylinder_hat[i] = p->tilt_cylinder.cylinder[i]; }
       s->glue.adapting[14] = 1;
     }
   } else {
     s->glue.adapting[14] = 0;
+  }
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) {
+    if (!s->glue.adapting[15]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->tilt_cylinder.valve_coefficients_hat[i] = p->tilt_cylinder.valve_coefficients[i]; }
+      s->glue.adapting[15] = 1;
+    }
+  } else {
+    s->glue.adapting[15] = 0;
+  }
+  if (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
+    if (!s->glue.adapting[16]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->extension_cylinder.friction_hat[i] = p->extension_cylinder.friction[i]; }
+      s->glue.adapting[16] = 1;
+    }
+  } else {
+    s->glue.adapting[16] = 0;
+  }
+  if (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
+    if (!s->glue.adapting[17]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->extension_cylinder.cylinder_hat[i] = p->extension_cylinder.cylinder[i]; }
+      s->glue.adapting[17] = 1;
+    }
+  } else {
+    s->glue.adapting[17] = 0;
+  }
+  if (p->extension_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) {
+    if (!s->glue.adapting[18]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->extension_cylinder.valve_coefficients_hat[i] = p->extension_cylinder.valve_coefficients[i]; }
+      s->glue.adapting[18] = 1;
+    }
+  } else {
+    s->glue.adapting[18] = 0;
   }
   { int i; for (i = 0; i < 6; ++i) s->buffers.column.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.lift_boom.child_sum[i] = 0; }
@@ -1714,60 +1862,84 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   /* backward kernel of column_backward */
   hiab033_grapple_column_backward(s->arg + 211, s->res + 75, s->iw, s->w, 0);
   /* control kernel of slew_actuator_control */
-  s->arg[240] = (p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
-  s->arg[245] = (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[236] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  s->arg[244] = (p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
+  s->arg[249] = (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
   hiab033_grapple_slew_actuator_control(s->arg + 216, s->res + 78, s->iw, s->w, 0);
   /* control kernel of lift_cylinder_control */
-  s->arg[281] = (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
-  s->arg[286] = (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_grapple_lift_cylinder_control(s->arg + 254, s->res + 88, s->iw, s->w, 0);
+  s->arg[281] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  s->arg[289] = (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
+  s->arg[294] = (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_grapple_lift_cylinder_control(s->arg + 258, s->res + 89, s->iw, s->w, 0);
   /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[322] = (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
-  s->arg[327] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_grapple_lift_cylinder_control(s->arg + 295, s->res + 98, s->iw, s->w, 0);
+  s->arg[326] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  s->arg[334] = (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
+  s->arg[339] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_grapple_lift_cylinder_control(s->arg + 303, s->res + 100, s->iw, s->w, 0);
   /* control kernel of extension_cylinder_control */
-  s->arg[358] = (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.friction_hat : p->extension_cylinder.friction);
-  s->arg[363] = (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
-  hiab033_grapple_extension_cylinder_control(s->arg + 336, s->res + 108, s->iw, s->w, 0);
+  s->arg[366] = (p->extension_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.valve_coefficients_hat : p->extension_cylinder.valve_coefficients);
+  s->arg[374] = (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.friction_hat : p->extension_cylinder.friction);
+  s->arg[379] = (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
+  hiab033_grapple_extension_cylinder_control(s->arg + 348, s->res + 111, s->iw, s->w, 0);
   /* adapt_friction kernel of slew_actuator_adapt_friction */
   if (p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[372] = (p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
-  hiab033_grapple_slew_actuator_adapt_friction(s->arg + 372, s->res + 118, s->iw, s->w, 0);
+  s->arg[388] = (p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
+  hiab033_grapple_slew_actuator_adapt_friction(s->arg + 388, s->res + 122, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
   if (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[377] = (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 377, s->res + 119, s->iw, s->w, 0);
+  s->arg[393] = (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 393, s->res + 123, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) {
+  s->arg[398] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  hiab033_grapple_slew_actuator_adapt_friction(s->arg + 398, s->res + 124, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of lift_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[382] = (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
-  hiab033_grapple_slew_actuator_adapt_friction(s->arg + 382, s->res + 120, s->iw, s->w, 0);
+  s->arg[403] = (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
+  hiab033_grapple_slew_actuator_adapt_friction(s->arg + 403, s->res + 125, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[387] = (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 387, s->res + 121, s->iw, s->w, 0);
+  s->arg[408] = (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 408, s->res + 126, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) {
+  s->arg[413] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  hiab033_grapple_slew_actuator_adapt_friction(s->arg + 413, s->res + 127, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of tilt_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[392] = (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
-  hiab033_grapple_slew_actuator_adapt_friction(s->arg + 392, s->res + 122, s->iw, s->w, 0);
+  s->arg[418] = (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
+  hiab033_grapple_slew_actuator_adapt_friction(s->arg + 418, s->res + 128, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[397] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 397, s->res + 123, s->iw, s->w, 0);
+  s->arg[423] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 423, s->res + 129, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) {
+  s->arg[428] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  hiab033_grapple_slew_actuator_adapt_friction(s->arg + 428, s->res + 130, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of extension_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[402] = (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.friction_hat : p->extension_cylinder.friction);
-  hiab033_grapple_slew_actuator_adapt_friction(s->arg + 402, s->res + 124, s->iw, s->w, 0);
+  s->arg[433] = (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.friction_hat : p->extension_cylinder.friction);
+  hiab033_grapple_slew_actuator_adapt_friction(s->arg + 433, s->res + 131, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of extension_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[407] = (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
-  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 407, s->res + 125, s->iw, s->w, 0);
+  s->arg[438] = (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
+  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 438, s->res + 132, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of extension_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->extension_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) {
+  s->arg[443] = (p->extension_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.valve_coefficients_hat : p->extension_cylinder.valve_coefficients);
+  hiab033_grapple_slew_actuator_adapt_friction(s->arg + 443, s->res + 133, s->iw, s->w, 0);
   }
 
   status |= s->buffers.references.tcp_singular > HIAB033_GRAPPLE_HALF ? HIAB033_GRAPPLE_STATUS_DENOMINATOR : 0u;
@@ -2145,6 +2317,21 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
     out->theta_hat_slew_actuator_area_b = p->slew_actuator.cylinder[2];
     probe += out->theta_hat_slew_actuator_area_b - out->theta_hat_slew_actuator_area_b;
   }
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_slew_actuator_c_p1 = s->buffers.slew_actuator.valve_coefficients_next[0];
+    out->theta_hat_slew_actuator_c_n1 = s->buffers.slew_actuator.valve_coefficients_next[1];
+    out->theta_hat_slew_actuator_c_p2 = s->buffers.slew_actuator.valve_coefficients_next[2];
+    out->theta_hat_slew_actuator_c_n2 = s->buffers.slew_actuator.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_slew_actuator_c_p1 = p->slew_actuator.valve_coefficients[0];
+    probe += out->theta_hat_slew_actuator_c_p1 - out->theta_hat_slew_actuator_c_p1;
+    out->theta_hat_slew_actuator_c_n1 = p->slew_actuator.valve_coefficients[1];
+    probe += out->theta_hat_slew_actuator_c_n1 - out->theta_hat_slew_actuator_c_n1;
+    out->theta_hat_slew_actuator_c_p2 = p->slew_actuator.valve_coefficients[2];
+    probe += out->theta_hat_slew_actuator_c_p2 - out->theta_hat_slew_actuator_c_p2;
+    out->theta_hat_slew_actuator_c_n2 = p->slew_actuator.valve_coefficients[3];
+    probe += out->theta_hat_slew_actuator_c_n2 - out->theta_hat_slew_actuator_c_n2;
+  }
   out->u_lift_cylinder = s->buffers.lift_cylinder.u;
   out->f_pr_lift_cylinder = s->buffers.lift_cylinder.f_pr;
   out->f_p_lift_cylinder = s->buffers.lift_cylinder.f_p;
@@ -2174,6 +2361,21 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
     probe += out->theta_hat_lift_cylinder_area_a - out->theta_hat_lift_cylinder_area_a;
     out->theta_hat_lift_cylinder_area_b = p->lift_cylinder.cylinder[2];
     probe += out->theta_hat_lift_cylinder_area_b - out->theta_hat_lift_cylinder_area_b;
+  }
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_lift_cylinder_c_p1 = s->buffers.lift_cylinder.valve_coefficients_next[0];
+    out->theta_hat_lift_cylinder_c_n1 = s->buffers.lift_cylinder.valve_coefficients_next[1];
+    out->theta_hat_lift_cylinder_c_p2 = s->buffers.lift_cylinder.valve_coefficients_next[2];
+    out->theta_hat_lift_cylinder_c_n2 = s->buffers.lift_cylinder.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_lift_cylinder_c_p1 = p->lift_cylinder.valve_coefficients[0];
+    probe += out->theta_hat_lift_cylinder_c_p1 - out->theta_hat_lift_cylinder_c_p1;
+    out->theta_hat_lift_cylinder_c_n1 = p->lift_cylinder.valve_coefficients[1];
+    probe += out->theta_hat_lift_cylinder_c_n1 - out->theta_hat_lift_cylinder_c_n1;
+    out->theta_hat_lift_cylinder_c_p2 = p->lift_cylinder.valve_coefficients[2];
+    probe += out->theta_hat_lift_cylinder_c_p2 - out->theta_hat_lift_cylinder_c_p2;
+    out->theta_hat_lift_cylinder_c_n2 = p->lift_cylinder.valve_coefficients[3];
+    probe += out->theta_hat_lift_cylinder_c_n2 - out->theta_hat_lift_cylinder_c_n2;
   }
   out->u_tilt_cylinder = s->buffers.tilt_cylinder.u;
   out->f_pr_tilt_cylinder = s->buffers.tilt_cylinder.f_pr;
@@ -2205,6 +2407,21 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
     out->theta_hat_tilt_cylinder_area_b = p->tilt_cylinder.cylinder[2];
     probe += out->theta_hat_tilt_cylinder_area_b - out->theta_hat_tilt_cylinder_area_b;
   }
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_tilt_cylinder_c_p1 = s->buffers.tilt_cylinder.valve_coefficients_next[0];
+    out->theta_hat_tilt_cylinder_c_n1 = s->buffers.tilt_cylinder.valve_coefficients_next[1];
+    out->theta_hat_tilt_cylinder_c_p2 = s->buffers.tilt_cylinder.valve_coefficients_next[2];
+    out->theta_hat_tilt_cylinder_c_n2 = s->buffers.tilt_cylinder.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_tilt_cylinder_c_p1 = p->tilt_cylinder.valve_coefficients[0];
+    probe += out->theta_hat_tilt_cylinder_c_p1 - out->theta_hat_tilt_cylinder_c_p1;
+    out->theta_hat_tilt_cylinder_c_n1 = p->tilt_cylinder.valve_coefficients[1];
+    probe += out->theta_hat_tilt_cylinder_c_n1 - out->theta_hat_tilt_cylinder_c_n1;
+    out->theta_hat_tilt_cylinder_c_p2 = p->tilt_cylinder.valve_coefficients[2];
+    probe += out->theta_hat_tilt_cylinder_c_p2 - out->theta_hat_tilt_cylinder_c_p2;
+    out->theta_hat_tilt_cylinder_c_n2 = p->tilt_cylinder.valve_coefficients[3];
+    probe += out->theta_hat_tilt_cylinder_c_n2 - out->theta_hat_tilt_cylinder_c_n2;
+  }
   out->u_extension_cylinder = s->buffers.extension_cylinder.u;
   out->f_pr_extension_cylinder = s->buffers.extension_cylinder.f_pr;
   out->f_p_extension_cylinder = s->buffers.extension_cylinder.f_p;
@@ -2234,6 +2451,21 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
     probe += out->theta_hat_extension_cylinder_area_a - out->theta_hat_extension_cylinder_area_a;
     out->theta_hat_extension_cylinder_area_b = p->extension_cylinder.cylinder[2];
     probe += out->theta_hat_extension_cylinder_area_b - out->theta_hat_extension_cylinder_area_b;
+  }
+  if (p->extension_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_extension_cylinder_c_p1 = s->buffers.extension_cylinder.valve_coefficients_next[0];
+    out->theta_hat_extension_cylinder_c_n1 = s->buffers.extension_cylinder.valve_coefficients_next[1];
+    out->theta_hat_extension_cylinder_c_p2 = s->buffers.extension_cylinder.valve_coefficients_next[2];
+    out->theta_hat_extension_cylinder_c_n2 = s->buffers.extension_cylinder.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_extension_cylinder_c_p1 = p->extension_cylinder.valve_coefficients[0];
+    probe += out->theta_hat_extension_cylinder_c_p1 - out->theta_hat_extension_cylinder_c_p1;
+    out->theta_hat_extension_cylinder_c_n1 = p->extension_cylinder.valve_coefficients[1];
+    probe += out->theta_hat_extension_cylinder_c_n1 - out->theta_hat_extension_cylinder_c_n1;
+    out->theta_hat_extension_cylinder_c_p2 = p->extension_cylinder.valve_coefficients[2];
+    probe += out->theta_hat_extension_cylinder_c_p2 - out->theta_hat_extension_cylinder_c_p2;
+    out->theta_hat_extension_cylinder_c_n2 = p->extension_cylinder.valve_coefficients[3];
+    probe += out->theta_hat_extension_cylinder_c_n2 - out->theta_hat_extension_cylinder_c_n2;
   }
   if (
       !(probe == 0) ||
@@ -2335,6 +2567,10 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
       !(!(p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.slew_actuator.cylinder_next[0] >= p->slew_actuator.cylinder_lower[0]) & (s->buffers.slew_actuator.cylinder_next[0] <= p->slew_actuator.cylinder_upper[0]) &
         (s->buffers.slew_actuator.cylinder_next[1] >= p->slew_actuator.cylinder_lower[1]) & (s->buffers.slew_actuator.cylinder_next[1] <= p->slew_actuator.cylinder_upper[1]) &
         (s->buffers.slew_actuator.cylinder_next[2] >= p->slew_actuator.cylinder_lower[2]) & (s->buffers.slew_actuator.cylinder_next[2] <= p->slew_actuator.cylinder_upper[2]))) ||
+      !(!(p->slew_actuator.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.slew_actuator.valve_coefficients_next[0] >= p->slew_actuator.valve_coefficients_lower[0]) & (s->buffers.slew_actuator.valve_coefficients_next[0] <= p->slew_actuator.valve_coefficients_upper[0]) &
+        (s->buffers.slew_actuator.valve_coefficients_next[1] >= p->slew_actuator.valve_coefficients_lower[1]) & (s->buffers.slew_actuator.valve_coefficients_next[1] <= p->slew_actuator.valve_coefficients_upper[1]) &
+        (s->buffers.slew_actuator.valve_coefficients_next[2] >= p->slew_actuator.valve_coefficients_lower[2]) & (s->buffers.slew_actuator.valve_coefficients_next[2] <= p->slew_actuator.valve_coefficients_upper[2]) &
+        (s->buffers.slew_actuator.valve_coefficients_next[3] >= p->slew_actuator.valve_coefficients_lower[3]) & (s->buffers.slew_actuator.valve_coefficients_next[3] <= p->slew_actuator.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.slew_actuator.f_pr_next, 1) ||
       !all_bounded(&s->buffers.slew_actuator.df_pr_next, 1) ||
       !(!(p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.lift_cylinder.friction_next[0] >= p->lift_cylinder.friction_lower[0]) & (s->buffers.lift_cylinder.friction_next[0] <= p->lift_cylinder.friction_upper[0]) &
@@ -2344,6 +2580,10 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
       !(!(p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.lift_cylinder.cylinder_next[0] >= p->lift_cylinder.cylinder_lower[0]) & (s->buffers.lift_cylinder.cylinder_next[0] <= p->lift_cylinder.cylinder_upper[0]) &
         (s->buffers.lift_cylinder.cylinder_next[1] >= p->lift_cylinder.cylinder_lower[1]) & (s->buffers.lift_cylinder.cylinder_next[1] <= p->lift_cylinder.cylinder_upper[1]) &
         (s->buffers.lift_cylinder.cylinder_next[2] >= p->lift_cylinder.cylinder_lower[2]) & (s->buffers.lift_cylinder.cylinder_next[2] <= p->lift_cylinder.cylinder_upper[2]))) ||
+      !(!(p->lift_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.lift_cylinder.valve_coefficients_next[0] >= p->lift_cylinder.valve_coefficients_lower[0]) & (s->buffers.lift_cylinder.valve_coefficients_next[0] <= p->lift_cylinder.valve_coefficients_upper[0]) &
+        (s->buffers.lift_cylinder.valve_coefficients_next[1] >= p->lift_cylinder.valve_coefficients_lower[1]) & (s->buffers.lift_cylinder.valve_coefficients_next[1] <= p->lift_cylinder.valve_coefficients_upper[1]) &
+        (s->buffers.lift_cylinder.valve_coefficients_next[2] >= p->lift_cylinder.valve_coefficients_lower[2]) & (s->buffers.lift_cylinder.valve_coefficients_next[2] <= p->lift_cylinder.valve_coefficients_upper[2]) &
+        (s->buffers.lift_cylinder.valve_coefficients_next[3] >= p->lift_cylinder.valve_coefficients_lower[3]) & (s->buffers.lift_cylinder.valve_coefficients_next[3] <= p->lift_cylinder.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.lift_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.lift_cylinder.df_pr_next, 1) ||
       !(!(p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.tilt_cylinder.friction_next[0] >= p->tilt_cylinder.friction_lower[0]) & (s->buffers.tilt_cylinder.friction_next[0] <= p->tilt_cylinder.friction_upper[0]) &
@@ -2353,6 +2593,10 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
       !(!(p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.tilt_cylinder.cylinder_next[0] >= p->tilt_cylinder.cylinder_lower[0]) & (s->buffers.tilt_cylinder.cylinder_next[0] <= p->tilt_cylinder.cylinder_upper[0]) &
         (s->buffers.tilt_cylinder.cylinder_next[1] >= p->tilt_cylinder.cylinder_lower[1]) & (s->buffers.tilt_cylinder.cylinder_next[1] <= p->tilt_cylinder.cylinder_upper[1]) &
         (s->buffers.tilt_cylinder.cylinder_next[2] >= p->tilt_cylinder.cylinder_lower[2]) & (s->buffers.tilt_cylinder.cylinder_next[2] <= p->tilt_cylinder.cylinder_upper[2]))) ||
+      !(!(p->tilt_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.tilt_cylinder.valve_coefficients_next[0] >= p->tilt_cylinder.valve_coefficients_lower[0]) & (s->buffers.tilt_cylinder.valve_coefficients_next[0] <= p->tilt_cylinder.valve_coefficients_upper[0]) &
+        (s->buffers.tilt_cylinder.valve_coefficients_next[1] >= p->tilt_cylinder.valve_coefficients_lower[1]) & (s->buffers.tilt_cylinder.valve_coefficients_next[1] <= p->tilt_cylinder.valve_coefficients_upper[1]) &
+        (s->buffers.tilt_cylinder.valve_coefficients_next[2] >= p->tilt_cylinder.valve_coefficients_lower[2]) & (s->buffers.tilt_cylinder.valve_coefficients_next[2] <= p->tilt_cylinder.valve_coefficients_upper[2]) &
+        (s->buffers.tilt_cylinder.valve_coefficients_next[3] >= p->tilt_cylinder.valve_coefficients_lower[3]) & (s->buffers.tilt_cylinder.valve_coefficients_next[3] <= p->tilt_cylinder.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.tilt_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.tilt_cylinder.df_pr_next, 1) ||
       !(!(p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.extension_cylinder.friction_next[0] >= p->extension_cylinder.friction_lower[0]) & (s->buffers.extension_cylinder.friction_next[0] <= p->extension_cylinder.friction_upper[0]) &
@@ -2362,6 +2606,10 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
       !(!(p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.extension_cylinder.cylinder_next[0] >= p->extension_cylinder.cylinder_lower[0]) & (s->buffers.extension_cylinder.cylinder_next[0] <= p->extension_cylinder.cylinder_upper[0]) &
         (s->buffers.extension_cylinder.cylinder_next[1] >= p->extension_cylinder.cylinder_lower[1]) & (s->buffers.extension_cylinder.cylinder_next[1] <= p->extension_cylinder.cylinder_upper[1]) &
         (s->buffers.extension_cylinder.cylinder_next[2] >= p->extension_cylinder.cylinder_lower[2]) & (s->buffers.extension_cylinder.cylinder_next[2] <= p->extension_cylinder.cylinder_upper[2]))) ||
+      !(!(p->extension_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.extension_cylinder.valve_coefficients_next[0] >= p->extension_cylinder.valve_coefficients_lower[0]) & (s->buffers.extension_cylinder.valve_coefficients_next[0] <= p->extension_cylinder.valve_coefficients_upper[0]) &
+        (s->buffers.extension_cylinder.valve_coefficients_next[1] >= p->extension_cylinder.valve_coefficients_lower[1]) & (s->buffers.extension_cylinder.valve_coefficients_next[1] <= p->extension_cylinder.valve_coefficients_upper[1]) &
+        (s->buffers.extension_cylinder.valve_coefficients_next[2] >= p->extension_cylinder.valve_coefficients_lower[2]) & (s->buffers.extension_cylinder.valve_coefficients_next[2] <= p->extension_cylinder.valve_coefficients_upper[2]) &
+        (s->buffers.extension_cylinder.valve_coefficients_next[3] >= p->extension_cylinder.valve_coefficients_lower[3]) & (s->buffers.extension_cylinder.valve_coefficients_next[3] <= p->extension_cylinder.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.extension_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.extension_cylinder.df_pr_next, 1)
   ) {
@@ -2375,18 +2623,22 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
     finite = finite && (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.gripper.theta_next, 13) : all_finite(p->gripper.theta, 13));
     finite = finite && (p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.slew_actuator.friction_next, 4) : all_finite(p->slew_actuator.friction, 4));
     finite = finite && (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.slew_actuator.cylinder_next, 3) : all_finite(p->slew_actuator.cylinder, 3));
+    finite = finite && (p->slew_actuator.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.slew_actuator.valve_coefficients_next, 4) : all_finite(p->slew_actuator.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.df_pr_next);
     finite = finite && (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.lift_cylinder.friction_next, 4) : all_finite(p->lift_cylinder.friction, 4));
     finite = finite && (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.lift_cylinder.cylinder_next, 3) : all_finite(p->lift_cylinder.cylinder, 3));
+    finite = finite && (p->lift_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.lift_cylinder.valve_coefficients_next, 4) : all_finite(p->lift_cylinder.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.df_pr_next);
     finite = finite && (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.tilt_cylinder.friction_next, 4) : all_finite(p->tilt_cylinder.friction, 4));
     finite = finite && (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.tilt_cylinder.cylinder_next, 3) : all_finite(p->tilt_cylinder.cylinder, 3));
+    finite = finite && (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.tilt_cylinder.valve_coefficients_next, 4) : all_finite(p->tilt_cylinder.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.df_pr_next);
     finite = finite && (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.extension_cylinder.friction_next, 4) : all_finite(p->extension_cylinder.friction, 4));
     finite = finite && (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.extension_cylinder.cylinder_next, 3) : all_finite(p->extension_cylinder.cylinder, 3));
+    finite = finite && (p->extension_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.extension_cylinder.valve_coefficients_next, 4) : all_finite(p->extension_cylinder.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.extension_cylinder.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.extension_cylinder.df_pr_next);
     finite = finite && all_finite(s->buffers.references.tcp_position, 3);
@@ -2529,6 +2781,12 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->slew_actuator.cylinder_hat[1] = s->buffers.slew_actuator.cylinder_next[1];
   s->slew_actuator.cylinder_hat[2] = s->buffers.slew_actuator.cylinder_next[2];
   }
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) {
+  s->slew_actuator.valve_coefficients_hat[0] = s->buffers.slew_actuator.valve_coefficients_next[0];
+  s->slew_actuator.valve_coefficients_hat[1] = s->buffers.slew_actuator.valve_coefficients_next[1];
+  s->slew_actuator.valve_coefficients_hat[2] = s->buffers.slew_actuator.valve_coefficients_next[2];
+  s->slew_actuator.valve_coefficients_hat[3] = s->buffers.slew_actuator.valve_coefficients_next[3];
+  }
   s->slew_actuator.f_pr_previous = s->buffers.slew_actuator.f_pr_next;
   s->slew_actuator.df_pr_previous = s->buffers.slew_actuator.df_pr_next;
   if (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
@@ -2541,6 +2799,12 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->lift_cylinder.cylinder_hat[0] = s->buffers.lift_cylinder.cylinder_next[0];
   s->lift_cylinder.cylinder_hat[1] = s->buffers.lift_cylinder.cylinder_next[1];
   s->lift_cylinder.cylinder_hat[2] = s->buffers.lift_cylinder.cylinder_next[2];
+  }
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) {
+  s->lift_cylinder.valve_coefficients_hat[0] = s->buffers.lift_cylinder.valve_coefficients_next[0];
+  s->lift_cylinder.valve_coefficients_hat[1] = s->buffers.lift_cylinder.valve_coefficients_next[1];
+  s->lift_cylinder.valve_coefficients_hat[2] = s->buffers.lift_cylinder.valve_coefficients_next[2];
+  s->lift_cylinder.valve_coefficients_hat[3] = s->buffers.lift_cylinder.valve_coefficients_next[3];
   }
   s->lift_cylinder.f_pr_previous = s->buffers.lift_cylinder.f_pr_next;
   s->lift_cylinder.df_pr_previous = s->buffers.lift_cylinder.df_pr_next;
@@ -2555,6 +2819,12 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->tilt_cylinder.cylinder_hat[1] = s->buffers.tilt_cylinder.cylinder_next[1];
   s->tilt_cylinder.cylinder_hat[2] = s->buffers.tilt_cylinder.cylinder_next[2];
   }
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) {
+  s->tilt_cylinder.valve_coefficients_hat[0] = s->buffers.tilt_cylinder.valve_coefficients_next[0];
+  s->tilt_cylinder.valve_coefficients_hat[1] = s->buffers.tilt_cylinder.valve_coefficients_next[1];
+  s->tilt_cylinder.valve_coefficients_hat[2] = s->buffers.tilt_cylinder.valve_coefficients_next[2];
+  s->tilt_cylinder.valve_coefficients_hat[3] = s->buffers.tilt_cylinder.valve_coefficients_next[3];
+  }
   s->tilt_cylinder.f_pr_previous = s->buffers.tilt_cylinder.f_pr_next;
   s->tilt_cylinder.df_pr_previous = s->buffers.tilt_cylinder.df_pr_next;
   if (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
@@ -2567,6 +2837,12 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->extension_cylinder.cylinder_hat[0] = s->buffers.extension_cylinder.cylinder_next[0];
   s->extension_cylinder.cylinder_hat[1] = s->buffers.extension_cylinder.cylinder_next[1];
   s->extension_cylinder.cylinder_hat[2] = s->buffers.extension_cylinder.cylinder_next[2];
+  }
+  if (p->extension_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) {
+  s->extension_cylinder.valve_coefficients_hat[0] = s->buffers.extension_cylinder.valve_coefficients_next[0];
+  s->extension_cylinder.valve_coefficients_hat[1] = s->buffers.extension_cylinder.valve_coefficients_next[1];
+  s->extension_cylinder.valve_coefficients_hat[2] = s->buffers.extension_cylinder.valve_coefficients_next[2];
+  s->extension_cylinder.valve_coefficients_hat[3] = s->buffers.extension_cylinder.valve_coefficients_next[3];
   }
   s->extension_cylinder.f_pr_previous = s->buffers.extension_cylinder.f_pr_next;
   s->extension_cylinder.df_pr_previous = s->buffers.extension_cylinder.df_pr_next;

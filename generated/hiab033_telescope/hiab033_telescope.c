@@ -84,6 +84,10 @@ const hiab033_telescope_params_t hiab033_telescope_default_params = {
     0.001, /* dead_volume_a */
     0.001, /* dead_volume_b */
     {1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20}, /* valve_coefficients_rate_dt */
+    {5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08}, /* valve_coefficients_lower */
+    {1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07}, /* valve_coefficients_upper */
     5.4e-08, /* force_gain */
     0.036, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -115,6 +119,10 @@ const hiab033_telescope_params_t hiab033_telescope_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -146,6 +154,10 @@ const hiab033_telescope_params_t hiab033_telescope_default_params = {
     0.004, /* dead_volume_a */
     0.004, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -172,6 +184,10 @@ const hiab033_telescope_params_t hiab033_telescope_default_params = {
     0.005, /* dead_volume_a */
     0.005, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     8e-09, /* force_gain */
     0.001, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -352,6 +368,10 @@ static void safe_outputs(hiab033_telescope_outputs_t *out, uint32_t status) {
   out->theta_hat_slew_actuator_inverse_bulk_modulus = 0;
   out->theta_hat_slew_actuator_area_a = 0;
   out->theta_hat_slew_actuator_area_b = 0;
+  out->theta_hat_slew_actuator_c_p1 = 0;
+  out->theta_hat_slew_actuator_c_n1 = 0;
+  out->theta_hat_slew_actuator_c_p2 = 0;
+  out->theta_hat_slew_actuator_c_n2 = 0;
   out->u_lift_cylinder = 0;
   out->f_pr_lift_cylinder = 0;
   out->f_p_lift_cylinder = 0;
@@ -362,6 +382,10 @@ static void safe_outputs(hiab033_telescope_outputs_t *out, uint32_t status) {
   out->theta_hat_lift_cylinder_inverse_bulk_modulus = 0;
   out->theta_hat_lift_cylinder_area_a = 0;
   out->theta_hat_lift_cylinder_area_b = 0;
+  out->theta_hat_lift_cylinder_c_p1 = 0;
+  out->theta_hat_lift_cylinder_c_n1 = 0;
+  out->theta_hat_lift_cylinder_c_p2 = 0;
+  out->theta_hat_lift_cylinder_c_n2 = 0;
   out->u_tilt_cylinder = 0;
   out->f_pr_tilt_cylinder = 0;
   out->f_p_tilt_cylinder = 0;
@@ -372,6 +396,10 @@ static void safe_outputs(hiab033_telescope_outputs_t *out, uint32_t status) {
   out->theta_hat_tilt_cylinder_inverse_bulk_modulus = 0;
   out->theta_hat_tilt_cylinder_area_a = 0;
   out->theta_hat_tilt_cylinder_area_b = 0;
+  out->theta_hat_tilt_cylinder_c_p1 = 0;
+  out->theta_hat_tilt_cylinder_c_n1 = 0;
+  out->theta_hat_tilt_cylinder_c_p2 = 0;
+  out->theta_hat_tilt_cylinder_c_n2 = 0;
   out->u_extension_cylinder = 0;
   out->f_pr_extension_cylinder = 0;
   out->f_p_extension_cylinder = 0;
@@ -382,6 +410,10 @@ static void safe_outputs(hiab033_telescope_outputs_t *out, uint32_t status) {
   out->theta_hat_extension_cylinder_inverse_bulk_modulus = 0;
   out->theta_hat_extension_cylinder_area_a = 0;
   out->theta_hat_extension_cylinder_area_b = 0;
+  out->theta_hat_extension_cylinder_c_p1 = 0;
+  out->theta_hat_extension_cylinder_c_n1 = 0;
+  out->theta_hat_extension_cylinder_c_p2 = 0;
+  out->theta_hat_extension_cylinder_c_n2 = 0;
   out->status = status;
 }
 
@@ -436,6 +468,10 @@ int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
   if (!all_finite(&p->slew_actuator.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->slew_actuator.dead_volume_b, 1)) return 1;
   if (!all_finite(p->slew_actuator.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->slew_actuator.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->slew_actuator.force_gain, 1)) return 1;
   if (!all_finite(&p->slew_actuator.velocity_gain, 1)) return 1;
   if (!all_finite(&p->slew_actuator.friction_smoothing, 1)) return 1;
@@ -465,6 +501,10 @@ int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
   if (!all_finite(&p->lift_cylinder.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.dead_volume_b, 1)) return 1;
   if (!all_finite(p->lift_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->lift_cylinder.force_gain, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.velocity_gain, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.friction_smoothing, 1)) return 1;
@@ -494,6 +534,10 @@ int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
   if (!all_finite(&p->tilt_cylinder.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.dead_volume_b, 1)) return 1;
   if (!all_finite(p->tilt_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->tilt_cylinder.force_gain, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.velocity_gain, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.friction_smoothing, 1)) return 1;
@@ -518,6 +562,10 @@ int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
   if (!all_finite(&p->extension_cylinder.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->extension_cylinder.dead_volume_b, 1)) return 1;
   if (!all_finite(p->extension_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->extension_cylinder.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->extension_cylinder.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->extension_cylinder.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->extension_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->extension_cylinder.force_gain, 1)) return 1;
   if (!all_finite(&p->extension_cylinder.velocity_gain, 1)) return 1;
   if (!all_finite(&p->extension_cylinder.friction_smoothing, 1)) return 1;
@@ -548,6 +596,7 @@ int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
   if (!all_positive(&p->slew_actuator.area_b, 1)) return 2;
   if (!all_positive(&p->slew_actuator.stroke, 1)) return 2;
   if (!all_positive(p->slew_actuator.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->slew_actuator.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->slew_actuator.force_gain, 1)) return 2;
   if (!all_positive(&p->slew_actuator.velocity_gain, 1)) return 2;
   if (!all_positive(&p->slew_actuator.friction_smoothing, 1)) return 2;
@@ -562,6 +611,7 @@ int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
   if (!all_positive(&p->lift_cylinder.area_b, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.stroke, 1)) return 2;
   if (!all_positive(p->lift_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->lift_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->lift_cylinder.force_gain, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.velocity_gain, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.friction_smoothing, 1)) return 2;
@@ -576,6 +626,7 @@ int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
   if (!all_positive(&p->tilt_cylinder.area_b, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.stroke, 1)) return 2;
   if (!all_positive(p->tilt_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->tilt_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->tilt_cylinder.force_gain, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.velocity_gain, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.friction_smoothing, 1)) return 2;
@@ -586,6 +637,7 @@ int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
   if (!all_positive(&p->extension_cylinder.area_b, 1)) return 2;
   if (!all_positive(&p->extension_cylinder.stroke, 1)) return 2;
   if (!all_positive(p->extension_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->extension_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->extension_cylinder.force_gain, 1)) return 2;
   if (!all_positive(&p->extension_cylinder.velocity_gain, 1)) return 2;
   if (!all_positive(&p->extension_cylinder.friction_smoothing, 1)) return 2;
@@ -599,30 +651,38 @@ int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
   if (!all_nonnegative(&p->slew_actuator.rack_mass, 1)) return 3;
   if (!all_nonnegative(&p->slew_actuator.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->slew_actuator.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->slew_actuator.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->slew_actuator.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->lift_cylinder.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->lift_cylinder.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->lift_cylinder.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->lift_cylinder.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->tilt_cylinder.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->tilt_cylinder.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->tilt_cylinder.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->tilt_cylinder.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->extension_cylinder.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->extension_cylinder.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->extension_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->extension_cylinder.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->extension_cylinder.cylinder_rate_dt, 3)) return 3;
   if (!all_switches(&p->column.theta_adapt, 1)) return 4;
   if (!all_switches(&p->lift_boom.theta_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_boom.theta_adapt, 1)) return 4;
   if (!all_switches(&p->extension.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->slew_actuator.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->slew_actuator.friction_adapt, 1)) return 4;
   if (!all_switches(&p->slew_actuator.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->lift_cylinder.friction_adapt, 1)) return 4;
   if (!all_switches(&p->lift_cylinder.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_cylinder.friction_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_cylinder.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->extension_cylinder.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->extension_cylinder.friction_adapt, 1)) return 4;
   if (!all_switches(&p->extension_cylinder.cylinder_adapt, 1)) return 4;
   if (!all_signs(&p->lift_cylinder.jacobian_sign, 1)) return 5;
@@ -639,24 +699,32 @@ int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
   if (!bounds_ordered(p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->extension.theta_lower, p->extension.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->extension_cylinder.valve_coefficients_lower, p->extension_cylinder.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->extension_cylinder.friction_lower, p->extension_cylinder.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->extension_cylinder.cylinder_lower, p->extension_cylinder.cylinder_upper, 3)) return 8;
   if (!all_within(p->column.theta, p->column.theta_lower, p->column.theta_upper, 13)) return 9;
   if (!all_within(p->lift_boom.theta, p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13)) return 9;
   if (!all_within(p->tilt_boom.theta, p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13)) return 9;
   if (!all_within(p->extension.theta, p->extension.theta_lower, p->extension.theta_upper, 13)) return 9;
+  if (!all_within(p->slew_actuator.valve_coefficients, p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->slew_actuator.friction, p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 9;
   if (!all_within(p->slew_actuator.cylinder, p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 9;
+  if (!all_within(p->lift_cylinder.valve_coefficients, p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->lift_cylinder.friction, p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 9;
   if (!all_within(p->lift_cylinder.cylinder, p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 9;
+  if (!all_within(p->tilt_cylinder.valve_coefficients, p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->tilt_cylinder.friction, p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 9;
   if (!all_within(p->tilt_cylinder.cylinder, p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 9;
+  if (!all_within(p->extension_cylinder.valve_coefficients, p->extension_cylinder.valve_coefficients_lower, p->extension_cylinder.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->extension_cylinder.friction, p->extension_cylinder.friction_lower, p->extension_cylinder.friction_upper, 4)) return 9;
   if (!all_within(p->extension_cylinder.cylinder, p->extension_cylinder.cylinder_lower, p->extension_cylinder.cylinder_upper, 3)) return 9;
   return 0;
@@ -672,18 +740,22 @@ static void reset_state(const hiab033_telescope_params_t *p, hiab033_telescope_s
   copy_values(s->extension.theta_hat, p->extension.theta, 13);
   copy_values(s->slew_actuator.friction_hat, p->slew_actuator.friction, 4);
   copy_values(s->slew_actuator.cylinder_hat, p->slew_actuator.cylinder, 3);
+  copy_values(s->slew_actuator.valve_coefficients_hat, p->slew_actuator.valve_coefficients, 4);
   s->slew_actuator.f_pr_previous = 0;
   s->slew_actuator.df_pr_previous = 0;
   copy_values(s->lift_cylinder.friction_hat, p->lift_cylinder.friction, 4);
   copy_values(s->lift_cylinder.cylinder_hat, p->lift_cylinder.cylinder, 3);
+  copy_values(s->lift_cylinder.valve_coefficients_hat, p->lift_cylinder.valve_coefficients, 4);
   s->lift_cylinder.f_pr_previous = 0;
   s->lift_cylinder.df_pr_previous = 0;
   copy_values(s->tilt_cylinder.friction_hat, p->tilt_cylinder.friction, 4);
   copy_values(s->tilt_cylinder.cylinder_hat, p->tilt_cylinder.cylinder, 3);
+  copy_values(s->tilt_cylinder.valve_coefficients_hat, p->tilt_cylinder.valve_coefficients, 4);
   s->tilt_cylinder.f_pr_previous = 0;
   s->tilt_cylinder.df_pr_previous = 0;
   copy_values(s->extension_cylinder.friction_hat, p->extension_cylinder.friction, 4);
   copy_values(s->extension_cylinder.cylinder_hat, p->extension_cylinder.cylinder, 3);
+  copy_values(s->extension_cylinder.valve_coefficients_hat, p->extension_cylinder.valve_coefficients, 4);
   s->extension_cylinder.f_pr_previous = 0;
   s->extension_cylinder.df_pr_previous = 0;
   s->glue.adapting[0] = 0;
@@ -698,6 +770,10 @@ static void reset_state(const hiab033_telescope_params_t *p, hiab033_telescope_s
   s->glue.adapting[9] = 0;
   s->glue.adapting[10] = 0;
   s->glue.adapting[11] = 0;
+  s->glue.adapting[12] = 0;
+  s->glue.adapting[13] = 0;
+  s->glue.adapting[14] = 0;
+  s->glue.adapting[15] = 0;
   (void)p;
   s->primed = 0;
 }
@@ -902,22 +978,25 @@ static void bind_tables(hiab033_telescope_state_t *s, const hiab033_telescope_pa
   s->arg[136] = &p->slew_actuator.stroke;
   s->arg[137] = &p->slew_actuator.dead_volume_a;
   s->arg[138] = &p->slew_actuator.dead_volume_b;
-  s->arg[139] = p->slew_actuator.valve_coefficients;
-  s->arg[140] = &p->slew_actuator.force_gain;
-  s->arg[141] = &p->slew_actuator.velocity_gain;
-  s->arg[142] = &p->slew_actuator.friction_smoothing;
-  s->arg[144] = &p->slew_actuator.friction_adapt;
-  s->arg[145] = p->slew_actuator.friction_rate_dt;
-  s->arg[146] = p->slew_actuator.friction_lower;
-  s->arg[147] = p->slew_actuator.friction_upper;
-  s->arg[149] = &p->slew_actuator.cylinder_adapt;
-  s->arg[150] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[151] = p->slew_actuator.cylinder_lower;
-  s->arg[152] = p->slew_actuator.cylinder_upper;
-  s->arg[153] = &p->slew_actuator.sample_time;
-  s->arg[154] = &p->slew_actuator.derivative_filter;
-  s->arg[155] = &p->slew_actuator.pressure_margin;
-  s->arg[156] = &p->slew_actuator.stroke_margin;
+  s->arg[140] = &p->slew_actuator.valve_coefficients_adapt;
+  s->arg[141] = p->slew_actuator.valve_coefficients_rate_dt;
+  s->arg[142] = p->slew_actuator.valve_coefficients_lower;
+  s->arg[143] = p->slew_actuator.valve_coefficients_upper;
+  s->arg[144] = &p->slew_actuator.force_gain;
+  s->arg[145] = &p->slew_actuator.velocity_gain;
+  s->arg[146] = &p->slew_actuator.friction_smoothing;
+  s->arg[148] = &p->slew_actuator.friction_adapt;
+  s->arg[149] = p->slew_actuator.friction_rate_dt;
+  s->arg[150] = p->slew_actuator.friction_lower;
+  s->arg[151] = p->slew_actuator.friction_upper;
+  s->arg[153] = &p->slew_actuator.cylinder_adapt;
+  s->arg[154] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[155] = p->slew_actuator.cylinder_lower;
+  s->arg[156] = p->slew_actuator.cylinder_upper;
+  s->arg[157] = &p->slew_actuator.sample_time;
+  s->arg[158] = &p->slew_actuator.derivative_filter;
+  s->arg[159] = &p->slew_actuator.pressure_margin;
+  s->arg[160] = &p->slew_actuator.stroke_margin;
   s->res[48] = &s->buffers.slew_actuator.u;
   s->res[49] = &s->buffers.slew_actuator.f_pr;
   s->res[50] = &s->buffers.slew_actuator.f_p;
@@ -928,199 +1007,236 @@ static void bind_tables(hiab033_telescope_state_t *s, const hiab033_telescope_pa
   s->res[55] = &s->buffers.slew_actuator.df_pr_next;
   s->res[56] = s->buffers.slew_actuator.s_friction;
   s->res[57] = s->buffers.slew_actuator.s_cylinder;
+  s->res[58] = s->buffers.slew_actuator.s_valve_coefficients;
   /* control kernel of lift_cylinder_control */
-  s->arg[157] = &s->glue.sensors.q_lift;
-  s->arg[158] = &s->glue.sensors.dq_lift;
-  s->arg[159] = &s->buffers.references.dq_r_lift;
-  s->arg[160] = &s->buffers.references.ddq_r_lift;
-  s->arg[161] = &s->buffers.lift_boom.tau_r;
-  s->arg[162] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[163] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[164] = &s->glue.sensors.p_s;
-  s->arg[165] = &s->glue.sensors.p_t;
-  s->arg[166] = &s->primed;
-  s->arg[167] = &s->lift_cylinder.f_pr_previous;
-  s->arg[168] = &s->lift_cylinder.df_pr_previous;
-  s->arg[169] = &p->lift_cylinder.mount_a;
-  s->arg[170] = &p->lift_cylinder.mount_b;
-  s->arg[171] = &p->lift_cylinder.mount_phi0;
-  s->arg[172] = &p->lift_cylinder.closed_length;
-  s->arg[173] = &p->lift_cylinder.jacobian_sign;
-  s->arg[174] = &p->lift_cylinder.jacobian_min;
-  s->arg[175] = &p->lift_cylinder.area_a;
-  s->arg[176] = &p->lift_cylinder.area_b;
-  s->arg[177] = &p->lift_cylinder.stroke;
-  s->arg[178] = &p->lift_cylinder.dead_volume_a;
-  s->arg[179] = &p->lift_cylinder.dead_volume_b;
-  s->arg[180] = p->lift_cylinder.valve_coefficients;
-  s->arg[181] = &p->lift_cylinder.force_gain;
-  s->arg[182] = &p->lift_cylinder.velocity_gain;
-  s->arg[183] = &p->lift_cylinder.friction_smoothing;
-  s->arg[185] = &p->lift_cylinder.friction_adapt;
-  s->arg[186] = p->lift_cylinder.friction_rate_dt;
-  s->arg[187] = p->lift_cylinder.friction_lower;
-  s->arg[188] = p->lift_cylinder.friction_upper;
-  s->arg[190] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[191] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[192] = p->lift_cylinder.cylinder_lower;
-  s->arg[193] = p->lift_cylinder.cylinder_upper;
-  s->arg[194] = &p->lift_cylinder.sample_time;
-  s->arg[195] = &p->lift_cylinder.derivative_filter;
-  s->arg[196] = &p->lift_cylinder.pressure_margin;
-  s->arg[197] = &p->lift_cylinder.stroke_margin;
-  s->res[58] = &s->buffers.lift_cylinder.u;
-  s->res[59] = &s->buffers.lift_cylinder.f_pr;
-  s->res[60] = &s->buffers.lift_cylinder.f_p;
-  s->res[61] = &s->buffers.lift_cylinder.x;
-  s->res[62] = &s->buffers.lift_cylinder.dx_r;
-  s->res[63] = s->buffers.lift_cylinder.flags;
-  s->res[64] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[65] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[66] = s->buffers.lift_cylinder.s_friction;
-  s->res[67] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[161] = &s->glue.sensors.q_lift;
+  s->arg[162] = &s->glue.sensors.dq_lift;
+  s->arg[163] = &s->buffers.references.dq_r_lift;
+  s->arg[164] = &s->buffers.references.ddq_r_lift;
+  s->arg[165] = &s->buffers.lift_boom.tau_r;
+  s->arg[166] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[167] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[168] = &s->glue.sensors.p_s;
+  s->arg[169] = &s->glue.sensors.p_t;
+  s->arg[170] = &s->primed;
+  s->arg[171] = &s->lift_cylinder.f_pr_previous;
+  s->arg[172] = &s->lift_cylinder.df_pr_previous;
+  s->arg[173] = &p->lift_cylinder.mount_a;
+  s->arg[174] = &p->lift_cylinder.mount_b;
+  s->arg[175] = &p->lift_cylinder.mount_phi0;
+  s->arg[176] = &p->lift_cylinder.closed_length;
+  s->arg[177] = &p->lift_cylinder.jacobian_sign;
+  s->arg[178] = &p->lift_cylinder.jacobian_min;
+  s->arg[179] = &p->lift_cylinder.area_a;
+  s->arg[180] = &p->lift_cylinder.area_b;
+  s->arg[181] = &p->lift_cylinder.stroke;
+  s->arg[182] = &p->lift_cylinder.dead_volume_a;
+  s->arg[183] = &p->lift_cylinder.dead_volume_b;
+  s->arg[185] = &p->lift_cylinder.valve_coefficients_adapt;
+  s->arg[186] = p->lift_cylinder.valve_coefficients_rate_dt;
+  s->arg[187] = p->lift_cylinder.valve_coefficients_lower;
+  s->arg[188] = p->lift_cylinder.valve_coefficients_upper;
+  s->arg[189] = &p->lift_cylinder.force_gain;
+  s->arg[190] = &p->lift_cylinder.velocity_gain;
+  s->arg[191] = &p->lift_cylinder.friction_smoothing;
+  s->arg[193] = &p->lift_cylinder.friction_adapt;
+  s->arg[194] = p->lift_cylinder.friction_rate_dt;
+  s->arg[195] = p->lift_cylinder.friction_lower;
+  s->arg[196] = p->lift_cylinder.friction_upper;
+  s->arg[198] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[199] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[200] = p->lift_cylinder.cylinder_lower;
+  s->arg[201] = p->lift_cylinder.cylinder_upper;
+  s->arg[202] = &p->lift_cylinder.sample_time;
+  s->arg[203] = &p->lift_cylinder.derivative_filter;
+  s->arg[204] = &p->lift_cylinder.pressure_margin;
+  s->arg[205] = &p->lift_cylinder.stroke_margin;
+  s->res[59] = &s->buffers.lift_cylinder.u;
+  s->res[60] = &s->buffers.lift_cylinder.f_pr;
+  s->res[61] = &s->buffers.lift_cylinder.f_p;
+  s->res[62] = &s->buffers.lift_cylinder.x;
+  s->res[63] = &s->buffers.lift_cylinder.dx_r;
+  s->res[64] = s->buffers.lift_cylinder.flags;
+  s->res[65] = &s->buffers.lift_cylinder.f_pr_next;
+  s->res[66] = &s->buffers.lift_cylinder.df_pr_next;
+  s->res[67] = s->buffers.lift_cylinder.s_friction;
+  s->res[68] = s->buffers.lift_cylinder.s_cylinder;
+  s->res[69] = s->buffers.lift_cylinder.s_valve_coefficients;
   /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[198] = &s->glue.sensors.q_tilt;
-  s->arg[199] = &s->glue.sensors.dq_tilt;
-  s->arg[200] = &s->buffers.references.dq_r_tilt;
-  s->arg[201] = &s->buffers.references.ddq_r_tilt;
-  s->arg[202] = &s->buffers.tilt_boom.tau_r;
-  s->arg[203] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[204] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[205] = &s->glue.sensors.p_s;
-  s->arg[206] = &s->glue.sensors.p_t;
-  s->arg[207] = &s->primed;
-  s->arg[208] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[209] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[210] = &p->tilt_cylinder.mount_a;
-  s->arg[211] = &p->tilt_cylinder.mount_b;
-  s->arg[212] = &p->tilt_cylinder.mount_phi0;
-  s->arg[213] = &p->tilt_cylinder.closed_length;
-  s->arg[214] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[215] = &p->tilt_cylinder.jacobian_min;
-  s->arg[216] = &p->tilt_cylinder.area_a;
-  s->arg[217] = &p->tilt_cylinder.area_b;
-  s->arg[218] = &p->tilt_cylinder.stroke;
-  s->arg[219] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[220] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[221] = p->tilt_cylinder.valve_coefficients;
-  s->arg[222] = &p->tilt_cylinder.force_gain;
-  s->arg[223] = &p->tilt_cylinder.velocity_gain;
-  s->arg[224] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[226] = &p->tilt_cylinder.friction_adapt;
-  s->arg[227] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[228] = p->tilt_cylinder.friction_lower;
-  s->arg[229] = p->tilt_cylinder.friction_upper;
-  s->arg[231] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[232] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[233] = p->tilt_cylinder.cylinder_lower;
-  s->arg[234] = p->tilt_cylinder.cylinder_upper;
-  s->arg[235] = &p->tilt_cylinder.sample_time;
-  s->arg[236] = &p->tilt_cylinder.derivative_filter;
-  s->arg[237] = &p->tilt_cylinder.pressure_margin;
-  s->arg[238] = &p->tilt_cylinder.stroke_margin;
-  s->res[68] = &s->buffers.tilt_cylinder.u;
-  s->res[69] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[70] = &s->buffers.tilt_cylinder.f_p;
-  s->res[71] = &s->buffers.tilt_cylinder.x;
-  s->res[72] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[73] = s->buffers.tilt_cylinder.flags;
-  s->res[74] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[75] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[76] = s->buffers.tilt_cylinder.s_friction;
-  s->res[77] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[206] = &s->glue.sensors.q_tilt;
+  s->arg[207] = &s->glue.sensors.dq_tilt;
+  s->arg[208] = &s->buffers.references.dq_r_tilt;
+  s->arg[209] = &s->buffers.references.ddq_r_tilt;
+  s->arg[210] = &s->buffers.tilt_boom.tau_r;
+  s->arg[211] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[212] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[213] = &s->glue.sensors.p_s;
+  s->arg[214] = &s->glue.sensors.p_t;
+  s->arg[215] = &s->primed;
+  s->arg[216] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[217] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[218] = &p->tilt_cylinder.mount_a;
+  s->arg[219] = &p->tilt_cylinder.mount_b;
+  s->arg[220] = &p->tilt_cylinder.mount_phi0;
+  s->arg[221] = &p->tilt_cylinder.closed_length;
+  s->arg[222] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[223] = &p->tilt_cylinder.jacobian_min;
+  s->arg[224] = &p->tilt_cylinder.area_a;
+  s->arg[225] = &p->tilt_cylinder.area_b;
+  s->arg[226] = &p->tilt_cylinder.stroke;
+  s->arg[227] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[228] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[230] = &p->tilt_cylinder.valve_coefficients_adapt;
+  s->arg[231] = p->tilt_cylinder.valve_coefficients_rate_dt;
+  s->arg[232] = p->tilt_cylinder.valve_coefficients_lower;
+  s->arg[233] = p->tilt_cylinder.valve_coefficients_upper;
+  s->arg[234] = &p->tilt_cylinder.force_gain;
+  s->arg[235] = &p->tilt_cylinder.velocity_gain;
+  s->arg[236] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[238] = &p->tilt_cylinder.friction_adapt;
+  s->arg[239] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[240] = p->tilt_cylinder.friction_lower;
+  s->arg[241] = p->tilt_cylinder.friction_upper;
+  s->arg[243] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[244] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[245] = p->tilt_cylinder.cylinder_lower;
+  s->arg[246] = p->tilt_cylinder.cylinder_upper;
+  s->arg[247] = &p->tilt_cylinder.sample_time;
+  s->arg[248] = &p->tilt_cylinder.derivative_filter;
+  s->arg[249] = &p->tilt_cylinder.pressure_margin;
+  s->arg[250] = &p->tilt_cylinder.stroke_margin;
+  s->res[70] = &s->buffers.tilt_cylinder.u;
+  s->res[71] = &s->buffers.tilt_cylinder.f_pr;
+  s->res[72] = &s->buffers.tilt_cylinder.f_p;
+  s->res[73] = &s->buffers.tilt_cylinder.x;
+  s->res[74] = &s->buffers.tilt_cylinder.dx_r;
+  s->res[75] = s->buffers.tilt_cylinder.flags;
+  s->res[76] = &s->buffers.tilt_cylinder.f_pr_next;
+  s->res[77] = &s->buffers.tilt_cylinder.df_pr_next;
+  s->res[78] = s->buffers.tilt_cylinder.s_friction;
+  s->res[79] = s->buffers.tilt_cylinder.s_cylinder;
+  s->res[80] = s->buffers.tilt_cylinder.s_valve_coefficients;
   /* control kernel of extension_cylinder_control */
-  s->arg[239] = &s->glue.sensors.q_telescope;
-  s->arg[240] = &s->glue.sensors.dq_telescope;
-  s->arg[241] = &s->buffers.references.dq_r_telescope;
-  s->arg[242] = &s->buffers.references.ddq_r_telescope;
-  s->arg[243] = &s->buffers.extension.tau_r;
-  s->arg[244] = &s->glue.sensors.p_a_extension_cylinder;
-  s->arg[245] = &s->glue.sensors.p_b_extension_cylinder;
-  s->arg[246] = &s->glue.sensors.p_s;
-  s->arg[247] = &s->glue.sensors.p_t;
-  s->arg[248] = &s->primed;
-  s->arg[249] = &s->extension_cylinder.f_pr_previous;
-  s->arg[250] = &s->extension_cylinder.df_pr_previous;
-  s->arg[251] = &p->extension_cylinder.offset;
-  s->arg[252] = &p->extension_cylinder.area_a;
-  s->arg[253] = &p->extension_cylinder.area_b;
-  s->arg[254] = &p->extension_cylinder.stroke;
-  s->arg[255] = &p->extension_cylinder.dead_volume_a;
-  s->arg[256] = &p->extension_cylinder.dead_volume_b;
-  s->arg[257] = p->extension_cylinder.valve_coefficients;
-  s->arg[258] = &p->extension_cylinder.force_gain;
-  s->arg[259] = &p->extension_cylinder.velocity_gain;
-  s->arg[260] = &p->extension_cylinder.friction_smoothing;
-  s->arg[262] = &p->extension_cylinder.friction_adapt;
-  s->arg[263] = p->extension_cylinder.friction_rate_dt;
-  s->arg[264] = p->extension_cylinder.friction_lower;
-  s->arg[265] = p->extension_cylinder.friction_upper;
-  s->arg[267] = &p->extension_cylinder.cylinder_adapt;
-  s->arg[268] = p->extension_cylinder.cylinder_rate_dt;
-  s->arg[269] = p->extension_cylinder.cylinder_lower;
-  s->arg[270] = p->extension_cylinder.cylinder_upper;
-  s->arg[271] = &p->extension_cylinder.sample_time;
-  s->arg[272] = &p->extension_cylinder.derivative_filter;
-  s->arg[273] = &p->extension_cylinder.pressure_margin;
-  s->arg[274] = &p->extension_cylinder.stroke_margin;
-  s->res[78] = &s->buffers.extension_cylinder.u;
-  s->res[79] = &s->buffers.extension_cylinder.f_pr;
-  s->res[80] = &s->buffers.extension_cylinder.f_p;
-  s->res[81] = &s->buffers.extension_cylinder.x;
-  s->res[82] = &s->buffers.extension_cylinder.dx_r;
-  s->res[83] = s->buffers.extension_cylinder.flags;
-  s->res[84] = &s->buffers.extension_cylinder.f_pr_next;
-  s->res[85] = &s->buffers.extension_cylinder.df_pr_next;
-  s->res[86] = s->buffers.extension_cylinder.s_friction;
-  s->res[87] = s->buffers.extension_cylinder.s_cylinder;
+  s->arg[251] = &s->glue.sensors.q_telescope;
+  s->arg[252] = &s->glue.sensors.dq_telescope;
+  s->arg[253] = &s->buffers.references.dq_r_telescope;
+  s->arg[254] = &s->buffers.references.ddq_r_telescope;
+  s->arg[255] = &s->buffers.extension.tau_r;
+  s->arg[256] = &s->glue.sensors.p_a_extension_cylinder;
+  s->arg[257] = &s->glue.sensors.p_b_extension_cylinder;
+  s->arg[258] = &s->glue.sensors.p_s;
+  s->arg[259] = &s->glue.sensors.p_t;
+  s->arg[260] = &s->primed;
+  s->arg[261] = &s->extension_cylinder.f_pr_previous;
+  s->arg[262] = &s->extension_cylinder.df_pr_previous;
+  s->arg[263] = &p->extension_cylinder.offset;
+  s->arg[264] = &p->extension_cylinder.area_a;
+  s->arg[265] = &p->extension_cylinder.area_b;
+  s->arg[266] = &p->extension_cylinder.stroke;
+  s->arg[267] = &p->extension_cylinder.dead_volume_a;
+  s->arg[268] = &p->extension_cylinder.dead_volume_b;
+  s->arg[270] = &p->extension_cylinder.valve_coefficients_adapt;
+  s->arg[271] = p->extension_cylinder.valve_coefficients_rate_dt;
+  s->arg[272] = p->extension_cylinder.valve_coefficients_lower;
+  s->arg[273] = p->extension_cylinder.valve_coefficients_upper;
+  s->arg[274] = &p->extension_cylinder.force_gain;
+  s->arg[275] = &p->extension_cylinder.velocity_gain;
+  s->arg[276] = &p->extension_cylinder.friction_smoothing;
+  s->arg[278] = &p->extension_cylinder.friction_adapt;
+  s->arg[279] = p->extension_cylinder.friction_rate_dt;
+  s->arg[280] = p->extension_cylinder.friction_lower;
+  s->arg[281] = p->extension_cylinder.friction_upper;
+  s->arg[283] = &p->extension_cylinder.cylinder_adapt;
+  s->arg[284] = p->extension_cylinder.cylinder_rate_dt;
+  s->arg[285] = p->extension_cylinder.cylinder_lower;
+  s->arg[286] = p->extension_cylinder.cylinder_upper;
+  s->arg[287] = &p->extension_cylinder.sample_time;
+  s->arg[288] = &p->extension_cylinder.derivative_filter;
+  s->arg[289] = &p->extension_cylinder.pressure_margin;
+  s->arg[290] = &p->extension_cylinder.stroke_margin;
+  s->res[81] = &s->buffers.extension_cylinder.u;
+  s->res[82] = &s->buffers.extension_cylinder.f_pr;
+  s->res[83] = &s->buffers.extension_cylinder.f_p;
+  s->res[84] = &s->buffers.extension_cylinder.x;
+  s->res[85] = &s->buffers.extension_cylinder.dx_r;
+  s->res[86] = s->buffers.extension_cylinder.flags;
+  s->res[87] = &s->buffers.extension_cylinder.f_pr_next;
+  s->res[88] = &s->buffers.extension_cylinder.df_pr_next;
+  s->res[89] = s->buffers.extension_cylinder.s_friction;
+  s->res[90] = s->buffers.extension_cylinder.s_cylinder;
+  s->res[91] = s->buffers.extension_cylinder.s_valve_coefficients;
   /* adapt_friction kernel of slew_actuator_adapt_friction */
-  s->arg[276] = s->buffers.slew_actuator.s_friction;
-  s->arg[277] = p->slew_actuator.friction_rate_dt;
-  s->arg[278] = p->slew_actuator.friction_lower;
-  s->arg[279] = p->slew_actuator.friction_upper;
-  s->res[88] = s->buffers.slew_actuator.friction_next;
+  s->arg[292] = s->buffers.slew_actuator.s_friction;
+  s->arg[293] = p->slew_actuator.friction_rate_dt;
+  s->arg[294] = p->slew_actuator.friction_lower;
+  s->arg[295] = p->slew_actuator.friction_upper;
+  s->res[92] = s->buffers.slew_actuator.friction_next;
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  s->arg[281] = s->buffers.slew_actuator.s_cylinder;
-  s->arg[282] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[283] = p->slew_actuator.cylinder_lower;
-  s->arg[284] = p->slew_actuator.cylinder_upper;
-  s->res[89] = s->buffers.slew_actuator.cylinder_next;
+  s->arg[297] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[298] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[299] = p->slew_actuator.cylinder_lower;
+  s->arg[300] = p->slew_actuator.cylinder_upper;
+  s->res[93] = s->buffers.slew_actuator.cylinder_next;
+  /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[302] = s->buffers.slew_actuator.s_valve_coefficients;
+  s->arg[303] = p->slew_actuator.valve_coefficients_rate_dt;
+  s->arg[304] = p->slew_actuator.valve_coefficients_lower;
+  s->arg[305] = p->slew_actuator.valve_coefficients_upper;
+  s->res[94] = s->buffers.slew_actuator.valve_coefficients_next;
   /* adapt_friction kernel of lift_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[286] = s->buffers.lift_cylinder.s_friction;
-  s->arg[287] = p->lift_cylinder.friction_rate_dt;
-  s->arg[288] = p->lift_cylinder.friction_lower;
-  s->arg[289] = p->lift_cylinder.friction_upper;
-  s->res[90] = s->buffers.lift_cylinder.friction_next;
+  s->arg[307] = s->buffers.lift_cylinder.s_friction;
+  s->arg[308] = p->lift_cylinder.friction_rate_dt;
+  s->arg[309] = p->lift_cylinder.friction_lower;
+  s->arg[310] = p->lift_cylinder.friction_upper;
+  s->res[95] = s->buffers.lift_cylinder.friction_next;
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[291] = s->buffers.lift_cylinder.s_cylinder;
-  s->arg[292] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[293] = p->lift_cylinder.cylinder_lower;
-  s->arg[294] = p->lift_cylinder.cylinder_upper;
-  s->res[91] = s->buffers.lift_cylinder.cylinder_next;
+  s->arg[312] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[313] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[314] = p->lift_cylinder.cylinder_lower;
+  s->arg[315] = p->lift_cylinder.cylinder_upper;
+  s->res[96] = s->buffers.lift_cylinder.cylinder_next;
+  /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[317] = s->buffers.lift_cylinder.s_valve_coefficients;
+  s->arg[318] = p->lift_cylinder.valve_coefficients_rate_dt;
+  s->arg[319] = p->lift_cylinder.valve_coefficients_lower;
+  s->arg[320] = p->lift_cylinder.valve_coefficients_upper;
+  s->res[97] = s->buffers.lift_cylinder.valve_coefficients_next;
   /* adapt_friction kernel of tilt_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[296] = s->buffers.tilt_cylinder.s_friction;
-  s->arg[297] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[298] = p->tilt_cylinder.friction_lower;
-  s->arg[299] = p->tilt_cylinder.friction_upper;
-  s->res[92] = s->buffers.tilt_cylinder.friction_next;
+  s->arg[322] = s->buffers.tilt_cylinder.s_friction;
+  s->arg[323] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[324] = p->tilt_cylinder.friction_lower;
+  s->arg[325] = p->tilt_cylinder.friction_upper;
+  s->res[98] = s->buffers.tilt_cylinder.friction_next;
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[301] = s->buffers.tilt_cylinder.s_cylinder;
-  s->arg[302] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[303] = p->tilt_cylinder.cylinder_lower;
-  s->arg[304] = p->tilt_cylinder.cylinder_upper;
-  s->res[93] = s->buffers.tilt_cylinder.cylinder_next;
+  s->arg[327] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[328] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[329] = p->tilt_cylinder.cylinder_lower;
+  s->arg[330] = p->tilt_cylinder.cylinder_upper;
+  s->res[99] = s->buffers.tilt_cylinder.cylinder_next;
+  /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[332] = s->buffers.tilt_cylinder.s_valve_coefficients;
+  s->arg[333] = p->tilt_cylinder.valve_coefficients_rate_dt;
+  s->arg[334] = p->tilt_cylinder.valve_coefficients_lower;
+  s->arg[335] = p->tilt_cylinder.valve_coefficients_upper;
+  s->res[100] = s->buffers.tilt_cylinder.valve_coefficients_next;
   /* adapt_friction kernel of extension_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[306] = s->buffers.extension_cylinder.s_friction;
-  s->arg[307] = p->extension_cylinder.friction_rate_dt;
-  s->arg[308] = p->extension_cylinder.friction_lower;
-  s->arg[309] = p->extension_cylinder.friction_upper;
-  s->res[94] = s->buffers.extension_cylinder.friction_next;
+  s->arg[337] = s->buffers.extension_cylinder.s_friction;
+  s->arg[338] = p->extension_cylinder.friction_rate_dt;
+  s->arg[339] = p->extension_cylinder.friction_lower;
+  s->arg[340] = p->extension_cylinder.friction_upper;
+  s->res[101] = s->buffers.extension_cylinder.friction_next;
   /* adapt_cylinder kernel of extension_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[311] = s->buffers.extension_cylinder.s_cylinder;
-  s->arg[312] = p->extension_cylinder.cylinder_rate_dt;
-  s->arg[313] = p->extension_cylinder.cylinder_lower;
-  s->arg[314] = p->extension_cylinder.cylinder_upper;
-  s->res[95] = s->buffers.extension_cylinder.cylinder_next;
+  s->arg[342] = s->buffers.extension_cylinder.s_cylinder;
+  s->arg[343] = p->extension_cylinder.cylinder_rate_dt;
+  s->arg[344] = p->extension_cylinder.cylinder_lower;
+  s->arg[345] = p->extension_cylinder.cylinder_upper;
+  s->res[102] = s->buffers.extension_cylinder.cylinder_next;
+  /* adapt_valve_coefficients kernel of extension_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[347] = s->buffers.extension_cylinder.s_valve_coefficients;
+  s->arg[348] = p->extension_cylinder.valve_coefficients_rate_dt;
+  s->arg[349] = p->extension_cylinder.valve_coefficients_lower;
+  s->arg[350] = p->extension_cylinder.valve_coefficients_upper;
+  s->res[103] = s->buffers.extension_cylinder.valve_coefficients_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }
@@ -1259,53 +1375,85 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   } else {
     s->glue.adapting[5] = 0;
   }
-  if (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) {
     if (!s->glue.adapting[6]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->lift_cylinder.friction_hat[i] = p->lift_cylinder.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->slew_actuator.valve_coefficients_hat[i] = p->slew_actuator.valve_coefficients[i]; }
       s->glue.adapting[6] = 1;
     }
   } else {
     s->glue.adapting[6] = 0;
   }
-  if (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
+  if (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
     if (!s->glue.adapting[7]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->lift_cylinder.cylinder_hat[i] = p->lift_cylinder.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->lift_cylinder.friction_hat[i] = p->lift_cylinder.friction[i]; }
       s->glue.adapting[7] = 1;
     }
   } else {
     s->glue.adapting[7] = 0;
   }
-  if (p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
+  if (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
     if (!s->glue.adapting[8]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->tilt_cylinder.friction_hat[i] = p->tilt_cylinder.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->lift_cylinder.cylinder_hat[i] = p->lift_cylinder.cylinder[i]; }
       s->glue.adapting[8] = 1;
     }
   } else {
     s->glue.adapting[8] = 0;
   }
-  if (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) {
     if (!s->glue.adapting[9]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->tilt_cylinder.cylinder_hat[i] = p->tilt_cylinder.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->lift_cylinder.valve_coefficients_hat[i] = p->lift_cylinder.valve_coefficients[i]; }
       s->glue.adapting[9] = 1;
     }
   } else {
     s->glue.adapting[9] = 0;
   }
-  if (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
+  if (p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
     if (!s->glue.adapting[10]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->extension_cylinder.friction_hat[i] = p->extension_cylinder.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->tilt_cylinder.friction_hat[i] = p->tilt_cylinder.friction[i]; }
       s->glue.adapting[10] = 1;
     }
   } else {
     s->glue.adapting[10] = 0;
   }
-  if (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
+  if (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
     if (!s->glue.adapting[11]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->extension_cylinder.cylinder_hat[i] = p->extension_cylinder.cylinder[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->tilt_cylinder.cylinder_hat[i] = p->tilt_cylinder.cylinder[i]; }
       s->glue.adapting[11] = 1;
     }
   } else {
     s->glue.adapting[11] = 0;
+  }
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) {
+    if (!s->glue.adapting[12]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->tilt_cylinder.valve_coefficients_hat[i] = p->tilt_cylinder.valve_coefficients[i]; }
+      s->glue.adapting[12] = 1;
+    }
+  } else {
+    s->glue.adapting[12] = 0;
+  }
+  if (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
+    if (!s->glue.adapting[13]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->extension_cylinder.friction_hat[i] = p->extension_cylinder.friction[i]; }
+      s->glue.adapting[13] = 1;
+    }
+  } else {
+    s->glue.adapting[13] = 0;
+  }
+  if (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
+    if (!s->glue.adapting[14]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->extension_cylinder.cylinder_hat[i] = p->extension_cylinder.cylinder[i]; }
+      s->glue.adapting[14] = 1;
+    }
+  } else {
+    s->glue.adapting[14] = 0;
+  }
+  if (p->extension_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) {
+    if (!s->glue.adapting[15]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->extension_cylinder.valve_coefficients_hat[i] = p->extension_cylinder.valve_coefficients[i]; }
+      s->glue.adapting[15] = 1;
+    }
+  } else {
+    s->glue.adapting[15] = 0;
   }
   { int i; for (i = 0; i < 6; ++i) s->buffers.column.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.lift_boom.child_sum[i] = 0; }
@@ -1385,60 +1533,84 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   /* backward kernel of column_backward */
   hiab033_telescope_column_backward(s->arg + 114, s->res + 45, s->iw, s->w, 0);
   /* control kernel of slew_actuator_control */
-  s->arg[143] = (p->slew_actuator.friction_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
-  s->arg[148] = (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[139] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  s->arg[147] = (p->slew_actuator.friction_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
+  s->arg[152] = (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
   hiab033_telescope_slew_actuator_control(s->arg + 119, s->res + 48, s->iw, s->w, 0);
   /* control kernel of lift_cylinder_control */
-  s->arg[184] = (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
-  s->arg[189] = (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_telescope_lift_cylinder_control(s->arg + 157, s->res + 58, s->iw, s->w, 0);
+  s->arg[184] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  s->arg[192] = (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
+  s->arg[197] = (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_telescope_lift_cylinder_control(s->arg + 161, s->res + 59, s->iw, s->w, 0);
   /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[225] = (p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
-  s->arg[230] = (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_telescope_lift_cylinder_control(s->arg + 198, s->res + 68, s->iw, s->w, 0);
+  s->arg[229] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  s->arg[237] = (p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
+  s->arg[242] = (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_telescope_lift_cylinder_control(s->arg + 206, s->res + 70, s->iw, s->w, 0);
   /* control kernel of extension_cylinder_control */
-  s->arg[261] = (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.friction_hat : p->extension_cylinder.friction);
-  s->arg[266] = (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
-  hiab033_telescope_extension_cylinder_control(s->arg + 239, s->res + 78, s->iw, s->w, 0);
+  s->arg[269] = (p->extension_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.valve_coefficients_hat : p->extension_cylinder.valve_coefficients);
+  s->arg[277] = (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.friction_hat : p->extension_cylinder.friction);
+  s->arg[282] = (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
+  hiab033_telescope_extension_cylinder_control(s->arg + 251, s->res + 81, s->iw, s->w, 0);
   /* adapt_friction kernel of slew_actuator_adapt_friction */
   if (p->slew_actuator.friction_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[275] = (p->slew_actuator.friction_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
-  hiab033_telescope_slew_actuator_adapt_friction(s->arg + 275, s->res + 88, s->iw, s->w, 0);
+  s->arg[291] = (p->slew_actuator.friction_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
+  hiab033_telescope_slew_actuator_adapt_friction(s->arg + 291, s->res + 92, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
   if (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[280] = (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_telescope_slew_actuator_adapt_cylinder(s->arg + 280, s->res + 89, s->iw, s->w, 0);
+  s->arg[296] = (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_telescope_slew_actuator_adapt_cylinder(s->arg + 296, s->res + 93, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) {
+  s->arg[301] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  hiab033_telescope_slew_actuator_adapt_friction(s->arg + 301, s->res + 94, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of lift_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[285] = (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
-  hiab033_telescope_slew_actuator_adapt_friction(s->arg + 285, s->res + 90, s->iw, s->w, 0);
+  s->arg[306] = (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
+  hiab033_telescope_slew_actuator_adapt_friction(s->arg + 306, s->res + 95, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[290] = (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_telescope_slew_actuator_adapt_cylinder(s->arg + 290, s->res + 91, s->iw, s->w, 0);
+  s->arg[311] = (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_telescope_slew_actuator_adapt_cylinder(s->arg + 311, s->res + 96, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) {
+  s->arg[316] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  hiab033_telescope_slew_actuator_adapt_friction(s->arg + 316, s->res + 97, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of tilt_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[295] = (p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
-  hiab033_telescope_slew_actuator_adapt_friction(s->arg + 295, s->res + 92, s->iw, s->w, 0);
+  s->arg[321] = (p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
+  hiab033_telescope_slew_actuator_adapt_friction(s->arg + 321, s->res + 98, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[300] = (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_telescope_slew_actuator_adapt_cylinder(s->arg + 300, s->res + 93, s->iw, s->w, 0);
+  s->arg[326] = (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_telescope_slew_actuator_adapt_cylinder(s->arg + 326, s->res + 99, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) {
+  s->arg[331] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  hiab033_telescope_slew_actuator_adapt_friction(s->arg + 331, s->res + 100, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of extension_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[305] = (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.friction_hat : p->extension_cylinder.friction);
-  hiab033_telescope_slew_actuator_adapt_friction(s->arg + 305, s->res + 94, s->iw, s->w, 0);
+  s->arg[336] = (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.friction_hat : p->extension_cylinder.friction);
+  hiab033_telescope_slew_actuator_adapt_friction(s->arg + 336, s->res + 101, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of extension_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[310] = (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
-  hiab033_telescope_slew_actuator_adapt_cylinder(s->arg + 310, s->res + 95, s->iw, s->w, 0);
+  s->arg[341] = (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
+  hiab033_telescope_slew_actuator_adapt_cylinder(s->arg + 341, s->res + 102, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of extension_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->extension_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) {
+  s->arg[346] = (p->extension_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.valve_coefficients_hat : p->extension_cylinder.valve_coefficients);
+  hiab033_telescope_slew_actuator_adapt_friction(s->arg + 346, s->res + 103, s->iw, s->w, 0);
   }
 
   status |= s->buffers.references.tcp_singular > HIAB033_TELESCOPE_HALF ? HIAB033_TELESCOPE_STATUS_DENOMINATOR : 0u;
@@ -1686,6 +1858,21 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
     out->theta_hat_slew_actuator_area_b = p->slew_actuator.cylinder[2];
     probe += out->theta_hat_slew_actuator_area_b - out->theta_hat_slew_actuator_area_b;
   }
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_slew_actuator_c_p1 = s->buffers.slew_actuator.valve_coefficients_next[0];
+    out->theta_hat_slew_actuator_c_n1 = s->buffers.slew_actuator.valve_coefficients_next[1];
+    out->theta_hat_slew_actuator_c_p2 = s->buffers.slew_actuator.valve_coefficients_next[2];
+    out->theta_hat_slew_actuator_c_n2 = s->buffers.slew_actuator.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_slew_actuator_c_p1 = p->slew_actuator.valve_coefficients[0];
+    probe += out->theta_hat_slew_actuator_c_p1 - out->theta_hat_slew_actuator_c_p1;
+    out->theta_hat_slew_actuator_c_n1 = p->slew_actuator.valve_coefficients[1];
+    probe += out->theta_hat_slew_actuator_c_n1 - out->theta_hat_slew_actuator_c_n1;
+    out->theta_hat_slew_actuator_c_p2 = p->slew_actuator.valve_coefficients[2];
+    probe += out->theta_hat_slew_actuator_c_p2 - out->theta_hat_slew_actuator_c_p2;
+    out->theta_hat_slew_actuator_c_n2 = p->slew_actuator.valve_coefficients[3];
+    probe += out->theta_hat_slew_actuator_c_n2 - out->theta_hat_slew_actuator_c_n2;
+  }
   out->u_lift_cylinder = s->buffers.lift_cylinder.u;
   out->f_pr_lift_cylinder = s->buffers.lift_cylinder.f_pr;
   out->f_p_lift_cylinder = s->buffers.lift_cylinder.f_p;
@@ -1715,6 +1902,21 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
     probe += out->theta_hat_lift_cylinder_area_a - out->theta_hat_lift_cylinder_area_a;
     out->theta_hat_lift_cylinder_area_b = p->lift_cylinder.cylinder[2];
     probe += out->theta_hat_lift_cylinder_area_b - out->theta_hat_lift_cylinder_area_b;
+  }
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_lift_cylinder_c_p1 = s->buffers.lift_cylinder.valve_coefficients_next[0];
+    out->theta_hat_lift_cylinder_c_n1 = s->buffers.lift_cylinder.valve_coefficients_next[1];
+    out->theta_hat_lift_cylinder_c_p2 = s->buffers.lift_cylinder.valve_coefficients_next[2];
+    out->theta_hat_lift_cylinder_c_n2 = s->buffers.lift_cylinder.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_lift_cylinder_c_p1 = p->lift_cylinder.valve_coefficients[0];
+    probe += out->theta_hat_lift_cylinder_c_p1 - out->theta_hat_lift_cylinder_c_p1;
+    out->theta_hat_lift_cylinder_c_n1 = p->lift_cylinder.valve_coefficients[1];
+    probe += out->theta_hat_lift_cylinder_c_n1 - out->theta_hat_lift_cylinder_c_n1;
+    out->theta_hat_lift_cylinder_c_p2 = p->lift_cylinder.valve_coefficients[2];
+    probe += out->theta_hat_lift_cylinder_c_p2 - out->theta_hat_lift_cylinder_c_p2;
+    out->theta_hat_lift_cylinder_c_n2 = p->lift_cylinder.valve_coefficients[3];
+    probe += out->theta_hat_lift_cylinder_c_n2 - out->theta_hat_lift_cylinder_c_n2;
   }
   out->u_tilt_cylinder = s->buffers.tilt_cylinder.u;
   out->f_pr_tilt_cylinder = s->buffers.tilt_cylinder.f_pr;
@@ -1746,6 +1948,21 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
     out->theta_hat_tilt_cylinder_area_b = p->tilt_cylinder.cylinder[2];
     probe += out->theta_hat_tilt_cylinder_area_b - out->theta_hat_tilt_cylinder_area_b;
   }
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_tilt_cylinder_c_p1 = s->buffers.tilt_cylinder.valve_coefficients_next[0];
+    out->theta_hat_tilt_cylinder_c_n1 = s->buffers.tilt_cylinder.valve_coefficients_next[1];
+    out->theta_hat_tilt_cylinder_c_p2 = s->buffers.tilt_cylinder.valve_coefficients_next[2];
+    out->theta_hat_tilt_cylinder_c_n2 = s->buffers.tilt_cylinder.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_tilt_cylinder_c_p1 = p->tilt_cylinder.valve_coefficients[0];
+    probe += out->theta_hat_tilt_cylinder_c_p1 - out->theta_hat_tilt_cylinder_c_p1;
+    out->theta_hat_tilt_cylinder_c_n1 = p->tilt_cylinder.valve_coefficients[1];
+    probe += out->theta_hat_tilt_cylinder_c_n1 - out->theta_hat_tilt_cylinder_c_n1;
+    out->theta_hat_tilt_cylinder_c_p2 = p->tilt_cylinder.valve_coefficients[2];
+    probe += out->theta_hat_tilt_cylinder_c_p2 - out->theta_hat_tilt_cylinder_c_p2;
+    out->theta_hat_tilt_cylinder_c_n2 = p->tilt_cylinder.valve_coefficients[3];
+    probe += out->theta_hat_tilt_cylinder_c_n2 - out->theta_hat_tilt_cylinder_c_n2;
+  }
   out->u_extension_cylinder = s->buffers.extension_cylinder.u;
   out->f_pr_extension_cylinder = s->buffers.extension_cylinder.f_pr;
   out->f_p_extension_cylinder = s->buffers.extension_cylinder.f_p;
@@ -1775,6 +1992,21 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
     probe += out->theta_hat_extension_cylinder_area_a - out->theta_hat_extension_cylinder_area_a;
     out->theta_hat_extension_cylinder_area_b = p->extension_cylinder.cylinder[2];
     probe += out->theta_hat_extension_cylinder_area_b - out->theta_hat_extension_cylinder_area_b;
+  }
+  if (p->extension_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_extension_cylinder_c_p1 = s->buffers.extension_cylinder.valve_coefficients_next[0];
+    out->theta_hat_extension_cylinder_c_n1 = s->buffers.extension_cylinder.valve_coefficients_next[1];
+    out->theta_hat_extension_cylinder_c_p2 = s->buffers.extension_cylinder.valve_coefficients_next[2];
+    out->theta_hat_extension_cylinder_c_n2 = s->buffers.extension_cylinder.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_extension_cylinder_c_p1 = p->extension_cylinder.valve_coefficients[0];
+    probe += out->theta_hat_extension_cylinder_c_p1 - out->theta_hat_extension_cylinder_c_p1;
+    out->theta_hat_extension_cylinder_c_n1 = p->extension_cylinder.valve_coefficients[1];
+    probe += out->theta_hat_extension_cylinder_c_n1 - out->theta_hat_extension_cylinder_c_n1;
+    out->theta_hat_extension_cylinder_c_p2 = p->extension_cylinder.valve_coefficients[2];
+    probe += out->theta_hat_extension_cylinder_c_p2 - out->theta_hat_extension_cylinder_c_p2;
+    out->theta_hat_extension_cylinder_c_n2 = p->extension_cylinder.valve_coefficients[3];
+    probe += out->theta_hat_extension_cylinder_c_n2 - out->theta_hat_extension_cylinder_c_n2;
   }
   if (
       !(probe == 0) ||
@@ -1837,6 +2069,10 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
       !(!(p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.slew_actuator.cylinder_next[0] >= p->slew_actuator.cylinder_lower[0]) & (s->buffers.slew_actuator.cylinder_next[0] <= p->slew_actuator.cylinder_upper[0]) &
         (s->buffers.slew_actuator.cylinder_next[1] >= p->slew_actuator.cylinder_lower[1]) & (s->buffers.slew_actuator.cylinder_next[1] <= p->slew_actuator.cylinder_upper[1]) &
         (s->buffers.slew_actuator.cylinder_next[2] >= p->slew_actuator.cylinder_lower[2]) & (s->buffers.slew_actuator.cylinder_next[2] <= p->slew_actuator.cylinder_upper[2]))) ||
+      !(!(p->slew_actuator.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.slew_actuator.valve_coefficients_next[0] >= p->slew_actuator.valve_coefficients_lower[0]) & (s->buffers.slew_actuator.valve_coefficients_next[0] <= p->slew_actuator.valve_coefficients_upper[0]) &
+        (s->buffers.slew_actuator.valve_coefficients_next[1] >= p->slew_actuator.valve_coefficients_lower[1]) & (s->buffers.slew_actuator.valve_coefficients_next[1] <= p->slew_actuator.valve_coefficients_upper[1]) &
+        (s->buffers.slew_actuator.valve_coefficients_next[2] >= p->slew_actuator.valve_coefficients_lower[2]) & (s->buffers.slew_actuator.valve_coefficients_next[2] <= p->slew_actuator.valve_coefficients_upper[2]) &
+        (s->buffers.slew_actuator.valve_coefficients_next[3] >= p->slew_actuator.valve_coefficients_lower[3]) & (s->buffers.slew_actuator.valve_coefficients_next[3] <= p->slew_actuator.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.slew_actuator.f_pr_next, 1) ||
       !all_bounded(&s->buffers.slew_actuator.df_pr_next, 1) ||
       !(!(p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.lift_cylinder.friction_next[0] >= p->lift_cylinder.friction_lower[0]) & (s->buffers.lift_cylinder.friction_next[0] <= p->lift_cylinder.friction_upper[0]) &
@@ -1846,6 +2082,10 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
       !(!(p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.lift_cylinder.cylinder_next[0] >= p->lift_cylinder.cylinder_lower[0]) & (s->buffers.lift_cylinder.cylinder_next[0] <= p->lift_cylinder.cylinder_upper[0]) &
         (s->buffers.lift_cylinder.cylinder_next[1] >= p->lift_cylinder.cylinder_lower[1]) & (s->buffers.lift_cylinder.cylinder_next[1] <= p->lift_cylinder.cylinder_upper[1]) &
         (s->buffers.lift_cylinder.cylinder_next[2] >= p->lift_cylinder.cylinder_lower[2]) & (s->buffers.lift_cylinder.cylinder_next[2] <= p->lift_cylinder.cylinder_upper[2]))) ||
+      !(!(p->lift_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.lift_cylinder.valve_coefficients_next[0] >= p->lift_cylinder.valve_coefficients_lower[0]) & (s->buffers.lift_cylinder.valve_coefficients_next[0] <= p->lift_cylinder.valve_coefficients_upper[0]) &
+        (s->buffers.lift_cylinder.valve_coefficients_next[1] >= p->lift_cylinder.valve_coefficients_lower[1]) & (s->buffers.lift_cylinder.valve_coefficients_next[1] <= p->lift_cylinder.valve_coefficients_upper[1]) &
+        (s->buffers.lift_cylinder.valve_coefficients_next[2] >= p->lift_cylinder.valve_coefficients_lower[2]) & (s->buffers.lift_cylinder.valve_coefficients_next[2] <= p->lift_cylinder.valve_coefficients_upper[2]) &
+        (s->buffers.lift_cylinder.valve_coefficients_next[3] >= p->lift_cylinder.valve_coefficients_lower[3]) & (s->buffers.lift_cylinder.valve_coefficients_next[3] <= p->lift_cylinder.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.lift_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.lift_cylinder.df_pr_next, 1) ||
       !(!(p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.tilt_cylinder.friction_next[0] >= p->tilt_cylinder.friction_lower[0]) & (s->buffers.tilt_cylinder.friction_next[0] <= p->tilt_cylinder.friction_upper[0]) &
@@ -1855,6 +2095,10 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
       !(!(p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.tilt_cylinder.cylinder_next[0] >= p->tilt_cylinder.cylinder_lower[0]) & (s->buffers.tilt_cylinder.cylinder_next[0] <= p->tilt_cylinder.cylinder_upper[0]) &
         (s->buffers.tilt_cylinder.cylinder_next[1] >= p->tilt_cylinder.cylinder_lower[1]) & (s->buffers.tilt_cylinder.cylinder_next[1] <= p->tilt_cylinder.cylinder_upper[1]) &
         (s->buffers.tilt_cylinder.cylinder_next[2] >= p->tilt_cylinder.cylinder_lower[2]) & (s->buffers.tilt_cylinder.cylinder_next[2] <= p->tilt_cylinder.cylinder_upper[2]))) ||
+      !(!(p->tilt_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.tilt_cylinder.valve_coefficients_next[0] >= p->tilt_cylinder.valve_coefficients_lower[0]) & (s->buffers.tilt_cylinder.valve_coefficients_next[0] <= p->tilt_cylinder.valve_coefficients_upper[0]) &
+        (s->buffers.tilt_cylinder.valve_coefficients_next[1] >= p->tilt_cylinder.valve_coefficients_lower[1]) & (s->buffers.tilt_cylinder.valve_coefficients_next[1] <= p->tilt_cylinder.valve_coefficients_upper[1]) &
+        (s->buffers.tilt_cylinder.valve_coefficients_next[2] >= p->tilt_cylinder.valve_coefficients_lower[2]) & (s->buffers.tilt_cylinder.valve_coefficients_next[2] <= p->tilt_cylinder.valve_coefficients_upper[2]) &
+        (s->buffers.tilt_cylinder.valve_coefficients_next[3] >= p->tilt_cylinder.valve_coefficients_lower[3]) & (s->buffers.tilt_cylinder.valve_coefficients_next[3] <= p->tilt_cylinder.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.tilt_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.tilt_cylinder.df_pr_next, 1) ||
       !(!(p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.extension_cylinder.friction_next[0] >= p->extension_cylinder.friction_lower[0]) & (s->buffers.extension_cylinder.friction_next[0] <= p->extension_cylinder.friction_upper[0]) &
@@ -1864,6 +2108,10 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
       !(!(p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.extension_cylinder.cylinder_next[0] >= p->extension_cylinder.cylinder_lower[0]) & (s->buffers.extension_cylinder.cylinder_next[0] <= p->extension_cylinder.cylinder_upper[0]) &
         (s->buffers.extension_cylinder.cylinder_next[1] >= p->extension_cylinder.cylinder_lower[1]) & (s->buffers.extension_cylinder.cylinder_next[1] <= p->extension_cylinder.cylinder_upper[1]) &
         (s->buffers.extension_cylinder.cylinder_next[2] >= p->extension_cylinder.cylinder_lower[2]) & (s->buffers.extension_cylinder.cylinder_next[2] <= p->extension_cylinder.cylinder_upper[2]))) ||
+      !(!(p->extension_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.extension_cylinder.valve_coefficients_next[0] >= p->extension_cylinder.valve_coefficients_lower[0]) & (s->buffers.extension_cylinder.valve_coefficients_next[0] <= p->extension_cylinder.valve_coefficients_upper[0]) &
+        (s->buffers.extension_cylinder.valve_coefficients_next[1] >= p->extension_cylinder.valve_coefficients_lower[1]) & (s->buffers.extension_cylinder.valve_coefficients_next[1] <= p->extension_cylinder.valve_coefficients_upper[1]) &
+        (s->buffers.extension_cylinder.valve_coefficients_next[2] >= p->extension_cylinder.valve_coefficients_lower[2]) & (s->buffers.extension_cylinder.valve_coefficients_next[2] <= p->extension_cylinder.valve_coefficients_upper[2]) &
+        (s->buffers.extension_cylinder.valve_coefficients_next[3] >= p->extension_cylinder.valve_coefficients_lower[3]) & (s->buffers.extension_cylinder.valve_coefficients_next[3] <= p->extension_cylinder.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.extension_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.extension_cylinder.df_pr_next, 1)
   ) {
@@ -1874,18 +2122,22 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
     finite = finite && (p->extension.theta_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.extension.theta_next, 13) : all_finite(p->extension.theta, 13));
     finite = finite && (p->slew_actuator.friction_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.slew_actuator.friction_next, 4) : all_finite(p->slew_actuator.friction, 4));
     finite = finite && (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.slew_actuator.cylinder_next, 3) : all_finite(p->slew_actuator.cylinder, 3));
+    finite = finite && (p->slew_actuator.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.slew_actuator.valve_coefficients_next, 4) : all_finite(p->slew_actuator.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.df_pr_next);
     finite = finite && (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.lift_cylinder.friction_next, 4) : all_finite(p->lift_cylinder.friction, 4));
     finite = finite && (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.lift_cylinder.cylinder_next, 3) : all_finite(p->lift_cylinder.cylinder, 3));
+    finite = finite && (p->lift_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.lift_cylinder.valve_coefficients_next, 4) : all_finite(p->lift_cylinder.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.df_pr_next);
     finite = finite && (p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.tilt_cylinder.friction_next, 4) : all_finite(p->tilt_cylinder.friction, 4));
     finite = finite && (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.tilt_cylinder.cylinder_next, 3) : all_finite(p->tilt_cylinder.cylinder, 3));
+    finite = finite && (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.tilt_cylinder.valve_coefficients_next, 4) : all_finite(p->tilt_cylinder.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.df_pr_next);
     finite = finite && (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.extension_cylinder.friction_next, 4) : all_finite(p->extension_cylinder.friction, 4));
     finite = finite && (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.extension_cylinder.cylinder_next, 3) : all_finite(p->extension_cylinder.cylinder, 3));
+    finite = finite && (p->extension_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.extension_cylinder.valve_coefficients_next, 4) : all_finite(p->extension_cylinder.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.extension_cylinder.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.extension_cylinder.df_pr_next);
     finite = finite && all_finite(s->buffers.references.tcp_position, 3);
@@ -1981,6 +2233,12 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   s->slew_actuator.cylinder_hat[1] = s->buffers.slew_actuator.cylinder_next[1];
   s->slew_actuator.cylinder_hat[2] = s->buffers.slew_actuator.cylinder_next[2];
   }
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) {
+  s->slew_actuator.valve_coefficients_hat[0] = s->buffers.slew_actuator.valve_coefficients_next[0];
+  s->slew_actuator.valve_coefficients_hat[1] = s->buffers.slew_actuator.valve_coefficients_next[1];
+  s->slew_actuator.valve_coefficients_hat[2] = s->buffers.slew_actuator.valve_coefficients_next[2];
+  s->slew_actuator.valve_coefficients_hat[3] = s->buffers.slew_actuator.valve_coefficients_next[3];
+  }
   s->slew_actuator.f_pr_previous = s->buffers.slew_actuator.f_pr_next;
   s->slew_actuator.df_pr_previous = s->buffers.slew_actuator.df_pr_next;
   if (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
@@ -1993,6 +2251,12 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   s->lift_cylinder.cylinder_hat[0] = s->buffers.lift_cylinder.cylinder_next[0];
   s->lift_cylinder.cylinder_hat[1] = s->buffers.lift_cylinder.cylinder_next[1];
   s->lift_cylinder.cylinder_hat[2] = s->buffers.lift_cylinder.cylinder_next[2];
+  }
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) {
+  s->lift_cylinder.valve_coefficients_hat[0] = s->buffers.lift_cylinder.valve_coefficients_next[0];
+  s->lift_cylinder.valve_coefficients_hat[1] = s->buffers.lift_cylinder.valve_coefficients_next[1];
+  s->lift_cylinder.valve_coefficients_hat[2] = s->buffers.lift_cylinder.valve_coefficients_next[2];
+  s->lift_cylinder.valve_coefficients_hat[3] = s->buffers.lift_cylinder.valve_coefficients_next[3];
   }
   s->lift_cylinder.f_pr_previous = s->buffers.lift_cylinder.f_pr_next;
   s->lift_cylinder.df_pr_previous = s->buffers.lift_cylinder.df_pr_next;
@@ -2007,6 +2271,12 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   s->tilt_cylinder.cylinder_hat[1] = s->buffers.tilt_cylinder.cylinder_next[1];
   s->tilt_cylinder.cylinder_hat[2] = s->buffers.tilt_cylinder.cylinder_next[2];
   }
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) {
+  s->tilt_cylinder.valve_coefficients_hat[0] = s->buffers.tilt_cylinder.valve_coefficients_next[0];
+  s->tilt_cylinder.valve_coefficients_hat[1] = s->buffers.tilt_cylinder.valve_coefficients_next[1];
+  s->tilt_cylinder.valve_coefficients_hat[2] = s->buffers.tilt_cylinder.valve_coefficients_next[2];
+  s->tilt_cylinder.valve_coefficients_hat[3] = s->buffers.tilt_cylinder.valve_coefficients_next[3];
+  }
   s->tilt_cylinder.f_pr_previous = s->buffers.tilt_cylinder.f_pr_next;
   s->tilt_cylinder.df_pr_previous = s->buffers.tilt_cylinder.df_pr_next;
   if (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
@@ -2019,6 +2289,12 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   s->extension_cylinder.cylinder_hat[0] = s->buffers.extension_cylinder.cylinder_next[0];
   s->extension_cylinder.cylinder_hat[1] = s->buffers.extension_cylinder.cylinder_next[1];
   s->extension_cylinder.cylinder_hat[2] = s->buffers.extension_cylinder.cylinder_next[2];
+  }
+  if (p->extension_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) {
+  s->extension_cylinder.valve_coefficients_hat[0] = s->buffers.extension_cylinder.valve_coefficients_next[0];
+  s->extension_cylinder.valve_coefficients_hat[1] = s->buffers.extension_cylinder.valve_coefficients_next[1];
+  s->extension_cylinder.valve_coefficients_hat[2] = s->buffers.extension_cylinder.valve_coefficients_next[2];
+  s->extension_cylinder.valve_coefficients_hat[3] = s->buffers.extension_cylinder.valve_coefficients_next[3];
   }
   s->extension_cylinder.f_pr_previous = s->buffers.extension_cylinder.f_pr_next;
   s->extension_cylinder.df_pr_previous = s->buffers.extension_cylinder.df_pr_next;

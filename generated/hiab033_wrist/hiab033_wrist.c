@@ -121,6 +121,10 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     0.001, /* dead_volume_a */
     0.001, /* dead_volume_b */
     {1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20}, /* valve_coefficients_rate_dt */
+    {5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08}, /* valve_coefficients_lower */
+    {1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07}, /* valve_coefficients_upper */
     5.4e-08, /* force_gain */
     0.036, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -152,6 +156,10 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -183,6 +191,10 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     0.004, /* dead_volume_a */
     0.004, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -209,6 +221,10 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     0.001, /* dead_volume_a */
     0.001, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.05, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -235,6 +251,10 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     0.001, /* dead_volume_a */
     0.001, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.05, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -261,6 +281,10 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     0.001, /* dead_volume_a */
     0.001, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.05, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -479,6 +503,10 @@ static void safe_outputs(hiab033_wrist_outputs_t *out, uint32_t status) {
   out->theta_hat_slew_actuator_inverse_bulk_modulus = 0;
   out->theta_hat_slew_actuator_area_a = 0;
   out->theta_hat_slew_actuator_area_b = 0;
+  out->theta_hat_slew_actuator_c_p1 = 0;
+  out->theta_hat_slew_actuator_c_n1 = 0;
+  out->theta_hat_slew_actuator_c_p2 = 0;
+  out->theta_hat_slew_actuator_c_n2 = 0;
   out->u_lift_cylinder = 0;
   out->f_pr_lift_cylinder = 0;
   out->f_p_lift_cylinder = 0;
@@ -489,6 +517,10 @@ static void safe_outputs(hiab033_wrist_outputs_t *out, uint32_t status) {
   out->theta_hat_lift_cylinder_inverse_bulk_modulus = 0;
   out->theta_hat_lift_cylinder_area_a = 0;
   out->theta_hat_lift_cylinder_area_b = 0;
+  out->theta_hat_lift_cylinder_c_p1 = 0;
+  out->theta_hat_lift_cylinder_c_n1 = 0;
+  out->theta_hat_lift_cylinder_c_p2 = 0;
+  out->theta_hat_lift_cylinder_c_n2 = 0;
   out->u_tilt_cylinder = 0;
   out->f_pr_tilt_cylinder = 0;
   out->f_p_tilt_cylinder = 0;
@@ -499,6 +531,10 @@ static void safe_outputs(hiab033_wrist_outputs_t *out, uint32_t status) {
   out->theta_hat_tilt_cylinder_inverse_bulk_modulus = 0;
   out->theta_hat_tilt_cylinder_area_a = 0;
   out->theta_hat_tilt_cylinder_area_b = 0;
+  out->theta_hat_tilt_cylinder_c_p1 = 0;
+  out->theta_hat_tilt_cylinder_c_n1 = 0;
+  out->theta_hat_tilt_cylinder_c_p2 = 0;
+  out->theta_hat_tilt_cylinder_c_n2 = 0;
   out->u_wrist_roll_actuator = 0;
   out->f_pr_wrist_roll_actuator = 0;
   out->f_p_wrist_roll_actuator = 0;
@@ -509,6 +545,10 @@ static void safe_outputs(hiab033_wrist_outputs_t *out, uint32_t status) {
   out->theta_hat_wrist_roll_actuator_inverse_bulk_modulus = 0;
   out->theta_hat_wrist_roll_actuator_area_a = 0;
   out->theta_hat_wrist_roll_actuator_area_b = 0;
+  out->theta_hat_wrist_roll_actuator_c_p1 = 0;
+  out->theta_hat_wrist_roll_actuator_c_n1 = 0;
+  out->theta_hat_wrist_roll_actuator_c_p2 = 0;
+  out->theta_hat_wrist_roll_actuator_c_n2 = 0;
   out->u_wrist_pitch_actuator = 0;
   out->f_pr_wrist_pitch_actuator = 0;
   out->f_p_wrist_pitch_actuator = 0;
@@ -519,6 +559,10 @@ static void safe_outputs(hiab033_wrist_outputs_t *out, uint32_t status) {
   out->theta_hat_wrist_pitch_actuator_inverse_bulk_modulus = 0;
   out->theta_hat_wrist_pitch_actuator_area_a = 0;
   out->theta_hat_wrist_pitch_actuator_area_b = 0;
+  out->theta_hat_wrist_pitch_actuator_c_p1 = 0;
+  out->theta_hat_wrist_pitch_actuator_c_n1 = 0;
+  out->theta_hat_wrist_pitch_actuator_c_p2 = 0;
+  out->theta_hat_wrist_pitch_actuator_c_n2 = 0;
   out->u_wrist_rotate_actuator = 0;
   out->f_pr_wrist_rotate_actuator = 0;
   out->f_p_wrist_rotate_actuator = 0;
@@ -529,6 +573,10 @@ static void safe_outputs(hiab033_wrist_outputs_t *out, uint32_t status) {
   out->theta_hat_wrist_rotate_actuator_inverse_bulk_modulus = 0;
   out->theta_hat_wrist_rotate_actuator_area_a = 0;
   out->theta_hat_wrist_rotate_actuator_area_b = 0;
+  out->theta_hat_wrist_rotate_actuator_c_p1 = 0;
+  out->theta_hat_wrist_rotate_actuator_c_n1 = 0;
+  out->theta_hat_wrist_rotate_actuator_c_p2 = 0;
+  out->theta_hat_wrist_rotate_actuator_c_n2 = 0;
   out->status = status;
 }
 
@@ -609,6 +657,10 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_finite(&p->slew_actuator.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->slew_actuator.dead_volume_b, 1)) return 1;
   if (!all_finite(p->slew_actuator.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->slew_actuator.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->slew_actuator.force_gain, 1)) return 1;
   if (!all_finite(&p->slew_actuator.velocity_gain, 1)) return 1;
   if (!all_finite(&p->slew_actuator.friction_smoothing, 1)) return 1;
@@ -638,6 +690,10 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_finite(&p->lift_cylinder.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.dead_volume_b, 1)) return 1;
   if (!all_finite(p->lift_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->lift_cylinder.force_gain, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.velocity_gain, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.friction_smoothing, 1)) return 1;
@@ -667,6 +723,10 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_finite(&p->tilt_cylinder.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.dead_volume_b, 1)) return 1;
   if (!all_finite(p->tilt_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->tilt_cylinder.force_gain, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.velocity_gain, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.friction_smoothing, 1)) return 1;
@@ -691,6 +751,10 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_finite(&p->wrist_roll_actuator.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->wrist_roll_actuator.dead_volume_b, 1)) return 1;
   if (!all_finite(p->wrist_roll_actuator.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->wrist_roll_actuator.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->wrist_roll_actuator.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->wrist_roll_actuator.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->wrist_roll_actuator.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->wrist_roll_actuator.force_gain, 1)) return 1;
   if (!all_finite(&p->wrist_roll_actuator.velocity_gain, 1)) return 1;
   if (!all_finite(&p->wrist_roll_actuator.friction_smoothing, 1)) return 1;
@@ -715,6 +779,10 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_finite(&p->wrist_pitch_actuator.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->wrist_pitch_actuator.dead_volume_b, 1)) return 1;
   if (!all_finite(p->wrist_pitch_actuator.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->wrist_pitch_actuator.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->wrist_pitch_actuator.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->wrist_pitch_actuator.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->wrist_pitch_actuator.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->wrist_pitch_actuator.force_gain, 1)) return 1;
   if (!all_finite(&p->wrist_pitch_actuator.velocity_gain, 1)) return 1;
   if (!all_finite(&p->wrist_pitch_actuator.friction_smoothing, 1)) return 1;
@@ -739,6 +807,10 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_finite(&p->wrist_rotate_actuator.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->wrist_rotate_actuator.dead_volume_b, 1)) return 1;
   if (!all_finite(p->wrist_rotate_actuator.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->wrist_rotate_actuator.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->wrist_rotate_actuator.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->wrist_rotate_actuator.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->wrist_rotate_actuator.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->wrist_rotate_actuator.force_gain, 1)) return 1;
   if (!all_finite(&p->wrist_rotate_actuator.velocity_gain, 1)) return 1;
   if (!all_finite(&p->wrist_rotate_actuator.friction_smoothing, 1)) return 1;
@@ -775,6 +847,7 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_positive(&p->slew_actuator.area_b, 1)) return 2;
   if (!all_positive(&p->slew_actuator.stroke, 1)) return 2;
   if (!all_positive(p->slew_actuator.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->slew_actuator.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->slew_actuator.force_gain, 1)) return 2;
   if (!all_positive(&p->slew_actuator.velocity_gain, 1)) return 2;
   if (!all_positive(&p->slew_actuator.friction_smoothing, 1)) return 2;
@@ -789,6 +862,7 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_positive(&p->lift_cylinder.area_b, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.stroke, 1)) return 2;
   if (!all_positive(p->lift_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->lift_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->lift_cylinder.force_gain, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.velocity_gain, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.friction_smoothing, 1)) return 2;
@@ -803,6 +877,7 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_positive(&p->tilt_cylinder.area_b, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.stroke, 1)) return 2;
   if (!all_positive(p->tilt_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->tilt_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->tilt_cylinder.force_gain, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.velocity_gain, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.friction_smoothing, 1)) return 2;
@@ -814,6 +889,7 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_positive(&p->wrist_roll_actuator.area_b, 1)) return 2;
   if (!all_positive(&p->wrist_roll_actuator.stroke, 1)) return 2;
   if (!all_positive(p->wrist_roll_actuator.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->wrist_roll_actuator.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->wrist_roll_actuator.force_gain, 1)) return 2;
   if (!all_positive(&p->wrist_roll_actuator.velocity_gain, 1)) return 2;
   if (!all_positive(&p->wrist_roll_actuator.friction_smoothing, 1)) return 2;
@@ -825,6 +901,7 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_positive(&p->wrist_pitch_actuator.area_b, 1)) return 2;
   if (!all_positive(&p->wrist_pitch_actuator.stroke, 1)) return 2;
   if (!all_positive(p->wrist_pitch_actuator.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->wrist_pitch_actuator.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->wrist_pitch_actuator.force_gain, 1)) return 2;
   if (!all_positive(&p->wrist_pitch_actuator.velocity_gain, 1)) return 2;
   if (!all_positive(&p->wrist_pitch_actuator.friction_smoothing, 1)) return 2;
@@ -836,6 +913,7 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_positive(&p->wrist_rotate_actuator.area_b, 1)) return 2;
   if (!all_positive(&p->wrist_rotate_actuator.stroke, 1)) return 2;
   if (!all_positive(p->wrist_rotate_actuator.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->wrist_rotate_actuator.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->wrist_rotate_actuator.force_gain, 1)) return 2;
   if (!all_positive(&p->wrist_rotate_actuator.velocity_gain, 1)) return 2;
   if (!all_positive(&p->wrist_rotate_actuator.friction_smoothing, 1)) return 2;
@@ -852,26 +930,32 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_nonnegative(&p->slew_actuator.rack_mass, 1)) return 3;
   if (!all_nonnegative(&p->slew_actuator.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->slew_actuator.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->slew_actuator.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->slew_actuator.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->lift_cylinder.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->lift_cylinder.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->lift_cylinder.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->lift_cylinder.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->tilt_cylinder.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->tilt_cylinder.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->tilt_cylinder.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->tilt_cylinder.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->wrist_roll_actuator.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->wrist_roll_actuator.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->wrist_roll_actuator.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->wrist_roll_actuator.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->wrist_roll_actuator.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->wrist_pitch_actuator.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->wrist_pitch_actuator.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->wrist_pitch_actuator.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->wrist_pitch_actuator.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->wrist_pitch_actuator.cylinder_rate_dt, 3)) return 3;
   if (!all_nonnegative(&p->wrist_rotate_actuator.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->wrist_rotate_actuator.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->wrist_rotate_actuator.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->wrist_rotate_actuator.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->wrist_rotate_actuator.cylinder_rate_dt, 3)) return 3;
   if (!all_switches(&p->column.theta_adapt, 1)) return 4;
@@ -881,16 +965,22 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_switches(&p->wrist_link2.theta_adapt, 1)) return 4;
   if (!all_switches(&p->wrist_link3.theta_adapt, 1)) return 4;
   if (!all_switches(&p->gripper.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->slew_actuator.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->slew_actuator.friction_adapt, 1)) return 4;
   if (!all_switches(&p->slew_actuator.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->lift_cylinder.friction_adapt, 1)) return 4;
   if (!all_switches(&p->lift_cylinder.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_cylinder.friction_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_cylinder.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->wrist_roll_actuator.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->wrist_roll_actuator.friction_adapt, 1)) return 4;
   if (!all_switches(&p->wrist_roll_actuator.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->wrist_pitch_actuator.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->wrist_pitch_actuator.friction_adapt, 1)) return 4;
   if (!all_switches(&p->wrist_pitch_actuator.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->wrist_rotate_actuator.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->wrist_rotate_actuator.friction_adapt, 1)) return 4;
   if (!all_switches(&p->wrist_rotate_actuator.cylinder_adapt, 1)) return 4;
   if (!all_signs(&p->lift_cylinder.jacobian_sign, 1)) return 5;
@@ -915,16 +1005,22 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!bounds_ordered(p->wrist_link2.theta_lower, p->wrist_link2.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->wrist_link3.theta_lower, p->wrist_link3.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->gripper.theta_lower, p->gripper.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->wrist_roll_actuator.valve_coefficients_lower, p->wrist_roll_actuator.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->wrist_roll_actuator.friction_lower, p->wrist_roll_actuator.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->wrist_roll_actuator.cylinder_lower, p->wrist_roll_actuator.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->wrist_pitch_actuator.valve_coefficients_lower, p->wrist_pitch_actuator.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->wrist_pitch_actuator.friction_lower, p->wrist_pitch_actuator.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->wrist_pitch_actuator.cylinder_lower, p->wrist_pitch_actuator.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->wrist_rotate_actuator.valve_coefficients_lower, p->wrist_rotate_actuator.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->wrist_rotate_actuator.friction_lower, p->wrist_rotate_actuator.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->wrist_rotate_actuator.cylinder_lower, p->wrist_rotate_actuator.cylinder_upper, 3)) return 8;
   if (!all_within(p->column.theta, p->column.theta_lower, p->column.theta_upper, 13)) return 9;
@@ -934,16 +1030,22 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_within(p->wrist_link2.theta, p->wrist_link2.theta_lower, p->wrist_link2.theta_upper, 13)) return 9;
   if (!all_within(p->wrist_link3.theta, p->wrist_link3.theta_lower, p->wrist_link3.theta_upper, 13)) return 9;
   if (!all_within(p->gripper.theta, p->gripper.theta_lower, p->gripper.theta_upper, 13)) return 9;
+  if (!all_within(p->slew_actuator.valve_coefficients, p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->slew_actuator.friction, p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 9;
   if (!all_within(p->slew_actuator.cylinder, p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 9;
+  if (!all_within(p->lift_cylinder.valve_coefficients, p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->lift_cylinder.friction, p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 9;
   if (!all_within(p->lift_cylinder.cylinder, p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 9;
+  if (!all_within(p->tilt_cylinder.valve_coefficients, p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->tilt_cylinder.friction, p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 9;
   if (!all_within(p->tilt_cylinder.cylinder, p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 9;
+  if (!all_within(p->wrist_roll_actuator.valve_coefficients, p->wrist_roll_actuator.valve_coefficients_lower, p->wrist_roll_actuator.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->wrist_roll_actuator.friction, p->wrist_roll_actuator.friction_lower, p->wrist_roll_actuator.friction_upper, 4)) return 9;
   if (!all_within(p->wrist_roll_actuator.cylinder, p->wrist_roll_actuator.cylinder_lower, p->wrist_roll_actuator.cylinder_upper, 3)) return 9;
+  if (!all_within(p->wrist_pitch_actuator.valve_coefficients, p->wrist_pitch_actuator.valve_coefficients_lower, p->wrist_pitch_actuator.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->wrist_pitch_actuator.friction, p->wrist_pitch_actuator.friction_lower, p->wrist_pitch_actuator.friction_upper, 4)) return 9;
   if (!all_within(p->wrist_pitch_actuator.cylinder, p->wrist_pitch_actuator.cylinder_lower, p->wrist_pitch_actuator.cylinder_upper, 3)) return 9;
+  if (!all_within(p->wrist_rotate_actuator.valve_coefficients, p->wrist_rotate_actuator.valve_coefficients_lower, p->wrist_rotate_actuator.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->wrist_rotate_actuator.friction, p->wrist_rotate_actuator.friction_lower, p->wrist_rotate_actuator.friction_upper, 4)) return 9;
   if (!all_within(p->wrist_rotate_actuator.cylinder, p->wrist_rotate_actuator.cylinder_lower, p->wrist_rotate_actuator.cylinder_upper, 3)) return 9;
   return 0;
@@ -962,26 +1064,32 @@ static void reset_state(const hiab033_wrist_params_t *p, hiab033_wrist_state_t *
   copy_values(s->gripper.theta_hat, p->gripper.theta, 13);
   copy_values(s->slew_actuator.friction_hat, p->slew_actuator.friction, 4);
   copy_values(s->slew_actuator.cylinder_hat, p->slew_actuator.cylinder, 3);
+  copy_values(s->slew_actuator.valve_coefficients_hat, p->slew_actuator.valve_coefficients, 4);
   s->slew_actuator.f_pr_previous = 0;
   s->slew_actuator.df_pr_previous = 0;
   copy_values(s->lift_cylinder.friction_hat, p->lift_cylinder.friction, 4);
   copy_values(s->lift_cylinder.cylinder_hat, p->lift_cylinder.cylinder, 3);
+  copy_values(s->lift_cylinder.valve_coefficients_hat, p->lift_cylinder.valve_coefficients, 4);
   s->lift_cylinder.f_pr_previous = 0;
   s->lift_cylinder.df_pr_previous = 0;
   copy_values(s->tilt_cylinder.friction_hat, p->tilt_cylinder.friction, 4);
   copy_values(s->tilt_cylinder.cylinder_hat, p->tilt_cylinder.cylinder, 3);
+  copy_values(s->tilt_cylinder.valve_coefficients_hat, p->tilt_cylinder.valve_coefficients, 4);
   s->tilt_cylinder.f_pr_previous = 0;
   s->tilt_cylinder.df_pr_previous = 0;
   copy_values(s->wrist_roll_actuator.friction_hat, p->wrist_roll_actuator.friction, 4);
   copy_values(s->wrist_roll_actuator.cylinder_hat, p->wrist_roll_actuator.cylinder, 3);
+  copy_values(s->wrist_roll_actuator.valve_coefficients_hat, p->wrist_roll_actuator.valve_coefficients, 4);
   s->wrist_roll_actuator.f_pr_previous = 0;
   s->wrist_roll_actuator.df_pr_previous = 0;
   copy_values(s->wrist_pitch_actuator.friction_hat, p->wrist_pitch_actuator.friction, 4);
   copy_values(s->wrist_pitch_actuator.cylinder_hat, p->wrist_pitch_actuator.cylinder, 3);
+  copy_values(s->wrist_pitch_actuator.valve_coefficients_hat, p->wrist_pitch_actuator.valve_coefficients, 4);
   s->wrist_pitch_actuator.f_pr_previous = 0;
   s->wrist_pitch_actuator.df_pr_previous = 0;
   copy_values(s->wrist_rotate_actuator.friction_hat, p->wrist_rotate_actuator.friction, 4);
   copy_values(s->wrist_rotate_actuator.cylinder_hat, p->wrist_rotate_actuator.cylinder, 3);
+  copy_values(s->wrist_rotate_actuator.valve_coefficients_hat, p->wrist_rotate_actuator.valve_coefficients, 4);
   s->wrist_rotate_actuator.f_pr_previous = 0;
   s->wrist_rotate_actuator.df_pr_previous = 0;
   s->glue.adapting[0] = 0;
@@ -1003,6 +1111,12 @@ static void reset_state(const hiab033_wrist_params_t *p, hiab033_wrist_state_t *
   s->glue.adapting[16] = 0;
   s->glue.adapting[17] = 0;
   s->glue.adapting[18] = 0;
+  s->glue.adapting[19] = 0;
+  s->glue.adapting[20] = 0;
+  s->glue.adapting[21] = 0;
+  s->glue.adapting[22] = 0;
+  s->glue.adapting[23] = 0;
+  s->glue.adapting[24] = 0;
   (void)p;
   s->primed = 0;
 }
@@ -1338,22 +1452,25 @@ static void bind_tables(hiab033_wrist_state_t *s, const hiab033_wrist_params_t *
   s->arg[223] = &p->slew_actuator.stroke;
   s->arg[224] = &p->slew_actuator.dead_volume_a;
   s->arg[225] = &p->slew_actuator.dead_volume_b;
-  s->arg[226] = p->slew_actuator.valve_coefficients;
-  s->arg[227] = &p->slew_actuator.force_gain;
-  s->arg[228] = &p->slew_actuator.velocity_gain;
-  s->arg[229] = &p->slew_actuator.friction_smoothing;
-  s->arg[231] = &p->slew_actuator.friction_adapt;
-  s->arg[232] = p->slew_actuator.friction_rate_dt;
-  s->arg[233] = p->slew_actuator.friction_lower;
-  s->arg[234] = p->slew_actuator.friction_upper;
-  s->arg[236] = &p->slew_actuator.cylinder_adapt;
-  s->arg[237] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[238] = p->slew_actuator.cylinder_lower;
-  s->arg[239] = p->slew_actuator.cylinder_upper;
-  s->arg[240] = &p->slew_actuator.sample_time;
-  s->arg[241] = &p->slew_actuator.derivative_filter;
-  s->arg[242] = &p->slew_actuator.pressure_margin;
-  s->arg[243] = &p->slew_actuator.stroke_margin;
+  s->arg[227] = &p->slew_actuator.valve_coefficients_adapt;
+  s->arg[228] = p->slew_actuator.valve_coefficients_rate_dt;
+  s->arg[229] = p->slew_actuator.valve_coefficients_lower;
+  s->arg[230] = p->slew_actuator.valve_coefficients_upper;
+  s->arg[231] = &p->slew_actuator.force_gain;
+  s->arg[232] = &p->slew_actuator.velocity_gain;
+  s->arg[233] = &p->slew_actuator.friction_smoothing;
+  s->arg[235] = &p->slew_actuator.friction_adapt;
+  s->arg[236] = p->slew_actuator.friction_rate_dt;
+  s->arg[237] = p->slew_actuator.friction_lower;
+  s->arg[238] = p->slew_actuator.friction_upper;
+  s->arg[240] = &p->slew_actuator.cylinder_adapt;
+  s->arg[241] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[242] = p->slew_actuator.cylinder_lower;
+  s->arg[243] = p->slew_actuator.cylinder_upper;
+  s->arg[244] = &p->slew_actuator.sample_time;
+  s->arg[245] = &p->slew_actuator.derivative_filter;
+  s->arg[246] = &p->slew_actuator.pressure_margin;
+  s->arg[247] = &p->slew_actuator.stroke_margin;
   s->res[84] = &s->buffers.slew_actuator.u;
   s->res[85] = &s->buffers.slew_actuator.f_pr;
   s->res[86] = &s->buffers.slew_actuator.f_p;
@@ -1364,313 +1481,370 @@ static void bind_tables(hiab033_wrist_state_t *s, const hiab033_wrist_params_t *
   s->res[91] = &s->buffers.slew_actuator.df_pr_next;
   s->res[92] = s->buffers.slew_actuator.s_friction;
   s->res[93] = s->buffers.slew_actuator.s_cylinder;
+  s->res[94] = s->buffers.slew_actuator.s_valve_coefficients;
   /* control kernel of lift_cylinder_control */
-  s->arg[244] = &s->glue.sensors.q_lift;
-  s->arg[245] = &s->glue.sensors.dq_lift;
-  s->arg[246] = &s->buffers.references.dq_r_lift;
-  s->arg[247] = &s->buffers.references.ddq_r_lift;
-  s->arg[248] = &s->buffers.lift_boom.tau_r;
-  s->arg[249] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[250] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[251] = &s->glue.sensors.p_s;
-  s->arg[252] = &s->glue.sensors.p_t;
-  s->arg[253] = &s->primed;
-  s->arg[254] = &s->lift_cylinder.f_pr_previous;
-  s->arg[255] = &s->lift_cylinder.df_pr_previous;
-  s->arg[256] = &p->lift_cylinder.mount_a;
-  s->arg[257] = &p->lift_cylinder.mount_b;
-  s->arg[258] = &p->lift_cylinder.mount_phi0;
-  s->arg[259] = &p->lift_cylinder.closed_length;
-  s->arg[260] = &p->lift_cylinder.jacobian_sign;
-  s->arg[261] = &p->lift_cylinder.jacobian_min;
-  s->arg[262] = &p->lift_cylinder.area_a;
-  s->arg[263] = &p->lift_cylinder.area_b;
-  s->arg[264] = &p->lift_cylinder.stroke;
-  s->arg[265] = &p->lift_cylinder.dead_volume_a;
-  s->arg[266] = &p->lift_cylinder.dead_volume_b;
-  s->arg[267] = p->lift_cylinder.valve_coefficients;
-  s->arg[268] = &p->lift_cylinder.force_gain;
-  s->arg[269] = &p->lift_cylinder.velocity_gain;
-  s->arg[270] = &p->lift_cylinder.friction_smoothing;
-  s->arg[272] = &p->lift_cylinder.friction_adapt;
-  s->arg[273] = p->lift_cylinder.friction_rate_dt;
-  s->arg[274] = p->lift_cylinder.friction_lower;
-  s->arg[275] = p->lift_cylinder.friction_upper;
-  s->arg[277] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[278] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[279] = p->lift_cylinder.cylinder_lower;
-  s->arg[280] = p->lift_cylinder.cylinder_upper;
-  s->arg[281] = &p->lift_cylinder.sample_time;
-  s->arg[282] = &p->lift_cylinder.derivative_filter;
-  s->arg[283] = &p->lift_cylinder.pressure_margin;
-  s->arg[284] = &p->lift_cylinder.stroke_margin;
-  s->res[94] = &s->buffers.lift_cylinder.u;
-  s->res[95] = &s->buffers.lift_cylinder.f_pr;
-  s->res[96] = &s->buffers.lift_cylinder.f_p;
-  s->res[97] = &s->buffers.lift_cylinder.x;
-  s->res[98] = &s->buffers.lift_cylinder.dx_r;
-  s->res[99] = s->buffers.lift_cylinder.flags;
-  s->res[100] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[101] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[102] = s->buffers.lift_cylinder.s_friction;
-  s->res[103] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[248] = &s->glue.sensors.q_lift;
+  s->arg[249] = &s->glue.sensors.dq_lift;
+  s->arg[250] = &s->buffers.references.dq_r_lift;
+  s->arg[251] = &s->buffers.references.ddq_r_lift;
+  s->arg[252] = &s->buffers.lift_boom.tau_r;
+  s->arg[253] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[254] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[255] = &s->glue.sensors.p_s;
+  s->arg[256] = &s->glue.sensors.p_t;
+  s->arg[257] = &s->primed;
+  s->arg[258] = &s->lift_cylinder.f_pr_previous;
+  s->arg[259] = &s->lift_cylinder.df_pr_previous;
+  s->arg[260] = &p->lift_cylinder.mount_a;
+  s->arg[261] = &p->lift_cylinder.mount_b;
+  s->arg[262] = &p->lift_cylinder.mount_phi0;
+  s->arg[263] = &p->lift_cylinder.closed_length;
+  s->arg[264] = &p->lift_cylinder.jacobian_sign;
+  s->arg[265] = &p->lift_cylinder.jacobian_min;
+  s->arg[266] = &p->lift_cylinder.area_a;
+  s->arg[267] = &p->lift_cylinder.area_b;
+  s->arg[268] = &p->lift_cylinder.stroke;
+  s->arg[269] = &p->lift_cylinder.dead_volume_a;
+  s->arg[270] = &p->lift_cylinder.dead_volume_b;
+  s->arg[272] = &p->lift_cylinder.valve_coefficients_adapt;
+  s->arg[273] = p->lift_cylinder.valve_coefficients_rate_dt;
+  s->arg[274] = p->lift_cylinder.valve_coefficients_lower;
+  s->arg[275] = p->lift_cylinder.valve_coefficients_upper;
+  s->arg[276] = &p->lift_cylinder.force_gain;
+  s->arg[277] = &p->lift_cylinder.velocity_gain;
+  s->arg[278] = &p->lift_cylinder.friction_smoothing;
+  s->arg[280] = &p->lift_cylinder.friction_adapt;
+  s->arg[281] = p->lift_cylinder.friction_rate_dt;
+  s->arg[282] = p->lift_cylinder.friction_lower;
+  s->arg[283] = p->lift_cylinder.friction_upper;
+  s->arg[285] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[286] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[287] = p->lift_cylinder.cylinder_lower;
+  s->arg[288] = p->lift_cylinder.cylinder_upper;
+  s->arg[289] = &p->lift_cylinder.sample_time;
+  s->arg[290] = &p->lift_cylinder.derivative_filter;
+  s->arg[291] = &p->lift_cylinder.pressure_margin;
+  s->arg[292] = &p->lift_cylinder.stroke_margin;
+  s->res[95] = &s->buffers.lift_cylinder.u;
+  s->res[96] = &s->buffers.lift_cylinder.f_pr;
+  s->res[97] = &s->buffers.lift_cylinder.f_p;
+  s->res[98] = &s->buffers.lift_cylinder.x;
+  s->res[99] = &s->buffers.lift_cylinder.dx_r;
+  s->res[100] = s->buffers.lift_cylinder.flags;
+  s->res[101] = &s->buffers.lift_cylinder.f_pr_next;
+  s->res[102] = &s->buffers.lift_cylinder.df_pr_next;
+  s->res[103] = s->buffers.lift_cylinder.s_friction;
+  s->res[104] = s->buffers.lift_cylinder.s_cylinder;
+  s->res[105] = s->buffers.lift_cylinder.s_valve_coefficients;
   /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[285] = &s->glue.sensors.q_tilt;
-  s->arg[286] = &s->glue.sensors.dq_tilt;
-  s->arg[287] = &s->buffers.references.dq_r_tilt;
-  s->arg[288] = &s->buffers.references.ddq_r_tilt;
-  s->arg[289] = &s->buffers.tilt_boom.tau_r;
-  s->arg[290] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[291] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[292] = &s->glue.sensors.p_s;
-  s->arg[293] = &s->glue.sensors.p_t;
-  s->arg[294] = &s->primed;
-  s->arg[295] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[296] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[297] = &p->tilt_cylinder.mount_a;
-  s->arg[298] = &p->tilt_cylinder.mount_b;
-  s->arg[299] = &p->tilt_cylinder.mount_phi0;
-  s->arg[300] = &p->tilt_cylinder.closed_length;
-  s->arg[301] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[302] = &p->tilt_cylinder.jacobian_min;
-  s->arg[303] = &p->tilt_cylinder.area_a;
-  s->arg[304] = &p->tilt_cylinder.area_b;
-  s->arg[305] = &p->tilt_cylinder.stroke;
-  s->arg[306] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[307] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[308] = p->tilt_cylinder.valve_coefficients;
-  s->arg[309] = &p->tilt_cylinder.force_gain;
-  s->arg[310] = &p->tilt_cylinder.velocity_gain;
-  s->arg[311] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[313] = &p->tilt_cylinder.friction_adapt;
-  s->arg[314] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[315] = p->tilt_cylinder.friction_lower;
-  s->arg[316] = p->tilt_cylinder.friction_upper;
-  s->arg[318] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[319] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[320] = p->tilt_cylinder.cylinder_lower;
-  s->arg[321] = p->tilt_cylinder.cylinder_upper;
-  s->arg[322] = &p->tilt_cylinder.sample_time;
-  s->arg[323] = &p->tilt_cylinder.derivative_filter;
-  s->arg[324] = &p->tilt_cylinder.pressure_margin;
-  s->arg[325] = &p->tilt_cylinder.stroke_margin;
-  s->res[104] = &s->buffers.tilt_cylinder.u;
-  s->res[105] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[106] = &s->buffers.tilt_cylinder.f_p;
-  s->res[107] = &s->buffers.tilt_cylinder.x;
-  s->res[108] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[109] = s->buffers.tilt_cylinder.flags;
-  s->res[110] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[111] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[112] = s->buffers.tilt_cylinder.s_friction;
-  s->res[113] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[293] = &s->glue.sensors.q_tilt;
+  s->arg[294] = &s->glue.sensors.dq_tilt;
+  s->arg[295] = &s->buffers.references.dq_r_tilt;
+  s->arg[296] = &s->buffers.references.ddq_r_tilt;
+  s->arg[297] = &s->buffers.tilt_boom.tau_r;
+  s->arg[298] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[299] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[300] = &s->glue.sensors.p_s;
+  s->arg[301] = &s->glue.sensors.p_t;
+  s->arg[302] = &s->primed;
+  s->arg[303] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[304] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[305] = &p->tilt_cylinder.mount_a;
+  s->arg[306] = &p->tilt_cylinder.mount_b;
+  s->arg[307] = &p->tilt_cylinder.mount_phi0;
+  s->arg[308] = &p->tilt_cylinder.closed_length;
+  s->arg[309] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[310] = &p->tilt_cylinder.jacobian_min;
+  s->arg[311] = &p->tilt_cylinder.area_a;
+  s->arg[312] = &p->tilt_cylinder.area_b;
+  s->arg[313] = &p->tilt_cylinder.stroke;
+  s->arg[314] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[315] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[317] = &p->tilt_cylinder.valve_coefficients_adapt;
+  s->arg[318] = p->tilt_cylinder.valve_coefficients_rate_dt;
+  s->arg[319] = p->tilt_cylinder.valve_coefficients_lower;
+  s->arg[320] = p->tilt_cylinder.valve_coefficients_upper;
+  s->arg[321] = &p->tilt_cylinder.force_gain;
+  s->arg[322] = &p->tilt_cylinder.velocity_gain;
+  s->arg[323] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[325] = &p->tilt_cylinder.friction_adapt;
+  s->arg[326] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[327] = p->tilt_cylinder.friction_lower;
+  s->arg[328] = p->tilt_cylinder.friction_upper;
+  s->arg[330] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[331] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[332] = p->tilt_cylinder.cylinder_lower;
+  s->arg[333] = p->tilt_cylinder.cylinder_upper;
+  s->arg[334] = &p->tilt_cylinder.sample_time;
+  s->arg[335] = &p->tilt_cylinder.derivative_filter;
+  s->arg[336] = &p->tilt_cylinder.pressure_margin;
+  s->arg[337] = &p->tilt_cylinder.stroke_margin;
+  s->res[106] = &s->buffers.tilt_cylinder.u;
+  s->res[107] = &s->buffers.tilt_cylinder.f_pr;
+  s->res[108] = &s->buffers.tilt_cylinder.f_p;
+  s->res[109] = &s->buffers.tilt_cylinder.x;
+  s->res[110] = &s->buffers.tilt_cylinder.dx_r;
+  s->res[111] = s->buffers.tilt_cylinder.flags;
+  s->res[112] = &s->buffers.tilt_cylinder.f_pr_next;
+  s->res[113] = &s->buffers.tilt_cylinder.df_pr_next;
+  s->res[114] = s->buffers.tilt_cylinder.s_friction;
+  s->res[115] = s->buffers.tilt_cylinder.s_cylinder;
+  s->res[116] = s->buffers.tilt_cylinder.s_valve_coefficients;
   /* control kernel of wrist_roll_actuator_control */
-  s->arg[326] = &s->glue.sensors.q_wrist_roll;
-  s->arg[327] = &s->glue.sensors.dq_wrist_roll;
-  s->arg[328] = &s->buffers.references.dq_r_wrist_roll;
-  s->arg[329] = &s->buffers.references.ddq_r_wrist_roll;
-  s->arg[330] = &s->buffers.wrist_link1.tau_r;
-  s->arg[331] = &s->glue.sensors.p_a_wrist_roll_actuator;
-  s->arg[332] = &s->glue.sensors.p_b_wrist_roll_actuator;
-  s->arg[333] = &s->glue.sensors.p_s;
-  s->arg[334] = &s->glue.sensors.p_t;
-  s->arg[335] = &s->primed;
-  s->arg[336] = &s->wrist_roll_actuator.f_pr_previous;
-  s->arg[337] = &s->wrist_roll_actuator.df_pr_previous;
-  s->arg[338] = &p->wrist_roll_actuator.gear_ratio;
-  s->arg[339] = &p->wrist_roll_actuator.area_a;
-  s->arg[340] = &p->wrist_roll_actuator.area_b;
-  s->arg[341] = &p->wrist_roll_actuator.stroke;
-  s->arg[342] = &p->wrist_roll_actuator.dead_volume_a;
-  s->arg[343] = &p->wrist_roll_actuator.dead_volume_b;
-  s->arg[344] = p->wrist_roll_actuator.valve_coefficients;
-  s->arg[345] = &p->wrist_roll_actuator.force_gain;
-  s->arg[346] = &p->wrist_roll_actuator.velocity_gain;
-  s->arg[347] = &p->wrist_roll_actuator.friction_smoothing;
-  s->arg[349] = &p->wrist_roll_actuator.friction_adapt;
-  s->arg[350] = p->wrist_roll_actuator.friction_rate_dt;
-  s->arg[351] = p->wrist_roll_actuator.friction_lower;
-  s->arg[352] = p->wrist_roll_actuator.friction_upper;
-  s->arg[354] = &p->wrist_roll_actuator.cylinder_adapt;
-  s->arg[355] = p->wrist_roll_actuator.cylinder_rate_dt;
-  s->arg[356] = p->wrist_roll_actuator.cylinder_lower;
-  s->arg[357] = p->wrist_roll_actuator.cylinder_upper;
-  s->arg[358] = &p->wrist_roll_actuator.sample_time;
-  s->arg[359] = &p->wrist_roll_actuator.derivative_filter;
-  s->arg[360] = &p->wrist_roll_actuator.pressure_margin;
-  s->arg[361] = &p->wrist_roll_actuator.stroke_margin;
-  s->res[114] = &s->buffers.wrist_roll_actuator.u;
-  s->res[115] = &s->buffers.wrist_roll_actuator.f_pr;
-  s->res[116] = &s->buffers.wrist_roll_actuator.f_p;
-  s->res[117] = &s->buffers.wrist_roll_actuator.x;
-  s->res[118] = &s->buffers.wrist_roll_actuator.dx_r;
-  s->res[119] = s->buffers.wrist_roll_actuator.flags;
-  s->res[120] = &s->buffers.wrist_roll_actuator.f_pr_next;
-  s->res[121] = &s->buffers.wrist_roll_actuator.df_pr_next;
-  s->res[122] = s->buffers.wrist_roll_actuator.s_friction;
-  s->res[123] = s->buffers.wrist_roll_actuator.s_cylinder;
+  s->arg[338] = &s->glue.sensors.q_wrist_roll;
+  s->arg[339] = &s->glue.sensors.dq_wrist_roll;
+  s->arg[340] = &s->buffers.references.dq_r_wrist_roll;
+  s->arg[341] = &s->buffers.references.ddq_r_wrist_roll;
+  s->arg[342] = &s->buffers.wrist_link1.tau_r;
+  s->arg[343] = &s->glue.sensors.p_a_wrist_roll_actuator;
+  s->arg[344] = &s->glue.sensors.p_b_wrist_roll_actuator;
+  s->arg[345] = &s->glue.sensors.p_s;
+  s->arg[346] = &s->glue.sensors.p_t;
+  s->arg[347] = &s->primed;
+  s->arg[348] = &s->wrist_roll_actuator.f_pr_previous;
+  s->arg[349] = &s->wrist_roll_actuator.df_pr_previous;
+  s->arg[350] = &p->wrist_roll_actuator.gear_ratio;
+  s->arg[351] = &p->wrist_roll_actuator.area_a;
+  s->arg[352] = &p->wrist_roll_actuator.area_b;
+  s->arg[353] = &p->wrist_roll_actuator.stroke;
+  s->arg[354] = &p->wrist_roll_actuator.dead_volume_a;
+  s->arg[355] = &p->wrist_roll_actuator.dead_volume_b;
+  s->arg[357] = &p->wrist_roll_actuator.valve_coefficients_adapt;
+  s->arg[358] = p->wrist_roll_actuator.valve_coefficients_rate_dt;
+  s->arg[359] = p->wrist_roll_actuator.valve_coefficients_lower;
+  s->arg[360] = p->wrist_roll_actuator.valve_coefficients_upper;
+  s->arg[361] = &p->wrist_roll_actuator.force_gain;
+  s->arg[362] = &p->wrist_roll_actuator.velocity_gain;
+  s->arg[363] = &p->wrist_roll_actuator.friction_smoothing;
+  s->arg[365] = &p->wrist_roll_actuator.friction_adapt;
+  s->arg[366] = p->wrist_roll_actuator.friction_rate_dt;
+  s->arg[367] = p->wrist_roll_actuator.friction_lower;
+  s->arg[368] = p->wrist_roll_actuator.friction_upper;
+  s->arg[370] = &p->wrist_roll_actuator.cylinder_adapt;
+  s->arg[371] = p->wrist_roll_actuator.cylinder_rate_dt;
+  s->arg[372] = p->wrist_roll_actuator.cylinder_lower;
+  s->arg[373] = p->wrist_roll_actuator.cylinder_upper;
+  s->arg[374] = &p->wrist_roll_actuator.sample_time;
+  s->arg[375] = &p->wrist_roll_actuator.derivative_filter;
+  s->arg[376] = &p->wrist_roll_actuator.pressure_margin;
+  s->arg[377] = &p->wrist_roll_actuator.stroke_margin;
+  s->res[117] = &s->buffers.wrist_roll_actuator.u;
+  s->res[118] = &s->buffers.wrist_roll_actuator.f_pr;
+  s->res[119] = &s->buffers.wrist_roll_actuator.f_p;
+  s->res[120] = &s->buffers.wrist_roll_actuator.x;
+  s->res[121] = &s->buffers.wrist_roll_actuator.dx_r;
+  s->res[122] = s->buffers.wrist_roll_actuator.flags;
+  s->res[123] = &s->buffers.wrist_roll_actuator.f_pr_next;
+  s->res[124] = &s->buffers.wrist_roll_actuator.df_pr_next;
+  s->res[125] = s->buffers.wrist_roll_actuator.s_friction;
+  s->res[126] = s->buffers.wrist_roll_actuator.s_cylinder;
+  s->res[127] = s->buffers.wrist_roll_actuator.s_valve_coefficients;
   /* control kernel of wrist_pitch_actuator_control, running wrist_roll_actuator_control's code (identical C) */
-  s->arg[362] = &s->glue.sensors.q_wrist_pitch;
-  s->arg[363] = &s->glue.sensors.dq_wrist_pitch;
-  s->arg[364] = &s->buffers.references.dq_r_wrist_pitch;
-  s->arg[365] = &s->buffers.references.ddq_r_wrist_pitch;
-  s->arg[366] = &s->buffers.wrist_link2.tau_r;
-  s->arg[367] = &s->glue.sensors.p_a_wrist_pitch_actuator;
-  s->arg[368] = &s->glue.sensors.p_b_wrist_pitch_actuator;
-  s->arg[369] = &s->glue.sensors.p_s;
-  s->arg[370] = &s->glue.sensors.p_t;
-  s->arg[371] = &s->primed;
-  s->arg[372] = &s->wrist_pitch_actuator.f_pr_previous;
-  s->arg[373] = &s->wrist_pitch_actuator.df_pr_previous;
-  s->arg[374] = &p->wrist_pitch_actuator.gear_ratio;
-  s->arg[375] = &p->wrist_pitch_actuator.area_a;
-  s->arg[376] = &p->wrist_pitch_actuator.area_b;
-  s->arg[377] = &p->wrist_pitch_actuator.stroke;
-  s->arg[378] = &p->wrist_pitch_actuator.dead_volume_a;
-  s->arg[379] = &p->wrist_pitch_actuator.dead_volume_b;
-  s->arg[380] = p->wrist_pitch_actuator.valve_coefficients;
-  s->arg[381] = &p->wrist_pitch_actuator.force_gain;
-  s->arg[382] = &p->wrist_pitch_actuator.velocity_gain;
-  s->arg[383] = &p->wrist_pitch_actuator.friction_smoothing;
-  s->arg[385] = &p->wrist_pitch_actuator.friction_adapt;
-  s->arg[386] = p->wrist_pitch_actuator.friction_rate_dt;
-  s->arg[387] = p->wrist_pitch_actuator.friction_lower;
-  s->arg[388] = p->wrist_pitch_actuator.friction_upper;
-  s->arg[390] = &p->wrist_pitch_actuator.cylinder_adapt;
-  s->arg[391] = p->wrist_pitch_actuator.cylinder_rate_dt;
-  s->arg[392] = p->wrist_pitch_actuator.cylinder_lower;
-  s->arg[393] = p->wrist_pitch_actuator.cylinder_upper;
-  s->arg[394] = &p->wrist_pitch_actuator.sample_time;
-  s->arg[395] = &p->wrist_pitch_actuator.derivative_filter;
-  s->arg[396] = &p->wrist_pitch_actuator.pressure_margin;
-  s->arg[397] = &p->wrist_pitch_actuator.stroke_margin;
-  s->res[124] = &s->buffers.wrist_pitch_actuator.u;
-  s->res[125] = &s->buffers.wrist_pitch_actuator.f_pr;
-  s->res[126] = &s->buffers.wrist_pitch_actuator.f_p;
-  s->res[127] = &s->buffers.wrist_pitch_actuator.x;
-  s->res[128] = &s->buffers.wrist_pitch_actuator.dx_r;
-  s->res[129] = s->buffers.wrist_pitch_actuator.flags;
-  s->res[130] = &s->buffers.wrist_pitch_actuator.f_pr_next;
-  s->res[131] = &s->buffers.wrist_pitch_actuator.df_pr_next;
-  s->res[132] = s->buffers.wrist_pitch_actuator.s_friction;
-  s->res[133] = s->buffers.wrist_pitch_actuator.s_cylinder;
+  s->arg[378] = &s->glue.sensors.q_wrist_pitch;
+  s->arg[379] = &s->glue.sensors.dq_wrist_pitch;
+  s->arg[380] = &s->buffers.references.dq_r_wrist_pitch;
+  s->arg[381] = &s->buffers.references.ddq_r_wrist_pitch;
+  s->arg[382] = &s->buffers.wrist_link2.tau_r;
+  s->arg[383] = &s->glue.sensors.p_a_wrist_pitch_actuator;
+  s->arg[384] = &s->glue.sensors.p_b_wrist_pitch_actuator;
+  s->arg[385] = &s->glue.sensors.p_s;
+  s->arg[386] = &s->glue.sensors.p_t;
+  s->arg[387] = &s->primed;
+  s->arg[388] = &s->wrist_pitch_actuator.f_pr_previous;
+  s->arg[389] = &s->wrist_pitch_actuator.df_pr_previous;
+  s->arg[390] = &p->wrist_pitch_actuator.gear_ratio;
+  s->arg[391] = &p->wrist_pitch_actuator.area_a;
+  s->arg[392] = &p->wrist_pitch_actuator.area_b;
+  s->arg[393] = &p->wrist_pitch_actuator.stroke;
+  s->arg[394] = &p->wrist_pitch_actuator.dead_volume_a;
+  s->arg[395] = &p->wrist_pitch_actuator.dead_volume_b;
+  s->arg[397] = &p->wrist_pitch_actuator.valve_coefficients_adapt;
+  s->arg[398] = p->wrist_pitch_actuator.valve_coefficients_rate_dt;
+  s->arg[399] = p->wrist_pitch_actuator.valve_coefficients_lower;
+  s->arg[400] = p->wrist_pitch_actuator.valve_coefficients_upper;
+  s->arg[401] = &p->wrist_pitch_actuator.force_gain;
+  s->arg[402] = &p->wrist_pitch_actuator.velocity_gain;
+  s->arg[403] = &p->wrist_pitch_actuator.friction_smoothing;
+  s->arg[405] = &p->wrist_pitch_actuator.friction_adapt;
+  s->arg[406] = p->wrist_pitch_actuator.friction_rate_dt;
+  s->arg[407] = p->wrist_pitch_actuator.friction_lower;
+  s->arg[408] = p->wrist_pitch_actuator.friction_upper;
+  s->arg[410] = &p->wrist_pitch_actuator.cylinder_adapt;
+  s->arg[411] = p->wrist_pitch_actuator.cylinder_rate_dt;
+  s->arg[412] = p->wrist_pitch_actuator.cylinder_lower;
+  s->arg[413] = p->wrist_pitch_actuator.cylinder_upper;
+  s->arg[414] = &p->wrist_pitch_actuator.sample_time;
+  s->arg[415] = &p->wrist_pitch_actuator.derivative_filter;
+  s->arg[416] = &p->wrist_pitch_actuator.pressure_margin;
+  s->arg[417] = &p->wrist_pitch_actuator.stroke_margin;
+  s->res[128] = &s->buffers.wrist_pitch_actuator.u;
+  s->res[129] = &s->buffers.wrist_pitch_actuator.f_pr;
+  s->res[130] = &s->buffers.wrist_pitch_actuator.f_p;
+  s->res[131] = &s->buffers.wrist_pitch_actuator.x;
+  s->res[132] = &s->buffers.wrist_pitch_actuator.dx_r;
+  s->res[133] = s->buffers.wrist_pitch_actuator.flags;
+  s->res[134] = &s->buffers.wrist_pitch_actuator.f_pr_next;
+  s->res[135] = &s->buffers.wrist_pitch_actuator.df_pr_next;
+  s->res[136] = s->buffers.wrist_pitch_actuator.s_friction;
+  s->res[137] = s->buffers.wrist_pitch_actuator.s_cylinder;
+  s->res[138] = s->buffers.wrist_pitch_actuator.s_valve_coefficients;
   /* control kernel of wrist_rotate_actuator_control, running wrist_roll_actuator_control's code (identical C) */
-  s->arg[398] = &s->glue.sensors.q_wrist_rotate;
-  s->arg[399] = &s->glue.sensors.dq_wrist_rotate;
-  s->arg[400] = &s->buffers.references.dq_r_wrist_rotate;
-  s->arg[401] = &s->buffers.references.ddq_r_wrist_rotate;
-  s->arg[402] = &s->buffers.wrist_link3.tau_r;
-  s->arg[403] = &s->glue.sensors.p_a_wrist_rotate_actuator;
-  s->arg[404] = &s->glue.sensors.p_b_wrist_rotate_actuator;
-  s->arg[405] = &s->glue.sensors.p_s;
-  s->arg[406] = &s->glue.sensors.p_t;
-  s->arg[407] = &s->primed;
-  s->arg[408] = &s->wrist_rotate_actuator.f_pr_previous;
-  s->arg[409] = &s->wrist_rotate_actuator.df_pr_previous;
-  s->arg[410] = &p->wrist_rotate_actuator.gear_ratio;
-  s->arg[411] = &p->wrist_rotate_actuator.area_a;
-  s->arg[412] = &p->wrist_rotate_actuator.area_b;
-  s->arg[413] = &p->wrist_rotate_actuator.stroke;
-  s->arg[414] = &p->wrist_rotate_actuator.dead_volume_a;
-  s->arg[415] = &p->wrist_rotate_actuator.dead_volume_b;
-  s->arg[416] = p->wrist_rotate_actuator.valve_coefficients;
-  s->arg[417] = &p->wrist_rotate_actuator.force_gain;
-  s->arg[418] = &p->wrist_rotate_actuator.velocity_gain;
-  s->arg[419] = &p->wrist_rotate_actuator.friction_smoothing;
-  s->arg[421] = &p->wrist_rotate_actuator.friction_adapt;
-  s->arg[422] = p->wrist_rotate_actuator.friction_rate_dt;
-  s->arg[423] = p->wrist_rotate_actuator.friction_lower;
-  s->arg[424] = p->wrist_rotate_actuator.friction_upper;
-  s->arg[426] = &p->wrist_rotate_actuator.cylinder_adapt;
-  s->arg[427] = p->wrist_rotate_actuator.cylinder_rate_dt;
-  s->arg[428] = p->wrist_rotate_actuator.cylinder_lower;
-  s->arg[429] = p->wrist_rotate_actuator.cylinder_upper;
-  s->arg[430] = &p->wrist_rotate_actuator.sample_time;
-  s->arg[431] = &p->wrist_rotate_actuator.derivative_filter;
-  s->arg[432] = &p->wrist_rotate_actuator.pressure_margin;
-  s->arg[433] = &p->wrist_rotate_actuator.stroke_margin;
-  s->res[134] = &s->buffers.wrist_rotate_actuator.u;
-  s->res[135] = &s->buffers.wrist_rotate_actuator.f_pr;
-  s->res[136] = &s->buffers.wrist_rotate_actuator.f_p;
-  s->res[137] = &s->buffers.wrist_rotate_actuator.x;
-  s->res[138] = &s->buffers.wrist_rotate_actuator.dx_r;
-  s->res[139] = s->buffers.wrist_rotate_actuator.flags;
-  s->res[140] = &s->buffers.wrist_rotate_actuator.f_pr_next;
-  s->res[141] = &s->buffers.wrist_rotate_actuator.df_pr_next;
-  s->res[142] = s->buffers.wrist_rotate_actuator.s_friction;
-  s->res[143] = s->buffers.wrist_rotate_actuator.s_cylinder;
+  s->arg[418] = &s->glue.sensors.q_wrist_rotate;
+  s->arg[419] = &s->glue.sensors.dq_wrist_rotate;
+  s->arg[420] = &s->buffers.references.dq_r_wrist_rotate;
+  s->arg[421] = &s->buffers.references.ddq_r_wrist_rotate;
+  s->arg[422] = &s->buffers.wrist_link3.tau_r;
+  s->arg[423] = &s->glue.sensors.p_a_wrist_rotate_actuator;
+  s->arg[424] = &s->glue.sensors.p_b_wrist_rotate_actuator;
+  s->arg[425] = &s->glue.sensors.p_s;
+  s->arg[426] = &s->glue.sensors.p_t;
+  s->arg[427] = &s->primed;
+  s->arg[428] = &s->wrist_rotate_actuator.f_pr_previous;
+  s->arg[429] = &s->wrist_rotate_actuator.df_pr_previous;
+  s->arg[430] = &p->wrist_rotate_actuator.gear_ratio;
+  s->arg[431] = &p->wrist_rotate_actuator.area_a;
+  s->arg[432] = &p->wrist_rotate_actuator.area_b;
+  s->arg[433] = &p->wrist_rotate_actuator.stroke;
+  s->arg[434] = &p->wrist_rotate_actuator.dead_volume_a;
+  s->arg[435] = &p->wrist_rotate_actuator.dead_volume_b;
+  s->arg[437] = &p->wrist_rotate_actuator.valve_coefficients_adapt;
+  s->arg[438] = p->wrist_rotate_actuator.valve_coefficients_rate_dt;
+  s->arg[439] = p->wrist_rotate_actuator.valve_coefficients_lower;
+  s->arg[440] = p->wrist_rotate_actuator.valve_coefficients_upper;
+  s->arg[441] = &p->wrist_rotate_actuator.force_gain;
+  s->arg[442] = &p->wrist_rotate_actuator.velocity_gain;
+  s->arg[443] = &p->wrist_rotate_actuator.friction_smoothing;
+  s->arg[445] = &p->wrist_rotate_actuator.friction_adapt;
+  s->arg[446] = p->wrist_rotate_actuator.friction_rate_dt;
+  s->arg[447] = p->wrist_rotate_actuator.friction_lower;
+  s->arg[448] = p->wrist_rotate_actuator.friction_upper;
+  s->arg[450] = &p->wrist_rotate_actuator.cylinder_adapt;
+  s->arg[451] = p->wrist_rotate_actuator.cylinder_rate_dt;
+  s->arg[452] = p->wrist_rotate_actuator.cylinder_lower;
+  s->arg[453] = p->wrist_rotate_actuator.cylinder_upper;
+  s->arg[454] = &p->wrist_rotate_actuator.sample_time;
+  s->arg[455] = &p->wrist_rotate_actuator.derivative_filter;
+  s->arg[456] = &p->wrist_rotate_actuator.pressure_margin;
+  s->arg[457] = &p->wrist_rotate_actuator.stroke_margin;
+  s->res[139] = &s->buffers.wrist_rotate_actuator.u;
+  s->res[140] = &s->buffers.wrist_rotate_actuator.f_pr;
+  s->res[141] = &s->buffers.wrist_rotate_actuator.f_p;
+  s->res[142] = &s->buffers.wrist_rotate_actuator.x;
+  s->res[143] = &s->buffers.wrist_rotate_actuator.dx_r;
+  s->res[144] = s->buffers.wrist_rotate_actuator.flags;
+  s->res[145] = &s->buffers.wrist_rotate_actuator.f_pr_next;
+  s->res[146] = &s->buffers.wrist_rotate_actuator.df_pr_next;
+  s->res[147] = s->buffers.wrist_rotate_actuator.s_friction;
+  s->res[148] = s->buffers.wrist_rotate_actuator.s_cylinder;
+  s->res[149] = s->buffers.wrist_rotate_actuator.s_valve_coefficients;
   /* adapt_friction kernel of slew_actuator_adapt_friction */
-  s->arg[435] = s->buffers.slew_actuator.s_friction;
-  s->arg[436] = p->slew_actuator.friction_rate_dt;
-  s->arg[437] = p->slew_actuator.friction_lower;
-  s->arg[438] = p->slew_actuator.friction_upper;
-  s->res[144] = s->buffers.slew_actuator.friction_next;
+  s->arg[459] = s->buffers.slew_actuator.s_friction;
+  s->arg[460] = p->slew_actuator.friction_rate_dt;
+  s->arg[461] = p->slew_actuator.friction_lower;
+  s->arg[462] = p->slew_actuator.friction_upper;
+  s->res[150] = s->buffers.slew_actuator.friction_next;
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  s->arg[440] = s->buffers.slew_actuator.s_cylinder;
-  s->arg[441] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[442] = p->slew_actuator.cylinder_lower;
-  s->arg[443] = p->slew_actuator.cylinder_upper;
-  s->res[145] = s->buffers.slew_actuator.cylinder_next;
+  s->arg[464] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[465] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[466] = p->slew_actuator.cylinder_lower;
+  s->arg[467] = p->slew_actuator.cylinder_upper;
+  s->res[151] = s->buffers.slew_actuator.cylinder_next;
+  /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[469] = s->buffers.slew_actuator.s_valve_coefficients;
+  s->arg[470] = p->slew_actuator.valve_coefficients_rate_dt;
+  s->arg[471] = p->slew_actuator.valve_coefficients_lower;
+  s->arg[472] = p->slew_actuator.valve_coefficients_upper;
+  s->res[152] = s->buffers.slew_actuator.valve_coefficients_next;
   /* adapt_friction kernel of lift_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[445] = s->buffers.lift_cylinder.s_friction;
-  s->arg[446] = p->lift_cylinder.friction_rate_dt;
-  s->arg[447] = p->lift_cylinder.friction_lower;
-  s->arg[448] = p->lift_cylinder.friction_upper;
-  s->res[146] = s->buffers.lift_cylinder.friction_next;
+  s->arg[474] = s->buffers.lift_cylinder.s_friction;
+  s->arg[475] = p->lift_cylinder.friction_rate_dt;
+  s->arg[476] = p->lift_cylinder.friction_lower;
+  s->arg[477] = p->lift_cylinder.friction_upper;
+  s->res[153] = s->buffers.lift_cylinder.friction_next;
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[450] = s->buffers.lift_cylinder.s_cylinder;
-  s->arg[451] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[452] = p->lift_cylinder.cylinder_lower;
-  s->arg[453] = p->lift_cylinder.cylinder_upper;
-  s->res[147] = s->buffers.lift_cylinder.cylinder_next;
+  s->arg[479] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[480] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[481] = p->lift_cylinder.cylinder_lower;
+  s->arg[482] = p->lift_cylinder.cylinder_upper;
+  s->res[154] = s->buffers.lift_cylinder.cylinder_next;
+  /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[484] = s->buffers.lift_cylinder.s_valve_coefficients;
+  s->arg[485] = p->lift_cylinder.valve_coefficients_rate_dt;
+  s->arg[486] = p->lift_cylinder.valve_coefficients_lower;
+  s->arg[487] = p->lift_cylinder.valve_coefficients_upper;
+  s->res[155] = s->buffers.lift_cylinder.valve_coefficients_next;
   /* adapt_friction kernel of tilt_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[455] = s->buffers.tilt_cylinder.s_friction;
-  s->arg[456] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[457] = p->tilt_cylinder.friction_lower;
-  s->arg[458] = p->tilt_cylinder.friction_upper;
-  s->res[148] = s->buffers.tilt_cylinder.friction_next;
+  s->arg[489] = s->buffers.tilt_cylinder.s_friction;
+  s->arg[490] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[491] = p->tilt_cylinder.friction_lower;
+  s->arg[492] = p->tilt_cylinder.friction_upper;
+  s->res[156] = s->buffers.tilt_cylinder.friction_next;
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[460] = s->buffers.tilt_cylinder.s_cylinder;
-  s->arg[461] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[462] = p->tilt_cylinder.cylinder_lower;
-  s->arg[463] = p->tilt_cylinder.cylinder_upper;
-  s->res[149] = s->buffers.tilt_cylinder.cylinder_next;
+  s->arg[494] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[495] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[496] = p->tilt_cylinder.cylinder_lower;
+  s->arg[497] = p->tilt_cylinder.cylinder_upper;
+  s->res[157] = s->buffers.tilt_cylinder.cylinder_next;
+  /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[499] = s->buffers.tilt_cylinder.s_valve_coefficients;
+  s->arg[500] = p->tilt_cylinder.valve_coefficients_rate_dt;
+  s->arg[501] = p->tilt_cylinder.valve_coefficients_lower;
+  s->arg[502] = p->tilt_cylinder.valve_coefficients_upper;
+  s->res[158] = s->buffers.tilt_cylinder.valve_coefficients_next;
   /* adapt_friction kernel of wrist_roll_actuator_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[465] = s->buffers.wrist_roll_actuator.s_friction;
-  s->arg[466] = p->wrist_roll_actuator.friction_rate_dt;
-  s->arg[467] = p->wrist_roll_actuator.friction_lower;
-  s->arg[468] = p->wrist_roll_actuator.friction_upper;
-  s->res[150] = s->buffers.wrist_roll_actuator.friction_next;
+  s->arg[504] = s->buffers.wrist_roll_actuator.s_friction;
+  s->arg[505] = p->wrist_roll_actuator.friction_rate_dt;
+  s->arg[506] = p->wrist_roll_actuator.friction_lower;
+  s->arg[507] = p->wrist_roll_actuator.friction_upper;
+  s->res[159] = s->buffers.wrist_roll_actuator.friction_next;
   /* adapt_cylinder kernel of wrist_roll_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[470] = s->buffers.wrist_roll_actuator.s_cylinder;
-  s->arg[471] = p->wrist_roll_actuator.cylinder_rate_dt;
-  s->arg[472] = p->wrist_roll_actuator.cylinder_lower;
-  s->arg[473] = p->wrist_roll_actuator.cylinder_upper;
-  s->res[151] = s->buffers.wrist_roll_actuator.cylinder_next;
+  s->arg[509] = s->buffers.wrist_roll_actuator.s_cylinder;
+  s->arg[510] = p->wrist_roll_actuator.cylinder_rate_dt;
+  s->arg[511] = p->wrist_roll_actuator.cylinder_lower;
+  s->arg[512] = p->wrist_roll_actuator.cylinder_upper;
+  s->res[160] = s->buffers.wrist_roll_actuator.cylinder_next;
+  /* adapt_valve_coefficients kernel of wrist_roll_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[514] = s->buffers.wrist_roll_actuator.s_valve_coefficients;
+  s->arg[515] = p->wrist_roll_actuator.valve_coefficients_rate_dt;
+  s->arg[516] = p->wrist_roll_actuator.valve_coefficients_lower;
+  s->arg[517] = p->wrist_roll_actuator.valve_coefficients_upper;
+  s->res[161] = s->buffers.wrist_roll_actuator.valve_coefficients_next;
   /* adapt_friction kernel of wrist_pitch_actuator_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[475] = s->buffers.wrist_pitch_actuator.s_friction;
-  s->arg[476] = p->wrist_pitch_actuator.friction_rate_dt;
-  s->arg[477] = p->wrist_pitch_actuator.friction_lower;
-  s->arg[478] = p->wrist_pitch_actuator.friction_upper;
-  s->res[152] = s->buffers.wrist_pitch_actuator.friction_next;
+  s->arg[519] = s->buffers.wrist_pitch_actuator.s_friction;
+  s->arg[520] = p->wrist_pitch_actuator.friction_rate_dt;
+  s->arg[521] = p->wrist_pitch_actuator.friction_lower;
+  s->arg[522] = p->wrist_pitch_actuator.friction_upper;
+  s->res[162] = s->buffers.wrist_pitch_actuator.friction_next;
   /* adapt_cylinder kernel of wrist_pitch_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[480] = s->buffers.wrist_pitch_actuator.s_cylinder;
-  s->arg[481] = p->wrist_pitch_actuator.cylinder_rate_dt;
-  s->arg[482] = p->wrist_pitch_actuator.cylinder_lower;
-  s->arg[483] = p->wrist_pitch_actuator.cylinder_upper;
-  s->res[153] = s->buffers.wrist_pitch_actuator.cylinder_next;
+  s->arg[524] = s->buffers.wrist_pitch_actuator.s_cylinder;
+  s->arg[525] = p->wrist_pitch_actuator.cylinder_rate_dt;
+  s->arg[526] = p->wrist_pitch_actuator.cylinder_lower;
+  s->arg[527] = p->wrist_pitch_actuator.cylinder_upper;
+  s->res[163] = s->buffers.wrist_pitch_actuator.cylinder_next;
+  /* adapt_valve_coefficients kernel of wrist_pitch_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[529] = s->buffers.wrist_pitch_actuator.s_valve_coefficients;
+  s->arg[530] = p->wrist_pitch_actuator.valve_coefficients_rate_dt;
+  s->arg[531] = p->wrist_pitch_actuator.valve_coefficients_lower;
+  s->arg[532] = p->wrist_pitch_actuator.valve_coefficients_upper;
+  s->res[164] = s->buffers.wrist_pitch_actuator.valve_coefficients_next;
   /* adapt_friction kernel of wrist_rotate_actuator_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[485] = s->buffers.wrist_rotate_actuator.s_friction;
-  s->arg[486] = p->wrist_rotate_actuator.friction_rate_dt;
-  s->arg[487] = p->wrist_rotate_actuator.friction_lower;
-  s->arg[488] = p->wrist_rotate_actuator.friction_upper;
-  s->res[154] = s->buffers.wrist_rotate_actuator.friction_next;
+  s->arg[534] = s->buffers.wrist_rotate_actuator.s_friction;
+  s->arg[535] = p->wrist_rotate_actuator.friction_rate_dt;
+  s->arg[536] = p->wrist_rotate_actuator.friction_lower;
+  s->arg[537] = p->wrist_rotate_actuator.friction_upper;
+  s->res[165] = s->buffers.wrist_rotate_actuator.friction_next;
   /* adapt_cylinder kernel of wrist_rotate_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[490] = s->buffers.wrist_rotate_actuator.s_cylinder;
-  s->arg[491] = p->wrist_rotate_actuator.cylinder_rate_dt;
-  s->arg[492] = p->wrist_rotate_actuator.cylinder_lower;
-  s->arg[493] = p->wrist_rotate_actuator.cylinder_upper;
-  s->res[155] = s->buffers.wrist_rotate_actuator.cylinder_next;
+  s->arg[539] = s->buffers.wrist_rotate_actuator.s_cylinder;
+  s->arg[540] = p->wrist_rotate_actuator.cylinder_rate_dt;
+  s->arg[541] = p->wrist_rotate_actuator.cylinder_lower;
+  s->arg[542] = p->wrist_rotate_actuator.cylinder_upper;
+  s->res[166] = s->buffers.wrist_rotate_actuator.cylinder_next;
+  /* adapt_valve_coefficients kernel of wrist_rotate_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[544] = s->buffers.wrist_rotate_actuator.s_valve_coefficients;
+  s->arg[545] = p->wrist_rotate_actuator.valve_coefficients_rate_dt;
+  s->arg[546] = p->wrist_rotate_actuator.valve_coefficients_lower;
+  s->arg[547] = p->wrist_rotate_actuator.valve_coefficients_upper;
+  s->res[167] = s->buffers.wrist_rotate_actuator.valve_coefficients_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }
@@ -1858,85 +2032,133 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   } else {
     s->glue.adapting[8] = 0;
   }
-  if (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
     if (!s->glue.adapting[9]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->lift_cylinder.friction_hat[i] = p->lift_cylinder.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->slew_actuator.valve_coefficients_hat[i] = p->slew_actuator.valve_coefficients[i]; }
       s->glue.adapting[9] = 1;
     }
   } else {
     s->glue.adapting[9] = 0;
   }
-  if (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) {
+  if (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
     if (!s->glue.adapting[10]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->lift_cylinder.cylinder_hat[i] = p->lift_cylinder.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->lift_cylinder.friction_hat[i] = p->lift_cylinder.friction[i]; }
       s->glue.adapting[10] = 1;
     }
   } else {
     s->glue.adapting[10] = 0;
   }
-  if (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
+  if (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) {
     if (!s->glue.adapting[11]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->tilt_cylinder.friction_hat[i] = p->tilt_cylinder.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->lift_cylinder.cylinder_hat[i] = p->lift_cylinder.cylinder[i]; }
       s->glue.adapting[11] = 1;
     }
   } else {
     s->glue.adapting[11] = 0;
   }
-  if (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) {
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
     if (!s->glue.adapting[12]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->tilt_cylinder.cylinder_hat[i] = p->tilt_cylinder.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->lift_cylinder.valve_coefficients_hat[i] = p->lift_cylinder.valve_coefficients[i]; }
       s->glue.adapting[12] = 1;
     }
   } else {
     s->glue.adapting[12] = 0;
   }
-  if (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF) {
+  if (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
     if (!s->glue.adapting[13]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->wrist_roll_actuator.friction_hat[i] = p->wrist_roll_actuator.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->tilt_cylinder.friction_hat[i] = p->tilt_cylinder.friction[i]; }
       s->glue.adapting[13] = 1;
     }
   } else {
     s->glue.adapting[13] = 0;
   }
-  if (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
+  if (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) {
     if (!s->glue.adapting[14]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->wrist_roll_actuator.cylinder_hat[i] = p->wrist_roll_actuator.cylinder[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->tilt_cylinder.cylinder_hat[i] = p->tilt_cylinder.cylinder[i]; }
       s->glue.adapting[14] = 1;
     }
   } else {
     s->glue.adapting[14] = 0;
   }
-  if (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF) {
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
     if (!s->glue.adapting[15]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->wrist_pitch_actuator.friction_hat[i] = p->wrist_pitch_actuator.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->tilt_cylinder.valve_coefficients_hat[i] = p->tilt_cylinder.valve_coefficients[i]; }
       s->glue.adapting[15] = 1;
     }
   } else {
     s->glue.adapting[15] = 0;
   }
-  if (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
+  if (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF) {
     if (!s->glue.adapting[16]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->wrist_pitch_actuator.cylinder_hat[i] = p->wrist_pitch_actuator.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->wrist_roll_actuator.friction_hat[i] = p->wrist_roll_actuator.friction[i]; }
       s->glue.adapting[16] = 1;
     }
   } else {
     s->glue.adapting[16] = 0;
   }
-  if (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF) {
+  if (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
     if (!s->glue.adapting[17]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->wrist_rotate_actuator.friction_hat[i] = p->wrist_rotate_actuator.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->wrist_roll_actuator.cylinder_hat[i] = p->wrist_roll_actuator.cylinder[i]; }
       s->glue.adapting[17] = 1;
     }
   } else {
     s->glue.adapting[17] = 0;
   }
-  if (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
+  if (p->wrist_roll_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
     if (!s->glue.adapting[18]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->wrist_rotate_actuator.cylinder_hat[i] = p->wrist_rotate_actuator.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->wrist_roll_actuator.valve_coefficients_hat[i] = p->wrist_roll_actuator.valve_coefficients[i]; }
       s->glue.adapting[18] = 1;
     }
   } else {
     s->glue.adapting[18] = 0;
+  }
+  if (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF) {
+    if (!s->glue.adapting[19]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->wrist_pitch_actuator.friction_hat[i] = p->wrist_pitch_actuator.friction[i]; }
+      s->glue.adapting[19] = 1;
+    }
+  } else {
+    s->glue.adapting[19] = 0;
+  }
+  if (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
+    if (!s->glue.adapting[20]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->wrist_pitch_actuator.cylinder_hat[i] = p->wrist_pitch_actuator.cylinder[i]; }
+      s->glue.adapting[20] = 1;
+    }
+  } else {
+    s->glue.adapting[20] = 0;
+  }
+  if (p->wrist_pitch_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
+    if (!s->glue.adapting[21]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->wrist_pitch_actuator.valve_coefficients_hat[i] = p->wrist_pitch_actuator.valve_coefficients[i]; }
+      s->glue.adapting[21] = 1;
+    }
+  } else {
+    s->glue.adapting[21] = 0;
+  }
+  if (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF) {
+    if (!s->glue.adapting[22]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->wrist_rotate_actuator.friction_hat[i] = p->wrist_rotate_actuator.friction[i]; }
+      s->glue.adapting[22] = 1;
+    }
+  } else {
+    s->glue.adapting[22] = 0;
+  }
+  if (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
+    if (!s->glue.adapting[23]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->wrist_rotate_actuator.cylinder_hat[i] = p->wrist_rotate_actuator.cylinder[i]; }
+      s->glue.adapting[23] = 1;
+    }
+  } else {
+    s->glue.adapting[23] = 0;
+  }
+  if (p->wrist_rotate_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
+    if (!s->glue.adapting[24]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->wrist_rotate_actuator.valve_coefficients_hat[i] = p->wrist_rotate_actuator.valve_coefficients[i]; }
+      s->glue.adapting[24] = 1;
+    }
+  } else {
+    s->glue.adapting[24] = 0;
   }
   { int i; for (i = 0; i < 6; ++i) s->buffers.column.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.lift_boom.child_sum[i] = 0; }
@@ -2036,88 +2258,124 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   /* backward kernel of column_backward */
   hiab033_wrist_column_backward(s->arg + 201, s->res + 81, s->iw, s->w, 0);
   /* control kernel of slew_actuator_control */
-  s->arg[230] = (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
-  s->arg[235] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[226] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  s->arg[234] = (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
+  s->arg[239] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
   hiab033_wrist_slew_actuator_control(s->arg + 206, s->res + 84, s->iw, s->w, 0);
   /* control kernel of lift_cylinder_control */
-  s->arg[271] = (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
-  s->arg[276] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_wrist_lift_cylinder_control(s->arg + 244, s->res + 94, s->iw, s->w, 0);
+  s->arg[271] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  s->arg[279] = (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
+  s->arg[284] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_wrist_lift_cylinder_control(s->arg + 248, s->res + 95, s->iw, s->w, 0);
   /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[312] = (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
-  s->arg[317] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_wrist_lift_cylinder_control(s->arg + 285, s->res + 104, s->iw, s->w, 0);
+  s->arg[316] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  s->arg[324] = (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
+  s->arg[329] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_wrist_lift_cylinder_control(s->arg + 293, s->res + 106, s->iw, s->w, 0);
   /* control kernel of wrist_roll_actuator_control */
-  s->arg[348] = (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.friction_hat : p->wrist_roll_actuator.friction);
-  s->arg[353] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
-  hiab033_wrist_wrist_roll_actuator_control(s->arg + 326, s->res + 114, s->iw, s->w, 0);
+  s->arg[356] = (p->wrist_roll_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.valve_coefficients_hat : p->wrist_roll_actuator.valve_coefficients);
+  s->arg[364] = (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.friction_hat : p->wrist_roll_actuator.friction);
+  s->arg[369] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
+  hiab033_wrist_wrist_roll_actuator_control(s->arg + 338, s->res + 117, s->iw, s->w, 0);
   /* control kernel of wrist_pitch_actuator_control, running wrist_roll_actuator_control's code (identical C) */
-  s->arg[384] = (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.friction_hat : p->wrist_pitch_actuator.friction);
-  s->arg[389] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
-  hiab033_wrist_wrist_roll_actuator_control(s->arg + 362, s->res + 124, s->iw, s->w, 0);
+  s->arg[396] = (p->wrist_pitch_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.valve_coefficients_hat : p->wrist_pitch_actuator.valve_coefficients);
+  s->arg[404] = (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.friction_hat : p->wrist_pitch_actuator.friction);
+  s->arg[409] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
+  hiab033_wrist_wrist_roll_actuator_control(s->arg + 378, s->res + 128, s->iw, s->w, 0);
   /* control kernel of wrist_rotate_actuator_control, running wrist_roll_actuator_control's code (identical C) */
-  s->arg[420] = (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.friction_hat : p->wrist_rotate_actuator.friction);
-  s->arg[425] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
-  hiab033_wrist_wrist_roll_actuator_control(s->arg + 398, s->res + 134, s->iw, s->w, 0);
+  s->arg[436] = (p->wrist_rotate_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.valve_coefficients_hat : p->wrist_rotate_actuator.valve_coefficients);
+  s->arg[444] = (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.friction_hat : p->wrist_rotate_actuator.friction);
+  s->arg[449] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
+  hiab033_wrist_wrist_roll_actuator_control(s->arg + 418, s->res + 139, s->iw, s->w, 0);
   /* adapt_friction kernel of slew_actuator_adapt_friction */
   if (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[434] = (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
-  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 434, s->res + 144, s->iw, s->w, 0);
+  s->arg[458] = (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
+  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 458, s->res + 150, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
   if (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[439] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 439, s->res + 145, s->iw, s->w, 0);
+  s->arg[463] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 463, s->res + 151, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
+  s->arg[468] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 468, s->res + 152, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of lift_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[444] = (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
-  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 444, s->res + 146, s->iw, s->w, 0);
+  s->arg[473] = (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
+  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 473, s->res + 153, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[449] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 449, s->res + 147, s->iw, s->w, 0);
+  s->arg[478] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 478, s->res + 154, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
+  s->arg[483] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 483, s->res + 155, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of tilt_cylinder_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[454] = (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
-  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 454, s->res + 148, s->iw, s->w, 0);
+  s->arg[488] = (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
+  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 488, s->res + 156, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[459] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 459, s->res + 149, s->iw, s->w, 0);
+  s->arg[493] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 493, s->res + 157, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
+  s->arg[498] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 498, s->res + 158, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of wrist_roll_actuator_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[464] = (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.friction_hat : p->wrist_roll_actuator.friction);
-  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 464, s->res + 150, s->iw, s->w, 0);
+  s->arg[503] = (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.friction_hat : p->wrist_roll_actuator.friction);
+  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 503, s->res + 159, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of wrist_roll_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[469] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 469, s->res + 151, s->iw, s->w, 0);
+  s->arg[508] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 508, s->res + 160, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of wrist_roll_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->wrist_roll_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
+  s->arg[513] = (p->wrist_roll_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.valve_coefficients_hat : p->wrist_roll_actuator.valve_coefficients);
+  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 513, s->res + 161, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of wrist_pitch_actuator_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[474] = (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.friction_hat : p->wrist_pitch_actuator.friction);
-  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 474, s->res + 152, s->iw, s->w, 0);
+  s->arg[518] = (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.friction_hat : p->wrist_pitch_actuator.friction);
+  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 518, s->res + 162, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of wrist_pitch_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[479] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 479, s->res + 153, s->iw, s->w, 0);
+  s->arg[523] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 523, s->res + 163, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of wrist_pitch_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->wrist_pitch_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
+  s->arg[528] = (p->wrist_pitch_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.valve_coefficients_hat : p->wrist_pitch_actuator.valve_coefficients);
+  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 528, s->res + 164, s->iw, s->w, 0);
   }
   /* adapt_friction kernel of wrist_rotate_actuator_adapt_friction, running slew_actuator_adapt_friction's code (identical C) */
   if (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[484] = (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.friction_hat : p->wrist_rotate_actuator.friction);
-  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 484, s->res + 154, s->iw, s->w, 0);
+  s->arg[533] = (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.friction_hat : p->wrist_rotate_actuator.friction);
+  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 533, s->res + 165, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of wrist_rotate_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[489] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 489, s->res + 155, s->iw, s->w, 0);
+  s->arg[538] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 538, s->res + 166, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of wrist_rotate_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->wrist_rotate_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
+  s->arg[543] = (p->wrist_rotate_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.valve_coefficients_hat : p->wrist_rotate_actuator.valve_coefficients);
+  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 543, s->res + 167, s->iw, s->w, 0);
   }
 
   status |= s->buffers.slew_actuator.flags[0] > HIAB033_WRIST_HALF ? HIAB033_WRIST_STATUS_PRESSURE_RANGE : 0u;
@@ -2502,6 +2760,21 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
     out->theta_hat_slew_actuator_area_b = p->slew_actuator.cylinder[2];
     probe += out->theta_hat_slew_actuator_area_b - out->theta_hat_slew_actuator_area_b;
   }
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_slew_actuator_c_p1 = s->buffers.slew_actuator.valve_coefficients_next[0];
+    out->theta_hat_slew_actuator_c_n1 = s->buffers.slew_actuator.valve_coefficients_next[1];
+    out->theta_hat_slew_actuator_c_p2 = s->buffers.slew_actuator.valve_coefficients_next[2];
+    out->theta_hat_slew_actuator_c_n2 = s->buffers.slew_actuator.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_slew_actuator_c_p1 = p->slew_actuator.valve_coefficients[0];
+    probe += out->theta_hat_slew_actuator_c_p1 - out->theta_hat_slew_actuator_c_p1;
+    out->theta_hat_slew_actuator_c_n1 = p->slew_actuator.valve_coefficients[1];
+    probe += out->theta_hat_slew_actuator_c_n1 - out->theta_hat_slew_actuator_c_n1;
+    out->theta_hat_slew_actuator_c_p2 = p->slew_actuator.valve_coefficients[2];
+    probe += out->theta_hat_slew_actuator_c_p2 - out->theta_hat_slew_actuator_c_p2;
+    out->theta_hat_slew_actuator_c_n2 = p->slew_actuator.valve_coefficients[3];
+    probe += out->theta_hat_slew_actuator_c_n2 - out->theta_hat_slew_actuator_c_n2;
+  }
   out->u_lift_cylinder = s->buffers.lift_cylinder.u;
   out->f_pr_lift_cylinder = s->buffers.lift_cylinder.f_pr;
   out->f_p_lift_cylinder = s->buffers.lift_cylinder.f_p;
@@ -2531,6 +2804,21 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
     probe += out->theta_hat_lift_cylinder_area_a - out->theta_hat_lift_cylinder_area_a;
     out->theta_hat_lift_cylinder_area_b = p->lift_cylinder.cylinder[2];
     probe += out->theta_hat_lift_cylinder_area_b - out->theta_hat_lift_cylinder_area_b;
+  }
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_lift_cylinder_c_p1 = s->buffers.lift_cylinder.valve_coefficients_next[0];
+    out->theta_hat_lift_cylinder_c_n1 = s->buffers.lift_cylinder.valve_coefficients_next[1];
+    out->theta_hat_lift_cylinder_c_p2 = s->buffers.lift_cylinder.valve_coefficients_next[2];
+    out->theta_hat_lift_cylinder_c_n2 = s->buffers.lift_cylinder.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_lift_cylinder_c_p1 = p->lift_cylinder.valve_coefficients[0];
+    probe += out->theta_hat_lift_cylinder_c_p1 - out->theta_hat_lift_cylinder_c_p1;
+    out->theta_hat_lift_cylinder_c_n1 = p->lift_cylinder.valve_coefficients[1];
+    probe += out->theta_hat_lift_cylinder_c_n1 - out->theta_hat_lift_cylinder_c_n1;
+    out->theta_hat_lift_cylinder_c_p2 = p->lift_cylinder.valve_coefficients[2];
+    probe += out->theta_hat_lift_cylinder_c_p2 - out->theta_hat_lift_cylinder_c_p2;
+    out->theta_hat_lift_cylinder_c_n2 = p->lift_cylinder.valve_coefficients[3];
+    probe += out->theta_hat_lift_cylinder_c_n2 - out->theta_hat_lift_cylinder_c_n2;
   }
   out->u_tilt_cylinder = s->buffers.tilt_cylinder.u;
   out->f_pr_tilt_cylinder = s->buffers.tilt_cylinder.f_pr;
@@ -2562,6 +2850,21 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
     out->theta_hat_tilt_cylinder_area_b = p->tilt_cylinder.cylinder[2];
     probe += out->theta_hat_tilt_cylinder_area_b - out->theta_hat_tilt_cylinder_area_b;
   }
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_tilt_cylinder_c_p1 = s->buffers.tilt_cylinder.valve_coefficients_next[0];
+    out->theta_hat_tilt_cylinder_c_n1 = s->buffers.tilt_cylinder.valve_coefficients_next[1];
+    out->theta_hat_tilt_cylinder_c_p2 = s->buffers.tilt_cylinder.valve_coefficients_next[2];
+    out->theta_hat_tilt_cylinder_c_n2 = s->buffers.tilt_cylinder.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_tilt_cylinder_c_p1 = p->tilt_cylinder.valve_coefficients[0];
+    probe += out->theta_hat_tilt_cylinder_c_p1 - out->theta_hat_tilt_cylinder_c_p1;
+    out->theta_hat_tilt_cylinder_c_n1 = p->tilt_cylinder.valve_coefficients[1];
+    probe += out->theta_hat_tilt_cylinder_c_n1 - out->theta_hat_tilt_cylinder_c_n1;
+    out->theta_hat_tilt_cylinder_c_p2 = p->tilt_cylinder.valve_coefficients[2];
+    probe += out->theta_hat_tilt_cylinder_c_p2 - out->theta_hat_tilt_cylinder_c_p2;
+    out->theta_hat_tilt_cylinder_c_n2 = p->tilt_cylinder.valve_coefficients[3];
+    probe += out->theta_hat_tilt_cylinder_c_n2 - out->theta_hat_tilt_cylinder_c_n2;
+  }
   out->u_wrist_roll_actuator = s->buffers.wrist_roll_actuator.u;
   out->f_pr_wrist_roll_actuator = s->buffers.wrist_roll_actuator.f_pr;
   out->f_p_wrist_roll_actuator = s->buffers.wrist_roll_actuator.f_p;
@@ -2591,6 +2894,21 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
     probe += out->theta_hat_wrist_roll_actuator_area_a - out->theta_hat_wrist_roll_actuator_area_a;
     out->theta_hat_wrist_roll_actuator_area_b = p->wrist_roll_actuator.cylinder[2];
     probe += out->theta_hat_wrist_roll_actuator_area_b - out->theta_hat_wrist_roll_actuator_area_b;
+  }
+  if (p->wrist_roll_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_wrist_roll_actuator_c_p1 = s->buffers.wrist_roll_actuator.valve_coefficients_next[0];
+    out->theta_hat_wrist_roll_actuator_c_n1 = s->buffers.wrist_roll_actuator.valve_coefficients_next[1];
+    out->theta_hat_wrist_roll_actuator_c_p2 = s->buffers.wrist_roll_actuator.valve_coefficients_next[2];
+    out->theta_hat_wrist_roll_actuator_c_n2 = s->buffers.wrist_roll_actuator.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_wrist_roll_actuator_c_p1 = p->wrist_roll_actuator.valve_coefficients[0];
+    probe += out->theta_hat_wrist_roll_actuator_c_p1 - out->theta_hat_wrist_roll_actuator_c_p1;
+    out->theta_hat_wrist_roll_actuator_c_n1 = p->wrist_roll_actuator.valve_coefficients[1];
+    probe += out->theta_hat_wrist_roll_actuator_c_n1 - out->theta_hat_wrist_roll_actuator_c_n1;
+    out->theta_hat_wrist_roll_actuator_c_p2 = p->wrist_roll_actuator.valve_coefficients[2];
+    probe += out->theta_hat_wrist_roll_actuator_c_p2 - out->theta_hat_wrist_roll_actuator_c_p2;
+    out->theta_hat_wrist_roll_actuator_c_n2 = p->wrist_roll_actuator.valve_coefficients[3];
+    probe += out->theta_hat_wrist_roll_actuator_c_n2 - out->theta_hat_wrist_roll_actuator_c_n2;
   }
   out->u_wrist_pitch_actuator = s->buffers.wrist_pitch_actuator.u;
   out->f_pr_wrist_pitch_actuator = s->buffers.wrist_pitch_actuator.f_pr;
@@ -2622,6 +2940,21 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
     out->theta_hat_wrist_pitch_actuator_area_b = p->wrist_pitch_actuator.cylinder[2];
     probe += out->theta_hat_wrist_pitch_actuator_area_b - out->theta_hat_wrist_pitch_actuator_area_b;
   }
+  if (p->wrist_pitch_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_wrist_pitch_actuator_c_p1 = s->buffers.wrist_pitch_actuator.valve_coefficients_next[0];
+    out->theta_hat_wrist_pitch_actuator_c_n1 = s->buffers.wrist_pitch_actuator.valve_coefficients_next[1];
+    out->theta_hat_wrist_pitch_actuator_c_p2 = s->buffers.wrist_pitch_actuator.valve_coefficients_next[2];
+    out->theta_hat_wrist_pitch_actuator_c_n2 = s->buffers.wrist_pitch_actuator.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_wrist_pitch_actuator_c_p1 = p->wrist_pitch_actuator.valve_coefficients[0];
+    probe += out->theta_hat_wrist_pitch_actuator_c_p1 - out->theta_hat_wrist_pitch_actuator_c_p1;
+    out->theta_hat_wrist_pitch_actuator_c_n1 = p->wrist_pitch_actuator.valve_coefficients[1];
+    probe += out->theta_hat_wrist_pitch_actuator_c_n1 - out->theta_hat_wrist_pitch_actuator_c_n1;
+    out->theta_hat_wrist_pitch_actuator_c_p2 = p->wrist_pitch_actuator.valve_coefficients[2];
+    probe += out->theta_hat_wrist_pitch_actuator_c_p2 - out->theta_hat_wrist_pitch_actuator_c_p2;
+    out->theta_hat_wrist_pitch_actuator_c_n2 = p->wrist_pitch_actuator.valve_coefficients[3];
+    probe += out->theta_hat_wrist_pitch_actuator_c_n2 - out->theta_hat_wrist_pitch_actuator_c_n2;
+  }
   out->u_wrist_rotate_actuator = s->buffers.wrist_rotate_actuator.u;
   out->f_pr_wrist_rotate_actuator = s->buffers.wrist_rotate_actuator.f_pr;
   out->f_p_wrist_rotate_actuator = s->buffers.wrist_rotate_actuator.f_p;
@@ -2651,6 +2984,21 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
     probe += out->theta_hat_wrist_rotate_actuator_area_a - out->theta_hat_wrist_rotate_actuator_area_a;
     out->theta_hat_wrist_rotate_actuator_area_b = p->wrist_rotate_actuator.cylinder[2];
     probe += out->theta_hat_wrist_rotate_actuator_area_b - out->theta_hat_wrist_rotate_actuator_area_b;
+  }
+  if (p->wrist_rotate_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_wrist_rotate_actuator_c_p1 = s->buffers.wrist_rotate_actuator.valve_coefficients_next[0];
+    out->theta_hat_wrist_rotate_actuator_c_n1 = s->buffers.wrist_rotate_actuator.valve_coefficients_next[1];
+    out->theta_hat_wrist_rotate_actuator_c_p2 = s->buffers.wrist_rotate_actuator.valve_coefficients_next[2];
+    out->theta_hat_wrist_rotate_actuator_c_n2 = s->buffers.wrist_rotate_actuator.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_wrist_rotate_actuator_c_p1 = p->wrist_rotate_actuator.valve_coefficients[0];
+    probe += out->theta_hat_wrist_rotate_actuator_c_p1 - out->theta_hat_wrist_rotate_actuator_c_p1;
+    out->theta_hat_wrist_rotate_actuator_c_n1 = p->wrist_rotate_actuator.valve_coefficients[1];
+    probe += out->theta_hat_wrist_rotate_actuator_c_n1 - out->theta_hat_wrist_rotate_actuator_c_n1;
+    out->theta_hat_wrist_rotate_actuator_c_p2 = p->wrist_rotate_actuator.valve_coefficients[2];
+    probe += out->theta_hat_wrist_rotate_actuator_c_p2 - out->theta_hat_wrist_rotate_actuator_c_p2;
+    out->theta_hat_wrist_rotate_actuator_c_n2 = p->wrist_rotate_actuator.valve_coefficients[3];
+    probe += out->theta_hat_wrist_rotate_actuator_c_n2 - out->theta_hat_wrist_rotate_actuator_c_n2;
   }
   if (
       !(probe == 0) ||
@@ -2752,6 +3100,10 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
       !(!(p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF) || ((s->buffers.slew_actuator.cylinder_next[0] >= p->slew_actuator.cylinder_lower[0]) & (s->buffers.slew_actuator.cylinder_next[0] <= p->slew_actuator.cylinder_upper[0]) &
         (s->buffers.slew_actuator.cylinder_next[1] >= p->slew_actuator.cylinder_lower[1]) & (s->buffers.slew_actuator.cylinder_next[1] <= p->slew_actuator.cylinder_upper[1]) &
         (s->buffers.slew_actuator.cylinder_next[2] >= p->slew_actuator.cylinder_lower[2]) & (s->buffers.slew_actuator.cylinder_next[2] <= p->slew_actuator.cylinder_upper[2]))) ||
+      !(!(p->slew_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) || ((s->buffers.slew_actuator.valve_coefficients_next[0] >= p->slew_actuator.valve_coefficients_lower[0]) & (s->buffers.slew_actuator.valve_coefficients_next[0] <= p->slew_actuator.valve_coefficients_upper[0]) &
+        (s->buffers.slew_actuator.valve_coefficients_next[1] >= p->slew_actuator.valve_coefficients_lower[1]) & (s->buffers.slew_actuator.valve_coefficients_next[1] <= p->slew_actuator.valve_coefficients_upper[1]) &
+        (s->buffers.slew_actuator.valve_coefficients_next[2] >= p->slew_actuator.valve_coefficients_lower[2]) & (s->buffers.slew_actuator.valve_coefficients_next[2] <= p->slew_actuator.valve_coefficients_upper[2]) &
+        (s->buffers.slew_actuator.valve_coefficients_next[3] >= p->slew_actuator.valve_coefficients_lower[3]) & (s->buffers.slew_actuator.valve_coefficients_next[3] <= p->slew_actuator.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.slew_actuator.f_pr_next, 1) ||
       !all_bounded(&s->buffers.slew_actuator.df_pr_next, 1) ||
       !(!(p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF) || ((s->buffers.lift_cylinder.friction_next[0] >= p->lift_cylinder.friction_lower[0]) & (s->buffers.lift_cylinder.friction_next[0] <= p->lift_cylinder.friction_upper[0]) &
@@ -2761,6 +3113,10 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
       !(!(p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) || ((s->buffers.lift_cylinder.cylinder_next[0] >= p->lift_cylinder.cylinder_lower[0]) & (s->buffers.lift_cylinder.cylinder_next[0] <= p->lift_cylinder.cylinder_upper[0]) &
         (s->buffers.lift_cylinder.cylinder_next[1] >= p->lift_cylinder.cylinder_lower[1]) & (s->buffers.lift_cylinder.cylinder_next[1] <= p->lift_cylinder.cylinder_upper[1]) &
         (s->buffers.lift_cylinder.cylinder_next[2] >= p->lift_cylinder.cylinder_lower[2]) & (s->buffers.lift_cylinder.cylinder_next[2] <= p->lift_cylinder.cylinder_upper[2]))) ||
+      !(!(p->lift_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF) || ((s->buffers.lift_cylinder.valve_coefficients_next[0] >= p->lift_cylinder.valve_coefficients_lower[0]) & (s->buffers.lift_cylinder.valve_coefficients_next[0] <= p->lift_cylinder.valve_coefficients_upper[0]) &
+        (s->buffers.lift_cylinder.valve_coefficients_next[1] >= p->lift_cylinder.valve_coefficients_lower[1]) & (s->buffers.lift_cylinder.valve_coefficients_next[1] <= p->lift_cylinder.valve_coefficients_upper[1]) &
+        (s->buffers.lift_cylinder.valve_coefficients_next[2] >= p->lift_cylinder.valve_coefficients_lower[2]) & (s->buffers.lift_cylinder.valve_coefficients_next[2] <= p->lift_cylinder.valve_coefficients_upper[2]) &
+        (s->buffers.lift_cylinder.valve_coefficients_next[3] >= p->lift_cylinder.valve_coefficients_lower[3]) & (s->buffers.lift_cylinder.valve_coefficients_next[3] <= p->lift_cylinder.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.lift_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.lift_cylinder.df_pr_next, 1) ||
       !(!(p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF) || ((s->buffers.tilt_cylinder.friction_next[0] >= p->tilt_cylinder.friction_lower[0]) & (s->buffers.tilt_cylinder.friction_next[0] <= p->tilt_cylinder.friction_upper[0]) &
@@ -2770,6 +3126,10 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
       !(!(p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) || ((s->buffers.tilt_cylinder.cylinder_next[0] >= p->tilt_cylinder.cylinder_lower[0]) & (s->buffers.tilt_cylinder.cylinder_next[0] <= p->tilt_cylinder.cylinder_upper[0]) &
         (s->buffers.tilt_cylinder.cylinder_next[1] >= p->tilt_cylinder.cylinder_lower[1]) & (s->buffers.tilt_cylinder.cylinder_next[1] <= p->tilt_cylinder.cylinder_upper[1]) &
         (s->buffers.tilt_cylinder.cylinder_next[2] >= p->tilt_cylinder.cylinder_lower[2]) & (s->buffers.tilt_cylinder.cylinder_next[2] <= p->tilt_cylinder.cylinder_upper[2]))) ||
+      !(!(p->tilt_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF) || ((s->buffers.tilt_cylinder.valve_coefficients_next[0] >= p->tilt_cylinder.valve_coefficients_lower[0]) & (s->buffers.tilt_cylinder.valve_coefficients_next[0] <= p->tilt_cylinder.valve_coefficients_upper[0]) &
+        (s->buffers.tilt_cylinder.valve_coefficients_next[1] >= p->tilt_cylinder.valve_coefficients_lower[1]) & (s->buffers.tilt_cylinder.valve_coefficients_next[1] <= p->tilt_cylinder.valve_coefficients_upper[1]) &
+        (s->buffers.tilt_cylinder.valve_coefficients_next[2] >= p->tilt_cylinder.valve_coefficients_lower[2]) & (s->buffers.tilt_cylinder.valve_coefficients_next[2] <= p->tilt_cylinder.valve_coefficients_upper[2]) &
+        (s->buffers.tilt_cylinder.valve_coefficients_next[3] >= p->tilt_cylinder.valve_coefficients_lower[3]) & (s->buffers.tilt_cylinder.valve_coefficients_next[3] <= p->tilt_cylinder.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.tilt_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.tilt_cylinder.df_pr_next, 1) ||
       !(!(p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_roll_actuator.friction_next[0] >= p->wrist_roll_actuator.friction_lower[0]) & (s->buffers.wrist_roll_actuator.friction_next[0] <= p->wrist_roll_actuator.friction_upper[0]) &
@@ -2779,6 +3139,10 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
       !(!(p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_roll_actuator.cylinder_next[0] >= p->wrist_roll_actuator.cylinder_lower[0]) & (s->buffers.wrist_roll_actuator.cylinder_next[0] <= p->wrist_roll_actuator.cylinder_upper[0]) &
         (s->buffers.wrist_roll_actuator.cylinder_next[1] >= p->wrist_roll_actuator.cylinder_lower[1]) & (s->buffers.wrist_roll_actuator.cylinder_next[1] <= p->wrist_roll_actuator.cylinder_upper[1]) &
         (s->buffers.wrist_roll_actuator.cylinder_next[2] >= p->wrist_roll_actuator.cylinder_lower[2]) & (s->buffers.wrist_roll_actuator.cylinder_next[2] <= p->wrist_roll_actuator.cylinder_upper[2]))) ||
+      !(!(p->wrist_roll_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_roll_actuator.valve_coefficients_next[0] >= p->wrist_roll_actuator.valve_coefficients_lower[0]) & (s->buffers.wrist_roll_actuator.valve_coefficients_next[0] <= p->wrist_roll_actuator.valve_coefficients_upper[0]) &
+        (s->buffers.wrist_roll_actuator.valve_coefficients_next[1] >= p->wrist_roll_actuator.valve_coefficients_lower[1]) & (s->buffers.wrist_roll_actuator.valve_coefficients_next[1] <= p->wrist_roll_actuator.valve_coefficients_upper[1]) &
+        (s->buffers.wrist_roll_actuator.valve_coefficients_next[2] >= p->wrist_roll_actuator.valve_coefficients_lower[2]) & (s->buffers.wrist_roll_actuator.valve_coefficients_next[2] <= p->wrist_roll_actuator.valve_coefficients_upper[2]) &
+        (s->buffers.wrist_roll_actuator.valve_coefficients_next[3] >= p->wrist_roll_actuator.valve_coefficients_lower[3]) & (s->buffers.wrist_roll_actuator.valve_coefficients_next[3] <= p->wrist_roll_actuator.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.wrist_roll_actuator.f_pr_next, 1) ||
       !all_bounded(&s->buffers.wrist_roll_actuator.df_pr_next, 1) ||
       !(!(p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_pitch_actuator.friction_next[0] >= p->wrist_pitch_actuator.friction_lower[0]) & (s->buffers.wrist_pitch_actuator.friction_next[0] <= p->wrist_pitch_actuator.friction_upper[0]) &
@@ -2788,6 +3152,10 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
       !(!(p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_pitch_actuator.cylinder_next[0] >= p->wrist_pitch_actuator.cylinder_lower[0]) & (s->buffers.wrist_pitch_actuator.cylinder_next[0] <= p->wrist_pitch_actuator.cylinder_upper[0]) &
         (s->buffers.wrist_pitch_actuator.cylinder_next[1] >= p->wrist_pitch_actuator.cylinder_lower[1]) & (s->buffers.wrist_pitch_actuator.cylinder_next[1] <= p->wrist_pitch_actuator.cylinder_upper[1]) &
         (s->buffers.wrist_pitch_actuator.cylinder_next[2] >= p->wrist_pitch_actuator.cylinder_lower[2]) & (s->buffers.wrist_pitch_actuator.cylinder_next[2] <= p->wrist_pitch_actuator.cylinder_upper[2]))) ||
+      !(!(p->wrist_pitch_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_pitch_actuator.valve_coefficients_next[0] >= p->wrist_pitch_actuator.valve_coefficients_lower[0]) & (s->buffers.wrist_pitch_actuator.valve_coefficients_next[0] <= p->wrist_pitch_actuator.valve_coefficients_upper[0]) &
+        (s->buffers.wrist_pitch_actuator.valve_coefficients_next[1] >= p->wrist_pitch_actuator.valve_coefficients_lower[1]) & (s->buffers.wrist_pitch_actuator.valve_coefficients_next[1] <= p->wrist_pitch_actuator.valve_coefficients_upper[1]) &
+        (s->buffers.wrist_pitch_actuator.valve_coefficients_next[2] >= p->wrist_pitch_actuator.valve_coefficients_lower[2]) & (s->buffers.wrist_pitch_actuator.valve_coefficients_next[2] <= p->wrist_pitch_actuator.valve_coefficients_upper[2]) &
+        (s->buffers.wrist_pitch_actuator.valve_coefficients_next[3] >= p->wrist_pitch_actuator.valve_coefficients_lower[3]) & (s->buffers.wrist_pitch_actuator.valve_coefficients_next[3] <= p->wrist_pitch_actuator.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.wrist_pitch_actuator.f_pr_next, 1) ||
       !all_bounded(&s->buffers.wrist_pitch_actuator.df_pr_next, 1) ||
       !(!(p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_rotate_actuator.friction_next[0] >= p->wrist_rotate_actuator.friction_lower[0]) & (s->buffers.wrist_rotate_actuator.friction_next[0] <= p->wrist_rotate_actuator.friction_upper[0]) &
@@ -2797,6 +3165,10 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
       !(!(p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_rotate_actuator.cylinder_next[0] >= p->wrist_rotate_actuator.cylinder_lower[0]) & (s->buffers.wrist_rotate_actuator.cylinder_next[0] <= p->wrist_rotate_actuator.cylinder_upper[0]) &
         (s->buffers.wrist_rotate_actuator.cylinder_next[1] >= p->wrist_rotate_actuator.cylinder_lower[1]) & (s->buffers.wrist_rotate_actuator.cylinder_next[1] <= p->wrist_rotate_actuator.cylinder_upper[1]) &
         (s->buffers.wrist_rotate_actuator.cylinder_next[2] >= p->wrist_rotate_actuator.cylinder_lower[2]) & (s->buffers.wrist_rotate_actuator.cylinder_next[2] <= p->wrist_rotate_actuator.cylinder_upper[2]))) ||
+      !(!(p->wrist_rotate_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_rotate_actuator.valve_coefficients_next[0] >= p->wrist_rotate_actuator.valve_coefficients_lower[0]) & (s->buffers.wrist_rotate_actuator.valve_coefficients_next[0] <= p->wrist_rotate_actuator.valve_coefficients_upper[0]) &
+        (s->buffers.wrist_rotate_actuator.valve_coefficients_next[1] >= p->wrist_rotate_actuator.valve_coefficients_lower[1]) & (s->buffers.wrist_rotate_actuator.valve_coefficients_next[1] <= p->wrist_rotate_actuator.valve_coefficients_upper[1]) &
+        (s->buffers.wrist_rotate_actuator.valve_coefficients_next[2] >= p->wrist_rotate_actuator.valve_coefficients_lower[2]) & (s->buffers.wrist_rotate_actuator.valve_coefficients_next[2] <= p->wrist_rotate_actuator.valve_coefficients_upper[2]) &
+        (s->buffers.wrist_rotate_actuator.valve_coefficients_next[3] >= p->wrist_rotate_actuator.valve_coefficients_lower[3]) & (s->buffers.wrist_rotate_actuator.valve_coefficients_next[3] <= p->wrist_rotate_actuator.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.wrist_rotate_actuator.f_pr_next, 1) ||
       !all_bounded(&s->buffers.wrist_rotate_actuator.df_pr_next, 1)
   ) {
@@ -2810,26 +3182,32 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
     finite = finite && (p->gripper.theta_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.gripper.theta_next, 13) : all_finite(p->gripper.theta, 13));
     finite = finite && (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.slew_actuator.friction_next, 4) : all_finite(p->slew_actuator.friction, 4));
     finite = finite && (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.slew_actuator.cylinder_next, 3) : all_finite(p->slew_actuator.cylinder, 3));
+    finite = finite && (p->slew_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.slew_actuator.valve_coefficients_next, 4) : all_finite(p->slew_actuator.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.df_pr_next);
     finite = finite && (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.lift_cylinder.friction_next, 4) : all_finite(p->lift_cylinder.friction, 4));
     finite = finite && (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.lift_cylinder.cylinder_next, 3) : all_finite(p->lift_cylinder.cylinder, 3));
+    finite = finite && (p->lift_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.lift_cylinder.valve_coefficients_next, 4) : all_finite(p->lift_cylinder.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.df_pr_next);
     finite = finite && (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.tilt_cylinder.friction_next, 4) : all_finite(p->tilt_cylinder.friction, 4));
     finite = finite && (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.tilt_cylinder.cylinder_next, 3) : all_finite(p->tilt_cylinder.cylinder, 3));
+    finite = finite && (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.tilt_cylinder.valve_coefficients_next, 4) : all_finite(p->tilt_cylinder.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.df_pr_next);
     finite = finite && (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_roll_actuator.friction_next, 4) : all_finite(p->wrist_roll_actuator.friction, 4));
     finite = finite && (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_roll_actuator.cylinder_next, 3) : all_finite(p->wrist_roll_actuator.cylinder, 3));
+    finite = finite && (p->wrist_roll_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_roll_actuator.valve_coefficients_next, 4) : all_finite(p->wrist_roll_actuator.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.wrist_roll_actuator.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.wrist_roll_actuator.df_pr_next);
     finite = finite && (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_pitch_actuator.friction_next, 4) : all_finite(p->wrist_pitch_actuator.friction, 4));
     finite = finite && (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_pitch_actuator.cylinder_next, 3) : all_finite(p->wrist_pitch_actuator.cylinder, 3));
+    finite = finite && (p->wrist_pitch_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_pitch_actuator.valve_coefficients_next, 4) : all_finite(p->wrist_pitch_actuator.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.wrist_pitch_actuator.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.wrist_pitch_actuator.df_pr_next);
     finite = finite && (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_rotate_actuator.friction_next, 4) : all_finite(p->wrist_rotate_actuator.friction, 4));
     finite = finite && (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_rotate_actuator.cylinder_next, 3) : all_finite(p->wrist_rotate_actuator.cylinder, 3));
+    finite = finite && (p->wrist_rotate_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_rotate_actuator.valve_coefficients_next, 4) : all_finite(p->wrist_rotate_actuator.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.wrist_rotate_actuator.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.wrist_rotate_actuator.df_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.column.tau_r);
@@ -2977,6 +3355,12 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->slew_actuator.cylinder_hat[1] = s->buffers.slew_actuator.cylinder_next[1];
   s->slew_actuator.cylinder_hat[2] = s->buffers.slew_actuator.cylinder_next[2];
   }
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
+  s->slew_actuator.valve_coefficients_hat[0] = s->buffers.slew_actuator.valve_coefficients_next[0];
+  s->slew_actuator.valve_coefficients_hat[1] = s->buffers.slew_actuator.valve_coefficients_next[1];
+  s->slew_actuator.valve_coefficients_hat[2] = s->buffers.slew_actuator.valve_coefficients_next[2];
+  s->slew_actuator.valve_coefficients_hat[3] = s->buffers.slew_actuator.valve_coefficients_next[3];
+  }
   s->slew_actuator.f_pr_previous = s->buffers.slew_actuator.f_pr_next;
   s->slew_actuator.df_pr_previous = s->buffers.slew_actuator.df_pr_next;
   if (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
@@ -2989,6 +3373,12 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->lift_cylinder.cylinder_hat[0] = s->buffers.lift_cylinder.cylinder_next[0];
   s->lift_cylinder.cylinder_hat[1] = s->buffers.lift_cylinder.cylinder_next[1];
   s->lift_cylinder.cylinder_hat[2] = s->buffers.lift_cylinder.cylinder_next[2];
+  }
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
+  s->lift_cylinder.valve_coefficients_hat[0] = s->buffers.lift_cylinder.valve_coefficients_next[0];
+  s->lift_cylinder.valve_coefficients_hat[1] = s->buffers.lift_cylinder.valve_coefficients_next[1];
+  s->lift_cylinder.valve_coefficients_hat[2] = s->buffers.lift_cylinder.valve_coefficients_next[2];
+  s->lift_cylinder.valve_coefficients_hat[3] = s->buffers.lift_cylinder.valve_coefficients_next[3];
   }
   s->lift_cylinder.f_pr_previous = s->buffers.lift_cylinder.f_pr_next;
   s->lift_cylinder.df_pr_previous = s->buffers.lift_cylinder.df_pr_next;
@@ -3003,6 +3393,12 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->tilt_cylinder.cylinder_hat[1] = s->buffers.tilt_cylinder.cylinder_next[1];
   s->tilt_cylinder.cylinder_hat[2] = s->buffers.tilt_cylinder.cylinder_next[2];
   }
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
+  s->tilt_cylinder.valve_coefficients_hat[0] = s->buffers.tilt_cylinder.valve_coefficients_next[0];
+  s->tilt_cylinder.valve_coefficients_hat[1] = s->buffers.tilt_cylinder.valve_coefficients_next[1];
+  s->tilt_cylinder.valve_coefficients_hat[2] = s->buffers.tilt_cylinder.valve_coefficients_next[2];
+  s->tilt_cylinder.valve_coefficients_hat[3] = s->buffers.tilt_cylinder.valve_coefficients_next[3];
+  }
   s->tilt_cylinder.f_pr_previous = s->buffers.tilt_cylinder.f_pr_next;
   s->tilt_cylinder.df_pr_previous = s->buffers.tilt_cylinder.df_pr_next;
   if (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF) {
@@ -3015,6 +3411,12 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->wrist_roll_actuator.cylinder_hat[0] = s->buffers.wrist_roll_actuator.cylinder_next[0];
   s->wrist_roll_actuator.cylinder_hat[1] = s->buffers.wrist_roll_actuator.cylinder_next[1];
   s->wrist_roll_actuator.cylinder_hat[2] = s->buffers.wrist_roll_actuator.cylinder_next[2];
+  }
+  if (p->wrist_roll_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
+  s->wrist_roll_actuator.valve_coefficients_hat[0] = s->buffers.wrist_roll_actuator.valve_coefficients_next[0];
+  s->wrist_roll_actuator.valve_coefficients_hat[1] = s->buffers.wrist_roll_actuator.valve_coefficients_next[1];
+  s->wrist_roll_actuator.valve_coefficients_hat[2] = s->buffers.wrist_roll_actuator.valve_coefficients_next[2];
+  s->wrist_roll_actuator.valve_coefficients_hat[3] = s->buffers.wrist_roll_actuator.valve_coefficients_next[3];
   }
   s->wrist_roll_actuator.f_pr_previous = s->buffers.wrist_roll_actuator.f_pr_next;
   s->wrist_roll_actuator.df_pr_previous = s->buffers.wrist_roll_actuator.df_pr_next;
@@ -3029,6 +3431,12 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->wrist_pitch_actuator.cylinder_hat[1] = s->buffers.wrist_pitch_actuator.cylinder_next[1];
   s->wrist_pitch_actuator.cylinder_hat[2] = s->buffers.wrist_pitch_actuator.cylinder_next[2];
   }
+  if (p->wrist_pitch_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
+  s->wrist_pitch_actuator.valve_coefficients_hat[0] = s->buffers.wrist_pitch_actuator.valve_coefficients_next[0];
+  s->wrist_pitch_actuator.valve_coefficients_hat[1] = s->buffers.wrist_pitch_actuator.valve_coefficients_next[1];
+  s->wrist_pitch_actuator.valve_coefficients_hat[2] = s->buffers.wrist_pitch_actuator.valve_coefficients_next[2];
+  s->wrist_pitch_actuator.valve_coefficients_hat[3] = s->buffers.wrist_pitch_actuator.valve_coefficients_next[3];
+  }
   s->wrist_pitch_actuator.f_pr_previous = s->buffers.wrist_pitch_actuator.f_pr_next;
   s->wrist_pitch_actuator.df_pr_previous = s->buffers.wrist_pitch_actuator.df_pr_next;
   if (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF) {
@@ -3041,6 +3449,12 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->wrist_rotate_actuator.cylinder_hat[0] = s->buffers.wrist_rotate_actuator.cylinder_next[0];
   s->wrist_rotate_actuator.cylinder_hat[1] = s->buffers.wrist_rotate_actuator.cylinder_next[1];
   s->wrist_rotate_actuator.cylinder_hat[2] = s->buffers.wrist_rotate_actuator.cylinder_next[2];
+  }
+  if (p->wrist_rotate_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
+  s->wrist_rotate_actuator.valve_coefficients_hat[0] = s->buffers.wrist_rotate_actuator.valve_coefficients_next[0];
+  s->wrist_rotate_actuator.valve_coefficients_hat[1] = s->buffers.wrist_rotate_actuator.valve_coefficients_next[1];
+  s->wrist_rotate_actuator.valve_coefficients_hat[2] = s->buffers.wrist_rotate_actuator.valve_coefficients_next[2];
+  s->wrist_rotate_actuator.valve_coefficients_hat[3] = s->buffers.wrist_rotate_actuator.valve_coefficients_next[3];
   }
   s->wrist_rotate_actuator.f_pr_previous = s->buffers.wrist_rotate_actuator.f_pr_next;
   s->wrist_rotate_actuator.df_pr_previous = s->buffers.wrist_rotate_actuator.df_pr_next;

@@ -36,8 +36,8 @@ const casadi_int* hiab033_wrist_wrist_pitch_actuator_control_sparsity_in(casadi_
 const casadi_int* hiab033_wrist_wrist_pitch_actuator_control_sparsity_out(casadi_int i);
 int hiab033_wrist_wrist_pitch_actuator_control_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int hiab033_wrist_wrist_pitch_actuator_control_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hiab033_wrist_wrist_pitch_actuator_control_SZ_ARG 36
-#define hiab033_wrist_wrist_pitch_actuator_control_SZ_RES 10
+#define hiab033_wrist_wrist_pitch_actuator_control_SZ_ARG 40
+#define hiab033_wrist_wrist_pitch_actuator_control_SZ_RES 11
 #define hiab033_wrist_wrist_pitch_actuator_control_SZ_IW 0
 #define hiab033_wrist_wrist_pitch_actuator_control_SZ_W 0
 int hiab033_wrist_wrist_pitch_actuator_adapt_friction(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -82,6 +82,27 @@ int hiab033_wrist_wrist_pitch_actuator_adapt_cylinder_work_bytes(casadi_int *sz_
 #define hiab033_wrist_wrist_pitch_actuator_adapt_cylinder_SZ_RES 1
 #define hiab033_wrist_wrist_pitch_actuator_adapt_cylinder_SZ_IW 0
 #define hiab033_wrist_wrist_pitch_actuator_adapt_cylinder_SZ_W 0
+int hiab033_wrist_wrist_pitch_actuator_adapt_valve_coefficients(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int hiab033_wrist_wrist_pitch_actuator_adapt_valve_coefficients_alloc_mem(void);
+int hiab033_wrist_wrist_pitch_actuator_adapt_valve_coefficients_init_mem(int mem);
+void hiab033_wrist_wrist_pitch_actuator_adapt_valve_coefficients_free_mem(int mem);
+int hiab033_wrist_wrist_pitch_actuator_adapt_valve_coefficients_checkout(void);
+void hiab033_wrist_wrist_pitch_actuator_adapt_valve_coefficients_release(int mem);
+void hiab033_wrist_wrist_pitch_actuator_adapt_valve_coefficients_incref(void);
+void hiab033_wrist_wrist_pitch_actuator_adapt_valve_coefficients_decref(void);
+casadi_int hiab033_wrist_wrist_pitch_actuator_adapt_valve_coefficients_n_in(void);
+casadi_int hiab033_wrist_wrist_pitch_actuator_adapt_valve_coefficients_n_out(void);
+casadi_real hiab033_wrist_wrist_pitch_actuator_adapt_valve_coefficients_default_in(casadi_int i);
+const char* hiab033_wrist_wrist_pitch_actuator_adapt_valve_coefficients_name_in(casadi_int i);
+const char* hiab033_wrist_wrist_pitch_actuator_adapt_valve_coefficients_name_out(casadi_int i);
+const casadi_int* hiab033_wrist_wrist_pitch_actuator_adapt_valve_coefficients_sparsity_in(casadi_int i);
+const casadi_int* hiab033_wrist_wrist_pitch_actuator_adapt_valve_coefficients_sparsity_out(casadi_int i);
+int hiab033_wrist_wrist_pitch_actuator_adapt_valve_coefficients_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int hiab033_wrist_wrist_pitch_actuator_adapt_valve_coefficients_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define hiab033_wrist_wrist_pitch_actuator_adapt_valve_coefficients_SZ_ARG 5
+#define hiab033_wrist_wrist_pitch_actuator_adapt_valve_coefficients_SZ_RES 1
+#define hiab033_wrist_wrist_pitch_actuator_adapt_valve_coefficients_SZ_IW 0
+#define hiab033_wrist_wrist_pitch_actuator_adapt_valve_coefficients_SZ_W 0
 #ifdef __cplusplus
 } /* extern "C" */
 #endif

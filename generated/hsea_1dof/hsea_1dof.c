@@ -54,6 +54,10 @@ const hsea_1dof_params_t hsea_1dof_default_params = {
     2e-05, /* dead_volume_a */
     2e-05, /* dead_volume_b */
     {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     5e-08, /* force_gain */
     0.0005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -184,6 +188,10 @@ static void safe_outputs(hsea_1dof_outputs_t *out, uint32_t status) {
   out->theta_hat_hsea_inverse_bulk_modulus = 0;
   out->theta_hat_hsea_area_a = 0;
   out->theta_hat_hsea_area_b = 0;
+  out->theta_hat_hsea_c_p1 = 0;
+  out->theta_hat_hsea_c_n1 = 0;
+  out->theta_hat_hsea_c_p2 = 0;
+  out->theta_hat_hsea_c_n2 = 0;
   out->status = status;
 }
 
@@ -217,6 +225,10 @@ int hsea_1dof_check_params(const hsea_1dof_params_t *p) {
   if (!all_finite(&p->hsea.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->hsea.dead_volume_b, 1)) return 1;
   if (!all_finite(p->hsea.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->hsea.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->hsea.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->hsea.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->hsea.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->hsea.force_gain, 1)) return 1;
   if (!all_finite(&p->hsea.velocity_gain, 1)) return 1;
   if (!all_finite(&p->hsea.friction_smoothing, 1)) return 1;
@@ -248,6 +260,7 @@ int hsea_1dof_check_params(const hsea_1dof_params_t *p) {
   if (!all_positive(&p->hsea.area_b, 1)) return 2;
   if (!all_positive(&p->hsea.stroke, 1)) return 2;
   if (!all_positive(p->hsea.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->hsea.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->hsea.force_gain, 1)) return 2;
   if (!all_positive(&p->hsea.velocity_gain, 1)) return 2;
   if (!all_positive(&p->hsea.friction_smoothing, 1)) return 2;
@@ -260,17 +273,21 @@ int hsea_1dof_check_params(const hsea_1dof_params_t *p) {
   if (!all_nonnegative(&p->hsea.leakage, 1)) return 3;
   if (!all_nonnegative(&p->hsea.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->hsea.dead_volume_b, 1)) return 3;
+  if (!all_nonnegative(p->hsea.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->hsea.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->hsea.cylinder_rate_dt, 3)) return 3;
   if (!all_switches(&p->load.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->hsea.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->hsea.friction_adapt, 1)) return 4;
   if (!all_switches(&p->hsea.cylinder_adapt, 1)) return 4;
   if (!all_poles(&p->hsea.derivative_filter, 1)) return 6;
   if (!is_rotation(p->load.origin_rotation)) return 7;
   if (!bounds_ordered(p->load.theta_lower, p->load.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->hsea.valve_coefficients_lower, p->hsea.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->hsea.friction_lower, p->hsea.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->hsea.cylinder_lower, p->hsea.cylinder_upper, 3)) return 8;
   if (!all_within(p->load.theta, p->load.theta_lower, p->load.theta_upper, 13)) return 9;
+  if (!all_within(p->hsea.valve_coefficients, p->hsea.valve_coefficients_lower, p->hsea.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->hsea.friction, p->hsea.friction_lower, p->hsea.friction_upper, 4)) return 9;
   if (!all_within(p->hsea.cylinder, p->hsea.cylinder_lower, p->hsea.cylinder_upper, 3)) return 9;
   return 0;
@@ -283,6 +300,7 @@ static void reset_state(const hsea_1dof_params_t *p, hsea_1dof_state_t *s) {
   copy_values(s->load.theta_hat, p->load.theta, 13);
   copy_values(s->hsea.friction_hat, p->hsea.friction, 4);
   copy_values(s->hsea.cylinder_hat, p->hsea.cylinder, 3);
+  copy_values(s->hsea.valve_coefficients_hat, p->hsea.valve_coefficients, 4);
   s->hsea.f_pr_previous = 0;
   s->hsea.df_pr_previous = 0;
   s->hsea.f_sr_previous = 0;
@@ -292,6 +310,7 @@ static void reset_state(const hsea_1dof_params_t *p, hsea_1dof_state_t *s) {
   s->glue.adapting[0] = 0;
   s->glue.adapting[1] = 0;
   s->glue.adapting[2] = 0;
+  s->glue.adapting[3] = 0;
   (void)p;
   s->primed = 0;
 }
@@ -394,22 +413,25 @@ static void bind_tables(hsea_1dof_state_t *s, const hsea_1dof_params_t *p) {
   s->arg[65] = &p->hsea.stroke;
   s->arg[66] = &p->hsea.dead_volume_a;
   s->arg[67] = &p->hsea.dead_volume_b;
-  s->arg[68] = p->hsea.valve_coefficients;
-  s->arg[69] = &p->hsea.force_gain;
-  s->arg[70] = &p->hsea.velocity_gain;
-  s->arg[71] = &p->hsea.friction_smoothing;
-  s->arg[73] = &p->hsea.friction_adapt;
-  s->arg[74] = p->hsea.friction_rate_dt;
-  s->arg[75] = p->hsea.friction_lower;
-  s->arg[76] = p->hsea.friction_upper;
-  s->arg[78] = &p->hsea.cylinder_adapt;
-  s->arg[79] = p->hsea.cylinder_rate_dt;
-  s->arg[80] = p->hsea.cylinder_lower;
-  s->arg[81] = p->hsea.cylinder_upper;
-  s->arg[82] = &p->hsea.sample_time;
-  s->arg[83] = &p->hsea.derivative_filter;
-  s->arg[84] = &p->hsea.pressure_margin;
-  s->arg[85] = &p->hsea.stroke_margin;
+  s->arg[69] = &p->hsea.valve_coefficients_adapt;
+  s->arg[70] = p->hsea.valve_coefficients_rate_dt;
+  s->arg[71] = p->hsea.valve_coefficients_lower;
+  s->arg[72] = p->hsea.valve_coefficients_upper;
+  s->arg[73] = &p->hsea.force_gain;
+  s->arg[74] = &p->hsea.velocity_gain;
+  s->arg[75] = &p->hsea.friction_smoothing;
+  s->arg[77] = &p->hsea.friction_adapt;
+  s->arg[78] = p->hsea.friction_rate_dt;
+  s->arg[79] = p->hsea.friction_lower;
+  s->arg[80] = p->hsea.friction_upper;
+  s->arg[82] = &p->hsea.cylinder_adapt;
+  s->arg[83] = p->hsea.cylinder_rate_dt;
+  s->arg[84] = p->hsea.cylinder_lower;
+  s->arg[85] = p->hsea.cylinder_upper;
+  s->arg[86] = &p->hsea.sample_time;
+  s->arg[87] = &p->hsea.derivative_filter;
+  s->arg[88] = &p->hsea.pressure_margin;
+  s->arg[89] = &p->hsea.stroke_margin;
   s->res[19] = &s->buffers.hsea.u;
   s->res[20] = &s->buffers.hsea.f_pr;
   s->res[21] = &s->buffers.hsea.f_p;
@@ -420,25 +442,32 @@ static void bind_tables(hsea_1dof_state_t *s, const hsea_1dof_params_t *p) {
   s->res[26] = &s->buffers.hsea.df_pr_next;
   s->res[27] = s->buffers.hsea.s_friction;
   s->res[28] = s->buffers.hsea.s_cylinder;
-  s->res[29] = &s->buffers.hsea.dx;
-  s->res[30] = &s->buffers.hsea.f_s;
-  s->res[31] = &s->buffers.hsea.f_sr;
-  s->res[32] = &s->buffers.hsea.f_sr_next;
-  s->res[33] = &s->buffers.hsea.df_sr_next;
-  s->res[34] = &s->buffers.hsea.dx_cr_next;
-  s->res[35] = &s->buffers.hsea.ddx_cr_next;
+  s->res[29] = s->buffers.hsea.s_valve_coefficients;
+  s->res[30] = &s->buffers.hsea.dx;
+  s->res[31] = &s->buffers.hsea.f_s;
+  s->res[32] = &s->buffers.hsea.f_sr;
+  s->res[33] = &s->buffers.hsea.f_sr_next;
+  s->res[34] = &s->buffers.hsea.df_sr_next;
+  s->res[35] = &s->buffers.hsea.dx_cr_next;
+  s->res[36] = &s->buffers.hsea.ddx_cr_next;
   /* adapt_friction kernel of hsea_adapt_friction */
-  s->arg[87] = s->buffers.hsea.s_friction;
-  s->arg[88] = p->hsea.friction_rate_dt;
-  s->arg[89] = p->hsea.friction_lower;
-  s->arg[90] = p->hsea.friction_upper;
-  s->res[36] = s->buffers.hsea.friction_next;
+  s->arg[91] = s->buffers.hsea.s_friction;
+  s->arg[92] = p->hsea.friction_rate_dt;
+  s->arg[93] = p->hsea.friction_lower;
+  s->arg[94] = p->hsea.friction_upper;
+  s->res[37] = s->buffers.hsea.friction_next;
   /* adapt_cylinder kernel of hsea_adapt_cylinder */
-  s->arg[92] = s->buffers.hsea.s_cylinder;
-  s->arg[93] = p->hsea.cylinder_rate_dt;
-  s->arg[94] = p->hsea.cylinder_lower;
-  s->arg[95] = p->hsea.cylinder_upper;
-  s->res[37] = s->buffers.hsea.cylinder_next;
+  s->arg[96] = s->buffers.hsea.s_cylinder;
+  s->arg[97] = p->hsea.cylinder_rate_dt;
+  s->arg[98] = p->hsea.cylinder_lower;
+  s->arg[99] = p->hsea.cylinder_upper;
+  s->res[38] = s->buffers.hsea.cylinder_next;
+  /* adapt_valve_coefficients kernel of hsea_adapt_valve_coefficients, running hsea_adapt_friction's code (identical C) */
+  s->arg[101] = s->buffers.hsea.s_valve_coefficients;
+  s->arg[102] = p->hsea.valve_coefficients_rate_dt;
+  s->arg[103] = p->hsea.valve_coefficients_lower;
+  s->arg[104] = p->hsea.valve_coefficients_upper;
+  s->res[39] = s->buffers.hsea.valve_coefficients_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }
@@ -527,6 +556,14 @@ uint32_t hsea_1dof_step(hsea_1dof_state_t *s, const hsea_1dof_params_t *p,
   } else {
     s->glue.adapting[2] = 0;
   }
+  if (p->hsea.valve_coefficients_adapt > HSEA_1DOF_HALF) {
+    if (!s->glue.adapting[3]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->hsea.valve_coefficients_hat[i] = p->hsea.valve_coefficients[i]; }
+      s->glue.adapting[3] = 1;
+    }
+  } else {
+    s->glue.adapting[3] = 0;
+  }
   { int i; for (i = 0; i < 6; ++i) s->buffers.load.child_sum[i] = 0; }
 
   /* forward kernel of base_forward */
@@ -547,18 +584,24 @@ uint32_t hsea_1dof_step(hsea_1dof_state_t *s, const hsea_1dof_params_t *p,
   /* backward kernel of load_backward_folded */
   hsea_1dof_load_backward_folded(s->arg + 33, s->res + 16, s->iw, s->w, 0);
   /* control kernel of hsea_control */
-  s->arg[72] = (p->hsea.friction_adapt > HSEA_1DOF_HALF ? s->hsea.friction_hat : p->hsea.friction);
-  s->arg[77] = (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? s->hsea.cylinder_hat : p->hsea.cylinder);
+  s->arg[68] = (p->hsea.valve_coefficients_adapt > HSEA_1DOF_HALF ? s->hsea.valve_coefficients_hat : p->hsea.valve_coefficients);
+  s->arg[76] = (p->hsea.friction_adapt > HSEA_1DOF_HALF ? s->hsea.friction_hat : p->hsea.friction);
+  s->arg[81] = (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? s->hsea.cylinder_hat : p->hsea.cylinder);
   hsea_1dof_hsea_control(s->arg + 39, s->res + 19, s->iw, s->w, 0);
   /* adapt_friction kernel of hsea_adapt_friction */
   if (p->hsea.friction_adapt > HSEA_1DOF_HALF) {
-  s->arg[86] = (p->hsea.friction_adapt > HSEA_1DOF_HALF ? s->hsea.friction_hat : p->hsea.friction);
-  hsea_1dof_hsea_adapt_friction(s->arg + 86, s->res + 36, s->iw, s->w, 0);
+  s->arg[90] = (p->hsea.friction_adapt > HSEA_1DOF_HALF ? s->hsea.friction_hat : p->hsea.friction);
+  hsea_1dof_hsea_adapt_friction(s->arg + 90, s->res + 37, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of hsea_adapt_cylinder */
   if (p->hsea.cylinder_adapt > HSEA_1DOF_HALF) {
-  s->arg[91] = (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? s->hsea.cylinder_hat : p->hsea.cylinder);
-  hsea_1dof_hsea_adapt_cylinder(s->arg + 91, s->res + 37, s->iw, s->w, 0);
+  s->arg[95] = (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? s->hsea.cylinder_hat : p->hsea.cylinder);
+  hsea_1dof_hsea_adapt_cylinder(s->arg + 95, s->res + 38, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of hsea_adapt_valve_coefficients, running hsea_adapt_friction's code (identical C) */
+  if (p->hsea.valve_coefficients_adapt > HSEA_1DOF_HALF) {
+  s->arg[100] = (p->hsea.valve_coefficients_adapt > HSEA_1DOF_HALF ? s->hsea.valve_coefficients_hat : p->hsea.valve_coefficients);
+  hsea_1dof_hsea_adapt_friction(s->arg + 100, s->res + 39, s->iw, s->w, 0);
   }
 
   status |= s->buffers.hsea.flags[0] > HSEA_1DOF_HALF ? HSEA_1DOF_STATUS_PRESSURE_RANGE : 0u;
@@ -652,6 +695,21 @@ uint32_t hsea_1dof_step(hsea_1dof_state_t *s, const hsea_1dof_params_t *p,
     out->theta_hat_hsea_area_b = p->hsea.cylinder[2];
     probe += out->theta_hat_hsea_area_b - out->theta_hat_hsea_area_b;
   }
+  if (p->hsea.valve_coefficients_adapt > HSEA_1DOF_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_hsea_c_p1 = s->buffers.hsea.valve_coefficients_next[0];
+    out->theta_hat_hsea_c_n1 = s->buffers.hsea.valve_coefficients_next[1];
+    out->theta_hat_hsea_c_p2 = s->buffers.hsea.valve_coefficients_next[2];
+    out->theta_hat_hsea_c_n2 = s->buffers.hsea.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_hsea_c_p1 = p->hsea.valve_coefficients[0];
+    probe += out->theta_hat_hsea_c_p1 - out->theta_hat_hsea_c_p1;
+    out->theta_hat_hsea_c_n1 = p->hsea.valve_coefficients[1];
+    probe += out->theta_hat_hsea_c_n1 - out->theta_hat_hsea_c_n1;
+    out->theta_hat_hsea_c_p2 = p->hsea.valve_coefficients[2];
+    probe += out->theta_hat_hsea_c_p2 - out->theta_hat_hsea_c_p2;
+    out->theta_hat_hsea_c_n2 = p->hsea.valve_coefficients[3];
+    probe += out->theta_hat_hsea_c_n2 - out->theta_hat_hsea_c_n2;
+  }
   if (
       !(probe == 0) ||
       !(!(p->load.theta_adapt > HSEA_1DOF_HALF) || ((s->buffers.load.theta_next[0] >= p->load.theta_lower[0]) & (s->buffers.load.theta_next[0] <= p->load.theta_upper[0]) &
@@ -674,6 +732,10 @@ uint32_t hsea_1dof_step(hsea_1dof_state_t *s, const hsea_1dof_params_t *p,
       !(!(p->hsea.cylinder_adapt > HSEA_1DOF_HALF) || ((s->buffers.hsea.cylinder_next[0] >= p->hsea.cylinder_lower[0]) & (s->buffers.hsea.cylinder_next[0] <= p->hsea.cylinder_upper[0]) &
         (s->buffers.hsea.cylinder_next[1] >= p->hsea.cylinder_lower[1]) & (s->buffers.hsea.cylinder_next[1] <= p->hsea.cylinder_upper[1]) &
         (s->buffers.hsea.cylinder_next[2] >= p->hsea.cylinder_lower[2]) & (s->buffers.hsea.cylinder_next[2] <= p->hsea.cylinder_upper[2]))) ||
+      !(!(p->hsea.valve_coefficients_adapt > HSEA_1DOF_HALF) || ((s->buffers.hsea.valve_coefficients_next[0] >= p->hsea.valve_coefficients_lower[0]) & (s->buffers.hsea.valve_coefficients_next[0] <= p->hsea.valve_coefficients_upper[0]) &
+        (s->buffers.hsea.valve_coefficients_next[1] >= p->hsea.valve_coefficients_lower[1]) & (s->buffers.hsea.valve_coefficients_next[1] <= p->hsea.valve_coefficients_upper[1]) &
+        (s->buffers.hsea.valve_coefficients_next[2] >= p->hsea.valve_coefficients_lower[2]) & (s->buffers.hsea.valve_coefficients_next[2] <= p->hsea.valve_coefficients_upper[2]) &
+        (s->buffers.hsea.valve_coefficients_next[3] >= p->hsea.valve_coefficients_lower[3]) & (s->buffers.hsea.valve_coefficients_next[3] <= p->hsea.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.hsea.f_pr_next, 1) ||
       !all_bounded(&s->buffers.hsea.df_pr_next, 1) ||
       !all_bounded(&s->buffers.hsea.f_sr_next, 1) ||
@@ -685,6 +747,7 @@ uint32_t hsea_1dof_step(hsea_1dof_state_t *s, const hsea_1dof_params_t *p,
     finite = finite && (p->load.theta_adapt > HSEA_1DOF_HALF ? all_finite(s->buffers.load.theta_next, 13) : all_finite(p->load.theta, 13));
     finite = finite && (p->hsea.friction_adapt > HSEA_1DOF_HALF ? all_finite(s->buffers.hsea.friction_next, 4) : all_finite(p->hsea.friction, 4));
     finite = finite && (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? all_finite(s->buffers.hsea.cylinder_next, 3) : all_finite(p->hsea.cylinder, 3));
+    finite = finite && (p->hsea.valve_coefficients_adapt > HSEA_1DOF_HALF ? all_finite(s->buffers.hsea.valve_coefficients_next, 4) : all_finite(p->hsea.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.hsea.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.hsea.df_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.hsea.f_sr_next);
@@ -728,6 +791,12 @@ uint32_t hsea_1dof_step(hsea_1dof_state_t *s, const hsea_1dof_params_t *p,
   s->hsea.cylinder_hat[0] = s->buffers.hsea.cylinder_next[0];
   s->hsea.cylinder_hat[1] = s->buffers.hsea.cylinder_next[1];
   s->hsea.cylinder_hat[2] = s->buffers.hsea.cylinder_next[2];
+  }
+  if (p->hsea.valve_coefficients_adapt > HSEA_1DOF_HALF) {
+  s->hsea.valve_coefficients_hat[0] = s->buffers.hsea.valve_coefficients_next[0];
+  s->hsea.valve_coefficients_hat[1] = s->buffers.hsea.valve_coefficients_next[1];
+  s->hsea.valve_coefficients_hat[2] = s->buffers.hsea.valve_coefficients_next[2];
+  s->hsea.valve_coefficients_hat[3] = s->buffers.hsea.valve_coefficients_next[3];
   }
   s->hsea.f_pr_previous = s->buffers.hsea.f_pr_next;
   s->hsea.df_pr_previous = s->buffers.hsea.df_pr_next;

@@ -36,6 +36,7 @@ extern "C" {
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
 #define casadi_f2 CASADI_PREFIX(f2)
+#define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_fabs CASADI_PREFIX(fabs)
 #define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
@@ -72,7 +73,7 @@ static const casadi_int casadi_s1[3] = {5, 1, 1};
 static const casadi_int casadi_s2[3] = {4, 1, 1};
 static const casadi_int casadi_s3[3] = {3, 1, 1};
 
-/* hsea_1dof_hsea_control:(q,dq,dq_r,tau_r,x_sp,dx_sp,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,f_sr_previous,df_sr_previous,dx_cr_previous,ddx_cr_previous,offset,spring[5],stiffness_floor,spring_gain,piston_mass,piston_velocity_gain,leakage,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],dx,f_s,f_sr,f_sr_next,df_sr_next,dx_cr_next,ddx_cr_next) */
+/* hsea_1dof_hsea_control:(q,dq,dq_r,tau_r,x_sp,dx_sp,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,f_sr_previous,df_sr_previous,dx_cr_previous,ddx_cr_previous,offset,spring[5],stiffness_floor,spring_gain,piston_mass,piston_velocity_gain,leakage,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],valve_coefficients_adapt,valve_coefficients_rate_dt[4],valve_coefficients_lower[4],valve_coefficients_upper[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],s_valve_coefficients[4],dx,f_s,f_sr,f_sr_next,df_sr_next,dx_cr_next,ddx_cr_next) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
@@ -82,9 +83,9 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
-  casadi_real a36, a37, a38, a39, a40, a41;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46;
   a00=0.;
-  a01=arg[44][0];
+  a01=arg[48][0];
   a02=arg[12][0];
   a02=(a01*a02);
   a03=5.0000000000000000e-01;
@@ -101,7 +102,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a10=arg[3][0];
   a11=arg[13][0];
   a11=(a10-a11);
-  a12=arg[43][0];
+  a12=arg[47][0];
   a11=(a11/a12);
   a11=(a06*a11);
   a11=(a04?a11:0);
@@ -233,23 +234,23 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a11=(a11*a27);
   a07=(a07+a11);
   a07=(a07+a10);
-  a11=arg[32][0];
+  a11=arg[36][0];
   a11=(a09/a11);
   a11=VDC_TANH(a11);
   a11=(a05+a11);
   a11=(a11/a18);
-  a18=arg[33][0];
+  a18=arg[37][0];
   a18=(a11*a18);
   a22=(a05-a11);
-  a14=arg[33][1];
+  a14=arg[37][1];
   a14=(a22*a14);
   a18=(a18-a14);
   a14=(a09*a11);
-  a03=arg[33][2];
+  a03=arg[37][2];
   a03=(a14*a03);
   a18=(a18+a03);
   a03=(a09*a22);
-  a19=arg[33][3];
+  a19=arg[37][3];
   a19=(a03*a19);
   a18=(a18+a19);
   a07=(a07+a18);
@@ -259,7 +260,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a06=(a06*a18);
   a04=(a04?a06:0);
   a02=(a02+a04);
-  a04=arg[38][0];
+  a04=arg[42][0];
   a04=(a02*a04);
   a06=arg[27][0];
   a18=arg[24][0];
@@ -268,7 +269,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a19=arg[0][0];
   a12=(a12+a19);
   a12=(a12+a13);
-  a13=arg[46][0];
+  a13=arg[50][0];
   a19=(a12<a13);
   a16=(a19?a13:0);
   a19=(!a19);
@@ -283,7 +284,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a16=(a16+a19);
   a06=(a06+a16);
   a19=(a31/a06);
-  a30=arg[38][1];
+  a30=arg[42][1];
   a30=(a19*a30);
   a04=(a04+a30);
   a30=arg[28][0];
@@ -292,10 +293,10 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a30=(a30+a34);
   a30=(a30-a16);
   a34=(a31/a30);
-  a17=arg[38][2];
+  a17=arg[42][2];
   a17=(a34*a17);
   a04=(a04+a17);
-  a17=arg[30][0];
+  a17=arg[34][0];
   a21=arg[6][0];
   a24=arg[9][0];
   a26=(a21<a24);
@@ -326,7 +327,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a33=(a07-a18);
   a17=(a17*a33);
   a04=(a04+a17);
-  a17=arg[31][0];
+  a17=arg[35][0];
   a17=(a17*a27);
   a04=(a04+a17);
   a17=arg[23][0];
@@ -337,52 +338,52 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a21=(a21+a39);
   a17=(a17*a21);
   a04=(a04+a17);
-  a00=(a00<a04);
-  a17=arg[29][0];
-  a21=(a15-a25);
-  a39=arg[45][0];
-  a40=casadi_fmax(a21,a39);
-  a40=VDC_SQRT(a40);
-  a17=(a17*a40);
-  a17=(a17/a06);
-  a40=arg[29][3];
-  a20=(a37-a24);
-  a41=casadi_fmax(a20,a39);
-  a41=VDC_SQRT(a41);
-  a40=(a40*a41);
-  a40=(a40/a30);
-  a17=(a17+a40);
-  a17=(a04/a17);
-  a17=(a00?a17:0);
-  a00=(!a00);
-  a40=arg[29][1];
+  a17=(a00<a04);
+  a21=arg[29][0];
+  a39=(a15-a25);
+  a40=arg[49][0];
+  a20=casadi_fmax(a39,a40);
+  a20=VDC_SQRT(a20);
+  a21=(a21*a20);
+  a21=(a21/a06);
+  a41=arg[29][3];
+  a42=(a37-a24);
+  a43=casadi_fmax(a42,a40);
+  a43=VDC_SQRT(a43);
+  a41=(a41*a43);
+  a41=(a41/a30);
+  a21=(a21+a41);
+  a21=(a04/a21);
+  a21=(a17?a21:0);
+  a17=(!a17);
+  a41=arg[29][1];
   a25=(a25-a24);
-  a41=casadi_fmax(a25,a39);
-  a41=VDC_SQRT(a41);
-  a40=(a40*a41);
-  a40=(a40/a06);
-  a06=arg[29][2];
+  a44=casadi_fmax(a25,a40);
+  a44=VDC_SQRT(a44);
+  a41=(a41*a44);
+  a41=(a41/a06);
+  a45=arg[29][2];
   a37=(a15-a37);
-  a41=casadi_fmax(a37,a39);
-  a41=VDC_SQRT(a41);
-  a06=(a06*a41);
-  a06=(a06/a30);
-  a40=(a40+a06);
-  a04=(a04/a40);
-  a00=(a00?a04:0);
-  a17=(a17+a00);
-  a00=-1.;
-  a04=(a17<a00);
-  a00=(a04?a00:0);
+  a46=casadi_fmax(a37,a40);
+  a46=VDC_SQRT(a46);
+  a45=(a45*a46);
+  a45=(a45/a30);
+  a41=(a41+a45);
+  a04=(a04/a41);
+  a17=(a17?a04:0);
+  a21=(a21+a17);
+  a17=-1.;
+  a04=(a21<a17);
+  a17=(a04?a17:0);
   a04=(!a04);
-  a40=(a05<a17);
-  a06=(a40?a05:0);
-  a40=(!a40);
-  a40=(a40?a17:0);
-  a06=(a06+a40);
-  a04=(a04?a06:0);
-  a00=(a00+a04);
-  res[0][0]=a00;
+  a41=(a05<a21);
+  a45=(a41?a05:0);
+  a41=(!a41);
+  a41=(a41?a21:0);
+  a45=(a45+a41);
+  a04=(a04?a45:0);
+  a17=(a17+a04);
+  res[0][0]=a17;
   res[1][0]=a07;
   res[2][0]=a18;
   res[3][0]=a16;
@@ -397,18 +398,18 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a28=(a28<=a12);
   a13=(a13||a28);
   res[5][1]=a13;
-  a21=(a21<a39);
-  a25=(a25<a39);
-  a21=(a21||a25);
-  a37=(a37<a39);
-  a20=(a20<a39);
-  a37=(a37||a20);
-  a21=(a21||a37);
+  a39=(a39<a40);
+  a25=(a25<a40);
+  a39=(a39||a25);
+  a37=(a37<a40);
+  a42=(a42<a40);
+  a37=(a37||a42);
+  a39=(a39||a37);
   a23=(a23<a32);
-  a21=(a21||a23);
-  res[5][2]=a21;
-  a17=casadi_fabs(a17);
-  a05=(a05<a17);
+  a39=(a39||a23);
+  res[5][2]=a39;
+  a21=casadi_fabs(a21);
+  a05=(a05<a21);
   res[5][3]=a05;
   res[6][0]=a07;
   res[7][0]=a02;
@@ -427,13 +428,39 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   res[9][1]=a19;
   a34=(a34*a33);
   res[9][2]=a34;
-  res[10][0]=a31;
-  res[11][0]=a29;
-  res[12][0]=a10;
+  a34=(a00<a17);
+  a20=(a17*a20);
+  a20=(a34?a20:0);
+  a20=(a20/a06);
+  a20=(a20*a33);
+  a20=(-a20);
+  res[10][0]=a20;
+  a00=(a17<a00);
+  a44=(a17*a44);
+  a44=(a00?a44:0);
+  a44=(a44/a06);
+  a44=(a44*a33);
+  a44=(-a44);
+  res[10][1]=a44;
+  a46=(a17*a46);
+  a00=(a00?a46:0);
+  a00=(a00/a30);
+  a00=(a00*a33);
+  a00=(-a00);
+  res[10][2]=a00;
+  a17=(a17*a43);
+  a34=(a34?a17:0);
+  a34=(a34/a30);
+  a34=(a34*a33);
+  a34=(-a34);
+  res[10][3]=a34;
+  res[11][0]=a31;
+  res[12][0]=a29;
   res[13][0]=a10;
-  res[14][0]=a01;
-  res[15][0]=a09;
-  res[16][0]=a08;
+  res[14][0]=a10;
+  res[15][0]=a01;
+  res[16][0]=a09;
+  res[17][0]=a08;
   return 0;
 }
 
@@ -473,9 +500,9 @@ void hsea_1dof_hsea_control_incref(void) {
 void hsea_1dof_hsea_control_decref(void) {
 }
 
-casadi_int hsea_1dof_hsea_control_n_in(void) { return 47;}
+casadi_int hsea_1dof_hsea_control_n_in(void) { return 51;}
 
-casadi_int hsea_1dof_hsea_control_n_out(void) { return 17;}
+casadi_int hsea_1dof_hsea_control_n_out(void) { return 18;}
 
 casadi_real hsea_1dof_hsea_control_default_in(casadi_int i) {
   (void)i;
@@ -517,23 +544,27 @@ const char* hsea_1dof_hsea_control_name_in(casadi_int i) {
     case 27: return "dead_volume_a";
     case 28: return "dead_volume_b";
     case 29: return "valve_coefficients";
-    case 30: return "force_gain";
-    case 31: return "velocity_gain";
-    case 32: return "friction_smoothing";
-    case 33: return "friction";
-    case 34: return "friction_adapt";
-    case 35: return "friction_rate_dt";
-    case 36: return "friction_lower";
-    case 37: return "friction_upper";
-    case 38: return "cylinder";
-    case 39: return "cylinder_adapt";
-    case 40: return "cylinder_rate_dt";
-    case 41: return "cylinder_lower";
-    case 42: return "cylinder_upper";
-    case 43: return "sample_time";
-    case 44: return "derivative_filter";
-    case 45: return "pressure_margin";
-    case 46: return "stroke_margin";
+    case 30: return "valve_coefficients_adapt";
+    case 31: return "valve_coefficients_rate_dt";
+    case 32: return "valve_coefficients_lower";
+    case 33: return "valve_coefficients_upper";
+    case 34: return "force_gain";
+    case 35: return "velocity_gain";
+    case 36: return "friction_smoothing";
+    case 37: return "friction";
+    case 38: return "friction_adapt";
+    case 39: return "friction_rate_dt";
+    case 40: return "friction_lower";
+    case 41: return "friction_upper";
+    case 42: return "cylinder";
+    case 43: return "cylinder_adapt";
+    case 44: return "cylinder_rate_dt";
+    case 45: return "cylinder_lower";
+    case 46: return "cylinder_upper";
+    case 47: return "sample_time";
+    case 48: return "derivative_filter";
+    case 49: return "pressure_margin";
+    case 50: return "stroke_margin";
     default: return 0;
   }
 }
@@ -551,13 +582,14 @@ const char* hsea_1dof_hsea_control_name_out(casadi_int i) {
     case 7: return "df_pr_next";
     case 8: return "s_friction";
     case 9: return "s_cylinder";
-    case 10: return "dx";
-    case 11: return "f_s";
-    case 12: return "f_sr";
-    case 13: return "f_sr_next";
-    case 14: return "df_sr_next";
-    case 15: return "dx_cr_next";
-    case 16: return "ddx_cr_next";
+    case 10: return "s_valve_coefficients";
+    case 11: return "dx";
+    case 12: return "f_s";
+    case 13: return "f_sr";
+    case 14: return "f_sr_next";
+    case 15: return "df_sr_next";
+    case 16: return "dx_cr_next";
+    case 17: return "ddx_cr_next";
     default: return 0;
   }
 }
@@ -596,22 +628,26 @@ const casadi_int* hsea_1dof_hsea_control_sparsity_in(casadi_int i) {
     case 28: return casadi_s0;
     case 29: return casadi_s2;
     case 30: return casadi_s0;
-    case 31: return casadi_s0;
-    case 32: return casadi_s0;
+    case 31: return casadi_s2;
+    case 32: return casadi_s2;
     case 33: return casadi_s2;
     case 34: return casadi_s0;
-    case 35: return casadi_s2;
-    case 36: return casadi_s2;
+    case 35: return casadi_s0;
+    case 36: return casadi_s0;
     case 37: return casadi_s2;
-    case 38: return casadi_s3;
-    case 39: return casadi_s0;
-    case 40: return casadi_s3;
-    case 41: return casadi_s3;
+    case 38: return casadi_s0;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    case 41: return casadi_s2;
     case 42: return casadi_s3;
     case 43: return casadi_s0;
-    case 44: return casadi_s0;
-    case 45: return casadi_s0;
-    case 46: return casadi_s0;
+    case 44: return casadi_s3;
+    case 45: return casadi_s3;
+    case 46: return casadi_s3;
+    case 47: return casadi_s0;
+    case 48: return casadi_s0;
+    case 49: return casadi_s0;
+    case 50: return casadi_s0;
     default: return 0;
   }
 }
@@ -629,13 +665,14 @@ const casadi_int* hsea_1dof_hsea_control_sparsity_out(casadi_int i) {
     case 7: return casadi_s0;
     case 8: return casadi_s2;
     case 9: return casadi_s3;
-    case 10: return casadi_s0;
+    case 10: return casadi_s2;
     case 11: return casadi_s0;
     case 12: return casadi_s0;
     case 13: return casadi_s0;
     case 14: return casadi_s0;
     case 15: return casadi_s0;
     case 16: return casadi_s0;
+    case 17: return casadi_s0;
     default: return 0;
   }
 }
@@ -645,8 +682,8 @@ int hsea_1dof_hsea_control_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_i
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 47;
-  if (sz_res) *sz_res = 17;
+  if (sz_arg) *sz_arg = 51;
+  if (sz_res) *sz_res = 18;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
@@ -657,8 +694,8 @@ int hsea_1dof_hsea_control_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, ca
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 47*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 17*sizeof(casadi_real*);
+  if (sz_arg) *sz_arg = 51*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 18*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
@@ -1023,6 +1060,200 @@ int hsea_1dof_hsea_adapt_cylinder_work(casadi_int *sz_arg, casadi_int* sz_res, c
 }
 
 int hsea_1dof_hsea_adapt_cylinder_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 5*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* hsea_1dof_hsea_adapt_valve_coefficients:(theta[4],s[4],rate_dt[4],lower[4],upper[4])->(theta_next[4]) */
+static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a0, a1, a2, a3, a4;
+  a0=arg[0][0];
+  a1=arg[2][0];
+  a2=arg[1][0];
+  a1=(a1*a2);
+  a0=(a0+a1);
+  a1=arg[3][0];
+  a2=(a0<a1);
+  a1=(a2?a1:0);
+  a2=(!a2);
+  a3=arg[4][0];
+  a4=(a3<a0);
+  a3=(a4?a3:0);
+  a4=(!a4);
+  a4=(a4?a0:0);
+  a3=(a3+a4);
+  a2=(a2?a3:0);
+  a1=(a1+a2);
+  res[0][0]=a1;
+  a1=arg[0][1];
+  a2=arg[2][1];
+  a3=arg[1][1];
+  a2=(a2*a3);
+  a1=(a1+a2);
+  a2=arg[3][1];
+  a3=(a1<a2);
+  a2=(a3?a2:0);
+  a3=(!a3);
+  a4=arg[4][1];
+  a0=(a4<a1);
+  a4=(a0?a4:0);
+  a0=(!a0);
+  a0=(a0?a1:0);
+  a4=(a4+a0);
+  a3=(a3?a4:0);
+  a2=(a2+a3);
+  res[0][1]=a2;
+  a2=arg[0][2];
+  a3=arg[2][2];
+  a4=arg[1][2];
+  a3=(a3*a4);
+  a2=(a2+a3);
+  a3=arg[3][2];
+  a4=(a2<a3);
+  a3=(a4?a3:0);
+  a4=(!a4);
+  a0=arg[4][2];
+  a1=(a0<a2);
+  a0=(a1?a0:0);
+  a1=(!a1);
+  a1=(a1?a2:0);
+  a0=(a0+a1);
+  a4=(a4?a0:0);
+  a3=(a3+a4);
+  res[0][2]=a3;
+  a3=arg[0][3];
+  a4=arg[2][3];
+  a0=arg[1][3];
+  a4=(a4*a0);
+  a3=(a3+a4);
+  a4=arg[3][3];
+  a0=(a3<a4);
+  a4=(a0?a4:0);
+  a0=(!a0);
+  a1=arg[4][3];
+  a2=(a1<a3);
+  a1=(a2?a1:0);
+  a2=(!a2);
+  a2=(a2?a3:0);
+  a1=(a1+a2);
+  a0=(a0?a1:0);
+  a4=(a4+a0);
+  res[0][3]=a4;
+  return 0;
+}
+
+int hsea_1dof_hsea_adapt_valve_coefficients(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f3(arg, res, iw, w, mem);
+}
+
+int hsea_1dof_hsea_adapt_valve_coefficients_alloc_mem(void) {
+  return 0;
+}
+
+int hsea_1dof_hsea_adapt_valve_coefficients_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void hsea_1dof_hsea_adapt_valve_coefficients_free_mem(int mem) {
+  (void)mem;
+}
+
+int hsea_1dof_hsea_adapt_valve_coefficients_checkout(void) {
+  return 0;
+}
+
+void hsea_1dof_hsea_adapt_valve_coefficients_release(int mem) {
+  (void)mem;
+}
+
+void hsea_1dof_hsea_adapt_valve_coefficients_incref(void) {
+}
+
+void hsea_1dof_hsea_adapt_valve_coefficients_decref(void) {
+}
+
+casadi_int hsea_1dof_hsea_adapt_valve_coefficients_n_in(void) { return 5;}
+
+casadi_int hsea_1dof_hsea_adapt_valve_coefficients_n_out(void) { return 1;}
+
+casadi_real hsea_1dof_hsea_adapt_valve_coefficients_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* hsea_1dof_hsea_adapt_valve_coefficients_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "theta";
+    case 1: return "s";
+    case 2: return "rate_dt";
+    case 3: return "lower";
+    case 4: return "upper";
+    default: return 0;
+  }
+}
+
+const char* hsea_1dof_hsea_adapt_valve_coefficients_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "theta_next";
+    default: return 0;
+  }
+}
+
+const casadi_int* hsea_1dof_hsea_adapt_valve_coefficients_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    default: return 0;
+  }
+}
+
+const casadi_int* hsea_1dof_hsea_adapt_valve_coefficients_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    default: return 0;
+  }
+}
+
+int hsea_1dof_hsea_adapt_valve_coefficients_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 5;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int hsea_1dof_hsea_adapt_valve_coefficients_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;

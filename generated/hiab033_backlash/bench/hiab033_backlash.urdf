@@ -43,4 +43,16 @@
     <axis xyz="0.0 0.0 1.0"/>
     <limit lower="-2.0" upper="-0.45" effort="120000.0" velocity="0.6"/>
   </joint>
+  <link name="gripper">
+    <inertial>
+      <origin xyz="0.32313749999999997 -0.2564125 0.0" rpy="0 0 0"/>
+      <mass value="240.0"/>
+      <inertia ixx="4.2169230625" ixy="0.2735116875" ixz="0.0" iyy="2.3448625625" iyz="0.0" izz="4.561785625"/>
+    </inertial>
+  </link>
+  <joint name="gripper_mount" type="fixed">
+    <parent link="tilt_boom"/>
+    <child link="gripper"/>
+    <origin xyz="1.2 0.0 0.0" rpy="0.0 0.0 0.0"/>
+  </joint>
 </robot>
