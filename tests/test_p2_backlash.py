@@ -1,0 +1,109 @@
+"""P-II's backlash experiment over slew-bearing friction and gap size (benchmarks/p2_backlash.py):
+the composed VDC with the adaptive backlash inverse against the same controller with it off, on
+the P-II rig (hiab033_backlash with the gripper and its load). Tables and reasons in
+docs/results.md; the acceptance of issue 14 as slow tests, strict xfail with the measured
+figure where it does not hold."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _benchmark():
+    if "p2_backlash" not in sys.modules:
+        spec = importlib.util.spec_from_file_location("p2_backlash", REPO / "benchmarks" / "p2_backlash.py")
+        module = importlib.util.module_from_spec(spec)
+        sys.modules["p2_backlash"] = module
+        spec.loader.exec_module(module)
+    return sys.modules["p2_backlash"]
+
+
+def test_a_sweep_cell_is_the_shipped_file_with_its_plant_and_rate(tmp_path):
+    """Short check of the default run: a cell's scenario is backlash_3s.yaml as shipped but for the
+    gap, the bearing friction and (if given) the offsets' adaptation rate of the compensated run;
+    the baseline keeps the inverse off and gets no rate."""
+    from vdc_compose.scenario import load_scenario
+    from vdc_compose.sim.scenario_run import _plant_options
+
+    bench = _benchmark()
+    shipped = load_scenario(REPO / "scenarios" / "backlash_3s.yaml")
+    path = bench.scenario_file(tmp_path, 3.0, 50.0, 0.0054, [0.0, 2.0e3], 1.3)
+    cell = load_scenario(path)
+    assert cell.references == shipped.references and cell.metrics == shipped.metrics
+    options = _plant_options(cell.runs()[0], cell)
+    assert (options.backlash_true, options.bearing_coulomb, options.bearing_stribeck_ratio) == (0.0054, 50.0, 1.3)
+    compensated, baseline = cell.runs()
+    assert compensated.params["references.backlash_slew_rate_dt"] == pytest.approx(
+        [0.0, 2.0e3 * 0.005**2 * 1e-3, 2.0e3 * 0.005**2 * 1e-3]
+    )
+    assert not baseline.backlash_inverse and "references.backlash_slew_rate_dt" not in baseline.params
+    row = bench.row({"friction": 50.0, "gap": 0.0054, "ss_comp": 0.02, "ss_base": 0.04, "ss_last_comp": 0.02,
+                     "ss_last_base": 0.04, "rmse_comp": 0.05, "rmse_base": 0.1, "learned": 0.0027,
+                     "per_cycle": [1e-3, 2e-3, 2.5e-3, 2.7e-3], "theta": (1.0, 0.00135, -0.00135)})  # fmt: skip
+    assert row.startswith("| 50 | 5.40 | 0.91 | 1.82 | 0.50 | 0.50 | 0.0500 | 0.1000 | 2.700 | 0.50 |")
+
+
+@pytest.fixture(scope="module")
+def cells():
+    """The sweep's cells, run once per test session on demand: (friction, gap) -> metrics."""
+    bench = _benchmark()
+    found: dict[tuple[float, float], dict] = {}
+
+    def get(friction: float, gap: float) -> dict:
+        if (friction, gap) not in found:
+            found[friction, gap] = bench.cell(3.0, friction, gap, None, 1.3)
+        return found[friction, gap]
+
+    return get
+
+
+FRICTIONS = (0.0, 50.0, 100.0, 300.0)
+GAPS = (0.0027, 0.0054)
+# Measured on backlash_3s.yaml (rate 1e5 of the file, docs/results.md): compensated / baseline steady
+# state [counts] and RMSE [deg], learned gap c_r - c_l [mrad] after four cycles.
+MEASURED = {
+    (0.0, 0.0027): (0.44, 0.37, 0.0362, 0.0234, 0.868),
+    (50.0, 0.0027): (0.28, 0.97, 0.0328, 0.0830, 5.783),
+    (100.0, 0.0027): (0.82, 2.56, 0.0532, 0.1559, 12.486),
+    (300.0, 0.0027): (7.25, 23.24, 0.1322, 0.5426, 19.444),
+    (0.0, 0.0054): (1.03, 0.89, 0.0420, 0.0239, 1.803),
+    (50.0, 0.0054): (0.36, 1.23, 0.0317, 0.0820, 5.025),
+    (100.0, 0.0054): (0.86, 2.58, 0.0545, 0.1546, 12.345),
+    (300.0, 0.0054): (7.06, 23.24, 0.1284, 0.5427, 19.817),
+}
+
+
+def _params(test: str):
+    out = []
+    for (friction, gap), (ss_c, ss_b, rmse_c, rmse_b, learned) in MEASURED.items():
+        marks = []
+        if test == "below" and not (ss_c < ss_b and rmse_c < rmse_b):
+            marks = [pytest.mark.xfail(strict=True, reason=(
+                f"frictionless bearing: the compensated slew hunts more at rest than the baseline, steady state "
+                f"{ss_c} vs {ss_b} counts, RMSE {rmse_c} vs {rmse_b} deg (docs/results.md)"))]  # fmt: skip
+        if test == "gap" and not abs(learned / (gap * 1e3) - 1) <= 0.3:
+            marks = [pytest.mark.xfail(strict=True, reason=(
+                f"the offsets learn the friction's stop-short error, not the gap: {learned} mrad against "
+                f"{gap * 1e3:g} mrad true, about the same for both gaps (docs/results.md)"))]  # fmt: skip
+        out.append(pytest.param(friction, gap, marks=marks, id=f"friction{friction:g}-gap{gap * 1e3:g}"))
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("friction", "gap"), _params("below"))
+def test_compensated_below_baseline_on_both_errors(cells, friction, gap):
+    c = cells(friction, gap)
+    assert c["ss_comp"] < c["ss_base"] and c["rmse_comp"] < c["rmse_base"], c
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("friction", "gap"), _params("gap"))
+def test_learned_gap_within_30_percent_of_the_true_gap(cells, friction, gap):
+    c = cells(friction, gap)
+    assert abs(c["learned"] / gap - 1) <= 0.3, c
