@@ -1,10 +1,12 @@
 # P-II section 7: the slew driven 0 -> 10 -> 0 -> -10 -> 0 deg by quintic ramps of 6 s, each
-# followed by a 2 s hold, four cycles, on a plant whose rack-and-pinion has a true gear gap
-# (the rack a body of its own, sim/gear_backlash.py); lift and tilt held. The composed VDC with
-# its adaptive backlash inverse against the same controller with the inverse switched off.
-# The paper's acceptance (compensated steady-state error <= 0.2 x the baseline's) is not met
-# and not asserted here: at rest the inverse of P-II eq. 62 reduces to the joint-space law and
-# both runs share the hunting limit cycle of the frictionless slew in the gap (docs/simulation.md).
+# followed by a 2 s hold, four cycles, on the P-II rig (hiab033_backlash: the 90 kg gripper with
+# its 150 kg load) whose rack-and-pinion has a true gear gap (the rack a body of its own,
+# sim/gear_backlash.py) and whose slew bearing has Coulomb + Stribeck friction; lift and tilt
+# held. The composed VDC with its adaptive backlash inverse against the same controller with
+# the inverse switched off. The bearing friction, 130 N m, makes the baseline's steady-state
+# error P-II's 0.1 deg on the 6 s file (P-II Fig. 6; 140 N m gave 0.112 deg there, 0.123 on the
+# 3 s file; P-II reports no value); the offsets' adaptation rate is the one whose estimates stop
+# growing within the four cycles (P-II Fig. 5). Sweep and reasons: docs/results.md.
 name: backlash_6s
 description: slew 0 -> 10 -> 0 -> -10 -> 0 deg, 6 s ramps, four cycles, true gear gap; adaptive backlash inverse vs none
 duration_s: 128.5
@@ -48,9 +50,18 @@ references:
 plant:
   model: gear_backlash
   options: {substeps: 20}          # 0.05 ms: the rack in its zero-speed friction band (tests/test_backlash_sim.py)
-  backlash: {gap: 0.0027, stiffness: 1.5e6, damping: 170.0}
+  backlash:
+    gap: 0.0027
+    stiffness: 1.5e6
+    damping: 170.0
+    bearing_friction: {coulomb: 130.0, stribeck_ratio: 1.3, stribeck_velocity: 0.01}
 controllers:
-  - {kind: vdc, name: compensated}
+  # offsets c_r, c_l: adaptation rate 1e5 (rho_i Ts = rate x 0.005^2 x 1 ms, kinds/backlash.py), the
+  # slope 1/m held: with the shipped rate 1e-2 the offsets learn 1e-8 rad in four cycles; at 3e3
+  # and 1e4 they still grow in the fourth cycle (benchmarks/p2_backlash.py --rate ...)
+  - kind: vdc
+    name: compensated
+    params: {references.backlash_slew_rate_dt: [0.0, 2.5e-3, 2.5e-3]}
   - {kind: vdc, name: baseline, backlash_inverse: false}
 metrics:
   - {metric: rmse_deg, joints: [slew]}
@@ -62,11 +73,13 @@ metrics:
   - {learned: theta_hat.backlash_slew, run: compensated, label: theta_bc}
   - backlash_true
 acceptance:
-  # the gap is felt: without compensation the slew hunts at rest by more than an encoder count
+  # the gap and the friction are felt: without compensation the slew stops short by more than a count
   - baseline.steady_state_error_deg > 360 / 16384
   # the estimates stay within their projection bounds (the variant's lower and upper)
   - 0.9 <= theta_bc_final.inverse_slope <= 1.1
   - 0.0 <= theta_bc_final.right_offset <= 0.01 and -0.01 <= theta_bc_final.left_offset <= 0.0
-  - compensated.rmse_deg.slew < 0.2 and baseline.rmse_deg.slew < 0.2
+  # issue 14: compensated below baseline on both errors (P-II's 0.2x and the learned gap: tests/test_p2_backlash.py)
+  - compensated.steady_state_error_deg < baseline.steady_state_error_deg
+  - compensated.rmse_deg.slew < baseline.rmse_deg.slew and compensated.rmse_deg.slew < 0.2
 notes:
-  - steady state over the last 1 s of every 2 s hold; true gap 2.7 mrad
+  - steady state over the last 1 s of every 2 s hold; true gap 2.7 mrad, slew-bearing Coulomb friction 130 N m

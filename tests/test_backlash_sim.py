@@ -203,17 +203,18 @@ def short_run(tmp_path_factory):
 
 def test_backlash_short_run_measures_the_gap(short_run):
     """The names bind on a variant written here (joint swing) and the file's acceptance holds:
-    without compensation the slew hunts at rest by more than an encoder count; the estimates
-    stay within their projection bounds; the compensated run tracks."""
+    without compensation the slew stops short by more than an encoder count; the estimates
+    stay within their projection bounds; the compensated run is below the baseline on both errors."""
     m = short_run.metrics
     assert short_run.variant == "yard_crane_b2" and list(short_run.runs) == ["compensated", "baseline"]
-    assert len(short_run.acceptance) == 4 and all(short_run.acceptance.values()), short_run.acceptance
+    assert len(short_run.acceptance) == 5 and all(short_run.acceptance.values()), short_run.acceptance
     assert "baseline.steady_state_error_deg > 360 / 16384" in short_run.acceptance
     assert m["steady_state_error_deg.baseline"] > 360 / 16384
     assert m["backlash_true"] == PlantOptions().backlash_true
     assert 0.9 <= m["theta_bc_final.inverse_slope"] <= 1.1
     assert 0.0 <= m["theta_bc_final.right_offset"] <= 0.01 and -0.01 <= m["theta_bc_final.left_offset"] <= 0.0
-    assert m["rmse_deg.compensated.swing"] < 0.2 and m["rmse_deg.baseline.swing"] < 0.2
+    assert m["rmse_deg.compensated.swing"] < min(0.2, m["rmse_deg.baseline.swing"])
+    assert m["steady_state_error_deg.compensated"] < m["steady_state_error_deg.baseline"]
     # switching the inverse off changes the run
     assert m["steady_state_error_deg.compensated"] != m["steady_state_error_deg.baseline"]
     assert {"gear_deflection", "theta_bc"} <= set(short_run.series)
