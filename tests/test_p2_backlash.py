@@ -6,6 +6,7 @@ figure where it does not hold."""
 
 from __future__ import annotations
 
+import functools
 import importlib.util
 import sys
 from pathlib import Path
@@ -107,3 +108,34 @@ def test_compensated_below_baseline_on_both_errors(cells, friction, gap):
 def test_learned_gap_within_30_percent_of_the_true_gap(cells, friction, gap):
     c = cells(friction, gap)
     assert abs(c["learned"] / gap - 1) <= 0.3, c
+
+
+@functools.cache
+def _shipped(ramp: float) -> dict:
+    """The shipped file as it is (P-II's friction, 130 N m; its gap and rate), through the sweep."""
+    return _benchmark().cell(ramp, 130.0, 0.0027, None, 1.3)
+
+
+# backlash_3s / backlash_6s as shipped: steady state compensated / baseline over every hold and
+# over the last cycle's four (tests/golden/backlash_*/summary.json)
+@pytest.mark.slow
+@pytest.mark.parametrize("ramp", [
+    pytest.param(3.0, marks=pytest.mark.xfail(strict=True, reason=(
+        "over all 16 holds 0.0238 vs 0.1015 deg, 0.234x: the offsets take the first cycles to learn "
+        "(last cycle 0.0138 deg, 0.136x; docs/results.md)"))),
+    pytest.param(6.0, marks=pytest.mark.xfail(strict=True, reason=(
+        "over all 16 holds 0.0252 vs 0.0936 deg, 0.269x: the offsets take the first cycles to learn "
+        "(last cycle 0.0172 deg, 0.184x; docs/results.md)"))),
+])  # fmt: skip
+def test_steady_state_at_most_a_fifth_of_the_baseline_at_p_ii_friction(ramp):
+    c = _shipped(ramp)
+    assert c["ss_comp"] <= 0.2 * c["ss_base"], c
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("ramp", [3.0, 6.0])
+def test_last_cycle_steady_state_at_most_a_fifth_of_the_baseline(ramp):
+    """Once the offsets have converged (the fourth cycle), as P-II compares after its adaptation."""
+    c = _shipped(ramp)
+    assert c["ss_last_comp"] <= 0.2 * c["ss_last_base"], c
+    assert 0.08 <= c["ss_base"] <= 0.12  # the friction gives P-II's baseline, about 0.1 deg
