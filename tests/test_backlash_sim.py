@@ -220,9 +220,9 @@ def test_backlash_short_run_measures_the_gap(short_run):
     assert {"gear_deflection", "theta_bc"} <= set(short_run.series)
 
 
-@pytest.mark.xfail(strict=True, reason="acceptance not met: the backlash inverse of P-II eq. 62 reduces to the "
-                   "joint-space law at rest (qdot_d = 0), and the steady state is a hunting limit cycle of the "
-                   "frictionless slew in the gap that both controllers share (README, Simulation)")  # fmt: skip
+@pytest.mark.xfail(strict=True, reason="one 0 -> 10 deg move: the offsets have learned from one forward move "
+                   "only, steady state 0.0422 vs 0.1075 deg (0.39x); the four-cycle files and their last cycle: "
+                   "tests/test_p2_backlash.py, docs/results.md")  # fmt: skip
 def test_backlash_compensation_meets_the_acceptance_ratio(short_run):
     m = short_run.metrics
     assert m["steady_state_error_deg.compensated"] <= 0.2 * m["steady_state_error_deg.baseline"]
