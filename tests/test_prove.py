@@ -310,7 +310,7 @@ def test_cli_prove_json_reports_each_decision():
     assert done.returncode == 0, done.stderr
     report = json.loads(done.stdout)
     assert report["status"] == "proven" and report["proven"] and not report["refuted"]
-    assert sum(report["counts"].values()) == len(report["identities"]) == 28
+    assert sum(report["counts"].values()) == len(report["identities"]) == 31  # 3 cylinders x 3 projections
     assert report["counts"]["float"] == 0 and report["counts"]["structural"] == 1
     decisions = {i["decision"] for i in report["identities"]}
     assert decisions <= {"structural", "randomized", "branches"}

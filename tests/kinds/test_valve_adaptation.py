@@ -73,9 +73,9 @@ def test_s_v_is_the_orifice_regressor_times_the_force_error():
 
 
 def test_theta_v_parameters_are_a_group_with_positive_bounds():
-    from vdc_compose.variant import load_variant
-
     from conftest import VARIANTS
+
+    from vdc_compose.variant import load_variant
 
     actuator = load_variant(VARIANTS / "hiab033_arm.yaml").actuators[1]
     params = {p.name: p for p in hydraulic_cylinder.parameters(actuator.cylinder, actuator.valve,
