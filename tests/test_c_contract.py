@@ -345,7 +345,7 @@ def test_the_checkers_catch_violations(tmp_path):
 NOMINAL_Q = {"slew": 0.1, "lift": 0.3, "tilt": -1.0}
 # Scenario bits, shared by the C driver (argv[1]) and the Python test.
 ADAPT = 1  # every ``*_adapt`` switch on, so the adapted estimates live in the state
-LINEAR_VALVES = 2  # valve coefficients x VALVE_SCALE: commands stay inside (-1, 1)
+LINEAR_VALVES = 2  # valve coefficients and their bounds x VALVE_SCALE: commands stay inside (-1, 1)
 VALVE_SCALE = 1000.0
 SCENARIOS = {"nominal": 0, "adapting": ADAPT, "adapting_linear_valves": ADAPT | LINEAR_VALVES}
 # With the default valves this input profile has some valve command clamped to +-1 on every
@@ -422,9 +422,12 @@ def adaptation_fields(manifest: dict) -> list[tuple[str, str]]:
             if p["field"].endswith("_adapt") and p["size"] == 1]  # fmt: skip
 
 
+VALVE_FIELDS = ("valve_coefficients", "valve_coefficients_lower", "valve_coefficients_upper")
+
+
 def valve_fields(manifest: dict) -> list[tuple[str, str, int]]:
     return [(p["subsystem"], p["field"], p["size"]) for p in manifest["parameters"]
-            if p["field"] == "valve_coefficients"]  # fmt: skip
+            if p["field"] in VALVE_FIELDS]  # fmt: skip
 
 
 def configure(controller, manifest: dict, mode: int) -> None:

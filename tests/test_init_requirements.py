@@ -119,7 +119,8 @@ def test_swapped_bounds_are_refused_as_inverted(controllers, variant):
 
 
 def test_few_flagship_elements_accept_minus_one(controllers):
-    """Issue 11: 333 of 372 elements of the flagship accepted -1. Now 77 do, each allowed
+    """Issue 11: 333 of 372 elements of the flagship accepted -1. Now 77 of 411 do (the valve
+    coefficients' group added 39, none accepting -1: its bounds must be positive), each allowed
     by the certificate: gravity and frame origins (9 + 3), cylinder mount angles and
     Jacobian signs (2 + 2), projection lower bounds that stay below their nominal
     (39 + 12 + 9), and one rotation entry that already is -1."""
@@ -128,7 +129,7 @@ def test_few_flagship_elements_accept_minus_one(controllers):
     accepted = [(p["name"], k) for p, k in elements(manifest) if init_with(controller, p["name"], k, -1.0) == 0]
     controller.params = controller.default_params()
     controller.reset()
-    assert sum(p["size"] for p in manifest["parameters"]) == 372
+    assert sum(p["size"] for p in manifest["parameters"]) == 411
     by_field: dict[str, int] = {}
     for name, _ in accepted:
         field = name.split(".", 1)[1]

@@ -319,7 +319,7 @@ def test_cli_prove_json_reports_each_decision():
 
 def test_proof_md_counts_the_decisions(arm_generated):
     text = (arm_generated / "proof.md").read_text()
-    assert "Identities: 28; 1 exact structural zero;" in text and "0 floating-point test." in text
+    assert "Identities: 31; 1 exact structural zero;" in text and "0 floating-point test." in text
     assert "randomized, 200 points, relative tolerance" not in text
 
 

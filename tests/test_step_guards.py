@@ -8,11 +8,12 @@ import math
 import numpy as np
 import pytest
 
-from vdc_compose.kinds.hydraulic_cylinder import CYLINDER_NAMES, FRICTION_NAMES
+from vdc_compose.kinds.hydraulic_cylinder import CYLINDER_NAMES, FRICTION_NAMES, VALVE_NAMES
 from vdc_compose.symbolic.rigid_body import INERTIAL_PARAMETER_NAMES
 
 ACTUATORS = ("slew_actuator", "lift_cylinder", "tilt_cylinder")
-ELEMENTS = {"theta": INERTIAL_PARAMETER_NAMES, "friction": FRICTION_NAMES, "cylinder": CYLINDER_NAMES}
+ELEMENTS = {"theta": INERTIAL_PARAMETER_NAMES, "friction": FRICTION_NAMES, "cylinder": CYLINDER_NAMES,
+            "valve_coefficients": VALVE_NAMES}  # fmt: skip
 JOINTS = {"slew": 0.1, "lift": 0.3, "tilt": -1.0}
 
 
@@ -122,7 +123,7 @@ def test_adaptation_stays_within_projection_bounds(controller):
             rate = f"{p['subsystem']}.{group}_rate_dt"
             controller.set_param(rate, np.full(controller.get_param(rate).size, 1e3))
             groups.append((p["subsystem"], group))
-    assert len(groups) == 9  # 3 links x theta, 3 actuators x (friction, cylinder)
+    assert len(groups) == 12  # 3 links x theta, 3 actuators x (friction, cylinder, valve_coefficients)
     controller.reset()
     rng = np.random.default_rng(11)
     moved = set()
