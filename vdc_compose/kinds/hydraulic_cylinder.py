@@ -65,7 +65,6 @@ def parameters(cylinder: Cylinder, valve: Valve, control: HydraulicControl, dt: 
         Param("stroke", (cylinder.stroke,), "m", "maximum stroke l0", requires=POSITIVE),
         Param("dead_volume_a", (cylinder.dead_volume_a,), "m^3", "dead volume, side A", requires=NONNEGATIVE),
         Param("dead_volume_b", (cylinder.dead_volume_b,), "m^3", "dead volume, side B", requires=NONNEGATIVE),
-        *_valve_params(c, control, dt),
         Param("force_gain", (control.force_gain,), "m^2/(N s)", "k_f of P-II eq. 38", requires=POSITIVE,
               condition="k_f > 0"),
         Param("velocity_gain", (control.velocity_gain,), "m", "k_x of P-II eq. 38", requires=POSITIVE,
@@ -79,6 +78,8 @@ def parameters(cylinder: Cylinder, valve: Valve, control: HydraulicControl, dt: 
             "cylinder", (1.0 / cylinder.bulk_modulus, cylinder.area_a, cylinder.area_b),
             control.cylinder_adaptation, dt, "1/Pa, m^2",
             "cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41"),
+        # after friction and cylinder: a subsystem's groups are in the order of their outputs
+        *_valve_params(c, control, dt),
         Param("sample_time", (dt,), "s", "control period Ts", requires=POSITIVE),
         Param("derivative_filter", (math.exp(-2 * math.pi * filter_hz * dt),), "1",
               "pole of the first-order filter on the numerical derivative of f_pr", requires=POLE),
