@@ -112,11 +112,6 @@ const chain_06_params_t chain_06_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
-    0.0, /* valve_coefficients_adapt */
-    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
-    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
-    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -130,6 +125,11 @@ const chain_06_params_t chain_06_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -147,11 +147,6 @@ const chain_06_params_t chain_06_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
-    0.0, /* valve_coefficients_adapt */
-    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
-    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
-    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -165,6 +160,11 @@ const chain_06_params_t chain_06_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -182,11 +182,6 @@ const chain_06_params_t chain_06_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
-    0.0, /* valve_coefficients_adapt */
-    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
-    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
-    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -200,6 +195,11 @@ const chain_06_params_t chain_06_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -217,11 +217,6 @@ const chain_06_params_t chain_06_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
-    0.0, /* valve_coefficients_adapt */
-    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
-    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
-    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -235,6 +230,11 @@ const chain_06_params_t chain_06_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -252,11 +252,6 @@ const chain_06_params_t chain_06_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
-    0.0, /* valve_coefficients_adapt */
-    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
-    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
-    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -270,6 +265,11 @@ const chain_06_params_t chain_06_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -287,11 +287,6 @@ const chain_06_params_t chain_06_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
-    0.0, /* valve_coefficients_adapt */
-    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
-    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
-    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -305,6 +300,11 @@ const chain_06_params_t chain_06_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -645,11 +645,6 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_finite(&p->cylinder_01.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_01.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_01.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_01.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_01.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_01.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_01.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_01.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_01.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_01.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_01.friction_smoothing, 1)) return 1;
@@ -663,6 +658,11 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_finite(p->cylinder_01.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_01.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_01.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_01.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_01.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_01.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_01.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_01.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_01.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_01.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_01.pressure_margin, 1)) return 1;
@@ -678,11 +678,6 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_finite(&p->cylinder_02.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_02.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_02.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_02.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_02.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_02.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_02.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_02.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_02.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_02.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_02.friction_smoothing, 1)) return 1;
@@ -696,6 +691,11 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_finite(p->cylinder_02.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_02.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_02.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_02.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_02.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_02.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_02.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_02.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_02.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_02.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_02.pressure_margin, 1)) return 1;
@@ -711,11 +711,6 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_finite(&p->cylinder_03.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_03.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_03.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_03.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_03.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_03.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_03.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_03.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_03.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_03.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_03.friction_smoothing, 1)) return 1;
@@ -729,6 +724,11 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_finite(p->cylinder_03.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_03.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_03.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_03.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_03.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_03.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_03.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_03.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_03.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_03.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_03.pressure_margin, 1)) return 1;
@@ -744,11 +744,6 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_finite(&p->cylinder_04.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_04.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_04.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_04.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_04.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_04.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_04.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_04.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_04.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_04.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_04.friction_smoothing, 1)) return 1;
@@ -762,6 +757,11 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_finite(p->cylinder_04.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_04.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_04.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_04.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_04.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_04.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_04.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_04.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_04.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_04.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_04.pressure_margin, 1)) return 1;
@@ -777,11 +777,6 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_finite(&p->cylinder_05.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_05.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_05.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_05.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_05.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_05.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_05.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_05.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_05.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_05.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_05.friction_smoothing, 1)) return 1;
@@ -795,6 +790,11 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_finite(p->cylinder_05.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_05.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_05.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_05.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_05.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_05.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_05.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_05.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_05.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_05.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_05.pressure_margin, 1)) return 1;
@@ -810,11 +810,6 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_finite(&p->cylinder_06.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_06.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_06.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_06.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_06.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_06.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_06.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_06.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_06.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_06.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_06.friction_smoothing, 1)) return 1;
@@ -828,6 +823,11 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_finite(p->cylinder_06.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_06.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_06.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_06.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_06.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_06.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_06.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_06.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_06.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_06.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_06.pressure_margin, 1)) return 1;
@@ -851,11 +851,11 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_positive(&p->cylinder_01.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_01.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_01.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_01.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_01.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_01.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_01.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_01.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_01.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_01.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_01.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_01.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_01.stroke_margin, 1)) return 2;
@@ -866,11 +866,11 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_positive(&p->cylinder_02.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_02.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_02.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_02.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_02.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_02.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_02.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_02.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_02.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_02.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_02.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_02.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_02.stroke_margin, 1)) return 2;
@@ -881,11 +881,11 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_positive(&p->cylinder_03.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_03.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_03.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_03.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_03.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_03.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_03.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_03.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_03.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_03.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_03.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_03.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_03.stroke_margin, 1)) return 2;
@@ -896,11 +896,11 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_positive(&p->cylinder_04.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_04.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_04.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_04.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_04.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_04.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_04.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_04.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_04.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_04.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_04.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_04.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_04.stroke_margin, 1)) return 2;
@@ -911,11 +911,11 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_positive(&p->cylinder_05.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_05.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_05.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_05.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_05.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_05.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_05.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_05.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_05.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_05.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_05.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_05.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_05.stroke_margin, 1)) return 2;
@@ -926,11 +926,11 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_positive(&p->cylinder_06.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_06.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_06.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_06.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_06.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_06.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_06.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_06.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_06.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_06.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_06.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_06.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_06.stroke_margin, 1)) return 2;
@@ -942,58 +942,58 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_nonnegative(p->link_06.theta_rate_dt, 13)) return 3;
   if (!all_nonnegative(&p->cylinder_01.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_01.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_01.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_01.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_01.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_01.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_02.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_02.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_02.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_02.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_02.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_02.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_03.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_03.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_03.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_03.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_03.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_03.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_04.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_04.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_04.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_04.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_04.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_04.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_05.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_05.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_05.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_05.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_05.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_05.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_06.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_06.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_06.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_06.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_06.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_06.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_switches(&p->link_01.theta_adapt, 1)) return 4;
   if (!all_switches(&p->link_02.theta_adapt, 1)) return 4;
   if (!all_switches(&p->link_03.theta_adapt, 1)) return 4;
   if (!all_switches(&p->link_04.theta_adapt, 1)) return 4;
   if (!all_switches(&p->link_05.theta_adapt, 1)) return 4;
   if (!all_switches(&p->link_06.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_01.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_01.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_01.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_02.valve_coefficients_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_01.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_02.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_02.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_03.valve_coefficients_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_02.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_03.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_03.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_04.valve_coefficients_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_03.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_04.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_04.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_05.valve_coefficients_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_04.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_05.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_05.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_06.valve_coefficients_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_05.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_06.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_06.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_06.valve_coefficients_adapt, 1)) return 4;
   if (!all_signs(&p->cylinder_01.jacobian_sign, 1)) return 5;
   if (!all_signs(&p->cylinder_02.jacobian_sign, 1)) return 5;
   if (!all_signs(&p->cylinder_03.jacobian_sign, 1)) return 5;
@@ -1018,48 +1018,48 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!bounds_ordered(p->link_04.theta_lower, p->link_04.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->link_05.theta_lower, p->link_05.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->link_06.theta_lower, p->link_06.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->cylinder_01.valve_coefficients_lower, p->cylinder_01.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_01.friction_lower, p->cylinder_01.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_01.cylinder_lower, p->cylinder_01.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_02.valve_coefficients_lower, p->cylinder_02.valve_coefficients_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_01.valve_coefficients_lower, p->cylinder_01.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_02.friction_lower, p->cylinder_02.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_02.cylinder_lower, p->cylinder_02.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_03.valve_coefficients_lower, p->cylinder_03.valve_coefficients_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_02.valve_coefficients_lower, p->cylinder_02.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_03.friction_lower, p->cylinder_03.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_03.cylinder_lower, p->cylinder_03.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_04.valve_coefficients_lower, p->cylinder_04.valve_coefficients_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_03.valve_coefficients_lower, p->cylinder_03.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_04.friction_lower, p->cylinder_04.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_04.cylinder_lower, p->cylinder_04.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_05.valve_coefficients_lower, p->cylinder_05.valve_coefficients_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_04.valve_coefficients_lower, p->cylinder_04.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_05.friction_lower, p->cylinder_05.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_05.cylinder_lower, p->cylinder_05.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_06.valve_coefficients_lower, p->cylinder_06.valve_coefficients_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_05.valve_coefficients_lower, p->cylinder_05.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_06.friction_lower, p->cylinder_06.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_06.cylinder_lower, p->cylinder_06.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_06.valve_coefficients_lower, p->cylinder_06.valve_coefficients_upper, 4)) return 8;
   if (!all_within(p->link_01.theta, p->link_01.theta_lower, p->link_01.theta_upper, 13)) return 9;
   if (!all_within(p->link_02.theta, p->link_02.theta_lower, p->link_02.theta_upper, 13)) return 9;
   if (!all_within(p->link_03.theta, p->link_03.theta_lower, p->link_03.theta_upper, 13)) return 9;
   if (!all_within(p->link_04.theta, p->link_04.theta_lower, p->link_04.theta_upper, 13)) return 9;
   if (!all_within(p->link_05.theta, p->link_05.theta_lower, p->link_05.theta_upper, 13)) return 9;
   if (!all_within(p->link_06.theta, p->link_06.theta_lower, p->link_06.theta_upper, 13)) return 9;
-  if (!all_within(p->cylinder_01.valve_coefficients, p->cylinder_01.valve_coefficients_lower, p->cylinder_01.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_01.friction, p->cylinder_01.friction_lower, p->cylinder_01.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_01.cylinder, p->cylinder_01.cylinder_lower, p->cylinder_01.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_02.valve_coefficients, p->cylinder_02.valve_coefficients_lower, p->cylinder_02.valve_coefficients_upper, 4)) return 9;
+  if (!all_within(p->cylinder_01.valve_coefficients, p->cylinder_01.valve_coefficients_lower, p->cylinder_01.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_02.friction, p->cylinder_02.friction_lower, p->cylinder_02.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_02.cylinder, p->cylinder_02.cylinder_lower, p->cylinder_02.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_03.valve_coefficients, p->cylinder_03.valve_coefficients_lower, p->cylinder_03.valve_coefficients_upper, 4)) return 9;
+  if (!all_within(p->cylinder_02.valve_coefficients, p->cylinder_02.valve_coefficients_lower, p->cylinder_02.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_03.friction, p->cylinder_03.friction_lower, p->cylinder_03.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_03.cylinder, p->cylinder_03.cylinder_lower, p->cylinder_03.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_04.valve_coefficients, p->cylinder_04.valve_coefficients_lower, p->cylinder_04.valve_coefficients_upper, 4)) return 9;
+  if (!all_within(p->cylinder_03.valve_coefficients, p->cylinder_03.valve_coefficients_lower, p->cylinder_03.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_04.friction, p->cylinder_04.friction_lower, p->cylinder_04.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_04.cylinder, p->cylinder_04.cylinder_lower, p->cylinder_04.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_05.valve_coefficients, p->cylinder_05.valve_coefficients_lower, p->cylinder_05.valve_coefficients_upper, 4)) return 9;
+  if (!all_within(p->cylinder_04.valve_coefficients, p->cylinder_04.valve_coefficients_lower, p->cylinder_04.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_05.friction, p->cylinder_05.friction_lower, p->cylinder_05.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_05.cylinder, p->cylinder_05.cylinder_lower, p->cylinder_05.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_06.valve_coefficients, p->cylinder_06.valve_coefficients_lower, p->cylinder_06.valve_coefficients_upper, 4)) return 9;
+  if (!all_within(p->cylinder_05.valve_coefficients, p->cylinder_05.valve_coefficients_lower, p->cylinder_05.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_06.friction, p->cylinder_06.friction_lower, p->cylinder_06.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_06.cylinder, p->cylinder_06.cylinder_lower, p->cylinder_06.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_06.valve_coefficients, p->cylinder_06.valve_coefficients_lower, p->cylinder_06.valve_coefficients_upper, 4)) return 9;
   return 0;
 }
 
@@ -1437,21 +1437,21 @@ static void bind_tables(chain_06_state_t *s, const chain_06_params_t *p) {
   s->arg[207] = &p->cylinder_01.stroke;
   s->arg[208] = &p->cylinder_01.dead_volume_a;
   s->arg[209] = &p->cylinder_01.dead_volume_b;
-  s->arg[211] = &p->cylinder_01.valve_coefficients_adapt;
-  s->arg[212] = p->cylinder_01.valve_coefficients_rate_dt;
-  s->arg[213] = p->cylinder_01.valve_coefficients_lower;
-  s->arg[214] = p->cylinder_01.valve_coefficients_upper;
-  s->arg[215] = &p->cylinder_01.force_gain;
-  s->arg[216] = &p->cylinder_01.velocity_gain;
-  s->arg[217] = &p->cylinder_01.friction_smoothing;
-  s->arg[219] = &p->cylinder_01.friction_adapt;
-  s->arg[220] = p->cylinder_01.friction_rate_dt;
-  s->arg[221] = p->cylinder_01.friction_lower;
-  s->arg[222] = p->cylinder_01.friction_upper;
-  s->arg[224] = &p->cylinder_01.cylinder_adapt;
-  s->arg[225] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[226] = p->cylinder_01.cylinder_lower;
-  s->arg[227] = p->cylinder_01.cylinder_upper;
+  s->arg[210] = &p->cylinder_01.force_gain;
+  s->arg[211] = &p->cylinder_01.velocity_gain;
+  s->arg[212] = &p->cylinder_01.friction_smoothing;
+  s->arg[214] = &p->cylinder_01.friction_adapt;
+  s->arg[215] = p->cylinder_01.friction_rate_dt;
+  s->arg[216] = p->cylinder_01.friction_lower;
+  s->arg[217] = p->cylinder_01.friction_upper;
+  s->arg[219] = &p->cylinder_01.cylinder_adapt;
+  s->arg[220] = p->cylinder_01.cylinder_rate_dt;
+  s->arg[221] = p->cylinder_01.cylinder_lower;
+  s->arg[222] = p->cylinder_01.cylinder_upper;
+  s->arg[224] = &p->cylinder_01.valve_coefficients_adapt;
+  s->arg[225] = p->cylinder_01.valve_coefficients_rate_dt;
+  s->arg[226] = p->cylinder_01.valve_coefficients_lower;
+  s->arg[227] = p->cylinder_01.valve_coefficients_upper;
   s->arg[228] = &p->cylinder_01.sample_time;
   s->arg[229] = &p->cylinder_01.derivative_filter;
   s->arg[230] = &p->cylinder_01.pressure_margin;
@@ -1491,21 +1491,21 @@ static void bind_tables(chain_06_state_t *s, const chain_06_params_t *p) {
   s->arg[252] = &p->cylinder_02.stroke;
   s->arg[253] = &p->cylinder_02.dead_volume_a;
   s->arg[254] = &p->cylinder_02.dead_volume_b;
-  s->arg[256] = &p->cylinder_02.valve_coefficients_adapt;
-  s->arg[257] = p->cylinder_02.valve_coefficients_rate_dt;
-  s->arg[258] = p->cylinder_02.valve_coefficients_lower;
-  s->arg[259] = p->cylinder_02.valve_coefficients_upper;
-  s->arg[260] = &p->cylinder_02.force_gain;
-  s->arg[261] = &p->cylinder_02.velocity_gain;
-  s->arg[262] = &p->cylinder_02.friction_smoothing;
-  s->arg[264] = &p->cylinder_02.friction_adapt;
-  s->arg[265] = p->cylinder_02.friction_rate_dt;
-  s->arg[266] = p->cylinder_02.friction_lower;
-  s->arg[267] = p->cylinder_02.friction_upper;
-  s->arg[269] = &p->cylinder_02.cylinder_adapt;
-  s->arg[270] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[271] = p->cylinder_02.cylinder_lower;
-  s->arg[272] = p->cylinder_02.cylinder_upper;
+  s->arg[255] = &p->cylinder_02.force_gain;
+  s->arg[256] = &p->cylinder_02.velocity_gain;
+  s->arg[257] = &p->cylinder_02.friction_smoothing;
+  s->arg[259] = &p->cylinder_02.friction_adapt;
+  s->arg[260] = p->cylinder_02.friction_rate_dt;
+  s->arg[261] = p->cylinder_02.friction_lower;
+  s->arg[262] = p->cylinder_02.friction_upper;
+  s->arg[264] = &p->cylinder_02.cylinder_adapt;
+  s->arg[265] = p->cylinder_02.cylinder_rate_dt;
+  s->arg[266] = p->cylinder_02.cylinder_lower;
+  s->arg[267] = p->cylinder_02.cylinder_upper;
+  s->arg[269] = &p->cylinder_02.valve_coefficients_adapt;
+  s->arg[270] = p->cylinder_02.valve_coefficients_rate_dt;
+  s->arg[271] = p->cylinder_02.valve_coefficients_lower;
+  s->arg[272] = p->cylinder_02.valve_coefficients_upper;
   s->arg[273] = &p->cylinder_02.sample_time;
   s->arg[274] = &p->cylinder_02.derivative_filter;
   s->arg[275] = &p->cylinder_02.pressure_margin;
@@ -1545,21 +1545,21 @@ static void bind_tables(chain_06_state_t *s, const chain_06_params_t *p) {
   s->arg[297] = &p->cylinder_03.stroke;
   s->arg[298] = &p->cylinder_03.dead_volume_a;
   s->arg[299] = &p->cylinder_03.dead_volume_b;
-  s->arg[301] = &p->cylinder_03.valve_coefficients_adapt;
-  s->arg[302] = p->cylinder_03.valve_coefficients_rate_dt;
-  s->arg[303] = p->cylinder_03.valve_coefficients_lower;
-  s->arg[304] = p->cylinder_03.valve_coefficients_upper;
-  s->arg[305] = &p->cylinder_03.force_gain;
-  s->arg[306] = &p->cylinder_03.velocity_gain;
-  s->arg[307] = &p->cylinder_03.friction_smoothing;
-  s->arg[309] = &p->cylinder_03.friction_adapt;
-  s->arg[310] = p->cylinder_03.friction_rate_dt;
-  s->arg[311] = p->cylinder_03.friction_lower;
-  s->arg[312] = p->cylinder_03.friction_upper;
-  s->arg[314] = &p->cylinder_03.cylinder_adapt;
-  s->arg[315] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[316] = p->cylinder_03.cylinder_lower;
-  s->arg[317] = p->cylinder_03.cylinder_upper;
+  s->arg[300] = &p->cylinder_03.force_gain;
+  s->arg[301] = &p->cylinder_03.velocity_gain;
+  s->arg[302] = &p->cylinder_03.friction_smoothing;
+  s->arg[304] = &p->cylinder_03.friction_adapt;
+  s->arg[305] = p->cylinder_03.friction_rate_dt;
+  s->arg[306] = p->cylinder_03.friction_lower;
+  s->arg[307] = p->cylinder_03.friction_upper;
+  s->arg[309] = &p->cylinder_03.cylinder_adapt;
+  s->arg[310] = p->cylinder_03.cylinder_rate_dt;
+  s->arg[311] = p->cylinder_03.cylinder_lower;
+  s->arg[312] = p->cylinder_03.cylinder_upper;
+  s->arg[314] = &p->cylinder_03.valve_coefficients_adapt;
+  s->arg[315] = p->cylinder_03.valve_coefficients_rate_dt;
+  s->arg[316] = p->cylinder_03.valve_coefficients_lower;
+  s->arg[317] = p->cylinder_03.valve_coefficients_upper;
   s->arg[318] = &p->cylinder_03.sample_time;
   s->arg[319] = &p->cylinder_03.derivative_filter;
   s->arg[320] = &p->cylinder_03.pressure_margin;
@@ -1599,21 +1599,21 @@ static void bind_tables(chain_06_state_t *s, const chain_06_params_t *p) {
   s->arg[342] = &p->cylinder_04.stroke;
   s->arg[343] = &p->cylinder_04.dead_volume_a;
   s->arg[344] = &p->cylinder_04.dead_volume_b;
-  s->arg[346] = &p->cylinder_04.valve_coefficients_adapt;
-  s->arg[347] = p->cylinder_04.valve_coefficients_rate_dt;
-  s->arg[348] = p->cylinder_04.valve_coefficients_lower;
-  s->arg[349] = p->cylinder_04.valve_coefficients_upper;
-  s->arg[350] = &p->cylinder_04.force_gain;
-  s->arg[351] = &p->cylinder_04.velocity_gain;
-  s->arg[352] = &p->cylinder_04.friction_smoothing;
-  s->arg[354] = &p->cylinder_04.friction_adapt;
-  s->arg[355] = p->cylinder_04.friction_rate_dt;
-  s->arg[356] = p->cylinder_04.friction_lower;
-  s->arg[357] = p->cylinder_04.friction_upper;
-  s->arg[359] = &p->cylinder_04.cylinder_adapt;
-  s->arg[360] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[361] = p->cylinder_04.cylinder_lower;
-  s->arg[362] = p->cylinder_04.cylinder_upper;
+  s->arg[345] = &p->cylinder_04.force_gain;
+  s->arg[346] = &p->cylinder_04.velocity_gain;
+  s->arg[347] = &p->cylinder_04.friction_smoothing;
+  s->arg[349] = &p->cylinder_04.friction_adapt;
+  s->arg[350] = p->cylinder_04.friction_rate_dt;
+  s->arg[351] = p->cylinder_04.friction_lower;
+  s->arg[352] = p->cylinder_04.friction_upper;
+  s->arg[354] = &p->cylinder_04.cylinder_adapt;
+  s->arg[355] = p->cylinder_04.cylinder_rate_dt;
+  s->arg[356] = p->cylinder_04.cylinder_lower;
+  s->arg[357] = p->cylinder_04.cylinder_upper;
+  s->arg[359] = &p->cylinder_04.valve_coefficients_adapt;
+  s->arg[360] = p->cylinder_04.valve_coefficients_rate_dt;
+  s->arg[361] = p->cylinder_04.valve_coefficients_lower;
+  s->arg[362] = p->cylinder_04.valve_coefficients_upper;
   s->arg[363] = &p->cylinder_04.sample_time;
   s->arg[364] = &p->cylinder_04.derivative_filter;
   s->arg[365] = &p->cylinder_04.pressure_margin;
@@ -1653,21 +1653,21 @@ static void bind_tables(chain_06_state_t *s, const chain_06_params_t *p) {
   s->arg[387] = &p->cylinder_05.stroke;
   s->arg[388] = &p->cylinder_05.dead_volume_a;
   s->arg[389] = &p->cylinder_05.dead_volume_b;
-  s->arg[391] = &p->cylinder_05.valve_coefficients_adapt;
-  s->arg[392] = p->cylinder_05.valve_coefficients_rate_dt;
-  s->arg[393] = p->cylinder_05.valve_coefficients_lower;
-  s->arg[394] = p->cylinder_05.valve_coefficients_upper;
-  s->arg[395] = &p->cylinder_05.force_gain;
-  s->arg[396] = &p->cylinder_05.velocity_gain;
-  s->arg[397] = &p->cylinder_05.friction_smoothing;
-  s->arg[399] = &p->cylinder_05.friction_adapt;
-  s->arg[400] = p->cylinder_05.friction_rate_dt;
-  s->arg[401] = p->cylinder_05.friction_lower;
-  s->arg[402] = p->cylinder_05.friction_upper;
-  s->arg[404] = &p->cylinder_05.cylinder_adapt;
-  s->arg[405] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[406] = p->cylinder_05.cylinder_lower;
-  s->arg[407] = p->cylinder_05.cylinder_upper;
+  s->arg[390] = &p->cylinder_05.force_gain;
+  s->arg[391] = &p->cylinder_05.velocity_gain;
+  s->arg[392] = &p->cylinder_05.friction_smoothing;
+  s->arg[394] = &p->cylinder_05.friction_adapt;
+  s->arg[395] = p->cylinder_05.friction_rate_dt;
+  s->arg[396] = p->cylinder_05.friction_lower;
+  s->arg[397] = p->cylinder_05.friction_upper;
+  s->arg[399] = &p->cylinder_05.cylinder_adapt;
+  s->arg[400] = p->cylinder_05.cylinder_rate_dt;
+  s->arg[401] = p->cylinder_05.cylinder_lower;
+  s->arg[402] = p->cylinder_05.cylinder_upper;
+  s->arg[404] = &p->cylinder_05.valve_coefficients_adapt;
+  s->arg[405] = p->cylinder_05.valve_coefficients_rate_dt;
+  s->arg[406] = p->cylinder_05.valve_coefficients_lower;
+  s->arg[407] = p->cylinder_05.valve_coefficients_upper;
   s->arg[408] = &p->cylinder_05.sample_time;
   s->arg[409] = &p->cylinder_05.derivative_filter;
   s->arg[410] = &p->cylinder_05.pressure_margin;
@@ -1707,21 +1707,21 @@ static void bind_tables(chain_06_state_t *s, const chain_06_params_t *p) {
   s->arg[432] = &p->cylinder_06.stroke;
   s->arg[433] = &p->cylinder_06.dead_volume_a;
   s->arg[434] = &p->cylinder_06.dead_volume_b;
-  s->arg[436] = &p->cylinder_06.valve_coefficients_adapt;
-  s->arg[437] = p->cylinder_06.valve_coefficients_rate_dt;
-  s->arg[438] = p->cylinder_06.valve_coefficients_lower;
-  s->arg[439] = p->cylinder_06.valve_coefficients_upper;
-  s->arg[440] = &p->cylinder_06.force_gain;
-  s->arg[441] = &p->cylinder_06.velocity_gain;
-  s->arg[442] = &p->cylinder_06.friction_smoothing;
-  s->arg[444] = &p->cylinder_06.friction_adapt;
-  s->arg[445] = p->cylinder_06.friction_rate_dt;
-  s->arg[446] = p->cylinder_06.friction_lower;
-  s->arg[447] = p->cylinder_06.friction_upper;
-  s->arg[449] = &p->cylinder_06.cylinder_adapt;
-  s->arg[450] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[451] = p->cylinder_06.cylinder_lower;
-  s->arg[452] = p->cylinder_06.cylinder_upper;
+  s->arg[435] = &p->cylinder_06.force_gain;
+  s->arg[436] = &p->cylinder_06.velocity_gain;
+  s->arg[437] = &p->cylinder_06.friction_smoothing;
+  s->arg[439] = &p->cylinder_06.friction_adapt;
+  s->arg[440] = p->cylinder_06.friction_rate_dt;
+  s->arg[441] = p->cylinder_06.friction_lower;
+  s->arg[442] = p->cylinder_06.friction_upper;
+  s->arg[444] = &p->cylinder_06.cylinder_adapt;
+  s->arg[445] = p->cylinder_06.cylinder_rate_dt;
+  s->arg[446] = p->cylinder_06.cylinder_lower;
+  s->arg[447] = p->cylinder_06.cylinder_upper;
+  s->arg[449] = &p->cylinder_06.valve_coefficients_adapt;
+  s->arg[450] = p->cylinder_06.valve_coefficients_rate_dt;
+  s->arg[451] = p->cylinder_06.valve_coefficients_lower;
+  s->arg[452] = p->cylinder_06.valve_coefficients_upper;
   s->arg[453] = &p->cylinder_06.sample_time;
   s->arg[454] = &p->cylinder_06.derivative_filter;
   s->arg[455] = &p->cylinder_06.pressure_margin;
@@ -2239,34 +2239,34 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   /* backward kernel of link_01_backward */
   chain_06_link_01_backward(s->arg + 182, s->res + 73, s->iw, s->w, 0);
   /* control kernel of cylinder_01_control */
-  s->arg[210] = (p->cylinder_01.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
-  s->arg[218] = (p->cylinder_01.friction_adapt > CHAIN_06_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
-  s->arg[223] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  s->arg[213] = (p->cylinder_01.friction_adapt > CHAIN_06_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
+  s->arg[218] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  s->arg[223] = (p->cylinder_01.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
   chain_06_cylinder_01_control(s->arg + 187, s->res + 76, s->iw, s->w, 0);
   /* control kernel of cylinder_02_control, running cylinder_01_control's code (identical C) */
-  s->arg[255] = (p->cylinder_02.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
-  s->arg[263] = (p->cylinder_02.friction_adapt > CHAIN_06_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
-  s->arg[268] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  s->arg[258] = (p->cylinder_02.friction_adapt > CHAIN_06_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
+  s->arg[263] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  s->arg[268] = (p->cylinder_02.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
   chain_06_cylinder_01_control(s->arg + 232, s->res + 87, s->iw, s->w, 0);
   /* control kernel of cylinder_03_control, running cylinder_01_control's code (identical C) */
-  s->arg[300] = (p->cylinder_03.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
-  s->arg[308] = (p->cylinder_03.friction_adapt > CHAIN_06_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
-  s->arg[313] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  s->arg[303] = (p->cylinder_03.friction_adapt > CHAIN_06_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
+  s->arg[308] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  s->arg[313] = (p->cylinder_03.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
   chain_06_cylinder_01_control(s->arg + 277, s->res + 98, s->iw, s->w, 0);
   /* control kernel of cylinder_04_control, running cylinder_01_control's code (identical C) */
-  s->arg[345] = (p->cylinder_04.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
-  s->arg[353] = (p->cylinder_04.friction_adapt > CHAIN_06_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
-  s->arg[358] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  s->arg[348] = (p->cylinder_04.friction_adapt > CHAIN_06_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
+  s->arg[353] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  s->arg[358] = (p->cylinder_04.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
   chain_06_cylinder_01_control(s->arg + 322, s->res + 109, s->iw, s->w, 0);
   /* control kernel of cylinder_05_control, running cylinder_01_control's code (identical C) */
-  s->arg[390] = (p->cylinder_05.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
-  s->arg[398] = (p->cylinder_05.friction_adapt > CHAIN_06_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
-  s->arg[403] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  s->arg[393] = (p->cylinder_05.friction_adapt > CHAIN_06_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
+  s->arg[398] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  s->arg[403] = (p->cylinder_05.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
   chain_06_cylinder_01_control(s->arg + 367, s->res + 120, s->iw, s->w, 0);
   /* control kernel of cylinder_06_control, running cylinder_01_control's code (identical C) */
-  s->arg[435] = (p->cylinder_06.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
-  s->arg[443] = (p->cylinder_06.friction_adapt > CHAIN_06_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
-  s->arg[448] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  s->arg[438] = (p->cylinder_06.friction_adapt > CHAIN_06_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
+  s->arg[443] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  s->arg[448] = (p->cylinder_06.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
   chain_06_cylinder_01_control(s->arg + 412, s->res + 131, s->iw, s->w, 0);
   /* adapt_friction kernel of cylinder_01_adapt_friction */
   if (p->cylinder_01.friction_adapt > CHAIN_06_HALF) {

@@ -190,11 +190,6 @@ const chain_12_params_t chain_12_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
-    0.0, /* valve_coefficients_adapt */
-    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
-    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
-    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -208,6 +203,11 @@ const chain_12_params_t chain_12_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -225,11 +225,6 @@ const chain_12_params_t chain_12_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
-    0.0, /* valve_coefficients_adapt */
-    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
-    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
-    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -243,6 +238,11 @@ const chain_12_params_t chain_12_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -260,11 +260,6 @@ const chain_12_params_t chain_12_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
-    0.0, /* valve_coefficients_adapt */
-    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
-    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
-    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -278,6 +273,11 @@ const chain_12_params_t chain_12_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -295,11 +295,6 @@ const chain_12_params_t chain_12_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
-    0.0, /* valve_coefficients_adapt */
-    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
-    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
-    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -313,6 +308,11 @@ const chain_12_params_t chain_12_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -330,11 +330,6 @@ const chain_12_params_t chain_12_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
-    0.0, /* valve_coefficients_adapt */
-    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
-    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
-    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -348,6 +343,11 @@ const chain_12_params_t chain_12_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -365,11 +365,6 @@ const chain_12_params_t chain_12_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
-    0.0, /* valve_coefficients_adapt */
-    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
-    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
-    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -383,6 +378,11 @@ const chain_12_params_t chain_12_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -400,11 +400,6 @@ const chain_12_params_t chain_12_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
-    0.0, /* valve_coefficients_adapt */
-    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
-    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
-    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -418,6 +413,11 @@ const chain_12_params_t chain_12_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -435,11 +435,6 @@ const chain_12_params_t chain_12_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
-    0.0, /* valve_coefficients_adapt */
-    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
-    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
-    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -453,6 +448,11 @@ const chain_12_params_t chain_12_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -470,11 +470,6 @@ const chain_12_params_t chain_12_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
-    0.0, /* valve_coefficients_adapt */
-    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
-    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
-    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -488,6 +483,11 @@ const chain_12_params_t chain_12_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -505,11 +505,6 @@ const chain_12_params_t chain_12_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
-    0.0, /* valve_coefficients_adapt */
-    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
-    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
-    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -523,6 +518,11 @@ const chain_12_params_t chain_12_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -540,11 +540,6 @@ const chain_12_params_t chain_12_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
-    0.0, /* valve_coefficients_adapt */
-    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
-    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
-    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -558,6 +553,11 @@ const chain_12_params_t chain_12_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -575,11 +575,6 @@ const chain_12_params_t chain_12_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
-    0.0, /* valve_coefficients_adapt */
-    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
-    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
-    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -593,6 +588,11 @@ const chain_12_params_t chain_12_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -1155,11 +1155,6 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(&p->cylinder_01.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_01.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_01.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_01.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_01.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_01.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_01.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_01.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_01.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_01.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_01.friction_smoothing, 1)) return 1;
@@ -1173,6 +1168,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(p->cylinder_01.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_01.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_01.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_01.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_01.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_01.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_01.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_01.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_01.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_01.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_01.pressure_margin, 1)) return 1;
@@ -1188,11 +1188,6 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(&p->cylinder_02.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_02.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_02.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_02.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_02.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_02.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_02.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_02.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_02.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_02.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_02.friction_smoothing, 1)) return 1;
@@ -1206,6 +1201,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(p->cylinder_02.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_02.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_02.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_02.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_02.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_02.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_02.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_02.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_02.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_02.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_02.pressure_margin, 1)) return 1;
@@ -1221,11 +1221,6 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(&p->cylinder_03.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_03.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_03.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_03.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_03.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_03.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_03.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_03.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_03.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_03.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_03.friction_smoothing, 1)) return 1;
@@ -1239,6 +1234,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(p->cylinder_03.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_03.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_03.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_03.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_03.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_03.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_03.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_03.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_03.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_03.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_03.pressure_margin, 1)) return 1;
@@ -1254,11 +1254,6 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(&p->cylinder_04.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_04.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_04.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_04.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_04.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_04.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_04.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_04.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_04.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_04.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_04.friction_smoothing, 1)) return 1;
@@ -1272,6 +1267,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(p->cylinder_04.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_04.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_04.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_04.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_04.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_04.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_04.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_04.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_04.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_04.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_04.pressure_margin, 1)) return 1;
@@ -1287,11 +1287,6 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(&p->cylinder_05.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_05.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_05.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_05.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_05.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_05.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_05.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_05.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_05.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_05.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_05.friction_smoothing, 1)) return 1;
@@ -1305,6 +1300,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(p->cylinder_05.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_05.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_05.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_05.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_05.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_05.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_05.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_05.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_05.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_05.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_05.pressure_margin, 1)) return 1;
@@ -1320,11 +1320,6 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(&p->cylinder_06.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_06.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_06.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_06.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_06.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_06.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_06.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_06.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_06.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_06.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_06.friction_smoothing, 1)) return 1;
@@ -1338,6 +1333,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(p->cylinder_06.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_06.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_06.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_06.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_06.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_06.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_06.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_06.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_06.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_06.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_06.pressure_margin, 1)) return 1;
@@ -1353,11 +1353,6 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(&p->cylinder_07.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_07.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_07.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_07.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_07.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_07.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_07.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_07.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_07.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_07.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_07.friction_smoothing, 1)) return 1;
@@ -1371,6 +1366,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(p->cylinder_07.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_07.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_07.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_07.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_07.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_07.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_07.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_07.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_07.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_07.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_07.pressure_margin, 1)) return 1;
@@ -1386,11 +1386,6 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(&p->cylinder_08.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_08.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_08.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_08.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_08.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_08.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_08.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_08.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_08.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_08.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_08.friction_smoothing, 1)) return 1;
@@ -1404,6 +1399,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(p->cylinder_08.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_08.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_08.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_08.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_08.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_08.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_08.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_08.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_08.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_08.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_08.pressure_margin, 1)) return 1;
@@ -1419,11 +1419,6 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(&p->cylinder_09.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_09.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_09.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_09.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_09.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_09.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_09.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_09.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_09.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_09.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_09.friction_smoothing, 1)) return 1;
@@ -1437,6 +1432,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(p->cylinder_09.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_09.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_09.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_09.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_09.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_09.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_09.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_09.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_09.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_09.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_09.pressure_margin, 1)) return 1;
@@ -1452,11 +1452,6 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(&p->cylinder_10.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_10.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_10.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_10.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_10.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_10.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_10.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_10.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_10.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_10.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_10.friction_smoothing, 1)) return 1;
@@ -1470,6 +1465,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(p->cylinder_10.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_10.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_10.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_10.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_10.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_10.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_10.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_10.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_10.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_10.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_10.pressure_margin, 1)) return 1;
@@ -1485,11 +1485,6 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(&p->cylinder_11.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_11.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_11.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_11.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_11.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_11.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_11.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_11.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_11.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_11.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_11.friction_smoothing, 1)) return 1;
@@ -1503,6 +1498,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(p->cylinder_11.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_11.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_11.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_11.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_11.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_11.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_11.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_11.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_11.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_11.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_11.pressure_margin, 1)) return 1;
@@ -1518,11 +1518,6 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(&p->cylinder_12.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_12.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_12.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_12.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_12.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_12.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_12.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_12.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_12.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_12.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_12.friction_smoothing, 1)) return 1;
@@ -1536,6 +1531,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(p->cylinder_12.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_12.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_12.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_12.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_12.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_12.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_12.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_12.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_12.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_12.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_12.pressure_margin, 1)) return 1;
@@ -1571,11 +1571,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_positive(&p->cylinder_01.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_01.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_01.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_01.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_01.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_01.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_01.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_01.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_01.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_01.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_01.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_01.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_01.stroke_margin, 1)) return 2;
@@ -1586,11 +1586,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_positive(&p->cylinder_02.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_02.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_02.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_02.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_02.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_02.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_02.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_02.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_02.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_02.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_02.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_02.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_02.stroke_margin, 1)) return 2;
@@ -1601,11 +1601,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_positive(&p->cylinder_03.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_03.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_03.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_03.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_03.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_03.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_03.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_03.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_03.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_03.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_03.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_03.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_03.stroke_margin, 1)) return 2;
@@ -1616,11 +1616,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_positive(&p->cylinder_04.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_04.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_04.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_04.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_04.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_04.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_04.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_04.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_04.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_04.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_04.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_04.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_04.stroke_margin, 1)) return 2;
@@ -1631,11 +1631,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_positive(&p->cylinder_05.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_05.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_05.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_05.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_05.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_05.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_05.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_05.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_05.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_05.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_05.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_05.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_05.stroke_margin, 1)) return 2;
@@ -1646,11 +1646,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_positive(&p->cylinder_06.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_06.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_06.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_06.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_06.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_06.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_06.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_06.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_06.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_06.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_06.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_06.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_06.stroke_margin, 1)) return 2;
@@ -1661,11 +1661,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_positive(&p->cylinder_07.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_07.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_07.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_07.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_07.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_07.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_07.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_07.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_07.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_07.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_07.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_07.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_07.stroke_margin, 1)) return 2;
@@ -1676,11 +1676,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_positive(&p->cylinder_08.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_08.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_08.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_08.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_08.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_08.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_08.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_08.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_08.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_08.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_08.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_08.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_08.stroke_margin, 1)) return 2;
@@ -1691,11 +1691,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_positive(&p->cylinder_09.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_09.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_09.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_09.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_09.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_09.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_09.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_09.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_09.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_09.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_09.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_09.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_09.stroke_margin, 1)) return 2;
@@ -1706,11 +1706,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_positive(&p->cylinder_10.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_10.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_10.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_10.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_10.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_10.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_10.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_10.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_10.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_10.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_10.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_10.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_10.stroke_margin, 1)) return 2;
@@ -1721,11 +1721,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_positive(&p->cylinder_11.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_11.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_11.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_11.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_11.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_11.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_11.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_11.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_11.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_11.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_11.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_11.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_11.stroke_margin, 1)) return 2;
@@ -1736,11 +1736,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_positive(&p->cylinder_12.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_12.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_12.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_12.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_12.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_12.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_12.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_12.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_12.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_12.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_12.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_12.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_12.stroke_margin, 1)) return 2;
@@ -1758,64 +1758,64 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_nonnegative(p->link_12.theta_rate_dt, 13)) return 3;
   if (!all_nonnegative(&p->cylinder_01.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_01.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_01.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_01.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_01.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_01.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_02.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_02.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_02.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_02.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_02.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_02.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_03.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_03.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_03.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_03.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_03.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_03.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_04.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_04.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_04.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_04.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_04.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_04.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_05.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_05.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_05.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_05.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_05.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_05.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_06.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_06.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_06.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_06.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_06.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_06.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_07.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_07.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_07.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_07.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_07.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_07.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_08.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_08.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_08.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_08.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_08.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_08.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_09.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_09.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_09.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_09.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_09.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_09.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_10.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_10.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_10.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_10.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_10.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_10.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_11.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_11.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_11.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_11.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_11.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_11.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_12.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_12.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_12.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_12.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_12.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_12.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_switches(&p->link_01.theta_adapt, 1)) return 4;
   if (!all_switches(&p->link_02.theta_adapt, 1)) return 4;
   if (!all_switches(&p->link_03.theta_adapt, 1)) return 4;
@@ -1828,42 +1828,42 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_switches(&p->link_10.theta_adapt, 1)) return 4;
   if (!all_switches(&p->link_11.theta_adapt, 1)) return 4;
   if (!all_switches(&p->link_12.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_01.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_01.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_01.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_02.valve_coefficients_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_01.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_02.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_02.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_03.valve_coefficients_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_02.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_03.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_03.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_04.valve_coefficients_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_03.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_04.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_04.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_05.valve_coefficients_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_04.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_05.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_05.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_06.valve_coefficients_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_05.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_06.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_06.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_07.valve_coefficients_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_06.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_07.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_07.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_08.valve_coefficients_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_07.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_08.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_08.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_09.valve_coefficients_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_08.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_09.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_09.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_10.valve_coefficients_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_09.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_10.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_10.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_11.valve_coefficients_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_10.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_11.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_11.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_12.valve_coefficients_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_11.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_12.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_12.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_12.valve_coefficients_adapt, 1)) return 4;
   if (!all_signs(&p->cylinder_01.jacobian_sign, 1)) return 5;
   if (!all_signs(&p->cylinder_02.jacobian_sign, 1)) return 5;
   if (!all_signs(&p->cylinder_03.jacobian_sign, 1)) return 5;
@@ -1912,42 +1912,42 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!bounds_ordered(p->link_10.theta_lower, p->link_10.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->link_11.theta_lower, p->link_11.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->link_12.theta_lower, p->link_12.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->cylinder_01.valve_coefficients_lower, p->cylinder_01.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_01.friction_lower, p->cylinder_01.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_01.cylinder_lower, p->cylinder_01.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_02.valve_coefficients_lower, p->cylinder_02.valve_coefficients_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_01.valve_coefficients_lower, p->cylinder_01.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_02.friction_lower, p->cylinder_02.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_02.cylinder_lower, p->cylinder_02.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_03.valve_coefficients_lower, p->cylinder_03.valve_coefficients_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_02.valve_coefficients_lower, p->cylinder_02.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_03.friction_lower, p->cylinder_03.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_03.cylinder_lower, p->cylinder_03.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_04.valve_coefficients_lower, p->cylinder_04.valve_coefficients_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_03.valve_coefficients_lower, p->cylinder_03.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_04.friction_lower, p->cylinder_04.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_04.cylinder_lower, p->cylinder_04.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_05.valve_coefficients_lower, p->cylinder_05.valve_coefficients_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_04.valve_coefficients_lower, p->cylinder_04.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_05.friction_lower, p->cylinder_05.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_05.cylinder_lower, p->cylinder_05.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_06.valve_coefficients_lower, p->cylinder_06.valve_coefficients_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_05.valve_coefficients_lower, p->cylinder_05.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_06.friction_lower, p->cylinder_06.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_06.cylinder_lower, p->cylinder_06.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_07.valve_coefficients_lower, p->cylinder_07.valve_coefficients_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_06.valve_coefficients_lower, p->cylinder_06.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_07.friction_lower, p->cylinder_07.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_07.cylinder_lower, p->cylinder_07.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_08.valve_coefficients_lower, p->cylinder_08.valve_coefficients_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_07.valve_coefficients_lower, p->cylinder_07.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_08.friction_lower, p->cylinder_08.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_08.cylinder_lower, p->cylinder_08.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_09.valve_coefficients_lower, p->cylinder_09.valve_coefficients_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_08.valve_coefficients_lower, p->cylinder_08.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_09.friction_lower, p->cylinder_09.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_09.cylinder_lower, p->cylinder_09.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_10.valve_coefficients_lower, p->cylinder_10.valve_coefficients_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_09.valve_coefficients_lower, p->cylinder_09.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_10.friction_lower, p->cylinder_10.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_10.cylinder_lower, p->cylinder_10.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_11.valve_coefficients_lower, p->cylinder_11.valve_coefficients_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_10.valve_coefficients_lower, p->cylinder_10.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_11.friction_lower, p->cylinder_11.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_11.cylinder_lower, p->cylinder_11.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_12.valve_coefficients_lower, p->cylinder_12.valve_coefficients_upper, 4)) return 8;
+  if (!bounds_ordered(p->cylinder_11.valve_coefficients_lower, p->cylinder_11.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_12.friction_lower, p->cylinder_12.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_12.cylinder_lower, p->cylinder_12.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_12.valve_coefficients_lower, p->cylinder_12.valve_coefficients_upper, 4)) return 8;
   if (!all_within(p->link_01.theta, p->link_01.theta_lower, p->link_01.theta_upper, 13)) return 9;
   if (!all_within(p->link_02.theta, p->link_02.theta_lower, p->link_02.theta_upper, 13)) return 9;
   if (!all_within(p->link_03.theta, p->link_03.theta_lower, p->link_03.theta_upper, 13)) return 9;
@@ -1960,42 +1960,42 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_within(p->link_10.theta, p->link_10.theta_lower, p->link_10.theta_upper, 13)) return 9;
   if (!all_within(p->link_11.theta, p->link_11.theta_lower, p->link_11.theta_upper, 13)) return 9;
   if (!all_within(p->link_12.theta, p->link_12.theta_lower, p->link_12.theta_upper, 13)) return 9;
-  if (!all_within(p->cylinder_01.valve_coefficients, p->cylinder_01.valve_coefficients_lower, p->cylinder_01.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_01.friction, p->cylinder_01.friction_lower, p->cylinder_01.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_01.cylinder, p->cylinder_01.cylinder_lower, p->cylinder_01.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_02.valve_coefficients, p->cylinder_02.valve_coefficients_lower, p->cylinder_02.valve_coefficients_upper, 4)) return 9;
+  if (!all_within(p->cylinder_01.valve_coefficients, p->cylinder_01.valve_coefficients_lower, p->cylinder_01.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_02.friction, p->cylinder_02.friction_lower, p->cylinder_02.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_02.cylinder, p->cylinder_02.cylinder_lower, p->cylinder_02.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_03.valve_coefficients, p->cylinder_03.valve_coefficients_lower, p->cylinder_03.valve_coefficients_upper, 4)) return 9;
+  if (!all_within(p->cylinder_02.valve_coefficients, p->cylinder_02.valve_coefficients_lower, p->cylinder_02.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_03.friction, p->cylinder_03.friction_lower, p->cylinder_03.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_03.cylinder, p->cylinder_03.cylinder_lower, p->cylinder_03.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_04.valve_coefficients, p->cylinder_04.valve_coefficients_lower, p->cylinder_04.valve_coefficients_upper, 4)) return 9;
+  if (!all_within(p->cylinder_03.valve_coefficients, p->cylinder_03.valve_coefficients_lower, p->cylinder_03.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_04.friction, p->cylinder_04.friction_lower, p->cylinder_04.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_04.cylinder, p->cylinder_04.cylinder_lower, p->cylinder_04.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_05.valve_coefficients, p->cylinder_05.valve_coefficients_lower, p->cylinder_05.valve_coefficients_upper, 4)) return 9;
+  if (!all_within(p->cylinder_04.valve_coefficients, p->cylinder_04.valve_coefficients_lower, p->cylinder_04.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_05.friction, p->cylinder_05.friction_lower, p->cylinder_05.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_05.cylinder, p->cylinder_05.cylinder_lower, p->cylinder_05.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_06.valve_coefficients, p->cylinder_06.valve_coefficients_lower, p->cylinder_06.valve_coefficients_upper, 4)) return 9;
+  if (!all_within(p->cylinder_05.valve_coefficients, p->cylinder_05.valve_coefficients_lower, p->cylinder_05.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_06.friction, p->cylinder_06.friction_lower, p->cylinder_06.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_06.cylinder, p->cylinder_06.cylinder_lower, p->cylinder_06.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_07.valve_coefficients, p->cylinder_07.valve_coefficients_lower, p->cylinder_07.valve_coefficients_upper, 4)) return 9;
+  if (!all_within(p->cylinder_06.valve_coefficients, p->cylinder_06.valve_coefficients_lower, p->cylinder_06.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_07.friction, p->cylinder_07.friction_lower, p->cylinder_07.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_07.cylinder, p->cylinder_07.cylinder_lower, p->cylinder_07.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_08.valve_coefficients, p->cylinder_08.valve_coefficients_lower, p->cylinder_08.valve_coefficients_upper, 4)) return 9;
+  if (!all_within(p->cylinder_07.valve_coefficients, p->cylinder_07.valve_coefficients_lower, p->cylinder_07.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_08.friction, p->cylinder_08.friction_lower, p->cylinder_08.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_08.cylinder, p->cylinder_08.cylinder_lower, p->cylinder_08.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_09.valve_coefficients, p->cylinder_09.valve_coefficients_lower, p->cylinder_09.valve_coefficients_upper, 4)) return 9;
+  if (!all_within(p->cylinder_08.valve_coefficients, p->cylinder_08.valve_coefficients_lower, p->cylinder_08.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_09.friction, p->cylinder_09.friction_lower, p->cylinder_09.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_09.cylinder, p->cylinder_09.cylinder_lower, p->cylinder_09.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_10.valve_coefficients, p->cylinder_10.valve_coefficients_lower, p->cylinder_10.valve_coefficients_upper, 4)) return 9;
+  if (!all_within(p->cylinder_09.valve_coefficients, p->cylinder_09.valve_coefficients_lower, p->cylinder_09.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_10.friction, p->cylinder_10.friction_lower, p->cylinder_10.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_10.cylinder, p->cylinder_10.cylinder_lower, p->cylinder_10.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_11.valve_coefficients, p->cylinder_11.valve_coefficients_lower, p->cylinder_11.valve_coefficients_upper, 4)) return 9;
+  if (!all_within(p->cylinder_10.valve_coefficients, p->cylinder_10.valve_coefficients_lower, p->cylinder_10.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_11.friction, p->cylinder_11.friction_lower, p->cylinder_11.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_11.cylinder, p->cylinder_11.cylinder_lower, p->cylinder_11.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_12.valve_coefficients, p->cylinder_12.valve_coefficients_lower, p->cylinder_12.valve_coefficients_upper, 4)) return 9;
+  if (!all_within(p->cylinder_11.valve_coefficients, p->cylinder_11.valve_coefficients_lower, p->cylinder_11.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_12.friction, p->cylinder_12.friction_lower, p->cylinder_12.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_12.cylinder, p->cylinder_12.cylinder_lower, p->cylinder_12.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_12.valve_coefficients, p->cylinder_12.valve_coefficients_lower, p->cylinder_12.valve_coefficients_upper, 4)) return 9;
   return 0;
 }
 
@@ -2703,21 +2703,21 @@ static void bind_tables(chain_12_state_t *s, const chain_12_params_t *p) {
   s->arg[393] = &p->cylinder_01.stroke;
   s->arg[394] = &p->cylinder_01.dead_volume_a;
   s->arg[395] = &p->cylinder_01.dead_volume_b;
-  s->arg[397] = &p->cylinder_01.valve_coefficients_adapt;
-  s->arg[398] = p->cylinder_01.valve_coefficients_rate_dt;
-  s->arg[399] = p->cylinder_01.valve_coefficients_lower;
-  s->arg[400] = p->cylinder_01.valve_coefficients_upper;
-  s->arg[401] = &p->cylinder_01.force_gain;
-  s->arg[402] = &p->cylinder_01.velocity_gain;
-  s->arg[403] = &p->cylinder_01.friction_smoothing;
-  s->arg[405] = &p->cylinder_01.friction_adapt;
-  s->arg[406] = p->cylinder_01.friction_rate_dt;
-  s->arg[407] = p->cylinder_01.friction_lower;
-  s->arg[408] = p->cylinder_01.friction_upper;
-  s->arg[410] = &p->cylinder_01.cylinder_adapt;
-  s->arg[411] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[412] = p->cylinder_01.cylinder_lower;
-  s->arg[413] = p->cylinder_01.cylinder_upper;
+  s->arg[396] = &p->cylinder_01.force_gain;
+  s->arg[397] = &p->cylinder_01.velocity_gain;
+  s->arg[398] = &p->cylinder_01.friction_smoothing;
+  s->arg[400] = &p->cylinder_01.friction_adapt;
+  s->arg[401] = p->cylinder_01.friction_rate_dt;
+  s->arg[402] = p->cylinder_01.friction_lower;
+  s->arg[403] = p->cylinder_01.friction_upper;
+  s->arg[405] = &p->cylinder_01.cylinder_adapt;
+  s->arg[406] = p->cylinder_01.cylinder_rate_dt;
+  s->arg[407] = p->cylinder_01.cylinder_lower;
+  s->arg[408] = p->cylinder_01.cylinder_upper;
+  s->arg[410] = &p->cylinder_01.valve_coefficients_adapt;
+  s->arg[411] = p->cylinder_01.valve_coefficients_rate_dt;
+  s->arg[412] = p->cylinder_01.valve_coefficients_lower;
+  s->arg[413] = p->cylinder_01.valve_coefficients_upper;
   s->arg[414] = &p->cylinder_01.sample_time;
   s->arg[415] = &p->cylinder_01.derivative_filter;
   s->arg[416] = &p->cylinder_01.pressure_margin;
@@ -2757,21 +2757,21 @@ static void bind_tables(chain_12_state_t *s, const chain_12_params_t *p) {
   s->arg[438] = &p->cylinder_02.stroke;
   s->arg[439] = &p->cylinder_02.dead_volume_a;
   s->arg[440] = &p->cylinder_02.dead_volume_b;
-  s->arg[442] = &p->cylinder_02.valve_coefficients_adapt;
-  s->arg[443] = p->cylinder_02.valve_coefficients_rate_dt;
-  s->arg[444] = p->cylinder_02.valve_coefficients_lower;
-  s->arg[445] = p->cylinder_02.valve_coefficients_upper;
-  s->arg[446] = &p->cylinder_02.force_gain;
-  s->arg[447] = &p->cylinder_02.velocity_gain;
-  s->arg[448] = &p->cylinder_02.friction_smoothing;
-  s->arg[450] = &p->cylinder_02.friction_adapt;
-  s->arg[451] = p->cylinder_02.friction_rate_dt;
-  s->arg[452] = p->cylinder_02.friction_lower;
-  s->arg[453] = p->cylinder_02.friction_upper;
-  s->arg[455] = &p->cylinder_02.cylinder_adapt;
-  s->arg[456] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[457] = p->cylinder_02.cylinder_lower;
-  s->arg[458] = p->cylinder_02.cylinder_upper;
+  s->arg[441] = &p->cylinder_02.force_gain;
+  s->arg[442] = &p->cylinder_02.velocity_gain;
+  s->arg[443] = &p->cylinder_02.friction_smoothing;
+  s->arg[445] = &p->cylinder_02.friction_adapt;
+  s->arg[446] = p->cylinder_02.friction_rate_dt;
+  s->arg[447] = p->cylinder_02.friction_lower;
+  s->arg[448] = p->cylinder_02.friction_upper;
+  s->arg[450] = &p->cylinder_02.cylinder_adapt;
+  s->arg[451] = p->cylinder_02.cylinder_rate_dt;
+  s->arg[452] = p->cylinder_02.cylinder_lower;
+  s->arg[453] = p->cylinder_02.cylinder_upper;
+  s->arg[455] = &p->cylinder_02.valve_coefficients_adapt;
+  s->arg[456] = p->cylinder_02.valve_coefficients_rate_dt;
+  s->arg[457] = p->cylinder_02.valve_coefficients_lower;
+  s->arg[458] = p->cylinder_02.valve_coefficients_upper;
   s->arg[459] = &p->cylinder_02.sample_time;
   s->arg[460] = &p->cylinder_02.derivative_filter;
   s->arg[461] = &p->cylinder_02.pressure_margin;
@@ -2811,21 +2811,21 @@ static void bind_tables(chain_12_state_t *s, const chain_12_params_t *p) {
   s->arg[483] = &p->cylinder_03.stroke;
   s->arg[484] = &p->cylinder_03.dead_volume_a;
   s->arg[485] = &p->cylinder_03.dead_volume_b;
-  s->arg[487] = &p->cylinder_03.valve_coefficients_adapt;
-  s->arg[488] = p->cylinder_03.valve_coefficients_rate_dt;
-  s->arg[489] = p->cylinder_03.valve_coefficients_lower;
-  s->arg[490] = p->cylinder_03.valve_coefficients_upper;
-  s->arg[491] = &p->cylinder_03.force_gain;
-  s->arg[492] = &p->cylinder_03.velocity_gain;
-  s->arg[493] = &p->cylinder_03.friction_smoothing;
-  s->arg[495] = &p->cylinder_03.friction_adapt;
-  s->arg[496] = p->cylinder_03.friction_rate_dt;
-  s->arg[497] = p->cylinder_03.friction_lower;
-  s->arg[498] = p->cylinder_03.friction_upper;
-  s->arg[500] = &p->cylinder_03.cylinder_adapt;
-  s->arg[501] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[502] = p->cylinder_03.cylinder_lower;
-  s->arg[503] = p->cylinder_03.cylinder_upper;
+  s->arg[486] = &p->cylinder_03.force_gain;
+  s->arg[487] = &p->cylinder_03.velocity_gain;
+  s->arg[488] = &p->cylinder_03.friction_smoothing;
+  s->arg[490] = &p->cylinder_03.friction_adapt;
+  s->arg[491] = p->cylinder_03.friction_rate_dt;
+  s->arg[492] = p->cylinder_03.friction_lower;
+  s->arg[493] = p->cylinder_03.friction_upper;
+  s->arg[495] = &p->cylinder_03.cylinder_adapt;
+  s->arg[496] = p->cylinder_03.cylinder_rate_dt;
+  s->arg[497] = p->cylinder_03.cylinder_lower;
+  s->arg[498] = p->cylinder_03.cylinder_upper;
+  s->arg[500] = &p->cylinder_03.valve_coefficients_adapt;
+  s->arg[501] = p->cylinder_03.valve_coefficients_rate_dt;
+  s->arg[502] = p->cylinder_03.valve_coefficients_lower;
+  s->arg[503] = p->cylinder_03.valve_coefficients_upper;
   s->arg[504] = &p->cylinder_03.sample_time;
   s->arg[505] = &p->cylinder_03.derivative_filter;
   s->arg[506] = &p->cylinder_03.pressure_margin;
@@ -2865,21 +2865,21 @@ static void bind_tables(chain_12_state_t *s, const chain_12_params_t *p) {
   s->arg[528] = &p->cylinder_04.stroke;
   s->arg[529] = &p->cylinder_04.dead_volume_a;
   s->arg[530] = &p->cylinder_04.dead_volume_b;
-  s->arg[532] = &p->cylinder_04.valve_coefficients_adapt;
-  s->arg[533] = p->cylinder_04.valve_coefficients_rate_dt;
-  s->arg[534] = p->cylinder_04.valve_coefficients_lower;
-  s->arg[535] = p->cylinder_04.valve_coefficients_upper;
-  s->arg[536] = &p->cylinder_04.force_gain;
-  s->arg[537] = &p->cylinder_04.velocity_gain;
-  s->arg[538] = &p->cylinder_04.friction_smoothing;
-  s->arg[540] = &p->cylinder_04.friction_adapt;
-  s->arg[541] = p->cylinder_04.friction_rate_dt;
-  s->arg[542] = p->cylinder_04.friction_lower;
-  s->arg[543] = p->cylinder_04.friction_upper;
-  s->arg[545] = &p->cylinder_04.cylinder_adapt;
-  s->arg[546] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[547] = p->cylinder_04.cylinder_lower;
-  s->arg[548] = p->cylinder_04.cylinder_upper;
+  s->arg[531] = &p->cylinder_04.force_gain;
+  s->arg[532] = &p->cylinder_04.velocity_gain;
+  s->arg[533] = &p->cylinder_04.friction_smoothing;
+  s->arg[535] = &p->cylinder_04.friction_adapt;
+  s->arg[536] = p->cylinder_04.friction_rate_dt;
+  s->arg[537] = p->cylinder_04.friction_lower;
+  s->arg[538] = p->cylinder_04.friction_upper;
+  s->arg[540] = &p->cylinder_04.cylinder_adapt;
+  s->arg[541] = p->cylinder_04.cylinder_rate_dt;
+  s->arg[542] = p->cylinder_04.cylinder_lower;
+  s->arg[543] = p->cylinder_04.cylinder_upper;
+  s->arg[545] = &p->cylinder_04.valve_coefficients_adapt;
+  s->arg[546] = p->cylinder_04.valve_coefficients_rate_dt;
+  s->arg[547] = p->cylinder_04.valve_coefficients_lower;
+  s->arg[548] = p->cylinder_04.valve_coefficients_upper;
   s->arg[549] = &p->cylinder_04.sample_time;
   s->arg[550] = &p->cylinder_04.derivative_filter;
   s->arg[551] = &p->cylinder_04.pressure_margin;
@@ -2919,21 +2919,21 @@ static void bind_tables(chain_12_state_t *s, const chain_12_params_t *p) {
   s->arg[573] = &p->cylinder_05.stroke;
   s->arg[574] = &p->cylinder_05.dead_volume_a;
   s->arg[575] = &p->cylinder_05.dead_volume_b;
-  s->arg[577] = &p->cylinder_05.valve_coefficients_adapt;
-  s->arg[578] = p->cylinder_05.valve_coefficients_rate_dt;
-  s->arg[579] = p->cylinder_05.valve_coefficients_lower;
-  s->arg[580] = p->cylinder_05.valve_coefficients_upper;
-  s->arg[581] = &p->cylinder_05.force_gain;
-  s->arg[582] = &p->cylinder_05.velocity_gain;
-  s->arg[583] = &p->cylinder_05.friction_smoothing;
-  s->arg[585] = &p->cylinder_05.friction_adapt;
-  s->arg[586] = p->cylinder_05.friction_rate_dt;
-  s->arg[587] = p->cylinder_05.friction_lower;
-  s->arg[588] = p->cylinder_05.friction_upper;
-  s->arg[590] = &p->cylinder_05.cylinder_adapt;
-  s->arg[591] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[592] = p->cylinder_05.cylinder_lower;
-  s->arg[593] = p->cylinder_05.cylinder_upper;
+  s->arg[576] = &p->cylinder_05.force_gain;
+  s->arg[577] = &p->cylinder_05.velocity_gain;
+  s->arg[578] = &p->cylinder_05.friction_smoothing;
+  s->arg[580] = &p->cylinder_05.friction_adapt;
+  s->arg[581] = p->cylinder_05.friction_rate_dt;
+  s->arg[582] = p->cylinder_05.friction_lower;
+  s->arg[583] = p->cylinder_05.friction_upper;
+  s->arg[585] = &p->cylinder_05.cylinder_adapt;
+  s->arg[586] = p->cylinder_05.cylinder_rate_dt;
+  s->arg[587] = p->cylinder_05.cylinder_lower;
+  s->arg[588] = p->cylinder_05.cylinder_upper;
+  s->arg[590] = &p->cylinder_05.valve_coefficients_adapt;
+  s->arg[591] = p->cylinder_05.valve_coefficients_rate_dt;
+  s->arg[592] = p->cylinder_05.valve_coefficients_lower;
+  s->arg[593] = p->cylinder_05.valve_coefficients_upper;
   s->arg[594] = &p->cylinder_05.sample_time;
   s->arg[595] = &p->cylinder_05.derivative_filter;
   s->arg[596] = &p->cylinder_05.pressure_margin;
@@ -2973,21 +2973,21 @@ static void bind_tables(chain_12_state_t *s, const chain_12_params_t *p) {
   s->arg[618] = &p->cylinder_06.stroke;
   s->arg[619] = &p->cylinder_06.dead_volume_a;
   s->arg[620] = &p->cylinder_06.dead_volume_b;
-  s->arg[622] = &p->cylinder_06.valve_coefficients_adapt;
-  s->arg[623] = p->cylinder_06.valve_coefficients_rate_dt;
-  s->arg[624] = p->cylinder_06.valve_coefficients_lower;
-  s->arg[625] = p->cylinder_06.valve_coefficients_upper;
-  s->arg[626] = &p->cylinder_06.force_gain;
-  s->arg[627] = &p->cylinder_06.velocity_gain;
-  s->arg[628] = &p->cylinder_06.friction_smoothing;
-  s->arg[630] = &p->cylinder_06.friction_adapt;
-  s->arg[631] = p->cylinder_06.friction_rate_dt;
-  s->arg[632] = p->cylinder_06.friction_lower;
-  s->arg[633] = p->cylinder_06.friction_upper;
-  s->arg[635] = &p->cylinder_06.cylinder_adapt;
-  s->arg[636] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[637] = p->cylinder_06.cylinder_lower;
-  s->arg[638] = p->cylinder_06.cylinder_upper;
+  s->arg[621] = &p->cylinder_06.force_gain;
+  s->arg[622] = &p->cylinder_06.velocity_gain;
+  s->arg[623] = &p->cylinder_06.friction_smoothing;
+  s->arg[625] = &p->cylinder_06.friction_adapt;
+  s->arg[626] = p->cylinder_06.friction_rate_dt;
+  s->arg[627] = p->cylinder_06.friction_lower;
+  s->arg[628] = p->cylinder_06.friction_upper;
+  s->arg[630] = &p->cylinder_06.cylinder_adapt;
+  s->arg[631] = p->cylinder_06.cylinder_rate_dt;
+  s->arg[632] = p->cylinder_06.cylinder_lower;
+  s->arg[633] = p->cylinder_06.cylinder_upper;
+  s->arg[635] = &p->cylinder_06.valve_coefficients_adapt;
+  s->arg[636] = p->cylinder_06.valve_coefficients_rate_dt;
+  s->arg[637] = p->cylinder_06.valve_coefficients_lower;
+  s->arg[638] = p->cylinder_06.valve_coefficients_upper;
   s->arg[639] = &p->cylinder_06.sample_time;
   s->arg[640] = &p->cylinder_06.derivative_filter;
   s->arg[641] = &p->cylinder_06.pressure_margin;
@@ -3027,21 +3027,21 @@ static void bind_tables(chain_12_state_t *s, const chain_12_params_t *p) {
   s->arg[663] = &p->cylinder_07.stroke;
   s->arg[664] = &p->cylinder_07.dead_volume_a;
   s->arg[665] = &p->cylinder_07.dead_volume_b;
-  s->arg[667] = &p->cylinder_07.valve_coefficients_adapt;
-  s->arg[668] = p->cylinder_07.valve_coefficients_rate_dt;
-  s->arg[669] = p->cylinder_07.valve_coefficients_lower;
-  s->arg[670] = p->cylinder_07.valve_coefficients_upper;
-  s->arg[671] = &p->cylinder_07.force_gain;
-  s->arg[672] = &p->cylinder_07.velocity_gain;
-  s->arg[673] = &p->cylinder_07.friction_smoothing;
-  s->arg[675] = &p->cylinder_07.friction_adapt;
-  s->arg[676] = p->cylinder_07.friction_rate_dt;
-  s->arg[677] = p->cylinder_07.friction_lower;
-  s->arg[678] = p->cylinder_07.friction_upper;
-  s->arg[680] = &p->cylinder_07.cylinder_adapt;
-  s->arg[681] = p->cylinder_07.cylinder_rate_dt;
-  s->arg[682] = p->cylinder_07.cylinder_lower;
-  s->arg[683] = p->cylinder_07.cylinder_upper;
+  s->arg[666] = &p->cylinder_07.force_gain;
+  s->arg[667] = &p->cylinder_07.velocity_gain;
+  s->arg[668] = &p->cylinder_07.friction_smoothing;
+  s->arg[670] = &p->cylinder_07.friction_adapt;
+  s->arg[671] = p->cylinder_07.friction_rate_dt;
+  s->arg[672] = p->cylinder_07.friction_lower;
+  s->arg[673] = p->cylinder_07.friction_upper;
+  s->arg[675] = &p->cylinder_07.cylinder_adapt;
+  s->arg[676] = p->cylinder_07.cylinder_rate_dt;
+  s->arg[677] = p->cylinder_07.cylinder_lower;
+  s->arg[678] = p->cylinder_07.cylinder_upper;
+  s->arg[680] = &p->cylinder_07.valve_coefficients_adapt;
+  s->arg[681] = p->cylinder_07.valve_coefficients_rate_dt;
+  s->arg[682] = p->cylinder_07.valve_coefficients_lower;
+  s->arg[683] = p->cylinder_07.valve_coefficients_upper;
   s->arg[684] = &p->cylinder_07.sample_time;
   s->arg[685] = &p->cylinder_07.derivative_filter;
   s->arg[686] = &p->cylinder_07.pressure_margin;
@@ -3081,21 +3081,21 @@ static void bind_tables(chain_12_state_t *s, const chain_12_params_t *p) {
   s->arg[708] = &p->cylinder_08.stroke;
   s->arg[709] = &p->cylinder_08.dead_volume_a;
   s->arg[710] = &p->cylinder_08.dead_volume_b;
-  s->arg[712] = &p->cylinder_08.valve_coefficients_adapt;
-  s->arg[713] = p->cylinder_08.valve_coefficients_rate_dt;
-  s->arg[714] = p->cylinder_08.valve_coefficients_lower;
-  s->arg[715] = p->cylinder_08.valve_coefficients_upper;
-  s->arg[716] = &p->cylinder_08.force_gain;
-  s->arg[717] = &p->cylinder_08.velocity_gain;
-  s->arg[718] = &p->cylinder_08.friction_smoothing;
-  s->arg[720] = &p->cylinder_08.friction_adapt;
-  s->arg[721] = p->cylinder_08.friction_rate_dt;
-  s->arg[722] = p->cylinder_08.friction_lower;
-  s->arg[723] = p->cylinder_08.friction_upper;
-  s->arg[725] = &p->cylinder_08.cylinder_adapt;
-  s->arg[726] = p->cylinder_08.cylinder_rate_dt;
-  s->arg[727] = p->cylinder_08.cylinder_lower;
-  s->arg[728] = p->cylinder_08.cylinder_upper;
+  s->arg[711] = &p->cylinder_08.force_gain;
+  s->arg[712] = &p->cylinder_08.velocity_gain;
+  s->arg[713] = &p->cylinder_08.friction_smoothing;
+  s->arg[715] = &p->cylinder_08.friction_adapt;
+  s->arg[716] = p->cylinder_08.friction_rate_dt;
+  s->arg[717] = p->cylinder_08.friction_lower;
+  s->arg[718] = p->cylinder_08.friction_upper;
+  s->arg[720] = &p->cylinder_08.cylinder_adapt;
+  s->arg[721] = p->cylinder_08.cylinder_rate_dt;
+  s->arg[722] = p->cylinder_08.cylinder_lower;
+  s->arg[723] = p->cylinder_08.cylinder_upper;
+  s->arg[725] = &p->cylinder_08.valve_coefficients_adapt;
+  s->arg[726] = p->cylinder_08.valve_coefficients_rate_dt;
+  s->arg[727] = p->cylinder_08.valve_coefficients_lower;
+  s->arg[728] = p->cylinder_08.valve_coefficients_upper;
   s->arg[729] = &p->cylinder_08.sample_time;
   s->arg[730] = &p->cylinder_08.derivative_filter;
   s->arg[731] = &p->cylinder_08.pressure_margin;
@@ -3135,21 +3135,21 @@ static void bind_tables(chain_12_state_t *s, const chain_12_params_t *p) {
   s->arg[753] = &p->cylinder_09.stroke;
   s->arg[754] = &p->cylinder_09.dead_volume_a;
   s->arg[755] = &p->cylinder_09.dead_volume_b;
-  s->arg[757] = &p->cylinder_09.valve_coefficients_adapt;
-  s->arg[758] = p->cylinder_09.valve_coefficients_rate_dt;
-  s->arg[759] = p->cylinder_09.valve_coefficients_lower;
-  s->arg[760] = p->cylinder_09.valve_coefficients_upper;
-  s->arg[761] = &p->cylinder_09.force_gain;
-  s->arg[762] = &p->cylinder_09.velocity_gain;
-  s->arg[763] = &p->cylinder_09.friction_smoothing;
-  s->arg[765] = &p->cylinder_09.friction_adapt;
-  s->arg[766] = p->cylinder_09.friction_rate_dt;
-  s->arg[767] = p->cylinder_09.friction_lower;
-  s->arg[768] = p->cylinder_09.friction_upper;
-  s->arg[770] = &p->cylinder_09.cylinder_adapt;
-  s->arg[771] = p->cylinder_09.cylinder_rate_dt;
-  s->arg[772] = p->cylinder_09.cylinder_lower;
-  s->arg[773] = p->cylinder_09.cylinder_upper;
+  s->arg[756] = &p->cylinder_09.force_gain;
+  s->arg[757] = &p->cylinder_09.velocity_gain;
+  s->arg[758] = &p->cylinder_09.friction_smoothing;
+  s->arg[760] = &p->cylinder_09.friction_adapt;
+  s->arg[761] = p->cylinder_09.friction_rate_dt;
+  s->arg[762] = p->cylinder_09.friction_lower;
+  s->arg[763] = p->cylinder_09.friction_upper;
+  s->arg[765] = &p->cylinder_09.cylinder_adapt;
+  s->arg[766] = p->cylinder_09.cylinder_rate_dt;
+  s->arg[767] = p->cylinder_09.cylinder_lower;
+  s->arg[768] = p->cylinder_09.cylinder_upper;
+  s->arg[770] = &p->cylinder_09.valve_coefficients_adapt;
+  s->arg[771] = p->cylinder_09.valve_coefficients_rate_dt;
+  s->arg[772] = p->cylinder_09.valve_coefficients_lower;
+  s->arg[773] = p->cylinder_09.valve_coefficients_upper;
   s->arg[774] = &p->cylinder_09.sample_time;
   s->arg[775] = &p->cylinder_09.derivative_filter;
   s->arg[776] = &p->cylinder_09.pressure_margin;
@@ -3189,21 +3189,21 @@ static void bind_tables(chain_12_state_t *s, const chain_12_params_t *p) {
   s->arg[798] = &p->cylinder_10.stroke;
   s->arg[799] = &p->cylinder_10.dead_volume_a;
   s->arg[800] = &p->cylinder_10.dead_volume_b;
-  s->arg[802] = &p->cylinder_10.valve_coefficients_adapt;
-  s->arg[803] = p->cylinder_10.valve_coefficients_rate_dt;
-  s->arg[804] = p->cylinder_10.valve_coefficients_lower;
-  s->arg[805] = p->cylinder_10.valve_coefficients_upper;
-  s->arg[806] = &p->cylinder_10.force_gain;
-  s->arg[807] = &p->cylinder_10.velocity_gain;
-  s->arg[808] = &p->cylinder_10.friction_smoothing;
-  s->arg[810] = &p->cylinder_10.friction_adapt;
-  s->arg[811] = p->cylinder_10.friction_rate_dt;
-  s->arg[812] = p->cylinder_10.friction_lower;
-  s->arg[813] = p->cylinder_10.friction_upper;
-  s->arg[815] = &p->cylinder_10.cylinder_adapt;
-  s->arg[816] = p->cylinder_10.cylinder_rate_dt;
-  s->arg[817] = p->cylinder_10.cylinder_lower;
-  s->arg[818] = p->cylinder_10.cylinder_upper;
+  s->arg[801] = &p->cylinder_10.force_gain;
+  s->arg[802] = &p->cylinder_10.velocity_gain;
+  s->arg[803] = &p->cylinder_10.friction_smoothing;
+  s->arg[805] = &p->cylinder_10.friction_adapt;
+  s->arg[806] = p->cylinder_10.friction_rate_dt;
+  s->arg[807] = p->cylinder_10.friction_lower;
+  s->arg[808] = p->cylinder_10.friction_upper;
+  s->arg[810] = &p->cylinder_10.cylinder_adapt;
+  s->arg[811] = p->cylinder_10.cylinder_rate_dt;
+  s->arg[812] = p->cylinder_10.cylinder_lower;
+  s->arg[813] = p->cylinder_10.cylinder_upper;
+  s->arg[815] = &p->cylinder_10.valve_coefficients_adapt;
+  s->arg[816] = p->cylinder_10.valve_coefficients_rate_dt;
+  s->arg[817] = p->cylinder_10.valve_coefficients_lower;
+  s->arg[818] = p->cylinder_10.valve_coefficients_upper;
   s->arg[819] = &p->cylinder_10.sample_time;
   s->arg[820] = &p->cylinder_10.derivative_filter;
   s->arg[821] = &p->cylinder_10.pressure_margin;
@@ -3243,21 +3243,21 @@ static void bind_tables(chain_12_state_t *s, const chain_12_params_t *p) {
   s->arg[843] = &p->cylinder_11.stroke;
   s->arg[844] = &p->cylinder_11.dead_volume_a;
   s->arg[845] = &p->cylinder_11.dead_volume_b;
-  s->arg[847] = &p->cylinder_11.valve_coefficients_adapt;
-  s->arg[848] = p->cylinder_11.valve_coefficients_rate_dt;
-  s->arg[849] = p->cylinder_11.valve_coefficients_lower;
-  s->arg[850] = p->cylinder_11.valve_coefficients_upper;
-  s->arg[851] = &p->cylinder_11.force_gain;
-  s->arg[852] = &p->cylinder_11.velocity_gain;
-  s->arg[853] = &p->cylinder_11.friction_smoothing;
-  s->arg[855] = &p->cylinder_11.friction_adapt;
-  s->arg[856] = p->cylinder_11.friction_rate_dt;
-  s->arg[857] = p->cylinder_11.friction_lower;
-  s->arg[858] = p->cylinder_11.friction_upper;
-  s->arg[860] = &p->cylinder_11.cylinder_adapt;
-  s->arg[861] = p->cylinder_11.cylinder_rate_dt;
-  s->arg[862] = p->cylinder_11.cylinder_lower;
-  s->arg[863] = p->cylinder_11.cylinder_upper;
+  s->arg[846] = &p->cylinder_11.force_gain;
+  s->arg[847] = &p->cylinder_11.velocity_gain;
+  s->arg[848] = &p->cylinder_11.friction_smoothing;
+  s->arg[850] = &p->cylinder_11.friction_adapt;
+  s->arg[851] = p->cylinder_11.friction_rate_dt;
+  s->arg[852] = p->cylinder_11.friction_lower;
+  s->arg[853] = p->cylinder_11.friction_upper;
+  s->arg[855] = &p->cylinder_11.cylinder_adapt;
+  s->arg[856] = p->cylinder_11.cylinder_rate_dt;
+  s->arg[857] = p->cylinder_11.cylinder_lower;
+  s->arg[858] = p->cylinder_11.cylinder_upper;
+  s->arg[860] = &p->cylinder_11.valve_coefficients_adapt;
+  s->arg[861] = p->cylinder_11.valve_coefficients_rate_dt;
+  s->arg[862] = p->cylinder_11.valve_coefficients_lower;
+  s->arg[863] = p->cylinder_11.valve_coefficients_upper;
   s->arg[864] = &p->cylinder_11.sample_time;
   s->arg[865] = &p->cylinder_11.derivative_filter;
   s->arg[866] = &p->cylinder_11.pressure_margin;
@@ -3297,21 +3297,21 @@ static void bind_tables(chain_12_state_t *s, const chain_12_params_t *p) {
   s->arg[888] = &p->cylinder_12.stroke;
   s->arg[889] = &p->cylinder_12.dead_volume_a;
   s->arg[890] = &p->cylinder_12.dead_volume_b;
-  s->arg[892] = &p->cylinder_12.valve_coefficients_adapt;
-  s->arg[893] = p->cylinder_12.valve_coefficients_rate_dt;
-  s->arg[894] = p->cylinder_12.valve_coefficients_lower;
-  s->arg[895] = p->cylinder_12.valve_coefficients_upper;
-  s->arg[896] = &p->cylinder_12.force_gain;
-  s->arg[897] = &p->cylinder_12.velocity_gain;
-  s->arg[898] = &p->cylinder_12.friction_smoothing;
-  s->arg[900] = &p->cylinder_12.friction_adapt;
-  s->arg[901] = p->cylinder_12.friction_rate_dt;
-  s->arg[902] = p->cylinder_12.friction_lower;
-  s->arg[903] = p->cylinder_12.friction_upper;
-  s->arg[905] = &p->cylinder_12.cylinder_adapt;
-  s->arg[906] = p->cylinder_12.cylinder_rate_dt;
-  s->arg[907] = p->cylinder_12.cylinder_lower;
-  s->arg[908] = p->cylinder_12.cylinder_upper;
+  s->arg[891] = &p->cylinder_12.force_gain;
+  s->arg[892] = &p->cylinder_12.velocity_gain;
+  s->arg[893] = &p->cylinder_12.friction_smoothing;
+  s->arg[895] = &p->cylinder_12.friction_adapt;
+  s->arg[896] = p->cylinder_12.friction_rate_dt;
+  s->arg[897] = p->cylinder_12.friction_lower;
+  s->arg[898] = p->cylinder_12.friction_upper;
+  s->arg[900] = &p->cylinder_12.cylinder_adapt;
+  s->arg[901] = p->cylinder_12.cylinder_rate_dt;
+  s->arg[902] = p->cylinder_12.cylinder_lower;
+  s->arg[903] = p->cylinder_12.cylinder_upper;
+  s->arg[905] = &p->cylinder_12.valve_coefficients_adapt;
+  s->arg[906] = p->cylinder_12.valve_coefficients_rate_dt;
+  s->arg[907] = p->cylinder_12.valve_coefficients_lower;
+  s->arg[908] = p->cylinder_12.valve_coefficients_upper;
   s->arg[909] = &p->cylinder_12.sample_time;
   s->arg[910] = &p->cylinder_12.derivative_filter;
   s->arg[911] = &p->cylinder_12.pressure_margin;
@@ -4279,64 +4279,64 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   /* backward kernel of link_01_backward */
   chain_12_link_01_backward(s->arg + 368, s->res + 145, s->iw, s->w, 0);
   /* control kernel of cylinder_01_control */
-  s->arg[396] = (p->cylinder_01.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
-  s->arg[404] = (p->cylinder_01.friction_adapt > CHAIN_12_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
-  s->arg[409] = (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  s->arg[399] = (p->cylinder_01.friction_adapt > CHAIN_12_HALF ? s->cylinder_01.friction_hat : p->cylinder_01.friction);
+  s->arg[404] = (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  s->arg[409] = (p->cylinder_01.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
   chain_12_cylinder_01_control(s->arg + 373, s->res + 148, s->iw, s->w, 0);
   /* control kernel of cylinder_02_control, running cylinder_01_control's code (identical C) */
-  s->arg[441] = (p->cylinder_02.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
-  s->arg[449] = (p->cylinder_02.friction_adapt > CHAIN_12_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
-  s->arg[454] = (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  s->arg[444] = (p->cylinder_02.friction_adapt > CHAIN_12_HALF ? s->cylinder_02.friction_hat : p->cylinder_02.friction);
+  s->arg[449] = (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  s->arg[454] = (p->cylinder_02.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
   chain_12_cylinder_01_control(s->arg + 418, s->res + 159, s->iw, s->w, 0);
   /* control kernel of cylinder_03_control, running cylinder_01_control's code (identical C) */
-  s->arg[486] = (p->cylinder_03.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
-  s->arg[494] = (p->cylinder_03.friction_adapt > CHAIN_12_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
-  s->arg[499] = (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  s->arg[489] = (p->cylinder_03.friction_adapt > CHAIN_12_HALF ? s->cylinder_03.friction_hat : p->cylinder_03.friction);
+  s->arg[494] = (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  s->arg[499] = (p->cylinder_03.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
   chain_12_cylinder_01_control(s->arg + 463, s->res + 170, s->iw, s->w, 0);
   /* control kernel of cylinder_04_control, running cylinder_01_control's code (identical C) */
-  s->arg[531] = (p->cylinder_04.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
-  s->arg[539] = (p->cylinder_04.friction_adapt > CHAIN_12_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
-  s->arg[544] = (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  s->arg[534] = (p->cylinder_04.friction_adapt > CHAIN_12_HALF ? s->cylinder_04.friction_hat : p->cylinder_04.friction);
+  s->arg[539] = (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  s->arg[544] = (p->cylinder_04.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
   chain_12_cylinder_01_control(s->arg + 508, s->res + 181, s->iw, s->w, 0);
   /* control kernel of cylinder_05_control, running cylinder_01_control's code (identical C) */
-  s->arg[576] = (p->cylinder_05.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
-  s->arg[584] = (p->cylinder_05.friction_adapt > CHAIN_12_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
-  s->arg[589] = (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  s->arg[579] = (p->cylinder_05.friction_adapt > CHAIN_12_HALF ? s->cylinder_05.friction_hat : p->cylinder_05.friction);
+  s->arg[584] = (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  s->arg[589] = (p->cylinder_05.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
   chain_12_cylinder_01_control(s->arg + 553, s->res + 192, s->iw, s->w, 0);
   /* control kernel of cylinder_06_control, running cylinder_01_control's code (identical C) */
-  s->arg[621] = (p->cylinder_06.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
-  s->arg[629] = (p->cylinder_06.friction_adapt > CHAIN_12_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
-  s->arg[634] = (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  s->arg[624] = (p->cylinder_06.friction_adapt > CHAIN_12_HALF ? s->cylinder_06.friction_hat : p->cylinder_06.friction);
+  s->arg[629] = (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  s->arg[634] = (p->cylinder_06.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
   chain_12_cylinder_01_control(s->arg + 598, s->res + 203, s->iw, s->w, 0);
   /* control kernel of cylinder_07_control, running cylinder_01_control's code (identical C) */
-  s->arg[666] = (p->cylinder_07.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_07.valve_coefficients_hat : p->cylinder_07.valve_coefficients);
-  s->arg[674] = (p->cylinder_07.friction_adapt > CHAIN_12_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction);
-  s->arg[679] = (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
+  s->arg[669] = (p->cylinder_07.friction_adapt > CHAIN_12_HALF ? s->cylinder_07.friction_hat : p->cylinder_07.friction);
+  s->arg[674] = (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
+  s->arg[679] = (p->cylinder_07.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_07.valve_coefficients_hat : p->cylinder_07.valve_coefficients);
   chain_12_cylinder_01_control(s->arg + 643, s->res + 214, s->iw, s->w, 0);
   /* control kernel of cylinder_08_control, running cylinder_01_control's code (identical C) */
-  s->arg[711] = (p->cylinder_08.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_08.valve_coefficients_hat : p->cylinder_08.valve_coefficients);
-  s->arg[719] = (p->cylinder_08.friction_adapt > CHAIN_12_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction);
-  s->arg[724] = (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
+  s->arg[714] = (p->cylinder_08.friction_adapt > CHAIN_12_HALF ? s->cylinder_08.friction_hat : p->cylinder_08.friction);
+  s->arg[719] = (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
+  s->arg[724] = (p->cylinder_08.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_08.valve_coefficients_hat : p->cylinder_08.valve_coefficients);
   chain_12_cylinder_01_control(s->arg + 688, s->res + 225, s->iw, s->w, 0);
   /* control kernel of cylinder_09_control, running cylinder_01_control's code (identical C) */
-  s->arg[756] = (p->cylinder_09.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_09.valve_coefficients_hat : p->cylinder_09.valve_coefficients);
-  s->arg[764] = (p->cylinder_09.friction_adapt > CHAIN_12_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction);
-  s->arg[769] = (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
+  s->arg[759] = (p->cylinder_09.friction_adapt > CHAIN_12_HALF ? s->cylinder_09.friction_hat : p->cylinder_09.friction);
+  s->arg[764] = (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
+  s->arg[769] = (p->cylinder_09.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_09.valve_coefficients_hat : p->cylinder_09.valve_coefficients);
   chain_12_cylinder_01_control(s->arg + 733, s->res + 236, s->iw, s->w, 0);
   /* control kernel of cylinder_10_control, running cylinder_01_control's code (identical C) */
-  s->arg[801] = (p->cylinder_10.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_10.valve_coefficients_hat : p->cylinder_10.valve_coefficients);
-  s->arg[809] = (p->cylinder_10.friction_adapt > CHAIN_12_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction);
-  s->arg[814] = (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
+  s->arg[804] = (p->cylinder_10.friction_adapt > CHAIN_12_HALF ? s->cylinder_10.friction_hat : p->cylinder_10.friction);
+  s->arg[809] = (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
+  s->arg[814] = (p->cylinder_10.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_10.valve_coefficients_hat : p->cylinder_10.valve_coefficients);
   chain_12_cylinder_01_control(s->arg + 778, s->res + 247, s->iw, s->w, 0);
   /* control kernel of cylinder_11_control, running cylinder_01_control's code (identical C) */
-  s->arg[846] = (p->cylinder_11.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_11.valve_coefficients_hat : p->cylinder_11.valve_coefficients);
-  s->arg[854] = (p->cylinder_11.friction_adapt > CHAIN_12_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction);
-  s->arg[859] = (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
+  s->arg[849] = (p->cylinder_11.friction_adapt > CHAIN_12_HALF ? s->cylinder_11.friction_hat : p->cylinder_11.friction);
+  s->arg[854] = (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
+  s->arg[859] = (p->cylinder_11.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_11.valve_coefficients_hat : p->cylinder_11.valve_coefficients);
   chain_12_cylinder_01_control(s->arg + 823, s->res + 258, s->iw, s->w, 0);
   /* control kernel of cylinder_12_control, running cylinder_01_control's code (identical C) */
-  s->arg[891] = (p->cylinder_12.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_12.valve_coefficients_hat : p->cylinder_12.valve_coefficients);
-  s->arg[899] = (p->cylinder_12.friction_adapt > CHAIN_12_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction);
-  s->arg[904] = (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
+  s->arg[894] = (p->cylinder_12.friction_adapt > CHAIN_12_HALF ? s->cylinder_12.friction_hat : p->cylinder_12.friction);
+  s->arg[899] = (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
+  s->arg[904] = (p->cylinder_12.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_12.valve_coefficients_hat : p->cylinder_12.valve_coefficients);
   chain_12_cylinder_01_control(s->arg + 868, s->res + 269, s->iw, s->w, 0);
   /* adapt_friction kernel of cylinder_01_adapt_friction */
   if (p->cylinder_01.friction_adapt > CHAIN_12_HALF) {

@@ -117,11 +117,6 @@ const hiab033_grapple_params_t hiab033_grapple_default_params = {
     0.607, /* stroke */
     0.001, /* dead_volume_a */
     0.001, /* dead_volume_b */
-    {1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07}, /* valve_coefficients */
-    0.0, /* valve_coefficients_adapt */
-    {2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20}, /* valve_coefficients_rate_dt */
-    {5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08}, /* valve_coefficients_lower */
-    {1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07}, /* valve_coefficients_upper */
     5.4e-08, /* force_gain */
     0.036, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -135,6 +130,11 @@ const hiab033_grapple_params_t hiab033_grapple_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 6.316546816697191e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0025132741228718345}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.007539822368615503}, /* cylinder_upper */
+    {1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20}, /* valve_coefficients_rate_dt */
+    {5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08}, /* valve_coefficients_lower */
+    {1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -152,11 +152,6 @@ const hiab033_grapple_params_t hiab033_grapple_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
-    0.0, /* valve_coefficients_adapt */
-    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
-    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
-    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -170,6 +165,11 @@ const hiab033_grapple_params_t hiab033_grapple_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -187,11 +187,6 @@ const hiab033_grapple_params_t hiab033_grapple_default_params = {
     0.607, /* stroke */
     0.004, /* dead_volume_a */
     0.004, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
-    0.0, /* valve_coefficients_adapt */
-    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
-    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
-    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -205,6 +200,11 @@ const hiab033_grapple_params_t hiab033_grapple_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -217,11 +217,6 @@ const hiab033_grapple_params_t hiab033_grapple_default_params = {
     1.35, /* stroke */
     0.005, /* dead_volume_a */
     0.005, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
-    0.0, /* valve_coefficients_adapt */
-    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
-    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
-    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     8e-09, /* force_gain */
     0.001, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -235,6 +230,11 @@ const hiab033_grapple_params_t hiab033_grapple_default_params = {
     {3.0864197530864197e-24, 6.323679148002663e-12, 1.951752823457612e-12}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0007952156404399163, 0.0004417864669110646}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.0023856469213197487, 0.001325359400733194}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -567,11 +567,6 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_finite(&p->slew_actuator.stroke, 1)) return 1;
   if (!all_finite(&p->slew_actuator.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->slew_actuator.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->slew_actuator.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->slew_actuator.force_gain, 1)) return 1;
   if (!all_finite(&p->slew_actuator.velocity_gain, 1)) return 1;
   if (!all_finite(&p->slew_actuator.friction_smoothing, 1)) return 1;
@@ -585,6 +580,11 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_finite(p->slew_actuator.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->slew_actuator.cylinder_lower, 3)) return 1;
   if (!all_finite(p->slew_actuator.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->slew_actuator.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->slew_actuator.sample_time, 1)) return 1;
   if (!all_finite(&p->slew_actuator.derivative_filter, 1)) return 1;
   if (!all_finite(&p->slew_actuator.pressure_margin, 1)) return 1;
@@ -600,11 +600,6 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_finite(&p->lift_cylinder.stroke, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->lift_cylinder.force_gain, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.velocity_gain, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.friction_smoothing, 1)) return 1;
@@ -618,6 +613,11 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_finite(p->lift_cylinder.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->lift_cylinder.cylinder_lower, 3)) return 1;
   if (!all_finite(p->lift_cylinder.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->lift_cylinder.sample_time, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.derivative_filter, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.pressure_margin, 1)) return 1;
@@ -633,11 +633,6 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_finite(&p->tilt_cylinder.stroke, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->tilt_cylinder.force_gain, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.velocity_gain, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.friction_smoothing, 1)) return 1;
@@ -651,6 +646,11 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_finite(p->tilt_cylinder.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->tilt_cylinder.cylinder_lower, 3)) return 1;
   if (!all_finite(p->tilt_cylinder.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->tilt_cylinder.sample_time, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.derivative_filter, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.pressure_margin, 1)) return 1;
@@ -661,11 +661,6 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_finite(&p->extension_cylinder.stroke, 1)) return 1;
   if (!all_finite(&p->extension_cylinder.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->extension_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->extension_cylinder.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->extension_cylinder.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->extension_cylinder.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->extension_cylinder.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->extension_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->extension_cylinder.force_gain, 1)) return 1;
   if (!all_finite(&p->extension_cylinder.velocity_gain, 1)) return 1;
   if (!all_finite(&p->extension_cylinder.friction_smoothing, 1)) return 1;
@@ -679,6 +674,11 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_finite(p->extension_cylinder.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->extension_cylinder.cylinder_lower, 3)) return 1;
   if (!all_finite(p->extension_cylinder.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->extension_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->extension_cylinder.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->extension_cylinder.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->extension_cylinder.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->extension_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->extension_cylinder.sample_time, 1)) return 1;
   if (!all_finite(&p->extension_cylinder.derivative_filter, 1)) return 1;
   if (!all_finite(&p->extension_cylinder.pressure_margin, 1)) return 1;
@@ -699,11 +699,11 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_positive(&p->slew_actuator.area_a, 1)) return 2;
   if (!all_positive(&p->slew_actuator.area_b, 1)) return 2;
   if (!all_positive(&p->slew_actuator.stroke, 1)) return 2;
-  if (!all_positive(p->slew_actuator.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->slew_actuator.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->slew_actuator.force_gain, 1)) return 2;
   if (!all_positive(&p->slew_actuator.velocity_gain, 1)) return 2;
   if (!all_positive(&p->slew_actuator.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->slew_actuator.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->slew_actuator.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->slew_actuator.sample_time, 1)) return 2;
   if (!all_positive(&p->slew_actuator.pressure_margin, 1)) return 2;
   if (!all_positive(&p->slew_actuator.stroke_margin, 1)) return 2;
@@ -714,11 +714,11 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_positive(&p->lift_cylinder.area_a, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.area_b, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.stroke, 1)) return 2;
-  if (!all_positive(p->lift_cylinder.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->lift_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->lift_cylinder.force_gain, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.velocity_gain, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->lift_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->lift_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->lift_cylinder.sample_time, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.pressure_margin, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.stroke_margin, 1)) return 2;
@@ -729,22 +729,22 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_positive(&p->tilt_cylinder.area_a, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.area_b, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.stroke, 1)) return 2;
-  if (!all_positive(p->tilt_cylinder.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->tilt_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->tilt_cylinder.force_gain, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.velocity_gain, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->tilt_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->tilt_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->tilt_cylinder.sample_time, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.pressure_margin, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.stroke_margin, 1)) return 2;
   if (!all_positive(&p->extension_cylinder.area_a, 1)) return 2;
   if (!all_positive(&p->extension_cylinder.area_b, 1)) return 2;
   if (!all_positive(&p->extension_cylinder.stroke, 1)) return 2;
-  if (!all_positive(p->extension_cylinder.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->extension_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->extension_cylinder.force_gain, 1)) return 2;
   if (!all_positive(&p->extension_cylinder.velocity_gain, 1)) return 2;
   if (!all_positive(&p->extension_cylinder.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->extension_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->extension_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->extension_cylinder.sample_time, 1)) return 2;
   if (!all_positive(&p->extension_cylinder.pressure_margin, 1)) return 2;
   if (!all_positive(&p->extension_cylinder.stroke_margin, 1)) return 2;
@@ -758,24 +758,24 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_nonnegative(&p->slew_actuator.rack_mass, 1)) return 3;
   if (!all_nonnegative(&p->slew_actuator.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->slew_actuator.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->slew_actuator.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->slew_actuator.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->lift_cylinder.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->lift_cylinder.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->lift_cylinder.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->lift_cylinder.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->tilt_cylinder.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->tilt_cylinder.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->tilt_cylinder.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->tilt_cylinder.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->extension_cylinder.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->extension_cylinder.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->extension_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->extension_cylinder.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->extension_cylinder.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->extension_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_switches(&p->column.theta_adapt, 1)) return 4;
   if (!all_switches(&p->lift_boom.theta_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_boom.theta_adapt, 1)) return 4;
@@ -783,18 +783,18 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_switches(&p->grapple_link1.theta_adapt, 1)) return 4;
   if (!all_switches(&p->grapple_link2.theta_adapt, 1)) return 4;
   if (!all_switches(&p->gripper.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->slew_actuator.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->slew_actuator.friction_adapt, 1)) return 4;
   if (!all_switches(&p->slew_actuator.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 4;
+  if (!all_switches(&p->slew_actuator.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->lift_cylinder.friction_adapt, 1)) return 4;
   if (!all_switches(&p->lift_cylinder.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 4;
+  if (!all_switches(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_cylinder.friction_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_cylinder.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->extension_cylinder.valve_coefficients_adapt, 1)) return 4;
+  if (!all_switches(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->extension_cylinder.friction_adapt, 1)) return 4;
   if (!all_switches(&p->extension_cylinder.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->extension_cylinder.valve_coefficients_adapt, 1)) return 4;
   if (!all_signs(&p->lift_cylinder.jacobian_sign, 1)) return 5;
   if (!all_signs(&p->tilt_cylinder.jacobian_sign, 1)) return 5;
   if (!all_poles(&p->slew_actuator.derivative_filter, 1)) return 6;
@@ -815,18 +815,18 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!bounds_ordered(p->grapple_link1.theta_lower, p->grapple_link1.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->grapple_link2.theta_lower, p->grapple_link2.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->gripper.theta_lower, p->gripper.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 8;
+  if (!bounds_ordered(p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 8;
+  if (!bounds_ordered(p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->extension_cylinder.valve_coefficients_lower, p->extension_cylinder.valve_coefficients_upper, 4)) return 8;
+  if (!bounds_ordered(p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->extension_cylinder.friction_lower, p->extension_cylinder.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->extension_cylinder.cylinder_lower, p->extension_cylinder.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->extension_cylinder.valve_coefficients_lower, p->extension_cylinder.valve_coefficients_upper, 4)) return 8;
   if (!all_within(p->column.theta, p->column.theta_lower, p->column.theta_upper, 13)) return 9;
   if (!all_within(p->lift_boom.theta, p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13)) return 9;
   if (!all_within(p->tilt_boom.theta, p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13)) return 9;
@@ -834,18 +834,18 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_within(p->grapple_link1.theta, p->grapple_link1.theta_lower, p->grapple_link1.theta_upper, 13)) return 9;
   if (!all_within(p->grapple_link2.theta, p->grapple_link2.theta_lower, p->grapple_link2.theta_upper, 13)) return 9;
   if (!all_within(p->gripper.theta, p->gripper.theta_lower, p->gripper.theta_upper, 13)) return 9;
-  if (!all_within(p->slew_actuator.valve_coefficients, p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->slew_actuator.friction, p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 9;
   if (!all_within(p->slew_actuator.cylinder, p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 9;
-  if (!all_within(p->lift_cylinder.valve_coefficients, p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 9;
+  if (!all_within(p->slew_actuator.valve_coefficients, p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->lift_cylinder.friction, p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 9;
   if (!all_within(p->lift_cylinder.cylinder, p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 9;
-  if (!all_within(p->tilt_cylinder.valve_coefficients, p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 9;
+  if (!all_within(p->lift_cylinder.valve_coefficients, p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->tilt_cylinder.friction, p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 9;
   if (!all_within(p->tilt_cylinder.cylinder, p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 9;
-  if (!all_within(p->extension_cylinder.valve_coefficients, p->extension_cylinder.valve_coefficients_lower, p->extension_cylinder.valve_coefficients_upper, 4)) return 9;
+  if (!all_within(p->tilt_cylinder.valve_coefficients, p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->extension_cylinder.friction, p->extension_cylinder.friction_lower, p->extension_cylinder.friction_upper, 4)) return 9;
   if (!all_within(p->extension_cylinder.cylinder, p->extension_cylinder.cylinder_lower, p->extension_cylinder.cylinder_upper, 3)) return 9;
+  if (!all_within(p->extension_cylinder.valve_coefficients, p->extension_cylinder.valve_coefficients_lower, p->extension_cylinder.valve_coefficients_upper, 4)) return 9;
   return 0;
 }
 
@@ -1231,21 +1231,21 @@ static void bind_tables(hiab033_grapple_state_t *s, const hiab033_grapple_params
   s->arg[233] = &p->slew_actuator.stroke;
   s->arg[234] = &p->slew_actuator.dead_volume_a;
   s->arg[235] = &p->slew_actuator.dead_volume_b;
-  s->arg[237] = &p->slew_actuator.valve_coefficients_adapt;
-  s->arg[238] = p->slew_actuator.valve_coefficients_rate_dt;
-  s->arg[239] = p->slew_actuator.valve_coefficients_lower;
-  s->arg[240] = p->slew_actuator.valve_coefficients_upper;
-  s->arg[241] = &p->slew_actuator.force_gain;
-  s->arg[242] = &p->slew_actuator.velocity_gain;
-  s->arg[243] = &p->slew_actuator.friction_smoothing;
-  s->arg[245] = &p->slew_actuator.friction_adapt;
-  s->arg[246] = p->slew_actuator.friction_rate_dt;
-  s->arg[247] = p->slew_actuator.friction_lower;
-  s->arg[248] = p->slew_actuator.friction_upper;
-  s->arg[250] = &p->slew_actuator.cylinder_adapt;
-  s->arg[251] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[252] = p->slew_actuator.cylinder_lower;
-  s->arg[253] = p->slew_actuator.cylinder_upper;
+  s->arg[236] = &p->slew_actuator.force_gain;
+  s->arg[237] = &p->slew_actuator.velocity_gain;
+  s->arg[238] = &p->slew_actuator.friction_smoothing;
+  s->arg[240] = &p->slew_actuator.friction_adapt;
+  s->arg[241] = p->slew_actuator.friction_rate_dt;
+  s->arg[242] = p->slew_actuator.friction_lower;
+  s->arg[243] = p->slew_actuator.friction_upper;
+  s->arg[245] = &p->slew_actuator.cylinder_adapt;
+  s->arg[246] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[247] = p->slew_actuator.cylinder_lower;
+  s->arg[248] = p->slew_actuator.cylinder_upper;
+  s->arg[250] = &p->slew_actuator.valve_coefficients_adapt;
+  s->arg[251] = p->slew_actuator.valve_coefficients_rate_dt;
+  s->arg[252] = p->slew_actuator.valve_coefficients_lower;
+  s->arg[253] = p->slew_actuator.valve_coefficients_upper;
   s->arg[254] = &p->slew_actuator.sample_time;
   s->arg[255] = &p->slew_actuator.derivative_filter;
   s->arg[256] = &p->slew_actuator.pressure_margin;
@@ -1285,21 +1285,21 @@ static void bind_tables(hiab033_grapple_state_t *s, const hiab033_grapple_params
   s->arg[278] = &p->lift_cylinder.stroke;
   s->arg[279] = &p->lift_cylinder.dead_volume_a;
   s->arg[280] = &p->lift_cylinder.dead_volume_b;
-  s->arg[282] = &p->lift_cylinder.valve_coefficients_adapt;
-  s->arg[283] = p->lift_cylinder.valve_coefficients_rate_dt;
-  s->arg[284] = p->lift_cylinder.valve_coefficients_lower;
-  s->arg[285] = p->lift_cylinder.valve_coefficients_upper;
-  s->arg[286] = &p->lift_cylinder.force_gain;
-  s->arg[287] = &p->lift_cylinder.velocity_gain;
-  s->arg[288] = &p->lift_cylinder.friction_smoothing;
-  s->arg[290] = &p->lift_cylinder.friction_adapt;
-  s->arg[291] = p->lift_cylinder.friction_rate_dt;
-  s->arg[292] = p->lift_cylinder.friction_lower;
-  s->arg[293] = p->lift_cylinder.friction_upper;
-  s->arg[295] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[296] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[297] = p->lift_cylinder.cylinder_lower;
-  s->arg[298] = p->lift_cylinder.cylinder_upper;
+  s->arg[281] = &p->lift_cylinder.force_gain;
+  s->arg[282] = &p->lift_cylinder.velocity_gain;
+  s->arg[283] = &p->lift_cylinder.friction_smoothing;
+  s->arg[285] = &p->lift_cylinder.friction_adapt;
+  s->arg[286] = p->lift_cylinder.friction_rate_dt;
+  s->arg[287] = p->lift_cylinder.friction_lower;
+  s->arg[288] = p->lift_cylinder.friction_upper;
+  s->arg[290] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[291] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[292] = p->lift_cylinder.cylinder_lower;
+  s->arg[293] = p->lift_cylinder.cylinder_upper;
+  s->arg[295] = &p->lift_cylinder.valve_coefficients_adapt;
+  s->arg[296] = p->lift_cylinder.valve_coefficients_rate_dt;
+  s->arg[297] = p->lift_cylinder.valve_coefficients_lower;
+  s->arg[298] = p->lift_cylinder.valve_coefficients_upper;
   s->arg[299] = &p->lift_cylinder.sample_time;
   s->arg[300] = &p->lift_cylinder.derivative_filter;
   s->arg[301] = &p->lift_cylinder.pressure_margin;
@@ -1339,21 +1339,21 @@ static void bind_tables(hiab033_grapple_state_t *s, const hiab033_grapple_params
   s->arg[323] = &p->tilt_cylinder.stroke;
   s->arg[324] = &p->tilt_cylinder.dead_volume_a;
   s->arg[325] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[327] = &p->tilt_cylinder.valve_coefficients_adapt;
-  s->arg[328] = p->tilt_cylinder.valve_coefficients_rate_dt;
-  s->arg[329] = p->tilt_cylinder.valve_coefficients_lower;
-  s->arg[330] = p->tilt_cylinder.valve_coefficients_upper;
-  s->arg[331] = &p->tilt_cylinder.force_gain;
-  s->arg[332] = &p->tilt_cylinder.velocity_gain;
-  s->arg[333] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[335] = &p->tilt_cylinder.friction_adapt;
-  s->arg[336] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[337] = p->tilt_cylinder.friction_lower;
-  s->arg[338] = p->tilt_cylinder.friction_upper;
-  s->arg[340] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[341] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[342] = p->tilt_cylinder.cylinder_lower;
-  s->arg[343] = p->tilt_cylinder.cylinder_upper;
+  s->arg[326] = &p->tilt_cylinder.force_gain;
+  s->arg[327] = &p->tilt_cylinder.velocity_gain;
+  s->arg[328] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[330] = &p->tilt_cylinder.friction_adapt;
+  s->arg[331] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[332] = p->tilt_cylinder.friction_lower;
+  s->arg[333] = p->tilt_cylinder.friction_upper;
+  s->arg[335] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[336] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[337] = p->tilt_cylinder.cylinder_lower;
+  s->arg[338] = p->tilt_cylinder.cylinder_upper;
+  s->arg[340] = &p->tilt_cylinder.valve_coefficients_adapt;
+  s->arg[341] = p->tilt_cylinder.valve_coefficients_rate_dt;
+  s->arg[342] = p->tilt_cylinder.valve_coefficients_lower;
+  s->arg[343] = p->tilt_cylinder.valve_coefficients_upper;
   s->arg[344] = &p->tilt_cylinder.sample_time;
   s->arg[345] = &p->tilt_cylinder.derivative_filter;
   s->arg[346] = &p->tilt_cylinder.pressure_margin;
@@ -1388,21 +1388,21 @@ static void bind_tables(hiab033_grapple_state_t *s, const hiab033_grapple_params
   s->arg[363] = &p->extension_cylinder.stroke;
   s->arg[364] = &p->extension_cylinder.dead_volume_a;
   s->arg[365] = &p->extension_cylinder.dead_volume_b;
-  s->arg[367] = &p->extension_cylinder.valve_coefficients_adapt;
-  s->arg[368] = p->extension_cylinder.valve_coefficients_rate_dt;
-  s->arg[369] = p->extension_cylinder.valve_coefficients_lower;
-  s->arg[370] = p->extension_cylinder.valve_coefficients_upper;
-  s->arg[371] = &p->extension_cylinder.force_gain;
-  s->arg[372] = &p->extension_cylinder.velocity_gain;
-  s->arg[373] = &p->extension_cylinder.friction_smoothing;
-  s->arg[375] = &p->extension_cylinder.friction_adapt;
-  s->arg[376] = p->extension_cylinder.friction_rate_dt;
-  s->arg[377] = p->extension_cylinder.friction_lower;
-  s->arg[378] = p->extension_cylinder.friction_upper;
-  s->arg[380] = &p->extension_cylinder.cylinder_adapt;
-  s->arg[381] = p->extension_cylinder.cylinder_rate_dt;
-  s->arg[382] = p->extension_cylinder.cylinder_lower;
-  s->arg[383] = p->extension_cylinder.cylinder_upper;
+  s->arg[366] = &p->extension_cylinder.force_gain;
+  s->arg[367] = &p->extension_cylinder.velocity_gain;
+  s->arg[368] = &p->extension_cylinder.friction_smoothing;
+  s->arg[370] = &p->extension_cylinder.friction_adapt;
+  s->arg[371] = p->extension_cylinder.friction_rate_dt;
+  s->arg[372] = p->extension_cylinder.friction_lower;
+  s->arg[373] = p->extension_cylinder.friction_upper;
+  s->arg[375] = &p->extension_cylinder.cylinder_adapt;
+  s->arg[376] = p->extension_cylinder.cylinder_rate_dt;
+  s->arg[377] = p->extension_cylinder.cylinder_lower;
+  s->arg[378] = p->extension_cylinder.cylinder_upper;
+  s->arg[380] = &p->extension_cylinder.valve_coefficients_adapt;
+  s->arg[381] = p->extension_cylinder.valve_coefficients_rate_dt;
+  s->arg[382] = p->extension_cylinder.valve_coefficients_lower;
+  s->arg[383] = p->extension_cylinder.valve_coefficients_upper;
   s->arg[384] = &p->extension_cylinder.sample_time;
   s->arg[385] = &p->extension_cylinder.derivative_filter;
   s->arg[386] = &p->extension_cylinder.pressure_margin;
@@ -1862,24 +1862,24 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   /* backward kernel of column_backward */
   hiab033_grapple_column_backward(s->arg + 211, s->res + 75, s->iw, s->w, 0);
   /* control kernel of slew_actuator_control */
-  s->arg[236] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
-  s->arg[244] = (p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
-  s->arg[249] = (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[239] = (p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
+  s->arg[244] = (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[249] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
   hiab033_grapple_slew_actuator_control(s->arg + 216, s->res + 78, s->iw, s->w, 0);
   /* control kernel of lift_cylinder_control */
-  s->arg[281] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
-  s->arg[289] = (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
-  s->arg[294] = (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  s->arg[284] = (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
+  s->arg[289] = (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  s->arg[294] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
   hiab033_grapple_lift_cylinder_control(s->arg + 258, s->res + 89, s->iw, s->w, 0);
   /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[326] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
-  s->arg[334] = (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
-  s->arg[339] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  s->arg[329] = (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
+  s->arg[334] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  s->arg[339] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
   hiab033_grapple_lift_cylinder_control(s->arg + 303, s->res + 100, s->iw, s->w, 0);
   /* control kernel of extension_cylinder_control */
-  s->arg[366] = (p->extension_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.valve_coefficients_hat : p->extension_cylinder.valve_coefficients);
-  s->arg[374] = (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.friction_hat : p->extension_cylinder.friction);
-  s->arg[379] = (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
+  s->arg[369] = (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.friction_hat : p->extension_cylinder.friction);
+  s->arg[374] = (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
+  s->arg[379] = (p->extension_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.valve_coefficients_hat : p->extension_cylinder.valve_coefficients);
   hiab033_grapple_extension_cylinder_control(s->arg + 348, s->res + 111, s->iw, s->w, 0);
   /* adapt_friction kernel of slew_actuator_adapt_friction */
   if (p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF) {

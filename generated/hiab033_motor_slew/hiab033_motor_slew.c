@@ -69,11 +69,6 @@ const hiab033_motor_slew_params_t hiab033_motor_slew_default_params = {
     2.0, /* stroke */
     0.0009856765, /* dead_volume_a */
     0.0009856765, /* dead_volume_b */
-    {1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07}, /* valve_coefficients */
-    0.0, /* valve_coefficients_adapt */
-    {2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20}, /* valve_coefficients_rate_dt */
-    {5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08}, /* valve_coefficients_lower */
-    {1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07}, /* valve_coefficients_upper */
     5.4e-08, /* force_gain */
     8.2e-07, /* velocity_gain */
     0.15, /* friction_smoothing */
@@ -87,6 +82,11 @@ const hiab033_motor_slew_params_t hiab033_motor_slew_default_params = {
     {3.0864197530864197e-24, 7.016266620498616e-16, 7.016266620498616e-16}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 8.376315789473685e-06, 8.376315789473685e-06}, /* cylinder_lower */
     {1.6666666666666667e-09, 2.5128947368421054e-05, 2.5128947368421054e-05}, /* cylinder_upper */
+    {1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20}, /* valve_coefficients_rate_dt */
+    {5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08}, /* valve_coefficients_lower */
+    {1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -104,11 +104,6 @@ const hiab033_motor_slew_params_t hiab033_motor_slew_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
-    0.0, /* valve_coefficients_adapt */
-    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
-    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
-    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -122,6 +117,11 @@ const hiab033_motor_slew_params_t hiab033_motor_slew_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -139,11 +139,6 @@ const hiab033_motor_slew_params_t hiab033_motor_slew_default_params = {
     0.607, /* stroke */
     0.004, /* dead_volume_a */
     0.004, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
-    0.0, /* valve_coefficients_adapt */
-    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
-    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
-    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -157,6 +152,11 @@ const hiab033_motor_slew_params_t hiab033_motor_slew_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -382,11 +382,6 @@ int hiab033_motor_slew_check_params(const hiab033_motor_slew_params_t *p) {
   if (!all_finite(&p->slew_actuator.stroke, 1)) return 1;
   if (!all_finite(&p->slew_actuator.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->slew_actuator.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->slew_actuator.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->slew_actuator.force_gain, 1)) return 1;
   if (!all_finite(&p->slew_actuator.velocity_gain, 1)) return 1;
   if (!all_finite(&p->slew_actuator.friction_smoothing, 1)) return 1;
@@ -400,6 +395,11 @@ int hiab033_motor_slew_check_params(const hiab033_motor_slew_params_t *p) {
   if (!all_finite(p->slew_actuator.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->slew_actuator.cylinder_lower, 3)) return 1;
   if (!all_finite(p->slew_actuator.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->slew_actuator.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->slew_actuator.sample_time, 1)) return 1;
   if (!all_finite(&p->slew_actuator.derivative_filter, 1)) return 1;
   if (!all_finite(&p->slew_actuator.pressure_margin, 1)) return 1;
@@ -415,11 +415,6 @@ int hiab033_motor_slew_check_params(const hiab033_motor_slew_params_t *p) {
   if (!all_finite(&p->lift_cylinder.stroke, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->lift_cylinder.force_gain, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.velocity_gain, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.friction_smoothing, 1)) return 1;
@@ -433,6 +428,11 @@ int hiab033_motor_slew_check_params(const hiab033_motor_slew_params_t *p) {
   if (!all_finite(p->lift_cylinder.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->lift_cylinder.cylinder_lower, 3)) return 1;
   if (!all_finite(p->lift_cylinder.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->lift_cylinder.sample_time, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.derivative_filter, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.pressure_margin, 1)) return 1;
@@ -448,11 +448,6 @@ int hiab033_motor_slew_check_params(const hiab033_motor_slew_params_t *p) {
   if (!all_finite(&p->tilt_cylinder.stroke, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->tilt_cylinder.force_gain, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.velocity_gain, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.friction_smoothing, 1)) return 1;
@@ -466,6 +461,11 @@ int hiab033_motor_slew_check_params(const hiab033_motor_slew_params_t *p) {
   if (!all_finite(p->tilt_cylinder.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->tilt_cylinder.cylinder_lower, 3)) return 1;
   if (!all_finite(p->tilt_cylinder.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->tilt_cylinder.sample_time, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.derivative_filter, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.pressure_margin, 1)) return 1;
@@ -480,11 +480,11 @@ int hiab033_motor_slew_check_params(const hiab033_motor_slew_params_t *p) {
   if (!all_positive(&p->slew_actuator.area_a, 1)) return 2;
   if (!all_positive(&p->slew_actuator.area_b, 1)) return 2;
   if (!all_positive(&p->slew_actuator.stroke, 1)) return 2;
-  if (!all_positive(p->slew_actuator.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->slew_actuator.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->slew_actuator.force_gain, 1)) return 2;
   if (!all_positive(&p->slew_actuator.velocity_gain, 1)) return 2;
   if (!all_positive(&p->slew_actuator.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->slew_actuator.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->slew_actuator.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->slew_actuator.sample_time, 1)) return 2;
   if (!all_positive(&p->slew_actuator.pressure_margin, 1)) return 2;
   if (!all_positive(&p->slew_actuator.stroke_margin, 1)) return 2;
@@ -495,11 +495,11 @@ int hiab033_motor_slew_check_params(const hiab033_motor_slew_params_t *p) {
   if (!all_positive(&p->lift_cylinder.area_a, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.area_b, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.stroke, 1)) return 2;
-  if (!all_positive(p->lift_cylinder.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->lift_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->lift_cylinder.force_gain, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.velocity_gain, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->lift_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->lift_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->lift_cylinder.sample_time, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.pressure_margin, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.stroke_margin, 1)) return 2;
@@ -510,11 +510,11 @@ int hiab033_motor_slew_check_params(const hiab033_motor_slew_params_t *p) {
   if (!all_positive(&p->tilt_cylinder.area_a, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.area_b, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.stroke, 1)) return 2;
-  if (!all_positive(p->tilt_cylinder.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->tilt_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->tilt_cylinder.force_gain, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.velocity_gain, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->tilt_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->tilt_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->tilt_cylinder.sample_time, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.pressure_margin, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.stroke_margin, 1)) return 2;
@@ -524,31 +524,31 @@ int hiab033_motor_slew_check_params(const hiab033_motor_slew_params_t *p) {
   if (!all_nonnegative(&p->slew_actuator.leakage, 1)) return 3;
   if (!all_nonnegative(&p->slew_actuator.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->slew_actuator.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->slew_actuator.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->slew_actuator.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->lift_cylinder.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->lift_cylinder.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->lift_cylinder.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->lift_cylinder.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->tilt_cylinder.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->tilt_cylinder.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->tilt_cylinder.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->tilt_cylinder.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_switches(&p->column.theta_adapt, 1)) return 4;
   if (!all_switches(&p->lift_boom.theta_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_boom.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->slew_actuator.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->slew_actuator.friction_adapt, 1)) return 4;
   if (!all_switches(&p->slew_actuator.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 4;
+  if (!all_switches(&p->slew_actuator.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->lift_cylinder.friction_adapt, 1)) return 4;
   if (!all_switches(&p->lift_cylinder.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 4;
+  if (!all_switches(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_cylinder.friction_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_cylinder.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 4;
   if (!all_signs(&p->lift_cylinder.jacobian_sign, 1)) return 5;
   if (!all_signs(&p->tilt_cylinder.jacobian_sign, 1)) return 5;
   if (!all_poles(&p->slew_actuator.derivative_filter, 1)) return 6;
@@ -560,27 +560,27 @@ int hiab033_motor_slew_check_params(const hiab033_motor_slew_params_t *p) {
   if (!bounds_ordered(p->column.theta_lower, p->column.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 8;
+  if (!bounds_ordered(p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 8;
+  if (!bounds_ordered(p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 8;
   if (!all_within(p->column.theta, p->column.theta_lower, p->column.theta_upper, 13)) return 9;
   if (!all_within(p->lift_boom.theta, p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13)) return 9;
   if (!all_within(p->tilt_boom.theta, p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13)) return 9;
-  if (!all_within(p->slew_actuator.valve_coefficients, p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->slew_actuator.friction, p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 9;
   if (!all_within(p->slew_actuator.cylinder, p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 9;
-  if (!all_within(p->lift_cylinder.valve_coefficients, p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 9;
+  if (!all_within(p->slew_actuator.valve_coefficients, p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->lift_cylinder.friction, p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 9;
   if (!all_within(p->lift_cylinder.cylinder, p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 9;
-  if (!all_within(p->tilt_cylinder.valve_coefficients, p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 9;
+  if (!all_within(p->lift_cylinder.valve_coefficients, p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->tilt_cylinder.friction, p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 9;
   if (!all_within(p->tilt_cylinder.cylinder, p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 9;
+  if (!all_within(p->tilt_cylinder.valve_coefficients, p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 9;
   return 0;
 }
 
@@ -789,21 +789,21 @@ static void bind_tables(hiab033_motor_slew_state_t *s, const hiab033_motor_slew_
   s->arg[110] = &p->slew_actuator.stroke;
   s->arg[111] = &p->slew_actuator.dead_volume_a;
   s->arg[112] = &p->slew_actuator.dead_volume_b;
-  s->arg[114] = &p->slew_actuator.valve_coefficients_adapt;
-  s->arg[115] = p->slew_actuator.valve_coefficients_rate_dt;
-  s->arg[116] = p->slew_actuator.valve_coefficients_lower;
-  s->arg[117] = p->slew_actuator.valve_coefficients_upper;
-  s->arg[118] = &p->slew_actuator.force_gain;
-  s->arg[119] = &p->slew_actuator.velocity_gain;
-  s->arg[120] = &p->slew_actuator.friction_smoothing;
-  s->arg[122] = &p->slew_actuator.friction_adapt;
-  s->arg[123] = p->slew_actuator.friction_rate_dt;
-  s->arg[124] = p->slew_actuator.friction_lower;
-  s->arg[125] = p->slew_actuator.friction_upper;
-  s->arg[127] = &p->slew_actuator.cylinder_adapt;
-  s->arg[128] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[129] = p->slew_actuator.cylinder_lower;
-  s->arg[130] = p->slew_actuator.cylinder_upper;
+  s->arg[113] = &p->slew_actuator.force_gain;
+  s->arg[114] = &p->slew_actuator.velocity_gain;
+  s->arg[115] = &p->slew_actuator.friction_smoothing;
+  s->arg[117] = &p->slew_actuator.friction_adapt;
+  s->arg[118] = p->slew_actuator.friction_rate_dt;
+  s->arg[119] = p->slew_actuator.friction_lower;
+  s->arg[120] = p->slew_actuator.friction_upper;
+  s->arg[122] = &p->slew_actuator.cylinder_adapt;
+  s->arg[123] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[124] = p->slew_actuator.cylinder_lower;
+  s->arg[125] = p->slew_actuator.cylinder_upper;
+  s->arg[127] = &p->slew_actuator.valve_coefficients_adapt;
+  s->arg[128] = p->slew_actuator.valve_coefficients_rate_dt;
+  s->arg[129] = p->slew_actuator.valve_coefficients_lower;
+  s->arg[130] = p->slew_actuator.valve_coefficients_upper;
   s->arg[131] = &p->slew_actuator.sample_time;
   s->arg[132] = &p->slew_actuator.derivative_filter;
   s->arg[133] = &p->slew_actuator.pressure_margin;
@@ -843,21 +843,21 @@ static void bind_tables(hiab033_motor_slew_state_t *s, const hiab033_motor_slew_
   s->arg[155] = &p->lift_cylinder.stroke;
   s->arg[156] = &p->lift_cylinder.dead_volume_a;
   s->arg[157] = &p->lift_cylinder.dead_volume_b;
-  s->arg[159] = &p->lift_cylinder.valve_coefficients_adapt;
-  s->arg[160] = p->lift_cylinder.valve_coefficients_rate_dt;
-  s->arg[161] = p->lift_cylinder.valve_coefficients_lower;
-  s->arg[162] = p->lift_cylinder.valve_coefficients_upper;
-  s->arg[163] = &p->lift_cylinder.force_gain;
-  s->arg[164] = &p->lift_cylinder.velocity_gain;
-  s->arg[165] = &p->lift_cylinder.friction_smoothing;
-  s->arg[167] = &p->lift_cylinder.friction_adapt;
-  s->arg[168] = p->lift_cylinder.friction_rate_dt;
-  s->arg[169] = p->lift_cylinder.friction_lower;
-  s->arg[170] = p->lift_cylinder.friction_upper;
-  s->arg[172] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[173] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[174] = p->lift_cylinder.cylinder_lower;
-  s->arg[175] = p->lift_cylinder.cylinder_upper;
+  s->arg[158] = &p->lift_cylinder.force_gain;
+  s->arg[159] = &p->lift_cylinder.velocity_gain;
+  s->arg[160] = &p->lift_cylinder.friction_smoothing;
+  s->arg[162] = &p->lift_cylinder.friction_adapt;
+  s->arg[163] = p->lift_cylinder.friction_rate_dt;
+  s->arg[164] = p->lift_cylinder.friction_lower;
+  s->arg[165] = p->lift_cylinder.friction_upper;
+  s->arg[167] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[168] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[169] = p->lift_cylinder.cylinder_lower;
+  s->arg[170] = p->lift_cylinder.cylinder_upper;
+  s->arg[172] = &p->lift_cylinder.valve_coefficients_adapt;
+  s->arg[173] = p->lift_cylinder.valve_coefficients_rate_dt;
+  s->arg[174] = p->lift_cylinder.valve_coefficients_lower;
+  s->arg[175] = p->lift_cylinder.valve_coefficients_upper;
   s->arg[176] = &p->lift_cylinder.sample_time;
   s->arg[177] = &p->lift_cylinder.derivative_filter;
   s->arg[178] = &p->lift_cylinder.pressure_margin;
@@ -897,21 +897,21 @@ static void bind_tables(hiab033_motor_slew_state_t *s, const hiab033_motor_slew_
   s->arg[200] = &p->tilt_cylinder.stroke;
   s->arg[201] = &p->tilt_cylinder.dead_volume_a;
   s->arg[202] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[204] = &p->tilt_cylinder.valve_coefficients_adapt;
-  s->arg[205] = p->tilt_cylinder.valve_coefficients_rate_dt;
-  s->arg[206] = p->tilt_cylinder.valve_coefficients_lower;
-  s->arg[207] = p->tilt_cylinder.valve_coefficients_upper;
-  s->arg[208] = &p->tilt_cylinder.force_gain;
-  s->arg[209] = &p->tilt_cylinder.velocity_gain;
-  s->arg[210] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[212] = &p->tilt_cylinder.friction_adapt;
-  s->arg[213] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[214] = p->tilt_cylinder.friction_lower;
-  s->arg[215] = p->tilt_cylinder.friction_upper;
-  s->arg[217] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[218] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[219] = p->tilt_cylinder.cylinder_lower;
-  s->arg[220] = p->tilt_cylinder.cylinder_upper;
+  s->arg[203] = &p->tilt_cylinder.force_gain;
+  s->arg[204] = &p->tilt_cylinder.velocity_gain;
+  s->arg[205] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[207] = &p->tilt_cylinder.friction_adapt;
+  s->arg[208] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[209] = p->tilt_cylinder.friction_lower;
+  s->arg[210] = p->tilt_cylinder.friction_upper;
+  s->arg[212] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[213] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[214] = p->tilt_cylinder.cylinder_lower;
+  s->arg[215] = p->tilt_cylinder.cylinder_upper;
+  s->arg[217] = &p->tilt_cylinder.valve_coefficients_adapt;
+  s->arg[218] = p->tilt_cylinder.valve_coefficients_rate_dt;
+  s->arg[219] = p->tilt_cylinder.valve_coefficients_lower;
+  s->arg[220] = p->tilt_cylinder.valve_coefficients_upper;
   s->arg[221] = &p->tilt_cylinder.sample_time;
   s->arg[222] = &p->tilt_cylinder.derivative_filter;
   s->arg[223] = &p->tilt_cylinder.pressure_margin;
@@ -1204,19 +1204,19 @@ uint32_t hiab033_motor_slew_step(hiab033_motor_slew_state_t *s, const hiab033_mo
   /* backward kernel of column_backward */
   hiab033_motor_slew_column_backward(s->arg + 89, s->res + 37, s->iw, s->w, 0);
   /* control kernel of slew_actuator_control */
-  s->arg[113] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_MOTOR_SLEW_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
-  s->arg[121] = (p->slew_actuator.friction_adapt > HIAB033_MOTOR_SLEW_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
-  s->arg[126] = (p->slew_actuator.cylinder_adapt > HIAB033_MOTOR_SLEW_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[116] = (p->slew_actuator.friction_adapt > HIAB033_MOTOR_SLEW_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
+  s->arg[121] = (p->slew_actuator.cylinder_adapt > HIAB033_MOTOR_SLEW_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[126] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_MOTOR_SLEW_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
   hiab033_motor_slew_slew_actuator_control(s->arg + 94, s->res + 40, s->iw, s->w, 0);
   /* control kernel of lift_cylinder_control */
-  s->arg[158] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_MOTOR_SLEW_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
-  s->arg[166] = (p->lift_cylinder.friction_adapt > HIAB033_MOTOR_SLEW_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
-  s->arg[171] = (p->lift_cylinder.cylinder_adapt > HIAB033_MOTOR_SLEW_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  s->arg[161] = (p->lift_cylinder.friction_adapt > HIAB033_MOTOR_SLEW_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
+  s->arg[166] = (p->lift_cylinder.cylinder_adapt > HIAB033_MOTOR_SLEW_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  s->arg[171] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_MOTOR_SLEW_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
   hiab033_motor_slew_lift_cylinder_control(s->arg + 135, s->res + 51, s->iw, s->w, 0);
   /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[203] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_MOTOR_SLEW_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
-  s->arg[211] = (p->tilt_cylinder.friction_adapt > HIAB033_MOTOR_SLEW_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
-  s->arg[216] = (p->tilt_cylinder.cylinder_adapt > HIAB033_MOTOR_SLEW_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  s->arg[206] = (p->tilt_cylinder.friction_adapt > HIAB033_MOTOR_SLEW_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
+  s->arg[211] = (p->tilt_cylinder.cylinder_adapt > HIAB033_MOTOR_SLEW_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  s->arg[216] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_MOTOR_SLEW_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
   hiab033_motor_slew_lift_cylinder_control(s->arg + 180, s->res + 62, s->iw, s->w, 0);
   /* adapt_friction kernel of slew_actuator_adapt_friction */
   if (p->slew_actuator.friction_adapt > HIAB033_MOTOR_SLEW_HALF) {

@@ -83,11 +83,6 @@ const hiab033_telescope_params_t hiab033_telescope_default_params = {
     0.607, /* stroke */
     0.001, /* dead_volume_a */
     0.001, /* dead_volume_b */
-    {1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07}, /* valve_coefficients */
-    0.0, /* valve_coefficients_adapt */
-    {2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20}, /* valve_coefficients_rate_dt */
-    {5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08}, /* valve_coefficients_lower */
-    {1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07}, /* valve_coefficients_upper */
     5.4e-08, /* force_gain */
     0.036, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -101,6 +96,11 @@ const hiab033_telescope_params_t hiab033_telescope_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 6.316546816697191e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0025132741228718345}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.007539822368615503}, /* cylinder_upper */
+    {1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20}, /* valve_coefficients_rate_dt */
+    {5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08}, /* valve_coefficients_lower */
+    {1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -118,11 +118,6 @@ const hiab033_telescope_params_t hiab033_telescope_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
-    0.0, /* valve_coefficients_adapt */
-    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
-    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
-    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -136,6 +131,11 @@ const hiab033_telescope_params_t hiab033_telescope_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -153,11 +153,6 @@ const hiab033_telescope_params_t hiab033_telescope_default_params = {
     0.607, /* stroke */
     0.004, /* dead_volume_a */
     0.004, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
-    0.0, /* valve_coefficients_adapt */
-    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
-    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
-    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -171,6 +166,11 @@ const hiab033_telescope_params_t hiab033_telescope_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -183,11 +183,6 @@ const hiab033_telescope_params_t hiab033_telescope_default_params = {
     1.35, /* stroke */
     0.005, /* dead_volume_a */
     0.005, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
-    0.0, /* valve_coefficients_adapt */
-    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
-    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
-    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     8e-09, /* force_gain */
     0.001, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -201,6 +196,11 @@ const hiab033_telescope_params_t hiab033_telescope_default_params = {
     {3.0864197530864197e-24, 6.323679148002663e-12, 1.951752823457612e-12}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0007952156404399163, 0.0004417864669110646}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.0023856469213197487, 0.001325359400733194}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -467,11 +467,6 @@ int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
   if (!all_finite(&p->slew_actuator.stroke, 1)) return 1;
   if (!all_finite(&p->slew_actuator.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->slew_actuator.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->slew_actuator.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->slew_actuator.force_gain, 1)) return 1;
   if (!all_finite(&p->slew_actuator.velocity_gain, 1)) return 1;
   if (!all_finite(&p->slew_actuator.friction_smoothing, 1)) return 1;
@@ -485,6 +480,11 @@ int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
   if (!all_finite(p->slew_actuator.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->slew_actuator.cylinder_lower, 3)) return 1;
   if (!all_finite(p->slew_actuator.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->slew_actuator.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->slew_actuator.sample_time, 1)) return 1;
   if (!all_finite(&p->slew_actuator.derivative_filter, 1)) return 1;
   if (!all_finite(&p->slew_actuator.pressure_margin, 1)) return 1;
@@ -500,11 +500,6 @@ int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
   if (!all_finite(&p->lift_cylinder.stroke, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->lift_cylinder.force_gain, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.velocity_gain, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.friction_smoothing, 1)) return 1;
@@ -518,6 +513,11 @@ int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
   if (!all_finite(p->lift_cylinder.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->lift_cylinder.cylinder_lower, 3)) return 1;
   if (!all_finite(p->lift_cylinder.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->lift_cylinder.sample_time, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.derivative_filter, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.pressure_margin, 1)) return 1;
@@ -533,11 +533,6 @@ int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
   if (!all_finite(&p->tilt_cylinder.stroke, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->tilt_cylinder.force_gain, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.velocity_gain, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.friction_smoothing, 1)) return 1;
@@ -551,6 +546,11 @@ int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
   if (!all_finite(p->tilt_cylinder.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->tilt_cylinder.cylinder_lower, 3)) return 1;
   if (!all_finite(p->tilt_cylinder.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->tilt_cylinder.sample_time, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.derivative_filter, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.pressure_margin, 1)) return 1;
@@ -561,11 +561,6 @@ int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
   if (!all_finite(&p->extension_cylinder.stroke, 1)) return 1;
   if (!all_finite(&p->extension_cylinder.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->extension_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->extension_cylinder.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->extension_cylinder.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->extension_cylinder.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->extension_cylinder.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->extension_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->extension_cylinder.force_gain, 1)) return 1;
   if (!all_finite(&p->extension_cylinder.velocity_gain, 1)) return 1;
   if (!all_finite(&p->extension_cylinder.friction_smoothing, 1)) return 1;
@@ -579,6 +574,11 @@ int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
   if (!all_finite(p->extension_cylinder.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->extension_cylinder.cylinder_lower, 3)) return 1;
   if (!all_finite(p->extension_cylinder.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->extension_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->extension_cylinder.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->extension_cylinder.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->extension_cylinder.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->extension_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->extension_cylinder.sample_time, 1)) return 1;
   if (!all_finite(&p->extension_cylinder.derivative_filter, 1)) return 1;
   if (!all_finite(&p->extension_cylinder.pressure_margin, 1)) return 1;
@@ -595,11 +595,11 @@ int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
   if (!all_positive(&p->slew_actuator.area_a, 1)) return 2;
   if (!all_positive(&p->slew_actuator.area_b, 1)) return 2;
   if (!all_positive(&p->slew_actuator.stroke, 1)) return 2;
-  if (!all_positive(p->slew_actuator.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->slew_actuator.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->slew_actuator.force_gain, 1)) return 2;
   if (!all_positive(&p->slew_actuator.velocity_gain, 1)) return 2;
   if (!all_positive(&p->slew_actuator.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->slew_actuator.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->slew_actuator.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->slew_actuator.sample_time, 1)) return 2;
   if (!all_positive(&p->slew_actuator.pressure_margin, 1)) return 2;
   if (!all_positive(&p->slew_actuator.stroke_margin, 1)) return 2;
@@ -610,11 +610,11 @@ int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
   if (!all_positive(&p->lift_cylinder.area_a, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.area_b, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.stroke, 1)) return 2;
-  if (!all_positive(p->lift_cylinder.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->lift_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->lift_cylinder.force_gain, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.velocity_gain, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->lift_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->lift_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->lift_cylinder.sample_time, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.pressure_margin, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.stroke_margin, 1)) return 2;
@@ -625,22 +625,22 @@ int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
   if (!all_positive(&p->tilt_cylinder.area_a, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.area_b, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.stroke, 1)) return 2;
-  if (!all_positive(p->tilt_cylinder.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->tilt_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->tilt_cylinder.force_gain, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.velocity_gain, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->tilt_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->tilt_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->tilt_cylinder.sample_time, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.pressure_margin, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.stroke_margin, 1)) return 2;
   if (!all_positive(&p->extension_cylinder.area_a, 1)) return 2;
   if (!all_positive(&p->extension_cylinder.area_b, 1)) return 2;
   if (!all_positive(&p->extension_cylinder.stroke, 1)) return 2;
-  if (!all_positive(p->extension_cylinder.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->extension_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->extension_cylinder.force_gain, 1)) return 2;
   if (!all_positive(&p->extension_cylinder.velocity_gain, 1)) return 2;
   if (!all_positive(&p->extension_cylinder.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->extension_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->extension_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->extension_cylinder.sample_time, 1)) return 2;
   if (!all_positive(&p->extension_cylinder.pressure_margin, 1)) return 2;
   if (!all_positive(&p->extension_cylinder.stroke_margin, 1)) return 2;
@@ -651,40 +651,40 @@ int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
   if (!all_nonnegative(&p->slew_actuator.rack_mass, 1)) return 3;
   if (!all_nonnegative(&p->slew_actuator.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->slew_actuator.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->slew_actuator.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->slew_actuator.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->lift_cylinder.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->lift_cylinder.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->lift_cylinder.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->lift_cylinder.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->tilt_cylinder.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->tilt_cylinder.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->tilt_cylinder.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->tilt_cylinder.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->extension_cylinder.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->extension_cylinder.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->extension_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->extension_cylinder.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->extension_cylinder.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->extension_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_switches(&p->column.theta_adapt, 1)) return 4;
   if (!all_switches(&p->lift_boom.theta_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_boom.theta_adapt, 1)) return 4;
   if (!all_switches(&p->extension.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->slew_actuator.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->slew_actuator.friction_adapt, 1)) return 4;
   if (!all_switches(&p->slew_actuator.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 4;
+  if (!all_switches(&p->slew_actuator.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->lift_cylinder.friction_adapt, 1)) return 4;
   if (!all_switches(&p->lift_cylinder.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 4;
+  if (!all_switches(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_cylinder.friction_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_cylinder.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->extension_cylinder.valve_coefficients_adapt, 1)) return 4;
+  if (!all_switches(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->extension_cylinder.friction_adapt, 1)) return 4;
   if (!all_switches(&p->extension_cylinder.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->extension_cylinder.valve_coefficients_adapt, 1)) return 4;
   if (!all_signs(&p->lift_cylinder.jacobian_sign, 1)) return 5;
   if (!all_signs(&p->tilt_cylinder.jacobian_sign, 1)) return 5;
   if (!all_poles(&p->slew_actuator.derivative_filter, 1)) return 6;
@@ -699,34 +699,34 @@ int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
   if (!bounds_ordered(p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->extension.theta_lower, p->extension.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 8;
+  if (!bounds_ordered(p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 8;
+  if (!bounds_ordered(p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->extension_cylinder.valve_coefficients_lower, p->extension_cylinder.valve_coefficients_upper, 4)) return 8;
+  if (!bounds_ordered(p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->extension_cylinder.friction_lower, p->extension_cylinder.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->extension_cylinder.cylinder_lower, p->extension_cylinder.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->extension_cylinder.valve_coefficients_lower, p->extension_cylinder.valve_coefficients_upper, 4)) return 8;
   if (!all_within(p->column.theta, p->column.theta_lower, p->column.theta_upper, 13)) return 9;
   if (!all_within(p->lift_boom.theta, p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13)) return 9;
   if (!all_within(p->tilt_boom.theta, p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13)) return 9;
   if (!all_within(p->extension.theta, p->extension.theta_lower, p->extension.theta_upper, 13)) return 9;
-  if (!all_within(p->slew_actuator.valve_coefficients, p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->slew_actuator.friction, p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 9;
   if (!all_within(p->slew_actuator.cylinder, p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 9;
-  if (!all_within(p->lift_cylinder.valve_coefficients, p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 9;
+  if (!all_within(p->slew_actuator.valve_coefficients, p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->lift_cylinder.friction, p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 9;
   if (!all_within(p->lift_cylinder.cylinder, p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 9;
-  if (!all_within(p->tilt_cylinder.valve_coefficients, p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 9;
+  if (!all_within(p->lift_cylinder.valve_coefficients, p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->tilt_cylinder.friction, p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 9;
   if (!all_within(p->tilt_cylinder.cylinder, p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 9;
-  if (!all_within(p->extension_cylinder.valve_coefficients, p->extension_cylinder.valve_coefficients_lower, p->extension_cylinder.valve_coefficients_upper, 4)) return 9;
+  if (!all_within(p->tilt_cylinder.valve_coefficients, p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->extension_cylinder.friction, p->extension_cylinder.friction_lower, p->extension_cylinder.friction_upper, 4)) return 9;
   if (!all_within(p->extension_cylinder.cylinder, p->extension_cylinder.cylinder_lower, p->extension_cylinder.cylinder_upper, 3)) return 9;
+  if (!all_within(p->extension_cylinder.valve_coefficients, p->extension_cylinder.valve_coefficients_lower, p->extension_cylinder.valve_coefficients_upper, 4)) return 9;
   return 0;
 }
 
@@ -978,21 +978,21 @@ static void bind_tables(hiab033_telescope_state_t *s, const hiab033_telescope_pa
   s->arg[136] = &p->slew_actuator.stroke;
   s->arg[137] = &p->slew_actuator.dead_volume_a;
   s->arg[138] = &p->slew_actuator.dead_volume_b;
-  s->arg[140] = &p->slew_actuator.valve_coefficients_adapt;
-  s->arg[141] = p->slew_actuator.valve_coefficients_rate_dt;
-  s->arg[142] = p->slew_actuator.valve_coefficients_lower;
-  s->arg[143] = p->slew_actuator.valve_coefficients_upper;
-  s->arg[144] = &p->slew_actuator.force_gain;
-  s->arg[145] = &p->slew_actuator.velocity_gain;
-  s->arg[146] = &p->slew_actuator.friction_smoothing;
-  s->arg[148] = &p->slew_actuator.friction_adapt;
-  s->arg[149] = p->slew_actuator.friction_rate_dt;
-  s->arg[150] = p->slew_actuator.friction_lower;
-  s->arg[151] = p->slew_actuator.friction_upper;
-  s->arg[153] = &p->slew_actuator.cylinder_adapt;
-  s->arg[154] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[155] = p->slew_actuator.cylinder_lower;
-  s->arg[156] = p->slew_actuator.cylinder_upper;
+  s->arg[139] = &p->slew_actuator.force_gain;
+  s->arg[140] = &p->slew_actuator.velocity_gain;
+  s->arg[141] = &p->slew_actuator.friction_smoothing;
+  s->arg[143] = &p->slew_actuator.friction_adapt;
+  s->arg[144] = p->slew_actuator.friction_rate_dt;
+  s->arg[145] = p->slew_actuator.friction_lower;
+  s->arg[146] = p->slew_actuator.friction_upper;
+  s->arg[148] = &p->slew_actuator.cylinder_adapt;
+  s->arg[149] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[150] = p->slew_actuator.cylinder_lower;
+  s->arg[151] = p->slew_actuator.cylinder_upper;
+  s->arg[153] = &p->slew_actuator.valve_coefficients_adapt;
+  s->arg[154] = p->slew_actuator.valve_coefficients_rate_dt;
+  s->arg[155] = p->slew_actuator.valve_coefficients_lower;
+  s->arg[156] = p->slew_actuator.valve_coefficients_upper;
   s->arg[157] = &p->slew_actuator.sample_time;
   s->arg[158] = &p->slew_actuator.derivative_filter;
   s->arg[159] = &p->slew_actuator.pressure_margin;
@@ -1032,21 +1032,21 @@ static void bind_tables(hiab033_telescope_state_t *s, const hiab033_telescope_pa
   s->arg[181] = &p->lift_cylinder.stroke;
   s->arg[182] = &p->lift_cylinder.dead_volume_a;
   s->arg[183] = &p->lift_cylinder.dead_volume_b;
-  s->arg[185] = &p->lift_cylinder.valve_coefficients_adapt;
-  s->arg[186] = p->lift_cylinder.valve_coefficients_rate_dt;
-  s->arg[187] = p->lift_cylinder.valve_coefficients_lower;
-  s->arg[188] = p->lift_cylinder.valve_coefficients_upper;
-  s->arg[189] = &p->lift_cylinder.force_gain;
-  s->arg[190] = &p->lift_cylinder.velocity_gain;
-  s->arg[191] = &p->lift_cylinder.friction_smoothing;
-  s->arg[193] = &p->lift_cylinder.friction_adapt;
-  s->arg[194] = p->lift_cylinder.friction_rate_dt;
-  s->arg[195] = p->lift_cylinder.friction_lower;
-  s->arg[196] = p->lift_cylinder.friction_upper;
-  s->arg[198] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[199] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[200] = p->lift_cylinder.cylinder_lower;
-  s->arg[201] = p->lift_cylinder.cylinder_upper;
+  s->arg[184] = &p->lift_cylinder.force_gain;
+  s->arg[185] = &p->lift_cylinder.velocity_gain;
+  s->arg[186] = &p->lift_cylinder.friction_smoothing;
+  s->arg[188] = &p->lift_cylinder.friction_adapt;
+  s->arg[189] = p->lift_cylinder.friction_rate_dt;
+  s->arg[190] = p->lift_cylinder.friction_lower;
+  s->arg[191] = p->lift_cylinder.friction_upper;
+  s->arg[193] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[194] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[195] = p->lift_cylinder.cylinder_lower;
+  s->arg[196] = p->lift_cylinder.cylinder_upper;
+  s->arg[198] = &p->lift_cylinder.valve_coefficients_adapt;
+  s->arg[199] = p->lift_cylinder.valve_coefficients_rate_dt;
+  s->arg[200] = p->lift_cylinder.valve_coefficients_lower;
+  s->arg[201] = p->lift_cylinder.valve_coefficients_upper;
   s->arg[202] = &p->lift_cylinder.sample_time;
   s->arg[203] = &p->lift_cylinder.derivative_filter;
   s->arg[204] = &p->lift_cylinder.pressure_margin;
@@ -1086,21 +1086,21 @@ static void bind_tables(hiab033_telescope_state_t *s, const hiab033_telescope_pa
   s->arg[226] = &p->tilt_cylinder.stroke;
   s->arg[227] = &p->tilt_cylinder.dead_volume_a;
   s->arg[228] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[230] = &p->tilt_cylinder.valve_coefficients_adapt;
-  s->arg[231] = p->tilt_cylinder.valve_coefficients_rate_dt;
-  s->arg[232] = p->tilt_cylinder.valve_coefficients_lower;
-  s->arg[233] = p->tilt_cylinder.valve_coefficients_upper;
-  s->arg[234] = &p->tilt_cylinder.force_gain;
-  s->arg[235] = &p->tilt_cylinder.velocity_gain;
-  s->arg[236] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[238] = &p->tilt_cylinder.friction_adapt;
-  s->arg[239] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[240] = p->tilt_cylinder.friction_lower;
-  s->arg[241] = p->tilt_cylinder.friction_upper;
-  s->arg[243] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[244] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[245] = p->tilt_cylinder.cylinder_lower;
-  s->arg[246] = p->tilt_cylinder.cylinder_upper;
+  s->arg[229] = &p->tilt_cylinder.force_gain;
+  s->arg[230] = &p->tilt_cylinder.velocity_gain;
+  s->arg[231] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[233] = &p->tilt_cylinder.friction_adapt;
+  s->arg[234] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[235] = p->tilt_cylinder.friction_lower;
+  s->arg[236] = p->tilt_cylinder.friction_upper;
+  s->arg[238] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[239] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[240] = p->tilt_cylinder.cylinder_lower;
+  s->arg[241] = p->tilt_cylinder.cylinder_upper;
+  s->arg[243] = &p->tilt_cylinder.valve_coefficients_adapt;
+  s->arg[244] = p->tilt_cylinder.valve_coefficients_rate_dt;
+  s->arg[245] = p->tilt_cylinder.valve_coefficients_lower;
+  s->arg[246] = p->tilt_cylinder.valve_coefficients_upper;
   s->arg[247] = &p->tilt_cylinder.sample_time;
   s->arg[248] = &p->tilt_cylinder.derivative_filter;
   s->arg[249] = &p->tilt_cylinder.pressure_margin;
@@ -1135,21 +1135,21 @@ static void bind_tables(hiab033_telescope_state_t *s, const hiab033_telescope_pa
   s->arg[266] = &p->extension_cylinder.stroke;
   s->arg[267] = &p->extension_cylinder.dead_volume_a;
   s->arg[268] = &p->extension_cylinder.dead_volume_b;
-  s->arg[270] = &p->extension_cylinder.valve_coefficients_adapt;
-  s->arg[271] = p->extension_cylinder.valve_coefficients_rate_dt;
-  s->arg[272] = p->extension_cylinder.valve_coefficients_lower;
-  s->arg[273] = p->extension_cylinder.valve_coefficients_upper;
-  s->arg[274] = &p->extension_cylinder.force_gain;
-  s->arg[275] = &p->extension_cylinder.velocity_gain;
-  s->arg[276] = &p->extension_cylinder.friction_smoothing;
-  s->arg[278] = &p->extension_cylinder.friction_adapt;
-  s->arg[279] = p->extension_cylinder.friction_rate_dt;
-  s->arg[280] = p->extension_cylinder.friction_lower;
-  s->arg[281] = p->extension_cylinder.friction_upper;
-  s->arg[283] = &p->extension_cylinder.cylinder_adapt;
-  s->arg[284] = p->extension_cylinder.cylinder_rate_dt;
-  s->arg[285] = p->extension_cylinder.cylinder_lower;
-  s->arg[286] = p->extension_cylinder.cylinder_upper;
+  s->arg[269] = &p->extension_cylinder.force_gain;
+  s->arg[270] = &p->extension_cylinder.velocity_gain;
+  s->arg[271] = &p->extension_cylinder.friction_smoothing;
+  s->arg[273] = &p->extension_cylinder.friction_adapt;
+  s->arg[274] = p->extension_cylinder.friction_rate_dt;
+  s->arg[275] = p->extension_cylinder.friction_lower;
+  s->arg[276] = p->extension_cylinder.friction_upper;
+  s->arg[278] = &p->extension_cylinder.cylinder_adapt;
+  s->arg[279] = p->extension_cylinder.cylinder_rate_dt;
+  s->arg[280] = p->extension_cylinder.cylinder_lower;
+  s->arg[281] = p->extension_cylinder.cylinder_upper;
+  s->arg[283] = &p->extension_cylinder.valve_coefficients_adapt;
+  s->arg[284] = p->extension_cylinder.valve_coefficients_rate_dt;
+  s->arg[285] = p->extension_cylinder.valve_coefficients_lower;
+  s->arg[286] = p->extension_cylinder.valve_coefficients_upper;
   s->arg[287] = &p->extension_cylinder.sample_time;
   s->arg[288] = &p->extension_cylinder.derivative_filter;
   s->arg[289] = &p->extension_cylinder.pressure_margin;
@@ -1533,24 +1533,24 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   /* backward kernel of column_backward */
   hiab033_telescope_column_backward(s->arg + 114, s->res + 45, s->iw, s->w, 0);
   /* control kernel of slew_actuator_control */
-  s->arg[139] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
-  s->arg[147] = (p->slew_actuator.friction_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
-  s->arg[152] = (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[142] = (p->slew_actuator.friction_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
+  s->arg[147] = (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[152] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
   hiab033_telescope_slew_actuator_control(s->arg + 119, s->res + 48, s->iw, s->w, 0);
   /* control kernel of lift_cylinder_control */
-  s->arg[184] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
-  s->arg[192] = (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
-  s->arg[197] = (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  s->arg[187] = (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
+  s->arg[192] = (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  s->arg[197] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
   hiab033_telescope_lift_cylinder_control(s->arg + 161, s->res + 59, s->iw, s->w, 0);
   /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[229] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
-  s->arg[237] = (p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
-  s->arg[242] = (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  s->arg[232] = (p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
+  s->arg[237] = (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  s->arg[242] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
   hiab033_telescope_lift_cylinder_control(s->arg + 206, s->res + 70, s->iw, s->w, 0);
   /* control kernel of extension_cylinder_control */
-  s->arg[269] = (p->extension_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.valve_coefficients_hat : p->extension_cylinder.valve_coefficients);
-  s->arg[277] = (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.friction_hat : p->extension_cylinder.friction);
-  s->arg[282] = (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
+  s->arg[272] = (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.friction_hat : p->extension_cylinder.friction);
+  s->arg[277] = (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
+  s->arg[282] = (p->extension_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.valve_coefficients_hat : p->extension_cylinder.valve_coefficients);
   hiab033_telescope_extension_cylinder_control(s->arg + 251, s->res + 81, s->iw, s->w, 0);
   /* adapt_friction kernel of slew_actuator_adapt_friction */
   if (p->slew_actuator.friction_adapt > HIAB033_TELESCOPE_HALF) {

@@ -120,11 +120,6 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     0.607, /* stroke */
     0.001, /* dead_volume_a */
     0.001, /* dead_volume_b */
-    {1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07}, /* valve_coefficients */
-    0.0, /* valve_coefficients_adapt */
-    {2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20}, /* valve_coefficients_rate_dt */
-    {5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08}, /* valve_coefficients_lower */
-    {1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07}, /* valve_coefficients_upper */
     5.4e-08, /* force_gain */
     0.036, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -138,6 +133,11 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 6.316546816697191e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0025132741228718345}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.007539822368615503}, /* cylinder_upper */
+    {1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20}, /* valve_coefficients_rate_dt */
+    {5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08}, /* valve_coefficients_lower */
+    {1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -155,11 +155,6 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
-    0.0, /* valve_coefficients_adapt */
-    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
-    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
-    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -173,6 +168,11 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -190,11 +190,6 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     0.607, /* stroke */
     0.004, /* dead_volume_a */
     0.004, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
-    0.0, /* valve_coefficients_adapt */
-    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
-    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
-    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -208,6 +203,11 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -220,11 +220,6 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     0.31, /* stroke */
     0.001, /* dead_volume_a */
     0.001, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
-    0.0, /* valve_coefficients_adapt */
-    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
-    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
-    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.05, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -238,6 +233,11 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     {3.0864197530864197e-24, 1.5421256876702128e-10, 1.5421256876702128e-10}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.003926990816987242, 0.003926990816987242}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.011780972450961725, 0.011780972450961725}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -250,11 +250,6 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     0.16, /* stroke */
     0.001, /* dead_volume_a */
     0.001, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
-    0.0, /* valve_coefficients_adapt */
-    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
-    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
-    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.05, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -268,6 +263,11 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     {3.0864197530864197e-24, 1.5421256876702128e-10, 1.5421256876702128e-10}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.003926990816987242, 0.003926990816987242}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.011780972450961725, 0.011780972450961725}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -280,11 +280,6 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     0.31, /* stroke */
     0.001, /* dead_volume_a */
     0.001, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
-    0.0, /* valve_coefficients_adapt */
-    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
-    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
-    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     2e-08, /* force_gain */
     0.05, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -298,6 +293,11 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     {3.0864197530864197e-24, 1.5421256876702128e-10, 1.5421256876702128e-10}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.003926990816987242, 0.003926990816987242}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.011780972450961725, 0.011780972450961725}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -656,11 +656,6 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_finite(&p->slew_actuator.stroke, 1)) return 1;
   if (!all_finite(&p->slew_actuator.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->slew_actuator.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->slew_actuator.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->slew_actuator.force_gain, 1)) return 1;
   if (!all_finite(&p->slew_actuator.velocity_gain, 1)) return 1;
   if (!all_finite(&p->slew_actuator.friction_smoothing, 1)) return 1;
@@ -674,6 +669,11 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_finite(p->slew_actuator.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->slew_actuator.cylinder_lower, 3)) return 1;
   if (!all_finite(p->slew_actuator.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->slew_actuator.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->slew_actuator.sample_time, 1)) return 1;
   if (!all_finite(&p->slew_actuator.derivative_filter, 1)) return 1;
   if (!all_finite(&p->slew_actuator.pressure_margin, 1)) return 1;
@@ -689,11 +689,6 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_finite(&p->lift_cylinder.stroke, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->lift_cylinder.force_gain, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.velocity_gain, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.friction_smoothing, 1)) return 1;
@@ -707,6 +702,11 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_finite(p->lift_cylinder.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->lift_cylinder.cylinder_lower, 3)) return 1;
   if (!all_finite(p->lift_cylinder.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->lift_cylinder.sample_time, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.derivative_filter, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.pressure_margin, 1)) return 1;
@@ -722,11 +722,6 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_finite(&p->tilt_cylinder.stroke, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->tilt_cylinder.force_gain, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.velocity_gain, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.friction_smoothing, 1)) return 1;
@@ -740,6 +735,11 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_finite(p->tilt_cylinder.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->tilt_cylinder.cylinder_lower, 3)) return 1;
   if (!all_finite(p->tilt_cylinder.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->tilt_cylinder.sample_time, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.derivative_filter, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.pressure_margin, 1)) return 1;
@@ -750,11 +750,6 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_finite(&p->wrist_roll_actuator.stroke, 1)) return 1;
   if (!all_finite(&p->wrist_roll_actuator.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->wrist_roll_actuator.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->wrist_roll_actuator.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->wrist_roll_actuator.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->wrist_roll_actuator.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->wrist_roll_actuator.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->wrist_roll_actuator.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->wrist_roll_actuator.force_gain, 1)) return 1;
   if (!all_finite(&p->wrist_roll_actuator.velocity_gain, 1)) return 1;
   if (!all_finite(&p->wrist_roll_actuator.friction_smoothing, 1)) return 1;
@@ -768,6 +763,11 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_finite(p->wrist_roll_actuator.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->wrist_roll_actuator.cylinder_lower, 3)) return 1;
   if (!all_finite(p->wrist_roll_actuator.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->wrist_roll_actuator.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->wrist_roll_actuator.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->wrist_roll_actuator.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->wrist_roll_actuator.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->wrist_roll_actuator.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->wrist_roll_actuator.sample_time, 1)) return 1;
   if (!all_finite(&p->wrist_roll_actuator.derivative_filter, 1)) return 1;
   if (!all_finite(&p->wrist_roll_actuator.pressure_margin, 1)) return 1;
@@ -778,11 +778,6 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_finite(&p->wrist_pitch_actuator.stroke, 1)) return 1;
   if (!all_finite(&p->wrist_pitch_actuator.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->wrist_pitch_actuator.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->wrist_pitch_actuator.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->wrist_pitch_actuator.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->wrist_pitch_actuator.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->wrist_pitch_actuator.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->wrist_pitch_actuator.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->wrist_pitch_actuator.force_gain, 1)) return 1;
   if (!all_finite(&p->wrist_pitch_actuator.velocity_gain, 1)) return 1;
   if (!all_finite(&p->wrist_pitch_actuator.friction_smoothing, 1)) return 1;
@@ -796,6 +791,11 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_finite(p->wrist_pitch_actuator.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->wrist_pitch_actuator.cylinder_lower, 3)) return 1;
   if (!all_finite(p->wrist_pitch_actuator.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->wrist_pitch_actuator.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->wrist_pitch_actuator.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->wrist_pitch_actuator.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->wrist_pitch_actuator.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->wrist_pitch_actuator.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->wrist_pitch_actuator.sample_time, 1)) return 1;
   if (!all_finite(&p->wrist_pitch_actuator.derivative_filter, 1)) return 1;
   if (!all_finite(&p->wrist_pitch_actuator.pressure_margin, 1)) return 1;
@@ -806,11 +806,6 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_finite(&p->wrist_rotate_actuator.stroke, 1)) return 1;
   if (!all_finite(&p->wrist_rotate_actuator.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->wrist_rotate_actuator.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->wrist_rotate_actuator.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->wrist_rotate_actuator.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->wrist_rotate_actuator.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->wrist_rotate_actuator.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->wrist_rotate_actuator.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->wrist_rotate_actuator.force_gain, 1)) return 1;
   if (!all_finite(&p->wrist_rotate_actuator.velocity_gain, 1)) return 1;
   if (!all_finite(&p->wrist_rotate_actuator.friction_smoothing, 1)) return 1;
@@ -824,6 +819,11 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_finite(p->wrist_rotate_actuator.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->wrist_rotate_actuator.cylinder_lower, 3)) return 1;
   if (!all_finite(p->wrist_rotate_actuator.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->wrist_rotate_actuator.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->wrist_rotate_actuator.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->wrist_rotate_actuator.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->wrist_rotate_actuator.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->wrist_rotate_actuator.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->wrist_rotate_actuator.sample_time, 1)) return 1;
   if (!all_finite(&p->wrist_rotate_actuator.derivative_filter, 1)) return 1;
   if (!all_finite(&p->wrist_rotate_actuator.pressure_margin, 1)) return 1;
@@ -846,11 +846,11 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_positive(&p->slew_actuator.area_a, 1)) return 2;
   if (!all_positive(&p->slew_actuator.area_b, 1)) return 2;
   if (!all_positive(&p->slew_actuator.stroke, 1)) return 2;
-  if (!all_positive(p->slew_actuator.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->slew_actuator.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->slew_actuator.force_gain, 1)) return 2;
   if (!all_positive(&p->slew_actuator.velocity_gain, 1)) return 2;
   if (!all_positive(&p->slew_actuator.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->slew_actuator.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->slew_actuator.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->slew_actuator.sample_time, 1)) return 2;
   if (!all_positive(&p->slew_actuator.pressure_margin, 1)) return 2;
   if (!all_positive(&p->slew_actuator.stroke_margin, 1)) return 2;
@@ -861,11 +861,11 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_positive(&p->lift_cylinder.area_a, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.area_b, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.stroke, 1)) return 2;
-  if (!all_positive(p->lift_cylinder.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->lift_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->lift_cylinder.force_gain, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.velocity_gain, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->lift_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->lift_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->lift_cylinder.sample_time, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.pressure_margin, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.stroke_margin, 1)) return 2;
@@ -876,11 +876,11 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_positive(&p->tilt_cylinder.area_a, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.area_b, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.stroke, 1)) return 2;
-  if (!all_positive(p->tilt_cylinder.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->tilt_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->tilt_cylinder.force_gain, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.velocity_gain, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->tilt_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->tilt_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->tilt_cylinder.sample_time, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.pressure_margin, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.stroke_margin, 1)) return 2;
@@ -888,11 +888,11 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_positive(&p->wrist_roll_actuator.area_a, 1)) return 2;
   if (!all_positive(&p->wrist_roll_actuator.area_b, 1)) return 2;
   if (!all_positive(&p->wrist_roll_actuator.stroke, 1)) return 2;
-  if (!all_positive(p->wrist_roll_actuator.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->wrist_roll_actuator.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->wrist_roll_actuator.force_gain, 1)) return 2;
   if (!all_positive(&p->wrist_roll_actuator.velocity_gain, 1)) return 2;
   if (!all_positive(&p->wrist_roll_actuator.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->wrist_roll_actuator.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->wrist_roll_actuator.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->wrist_roll_actuator.sample_time, 1)) return 2;
   if (!all_positive(&p->wrist_roll_actuator.pressure_margin, 1)) return 2;
   if (!all_positive(&p->wrist_roll_actuator.stroke_margin, 1)) return 2;
@@ -900,11 +900,11 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_positive(&p->wrist_pitch_actuator.area_a, 1)) return 2;
   if (!all_positive(&p->wrist_pitch_actuator.area_b, 1)) return 2;
   if (!all_positive(&p->wrist_pitch_actuator.stroke, 1)) return 2;
-  if (!all_positive(p->wrist_pitch_actuator.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->wrist_pitch_actuator.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->wrist_pitch_actuator.force_gain, 1)) return 2;
   if (!all_positive(&p->wrist_pitch_actuator.velocity_gain, 1)) return 2;
   if (!all_positive(&p->wrist_pitch_actuator.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->wrist_pitch_actuator.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->wrist_pitch_actuator.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->wrist_pitch_actuator.sample_time, 1)) return 2;
   if (!all_positive(&p->wrist_pitch_actuator.pressure_margin, 1)) return 2;
   if (!all_positive(&p->wrist_pitch_actuator.stroke_margin, 1)) return 2;
@@ -912,11 +912,11 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_positive(&p->wrist_rotate_actuator.area_a, 1)) return 2;
   if (!all_positive(&p->wrist_rotate_actuator.area_b, 1)) return 2;
   if (!all_positive(&p->wrist_rotate_actuator.stroke, 1)) return 2;
-  if (!all_positive(p->wrist_rotate_actuator.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->wrist_rotate_actuator.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->wrist_rotate_actuator.force_gain, 1)) return 2;
   if (!all_positive(&p->wrist_rotate_actuator.velocity_gain, 1)) return 2;
   if (!all_positive(&p->wrist_rotate_actuator.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->wrist_rotate_actuator.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->wrist_rotate_actuator.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->wrist_rotate_actuator.sample_time, 1)) return 2;
   if (!all_positive(&p->wrist_rotate_actuator.pressure_margin, 1)) return 2;
   if (!all_positive(&p->wrist_rotate_actuator.stroke_margin, 1)) return 2;
@@ -930,34 +930,34 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_nonnegative(&p->slew_actuator.rack_mass, 1)) return 3;
   if (!all_nonnegative(&p->slew_actuator.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->slew_actuator.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->slew_actuator.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->slew_actuator.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->lift_cylinder.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->lift_cylinder.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->lift_cylinder.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->lift_cylinder.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->tilt_cylinder.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->tilt_cylinder.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->tilt_cylinder.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->tilt_cylinder.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->wrist_roll_actuator.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->wrist_roll_actuator.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->wrist_roll_actuator.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->wrist_roll_actuator.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->wrist_roll_actuator.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->wrist_roll_actuator.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->wrist_pitch_actuator.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->wrist_pitch_actuator.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->wrist_pitch_actuator.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->wrist_pitch_actuator.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->wrist_pitch_actuator.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->wrist_pitch_actuator.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->wrist_rotate_actuator.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->wrist_rotate_actuator.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->wrist_rotate_actuator.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->wrist_rotate_actuator.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->wrist_rotate_actuator.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->wrist_rotate_actuator.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_switches(&p->column.theta_adapt, 1)) return 4;
   if (!all_switches(&p->lift_boom.theta_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_boom.theta_adapt, 1)) return 4;
@@ -965,24 +965,24 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_switches(&p->wrist_link2.theta_adapt, 1)) return 4;
   if (!all_switches(&p->wrist_link3.theta_adapt, 1)) return 4;
   if (!all_switches(&p->gripper.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->slew_actuator.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->slew_actuator.friction_adapt, 1)) return 4;
   if (!all_switches(&p->slew_actuator.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 4;
+  if (!all_switches(&p->slew_actuator.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->lift_cylinder.friction_adapt, 1)) return 4;
   if (!all_switches(&p->lift_cylinder.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 4;
+  if (!all_switches(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_cylinder.friction_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_cylinder.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->wrist_roll_actuator.valve_coefficients_adapt, 1)) return 4;
+  if (!all_switches(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->wrist_roll_actuator.friction_adapt, 1)) return 4;
   if (!all_switches(&p->wrist_roll_actuator.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->wrist_pitch_actuator.valve_coefficients_adapt, 1)) return 4;
+  if (!all_switches(&p->wrist_roll_actuator.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->wrist_pitch_actuator.friction_adapt, 1)) return 4;
   if (!all_switches(&p->wrist_pitch_actuator.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->wrist_rotate_actuator.valve_coefficients_adapt, 1)) return 4;
+  if (!all_switches(&p->wrist_pitch_actuator.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->wrist_rotate_actuator.friction_adapt, 1)) return 4;
   if (!all_switches(&p->wrist_rotate_actuator.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->wrist_rotate_actuator.valve_coefficients_adapt, 1)) return 4;
   if (!all_signs(&p->lift_cylinder.jacobian_sign, 1)) return 5;
   if (!all_signs(&p->tilt_cylinder.jacobian_sign, 1)) return 5;
   if (!all_poles(&p->slew_actuator.derivative_filter, 1)) return 6;
@@ -1005,24 +1005,24 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!bounds_ordered(p->wrist_link2.theta_lower, p->wrist_link2.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->wrist_link3.theta_lower, p->wrist_link3.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->gripper.theta_lower, p->gripper.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 8;
+  if (!bounds_ordered(p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 8;
+  if (!bounds_ordered(p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->wrist_roll_actuator.valve_coefficients_lower, p->wrist_roll_actuator.valve_coefficients_upper, 4)) return 8;
+  if (!bounds_ordered(p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->wrist_roll_actuator.friction_lower, p->wrist_roll_actuator.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->wrist_roll_actuator.cylinder_lower, p->wrist_roll_actuator.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->wrist_pitch_actuator.valve_coefficients_lower, p->wrist_pitch_actuator.valve_coefficients_upper, 4)) return 8;
+  if (!bounds_ordered(p->wrist_roll_actuator.valve_coefficients_lower, p->wrist_roll_actuator.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->wrist_pitch_actuator.friction_lower, p->wrist_pitch_actuator.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->wrist_pitch_actuator.cylinder_lower, p->wrist_pitch_actuator.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->wrist_rotate_actuator.valve_coefficients_lower, p->wrist_rotate_actuator.valve_coefficients_upper, 4)) return 8;
+  if (!bounds_ordered(p->wrist_pitch_actuator.valve_coefficients_lower, p->wrist_pitch_actuator.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->wrist_rotate_actuator.friction_lower, p->wrist_rotate_actuator.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->wrist_rotate_actuator.cylinder_lower, p->wrist_rotate_actuator.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->wrist_rotate_actuator.valve_coefficients_lower, p->wrist_rotate_actuator.valve_coefficients_upper, 4)) return 8;
   if (!all_within(p->column.theta, p->column.theta_lower, p->column.theta_upper, 13)) return 9;
   if (!all_within(p->lift_boom.theta, p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13)) return 9;
   if (!all_within(p->tilt_boom.theta, p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13)) return 9;
@@ -1030,24 +1030,24 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_within(p->wrist_link2.theta, p->wrist_link2.theta_lower, p->wrist_link2.theta_upper, 13)) return 9;
   if (!all_within(p->wrist_link3.theta, p->wrist_link3.theta_lower, p->wrist_link3.theta_upper, 13)) return 9;
   if (!all_within(p->gripper.theta, p->gripper.theta_lower, p->gripper.theta_upper, 13)) return 9;
-  if (!all_within(p->slew_actuator.valve_coefficients, p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->slew_actuator.friction, p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 9;
   if (!all_within(p->slew_actuator.cylinder, p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 9;
-  if (!all_within(p->lift_cylinder.valve_coefficients, p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 9;
+  if (!all_within(p->slew_actuator.valve_coefficients, p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->lift_cylinder.friction, p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 9;
   if (!all_within(p->lift_cylinder.cylinder, p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 9;
-  if (!all_within(p->tilt_cylinder.valve_coefficients, p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 9;
+  if (!all_within(p->lift_cylinder.valve_coefficients, p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->tilt_cylinder.friction, p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 9;
   if (!all_within(p->tilt_cylinder.cylinder, p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 9;
-  if (!all_within(p->wrist_roll_actuator.valve_coefficients, p->wrist_roll_actuator.valve_coefficients_lower, p->wrist_roll_actuator.valve_coefficients_upper, 4)) return 9;
+  if (!all_within(p->tilt_cylinder.valve_coefficients, p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->wrist_roll_actuator.friction, p->wrist_roll_actuator.friction_lower, p->wrist_roll_actuator.friction_upper, 4)) return 9;
   if (!all_within(p->wrist_roll_actuator.cylinder, p->wrist_roll_actuator.cylinder_lower, p->wrist_roll_actuator.cylinder_upper, 3)) return 9;
-  if (!all_within(p->wrist_pitch_actuator.valve_coefficients, p->wrist_pitch_actuator.valve_coefficients_lower, p->wrist_pitch_actuator.valve_coefficients_upper, 4)) return 9;
+  if (!all_within(p->wrist_roll_actuator.valve_coefficients, p->wrist_roll_actuator.valve_coefficients_lower, p->wrist_roll_actuator.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->wrist_pitch_actuator.friction, p->wrist_pitch_actuator.friction_lower, p->wrist_pitch_actuator.friction_upper, 4)) return 9;
   if (!all_within(p->wrist_pitch_actuator.cylinder, p->wrist_pitch_actuator.cylinder_lower, p->wrist_pitch_actuator.cylinder_upper, 3)) return 9;
-  if (!all_within(p->wrist_rotate_actuator.valve_coefficients, p->wrist_rotate_actuator.valve_coefficients_lower, p->wrist_rotate_actuator.valve_coefficients_upper, 4)) return 9;
+  if (!all_within(p->wrist_pitch_actuator.valve_coefficients, p->wrist_pitch_actuator.valve_coefficients_lower, p->wrist_pitch_actuator.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->wrist_rotate_actuator.friction, p->wrist_rotate_actuator.friction_lower, p->wrist_rotate_actuator.friction_upper, 4)) return 9;
   if (!all_within(p->wrist_rotate_actuator.cylinder, p->wrist_rotate_actuator.cylinder_lower, p->wrist_rotate_actuator.cylinder_upper, 3)) return 9;
+  if (!all_within(p->wrist_rotate_actuator.valve_coefficients, p->wrist_rotate_actuator.valve_coefficients_lower, p->wrist_rotate_actuator.valve_coefficients_upper, 4)) return 9;
   return 0;
 }
 
@@ -1452,21 +1452,21 @@ static void bind_tables(hiab033_wrist_state_t *s, const hiab033_wrist_params_t *
   s->arg[223] = &p->slew_actuator.stroke;
   s->arg[224] = &p->slew_actuator.dead_volume_a;
   s->arg[225] = &p->slew_actuator.dead_volume_b;
-  s->arg[227] = &p->slew_actuator.valve_coefficients_adapt;
-  s->arg[228] = p->slew_actuator.valve_coefficients_rate_dt;
-  s->arg[229] = p->slew_actuator.valve_coefficients_lower;
-  s->arg[230] = p->slew_actuator.valve_coefficients_upper;
-  s->arg[231] = &p->slew_actuator.force_gain;
-  s->arg[232] = &p->slew_actuator.velocity_gain;
-  s->arg[233] = &p->slew_actuator.friction_smoothing;
-  s->arg[235] = &p->slew_actuator.friction_adapt;
-  s->arg[236] = p->slew_actuator.friction_rate_dt;
-  s->arg[237] = p->slew_actuator.friction_lower;
-  s->arg[238] = p->slew_actuator.friction_upper;
-  s->arg[240] = &p->slew_actuator.cylinder_adapt;
-  s->arg[241] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[242] = p->slew_actuator.cylinder_lower;
-  s->arg[243] = p->slew_actuator.cylinder_upper;
+  s->arg[226] = &p->slew_actuator.force_gain;
+  s->arg[227] = &p->slew_actuator.velocity_gain;
+  s->arg[228] = &p->slew_actuator.friction_smoothing;
+  s->arg[230] = &p->slew_actuator.friction_adapt;
+  s->arg[231] = p->slew_actuator.friction_rate_dt;
+  s->arg[232] = p->slew_actuator.friction_lower;
+  s->arg[233] = p->slew_actuator.friction_upper;
+  s->arg[235] = &p->slew_actuator.cylinder_adapt;
+  s->arg[236] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[237] = p->slew_actuator.cylinder_lower;
+  s->arg[238] = p->slew_actuator.cylinder_upper;
+  s->arg[240] = &p->slew_actuator.valve_coefficients_adapt;
+  s->arg[241] = p->slew_actuator.valve_coefficients_rate_dt;
+  s->arg[242] = p->slew_actuator.valve_coefficients_lower;
+  s->arg[243] = p->slew_actuator.valve_coefficients_upper;
   s->arg[244] = &p->slew_actuator.sample_time;
   s->arg[245] = &p->slew_actuator.derivative_filter;
   s->arg[246] = &p->slew_actuator.pressure_margin;
@@ -1506,21 +1506,21 @@ static void bind_tables(hiab033_wrist_state_t *s, const hiab033_wrist_params_t *
   s->arg[268] = &p->lift_cylinder.stroke;
   s->arg[269] = &p->lift_cylinder.dead_volume_a;
   s->arg[270] = &p->lift_cylinder.dead_volume_b;
-  s->arg[272] = &p->lift_cylinder.valve_coefficients_adapt;
-  s->arg[273] = p->lift_cylinder.valve_coefficients_rate_dt;
-  s->arg[274] = p->lift_cylinder.valve_coefficients_lower;
-  s->arg[275] = p->lift_cylinder.valve_coefficients_upper;
-  s->arg[276] = &p->lift_cylinder.force_gain;
-  s->arg[277] = &p->lift_cylinder.velocity_gain;
-  s->arg[278] = &p->lift_cylinder.friction_smoothing;
-  s->arg[280] = &p->lift_cylinder.friction_adapt;
-  s->arg[281] = p->lift_cylinder.friction_rate_dt;
-  s->arg[282] = p->lift_cylinder.friction_lower;
-  s->arg[283] = p->lift_cylinder.friction_upper;
-  s->arg[285] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[286] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[287] = p->lift_cylinder.cylinder_lower;
-  s->arg[288] = p->lift_cylinder.cylinder_upper;
+  s->arg[271] = &p->lift_cylinder.force_gain;
+  s->arg[272] = &p->lift_cylinder.velocity_gain;
+  s->arg[273] = &p->lift_cylinder.friction_smoothing;
+  s->arg[275] = &p->lift_cylinder.friction_adapt;
+  s->arg[276] = p->lift_cylinder.friction_rate_dt;
+  s->arg[277] = p->lift_cylinder.friction_lower;
+  s->arg[278] = p->lift_cylinder.friction_upper;
+  s->arg[280] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[281] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[282] = p->lift_cylinder.cylinder_lower;
+  s->arg[283] = p->lift_cylinder.cylinder_upper;
+  s->arg[285] = &p->lift_cylinder.valve_coefficients_adapt;
+  s->arg[286] = p->lift_cylinder.valve_coefficients_rate_dt;
+  s->arg[287] = p->lift_cylinder.valve_coefficients_lower;
+  s->arg[288] = p->lift_cylinder.valve_coefficients_upper;
   s->arg[289] = &p->lift_cylinder.sample_time;
   s->arg[290] = &p->lift_cylinder.derivative_filter;
   s->arg[291] = &p->lift_cylinder.pressure_margin;
@@ -1560,21 +1560,21 @@ static void bind_tables(hiab033_wrist_state_t *s, const hiab033_wrist_params_t *
   s->arg[313] = &p->tilt_cylinder.stroke;
   s->arg[314] = &p->tilt_cylinder.dead_volume_a;
   s->arg[315] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[317] = &p->tilt_cylinder.valve_coefficients_adapt;
-  s->arg[318] = p->tilt_cylinder.valve_coefficients_rate_dt;
-  s->arg[319] = p->tilt_cylinder.valve_coefficients_lower;
-  s->arg[320] = p->tilt_cylinder.valve_coefficients_upper;
-  s->arg[321] = &p->tilt_cylinder.force_gain;
-  s->arg[322] = &p->tilt_cylinder.velocity_gain;
-  s->arg[323] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[325] = &p->tilt_cylinder.friction_adapt;
-  s->arg[326] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[327] = p->tilt_cylinder.friction_lower;
-  s->arg[328] = p->tilt_cylinder.friction_upper;
-  s->arg[330] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[331] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[332] = p->tilt_cylinder.cylinder_lower;
-  s->arg[333] = p->tilt_cylinder.cylinder_upper;
+  s->arg[316] = &p->tilt_cylinder.force_gain;
+  s->arg[317] = &p->tilt_cylinder.velocity_gain;
+  s->arg[318] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[320] = &p->tilt_cylinder.friction_adapt;
+  s->arg[321] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[322] = p->tilt_cylinder.friction_lower;
+  s->arg[323] = p->tilt_cylinder.friction_upper;
+  s->arg[325] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[326] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[327] = p->tilt_cylinder.cylinder_lower;
+  s->arg[328] = p->tilt_cylinder.cylinder_upper;
+  s->arg[330] = &p->tilt_cylinder.valve_coefficients_adapt;
+  s->arg[331] = p->tilt_cylinder.valve_coefficients_rate_dt;
+  s->arg[332] = p->tilt_cylinder.valve_coefficients_lower;
+  s->arg[333] = p->tilt_cylinder.valve_coefficients_upper;
   s->arg[334] = &p->tilt_cylinder.sample_time;
   s->arg[335] = &p->tilt_cylinder.derivative_filter;
   s->arg[336] = &p->tilt_cylinder.pressure_margin;
@@ -1609,21 +1609,21 @@ static void bind_tables(hiab033_wrist_state_t *s, const hiab033_wrist_params_t *
   s->arg[353] = &p->wrist_roll_actuator.stroke;
   s->arg[354] = &p->wrist_roll_actuator.dead_volume_a;
   s->arg[355] = &p->wrist_roll_actuator.dead_volume_b;
-  s->arg[357] = &p->wrist_roll_actuator.valve_coefficients_adapt;
-  s->arg[358] = p->wrist_roll_actuator.valve_coefficients_rate_dt;
-  s->arg[359] = p->wrist_roll_actuator.valve_coefficients_lower;
-  s->arg[360] = p->wrist_roll_actuator.valve_coefficients_upper;
-  s->arg[361] = &p->wrist_roll_actuator.force_gain;
-  s->arg[362] = &p->wrist_roll_actuator.velocity_gain;
-  s->arg[363] = &p->wrist_roll_actuator.friction_smoothing;
-  s->arg[365] = &p->wrist_roll_actuator.friction_adapt;
-  s->arg[366] = p->wrist_roll_actuator.friction_rate_dt;
-  s->arg[367] = p->wrist_roll_actuator.friction_lower;
-  s->arg[368] = p->wrist_roll_actuator.friction_upper;
-  s->arg[370] = &p->wrist_roll_actuator.cylinder_adapt;
-  s->arg[371] = p->wrist_roll_actuator.cylinder_rate_dt;
-  s->arg[372] = p->wrist_roll_actuator.cylinder_lower;
-  s->arg[373] = p->wrist_roll_actuator.cylinder_upper;
+  s->arg[356] = &p->wrist_roll_actuator.force_gain;
+  s->arg[357] = &p->wrist_roll_actuator.velocity_gain;
+  s->arg[358] = &p->wrist_roll_actuator.friction_smoothing;
+  s->arg[360] = &p->wrist_roll_actuator.friction_adapt;
+  s->arg[361] = p->wrist_roll_actuator.friction_rate_dt;
+  s->arg[362] = p->wrist_roll_actuator.friction_lower;
+  s->arg[363] = p->wrist_roll_actuator.friction_upper;
+  s->arg[365] = &p->wrist_roll_actuator.cylinder_adapt;
+  s->arg[366] = p->wrist_roll_actuator.cylinder_rate_dt;
+  s->arg[367] = p->wrist_roll_actuator.cylinder_lower;
+  s->arg[368] = p->wrist_roll_actuator.cylinder_upper;
+  s->arg[370] = &p->wrist_roll_actuator.valve_coefficients_adapt;
+  s->arg[371] = p->wrist_roll_actuator.valve_coefficients_rate_dt;
+  s->arg[372] = p->wrist_roll_actuator.valve_coefficients_lower;
+  s->arg[373] = p->wrist_roll_actuator.valve_coefficients_upper;
   s->arg[374] = &p->wrist_roll_actuator.sample_time;
   s->arg[375] = &p->wrist_roll_actuator.derivative_filter;
   s->arg[376] = &p->wrist_roll_actuator.pressure_margin;
@@ -1658,21 +1658,21 @@ static void bind_tables(hiab033_wrist_state_t *s, const hiab033_wrist_params_t *
   s->arg[393] = &p->wrist_pitch_actuator.stroke;
   s->arg[394] = &p->wrist_pitch_actuator.dead_volume_a;
   s->arg[395] = &p->wrist_pitch_actuator.dead_volume_b;
-  s->arg[397] = &p->wrist_pitch_actuator.valve_coefficients_adapt;
-  s->arg[398] = p->wrist_pitch_actuator.valve_coefficients_rate_dt;
-  s->arg[399] = p->wrist_pitch_actuator.valve_coefficients_lower;
-  s->arg[400] = p->wrist_pitch_actuator.valve_coefficients_upper;
-  s->arg[401] = &p->wrist_pitch_actuator.force_gain;
-  s->arg[402] = &p->wrist_pitch_actuator.velocity_gain;
-  s->arg[403] = &p->wrist_pitch_actuator.friction_smoothing;
-  s->arg[405] = &p->wrist_pitch_actuator.friction_adapt;
-  s->arg[406] = p->wrist_pitch_actuator.friction_rate_dt;
-  s->arg[407] = p->wrist_pitch_actuator.friction_lower;
-  s->arg[408] = p->wrist_pitch_actuator.friction_upper;
-  s->arg[410] = &p->wrist_pitch_actuator.cylinder_adapt;
-  s->arg[411] = p->wrist_pitch_actuator.cylinder_rate_dt;
-  s->arg[412] = p->wrist_pitch_actuator.cylinder_lower;
-  s->arg[413] = p->wrist_pitch_actuator.cylinder_upper;
+  s->arg[396] = &p->wrist_pitch_actuator.force_gain;
+  s->arg[397] = &p->wrist_pitch_actuator.velocity_gain;
+  s->arg[398] = &p->wrist_pitch_actuator.friction_smoothing;
+  s->arg[400] = &p->wrist_pitch_actuator.friction_adapt;
+  s->arg[401] = p->wrist_pitch_actuator.friction_rate_dt;
+  s->arg[402] = p->wrist_pitch_actuator.friction_lower;
+  s->arg[403] = p->wrist_pitch_actuator.friction_upper;
+  s->arg[405] = &p->wrist_pitch_actuator.cylinder_adapt;
+  s->arg[406] = p->wrist_pitch_actuator.cylinder_rate_dt;
+  s->arg[407] = p->wrist_pitch_actuator.cylinder_lower;
+  s->arg[408] = p->wrist_pitch_actuator.cylinder_upper;
+  s->arg[410] = &p->wrist_pitch_actuator.valve_coefficients_adapt;
+  s->arg[411] = p->wrist_pitch_actuator.valve_coefficients_rate_dt;
+  s->arg[412] = p->wrist_pitch_actuator.valve_coefficients_lower;
+  s->arg[413] = p->wrist_pitch_actuator.valve_coefficients_upper;
   s->arg[414] = &p->wrist_pitch_actuator.sample_time;
   s->arg[415] = &p->wrist_pitch_actuator.derivative_filter;
   s->arg[416] = &p->wrist_pitch_actuator.pressure_margin;
@@ -1707,21 +1707,21 @@ static void bind_tables(hiab033_wrist_state_t *s, const hiab033_wrist_params_t *
   s->arg[433] = &p->wrist_rotate_actuator.stroke;
   s->arg[434] = &p->wrist_rotate_actuator.dead_volume_a;
   s->arg[435] = &p->wrist_rotate_actuator.dead_volume_b;
-  s->arg[437] = &p->wrist_rotate_actuator.valve_coefficients_adapt;
-  s->arg[438] = p->wrist_rotate_actuator.valve_coefficients_rate_dt;
-  s->arg[439] = p->wrist_rotate_actuator.valve_coefficients_lower;
-  s->arg[440] = p->wrist_rotate_actuator.valve_coefficients_upper;
-  s->arg[441] = &p->wrist_rotate_actuator.force_gain;
-  s->arg[442] = &p->wrist_rotate_actuator.velocity_gain;
-  s->arg[443] = &p->wrist_rotate_actuator.friction_smoothing;
-  s->arg[445] = &p->wrist_rotate_actuator.friction_adapt;
-  s->arg[446] = p->wrist_rotate_actuator.friction_rate_dt;
-  s->arg[447] = p->wrist_rotate_actuator.friction_lower;
-  s->arg[448] = p->wrist_rotate_actuator.friction_upper;
-  s->arg[450] = &p->wrist_rotate_actuator.cylinder_adapt;
-  s->arg[451] = p->wrist_rotate_actuator.cylinder_rate_dt;
-  s->arg[452] = p->wrist_rotate_actuator.cylinder_lower;
-  s->arg[453] = p->wrist_rotate_actuator.cylinder_upper;
+  s->arg[436] = &p->wrist_rotate_actuator.force_gain;
+  s->arg[437] = &p->wrist_rotate_actuator.velocity_gain;
+  s->arg[438] = &p->wrist_rotate_actuator.friction_smoothing;
+  s->arg[440] = &p->wrist_rotate_actuator.friction_adapt;
+  s->arg[441] = p->wrist_rotate_actuator.friction_rate_dt;
+  s->arg[442] = p->wrist_rotate_actuator.friction_lower;
+  s->arg[443] = p->wrist_rotate_actuator.friction_upper;
+  s->arg[445] = &p->wrist_rotate_actuator.cylinder_adapt;
+  s->arg[446] = p->wrist_rotate_actuator.cylinder_rate_dt;
+  s->arg[447] = p->wrist_rotate_actuator.cylinder_lower;
+  s->arg[448] = p->wrist_rotate_actuator.cylinder_upper;
+  s->arg[450] = &p->wrist_rotate_actuator.valve_coefficients_adapt;
+  s->arg[451] = p->wrist_rotate_actuator.valve_coefficients_rate_dt;
+  s->arg[452] = p->wrist_rotate_actuator.valve_coefficients_lower;
+  s->arg[453] = p->wrist_rotate_actuator.valve_coefficients_upper;
   s->arg[454] = &p->wrist_rotate_actuator.sample_time;
   s->arg[455] = &p->wrist_rotate_actuator.derivative_filter;
   s->arg[456] = &p->wrist_rotate_actuator.pressure_margin;
@@ -2258,34 +2258,34 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   /* backward kernel of column_backward */
   hiab033_wrist_column_backward(s->arg + 201, s->res + 81, s->iw, s->w, 0);
   /* control kernel of slew_actuator_control */
-  s->arg[226] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
-  s->arg[234] = (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
-  s->arg[239] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[229] = (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.friction_hat : p->slew_actuator.friction);
+  s->arg[234] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[239] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
   hiab033_wrist_slew_actuator_control(s->arg + 206, s->res + 84, s->iw, s->w, 0);
   /* control kernel of lift_cylinder_control */
-  s->arg[271] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
-  s->arg[279] = (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
-  s->arg[284] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  s->arg[274] = (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.friction_hat : p->lift_cylinder.friction);
+  s->arg[279] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  s->arg[284] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
   hiab033_wrist_lift_cylinder_control(s->arg + 248, s->res + 95, s->iw, s->w, 0);
   /* control kernel of tilt_cylinder_control, running lift_cylinder_control's code (identical C) */
-  s->arg[316] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
-  s->arg[324] = (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
-  s->arg[329] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  s->arg[319] = (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.friction_hat : p->tilt_cylinder.friction);
+  s->arg[324] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  s->arg[329] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
   hiab033_wrist_lift_cylinder_control(s->arg + 293, s->res + 106, s->iw, s->w, 0);
   /* control kernel of wrist_roll_actuator_control */
-  s->arg[356] = (p->wrist_roll_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.valve_coefficients_hat : p->wrist_roll_actuator.valve_coefficients);
-  s->arg[364] = (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.friction_hat : p->wrist_roll_actuator.friction);
-  s->arg[369] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
+  s->arg[359] = (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.friction_hat : p->wrist_roll_actuator.friction);
+  s->arg[364] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
+  s->arg[369] = (p->wrist_roll_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.valve_coefficients_hat : p->wrist_roll_actuator.valve_coefficients);
   hiab033_wrist_wrist_roll_actuator_control(s->arg + 338, s->res + 117, s->iw, s->w, 0);
   /* control kernel of wrist_pitch_actuator_control, running wrist_roll_actuator_control's code (identical C) */
-  s->arg[396] = (p->wrist_pitch_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.valve_coefficients_hat : p->wrist_pitch_actuator.valve_coefficients);
-  s->arg[404] = (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.friction_hat : p->wrist_pitch_actuator.friction);
-  s->arg[409] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
+  s->arg[399] = (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.friction_hat : p->wrist_pitch_actuator.friction);
+  s->arg[404] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
+  s->arg[409] = (p->wrist_pitch_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.valve_coefficients_hat : p->wrist_pitch_actuator.valve_coefficients);
   hiab033_wrist_wrist_roll_actuator_control(s->arg + 378, s->res + 128, s->iw, s->w, 0);
   /* control kernel of wrist_rotate_actuator_control, running wrist_roll_actuator_control's code (identical C) */
-  s->arg[436] = (p->wrist_rotate_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.valve_coefficients_hat : p->wrist_rotate_actuator.valve_coefficients);
-  s->arg[444] = (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.friction_hat : p->wrist_rotate_actuator.friction);
-  s->arg[449] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
+  s->arg[439] = (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.friction_hat : p->wrist_rotate_actuator.friction);
+  s->arg[444] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
+  s->arg[449] = (p->wrist_rotate_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.valve_coefficients_hat : p->wrist_rotate_actuator.valve_coefficients);
   hiab033_wrist_wrist_roll_actuator_control(s->arg + 418, s->res + 139, s->iw, s->w, 0);
   /* adapt_friction kernel of slew_actuator_adapt_friction */
   if (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF) {

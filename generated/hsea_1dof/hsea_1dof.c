@@ -53,11 +53,6 @@ const hsea_1dof_params_t hsea_1dof_default_params = {
     0.4, /* stroke */
     2e-05, /* dead_volume_a */
     2e-05, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
-    0.0, /* valve_coefficients_adapt */
-    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
-    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
-    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     5e-08, /* force_gain */
     0.0005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -71,6 +66,11 @@ const hsea_1dof_params_t hsea_1dof_default_params = {
     {3.0864197530864197e-24, 1.6170359850744803e-12, 7.55641586958404e-13}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0004021238596594935, 0.0002748893571891069}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.0012063715789784805, 0.0008246680715673207}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -224,11 +224,6 @@ int hsea_1dof_check_params(const hsea_1dof_params_t *p) {
   if (!all_finite(&p->hsea.stroke, 1)) return 1;
   if (!all_finite(&p->hsea.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->hsea.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->hsea.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->hsea.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->hsea.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->hsea.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->hsea.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->hsea.force_gain, 1)) return 1;
   if (!all_finite(&p->hsea.velocity_gain, 1)) return 1;
   if (!all_finite(&p->hsea.friction_smoothing, 1)) return 1;
@@ -242,6 +237,11 @@ int hsea_1dof_check_params(const hsea_1dof_params_t *p) {
   if (!all_finite(p->hsea.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->hsea.cylinder_lower, 3)) return 1;
   if (!all_finite(p->hsea.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->hsea.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->hsea.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->hsea.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->hsea.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->hsea.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->hsea.sample_time, 1)) return 1;
   if (!all_finite(&p->hsea.derivative_filter, 1)) return 1;
   if (!all_finite(&p->hsea.pressure_margin, 1)) return 1;
@@ -259,11 +259,11 @@ int hsea_1dof_check_params(const hsea_1dof_params_t *p) {
   if (!all_positive(&p->hsea.area_a, 1)) return 2;
   if (!all_positive(&p->hsea.area_b, 1)) return 2;
   if (!all_positive(&p->hsea.stroke, 1)) return 2;
-  if (!all_positive(p->hsea.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->hsea.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->hsea.force_gain, 1)) return 2;
   if (!all_positive(&p->hsea.velocity_gain, 1)) return 2;
   if (!all_positive(&p->hsea.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->hsea.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->hsea.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->hsea.sample_time, 1)) return 2;
   if (!all_positive(&p->hsea.pressure_margin, 1)) return 2;
   if (!all_positive(&p->hsea.stroke_margin, 1)) return 2;
@@ -273,23 +273,23 @@ int hsea_1dof_check_params(const hsea_1dof_params_t *p) {
   if (!all_nonnegative(&p->hsea.leakage, 1)) return 3;
   if (!all_nonnegative(&p->hsea.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->hsea.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->hsea.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->hsea.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->hsea.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->hsea.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_switches(&p->load.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->hsea.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->hsea.friction_adapt, 1)) return 4;
   if (!all_switches(&p->hsea.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->hsea.valve_coefficients_adapt, 1)) return 4;
   if (!all_poles(&p->hsea.derivative_filter, 1)) return 6;
   if (!is_rotation(p->load.origin_rotation)) return 7;
   if (!bounds_ordered(p->load.theta_lower, p->load.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->hsea.valve_coefficients_lower, p->hsea.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->hsea.friction_lower, p->hsea.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->hsea.cylinder_lower, p->hsea.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->hsea.valve_coefficients_lower, p->hsea.valve_coefficients_upper, 4)) return 8;
   if (!all_within(p->load.theta, p->load.theta_lower, p->load.theta_upper, 13)) return 9;
-  if (!all_within(p->hsea.valve_coefficients, p->hsea.valve_coefficients_lower, p->hsea.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->hsea.friction, p->hsea.friction_lower, p->hsea.friction_upper, 4)) return 9;
   if (!all_within(p->hsea.cylinder, p->hsea.cylinder_lower, p->hsea.cylinder_upper, 3)) return 9;
+  if (!all_within(p->hsea.valve_coefficients, p->hsea.valve_coefficients_lower, p->hsea.valve_coefficients_upper, 4)) return 9;
   return 0;
 }
 
@@ -413,21 +413,21 @@ static void bind_tables(hsea_1dof_state_t *s, const hsea_1dof_params_t *p) {
   s->arg[65] = &p->hsea.stroke;
   s->arg[66] = &p->hsea.dead_volume_a;
   s->arg[67] = &p->hsea.dead_volume_b;
-  s->arg[69] = &p->hsea.valve_coefficients_adapt;
-  s->arg[70] = p->hsea.valve_coefficients_rate_dt;
-  s->arg[71] = p->hsea.valve_coefficients_lower;
-  s->arg[72] = p->hsea.valve_coefficients_upper;
-  s->arg[73] = &p->hsea.force_gain;
-  s->arg[74] = &p->hsea.velocity_gain;
-  s->arg[75] = &p->hsea.friction_smoothing;
-  s->arg[77] = &p->hsea.friction_adapt;
-  s->arg[78] = p->hsea.friction_rate_dt;
-  s->arg[79] = p->hsea.friction_lower;
-  s->arg[80] = p->hsea.friction_upper;
-  s->arg[82] = &p->hsea.cylinder_adapt;
-  s->arg[83] = p->hsea.cylinder_rate_dt;
-  s->arg[84] = p->hsea.cylinder_lower;
-  s->arg[85] = p->hsea.cylinder_upper;
+  s->arg[68] = &p->hsea.force_gain;
+  s->arg[69] = &p->hsea.velocity_gain;
+  s->arg[70] = &p->hsea.friction_smoothing;
+  s->arg[72] = &p->hsea.friction_adapt;
+  s->arg[73] = p->hsea.friction_rate_dt;
+  s->arg[74] = p->hsea.friction_lower;
+  s->arg[75] = p->hsea.friction_upper;
+  s->arg[77] = &p->hsea.cylinder_adapt;
+  s->arg[78] = p->hsea.cylinder_rate_dt;
+  s->arg[79] = p->hsea.cylinder_lower;
+  s->arg[80] = p->hsea.cylinder_upper;
+  s->arg[82] = &p->hsea.valve_coefficients_adapt;
+  s->arg[83] = p->hsea.valve_coefficients_rate_dt;
+  s->arg[84] = p->hsea.valve_coefficients_lower;
+  s->arg[85] = p->hsea.valve_coefficients_upper;
   s->arg[86] = &p->hsea.sample_time;
   s->arg[87] = &p->hsea.derivative_filter;
   s->arg[88] = &p->hsea.pressure_margin;
@@ -584,9 +584,9 @@ uint32_t hsea_1dof_step(hsea_1dof_state_t *s, const hsea_1dof_params_t *p,
   /* backward kernel of load_backward_folded */
   hsea_1dof_load_backward_folded(s->arg + 33, s->res + 16, s->iw, s->w, 0);
   /* control kernel of hsea_control */
-  s->arg[68] = (p->hsea.valve_coefficients_adapt > HSEA_1DOF_HALF ? s->hsea.valve_coefficients_hat : p->hsea.valve_coefficients);
-  s->arg[76] = (p->hsea.friction_adapt > HSEA_1DOF_HALF ? s->hsea.friction_hat : p->hsea.friction);
-  s->arg[81] = (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? s->hsea.cylinder_hat : p->hsea.cylinder);
+  s->arg[71] = (p->hsea.friction_adapt > HSEA_1DOF_HALF ? s->hsea.friction_hat : p->hsea.friction);
+  s->arg[76] = (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? s->hsea.cylinder_hat : p->hsea.cylinder);
+  s->arg[81] = (p->hsea.valve_coefficients_adapt > HSEA_1DOF_HALF ? s->hsea.valve_coefficients_hat : p->hsea.valve_coefficients);
   hsea_1dof_hsea_control(s->arg + 39, s->res + 19, s->iw, s->w, 0);
   /* adapt_friction kernel of hsea_adapt_friction */
   if (p->hsea.friction_adapt > HSEA_1DOF_HALF) {

@@ -103,15 +103,15 @@ int main(int argc, char **argv) {
   if (adapt) params.lift_boom.theta_adapt = 1;
   if (adapt) params.tilt_boom.theta_adapt = 1;
   if (adapt) params.gripper.theta_adapt = 1;
-  if (adapt) params.slew_actuator.valve_coefficients_adapt = 1;
   if (adapt) params.slew_actuator.friction_adapt = 1;
   if (adapt) params.slew_actuator.cylinder_adapt = 1;
-  if (adapt) params.lift_cylinder.valve_coefficients_adapt = 1;
+  if (adapt) params.slew_actuator.valve_coefficients_adapt = 1;
   if (adapt) params.lift_cylinder.friction_adapt = 1;
   if (adapt) params.lift_cylinder.cylinder_adapt = 1;
-  if (adapt) params.tilt_cylinder.valve_coefficients_adapt = 1;
+  if (adapt) params.lift_cylinder.valve_coefficients_adapt = 1;
   if (adapt) params.tilt_cylinder.friction_adapt = 1;
   if (adapt) params.tilt_cylinder.cylinder_adapt = 1;
+  if (adapt) params.tilt_cylinder.valve_coefficients_adapt = 1;
   if (hiab033_backlash_init(&params, &state) != 0) return 3;
 
   for (k = 0; k < 1000; ++k) {

@@ -81,9 +81,9 @@ int main(int argc, char **argv) {
   }
   params = hsea_1dof_default_params;
   if (adapt) params.load.theta_adapt = 1;
-  if (adapt) params.hsea.valve_coefficients_adapt = 1;
   if (adapt) params.hsea.friction_adapt = 1;
   if (adapt) params.hsea.cylinder_adapt = 1;
+  if (adapt) params.hsea.valve_coefficients_adapt = 1;
   if (hsea_1dof_init(&params, &state) != 0) return 3;
 
   for (k = 0; k < 1000; ++k) {
