@@ -164,8 +164,9 @@ def test_a_bad_cylinder_parameter_gives_the_safe_state_or_a_flag(name, value, re
     from vdc_compose import Controller
 
     controller = Controller(GENERATED / "hiab033_arm")
-    valves = "lift_cylinder.valve_coefficients"
-    controller.set_param(valves, controller.get_param(valves) * 1e3)  # commands well inside (-1, 1)
+    for valves in ("lift_cylinder.valve_coefficients", "lift_cylinder.valve_coefficients_lower",
+                   "lift_cylinder.valve_coefficients_upper"):  # the nominal stays within its bounds (init)
+        controller.set_param(valves, controller.get_param(valves) * 1e3)  # commands well inside (-1, 1)
     assert controller.reset() == 0
     sensors = {name: 0.0 for name in controller.sensor_names}
     references = {name: 0.0 for name in controller.reference_names}
