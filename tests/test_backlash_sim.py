@@ -62,8 +62,11 @@ def test_mesh_torque_is_a_dead_zone(variant):
 def test_open_gap_joint_coasts_while_the_rack_moves_freely(variant):
     """Gap open, no gravity about the vertical slew axis: the slew has no acceleration
     (it coasts at its velocity), and the rack accelerates by its own piston force alone,
-    u_p f / (m u_p^2); integrated over 0.2 s the slew angle is q0 + w0 t."""
-    plant = GearBacklashPlant(variant, PlantOptions(backlash_true=0.2, substeps=BACKLASH_SUBSTEPS))
+    u_p f / (m u_p^2); integrated over 0.2 s the slew angle is q0 + w0 t. Without the gripper:
+    its centre of mass off the boom's axis loads lift and tilt centrifugally, their deflection
+    changes the slew's inertia and so its speed (by 3e-9 rad/s here)."""
+    bare = variant.model_copy(update={"tool": None})
+    plant = GearBacklashPlant(bare, PlantOptions(backlash_true=0.2, substeps=BACKLASH_SUBSTEPS))
     state = plant.initial_state(Q0)
     n = plant.n
     i, inertia = plant.racks[SLEW]
@@ -94,7 +97,7 @@ def test_open_gap_joint_coasts_while_the_rack_moves_freely(variant):
 def test_closed_gap_tends_to_the_rigid_transmission(variant):
     """With no gap the geared plant is the rigid ArmPlant plus the mesh compliance (in series
     with the oil column, about 10 % softer) and the rack's inertia (0.12 kg m^2 against
-    422 kg m^2 of the slew): a slew driven out and back by the valve follows the rigid
+    2 387 kg m^2 of the slew with the gripper): a slew driven out and back by the valve follows the rigid
     plant's path to within 3 % of its travel."""
     options = PlantOptions(backlash_true=0.0, substeps=BACKLASH_SUBSTEPS)
 
@@ -200,25 +203,26 @@ def short_run(tmp_path_factory):
 
 def test_backlash_short_run_measures_the_gap(short_run):
     """The names bind on a variant written here (joint swing) and the file's acceptance holds:
-    without compensation the slew hunts at rest by more than an encoder count; the estimates
-    stay within their projection bounds; the compensated run tracks."""
+    without compensation the slew stops short by more than an encoder count; the estimates
+    stay within their projection bounds; the compensated run is below the baseline on both errors."""
     m = short_run.metrics
     assert short_run.variant == "yard_crane_b2" and list(short_run.runs) == ["compensated", "baseline"]
-    assert len(short_run.acceptance) == 4 and all(short_run.acceptance.values()), short_run.acceptance
+    assert len(short_run.acceptance) == 5 and all(short_run.acceptance.values()), short_run.acceptance
     assert "baseline.steady_state_error_deg > 360 / 16384" in short_run.acceptance
     assert m["steady_state_error_deg.baseline"] > 360 / 16384
     assert m["backlash_true"] == PlantOptions().backlash_true
     assert 0.9 <= m["theta_bc_final.inverse_slope"] <= 1.1
     assert 0.0 <= m["theta_bc_final.right_offset"] <= 0.01 and -0.01 <= m["theta_bc_final.left_offset"] <= 0.0
-    assert m["rmse_deg.compensated.swing"] < 0.2 and m["rmse_deg.baseline.swing"] < 0.2
+    assert m["rmse_deg.compensated.swing"] < min(0.2, m["rmse_deg.baseline.swing"])
+    assert m["steady_state_error_deg.compensated"] < m["steady_state_error_deg.baseline"]
     # switching the inverse off changes the run
     assert m["steady_state_error_deg.compensated"] != m["steady_state_error_deg.baseline"]
     assert {"gear_deflection", "theta_bc"} <= set(short_run.series)
 
 
-@pytest.mark.xfail(strict=True, reason="acceptance not met: the backlash inverse of P-II eq. 62 reduces to the "
-                   "joint-space law at rest (qdot_d = 0), and the steady state is a hunting limit cycle of the "
-                   "frictionless slew in the gap that both controllers share (README, Simulation)")  # fmt: skip
+@pytest.mark.xfail(strict=True, reason="one 0 -> 10 deg move: the offsets have learned from one forward move "
+                   "only, steady state 0.0422 vs 0.1075 deg (0.39x); the four-cycle files and their last cycle: "
+                   "tests/test_p2_backlash.py, docs/results.md")  # fmt: skip
 def test_backlash_compensation_meets_the_acceptance_ratio(short_run):
     m = short_run.metrics
     assert m["steady_state_error_deg.compensated"] <= 0.2 * m["steady_state_error_deg.baseline"]

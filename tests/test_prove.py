@@ -323,7 +323,7 @@ def test_cli_prove_json_reports_each_decision():
     assert done.returncode == 0, done.stderr
     report = json.loads(done.stdout)
     assert report["status"] == "proven" and report["proven"] and not report["refuted"]
-    assert sum(report["counts"].values()) == len(report["identities"]) == 28
+    assert sum(report["counts"].values()) == len(report["identities"]) == 31  # 3 cylinders x 3 projections
     assert report["counts"]["float"] == 0 and report["counts"]["structural"] == 1
     decisions = {i["decision"] for i in report["identities"]}
     assert decisions <= {"structural", "randomized", "branches"}
@@ -332,7 +332,7 @@ def test_cli_prove_json_reports_each_decision():
 
 def test_proof_md_counts_the_decisions(arm_generated):
     text = (arm_generated / "proof.md").read_text()
-    assert "Identities: 28; 1 exact structural zero;" in text and "0 floating-point test." in text
+    assert "Identities: 31; 1 exact structural zero;" in text and "0 floating-point test." in text
     assert "randomized, 200 points, relative tolerance" not in text
 
 

@@ -215,7 +215,6 @@ def _python_loop(plant, controller, reference, steps, period, state, sensors, pr
     """The reference loop, tick by tick in Python: the records as arrays."""
     n = plant.n
     out = {key: [] for key in ("t", "q", "q_d", "u", "p", "status", *probes, *outputs)}
-    pending = list(events)
     for k in range(steps):
         t = k * period
         if k in events:

@@ -42,6 +42,12 @@ class PlantOptions:
     # A gap on named joints instead (GearBacklashPlant): (joint, gap, stiffness, damping, drive
     # inertia at the joint, 0 for the rack's own rack_mass u_p^2); empty: every rack and pinion.
     backlash_joints: tuple[tuple[str, float, float, float, float], ...] = ()
+    # Bearing friction of every joint a geared actuator drives (GearBacklashPlant only), load side.
+    bearing_coulomb: float = 0.0  # N m, T_c
+    bearing_stribeck_ratio: float = 1.3  # T_s / T_c
+    bearing_stribeck_velocity: float = 0.01  # rad/s, v_s
+    bearing_viscous: float = 0.0  # N m s/rad
+    bearing_smoothing: float = 2.0e-5  # rad/s, tanh zero-speed band v_e
 
 
 @dataclass(frozen=True)

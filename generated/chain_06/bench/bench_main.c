@@ -136,16 +136,22 @@ int main(int argc, char **argv) {
   if (adapt) params.link_06.theta_adapt = 1;
   if (adapt) params.cylinder_01.friction_adapt = 1;
   if (adapt) params.cylinder_01.cylinder_adapt = 1;
+  if (adapt) params.cylinder_01.valve_coefficients_adapt = 1;
   if (adapt) params.cylinder_02.friction_adapt = 1;
   if (adapt) params.cylinder_02.cylinder_adapt = 1;
+  if (adapt) params.cylinder_02.valve_coefficients_adapt = 1;
   if (adapt) params.cylinder_03.friction_adapt = 1;
   if (adapt) params.cylinder_03.cylinder_adapt = 1;
+  if (adapt) params.cylinder_03.valve_coefficients_adapt = 1;
   if (adapt) params.cylinder_04.friction_adapt = 1;
   if (adapt) params.cylinder_04.cylinder_adapt = 1;
+  if (adapt) params.cylinder_04.valve_coefficients_adapt = 1;
   if (adapt) params.cylinder_05.friction_adapt = 1;
   if (adapt) params.cylinder_05.cylinder_adapt = 1;
+  if (adapt) params.cylinder_05.valve_coefficients_adapt = 1;
   if (adapt) params.cylinder_06.friction_adapt = 1;
   if (adapt) params.cylinder_06.cylinder_adapt = 1;
+  if (adapt) params.cylinder_06.valve_coefficients_adapt = 1;
   if (chain_06_init(&params, &state) != 0) return 3;
 
   for (k = 0; k < 1000; ++k) {
